@@ -1,0 +1,134 @@
+"""From canonical TrigPolys to compact sympy expressions a person can read.
+
+No generic `simplify`: the canonical form already has every angle combined (cos(2 theta_2 + theta_3))
+and no sin^2 + cos^2. What remains is choosing a short way to write it. For each expression we compare,
+by sympy.count_ops, the linear form (one term per frequency, coefficients factored, common factors pulled
+out) with separated forms  E0 + cos(theta_j) A + sin(theta_j) B  for each angle theta_j that enters only
+at frequency +-1 (where A, B and E0 are compacted recursively). That is what gives  -s_1 (...)  for
+gravity vectors of spatial chains while keeping  c_123  for planar ones.
+"""
+
+from __future__ import annotations
+
+from collections import defaultdict
+from collections.abc import Sequence
+from fractions import Fraction
+
+import sympy as sp
+
+from chaindyn_cli.trigpoly import COS, SIN, TrigPoly, _normalise
+
+# Past this many terms the search over separations is skipped: the linear form is kept.
+SEPARATION_TERM_LIMIT = 400
+
+
+class Compactor:
+    """Compacts TrigPolys of one chain; memoises on the canonical form."""
+
+    def __init__(self, parameters: Sequence[sp.Symbol], angles: Sequence[sp.Symbol]) -> None:
+        self.parameters = tuple(parameters)
+        self.angles = tuple(angles)
+        self._memo: dict[frozenset, sp.Expr] = {}
+        self._trig_memo: dict[tuple[int, tuple[int, ...]], sp.Expr] = {}
+        self._real: dict[sp.Symbol, sp.Expr] = {}
+        self._angle_holders = {a: (sp.Dummy(f"c{a}"), sp.Dummy(f"s{a}")) for a in range(len(self.angles))}
+        for a, (c, s) in self._angle_holders.items():
+            self._real[c], self._real[s] = sp.cos(self.angles[a]), sp.sin(self.angles[a])
+
+    # -- building blocks -----------------------------------------------------------------------
+    def monomial(self, mono: tuple[int, ...], coeff: Fraction) -> sp.Expr:
+        factors = [sp.Rational(coeff.numerator, coeff.denominator)]
+        factors += [p**e for p, e in zip(self.parameters, mono) if e]
+        return sp.Mul(*factors)
+
+    def polynomial(self, terms: dict[tuple[int, ...], Fraction]) -> sp.Expr:
+        return sp.Add(*(self.monomial(m, c) for m, c in sorted(terms.items())))
+
+    def trig(self, kind: int, freq: tuple[int, ...]) -> sp.Expr:
+        """A placeholder symbol for cos/sin(freq . theta), so that factoring never reaches inside the angle."""
+        key = (kind, freq)
+        if key not in self._trig_memo:
+            arg = sp.Add(*(k * a for k, a in zip(freq, self.angles) if k))
+            if arg == 0:
+                self._trig_memo[key] = sp.Integer(1) if kind == COS else sp.Integer(0)
+            else:
+                holder = sp.Dummy(f"{'cs'[kind]}{''.join(map(str, freq))}")
+                self._trig_memo[key] = holder
+                self._real[holder] = sp.cos(arg) if kind == COS else sp.sin(arg)
+        return self._trig_memo[key]
+
+    def real(self, expr: sp.Expr) -> sp.Expr:
+        """Replace placeholders by the trig functions they stand for."""
+        return expr.xreplace(self._real)
+
+    def to_sympy(self, tp: TrigPoly) -> sp.Expr:
+        """The expanded form: exact, for checks, not for reading."""
+        return self.real(sp.Add(*(self.monomial(m, c) * self.trig(k, f) for (k, f, m), c in tp.terms.items())))
+
+    def compact_real(self, tp: TrigPoly) -> sp.Expr:
+        """The compact form with real trig functions: what the derivation returns."""
+        return self.real(self.compact(tp))
+
+    # -- compaction ----------------------------------------------------------------------------
+    def compact(self, tp: TrigPoly) -> sp.Expr:
+        key = tp.key()
+        if key not in self._memo:
+            self._memo[key] = self._compact(tp)
+        return self._memo[key]
+
+    def _linear(self, tp: TrigPoly) -> sp.Expr:
+        groups = tp.by_trig()
+        terms = [sp.factor(self.polynomial(coeffs)) * self.trig(kind, freq) for (kind, freq), coeffs in groups.items()]
+        return sp.Add(*terms)
+
+    def _compact(self, tp: TrigPoly) -> sp.Expr:
+        if tp.is_zero():
+            return sp.Integer(0)
+        linear = self._linear(tp)
+        candidates = [linear, sp.factor_terms(linear)]
+        if len(tp.terms) <= SEPARATION_TERM_LIMIT:
+            for angle in self._separable_angles(tp):
+                candidates.append(self._separated(tp, angle))
+        return min(candidates, key=self._cost)
+
+    def _separable_angles(self, tp: TrigPoly) -> list[int]:
+        found = []
+        for angle in range(tp.nangles):
+            ks = {abs(f[angle]) for (_, f, _) in tp.terms}
+            if ks <= {0, 1} and 1 in ks and len({f for (_, f, _) in tp.terms}) > 1:
+                found.append(angle)
+        return found
+
+    def _separated(self, tp: TrigPoly, angle: int) -> sp.Expr:
+        """E = E0 + cos(theta_j) A + sin(theta_j) B with A, B, E0 free of theta_j."""
+        parts: dict[str, dict] = {"0": defaultdict(Fraction), "c": defaultdict(Fraction), "s": defaultdict(Fraction)}
+
+        def put(part: str, kind: int, freq: tuple[int, ...], mono: tuple[int, ...], c: Fraction) -> None:
+            kind, freq, sign = _normalise(kind, freq)
+            if sign:
+                parts[part][(kind, freq, mono)] += sign * c
+
+        for (kind, freq, mono), c in tp.terms.items():
+            k = freq[angle]
+            if k == 0:
+                parts["0"][(kind, freq, mono)] += c
+                continue
+            if k == -1:  # rewrite with +theta_j: cos(-x) = cos(x), sin(-x) = -sin(x)
+                freq = tuple(-x for x in freq)
+                if kind == SIN:
+                    c = -c
+            rest = tuple(0 if a == angle else x for a, x in enumerate(freq))
+            if kind == COS:  # cos(t + phi) = cos t cos phi - sin t sin phi
+                put("c", COS, rest, mono, c)
+                put("s", SIN, rest, mono, -c)
+            else:  # sin(t + phi) = sin t cos phi + cos t sin phi
+                put("c", SIN, rest, mono, c)
+                put("s", COS, rest, mono, c)
+        n, p = tp.nangles, tp.nparams
+        e0, a, b = (TrigPoly(parts[x], n, p) for x in ("0", "c", "s"))
+        cos_holder, sin_holder = self._angle_holders[angle]
+        return self.compact(e0) + cos_holder * self.compact(a) + sin_holder * self.compact(b)
+
+    def _cost(self, expr: sp.Expr) -> tuple[int, int]:
+        real = self.real(expr)
+        return (sp.count_ops(real), len(str(real)))

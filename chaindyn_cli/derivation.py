@@ -1,0 +1,177 @@
+"""spec -> Derivation: exact dynamics (dynamics.py), compacted (compact.py), with grouped constants a_k.
+
+Grouped constants follow one rule for every chain:
+1. Angle-independent parts of M: each multi-term constant part of an M entry is written with named
+   constants; a constant part that contains a rational multiple of an already named one (its terms, with
+   the same coefficients) reuses it, so  M_11 = a_1 + a_3 + ...  when M_22 = a_3 + ....
+2. Common factors: a product of two parameters that is a factor in at least three terms of M becomes a
+   constant (the published a_4 = Lcog3 m_3), while that lowers M's operation count.
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from collections.abc import Mapping
+from dataclasses import dataclass
+from fractions import Fraction
+from types import MappingProxyType
+
+import sympy as sp
+
+from chaindyn_cli import symbols
+from chaindyn_cli.compact import Compactor
+from chaindyn_cli.dynamics import RawDynamics, derive_raw
+from chaindyn_cli.spec import ChainSpec
+from chaindyn_cli.trigpoly import TrigPoly
+
+MATRIX_NAMES: tuple[str, ...] = ("M", "G_x", "G_y", "G_z", "C", "B")
+Poly = dict[tuple[int, ...], Fraction]
+
+
+@dataclass(frozen=True)
+class Derivation:
+    """The equations of motion of one chain, compact and exact."""
+
+    spec: ChainSpec
+    constants: tuple[tuple[sp.Symbol, sp.Expr], ...]
+    matrices: Mapping[str, sp.ImmutableMatrix]
+    parameters: tuple[sp.Symbol, ...]
+
+    @property
+    def angles(self) -> tuple[sp.Symbol, ...]:
+        return tuple(symbols.theta(i) for i in range(1, self.spec.numlinks + 1))
+
+    def expanded(self, name: str) -> sp.ImmutableMatrix:
+        """The matrix with every grouped constant substituted: only angles and parameters remain."""
+        return self.matrices[name].xreplace(dict(self.constants))
+
+    @property
+    def published(self) -> tuple[str, ...]:
+        """The matrices a document shows: M, the selected G vectors, C and B."""
+        return ("M", *(f"G_{w}" for w in self.spec.gravity_axes), "C", "B")
+
+    def operation_count(self, names: tuple[str, ...] | None = None) -> int:
+        """sympy.count_ops over the given matrices' entries, plus each grouped constant once."""
+        names = names or self.published
+        total = sum(sp.count_ops(e) for name in names for e in self.matrices[name])
+        return total + sum(sp.count_ops(d) for _, d in self.constants)
+
+
+def derive(spec: ChainSpec) -> Derivation:
+    raw = derive_raw(spec)
+    compactor = Compactor(raw.parameters, [symbols.theta(i) for i in range(1, spec.numlinks + 1)])
+    constants, mass_matrix = _mass_matrix_with_constants(raw, compactor)
+    matrices: dict[str, sp.ImmutableMatrix] = {"M": mass_matrix}
+    for axis in ("x", "y", "z"):
+        matrices[f"G_{axis}"] = sp.ImmutableMatrix([[compactor.compact_real(e)] for e in raw.G[axis]])
+    matrices["C"] = _compact_matrix(raw.C, compactor)
+    matrices["B"] = _compact_matrix(raw.B, compactor)
+    used = set().union(*(m.free_symbols for m in matrices.values()), *(d.free_symbols for _, d in constants))
+    parameters = tuple(p for p in raw.parameters if p in used)
+    return Derivation(spec, constants, MappingProxyType(matrices), parameters)
+
+
+def _compact_matrix(rows: tuple[tuple[TrigPoly, ...], ...], compactor: Compactor) -> sp.ImmutableMatrix:
+    return sp.ImmutableMatrix([[compactor.compact_real(e) for e in row] for row in rows])
+
+
+def _contains_multiple(poly: Poly, named: Poly) -> Fraction | None:
+    """r such that r * named is a sub-sum of poly (same monomials, same coefficients), else None."""
+    first = next(iter(named))
+    if first not in poly:
+        return None
+    ratio = poly[first] / named[first]
+    if all(poly.get(m) == ratio * c for m, c in named.items()):
+        return ratio
+    return None
+
+
+def _mass_matrix_with_constants(
+    raw: RawDynamics, compactor: Compactor
+) -> tuple[tuple[tuple[sp.Symbol, sp.Expr], ...], sp.ImmutableMatrix]:
+    n = len(raw.M)
+    entries = [(i, j) for j in range(n) for i in range(j, n)]  # lower triangle, column-major
+    constant_parts = {ij: raw.M[ij[0]][ij[1]].constant_part() for ij in entries}
+
+    # Rule 1: name the multi-term constant parts, smallest first so that larger ones can reuse them.
+    named: list[Poly] = []
+    for ij in sorted(entries, key=lambda ij: (len(constant_parts[ij]), ij[0] != ij[1], ij)):
+        rest = dict(constant_parts[ij])
+        for poly in sorted(named, key=len, reverse=True):
+            ratio = _contains_multiple(rest, poly) if len(poly) < len(rest) else None
+            if ratio is not None:
+                rest = {m: c for m, c in rest.items() if m not in poly}
+        if len(rest) >= 2 and rest not in named:
+            named.append(rest)
+
+    def decompose(poly: Poly) -> list[tuple[int, Fraction]]:
+        """Which named constants (index into `named`, with factor) make up this constant part."""
+        rest, used = dict(poly), []
+        for k in sorted(range(len(named)), key=lambda k: len(named[k]), reverse=True):
+            if len(named[k]) > len(rest):
+                continue
+            ratio = _contains_multiple(rest, named[k])
+            if ratio is not None:
+                used.append((k, ratio))
+                rest = {m: c for m, c in rest.items() if m not in named[k]}
+        return used
+
+    # Number constants by first appearance in column-major order of M.
+    decompositions = {ij: decompose(constant_parts[ij]) for ij in entries}
+    order: list[int] = []
+    for ij in entries:
+        for k, _ in sorted(decompositions[ij], key=lambda kr: -len(named[kr[0]])):
+            if k not in order:
+                order.append(k)
+    number = {k: pos + 1 for pos, k in enumerate(order)}
+    constants: list[tuple[sp.Symbol, sp.Expr]] = [
+        (symbols.constant(number[k]), compactor.polynomial(named[k])) for k in order
+    ]
+
+    lower: dict[tuple[int, int], sp.Expr] = {}
+    for ij in entries:
+        tp = raw.M[ij[0]][ij[1]]
+        named_part = sp.Integer(0)
+        for k, ratio in decompositions[ij]:
+            named_part += sp.Rational(ratio.numerator, ratio.denominator) * symbols.constant(number[k])
+            tp = tp - TrigPoly(
+                {(0, (0,) * tp.nangles, m): ratio * c for m, c in named[k].items()}, tp.nangles, tp.nparams
+            )
+        lower[ij] = named_part + compactor.compact_real(tp)
+
+    # Rule 2: common two-parameter factors.
+    next_number = len(constants) + 1
+    while True:
+        pair = _most_common_pair(list(lower.values()), raw.parameters)
+        if pair is None:
+            break
+        product = pair[0] * pair[1]
+        sym = symbols.constant(next_number)
+        trial = {ij: e.subs(product, sym) for ij, e in lower.items()}
+        before = sum(sp.count_ops(e) for e in lower.values())
+        after = sum(sp.count_ops(e) for e in trial.values()) + sp.count_ops(product)
+        if after >= before:
+            break
+        lower = trial
+        constants.append((sym, product))
+        next_number += 1
+
+    full = [[lower[(i, j)] if i >= j else lower[(j, i)] for j in range(n)] for i in range(n)]
+    return tuple(constants), sp.ImmutableMatrix(full)
+
+
+def _most_common_pair(exprs: list[sp.Expr], parameters: tuple[sp.Symbol, ...]) -> tuple[sp.Symbol, sp.Symbol] | None:
+    """The pair of parameters that most often stand together as factors of a product (at least 3 times)."""
+    allowed = set(parameters)
+    counts: Counter[tuple[sp.Symbol, sp.Symbol]] = Counter()
+    for expr in exprs:
+        for node in sp.preorder_traversal(expr):
+            if isinstance(node, sp.Mul):
+                present = sorted((b for b in (f.as_base_exp()[0] for f in node.args) if b in allowed), key=str)
+                for a_index, a in enumerate(present):
+                    for b in present[a_index + 1 :]:
+                        counts[(a, b)] += 1
+    if not counts:
+        return None
+    pair, count = max(counts.items(), key=lambda kv: (kv[1], str(kv[0])))
+    return pair if count >= 3 else None

@@ -1,0 +1,159 @@
+"""Exact trigonometric polynomials: the engine's canonical form.
+
+A TrigPoly is a finite sum of  coefficient * monomial(parameters) * cos(k . theta)  or  ... * sin(k . theta)
+with rational coefficients and integer frequency vectors k. Products are turned into sums
+(cos a cos b = (cos(a-b) + cos(a+b))/2, ...) as they happen, so the form is canonical: two TrigPolys
+are equal as functions exactly when their dictionaries are equal. This is what makes the derivation fast
+(no generic simplify) and what leaves no sin^2 + cos^2 behind.
+"""
+
+from __future__ import annotations
+
+from collections import defaultdict
+from collections.abc import Iterable, Mapping
+from fractions import Fraction
+
+COS, SIN = 0, 1
+
+# (kind, frequency vector, parameter exponent vector) -> rational coefficient
+Key = tuple[int, tuple[int, ...], tuple[int, ...]]
+
+
+def _normalise(kind: int, freq: tuple[int, ...]) -> tuple[int, tuple[int, ...], int]:
+    """Make the first non-zero frequency positive; return (kind, freq, sign), sign 0 for sin(0)."""
+    for k in freq:
+        if k > 0:
+            return kind, freq, 1
+        if k < 0:
+            neg = tuple(-x for x in freq)
+            return kind, neg, (1 if kind == COS else -1)
+    return kind, freq, (1 if kind == COS else 0)
+
+
+class TrigPoly:
+    """Immutable-by-convention sum of trig terms over parameter monomials."""
+
+    __slots__ = ("terms", "nangles", "nparams")
+
+    def __init__(self, terms: Mapping[Key, Fraction], nangles: int, nparams: int) -> None:
+        self.terms = {k: v for k, v in terms.items() if v != 0}
+        self.nangles = nangles
+        self.nparams = nparams
+
+    # -- construction -------------------------------------------------------------------------
+    @classmethod
+    def zero(cls, nangles: int, nparams: int) -> TrigPoly:
+        return cls({}, nangles, nparams)
+
+    @classmethod
+    def constant(cls, value: Fraction | int, nangles: int, nparams: int) -> TrigPoly:
+        key = (COS, (0,) * nangles, (0,) * nparams)
+        return cls({key: Fraction(value)}, nangles, nparams)
+
+    @classmethod
+    def parameter(cls, index: int, nangles: int, nparams: int, scale: Fraction = Fraction(1)) -> TrigPoly:
+        mono = tuple(1 if p == index else 0 for p in range(nparams))
+        return cls({(COS, (0,) * nangles, mono): Fraction(scale)}, nangles, nparams)
+
+    @classmethod
+    def trig(cls, kind: int, angle: int, nangles: int, nparams: int) -> TrigPoly:
+        freq = tuple(1 if a == angle else 0 for a in range(nangles))
+        return cls({(kind, freq, (0,) * nparams): Fraction(1)}, nangles, nparams)
+
+    # -- arithmetic ---------------------------------------------------------------------------
+    def __add__(self, other: TrigPoly) -> TrigPoly:
+        out = dict(self.terms)
+        for k, v in other.terms.items():
+            out[k] = out.get(k, 0) + v
+        return TrigPoly(out, self.nangles, self.nparams)
+
+    def __neg__(self) -> TrigPoly:
+        return TrigPoly({k: -v for k, v in self.terms.items()}, self.nangles, self.nparams)
+
+    def __sub__(self, other: TrigPoly) -> TrigPoly:
+        return self + (-other)
+
+    def scale(self, factor: Fraction | int) -> TrigPoly:
+        return TrigPoly({k: v * factor for k, v in self.terms.items()}, self.nangles, self.nparams)
+
+    def __mul__(self, other: TrigPoly) -> TrigPoly:
+        out: dict[Key, Fraction] = defaultdict(Fraction)
+        half = Fraction(1, 2)
+        for (k1, f1, m1), c1 in self.terms.items():
+            for (k2, f2, m2), c2 in other.terms.items():
+                mono = tuple(a + b for a, b in zip(m1, m2))
+                c = c1 * c2
+                if not any(f1) or not any(f2):  # a constant factor: no product-to-sum needed
+                    kind = k1 if any(f1) else k2
+                    freq = f1 if any(f1) else f2
+                    if (not any(f1) and k1 == SIN) or (not any(f2) and k2 == SIN):
+                        continue
+                    out[(kind, freq, mono)] += c
+                    continue
+                fsum = tuple(a + b for a, b in zip(f1, f2))
+                fdif = tuple(a - b for a, b in zip(f1, f2))
+                if k1 == COS and k2 == COS:
+                    parts = ((COS, fdif, half), (COS, fsum, half))
+                elif k1 == SIN and k2 == SIN:
+                    parts = ((COS, fdif, half), (COS, fsum, -half))
+                elif k1 == SIN:  # sin a cos b
+                    parts = ((SIN, fsum, half), (SIN, fdif, half))
+                else:  # cos a sin b
+                    parts = ((SIN, fsum, half), (SIN, fdif, -half))
+                for kind, freq, w in parts:
+                    kind, freq, sign = _normalise(kind, freq)
+                    if sign:
+                        out[(kind, freq, mono)] += sign * w * c
+        return TrigPoly(out, self.nangles, self.nparams)
+
+    def diff(self, angle: int) -> TrigPoly:
+        """Partial derivative with respect to theta_{angle+1} (0-based angle index)."""
+        out: dict[Key, Fraction] = defaultdict(Fraction)
+        for (kind, freq, mono), c in self.terms.items():
+            k = freq[angle]
+            if k == 0:
+                continue
+            if kind == COS:
+                out[(SIN, freq, mono)] -= k * c
+            else:
+                out[(COS, freq, mono)] += k * c
+        return TrigPoly(out, self.nangles, self.nparams)
+
+    # -- inspection ---------------------------------------------------------------------------
+    def is_zero(self) -> bool:
+        return not self.terms
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, TrigPoly) and self.terms == other.terms
+
+    def __hash__(self) -> int:
+        return hash(frozenset(self.terms.items()))
+
+    def key(self) -> frozenset:
+        return frozenset(self.terms.items())
+
+    def constant_part(self) -> dict[tuple[int, ...], Fraction]:
+        """The angle-independent part as {monomial: coefficient}."""
+        zero = (0,) * self.nangles
+        return {m: c for (kind, f, m), c in self.terms.items() if kind == COS and f == zero}
+
+    def without_constant(self) -> TrigPoly:
+        zero = (0,) * self.nangles
+        return TrigPoly(
+            {k: v for k, v in self.terms.items() if not (k[0] == COS and k[1] == zero)}, self.nangles, self.nparams
+        )
+
+    def by_trig(self) -> dict[tuple[int, tuple[int, ...]], dict[tuple[int, ...], Fraction]]:
+        """Group as {(kind, freq): {monomial: coefficient}}."""
+        groups: dict[tuple[int, tuple[int, ...]], dict[tuple[int, ...], Fraction]] = defaultdict(dict)
+        for (kind, freq, mono), c in self.terms.items():
+            groups[(kind, freq)][mono] = c
+        return groups
+
+
+def tp_sum(items: Iterable[TrigPoly], nangles: int, nparams: int) -> TrigPoly:
+    out: dict[Key, Fraction] = defaultdict(Fraction)
+    for item in items:
+        for k, v in item.terms.items():
+            out[k] += v
+    return TrigPoly(out, nangles, nparams)
