@@ -4,8 +4,8 @@ from __future__ import annotations
 
 __version__ = "0.1.0"
 
-from chaindyn_cli.errors import ChaindynError, SpecError  # noqa: E402
-from chaindyn_cli.spec import ChainSpec, LinkSpec, load_spec  # noqa: E402
-from chaindyn_cli.derivation import Derivation, derive  # noqa: E402
+from chaindyn_cli.derivation import Derivation, derive
+from chaindyn_cli.errors import ChaindynError, SpecError
+from chaindyn_cli.spec import ChainSpec, LinkSpec, load_spec
 
-__all__ = ["ChaindynError", "SpecError", "ChainSpec", "LinkSpec", "load_spec", "Derivation", "derive", "__version__"]
+__all__ = ["ChainSpec", "ChaindynError", "Derivation", "LinkSpec", "SpecError", "__version__", "derive", "load_spec"]

@@ -178,7 +178,7 @@ def derive_raw(spec: ChainSpec) -> RawDynamics:
         [mass_matrix[i][j].diff(k) + mass_matrix[i][k].diff(j) - mass_matrix[j][k].diff(i) for j, k in pairs]
         for i in range(n)
     ]
-    as_tuple = lambda rows: tuple(tuple(r) for r in rows)  # noqa: E731
+    as_tuple = lambda rows: tuple(tuple(r) for r in rows)
     return RawDynamics(params, as_tuple(mass_matrix), gravity, as_tuple(centrifugal), as_tuple(coriolis))
 
 

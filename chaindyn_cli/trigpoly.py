@@ -33,7 +33,7 @@ def _normalise(kind: int, freq: tuple[int, ...]) -> tuple[int, tuple[int, ...], 
 class TrigPoly:
     """Immutable-by-convention sum of trig terms over parameter monomials."""
 
-    __slots__ = ("terms", "nangles", "nparams")
+    __slots__ = ("nangles", "nparams", "terms")
 
     def __init__(self, terms: Mapping[Key, Fraction], nangles: int, nparams: int) -> None:
         self.terms = {k: v for k, v in terms.items() if v != 0}
