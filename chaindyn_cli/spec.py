@@ -1,0 +1,446 @@
+"""Chain specifications: load YAML, validate everything, return frozen dataclasses.
+
+The loader collects every problem in a file before raising one SpecError, so a user fixes a spec
+in one pass. Each problem names the file, the place (YAML line:column or key path) and the allowed values.
+
+Message format, one line per problem, sorted by position in the file::
+
+    <file>:<line>:<col>: <key path>: <problem>
+    <file>: <key path>: <problem>            (when there is no node to point at)
+
+Line and column are 1-based and point at the offending value (for a missing key: at the mapping that
+lacks it). Key paths use the user's 1-based link numbering: ``links[2].relation`` is the second link.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+import re
+from collections.abc import Iterable
+from dataclasses import dataclass, field
+from fractions import Fraction
+from pathlib import Path
+
+import yaml
+from yaml.constructor import SafeConstructor
+from yaml.nodes import MappingNode, Node, ScalarNode, SequenceNode
+
+from chaindyn_cli.errors import SpecError
+
+RELATIONS: tuple[str, ...] = ("par", "perp", "perpz")
+GRAVITY_CHOICES: tuple[str, ...] = ("g_x", "g_y", "g_z", "all")
+
+
+@dataclass(frozen=True)
+class LinkSpec:
+    """One link and the joint that turns it. Indices are 1-based; parent 0 is the base."""
+
+    index: int
+    parent: int
+    relation: str | None  # None only for link 1 (its joint turns about the base z axis)
+    cog: Fraction  # 0: explicit length Lcog<i>; 0 < f <= 1: COG at f * L_i
+
+
+@dataclass(frozen=True)
+class Meta:
+    """Optional header fields that reproduce a published document exactly."""
+
+    mfilename: str | None = None
+    outfilename: str | None = None
+    datetime: str | None = None
+
+
+@dataclass(frozen=True)
+class ChainSpec:
+    name: str
+    title: str
+    links: tuple[LinkSpec, ...]
+    cog: Fraction = Fraction(0)
+    inertia: int = 0
+    gravity: str = "all"
+    meta: Meta = field(default_factory=Meta)
+    source: str | None = None  # where the spec came from, for messages
+
+    @property
+    def numlinks(self) -> int:
+        return len(self.links)
+
+    @property
+    def parents(self) -> tuple[int, ...]:
+        return tuple(link.parent for link in self.links)
+
+    @property
+    def relations(self) -> tuple[str | None, ...]:
+        return tuple(link.relation for link in self.links)
+
+    @property
+    def is_branched(self) -> bool:
+        return any(link.parent != link.index - 1 for link in self.links)
+
+    @property
+    def gravity_axes(self) -> tuple[str, ...]:
+        """Which of x, y, z have their G vector published."""
+        return ("x", "y", "z") if self.gravity == "all" else (self.gravity[-1],)
+
+
+# ---------------------------------------------------------------------------------------------------
+# Loader
+# ---------------------------------------------------------------------------------------------------
+
+TOP_KEYS: tuple[str, ...] = ("name", "title", "links", "cog", "inertia", "gravity", "meta")
+LINK_KEYS: tuple[str, ...] = ("relation", "parent", "cog")
+META_KEYS: tuple[str, ...] = ("mfilename", "outfilename", "datetime")
+
+# A name becomes the stem of every output file, so it must not escape the output folder.
+_STEM = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]*")
+_STEM_RULE = "a file stem matching [A-Za-z0-9][A-Za-z0-9_.-]* without '..'"
+_COG_RULE = "0 (explicit Lcog_i) or a number f with 0 < f <= 1 (COG at f * L_i)"
+_INERTIA_RULE = "0 (point masses) or 1 (diagonal inertia Ixx_i, Iyy_i, Izz_i about the COG)"
+_LINKS_RULE = "a list with one mapping per link"
+
+_TAG = "tag:yaml.org,2002:"
+_Pos = tuple[int, int] | None
+
+
+def _pos(node: Node | None) -> _Pos:
+    """1-based (line, column) of a node, the place an editor should jump to."""
+    if node is None:
+        return None
+    return node.start_mark.line + 1, node.start_mark.column + 1
+
+
+class _Problems:
+    """Collects problems of one file so they can all be reported in one error."""
+
+    def __init__(self, source: str) -> None:
+        self.source = source
+        self.items: list[tuple[_Pos, str, str]] = []
+
+    def add(self, where: Node | _Pos, path: str, problem: str) -> None:
+        pos = _pos(where) if isinstance(where, Node) else where
+        self.items.append((pos, path, problem))
+
+    def lines(self) -> list[str]:
+        """One formatted line per problem, in file order (stable for problems at one place)."""
+        ordered = sorted(self.items, key=lambda item: item[0] or (0, 0))
+        return [_format(self.source, pos, path, problem) for pos, path, problem in ordered]
+
+
+def _format(source: str, pos: _Pos, path: str, problem: str) -> str:
+    place = f"{source}:{pos[0]}:{pos[1]}" if pos else source
+    return f"{place}: {path}: {problem}"
+
+
+def _describe(node: Node) -> str:
+    """What the user wrote, short enough for the end of a message ("got ...")."""
+    if isinstance(node, MappingNode):
+        return "an empty mapping" if not node.value else "a mapping"
+    if isinstance(node, SequenceNode):
+        return "an empty list" if not node.value else "a list"
+    tag = node.tag
+    if tag == _TAG + "str":
+        return repr(node.value)
+    if tag == _TAG + "null":
+        return "null"
+    if tag == _TAG + "bool":
+        return f"{node.value} (a boolean)"
+    if tag in (_TAG + "int", _TAG + "float"):
+        return str(node.value)
+    if tag == _TAG + "timestamp":
+        return f"{node.value} (a date)"
+    return f"{node.value!r} (tagged {tag})"
+
+
+def _is(node: Node, kind: str) -> bool:
+    """True if node is a plain scalar of the given YAML core type (booleans are not ints)."""
+    return isinstance(node, ScalarNode) and node.tag == _TAG + kind
+
+
+def _suggest(word: str, choices: Iterable[str]) -> str:
+    """A did-you-mean suffix, empty when nothing is close."""
+    options = list(choices)
+    close = [c for c in options if c.lower() == word.lower()] or difflib.get_close_matches(word, options, n=1)
+    return f" (did you mean {close[0]!r}?)" if close else ""
+
+
+def _entries(node: MappingNode, prefix: str, allowed: tuple[str, ...], problems: _Problems) -> dict[str, Node]:
+    """The known keys of a mapping; reports unknown, duplicate and non-string keys."""
+    found: dict[str, Node] = {}
+    first: dict[str, Node] = {}
+    for key_node, value_node in node.value:
+        where = f"{prefix} keys" if prefix else "top level keys"
+        if not isinstance(key_node, ScalarNode):
+            problems.add(key_node, where, f"must be plain strings, got {_describe(key_node)}")
+            continue
+        key = str(key_node.value)
+        path = f"{prefix}.{key}" if prefix else key
+        if key in first:
+            line, col = _pos(first[key]) or (0, 0)
+            problems.add(key_node, path, f"duplicate key (first given at {line}:{col})")
+            continue
+        first[key] = key_node
+        if key not in allowed:
+            problems.add(key_node, path, f"unknown key, allowed: {', '.join(allowed)}{_suggest(key, allowed)}")
+            continue
+        found[key] = value_node
+    return found
+
+
+def _int(node: Node, constructor: SafeConstructor) -> int | None:
+    """The integer a node holds, or None (floats and booleans are not integers here)."""
+    if not _is(node, "int"):
+        return None
+    value = constructor.construct_object(node)
+    return value if isinstance(value, int) else None
+
+
+def _cog(node: Node, path: str, constructor: SafeConstructor, problems: _Problems) -> Fraction | None:
+    """A cog value as an exact Fraction (0.5 -> 1/2), or None after reporting why not."""
+    value: object = None
+    if _is(node, "int") or _is(node, "float"):
+        value = constructor.construct_object(node)
+    if isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value):
+        fraction = Fraction(str(value))
+        if fraction == 0 or 0 < fraction <= 1:
+            return fraction
+    problems.add(node, path, f"must be {_COG_RULE}, got {_describe(node)}")
+    return None
+
+
+def _choice(node: Node, path: str, choices: tuple[str, ...], problems: _Problems) -> str | None:
+    """One of a fixed set of strings, with a did-you-mean on a near miss."""
+    if _is(node, "str") and node.value in choices:
+        return str(node.value)
+    hint = _suggest(str(node.value), choices) if _is(node, "str") else ""
+    problems.add(node, path, f"must be one of {', '.join(choices)}, got {_describe(node)}{hint}")
+    return None
+
+
+def _string(node: Node, path: str, problems: _Problems, *, allow_date: bool = False) -> str | None:
+    """A string value; a date-like plain scalar keeps its source text so a header is reproduced as written."""
+    if _is(node, "str") or (allow_date and _is(node, "timestamp")):
+        return str(node.value)
+    example = " such as 21-Mar-2025 17:33:00" if allow_date else ""
+    problems.add(node, path, f"must be a string{example}, got {_describe(node)}")
+    return None
+
+
+def _meta(node: Node, problems: _Problems) -> Meta:
+    """The optional header fields; every value must be a string."""
+    if not isinstance(node, MappingNode):
+        problems.add(node, "meta", f"must be a mapping with keys {', '.join(META_KEYS)}, got {_describe(node)}")
+        return Meta()
+    entries = _entries(node, "meta", META_KEYS, problems)
+    values = {
+        key: _string(value, f"meta.{key}", problems, allow_date=key == "datetime") for key, value in entries.items()
+    }
+    return Meta(**values)
+
+
+def _links(
+    root: MappingNode,
+    node: Node | None,
+    default_cog: Fraction,
+    constructor: SafeConstructor,
+    problems: _Problems,
+) -> tuple[LinkSpec, ...]:
+    """Every link with its parent, relation and resolved cog; checks the tree is rooted at link 1."""
+    if node is None:
+        problems.add(root, "links", f"missing (must be {_LINKS_RULE}, e.g. [{{}}, {{relation: par}}])")
+        return ()
+    if not isinstance(node, SequenceNode) or not node.value:
+        problems.add(node, "links", f"must be {_LINKS_RULE}, got {_describe(node)}")
+        return ()
+    links: list[LinkSpec] = []
+    for index, item in enumerate(node.value, start=1):
+        prefix = f"links[{index}]"
+        if not isinstance(item, MappingNode):
+            hint = " (write {} for a link without keys)" if _is(item, "null") else ""
+            problems.add(
+                item, prefix, f"must be a mapping with keys {', '.join(LINK_KEYS)}, got {_describe(item)}{hint}"
+            )
+            continue
+        entries = _entries(item, prefix, LINK_KEYS, problems)
+        relation: str | None = None
+        parent = index - 1
+        cog = default_cog
+        if index == 1:
+            if "relation" in entries:
+                problems.add(
+                    entries["relation"],
+                    f"{prefix}.relation",
+                    "not allowed on link 1 (its joint turns about the base z axis)",
+                )
+            if "parent" in entries:
+                problems.add(entries["parent"], f"{prefix}.parent", "not allowed on link 1 (it sits on the base)")
+        else:
+            if "relation" in entries:
+                relation = _choice(entries["relation"], f"{prefix}.relation", RELATIONS, problems)
+            else:
+                problems.add(item, f"{prefix}.relation", f"missing (must be one of {', '.join(RELATIONS)})")
+            if "parent" in entries:
+                value_node = entries["parent"]
+                given = _int(value_node, constructor)
+                earlier = f"an earlier link (1..{index - 1})"
+                if given is None:
+                    problems.add(
+                        value_node, f"{prefix}.parent", f"must be an integer, {earlier}, got {_describe(value_node)}"
+                    )
+                elif not 1 <= given <= index - 1:
+                    base = " (only link 1 sits on the base)" if given == 0 else ""
+                    problems.add(
+                        value_node, f"{prefix}.parent", f"must be {earlier}, got {_describe(value_node)}{base}"
+                    )
+                else:
+                    parent = given
+        if "cog" in entries:
+            cog = _cog(entries["cog"], f"{prefix}.cog", constructor, problems) or Fraction(0)
+        links.append(LinkSpec(index=index, parent=parent, relation=relation, cog=cog))
+    return tuple(links)
+
+
+def _parse(text: str, source: str) -> tuple[ChainSpec, _Pos]:
+    """Parse and validate; also return where the name was given, for cross-file messages."""
+    problems = _Problems(source)
+    try:
+        root = yaml.compose(text, Loader=yaml.SafeLoader)
+    except yaml.MarkedYAMLError as exc:
+        mark = exc.problem_mark or exc.context_mark
+        problem = exc.problem or exc.context or "cannot be parsed"
+        if exc.context and exc.problem and exc.context_mark is not None:
+            problem += f" ({exc.context} at {exc.context_mark.line + 1}:{exc.context_mark.column + 1})"
+        pos = (mark.line + 1, mark.column + 1) if mark is not None else None
+        raise SpecError(_format(source, pos, "YAML syntax", problem)) from None
+    except yaml.reader.ReaderError as exc:
+        line = text.count("\n", 0, exc.position) + 1
+        col = exc.position - (text.rfind("\n", 0, exc.position) + 1) + 1
+        problem = f"unacceptable character #x{exc.character:04x}: {exc.reason}"
+        raise SpecError(_format(source, (line, col), "YAML syntax", problem)) from None
+
+    top_rule = f"must be a mapping with keys {', '.join(TOP_KEYS)}"
+    if root is None:
+        raise SpecError(_format(source, None, "top level", f"{top_rule}, got an empty document"))
+    if not isinstance(root, MappingNode):
+        raise SpecError(_format(source, _pos(root), "top level", f"{top_rule}, got {_describe(root)}"))
+
+    constructor = SafeConstructor()
+    entries = _entries(root, "", TOP_KEYS, problems)
+
+    name: str | None = None
+    name_node = entries.get("name")
+    if name_node is None:
+        problems.add(root, "name", f"missing (must be {_STEM_RULE})")
+    elif _is(name_node, "str") and _STEM.fullmatch(name_node.value) and ".." not in name_node.value:
+        name = str(name_node.value)
+    else:
+        problems.add(name_node, "name", f"must be {_STEM_RULE}, got {_describe(name_node)}")
+
+    title: str | None = None
+    if "title" in entries:
+        title_node = entries["title"]
+        if _is(title_node, "str") and title_node.value:
+            title = str(title_node.value)
+        else:
+            problems.add(title_node, "title", f"must be a non-empty string, got {_describe(title_node)}")
+
+    cog = Fraction(0)
+    if "cog" in entries:
+        cog = _cog(entries["cog"], "cog", constructor, problems) or Fraction(0)
+
+    inertia = 0
+    if "inertia" in entries:
+        inertia_node = entries["inertia"]
+        given = _int(inertia_node, constructor)
+        if given is not None and given in (0, 1):
+            inertia = given
+        else:
+            problems.add(inertia_node, "inertia", f"must be {_INERTIA_RULE}, got {_describe(inertia_node)}")
+
+    gravity = "all"
+    if "gravity" in entries:
+        gravity = _choice(entries["gravity"], "gravity", GRAVITY_CHOICES, problems) or "all"
+
+    meta = _meta(entries["meta"], problems) if "meta" in entries else Meta()
+    links = _links(root, entries.get("links"), cog, constructor, problems)
+
+    if problems.items:
+        raise SpecError("\n".join(problems.lines()))
+    assert name is not None  # no problems means a name was found
+    if title is None:
+        title = " ".join(link.relation for link in links if link.relation) or name
+    spec = ChainSpec(
+        name=name, title=title, links=links, cog=cog, inertia=inertia, gravity=gravity, meta=meta, source=source
+    )
+    return spec, _pos(name_node)
+
+
+def _parse_guarded(text: str, source: str) -> tuple[ChainSpec, _Pos]:
+    """_parse with a last line of defence: whatever goes wrong, the user sees one SpecError, not a traceback."""
+    try:
+        return _parse(text, source)
+    except SpecError:
+        raise
+    except RecursionError:
+        raise SpecError(_format(source, None, "YAML syntax", "nested too deeply to read")) from None
+    except Exception as exc:  # the promise: no traceback ever reaches the user
+        raise SpecError(f"{source}: cannot read spec: {type(exc).__name__}: {exc}") from exc
+
+
+def _read(path: str | Path) -> str:
+    """The file's text; any OS or decoding failure becomes a SpecError naming the file."""
+    try:
+        return Path(path).read_text(encoding="utf-8")
+    except UnicodeDecodeError as exc:
+        raise SpecError(f"{path}: cannot read spec file: not UTF-8 text ({exc.reason} at byte {exc.start})") from None
+    except OSError as exc:
+        raise SpecError(f"{path}: cannot read spec file: {exc.strerror or exc}") from None
+
+
+def parse_spec(text: str, source: str) -> ChainSpec:
+    """Validate spec text; source names it in messages (usually the file path)."""
+    return _parse_guarded(text, source)[0]
+
+
+def load_spec(path: str | Path) -> ChainSpec:
+    """Read and validate one spec file (UTF-8)."""
+    return parse_spec(_read(path), str(path))
+
+
+def load_specs(paths: Iterable[str | Path]) -> tuple[ChainSpec, ...]:
+    """Load several specs, reporting the problems of all files in one error.
+
+    Names must be unique because they are the stems of the output files: two specs with one name would
+    overwrite each other's documents.
+    """
+    specs: list[ChainSpec] = []
+    lines: list[str] = []
+    first: dict[str, ChainSpec] = {}
+    for path in paths:
+        try:
+            spec, name_pos = _parse_guarded(_read(path), str(path))
+        except SpecError as exc:
+            lines.append(str(exc))
+            continue
+        if spec.name in first:
+            earlier = first[spec.name].source
+            problem = (
+                f"{spec.name!r} is already the name of {earlier}; names must be unique (they are output file stems)"
+            )
+            lines.append(_format(str(path), name_pos, "name", problem))
+            continue
+        first[spec.name] = spec
+        specs.append(spec)
+    if lines:
+        raise SpecError("\n".join(lines))
+    return tuple(specs)
+
+
+def find_specs(folder: str | Path) -> list[Path]:
+    """Every ``*.yaml`` below a folder, sorted so runs and outputs are reproducible."""
+    base = Path(folder)
+    if not base.exists():
+        raise SpecError(f"{folder}: spec folder not found")
+    if not base.is_dir():
+        raise SpecError(f"{folder}: not a folder")
+    return sorted(path for path in base.glob("**/*.yaml") if path.is_file())

@@ -1,0 +1,681 @@
+"""Every way a spec can be wrong gives one SpecError whose message points at the place and says what is allowed.
+
+Messages are pinned exactly: they are the user interface of the spec format. In the table, SPEC stands for
+the path of the temporary file the text is written to.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+import yaml
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from chaindyn_cli.errors import ChaindynError, SpecError
+from chaindyn_cli.spec import ChainSpec, find_specs, load_spec, load_specs, parse_spec
+
+GOOD = "name: {name}\nlinks: [{{}}, {{relation: par}}]\n"
+
+# (id, YAML text, exact message with SPEC for the file path)
+CASES: list[tuple[str, str, str]] = [
+    (
+        "yaml-unclosed-flow",
+        "name: x\nlinks: [{}, {relation: par}\n",
+        "SPEC:3:1: YAML syntax: expected ',' or ']', but got '<stream end>' (while parsing a flow sequence at 2:8)",
+    ),
+    (
+        "yaml-mapping-in-scalar",
+        "name: a: b\nlinks: [{}]\n",
+        "SPEC:1:8: YAML syntax: mapping values are not allowed here",
+    ),
+    (
+        "yaml-bad-indent",
+        "name: x\nlinks:\n  - {}\n - {relation: par}\n",
+        (
+            "SPEC:4:2: YAML syntax: expected <block end>, but found '<block sequence start>' (while parsing a "
+            "block mapping at 1:1)"
+        ),
+    ),
+    (
+        "yaml-tab-indent",
+        "name: x\nlinks:\n\t- {}\n",
+        "SPEC:3:1: YAML syntax: found character '\\t' that cannot start any token",
+    ),
+    (
+        "yaml-two-documents",
+        "name: x\nlinks: [{}]\n---\nname: y\n",
+        "SPEC:3:1: YAML syntax: but found another document (expected a single document in the stream at 1:1)",
+    ),
+    (
+        "yaml-control-character",
+        'name: x\ntitle: "a\x07"\nlinks: [{}]\n',
+        "SPEC:2:10: YAML syntax: unacceptable character #x0007: special characters are not allowed",
+    ),
+    (
+        "yaml-too-deep",
+        "links: " + "[" * 3000 + "\n",
+        "SPEC: YAML syntax: nested too deeply to read",
+    ),
+    (
+        "top-empty",
+        "",
+        (
+            "SPEC: top level: must be a mapping with keys name, title, links, cog, inertia, gravity, meta, got "
+            "an empty document"
+        ),
+    ),
+    (
+        "top-comment-only",
+        "# nothing here\n",
+        (
+            "SPEC: top level: must be a mapping with keys name, title, links, cog, inertia, gravity, meta, got "
+            "an empty document"
+        ),
+    ),
+    (
+        "top-list",
+        "- name: x\n",
+        "SPEC:1:1: top level: must be a mapping with keys name, title, links, cog, inertia, gravity, meta, got a list",
+    ),
+    (
+        "top-string",
+        "dnepar2\n",
+        (
+            "SPEC:1:1: top level: must be a mapping with keys name, title, links, cog, inertia, gravity, meta, "
+            "got 'dnepar2'"
+        ),
+    ),
+    (
+        "links-missing",
+        "name: x\n",
+        "SPEC:1:1: links: missing (must be a list with one mapping per link, e.g. [{}, {relation: par}])",
+    ),
+    (
+        "links-null",
+        "name: x\nlinks:\n",
+        "SPEC:2:7: links: must be a list with one mapping per link, got null",
+    ),
+    (
+        "links-empty",
+        "name: x\nlinks: []\n",
+        "SPEC:2:8: links: must be a list with one mapping per link, got an empty list",
+    ),
+    (
+        "links-mapping",
+        "name: x\nlinks: {relation: par}\n",
+        "SPEC:2:8: links: must be a list with one mapping per link, got a mapping",
+    ),
+    (
+        "links-string",
+        "name: x\nlinks: par perp\n",
+        "SPEC:2:8: links: must be a list with one mapping per link, got 'par perp'",
+    ),
+    (
+        "link-entry-string",
+        "name: x\nlinks: [{}, par]\n",
+        "SPEC:2:13: links[2]: must be a mapping with keys relation, parent, cog, got 'par'",
+    ),
+    (
+        "link-entry-null",
+        "name: x\nlinks:\n  -\n  - {relation: par}\n",
+        (
+            "SPEC:3:4: links[1]: must be a mapping with keys relation, parent, cog, got null (write {} for a "
+            "link without keys)"
+        ),
+    ),
+    (
+        "link-entry-list",
+        "name: x\nlinks: [{}, [par]]\n",
+        "SPEC:2:13: links[2]: must be a mapping with keys relation, parent, cog, got a list",
+    ),
+    (
+        "relation-unknown",
+        "name: x\nlinks: [{}, {relation: paralel}]\n",
+        "SPEC:2:24: links[2].relation: must be one of par, perp, perpz, got 'paralel' (did you mean 'par'?)",
+    ),
+    (
+        "relation-unknown-no-hint",
+        "name: x\nlinks: [{}, {relation: twisted}]\n",
+        "SPEC:2:24: links[2].relation: must be one of par, perp, perpz, got 'twisted'",
+    ),
+    (
+        "relation-wrong-case",
+        "name: x\nlinks: [{}, {relation: PERP}]\n",
+        "SPEC:2:24: links[2].relation: must be one of par, perp, perpz, got 'PERP' (did you mean 'perp'?)",
+    ),
+    (
+        "relation-number",
+        "name: x\nlinks: [{}, {relation: 1}]\n",
+        "SPEC:2:24: links[2].relation: must be one of par, perp, perpz, got 1",
+    ),
+    (
+        "relation-null",
+        "name: x\nlinks: [{}, {relation: }]\n",
+        "SPEC:2:23: links[2].relation: must be one of par, perp, perpz, got null",
+    ),
+    (
+        "relation-missing",
+        "name: x\nlinks: [{}, {}]\n",
+        "SPEC:2:13: links[2].relation: missing (must be one of par, perp, perpz)",
+    ),
+    (
+        "relation-missing-block",
+        "name: x\nlinks:\n  - {}\n  - parent: 1\n",
+        "SPEC:4:5: links[2].relation: missing (must be one of par, perp, perpz)",
+    ),
+    (
+        "relation-on-link-1",
+        "name: x\nlinks: [{relation: par}, {relation: par}]\n",
+        "SPEC:2:20: links[1].relation: not allowed on link 1 (its joint turns about the base z axis)",
+    ),
+    (
+        "parent-string",
+        "name: x\nlinks: [{}, {relation: par}, {relation: par, parent: one}]\n",
+        "SPEC:2:54: links[3].parent: must be an integer, an earlier link (1..2), got 'one'",
+    ),
+    (
+        "parent-float",
+        "name: x\nlinks: [{}, {relation: par}, {relation: par, parent: 1.0}]\n",
+        "SPEC:2:54: links[3].parent: must be an integer, an earlier link (1..2), got 1.0",
+    ),
+    (
+        "parent-bool",
+        "name: x\nlinks: [{}, {relation: par}, {relation: par, parent: true}]\n",
+        "SPEC:2:54: links[3].parent: must be an integer, an earlier link (1..2), got true (a boolean)",
+    ),
+    (
+        "parent-self",
+        "name: x\nlinks: [{}, {relation: par}, {relation: par, parent: 3}]\n",
+        "SPEC:2:54: links[3].parent: must be an earlier link (1..2), got 3",
+    ),
+    (
+        "parent-later",
+        "name: x\nlinks: [{}, {relation: par, parent: 3}, {relation: par}]\n",
+        "SPEC:2:37: links[2].parent: must be an earlier link (1..1), got 3",
+    ),
+    (
+        "parent-base",
+        "name: x\nlinks: [{}, {relation: par, parent: 0}]\n",
+        "SPEC:2:37: links[2].parent: must be an earlier link (1..1), got 0 (only link 1 sits on the base)",
+    ),
+    (
+        "parent-negative",
+        "name: x\nlinks: [{}, {relation: par, parent: -1}]\n",
+        "SPEC:2:37: links[2].parent: must be an earlier link (1..1), got -1",
+    ),
+    (
+        "parent-on-link-1",
+        "name: x\nlinks: [{parent: 0}, {relation: par}]\n",
+        "SPEC:2:18: links[1].parent: not allowed on link 1 (it sits on the base)",
+    ),
+    (
+        "cog-string",
+        "name: x\ncog: half\nlinks: [{}, {relation: par}]\n",
+        "SPEC:2:6: cog: must be 0 (explicit Lcog_i) or a number f with 0 < f <= 1 (COG at f * L_i), got 'half'",
+    ),
+    (
+        "cog-fraction-text",
+        "name: x\ncog: 1/2\nlinks: [{}, {relation: par}]\n",
+        "SPEC:2:6: cog: must be 0 (explicit Lcog_i) or a number f with 0 < f <= 1 (COG at f * L_i), got '1/2'",
+    ),
+    (
+        "cog-above-one",
+        "name: x\ncog: 1.5\nlinks: [{}, {relation: par}]\n",
+        "SPEC:2:6: cog: must be 0 (explicit Lcog_i) or a number f with 0 < f <= 1 (COG at f * L_i), got 1.5",
+    ),
+    (
+        "cog-negative",
+        "name: x\ncog: -0.5\nlinks: [{}, {relation: par}]\n",
+        "SPEC:2:6: cog: must be 0 (explicit Lcog_i) or a number f with 0 < f <= 1 (COG at f * L_i), got -0.5",
+    ),
+    (
+        "cog-bool",
+        "name: x\ncog: true\nlinks: [{}, {relation: par}]\n",
+        (
+            "SPEC:2:6: cog: must be 0 (explicit Lcog_i) or a number f with 0 < f <= 1 (COG at f * L_i), got "
+            "true (a boolean)"
+        ),
+    ),
+    (
+        "cog-null",
+        "name: x\ncog:\nlinks: [{}, {relation: par}]\n",
+        "SPEC:2:5: cog: must be 0 (explicit Lcog_i) or a number f with 0 < f <= 1 (COG at f * L_i), got null",
+    ),
+    (
+        "cog-inf",
+        "name: x\ncog: .inf\nlinks: [{}, {relation: par}]\n",
+        "SPEC:2:6: cog: must be 0 (explicit Lcog_i) or a number f with 0 < f <= 1 (COG at f * L_i), got .inf",
+    ),
+    (
+        "cog-nan",
+        "name: x\ncog: .nan\nlinks: [{}, {relation: par}]\n",
+        "SPEC:2:6: cog: must be 0 (explicit Lcog_i) or a number f with 0 < f <= 1 (COG at f * L_i), got .nan",
+    ),
+    (
+        "cog-list",
+        "name: x\ncog: [0.5]\nlinks: [{}, {relation: par}]\n",
+        "SPEC:2:6: cog: must be 0 (explicit Lcog_i) or a number f with 0 < f <= 1 (COG at f * L_i), got a list",
+    ),
+    (
+        "link-cog-above-one",
+        "name: x\nlinks: [{cog: 2}, {relation: par}]\n",
+        "SPEC:2:15: links[1].cog: must be 0 (explicit Lcog_i) or a number f with 0 < f <= 1 (COG at f * L_i), got 2",
+    ),
+    (
+        "link-cog-string",
+        "name: x\nlinks: [{}, {relation: par, cog: end}]\n",
+        (
+            "SPEC:2:34: links[2].cog: must be 0 (explicit Lcog_i) or a number f with 0 < f <= 1 (COG at f * "
+            "L_i), got 'end'"
+        ),
+    ),
+    (
+        "inertia-two",
+        "name: x\ninertia: 2\nlinks: [{}, {relation: par}]\n",
+        "SPEC:2:10: inertia: must be 0 (point masses) or 1 (diagonal inertia Ixx_i, Iyy_i, Izz_i about the COG), got 2",
+    ),
+    (
+        "inertia-bool",
+        "name: x\ninertia: yes\nlinks: [{}, {relation: par}]\n",
+        (
+            "SPEC:2:10: inertia: must be 0 (point masses) or 1 (diagonal inertia Ixx_i, Iyy_i, Izz_i about the "
+            "COG), got yes (a boolean)"
+        ),
+    ),
+    (
+        "inertia-float",
+        "name: x\ninertia: 1.0\nlinks: [{}, {relation: par}]\n",
+        (
+            "SPEC:2:10: inertia: must be 0 (point masses) or 1 (diagonal inertia Ixx_i, Iyy_i, Izz_i about the "
+            "COG), got 1.0"
+        ),
+    ),
+    (
+        "inertia-string",
+        "name: x\ninertia: diagonal\nlinks: [{}, {relation: par}]\n",
+        (
+            "SPEC:2:10: inertia: must be 0 (point masses) or 1 (diagonal inertia Ixx_i, Iyy_i, Izz_i about the "
+            "COG), got 'diagonal'"
+        ),
+    ),
+    (
+        "gravity-near-miss",
+        "name: x\ngravity: gy\nlinks: [{}, {relation: par}]\n",
+        "SPEC:2:10: gravity: must be one of g_x, g_y, g_z, all, got 'gy' (did you mean 'g_y'?)",
+    ),
+    (
+        "gravity-wrong-case",
+        "name: x\ngravity: ALL\nlinks: [{}, {relation: par}]\n",
+        "SPEC:2:10: gravity: must be one of g_x, g_y, g_z, all, got 'ALL' (did you mean 'all'?)",
+    ),
+    (
+        "gravity-list",
+        "name: x\ngravity: [g_x, g_y]\nlinks: [{}, {relation: par}]\n",
+        "SPEC:2:10: gravity: must be one of g_x, g_y, g_z, all, got a list",
+    ),
+    (
+        "gravity-number",
+        "name: x\ngravity: 9.81\nlinks: [{}, {relation: par}]\n",
+        "SPEC:2:10: gravity: must be one of g_x, g_y, g_z, all, got 9.81",
+    ),
+    (
+        "unknown-top-key",
+        "name: x\nlinkz: []\nlinks: [{}, {relation: par}]\n",
+        (
+            "SPEC:2:1: linkz: unknown key, allowed: name, title, links, cog, inertia, gravity, meta (did you "
+            "mean 'links'?)"
+        ),
+    ),
+    (
+        "unknown-top-key-no-hint",
+        "name: x\ncolour: red\nlinks: [{}, {relation: par}]\n",
+        "SPEC:2:1: colour: unknown key, allowed: name, title, links, cog, inertia, gravity, meta",
+    ),
+    (
+        "unknown-top-key-date",
+        "name: x\ndate: 21-Mar-2025\nlinks: [{}, {relation: par}]\n",
+        "SPEC:2:1: date: unknown key, allowed: name, title, links, cog, inertia, gravity, meta",
+    ),
+    (
+        "unknown-link-key",
+        "name: x\nlinks: [{}, {relation: par, parnet: 1}]\n",
+        "SPEC:2:29: links[2].parnet: unknown key, allowed: relation, parent, cog (did you mean 'parent'?)",
+    ),
+    (
+        "unknown-link-key-no-hint",
+        "name: x\nlinks: [{}, {relation: par, mass: 2}]\n",
+        "SPEC:2:29: links[2].mass: unknown key, allowed: relation, parent, cog",
+    ),
+    (
+        "unknown-meta-key",
+        "name: x\nlinks: [{}, {relation: par}]\nmeta: {date: 21-Mar-2025}\n",
+        "SPEC:3:8: meta.date: unknown key, allowed: mfilename, outfilename, datetime (did you mean 'datetime'?)",
+    ),
+    (
+        "unknown-meta-key-typo",
+        "name: x\nlinks: [{}, {relation: par}]\nmeta: {mfilname: m}\n",
+        "SPEC:3:8: meta.mfilname: unknown key, allowed: mfilename, outfilename, datetime (did you mean 'mfilename'?)",
+    ),
+    (
+        "name-missing",
+        "links: [{}, {relation: par}]\n",
+        "SPEC:1:1: name: missing (must be a file stem matching [A-Za-z0-9][A-Za-z0-9_.-]* without '..')",
+    ),
+    (
+        "name-null",
+        "name:\nlinks: [{}, {relation: par}]\n",
+        "SPEC:1:6: name: must be a file stem matching [A-Za-z0-9][A-Za-z0-9_.-]* without '..', got null",
+    ),
+    (
+        "name-empty",
+        "name: ''\nlinks: [{}, {relation: par}]\n",
+        "SPEC:1:7: name: must be a file stem matching [A-Za-z0-9][A-Za-z0-9_.-]* without '..', got ''",
+    ),
+    (
+        "name-slash",
+        "name: a/b\nlinks: [{}, {relation: par}]\n",
+        "SPEC:1:7: name: must be a file stem matching [A-Za-z0-9][A-Za-z0-9_.-]* without '..', got 'a/b'",
+    ),
+    (
+        "name-backslash",
+        "name: 'a\\b'\nlinks: [{}, {relation: par}]\n",
+        "SPEC:1:7: name: must be a file stem matching [A-Za-z0-9][A-Za-z0-9_.-]* without '..', got 'a\\\\b'",
+    ),
+    (
+        "name-dotdot",
+        "name: ..\nlinks: [{}, {relation: par}]\n",
+        "SPEC:1:7: name: must be a file stem matching [A-Za-z0-9][A-Za-z0-9_.-]* without '..', got '..'",
+    ),
+    (
+        "name-dotdot-inside",
+        "name: a..b\nlinks: [{}, {relation: par}]\n",
+        "SPEC:1:7: name: must be a file stem matching [A-Za-z0-9][A-Za-z0-9_.-]* without '..', got 'a..b'",
+    ),
+    (
+        "name-leading-dot",
+        "name: .hidden\nlinks: [{}, {relation: par}]\n",
+        "SPEC:1:7: name: must be a file stem matching [A-Za-z0-9][A-Za-z0-9_.-]* without '..', got '.hidden'",
+    ),
+    (
+        "name-leading-dash",
+        "name: -x\nlinks: [{}, {relation: par}]\n",
+        "SPEC:1:7: name: must be a file stem matching [A-Za-z0-9][A-Za-z0-9_.-]* without '..', got '-x'",
+    ),
+    (
+        "name-space",
+        "name: two words\nlinks: [{}, {relation: par}]\n",
+        "SPEC:1:7: name: must be a file stem matching [A-Za-z0-9][A-Za-z0-9_.-]* without '..', got 'two words'",
+    ),
+    (
+        "name-number",
+        "name: 3\nlinks: [{}, {relation: par}]\n",
+        "SPEC:1:7: name: must be a file stem matching [A-Za-z0-9][A-Za-z0-9_.-]* without '..', got 3",
+    ),
+    (
+        "name-list",
+        "name: [a]\nlinks: [{}, {relation: par}]\n",
+        "SPEC:1:7: name: must be a file stem matching [A-Za-z0-9][A-Za-z0-9_.-]* without '..', got a list",
+    ),
+    (
+        "title-number",
+        "name: x\ntitle: 3\nlinks: [{}, {relation: par}]\n",
+        "SPEC:2:8: title: must be a non-empty string, got 3",
+    ),
+    (
+        "title-empty",
+        "name: x\ntitle: ''\nlinks: [{}, {relation: par}]\n",
+        "SPEC:2:8: title: must be a non-empty string, got ''",
+    ),
+    (
+        "title-list",
+        "name: x\ntitle: [perp, par]\nlinks: [{}, {relation: par}]\n",
+        "SPEC:2:8: title: must be a non-empty string, got a list",
+    ),
+    (
+        "meta-list",
+        "name: x\nlinks: [{}, {relation: par}]\nmeta: [a]\n",
+        "SPEC:3:7: meta: must be a mapping with keys mfilename, outfilename, datetime, got a list",
+    ),
+    (
+        "meta-string",
+        "name: x\nlinks: [{}, {relation: par}]\nmeta: mar21\n",
+        "SPEC:3:7: meta: must be a mapping with keys mfilename, outfilename, datetime, got 'mar21'",
+    ),
+    (
+        "meta-mfilename-number",
+        "name: x\nlinks: [{}, {relation: par}]\nmeta: {mfilename: 21}\n",
+        "SPEC:3:19: meta.mfilename: must be a string, got 21",
+    ),
+    (
+        "meta-outfilename-null",
+        "name: x\nlinks: [{}, {relation: par}]\nmeta: {outfilename: }\n",
+        "SPEC:3:20: meta.outfilename: must be a string, got null",
+    ),
+    (
+        "meta-datetime-number",
+        "name: x\nlinks: [{}, {relation: par}]\nmeta: {datetime: 20250321}\n",
+        "SPEC:3:18: meta.datetime: must be a string such as 21-Mar-2025 17:33:00, got 20250321",
+    ),
+    (
+        "meta-datetime-list",
+        "name: x\nlinks: [{}, {relation: par}]\nmeta: {datetime: [21-Mar-2025]}\n",
+        "SPEC:3:18: meta.datetime: must be a string such as 21-Mar-2025 17:33:00, got a list",
+    ),
+    (
+        "duplicate-top-key",
+        "name: x\nlinks: [{}, {relation: par}]\nname: y\n",
+        "SPEC:3:1: name: duplicate key (first given at 1:1)",
+    ),
+    (
+        "duplicate-link-key",
+        "name: x\nlinks: [{}, {relation: par, relation: perp}]\n",
+        "SPEC:2:29: links[2].relation: duplicate key (first given at 2:14)",
+    ),
+    (
+        "key-not-a-string",
+        "name: x\nlinks: [{}, {relation: par}]\n? [a, b]\n: 1\n",
+        "SPEC:3:3: top level keys: must be plain strings, got a list",
+    ),
+    (
+        "unknown-tag",
+        "name: !stem x\nlinks: [{}, {relation: par}]\n",
+        "SPEC:1:7: name: must be a file stem matching [A-Za-z0-9][A-Za-z0-9_.-]* without '..', got 'x' (tagged !stem)",
+    ),
+]
+
+
+def _load_error(tmp_path: Path, text: str) -> tuple[str, str]:
+    """The message of the error loading text from a file, and the file's path."""
+    path = tmp_path / "spec.yaml"
+    path.write_text(text, encoding="utf-8")
+    with pytest.raises(SpecError) as info:
+        load_spec(path)
+    return str(info.value), str(path)
+
+
+@pytest.mark.parametrize(("case_id", "text", "expected"), CASES, ids=[case[0] for case in CASES])
+def test_exact_message(tmp_path: Path, case_id: str, text: str, expected: str) -> None:
+    message, path = _load_error(tmp_path, text)
+    assert message == expected.replace("SPEC", path)
+
+
+def test_case_ids_unique() -> None:
+    ids = [case[0] for case in CASES]
+    assert len(ids) == len(set(ids))
+
+
+def test_spec_error_is_a_chaindyn_error() -> None:
+    """The command line catches ChaindynError and prints one line: spec problems must be inside that family."""
+    with pytest.raises(ChaindynError):
+        parse_spec("links: []\n", "x.yaml")
+
+
+def test_parse_spec_uses_source_in_messages() -> None:
+    with pytest.raises(SpecError) as info:
+        parse_spec("name: x\nlinks: [{}, {}]\n", "<stdin>")
+    assert str(info.value) == "<stdin>:2:13: links[2].relation: missing (must be one of par, perp, perpz)"
+
+
+MANY = """\
+name: ../out
+title: 3
+naem: x
+links:
+  - {relation: par, parent: 0, cog: 2}
+  - {relaton: par, cog: true}
+  - {relation: paralel, parent: 3}
+  - {relation: perp, parent: one, cog: .inf}
+  - par
+  -
+cog: half
+inertia: 2
+gravity: gy
+gravity: all
+meta: {mfilename: 3, date: x, datetime: 2025-03-21 17:33:00}
+"""
+
+MANY_EXPECTED = [
+    "SPEC:1:7: name: must be a file stem matching [A-Za-z0-9][A-Za-z0-9_.-]* without '..', got '../out'",
+    "SPEC:2:8: title: must be a non-empty string, got 3",
+    "SPEC:3:1: naem: unknown key, allowed: name, title, links, cog, inertia, gravity, meta (did you mean 'name'?)",
+    "SPEC:5:16: links[1].relation: not allowed on link 1 (its joint turns about the base z axis)",
+    "SPEC:5:29: links[1].parent: not allowed on link 1 (it sits on the base)",
+    "SPEC:5:37: links[1].cog: must be 0 (explicit Lcog_i) or a number f with 0 < f <= 1 (COG at f * L_i), got 2",
+    "SPEC:6:5: links[2].relation: missing (must be one of par, perp, perpz)",
+    "SPEC:6:6: links[2].relaton: unknown key, allowed: relation, parent, cog (did you mean 'relation'?)",
+    "SPEC:6:25: links[2].cog: must be 0 (explicit Lcog_i) or a number f with 0 < f <= 1 (COG at f * L_i), "
+    "got true (a boolean)",
+    "SPEC:7:16: links[3].relation: must be one of par, perp, perpz, got 'paralel' (did you mean 'par'?)",
+    "SPEC:7:33: links[3].parent: must be an earlier link (1..2), got 3",
+    "SPEC:8:30: links[4].parent: must be an integer, an earlier link (1..3), got 'one'",
+    "SPEC:8:40: links[4].cog: must be 0 (explicit Lcog_i) or a number f with 0 < f <= 1 (COG at f * L_i), got .inf",
+    "SPEC:9:5: links[5]: must be a mapping with keys relation, parent, cog, got 'par'",
+    "SPEC:10:4: links[6]: must be a mapping with keys relation, parent, cog, "
+    "got null (write {} for a link without keys)",
+    "SPEC:11:6: cog: must be 0 (explicit Lcog_i) or a number f with 0 < f <= 1 (COG at f * L_i), got 'half'",
+    "SPEC:12:10: inertia: must be 0 (point masses) or 1 (diagonal inertia Ixx_i, Iyy_i, Izz_i about the COG), got 2",
+    "SPEC:13:10: gravity: must be one of g_x, g_y, g_z, all, got 'gy' (did you mean 'g_y'?)",
+    "SPEC:14:1: gravity: duplicate key (first given at 13:1)",
+    "SPEC:15:19: meta.mfilename: must be a string, got 3",
+    "SPEC:15:22: meta.date: unknown key, allowed: mfilename, outfilename, datetime (did you mean 'datetime'?)",
+]
+
+
+def test_all_problems_reported_at_once_in_file_order(tmp_path: Path) -> None:
+    """One pass fixes a spec: every problem is in the one error, one line each, sorted by position."""
+    message, path = _load_error(tmp_path, MANY)
+    assert message.splitlines() == [line.replace("SPEC", path) for line in MANY_EXPECTED]
+    assert len(MANY_EXPECTED) == 21
+
+
+def test_missing_keys_reported_together(tmp_path: Path) -> None:
+    message, path = _load_error(tmp_path, "title: t\n")
+    assert message == (
+        f"{path}:1:1: name: missing (must be a file stem matching [A-Za-z0-9][A-Za-z0-9_.-]* without '..')\n"
+        f"{path}:1:1: links: missing (must be a list with one mapping per link, e.g. [{{}}, {{relation: par}}])"
+    )
+
+
+def test_missing_file(tmp_path: Path) -> None:
+    path = tmp_path / "absent.yaml"
+    with pytest.raises(SpecError) as info:
+        load_spec(path)
+    assert str(info.value) == f"{path}: cannot read spec file: No such file or directory"
+
+
+def test_directory_instead_of_file(tmp_path: Path) -> None:
+    with pytest.raises(SpecError) as info:
+        load_spec(tmp_path)
+    assert str(info.value) == f"{tmp_path}: cannot read spec file: Is a directory"
+
+
+def test_not_utf8(tmp_path: Path) -> None:
+    path = tmp_path / "latin1.yaml"
+    path.write_bytes("name: x\ntitle: \xfcber\nlinks: [{}]\n".encode("latin-1"))
+    with pytest.raises(SpecError) as info:
+        load_spec(path)
+    assert str(info.value) == f"{path}: cannot read spec file: not UTF-8 text (invalid start byte at byte 15)"
+
+
+def test_duplicate_names_name_both_files(tmp_path: Path) -> None:
+    """Two specs with one name would overwrite each other's output files."""
+    first, second, third = tmp_path / "a.yaml", tmp_path / "sub" / "b.yaml", tmp_path / "c.yaml"
+    second.parent.mkdir()
+    first.write_text(GOOD.format(name="same"), encoding="utf-8")
+    second.write_text("# a copy\n" + GOOD.format(name="same"), encoding="utf-8")
+    third.write_text(GOOD.format(name="other"), encoding="utf-8")
+    with pytest.raises(SpecError) as info:
+        load_specs([first, third, second])
+    assert str(info.value) == (
+        f"{second}:2:7: name: 'same' is already the name of {first}; names must be unique (they are output file stems)"
+    )
+
+
+def test_load_specs_reports_every_file(tmp_path: Path) -> None:
+    """Problems in several files, and a duplicate, all arrive in one error, in the order of the paths."""
+    good, bad, dup, absent = (tmp_path / n for n in ("good.yaml", "bad.yaml", "dup.yaml", "absent.yaml"))
+    good.write_text(GOOD.format(name="g"), encoding="utf-8")
+    bad.write_text("name: b\nlinks: [{}, {relation: paralel}]\n", encoding="utf-8")
+    dup.write_text(GOOD.format(name="g"), encoding="utf-8")
+    with pytest.raises(SpecError) as info:
+        load_specs([good, bad, dup, absent])
+    assert str(info.value).splitlines() == [
+        f"{bad}:2:24: links[2].relation: must be one of par, perp, perpz, got 'paralel' (did you mean 'par'?)",
+        f"{dup}:1:7: name: 'g' is already the name of {good}; names must be unique (they are output file stems)",
+        f"{absent}: cannot read spec file: No such file or directory",
+    ]
+
+
+def test_find_specs_missing_folder(tmp_path: Path) -> None:
+    with pytest.raises(SpecError) as info:
+        find_specs(tmp_path / "nowhere")
+    assert str(info.value) == f"{tmp_path / 'nowhere'}: spec folder not found"
+
+
+def test_find_specs_file_instead_of_folder(tmp_path: Path) -> None:
+    path = tmp_path / "a.yaml"
+    path.write_text(GOOD.format(name="a"), encoding="utf-8")
+    with pytest.raises(SpecError) as info:
+        find_specs(path)
+    assert str(info.value) == f"{path}: not a folder"
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.text(max_size=200))
+def test_arbitrary_text_never_leaks_another_exception(text: str) -> None:
+    """No traceback ever reaches the user: any text gives a spec or a SpecError."""
+    try:
+        assert isinstance(parse_spec(text, "x.yaml"), ChainSpec)
+    except SpecError as exc:
+        assert str(exc).startswith("x.yaml")
+
+
+YAMLISH = st.recursive(
+    st.none()
+    | st.booleans()
+    | st.integers(-3, 5)
+    | st.floats(allow_nan=True)
+    | st.sampled_from(["par", "perp", "perpz", "g_y", "all", "x", "a/b", "21-Mar-2025 17:33:00", "2025-03-21"]),
+    lambda children: (
+        st.lists(children, max_size=4)
+        | st.dictionaries(
+            st.sampled_from(["name", "title", "links", "cog", "inertia", "gravity", "meta", "relation", "parent", "x"]),
+            children,
+            max_size=5,
+        )
+    ),
+    max_leaves=12,
+)
+
+
+@settings(max_examples=300, deadline=None)
+@given(YAMLISH)
+def test_arbitrary_structures_never_leak_another_exception(value: object) -> None:
+    """Well-formed YAML of any shape: the loader either accepts it or explains, never crashes."""
+    text = yaml.safe_dump(value)
+    try:
+        parse_spec(text, "x.yaml")
+    except SpecError as exc:
+        assert all(line.startswith("x.yaml") for line in str(exc).splitlines())
