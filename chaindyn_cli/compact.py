@@ -10,8 +10,9 @@ gravity vectors of spatial chains while keeping  c_123  for planar ones.
 
 from __future__ import annotations
 
+import math
 from collections import defaultdict
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from fractions import Fraction
 
 import sympy as sp
@@ -20,6 +21,9 @@ from chaindyn_cli.trigpoly import COS, SIN, TrigPoly, _normalise
 
 # Past this many terms the search over separations is skipped: the linear form is kept.
 SEPARATION_TERM_LIMIT = 400
+# Coefficient polynomials up to this many terms are factored completely (sympy.factor), larger ones
+# only have their content (common monomial and rational factor) pulled out.
+FULL_FACTOR_TERM_LIMIT = 6
 
 
 class Compactor:
@@ -76,16 +80,29 @@ class Compactor:
             self._memo[key] = self._compact(tp)
         return self._memo[key]
 
+    def _factored_polynomial(self, terms: dict[tuple[int, ...], Fraction]) -> sp.Expr:
+        """content * rest: common monomial and rational factors pulled out; small rests factored fully."""
+        content = _content(terms.items())
+        rest = _divide(terms, content)
+        inner = self.polynomial(rest)
+        if 2 <= len(rest) <= FULL_FACTOR_TERM_LIMIT:
+            inner = sp.factor(inner)
+        return self.monomial(*content) * inner
+
     def _linear(self, tp: TrigPoly) -> sp.Expr:
+        """One term per frequency, each coefficient factored; the whole sum's common factor pulled out."""
         groups = tp.by_trig()
-        terms = [sp.factor(self.polynomial(coeffs)) * self.trig(kind, freq) for (kind, freq), coeffs in groups.items()]
-        return sp.Add(*terms)
+        content = _content((m, c) for (_, _, m), c in tp.terms.items())
+        terms = [
+            self._factored_polynomial(_divide(coeffs, content)) * self.trig(kind, freq)
+            for (kind, freq), coeffs in groups.items()
+        ]
+        return self.monomial(*content) * sp.Add(*terms)
 
     def _compact(self, tp: TrigPoly) -> sp.Expr:
         if tp.is_zero():
             return sp.Integer(0)
-        linear = self._linear(tp)
-        candidates = [linear, sp.factor_terms(linear)]
+        candidates = [self._linear(tp)]
         if len(tp.terms) <= SEPARATION_TERM_LIMIT:
             for angle in self._separable_angles(tp):
                 candidates.append(self._separated(tp, angle))
@@ -129,6 +146,24 @@ class Compactor:
         cos_holder, sin_holder = self._angle_holders[angle]
         return self.compact(e0) + cos_holder * self.compact(a) + sin_holder * self.compact(b)
 
-    def _cost(self, expr: sp.Expr) -> tuple[int, int]:
-        real = self.real(expr)
-        return (sp.count_ops(real), len(str(real)))
+    def _cost(self, expr: sp.Expr) -> int:
+        return sp.count_ops(self.real(expr))
+
+
+def _content(terms: Iterable[tuple[tuple[int, ...], Fraction]]) -> tuple[tuple[int, ...], Fraction]:
+    """The common monomial and rational factor of (monomial, coefficient) pairs, with the sign that makes
+    most coefficients positive (so that -(a + b) is preferred to -a - b)."""
+    pairs = list(terms)
+    common = tuple(min(exps) for exps in zip(*(m for m, _ in pairs)))
+    num = math.gcd(*(abs(c.numerator) for _, c in pairs))
+    den = math.lcm(*(c.denominator for _, c in pairs))
+    negative = sum(1 for _, c in pairs if c < 0)
+    sign = -1 if 2 * negative > len(pairs) else 1
+    return common, Fraction(num, den) * sign
+
+
+def _divide(
+    terms: dict[tuple[int, ...], Fraction], content: tuple[tuple[int, ...], Fraction]
+) -> dict[tuple[int, ...], Fraction]:
+    mono, coeff = content
+    return {tuple(a - b for a, b in zip(m, mono)): c / coeff for m, c in terms.items()}
