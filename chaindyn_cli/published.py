@@ -1,0 +1,265 @@
+"""Read a published LaTeX document back: its header and the machine-readable text expressions.
+
+A published `.tex` file holds, for each quantity, a `\\[NAME=` ... `\\]` block (LaTeX for people) followed
+by one `% ` line per matrix element in column-major order (MATLAB syntax, for tools). Grouped constants
+`a_k` (or `a<k>` in older documents) follow the word `where` in the same layout. Only the text expressions
+are parsed into sympy; the LaTeX block only supplies the matrix shape (rows `\\\\`, columns `&`).
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from tokenize import TokenError
+from typing import TypeVar
+
+import sympy as sp
+from sympy.parsing.sympy_parser import convert_xor, parse_expr, standard_transformations
+
+from chaindyn_cli import symbols
+from chaindyn_cli.errors import ChaindynError
+
+__all__ = ["TYPE_RELATIONS", "PublishedDocument", "load_published", "parse_published_tex"]
+
+#: LaTeX relation symbols of a `Type=` line and the spec relation names they stand for.
+TYPE_RELATIONS: Mapping[str, str] = {r"\parallel": "par", r"\perp_z": "perpz", r"\perp": "perp"}
+
+_Expr = TypeVar("_Expr", sp.Expr, sp.MatrixBase)
+
+_BLOCK_START = re.compile(r"^\\\[\s*([A-Za-z][A-Za-z0-9_]*)\s*=\s*(.*)$")
+_BLOCK_END = re.compile(r"^\\\]\s*$")
+_STAMP = re.compile(r"^%\s*\d{1,2}-[A-Za-z]{3}-\d{4}\s+\d{1,2}:\d{2}(:\d{2})?\s*$")
+_NLINKS = re.compile(r"^%\s*nlinks\s*=\s*(\d+)\s*$")
+_CONSTANT = re.compile(r"^a_?(\d+)$")
+_TEMPORARY = re.compile(r"^t_?(\d+)$")
+_IDENT = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
+_INDEXED = re.compile(r"\b(?:theta_|L_|Lcog|m_|I[xyz]{2})(\d+)\b")
+_ALLOWED_CHARS = re.compile(r"^[A-Za-z0-9_+\-*/^(). ]+$")
+_FUNCTIONS: Mapping[str, object] = {"sin": sp.sin, "cos": sp.cos, "tan": sp.tan, "sqrt": sp.sqrt, "pi": sp.pi}
+_GLOBALS: dict[str, object] = {
+    "Integer": sp.Integer,
+    "Float": sp.Float,
+    "Rational": sp.Rational,
+    "Symbol": sp.Symbol,
+    **_FUNCTIONS,
+}
+_TRANSFORMATIONS = (*standard_transformations, convert_xor)
+
+
+@dataclass(frozen=True)
+class PublishedDocument:
+    """One published document: header, matrices (and temporaries/columns) and grouped constants.
+
+    `matrices` maps each published name (``M``, ``G_x``, ``C``, ``B``, ``B1``, ``t_1``, ...) to an
+    ImmutableMatrix (a scalar is 1 x 1); `constants` maps symbols.constant(k) to its definition.
+    """
+
+    name: str
+    source: str
+    nlinks: int
+    type_line: str | None  # e.g. r"\perp \parallel", None without a `Type=` line
+    relations: tuple[str, ...] | None  # the type line as spec relations, e.g. ("perp", "par")
+    metadata: dict[str, str]  # verbatim header: mfilename, outfilename, datetime, cog, inertia, numlinks, gravity
+    matrices: dict[str, sp.ImmutableMatrix]
+    constants: dict[sp.Symbol, sp.Expr]
+    temporaries: dict[sp.Symbol, sp.Expr]  # t_k (also in `matrices` as 1 x 1) by symbols.temporary(k)
+
+    def expand_constants(self, value: _Expr) -> _Expr:
+        """Substitute every grouped constant a_k and temporary t_k by its definition (repeatedly)."""
+        table = {**self.constants, **self.temporaries}
+        for _ in range(len(table) + 1):
+            if not (value.free_symbols & table.keys()):
+                return value
+            value = value.xreplace(table)
+        raise ChaindynError(f"{self.source}: grouped constants are defined in terms of each other in a cycle")
+
+    def expanded(self, name: str) -> sp.ImmutableMatrix:
+        """The published matrix `name` with all constants and temporaries substituted."""
+        return sp.ImmutableMatrix(self.expand_constants(self.matrices[name]))
+
+
+@dataclass
+class _Block:
+    name: str
+    line: int
+    latex: str
+    texts: list[tuple[int, str]]
+
+
+def load_published(path: str | Path) -> PublishedDocument:
+    """Read and parse one published `.tex` file."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ChaindynError(f"{path}: cannot read published document: {exc}") from exc
+    return parse_published_tex(text, str(path))
+
+
+def parse_published_tex(text: str, source: str) -> PublishedDocument:
+    """Parse the text of a published document; `source` names it in messages and gives the name stem."""
+    lines = text.splitlines()
+    nlinks, type_line, metadata = _header(lines, source)
+    blocks = _blocks(lines, source)
+    if not blocks:
+        raise ChaindynError(f"{source}: no \\[NAME= ... \\] blocks found")
+    if nlinks is None:
+        indices = [int(m) for b in blocks for _, t in b.texts for m in _INDEXED.findall(t)]
+        if not indices:
+            raise ChaindynError(f"{source}: cannot tell the number of links (no '% nlinks=' line)")
+        nlinks = max(indices)
+
+    names: dict[str, sp.Symbol] = dict(symbols.parse_names(nlinks))
+    for block in blocks:
+        for _, expr_text in block.texts:
+            for ident in _IDENT.findall(expr_text):
+                if (m := _CONSTANT.match(ident)) is not None:
+                    names[ident] = symbols.constant(int(m.group(1)))
+                elif (m := _TEMPORARY.match(ident)) is not None:
+                    names[ident] = symbols.temporary(int(m.group(1)))
+
+    matrices: dict[str, sp.ImmutableMatrix] = {}
+    constants: dict[sp.Symbol, sp.Expr] = {}
+    temporaries: dict[sp.Symbol, sp.Expr] = {}
+    for block in blocks:
+        rows, cols = _shape(block, source)
+        if len(block.texts) != rows * cols:
+            raise ChaindynError(
+                f"{source}: line {block.line}: {block.name} is {rows} x {cols} but has "
+                f"{len(block.texts)} text expressions (expected {rows * cols})"
+            )
+        elements = [_parse_element(t, lineno, names, source) for lineno, t in block.texts]
+        matrix = sp.ImmutableMatrix(cols, rows, elements).T  # column-major
+        if (m := _CONSTANT.match(block.name)) is not None and (rows, cols) == (1, 1):
+            key = symbols.constant(int(m.group(1)))
+            if key in constants:
+                raise ChaindynError(f"{source}: line {block.line}: constant {block.name} defined twice")
+            constants[key] = matrix[0, 0]
+            continue
+        if block.name in matrices:
+            raise ChaindynError(f"{source}: line {block.line}: {block.name} defined twice")
+        matrices[block.name] = matrix
+        if (m := _TEMPORARY.match(block.name)) is not None and (rows, cols) == (1, 1):
+            temporaries[symbols.temporary(int(m.group(1)))] = matrix[0, 0]
+
+    stem = Path(source).name
+    stem = stem.removesuffix(".tex")
+    return PublishedDocument(
+        name=stem,
+        source=source,
+        nlinks=nlinks,
+        type_line=type_line,
+        relations=None if type_line is None else _relations(type_line, source),
+        metadata=metadata,
+        matrices=matrices,
+        constants=constants,
+        temporaries=temporaries,
+    )
+
+
+def _relations(type_line: str, source: str) -> tuple[str, ...]:
+    """Spec relation names of a `Type=` line such as ``\\perp_z \\parallel``."""
+    found: list[str] = []
+    for token in re.findall(r"\\[A-Za-z]+(?:_z)?", type_line):
+        if token not in TYPE_RELATIONS:
+            raise ChaindynError(f"{source}: unknown relation {token!r} in the Type= line")
+        found.append(TYPE_RELATIONS[token])
+    return tuple(found)
+
+
+def _header(lines: list[str], source: str) -> tuple[int | None, str | None, dict[str, str]]:
+    """The `% nlinks=` count, the `Type=` line and the key/value pairs of the verbatim block."""
+    nlinks: int | None = None
+    type_line: str | None = None
+    metadata: dict[str, str] = {}
+    in_verbatim = False
+    for line in lines:
+        stripped = line.strip()
+        if stripped.startswith("\\["):
+            break
+        if (m := _NLINKS.match(stripped)) is not None:
+            nlinks = int(m.group(1))
+        elif stripped.startswith("Type="):
+            type_line = stripped[len("Type=") :].strip().strip("$").strip()
+        elif stripped == "\\begin{verbatim}":
+            in_verbatim = True
+        elif stripped == "\\end{verbatim}":
+            in_verbatim = False
+        elif in_verbatim and stripped:
+            if ":" in stripped and "=" not in stripped:
+                key, value = stripped.split(":", 1)
+                metadata[key.strip()] = value.strip().strip("'\"")
+            else:
+                for item in stripped.split(","):
+                    if "=" not in item:
+                        raise ChaindynError(f"{source}: cannot read header item {item.strip()!r}")
+                    key, value = item.split("=", 1)
+                    metadata[key.strip()] = value.strip()
+    if in_verbatim:
+        raise ChaindynError(f"{source}: \\begin{{verbatim}} without \\end{{verbatim}}")
+    return nlinks, type_line, metadata
+
+
+def _blocks(lines: list[str], source: str) -> list[_Block]:
+    """Every `\\[NAME=` ... `\\]` block with the `% ` text expressions that follow it."""
+    blocks: list[_Block] = []
+    current: _Block | None = None
+    in_latex = False
+    for lineno, line in enumerate(lines, start=1):
+        stripped = line.strip()
+        if in_latex:
+            if _BLOCK_END.match(stripped):
+                in_latex = False
+            else:
+                assert current is not None
+                current.latex += " " + stripped
+            continue
+        if (m := _BLOCK_START.match(stripped)) is not None:
+            current = _Block(name=m.group(1), line=lineno, latex=m.group(2), texts=[])
+            blocks.append(current)
+            in_latex = True
+        elif stripped.startswith("\\["):
+            raise ChaindynError(f"{source}: line {lineno}: cannot read block start {stripped[:40]!r}")
+        elif stripped.startswith("%") and current is not None and not _STAMP.match(stripped):
+            current.texts.append((lineno, stripped[1:].strip()))
+    if in_latex:
+        assert current is not None
+        raise ChaindynError(f"{source}: line {current.line}: {current.name} has no closing \\]")
+    return blocks
+
+
+def _shape(block: _Block, source: str) -> tuple[int, int]:
+    """Rows and columns of a block's bmatrix (1 x 1 for a scalar)."""
+    latex = block.latex
+    start, end = latex.find(r"\begin{bmatrix}"), latex.find(r"\end{bmatrix}")
+    if start < 0 and end < 0:
+        return 1, 1
+    if start < 0 or end < start:
+        raise ChaindynError(f"{source}: line {block.line}: {block.name} has an unbalanced bmatrix")
+    body = latex[start + len(r"\begin{bmatrix}") : end]
+    row_texts = body.split(r"\\")
+    widths = {row.count("&") + 1 for row in row_texts}
+    if len(widths) != 1:
+        raise ChaindynError(f"{source}: line {block.line}: {block.name} has rows of different lengths")
+    return len(row_texts), widths.pop()
+
+
+def _parse_element(text: str, lineno: int, names: Mapping[str, sp.Symbol], source: str) -> sp.Expr:
+    """One text expression in MATLAB syntax, with only known names and functions."""
+    where = f"{source}: line {lineno}"
+    if not text:
+        raise ChaindynError(f"{where}: empty text expression")
+    if not _ALLOWED_CHARS.match(text):
+        raise ChaindynError(f"{where}: unexpected character in text expression {text!r}")
+    for ident in _IDENT.findall(text):
+        if ident not in names and ident not in _FUNCTIONS:
+            raise ChaindynError(f"{where}: unknown name {ident!r} in text expression")
+    try:
+        expr = parse_expr(text, local_dict=dict(names), global_dict=dict(_GLOBALS), transformations=_TRANSFORMATIONS)
+    except (SyntaxError, TokenError, TypeError, ValueError, AttributeError, sp.SympifyError) as exc:
+        raise ChaindynError(f"{where}: cannot parse text expression {text!r}: {exc}") from exc
+    if not isinstance(expr, sp.Expr):
+        raise ChaindynError(f"{where}: text expression {text!r} is not a scalar expression")
+    return expr

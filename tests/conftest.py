@@ -1,0 +1,43 @@
+"""Shared fixtures: the repository's spec files and one derivation per chain for the whole session."""
+
+from __future__ import annotations
+
+import functools
+import sys
+from collections.abc import Callable
+from pathlib import Path
+
+import pytest
+
+REPO_ROOT = Path(__file__).resolve().parents[1]
+if str(REPO_ROOT) not in sys.path:  # run from a checkout without installing the package
+    sys.path.insert(0, str(REPO_ROOT))
+
+from chaindyn_cli import ChainSpec, Derivation, derive, load_spec  # noqa: E402
+
+
+def spec_files() -> list[Path]:
+    """Every spec of the repository (specs/**/*.yaml), sorted."""
+    return sorted(REPO_ROOT.glob("specs/**/*.yaml"))
+
+
+def pytest_generate_tests(metafunc: pytest.Metafunc) -> None:
+    """A test asking for `spec_path` runs once per spec file (skipped while there are none)."""
+    if "spec_path" in metafunc.fixturenames:
+        files = spec_files()
+        if files:
+            metafunc.parametrize("spec_path", files, ids=[p.stem for p in files])
+        else:
+            skip = pytest.mark.skip(reason="no spec files under specs/ yet")
+            metafunc.parametrize("spec_path", [pytest.param(None, marks=skip)])
+
+
+@pytest.fixture
+def spec(spec_path: Path) -> ChainSpec:
+    return load_spec(spec_path)
+
+
+@pytest.fixture(scope="session")
+def derived() -> Callable[[ChainSpec], Derivation]:
+    """derive(), cached across all test modules (derivations of 5-link trees take seconds)."""
+    return functools.cache(derive)
