@@ -7,6 +7,7 @@ right values are in CORRECTIONS.
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable
 from fractions import Fraction
 from pathlib import Path
@@ -86,13 +87,9 @@ def chain_spec(name: str) -> ChainSpec:
     return ChainSpec(name=name, title=name, links=links, gravity=gravity)
 
 
-_DOCUMENTS: dict[str, PublishedDocument] = {}
-
-
+@functools.cache
 def document(name: str) -> PublishedDocument:
-    if name not in _DOCUMENTS:
-        _DOCUMENTS[name] = load_published(REFERENCE / f"{name}.tex")
-    return _DOCUMENTS[name]
+    return load_published(REFERENCE / f"{name}.tex")
 
 
 def meaning(name: str) -> tuple[str, slice, slice]:
