@@ -9,36 +9,23 @@ T(perpz) = Ry(+90 deg).
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
 from fractions import Fraction
-from itertools import combinations
 
 import numpy as np
-import pinocchio as pin
 import sympy as sp
 
 from chaindyn_cli import symbols
+from chaindyn_cli.independent import (  # noqa: F401 - re-exported for the tests
+    AXES,
+    PinChain,
+    build_model,
+    cog_value,
+    depth_first,
+    pair_index,
+    pin_matrices,
+    relation_rotation,
+)
 from chaindyn_cli.spec import RELATIONS, ChainSpec, LinkSpec
-
-AXES: tuple[str, ...] = ("x", "y", "z")
-
-
-def relation_rotation(relation: str | None) -> np.ndarray:
-    """T(relation): the fixed rotation from a parent frame to the child joint frame before Rz(theta)."""
-    if relation in (None, "par"):
-        return np.eye(3)
-    if relation == "perp":
-        return np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])  # Rx(+90 deg)
-    if relation == "perpz":
-        return np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])  # Ry(+90 deg)
-    raise ValueError(f"unknown relation {relation!r}")
-
-
-def cog_value(link: LinkSpec, values: dict[sp.Symbol, float]) -> float:
-    """Distance of link's COG along its x axis: Lcog<i> for cog 0, else cog * L_i."""
-    if link.cog == 0:
-        return values[symbols.cog_length(link.index)]
-    return float(link.cog) * values[symbols.length(link.index)]
 
 
 def parameter_symbols(spec: ChainSpec) -> list[sp.Symbol]:
@@ -53,90 +40,6 @@ def parameter_symbols(spec: ChainSpec) -> list[sp.Symbol]:
         if spec.inertia:
             out.extend(symbols.inertia(a, i) for a in ("xx", "yy", "zz"))
     return out
-
-
-@dataclass
-class PinChain:
-    """A Pinocchio model and data for one chain with numeric parameters.
-
-    Pinocchio's CRBA needs every subtree's joints to be contiguous, so joints are added in depth-first
-    order; `order[i]` is the Pinocchio position of link i + 1. Inputs and outputs use link order.
-    """
-
-    model: pin.Model
-    data: pin.Data
-    order: np.ndarray
-
-    @property
-    def nq(self) -> int:
-        return self.model.nq
-
-    def _q(self, values: np.ndarray) -> np.ndarray:
-        out = np.empty(self.nq)
-        out[self.order] = np.asarray(values, dtype=float)
-        return out
-
-    def mass_matrix(self, q: np.ndarray) -> np.ndarray:
-        """M(q): crba fills the upper triangle; symmetrise it."""
-        upper = np.triu(pin.crba(self.model, self.data, self._q(q)))
-        full = upper + np.triu(upper, 1).T
-        return full[np.ix_(self.order, self.order)]
-
-    def _rnea(self, q: np.ndarray, qd: np.ndarray, gravity: np.ndarray) -> np.ndarray:
-        saved = self.model.gravity.linear.copy()
-        self.model.gravity.linear = gravity
-        try:
-            tau = pin.rnea(self.model, self.data, self._q(q), self._q(qd), np.zeros(self.nq))
-            return np.array(tau)[self.order]
-        finally:
-            self.model.gravity.linear = saved
-
-    def velocity_terms(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
-        """B [qd_j qd_k] + C [qd^2]: rnea with zero gravity and zero acceleration."""
-        return self._rnea(q, qd, np.zeros(3))
-
-    def gravity_vector(self, q: np.ndarray, axis: str) -> np.ndarray:
-        """G_w: rnea(q, 0, 0) with the gravity field -e_w (a unit upward base acceleration along w)."""
-        gravity = np.zeros(3)
-        gravity[AXES.index(axis)] = -1.0
-        return self._rnea(q, np.zeros(self.nq), gravity)
-
-
-def depth_first(spec: ChainSpec) -> list[LinkSpec]:
-    """The links in depth-first (pre-)order from the base, children by index."""
-    children: dict[int, list[LinkSpec]] = {}
-    for link in spec.links:
-        children.setdefault(link.parent, []).append(link)
-    ordered: list[LinkSpec] = []
-    stack = list(reversed(children.get(0, [])))
-    while stack:
-        link = stack.pop()
-        ordered.append(link)
-        stack.extend(reversed(children.get(link.index, [])))
-    assert len(ordered) == spec.numlinks, f"{spec.name}: links do not form one tree on the base"
-    return ordered
-
-
-def build_model(spec: ChainSpec, values: dict[sp.Symbol, float]) -> PinChain:
-    """Pinocchio model of `spec` with numeric parameter `values` (keyed by chaindyn_cli.symbols)."""
-    model = pin.Model()
-    joint_of = {0: 0}
-    for link in depth_first(spec):
-        i = link.index
-        if link.parent == 0:
-            placement = pin.SE3(relation_rotation(link.relation), np.zeros(3))
-        else:
-            offset = np.array([values[symbols.length(link.parent)], 0.0, 0.0])
-            placement = pin.SE3(relation_rotation(link.relation), offset)
-        joint_of[i] = model.addJoint(joint_of[link.parent], pin.JointModelRZ(), placement, f"joint{i}")
-        if spec.inertia:
-            rotational = np.diag([values[symbols.inertia(a, i)] for a in ("xx", "yy", "zz")])
-        else:
-            rotational = np.zeros((3, 3))
-        inertia = pin.Inertia(values[symbols.mass(i)], np.array([cog_value(link, values), 0.0, 0.0]), rotational)
-        model.appendBodyToJoint(joint_of[i], inertia, pin.SE3.Identity())
-    order = np.array([model.joints[joint_of[link.index]].idx_q for link in spec.links])
-    return PinChain(model, model.createData(), order)
 
 
 def random_parameters(spec: ChainSpec, rng: np.random.Generator) -> dict[sp.Symbol, float]:
@@ -185,29 +88,6 @@ def random_trees(seed: int, count: int, max_links: int = 5) -> list[ChainSpec]:
     while all(t.numlinks < max_links for t in trees):
         trees[-1] = random_tree(rng, max_links)
     return trees
-
-
-def pair_index(n: int) -> list[tuple[int, int]]:
-    """The (j, k), j < k, 0-based, in the lexicographic order of B's columns."""
-    return list(combinations(range(n), 2))
-
-
-def pin_matrices(chain: PinChain, q: np.ndarray) -> dict[str, np.ndarray]:
-    """M, G_x, G_y, G_z, C and B at q from Pinocchio; C and B entry by entry from unit joint rates.
-
-    The velocity terms are a quadratic form in qd, so with unit vectors e_j: C[:, j] = v(e_j) and
-    B[:, (j, k)] = v(e_j + e_k) - v(e_j) - v(e_k).
-    """
-    n = chain.nq
-    unit = np.eye(n)
-    out = {"M": chain.mass_matrix(q)}
-    for axis in AXES:
-        out[f"G_{axis}"] = chain.gravity_vector(q, axis).reshape(n, 1)
-    c = np.column_stack([chain.velocity_terms(q, unit[j]) for j in range(n)])
-    columns = [chain.velocity_terms(q, unit[j] + unit[k]) - c[:, j] - c[:, k] for j, k in pair_index(n)]
-    out["C"] = c
-    out["B"] = np.column_stack(columns) if columns else np.zeros((n, 0))
-    return out
 
 
 def lambdify_matrix(
