@@ -21,9 +21,11 @@ from chaindyn_cli.trigpoly import COS, SIN, TrigPoly, _normalise
 
 # Past this many terms the search over separations is skipped: the linear form is kept.
 SEPARATION_TERM_LIMIT = 400
-# Coefficient polynomials up to this many terms are factored completely (sympy.factor), larger ones
-# only have their content (common monomial and rational factor) pulled out.
-FULL_FACTOR_TERM_LIMIT = 6
+# Coefficient polynomials of this many terms are factored completely, others only have their content
+# (common monomial and rational factor) pulled out. Below four terms, a polynomial without content has
+# no factors here (parameters enter with positive monomials; a product of two binomials has four terms).
+FULL_FACTOR_MIN_TERMS = 4
+FULL_FACTOR_MAX_TERMS = 8
 
 
 class Compactor:
@@ -35,6 +37,7 @@ class Compactor:
         self._memo: dict[frozenset, sp.Expr] = {}
         self._trig_memo: dict[tuple[int, tuple[int, ...]], sp.Expr] = {}
         self._real: dict[sp.Symbol, sp.Expr] = {}
+        self._factor_memo: dict[frozenset, sp.Expr] = {}
         self._angle_holders = {a: (sp.Dummy(f"c{a}"), sp.Dummy(f"s{a}")) for a in range(len(self.angles))}
         for a, (c, s) in self._angle_holders.items():
             self._real[c], self._real[s] = sp.cos(self.angles[a]), sp.sin(self.angles[a])
@@ -84,10 +87,22 @@ class Compactor:
         """content * rest: common monomial and rational factors pulled out; small rests factored fully."""
         content = _content(terms.items())
         rest = _divide(terms, content)
-        inner = self.polynomial(rest)
-        if 2 <= len(rest) <= FULL_FACTOR_TERM_LIMIT:
-            inner = sp.factor(inner)
+        if FULL_FACTOR_MIN_TERMS <= len(rest) <= FULL_FACTOR_MAX_TERMS:
+            key = frozenset(rest.items())
+            if key not in self._factor_memo:
+                self._factor_memo[key] = self._factor(rest)
+            inner = self._factor_memo[key]
+        else:
+            inner = self.polynomial(rest)
         return self.monomial(*content) * inner
+
+    def _factor(self, terms: dict[tuple[int, ...], Fraction]) -> sp.Expr:
+        """Complete factorisation over the rationals, straight from the exponent dictionary."""
+        poly = sp.Poly.from_dict(
+            {m: sp.Rational(c.numerator, c.denominator) for m, c in terms.items()}, *self.parameters, domain="QQ"
+        )
+        coeff, factors = poly.factor_list()
+        return sp.Mul(coeff, *(f.as_expr() ** e for f, e in factors))
 
     def _linear(self, tp: TrigPoly) -> sp.Expr:
         """One term per frequency, each coefficient factored; the whole sum's common factor pulled out."""
