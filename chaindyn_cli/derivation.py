@@ -37,6 +37,10 @@ class Derivation:
     matrices: Mapping[str, sp.ImmutableMatrix]
     parameters: tuple[sp.Symbol, ...]
 
+    def __reduce__(self) -> tuple[object, tuple[object, ...]]:
+        """Picklable (for the cache and worker processes) although `matrices` is a read-only proxy."""
+        return _rebuild, (self.spec, self.constants, dict(self.matrices), self.parameters)
+
     @property
     def angles(self) -> tuple[sp.Symbol, ...]:
         return tuple(symbols.theta(i) for i in range(1, self.spec.numlinks + 1))
@@ -55,6 +59,15 @@ class Derivation:
         names = names or self.published
         total = sum(sp.count_ops(e) for name in names for e in self.matrices[name])
         return total + sum(sp.count_ops(d) for _, d in self.constants)
+
+
+def _rebuild(
+    spec: ChainSpec,
+    constants: tuple[tuple[sp.Symbol, sp.Expr], ...],
+    matrices: dict[str, sp.ImmutableMatrix],
+    parameters: tuple[sp.Symbol, ...],
+) -> Derivation:
+    return Derivation(spec, constants, MappingProxyType(matrices), parameters)
 
 
 def derive(spec: ChainSpec) -> Derivation:
