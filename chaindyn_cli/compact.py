@@ -159,10 +159,17 @@ class Compactor:
         n, p = tp.nangles, tp.nparams
         e0, a, b = (TrigPoly(parts[x], n, p) for x in ("0", "c", "s"))
         cos_holder, sin_holder = self._angle_holders[angle]
-        return self.compact(e0) + cos_holder * self.compact(a) + sin_holder * self.compact(b)
+        return self.compact(e0) + _times(cos_holder, self.compact(a)) + _times(sin_holder, self.compact(b))
 
     def _cost(self, expr: sp.Expr) -> int:
         return sp.count_ops(self.real(expr))
+
+
+def _times(factor: sp.Expr, expr: sp.Expr) -> sp.Expr:
+    """factor * expr, written -factor * (a + b) rather than factor * (-a - b)."""
+    if isinstance(expr, sp.Add) and expr.could_extract_minus_sign():
+        return -(factor * (-expr))
+    return factor * expr
 
 
 def _content(terms: Iterable[tuple[tuple[int, ...], Fraction]]) -> tuple[tuple[int, ...], Fraction]:
