@@ -1,0 +1,328 @@
+"""How expressions and chain types are written: LaTeX for people, MATLAB text for tools.
+
+Both are sympy printer subclasses, so every choice (shorthands, separators, signs) is made while walking
+the expression tree, never by editing printed strings.
+
+- LaTeX follows the published documents: ``L_{1}``, ``L_{cog2}``, ``m_{3}``, ``a_{4}``, ``\\theta_{2}``,
+  products joined by ``\\,``, powers ``{L_{1}}^2``, and ``c_1``, ``s_{23}``, ``c_{123}`` for the cosine or
+  sine of one angle or of a plain sum of angles; any other angle is written out:
+  ``\\cos\\left(2\\,\\theta_{2}+\\theta_{3}\\right)``.
+- MATLAB text is what the ``% `` lines of a published ``.tex`` hold (``theta_2``, ``Lcog3``, ``^``,
+  ``(L_2^2*m_3)/2``). It round-trips exactly through ``sympy.parse_expr`` with ``convert_xor``.
+
+Type lines: the relation of each link 2..n to its parent, in link order (``$\\perp \\parallel $``). In a
+branched chain (a tree) the same relations are followed by a plain-text note outside the math naming which
+links sit on which parent, e.g. ``$\\parallel \\parallel $ (tree: links 2, 3 on link 1)``; the math part
+keeps exactly the published tokens, so readers of ``Type=`` lines still find one relation per link.
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Sequence
+
+import sympy as sp
+from pylatexenc import latexwalker, macrospec
+from pylatexenc.latex2text import LatexNodes2Text, SpecialsTextSpec, get_default_latex_context_db
+from sympy.printing.latex import LatexPrinter
+from sympy.printing.precedence import PRECEDENCE
+from sympy.printing.str import StrPrinter
+
+from chaindyn_cli.spec import ChainSpec
+
+__all__ = [
+    "RELATION_LATEX",
+    "THIN",
+    "ChainLatexPrinter",
+    "MatlabPrinter",
+    "is_negative_term",
+    "latex",
+    "latex_text",
+    "matlab",
+    "ordered_terms",
+    "shorthand_indices",
+    "tree_note",
+    "type_line",
+    "type_math",
+    "type_text",
+]
+
+#: The LaTeX symbol of each spec relation, as in the published ``Type=`` lines.
+RELATION_LATEX: dict[str, str] = {"par": r"\parallel", "perp": r"\perp", "perpz": r"\perp_z"}
+
+THIN = r"\,"  # the product separator of the published LaTeX
+_THETA = re.compile(r"theta_(\d+)")
+# Symbol name -> LaTeX, for the names of chaindyn_cli.symbols (tried in order).
+_SYMBOL_LATEX: tuple[tuple[re.Pattern[str], str], ...] = (
+    (_THETA, r"\theta_{{{0}}}"),
+    (re.compile(r"Lcog(\d+)"), "L_{{cog{0}}}"),
+    (re.compile(r"L_(\d+)"), "L_{{{0}}}"),
+    (re.compile(r"m_(\d+)"), "m_{{{0}}}"),
+    (re.compile(r"I(xx|yy|zz)(\d+)"), "I_{{{0}{1}}}"),
+    (re.compile(r"a_(\d+)"), "a_{{{0}}}"),
+    (re.compile(r"t_(\d+)"), "t_{{{0}}}"),
+    (re.compile(r"g_([xyz])"), "g_{{{0}}}"),
+)
+
+
+def _angle_index(expr: sp.Basic) -> int | None:
+    """i when expr is the joint angle theta_i."""
+    if isinstance(expr, sp.Symbol):
+        match = _THETA.fullmatch(expr.name)
+        if match:
+            return int(match.group(1))
+    return None
+
+
+def shorthand_indices(arg: sp.Basic) -> tuple[int, ...] | None:
+    """Sorted angle indices when arg is one angle or a sum of distinct angles with coefficient 1."""
+    terms = arg.args if isinstance(arg, sp.Add) else (arg,)
+    indices = [_angle_index(term) for term in terms]
+    if any(i is None for i in indices) or len(set(indices)) != len(indices):
+        return None
+    return tuple(sorted(i for i in indices if i is not None))
+
+
+def _ordered_factors(expr: sp.Expr) -> list[sp.Expr]:
+    """sympy's factor order with bracketed sums last: -s_1 (...) and c_1 (...) as published."""
+    factors = list(expr.as_ordered_factors()) if isinstance(expr, sp.Mul) else [expr]
+    return sorted(factors, key=lambda f: isinstance(f.as_base_exp()[0], sp.Add))
+
+
+def _constant_terms_first(terms: Sequence[sp.Expr]) -> list[sp.Expr]:
+    """sympy's term order, but angle-free terms first: M_22 = a_3 + 2 L_2 a_4 c_3 as published."""
+    return sorted(terms, key=lambda term: any(_angle_index(s) is not None for s in term.free_symbols))
+
+
+def is_negative_term(expr: sp.Basic) -> bool:
+    """True when a term prints with a leading minus (negative numeric coefficient)."""
+    if isinstance(expr, sp.Add):
+        return False
+    coeff = expr.as_coeff_Mul()[0]
+    return bool(coeff.is_Number and coeff.is_negative)
+
+
+class ChainLatexPrinter(LatexPrinter):
+    """LaTeX in the published notation (see module docstring)."""
+
+    printmethod = "_chaindyn_latex"
+
+    def __init__(self, settings: dict | None = None) -> None:
+        super().__init__({"mul_symbol": r"\,", **(settings or {})})
+
+    # -- atoms ---------------------------------------------------------------------------------
+    def _print_Symbol(self, expr: sp.Symbol, style: str = "plain") -> str:
+        for pattern, template in _SYMBOL_LATEX:
+            match = pattern.fullmatch(expr.name)
+            if match:
+                return template.format(*match.groups())
+        return super()._print_Symbol(expr, style=style)
+
+    def _shorthand(self, letter: str, indices: tuple[int, ...]) -> str:
+        """c_2, s_{23}, c_{123}; indices of 10 or more are separated by commas (c_{1,10})."""
+        sep = "," if any(i >= 10 for i in indices) else ""
+        sub = sep.join(str(i) for i in indices)
+        return f"{letter}_{sub}" if len(sub) == 1 else f"{letter}_{{{sub}}}"
+
+    def _print_trig(self, expr: sp.Expr, letter: str, macro: str, exp: str | None) -> str:
+        arg = expr.args[0]
+        indices = shorthand_indices(arg)
+        if indices is not None:
+            tex = self._shorthand(letter, indices)
+            return tex if exp is None else f"{{{tex}}}^{_exponent(exp)}"
+        power = "" if exp is None else f"^{{{exp}}}"
+        return rf"{macro}{power}\left({self._print(arg)}\right)"
+
+    def _print_cos(self, expr: sp.Expr, exp: str | None = None) -> str:
+        return self._print_trig(expr, "c", r"\cos", exp)
+
+    def _print_sin(self, expr: sp.Expr, exp: str | None = None) -> str:
+        return self._print_trig(expr, "s", r"\sin", exp)
+
+    # -- operators -----------------------------------------------------------------------------
+    def _as_ordered_terms(self, expr: sp.Expr, order: str | None = None) -> list[sp.Expr]:
+        return _constant_terms_first(super()._as_ordered_terms(expr, order=order))
+
+    def _print_Add(self, expr: sp.Add, order: str | None = None) -> str:
+        """Terms joined by + and - without spaces, as published."""
+        tex = ""
+        for i, term in enumerate(self._as_ordered_terms(expr, order=order)):
+            if i and is_negative_term(term):
+                tex += "-"
+                term = -term
+            elif i:
+                tex += "+"
+            tex += self._print(term)
+        return tex
+
+    def _print_Mul(self, expr: sp.Mul) -> str:
+        """Factors joined by \\, ; a rational coefficient p/q becomes \\frac{p ...}{q ...}."""
+        if is_negative_term(expr):
+            return "-" + self._print(-expr)
+        coeff, rest = expr.as_coeff_Mul()
+        factors = _ordered_factors(rest)
+        numer: list[str] = [] if coeff.p == 1 else [str(coeff.p)]
+        denom: list[str] = [] if coeff.q == 1 else [str(coeff.q)]
+        for factor in factors:
+            base, exp = factor.as_base_exp()
+            if exp.is_Number and exp.is_negative:
+                denom.append(self._factor(base**-exp))
+            elif factor != 1:
+                numer.append(self._factor(factor))
+        num_tex = THIN.join(numer) or "1"
+        if not denom:
+            return num_tex
+        return rf"\frac{{{num_tex}}}{{{THIN.join(denom)}}}"
+
+    def _factor(self, factor: sp.Expr) -> str:
+        tex = self._print(factor)
+        return rf"\left({tex}\right)" if isinstance(factor, sp.Add) else tex
+
+    def _print_Pow(self, expr: sp.Pow, rational: bool = False) -> str:
+        base, exp = expr.args
+        if exp.is_Integer and exp > 1:
+            if isinstance(base, sp.Symbol):
+                return f"{{{self._print(base)}}}^{_exponent(str(exp))}"
+            if isinstance(base, (sp.cos, sp.sin)):
+                return self._print(base, exp=str(exp))
+            if isinstance(base, (sp.Add, sp.Mul)):
+                return rf"\left({self._print(base)}\right)^{_exponent(str(exp))}"
+        return super()._print_Pow(expr, rational=rational)
+
+
+def _exponent(exp: str) -> str:
+    """^2 stays bare, as published; longer exponents are braced."""
+    return exp if len(exp) == 1 else f"{{{exp}}}"
+
+
+class MatlabPrinter(StrPrinter):
+    """MATLAB text of the published ``% `` lines: ``^`` powers and ``(p*...)/q`` rational coefficients."""
+
+    printmethod = "_chaindyn_matlab"
+
+    def _print_Pow(self, expr: sp.Pow, rational: bool = False) -> str:
+        base, exp = expr.args
+        if exp == sp.S.Half:
+            return f"sqrt({self._print(base)})"
+        prec = PRECEDENCE["Pow"]
+        base_text = self.parenthesize(base, prec, strict=True)
+        exp_text = self._print(exp) if exp.is_Integer and exp >= 0 else f"({self._print(exp)})"
+        return f"{base_text}^{exp_text}"
+
+    def _print_Mul(self, expr: sp.Mul) -> str:
+        """MATLAB's (p*...)/q layout, written so that parse_expr rebuilds exactly this product.
+
+        Python evaluates a*b*c from the left and sympy distributes a number over a sum (2*(x + y) becomes
+        2*x + 2*y), so a number or a minus sign must never meet a bracketed sum first: sums go last, and
+        a product of sums only is bracketed as a whole.
+        """
+        sign = ""
+        if is_negative_term(expr):
+            sign, expr = "-", -expr
+            if not isinstance(expr, sp.Mul):
+                text = self._print(expr)
+                return f"-({text})" if isinstance(expr, sp.Add) else f"-{text}"
+        coeff, rest = expr.as_coeff_Mul()
+        numer: list[sp.Expr] = []
+        denom: list[sp.Expr] = []
+        for factor in _ordered_factors(rest):
+            base, exp = factor.as_base_exp()
+            if exp.is_Number and exp.is_negative:
+                denom.append(base**-exp)
+            elif factor != 1:
+                numer.append(factor)
+        texts = [self.parenthesize(f, PRECEDENCE["Mul"]) for f in numer]
+        sums_first = bool(numer) and isinstance(numer[0], sp.Add)
+        body = "*".join(texts) or "1"
+        if sums_first and (coeff.p != 1 or sign or len(texts) > 1):
+            body = f"({body})" if len(texts) > 1 else body
+        if coeff.p != 1:
+            body = f"{coeff.p}*{body}"
+        divisors = ([str(coeff.q)] if coeff.q != 1 else []) + [self.parenthesize(d, PRECEDENCE["Mul"]) for d in denom]
+        if not divisors:
+            return sign + body
+        simple = len(texts) <= 1 and coeff.p == 1 and not sums_first
+        divisor = divisors[0] if len(divisors) == 1 else "(" + "*".join(divisors) + ")"
+        return f"{sign}{body if simple else f'({body})'}/{divisor}"
+
+    def _as_ordered_terms(self, expr: sp.Expr, order: str | None = None) -> list[sp.Expr]:
+        return _constant_terms_first(super()._as_ordered_terms(expr, order=order))
+
+    def _print_Rational(self, expr: sp.Rational) -> str:
+        return str(expr.p) if expr.q == 1 else f"{expr.p}/{expr.q}"
+
+
+_LATEX = ChainLatexPrinter()
+_MATLAB = MatlabPrinter({"order": None})
+
+
+def latex(expr: sp.Basic) -> str:
+    """LaTeX of an expression in the published notation."""
+    return _LATEX.doprint(sp.sympify(expr))
+
+
+def matlab(expr: sp.Basic) -> str:
+    """MATLAB text of an expression; parses back to the same expression."""
+    return _MATLAB.doprint(sp.sympify(expr))
+
+
+def ordered_terms(expr: sp.Expr) -> list[tuple[str, sp.Expr]]:
+    """The top-level terms of expr in printing order, as (sign, positive term), for line breaking."""
+    terms = _LATEX._as_ordered_terms(expr) if isinstance(expr, sp.Add) else [expr]
+    result: list[tuple[str, sp.Expr]] = []
+    for term in terms:
+        if is_negative_term(term):
+            result.append(("-", -term))
+        else:
+            result.append(("+", term))
+    return result
+
+
+# -- type lines ------------------------------------------------------------------------------------
+
+
+def tree_note(spec: ChainSpec) -> str:
+    """Which links sit on which parent, e.g. 'links 2, 3 on link 1; link 4 on link 3'."""
+    children: dict[int, list[int]] = {}
+    for link in spec.links[1:]:
+        children.setdefault(link.parent, []).append(link.index)
+    parts = []
+    for parent, kids in sorted(children.items()):
+        noun = "links" if len(kids) > 1 else "link"
+        parts.append(f"{noun} {', '.join(map(str, kids))} on link {parent}")
+    return "; ".join(parts)
+
+
+def type_math(spec: ChainSpec) -> str:
+    """The relation symbols of links 2..n (each to its parent), e.g. ``\\perp \\parallel``."""
+    relations: Sequence[str | None] = spec.relations[1:]
+    return " ".join(RELATION_LATEX[r] for r in relations if r is not None)
+
+
+def type_line(spec: ChainSpec) -> str:
+    """The LaTeX type line as published, e.g. ``$\\perp \\parallel $``; trees get a note after the math."""
+    math = f"${type_math(spec)} $"
+    return f"{math} (tree: {tree_note(spec)})" if spec.is_branched else math
+
+
+def _text_converters() -> tuple[macrospec.LatexContextDb, LatexNodes2Text]:
+    """pylatexenc parser and converter that know ``\\perp_z`` (rendered ``⊥z``)."""
+    walker_db = latexwalker.get_default_latex_context_db()
+    walker_db.add_context_category("chaindyn", prepend=True, specials=[macrospec.SpecialsSpec("_z")])
+    text_db = get_default_latex_context_db()
+    text_db.add_context_category("chaindyn", prepend=True, specials=[SpecialsTextSpec("_z", "z")])
+    return walker_db, LatexNodes2Text(latex_context=text_db, strict_latex_spaces=False, math_mode="text")
+
+
+_WALKER_DB, _TO_TEXT = _text_converters()
+
+
+def latex_text(tex: str) -> str:
+    """Plain Unicode rendering of a LaTeX snippet (pylatexenc), for headings and terminals."""
+    nodes = latexwalker.LatexWalker(tex, latex_context=_WALKER_DB, tolerant_parsing=False).get_latex_nodes()[0]
+    return _TO_TEXT.nodelist_to_text(nodes)
+
+
+def type_text(spec: ChainSpec) -> str:
+    """The type line in Unicode, e.g. ``⊥∥`` or ``⊥z∥``."""
+    return latex_text(type_line(spec))

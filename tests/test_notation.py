@@ -1,0 +1,189 @@
+"""Notation: the published LaTeX shorthands, MATLAB text that parses back exactly, and type lines."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from fractions import Fraction
+from pathlib import Path
+
+import pytest
+import sympy as sp
+from sympy.parsing.sympy_parser import convert_xor, parse_expr, standard_transformations
+
+from chaindyn_cli import ChainSpec, Derivation, load_spec, symbols
+from chaindyn_cli.derivation import MATRIX_NAMES
+from chaindyn_cli.notation import latex, latex_text, matlab, type_line, type_math, type_text
+from chaindyn_cli.spec import LinkSpec, Meta
+
+th = symbols.theta
+L, Lc, m, a, t = symbols.length, symbols.cog_length, symbols.mass, symbols.constant, symbols.temporary
+TRANSFORMATIONS = (*standard_transformations, convert_xor)
+
+
+def parse(text: str, n_links: int, extra: dict[str, sp.Symbol] | None = None) -> sp.Expr:
+    """The published way of reading a text expression back."""
+    names = symbols.parse_names(n_links) | {f"a_{k}": a(k) for k in range(1, 40)} | (extra or {})
+    return parse_expr(text, local_dict=names, transformations=TRANSFORMATIONS)
+
+
+LATEX_CASES: list[tuple[sp.Expr, str]] = [
+    # symbols
+    (L(1), "L_{1}"),
+    (Lc(2), "L_{cog2}"),
+    (m(3), "m_{3}"),
+    (symbols.inertia("xx", 2), "I_{xx2}"),
+    (a(4), "a_{4}"),
+    (t(1), "t_{1}"),
+    (th(2), r"\theta_{2}"),
+    # shorthands: one angle, or a sum of angles each with coefficient 1
+    (sp.cos(th(1)), "c_1"),
+    (sp.sin(th(2)), "s_2"),
+    (sp.cos(th(2) + th(3)), "c_{23}"),
+    (sp.sin(th(2) + th(3)), "s_{23}"),
+    (sp.cos(th(1) + th(2) + th(3)), "c_{123}"),
+    (sp.sin(th(3) + th(1)), "s_{13}"),
+    (sp.cos(th(10)), "c_{10}"),
+    (sp.cos(th(1) + th(10)), "c_{1,10}"),
+    # no shorthand: written out
+    (sp.cos(2 * th(2) + th(3)), r"\cos\left(2\,\theta_{2}+\theta_{3}\right)"),
+    (sp.cos(2 * th(2) + 2 * th(3)), r"\cos\left(2\,\theta_{2}+2\,\theta_{3}\right)"),
+    (sp.sin(th(2) - th(3)), r"\sin\left(\theta_{2}-\theta_{3}\right)"),
+    (sp.sin(2 * th(2)), r"\sin\left(2\,\theta_{2}\right)"),
+    (sp.cos(-th(2)), "c_2"),  # sympy makes cos(-x) cos(x)
+    # products, powers, fractions, signs
+    (2 * L(1) * a(4) * sp.cos(th(2) + th(3)), r"2\,L_{1}\,a_{4}\,c_{23}"),
+    (L(1) ** 2 * m(2), r"{L_{1}}^2\,m_{2}"),
+    (Lc(3) ** 12, r"{L_{cog3}}^{12}"),
+    (sp.cos(th(2)) ** 2, r"{c_2}^2"),
+    (sp.cos(2 * th(2)) ** 2, r"\cos^{2}\left(2\,\theta_{2}\right)"),
+    (
+        Lc(3) * a(4) * sp.cos(2 * th(2) + 2 * th(3)) / 2,
+        r"\frac{L_{cog3}\,a_{4}\,\cos\left(2\,\theta_{2}+2\,\theta_{3}\right)}{2}",
+    ),
+    (-L(1) * Lc(3) * m(3) * sp.sin(th(2) + th(3)), r"-L_{1}\,L_{cog3}\,m_{3}\,s_{23}"),
+    (a(4) * (Lc(3) + L(2) * sp.cos(th(3))), r"a_{4}\,\left(L_{cog3}+L_{2}\,c_3\right)"),
+    (-sp.sin(th(1)) * (L(1) * m(2) + Lc(1) * m(1)), r"-s_1\,\left(L_{1}\,m_{2}+L_{cog1}\,m_{1}\right)"),
+    (a(3) + 2 * L(2) * a(4) * sp.cos(th(3)), r"a_{3}+2\,L_{2}\,a_{4}\,c_3"),  # constant terms first
+    (a(1) - L(2) * m(3) * sp.cos(th(2)) / 2, r"a_{1}-\frac{L_{2}\,m_{3}\,c_2}{2}"),
+    (sp.Rational(3, 4) * Lc(3) ** 2 * m(3), r"\frac{3\,{L_{cog3}}^2\,m_{3}}{4}"),
+    (sp.Rational(1, 2), r"\frac{1}{2}"),
+]
+
+
+@pytest.mark.parametrize(("expr", "expected"), LATEX_CASES, ids=[e for _, e in LATEX_CASES])
+def test_latex(expr: sp.Expr, expected: str) -> None:
+    assert latex(expr) == expected
+
+
+MATLAB_CASES: list[tuple[sp.Expr, str]] = [
+    (th(2), "theta_2"),
+    (L(1), "L_1"),
+    (Lc(3), "Lcog3"),
+    (m(3), "m_3"),
+    (a(4), "a_4"),
+    (L(2) ** 2 * m(3) / 2, "(L_2^2*m_3)/2"),
+    (a(1) / 2, "a_1/2"),
+    (sp.cos(th(2) + th(3)), "cos(theta_2 + theta_3)"),
+    (Lc(3) * a(4) * sp.cos(2 * th(2) + 2 * th(3)) / 2, "(Lcog3*a_4*cos(2*theta_2 + 2*theta_3))/2"),
+    (a(3) + 2 * L(2) * a(4) * sp.cos(th(3)), "a_3 + 2*L_2*a_4*cos(theta_3)"),
+    (-sp.sin(th(1)) * (L(1) * m(2) + Lc(1) * m(1)), "-sin(theta_1)*(L_1*m_2 + Lcog1*m_1)"),
+    (-L(2) * Lc(3) * m(3) * sp.sin(th(2) - th(3)) / 2, "-(L_2*Lcog3*m_3*sin(theta_2 - theta_3))/2"),
+]
+
+
+@pytest.mark.parametrize(("expr", "expected"), MATLAB_CASES, ids=[e for _, e in MATLAB_CASES])
+def test_matlab(expr: sp.Expr, expected: str) -> None:
+    assert matlab(expr) == expected
+    assert parse(expected, 3) == expr
+
+
+x, y, z, w = L(1), L(2), m(1), m(2)
+TRICKY: list[sp.Expr] = [
+    # Numbers and minus signs must never meet a bracketed sum first (sympy would distribute them).
+    2 * (x + y) * (z + w),
+    -(x + y) * (z + w),
+    (x + y) * (z + w) / 2,
+    -sp.Rational(3, 4) * (x + y) * (z + w),
+    -(x + y) * sp.sin(th(1)),
+    sp.Rational(3, 4) * x,
+    -x / 2,
+    x**-2 * y,
+    sp.cos(th(2)) ** 3 * (x + y) ** 2,
+    sp.Integer(0),
+    sp.Integer(-7),
+    sp.Rational(-5, 3),
+]
+
+
+@pytest.mark.parametrize("expr", TRICKY, ids=[str(e) for e in TRICKY])
+def test_matlab_round_trip_tricky(expr: sp.Expr) -> None:
+    assert parse(matlab(expr), 3) == expr
+
+
+def test_matlab_round_trip_every_entry(spec_path: Path, derived: Callable[[ChainSpec], Derivation]) -> None:
+    """Every entry of every matrix (and every constant) of every chain reads back to itself, exactly."""
+    d = derived(load_spec(spec_path))
+    constants = {sym.name: sym for sym, _ in d.constants}
+    failures = []
+    exprs = [(f"{name}{ij}", e) for name in MATRIX_NAMES for ij, e in _entries(d.matrices[name])]
+    exprs += [(sym.name, definition) for sym, definition in d.constants]
+    for label, expr in exprs:
+        text = matlab(expr)
+        back = parse(text, d.spec.numlinks, constants)
+        if back != expr:
+            failures.append(f"{label}: {text}")
+    assert not failures, "\n".join(failures)
+
+
+def _entries(matrix: sp.ImmutableMatrix) -> list[tuple[tuple[int, int], sp.Expr]]:
+    return [((i + 1, j + 1), matrix[i, j]) for j in range(matrix.cols) for i in range(matrix.rows)]
+
+
+def _spec(relations: list[str], parents: list[int] | None = None) -> ChainSpec:
+    parents = parents or list(range(len(relations) + 1))
+    links = [LinkSpec(1, 0, None, Fraction(0))]
+    links += [LinkSpec(i + 2, parents[i + 1], r, Fraction(0)) for i, r in enumerate(relations)]
+    return ChainSpec(name="x", title="x", links=tuple(links), meta=Meta())
+
+
+TYPE_CASES = [
+    (["par", "par"], None, r"$\parallel \parallel $", "∥∥"),
+    (["perp", "par"], None, r"$\perp \parallel $", "⊥∥"),
+    (["perpz", "par"], None, r"$\perp_z \parallel $", "⊥z∥"),
+    (["perpz", "perpz"], None, r"$\perp_z \perp_z $", "⊥z⊥z"),
+    (["perp"], None, r"$\perp $", "⊥"),
+    (
+        ["par", "par"],
+        [0, 1, 1],
+        r"$\parallel \parallel $ (tree: links 2, 3 on link 1)",
+        "∥∥ (tree: links 2, 3 on link 1)",
+    ),
+    (
+        ["perp", "par", "perpz", "par"],
+        [0, 1, 2, 1, 4],
+        r"$\perp \parallel \perp_z \parallel $ (tree: links 2, 4 on link 1; link 3 on link 2; link 5 on link 4)",
+        "⊥∥⊥z∥ (tree: links 2, 4 on link 1; link 3 on link 2; link 5 on link 4)",
+    ),
+]
+
+
+@pytest.mark.parametrize(("relations", "parents", "line", "text"), TYPE_CASES, ids=[c[3] for c in TYPE_CASES])
+def test_type_line(relations: list[str], parents: list[int] | None, line: str, text: str) -> None:
+    spec = _spec(relations, parents)
+    assert type_line(spec) == line
+    assert type_text(spec) == text
+    assert type_math(spec) in line
+
+
+def test_published_type_lines() -> None:
+    """The type lines of the published documents, from the real spec files."""
+    root = Path(__file__).resolve().parents[1] / "specs" / "threelink"
+    expected = {"dneplanar3": r"$\parallel \parallel $", "dneperppar3": r"$\perp \parallel $"}
+    expected["dneperzpar3"] = r"$\perp_z \parallel $"
+    for name, line in expected.items():
+        assert type_line(load_spec(root / f"{name}.yaml")) == line
+
+
+def test_latex_text() -> None:
+    assert latex_text(r"$\perp_z \parallel $") == "⊥z∥"
+    assert latex_text(r"plain \& text") == "plain & text"

@@ -1,0 +1,422 @@
+"""Rendering: golden layouts, determinism, dates, and text expressions that read back exactly.
+
+Golden files (tests/golden/) are rendered from a fixed, hand-written derivation (`golden_derivation`), so
+that they change only when the layout changes, not when the engine finds a shorter form. They are
+normalised for dates. Regenerate them with:  CHAINDYN_REGEN_GOLDEN=1 pytest tests/test_render.py
+"""
+
+from __future__ import annotations
+
+import os
+import re
+from collections.abc import Callable
+from fractions import Fraction
+from pathlib import Path
+from types import MappingProxyType
+
+import pytest
+import sympy as sp
+from sympy.parsing.sympy_parser import convert_xor, parse_expr, standard_transformations
+
+from chaindyn_cli import ChainSpec, Derivation, load_spec, symbols
+from chaindyn_cli.notation import latex
+from chaindyn_cli.render import (
+    TEXT_WIDTH_PT,
+    RenderError,
+    latex_width,
+    render_chain,
+    render_index,
+    render_master,
+    resolve_datetime,
+    template_dir,
+)
+from chaindyn_cli.spec import LinkSpec, Meta
+
+REPO = Path(__file__).resolve().parents[1]
+GOLDEN = Path(__file__).resolve().parent / "golden"
+REFERENCE = REPO.parent / "shared" / "reference" / "threelink"
+REGENERATE = os.environ.get("CHAINDYN_REGEN_GOLDEN") == "1"
+STAMP = re.compile(r"\d{1,2}-[A-Za-z]{3}-\d{4} \d{1,2}:\d{2}(:\d{2})?")
+TRANSFORMATIONS = (*standard_transformations, convert_xor)
+
+th, L, Lc, m, a = symbols.theta, symbols.length, symbols.cog_length, symbols.mass, symbols.constant
+c, s = sp.cos, sp.sin
+
+
+def _links(relations: list[str | None], parents: list[int], cogs: list[Fraction] | None = None) -> tuple:
+    cogs = cogs or [Fraction(0)] * len(relations)
+    return tuple(LinkSpec(i + 1, parents[i], relations[i], cogs[i]) for i in range(len(relations)))
+
+
+def golden_derivation() -> Derivation:
+    """A perp-par-like three-link chain written out by hand: long entries, symmetric and negated ones."""
+    spec = ChainSpec(
+        name="goldenperppar3",
+        title="perp par (golden)",
+        links=_links([None, "perp", "par"], [0, 1, 2]),
+        meta=Meta(mfilename="golden21perppar3", outfilename="goldenperppar3.org", datetime="21-Mar-2025 17:33:00"),
+    )
+    m11 = (
+        a(1) / 2
+        + a(2)
+        + 2 * L(1) * a(3) * c(th(2) + th(3))
+        + 2 * L(1) * c(th(2)) * (L(2) * m(3) + Lc(2) * m(2))
+        + L(2) * a(3) * c(th(3))
+        + L(2) * a(3) * c(2 * th(2) + th(3))
+        + Lc(3) * a(3) * c(2 * th(2) + 2 * th(3)) / 2
+        + c(2 * th(2)) * (L(2) ** 2 * m(3) + Lc(2) ** 2 * m(2)) / 2
+    )
+    m22 = a(1) + 2 * L(2) * a(3) * c(th(3))
+    m23 = a(3) * (Lc(3) + L(2) * c(th(3)))
+    first = L(1) * m(2) + L(1) * m(3) + Lc(1) * m(1) + Lc(3) * m(3) * c(th(2) + th(3))
+    first += c(th(2)) * (L(2) * m(3) + Lc(2) * m(2))
+    second = Lc(3) * m(3) * s(th(2) + th(3)) + s(th(2)) * (L(2) * m(3) + Lc(2) * m(2))
+    c21 = (
+        L(1) * Lc(3) * m(3) * s(th(2) + th(3))
+        + L(1) * s(th(2)) * (L(2) * m(3) + Lc(2) * m(2))
+        + L(2) * Lc(3) * m(3) * s(2 * th(2) + th(3))
+        + Lc(3) ** 2 * m(3) * s(2 * th(2) + 2 * th(3)) / 2
+        + s(2 * th(2)) * (L(2) ** 2 * m(3) + Lc(2) ** 2 * m(2)) / 2
+    )
+    c23 = L(2) * Lc(3) * m(3) * s(th(3))
+    matrices = {
+        "M": sp.ImmutableMatrix([[m11, 0, 0], [0, m22, m23], [0, m23, Lc(3) * a(3)]]),
+        "G_x": sp.ImmutableMatrix([-s(th(1)) * first, -c(th(1)) * second, -Lc(3) * m(3) * s(th(2) + th(3)) * c(th(1))]),
+        "G_y": sp.ImmutableMatrix([c(th(1)) * first, -s(th(1)) * second, -Lc(3) * m(3) * s(th(1)) * s(th(2) + th(3))]),
+        "G_z": sp.ImmutableMatrix([0, Lc(3) * m(3) * c(th(2) + th(3)), Lc(3) * m(3) * c(th(2) + th(3))]),
+        "C": sp.ImmutableMatrix([[0, -c21, 0], [c21, 0, -c23], [c23 - L(1) * Lc(3) * m(3) * s(th(2) + th(3)), c23, 0]]),
+        "B": sp.ImmutableMatrix([[-2 * c21, 0, 0], [0, 0, -2 * c23], [0, 0, 0]]),
+    }
+    constants = (
+        (a(1), L(2) ** 2 * m(3) + Lc(2) ** 2 * m(2) + Lc(3) ** 2 * m(3)),
+        (a(2), L(1) ** 2 * m(2) + L(1) ** 2 * m(3) + Lc(1) ** 2 * m(1)),
+        (a(3), Lc(3) * m(3)),
+    )
+    parameters = (L(1), L(2), Lc(1), Lc(2), Lc(3), m(1), m(2), m(3))
+    return Derivation(spec, constants, MappingProxyType(matrices), parameters)
+
+
+def golden_tree() -> Derivation:
+    """A small branched chain without meta fields (header defaults), only G_y, cog at the end of link 1."""
+    spec = ChainSpec(
+        name="goldentree3",
+        title="branched par perpz (golden)",
+        links=_links([None, "par", "perpz"], [0, 1, 1], [Fraction(1), Fraction(0), Fraction(0)]),
+        gravity="g_y",
+    )
+    mm = sp.ImmutableMatrix(
+        [
+            [a(1) + 2 * L(1) * Lc(2) * m(2) * c(th(2)), Lc(2) * m(2) * (Lc(2) + L(1) * c(th(2))), 0],
+            [Lc(2) * m(2) * (Lc(2) + L(1) * c(th(2))), Lc(2) ** 2 * m(2), 0],
+            [0, 0, Lc(3) ** 2 * m(3)],
+        ]
+    )
+    zero = sp.zeros(3, 1)
+    matrices = {
+        "M": mm,
+        "G_x": sp.ImmutableMatrix(zero),
+        "G_y": sp.ImmutableMatrix([Lc(2) * m(2) * c(th(1) + th(2)) + L(1) * m(1) * c(th(1)), 0, 0]),
+        "G_z": sp.ImmutableMatrix(zero),
+        "C": sp.ImmutableMatrix(
+            [[0, -L(1) * Lc(2) * m(2) * s(th(2)), 0], [L(1) * Lc(2) * m(2) * s(th(2)), 0, 0], [0] * 3]
+        ),
+        "B": sp.ImmutableMatrix([[-2 * L(1) * Lc(2) * m(2) * s(th(2)), 0, 0], [0] * 3, [0] * 3]),
+    }
+    constants = ((a(1), L(1) ** 2 * m(1) + L(1) ** 2 * m(2) + Lc(2) ** 2 * m(2)),)
+    return Derivation(spec, constants, MappingProxyType(matrices), (L(1), Lc(2), Lc(3), m(1), m(2), m(3)))
+
+
+def normalise(text: str) -> str:
+    """Dates replaced by a placeholder, so golden files do not pin the date."""
+    return STAMP.sub("<DATETIME>", text)
+
+
+def check_golden(name: str, text: str) -> None:
+    path = GOLDEN / name
+    if REGENERATE:
+        GOLDEN.mkdir(exist_ok=True)
+        path.write_text(normalise(text), encoding="utf-8", newline="\n")
+        return
+    if not path.exists():
+        pytest.fail(f"{path} is missing; create it with CHAINDYN_REGEN_GOLDEN=1 pytest {__file__}")
+    expected = path.read_text(encoding="utf-8")
+    assert normalise(text) == expected, f"{name} changed; if intended: CHAINDYN_REGEN_GOLDEN=1 pytest {__file__}"
+
+
+# -- golden layouts ---------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("fmt", ["tex", "org", "md"])
+def test_golden_chain(fmt: str) -> None:
+    check_golden(f"goldenperppar3.{fmt}", render_chain(golden_derivation(), fmt))
+
+
+def test_golden_tree_tex() -> None:
+    check_golden("goldentree3.tex", render_chain(golden_tree(), "tex", datetime="07-Mar-2025 17:16:37"))
+
+
+def test_golden_master_and_index() -> None:
+    chains = [golden_tree(), golden_derivation()]
+    check_golden("master.tex", render_master("Dynamics of three link chains", chains))
+    check_golden("index.md", render_index(chains, title="Dynamics of three link chains"))
+
+
+# -- layout rules -----------------------------------------------------------------------------------
+
+
+def test_header_lines() -> None:
+    lines = render_chain(golden_derivation(), "tex").splitlines()
+    assert lines[:12] == [
+        "% Do not edit!",
+        "% This file may get overwritten, make edits on a copy",
+        "% nlinks=3",
+        r"Type= $\perp \parallel $",
+        r"\begin{verbatim}",
+        "mfilename=golden21perppar3, outfilename=goldenperppar3.org, datetime=21-Mar-2025 17:33:00",
+        "         cog: 0",
+        "     inertia: 0",
+        "    numlinks: 3",
+        "     gravity: 'all'",
+        "",
+        r"\end{verbatim}",
+    ]
+    assert lines[12:15] == ["% 21-Mar-2025 17:33:00", r"\[M=", lines[14]]
+    assert lines[14].startswith(r"\begin{bmatrix} t_{1} & 0 & 0\\ ")
+
+
+def test_header_defaults_for_missing_meta() -> None:
+    """Without meta fields the name stands in: mfilename=<name>, outfilename=<name>.org."""
+    text = render_chain(golden_tree(), "tex", datetime="07-Mar-2025 17:16:37")
+    assert "mfilename=goldentree3, outfilename=goldentree3.org, datetime=07-Mar-2025 17:16:37" in text
+    assert "     parents: [0 1 1]" in text
+    assert "        cogs: [1 0 0]" in text
+    assert r"Type= $\parallel \perp_z $ (tree: links 2, 3 on link 1)" in text
+
+
+@pytest.mark.skipif(not REFERENCE.is_dir(), reason="../shared/reference is not here (a fresh clone)")
+@pytest.mark.parametrize("name", ["dneplanar3", "dneperppar3", "dneperzpar3"])
+def test_header_as_published(name: str, derived: Callable[[ChainSpec], Derivation]) -> None:
+    """The first 12 lines (comments, type line, verbatim header) are exactly the published ones."""
+    published = (REFERENCE / f"{name}.tex").read_text(encoding="utf-8").splitlines()[:12]
+    rendered = render_chain(derived(load_spec(REPO / "specs" / "threelink" / f"{name}.yaml")), "tex")
+    assert rendered.splitlines()[:12] == published
+
+
+def test_wide_entries_become_temporaries() -> None:
+    """M_11 and the long C/B entries are printed as t_k; C_12 = -C_21 shares t_k; -2 C_21 gets its own."""
+    text = render_chain(golden_derivation(), "tex")
+    blocks = parse_blocks(text)
+    assert blocks["M"].cells[0][0] == "t_{1}"
+    c_cells = blocks["C"].cells
+    assert c_cells[1][0] == "t_{2}" and c_cells[0][1] == "-t_{2}"
+    assert blocks["B"].cells[0][0] == "-t_{3}"
+    assert [name for name in blocks if name.startswith("t_")] == ["t_1", "t_2", "t_3"]
+    lines = text.splitlines()
+    assert lines[lines.index(r"\[M=") + 12] == "where"
+
+
+def test_long_scalars_break_into_lines() -> None:
+    text = render_chain(golden_derivation(), "tex")
+    t1 = parse_blocks(text)["t_1"]
+    assert t1.latex.startswith(r"\begin{aligned}[t] &")
+    lines = t1.latex.split(r"\\")
+    assert len(lines) >= 2
+    assert all(
+        latex_width(re.sub(r"\\begin\{aligned\}\[t\]|\\end\{aligned\}|&|\\quad", "", ln), True) < TEXT_WIDTH_PT
+        for ln in lines
+    )
+
+
+def test_huge_sum_is_split_across_displays() -> None:
+    """A sum too tall for one page is shown as a sum of temporaries, each displayed (and parsed) itself."""
+    base = golden_derivation()
+    huge = sp.Add(*(k * L(1) * m(2) * c(k * th(2) + th(3)) for k in range(1, 160)))
+    matrices = dict(base.matrices)
+    matrices["G_z"] = sp.ImmutableMatrix([huge, 0, 0])
+    d = Derivation(base.spec, base.constants, MappingProxyType(matrices), base.parameters)
+    text = render_chain(d, "tex")
+    blocks = parse_blocks(text)
+    check_text_expressions(d, blocks)
+    g_z = blocks["G_z"].cells[0][0]
+    assert re.fullmatch(r"t_\{\d+\}", g_z)
+    parts = temporary_sum(blocks[g_z.replace("{", "").replace("}", "")].latex)
+    assert parts is not None and len(parts) >= 2
+
+
+# -- dates ------------------------------------------------------------------------------------------
+
+
+def _undated() -> Derivation:
+    d = golden_derivation()
+    spec = ChainSpec(name=d.spec.name, title=d.spec.title, links=d.spec.links, meta=Meta())
+    return Derivation(spec, d.constants, d.matrices, d.parameters)
+
+
+def test_source_date_epoch(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setenv("SOURCE_DATE_EPOCH", "1742578380")
+    text = render_chain(_undated(), "tex")
+    assert "datetime=21-Mar-2025 17:33:00" in text
+    assert "% 21-Mar-2025 17:33:00" in text
+    assert resolve_datetime(None) == "21-Mar-2025 17:33:00"
+
+
+def test_spec_datetime_wins_over_source_date_epoch(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setenv("SOURCE_DATE_EPOCH", "0")
+    assert "| datetime | 21-Mar-2025 17:33:00 |" in render_chain(golden_derivation(), "md")
+    assert "| datetime | 01-Jan-1970 00:00:00 |" in render_chain(_undated(), "md")
+
+
+def test_explicit_datetime_wins(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setenv("SOURCE_DATE_EPOCH", "0")
+    text = render_chain(golden_derivation(), "org", datetime="01-Apr-2025 08:00:00")
+    assert "#+DATE: 01-Apr-2025 08:00:00" in text and "21-Mar-2025" not in text
+
+
+def test_missing_datetime_is_an_error(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.delenv("SOURCE_DATE_EPOCH", raising=False)
+    for fmt in ("tex", "org", "md"):
+        with pytest.raises(RenderError, match="SOURCE_DATE_EPOCH"):
+            render_chain(_undated(), fmt)
+
+
+@pytest.mark.parametrize("bad", ["yesterday", "1.5", ""])
+def test_bad_source_date_epoch(monkeypatch: pytest.MonkeyPatch, bad: str) -> None:
+    monkeypatch.setenv("SOURCE_DATE_EPOCH", bad)
+    with pytest.raises(RenderError):
+        render_chain(_undated(), "tex")
+
+
+def test_bad_datetime_format() -> None:
+    with pytest.raises(RenderError, match="21-Mar-2025 17:33:00"):
+        render_chain(golden_derivation(), "tex", datetime="2025-03-21")
+
+
+def test_unknown_format() -> None:
+    with pytest.raises(ValueError, match="tex, org, md"):
+        render_chain(golden_derivation(), "html")
+    with pytest.raises(ValueError):
+        render_master("x", [golden_derivation()], fmt="md")
+
+
+# -- every chain of the repository ------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("fmt", ["tex", "org", "md"])
+def test_deterministic(spec_path: Path, derived: Callable[[ChainSpec], Derivation], fmt: str) -> None:
+    d = derived(load_spec(spec_path))
+    first = render_chain(d, fmt)
+    assert render_chain(d, fmt) == first
+    assert "\r" not in first and first.endswith("\n") and not first.endswith("\n\n")
+
+
+def test_text_expressions_read_back(spec_path: Path, derived: Callable[[ChainSpec], Derivation]) -> None:
+    """Every `% ` line of a rendered .tex parses to the derivation's entry; the shown LaTeX matches it."""
+    d = derived(load_spec(spec_path))
+    check_text_expressions(d, parse_blocks(render_chain(d, "tex")))
+
+
+def test_master_and_index_of_all_chains(derived: Callable[[ChainSpec], Derivation]) -> None:
+    specs = sorted((REPO / "specs").glob("threelink/*.yaml"))
+    if not specs:
+        pytest.skip("no spec files under specs/threelink")
+    chains = [derived(load_spec(p)) for p in specs]
+    master = render_master("Dynamics of three link chains", chains)
+    inputs = re.findall(r"\\input\{([^}]*)\}", master)
+    assert sorted(inputs) == sorted(f"{d.spec.name}.tex" for d in chains)
+    names = [i.removesuffix(".tex") for i in inputs]
+    published = [n for n in ("dneplanar3", "dneperppar3", "dneperzpar3") if n in names]
+    assert names[: len(published)] == published
+    unbranched, branched = master.index(r"\section{Unbranched chains}"), master.index(r"\section{Branched chains")
+    assert all(
+        unbranched < master.index(rf"\input{{{d.spec.name}.tex}}") < branched for d in chains if not d.spec.is_branched
+    )
+    assert all(master.index(rf"\input{{{d.spec.name}.tex}}") > branched for d in chains if d.spec.is_branched)
+    index = render_index(chains)
+    for d in chains:
+        for fmt in ("tex", "org", "md"):
+            assert f"]({d.spec.name}.{fmt})" in index
+
+
+def test_templates_found() -> None:
+    assert {"chain.tex.j2", "chain.org.j2", "chain.md.j2", "master.tex.j2", "index.md.j2"} <= {
+        p.name for p in template_dir().iterdir()
+    }
+
+
+# -- reading a rendered .tex back -------------------------------------------------------------------
+
+
+class ParsedBlock:
+    """One `\\[NAME=` ... `\\]` display of a rendered file and the `% ` text lines after it."""
+
+    def __init__(self, name: str) -> None:
+        self.name = name
+        self.latex = ""
+        self.texts: list[str] = []
+
+    @property
+    def cells(self) -> list[list[str]]:
+        body = self.latex.split(r"\begin{bmatrix}", 1)[1].split(r"\end{bmatrix}", 1)[0]
+        return [[cell.strip() for cell in row.split("&")] for row in body.split(r"\\")]
+
+
+def parse_blocks(text: str) -> dict[str, ParsedBlock]:
+    blocks: dict[str, ParsedBlock] = {}
+    current: ParsedBlock | None = None
+    in_math = False
+    for line in text.splitlines():
+        if in_math:
+            if line == r"\]":
+                in_math = False
+            else:
+                current.latex = f"{current.latex} {line}".strip()
+            continue
+        start = re.fullmatch(r"\\\[([A-Za-z][A-Za-z0-9_]*)=", line)
+        if start:
+            assert start.group(1) not in blocks, f"{start.group(1)} displayed twice"
+            current = blocks[start.group(1)] = ParsedBlock(start.group(1))
+            in_math = True
+        elif line.startswith("% ") and current is not None and not STAMP.fullmatch(line[2:]):
+            current.texts.append(line[2:])
+    assert not in_math, "unclosed display"
+    return blocks
+
+
+def check_text_expressions(d: Derivation, blocks: dict[str, ParsedBlock]) -> None:
+    n = d.spec.numlinks
+    names = symbols.parse_names(n) | {sym.name: sym for sym, _ in d.constants}
+    names |= {name: symbols.temporary(int(name[2:])) for name in blocks if name.startswith("t_")}
+
+    def read(text: str) -> sp.Expr:
+        return parse_expr(text, local_dict=names, transformations=TRANSFORMATIONS)
+
+    temporaries = {names[name]: read(block.texts[0]) for name, block in blocks.items() if name.startswith("t_")}
+    constants = dict(d.constants)
+    for name in d.published:
+        matrix, block = d.matrices[name], blocks[name]
+        assert len(block.texts) == matrix.rows * matrix.cols
+        parsed = sp.ImmutableMatrix(matrix.cols, matrix.rows, [read(t) for t in block.texts]).T  # column-major
+        assert parsed == matrix, name  # exactly the compact form
+        assert sp.expand(parsed.xreplace(constants) - d.expanded(name)) == sp.zeros(matrix.rows, matrix.cols)
+        for i, row in enumerate(block.cells):
+            for j, cell in enumerate(row):
+                entry = matrix[i, j]
+                if cell == latex(entry):
+                    continue
+                shown = read(cell.replace("{", "").replace("}", ""))  # t_{k} or -t_{k}
+                assert shown.xreplace(temporaries) == entry, f"{name}({i + 1},{j + 1}) shows {cell}"
+    for symbol, definition in d.constants:
+        assert read(blocks[symbol.name].texts[0]) == definition
+    for symbol, value in temporaries.items():  # a temporary shown as a sum of temporaries adds up
+        parts = temporary_sum(blocks[symbol.name].latex)
+        if parts:
+            total = sum(sign * temporaries[symbols.temporary(k)] for sign, k in parts)
+            assert sp.expand((total - value).xreplace(temporaries)) == 0, symbol
+
+
+def temporary_sum(tex: str) -> list[tuple[int, int]] | None:
+    """[(sign, k), ...] when a display shows only a sum of temporaries, else None."""
+    body = re.sub(r"\\begin\{aligned\}\[t\]|\\end\{aligned\}|\\quad|&|\\\\|\s", "", tex)
+    if not re.fullmatch(r"(?:[+-]?t_\{\d+\})+", body):
+        return None
+    return [(-1 if sign == "-" else 1, int(k)) for sign, k in re.findall(r"([+-]?)t_\{(\d+)\}", body)]
