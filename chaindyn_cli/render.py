@@ -20,14 +20,16 @@ of these a RenderError is raised: output never depends on the clock.
 from __future__ import annotations
 
 import importlib.resources
+import math
 import os
 import re
 import time
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field, replace
 from fractions import Fraction
 from functools import cache, lru_cache
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import jinja2
 import sympy as sp
@@ -39,6 +41,9 @@ from chaindyn_cli import notation, symbols
 from chaindyn_cli.derivation import Derivation
 from chaindyn_cli.errors import ChaindynError
 from chaindyn_cli.spec import ChainSpec
+
+if TYPE_CHECKING:  # importlib.resources.abc is Python 3.11+
+    from importlib.resources.abc import Traversable
 
 __all__ = [
     "CHAIN_FORMATS",
@@ -82,25 +87,35 @@ class RenderError(ChaindynError):
 # ---------------------------------------------------------------------------------------------------
 
 
-def template_dir() -> Path:
-    """The folder holding the *.j2 templates: the checkout's templates/ or the installed package data."""
+def _templates() -> Traversable:
+    """Where the *.j2 templates are: the checkout's templates/ folder, else the installed package data."""
     checkout = Path(chaindyn_cli.__file__).resolve().parent.parent
     if (checkout / "pyproject.toml").is_file() and (checkout / "templates" / "chain.tex.j2").is_file():
         return checkout / "templates"
-    return Path(str(importlib.resources.files("chaindyn_cli.templates")))
+    return importlib.resources.files("chaindyn_cli.templates")
+
+
+def template_dir() -> Path:
+    """The templates as a folder on disk (for digests of their contents)."""
+    found = _templates().joinpath("chain.tex.j2")
+    if isinstance(found, Path):
+        return found.parent
+    raise RenderError("the chaindyn templates are not in a folder on disk (zipped install?)")
 
 
 class _PackageLoader(jinja2.BaseLoader):
-    """Loads templates as UTF-8 from template_dir(); works from a checkout and from an installed wheel."""
+    """Loads templates as UTF-8 text, from a checkout or from an installed package (wheel, zip)."""
 
-    def get_source(self, environment: jinja2.Environment, template: str) -> tuple[str, str, object]:
-        path = template_dir() / template
+    def get_source(self, environment: jinja2.Environment, template: str) -> tuple[str, str, Callable[[], bool]]:
+        found = _templates().joinpath(template)
         try:
-            source = path.read_text(encoding="utf-8")
-        except FileNotFoundError:
+            source = found.read_text(encoding="utf-8")
+        except (FileNotFoundError, NotADirectoryError):
             raise jinja2.TemplateNotFound(template) from None
-        mtime = path.stat().st_mtime
-        return source, str(path), lambda: path.stat().st_mtime == mtime
+        if isinstance(found, Path):
+            mtime = found.stat().st_mtime
+            return source, str(found), lambda: found.stat().st_mtime == mtime
+        return source, template, lambda: True
 
 
 @cache
@@ -480,11 +495,23 @@ def _prefix_width(name: str) -> float:
     return latex_width(_name_latex(name) + "{}={}")
 
 
-def _matrix_width(name: str, widths: list[list[float]]) -> float:
+def _matrix_width(name: str, widths: list[list[float]], colsep: float = _MATRIX_COLSEP_PT) -> float:
+    """Width of 'NAME=' and the bmatrix: widest entry of each column, column gaps, brackets."""
     columns = len(widths[0])
     column_widths = [max(row[j] for row in widths) for j in range(columns)]
     brackets = 12.0 + 2.0 * len(widths)
-    return _prefix_width(name) + brackets + sum(column_widths) + _MATRIX_COLSEP_PT * (columns - 1)
+    return _prefix_width(name) + brackets + sum(column_widths) + colsep * (columns - 1)
+
+
+def _column_gap(name: str, shown: list[list[sp.Expr]]) -> float | None:
+    """A narrower \\arraycolsep (pt) for a matrix too wide even with temporaries (many columns), else None."""
+    widths = [[latex_width(_latex(e)) for e in row] for row in shown]
+    columns = len(shown[0])
+    if columns < 2 or _matrix_width(name, widths) <= WIDTH_BUDGET_PT:
+        return None
+    room = WIDTH_BUDGET_PT - _matrix_width(name, widths, colsep=0.0)
+    gap = math.floor(room / (columns - 1)) / 2  # half of each gap, rounded down to 0.5 pt
+    return max(0.5, gap)
 
 
 def _fit_matrix(name: str, matrix: sp.ImmutableMatrix, temps: _Temporaries) -> list[list[sp.Expr]]:
@@ -608,6 +635,8 @@ def _aligned(name: str, lines: Sequence[str]) -> tuple[str, str]:
 def _matrix_block(name: str, shown: list[list[sp.Expr]], full: sp.ImmutableMatrix) -> Block:
     rows = [" & ".join(_latex(e) for e in row) for row in shown]
     body = r"\begin{bmatrix} " + r"\\ ".join(rows) + r" \end{bmatrix}"
+    gap = _column_gap(name, shown)
+    tex = body if gap is None else rf"\setlength{{\arraycolsep}}{{{gap:g}pt}}{body}"  # local to the display
     texts = tuple(notation.matlab(e) for e in full.T)  # column-major
     code = tuple(
         f"{name}({i + 1},{j + 1}) = {notation.matlab(full[i, j])};" for j in range(full.cols) for i in range(full.rows)
@@ -617,7 +646,7 @@ def _matrix_block(name: str, shown: list[list[sp.Expr]], full: sp.ImmutableMatri
         name=name,
         role="matrix",
         shape=(full.rows, full.cols),
-        tex=body,
+        tex=tex,
         math=f"{_name_latex(name)}={body}",
         texts=texts,
         code=code,

@@ -42,6 +42,13 @@ def require(available: bool, reason: str) -> None:
     pytest.skip(reason)
 
 
+@pytest.mark.parametrize(("ci", "outcome"), [("true", pytest.fail.Exception), ("", pytest.skip.Exception)])
+def test_missing_tool_fails_only_in_ci(monkeypatch: pytest.MonkeyPatch, ci: str, outcome: type) -> None:
+    monkeypatch.setenv("CI", ci)
+    with pytest.raises(outcome):
+        require(False, "some tool not installed")
+
+
 def groups() -> dict[str, list[Path]]:
     found: dict[str, list[Path]] = {}
     for path in sorted((REPO / "specs").glob("**/*.yaml")):
@@ -50,12 +57,15 @@ def groups() -> dict[str, list[Path]]:
 
 
 def huge_chain(derived: Callable[[ChainSpec], Derivation]) -> Derivation:
-    """A real chain with one very long G_z entry: too wide for a line and too tall for a page."""
+    """A real chain with one very long G_z entry (too wide for a line, too tall for a page) and a 3 x 15 B."""
     base = derived(load_spec(REPO / "specs" / "threelink" / "dneperppar3.yaml"))
     th, L, m = symbols.theta, symbols.length, symbols.mass
     huge = sp.Add(*(k * L(1) * m(2) * sp.cos(k * th(2) + th(3)) / (k + 1) for k in range(1, 120)))
     matrices = dict(base.matrices)
     matrices["G_z"] = sp.ImmutableMatrix([huge, 0, huge / 3])
+    # 15 columns (B of a six-link chain): more than amsmath's 10, too wide even with temporaries only
+    wide = [[-(i + 1) * L(1) * m(2) * sp.sin((j + 1) * th(2) - th(3)) for j in range(15)] for i in range(3)]
+    matrices["B"] = sp.ImmutableMatrix(wide)
     spec = ChainSpec(name="hugeperppar3", title="huge entries", links=base.spec.links, meta=base.spec.meta)
     return Derivation(spec, base.constants, MappingProxyType(matrices), base.parameters)
 

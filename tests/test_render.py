@@ -9,6 +9,9 @@ from __future__ import annotations
 
 import os
 import re
+import shutil
+import subprocess
+import sys
 from collections.abc import Callable
 from fractions import Fraction
 from pathlib import Path
@@ -420,3 +423,40 @@ def temporary_sum(tex: str) -> list[tuple[int, int]] | None:
     if not re.fullmatch(r"(?:[+-]?t_\{\d+\})+", body):
         return None
     return [(-1 if sign == "-" else 1, int(k)) for sign, k in re.findall(r"([+-]?)t_\{(\d+)\}", body)]
+
+
+def test_templates_load_from_an_installed_layout(tmp_path: Path) -> None:
+    """Installed, the templates are package data chaindyn_cli/templates (read with importlib.resources)."""
+    package = tmp_path / "site" / "chaindyn_cli"
+    shutil.copytree(REPO / "chaindyn_cli", package, ignore=shutil.ignore_patterns("__pycache__"))
+    shutil.copytree(REPO / "templates", package / "templates")
+    script = (
+        "import chaindyn_cli, sys\n"
+        "from chaindyn_cli import derive, load_spec\n"
+        "from chaindyn_cli.render import render_chain, template_dir\n"
+        f"assert template_dir() == __import__('pathlib').Path({str(package / 'templates')!r}), template_dir()\n"
+        f"d = derive(load_spec({str(REPO / 'specs' / 'twolink' / 'dneperp2.yaml')!r}))\n"
+        "sys.stdout.write(render_chain(d, 'tex', datetime='01-Jan-2025 00:00:00'))\n"
+    )
+    env = {**os.environ, "PYTHONPATH": str(tmp_path / "site")}
+    run = subprocess.run([sys.executable, "-c", script], cwd=tmp_path, env=env, capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr
+    assert run.stdout.startswith("% Do not edit!\n") and r"Type= $\perp $" in run.stdout
+
+
+def test_many_columns() -> None:
+    """A 3 x 15 B (a six-link chain's shape): MaxMatrixCols raised, columns drawn closer, entries exact."""
+    base = golden_derivation()
+    matrices = dict(base.matrices)
+    wide = [[-(i + 1) * L(1) * m(2) * s((j + 1) * th(2) - th(3)) for j in range(15)] for i in range(3)]
+    matrices["B"] = sp.ImmutableMatrix(wide)
+    d = Derivation(base.spec, base.constants, MappingProxyType(matrices), base.parameters)
+    text = render_chain(d, "tex")
+    lines = text.splitlines()
+    b = lines.index(r"\[B=")
+    assert lines[b - 2] == r"\setcounter{MaxMatrixCols}{15}"
+    assert re.match(r"\\setlength\{\\arraycolsep\}\{\d+(\.5)?pt\}\\begin\{bmatrix\}", lines[b + 1])
+    blocks = parse_blocks(text)
+    assert len(blocks["B"].cells[0]) == 15
+    check_text_expressions(d, blocks)
+    assert r"\setlength" not in render_chain(d, "md")  # KaTeX has no \setlength; Markdown viewers scroll
