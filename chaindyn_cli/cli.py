@@ -1,0 +1,172 @@
+"""The chaindyn command: derive, regenerate, diff. Thin: parses options, calls the pipeline, reports.
+
+Exit codes: 0 success, 1 differences found (diff), 2 bad usage or bad input. Only ChaindynError is
+caught and shown as its message; anything else is a bug and keeps its traceback.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+from collections.abc import Callable
+from pathlib import Path
+
+import click
+
+from chaindyn_cli import __version__
+from chaindyn_cli.errors import ChaindynError
+
+EXIT_DIFFERENCES = 1
+EXIT_BAD_INPUT = 2
+
+
+class _Group(click.Group):
+    """Turns ChaindynError into one line on stderr and exit code 2, for every command."""
+
+    def invoke(self, ctx: click.Context) -> object:
+        try:
+            return super().invoke(ctx)
+        except ChaindynError as exc:
+            click.echo(f"chaindyn: error: {exc}", err=True)
+            ctx.exit(exc.exit_code)
+
+
+@click.group(cls=_Group, context_settings={"help_option_names": ["-h", "--help"]})
+@click.version_option(__version__, prog_name="chaindyn")
+def main() -> None:
+    """Equations of motion of robot linkages: M, G_x, G_y, G_z, C and B in Craig's form.
+
+    \b
+    Example:
+      chaindyn derive specs/threelink/dneperppar3.yaml --out build/
+      chaindyn regenerate
+      chaindyn diff
+    """
+
+
+def _jobs_default() -> int:
+    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+
+
+@main.command()
+@click.argument("spec_files", metavar="SPEC...", nargs=-1, required=True, type=click.Path(path_type=Path))
+@click.option("--out", "out_dir", type=click.Path(path_type=Path), default=None, help="Output folder [default: .]")
+@click.option("--format", "formats", default="tex,org,md", show_default=True, help="Comma-separated: tex,org,md,json")
+def derive(spec_files: tuple[Path, ...], out_dir: Path | None, formats: str) -> None:
+    """Derive one or more chains and write their files.
+
+    \b
+    Example:
+      chaindyn derive specs/threelink/dneperppar3.yaml --out build --format tex,json
+    """
+    from chaindyn_cli import notation, pipeline, writer
+    from chaindyn_cli.spec import load_specs
+
+    chosen = pipeline.parse_formats(formats)
+    specs = load_specs(spec_files)
+    folder = out_dir if out_dir is not None else Path(".")
+    writer.check_writable(folder)
+    outputs = [pipeline.build_chain(spec, chosen) for spec in specs]
+    files = {name: text for output in outputs for name, text in output.files.items()}
+    writer.write_files(folder, files)
+    if out_dir is None:
+        for output in outputs:
+            d = output.derivation
+            sizes = ", ".join(f"{name} {d.matrices[name].rows}x{d.matrices[name].cols}" for name in d.published)
+            click.echo(f"{d.spec.name}: {notation.type_text(d.spec)}  {d.spec.numlinks} links; {sizes}")
+            names = ", ".join(str(folder / f"{d.spec.name}.{fmt}") for fmt in chosen)
+            click.echo(f"  wrote {names}")
+
+
+def _progress(total: int, quiet: bool) -> tuple[Callable[[int], None] | None, Callable[[], None]]:
+    """A progress bar on a terminal; nothing when quiet or when stderr is not a terminal."""
+    if quiet or not sys.stderr.isatty():
+        return None, lambda: None
+    bar = click.progressbar(length=total, label="chains", file=sys.stderr)
+    bar.__enter__()
+    return bar.update, lambda: bar.__exit__(None, None, None)
+
+
+@main.command()
+@click.option("--specs", "specs_dir", type=click.Path(path_type=Path), default=Path("specs"), show_default=True)
+@click.option("--out", "out_dir", type=click.Path(path_type=Path), default=Path("output"), show_default=True)
+@click.option("--jobs", "-j", type=click.IntRange(min=1), default=None, help="Worker processes [default: cores]")
+@click.option("--pdf", is_flag=True, help="Also compile each master document to PDF with pdflatex.")
+@click.option("--quiet", "-q", is_flag=True, help="No progress bar, no summary.")
+@click.option(
+    "--cache",
+    "cache_dir",
+    type=click.Path(path_type=Path),
+    default=None,
+    help="Cache folder, safe to delete [default: $CHAINDYN_CACHE_DIR or .chaindyn-cache]",
+)
+@click.option("--no-cache", is_flag=True, help="Derive every chain afresh.")
+def regenerate(
+    specs_dir: Path, out_dir: Path, jobs: int | None, pdf: bool, quiet: bool, cache_dir: Path | None, no_cache: bool
+) -> None:
+    """Regenerate the whole document set: every chain, master documents and indexes.
+
+    Unchanged chains come from the cache; unchanged files are not rewritten.
+
+    \b
+    Example:
+      chaindyn regenerate --specs specs --out output --jobs 2 --pdf
+    """
+    from chaindyn_cli import pipeline, writer
+
+    jobs_list = pipeline.collect_jobs(specs_dir)
+    writer.check_writable(out_dir)
+    cache = None if no_cache else (cache_dir or pipeline.default_cache_dir())
+    update, close = _progress(len(jobs_list), quiet)
+    try:
+        outputs = pipeline.build_chains(
+            jobs_list, pipeline.DOCUMENT_FORMATS, jobs or _jobs_default(), cache, progress=update
+        )
+    finally:
+        close()
+    files = pipeline.document_set(jobs_list, outputs)
+    changed = writer.write_files(out_dir, files)
+    if pdf:
+        from chaindyn_cli import latex
+
+        for relative in files:
+            if relative.endswith("dynamics.tex"):
+                build = latex.compile_pdf(out_dir / relative)
+                if not quiet:
+                    overfull = f", {len(build.overfull)} overfull boxes" if build.overfull else ""
+                    click.echo(f"built {build.pdf} ({build.pages} pages{overfull})")
+    if not quiet:
+        click.echo(f"{len(jobs_list)} chains, {len(files)} files in {out_dir}; {len(changed)} changed")
+
+
+@main.command()
+@click.option("--specs", "specs_dir", type=click.Path(path_type=Path), default=Path("specs"), show_default=True)
+@click.option("--out", "out_dir", type=click.Path(path_type=Path), default=Path("output"), show_default=True)
+@click.option(
+    "--reference",
+    "reference_dir",
+    type=click.Path(path_type=Path),
+    default=None,
+    help="Compare published .tex documents in this folder with our derivation instead.",
+)
+@click.option("--jobs", "-j", type=click.IntRange(min=1), default=None, help="Worker processes [default: cores]")
+@click.option("--seed", type=int, default=0, show_default=True, help="Seed of the random test points.")
+def diff(specs_dir: Path, out_dir: Path, reference_dir: Path | None, jobs: int | None, seed: int) -> None:
+    """Regenerate in memory and compare with the committed files (exit 1 when anything differs).
+
+    For every matrix, entries that differ in meaning are told apart from layout-only changes;
+    timestamp lines are ignored. With --reference, published documents are checked entry by entry.
+
+    \b
+    Examples:
+      chaindyn diff
+      chaindyn diff --reference ../shared/reference/threelink
+    """
+    from chaindyn_cli import compare
+
+    if reference_dir is not None:
+        report, differs = compare.compare_reference(specs_dir, reference_dir, seed=seed)
+    else:
+        report, differs = compare.compare_committed(specs_dir, out_dir, jobs or _jobs_default(), seed=seed)
+    click.echo(report, nl=not report.endswith("\n"))
+    sys.exit(EXIT_DIFFERENCES if differs else 0)

@@ -1,0 +1,217 @@
+"""`chaindyn diff`: what changed between a regenerated document set and the files on disk, by meaning.
+
+Two expressions are the same in meaning when their difference vanishes at random points evaluated with
+60 significant digits: a non-zero trigonometric polynomial does not vanish at several random points, so
+this tells "the physics changed" from "only the layout changed" without a symbolic simplify.
+"""
+
+from __future__ import annotations
+
+import difflib
+import random
+import re
+from pathlib import Path
+
+import sympy as sp
+
+from chaindyn_cli import pipeline
+from chaindyn_cli.derivation import Derivation, derive
+from chaindyn_cli.errors import ChaindynError
+from chaindyn_cli.published import PublishedDocument, load_published, parse_published_tex
+
+TIMESTAMP = re.compile(r"\d{2}-[A-Z][a-z]{2}-\d{4} \d{2}:\d{2}:\d{2}")
+COMPARED_SUFFIXES = (".tex", ".org", ".md", ".json")
+DIGITS = 60
+POINTS = 3
+
+
+def without_timestamps(text: str) -> str:
+    return TIMESTAMP.sub("<datetime>", text)
+
+
+def random_point(free: set[sp.Symbol], rng: random.Random) -> dict[sp.Symbol, sp.Float]:
+    """Angles in (-pi, pi), positive parameters in (0.3, 2), as exact-enough high-precision numbers."""
+    point = {}
+    for sym in sorted(free, key=str):
+        low, high = (-3.0, 3.0) if sym.name.startswith("theta") else (0.3, 2.0)
+        point[sym] = sp.Float(rng.uniform(low, high), DIGITS)
+    return point
+
+
+def evaluate(expr: sp.Expr, point: dict[sp.Symbol, sp.Float]) -> sp.Float:
+    return sp.N(expr.xreplace(point), DIGITS)
+
+
+def same_meaning(a: sp.Expr, b: sp.Expr, rng: random.Random) -> bool:
+    a, b = sp.sympify(a), sp.sympify(b)
+    difference = a - b
+    if difference == 0:
+        return True
+    free = a.free_symbols | b.free_symbols
+    for _ in range(POINTS):
+        point = random_point(free, rng)
+        scale = 1 + abs(evaluate(a, point)) + abs(evaluate(b, point))
+        if abs(evaluate(difference, point)) > sp.Float(10) ** (-(DIGITS - 15)) * scale:
+            return False
+    return True
+
+
+def compare_matrices(ours: PublishedDocument, theirs: PublishedDocument, rng: random.Random) -> list[str]:
+    """One line per matrix entry whose meaning differs, or per matrix present on one side only."""
+    lines = []
+    for name in sorted(set(ours.matrices) | set(theirs.matrices)):
+        if name not in ours.matrices or name not in theirs.matrices:
+            side = "regenerated" if name in ours.matrices else "committed"
+            lines.append(f"  {name}: only in the {side} file")
+            continue
+        a, b = ours.expanded(name), theirs.expanded(name)
+        if a.shape != b.shape:
+            lines.append(f"  {name}: shape {b.shape} -> {a.shape}")
+            continue
+        for i in range(a.rows):
+            for j in range(a.cols):
+                if not same_meaning(a[i, j], b[i, j], rng):
+                    lines.append(
+                        f"  {name}[{i + 1},{j + 1}]: differs in meaning: {sp.sstr(b[i, j])} -> {sp.sstr(a[i, j])}"
+                    )
+    return lines
+
+
+def compare_committed(specs_dir: Path, out_dir: Path, jobs: int, seed: int = 0) -> tuple[str, bool]:
+    """Regenerate in memory and compare with out_dir. Returns (report, anything differs)."""
+    chain_jobs = pipeline.collect_jobs(specs_dir)
+    outputs = pipeline.build_chains(chain_jobs, pipeline.DOCUMENT_FORMATS, jobs, pipeline.default_cache_dir())
+    files = pipeline.document_set(chain_jobs, outputs)
+    rng = random.Random(seed)
+    report: list[str] = []
+    for relative, text in files.items():
+        path = out_dir / relative
+        if not path.is_file():
+            report.append(f"{path}: missing (regenerate would create it)")
+            continue
+        try:
+            committed = path.read_text(encoding="utf-8")
+        except (OSError, UnicodeDecodeError) as exc:
+            raise ChaindynError(f"{path}: cannot read: {exc}") from None
+        if committed == text or without_timestamps(committed) == without_timestamps(text):
+            continue
+        report.append(f"{path}: changed")
+        report.extend(_describe_change(relative, committed, text, rng))
+    produced = {out_dir / r for r in files}
+    if out_dir.is_dir():
+        for path in sorted(out_dir.rglob("*")):
+            if path.suffix in COMPARED_SUFFIXES and path.is_file() and path not in produced:
+                report.append(f"{path}: not produced by regenerate (stale?)")
+    if not report:
+        return f"no differences: {len(files)} files in {out_dir} match {specs_dir}", False
+    return "\n".join(report), True
+
+
+def _describe_change(relative: str, committed: str, regenerated: str, rng: random.Random) -> list[str]:
+    lines: list[str] = []
+    if relative.endswith(".tex") and not relative.endswith("dynamics.tex"):
+        try:
+            old = parse_published_tex(committed, relative)
+            new = parse_published_tex(regenerated, relative)
+        except ChaindynError as exc:
+            lines.append(f"  cannot compare by meaning: {exc}")
+        else:
+            meaning = compare_matrices(new, old, rng)
+            lines.extend(meaning or ["  layout only: every matrix entry is equal in meaning"])
+    changed = [
+        line
+        for line in difflib.unified_diff(
+            without_timestamps(committed).splitlines(), without_timestamps(regenerated).splitlines(), lineterm="", n=0
+        )
+        if line[:1] in "+-" and not line.startswith(("+++", "---"))
+    ]
+    lines.append(f"  {len(changed)} changed lines, e.g.:")
+    lines.extend(f"    {line[:160]}" for line in changed[:4])
+    return lines
+
+
+# -- published documents ----------------------------------------------------------------------------
+def compare_reference(specs_dir: Path, reference_dir: Path, seed: int = 0) -> tuple[str, bool]:
+    """Check every published .tex with text expressions against our derivation of the same chain."""
+    if not reference_dir.is_dir():
+        raise ChaindynError(f"{reference_dir}: no such folder")
+    documents = sorted(reference_dir.glob("*.tex"))
+    if not documents:
+        raise ChaindynError(f"{reference_dir}: no .tex documents")
+    specs = {job.spec.name: job.spec for job in pipeline.collect_jobs(specs_dir)}
+    rng = random.Random(seed)
+    report: list[str] = []
+    differs = False
+    for path in documents:
+        try:
+            published = load_published(path)
+        except ChaindynError as exc:
+            report.append(f"{path}: skipped: {exc}")
+            continue
+        spec = specs.get(published.name)
+        if spec is None:
+            report.append(f"{path}: skipped: no spec named {published.name!r} in {specs_dir}")
+            continue
+        derivation = derive(spec)
+        lines, bad = _check_published(derivation, published, rng)
+        differs |= bad
+        report.append(f"{path}: {'DIFFERS' if bad else 'agrees'} ({spec.name}, {spec.title})")
+        report.extend(lines)
+    return "\n".join(report), differs
+
+
+def _our_matrix(derivation: Derivation, name: str) -> sp.ImmutableMatrix | None:
+    """Our counterpart of a published quantity; columns B1, B2, ... are columns of B."""
+    if name in derivation.matrices:
+        return derivation.expanded(name)
+    column = re.fullmatch(r"B(\d+)", name)
+    if column and int(column.group(1)) <= derivation.matrices["B"].cols:
+        return derivation.expanded("B")[:, int(column.group(1)) - 1]
+    return None
+
+
+def _check_published(
+    derivation: Derivation, published: PublishedDocument, rng: random.Random
+) -> tuple[list[str], bool]:
+    try:  # the independent engine needs numpy and Pinocchio, which only the tests require
+        from chaindyn_cli import independent
+
+        engine = independent.reference_engine(derivation.spec)
+    except ImportError:
+        engine = None
+    lines: list[str] = []
+    bad = False
+    for name in published.matrices:
+        ours = _our_matrix(derivation, name)
+        if ours is None:
+            lines.append(f"  {name}: a temporary, checked through the matrices that use it")
+            continue
+        theirs = published.expanded(name)
+        if ours.shape != theirs.shape:
+            lines.append(f"  {name}: shape {theirs.shape}, ours {ours.shape}")
+            bad = True
+            continue
+        wrong = [
+            (i, j)
+            for i in range(ours.rows)
+            for j in range(ours.cols)
+            if not same_meaning(ours[i, j], theirs[i, j], rng)
+        ]
+        if not wrong:
+            lines.append(f"  {name}: all {ours.rows * ours.cols} entries equal")
+            continue
+        bad = True
+        lines.append(f"  {name}: {len(wrong)} of {ours.rows * ours.cols} entries differ")
+        point = random_point(ours.free_symbols | theirs.free_symbols | set(derivation.angles), rng)
+        reference = engine(name, point) if engine else None
+        for i, j in wrong:
+            entry = f"{name}[{i + 1},{j + 1}]"
+            ours_value = float(evaluate(ours[i, j], point))
+            theirs_value = float(evaluate(theirs[i, j], point))
+            evidence = f"ours {ours_value:.12g}, published {theirs_value:.12g}"
+            if reference is not None:
+                evidence += f", independent engine {reference[i][j]:.12g}"
+            lines.append(f"    {entry}: {evidence}")
+    if engine is None:
+        lines.append("  (install pin, Pinocchio, for the independent engine's values)")
+    return lines, bad

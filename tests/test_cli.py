@@ -1,0 +1,348 @@
+"""The chaindyn command through click's CliRunner, in temporary folders: exit codes, messages, files."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import stat
+from pathlib import Path
+
+import pytest
+import sympy as sp
+from click.testing import CliRunner
+
+from chaindyn_cli import __version__, symbols
+from chaindyn_cli.cli import main
+from chaindyn_cli.derivation import derive
+from chaindyn_cli.spec import load_spec
+
+REPO = Path(__file__).resolve().parents[1]
+SPECS = REPO / "specs"
+PERPPAR = SPECS / "threelink" / "dneperppar3.yaml"
+GOOD = "name: good\nlinks: [{}, {relation: par}]\nmeta: {datetime: 01-Jan-2026 00:00:00}\n"
+
+
+@pytest.fixture
+def runner() -> CliRunner:
+    return CliRunner()
+
+
+def _tree(folder: Path) -> dict[str, bytes]:
+    return {p.relative_to(folder).as_posix(): p.read_bytes() for p in sorted(folder.rglob("*")) if p.is_file()}
+
+
+def test_version(runner: CliRunner) -> None:
+    result = runner.invoke(main, ["--version"])
+    assert result.exit_code == 0
+    assert result.output.strip() == f"chaindyn, version {__version__}"
+
+
+@pytest.mark.parametrize("command", [[], ["derive"], ["regenerate"], ["diff"]])
+def test_help_has_an_example(runner: CliRunner, command: list[str]) -> None:
+    result = runner.invoke(main, [*command, "--help"])
+    assert result.exit_code == 0
+    assert "Example" in result.output
+
+
+def test_derive_writes_requested_formats_and_json_reads_back(runner: CliRunner, tmp_path: Path) -> None:
+    result = runner.invoke(main, ["derive", str(PERPPAR), "--out", str(tmp_path), "--format", "tex,json"])
+    assert result.exit_code == 0, result.output
+    assert sorted(_tree(tmp_path)) == ["dneperppar3.json", "dneperppar3.tex"]
+    document = json.loads((tmp_path / "dneperppar3.json").read_text(encoding="utf-8"))
+    assert [link["relation"] for link in document["links"]] == [None, "perp", "par"]
+    assert [link["parent"] for link in document["links"]] == [0, 1, 2]
+    derivation = derive(load_spec(PERPPAR))
+    names = symbols.parse_names(3) | {sp.sstr(k): k for k, _ in derivation.constants}
+    for name, matrix in derivation.matrices.items():
+        rows = document["matrices"][name]
+        read = (
+            sp.Matrix([[sp.sympify(e, locals=names) for e in row] for row in rows]) if rows else sp.zeros(*matrix.shape)
+        )
+        assert (read - matrix).expand() == sp.zeros(*matrix.shape), name
+    constants = {sp.sympify(k, locals=names): sp.sympify(v, locals=names) for k, v in document["constants"].items()}
+    assert constants == dict(derivation.constants)
+
+
+def test_derive_without_out_prints_a_summary_and_writes_to_cwd(
+    runner: CliRunner, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.chdir(tmp_path)
+    result = runner.invoke(main, ["derive", str(PERPPAR)])
+    assert result.exit_code == 0, result.output
+    assert sorted(_tree(tmp_path)) == ["dneperppar3.md", "dneperppar3.org", "dneperppar3.tex"]
+    assert "dneperppar3: ⊥∥" in result.output
+    assert "M 3x3" in result.output and "B 3x3" in result.output
+    assert "wrote dneperppar3.tex" in result.output
+
+
+def test_regenerate_then_diff_is_clean_and_a_second_run_rewrites_nothing(runner: CliRunner, tmp_path: Path) -> None:
+    specs, out, cache = tmp_path / "specs", tmp_path / "out", tmp_path / "cache"
+    shutil.copytree(SPECS / "twolink", specs / "twolink")
+    args = ["--specs", str(specs), "--out", str(out)]
+    result = runner.invoke(main, ["regenerate", *args, "--jobs", "2", "--quiet", "--cache", str(cache)])
+    assert result.exit_code == 0, result.output
+    first = _tree(out)
+    assert {"twolink/dnepar2.tex", "twolink/dnepar2.org", "twolink/dnepar2.md", "twolink/README.md"} <= set(first)
+    assert "twolink/twolinkdynamics.tex" in first
+    mtimes = {p: (out / p).stat().st_mtime_ns for p in first}
+    result = runner.invoke(main, ["regenerate", *args, "--jobs", "1", "--cache", str(cache)])
+    assert result.exit_code == 0, result.output
+    assert "0 changed" in result.output
+    assert {p: (out / p).stat().st_mtime_ns for p in first} == mtimes
+    assert _tree(out) == first
+    result = runner.invoke(main, ["diff", *args])
+    assert result.exit_code == 0, result.output
+    assert result.output.startswith("no differences")
+
+
+def test_regenerate_is_byte_identical_without_cache(runner: CliRunner, tmp_path: Path) -> None:
+    specs = tmp_path / "specs"
+    shutil.copytree(SPECS / "twolink", specs / "twolink")
+    for out in ("a", "b"):
+        result = runner.invoke(
+            main, ["regenerate", "--specs", str(specs), "--out", str(tmp_path / out), "--no-cache", "-q"]
+        )
+        assert result.exit_code == 0, result.output
+    assert _tree(tmp_path / "a") == _tree(tmp_path / "b")
+
+
+def test_diff_tells_meaning_from_layout(runner: CliRunner, tmp_path: Path) -> None:
+    specs, out = tmp_path / "specs", tmp_path / "out"
+    shutil.copytree(SPECS / "twolink", specs / "twolink")
+    args = ["--specs", str(specs), "--out", str(out)]
+    assert runner.invoke(main, ["regenerate", *args, "-q", "--no-cache"]).exit_code == 0
+    tex = out / "twolink" / "dnepar2.tex"
+    text = tex.read_text(encoding="utf-8")
+    lines = text.splitlines()
+    # a layout-only change: write one text expression differently but equal in meaning
+    expression = next(i for i, line in enumerate(lines) if line.startswith("% ") and "cos(theta_2)" in line)
+    lines[expression] = "% " + "(" + lines[expression][2:] + ")*1"
+    tex.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    result = runner.invoke(main, ["diff", *args])
+    assert result.exit_code == 1
+    assert "layout only" in result.output
+    # a change of meaning
+    lines[expression] = lines[expression] + " + L_1"
+    tex.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    result = runner.invoke(main, ["diff", *args])
+    assert result.exit_code == 1
+    assert "differs in meaning" in result.output
+    # timestamps are ignored
+    tex.write_text(text.replace("14-Dec-2026 00:00:00", "01-Jan-2030 12:34:56"), encoding="utf-8")
+    result = runner.invoke(main, ["diff", *args])
+    assert result.exit_code == 0, result.output
+
+
+def test_diff_on_the_repository_is_clean(runner: CliRunner) -> None:
+    """The committed output/ is exactly what `chaindyn regenerate` produces."""
+    result = runner.invoke(main, ["diff", "--specs", str(SPECS), "--out", str(REPO / "output")])
+    assert result.exit_code == 0, result.output
+
+
+# -- bad input: one line naming the file, place and problem; exit 2; nothing written ----------------
+BAD_SPECS: list[tuple[str, str, str]] = [
+    ("malformed-yaml", "name: a: b\nlinks: [{}]\n", "SPEC:1:8: YAML syntax: mapping values are not allowed here"),
+    (
+        "not-a-mapping",
+        "- 1\n",
+        "SPEC:1:1: top level: must be a mapping with keys name, title, links, cog, inertia, gravity, meta, got a list",
+    ),
+    (
+        "no-links",
+        "name: x\n",
+        "SPEC:1:1: links: missing (must be a list with one mapping per link, e.g. [{}, {relation: par}])",
+    ),
+    (
+        "empty-links",
+        "name: x\nlinks: []\n",
+        "SPEC:2:8: links: must be a list with one mapping per link, got an empty list",
+    ),
+    (
+        "unknown-relation",
+        "name: x\nlinks: [{}, {relation: skew}]\n",
+        "SPEC:2:24: links[2].relation: must be one of par, perp, perpz, got 'skew'",
+    ),
+    (
+        "parent-not-earlier",
+        "name: x\nlinks: [{}, {relation: par, parent: 2}]\n",
+        "SPEC:2:37: links[2].parent: must be an earlier link (1..1), got 2",
+    ),
+    (
+        "relation-on-link-1",
+        "name: x\nlinks: [{relation: par}]\n",
+        "SPEC:2:20: links[1].relation: not allowed on link 1 (its joint turns about the base z axis)",
+    ),
+    (
+        "cog-out-of-range",
+        "name: x\nlinks: [{}]\ncog: 2\n",
+        "SPEC:3:6: cog: must be 0 (explicit Lcog_i) or a number f with 0 < f <= 1 (COG at f * L_i), got 2",
+    ),
+    (
+        "cog-not-a-number",
+        "name: x\nlinks: [{}]\ncog: half\n",
+        "SPEC:3:6: cog: must be 0 (explicit Lcog_i) or a number f with 0 < f <= 1 (COG at f * L_i), got 'half'",
+    ),
+    (
+        "inertia",
+        "name: x\nlinks: [{}]\ninertia: 2\n",
+        (
+            "SPEC:3:10: inertia: must be 0 (point masses) or 1 (diagonal inertia Ixx_i, Iyy_i, Izz_i about the COG), "
+            "got 2"
+        ),
+    ),
+    (
+        "gravity",
+        "name: x\nlinks: [{}]\ngravity: down\n",
+        "SPEC:3:10: gravity: must be one of g_x, g_y, g_z, all, got 'down'",
+    ),
+    (
+        "unknown-key",
+        "name: x\nlinks: [{}]\ninertai: 1\n",
+        (
+            "SPEC:3:1: inertai: unknown key, allowed: name, title, links, cog, inertia, gravity, meta "
+            "(did you mean 'inertia'?)"
+        ),
+    ),
+    (
+        "unsafe-name",
+        "name: ../evil\nlinks: [{}]\n",
+        "SPEC:1:7: name: must be a file stem matching [A-Za-z0-9][A-Za-z0-9_.-]* without '..', got '../evil'",
+    ),
+]
+
+
+@pytest.mark.parametrize(("case", "text", "message"), BAD_SPECS, ids=[c[0] for c in BAD_SPECS])
+def test_bad_spec_gives_one_clear_line_and_writes_nothing(
+    runner: CliRunner, tmp_path: Path, case: str, text: str, message: str
+) -> None:
+    spec = tmp_path / "spec.yaml"
+    spec.write_text(text, encoding="utf-8")
+    out = tmp_path / "out"
+    result = runner.invoke(main, ["derive", str(spec), "--out", str(out)])
+    assert result.exit_code == 2
+    assert result.stderr == f"chaindyn: error: {message.replace('SPEC', str(spec))}\n"
+    assert "Traceback" not in result.output
+    assert not out.exists() or not any(out.iterdir())
+
+
+def test_missing_file(runner: CliRunner, tmp_path: Path) -> None:
+    missing = tmp_path / "nope.yaml"
+    result = runner.invoke(main, ["derive", str(missing), "--out", str(tmp_path / "out")])
+    assert result.exit_code == 2
+    assert result.stderr.startswith(f"chaindyn: error: {missing}: ")
+    assert result.stderr.count("\n") == 1
+
+
+def test_two_specs_with_the_same_name(runner: CliRunner, tmp_path: Path) -> None:
+    a, b = tmp_path / "a.yaml", tmp_path / "b.yaml"
+    a.write_text(GOOD, encoding="utf-8")
+    b.write_text(GOOD, encoding="utf-8")
+    result = runner.invoke(main, ["derive", str(a), str(b), "--out", str(tmp_path / "out")])
+    assert result.exit_code == 2
+    assert str(a) in result.stderr and str(b) in result.stderr and "good" in result.stderr
+    assert not (tmp_path / "out").exists()
+
+
+def test_unknown_format(runner: CliRunner, tmp_path: Path) -> None:
+    result = runner.invoke(main, ["derive", str(PERPPAR), "--out", str(tmp_path), "--format", "pdf"])
+    assert result.exit_code == 2
+    assert result.stderr == "chaindyn: error: --format: unknown format pdf; allowed: tex, org, md, json\n"
+
+
+@pytest.mark.skipif(os.geteuid() == 0, reason="root can write into read-only folders")
+def test_output_folder_not_writable(runner: CliRunner, tmp_path: Path) -> None:
+    locked = tmp_path / "locked"
+    locked.mkdir()
+    locked.chmod(stat.S_IRUSR | stat.S_IXUSR)
+    try:
+        result = runner.invoke(main, ["derive", str(PERPPAR), "--out", str(locked)])
+    finally:
+        locked.chmod(stat.S_IRWXU)
+    assert result.exit_code == 2
+    assert result.stderr == f"chaindyn: error: {locked}: the output folder is not writable\n"
+
+
+def test_output_path_is_a_file(runner: CliRunner, tmp_path: Path) -> None:
+    target = tmp_path / "file"
+    target.write_text("x", encoding="utf-8")
+    result = runner.invoke(main, ["derive", str(PERPPAR), "--out", str(target)])
+    assert result.exit_code == 2
+    assert result.stderr.startswith(f"chaindyn: error: {target}: ")
+    assert target.read_text(encoding="utf-8") == "x"
+
+
+def test_output_folder_under_a_file_cannot_be_created(runner: CliRunner, tmp_path: Path) -> None:
+    blocker = tmp_path / "file"
+    blocker.write_text("x", encoding="utf-8")
+    result = runner.invoke(main, ["derive", str(PERPPAR), "--out", str(blocker / "sub")])
+    assert result.exit_code == 2
+    assert result.stderr == f"chaindyn: error: {blocker / 'sub'}: cannot create the output folder: Not a directory\n"
+
+
+def test_failure_halfway_through_regenerate_leaves_committed_files_intact(runner: CliRunner, tmp_path: Path) -> None:
+    specs, out = tmp_path / "specs", tmp_path / "out"
+    shutil.copytree(SPECS / "twolink", specs / "twolink")
+    assert (
+        runner.invoke(main, ["regenerate", "--specs", str(specs), "--out", str(out), "-q", "--no-cache"]).exit_code == 0
+    )
+    before = _tree(out)
+    (specs / "twolink" / "dnepar2.yaml").write_text("name: dnepar2\nlinks: [{}, {relation: bad}]\n", encoding="utf-8")
+    (specs / "twolink" / "dneperp2.yaml").write_text(
+        (SPECS / "twolink" / "dneperp2.yaml").read_text(encoding="utf-8").replace("perp}", "par}"), encoding="utf-8"
+    )
+    result = runner.invoke(main, ["regenerate", "--specs", str(specs), "--out", str(out), "-q", "--no-cache"])
+    assert result.exit_code == 2
+    assert "links[2].relation" in result.stderr
+    assert _tree(out) == before
+
+
+def test_write_failure_keeps_previous_file(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    from chaindyn_cli import writer
+    from chaindyn_cli.errors import OutputError
+
+    (tmp_path / "a.txt").write_text("old", encoding="utf-8")
+
+    def broken_replace(src: str, dst: str) -> None:
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(writer.os, "replace", broken_replace)
+    with pytest.raises(OutputError, match="No space left on device"):
+        writer.write_files(tmp_path, {"a.txt": "new"})
+    assert (tmp_path / "a.txt").read_text(encoding="utf-8") == "old"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.txt"]
+
+
+REFERENCE = REPO.parent / "shared" / "reference" / "threelink"
+
+
+@pytest.mark.skipif(not REFERENCE.is_dir(), reason="../shared/reference is absent (a user's fresh clone has none)")
+def test_diff_reference_finds_the_wrong_published_entries(runner: CliRunner) -> None:
+    result = runner.invoke(main, ["diff", "--specs", str(SPECS), "--reference", str(REFERENCE)])
+    assert result.exit_code == 1, result.output
+    report = result.output
+    assert f"{REFERENCE / 'dneplanar3.tex'}: agrees" in report
+    assert f"{REFERENCE / 'dnetypeA3.tex'}: agrees" in report
+    for name in ("dneperppar3", "dneperzpar3"):
+        assert f"{REFERENCE / (name + '.tex')}: DIFFERS" in report
+    section = report.split(str(REFERENCE / "dneperppar3.tex"))[1].split(str(REFERENCE / "dneperzpar3.tex"))[0]
+    assert "  M: all 9 entries equal" in section and "  C: all 9 entries equal" in section
+    assert "  B: 2 of 9 entries differ" in section
+    assert "B[1,1]: ours" in section and "B[1,2]: ours" in section and "independent engine" in section
+    # the independent engine sides with us: its value equals ours on every listed entry
+    for line in report.splitlines():
+        if "independent engine" in line:
+            numbers = [float(part.split()[-1]) for part in line.split(":", 1)[1].split(",")]
+            ours, _, engine = numbers
+            assert ours == pytest.approx(engine, rel=1e-9, abs=1e-9), line
+
+
+def test_python_dash_m(tmp_path: Path) -> None:
+    import subprocess
+    import sys
+
+    run = subprocess.run(
+        [sys.executable, "-m", "chaindyn_cli", "--version"], capture_output=True, text=True, cwd=REPO, check=False
+    )
+    assert run.returncode == 0, run.stderr
+    assert run.stdout.strip() == f"chaindyn, version {__version__}"
