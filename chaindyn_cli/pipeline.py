@@ -220,7 +220,7 @@ def document_set(
     for group, members in groups.items():
         derivations = [m.derivation for m in members]
         files[_join(group, master_name(group, members))] = render.render_master(group_title(members), derivations)
-        files[_join(group, "README.md")] = render.render_index(derivations)
+        files[_join(group, "README.md")] = render.render_index(derivations, title=group_title(members))
     return dict(sorted(files.items()))
 
 
