@@ -154,9 +154,9 @@ def resolve_datetime(spec: ChainSpec | None = None, datetime: str | None = None)
     if value is None:
         epoch = os.environ.get("SOURCE_DATE_EPOCH")
         if epoch is None or not epoch.strip():
-            where = f" for {spec.name}" if spec is not None else ""
+            where = f"{spec.source or spec.name}: " if spec is not None else ""
             raise RenderError(
-                f"no datetime{where}: set meta.datetime in the spec or the environment variable "
+                f"{where}no datetime: set meta.datetime in the spec or the environment variable "
                 "SOURCE_DATE_EPOCH (seconds since 1970, UTC); documents are never stamped with the clock"
             )
         try:
@@ -164,7 +164,10 @@ def resolve_datetime(spec: ChainSpec | None = None, datetime: str | None = None)
         except (ValueError, OverflowError, OSError):
             raise RenderError(f"SOURCE_DATE_EPOCH={epoch!r} is not a whole number of seconds") from None
     if not _DATETIME.fullmatch(value):
-        raise RenderError(f"datetime {value!r} must look like 21-Mar-2025 17:33:00 (readers of % stamps expect it)")
+        where = f"{spec.source or spec.name}: meta.datetime: " if spec is not None and datetime is None else ""
+        raise RenderError(
+            f"{where}datetime {value!r} must look like 21-Mar-2025 17:33:00 (readers of % stamps expect it)"
+        )
     return value
 
 

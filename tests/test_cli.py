@@ -346,3 +346,23 @@ def test_python_dash_m(tmp_path: Path) -> None:
     )
     assert run.returncode == 0, run.stderr
     assert run.stdout.strip() == f"chaindyn, version {__version__}"
+
+
+def test_no_datetime_is_an_error_not_the_clock(
+    runner: CliRunner, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    spec = tmp_path / "undated.yaml"
+    spec.write_text("name: undated\nlinks: [{}, {relation: perp}]\n", encoding="utf-8")
+    monkeypatch.delenv("SOURCE_DATE_EPOCH", raising=False)
+    result = runner.invoke(main, ["derive", str(spec), "--out", str(tmp_path / "out")])
+    assert result.exit_code == 2
+    assert result.stderr == (
+        f"chaindyn: error: {spec}: no datetime: set meta.datetime in the spec or the environment variable "
+        "SOURCE_DATE_EPOCH (seconds since 1970, UTC); documents are never stamped with the clock\n"
+    )
+    assert not (tmp_path / "out").exists() or not any((tmp_path / "out").iterdir())
+    monkeypatch.setenv("SOURCE_DATE_EPOCH", "1700000000")
+    result = runner.invoke(main, ["derive", str(spec), "--out", str(tmp_path / "out"), "--format", "tex"])
+    assert result.exit_code == 0, result.output
+    text = (tmp_path / "out" / "undated.tex").read_text(encoding="utf-8")
+    assert "datetime=14-Nov-2023 22:13:20" in text and "% 14-Nov-2023 22:13:20" in text
