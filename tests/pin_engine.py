@@ -15,6 +15,7 @@ import numpy as np
 import sympy as sp
 
 from chaindyn_cli import symbols
+from chaindyn_cli.dynamics import chain_parameters
 from chaindyn_cli.independent import (  # noqa: F401 - re-exported for the tests
     AXES,
     PinChain,
@@ -30,16 +31,7 @@ from chaindyn_cli.spec import RELATIONS, ChainSpec, LinkSpec
 
 def parameter_symbols(spec: ChainSpec) -> list[sp.Symbol]:
     """The parameter symbols the chain's equations may contain (what random_parameters fills in)."""
-    out: list[sp.Symbol] = []
-    for link in spec.links:
-        i = link.index
-        out.append(symbols.length(i))
-        if link.cog == 0:
-            out.append(symbols.cog_length(i))
-        out.append(symbols.mass(i))
-        if spec.inertia:
-            out.extend(symbols.inertia(a, i) for a in ("xx", "yy", "zz"))
-    return out
+    return list(chain_parameters(spec))
 
 
 def random_parameters(spec: ChainSpec, rng: np.random.Generator) -> dict[sp.Symbol, float]:
