@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import functools
+import os
 import sys
 from collections.abc import Callable
 from pathlib import Path
@@ -14,6 +15,20 @@ if str(REPO_ROOT) not in sys.path:  # run from a checkout without installing the
     sys.path.insert(0, str(REPO_ROOT))
 
 from chaindyn_cli import ChainSpec, Derivation, derive, load_spec  # noqa: E402
+
+
+def pytest_addoption(parser: pytest.Parser) -> None:
+    parser.addoption(
+        "--regen-golden",
+        action="store_true",
+        help="rewrite tests/golden/ from the current templates instead of comparing with it",
+    )
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    """The golden-file tests read this switch (also settable as CHAINDYN_REGEN_GOLDEN=1)."""
+    if config.getoption("--regen-golden"):
+        os.environ["CHAINDYN_REGEN_GOLDEN"] = "1"
 
 
 def spec_files() -> list[Path]:

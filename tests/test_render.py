@@ -2,7 +2,7 @@
 
 Golden files (tests/golden/) are rendered from a fixed, hand-written derivation (`golden_derivation`), so
 that they change only when the layout changes, not when the engine finds a shorter form. They are
-normalised for dates. Regenerate them with:  CHAINDYN_REGEN_GOLDEN=1 pytest tests/test_render.py
+normalised for dates. Regenerate them with:  pytest tests/test_render.py --regen-golden
 """
 
 from __future__ import annotations
@@ -141,9 +141,9 @@ def check_golden(name: str, text: str) -> None:
         path.write_text(normalise(text), encoding="utf-8", newline="\n")
         return
     if not path.exists():
-        pytest.fail(f"{path} is missing; create it with CHAINDYN_REGEN_GOLDEN=1 pytest {__file__}")
+        pytest.fail(f"{path} is missing; create it with pytest {__file__} --regen-golden")
     expected = path.read_text(encoding="utf-8")
-    assert normalise(text) == expected, f"{name} changed; if intended: CHAINDYN_REGEN_GOLDEN=1 pytest {__file__}"
+    assert normalise(text) == expected, f"{name} changed; if intended: pytest {__file__} --regen-golden"
 
 
 # -- golden layouts ---------------------------------------------------------------------------------
