@@ -366,3 +366,29 @@ def test_no_datetime_is_an_error_not_the_clock(
     assert result.exit_code == 0, result.output
     text = (tmp_path / "out" / "undated.tex").read_text(encoding="utf-8")
     assert "datetime=14-Nov-2023 22:13:20" in text and "% 14-Nov-2023 22:13:20" in text
+
+
+def test_regenerate_skips_unchanged_chains_through_the_cache(
+    runner: CliRunner, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from chaindyn_cli import pipeline
+
+    specs, out, cache = tmp_path / "specs", tmp_path / "out", tmp_path / "cache"
+    shutil.copytree(SPECS / "twolink", specs / "twolink")
+    args = ["regenerate", "--specs", str(specs), "--out", str(out), "--cache", str(cache), "-j", "1", "-q"]
+    assert runner.invoke(main, args).exit_code == 0
+    derived: list[str] = []
+    real_build = pipeline.build_chain
+
+    def counting_build(spec, formats):  # type: ignore[no-untyped-def]
+        derived.append(spec.name)
+        return real_build(spec, formats)
+
+    monkeypatch.setattr(pipeline, "build_chain", counting_build)
+    assert runner.invoke(main, args).exit_code == 0
+    assert derived == []  # nothing changed: everything from the cache
+    spec = specs / "twolink" / "dneperp2.yaml"
+    spec.write_text(spec.read_text(encoding="utf-8").replace("inertia: 0", "inertia: 1"), encoding="utf-8")
+    assert runner.invoke(main, args).exit_code == 0
+    assert derived == ["dneperp2"]  # only the changed spec is derived again
+    assert "Izz2" in (out / "twolink" / "dneperp2.tex").read_text(encoding="utf-8")
