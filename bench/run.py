@@ -19,6 +19,7 @@ import datetime
 import gc
 import importlib.util
 import json
+import math
 import os
 import platform
 import random
@@ -179,7 +180,7 @@ def chaindyn_numbers(derivation: Any, point: Point) -> dict[str, Any]:
     return {"M": arrays["M"].tolist(), "tau": tau.tolist()}
 
 
-def worker_chaindyn(chain: Chain, point: Point, repeats: int, budget: float) -> None:
+def worker_chaindyn(chain: Chain, point: Point, repeats: int, budget: float, check: bool = True) -> None:
     """Time derive(spec); after the first run, report op count, check values and memory."""
     from sympy.core.cache import clear_cache
 
@@ -196,7 +197,7 @@ def worker_chaindyn(chain: Chain, point: Point, repeats: int, budget: float) -> 
         seconds = time.perf_counter() - start
         used += seconds
         emit({"run": run, "seconds": seconds, "maxrss_kib": maxrss_kib()})
-        if run == 1:
+        if run == 1 and check:
             emit({"ops": derivation.operation_count(ALL_MATRICES), **chaindyn_numbers(derivation, point)})
         del derivation
         if used + seconds > budget:
@@ -276,7 +277,7 @@ def mechanics_numbers(mass_matrix: Any, forcing: Any, q: list[Any], point: Point
     return {"ops": sum(parts.values()), "ops_parts": parts, "M": m_num.tolist(), "tau": tau.tolist()}
 
 
-def worker_mechanics(chain: Chain, point: Point, repeats: int, budget: float) -> None:
+def worker_mechanics(chain: Chain, point: Point, repeats: int, budget: float, check: bool = True) -> None:
     """Time the sympy.physics.mechanics derivation; report op count and check values after the first run."""
     from sympy.core.cache import clear_cache
 
@@ -289,7 +290,7 @@ def worker_mechanics(chain: Chain, point: Point, repeats: int, budget: float) ->
         seconds = time.perf_counter() - start
         used += seconds
         emit({"run": run, "seconds": seconds, "maxrss_kib": maxrss_kib()})
-        if run == 1:
+        if run == 1 and check:
             emit(mechanics_numbers(mass_matrix, forcing, q, point))
         if used + seconds > budget:
             break
@@ -314,16 +315,22 @@ class Measured:
     baseline_rss_kib: int | None = None
     detail: str = ""
     timeout: float | None = None
+    timeouts: int = 0  # runs killed at the timeout before their derivation finished
 
     @property
     def median(self) -> float | None:
-        return statistics.median(self.seconds) if self.seconds else None
+        """Median time, a run killed at the timeout counting as infinitely long; None without any run."""
+        values = self.seconds + [math.inf] * self.timeouts
+        return statistics.median(values) if values else None
 
 
-def run_worker(cmd: list[str], timeout: float | None) -> Measured:
-    """Run a worker in its own process group; parse its JSON lines; kill it (only it) at the timeout."""
+def run_worker(cmd: list[str], timeout: float | None, seed: int = 0) -> Measured:
+    """Run a worker in its own process group with PYTHONHASHSEED=seed; parse its JSON lines; kill it at the timeout."""
+    env = {**os.environ, "PYTHONHASHSEED": str(seed)}
     with tempfile.TemporaryFile("w+") as err:
-        proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=err, text=True, start_new_session=True)
+        proc = subprocess.Popen(
+            cmd, cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=err, text=True, start_new_session=True
+        )
         timed_out = False
         try:
             out, _ = proc.communicate(timeout=timeout)
@@ -351,6 +358,8 @@ def run_worker(cmd: list[str], timeout: float | None) -> Measured:
             result.matrix, result.tau = obj["M"], obj["tau"]
         if "baseline_rss_kib" in obj:
             result.baseline_rss_kib = obj["baseline_rss_kib"]
+    if timed_out and not result.seconds:
+        result.timeouts = 1
     if not timed_out and proc.returncode != 0:
         lines = [ln for ln in stderr.strip().splitlines() if ln.strip()]
         result.status = "error"
@@ -388,48 +397,45 @@ def measure_chaindyn(case: Case, tmp: Path, repeats: int, budget: float) -> Meas
     return run_worker(cmd, timeout=None)
 
 
+def measure_peer(cmd: list[str], repeats: int, timeout: float) -> Measured:
+    """A peer, one fresh process per run with PYTHONHASHSEED = 0, 1, 2, ... (sympy's simplification time depends
+    strongly on the hash seed); op counts and check values from the first run only. No further run after a
+    timeout or once the runs so far exceed half the timeout."""
+    result: Measured | None = None
+    used = 0.0
+    for seed in range(repeats):
+        run = run_worker([*cmd, "--repeats", "1", *(["--no-check"] if seed else [])], timeout, seed)
+        if result is None:
+            result = run
+        else:
+            result.seconds += run.seconds
+            result.timeouts += run.timeouts
+            if run.status == "error":
+                result.detail = f"seed {seed}: {run.detail}"
+        if not run.seconds:
+            break
+        used += run.seconds[0]
+        if used + run.seconds[0] > timeout / 2:
+            break
+    assert result is not None
+    return result
+
+
 def measure_mechanics(case: Case, tmp: Path, repeats: int, timeout: float) -> Measured:
-    """The sympy.physics.mechanics peer in a worker process with a timeout."""
+    """The sympy.physics.mechanics peer in worker processes with a timeout."""
     chain_file, point_file = write_inputs(tmp, case, make_point(case.numlinks))
-    cmd = [
-        sys.executable,
-        str(Path(__file__).resolve()),
-        "--worker",
-        "mechanics",
-        "--chain",
-        str(chain_file),
-        "--point",
-        str(point_file),
-        "--repeats",
-        str(repeats),
-        "--budget",
-        str(timeout / 2),
-    ]
-    return run_worker(cmd, timeout=timeout)
+    worker = [sys.executable, str(Path(__file__).resolve()), "--worker", "mechanics"]
+    return measure_peer([*worker, "--chain", str(chain_file), "--point", str(point_file)], repeats, timeout)
 
 
 def measure_skidy(
     case: Case, tmp: Path, python: Path, repeats: int, timeout: float, *, simplify: bool, regressor: bool = False
 ) -> Measured:
-    """skidy_peer.py in skidy's virtual environment, with a timeout."""
+    """skidy_peer.py in skidy's virtual environment, in worker processes with a timeout."""
     chain_file, point_file = write_inputs(tmp, case, make_point(case.numlinks))
-    cmd = [
-        str(python),
-        str(SKIDY_PEER),
-        "--chain",
-        str(chain_file),
-        "--point",
-        str(point_file),
-        "--repeats",
-        str(repeats),
-        "--budget",
-        str(timeout / 2),
-    ]
-    if not simplify:
-        cmd.append("--no-simplify")
-    if regressor:
-        cmd.append("--keep-regressor")
-    return run_worker(cmd, timeout=timeout)
+    cmd = [str(python), str(SKIDY_PEER), "--chain", str(chain_file), "--point", str(point_file)]
+    cmd += [*([] if simplify else ["--no-simplify"]), *(["--keep-regressor"] if regressor else [])]
+    return measure_peer(cmd, repeats, timeout)
 
 
 # ---------------------------------------------------------------------------------------------------
@@ -539,13 +545,13 @@ def fmt_time(m: Measured | None) -> str:
     """A median time with its run count, or why there is none."""
     if m is None:
         return "—"
-    if m.status == "ok" and m.median is not None:
-        return f"{fmt_seconds(m.median)} (n={len(m.seconds)})"
-    if m.status == "timeout":
-        if m.seconds:  # a later repeat was cut off; the finished runs still count
-            return f"{fmt_seconds(m.median or 0)} (n={len(m.seconds)})"
-        return f"> {m.timeout:g} s (timeout)"
-    return f"{m.status}: {m.detail}" if m.detail else m.status
+    median = m.median
+    if median is None:
+        return f"{m.status}: {m.detail}" if m.detail else m.status
+    killed = f", {m.timeouts} killed at {m.timeout:g} s" if m.timeouts and m.seconds else ""
+    if math.isinf(median):
+        return f"> {m.timeout:g} s (timeout{killed})"
+    return f"{fmt_seconds(median)} (n={len(m.seconds) + m.timeouts}{killed})"
 
 
 def fmt_ops(m: Measured | None) -> str:
@@ -561,11 +567,12 @@ def fmt_ratio(peer: Measured | None, ours: Measured) -> str:
     base = ours.median
     if peer is None or not base:
         return "—"
-    if peer.seconds:
-        return f"{(peer.median or 0) / base:.3g}x"
-    if peer.status == "timeout" and peer.timeout:
+    median = peer.median
+    if median is None:
+        return "—"
+    if math.isinf(median) and peer.timeout:
         return f"> {peer.timeout / base:.3g}x"
-    return "—"
+    return f"{median / base:.3g}x"
 
 
 def fmt_mib(kib: int | None) -> str:
@@ -604,7 +611,7 @@ class Row:
     def cells(self) -> list[str]:
         skidy_time = fmt_time(self.skidy)
         if self.skidy_full is not None and self.skidy_full.seconds:
-            skidy_time += f"; full call {fmt_seconds(self.skidy_full.median or 0)}"
+            skidy_time += f"; full call {fmt_seconds(self.skidy_full.seconds[0])}"
         checks = []
         for name, peer in (("mech", self.mechanics), ("skidy", self.skidy), ("skidy raw", self.skidy_raw)):
             verdict = compare(self.ours, peer)
@@ -703,6 +710,7 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     parser.add_argument("--chain", type=Path, help=argparse.SUPPRESS)
     parser.add_argument("--point", type=Path, help=argparse.SUPPRESS)
     parser.add_argument("--budget", type=float, default=0.0, help=argparse.SUPPRESS)
+    parser.add_argument("--no-check", action="store_true", help=argparse.SUPPRESS)
     return parser.parse_args(argv)
 
 
@@ -712,7 +720,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.worker:
         chain, point = json.loads(args.chain.read_text()), json.loads(args.point.read_text())
         worker = worker_chaindyn if args.worker == "chaindyn" else worker_mechanics
-        worker(chain, point, repeats, args.budget)
+        worker(chain, point, repeats, args.budget, not args.no_check)
         return 0
 
     # chaindyn: keep repeating while the runs so far fit the budget (a 100 s chain gets about 3 runs)
@@ -807,8 +815,11 @@ def render(
 - machine: {info["platform"]}, {info["cpus"]} CPUs, {info["cpu"]}; load average (1/5/15 min) at start
   {load_start}, at end {load_end} (other work may share the machine)
 - versions: Python {info["python"]}, sympy {info["sympy"]}, chaindyn {info["chaindyn"]}; peer skidy: {skidy_status}
-- repeats: up to {repeats} per measurement (chaindyn stops repeating once the runs so far exceed
-  {20 if args.quick else 360} s, a peer once they exceed half its timeout); peer timeout {args.timeout:g} s per run
+- repeats: up to {repeats} per measurement; peer timeout {args.timeout:g} s per run. chaindyn: one worker process
+  (PYTHONHASHSEED=0) repeating `derive` until the runs so far exceed {20 if args.quick else 360} s. A peer: one
+  fresh process per run with PYTHONHASHSEED = 0, 1, 2, ..., because sympy's simplification takes very different
+  times with different hash seeds (set iteration order); no further run after a timeout or once the runs so far
+  exceed half the timeout.
 
 {table}
 
@@ -818,8 +829,10 @@ Notes
   (`orient_axis`: T(relation), then Rz(theta)), points, `Particle`s (or `RigidBody`s with `inertia(frame, Ixx,
   Iyy, Izz)` when inertia is on), potential energy with symbolic g_x, g_y, g_z, `Lagrangian`,
   `LagrangesMethod(L, q).form_lagranges_equations()`, then `trigsimp` of the mass matrix and of the forcing
-  vector, all timed together. "> T s (timeout)": the peer was killed at the timeout; the ratio is then a lower
-  bound.
+  vector, all timed together. "> T s (timeout)": the peer was killed at the timeout (a killed run counts as
+  infinitely long in the median); the ratio is then a lower bound. trigsimp's time is erratic: for the 4-link
+  serial chain, the mechanics derivation took 40 s, 107 s and more than 200 s with PYTHONHASHSEED 1, 2 and 3, so
+  a peer's time need not grow monotonically with the chain; chaindyn's time does not depend on the seed.
 - Op counts are `sympy.count_ops`. chaindyn: M, G_x, G_y, G_z, C, B (`operation_count`, grouped constants a_k
   counted once). sympy.mechanics: trigsimp'd mass matrix + forcing vector (gravity with symbolic g and the
   velocity terms; q, q' replaced by plain symbols first). skidy: M, C (its n x n Coriolis matrix, linear in the

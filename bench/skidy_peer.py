@@ -4,7 +4,7 @@ Runs inside skidy's own virtual environment (bench/.venv-skidy), never in the pr
 skidy, sympy and numpy, and reads the chain and the check point as JSON written by run.py.
 
     bench/.venv-skidy/bin/python bench/skidy_peer.py --chain CHAIN.json --point POINT.json
-        [--no-simplify] [--repeats N] [--budget S] [--keep-regressor]
+        [--no-simplify] [--repeats N] [--budget S] [--keep-regressor] [--no-check]
 
 Frames follow the project's conventions (shared/docs/conventions.md): joint i turns about its own z axis, the
 child joint sits at [L_i, 0, 0] in frame i, and R_parent_child = T(relation) Rz(theta). In skidy's body-fixed
@@ -141,6 +141,7 @@ def main() -> None:
     parser.add_argument("--keep-regressor", action="store_true", help="also compute skidy's regressor matrix")
     parser.add_argument("--repeats", type=int, default=1)
     parser.add_argument("--budget", type=float, default=0.0, help="no further run once this many seconds are used")
+    parser.add_argument("--no-check", action="store_true", help="times only: no op counts, no check values")
     args = parser.parse_args()
     with open(args.chain) as fh:
         chain = json.load(fh)
@@ -156,7 +157,7 @@ def main() -> None:
         seconds = time.perf_counter() - start
         used += seconds
         emit({"run": run, "seconds": seconds, "maxrss_kib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss})
-        if run == 1:
+        if run == 1 and not args.no_check:
             parts = {
                 "M": sum(sp.count_ops(e) for e in skd.M),
                 "C": sum(sp.count_ops(e) for e in skd.C),
