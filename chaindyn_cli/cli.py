@@ -78,6 +78,25 @@ def derive(spec_files: tuple[Path, ...], out_dir: Path | None, formats: str) -> 
             click.echo(f"  wrote {names}")
 
 
+def _document_set_options(command: Callable[..., None]) -> Callable[..., None]:
+    """--specs, --out and --jobs, shared by regenerate and diff."""
+    for option in reversed(
+        (
+            click.option(
+                "--specs", "specs_dir", type=click.Path(path_type=Path), default=Path("specs"), show_default=True
+            ),
+            click.option(
+                "--out", "out_dir", type=click.Path(path_type=Path), default=Path("output"), show_default=True
+            ),
+            click.option(
+                "--jobs", "-j", type=click.IntRange(min=1), default=None, help="Worker processes [default: cores]"
+            ),
+        )
+    ):
+        command = option(command)
+    return command
+
+
 def _progress(total: int, quiet: bool) -> tuple[Callable[[int], None] | None, Callable[[], None]]:
     """A progress bar on a terminal; nothing when quiet or when stderr is not a terminal."""
     if quiet or not sys.stderr.isatty():
@@ -88,9 +107,7 @@ def _progress(total: int, quiet: bool) -> tuple[Callable[[int], None] | None, Ca
 
 
 @main.command()
-@click.option("--specs", "specs_dir", type=click.Path(path_type=Path), default=Path("specs"), show_default=True)
-@click.option("--out", "out_dir", type=click.Path(path_type=Path), default=Path("output"), show_default=True)
-@click.option("--jobs", "-j", type=click.IntRange(min=1), default=None, help="Worker processes [default: cores]")
+@_document_set_options
 @click.option("--pdf", is_flag=True, help="Also compile each master document to PDF with pdflatex.")
 @click.option("--quiet", "-q", is_flag=True, help="No progress bar, no summary.")
 @click.option(
@@ -140,8 +157,7 @@ def regenerate(
 
 
 @main.command()
-@click.option("--specs", "specs_dir", type=click.Path(path_type=Path), default=Path("specs"), show_default=True)
-@click.option("--out", "out_dir", type=click.Path(path_type=Path), default=Path("output"), show_default=True)
+@_document_set_options
 @click.option(
     "--reference",
     "reference_dir",
@@ -149,7 +165,6 @@ def regenerate(
     default=None,
     help="Compare published .tex documents in this folder with our derivation instead.",
 )
-@click.option("--jobs", "-j", type=click.IntRange(min=1), default=None, help="Worker processes [default: cores]")
 @click.option("--seed", type=int, default=0, show_default=True, help="Seed of the random test points.")
 def diff(specs_dir: Path, out_dir: Path, reference_dir: Path | None, jobs: int | None, seed: int) -> None:
     """Regenerate in memory and compare with the committed files (exit 1 when anything differs).
