@@ -152,9 +152,7 @@ def derive_raw(spec: ChainSpec) -> RawDynamics:
     for link in spec.links:
         i = link.index - 1
         m = ring.param(symbols.mass(link.index))
-        inertias = (
-            [ring.param(symbols.inertia(a, link.index)) for a in ("xx", "yy", "zz")] if spec.inertia else None
-        )
+        inertias = [ring.param(symbols.inertia(a, link.index)) for a in ("xx", "yy", "zz")] if spec.inertia else None
         for j in range(n):
             for k in range(j, n):
                 vv = sum((a * b for a, b in zip(jv[i][j], jv[i][k])), ring.zero())
