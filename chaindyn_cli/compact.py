@@ -68,10 +68,6 @@ class Compactor:
         """Replace placeholders by the trig functions they stand for."""
         return expr.xreplace(self._real)
 
-    def to_sympy(self, tp: TrigPoly) -> sp.Expr:
-        """The expanded form: exact, for checks, not for reading."""
-        return self.real(sp.Add(*(self.monomial(m, c) * self.trig(k, f) for (k, f, m), c in tp.terms.items())))
-
     def compact_real(self, tp: TrigPoly) -> sp.Expr:
         """The compact form with real trig functions: what the derivation returns."""
         return self.real(self.compact(tp))

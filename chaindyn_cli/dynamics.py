@@ -39,10 +39,6 @@ class RawDynamics:
     C: tuple[tuple[TrigPoly, ...], ...]
     B: tuple[tuple[TrigPoly, ...], ...]
 
-    @property
-    def pairs(self) -> list[tuple[int, int]]:
-        return list(combinations(range(len(self.M)), 2))
-
 
 def chain_parameters(spec: ChainSpec) -> tuple[sp.Symbol, ...]:
     """Every parameter symbol the chain's kinematics and inertia may use, in a fixed order."""

@@ -202,7 +202,7 @@ def group_title(outputs: Iterable[ChainOutput]) -> str:
     return "Dynamics of link chains"
 
 
-def master_name(group: str, outputs: Sequence[ChainOutput]) -> str:
+def master_name(group: str) -> str:
     return f"{Path(group).name}dynamics.tex" if group != "." else "dynamics.tex"
 
 
@@ -219,7 +219,7 @@ def document_set(
             files[_join(job.group, name)] = text
     for group, members in groups.items():
         derivations = [m.derivation for m in members]
-        files[_join(group, master_name(group, members))] = render.render_master(group_title(members), derivations)
+        files[_join(group, master_name(group))] = render.render_master(group_title(members), derivations)
         files[_join(group, "README.md")] = render.render_index(derivations, title=group_title(members))
     return dict(sorted(files.items()))
 

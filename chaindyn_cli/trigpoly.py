@@ -10,7 +10,7 @@ are equal as functions exactly when their dictionaries are equal. This is what m
 from __future__ import annotations
 
 from collections import defaultdict
-from collections.abc import Iterable, Mapping
+from collections.abc import Mapping
 from fractions import Fraction
 
 COS, SIN = 0, 1
@@ -137,23 +137,9 @@ class TrigPoly:
         zero = (0,) * self.nangles
         return {m: c for (kind, f, m), c in self.terms.items() if kind == COS and f == zero}
 
-    def without_constant(self) -> TrigPoly:
-        zero = (0,) * self.nangles
-        return TrigPoly(
-            {k: v for k, v in self.terms.items() if not (k[0] == COS and k[1] == zero)}, self.nangles, self.nparams
-        )
-
     def by_trig(self) -> dict[tuple[int, tuple[int, ...]], dict[tuple[int, ...], Fraction]]:
         """Group as {(kind, freq): {monomial: coefficient}}."""
         groups: dict[tuple[int, tuple[int, ...]], dict[tuple[int, ...], Fraction]] = defaultdict(dict)
         for (kind, freq, mono), c in self.terms.items():
             groups[(kind, freq)][mono] = c
         return groups
-
-
-def tp_sum(items: Iterable[TrigPoly], nangles: int, nparams: int) -> TrigPoly:
-    out: dict[Key, Fraction] = defaultdict(Fraction)
-    for item in items:
-        for k, v in item.terms.items():
-            out[k] += v
-    return TrigPoly(out, nangles, nparams)
