@@ -99,6 +99,20 @@ def _contains_multiple(poly: Poly, named: Poly) -> Fraction | None:
     return None
 
 
+def _split_named(poly: Poly, named: list[Poly]) -> tuple[list[tuple[int, Fraction]], Poly]:
+    """Greedily, longest first: the named constants (index, factor) contained in poly, and what is left."""
+    rest: Poly = dict(poly)
+    used: list[tuple[int, Fraction]] = []
+    for k in sorted(range(len(named)), key=lambda k: len(named[k]), reverse=True):
+        if len(named[k]) > len(rest):
+            continue
+        ratio = _contains_multiple(rest, named[k])
+        if ratio is not None:
+            used.append((k, ratio))
+            rest = {m: c for m, c in rest.items() if m not in named[k]}
+    return used, rest
+
+
 def _mass_matrix_with_constants(
     raw: RawDynamics, compactor: Compactor
 ) -> tuple[tuple[tuple[sp.Symbol, sp.Expr], ...], sp.ImmutableMatrix]:
@@ -109,28 +123,12 @@ def _mass_matrix_with_constants(
     # Rule 1: name the multi-term constant parts, smallest first so that larger ones can reuse them.
     named: list[Poly] = []
     for ij in sorted(entries, key=lambda ij: (len(constant_parts[ij]), ij[0] != ij[1], ij)):
-        rest = dict(constant_parts[ij])
-        for poly in sorted(named, key=len, reverse=True):
-            ratio = _contains_multiple(rest, poly) if len(poly) < len(rest) else None
-            if ratio is not None:
-                rest = {m: c for m, c in rest.items() if m not in poly}
+        _, rest = _split_named(constant_parts[ij], named)
         if len(rest) >= 2 and rest not in named:
             named.append(rest)
 
-    def decompose(poly: Poly) -> list[tuple[int, Fraction]]:
-        """Which named constants (index into `named`, with factor) make up this constant part."""
-        rest, used = dict(poly), []
-        for k in sorted(range(len(named)), key=lambda k: len(named[k]), reverse=True):
-            if len(named[k]) > len(rest):
-                continue
-            ratio = _contains_multiple(rest, named[k])
-            if ratio is not None:
-                used.append((k, ratio))
-                rest = {m: c for m, c in rest.items() if m not in named[k]}
-        return used
-
     # Number constants by first appearance in column-major order of M.
-    decompositions = {ij: decompose(constant_parts[ij]) for ij in entries}
+    decompositions = {ij: _split_named(constant_parts[ij], named)[0] for ij in entries}
     order: list[int] = []
     for ij in entries:
         for k, _ in sorted(decompositions[ij], key=lambda kr: -len(named[kr[0]])):
