@@ -1,4 +1,4 @@
-"""The only module that writes to disk: atomic, and silent about files whose content is unchanged."""
+"""The only module that writes documents to disk: atomic, and silent about files whose content is unchanged."""
 
 from __future__ import annotations
 
