@@ -115,7 +115,7 @@ SMALL_CASES = {"dneplanar3", "dneperppar3", "dneperzpar3", "dnetypeA3"}  # skidy
 
 def chain_spec(chain: Chain) -> Any:
     """The chaindyn ChainSpec of a JSON chain."""
-    from chaindyn_cli.spec import ChainSpec, LinkSpec
+    from chaindyn_cli.model.spec import ChainSpec, LinkSpec
 
     links = tuple(
         LinkSpec(index=link["index"], parent=link["parent"], relation=link["relation"], cog=Fraction(link["cog"]))
@@ -184,7 +184,7 @@ def worker_chaindyn(chain: Chain, point: Point, repeats: int, budget: float, che
     """Time derive(spec); after the first run, report op count, check values and memory."""
     from sympy.core.cache import clear_cache
 
-    from chaindyn_cli.derivation import derive
+    from chaindyn_cli.engine.derivation import derive
 
     spec = chain_spec(chain)
     emit({"baseline_rss_kib": maxrss_kib()})

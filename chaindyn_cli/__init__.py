@@ -4,8 +4,8 @@ from __future__ import annotations
 
 __version__ = "0.1.0"
 
-from chaindyn_cli.derivation import Derivation, derive
+from chaindyn_cli.engine.derivation import Derivation, derive
 from chaindyn_cli.errors import ChaindynError, SpecError
-from chaindyn_cli.spec import ChainSpec, LinkSpec, load_spec
+from chaindyn_cli.model.spec import ChainSpec, LinkSpec, load_spec
 
 __all__ = ["ChainSpec", "ChaindynError", "Derivation", "LinkSpec", "SpecError", "__version__", "derive", "load_spec"]

@@ -59,8 +59,9 @@ def derive(spec_files: tuple[Path, ...], out_dir: Path | None, formats: str) -> 
     Example:
       chaindyn derive specs/threelink/dneperppar3.yaml --out build --format tex,json
     """
-    from chaindyn_cli import notation, pipeline, writer
-    from chaindyn_cli.spec import load_specs
+    from chaindyn_cli import pipeline, writer
+    from chaindyn_cli.model.spec import load_specs
+    from chaindyn_cli.publish import notation
 
     chosen = pipeline.parse_formats(formats)
     specs = load_specs(spec_files)
@@ -144,7 +145,7 @@ def regenerate(
     files = pipeline.document_set(jobs_list, outputs)
     changed = writer.write_files(out_dir, files)
     if pdf:
-        from chaindyn_cli import latex
+        from chaindyn_cli.publish import latex
 
         for relative in files:
             if relative.endswith("dynamics.tex"):
@@ -177,11 +178,18 @@ def diff(specs_dir: Path, out_dir: Path, reference_dir: Path | None, jobs: int |
       chaindyn diff
       chaindyn diff --reference ../shared/reference/threelink
     """
-    from chaindyn_cli import compare
+    from chaindyn_cli import pipeline
+    from chaindyn_cli.check import compare
 
+    chain_jobs = pipeline.collect_jobs(specs_dir)
     if reference_dir is not None:
-        report, differs = compare.compare_reference(specs_dir, reference_dir, seed=seed)
+        specs = {job.spec.name: job.spec for job in chain_jobs}
+        report, differs = compare.compare_reference(specs, specs_dir, reference_dir, seed=seed)
     else:
-        report, differs = compare.compare_committed(specs_dir, out_dir, jobs or _jobs_default(), seed=seed)
+        outputs = pipeline.build_chains(
+            chain_jobs, pipeline.DOCUMENT_FORMATS, jobs or _jobs_default(), pipeline.default_cache_dir()
+        )
+        files = pipeline.document_set(chain_jobs, outputs)
+        report, differs = compare.compare_committed(files, specs_dir, out_dir, seed=seed)
     click.echo(report, nl=not report.endswith("\n"))
     sys.exit(EXIT_DIFFERENCES if differs else 0)

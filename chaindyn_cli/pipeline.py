@@ -21,10 +21,10 @@ from pathlib import Path
 import sympy as sp
 
 import chaindyn_cli
-from chaindyn_cli import render
-from chaindyn_cli.derivation import Derivation, derive
+from chaindyn_cli.engine.derivation import Derivation, derive
 from chaindyn_cli.errors import ChaindynError
-from chaindyn_cli.spec import ChainSpec, find_specs, load_specs
+from chaindyn_cli.model.spec import ChainSpec, find_specs, load_specs
+from chaindyn_cli.publish import render
 
 FORMATS: tuple[str, ...] = ("tex", "org", "md", "json")
 DOCUMENT_FORMATS: tuple[str, ...] = ("tex", "org", "md")

@@ -14,9 +14,7 @@ from fractions import Fraction
 import numpy as np
 import sympy as sp
 
-from chaindyn_cli import symbols
-from chaindyn_cli.dynamics import chain_parameters
-from chaindyn_cli.independent import (  # noqa: F401 - re-exported for the tests
+from chaindyn_cli.check.independent import (  # noqa: F401 - re-exported for the tests
     AXES,
     PinChain,
     build_model,
@@ -26,7 +24,9 @@ from chaindyn_cli.independent import (  # noqa: F401 - re-exported for the tests
     pin_matrices,
     relation_rotation,
 )
-from chaindyn_cli.spec import RELATIONS, ChainSpec, LinkSpec
+from chaindyn_cli.engine.dynamics import chain_parameters
+from chaindyn_cli.model import symbols
+from chaindyn_cli.model.spec import RELATIONS, ChainSpec, LinkSpec
 
 
 def parameter_symbols(spec: ChainSpec) -> list[sp.Symbol]:

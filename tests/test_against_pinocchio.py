@@ -21,8 +21,9 @@ from pin_engine import (
     random_trees,
 )
 
-from chaindyn_cli import ChainSpec, Derivation, LinkSpec, symbols
-from chaindyn_cli.spec import GRAVITY_CHOICES
+from chaindyn_cli import ChainSpec, Derivation, LinkSpec
+from chaindyn_cli.model import symbols
+from chaindyn_cli.model.spec import GRAVITY_CHOICES
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
 REL = 1e-9

@@ -10,7 +10,8 @@ import pytest
 import sympy as sp
 
 import chaindyn_cli
-from chaindyn_cli import derive, load_spec, symbols
+from chaindyn_cli import derive, load_spec
+from chaindyn_cli.model import symbols
 
 SPEC = Path(__file__).resolve().parents[1] / "specs" / "threelink" / "dneplanar3.yaml"
 

@@ -12,10 +12,11 @@ import pytest
 import sympy as sp
 from click.testing import CliRunner
 
-from chaindyn_cli import __version__, symbols
+from chaindyn_cli import __version__
 from chaindyn_cli.cli import main
-from chaindyn_cli.derivation import derive
-from chaindyn_cli.spec import load_spec
+from chaindyn_cli.engine.derivation import derive
+from chaindyn_cli.model import symbols
+from chaindyn_cli.model.spec import load_spec
 
 REPO = Path(__file__).resolve().parents[1]
 SPECS = REPO / "specs"

@@ -7,9 +7,9 @@ from pathlib import Path
 import pytest
 import sympy as sp
 
-from chaindyn_cli.derivation import derive
-from chaindyn_cli.published import load_published
-from chaindyn_cli.spec import find_specs, load_spec
+from chaindyn_cli.check.published import load_published
+from chaindyn_cli.engine.derivation import derive
+from chaindyn_cli.model.spec import find_specs, load_spec
 
 REPO = Path(__file__).resolve().parents[1]
 REFERENCE = REPO.parent / "shared" / "reference" / "threelink"

@@ -19,8 +19,9 @@ from types import MappingProxyType
 import pytest
 import sympy as sp
 
-from chaindyn_cli import ChainSpec, Derivation, load_spec, symbols
-from chaindyn_cli.render import render_chain, render_index, render_master
+from chaindyn_cli import ChainSpec, Derivation, load_spec
+from chaindyn_cli.model import symbols
+from chaindyn_cli.publish.render import render_chain, render_index, render_master
 
 TESTS = Path(__file__).resolve().parent
 REPO = TESTS.parent

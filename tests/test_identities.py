@@ -24,7 +24,8 @@ from pin_engine import (
     random_trees,
 )
 
-from chaindyn_cli import ChainSpec, Derivation, symbols
+from chaindyn_cli import ChainSpec, Derivation
+from chaindyn_cli.model import symbols
 
 Derive = Callable[[ChainSpec], Derivation]
 TREES = random_trees(seed=20250321, count=20, max_links=5)[:8]  # the same trees as test_against_pinocchio

@@ -10,10 +10,11 @@ import pytest
 import sympy as sp
 from sympy.parsing.sympy_parser import convert_xor, parse_expr, standard_transformations
 
-from chaindyn_cli import ChainSpec, Derivation, load_spec, symbols
-from chaindyn_cli.derivation import MATRIX_NAMES
-from chaindyn_cli.notation import latex, latex_text, matlab, type_line, type_math, type_text
-from chaindyn_cli.spec import LinkSpec, Meta
+from chaindyn_cli import ChainSpec, Derivation, load_spec
+from chaindyn_cli.engine.derivation import MATRIX_NAMES
+from chaindyn_cli.model import symbols
+from chaindyn_cli.model.spec import LinkSpec, Meta
+from chaindyn_cli.publish.notation import latex, latex_text, matlab, type_line, type_math, type_text
 
 th = symbols.theta
 L, Lc, m, a, t = symbols.length, symbols.cog_length, symbols.mass, symbols.constant, symbols.temporary

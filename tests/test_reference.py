@@ -17,8 +17,9 @@ import pytest
 import sympy as sp
 from pin_engine import build_model, lambdify_matrix, pin_matrices, random_configuration, random_parameters
 
-from chaindyn_cli import ChaindynError, ChainSpec, Derivation, LinkSpec, symbols
-from chaindyn_cli.published import PublishedDocument, load_published, parse_published_tex
+from chaindyn_cli import ChaindynError, ChainSpec, Derivation, LinkSpec
+from chaindyn_cli.check.published import PublishedDocument, load_published, parse_published_tex
+from chaindyn_cli.model import symbols
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
 REFERENCE = REPO_ROOT / ".." / "shared" / "reference" / "threelink"

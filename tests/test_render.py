@@ -21,9 +21,11 @@ import pytest
 import sympy as sp
 from sympy.parsing.sympy_parser import convert_xor, parse_expr, standard_transformations
 
-from chaindyn_cli import ChainSpec, Derivation, load_spec, symbols
-from chaindyn_cli.notation import latex
-from chaindyn_cli.render import (
+from chaindyn_cli import ChainSpec, Derivation, load_spec
+from chaindyn_cli.model import symbols
+from chaindyn_cli.model.spec import LinkSpec, Meta
+from chaindyn_cli.publish.notation import latex
+from chaindyn_cli.publish.render import (
     TEXT_WIDTH_PT,
     RenderError,
     latex_width,
@@ -33,7 +35,6 @@ from chaindyn_cli.render import (
     resolve_datetime,
     template_dir,
 )
-from chaindyn_cli.spec import LinkSpec, Meta
 
 REPO = Path(__file__).resolve().parents[1]
 GOLDEN = Path(__file__).resolve().parent / "golden"
@@ -433,7 +434,7 @@ def test_templates_load_from_an_installed_layout(tmp_path: Path) -> None:
     script = (
         "import chaindyn_cli, sys\n"
         "from chaindyn_cli import derive, load_spec\n"
-        "from chaindyn_cli.render import render_chain, template_dir\n"
+        "from chaindyn_cli.publish.render import render_chain, template_dir\n"
         f"assert template_dir() == __import__('pathlib').Path({str(package / 'templates')!r}), template_dir()\n"
         f"d = derive(load_spec({str(REPO / 'specs' / 'twolink' / 'dneperp2.yaml')!r}))\n"
         "sys.stdout.write(render_chain(d, 'tex', datetime='01-Jan-2025 00:00:00'))\n"

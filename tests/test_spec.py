@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from chaindyn_cli.spec import (
+from chaindyn_cli.model.spec import (
     GRAVITY_CHOICES,
     RELATIONS,
     ChainSpec,

@@ -14,7 +14,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from chaindyn_cli.errors import ChaindynError, SpecError
-from chaindyn_cli.spec import ChainSpec, find_specs, load_spec, load_specs, parse_spec
+from chaindyn_cli.model.spec import ChainSpec, find_specs, load_spec, load_specs, parse_spec
 
 GOOD = "name: {name}\nlinks: [{{}}, {{relation: par}}]\n"
 

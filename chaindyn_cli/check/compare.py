@@ -14,10 +14,10 @@ from pathlib import Path
 
 import sympy as sp
 
-from chaindyn_cli import pipeline
-from chaindyn_cli.derivation import Derivation, derive
+from chaindyn_cli.check.published import PublishedDocument, load_published, parse_published_tex
+from chaindyn_cli.engine.derivation import Derivation, derive
 from chaindyn_cli.errors import ChaindynError
-from chaindyn_cli.published import PublishedDocument, load_published, parse_published_tex
+from chaindyn_cli.model.spec import ChainSpec
 
 TIMESTAMP = re.compile(r"\d{2}-[A-Z][a-z]{2}-\d{4} \d{2}:\d{2}:\d{2}")
 COMPARED_SUFFIXES = (".tex", ".org", ".md", ".json")
@@ -77,11 +77,8 @@ def compare_matrices(ours: PublishedDocument, theirs: PublishedDocument, rng: ra
     return lines
 
 
-def compare_committed(specs_dir: Path, out_dir: Path, jobs: int, seed: int = 0) -> tuple[str, bool]:
-    """Regenerate in memory and compare with out_dir. Returns (report, anything differs)."""
-    chain_jobs = pipeline.collect_jobs(specs_dir)
-    outputs = pipeline.build_chains(chain_jobs, pipeline.DOCUMENT_FORMATS, jobs, pipeline.default_cache_dir())
-    files = pipeline.document_set(chain_jobs, outputs)
+def compare_committed(files: dict[str, str], specs_dir: Path, out_dir: Path, seed: int = 0) -> tuple[str, bool]:
+    """Compare a regenerated document set (relative path -> text) with out_dir. Returns (report, anything differs)."""
     rng = random.Random(seed)
     report: list[str] = []
     for relative, text in files.items():
@@ -131,14 +128,15 @@ def _describe_change(relative: str, committed: str, regenerated: str, rng: rando
 
 
 # -- published documents ----------------------------------------------------------------------------
-def compare_reference(specs_dir: Path, reference_dir: Path, seed: int = 0) -> tuple[str, bool]:
-    """Check every published .tex with text expressions against our derivation of the same chain."""
+def compare_reference(
+    specs: dict[str, ChainSpec], specs_dir: Path, reference_dir: Path, seed: int = 0
+) -> tuple[str, bool]:
+    """Check every published .tex with text expressions against our derivation of the chain of the same name."""
     if not reference_dir.is_dir():
         raise ChaindynError(f"{reference_dir}: no such folder")
     documents = sorted(reference_dir.glob("*.tex"))
     if not documents:
         raise ChaindynError(f"{reference_dir}: no .tex documents")
-    specs = {job.spec.name: job.spec for job in pipeline.collect_jobs(specs_dir)}
     rng = random.Random(seed)
     report: list[str] = []
     differs = False
@@ -174,7 +172,7 @@ def _check_published(
     derivation: Derivation, published: PublishedDocument, rng: random.Random
 ) -> tuple[list[str], bool]:
     try:  # the independent engine needs numpy and Pinocchio, which only the tests require
-        from chaindyn_cli import independent
+        from chaindyn_cli.check import independent
 
         engine = independent.reference_engine(derivation.spec)
     except ImportError:

@@ -18,11 +18,11 @@ from types import MappingProxyType
 
 import sympy as sp
 
-from chaindyn_cli import symbols
-from chaindyn_cli.compact import Compactor
-from chaindyn_cli.dynamics import RawDynamics, derive_raw
-from chaindyn_cli.spec import ChainSpec
-from chaindyn_cli.trigpoly import TrigPoly
+from chaindyn_cli.engine.compact import Compactor
+from chaindyn_cli.engine.dynamics import RawDynamics, derive_raw
+from chaindyn_cli.engine.trigpoly import TrigPoly
+from chaindyn_cli.model import symbols
+from chaindyn_cli.model.spec import ChainSpec
 
 MATRIX_NAMES: tuple[str, ...] = ("M", "G_x", "G_y", "G_z", "C", "B")
 Poly = dict[tuple[int, ...], Fraction]

@@ -15,9 +15,9 @@ from itertools import combinations
 
 import sympy as sp
 
-from chaindyn_cli import symbols
-from chaindyn_cli.spec import ChainSpec
-from chaindyn_cli.trigpoly import COS, SIN, TrigPoly
+from chaindyn_cli.engine.trigpoly import COS, SIN, TrigPoly
+from chaindyn_cli.model import symbols
+from chaindyn_cli.model.spec import ChainSpec
 
 Vec = list[TrigPoly]
 Mat3 = list[list[int]]

@@ -19,8 +19,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 import sympy as sp
 
-from chaindyn_cli import symbols
-from chaindyn_cli.spec import ChainSpec, LinkSpec
+from chaindyn_cli.model import symbols
+from chaindyn_cli.model.spec import ChainSpec, LinkSpec
 
 if TYPE_CHECKING:
     import pinocchio as pin
@@ -116,7 +116,7 @@ def depth_first(spec: ChainSpec) -> list[LinkSpec]:
 
 
 def build_model(spec: ChainSpec, values: dict[sp.Symbol, float]) -> PinChain:
-    """Pinocchio model of `spec` with numeric parameter `values` (keyed by chaindyn_cli.symbols)."""
+    """Pinocchio model of `spec` with numeric parameter `values` (keyed by chaindyn_cli.model.symbols)."""
     pin = _pinocchio()
     model = pin.Model()
     joint_of = {0: 0}

@@ -37,10 +37,11 @@ from pylatexenc import latexwalker
 from pylatexenc.latexwalker import LatexCharsNode, LatexGroupNode, LatexMacroNode, LatexNode
 
 import chaindyn_cli
-from chaindyn_cli import notation, symbols
-from chaindyn_cli.derivation import Derivation
+from chaindyn_cli.engine.derivation import Derivation
 from chaindyn_cli.errors import ChaindynError
-from chaindyn_cli.spec import ChainSpec
+from chaindyn_cli.model import symbols
+from chaindyn_cli.model.spec import ChainSpec
+from chaindyn_cli.publish import notation
 
 if TYPE_CHECKING:  # importlib.resources.abc is Python 3.11+
     from importlib.resources.abc import Traversable

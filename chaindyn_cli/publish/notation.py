@@ -28,7 +28,7 @@ from sympy.printing.latex import LatexPrinter
 from sympy.printing.precedence import PRECEDENCE
 from sympy.printing.str import StrPrinter
 
-from chaindyn_cli.spec import ChainSpec
+from chaindyn_cli.model.spec import ChainSpec
 
 __all__ = [
     "RELATION_LATEX",
@@ -52,7 +52,7 @@ RELATION_LATEX: dict[str, str] = {"par": r"\parallel", "perp": r"\perp", "perpz"
 
 THIN = r"\,"  # the product separator of the published LaTeX
 _THETA = re.compile(r"theta_(\d+)")
-# Symbol name -> LaTeX, for the names of chaindyn_cli.symbols (tried in order).
+# Symbol name -> LaTeX, for the names of chaindyn_cli.model.symbols (tried in order).
 _SYMBOL_LATEX: tuple[tuple[re.Pattern[str], str], ...] = (
     (_THETA, r"\theta_{{{0}}}"),
     (re.compile(r"Lcog(\d+)"), "L_{{cog{0}}}"),

@@ -18,8 +18,8 @@ from typing import TypeVar
 import sympy as sp
 from sympy.parsing.sympy_parser import convert_xor, parse_expr, standard_transformations
 
-from chaindyn_cli import symbols
 from chaindyn_cli.errors import ChaindynError
+from chaindyn_cli.model import symbols
 
 __all__ = ["TYPE_RELATIONS", "PublishedDocument", "load_published", "parse_published_tex"]
 

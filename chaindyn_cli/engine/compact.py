@@ -17,7 +17,7 @@ from fractions import Fraction
 
 import sympy as sp
 
-from chaindyn_cli.trigpoly import COS, SIN, TrigPoly, _normalise
+from chaindyn_cli.engine.trigpoly import COS, SIN, TrigPoly, _normalise
 
 # Past this many terms the search over separations is skipped: the linear form is kept.
 SEPARATION_TERM_LIMIT = 400

@@ -1,0 +1,1 @@
+"""Checks: the independent engine (Pinocchio), published documents, comparisons by meaning."""

@@ -1,0 +1,1 @@
+"""Derivation: exact trigonometric polynomials, dynamics, compaction. Pure functions of a model."""

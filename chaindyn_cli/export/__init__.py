@@ -1,0 +1,1 @@
+"""Generated code (C, Python, Octave) from a derivation. Returns strings; only the writer touches the disk."""
