@@ -24,14 +24,14 @@ from chaindyn_cli.check.independent import (  # noqa: F401 - re-exported for the
     pin_matrices,
     relation_rotation,
 )
-from chaindyn_cli.engine.dynamics import chain_parameters
 from chaindyn_cli.model import symbols
+from chaindyn_cli.model.linkage import chain_parameter_order
 from chaindyn_cli.model.spec import RELATIONS, ChainSpec, LinkSpec
 
 
 def parameter_symbols(spec: ChainSpec) -> list[sp.Symbol]:
     """The parameter symbols the chain's equations may contain (what random_parameters fills in)."""
-    return list(chain_parameters(spec))
+    return list(chain_parameter_order(spec))
 
 
 def random_parameters(spec: ChainSpec, rng: np.random.Generator) -> dict[sp.Symbol, float]:

@@ -22,6 +22,7 @@ from chaindyn_cli.engine.compact import Compactor
 from chaindyn_cli.engine.dynamics import RawDynamics, derive_raw
 from chaindyn_cli.engine.trigpoly import TrigPoly
 from chaindyn_cli.model import symbols
+from chaindyn_cli.model.linkage import linkage_from_spec
 from chaindyn_cli.model.spec import ChainSpec
 
 MATRIX_NAMES: tuple[str, ...] = ("M", "G_x", "G_y", "G_z", "C", "B")
@@ -71,7 +72,7 @@ def _rebuild(
 
 
 def derive(spec: ChainSpec) -> Derivation:
-    raw = derive_raw(spec)
+    raw = derive_raw(linkage_from_spec(spec))
     compactor = Compactor(raw.parameters, [symbols.theta(i) for i in range(1, spec.numlinks + 1)])
     constants, mass_matrix = _mass_matrix_with_constants(raw, compactor)
     matrices: dict[str, sp.ImmutableMatrix] = {"M": mass_matrix}

@@ -1,10 +1,16 @@
-"""Equations of motion of a joint tree in canonical trigonometric form (pure functions, spec -> TrigPolys).
+"""Equations of motion of a joint tree in canonical trigonometric form (pure functions, linkage -> TrigPolys).
 
 Algorithm: link velocities are propagated outwards in each link's own frame (Craig's convention), as
-Jacobians linear in the joint rates; the mass matrix is the sum of the links' kinetic-energy Hessians,
-M = sum_i m_i Jv_i^T Jv_i + Jw_i^T I_i Jw_i. Working in local frames keeps the frequencies low (theta_1
-never enters M). C and B follow from M by Christoffel symbols, G_w from the potential energy; every
-operation is exact arithmetic on TrigPoly, so no simplification step is needed for correctness.
+Jacobians linear in the joint rates: angular velocity Jw and velocity of the frame origin Jo. The mass matrix
+is the sum of the links' kinetic-energy Hessians, written with the inertia about each frame's origin,
+
+    M = sum_i m_i Jo_i^T Jo_i + Jo_i^T [Jw_i x h_i] + [Jw_i x h_i]^T Jo_i + Jw_i^T J_i Jw_i
+
+(h_i = m_i c_i the first moment, J_i the inertia about the origin), which is linear in the standard inertial
+parameters - the form the regressor needs - and equal, as a canonical TrigPoly, to the COG form. Working in
+local frames keeps the frequencies low (theta_1 never enters M). C and B follow from M by Christoffel
+symbols, G_w from the potential energy; every operation is exact arithmetic on TrigPoly, so no
+simplification step is needed for correctness.
 """
 
 from __future__ import annotations
@@ -16,17 +22,9 @@ from itertools import combinations
 import sympy as sp
 
 from chaindyn_cli.engine.trigpoly import COS, SIN, TrigPoly
-from chaindyn_cli.model import symbols
-from chaindyn_cli.model.spec import ChainSpec
+from chaindyn_cli.model.linkage import Body, Linkage, Rotation, transpose
 
 Vec = list[TrigPoly]
-Mat3 = list[list[int]]
-
-# T(relation): constant rotation from the parent's frame to the child's frame before Rz(theta_child)
-_IDENTITY: Mat3 = [[1, 0, 0], [0, 1, 0], [0, 0, 1]]
-_RX90: Mat3 = [[1, 0, 0], [0, 0, -1], [0, 1, 0]]
-_RY90: Mat3 = [[0, 0, 1], [0, 1, 0], [-1, 0, 0]]
-RELATION_ROTATION: dict[str | None, Mat3] = {None: _IDENTITY, "par": _IDENTITY, "perp": _RX90, "perpz": _RY90}
 
 
 @dataclass(frozen=True)
@@ -40,27 +38,14 @@ class RawDynamics:
     B: tuple[tuple[TrigPoly, ...], ...]
 
 
-def chain_parameters(spec: ChainSpec) -> tuple[sp.Symbol, ...]:
-    """Every parameter symbol the chain's kinematics and inertia may use, in a fixed order."""
-    params: list[sp.Symbol] = []
-    for link in spec.links:
-        i = link.index
-        params.append(symbols.length(i))
-        if link.cog == 0:
-            params.append(symbols.cog_length(i))
-        params.append(symbols.mass(i))
-        if spec.inertia:
-            params.extend(symbols.inertia(a, i) for a in ("xx", "yy", "zz"))
-    return tuple(params)
-
-
 class _Ring:
     """Builds TrigPolys for one chain (fixed numbers of angles and parameters)."""
 
     def __init__(self, nangles: int, params: tuple[sp.Symbol, ...]) -> None:
         self.n = nangles
+        self.params = params
         self.p = len(params)
-        self.index = {s: k for k, s in enumerate(params)}
+        self._memo: dict[sp.Expr, TrigPoly] = {}
 
     def zero(self) -> TrigPoly:
         return TrigPoly.zero(self.n, self.p)
@@ -68,17 +53,33 @@ class _Ring:
     def const(self, value: int | Fraction) -> TrigPoly:
         return TrigPoly.constant(value, self.n, self.p)
 
-    def param(self, sym: sp.Symbol, scale: Fraction = Fraction(1)) -> TrigPoly:
-        return TrigPoly.parameter(self.index[sym], self.n, self.p, scale)
+    def quantity(self, expr: sp.Expr) -> TrigPoly:
+        """An angle-free polynomial in the parameters (rational coefficients) as a TrigPoly."""
+        expr = sp.sympify(expr)
+        if expr not in self._memo:
+            zero = (0,) * self.n
+            if expr.is_Number:
+                rational = sp.Rational(expr)
+                terms = {(COS, zero, (0,) * self.p): Fraction(rational.p, rational.q)} if rational else {}
+            else:
+                poly = sp.Poly(expr, *self.params, domain="QQ")
+                terms = {(COS, zero, tuple(m)): Fraction(int(c.p), int(c.q)) for m, c in poly.terms()}
+            self._memo[expr] = TrigPoly(terms, self.n, self.p)
+        return self._memo[expr]
+
+    def vector(self, exprs: tuple[sp.Expr, ...]) -> Vec:
+        return [self.quantity(e) for e in exprs]
 
     def cos(self, angle: int) -> TrigPoly:
         return TrigPoly.trig(COS, angle, self.n, self.p)
 
-    def sin(self, angle: int) -> TrigPoly:
-        return TrigPoly.trig(SIN, angle, self.n, self.p)
+    def sin(self, angle: int, sign: int = 1) -> TrigPoly:
+        s = TrigPoly.trig(SIN, angle, self.n, self.p)
+        return s if sign == 1 else -s
 
 
-def _const_times(matrix: Mat3, vec: Vec, ring: _Ring) -> Vec:
+def _const_times(matrix: Rotation, vec: Vec, ring: _Ring) -> Vec:
+    """A signed permutation times a vector: only additions and negations."""
     out = []
     for row in matrix:
         acc = ring.zero()
@@ -89,80 +90,95 @@ def _const_times(matrix: Mat3, vec: Vec, ring: _Ring) -> Vec:
     return out
 
 
-def _rz_transpose_times(angle: int, vec: Vec, ring: _Ring) -> Vec:
-    """Rz(theta)^T v: express a vector of the rotated-from frame in the rotated frame."""
-    c, s = ring.cos(angle), ring.sin(angle)
+def _rz_transpose_times(angle: int, axis: int, vec: Vec, ring: _Ring) -> Vec:
+    """Rz(axis * theta)^T v: express a vector of the rotated-from frame in the rotated frame."""
+    c, s = ring.cos(angle), ring.sin(angle, axis)
     x, y, z = vec
     return [c * x + s * y, c * y - s * x, z]
 
 
-def _transpose(matrix: Mat3) -> Mat3:
-    return [list(col) for col in zip(*matrix)]
+def _cross(a: Vec, b: Vec) -> Vec:
+    """a x b, skipping products with a zero factor (most entries of the family's vectors are zero)."""
+
+    def product(u: TrigPoly, v: TrigPoly) -> TrigPoly:
+        return TrigPoly.zero(u.nangles, u.nparams) if u.is_zero() or v.is_zero() else u * v
+
+    return [
+        product(a[1], b[2]) - product(a[2], b[1]),
+        product(a[2], b[0]) - product(a[0], b[2]),
+        product(a[0], b[1]) - product(a[1], b[0]),
+    ]
 
 
-def _cross_x(w: Vec, length: TrigPoly) -> Vec:
-    """w x [length, 0, 0]."""
-    return [TrigPoly.zero(length.nangles, length.nparams), w[2] * length, -(w[1] * length)]
+def _dot(a: Vec, b: Vec, ring: _Ring) -> TrigPoly:
+    return sum((x * y for x, y in zip(a, b) if not (x.is_zero() or y.is_zero())), ring.zero())
 
 
-def cog_offset(spec: ChainSpec, index: int, ring: _Ring) -> TrigPoly:
-    link = spec.links[index - 1]
-    if link.cog == 0:
-        return ring.param(symbols.cog_length(index))
-    return ring.param(symbols.length(index), link.cog)
+def _into_frame(body: Body, vec: Vec, ring: _Ring) -> Vec:
+    """A vector of the parent's frame in the frame of body (R^T v with R = rotation Rz(axis theta))."""
+    return _rz_transpose_times(body.index - 1, body.axis, _const_times(transpose(body.rotation), vec, ring), ring)
 
 
-def derive_raw(spec: ChainSpec) -> RawDynamics:
-    """M, G_x, G_y, G_z, C and B of a chain, exactly."""
-    n = spec.numlinks
-    params = chain_parameters(spec)
-    ring = _Ring(n, params)
-
-    # Jacobians in each link's own frame: omega_i = Jw[i] qd, velocity of the COG = Jv[i] qd
-    jw: list[list[Vec]] = []  # jw[i][j] = column j (a 3-vector)
-    jo: list[list[Vec]] = []  # velocity of the frame origin
-    jv: list[list[Vec]] = []
-    for link in spec.links:
-        i = link.index - 1
-        t_transpose = _transpose(RELATION_ROTATION[link.relation])
-        if link.parent == 0:
+def _jacobians(linkage: Linkage, ring: _Ring) -> tuple[list[list[Vec]], list[list[Vec]]]:
+    """Per link, in its own frame: angular velocity and origin velocity, one column (3-vector) per joint."""
+    n = linkage.numlinks
+    jw: list[list[Vec]] = []
+    jo: list[list[Vec]] = []
+    for body in linkage.bodies:
+        i = body.index - 1
+        if body.parent == 0:
             w_cols = [[ring.zero(), ring.zero(), ring.zero()] for _ in range(n)]
             o_cols = [[ring.zero(), ring.zero(), ring.zero()] for _ in range(n)]
         else:
-            p = link.parent - 1
-            lp = ring.param(symbols.length(link.parent))
+            p = body.parent - 1
+            t = ring.vector(body.translation)
             w_cols, o_cols = [], []
             for j in range(n):
                 w_parent = jw[p][j]
-                o_parent = [a + b for a, b in zip(jo[p][j], _cross_x(w_parent, lp))]
-                w_cols.append(_rz_transpose_times(i, _const_times(t_transpose, w_parent, ring), ring))
-                o_cols.append(_rz_transpose_times(i, _const_times(t_transpose, o_parent, ring), ring))
-        w_cols[i] = [w_cols[i][0], w_cols[i][1], w_cols[i][2] + ring.const(1)]
-        lc = cog_offset(spec, link.index, ring)
-        v_cols = [[a + b for a, b in zip(o_cols[j], _cross_x(w_cols[j], lc))] for j in range(n)]
+                o_parent = [a + b for a, b in zip(jo[p][j], _cross(w_parent, t))]
+                w_cols.append(_into_frame(body, w_parent, ring))
+                o_cols.append(_into_frame(body, o_parent, ring))
+        w_cols[i] = [w_cols[i][0], w_cols[i][1], w_cols[i][2] + ring.const(body.axis)]
         jw.append(w_cols)
         jo.append(o_cols)
-        jv.append(v_cols)
+    return jw, jo
 
+
+def _mass_matrix(linkage: Linkage, ring: _Ring) -> list[list[TrigPoly]]:
+    n = linkage.numlinks
+    jw, jo = _jacobians(linkage, ring)
     mass_matrix = [[ring.zero() for _ in range(n)] for _ in range(n)]
-    for link in spec.links:
-        i = link.index - 1
-        m = ring.param(symbols.mass(link.index))
-        inertias = [ring.param(symbols.inertia(a, link.index)) for a in ("xx", "yy", "zz")] if spec.inertia else None
-        for j in range(n):
-            for k in range(j, n):
-                vv = sum((a * b for a, b in zip(jv[i][j], jv[i][k])), ring.zero())
-                entry = m * vv
-                if inertias is not None:
-                    entry = entry + sum(
-                        (inertia * a * b for inertia, a, b in zip(inertias, jw[i][j], jw[i][k])), ring.zero()
-                    )
+    for body in linkage.bodies:
+        i = body.index - 1
+        m = ring.quantity(body.mass)
+        h = ring.vector(body.moment)
+        inertia = [[ring.quantity(e) for e in row] for row in body.inertia_matrix().tolist()]
+        has_moment = any(not x.is_zero() for x in h)
+        has_inertia = any(not x.is_zero() for row in inertia for x in row)
+        # the columns of joints that do not move link i are zero: skip them
+        moving = [j for j in range(n) if any(not x.is_zero() for x in (*jw[i][j], *jo[i][j]))]
+        w_cross_h = {j: _cross(jw[i][j], h) for j in moving} if has_moment else {}
+        j_w = {j: [_dot(row, jw[i][j], ring) for row in inertia] for j in moving} if has_inertia else {}
+        for a, j in enumerate(moving):
+            for k in moving[a:]:
+                entry = m * _dot(jo[i][j], jo[i][k], ring)
+                if has_moment:
+                    entry = entry + _dot(jo[i][j], w_cross_h[k], ring) + _dot(jo[i][k], w_cross_h[j], ring)
+                if has_inertia:
+                    entry = entry + _dot(jw[i][j], j_w[k], ring)
                 mass_matrix[j][k] = mass_matrix[j][k] + entry
     for j in range(n):
         for k in range(j):
             mass_matrix[j][k] = mass_matrix[k][j]
+    return mass_matrix
 
-    gravity = _gravity_vectors(spec, ring)
+
+def derive_raw(linkage: Linkage) -> RawDynamics:
+    """M, G_x, G_y, G_z, C and B of a linkage, exactly."""
+    n = linkage.numlinks
+    ring = _Ring(n, linkage.parameters)
+    mass_matrix = _mass_matrix(linkage, ring)
+    gravity = _gravity_vectors(linkage, ring)
     centrifugal = [
         [mass_matrix[i][j].diff(j) - mass_matrix[j][j].diff(i).scale(Fraction(1, 2)) for j in range(n)]
         for i in range(n)
@@ -173,26 +189,29 @@ def derive_raw(spec: ChainSpec) -> RawDynamics:
         for i in range(n)
     ]
     as_tuple = lambda rows: tuple(tuple(r) for r in rows)
-    return RawDynamics(params, as_tuple(mass_matrix), gravity, as_tuple(centrifugal), as_tuple(coriolis))
+    return RawDynamics(linkage.parameters, as_tuple(mass_matrix), gravity, as_tuple(centrifugal), as_tuple(coriolis))
 
 
-def _gravity_vectors(spec: ChainSpec, ring: _Ring) -> dict[str, tuple[TrigPoly, ...]]:
-    """G_w = d/dtheta of sum_j m_j (e_w . p_cog_j), positions in the base frame."""
-    n = spec.numlinks
+def _gravity_vectors(linkage: Linkage, ring: _Ring) -> dict[str, tuple[TrigPoly, ...]]:
+    """G_w = d/dtheta of sum_j m_j (e_w . o_j) + e_w . (R_0j h_j), positions in the base frame."""
+    n = linkage.numlinks
     rotations: list[list[Vec]] = []  # columns of R_0i
     origins: list[Vec] = []
     potential = [ring.zero(), ring.zero(), ring.zero()]
-    for link in spec.links:
-        i = link.index - 1
-        t = RELATION_ROTATION[link.relation]
-        if link.parent == 0:
+    for body in linkage.bodies:
+        i = body.index - 1
+        t = body.rotation
+        if body.parent == 0:
             parent_cols = [[ring.const(1 if r == c else 0) for r in range(3)] for c in range(3)]
-            origin = [ring.zero(), ring.zero(), ring.zero()]
+            parent_origin = [ring.zero(), ring.zero(), ring.zero()]
         else:
-            p = link.parent - 1
-            parent_cols = rotations[p]
-            lp = ring.param(symbols.length(link.parent))
-            origin = [o + x * lp for o, x in zip(origins[p], parent_cols[0])]
+            parent_cols = rotations[body.parent - 1]
+            parent_origin = origins[body.parent - 1]
+        translation = ring.vector(body.translation)
+        origin = list(parent_origin)
+        for c in range(3):
+            if not translation[c].is_zero():
+                origin = [o + x * translation[c] for o, x in zip(origin, parent_cols[c])]
         # R_0i = R_0p T Rz: column c of R_0p T is sum_r T[r][c] * parent column r
         pt_cols = []
         for c in range(3):
@@ -201,14 +220,17 @@ def _gravity_vectors(spec: ChainSpec, ring: _Ring) -> dict[str, tuple[TrigPoly, 
                 if t[r][c]:
                     col = [a + (b if t[r][c] == 1 else -b) for a, b in zip(col, parent_cols[r])]
             pt_cols.append(col)
-        cs, sn = ring.cos(i), ring.sin(i)
+        cs, sn = ring.cos(i), ring.sin(i, body.axis)
         x_col = [cs * a + sn * b for a, b in zip(pt_cols[0], pt_cols[1])]
         y_col = [cs * b - sn * a for a, b in zip(pt_cols[0], pt_cols[1])]
         cols = [x_col, y_col, pt_cols[2]]
         rotations.append(cols)
         origins.append(origin)
-        lc = cog_offset(spec, link.index, ring)
-        m = ring.param(symbols.mass(link.index))
+        m = ring.quantity(body.mass)
+        h = ring.vector(body.moment)
         for w in range(3):
-            potential[w] = potential[w] + m * (origin[w] + cols[0][w] * lc)
+            potential[w] = potential[w] + m * origin[w]
+            for c in range(3):
+                if not h[c].is_zero():
+                    potential[w] = potential[w] + cols[c][w] * h[c]
     return {axis: tuple(potential[w].diff(j) for j in range(n)) for w, axis in enumerate(("x", "y", "z"))}

@@ -32,14 +32,26 @@ RELATIONS: tuple[str, ...] = ("par", "perp", "perpz")
 GRAVITY_CHOICES: tuple[str, ...] = ("g_x", "g_y", "g_z", "all")
 
 
+#: A length-like spec value: a number (exact) or the name of a parameter symbol.
+Quantity = Fraction | str
+
+
 @dataclass(frozen=True)
 class LinkSpec:
-    """One link and the joint that turns it. Indices are 1-based; parent 0 is the base."""
+    """One link and the joint that turns it. Indices are 1-based; parent 0 is the base.
+
+    The frame of link i is ``T(relation) Rz(zero) Rz(axis * theta_i)`` on its parent's frame, with its
+    origin at ``[L_parent, 0, 0] + T(relation) [0, 0, offset]`` (``offset`` along the joint's own axis).
+    """
 
     index: int
     parent: int
     relation: str | None  # None only for link 1 (its joint turns about the base z axis)
-    cog: Fraction  # 0: explicit length Lcog<i>; 0 < f <= 1: COG at f * L_i
+    cog: Fraction  # 0: explicit length Lcog<i>; 0 < f <= 1: COG at f * L_i (ignored when cog_vector is set)
+    cog_vector: tuple[Quantity, Quantity, Quantity] | None = None  # the COG anywhere in frame i
+    offset: Quantity | None = None  # translation along the joint's own axis (d_i, or a number)
+    zero: int = 0  # zero-angle offset in degrees, a multiple of 90 (exact rotations only)
+    axis: int = 1  # +1: the joint turns about +z of its frame; -1: about -z
 
 
 @dataclass(frozen=True)
@@ -57,10 +69,11 @@ class ChainSpec:
     title: str
     links: tuple[LinkSpec, ...]
     cog: Fraction = Fraction(0)
-    inertia: int = 0
+    inertia: int | str = 0  # 0 point masses, 1 diagonal inertia, "full" the whole tensor (about the COG)
     gravity: str = "all"
     meta: Meta = field(default_factory=Meta)
     source: str | None = None  # where the spec came from, for messages
+    values: tuple[tuple[str, Fraction], ...] = ()  # numbers substituted for parameters, by symbol name
 
     @property
     def numlinks(self) -> int:

@@ -1,7 +1,12 @@
-"""The symbols of the published text expressions: theta_i, L_i, Lcog<i>, m_i, Ixx<i>, Iyy<i>, Izz<i>, a_k."""
+"""The symbols of the published text expressions: theta_i, L_i, Lcog<i>, m_i, Ixx<i>, ..., d_i, a_k, t_k.
+
+Every name maps to exactly one sympy Symbol (`by_name`), so a spec that names a parameter of its own that
+happens to be a standard one (``offset: L_2``) gets the very same symbol, with the same assumptions.
+"""
 
 from __future__ import annotations
 
+import re
 from functools import cache
 
 import sympy as sp
@@ -27,10 +32,43 @@ def mass(i: int) -> sp.Symbol:
     return sp.Symbol(f"m_{i}", positive=True)
 
 
+#: The inertia tensor entries about the COG in frame i, in the order of every parameter list.
+INERTIA_AXES: tuple[str, ...] = ("xx", "xy", "xz", "yy", "yz", "zz")
+DIAGONAL_AXES: tuple[str, ...] = ("xx", "yy", "zz")
+
+
 @cache
 def inertia(axis: str, i: int) -> sp.Symbol:
-    """Diagonal inertia about the COG in frame i; axis is 'xx', 'yy' or 'zz'."""
-    return sp.Symbol(f"I{axis}{i}", positive=True)
+    """Inertia about the COG in frame i; axis is one of INERTIA_AXES (products of inertia may be negative)."""
+    return sp.Symbol(f"I{axis}{i}", positive=True) if axis in DIAGONAL_AXES else sp.Symbol(f"I{axis}{i}", real=True)
+
+
+@cache
+def offset(i: int) -> sp.Symbol:
+    """Translation of joint i along its own axis (the d of Denavit-Hartenberg)."""
+    return sp.Symbol(f"d_{i}", real=True)
+
+
+COG_AXES: tuple[str, ...] = ("x", "y", "z")
+
+
+@cache
+def cog_component(axis: str, i: int) -> sp.Symbol:
+    """A coordinate of link i's COG in frame i (``cog: vector``): xcog<i>, ycog<i>, zcog<i>."""
+    return sp.Symbol(f"{axis}cog{i}", real=True)
+
+
+#: The standard inertial parameters of link i about its frame origin (SYMORO, Pinocchio's regressor).
+STANDARD_NAMES: tuple[str, ...] = ("m", "MX", "MY", "MZ", "XX", "XY", "XZ", "YY", "YZ", "ZZ")
+
+
+@cache
+def standard(name: str, i: int) -> sp.Symbol:
+    """m_i, MX_i (first moments), XX_i, XY_i, ... (inertia about the origin of frame i)."""
+    if name == "m":
+        return mass(i)
+    positive = name in ("XX", "YY", "ZZ")
+    return sp.Symbol(f"{name}_{i}", positive=True) if positive else sp.Symbol(f"{name}_{i}", real=True)
 
 
 @cache
@@ -43,6 +81,30 @@ def constant(k: int) -> sp.Symbol:
 def temporary(k: int) -> sp.Symbol:
     """Temporary t_k that stands for a matrix entry too wide to print in place."""
     return sp.Symbol(f"t_{k}", real=True)
+
+
+_PATTERNS: tuple[tuple[re.Pattern[str], object], ...] = (
+    (re.compile(r"theta_(\d+)"), lambda i: theta(int(i))),
+    (re.compile(r"L_(\d+)"), lambda i: length(int(i))),
+    (re.compile(r"Lcog(\d+)"), lambda i: cog_length(int(i))),
+    (re.compile(r"m_(\d+)"), lambda i: mass(int(i))),
+    (re.compile(r"d_(\d+)"), lambda i: offset(int(i))),
+    (re.compile(r"a_(\d+)"), lambda i: constant(int(i))),
+    (re.compile(r"t_(\d+)"), lambda i: temporary(int(i))),
+    (re.compile(r"I(xx|xy|xz|yy|yz|zz)(\d+)"), lambda a, i: inertia(a, int(i))),
+    (re.compile(r"([xyz])cog(\d+)"), lambda a, i: cog_component(a, int(i))),
+    (re.compile(r"(MX|MY|MZ|XX|XY|XZ|YY|YZ|ZZ)_(\d+)"), lambda a, i: standard(a, int(i))),
+)
+
+
+@cache
+def by_name(name: str) -> sp.Symbol:
+    """The one symbol of a name: the standard one where the name follows a pattern above, else a real symbol."""
+    for pattern, make in _PATTERNS:
+        match = pattern.fullmatch(name)
+        if match:
+            return make(*match.groups())  # type: ignore[operator]
+    return sp.Symbol(name, real=True)
 
 
 def parse_names(n_links: int) -> dict[str, sp.Symbol]:

@@ -1,0 +1,210 @@
+"""The linkage a spec describes, as the engine and the code generators read it: frames, bodies, parameters.
+
+A spec says things the way the family's documents do (relations, ``cog: 0.5``, ``inertia: 1``); a Linkage
+says them the way the physics needs them, once, for every consumer:
+
+- Frame i sits on its parent's frame: rotation ``rotation @ Rz(axis * theta_i)``, origin at ``translation``
+  (in the parent's frame). ``rotation`` is a signed permutation matrix (entries 0 and +-1), so every product
+  the engine forms stays an exact trigonometric polynomial; ``axis`` is +1 or -1.
+- Body i, in frame i about the frame's origin: ``mass``, the first moment ``moment`` (= m c) and the inertia
+  ``inertia`` (xx, xy, xz, yy, yz, zz). These are linear in the standard inertial parameters, which is what
+  the regressor needs; ``cog`` keeps the COG itself for drawings.
+
+Quantities are sympy polynomials in the parameter symbols with rational coefficients; a parameter the spec
+gives a number for (``values:``) is already substituted.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, replace
+from fractions import Fraction
+
+import sympy as sp
+
+from chaindyn_cli.model import symbols
+from chaindyn_cli.model.spec import ChainSpec, LinkSpec, Quantity
+
+Rotation = tuple[tuple[int, int, int], tuple[int, int, int], tuple[int, int, int]]
+Vector = tuple[sp.Expr, sp.Expr, sp.Expr]
+#: Indices of the six independent entries of a symmetric 3x3 tensor, in symbols.INERTIA_AXES order.
+TENSOR_ENTRIES: tuple[tuple[int, int], ...] = ((0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2))
+
+IDENTITY: Rotation = ((1, 0, 0), (0, 1, 0), (0, 0, 1))
+RX90: Rotation = ((1, 0, 0), (0, 0, -1), (0, 1, 0))
+RY90: Rotation = ((0, 0, 1), (0, 1, 0), (-1, 0, 0))
+RELATION_ROTATION: Mapping[str | None, Rotation] = {None: IDENTITY, "par": IDENTITY, "perp": RX90, "perpz": RY90}
+
+
+def matmul(a: Rotation, b: Rotation) -> Rotation:
+    rows = tuple(tuple(sum(a[i][k] * b[k][j] for k in range(3)) for j in range(3)) for i in range(3))
+    return rows  # type: ignore[return-value]
+
+
+def transpose(a: Rotation) -> Rotation:
+    return tuple(tuple(a[j][i] for j in range(3)) for i in range(3))  # type: ignore[return-value]
+
+
+def rz_quarter(degrees: int) -> Rotation:
+    """Rz by a multiple of 90 degrees, exactly."""
+    cos, sin = {0: (1, 0), 90: (0, 1), 180: (-1, 0), 270: (0, -1)}[degrees % 360]
+    return ((cos, -sin, 0), (sin, cos, 0), (0, 0, 1))
+
+
+def apply(rotation: Rotation, vector: Iterable[sp.Expr]) -> Vector:
+    v = tuple(vector)
+    return tuple(sp.Add(*(r * x for r, x in zip(row, v) if r)) for row in rotation)  # type: ignore[return-value]
+
+
+@dataclass(frozen=True)
+class Body:
+    """Link i: where its frame is, and its inertia in that frame (see the module docstring)."""
+
+    index: int
+    parent: int
+    rotation: Rotation
+    axis: int
+    translation: Vector
+    mass: sp.Expr
+    moment: Vector  # first moment of mass about the frame origin, m * cog
+    inertia: tuple[sp.Expr, ...]  # about the frame origin: xx, xy, xz, yy, yz, zz
+    cog: Vector
+
+    def inertia_matrix(self) -> sp.Matrix:
+        full = sp.zeros(3, 3)
+        for value, (r, c) in zip(self.inertia, TENSOR_ENTRIES):
+            full[r, c] = full[c, r] = value
+        return full
+
+
+@dataclass(frozen=True)
+class Linkage:
+    """Every body of a chain or tree, and the free parameters their quantities use, in a fixed order."""
+
+    name: str
+    bodies: tuple[Body, ...]
+    parameters: tuple[sp.Symbol, ...]
+
+    @property
+    def numlinks(self) -> int:
+        return len(self.bodies)
+
+
+def origin_inertia(mass: sp.Expr, cog: Vector, about_cog: sp.Matrix) -> tuple[sp.Expr, ...]:
+    """Inertia about the frame origin from the inertia about the COG (parallel-axis theorem)."""
+    c = sp.Matrix(cog)
+    shifted = about_cog + mass * ((c.T * c)[0, 0] * sp.eye(3) - c * c.T)
+    return tuple(sp.expand(shifted[r, col]) for r, col in TENSOR_ENTRIES)
+
+
+def _quantity(value: Quantity) -> sp.Expr:
+    if isinstance(value, Fraction):
+        return sp.Rational(value.numerator, value.denominator)
+    return symbols.by_name(value)
+
+
+def _cog(spec: ChainSpec, link: LinkSpec) -> Vector:
+    i = link.index
+    if link.cog_vector is not None:
+        return tuple(_quantity(q) for q in link.cog_vector)  # type: ignore[return-value]
+    if link.cog == 0:
+        return (symbols.cog_length(i), sp.Integer(0), sp.Integer(0))
+    return (sp.Rational(link.cog.numerator, link.cog.denominator) * symbols.length(i), sp.Integer(0), sp.Integer(0))
+
+
+def _inertia_about_cog(spec: ChainSpec, i: int) -> sp.Matrix:
+    chosen = {0: (), 1: symbols.DIAGONAL_AXES, "full": symbols.INERTIA_AXES}[spec.inertia]
+    tensor = sp.zeros(3, 3)
+    for axis in chosen:
+        r, c = TENSOR_ENTRIES[symbols.INERTIA_AXES.index(axis)]
+        tensor[r, c] = tensor[c, r] = symbols.inertia(axis, i)
+    return tensor
+
+
+def _body(spec: ChainSpec, link: LinkSpec) -> Body:
+    i = link.index
+    relation = RELATION_ROTATION[link.relation]
+    rotation = matmul(relation, rz_quarter(link.zero))
+    if link.parent == 0:
+        origin: list[sp.Expr] = [sp.Integer(0)] * 3
+    else:
+        origin = [symbols.length(link.parent), sp.Integer(0), sp.Integer(0)]
+    if link.offset is not None:
+        along = apply(relation, (0, 0, _quantity(link.offset)))
+        origin = [a + b for a, b in zip(origin, along)]
+    mass = symbols.mass(i)
+    cog = _cog(spec, link)
+    return Body(
+        index=i,
+        parent=link.parent,
+        rotation=rotation,
+        axis=link.axis,
+        translation=tuple(origin),  # type: ignore[arg-type]
+        mass=mass,
+        moment=tuple(sp.expand(mass * c) for c in cog),  # type: ignore[arg-type]
+        inertia=origin_inertia(mass, cog, _inertia_about_cog(spec, i)),
+        cog=cog,
+    )
+
+
+def _ordered_symbols(bodies: Iterable[Body]) -> tuple[sp.Symbol, ...]:
+    """The parameters in first-use order per link: lengths and offsets, COG, mass, inertia."""
+    seen: dict[sp.Symbol, None] = {}
+    for body in bodies:
+        groups = [*body.translation, *body.cog, body.mass, *body.inertia]
+        for expr in groups:
+            for sym in sorted(sp.sympify(expr).free_symbols, key=_parameter_rank):
+                seen.setdefault(sym, None)
+    return tuple(seen)
+
+
+def _parameter_rank(sym: sp.Symbol) -> tuple[int, str]:
+    """Within one quantity: lengths before COG lengths before masses before inertias, then by name."""
+    name = sym.name
+    for rank, prefix in enumerate(("L_", "d_", "Lcog", "xcog", "ycog", "zcog", "m_", "I")):
+        if name.startswith(prefix):
+            return rank, name
+    return 8, name
+
+
+def chain_parameter_order(spec: ChainSpec) -> tuple[sp.Symbol, ...]:
+    """Every parameter a chain's quantities may use, before values are substituted: the published order
+    (per link L_i, Lcog<i>, m_i, its inertias), then any other parameter the spec names."""
+    known: list[sp.Symbol] = []
+    for link in spec.links:
+        i = link.index
+        known.append(symbols.length(i))
+        if link.offset is not None and isinstance(link.offset, str):
+            known.append(_quantity(link.offset))  # type: ignore[arg-type]
+        if link.cog_vector is not None:
+            known.extend(q for q in (_quantity(c) for c in link.cog_vector) if isinstance(q, sp.Symbol))
+        elif link.cog == 0:
+            known.append(symbols.cog_length(i))
+        known.append(symbols.mass(i))
+        chosen = {0: (), 1: symbols.DIAGONAL_AXES, "full": symbols.INERTIA_AXES}[spec.inertia]
+        known.extend(symbols.inertia(axis, i) for axis in chosen)
+    return tuple(dict.fromkeys(known))
+
+
+def linkage_from_spec(spec: ChainSpec) -> Linkage:
+    """The spec's chain with its values substituted."""
+    bodies = tuple(_body(spec, link) for link in spec.links)
+    values = {symbols.by_name(name): sp.Rational(v.numerator, v.denominator) for name, v in spec.values}
+    if values:
+        bodies = tuple(_substitute(body, values) for body in bodies)
+    order = [p for p in chain_parameter_order(spec) if p not in values]
+    used = set(_ordered_symbols(bodies))
+    parameters = tuple(p for p in order if p in used) + tuple(p for p in _ordered_symbols(bodies) if p not in order)
+    return Linkage(spec.name, bodies, parameters)
+
+
+def _substitute(body: Body, values: Mapping[sp.Symbol, sp.Expr]) -> Body:
+    sub = lambda e: sp.expand(sp.sympify(e).xreplace(values))
+    return replace(
+        body,
+        translation=tuple(sub(e) for e in body.translation),
+        mass=sub(body.mass),
+        moment=tuple(sub(e) for e in body.moment),
+        inertia=tuple(sub(e) for e in body.inertia),
+        cog=tuple(sub(e) for e in body.cog),
+    )
