@@ -9,6 +9,7 @@ T(perpz) = Ry(+90 deg).
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import replace
 from fractions import Fraction
 
 import numpy as np
@@ -26,7 +27,7 @@ from chaindyn_cli.check.independent import (  # noqa: F401 - re-exported for the
 )
 from chaindyn_cli.model import symbols
 from chaindyn_cli.model.linkage import chain_parameter_order
-from chaindyn_cli.model.spec import RELATIONS, ChainSpec, LinkSpec
+from chaindyn_cli.model.spec import RELATIONS, ChainSpec, LinkSpec, parameter_names
 
 
 def parameter_symbols(spec: ChainSpec) -> list[sp.Symbol]:
@@ -34,19 +35,37 @@ def parameter_symbols(spec: ChainSpec) -> list[sp.Symbol]:
     return list(chain_parameter_order(spec))
 
 
+def random_inertia(rng: np.random.Generator) -> np.ndarray:
+    """A physically valid inertia tensor about a COG: R diag(principal) R^T, principal moments obeying the
+    triangle inequality (so every body, and hence M, is positive definite)."""
+    a, b = rng.uniform(0.02, 0.4, 2)
+    c = float(rng.uniform(abs(a - b) + 0.01, a + b))
+    q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+    return q @ np.diag([a, b, c]) @ q.T
+
+
 def random_parameters(spec: ChainSpec, rng: np.random.Generator) -> dict[sp.Symbol, float]:
-    """Positive parameters: lengths 0.3..1.5, masses 0.5..3, inertias 0.01..0.5, Lcog inside its link."""
+    """Every parameter of the chain: lengths 0.3..1.5, masses 0.5..3, Lcog inside its link, offsets and COG
+    coordinates -0.5..0.5, valid inertia tensors (diagonal ones 0.01..0.5). The spec's own values: are kept
+    as they are (the models read them from the spec)."""
     values: dict[sp.Symbol, float] = {}
+    place = {"xx": (0, 0), "xy": (0, 1), "xz": (0, 2), "yy": (1, 1), "yz": (1, 2), "zz": (2, 2)}
     for link in spec.links:
         i = link.index
         length = float(rng.uniform(0.3, 1.5))
         values[symbols.length(i)] = length
-        if link.cog == 0:
+        if link.cog == 0 and link.cog_vector is None:
             values[symbols.cog_length(i)] = float(rng.uniform(0.05, 0.95)) * length
         values[symbols.mass(i)] = float(rng.uniform(0.5, 3.0))
-        if spec.inertia:
+        if spec.inertia == 1:
             for axis in ("xx", "yy", "zz"):
                 values[symbols.inertia(axis, i)] = float(rng.uniform(0.01, 0.5))
+        elif spec.inertia == "full":
+            tensor = random_inertia(rng)
+            for axis, (r, c) in place.items():
+                values[symbols.inertia(axis, i)] = float(tensor[r, c])
+    for name in parameter_names(spec):  # offsets, COG coordinates and names of the spec's own
+        values.setdefault(symbols.by_name(name), float(rng.uniform(-0.5, 0.5)))
     return values
 
 
@@ -58,36 +77,65 @@ def random_configuration(spec: ChainSpec, rng: np.random.Generator) -> tuple[np.
 COG_CHOICES: tuple[Fraction, ...] = (Fraction(0), Fraction(1, 2), Fraction(1), Fraction(1, 3))
 
 
-def random_tree(rng: np.random.Generator, max_links: int = 5, inertia: int = 1) -> ChainSpec:
-    """A random tree of 1..max_links links: random parents among earlier links, relations and COG options."""
+def random_tree(
+    rng: np.random.Generator, max_links: int = 5, inertia: int | str = 1, extended: bool = False
+) -> ChainSpec:
+    """A random tree of 1..max_links links: random parents among earlier links, relations and COG options.
+
+    extended: every option of the extended spec as well - offsets along joint axes (symbolic d_i or a
+    number), zero-angle offsets, reversed axes, COGs anywhere (symbols, numbers, a mix), full inertia, and
+    numbers for some parameters (values:).
+    """
     n = int(rng.integers(1, max_links + 1))
     links = []
     for i in range(1, n + 1):
         parent = 0 if i == 1 else int(rng.integers(1, i))
         relation = None if i == 1 else str(rng.choice(RELATIONS))
         cog = COG_CHOICES[int(rng.integers(len(COG_CHOICES)))]
-        links.append(LinkSpec(index=i, parent=parent, relation=relation, cog=cog))
+        link = LinkSpec(index=i, parent=parent, relation=relation, cog=cog)
+        if extended:
+            offset = (None, f"d_{i}", Fraction(int(rng.integers(-9, 10)), 20))[int(rng.integers(3))]
+            cog_vector = (
+                None,
+                (f"xcog{i}", f"ycog{i}", f"zcog{i}"),
+                (Fraction(int(rng.integers(-9, 10)), 10), f"ycog{i}", Fraction(1, 8)),
+            )[int(rng.integers(3))]
+            zero = int(rng.choice([0, 90, 180, 270]))
+            axis = int(rng.choice([1, -1]))
+            link = LinkSpec(i, parent, relation, cog, cog_vector=cog_vector, offset=offset, zero=zero, axis=axis)
+        links.append(link)
     parents = "".join(str(link.parent) for link in links)
-    return ChainSpec(
-        name=f"tree{n}_{parents}", title=f"random tree, parents {parents}", links=tuple(links), inertia=inertia
+    kind = "xtree" if extended else "tree"
+    spec = ChainSpec(
+        name=f"{kind}{n}_{parents}", title=f"random tree, parents {parents}", links=tuple(links), inertia=inertia
     )
+    if extended:
+        names = parameter_names(spec)
+        chosen = [name for name in names if rng.random() < 0.25]
+        numbers = {name: Fraction(int(rng.integers(3, 30)), 20) for name in chosen if not name.startswith("I")}
+        spec = replace(spec, values=tuple(numbers.items()))
+    return spec
 
 
-def random_trees(seed: int, count: int, max_links: int = 5) -> list[ChainSpec]:
+def random_trees(
+    seed: int, count: int, max_links: int = 5, inertia: int | str = 1, extended: bool = False
+) -> list[ChainSpec]:
     """A reproducible list of random trees (always including one with max_links links)."""
     rng = np.random.default_rng(seed)
-    trees = [random_tree(rng, max_links) for _ in range(count)]
+    trees = [random_tree(rng, max_links, inertia, extended) for _ in range(count)]
     while all(t.numlinks < max_links for t in trees):
-        trees[-1] = random_tree(rng, max_links)
+        trees[-1] = random_tree(rng, max_links, inertia, extended)
     return trees
 
 
 def lambdify_matrix(
     matrix: sp.MatrixBase, spec: ChainSpec
 ) -> Callable[[np.ndarray, dict[sp.Symbol, float]], np.ndarray]:
-    """f(q, values) -> numpy array, for a matrix in theta_i and the chain's parameter symbols only."""
+    """f(q, values) -> numpy array, for a matrix in theta_i and the chain's parameter symbols only (those
+    the spec gives numbers for are numbers in the matrix already)."""
     angles = [symbols.theta(i) for i in range(1, spec.numlinks + 1)]
-    params = parameter_symbols(spec)
+    fixed = {symbols.by_name(name) for name, _ in spec.values}
+    params = [p for p in parameter_symbols(spec) if p not in fixed]
     stray = matrix.free_symbols - set(angles) - set(params)
     if stray:
         raise AssertionError(f"{spec.name}: unexpected symbols {sorted(map(str, stray))}")

@@ -116,6 +116,29 @@ def test_random_tree_against_pinocchio(tree: ChainSpec, derived: Derive) -> None
     check_against_pinocchio(d, seed=sum(map(ord, tree.name)), parameter_sets=2)
 
 
+EXTENDED_TREES = random_trees(seed=20261214, count=16, max_links=5, inertia="full", extended=True)
+EXTENDED_DIAGONAL = random_trees(seed=1214, count=6, max_links=4, inertia=1, extended=True)
+
+
+@pytest.mark.parametrize("tree", EXTENDED_TREES + EXTENDED_DIAGONAL, ids=lambda t: t.name)
+def test_extended_tree_against_pinocchio(tree: ChainSpec, derived: Derive) -> None:
+    """Offsets, zero-angle offsets, reversed axes, COGs anywhere, full inertia and values: against Pinocchio."""
+    d = derived(tree)
+    check_structure(d)
+    check_against_pinocchio(d, seed=sum(map(ord, tree.name)), parameter_sets=2)
+
+
+def test_extended_trees_cover_every_new_option() -> None:
+    trees = EXTENDED_TREES + EXTENDED_DIAGONAL
+    links = [link for t in trees for link in t.links]
+    assert max(t.numlinks for t in EXTENDED_TREES) == 5 and any(t.is_branched for t in trees)
+    assert {type(link.offset) for link in links} == {type(None), str, Fraction}
+    assert {link.zero for link in links} == {0, 90, 180, 270} and {link.axis for link in links} == {1, -1}
+    assert any(link.cog_vector and all(isinstance(q, str) for q in link.cog_vector) for link in links)
+    assert any(link.cog_vector and any(isinstance(q, Fraction) for q in link.cog_vector) for link in links)
+    assert {t.inertia for t in trees} == {1, "full"} and sum(bool(t.values) for t in trees) >= 10
+
+
 def test_random_trees_cover_the_options() -> None:
     """The random trees include branching, every relation, every COG option and 5 links."""
     assert len(TREES) >= 20

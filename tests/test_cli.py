@@ -147,7 +147,8 @@ BAD_SPECS: list[tuple[str, str, str]] = [
     (
         "not-a-mapping",
         "- 1\n",
-        "SPEC:1:1: top level: must be a mapping with keys name, title, links, cog, inertia, gravity, meta, got a list",
+        "SPEC:1:1: top level: must be a mapping with keys name, title, links, cog, inertia, gravity, values, "
+        "meta, got a list",
     ),
     (
         "no-links",
@@ -188,8 +189,8 @@ BAD_SPECS: list[tuple[str, str, str]] = [
         "inertia",
         "name: x\nlinks: [{}]\ninertia: 2\n",
         (
-            "SPEC:3:10: inertia: must be 0 (point masses) or 1 (diagonal inertia Ixx_i, Iyy_i, Izz_i about the COG), "
-            "got 2"
+            "SPEC:3:10: inertia: must be 0 (point masses), 1 (diagonal inertia Ixx_i, Iyy_i, Izz_i ab"
+            "out the COG) or full (also Ixy_i, Ixz_i, Iyz_i), got 2"
         ),
     ),
     (
@@ -201,7 +202,7 @@ BAD_SPECS: list[tuple[str, str, str]] = [
         "unknown-key",
         "name: x\nlinks: [{}]\ninertai: 1\n",
         (
-            "SPEC:3:1: inertai: unknown key, allowed: name, title, links, cog, inertia, gravity, meta "
+            "SPEC:3:1: inertai: unknown key, allowed: name, title, links, cog, inertia, gravity, values, meta "
             "(did you mean 'inertia'?)"
         ),
     ),

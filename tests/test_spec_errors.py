@@ -62,7 +62,7 @@ CASES: list[tuple[str, str, str]] = [
         "top-empty",
         "",
         (
-            "SPEC: top level: must be a mapping with keys name, title, links, cog, inertia, gravity, meta, got "
+            "SPEC: top level: must be a mapping with keys name, title, links, cog, inertia, gravity, values, meta, got "
             "an empty document"
         ),
     ),
@@ -70,20 +70,21 @@ CASES: list[tuple[str, str, str]] = [
         "top-comment-only",
         "# nothing here\n",
         (
-            "SPEC: top level: must be a mapping with keys name, title, links, cog, inertia, gravity, meta, got "
+            "SPEC: top level: must be a mapping with keys name, title, links, cog, inertia, gravity, values, meta, got "
             "an empty document"
         ),
     ),
     (
         "top-list",
         "- name: x\n",
-        "SPEC:1:1: top level: must be a mapping with keys name, title, links, cog, inertia, gravity, meta, got a list",
+        "SPEC:1:1: top level: must be a mapping with keys name, title, links, cog, inertia, gravity, values, "
+        "meta, got a list",
     ),
     (
         "top-string",
         "dnepar2\n",
         (
-            "SPEC:1:1: top level: must be a mapping with keys name, title, links, cog, inertia, gravity, meta, "
+            "SPEC:1:1: top level: must be a mapping with keys name, title, links, cog, inertia, gravity, values, meta, "
             "got 'dnepar2'"
         ),
     ),
@@ -115,20 +116,21 @@ CASES: list[tuple[str, str, str]] = [
     (
         "link-entry-string",
         "name: x\nlinks: [{}, par]\n",
-        "SPEC:2:13: links[2]: must be a mapping with keys relation, parent, cog, got 'par'",
+        "SPEC:2:13: links[2]: must be a mapping with keys relation, parent, cog, offset, zero, axis, got 'par'",
     ),
     (
         "link-entry-null",
         "name: x\nlinks:\n  -\n  - {relation: par}\n",
         (
-            "SPEC:3:4: links[1]: must be a mapping with keys relation, parent, cog, got null (write {} for a "
+            "SPEC:3:4: links[1]: must be a mapping with keys relation, parent, cog, offset, zero, axis, got null "
+            "(write {} for a "
             "link without keys)"
         ),
     ),
     (
         "link-entry-list",
         "name: x\nlinks: [{}, [par]]\n",
-        "SPEC:2:13: links[2]: must be a mapping with keys relation, parent, cog, got a list",
+        "SPEC:2:13: links[2]: must be a mapping with keys relation, parent, cog, offset, zero, axis, got a list",
     ),
     (
         "relation-unknown",
@@ -274,30 +276,33 @@ CASES: list[tuple[str, str, str]] = [
     (
         "inertia-two",
         "name: x\ninertia: 2\nlinks: [{}, {relation: par}]\n",
-        "SPEC:2:10: inertia: must be 0 (point masses) or 1 (diagonal inertia Ixx_i, Iyy_i, Izz_i about the COG), got 2",
+        (
+            "SPEC:2:10: inertia: must be 0 (point masses), 1 (diagonal inertia Ixx_i, Iyy_i, Izz_i ab"
+            "out the COG) or full (also Ixy_i, Ixz_i, Iyz_i), got 2"
+        ),
     ),
     (
         "inertia-bool",
         "name: x\ninertia: yes\nlinks: [{}, {relation: par}]\n",
         (
-            "SPEC:2:10: inertia: must be 0 (point masses) or 1 (diagonal inertia Ixx_i, Iyy_i, Izz_i about the "
-            "COG), got yes (a boolean)"
+            "SPEC:2:10: inertia: must be 0 (point masses), 1 (diagonal inertia Ixx_i, Iyy_i, Izz_i ab"
+            "out the COG) or full (also Ixy_i, Ixz_i, Iyz_i), got yes (a boolean)"
         ),
     ),
     (
         "inertia-float",
         "name: x\ninertia: 1.0\nlinks: [{}, {relation: par}]\n",
         (
-            "SPEC:2:10: inertia: must be 0 (point masses) or 1 (diagonal inertia Ixx_i, Iyy_i, Izz_i about the "
-            "COG), got 1.0"
+            "SPEC:2:10: inertia: must be 0 (point masses), 1 (diagonal inertia Ixx_i, Iyy_i, Izz_i ab"
+            "out the COG) or full (also Ixy_i, Ixz_i, Iyz_i), got 1.0"
         ),
     ),
     (
         "inertia-string",
         "name: x\ninertia: diagonal\nlinks: [{}, {relation: par}]\n",
         (
-            "SPEC:2:10: inertia: must be 0 (point masses) or 1 (diagonal inertia Ixx_i, Iyy_i, Izz_i about the "
-            "COG), got 'diagonal'"
+            "SPEC:2:10: inertia: must be 0 (point masses), 1 (diagonal inertia Ixx_i, Iyy_i, Izz_i ab"
+            "out the COG) or full (also Ixy_i, Ixz_i, Iyz_i), got 'diagonal'"
         ),
     ),
     (
@@ -324,29 +329,30 @@ CASES: list[tuple[str, str, str]] = [
         "unknown-top-key",
         "name: x\nlinkz: []\nlinks: [{}, {relation: par}]\n",
         (
-            "SPEC:2:1: linkz: unknown key, allowed: name, title, links, cog, inertia, gravity, meta (did you "
+            "SPEC:2:1: linkz: unknown key, allowed: name, title, links, cog, inertia, gravity, values, meta (did you "
             "mean 'links'?)"
         ),
     ),
     (
         "unknown-top-key-no-hint",
         "name: x\ncolour: red\nlinks: [{}, {relation: par}]\n",
-        "SPEC:2:1: colour: unknown key, allowed: name, title, links, cog, inertia, gravity, meta",
+        "SPEC:2:1: colour: unknown key, allowed: name, title, links, cog, inertia, gravity, values, meta",
     ),
     (
         "unknown-top-key-date",
         "name: x\ndate: 21-Mar-2025\nlinks: [{}, {relation: par}]\n",
-        "SPEC:2:1: date: unknown key, allowed: name, title, links, cog, inertia, gravity, meta",
+        "SPEC:2:1: date: unknown key, allowed: name, title, links, cog, inertia, gravity, values, meta",
     ),
     (
         "unknown-link-key",
         "name: x\nlinks: [{}, {relation: par, parnet: 1}]\n",
-        "SPEC:2:29: links[2].parnet: unknown key, allowed: relation, parent, cog (did you mean 'parent'?)",
+        "SPEC:2:29: links[2].parnet: unknown key, allowed: relation, parent, cog, offset, zero, axis (did "
+        "you mean 'parent'?)",
     ),
     (
         "unknown-link-key-no-hint",
         "name: x\nlinks: [{}, {relation: par, mass: 2}]\n",
-        "SPEC:2:29: links[2].mass: unknown key, allowed: relation, parent, cog",
+        "SPEC:2:29: links[2].mass: unknown key, allowed: relation, parent, cog, offset, zero, axis",
     ),
     (
         "unknown-meta-key",
@@ -539,23 +545,26 @@ meta: {mfilename: 3, date: x, datetime: 2025-03-21 17:33:00}
 MANY_EXPECTED = [
     "SPEC:1:7: name: must be a file stem matching [A-Za-z0-9][A-Za-z0-9_.-]* without '..', got '../out'",
     "SPEC:2:8: title: must be a non-empty string, got 3",
-    "SPEC:3:1: naem: unknown key, allowed: name, title, links, cog, inertia, gravity, meta (did you mean 'name'?)",
+    "SPEC:3:1: naem: unknown key, allowed: name, title, links, cog, inertia, gravity, values, meta (did "
+    "you mean 'name'?)",
     "SPEC:5:16: links[1].relation: not allowed on link 1 (its joint turns about the base z axis)",
     "SPEC:5:29: links[1].parent: not allowed on link 1 (it sits on the base)",
     "SPEC:5:37: links[1].cog: must be 0 (explicit Lcog_i) or a number f with 0 < f <= 1 (COG at f * L_i), got 2",
     "SPEC:6:5: links[2].relation: missing (must be one of par, perp, perpz)",
-    "SPEC:6:6: links[2].relaton: unknown key, allowed: relation, parent, cog (did you mean 'relation'?)",
+    "SPEC:6:6: links[2].relaton: unknown key, allowed: relation, parent, cog, offset, zero, axis (did "
+    "you mean 'relation'?)",
     "SPEC:6:25: links[2].cog: must be 0 (explicit Lcog_i) or a number f with 0 < f <= 1 (COG at f * L_i), "
     "got true (a boolean)",
     "SPEC:7:16: links[3].relation: must be one of par, perp, perpz, got 'paralel' (did you mean 'par'?)",
     "SPEC:7:33: links[3].parent: must be an earlier link (1..2), got 3",
     "SPEC:8:30: links[4].parent: must be an integer, an earlier link (1..3), got 'one'",
     "SPEC:8:40: links[4].cog: must be 0 (explicit Lcog_i) or a number f with 0 < f <= 1 (COG at f * L_i), got .inf",
-    "SPEC:9:5: links[5]: must be a mapping with keys relation, parent, cog, got 'par'",
-    "SPEC:10:4: links[6]: must be a mapping with keys relation, parent, cog, "
+    "SPEC:9:5: links[5]: must be a mapping with keys relation, parent, cog, offset, zero, axis, got 'par'",
+    "SPEC:10:4: links[6]: must be a mapping with keys relation, parent, cog, offset, zero, axis, "
     "got null (write {} for a link without keys)",
     "SPEC:11:6: cog: must be 0 (explicit Lcog_i) or a number f with 0 < f <= 1 (COG at f * L_i), got 'half'",
-    "SPEC:12:10: inertia: must be 0 (point masses) or 1 (diagonal inertia Ixx_i, Iyy_i, Izz_i about the COG), got 2",
+    "SPEC:12:10: inertia: must be 0 (point masses), 1 (diagonal inertia Ixx_i, Iyy_i, Izz_i ab"
+    "out the COG) or full (also Ixy_i, Ixz_i, Iyz_i), got 2",
     "SPEC:13:10: gravity: must be one of g_x, g_y, g_z, all, got 'gy' (did you mean 'g_y'?)",
     "SPEC:14:1: gravity: duplicate key (first given at 13:1)",
     "SPEC:15:19: meta.mfilename: must be a string, got 3",

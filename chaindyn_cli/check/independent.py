@@ -13,6 +13,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from fractions import Fraction
 from itertools import combinations
 from typing import TYPE_CHECKING
 
@@ -20,7 +21,7 @@ import numpy as np
 import sympy as sp
 
 from chaindyn_cli.model import symbols
-from chaindyn_cli.model.spec import ChainSpec, LinkSpec
+from chaindyn_cli.model.spec import ChainSpec, LinkSpec, parameter_names
 
 if TYPE_CHECKING:
     import pinocchio as pin
@@ -46,11 +47,42 @@ def relation_rotation(relation: str | None) -> np.ndarray:
     raise ValueError(f"unknown relation {relation!r}")
 
 
+def _value(quantity: Fraction | str, values: dict[sp.Symbol, float]) -> float:
+    return float(quantity) if isinstance(quantity, Fraction) else values[symbols.by_name(quantity)]
+
+
 def cog_value(link: LinkSpec, values: dict[sp.Symbol, float]) -> float:
     """Distance of link's COG along its x axis: Lcog<i> for cog 0, else cog * L_i."""
     if link.cog == 0:
         return values[symbols.cog_length(link.index)]
     return float(link.cog) * values[symbols.length(link.index)]
+
+
+def cog_point(link: LinkSpec, values: dict[sp.Symbol, float]) -> np.ndarray:
+    """The COG of a link in its frame: on the x axis, or anywhere (cog: [x, y, z])."""
+    if link.cog_vector is not None:
+        return np.array([_value(q, values) for q in link.cog_vector])
+    return np.array([cog_value(link, values), 0.0, 0.0])
+
+
+def inertia_about_cog(spec: ChainSpec, index: int, values: dict[sp.Symbol, float]) -> np.ndarray:
+    """The inertia tensor about the COG in frame i: none, diagonal or full, as the spec says."""
+    tensor = np.zeros((3, 3))
+    place = {"xx": (0, 0), "xy": (0, 1), "xz": (0, 2), "yy": (1, 1), "yz": (1, 2), "zz": (2, 2)}
+    for axis in spec.inertia_axes:
+        r, c = place[axis]
+        tensor[r, c] = tensor[c, r] = values[symbols.inertia(axis, index)]
+    return tensor
+
+
+def rz(degrees: float) -> np.ndarray:
+    angle = np.radians(degrees)
+    return np.array([[np.cos(angle), -np.sin(angle), 0.0], [np.sin(angle), np.cos(angle), 0.0], [0.0, 0.0, 1.0]])
+
+
+def with_values(spec: ChainSpec, values: dict[sp.Symbol, float]) -> dict[sp.Symbol, float]:
+    """The caller's numbers, overridden by the numbers the spec itself gives (values:)."""
+    return {**values, **{symbols.by_name(name): float(number) for name, number in spec.values}}
 
 
 @dataclass
@@ -116,23 +148,27 @@ def depth_first(spec: ChainSpec) -> list[LinkSpec]:
 
 
 def build_model(spec: ChainSpec, values: dict[sp.Symbol, float]) -> PinChain:
-    """Pinocchio model of `spec` with numeric parameter `values` (keyed by chaindyn_cli.model.symbols)."""
+    """Pinocchio model of `spec` with numeric parameter `values` (keyed by chaindyn_cli.model.symbols).
+
+    Built from the spec's own words, not from chaindyn's linkage: the joint placement is
+    SE3(T(relation) Rz(zero), [L_parent, 0, 0] + T(relation) [0, 0, offset]); a joint with axis -1 is a
+    revolute joint about -z (Pinocchio's JointModelRevoluteUnaligned); the body is Pinocchio's Inertia from
+    the mass, the COG and the inertia about the COG. The spec's own values: win over `values`.
+    """
     pin = _pinocchio()
+    values = with_values(spec, values)
     model = pin.Model()
     joint_of = {0: 0}
     for link in depth_first(spec):
         i = link.index
-        if link.parent == 0:
-            placement = pin.SE3(relation_rotation(link.relation), np.zeros(3))
-        else:
-            offset = np.array([values[symbols.length(link.parent)], 0.0, 0.0])
-            placement = pin.SE3(relation_rotation(link.relation), offset)
-        joint_of[i] = model.addJoint(joint_of[link.parent], pin.JointModelRZ(), placement, f"joint{i}")
-        if spec.inertia:
-            rotational = np.diag([values[symbols.inertia(a, i)] for a in ("xx", "yy", "zz")])
-        else:
-            rotational = np.zeros((3, 3))
-        inertia = pin.Inertia(values[symbols.mass(i)], np.array([cog_value(link, values), 0.0, 0.0]), rotational)
+        relation = relation_rotation(link.relation)
+        translation = np.zeros(3) if link.parent == 0 else np.array([values[symbols.length(link.parent)], 0.0, 0.0])
+        if link.offset is not None:
+            translation = translation + relation @ np.array([0.0, 0.0, _value(link.offset, values)])
+        placement = pin.SE3(relation @ rz(link.zero), translation)
+        joint = pin.JointModelRZ() if link.axis == 1 else pin.JointModelRevoluteUnaligned(0.0, 0.0, -1.0)
+        joint_of[i] = model.addJoint(joint_of[link.parent], joint, placement, f"joint{i}")
+        inertia = pin.Inertia(values[symbols.mass(i)], cog_point(link, values), inertia_about_cog(spec, i, values))
         model.appendBodyToJoint(joint_of[i], inertia, pin.SE3.Identity())
     order = np.array([model.joints[joint_of[link.index]].idx_q for link in spec.links])
     return PinChain(model, model.createData(), order)
@@ -171,11 +207,8 @@ def reference_engine(spec: ChainSpec) -> Callable[[str, dict[sp.Symbol, sp.Expr]
 
     def evaluate(name: str, point: dict[sp.Symbol, sp.Expr]) -> np.ndarray:
         values = {s: float(v) for s, v in point.items()}
-        for link in spec.links:  # parameters the published matrix may not mention still need a value
-            for sym in (symbols.length(link.index), symbols.cog_length(link.index), symbols.mass(link.index)):
-                values.setdefault(sym, 1.0)
-            for axis in ("xx", "yy", "zz"):
-                values.setdefault(symbols.inertia(axis, link.index), 0.1)
+        for parameter in parameter_names(spec):  # parameters the published matrix may not mention need a value
+            values.setdefault(symbols.by_name(parameter), 0.1 if parameter.startswith("I") else 1.0)
         q = np.array([values.get(symbols.theta(i), 0.0) for i in range(1, spec.numlinks + 1)])
         matrices = pin_matrices(build_model(spec, values), q)
         if name.startswith("B") and name[1:].isdigit():

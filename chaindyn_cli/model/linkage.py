@@ -23,7 +23,7 @@ from fractions import Fraction
 import sympy as sp
 
 from chaindyn_cli.model import symbols
-from chaindyn_cli.model.spec import ChainSpec, LinkSpec, Quantity
+from chaindyn_cli.model.spec import ChainSpec, LinkSpec, Quantity, parameter_names
 
 Rotation = tuple[tuple[int, int, int], tuple[int, int, int], tuple[int, int, int]]
 Vector = tuple[sp.Expr, sp.Expr, sp.Expr]
@@ -113,9 +113,8 @@ def _cog(spec: ChainSpec, link: LinkSpec) -> Vector:
 
 
 def _inertia_about_cog(spec: ChainSpec, i: int) -> sp.Matrix:
-    chosen = {0: (), 1: symbols.DIAGONAL_AXES, "full": symbols.INERTIA_AXES}[spec.inertia]
     tensor = sp.zeros(3, 3)
-    for axis in chosen:
+    for axis in spec.inertia_axes:
         r, c = TENSOR_ENTRIES[symbols.INERTIA_AXES.index(axis)]
         tensor[r, c] = tensor[c, r] = symbols.inertia(axis, i)
     return tensor
@@ -147,43 +146,9 @@ def _body(spec: ChainSpec, link: LinkSpec) -> Body:
     )
 
 
-def _ordered_symbols(bodies: Iterable[Body]) -> tuple[sp.Symbol, ...]:
-    """The parameters in first-use order per link: lengths and offsets, COG, mass, inertia."""
-    seen: dict[sp.Symbol, None] = {}
-    for body in bodies:
-        groups = [*body.translation, *body.cog, body.mass, *body.inertia]
-        for expr in groups:
-            for sym in sorted(sp.sympify(expr).free_symbols, key=_parameter_rank):
-                seen.setdefault(sym, None)
-    return tuple(seen)
-
-
-def _parameter_rank(sym: sp.Symbol) -> tuple[int, str]:
-    """Within one quantity: lengths before COG lengths before masses before inertias, then by name."""
-    name = sym.name
-    for rank, prefix in enumerate(("L_", "d_", "Lcog", "xcog", "ycog", "zcog", "m_", "I")):
-        if name.startswith(prefix):
-            return rank, name
-    return 8, name
-
-
 def chain_parameter_order(spec: ChainSpec) -> tuple[sp.Symbol, ...]:
-    """Every parameter a chain's quantities may use, before values are substituted: the published order
-    (per link L_i, Lcog<i>, m_i, its inertias), then any other parameter the spec names."""
-    known: list[sp.Symbol] = []
-    for link in spec.links:
-        i = link.index
-        known.append(symbols.length(i))
-        if link.offset is not None and isinstance(link.offset, str):
-            known.append(_quantity(link.offset))  # type: ignore[arg-type]
-        if link.cog_vector is not None:
-            known.extend(q for q in (_quantity(c) for c in link.cog_vector) if isinstance(q, sp.Symbol))
-        elif link.cog == 0:
-            known.append(symbols.cog_length(i))
-        known.append(symbols.mass(i))
-        chosen = {0: (), 1: symbols.DIAGONAL_AXES, "full": symbols.INERTIA_AXES}[spec.inertia]
-        known.extend(symbols.inertia(axis, i) for axis in chosen)
-    return tuple(dict.fromkeys(known))
+    """Every parameter a chain's quantities may use, before values are substituted (spec.parameter_names)."""
+    return tuple(symbols.by_name(name) for name in parameter_names(spec))
 
 
 def linkage_from_spec(spec: ChainSpec) -> Linkage:
@@ -192,9 +157,11 @@ def linkage_from_spec(spec: ChainSpec) -> Linkage:
     values = {symbols.by_name(name): sp.Rational(v.numerator, v.denominator) for name, v in spec.values}
     if values:
         bodies = tuple(_substitute(body, values) for body in bodies)
-    order = [p for p in chain_parameter_order(spec) if p not in values]
-    used = set(_ordered_symbols(bodies))
-    parameters = tuple(p for p in order if p in used) + tuple(p for p in _ordered_symbols(bodies) if p not in order)
+    used: set[sp.Symbol] = set()
+    for body in bodies:
+        for expr in (*body.translation, *body.cog, body.mass, *body.inertia):
+            used |= sp.sympify(expr).free_symbols
+    parameters = tuple(p for p in chain_parameter_order(spec) if p in used)
     return Linkage(spec.name, bodies, parameters)
 
 

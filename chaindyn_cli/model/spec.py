@@ -18,7 +18,7 @@ import difflib
 import math
 import re
 from collections.abc import Iterable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from fractions import Fraction
 from pathlib import Path
 
@@ -68,7 +68,7 @@ class ChainSpec:
     name: str
     title: str
     links: tuple[LinkSpec, ...]
-    cog: Fraction = Fraction(0)
+    cog: Fraction | str = Fraction(0)  # a fraction as for links, or "vector" (xcog<i>, ycog<i>, zcog<i>)
     inertia: int | str = 0  # 0 point masses, 1 diagonal inertia, "full" the whole tensor (about the COG)
     gravity: str = "all"
     meta: Meta = field(default_factory=Meta)
@@ -96,20 +96,55 @@ class ChainSpec:
         """Which of x, y, z have their G vector published."""
         return ("x", "y", "z") if self.gravity == "all" else (self.gravity[-1],)
 
+    @property
+    def inertia_axes(self) -> tuple[str, ...]:
+        """The entries of each link's inertia about its COG that are parameters (xx, ..., see INERTIA_AXES)."""
+        return {0: (), 1: DIAGONAL_AXES, "full": INERTIA_AXES}[self.inertia]
+
+
+#: The six entries of an inertia tensor, and the three of a diagonal one (symbol names I<axes><i>).
+INERTIA_AXES: tuple[str, ...] = ("xx", "xy", "xz", "yy", "yz", "zz")
+DIAGONAL_AXES: tuple[str, ...] = ("xx", "yy", "zz")
+
+
+def parameter_names(spec: ChainSpec) -> tuple[str, ...]:
+    """Every parameter a chain's quantities may use, before values are substituted, in the published order:
+    per link L_i, its offset, its COG (Lcog<i> or the coordinates), m_i, its inertias."""
+    names: list[str] = []
+    for link in spec.links:
+        i = link.index
+        names.append(f"L_{i}")
+        if isinstance(link.offset, str):
+            names.append(link.offset)
+        if link.cog_vector is not None:
+            names.extend(q for q in link.cog_vector if isinstance(q, str))
+        elif link.cog == 0:
+            names.append(f"Lcog{i}")
+        names.append(f"m_{i}")
+        names.extend(f"I{axis}{i}" for axis in spec.inertia_axes)
+    return tuple(dict.fromkeys(names))
+
 
 # ---------------------------------------------------------------------------------------------------
 # Loader
 # ---------------------------------------------------------------------------------------------------
 
-TOP_KEYS: tuple[str, ...] = ("name", "title", "links", "cog", "inertia", "gravity", "meta")
-LINK_KEYS: tuple[str, ...] = ("relation", "parent", "cog")
+TOP_KEYS: tuple[str, ...] = ("name", "title", "links", "cog", "inertia", "gravity", "values", "meta")
+LINK_KEYS: tuple[str, ...] = ("relation", "parent", "cog", "offset", "zero", "axis")
 META_KEYS: tuple[str, ...] = ("mfilename", "outfilename", "datetime")
 
 # A name becomes the stem of every output file, so it must not escape the output folder.
 _STEM = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]*")
 _STEM_RULE = "a file stem matching [A-Za-z0-9][A-Za-z0-9_.-]* without '..'"
 _COG_RULE = "0 (explicit Lcog_i) or a number f with 0 < f <= 1 (COG at f * L_i)"
-_INERTIA_RULE = "0 (point masses) or 1 (diagonal inertia Ixx_i, Iyy_i, Izz_i about the COG)"
+_COG_VECTOR_RULE = "vector (xcog_i, ycog_i, zcog_i) or a list [x, y, z] of numbers and parameter names"
+_INERTIA_RULE = (
+    "0 (point masses), 1 (diagonal inertia Ixx_i, Iyy_i, Izz_i about the COG) or full (also Ixy_i, Ixz_i, Iyz_i)"
+)
+_QUANTITY_RULE = "a number or a parameter name ([A-Za-z][A-Za-z0-9_]*)"
+_NAME = re.compile(r"[A-Za-z][A-Za-z0-9_]*")
+#: Names a parameter may not take: the angles, rates, gravity, grouped constants, temporaries, functions.
+_RESERVED = re.compile(r"(theta|thetad|thetadd)_\d+|[at]_\d+|g_[xyz]|pi|sin|cos|tan|sqrt|E|I|i|j|[cs]\d*")
 _LINKS_RULE = "a list with one mapping per link"
 
 _TAG = "tag:yaml.org,2002:"
@@ -221,6 +256,44 @@ def _cog(node: Node, path: str, constructor: SafeConstructor, problems: _Problem
     return None
 
 
+def _number(node: Node, constructor: SafeConstructor) -> Fraction | None:
+    """An exact number: an int, a float as written (0.425 -> 17/40) or a string p/q; None otherwise."""
+    if _is(node, "int") or _is(node, "float"):
+        value = constructor.construct_object(node)
+        if isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value):
+            return Fraction(str(value))
+        return None
+    if _is(node, "str") and re.fullmatch(r"[-+]?\d+\s*/\s*\d+", node.value.strip()):
+        numerator, denominator = (int(part) for part in node.value.split("/"))
+        return Fraction(numerator, denominator) if denominator else None
+    return None
+
+
+def _quantity(node: Node, path: str, constructor: SafeConstructor, problems: _Problems) -> Quantity | None:
+    """A length-like value: an exact number or a parameter name."""
+    number = _number(node, constructor)
+    if number is not None:
+        return number
+    if _is(node, "str") and _NAME.fullmatch(node.value) and not _RESERVED.fullmatch(node.value):
+        return str(node.value)
+    reserved = " (a reserved name)" if _is(node, "str") and _RESERVED.fullmatch(node.value) else ""
+    problems.add(node, path, f"must be {_QUANTITY_RULE}, got {_describe(node)}{reserved}")
+    return None
+
+
+def _cog_vector(
+    node: Node, index: int, path: str, constructor: SafeConstructor, problems: _Problems
+) -> tuple[Quantity, Quantity, Quantity] | None:
+    """cog: vector (the default symbols) or cog: [x, y, z]."""
+    if _is(node, "str") and node.value == "vector":
+        return (f"xcog{index}", f"ycog{index}", f"zcog{index}")
+    if not isinstance(node, SequenceNode) or len(node.value) != 3:
+        problems.add(node, path, f"must be {_COG_RULE}, or {_COG_VECTOR_RULE}, got {_describe(node)}")
+        return None
+    parts = [_quantity(item, f"{path}[{k + 1}]", constructor, problems) for k, item in enumerate(node.value)]
+    return None if any(p is None for p in parts) else (parts[0], parts[1], parts[2])  # type: ignore[return-value]
+
+
 def _choice(node: Node, path: str, choices: tuple[str, ...], problems: _Problems) -> str | None:
     """One of a fixed set of strings, with a did-you-mean on a near miss."""
     if _is(node, "str") and node.value in choices:
@@ -251,10 +324,19 @@ def _meta(node: Node, problems: _Problems) -> Meta:
     return Meta(**values)
 
 
+def _link_cog(
+    node: Node, index: int, path: str, constructor: SafeConstructor, problems: _Problems
+) -> tuple[Fraction, tuple[Quantity, Quantity, Quantity] | None]:
+    """A cog value, link- or top-level: a fraction of the link, or a vector."""
+    if isinstance(node, SequenceNode) or (_is(node, "str") and node.value == "vector"):
+        return Fraction(0), _cog_vector(node, index, path, constructor, problems)
+    return _cog(node, path, constructor, problems) or Fraction(0), None
+
+
 def _links(
     root: MappingNode,
     node: Node | None,
-    default_cog: Fraction,
+    default_cog: Fraction | str,
     constructor: SafeConstructor,
     problems: _Problems,
 ) -> tuple[LinkSpec, ...]:
@@ -277,7 +359,10 @@ def _links(
         entries = _entries(item, prefix, LINK_KEYS, problems)
         relation: str | None = None
         parent = index - 1
-        cog = default_cog
+        if default_cog == "vector":
+            cog, cog_vector = Fraction(0), (f"xcog{index}", f"ycog{index}", f"zcog{index}")
+        else:
+            cog, cog_vector = default_cog, None  # type: ignore[assignment]
         if index == 1:
             if "relation" in entries:
                 problems.add(
@@ -308,9 +393,70 @@ def _links(
                 else:
                     parent = given
         if "cog" in entries:
-            cog = _cog(entries["cog"], f"{prefix}.cog", constructor, problems) or Fraction(0)
-        links.append(LinkSpec(index=index, parent=parent, relation=relation, cog=cog))
+            cog, cog_vector = _link_cog(entries["cog"], index, f"{prefix}.cog", constructor, problems)
+        offset: Quantity | None = None
+        if "offset" in entries:
+            offset = _quantity(entries["offset"], f"{prefix}.offset", constructor, problems)
+            offset = f"d_{index}" if offset == "d" else offset
+        zero = 0
+        if "zero" in entries:
+            given = _int(entries["zero"], constructor)
+            if given is None or given % 90:
+                problems.add(
+                    entries["zero"],
+                    f"{prefix}.zero",
+                    f"must be a multiple of 90 (degrees; exact rotations only), got {_describe(entries['zero'])}",
+                )
+            else:
+                zero = given % 360
+        axis = 1
+        if "axis" in entries:
+            given = _int(entries["axis"], constructor)
+            if given not in (1, -1):
+                problems.add(
+                    entries["axis"],
+                    f"{prefix}.axis",
+                    f"must be 1 (turns about +z) or -1 (about -z), got {_describe(entries['axis'])}",
+                )
+            else:
+                axis = given
+        links.append(
+            LinkSpec(
+                index=index,
+                parent=parent,
+                relation=relation,
+                cog=cog,
+                cog_vector=cog_vector,
+                offset=offset,
+                zero=zero,
+                axis=axis,
+            )
+        )
     return tuple(links)
+
+
+def _values(node: Node, constructor: SafeConstructor, problems: _Problems) -> list[tuple[str, Fraction, Node]]:
+    """values: {parameter name: number}; the names are checked against the chain once the links are known."""
+    if not isinstance(node, MappingNode):
+        problems.add(node, "values", f"must be a mapping of parameter names to numbers, got {_describe(node)}")
+        return []
+    found: list[tuple[str, Fraction, Node]] = []
+    seen: set[str] = set()
+    for key_node, value_node in node.value:
+        if not (_is(key_node, "str") and _NAME.fullmatch(key_node.value)):
+            problems.add(key_node, "values keys", f"must be parameter names, got {_describe(key_node)}")
+            continue
+        key = str(key_node.value)
+        if key in seen:
+            problems.add(key_node, f"values.{key}", "duplicate key")
+            continue
+        seen.add(key)
+        number = _number(value_node, constructor)
+        if number is None:
+            problems.add(value_node, f"values.{key}", f"must be a number, got {_describe(value_node)}")
+            continue
+        found.append((key, number, key_node))
+    return found
 
 
 def _parse(text: str, source: str) -> tuple[ChainSpec, _Pos]:
@@ -357,16 +503,22 @@ def _parse(text: str, source: str) -> tuple[ChainSpec, _Pos]:
         else:
             problems.add(title_node, "title", f"must be a non-empty string, got {_describe(title_node)}")
 
-    cog = Fraction(0)
+    cog: Fraction | str = Fraction(0)
     if "cog" in entries:
-        cog = _cog(entries["cog"], "cog", constructor, problems) or Fraction(0)
+        cog_node = entries["cog"]
+        if _is(cog_node, "str") and cog_node.value == "vector":
+            cog = "vector"
+        else:
+            cog = _cog(cog_node, "cog", constructor, problems) or Fraction(0)
 
-    inertia = 0
+    inertia: int | str = 0
     if "inertia" in entries:
         inertia_node = entries["inertia"]
         given = _int(inertia_node, constructor)
         if given is not None and given in (0, 1):
             inertia = given
+        elif _is(inertia_node, "str") and inertia_node.value == "full":
+            inertia = "full"
         else:
             problems.add(inertia_node, "inertia", f"must be {_INERTIA_RULE}, got {_describe(inertia_node)}")
 
@@ -376,6 +528,7 @@ def _parse(text: str, source: str) -> tuple[ChainSpec, _Pos]:
 
     meta = _meta(entries["meta"], problems) if "meta" in entries else Meta()
     links = _links(root, entries.get("links"), cog, constructor, problems)
+    values = _values(entries["values"], constructor, problems) if "values" in entries else []
 
     if problems.items:
         raise SpecError("\n".join(problems.lines()))
@@ -385,6 +538,18 @@ def _parse(text: str, source: str) -> tuple[ChainSpec, _Pos]:
     spec = ChainSpec(
         name=name, title=title, links=links, cog=cog, inertia=inertia, gravity=gravity, meta=meta, source=source
     )
+    if values:
+        known = parameter_names(spec)
+        for key, _, key_node in values:
+            if key not in known:
+                problems.add(
+                    key_node,
+                    f"values.{key}",
+                    f"not a parameter of this chain (its parameters: {', '.join(known)}){_suggest(key, known)}",
+                )
+        if problems.items:
+            raise SpecError("\n".join(problems.lines()))
+        spec = replace(spec, values=tuple((key, number) for key, number, _ in values))
     return spec, _pos(name_node)
 
 

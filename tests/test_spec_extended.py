@@ -1,0 +1,165 @@
+"""The extended spec: offsets along joint axes, zero-angle offsets, reversed axes, COGs anywhere, full inertia and
+values: what each key means, and every way to get it wrong (exact messages, SPEC for the file's path)."""
+
+from __future__ import annotations
+
+from fractions import Fraction
+from pathlib import Path
+
+import pytest
+import sympy as sp
+
+from chaindyn_cli.errors import SpecError
+from chaindyn_cli.model import symbols
+from chaindyn_cli.model.linkage import RX90, linkage_from_spec, matmul, rz_quarter
+from chaindyn_cli.model.spec import load_spec, parameter_names, parse_spec
+
+
+def parse(text: str):
+    return parse_spec(text, "SPEC")
+
+
+def test_defaults_keep_the_family_meaning() -> None:
+    spec = parse("name: x\nlinks: [{}, {relation: perp}]\n")
+    assert [(link.offset, link.zero, link.axis, link.cog_vector) for link in spec.links] == [(None, 0, 1, None)] * 2
+    assert spec.values == () and spec.inertia == 0
+
+
+def test_offset_zero_axis_and_cog_vector() -> None:
+    spec = parse(
+        "name: x\n"
+        "links:\n"
+        "  - {offset: 0.089}\n"
+        "  - {relation: perpz, offset: d, zero: -90, axis: -1, cog: [0.1, y2, 1/4]}\n"
+        "  - {relation: par, offset: e3, cog: vector}\n"
+        "inertia: full\n"
+    )
+    one, two, three = spec.links
+    assert one.offset == Fraction(89, 1000)
+    assert (two.offset, two.zero, two.axis, two.cog_vector) == ("d_2", 270, -1, (Fraction(1, 10), "y2", Fraction(1, 4)))
+    assert (three.offset, three.cog_vector) == ("e3", ("xcog3", "ycog3", "zcog3"))
+    assert parameter_names(spec) == (
+        "L_1", "Lcog1", "m_1", "Ixx1", "Ixy1", "Ixz1", "Iyy1", "Iyz1", "Izz1",
+        "L_2", "d_2", "y2", "m_2", "Ixx2", "Ixy2", "Ixz2", "Iyy2", "Iyz2", "Izz2",
+        "L_3", "e3", "xcog3", "ycog3", "zcog3", "m_3", "Ixx3", "Ixy3", "Ixz3", "Iyy3", "Iyz3", "Izz3",
+    )  # fmt: skip
+
+
+def test_the_linkage_says_what_the_spec_means() -> None:
+    """Frame 2 = Ry(90) Rz(-90) Rz(-theta_2), origin [L_1, 0, 0] + Ry(90) [0, 0, d_2]; COG [0.1, y2, 1/4]."""
+    spec = parse(
+        "name: x\nlinks:\n  - {}\n  - {relation: perpz, offset: d, zero: -90, axis: -1, cog: [0.1, y2, 1/4]}\n"
+    )
+    body = linkage_from_spec(spec).bodies[1]
+    assert body.rotation == matmul(((0, 0, 1), (0, 1, 0), (-1, 0, 0)), rz_quarter(270)) and body.axis == -1
+    assert body.translation == (symbols.length(1) + symbols.offset(2), 0, 0)
+    m2, y2 = symbols.mass(2), symbols.by_name("y2")
+    assert body.cog == (sp.Rational(1, 10), y2, sp.Rational(1, 4))
+    assert body.moment == (m2 / 10, m2 * y2, m2 / 4)
+
+
+def test_values_are_substituted_and_leave_the_parameter_list() -> None:
+    spec = parse("name: x\nlinks: [{}, {relation: perp, offset: d}]\nvalues: {L_1: 0.425, d_2: -1/8, m_2: 2}\n")
+    assert spec.values == (("L_1", Fraction(17, 40)), ("d_2", Fraction(-1, 8)), ("m_2", Fraction(2)))
+    linkage = linkage_from_spec(spec)
+    assert linkage.bodies[1].translation == (sp.Rational(17, 40), sp.Rational(1, 8), 0)  # Rx(90) [0, 0, d]
+    assert symbols.length(1) not in linkage.parameters and symbols.mass(2) not in linkage.parameters
+    assert RX90 == linkage.bodies[1].rotation
+
+
+def test_inertia_full_adds_products_of_inertia_about_the_cog() -> None:
+    spec = parse("name: x\nlinks: [{}]\ninertia: full\ncog: 0.5\n")
+    body = linkage_from_spec(spec).bodies[0]
+    ixy, m, length = symbols.inertia("xy", 1), symbols.mass(1), symbols.length(1)
+    assert body.inertia[1] == ixy  # xy entry: no parallel-axis term for a COG on the x axis
+    assert body.inertia[3] == sp.expand(symbols.inertia("yy", 1) + m * length**2 / 4)
+
+
+def test_top_level_cog_vector_gives_every_link_its_own_symbols() -> None:
+    spec = parse("name: x\ncog: vector\nlinks: [{}, {relation: par, cog: 0.5}]\n")
+    assert spec.links[0].cog_vector == ("xcog1", "ycog1", "zcog1") and spec.links[1].cog_vector is None
+    assert spec.links[1].cog == Fraction(1, 2)
+
+
+def test_the_example_spec_in_the_repository_loads(tmp_path: Path) -> None:
+    path = tmp_path / "arm.yaml"
+    path.write_text("name: arm\nlinks:\n  - {}\n  - {relation: perp, offset: 0.1, axis: -1}\ncog: vector\n")
+    assert load_spec(path).links[1].axis == -1
+
+
+BAD: list[tuple[str, str, str]] = [
+    (
+        "zero-not-quarter",
+        "name: x\nlinks: [{}, {relation: par, zero: 45}]\n",
+        "SPEC:2:35: links[2].zero: must be a multiple of 90 (degrees; exact rotations only), got 45",
+    ),
+    (
+        "zero-float",
+        "name: x\nlinks: [{}, {relation: par, zero: 90.0}]\n",
+        "SPEC:2:35: links[2].zero: must be a multiple of 90 (degrees; exact rotations only), got 90.0",
+    ),
+    (
+        "axis-two",
+        "name: x\nlinks: [{axis: 2}]\n",
+        "SPEC:2:16: links[1].axis: must be 1 (turns about +z) or -1 (about -z), got 2",
+    ),
+    (
+        "offset-list",
+        "name: x\nlinks: [{offset: [1]}]\n",
+        "SPEC:2:18: links[1].offset: must be a number or a parameter name ([A-Za-z][A-Za-z0-9_]*), got a list",
+    ),
+    (
+        "offset-reserved",
+        "name: x\nlinks: [{offset: theta_1}]\n",
+        (
+            "SPEC:2:18: links[1].offset: must be a number or a parameter name ([A-Za-z][A-Za-z0-9_]*), "
+            "got 'theta_1' (a reserved name)"
+        ),
+    ),
+    (
+        "cog-two-entries",
+        "name: x\nlinks: [{cog: [1, 2]}]\n",
+        (
+            "SPEC:2:15: links[1].cog: must be 0 (explicit Lcog_i) or a number f with 0 < f <= 1 (COG at f * L_i), "
+            "or vector (xcog_i, ycog_i, zcog_i) or a list [x, y, z] of numbers and parameter names, got a list"
+        ),
+    ),
+    (
+        "cog-entry-bad",
+        "name: x\nlinks: [{cog: [1, 'a b', 0]}]\n",
+        ("SPEC:2:19: links[1].cog[2]: must be a number or a parameter name ([A-Za-z][A-Za-z0-9_]*), got 'a b'"),
+    ),
+    (
+        "inertia-unknown-word",
+        "name: x\nlinks: [{}]\ninertia: tensor\n",
+        (
+            "SPEC:3:10: inertia: must be 0 (point masses), 1 (diagonal inertia Ixx_i, Iyy_i, Izz_i about the COG) "
+            "or full (also Ixy_i, Ixz_i, Iyz_i), got 'tensor'"
+        ),
+    ),
+    (
+        "values-not-mapping",
+        "name: x\nlinks: [{}]\nvalues: [1]\n",
+        "SPEC:3:9: values: must be a mapping of parameter names to numbers, got a list",
+    ),
+    (
+        "values-not-number",
+        "name: x\nlinks: [{}]\nvalues: {L_1: long}\n",
+        "SPEC:3:15: values.L_1: must be a number, got 'long'",
+    ),
+    (
+        "values-unknown-parameter",
+        "name: x\nlinks: [{}, {relation: par}]\nvalues: {Lcog3: 1}\n",
+        (
+            "SPEC:3:10: values.Lcog3: not a parameter of this chain (its parameters: L_1, Lcog1, m_1, L_2, "
+            "Lcog2, m_2) (did you mean 'Lcog2'?)"
+        ),
+    ),
+]
+
+
+@pytest.mark.parametrize(("case_id", "text", "expected"), BAD, ids=[c[0] for c in BAD])
+def test_exact_message(case_id: str, text: str, expected: str) -> None:
+    with pytest.raises(SpecError) as caught:
+        parse(text)
+    assert str(caught.value) == expected
