@@ -102,7 +102,10 @@ def random_tree(
             )[int(rng.integers(3))]
             zero = int(rng.choice([0, 90, 180, 270]))
             axis = int(rng.choice([1, -1]))
-            link = LinkSpec(i, parent, relation, cog, cog_vector=cog_vector, offset=offset, zero=zero, axis=axis)
+            at = None
+            if parent and rng.random() < 0.3:
+                at = (f"ax{i}", Fraction(int(rng.integers(-9, 10)), 10), f"az{i}")
+            link = LinkSpec(i, parent, relation, cog, cog_vector=cog_vector, offset=offset, zero=zero, axis=axis, at=at)
         links.append(link)
     parents = "".join(str(link.parent) for link in links)
     kind = "xtree" if extended else "tree"

@@ -137,6 +137,7 @@ def test_extended_trees_cover_every_new_option() -> None:
     assert any(link.cog_vector and all(isinstance(q, str) for q in link.cog_vector) for link in links)
     assert any(link.cog_vector and any(isinstance(q, Fraction) for q in link.cog_vector) for link in links)
     assert {t.inertia for t in trees} == {1, "full"} and sum(bool(t.values) for t in trees) >= 10
+    assert sum(link.at is not None for link in links) >= 3
 
 
 def test_random_trees_cover_the_options() -> None:

@@ -75,6 +75,14 @@ def test_inertia_full_adds_products_of_inertia_about_the_cog() -> None:
     assert body.inertia[3] == sp.expand(symbols.inertia("yy", 1) + m * length**2 / 4)
 
 
+def test_at_places_a_joint_anywhere_in_its_parents_frame() -> None:
+    spec = parse("name: x\nlinks: [{}, {relation: par, at: [0.3, -0.4, h2], offset: d}]\n")
+    assert spec.links[1].at == (Fraction(3, 10), Fraction(-2, 5), "h2")
+    body = linkage_from_spec(spec).bodies[1]
+    assert body.translation == (sp.Rational(3, 10), sp.Rational(-2, 5), symbols.by_name("h2") + symbols.offset(2))
+    assert "L_1" in parameter_names(spec)  # the parent's length stays a parameter (its COG may use it)
+
+
 def test_top_level_cog_vector_gives_every_link_its_own_symbols() -> None:
     spec = parse("name: x\ncog: vector\nlinks: [{}, {relation: par, cog: 0.5}]\n")
     assert spec.links[0].cog_vector == ("xcog1", "ycog1", "zcog1") and spec.links[1].cog_vector is None
@@ -88,6 +96,16 @@ def test_the_example_spec_in_the_repository_loads(tmp_path: Path) -> None:
 
 
 BAD: list[tuple[str, str, str]] = [
+    (
+        "at-on-link-1",
+        "name: x\nlinks: [{at: [1, 0, 0]}]\n",
+        "SPEC:2:14: links[1].at: not allowed on link 1 (it sits on the base)",
+    ),
+    (
+        "at-two-entries",
+        "name: x\nlinks: [{}, {relation: par, at: [1, 0]}]\n",
+        "SPEC:2:33: links[2].at: must be a list [x, y, z] in the parent's frame, got a list",
+    ),
     (
         "zero-not-quarter",
         "name: x\nlinks: [{}, {relation: par, zero: 45}]\n",

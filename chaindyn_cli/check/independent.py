@@ -151,7 +151,7 @@ def build_model(spec: ChainSpec, values: dict[sp.Symbol, float]) -> PinChain:
     """Pinocchio model of `spec` with numeric parameter `values` (keyed by chaindyn_cli.model.symbols).
 
     Built from the spec's own words, not from chaindyn's linkage: the joint placement is
-    SE3(T(relation) Rz(zero), [L_parent, 0, 0] + T(relation) [0, 0, offset]); a joint with axis -1 is a
+    SE3(T(relation) Rz(zero), [L_parent, 0, 0] (or at) + T(relation) [0, 0, offset]); a joint with axis -1 is a
     revolute joint about -z (Pinocchio's JointModelRevoluteUnaligned); the body is Pinocchio's Inertia from
     the mass, the COG and the inertia about the COG. The spec's own values: win over `values`.
     """
@@ -162,7 +162,12 @@ def build_model(spec: ChainSpec, values: dict[sp.Symbol, float]) -> PinChain:
     for link in depth_first(spec):
         i = link.index
         relation = relation_rotation(link.relation)
-        translation = np.zeros(3) if link.parent == 0 else np.array([values[symbols.length(link.parent)], 0.0, 0.0])
+        if link.parent == 0:
+            translation = np.zeros(3)
+        elif link.at is not None:
+            translation = np.array([_value(q, values) for q in link.at])
+        else:
+            translation = np.array([values[symbols.length(link.parent)], 0.0, 0.0])
         if link.offset is not None:
             translation = translation + relation @ np.array([0.0, 0.0, _value(link.offset, values)])
         placement = pin.SE3(relation @ rz(link.zero), translation)

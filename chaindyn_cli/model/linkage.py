@@ -126,6 +126,8 @@ def _body(spec: ChainSpec, link: LinkSpec) -> Body:
     rotation = matmul(relation, rz_quarter(link.zero))
     if link.parent == 0:
         origin: list[sp.Expr] = [sp.Integer(0)] * 3
+    elif link.at is not None:
+        origin = [_quantity(q) for q in link.at]
     else:
         origin = [symbols.length(link.parent), sp.Integer(0), sp.Integer(0)]
     if link.offset is not None:

@@ -41,7 +41,8 @@ class LinkSpec:
     """One link and the joint that turns it. Indices are 1-based; parent 0 is the base.
 
     The frame of link i is ``T(relation) Rz(zero) Rz(axis * theta_i)`` on its parent's frame, with its
-    origin at ``[L_parent, 0, 0] + T(relation) [0, 0, offset]`` (``offset`` along the joint's own axis).
+    origin at ``[L_parent, 0, 0] + T(relation) [0, 0, offset]`` (``offset`` along the joint's own axis);
+    ``at`` replaces ``[L_parent, 0, 0]`` where a joint does not sit on its parent's link line (imports).
     """
 
     index: int
@@ -52,6 +53,7 @@ class LinkSpec:
     offset: Quantity | None = None  # translation along the joint's own axis (d_i, or a number)
     zero: int = 0  # zero-angle offset in degrees, a multiple of 90 (exact rotations only)
     axis: int = 1  # +1: the joint turns about +z of its frame; -1: about -z
+    at: tuple[Quantity, Quantity, Quantity] | None = None  # the joint's place in the parent's frame
 
 
 @dataclass(frozen=True)
@@ -114,6 +116,8 @@ def parameter_names(spec: ChainSpec) -> tuple[str, ...]:
     for link in spec.links:
         i = link.index
         names.append(f"L_{i}")
+        if link.at is not None:
+            names.extend(q for q in link.at if isinstance(q, str))
         if isinstance(link.offset, str):
             names.append(link.offset)
         if link.cog_vector is not None:
@@ -130,7 +134,7 @@ def parameter_names(spec: ChainSpec) -> tuple[str, ...]:
 # ---------------------------------------------------------------------------------------------------
 
 TOP_KEYS: tuple[str, ...] = ("name", "title", "links", "cog", "inertia", "gravity", "values", "meta")
-LINK_KEYS: tuple[str, ...] = ("relation", "parent", "cog", "offset", "zero", "axis")
+LINK_KEYS: tuple[str, ...] = ("relation", "parent", "cog", "offset", "zero", "axis", "at")
 META_KEYS: tuple[str, ...] = ("mfilename", "outfilename", "datetime")
 
 # A name becomes the stem of every output file, so it must not escape the output folder.
@@ -420,6 +424,21 @@ def _links(
                 )
             else:
                 axis = given
+        at: tuple[Quantity, Quantity, Quantity] | None = None
+        if "at" in entries:
+            at_node = entries["at"]
+            if index == 1:
+                problems.add(at_node, f"{prefix}.at", "not allowed on link 1 (it sits on the base)")
+            elif not isinstance(at_node, SequenceNode) or len(at_node.value) != 3:
+                problems.add(
+                    at_node, f"{prefix}.at", f"must be a list [x, y, z] in the parent's frame, got {_describe(at_node)}"
+                )
+            else:
+                parts = [
+                    _quantity(item, f"{prefix}.at[{k + 1}]", constructor, problems)
+                    for k, item in enumerate(at_node.value)
+                ]
+                at = None if any(p is None for p in parts) else (parts[0], parts[1], parts[2])  # type: ignore[assignment]
         links.append(
             LinkSpec(
                 index=index,
@@ -430,6 +449,7 @@ def _links(
                 offset=offset,
                 zero=zero,
                 axis=axis,
+                at=at,
             )
         )
     return tuple(links)
