@@ -116,13 +116,13 @@ CASES: list[tuple[str, str, str]] = [
     (
         "link-entry-string",
         "name: x\nlinks: [{}, par]\n",
-        "SPEC:2:13: links[2]: must be a mapping with keys relation, parent, cog, offset, zero, axis, got 'par'",
+        "SPEC:2:13: links[2]: must be a mapping with keys relation, parent, cog, offset, zero, axis, at, got 'par'",
     ),
     (
         "link-entry-null",
         "name: x\nlinks:\n  -\n  - {relation: par}\n",
         (
-            "SPEC:3:4: links[1]: must be a mapping with keys relation, parent, cog, offset, zero, axis, got null "
+            "SPEC:3:4: links[1]: must be a mapping with keys relation, parent, cog, offset, zero, axis, at, got null "
             "(write {} for a "
             "link without keys)"
         ),
@@ -130,7 +130,7 @@ CASES: list[tuple[str, str, str]] = [
     (
         "link-entry-list",
         "name: x\nlinks: [{}, [par]]\n",
-        "SPEC:2:13: links[2]: must be a mapping with keys relation, parent, cog, offset, zero, axis, got a list",
+        "SPEC:2:13: links[2]: must be a mapping with keys relation, parent, cog, offset, zero, axis, at, got a list",
     ),
     (
         "relation-unknown",
@@ -346,13 +346,13 @@ CASES: list[tuple[str, str, str]] = [
     (
         "unknown-link-key",
         "name: x\nlinks: [{}, {relation: par, parnet: 1}]\n",
-        "SPEC:2:29: links[2].parnet: unknown key, allowed: relation, parent, cog, offset, zero, axis (did "
+        "SPEC:2:29: links[2].parnet: unknown key, allowed: relation, parent, cog, offset, zero, axis, at (did "
         "you mean 'parent'?)",
     ),
     (
         "unknown-link-key-no-hint",
         "name: x\nlinks: [{}, {relation: par, mass: 2}]\n",
-        "SPEC:2:29: links[2].mass: unknown key, allowed: relation, parent, cog, offset, zero, axis",
+        "SPEC:2:29: links[2].mass: unknown key, allowed: relation, parent, cog, offset, zero, axis, at",
     ),
     (
         "unknown-meta-key",
@@ -551,7 +551,7 @@ MANY_EXPECTED = [
     "SPEC:5:29: links[1].parent: not allowed on link 1 (it sits on the base)",
     "SPEC:5:37: links[1].cog: must be 0 (explicit Lcog_i) or a number f with 0 < f <= 1 (COG at f * L_i), got 2",
     "SPEC:6:5: links[2].relation: missing (must be one of par, perp, perpz)",
-    "SPEC:6:6: links[2].relaton: unknown key, allowed: relation, parent, cog, offset, zero, axis (did "
+    "SPEC:6:6: links[2].relaton: unknown key, allowed: relation, parent, cog, offset, zero, axis, at (did "
     "you mean 'relation'?)",
     "SPEC:6:25: links[2].cog: must be 0 (explicit Lcog_i) or a number f with 0 < f <= 1 (COG at f * L_i), "
     "got true (a boolean)",
@@ -559,8 +559,8 @@ MANY_EXPECTED = [
     "SPEC:7:33: links[3].parent: must be an earlier link (1..2), got 3",
     "SPEC:8:30: links[4].parent: must be an integer, an earlier link (1..3), got 'one'",
     "SPEC:8:40: links[4].cog: must be 0 (explicit Lcog_i) or a number f with 0 < f <= 1 (COG at f * L_i), got .inf",
-    "SPEC:9:5: links[5]: must be a mapping with keys relation, parent, cog, offset, zero, axis, got 'par'",
-    "SPEC:10:4: links[6]: must be a mapping with keys relation, parent, cog, offset, zero, axis, "
+    "SPEC:9:5: links[5]: must be a mapping with keys relation, parent, cog, offset, zero, axis, at, got 'par'",
+    "SPEC:10:4: links[6]: must be a mapping with keys relation, parent, cog, offset, zero, axis, at, "
     "got null (write {} for a link without keys)",
     "SPEC:11:6: cog: must be 0 (explicit Lcog_i) or a number f with 0 < f <= 1 (COG at f * L_i), got 'half'",
     "SPEC:12:10: inertia: must be 0 (point masses), 1 (diagonal inertia Ixx_i, Iyy_i, Izz_i ab"
