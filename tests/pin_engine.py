@@ -91,6 +91,8 @@ def random_tree(
     for i in range(1, n + 1):
         parent = 0 if i == 1 else int(rng.integers(1, i))
         relation = None if i == 1 else str(rng.choice(RELATIONS))
+        if extended and i == 1:
+            relation = (None, "perp", "perpz")[int(rng.integers(3))]
         cog = COG_CHOICES[int(rng.integers(len(COG_CHOICES)))]
         link = LinkSpec(index=i, parent=parent, relation=relation, cog=cog)
         if extended:
@@ -100,7 +102,7 @@ def random_tree(
                 (f"xcog{i}", f"ycog{i}", f"zcog{i}"),
                 (Fraction(int(rng.integers(-9, 10)), 10), f"ycog{i}", Fraction(1, 8)),
             )[int(rng.integers(3))]
-            zero = int(rng.choice([0, 90, 180, 270]))
+            zero = Fraction((0, 90, 180, 270, 30, "12.5")[int(rng.integers(6))])
             axis = int(rng.choice([1, -1]))
             at = None
             if parent and rng.random() < 0.3:

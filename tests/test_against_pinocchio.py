@@ -133,7 +133,8 @@ def test_extended_trees_cover_every_new_option() -> None:
     links = [link for t in trees for link in t.links]
     assert max(t.numlinks for t in EXTENDED_TREES) == 5 and any(t.is_branched for t in trees)
     assert {type(link.offset) for link in links} == {type(None), str, Fraction}
-    assert {link.zero for link in links} == {0, 90, 180, 270} and {link.axis for link in links} == {1, -1}
+    assert {link.zero for link in links} >= {0, 90, 180, 270} and {link.axis for link in links} == {1, -1}
+    assert any(link.zero % 90 for link in links)  # a zero angle that is no quarter turn
     assert any(link.cog_vector and all(isinstance(q, str) for q in link.cog_vector) for link in links)
     assert any(link.cog_vector and any(isinstance(q, Fraction) for q in link.cog_vector) for link in links)
     assert {t.inertia for t in trees} == {1, "full"} and sum(bool(t.values) for t in trees) >= 10

@@ -172,8 +172,8 @@ BAD_SPECS: list[tuple[str, str, str]] = [
     ),
     (
         "relation-on-link-1",
-        "name: x\nlinks: [{relation: par}]\n",
-        "SPEC:2:20: links[1].relation: not allowed on link 1 (its joint turns about the base z axis)",
+        "name: x\nlinks: [{relation: up}]\n",
+        "SPEC:2:20: links[1].relation: must be one of par, perp, perpz, got 'up'",
     ),
     (
         "cog-out-of-range",

@@ -169,8 +169,8 @@ CASES: list[tuple[str, str, str]] = [
     ),
     (
         "relation-on-link-1",
-        "name: x\nlinks: [{relation: par}, {relation: par}]\n",
-        "SPEC:2:20: links[1].relation: not allowed on link 1 (its joint turns about the base z axis)",
+        "name: x\nlinks: [{relation: sideways}, {relation: par}]\n",
+        "SPEC:2:20: links[1].relation: must be one of par, perp, perpz, got 'sideways'",
     ),
     (
         "parent-string",
@@ -357,12 +357,14 @@ CASES: list[tuple[str, str, str]] = [
     (
         "unknown-meta-key",
         "name: x\nlinks: [{}, {relation: par}]\nmeta: {date: 21-Mar-2025}\n",
-        "SPEC:3:8: meta.date: unknown key, allowed: mfilename, outfilename, datetime (did you mean 'datetime'?)",
+        "SPEC:3:8: meta.date: unknown key, allowed: mfilename, outfilename, datetime, source, joints (did "
+        "you mean 'datetime'?)",
     ),
     (
         "unknown-meta-key-typo",
         "name: x\nlinks: [{}, {relation: par}]\nmeta: {mfilname: m}\n",
-        "SPEC:3:8: meta.mfilname: unknown key, allowed: mfilename, outfilename, datetime (did you mean 'mfilename'?)",
+        "SPEC:3:8: meta.mfilname: unknown key, allowed: mfilename, outfilename, datetime, source, joints "
+        "(did you mean 'mfilename'?)",
     ),
     (
         "name-missing",
@@ -442,12 +444,12 @@ CASES: list[tuple[str, str, str]] = [
     (
         "meta-list",
         "name: x\nlinks: [{}, {relation: par}]\nmeta: [a]\n",
-        "SPEC:3:7: meta: must be a mapping with keys mfilename, outfilename, datetime, got a list",
+        "SPEC:3:7: meta: must be a mapping with keys mfilename, outfilename, datetime, source, joints, got a list",
     ),
     (
         "meta-string",
         "name: x\nlinks: [{}, {relation: par}]\nmeta: mar21\n",
-        "SPEC:3:7: meta: must be a mapping with keys mfilename, outfilename, datetime, got 'mar21'",
+        "SPEC:3:7: meta: must be a mapping with keys mfilename, outfilename, datetime, source, joints, got 'mar21'",
     ),
     (
         "meta-mfilename-number",
@@ -529,7 +531,7 @@ name: ../out
 title: 3
 naem: x
 links:
-  - {relation: par, parent: 0, cog: 2}
+  - {relation: pra, parent: 0, cog: 2}
   - {relaton: par, cog: true}
   - {relation: paralel, parent: 3}
   - {relation: perp, parent: one, cog: .inf}
@@ -547,7 +549,7 @@ MANY_EXPECTED = [
     "SPEC:2:8: title: must be a non-empty string, got 3",
     "SPEC:3:1: naem: unknown key, allowed: name, title, links, cog, inertia, gravity, values, meta (did "
     "you mean 'name'?)",
-    "SPEC:5:16: links[1].relation: not allowed on link 1 (its joint turns about the base z axis)",
+    "SPEC:5:16: links[1].relation: must be one of par, perp, perpz, got 'pra' (did you mean 'par'?)",
     "SPEC:5:29: links[1].parent: not allowed on link 1 (it sits on the base)",
     "SPEC:5:37: links[1].cog: must be 0 (explicit Lcog_i) or a number f with 0 < f <= 1 (COG at f * L_i), got 2",
     "SPEC:6:5: links[2].relation: missing (must be one of par, perp, perpz)",
@@ -568,7 +570,8 @@ MANY_EXPECTED = [
     "SPEC:13:10: gravity: must be one of g_x, g_y, g_z, all, got 'gy' (did you mean 'g_y'?)",
     "SPEC:14:1: gravity: duplicate key (first given at 13:1)",
     "SPEC:15:19: meta.mfilename: must be a string, got 3",
-    "SPEC:15:22: meta.date: unknown key, allowed: mfilename, outfilename, datetime (did you mean 'datetime'?)",
+    "SPEC:15:22: meta.date: unknown key, allowed: mfilename, outfilename, datetime, source, joints (did "
+    "you mean 'datetime'?)",
 ]
 
 

@@ -58,6 +58,17 @@ def test_the_linkage_says_what_the_spec_means() -> None:
     assert body.moment == (m2 / 10, m2 * y2, m2 / 4)
 
 
+def test_a_zero_angle_that_is_no_quarter_turn_is_an_exactly_orthogonal_rational_rotation() -> None:
+    spec = parse("name: x\nlinks: [{}, {relation: perp, zero: 2.789}]\n")
+    rotation = linkage_from_spec(spec).bodies[1].rotation
+    matrix = sp.Matrix(
+        3, 3, [sp.Rational(Fraction(v).numerator, Fraction(v).denominator) for row in rotation for v in row]
+    )
+    assert matrix * matrix.T == sp.eye(3) and matrix.det() == 1
+    angle = float(sp.atan2(matrix[2, 0], matrix[0, 0]))  # Rx(90) Rz(a): column 1 is (cos a, 0, sin a)
+    assert abs(angle - 2.789 * 3.141592653589793 / 180) < 1e-15
+
+
 def test_values_are_substituted_and_leave_the_parameter_list() -> None:
     spec = parse("name: x\nlinks: [{}, {relation: perp, offset: d}]\nvalues: {L_1: 0.425, d_2: -1/8, m_2: 2}\n")
     assert spec.values == (("L_1", Fraction(17, 40)), ("d_2", Fraction(-1, 8)), ("m_2", Fraction(2)))
@@ -107,14 +118,9 @@ BAD: list[tuple[str, str, str]] = [
         "SPEC:2:33: links[2].at: must be a list [x, y, z] in the parent's frame, got a list",
     ),
     (
-        "zero-not-quarter",
-        "name: x\nlinks: [{}, {relation: par, zero: 45}]\n",
-        "SPEC:2:35: links[2].zero: must be a multiple of 90 (degrees; exact rotations only), got 45",
-    ),
-    (
-        "zero-float",
-        "name: x\nlinks: [{}, {relation: par, zero: 90.0}]\n",
-        "SPEC:2:35: links[2].zero: must be a multiple of 90 (degrees; exact rotations only), got 90.0",
+        "zero-not-a-number",
+        "name: x\nlinks: [{}, {relation: par, zero: right}]\n",
+        "SPEC:2:35: links[2].zero: must be a number of degrees, got 'right'",
     ),
     (
         "axis-two",

@@ -76,7 +76,7 @@ def inertia_about_cog(spec: ChainSpec, index: int, values: dict[sp.Symbol, float
 
 
 def rz(degrees: float) -> np.ndarray:
-    angle = np.radians(degrees)
+    angle = np.radians(float(degrees))
     return np.array([[np.cos(angle), -np.sin(angle), 0.0], [np.sin(angle), np.cos(angle), 0.0], [0.0, 0.0, 1.0]])
 
 

@@ -17,6 +17,7 @@ from fractions import Fraction
 
 import sympy as sp
 
+from chaindyn_cli.engine.opcount import OpCounter
 from chaindyn_cli.engine.trigpoly import COS, SIN, TrigPoly, _normalise
 
 # Past this many terms the search over separations is skipped: the linear form is kept.
@@ -39,8 +40,15 @@ class Compactor:
         self._real: dict[sp.Symbol, sp.Expr] = {}
         self._factor_memo: dict[frozenset, sp.Expr] = {}
         self._angle_holders = {a: (sp.Dummy(f"c{a}"), sp.Dummy(f"s{a}")) for a in range(len(self.angles))}
+        self._ops = OpCounter()
         for a, (c, s) in self._angle_holders.items():
-            self._real[c], self._real[s] = sp.cos(self.angles[a]), sp.sin(self.angles[a])
+            self._hold(c, sp.cos(self.angles[a]))
+            self._hold(s, sp.sin(self.angles[a]))
+
+    def _hold(self, holder: sp.Symbol, function: sp.Expr) -> None:
+        """holder stands for function: real() puts it back, and it costs what the function costs."""
+        self._real[holder] = function
+        self._ops.placeholders[holder] = sp.count_ops(function)
 
     # -- building blocks -----------------------------------------------------------------------
     def monomial(self, mono: tuple[int, ...], coeff: Fraction) -> sp.Expr:
@@ -61,7 +69,7 @@ class Compactor:
             else:
                 holder = sp.Dummy(f"{'cs'[kind]}{''.join(map(str, freq))}")
                 self._trig_memo[key] = holder
-                self._real[holder] = sp.cos(arg) if kind == COS else sp.sin(arg)
+                self._hold(holder, sp.cos(arg) if kind == COS else sp.sin(arg))
         return self._trig_memo[key]
 
     def real(self, expr: sp.Expr) -> sp.Expr:
@@ -158,7 +166,8 @@ class Compactor:
         return self.compact(e0) + _times(cos_holder, self.compact(a)) + _times(sin_holder, self.compact(b))
 
     def _cost(self, expr: sp.Expr) -> int:
-        return sp.count_ops(self.real(expr))
+        """sympy.count_ops of the real expression, counted on the placeholders (see engine/opcount.py)."""
+        return self._ops(expr)
 
 
 def _times(factor: sp.Expr, expr: sp.Expr) -> sp.Expr:

@@ -20,6 +20,7 @@ import sympy as sp
 
 from chaindyn_cli.engine.compact import Compactor
 from chaindyn_cli.engine.dynamics import RawDynamics, derive_raw
+from chaindyn_cli.engine.opcount import OpCounter
 from chaindyn_cli.engine.trigpoly import TrigPoly
 from chaindyn_cli.model import symbols
 from chaindyn_cli.model.linkage import linkage_from_spec
@@ -152,6 +153,7 @@ def _mass_matrix_with_constants(
         lower[ij] = named_part + compactor.compact_real(tp)
 
     # Rule 2: common two-parameter factors.
+    count = OpCounter()
     next_number = len(constants) + 1
     while True:
         pair = _most_common_pair(list(lower.values()), raw.parameters)
@@ -159,9 +161,10 @@ def _mass_matrix_with_constants(
             break
         product = pair[0] * pair[1]
         sym = symbols.constant(next_number)
-        trial = {ij: e.subs(product, sym) for ij, e in lower.items()}
-        before = sum(sp.count_ops(e) for e in lower.values())
-        after = sum(sp.count_ops(e) for e in trial.values()) + sp.count_ops(product)
+        replace = ProductReplacer(pair[0], pair[1], sym)
+        trial = {ij: replace(e) for ij, e in lower.items()}
+        before = sum(count(e) for e in lower.values())
+        after = sum(count(e) for e in trial.values()) + count(product)
         if after >= before:
             break
         lower = trial
@@ -170,6 +173,39 @@ def _mass_matrix_with_constants(
 
     full = [[lower[(i, j)] if i >= j else lower[(j, i)] for j in range(n)] for i in range(n)]
     return tuple(constants), sp.ImmutableMatrix(full)
+
+
+class ProductReplacer:
+    """expr.subs(a * b, new) for commutative symbols a, b, without sympy's general subs machinery (its powsimp
+    made this rule the slowest step for big chains): in every product, a^i b^j becomes new^k a^(i-k) b^(j-k)
+    with k = min(i, j), exactly as subs does (the tests compare the two)."""
+
+    def __init__(self, a: sp.Symbol, b: sp.Symbol, new: sp.Symbol) -> None:
+        self.a, self.b, self.new = a, b, new
+        self._memo: dict[sp.Basic, sp.Basic] = {}
+
+    def __call__(self, expr: sp.Basic) -> sp.Basic:
+        found = self._memo.get(expr)
+        if found is None:
+            found = self._memo[expr] = self._replace(expr)
+        return found
+
+    def _replace(self, expr: sp.Basic) -> sp.Basic:
+        if expr.is_Atom:
+            return expr
+        if expr.is_Mul:
+            exponents = {self.a: 0, self.b: 0}
+            rest = []
+            for factor in expr.args:
+                base, exp = factor.as_base_exp()
+                if base in exponents and exp.is_Integer and exp > 0:
+                    exponents[base] += int(exp)
+                else:
+                    rest.append(self(factor))
+            k = min(exponents.values())
+            powers = [self.new**k] + [base ** (e - k) for base, e in exponents.items()]
+            return sp.Mul(*powers, *rest)
+        return expr.func(*(self(arg) for arg in expr.args))
 
 
 def _most_common_pair(exprs: list[sp.Expr], parameters: tuple[sp.Symbol, ...]) -> tuple[sp.Symbol, sp.Symbol] | None:

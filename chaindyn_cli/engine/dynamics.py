@@ -78,14 +78,19 @@ class _Ring:
         return s if sign == 1 else -s
 
 
+def _scaled(value: TrigPoly, factor: int | Fraction) -> TrigPoly:
+    """factor * value; a signed permutation's entries cost only a negation."""
+    return value if factor == 1 else -value if factor == -1 else value.scale(factor)
+
+
 def _const_times(matrix: Rotation, vec: Vec, ring: _Ring) -> Vec:
-    """A signed permutation times a vector: only additions and negations."""
+    """A constant rotation times a vector (for a signed permutation: only additions and negations)."""
     out = []
     for row in matrix:
         acc = ring.zero()
         for a, v in zip(row, vec):
             if a:
-                acc = acc + (v if a == 1 else -v)
+                acc = acc + _scaled(v, a)
         out.append(acc)
     return out
 
@@ -218,7 +223,7 @@ def _gravity_vectors(linkage: Linkage, ring: _Ring) -> dict[str, tuple[TrigPoly,
             col = [ring.zero(), ring.zero(), ring.zero()]
             for r in range(3):
                 if t[r][c]:
-                    col = [a + (b if t[r][c] == 1 else -b) for a, b in zip(col, parent_cols[r])]
+                    col = [a + _scaled(b, t[r][c]) for a, b in zip(col, parent_cols[r])]
             pt_cols.append(col)
         cs, sn = ring.cos(i), ring.sin(i, body.axis)
         x_col = [cs * a + sn * b for a, b in zip(pt_cols[0], pt_cols[1])]

@@ -4,8 +4,10 @@ A spec says things the way the family's documents do (relations, ``cog: 0.5``, `
 says them the way the physics needs them, once, for every consumer:
 
 - Frame i sits on its parent's frame: rotation ``rotation @ Rz(axis * theta_i)``, origin at ``translation``
-  (in the parent's frame). ``rotation`` is a signed permutation matrix (entries 0 and +-1), so every product
-  the engine forms stays an exact trigonometric polynomial; ``axis`` is +1 or -1.
+  (in the parent's frame). ``rotation`` has exact rational entries: a signed permutation (0 and +-1) for the
+  family's relations and zero-angle offsets in quarter turns, and for any other zero-angle offset a rotation
+  whose cosine and sine are rational (exactly orthogonal, within 1e-15 rad of the angle asked for), so every
+  product the engine forms stays an exact trigonometric polynomial; ``axis`` is +1 or -1.
 - Body i, in frame i about the frame's origin: ``mass``, the first moment ``moment`` (= m c) and the inertia
   ``inertia`` (xx, xy, xz, yy, yz, zz). These are linear in the standard inertial parameters, which is what
   the regressor needs; ``cog`` keeps the COG itself for drawings.
@@ -16,6 +18,7 @@ gives a number for (``values:``) is already substituted.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, replace
 from fractions import Fraction
@@ -25,7 +28,8 @@ import sympy as sp
 from chaindyn_cli.model import symbols
 from chaindyn_cli.model.spec import ChainSpec, LinkSpec, Quantity, parameter_names
 
-Rotation = tuple[tuple[int, int, int], tuple[int, int, int], tuple[int, int, int]]
+Scalar = int | Fraction
+Rotation = tuple[tuple[Scalar, Scalar, Scalar], tuple[Scalar, Scalar, Scalar], tuple[Scalar, Scalar, Scalar]]
 Vector = tuple[sp.Expr, sp.Expr, sp.Expr]
 #: Indices of the six independent entries of a symmetric 3x3 tensor, in symbols.INERTIA_AXES order.
 TENSOR_ENTRIES: tuple[tuple[int, int], ...] = ((0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2))
@@ -51,9 +55,28 @@ def rz_quarter(degrees: int) -> Rotation:
     return ((cos, -sin, 0), (sin, cos, 0), (0, 0, 1))
 
 
+def rz(degrees: Fraction | int) -> Rotation:
+    """Rz by any angle with rational entries: exact quarter turns, else the rotation whose half-angle tangent
+    is the closest fraction with a denominator below 10^9 to tan(angle / 2) - exactly orthogonal, and within
+    about 1e-16 rad of the angle asked for."""
+    if Fraction(degrees) % 90 == 0:
+        return rz_quarter(int(degrees) % 360)
+    turns = Fraction(degrees) % 360
+    flip = turns > 180  # keep |angle / 2| < 90 degrees, where tan is finite and small
+    half = math.radians(float(turns - 360 if flip else turns)) / 2
+    t = Fraction(math.tan(half)).limit_denominator(10**9)
+    cos, sin = (1 - t * t) / (1 + t * t), 2 * t / (1 + t * t)
+    return ((cos, -sin, 0), (sin, cos, 0), (0, 0, 1))
+
+
 def apply(rotation: Rotation, vector: Iterable[sp.Expr]) -> Vector:
     v = tuple(vector)
-    return tuple(sp.Add(*(r * x for r, x in zip(row, v) if r)) for row in rotation)  # type: ignore[return-value]
+    return tuple(sp.Add(*(_rational(r) * x for r, x in zip(row, v) if r)) for row in rotation)  # type: ignore[return-value]
+
+
+def _rational(value: Scalar) -> sp.Rational:
+    fraction = Fraction(value)
+    return sp.Rational(fraction.numerator, fraction.denominator)
 
 
 @dataclass(frozen=True)
@@ -123,7 +146,7 @@ def _inertia_about_cog(spec: ChainSpec, i: int) -> sp.Matrix:
 def _body(spec: ChainSpec, link: LinkSpec) -> Body:
     i = link.index
     relation = RELATION_ROTATION[link.relation]
-    rotation = matmul(relation, rz_quarter(link.zero))
+    rotation = matmul(relation, rz(link.zero))
     if link.parent == 0:
         origin: list[sp.Expr] = [sp.Integer(0)] * 3
     elif link.at is not None:

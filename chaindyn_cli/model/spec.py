@@ -47,11 +47,11 @@ class LinkSpec:
 
     index: int
     parent: int
-    relation: str | None  # None only for link 1 (its joint turns about the base z axis)
+    relation: str | None  # None only for link 1 when its joint turns about the base z axis (the family's case)
     cog: Fraction  # 0: explicit length Lcog<i>; 0 < f <= 1: COG at f * L_i (ignored when cog_vector is set)
     cog_vector: tuple[Quantity, Quantity, Quantity] | None = None  # the COG anywhere in frame i
     offset: Quantity | None = None  # translation along the joint's own axis (d_i, or a number)
-    zero: int = 0  # zero-angle offset in degrees, a multiple of 90 (exact rotations only)
+    zero: Fraction = Fraction(0)  # zero-angle offset in degrees (quarter turns exact, others rational, see linkage)
     axis: int = 1  # +1: the joint turns about +z of its frame; -1: about -z
     at: tuple[Quantity, Quantity, Quantity] | None = None  # the joint's place in the parent's frame
 
@@ -63,6 +63,8 @@ class Meta:
     mfilename: str | None = None
     outfilename: str | None = None
     datetime: str | None = None
+    source: str | None = None  # where the chain came from, e.g. the URDF file it was imported from
+    joints: str | None = None  # the source's names of joints 1..n, separated by spaces
 
 
 @dataclass(frozen=True)
@@ -135,7 +137,7 @@ def parameter_names(spec: ChainSpec) -> tuple[str, ...]:
 
 TOP_KEYS: tuple[str, ...] = ("name", "title", "links", "cog", "inertia", "gravity", "values", "meta")
 LINK_KEYS: tuple[str, ...] = ("relation", "parent", "cog", "offset", "zero", "axis", "at")
-META_KEYS: tuple[str, ...] = ("mfilename", "outfilename", "datetime")
+META_KEYS: tuple[str, ...] = ("mfilename", "outfilename", "datetime", "source", "joints")
 
 # A name becomes the stem of every output file, so it must not escape the output folder.
 _STEM = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]*")
@@ -368,12 +370,8 @@ def _links(
         else:
             cog, cog_vector = default_cog, None  # type: ignore[assignment]
         if index == 1:
-            if "relation" in entries:
-                problems.add(
-                    entries["relation"],
-                    f"{prefix}.relation",
-                    "not allowed on link 1 (its joint turns about the base z axis)",
-                )
+            if "relation" in entries:  # joint 1 relative to the base frame's z axis (default: along it)
+                relation = _choice(entries["relation"], f"{prefix}.relation", RELATIONS, problems)
             if "parent" in entries:
                 problems.add(entries["parent"], f"{prefix}.parent", "not allowed on link 1 (it sits on the base)")
         else:
@@ -402,14 +400,12 @@ def _links(
         if "offset" in entries:
             offset = _quantity(entries["offset"], f"{prefix}.offset", constructor, problems)
             offset = f"d_{index}" if offset == "d" else offset
-        zero = 0
+        zero = Fraction(0)
         if "zero" in entries:
-            given = _int(entries["zero"], constructor)
-            if given is None or given % 90:
+            given = _number(entries["zero"], constructor)
+            if given is None:
                 problems.add(
-                    entries["zero"],
-                    f"{prefix}.zero",
-                    f"must be a multiple of 90 (degrees; exact rotations only), got {_describe(entries['zero'])}",
+                    entries["zero"], f"{prefix}.zero", f"must be a number of degrees, got {_describe(entries['zero'])}"
                 )
             else:
                 zero = given % 360

@@ -1,0 +1,768 @@
+"""Real robots in and out: URDF files read into chain specs, and chain specs written as URDF.
+
+Reading (``import_urdf``). The URDF's revolute and continuous joints from the root to the tip (or the named
+ones) become the chain's joints; every other joint is locked at zero and the bodies it carries are merged
+into the body of the nearest moving joint above them (mass, COG and inertia combined by the parallel-axis
+theorem). The spec's theta_i are the URDF joint positions (same zero, same sign), and its gravity vectors lie
+along the URDF root frame's axes, so equations and URDF compare directly.
+
+The engine is exact because every rotation between link frames is a signed permutation. That holds when
+every moving joint's axis, in the zero configuration, lies along an axis of the root frame: the axes are then
+parallel or perpendicular to each other and to gravity's. Frame i takes the joint's axis as its z axis (or
+the opposite one, with ``axis: -1``) and, where it can, its x axis along the common normal to the next joint,
+so that the family's words fit: ``relation``, the link length ``L_i``, the offset ``d_i`` along the joint's
+own axis, and ``at`` only where a joint is off its parent's link line. Angles in the file within a tolerance
+of a multiple of 90 degrees are read as that multiple (files write pi/2 as 1.5708); any other angle is used
+as it is, in floating point, for the numbers it produces, and an axis that then does not lie along a root
+axis is an error naming the joint and the angle between its axis and its parent's.
+
+We read URDF with the standard library's XML parser (expat) rather than a URDF package: urdf-parser-py on
+PyPI (0.0.4) fails on Python >= 3.10, yourdfpy brings trimesh and about 35 packages (375 MB) for meshes we
+never read, and Pinocchio's parser merges bodies in floating point itself, which would make the tests'
+comparison with Pinocchio no longer independent. Reading the text ourselves keeps every number exactly as
+written (0.425 is 17/40).
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import xml.etree.ElementTree as ET
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, field
+from fractions import Fraction
+from pathlib import Path
+from xml.parsers import expat
+
+from chaindyn_cli.errors import ChaindynError
+
+Number = Fraction | float
+Vec = tuple[Number, Number, Number]
+Mat = tuple[Vec, Vec, Vec]
+
+MOVING_TYPES = ("revolute", "continuous")
+TYPES = ("revolute", "continuous", "prismatic", "fixed", "floating", "planar")
+DEFAULT_TOLERANCE = 1e-4  # radians: 1.5708 for pi/2 is 3.7e-6 off
+DIGITS = 12  # decimal places kept of numbers that come out of non-right-angle rotations
+
+
+class UrdfError(ChaindynError):
+    """A URDF file that cannot be read, or a robot chaindyn cannot model exactly; names file and place."""
+
+
+# ---------------------------------------------------------------------------------------------------
+# Reading the file
+# ---------------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Inertial:
+    mass: Fraction
+    origin: tuple[Vec, Mat]  # the COG's frame in the link frame
+    inertia: Mat  # about the COG, in the COG's frame
+
+
+@dataclass(frozen=True)
+class Link:
+    name: str
+    inertial: Inertial | None
+    line: int
+
+
+@dataclass(frozen=True)
+class Joint:
+    name: str
+    type: str
+    parent: str
+    child: str
+    origin: tuple[Vec, Mat]  # the child link's frame in the parent link's frame
+    axis: Vec
+    mimic: bool
+    line: int
+
+
+@dataclass(frozen=True)
+class Urdf:
+    name: str
+    source: str
+    links: dict[str, Link]
+    joints: dict[str, Joint]  # in file order
+    root: str
+    snapped: tuple[tuple[str, float], ...] = ()  # (where, how far an angle was from its multiple of 90 deg)
+
+    def children(self, link: str) -> list[Joint]:
+        return [j for j in self.joints.values() if j.parent == link]
+
+    def joint_to(self, link: str) -> Joint | None:
+        return next((j for j in self.joints.values() if j.child == link), None)
+
+
+def _parse_xml(data: bytes, source: str) -> tuple[ET.Element, dict[int, int]]:
+    """The element tree, and the line of every element (by id), for messages that point into the file."""
+    parser = expat.ParserCreate()
+    builder = ET.TreeBuilder()
+    lines: dict[int, int] = {}
+
+    def start(tag: str, attrs: dict[str, str]) -> None:
+        lines[id(builder.start(tag, attrs))] = parser.CurrentLineNumber
+
+    parser.StartElementHandler = start
+    parser.EndElementHandler = builder.end
+    try:
+        parser.Parse(data, True)
+    except expat.ExpatError as exc:
+        problem = expat.ErrorString(exc.code)
+        raise UrdfError(f"{source}:{exc.lineno}:{exc.offset + 1}: not well-formed XML: {problem}") from None
+    return builder.close(), lines
+
+
+class _Reader:
+    def __init__(self, source: str, tolerance: float) -> None:
+        self.source = source
+        self.tolerance = tolerance
+        self.lines: dict[int, int] = {}
+        self.problems: list[str] = []
+        self.snapped: list[tuple[str, float]] = []
+
+    def line(self, element: ET.Element) -> int:
+        return self.lines.get(id(element), 0)
+
+    def fail(self, element: ET.Element | None, problem: str) -> None:
+        where = f"{self.source}:{self.line(element)}" if element is not None else self.source
+        self.problems.append(f"{where}: {problem}")
+
+    def numbers(self, element: ET.Element, attribute: str, count: int, default: str | None) -> tuple[Fraction, ...]:
+        text = element.get(attribute, default)
+        if text is None:
+            self.fail(element, f"<{element.tag}> needs {attribute}=")
+            return (Fraction(0),) * count
+        parts = text.split()
+        try:
+            values = tuple(Fraction(part) for part in parts)
+        except (ValueError, ZeroDivisionError):
+            values = ()
+        if len(values) != count:
+            self.fail(element, f"<{element.tag} {attribute}={text!r}>: expected {count} numbers")
+            return (Fraction(0),) * count
+        return values
+
+    def origin(self, parent: ET.Element, where: str) -> tuple[Vec, Mat]:
+        element = parent.find("origin")
+        if element is None:
+            return (Fraction(0), Fraction(0), Fraction(0)), _identity()
+        xyz = self.numbers(element, "xyz", 3, "0 0 0")
+        rpy = self.numbers(element, "rpy", 3, "0 0 0")
+        return (xyz[0], xyz[1], xyz[2]), self.rpy(rpy, f"{where} rpy")
+
+    def rpy(self, rpy: Sequence[Fraction], where: str) -> Mat:
+        """Rz(yaw) Ry(pitch) Rx(roll), exact for angles within the tolerance of a multiple of 90 degrees."""
+        cs = [self.cos_sin(float(angle), where) for angle in rpy]
+        (cr, sr), (cp, sp_), (cy, sy) = cs
+        rx = ((1, 0, 0), (0, cr, -sr), (0, sr, cr))
+        ry = ((cp, 0, sp_), (0, 1, 0), (-sp_, 0, cp))
+        rz = ((cy, -sy, 0), (sy, cy, 0), (0, 0, 1))
+        return matmul(rz, matmul(ry, rx))  # type: ignore[arg-type]
+
+    def cos_sin(self, angle: float, where: str) -> tuple[Number, Number]:
+        quarter = round(angle / (math.pi / 2))
+        error = abs(angle - quarter * math.pi / 2)
+        if error <= self.tolerance:
+            if error > 1e-15:
+                self.snapped.append((where, error))
+            return {0: (Fraction(1), Fraction(0)), 1: (Fraction(0), Fraction(1)), 2: (Fraction(-1), Fraction(0)),
+                    3: (Fraction(0), Fraction(-1))}[quarter % 4]  # fmt: skip
+        return math.cos(angle), math.sin(angle)
+
+
+def read_urdf(path: str | Path, tolerance: float = DEFAULT_TOLERANCE) -> Urdf:
+    """Parse a URDF file; every problem is reported at once, each with the file and line."""
+    source = str(path)
+    try:
+        text = Path(path).read_bytes()
+    except OSError as exc:
+        raise UrdfError(f"{source}: cannot read: {exc.strerror or exc}") from None
+    root, lines = _parse_xml(text, source)
+    reader = _Reader(source, tolerance)
+    reader.lines = lines
+    if root.tag != "robot":
+        raise UrdfError(f"{source}:{reader.line(root)}: the root element must be <robot>, got <{root.tag}>")
+    links: dict[str, Link] = {}
+    for element in root.findall("link"):
+        name = element.get("name")
+        if not name:
+            reader.fail(element, "<link> needs a name")
+            continue
+        if name in links:
+            reader.fail(element, f"link {name!r} is defined twice")
+        links[name] = Link(name, _inertial(reader, element, name), reader.line(element))
+    joints: dict[str, Joint] = {}
+    for element in root.findall("joint"):
+        joint = _joint(reader, element, links, joints)
+        if joint is not None:
+            joints[joint.name] = joint
+    children = {j.child for j in joints.values()}
+    roots = [name for name in links if name not in children]
+    if not reader.problems and len(roots) != 1:
+        found = ", ".join(roots) or "none (the joints form a loop)"
+        reader.fail(root, f"a URDF is a tree with one root link; roots found: {found}")
+    if reader.problems:
+        raise UrdfError("\n".join(reader.problems))
+    return Urdf(root.get("name", Path(path).stem), source, links, joints, roots[0], tuple(reader.snapped))
+
+
+def _inertial(reader: _Reader, link: ET.Element, name: str) -> Inertial | None:
+    element = link.find("inertial")
+    if element is None:
+        return None
+    mass_element = element.find("mass")
+    mass = reader.numbers(mass_element, "value", 1, None)[0] if mass_element is not None else Fraction(0)
+    inertia_element = element.find("inertia")
+    entries = {key: Fraction(0) for key in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")}
+    if inertia_element is not None:
+        for key in entries:
+            entries[key] = reader.numbers(inertia_element, key, 1, "0")[0]
+    xx, xy, xz, yy, yz, zz = entries.values()
+    tensor: Mat = ((xx, xy, xz), (xy, yy, yz), (xz, yz, zz))
+    if mass < 0:
+        reader.fail(mass_element, f"link {name!r}: negative mass {mass}")
+    return Inertial(mass, reader.origin(element, f"link {name} inertial"), tensor)
+
+
+def _joint(reader: _Reader, element: ET.Element, links: dict[str, Link], known: dict[str, Joint]) -> Joint | None:
+    name = element.get("name")
+    kind = element.get("type")
+    if not name:
+        reader.fail(element, "<joint> needs a name")
+        return None
+    if name in known:
+        reader.fail(element, f"joint {name!r} is defined twice")
+    if kind not in TYPES:
+        reader.fail(element, f"joint {name!r}: unknown type {kind!r} (URDF types: {', '.join(TYPES)})")
+        return None
+    ends = {}
+    for end in ("parent", "child"):
+        tag = element.find(end)
+        link = tag.get("link") if tag is not None else None
+        if link is None:
+            reader.fail(element, f"joint {name!r} needs <{end} link=...>")
+            return None
+        if link not in links:
+            reader.fail(tag, f"joint {name!r}: {end} link {link!r} is not defined")
+            return None
+        ends[end] = link
+    axis_element = element.find("axis")
+    axis = (Fraction(1), Fraction(0), Fraction(0))
+    if axis_element is not None:
+        given = reader.numbers(axis_element, "xyz", 3, "1 0 0")
+        norm = math.sqrt(sum(float(a) ** 2 for a in given))
+        if norm == 0 and kind in MOVING_TYPES:
+            reader.fail(axis_element, f"joint {name!r}: axis 0 0 0")
+        elif norm:
+            axis = _unit(given)
+    origin = reader.origin(element, f"joint {name}")
+    mimic = element.find("mimic") is not None
+    return Joint(name, kind, ends["parent"], ends["child"], origin, axis, mimic, reader.line(element))
+
+
+def _unit(vector: Sequence[Fraction]) -> Vec:
+    """A unit vector: exact when the given one already has length 1 (0 0 1), else in floating point."""
+    squared = sum(v * v for v in vector)
+    if squared == 1:
+        return (vector[0], vector[1], vector[2])
+    norm = math.sqrt(float(squared))
+    return (float(vector[0]) / norm, float(vector[1]) / norm, float(vector[2]) / norm)
+
+
+# ---------------------------------------------------------------------------------------------------
+# Small exact-or-float linear algebra (Fractions stay Fractions; a float anywhere makes a float)
+# ---------------------------------------------------------------------------------------------------
+
+
+def _identity() -> Mat:
+    one, zero = Fraction(1), Fraction(0)
+    return ((one, zero, zero), (zero, one, zero), (zero, zero, one))
+
+
+def matmul(a: Sequence[Sequence[Number]], b: Sequence[Sequence[Number]]) -> Mat:
+    return tuple(tuple(sum((a[i][k] * b[k][j] for k in range(3)), Fraction(0)) for j in range(3)) for i in range(3))  # type: ignore[return-value]
+
+
+def apply(a: Sequence[Sequence[Number]], v: Sequence[Number]) -> Vec:
+    return tuple(sum((a[i][k] * v[k] for k in range(3)), Fraction(0)) for i in range(3))  # type: ignore[return-value]
+
+
+def transpose(a: Sequence[Sequence[Number]]) -> Mat:
+    return tuple(tuple(a[j][i] for j in range(3)) for i in range(3))  # type: ignore[return-value]
+
+
+def add(a: Sequence[Number], b: Sequence[Number]) -> Vec:
+    return (a[0] + b[0], a[1] + b[1], a[2] + b[2])
+
+
+def sub(a: Sequence[Number], b: Sequence[Number]) -> Vec:
+    return (a[0] - b[0], a[1] - b[1], a[2] - b[2])
+
+
+def dot(a: Sequence[Number], b: Sequence[Number]) -> Number:
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+def scale(k: Number, a: Sequence[Number]) -> Vec:
+    return (k * a[0], k * a[1], k * a[2])
+
+
+def exact(value: Number) -> Fraction:
+    """A number for the spec, to DIGITS decimal places: what the file wrote (0.425 stays 17/40), without the
+    1e-16 that files and floating-point rotations leave where a zero belongs."""
+    if isinstance(value, Fraction):
+        scaled = value * 10**DIGITS
+        return value if scaled.denominator == 1 else Fraction(round(scaled), 10**DIGITS)
+    return Fraction(format(value, f".{DIGITS}f"))
+
+
+def angle_between(a: Sequence[Number], b: Sequence[Number]) -> float:
+    """Degrees between two unit vectors."""
+    cosine = max(-1.0, min(1.0, float(dot(a, b))))
+    return math.degrees(math.acos(cosine))
+
+
+def cross(a: Sequence[Number], b: Sequence[Number]) -> Vec:
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+
+
+def norm(a: Sequence[Number]) -> float:
+    return math.sqrt(float(dot(a, a)))
+
+
+def _float_matrix(a: Sequence[Sequence[Number]]) -> Mat:
+    return tuple(tuple(float(x) for x in row) for row in a)  # type: ignore[return-value]
+
+
+def rz_degrees(degrees: float) -> Mat:
+    """Rz as the spec's zero: exact quarter turns, else floating point (the spec's own rotation is within 1e-16)."""
+    quarter = degrees / 90
+    if quarter == round(quarter):
+        c, s = ((1, 0), (0, 1), (-1, 0), (0, -1))[round(quarter) % 4]
+        return ((Fraction(c), Fraction(-s), Fraction(0)), (Fraction(s), Fraction(c), Fraction(0)), E[2])
+    radians = math.radians(degrees)
+    return ((math.cos(radians), -math.sin(radians), 0.0), (math.sin(radians), math.cos(radians), 0.0), (0.0, 0.0, 1.0))
+
+
+E = (
+    (Fraction(1), Fraction(0), Fraction(0)),
+    (Fraction(0), Fraction(1), Fraction(0)),
+    (Fraction(0), Fraction(0), Fraction(1)),
+)
+
+
+# ---------------------------------------------------------------------------------------------------
+# From a URDF to a chain
+# ---------------------------------------------------------------------------------------------------
+
+
+@dataclass
+class _Body:
+    """A moving joint and everything it carries, in the root frame at zero."""
+
+    joint: Joint
+    parent: int  # index of the parent body, 0 for the base
+    point: Vec  # the joint's origin
+    axis: Vec  # the joint's axis (unit)
+    links: list[str] = field(default_factory=list)
+    index: int = 0
+
+
+@dataclass
+class _Frame:
+    """Our frame of a body in the root frame: rotation (columns x, y, z), origin; and the spec's words for it."""
+
+    rotation: Mat
+    origin: Vec
+    axis_sign: int
+    relation: str
+    zero: Fraction
+
+
+@dataclass(frozen=True)
+class ImportedChain:
+    """What import_urdf found: the spec's text, and what it decided along the way (for the user)."""
+
+    text: str
+    joints: tuple[str, ...]
+    locked: tuple[str, ...]
+    relations: tuple[str, ...]
+    snapped: tuple[tuple[str, float], ...]
+
+
+def _poses(urdf: Urdf) -> dict[str, tuple[Vec, Mat]]:
+    """Every link frame in the root frame at the zero configuration."""
+    poses: dict[str, tuple[Vec, Mat]] = {urdf.root: ((Fraction(0), Fraction(0), Fraction(0)), _identity())}
+    stack = [urdf.root]
+    while stack:
+        link = stack.pop()
+        p, r = poses[link]
+        for joint in urdf.children(link):
+            xyz, rot = joint.origin
+            poses[joint.child] = (add(p, apply(r, xyz)), matmul(r, rot))
+            stack.append(joint.child)
+    return poses
+
+
+def _path_to(urdf: Urdf, tip: str) -> list[Joint]:
+    if tip not in urdf.links:
+        leaves = [name for name in urdf.links if not urdf.children(name)]
+        raise UrdfError(f"{urdf.source}: --tip {tip!r}: no such link (its leaf links: {', '.join(leaves)})")
+    path: list[Joint] = []
+    link = tip
+    while (joint := urdf.joint_to(link)) is not None:
+        path.append(joint)
+        link = joint.parent
+    return path[::-1]
+
+
+def select_joints(urdf: Urdf, joints: Sequence[str] | None = None, tip: str | None = None) -> list[Joint]:
+    """The moving joints: the named ones, the revolute ones from the root to the tip, or every revolute one."""
+    problems: list[str] = []
+    if joints is not None:
+        chosen = []
+        for name in joints:
+            joint = urdf.joints.get(name)
+            if joint is None:
+                movable = [j.name for j in urdf.joints.values() if j.type in MOVING_TYPES]
+                problems.append(f"{urdf.source}: --joints: no joint {name!r} (revolute joints: {', '.join(movable)})")
+            elif joint.type not in MOVING_TYPES or joint.mimic:
+                problems.append(_unsupported(urdf, joint))
+            else:
+                chosen.append(joint)
+        if problems:
+            raise UrdfError("\n".join(problems))
+        order = list(urdf.joints)
+        return sorted(chosen, key=lambda j: order.index(j.name))
+    candidates = _path_to(urdf, tip) if tip is not None else list(urdf.joints.values())
+    for joint in candidates:
+        if joint.type in ("prismatic", "floating", "planar") or (joint.mimic and joint.type in MOVING_TYPES):
+            problems.append(_unsupported(urdf, joint))
+    if problems:
+        hint = "lock them by naming the joints to keep with --joints, or end the chain before them with --tip"
+        raise UrdfError("\n".join([*problems, f"{urdf.source}: {hint}"]))
+    chosen = [j for j in candidates if j.type in MOVING_TYPES]
+    if not chosen:
+        raise UrdfError(f"{urdf.source}: no revolute or continuous joints to model")
+    return chosen
+
+
+def _unsupported(urdf: Urdf, joint: Joint) -> str:
+    kind = f"{joint.type}, mimic" if joint.mimic else joint.type
+    return f"{urdf.source}:{joint.line}: joint {joint.name!r} is {kind}: chaindyn models revolute joints only"
+
+
+def _bodies(urdf: Urdf, moving: Sequence[Joint]) -> tuple[list[_Body], list[str]]:
+    """The moving bodies in depth-first order (parents first) with the links each carries; the locked joints."""
+    poses = _poses(urdf)
+    moving_names = {j.name for j in moving}
+    bodies: list[_Body] = []
+    locked: list[str] = []
+
+    def visit(link: str, body: int) -> None:
+        if body:
+            bodies[body - 1].links.append(link)
+        for joint in urdf.children(link):
+            if joint.name in moving_names:
+                p, r = poses[joint.child]
+                bodies.append(_Body(joint, body, p, apply(r, joint.axis), index=len(bodies) + 1))
+                visit(joint.child, len(bodies))
+            else:
+                locked.append(joint.name)
+                visit(joint.child, body)
+
+    visit(urdf.root, 0)
+    return bodies, locked
+
+
+#: T(relation) e_z: where each relation puts the joint's axis in its parent's frame.
+RELATION_Z: dict[str, Vec] = {"par": E[2], "perp": scale(Fraction(-1), E[1]), "perpz": E[0]}
+RELATION_T: dict[str, Mat] = {
+    "par": E,
+    "perp": ((Fraction(1), Fraction(0), Fraction(0)), (Fraction(0), Fraction(0), Fraction(-1)), E[1]),
+    "perpz": ((Fraction(0), Fraction(0), Fraction(1)), E[1], (Fraction(-1), Fraction(0), Fraction(0))),
+}
+
+
+def _quarter(degrees: float, tolerance: float) -> int | None:
+    """The multiple of 90 degrees an angle is within tolerance (radians) of, else None."""
+    quarter = round(degrees / 90)
+    return 90 * quarter % 360 if abs(math.radians(degrees - 90 * quarter)) <= tolerance else None
+
+
+def _zero(base: Mat, body: _Body, kids: Sequence[_Body], tolerance: float) -> Fraction:
+    """The zero-angle offset of a frame (degrees about its z, from T(relation)): a quarter turn wherever the
+    geometry allows - the frames then stay signed permutations, fast and exact - and any other angle only when
+    the first child's axis needs it (it must lie along the frame's x or y axis).
+
+    Among the quarter turns, x points along the common normal toward the first child (its axis skew to ours),
+    along the child's axis (the axes meet), or along the offset to a parallel child where that is a root axis;
+    elsewhere the child's place is given with at:.
+    """
+    if not kids:
+        return Fraction(0)
+    child = kids[0]
+    z = apply(base, E[2])
+    to_local = transpose(base)
+    angle = lambda v: math.degrees(math.atan2(float(apply(to_local, v)[1]), float(apply(to_local, v)[0])))
+    r = sub(child.point, body.point)
+    normal = cross(z, child.axis)
+    if norm(normal) > 1e-9:  # perpendicular axes: x along the child's axis or along the common normal
+        normal = scale(1 / norm(normal), normal)
+        along = float(dot(r, normal))
+        preferred = (normal if along > 0 else scale(-1, normal)) if abs(along) > 1e-12 else child.axis
+        quarter = _quarter(angle(child.axis), tolerance)
+        if quarter is None:  # the child's axis is at an odd angle about ours: only an odd zero fits
+            return Fraction(format(angle(preferred) % 360, ".12f"))
+        return Fraction(_quarter(angle(preferred), tolerance) or 0)
+    offset = sub(r, scale(dot(r, z), z))
+    if norm(offset) > 1e-12:
+        quarter = _quarter(angle(offset), tolerance)
+        return Fraction(quarter or 0)
+    return Fraction(0)
+
+
+def _frames(urdf: Urdf, bodies: Sequence[_Body], tolerance: float) -> list[_Frame]:
+    """Frame of every body: z along the joint's axis (or against it, axis: -1), x toward its first child.
+
+    The joint's axis must be parallel or perpendicular to its parent's and, for the first joint, lie along an
+    axis of the root frame; one error per joint that is not, with the angle.
+    """
+    children: dict[int, list[_Body]] = {}
+    for body in bodies:
+        children.setdefault(body.parent, []).append(body)
+    frames: list[_Frame] = []
+    problems: list[str] = []
+    for body in bodies:
+        parent = frames[body.parent - 1].rotation if body.parent else E
+        local = apply(transpose(parent), body.axis)
+        fits = [
+            (float(norm(sub(scale(sign, local), target))), relation, sign)
+            for relation, target in RELATION_Z.items()
+            for sign in (1, -1)
+        ]
+        error, relation, sign = min(fits)
+        if error > tolerance:
+            problems.append(_misaligned(urdf, body, bodies, local))
+            frames.append(_Frame(parent, body.point, 1, "par", Fraction(0)))
+            continue
+        base = matmul(parent, RELATION_T[relation])  # the frame at zero angle offset; z along the axis
+        zero = _zero(base, body, children.get(body.index, []), tolerance)
+        rotation = matmul(base, rz_degrees(int(zero)) if zero % 90 == 0 else rz_degrees(float(zero)))
+        frames.append(_Frame(rotation, body.point, sign, relation, zero))
+    if problems:
+        raise UrdfError("\n".join(problems))
+    for body, frame in zip(bodies, frames):  # slide each origin to the foot of the common normal with its child
+        kids = children.get(body.index, [])
+        z = apply(frame.rotation, E[2])
+        if kids and norm(cross(z, kids[0].axis)) > 1e-9:
+            frame.origin = add(frame.origin, scale(dot(sub(kids[0].point, body.point), z), z))
+    return frames
+
+
+def _misaligned(urdf: Urdf, body: _Body, bodies: Sequence[_Body], local: Vec) -> str:
+    if body.parent:
+        parent = bodies[body.parent - 1]
+        to_parent = angle_between(body.axis, parent.axis)
+        what = f"at {to_parent:.6g} deg to the axis of joint {parent.joint.name!r}"
+        if min(to_parent, abs(90 - to_parent), 180 - to_parent) < 1e-3:
+            what += " but not toward it (a second branch on its link must be parallel, or meet it on the link line)"
+    else:
+        to_z = angle_between(body.axis, E[2])
+        what = f"at {to_z:.6g} deg to the root frame's z axis and not along any root axis"
+    return (
+        f"{urdf.source}:{body.joint.line}: joint {body.joint.name!r}: its axis is {what}; chaindyn is exact only "
+        "for axes parallel or perpendicular to the one before (and the first along a root axis)"
+    )
+
+
+def _merge(
+    urdf: Urdf, poses: dict[str, tuple[Vec, Mat]], links: Iterable[str], frame: _Frame
+) -> tuple[Number, Vec, Mat]:
+    """Mass, COG and inertia about the COG of the links of one body, in the body's frame."""
+    rotation_t = transpose(frame.rotation)
+    parts = []
+    for name in links:
+        inertial = urdf.links[name].inertial
+        if inertial is None or (inertial.mass == 0 and not any(any(row) for row in inertial.inertia)):
+            continue
+        p, r = poses[name]
+        xyz, rot = inertial.origin
+        to_frame = matmul(rotation_t, matmul(r, rot))
+        cog = apply(rotation_t, sub(add(p, apply(r, xyz)), frame.origin))
+        inertia = matmul(to_frame, matmul(inertial.inertia, transpose(to_frame)))
+        parts.append((inertial.mass, cog, inertia))
+    zero = Fraction(0)
+    mass = sum((m for m, _, _ in parts), zero)
+    if mass == 0:
+        return zero, (zero, zero, zero), ((zero,) * 3,) * 3  # type: ignore[return-value]
+    first = (zero, zero, zero)
+    for m, c, _ in parts:
+        first = add(first, scale(m, c))
+    cog = scale(1 / mass, first)
+    total = [[zero] * 3 for _ in range(3)]
+    for m, c, inertia in parts:  # the parallel-axis theorem, about the body's COG
+        d = sub(c, cog)
+        d2 = dot(d, d)
+        for i in range(3):
+            for j in range(3):
+                total[i][j] = total[i][j] + inertia[i][j] + m * ((d2 if i == j else 0) - d[i] * d[j])
+    return mass, cog, tuple(tuple(row) for row in total)  # type: ignore[return-value]
+
+
+def import_urdf(
+    path: str | Path,
+    joints: Sequence[str] | None = None,
+    tip: str | None = None,
+    name: str | None = None,
+    symbolic: bool = False,
+    tolerance: float = DEFAULT_TOLERANCE,
+) -> ImportedChain:
+    """A spec (YAML text) of the robot's moving joints; see the module docstring."""
+    urdf = read_urdf(path, tolerance)
+    moving = select_joints(urdf, joints, tip)
+    bodies, locked = _bodies(urdf, moving)
+    frames = _frames(urdf, bodies, tolerance)
+    lines = _spec_lines(urdf, bodies, frames, _poses(urdf), locked, name, symbolic, tolerance)
+    relations = tuple(f.relation for f in frames)
+    return ImportedChain(
+        "\n".join(lines) + "\n", tuple(b.joint.name for b in bodies), tuple(locked), relations, urdf.snapped
+    )
+
+
+def _yaml_number(value: Fraction) -> str:
+    """A number as YAML the spec reads back exactly: a decimal where it terminates, else p/q."""
+    rest = value.denominator
+    for prime in (2, 5):
+        while rest % prime == 0:
+            rest //= prime
+    if rest != 1:
+        return f"{value.numerator}/{value.denominator}"
+    if value.denominator == 1:
+        return str(value.numerator)
+    digits = 1
+    while (value * 10**digits).denominator != 1:
+        digits += 1
+    scaled = abs(value.numerator) * 10**digits // value.denominator
+    whole, fraction = divmod(scaled, 10**digits)
+    return f"{'-' if value < 0 else ''}{whole}.{str(fraction).rjust(digits, '0')}"
+
+
+def _placement(body: _Body, frame: _Frame, parent: _Frame | None, first_child: bool) -> tuple[list[str], dict]:
+    """The spec's words for where a joint sits: the family form [L_parent, 0, 0] + d along its own axis where
+    it fits (the first child of its parent), else at: [x, y, z] in the parent's frame."""
+    i = body.index
+    rotation = parent.rotation if parent else E
+    origin = parent.origin if parent else (Fraction(0),) * 3
+    t = [exact(c) for c in apply(transpose(rotation), sub(frame.origin, origin))]
+    direction = RELATION_Z[frame.relation]  # T(relation) e_z: the joint's axis in the parent's frame
+    k = next(c for c in range(3) if direction[c])
+    along = t[k] * direction[k]
+    keys: list[str] = []
+    values: dict[str, Fraction] = {}
+    if parent is None:  # on the base, only the offset along its own axis has a meaning (none, dynamically)
+        if along and all(t[c] == 0 for c in range(3) if c != k):
+            keys.append("offset: d")
+            values[f"d_{i}"] = along
+        return keys, values
+    if frame.relation == "perpz":  # the axes meet on the link line: the link runs along the joint's axis
+        family, length, along = t[1] == 0 and t[2] == 0, t[0], Fraction(0)
+    else:
+        family, length = all(t[c] == 0 for c in (1, 2) if c != k), t[0]
+    if family and first_child:
+        values[f"L_{body.parent}"] = length
+        if along:
+            keys.append("offset: d")
+            values[f"d_{i}"] = along
+    else:
+        keys.append("at: [" + ", ".join(_yaml_number(c) for c in t) + "]")
+    return keys, values
+
+
+def _spec_lines(
+    urdf: Urdf,
+    bodies: Sequence[_Body],
+    frames: Sequence[_Frame],
+    poses: dict[str, tuple[Vec, Mat]],
+    locked: Sequence[str],
+    name: str | None,
+    symbolic: bool,
+    tolerance: float,
+) -> list[str]:
+    values: dict[str, Fraction] = {}
+    link_lines: list[str] = []
+    for body, frame in zip(bodies, frames):
+        i = body.index
+        keys: list[str] = []
+        if frame.relation != "par" or body.parent:
+            keys.append(f"relation: {frame.relation}")
+        if body.parent and body.parent != i - 1:
+            keys.append(f"parent: {body.parent}")
+        if frame.zero:
+            keys.append(f"zero: {_yaml_number(frame.zero)}")
+        if frame.axis_sign == -1:
+            keys.append("axis: -1")
+        parent = frames[body.parent - 1] if body.parent else None
+        first_child = next(b for b in bodies if b.parent == body.parent) is body
+        placement, numbers = _placement(body, frame, parent, first_child)
+        keys += placement
+        values.update(numbers)
+        mass, cog, inertia = _merge(urdf, poses, body.links, frame)
+        names = []
+        for axis_name, c in zip("xyz", (exact(c) for c in cog)):
+            names.append("0" if c == 0 else f"{axis_name}cog{i}")
+            if c != 0:
+                values[f"{axis_name}cog{i}"] = c
+        keys.append("cog: [" + ", ".join(names) + "]")
+        values[f"m_{i}"] = exact(mass)
+        for key, (r, c) in zip(("xx", "xy", "xz", "yy", "yz", "zz"), ((0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2))):
+            values[f"I{key}{i}"] = exact(inertia[r][c])
+        link_lines.append("  - {" + ", ".join(keys) + "}" + f"  # joint {body.joint.name}")
+    used_lengths = {b.parent for b in bodies if b.parent}
+    for body in bodies:  # a link that carries no joint has no length of its own
+        if body.index not in used_lengths:
+            values.pop(f"L_{body.index}", None)
+    title = name or urdf.name
+    joint_names = " ".join(b.joint.name for b in bodies)
+    lines = [
+        f"# Imported by chaindyn from {Path(urdf.source).name}: joints {', '.join(b.joint.name for b in bodies)}.",
+        f"# Locked at zero and merged into the body above them: {', '.join(locked) or 'none'}.",
+        f"# theta_i are the URDF joint positions; G_x, G_y, G_z lie along the axes of the root link {urdf.root}.",
+    ]
+    if urdf.snapped:
+        worst = max(e for _, e in urdf.snapped)
+        lines.append(
+            f"# {len(urdf.snapped)} angles within {tolerance:g} rad of a multiple of 90 deg were read as that "
+            f"multiple (largest difference {worst:.2g} rad)."
+        )
+    lines += [f"name: {_stem(title)}", f"title: {_quote(title)}", "links:", *link_lines, "inertia: full"]
+    ordered = sorted(values.items(), key=lambda kv: _value_rank(kv[0]))
+    shown = [(k, v) for k, v in ordered if not symbolic or v == 0]
+    if shown:
+        lines.append("values:")
+        lines += [f"  {k}: {_yaml_number(v)}" for k, v in shown]
+    if symbolic:
+        lines.append("# the robot's numbers, left out by --symbolic:")
+        lines += [f"#   {k}: {_yaml_number(v)}" for k, v in ordered if v != 0]
+    lines += ["meta:", f"  source: {_quote(Path(urdf.source).name)}", f"  joints: {_quote(joint_names)}"]
+    return lines
+
+
+def _value_rank(name: str) -> tuple[int, int, str]:
+    match = re.search(r"(\d+)$", name)
+    index = int(match.group(1)) if match else 0
+    order = ("L_", "d_", "xcog", "ycog", "zcog", "m_", "I")
+    return index, next((k for k, p in enumerate(order) if name.startswith(p)), 9), name
+
+
+def _stem(text: str) -> str:
+    stem = re.sub(r"[^A-Za-z0-9_.-]+", "_", text).strip("_.-") or "robot"
+    return stem if stem[0].isalnum() else f"r{stem}"
+
+
+def _quote(text: str) -> str:
+    return '"' + text.replace("\\", "\\\\").replace('"', '\\"') + '"'
