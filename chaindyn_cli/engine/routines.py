@@ -1,0 +1,288 @@
+"""The routines generated code offers, as expression DAGs of one chain: which method computes each, and the
+order of the parameter vector p.
+
+Per routine the cheaper of the available methods is kept (by `OpCount.cost`, counted on the DAG):
+
+- mass_matrix: the closed-form M of the derivation (with its grouped constants, CSE by the DAG) or the
+  customised composite-rigid-body algorithm (engine/newton_euler.py);
+- gravity (G_x g_x + G_y g_y + G_z g_z), velocity_terms (B [qd_j qd_k] + C [qd^2]) and inverse_dynamics:
+  the closed form or the customised recursive Newton-Euler (with zero rates / accelerations / gravity
+  folded away);
+- forward_dynamics: M and the bias tau(q, qd, 0, g) by the cheapest combination, then Cholesky M = L L^T
+  unrolled, with a positive-pivot check before each square root;
+- B and C: the closed form (only when the closed form is derived).
+
+Without a derivation (long chains, code only) every routine comes from the recursions, and B and C are
+not offered.
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Sequence
+from dataclasses import dataclass
+from itertools import combinations
+
+import sympy as sp
+
+from chaindyn_cli.engine.dag import Graph, OpCount, SympyConverter
+from chaindyn_cli.engine.derivation import Derivation
+from chaindyn_cli.engine.newton_euler import ChainGraph
+from chaindyn_cli.model import symbols
+from chaindyn_cli.model.linkage import Linkage, linkage_from_spec
+from chaindyn_cli.model.spec import ChainSpec
+
+ROUTINE_NAMES: tuple[str, ...] = (
+    "mass_matrix",
+    "gravity",
+    "velocity_terms",
+    "inverse_dynamics",
+    "forward_dynamics",
+    "B",
+    "C",
+)
+AXES = ("x", "y", "z")
+
+
+@dataclass(frozen=True)
+class Routine:
+    """One generated function: its arguments (input arrays, in order), its result and how it is computed."""
+
+    name: str
+    arguments: tuple[str, ...]
+    result: str
+    shape: tuple[int, int]
+    nodes: tuple[int, ...]  # the result, column-major
+    method: str
+    counts: OpCount
+    guards: tuple[int, ...] = ()  # values that must be > 0 (Cholesky pivots), in order
+
+    @property
+    def size(self) -> int:
+        return self.shape[0] * self.shape[1]
+
+    @property
+    def is_vector(self) -> bool:
+        """G, h, tau and qdd are vectors; B and C are matrices even with one column."""
+        return self.name in ("gravity", "velocity_terms", "inverse_dynamics", "forward_dynamics")
+
+
+@dataclass(frozen=True)
+class ChainRoutines:
+    """Every routine of one chain, sharing one graph."""
+
+    spec: ChainSpec
+    identifier: str  # the prefix of every generated name (the spec name made an identifier)
+    graph: Graph
+    parameters: tuple[sp.Symbol, ...]
+    zeroed: tuple[sp.Symbol, ...]  # parameters the graph reached that have no effect (set to 0)
+    routines: tuple[Routine, ...]
+    closed_form: bool
+
+    @property
+    def numlinks(self) -> int:
+        return self.spec.numlinks
+
+    def routine(self, name: str) -> Routine:
+        return next(r for r in self.routines if r.name == name)
+
+
+def identifier(name: str) -> str:
+    """A C / Python / Octave identifier from a spec name (letters, digits, '_'; never a leading digit)."""
+    text = re.sub(r"\W", "_", name, flags=re.ASCII)
+    return text if text[:1].isalpha() else f"chain_{text}"
+
+
+def chain_parameters(
+    linkage: Linkage, derivation: Derivation | None = None, reached: set[sp.Symbol] | None = None
+) -> tuple[sp.Symbol, ...]:
+    """The order of the parameter vector p wherever a chain's parameters are listed (generated code, JSON).
+
+    With the closed form: `Derivation.parameters` (the linkage's parameters the matrices use, in the
+    linkage's order). Without it: the linkage's parameters that the generated code reaches, same order.
+    """
+    if derivation is not None:
+        return derivation.parameters
+    return tuple(p for p in linkage.parameters if reached is None or p in reached)
+
+
+def build_routines(spec: ChainSpec, derivation: Derivation | None = None) -> ChainRoutines:
+    """The routines of a chain; with a derivation its closed forms compete with the recursions."""
+    linkage = linkage_from_spec(spec)
+    graph, routines = _build(linkage, derivation, zeroed=frozenset())
+    reached = {
+        sym
+        for routine in routines
+        for sym in graph.inputs((*routine.nodes, *routine.guards), "p")  # type: ignore[misc]
+    }
+    parameters = chain_parameters(linkage, derivation, reached)  # type: ignore[arg-type]
+    zeroed = tuple(p for p in linkage.parameters if p in reached and p not in parameters)
+    if zeroed:  # a parameter the closed form shows to have no effect: drop it from the code
+        graph, routines = _build(linkage, derivation, zeroed=frozenset(zeroed))
+    return ChainRoutines(
+        spec=spec,
+        identifier=identifier(spec.name),
+        graph=graph,
+        parameters=parameters,
+        zeroed=zeroed,
+        routines=tuple(routines),
+        closed_form=derivation is not None,
+    )
+
+
+def _build(
+    linkage: Linkage, derivation: Derivation | None, zeroed: frozenset[sp.Symbol]
+) -> tuple[Graph, list[Routine]]:
+    g = Graph()
+    n = linkage.numlinks
+    params = {p: (g.zero if p in zeroed else g.input("p", p)) for p in linkage.parameters}
+    chain = ChainGraph(g, linkage, params)
+    qd = [g.input("qd", i) for i in range(n)]
+    qdd = [g.input("qdd", i) for i in range(n)]
+    tau_in = [g.input("tau", i) for i in range(n)]
+    gravity = [g.input("g", w) for w in range(3)]
+    none = [g.zero] * n
+
+    # candidates: (method, result nodes in row-major nested form)
+    mass: list[tuple[str, list[list[int]]]] = [("customised CRBA (composite rigid bodies)", chain.mass_matrix())]
+    grav: list[tuple[str, list[int]]] = [
+        ("customised recursive Newton-Euler", chain.inverse_dynamics(none, none, gravity))
+    ]
+    velocity: list[tuple[str, list[int]]] = [
+        ("customised recursive Newton-Euler", chain.inverse_dynamics(qd, none, [g.zero] * 3))
+    ]
+    inverse: list[tuple[str, list[int]]] = [
+        ("customised recursive Newton-Euler", chain.inverse_dynamics(qd, qdd, gravity))
+    ]
+    bias: list[tuple[str, list[int]]] = [
+        ("customised recursive Newton-Euler", chain.inverse_dynamics(qd, none, gravity))
+    ]
+    closed: dict[str, list[list[int]]] = {}
+    if derivation is not None:
+        closed = _closed_forms(g, derivation, params, zeroed)
+        products = [g.mul(qd[j], qd[k]) for j, k in combinations(range(n), 2)]
+        squares = [g.mul(qd[i], qd[i]) for i in range(n)]
+        m = closed["M"]
+        g_closed = [g.sum(g.mul(closed[f"G_{w}"][i][0], gravity[k]) for k, w in enumerate(AXES)) for i in range(n)]
+        v_closed = [
+            g.sum(
+                [
+                    *(g.mul(b, x) for b, x in zip(closed["B"][i], products)),
+                    *(g.mul(c, x) for c, x in zip(closed["C"][i], squares)),
+                ]
+            )
+            for i in range(n)
+        ]
+        mass.append(("closed form M (the derivation's, with CSE)", m))
+        grav.append(("closed form G_x g_x + G_y g_y + G_z g_z", g_closed))
+        velocity.append(("closed form B [qd_j qd_k] + C [qd^2]", v_closed))
+        inverse.append(
+            (
+                "closed form M qdd + B [qd_j qd_k] + C [qd^2] + G g",
+                [g.sum([*(g.mul(m[i][j], qdd[j]) for j in range(n)), v_closed[i], g_closed[i]]) for i in range(n)],
+            )
+        )
+        bias.append(("closed form B [qd_j qd_k] + C [qd^2] + G g", [g.add(v, w) for v, w in zip(v_closed, g_closed)]))
+
+    def column_major(rows: Sequence[Sequence[int]]) -> tuple[int, ...]:
+        return tuple(rows[i][j] for j in range(len(rows[0])) for i in range(len(rows)))
+
+    def best(candidates: Sequence[tuple[str, Sequence[int]]]) -> tuple[str, Sequence[int], OpCount]:
+        scored = [(g.count(nodes), k, method, nodes) for k, (method, nodes) in enumerate(candidates)]
+        counts, _, method, nodes = min(scored, key=lambda s: (s[0].cost(), s[1]))
+        return method, nodes, counts
+
+    routines: list[Routine] = []
+
+    def add(name: str, arguments: tuple[str, ...], result: str, shape: tuple[int, int], pick: tuple) -> None:
+        method, nodes, counts = pick
+        routines.append(Routine(name, arguments, result, shape, tuple(nodes), method, counts))
+
+    add("mass_matrix", ("q", "p"), "M", (n, n), best([(m, column_major(rows)) for m, rows in mass]))
+    add("gravity", ("q", "p", "g"), "G", (n, 1), best(grav))
+    add("velocity_terms", ("q", "qd", "p"), "h", (n, 1), best(velocity))
+    add("inverse_dynamics", ("q", "qd", "qdd", "p", "g"), "tau", (n, 1), best(inverse))
+    routines.append(_forward_dynamics(g, mass, bias, tau_in, n))
+    if derivation is not None:
+        if n > 1:
+            routines.append(
+                Routine(
+                    "B",
+                    ("q", "p"),
+                    "B",
+                    (n, n * (n - 1) // 2),
+                    column_major(closed["B"]),
+                    "closed form",
+                    g.count(column_major(closed["B"])),
+                )
+            )
+        c_nodes = column_major(closed["C"])
+        routines.append(Routine("C", ("q", "p"), "C", (n, n), c_nodes, "closed form", g.count(c_nodes)))
+    return g, routines
+
+
+def _closed_forms(
+    g: Graph, derivation: Derivation, params: dict[sp.Symbol, int], zeroed: frozenset[sp.Symbol]
+) -> dict[str, list[list[int]]]:
+    """The derivation's compact matrices as nodes; grouped constants a_k become shared nodes."""
+    n = derivation.spec.numlinks
+    convert = SympyConverter(g, params, [symbols.theta(i) for i in range(1, n + 1)])
+    for sym, definition in derivation.constants:
+        convert.bind(sym, convert(definition))
+    out = {}
+    for name, matrix in derivation.matrices.items():
+        out[name] = [[convert(matrix[i, j]) for j in range(matrix.cols)] for i in range(matrix.rows)]
+    return out
+
+
+def _forward_dynamics(
+    g: Graph,
+    mass: Sequence[tuple[str, list[list[int]]]],
+    bias: Sequence[tuple[str, list[int]]],
+    tau: list[int],
+    n: int,
+) -> Routine:
+    """qdd = M^-1 (tau - bias) by Cholesky, for the cheapest pair of methods."""
+    best: tuple[float, Routine] | None = None
+    for mass_method, m in mass:
+        for bias_method, b in bias:
+            rhs = [g.sub(t, x) for t, x in zip(tau, b)]
+            qdd, pivots = cholesky_solve(g, m, rhs)
+            counts = g.count([*qdd, *pivots])
+            method = f"Cholesky M = L L^T (unrolled, pivots checked); M: {mass_method}; bias: {bias_method}"
+            routine = Routine(
+                "forward_dynamics",
+                ("q", "qd", "tau", "p", "g"),
+                "qdd",
+                (n, 1),
+                tuple(qdd),
+                method,
+                counts,
+                tuple(pivots),
+            )
+            if best is None or counts.cost() < best[0]:
+                best = (counts.cost(), routine)
+    assert best is not None
+    return best[1]
+
+
+def cholesky_solve(g: Graph, m: list[list[int]], b: list[int]) -> tuple[list[int], list[int]]:
+    """x with M x = b, M = L L^T: (x, the pivots d_j = L_jj^2 that must be positive, in order)."""
+    n = len(b)
+    lower: dict[tuple[int, int], int] = {}
+    inverse: list[int] = []
+    pivots: list[int] = []
+    for j in range(n):
+        pivot = g.sub(m[j][j], g.sum(g.mul(lower[j, k], lower[j, k]) for k in range(j)))
+        pivots.append(pivot)
+        inverse.append(g.div(g.one, g.sqrt(pivot)))
+        for i in range(j + 1, n):
+            dot = g.sum(g.mul(lower[i, k], lower[j, k]) for k in range(j))
+            lower[i, j] = g.mul(g.sub(m[i][j], dot), inverse[j])
+    y: list[int] = []
+    for i in range(n):
+        y.append(g.mul(g.sub(b[i], g.sum(g.mul(lower[i, k], y[k]) for k in range(i))), inverse[i]))
+    x: list[int] = [g.zero] * n
+    for i in reversed(range(n)):
+        x[i] = g.mul(g.sub(y[i], g.sum(g.mul(lower[k, i], x[k]) for k in range(i + 1, n))), inverse[i])
+    return x, pivots
