@@ -1,0 +1,108 @@
+"""C99 code for one chain: `<name>.h` and `<name>.c`, no allocation, no globals, only <math.h>.
+
+Signatures (N links, P parameters, matrices column-major):
+
+    void <name>_mass_matrix(const double q[N], const double p[P], double M[N*N]);
+    void <name>_gravity(const double q[N], const double p[P], const double g[3], double G[N]);
+    void <name>_velocity_terms(const double q[N], const double qd[N], const double p[P], double h[N]);
+    void <name>_inverse_dynamics(const double q[N], const double qd[N], const double qdd[N],
+                                 const double p[P], const double g[3], double tau[N]);
+    int  <name>_forward_dynamics(const double q[N], const double qd[N], const double tau[N],
+                                 const double p[P], const double g[3], double qdd[N]);
+    void <name>_B(const double q[N], const double p[P], double B[N*N*(N-1)/2]);
+    void <name>_C(const double q[N], const double p[P], double C[N*N]);
+
+forward_dynamics returns 0, or k > 0 when the k-th Cholesky pivot of M is not positive (qdd untouched).
+"""
+
+from __future__ import annotations
+
+from chaindyn_cli.engine.routines import ChainRoutines, Routine
+from chaindyn_cli.export.common import Dialect, Schedule, c_number, header_lines
+
+DIALECT = Dialect(number=c_number, element=lambda array, i: f"{array}[{i}]", parameter=lambda k: f"p[{k}]")
+
+
+def _size(chain: ChainRoutines, array: str) -> str:
+    n = chain.numlinks
+    return {"q": str(n), "qd": str(n), "qdd": str(n), "tau": str(n), "g": "3", "p": str(max(len(chain.parameters), 1))}[
+        array
+    ]
+
+
+def signature(chain: ChainRoutines, routine: Routine) -> str:
+    args = [f"const double {a}[{_size(chain, a)}]" for a in routine.arguments]
+    args.append(f"double {routine.result}[{routine.size}]")
+    kind = "int" if routine.name == "forward_dynamics" else "void"
+    return f"{kind} {chain.identifier}_{routine.name}({', '.join(args)})"
+
+
+def _comment(lines: list[str]) -> str:
+    body = "\n".join(f" * {line}".rstrip() for line in lines)
+    return f"/*\n{body}\n */\n"
+
+
+def header(chain: ChainRoutines) -> str:
+    guard = f"{chain.identifier.upper()}_H"
+    prefix = chain.identifier.upper()
+    lines = [
+        _comment(header_lines(chain, lambda k: f"p[{k}]")),
+        f"#ifndef {guard}",
+        f"#define {guard}",
+        "",
+        f"#define {prefix}_N {chain.numlinks}",
+        f"#define {prefix}_P {len(chain.parameters)}",
+        "",
+        "#ifdef __cplusplus",
+        'extern "C" {',
+        "#endif",
+        "",
+    ]
+    for routine in chain.routines:
+        lines.append(f"{signature(chain, routine)};")
+    lines += ["", "#ifdef __cplusplus", "}", "#endif", "", f"#endif /* {guard} */", ""]
+    return "\n".join(lines)
+
+
+def _body(chain: ChainRoutines, routine: Routine) -> list[str]:
+    schedule = Schedule(chain.graph, routine, chain.parameters, DIALECT)
+    lines: list[str] = []
+    for array in routine.arguments:
+        if array == "p":
+            if not schedule.parameters:
+                lines.append("    (void)p;")
+        elif array not in schedule.arrays:
+            lines.append(f"    (void){array};")
+    for sym in schedule.parameters:
+        lines.append(f"    const double {schedule.parameter_names[sym]} = p[{schedule.position(sym)}];")
+    checks = {node: k + 1 for k, node in enumerate(routine.guards)}
+    for node, k in checks.items():  # a pivot that is an input or a constant: check it first
+        if node not in schedule.names:
+            lines.append(f"    if (!({schedule.expression(node)} > 0.0)) return {k};")
+    for node in schedule.temporaries:
+        lines.append(f"    const double {schedule.names[node]} = {schedule.expression(node)};")
+        if node in checks:
+            lines.append(f"    if (!({schedule.names[node]} > 0.0)) return {checks[node]};")
+    for k, node in enumerate(routine.nodes):
+        lines.append(f"    {routine.result}[{k}] = {schedule.expression(node, top=False)};")
+    if routine.name == "forward_dynamics":
+        lines.append("    return 0;")
+    return lines
+
+
+def source(chain: ChainRoutines) -> str:
+    parts = [
+        _comment(header_lines(chain, lambda k: f"p[{k}]")),
+        "#include <math.h>",
+        f'#include "{chain.identifier}.h"',
+        "",
+    ]
+    for routine in chain.routines:
+        parts.append(f"{signature(chain, routine)}\n{{")
+        parts.extend(_body(chain, routine))
+        parts.append("}\n")
+    return "\n".join(parts)
+
+
+def generate(chain: ChainRoutines) -> dict[str, str]:
+    return {f"{chain.identifier}.h": header(chain), f"{chain.identifier}.c": source(chain)}

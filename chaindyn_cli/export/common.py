@@ -1,0 +1,229 @@
+"""What the C, Python and Octave printers share: which DAG nodes become named temporaries, how an
+expression prints (the three languages agree on + - * / and unary minus), and the header comment.
+
+A node gets a temporary when the routine uses it more than once, when it is a sin/cos (named s1, c1,
+c23, ... after the angles), or when it is a pivot the routine checks; every other node is printed in
+place. Nodes are emitted in id order, which is an evaluation order (see engine/dag.py).
+"""
+
+from __future__ import annotations
+
+import keyword
+from collections import Counter
+from collections.abc import Callable
+from dataclasses import dataclass
+from fractions import Fraction
+
+import sympy as sp
+
+import chaindyn_cli
+from chaindyn_cli.engine import dag
+from chaindyn_cli.engine.dag import Graph
+from chaindyn_cli.engine.routines import ChainRoutines, Routine
+from chaindyn_cli.publish import notation
+
+#: Names no generated variable may take: keywords of C, Python and Octave, and the names the code uses.
+RESERVED = frozenset(
+    {
+        *keyword.kwlist,
+        *"auto break case char const continue default do double else enum extern float for goto if inline int long"
+        " register restrict return short signed sizeof static struct switch typedef union unsigned void volatile"
+        " while end endif endfor endfunction endwhile function global persistent otherwise unwind_protect"
+        " elseif until parfor spmd classdef methods properties events".split(),
+        *"q qd qdd tau p g M G h B C np math sin cos sqrt nan status nargout error zeros float".split(),
+    }
+)
+
+
+@dataclass(frozen=True)
+class Dialect:
+    """How one language spells atoms; the operators are common to all three."""
+
+    number: Callable[[Fraction], str]
+    element: Callable[[str, int], str]  # an input array's element: q[0] / q1 / q(1)
+    parameter: Callable[[int], str]  # p[0] / p(1): where a parameter local comes from
+
+
+def c_number(value: Fraction) -> str:
+    """A double literal that reads back as the nearest double to the exact value."""
+    text = repr(float(value))
+    return text if any(ch in text for ch in ".en") else f"{text}.0"
+
+
+PRECEDENCE = {dag.ADD: 1, dag.SUB: 1, dag.MUL: 2, dag.DIV: 2, dag.NEG: 3}
+
+
+class Schedule:
+    """The statements of one routine: temporaries in evaluation order and how to print any node."""
+
+    def __init__(self, graph: Graph, routine: Routine, parameters: tuple[sp.Symbol, ...], dialect: Dialect) -> None:
+        self.graph = graph
+        self.dialect = dialect
+        self.roots = [*routine.nodes, *routine.guards]
+        reached = graph.reach(self.roots)
+        uses: Counter[int] = Counter()
+        for node in reached:
+            uses.update(graph.args[node])
+        uses.update(self.roots)
+        interior = [n for n in reached if graph.ops[n] not in (dag.CONST, dag.INPUT)]
+        guards = set(routine.guards)
+        self.temporaries = [n for n in interior if uses[n] > 1 or graph.ops[n] in (dag.SIN, dag.COS) or n in guards]
+        self.parameters = [
+            graph.values[n][1]  # type: ignore[index]
+            for n in reached
+            if graph.ops[n] == dag.INPUT and graph.values[n][0] == "p"  # type: ignore[index]
+        ]
+        self.parameters.sort(key=parameters.index)
+        self.parameter_names = parameter_names(parameters)
+        self.arrays = {graph.values[n][0] for n in reached if graph.ops[n] == dag.INPUT}  # type: ignore[index]
+        self.names: dict[int, str] = {}
+        taken = set(RESERVED) | set(self.parameter_names.values())
+        count = 0
+        for node in self.temporaries:
+            label = graph.labels.get(node)
+            if label is None or label in taken:
+                count += 1
+                label = f"t{count}"
+                while label in taken:
+                    count += 1
+                    label = f"t{count}"
+            taken.add(label)
+            self.names[node] = label
+        self._position = {p: parameters.index(p) for p in parameters}
+
+    def expression(self, node: int, top: bool = True) -> str:
+        """The node as an expression (its temporary's name once it has one, unless top-level)."""
+        if not top and node in self.names:
+            return self.names[node]
+        g = self.graph
+        op = g.ops[node]
+        if op == dag.CONST:
+            value = g.values[node]
+            text = self.dialect.number(value)  # type: ignore[arg-type]
+            return f"({text})" if value < 0 and not top else text  # type: ignore[operator]
+        if op == dag.INPUT:
+            array, key = g.values[node]  # type: ignore[misc]
+            if array == "p":
+                return self.parameter_names[key]
+            return self.dialect.element(array, key)
+        args = g.args[node]
+        if op in (dag.SIN, dag.COS, dag.SQRT):
+            return f"{op}({self.expression(args[0], top=False)})"
+        if op == dag.NEG:
+            return f"-{self._operand(args[0], 3)}"
+        symbol = {dag.ADD: "+", dag.SUB: "-", dag.MUL: "*", dag.DIV: "/"}[op]
+        prec = PRECEDENCE[op]
+        left = self._operand(args[0], prec)
+        right = self._operand(args[1], prec + (1 if op in (dag.SUB, dag.DIV) else 0))
+        return f"{left} {symbol} {right}" if prec == 1 else f"{left}*{right}" if op == dag.MUL else f"{left}/{right}"
+
+    def _operand(self, node: int, needed: int) -> str:
+        text = self.expression(node, top=False)
+        if node in self.names:
+            return text
+        g = self.graph
+        op = g.ops[node]
+        own = PRECEDENCE.get(op, 4)
+        if op == dag.CONST and g.values[node] < 0:  # type: ignore[operator]
+            own = 4  # already parenthesised
+        return f"({text})" if own < needed else text
+
+    def position(self, symbol: sp.Symbol) -> int:
+        return self._position[symbol]
+
+
+def parameter_names(parameters: tuple[sp.Symbol, ...]) -> dict[sp.Symbol, str]:
+    """Local variable names for the parameters: their own names where those are safe identifiers."""
+    names: dict[sp.Symbol, str] = {}
+    used: set[str] = set()
+    for k, sym in enumerate(parameters):
+        name = sym.name
+        if not name.isidentifier() or not name.isascii() or name in RESERVED or name in used or _looks_generated(name):
+            name = f"p_{k + 1}"
+        used.add(name)
+        names[sym] = name
+    return names
+
+
+def _looks_generated(name: str) -> bool:
+    """Names of the temporaries' form (t12, s1, c23, ...) are left to the temporaries."""
+    return name[:1] in "tsc" and name[1:].replace("_", "").replace("x", "").replace("m", "").isdigit()
+
+
+# -- header comment --------------------------------------------------------------------------------------
+ROUTINE_TITLES = {
+    "mass_matrix": "M(q)",
+    "gravity": "G_x g_x + G_y g_y + G_z g_z",
+    "velocity_terms": "h = B [qd_j qd_k] + C [qd^2]",
+    "inverse_dynamics": "tau(q, qd, qdd, g)",
+    "forward_dynamics": "qdd(q, qd, tau, g)",
+    "B": "B(q), n x n(n-1)/2",
+    "C": "C(q), n x n",
+}
+
+
+def header_lines(
+    chain: ChainRoutines, index_style: Callable[[int], str], routines: list[Routine] | None = None
+) -> list[str]:
+    """The opening comment of every generated file, one line per entry, without comment markers."""
+    spec = chain.spec
+    n = chain.numlinks
+    pairs = ", ".join(f"qd_{j} qd_{k}" for j in range(1, n + 1) for k in range(j + 1, n + 1)) or "none"
+    relations = "; ".join(
+        f"link {link.index} on the base"
+        if link.parent == 0
+        else f"link {link.index} {link.relation} on link {link.parent}"
+        for link in spec.links
+    )
+    options = [f"cog {_number(spec.cog)}", f"inertia {spec.inertia}", f"gravity {spec.gravity}"]
+    cogs = {link.cog for link in spec.links}
+    if cogs != {spec.cog}:
+        options.append("cogs " + " ".join(_number(link.cog) for link in spec.links))
+    if spec.values:
+        options.append("values " + ", ".join(f"{name} = {_number(v)}" for name, v in spec.values))
+    type_text = notation.type_text(spec) or "(one link)"
+    lines = [
+        f"{spec.name}: {type_text} ({spec.title}), {n} link{'s' if n != 1 else ''}.",
+        f"Generated by chaindyn {chaindyn_cli.__version__}; do not edit (regenerate from the spec instead).",
+        f"Spec: {relations}; {', '.join(options)}.",
+        "",
+        "tau = M(q) qdd + B(q) [qd_j qd_k] + C(q) [qd^2] + G_x g_x + G_y g_y + G_z g_z",
+        f"  q = [theta_1 .. theta_{n}] (rad), joint i turning about z of frame i (Craig's convention, as in the",
+        "  chain's documents); qd, qdd the joint rates and accelerations;",
+        "  g = [g_x, g_y, g_z] the upward acceleration of the base (gravity along -y: g = [0, 9.81, 0]);",
+        f"  [qd_j qd_k]: the products j < k, lexicographic ({pairs}); [qd^2]: the squares;",
+        "  matrices are stored column-major.",
+        "",
+        f"Parameters p ({len(chain.parameters)}), in this order:",
+    ]
+    names = ", ".join(f"{index_style(k)} {sym.name}" for k, sym in enumerate(chain.parameters)) or "none"
+    lines.extend(_wrap(names, 100, "  "))
+    if chain.zeroed:
+        lines.append(
+            "  (" + ", ".join(s.name for s in chain.zeroed) + " have no effect on these equations and are not used.)"
+        )
+    lines += ["", "Operation counts per call (each shared subexpression once), and the method:"]
+    width = max(len(r.name) for r in chain.routines)
+    for routine in routines or chain.routines:
+        lines.append(f"  {routine.name:<{width}}  {routine.counts.text()}")
+        lines.extend(_wrap(f"{ROUTINE_TITLES[routine.name]}: {routine.method}", 100, " " * (width + 4)))
+    if not chain.closed_form:
+        lines.append("  (no closed form derived for this chain: B and C are not generated)")
+    return lines
+
+
+def _number(value: Fraction) -> str:
+    return str(value.numerator) if value.denominator == 1 else str(value)
+
+
+def _wrap(text: str, width: int, indent: str) -> list[str]:
+    out: list[str] = []
+    line = indent
+    for word in text.split(" "):
+        if len(line) + len(word) + 1 > width and line.strip():
+            out.append(line.rstrip())
+            line = indent
+        line += word + " "
+    if line.strip():
+        out.append(line.rstrip())
+    return out

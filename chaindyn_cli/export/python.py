@@ -1,0 +1,119 @@
+"""Python code for one chain: `<name>.py`, needing only NumPy (and the standard library's math).
+
+The module offers `mass_matrix(q, p)`, `gravity(q, p, g)`, `velocity_terms(q, qd, p)`,
+`inverse_dynamics(q, qd, qdd, p, g)`, `forward_dynamics(q, qd, tau, p, g)`, `B(q, p)`, `C(q, p)` and
+`PARAMETERS` (the parameter names in the order of p). `p` is a sequence in that order or a mapping from
+those names. Vectors come back as 1-D arrays, matrices as 2-D arrays. forward_dynamics raises
+numpy.linalg.LinAlgError when a Cholesky pivot of M is not positive.
+"""
+
+from __future__ import annotations
+
+from chaindyn_cli.engine.routines import ChainRoutines, Routine
+from chaindyn_cli.export.common import Dialect, Schedule, c_number, header_lines
+
+_AXES = ("x", "y", "z")
+
+
+def _element(array: str, i: int) -> str:
+    return f"g{_AXES[i]}" if array == "g" else f"{array}{i + 1}"
+
+
+DIALECT = Dialect(number=c_number, element=_element, parameter=lambda k: f"p[{k}]")
+
+_HELPERS = '''
+
+def _vector(x, n, name):
+    """x as a list of n numbers (from a sequence or an array of any shape with n entries)."""
+    values = x.ravel().tolist() if isinstance(x, np.ndarray) else list(x)
+    if len(values) != n:
+        raise ValueError(f"{name}: expected {n} values, got {len(values)}")
+    return values
+
+
+def _parameters(p):
+    """p in the order of PARAMETERS, from a sequence in that order or a mapping from the names."""
+    if isinstance(p, Mapping):
+        missing = [name for name in PARAMETERS if name not in p]
+        if missing:
+            raise KeyError(f"p: no value for {', '.join(missing)}")
+        return [p[name] for name in PARAMETERS]
+    return _vector(p, len(PARAMETERS), "p")
+'''
+
+_DOCS = {
+    "mass_matrix": "The mass matrix M(q), N x N.",
+    "gravity": "G_x g_x + G_y g_y + G_z g_z: the joint torques that hold the chain against g.",
+    "velocity_terms": "B [qd_j qd_k] + C [qd^2]: the centrifugal and Coriolis torques.",
+    "inverse_dynamics": "tau = M qdd + B [qd_j qd_k] + C [qd^2] + G g.",
+    "forward_dynamics": "qdd with M qdd = tau - (B [qd_j qd_k] + C [qd^2] + G g), by Cholesky.",
+    "B": "The Coriolis matrix B(q), N x N(N-1)/2 (columns: qd_j qd_k, j < k, lexicographic).",
+    "C": "The centrifugal matrix C(q), N x N (columns: qd_i^2).",
+}
+
+
+def _unpack(names: list[str], source: str) -> str:
+    if len(names) == 1:
+        return f"    ({names[0]},) = {source}"
+    return f"    {', '.join(names)} = {source}"
+
+
+def _function(chain: ChainRoutines, routine: Routine) -> list[str]:
+    schedule = Schedule(chain.graph, routine, chain.parameters, DIALECT)
+    n = chain.numlinks
+    lines = [
+        f"def {routine.name}({', '.join(routine.arguments)}):",
+        f'    """{_DOCS[routine.name]} {routine.counts.text()}."""',
+    ]
+    for array in routine.arguments:
+        if array == "p":
+            if chain.parameters:
+                names = [schedule.parameter_names[s] for s in chain.parameters]
+                lines.append(_unpack(names, "_parameters(p)"))
+            else:
+                lines.append("    _parameters(p)")
+        else:
+            size = 3 if array == "g" else n
+            names = [_element(array, i) for i in range(size)]
+            lines.append(_unpack(names, f'_vector({array}, {size}, "{array}")'))
+    checks = {node: k + 1 for k, node in enumerate(routine.guards)}
+
+    def check(expression: str, k: int) -> str:
+        message = f"{chain.identifier}.forward_dynamics: the mass matrix is not positive definite (pivot {k})"
+        return f'    if not {expression} > 0.0:\n        raise np.linalg.LinAlgError("{message}")'
+
+    for node, k in checks.items():
+        if node not in schedule.names:
+            lines.append(check(schedule.expression(node), k))
+    for node in schedule.temporaries:
+        lines.append(f"    {schedule.names[node]} = {schedule.expression(node)}")
+        if node in checks:
+            lines.append(check(schedule.names[node], checks[node]))
+    values = [schedule.expression(node, top=False) for node in routine.nodes]
+    rows, cols = routine.shape
+    if routine.is_vector:
+        lines.append(f"    return np.array([{', '.join(values)}])")
+    else:
+        matrix = ", ".join("[" + ", ".join(values[j * rows + i] for j in range(cols)) + "]" for i in range(rows))
+        lines.append(f"    return np.array([{matrix}])")
+    return lines
+
+
+def generate(chain: ChainRoutines) -> dict[str, str]:
+    doc = "\n".join(header_lines(chain, lambda k: f"p[{k}]"))
+    parts = [
+        f'"""{doc}\n"""\n',
+        "from collections.abc import Mapping",
+        "from math import cos, sin, sqrt  # noqa: F401",
+        "",
+        "import numpy as np",
+        "",
+        f"N = {chain.numlinks}",
+        f"PARAMETERS = {tuple(s.name for s in chain.parameters)!r}",
+        _HELPERS,
+    ]
+    for routine in chain.routines:
+        parts.append("")
+        parts.extend(_function(chain, routine))
+        parts.append("")
+    return {f"{chain.identifier}.py": "\n".join(parts)}

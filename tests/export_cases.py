@@ -1,0 +1,54 @@
+"""The chains every export test runs, with their derivations: the 18 family chains, random trees up to six
+links with inertia, chains using the spec features the family does not, and long chains (no closed form)."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+from conftest import spec_files
+from export_harness import State, feature_chains, mixed_chain, random_states, unique
+from pin_engine import random_trees
+
+from chaindyn_cli import ChainSpec, Derivation, load_spec
+from chaindyn_cli.engine.routines import ChainRoutines, build_routines
+
+TREE_SEED = 20251210
+LONG_CHAIN_LINKS = (6, 12)
+
+
+@dataclass(frozen=True)
+class Case:
+    spec: ChainSpec
+    closed_form: bool
+
+    @property
+    def name(self) -> str:
+        return self.spec.name
+
+
+def cases() -> list[Case]:
+    family = [Case(load_spec(path), True) for path in spec_files()]
+    trees = [Case(t, True) for t in unique(random_trees(seed=TREE_SEED, count=8, max_links=6))]
+    features = [Case(spec, True) for spec in feature_chains()]
+    long = [Case(mixed_chain(n), False) for n in LONG_CHAIN_LINKS]
+    return family + trees + features + long
+
+
+@dataclass(frozen=True)
+class Prepared:
+    case: Case
+    chain: ChainRoutines
+    states: list[State]
+
+
+def prepare(all_cases: list[Case], derived: Callable[[ChainSpec], Derivation]) -> dict[str, Prepared]:
+    """Routines and random states (seeded per chain) for every case."""
+    out = {}
+    for k, case in enumerate(all_cases):
+        derivation = derived(case.spec) if case.closed_form else None
+        chain = build_routines(case.spec, derivation)
+        states = random_states(case.spec, np.random.default_rng(1000 + k))
+        out[case.name] = Prepared(case, chain, states)
+    return out

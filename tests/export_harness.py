@@ -1,0 +1,303 @@
+"""Running generated code for the tests: C compiled with strict flags and called through ctypes, Python
+imported, Octave run in one octave-cli process; reference values from Pinocchio on the same chain.
+
+Tools that are absent make a test skip with the reason, and fail under CI=true (CI installs them).
+"""
+
+from __future__ import annotations
+
+import ctypes
+import dataclasses
+import importlib.util
+import os
+import shutil
+import subprocess
+import sys
+from dataclasses import dataclass
+from fractions import Fraction
+from pathlib import Path
+from types import ModuleType
+
+import numpy as np
+import pytest
+import sympy as sp
+from pin_engine import PinChain, build_model, pin_matrices, random_configuration, random_parameters
+
+from chaindyn_cli import ChainSpec, LinkSpec
+from chaindyn_cli.engine.newton_euler import centroidal_inertia
+from chaindyn_cli.engine.routines import ChainRoutines
+from chaindyn_cli.model.linkage import Linkage, linkage_from_spec
+
+STRICT_C_FLAGS = ("-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-pedantic")
+REL = 1e-10
+
+
+def require_tool(name: str) -> str:
+    """The tool's path; skip (or fail under CI=true) when it is not installed."""
+    path = shutil.which(name)
+    if path is None:
+        message = f"{name} is not installed (CI installs it: .ci/run)"
+        if os.environ.get("CI") == "true":
+            pytest.fail(message)
+        pytest.skip(message)
+    return path
+
+
+def unique(specs: list[ChainSpec]) -> list[ChainSpec]:
+    """Random trees may share a name; give each its own so that generated files do not collide."""
+    seen: dict[str, int] = {}
+    out = []
+    for spec in specs:
+        count = seen.get(spec.name, 0)
+        seen[spec.name] = count + 1
+        out.append(spec if count == 0 else dataclasses.replace(spec, name=f"{spec.name}_{count}"))
+    return out
+
+
+# -- states and references -------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class State:
+    q: np.ndarray
+    qd: np.ndarray
+    qdd: np.ndarray
+    tau: np.ndarray
+    g: np.ndarray
+    values: dict[sp.Symbol, float]
+
+    def p(self, chain: ChainRoutines) -> np.ndarray:
+        return np.array([self.values[s] for s in chain.parameters], dtype=float)
+
+    def arguments(self, chain: ChainRoutines) -> dict[str, np.ndarray]:
+        return {"q": self.q, "qd": self.qd, "qdd": self.qdd, "tau": self.tau, "g": self.g, "p": self.p(chain)}
+
+
+def random_states(spec: ChainSpec, rng: np.random.Generator, parameter_sets: int = 2, points: int = 2) -> list[State]:
+    n = spec.numlinks
+    states = []
+    linkage_parameters = linkage_from_spec(spec).parameters
+    for _ in range(parameter_sets):
+        values = random_parameters(spec, rng)
+        for sym in linkage_parameters:  # offsets, COG coordinates, products of inertia (small: I stays > 0)
+            if sym not in values:
+                product = sym.name[:3] in ("Ixy", "Ixz", "Iyz")
+                values[sym] = float(rng.uniform(-0.05, 0.05) if product else rng.uniform(0.2, 1.0))
+        for _ in range(points):
+            q, qd = random_configuration(spec, rng)
+            qdd, tau = rng.uniform(-2.0, 2.0, n), rng.uniform(-5.0, 5.0, n)
+            g = rng.normal(0.0, 6.0, 3)
+            states.append(State(q, qd, qdd, tau, g, values))
+    return states
+
+
+def pin_of_linkage(linkage: Linkage, values: dict[sp.Symbol, float]) -> PinChain:
+    """A Pinocchio model read off a Linkage (for chains the spec recipe of pin_engine does not cover:
+    offsets, zero angles, axis signs, COG vectors, full inertia, numbers substituted)."""
+    import pinocchio as pin
+
+    number = lambda e: float(sp.sympify(e).xreplace({k: sp.Float(v) for k, v in values.items()}))
+    children: dict[int, list[int]] = {}
+    for body in linkage.bodies:
+        children.setdefault(body.parent, []).append(body.index)
+    ordered: list[int] = []
+    stack = list(reversed(children.get(0, [])))
+    while stack:
+        i = stack.pop()
+        ordered.append(i)
+        stack.extend(reversed(children.get(i, [])))
+    model = pin.Model()
+    joint_of = {0: 0}
+    for i in ordered:
+        body = linkage.bodies[i - 1]
+        placement = pin.SE3(np.array(body.rotation, dtype=float), np.array([number(e) for e in body.translation]))
+        joint = pin.JointModelRZ() if body.axis == 1 else pin.JointModelRevoluteUnaligned(0.0, 0.0, -1.0)
+        joint_of[i] = model.addJoint(joint_of[body.parent], joint, placement, f"joint{i}")
+        centroidal = [number(e) for e in centroidal_inertia(body.inertia, body.mass, body.cog)]
+        xx, xy, xz, yy, yz, zz = centroidal
+        tensor = np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]])
+        cog = np.array([number(e) for e in body.cog])
+        model.appendBodyToJoint(joint_of[i], pin.Inertia(number(body.mass), cog, tensor), pin.SE3.Identity())
+    order = np.array([model.joints[joint_of[b.index]].idx_q for b in linkage.bodies])
+    return PinChain(model, model.createData(), order)
+
+
+def pinocchio_chain(spec: ChainSpec, values: dict[sp.Symbol, float]) -> PinChain:
+    """The spec recipe (conventions.md) where it applies, else the model read off the linkage."""
+    plain = (
+        not spec.values
+        and spec.inertia in (0, 1)
+        and all(
+            link.offset is None and link.zero == 0 and link.axis == 1 and link.cog_vector is None for link in spec.links
+        )
+    )
+    if plain:
+        return build_model(spec, values)
+    return pin_of_linkage(linkage_from_spec(spec), values)
+
+
+def references(spec: ChainSpec, state: State, with_closed_form: bool) -> dict[str, np.ndarray]:
+    """What every routine should return at the state, from Pinocchio (crba, computeGeneralizedGravity,
+    nonLinearEffects, rnea, aba; B and C from rnea with unit rates)."""
+    import pinocchio as pin
+
+    chain = pinocchio_chain(spec, state.values)
+    model, data = chain.model, chain.data
+    q, qd, qdd, tau = (chain._q(x) for x in (state.q, state.qd, state.qdd, state.tau))
+    back = lambda x: np.array(x)[chain.order]
+    model.gravity.linear = -state.g
+    out = {
+        "mass_matrix": chain.mass_matrix(state.q),
+        "gravity": back(pin.computeGeneralizedGravity(model, data, q)),
+        "inverse_dynamics": back(pin.rnea(model, data, q, qd, qdd)),
+        "forward_dynamics": back(pin.aba(model, data, q, qd, tau)),
+    }
+    model.gravity.linear = np.zeros(3)
+    out["velocity_terms"] = back(pin.nonLinearEffects(model, data, q, qd))
+    if with_closed_form:
+        matrices = pin_matrices(chain, state.q)
+        out["B"], out["C"] = matrices["B"], matrices["C"]
+    return out
+
+
+def assert_close(ours: np.ndarray, ref: np.ndarray, what: str, rel: float = REL) -> None:
+    """|ours - ref| <= rel * max(1, max |ref|) entry by entry, naming the worst entry."""
+    ours, ref = np.asarray(ours, dtype=float), np.asarray(ref, dtype=float)
+    assert ours.shape == ref.shape, f"{what}: shape {ours.shape}, Pinocchio's {ref.shape}"
+    if ref.size == 0:
+        return
+    err = np.abs(ours - ref)
+    tol = rel * max(1.0, float(np.max(np.abs(ref))))
+    worst = np.unravel_index(int(np.argmax(err)), err.shape)
+    assert err[worst] <= tol, (
+        f"{what}: entry {tuple(int(i) + 1 for i in worst)}: {ours[worst]!r} vs Pinocchio {ref[worst]!r}"
+    )
+
+
+# -- C -----------------------------------------------------------------------------------------------------
+def compile_library(files: dict[str, str], folder: Path, name: str = "chains") -> ctypes.CDLL:
+    """Compile every .c with the strict flags (warnings are errors) and link them into one shared library."""
+    cc = require_tool("cc")
+    folder.mkdir(parents=True, exist_ok=True)
+    for file, text in files.items():
+        (folder / file).write_text(text, encoding="utf-8")
+    objects = []
+    for file in sorted(f for f in files if f.endswith(".c")):
+        obj = folder / (file[:-2] + ".o")
+        run = subprocess.run(
+            [cc, *STRICT_C_FLAGS, "-fPIC", "-c", str(folder / file), "-o", str(obj)], capture_output=True, text=True
+        )
+        assert run.returncode == 0 and not run.stderr, f"{file} does not compile cleanly:\n{run.stderr}"
+        objects.append(str(obj))
+    library = folder / f"lib{name}.so"
+    run = subprocess.run([cc, "-shared", "-o", str(library), *objects, "-lm"], capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr
+    return ctypes.CDLL(str(library))
+
+
+def call_c(library: ctypes.CDLL, chain: ChainRoutines, routine_name: str, arguments: dict[str, np.ndarray]):
+    """One routine through ctypes: the result (shape of the routine), and forward_dynamics' status."""
+    routine = chain.routine(routine_name)
+    function = getattr(library, f"{chain.identifier}_{routine.name}")
+    function.restype = ctypes.c_int if routine.name == "forward_dynamics" else None
+    inputs = [np.ascontiguousarray(arguments[a], dtype=float) for a in routine.arguments]
+    inputs = [x if x.size else np.zeros(1) for x in inputs]
+    output = np.full(max(routine.size, 1), np.nan)
+    pointer = lambda x: x.ctypes.data_as(ctypes.POINTER(ctypes.c_double))
+    status = function(*(pointer(x) for x in inputs), pointer(output))
+    result = output[: routine.size].reshape(routine.shape, order="F")
+    if routine.is_vector:
+        result = result.reshape(-1)
+    return (status, result) if routine.name == "forward_dynamics" else result
+
+
+# -- Python ------------------------------------------------------------------------------------------------
+def import_module(path: Path) -> ModuleType:
+    spec = importlib.util.spec_from_file_location(f"generated_{path.stem}", path)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module
+    spec.loader.exec_module(module)
+    return module
+
+
+# -- Octave ------------------------------------------------------------------------------------------------
+def _octave_vector(x: np.ndarray) -> str:
+    return "[" + " ".join(repr(float(v)) for v in np.asarray(x).reshape(-1)) + "]"
+
+
+def run_octave(
+    folder: Path,
+    calls: list[tuple[str, str, list[np.ndarray], int]],
+    expect_error: tuple[str, str, list[np.ndarray]] | None = None,
+) -> dict[str, list[np.ndarray]]:
+    """Run calls (key, function, arguments, number of outputs) in one octave-cli process; every output
+    comes back flattened column-major. expect_error: (key, function, arguments) called with one output
+    inside try/catch; its error identifier comes back as the key "<key>:<identifier>"."""
+    octave = require_tool("octave-cli")
+    out = folder / "results.txt"
+    lines = [f"addpath('{folder}');", f"fid = fopen('{out}', 'w');"]
+    for key, function, arguments, nout in calls:
+        names = [f"r{k}" for k in range(nout)]
+        args = ", ".join(_octave_vector(a) for a in arguments)
+        lines.append(f"[{', '.join(names)}] = {function}({args});")
+        for k, name in enumerate(names):
+            lines.append(f"fprintf(fid, '{key}#{k}'); fprintf(fid, ' %.17g', {name}(:)); fprintf(fid, '\\n');")
+    if expect_error is not None:
+        key, function, arguments = expect_error
+        args = ", ".join(_octave_vector(a) for a in arguments)
+        lines += [
+            f"try\n  r0 = {function}({args});\n  fprintf(fid, '{key}:none#0\\n');",
+            f"catch err\n  fprintf(fid, '{key}:%s#0\\n', err.identifier);\nend",
+        ]
+    lines.append("fclose(fid);")
+    driver = folder / "driver.m"
+    driver.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    run = subprocess.run(
+        [octave, "--no-gui", "--norc", "--quiet", "--no-history", str(driver)],
+        capture_output=True,
+        text=True,
+        cwd=folder,
+        timeout=600,
+    )
+    assert run.returncode == 0, f"octave-cli failed:\n{run.stdout[-2000:]}\n{run.stderr[-4000:]}"
+    results: dict[str, list[np.ndarray]] = {}
+    for line in out.read_text().splitlines():
+        head, *numbers = line.split(" ")
+        key, _, index = head.rpartition("#")
+        results.setdefault(key, []).append(np.array([float(x) for x in numbers if x]))
+        assert len(results[key]) == int(index) + 1
+    return results
+
+
+# -- the chains the export tests run ---------------------------------------------------------------------
+MIXED = ("perp", "par", "perpz", "perp", "par")
+
+
+def mixed_chain(n: int, inertia: int = 1) -> ChainSpec:
+    """bench/'s mixed chain (perp par perpz perp par, repeated) with n links and diagonal inertia."""
+    relations = (MIXED * (n // len(MIXED) + 1))[: n - 1]
+    links = tuple(
+        LinkSpec(index=i, parent=i - 1, relation=None if i == 1 else relations[i - 2], cog=Fraction(0))
+        for i in range(1, n + 1)
+    )
+    return ChainSpec(name=f"mixed{n}i", title=f"mixed {n} links + inertia", links=links, inertia=inertia)
+
+
+def feature_chains() -> list[ChainSpec]:
+    """Chains using what the family does not: an offset along the joint axis, a -z joint axis, a 90 degree
+    zero angle, a COG vector, the full inertia tensor, a number for a parameter, and a branch."""
+    links = (
+        LinkSpec(index=1, parent=0, relation=None, cog=Fraction(1, 2)),
+        LinkSpec(index=2, parent=1, relation="perp", cog=Fraction(0), offset="d_2", axis=-1),
+        LinkSpec(
+            index=3,
+            parent=2,
+            relation="perpz",
+            cog=Fraction(0),
+            zero=90,
+            cog_vector=("xcog3", "ycog3", Fraction(1, 10)),
+        ),
+        LinkSpec(index=4, parent=2, relation="par", cog=Fraction(1), offset=Fraction(-1, 5), zero=270, axis=-1),
+    )
+    full = ChainSpec(name="features4", title="features", links=links, inertia="full", values=(("L_1", Fraction(1, 2)),))
+    diagonal = dataclasses.replace(full, name="features4d", inertia=1, values=())
+    return [full, diagonal]

@@ -1,0 +1,93 @@
+"""Generated C: compiled with cc -std=c99 -O2 -Wall -Wextra -Werror -pedantic, called through ctypes, and every
+routine of every chain compared with Pinocchio (crba, computeGeneralizedGravity, nonLinearEffects, rnea, aba)."""
+
+from __future__ import annotations
+
+import re
+
+import numpy as np
+import pytest
+from export_cases import Prepared, cases, prepare
+from export_harness import assert_close, call_c, compile_library, references
+
+from chaindyn_cli.export import render_code
+
+CASES = cases()
+
+
+@pytest.fixture(scope="module")
+def built(tmp_path_factory: pytest.TempPathFactory, derived) -> tuple[object, dict[str, Prepared], dict[str, str]]:
+    prepared = prepare(CASES, derived)
+    files: dict[str, str] = {}
+    for item in prepared.values():
+        files.update(render_code(item.chain, ("c",)))
+    library = compile_library(files, tmp_path_factory.mktemp("c"))
+    return library, prepared, files
+
+
+@pytest.mark.parametrize("name", [c.name for c in CASES])
+def test_every_routine_agrees_with_pinocchio(built, name: str) -> None:
+    library, prepared, _ = built
+    item = prepared[name]
+    chain = item.chain
+    for k, state in enumerate(item.states):
+        expected = references(chain.spec, state, chain.closed_form)
+        arguments = state.arguments(chain)
+        for routine in chain.routines:
+            result = call_c(library, chain, routine.name, arguments)
+            if routine.name == "forward_dynamics":
+                status, result = result
+                assert status == 0, f"{name}: forward_dynamics returned {status} at state {k}"
+            assert_close(result, expected[routine.name], f"{name}.{routine.name} (C) at state {k}")
+    assert {r.name for r in chain.routines} >= {
+        "mass_matrix",
+        "gravity",
+        "velocity_terms",
+        "inverse_dynamics",
+        "forward_dynamics",
+    }
+    if chain.closed_form:
+        assert "C" in {r.name for r in chain.routines}
+
+
+def test_forward_dynamics_reports_a_mass_matrix_that_is_not_positive_definite(built) -> None:
+    """Negative masses and inertias make M negative definite: a non-zero status, qdd left untouched."""
+    library, prepared, _ = built
+    item = prepared["dneperppar3"]
+    state = item.states[0]
+    arguments = state.arguments(item.chain)
+    arguments["p"] = np.array(
+        [-abs(v) if s.name.startswith(("m_", "I")) else v for s, v in zip(item.chain.parameters, arguments["p"])]
+    )
+    status, qdd = call_c(library, item.chain, "forward_dynamics", arguments)
+    assert status >= 1
+    assert np.isnan(qdd).all()
+
+
+SIGNATURES = {
+    "mass_matrix": r"void {n}_mass_matrix\(const double q\[{N}\], const double p\[{P}\], double M\[{NN}\]\);",
+    "gravity": r"void {n}_gravity\(const double q\[{N}\], const double p\[{P}\], const double g\[3\], "
+    r"double G\[{N}\]\);",
+    "velocity_terms": r"void {n}_velocity_terms\(const double q\[{N}\], const double qd\[{N}\], const double p\[{P}\], "
+    r"double h\[{N}\]\);",
+    "inverse_dynamics": r"void {n}_inverse_dynamics\(const double q\[{N}\], const double qd\[{N}\], "
+    r"const double qdd\[{N}\], const double p\[{P}\], const double g\[3\], double tau\[{N}\]\);",
+    "forward_dynamics": r"int {n}_forward_dynamics\(const double q\[{N}\], const double qd\[{N}\], "
+    r"const double tau\[{N}\], const double p\[{P}\], const double g\[3\], double qdd\[{N}\]\);",
+    "B": r"void {n}_B\(const double q\[{N}\], const double p\[{P}\], double B\[{NB}\]\);",
+    "C": r"void {n}_C\(const double q\[{N}\], const double p\[{P}\], double C\[{NN}\]\);",
+}
+
+
+def test_header_declares_the_documented_signatures(built) -> None:
+    _, prepared, files = built
+    for item in prepared.values():
+        chain = item.chain
+        n = chain.numlinks
+        header = files[f"{chain.identifier}.h"]
+        sizes = {"n": chain.identifier, "N": n, "P": len(chain.parameters), "NN": n * n, "NB": n * n * (n - 1) // 2}
+        for routine in chain.routines:
+            pattern = SIGNATURES[routine.name].format(**sizes)
+            assert re.search(pattern, header), f"{chain.identifier}.h: no declaration matching {pattern}"
+        source = files[f"{chain.identifier}.c"]
+        assert "malloc" not in source and "static" not in source, "no allocation, no globals"

@@ -1,0 +1,132 @@
+"""What the generated code is, beyond being right: operation counts within the bars and equal to what the
+printed code does, sin/cos of each angle once, shared subexpressions, headers, determinism."""
+
+from __future__ import annotations
+
+import os
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+from export_harness import mixed_chain
+
+from chaindyn_cli import load_spec
+from chaindyn_cli.engine.routines import build_routines
+from chaindyn_cli.export import render_code
+from chaindyn_cli.model.linkage import linkage_from_spec
+
+REPO_ROOT = Path(__file__).resolve().parents[1]
+NUMBER = re.compile(r"(?<![\w.])\d+\.?\d*(?:e[+-]?\d+)?")
+
+
+def general_rnea(n: int) -> tuple[int, int]:
+    """The cost of the general recursive Newton-Euler algorithm (multiplications, additions)."""
+    return 150 * n - 48, 131 * n - 48
+
+
+def test_six_link_mixed_chain_with_inertia_meets_the_bar() -> None:
+    tau = build_routines(mixed_chain(6)).routine("inverse_dynamics").counts
+    assert tau.mul <= 300 and tau.add <= 250, tau
+    assert tau.trig <= 12
+
+
+def test_inverse_dynamics_grows_linearly_up_to_twelve_links() -> None:
+    counts = {n: build_routines(mixed_chain(n)).routine("inverse_dynamics").counts for n in range(3, 13)}
+    for kind in ("mul", "add"):
+        steps = [getattr(counts[n + 1], kind) - getattr(counts[n], kind) for n in range(4, 12)]
+        assert max(steps) <= 1.1 * min(steps), f"{kind} per added link: {steps}"
+    for n, c in counts.items():
+        mul, add = general_rnea(n)
+        assert c.mul < mul / 2 and c.add < add / 2, (n, c)
+
+
+def _functions(source: str) -> dict[str, str]:
+    """Function name -> body of a generated C file."""
+    return dict(re.findall(r"^\w+ \w+?_(\w+)\([^)]*\)\n\{\n(.*?)^\}", source, flags=re.S | re.M))
+
+
+def test_header_counts_are_what_the_printed_code_does(spec, derived) -> None:
+    chain = build_routines(spec, derived(spec))
+    source = render_code(chain, ("c",))[f"{chain.identifier}.c"]
+    bodies = _functions(source)
+    assert set(bodies) == {r.name for r in chain.routines}
+    for routine in chain.routines:
+        body = bodies[routine.name]
+        statements = [line.split("=", 1)[1] for line in body.splitlines() if "=" in line and "if (" not in line]
+        code = NUMBER.sub("1", " ".join(statements))
+        counted = {
+            "mul": code.count("*"),
+            "add": code.count("+") + code.count("-"),
+            "trig": code.count("sin(") + code.count("cos("),
+            "div": code.count("/"),
+            "sqrt": code.count("sqrt("),
+        }
+        c = routine.counts
+        assert counted == {"mul": c.mul, "add": c.add, "trig": c.trig, "div": c.div, "sqrt": c.sqrt}, routine.name
+        assert f"{routine.name:<16}  {c.text()}" in source
+
+
+def test_sin_and_cos_of_each_angle_once_and_no_expression_twice(derived) -> None:
+    for spec in [load_spec(p) for p in sorted(REPO_ROOT.glob("specs/**/*.yaml"))] + [mixed_chain(12)]:
+        chain = build_routines(spec, derived(spec) if spec.numlinks <= 3 else None)
+        source = render_code(chain, ("c",))[f"{chain.identifier}.c"]
+        for name, body in _functions(source).items():
+            calls = re.findall(r"\b(sin|cos)\(([^()]*)\)", body)
+            assert all(re.fullmatch(r"q\[\d+\]", arg) for _, arg in calls), (spec.name, name, calls)
+            assert len(calls) == len(set(calls)), (spec.name, name)
+            right_sides = [
+                line.split("=", 1)[1] for line in body.splitlines() if line.strip().startswith("const double t")
+            ]
+            assert len(right_sides) == len(set(right_sides)), f"{spec.name} {name}: a subexpression computed twice"
+
+
+def test_long_chain_needs_no_closed_form() -> None:
+    chain = build_routines(mixed_chain(12))
+    assert not chain.closed_form
+    assert [r.name for r in chain.routines] == [
+        "mass_matrix",
+        "gravity",
+        "velocity_terms",
+        "inverse_dynamics",
+        "forward_dynamics",
+    ]
+    # link 1 turns about the base z axis only: Ixx1 and Iyy1 have no effect, every other parameter has
+    expected = [p for p in linkage_from_spec(chain.spec).parameters if p.name not in ("Ixx1", "Iyy1")]
+    assert list(chain.parameters) == expected
+
+
+def test_headers_name_chain_parameters_equation_and_counts(derived) -> None:
+    spec = load_spec(REPO_ROOT / "specs/threelink/dneperppar3.yaml")
+    chain = build_routines(spec, derived(spec))
+    files = render_code(chain)
+    assert len(files) == 2 + 1 + 7
+    order = ", ".join(f"p[{k}] {s.name}" for k, s in enumerate(chain.parameters))
+    one_based = ", ".join(f"p({k + 1}) {s.name}" for k, s in enumerate(chain.parameters))
+    for file, text in files.items():
+        head = text[:4000]
+        assert "dneperppar3: ⊥∥ (perp par), 3 links." in head, file
+        assert "cog 0, inertia 0, gravity all" in head and "chaindyn 0.1.0" in head
+        assert "tau = M(q) qdd + B(q) [qd_j qd_k] + C(q) [qd^2] + G_x g_x + G_y g_y + G_z g_z" in head
+        assert "sin/cos" in head
+        if file.endswith(".m"):
+            assert one_based in " ".join(head.split()), file
+        else:
+            assert order in " ".join(head.split()), file
+    assert str(chain.parameters) == str(derived(spec).parameters)
+
+
+def test_generation_is_deterministic_across_processes() -> None:
+    script = (
+        "import hashlib; from chaindyn_cli import load_spec, derive; from chaindyn_cli.export import generate_code;"
+        f"s = load_spec({str(REPO_ROOT / 'specs/threelink/dnetypeA3.yaml')!r});"
+        "files = generate_code(s, derive(s));"
+        "print(hashlib.sha256(repr(sorted(files.items())).encode()).hexdigest())"
+    )
+    digests = set()
+    for seed in ("0", "1", "12345"):
+        env = {**os.environ, "PYTHONHASHSEED": seed}
+        run = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, env=env, cwd=REPO_ROOT)
+        assert run.returncode == 0, run.stderr
+        digests.add(run.stdout.strip())
+    assert len(digests) == 1

@@ -1,0 +1,75 @@
+"""Generated Python: every file imported (NumPy only) and every routine of every chain compared with Pinocchio;
+p as a sequence or a mapping; clear errors for wrong input."""
+
+from __future__ import annotations
+
+import ast
+
+import numpy as np
+import pytest
+from export_cases import Prepared, cases, prepare
+from export_harness import assert_close, import_module, references
+
+from chaindyn_cli.export import render_code
+
+CASES = cases()
+
+
+@pytest.fixture(scope="module")
+def modules(tmp_path_factory: pytest.TempPathFactory, derived) -> dict[str, tuple[Prepared, object, str]]:
+    folder = tmp_path_factory.mktemp("py")
+    out = {}
+    for name, item in prepare(CASES, derived).items():
+        ((file, text),) = render_code(item.chain, ("py",)).items()
+        (folder / file).write_text(text, encoding="utf-8")
+        out[name] = (item, import_module(folder / file), text)
+    return out
+
+
+@pytest.mark.parametrize("name", [c.name for c in CASES])
+def test_every_routine_agrees_with_pinocchio(modules, name: str) -> None:
+    item, module, _ = modules[name]
+    chain = item.chain
+    assert module.PARAMETERS == tuple(s.name for s in chain.parameters)
+    for k, state in enumerate(item.states):
+        expected = references(chain.spec, state, chain.closed_form)
+        arguments = state.arguments(chain)
+        by_name = dict(zip(module.PARAMETERS, arguments["p"].tolist()))
+        for routine in chain.routines:
+            function = getattr(module, routine.name)
+            args = [arguments[a] for a in routine.arguments]
+            result = function(*args)
+            assert_close(result, expected[routine.name], f"{name}.{routine.name} (Python) at state {k}")
+            mapped = function(*[by_name if a == "p" else arguments[a].tolist() for a in routine.arguments])
+            assert np.array_equal(mapped, result), f"{name}.{routine.name}: p as a mapping, vectors as lists"
+
+
+def test_only_numpy_and_the_standard_library_are_imported(modules) -> None:
+    for _, _, text in modules.values():
+        imported = set()
+        for node in ast.walk(ast.parse(text)):
+            if isinstance(node, ast.Import):
+                imported |= {a.name.split(".")[0] for a in node.names}
+            elif isinstance(node, ast.ImportFrom):
+                imported.add((node.module or "").split(".")[0])
+        assert imported <= {"numpy", "math", "collections"}, imported
+
+
+def test_wrong_input_is_a_clear_error(modules) -> None:
+    item, module, _ = modules["dneperppar3"]
+    state = item.states[0]
+    p = state.p(item.chain)
+    with pytest.raises(ValueError, match="q: expected 3 values, got 2"):
+        module.mass_matrix([0.1, 0.2], p)
+    with pytest.raises(ValueError, match="p: expected 8 values, got 7"):
+        module.mass_matrix(state.q, p[:-1])
+    with pytest.raises(KeyError, match="p: no value for m_3"):
+        module.mass_matrix(state.q, {name: 1.0 for name in module.PARAMETERS if name != "m_3"})
+
+
+def test_forward_dynamics_raises_when_the_mass_matrix_is_not_positive_definite(modules) -> None:
+    item, module, _ = modules["dneperppar3"]
+    state = item.states[0]
+    p = {name: (-1.0 if name.startswith("m_") else 1.0) for name in module.PARAMETERS}
+    with pytest.raises(np.linalg.LinAlgError, match="not positive definite"):
+        module.forward_dynamics(state.q, state.qd, state.tau, p, state.g)
