@@ -24,8 +24,13 @@ DIALECT = Dialect(number=c_number, element=_element, parameter=lambda k: f"p[{k}
 _HELPERS = '''
 
 def _vector(x, n, name):
-    """x as a list of n numbers (from a sequence or an array of any shape with n entries)."""
-    values = x.ravel().tolist() if isinstance(x, np.ndarray) else list(x)
+    """x as n numbers: a sequence, or an array of any shape with n entries (1-D arrays and lists fastest)."""
+    if type(x) is np.ndarray and x.ndim == 1:
+        values = x.tolist()
+    elif type(x) in (list, tuple):
+        values = x
+    else:
+        values = np.asarray(x, dtype=float).ravel().tolist()
     if len(values) != n:
         raise ValueError(f"{name}: expected {n} values, got {len(values)}")
     return values
@@ -33,7 +38,7 @@ def _vector(x, n, name):
 
 def _parameters(p):
     """p in the order of PARAMETERS, from a sequence in that order or a mapping from the names."""
-    if isinstance(p, Mapping):
+    if type(p) is not np.ndarray and isinstance(p, Mapping):
         missing = [name for name in PARAMETERS if name not in p]
         if missing:
             raise KeyError(f"p: no value for {', '.join(missing)}")
