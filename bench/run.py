@@ -23,6 +23,7 @@ import math
 import os
 import platform
 import random
+import re
 import resource
 import signal
 import statistics
@@ -791,9 +792,17 @@ def main(argv: list[str] | None = None) -> int:
 
     document = render(info, load_start, load(), args, repeats, skidy_status, markdown_table(table))
     print(document)
-    args.out.write_text(document)
+    args.out.write_text(document + kept_codegen_section(args.out))
     progress(f"wrote {args.out}")
     return 0
+
+
+def kept_codegen_section(path: Path) -> str:
+    """bench/codegen.py's section of the results file, which this script's run leaves as it is."""
+    if not path.exists():
+        return ""
+    found = re.search(r"<!-- codegen: begin.*?<!-- codegen: end -->\n?", path.read_text(), re.S)
+    return "\n" + found.group(0) if found else ""
 
 
 def render(
