@@ -8,7 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from conftest import spec_files
-from export_harness import State, feature_chains, mixed_chain, random_states, unique
+from export_harness import State, mixed_chain, random_states, unique
 from pin_engine import random_trees
 
 from chaindyn_cli import ChainSpec, Derivation, load_spec
@@ -31,7 +31,12 @@ class Case:
 def cases() -> list[Case]:
     family = [Case(load_spec(path), True) for path in spec_files()]
     trees = [Case(t, True) for t in unique(random_trees(seed=TREE_SEED, count=8, max_links=6))]
-    features = [Case(spec, True) for spec in feature_chains()]
+    # every spec option the family does not use: offsets, zero angles, reversed axes, COGs anywhere, joints
+    # anywhere (at), full inertia, numbers for parameters
+    features = [
+        Case(t, True)
+        for t in unique(random_trees(seed=TREE_SEED + 1, count=6, max_links=5, inertia="full", extended=True))
+    ]
     long = [Case(mixed_chain(n), False) for n in LONG_CHAIN_LINKS]
     return family + trees + features + long
 

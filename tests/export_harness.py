@@ -21,12 +21,10 @@ from types import ModuleType
 import numpy as np
 import pytest
 import sympy as sp
-from pin_engine import PinChain, build_model, pin_matrices, random_configuration, random_parameters
+from pin_engine import build_model, pin_matrices, random_configuration, random_parameters
 
 from chaindyn_cli import ChainSpec, LinkSpec
-from chaindyn_cli.engine.newton_euler import centroidal_inertia
 from chaindyn_cli.engine.routines import ChainRoutines
-from chaindyn_cli.model.linkage import Linkage, linkage_from_spec
 
 STRICT_C_FLAGS = ("-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-pedantic")
 REL = 1e-10
@@ -74,13 +72,8 @@ class State:
 def random_states(spec: ChainSpec, rng: np.random.Generator, parameter_sets: int = 2, points: int = 2) -> list[State]:
     n = spec.numlinks
     states = []
-    linkage_parameters = linkage_from_spec(spec).parameters
     for _ in range(parameter_sets):
         values = random_parameters(spec, rng)
-        for sym in linkage_parameters:  # offsets, COG coordinates, products of inertia (small: I stays > 0)
-            if sym not in values:
-                product = sym.name[:3] in ("Ixy", "Ixz", "Iyz")
-                values[sym] = float(rng.uniform(-0.05, 0.05) if product else rng.uniform(0.2, 1.0))
         for _ in range(points):
             q, qd = random_configuration(spec, rng)
             qdd, tau = rng.uniform(-2.0, 2.0, n), rng.uniform(-5.0, 5.0, n)
@@ -89,57 +82,12 @@ def random_states(spec: ChainSpec, rng: np.random.Generator, parameter_sets: int
     return states
 
 
-def pin_of_linkage(linkage: Linkage, values: dict[sp.Symbol, float]) -> PinChain:
-    """A Pinocchio model read off a Linkage (for chains the spec recipe of pin_engine does not cover:
-    offsets, zero angles, axis signs, COG vectors, full inertia, numbers substituted)."""
-    import pinocchio as pin
-
-    number = lambda e: float(sp.sympify(e).xreplace({k: sp.Float(v) for k, v in values.items()}))
-    children: dict[int, list[int]] = {}
-    for body in linkage.bodies:
-        children.setdefault(body.parent, []).append(body.index)
-    ordered: list[int] = []
-    stack = list(reversed(children.get(0, [])))
-    while stack:
-        i = stack.pop()
-        ordered.append(i)
-        stack.extend(reversed(children.get(i, [])))
-    model = pin.Model()
-    joint_of = {0: 0}
-    for i in ordered:
-        body = linkage.bodies[i - 1]
-        placement = pin.SE3(np.array(body.rotation, dtype=float), np.array([number(e) for e in body.translation]))
-        joint = pin.JointModelRZ() if body.axis == 1 else pin.JointModelRevoluteUnaligned(0.0, 0.0, -1.0)
-        joint_of[i] = model.addJoint(joint_of[body.parent], joint, placement, f"joint{i}")
-        centroidal = [number(e) for e in centroidal_inertia(body.inertia, body.mass, body.cog)]
-        xx, xy, xz, yy, yz, zz = centroidal
-        tensor = np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]])
-        cog = np.array([number(e) for e in body.cog])
-        model.appendBodyToJoint(joint_of[i], pin.Inertia(number(body.mass), cog, tensor), pin.SE3.Identity())
-    order = np.array([model.joints[joint_of[b.index]].idx_q for b in linkage.bodies])
-    return PinChain(model, model.createData(), order)
-
-
-def pinocchio_chain(spec: ChainSpec, values: dict[sp.Symbol, float]) -> PinChain:
-    """The spec recipe (conventions.md) where it applies, else the model read off the linkage."""
-    plain = (
-        not spec.values
-        and spec.inertia in (0, 1)
-        and all(
-            link.offset is None and link.zero == 0 and link.axis == 1 and link.cog_vector is None for link in spec.links
-        )
-    )
-    if plain:
-        return build_model(spec, values)
-    return pin_of_linkage(linkage_from_spec(spec), values)
-
-
 def references(spec: ChainSpec, state: State, with_closed_form: bool) -> dict[str, np.ndarray]:
     """What every routine should return at the state, from Pinocchio (crba, computeGeneralizedGravity,
     nonLinearEffects, rnea, aba; B and C from rnea with unit rates)."""
     import pinocchio as pin
 
-    chain = pinocchio_chain(spec, state.values)
+    chain = build_model(spec, state.values)
     model, data = chain.model, chain.data
     q, qd, qdd, tau = (chain._q(x) for x in (state.q, state.qd, state.qdd, state.tau))
     back = lambda x: np.array(x)[chain.order]
@@ -280,24 +228,3 @@ def mixed_chain(n: int, inertia: int = 1) -> ChainSpec:
         for i in range(1, n + 1)
     )
     return ChainSpec(name=f"mixed{n}i", title=f"mixed {n} links + inertia", links=links, inertia=inertia)
-
-
-def feature_chains() -> list[ChainSpec]:
-    """Chains using what the family does not: an offset along the joint axis, a -z joint axis, a 90 degree
-    zero angle, a COG vector, the full inertia tensor, a number for a parameter, and a branch."""
-    links = (
-        LinkSpec(index=1, parent=0, relation=None, cog=Fraction(1, 2)),
-        LinkSpec(index=2, parent=1, relation="perp", cog=Fraction(0), offset="d_2", axis=-1),
-        LinkSpec(
-            index=3,
-            parent=2,
-            relation="perpz",
-            cog=Fraction(0),
-            zero=90,
-            cog_vector=("xcog3", "ycog3", Fraction(1, 10)),
-        ),
-        LinkSpec(index=4, parent=2, relation="par", cog=Fraction(1), offset=Fraction(-1, 5), zero=270, axis=-1),
-    )
-    full = ChainSpec(name="features4", title="features", links=links, inertia="full", values=(("L_1", Fraction(1, 2)),))
-    diagonal = dataclasses.replace(full, name="features4d", inertia=1, values=())
-    return [full, diagonal]
