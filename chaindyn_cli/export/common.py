@@ -75,7 +75,8 @@ class Schedule:
         ]
         self.parameters.sort(key=parameters.index)
         self.parameter_names = parameter_names(parameters)
-        self.arrays = {graph.values[n][0] for n in reached if graph.ops[n] == dag.INPUT}  # type: ignore[index]
+        self.elements = [graph.values[n] for n in reached if graph.ops[n] == dag.INPUT]  # (array, key)
+        self.arrays = {e[0] for e in self.elements}  # type: ignore[index]
         self.names: dict[int, str] = {}
         taken = set(RESERVED) | set(self.parameter_names.values())
         count = 0

@@ -68,19 +68,21 @@ def _function(chain: ChainRoutines, routine: Routine) -> list[str]:
     n = chain.numlinks
     lines = [
         f"def {routine.name}({', '.join(routine.arguments)}):",
-        f'    """{_DOCS[routine.name]} {routine.counts.text()}."""',
+        f'    """{_DOCS[routine.name]}',
+        "",
+        f'    Operations: {routine.counts.text()}."""',
     ]
-    for array in routine.arguments:
+    used = set(schedule.parameters)
+    used_elements = set(schedule.elements)
+    for array in routine.arguments:  # every argument is checked; values the routine does not need become _
         if array == "p":
-            if chain.parameters:
-                names = [schedule.parameter_names[s] for s in chain.parameters]
-                lines.append(_unpack(names, "_parameters(p)"))
-            else:
-                lines.append("    _parameters(p)")
+            names = [schedule.parameter_names[s] if s in used else "_" for s in chain.parameters]
+            source = "_parameters(p)"
         else:
             size = 3 if array == "g" else n
-            names = [_element(array, i) for i in range(size)]
-            lines.append(_unpack(names, f'_vector({array}, {size}, "{array}")'))
+            names = [_element(array, i) if (array, i) in used_elements else "_" for i in range(size)]
+            source = f'_vector({array}, {size}, "{array}")'
+        lines.append(_unpack(names, source) if any(name != "_" for name in names) else f"    {source}")
     checks = {node: k + 1 for k, node in enumerate(routine.guards)}
 
     def check(expression: str, k: int) -> str:
@@ -104,12 +106,18 @@ def _function(chain: ChainRoutines, routine: Routine) -> list[str]:
     return lines
 
 
+def _math_functions(chain: ChainRoutines) -> set[str]:
+    """The math functions the module calls (forward_dynamics always needs sqrt)."""
+    ops = {chain.graph.ops[n] for r in chain.routines for n in chain.graph.reach((*r.nodes, *r.guards))}
+    return {"sqrt", *(name for name in ("cos", "sin") if name in ops)}
+
+
 def generate(chain: ChainRoutines) -> dict[str, str]:
     doc = "\n".join(header_lines(chain, lambda k: f"p[{k}]"))
     parts = [
         f'"""{doc}\n"""\n',
         "from collections.abc import Mapping",
-        "from math import cos, sin, sqrt  # noqa: F401",
+        f"from math import {', '.join(sorted(_math_functions(chain)))}",
         "",
         "import numpy as np",
         "",
