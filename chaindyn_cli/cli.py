@@ -51,7 +51,9 @@ def _jobs_default() -> int:
 @main.command()
 @click.argument("spec_files", metavar="SPEC...", nargs=-1, required=True, type=click.Path(path_type=Path))
 @click.option("--out", "out_dir", type=click.Path(path_type=Path), default=None, help="Output folder [default: .]")
-@click.option("--format", "formats", default="tex,org,md", show_default=True, help="Comma-separated: tex,org,md,json")
+@click.option(
+    "--format", "formats", default="tex,org,md", show_default=True, help="Comma-separated: tex,org,md,json,py,c,m"
+)
 def derive(spec_files: tuple[Path, ...], out_dir: Path | None, formats: str) -> None:
     """Derive one or more chains and write their files.
 
@@ -71,12 +73,15 @@ def derive(spec_files: tuple[Path, ...], out_dir: Path | None, formats: str) -> 
     files = {name: text for output in outputs for name, text in output.files.items()}
     writer.write_files(folder, files)
     if out_dir is None:
-        for output in outputs:
+        for spec, output in zip(specs, outputs):
             d = output.derivation
-            sizes = ", ".join(f"{name} {d.matrices[name].rows}x{d.matrices[name].cols}" for name in d.published)
-            click.echo(f"{d.spec.name}: {notation.type_text(d.spec)}  {d.spec.numlinks} links; {sizes}")
-            names = ", ".join(str(folder / f"{d.spec.name}.{fmt}") for fmt in chosen)
-            click.echo(f"  wrote {names}")
+            if d is None:
+                sizes = f"code from the recursions (no closed form beyond {pipeline.CLOSED_FORM_MAX_LINKS} links)"
+            else:
+                sizes = ", ".join(f"{name} {d.matrices[name].rows}x{d.matrices[name].cols}" for name in d.published)
+            click.echo(f"{spec.name}: {notation.type_text(spec)}  {spec.numlinks} links; {sizes}")
+            click.echo(f"  parameters p: {', '.join(output.parameters) or 'none'}")
+            click.echo(f"  wrote {', '.join(str(folder / name) for name in output.files)}")
 
 
 def _document_set_options(command: Callable[..., None]) -> Callable[..., None]:
@@ -138,7 +143,7 @@ def regenerate(
     update, close = _progress(len(jobs_list), quiet)
     try:
         outputs = pipeline.build_chains(
-            jobs_list, pipeline.DOCUMENT_FORMATS, jobs or _jobs_default(), cache, progress=update
+            jobs_list, pipeline.REGENERATE_FORMATS, jobs or _jobs_default(), cache, progress=update
         )
     finally:
         close()
@@ -187,7 +192,7 @@ def diff(specs_dir: Path, out_dir: Path, reference_dir: Path | None, jobs: int |
         report, differs = compare.compare_reference(specs, specs_dir, reference_dir, seed=seed)
     else:
         outputs = pipeline.build_chains(
-            chain_jobs, pipeline.DOCUMENT_FORMATS, jobs or _jobs_default(), pipeline.default_cache_dir()
+            chain_jobs, pipeline.REGENERATE_FORMATS, jobs or _jobs_default(), pipeline.default_cache_dir()
         )
         files = pipeline.document_set(chain_jobs, outputs)
         report, differs = compare.compare_committed(files, specs_dir, out_dir, seed=seed)

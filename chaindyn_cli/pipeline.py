@@ -22,12 +22,19 @@ import sympy as sp
 
 import chaindyn_cli
 from chaindyn_cli.engine.derivation import Derivation, derive
+from chaindyn_cli.engine.routines import build_routines
 from chaindyn_cli.errors import ChaindynError
+from chaindyn_cli.export import CODE_FORMATS, CODE_SUFFIXES, render_code
 from chaindyn_cli.model.spec import ChainSpec, find_specs, load_specs
 from chaindyn_cli.publish import render
 
-FORMATS: tuple[str, ...] = ("tex", "org", "md", "json")
+FORMATS: tuple[str, ...] = ("tex", "org", "md", "json", *CODE_FORMATS)
 DOCUMENT_FORMATS: tuple[str, ...] = ("tex", "org", "md")
+#: What `regenerate` writes (and `diff` checks): the documents, and every chain's code in <group>/code/.
+REGENERATE_FORMATS: tuple[str, ...] = (*DOCUMENT_FORMATS, *CODE_FORMATS)
+#: When only code is asked for, chains up to this many links still get the closed form (which adds the B and
+#: C routines); longer ones get code from the recursions alone (the closed form grows about 4x per link).
+CLOSED_FORM_MAX_LINKS = 5
 PACKAGE_DIR = Path(chaindyn_cli.__file__).resolve().parent
 
 _NUMBER_WORDS = {1: "one", 2: "two", 3: "three", 4: "four", 5: "five", 6: "six", 7: "seven", 8: "eight"}
@@ -44,8 +51,9 @@ class ChainJob:
 
 @dataclass(frozen=True)
 class ChainOutput:
-    derivation: Derivation
+    derivation: Derivation | None  # None: code only, generated without the closed form
     files: dict[str, str]  # file name (no folder) -> text
+    parameters: tuple[str, ...] = ()  # the chain's parameter order (p of the generated code)
 
 
 def parse_formats(text: str) -> tuple[str, ...]:
@@ -87,9 +95,17 @@ def render_chain_files(derivation: Derivation, formats: Sequence[str]) -> dict[s
 
 
 def build_chain(spec: ChainSpec, formats: Sequence[str]) -> ChainOutput:
-    """Derive and render one chain (runs in a worker process)."""
-    derivation = derive(spec)
-    return ChainOutput(derivation, render_chain_files(derivation, formats))
+    """Derive and render one chain (runs in a worker process). Code alone for a long chain needs no closed form."""
+    documents = [f for f in formats if f not in CODE_FORMATS]
+    code = [f for f in formats if f in CODE_FORMATS]
+    derivation = derive(spec) if documents or spec.numlinks <= CLOSED_FORM_MAX_LINKS else None
+    files = render_chain_files(derivation, documents) if derivation is not None else {}
+    parameters = derivation.parameters if derivation is not None else ()
+    if code:
+        routines = build_routines(spec, derivation)
+        files.update(render_code(routines, code))
+        parameters = routines.parameters
+    return ChainOutput(derivation, files, tuple(p.name for p in parameters))
 
 
 # -- cache ------------------------------------------------------------------------------------------
@@ -216,9 +232,9 @@ def document_set(
     for job, output in zip(jobs, outputs):
         groups.setdefault(job.group, []).append(output)
         for name, text in output.files.items():
-            files[_join(job.group, name)] = text
+            files[_join(job.group, f"code/{name}" if name.endswith(CODE_SUFFIXES) else name)] = text
     for group, members in groups.items():
-        derivations = [m.derivation for m in members]
+        derivations = [m.derivation for m in members if m.derivation is not None]
         files[_join(group, master_name(group))] = render.render_master(group_title(members), derivations)
         files[_join(group, "README.md")] = render.render_index(derivations, title=group_title(members))
     return dict(sorted(files.items()))

@@ -249,7 +249,7 @@ def test_two_specs_with_the_same_name(runner: CliRunner, tmp_path: Path) -> None
 def test_unknown_format(runner: CliRunner, tmp_path: Path) -> None:
     result = runner.invoke(main, ["derive", str(PERPPAR), "--out", str(tmp_path), "--format", "pdf"])
     assert result.exit_code == 2
-    assert result.stderr == "chaindyn: error: --format: unknown format pdf; allowed: tex, org, md, json\n"
+    assert result.stderr == "chaindyn: error: --format: unknown format pdf; allowed: tex, org, md, json, c, py, m\n"
 
 
 @pytest.mark.skipif(os.geteuid() == 0, reason="root can write into read-only folders")

@@ -9,6 +9,7 @@ from chaindyn_cli.engine.routines import ChainRoutines, build_routines
 from chaindyn_cli.model.spec import ChainSpec
 
 CODE_FORMATS: tuple[str, ...] = ("c", "py", "m")
+CODE_SUFFIXES: tuple[str, ...] = (".c", ".h", ".py", ".m")
 
 
 def generate_code(

@@ -1,0 +1,131 @@
+"""Generated code through the command line: `chaindyn derive --format py,c,m` (mixed with documents, and for
+long chains without the closed form), `regenerate` writing <group>/code/, `diff` checking it."""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+from export_harness import STRICT_C_FLAGS, import_module, require_tool
+
+from chaindyn_cli import derive, load_spec
+from chaindyn_cli.cli import main
+
+REPO = Path(__file__).resolve().parents[1]
+SPECS = REPO / "specs"
+PERPPAR = SPECS / "threelink" / "dneperppar3.yaml"
+ROUTINES = ("mass_matrix", "gravity", "velocity_terms", "inverse_dynamics", "forward_dynamics")
+
+
+@pytest.fixture
+def runner() -> CliRunner:
+    return CliRunner()
+
+
+def _files(folder: Path) -> list[str]:
+    return sorted(p.relative_to(folder).as_posix() for p in folder.rglob("*") if p.is_file())
+
+
+def test_derive_writes_code_next_to_documents(runner: CliRunner, tmp_path: Path) -> None:
+    result = runner.invoke(main, ["derive", str(PERPPAR), "--out", str(tmp_path), "--format", "py,c,m,tex"])
+    assert result.exit_code == 0, result.output
+    octave = [f"dneperppar3_{r}.m" for r in (*ROUTINES, "B", "C")]
+    assert _files(tmp_path) == sorted(["dneperppar3.py", "dneperppar3.c", "dneperppar3.h", "dneperppar3.tex", *octave])
+    module = import_module(tmp_path / "dneperppar3.py")
+    assert module.PARAMETERS == tuple(p.name for p in derive(load_spec(PERPPAR)).parameters)
+    p = dict.fromkeys(module.PARAMETERS, 1.0)
+    zero = np.zeros(3)
+    # at rest, tau is G g: with g along the first joint axis (base z) no torque is needed at joint 1
+    tau = module.inverse_dynamics(zero, zero, zero, p, [0.0, 0.0, 9.81])
+    assert tau.shape == (3,) and abs(tau[0]) < 1e-12 and abs(tau[1]) > 1.0
+
+
+def test_derive_prints_the_parameter_order(runner: CliRunner, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.chdir(tmp_path)
+    result = runner.invoke(main, ["derive", str(PERPPAR), "--format", "c"])
+    assert result.exit_code == 0, result.output
+    order = ", ".join(p.name for p in derive(load_spec(PERPPAR)).parameters)
+    assert f"  parameters p: {order}\n" in result.output
+    assert "  wrote dneperppar3.h, dneperppar3.c\n" in result.output
+    header = (tmp_path / "dneperppar3.h").read_text(encoding="utf-8")
+    assert "p[0] L_1, p[1] Lcog1, p[2] m_1" in header
+
+
+LONG_SPEC = (
+    """name: long12
+title: mixed chain of twelve links
+links:
+  - {}
+"""
+    + "".join(f"  - {{relation: {r}}}\n" for r in (("perp", "par", "perpz", "perp", "par") * 3)[:11])
+    + """cog: 0
+inertia: 1
+gravity: all
+"""
+)
+
+
+def test_a_long_chain_gets_code_without_the_closed_form(
+    runner: CliRunner, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from chaindyn_cli import pipeline
+
+    spec = tmp_path / "long12.yaml"
+    spec.write_text(LONG_SPEC, encoding="utf-8")
+
+    def no_closed_form(_spec):  # type: ignore[no-untyped-def]
+        raise AssertionError("code alone for a 12-link chain must not derive the closed form")
+
+    monkeypatch.setattr(pipeline, "derive", no_closed_form)
+    monkeypatch.chdir(tmp_path)
+    result = runner.invoke(main, ["derive", str(spec), "--format", "c,py,m"])
+    assert result.exit_code == 0, result.output
+    assert "long12: " in result.output and "12 links; code from the recursions" in result.output
+    octave = sorted(f"long12_{r}.m" for r in ROUTINES)
+    assert [f for f in _files(tmp_path) if f != "long12.yaml"] == sorted(["long12.c", "long12.h", "long12.py", *octave])
+    assert "long12_B" not in (tmp_path / "long12.h").read_text(encoding="utf-8")
+    # documents need the closed form: asking for them derives it
+    result = runner.invoke(main, ["derive", str(spec), "--format", "tex"])
+    assert result.exit_code != 0 and isinstance(result.exception, AssertionError)
+
+
+def test_regenerate_writes_code_and_diff_checks_it(runner: CliRunner, tmp_path: Path) -> None:
+    specs, out = tmp_path / "specs", tmp_path / "out"
+    shutil.copytree(SPECS / "twolink", specs / "twolink")
+    args = ["--specs", str(specs), "--out", str(out)]
+    assert runner.invoke(main, ["regenerate", *args, "-q", "--no-cache"]).exit_code == 0
+    code = out / "twolink" / "code"
+    for name in ("dnepar2", "dneperp2", "dneperz2"):
+        assert {f"{name}.c", f"{name}.h", f"{name}.py", f"{name}_inverse_dynamics.m", f"{name}_B.m"} <= set(
+            _files(code)
+        )
+    assert runner.invoke(main, ["diff", *args]).exit_code == 0
+    source = code / "dnepar2.c"
+    text = source.read_text(encoding="utf-8")
+    source.write_text(text.replace("tau[0] = ", "tau[0] = 2.0*"), encoding="utf-8")
+    result = runner.invoke(main, ["diff", *args])
+    assert result.exit_code == 1
+    assert f"{source}: changed" in result.output
+    source.write_text(text, encoding="utf-8")
+    stale = code / "dnepar2_old_routine.m"
+    stale.write_text("% left over\n", encoding="utf-8")
+    result = runner.invoke(main, ["diff", *args])
+    assert result.exit_code == 1
+    assert f"{stale}: not produced by regenerate (stale?)" in result.output
+
+
+def test_the_committed_code_compiles_cleanly(tmp_path: Path) -> None:
+    cc = require_tool("cc")
+    sources = sorted((REPO / "output").glob("*/code/*.c"))
+    assert len(sources) == len(list(SPECS.glob("**/*.yaml")))
+    for source in sources:
+        run = subprocess.run(
+            [cc, *STRICT_C_FLAGS, "-c", str(source), "-o", str(tmp_path / f"{source.stem}.o")],
+            capture_output=True,
+            text=True,
+        )
+        assert run.returncode == 0 and not run.stderr, f"{source}:\n{run.stderr}"
