@@ -20,6 +20,11 @@ from __future__ import annotations
 from chaindyn_cli.engine.routines import ChainRoutines, Routine
 from chaindyn_cli.export.common import Dialect, Schedule, c_number, header_lines
 
+FAILURE = (
+    "forward_dynamics returns 0, or k > 0 when the k-th Cholesky pivot of M is not positive (M is not positive"
+    " definite); qdd is then not written."
+)
+
 DIALECT = Dialect(number=c_number, element=lambda array, i: f"{array}[{i}]", parameter=lambda k: f"p[{k}]")
 
 
@@ -46,7 +51,7 @@ def header(chain: ChainRoutines) -> str:
     guard = f"{chain.identifier.upper()}_H"
     prefix = chain.identifier.upper()
     lines = [
-        _comment(header_lines(chain, lambda k: f"p[{k}]")),
+        _comment(header_lines(chain, lambda k: f"p[{k}]", failure=FAILURE)),
         f"#ifndef {guard}",
         f"#define {guard}",
         "",
@@ -92,7 +97,7 @@ def _body(chain: ChainRoutines, routine: Routine) -> list[str]:
 
 def source(chain: ChainRoutines) -> str:
     parts = [
-        _comment(header_lines(chain, lambda k: f"p[{k}]")),
+        _comment(header_lines(chain, lambda k: f"p[{k}]", failure=FAILURE)),
         "#include <math.h>",
         f'#include "{chain.identifier}.h"',
         "",

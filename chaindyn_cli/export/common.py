@@ -164,9 +164,13 @@ ROUTINE_TITLES = {
 
 
 def header_lines(
-    chain: ChainRoutines, index_style: Callable[[int], str], routines: list[Routine] | None = None
+    chain: ChainRoutines,
+    index_style: Callable[[int], str],
+    routines: list[Routine] | None = None,
+    failure: str = "",
 ) -> list[str]:
-    """The opening comment of every generated file, one line per entry, without comment markers."""
+    """The opening comment of every generated file, one line per entry, without comment markers;
+    `failure` says how the language's forward_dynamics reports a mass matrix that is not positive definite."""
     spec = chain.spec
     n = chain.numlinks
     pairs = ", ".join(f"qd_{j} qd_{k}" for j in range(1, n + 1) for k in range(j + 1, n + 1)) or "none"
@@ -210,6 +214,8 @@ def header_lines(
         lines.extend(_wrap(f"{ROUTINE_TITLES[routine.name]}: {routine.method}", 100, " " * (width + 4)))
     if not chain.closed_form:
         lines.append("  (no closed form derived for this chain: B and C are not generated)")
+    if failure and any(r.name == "forward_dynamics" for r in routines or chain.routines):
+        lines += ["", *_wrap(failure, 100, "")]
     return lines
 
 

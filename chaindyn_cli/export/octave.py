@@ -17,6 +17,11 @@ from __future__ import annotations
 from chaindyn_cli.engine.routines import ChainRoutines, Routine
 from chaindyn_cli.export.common import Dialect, Schedule, c_number, header_lines
 
+FAILURE = (
+    "[qdd, status] = {name}(...): status 0, or k > 0 when the k-th Cholesky pivot of M is not"
+    " positive (M is not positive definite), qdd then NaN; with one output it raises an error instead."
+)
+
 DIALECT = Dialect(number=c_number, element=lambda array, i: f"{array}({i + 1})", parameter=lambda k: f"p({k + 1})")
 
 
@@ -24,7 +29,10 @@ def _file(chain: ChainRoutines, routine: Routine) -> str:
     schedule = Schedule(chain.graph, routine, chain.parameters, DIALECT)
     name = f"{chain.identifier}_{routine.name}"
     result = "[qdd, status]" if routine.name == "forward_dynamics" else routine.result
-    lines = [f"% {line}".rstrip() for line in header_lines(chain, lambda k: f"p({k + 1})", [routine])]
+    lines = [
+        f"% {line}".rstrip()
+        for line in header_lines(chain, lambda k: f"p({k + 1})", [routine], FAILURE.format(name=name))
+    ]
     lines += [f"function {result} = {name}({', '.join(routine.arguments)})"]
     for sym in schedule.parameters:
         lines.append(f"  {schedule.parameter_names[sym]} = p({schedule.position(sym) + 1});")

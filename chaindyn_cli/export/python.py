@@ -19,6 +19,11 @@ def _element(array: str, i: int) -> str:
     return f"g{_AXES[i]}" if array == "g" else f"{array}{i + 1}"
 
 
+FAILURE = (
+    "forward_dynamics raises numpy.linalg.LinAlgError when a Cholesky pivot of M is not positive (M is not"
+    " positive definite). p: a sequence in the order above, or a mapping from the names (PARAMETERS)."
+)
+
 DIALECT = Dialect(number=c_number, element=_element, parameter=lambda k: f"p[{k}]")
 
 _HELPERS = '''
@@ -113,7 +118,7 @@ def _math_functions(chain: ChainRoutines) -> set[str]:
 
 
 def generate(chain: ChainRoutines) -> dict[str, str]:
-    doc = "\n".join(header_lines(chain, lambda k: f"p[{k}]"))
+    doc = "\n".join(header_lines(chain, lambda k: f"p[{k}]", failure=FAILURE))
     parts = [
         f'"""{doc}\n"""\n',
         "from collections.abc import Mapping",

@@ -17,6 +17,10 @@
 %                     qdd(q, qd, tau, g): Cholesky M = L L^T (unrolled, pivots checked); M:
 %                     customised CRBA (composite rigid bodies); bias: customised recursive
 %                     Newton-Euler
+%
+% [qdd, status] = dneparperp3_forward_dynamics(...): status 0, or k > 0 when the k-th Cholesky pivot
+% of M is not positive (M is not positive definite), qdd then NaN; with one output it raises an error
+% instead.
 function [qdd, status] = dneparperp3_forward_dynamics(q, qd, tau, p, g)
   L_1 = p(1);
   Lcog1 = p(2);

@@ -29,6 +29,9 @@ Operation counts per call (each shared subexpression once), and the method:
                     B(q), n x n(n-1)/2: closed form
   C                 63 mul, 31 add, 4 sin/cos
                     C(q), n x n: closed form
+
+forward_dynamics raises numpy.linalg.LinAlgError when a Cholesky pivot of M is not positive (M is
+not positive definite). p: a sequence in the order above, or a mapping from the names (PARAMETERS).
 """
 
 from collections.abc import Mapping

@@ -30,6 +30,9 @@
  *                     B(q), n x n(n-1)/2: closed form
  *   C                 60 mul, 30 add, 4 sin/cos
  *                     C(q), n x n: closed form
+ *
+ * forward_dynamics returns 0, or k > 0 when the k-th Cholesky pivot of M is not positive (M is not
+ * positive definite); qdd is then not written.
  */
 
 #ifndef DNEPERZPERP3_H
