@@ -3,6 +3,7 @@ printed code does, sin/cos of each angle once, shared subexpressions, headers, d
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import re
 import subprocess
@@ -130,3 +131,21 @@ def test_generation_is_deterministic_across_processes() -> None:
         assert run.returncode == 0, run.stderr
         digests.add(run.stdout.strip())
     assert len(digests) == 1
+
+
+def test_a_parameter_the_closed_form_does_not_use_is_set_to_zero_and_left_out_of_p(derived) -> None:
+    """The family has no such parameter, so pretend the closed form showed that m_1 has no effect: the
+    recursions still reach it, and the code must neither take it in p nor use it."""
+    spec = load_spec(REPO_ROOT / "specs/twolink/dnepar2.yaml")
+    derivation = derived(spec)
+    dropped = next(p for p in derivation.parameters if p.name == "m_1")
+    doctored = dataclasses.replace(derivation, parameters=tuple(p for p in derivation.parameters if p != dropped))
+    honest = build_routines(spec, derivation)
+    assert dropped in honest.parameters and not honest.zeroed
+    chain = build_routines(spec, doctored)
+    assert chain.zeroed == (dropped,) and chain.parameters == doctored.parameters
+    for routine in chain.routines:
+        assert dropped not in chain.graph.inputs((*routine.nodes, *routine.guards), "p"), routine.name
+    (text,) = render_code(chain, ("py",)).values()
+    assert "Not in p (no effect on these equations, set to 0): m_1" in text
+    assert "m_1" not in text.split('"""', 2)[2]  # only the header mentions it

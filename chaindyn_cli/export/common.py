@@ -204,9 +204,7 @@ def header_lines(
     names = ", ".join(f"{index_style(k)} {sym.name}" for k, sym in enumerate(chain.parameters)) or "none"
     lines.extend(_wrap(names, 100, "  "))
     if chain.zeroed:
-        lines.append(
-            "  (" + ", ".join(s.name for s in chain.zeroed) + " have no effect on these equations and are not used.)"
-        )
+        lines.append("  Not in p (no effect on these equations, set to 0): " + ", ".join(s.name for s in chain.zeroed))
     lines += ["", "Operation counts per call (each shared subexpression once), and the method:"]
     width = max(len(r.name) for r in chain.routines)
     for routine in routines or chain.routines:
