@@ -129,3 +129,16 @@ def test_the_committed_code_compiles_cleanly(tmp_path: Path) -> None:
             text=True,
         )
         assert run.returncode == 0 and not run.stderr, f"{source}:\n{run.stderr}"
+
+
+def test_the_readme_example_runs_on_the_committed_code(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The README's Python example, as written, on output/threelink/code/dneperppar3.py."""
+    readme = (REPO / "README.md").read_text(encoding="utf-8")
+    blocks = [b.split("```", 1)[0] for b in readme.split("```python\n")[1:]]
+    (example,) = [b for b in blocks if "import dneperppar3 as chain" in b]
+    monkeypatch.syspath_prepend(str(REPO / "output" / "threelink" / "code"))
+    namespace: dict[str, object] = {}
+    exec(compile(example, "README.md", "exec"), namespace)
+    chain, p, q = namespace["chain"], namespace["p"], namespace["q"]
+    assert np.allclose(namespace["tau"], chain.gravity(q, p, [0.0, 9.81, 0.0]))  # type: ignore[attr-defined]
+    assert np.allclose(namespace["qdd"], 0.0, atol=1e-12)
