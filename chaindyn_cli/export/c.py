@@ -13,6 +13,7 @@ Signatures (N links, P parameters, matrices column-major):
     void <name>_C(const double q[N], const double p[P], double C[N*N]);
 
 forward_dynamics returns 0, or k > 0 when the k-th Cholesky pivot of M is not positive (qdd untouched).
+A chain whose parameters are all numbers (P = 0) declares p[1], unused: C has no zero-length arrays.
 """
 
 from __future__ import annotations
