@@ -1,0 +1,137 @@
+"""Python code for one chain: `<name>.py`, needing only NumPy (and the standard library's math).
+
+The module offers `mass_matrix(q, p)`, `gravity(q, p, g)`, `velocity_terms(q, qd, p)`,
+`inverse_dynamics(q, qd, qdd, p, g)`, `forward_dynamics(q, qd, tau, p, g)`, `B(q, p)`, `C(q, p)` and
+`PARAMETERS` (the parameter names in the order of p). `p` is a sequence in that order or a mapping from
+those names. Vectors come back as 1-D arrays, matrices as 2-D arrays. forward_dynamics raises
+numpy.linalg.LinAlgError when a Cholesky pivot of M is not positive.
+"""
+
+from __future__ import annotations
+
+from chaindyn_cli.engine.routines import ChainRoutines, Routine
+from chaindyn_cli.export.common import Dialect, Schedule, c_number, header_lines
+
+_AXES = ("x", "y", "z")
+
+
+def _element(array: str, i: int) -> str:
+    return f"g{_AXES[i]}" if array == "g" else f"{array}{i + 1}"
+
+
+FAILURE = (
+    "forward_dynamics raises numpy.linalg.LinAlgError when a Cholesky pivot of M is not positive (M is not"
+    " positive definite). p: a sequence in the order above, or a mapping from the names (PARAMETERS)."
+)
+
+DIALECT = Dialect(number=c_number, element=_element, parameter=lambda k: f"p[{k}]")
+
+_HELPERS = '''
+
+def _vector(x, n, name):
+    """x as n numbers: a sequence, or an array of any shape with n entries (1-D arrays and lists fastest)."""
+    if type(x) is np.ndarray and x.ndim == 1:
+        values = x.tolist()
+    elif type(x) in (list, tuple):
+        values = x
+    else:
+        values = np.asarray(x, dtype=float).ravel().tolist()
+    if len(values) != n:
+        raise ValueError(f"{name}: expected {n} values, got {len(values)}")
+    return values
+
+
+def _parameters(p):
+    """p in the order of PARAMETERS, from a sequence in that order or a mapping from the names."""
+    if type(p) is not np.ndarray and isinstance(p, Mapping):
+        missing = [name for name in PARAMETERS if name not in p]
+        if missing:
+            raise KeyError(f"p: no value for {', '.join(missing)}")
+        return [p[name] for name in PARAMETERS]
+    return _vector(p, len(PARAMETERS), "p")
+'''
+
+_DOCS = {
+    "mass_matrix": "The mass matrix M(q), N x N.",
+    "gravity": "G_x g_x + G_y g_y + G_z g_z: the joint torques that hold the chain against g.",
+    "velocity_terms": "B [qd_j qd_k] + C [qd^2]: the centrifugal and Coriolis torques.",
+    "inverse_dynamics": "tau = M qdd + B [qd_j qd_k] + C [qd^2] + G g.",
+    "forward_dynamics": "qdd with M qdd = tau - (B [qd_j qd_k] + C [qd^2] + G g), by Cholesky.",
+    "B": "The Coriolis matrix B(q), N x N(N-1)/2 (columns: qd_j qd_k, j < k, lexicographic).",
+    "C": "The centrifugal matrix C(q), N x N (columns: qd_i^2).",
+}
+
+
+def _unpack(names: list[str], source: str) -> str:
+    if len(names) == 1:
+        return f"    ({names[0]},) = {source}"
+    return f"    {', '.join(names)} = {source}"
+
+
+def _function(chain: ChainRoutines, routine: Routine) -> list[str]:
+    schedule = Schedule(chain.graph, routine, chain.parameters, DIALECT)
+    n = chain.numlinks
+    lines = [
+        f"def {routine.name}({', '.join(routine.arguments)}):",
+        f'    """{_DOCS[routine.name]}',
+        "",
+        f'    Operations: {routine.counts.text()}."""',
+    ]
+    used = set(schedule.parameters)
+    used_elements = set(schedule.elements)
+    for array in routine.arguments:  # every argument is checked; values the routine does not need become _
+        if array == "p":
+            names = [schedule.parameter_names[s] if s in used else "_" for s in chain.parameters]
+            source = "_parameters(p)"
+        else:
+            size = 3 if array == "g" else n
+            names = [_element(array, i) if (array, i) in used_elements else "_" for i in range(size)]
+            source = f'_vector({array}, {size}, "{array}")'
+        lines.append(_unpack(names, source) if any(name != "_" for name in names) else f"    {source}")
+    checks = {node: k + 1 for k, node in enumerate(routine.guards)}
+
+    def check(expression: str, k: int) -> str:
+        message = f"{chain.identifier}.forward_dynamics: the mass matrix is not positive definite (pivot {k})"
+        return f'    if not {expression} > 0.0:\n        raise np.linalg.LinAlgError("{message}")'
+
+    for node, k in checks.items():
+        if node not in schedule.names:
+            lines.append(check(schedule.expression(node), k))
+    for node in schedule.temporaries:
+        lines.append(f"    {schedule.names[node]} = {schedule.expression(node)}")
+        if node in checks:
+            lines.append(check(schedule.names[node], checks[node]))
+    values = [schedule.expression(node, top=False) for node in routine.nodes]
+    rows, cols = routine.shape
+    if routine.is_vector:
+        lines.append(f"    return np.array([{', '.join(values)}])")
+    else:
+        matrix = ", ".join("[" + ", ".join(values[j * rows + i] for j in range(cols)) + "]" for i in range(rows))
+        lines.append(f"    return np.array([{matrix}])")
+    return lines
+
+
+def _math_functions(chain: ChainRoutines) -> set[str]:
+    """The math functions the module calls (forward_dynamics always needs sqrt)."""
+    ops = {chain.graph.ops[n] for r in chain.routines for n in chain.graph.reach((*r.nodes, *r.guards))}
+    return {"sqrt", *(name for name in ("cos", "sin") if name in ops)}
+
+
+def generate(chain: ChainRoutines) -> dict[str, str]:
+    doc = "\n".join(header_lines(chain, lambda k: f"p[{k}]", failure=FAILURE))
+    parts = [
+        f'"""{doc}\n"""\n',
+        "from collections.abc import Mapping",
+        f"from math import {', '.join(sorted(_math_functions(chain)))}",
+        "",
+        "import numpy as np",
+        "",
+        f"N = {chain.numlinks}",
+        f"PARAMETERS = {tuple(s.name for s in chain.parameters)!r}",
+        _HELPERS,
+    ]
+    for routine in chain.routines:
+        parts.append("")
+        parts.extend(_function(chain, routine))
+        parts.append("")
+    return {f"{chain.identifier}.py": "\n".join(parts)}
