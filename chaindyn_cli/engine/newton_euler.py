@@ -23,6 +23,7 @@ j is the spatial force (axis_j z x h_j, axis_j J_j z) of a unit rate of joint j,
 from __future__ import annotations
 
 from dataclasses import dataclass
+from fractions import Fraction
 
 import sympy as sp
 
@@ -111,13 +112,17 @@ class ChainGraph:
     def _signed(self, sign: int, node: int) -> int:
         return node if sign > 0 else self.graph.neg(node)
 
+    def _scaled(self, factor: int | Fraction, node: int) -> int:
+        """factor * node: a sign for +-1, a multiplication by a constant otherwise."""
+        return self._signed(int(factor), node) if factor in (1, -1) else self.graph.mul(self.graph.const(factor), node)
+
     def _permute(self, matrix: Rotation, v: Vec, transposed: bool) -> Vec:
-        """matrix v (or matrix^T v) for a signed permutation matrix: no arithmetic but signs."""
+        """matrix v (or matrix^T v): for a signed permutation no arithmetic but signs; a constant rotation by an
+        odd zero-angle offset (rational entries) costs its products."""
         out = []
         for i in range(3):
             row = [matrix[k][i] for k in range(3)] if transposed else list(matrix[i])
-            k = next(k for k in range(3) if row[k])
-            out.append(self._signed(row[k], v[k]))
+            out.append(self.graph.sum(self._scaled(row[k], v[k]) for k in range(3) if row[k]))
         return out
 
     def to_child(self, body: BodyNodes, v: Vec) -> Vec:
@@ -245,11 +250,14 @@ class ChainGraph:
         }
         m = b.rotation
         out = []
-        for r, col in TENSOR_ENTRIES:  # (T X T^T)_rc = sum T[r][i] T[col][j] X_ij, one term each
-            i = next(i for i in range(3) if m[r][i])
-            j = next(j for j in range(3) if m[col][j])
-            value = rz[(i, j) if i <= j else (j, i)]
-            out.append(self._signed(m[r][i] * m[col][j], value))
+        for r, col in TENSOR_ENTRIES:  # (T X T^T)_rc = sum T[r][i] T[col][j] X_ij: one term for a permutation
+            terms = [
+                self._scaled(m[r][i] * m[col][j], rz[(i, j) if i <= j else (j, i)])
+                for i in range(3)
+                for j in range(3)
+                if m[r][i] and m[col][j]
+            ]
+            out.append(self.graph.sum(terms))
         return tuple(out)
 
     def mass_matrix(self) -> list[list[int]]:
