@@ -1,0 +1,558 @@
+"""The regressor and the base parameters of a chain: tau = Y(q, qd, qdd, g) pi = Y_b beta, exactly.
+
+Standard parameters (SYMORO's, and Pinocchio's regressor's): per link i, in frame i about the frame origin,
+m_i, MX_i, MY_i, MZ_i (first moments, m c) and XX_i, XY_i, XZ_i, YY_i, YZ_i, ZZ_i (the inertia tensor about
+the origin). A chain keeps those its model makes non-zero; their *definitions* in the spec's parameters are
+the linkage's body quantities (``Body.mass``, ``Body.moment``, ``Body.inertia``), e.g. ZZ_2 = Izz2 +
+Lcog2^2 m_2.
+
+Y: the linkage is derived again (engine.dynamics.derive_raw) with each body carrying the standard-parameter
+symbols instead. M, G, C and B come out linear in pi, with coefficients exact trigonometric polynomials in
+the angles and the *kinematic* symbols (the lengths and offsets that place the frames, L_i, d_i). Column p of
+Y collects the coefficient of pi_p in
+
+    tau = M qdd + B [qd_j qd_k] + C [qd^2] + G_x g_x + G_y g_y + G_z g_z,
+
+in the symbols thetadd_i, thetad_i, g_x, g_y, g_z (the names of the JSON's "accelerations", "rates" and
+"gravity").
+
+Base parameters: the columns of Y are taken in a fixed order of preference - link by link from the base,
+within a link XX, XY, XZ, YZ, ZZ, MX, MY before YY, MZ, m (the parameters Khalil's rules regroup into an
+earlier link go last) - and a column is kept when it is independent of the kept ones over the field of
+rational functions of the kinematic symbols. Independence and every dependency are decided by exact sparse
+elimination over QQ[kinematic symbols] (pivots on constant entries where there are any, fraction-free
+otherwise), so nothing rests on sampling. Each dependent column is an exact combination
+col_d = sum_k c_dk col_k of kept ones, hence
+
+    Y pi = sum_k col_k (pi_k + sum_d c_dk pi_d) = Y_b beta,   beta_k = pi_k + sum_d c_dk pi_d.
+
+Naming: a base parameter is named after the standard parameter whose column it keeps, with an ``R`` suffix
+when other parameters are regrouped into it (ZZ_1R = ZZ_1 + L_1^2 m_2 + ...), and keeps the plain name when
+nothing is (ZZ_3). Parameters whose column is zero (m_1, XX_1, ... of a link turning about a fixed axis)
+do not enter tau at all and are in no base parameter.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, field, replace
+from fractions import Fraction
+from functools import cached_property, lru_cache
+from itertools import combinations
+from types import MappingProxyType
+
+import sympy as sp
+
+from chaindyn_cli.engine.compact import Compactor
+from chaindyn_cli.engine.derivation import Derivation
+from chaindyn_cli.engine.dynamics import RawDynamics, derive_raw
+from chaindyn_cli.engine.trigpoly import TrigPoly
+from chaindyn_cli.model import symbols
+from chaindyn_cli.model.linkage import Body, Linkage, linkage_from_spec
+from chaindyn_cli.model.spec import ChainSpec
+
+#: A polynomial in the kinematic symbols: exponent vector -> rational coefficient.
+Poly = dict[tuple[int, ...], Fraction]
+#: Where an entry of Y sits: (row i, signal index, trig kind, frequency vector).
+Key = tuple[int, int, int, tuple[int, ...]]
+#: A column of Y, exactly: key -> polynomial in the kinematic symbols.
+Column = dict[Key, Poly]
+
+#: Within a link, the order in which columns are preferred as base parameters (kept first).
+PREFERENCE: tuple[str, ...] = ("XX", "XY", "XZ", "YZ", "ZZ", "MX", "MY", "YY", "MZ", "m")
+GRAVITY_AXES: tuple[str, ...] = ("x", "y", "z")
+
+
+def acceleration(i: int) -> sp.Symbol:
+    return symbols.by_name(f"thetadd_{i}")
+
+
+def rate(i: int) -> sp.Symbol:
+    return symbols.by_name(f"thetad_{i}")
+
+
+def gravity(axis: str) -> sp.Symbol:
+    """g_x, g_y, g_z: the upward acceleration of the base (docs/conventions.md)."""
+    return symbols.by_name(f"g_{axis}")
+
+
+@dataclass(frozen=True)
+class Signal:
+    """What multiplies a matrix entry in tau: thetadd_k, thetad_j thetad_k, thetad_j^2 or g_w (0-based j, k)."""
+
+    kind: str  # "acceleration", "product", "square", "gravity"
+    index: tuple[int, ...] | str
+
+    def symbol(self) -> sp.Expr:
+        if self.kind == "acceleration":
+            return acceleration(self.index[0] + 1)  # type: ignore[index]
+        if self.kind == "product":
+            j, k = self.index  # type: ignore[misc]
+            return rate(j + 1) * rate(k + 1)
+        if self.kind == "square":
+            return rate(self.index[0] + 1) ** 2  # type: ignore[index]
+        return gravity(self.index)  # type: ignore[arg-type]
+
+
+def signals(n: int) -> tuple[Signal, ...]:
+    """The order of the signals in tau: accelerations, rate products (B's columns), squares, gravity."""
+    return (
+        *(Signal("acceleration", (k,)) for k in range(n)),
+        *(Signal("product", jk) for jk in combinations(range(n), 2)),
+        *(Signal("square", (j,)) for j in range(n)),
+        *(Signal("gravity", w) for w in GRAVITY_AXES),
+    )
+
+
+def _entry(raw: RawDynamics, i: int, signal: Signal, pairs: list[tuple[int, int]]) -> TrigPoly:
+    """The matrix entry of row i that `signal` multiplies."""
+    if signal.kind == "acceleration":
+        return raw.M[i][signal.index[0]]  # type: ignore[index]
+    if signal.kind == "product":
+        return raw.B[i][pairs.index(signal.index)]  # type: ignore[arg-type]
+    if signal.kind == "square":
+        return raw.C[i][signal.index[0]]  # type: ignore[index]
+    return raw.G[signal.index][i]  # type: ignore[index]
+
+
+# ---------------------------------------------------------------------------------------------------
+# Results
+# ---------------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True, eq=False)
+class BaseParameters:
+    """beta = K pi: the identifiable combinations, and Y_b (the kept columns of Y)."""
+
+    parameters: tuple[sp.Symbol, ...]
+    columns: tuple[int, ...]  # for each beta, the index into pi of the column it keeps
+    regrouping: Mapping[sp.Symbol, sp.Expr]  # beta -> expression in pi (a row of K)
+    definitions: Mapping[sp.Symbol, sp.Expr]  # beta -> expression in the spec's parameters
+    K: sp.ImmutableMatrix  # len(beta) x len(pi), entries in the kinematic symbols
+    regressor: Regressor = field(repr=False, compare=False)
+
+    @cached_property
+    def Y(self) -> sp.ImmutableMatrix:
+        """Y_b: n x len(beta), compact."""
+        return self.regressor.Y.extract(list(range(self.regressor.numlinks)), list(self.columns))
+
+    def __len__(self) -> int:
+        return len(self.parameters)
+
+
+@dataclass(frozen=True, eq=False)
+class Regressor:
+    """tau = Y pi for one chain. `columns` is Y exactly (for proofs and fast numeric evaluation)."""
+
+    linkage: Linkage = field(repr=False)
+    name: str
+    numlinks: int
+    parameters: tuple[sp.Symbol, ...]  # pi
+    definitions: Mapping[sp.Symbol, sp.Expr]  # pi -> expression in the spec's parameters
+    kinematic: tuple[sp.Symbol, ...]  # the parameters Y itself contains
+    columns: tuple[Column, ...] = field(repr=False)
+    base: BaseParameters = field(init=False, repr=False, compare=False)
+
+    def __reduce__(self) -> tuple[object, tuple[object, ...]]:
+        """Pickled as its linkage (the mappings are read-only proxies); rebuilt in milliseconds."""
+        return regressor, (self.linkage,)
+
+    @property
+    def angles(self) -> tuple[sp.Symbol, ...]:
+        return tuple(symbols.theta(i) for i in range(1, self.numlinks + 1))
+
+    @property
+    def rates(self) -> tuple[sp.Symbol, ...]:
+        return tuple(rate(i) for i in range(1, self.numlinks + 1))
+
+    @property
+    def accelerations(self) -> tuple[sp.Symbol, ...]:
+        return tuple(acceleration(i) for i in range(1, self.numlinks + 1))
+
+    @property
+    def gravity(self) -> tuple[sp.Symbol, ...]:
+        return tuple(gravity(w) for w in GRAVITY_AXES)
+
+    @property
+    def signals(self) -> tuple[Signal, ...]:
+        return signals(self.numlinks)
+
+    @property
+    def unused(self) -> tuple[sp.Symbol, ...]:
+        """Standard parameters that do not enter tau at all (zero columns)."""
+        return tuple(p for p, column in zip(self.parameters, self.columns) if not column)
+
+    @cached_property
+    def Y(self) -> sp.ImmutableMatrix:
+        """n x len(pi), each entry the sum over signals of signal * compact coefficient."""
+        compactor = Compactor(self.kinematic, self.angles)
+        sig = [s.symbol() for s in self.signals]
+        n, nk = self.numlinks, len(self.kinematic)
+        rows = []
+        for i in range(n):
+            row = []
+            for column in self.columns:
+                grouped: dict[int, dict] = {}
+                for (r, s, kind, freq), poly in column.items():
+                    if r == i:
+                        target = grouped.setdefault(s, {})
+                        for mono, c in poly.items():
+                            target[(kind, freq, mono)] = c
+                row.append(
+                    sp.Add(*(sig[s] * compactor.compact_real(TrigPoly(t, n, nk)) for s, t in sorted(grouped.items())))
+                )
+            rows.append(row)
+        return sp.ImmutableMatrix(rows) if rows else sp.ImmutableMatrix(0, len(self.parameters), [])
+
+    def coefficient(self, p: int, i: int, signal: int) -> TrigPoly:
+        """The exact coefficient of signal `signal` in row i of column p, over the kinematic symbols."""
+        terms = {
+            (kind, freq, mono): c
+            for (r, s, kind, freq), poly in self.columns[p].items()
+            if r == i and s == signal
+            for mono, c in poly.items()
+        }
+        return TrigPoly(terms, self.numlinks, len(self.kinematic))
+
+
+# ---------------------------------------------------------------------------------------------------
+# Construction
+# ---------------------------------------------------------------------------------------------------
+
+
+def standard_parameters(linkage: Linkage) -> tuple[tuple[sp.Symbol, ...], dict[sp.Symbol, sp.Expr]]:
+    """The standard parameters the linkage makes non-zero, per link in STANDARD_NAMES order, and their
+    definitions (the body quantities about the frame origin)."""
+    parameters: list[sp.Symbol] = []
+    definitions: dict[sp.Symbol, sp.Expr] = {}
+    for body in linkage.bodies:
+        for name, quantity in zip(symbols.STANDARD_NAMES, _body_quantities(body)):
+            value = sp.expand(quantity)
+            if value != 0:
+                sym = symbols.standard(name, body.index)
+                parameters.append(sym)
+                definitions[sym] = value
+    return tuple(parameters), definitions
+
+
+def _body_quantities(body: Body) -> tuple[sp.Expr, ...]:
+    """m, MX, MY, MZ, XX, XY, XZ, YY, YZ, ZZ of a body, in symbols.STANDARD_NAMES order."""
+    return (body.mass, *body.moment, *body.inertia)
+
+
+def kinematic_symbols(linkage: Linkage) -> tuple[sp.Symbol, ...]:
+    """The parameters that place the frames (in the linkage's order): what Y contains besides motion."""
+    used: set[sp.Symbol] = set()
+    for body in linkage.bodies:
+        for expr in body.translation:
+            used |= sp.sympify(expr).free_symbols
+    ordered = [p for p in linkage.parameters if p in used]
+    return tuple(ordered + sorted(used - set(ordered), key=str))
+
+
+def standard_linkage(linkage: Linkage) -> Linkage:
+    """The same frames, each body carrying its standard-parameter symbols (zero where the model has zero);
+    its parameters are the kinematic symbols, then pi."""
+    parameters, _ = standard_parameters(linkage)
+    chosen = set(parameters)
+    bodies = []
+    for body in linkage.bodies:
+        values = [
+            symbols.standard(name, body.index) if symbols.standard(name, body.index) in chosen else sp.Integer(0)
+            for name in symbols.STANDARD_NAMES
+        ]
+        bodies.append(replace(body, mass=values[0], moment=tuple(values[1:4]), inertia=tuple(values[4:])))
+    kinematic = kinematic_symbols(linkage)
+    assert not set(kinematic) & chosen, "kinematic symbols and standard parameters overlap"
+    return Linkage(linkage.name, tuple(bodies), kinematic + parameters)
+
+
+def _columns(raw: RawDynamics, nkin: int, nparams: int, n: int) -> tuple[Column, ...]:
+    """Split every entry of tau by the standard parameter each term holds (exactly one, to the first power)."""
+    columns: list[Column] = [{} for _ in range(nparams)]
+    pairs = list(combinations(range(n), 2))
+    for s, signal in enumerate(signals(n)):
+        for i in range(n):
+            for (kind, freq, mono), c in _entry(raw, i, signal, pairs).terms.items():
+                held = [p for p in range(nparams) if mono[nkin + p]]
+                if len(held) != 1 or mono[nkin + held[0]] != 1:
+                    raise AssertionError(f"{raw.parameters}: a term of tau is not linear in the standard parameters")
+                poly = columns[held[0]].setdefault((i, s, kind, freq), {})
+                poly[mono[:nkin]] = poly.get(mono[:nkin], Fraction(0)) + c
+    for column in columns:
+        for key in [k for k, poly in column.items() if not any(poly.values())]:
+            del column[key]
+    return tuple(columns)
+
+
+def _linkage_of(source: ChainSpec | Derivation | Linkage) -> Linkage:
+    if isinstance(source, Linkage):
+        return source
+    if isinstance(source, Derivation):
+        return linkage_from_spec(source.spec)
+    return linkage_from_spec(source)
+
+
+def regressor(source: ChainSpec | Derivation | Linkage) -> Regressor:
+    """Y, pi and the base parameters of a chain (a spec, its derivation, or a linkage); cached."""
+    return _regressor(_linkage_of(source))
+
+
+@lru_cache(maxsize=256)
+def _regressor(linkage: Linkage) -> Regressor:
+    parameters, definitions = standard_parameters(linkage)
+    standard = standard_linkage(linkage)
+    kinematic = standard.parameters[: len(standard.parameters) - len(parameters)]
+    raw = derive_raw(standard)
+    columns = _columns(raw, len(kinematic), len(parameters), linkage.numlinks)
+    result = Regressor(
+        linkage, linkage.name, linkage.numlinks, parameters, MappingProxyType(definitions), kinematic, columns
+    )
+    object.__setattr__(result, "base", _base_parameters(result))
+    return result
+
+
+# ---------------------------------------------------------------------------------------------------
+# Base parameters: exact elimination over QQ[kinematic symbols]
+# ---------------------------------------------------------------------------------------------------
+
+
+def _preference(parameter: sp.Symbol) -> tuple[int, int]:
+    name, _, index = parameter.name.partition("_")
+    return int(index), PREFERENCE.index(name)
+
+
+def _poly_mul(a: Poly, b: Poly) -> Poly:
+    out: Poly = {}
+    for m1, c1 in a.items():
+        for m2, c2 in b.items():
+            m = tuple(x + y for x, y in zip(m1, m2))
+            out[m] = out.get(m, Fraction(0)) + c1 * c2
+    return {m: c for m, c in out.items() if c}
+
+
+def _poly_axpy(y: Poly, a: Poly, x: Poly) -> Poly:
+    """y - a x."""
+    out = dict(y)
+    for m, c in _poly_mul(a, x).items():
+        value = out.get(m, Fraction(0)) - c
+        if value:
+            out[m] = value
+        else:
+            out.pop(m, None)
+    return out
+
+
+def _vector_axpy(y: dict, a: Poly, x: dict) -> dict:
+    """y - a x for sparse vectors of polynomials."""
+    out = dict(y)
+    for key, poly in x.items():
+        value = _poly_axpy(out.get(key, {}), a, poly)
+        if value:
+            out[key] = value
+        else:
+            out.pop(key, None)
+    return out
+
+
+def _vector_scale(y: dict, a: Poly) -> dict:
+    return {key: _poly_mul(a, poly) for key, poly in y.items()}
+
+
+@dataclass
+class _Pivot:
+    key: object
+    value: Poly  # the pivot entry: {zero: 1} after normalising a constant pivot
+    reduced: dict  # the reduced vector
+    combination: dict[int, Poly]  # reduced = sum combination[j] * original column j
+
+
+def dependencies(
+    vectors: Mapping[int, Mapping[object, Poly]], order: Iterable[int], nvars: int
+) -> tuple[list[int], dict[int, tuple[Poly, dict[int, Poly]]]]:
+    """Greedy exact elimination over QQ[x_1..x_nvars]: vectors taken in `order`, each kept when independent of
+    the kept ones over QQ(x). Returns the kept indices (in order) and, for each other index d,
+    (s, {k: N_k}) with s * v_d = sum_k N_k v_k (s a non-zero polynomial; 1 whenever every pivot used is a
+    constant, which makes the coefficients polynomials)."""
+    one = (0,) * nvars
+    unit = {one: Fraction(1)}
+    pivots: list[_Pivot] = []
+    kept: list[int] = []
+    relations: dict[int, tuple[Poly, dict[int, Poly]]] = {}
+    for index in order:
+        vector = {key: dict(poly) for key, poly in vectors[index].items()}
+        combination: dict[int, Poly] = {index: dict(unit)}
+        for pivot in pivots:
+            a = vector.get(pivot.key)
+            if not a:
+                continue
+            if pivot.value != unit:  # fraction-free: scale by the pivot first
+                vector = _vector_scale(vector, pivot.value)
+                combination = _vector_scale(combination, pivot.value)
+            vector = _vector_axpy(vector, a, pivot.reduced)
+            combination = _vector_axpy(combination, a, pivot.combination)
+        if not vector:
+            scale = combination.pop(index)
+            relations[index] = (scale, {k: {m: -c for m, c in poly.items()} for k, poly in combination.items()})
+            continue
+        constant = sorted((k for k, poly in vector.items() if set(poly) == {one}), key=repr)
+        if constant:
+            key = constant[0]
+            inverse = {one: 1 / vector[key][one]}
+            vector = _vector_scale(vector, inverse)
+            combination = _vector_scale(combination, inverse)
+            pivots.append(_Pivot(key, dict(unit), vector, combination))
+        else:
+            key = min(vector, key=lambda k: (len(vector[k]), repr(k)))
+            pivots.append(_Pivot(key, vector[key], vector, combination))
+        kept.append(index)
+    return kept, relations
+
+
+def _to_expr(poly: Poly, variables: tuple[sp.Symbol, ...]) -> sp.Expr:
+    return sp.Add(
+        *(
+            sp.Rational(c.numerator, c.denominator) * sp.Mul(*(v**e for v, e in zip(variables, mono)))
+            for mono, c in sorted(poly.items())
+        )
+    )
+
+
+def _coefficient(numerator: Poly, scale: Poly, variables: tuple[sp.Symbol, ...]) -> sp.Expr:
+    """numerator / scale as an expression, a polynomial whenever the division is exact."""
+    one = (0,) * len(variables)
+    if set(scale) == {one}:
+        return _to_expr({m: c / scale[one] for m, c in numerator.items()}, variables)
+    quotient = sp.cancel(_to_expr(numerator, variables) / _to_expr(scale, variables))
+    return sp.expand(quotient) if quotient.is_polynomial(*variables) else quotient
+
+
+def _base_parameters(reg: Regressor) -> BaseParameters:
+    pi = reg.parameters
+    order = sorted(range(len(pi)), key=lambda p: _preference(pi[p]))
+    kept, relations = dependencies(dict(enumerate(reg.columns)), order, len(reg.kinematic))
+    kept.sort()
+    grouped: dict[int, list[tuple[int, sp.Expr]]] = {k: [] for k in kept}
+    for d in sorted(relations):
+        scale, numerators = relations[d]
+        for k, numerator in numerators.items():
+            if numerator:
+                grouped[k].append((d, _coefficient(numerator, scale, reg.kinematic)))
+    parameters, regrouping, definitions = [], {}, {}
+    K = sp.zeros(len(kept), len(pi))
+    for row, k in enumerate(kept):
+        standard = pi[k]
+        name = standard.name + "R" if grouped[k] else standard.name
+        beta = symbols.by_name(name) if grouped[k] else standard
+        K[row, k] = 1
+        expression = standard
+        for d, c in grouped[k]:
+            K[row, d] = c
+            expression += c * pi[d]
+        parameters.append(beta)
+        regrouping[beta] = expression
+        definitions[beta] = sp.expand(expression.xreplace(dict(reg.definitions)))
+    return BaseParameters(
+        tuple(parameters),
+        tuple(kept),
+        MappingProxyType(regrouping),
+        MappingProxyType(definitions),
+        sp.ImmutableMatrix(K),
+        reg,
+    )
+
+
+# ---------------------------------------------------------------------------------------------------
+# Exact proofs
+# ---------------------------------------------------------------------------------------------------
+
+
+def regressor_residuals(reg: Regressor) -> list[str]:
+    """Y pi - tau with pi replaced by its definitions, against the chain's own derivation, in exact TrigPoly
+    arithmetic: one line per signal and row where they differ (none: proven)."""
+    linkage = reg.linkage
+    raw = derive_raw(linkage)
+    chain_parameters = linkage.parameters
+    n, size = reg.numlinks, len(chain_parameters)
+    position = [chain_parameters.index(k) for k in reg.kinematic]
+    definitions = [_quantity(reg.definitions[p], chain_parameters, n) for p in reg.parameters]
+    pairs = list(combinations(range(n), 2))
+    problems = []
+    for s, signal in enumerate(signals(n)):
+        for i in range(n):
+            total = TrigPoly.zero(n, size)
+            for p, column in enumerate(reg.columns):
+                terms = {}
+                for (r, sig, kind, freq), poly in column.items():
+                    if r == i and sig == s:
+                        for mono, c in poly.items():
+                            full = [0] * size
+                            for at, e in zip(position, mono):
+                                full[at] += e
+                            terms[(kind, freq, tuple(full))] = c
+                if terms:
+                    total = total + TrigPoly(terms, n, size) * definitions[p]
+            difference = total - _entry(raw, i, signal, pairs)
+            if not difference.is_zero():
+                problems.append(f"{reg.name}: row {i + 1}, {signal.symbol()}: {len(difference.terms)} terms differ")
+    return problems
+
+
+def _quantity(expr: sp.Expr, parameters: tuple[sp.Symbol, ...], nangles: int) -> TrigPoly:
+    """An angle-free polynomial as a TrigPoly over `parameters`."""
+    poly = sp.Poly(expr, *parameters, domain="QQ")
+    zero = (0,) * nangles
+    terms = {(0, zero, tuple(m)): Fraction(int(c.p), int(c.q)) for m, c in poly.terms()}
+    return TrigPoly(terms, nangles, len(parameters))
+
+
+def base_residuals(reg: Regressor) -> list[str]:
+    """Y_b beta - Y pi with beta = K pi, exactly (as polynomials in the kinematic symbols and pi, entry by
+    entry of every coefficient of Y): one line per entry where they differ (none: proven)."""
+    variables = (*reg.kinematic, *reg.parameters)
+    base = reg.base
+    fractions = [sp.fraction(sp.together(base.regrouping[b])) for b in base.parameters]
+    denominator = sp.lcm([den for _, den in fractions]) if fractions else sp.Integer(1)
+    scaled = [sp.Poly(sp.expand(num * sp.cancel(denominator / den)), *variables) for num, den in fractions]
+    denominator_poly = sp.Poly(denominator, *variables)
+    nk = len(reg.kinematic)
+    keys = sorted({key for column in reg.columns for key in column}, key=repr)
+    problems = []
+    for key in keys:
+        lhs = sp.Poly(0, *variables)
+        for row, k in enumerate(base.columns):
+            if key in reg.columns[k]:
+                lhs += _as_poly(reg.columns[k][key], variables, nk) * scaled[row]
+        rhs = sp.Poly(0, *variables)
+        for p, column in enumerate(reg.columns):
+            if key in column:
+                pi = sp.Poly(reg.parameters[p], *variables)
+                rhs += _as_poly(column[key], variables, nk) * pi
+        if (lhs - rhs * denominator_poly).is_zero is False:
+            problems.append(f"{reg.name}: entry {key} of Y_b beta differs from Y pi")
+    return problems
+
+
+def _as_poly(poly: Poly, variables: tuple[sp.Symbol, ...], nk: int) -> sp.Poly:
+    pad = (0,) * (len(variables) - nk)
+    return sp.Poly.from_dict(
+        {mono + pad: sp.Rational(c.numerator, c.denominator) for mono, c in poly.items()}, *variables, domain="QQ"
+    )
+
+
+__all__ = [
+    "BaseParameters",
+    "Regressor",
+    "Signal",
+    "acceleration",
+    "base_residuals",
+    "dependencies",
+    "gravity",
+    "kinematic_symbols",
+    "rate",
+    "regressor",
+    "regressor_residuals",
+    "signals",
+    "standard_linkage",
+    "standard_parameters",
+]

@@ -1,0 +1,314 @@
+"""The regressor and the base parameters: exact proofs in the engine's arithmetic, and Pinocchio's
+computeJointTorqueRegressor and RNEA as the independent engine, for every chain and random trees."""
+
+from __future__ import annotations
+
+import pickle
+import zlib
+from dataclasses import replace
+from fractions import Fraction
+from pathlib import Path
+
+import numpy as np
+import pytest
+import sympy as sp
+from pin_engine import assert_close, build_model, random_parameters, random_trees
+
+from chaindyn_cli import ChainSpec, LinkSpec, load_spec
+from chaindyn_cli.engine.regressor import (
+    PREFERENCE,
+    base_residuals,
+    dependencies,
+    regressor,
+    regressor_residuals,
+)
+from chaindyn_cli.identify import numeric_regressor
+from chaindyn_cli.model import symbols
+
+pin = pytest.importorskip("pinocchio", reason="Pinocchio (pip install pin) is the independent engine")
+
+REPO_ROOT = Path(__file__).resolve().parents[1]
+FAMILY = sorted(REPO_ROOT.glob("specs/**/*.yaml"))
+TREES = random_trees(seed=20250321, count=20, max_links=5) + random_trees(seed=11, count=10, max_links=5)
+SAMPLES = 60
+#: Pinocchio's dynamic parameters per body: [m, mc_x, mc_y, mc_z, Ixx, Ixy, Iyy, Ixz, Iyz, Izz].
+PINOCCHIO_OFFSET = {"m": 0, "MX": 1, "MY": 2, "MZ": 3, "XX": 4, "XY": 5, "YY": 6, "XZ": 7, "YZ": 8, "ZZ": 9}
+
+
+def with_values(spec: ChainSpec) -> ChainSpec:
+    """The spec with numbers fixed for a length and a mass (what a spec's `values:` does)."""
+    n = spec.numlinks
+    fixed = (("L_1", Fraction(3, 4)), (f"m_{n}", Fraction(2)))
+    return replace(spec, name=spec.name + "_values", values=fixed)
+
+
+CHAINS: list[ChainSpec] = [
+    *(load_spec(path) for path in FAMILY),
+    *TREES,
+    *(with_values(load_spec(path)) for path in FAMILY[:3]),
+    with_values(TREES[0]),
+]
+IDS = [spec.name for spec in CHAINS]
+
+
+def samples(spec: ChainSpec, rng: np.random.Generator, count: int = SAMPLES) -> tuple[np.ndarray, ...]:
+    """Random q, qd, qdd and gravity (any direction: every gravity column of Y is excited)."""
+    n = spec.numlinks
+    return (
+        rng.uniform(-np.pi, np.pi, (count, n)),
+        rng.uniform(-2.0, 2.0, (count, n)),
+        rng.uniform(-3.0, 3.0, (count, n)),
+        rng.normal(0.0, 5.0, (count, 3)),
+    )
+
+
+def numeric_values(spec: ChainSpec, rng: np.random.Generator) -> dict[sp.Symbol, float]:
+    """Random parameters, with the spec's fixed values where it has them (Pinocchio needs every one)."""
+    values = random_parameters(spec, rng)
+    values.update({symbols.by_name(name): float(v) for name, v in spec.values})
+    return values
+
+
+def pinocchio_regressor(spec: ChainSpec, values: dict, q, qd, qdd, g) -> tuple[np.ndarray, np.ndarray, object]:
+    """Stacked computeJointTorqueRegressor (samples x n x 10n, rows in link order) and RNEA torques."""
+    chain = build_model(spec, values)
+    model, data = chain.model, chain.data
+    rows, torques = [], []
+    for k in range(q.shape[0]):
+        model.gravity.linear = -g[k]  # g is the upward acceleration of the base
+        position = np.empty(chain.nq)
+        rate, accel = np.empty(chain.nq), np.empty(chain.nq)
+        position[chain.order], rate[chain.order], accel[chain.order] = q[k], qd[k], qdd[k]
+        regressor_rows = pin.computeJointTorqueRegressor(model, data, position, rate, accel).reshape(chain.nq, -1)
+        rows.append(regressor_rows[chain.order])
+        torques.append(np.array(pin.rnea(model, data, position, rate, accel))[chain.order])
+    return np.array(rows), np.array(torques), chain
+
+
+def pinocchio_column(reg, p: int, chain) -> int:
+    """The column of Pinocchio's regressor that holds standard parameter p of our pi."""
+    name, _, link = reg.parameters[p].name.partition("_")
+    return 10 * int(chain.order[int(link) - 1]) + PINOCCHIO_OFFSET[name]
+
+
+def numeric_rank(matrix: np.ndarray) -> int:
+    """Rank by SVD, and the gap that makes it unambiguous: kept singular values above 1e-8 of the largest,
+    dropped ones below 1e-11."""
+    if matrix.size == 0:
+        return 0
+    s = np.linalg.svd(matrix, compute_uv=False)
+    if s[0] == 0:
+        return 0
+    ratio = s / s[0]
+    rank = int(np.sum(ratio > 1e-9))
+    assert ratio[rank - 1] > 1e-8 and (rank == len(s) or ratio[rank] < 1e-11), f"no clear rank gap: {ratio}"
+    return rank
+
+
+# ---------------------------------------------------------------------------------------------------
+# Exact
+# ---------------------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("spec", CHAINS, ids=IDS)
+def test_regressor_times_pi_is_tau_exactly(spec: ChainSpec) -> None:
+    assert regressor_residuals(regressor(spec)) == []
+
+
+@pytest.mark.parametrize("spec", CHAINS, ids=IDS)
+def test_base_regressor_times_beta_is_regressor_times_pi_exactly(spec: ChainSpec) -> None:
+    reg = regressor(spec)
+    assert base_residuals(reg) == []
+    assert reg.base.K.shape == (len(reg.base), len(reg.parameters))
+    pi = sp.Matrix(reg.parameters)
+    for row, k in enumerate(reg.base.columns):  # beta_k keeps column k of Y with coefficient 1
+        assert reg.base.K[row, k] == 1
+        beta = reg.base.parameters[row]
+        assert sp.expand(reg.base.regrouping[beta] - (reg.base.K.row(row) * pi)[0]) == 0
+
+
+def test_the_exact_checks_can_fail() -> None:
+    """A wrong column, a wrong definition and a wrong regrouping are each caught."""
+    reg = regressor(load_spec(REPO_ROOT / "specs/threelink/dneperppar3.yaml"))
+    column = dict(reg.columns[-1])
+    key = next(iter(column))
+    column[key] = {m: c * 2 for m, c in column[key].items()}
+    bad_column = replace(reg, columns=(*reg.columns[:-1], column))
+    object.__setattr__(bad_column, "base", reg.base)
+    assert regressor_residuals(bad_column)
+    definitions = dict(reg.definitions)
+    definitions[symbols.mass(3)] = 2 * symbols.mass(3)
+    bad_definition = replace(reg, definitions=definitions)
+    assert regressor_residuals(bad_definition)
+    beta = reg.base.parameters[0]
+    regrouping = dict(reg.base.regrouping)
+    regrouping[beta] = regrouping[beta] + symbols.length(1) * symbols.mass(3)
+    bad_base = replace(reg)
+    object.__setattr__(bad_base, "base", replace(reg.base, regrouping=regrouping))
+    assert base_residuals(bad_base)
+
+
+def test_standard_parameters_and_definitions_of_a_point_mass_chain() -> None:
+    """COG on the x axis, point masses: m, MX, YY = ZZ = m Lcog^2 per link, about the frame origin."""
+    reg = regressor(load_spec(REPO_ROOT / "specs/threelink/dneplanar3.yaml"))
+    m, lcog = symbols.mass(2), symbols.cog_length(2)
+    assert [p.name for p in reg.parameters[4:8]] == ["m_2", "MX_2", "YY_2", "ZZ_2"]
+    assert reg.definitions[symbols.standard("MX", 2)] == lcog * m
+    assert reg.definitions[symbols.standard("YY", 2)] == reg.definitions[symbols.standard("ZZ", 2)] == lcog**2 * m
+    assert reg.kinematic == (symbols.length(1), symbols.length(2))
+    assert reg.unused == tuple(map(symbols.by_name, ("m_1", "YY_1", "YY_2", "YY_3")))
+
+
+def test_standard_parameters_with_inertia_about_the_origin() -> None:
+    """inertia: 1: XX_i = Ixx_i, YY_i = Iyy_i + m Lcog^2 (parallel axes), no products of inertia."""
+    links = (LinkSpec(1, 0, None, Fraction(0)), LinkSpec(2, 1, "perp", Fraction(1, 2)))
+    reg = regressor(ChainSpec(name="two", title="two", links=links, inertia=1))
+    m, length = symbols.mass(2), symbols.length(2)
+    assert [p.name for p in reg.parameters[5:]] == ["m_2", "MX_2", "XX_2", "YY_2", "ZZ_2"]
+    assert reg.definitions[symbols.standard("MX", 2)] == length * m / 2
+    assert reg.definitions[symbols.standard("YY", 2)] == symbols.inertia("yy", 2) + length**2 * m / 4
+    assert reg.definitions[symbols.standard("XX", 2)] == symbols.inertia("xx", 2)
+
+
+def test_base_parameters_of_the_planar_chain_regroup_as_khalil() -> None:
+    """Planar 3R with point masses and gravity in every direction: ZZ_1R = ZZ_1 + L_1^2 (m_2 + m_3),
+    MX_1R = MX_1 + L_1 (m_2 + m_3), ZZ_2R, MX_2R likewise onto link 2, and ZZ_3, MX_3 as they are."""
+    reg = regressor(load_spec(REPO_ROOT / "specs/threelink/dneplanar3.yaml"))
+    L1, L2 = symbols.length(1), symbols.length(2)
+    m2, m3 = symbols.mass(2), symbols.mass(3)
+    std = symbols.standard
+    expected = {
+        "MX_1R": std("MX", 1) + L1 * (m2 + m3),
+        "ZZ_1R": std("ZZ", 1) + L1**2 * (m2 + m3),
+        "MX_2R": std("MX", 2) + L2 * m3,
+        "ZZ_2R": std("ZZ", 2) + L2**2 * m3,
+        "MX_3": std("MX", 3),
+        "ZZ_3": std("ZZ", 3),
+    }
+    base = reg.base
+    assert [b.name for b in base.parameters] == list(expected)
+    for beta in base.parameters:
+        assert sp.expand(base.regrouping[beta] - expected[beta.name]) == 0
+    lcog1, m1 = symbols.cog_length(1), symbols.mass(1)
+    assert base.definitions[symbols.by_name("ZZ_1R")] == sp.expand(lcog1**2 * m1 + L1**2 * (m2 + m3))
+
+
+def test_regressor_with_fixed_values_has_numbers_in_place() -> None:
+    """values: L_1 = 3/4 leaves Y with L_2 only; a fixed mass stays a parameter, its definition a number."""
+    spec = with_values(load_spec(REPO_ROOT / "specs/threelink/dneplanar3.yaml"))
+    reg = regressor(spec)
+    assert reg.kinematic == (symbols.length(2),)
+    assert reg.definitions[symbols.mass(3)] == 2
+    assert reg.base.regrouping[symbols.by_name("ZZ_1R")] == sp.expand(
+        symbols.standard("ZZ", 1) + sp.Rational(9, 16) * (symbols.mass(2) + symbols.mass(3))
+    )
+
+
+def test_regressor_pickles() -> None:
+    """Worker processes and the cache pickle results."""
+    reg = regressor(load_spec(REPO_ROOT / "specs/threelink/dneperzpar3.yaml"))
+    again = pickle.loads(pickle.dumps(reg))
+    assert again.parameters == reg.parameters and again.base.definitions == reg.base.definitions
+
+
+# ---------------------------------------------------------------------------------------------------
+# Exact linear algebra
+# ---------------------------------------------------------------------------------------------------
+
+
+def poly(*terms: tuple[int, int]) -> dict[tuple[int], Fraction]:
+    """A polynomial in one variable x from (coefficient, exponent) pairs."""
+    return {(e,): Fraction(c) for c, e in terms}
+
+
+def times(a: dict, b: dict) -> dict:
+    out: dict = {}
+    for (e1,), c1 in a.items():
+        for (e2,), c2 in b.items():
+            out[(e1 + e2,)] = out.get((e1 + e2,), 0) + c1 * c2
+    return {m: c for m, c in out.items() if c}
+
+
+def test_dependencies_over_rational_functions_without_constant_pivots() -> None:
+    """v0 has no constant entry, so it is kept with a non-constant pivot (fraction-free elimination).
+    v1 = x v0, v3 = (1 + x) v0 + v2 and v4 = v0 / x are found dependent, each relation s v_d = sum N_k v_k
+    holds exactly, and v4's coefficient is the rational function 1/x."""
+    vectors = {
+        0: {"a": poly((1, 1)), "b": poly((1, 2))},
+        1: {"a": poly((1, 2)), "b": poly((1, 3))},
+        2: {"a": poly((1, 0), (1, 1)), "c": poly((1, 1))},
+        3: {"a": poly((1, 0), (2, 1), (1, 2)), "b": poly((1, 2), (1, 3)), "c": poly((1, 1))},
+        4: {"a": poly((1, 0)), "b": poly((1, 1))},
+    }
+    kept, relations = dependencies(vectors, [0, 1, 2, 3, 4], 1)
+    assert kept == [0, 2] and sorted(relations) == [1, 3, 4]
+    for d, (scale, numerators) in relations.items():
+        keys = set(vectors[d]) | {k for j in numerators for k in vectors[j]}
+        for key in keys:
+            lhs = times(scale, vectors[d].get(key, {}))
+            rhs: dict = {}
+            for j, numerator in numerators.items():
+                for m, c in times(numerator, vectors[j].get(key, {})).items():
+                    rhs[m] = rhs.get(m, 0) + c
+            assert lhs == {m: c for m, c in rhs.items() if c}, (d, key)
+    x = sp.Symbol("x")
+    as_expr = lambda p: sum(sp.Rational(c.numerator, c.denominator) * x**e for (e,), c in p.items())
+    scale, numerators = relations[4]
+    assert sp.cancel(as_expr(numerators[0]) / as_expr(scale)) == 1 / x
+    assert not numerators.get(2)
+
+
+def test_preference_order_is_khalils() -> None:
+    """YY, MZ and m go last within a link: they are what Khalil's rules regroup into earlier links."""
+    assert PREFERENCE[-3:] == ("YY", "MZ", "m")
+    assert set(PREFERENCE) == set(symbols.STANDARD_NAMES)
+
+
+# ---------------------------------------------------------------------------------------------------
+# Against Pinocchio
+# ---------------------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("spec", CHAINS, ids=IDS)
+def test_regressor_against_pinocchio(spec: ChainSpec) -> None:
+    """Column by column, Y equals Pinocchio's joint torque regressor; Y pi, Pinocchio's regressor times its
+    parameter vector and RNEA's tau agree; Y_b beta too; and the number of base parameters is the rank of
+    Y and of Pinocchio's regressor (restricted to the chain's non-zero parameters) stacked over 60 samples."""
+    reg = regressor(spec)
+    rng = np.random.default_rng(zlib.crc32(spec.name.encode()))
+    values = numeric_values(spec, rng)
+    q, qd, qdd, g = samples(spec, rng)
+    ours = numeric_regressor(reg, values)(q, qd, qdd, g)
+    theirs, tau, chain = pinocchio_regressor(spec, values, q, qd, qdd, g)
+    n, count = spec.numlinks, q.shape[0]
+    columns = [pinocchio_column(reg, p, chain) for p in range(len(reg.parameters))]
+    for p, column in enumerate(columns):
+        assert_close(ours[:, :, p], theirs[:, :, column], 1e-10, f"{spec.name}: column {reg.parameters[p]} of Y")
+    pi = np.array([float(reg.definitions[p].xreplace(values)) for p in reg.parameters])
+    phi = np.concatenate([chain.model.inertias[j].toDynamicParameters() for j in range(1, n + 1)])
+    assert_close(ours @ pi, tau, 1e-10, f"{spec.name}: Y pi against RNEA")
+    assert_close(theirs @ phi, tau, 1e-10, f"{spec.name}: Pinocchio's regressor times its parameters")
+    beta = np.array([float(reg.base.definitions[b].xreplace(values)) for b in reg.base.parameters])
+    base = numeric_regressor(reg, values, reg.base.columns)(q, qd, qdd, g)
+    assert_close(base @ beta, tau, 1e-10, f"{spec.name}: Y_b beta against RNEA")
+    assert numeric_rank(ours.reshape(count * n, -1)) == len(reg.base)
+    assert numeric_rank(theirs[:, :, columns].reshape(count * n, -1)) == len(reg.base)
+    assert numeric_rank(base.reshape(count * n, -1)) == len(reg.base)  # Y_b has full column rank
+
+
+@pytest.mark.parametrize("spec", [load_spec(path) for path in FAMILY] + TREES[:4], ids=lambda s: s.name)
+def test_compact_regressor_is_the_exact_one(spec: ChainSpec) -> None:
+    """The sympy Y (what documents and JSON show) equals the exact one at random points."""
+    reg = regressor(spec)
+    rng = np.random.default_rng(7)
+    values = numeric_values(spec, rng)
+    q, qd, qdd, g = samples(spec, rng, count=3)
+    exact = numeric_regressor(reg, values)(q, qd, qdd, g)
+    matrix = reg.Y.xreplace({k: values[k] for k in reg.kinematic})
+    arguments = [*reg.angles, *reg.rates, *reg.accelerations, *reg.gravity]
+    assert matrix.free_symbols <= set(arguments)
+    compiled = sp.lambdify(arguments, matrix, modules="numpy")
+    for k in range(q.shape[0]):
+        shown = np.array(compiled(*q[k], *qd[k], *qdd[k], *g[k]), dtype=float)
+        assert_close(shown, exact[k], 1e-12, f"{spec.name}: compact Y")
+    assert reg.base.Y == reg.Y.extract(list(range(spec.numlinks)), list(reg.base.columns))
