@@ -193,3 +193,39 @@ def diff(specs_dir: Path, out_dir: Path, reference_dir: Path | None, jobs: int |
         report, differs = compare.compare_committed(files, specs_dir, out_dir, seed=seed)
     click.echo(report, nl=not report.endswith("\n"))
     sys.exit(EXIT_DIFFERENCES if differs else 0)
+
+
+@main.command()
+@click.argument("spec_file", metavar="SPEC", type=click.Path(path_type=Path))
+@click.argument("data_file", metavar="DATA.csv", type=click.Path(path_type=Path))
+@click.option(
+    "--value",
+    "values",
+    multiple=True,
+    metavar="NAME=NUMBER",
+    help="Fix a parameter (every length must have a number); repeatable.",
+)
+@click.option(
+    "--gravity",
+    metavar="GX,GY,GZ",
+    default=None,
+    help="Upward acceleration of the base in m/s^2, unless DATA.csv has columns g_x, g_y, g_z"
+    " [default: 9.81 along the spec's gravity axis, z when it is 'all'].",
+)
+@click.option("--json", "as_json", is_flag=True, help="Print the result as JSON, for scripts.")
+def identify(spec_file: Path, data_file: Path, values: tuple[str, ...], gravity: str | None, as_json: bool) -> None:
+    """Estimate a chain's base parameters from measured samples by least squares.
+
+    DATA.csv has a header line naming the columns q1..qn, qd1..qdn, qdd1..qddn, tau1..taun (rad, rad/s,
+    rad/s^2, N m; any order), optionally g_x, g_y, g_z; one sample per line. Prints each base parameter's
+    estimate, standard deviation and definition, and the condition number of the stacked Y_b.
+
+    \b
+    Example:
+      chaindyn identify specs/threelink/dneplanar3.yaml samples.csv --value L_1=0.4 --value L_2=0.3
+    """
+    from chaindyn_cli import identify as identification
+    from chaindyn_cli.model.spec import load_spec
+
+    result = identification.identify_file(load_spec(spec_file), data_file, values, gravity)
+    click.echo(identification.render_json(result) if as_json else identification.render_text(result), nl=False)

@@ -17,14 +17,21 @@ with '#' are skipped.
 
 from __future__ import annotations
 
+import json
 import math
 from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, replace
+from fractions import Fraction
+from pathlib import Path
 
 import numpy as np
 import sympy as sp
 
-from chaindyn_cli.engine.regressor import GRAVITY_AXES, Regressor, Signal
+from chaindyn_cli.engine.regressor import GRAVITY_AXES, Regressor, Signal, regressor
 from chaindyn_cli.errors import ChaindynError
+from chaindyn_cli.model import symbols
+from chaindyn_cli.model.linkage import chain_parameter_order
+from chaindyn_cli.model.spec import ChainSpec
 
 
 class DataError(ChaindynError):
@@ -90,3 +97,355 @@ def _signal_value(signal: Signal, qd: np.ndarray, qdd: np.ndarray, g: np.ndarray
     if signal.kind == "square":
         return qd[:, signal.index[0]] ** 2  # type: ignore[index]
     return g[:, GRAVITY_AXES.index(signal.index)]  # type: ignore[arg-type]
+
+
+# ---------------------------------------------------------------------------------------------------
+# Samples
+# ---------------------------------------------------------------------------------------------------
+
+GRAVITY_COLUMNS: tuple[str, ...] = ("g_x", "g_y", "g_z")
+#: Shown at most this many problems of a data file; the rest are counted.
+MAX_PROBLEMS = 20
+
+
+@dataclass(frozen=True)
+class Samples:
+    """Measured samples, one row each (samples x n); gravity per sample (samples x 3) when the file has it."""
+
+    source: str
+    q: np.ndarray
+    qd: np.ndarray
+    qdd: np.ndarray
+    tau: np.ndarray
+    gravity: np.ndarray | None
+
+    def __len__(self) -> int:
+        return self.q.shape[0]
+
+
+def column_names(n: int) -> tuple[str, ...]:
+    """The required columns of an n-link chain's data file."""
+    return tuple(f"{prefix}{i}" for prefix in ("q", "qd", "qdd", "tau") for i in range(1, n + 1))
+
+
+def _columns_rule(n: int) -> str:
+    return f"q1..q{n}, qd1..qd{n}, qdd1..qdd{n}, tau1..tau{n}, and optionally g_x, g_y, g_z"
+
+
+def parse_samples(text: str, source: str, n: int) -> Samples:
+    """Samples of an n-link chain from CSV text; every problem is collected and reported in one DataError."""
+    required = column_names(n)
+    allowed = (*required, *GRAVITY_COLUMNS)
+    rows = [
+        (number, line)
+        for number, line in enumerate(text.splitlines(), start=1)
+        if line.strip() and not line.lstrip().startswith("#")
+    ]
+    if not rows:
+        raise DataError(f"{source}: no header line (expected the columns {_columns_rule(n)})")
+    header_line, header = rows[0]
+    names = [name.strip() for name in header.split(",")]
+    problems: list[str] = []
+    for position, name in enumerate(names):
+        if name not in allowed:
+            problems.append(f"{source}:{header_line}: unknown column {name!r} (expected {_columns_rule(n)})")
+        elif name in names[:position]:
+            problems.append(f"{source}:{header_line}: column {name!r} given twice")
+    missing = [name for name in required if name not in names]
+    gravity_given = [name for name in GRAVITY_COLUMNS if name in names]
+    if gravity_given and len(gravity_given) < 3:
+        missing += [name for name in GRAVITY_COLUMNS if name not in names]
+    if missing:
+        problems.append(f"{source}:{header_line}: missing columns {', '.join(missing)}")
+    if problems:
+        raise DataError("\n".join(problems))
+    values: list[list[float]] = []
+    for number, line in rows[1:]:
+        fields = [field.strip() for field in line.split(",")]
+        if len(fields) != len(names):
+            problems.append(f"{source}:{number}: {len(fields)} fields, the header has {len(names)}")
+            continue
+        row = []
+        for name, field_text in zip(names, fields):
+            try:
+                value = float(field_text)
+            except ValueError:
+                problems.append(f"{source}:{number}: {name}: {field_text!r} is not a number")
+                continue
+            if not math.isfinite(value):
+                problems.append(f"{source}:{number}: {name}: {field_text!r} is not a finite number")
+            row.append(value)
+        values.append(row)
+    if problems:
+        shown = problems[:MAX_PROBLEMS]
+        if len(problems) > MAX_PROBLEMS:
+            shown.append(f"{source}: ... and {len(problems) - MAX_PROBLEMS} more problems")
+        raise DataError("\n".join(shown))
+    if not values:
+        raise DataError(f"{source}: no samples (only a header line)")
+    table = np.array(values, dtype=float)
+    column = {name: table[:, position] for position, name in enumerate(names)}
+    stack = lambda prefix: np.column_stack([column[f"{prefix}{i}"] for i in range(1, n + 1)])
+    gravity = np.column_stack([column[name] for name in GRAVITY_COLUMNS]) if gravity_given else None
+    return Samples(source, stack("q"), stack("qd"), stack("qdd"), stack("tau"), gravity)
+
+
+def read_samples(path: str | Path, n: int) -> Samples:
+    """Read a data file (UTF-8 CSV); a file that cannot be read is a DataError naming it."""
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except UnicodeDecodeError as exc:
+        raise DataError(f"{path}: cannot read data file: not UTF-8 text ({exc.reason} at byte {exc.start})") from None
+    except OSError as exc:
+        raise DataError(f"{path}: cannot read data file: {exc.strerror or exc}") from None
+    return parse_samples(text, str(path), n)
+
+
+# ---------------------------------------------------------------------------------------------------
+# Options: values and gravity
+# ---------------------------------------------------------------------------------------------------
+
+
+def _number(text: str) -> Fraction | None:
+    """An exact decimal or fraction (0.25, 1e-3, 1/4), or None."""
+    try:
+        value = Fraction(text.strip())
+    except (ValueError, ZeroDivisionError):
+        return None
+    return value
+
+
+def parse_values(items: Sequence[str], spec: ChainSpec) -> tuple[tuple[str, Fraction], ...]:
+    """--value NAME=NUMBER options as (name, exact number) pairs; names must be parameters of the chain."""
+    known = [sym.name for sym in chain_parameter_order(spec)]
+    problems, pairs = [], []
+    for item in items:
+        name, equals, text = item.partition("=")
+        name = name.strip()
+        number = _number(text) if equals else None
+        if not equals or not name:
+            problems.append(f"--value {item!r}: expected NAME=NUMBER, e.g. L_1=0.5")
+        elif name not in known:
+            problems.append(
+                f"--value {item!r}: {name} is not a parameter of {spec.name} (its parameters: {', '.join(known)})"
+            )
+        elif number is None:
+            problems.append(f"--value {item!r}: {text.strip()!r} is not a number")
+        else:
+            pairs.append((name, number))
+    if problems:
+        raise DataError("\n".join(problems))
+    return tuple(pairs)
+
+
+def parse_gravity(text: str) -> tuple[float, float, float]:
+    """--gravity GX,GY,GZ: the upward acceleration of the base in m/s^2."""
+    parts = text.split(",")
+    try:
+        numbers = [float(part) for part in parts]
+    except ValueError:
+        numbers = []
+    if len(numbers) != 3 or not all(math.isfinite(x) for x in numbers):
+        raise DataError(f"--gravity {text!r}: expected three numbers GX,GY,GZ (m/s^2), e.g. 0,0,9.81")
+    return numbers[0], numbers[1], numbers[2]
+
+
+STANDARD_GRAVITY = 9.81
+
+
+def default_gravity(spec: ChainSpec) -> tuple[float, float, float]:
+    """9.81 m/s^2 along the spec's gravity axis when it names one (g_y: a chain in a vertical x-y plane),
+    else along z (joint 1's axis: a robot standing on the floor)."""
+    axis = spec.gravity_axes[0] if len(spec.gravity_axes) == 1 else "z"
+    return tuple(STANDARD_GRAVITY if a == axis else 0.0 for a in GRAVITY_AXES)  # type: ignore[return-value]
+
+
+# ---------------------------------------------------------------------------------------------------
+# Least squares
+# ---------------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Estimate:
+    parameter: sp.Symbol
+    definition: sp.Expr  # in the spec's parameters (with the given values substituted)
+    value: float
+    std: float | None  # None when there are no residual degrees of freedom
+
+
+@dataclass(frozen=True)
+class Identification:
+    """The least-squares estimate of the base parameters from one data file."""
+
+    chain: str
+    source: str
+    values: tuple[tuple[str, Fraction], ...]  # the numbers given for parameters (--value)
+    samples: int
+    equations: int
+    estimates: tuple[Estimate, ...]
+    known: tuple[Estimate, ...]  # base parameters the values fix (moved to the torque side)
+    not_excited: tuple[Estimate, ...]  # columns of Y_b that are zero on these samples
+    condition_number: float
+    residual_rms: float
+
+
+def identify(
+    spec: ChainSpec,
+    samples: Samples,
+    values: Sequence[tuple[str, Fraction]] = (),
+    gravity: tuple[float, float, float] | None = None,
+) -> Identification:
+    """Least squares tau = Y_b beta over the samples, beta the base parameters not fixed by the values."""
+    given = dict(spec.values)
+    given.update(dict(values))
+    chain = replace(spec, values=tuple(sorted(given.items())))
+    reg = regressor(chain)
+    if reg.kinematic:
+        names = ", ".join(map(str, reg.kinematic))
+        where = spec.source or spec.name
+        raise DataError(f"{where}: identification needs numbers for {names} (give --value {reg.kinematic[0]}=0.5)")
+    if samples.gravity is not None and gravity is not None:
+        raise DataError(f"{samples.source}: gravity is given both as columns g_x, g_y, g_z and by --gravity")
+    g = samples.gravity if samples.gravity is not None else np.tile(gravity or default_gravity(spec), (len(samples), 1))
+    base = reg.base
+    shown = _shown_definitions(spec, dict(values), base.definitions)
+    stacked = numeric_regressor(reg, {}, base.columns)(samples.q, samples.qd, samples.qdd, g)
+    rows = stacked.reshape(len(samples) * reg.numlinks, len(base))
+    torque = samples.tau.reshape(-1).copy()
+    known, unknown = [], []
+    for column, beta in enumerate(base.parameters):
+        definition = base.definitions[beta]
+        if definition.free_symbols:
+            unknown.append(column)
+        else:
+            value = float(definition)
+            torque -= rows[:, column] * value
+            known.append(Estimate(beta, shown[beta], value, 0.0))
+    norms = np.linalg.norm(rows[:, unknown], axis=0) if unknown else np.zeros(0)
+    scale = float(norms.max()) if norms.size else 0.0
+    excited = [c for c, norm in zip(unknown, norms) if norm > 1e-12 * scale]
+    not_excited = [
+        Estimate(base.parameters[c], shown[base.parameters[c]], math.nan, None) for c in unknown if c not in excited
+    ]
+    matrix = rows[:, excited]
+    equations, unknowns = matrix.shape
+    if equations < unknowns:
+        count = len(samples)
+        gives = "1 sample gives" if count == 1 else f"{count} samples give"
+        raise DataError(
+            f"{samples.source}: {gives} {equations} equations for {unknowns} base parameters;"
+            f" at least {-(-unknowns // reg.numlinks)} samples are needed"
+        )
+    estimates: list[Estimate] = []
+    condition = 1.0
+    residual = torque
+    if unknowns:
+        u, s, vt = np.linalg.svd(matrix, full_matrices=False)
+        condition = float(s[0] / s[-1]) if s[-1] > 0 else math.inf
+        rank = int(np.sum(s > s[0] * max(matrix.shape) * np.finfo(float).eps))
+        if rank < unknowns:
+            weakest = vt[-1]
+            involved = [str(base.parameters[excited[k]]) for k in np.argsort(-np.abs(weakest)) if abs(weakest[k]) > 0.1]
+            raise DataError(
+                f"{samples.source}: the samples do not determine every base parameter: Y_b ({equations} x {unknowns})"
+                f" has numerical rank {rank} (condition number {condition:.3g}); the least determined combination"
+                f" involves {', '.join(involved)}: use samples that move every joint more"
+            )
+        solution = vt.T @ ((u.T @ torque) / s)
+        residual = torque - matrix @ solution
+        freedom = equations - unknowns
+        variance = float(residual @ residual) / freedom if freedom else math.nan
+        spread = np.sqrt(variance * np.sum((vt.T / s) ** 2, axis=1)) if freedom else [None] * unknowns
+        for k, column in enumerate(excited):
+            beta = base.parameters[column]
+            std = None if spread[k] is None else float(spread[k])
+            estimates.append(Estimate(beta, shown[beta], float(solution[k]), std))
+    rms = float(np.sqrt(np.mean(residual**2))) if residual.size else 0.0
+    return Identification(
+        chain=spec.name,
+        source=samples.source,
+        values=tuple(values),
+        samples=len(samples),
+        equations=equations,
+        estimates=tuple(estimates),
+        known=tuple(known),
+        not_excited=tuple(not_excited),
+        condition_number=condition,
+        residual_rms=rms,
+    )
+
+
+def _shown_definitions(
+    spec: ChainSpec, values: Mapping[str, Fraction], definitions: Mapping[sp.Symbol, sp.Expr]
+) -> dict[sp.Symbol, sp.Expr]:
+    """Each base parameter's definition as the spec has it (L_1 m_2 + ..., clearer than the numbers put in),
+    wherever that is exactly the definition with the values substituted; else the latter."""
+    symbolic = regressor(spec).base.definitions
+    substitution = {symbols.by_name(name): sp.Rational(v.numerator, v.denominator) for name, v in values.items()}
+    shown = {}
+    for beta, definition in definitions.items():
+        general = symbolic.get(beta)
+        same = general is not None and sp.expand(general.xreplace(substitution) - definition) == 0
+        shown[beta] = general if same else definition
+    return shown
+
+
+# ---------------------------------------------------------------------------------------------------
+# Reports
+# ---------------------------------------------------------------------------------------------------
+
+
+def render_text(result: Identification) -> str:
+    """A table for people: each base parameter, its estimate, standard deviation and definition."""
+    lines = [
+        f"{result.chain}: {len(result.estimates)} base parameters from {result.samples} samples"
+        f" ({result.equations} equations) in {result.source}",
+        f"condition number of Y_b: {result.condition_number:.4g}; residual RMS: {result.residual_rms:.3g} N m",
+    ]
+    table = [("parameter", "estimate", "std. dev.", "definition")]
+    for e in result.estimates:
+        std = "n/a" if e.std is None else f"{e.std:.3g}"
+        table.append((str(e.parameter), f"{e.value:.10g}", std, sp.sstr(e.definition)))
+    widths = [max(len(row[c]) for row in table) for c in range(3)]
+    for row in table:
+        lines.append("  " + "  ".join(cell.ljust(width) for cell, width in zip(row[:3], widths)) + "  " + row[3])
+    if result.known:
+        fixed = ", ".join(f"{e.parameter} = {e.value:.10g}" for e in result.known)
+        lines.append(f"fixed by the values: {fixed}")
+    if result.not_excited:
+        names = ", ".join(str(e.parameter) for e in result.not_excited)
+        lines.append(f"not excited by these samples (not estimated): {names}")
+    return "\n".join(lines) + "\n"
+
+
+def _entry(e: Estimate) -> dict[str, object]:
+    value = None if math.isnan(e.value) else e.value
+    return {"name": str(e.parameter), "estimate": value, "std": e.std, "definition": sp.sstr(e.definition)}
+
+
+def render_json(result: Identification) -> str:
+    """The same for scripts: estimates as numbers, definitions as strings sympy.sympify reads."""
+    document = {
+        "chain": result.chain,
+        "data": result.source,
+        "samples": result.samples,
+        "equations": result.equations,
+        "condition_number": result.condition_number if math.isfinite(result.condition_number) else None,
+        "residual_rms": result.residual_rms,
+        "values": {name: float(value) for name, value in result.values},
+        "parameters": [_entry(e) for e in result.estimates],
+        "fixed": [
+            {"name": str(e.parameter), "value": e.value, "definition": sp.sstr(e.definition)} for e in result.known
+        ],
+        "not_excited": [{"name": str(e.parameter), "definition": sp.sstr(e.definition)} for e in result.not_excited],
+    }
+    return json.dumps(document, indent=2) + "\n"
+
+
+def identify_file(
+    spec: ChainSpec, data: str | Path, values: Sequence[str] = (), gravity: str | None = None
+) -> Identification:
+    """What `chaindyn identify` does: options parsed, data read, least squares solved."""
+    pairs = parse_values(values, spec)
+    g = parse_gravity(gravity) if gravity is not None else None
+    return identify(spec, read_samples(data, spec.numlinks), pairs, g)

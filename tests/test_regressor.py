@@ -10,6 +10,7 @@ from fractions import Fraction
 from pathlib import Path
 
 import numpy as np
+import pinocchio as pin
 import pytest
 import sympy as sp
 from pin_engine import assert_close, build_model, random_parameters, random_trees
@@ -24,8 +25,6 @@ from chaindyn_cli.engine.regressor import (
 )
 from chaindyn_cli.identify import numeric_regressor
 from chaindyn_cli.model import symbols
-
-pin = pytest.importorskip("pinocchio", reason="Pinocchio (pip install pin) is the independent engine")
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
 FAMILY = sorted(REPO_ROOT.glob("specs/**/*.yaml"))

@@ -1,0 +1,327 @@
+"""`chaindyn identify`: torques simulated by Pinocchio's RNEA from random true parameters along exciting
+trajectories (sums of sinusoids) give the base parameters back; bad data files give one clear line each."""
+
+from __future__ import annotations
+
+import json
+import math
+from fractions import Fraction
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import pytest
+import sympy as sp
+from click.testing import CliRunner
+from pin_engine import build_model, random_parameters, random_trees
+
+from chaindyn_cli import ChainSpec, load_spec
+from chaindyn_cli.cli import main
+from chaindyn_cli.engine.regressor import regressor
+from chaindyn_cli.identify import column_names, identify_file
+from chaindyn_cli.model import symbols
+
+REPO_ROOT = Path(__file__).resolve().parents[1]
+PLANAR = REPO_ROOT / "specs/threelink/dneplanar3.yaml"
+PUBLISHED = ("dneplanar3", "dneperppar3", "dneperzpar3", "dnetypeA3")
+TREE = next(t for t in random_trees(seed=20250321, count=20, max_links=5) if t.numlinks == 5)
+
+
+def trajectory(n: int, rng: np.random.Generator, count: int = 400, harmonics: int = 5) -> tuple[np.ndarray, ...]:
+    """q, qd, qdd along a finite Fourier series per joint (base frequency 0.1 Hz, 20 s): exciting, smooth."""
+    t = np.linspace(0.0, 20.0, count)
+    w = 2 * np.pi * 0.1 * np.arange(1, harmonics + 1)
+    a = rng.uniform(-1.0, 1.0, (n, harmonics)) / np.arange(1, harmonics + 1)
+    b = rng.uniform(-1.0, 1.0, (n, harmonics)) / np.arange(1, harmonics + 1)
+    offset = rng.uniform(-1.0, 1.0, n)
+    phase = np.outer(t, w)  # samples x harmonics
+    q = offset + np.sin(phase) @ a.T + np.cos(phase) @ b.T
+    qd = (np.cos(phase) * w) @ a.T - (np.sin(phase) * w) @ b.T
+    qdd = -(np.sin(phase) * w**2) @ a.T - (np.cos(phase) * w**2) @ b.T
+    return q, qd, qdd
+
+
+def tilting_gravity(count: int) -> np.ndarray:
+    """9.81 m/s^2 from a slowly tilting and turning base, so that every gravity column is excited."""
+    t = np.linspace(0.0, 20.0, count)
+    tilt, turn = 0.8 + 0.6 * np.sin(0.3 * t), 0.5 * t
+    return 9.81 * np.column_stack([np.sin(tilt) * np.cos(turn), np.sin(tilt) * np.sin(turn), np.cos(tilt)])
+
+
+def simulate(spec: ChainSpec, values: dict, q, qd, qdd, g) -> np.ndarray:
+    """Joint torques from Pinocchio's RNEA (the independent engine), gravity g the base's upward acceleration."""
+    chain = build_model(spec, values)
+    torques = []
+    for k in range(q.shape[0]):
+        chain.model.gravity.linear = -np.asarray(g[k], dtype=float)
+        position, rate, accel = (np.empty(chain.nq) for _ in range(3))
+        position[chain.order], rate[chain.order], accel[chain.order] = q[k], qd[k], qdd[k]
+        torques.append(np.array(pin.rnea(chain.model, chain.data, position, rate, accel))[chain.order])
+    return np.array(torques)
+
+
+def write_csv(path: Path, n: int, q, qd, qdd, tau, g=None) -> Path:
+    header = list(column_names(n)) + (["g_x", "g_y", "g_z"] if g is not None else [])
+    table = np.hstack([q, qd, qdd, tau] + ([g] if g is not None else []))
+    path.write_text(",".join(header) + "\n" + "".join(",".join(map(repr, row.tolist())) + "\n" for row in table))
+    return path
+
+
+def length_options(spec: ChainSpec, values: dict) -> list[str]:
+    """--value NAME=NUMBER for every kinematic symbol (the shortest decimal that round-trips the float)."""
+    return [option for k in regressor(spec).kinematic for option in ("--value", f"{k}={values[k]!r}")]
+
+
+def true_base(spec: ChainSpec, values: dict) -> dict[str, float]:
+    base = regressor(spec).base
+    return {b.name: float(base.definitions[b].xreplace(values)) for b in base.parameters}
+
+
+def run_json(arguments: list[str]) -> dict:
+    result = CliRunner().invoke(main, ["identify", *arguments, "--json"])
+    assert result.exit_code == 0, result.output
+    return json.loads(result.output)
+
+
+def experiment(spec: ChainSpec, seed: int, tmp_path: Path, noise: float = 0.0, gravity: np.ndarray | None = None):
+    rng = np.random.default_rng(seed)
+    values = random_parameters(spec, rng)
+    q, qd, qdd = trajectory(spec.numlinks, rng)
+    g = tilting_gravity(q.shape[0]) if gravity is None else np.tile(gravity, (q.shape[0], 1))
+    tau = simulate(spec, values, q, qd, qdd, g) + rng.normal(0.0, noise, q.shape) * (noise > 0)
+    path = write_csv(tmp_path / f"{spec.name}.csv", spec.numlinks, q, qd, qdd, tau, g if gravity is None else None)
+    return values, path
+
+
+@pytest.mark.parametrize("name", PUBLISHED)
+def test_noise_free_samples_give_the_base_parameters_back(name: str, tmp_path: Path) -> None:
+    spec = load_spec(REPO_ROOT / f"specs/threelink/{name}.yaml")
+    values, path = experiment(spec, 1, tmp_path)
+    result = run_json([str(spec.source), str(path), *length_options(spec, values)])
+    truth = true_base(spec, values)
+    estimates = {p["name"]: p for p in result["parameters"]}
+    assert list(estimates) == list(truth)
+    for beta, value in truth.items():
+        assert abs(estimates[beta]["estimate"] - value) <= 1e-8 * max(1.0, abs(value)), beta
+        assert sp.sympify(estimates[beta]["definition"]) == sp.sympify(
+            sp.sstr(regressor(spec).base.definitions[symbols.by_name(beta)])
+        )
+    assert result["samples"] == 400 and result["equations"] == 1200
+    assert 1 <= result["condition_number"] < 1e6 and result["residual_rms"] < 1e-9
+    assert result["fixed"] == [] and result["not_excited"] == []
+    assert result["values"] == {str(k): values[k] for k in regressor(spec).kinematic}
+
+
+def test_noise_free_samples_of_a_five_link_tree_with_inertia(tmp_path: Path) -> None:
+    values, path = experiment(TREE, 2, tmp_path)
+    reg = regressor(TREE)
+    fixed = [f"{k}={values[k]!r}" for k in reg.kinematic]  # the Python API takes NAME=NUMBER items
+    result = identify_file(TREE, path, fixed)
+    truth = true_base(TREE, values)
+    assert [str(e.parameter) for e in result.estimates] == list(truth)
+    for e in result.estimates:
+        assert abs(e.value - truth[str(e.parameter)]) <= 1e-8 * max(1.0, abs(truth[str(e.parameter)]))
+
+
+@pytest.mark.parametrize("name", PUBLISHED)
+def test_noisy_samples_give_estimates_within_three_standard_deviations(name: str, tmp_path: Path) -> None:
+    """Gaussian noise of 0.05 N m on every torque: each estimate within 3 of its standard deviations of the
+    truth, and the standard deviations small (the data determine beta)."""
+    spec = load_spec(REPO_ROOT / f"specs/threelink/{name}.yaml")
+    values, path = experiment(spec, 3, tmp_path, noise=0.05)
+    result = run_json([str(spec.source), str(path), *length_options(spec, values)])
+    truth = true_base(spec, values)
+    for p in result["parameters"]:
+        error = abs(p["estimate"] - truth[p["name"]])
+        assert 0 < p["std"] < 0.01 * max(1.0, abs(truth[p["name"]])), p
+        assert error <= 3 * p["std"], (p, truth[p["name"]])
+    assert 0.04 < result["residual_rms"] < 0.06  # the noise level, seen in the residuals
+
+
+def test_constant_gravity_leaves_gravity_only_parameters_unexcited(tmp_path: Path) -> None:
+    """A robot on the floor (g = 9.81 along z, the default of a spec with gravity: all): joint 1 turns about
+    the vertical, so MX_1R never enters a torque; it is reported, the rest is estimated."""
+    spec = load_spec(REPO_ROOT / "specs/threelink/dneperppar3.yaml")
+    values, path = experiment(spec, 4, tmp_path, gravity=np.array([0.0, 0.0, 9.81]))
+    result = run_json([str(spec.source), str(path), *length_options(spec, values)])
+    assert [p["name"] for p in result["not_excited"]] == ["MX_1R"]
+    truth = true_base(spec, values)
+    for p in result["parameters"]:
+        assert abs(p["estimate"] - truth[p["name"]]) <= 1e-8 * max(1.0, abs(truth[p["name"]]))
+
+
+def test_fixed_values_leave_only_the_rest_to_estimate(tmp_path: Path) -> None:
+    """--value m_3=2 --value Lcog3=0.25 fix MX_3 = 1/2 and ZZ_3 = 1/8: moved to the torque side."""
+    spec = load_spec(PLANAR)
+    rng = np.random.default_rng(5)
+    values = random_parameters(spec, rng)
+    values[symbols.mass(3)], values[symbols.cog_length(3)] = 2.0, 0.25
+    q, qd, qdd = trajectory(3, rng)
+    g = tilting_gravity(q.shape[0])
+    path = write_csv(tmp_path / "fixed.csv", 3, q, qd, qdd, simulate(spec, values, q, qd, qdd, g), g)
+    options = ["--value", "m_3=2", "--value", "Lcog3=0.25"]
+    result = run_json([str(PLANAR), str(path), *options, *length_options(spec, values)])
+    assert [(f["name"], f["value"]) for f in result["fixed"]] == [("MX_3", 0.5), ("ZZ_3", 0.125)]
+    truth = true_base(spec, values)
+    assert [p["name"] for p in result["parameters"]] == ["MX_1R", "ZZ_1R", "MX_2R", "ZZ_2R"]
+    for p in result["parameters"]:
+        assert abs(p["estimate"] - truth[p["name"]]) <= 1e-8 * max(1.0, abs(truth[p["name"]]))
+
+
+def test_text_report(tmp_path: Path) -> None:
+    """People get a table: one line per base parameter with its estimate and definition."""
+    spec = load_spec(PLANAR)
+    values, path = experiment(spec, 6, tmp_path)
+    options = length_options(spec, values)
+    result = CliRunner().invoke(main, ["identify", str(PLANAR), str(path), *options])
+    assert result.exit_code == 0, result.output
+    lines = result.output.splitlines()
+    assert lines[0] == f"dneplanar3: 6 base parameters from 400 samples (1200 equations) in {path}"
+    assert lines[1].startswith("condition number of Y_b: ")
+    assert lines[2].split() == ["parameter", "estimate", "std.", "dev.", "definition"]
+    truth = true_base(spec, values)
+    reg = regressor(spec)
+    for line, (beta, value) in zip(lines[3:], truth.items()):
+        name, estimate, _std, definition = line.split(maxsplit=3)
+        assert name == beta and math.isclose(float(estimate), value, rel_tol=1e-9)
+        assert sp.sympify(definition, locals={s.name: s for s in reg.parameters}) is not None
+    assert len(lines) == 3 + len(truth)
+
+
+# ---------------------------------------------------------------------------------------------------
+# Bad input: one line per problem, exit code 2, nothing else
+# ---------------------------------------------------------------------------------------------------
+
+HEADER = "q1,q2,q3,qd1,qd2,qd3,qdd1,qdd2,qdd3,tau1,tau2,tau3"
+ROW = "0.1,0.2,0.3,0,0,0,1,1,1,0.5,0.5,0.5"
+RULE = "q1..q3, qd1..qd3, qdd1..qdd3, tau1..tau3, and optionally g_x, g_y, g_z"
+LENGTHS = ["--value", "L_1=0.5", "--value", "L_2=0.4"]
+
+BAD_DATA = [
+    ("empty", "", "{f}: no header line (expected the columns " + RULE + ")"),
+    ("comments only", "# nothing\n\n", "{f}: no header line (expected the columns " + RULE + ")"),
+    ("header only", HEADER + "\n", "{f}: no samples (only a header line)"),
+    ("unknown column", HEADER + ",speed\n" + ROW + ",1\n", "{f}:1: unknown column 'speed' (expected " + RULE + ")"),
+    ("twice", HEADER + ",q1\n" + ROW + ",0\n", "{f}:1: column 'q1' given twice"),
+    ("missing", HEADER.replace(",tau3", "") + "\n", "{f}:1: missing columns tau3"),
+    ("part of gravity", HEADER + ",g_x\n", "{f}:1: missing columns g_y, g_z"),
+    ("fields", HEADER + "\n" + ROW + "\n" + ROW[:-4] + "\n", "{f}:3: 11 fields, the header has 12"),
+    (
+        "not a number",
+        HEADER + "\n" + ROW.replace("0.5,0.5,0.5", "0.5,abc,0.5") + "\n",
+        "{f}:2: tau2: 'abc' is not a number",
+    ),
+    ("nan", HEADER + "\n" + ROW.replace("0.1,", "nan,", 1) + "\n", "{f}:2: q1: 'nan' is not a finite number"),
+    (
+        "every problem, true line numbers",
+        "# recorded 2025-03-21\n\n" + HEADER + "\n" + ROW + "\n" + "x" + ROW[3:] + "\n\n" + ROW + ",7\n",
+        "{f}:5: q1: 'x' is not a number\n{f}:7: 13 fields, the header has 12",
+    ),
+    (  # gravity along z by default: MX_1R of the planar chain is not excited, 5 are left to estimate
+        "too few",
+        HEADER + "\n" + ROW + "\n",
+        "{f}: 1 sample gives 3 equations for 5 base parameters; at least 2 samples are needed",
+    ),
+]
+
+
+@pytest.mark.parametrize(("case", "text", "message"), BAD_DATA, ids=[c[0] for c in BAD_DATA])
+def test_bad_data_files(case: str, text: str, message: str, tmp_path: Path) -> None:
+    data = tmp_path / "data.csv"
+    data.write_text(text)
+    result = CliRunner().invoke(main, ["identify", str(PLANAR), str(data), *LENGTHS])
+    assert result.exit_code == 2, result.output
+    assert result.stderr == "chaindyn: error: " + message.format(f=data) + "\n"
+    assert result.stdout == ""
+
+
+def test_many_bad_rows_are_counted_after_twenty(tmp_path: Path) -> None:
+    data = tmp_path / "data.csv"
+    data.write_text(HEADER + "\n" + "".join("1,2\n" for _ in range(25)))
+    result = CliRunner().invoke(main, ["identify", str(PLANAR), str(data), *LENGTHS])
+    lines = result.stderr.splitlines()
+    assert result.exit_code == 2 and len(lines) == 21
+    assert lines[0] == f"chaindyn: error: {data}:2: 2 fields, the header has 12"
+    assert lines[-1] == f"{data}: ... and 5 more problems"
+
+
+def good_data(tmp_path: Path) -> Path:
+    spec = load_spec(PLANAR)
+    rng = np.random.default_rng(8)
+    values = random_parameters(spec, rng)
+    q, qd, qdd = trajectory(3, rng, count=50)
+    g = tilting_gravity(50)
+    return write_csv(tmp_path / "good.csv", 3, q, qd, qdd, simulate(spec, values, q, qd, qdd, g), g)
+
+
+BAD_OPTIONS = [
+    ("no lengths", [], "{spec}: identification needs numbers for L_1, L_2 (give --value L_1=0.5)"),
+    ("one length", ["--value", "L_1=0.5"], "{spec}: identification needs numbers for L_2 (give --value L_2=0.5)"),
+    ("no equals", [*LENGTHS, "--value", "L_1"], "--value 'L_1': expected NAME=NUMBER, e.g. L_1=0.5"),
+    (
+        "unknown name",
+        [*LENGTHS, "--value", "L_9=1"],
+        "--value 'L_9=1': L_9 is not a parameter of dneplanar3"
+        " (its parameters: L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3)",
+    ),
+    ("not a number", [*LENGTHS, "--value", "m_2=heavy"], "--value 'm_2=heavy': 'heavy' is not a number"),
+    (
+        "gravity",
+        [*LENGTHS, "--gravity", "0,9.81"],
+        "--gravity '0,9.81': expected three numbers GX,GY,GZ (m/s^2), e.g. 0,0,9.81",
+    ),
+    (
+        "gravity twice",
+        [*LENGTHS, "--gravity", "0,9.81,0"],
+        "{data}: gravity is given both as columns g_x, g_y, g_z and by --gravity",
+    ),
+]
+
+
+@pytest.mark.parametrize(("case", "options", "message"), BAD_OPTIONS, ids=[c[0] for c in BAD_OPTIONS])
+def test_bad_options(case: str, options: list[str], message: str, tmp_path: Path) -> None:
+    data = good_data(tmp_path)
+    result = CliRunner().invoke(main, ["identify", str(PLANAR), str(data), *options])
+    assert result.exit_code == 2, result.output
+    assert result.stderr == "chaindyn: error: " + message.format(spec=PLANAR, data=data) + "\n"
+
+
+def test_unreadable_data_files(tmp_path: Path) -> None:
+    missing = tmp_path / "missing.csv"
+    result = CliRunner().invoke(main, ["identify", str(PLANAR), str(missing), *LENGTHS])
+    assert result.exit_code == 2
+    assert result.stderr == f"chaindyn: error: {missing}: cannot read data file: No such file or directory\n"
+    binary = tmp_path / "binary.csv"
+    binary.write_bytes(b"\xff\xfe q1")
+    result = CliRunner().invoke(main, ["identify", str(PLANAR), str(binary), *LENGTHS])
+    assert result.exit_code == 2
+    assert result.stderr == (
+        f"chaindyn: error: {binary}: cannot read data file: not UTF-8 text (invalid start byte at byte 0)\n"
+    )
+
+
+def test_samples_that_do_not_excite_every_parameter(tmp_path: Path) -> None:
+    """The same sample 30 times cannot determine 6 parameters: the rank is named, no estimate is printed."""
+    spec = load_spec(PLANAR)
+    q, qd, qdd = (np.tile(np.array([[0.1, 0.2, 0.3]]) * k, (30, 1)) for k in (1, 2, 3))
+    g = np.tile([0.0, 9.81, 0.0], (30, 1))
+    values = random_parameters(spec, np.random.default_rng(9))
+    path = write_csv(tmp_path / "still.csv", 3, q, qd, qdd, simulate(spec, values, q, qd, qdd, g))
+    result = CliRunner().invoke(main, ["identify", str(PLANAR), str(path), *LENGTHS, "--gravity", "0,9.81,0"])
+    assert result.exit_code == 2 and result.stdout == ""
+    assert result.stderr.startswith(
+        f"chaindyn: error: {path}: the samples do not determine every base parameter: Y_b (90 x 6) has numerical rank "
+    )
+    assert result.stderr.endswith(": use samples that move every joint more\n")
+
+
+def test_value_options_are_exact_numbers() -> None:
+    """--value takes decimals and fractions exactly (they become the spec's values)."""
+    from chaindyn_cli.identify import parse_values
+
+    spec = load_spec(PLANAR)
+    assert parse_values(["L_1=0.1", "L_2=1/3", "m_3=2e-1"], spec) == (
+        ("L_1", Fraction(1, 10)),
+        ("L_2", Fraction(1, 3)),
+        ("m_3", Fraction(1, 5)),
+    )
