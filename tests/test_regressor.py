@@ -19,8 +19,11 @@ from chaindyn_cli import ChainSpec, LinkSpec, load_spec
 from chaindyn_cli.engine.regressor import (
     PREFERENCE,
     base_residuals,
+    constant_relations,
     dependencies,
+    mass_matrix_in_base,
     regressor,
+    regressor_document,
     regressor_residuals,
 )
 from chaindyn_cli.identify import numeric_regressor
@@ -311,3 +314,92 @@ def test_compact_regressor_is_the_exact_one(spec: ChainSpec) -> None:
         shown = np.array(compiled(*q[k], *qd[k], *qdd[k], *g[k]), dtype=float)
         assert_close(shown, exact[k], 1e-12, f"{spec.name}: compact Y")
     assert reg.base.Y == reg.Y.extract(list(range(spec.numlinks)), list(reg.base.columns))
+
+
+# ---------------------------------------------------------------------------------------------------
+# For documents, JSON and code
+# ---------------------------------------------------------------------------------------------------
+
+
+def parse(text: str) -> sp.Expr:
+    """A JSON string read back in the chain's own symbols (names map to one symbol each)."""
+    expr = sp.sympify(text)
+    return expr.xreplace({s: symbols.by_name(s.name) for s in expr.free_symbols})
+
+
+@pytest.mark.parametrize("name", ["dneplanar3", "dneperzpar3", "dnetypeA3"])
+def test_regressor_document_reads_back(name: str) -> None:
+    """The JSON entries: names, definitions, regroupings and Y, Y_b as strings sympify turns back into the
+    very expressions (Y and Y_b with the gravity columns, so Y pi is all of tau)."""
+    import json
+
+    reg = regressor(load_spec(REPO_ROOT / f"specs/threelink/{name}.yaml"))
+    document = json.loads(json.dumps(regressor_document(reg)))
+    assert document["regressor"]["parameters"] == [p.name for p in reg.parameters]
+    assert document["base"]["parameters"] == [b.name for b in reg.base.parameters]
+    for p in reg.parameters:
+        assert parse(document["regressor"]["definitions"][p.name]) == reg.definitions[p]
+    for b in reg.base.parameters:
+        assert parse(document["base"]["definitions"][b.name]) == reg.base.definitions[b]
+        assert sp.expand(parse(document["base"]["regrouping"][b.name]) - reg.base.regrouping[b]) == 0
+    for key, matrix in (("regressor", reg.Y), ("base", reg.base.Y)):
+        rows = document[key]["Y"]
+        assert (len(rows), len(rows[0])) == matrix.shape
+        for i, row in enumerate(rows):
+            for j, text in enumerate(row):
+                assert sp.expand(parse(text) - matrix[i, j]) == 0
+    assert symbols.by_name("g_y") in reg.Y.free_symbols
+
+
+PUBLISHED_RELATIONS = {
+    # a_k -> (the base parameters it equals, its expression in base parameters)
+    "dneplanar3": {"a_1": ((), "ZZ_2R + ZZ_3"), "a_2": (("ZZ_1R",), "ZZ_1R"), "a_3": (("MX_3",), "MX_3")},
+    "dneperppar3": {"a_1": ((), "ZZ_2R + ZZ_3"), "a_2": (("ZZ_1R",), "ZZ_1R"), "a_3": (("MX_3",), "MX_3")},
+    "dneperzpar3": {"a_1": ((), "ZZ_2R + ZZ_3"), "a_2": (("ZZ_1R",), "ZZ_1R"), "a_3": (("MX_3",), "MX_3")},
+    "dnetypeA3": {"a_1": ((), "ZZ_1R + ZZ_2 + ZZ_3"), "a_2": (("MX_3",), "MX_3"), "a_3": (("MX_2",), "MX_2")},
+}
+
+
+@pytest.mark.parametrize("name", sorted(PUBLISHED_RELATIONS))
+def test_grouped_constants_of_the_published_chains_in_base_parameters(name: str, derived) -> None:
+    relations = constant_relations(derived(load_spec(REPO_ROOT / f"specs/threelink/{name}.yaml")))
+    found = {
+        r.constant.name: (tuple(b.name for b, ratio in r.equals if ratio == 1), sp.sstr(r.expression))
+        for r in relations
+    }
+    assert found == PUBLISHED_RELATIONS[name]
+
+
+@pytest.mark.parametrize("path", FAMILY, ids=[p.stem for p in FAMILY])
+def test_constant_relations_hold_by_definition(path: Path, derived) -> None:
+    """Every relation found is exact: a_k = r beta and a_k = its expression, with the definitions put in."""
+    d = derived(load_spec(path))
+    definitions = regressor(d).base.definitions
+    for relation in constant_relations(d):
+        for beta, ratio in relation.equals:
+            assert sp.expand(relation.definition - ratio * definitions[beta]) == 0
+        if relation.expression is not None:
+            assert sp.expand(relation.expression.xreplace(dict(definitions)) - relation.definition) == 0
+        assert relation.is_base_parameter == bool(relation.equals)
+
+
+@pytest.mark.parametrize("spec", [load_spec(path) for path in FAMILY] + TREES[:3], ids=lambda s: s.name)
+def test_mass_matrix_in_base_parameters_is_the_mass_matrix(spec: ChainSpec, derived) -> None:
+    """M with base parameters and its own grouped constants equals the derivation's M at random points."""
+    reg = regressor(spec)
+    constants, matrix = mass_matrix_in_base(reg)
+    expanded = matrix.xreplace(dict(constants)).xreplace(dict(reg.base.definitions))
+    reference = derived(spec).expanded("M")
+    rng = np.random.default_rng(3)
+    for _ in range(3):
+        values = numeric_values(spec, rng)
+        point = {**values, **{a: float(x) for a, x in zip(reg.angles, rng.uniform(-3, 3, spec.numlinks))}}
+        ours = np.array(expanded.xreplace(point).evalf(), dtype=float)
+        theirs = np.array(reference.xreplace(point).evalf(), dtype=float)
+        assert_close(ours, theirs, 1e-12, f"{spec.name}: M in base parameters")
+    assert set().union(*(e.free_symbols for e in matrix)) <= {
+        *reg.kinematic,
+        *reg.base.parameters,
+        *reg.angles,
+        *(a for a, _ in constants),
+    }

@@ -45,6 +45,7 @@ import sympy as sp
 
 from chaindyn_cli.engine.compact import Compactor
 from chaindyn_cli.engine.derivation import Derivation
+from chaindyn_cli.engine.derivation import _mass_matrix_with_constants as group_mass_matrix
 from chaindyn_cli.engine.dynamics import RawDynamics, derive_raw
 from chaindyn_cli.engine.trigpoly import TrigPoly
 from chaindyn_cli.model import symbols
@@ -133,8 +134,8 @@ class BaseParameters:
 
     @cached_property
     def Y(self) -> sp.ImmutableMatrix:
-        """Y_b: n x len(beta), compact."""
-        return self.regressor.Y.extract(list(range(self.regressor.numlinks)), list(self.columns))
+        """Y_b: n x len(beta), compact (only these columns of Y are compacted)."""
+        return self.regressor.compact_columns(self.columns)
 
     def __len__(self) -> int:
         return len(self.parameters)
@@ -185,24 +186,37 @@ class Regressor:
     @cached_property
     def Y(self) -> sp.ImmutableMatrix:
         """n x len(pi), each entry the sum over signals of signal * compact coefficient."""
-        compactor = Compactor(self.kinematic, self.angles)
-        sig = [s.symbol() for s in self.signals]
+        return self.compact_columns(range(len(self.parameters)))
+
+    @cached_property
+    def _compactor(self) -> Compactor:
+        return Compactor(self.kinematic, self.angles)
+
+    @cached_property
+    def _compact(self) -> dict[int, tuple[sp.Expr, ...]]:
+        return {}
+
+    def compact_columns(self, columns: Iterable[int]) -> sp.ImmutableMatrix:
+        """The given columns of Y (indices into pi), compact; each column is compacted once."""
+        chosen = list(columns)
+        for p in chosen:
+            if p not in self._compact:
+                self._compact[p] = self._compact_column(p)
+        rows = [[self._compact[p][i] for p in chosen] for i in range(self.numlinks)]
+        return sp.ImmutableMatrix(rows) if rows else sp.ImmutableMatrix(0, len(chosen), [])
+
+    def _compact_column(self, p: int) -> tuple[sp.Expr, ...]:
         n, nk = self.numlinks, len(self.kinematic)
-        rows = []
-        for i in range(n):
-            row = []
-            for column in self.columns:
-                grouped: dict[int, dict] = {}
-                for (r, s, kind, freq), poly in column.items():
-                    if r == i:
-                        target = grouped.setdefault(s, {})
-                        for mono, c in poly.items():
-                            target[(kind, freq, mono)] = c
-                row.append(
-                    sp.Add(*(sig[s] * compactor.compact_real(TrigPoly(t, n, nk)) for s, t in sorted(grouped.items())))
-                )
-            rows.append(row)
-        return sp.ImmutableMatrix(rows) if rows else sp.ImmutableMatrix(0, len(self.parameters), [])
+        sig = [s.symbol() for s in self.signals]
+        grouped: list[dict[int, dict]] = [{} for _ in range(n)]
+        for (r, s, kind, freq), poly in self.columns[p].items():
+            target = grouped[r].setdefault(s, {})
+            for mono, c in poly.items():
+                target[(kind, freq, mono)] = c
+        return tuple(
+            sp.Add(*(sig[s] * self._compactor.compact_real(TrigPoly(t, n, nk)) for s, t in sorted(row.items())))
+            for row in grouped
+        )
 
     def coefficient(self, p: int, i: int, signal: int) -> TrigPoly:
         """The exact coefficient of signal `signal` in row i of column p, over the kinematic symbols."""
@@ -463,6 +477,122 @@ def _base_parameters(reg: Regressor) -> BaseParameters:
 
 
 # ---------------------------------------------------------------------------------------------------
+# For documents, JSON and code: what the published results need
+# ---------------------------------------------------------------------------------------------------
+
+
+def regressor_document(reg: Regressor) -> dict[str, dict[str, object]]:
+    """The JSON's "regressor" and "base" entries: names, definitions in the spec's parameters, and Y, Y_b as
+    rows of strings sympy.sympify reads (in the JSON's angles, rates, accelerations, gravity and lengths);
+    "regrouping" gives each beta in pi (a row of K)."""
+    rows = lambda matrix: [[sp.sstr(e) for e in matrix.row(i)] for i in range(matrix.rows)]
+    base = reg.base
+    return {
+        "regressor": {
+            "parameters": [p.name for p in reg.parameters],
+            "definitions": {p.name: sp.sstr(reg.definitions[p]) for p in reg.parameters},
+            "Y": rows(reg.Y),
+        },
+        "base": {
+            "parameters": [b.name for b in base.parameters],
+            "definitions": {b.name: sp.sstr(base.definitions[b]) for b in base.parameters},
+            "regrouping": {b.name: sp.sstr(base.regrouping[b]) for b in base.parameters},
+            "Y": rows(base.Y),
+        },
+    }
+
+
+@dataclass(frozen=True)
+class ConstantRelation:
+    """How a grouped constant a_k of the derivation relates to the base parameters."""
+
+    constant: sp.Symbol
+    definition: sp.Expr
+    equals: tuple[tuple[sp.Symbol, sp.Rational], ...]  # (beta, r) with a_k = r * beta, by definition
+    expression: sp.Expr | None  # a_k as a combination of betas (coefficients in the lengths), if it is one
+
+    @property
+    def is_base_parameter(self) -> bool:
+        return bool(self.equals)
+
+
+def constant_relations(derivation: Derivation) -> tuple[ConstantRelation, ...]:
+    """For every a_k: the base parameters it equals (a rational multiple of the definition), and its
+    expression as a combination of base parameters with coefficients in the kinematic symbols (betas taken
+    in Khalil's order of preference, so a point mass's ZZ before its equal YY), or None."""
+    reg = regressor(derivation)
+    base = reg.base
+    kinematic = reg.kinematic
+    ordered = sorted(range(len(base)), key=lambda b: _preference(reg.parameters[base.columns[b]]))
+    relations = []
+    for constant, definition in derivation.constants:
+        equals = []
+        for b in ordered:
+            beta = base.parameters[b]
+            ratio = sp.cancel(definition / base.definitions[beta])
+            if ratio.is_Rational:
+                equals.append((beta, ratio))
+        others = sorted(
+            (definition.free_symbols | set().union(*(d.free_symbols for d in base.definitions.values())))
+            - set(kinematic),
+            key=str,
+        )
+        vectors = {b: _coefficient_vector(base.definitions[base.parameters[b]], others, kinematic) for b in ordered}
+        vectors[-1] = _coefficient_vector(definition, others, kinematic)
+        _, found = dependencies(vectors, [*ordered, -1], len(kinematic))
+        expression = None
+        if -1 in found:
+            scale, numerators = found[-1]
+            expression = sp.Add(
+                *(
+                    _coefficient(numerator, scale, kinematic) * base.parameters[b]
+                    for b, numerator in sorted(numerators.items(), key=lambda item: ordered.index(item[0]))
+                    if numerator
+                )
+            )
+        relations.append(ConstantRelation(constant, definition, tuple(equals), expression))
+    return tuple(relations)
+
+
+def _coefficient_vector(
+    expr: sp.Expr, others: list[sp.Symbol], kinematic: tuple[sp.Symbol, ...]
+) -> dict[tuple[int, ...], Poly]:
+    """A polynomial as a vector over monomials of `others`, entries polynomials in the kinematic symbols."""
+    poly = sp.Poly(expr, *others, *kinematic, domain="QQ")
+    vector: dict[tuple[int, ...], Poly] = {}
+    for mono, c in poly.terms():
+        entry = vector.setdefault(tuple(mono[: len(others)]), {})
+        entry[tuple(mono[len(others) :])] = Fraction(int(c.p), int(c.q))
+    return vector
+
+
+def mass_matrix_in_base(
+    reg: Regressor,
+) -> tuple[tuple[tuple[sp.Symbol, sp.Expr], ...], sp.ImmutableMatrix]:
+    """M written with the base parameters (the coefficients of the accelerations in Y_b), grouped by the
+    derivation's own rule for constants (engine/derivation.py), so a_k become sums of base parameters
+    (a_1 = ZZ_2R + ZZ_3) and products such as L_1 MX_3. Returns (constants, M); the constants' names a_k
+    are the derivation's numbering of this matrix, not of the published one."""
+    base, n = reg.base, reg.numlinks
+    variables = (*reg.kinematic, *base.parameters)
+    rows = []
+    for i in range(n):
+        row = []
+        for k in range(n):
+            terms: dict = {}
+            for b, p in enumerate(base.columns):
+                onehot = tuple(1 if v == b else 0 for v in range(len(base)))
+                for (r, s, kind, freq), poly in reg.columns[p].items():
+                    if r == i and s == k:  # signals 0..n-1 are the accelerations
+                        for mono, c in poly.items():
+                            terms[(kind, freq, mono + onehot)] = c
+            row.append(TrigPoly(terms, n, len(variables)))
+        rows.append(tuple(row))
+    raw = RawDynamics(variables, tuple(rows), {}, (), ())
+    return group_mass_matrix(raw, Compactor(variables, reg.angles))
+
+
+# ---------------------------------------------------------------------------------------------------
 # Exact proofs
 # ---------------------------------------------------------------------------------------------------
 
@@ -542,15 +672,19 @@ def _as_poly(poly: Poly, variables: tuple[sp.Symbol, ...], nk: int) -> sp.Poly:
 
 __all__ = [
     "BaseParameters",
+    "ConstantRelation",
     "Regressor",
     "Signal",
     "acceleration",
     "base_residuals",
+    "constant_relations",
     "dependencies",
     "gravity",
     "kinematic_symbols",
+    "mass_matrix_in_base",
     "rate",
     "regressor",
+    "regressor_document",
     "regressor_residuals",
     "signals",
     "standard_linkage",
