@@ -90,13 +90,13 @@ def numeric_regressor(
 
 def _signal_value(signal: Signal, qd: np.ndarray, qdd: np.ndarray, g: np.ndarray) -> np.ndarray:
     if signal.kind == "acceleration":
-        return qdd[:, signal.index[0]]  # type: ignore[index]
+        return qdd[:, signal.joints[0]]
     if signal.kind == "product":
-        j, k = signal.index  # type: ignore[misc]
+        j, k = signal.joints
         return qd[:, j] * qd[:, k]
     if signal.kind == "square":
-        return qd[:, signal.index[0]] ** 2  # type: ignore[index]
-    return g[:, GRAVITY_AXES.index(signal.index)]  # type: ignore[arg-type]
+        return qd[:, signal.joints[0]] ** 2
+    return g[:, GRAVITY_AXES.index(signal.axis)]
 
 
 # ---------------------------------------------------------------------------------------------------

@@ -79,20 +79,23 @@ def gravity(axis: str) -> sp.Symbol:
 
 @dataclass(frozen=True)
 class Signal:
-    """What multiplies a matrix entry in tau: thetadd_k, thetad_j thetad_k, thetad_j^2 or g_w (0-based j, k)."""
+    """What multiplies a matrix entry in tau: thetadd_k, thetad_j thetad_k, thetad_j^2 or g_w.
 
-    kind: str  # "acceleration", "product", "square", "gravity"
-    index: tuple[int, ...] | str
+    kind is "acceleration", "product", "square" or "gravity"; joints are 0-based (k; j, k; j), axis is
+    x, y or z for gravity."""
+
+    kind: str
+    joints: tuple[int, ...] = ()
+    axis: str = ""
 
     def symbol(self) -> sp.Expr:
         if self.kind == "acceleration":
-            return acceleration(self.index[0] + 1)  # type: ignore[index]
+            return acceleration(self.joints[0] + 1)
         if self.kind == "product":
-            j, k = self.index  # type: ignore[misc]
-            return rate(j + 1) * rate(k + 1)
+            return rate(self.joints[0] + 1) * rate(self.joints[1] + 1)
         if self.kind == "square":
-            return rate(self.index[0] + 1) ** 2  # type: ignore[index]
-        return gravity(self.index)  # type: ignore[arg-type]
+            return rate(self.joints[0] + 1) ** 2
+        return gravity(self.axis)
 
 
 def signals(n: int) -> tuple[Signal, ...]:
@@ -101,19 +104,19 @@ def signals(n: int) -> tuple[Signal, ...]:
         *(Signal("acceleration", (k,)) for k in range(n)),
         *(Signal("product", jk) for jk in combinations(range(n), 2)),
         *(Signal("square", (j,)) for j in range(n)),
-        *(Signal("gravity", w) for w in GRAVITY_AXES),
+        *(Signal("gravity", axis=w) for w in GRAVITY_AXES),
     )
 
 
 def _entry(raw: RawDynamics, i: int, signal: Signal, pairs: list[tuple[int, int]]) -> TrigPoly:
     """The matrix entry of row i that `signal` multiplies."""
     if signal.kind == "acceleration":
-        return raw.M[i][signal.index[0]]  # type: ignore[index]
+        return raw.M[i][signal.joints[0]]
     if signal.kind == "product":
-        return raw.B[i][pairs.index(signal.index)]  # type: ignore[arg-type]
+        return raw.B[i][pairs.index(signal.joints)]  # type: ignore[arg-type]
     if signal.kind == "square":
-        return raw.C[i][signal.index[0]]  # type: ignore[index]
-    return raw.G[signal.index][i]  # type: ignore[index]
+        return raw.C[i][signal.joints[0]]
+    return raw.G[signal.axis][i]
 
 
 # ---------------------------------------------------------------------------------------------------
@@ -152,11 +155,15 @@ class Regressor:
     definitions: Mapping[sp.Symbol, sp.Expr]  # pi -> expression in the spec's parameters
     kinematic: tuple[sp.Symbol, ...]  # the parameters Y itself contains
     columns: tuple[Column, ...] = field(repr=False)
-    base: BaseParameters = field(init=False, repr=False, compare=False)
 
     def __reduce__(self) -> tuple[object, tuple[object, ...]]:
         """Pickled as its linkage (the mappings are read-only proxies); rebuilt in milliseconds."""
         return regressor, (self.linkage,)
+
+    @cached_property
+    def base(self) -> BaseParameters:
+        """The base parameters (computed on first use, in milliseconds)."""
+        return _base_parameters(self)
 
     @property
     def angles(self) -> tuple[sp.Symbol, ...]:
@@ -319,11 +326,9 @@ def _regressor(linkage: Linkage) -> Regressor:
     kinematic = standard.parameters[: len(standard.parameters) - len(parameters)]
     raw = derive_raw(standard)
     columns = _columns(raw, len(kinematic), len(parameters), linkage.numlinks)
-    result = Regressor(
+    return Regressor(
         linkage, linkage.name, linkage.numlinks, parameters, MappingProxyType(definitions), kinematic, columns
     )
-    object.__setattr__(result, "base", _base_parameters(result))
-    return result
 
 
 # ---------------------------------------------------------------------------------------------------
