@@ -211,6 +211,8 @@ def test_regressor_pickles() -> None:
     reg = regressor(load_spec(REPO_ROOT / "specs/threelink/dneperzpar3.yaml"))
     again = pickle.loads(pickle.dumps(reg))
     assert again.parameters == reg.parameters and again.base.definitions == reg.base.definitions
+    base = pickle.loads(pickle.dumps(reg.base))
+    assert base.parameters == reg.base.parameters and base.K == reg.base.K
 
 
 # ---------------------------------------------------------------------------------------------------

@@ -143,6 +143,10 @@ class BaseParameters:
     def __len__(self) -> int:
         return len(self.parameters)
 
+    def __reduce__(self) -> tuple[object, tuple[object, ...]]:
+        """Pickled as its chain's linkage, like Regressor."""
+        return _base_of, (self.regressor.linkage,)
+
 
 @dataclass(frozen=True, eq=False)
 class Regressor:
@@ -317,6 +321,10 @@ def _linkage_of(source: ChainSpec | Derivation | Linkage) -> Linkage:
 def regressor(source: ChainSpec | Derivation | Linkage) -> Regressor:
     """Y, pi and the base parameters of a chain (a spec, its derivation, or a linkage); cached."""
     return _regressor(_linkage_of(source))
+
+
+def _base_of(linkage: Linkage) -> BaseParameters:
+    return regressor(linkage).base
 
 
 @lru_cache(maxsize=256)
