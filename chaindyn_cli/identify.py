@@ -279,7 +279,7 @@ class Identification:
 
     chain: str
     source: str
-    values: tuple[tuple[str, Fraction], ...]  # the numbers given for parameters (--value)
+    values: tuple[tuple[str, Fraction], ...]  # every number used for a parameter: the spec's and --value's
     samples: int
     equations: int
     estimates: tuple[Estimate, ...]
@@ -303,7 +303,8 @@ def identify(
     if reg.kinematic:
         names = ", ".join(map(str, reg.kinematic))
         where = spec.source or spec.name
-        raise DataError(f"{where}: identification needs numbers for {names} (give --value {reg.kinematic[0]}=0.5)")
+        hint = f"--value {reg.kinematic[0]}=0.5, or values: in the spec"
+        raise DataError(f"{where}: identification needs numbers for {names} (give {hint})")
     if samples.gravity is not None and gravity is not None:
         raise DataError(f"{samples.source}: gravity is given both as columns g_x, g_y, g_z and by --gravity")
     g = samples.gravity if samples.gravity is not None else np.tile(gravity or default_gravity(spec), (len(samples), 1))
@@ -364,7 +365,7 @@ def identify(
     return Identification(
         chain=spec.name,
         source=samples.source,
-        values=tuple(values),
+        values=chain.values,
         samples=len(samples),
         equations=equations,
         estimates=tuple(estimates),

@@ -255,8 +255,16 @@ def good_data(tmp_path: Path) -> Path:
 
 
 BAD_OPTIONS = [
-    ("no lengths", [], "{spec}: identification needs numbers for L_1, L_2 (give --value L_1=0.5)"),
-    ("one length", ["--value", "L_1=0.5"], "{spec}: identification needs numbers for L_2 (give --value L_2=0.5)"),
+    (
+        "no lengths",
+        [],
+        "{spec}: identification needs numbers for L_1, L_2 (give --value L_1=0.5, or values: in the spec)",
+    ),
+    (
+        "one length",
+        ["--value", "L_1=0.5"],
+        "{spec}: identification needs numbers for L_2 (give --value L_2=0.5, or values: in the spec)",
+    ),
     ("no equals", [*LENGTHS, "--value", "L_1"], "--value 'L_1': expected NAME=NUMBER, e.g. L_1=0.5"),
     (
         "unknown name",
@@ -313,6 +321,25 @@ def test_samples_that_do_not_excite_every_parameter(tmp_path: Path) -> None:
         f"chaindyn: error: {path}: the samples do not determine every base parameter: Y_b (90 x 6) has numerical rank "
     )
     assert result.stderr.endswith(": use samples that move every joint more\n")
+
+
+def test_lengths_from_the_spec_values(tmp_path: Path) -> None:
+    """A spec whose values: give the lengths needs no --value; --value overrides a spec value."""
+    spec = load_spec(PLANAR)
+    rng = np.random.default_rng(10)
+    values = random_parameters(spec, rng)
+    values[symbols.length(1)], values[symbols.length(2)] = 0.5, 0.375
+    q, qd, qdd = trajectory(3, rng)
+    g = tilting_gravity(q.shape[0])
+    data = write_csv(tmp_path / "data.csv", 3, q, qd, qdd, simulate(spec, values, q, qd, qdd, g), g)
+    text = PLANAR.read_text().replace("gravity: all", "gravity: all\nvalues: {L_1: 0.5, L_2: 0.25}")
+    valued = tmp_path / "planar_valued.yaml"
+    valued.write_text(text)
+    result = run_json([str(valued), str(data), "--value", "L_2=0.375"])
+    truth = true_base(spec, values)
+    for p in result["parameters"]:
+        assert abs(p["estimate"] - truth[p["name"]]) <= 1e-8 * max(1.0, abs(truth[p["name"]])), p
+    assert result["values"] == {"L_1": 0.5, "L_2": 0.375}
 
 
 def test_value_options_are_exact_numbers() -> None:

@@ -28,7 +28,6 @@ from chaindyn_cli.engine.regressor import (
 )
 from chaindyn_cli.identify import numeric_regressor
 from chaindyn_cli.model import symbols
-from chaindyn_cli.model.linkage import linkage_from_spec
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
 FAMILY = sorted(REPO_ROOT.glob("specs/**/*.yaml"))
@@ -45,11 +44,41 @@ def with_values(spec: ChainSpec) -> ChainSpec:
     return replace(spec, name=spec.name + "_values", values=fixed)
 
 
+def general_chain(parents: tuple[int, ...], name: str) -> ChainSpec:
+    """Links with every standard parameter non-zero: COGs anywhere, full inertia, an offset along a joint
+    axis, a reversed axis and a zero-angle offset."""
+    links = [LinkSpec(1, 0, None, Fraction(0))]
+    relations = ("perp", "perpz", "par", "perp")
+    for i, parent in enumerate(parents[1:], start=2):
+        links.append(
+            LinkSpec(
+                i,
+                parent,
+                relations[(i - 2) % len(relations)],
+                Fraction(0),
+                cog_vector=(f"xcog{i}", f"ycog{i}", f"zcog{i}") if i % 2 == 0 else None,
+                offset=f"d_{i}" if i == 2 else None,
+                zero=90 if i == 3 else 0,
+                axis=-1 if i == 2 else 1,
+            )
+        )
+    return ChainSpec(name=name, title=name, links=tuple(links), inertia="full")
+
+
+GENERAL = [general_chain((0, 1, 2, 3), "general4"), general_chain((0, 1, 1, 2, 2), "general_tree5")]
+#: main's random trees with every spec option (offsets, at, zero angles, reversed axes, COGs anywhere,
+#: full inertia, values:)
+EXTENDED = random_trees(seed=20261214, count=12, max_links=5, inertia="full", extended=True) + random_trees(
+    seed=1214, count=4, max_links=4, inertia=1, extended=True
+)
+
 CHAINS: list[ChainSpec] = [
     *(load_spec(path) for path in FAMILY),
     *TREES,
     *(with_values(load_spec(path)) for path in FAMILY[:3]),
     with_values(TREES[0]),
+    *GENERAL,
+    *EXTENDED,
 ]
 IDS = [spec.name for spec in CHAINS]
 
@@ -412,84 +441,25 @@ def test_mass_matrix_in_base_parameters_is_the_mass_matrix(spec: ChainSpec, deri
 # ---------------------------------------------------------------------------------------------------
 
 
-def general_chain(parents: tuple[int, ...], name: str) -> ChainSpec:
-    """Links with every standard parameter non-zero (where the linkage allows), through the linkage's options."""
-    links = [LinkSpec(1, 0, None, Fraction(0))]
-    relations = ("perp", "perpz", "par", "perp")
-    for i, parent in enumerate(parents[1:], start=2):
-        links.append(
-            LinkSpec(
-                i,
-                parent,
-                relations[(i - 2) % len(relations)],
-                Fraction(0),
-                cog_vector=(f"xcog{i}", f"ycog{i}", f"zcog{i}") if i % 2 == 0 else None,
-                offset=f"d_{i}" if i == 2 else None,
-                zero=90 if i == 3 else 0,
-                axis=-1 if i == 2 else 1,
-            )
-        )
-    return ChainSpec(name=name, title=name, links=tuple(links), inertia="full")
-
-
-GENERAL = [general_chain((0, 1, 2, 3), "general4"), general_chain((0, 1, 1, 2, 2), "general_tree5")]
-
-
-def general_values(spec: ChainSpec, rng: np.random.Generator) -> dict[sp.Symbol, float]:
-    """Numbers for every parameter of the linkage: lengths, offsets, COG coordinates, masses, inertias."""
-    linkage = linkage_from_spec(spec)
-    values = {}
-    for p in linkage.parameters:
-        products = p.name.startswith(("Ixy", "Ixz", "Iyz"))
-        values[p] = float(rng.uniform(-0.05, 0.05) if products else rng.uniform(0.2, 1.2))
-    return values
-
-
-def pinocchio_from_linkage(spec: ChainSpec, values: dict) -> tuple[object, object, list[int]]:
-    """A Pinocchio model read off our linkage directly: joint placement (rotation, translation), RZ or a
-    revolute joint about -z, body inertia from the standard parameters (FromDynamicParameters)."""
-    linkage = linkage_from_spec(spec)
-    number = lambda e: float(sp.sympify(e).xreplace(values))
-    model = pin.Model()
-    joint_of = {0: 0}
-    for body in linkage.bodies:  # in link order: parents first (RNEA and the regressor need no more than that)
-        placement = pin.SE3(np.array(body.rotation, dtype=float), np.array([number(x) for x in body.translation]))
-        joint = pin.JointModelRZ() if body.axis == 1 else pin.JointModelRevoluteUnaligned(np.array([0.0, 0.0, -1.0]))
-        joint_of[body.index] = model.addJoint(joint_of[body.parent], joint, placement, f"joint{body.index}")
-        xx, xy, xz, yy, yz, zz = (number(e) for e in body.inertia)
-        dynamic = [number(body.mass), *(number(h) for h in body.moment), xx, xy, yy, xz, yz, zz]
-        model.appendBodyToJoint(
-            joint_of[body.index], pin.Inertia.FromDynamicParameters(np.array(dynamic)), pin.SE3.Identity()
-        )
-    order = [model.joints[joint_of[b.index]].idx_q for b in linkage.bodies]
-    assert order == list(range(len(order))), "one configuration variable per joint, in link order"
-    return model, model.createData(), order
-
-
 @pytest.mark.parametrize("spec", GENERAL, ids=lambda s: s.name)
-def test_general_bodies_exactly_and_against_pinocchio(spec: ChainSpec) -> None:
-    """With MY, MZ and products of inertia present, regrouping is Khalil's in full (MZ_j and m_j into the
-    parent, XX_j - YY_j): exact proofs, and Y against Pinocchio column by column, with the rank."""
+def test_general_bodies_regroup_as_khalil_in_full(spec: ChainSpec) -> None:
+    """With MY, MZ and products of inertia present every standard parameter is in pi, and the regrouping
+    is Khalil's in full: MZ_2R = MZ_2 + d_2 (the mass of link 2 and its subtree) + ...,
+    XX_jR = XX_j - YY_j + ..., m_j and YY_j go to the parent (the exact and Pinocchio checks above include
+    these chains)."""
     reg = regressor(spec)
-    assert regressor_residuals(reg) == [] and base_residuals(reg) == []
     assert {p.name.partition("_")[0] for p in reg.parameters} == set(symbols.STANDARD_NAMES)
-    rng = np.random.default_rng(17)
-    values = general_values(spec, rng)
-    model, data, _ = pinocchio_from_linkage(spec, values)
-    q, qd, qdd, g = samples(spec, rng)
-    ours = numeric_regressor(reg, values)(q, qd, qdd, g)
-    theirs = []
-    for k in range(q.shape[0]):
-        model.gravity.linear = -g[k]
-        theirs.append(pin.computeJointTorqueRegressor(model, data, q[k], qd[k], qdd[k]).copy())
-    theirs = np.array(theirs)
-    columns = []
-    for p, parameter in enumerate(reg.parameters):
-        name, _, link = parameter.name.partition("_")
-        columns.append(10 * (int(link) - 1) + PINOCCHIO_OFFSET[name])
-        assert_close(ours[:, :, p], theirs[:, :, columns[-1]], 1e-10, f"{spec.name}: column {parameter}")
-    count, n = q.shape[0], spec.numlinks
-    assert numeric_rank(ours.reshape(count * n, -1)) == len(reg.base)
-    assert numeric_rank(theirs[:, :, columns].reshape(count * n, -1)) == len(reg.base)
-    regrouped = {str(b) for b in reg.base.parameters}
-    assert {"MZ_2R", "XX_2R"} <= regrouped  # Khalil: MZ_j, m_j, YY_j regrouped
+    regrouping = {b.name: sp.expand(e) for b, e in reg.base.regrouping.items()}
+    d2, std = symbols.offset(2), symbols.standard
+    subtree = {2}
+    for link in spec.links:  # links are numbered after their parents
+        if link.parent in subtree:
+            subtree.add(link.index)
+    assert regrouping["MZ_2R"].coeff(std("MZ", 2)) == 1
+    assert regrouping["MZ_2R"].coeff(d2) == sum(symbols.mass(i) for i in sorted(subtree))  # the mass beyond joint 2
+    assert regrouping["XX_3R"].coeff(std("YY", 3)) == -1 and regrouping["XX_3R"].coeff(std("XX", 3)) == 1
+    kept = {reg.parameters[k].name for k in reg.base.columns}
+    # from link 3 on, m_j, YY_j and MZ_j always go to the parent: at most Khalil's seven per link remain.
+    # Link 2 keeps MZ_2R: link 1 turns about a fixed axis and has no parameter to take it.
+    assert not kept & {f"{name}_{i}" for name in ("m", "YY", "MZ") for i in range(3, spec.numlinks + 1)}
+    assert "MZ_2" in kept and "m_2" not in kept

@@ -651,36 +651,35 @@ def _quantity(expr: sp.Expr, parameters: tuple[sp.Symbol, ...], nangles: int) ->
 
 def base_residuals(reg: Regressor) -> list[str]:
     """Y_b beta - Y pi with beta = K pi, exactly (as polynomials in the kinematic symbols and pi, entry by
-    entry of every coefficient of Y): one line per entry where they differ (none: proven)."""
+    entry of every coefficient of Y; denominators of K, if any, cleared first): one line per entry where
+    they differ (none: proven)."""
     variables = (*reg.kinematic, *reg.parameters)
     base = reg.base
     fractions = [sp.fraction(sp.together(base.regrouping[b])) for b in base.parameters]
     denominator = sp.lcm([den for _, den in fractions]) if fractions else sp.Integer(1)
-    scaled = [sp.Poly(sp.expand(num * sp.cancel(denominator / den)), *variables) for num, den in fractions]
-    denominator_poly = sp.Poly(denominator, *variables)
-    nk = len(reg.kinematic)
-    keys = sorted({key for column in reg.columns for key in column}, key=repr)
+    scaled = [_as_dict(sp.expand(num * sp.cancel(denominator / den)), variables) for num, den in fractions]
+    cleared = _as_dict(denominator, variables)
+    nk, npi = len(reg.kinematic), len(reg.parameters)
+    minus_one = {(0,) * len(variables): Fraction(-1)}
+    lift = lambda poly: {mono + (0,) * npi: c for mono, c in poly.items()}
+    unit = [{(0,) * nk + tuple(int(q == p) for q in range(npi)): Fraction(1)} for p in range(npi)]
     problems = []
-    for key in keys:
-        lhs = sp.Poly(0, *variables)
+    for key in sorted({key for column in reg.columns for key in column}, key=repr):
+        difference: Poly = {}  # Y_b beta - D Y pi at this key, D the common denominator
         for row, k in enumerate(base.columns):
             if key in reg.columns[k]:
-                lhs += _as_poly(reg.columns[k][key], variables, nk) * scaled[row]
-        rhs = sp.Poly(0, *variables)
+                difference = _poly_axpy(difference, minus_one, _poly_mul(lift(reg.columns[k][key]), scaled[row]))
         for p, column in enumerate(reg.columns):
             if key in column:
-                pi = sp.Poly(reg.parameters[p], *variables)
-                rhs += _as_poly(column[key], variables, nk) * pi
-        if (lhs - rhs * denominator_poly).is_zero is False:
+                difference = _poly_axpy(difference, cleared, _poly_mul(lift(column[key]), unit[p]))
+        if difference:
             problems.append(f"{reg.name}: entry {key} of Y_b beta differs from Y pi")
     return problems
 
 
-def _as_poly(poly: Poly, variables: tuple[sp.Symbol, ...], nk: int) -> sp.Poly:
-    pad = (0,) * (len(variables) - nk)
-    return sp.Poly.from_dict(
-        {mono + pad: sp.Rational(c.numerator, c.denominator) for mono, c in poly.items()}, *variables, domain="QQ"
-    )
+def _as_dict(expr: sp.Expr, variables: tuple[sp.Symbol, ...]) -> Poly:
+    poly = sp.Poly(expr, *variables, domain="QQ")
+    return {tuple(m): Fraction(int(c.p), int(c.q)) for m, c in poly.terms() if c}
 
 
 __all__ = [
