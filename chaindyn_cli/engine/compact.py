@@ -125,7 +125,7 @@ class Compactor:
         if len(tp.terms) <= SEPARATION_TERM_LIMIT:
             for angle in self._separable_angles(tp):
                 candidates.append(self._separated(tp, angle))
-        return min(candidates, key=self._cost)
+        return candidates[0] if len(candidates) == 1 else min(candidates, key=self._cost)
 
     def _separable_angles(self, tp: TrigPoly) -> list[int]:
         found = []
