@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import re
 from collections.abc import Sequence
+from functools import lru_cache
 
 import sympy as sp
 from pylatexenc import latexwalker, macrospec
@@ -94,6 +95,16 @@ def _constant_terms_first(terms: Sequence[sp.Expr]) -> list[sp.Expr]:
     return sorted(terms, key=lambda term: any(_angle_index(s) is not None for s in term.free_symbols))
 
 
+@lru_cache(maxsize=1 << 16)
+def _printing_order(expr: sp.Add) -> tuple[sp.Expr, ...]:
+    """The terms of a sum in printing order, shared by both printers.
+
+    sympy's ordering (`as_ordered_terms`) is the costliest step of printing a long expression, and the
+    same sums are printed as LaTeX, as MATLAB text and split into lines, so each is ordered once.
+    """
+    return tuple(_constant_terms_first(expr.as_ordered_terms()))
+
+
 def is_negative_term(expr: sp.Basic) -> bool:
     """True when a term prints with a leading minus (negative numeric coefficient)."""
     if isinstance(expr, sp.Add):
@@ -141,6 +152,8 @@ class ChainLatexPrinter(LatexPrinter):
 
     # -- operators -----------------------------------------------------------------------------
     def _as_ordered_terms(self, expr: sp.Expr, order: str | None = None) -> list[sp.Expr]:
+        if (order or self.order) is None and isinstance(expr, sp.Add):
+            return list(_printing_order(expr))
         return _constant_terms_first(super()._as_ordered_terms(expr, order=order))
 
     def _print_Add(self, expr: sp.Add, order: str | None = None) -> str:
@@ -246,6 +259,8 @@ class MatlabPrinter(StrPrinter):
         return f"{sign}{body if simple else f'({body})'}/{divisor}"
 
     def _as_ordered_terms(self, expr: sp.Expr, order: str | None = None) -> list[sp.Expr]:
+        if (order or self.order) is None and isinstance(expr, sp.Add):
+            return list(_printing_order(expr))
         return _constant_terms_first(super()._as_ordered_terms(expr, order=order))
 
     def _print_Rational(self, expr: sp.Rational) -> str:
@@ -258,12 +273,23 @@ _MATLAB = MatlabPrinter({"order": None})
 
 def latex(expr: sp.Basic) -> str:
     """LaTeX of an expression in the published notation."""
-    return _LATEX.doprint(sp.sympify(expr))
+    return _latex(sp.sympify(expr))
 
 
 def matlab(expr: sp.Basic) -> str:
     """MATLAB text of an expression; parses back to the same expression."""
-    return _MATLAB.doprint(sp.sympify(expr))
+    return _matlab(sp.sympify(expr))
+
+
+# Memoised: a document prints each entry several times (display, text expression, MATLAB code, widths).
+@lru_cache(maxsize=1 << 14)
+def _latex(expr: sp.Basic) -> str:
+    return _LATEX.doprint(expr)
+
+
+@lru_cache(maxsize=1 << 14)
+def _matlab(expr: sp.Basic) -> str:
+    return _MATLAB.doprint(expr)
 
 
 def ordered_terms(expr: sp.Expr) -> list[tuple[str, sp.Expr]]:

@@ -1,0 +1,113 @@
+"""Rendering against derivation: the time to render every format of a chain, as a share of deriving it.
+
+The bar (issue 14): rendering every format (tex, org, md with its SVG drawing, json) costs at most half the
+derivation. Each run is a fresh worker process (this script with --worker) that clears sympy's cache,
+derives the chain and then renders it, so both numbers come from one process in the state the CLI is in.
+
+    python bench/render_speed.py                      # the default chains, 3 runs each, a Markdown table
+    python bench/render_speed.py --repeats 5 --out bench/RENDER.md
+    python bench/render_speed.py --only mixed6h
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+BENCH = Path(__file__).resolve().parent
+ROOT = BENCH.parent
+if str(ROOT) not in sys.path:
+    sys.path.insert(0, str(ROOT))
+
+MIXED = ("perp", "par", "perpz", "perp", "par")  # relations of links 2..6, as in bench/run.py
+#: key -> (links, cog, inertia, what it is)
+CASES: dict[str, tuple[int, str, int, str]] = {
+    "mixed3h": (3, "0.5", 0, "3 links, mixed relations, cog 0.5, point masses"),
+    "mixed5ih": (5, "0.5", 1, "5 links, mixed relations, cog 0.5, inertia"),
+    "mixed6": (6, "0", 1, "6 links, mixed relations, cog 0, inertia"),
+    "mixed6h": (6, "0.5", 0, "6 links, mixed relations, cog 0.5, point masses (issue 14: 3x)"),
+    "mixed6ih": (6, "0.5", 1, "6 links, mixed relations, cog 0.5, inertia (issue 14)"),
+}
+FORMATS = ("tex", "org", "md", "json")
+
+
+def spec_text(key: str) -> str:
+    links, cog, inertia, _ = CASES[key]
+    lines = [f"name: {key}", "links:", "  - {}"]
+    lines += [f"  - {{relation: {relation}}}" for relation in MIXED[: links - 1]]
+    lines += [f"cog: {cog}", f"inertia: {inertia}", "gravity: all", "meta:", "  datetime: 01-Jan-2025 00:00:00"]
+    return "\n".join(lines) + "\n"
+
+
+def worker(key: str) -> dict[str, float]:
+    import sympy
+
+    from chaindyn_cli import pipeline
+    from chaindyn_cli.engine.derivation import derive
+    from chaindyn_cli.model.spec import parse_spec
+
+    spec = parse_spec(spec_text(key), f"{key}.yaml")
+    sympy.core.cache.clear_cache()
+    start = time.perf_counter()
+    derivation = derive(spec)
+    derived = time.perf_counter()
+    files = pipeline.render_chain_files(derivation, FORMATS)
+    rendered = time.perf_counter()
+    return {
+        "derive": derived - start,
+        "render": rendered - derived,
+        "operations": derivation.operation_count(),
+        "files": len(files),
+    }
+
+
+def run(key: str) -> dict[str, float]:
+    command = [sys.executable, str(Path(__file__).resolve()), "--worker", key]
+    environment = {**os.environ, "PYTHONHASHSEED": "0"}
+    done = subprocess.run(command, capture_output=True, text=True, check=True, env=environment)
+    return json.loads(done.stdout.strip().splitlines()[-1])
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--worker", help=argparse.SUPPRESS)
+    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--only", nargs="*", choices=sorted(CASES), default=None)
+    parser.add_argument("--out", type=Path, default=None, help="also write the table to this file")
+    args = parser.parse_args()
+    if args.worker:
+        print(json.dumps(worker(args.worker)))
+        return
+    rows = [
+        "| chain | what | operations | derive (s) | render all formats (s) | render / derive |",
+        "|---|---|---:|---:|---:|---:|",
+    ]
+    for key in args.only or list(CASES):
+        runs = [run(key) for _ in range(args.repeats)]
+        derive_s = statistics.median(r["derive"] for r in runs)
+        render_s = statistics.median(r["render"] for r in runs)
+        ratio = statistics.median(r["render"] / r["derive"] for r in runs)
+        rows.append(
+            f"| {key} | {CASES[key][3]} | {int(runs[0]['operations'])} | {derive_s:.2f} | {render_s:.2f} | "
+            f"{100 * ratio:.0f} % |"
+        )
+        print(rows[-1], file=sys.stderr)
+    table = "\n".join(rows) + "\n"
+    note = (
+        f"Medians of {args.repeats} runs, each in a fresh process (sympy cache cleared); formats "
+        f"{', '.join(FORMATS)} (md and org with the SVG drawing). Command: python bench/render_speed.py "
+        f"--repeats {args.repeats}\n"
+    )
+    print(table + "\n" + note)
+    if args.out:
+        args.out.write_text(table + "\n" + note, encoding="utf-8")
+
+
+if __name__ == "__main__":
+    main()

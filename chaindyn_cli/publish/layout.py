@@ -1,0 +1,353 @@
+"""Derivation -> the displays a document shows: which entries become temporaries, how long ones break.
+
+Pure: a Derivation in, Sections of Blocks out, the same for every format (the templates only place them).
+
+Wide matrices. The printed width of every entry is estimated from its LaTeX (texwidth.latex_width). When
+a matrix row would run past the text width (`TEXT_WIDTH_PT`, the master document's A4 page with 2 cm
+margins), the widest entries are replaced, one expression at a time, by temporaries ``t_k`` until the
+matrix fits; equal expressions share one ``t_k`` (and an entry equal to ``-t_k``'s expression prints as
+``-t_k``). Each ``t_k`` is then printed as its own display after the matrix, broken at top-level + and -
+signs (and inside a bracketed factor when a single term is too long) into an ``aligned`` block. Long
+grouped constants ``a_k`` are broken the same way. The text expressions of a matrix always hold every
+element of the full matrix, exactly; each ``t_k`` display has its own text expression too.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field, replace
+
+import sympy as sp
+
+from chaindyn_cli.engine.derivation import Derivation
+from chaindyn_cli.model import symbols
+from chaindyn_cli.publish import notation
+from chaindyn_cli.publish.texwidth import MEDIUM_SPACE_PT, latex_width
+
+__all__ = ["MAX_DISPLAY_HEIGHT_PT", "PAPER", "TEXT_WIDTH_PT", "WIDTH_BUDGET_PT", "Block", "Section", "sections"]
+
+#: Page geometry of the master document; chain files are laid out for its text width.
+PAPER, MARGIN_CM = "a4paper", 2
+TEXT_WIDTH_PT = (210 - 2 * 10 * MARGIN_CM) / 25.4 * 72.27  # 483.7 pt
+#: What a display may use: the text width less a margin for the estimate's error.
+WIDTH_BUDGET_PT = TEXT_WIDTH_PT - 24
+#: Displays cannot break across pages: taller ones are split (A4 with 2 cm margins has 731 pt).
+MAX_DISPLAY_HEIGHT_PT = 520.0
+_QUAD_PT = 10.0  # indentation of continuation lines
+_MATRIX_COLSEP_PT = 10.0  # 2 \arraycolsep between bmatrix columns
+MAX_MATRIX_COLS = 10  # amsmath's default MaxMatrixCols
+
+# ---------------------------------------------------------------------------------------------------
+# Layout: which entries become temporaries, how long expressions break
+# ---------------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Block:
+    """One display (a matrix, a grouped constant or a temporary) and its text expressions.
+
+    `tex` is what follows ``\\[NAME=`` in a .tex file; `math` is the whole display for .md and .org.
+    `texts` are the MATLAB text expressions in column-major order; `code` the same as MATLAB statements.
+    """
+
+    name: str
+    role: str  # "matrix", "constant" or "temporary"
+    shape: tuple[int, int]
+    tex: str
+    math: str
+    texts: tuple[str, ...]
+    code: tuple[str, ...]
+    before: str | None = None  # a word printed before the display ("where")
+    setup: tuple[str, ...] = ()  # LaTeX lines the display needs first (\setcounter{MaxMatrixCols}{..})
+
+
+@dataclass(frozen=True)
+class Section:
+    """One published quantity: its matrix, then the temporaries (and for M the constants) it uses."""
+
+    name: str
+    blocks: tuple[Block, ...]
+
+    @property
+    def code(self) -> tuple[str, ...]:
+        """MATLAB statements of the matrix and its constants (temporaries are only a typesetting aid)."""
+        return tuple(line for block in self.blocks if block.role != "temporary" for line in block.code)
+
+
+@dataclass
+class _Temporaries:
+    """Document-wide temporaries: one t_k per distinct expression, numbered in order of first use."""
+
+    by_expr: dict[sp.Expr, sp.Symbol] = field(default_factory=dict)
+    order: list[tuple[sp.Symbol, sp.Expr]] = field(default_factory=list)
+
+    def lookup(self, expr: sp.Expr) -> sp.Expr | None:
+        """t_k or -t_k standing for expr, if there is one."""
+        if expr in self.by_expr:
+            return self.by_expr[expr]
+        if -expr in self.by_expr:
+            return -self.by_expr[-expr]
+        return None
+
+    def name(self, expr: sp.Expr) -> sp.Expr:
+        """t_k (or -t_k) for expr, making a new t_k for a new expression (kept without a leading minus)."""
+        found = self.lookup(expr)
+        if found is not None:
+            return found
+        negative = bool(expr.could_extract_minus_sign())
+        key = -expr if negative else expr
+        symbol = symbols.temporary(len(self.order) + 1)
+        self.by_expr[key] = symbol
+        self.order.append((symbol, key))
+        return -symbol if negative else symbol
+
+
+_latex = notation.latex  # memoised there: the layout loops ask for the same entries many times
+
+
+def _name_latex(name: str) -> str:
+    """The LaTeX of a quantity's name: a_1 -> a_{1}, G_x -> G_{x}, M -> M."""
+    head, _, tail = name.partition("_")
+    return f"{head}_{{{tail}}}" if tail else head
+
+
+def _prefix_width(name: str) -> float:
+    """Width of 'NAME=' at the start of a display."""
+    return latex_width(_name_latex(name) + "{}={}")
+
+
+def _matrix_width(name: str, widths: list[list[float]], colsep: float = _MATRIX_COLSEP_PT) -> float:
+    """Width of 'NAME=' and the bmatrix: widest entry of each column, column gaps, brackets."""
+    columns = len(widths[0])
+    column_widths = [max(row[j] for row in widths) for j in range(columns)]
+    brackets = 12.0 + 2.0 * len(widths)
+    return _prefix_width(name) + brackets + sum(column_widths) + colsep * (columns - 1)
+
+
+def _column_gap(name: str, shown: list[list[sp.Expr]]) -> float | None:
+    """A narrower \\arraycolsep (pt) for a matrix too wide even with temporaries (many columns), else None."""
+    widths = [[latex_width(_latex(e)) for e in row] for row in shown]
+    columns = len(shown[0])
+    if columns < 2 or _matrix_width(name, widths) <= WIDTH_BUDGET_PT:
+        return None
+    room = WIDTH_BUDGET_PT - _matrix_width(name, widths, colsep=0.0)
+    gap = math.floor(room / (columns - 1)) / 2  # half of each gap, rounded down to 0.5 pt
+    return max(0.5, gap)
+
+
+def _fit_matrix(name: str, matrix: sp.ImmutableMatrix, temps: _Temporaries) -> list[list[sp.Expr]]:
+    """The entries to print: too-wide ones replaced by temporaries until the display fits the page."""
+    original = [[matrix[i, j] for j in range(matrix.cols)] for i in range(matrix.rows)]
+    shown = [row[:] for row in original]
+
+    def substitute(expr: sp.Expr) -> None:
+        """Show expr (and -expr) as its temporary wherever it appears in the matrix."""
+        symbol = temps.name(expr)
+        for i, row in enumerate(original):
+            for j, entry in enumerate(row):
+                if entry == expr:
+                    shown[i][j] = symbol
+                elif entry == -expr:
+                    shown[i][j] = -symbol
+
+    # Long entries that already have a temporary (from an earlier matrix) use it.
+    for row in original:
+        for entry in row:
+            if temps.lookup(entry) is not None and latex_width(_latex(entry)) > WIDTH_BUDGET_PT / 4:
+                substitute(entry)
+    while True:
+        widths = [[latex_width(_latex(e)) for e in row] for row in shown]
+        if _matrix_width(name, widths) <= WIDTH_BUDGET_PT:
+            return shown
+        # The widest entry not yet replaced; ties go to the first in column-major order.
+        candidates = [
+            (widths[i][j], (j, i))
+            for j in range(matrix.cols)
+            for i in range(matrix.rows)
+            if shown[i][j] == original[i][j] and widths[i][j] > 20
+        ]
+        if not candidates:
+            return shown  # nothing left to shorten: the matrix is as narrow as it gets
+        widest = max(width for width, _ in candidates)
+        j, i = min(place for width, place in candidates if width == widest)
+        substitute(original[i][j])
+
+
+def _chunks(expr: sp.Expr, avail: float) -> list[str]:
+    r"""LaTeX pieces of expr between which a line may break: its top-level terms, with their signs.
+
+    A term too long for a line is itself cut inside its widest bracketed sum, written with \bigl( \bigr)
+    so that the two brackets may sit on different lines.
+    """
+    chunks: list[str] = []
+    for k, (sign, term) in enumerate(notation.ordered_terms(expr)):
+        lead = "-" if sign == "-" else ("+" if k else "")
+        tex = _latex(term)
+        if latex_width(tex, display=True) <= avail:
+            chunks.append(lead + tex)
+            continue
+        inner = _product_chunks(term, avail)
+        chunks.extend([lead + inner[0], *inner[1:]])
+    return chunks
+
+
+def _widest_sum(factors: Sequence[sp.Expr]) -> sp.Expr | None:
+    sums = [f for f in factors if isinstance(f, sp.Add)]
+    return max(sums, key=lambda f: latex_width(_latex(f), display=True)) if sums else None
+
+
+def _split_product(term: sp.Expr) -> tuple[str, sp.Expr] | None:
+    """(LaTeX of coefficient and the other factors, the widest bracketed sum) of a product, if it has one."""
+    coeff, rest = term.as_coeff_Mul()
+    factors = list(rest.args) if isinstance(rest, sp.Mul) else [rest]
+    widest = _widest_sum(factors)
+    if widest is None:
+        return None
+    others = list(factors)
+    others.remove(widest)
+    prefix = [_latex(coeff)] if coeff != 1 else []
+    if others:
+        prefix.append(_latex(sp.Mul(*others)))
+    head = notation.THIN.join(prefix)
+    return (head + notation.THIN if head else ""), widest
+
+
+def _product_chunks(term: sp.Expr, avail: float) -> list[str]:
+    """A long product as pieces: coefficient and short factors, then its widest sum broken up."""
+    split = _split_product(term)
+    if split is None:
+        return [_latex(term)]
+    head, widest = split
+    inner = _chunks(widest, avail - 2 * _QUAD_PT)
+    pieces = [rf"{head}\bigl({inner[0]}", *inner[1:]]
+    pieces[-1] += r"\bigr)"
+    return pieces
+
+
+def _pack(chunks: Sequence[str], avail: float) -> list[str]:
+    """Greedy lines of chunks; continuation lines are indented by a quad."""
+    lines: list[str] = []
+    width = 0.0
+    for chunk in chunks:
+        chunk_width = latex_width(chunk, display=True)
+        limit = avail - (_QUAD_PT if lines else 0.0)
+        if lines and width + 2 * MEDIUM_SPACE_PT + chunk_width <= limit:
+            lines[-1] += chunk
+            width += 2 * MEDIUM_SPACE_PT + chunk_width
+        else:
+            lines.append(chunk)
+            width = chunk_width
+    return lines
+
+
+def _height(lines: Sequence[str]) -> float:
+    """Rough height in pt of aligned lines in display style (fractions make a line taller)."""
+    return sum(28.0 if r"\frac" in line else 15.0 for line in lines)
+
+
+def _aligned(name: str, lines: Sequence[str]) -> tuple[str, str]:
+    """(tex, math) of a scalar broken into lines: tex follows '\\[NAME=' (top-aligned), math stands alone."""
+    rest = [rf"&\quad {line}" for line in lines[1:]]
+    tex = "\\begin{aligned}[t]\n" + "\\\\\n".join([f"&{lines[0]}", *rest]) + "\n\\end{aligned}"
+    math = "\\begin{aligned}\n" + "\\\\\n".join([f"{_name_latex(name)} &= {lines[0]}", *rest]) + "\n\\end{aligned}"
+    return tex, math
+
+
+def _matrix_block(name: str, shown: list[list[sp.Expr]], full: sp.ImmutableMatrix) -> Block:
+    rows = [" & ".join(_latex(e) for e in row) for row in shown]
+    body = r"\begin{bmatrix} " + r"\\ ".join(rows) + r" \end{bmatrix}"
+    gap = _column_gap(name, shown)
+    tex = body if gap is None else rf"\setlength{{\arraycolsep}}{{{gap:g}pt}}{body}"  # local to the display
+    texts = tuple(notation.matlab(e) for e in full.T)  # column-major
+    code = tuple(
+        f"{name}({i + 1},{j + 1}) = {notation.matlab(full[i, j])};" for j in range(full.cols) for i in range(full.rows)
+    )
+    setup = (rf"\setcounter{{MaxMatrixCols}}{{{full.cols}}}",) if full.cols > MAX_MATRIX_COLS else ()
+    return Block(
+        name=name,
+        role="matrix",
+        shape=(full.rows, full.cols),
+        tex=tex,
+        math=f"{_name_latex(name)}={body}",
+        texts=texts,
+        code=code,
+        setup=setup,
+    )
+
+
+def _scalar_blocks(symbol: sp.Symbol, expr: sp.Expr, role: str, temps: _Temporaries) -> list[Block]:
+    """The display of a constant or temporary, broken into lines when long.
+
+    A display too tall for a page (displays cannot break across pages) shows a sum of new temporaries,
+    each a run of its terms, displayed after it; a single huge product names its widest sum instead.
+    """
+    name = symbol.name
+    avail = WIDTH_BUDGET_PT - _prefix_width(name)
+    text = notation.matlab(expr)
+    single = _latex(expr)
+    later: list[tuple[sp.Symbol, sp.Expr]] = []
+    if latex_width(single, display=True) <= avail:
+        tex, math = single, f"{_name_latex(name)}={single}"
+    else:
+        lines = _pack(_chunks(expr, avail - _QUAD_PT), avail)
+        if _height(lines) > MAX_DISPLAY_HEIGHT_PT:
+            known = len(temps.order)
+            chunks: list[str] = []
+            for k, part in enumerate(_shorten(expr, temps)):
+                pieces = _chunks(part, avail - _QUAD_PT)
+                chunks += [("+" if k and not pieces[0].startswith("-") else "") + pieces[0], *pieces[1:]]
+            later = temps.order[known:]
+            lines = _pack(chunks, avail)
+        tex, math = _aligned(name, lines) if len(lines) > 1 else (lines[0], f"{_name_latex(name)}={lines[0]}")
+    block = Block(name=name, role=role, shape=(1, 1), tex=tex, math=math, texts=(text,), code=(f"{name} = {text};",))
+    blocks = [block]
+    for sub_symbol, sub_expr in later:
+        blocks += _scalar_blocks(sub_symbol, sub_expr, "temporary", temps)
+    return blocks
+
+
+def _shorten(expr: sp.Expr, temps: _Temporaries) -> list[sp.Expr]:
+    """Parts that add up to expr: runs of its terms (or its widest bracketed sum) replaced by temporaries."""
+    terms = [term if sign == "+" else -term for sign, term in notation.ordered_terms(expr)]
+    if len(terms) == 1:
+        split = _split_product(expr)
+        if split is None:
+            return [expr]
+        widest = split[1]
+        return [expr.xreplace({widest: temps.name(widest)})]
+    avail = WIDTH_BUDGET_PT - _QUAD_PT
+    budget = 0.6 * MAX_DISPLAY_HEIGHT_PT / 28.0 * avail  # text per run: well within one page
+    runs: list[list[sp.Expr]] = [[]]
+    width = 0.0
+    for term in terms:
+        term_width = latex_width(_latex(term), display=True)
+        if runs[-1] and width + term_width > budget:
+            runs.append([])
+            width = 0.0
+        runs[-1].append(term)
+        width += term_width
+    if len(runs) == 1:  # a few huge terms: each gets its own temporary
+        runs = [[term] for term in terms]
+    return [temps.name(sp.Add(*run)) for run in runs]
+
+
+def sections(derivation: Derivation) -> list[Section]:
+    """Every published quantity with the displays it needs, in the published order."""
+    temps = _Temporaries()
+    sections: list[Section] = []
+    for name in derivation.published:
+        full = derivation.matrices[name]
+        known = len(temps.order)
+        shown = _fit_matrix(name, full, temps)
+        blocks = [_matrix_block(name, shown, full)]
+        followers: list[Block] = []
+        for symbol, expr in temps.order[known:]:
+            followers += _scalar_blocks(symbol, expr, "temporary", temps)
+        if name == "M":
+            for symbol, expr in derivation.constants:
+                followers += _scalar_blocks(symbol, expr, "constant", temps)
+            if followers:
+                followers[0] = replace(followers[0], before="where")
+        sections.append(Section(name, tuple(blocks + followers)))
+    return sections
