@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import itertools
+from dataclasses import replace
 from fractions import Fraction
 from pathlib import Path
 
@@ -114,7 +115,7 @@ def test_published_specs(
     assert spec.parents == parents
     assert spec.title == title
     assert spec.gravity == gravity
-    assert spec.meta == meta
+    assert replace(spec.meta, corrections=()) == meta  # the header fields; corrections: tests/test_corrections.py
     assert (spec.cog, spec.inertia, spec.numlinks) == (0, 0, 3)
 
 

@@ -357,13 +357,13 @@ CASES: list[tuple[str, str, str]] = [
     (
         "unknown-meta-key",
         "name: x\nlinks: [{}, {relation: par}]\nmeta: {date: 21-Mar-2025}\n",
-        "SPEC:3:8: meta.date: unknown key, allowed: mfilename, outfilename, datetime, source, joints (did "
+        "SPEC:3:8: meta.date: unknown key, allowed: mfilename, outfilename, datetime, source, joints, corrections (did "
         "you mean 'datetime'?)",
     ),
     (
         "unknown-meta-key-typo",
         "name: x\nlinks: [{}, {relation: par}]\nmeta: {mfilname: m}\n",
-        "SPEC:3:8: meta.mfilname: unknown key, allowed: mfilename, outfilename, datetime, source, joints "
+        "SPEC:3:8: meta.mfilname: unknown key, allowed: mfilename, outfilename, datetime, source, joints, corrections "
         "(did you mean 'mfilename'?)",
     ),
     (
@@ -444,12 +444,14 @@ CASES: list[tuple[str, str, str]] = [
     (
         "meta-list",
         "name: x\nlinks: [{}, {relation: par}]\nmeta: [a]\n",
-        "SPEC:3:7: meta: must be a mapping with keys mfilename, outfilename, datetime, source, joints, got a list",
+        "SPEC:3:7: meta: must be a mapping with keys mfilename, outfilename, datetime, source, joints, corrections, "
+        "got a list",
     ),
     (
         "meta-string",
         "name: x\nlinks: [{}, {relation: par}]\nmeta: mar21\n",
-        "SPEC:3:7: meta: must be a mapping with keys mfilename, outfilename, datetime, source, joints, got 'mar21'",
+        "SPEC:3:7: meta: must be a mapping with keys mfilename, outfilename, datetime, source, joints, corrections, "
+        "got 'mar21'",
     ),
     (
         "meta-mfilename-number",
@@ -470,6 +472,18 @@ CASES: list[tuple[str, str, str]] = [
         "meta-datetime-list",
         "name: x\nlinks: [{}, {relation: par}]\nmeta: {datetime: [21-Mar-2025]}\n",
         "SPEC:3:18: meta.datetime: must be a string such as 21-Mar-2025 17:33:00, got a list",
+    ),
+    (
+        "meta-corrections-string",
+        "name: x\nlinks: [{}, {relation: par}]\nmeta: {corrections: B11 is wrong}\n",
+        "SPEC:3:21: meta.corrections: must be a list of non-empty strings (one note per wrong published entry), "
+        "got 'B11 is wrong'",
+    ),
+    (
+        "meta-corrections-items",
+        "name: x\nlinks: [{}, {relation: par}]\nmeta:\n  corrections:\n    - ''\n    - 3\n",
+        "SPEC:5:7: meta.corrections[1]: must be a non-empty string, got ''\n"
+        "SPEC:6:7: meta.corrections[2]: must be a non-empty string, got 3",
     ),
     (
         "duplicate-top-key",
@@ -570,7 +584,7 @@ MANY_EXPECTED = [
     "SPEC:13:10: gravity: must be one of g_x, g_y, g_z, all, got 'gy' (did you mean 'g_y'?)",
     "SPEC:14:1: gravity: duplicate key (first given at 13:1)",
     "SPEC:15:19: meta.mfilename: must be a string, got 3",
-    "SPEC:15:22: meta.date: unknown key, allowed: mfilename, outfilename, datetime, source, joints (did "
+    "SPEC:15:22: meta.date: unknown key, allowed: mfilename, outfilename, datetime, source, joints, corrections (did "
     "you mean 'datetime'?)",
 ]
 

@@ -65,6 +65,7 @@ class Meta:
     datetime: str | None = None
     source: str | None = None  # where the chain came from, e.g. the URDF file it was imported from
     joints: str | None = None  # the source's names of joints 1..n, separated by spaces
+    corrections: tuple[str, ...] = ()  # where a published document is wrong: one note per entry
 
 
 @dataclass(frozen=True)
@@ -137,7 +138,7 @@ def parameter_names(spec: ChainSpec) -> tuple[str, ...]:
 
 TOP_KEYS: tuple[str, ...] = ("name", "title", "links", "cog", "inertia", "gravity", "values", "meta")
 LINK_KEYS: tuple[str, ...] = ("relation", "parent", "cog", "offset", "zero", "axis", "at")
-META_KEYS: tuple[str, ...] = ("mfilename", "outfilename", "datetime", "source", "joints")
+META_KEYS: tuple[str, ...] = ("mfilename", "outfilename", "datetime", "source", "joints", "corrections")
 
 # A name becomes the stem of every output file, so it must not escape the output folder.
 _STEM = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]*")
@@ -324,10 +325,26 @@ def _meta(node: Node, problems: _Problems) -> Meta:
         problems.add(node, "meta", f"must be a mapping with keys {', '.join(META_KEYS)}, got {_describe(node)}")
         return Meta()
     entries = _entries(node, "meta", META_KEYS, problems)
+    corrections = _corrections(entries.pop("corrections"), problems) if "corrections" in entries else ()
     values = {
         key: _string(value, f"meta.{key}", problems, allow_date=key == "datetime") for key, value in entries.items()
     }
-    return Meta(**values)
+    return Meta(**values, corrections=corrections)
+
+
+def _corrections(node: Node, problems: _Problems) -> tuple[str, ...]:
+    """meta.corrections: a list of non-empty strings, one note per published entry that is wrong."""
+    rule = "must be a list of non-empty strings (one note per wrong published entry)"
+    if not isinstance(node, SequenceNode):
+        problems.add(node, "meta.corrections", f"{rule}, got {_describe(node)}")
+        return ()
+    notes = []
+    for index, item in enumerate(node.value, start=1):
+        if _is(item, "str") and str(item.value).strip():
+            notes.append(str(item.value))
+        else:
+            problems.add(item, f"meta.corrections[{index}]", f"must be a non-empty string, got {_describe(item)}")
+    return tuple(notes)
 
 
 def _link_cog(
