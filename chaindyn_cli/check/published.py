@@ -28,7 +28,8 @@ TYPE_RELATIONS: Mapping[str, str] = {r"\parallel": "par", r"\perp_z": "perpz", r
 
 _Expr = TypeVar("_Expr", sp.Expr, sp.MatrixBase)
 
-_BLOCK_START = re.compile(r"^\\\[\s*([A-Za-z][A-Za-z0-9_]*)\s*=\s*(.*)$")
+# \[NAME= with NAME as published (a_1, G_x, t_10) or with a braced subscript (t_{10}, as chaindyn writes it)
+_BLOCK_START = re.compile(r"^\\\[\s*([A-Za-z][A-Za-z0-9]*(?:_\{[A-Za-z0-9]+\}|_[A-Za-z0-9_]*)?)\s*=\s*(.*)$")
 _BLOCK_END = re.compile(r"^\\\]\s*$")
 _STAMP = re.compile(r"^%\s*\d{1,2}-[A-Za-z]{3}-\d{4}\s+\d{1,2}:\d{2}(:\d{2})?\s*$")
 _NLINKS = re.compile(r"^%\s*nlinks\s*=\s*(\d+)\s*$")
@@ -217,7 +218,8 @@ def _blocks(lines: list[str], source: str) -> list[_Block]:
                 current.latex += " " + stripped
             continue
         if (m := _BLOCK_START.match(stripped)) is not None:
-            current = _Block(name=m.group(1), line=lineno, latex=m.group(2), texts=[])
+            name = m.group(1).replace("{", "").replace("}", "")
+            current = _Block(name=name, line=lineno, latex=m.group(2), texts=[])
             blocks.append(current)
             in_latex = True
         elif stripped.startswith("\\["):
