@@ -54,7 +54,8 @@ def _jobs_default() -> int:
 @click.option(
     "--format", "formats", default="tex,org,md", show_default=True, help="Comma-separated: tex,org,md,json,py,c,m"
 )
-def derive(spec_files: tuple[Path, ...], out_dir: Path | None, formats: str) -> None:
+@click.option("--pdf", is_flag=True, help="Also a standalone PDF of each chain (<name>.pdf, with pdflatex).")
+def derive(spec_files: tuple[Path, ...], out_dir: Path | None, formats: str, pdf: bool) -> None:
     """Derive one or more chains and write their files.
 
     \b
@@ -70,7 +71,19 @@ def derive(spec_files: tuple[Path, ...], out_dir: Path | None, formats: str) -> 
     folder = out_dir if out_dir is not None else Path(".")
     writer.check_writable(folder)
     outputs = [pipeline.build_chain(spec, chosen) for spec in specs]
-    files = {name: text for output in outputs for name, text in output.files.items()}
+    files: dict[str, str | bytes] = {name: text for output in outputs for name, text in output.files.items()}
+    if pdf:
+        from chaindyn_cli.engine.derivation import derive as derive_chain
+        from chaindyn_cli.publish import latex, render
+
+        for spec, output in zip(specs, outputs):
+            d = output.derivation or derive_chain(spec)  # code-only formats of a long chain skip the closed form
+            name = d.spec.name
+            sources = {
+                f"{name}.tex": render.render_chain(d, "tex"),
+                f"{name}-standalone.tex": render.render_standalone(d),
+            }
+            files[f"{name}.pdf"] = latex.build_pdf(sources, f"{name}-standalone.tex")
     writer.write_files(folder, files)
     if out_dir is None:
         for spec, output in zip(specs, outputs):
@@ -81,7 +94,8 @@ def derive(spec_files: tuple[Path, ...], out_dir: Path | None, formats: str) -> 
                 sizes = ", ".join(f"{name} {d.matrices[name].rows}x{d.matrices[name].cols}" for name in d.published)
             click.echo(f"{spec.name}: {notation.type_text(spec)}  {spec.numlinks} links; {sizes}")
             click.echo(f"  parameters p: {', '.join(output.parameters) or 'none'}")
-            click.echo(f"  wrote {', '.join(str(folder / name) for name in output.files)}")
+            written = [*output.files, *([f"{spec.name}.pdf"] if pdf else [])]
+            click.echo(f"  wrote {', '.join(str(folder / name) for name in written)}")
 
 
 def _document_set_options(command: Callable[..., None]) -> Callable[..., None]:

@@ -81,16 +81,19 @@ def chain_json(derivation: Derivation) -> str:
             for name, matrix in derivation.matrices.items()
         },
         "constants": {sp.sstr(sym): sp.sstr(value) for sym, value in derivation.constants},
-        "published": list(derivation.published),
+        "published": list(render.shown_matrices(derivation)),  # as the documents: a one-link chain has no B
     }
     return json.dumps(document, indent=2, ensure_ascii=False) + "\n"
 
 
 def render_chain_files(derivation: Derivation, formats: Sequence[str]) -> dict[str, str]:
+    """The chain's file of each format; the .md and .org link a drawing, <name>.svg, which comes with them."""
     name = derivation.spec.name
     files = {}
     for fmt in formats:
         files[f"{name}.{fmt}"] = chain_json(derivation) if fmt == "json" else render.render_chain(derivation, fmt)
+    if "md" in formats or "org" in formats:
+        files[f"{name}.svg"] = render.render_drawing(derivation)
     return files
 
 
@@ -235,7 +238,7 @@ def document_set(
             files[_join(job.group, f"code/{name}" if name.endswith(CODE_SUFFIXES) else name)] = text
     for group, members in groups.items():
         derivations = [m.derivation for m in members if m.derivation is not None]
-        files[_join(group, master_name(group))] = render.render_master(group_title(members), derivations)
+        files[_join(group, master_name(group))] = render.render_master(group_title(members), derivations, folder=group)
         files[_join(group, "README.md")] = render.render_index(derivations, title=group_title(members))
     return dict(sorted(files.items()))
 

@@ -22,8 +22,9 @@ def check_writable(folder: Path) -> None:
         raise OutputError(f"{folder}: the output folder is not writable")
 
 
-def write_files(folder: Path, files: Mapping[str, str]) -> list[Path]:
-    """Write every file (relative path -> text) under folder; return the paths whose content changed.
+def write_files(folder: Path, files: Mapping[str, str | bytes]) -> list[Path]:
+    """Write every file (relative path -> text, or bytes such as a PDF) under folder; return the paths whose
+    content changed.
 
     Each file is written to a temporary file beside it and renamed into place, so a failure leaves the
     previous version intact, never a half-written one.
@@ -31,7 +32,7 @@ def write_files(folder: Path, files: Mapping[str, str]) -> list[Path]:
     changed: list[Path] = []
     for relative, text in files.items():
         target = folder / relative
-        data = text.encode("utf-8")
+        data = text.encode("utf-8") if isinstance(text, str) else text
         try:
             if target.is_file() and target.read_bytes() == data:
                 continue

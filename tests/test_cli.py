@@ -71,7 +71,7 @@ def test_derive_without_out_prints_a_summary_and_writes_to_cwd(
     monkeypatch.chdir(tmp_path)
     result = runner.invoke(main, ["derive", str(PERPPAR)])
     assert result.exit_code == 0, result.output
-    assert sorted(_tree(tmp_path)) == ["dneperppar3.md", "dneperppar3.org", "dneperppar3.tex"]
+    assert sorted(_tree(tmp_path)) == ["dneperppar3.md", "dneperppar3.org", "dneperppar3.svg", "dneperppar3.tex"]
     assert "dneperppar3: ⊥∥" in result.output
     assert "M 3x3" in result.output and "B 3x3" in result.output
     assert "wrote dneperppar3.tex" in result.output

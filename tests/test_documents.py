@@ -1,33 +1,58 @@
-"""The documents work in their tools: pdflatex compiles the masters without overfull boxes, KaTeX renders
-every Markdown math block, pandoc reads every org file with its math as Math nodes.
+"""Every committed document passes the reader its readers use, and so do a few extreme ones.
 
-A missing tool skips its test, except under CI (CI=true), where it fails: CI must run every check.
-KaTeX comes from npm: `npm install --prefix tests` (installs into tests/node_modules, which git ignores).
+- .tex: pdflatex compiles each master (every chain file \\input, drawings in TikZ), with a table of contents,
+  bookmarks, no overfull boxes and each chain's heading on the page of its first equation; a chain's own
+  PDF comes from `chaindyn derive --pdf`.
+- .md: GitHub's engine, cmark-gfm (PyPI cmarkgfm), hands every math block and inline math to the math
+  renderer byte-identical to what we wrote, and KaTeX renders all of it.
+- .org: Emacs (Org) exports every file to HTML and to LaTeX in one batch process; the HTML shows the
+  options, has no literal \\[ and keeps our math as written; pdflatex compiles the exported LaTeX.
+- The MATLAB blocks of every .md and .org run in order in Octave (one process for all files) and give the
+  derivation's matrices at random angles and parameters.
+- Every drawing (.svg) parses, rsvg-convert renders it, and its joints and COGs sit where the engine's
+  forward kinematics puts them at zero angles, through the drawing's projection.
+
+The committed output/ is copied to a temporary folder first (the readers write files beside their input).
+A missing reader skips its test, except under CI (CI=true), where it fails: CI must run every check.
+Readers come from Debian (texlive, emacs-nox, octave, librsvg2-bin, poppler-utils), PyPI (cmarkgfm, in the
+test extras) and npm (KaTeX: `npm install --prefix tests`); `.ci/run` installs them all.
 """
 
 from __future__ import annotations
 
+import html
 import json
+import math
 import os
+import random
 import re
 import shutil
 import subprocess
+import xml.etree.ElementTree as ET
 from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
+from fractions import Fraction
 from pathlib import Path
 from types import MappingProxyType
 
 import pytest
 import sympy as sp
 
-from chaindyn_cli import ChainSpec, Derivation, load_spec
+from chaindyn_cli import ChainSpec, Derivation, LinkSpec, load_spec
+from chaindyn_cli.engine.kinematics import frames
 from chaindyn_cli.model import symbols
-from chaindyn_cli.publish.render import render_chain, render_index, render_master
+from chaindyn_cli.model.linkage import linkage_from_spec
+from chaindyn_cli.model.spec import Meta
+from chaindyn_cli.pipeline import render_chain_files
+from chaindyn_cli.publish import drawing, latex
+from chaindyn_cli.publish.render import render_index, render_master
 
 TESTS = Path(__file__).resolve().parent
 REPO = TESTS.parent
+OUTPUT = REPO / "output"
 KATEX_SCRIPT = TESTS / "katex_check.mjs"
 KATEX_PACKAGE = TESTS / "node_modules" / "katex"
-GROUP_TITLES = {"twolink": "Dynamics of two link chains", "threelink": "Dynamics of three link chains"}
+EXTRA = "extra"  # the folder of the extreme documents
 
 
 def in_ci() -> bool:
@@ -43,6 +68,13 @@ def require(available: bool, reason: str) -> None:
     pytest.skip(reason)
 
 
+def tool(name: str, package: str) -> str:
+    found = shutil.which(name)
+    require(found is not None, f"{name} not installed (Debian: {package})")
+    assert found is not None
+    return found
+
+
 @pytest.mark.parametrize(("ci", "outcome"), [("true", pytest.fail.Exception), ("", pytest.skip.Exception)])
 def test_missing_tool_fails_only_in_ci(monkeypatch: pytest.MonkeyPatch, ci: str, outcome: type) -> None:
     monkeypatch.setenv("CI", ci)
@@ -50,15 +82,18 @@ def test_missing_tool_fails_only_in_ci(monkeypatch: pytest.MonkeyPatch, ci: str,
         require(False, "some tool not installed")
 
 
-def groups() -> dict[str, list[Path]]:
-    found: dict[str, list[Path]] = {}
-    for path in sorted((REPO / "specs").glob("**/*.yaml")):
-        found.setdefault(path.parent.name, []).append(path)
-    return found
+# ---------------------------------------------------------------------------------------------------
+# The documents
+# ---------------------------------------------------------------------------------------------------
+
+
+def specs_by_name() -> dict[str, ChainSpec]:
+    return {spec.name: spec for spec in (load_spec(p) for p in sorted((REPO / "specs").glob("**/*.yaml")))}
 
 
 def huge_chain(derived: Callable[[ChainSpec], Derivation]) -> Derivation:
-    """A real chain with one very long G_z entry (too wide for a line, too tall for a page) and a 3 x 15 B."""
+    """A real chain with one very long G_z entry (too wide for a line, too tall for a page), a 3 x 15 B and
+    more than ten temporaries."""
     base = derived(load_spec(REPO / "specs" / "threelink" / "dneperppar3.yaml"))
     th, L, m = symbols.theta, symbols.length, symbols.mass
     huge = sp.Add(*(k * L(1) * m(2) * sp.cos(k * th(2) + th(3)) / (k + 1) for k in range(1, 120)))
@@ -71,125 +106,361 @@ def huge_chain(derived: Callable[[ChainSpec], Derivation]) -> Derivation:
     return Derivation(spec, base.constants, MappingProxyType(matrices), base.parameters)
 
 
-@pytest.fixture(scope="module")
+def one_link(derived: Callable[[ChainSpec], Derivation]) -> Derivation:
+    """One joint: no products of two rates, so no B."""
+    links = (LinkSpec(1, 0, None, Fraction(1, 2)),)
+    return derived(ChainSpec("onelink1", "one link", links, meta=Meta(datetime="01-Jan-2025 00:00:00")))
+
+
+@pytest.fixture(scope="session")
 def documents(tmp_path_factory: pytest.TempPathFactory, derived: Callable[[ChainSpec], Derivation]) -> Path:
-    """Every chain in every format, a master .tex and an index per spec folder, plus a chain with huge entries."""
-    specs = groups()
-    if not specs:
-        pytest.skip("no spec files under specs/")
+    """A copy of the committed output/, plus a folder `extra` with extreme documents and their master."""
+    if not (OUTPUT / "threelink").is_dir():
+        pytest.skip("no committed output/ (run chaindyn regenerate)")
     root = tmp_path_factory.mktemp("documents")
-    for group, paths in specs.items():
-        folder = root / group
-        folder.mkdir()
-        chains = [derived(load_spec(p)) for p in paths]
-        if group == "threelink":
-            chains.append(huge_chain(derived))
-        for d in chains:
-            for fmt in ("tex", "org", "md"):
-                (folder / f"{d.spec.name}.{fmt}").write_text(render_chain(d, fmt), encoding="utf-8")
-        title = GROUP_TITLES.get(group, "Dynamics of link chains")
-        (folder / f"{group}dynamics.tex").write_text(render_master(title, chains), encoding="utf-8")
-        (folder / "README.md").write_text(render_index(chains, title=title), encoding="utf-8")
+    shutil.copytree(OUTPUT, root, dirs_exist_ok=True)
+    chains = [huge_chain(derived), one_link(derived)]
+    folder = root / EXTRA
+    folder.mkdir()
+    for d in chains:
+        for name, text in render_chain_files(d, ("tex", "org", "md")).items():
+            (folder / name).write_text(text, encoding="utf-8")
+    (folder / f"{EXTRA}dynamics.tex").write_text(render_master("Extremes", chains, folder=EXTRA), encoding="utf-8")
+    (folder / "README.md").write_text(render_index(chains, title="Extremes"), encoding="utf-8")
     return root
 
 
-def masters(root: Path) -> list[Path]:
-    return sorted(root.glob("*/*dynamics.tex"))
-
-
-def test_pdflatex(documents: Path) -> None:
-    require(shutil.which("pdflatex") is not None, "pdflatex not installed")
-    problems: list[str] = []
-    for master in masters(documents):
-        run = subprocess.run(
-            ["pdflatex", "-interaction=nonstopmode", "-halt-on-error", master.name],
-            cwd=master.parent,
-            capture_output=True,
-            text=True,
-            encoding="utf-8",
-            errors="replace",
-            timeout=300,
-        )
-        log_lines = master.with_suffix(".log").read_text(encoding="utf-8", errors="replace").splitlines()
-        if run.returncode != 0:
-            errors = [line for line in log_lines if line.startswith("!")]
-            problems.append(f"{master.name}: pdflatex exit {run.returncode}: {errors or run.stdout[-2000:]}")
-        for k, line in enumerate(log_lines):
-            if line.startswith(("Overfull \\hbox", "Overfull \\vbox")):
-                context = " / ".join(log_lines[k + 1 : k + 3])
-                problems.append(f"{master.name}: {line} :: {context[:300]}")
-        assert master.with_suffix(".pdf").is_file()
-        pages = re.search(r"Output written on .*\((\d+) pages?", "\n".join(log_lines))
-        print(f"{master.name}: {pages.group(1) if pages else '?'} pages")
-    assert not problems, "\n".join(problems)
-
-
-def markdown_math(text: str) -> list[str]:
-    """The bodies of the $$ ... $$ blocks ($$ on their own lines)."""
-    return re.findall(r"^\$\$\n(.*?)\n\$\$$", text, flags=re.S | re.M)
-
-
-def test_katex(documents: Path) -> None:
-    node = shutil.which("node")
-    require(node is not None, "node not installed")
-    require(KATEX_PACKAGE.is_dir(), f"KaTeX not installed in {KATEX_PACKAGE.parent} (npm install --prefix tests)")
-    formulas: list[str] = []
-    sources: list[str] = []
-    for path in sorted(documents.glob("*/*.md")):
-        found = markdown_math(path.read_text(encoding="utf-8"))
-        formulas += found
-        sources += [path.name] * len(found)
-        if path.name != "README.md":
-            assert found, f"{path.name} has no $$ blocks"
-            assert "\\[" not in path.read_text(encoding="utf-8"), f"{path.name} uses \\[ (GitHub wants $$)"
-    run = subprocess.run(
-        [node, str(KATEX_SCRIPT)],
-        input=json.dumps(formulas),
-        capture_output=True,
-        text=True,
-        encoding="utf-8",
-        timeout=300,
-    )
-    failures = [json.loads(line) for line in run.stdout.splitlines() if line.strip()]
-    report = [f"{sources[f['index']]}: {f['message']}\n    {formulas[f['index']][:200]}" for f in failures]
-    assert run.returncode == 0 and not failures, "\n".join(report) or run.stderr
-
-
-def _math_nodes(value: object, found: list[str]) -> list[str]:
-    if isinstance(value, dict):
-        if value.get("t") == "Math":
-            found.append(value["c"][0]["t"])
-        for item in value.values():
-            _math_nodes(item, found)
-    elif isinstance(value, list):
-        for item in value:
-            _math_nodes(item, found)
+@pytest.fixture(scope="session")
+def derivations(derived: Callable[[ChainSpec], Derivation]) -> dict[str, Derivation]:
+    """The derivation behind every document, by chain name."""
+    found = {name: derived(spec) for name, spec in specs_by_name().items()}
+    for d in (huge_chain(derived), one_link(derived)):
+        found[d.spec.name] = d
     return found
 
 
-def test_pandoc_reads_org(documents: Path) -> None:
-    pandoc = shutil.which("pandoc")
-    require(pandoc is not None, "pandoc not installed")
+def chain_files(root: Path, suffix: str) -> list[Path]:
+    return sorted(p for p in root.glob(f"*/*{suffix}") if p.name != "README.md" and "dynamics" not in p.name)
+
+
+def test_the_committed_set_is_complete(documents: Path) -> None:
+    names = set(specs_by_name())
+    for suffix in (".tex", ".org", ".md", ".svg"):
+        found = {p.stem for p in chain_files(documents, suffix) if p.parent.name != EXTRA}
+        assert found == names, suffix
+
+
+# ---------------------------------------------------------------------------------------------------
+# LaTeX: the masters with pdflatex, a chain's own PDF
+# ---------------------------------------------------------------------------------------------------
+
+
+def pages_text(pdf: Path) -> list[str]:
+    run = subprocess.run(
+        [tool("pdftotext", "poppler-utils"), "-layout", str(pdf), "-"], capture_output=True, text=True, check=True
+    )
+    return run.stdout.split("\f")
+
+
+def bookmark_titles(out: Path) -> list[str]:
+    """The titles of the PDF bookmarks hyperref writes to the .out file (UTF-16 in octal escapes)."""
+    titles = []
+    for raw in re.findall(r"\\BOOKMARK \[\d+\]\[-\]\{[^}]*\}\{(.*)\}\{[^}]*\}", out.read_text(encoding="latin-1")):
+        data = re.sub(rb"\\([0-7]{3})", lambda m: bytes([int(m.group(1), 8)]), raw.encode("latin-1"))
+        titles.append(data[2:].decode("utf-16-be") if data.startswith(b"\xfe\xff") else data.decode("latin-1"))
+    return titles
+
+
+def test_masters_compile_with_contents_bookmarks_and_no_orphaned_heading(documents: Path) -> None:
+    tool("pdflatex", "texlive-latex-base texlive-latex-recommended texlive-pictures")
     problems: list[str] = []
-    for path in sorted(documents.glob("*/*.org")):
+    for master in sorted(documents.glob("*/*dynamics.tex")):
+        build = latex.compile_pdf(master)
+        problems += [f"{master.name}: {line}" for line in build.overfull]
+        names = re.findall(r"\\input\{([^}]*)\.tex\}", master.read_text(encoding="utf-8"))
+        assert names, master
+        contents = master.with_suffix(".toc").read_text(encoding="utf-8")
+        bookmarks = "\n".join(bookmark_titles(master.with_suffix(".out")))
+        pages = pages_text(build.pdf)
+        for name in names:
+            assert name in contents, f"{name} not in the contents"
+            assert name in bookmarks, f"{name} has no bookmark"
+            # The page with the chain's heading also shows its first equation (the equation of motion).
+            heading = re.compile(rf"^\s*\d+\.\d+\s.*\({re.escape(name)}\)\s*$", re.M)
+            heading_pages = [text for text in pages if heading.search(text) and "Contents" not in text]
+            assert heading_pages, f"{master.name}: no page has the heading of {name}"
+            assert "Equation of motion" in heading_pages[0] and "τ" in heading_pages[0], f"{name}: heading alone"
+        print(f"{master.name}: {build.pages} pages")
+    assert not problems, "\n".join(problems)
+
+
+def test_derive_pdf_gives_a_standalone_pdf_of_a_chain(tmp_path: Path) -> None:
+    tool("pdflatex", "texlive-latex-base texlive-latex-recommended texlive-pictures")
+    from click.testing import CliRunner
+
+    from chaindyn_cli.cli import main
+
+    spec = REPO / "specs" / "twolink" / "dneperz2.yaml"
+    result = CliRunner().invoke(main, ["derive", str(spec), "--out", str(tmp_path), "--pdf", "--format", "md"])
+    assert result.exit_code == 0, result.output
+    pdf = tmp_path / "dneperz2.pdf"
+    assert pdf.read_bytes().startswith(b"%PDF")
+    text = "\f".join(pages_text(pdf))
+    assert "(dneperz2)" in text and "Equation of motion" in text and "Notation and conventions" in text
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["dneperz2.md", "dneperz2.pdf", "dneperz2.svg"]
+
+
+# ---------------------------------------------------------------------------------------------------
+# Markdown: cmark-gfm as on GitHub, then KaTeX
+# ---------------------------------------------------------------------------------------------------
+
+MATH_FENCE = re.compile(r"^```math\n(.*?)\n```$", re.S | re.M)
+INLINE_MATH = re.compile(r"\$`([^`]+)`\$")
+HTML_MATH_BLOCK = re.compile(r'<pre lang="math"><code>(.*?)</code></pre>', re.S)
+HTML_INLINE_MATH = re.compile(r"\$<code>(.*?)</code>\$", re.S)
+
+
+def github_html(text: str) -> str:
+    cmarkgfm = pytest.importorskip("cmarkgfm") if not in_ci() else __import__("cmarkgfm")
+    from cmarkgfm.cmark import Options
+
+    return cmarkgfm.github_flavored_markdown_to_html(text, options=Options.CMARK_OPT_GITHUB_PRE_LANG)
+
+
+def katex(items: list[dict[str, object]], *args: str) -> list[dict[str, object]]:
+    node = tool("node", "nodejs")
+    require(KATEX_PACKAGE.is_dir(), f"KaTeX not installed in {KATEX_PACKAGE.parent} (npm install --prefix tests)")
+    run = subprocess.run(
+        [node, str(KATEX_SCRIPT), *args], input=json.dumps(items), capture_output=True, text=True, timeout=600
+    )
+    return [json.loads(line) for line in run.stdout.splitlines() if line.strip()]
+
+
+def test_markdown_math_reaches_the_renderer_as_written_and_katex_renders_it(documents: Path) -> None:
+    require(_has_cmarkgfm(), "cmarkgfm not installed (pip install '.[test]')")
+    formulas: list[dict[str, object]] = []
+    where: list[str] = []
+    problems: list[str] = []
+    files = [*sorted(documents.glob("*/*.md")), REPO / "README.md"]
+    for path in files:
+        text = path.read_text(encoding="utf-8")
+        written_blocks = MATH_FENCE.findall(text)
+        written_inline = INLINE_MATH.findall(text)
+        assert "$$" not in text, f"{path.name}: math outside ```math fences"
+        assert path.parent == REPO or "\\[" not in text, f"{path.name}: LaTeX display outside ```math fences"
+        rendered = github_html(text)
+        blocks = [html.unescape(b).removesuffix("\n") for b in HTML_MATH_BLOCK.findall(rendered)]
+        inline = [html.unescape(b) for b in HTML_INLINE_MATH.findall(rendered)]
+        if blocks != written_blocks:
+            problems.append(f"{path.name}: math blocks differ after cmark-gfm")
+        if inline != written_inline:
+            problems.append(f"{path.name}: inline math differs after cmark-gfm")
+        if path.name != "README.md":
+            assert written_blocks and written_inline, f"{path.name} has no math"
+            rows = [b for b in written_blocks if r"\begin{bmatrix}" in b]
+            assert rows and all(b.count("\\\\\n") == b.count("\\\\") for b in rows), f"{path.name}: a row a line"
+        formulas += [{"tex": b, "display": True} for b in blocks] + [{"tex": i, "display": False} for i in inline]
+        where += [path.name] * (len(blocks) + len(inline))
+    failures = katex(formulas)
+    problems += [f"{where[f['index']]}: KaTeX: {f['message']}" for f in failures]  # type: ignore[index]
+    assert not problems, "\n".join(problems)
+    print(f"{len(files)} Markdown files, {len(formulas)} formulas through cmark-gfm and KaTeX")
+
+
+def _has_cmarkgfm() -> bool:
+    try:
+        import cmarkgfm  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+# ---------------------------------------------------------------------------------------------------
+# Org: Emacs exports to HTML and LaTeX; pdflatex on the LaTeX
+# ---------------------------------------------------------------------------------------------------
+
+EXPORT_ELISP = """
+(require 'ox-html)
+(require 'ox-latex)
+(dolist (file (list {files}))
+  (condition-case err
+      (with-current-buffer (find-file-noselect file)
+        (org-html-export-to-html)
+        (org-latex-export-to-latex)
+        (kill-buffer))
+    (error (princ (format "CHAINDYN-EXPORT-ERROR %s: %S\\n" file err)))))
+"""
+EQUATION = re.compile(r"^\\begin\{equation\*\}\n.*?\n\\end\{equation\*\}$", re.S | re.M)
+
+
+@pytest.fixture(scope="session")
+def org_exports(documents: Path) -> list[Path]:
+    """Every .org exported by one Emacs process; the list of .org files."""
+    emacs = tool("emacs", "emacs-nox")
+    files = sorted(documents.glob("*/*.org"))
+    script = documents / "export.el"
+    script.write_text(EXPORT_ELISP.format(files=" ".join(json.dumps(str(f)) for f in files)), encoding="utf-8")
+    run = subprocess.run([emacs, "--batch", "-Q", "-l", str(script)], capture_output=True, text=True, timeout=900)
+    assert run.returncode == 0, run.stderr[-3000:]
+    errors = [line for line in (run.stdout + run.stderr).splitlines() if "CHAINDYN-EXPORT-ERROR" in line]
+    assert not errors, "\n".join(errors)
+    return files
+
+
+def test_emacs_html_export_shows_the_options_and_the_math_as_written(
+    org_exports: list[Path], derivations: dict[str, Derivation]
+) -> None:
+    problems: list[str] = []
+    for org in org_exports:
+        page = org.with_suffix(".html").read_text(encoding="utf-8")
+        source = org.read_text(encoding="utf-8")
+        name = org.stem
+        if "\\[" in page:
+            problems.append(f"{org.name}: literal \\[ in the HTML")
+        for equation in EQUATION.findall(source):
+            if equation not in page:
+                problems.append(f"{org.name}: an equation is not in the HTML as written: {equation[:80]}")
+        spec = derivations[name].spec
+        for key, value in (("cog", _cog(spec.cog)), ("inertia", str(spec.inertia)), ("gravity", spec.gravity)):
+            shown = re.search(rf"<td[^>]*>{key}</td>\s*<td[^>]*>{re.escape(value)}</td>", page)
+            if shown is None:
+                problems.append(f"{org.name}: option {key}: {value} not shown on the page")
+        author = re.search(r'<meta name="author" content="([^"]*)"', page)
+        if author and author.group(1):
+            problems.append(f"{org.name}: author {author.group(1)!r}")
+        if "MathJax" not in page:
+            problems.append(f"{org.name}: no MathJax for the math")
+        if f'src="{name}.svg"' not in page:
+            problems.append(f"{org.name}: the drawing is not on the page")
+    assert not problems, "\n".join(problems)
+
+
+def _cog(value: Fraction) -> str:
+    return str(value.numerator) if value.denominator == 1 else repr(float(value))
+
+
+def test_emacs_latex_export_compiles_with_pdflatex(org_exports: list[Path]) -> None:
+    pdflatex = tool("pdflatex", "texlive-latex-base texlive-latex-recommended texlive-pictures")
+    exported = [org.with_suffix(".tex") for org in org_exports]
+    for tex in exported:
+        text = tex.read_text(encoding="utf-8")
+        authors = re.findall(r"\\author\{([^}]*)\}", text) + re.findall(r"pdfauthor=\{([^}]*)\}", text)
+        assert authors and not any(authors), f"{tex.name}: author {authors}"
+
+    def compile_one(tex: Path) -> str | None:
         run = subprocess.run(
-            [pandoc, "-f", "org", "-t", "json", str(path)],
+            [pdflatex, "-interaction=nonstopmode", "-halt-on-error", tex.name],
+            cwd=tex.parent,
             capture_output=True,
             text=True,
-            encoding="utf-8",
-            timeout=120,
+            errors="replace",
+            timeout=300,
         )
-        if run.returncode != 0 or run.stderr.strip():
-            problems.append(f"{path.name}: pandoc exit {run.returncode}: {run.stderr.strip()}")
-            continue
-        document = json.loads(run.stdout)
-        nodes = _math_nodes(document["blocks"], [])
-        displays = path.read_text(encoding="utf-8").count("\n\\[\n")
-        if nodes.count("DisplayMath") != displays or nodes.count("InlineMath") != 1:
-            problems.append(f"{path.name}: {displays} \\[ displays but Math nodes {nodes}")
-        if "title" not in document["meta"]:
-            problems.append(f"{path.name}: no title in pandoc's metadata")
-        blocks = [b for b in document["blocks"] if b.get("t") == "CodeBlock"]
-        if not blocks or any("matlab" not in b["c"][0][1] for b in blocks):
-            problems.append(f"{path.name}: text expressions are not matlab code blocks")
+        if run.returncode != 0 or not tex.with_suffix(".pdf").is_file():
+            errors = [line for line in run.stdout.splitlines() if line.startswith("!")]
+            return f"{tex.parent.name}/{tex.name}: {errors[:2] or run.stdout[-500:]}"
+        return None
+
+    with ThreadPoolExecutor(max_workers=2) as pool:
+        problems = [p for p in pool.map(compile_one, exported) if p]
     assert not problems, "\n".join(problems)
+
+
+# ---------------------------------------------------------------------------------------------------
+# MATLAB blocks in Octave
+# ---------------------------------------------------------------------------------------------------
+
+MD_MATLAB = re.compile(r"^```matlab\n(.*?)^```$", re.S | re.M)
+ORG_MATLAB = re.compile(r"^#\+begin_src matlab\n(.*?)^#\+end_src$", re.S | re.M)
+
+
+def matlab_code(path: Path) -> str:
+    text = path.read_text(encoding="utf-8")
+    return "".join((MD_MATLAB if path.suffix == ".md" else ORG_MATLAB).findall(text))
+
+
+def test_matlab_blocks_run_in_octave_and_give_the_derivation(
+    documents: Path, derivations: dict[str, Derivation]
+) -> None:
+    octave = tool("octave-cli", "octave")
+    rng = random.Random(20250321)
+    files = chain_files(documents, ".md") + chain_files(documents, ".org")
+    script: list[str] = []
+    expected: dict[tuple[str, str], list[float]] = {}
+    for number, path in enumerate(files):
+        d = derivations[path.stem]
+        tag = f"{path.parent.name}/{path.name}"
+        point = {a: rng.uniform(-math.pi, math.pi) for a in d.angles}
+        point |= {p: rng.uniform(0.3, 2.0) for p in sorted(d.parameters, key=str)}
+        assignments = "\n".join(f"{symbol.name} = {value!r};" for symbol, value in point.items())
+        shown = [name for name in d.published if d.matrices[name].cols]
+        prints = "\n".join(f'printf("%s|{name}|%s\\n", tag, sprintf("%.17g,", {name}(:)));' for name in shown)
+        script.append(
+            f"clear;\ntag = '{tag}';\ntry\n{assignments}\n{matlab_code(path)}\n{prints}\n"
+            f"catch err\nprintf('%s|ERROR|%s\\n', tag, err.message);\nend\n"
+        )
+        values = {symbol: sp.Float(value, 30) for symbol, value in point.items()}
+        for name in shown:
+            evaluated = d.expanded(name).xreplace(values).evalf(30)
+            expected[(tag, name)] = [float(e) for e in evaluated.T]  # column-major, as M(:)
+        assert number >= 0
+    source = documents / "blocks.m"
+    source.write_text("\n".join(script), encoding="utf-8")
+    run = subprocess.run([octave, "--no-gui", "--quiet", str(source)], capture_output=True, text=True, timeout=900)
+    results: dict[tuple[str, str], list[float]] = {}
+    problems = [f"octave exit {run.returncode}: {run.stderr[-1000:]}"] if run.returncode else []
+    for line in run.stdout.splitlines():
+        tag, name, values = line.split("|", 2)
+        if name == "ERROR":
+            problems.append(f"{tag}: {values}")
+        else:
+            results[(tag, name)] = [float(v) for v in values.rstrip(",").split(",")]
+    for key, want in expected.items():
+        got = results.get(key)
+        if got is None:
+            problems.append(f"{key}: not computed")
+        elif len(got) != len(want) or any(abs(g - w) > 1e-9 * max(1.0, abs(w)) for g, w in zip(got, want)):
+            problems.append(f"{key}: Octave {got[:3]}..., derivation {want[:3]}...")
+    assert not problems, "\n".join(problems[:20])
+    print(f"{len(files)} files, {len(results)} matrices agree")
+
+
+# ---------------------------------------------------------------------------------------------------
+# Drawings
+# ---------------------------------------------------------------------------------------------------
+
+
+def test_drawings_parse_render_and_sit_on_the_forward_kinematics(
+    documents: Path, derivations: dict[str, Derivation], tmp_path: Path
+) -> None:
+    rsvg = tool("rsvg-convert", "librsvg2-bin")
+    drawings = chain_files(documents, ".svg")
+    assert drawings
+    for path in drawings:
+        root = ET.parse(path).getroot()
+        assert root.tag == "{http://www.w3.org/2000/svg}svg"
+        scale = float(root.get("data-scale", "nan"))
+        ox, oy = (float(v) for v in root.get("data-origin", "nan nan").split())
+        spec = derivations[path.stem].spec
+        placed = frames(linkage_from_spec(spec), drawing.nominal_values(spec))
+
+        circles = list(root.iter("{http://www.w3.org/2000/svg}circle"))
+        joints, cogs = (
+            {
+                int(e.get("data-index", "0")): (float(e.get("cx", "nan")), float(e.get("cy", "nan")))
+                for e in circles
+                if e.get("class") == kind
+            }
+            for kind in ("joint", "cog")
+        )
+        assert sorted(joints) == sorted(cogs) == [f.index for f in placed], path.name
+        for frame in placed:
+            for kind, point, found in (("joint", frame.origin, joints), ("cog", frame.cog, cogs)):
+                u, v = (sum(a * b for a, b in zip(row, point)) for row in drawing.PROJECTION)
+                want = (ox + scale * u, oy - scale * v)
+                got = found[frame.index]
+                assert math.dist(got, want) < 0.02, f"{path.name}: {kind} {frame.index} at {got}, kinematics {want}"
+        png = tmp_path / f"{path.stem}.png"
+        run = subprocess.run([rsvg, "-o", str(png), str(path)], capture_output=True, text=True, timeout=60)
+        assert run.returncode == 0 and not run.stderr.strip(), f"{path.name}: {run.stderr}"
+        assert png.read_bytes().startswith(b"\x89PNG"), path.name

@@ -184,8 +184,13 @@ def test_header_lines() -> None:
         "",
         r"\end{verbatim}",
     ]
-    assert lines[12:15] == ["% 21-Mar-2025 17:33:00", r"\[M=", lines[14]]
-    assert lines[14].startswith(r"\begin{bmatrix} t_{1} & 0 & 0\\ ")
+    # Drawing, legend and notes sit between the header and the first display, with no line a reader of
+    # published documents would take for a text expression (%) or a display (\[).
+    first = lines.index(r"\[M=")
+    assert lines[12] == r"\begin{center}" and lines[13].startswith(r"\begin{tikzpicture}")
+    assert not [line for line in lines[12 : first - 1] if line.startswith(("%", r"\["))]
+    assert lines[first - 1 : first + 2] == ["% 21-Mar-2025 17:33:00", r"\[M=", lines[first + 1]]
+    assert lines[first + 1].startswith(r"\begin{bmatrix} t_{1} & 0 & 0\\ ")
 
 
 def test_header_defaults_for_missing_meta() -> None:
@@ -375,10 +380,11 @@ def parse_blocks(text: str) -> dict[str, ParsedBlock]:
             else:
                 current.latex = f"{current.latex} {line}".strip()
             continue
-        start = re.fullmatch(r"\\\[([A-Za-z][A-Za-z0-9_]*)=", line)
+        start = re.fullmatch(r"\\\[([A-Za-z][A-Za-z0-9_{}]*)=", line)
         if start:
-            assert start.group(1) not in blocks, f"{start.group(1)} displayed twice"
-            current = blocks[start.group(1)] = ParsedBlock(start.group(1))
+            name = start.group(1).replace("{", "").replace("}", "")
+            assert name not in blocks, f"{name} displayed twice"
+            current = blocks[name] = ParsedBlock(name)
             in_math = True
         elif line.startswith("% ") and current is not None and not STAMP.fullmatch(line[2:]):
             current.texts.append(line[2:])
@@ -461,3 +467,130 @@ def test_many_columns() -> None:
     assert len(blocks["B"].cells[0]) == 15
     check_text_expressions(d, blocks)
     assert r"\setlength" not in render_chain(d, "md")  # KaTeX has no \setlength; Markdown viewers scroll
+
+
+# -- what every format must get right -----------------------------------------------------------------
+
+
+def _many_temporaries() -> Derivation:
+    """The golden chain with a C whose twelve distinct wide entries each need a temporary."""
+    base = golden_derivation()
+    wide = [
+        [sum(k * L(1) * Lc(3) * m(3) * s(k * th(2) + (3 * i + j + 1) * th(3)) for k in range(1, 16)) for j in range(4)]
+        for i in range(3)
+    ]
+    matrices = dict(base.matrices)
+    matrices["B"] = sp.ImmutableMatrix([row[:3] for row in wide])
+    matrices["C"] = sp.ImmutableMatrix([row[1:] for row in wide])
+    return Derivation(base.spec, base.constants, MappingProxyType(matrices), base.parameters)
+
+
+def test_two_digit_names_are_braced_in_every_format() -> None:
+    d = _many_temporaries()
+    tex = render_chain(d, "tex")
+    blocks = parse_blocks(tex)
+    assert "t_10" in blocks and r"\[t_{10}=" in tex and r"\[t_10=" not in tex
+    assert r"\[t_1=" in tex  # one-digit names stay as published
+    check_text_expressions(d, blocks)
+    for fmt in ("md", "org"):
+        text = render_chain(d, fmt)
+        displays = re.findall(r"(?:```math|\\begin\{equation\*\})\n(.*?)\n(?:```|\\end\{equation\*\})", text, re.S)
+        assert any("t_{10}" in x for x in displays), fmt
+        assert not any(re.search(r"[at]_\d{2}", x) for x in displays), fmt
+
+
+def test_a_diagonal_entry_of_m_never_shows_a_leading_minus() -> None:
+    """An entry that reads -(...) is named as it is: t_k = -a_1 + ..., shown as t_k, never -t_k."""
+    base = golden_derivation()
+    m11 = -base.matrices["M"][0, 0]  # prints with a leading minus, and is wide
+    matrices = dict(base.matrices)
+    matrices["M"] = sp.ImmutableMatrix(3, 3, lambda i, j: m11 if (i, j) == (0, 0) else base.matrices["M"][i, j])
+    d = Derivation(base.spec, base.constants, MappingProxyType(matrices), base.parameters)
+    blocks = parse_blocks(render_chain(d, "tex"))
+    assert blocks["M"].cells[0][0] == "t_{1}"
+    assert (
+        sp.sympify(blocks["t_1"].texts[0], locals=symbols.parse_names(3) | {"a_1": a(1), "a_2": a(2), "a_3": a(3)})
+        == m11
+    )
+
+
+def test_no_diagonal_entry_of_m_shows_a_leading_minus(
+    spec_path: Path, derived: Callable[[ChainSpec], Derivation]
+) -> None:
+    d = derived(load_spec(spec_path))
+    cells = parse_blocks(render_chain(d, "tex"))["M"].cells
+    assert not [cells[i][i] for i in range(len(cells)) if cells[i][i].startswith("-")]
+
+
+def test_one_link_chain_has_no_b_in_any_format() -> None:
+    from chaindyn_cli import derive
+    from chaindyn_cli.pipeline import chain_json
+
+    spec = ChainSpec("one1", "one link", _links([None], [0]), meta=Meta(datetime="01-Jan-2025 00:00:00"))
+    d = derive(spec)
+    assert d.matrices["B"].shape == (1, 0)
+    tex = render_chain(d, "tex")
+    assert r"\[B=" not in tex and "No $B$" in tex and r"\begin{bmatrix}  \end{bmatrix}" not in tex
+    for fmt in ("md", "org"):
+        text = render_chain(d, fmt)
+        assert ("B = zeros" not in text and "B(" not in text and "no $" in text.lower()) or "No " in text, fmt
+        assert r"\begin{bmatrix}  \end{bmatrix}" not in text
+    assert "no $B$ term" in tex  # the legend says so too
+    assert "B" not in __import__("json").loads(chain_json(d))["published"]
+
+
+def test_master_has_contents_bookmarks_a_page_per_chain_and_names_the_files(
+    derived: Callable[[ChainSpec], Derivation],
+) -> None:
+    chains = [derived(load_spec(p)) for p in sorted((REPO / "specs").glob("threelink/*.yaml"))]
+    if not chains:
+        pytest.skip("no spec files under specs/threelink")
+    master = render_master("Dynamics of three link chains", chains, folder="threelink")
+    assert r"\tableofcontents" in master and r"\usepackage[hidelinks,bookmarksnumbered]{hyperref}" in master
+    assert r"\usepackage{tikz}" in master
+    for d in chains:
+        name = d.spec.name
+        assert rf"\nolinkurl{{threelink/{name}.tex}}" in master, name
+        heading = master.index(rf"\label{{chain:{name}}}")
+        assert master.rfind(r"\clearpage", 0, heading) > master.rfind(r"\input{", 0, heading), name
+    # The section title carries the type symbols, the title and the name, and a Unicode bookmark.
+    assert r"\subsection{\texorpdfstring{$\perp \parallel$}{⊥∥} perp par (\texttt{dneperppar3})}" in master
+    assert "Notation and conventions" in master
+
+
+def test_legend_describes_every_symbol_and_option_of_a_chain() -> None:
+    """Built from the data: symbols of the new spec options and the options themselves are explained."""
+    from chaindyn_cli import derive
+
+    links = (
+        LinkSpec(1, 0, None, Fraction(0), cog_vector=("xcog1", "ycog1", Fraction(0)), zero=90),
+        LinkSpec(2, 1, "perp", Fraction(1, 2), offset="d_2", axis=-1),
+    )
+    spec = ChainSpec(
+        "opts2",
+        "options",
+        links,
+        inertia="full",
+        values=(("L_1", Fraction(3, 10)),),
+        meta=Meta(datetime="01-Jan-2025 00:00:00"),
+    )
+    d = derive(spec)
+    text = render_chain(d, "md")
+    legend = text[text.index("## Notation") : text.index("## M")]
+    used = set().union(*(d.matrices[n].free_symbols for n in d.published), *(v.free_symbols for _, v in d.constants))
+    for symbol in used | {sym for sym, _ in d.constants}:
+        assert f"$`{latex(symbol)}`$" in legend, symbol
+    for phrase in (
+        "offset of joint",
+        "products of inertia",
+        "coordinates of the COG",
+        "turns about $`-z_{2}`$",
+        "a further $`90^\\circ`$",
+        "$`L_{1} = \\frac{3}{10}`$",
+        "cog: vector",
+        "cog: 0.5",
+        "inertia: full",
+        "B`$ is $`2 \\times 1`$",
+        "\\dot{\\theta}_{1}\\dot{\\theta}_{2}",
+    ):
+        assert phrase in legend, phrase

@@ -20,7 +20,7 @@ from chaindyn_cli.errors import ChaindynError
 from chaindyn_cli.model.spec import ChainSpec
 
 TIMESTAMP = re.compile(r"\d{2}-[A-Z][a-z]{2}-\d{4} \d{2}:\d{2}:\d{2}")
-COMPARED_SUFFIXES = (".tex", ".org", ".md", ".json", ".c", ".h", ".py", ".m")
+COMPARED_SUFFIXES = (".tex", ".org", ".md", ".json", ".svg", ".c", ".h", ".py", ".m")
 DIGITS = 60
 POINTS = 3
 

@@ -1,4 +1,5 @@
-"""Compile a master document to PDF with pdflatex (used by `chaindyn regenerate --pdf` and the tests)."""
+"""PDFs with pdflatex: a master document in place (`chaindyn regenerate --pdf`), or one chain standalone
+(`chaindyn derive SPEC --pdf`) built in a temporary folder and handed back as bytes."""
 
 from __future__ import annotations
 
@@ -6,6 +7,8 @@ import os
 import re
 import shutil
 import subprocess
+import tempfile
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -13,6 +16,8 @@ from chaindyn_cli.errors import ChaindynError
 
 OVERFULL = re.compile(r"^Overfull \\hbox .*$", re.MULTILINE)
 PAGES = re.compile(r"Output written on .*? \((\d+) pages?")
+RERUN = re.compile(r"Rerun to get|Label\(s\) may have changed|Rerun LaTeX")
+MAX_RUNS = 3  # a table of contents and bookmarks settle on the second run
 
 
 @dataclass(frozen=True)
@@ -22,28 +27,46 @@ class PdfBuild:
     overfull: tuple[str, ...]  # the log's "Overfull \hbox" lines
 
 
-def compile_pdf(master: Path, timeout: float = 300) -> PdfBuild:
-    """pdflatex in the master's folder (chain files are \\input from there); the PDF lands beside it.
-
-    SOURCE_DATE_EPOCH and FORCE_SOURCE_DATE make pdfTeX's own dates reproducible too.
-    """
+def _pdflatex() -> str:
     executable = shutil.which("pdflatex")
     if executable is None:
         raise ChaindynError("pdflatex not found: install TeX (Debian: texlive-latex-base texlive-latex-recommended)")
+    return executable
+
+
+def compile_pdf(master: Path, timeout: float = 300) -> PdfBuild:
+    """pdflatex in the master's folder (chain files are \\input from there); the PDF lands beside it.
+
+    Runs again while LaTeX asks for it (table of contents, bookmarks). SOURCE_DATE_EPOCH and
+    FORCE_SOURCE_DATE make pdfTeX's own dates reproducible too.
+    """
+    executable = _pdflatex()
     env = dict(os.environ)
     if "SOURCE_DATE_EPOCH" in env:
         env["FORCE_SOURCE_DATE"] = "1"
     command = [executable, "-interaction=nonstopmode", "-halt-on-error", master.name]
-    try:
-        run = subprocess.run(
-            command, cwd=master.parent, capture_output=True, text=True, errors="replace", timeout=timeout, env=env
-        )
-    except subprocess.TimeoutExpired:
-        raise ChaindynError(f"{master}: pdflatex did not finish in {timeout:.0f} s") from None
     log_path = master.with_suffix(".log")
-    log = log_path.read_text(encoding="latin-1") if log_path.exists() else run.stdout
-    if run.returncode != 0:
-        errors = [line for line in log.splitlines() if line.startswith("!")]
-        raise ChaindynError(f"{master}: pdflatex failed: {errors[0] if errors else 'see ' + str(log_path)}")
+    for _ in range(MAX_RUNS):
+        try:
+            run = subprocess.run(
+                command, cwd=master.parent, capture_output=True, text=True, errors="replace", timeout=timeout, env=env
+            )
+        except subprocess.TimeoutExpired:
+            raise ChaindynError(f"{master}: pdflatex did not finish in {timeout:.0f} s") from None
+        log = log_path.read_text(encoding="latin-1") if log_path.exists() else run.stdout
+        if run.returncode != 0:
+            errors = [line for line in log.splitlines() if line.startswith("!")]
+            raise ChaindynError(f"{master}: pdflatex failed: {errors[0] if errors else 'see ' + str(log_path)}")
+        if not RERUN.search(log):
+            break
     pages = PAGES.search(log.replace("\n", ""))
     return PdfBuild(master.with_suffix(".pdf"), int(pages.group(1)) if pages else 0, tuple(OVERFULL.findall(log)))
+
+
+def build_pdf(files: Mapping[str, str], main: str, timeout: float = 300) -> bytes:
+    """The PDF of `main` among `files` (name -> LaTeX), compiled in a temporary folder that is removed."""
+    with tempfile.TemporaryDirectory(prefix="chaindyn-pdf-") as folder:
+        for name, text in files.items():
+            (Path(folder) / name).write_text(text, encoding="utf-8")
+        build = compile_pdf(Path(folder) / main, timeout=timeout)
+        return build.pdf.read_bytes()

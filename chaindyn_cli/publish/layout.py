@@ -47,7 +47,8 @@ MAX_MATRIX_COLS = 10  # amsmath's default MaxMatrixCols
 class Block:
     """One display (a matrix, a grouped constant or a temporary) and its text expressions.
 
-    `tex` is what follows ``\\[NAME=`` in a .tex file; `math` is the whole display for .md and .org.
+    `tex` is what follows ``\\[HEAD=`` in a .tex file (`head` is the name as LaTeX, ``a_1`` as published,
+    ``t_{10}`` braced); `math` is the whole display for .md and .org, a matrix with one row per line.
     `texts` are the MATLAB text expressions in column-major order; `code` the same as MATLAB statements.
     """
 
@@ -61,18 +62,49 @@ class Block:
     before: str | None = None  # a word printed before the display ("where")
     setup: tuple[str, ...] = ()  # LaTeX lines the display needs first (\setcounter{MaxMatrixCols}{..})
 
+    @property
+    def head(self) -> str:
+        return display_head(self.name)
+
+
+#: What each published quantity is, for section titles.
+TITLES: dict[str, str] = {
+    "M": "mass matrix",
+    "G_x": "gravity vector, the coefficient of g_x",
+    "G_y": "gravity vector, the coefficient of g_y",
+    "G_z": "gravity vector, the coefficient of g_z",
+    "C": "centrifugal matrix, multiplies the squares of the rates",
+    "B": "Coriolis matrix, multiplies the products of the rates",
+}
+
 
 @dataclass(frozen=True)
 class Section:
-    """One published quantity: its matrix, then the temporaries (and for M the constants) it uses."""
+    """A part of a document: a quantity's displays (its matrix, then the temporaries and, for M, the
+    constants it uses), or any other named list of displays; `note` is prose (with $math$) shown first.
+
+    `code` lists the MATLAB statements in an order that runs: constants before the matrix that uses them
+    (temporaries are only a typesetting aid and stay out of it).
+    """
 
     name: str
+    title: str
     blocks: tuple[Block, ...]
+    note: str | None = None
+    prelude: tuple[str, ...] = ()  # MATLAB lines before the statements (preallocation)
 
     @property
     def code(self) -> tuple[str, ...]:
-        """MATLAB statements of the matrix and its constants (temporaries are only a typesetting aid)."""
-        return tuple(line for block in self.blocks if block.role != "temporary" for line in block.code)
+        constants = [line for block in self.blocks if block.role == "constant" for line in block.code]
+        others = [line for block in self.blocks if block.role not in ("constant", "temporary") for line in block.code]
+        return (*constants, *self.prelude, *others)
+
+
+def display_head(name: str) -> str:
+    """The name at the start of a .tex display, ``\\[HEAD=``: as published (``a_1``, ``G_x``) where the
+    subscript is one character, braced where it is longer (``t_{10}``, which would print as t₁0)."""
+    head, _, tail = name.partition("_")
+    return f"{head}_{{{tail}}}" if len(tail) > 1 else name
 
 
 @dataclass
@@ -90,12 +122,16 @@ class _Temporaries:
             return -self.by_expr[-expr]
         return None
 
-    def name(self, expr: sp.Expr) -> sp.Expr:
-        """t_k (or -t_k) for expr, making a new t_k for a new expression (kept without a leading minus)."""
+    def name(self, expr: sp.Expr, keep_sign: bool = False) -> sp.Expr:
+        """t_k (or -t_k) for expr, making a new t_k for a new expression (kept without a leading minus).
+
+        keep_sign: expr must print as +t_k (a diagonal entry of M, which is positive): a new t_k is made
+        for expr itself rather than showing -t_k.
+        """
         found = self.lookup(expr)
-        if found is not None:
+        if found is not None and not (keep_sign and found.could_extract_minus_sign()):
             return found
-        negative = bool(expr.could_extract_minus_sign())
+        negative = not keep_sign and bool(expr.could_extract_minus_sign())
         key = -expr if negative else expr
         symbol = symbols.temporary(len(self.order) + 1)
         self.by_expr[key] = symbol
@@ -141,21 +177,25 @@ def _fit_matrix(name: str, matrix: sp.ImmutableMatrix, temps: _Temporaries) -> l
     original = [[matrix[i, j] for j in range(matrix.cols)] for i in range(matrix.rows)]
     shown = [row[:] for row in original]
 
-    def substitute(expr: sp.Expr) -> None:
+    positive_diagonal = name == "M"  # a mass matrix's diagonal entries are positive: never show -t_k there
+
+    def substitute(expr: sp.Expr, keep_sign: bool = False) -> None:
         """Show expr (and -expr) as its temporary wherever it appears in the matrix."""
-        symbol = temps.name(expr)
+        symbol = temps.name(expr, keep_sign)
         for i, row in enumerate(original):
             for j, entry in enumerate(row):
+                if positive_diagonal and i == j and entry == -expr and not keep_sign:
+                    continue  # it gets a temporary of its own, shown without a minus
                 if entry == expr:
                     shown[i][j] = symbol
                 elif entry == -expr:
                     shown[i][j] = -symbol
 
     # Long entries that already have a temporary (from an earlier matrix) use it.
-    for row in original:
-        for entry in row:
+    for i, row in enumerate(original):
+        for j, entry in enumerate(row):
             if temps.lookup(entry) is not None and latex_width(_latex(entry)) > WIDTH_BUDGET_PT / 4:
-                substitute(entry)
+                substitute(entry, keep_sign=positive_diagonal and i == j)
     while True:
         widths = [[latex_width(_latex(e)) for e in row] for row in shown]
         if _matrix_width(name, widths) <= WIDTH_BUDGET_PT:
@@ -171,7 +211,7 @@ def _fit_matrix(name: str, matrix: sp.ImmutableMatrix, temps: _Temporaries) -> l
             return shown  # nothing left to shorten: the matrix is as narrow as it gets
         widest = max(width for width, _ in candidates)
         j, i = min(place for width, place in candidates if width == widest)
-        substitute(original[i][j])
+        substitute(original[i][j], keep_sign=positive_diagonal and i == j)
 
 
 def _chunks(expr: sp.Expr, avail: float) -> list[str]:
@@ -257,6 +297,7 @@ def _aligned(name: str, lines: Sequence[str]) -> tuple[str, str]:
 def _matrix_block(name: str, shown: list[list[sp.Expr]], full: sp.ImmutableMatrix) -> Block:
     rows = [" & ".join(_latex(e) for e in row) for row in shown]
     body = r"\begin{bmatrix} " + r"\\ ".join(rows) + r" \end{bmatrix}"
+    by_line = r"\begin{bmatrix} " + "\\\\\n".join(rows) + r" \end{bmatrix}"  # Markdown and org: a row a line
     gap = _column_gap(name, shown)
     tex = body if gap is None else rf"\setlength{{\arraycolsep}}{{{gap:g}pt}}{body}"  # local to the display
     texts = tuple(notation.matlab(e) for e in full.T)  # column-major
@@ -269,7 +310,7 @@ def _matrix_block(name: str, shown: list[list[sp.Expr]], full: sp.ImmutableMatri
         role="matrix",
         shape=(full.rows, full.cols),
         tex=tex,
-        math=f"{_name_latex(name)}={body}",
+        math=f"{_name_latex(name)}={by_line}",
         texts=texts,
         code=code,
         setup=setup,
@@ -332,12 +373,37 @@ def _shorten(expr: sp.Expr, temps: _Temporaries) -> list[sp.Expr]:
     return [temps.name(sp.Add(*run)) for run in runs]
 
 
+def _columns_note(name: str, n: int) -> str | None:
+    """What the columns of C and B multiply, written out for the chain."""
+    if name == "C":
+        squares = ", ".join(rf"\dot{{\theta}}_{{{i}}}^{{2}}" for i in range(1, n + 1))
+        return f"The columns of $C$ multiply ${squares}$."
+    if name == "B":
+        pairs = [(j, k) for j in range(1, n + 1) for k in range(j + 1, n + 1)]
+        products = ", ".join(rf"\dot{{\theta}}_{{{j}}}\dot{{\theta}}_{{{k}}}" for j, k in pairs)
+        return f"The columns of $B$ multiply ${products}$ (the products $j < k$ in this order)."
+    return None
+
+
 def sections(derivation: Derivation) -> list[Section]:
-    """Every published quantity with the displays it needs, in the published order."""
+    """Every published quantity with the displays it needs, in the published order.
+
+    A matrix without columns (B of a one-link chain: there are no products of two rates) has no display,
+    only a note that says so.
+    """
     temps = _Temporaries()
     sections: list[Section] = []
+    n = derivation.spec.numlinks
     for name in derivation.published:
         full = derivation.matrices[name]
+        title = f"{name}: {TITLES.get(name, name)}"
+        if full.cols == 0:
+            note = (
+                r"No $B$: with one joint there are no products $\dot{\theta}_j\dot{\theta}_k$ ($j < k$) "
+                r"of two rates, so the equation of motion has no $B$ term."
+            )
+            sections.append(Section(name, title, (), note=note))
+            continue
         known = len(temps.order)
         shown = _fit_matrix(name, full, temps)
         blocks = [_matrix_block(name, shown, full)]
@@ -349,5 +415,11 @@ def sections(derivation: Derivation) -> list[Section]:
                 followers += _scalar_blocks(symbol, expr, "constant", temps)
             if followers:
                 followers[0] = replace(followers[0], before="where")
-        sections.append(Section(name, tuple(blocks + followers)))
+        prelude = (f"{name} = zeros({full.rows}, {full.cols});",)
+        sections.append(Section(name, title, tuple(blocks + followers), _columns_note(name, n), prelude))
     return sections
+
+
+def temporaries(layout: Sequence[Section]) -> list[sp.Symbol]:
+    """The temporaries a laid-out document defines."""
+    return [symbols.temporary(int(b.name[2:])) for s in layout for b in s.blocks if b.role == "temporary"]

@@ -27,7 +27,8 @@ import chaindyn_cli
 from chaindyn_cli.engine.derivation import Derivation
 from chaindyn_cli.errors import ChaindynError
 from chaindyn_cli.model.spec import ChainSpec
-from chaindyn_cli.publish import layout, notation
+from chaindyn_cli.publish import drawing, layout, notation, prose
+from chaindyn_cli.publish import legend as legend_
 from chaindyn_cli.publish.layout import MARGIN_CM, MAX_MATRIX_COLS, PAPER, TEXT_WIDTH_PT
 from chaindyn_cli.publish.texwidth import latex_width
 
@@ -41,9 +42,12 @@ __all__ = [
     "RenderError",
     "latex_width",
     "render_chain",
+    "render_drawing",
     "render_index",
     "render_master",
+    "render_standalone",
     "resolve_datetime",
+    "shown_matrices",
     "template_dir",
 ]
 
@@ -188,7 +192,7 @@ class _Header:
     outfilename: str
     datetime: str
     options: list[str]
-    fields: list[tuple[str, str]]  # for Markdown tables and org properties
+    fields: list[tuple[str, str, bool]]  # (key, value, value is LaTeX math) for the tables of .md and .org
 
 
 def _header(spec: ChainSpec, datetime: str | None) -> _Header:
@@ -197,18 +201,24 @@ def _header(spec: ChainSpec, datetime: str | None) -> _Header:
     outfilename = _single_line(spec.meta.outfilename or f"{spec.name}.org", "meta.outfilename")
     title = " ".join(spec.title.split())
     type_text = notation.type_text(spec)
-    fields = [("name", spec.name), ("title", title), ("type", type_text), ("numlinks", str(spec.numlinks))]
+    fields = [
+        ("name", spec.name, False),
+        ("title", title, False),
+        ("type", notation.type_math(spec), True),
+        ("numlinks", str(spec.numlinks), False),
+    ]
     if spec.is_branched:
-        fields.append(("parents", " ".join(str(p) for p in spec.parents)))
-    fields += [("relations", " ".join(r or "base" for r in spec.relations)), ("cog", _number(spec.cog))]
+        fields.append(("tree", notation.tree_note(spec), False))
+        fields.append(("parents", " ".join(str(p) for p in spec.parents), False))
+    fields += [("relations", " ".join(r or "base" for r in spec.relations), False), ("cog", _number(spec.cog), False)]
     if any(link.cog != spec.cog for link in spec.links):
-        fields.append(("cogs", " ".join(_number(link.cog) for link in spec.links)))
+        fields.append(("cogs", " ".join(_number(link.cog) for link in spec.links), False))
     fields += [
-        ("inertia", str(spec.inertia)),
-        ("gravity", spec.gravity),
-        ("mfilename", mfilename),
-        ("outfilename", outfilename),
-        ("datetime", stamp),
+        ("inertia", str(spec.inertia), False),
+        ("gravity", spec.gravity, False),
+        ("mfilename", mfilename, False),
+        ("outfilename", outfilename, False),
+        ("datetime", stamp, False),
     ]
     return _Header(
         name=spec.name,
@@ -227,36 +237,123 @@ def _header(spec: ChainSpec, datetime: str | None) -> _Header:
 
 
 # ---------------------------------------------------------------------------------------------------
-# Text escaping for the surrounding prose
+# Headings, drawings, the parts of a chain's document
 # ---------------------------------------------------------------------------------------------------
 
-_TEX_SPECIAL = {
-    "\\": r"\textbackslash{}",
-    "&": r"\&",
-    "%": r"\%",
-    "$": r"\$",
-    "#": r"\#",
-    "_": r"\_",
-    "{": r"\{",
-    "}": r"\}",
-    "~": r"\textasciitilde{}",
-    "^": r"\textasciicircum{}",
-}
+tex_escape, md_escape, org_escape = prose.tex_escape, prose.md_escape, prose.org_escape
 
 
-def tex_escape(text: str) -> str:
-    """Plain text (a title, a file name) as LaTeX text-mode source."""
-    return "".join(_TEX_SPECIAL.get(char, char) for char in " ".join(text.split()))
+@dataclass(frozen=True)
+class _Heading:
+    """One naming scheme for a chain in every format: type symbols, title, name."""
+
+    text: str  # ⊥∥ perp par (dneperppar3)
+    tex: str  # for \subsection{...}: the symbols as math, with a Unicode bookmark
+    md: str
+    org: str
 
 
-def md_escape(text: str) -> str:
-    """Plain text as Markdown inline text (safe in headings and table cells)."""
-    return re.sub(r"([\\`*_\[\]<>#|~$])", r"\\\1", " ".join(text.split()))
+def _heading(spec: ChainSpec) -> _Heading:
+    title = " ".join(spec.title.split())
+    type_text = notation.type_text(spec).split(" (tree")[0]
+    math = notation.type_math(spec)
+    if not math:  # one link: no relations to show
+        text = f"{title} ({spec.name})"
+        return _Heading(
+            text, rf"{tex_escape(title)} (\texttt{{{tex_escape(spec.name)}}})", md_escape(text), org_escape(text)
+        )
+    tex = rf"\texorpdfstring{{${math}$}}{{{type_text}}} {tex_escape(title)} (\texttt{{{tex_escape(spec.name)}}})"
+    org_symbols = "".join(_ORG_ENTITY[r] for r in spec.relations[1:] if r)
+    return _Heading(
+        text=f"{type_text} {title} ({spec.name})",
+        tex=tex,
+        md=md_escape(f"{type_text} {title} ({spec.name})"),
+        org=f"{org_symbols} {org_escape(title)} ({spec.name})",
+    )
 
 
-def org_escape(text: str) -> str:
-    """Plain text on one org line (keyword values, property values)."""
-    return " ".join(text.split())
+#: Org entities for the relation symbols: Emacs exports them to HTML (&perp;) and LaTeX ($\perp$) alike.
+_ORG_ENTITY = {"par": r"\parallel{}", "perp": r"\perp{}", "perpz": r"\perp{}z"}
+
+_DRAWING_CAPTION = (
+    r"The chain in its zero configuration (all $\theta_i = 0$), drawn from its spec with nominal lengths: "
+    r"the blue arrows are the joint axes $z_i$ (the positive turning direction), the dark red lines the "
+    r"links (link $i$ along $x_i$), the quartered discs the centres of gravity."
+)
+
+
+@dataclass(frozen=True)
+class _Drawing:
+    svg_name: str
+    tikz: str
+    caption: str  # prose
+
+
+@dataclass(frozen=True)
+class _Corrections:
+    intro: str  # prose
+    items: tuple[str, ...]
+
+
+@dataclass(frozen=True)
+class _Document:
+    """Everything of a chain's document except its date: computed once for all formats."""
+
+    heading: _Heading
+    drawing: _Drawing
+    svg: str
+    legend: legend_.Legend
+    corrections: _Corrections | None
+    sections: tuple[layout.Section, ...]
+    max_matrix_cols: int
+
+
+_LAST_DOCUMENT: list[tuple[Derivation, _Document]] = []
+
+
+def _document(derivation: Derivation) -> _Document:
+    """The parts of a chain's document, computed once for all the formats it is rendered in."""
+    if _LAST_DOCUMENT and _LAST_DOCUMENT[0][0] is derivation:
+        return _LAST_DOCUMENT[0][1]
+    spec = derivation.spec
+    laid_out = tuple(layout.sections(derivation))
+    scene = drawing.scene(spec)
+    corrections = None
+    if spec.meta.corrections:
+        corrections = _Corrections(
+            intro=(
+                "These entries differ from the published document: ours agree with an independent engine "
+                "(Pinocchio's CRBA and RNEA) at random configurations and parameters, the published ones do not."
+            ),
+            items=tuple(" ".join(item.split()) for item in spec.meta.corrections),
+        )
+    document = _Document(
+        heading=_heading(spec),
+        drawing=_Drawing(f"{spec.name}.svg", drawing.tikz(scene), _DRAWING_CAPTION),
+        svg=drawing.svg(scene, f"{spec.name}: zero configuration"),
+        legend=legend_.chain_legend(
+            derivation,
+            layout.temporaries(laid_out),
+            "in the master document (*dynamics.tex) and the README.md of the folder these files are in",
+        ),
+        corrections=corrections,
+        sections=laid_out,
+        max_matrix_cols=max([MAX_MATRIX_COLS, *(m.cols for m in derivation.matrices.values())]),
+    )
+    _LAST_DOCUMENT[:] = [(derivation, document)]
+    return document
+
+
+def _cell_formatters(fmt: str) -> Callable[[str, bool], str]:
+    """How a header field (plain text, or LaTeX when math) is written in a table cell of fmt."""
+    if fmt == "md":
+        return lambda text, math: f"$`{text}`$" if math else md_escape(text)
+    if fmt == "org":
+        return lambda text, math: rf"\({text}\)" if math else org_escape(text)
+    return lambda text, math: f"${text}$" if math else tex_escape(text)
+
+
+_PROSE: dict[str, Callable[[str], str]] = {"tex": prose.tex, "md": prose.md, "org": prose.org}
 
 
 # ---------------------------------------------------------------------------------------------------
@@ -269,25 +366,27 @@ def render_chain(derivation: Derivation, fmt: str, datetime: str | None = None) 
     if fmt not in CHAIN_FORMATS:
         raise ValueError(f"unknown chain format {fmt!r}; allowed: {', '.join(CHAIN_FORMATS)}")
     header = _header(derivation.spec, datetime)
+    document = _document(derivation)
     return _render_template(
         f"chain.{fmt}.j2",
         header=header,
-        sections=_sections(derivation),
+        doc=document,
+        sections=document.sections,
+        p=_PROSE[fmt],
+        cell=_cell_formatters(fmt),
         md=md_escape,
         org=org_escape,
     )
 
 
-_LAST_LAYOUT: list[tuple[Derivation, list[layout.Section]]] = []
+def render_drawing(derivation: Derivation) -> str:
+    """The SVG drawing of a chain (written as <name>.svg beside its .md and .org)."""
+    return _document(derivation).svg
 
 
-def _sections(derivation: Derivation) -> list[layout.Section]:
-    """The layout of a derivation, computed once for all the formats it is rendered in."""
-    if _LAST_LAYOUT and _LAST_LAYOUT[0][0] is derivation:
-        return _LAST_LAYOUT[0][1]
-    computed = layout.sections(derivation)
-    _LAST_LAYOUT[:] = [(derivation, computed)]
-    return computed
+def shown_matrices(derivation: Derivation) -> tuple[str, ...]:
+    """The matrices a document displays: the published ones that have entries (a one-link B has none)."""
+    return tuple(name for name in derivation.published if derivation.matrices[name].cols)
 
 
 def ordered(derivations: Iterable[Derivation]) -> tuple[list[Derivation], list[Derivation]]:
@@ -303,47 +402,86 @@ def ordered(derivations: Iterable[Derivation]) -> tuple[list[Derivation], list[D
     return [d for d in chosen if not d.spec.is_branched], [d for d in chosen if d.spec.is_branched]
 
 
+def _preamble(max_matrix_cols: int) -> dict[str, object]:
+    return {"paper": PAPER, "margin": f"{MARGIN_CM}cm", "max_matrix_cols": max_matrix_cols}
+
+
 def render_master(
-    group_title: str, derivations: Iterable[Derivation], fmt: str = "tex", datetime: str | None = None
+    group_title: str,
+    derivations: Iterable[Derivation],
+    fmt: str = "tex",
+    datetime: str | None = None,
+    folder: str = "",
 ) -> str:
     """A compilable LaTeX document that \\input's every chain file (written next to it as <name>.tex).
 
-    datetime (if given) becomes the document date; otherwise the date is left empty so that the PDF does
-    not depend on the day it is compiled.
+    It opens with a table of contents and the full notation, then gives each chain a page of its own
+    (a heading never ends a page), naming the chain's files by their path in the document set (folder is
+    the group's folder there, e.g. "threelink"). datetime (if given) becomes the document date; otherwise
+    the date is left empty so that the PDF does not depend on the day it is compiled.
     """
     if fmt != "tex":
         raise ValueError(f"unknown master format {fmt!r}; allowed: tex")
     unbranched, branched = ordered(derivations)
+    chains = [*unbranched, *branched]
     sections = [
-        (title, [_master_entry(d) for d in chains])
-        for title, chains in (("Unbranched chains", unbranched), ("Branched chains (trees)", branched))
-        if chains
+        (title, [_master_entry(d, folder) for d in group])
+        for title, group in (("Unbranched chains", unbranched), ("Branched chains (trees)", branched))
+        if group
     ]
+    temporaries = [t for d in chains for t in layout.temporaries(_document(d).sections)]
     return _render_template(
         "master.tex.j2",
         title=tex_escape(group_title),
         date=tex_escape(datetime) if datetime else "",
-        paper=PAPER,
-        margin=f"{MARGIN_CM}cm",
-        max_matrix_cols=max([MAX_MATRIX_COLS, *(d.matrices["B"].cols for d in (*unbranched, *branched))]),
+        legend=legend_.full_legend(chains, temporaries),
+        p=prose.tex,
         sections=sections,
+        **_preamble(max([MAX_MATRIX_COLS, *(_document(d).max_matrix_cols for d in chains)])),
     )
 
 
-def _master_entry(derivation: Derivation) -> dict[str, str]:
+def _master_entry(derivation: Derivation, folder: str) -> dict[str, str]:
     name = derivation.spec.name
+    where = f"{folder}/" if folder and folder != "." else ""
     return {
-        "title": tex_escape(derivation.spec.title),
-        "file": tex_escape(f"{name}.tex"),
+        "heading": _document(derivation).heading.tex,
+        "label": f"chain:{name}",
+        "files": (
+            rf"{_tex_path(f'{where}{name}.tex')} (with the text expressions) and, beside it, "
+            + ", ".join(_tex_path(f"{name}.{ext}") for ext in ("org", "md", "svg"))
+        ),
         "input": f"{name}.tex",
     }
 
 
+def _tex_path(path: str) -> str:
+    """A file path in LaTeX that may break across lines (\\nolinkurl), escaped text where it cannot be."""
+    if re.fullmatch(r"[A-Za-z0-9_.,/+=@:-]+", path):
+        return rf"\nolinkurl{{{path}}}"
+    return rf"\texttt{{{tex_escape(path)}}}"
+
+
+def render_standalone(derivation: Derivation, datetime: str | None = None) -> str:
+    """A compilable LaTeX document around one chain file: \\input{<name>.tex} with the full notation."""
+    document = _document(derivation)
+    return _render_template(
+        "standalone.tex.j2",
+        heading=document.heading.tex,
+        date=tex_escape(resolve_datetime(derivation.spec, datetime)),
+        legend=legend_.full_legend([derivation], layout.temporaries(document.sections)),
+        p=prose.tex,
+        input=f"{derivation.spec.name}.tex",
+        **_preamble(document.max_matrix_cols),
+    )
+
+
 def render_index(derivations: Iterable[Derivation], title: str = "Chains") -> str:
-    """Markdown index: one table row per chain, linking its .tex, .org and .md files."""
+    """Markdown index: one table row per chain, linking its files, then the full notation."""
     unbranched, branched = ordered(derivations)
+    chains = [*unbranched, *branched]
     rows = []
-    for d in (*unbranched, *branched):
+    for d in chains:
         spec = d.spec
         rows.append(
             {
@@ -352,7 +490,10 @@ def render_index(derivations: Iterable[Derivation], title: str = "Chains") -> st
                 "type": md_escape(notation.type_text(spec)),
                 "links": str(spec.numlinks),
                 "kind": "tree" if spec.is_branched else "open chain",
-                "files": " · ".join(f"[{fmt}]({spec.name}.{fmt})" for fmt in CHAIN_FORMATS),
+                "files": " · ".join(f"[{fmt}]({spec.name}.{fmt})" for fmt in (*CHAIN_FORMATS, "svg")),
             }
         )
-    return _render_template("index.md.j2", title=md_escape(title), rows=rows)
+    temporaries = [t for d in chains for t in layout.temporaries(_document(d).sections)]
+    return _render_template(
+        "index.md.j2", title=md_escape(title), rows=rows, legend=legend_.full_legend(chains, temporaries), p=prose.md
+    )

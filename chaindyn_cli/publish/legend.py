@@ -1,0 +1,508 @@
+"""What a document's symbols, equation, frames and options mean: built from the derivation, not per chain.
+
+A legend is a list of groups (a title, displays, bullet items in prose with ``$math$``); the templates set
+them in each format. `chain_legend` is the short one of a chain file: the equation with the order of the
+products in B written out for that chain, the symbols that appear in it (found in its matrices, constants
+and temporaries and described by the table of symbol kinds `KINDS`), what its options mean, its frames.
+`full_legend` is the one a master document (or a group's README) holds once, for all of its chains.
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+from fractions import Fraction
+
+import sympy as sp
+
+from chaindyn_cli.engine.derivation import Derivation
+from chaindyn_cli.model import symbols
+from chaindyn_cli.model.spec import ChainSpec
+from chaindyn_cli.publish import notation
+from chaindyn_cli.publish.texwidth import latex_width
+
+__all__ = ["KINDS", "Group", "Kind", "Legend", "chain_legend", "full_legend", "products", "symbol_kind"]
+
+
+@dataclass(frozen=True)
+class Group:
+    """A titled part of a legend: displays, then items (prose with $math$), as a list or run into one
+    paragraph (`run_in`, the short legend of a chain file)."""
+
+    title: str
+    displays: tuple[str, ...] = ()  # LaTeX of display math, each set on its own
+    items: tuple[str, ...] = ()
+    run_in: bool = False
+
+    @property
+    def paragraph(self) -> str:
+        """The items as one paragraph (prose)."""
+        return "; ".join(self.items) + "."
+
+
+@dataclass(frozen=True)
+class Legend:
+    groups: tuple[Group, ...]
+
+
+@dataclass(frozen=True)
+class Kind:
+    """A family of symbols: how its names look, how the family is written, what it means (prose)."""
+
+    key: str
+    pattern: re.Pattern[str]
+    generic: str  # LaTeX of the family, e.g. L_i
+    meaning: str
+
+
+#: Every kind of symbol a document may show, in the order a legend lists them.
+KINDS: tuple[Kind, ...] = (
+    Kind(
+        "angle",
+        re.compile(r"theta_(\d+)"),
+        r"\theta_i",
+        r"angle of joint $i$, about $z_i$; $\dot{\theta}_i$, $\ddot{\theta}_i$ its rate and acceleration, "
+        r"$\tau_i$ the torque at the joint",
+    ),
+    Kind(
+        "length",
+        re.compile(r"L_(\d+)"),
+        "L_i",
+        r"length of link $i$, along $x_i$: a child joint sits at $[L_i, 0, 0]$ in frame $i$",
+    ),
+    Kind(
+        "offset",
+        re.compile(r"d_(\d+)"),
+        "d_i",
+        "offset of joint $i$ along its own axis, from the end of its parent link",
+    ),
+    Kind(
+        "cog length",
+        re.compile(r"Lcog(\d+)"),
+        r"L_{cog\,i}",
+        "distance of the centre of gravity (COG) of link $i$ from joint $i$, along $x_i$",
+    ),
+    Kind(
+        "cog vector",
+        re.compile(r"([xyz])cog(\d+)"),
+        r"x_{cog\,i}, y_{cog\,i}, z_{cog\,i}",
+        "coordinates of the COG of link $i$ in frame $i$",
+    ),
+    Kind("mass", re.compile(r"m_(\d+)"), "m_i", "mass of link $i$"),
+    Kind(
+        "moment of inertia",
+        re.compile(r"I(xx|yy|zz)(\d+)"),
+        r"I_{xx\,i}, I_{yy\,i}, I_{zz\,i}",
+        "moments of inertia of link $i$ about its COG, along the axes of frame $i$",
+    ),
+    Kind(
+        "product of inertia",
+        re.compile(r"I(xy|xz|yz)(\d+)"),
+        r"I_{xy\,i}, I_{xz\,i}, I_{yz\,i}",
+        "products of inertia of link $i$ about its COG, in frame $i$",
+    ),
+    Kind(
+        "constant",
+        re.compile(r"a_(\d+)"),
+        "a_k",
+        "grouped constants: angle-free combinations of the parameters, defined after $M$",
+    ),
+    Kind(
+        "temporary",
+        re.compile(r"t_(\d+)"),
+        "t_k",
+        "temporaries: entries too wide for the page, shown by name in the matrix and defined after it",
+    ),
+    Kind(
+        "gravity",
+        re.compile(r"g_([xyz])"),
+        "g_x, g_y, g_z",
+        "the gravity acceleration, as an upward acceleration of the base, in base coordinates",
+    ),
+    Kind("parameter", re.compile(r".+"), "p", "a parameter named in the spec"),
+)
+
+_RELATION_MEANING = {
+    "par": r"$\parallel$: $T = I$, the axes are parallel",
+    "perp": r"$\perp$: $T = R_x(90^\circ)$, the axes are perpendicular and offset by the link (skew)",
+    "perpz": r"$\perp_z$: $T = R_y(90^\circ)$, the axes are perpendicular and intersect (the child axis "
+    "lies along the link)",
+}
+
+
+def symbol_kind(symbol: sp.Symbol) -> Kind:
+    return next(kind for kind in KINDS if kind.pattern.fullmatch(symbol.name))
+
+
+def _dot(i: int, accent: str = "dot") -> str:
+    return rf"\{accent}{{\theta}}_{{{i}}}"
+
+
+def products(n: int) -> list[tuple[int, int]]:
+    """The rate pairs (j, k), j < k, in the order of B's columns (lexicographic)."""
+    return [(j, k) for j in range(1, n + 1) for k in range(j + 1, n + 1)]
+
+
+def _vector_lines(name: str, items: Sequence[str], budget: float = 400.0) -> str:
+    """``name = (a, b, ...)^T`` as one display, broken into aligned lines when it is too wide."""
+    lines: list[list[str]] = [[]]
+    width = latex_width(name + "=")
+    for item in items:
+        item_width = latex_width(item) + 5.0
+        if lines[-1] and width + item_width > budget:
+            lines.append([])
+            width = 20.0
+        lines[-1].append(item)
+        width += item_width
+    if len(lines) == 1:
+        return rf"{name} = \bigl({', '.join(items)}\bigr)^{{T}}"
+    body = [", ".join(line) for line in lines]
+    rows = [
+        rf"{name} &= \bigl({body[0]},",
+        *(rf"&\quad {row}," for row in body[1:-1]),
+        rf"&\quad {body[-1]}\bigr)^{{T}}",
+    ]
+    return "\\begin{aligned}\n" + "\\\\\n".join(rows) + "\n\\end{aligned}"
+
+
+def _equation(spec: ChainSpec) -> str:
+    n = spec.numlinks
+    terms = [r"M\,\ddot{\theta}"]
+    if n > 1:
+        terms.append(r"B\,[\dot{\theta}\dot{\theta}]")
+    terms.append(r"C\,[\dot{\theta}^{2}]")
+    terms += [rf"G_{{{w}}}\,g_{{{w}}}" for w in spec.gravity_axes]
+    return r"\tau = " + " + ".join(terms)
+
+
+def _products_display(n: int) -> str:
+    return _vector_lines(r"[\dot{\theta}\dot{\theta}]", [_dot(j) + _dot(k) for j, k in products(n)])
+
+
+def _squares_display(n: int) -> str:
+    return _vector_lines(r"[\dot{\theta}^{2}]", [f"{_dot(i)}^{{2}}" for i in range(1, n + 1)])
+
+
+def _gravity_item(spec: ChainSpec) -> str:
+    if spec.gravity == "all":
+        return r"$G_x$, $G_y$, $G_z$: the coefficients of $g_x$, $g_y$, $g_z$ in $\tau$ (gravity: all)"
+    shown = spec.gravity[-1]
+    hidden = ", ".join(f"$G_{w}$" for w in "xyz" if w != shown)
+    return (
+        f"$G_{shown}$: the coefficient of $g_{shown}$ in $\\tau$; {hidden} are derived but not shown "
+        f"(gravity: {spec.gravity})"
+    )
+
+
+# -- the symbols of a document -------------------------------------------------------------------
+
+
+def _atoms(derivation: Derivation) -> list[sp.Expr]:
+    exprs = [e for name in derivation.published for e in derivation.matrices[name]]
+    return exprs + [definition for _, definition in derivation.constants]
+
+
+def document_symbols(derivation: Derivation, temporaries: Iterable[sp.Symbol] = ()) -> list[sp.Symbol]:
+    """Every symbol a chain's document shows: angles, parameters, constants, temporaries, gravity."""
+    found: set[sp.Symbol] = set()
+    for expr in _atoms(derivation):
+        found |= expr.free_symbols
+    found |= set(derivation.angles)
+    found |= {sym for sym, _ in derivation.constants}
+    found |= set(temporaries)
+    found |= {symbols.by_name(f"g_{w}") for w in derivation.spec.gravity_axes}
+    return sorted(found, key=_symbol_order)
+
+
+def _symbol_order(symbol: sp.Symbol) -> tuple[int, tuple[int, ...], str]:
+    kind = symbol_kind(symbol)
+    numbers = tuple(int(n) for n in re.findall(r"\d+", symbol.name))
+    return KINDS.index(kind), numbers, symbol.name
+
+
+def _shorthands(derivation: Derivation) -> tuple[list[tuple[str, tuple[int, ...]]], sp.Expr | None]:
+    """The sine/cosine shorthands a document uses (letter, angle indices), and one angle it writes out."""
+    found: set[tuple[str, tuple[int, ...]]] = set()
+    written_out: list[sp.Expr] = []
+    for expr in _atoms(derivation):
+        for atom in expr.atoms(sp.sin, sp.cos):
+            indices = notation.shorthand_indices(atom.args[0])
+            if indices is None:
+                written_out.append(atom)
+            else:
+                found.add(("s" if isinstance(atom, sp.sin) else "c", indices))
+    ordered = sorted(found, key=lambda item: (len(item[1]), item[1], item[0]))
+    example = min(written_out, key=lambda e: (len(str(e)), str(e))) if written_out else None
+    return ordered, example
+
+
+def _symbol_items(derivation: Derivation, temporaries: Sequence[sp.Symbol]) -> list[str]:
+    by_kind: dict[str, list[sp.Symbol]] = {}
+    for symbol in document_symbols(derivation, temporaries):
+        by_kind.setdefault(symbol_kind(symbol).key, []).append(symbol)
+    items = []
+    for kind in KINDS:
+        members = by_kind.get(kind.key)
+        if not members:
+            continue
+        names = _member_list([notation.latex(symbol) for symbol in members])
+        generic = "" if kind.key in ("parameter", "gravity") else f" (${kind.generic}$)"
+        items.append(f"{names}{generic}: {kind.meaning}")
+        if kind.key == "angle":
+            items.append(_trig_item(derivation))
+    return [item for item in items if item]
+
+
+def _member_list(latex: Sequence[str]) -> str:
+    """Symbols as prose a line may break in: each its own math; a long run of one family shortened."""
+    if len(latex) > 6:
+        return f"${latex[0]}$, ${latex[1]}$, $\\dots$, ${latex[-1]}$ ({len(latex)} in all)"
+    return ", ".join(f"${tex}$" for tex in latex)
+
+
+def _trig_item(derivation: Derivation) -> str:
+    used, example = _shorthands(derivation)
+    if not used and example is None:
+        return ""
+    printer = notation.ChainLatexPrinter()
+    names = ", ".join(f"${printer._shorthand(letter, indices)}$" for letter, indices in used)
+    text = r"$s_i = \sin\theta_i$, $c_i = \cos\theta_i$"
+    sums = [(letter, indices) for letter, indices in used if len(indices) > 1]
+    if sums:
+        letter, indices = sums[0]
+        angles = " + ".join(rf"\theta_{{{i}}}" for i in indices)
+        function = r"\sin" if letter == "s" else r"\cos"
+        text += f", and for a sum of angles ${printer._shorthand(letter, indices)} = {function}({angles})$"
+    if names:
+        text = f"{names}: " + text
+    if example is not None:
+        text += f"; other angles are written out, e.g. ${notation.latex(example)}$"
+    return text
+
+
+# -- options and frames ----------------------------------------------------------------------------
+
+
+def _links_text(indices: Sequence[int]) -> str:
+    if len(indices) == 1:
+        return f"link {indices[0]}"
+    return "links " + ", ".join(str(i) for i in indices[:-1]) + f" and {indices[-1]}"
+
+
+def _cog_items(spec: ChainSpec) -> list[str]:
+    """Where each link's COG is, links with the same rule together ({i}: the link, or i for several)."""
+    groups: dict[str, list[int]] = {}
+    for link in spec.links:
+        if link.cog_vector is not None:
+            coordinates = ", ".join(_quantity_latex(q) for q in link.cog_vector)
+            key = f"at $({coordinates})$ in frame ${{i}}$ (cog: vector)"
+        elif link.cog == 0:
+            key = r"at an explicit distance $L_{{cog\,{i}}}$ from joint ${i}$ along $x_{{{i}}}$ (cog: 0)"
+        elif link.cog == 1:
+            key = "at the end of the link, $L_{{{i}}}$ along $x_{{{i}}}$ (cog: 1)"
+        else:
+            key = (
+                f"at ${_fraction_latex(link.cog)}\\,L_{{{{{{i}}}}}}$ along $x_{{{{{{i}}}}}}$ (cog: {_number(link.cog)})"
+            )
+        groups.setdefault(key, []).append(link.index)
+    items = []
+    for key, indices in groups.items():
+        index = "i" if len(indices) > 1 else str(indices[0])
+        items.append(
+            f"COG of {_links_text(indices)} " + key.replace("{i}", index).replace("{{", "{").replace("}}", "}")
+        )
+    return items
+
+
+def _quantity_latex(quantity: Fraction | str) -> str:
+    if isinstance(quantity, Fraction):
+        return _fraction_latex(quantity)
+    return notation.latex(symbols.by_name(quantity))
+
+
+def _fraction_latex(value: Fraction) -> str:
+    return notation.latex(sp.Rational(value.numerator, value.denominator))
+
+
+def _number(value: Fraction) -> str:
+    return str(value.numerator) if value.denominator == 1 else repr(float(value))
+
+
+def _inertia_item(inertia: int | str) -> str:
+    if inertia == 0:
+        return "point masses (inertia: 0): the links have no inertia about their COGs"
+    if inertia == 1:
+        return (
+            r"diagonal inertia (inertia: 1): $\mathrm{diag}(I_{xx\,i}, I_{yy\,i}, I_{zz\,i})$ about the COG of "
+            "link $i$, along the axes of frame $i$"
+        )
+    return "the full inertia tensor (inertia: full) of link $i$ about its COG, in frame $i$"
+
+
+def _joint_items(spec: ChainSpec) -> list[str]:
+    items = []
+    for link in spec.links:
+        i = link.index
+        if link.offset is not None:
+            items.append(
+                f"joint {i} sits ${_quantity_latex(link.offset)}$ along its axis from the end of its parent link"
+            )
+        if link.zero:
+            items.append(
+                f"frame {i} is turned by a further ${link.zero}^\\circ$ about $z_{{{i}}}$ at $\\theta_{{{i}}} = 0$"
+            )
+        if link.axis < 0:
+            items.append(
+                f"joint {i} turns about $-z_{{{i}}}$: a positive $\\theta_{{{i}}}$ turns it clockwise about $z_{{{i}}}$"
+            )
+    if spec.values:
+        given = ", ".join(
+            f"${notation.latex(symbols.by_name(name))} = {_fraction_latex(v)}$" for name, v in spec.values
+        )
+        items.append(f"numbers given for parameters: {given}")
+    return items
+
+
+def _short_frame_items(relations: Iterable[str], tree: str | None) -> list[str]:
+    present = set(relations)
+    items = [
+        r"frames (Craig): joint $i$ turns about $z_i$, link $i$ lies along $x_i$; from parent to child "
+        r"$T\,R_z(\theta_i)$ with " + ", ".join(_SHORT_RELATION[r] for r in ("par", "perp", "perpz") if r in present)
+    ]
+    if tree:
+        items.append(f"tree: {tree}")
+    items.append(r"$g$ is the upward acceleration of the base ($g = [0, 9.81, 0]$ for gravity along $-y$)")
+    return items
+
+
+_SHORT_RELATION = {
+    "par": r"$\parallel$: $T = I$",
+    "perp": r"$\perp$: $T = R_x(90^\circ)$",
+    "perpz": r"$\perp_z$: $T = R_y(90^\circ)$",
+}
+
+
+def _frame_items(relations: Iterable[str], tree: str | None) -> list[str]:
+    items = [
+        r"frames (Craig): joint $i$ turns about $z_i$ of frame $i$; link $i$ lies along $x_i$; frame 1 shares "
+        r"the base origin, $R_{01} = R_z(\theta_1)$",
+        r"from a parent frame to a child frame: $T\,R_z(\theta_i)$, with "
+        + "; ".join(_RELATION_MEANING[r] for r in ("par", "perp", "perpz") if r in set(relations)),
+    ]
+    if tree:
+        items.append(f"tree: {tree}; every child of a link sits at the end of that link")
+    items.append(
+        r"gravity: $g = [g_x, g_y, g_z]$ is the upward acceleration of the base (with gravity along $-y$, "
+        r"$g = [0, 9.81, 0]$); $G_w$ is the coefficient of $g_w$ in $\tau$"
+    )
+    return items
+
+
+# -- the legends -------------------------------------------------------------------------------------
+
+
+def chain_legend(derivation: Derivation, temporaries: Sequence[sp.Symbol] = (), full_in: str = "") -> Legend:
+    """The short legend of one chain's document (full_in names where the full one is, if anywhere)."""
+    spec = derivation.spec
+    n = spec.numlinks
+    displays = [_equation(spec)]
+    items = []
+    if n > 1:
+        displays.append(_products_display(n))
+        pairs = len(products(n))
+        items.append(
+            f"$[\\dot{{\\theta}}\\dot{{\\theta}}]$: the products of the joint rates, $j < k$, in this order; "
+            f"$B$ is ${n} \\times {pairs}$ and its column $k$ multiplies the $k$-th product"
+        )
+    else:
+        items.append(r"one joint: no products $\dot{\theta}_j\dot{\theta}_k$ ($j < k$), so there is no $B$ term")
+    displays.append(_squares_display(n))
+    items.append(f"$[\\dot{{\\theta}}^{{2}}]$: the squares of the rates; $C$ is ${n} \\times {n}$")
+    items.append(_gravity_item(spec))
+    tree = notation.tree_note(spec) if spec.is_branched else None
+    options = [*_cog_items(spec), _inertia_item(spec.inertia), *_joint_items(spec)]
+    frames = _short_frame_items([r for r in spec.relations if r], tree)
+    if full_in:
+        frames.append(f"the full notation is {full_in}")
+    return Legend(
+        (
+            Group("Equation of motion", tuple(displays), tuple(items), run_in=True),
+            Group("Symbols", (), tuple(_symbol_items(derivation, temporaries)), run_in=True),
+            Group("Options and frames", (), tuple(options + frames), run_in=True),
+        )
+    )
+
+
+def full_legend(derivations: Sequence[Derivation], temporaries: Iterable[sp.Symbol] = ()) -> Legend:
+    """The full legend, once for a set of chains (a master document)."""
+    specs = [d.spec for d in derivations]
+    sizes = sorted({spec.numlinks for spec in specs})
+    equation = (
+        r"\tau = M(\theta)\,\ddot{\theta} + B(\theta)\,[\dot{\theta}\dot{\theta}] + C(\theta)\,[\dot{\theta}^{2}]"
+        r" + G_{x}(\theta)\,g_{x} + G_{y}(\theta)\,g_{y} + G_{z}(\theta)\,g_{z}"
+    )
+    displays = [equation, *(_products_display(n) for n in sizes if n > 1)]
+    shapes = "; ".join(
+        f"${n}$ links: $B$ is ${n} \\times {len(products(n))}$" if n > 1 else "one link: no $B$ term" for n in sizes
+    )
+    items = [
+        r"$\tau$: the joint torques; $\theta$, $\dot{\theta}$, $\ddot{\theta}$: the joint angles, rates and "
+        r"accelerations (columns); $M$ the mass matrix",
+        r"$[\dot{\theta}\dot{\theta}]$: the $n(n-1)/2$ products $\dot{\theta}_j\dot{\theta}_k$, $j < k$, in "
+        f"lexicographic order (written out above for the chains here); $B$ the Coriolis matrix: {shapes}",
+        r"$[\dot{\theta}^{2}]$: the $n$ squares $\dot{\theta}_i^{2}$; $C$ the centrifugal matrix, $n \times n$",
+        r"$G_x$, $G_y$, $G_z$: the coefficients of $g_x$, $g_y$, $g_z$ in $\tau$; a chain's gravity option "
+        r"says which are shown (all, or one of $g_x$, $g_y$, $g_z$)",
+    ]
+    kinds: dict[str, None] = {}
+    for derivation in derivations:
+        for symbol in document_symbols(derivation):
+            kinds.setdefault(symbol_kind(symbol).key, None)
+    if any(True for _ in temporaries):
+        kinds.setdefault("temporary", None)
+    symbol_items = []
+    for kind in KINDS:
+        if kind.key in kinds and kind.key != "parameter":
+            symbol_items.append(f"${kind.generic}$: {kind.meaning}")
+            if kind.key == "angle":
+                symbol_items.append(
+                    r"$s_i = \sin\theta_i$, $c_i = \cos\theta_i$; for a sum of angles $c_{23} = \cos(\theta_2 + "
+                    r"\theta_3)$, $s_{123} = \sin(\theta_1 + \theta_2 + \theta_3)$, with commas from index 10 on "
+                    r"($c_{1,10}$); other angles are written out, e.g. $\cos(2\,\theta_2 + \theta_3)$"
+                )
+    if "parameter" in kinds:
+        symbol_items.append("other names: parameters named in a chain's spec")
+    relations = {r for spec in specs for r in spec.relations if r}
+    options: dict[str, None] = {}
+    for spec in specs:
+        for item in (*(_cog_general(link.cog, link.cog_vector) for link in spec.links), _inertia_item(spec.inertia)):
+            options.setdefault(item, None)
+    frames = _frame_items(relations, None)
+    if any(spec.is_branched for spec in specs):
+        frames.append("trees (branched chains): every child of a link sits at the end of that link, $[L_i, 0, 0]$")
+    text = [
+        "each matrix display is followed, in the .tex files, by one % line per entry in column-major order: "
+        "the entry in MATLAB syntax (theta_2, Lcog3, a_4, powers as in MATLAB), exact; tools read these lines",
+        "the .md and .org files carry the same entries as MATLAB code blocks that run in order in Octave or "
+        "MATLAB once the angles and parameters are set",
+    ]
+    return Legend(
+        (
+            Group("Equation of motion", tuple(displays), tuple(items)),
+            Group("Symbols", (), tuple(symbol_items)),
+            Group("Frames and gravity", (), tuple(frames)),
+            Group("Options", (), tuple(options)),
+            Group("Text expressions", (), tuple(text)),
+        )
+    )
+
+
+def _cog_general(cog: Fraction, vector: tuple | None) -> str:
+    if vector is not None:
+        return "cog: vector: the COG of link $i$ at $(x_{cog\\,i}, y_{cog\\,i}, z_{cog\\,i})$ in frame $i$"
+    if cog == 0:
+        return r"cog: 0: the COG of link $i$ at an explicit distance $L_{cog\,i}$ from joint $i$, along $x_i$"
+    if cog == 1:
+        return "cog: 1: the COG at the end of the link, $L_i$ along $x_i$"
+    return f"cog: {_number(cog)}: the COG of link $i$ at ${_fraction_latex(cog)}\\,L_i$ along $x_i$"
