@@ -42,7 +42,7 @@ from chaindyn_cli import ChainSpec, Derivation, LinkSpec, load_spec
 from chaindyn_cli.engine.kinematics import frames
 from chaindyn_cli.model import symbols
 from chaindyn_cli.model.linkage import linkage_from_spec
-from chaindyn_cli.model.spec import Meta
+from chaindyn_cli.model.spec import Meta, parse_spec
 from chaindyn_cli.pipeline import render_chain_files
 from chaindyn_cli.publish import drawing, latex
 from chaindyn_cli.publish.render import render_index, render_master
@@ -112,6 +112,27 @@ def one_link(derived: Callable[[ChainSpec], Derivation]) -> Derivation:
     return derived(ChainSpec("onelink1", "one link", links, meta=Meta(datetime="01-Jan-2025 00:00:00")))
 
 
+EVERY_OPTION = """\
+name: options3
+title: every option
+links:
+  - {offset: 0.1, zero: 90}
+  - {relation: perpz, offset: d, axis: -1, cog: [0.1, y2, 1/4]}
+  - {relation: par, at: [L_2, 0.2, 0], cog: vector}
+cog: 0.5
+inertia: full
+gravity: g_z
+values: {L_1: 0.3}
+meta: {datetime: 01-Jan-2025 00:00:00}
+"""
+
+
+def every_option(derived: Callable[[ChainSpec], Derivation]) -> Derivation:
+    """A chain that uses every spec option: offsets, a zero angle, a reversed axis, COG vectors, a joint
+    placed off the link line, full inertia, a number for a parameter, one gravity vector."""
+    return derived(parse_spec(EVERY_OPTION, "options3.yaml"))
+
+
 @pytest.fixture(scope="session")
 def documents(tmp_path_factory: pytest.TempPathFactory, derived: Callable[[ChainSpec], Derivation]) -> Path:
     """A copy of the committed output/, plus a folder `extra` with extreme documents and their master."""
@@ -119,7 +140,7 @@ def documents(tmp_path_factory: pytest.TempPathFactory, derived: Callable[[Chain
         pytest.skip("no committed output/ (run chaindyn regenerate)")
     root = tmp_path_factory.mktemp("documents")
     shutil.copytree(OUTPUT, root, dirs_exist_ok=True)
-    chains = [huge_chain(derived), one_link(derived)]
+    chains = [huge_chain(derived), one_link(derived), every_option(derived)]
     folder = root / EXTRA
     folder.mkdir()
     for d in chains:
@@ -134,7 +155,7 @@ def documents(tmp_path_factory: pytest.TempPathFactory, derived: Callable[[Chain
 def derivations(derived: Callable[[ChainSpec], Derivation]) -> dict[str, Derivation]:
     """The derivation behind every document, by chain name."""
     found = {name: derived(spec) for name, spec in specs_by_name().items()}
-    for d in (huge_chain(derived), one_link(derived)):
+    for d in (huge_chain(derived), one_link(derived), every_option(derived)):
         found[d.spec.name] = d
     return found
 
@@ -335,7 +356,9 @@ def test_emacs_html_export_shows_the_options_and_the_math_as_written(
     assert not problems, "\n".join(problems)
 
 
-def _cog(value: Fraction) -> str:
+def _cog(value: Fraction | str) -> str:
+    if isinstance(value, str):
+        return value
     return str(value.numerator) if value.denominator == 1 else repr(float(value))
 
 

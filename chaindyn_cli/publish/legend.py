@@ -344,10 +344,12 @@ def _joint_items(spec: ChainSpec) -> list[str]:
     items = []
     for link in spec.links:
         i = link.index
+        if link.at is not None:
+            place = ", ".join(_quantity_latex(q) for q in link.at)
+            items.append(f"joint {i} sits at $({place})$ in frame {link.parent} (not at the end of link {link.parent})")
         if link.offset is not None:
-            items.append(
-                f"joint {i} sits ${_quantity_latex(link.offset)}$ along its axis from the end of its parent link"
-            )
+            start = "the base origin" if link.parent == 0 else f"the end of link {link.parent}"
+            items.append(f"joint {i} sits ${_quantity_latex(link.offset)}$ along its axis from {start}")
         if link.zero:
             items.append(
                 f"frame {i} is turned by a further ${link.zero}^\\circ$ about $z_{{{i}}}$ at $\\theta_{{{i}}} = 0$"

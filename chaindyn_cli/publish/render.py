@@ -159,9 +159,17 @@ def _single_line(value: str, what: str) -> str:
     return value
 
 
-def _number(value: Fraction) -> str:
-    """0, 1, 0.5: a cog fraction the way the MATLAB header shows it."""
+def _number(value: Fraction | str) -> str:
+    """0, 1, 0.5: a cog fraction the way the MATLAB header shows it ('vector' as it is)."""
+    if isinstance(value, str):
+        return value
     return str(value.numerator) if value.denominator == 1 else repr(float(value))
+
+
+def _link_cogs(spec: ChainSpec) -> list[str] | None:
+    """Each link's cog option, where they are not all the chain's (a COG vector shows as 'vector')."""
+    cogs = ["vector" if link.cog_vector is not None else _number(link.cog) for link in spec.links]
+    return cogs if any(cog != _number(spec.cog) for cog in cogs) else None
 
 
 def _options(spec: ChainSpec) -> list[str]:
@@ -174,8 +182,9 @@ def _options(spec: ChainSpec) -> list[str]:
     ]
     if spec.is_branched:
         rows.append(("parents", "[" + " ".join(str(p) for p in spec.parents) + "]"))
-    if any(link.cog != spec.cog for link in spec.links):
-        rows.append(("cogs", "[" + " ".join(_number(link.cog) for link in spec.links) + "]"))
+    cogs = _link_cogs(spec)
+    if cogs:
+        rows.append(("cogs", "[" + " ".join(cogs) + "]"))
     return [f"{key:>12}: {value}" for key, value in rows]
 
 
@@ -211,8 +220,9 @@ def _header(spec: ChainSpec, datetime: str | None) -> _Header:
         fields.append(("tree", notation.tree_note(spec), False))
         fields.append(("parents", " ".join(str(p) for p in spec.parents), False))
     fields += [("relations", " ".join(r or "base" for r in spec.relations), False), ("cog", _number(spec.cog), False)]
-    if any(link.cog != spec.cog for link in spec.links):
-        fields.append(("cogs", " ".join(_number(link.cog) for link in spec.links), False))
+    cogs = _link_cogs(spec)
+    if cogs:
+        fields.append(("cogs", " ".join(cogs), False))
     fields += [
         ("inertia", str(spec.inertia), False),
         ("gravity", spec.gravity, False),
