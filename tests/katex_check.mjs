@@ -23,4 +23,4 @@ items.forEach((item, index) => {
   }
 });
 console.error(`katex ${katex.version}: ${items.length} formulas, ${failures} failures`);
-process.exit(failures ? 1 : 0);
+process.exitCode = failures ? 1 : 0; // not process.exit(): that can cut piped output short
