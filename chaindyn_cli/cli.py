@@ -248,3 +248,105 @@ def identify(spec_file: Path, data_file: Path, values: tuple[str, ...], gravity:
 
     result = identification.identify_file(load_spec(spec_file), data_file, values, gravity)
     click.echo(identification.render_json(result) if as_json else identification.render_text(result), nl=False)
+
+
+def _write_or_print(text: str, out_file: Path | None) -> None:
+    """The text to a file (atomically, through the writer) or, without -o, to standard output."""
+    if out_file is None:
+        click.echo(text, nl=False)
+        return
+    from chaindyn_cli import writer
+
+    folder = out_file.parent if str(out_file.parent) else Path(".")
+    writer.check_writable(folder)
+    writer.write_files(folder, {out_file.name: text})
+
+
+@main.command("import")
+@click.argument("urdf_file", metavar="ROBOT.urdf", type=click.Path(path_type=Path))
+@click.option("--joints", default=None, metavar="NAMES", help="Comma-separated joints to keep moving; the rest lock.")
+@click.option("--tip", default=None, metavar="LINK", help="The revolute joints from the root to this link.")
+@click.option(
+    "-o", "--out", "out_file", type=click.Path(path_type=Path), default=None, help="Spec file [default: stdout]"
+)
+@click.option("--name", default=None, help="The chain's name and title [default: the robot's name].")
+@click.option("--symbolic", is_flag=True, help="Leave the robot's numbers out (as a comment); zeros stay.")
+@click.option(
+    "--tolerance",
+    type=click.FloatRange(min=0, max=0.1),
+    default=1e-4,
+    show_default=True,
+    help="Radians within which an angle of the file counts as a multiple of 90 degrees.",
+)
+def import_command(
+    urdf_file: Path,
+    joints: str | None,
+    tip: str | None,
+    out_file: Path | None,
+    name: str | None,
+    symbolic: bool,
+    tolerance: float,
+) -> None:
+    """Read a URDF robot into a chain spec (theta_i are the URDF joint positions; gravity along its root axes).
+
+    Its revolute and continuous joints from the root to the tip (or the named ones) move; every other joint
+    locks at zero and its bodies merge into the body above (mass, COG and inertia combined exactly). The
+    robot's numbers go under values:, so `chaindyn derive` gives its equations and code.
+
+    \b
+    Example:
+      chaindyn import ur5_robot.urdf -o ur5.yaml
+      chaindyn import so101.urdf --joints shoulder_pan,shoulder_lift,elbow_flex --symbolic -o so101_3.yaml
+    """
+    from chaindyn_cli.model import urdf
+
+    if joints is not None and tip is not None:
+        raise click.UsageError("give --joints or --tip, not both")
+    names = [j.strip() for j in joints.split(",") if j.strip()] if joints is not None else None
+    imported = urdf.import_urdf(urdf_file, joints=names, tip=tip, name=name, symbolic=symbolic, tolerance=tolerance)
+    _write_or_print(imported.text, out_file)
+    pattern = " ".join(imported.relations[1:]) or "one joint"
+    click.echo(
+        f"{urdf_file.name}: {len(imported.joints)} joints ({', '.join(imported.joints)}); relations {pattern}; "
+        f"locked {len(imported.locked)}" + (f"; wrote {out_file}" if out_file else ""),
+        err=True,
+    )
+    if imported.snapped:
+        worst = max(error for _, error in imported.snapped)
+        click.echo(
+            f"  {len(imported.snapped)} angles within {tolerance:g} rad of a multiple of 90 deg read as that multiple"
+            f" (largest difference {worst:.2g} rad)",
+            err=True,
+        )
+
+
+@main.command("export")
+@click.argument("spec_file", metavar="SPEC", type=click.Path(path_type=Path))
+@click.option("--urdf", "as_urdf", is_flag=True, required=True, help="Write a URDF (the one export there is).")
+@click.option("-o", "--out", "out_file", type=click.Path(path_type=Path), default=None, help="File [default: stdout]")
+@click.option("--set", "settings", multiple=True, metavar="NAME=VALUE", help="A number for a parameter; repeatable.")
+def export_command(spec_file: Path, as_urdf: bool, out_file: Path | None, settings: tuple[str, ...]) -> None:
+    """Write a chain as a URDF that Pinocchio and MuJoCo load, with numbers for every parameter.
+
+    The numbers come from the spec's values: and --set NAME=VALUE (which wins).
+
+    \b
+    Example:
+      chaindyn export specs/twolink/dnepar2.yaml --urdf --set L_1=0.5 --set L_2=0.4 ... -o dnepar2.urdf
+    """
+    from fractions import Fraction
+
+    from chaindyn_cli.model import urdf
+    from chaindyn_cli.model.spec import load_spec
+
+    values: dict[str, Fraction] = {}
+    problems = []
+    for setting in settings:
+        key, _, number = setting.partition("=")
+        try:
+            values[key.strip()] = Fraction(number.strip())
+        except (ValueError, ZeroDivisionError):
+            problems.append(f"--set {setting!r}: expected NAME=NUMBER, e.g. L_1=0.425")
+    if problems:
+        raise ChaindynError("\n".join(problems))
+    _write_or_print(urdf.export_urdf(load_spec(spec_file), values), out_file)

@@ -167,7 +167,7 @@ class _Reader:
         quarter = round(angle / (math.pi / 2))
         error = abs(angle - quarter * math.pi / 2)
         if error <= self.tolerance:
-            if error > 1e-15:
+            if error > 1e-9:  # closer than that is the file writing pi/2 to its last digit, not rounding it
                 self.snapped.append((where, error))
             return {0: (Fraction(1), Fraction(0)), 1: (Fraction(0), Fraction(1)), 2: (Fraction(-1), Fraction(0)),
                     3: (Fraction(0), Fraction(-1))}[quarter % 4]  # fmt: skip
@@ -766,3 +766,114 @@ def _stem(text: str) -> str:
 
 def _quote(text: str) -> str:
     return '"' + text.replace("\\", "\\\\").replace('"', '\\"') + '"'
+
+
+# ---------------------------------------------------------------------------------------------------
+# From a chain to a URDF
+# ---------------------------------------------------------------------------------------------------
+
+
+def _rpy(rotation: Sequence[Sequence[Number]]) -> tuple[float, float, float]:
+    """URDF's roll, pitch, yaw of R = Rz(yaw) Ry(pitch) Rx(roll); quarter turns come out as exact multiples."""
+    r = [[float(x) for x in row] for row in rotation]
+    pitch = math.atan2(-r[2][0], math.hypot(r[0][0], r[1][0]))
+    if math.hypot(r[0][0], r[1][0]) > 1e-12:
+        roll, yaw = math.atan2(r[2][1], r[2][2]), math.atan2(r[1][0], r[0][0])
+    else:  # pitch of +-90 degrees: only roll - yaw (or roll + yaw) is defined; put it all in yaw
+        roll, yaw = 0.0, math.atan2(-r[0][1], r[1][1])
+    return roll, pitch, yaw
+
+
+def _text(value: float | Fraction) -> str:
+    """A number for the URDF: a terminating fraction exactly as a decimal, anything else to 17 digits."""
+    if isinstance(value, Fraction):
+        text = _yaml_number(value)
+        if "/" not in text:
+            return text
+        value = float(value)
+    return repr(float(value)) if value != 0 else "0"
+
+
+def export_urdf(spec: object, values: dict[str, Fraction] | None = None) -> str:
+    """A URDF of the chain, with the spec's numbers (and these values, which win), for Pinocchio and MuJoCo.
+
+    Every parameter needs a number. Joints are revolute (with limits far out of the way: continuous joints
+    take two coordinates in Pinocchio) about +z or -z of their frame; each
+    link's inertial sits at its COG with the inertia about the COG in the link frame (chaindyn's frames).
+    A <mujoco> block asks MuJoCo to keep the links apart and to accept point masses (boundinertia).
+    """
+    from dataclasses import replace
+
+    import sympy as sp
+
+    from chaindyn_cli.model.linkage import linkage_from_spec
+    from chaindyn_cli.model.spec import ChainSpec, parameter_names
+
+    assert isinstance(spec, ChainSpec)
+    merged = dict(spec.values)
+    merged.update(values or {})
+    unknown = sorted(set(merged) - set(parameter_names(spec)))
+    if unknown:
+        raise UrdfError(f"{spec.source or spec.name}: --set: not parameters of this chain: {', '.join(unknown)}")
+    linkage = linkage_from_spec(replace(spec, values=tuple(merged.items())))
+    if linkage.parameters:
+        missing = ", ".join(p.name for p in linkage.parameters)
+        raise UrdfError(
+            f"{spec.source or spec.name}: a URDF needs numbers for every parameter; missing: {missing} "
+            "(give them under values: or with --set NAME=VALUE)"
+        )
+
+    def number(expr: sp.Expr) -> str:
+        rational = sp.Rational(expr)
+        return _text(Fraction(int(rational.p), int(rational.q)))
+
+    lines = [
+        '<?xml version="1.0"?>',
+        f"<!-- Written by chaindyn from {_xml(spec.source or spec.name)}: chain {_xml(spec.name)}. Frames are",
+        "     chaindyn's: joint i turns about +z (or -z) of link i's frame; gravity is along the base link's axes. -->",
+        f'<robot name="{_xml(spec.name)}">',
+        "  <mujoco>",
+        '    <compiler fusestatic="false" discardvisual="true" boundinertia="1e-12" balanceinertia="false"/>',
+        "  </mujoco>",
+        '  <link name="base_link"/>',
+    ]
+    for body in linkage.bodies:
+        i = body.index
+        mass = sp.Rational(body.mass)
+        cog = [sp.Rational(c) for c in body.cog]
+        about_cog = body.inertia_matrix() - mass * (
+            (sp.Matrix(cog).T * sp.Matrix(cog))[0, 0] * sp.eye(3) - sp.Matrix(cog) * sp.Matrix(cog).T
+        )
+        entries = " ".join(
+            f'i{a}="{number(about_cog[r, c])}"'
+            for a, (r, c) in zip(("xx", "xy", "xz", "yy", "yz", "zz"), ((0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2)))
+        )
+        lines += [
+            f'  <link name="link{i}">',
+            "    <inertial>",
+            f'      <origin xyz="{" ".join(number(c) for c in cog)}" rpy="0 0 0"/>',
+            f'      <mass value="{number(mass)}"/>',
+            f"      <inertia {entries}/>",
+            "    </inertial>",
+            "  </link>",
+        ]
+    for body in linkage.bodies:
+        i = body.index
+        parent = "base_link" if body.parent == 0 else f"link{body.parent}"
+        rpy = " ".join(_text(a) for a in _rpy(body.rotation))
+        xyz = " ".join(number(c) for c in body.translation)
+        lines += [
+            f'  <joint name="joint{i}" type="revolute">',
+            f'    <parent link="{parent}"/>',
+            f'    <child link="link{i}"/>',
+            f'    <origin xyz="{xyz}" rpy="{rpy}"/>',
+            f'    <axis xyz="0 0 {body.axis}"/>',
+            '    <limit lower="-1000000" upper="1000000" effort="1000000" velocity="1000000"/>',
+            "  </joint>",
+        ]
+    lines.append("</robot>")
+    return "\n".join(lines) + "\n"
+
+
+def _xml(text: str) -> str:
+    return text.replace("&", "&amp;").replace("<", "&lt;").replace(">", "&gt;").replace('"', "&quot;")

@@ -1,0 +1,378 @@
+"""URDF in and out, on robot files no one here wrote (PyPI example-robot-data), against Pinocchio loading them.
+
+(a) the first three joints move and the rest are locked, parameters symbolic: the symbolic equations with the
+    robot's numbers equal Pinocchio's reduced model; (b) every revolute joint moves, the robot's numbers
+    substituted. Files that write pi/2 as 1.5708 (SO-101) are read with that angle as pi/2 (the importer's
+    documented rule); Pinocchio then loads the same file with those angles written as pi/2, and against the
+    file as it is the difference is the size of the file's rounding.
+"""
+
+from __future__ import annotations
+
+import importlib.metadata
+import math
+import re
+from fractions import Fraction
+from pathlib import Path
+
+import numpy as np
+import pytest
+import sympy as sp
+from click.testing import CliRunner
+from numeric_eval import evaluate_matrix
+
+from chaindyn_cli.cli import main
+from chaindyn_cli.engine.derivation import derive
+from chaindyn_cli.engine.dynamics import derive_raw
+from chaindyn_cli.model import symbols
+from chaindyn_cli.model.linkage import linkage_from_spec
+from chaindyn_cli.model.spec import ChainSpec, parse_spec
+from chaindyn_cli.model.urdf import UrdfError, export_urdf, import_urdf
+
+pin = pytest.importorskip("pinocchio")
+REL = 1e-9
+
+
+def robots_folder() -> Path | None:
+    try:
+        files = importlib.metadata.files("example-robot-data") or []
+    except importlib.metadata.PackageNotFoundError:
+        return None
+    marker = next((f for f in files if str(f).endswith("ur_description/urdf/ur5_robot.urdf")), None)
+    if marker is None:
+        return None
+    return Path(str(marker.locate())).parents[2]
+
+
+ROBOTS = robots_folder()
+needs_robots = pytest.mark.skipif(ROBOTS is None, reason="example-robot-data is not installed (test extras)")
+
+# (id, file under the robots folder, tip link or None for every revolute joint)
+ROBOT_CASES = [
+    ("double_pendulum", "double_pendulum_description/urdf/double_pendulum.urdf", None),
+    ("so101", "so_arm_description/urdf/so101.urdf", None),
+    ("ur5", "ur_description/urdf/ur5_robot.urdf", None),
+    ("panda", "panda_description/urdf/panda.urdf", "panda_hand"),
+    ("z1", "z1_description/urdf/z1.urdf", "link06"),
+]
+IDS = [case[0] for case in ROBOT_CASES]
+
+
+def snapped_text(path: Path, tolerance: float = 1e-4) -> str:
+    """The URDF with every rpy angle within tolerance of a multiple of pi/2 written as that multiple."""
+
+    def snap(match: re.Match[str]) -> str:
+        angles = []
+        for text in match.group(1).split():
+            angle = float(text)
+            quarter = round(angle / (math.pi / 2))
+            angles.append(repr(quarter * math.pi / 2) if abs(angle - quarter * math.pi / 2) <= tolerance else text)
+        return f'rpy="{" ".join(angles)}"'
+
+    return re.sub(r'rpy="([^"]*)"', snap, path.read_text())
+
+
+class PinRobot:
+    """Pinocchio's model of a URDF text with every joint but `moving` locked at zero."""
+
+    def __init__(self, text: str, moving: tuple[str, ...]) -> None:
+        full = pin.buildModelFromXML(text)
+        lock = [full.getJointId(name) for name in full.names[1:] if name not in moving]
+        self.model = pin.buildReducedModel(full, lock, pin.neutral(full)) if lock else full
+        self.data = self.model.createData()
+        self.joints = [self.model.joints[self.model.getJointId(name)] for name in moving]
+
+    def q(self, angles: np.ndarray) -> np.ndarray:
+        q = pin.neutral(self.model)
+        for joint, angle in zip(self.joints, angles):
+            if joint.nq == 1:
+                q[joint.idx_q] = angle
+            else:  # continuous joints: cos, sin
+                q[joint.idx_q : joint.idx_q + 2] = (math.cos(angle), math.sin(angle))
+        return q
+
+    def v(self, rates: np.ndarray) -> np.ndarray:
+        v = np.zeros(self.model.nv)
+        for joint, rate in zip(self.joints, rates):
+            v[joint.idx_v] = rate
+        return v
+
+    def matrices(self, angles: np.ndarray, rates: np.ndarray) -> dict[str, np.ndarray]:
+        index = [joint.idx_v for joint in self.joints]
+        q = self.q(angles)
+        mass = pin.crba(self.model, self.data, q)
+        mass = np.triu(mass) + np.triu(mass, 1).T
+        out = {"M": mass[np.ix_(index, index)]}
+        zero = np.zeros(self.model.nv)
+        for w, axis in enumerate("xyz"):
+            self.model.gravity.linear = -np.eye(3)[w]
+            out[f"G_{axis}"] = pin.rnea(self.model, self.data, q, zero, zero)[index]
+        self.model.gravity.linear = np.zeros(3)
+        out["h"] = pin.rnea(self.model, self.data, q, self.v(rates), zero)[index]
+        return out
+
+
+def ours(spec: ChainSpec, numbers: dict[sp.Symbol, float], angles: np.ndarray, rates: np.ndarray) -> dict:
+    """M, G_x, G_y, G_z and B [qd qd] + C [qd^2] of our derivation at the states (one per row)."""
+    d = derive(spec)
+    n, count = spec.numlinks, len(angles)
+    values = {**numbers, **{symbols.theta(i + 1): angles[:, i] for i in range(n)}}
+    out = {name: evaluate_matrix(d.expanded(name), values, count) for name in ("M", "G_x", "G_y", "G_z")}
+    c = evaluate_matrix(d.expanded("C"), values, count)
+    h = np.einsum("kij,kj->ki", c, rates**2)
+    if n > 1:
+        b = evaluate_matrix(d.expanded("B"), values, count)
+        pairs = [(j, k) for j in range(n) for k in range(j + 1, n)]
+        products = np.stack([rates[:, j] * rates[:, k] for j, k in pairs], axis=1)
+        h = h + np.einsum("kij,kj->ki", b, products)
+    out["h"] = h
+    return out
+
+
+def largest_difference(spec: ChainSpec, numbers: dict, robot: PinRobot, seed: int, points: int = 4) -> float:
+    rng = np.random.default_rng(seed)
+    angles = rng.uniform(-math.pi, math.pi, (points, spec.numlinks))
+    rates = rng.uniform(-2, 2, (points, spec.numlinks))
+    mine = ours(spec, numbers, angles, rates)
+    worst = 0.0
+    for k in range(points):
+        theirs = robot.matrices(angles[k], rates[k])
+        for name, value in theirs.items():
+            ref = np.asarray(value, dtype=float).reshape(mine[name][k].shape)
+            scale = max(1e-300, float(np.max(np.abs(ref))))
+            worst = max(worst, float(np.max(np.abs(mine[name][k] - ref))) / scale)
+    return worst
+
+
+def robot_numbers(spec_text: str) -> dict[sp.Symbol, float]:
+    spec = parse_spec(spec_text, "imported")
+    return {symbols.by_name(name): float(value) for name, value in spec.values}
+
+
+@needs_robots
+@pytest.mark.parametrize(("case", "relative", "tip"), ROBOT_CASES, ids=IDS)
+def test_all_joints_with_the_robots_numbers_agree_with_pinocchio(case: str, relative: str, tip: str | None) -> None:
+    path = ROBOTS / relative
+    imported = import_urdf(path, tip=tip)
+    spec = parse_spec(imported.text, f"{case}.yaml")
+    assert spec.numlinks == len(imported.joints) >= 2
+    assert not linkage_from_spec(spec).parameters  # every number substituted
+    robot = PinRobot(snapped_text(path), imported.joints)
+    assert largest_difference(spec, {}, robot, seed=1) < REL
+    if imported.snapped:  # the file as it is differs by its own rounding of pi/2, no more
+        raw = PinRobot(path.read_text(), imported.joints)
+        assert largest_difference(spec, {}, raw, seed=1) < 1e-3
+
+
+@needs_robots
+@pytest.mark.parametrize(("case", "relative", "tip"), ROBOT_CASES, ids=IDS)
+def test_first_three_joints_symbolic_agree_with_pinocchio(case: str, relative: str, tip: str | None) -> None:
+    path = ROBOTS / relative
+    everything = import_urdf(path, tip=tip)
+    first = everything.joints[:3]
+    symbolic = import_urdf(path, joints=first, symbolic=True)
+    numbers = robot_numbers(import_urdf(path, joints=first).text)
+    spec = parse_spec(symbolic.text, f"{case}3.yaml")
+    assert len(linkage_from_spec(spec).parameters) > 5  # the robot's numbers are symbols now
+    robot = PinRobot(snapped_text(path), first)
+    assert largest_difference(spec, numbers, robot, seed=2) < REL
+
+
+@needs_robots
+def test_ur5_structure_as_the_issue_describes_it() -> None:
+    """Joint 2 sits 0.13585 m along its own axis from joint 1's (they meet: perpz); joint 3 0.425 m along the
+    arm (L_2) and -0.1197 m along its own axis (d_3)."""
+    spec = parse_spec(import_urdf(ROBOTS / "ur_description/urdf/ur5_robot.urdf").text, "ur5")
+    values = dict(spec.values)
+    assert spec.relations == (None, "perpz", "par", "par", "perpz", "perpz")
+    assert (values["L_1"], values["L_2"], values["d_3"]) == (
+        Fraction("0.13585"),
+        Fraction("0.425"),
+        Fraction("-0.1197"),
+    )
+    assert spec.meta.source == "ur5_robot.urdf" and spec.meta.joints.split()[0] == "shoulder_pan_joint"
+
+
+@needs_robots
+def test_so101_joint_2_offsets() -> None:
+    """SO-101: joint 2 is 0.0304 m along the common normal and -0.0183 m along its axis from joint 1."""
+    spec = parse_spec(import_urdf(ROBOTS / "so_arm_description/urdf/so101.urdf").text, "so101")
+    values = dict(spec.values)
+    assert spec.links[1].relation == "perp"
+    assert abs(float(values["L_1"]) - 0.0303992) < 1e-12 and abs(abs(float(values["d_2"])) - 0.0182778) < 1e-12
+
+
+# -- export -------------------------------------------------------------------------------------------
+
+
+def numbers_for(spec: ChainSpec, seed: int) -> dict[str, Fraction]:
+    """Terminating decimals for every parameter (so URDF text carries them exactly)."""
+    from chaindyn_cli.model.spec import parameter_names
+
+    rng = np.random.default_rng(seed)
+    out = {}
+    for name in parameter_names(spec):
+        if name.startswith("I"):
+            diagonal = name[1:3] in ("xx", "yy", "zz")
+            out[name] = Fraction(int(rng.integers(20, 40)) if diagonal else int(rng.integers(-4, 5)), 1000)
+        else:
+            out[name] = Fraction(int(rng.integers(100, 900)), 1000)
+    return out
+
+
+def family_specs() -> list[ChainSpec]:
+    from chaindyn_cli.model.spec import find_specs, load_spec
+
+    return [load_spec(p) for p in find_specs(Path(__file__).resolve().parents[1] / "specs")]
+
+
+@pytest.mark.parametrize("spec", family_specs(), ids=lambda s: s.name)
+def test_export_then_import_derives_the_same_equations(spec: ChainSpec, tmp_path: Path) -> None:
+    from dataclasses import replace
+
+    numbers = numbers_for(spec, seed=len(spec.name))
+    path = tmp_path / f"{spec.name}.urdf"
+    path.write_text(export_urdf(spec, numbers))
+    back = parse_spec(import_urdf(path).text, "back")
+    original = derive_raw(linkage_from_spec(replace(spec, values=tuple(numbers.items()))))
+    again = derive_raw(linkage_from_spec(back))
+    for name in ("M", "C", "B"):
+        assert [[e.terms for e in row] for row in getattr(original, name)] == [
+            [e.terms for e in row] for row in getattr(again, name)
+        ], name
+    for axis in "xyz":
+        assert [e.terms for e in original.G[axis]] == [e.terms for e in again.G[axis]]
+
+
+@pytest.mark.parametrize("spec", family_specs()[::4], ids=lambda s: s.name)
+def test_exported_urdf_loads_in_pinocchio_and_mujoco_with_our_equations(spec: ChainSpec) -> None:
+    mujoco = pytest.importorskip("mujoco")
+    from dataclasses import replace
+
+    numbers = numbers_for(spec, seed=3)
+    text = export_urdf(spec, numbers)
+    numeric = replace(spec, values=tuple(numbers.items()))
+    robot = PinRobot(text, tuple(f"joint{i}" for i in range(1, spec.numlinks + 1)))
+    assert largest_difference(numeric, {}, robot, seed=4) < 1e-12
+    model = mujoco.MjModel.from_xml_string(text)
+    data = mujoco.MjData(model)
+    rng = np.random.default_rng(5)
+    q = rng.uniform(-math.pi, math.pi, spec.numlinks)
+    data.qpos[:] = q
+    mujoco.mj_forward(model, data)
+    full = np.zeros((model.nv, model.nv))
+    mujoco.mj_fullM(model, data, full)
+    mine = ours(numeric, {}, q[None, :], np.zeros((1, spec.numlinks)))["M"][0]
+    assert np.max(np.abs(full - mine)) < 1e-9  # MuJoCo bounds point masses' inertia at 1e-12
+
+
+def test_export_needs_a_number_for_every_parameter() -> None:
+    spec = parse_spec("name: two\nlinks: [{}, {relation: perp}]\nvalues: {L_1: 0.5}\n", "two.yaml")
+    with pytest.raises(UrdfError) as caught:
+        export_urdf(spec)
+    assert str(caught.value) == (
+        "two.yaml: a URDF needs numbers for every parameter; missing: Lcog1, m_1, Lcog2, m_2 "
+        "(give them under values: or with --set NAME=VALUE)"
+    )
+
+
+# -- bad input ------------------------------------------------------------------------------------------
+
+LINK = (
+    '<link name="{0}"><inertial><mass value="1"/>'
+    '<inertia ixx="1" iyy="1" izz="1" ixy="0" ixz="0" iyz="0"/></inertial></link>'
+)
+
+
+def robot(*joints: str) -> str:
+    """A robot of unit-mass links, every link a joint names (in the order they appear)."""
+    names = list(dict.fromkeys(re.findall(r'link="([^"]+)"', "".join(joints)))) or ["base"]
+    body = "\n".join(LINK.format(name) for name in names) + "\n" + "\n".join(joints)
+    return f'<robot name="r">\n{body}\n</robot>\n'
+
+
+def joint(name: str, parent: str, child: str, kind: str = "revolute", axis: str = "0 0 1", extra: str = "") -> str:
+    return (
+        f'<joint name="{name}" type="{kind}"><parent link="{parent}"/><child link="{child}"/>'
+        f'<origin xyz="0.1 0 0" rpy="0 0 0"/><axis xyz="{axis}"/>{extra}</joint>'
+    )
+
+
+BAD_URDFS = [
+    ("not-xml", "<robot><link name='a'></robot>", {}, "URDF:1:25: not well-formed XML: mismatched tag"),
+    ("not-robot", "<model/>", {}, "URDF:1: the root element must be <robot>, got <model>"),
+    (
+        "unknown-link",
+        robot(joint("j1", "base", "a")).replace('<child link="a"/>', '<child link="nowhere"/>'),
+        {},
+        "URDF:4: joint 'j1': child link 'nowhere' is not defined",
+    ),
+    (
+        "prismatic-on-the-chain",
+        robot(joint("j1", "base", "a"), joint("j2", "a", "b", kind="prismatic"), joint("j3", "b", "c")),
+        {},
+        "URDF:7: joint 'j2' is prismatic: chaindyn models revolute joints only\n"
+        "URDF: lock them by naming the joints to keep with --joints, or end the chain before them with --tip",
+    ),
+    (
+        "mimic",
+        robot(joint("j1", "base", "a"), joint("j2", "a", "b", extra='<mimic joint="j1"/>')),
+        {},
+        "URDF:6: joint 'j2' is revolute, mimic: chaindyn models revolute joints only\n"
+        "URDF: lock them by naming the joints to keep with --joints, or end the chain before them with --tip",
+    ),
+    (
+        "skewed-axis",
+        robot(joint("j1", "base", "a"), joint("j2", "a", "b", axis="0 0.5 0.8660254037844386")),
+        {},
+        "URDF:6: joint 'j2': its axis is at 30 deg to the axis of joint 'j1'; chaindyn is exact only for axes "
+        "parallel or perpendicular to the one before (and the first along a root axis)",
+    ),
+    (
+        "tip-unknown",
+        robot(joint("j1", "base", "a")),
+        {"tip": "hand"},
+        "URDF: --tip 'hand': no such link (its leaf links: a)",
+    ),
+    (
+        "joints-unknown",
+        robot(joint("j1", "base", "a")),
+        {"joints": ["j1", "j9"]},
+        "URDF: --joints: no joint 'j9' (revolute joints: j1)",
+    ),
+    (
+        "joints-names-a-fixed-one",
+        robot(joint("j1", "base", "a"), joint("f", "a", "b", kind="fixed")),
+        {"joints": ["j1", "f"]},
+        "URDF:6: joint 'f' is fixed: chaindyn models revolute joints only",
+    ),
+]
+
+
+@pytest.mark.parametrize(("case", "text", "options", "expected"), BAD_URDFS, ids=[c[0] for c in BAD_URDFS])
+def test_bad_urdf_gives_one_clear_line_per_problem(
+    case: str, text: str, options: dict, expected: str, tmp_path: Path
+) -> None:
+    path = tmp_path / "r.urdf"
+    path.write_text(text)
+    with pytest.raises(UrdfError) as caught:
+        import_urdf(path, **options)
+    assert str(caught.value) == expected.replace("URDF", str(path))
+
+
+def test_cli_import_and_export(tmp_path: Path) -> None:
+    urdf = tmp_path / "r.urdf"
+    urdf.write_text(robot(joint("j1", "base", "a"), joint("j2", "a", "b", axis="0 1 0")))
+    runner = CliRunner()
+    result = runner.invoke(main, ["import", str(urdf), "-o", str(tmp_path / "r.yaml")])
+    assert result.exit_code == 0, result.output
+    assert "r.urdf: 2 joints (j1, j2); relations perp; locked 0" in result.stderr
+    spec = (tmp_path / "r.yaml").read_text()
+    assert "name: r\n" in spec and "m_2: 1\n" in spec
+    result = runner.invoke(main, ["export", str(tmp_path / "r.yaml"), "--urdf"])
+    assert result.exit_code == 0, result.output
+    assert result.stdout.startswith('<?xml version="1.0"?>') and 'type="revolute"' in result.stdout
+    result = runner.invoke(main, ["export", str(tmp_path / "r.yaml"), "--urdf", "--set", "L_1=long"])
+    assert result.exit_code == 2 and "--set 'L_1=long': expected NAME=NUMBER, e.g. L_1=0.425" in result.stderr
+    result = runner.invoke(main, ["import", str(tmp_path / "missing.urdf")])
+    assert result.exit_code == 2 and result.stderr.startswith("chaindyn: error: ") and "Traceback" not in result.output
