@@ -350,3 +350,33 @@ def export_command(spec_file: Path, as_urdf: bool, out_file: Path | None, settin
     if problems:
         raise ChaindynError("\n".join(problems))
     _write_or_print(urdf.export_urdf(load_spec(spec_file), values), out_file)
+
+
+@main.command("family")
+@click.option("--links", "links", type=click.IntRange(min=1, max=9), required=True, help="Links per chain.")
+@click.option("--out", "out_dir", type=click.Path(path_type=Path), default=None, help="Write the specs here.")
+def family_command(links: int, out_dir: Path | None) -> None:
+    """Every distinct chain of the family's rules with that many links, unbranched and branched.
+
+    Without --out, lists them; with it, writes one spec per chain (<name>.yaml) for `chaindyn regenerate`.
+
+    \b
+    Example:
+      chaindyn family --links 4 --out specs/fourlink && chaindyn regenerate
+    """
+    from chaindyn_cli.model import family
+
+    chains = family.family(links)
+    branched = sum(chain.is_branched for chain in chains)
+    if out_dir is None:
+        for chain in chains:
+            click.echo(f"{chain.name}  parents {' '.join(map(str, chain.parents))}")
+    else:
+        from chaindyn_cli import writer
+
+        writer.check_writable(out_dir)
+        writer.write_files(out_dir, {f"{chain.name}.yaml": family.spec_text(chain) for chain in chains})
+    where = f" in {out_dir}" if out_dir is not None else ""
+    click.echo(
+        f"{len(chains)} chains of {links} links{where}: {len(chains) - branched} unbranched, {branched} branched"
+    )

@@ -1,0 +1,104 @@
+"""The family's chains by rule: counts, names, the committed specs, and recognising any numbering of a tree."""
+
+from __future__ import annotations
+
+from collections import Counter
+from pathlib import Path
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from chaindyn_cli.cli import main
+from chaindyn_cli.model.family import chain_name, family, identify, spec_text
+from chaindyn_cli.model.spec import find_specs, load_spec, parse_spec
+
+REPO = Path(__file__).resolve().parents[1]
+GENERIC_STAMP = "14-Dec-2026 00:00:00"
+
+
+@pytest.mark.parametrize(("links", "count"), [(1, 1), (2, 3), (3, 15), (4, 82), (5, 495)])
+def test_counts(links: int, count: int) -> None:
+    chains = family(links)
+    assert len(chains) == count
+    assert len({c.name for c in chains}) == count
+    assert len({(c.parents, c.relations) for c in chains}) == count
+
+
+def test_four_links_by_shape() -> None:
+    """27 serial, 27 with one branch on link 1 and a child on it, 10 with three branches on link 1, 18 with two
+    branches on link 2 - every labelled tree of four nodes up to reordering children, counted by hand."""
+    shapes = Counter(c.parents for c in family(4))
+    assert shapes == {(0, 1, 2, 3): 27, (0, 1, 2, 1): 27, (0, 1, 1, 1): 10, (0, 1, 2, 2): 18}
+
+
+def committed() -> dict[str, object]:
+    return {spec.name: spec for spec in (load_spec(p) for p in find_specs(REPO / "specs"))}
+
+
+@pytest.mark.parametrize("links", [2, 3])
+def test_two_and_three_links_are_the_committed_chains(links: int) -> None:
+    specs = {name: s for name, s in committed().items() if s.numlinks == links}
+    chains = {c.name: c for c in family(links)}
+    assert set(chains) == set(specs)
+    for name, chain in chains.items():
+        assert (specs[name].parents, specs[name].relations) == (chain.parents, chain.relations), name
+
+
+def test_generated_specs_equal_the_committed_ones_except_the_published_four() -> None:
+    published = {"dneplanar3", "dneperppar3", "dneperzpar3", "dnetypeA3"}
+    for chain in family(2) + family(3):
+        folder = "twolink" if chain.numlinks == 2 else "threelink"
+        text = (REPO / "specs" / folder / f"{chain.name}.yaml").read_text()
+        if chain.name in published:
+            assert text != spec_text(chain, GENERIC_STAMP)  # they carry the published headers
+        else:
+            assert text == spec_text(chain, GENERIC_STAMP), chain.name
+
+
+def test_every_generated_spec_loads_and_says_what_it_is() -> None:
+    for chain in family(4):
+        spec = parse_spec(spec_text(chain), f"{chain.name}.yaml")
+        assert (spec.name, spec.parents, spec.relations) == (chain.name, chain.parents, chain.relations)
+
+
+def test_any_numbering_of_a_tree_is_recognised() -> None:
+    """Shuffle the children of every chain of four links: the same family chain comes back, with a link map
+    that carries each link's parent and relation over."""
+    rng = np.random.default_rng(7)
+    for chain in family(4):
+        n = chain.numlinks
+        # a random order that keeps parents before children
+        order = [1]
+        remaining = list(range(2, n + 1))
+        while remaining:
+            ready = [i for i in remaining if chain.parents[i - 1] in order]
+            pick = ready[int(rng.integers(len(ready)))]
+            order.append(pick)
+            remaining.remove(pick)
+        new_index = {old: k + 1 for k, old in enumerate(order)}
+        parents = tuple(0 if old == 1 else new_index[chain.parents[old - 1]] for old in order)
+        relations = tuple(chain.relations[old - 1] for old in order)
+        found, mapping = identify(parents, relations)
+        assert found == chain
+        for k, family_link in enumerate(mapping, start=1):
+            assert chain.relations[family_link - 1] == relations[k - 1]
+            parent = parents[k - 1]
+            assert chain.parents[family_link - 1] == (0 if parent == 0 else mapping[parent - 1])
+
+
+def test_names_follow_the_published_scheme() -> None:
+    assert chain_name((0, 1), (None, "perpz")) == "dneperz2"
+    assert chain_name((0, 1, 2), (None, "par", "par")) == "dneplanar3"
+    assert chain_name((0, 1, 1), (None, "perp", "perpz")) == "dnebrperpperz3"
+    assert chain_name((0, 1, 2, 2), (None, "perp", "par", "perpz")) == "dneforkperpparperz4"
+
+
+def test_cli_family(tmp_path: Path) -> None:
+    runner = CliRunner()
+    listed = runner.invoke(main, ["family", "--links", "3"])
+    assert listed.exit_code == 0 and listed.output.endswith("15 chains of 3 links: 9 unbranched, 6 branched\n")
+    written = runner.invoke(main, ["family", "--links", "4", "--out", str(tmp_path / "fourlink")])
+    assert written.exit_code == 0, written.output
+    assert len(list((tmp_path / "fourlink").glob("*.yaml"))) == 82
+    assert runner.invoke(main, ["family", "--links", "0"]).exit_code == 2
