@@ -380,3 +380,66 @@ def family_command(links: int, out_dir: Path | None) -> None:
     click.echo(
         f"{len(chains)} chains of {links} links{where}: {len(chains) - branched} unbranched, {branched} branched"
     )
+
+
+@main.command("reduce")
+@click.argument("model", metavar="MODEL", type=click.Path(path_type=Path))
+@click.option("--lock", default=None, metavar="JOINTS[=DEG]", help="Joints to lock, e.g. 4,5=90,wrist_3_joint.")
+@click.option("--massless", default=None, metavar="LINKS", help="Links without mass, e.g. 5,6.")
+@click.option("--ideal", is_flag=True, help="Leave out what the family has no place for (offsets along axes, ...).")
+@click.option("--tip", default=None, metavar="LINK", help="For a URDF model: its joints from the root to this link.")
+@click.option("--equations", type=click.Path(path_type=Path), default=None, help="Your equations of MODEL (.tex).")
+@click.option("--family", "family_name", default=None, metavar="NAME", help="The family chain it must reduce to.")
+@click.option("--json", "as_json", is_flag=True, help="Print the result as JSON, for scripts.")
+def reduce_command(
+    model: Path,
+    lock: str | None,
+    massless: str | None,
+    ideal: bool,
+    tip: str | None,
+    equations: Path | None,
+    family_name: str | None,
+    as_json: bool,
+) -> None:
+    """Which chain of the family does MODEL reduce to, with these joints locked and links massless?
+
+    MODEL is a spec or a URDF. Says the family chain (one of the 18, or the family's chain of that many links
+    and that tree), the mapping (joint to joint, axis flips, zero-angle offsets, the family's parameters as
+    the model's), and proves it: the family chain with the mapping substituted has the model's M, C, B and G,
+    exactly (or numerically where an offset is no quarter turn). Where it does not reduce, says why and how
+    much that matters. With --equations, your own equations of MODEL (the % lines of a .tex in the published
+    layout) are reduced the same way and checked entry by entry. MODEL may also be such a .tex alone, with
+    --family naming the chain its remaining links must be (parameters by the family's names).
+
+    Exit codes: 0 reduces, 1 does not, 2 bad input.
+
+    \b
+    Examples:
+      chaindyn reduce ur5_robot.urdf --lock wrist_1_joint,wrist_2_joint,wrist_3_joint --ideal
+      chaindyn reduce arm4.yaml --lock 4 --massless 4
+      chaindyn reduce my4link.tex --family dneperppar3 --lock 4 --massless 4
+    """
+    from chaindyn_cli.check import reduce as reduction
+
+    if model.suffix.lower() == ".tex":
+        if family_name is None:
+            raise click.UsageError("equations alone (.tex) need --family NAME: the chain they must reduce to")
+        differing, chain, links = reduction.check_equations(model, family_name, lock, massless)
+        if as_json:
+            import json
+
+            click.echo(
+                json.dumps(
+                    {"equations": str(model), "family": chain.name, "reduces": not differing, "differing": differing},
+                    indent=2,
+                )
+            )
+        else:
+            verdict = "reduce to" if not differing else "do not reduce to"
+            click.echo(f"{model}: equations of {links} links {verdict} {chain.name}")
+            if differing:
+                click.echo("  entries that differ in meaning: " + ", ".join(differing[:12]))
+        sys.exit(0 if not differing else EXIT_DIFFERENCES)
+    report = reduction.run(model, lock, massless, ideal, tip=tip, equations=equations, family_name=family_name)
+    click.echo(reduction.render_json(report) if as_json else reduction.render_text(report), nl=False)
+    sys.exit(0 if report.reduces else EXIT_DIFFERENCES)

@@ -175,6 +175,9 @@ def build_model(spec: ChainSpec, values: dict[sp.Symbol, float]) -> PinChain:
         joint_of[i] = model.addJoint(joint_of[link.parent], joint, placement, f"joint{i}")
         inertia = pin.Inertia(values[symbols.mass(i)], cog_point(link, values), inertia_about_cog(spec, i, values))
         model.appendBodyToJoint(joint_of[i], inertia, pin.SE3.Identity())
+        # frames for the joint and its body, as a URDF model has them (buildReducedModel needs them)
+        joint_frame = model.addJointFrame(joint_of[i], -1)
+        model.addBodyFrame(f"link{i}", joint_of[i], pin.SE3.Identity(), joint_frame)
     order = np.array([model.joints[joint_of[link.index]].idx_q for link in spec.links])
     return PinChain(model, model.createData(), order)
 

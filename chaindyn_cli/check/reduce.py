@@ -1,0 +1,1125 @@
+"""`chaindyn reduce`: does a bigger linkage, with some joints locked and some links massless, reduce to a
+chain of the family - under which mapping, and how much of it does the family leave out?
+
+1. **Reduce** (`reduce_linkage`): a locked joint is fixed at its angle and its body merged into its parent's
+   (mass, first moment and inertia combined exactly); a massless link keeps its joint and geometry but no
+   inertia, and a joint that then moves no mass drops out.
+2. **Re-frame** (`reframe`), at the model's zero configuration: the family's frame of each joint has z along
+   the joint's axis as the family's relation puts it (the joint may turn the other way: an axis flip), x along
+   the common normal to its first child's axis (or along that axis where they meet, or toward a parallel
+   one), its origin where its parent's link arrives on its axis. That names each joint's relation, the family
+   chain the tree is (`model.family`), the map theta_family = sign * theta_model + offset, the family's base
+   frame, and the family's parameters (L_2 = 0.425, m_3 = m_3 + m_4, ...). The family has no words for an
+   offset along a joint's axis, a COG off the link line or products of inertia; without ``ideal`` they break
+   the reduction, with it they are left out, and either way their size is measured.
+3. **Prove** (`prove`): the model, with what ``ideal`` leaves out removed but in its own frames and angles,
+   has exactly the family chain's M, C, B and G with the mapping substituted (canonical trigonometric
+   polynomials, term by term), and numerically at random states.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field, replace
+from fractions import Fraction
+from itertools import combinations
+
+import numpy as np
+import sympy as sp
+
+from chaindyn_cli.engine.dynamics import RawDynamics, derive_raw
+from chaindyn_cli.engine.trigpoly import COS, SIN, TrigPoly, _normalise
+from chaindyn_cli.errors import ChaindynError
+from chaindyn_cli.model import family
+from chaindyn_cli.model.linkage import RELATION_ROTATION, TENSOR_ENTRIES, Body, Linkage, rz
+
+ZERO = sp.Integer(0)
+E = sp.eye(3)
+
+
+class ReduceError(ChaindynError):
+    """A reduction that cannot be asked for: an unknown joint, nothing left to move."""
+
+
+def _matrix(rotation: Sequence[Sequence[int | Fraction]]) -> sp.Matrix:
+    return sp.Matrix(
+        3, 3, [sp.Rational(Fraction(v).numerator, Fraction(v).denominator) for row in rotation for v in row]
+    )
+
+
+def _rotation(matrix: sp.Matrix) -> tuple[tuple[Fraction, ...], ...]:
+    return tuple(tuple(Fraction(int(v.p), int(v.q)) for v in matrix.row(r)) for r in range(3))
+
+
+#: Numbers (a robot's) closer to zero than this are zero: what a floating-point direction leaves behind.
+NUMERIC_ZERO = 1e-12
+
+
+def _zero(expr: sp.Expr) -> bool:
+    expr = sp.expand(expr)
+    return expr == 0 or bool(expr.is_number and abs(float(expr)) < NUMERIC_ZERO)
+
+
+def _all_zero(vector: sp.Matrix) -> bool:
+    return all(_zero(v) for v in vector)
+
+
+def _tensor(matrix: sp.Matrix) -> tuple[sp.Expr, ...]:
+    return tuple(sp.expand(matrix[r, c]) for r, c in TENSOR_ENTRIES)
+
+
+def _shift_inertia(inertia: sp.Matrix, mass: sp.Expr, moment: sp.Matrix, t: sp.Matrix) -> sp.Matrix:
+    """Inertia about a point -t from the origin it was taken about (same axes), given the first moment there."""
+    return (
+        inertia + mass * ((t.T * t)[0, 0] * E - t * t.T) + (2 * (t.T * moment)[0, 0] * E - t * moment.T - moment * t.T)
+    )
+
+
+# ---------------------------------------------------------------------------------------------------
+# 1. Reducing a linkage
+# ---------------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Reduced:
+    """A reduced linkage, and which model joint each of its joints is (1-based model indices)."""
+
+    linkage: Linkage
+    joints: tuple[int, ...]
+
+
+def _lock(bodies: dict[int, Body], index: int, degrees: Fraction) -> None:
+    """Fix joint `index`: its children hang from its parent, its inertia joins the parent's."""
+    body = bodies.pop(index)
+    turn = _matrix(body.rotation) * _matrix(rz(degrees * body.axis))
+    t = sp.Matrix(body.translation)
+    for k, child in list(bodies.items()):
+        if child.parent == index:
+            bodies[k] = replace(
+                child,
+                parent=body.parent,
+                rotation=_rotation(turn * _matrix(child.rotation)),
+                translation=tuple(sp.expand(v) for v in t + turn * sp.Matrix(child.translation)),
+            )
+    if body.parent == 0:
+        return  # a body locked to the base carries nothing the dynamics see
+    parent = bodies[body.parent]
+    h = turn * sp.Matrix(body.moment)
+    inertia = parent.inertia_matrix() + _shift_inertia(turn * body.inertia_matrix() * turn.T, body.mass, h, t)
+    mass = sp.expand(parent.mass + body.mass)
+    moment = sp.Matrix(parent.moment) + body.mass * t + h
+    bodies[body.parent] = replace(
+        parent,
+        mass=mass,
+        moment=tuple(sp.expand(v) for v in moment),
+        inertia=_tensor(inertia),
+        cog=tuple(sp.cancel(v / mass) if not _zero(mass) else ZERO for v in moment),
+    )
+
+
+def reduce_linkage(linkage: Linkage, locks: Mapping[int, Fraction], massless: Sequence[int]) -> Reduced:
+    """Lock joints (model index -> degrees), make links massless, drop joints that move no mass."""
+    n = linkage.numlinks
+    bad = sorted({*locks, *massless} - set(range(1, n + 1)))
+    if bad:
+        raise ReduceError(f"no joint or link {', '.join(map(str, bad))} in the model (it has 1..{n})")
+    bodies = {body.index: body for body in linkage.bodies}
+    for index in massless:
+        bodies[index] = replace(bodies[index], mass=ZERO, moment=(ZERO,) * 3, inertia=(ZERO,) * 6, cog=(ZERO,) * 3)
+    for index in sorted(locks, reverse=True):  # children first: every merge lands in a living parent
+        _lock(bodies, index, locks[index])
+
+    def subtree(index: int) -> list[int]:
+        return [index, *(k for b in bodies.values() if b.parent == index for k in subtree(b.index))]
+
+    for index in sorted(bodies, reverse=True):  # a joint whose whole subtree is massless moves nothing
+        if index in bodies and all(
+            _zero(bodies[k].mass) and all(map(_zero, bodies[k].inertia)) for k in subtree(index)
+        ):
+            for k in subtree(index):
+                bodies.pop(k)
+    if not bodies:
+        raise ReduceError("nothing is left to move: every joint is locked or carries no mass")
+    order = sorted(bodies)
+    renumber = {old: new for new, old in enumerate(order, start=1)} | {0: 0}
+    rebuilt = tuple(replace(bodies[old], index=renumber[old], parent=renumber[bodies[old].parent]) for old in order)
+    return Reduced(Linkage(linkage.name, rebuilt, _parameters_of(rebuilt, linkage.parameters)), tuple(order))
+
+
+def _parameters_of(bodies: Sequence[Body], order: Sequence[sp.Symbol]) -> tuple[sp.Symbol, ...]:
+    used: set[sp.Symbol] = set()
+    for body in bodies:
+        for expr in (*body.translation, body.mass, *body.moment, *body.inertia):
+            used |= sp.sympify(expr).free_symbols
+    return tuple(p for p in order if p in used) + tuple(sorted(used - set(order), key=lambda s: s.name))
+
+
+# ---------------------------------------------------------------------------------------------------
+# 2. Re-framing the family's way
+# ---------------------------------------------------------------------------------------------------
+
+RELATIONS_IN_PARENT = {"par": sp.Matrix([0, 0, 1]), "perp": sp.Matrix([0, -1, 0]), "perpz": sp.Matrix([1, 0, 0])}
+
+
+@dataclass
+class Frame:
+    """The family's frame of one joint at the model's zero configuration, in the model's base frame."""
+
+    relation: str | None  # None for joint 1
+    axes: sp.Matrix  # columns x, y, z
+    origin: sp.Matrix  # where the joint's link leaves its axis toward its first child
+    sign: int  # +1: the joint turns about +z of this frame; -1: about -z (an axis flip)
+    offset: Fraction | None  # zero-angle offset in degrees (None: symbolic)
+    length: sp.Expr = ZERO  # L: to the first child, along x
+
+
+@dataclass
+class Reframed:
+    """A reduced linkage, re-framed: which family chain it is and how its joints map."""
+
+    reduced: Reduced
+    chain: family.FamilyChain
+    order: tuple[int, ...]  # order[k-1]: the family joint of reduced joint k
+    base: sp.Matrix  # the family's base frame: columns in the model's base frame
+    frames: list[Frame]
+    breaks: list[str] = field(default_factory=list)  # what the family has no words for, even with ideal
+    offsets: list[tuple[int, sp.Expr]] = field(default_factory=list)  # (reduced joint, d along its axis)
+
+
+def _world(linkage: Linkage) -> list[tuple[sp.Matrix, sp.Matrix]]:
+    """(axes, origin) of every model frame at zero, in the model's base frame."""
+    out: list[tuple[sp.Matrix, sp.Matrix]] = []
+    for body in linkage.bodies:
+        rotation, origin = _matrix(body.rotation), sp.Matrix(body.translation)
+        if body.parent:
+            axes, at = out[body.parent - 1]
+            rotation, origin = axes * rotation, at + axes * origin
+        out.append((rotation, origin.applyfunc(sp.expand)))
+    return out
+
+
+def _cross(a: sp.Matrix, b: sp.Matrix) -> sp.Matrix:
+    return a.cross(b).applyfunc(sp.expand)
+
+
+def _dot(a: sp.Matrix, b: sp.Matrix) -> sp.Expr:
+    return sp.expand((a.T * b)[0, 0])
+
+
+def _negative(expr: sp.Expr) -> bool:
+    expr = sp.expand(expr)
+    return bool(expr < 0) if expr.is_number else expr.could_extract_minus_sign()
+
+
+def _positive_along(direction: sp.Matrix, length: sp.Expr) -> tuple[sp.Matrix, sp.Expr]:
+    """Read a signed length the positive way (flipping the direction)."""
+    return (-direction, sp.expand(-length)) if _negative(length) else (direction, sp.expand(length))
+
+
+def _single_axis(vector: sp.Matrix, axes: sp.Matrix) -> tuple[sp.Matrix, sp.Expr] | None:
+    """(unit direction, length) when vector lies along one of the frame's axes."""
+    parts = [(axes[:, c], _dot(axes[:, c], vector)) for c in range(3)]
+    nonzero = [(d, v) for d, v in parts if not _zero(v)]
+    return _positive_along(*nonzero[0]) if len(nonzero) == 1 else None
+
+
+def _numeric_direction(vector: sp.Matrix, z: sp.Matrix, x0: sp.Matrix) -> tuple[sp.Matrix, sp.Expr]:
+    """(unit direction, length) of a numeric vector across z that lies along no frame axis: the direction an
+    exactly orthogonal rational rotation about z of x0 gives (within 1e-16 rad), the length along it."""
+    y0 = _cross(z, x0)
+    angle = math.degrees(math.atan2(float(_dot(vector, y0)), float(_dot(vector, x0))))
+    turn = _matrix(rz(Fraction(format(angle % 360, ".12f"))))
+    direction = (x0 * turn[0, 0] + y0 * turn[1, 0]).applyfunc(sp.expand)
+    return direction, _dot(vector, direction)
+
+
+def _angle(cos: sp.Expr, sin: sp.Expr) -> Fraction | None:
+    """Degrees: exact quarter turns, any numeric angle to 1e-9 deg; None for a symbolic one."""
+    for quarter, (c, s) in enumerate(((1, 0), (0, 1), (-1, 0), (0, -1))):
+        if _zero(cos - c) and _zero(sin - s):
+            return Fraction(90 * quarter)
+    if cos.is_number and sin.is_number:
+        return Fraction(format(math.degrees(math.atan2(float(sin), float(cos))) % 360, ".9f"))
+    return None
+
+
+def reframe(reduced: Reduced) -> Reframed:
+    """See the module docstring, step 2."""
+    linkage = reduced.linkage
+    world = _world(linkage)
+    axis = [world[k][0][:, 2] * linkage.bodies[k].axis for k in range(linkage.numlinks)]  # turning directions
+    children: dict[int, list[int]] = {}
+    for body in linkage.bodies:
+        children.setdefault(body.parent, []).append(body.index)
+    name = lambda k: f"joint {reduced.joints[k - 1]}"
+    breaks: list[str] = []
+    offsets: list[tuple[int, sp.Expr]] = []
+
+    def exit_point(k: int) -> sp.Matrix | None:
+        """Where joint k's link leaves its axis toward its first child; None when the child is parallel."""
+        kids = children.get(k, [])
+        if not kids:
+            return None
+        a, c = axis[k - 1], axis[kids[0] - 1]
+        p, q = world[k - 1][1], world[kids[0] - 1][1]
+        n = _cross(a, c)
+        if _all_zero(n):
+            return None
+        # the foot on axis k of the common normal (or the meeting point): p + s a with (p + s a - q) in span(c, n)
+        s = sp.expand(-_dot(p - q, a))  # a and c are perpendicular unit vectors
+        return (p + a * s).applyfunc(sp.expand)
+
+    # the family's base frame: z along joint 1's axis, x along the model's first base axis across it
+    a1 = axis[0]
+    z0 = -a1 if _negative(a1[2]) or (_zero(a1[2]) and _negative(a1[0] + a1[1])) else a1
+    x0 = next(E[:, c] for c in range(3) if _zero(_dot(E[:, c], z0)))
+    base = sp.Matrix.hstack(x0, _cross(z0, x0), z0)
+
+    frames: list[Frame] = []
+    for body in linkage.bodies:
+        k = body.index
+        here = exit_point(k)
+        origin = here if here is not None else world[k - 1][1]  # the model's origin is on the axis
+        if body.parent == 0:
+            parent_axes, relation = base, None
+        else:
+            parent = frames[body.parent - 1]
+            local = parent.axes.T * axis[k - 1]
+            relation = next(
+                (r for r, d in RELATIONS_IN_PARENT.items() if _all_zero(local - d) or _all_zero(local + d)), None
+            )
+            if relation is None:
+                breaks.append(
+                    f"{name(k)}'s axis is neither parallel nor perpendicular to its parent's as the family's are"
+                )
+                relation = "par"
+            parent_axes = parent.axes * _matrix(RELATION_ROTATION[relation])
+            arrival = (parent.origin + parent.axes[:, 0] * parent.length).applyfunc(sp.expand)
+            miss = (origin - arrival).applyfunc(sp.expand)
+            along = _dot(miss, axis[k - 1])
+            across = (miss - axis[k - 1] * along).applyfunc(sp.expand)
+            if not _all_zero(across):
+                breaks.append(f"{name(k)} is off its parent's link line by {_vector_text(parent.axes.T * across)}")
+            if not _zero(along):  # the joint's link runs d along its axis from where its parent's link arrives
+                offsets.append((k, sp.expand(along * parent_axes[:, 2].dot(axis[k - 1]))))
+        z = parent_axes[:, 2]
+        sign = 1 if _all_zero(z - axis[k - 1]) else -1
+        # x toward the first child
+        kids = children.get(k, [])
+        x, length = parent_axes[:, 0], ZERO
+        if kids:
+            first = kids[0]
+            c = axis[first - 1]
+            if here is not None:
+                r = (world[first - 1][1] - here).applyfunc(sp.expand)
+                normal = _cross(z, c)
+                across_normal = _dot(r, normal)
+                if not _zero(across_normal):
+                    x, length = _positive_along(normal, across_normal)
+                else:  # the axes meet: along the child's axis, to where the child's own link leaves it
+                    target = exit_point(first)
+                    reach = _dot((target if target is not None else world[first - 1][1]) - here, c)
+                    x, length = _positive_along(c, reach)
+            else:  # a parallel child: toward it
+                r = (world[first - 1][1] - origin).applyfunc(sp.expand)
+                perpendicular = (r - z * _dot(r, z)).applyfunc(sp.expand)
+                if not _all_zero(perpendicular):
+                    found = _single_axis(perpendicular, world[k - 1][0])
+                    if found is None and all(v.is_number for v in perpendicular):
+                        found = _numeric_direction(perpendicular, z, parent_axes[:, 0])
+                    if found is None:
+                        breaks.append(
+                            f"the offset from {name(k)}'s axis to {name(first)}'s is along no axis of its frame"
+                        )
+                    else:
+                        x, length = found
+        else:  # a last link: x toward its COG, which is then on its link line
+            cog = world[k - 1][0] * sp.Matrix(body.cog)
+            across = (cog - z * _dot(cog, z)).applyfunc(sp.expand)
+            if not _all_zero(across):
+                found = _single_axis(across, world[k - 1][0])
+                if found is None and all(v.is_number for v in across):
+                    found = _numeric_direction(across, z, parent_axes[:, 0])
+                if found is not None:
+                    x = found[0]
+        cos, sin = _dot(parent_axes[:, 0], x), _dot(parent_axes[:, 1], x)
+        offset = _angle(cos, sin)
+        if offset is None:
+            breaks.append(f"{name(k)}'s zero-angle offset is symbolic")
+        frames.append(Frame(relation, sp.Matrix.hstack(x, _cross(z, x), z), origin, sign, offset, length))
+
+    chain, order = family.identify(tuple(b.parent for b in linkage.bodies), tuple(f.relation for f in frames))
+    return Reframed(reduced, chain, order, base, frames, breaks, offsets)
+
+
+def _vector_text(vector: sp.Matrix) -> str:
+    return "[" + ", ".join(_text(v) for v in vector) + "]"
+
+
+def _text(value: sp.Expr) -> str:
+    value = sp.sympify(value)
+    return f"{float(value):.6g}" if value.is_number else sp.sstr(value)
+
+
+# ---------------------------------------------------------------------------------------------------
+# The family form, and the model with what the family leaves out removed
+# ---------------------------------------------------------------------------------------------------
+
+
+@dataclass
+class Inertial:
+    """A body's mass, first moment and inertia about its family frame's origin, in that frame's axes."""
+
+    mass: sp.Expr
+    moment: sp.Matrix
+    inertia: sp.Matrix
+
+
+@dataclass
+class FamilyForm:
+    """A reframed linkage with everything the family leaves out removed, and what that was."""
+
+    reframed: Reframed
+    inertials: list[Inertial]  # per reduced joint, the family's (idealised) quantities
+    left_out: list[str]  # offsets along axes, COGs off the link line, products of inertia
+    exact: bool  # whether the idealised quantities are polynomials (an exact proof is possible)
+
+    @property
+    def parameters(self) -> dict[str, sp.Expr]:
+        """The family chain's parameters as expressions in the model's (or numbers)."""
+        out: dict[str, sp.Expr] = {}
+        rf = self.reframed
+        has_children = {b.parent for b in rf.reduced.linkage.bodies}
+        for k, (frame, q) in enumerate(zip(rf.frames, self.inertials), start=1):
+            j = rf.order[k - 1]
+            if k in has_children:
+                out[f"L_{j}"] = frame.length
+            out[f"m_{j}"] = q.mass
+            out[f"Lcog{j}"] = sp.cancel(q.moment[0] / q.mass) if not _zero(q.mass) else ZERO
+            if not _zero(q.mass):
+                about_cog = q.inertia - ((q.moment.T * q.moment)[0, 0] * E - q.moment * q.moment.T) / q.mass
+            else:
+                about_cog = q.inertia
+            for name, c in (("xx", 0), ("yy", 1), ("zz", 2)):
+                if not _zero(about_cog[c, c]):
+                    out[f"I{name}{j}"] = sp.cancel(about_cog[c, c])
+        return dict(sorted(out.items(), key=lambda kv: (int("".join(ch for ch in kv[0] if ch.isdigit())), kv[0])))
+
+
+def family_form(reframed: Reframed) -> FamilyForm:
+    """Every body's quantities in its family frame, and the family's (idealised) version of them."""
+    linkage = reframed.reduced.linkage
+    world = _world(linkage)
+    name = lambda k: reframed.reduced.joints[k - 1]
+    left_out = [
+        f"joint {name(k)} sits {_text(d)} along its own axis from where its parent's link arrives"
+        for k, d in reframed.offsets
+    ]
+    inertials: list[Inertial] = []
+    exact = True
+    for body, frame, (axes, origin) in zip(linkage.bodies, reframed.frames, world):
+        turn = frame.axes.T * axes
+        s = (frame.axes.T * (origin - frame.origin)).applyfunc(sp.expand)
+        m = sp.expand(body.mass)
+        h_model = turn * sp.Matrix(body.moment)
+        h = (h_model + m * s).applyfunc(sp.expand)
+        j = _shift_inertia(turn * body.inertia_matrix() * turn.T, m, h_model, s).applyfunc(sp.expand)
+        if not (_zero(h[1]) and _zero(h[2])):
+            left_out.append(
+                f"link {name(body.index)}'s COG is off its link line by "
+                + ", ".join(f"{a} {_text(h[c] / m)}" for a, c in (("y", 1), ("z", 2)) if not _zero(h[c]))
+            )
+        products = [
+            (label, sp.cancel(j[r, c] + h[r] * h[c] / m) if not _zero(m) else j[r, c])
+            for label, (r, c) in (("xy", (0, 1)), ("xz", (0, 2)), ("yz", (1, 2)))
+        ]
+        products = [(label, v) for label, v in products if not _zero(sp.numer(sp.together(v)))]
+        if products:
+            left_out.append(
+                f"link {name(body.index)}'s inertia about its COG has products "
+                + ", ".join(f"I{label} {_text(v)}" for label, v in products)
+            )
+        if _zero(h[1]) and _zero(h[2]) and not products:
+            inertials.append(Inertial(m, h, j))
+            continue
+        shift = sp.Matrix([h[1] ** 2 + h[2] ** 2, h[2] ** 2, h[1] ** 2])
+        diagonal = [j[c, c] - (sp.cancel(shift[c] / m) if not _zero(shift[c]) else ZERO) for c in range(3)]
+        exact &= all(sp.denom(sp.together(v)).is_number for v in diagonal)
+        inertials.append(Inertial(m, sp.Matrix([h[0], 0, 0]), sp.diag(*[sp.expand(v) for v in diagonal])))
+    return FamilyForm(reframed, inertials, left_out, exact and all(f.offset is not None for f in reframed.frames))
+
+
+def family_linkage(form: FamilyForm, parameters: Sequence[sp.Symbol]) -> Linkage:
+    """The family chain (family numbering, the family's frames) carrying the model's idealised quantities."""
+    rf = form.reframed
+    bodies = []
+    for k, (body, frame, q) in enumerate(zip(rf.reduced.linkage.bodies, rf.frames, form.inertials), start=1):
+        parent = body.parent
+        bodies.append(
+            Body(
+                index=rf.order[k - 1],
+                parent=rf.order[parent - 1] if parent else 0,
+                rotation=RELATION_ROTATION[frame.relation],
+                axis=1,
+                translation=(rf.frames[parent - 1].length, ZERO, ZERO) if parent else (ZERO, ZERO, ZERO),
+                mass=q.mass,
+                moment=tuple(q.moment),
+                inertia=_tensor(q.inertia),
+                cog=(sp.cancel(q.moment[0] / q.mass) if not _zero(q.mass) else ZERO, ZERO, ZERO),
+            )
+        )
+    bodies.sort(key=lambda b: b.index)
+    return Linkage(rf.chain.name, tuple(bodies), tuple(parameters))
+
+
+def idealised_model(form: FamilyForm) -> Linkage:
+    """The reduced model in its own frames and angles, with what the family leaves out removed."""
+    rf = form.reframed
+    linkage = rf.reduced.linkage
+    world = _world(linkage)
+    ideal_origin: list[sp.Matrix] = []
+    model_origin: list[sp.Matrix] = []
+    bodies = []
+    for body, frame, q, (axes, origin) in zip(linkage.bodies, rf.frames, form.inertials, world):
+        z = frame.axes[:, 2]
+        delta = _dot(origin - frame.origin, z)  # where the model's origin sits on the axis
+        if body.parent:  # the family's place for this joint: the end of its parent's link, no offset along it
+            parent = rf.frames[body.parent - 1]
+            entry = (ideal_origin[body.parent - 1] + parent.axes[:, 0] * parent.length).applyfunc(sp.expand)
+        else:
+            entry = frame.origin
+        ideal_origin.append(entry)
+        here = (entry + z * delta).applyfunc(sp.expand)
+        model_origin.append(here)
+        if body.parent:
+            parent_axes = world[body.parent - 1][0]
+            translation = (parent_axes.T * (here - model_origin[body.parent - 1])).applyfunc(sp.expand)
+        else:
+            translation = sp.Matrix(body.translation)
+        turn = frame.axes.T * axes  # model axes -> family axes
+        s = (frame.axes.T * z * delta).applyfunc(sp.expand)  # the model's origin from the family's
+        h_family = q.moment
+        inertia = _shift_inertia(q.inertia, q.mass, h_family, -s)
+        moment = turn.T * (h_family - q.mass * s)
+        bodies.append(
+            replace(
+                body,
+                translation=tuple(sp.expand(v) for v in translation),
+                mass=q.mass,
+                moment=tuple(sp.expand(v) for v in moment),
+                inertia=_tensor(turn.T * inertia * turn),
+            )
+        )
+    return Linkage(linkage.name, tuple(bodies), linkage.parameters)
+
+
+# ---------------------------------------------------------------------------------------------------
+# 3. The proof
+# ---------------------------------------------------------------------------------------------------
+
+
+def _substitute_angles(tp: TrigPoly, angle_of: Sequence[tuple[int, int, int]]) -> TrigPoly:
+    """tp in family angles -> model angles: angle j becomes sign * theta_k + quarter * 90 deg, angle_of[j] =
+    (k, sign, quarter), all 0-based; exact for quarter turns."""
+    out: dict = {}
+    n = tp.nangles
+    for (kind, freq, mono), c in tp.terms.items():
+        new = [0] * n
+        quarter = 0
+        for j, f in enumerate(freq):
+            if f:
+                k, sign, q = angle_of[j]
+                new[k] += sign * f
+                quarter += f * q
+        # cos(x + Q pi/2), sin(x + Q pi/2)
+        quarter %= 4
+        if kind == COS:
+            kind2, factor = [(COS, 1), (SIN, -1), (COS, -1), (SIN, 1)][quarter]
+        else:
+            kind2, factor = [(SIN, 1), (COS, 1), (SIN, -1), (COS, -1)][quarter]
+        kind3, freq3, sign3 = _normalise(kind2, tuple(new))
+        if sign3:
+            key = (kind3, freq3, mono)
+            out[key] = out.get(key, 0) + c * factor * sign3
+    return TrigPoly(out, n, tp.nparams)
+
+
+def mapped_family(form: FamilyForm, raw_family: RawDynamics, n: int) -> RawDynamics:
+    """The family chain's matrices in the model's joints, angles, axis directions and base frame."""
+    rf = form.reframed
+    inverse = {j: k for k, j in enumerate(rf.order, start=1)}
+    angle_of = [
+        (inverse[j] - 1, rf.frames[inverse[j] - 1].sign, int(rf.frames[inverse[j] - 1].offset // 90))
+        for j in range(1, n + 1)
+    ]
+    sub = lambda tp: _substitute_angles(tp, angle_of)
+    sign = [rf.frames[k].sign for k in range(n)]
+    fam = [o - 1 for o in rf.order]  # family index of model joint k (0-based)
+    pairs = list(combinations(range(n), 2))
+    pair_index = {p: i for i, p in enumerate(pairs)}
+    flip = lambda tp, s: tp if s == 1 else -tp
+    M = tuple(tuple(flip(sub(raw_family.M[fam[a]][fam[b]]), sign[a] * sign[b]) for b in range(n)) for a in range(n))
+    C = tuple(tuple(flip(sub(raw_family.C[fam[a]][fam[b]]), sign[a]) for b in range(n)) for a in range(n))
+    B = tuple(
+        tuple(
+            flip(
+                sub(raw_family.B[fam[a]][pair_index[tuple(sorted((fam[l1], fam[l2])))]]), sign[a] * sign[l1] * sign[l2]
+            )
+            for l1, l2 in pairs
+        )
+        for a in range(n)
+    )
+    G = {}
+    for w, axis in enumerate("xyz"):
+        column = []
+        for a in range(n):
+            total = TrigPoly.zero(n, raw_family.M[0][0].nparams)
+            for v, family_axis in enumerate("xyz"):
+                weight = rf.base[w, v]
+                if weight != 0:
+                    total = total + sub(raw_family.G[family_axis][fam[a]]).scale(Fraction(int(weight.p), int(weight.q)))
+            column.append(flip(total, sign[a]))
+        G[axis] = tuple(column)
+    return RawDynamics(raw_family.parameters, M, G, C, B)
+
+
+def _differences(a: RawDynamics, b: RawDynamics) -> list[str]:
+    """Entries where two exact derivations differ (names with model numbering, 1-based)."""
+    found = []
+    for name in ("M", "C", "B"):
+        for i, (row_a, row_b) in enumerate(zip(getattr(a, name), getattr(b, name)), start=1):
+            for j, (x, y) in enumerate(zip(row_a, row_b), start=1):
+                if x != y:
+                    found.append(f"{name}({i},{j})")
+    for axis in "xyz":
+        for i, (x, y) in enumerate(zip(a.G[axis], b.G[axis]), start=1):
+            if x != y:
+                found.append(f"G_{axis}({i})")
+    return found
+
+
+def evaluate(tp: TrigPoly, angles: np.ndarray, parameters: np.ndarray) -> np.ndarray:
+    """A TrigPoly at many states: angles (count x n), parameters (count x p)."""
+    total = np.zeros(len(angles))
+    for (kind, freq, mono), c in tp.terms.items():
+        phase = angles @ np.array(freq, dtype=float)
+        trig = np.cos(phase) if kind == COS else np.sin(phase)
+        total += float(c) * np.prod(parameters ** np.array(mono, dtype=float), axis=1) * trig
+    return total
+
+
+def torques(raw: RawDynamics, angles, rates, accelerations, gravity, parameters) -> tuple[np.ndarray, np.ndarray]:
+    """(M, tau) at every state from a derivation."""
+    n = len(raw.M)
+    count = len(angles)
+    M = np.array([[evaluate(raw.M[i][j], angles, parameters) for j in range(n)] for i in range(n)]).transpose(2, 0, 1)
+    tau = np.einsum("kij,kj->ki", M, accelerations)
+    for i in range(n):
+        for j in range(n):
+            tau[:, i] += evaluate(raw.C[i][j], angles, parameters) * rates[:, j] ** 2
+        for col, (a, b) in enumerate(combinations(range(n), 2)):
+            tau[:, i] += evaluate(raw.B[i][col], angles, parameters) * rates[:, a] * rates[:, b]
+        for w, axis in enumerate("xyz"):
+            tau[:, i] += evaluate(raw.G[axis][i], angles, parameters) * gravity[:, w]
+    del count
+    return M, tau
+
+
+def relative_difference(a: tuple[np.ndarray, np.ndarray], b: tuple[np.ndarray, np.ndarray]) -> tuple[float, float]:
+    """Largest |a - b| over the largest |b|, for M and for tau."""
+    out = []
+    for x, y in zip(a, b):
+        scale = float(np.max(np.abs(y))) or 1.0
+        out.append(float(np.max(np.abs(x - y))) / scale)
+    return out[0], out[1]
+
+
+def random_values(parameters: Sequence[sp.Symbol], count: int, rng: np.random.Generator) -> np.ndarray:
+    """Plausible numbers for symbolic parameters: lengths and masses positive, inertias small, others +-0.5."""
+    columns = []
+    for p in parameters:
+        name = p.name
+        if name.startswith(("L_", "Lcog", "m_")):
+            columns.append(rng.uniform(0.3, 1.5, count))
+        elif name.startswith("I") and name[1:3] in ("xx", "yy", "zz"):
+            columns.append(rng.uniform(0.01, 0.2, count))
+        else:
+            columns.append(rng.uniform(-0.05, 0.05, count) if name.startswith("I") else rng.uniform(-0.5, 0.5, count))
+    return np.array(columns).T if columns else np.zeros((count, 0))
+
+
+def family_in_model(form: FamilyForm, family_raw: RawDynamics, angles, rates, accelerations, gravity, values):
+    """(M, tau) of the family chain at model states: its joints, angles, directions and base frame mapped."""
+    rf = form.reframed
+    n = len(rf.frames)
+    where = [rf.order[k] - 1 for k in range(n)]  # family index of model joint k
+    signs = np.array([f.sign for f in rf.frames], dtype=float)
+    offsets = np.array([math.radians(float(f.offset or 0)) for f in rf.frames])
+    fam = lambda a: np.zeros_like(a)
+    fam_angles, fam_rates, fam_acc = fam(angles), fam(rates), fam(accelerations)
+    fam_angles[:, where] = signs * angles + offsets
+    fam_rates[:, where] = signs * rates
+    fam_acc[:, where] = signs * accelerations
+    base = np.array(rf.base.tolist(), dtype=float)
+    mass, tau = torques(family_raw, fam_angles, fam_rates, fam_acc, gravity @ base, values)  # base^T g
+    return mass[:, where][:, :, where] * np.outer(signs, signs), tau[:, where] * signs
+
+
+@dataclass
+class Verdict:
+    form: FamilyForm
+    reduces: bool  # the model (or, with ideal, the idealised model) is the family chain
+    exact: bool  # proven with exact arithmetic (else numerically only)
+    differing: list[str]  # entries that differ (exact comparison)
+    numeric: float  # largest relative difference, model vs family, at random states (M and tau)
+    neglected: tuple[float, float]  # what ideal leaves out, relative size in M and tau
+    numeric_because: str = "a zero-angle offset is no quarter turn"
+
+
+def numeric_instance(reduced: Reduced, seed: int) -> Reduced:
+    """The reduced linkage with random rational numbers for its parameters: where the family's idealised
+    quantities of a symbolic model are fractions (a COG off the line left out), the proof runs on numbers."""
+    rng = np.random.default_rng(seed + 1)
+    row = random_values(reduced.linkage.parameters, 1, rng)[0]
+    numbers = {p: sp.Rational(Fraction(format(float(v), ".6f"))) for p, v in zip(reduced.linkage.parameters, row)}
+    bodies = tuple(
+        replace(
+            b,
+            translation=tuple(sp.sympify(e).xreplace(numbers) for e in b.translation),
+            mass=sp.sympify(b.mass).xreplace(numbers),
+            moment=tuple(sp.sympify(e).xreplace(numbers) for e in b.moment),
+            inertia=tuple(sp.sympify(e).xreplace(numbers) for e in b.inertia),
+            cog=tuple(sp.sympify(e).xreplace(numbers) for e in b.cog),
+        )
+        for b in reduced.linkage.bodies
+    )
+    return Reduced(Linkage(reduced.linkage.name, bodies, ()), reduced.joints)
+
+
+def prove(reduced: Reduced, ideal: bool, states: int = 20, seed: int = 0) -> Verdict:
+    """Re-frame, idealise, derive both sides and compare (see the module docstring)."""
+    form = family_form(reframe(reduced))
+    if not form.exact and any(f.offset is not None for f in form.reframed.frames):
+        described = form  # the words come from the symbolic model, the proof from numbers for it
+        form = family_form(reframe(numeric_instance(reduced, seed)))
+        verdict = _prove(form.reframed.reduced, form, ideal, states, seed)
+        verdict.form, verdict.exact = described, False
+        verdict.numeric_because = (
+            "the family's version of a COG off its line is a fraction of the parameters; on numbers for them"
+        )
+        return verdict
+    return _prove(reduced, form, ideal, states, seed)
+
+
+def _prove(reduced: Reduced, form: FamilyForm, ideal: bool, states: int, seed: int) -> Verdict:
+    model = reduced.linkage
+    ideal_model = idealised_model(form)
+    parameters = _parameters_of(ideal_model.bodies, model.parameters)
+    ideal_model = Linkage(ideal_model.name, ideal_model.bodies, parameters)
+    n = model.numlinks
+    rng = np.random.default_rng(seed)
+    angles = rng.uniform(-math.pi, math.pi, (states, n))
+    rates, accelerations = rng.uniform(-2, 2, (states, n)), rng.uniform(-2, 2, (states, n))
+    gravity = rng.normal(size=(states, 3))
+    values = random_values(model.parameters, states, rng)
+    original = derive_raw(model)
+    ideal_raw = derive_raw(ideal_model)
+    # idealising may drop parameters (an offset d_2 that is left out), never add one
+    ideal_values = values[:, [model.parameters.index(p) for p in parameters]] if parameters else np.zeros((states, 0))
+    neglected = relative_difference(
+        torques(original, angles, rates, accelerations, gravity, values),
+        torques(ideal_raw, angles, rates, accelerations, gravity, ideal_values),
+    )
+    quarter = all(f.offset is not None and f.offset % 90 == 0 for f in form.reframed.frames)
+    differing: list[str] = []
+    exact = form.exact and quarter
+    if exact:
+        differing = _differences(ideal_raw, mapped_family(form, derive_raw(family_linkage(form, parameters)), n))
+    # numerically: the family chain in its own angles, as its equations would be used
+    numeric = math.nan
+    if form.exact or not parameters:
+        family_raw = derive_raw(family_linkage(form, parameters))
+        mapped = family_in_model(form, family_raw, angles, rates, accelerations, gravity, ideal_values)
+        numeric = max(
+            relative_difference(mapped, torques(ideal_raw, angles, rates, accelerations, gravity, ideal_values))
+        )
+    clean = not form.reframed.breaks and (ideal or not form.left_out)
+    reduces = clean and (not differing if exact else (numeric == numeric and numeric < 1e-9))
+    return Verdict(form, reduces, exact, differing, numeric, neglected)
+
+
+# ---------------------------------------------------------------------------------------------------
+# The user's own equations (the % lines of a .tex in the published layout)
+# ---------------------------------------------------------------------------------------------------
+
+
+def _renamed(expr: sp.Expr, renumber: Mapping[int, int]) -> sp.Expr:
+    """Symbols with a link number (theta_4, L_4, Lcog4, m_4, Ixx4, d_4, ...) renumbered; others kept."""
+    import re
+
+    table = {}
+    for s in expr.free_symbols:
+        match = re.fullmatch(r"(.*?)(\d+)", s.name)
+        if match and int(match.group(2)) in renumber:
+            table[s] = symbols_by_name(f"{match.group(1)}{renumber[int(match.group(2))]}")
+    return expr.xreplace(table)
+
+
+def symbols_by_name(name: str) -> sp.Symbol:
+    from chaindyn_cli.model import symbols
+
+    return symbols.by_name(name)
+
+
+def reduce_equations(
+    matrices: Mapping[str, sp.Matrix], n: int, locks: Mapping[int, Fraction], massless: Sequence[int]
+) -> tuple[dict[str, sp.Matrix], tuple[int, ...]]:
+    """Equations of an n-link model with joints locked (theta_k fixed, its row and column gone) and links
+    massless (their masses and inertias zero), the remaining joints renumbered 1.. in order."""
+    from chaindyn_cli.model import symbols
+
+    zero: dict[sp.Symbol, sp.Expr] = {}
+    for k in massless:
+        zero[symbols.mass(k)] = ZERO
+        for axis in symbols.INERTIA_AXES:
+            zero[symbols.inertia(axis, k)] = ZERO
+        for name in ("MX", "MY", "MZ", "XX", "XY", "XZ", "YY", "YZ", "ZZ"):
+            zero[symbols.standard(name, k)] = ZERO
+    for k, degrees in locks.items():
+        zero[symbols.theta(k)] = sp.pi * sp.Rational(Fraction(degrees).numerator, Fraction(degrees).denominator) / 180
+    keep = [k for k in range(1, n + 1) if k not in locks]
+    renumber = {old: new for new, old in enumerate(keep, start=1)}
+    rows = [k - 1 for k in keep]
+    pairs = list(combinations(range(n), 2))
+    kept_pairs = [c for c, (a, b) in enumerate(pairs) if a in rows and b in rows]
+    out: dict[str, sp.Matrix] = {}
+    for name, matrix in matrices.items():
+        m = matrix.xreplace(zero)
+        if name in ("M", "C"):
+            m = m.extract(rows, rows)
+        elif name == "B":
+            m = m.extract(rows, kept_pairs) if kept_pairs else sp.zeros(len(rows), 0)
+        else:
+            m = m.extract(rows, [0])
+        out[name] = m.applyfunc(lambda e: _renamed(sp.expand_trig(e), renumber) if e.free_symbols else e)
+    return out, tuple(keep)
+
+
+# ---------------------------------------------------------------------------------------------------
+# The report
+# ---------------------------------------------------------------------------------------------------
+
+
+@dataclass
+class Report:
+    model: str
+    joint_names: tuple[str, ...]  # of the model, by model joint
+    locks: dict[int, Fraction]
+    massless: tuple[int, ...]
+    ideal: bool
+    verdict: Verdict
+    equations: dict | None = None  # {"source", "differing": [...]} when the user's equations were checked
+
+    @property
+    def reduces(self) -> bool:
+        ok = self.verdict.reduces
+        return ok and (self.equations is None or not self.equations["differing"])
+
+
+def _label(report: Report, k: int) -> str:
+    name = report.joint_names[k - 1]
+    return f"joint {k}" if name == str(k) else f"joint {k} ({name})"
+
+
+def _number(value: sp.Expr) -> str:
+    value = sp.sympify(value)
+    if value.is_number:
+        number = float(value)
+        return f"{number:.9g}"
+    return sp.sstr(sp.factor_terms(value))
+
+
+def _direction(column: sp.Matrix) -> str:
+    axes = "xyz"
+    for c in range(3):
+        if _zero(column[c] - 1):
+            return f"model {axes[c]}"
+        if _zero(column[c] + 1):
+            return f"-model {axes[c]}"
+    return "[" + ", ".join(_number(v) for v in column) + "]"
+
+
+def render_text(report: Report) -> str:
+    v = report.verdict
+    rf = v.form.reframed
+    chain = rf.chain
+    locked = ", ".join(
+        f"{_label(report, k)} at {_number(sp.Rational(a.numerator, a.denominator))} deg"
+        for k, a in sorted(report.locks.items())
+    )
+    massless = ", ".join(_label(report, k) for k in report.massless)
+    lines = [
+        f"{report.model}: {len(report.joint_names)} joints; locked: {locked or 'none'}; massless: {massless or 'none'}"
+        + ("; ideal" if report.ideal else "")
+    ]
+    from chaindyn_cli.publish.notation import RELATION_LATEX, latex_text
+
+    symbols_text = latex_text("$" + " ".join(RELATION_LATEX[r] for r in chain.relations[1:] if r) + "$")
+    which = "one of the 18 published" if chain.numlinks in (2, 3) else f"the family chain of {chain.numlinks} links"
+    verb = "reduces to" if report.reduces else "does not reduce exactly to"
+    lines.append(f"{verb} {chain.name} ({symbols_text or 'one joint'}, {which})")
+    for k, f in enumerate(rf.frames, start=1):
+        model_joint = rf.reduced.joints[k - 1]
+        j = rf.order[k - 1]
+        sign = "" if f.sign == 1 else "-"
+        offset = "" if not f.offset else f" + {_number(sp.Rational(f.offset.numerator, f.offset.denominator))} deg"
+        flip = " (axis flipped)" if f.sign == -1 else ""
+        lines.append(f"  {_label(report, model_joint)} -> family joint {j}: theta_{j} = {sign}theta{offset}{flip}")
+    lines.append("  family base frame: " + ", ".join(f"{a} = {_direction(rf.base[:, c])}" for c, a in enumerate("xyz")))
+    parameters = ", ".join(f"{name} = {_number(value)}" for name, value in v.form.parameters.items())
+    lines.append(f"  parameters: {parameters}")
+    if v.exact:
+        proof = (
+            "M, C, B and G equal exactly (canonical trigonometric polynomials)"
+            if not v.differing
+            else ("entries differ: " + ", ".join(v.differing[:8]))
+        )
+    else:
+        proof = f"numerically only ({v.numeric_because})"
+    if v.numeric == v.numeric:
+        proof += f"; largest relative difference at random states: {v.numeric:.2g}"
+    lines.append(f"  proof: {proof}")
+    for reason in rf.breaks:
+        lines.append(f"  breaks it: {reason}")
+    if v.form.left_out:
+        title = "left out by --ideal" if report.ideal else "the family has no place for"
+        lines += [f"  {title}: {item}" for item in v.form.left_out]
+        lines.append(
+            f"  their size: {100 * v.neglected[0]:.3g} % of M and {100 * v.neglected[1]:.3g} % of tau "
+            "(largest difference over the largest entry, at random states)"
+        )
+        if not report.ideal:
+            lines.append("  with --ideal they are left out and the rest is checked")
+    if report.equations is not None:
+        eq = report.equations
+        if eq["differing"]:
+            lines.append(f"  your equations ({eq['source']}) differ from it in: " + ", ".join(eq["differing"][:12]))
+        else:
+            lines.append(f"  your equations ({eq['source']}) reduce to it: every entry equal in meaning")
+    return "\n".join(lines) + "\n"
+
+
+def render_json(report: Report) -> str:
+    import json
+
+    v = report.verdict
+    rf = v.form.reframed
+    document = {
+        "model": report.model,
+        "joints": list(report.joint_names),
+        "locked": {str(k): float(a) for k, a in sorted(report.locks.items())},
+        "massless": list(report.massless),
+        "ideal": report.ideal,
+        "reduces": report.reduces,
+        "family": {
+            "name": rf.chain.name,
+            "links": rf.chain.numlinks,
+            "parents": list(rf.chain.parents),
+            "relations": list(rf.chain.relations),
+        },
+        "mapping": [
+            {
+                "joint": rf.reduced.joints[k - 1],
+                "family_joint": rf.order[k - 1],
+                "sign": f.sign,
+                "offset_degrees": float(f.offset) if f.offset is not None else None,
+            }
+            for k, f in enumerate(rf.frames, start=1)
+        ],
+        "base": [[str(x) for x in rf.base.row(r)] for r in range(3)],
+        "parameters": {name: sp.sstr(value) for name, value in v.form.parameters.items()},
+        "proof": {"exact": v.exact, "differing": v.differing, "largest_relative_difference": v.numeric},
+        "breaks": rf.breaks,
+        "left_out": v.form.left_out,
+        "neglected": {"M": v.neglected[0], "tau": v.neglected[1]},
+        "equations": report.equations,
+    }
+    return json.dumps(document, indent=2) + "\n"
+
+
+# ---------------------------------------------------------------------------------------------------
+# From the command line's words
+# ---------------------------------------------------------------------------------------------------
+
+
+def parse_joints(text: str | None, names: Sequence[str], what: str, angles: bool) -> dict[int, Fraction]:
+    """'4,5=90,wrist_1_joint' -> {4: 0, 5: 90, ...}: joints by number (1-based) or by the model's names."""
+    out: dict[int, Fraction] = {}
+    if not text:
+        return out
+    problems = []
+    for item in (part.strip() for part in text.split(",") if part.strip()):
+        key, _, angle = item.partition("=")
+        key = key.strip()
+        index = int(key) if key.isdigit() else (names.index(key) + 1 if key in names else None)
+        if index is None or not 1 <= index <= len(names):
+            known = ", ".join(names) if any(not n.isdigit() for n in names) else f"1..{len(names)}"
+            problems.append(f"{what} {key!r}: no such joint (the model's: {known})")
+            continue
+        if angle and not angles:
+            problems.append(f"{what} {item!r}: a link has no angle")
+            continue
+        try:
+            out[index] = Fraction(angle.strip()) if angle else Fraction(0)
+        except (ValueError, ZeroDivisionError):
+            problems.append(f"{what} {item!r}: the angle must be a number of degrees")
+    if problems:
+        raise ReduceError("\n".join(problems))
+    return out
+
+
+def load_model(path, tip: str | None = None):
+    """(linkage, joint names, spec) of a spec or URDF file."""
+    from pathlib import Path
+
+    from chaindyn_cli.model.linkage import linkage_from_spec
+    from chaindyn_cli.model.spec import load_spec, parse_spec
+
+    path = Path(path)
+    if path.suffix.lower() == ".urdf":
+        from chaindyn_cli.model.urdf import import_urdf
+
+        spec = parse_spec(import_urdf(path, tip=tip).text, str(path))
+    elif path.suffix.lower() in (".yaml", ".yml"):
+        if tip is not None:
+            raise ReduceError("--tip is for URDF models")
+        spec = load_spec(path)
+    else:
+        raise ReduceError(f"{path}: a model is a spec (.yaml) or a URDF (.urdf); equations (.tex) go with --equations")
+    names = tuple(spec.meta.joints.split()) if spec.meta.joints else tuple(str(k) for k in range(1, spec.numlinks + 1))
+    return linkage_from_spec(spec), names, spec
+
+
+def run(
+    model_path,
+    lock: str | None,
+    massless: str | None,
+    ideal: bool,
+    tip: str | None = None,
+    equations=None,
+    family_name: str | None = None,
+) -> Report:
+    """What `chaindyn reduce` does."""
+    from pathlib import Path
+
+    from chaindyn_cli.check.published import load_published
+
+    linkage, names, _ = load_model(model_path, tip)
+    locks = parse_joints(lock, names, "--lock", angles=True)
+    light = tuple(parse_joints(massless, names, "--massless", angles=False))
+    reduced = reduce_linkage(linkage, locks, light)
+    verdict = prove(reduced, ideal)
+    if family_name is not None and verdict.form.reframed.chain.name != family_name:
+        verdict.reduces = False
+        verdict.form.reframed.breaks.append(f"it is {verdict.form.reframed.chain.name}, not {family_name}")
+    report = Report(str(model_path), names, locks, light, ideal, verdict)
+    if equations is not None:
+        published = load_published(equations)
+        theirs = {
+            name: published.expanded(name)
+            for name in ("M", "G_x", "G_y", "G_z", "C", "B")
+            if name in published.matrices
+        }
+        if published.nlinks != linkage.numlinks:
+            raise ReduceError(f"{equations}: equations of {published.nlinks} links for a model of {linkage.numlinks}")
+        reduced_theirs, keep = reduce_equations(theirs, linkage.numlinks, locks, light)
+        differing = compare_equations(reduced_theirs, _expanded(reduced.linkage), keep)
+        report.equations = {"source": str(Path(equations)), "differing": differing}
+    return report
+
+
+def compare_equations(theirs: Mapping[str, sp.Matrix], ours: Mapping[str, sp.Matrix], keep: Sequence[int]) -> list[str]:
+    """Entries of the user's (reduced) equations that differ in meaning from ours, named in the model's joint
+    numbers: M(2,3), B(1, qd2 qd4), G_x(3)."""
+    import random
+
+    from chaindyn_cli.check.compare import same_meaning
+
+    rng = random.Random(0)
+    pairs = list(combinations(keep, 2))
+    differing = []
+    for name, matrix in theirs.items():
+        mine = ours[name]
+        if mine.shape != matrix.shape:
+            differing.append(f"{name} (shape {matrix.shape}, not {mine.shape})")
+            continue
+        for i in range(matrix.rows):
+            for j in range(matrix.cols):
+                if not same_meaning(matrix[i, j], mine[i, j], rng):
+                    if name in ("M", "C"):
+                        differing.append(f"{name}({keep[i]},{keep[j]})")
+                    elif name == "B":
+                        a, b = pairs[j]
+                        differing.append(f"B({keep[i]}, qd{a} qd{b})")
+                    else:
+                        differing.append(f"{name}({keep[i]})")
+    return differing
+
+
+def check_equations(
+    equations, family_name: str, lock: str | None, massless: str | None
+) -> tuple[list[str], family.FamilyChain, int]:
+    """The user's equations of a bigger model, reduced by locks and massless links, against a family chain of
+    the same parameter names: (differing entries, the chain, the model's number of links)."""
+    from dataclasses import replace as copy
+
+    from chaindyn_cli.check.published import load_published
+    from chaindyn_cli.model.linkage import linkage_from_spec
+    from chaindyn_cli.model.spec import parse_spec
+
+    published = load_published(equations)
+    n = published.nlinks
+    names = tuple(str(k) for k in range(1, n + 1))
+    locks = parse_joints(lock, names, "--lock", angles=True)
+    light = tuple(parse_joints(massless, names, "--massless", angles=False))
+    theirs = {
+        name: published.expanded(name) for name in ("M", "G_x", "G_y", "G_z", "C", "B") if name in published.matrices
+    }
+    reduced, keep = reduce_equations(theirs, n, locks, light)
+    remaining = n - len(locks)
+    chain = next((c for c in family.family(remaining) if c.name == family_name), None) if remaining <= 6 else None
+    if chain is None:
+        raise ReduceError(f"--family {family_name!r}: not a family chain of {remaining} links")
+    inertia = any(s.name.startswith("I") for m in reduced.values() for s in m.free_symbols)
+    spec = parse_spec(family.spec_text(chain, "01-Jan-2000 00:00:00"), family_name)
+    spec = copy(spec, inertia=1 if inertia else 0)
+    ours = _expanded(linkage_from_spec(spec))
+    differing = compare_equations({k: v for k, v in reduced.items() if k in ours}, ours, keep)
+    return differing, chain, n
+
+
+def _expanded(linkage: Linkage) -> dict[str, sp.Matrix]:
+    """The exact matrices of a linkage as sympy expressions (no compaction needed to compare by meaning)."""
+    from chaindyn_cli.model import symbols
+
+    raw = derive_raw(linkage)
+    n = linkage.numlinks
+    angles = [symbols.theta(k) for k in range(1, n + 1)]
+
+    def expr(tp: TrigPoly) -> sp.Expr:
+        total = []
+        for (kind, freq, mono), c in tp.terms.items():
+            arg = sum(f * a for f, a in zip(freq, angles))
+            trig = sp.cos(arg) if kind == COS else sp.sin(arg)
+            term = sp.Rational(c.numerator, c.denominator) * trig
+            for p, e in zip(linkage.parameters, mono):
+                term *= p**e
+            total.append(term)
+        return sp.Add(*total)
+
+    out = {name: sp.Matrix([[expr(e) for e in row] for row in getattr(raw, name)]) for name in ("M", "C")}
+    out["B"] = sp.Matrix([[expr(e) for e in row] for row in raw.B]) if n > 1 else sp.zeros(n, 0)
+    for axis in "xyz":
+        out[f"G_{axis}"] = sp.Matrix([[expr(e)] for e in raw.G[axis]])
+    return out

@@ -1,0 +1,320 @@
+"""`chaindyn reduce`: bigger linkages reduce to the family chains they were built from, with the mapping right
+and the proof exact; the mapping survives disguises (zero-angle offsets, axis flips, a tilted base); locked
+massive links merge as the physics says (checked against Pinocchio's reduced model); real robots reduce under
+--ideal; the user's own equations are checked, and a doctored one is caught and named."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+from fractions import Fraction
+from pathlib import Path
+
+import numpy as np
+import pytest
+import sympy as sp
+from click.testing import CliRunner
+from pin_engine import build_model
+
+from chaindyn_cli.check.reduce import (
+    family_in_model,
+    family_linkage,
+    prove,
+    random_values,
+    reduce_linkage,
+)
+from chaindyn_cli.cli import main
+from chaindyn_cli.engine.derivation import derive
+from chaindyn_cli.engine.dynamics import derive_raw
+from chaindyn_cli.model import family, symbols
+from chaindyn_cli.model.linkage import linkage_from_spec
+from chaindyn_cli.model.spec import ChainSpec, LinkSpec, find_specs, load_spec, parse_spec
+from chaindyn_cli.publish.render import render_chain
+
+REPO = Path(__file__).resolve().parents[1]
+RELATIONS = ("par", "perp", "perpz")
+
+
+def family_specs() -> list[ChainSpec]:
+    return [load_spec(p) for p in find_specs(REPO / "specs")]
+
+
+def generic(spec: ChainSpec, inertia: int = 0) -> ChainSpec:
+    """The chain by the family's rules (explicit COG lengths), whatever options the committed spec has."""
+    links = tuple(replace(link, cog=Fraction(0)) for link in spec.links)
+    return replace(spec, links=links, cog=Fraction(0), inertia=inertia, gravity="all")
+
+
+def appended(spec: ChainSpec, extra: int, rng: np.random.Generator) -> ChainSpec:
+    """spec with `extra` more links, each on a random earlier link, with random relations."""
+    links = list(spec.links)
+    for index in range(spec.numlinks + 1, spec.numlinks + extra + 1):
+        parent = int(rng.integers(1, index))
+        links.append(LinkSpec(index, parent, str(rng.choice(RELATIONS)), Fraction(0)))
+    return replace(spec, name=f"{spec.name}_plus{extra}", links=tuple(links))
+
+
+CASES = [(s, extra) for s in family_specs() for extra in (1, 2)]
+
+
+@pytest.mark.parametrize(("spec", "extra"), CASES, ids=[f"{s.name}+{e}" for s, e in CASES])
+def test_appended_links_locked_and_massless_reduce_to_the_chain(spec: ChainSpec, extra: int) -> None:
+    base = generic(spec, inertia=1)
+    big = appended(base, extra, np.random.default_rng(len(spec.name) + extra))
+    extras = list(range(spec.numlinks + 1, big.numlinks + 1))
+    chain, _ = family.identify(base.parents, base.relations)
+    for locks, massless in (({k: Fraction(0) for k in extras}, extras), ({}, extras)):
+        verdict = prove(reduce_linkage(linkage_from_spec(big), locks, massless), ideal=False)
+        rf = verdict.form.reframed
+        assert rf.chain == chain and verdict.reduces and verdict.exact and not verdict.differing
+        assert [(m.sign, m.offset) for m in rf.frames] == [(1, 0)] * spec.numlinks
+        assert rf.order == tuple(range(1, spec.numlinks + 1))
+        assert {k: sp.sstr(v) for k, v in verdict.form.parameters.items() if k.startswith(("L_", "m_"))} == {
+            k: k
+            for k in (
+                *(f"L_{i}" for i in range(1, spec.numlinks) if i in base.parents),
+                *(f"m_{i}" for i in range(1, spec.numlinks + 1)),
+            )
+        }
+
+
+def on_the_last_link(spec: ChainSpec, relations: tuple[str, ...]) -> ChainSpec:
+    """spec with links appended in a row on its last link (par and perp keep a merged COG on the link line)."""
+    links = list(spec.links)
+    last = spec.numlinks
+    for relation in relations:
+        links.append(LinkSpec(len(links) + 1, last, relation, Fraction(0)))
+        last = len(links)
+    return replace(spec, name=f"{spec.name}_row", links=tuple(links))
+
+
+def pinocchio_torques(spec: ChainSpec, values: dict, locked: list[int], q, qd, qdd, g):
+    """Pinocchio's M and tau of spec with those joints locked at zero."""
+    import pinocchio as pin
+
+    chain = build_model(spec, values)
+    ids = [chain.model.getJointId(f"joint{k}") for k in locked]
+    model = pin.buildReducedModel(chain.model, ids, pin.neutral(chain.model)) if ids else chain.model
+    data = model.createData()
+    model.gravity.linear = -g
+    mass = pin.crba(model, data, q)
+    return np.triu(mass) + np.triu(mass, 1).T, pin.rnea(model, data, q, qd, qdd)
+
+
+@pytest.mark.parametrize("spec", family_specs()[::2], ids=lambda s: s.name)
+def test_locked_links_with_mass_merge_as_pinocchio_says(spec: ChainSpec) -> None:
+    """Two links appended on the last one and locked, keeping their mass: the family chain, with m_3 = m_3 +
+    m_4 + m_5 and the merged COG and inertia substituted, has the torques of Pinocchio's model of the big
+    linkage with those joints locked."""
+    from pin_engine import random_parameters
+
+    base = generic(spec, inertia=1)
+    big = on_the_last_link(base, ("perp", "par"))
+    extras = [big.numlinks - 1, big.numlinks]
+    reduced = reduce_linkage(linkage_from_spec(big), {k: Fraction(0) for k in extras}, [])
+    verdict = prove(reduced, ideal=False)
+    assert verdict.reduces and verdict.exact and verdict.form.reframed.chain.parents == base.parents
+    last = spec.numlinks
+    assert sp.sstr(verdict.form.parameters[f"m_{last}"]) == f"m_{last} + m_{last + 1} + m_{last + 2}"
+    rng = np.random.default_rng(11)
+    values = random_parameters(big, rng)
+    params = reduced.linkage.parameters
+    numbers = np.array([[values[p] for p in params]])
+    family_raw = derive_raw(family_linkage(verdict.form, params))
+    n = spec.numlinks
+    for _ in range(3):
+        q, qd, qdd = rng.uniform(-math.pi, math.pi, n), rng.uniform(-2, 2, n), rng.uniform(-2, 2, n)
+        g = rng.normal(size=3)
+        mass, tau = family_in_model(verdict.form, family_raw, q[None], qd[None], qdd[None], g[None], numbers)
+        ref_mass, ref_tau = pinocchio_torques(big, values, extras, q, qd, qdd, g)
+        assert np.max(np.abs(tau[0] - ref_tau)) <= 1e-9 * max(1.0, np.max(np.abs(ref_tau)))
+        assert np.max(np.abs(mass[0] - ref_mass)) <= 1e-9 * max(1.0, np.max(np.abs(ref_mass)))
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_any_locks_merge_bodies_as_pinocchio_says(seed: int) -> None:
+    """Random trees, random joints locked at random angles: the reduced model's equations are Pinocchio's
+    with those joints locked there (whether or not a family chain comes out)."""
+    import pinocchio as pin
+    from pin_engine import random_parameters, random_trees
+
+    tree = random_trees(seed=100 + seed, count=1, max_links=5, inertia="full", extended=True)[0]
+    rng = np.random.default_rng(seed)
+    if tree.numlinks < 3:
+        tree = random_trees(seed=200 + seed, count=3, max_links=5, inertia="full", extended=True)[-1]
+    locked = sorted(int(k) for k in rng.choice(range(2, tree.numlinks + 1), size=tree.numlinks // 2, replace=False))
+    angles = {k: Fraction(int(rng.choice([0, 90, 30, -45]))) for k in locked}
+    reduced = reduce_linkage(linkage_from_spec(tree), angles, [])
+    values = random_parameters(tree, rng)
+    from chaindyn_cli.check.independent import with_values
+
+    values = with_values(tree, values)
+    chain = build_model(tree, values)
+    q_lock = pin.neutral(chain.model)
+    for k, a in angles.items():
+        q_lock[chain.model.joints[chain.model.getJointId(f"joint{k}")].idx_q] = math.radians(float(a))
+    model = pin.buildReducedModel(chain.model, [chain.model.getJointId(f"joint{k}") for k in locked], q_lock)
+    data = model.createData()
+    raw = derive_raw(reduced.linkage)
+    from chaindyn_cli.check.reduce import torques
+
+    numbers = np.array([[values[p] for p in reduced.linkage.parameters]])
+    n = reduced.linkage.numlinks
+    order = [model.joints[model.getJointId(f"joint{k}")].idx_q for k in reduced.joints]
+    for _ in range(2):
+        q, qd, qdd = rng.uniform(-math.pi, math.pi, n), rng.uniform(-2, 2, n), rng.uniform(-2, 2, n)
+        g = rng.normal(size=3)
+        _, tau = torques(raw, q[None], qd[None], qdd[None], g[None], numbers)
+        qp, vp, ap = (np.zeros(model.nq) for _ in range(3))
+        qp[order], vp[order], ap[order] = q, qd, qdd
+        model.gravity.linear = -g
+        ref = pin.rnea(model, data, qp, vp, ap)[order]
+        assert np.max(np.abs(tau[0] - ref)) <= 1e-9 * max(1.0, np.max(np.abs(ref))), tree.name
+
+
+def test_a_tree_with_a_massless_branch_is_the_serial_chain_of_its_other_links() -> None:
+    spec = parse_spec(
+        "name: t\nlinks: [{}, {relation: perp}, {relation: par}, {relation: perpz, parent: 2}]\ninertia: 1\n", "t"
+    )
+    verdict = prove(reduce_linkage(linkage_from_spec(spec), {}, [4]), ideal=False)
+    assert verdict.form.reframed.chain.name == "dneperppar3" and verdict.reduces and verdict.exact
+    assert verdict.form.reframed.reduced.joints == (1, 2, 3)
+
+
+DISGUISES = [(s, seed) for s in family_specs() for seed in (1, 2)]
+
+
+@pytest.mark.parametrize(("spec", "seed"), DISGUISES, ids=[f"{s.name}-{seed}" for s, seed in DISGUISES])
+def test_the_mapping_sees_through_offsets_flips_and_a_tilted_base(spec: ChainSpec, seed: int) -> None:
+    """Each joint with a random quarter-turn zero-angle offset and a random turning direction: the same family
+    chain comes back, theta_family = axis * theta + zero for every joint, and the proof is exact."""
+    rng = np.random.default_rng(seed)
+    base = generic(spec, inertia=1)
+    links = []
+    for link in base.links:
+        links.append(replace(link, zero=Fraction(int(rng.choice([0, 90, 180, 270]))), axis=int(rng.choice([1, -1]))))
+    disguised = replace(base, links=tuple(links))
+    verdict = prove(reduce_linkage(linkage_from_spec(disguised), {}, []), ideal=False)
+    rf = verdict.form.reframed
+    assert rf.chain == family.identify(base.parents, base.relations)[0]
+    assert verdict.reduces and verdict.exact and not verdict.differing, verdict.differing
+    for link, frame in zip(disguised.links, rf.frames):
+        assert frame.sign == link.axis
+        if link.index > 1:
+            assert frame.offset == link.zero % 360
+    tilted = replace(disguised, links=(replace(disguised.links[0], relation="perp"), *disguised.links[1:]))
+    verdict = prove(reduce_linkage(linkage_from_spec(tilted), {}, []), ideal=False)
+    assert verdict.reduces and verdict.exact and verdict.form.reframed.chain == rf.chain
+
+
+def test_an_offset_breaks_the_reduction_and_ideal_measures_it() -> None:
+    spec = parse_spec("name: o\nlinks: [{}, {relation: perp, offset: d}, {relation: par}]\ninertia: 1\n", "o")
+    reduced = reduce_linkage(linkage_from_spec(spec), {}, [])
+    strict, ideal = prove(reduced, ideal=False), prove(reduced, ideal=True)
+    assert not strict.reduces and ideal.reduces and ideal.exact
+    assert strict.form.left_out == ["joint 2 sits d_2 along its own axis from where its parent's link arrives"]
+    assert 0.01 < strict.neglected[0] and 0.01 < strict.neglected[1]
+
+
+# -- the command, real robots, the user's own equations ------------------------------------------------
+
+
+def run(args: list[str]):
+    return CliRunner().invoke(main, ["reduce", *args])
+
+
+def robot(relative: str) -> Path:
+    from test_urdf import ROBOTS
+
+    if ROBOTS is None:
+        pytest.skip("example-robot-data is not installed (test extras)")
+    return ROBOTS / relative
+
+
+@pytest.mark.parametrize(
+    ("relative", "lock", "chain"),
+    [
+        ("ur_description/urdf/ur5_robot.urdf", "wrist_1_joint,wrist_2_joint,wrist_3_joint", "dneperzpar3"),
+        ("so_arm_description/urdf/so101.urdf", "wrist_flex,wrist_roll,gripper", "dneperppar3"),
+    ],
+    ids=["ur5", "so101"],
+)
+def test_real_arms_with_the_wrist_locked(relative: str, lock: str, chain: str) -> None:
+    path = robot(relative)
+    strict = run([str(path), "--lock", lock])
+    assert strict.exit_code == 1, strict.output
+    assert f"does not reduce exactly to {chain}" in strict.output
+    assert "along its own axis" in strict.output and "their size:" in strict.output
+    ideal = run([str(path), "--lock", lock, "--ideal"])
+    assert ideal.exit_code == 0, ideal.output
+    assert f"reduces to {chain} " in ideal.output and "largest relative difference at random states" in ideal.output
+
+
+def four_link_tex(tmp_path: Path) -> tuple[Path, Path]:
+    """A 4-link spec (perp par par + a perpz link) and its own equations as chaindyn writes them."""
+    text = "name: arm4\nlinks: [{}, {relation: perp}, {relation: par}, {relation: perpz}]\ninertia: 1\n"
+    spec_path = tmp_path / "arm4.yaml"
+    spec_path.write_text(text + "meta: {datetime: 01-Jan-2026 00:00:00}\n")
+    tex = tmp_path / "arm4.tex"
+    tex.write_text(render_chain(derive(load_spec(spec_path)), "tex"))
+    return spec_path, tex
+
+
+def test_your_equations_reduce_and_a_doctored_one_is_named(tmp_path: Path) -> None:
+    spec_path, tex = four_link_tex(tmp_path)
+    alone = run([str(tex), "--family", "dneperppar3", "--lock", "4", "--massless", "4"])
+    assert alone.exit_code == 0, alone.output
+    assert "equations of 4 links reduce to dneperppar3" in alone.output
+    with_model = run([str(spec_path), "--equations", str(tex), "--lock", "4", "--massless", "4"])
+    assert with_model.exit_code == 0 and "reduce to it: every entry equal in meaning" in with_model.output
+    # locked with its mass, the perpz link puts link 3's COG off the line: not the family chain, but the
+    # equations still reduce to the reduced model's
+    heavy = run([str(spec_path), "--equations", str(tex), "--lock", "4"])
+    assert heavy.exit_code == 1 and "COG is off its link line" in heavy.output
+    assert "reduce to it: every entry equal in meaning" in heavy.output
+    # doctor the text expression of M(2,3): the first % line after \[M= is M(1,1); column-major
+    lines = tex.read_text().split("\n")
+    start = lines.index(r"\[M=")
+    texts = [i for i in range(start, len(lines)) if lines[i].startswith("% ")][:16]
+    target = texts[2 * 4 + 1]  # column 3, row 2
+    lines[target] += " + L_2*m_2/1000"  # a term that survives the reduction (a doctored one that vanished
+    tex.write_text("\n".join(lines))  # with theta_4 = 0 would be right not to be caught)
+    doctored = run([str(tex), "--family", "dneperppar3", "--lock", "4", "--massless", "4"])
+    assert doctored.exit_code == 1, doctored.output
+    assert "entries that differ in meaning: M(2,3)\n" in doctored.output
+    checked = run([str(spec_path), "--equations", str(tex), "--lock", "4", "--massless", "4"])
+    assert checked.exit_code == 1 and "differ from it in: M(2,3)" in checked.output
+
+
+BAD = [
+    (["MODEL", "--lock", "9"], "--lock '9': no such joint (the model's: 1..3)"),
+    (["MODEL", "--lock", "2=right"], "--lock '2=right': the angle must be a number of degrees"),
+    (["MODEL", "--massless", "2=90"], "--massless '2=90': a link has no angle"),
+    (["MODEL", "--lock", "1,2,3"], "nothing is left to move: every joint is locked or carries no mass"),
+]
+
+
+@pytest.mark.parametrize(("args", "message"), BAD, ids=[m.split(":")[0] for _, m in BAD])
+def test_bad_input(args: list[str], message: str, tmp_path: Path) -> None:
+    spec = tmp_path / "m.yaml"
+    spec.write_text("name: m\nlinks: [{}, {relation: perp}, {relation: par}]\n")
+    result = run([str(spec) if a == "MODEL" else a for a in args])
+    assert result.exit_code == 2 and result.stderr == f"chaindyn: error: {message}\n"
+
+
+def test_equations_alone_need_the_family(tmp_path: Path) -> None:
+    _, tex = four_link_tex(tmp_path)
+    result = run([str(tex)])
+    assert result.exit_code == 2 and "--family NAME" in result.output
+
+
+def test_json(tmp_path: Path) -> None:
+    import json
+
+    spec = tmp_path / "m.yaml"
+    spec.write_text("name: m\nlinks: [{}, {relation: perp}, {relation: par}, {relation: par}]\n")
+    result = run([str(spec), "--lock", "4", "--massless", "4", "--json"])
+    document = json.loads(result.output)
+    assert result.exit_code == 0 and document["reduces"] and document["family"]["name"] == "dneperppar3"
+    assert [m["family_joint"] for m in document["mapping"]] == [1, 2, 3] and document["proof"]["exact"]
+    assert random_values and symbols  # (used by the helpers above)
