@@ -586,7 +586,7 @@ def test_legend_describes_every_symbol_and_option_of_a_chain() -> None:
         "coordinates of the COG",
         "turns about $`-z_{2}`$",
         "a further $`90^\\circ`$",
-        "$`L_{1} = \\frac{3}{10}`$",
+        "$`L_{1} = 0.3`$",  # numbers given by values: print as decimals
         "cog: vector",
         "cog: 0.5",
         "inertia: full",

@@ -187,3 +187,22 @@ def test_exact_message(case_id: str, text: str, expected: str) -> None:
     with pytest.raises(SpecError) as caught:
         parse(text)
     assert str(caught.value) == expected
+
+
+def test_numbers_print_as_decimals_and_read_back_exactly() -> None:
+    """A chain with values: its documents show 0.425, not 17/40, and the text expressions of the .tex read back
+    to exactly the derived entries (decimals are read as the rationals they are)."""
+    from chaindyn_cli.check.published import parse_published_tex
+    from chaindyn_cli.engine.derivation import derive
+    from chaindyn_cli.publish.render import render_chain
+
+    spec = parse(
+        "name: nums\nlinks: [{}, {relation: perp, offset: d}, {relation: par}]\n"
+        "values: {L_1: 0.425, d_2: -0.1197, Lcog2: 0.13585, m_2: 2.5}\nmeta: {datetime: 01-Jan-2026 00:00:00}\n"
+    )
+    d = derive(spec)
+    tex = render_chain(d, "tex")
+    assert "0.425" in tex and "17/40" not in tex and r"\frac{17}{40}" not in tex
+    published = parse_published_tex(tex, "nums.tex")
+    for name in ("M", "G_x", "G_y", "G_z", "C", "B"):
+        assert published.expanded(name) == d.expanded(name).applyfunc(lambda e: e), name

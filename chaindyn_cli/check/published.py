@@ -16,7 +16,7 @@ from tokenize import TokenError
 from typing import TypeVar
 
 import sympy as sp
-from sympy.parsing.sympy_parser import convert_xor, parse_expr, standard_transformations
+from sympy.parsing.sympy_parser import convert_xor, parse_expr, rationalize, standard_transformations
 
 from chaindyn_cli.errors import ChaindynError
 from chaindyn_cli.model import symbols
@@ -46,7 +46,7 @@ _GLOBALS: dict[str, object] = {
     "Symbol": sp.Symbol,
     **_FUNCTIONS,
 }
-_TRANSFORMATIONS = (*standard_transformations, convert_xor)
+_TRANSFORMATIONS = (*standard_transformations, convert_xor, rationalize)  # decimals are exact
 
 
 @dataclass(frozen=True)

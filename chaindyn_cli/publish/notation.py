@@ -19,7 +19,9 @@ keeps exactly the published tokens, so readers of ``Type=`` lines still find one
 from __future__ import annotations
 
 import re
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
+from contextvars import ContextVar
 from functools import lru_cache
 
 import sympy as sp
@@ -115,6 +117,39 @@ def is_negative_term(expr: sp.Basic) -> bool:
     return bool(coeff.is_Number and coeff.is_negative)
 
 
+_DECIMALS: ContextVar[bool] = ContextVar("chaindyn_decimals", default=False)
+
+
+@contextmanager
+def decimal_numbers(enabled: bool = True) -> Iterator[None]:
+    """Within this block, numbers that have a finite decimal expansion print as decimals (0.13585, not
+    2717/20000): for chains with numbers substituted (values:), where fractions only hide the robot's data.
+    Still exact: the published-document reader reads decimals back as the same rationals."""
+    token = _DECIMALS.set(enabled)
+    try:
+        yield
+    finally:
+        _DECIMALS.reset(token)
+
+
+def decimal(value: sp.Rational) -> str | None:
+    """The exact decimal text of a rational with a terminating expansion, when decimal numbers are on."""
+    if not _DECIMALS.get() or value.q == 1:
+        return None
+    rest = int(value.q)
+    for prime in (2, 5):
+        while rest % prime == 0:
+            rest //= prime
+    if rest != 1:
+        return None
+    digits = 1
+    while (value * 10**digits).q != 1:
+        digits += 1
+    scaled = abs(int(value.p)) * 10**digits // int(value.q)
+    whole, fraction = divmod(scaled, 10**digits)
+    return f"{'-' if value < 0 else ''}{whole}.{str(fraction).rjust(digits, '0')}"
+
+
 class ChainLatexPrinter(LatexPrinter):
     """LaTeX in the published notation (see module docstring)."""
 
@@ -176,8 +211,9 @@ class ChainLatexPrinter(LatexPrinter):
             return "-" + self._print(-expr)
         coeff, rest = expr.as_coeff_Mul()
         factors = _ordered_factors(rest)
-        numer: list[str] = [] if coeff.p == 1 else [str(coeff.p)]
-        denom: list[str] = [] if coeff.q == 1 else [str(coeff.q)]
+        as_decimal = decimal(coeff)
+        numer: list[str] = [as_decimal] if as_decimal else ([] if coeff.p == 1 else [str(coeff.p)])
+        denom: list[str] = [] if coeff.q == 1 or as_decimal else [str(coeff.q)]
         for factor in factors:
             base, exp = factor.as_base_exp()
             if exp.is_Number and exp.is_negative:
@@ -188,6 +224,9 @@ class ChainLatexPrinter(LatexPrinter):
         if not denom:
             return num_tex
         return rf"\frac{{{num_tex}}}{{{THIN.join(denom)}}}"
+
+    def _print_Rational(self, expr: sp.Rational) -> str:
+        return decimal(expr) or super()._print_Rational(expr)
 
     def _factor(self, factor: sp.Expr) -> str:
         tex = self._print(factor)
@@ -238,6 +277,7 @@ class MatlabPrinter(StrPrinter):
                 text = self._print(expr)
                 return f"-({text})" if isinstance(expr, sp.Add) else f"-{text}"
         coeff, rest = expr.as_coeff_Mul()
+        as_decimal = decimal(coeff)
         numer: list[sp.Expr] = []
         denom: list[sp.Expr] = []
         for factor in _ordered_factors(rest):
@@ -249,14 +289,17 @@ class MatlabPrinter(StrPrinter):
         texts = [self.parenthesize(f, PRECEDENCE["Mul"]) for f in numer]
         sums_first = bool(numer) and isinstance(numer[0], sp.Add)
         body = "*".join(texts) or "1"
-        if sums_first and (coeff.p != 1 or sign or len(texts) > 1):
+        if sums_first and (coeff.p != 1 or as_decimal or sign or len(texts) > 1):
             body = f"({body})" if len(texts) > 1 else body
-        if coeff.p != 1:
+        if as_decimal:
+            body = f"{as_decimal}*{body}"
+        elif coeff.p != 1:
             body = f"{coeff.p}*{body}"
-        divisors = ([str(coeff.q)] if coeff.q != 1 else []) + [self.parenthesize(d, PRECEDENCE["Mul"]) for d in denom]
+        divisors = [str(coeff.q)] if coeff.q != 1 and not as_decimal else []
+        divisors += [self.parenthesize(d, PRECEDENCE["Mul"]) for d in denom]
         if not divisors:
             return sign + body
-        simple = len(texts) <= 1 and coeff.p == 1 and not sums_first
+        simple = len(texts) <= 1 and coeff.p == 1 and not as_decimal and not sums_first
         divisor = divisors[0] if len(divisors) == 1 else "(" + "*".join(divisors) + ")"
         return f"{sign}{body if simple else f'({body})'}/{divisor}"
 
@@ -266,7 +309,7 @@ class MatlabPrinter(StrPrinter):
         return _constant_terms_first(super()._as_ordered_terms(expr, order=order))
 
     def _print_Rational(self, expr: sp.Rational) -> str:
-        return str(expr.p) if expr.q == 1 else f"{expr.p}/{expr.q}"
+        return decimal(expr) or (str(expr.p) if expr.q == 1 else f"{expr.p}/{expr.q}")
 
 
 _LATEX = ChainLatexPrinter()

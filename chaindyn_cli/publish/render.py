@@ -326,7 +326,8 @@ def _document(derivation: Derivation) -> _Document:
     if _LAST_DOCUMENT and _LAST_DOCUMENT[0][0] is derivation:
         return _LAST_DOCUMENT[0][1]
     spec = derivation.spec
-    laid_out = tuple(layout.sections(derivation))
+    with notation.decimal_numbers(bool(spec.values)):
+        laid_out = tuple(layout.sections(derivation))
     scene = drawing.scene(spec)
     corrections = None
     if spec.meta.corrections:
@@ -375,6 +376,11 @@ def render_chain(derivation: Derivation, fmt: str, datetime: str | None = None) 
     """One chain's document in fmt ('tex', 'org' or 'md'); datetime overrides the spec's date."""
     if fmt not in CHAIN_FORMATS:
         raise ValueError(f"unknown chain format {fmt!r}; allowed: {', '.join(CHAIN_FORMATS)}")
+    with notation.decimal_numbers(bool(derivation.spec.values)):
+        return _render_chain(derivation, fmt, datetime)
+
+
+def _render_chain(derivation: Derivation, fmt: str, datetime: str | None) -> str:
     header = _header(derivation.spec, datetime)
     document = _document(derivation)
     return _render_template(
