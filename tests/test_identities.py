@@ -10,6 +10,7 @@
 from __future__ import annotations
 
 from collections.abc import Callable
+from fractions import Fraction
 
 import numpy as np
 import pytest
@@ -29,6 +30,9 @@ from chaindyn_cli.model import symbols
 
 Derive = Callable[[ChainSpec], Derivation]
 TREES = random_trees(seed=20250321, count=20, max_links=5)[:8]  # the same trees as test_against_pinocchio
+# trees with every option of the extended spec (offsets, zero angles, reversed axes, at, COGs anywhere, full
+# inertia, values), as in test_against_pinocchio
+EXTENDED = random_trees(seed=20261214, count=16, max_links=5, inertia="full", extended=True)[:6]
 POINTS = 4
 
 
@@ -48,28 +52,46 @@ def relation_rotation(relation: str | None) -> sp.Matrix:
     raise ValueError(relation)
 
 
+def _quantity(value: object) -> sp.Expr:
+    return sp.Rational(value.numerator, value.denominator) if isinstance(value, Fraction) else symbols.by_name(value)
+
+
 def cog_positions(spec: ChainSpec) -> dict[int, sp.Matrix]:
-    """p_cog_i in the base frame: R_0i = R_0p T(relation) Rz(theta_i), o_i = o_p + R_0p [L_p, 0, 0]."""
+    """p_cog_i in the base frame, from the spec's own words: R_0i = R_0p T(relation) Rz(zero) Rz(axis theta_i),
+    o_i = o_p + R_0p ([L_p, 0, 0] or at) + R_0p T(relation) [0, 0, offset]; the spec's values substituted."""
     rotation: dict[int, sp.Matrix] = {0: sp.eye(3)}
     origin: dict[int, sp.Matrix] = {0: sp.zeros(3, 1)}
     cogs: dict[int, sp.Matrix] = {}
     for link in spec.links:  # parents come first
         i, p = link.index, link.parent
-        offset = sp.zeros(3, 1) if p == 0 else sp.Matrix([symbols.length(p), 0, 0])
-        origin[i] = origin[p] + rotation[p] * offset
-        rotation[i] = rotation[p] * relation_rotation(link.relation) * rz(symbols.theta(i))
-        if link.cog == 0:
-            lcog: sp.Expr = symbols.cog_length(i)
+        if p == 0:
+            offset = sp.zeros(3, 1)
+        elif link.at is not None:
+            offset = sp.Matrix([_quantity(q) for q in link.at])
         else:
-            lcog = sp.Rational(link.cog.numerator, link.cog.denominator) * symbols.length(i)
-        cogs[i] = origin[i] + rotation[i] * sp.Matrix([lcog, 0, 0])
-    return cogs
+            offset = sp.Matrix([symbols.length(p), 0, 0])
+        turn = relation_rotation(link.relation)
+        if link.offset is not None:
+            offset = offset + turn * sp.Matrix([0, 0, _quantity(link.offset)])
+        origin[i] = origin[p] + rotation[p] * offset
+        zero = sp.pi * sp.Rational(link.zero.numerator, link.zero.denominator) / 180
+        rotation[i] = rotation[p] * turn * rz(zero) * rz(link.axis * symbols.theta(i))
+        if link.cog_vector is not None:
+            local = sp.Matrix([_quantity(q) for q in link.cog_vector])
+        elif link.cog == 0:
+            local = sp.Matrix([symbols.cog_length(i), 0, 0])
+        else:
+            local = sp.Matrix([sp.Rational(link.cog.numerator, link.cog.denominator) * symbols.length(i), 0, 0])
+        cogs[i] = origin[i] + rotation[i] * local
+    numbers = {symbols.by_name(name): sp.Rational(v.numerator, v.denominator) for name, v in spec.values}
+    return {i: c.xreplace(numbers) for i, c in cogs.items()}
 
 
 def potential_gradient(spec: ChainSpec, axis: str) -> sp.Matrix:
     """d/dtheta of V_w = sum_j m_j e_w . p_cog_j."""
     w = AXES.index(axis)
-    potential = sum(symbols.mass(i) * p[w] for i, p in cog_positions(spec).items())
+    numbers = {symbols.by_name(name): sp.Rational(v.numerator, v.denominator) for name, v in spec.values}
+    potential = sum(symbols.mass(i) * p[w] for i, p in cog_positions(spec).items()).xreplace(numbers)
     angles = [symbols.theta(i) for i in range(1, spec.numlinks + 1)]
     return sp.Matrix([sp.diff(potential, a) for a in angles])
 
@@ -132,7 +154,7 @@ def test_spec_identities(spec: ChainSpec, derived: Derive) -> None:
     check_identities(derived(spec), seed=len(spec.name))
 
 
-@pytest.mark.parametrize("tree", TREES, ids=[t.name for t in TREES])
+@pytest.mark.parametrize("tree", TREES + EXTENDED, ids=[t.name for t in TREES + EXTENDED])
 def test_random_tree_identities(tree: ChainSpec, derived: Derive) -> None:
     check_identities(derived(tree), seed=tree.numlinks)
 
