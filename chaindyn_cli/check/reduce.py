@@ -20,6 +20,7 @@ chain of the family - under which mapping, and how much of it does the family le
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from fractions import Fraction
@@ -31,7 +32,7 @@ import sympy as sp
 from chaindyn_cli.engine.dynamics import RawDynamics, derive_raw
 from chaindyn_cli.engine.trigpoly import COS, SIN, TrigPoly, _normalise
 from chaindyn_cli.errors import ChaindynError
-from chaindyn_cli.model import family
+from chaindyn_cli.model import family, symbols
 from chaindyn_cli.model.linkage import RELATION_ROTATION, TENSOR_ENTRIES, Body, Linkage, rz
 
 ZERO = sp.Integer(0)
@@ -756,20 +757,12 @@ def _prove(reduced: Reduced, form: FamilyForm, ideal: bool, states: int, seed: i
 
 def _renamed(expr: sp.Expr, renumber: Mapping[int, int]) -> sp.Expr:
     """Symbols with a link number (theta_4, L_4, Lcog4, m_4, Ixx4, d_4, ...) renumbered; others kept."""
-    import re
-
     table = {}
     for s in expr.free_symbols:
         match = re.fullmatch(r"(.*?)(\d+)", s.name)
         if match and int(match.group(2)) in renumber:
-            table[s] = symbols_by_name(f"{match.group(1)}{renumber[int(match.group(2))]}")
+            table[s] = symbols.by_name(f"{match.group(1)}{renumber[int(match.group(2))]}")
     return expr.xreplace(table)
-
-
-def symbols_by_name(name: str) -> sp.Symbol:
-    from chaindyn_cli.model import symbols
-
-    return symbols.by_name(name)
 
 
 def reduce_equations(
@@ -777,7 +770,6 @@ def reduce_equations(
 ) -> tuple[dict[str, sp.Matrix], tuple[int, ...]]:
     """Equations of an n-link model with joints locked (theta_k fixed, its row and column gone) and links
     massless (their masses and inertias zero), the remaining joints renumbered 1.. in order."""
-    from chaindyn_cli.model import symbols
 
     zero: dict[sp.Symbol, sp.Expr] = {}
     for k in massless:
@@ -1101,7 +1093,6 @@ def check_equations(
 
 def _expanded(linkage: Linkage) -> dict[str, sp.Matrix]:
     """The exact matrices of a linkage as sympy expressions (no compaction needed to compare by meaning)."""
-    from chaindyn_cli.model import symbols
 
     raw = derive_raw(linkage)
     n = linkage.numlinks
