@@ -339,12 +339,13 @@ def test_diff_reference_finds_the_wrong_published_entries(runner: CliRunner) -> 
             assert ours == pytest.approx(engine, rel=1e-9, abs=1e-9), line
 
 
-def test_python_dash_m(tmp_path: Path) -> None:
+@pytest.mark.parametrize("module", ["chaindyn", "chaindyn_cli"])
+def test_python_dash_m(module: str) -> None:
     import subprocess
     import sys
 
     run = subprocess.run(
-        [sys.executable, "-m", "chaindyn_cli", "--version"], capture_output=True, text=True, cwd=REPO, check=False
+        [sys.executable, "-m", module, "--version"], capture_output=True, text=True, cwd=REPO, check=False
     )
     assert run.returncode == 0, run.stderr
     assert run.stdout.strip() == f"chaindyn, version {__version__}"
