@@ -9,7 +9,6 @@ to writer.write_files.
 from __future__ import annotations
 
 import hashlib
-import json
 import os
 import pickle
 import tempfile
@@ -26,7 +25,7 @@ from chaindyn_cli.engine.routines import build_routines
 from chaindyn_cli.errors import ChaindynError
 from chaindyn_cli.export import CODE_FORMATS, CODE_SUFFIXES, render_code
 from chaindyn_cli.model.spec import ChainSpec, find_specs, load_specs
-from chaindyn_cli.publish import render
+from chaindyn_cli.publish import json_doc, render
 
 FORMATS: tuple[str, ...] = ("tex", "org", "md", "json", *CODE_FORMATS)
 DOCUMENT_FORMATS: tuple[str, ...] = ("tex", "org", "md")
@@ -64,34 +63,14 @@ def parse_formats(text: str) -> tuple[str, ...]:
     return formats
 
 
-def chain_json(derivation: Derivation) -> str:
-    """Machine-readable result: the chain, every matrix as nested lists of sympify-able strings, constants."""
-    spec = derivation.spec
-    document = {
-        "name": spec.name,
-        "title": spec.title,
-        "numlinks": spec.numlinks,
-        "links": [
-            {"index": link.index, "parent": link.parent, "relation": link.relation, "cog": str(link.cog)}
-            for link in spec.links
-        ],
-        "options": {"cog": str(spec.cog), "inertia": spec.inertia, "gravity": spec.gravity},
-        "matrices": {
-            name: [[sp.sstr(e) for e in matrix.row(i)] for i in range(matrix.rows)]
-            for name, matrix in derivation.matrices.items()
-        },
-        "constants": {sp.sstr(sym): sp.sstr(value) for sym, value in derivation.constants},
-        "published": list(render.shown_matrices(derivation)),  # as the documents: a one-link chain has no B
-    }
-    return json.dumps(document, indent=2, ensure_ascii=False) + "\n"
-
-
 def render_chain_files(derivation: Derivation, formats: Sequence[str]) -> dict[str, str]:
     """The chain's file of each format; the .md and .org link a drawing, <name>.svg, which comes with them."""
     name = derivation.spec.name
     files = {}
     for fmt in formats:
-        files[f"{name}.{fmt}"] = chain_json(derivation) if fmt == "json" else render.render_chain(derivation, fmt)
+        files[f"{name}.{fmt}"] = (
+            json_doc.chain_json(derivation) if fmt == "json" else render.render_chain(derivation, fmt)
+        )
     if "md" in formats or "org" in formats:
         files[f"{name}.svg"] = render.render_drawing(derivation)
     return files

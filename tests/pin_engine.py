@@ -169,3 +169,19 @@ def assert_close(ours: np.ndarray, ref: np.ndarray, rel: float, what: str) -> No
         f"{what}: entry {tuple(int(i) + 1 for i in worst)} differs by {err[worst]:.3e} (> {tol:.1e}): "
         f"ours {ours[worst]!r}, reference {ref[worst]!r}"
     )
+
+
+def inverse_dynamics(
+    chain: PinChain, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, base_acceleration: np.ndarray
+) -> np.ndarray:
+    """tau (link order) from Pinocchio's RNEA; our g is the base's upward acceleration, Pinocchio's field is -g."""
+    import pinocchio as pin
+
+    saved = chain.model.gravity.linear.copy()
+    chain.model.gravity.linear = -np.asarray(base_acceleration, dtype=float)
+    try:
+        order = chain.order
+        as_pin = lambda values: chain._q(values)
+        return np.array(pin.rnea(chain.model, chain.data, as_pin(q), as_pin(qd), as_pin(qdd)))[order]
+    finally:
+        chain.model.gravity.linear = saved

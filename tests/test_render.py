@@ -524,7 +524,7 @@ def test_no_diagonal_entry_of_m_shows_a_leading_minus(
 
 def test_one_link_chain_has_no_b_in_any_format() -> None:
     from chaindyn_cli import derive
-    from chaindyn_cli.pipeline import chain_json
+    from chaindyn_cli.publish.json_doc import chain_json
 
     spec = ChainSpec("one1", "one link", _links([None], [0]), meta=Meta(datetime="01-Jan-2025 00:00:00"))
     d = derive(spec)

@@ -1,0 +1,57 @@
+"""Derivation -> the machine-readable `.json` of a chain (a renderer: a string out, nothing written).
+
+Everything a program needs to compute with the result is in the one document, as names and strings
+that `sympy.sympify` reads back: the symbols in the order every export uses (`parameters` is
+Derivation.parameters, the single source of that order), every matrix compact (`matrices`, with the
+grouped constants a_k) and expanded (`expanded`, constants substituted), and which rate pair each
+column of B multiplies. tau = M qdd + B [qd_j qd_k] + C [qd^2] + G_x g_x + G_y g_y + G_z g_z.
+"""
+
+from __future__ import annotations
+
+import json
+from itertools import combinations
+
+import sympy as sp
+
+from chaindyn_cli.engine.derivation import Derivation
+from chaindyn_cli.publish import render
+
+GRAVITY: tuple[str, ...] = ("g_x", "g_y", "g_z")
+
+
+def _rows(matrix: sp.MatrixBase) -> list[list[str]]:
+    """Nested lists of strings, one list per row (a matrix without columns gives empty rows)."""
+    return [[sp.sstr(e) for e in matrix.row(i)] for i in range(matrix.rows)]
+
+
+def rate_pairs(numlinks: int) -> list[list[int]]:
+    """[j, k], 1-based, j < k in lexicographic order: the rate product theta_d_j theta_d_k of each B column."""
+    return [[j + 1, k + 1] for j, k in combinations(range(numlinks), 2)]
+
+
+def chain_json(derivation: Derivation) -> str:
+    """The chain, its symbols and every matrix, compact and expanded, as indented JSON."""
+    spec = derivation.spec
+    n = spec.numlinks
+    document = {
+        "name": spec.name,
+        "title": spec.title,
+        "numlinks": n,
+        "links": [
+            {"index": link.index, "parent": link.parent, "relation": link.relation, "cog": str(link.cog)}
+            for link in spec.links
+        ],
+        "options": {"cog": str(spec.cog), "inertia": spec.inertia, "gravity": spec.gravity},
+        "parameters": [sp.sstr(p) for p in derivation.parameters],
+        "angles": [sp.sstr(a) for a in derivation.angles],
+        "rates": [f"thetad_{i}" for i in range(1, n + 1)],
+        "accelerations": [f"thetadd_{i}" for i in range(1, n + 1)],
+        "gravity": list(GRAVITY),
+        "matrices": {name: _rows(matrix) for name, matrix in derivation.matrices.items()},
+        "expanded": {name: _rows(derivation.expanded(name)) for name in derivation.matrices},
+        "constants": {sp.sstr(sym): sp.sstr(value) for sym, value in derivation.constants},
+        "B_products": rate_pairs(n),
+        "published": list(render.shown_matrices(derivation)),  # as the documents: a one-link chain has no B
+    }
+    return json.dumps(document, indent=2, ensure_ascii=False) + "\n"
