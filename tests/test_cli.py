@@ -143,7 +143,14 @@ def test_diff_on_the_repository_is_clean(runner: CliRunner) -> None:
 
 # -- bad input: one line naming the file, place and problem; exit 2; nothing written ----------------
 BAD_SPECS: list[tuple[str, str, str]] = [
-    ("malformed-yaml", "name: a: b\nlinks: [{}]\n", "SPEC:1:8: YAML syntax: mapping values are not allowed here"),
+    (
+        "malformed-yaml",
+        "name: a: b\nlinks: [{}]\n",
+        (
+            "SPEC:1:8: YAML syntax: a ': ' inside a value starts a mapping; put quotes around the value, or start the "
+            "key on a new line"
+        ),
+    ),
     (
         "not-a-mapping",
         "- 1\n",

@@ -22,7 +22,7 @@ from chaindyn_cli.publish.json_doc import chain_json
 REPO = Path(__file__).resolve().parents[1]
 PERPPAR = REPO / "specs" / "threelink" / "dneperppar3.yaml"
 TREE = (
-    "name: tree4\nlinks: [{}, {relation: perp}, {relation: perpz, parent: 1}, {relation: par, parent: 2}]\ncog: 0.5\n"
+    "name: tree4\nlinks: [{}, {relation: perp}, {relation: perpz, parent: 1}, {relation: par, parent: 2}]\ncog: 1/2\n"
 )
 ONE_LINK = "name: single\nlinks: [{}]\ninertia: 1\n"
 STAMP = "meta: {datetime: 01-Jan-2026 00:00:00}\n"

@@ -197,8 +197,8 @@ def test_inertia_and_gravity_values() -> None:
     [
         ("21-Mar-2025 17:33:00", "21-Mar-2025 17:33:00"),
         ("'21-Mar-2025 17:33:00'", "21-Mar-2025 17:33:00"),
-        ("2025-03-21 17:33:00", "2025-03-21 17:33:00"),  # a YAML timestamp keeps its source text
-        ("2025-03-21", "2025-03-21"),
+        ("1-Mar-2025 7:33", "1-Mar-2025 7:33"),  # the published generator's short forms are kept as written
+        ("29-Feb-2024 23:59:59", "29-Feb-2024 23:59:59"),
     ],
 )
 def test_meta_datetime_keeps_text(value: str, expected: str) -> None:
@@ -237,11 +237,28 @@ def test_load_spec_reads_utf8(tmp_path: Path) -> None:
 
 
 def test_find_specs_sorted_and_recursive(tmp_path: Path) -> None:
-    for rel in ("b/z.yaml", "a.yaml", "b/a.yaml", "c.yml", "d.txt"):
+    for rel in ("b/z.yaml", "a.yaml", "b/a.yaml", "c.yml", "d.txt", "e.yaml~"):
         (tmp_path / rel).parent.mkdir(parents=True, exist_ok=True)
         (tmp_path / rel).write_text("", encoding="utf-8")
-    assert find_specs(tmp_path) == [tmp_path / "a.yaml", tmp_path / "b/a.yaml", tmp_path / "b/z.yaml"]
+    assert find_specs(tmp_path) == [tmp_path / p for p in ("a.yaml", "b/a.yaml", "b/z.yaml", "c.yml")]
     assert find_specs(tmp_path / "b") == [tmp_path / "b/a.yaml", tmp_path / "b/z.yaml"]
+
+
+@pytest.mark.parametrize(
+    ("text", "expected"),
+    [
+        ("1/2", Fraction(1, 2)),
+        ("'1/2'", Fraction(1, 2)),
+        ("2/3", Fraction(2, 3)),
+        ("1/1", 1),
+        ("0/5", 0),
+        ("0.25", Fraction(1, 4)),
+    ],
+)
+def test_cog_as_the_json_writes_it(text: str, expected: Fraction) -> None:
+    """The .json writes cog as an exact fraction ("1/2"); a spec accepts what we write."""
+    spec = parse_spec(f"name: x\ncog: {text}\nlinks: [{{}}, {{relation: par, cog: {text}}}]\n", "x.yaml")
+    assert spec.cog == expected and spec.links[1].cog == expected
 
 
 def test_load_specs_keeps_order() -> None:

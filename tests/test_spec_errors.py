@@ -23,35 +23,95 @@ CASES: list[tuple[str, str, str]] = [
     (
         "yaml-unclosed-flow",
         "name: x\nlinks: [{}, {relation: par}\n",
-        "SPEC:3:1: YAML syntax: expected ',' or ']', but got '<stream end>' (while parsing a flow sequence at 2:8)",
+        "SPEC:3:1: YAML syntax: the list opened with '[' at 2:8 is not closed: a ',' or ']' is missing before this",
     ),
     (
         "yaml-mapping-in-scalar",
         "name: a: b\nlinks: [{}]\n",
-        "SPEC:1:8: YAML syntax: mapping values are not allowed here",
+        (
+            "SPEC:1:8: YAML syntax: a ': ' inside a value starts a mapping; put quotes around the value, or start "
+            "the key on a new line"
+        ),
     ),
     (
         "yaml-bad-indent",
         "name: x\nlinks:\n  - {}\n - {relation: par}\n",
         (
-            "SPEC:4:2: YAML syntax: expected <block end>, but found '<block sequence start>' (while parsing a "
-            "block mapping at 1:1)"
+            "SPEC:4:2: YAML syntax: this line is indented differently from the entries of the block that starts at "
+            "1:1; indent the keys of one mapping (and the '-' of one list) by the same number of spaces"
         ),
     ),
     (
         "yaml-tab-indent",
         "name: x\nlinks:\n\t- {}\n",
-        "SPEC:3:1: YAML syntax: found character '\\t' that cannot start any token",
+        "SPEC:3:1: YAML syntax: a tab character; YAML indents with spaces only",
     ),
     (
         "yaml-two-documents",
         "name: x\nlinks: [{}]\n---\nname: y\n",
-        "SPEC:3:1: YAML syntax: but found another document (expected a single document in the stream at 1:1)",
+        (
+            "SPEC:3:1: YAML syntax: a second document (after '---') follows the one that starts at 1:1; a spec file "
+            "holds one document"
+        ),
     ),
     (
         "yaml-control-character",
         'name: x\ntitle: "a\x07"\nlinks: [{}]\n',
-        "SPEC:2:10: YAML syntax: unacceptable character #x0007: special characters are not allowed",
+        "SPEC:2:10: YAML syntax: the character U+0007 (a control character) is not allowed in a spec; delete it",
+    ),
+    (
+        "yaml-unclosed-mapping",
+        "name: x\nlinks: [{}, {relation: par]\n",
+        (
+            "SPEC:2:27: YAML syntax: the mapping opened with '{' at 2:13 is not closed: a ',' or '}' is missing "
+            "before this"
+        ),
+    ),
+    (
+        "yaml-extra-bracket",
+        "name: x\nlinks: [{}]]\n",
+        "SPEC:2:12: YAML syntax: this ']' closes no list or mapping (the block it is in starts at 1:1)",
+    ),
+    (
+        "yaml-undefined-alias",
+        "name: *x\nlinks: [{}]\n",
+        "SPEC:1:7: YAML syntax: '*x' refers to an anchor '&x' that is not defined before it",
+    ),
+    (
+        "yaml-unclosed-quote",
+        "name: 'abc\nlinks: [{}]\n",
+        "SPEC:3:1: YAML syntax: the quoted text at 1:7 has no closing quote",
+    ),
+    (
+        "yaml-key-without-colon",
+        "name: x\nlinks\n  - {}\n",
+        "SPEC:4:1: YAML syntax: the key at 2:1 has no ':' after it",
+    ),
+    (
+        "yaml-list-after-key",
+        "name: x\nlinks: - {}\n",
+        (
+            "SPEC:2:8: YAML syntax: a '- ' list entry cannot follow a key on the same line; start the list on the "
+            "next line, indented"
+        ),
+    ),
+    (
+        "yaml-bad-escape",
+        'name: "a\\qb"\nlinks: [{}]\n',
+        (
+            "SPEC:1:10: YAML syntax: '\\q' is not an escape YAML knows inside double quotes; write '\\\\' for a "
+            "backslash or use single quotes"
+        ),
+    ),
+    (
+        "yaml-duplicate-anchor",
+        "name: &x a\ntitle: &x b\nlinks: [{}]\n",
+        "SPEC:2:8: YAML syntax: the anchor '&x' is defined a second time (first at 1:7)",
+    ),
+    (
+        "yaml-bad-first-character",
+        "name: @x\nlinks: [{}]\n",
+        "SPEC:1:7: YAML syntax: a value cannot begin with '@'; put quotes around it",
     ),
     (
         "yaml-too-deep",
@@ -218,9 +278,14 @@ CASES: list[tuple[str, str, str]] = [
         "SPEC:2:6: cog: must be 0 (explicit Lcog_i) or a number f with 0 < f <= 1 (COG at f * L_i), got 'half'",
     ),
     (
-        "cog-fraction-text",
-        "name: x\ncog: 1/2\nlinks: [{}, {relation: par}]\n",
-        "SPEC:2:6: cog: must be 0 (explicit Lcog_i) or a number f with 0 < f <= 1 (COG at f * L_i), got '1/2'",
+        "cog-fraction-above-one",
+        "name: x\ncog: 3/2\nlinks: [{}, {relation: par}]\n",
+        "SPEC:2:6: cog: must be 0 (explicit Lcog_i) or a number f with 0 < f <= 1 (COG at f * L_i), got '3/2'",
+    ),
+    (
+        "cog-fraction-by-zero",
+        "name: x\ncog: 1/0\nlinks: [{}, {relation: par}]\n",
+        "SPEC:2:6: cog: must be 0 (explicit Lcog_i) or a number f with 0 < f <= 1 (COG at f * L_i), got '1/0'",
     ),
     (
         "cog-above-one",
@@ -486,6 +551,112 @@ CASES: list[tuple[str, str, str]] = [
         "SPEC:6:7: meta.corrections[2]: must be a non-empty string, got 3",
     ),
     (
+        "meta-datetime-iso",
+        "name: x\nlinks: [{}, {relation: par}]\nmeta: {datetime: 2025-03-21 17:33:00}\n",
+        (
+            "SPEC:3:18: meta.datetime: must look like 21-Mar-2025 17:33:00 (day-month-year hours:minutes:seconds, "
+            "UTC), got '2025-03-21 17:33:00'; write 21-Mar-2025 17:33:00"
+        ),
+    ),
+    (
+        "meta-datetime-iso-day",
+        "name: x\nlinks: [{}, {relation: par}]\nmeta: {datetime: 2025-03-21}\n",
+        (
+            "SPEC:3:18: meta.datetime: must look like 21-Mar-2025 17:33:00 (day-month-year hours:minutes:seconds, "
+            "UTC), got '2025-03-21'; write 21-Mar-2025 00:00:00"
+        ),
+    ),
+    (
+        "meta-datetime-words",
+        "name: x\nlinks: [{}, {relation: par}]\nmeta: {datetime: yesterday}\n",
+        (
+            "SPEC:3:18: meta.datetime: must look like 21-Mar-2025 17:33:00 (day-month-year hours:minutes:seconds, "
+            "UTC), got 'yesterday'"
+        ),
+    ),
+    (
+        "meta-datetime-no-such-day",
+        "name: x\nlinks: [{}, {relation: par}]\nmeta: {datetime: 29-Feb-2025 10:00:00}\n",
+        "SPEC:3:18: meta.datetime: day 29 does not exist in Feb 2025, got '29-Feb-2025 10:00:00'",
+    ),
+    (
+        "meta-datetime-month-case",
+        "name: x\nlinks: [{}, {relation: par}]\nmeta: {datetime: 21-MAR-2025 10:00:00}\n",
+        (
+            "SPEC:3:18: meta.datetime: month 'MAR' must be one of Jan, Feb, Mar, Apr, May, Jun, Jul, Aug, Sep, Oct, "
+            "Nov, Dec, got '21-MAR-2025 10:00:00'"
+        ),
+    ),
+    (
+        "meta-datetime-no-such-time",
+        "name: x\nlinks: [{}, {relation: par}]\nmeta: {datetime: 21-Mar-2025 24:00:00}\n",
+        "SPEC:3:18: meta.datetime: time 24:00:00 is not a time of day, got '21-Mar-2025 24:00:00'",
+    ),
+    (
+        "meta-mfilename-two-lines",
+        'name: x\nlinks: [{}, {relation: par}]\nmeta: {mfilename: "a\\nb"}\n',
+        "SPEC:3:19: meta.mfilename: must be a single line of text (it is a header field), got 'a\\nb'",
+    ),
+    (
+        "meta-outfilename-ends-verbatim",
+        "name: x\nlinks: [{}, {relation: par}]\nmeta: {outfilename: 'x\\end{verbatim}'}\n",
+        ("SPEC:3:21: meta.outfilename: must be a single line of text (it is a header field), got 'x\\\\end{verbatim}'"),
+    ),
+    (
+        "meta-mfilename-too-long",
+        "name: x\nlinks: [{}, {relation: par}]\nmeta: {mfilename: " + "m" * 1001 + "}\n",
+        "SPEC:3:19: meta.mfilename: must be at most 1000 characters, got 1001",
+    ),
+    (
+        "name-reserved-readme",
+        "name: README\nlinks: [{}]\n",
+        "SPEC:1:7: name: 'README' is reserved for the index of the folder (README.md); choose another name",
+    ),
+    (
+        "name-reserved-readme-any-case",
+        "name: readme\nlinks: [{}]\n",
+        "SPEC:1:7: name: 'readme' is reserved for the index of the folder (README.md); choose another name",
+    ),
+    (
+        "name-reserved-dynamics",
+        "name: dynamics\nlinks: [{}]\n",
+        (
+            "SPEC:1:7: name: 'dynamics' is reserved for the master document of the folder (dynamics.tex); choose "
+            "another name"
+        ),
+    ),
+    (
+        "name-reserved-folder-dynamics",
+        "name: FOLDERdynamics\nlinks: [{}]\n",
+        (
+            "SPEC:1:7: name: 'FOLDERdynamics' is reserved for the master document of the folder "
+            "(FOLDERdynamics.tex); choose another name"
+        ),
+    ),
+    (
+        "name-too-long",
+        "name: " + "n" * 237 + "\nlinks: [{}]\n",
+        "SPEC:1:7: name: must be at most 100 characters, got 237",
+    ),
+    (
+        "name-long-shown-short",
+        "name: '" + "x" * 50 + " y'\nlinks: [{}]\n",
+        (
+            "SPEC:1:7: name: must be a file stem matching [A-Za-z0-9][A-Za-z0-9_.-]* without '..', got "
+            "'xxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxx'... (52 characters)"
+        ),
+    ),
+    (
+        "title-too-long",
+        "name: x\ntitle: " + "t" * 201 + "\nlinks: [{}]\n",
+        "SPEC:2:8: title: must be at most 200 characters, got 201",
+    ),
+    (
+        "links-too-many",
+        "name: x\nlinks: [" + "{}, " * 1000 + "{}]\n",
+        "SPEC:2:8: links: has 1001 links; a spec may have at most 1000",
+    ),
+    (
         "duplicate-top-key",
         "name: x\nlinks: [{}, {relation: par}]\nname: y\n",
         "SPEC:3:1: name: duplicate key (first given at 1:1)",
@@ -509,8 +680,9 @@ CASES: list[tuple[str, str, str]] = [
 
 
 def _load_error(tmp_path: Path, text: str) -> tuple[str, str]:
-    """The message of the error loading text from a file, and the file's path."""
-    path = tmp_path / "spec.yaml"
+    """The message of the error loading text from a file, and the file's path (in a folder named FOLDER)."""
+    path = tmp_path / "FOLDER" / "spec.yaml"
+    path.parent.mkdir(exist_ok=True)
     path.write_text(text, encoding="utf-8")
     with pytest.raises(SpecError) as info:
         load_spec(path)
@@ -555,7 +727,7 @@ cog: half
 inertia: 2
 gravity: gy
 gravity: all
-meta: {mfilename: 3, date: x, datetime: 2025-03-21 17:33:00}
+meta: {mfilename: 3, date: x, datetime: 21-Mar-2025 17:33:00}
 """
 
 MANY_EXPECTED = [
@@ -705,3 +877,18 @@ def test_arbitrary_structures_never_leak_another_exception(value: object) -> Non
         parse_spec(text, "x.yaml")
     except SpecError as exc:
         assert all(line.startswith("x.yaml") for line in str(exc).splitlines())
+
+
+def test_file_too_big_to_be_a_spec(tmp_path: Path) -> None:
+    """A 10 MB file is refused before YAML reads it (and its 10 MB line is never printed)."""
+    path = tmp_path / "huge.yaml"
+    path.write_text("name: " + "x" * (10 << 20) + "\nlinks: [{}]\n", encoding="utf-8")
+    with pytest.raises(SpecError) as info:
+        load_spec(path)
+    assert str(info.value) == f"{path}: cannot read spec file: larger than 1 MiB (a spec is a few lines)"
+
+
+def test_many_bad_links_give_one_line(tmp_path: Path) -> None:
+    """1.5 million invalid links: one problem, not one per link."""
+    message, path = _load_error(tmp_path, "name: x\nlinks: [" + "bad, " * 150_000 + "bad]\n")
+    assert message == f"{path}:2:8: links: has 150001 links; a spec may have at most 1000"

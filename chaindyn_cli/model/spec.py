@@ -27,8 +27,10 @@ from yaml.constructor import SafeConstructor
 from yaml.nodes import MappingNode, Node, ScalarNode, SequenceNode
 
 from chaindyn_cli.errors import SpecError
+from chaindyn_cli.model import dates
 
 RELATIONS: tuple[str, ...] = ("par", "perp", "perpz")
+SPEC_SUFFIXES: tuple[str, ...] = (".yaml", ".yml")
 GRAVITY_CHOICES: tuple[str, ...] = ("g_x", "g_y", "g_z", "all")
 
 
@@ -154,6 +156,15 @@ _NAME = re.compile(r"[A-Za-z][A-Za-z0-9_]*")
 _RESERVED = re.compile(r"(theta|thetad|thetadd)_\d+|[at]_\d+|g_[xyz]|pi|sin|cos|tan|sqrt|E|I|i|j|[cs]\d*")
 _LINKS_RULE = "a list with one mapping per link"
 
+# Bounds: a spec is a small hand-written file; anything far beyond is a mistake (or an attack) and must not
+# cost minutes of validation or megabytes of messages.
+MAX_SPEC_BYTES = 1 << 20
+MAX_LINKS = 1000
+MAX_NAME_LENGTH = 100
+MAX_TEXT_LENGTH = 200  # a title
+MAX_META_LENGTH = 1000  # a header field (an imported robot's joint names can be long)
+_SHOWN_TEXT = 40  # characters of a long value quoted in a message
+
 _TAG = "tag:yaml.org,2002:"
 _Pos = tuple[int, int] | None
 
@@ -195,7 +206,7 @@ def _describe(node: Node) -> str:
         return "an empty list" if not node.value else "a list"
     tag = node.tag
     if tag == _TAG + "str":
-        return repr(node.value)
+        return _quote(node.value)
     if tag == _TAG + "null":
         return "null"
     if tag == _TAG + "bool":
@@ -205,6 +216,13 @@ def _describe(node: Node) -> str:
     if tag == _TAG + "timestamp":
         return f"{node.value} (a date)"
     return f"{node.value!r} (tagged {tag})"
+
+
+def _quote(value: str) -> str:
+    """repr of a value, shortened when long: a message line stays readable whatever the spec holds."""
+    if len(value) <= _SHOWN_TEXT:
+        return repr(value)
+    return f"{value[:_SHOWN_TEXT]!r}... ({len(value)} characters)"
 
 
 def _is(node: Node, kind: str) -> bool:
@@ -250,13 +268,18 @@ def _int(node: Node, constructor: SafeConstructor) -> int | None:
     return value if isinstance(value, int) else None
 
 
+_FRACTION = re.compile(r"\s*(\d{1,9})\s*/\s*(\d{1,9})\s*")
+
+
 def _cog(node: Node, path: str, constructor: SafeConstructor, problems: _Problems) -> Fraction | None:
-    """A cog value as an exact Fraction (0.5 -> 1/2), or None after reporting why not."""
+    """A cog value as an exact Fraction (0.5 -> 1/2, and '1/2' as the JSON writes it), or None after reporting."""
     value: object = None
     if _is(node, "int") or _is(node, "float"):
         value = constructor.construct_object(node)
-    if isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value):
-        fraction = Fraction(str(value))
+    elif _is(node, "str") and (match := _FRACTION.fullmatch(node.value)) and int(match.group(2)) != 0:
+        value = Fraction(int(match.group(1)), int(match.group(2)))
+    if isinstance(value, (int, float, Fraction)) and not isinstance(value, bool) and math.isfinite(value):
+        fraction = Fraction(str(value)) if isinstance(value, float) else Fraction(value)
         if fraction == 0 or 0 < fraction <= 1:
             return fraction
     problems.add(node, path, f"must be {_COG_RULE}, got {_describe(node)}")
@@ -311,12 +334,24 @@ def _choice(node: Node, path: str, choices: tuple[str, ...], problems: _Problems
 
 
 def _string(node: Node, path: str, problems: _Problems, *, allow_date: bool = False) -> str | None:
-    """A string value; a date-like plain scalar keeps its source text so a header is reproduced as written."""
-    if _is(node, "str") or (allow_date and _is(node, "timestamp")):
-        return str(node.value)
-    example = " such as 21-Mar-2025 17:33:00" if allow_date else ""
-    problems.add(node, path, f"must be a string{example}, got {_describe(node)}")
-    return None
+    """A one-line string of bounded length (it goes into a document header); a date is checked to be one."""
+    if not (_is(node, "str") or (allow_date and _is(node, "timestamp"))):
+        example = f" such as {dates.EXAMPLE}" if allow_date else ""
+        problems.add(node, path, f"must be a string{example}, got {_describe(node)}")
+        return None
+    value = str(node.value)
+    if allow_date:
+        problem = dates.datetime_problem(value)
+        if problem is not None:
+            problems.add(node, path, problem)
+            return None
+    elif len(value) > MAX_META_LENGTH:
+        problems.add(node, path, f"must be at most {MAX_META_LENGTH} characters, got {len(value)}")
+        return None
+    elif "\n" in value or "\r" in value or r"\end{verbatim}" in value:
+        problems.add(node, path, f"must be a single line of text (it is a header field), got {_describe(node)}")
+        return None
+    return value
 
 
 def _meta(node: Node, problems: _Problems) -> Meta:
@@ -369,6 +404,9 @@ def _links(
         return ()
     if not isinstance(node, SequenceNode) or not node.value:
         problems.add(node, "links", f"must be {_LINKS_RULE}, got {_describe(node)}")
+        return ()
+    if len(node.value) > MAX_LINKS:
+        problems.add(node, "links", f"has {len(node.value)} links; a spec may have at most {MAX_LINKS}")
         return ()
     links: list[LinkSpec] = []
     for index, item in enumerate(node.value, start=1):
@@ -492,6 +530,22 @@ def _values(node: Node, constructor: SafeConstructor, problems: _Problems) -> li
     return found
 
 
+def _reserved(name: str, source: str) -> str | None:
+    """Why a name is reserved (regenerate writes these files beside the chains), or None.
+
+    Every folder of specs gets a master document <folder>dynamics.tex (dynamics.tex at the top) and an
+    index README.md; a chain of that name would be overwritten by them. Compared without case, since
+    some file systems do not tell README.md from readme.md.
+    """
+    folder = Path(source).parent.name
+    lowered = name.lower()
+    if lowered == "readme":
+        return f"{name!r} is reserved for the index of the folder (README.md); choose another name"
+    if lowered in ("dynamics", f"{folder}dynamics".lower()):
+        return f"{name!r} is reserved for the master document of the folder ({name}.tex); choose another name"
+    return None
+
+
 def _parse(text: str, source: str) -> tuple[ChainSpec, _Pos]:
     """Parse and validate; also return where the name was given, for cross-file messages."""
     problems = _Problems(source)
@@ -499,15 +553,12 @@ def _parse(text: str, source: str) -> tuple[ChainSpec, _Pos]:
         root = yaml.compose(text, Loader=yaml.SafeLoader)
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
-        problem = exc.problem or exc.context or "cannot be parsed"
-        if exc.context and exc.problem and exc.context_mark is not None:
-            problem += f" ({exc.context} at {exc.context_mark.line + 1}:{exc.context_mark.column + 1})"
         pos = (mark.line + 1, mark.column + 1) if mark is not None else None
-        raise SpecError(_format(source, pos, "YAML syntax", problem)) from None
+        raise SpecError(_format(source, pos, "YAML syntax", _plain_yaml(exc))) from None
     except yaml.reader.ReaderError as exc:
         line = text.count("\n", 0, exc.position) + 1
         col = exc.position - (text.rfind("\n", 0, exc.position) + 1) + 1
-        problem = f"unacceptable character #x{exc.character:04x}: {exc.reason}"
+        problem = f"the character U+{exc.character:04X} (a control character) is not allowed in a spec; delete it"
         raise SpecError(_format(source, (line, col), "YAML syntax", problem)) from None
 
     top_rule = f"must be a mapping with keys {', '.join(TOP_KEYS)}"
@@ -523,15 +574,24 @@ def _parse(text: str, source: str) -> tuple[ChainSpec, _Pos]:
     name_node = entries.get("name")
     if name_node is None:
         problems.add(root, "name", f"missing (must be {_STEM_RULE})")
+    elif _is(name_node, "str") and len(name_node.value) > MAX_NAME_LENGTH:
+        problems.add(name_node, "name", f"must be at most {MAX_NAME_LENGTH} characters, got {len(name_node.value)}")
     elif _is(name_node, "str") and _STEM.fullmatch(name_node.value) and ".." not in name_node.value:
         name = str(name_node.value)
+        reserved = _reserved(name, source)
+        if reserved:
+            problems.add(name_node, "name", reserved)
+            name = None
     else:
         problems.add(name_node, "name", f"must be {_STEM_RULE}, got {_describe(name_node)}")
 
     title: str | None = None
     if "title" in entries:
         title_node = entries["title"]
-        if _is(title_node, "str") and title_node.value:
+        if _is(title_node, "str") and len(title_node.value) > MAX_TEXT_LENGTH:
+            problem = f"must be at most {MAX_TEXT_LENGTH} characters, got {len(title_node.value)}"
+            problems.add(title_node, "title", problem)
+        elif _is(title_node, "str") and title_node.value:
             title = str(title_node.value)
         else:
             problems.add(title_node, "title", f"must be a non-empty string, got {_describe(title_node)}")
@@ -586,6 +646,86 @@ def _parse(text: str, source: str) -> tuple[ChainSpec, _Pos]:
     return spec, _pos(name_node)
 
 
+# PyYAML's wording -> what went wrong in the user's terms: (what the parser was reading, its problem) as
+# patterns, and the plain message; {at} is where that construct began, groups fill {0}, {1}, ...
+_YAML_WORDS: tuple[tuple[str, str, str], ...] = (
+    (
+        "",
+        r"mapping values are not allowed here",
+        "a ': ' inside a value starts a mapping; put quotes around the value, or start the key on a new line",
+    ),
+    (
+        "while parsing a flow sequence",
+        r"expected ',' or '\]', but got",
+        "the list opened with '[' at {at} is not closed: a ',' or ']' is missing before this",
+    ),
+    (
+        "while parsing a flow mapping",
+        r"expected ',' or '\}', but got",
+        "the mapping opened with '{{' at {at} is not closed: a ',' or '}}' is missing before this",
+    ),
+    (
+        "while parsing a block (?:mapping|collection)",
+        r"expected <block end>, but found '([\]}])'",
+        "this '{0}' closes no list or mapping (the block it is in starts at {at})",
+    ),
+    (
+        "while parsing a block (?:mapping|collection)",
+        r"expected <block end>",
+        "this line is indented differently from the entries of the block that starts at {at}; "
+        "indent the keys of one mapping (and the '-' of one list) by the same number of spaces",
+    ),
+    ("", r"found character '\\t' that cannot start any token", "a tab character; YAML indents with spaces only"),
+    ("", r"found character '(.)' that cannot start any token", "a value cannot begin with {0!r}; put quotes around it"),
+    (
+        "expected a single document in the stream",
+        r"but found another document",
+        "a second document (after '---') follows the one that starts at {at}; a spec file holds one document",
+    ),
+    ("", r"found undefined alias '(.*)'", "'*{0}' refers to an anchor '&{0}' that is not defined before it"),
+    (
+        "found duplicate anchor '(.*)'",
+        r"second occurrence",
+        "the anchor '&{0}' is defined a second time (first at {at})",
+    ),
+    (
+        "while scanning a quoted scalar",
+        r"found unexpected end of stream",
+        "the quoted text at {at} has no closing quote",
+    ),
+    (
+        "while scanning a double-quoted scalar",
+        r"found unknown escape character '(.*)'",
+        "'\\{0}' is not an escape YAML knows inside double quotes; write '\\\\' for a backslash or use single quotes",
+    ),
+    ("while scanning a simple key", r"could not find expected ':'", "the key at {at} has no ':' after it"),
+    (
+        "",
+        r"sequence entries are not allowed here",
+        "a '- ' list entry cannot follow a key on the same line; start the list on the next line, indented",
+    ),
+    (
+        "while scanning an alias",
+        r"",
+        "a '*' must be followed by the name of an anchor (or put quotes around the value)",
+    ),
+)
+
+
+def _plain_yaml(exc: yaml.MarkedYAMLError) -> str:
+    """PyYAML's error in plain words; its own wording (with where it began) when no rule knows it."""
+    at = f"{exc.context_mark.line + 1}:{exc.context_mark.column + 1}" if exc.context_mark is not None else "?"
+    for context, problem, message in _YAML_WORDS:
+        in_context = re.match(context, exc.context or "")
+        in_problem = re.match(problem, exc.problem or "")
+        if in_context and in_problem:
+            return message.format(*in_context.groups(), *in_problem.groups(), at=at)
+    problem = exc.problem or exc.context or "cannot be parsed"
+    if exc.context and exc.problem and exc.context_mark is not None:
+        problem += f" ({exc.context} at {at})"
+    return f"not valid YAML: {problem}"
+
+
 def _parse_guarded(text: str, source: str) -> tuple[ChainSpec, _Pos]:
     """_parse with a last line of defence: whatever goes wrong, the user sees one SpecError, not a traceback."""
     try:
@@ -599,9 +739,15 @@ def _parse_guarded(text: str, source: str) -> tuple[ChainSpec, _Pos]:
 
 
 def _read(path: str | Path) -> str:
-    """The file's text; any OS or decoding failure becomes a SpecError naming the file."""
+    """The file's text; any OS or decoding failure, or a file far too big to be a spec, is a SpecError naming it."""
     try:
-        return Path(path).read_text(encoding="utf-8")
+        with Path(path).open("rb") as handle:
+            data = handle.read(MAX_SPEC_BYTES + 1)
+        if len(data) > MAX_SPEC_BYTES:
+            raise SpecError(
+                f"{path}: cannot read spec file: larger than {MAX_SPEC_BYTES >> 20} MiB (a spec is a few lines)"
+            )
+        return data.decode("utf-8")
     except UnicodeDecodeError as exc:
         raise SpecError(f"{path}: cannot read spec file: not UTF-8 text ({exc.reason} at byte {exc.start})") from None
     except OSError as exc:
@@ -648,10 +794,10 @@ def load_specs(paths: Iterable[str | Path]) -> tuple[ChainSpec, ...]:
 
 
 def find_specs(folder: str | Path) -> list[Path]:
-    """Every ``*.yaml`` below a folder, sorted so runs and outputs are reproducible."""
+    """Every ``*.yaml`` and ``*.yml`` below a folder, sorted so runs and outputs are reproducible."""
     base = Path(folder)
     if not base.exists():
         raise SpecError(f"{folder}: spec folder not found")
     if not base.is_dir():
         raise SpecError(f"{folder}: not a folder")
-    return sorted(path for path in base.glob("**/*.yaml") if path.is_file())
+    return sorted(path for path in base.glob("**/*") if path.suffix in SPEC_SUFFIXES and path.is_file())

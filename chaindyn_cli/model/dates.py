@@ -1,0 +1,79 @@
+"""Date stamps of the documents, like the published generator's: 21-Mar-2025 17:33:00 (UTC, English months).
+
+A document's stamp is, in this order: the spec's meta.datetime, the environment variable SOURCE_DATE_EPOCH
+(reproducible builds), else the current time. Validation happens when a spec is loaded and before any work
+starts, so a bad date never surfaces after a long derivation.
+"""
+
+from __future__ import annotations
+
+import calendar
+import os
+import re
+import time
+
+MONTHS: tuple[str, ...] = ("Jan", "Feb", "Mar", "Apr", "May", "Jun", "Jul", "Aug", "Sep", "Oct", "Nov", "Dec")
+EXAMPLE = "21-Mar-2025 17:33:00"
+#: Any stamp a document may carry (what `diff` and `regenerate` recognise as the stamp, not content).
+STAMP = re.compile(r"\b\d{1,2}-[A-Z][a-z]{2}-\d{4} \d{1,2}:\d{2}(?::\d{2})?\b")
+_PARTS = re.compile(r"(\d{1,2})-([A-Za-z]{3})-(\d{4}) (\d{1,2}):(\d{2})(?::(\d{2}))?")
+_ISO = re.compile(r"(\d{4})-(\d{2})-(\d{2})(?:[ T](\d{1,2}):(\d{2})(?::(\d{2}))?)?")
+
+
+class StampError(ValueError):
+    """SOURCE_DATE_EPOCH that is not a whole number of seconds."""
+
+
+def datetime_problem(text: str) -> str | None:
+    """Why text is not a stamp like 21-Mar-2025 17:33:00 (a real day and time), or None when it is one."""
+    match = _PARTS.fullmatch(text)
+    if match is None:
+        iso = _ISO.fullmatch(text)
+        hint = ""
+        if iso and 1 <= int(iso.group(2)) <= 12:
+            day, month, year = int(iso.group(3)), MONTHS[int(iso.group(2)) - 1], iso.group(1)
+            clock = f"{int(iso.group(4)):02d}:{iso.group(5)}:{iso.group(6) or '00'}" if iso.group(4) else "00:00:00"
+            hint = f"; write {day:02d}-{month}-{year} {clock}"
+        return f"must look like {EXAMPLE} (day-month-year hours:minutes:seconds, UTC), got {text!r}{hint}"
+    day, month, year, hour, minute = (match.group(k) for k in range(1, 6))
+    second = match.group(6) or "0"
+    if month not in MONTHS:
+        return f"month {month!r} must be one of {', '.join(MONTHS)}, got {text!r}"
+    last = calendar.monthrange(int(year), MONTHS.index(month) + 1)[1]
+    if not 1 <= int(day) <= last:
+        return f"day {int(day)} does not exist in {month} {year}, got {text!r}"
+    if int(hour) > 23 or int(minute) > 59 or int(second) > 59:
+        return f"time {hour}:{minute}:{second.zfill(2)} is not a time of day, got {text!r}"
+    return None
+
+
+def format_epoch(epoch: float) -> str:
+    """21-Mar-2025 17:33:00 in UTC, with English month names whatever the locale."""
+    t = time.gmtime(epoch)
+    return f"{t.tm_mday:02d}-{MONTHS[t.tm_mon - 1]}-{t.tm_year} {t.tm_hour:02d}:{t.tm_min:02d}:{t.tm_sec:02d}"
+
+
+def source_date_epoch() -> str | None:
+    """The stamp SOURCE_DATE_EPOCH asks for, None when it is unset or empty; StampError when it is not valid."""
+    value = os.environ.get("SOURCE_DATE_EPOCH")
+    if value is None or not value.strip():
+        return None
+    try:
+        return format_epoch(int(value.strip()))
+    except (ValueError, OverflowError, OSError):
+        raise StampError(f"SOURCE_DATE_EPOCH={value!r} is not a whole number of seconds since 1970 (UTC)") from None
+
+
+def now() -> str:
+    """The current time as a stamp (UTC)."""
+    return format_epoch(time.time())
+
+
+def resolve(meta_datetime: str | None) -> tuple[str, bool]:
+    """(stamp, fixed): the spec's date, else SOURCE_DATE_EPOCH, else the clock; fixed is False for the clock."""
+    if meta_datetime is not None:
+        return meta_datetime, True
+    epoch = source_date_epoch()
+    if epoch is not None:
+        return epoch, True
+    return now(), False
