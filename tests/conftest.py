@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import functools
 import os
+import shutil
 import sys
+import tempfile
 from collections.abc import Callable
 from pathlib import Path
 
@@ -26,9 +28,24 @@ def pytest_addoption(parser: pytest.Parser) -> None:
 
 
 def pytest_configure(config: pytest.Config) -> None:
-    """The golden-file tests read this switch (also settable as CHAINDYN_REGEN_GOLDEN=1)."""
+    """The golden-file tests read this switch (also settable as CHAINDYN_REGEN_GOLDEN=1).
+
+    The tests (and the processes they start) keep their cache and its secret in a folder of their own,
+    never in the user's ~/.cache/chaindyn.
+    """
     if config.getoption("--regen-golden"):
         os.environ["CHAINDYN_REGEN_GOLDEN"] = "1"
+    _TEST_CACHE.append(tempfile.mkdtemp(prefix="chaindyn-test-cache-"))
+    os.environ["XDG_CACHE_HOME"] = _TEST_CACHE[-1]
+    os.environ.pop("CHAINDYN_CACHE_DIR", None)
+
+
+def pytest_unconfigure(config: pytest.Config) -> None:
+    for folder in _TEST_CACHE:
+        shutil.rmtree(folder, ignore_errors=True)
+
+
+_TEST_CACHE: list[str] = []
 
 
 def spec_files() -> list[Path]:

@@ -1,0 +1,310 @@
+"""A cache that never runs what it reads: JSON documents, each verified by an HMAC before it is used.
+
+What `regenerate` keeps between runs: per chain, the rendered files and the derivation (sympy's srepr text,
+read back by a parser that knows eight constructors and calls nothing else); per group, its master and
+index. A cache folder may come from anywhere (a cloned repository can ship one), so nothing in it is
+trusted: an entry is used only when its HMAC - over its key and its content, with a secret that lives in
+the user's own cache folder (created 0600) - verifies, when it is a regular file of bounded size, and
+when it parses into exactly the expected shape. Anything else is recomputed and overwritten. Writing is
+best effort: a cache that cannot be written only costs time.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import hashlib
+import hmac
+import json
+import os
+import re
+import secrets
+import stat
+from collections.abc import Callable, Mapping
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:  # sympy is imported only when a derivation is read or written
+    import sympy as sp
+
+    from chaindyn_cli.engine.derivation import Derivation
+    from chaindyn_cli.model.spec import ChainSpec
+
+FORMAT = 1
+SECRET_FILE = "secret.key"
+SECRET_BYTES = 32
+MAX_ENTRY_BYTES = 256 << 20
+_MAGIC = b"chaindyn-cache"
+_KEY = re.compile(r"[0-9a-f]{64}")
+_TEMPORARY = re.compile(r"(?P<key>[0-9a-f]{64})\.(?P<pid>\d+)\.[A-Za-z0-9_-]+\.tmp")
+
+
+def user_cache_dir() -> Path:
+    """$XDG_CACHE_HOME/chaindyn, else ~/.cache/chaindyn: where the secret (and by default the cache) lives."""
+    base = os.environ.get("XDG_CACHE_HOME", "")
+    root = Path(base) if base and os.path.isabs(base) else Path.home() / ".cache"
+    return root / "chaindyn"
+
+
+def default_cache_dir() -> Path:
+    """$CHAINDYN_CACHE_DIR, else the user's cache folder (never the working tree)."""
+    chosen = os.environ.get("CHAINDYN_CACHE_DIR", "")
+    return Path(chosen) if chosen else user_cache_dir()
+
+
+def _read_regular(path: Path, limit: int) -> bytes | None:
+    """The bytes of a regular file (not a link, FIFO or device) of at most limit bytes, else None."""
+    flags = os.O_RDONLY | getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_NONBLOCK", 0)
+    try:
+        fd = os.open(path, flags)
+    except OSError:
+        return None
+    try:
+        info = os.fstat(fd)
+        if not stat.S_ISREG(info.st_mode) or info.st_size > limit:
+            return None
+        chunks, size = [], 0
+        while size <= limit:
+            chunk = os.read(fd, min(1 << 20, limit + 1 - size))
+            if not chunk:
+                break
+            chunks.append(chunk)
+            size += len(chunk)
+    except OSError:
+        return None
+    finally:
+        os.close(fd)
+    data = b"".join(chunks)
+    return data if len(data) <= limit else None
+
+
+def _secret(folder: Path) -> bytes | None:
+    """The user's cache secret, created (0600, in a 0700 folder) on first use; None when it cannot be had."""
+    path = folder / SECRET_FILE
+    try:
+        info = path.lstat()
+    except FileNotFoundError:
+        info = None
+    except OSError:
+        return None
+    if info is not None:
+        private = stat.S_ISREG(info.st_mode) and info.st_uid == os.getuid() and not info.st_mode & 0o077
+        data = _read_regular(path, SECRET_BYTES) if private else None
+        if data is not None and len(data) == SECRET_BYTES:
+            return data
+    try:  # absent or not to be trusted: a fresh secret (entries made with the old one no longer verify)
+        folder.mkdir(parents=True, exist_ok=True, mode=0o700)
+        temporary = folder / f".{SECRET_FILE}.{os.getpid()}.{secrets.token_hex(4)}"
+        fd = os.open(temporary, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
+        with os.fdopen(fd, "wb") as handle:
+            handle.write(secrets.token_bytes(SECRET_BYTES))
+        os.replace(temporary, path)
+    except OSError:
+        return None
+    data = _read_regular(path, SECRET_BYTES)
+    return data if data is not None and len(data) == SECRET_BYTES else None
+
+
+class Cache:
+    """Verified JSON documents by key (64 hex digits) in one folder."""
+
+    def __init__(self, folder: Path, secret: bytes) -> None:
+        self.folder = folder
+        self._secret = secret
+
+    @classmethod
+    def open(cls, folder: Path) -> Cache | None:
+        """The cache in folder, or None (no caching) when the user's secret cannot be read or made."""
+        secret = _secret(user_cache_dir())
+        return None if secret is None else cls(folder, secret)
+
+    def _mac(self, key: str, payload: bytes) -> str:
+        return hmac.new(self._secret, key.encode("ascii") + b"\0" + payload, hashlib.sha256).hexdigest()
+
+    def path(self, key: str) -> Path:
+        if not _KEY.fullmatch(key):
+            raise ValueError(f"not a cache key: {key!r}")
+        return self.folder / f"{key}.json"
+
+    def load(self, key: str) -> dict[str, Any] | None:
+        """The document stored under key, or None when it is absent or fails any check."""
+        data = _read_regular(self.path(key), MAX_ENTRY_BYTES)
+        if data is None:
+            return None
+        header, _, payload = data.partition(b"\n")
+        parts = header.split(b" ")
+        if len(parts) != 3 or parts[0] != _MAGIC or parts[1] != str(FORMAT).encode():
+            return None
+        if not hmac.compare_digest(parts[2], self._mac(key, payload).encode("ascii")):
+            return None
+        try:
+            document = json.loads(payload.decode("utf-8"))
+        except (UnicodeDecodeError, ValueError, RecursionError):
+            return None
+        if not isinstance(document, dict) or document.get("key") != key:
+            return None
+        return document
+
+    def store(self, key: str, document: Mapping[str, Any]) -> None:
+        """Write one document (atomically, 0600); failures are ignored."""
+        payload = json.dumps({**document, "key": key}, ensure_ascii=False, sort_keys=True).encode("utf-8")
+        header = b" ".join((_MAGIC, str(FORMAT).encode(), self._mac(key, payload).encode("ascii")))
+        target = self.path(key)
+        temporary = self.folder / f"{key}.{os.getpid()}.{secrets.token_hex(4)}.tmp"
+        try:
+            self.folder.mkdir(parents=True, exist_ok=True, mode=0o700)
+            fd = os.open(temporary, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
+            with os.fdopen(fd, "wb") as handle:
+                handle.write(header + b"\n" + payload)
+            os.replace(temporary, target)
+        except OSError:
+            with contextlib.suppress(OSError):
+                temporary.unlink()
+
+    def sweep(self) -> None:
+        """Remove temporary files that processes which no longer run (killed ones) left behind."""
+        try:
+            names = os.listdir(self.folder)
+        except OSError:
+            return
+        for name in names:
+            match = _TEMPORARY.fullmatch(name)
+            if match and not _alive(int(match.group("pid"))):
+                with contextlib.suppress(OSError):
+                    (self.folder / name).unlink()
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except OSError:  # exists, belongs to someone else
+        return True
+    return True
+
+
+# -- derivations as data ------------------------------------------------------------------------------
+def derivation_data(derivation: Derivation) -> dict[str, Any]:
+    """A derivation as JSON-able data: every expression as sympy's srepr text."""
+    import sympy as sp
+
+    return {
+        "constants": [[sp.srepr(symbol), sp.srepr(value)] for symbol, value in derivation.constants],
+        "matrices": {
+            name: {"shape": [m.rows, m.cols], "entries": [sp.srepr(e) for e in m]}
+            for name, m in derivation.matrices.items()
+        },
+        "parameters": [sp.srepr(p) for p in derivation.parameters],
+    }
+
+
+def derivation_from(data: Mapping[str, Any], spec: ChainSpec) -> Derivation:
+    """The derivation derivation_data wrote, for spec; ValueError when data is not what it writes."""
+    from types import MappingProxyType
+
+    import sympy as sp
+
+    from chaindyn_cli.engine.derivation import Derivation
+
+    try:
+        constants = tuple((read_srepr(symbol), read_srepr(value)) for symbol, value in data["constants"])
+        matrices = {}
+        for name, matrix in data["matrices"].items():
+            rows, cols = matrix["shape"]
+            entries = [read_srepr(e) for e in matrix["entries"]]
+            if not (isinstance(rows, int) and isinstance(cols, int) and len(entries) == rows * cols):
+                raise ValueError(f"matrix {name}: shape and entries disagree")
+            matrices[str(name)] = sp.ImmutableMatrix(rows, cols, entries)
+        parameters = tuple(read_srepr(p) for p in data["parameters"])
+    except (KeyError, TypeError, AttributeError) as exc:
+        raise ValueError(f"not a stored derivation: {exc}") from None
+    if not all(isinstance(s, sp.Symbol) for s in (*parameters, *(s for s, _ in constants))):
+        raise ValueError("not a stored derivation: parameters and constants must be symbols")
+    return Derivation(spec, constants, MappingProxyType(matrices), parameters)
+
+
+_SREPR_TOKEN = re.compile(r"\s*(?:(?P<name>[A-Za-z_]\w*)|(?P<int>-?\d{1,4000})|'(?P<str>[^'\\]*)'|(?P<punct>[(),=]))")
+_SYMBOL_ASSUMPTIONS = frozenset({"positive", "real", "nonnegative", "integer", "commutative"})
+_MAX_DEPTH = 400
+
+
+def read_srepr(text: object) -> sp.Expr:
+    """Parse srepr text of the expressions a derivation holds (Add, Mul, Pow, Integer, Rational, Symbol, cos,
+    sin) without eval: anything else - another name, keyword or token - is a ValueError."""
+    import sympy as sp
+
+    if not isinstance(text, str):
+        raise ValueError("an expression must be a string")
+    builders: dict[str, Callable[..., sp.Expr]] = {
+        "Add": sp.Add,
+        "Mul": sp.Mul,
+        "Pow": sp.Pow,
+        "cos": sp.cos,
+        "sin": sp.sin,
+    }
+    tokens: list[tuple[str, str]] = []
+    position = 0
+    while position < len(text):
+        match = _SREPR_TOKEN.match(text, position)
+        if match is None or match.end() == position:
+            if text[position:].strip():
+                raise ValueError(f"unexpected text at {position}: {text[position : position + 20]!r}")
+            break
+        kind = match.lastgroup or ""
+        tokens.append((kind, match.group(kind)))
+        position = match.end()
+    index = 0
+
+    def take(kind: str, value: str | None = None) -> str:
+        nonlocal index
+        if index >= len(tokens) or tokens[index][0] != kind or (value is not None and tokens[index][1] != value):
+            raise ValueError(f"expected {value or kind} at token {index}")
+        index += 1
+        return tokens[index - 1][1]
+
+    def peek(value: str) -> bool:
+        return index < len(tokens) and tokens[index] == ("punct", value)
+
+    def expression(depth: int) -> sp.Expr:
+        if depth > _MAX_DEPTH:
+            raise ValueError("nested too deeply")
+        name = take("name")
+        take("punct", "(")
+        if name == "Integer":
+            value = sp.Integer(int(take("int")))
+        elif name == "Rational":
+            numerator = int(take("int"))
+            take("punct", ",")
+            denominator = int(take("int"))
+            if denominator == 0:
+                raise ValueError("zero denominator")
+            value = sp.Rational(numerator, denominator)
+        elif name == "Symbol":
+            symbol_name = take("str")
+            assumptions = {}
+            while peek(","):
+                take("punct", ",")
+                keyword = take("name")
+                take("punct", "=")
+                flag = take("name")
+                if keyword not in _SYMBOL_ASSUMPTIONS or flag not in ("True", "False"):
+                    raise ValueError(f"unexpected assumption {keyword}={flag}")
+                assumptions[keyword] = flag == "True"
+            value = sp.Symbol(symbol_name, **assumptions)
+        elif name in builders:
+            args = [expression(depth + 1)]
+            while peek(","):
+                take("punct", ",")
+                args.append(expression(depth + 1))
+            if len(args) != {"Pow": 2, "cos": 1, "sin": 1}.get(name, len(args)):
+                raise ValueError(f"{name} with {len(args)} arguments")
+            value = builders[name](*args)
+        else:
+            raise ValueError(f"unexpected constructor {name!r}")
+        take("punct", ")")
+        return value
+
+    result = expression(0)
+    if index != len(tokens):
+        raise ValueError("text after the expression")
+    return result

@@ -1,0 +1,138 @@
+"""The cache never runs what it reads and never trusts an entry it did not make: hostile entries change nothing."""
+
+from __future__ import annotations
+
+import os
+import stat
+from collections.abc import Callable
+from pathlib import Path
+
+import pytest
+import sympy as sp
+
+from chaindyn_cli import cache
+from chaindyn_cli.engine.derivation import Derivation
+from chaindyn_cli.model.spec import ChainSpec, load_spec
+from chaindyn_cli.publish import render
+
+REPO = Path(__file__).resolve().parents[1]
+KEY = "ab" * 32
+
+
+@pytest.fixture
+def user_cache(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
+    """A fresh user cache folder (where the secret lives) for one test."""
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
+    return tmp_path / "xdg" / "chaindyn"
+
+
+def test_default_location_is_the_users_cache_folder(user_cache: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.delenv("CHAINDYN_CACHE_DIR", raising=False)
+    assert cache.default_cache_dir() == user_cache
+    monkeypatch.setenv("CHAINDYN_CACHE_DIR", "/somewhere/else")
+    assert cache.default_cache_dir() == Path("/somewhere/else")
+    monkeypatch.delenv("XDG_CACHE_HOME")
+    monkeypatch.delenv("CHAINDYN_CACHE_DIR")
+    assert cache.default_cache_dir() == Path.home() / ".cache" / "chaindyn"
+
+
+def test_secret_is_private_and_made_once(user_cache: Path, tmp_path: Path) -> None:
+    store = cache.Cache.open(tmp_path / "entries")
+    assert store is not None
+    secret = user_cache / cache.SECRET_FILE
+    assert stat.S_IMODE(secret.stat().st_mode) == 0o600
+    assert stat.S_IMODE(user_cache.stat().st_mode) == 0o700
+    store.store(KEY, {"x": 1})
+    assert cache.Cache.open(tmp_path / "entries").load(KEY) == {"x": 1, "key": KEY}  # type: ignore[union-attr]
+    assert stat.S_IMODE((tmp_path / "entries" / f"{KEY}.json").stat().st_mode) == 0o600
+
+
+def test_a_secret_others_can_read_is_replaced(user_cache: Path, tmp_path: Path) -> None:
+    store = cache.Cache.open(tmp_path / "entries")
+    assert store is not None
+    store.store(KEY, {"x": 1})
+    secret = user_cache / cache.SECRET_FILE
+    secret.chmod(0o644)
+    again = cache.Cache.open(tmp_path / "entries")
+    assert again is not None and again.load(KEY) is None  # made with a secret that may have leaked
+    assert stat.S_IMODE(secret.stat().st_mode) == 0o600
+
+
+def test_an_entry_made_with_another_secret_is_not_trusted(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """An entry planted in a repository (made on another machine) never verifies."""
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "theirs"))
+    cache.Cache.open(tmp_path / "shipped").store(KEY, {"x": 1})  # type: ignore[union-attr]
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "ours"))
+    assert cache.Cache.open(tmp_path / "shipped").load(KEY) is None  # type: ignore[union-attr]
+
+
+def test_changed_or_moved_entries_fail_verification(user_cache: Path, tmp_path: Path) -> None:
+    store = cache.Cache.open(tmp_path)
+    assert store is not None
+    other = "cd" * 32
+    store.store(KEY, {"text": "2*L_1"})
+    store.store(other, {"text": "L_2"})
+    path = tmp_path / f"{KEY}.json"
+    genuine = path.read_bytes()
+    path.write_bytes(genuine.replace(b"2*L_1", b"3*L_1"))  # one changed byte, the MAC left as it was
+    assert store.load(KEY) is None
+    path.write_bytes((tmp_path / f"{other}.json").read_bytes())  # another entry under this name
+    assert store.load(KEY) is None
+    path.write_bytes(genuine)
+    assert store.load(KEY) == {"text": "2*L_1", "key": KEY}
+
+
+def test_stale_temporary_files_of_dead_processes_are_swept(user_cache: Path, tmp_path: Path) -> None:
+    store = cache.Cache.open(tmp_path)
+    assert store is not None
+    dead = tmp_path / f"{KEY}.999999999.dead.tmp"
+    alive = tmp_path / f"{KEY}.{os.getpid()}.live.tmp"
+    unrelated = tmp_path / "notes.tmp"
+    for path in (dead, alive, unrelated):
+        path.write_text("x", encoding="utf-8")
+    store.sweep()
+    assert not dead.exists() and alive.exists() and unrelated.exists()
+
+
+# -- derivations as data: srepr read back without eval --------------------------------------------------
+def test_every_chain_reads_back_equal(spec_path: Path, derived: Callable[[ChainSpec], Derivation]) -> None:
+    spec = load_spec(spec_path)
+    original = derived(spec)
+    copy = cache.derivation_from(cache.derivation_data(original), spec)
+    assert copy.constants == original.constants and copy.parameters == original.parameters
+    assert dict(copy.matrices) == dict(original.matrices)
+    assert [sp.srepr(e) for m in copy.matrices.values() for e in m] == [
+        sp.srepr(e) for m in original.matrices.values() for e in m
+    ]
+    assert render.render_master("t", [copy]) == render.render_master("t", [original])
+    assert render.render_index([copy]) == render.render_index([original])
+
+
+def test_srepr_reader_builds_what_srepr_wrote() -> None:
+    x, t = sp.Symbol("L_1", positive=True), sp.Symbol("theta_2", real=True)
+    for expr in (-sp.Rational(1, 2) * x**2 * sp.cos(2 * t + 1) + 3, sp.sin(t) ** 3 / x, sp.Integer(-7), x):
+        assert cache.read_srepr(sp.srepr(expr)) == expr
+
+
+HOSTILE_EXPRESSIONS = [
+    ("python-call", "__import__('os').system('touch PWNED')"),
+    ("unknown-constructor", "Function('f')(Symbol('x'))"),
+    ("lambda-name", "Lambda(Symbol('x'), Symbol('x'))"),
+    ("unknown-assumption", "Symbol('x', evaluate=True)"),
+    ("assumption-not-a-flag", "Symbol('x', positive=1)"),
+    ("truncated", "Add(Integer(1), Symbol('x'"),
+    ("trailing", "Integer(1) Integer(2)"),
+    ("attribute", "Integer(1).__class__"),
+    ("zero-denominator", "Rational(1, 0)"),
+    ("two-argument-cos", "cos(Integer(1), Integer(2))"),
+    ("not-a-string", 42),
+    ("too-deep", "cos(" * 1000 + "Integer(1)" + ")" * 1000),
+]
+
+
+@pytest.mark.parametrize(("case", "text"), HOSTILE_EXPRESSIONS, ids=[c for c, _ in HOSTILE_EXPRESSIONS])
+def test_srepr_reader_refuses_anything_else(case: str, text: object, tmp_path: Path, monkeypatch) -> None:
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(ValueError):
+        cache.read_srepr(text)
+    assert not (tmp_path / "PWNED").exists()
