@@ -1,51 +1,242 @@
-"""The only module that writes documents to disk: atomic, and silent about files whose content is unchanged."""
+"""The only module that writes documents to disk: checked first, all or nothing, locked, with honest modes.
+
+A run writes in two phases under an exclusive lock on the output folder: every changed file goes to a
+temporary file beside its target first; only when all of them are written are they renamed into place. A
+failure in the first phase removes the temporary files (and the folders it created), so nothing changes;
+the second phase is a series of renames. New files get the mode the umask gives, replaced files keep
+theirs. Temporary files are named `.<file>.chaindyn-<pid>-<random>.tmp`; the next run removes any that a
+killed run left (under the lock, no live run can own one).
+"""
 
 from __future__ import annotations
 
+import contextlib
 import os
-import tempfile
-from collections.abc import Mapping
+import re
+import secrets
+import signal
+import sys
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from pathlib import Path
 
 from chaindyn_cli.errors import OutputError
 
+_TEMPORARY = re.compile(r"\..+\.chaindyn-\d+-[0-9a-f]+\.tmp")
+# What a temporary name adds to its target's: "." + ".chaindyn-<pid>-<8 hex>.tmp" (pids up to 7 digits)
+_TEMPORARY_EXTRA = len(".") + len(".chaindyn-") + 7 + len("-") + 8 + len(".tmp")
+
+
+class InterruptedAfterWriting(KeyboardInterrupt):
+    """Ctrl-C that arrived while the files were renamed into place: the set was completed first."""
+
+
+def _exists(path: Path) -> bool:
+    """Like Path.exists, but a path too long to look up does not exist either."""
+    try:
+        os.stat(path)
+    except (OSError, ValueError):
+        return False
+    return True
+
+
+def _existing_ancestor(folder: Path) -> Path:
+    path = folder.absolute()
+    while not _exists(path) and path != path.parent:
+        path = path.parent
+    return path
+
 
 def check_writable(folder: Path) -> None:
-    """Fail before any work is done when the output folder cannot be created or written."""
+    """Fail before any work is done when the output folder could not be created or written; creates nothing."""
+    if _exists(folder):
+        if not folder.is_dir():
+            raise OutputError(f"{folder}: the output path exists and is not a folder")
+        if not os.access(folder, os.W_OK | os.X_OK):
+            raise OutputError(f"{folder}: the output folder is not writable")
+        return
+    ancestor = _existing_ancestor(folder)
+    if not ancestor.is_dir():
+        raise OutputError(f"{folder}: cannot create the output folder: {ancestor} is not a folder")
+    if not os.access(ancestor, os.W_OK | os.X_OK):
+        raise OutputError(f"{folder}: cannot create the output folder: {ancestor} is not writable")
+
+
+def _limit(folder: Path, name: str, default: int) -> int:
+    with contextlib.suppress(OSError, ValueError, AttributeError):
+        return os.pathconf(folder, name)
+    return default
+
+
+def check_paths(folder: Path, relatives: Sequence[str]) -> None:
+    """Every problem with the paths a run will write, at once, before anything is written: names too long
+    for the file system, paths too long, a folder where a file goes or a file where a folder goes."""
+    base = _existing_ancestor(folder)
+    name_max = _limit(base, "PC_NAME_MAX", 255)
+    path_max = _limit(base, "PC_PATH_MAX", 4096)
+    problems: list[str] = []
+    for relative in relatives:
+        target = folder / relative
+        name = target.name.encode("utf-8", "surrogateescape")
+        if len(name) + _TEMPORARY_EXTRA > name_max:
+            problems.append(
+                f"{target}: cannot write: the file name has {len(name)} bytes; this file system allows "
+                f"{name_max - _TEMPORARY_EXTRA} (with room for the temporary file)"
+            )
+            continue
+        if len(str(target.absolute()).encode("utf-8", "surrogateescape")) + _TEMPORARY_EXTRA >= path_max:
+            problems.append(f"{target}: cannot write: the path is longer than this file system allows")
+            continue
+        if target.is_dir():
+            problems.append(f"{target}: cannot write: a folder is in the way")
+            continue
+        parent = folder
+        for part in Path(relative).parts[:-1]:
+            parent = parent / part
+            if _exists(parent) and not parent.is_dir():
+                problems.append(f"{target}: cannot write: {parent} is a file, not a folder")
+                break
+    if problems:
+        raise OutputError("\n".join(problems))
+
+
+@contextlib.contextmanager
+def locked(folder: Path, waiting: Callable[[str], None] | None = None) -> Iterator[list[Path]]:
+    """Create the folder if need be and hold an exclusive lock on it, so two runs cannot interleave their files.
+
+    Yields the folders this call created (removed again if the block fails and they are still empty). The
+    lock is flock(2) on the folder itself: nothing extra is left in it, and the system releases the lock of
+    a killed process.
+    """
+    import fcntl
+
+    created = _make_folders(folder)
     try:
-        folder.mkdir(parents=True, exist_ok=True)
+        fd = os.open(folder, os.O_RDONLY)
     except OSError as exc:
-        raise OutputError(f"{folder}: cannot create the output folder: {exc.strerror or exc}") from None
-    if not folder.is_dir():
-        raise OutputError(f"{folder}: the output path exists and is not a folder")
-    if not os.access(folder, os.W_OK | os.X_OK):
-        raise OutputError(f"{folder}: the output folder is not writable")
+        _remove_folders(created)
+        raise OutputError(f"{folder}: cannot open the output folder: {exc.strerror or exc}") from None
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            if waiting is not None:
+                waiting(f"waiting for another chaindyn writing to {folder}")
+            fcntl.flock(fd, fcntl.LOCK_EX)
+        sweep(folder)
+        yield created
+    except BaseException:
+        _remove_folders(created)
+        raise
+    finally:
+        os.close(fd)
+
+
+def _make_folders(folder: Path) -> list[Path]:
+    """mkdir -p, returning the folders it made (outermost first)."""
+    missing = []
+    path = folder
+    while not _exists(path):
+        missing.append(path)
+        if path == path.parent:
+            break
+        path = path.parent
+    made = []
+    for path in reversed(missing):
+        try:
+            path.mkdir()
+        except FileExistsError:
+            continue
+        except OSError as exc:
+            _remove_folders(made)
+            raise OutputError(f"{folder}: cannot create the output folder: {exc.strerror or exc}") from None
+        made.append(path)
+    return made
+
+
+def _remove_folders(folders: Sequence[Path]) -> None:
+    for path in reversed(folders):
+        with contextlib.suppress(OSError):
+            path.rmdir()  # only when still empty
+
+
+def sweep(folder: Path) -> None:
+    """Remove temporary files a killed run left below folder (call with the lock held)."""
+    with contextlib.suppress(OSError):
+        for path in folder.rglob(".*.tmp"):
+            if _TEMPORARY.fullmatch(path.name) and path.is_file():
+                with contextlib.suppress(OSError):
+                    path.unlink()
+
+
+def _umask() -> int:
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
+@contextlib.contextmanager
+def _deferred_interrupt() -> Iterator[None]:
+    """Ctrl-C while files are being renamed into place waits until the set is complete, then takes effect."""
+    if sys.platform == "win32" or not hasattr(signal, "pthread_sigmask"):
+        yield
+        return
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    received: list[int] = []
+    previous = signal.signal(signal.SIGINT, lambda signum, frame: received.append(signum))
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    if received:
+        raise InterruptedAfterWriting
 
 
 def write_files(folder: Path, files: Mapping[str, str | bytes]) -> list[Path]:
     """Write every file (relative path -> text, or bytes such as a PDF) under folder; return the paths whose
     content changed.
 
-    Each file is written to a temporary file beside it and renamed into place, so a failure leaves the
-    previous version intact, never a half-written one.
+    Call with the folder locked (`locked`). All or nothing: see the module docstring.
     """
-    changed: list[Path] = []
-    for relative, text in files.items():
-        target = folder / relative
-        data = text.encode("utf-8") if isinstance(text, str) else text
-        try:
-            if target.is_file() and target.read_bytes() == data:
-                continue
-            target.parent.mkdir(parents=True, exist_ok=True)
-            fd, temporary = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
+    mask = _umask()
+    pending: list[tuple[Path, Path]] = []  # (temporary, target)
+    created: list[Path] = []
+    try:
+        for relative, text in files.items():
+            target = folder / relative
+            data = text.encode("utf-8") if isinstance(text, str) else text
             try:
+                if target.is_file() and target.read_bytes() == data:
+                    continue
+                mode = (target.stat().st_mode & 0o7777) if target.is_file() else (0o666 & ~mask)
+                created += _make_folders(target.parent)
+                temporary = target.parent / f".{target.name}.chaindyn-{os.getpid()}-{secrets.token_hex(4)}.tmp"
+                fd = os.open(temporary, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
+                pending.append((temporary, target))
                 with os.fdopen(fd, "wb") as handle:
                     handle.write(data)
+                    os.fchmod(handle.fileno(), mode)
+            except OSError as exc:
+                raise OutputError(f"{target}: cannot write: {exc.strerror or exc}") from None
+    except BaseException:
+        for temporary, _ in pending:
+            with contextlib.suppress(OSError):
+                temporary.unlink()
+        _remove_folders(created)
+        raise
+    changed: list[Path] = []
+    with _deferred_interrupt():
+        for index, (temporary, target) in enumerate(pending):
+            try:
                 os.replace(temporary, target)
-            except BaseException:
-                Path(temporary).unlink(missing_ok=True)
-                raise
-        except OSError as exc:
-            raise OutputError(f"{target}: cannot write: {exc.strerror or exc}") from None
-        changed.append(target)
+            except OSError as exc:
+                for rest, _ in pending[index:]:
+                    with contextlib.suppress(OSError):
+                        rest.unlink()
+                already = f" ({len(changed)} files were already replaced)" if changed else ""
+                raise OutputError(f"{target}: cannot write: {exc.strerror or exc}{already}") from None
+            changed.append(target)
     return changed

@@ -286,7 +286,10 @@ def test_output_folder_under_a_file_cannot_be_created(runner: CliRunner, tmp_pat
     blocker.write_text("x", encoding="utf-8")
     result = runner.invoke(main, ["derive", str(PERPPAR), "--out", str(blocker / "sub")])
     assert result.exit_code == 2
-    assert result.stderr == f"chaindyn: error: {blocker / 'sub'}: cannot create the output folder: Not a directory\n"
+    assert result.stderr == (
+        f"chaindyn: error: {blocker / 'sub'}: cannot create the output folder: {blocker} is not a folder\n"
+    )
+    assert not (blocker / "sub").exists() and blocker.read_text(encoding="utf-8") == "x"
 
 
 def test_failure_halfway_through_regenerate_leaves_committed_files_intact(runner: CliRunner, tmp_path: Path) -> None:

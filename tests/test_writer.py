@@ -1,0 +1,156 @@
+"""writer.py: checked before writing, all or nothing, honest file modes, one writer per folder at a time."""
+
+from __future__ import annotations
+
+import os
+import stat
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import pytest
+
+from chaindyn_cli import writer
+from chaindyn_cli.errors import OutputError
+
+REPO = Path(__file__).resolve().parents[1]
+PERPPAR = REPO / "specs" / "threelink" / "dneperppar3.yaml"
+
+
+def _mode(path: Path) -> int:
+    return stat.S_IMODE(path.stat().st_mode)
+
+
+def _run(args: list[str], *, umask: int, cwd: Path) -> subprocess.CompletedProcess[str]:
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    return subprocess.run(
+        [sys.executable, "-m", "chaindyn", *args], cwd=cwd, env=env, umask=umask, capture_output=True, text=True
+    )
+
+
+def test_modes_follow_the_umask_for_new_files_and_are_kept_for_replaced_ones(tmp_path: Path) -> None:
+    """The issue: mkstemp gave 0600 even to files replacing committed 0644 ones."""
+    out = tmp_path / "out"
+    run = _run(["derive", str(PERPPAR), "--out", str(out)], umask=0o027, cwd=tmp_path)
+    assert run.returncode == 0, run.stderr
+    assert {p.name: _mode(p) for p in out.iterdir()} == {f"dneperppar3.{f}": 0o640 for f in ("tex", "org", "md", "svg")}
+    (out / "dneperppar3.tex").chmod(0o604)
+    (out / "dneperppar3.org").write_text("old", encoding="utf-8")
+    (out / "dneperppar3.org").chmod(0o664)
+    (out / "dneperppar3.tex").write_text("old", encoding="utf-8")
+    run = _run(["derive", str(PERPPAR), "--out", str(out), "--format", "tex,org,json"], umask=0o077, cwd=tmp_path)
+    assert run.returncode == 0, run.stderr
+    assert _mode(out / "dneperppar3.tex") == 0o604  # replaced: its mode is kept
+    assert _mode(out / "dneperppar3.org") == 0o664
+    assert _mode(out / "dneperppar3.json") == 0o600  # new: what the umask 077 gives
+    assert (out / "dneperppar3.tex").read_text(encoding="utf-8") != "old"
+
+
+def test_regenerate_modes_through_a_real_process(tmp_path: Path) -> None:
+    specs = tmp_path / "specs" / "two"
+    specs.mkdir(parents=True)
+    (specs / "a.yaml").write_text(
+        "name: a\nlinks: [{}, {relation: par}]\nmeta: {datetime: 01-Jan-2026 00:00:00}\n", "utf-8"
+    )
+    run = _run(["regenerate", "--specs", "specs", "--out", "out", "-q", "--no-cache"], umask=0o002, cwd=tmp_path)
+    assert run.returncode == 0, run.stderr
+    modes = {p.relative_to(tmp_path / "out").as_posix(): _mode(p) for p in (tmp_path / "out").rglob("*") if p.is_file()}
+    assert set(modes.values()) == {0o664}, modes
+
+
+def test_write_is_all_or_nothing(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """A failure while writing the third file changes nothing: no file, no temporary, no new folder."""
+    (tmp_path / "keep.txt").write_text("old", encoding="utf-8")
+    real_open = os.open
+    calls: list[str] = []
+
+    def failing_open(path: str, flags: int, mode: int = 0o777) -> int:
+        calls.append(str(path))
+        if len(calls) == 3:
+            raise OSError(28, "No space left on device")
+        return real_open(path, flags, mode)
+
+    monkeypatch.setattr(writer.os, "open", failing_open)
+    files = {"keep.txt": "new", "a/b/one.txt": "1", "a/c/two.txt": "2", "three.txt": "3"}
+    with pytest.raises(OutputError, match=r"two\.txt: cannot write: No space left on device"):
+        writer.write_files(tmp_path, files)
+    assert sorted(p.relative_to(tmp_path).as_posix() for p in tmp_path.rglob("*")) == ["keep.txt"]
+    assert (tmp_path / "keep.txt").read_text(encoding="utf-8") == "old"
+
+
+def test_unchanged_files_are_not_touched(tmp_path: Path) -> None:
+    (tmp_path / "same.txt").write_text("same", encoding="utf-8")
+    before = (tmp_path / "same.txt").stat().st_mtime_ns
+    assert writer.write_files(tmp_path, {"same.txt": "same", "new.txt": "x"}) == [tmp_path / "new.txt"]
+    assert (tmp_path / "same.txt").stat().st_mtime_ns == before
+
+
+def test_path_problems_are_all_found_before_writing(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    (tmp_path / "taken").mkdir()
+    (tmp_path / "group").write_text("a file where a folder must go", encoding="utf-8")
+    monkeypatch.setattr(writer.os, "pathconf", lambda path, name: 64 if name == "PC_NAME_MAX" else 4096)
+    relatives = ["fine.tex", "n" * 40 + ".json", "taken", "group/x.tex"]
+    with pytest.raises(OutputError) as info:
+        writer.check_paths(tmp_path, relatives)
+    assert str(info.value).splitlines() == [
+        f"{tmp_path / ('n' * 40 + '.json')}: cannot write: the file name has 45 bytes; this file system allows "
+        "33 (with room for the temporary file)",
+        f"{tmp_path / 'taken'}: cannot write: a folder is in the way",
+        f"{tmp_path / 'group' / 'x.tex'}: cannot write: {tmp_path / 'group'} is a file, not a folder",
+    ]
+    writer.check_paths(tmp_path, ["fine.tex", "other/fine.tex"])
+
+
+def test_path_too_long(tmp_path: Path) -> None:
+    deep = tmp_path.joinpath(*["d" * 200] * 21)
+    with pytest.raises(OutputError, match="the path is longer than this file system allows"):
+        writer.check_paths(deep, ["x.tex"])
+
+
+def test_check_writable_creates_nothing(tmp_path: Path) -> None:
+    writer.check_writable(tmp_path / "a" / "b" / "c")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_temporary_files_a_killed_run_left_are_removed(tmp_path: Path) -> None:
+    leftover = tmp_path / "g" / ".x.tex.chaindyn-12345-0123abcd.tmp"
+    leftover.parent.mkdir()
+    leftover.write_text("half", encoding="utf-8")
+    mine = tmp_path / ".notes.tmp"
+    mine.write_text("not ours", encoding="utf-8")
+    with writer.locked(tmp_path):
+        pass
+    assert not leftover.exists() and mine.exists()
+
+
+def test_lock_keeps_a_second_writer_waiting(tmp_path: Path) -> None:
+    """Two runs cannot interleave their files: the second waits for the first's lock."""
+    out = tmp_path / "out"
+    script = textwrap.dedent(
+        f"""
+        import sys, time
+        from pathlib import Path
+        from chaindyn_cli import writer
+        with writer.locked(Path({str(out)!r}), waiting=lambda line: print(line, flush=True)):
+            print("locked", time.time(), flush=True)
+        """
+    )
+    with writer.locked(out):
+        env = {**os.environ, "PYTHONPATH": str(REPO)}
+        child = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, text=True, env=env)
+        assert child.stdout is not None
+        assert child.stdout.readline().strip() == f"waiting for another chaindyn writing to {out}"
+        time.sleep(0.5)
+        assert child.poll() is None  # still waiting
+        released = time.time()
+    line = child.stdout.readline()
+    child.wait(10)
+    assert line.startswith("locked") and float(line.split()[1]) >= released
+
+
+def test_a_failed_block_removes_the_folders_the_lock_created(tmp_path: Path) -> None:
+    with pytest.raises(RuntimeError), writer.locked(tmp_path / "new" / "out"):
+        raise RuntimeError
+    assert list(tmp_path.iterdir()) == []
