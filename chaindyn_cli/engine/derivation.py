@@ -11,7 +11,7 @@ Grouped constants follow one rule for every chain:
 from __future__ import annotations
 
 from collections import Counter
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from fractions import Fraction
 from types import MappingProxyType
@@ -72,13 +72,23 @@ def _rebuild(
     return Derivation(spec, constants, MappingProxyType(matrices), parameters)
 
 
-def derive(spec: ChainSpec) -> Derivation:
+def derive(spec: ChainSpec, progress: Callable[[str], None] | None = None) -> Derivation:
+    """The equations of motion of a chain: M, G_x, G_y, G_z, C and B, exact and compact, with grouped constants.
+
+    progress, when given, is called with the name of each stage as it begins ("M": the exact matrices,
+    "compaction": M with its constants and the G vectors, "C and B"), so that a caller can show how a long
+    derivation advances; it has no effect on the result.
+    """
+    report = progress or (lambda stage: None)
+    report("M")
     raw = derive_raw(linkage_from_spec(spec))
+    report("compaction")
     compactor = Compactor(raw.parameters, [symbols.theta(i) for i in range(1, spec.numlinks + 1)])
     constants, mass_matrix = _mass_matrix_with_constants(raw, compactor)
     matrices: dict[str, sp.ImmutableMatrix] = {"M": mass_matrix}
     for axis in ("x", "y", "z"):
         matrices[f"G_{axis}"] = sp.ImmutableMatrix([[compactor.compact_real(e)] for e in raw.G[axis]])
+    report("C and B")
     matrices["C"] = _compact_matrix(raw.C, compactor)
     matrices["B"] = _compact_matrix(raw.B, compactor)
     used = set().union(*(m.free_symbols for m in matrices.values()), *(d.free_symbols for _, d in constants))

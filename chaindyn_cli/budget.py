@@ -1,0 +1,98 @@
+"""What a chain will cost before it is derived, and the limits that keep absurd work from exhausting the machine.
+
+The time estimate is a fit, by `bench/estimate.py`, of ln(seconds to derive and render every format) on the
+spec's shape: links, how many joints are spatial (perp or perpz: each multiplies the trigonometric terms),
+inertia, COGs at fractions of the links, branches. It only needs to tell seconds from minutes (to say so
+before a long chain starts) and from hours (to refuse by default); `bench/ESTIMATE.md` shows how well it does.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Iterable
+
+from chaindyn_cli.errors import ChaindynError
+from chaindyn_cli.model.spec import ChainSpec
+
+FEATURE_NAMES: tuple[str, ...] = ("1", "links", "spatial joints", "inertia", "cog fractions", "branches")
+#: ln(seconds) = COEFFICIENTS . features (bench/estimate.py, bench/ESTIMATE.md)
+COEFFICIENTS: tuple[float, ...] = (-9.0, 1.6, 0.45, 0.3, 0.1, -0.2)
+
+#: Chains above this many links are refused unless --max-links or --no-limit says otherwise.
+DEFAULT_MAX_LINKS = 7
+#: Announce a chain expected to take longer than this.
+LONG_SECONDS = 60.0
+#: Derive in a separate, memory-limited process above this.
+WORKER_SECONDS = 2.0
+
+
+class LimitError(ChaindynError):
+    """Work refused or stopped by a limit; the message says how to lift it."""
+
+
+def features(spec: ChainSpec) -> list[float]:
+    spatial = sum(1 for link in spec.links if link.relation in ("perp", "perpz"))
+    fractions = 1.0 if any(link.cog != 0 for link in spec.links) else 0.0
+    branches = sum(1 for link in spec.links if link.parent not in (0, link.index - 1))
+    return [1.0, float(spec.numlinks), float(spatial), _inertia(spec), fractions, float(branches)]
+
+
+def _inertia(spec: ChainSpec) -> float:
+    """0 point masses, 1 diagonal inertia; a full tensor (six entries, not in the calibration) counts double."""
+    return {0: 0.0, 1: 1.0, "full": 2.0}.get(spec.inertia, 1.0)
+
+
+def estimate_seconds(spec: ChainSpec) -> float:
+    """Expected wall time to derive and render the chain on one core of the development machine."""
+    exponent = sum(c * f for c, f in zip(COEFFICIENTS, features(spec)))
+    return math.exp(min(exponent, 50.0))
+
+
+def describe(spec: ChainSpec) -> str:
+    """Short words for a chain's shape: 6 links, 4 spatial, inertia, cog 1/2, tree."""
+    spatial = sum(1 for link in spec.links if link.relation in ("perp", "perpz"))
+    words = [f"{spec.numlinks} links", f"{spatial} spatial"]
+    if spec.inertia:
+        words.append("full inertia" if spec.inertia == "full" else "inertia")
+    if any(link.cog != 0 for link in spec.links):
+        words.append(f"cog {spec.cog}" if all(link.cog == spec.cog for link in spec.links) else "cog mixed")
+    if spec.is_branched:
+        words.append("tree")
+    return ", ".join(words)
+
+
+def duration(seconds: float) -> str:
+    """About how long, in words a person reads at a glance."""
+    if seconds < 90:
+        return f"{max(1, round(seconds))} s"
+    if seconds < 90 * 60:
+        return f"{round(seconds / 60)} minutes"
+    if seconds < 48 * 3600:
+        return f"{round(seconds / 3600)} hours"
+    return "days or more"
+
+
+def check_links(specs: Iterable[ChainSpec], max_links: int | None) -> None:
+    """Refuse, all at once and before any work, the chains with more links than max_links (None: no limit)."""
+    if max_links is None:
+        return
+    lines = []
+    for spec in specs:
+        if spec.numlinks > max_links:
+            lines.append(
+                f"{spec.source or spec.name}: links: {spec.numlinks} links is more than the limit of {max_links} "
+                f"(expected: {duration(estimate_seconds(spec))} and much memory); "
+                f"--max-links {spec.numlinks} or --no-limit lifts it"
+            )
+    if lines:
+        raise LimitError("\n".join(lines))
+
+
+def memory_limit(workers: int) -> int | None:
+    """Bytes of address space one worker may use: three quarters of the machine's memory shared by the workers."""
+    try:
+        total = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    except (ValueError, OSError, AttributeError):
+        return None
+    return max(1 << 30, total * 3 // 4 // max(1, workers))

@@ -1,0 +1,63 @@
+"""What a chain will cost before it is derived, the limits, and the engine's progress hook."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from chaindyn_cli import budget
+from chaindyn_cli.engine.derivation import derive
+from chaindyn_cli.model.spec import parse_spec
+
+
+def chain(relations: str, *, inertia: int = 0, cog: str = "0", name: str = "c") -> str:
+    links = ", ".join(["{}", *(f"{{relation: {r}}}" for r in relations.split())])
+    return f"name: {name}\nlinks: [{links}]\ninertia: {inertia}\ncog: {cog}\n"
+
+
+def test_progress_hook_names_each_stage_and_changes_nothing() -> None:
+    spec = parse_spec(chain("perp par", inertia=1), "c.yaml")
+    stages: list[str] = []
+    with_hook = derive(spec, stages.append)
+    assert stages == ["M", "compaction", "C and B"]
+    assert dict(with_hook.matrices) == dict(derive(spec).matrices)
+
+
+def test_estimate_grows_with_links_and_spatial_joints() -> None:
+    small = budget.estimate_seconds(parse_spec(chain("perp par"), "a.yaml"))
+    planar6 = budget.estimate_seconds(parse_spec(chain("par par par par par", inertia=1), "b.yaml"))
+    spatial6 = budget.estimate_seconds(parse_spec(chain("perp perp perp perp perp", inertia=1), "c.yaml"))
+    assert small < 1 < planar6 < spatial6
+
+
+LIMITS = [
+    ("within", chain("par"), 3, None),
+    ("at", chain("par par"), 3, None),
+    (
+        "above",
+        chain("par par perp"),
+        3,
+        "SPEC: links: 4 links is more than the limit of 3 (expected: 1 s and much memory); --max-links 4 or "
+        "--no-limit lifts it",
+    ),
+]
+
+
+@pytest.mark.parametrize(("case", "text", "limit", "message"), LIMITS, ids=[c[0] for c in LIMITS])
+def test_link_limit(case: str, text: str, limit: int, message: str | None, tmp_path: Path) -> None:
+    spec = parse_spec(text, "SPEC")
+    if message is None:
+        budget.check_links([spec], limit)
+    else:
+        with pytest.raises(budget.LimitError) as info:
+            budget.check_links([spec], limit)
+        assert str(info.value) == message
+    budget.check_links([spec], None)  # no limit
+
+
+@pytest.mark.parametrize(
+    ("seconds", "words"), [(0.2, "1 s"), (42, "42 s"), (200, "3 minutes"), (7200, "2 hours"), (1e9, "days or more")]
+)
+def test_duration_words(seconds: float, words: str) -> None:
+    assert budget.duration(seconds) == words
