@@ -1,34 +1,63 @@
 """The chaindyn command: derive, regenerate, diff. Thin: parses options, calls the pipeline, reports.
 
-Exit codes: 0 success, 1 differences found (diff), 2 bad usage or bad input. Only ChaindynError is
-caught and shown as its message; anything else is a bug and keeps its traceback.
+Exit codes: 0 success, 1 differences found (diff), 2 bad usage or bad input, 130 interrupted (Ctrl-C).
+Only ChaindynError is caught and shown as its message (the first problems and a count of the rest);
+anything else is a bug and keeps its traceback. Every check that can fail without deriving (specs, limits,
+dates, output paths) runs before the first derivation, and nothing is written before the last one ends.
 """
 
 from __future__ import annotations
 
 import os
 import sys
-from collections.abc import Callable
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import click
 
 from chaindyn_cli import __version__
 from chaindyn_cli.errors import ChaindynError
 
+if TYPE_CHECKING:
+    from chaindyn_cli.cache import Cache
+    from chaindyn_cli.pipeline import ChainJob, ChainOutput, Progress
+
 EXIT_DIFFERENCES = 1
 EXIT_BAD_INPUT = 2
+EXIT_INTERRUPTED = 130
+#: Problems printed before the rest are only counted (1.5 million bad links must not print 179 MB).
+SHOWN_PROBLEMS = 20
+#: Changed files named one by one after regenerate.
+SHOWN_FILES = 20
+
+
+def _error_text(message: str) -> str:
+    """The message, one problem a line: the first SHOWN_PROBLEMS, then how many more."""
+    lines = message.splitlines() or [message]
+    if len(lines) <= SHOWN_PROBLEMS + 1:
+        return "\n".join(lines)
+    rest = len(lines) - SHOWN_PROBLEMS
+    return "\n".join([*lines[:SHOWN_PROBLEMS], f"... and {rest} more problems"])
 
 
 class _Group(click.Group):
-    """Turns ChaindynError into one line on stderr and exit code 2, for every command."""
+    """Turns ChaindynError into its lines on stderr and exit 2, and Ctrl-C into one line and exit 130."""
 
     def invoke(self, ctx: click.Context) -> object:
         try:
             return super().invoke(ctx)
         except ChaindynError as exc:
-            click.echo(f"chaindyn: error: {exc}", err=True)
+            click.echo(f"chaindyn: error: {_error_text(str(exc))}", err=True)
             ctx.exit(exc.exit_code)
+        except KeyboardInterrupt as exc:
+            from chaindyn_cli.writer import InterruptedAfterWriting
+
+            written = isinstance(exc, InterruptedAfterWriting)
+            done = "the files were written completely" if written else "nothing was written"
+            click.echo(f"\nchaindyn: interrupted; {done}", err=True)
+            ctx.exit(EXIT_INTERRUPTED)
 
 
 @click.group(cls=_Group, context_settings={"help_option_names": ["-h", "--help"]})
@@ -48,6 +77,90 @@ def _jobs_default() -> int:
     return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
 
 
+def _limit_options(command: Callable[..., None]) -> Callable[..., None]:
+    """--max-links and --no-limit, shared by derive and regenerate."""
+    from chaindyn_cli.budget import DEFAULT_MAX_LINKS
+
+    command = click.option("--no-limit", is_flag=True, help="No limit on links and no memory limit on the derivation.")(
+        command
+    )
+    return click.option(
+        "--max-links",
+        type=click.IntRange(min=1),
+        default=DEFAULT_MAX_LINKS,
+        show_default=True,
+        help="Refuse chains with more links (each link multiplies time and memory by 4-7).",
+    )(command)
+
+
+def _preflight(*checks: Callable[[], object]) -> None:
+    """Run every check; report all their problems in one error."""
+    problems = []
+    for check in checks:
+        try:
+            check()
+        except ChaindynError as exc:
+            problems.append(str(exc))
+    if problems:
+        raise ChaindynError("\n".join(problems))
+
+
+def _say(quiet: bool) -> Callable[[str], None]:
+    return (lambda line: None) if quiet else (lambda line: click.echo(f"chaindyn: {line}", err=True))
+
+
+@contextmanager
+def _progress(jobs: Sequence[ChainJob], show: bool, label: str) -> Iterator[Progress | None]:
+    """A bar on stderr that moves with every stage of every chain, weighted by each chain's expected time."""
+    if not show:
+        yield None
+        return
+    from chaindyn_cli import budget, pipeline
+
+    weights = [max(10, round(budget.estimate_seconds(job.spec) * 100)) for job in jobs]
+    shares = pipeline.STAGE_SHARES
+    order = list(shares)
+    reached = [0.0] * len(jobs)
+    with click.progressbar(length=sum(weights), label=label, file=sys.stderr, item_show_func=lambda item: item) as bar:
+
+        def advance(index: int, stage: str) -> None:
+            # a stage that begins completes the ones before it
+            done = 1.0 if stage == "done" else sum(shares[s] for s in order[: order.index(stage)])
+            step = round((done - reached[index]) * weights[index])
+            reached[index] = done
+            name = jobs[index].spec.name
+            bar.update(max(0, step), current_item=f"{name}: {'done' if stage == 'done' else stage}")
+
+        yield advance
+
+
+def _open_cache(no_cache: bool, cache_dir: Path | None) -> Cache | None:
+    if no_cache:
+        return None
+    from chaindyn_cli import cache
+
+    return cache.Cache.open(cache_dir or cache.default_cache_dir())
+
+
+def _build(
+    chain_jobs: Sequence[ChainJob],
+    formats: Sequence[str],
+    *,
+    stamps: Any,
+    jobs: int,
+    store: Cache | None,
+    limit: bool,
+    quiet: bool,
+    show_progress: bool,
+    label: str,
+) -> list[ChainOutput]:
+    from chaindyn_cli import pipeline
+
+    with _progress(chain_jobs, show_progress and not quiet and sys.stderr.isatty(), label) as progress:
+        builder = pipeline.Builder(formats, stamps, jobs, store, limit, progress, _say(quiet))
+        return builder.build(chain_jobs)
+
+
 @main.command()
 @click.argument("spec_files", metavar="SPEC...", nargs=-1, required=True, type=click.Path(path_type=Path))
 @click.option("--out", "out_dir", type=click.Path(path_type=Path), default=None, help="Output folder [default: .]")
@@ -55,47 +168,94 @@ def _jobs_default() -> int:
     "--format", "formats", default="tex,org,md", show_default=True, help="Comma-separated: tex,org,md,json,py,c,m"
 )
 @click.option("--pdf", is_flag=True, help="Also a standalone PDF of each chain (<name>.pdf, with pdflatex).")
-def derive(spec_files: tuple[Path, ...], out_dir: Path | None, formats: str, pdf: bool) -> None:
-    """Derive one or more chains and write their files.
+@click.option("--quiet", "-q", is_flag=True, help="Print nothing but errors.")
+@_limit_options
+def derive(
+    spec_files: tuple[Path, ...],
+    out_dir: Path | None,
+    formats: str,
+    pdf: bool,
+    quiet: bool,
+    max_links: int,
+    no_limit: bool,
+) -> None:
+    """Derive one or more chains and write their files into one folder.
+
+    Every spec is checked before anything is derived, and files are written only after the last chain is
+    done: a bad spec, a failure or Ctrl-C writes nothing. Without --out the files go to the current folder
+    (the command says where). A file whose content is unchanged is not rewritten, and keeps its date stamp.
 
     \b
     Example:
       chaindyn derive specs/threelink/dneperppar3.yaml --out build --format tex,json
     """
-    from chaindyn_cli import pipeline, writer
+    from chaindyn_cli import budget, pipeline, writer
     from chaindyn_cli.model.spec import load_specs
-    from chaindyn_cli.publish import notation
 
+    folders = [path for path in spec_files if path.is_dir()]
+    if folders:
+        raise ChaindynError(
+            "\n".join(
+                f"{path}: is a folder; to derive every spec in it: chaindyn regenerate --specs {path} --out DIR"
+                for path in folders
+            )
+        )
     chosen = pipeline.parse_formats(formats)
+    stamps = pipeline.Stamps.now()
     specs = load_specs(spec_files)
     folder = out_dir if out_dir is not None else Path(".")
-    writer.check_writable(folder)
-    outputs = [pipeline.build_chain(spec, chosen) for spec in specs]
+    chain_jobs = pipeline.jobs_for(specs)
+    closed_form = [spec for spec in specs if pipeline.needs_closed_form(spec, chosen)]
+    _preflight(
+        lambda: budget.check_links(closed_form, None if no_limit else max_links),
+        lambda: writer.check_writable(folder),
+        lambda: writer.check_paths(folder, pipeline.planned_files(chain_jobs, chosen, documents=False)),
+    )
+    outputs = _build(
+        chain_jobs,
+        chosen,
+        stamps=stamps,
+        jobs=1,
+        store=None,
+        limit=not no_limit,
+        quiet=quiet,
+        show_progress=any(pipeline.estimate_seconds(s, chosen) > budget.WORKER_SECONDS for s in specs),
+        label="deriving",
+    )
     files: dict[str, str | bytes] = {name: text for output in outputs for name, text in output.files.items()}
     if pdf:
-        from chaindyn_cli.engine.derivation import derive as derive_chain
         from chaindyn_cli.publish import latex, render
 
-        for spec, output in zip(specs, outputs):
-            d = output.derivation or derive_chain(spec)  # code-only formats of a long chain skip the closed form
+        for output in outputs:
+            d = output.derivation or pipeline.derive(output.spec)  # code-only formats of a long chain skip it
             name = d.spec.name
             sources = {
-                f"{name}.tex": render.render_chain(d, "tex"),
-                f"{name}-standalone.tex": render.render_standalone(d),
+                f"{name}.tex": render.render_chain(d, "tex", stamps.of(d.spec)),
+                f"{name}-standalone.tex": render.render_standalone(d, stamps.of(d.spec)),
             }
             files[f"{name}.pdf"] = latex.build_pdf(sources, f"{name}-standalone.tex")
-    writer.write_files(folder, files)
-    if out_dir is None:
-        for spec, output in zip(specs, outputs):
-            d = output.derivation
-            if d is None:
-                sizes = f"code from the recursions (no closed form beyond {pipeline.CLOSED_FORM_MAX_LINKS} links)"
-            else:
-                sizes = ", ".join(f"{name} {d.matrices[name].rows}x{d.matrices[name].cols}" for name in d.published)
-            click.echo(f"{spec.name}: {notation.type_text(spec)}  {spec.numlinks} links; {sizes}")
-            click.echo(f"  parameters p: {', '.join(output.parameters) or 'none'}")
-            written = [*output.files, *([f"{spec.name}.pdf"] if pdf else [])]
-            click.echo(f"  wrote {', '.join(str(folder / name) for name in written)}")
+    writer.check_paths(folder, sorted(files))  # the code files' names are known now
+    with writer.locked(folder, waiting=_say(quiet)):
+        files = pipeline.settle_stamps(files, folder, stamps)
+        changed = set(writer.write_files(folder, files))
+    if quiet:
+        return
+    from chaindyn_cli.publish import notation
+
+    where = str(folder) if out_dir is not None else f"the current folder ({Path.cwd()})"
+    for output in outputs:
+        spec, d = output.spec, output.derivation
+        if d is None:
+            sizes = f"code from the recursions (no closed form beyond {pipeline.CLOSED_FORM_MAX_LINKS} links)"
+        else:
+            sizes = ", ".join(f"{name} {d.matrices[name].rows}x{d.matrices[name].cols}" for name in d.published)
+        click.echo(f"{spec.name}: {notation.type_text(spec)}  {spec.numlinks} links; {sizes}")
+        click.echo(f"  parameters p: {', '.join(output.parameters) or 'none'}")
+        names = [*output.files, *([f"{spec.name}.pdf"] if pdf else [])]
+        wrote = [n for n in names if folder / n in changed]
+        kept = [n for n in names if folder / n not in changed]
+        line = f"  wrote {', '.join(wrote)} in {where}" if wrote else f"  in {where}"
+        click.echo(line + (f"; unchanged: {', '.join(kept)}" if kept else ""))
 
 
 def _document_set_options(command: Callable[..., None]) -> Callable[..., None]:
@@ -117,52 +277,70 @@ def _document_set_options(command: Callable[..., None]) -> Callable[..., None]:
     return command
 
 
-def _progress(total: int, quiet: bool) -> tuple[Callable[[int], None] | None, Callable[[], None]]:
-    """A progress bar on a terminal; nothing when quiet or when stderr is not a terminal."""
-    if quiet or not sys.stderr.isatty():
-        return None, lambda: None
-    bar = click.progressbar(length=total, label="chains", file=sys.stderr)
-    bar.__enter__()
-    return bar.update, lambda: bar.__exit__(None, None, None)
+def _cache_options(command: Callable[..., None]) -> Callable[..., None]:
+    command = click.option("--no-cache", is_flag=True, help="Derive every chain afresh.")(command)
+    return click.option(
+        "--cache",
+        "cache_dir",
+        type=click.Path(path_type=Path),
+        default=None,
+        help="Cache folder, safe to delete [default: $CHAINDYN_CACHE_DIR or ~/.cache/chaindyn]",
+    )(command)
 
 
 @main.command()
 @_document_set_options
 @click.option("--pdf", is_flag=True, help="Also compile each master document to PDF with pdflatex.")
 @click.option("--quiet", "-q", is_flag=True, help="No progress bar, no summary.")
-@click.option(
-    "--cache",
-    "cache_dir",
-    type=click.Path(path_type=Path),
-    default=None,
-    help="Cache folder, safe to delete [default: $CHAINDYN_CACHE_DIR or .chaindyn-cache]",
-)
-@click.option("--no-cache", is_flag=True, help="Derive every chain afresh.")
+@_cache_options
+@_limit_options
 def regenerate(
-    specs_dir: Path, out_dir: Path, jobs: int | None, pdf: bool, quiet: bool, cache_dir: Path | None, no_cache: bool
+    specs_dir: Path,
+    out_dir: Path,
+    jobs: int | None,
+    pdf: bool,
+    quiet: bool,
+    cache_dir: Path | None,
+    no_cache: bool,
+    max_links: int,
+    no_limit: bool,
 ) -> None:
     """Regenerate the whole document set: every chain, master documents and indexes.
 
-    Unchanged chains come from the cache; unchanged files are not rewritten.
+    Unchanged chains come from the cache; unchanged files are not rewritten (a file that would differ only
+    in a clock date stamp keeps its own). The files that changed are named.
 
     \b
     Example:
       chaindyn regenerate --specs specs --out output --jobs 2 --pdf
     """
-    from chaindyn_cli import pipeline, writer
+    from chaindyn_cli import budget, pipeline, writer
 
-    jobs_list = pipeline.collect_jobs(specs_dir)
-    writer.check_writable(out_dir)
-    cache = None if no_cache else (cache_dir or pipeline.default_cache_dir())
-    update, close = _progress(len(jobs_list), quiet)
-    try:
-        outputs = pipeline.build_chains(
-            jobs_list, pipeline.REGENERATE_FORMATS, jobs or _jobs_default(), cache, progress=update
-        )
-    finally:
-        close()
-    files = pipeline.document_set(jobs_list, outputs)
-    changed = writer.write_files(out_dir, files)
+    stamps = pipeline.Stamps.now()
+    chain_jobs = pipeline.collect_jobs(specs_dir)
+    planned = pipeline.planned_files(chain_jobs, pipeline.REGENERATE_FORMATS, documents=True)
+    _preflight(
+        lambda: budget.check_links([job.spec for job in chain_jobs], None if no_limit else max_links),
+        lambda: writer.check_writable(out_dir),
+        lambda: writer.check_paths(out_dir, planned),
+    )
+    store = _open_cache(no_cache, cache_dir)
+    outputs = _build(
+        chain_jobs,
+        pipeline.REGENERATE_FORMATS,
+        stamps=stamps,
+        jobs=jobs or _jobs_default(),
+        store=store,
+        limit=not no_limit,
+        quiet=quiet,
+        show_progress=True,
+        label="chains",
+    )
+    files = pipeline.document_set(chain_jobs, outputs, store)
+    writer.check_paths(out_dir, sorted(files))  # the code files' names are known now
+    with writer.locked(out_dir, waiting=_say(quiet)):
+        files = pipeline.settle_stamps(files, out_dir, stamps)
+        changed = writer.write_files(out_dir, files)
     if pdf:
         from chaindyn_cli.publish import latex
 
@@ -173,7 +351,12 @@ def regenerate(
                     overfull = f", {len(build.overfull)} overfull boxes" if build.overfull else ""
                     click.echo(f"built {build.pdf} ({build.pages} pages{overfull})")
     if not quiet:
-        click.echo(f"{len(jobs_list)} chains, {len(files)} files in {out_dir}; {len(changed)} changed")
+        for path in changed[:SHOWN_FILES]:
+            click.echo(f"wrote {path}")
+        if len(changed) > SHOWN_FILES:
+            click.echo(f"... and {len(changed) - SHOWN_FILES} more")
+        chains = f"{len(chain_jobs)} chain{'s' if len(chain_jobs) != 1 else ''}"
+        click.echo(f"{chains}, {len(files)} files in {out_dir}; {len(changed)} changed")
 
 
 @main.command()
@@ -186,29 +369,54 @@ def regenerate(
     help="Compare published .tex documents in this folder with our derivation instead.",
 )
 @click.option("--seed", type=int, default=0, show_default=True, help="Seed of the random test points.")
-def diff(specs_dir: Path, out_dir: Path, reference_dir: Path | None, jobs: int | None, seed: int) -> None:
-    """Regenerate in memory and compare with the committed files (exit 1 when anything differs).
+@_cache_options
+@_limit_options
+def diff(
+    specs_dir: Path,
+    out_dir: Path,
+    reference_dir: Path | None,
+    jobs: int | None,
+    seed: int,
+    cache_dir: Path | None,
+    no_cache: bool,
+    max_links: int,
+    no_limit: bool,
+) -> None:
+    """Regenerate in memory and compare with the files on disk (exit 1 when regenerate would change any).
 
-    For every matrix, entries that differ in meaning are told apart from layout-only changes;
-    timestamp lines are ignored. With --reference, published documents are checked entry by entry.
+    For every matrix, entries that differ in meaning are told apart from layout-only changes. A file that
+    differs only in its date stamp counts when the stamp comes from the spec or SOURCE_DATE_EPOCH (regenerate
+    would rewrite it), not when it comes from the clock (regenerate keeps it). With --reference, published
+    documents are checked entry by entry.
 
     \b
     Examples:
       chaindyn diff
       chaindyn diff --reference ../shared/reference/threelink
     """
-    from chaindyn_cli import pipeline
+    from chaindyn_cli import budget, pipeline
     from chaindyn_cli.check import compare
 
+    stamps = pipeline.Stamps.now()
     chain_jobs = pipeline.collect_jobs(specs_dir)
+    budget.check_links([job.spec for job in chain_jobs], None if no_limit else max_links)
     if reference_dir is not None:
         specs = {job.spec.name: job.spec for job in chain_jobs}
         report, differs = compare.compare_reference(specs, specs_dir, reference_dir, seed=seed)
     else:
-        outputs = pipeline.build_chains(
-            chain_jobs, pipeline.REGENERATE_FORMATS, jobs or _jobs_default(), pipeline.default_cache_dir()
+        store = _open_cache(no_cache, cache_dir)
+        outputs = _build(
+            chain_jobs,
+            pipeline.REGENERATE_FORMATS,
+            stamps=stamps,
+            jobs=jobs or _jobs_default(),
+            store=store,
+            limit=not no_limit,
+            quiet=False,
+            show_progress=False,
+            label="chains",
         )
-        files = pipeline.document_set(chain_jobs, outputs)
+        files = pipeline.settle_stamps(pipeline.document_set(chain_jobs, outputs, store), out_dir, stamps)
         report, differs = compare.compare_committed(files, specs_dir, out_dir, seed=seed)
     click.echo(report, nl=not report.endswith("\n"))
     sys.exit(EXIT_DIFFERENCES if differs else 0)

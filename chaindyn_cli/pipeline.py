@@ -1,31 +1,43 @@
 """Specs -> the document set, in memory: {relative path: text}. The CLI writes or diffs the result.
 
-Chains are derived in parallel worker processes and remembered in a content-addressed cache keyed by the
-spec's bytes, the templates, the engine's source and the date settings, so an unchanged chain is never
-derived twice. Nothing here touches output/: `diff` needs no disk writes, `regenerate` hands the result
-to writer.write_files.
+Chains are derived in worker processes and remembered in a verified cache (cache.py) keyed by the spec, the
+engine's and templates' sources and the versions of the libraries that shape the output, so an unchanged
+chain is never derived twice. A run with everything in the cache imports neither sympy nor the renderers.
+
+Dates: each chain is stamped with its spec's meta.datetime, else SOURCE_DATE_EPOCH, else the time the run
+started (one stamp for the whole run). A clock stamp never makes a file differ: `settle_stamps` keeps the
+file already on disk when only its stamp would change, so regenerating twice is byte-identical.
+
+Interrupts: workers ignore SIGINT and die with the parent (PR_SET_PDEATHSIG on Linux, and they watch their
+parent everywhere); on Ctrl-C the parent kills them at once and nothing has been written yet.
 """
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
+import importlib.util
 import os
-import pickle
-import tempfile
-from collections.abc import Callable, Iterable, Sequence
-from concurrent.futures import ProcessPoolExecutor
-from dataclasses import dataclass
+import re
+import signal
+import sys
+import threading
+import time
+import traceback
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
+from dataclasses import dataclass, replace
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
-import sympy as sp
-
-import chaindyn_cli
-from chaindyn_cli.engine.derivation import Derivation, derive
-from chaindyn_cli.engine.routines import build_routines
+from chaindyn_cli import budget
+from chaindyn_cli.cache import Cache, derivation_data, derivation_from
 from chaindyn_cli.errors import ChaindynError
-from chaindyn_cli.export import CODE_FORMATS, CODE_SUFFIXES, render_code
+from chaindyn_cli.export import CODE_FORMATS, CODE_SUFFIXES
+from chaindyn_cli.model import dates
 from chaindyn_cli.model.spec import ChainSpec, find_specs, load_specs
-from chaindyn_cli.publish import json_doc, render
+
+if TYPE_CHECKING:
+    from chaindyn_cli.engine.derivation import Derivation
 
 FORMATS: tuple[str, ...] = ("tex", "org", "md", "json", *CODE_FORMATS)
 DOCUMENT_FORMATS: tuple[str, ...] = ("tex", "org", "md")
@@ -34,9 +46,15 @@ REGENERATE_FORMATS: tuple[str, ...] = (*DOCUMENT_FORMATS, *CODE_FORMATS)
 #: When only code is asked for, chains up to this many links still get the closed form (which adds the B and
 #: C routines); longer ones get code from the recursions alone (the closed form grows about 4x per link).
 CLOSED_FORM_MAX_LINKS = 5
-PACKAGE_DIR = Path(chaindyn_cli.__file__).resolve().parent
+PACKAGE_DIR = Path(__file__).resolve().parent
+#: Libraries whose version changes what the renderers print.
+OUTPUT_LIBRARIES: tuple[str, ...] = ("sympy", "jinja2", "pylatexenc")
+#: Share of a chain's time each stage takes (measured on 5- and 6-link chains), for the progress bar.
+STAGE_SHARES: dict[str, float] = {"M": 0.02, "compaction": 0.34, "C and B": 0.14, "rendering": 0.4, "code": 0.1}
 
 _NUMBER_WORDS = {1: "one", 2: "two", 3: "three", 4: "four", 5: "five", 6: "six", 7: "seven", 8: "eight"}
+
+Progress = Callable[[int, str], None]  # (job index, stage that begins; "done" when the chain is finished)
 
 
 @dataclass(frozen=True)
@@ -48,53 +66,198 @@ class ChainJob:
     group: str
 
 
-@dataclass(frozen=True)
 class ChainOutput:
-    derivation: Derivation | None  # None: code only, generated without the closed form
-    files: dict[str, str]  # file name (no folder) -> text
-    parameters: tuple[str, ...] = ()  # the chain's parameter order (p of the generated code)
+    """One chain's files (name -> text, stamped `stamp`), its parameter order (p of the generated code) and
+    its derivation (None: code only, generated without the closed form), read from the cache only if asked."""
+
+    def __init__(
+        self,
+        spec: ChainSpec,
+        files: dict[str, str],
+        stamp: str,
+        derivation: Derivation | None = None,
+        data: Mapping[str, Any] | None = None,
+        parameters: tuple[str, ...] = (),
+    ) -> None:
+        self.spec = spec
+        self.files = files
+        self.stamp = stamp
+        self.parameters = parameters
+        self._derivation = derivation
+        self._data = data
+
+    @property
+    def derivation(self) -> Derivation | None:
+        if self._derivation is None and self._data is not None:
+            self._derivation = derivation_from(self._data, self.spec)
+        return self._derivation
+
+    def restamped(self, stamp: str) -> ChainOutput:
+        """The same files with another stamp (a cached chain in a run with a different date).
+
+        The stamp is a header field the templates print verbatim, so replacing its text is exact (a title
+        that contained the very same date, to the second, would change with it).
+        """
+        if stamp == self.stamp:
+            return self
+        files = {name: text.replace(self.stamp, stamp) for name, text in self.files.items()}
+        return ChainOutput(self.spec, files, stamp, self._derivation, self._data, self.parameters)
 
 
 def parse_formats(text: str) -> tuple[str, ...]:
-    formats = tuple(f.strip() for f in text.split(",") if f.strip())
+    """--format: comma-separated, any case (TEX, Json), in the order given, without repeats."""
+    formats = tuple(dict.fromkeys(f.strip().lower() for f in text.split(",") if f.strip()))
     unknown = [f for f in formats if f not in FORMATS]
     if unknown or not formats:
         raise ChaindynError(f"--format: unknown format {', '.join(unknown) or '(none)'}; allowed: {', '.join(FORMATS)}")
     return formats
 
 
-def render_chain_files(derivation: Derivation, formats: Sequence[str]) -> dict[str, str]:
-    """The chain's file of each format; the .md and .org link a drawing, <name>.svg, which comes with them."""
+# -- dates ------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Stamps:
+    """The run's dates: the clock's (one for the run) and each chain's."""
+
+    clock: str
+    epoch: str | None
+
+    @classmethod
+    def now(cls) -> Stamps:
+        """Checks SOURCE_DATE_EPOCH before any work is done."""
+        try:
+            epoch = dates.source_date_epoch()
+        except dates.StampError as exc:
+            raise ChaindynError(str(exc)) from None
+        return cls(dates.now(), epoch)
+
+    def of(self, spec: ChainSpec) -> str:
+        return spec.meta.datetime or self.epoch or self.clock
+
+
+def settle_stamps(files: Mapping[str, str | bytes], folder: Path, stamps: Stamps) -> dict[str, str | bytes]:
+    """The files to write: where a file carries this run's clock stamp and the file on disk differs only in
+    its stamps, the file on disk (so a clock stamp never changes a file by itself). Dates given by the spec
+    or SOURCE_DATE_EPOCH are kept as given."""
+    settled = dict(files)
+    for relative, text in files.items():
+        if not isinstance(text, str) or stamps.clock not in text:  # bytes (a PDF) are what they are
+            continue
+        try:
+            existing = (folder / relative).read_text(encoding="utf-8")
+        except (OSError, UnicodeDecodeError):
+            continue
+        if existing != text and dates.STAMP.sub("", existing) == dates.STAMP.sub("", text):
+            settled[relative] = existing
+    return settled
+
+
+# -- building one chain -----------------------------------------------------------------------------
+def document_names(spec: ChainSpec, formats: Sequence[str]) -> list[str]:
+    """The chain's document files for these formats; the .md and .org link a drawing, <name>.svg, which comes
+    with them."""
+    names = [f"{spec.name}.{fmt}" for fmt in formats if fmt not in CODE_FORMATS]
+    return names + ([f"{spec.name}.svg"] if "md" in formats or "org" in formats else [])
+
+
+def render_chain_files(derivation: Derivation, formats: Sequence[str], stamp: str | None = None) -> dict[str, str]:
+    """The chain's file of each document format, and its drawing (see document_names)."""
+    from chaindyn_cli.publish import json_doc, render
+
     name = derivation.spec.name
-    files = {}
-    for fmt in formats:
-        files[f"{name}.{fmt}"] = (
-            json_doc.chain_json(derivation) if fmt == "json" else render.render_chain(derivation, fmt)
-        )
+
+    def one(fmt: str) -> str:
+        return json_doc.chain_json(derivation) if fmt == "json" else render.render_chain(derivation, fmt, stamp)
+
+    files = {f"{name}.{fmt}": one(fmt) for fmt in formats}
     if "md" in formats or "org" in formats:
         files[f"{name}.svg"] = render.render_drawing(derivation)
     return files
 
 
-def build_chain(spec: ChainSpec, formats: Sequence[str]) -> ChainOutput:
-    """Derive and render one chain (runs in a worker process). Code alone for a long chain needs no closed form."""
+def needs_closed_form(spec: ChainSpec, formats: Sequence[str]) -> bool:
+    """Documents need the closed form; code alone gets it only for chains short enough for it to pay."""
+    return any(f not in CODE_FORMATS for f in formats) or spec.numlinks <= CLOSED_FORM_MAX_LINKS
+
+
+def estimate_seconds(spec: ChainSpec, formats: Sequence[str]) -> float:
+    """budget's estimate of the closed form; code from the recursions alone takes about a second."""
+    return budget.estimate_seconds(spec) if needs_closed_form(spec, formats) else 1.0
+
+
+def derive(spec: ChainSpec, progress: Callable[[str], None] | None = None) -> Derivation:
+    """The engine's derive, imported when first needed."""
+    from chaindyn_cli.engine.derivation import derive as derive_closed_form
+
+    return derive_closed_form(spec, progress)
+
+
+def build_chain(
+    spec: ChainSpec,
+    formats: Sequence[str],
+    stamp: str,
+    progress: Callable[[str], None] | None = None,
+) -> ChainOutput:
+    """Derive and render one chain (in this process or a worker). Code alone for a long chain needs no closed
+    form."""
     documents = [f for f in formats if f not in CODE_FORMATS]
     code = [f for f in formats if f in CODE_FORMATS]
-    derivation = derive(spec) if documents or spec.numlinks <= CLOSED_FORM_MAX_LINKS else None
-    files = render_chain_files(derivation, documents) if derivation is not None else {}
+    derivation = derive(spec, progress) if needs_closed_form(spec, formats) else None
+    if progress:
+        progress("rendering")
+    files = render_chain_files(derivation, documents, stamp) if derivation is not None else {}
     parameters = derivation.parameters if derivation is not None else ()
     if code:
+        from chaindyn_cli.engine.routines import build_routines
+        from chaindyn_cli.export import render_code
+
+        if progress:
+            progress("code")
         routines = build_routines(spec, derivation)
         files.update(render_code(routines, code))
         parameters = routines.parameters
-    return ChainOutput(derivation, files, tuple(p.name for p in parameters))
+    return ChainOutput(spec, files, stamp, derivation, parameters=tuple(p.name for p in parameters))
 
 
-# -- cache ------------------------------------------------------------------------------------------
-def default_cache_dir() -> Path:
-    return Path(os.environ.get("CHAINDYN_CACHE_DIR", ".chaindyn-cache"))
+def _store_chain(cache: Cache | None, key: str, output: ChainOutput) -> None:
+    if cache is not None:
+        data = derivation_data(output.derivation) if output.derivation is not None else None
+        cache.store(
+            key,
+            {
+                "kind": "chain",
+                "stamp": output.stamp,
+                "files": output.files,
+                "derivation": data,
+                "parameters": list(output.parameters),
+            },
+        )
 
 
+_FILE_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]*")
+
+
+def _load_chain(cache: Cache | None, key: str, spec: ChainSpec, formats: Sequence[str]) -> ChainOutput | None:
+    """A cached chain, or None when the entry is absent or not exactly what _store_chain writes."""
+    document = cache.load(key) if cache is not None else None
+    if document is None or document.get("kind") != "chain":
+        return None
+    files, stamp, data = document.get("files"), document.get("stamp"), document.get("derivation")
+    parameters = document.get("parameters")
+    if not (isinstance(files, dict) and isinstance(stamp, str) and isinstance(parameters, list)):
+        return None
+    if not (isinstance(data, dict) if needs_closed_form(spec, formats) else data is None):
+        return None
+    documents = set(document_names(spec, formats))
+    for name, text in files.items():
+        known = name in documents or (name.endswith(CODE_SUFFIXES) and _FILE_NAME.fullmatch(name) and ".." not in name)
+        if not (known and isinstance(text, str)):
+            return None
+    if not documents <= set(files) or not all(isinstance(p, str) for p in parameters):
+        return None
+    return ChainOutput(spec, files, stamp, data=data, parameters=tuple(parameters))
+
+
+# -- cache keys -------------------------------------------------------------------------------------
 def _tree_digest(folder: Path, pattern: str) -> str:
     digest = hashlib.sha256()
     for path in sorted(folder.rglob(pattern)):
@@ -103,55 +266,167 @@ def _tree_digest(folder: Path, pattern: str) -> str:
     return digest.hexdigest()
 
 
-def engine_digest() -> str:
-    """Changes whenever the engine, the templates or the date setting change."""
-    digest = hashlib.sha256()
-    digest.update(chaindyn_cli.__version__.encode())
-    digest.update(_tree_digest(PACKAGE_DIR, "*.py").encode())
-    digest.update(_tree_digest(render.template_dir(), "*.j2").encode())
-    digest.update(os.environ.get("SOURCE_DATE_EPOCH", "").encode())
-    digest.update(sp.__version__.encode())
+def _library_digest(name: str) -> str:
+    """What identifies an installed library's version, without importing it: its version files."""
+    found = importlib.util.find_spec(name)
+    if found is None or found.origin is None:
+        return f"{name}: absent"
+    folder = Path(found.origin).parent
+    digest = hashlib.sha256(name.encode())
+    for part in ("__init__.py", "release.py", "version.py", "_version.py"):
+        with contextlib.suppress(OSError):
+            digest.update((folder / part).read_bytes())
     return digest.hexdigest()
 
 
-def cache_key(job: ChainJob, formats: Sequence[str], engine: str) -> str:
+def _templates_dir() -> Path:
+    checkout = PACKAGE_DIR.parent / "templates"
+    if (PACKAGE_DIR.parent / "pyproject.toml").is_file() and (checkout / "chain.tex.j2").is_file():
+        return checkout
+    return PACKAGE_DIR / "templates"
+
+
+def engine_digest() -> str:
+    """Changes whenever the engine, the templates or a library that shapes the output change."""
+    from chaindyn_cli import __version__
+
+    digest = hashlib.sha256(__version__.encode())
+    digest.update(_tree_digest(PACKAGE_DIR, "*.py").encode())
+    digest.update(_tree_digest(_templates_dir(), "*.j2").encode())
+    for name in OUTPUT_LIBRARIES:
+        digest.update(_library_digest(name).encode())
+    return digest.hexdigest()
+
+
+def cache_key(spec: ChainSpec, formats: Sequence[str], engine: str) -> str:
+    """The spec as loaded (not its file's bytes: comments do not matter, where it lies does not either)."""
     digest = hashlib.sha256(engine.encode())
-    digest.update(job.spec_path.read_bytes())
+    digest.update(repr(replace(spec, source=None)).encode())
     digest.update(",".join(formats).encode())
     return digest.hexdigest()
 
 
-def _cache_load(cache_dir: Path | None, key: str) -> ChainOutput | None:
-    if cache_dir is None:
-        return None
-    path = cache_dir / f"{key}.pickle"
-    try:
-        with path.open("rb") as handle:
-            value = pickle.load(handle)
-    except (OSError, pickle.UnpicklingError, EOFError, AttributeError, ImportError):
-        return None
-    return value if isinstance(value, ChainOutput) else None
+# -- workers ----------------------------------------------------------------------------------------
+def _die_with_parent(parent: int) -> None:
+    """A worker must not outlive the command (a SIGKILLed regenerate leaves no workers behind)."""
+    if sys.platform.startswith("linux"):
+        with contextlib.suppress(OSError, AttributeError):
+            import ctypes
+
+            libc = ctypes.CDLL(None, use_errno=True)
+            libc.prctl(1, signal.SIGKILL, 0, 0, 0)  # PR_SET_PDEATHSIG
+
+    def watch() -> None:  # everywhere else, and in case the parent died before prctl
+        while os.getppid() == parent:
+            time.sleep(0.5)
+        os._exit(1)
+
+    if os.getppid() != parent:
+        os._exit(1)
+    threading.Thread(target=watch, daemon=True).start()
 
 
-def _cache_store(cache_dir: Path | None, key: str, value: ChainOutput) -> None:
-    """Best effort: a cache that cannot be written only costs time."""
-    if cache_dir is None:
-        return
-    try:
-        cache_dir.mkdir(parents=True, exist_ok=True)
-        fd, temporary = tempfile.mkstemp(dir=cache_dir, suffix=".tmp")
-        with os.fdopen(fd, "wb") as handle:
-            pickle.dump(value, handle, protocol=pickle.HIGHEST_PROTOCOL)
-        os.replace(temporary, cache_dir / f"{key}.pickle")
-    except OSError:
-        pass
+def _worker(connection: Any, parent: int, memory: int | None) -> None:
+    """Derive what the parent sends, report stages and results; never prints, never catches Ctrl-C."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    _die_with_parent(parent)
+    if memory is not None:
+        with contextlib.suppress(ValueError, OSError, ImportError):
+            import resource
+
+            resource.setrlimit(resource.RLIMIT_AS, (memory, resource.getrlimit(resource.RLIMIT_AS)[1]))
+    while True:
+        task = connection.recv()
+        if task is None:
+            return
+        index, spec, formats, stamp, cache, key = task
+        try:
+            report = lambda stage, index=index: connection.send(("stage", index, stage))
+            output = build_chain(spec, formats, stamp, report)
+            _store_chain(cache, key, output)
+            connection.send(("done", index, output))
+        except MemoryError:
+            connection.send(("memory", index, None))
+        except ChaindynError as exc:
+            connection.send(("error", index, exc))
+        except BaseException:
+            connection.send(("crash", index, traceback.format_exc()))
+
+
+class _Workers:
+    """Worker processes, each fed one chain at a time (largest first); killed at once on any exit."""
+
+    def __init__(self, count: int, memory: int | None) -> None:
+        import multiprocessing
+
+        methods = multiprocessing.get_all_start_methods()
+        context = multiprocessing.get_context("fork" if "fork" in methods else None)
+        self.connections = []
+        self.processes = []
+        for _ in range(count):
+            ours, theirs = context.Pipe()
+            process = context.Process(target=_worker, args=(theirs, os.getpid(), memory), daemon=True)
+            process.start()
+            theirs.close()
+            self.connections.append(ours)
+            self.processes.append(process)
+
+    def run(self, tasks: list[tuple[Any, ...]]) -> Iterator[tuple[str, int, Any]]:
+        """Events (kind, job index, payload) until every task is done."""
+        from multiprocessing.connection import wait
+
+        queue = list(tasks)
+        busy: dict[Any, int] = {}
+        for connection in self.connections:
+            if queue:
+                task = queue.pop(0)
+                connection.send(task)
+                busy[connection] = task[0]
+        while busy:
+            for connection in wait(list(busy)):
+                try:
+                    kind, index, payload = connection.recv()
+                except (EOFError, OSError):
+                    index = busy.pop(connection)
+                    yield "died", index, None
+                    continue
+                yield kind, index, payload
+                if kind != "stage":
+                    busy.pop(connection)
+                    if queue:
+                        task = queue.pop(0)
+                        connection.send(task)
+                        busy[connection] = task[0]
+
+    def stop(self) -> None:
+        for process in self.processes:
+            if process.is_alive():
+                process.kill()
+        for process in self.processes:
+            process.join(5)
+        for connection in self.connections:
+            connection.close()
+
+
+def _failure(kind: str, spec: ChainSpec, payload: Any, memory: int | None) -> ChaindynError:
+    where = spec.source or spec.name
+    if kind == "memory":
+        limit = f"{memory / (1 << 30):.1f} GiB" if memory else "the machine's memory"
+        return budget.LimitError(
+            f"{where}: the derivation of {spec.name} ({budget.describe(spec)}) needed more than {limit}, the "
+            "memory limit; --no-limit lifts it"
+        )
+    if kind == "error":
+        return payload
+    detail = f":\n{payload}" if kind == "crash" else " (killed by the system?)"
+    return ChaindynError(f"{where}: the worker deriving {spec.name} failed{detail}")
 
 
 # -- the document set -------------------------------------------------------------------------------
 def collect_jobs(specs_dir: Path) -> list[ChainJob]:
     paths = find_specs(specs_dir)
     if not paths:
-        raise ChaindynError(f"{specs_dir}: no spec files (*.yaml) found")
+        raise ChaindynError(f"{specs_dir}: no spec files (*.yaml, *.yml) found")
     specs = load_specs(paths)
     jobs = []
     for spec, path in zip(specs, paths):
@@ -160,41 +435,98 @@ def collect_jobs(specs_dir: Path) -> list[ChainJob]:
     return jobs
 
 
-def build_chains(
-    jobs: Sequence[ChainJob],
-    formats: Sequence[str],
-    jobs_count: int = 1,
-    cache_dir: Path | None = None,
-    progress: Callable[[int], None] | None = None,
-) -> list[ChainOutput]:
-    """Every chain's output, from the cache where possible, deriving the rest over jobs_count processes."""
-    engine = engine_digest()
-    keys = [cache_key(job, formats, engine) for job in jobs]
-    results: list[ChainOutput | None] = [_cache_load(cache_dir, key) for key in keys]
-    missing = [i for i, value in enumerate(results) if value is None]
-    if progress:
-        progress(len(jobs) - len(missing))
-    if missing and jobs_count > 1 and len(missing) > 1:
-        # biggest chains first so that the pool stays busy to the end
-        missing.sort(key=lambda i: -(jobs[i].spec.numlinks * 10 + jobs[i].spec.inertia))
-        with ProcessPoolExecutor(max_workers=min(jobs_count, len(missing))) as pool:
-            futures = {i: pool.submit(build_chain, jobs[i].spec, formats) for i in missing}
-            for i, future in futures.items():
-                results[i] = future.result()
-                _cache_store(cache_dir, keys[i], results[i])
-                if progress:
-                    progress(1)
-    else:
+def jobs_for(specs: Sequence[ChainSpec]) -> list[ChainJob]:
+    """Jobs for specs given one by one (derive): every file goes into the output folder itself."""
+    return [ChainJob(spec, Path(spec.source or spec.name), ".") for spec in specs]
+
+
+def planned_files(jobs: Sequence[ChainJob], formats: Sequence[str], *, documents: bool) -> list[str]:
+    """The relative paths a run will write that are known before any derivation (to check them first): the
+    documents; the names of code files depend on the routines a chain gets (checked before writing)."""
+    paths = [_join(job.group, name) for job in jobs for name in document_names(job.spec, formats)]
+    if documents:
+        for group in dict.fromkeys(job.group for job in jobs):
+            paths += [_join(group, master_name(group)), _join(group, "README.md")]
+    return sorted(paths)
+
+
+@dataclass
+class Builder:
+    """Builds chains from the cache or by deriving them; `announce` gets one line per chain expected to be long."""
+
+    formats: Sequence[str]
+    stamps: Stamps
+    jobs_count: int = 1
+    cache: Cache | None = None
+    max_memory: bool = True
+    progress: Progress | None = None
+    announce: Callable[[str], None] | None = None
+
+    def build(self, jobs: Sequence[ChainJob]) -> list[ChainOutput]:
+        """Every chain's output, in the order of jobs."""
+        self.engine = engine_digest() if self.cache is not None else ""
+        keys = [cache_key(job.spec, self.formats, self.engine) for job in jobs]
+        if self.cache is not None:
+            self.cache.sweep()
+        results: list[ChainOutput | None] = []
+        for job, key in zip(jobs, keys):
+            cached = _load_chain(self.cache, key, job.spec, self.formats)
+            results.append(cached.restamped(self.stamps.of(job.spec)) if cached else None)
+        missing = [i for i, value in enumerate(results) if value is None]
+        for i, value in enumerate(results):
+            if value is not None and self.progress:
+                self.progress(i, "done")
+        estimates = {i: estimate_seconds(jobs[i].spec, self.formats) for i in missing}
+        missing.sort(key=lambda i: -estimates[i])  # longest first, so that the workers stay busy to the end
         for i in missing:
-            results[i] = build_chain(jobs[i].spec, formats)
-            _cache_store(cache_dir, keys[i], results[i])
-            if progress:
-                progress(1)
-    return [r for r in results if r is not None]
+            if estimates[i] > budget.LONG_SECONDS and self.announce:
+                spec = jobs[i].spec
+                self.announce(f"{spec.name} ({budget.describe(spec)}) may take about {budget.duration(estimates[i])}")
+        here = [i for i in missing if estimates[i] <= budget.WORKER_SECONDS] if self.jobs_count == 1 else []
+        away = [i for i in missing if i not in here]
+        for i in here:
+            results[i] = self._here(i, jobs[i], keys[i])
+        if away:
+            for i, output in self._away(away, jobs, keys):
+                results[i] = output
+        return [r for r in results if r is not None]
+
+    def _report(self, index: int) -> Callable[[str], None] | None:
+        progress = self.progress
+        return None if progress is None else (lambda stage: progress(index, stage))
+
+    def _here(self, index: int, job: ChainJob, key: str) -> ChainOutput:
+        output = build_chain(job.spec, self.formats, self.stamps.of(job.spec), self._report(index))
+        _store_chain(self.cache, key, output)
+        if self.progress:
+            self.progress(index, "done")
+        return output
+
+    def _away(self, order: list[int], jobs: Sequence[ChainJob], keys: list[str]) -> Iterator[tuple[int, ChainOutput]]:
+        count = min(self.jobs_count, len(order))
+        memory = budget.memory_limit(count) if self.max_memory else None
+        workers = _Workers(count, memory)
+        try:
+            formats = tuple(self.formats)
+            tasks = [(i, jobs[i].spec, formats, self.stamps.of(jobs[i].spec), self.cache, keys[i]) for i in order]
+            for kind, index, payload in workers.run(tasks):
+                if kind == "stage":
+                    if self.progress:
+                        self.progress(index, payload)
+                elif kind == "done":
+                    if self.progress:
+                        self.progress(index, "done")
+                    yield index, payload
+                else:
+                    raise _failure(kind, jobs[index].spec, payload, memory)
+        finally:
+            workers.stop()
+            if self.cache is not None:
+                self.cache.sweep()  # what killed workers were writing
 
 
-def group_title(outputs: Iterable[ChainOutput]) -> str:
-    counts = sorted({o.derivation.spec.numlinks for o in outputs})
+def group_title(specs: Iterable[ChainSpec]) -> str:
+    counts = sorted({spec.numlinks for spec in specs})
     if len(counts) == 1:
         return f"Dynamics of {_NUMBER_WORDS.get(counts[0], str(counts[0]))} link chains"
     return "Dynamics of link chains"
@@ -207,19 +539,48 @@ def master_name(group: str) -> str:
 def document_set(
     jobs: Sequence[ChainJob],
     outputs: Sequence[ChainOutput],
+    cache: Cache | None = None,
 ) -> dict[str, str]:
     """Relative path -> text for every chain file, every group's master document and index."""
     files: dict[str, str] = {}
-    groups: dict[str, list[ChainOutput]] = {}
+    groups: dict[str, list[tuple[ChainJob, ChainOutput]]] = {}
     for job, output in zip(jobs, outputs):
-        groups.setdefault(job.group, []).append(output)
+        groups.setdefault(job.group, []).append((job, output))
         for name, text in output.files.items():
             files[_join(job.group, f"code/{name}" if name.endswith(CODE_SUFFIXES) else name)] = text
+    engine = engine_digest() if cache is not None else ""
     for group, members in groups.items():
-        derivations = [m.derivation for m in members if m.derivation is not None]
-        files[_join(group, master_name(group))] = render.render_master(group_title(members), derivations, folder=group)
-        files[_join(group, "README.md")] = render.render_index(derivations, title=group_title(members))
+        title = group_title(job.spec for job, _ in members)
+        names = [_join(group, master_name(group)), _join(group, "README.md")]
+        digest = hashlib.sha256(f"group\0{engine}\0{group}\0{title}".encode())
+        for job, _ in members:
+            digest.update(repr(replace(job.spec, source=None)).encode())
+        key = digest.hexdigest()
+        documents = _load_group(cache, key, names)
+        if documents is None:
+            from chaindyn_cli.publish import render
+
+            derivations = [output.derivation for _, output in members if output.derivation is not None]
+            documents = {
+                names[0]: render.render_master(title, derivations, folder=group),
+                names[1]: render.render_index(derivations, title=title),
+            }
+            if cache is not None:
+                cache.store(key, {"kind": "group", "files": documents})
+        files.update(documents)
     return dict(sorted(files.items()))
+
+
+def _load_group(cache: Cache | None, key: str, names: list[str]) -> dict[str, str] | None:
+    document = cache.load(key) if cache is not None else None
+    if document is None or document.get("kind") != "group":
+        return None
+    files = document.get("files")
+    if not isinstance(files, dict) or sorted(files) != sorted(names):
+        return None
+    if not all(isinstance(text, str) for text in files.values()):
+        return None
+    return files
 
 
 def _join(group: str, name: str) -> str:

@@ -3,20 +3,30 @@
 from __future__ import annotations
 
 import os
+import pickle
+import random
+import shutil
 import stat
 from collections.abc import Callable
 from pathlib import Path
 
 import pytest
 import sympy as sp
+from click.testing import CliRunner
 
 from chaindyn_cli import cache
+from chaindyn_cli.cli import main
 from chaindyn_cli.engine.derivation import Derivation
 from chaindyn_cli.model.spec import ChainSpec, load_spec
 from chaindyn_cli.publish import render
 
 REPO = Path(__file__).resolve().parents[1]
+SPECS = REPO / "specs"
 KEY = "ab" * 32
+
+
+def _tree(folder: Path) -> dict[str, bytes]:
+    return {p.relative_to(folder).as_posix(): p.read_bytes() for p in sorted(folder.rglob("*")) if p.is_file()}
 
 
 @pytest.fixture
@@ -135,4 +145,95 @@ def test_srepr_reader_refuses_anything_else(case: str, text: object, tmp_path: P
     monkeypatch.chdir(tmp_path)
     with pytest.raises(ValueError):
         cache.read_srepr(text)
+    assert not (tmp_path / "PWNED").exists()
+
+
+# -- hostile entries under every name the cache uses -----------------------------------------------------
+class Payload:
+    """A pickle that runs `touch PWNED` when loaded."""
+
+    def __reduce__(self) -> tuple[object, tuple[str]]:
+        return os.system, ("touch PWNED",)
+
+
+def _variants(genuine: dict[str, bytes], rng: random.Random) -> dict[str, Callable[[str, Path], None]]:
+    """Ways to plant something under an entry's name (name, path to write)."""
+    names = sorted(genuine)
+
+    def write(data: bytes) -> Callable[[str, Path], None]:
+        return lambda name, path: path.write_bytes(data)
+
+    def flipped(name: str, path: Path) -> None:
+        data = bytearray(genuine[name])
+        position = rng.randrange(len(data))
+        data[position] ^= 1 << rng.randrange(8)
+        path.write_bytes(bytes(data))
+
+    def flipped_in_content(name: str, path: Path) -> None:
+        data = bytearray(genuine[name])
+        position = data.index(b"\n") + 1 + rng.randrange(len(data) - data.index(b"\n") - 1)
+        data[position] = ord("3") if data[position] != ord("3") else ord("4")
+        path.write_bytes(bytes(data))
+
+    def swapped(name: str, path: Path) -> None:
+        path.write_bytes(genuine[names[(names.index(name) + 1) % len(names)]])
+
+    def truncated(name: str, path: Path) -> None:
+        path.write_bytes(genuine[name][: rng.randrange(len(genuine[name]))])
+
+    def link_to_zero(name: str, path: Path) -> None:
+        path.symlink_to("/dev/zero")
+
+    def fifo(name: str, path: Path) -> None:
+        os.mkfifo(path)
+
+    def folder(name: str, path: Path) -> None:
+        path.mkdir()
+
+    return {
+        "pickle-payload": write(pickle.dumps(Payload())),
+        "random-bytes": lambda name, path: path.write_bytes(rng.randbytes(rng.randrange(1, 5000))),
+        "truncated": truncated,
+        "empty": write(b""),
+        "flipped-bit": flipped,
+        "changed-byte-in-content": flipped_in_content,
+        "swapped": swapped,
+        "header-only": lambda name, path: path.write_bytes(genuine[name].split(b"\n")[0] + b"\n"),
+        "symlink-to-dev-zero": link_to_zero,
+        "fifo": fifo,
+        "folder": folder,
+    }
+
+
+def test_hostile_entries_under_every_cache_name_change_nothing(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.chdir(tmp_path)
+    specs, store = tmp_path / "specs", tmp_path / "store"
+    shutil.copytree(SPECS / "twolink", specs / "twolink")
+    shutil.copy(SPECS / "threelink" / "dneperppar3.yaml", specs / "dneperppar3.yaml")
+    runner = CliRunner()
+
+    def regenerate(out: str, *options: str) -> dict[str, bytes]:
+        result = runner.invoke(main, ["regenerate", "--specs", str(specs), "--out", out, "-q", "-j", "1", *options])
+        assert result.exit_code == 0, result.output
+        assert "Traceback" not in result.output
+        return _tree(tmp_path / out)
+
+    expected = regenerate("reference", "--no-cache")
+    assert regenerate("first", "--cache", str(store)) == expected
+    genuine = {p.name: p.read_bytes() for p in store.iterdir() if p.suffix == ".json"}
+    assert len(genuine) == 4 + 2  # four chains, two groups (the top folder and twolink)
+    rng = random.Random(20250321)
+    for variant, plant in _variants(genuine, rng).items():
+        shutil.rmtree(store)
+        store.mkdir()
+        for name in genuine:
+            plant(name, store / name)
+            # and the names of the old pickle cache, which is never read any more
+            (store / name.replace(".json", ".pickle")).write_bytes(pickle.dumps(Payload()))
+        out = f"out-{variant}"
+        assert regenerate(out, "--cache", str(store)) == expected, variant
+        assert not (tmp_path / "PWNED").exists(), variant
+        if variant not in ("folder",):  # recomputed entries replace what was planted
+            assert {p.name: p.read_bytes() for p in store.iterdir() if p.suffix == ".json"}.keys() == genuine.keys()
+        assert regenerate(out, "--cache", str(store)) == expected, variant  # and the repaired cache serves
     assert not (tmp_path / "PWNED").exists()

@@ -129,10 +129,19 @@ def test_diff_tells_meaning_from_layout(runner: CliRunner, tmp_path: Path) -> No
     result = runner.invoke(main, ["diff", *args])
     assert result.exit_code == 1
     assert "differs in meaning" in result.output
-    # timestamps are ignored
+    # a stamp the spec fixes (meta.datetime) is content: diff and regenerate agree that it changed
     tex.write_text(text.replace("14-Dec-2026 00:00:00", "01-Jan-2030 12:34:56"), encoding="utf-8")
     result = runner.invoke(main, ["diff", *args])
+    assert result.exit_code == 1, result.output
+    assert result.output.splitlines() == [
+        f"{tex}: timestamp only: 01-Jan-2030 12:34:56 -> 14-Dec-2026 00:00:00 (regenerate rewrites it)",
+        f"differences in {out}: 1 timestamp only (of 44 files); chaindyn regenerate would write them",
+    ]
+    result = runner.invoke(main, ["regenerate", *args, "--no-cache"])
     assert result.exit_code == 0, result.output
+    assert result.output.splitlines()[-2:] == [f"wrote {tex}", f"3 chains, 44 files in {out}; 1 changed"]
+    assert tex.read_text(encoding="utf-8") == text
+    assert runner.invoke(main, ["diff", *args]).exit_code == 0
 
 
 def test_diff_on_the_repository_is_clean(runner: CliRunner) -> None:
@@ -232,7 +241,7 @@ def test_bad_spec_gives_one_clear_line_and_writes_nothing(
     assert result.exit_code == 2
     assert result.stderr == f"chaindyn: error: {message.replace('SPEC', str(spec))}\n"
     assert "Traceback" not in result.output
-    assert not out.exists() or not any(out.iterdir())
+    assert not out.exists()  # a failed run creates nothing, not even the folder
 
 
 def test_missing_file(runner: CliRunner, tmp_path: Path) -> None:
@@ -361,19 +370,23 @@ def test_python_dash_m(module: str) -> None:
     assert run.stdout.strip() == f"chaindyn, version {__version__}"
 
 
-def test_no_datetime_is_an_error_not_the_clock(
+def test_no_datetime_stamps_the_clock_and_source_date_epoch_stamps_reproducibly(
     runner: CliRunner, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
+    import calendar
+    import time
+
     spec = tmp_path / "undated.yaml"
     spec.write_text("name: undated\nlinks: [{}, {relation: perp}]\n", encoding="utf-8")
     monkeypatch.delenv("SOURCE_DATE_EPOCH", raising=False)
-    result = runner.invoke(main, ["derive", str(spec), "--out", str(tmp_path / "out")])
-    assert result.exit_code == 2
-    assert result.stderr == (
-        f"chaindyn: error: {spec}: no datetime: set meta.datetime in the spec or the environment variable "
-        "SOURCE_DATE_EPOCH (seconds since 1970, UTC); documents are never stamped with the clock\n"
-    )
-    assert not (tmp_path / "out").exists() or not any((tmp_path / "out").iterdir())
+    before = int(time.time())
+    result = runner.invoke(main, ["derive", str(spec), "--out", str(tmp_path / "now"), "--format", "tex"])
+    after = int(time.time())
+    assert result.exit_code == 0, result.output
+    text = (tmp_path / "now" / "undated.tex").read_text(encoding="utf-8")
+    stamp = text.split("datetime=")[1].splitlines()[0]
+    stamped = calendar.timegm(time.strptime(stamp, "%d-%b-%Y %H:%M:%S"))
+    assert before <= stamped <= after, stamp
     monkeypatch.setenv("SOURCE_DATE_EPOCH", "1700000000")
     result = runner.invoke(main, ["derive", str(spec), "--out", str(tmp_path / "out"), "--format", "tex"])
     assert result.exit_code == 0, result.output
@@ -393,9 +406,9 @@ def test_regenerate_skips_unchanged_chains_through_the_cache(
     derived: list[str] = []
     real_build = pipeline.build_chain
 
-    def counting_build(spec, formats):  # type: ignore[no-untyped-def]
+    def counting_build(spec, *args):  # type: ignore[no-untyped-def]
         derived.append(spec.name)
-        return real_build(spec, formats)
+        return real_build(spec, *args)
 
     monkeypatch.setattr(pipeline, "build_chain", counting_build)
     assert runner.invoke(main, args).exit_code == 0
@@ -405,3 +418,201 @@ def test_regenerate_skips_unchanged_chains_through_the_cache(
     assert runner.invoke(main, args).exit_code == 0
     assert derived == ["dneperp2"]  # only the changed spec is derived again
     assert "Izz2" in (out / "twolink" / "dneperp2.tex").read_text(encoding="utf-8")
+
+
+# -- a newcomer's first hour (issue 9) ----------------------------------------------------------------
+UNDATED = "name: mine\nlinks: [{}, {relation: perp}]\n"
+
+
+def test_regenerating_an_undated_spec_twice_is_byte_identical(
+    runner: CliRunner, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A clock stamp never changes a file by itself: regenerate keeps the stamp of an unchanged file."""
+    monkeypatch.delenv("SOURCE_DATE_EPOCH", raising=False)
+    specs, out = tmp_path / "specs", tmp_path / "out"
+    (specs / "mine").mkdir(parents=True)
+    (specs / "mine" / "mine.yaml").write_text(UNDATED, encoding="utf-8")
+    args = ["--specs", str(specs), "--out", str(out)]
+    clock = iter([1742578380.0, 1742578380.0 + 3600, 1742578380.0 + 7200])
+    monkeypatch.setattr("chaindyn_cli.model.dates.time.time", lambda: next(clock))
+    assert runner.invoke(main, ["regenerate", *args, "-q"]).exit_code == 0
+    first = _tree(out)
+    assert b"datetime=21-Mar-2025 17:33:00" in first["mine/mine.tex"]
+    result = runner.invoke(main, ["regenerate", *args])  # an hour later
+    assert result.exit_code == 0, result.output
+    assert result.output.splitlines()[-1] == f"1 chain, 16 files in {out}; 0 changed"
+    assert _tree(out) == first
+    result = runner.invoke(main, ["diff", *args])  # two hours later
+    assert result.exit_code == 0, result.output
+    # a timestamp-only edit of a clock-stamped file: diff and regenerate agree that there is nothing to do
+    tex = out / "mine" / "mine.tex"
+    tex.write_bytes(first["mine/mine.tex"].replace(b"21-Mar-2025 17:33:00", b"01-Apr-2025 09:00:00"))
+    edited = _tree(out)
+    clock = iter([1742578380.0 + 3 * 3600, 1742578380.0 + 4 * 3600])
+    assert runner.invoke(main, ["diff", *args]).exit_code == 0
+    result = runner.invoke(main, ["regenerate", *args])
+    assert result.output.splitlines()[-1] == f"1 chain, 16 files in {out}; 0 changed"
+    assert _tree(out) == edited
+
+
+def test_a_changed_undated_spec_is_stamped_anew(
+    runner: CliRunner, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.delenv("SOURCE_DATE_EPOCH", raising=False)
+    specs, out = tmp_path / "specs", tmp_path / "out"
+    specs.mkdir()
+    (specs / "mine.yml").write_text(UNDATED, encoding="utf-8")  # .yml is a spec too
+    args = ["regenerate", "--specs", str(specs), "--out", str(out)]
+    monkeypatch.setattr("chaindyn_cli.model.dates.time.time", lambda: 1742578380.0)
+    assert runner.invoke(main, [*args, "-q"]).exit_code == 0
+    (specs / "mine.yml").write_text(UNDATED.replace("perp", "par"), encoding="utf-8")
+    monkeypatch.setattr("chaindyn_cli.model.dates.time.time", lambda: 1742578380.0 + 60)
+    result = runner.invoke(main, args)
+    assert result.exit_code == 0, result.output
+    # every file changes: the relation is also in the code, the index and the master's title
+    lines = result.output.splitlines()
+    assert lines[-1] == f"1 chain, 16 files in {out}; 16 changed"
+    assert lines[:-1] == sorted(f"wrote {path}" for path in out.rglob("*") if path.is_file())
+    assert "datetime=21-Mar-2025 17:34:00" in (out / "mine.tex").read_text(encoding="utf-8")
+
+
+def test_derive_says_where_the_files_went(runner: CliRunner, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.chdir(tmp_path)
+    result = runner.invoke(main, ["derive", str(PERPPAR), "--format", "TEX,Json"])
+    assert result.exit_code == 0, result.output
+    assert (
+        result.output.splitlines()[2] == f"  wrote dneperppar3.tex, dneperppar3.json in the current folder ({tmp_path})"
+    )
+    result = runner.invoke(main, ["derive", str(PERPPAR), "--format", "tex", "--out", "built"])
+    assert result.output.splitlines()[2] == "  wrote dneperppar3.tex in built"
+    result = runner.invoke(main, ["derive", str(PERPPAR), "--format", "tex", "--out", "built"])
+    assert result.output.splitlines()[2] == "  in built; unchanged: dneperppar3.tex"
+    assert runner.invoke(main, ["derive", str(PERPPAR), "--out", "quiet", "-q"]).output == ""
+
+
+def test_derive_a_folder_hints_at_regenerate(runner: CliRunner, tmp_path: Path) -> None:
+    result = runner.invoke(main, ["derive", str(SPECS / "twolink"), "--out", str(tmp_path / "out")])
+    assert result.exit_code == 2
+    assert result.stderr == (
+        f"chaindyn: error: {SPECS / 'twolink'}: is a folder; to derive every spec in it: chaindyn regenerate "
+        f"--specs {SPECS / 'twolink'} --out DIR\n"
+    )
+    assert not (tmp_path / "out").exists()
+
+
+def test_every_problem_is_reported_before_any_derivation(
+    runner: CliRunner, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Bad specs, a bad date, a chain above the link limit and an unusable output path: one run says all."""
+    from chaindyn_cli import pipeline
+
+    monkeypatch.setattr(pipeline, "build_chain", lambda *args: pytest.fail("derived before all checks"))
+    specs, out = tmp_path / "specs", tmp_path / "out"
+    (specs / "g").mkdir(parents=True)
+    (specs / "g" / "a.yaml").write_text("name: a\nlinks: [{}, {relation: bad}]\n", encoding="utf-8")
+    (specs / "g" / "b.yaml").write_text("name: b\nlinks: [{}]\nmeta: {datetime: 2025-03-21}\n", encoding="utf-8")
+    (specs / "g" / "gdynamics.yaml").write_text("name: gdynamics\nlinks: [{}]\n", encoding="utf-8")
+    result = runner.invoke(main, ["regenerate", "--specs", str(specs), "--out", str(out)])
+    assert result.exit_code == 2
+    lines = result.stderr.splitlines()
+    assert lines[0].startswith(f"chaindyn: error: {specs / 'g' / 'a.yaml'}:2:24: links[2].relation:")
+    assert lines[1].startswith(f"{specs / 'g' / 'b.yaml'}:3:18: meta.datetime:")
+    assert lines[2].startswith(f"{specs / 'g' / 'gdynamics.yaml'}:1:7: name: 'gdynamics' is reserved")
+    assert len(lines) == 3
+    for name in ("a", "b", "gdynamics"):
+        (specs / "g" / f"{name}.yaml").unlink()
+    (specs / "g" / "big.yaml").write_text(chain_text(9), encoding="utf-8")
+    (specs / "g" / "ok.yaml").write_text(chain_text(2, name="ok"), encoding="utf-8")
+    (tmp_path / "file").write_text("x", encoding="utf-8")
+    monkeypatch.setenv("SOURCE_DATE_EPOCH", "soon")
+    result = runner.invoke(main, ["regenerate", "--specs", str(specs), "--out", str(tmp_path / "file" / "out")])
+    assert result.exit_code == 2
+    assert result.stderr.splitlines() == [
+        "chaindyn: error: SOURCE_DATE_EPOCH='soon' is not a whole number of seconds since 1970 (UTC)"
+    ]
+    monkeypatch.delenv("SOURCE_DATE_EPOCH")
+    result = runner.invoke(main, ["regenerate", "--specs", str(specs), "--out", str(tmp_path / "file" / "out")])
+    assert result.exit_code == 2
+    lines = result.stderr.splitlines()
+    assert lines[0].startswith(
+        f"chaindyn: error: {specs / 'g' / 'big.yaml'}: links: 9 links is more than the limit of 7"
+    )
+    blocked = tmp_path / "file"
+    assert lines[1] == f"{blocked / 'out'}: cannot create the output folder: {blocked} is not a folder"
+    assert len(lines) == 2
+
+
+def chain_text(n: int, name: str = "big") -> str:
+    links = ", ".join(["{}", *["{relation: perp}"] * (n - 1)])
+    return f"name: {name}\nlinks: [{links}]\nmeta: {{datetime: 01-Jan-2026 00:00:00}}\n"
+
+
+def test_the_link_limit_can_be_lifted(runner: CliRunner, tmp_path: Path) -> None:
+    spec = tmp_path / "three.yaml"
+    spec.write_text(chain_text(3, name="three"), encoding="utf-8")
+    out = tmp_path / "out"
+    result = runner.invoke(main, ["derive", str(spec), "--out", str(out), "--max-links", "2"])
+    assert result.exit_code == 2
+    assert "--max-links 3 or --no-limit lifts it" in result.stderr
+    assert not out.exists()
+    assert runner.invoke(main, ["derive", str(spec), "--out", str(out), "--max-links", "3", "-q"]).exit_code == 0
+    assert runner.invoke(main, ["derive", str(spec), "--out", str(out), "--no-limit", "-q"]).exit_code == 0
+
+
+def test_printed_problems_are_capped(runner: CliRunner, tmp_path: Path) -> None:
+    paths = []
+    for k in range(30):
+        paths.append(tmp_path / f"bad{k:02d}.yaml")
+        paths[-1].write_text(f"name: bad{k:02d}\nlinks: []\n", encoding="utf-8")
+    result = runner.invoke(main, ["derive", *map(str, paths), "--out", str(tmp_path / "out")])
+    assert result.exit_code == 2
+    lines = result.stderr.splitlines()
+    assert len(lines) == 21
+    assert (
+        lines[0]
+        == f"chaindyn: error: {paths[0]}:2:8: links: must be a list with one mapping per link, got an empty list"
+    )
+    assert lines[1] == f"{paths[1]}:2:8: links: must be a list with one mapping per link, got an empty list"
+    assert lines[-1] == "... and 10 more problems"
+
+
+def test_a_long_chain_is_announced(runner: CliRunner, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    from chaindyn_cli import budget
+
+    monkeypatch.setattr(budget, "LONG_SECONDS", 0.0)
+    result = runner.invoke(main, ["derive", str(PERPPAR), "--out", str(tmp_path), "--format", "tex"])
+    assert result.exit_code == 0, result.output
+    assert result.stderr.splitlines() == ["chaindyn: dneperppar3 (3 links, 1 spatial) may take about 1 s"]
+    result = runner.invoke(main, ["derive", str(PERPPAR), "--out", str(tmp_path), "--format", "tex", "-q"])
+    assert result.stderr == ""
+
+
+def test_regenerate_with_nothing_to_do_imports_neither_sympy_nor_the_renderers(tmp_path: Path) -> None:
+    """Issue 14: a warm regenerate pays only for what it needs (measured: bench notes in the README)."""
+    import subprocess
+    import sys
+
+    shutil.copytree(SPECS / "twolink", tmp_path / "specs" / "twolink")
+    command = [
+        sys.executable,
+        "-X",
+        "importtime",
+        "-m",
+        "chaindyn",
+        "regenerate",
+        "--specs",
+        "specs",
+        "--out",
+        "out",
+        "--cache",
+        "c",
+    ]
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    cold = subprocess.run(command, cwd=tmp_path, capture_output=True, text=True, env=env, check=False)
+    assert cold.returncode == 0, cold.stderr
+    assert " sympy" in cold.stderr  # the cold run derives
+    warm = subprocess.run(command, cwd=tmp_path, capture_output=True, text=True, env=env, check=False)
+    assert warm.returncode == 0, warm.stderr
+    imported = {line.split("|")[-1].strip().split(".")[0] for line in warm.stderr.splitlines() if "|" in line}
+    assert not imported & {"sympy", "jinja2", "pylatexenc", "mpmath"}, sorted(imported)
+    assert warm.stdout.splitlines()[-1] == "3 chains, 44 files in out; 0 changed"

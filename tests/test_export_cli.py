@@ -50,7 +50,7 @@ def test_derive_prints_the_parameter_order(runner: CliRunner, tmp_path: Path, mo
     assert result.exit_code == 0, result.output
     order = ", ".join(p.name for p in derive(load_spec(PERPPAR)).parameters)
     assert f"  parameters p: {order}\n" in result.output
-    assert "  wrote dneperppar3.h, dneperppar3.c\n" in result.output
+    assert f"  wrote dneperppar3.h, dneperppar3.c in the current folder ({tmp_path})\n" in result.output
     header = (tmp_path / "dneperppar3.h").read_text(encoding="utf-8")
     assert "p[0] L_1, p[1] Lcog1, p[2] m_1" in header
 
@@ -77,7 +77,7 @@ def test_a_long_chain_gets_code_without_the_closed_form(
     spec = tmp_path / "long12.yaml"
     spec.write_text(LONG_SPEC, encoding="utf-8")
 
-    def no_closed_form(_spec):  # type: ignore[no-untyped-def]
+    def no_closed_form(_spec, *progress):  # type: ignore[no-untyped-def]
         raise AssertionError("code alone for a 12-link chain must not derive the closed form")
 
     monkeypatch.setattr(pipeline, "derive", no_closed_form)
@@ -88,9 +88,11 @@ def test_a_long_chain_gets_code_without_the_closed_form(
     octave = sorted(f"long12_{r}.m" for r in ROUTINES)
     assert [f for f in _files(tmp_path) if f != "long12.yaml"] == sorted(["long12.c", "long12.h", "long12.py", *octave])
     assert "long12_B" not in (tmp_path / "long12.h").read_text(encoding="utf-8")
-    # documents need the closed form: asking for them derives it
+    # documents need the closed form: for 12 links it is refused by the link limit, and lifting it derives it
     result = runner.invoke(main, ["derive", str(spec), "--format", "tex"])
-    assert result.exit_code != 0 and isinstance(result.exception, AssertionError)
+    assert result.exit_code == 2 and "12 links is more than the limit of 7" in result.stderr
+    result = runner.invoke(main, ["derive", str(spec), "--format", "tex", "--no-limit"])
+    assert result.exit_code != 0 and "code alone for a 12-link chain must not derive the closed form" in result.stderr
 
 
 def test_regenerate_writes_code_and_diff_checks_it(runner: CliRunner, tmp_path: Path) -> None:

@@ -281,14 +281,14 @@ def test_explicit_datetime_wins(monkeypatch: pytest.MonkeyPatch) -> None:
     assert "#+DATE: 01-Apr-2025 08:00:00" in text and "21-Mar-2025" not in text
 
 
-def test_missing_datetime_is_an_error(monkeypatch: pytest.MonkeyPatch) -> None:
+def test_without_any_date_the_clock_stamps(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.delenv("SOURCE_DATE_EPOCH", raising=False)
+    monkeypatch.setattr("time.time", lambda: 1742578380.5)
     for fmt in ("tex", "org", "md"):
-        with pytest.raises(RenderError, match="SOURCE_DATE_EPOCH"):
-            render_chain(_undated(), fmt)
+        assert "21-Mar-2025 17:33:00" in render_chain(_undated(), fmt)
 
 
-@pytest.mark.parametrize("bad", ["yesterday", "1.5", ""])
+@pytest.mark.parametrize("bad", ["yesterday", "1.5", "12 34"])
 def test_bad_source_date_epoch(monkeypatch: pytest.MonkeyPatch, bad: str) -> None:
     monkeypatch.setenv("SOURCE_DATE_EPOCH", bad)
     with pytest.raises(RenderError):

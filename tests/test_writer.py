@@ -33,14 +33,14 @@ def _run(args: list[str], *, umask: int, cwd: Path) -> subprocess.CompletedProce
 def test_modes_follow_the_umask_for_new_files_and_are_kept_for_replaced_ones(tmp_path: Path) -> None:
     """The issue: mkstemp gave 0600 even to files replacing committed 0644 ones."""
     out = tmp_path / "out"
-    run = _run(["derive", str(PERPPAR), "--out", str(out)], umask=0o027, cwd=tmp_path)
+    run = _run(["derive", str(PERPPAR), "--out", str(out), "-q"], umask=0o027, cwd=tmp_path)
     assert run.returncode == 0, run.stderr
     assert {p.name: _mode(p) for p in out.iterdir()} == {f"dneperppar3.{f}": 0o640 for f in ("tex", "org", "md", "svg")}
     (out / "dneperppar3.tex").chmod(0o604)
     (out / "dneperppar3.org").write_text("old", encoding="utf-8")
     (out / "dneperppar3.org").chmod(0o664)
     (out / "dneperppar3.tex").write_text("old", encoding="utf-8")
-    run = _run(["derive", str(PERPPAR), "--out", str(out), "--format", "tex,org,json"], umask=0o077, cwd=tmp_path)
+    run = _run(["derive", str(PERPPAR), "--out", str(out), "--format", "tex,org,json", "-q"], umask=0o077, cwd=tmp_path)
     assert run.returncode == 0, run.stderr
     assert _mode(out / "dneperppar3.tex") == 0o604  # replaced: its mode is kept
     assert _mode(out / "dneperppar3.org") == 0o664

@@ -17,9 +17,10 @@ import sympy as sp
 from chaindyn_cli.check.published import PublishedDocument, load_published, parse_published_tex
 from chaindyn_cli.engine.derivation import Derivation, derive
 from chaindyn_cli.errors import ChaindynError
+from chaindyn_cli.model import dates
 from chaindyn_cli.model.spec import ChainSpec
 
-TIMESTAMP = re.compile(r"\d{2}-[A-Z][a-z]{2}-\d{4} \d{2}:\d{2}:\d{2}")
+TIMESTAMP = dates.STAMP
 COMPARED_SUFFIXES = (".tex", ".org", ".md", ".json", ".svg", ".c", ".h", ".py", ".m")
 DIGITS = 60
 POINTS = 3
@@ -78,29 +79,43 @@ def compare_matrices(ours: PublishedDocument, theirs: PublishedDocument, rng: ra
 
 
 def compare_committed(files: dict[str, str], specs_dir: Path, out_dir: Path, seed: int = 0) -> tuple[str, bool]:
-    """Compare a regenerated document set (relative path -> text) with out_dir. Returns (report, anything differs)."""
+    """Compare the files regenerate would write (relative path -> text) with out_dir, exactly: a file differs
+    when regenerate would change it. Returns (report ending in a one-line summary, anything differs)."""
     rng = random.Random(seed)
     report: list[str] = []
+    counts = {"changed": 0, "timestamp only": 0, "missing": 0, "stale": 0}
     for relative, text in files.items():
         path = out_dir / relative
         if not path.is_file():
             report.append(f"{path}: missing (regenerate would create it)")
+            counts["missing"] += 1
             continue
         try:
             committed = path.read_text(encoding="utf-8")
         except (OSError, UnicodeDecodeError) as exc:
             raise ChaindynError(f"{path}: cannot read: {exc}") from None
-        if committed == text or without_timestamps(committed) == without_timestamps(text):
+        if committed == text:
+            continue
+        if without_timestamps(committed) == without_timestamps(text):
+            old = sorted(set(TIMESTAMP.findall(committed)) - set(TIMESTAMP.findall(text)))
+            new = sorted(set(TIMESTAMP.findall(text)) - set(TIMESTAMP.findall(committed)))
+            report.append(f"{path}: timestamp only: {', '.join(old)} -> {', '.join(new)} (regenerate rewrites it)")
+            counts["timestamp only"] += 1
             continue
         report.append(f"{path}: changed")
         report.extend(_describe_change(relative, committed, text, rng))
+        counts["changed"] += 1
     produced = {out_dir / r for r in files}
     if out_dir.is_dir():
         for path in sorted(out_dir.rglob("*")):
             if path.suffix in COMPARED_SUFFIXES and path.is_file() and path not in produced:
                 report.append(f"{path}: not produced by regenerate (stale?)")
+                counts["stale"] += 1
     if not report:
         return f"no differences: {len(files)} files in {out_dir} match {specs_dir}", False
+    kinds = ", ".join(f"{n} {kind}" for kind, n in counts.items() if n)
+    rewrites = "; chaindyn regenerate would write them" if len(files) and counts["stale"] < sum(counts.values()) else ""
+    report.append(f"differences in {out_dir}: {kinds} (of {len(files)} files){rewrites}")
     return "\n".join(report), True
 
 

@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
-from chaindyn_cli.engine.derivation import Derivation
-from chaindyn_cli.engine.routines import ChainRoutines, build_routines
-from chaindyn_cli.model.spec import ChainSpec
+if TYPE_CHECKING:  # the formats are known without importing sympy (a regenerate with nothing to do needs no more)
+    from chaindyn_cli.engine.derivation import Derivation
+    from chaindyn_cli.engine.routines import ChainRoutines
+    from chaindyn_cli.model.spec import ChainSpec
 
 CODE_FORMATS: tuple[str, ...] = ("c", "py", "m")
 CODE_SUFFIXES: tuple[str, ...] = (".c", ".h", ".py", ".m")
@@ -20,6 +22,8 @@ def generate_code(
     With a derivation the closed-form matrices compete with the recursions and B, C are generated;
     without one (long chains) only the recursions are used.
     """
+    from chaindyn_cli.engine.routines import build_routines
+
     return render_code(build_routines(spec, derivation), formats)
 
 

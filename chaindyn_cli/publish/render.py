@@ -4,16 +4,15 @@ Layout decisions are made in Python (layout.py: temporaries, line breaks); the J
 format) only place them.
 
 Dates. Every render function takes ``datetime``; when it is None the spec's ``meta.datetime`` is used,
-then the environment variable SOURCE_DATE_EPOCH (formatted like ``21-Mar-2025 17:33:00``, UTC). Without any
-of these a RenderError is raised: output never depends on the clock.
+then the environment variable SOURCE_DATE_EPOCH, then the current time (formatted like
+``21-Mar-2025 17:33:00``, UTC; see model/dates.py). The pipeline passes one stamp per run and keeps the
+stamp of an unchanged file, so a clock stamp alone never changes a document.
 """
 
 from __future__ import annotations
 
 import importlib.resources
-import os
 import re
-import time
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from fractions import Fraction
@@ -26,6 +25,7 @@ import jinja2
 import chaindyn_cli
 from chaindyn_cli.engine.derivation import Derivation
 from chaindyn_cli.errors import ChaindynError
+from chaindyn_cli.model import dates
 from chaindyn_cli.model.spec import ChainSpec
 from chaindyn_cli.publish import drawing, layout, notation, prose
 from chaindyn_cli.publish import legend as legend_
@@ -56,7 +56,6 @@ CHAIN_FORMATS: tuple[str, ...] = ("tex", "org", "md")
 #: The published chains come first in a master document, in the published order.
 PUBLISHED_ORDER: tuple[str, ...] = ("dneplanar3", "dneperppar3", "dneperzpar3", "dnetypeA3")
 
-_MONTHS = ("Jan", "Feb", "Mar", "Apr", "May", "Jun", "Jul", "Aug", "Sep", "Oct", "Nov", "Dec")
 _DATETIME = re.compile(r"\d{1,2}-[A-Za-z]{3}-\d{4} \d{1,2}:\d{2}(:\d{2})?")
 
 
@@ -122,29 +121,14 @@ def _render_template(name: str, **context: object) -> str:
 # ---------------------------------------------------------------------------------------------------
 
 
-def _format_epoch(epoch: int) -> str:
-    """21-Mar-2025 17:33:00 in UTC, with English month names whatever the locale."""
-    t = time.gmtime(epoch)
-    return f"{t.tm_mday:02d}-{_MONTHS[t.tm_mon - 1]}-{t.tm_year} {t.tm_hour:02d}:{t.tm_min:02d}:{t.tm_sec:02d}"
-
-
 def resolve_datetime(spec: ChainSpec | None = None, datetime: str | None = None) -> str:
-    """The date stamp: the explicit argument, else spec.meta.datetime, else SOURCE_DATE_EPOCH, else an error."""
+    """The date stamp: the explicit argument, else spec.meta.datetime, else SOURCE_DATE_EPOCH, else the clock."""
     value = datetime
-    if value is None and spec is not None:
-        value = spec.meta.datetime
     if value is None:
-        epoch = os.environ.get("SOURCE_DATE_EPOCH")
-        if epoch is None or not epoch.strip():
-            where = f"{spec.source or spec.name}: " if spec is not None else ""
-            raise RenderError(
-                f"{where}no datetime: set meta.datetime in the spec or the environment variable "
-                "SOURCE_DATE_EPOCH (seconds since 1970, UTC); documents are never stamped with the clock"
-            )
         try:
-            value = _format_epoch(int(epoch.strip()))
-        except (ValueError, OverflowError, OSError):
-            raise RenderError(f"SOURCE_DATE_EPOCH={epoch!r} is not a whole number of seconds") from None
+            value, _ = dates.resolve(spec.meta.datetime if spec is not None else None)
+        except dates.StampError as exc:
+            raise RenderError(str(exc)) from None
     if not _DATETIME.fullmatch(value):
         where = f"{spec.source or spec.name}: meta.datetime: " if spec is not None and datetime is None else ""
         raise RenderError(
