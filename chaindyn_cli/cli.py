@@ -117,7 +117,7 @@ def _progress(jobs: Sequence[ChainJob], show: bool, label: str) -> Iterator[Prog
         return
     from chaindyn_cli import budget, pipeline
 
-    weights = [max(10, round(budget.estimate_seconds(job.spec) * 100)) for job in jobs]
+    weights = [max(100, round(budget.estimate_seconds(job.spec) * 1000)) for job in jobs]
     shares = pipeline.STAGE_SHARES
     order = list(shares)
     reached = [0.0] * len(jobs)
@@ -128,8 +128,12 @@ def _progress(jobs: Sequence[ChainJob], show: bool, label: str) -> Iterator[Prog
             done = 1.0 if stage == "done" else sum(shares[s] for s in order[: order.index(stage)])
             step = round((done - reached[index]) * weights[index])
             reached[index] = done
-            name = jobs[index].spec.name
-            bar.update(max(0, step), current_item=f"{name}: {'done' if stage == 'done' else stage}")
+            item = f"{jobs[index].spec.name}: {stage}"
+            if step > 0:
+                bar.update(step, current_item=item)
+            else:  # a stage begins: show it now, not when the bar next moves
+                bar.current_item = item
+                bar.render_progress()
 
         yield advance
 

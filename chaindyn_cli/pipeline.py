@@ -326,6 +326,11 @@ def _die_with_parent(parent: int) -> None:
     threading.Thread(target=watch, daemon=True).start()
 
 
+_RESERVE_BYTES = 16 << 20
+#: A worker that could not even report its failure exits with this (the parent reads it as out of memory).
+OUT_OF_MEMORY_EXIT = 75
+
+
 def _worker(connection: Any, parent: int, memory: int | None) -> None:
     """Derive what the parent sends, report stages and results; never prints, never catches Ctrl-C."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
@@ -340,17 +345,41 @@ def _worker(connection: Any, parent: int, memory: int | None) -> None:
         if task is None:
             return
         index, spec, formats, stamp, cache, key = task
+        reserve = None
         try:
+            reserve = bytearray(_RESERVE_BYTES)  # freed when memory runs out, so that the report can be sent
             report = lambda stage, index=index: connection.send(("stage", index, stage))
             output = build_chain(spec, formats, stamp, report)
             _store_chain(cache, key, output)
             connection.send(("done", index, output))
-        except MemoryError:
-            connection.send(("memory", index, None))
         except ChaindynError as exc:
             connection.send(("error", index, exc))
-        except BaseException:
-            connection.send(("crash", index, traceback.format_exc()))
+        except BaseException as exc:
+            del reserve
+            try:
+                if _out_of_memory(exc, memory):
+                    connection.send(("memory", index, None))
+                else:
+                    connection.send(("crash", index, traceback.format_exc()))
+            except BaseException:
+                os._exit(OUT_OF_MEMORY_EXIT if memory is not None else 1)
+
+
+def _out_of_memory(exc: BaseException, memory: int | None) -> bool:
+    """A MemoryError, or any failure once the address space reached the limit (allocation failures inside
+    the interpreter also surface as SystemError and the like)."""
+    seen: BaseException | None = exc
+    while seen is not None:
+        if isinstance(seen, MemoryError):
+            return True
+        seen = seen.__cause__ or seen.__context__
+    if memory is None:
+        return False
+    with contextlib.suppress(OSError, ValueError):
+        for line in Path("/proc/self/status").read_text().splitlines():
+            if line.startswith("VmPeak:"):
+                return int(line.split()[1]) * 1024 >= memory * 0.9
+    return False
 
 
 class _Workers:
@@ -388,7 +417,9 @@ class _Workers:
                     kind, index, payload = connection.recv()
                 except (EOFError, OSError):
                     index = busy.pop(connection)
-                    yield "died", index, None
+                    process = self.processes[self.connections.index(connection)]
+                    process.join(5)
+                    yield ("memory" if process.exitcode == OUT_OF_MEMORY_EXIT else "died"), index, process.exitcode
                     continue
                 yield kind, index, payload
                 if kind != "stage":
@@ -418,7 +449,12 @@ def _failure(kind: str, spec: ChainSpec, payload: Any, memory: int | None) -> Ch
         )
     if kind == "error":
         return payload
-    detail = f":\n{payload}" if kind == "crash" else " (killed by the system?)"
+    if kind == "crash":
+        detail = f":\n{payload}"
+    elif isinstance(payload, int) and payload < 0:
+        detail = f" (killed by {signal.Signals(-payload).name}; by the system, for lack of memory?)"
+    else:
+        detail = f" (it exited with {payload})"
     return ChaindynError(f"{where}: the worker deriving {spec.name} failed{detail}")
 
 

@@ -61,3 +61,35 @@ def test_link_limit(case: str, text: str, limit: int, message: str | None, tmp_p
 )
 def test_duration_words(seconds: float, words: str) -> None:
     assert budget.duration(seconds) == words
+
+
+def _address_space() -> int:
+    for line in Path("/proc/self/status").read_text().splitlines():
+        if line.startswith("VmSize:"):
+            return int(line.split()[1]) * 1024
+    raise AssertionError("no VmSize")
+
+
+@pytest.mark.skipif(not Path("/proc/self/status").exists(), reason="reads the address space from /proc")
+def test_memory_limit_stops_a_derivation_with_a_clear_message(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """A derivation that outgrows the worker's memory limit stops with one line and writes nothing."""
+    from click.testing import CliRunner
+
+    from chaindyn_cli.cli import main
+
+    spec = tmp_path / "grows.yaml"
+    spec.write_text(chain("perp par perpz", inertia=1, name="grows"), encoding="utf-8")
+    limit = _address_space() + (32 << 20)  # the worker is forked from here: 32 MiB more than we use now
+    monkeypatch.setattr(budget, "WORKER_SECONDS", 0.0)
+    monkeypatch.setattr(budget, "memory_limit", lambda workers: limit)
+    result = CliRunner().invoke(main, ["derive", str(spec), "--out", str(tmp_path / "out")])
+    print(result.stderr)
+    assert result.exit_code == 2, result.output
+    assert result.stderr == (
+        f"chaindyn: error: {spec}: the derivation of grows (4 links, 2 spatial, inertia) needed more than "
+        f"{limit / (1 << 30):.1f} GiB, the memory limit; --no-limit lifts it\n"
+    )
+    assert not (tmp_path / "out").exists()
+    result = CliRunner().invoke(main, ["derive", str(spec), "--out", str(tmp_path / "out"), "--no-limit", "-q"])
+    assert result.exit_code == 0, result.output
+    assert (tmp_path / "out" / "grows.tex").is_file()

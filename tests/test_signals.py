@@ -1,0 +1,189 @@
+"""Ctrl-C and SIGKILL through real processes: workers stop at once, one line, exit 130, nothing left behind."""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import pty
+import select
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+SPECS = REPO / "specs"
+# About 10 s to derive on the development machine: long enough to be interrupted in the middle.
+BIG = (
+    "name: big\n"
+    "links: [{}, {relation: perp}, {relation: par}, {relation: perpz}, {relation: par}, {relation: perp}]\n"
+    "inertia: 1\n"
+    "meta: {datetime: 01-Jan-2026 00:00:00}\n"
+)
+
+pytestmark = pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc to find the workers")
+
+
+def _children(pid: int) -> list[int]:
+    try:
+        return [int(c) for c in Path(f"/proc/{pid}/task/{pid}/children").read_text().split()]
+    except OSError:
+        return []
+
+
+def _running(pid: int) -> bool:
+    """Alive and not a zombie (a zombie has exited; only its parent has not collected it yet)."""
+    try:
+        status = Path(f"/proc/{pid}/status").read_text()
+    except OSError:
+        return False
+    return "State:\tZ" not in status
+
+
+@contextlib.contextmanager
+def _started(args: list[str], cwd: Path) -> Iterator[subprocess.Popen[str]]:
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    process = subprocess.Popen(
+        [sys.executable, "-m", "chaindyn", *args],
+        cwd=cwd,
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,  # its own process group, as a terminal's foreground job
+        # and Ctrl-C's default action, which a test run in the background (SIGINT ignored) would pass on
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
+    try:
+        yield process
+    finally:
+        for child in _children(process.pid):
+            with contextlib.suppress(OSError):
+                os.kill(child, signal.SIGKILL)
+        if process.poll() is None:
+            process.kill()
+        process.communicate()
+
+
+def _wait_for_workers(process: subprocess.Popen[str], count: int, timeout: float = 30) -> list[int]:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        workers = _children(process.pid)
+        if len(workers) >= count:
+            time.sleep(0.5)  # let them start deriving
+            return workers
+        assert process.poll() is None, process.communicate()
+        time.sleep(0.05)
+    raise AssertionError("no workers started")
+
+
+def _specs(tmp_path: Path) -> Path:
+    specs = tmp_path / "specs"
+    shutil.copytree(SPECS / "twolink", specs / "twolink")
+    (specs / "big").mkdir()
+    (specs / "big" / "big.yaml").write_text(BIG, encoding="utf-8")
+    return specs
+
+
+@pytest.mark.parametrize("jobs", ["1", "2"])
+def test_ctrl_c_during_regenerate(tmp_path: Path, jobs: str) -> None:
+    _specs(tmp_path)
+    args = ["regenerate", "--specs", "specs", "--out", "out", "--cache", "cache", "-j", jobs, "-q"]
+    with _started(args, tmp_path) as process:
+        workers = _wait_for_workers(process, 1)
+        sent = time.monotonic()
+        os.killpg(process.pid, signal.SIGINT)  # what Ctrl-C on a terminal does
+        _, stderr = process.communicate(timeout=10)
+        took = time.monotonic() - sent
+    assert process.returncode == 130
+    assert stderr == "\nchaindyn: interrupted; nothing was written\n"
+    assert took < 2.0, f"{took:.1f} s to stop"
+    assert not any(_running(w) for w in workers)
+    assert not (tmp_path / "out").exists()
+    assert not [p.name for p in (tmp_path / "cache").glob("*.tmp")]
+
+
+def test_ctrl_c_during_derive(tmp_path: Path) -> None:
+    (tmp_path / "big.yaml").write_text(BIG, encoding="utf-8")
+    with _started(["derive", "big.yaml", "--out", "out", "-q"], tmp_path) as process:
+        workers = _wait_for_workers(process, 1)
+        os.killpg(process.pid, signal.SIGINT)
+        _, stderr = process.communicate(timeout=10)
+    assert process.returncode == 130
+    assert stderr == "\nchaindyn: interrupted; nothing was written\n"
+    assert not any(_running(w) for w in workers)
+    assert not (tmp_path / "out").exists()
+
+
+def test_workers_do_not_outlive_a_killed_regenerate(tmp_path: Path) -> None:
+    _specs(tmp_path)
+    args = ["regenerate", "--specs", "specs", "--out", "out", "--cache", "cache", "-j", "2", "-q"]
+    with _started(args, tmp_path) as process:
+        workers = _wait_for_workers(process, 2)
+        os.kill(process.pid, signal.SIGKILL)  # the parent only: nobody tells the workers
+        process.wait(10)
+        deadline = time.monotonic() + 5
+        while any(_running(w) for w in workers) and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert not any(_running(w) for w in workers), "workers outlived their parent"
+
+
+def test_the_next_run_removes_what_a_killed_one_left(tmp_path: Path) -> None:
+    """Temporary files of a run killed while writing (output folder) or caching (cache folder) are swept."""
+    specs = tmp_path / "specs"
+    shutil.copytree(SPECS / "twolink", specs / "twolink")
+    out, store = tmp_path / "out" / "twolink", tmp_path / "cache"
+    out.mkdir(parents=True)
+    store.mkdir()
+    leftovers = [out / ".dnepar2.tex.chaindyn-4000000-0badc0de.tmp", store / f"{'e' * 64}.4000000.dead.tmp"]
+    for path in leftovers:
+        path.write_text("half a file", encoding="utf-8")
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    run = subprocess.run(
+        [sys.executable, "-m", "chaindyn", "regenerate", "--specs", "specs", "--out", "out", "--cache", "cache", "-q"],
+        cwd=tmp_path,
+        env=env,
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    assert run.returncode == 0, run.stderr
+    assert not any(path.exists() for path in leftovers)
+    assert not list(tmp_path.rglob("*.tmp"))
+
+
+def test_progress_on_a_terminal_moves_through_the_stages(tmp_path: Path) -> None:
+    specs = tmp_path / "specs"
+    shutil.copytree(SPECS / "twolink", specs / "twolink")
+    main, secondary = pty.openpty()
+    env = {**os.environ, "PYTHONPATH": str(REPO), "COLUMNS": "200"}
+    process = subprocess.Popen(
+        [sys.executable, "-m", "chaindyn", "regenerate", "--specs", "specs", "--out", "out", "--no-cache", "-j", "1"],
+        cwd=tmp_path,
+        env=env,
+        stdout=subprocess.DEVNULL,
+        stderr=secondary,
+    )
+    os.close(secondary)
+    shown = b""
+    while True:
+        ready, _, _ = select.select([main], [], [], 30)
+        if not ready:
+            break
+        try:
+            chunk = os.read(main, 4096)
+        except OSError:  # the terminal closed: the command has ended
+            break
+        if not chunk:
+            break
+        shown += chunk
+    os.close(main)
+    assert process.wait(30) == 0
+    text = shown.decode("utf-8", "replace")
+    for stage in ("dnepar2: M", "dnepar2: compaction", "dnepar2: C and B", "dnepar2: rendering", "100%"):
+        assert stage in text, text
