@@ -15,6 +15,7 @@ parent everywhere); on Ctrl-C the parent kills them at once and nothing has been
 from __future__ import annotations
 
 import contextlib
+import functools
 import hashlib
 import importlib.util
 import os
@@ -286,8 +287,9 @@ def _templates_dir() -> Path:
     return PACKAGE_DIR / "templates"
 
 
+@functools.cache
 def engine_digest() -> str:
-    """Changes whenever the engine, the templates or a library that shapes the output change."""
+    """Changes whenever the engine, the templates or a library that shapes the output change (read once a run)."""
     from chaindyn_cli import __version__
 
     digest = hashlib.sha256(__version__.encode())

@@ -187,3 +187,23 @@ def test_progress_on_a_terminal_moves_through_the_stages(tmp_path: Path) -> None
     text = shown.decode("utf-8", "replace")
     for stage in ("dnepar2: M", "dnepar2: compaction", "dnepar2: C and B", "dnepar2: rendering", "100%"):
         assert stage in text, text
+
+
+def test_regenerate_waits_for_another_writer_of_the_same_folder(tmp_path: Path) -> None:
+    """Two regenerates into one folder cannot interleave: the second waits for the first's lock."""
+    from chaindyn_cli import writer
+
+    specs = tmp_path / "specs"
+    shutil.copytree(SPECS / "twolink", specs / "twolink")
+    out = tmp_path / "out"
+    with _started(["regenerate", "--specs", "specs", "--out", "out", "--no-cache"], tmp_path) as process:
+        with writer.locked(out):
+            assert process.stderr is not None
+            assert process.stderr.readline() == "chaindyn: waiting for another chaindyn writing to out\n"
+            time.sleep(0.5)
+            assert process.poll() is None and not list(out.iterdir())  # nothing written while we hold the lock
+            writer.write_files(out, {"mine.txt": "ours"})
+        stdout, _ = process.communicate(timeout=30)
+    assert process.returncode == 0
+    assert stdout.splitlines()[-1] == "3 chains, 44 files in out; 44 changed"
+    assert (out / "mine.txt").read_text(encoding="utf-8") == "ours"
