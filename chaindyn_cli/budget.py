@@ -1,9 +1,12 @@
 """What a chain will cost before it is derived, and the limits that keep absurd work from exhausting the machine.
 
 The time estimate is a fit, by `bench/estimate.py`, of ln(seconds to derive and render every format) on the
-spec's shape: links, how many joints are spatial (perp or perpz: each multiplies the trigonometric terms),
-inertia, COGs at fractions of the links, branches. It only needs to tell seconds from minutes (to say so
-before a long chain starts) and from hours (to refuse by default); `bench/ESTIMATE.md` shows how well it does.
+spec's shape: links; the summed length of every link's path from the base (a link's velocity carries every
+joint below it, so a long serial chain costs more than a bushy tree of as many links); the summed number of
+spatial joints (perp, perpz) on those paths (each multiplies the trigonometric terms); inertia; COGs at
+fractions of the links. It only needs to tell seconds from minutes (to say so before a long chain starts)
+and from hours; `bench/ESTIMATE.md` shows how well it does (within a factor 1.3 for half the sample, 4 at
+worst).
 """
 
 from __future__ import annotations
@@ -15,9 +18,9 @@ from collections.abc import Iterable
 from chaindyn_cli.errors import ChaindynError
 from chaindyn_cli.model.spec import ChainSpec
 
-FEATURE_NAMES: tuple[str, ...] = ("1", "links", "spatial joints", "inertia", "cog fractions", "branches")
+FEATURE_NAMES: tuple[str, ...] = ("1", "links", "path lengths", "spatial joints on paths", "inertia", "cog fractions")
 #: ln(seconds) = COEFFICIENTS . features (bench/estimate.py, bench/ESTIMATE.md)
-COEFFICIENTS: tuple[float, ...] = (-9.0, 1.6, 0.45, 0.3, 0.1, -0.2)
+COEFFICIENTS: tuple[float, ...] = (-0.976, -0.9, 0.388, 0.246, 0.079, 0.191)
 
 #: Chains above this many links are refused unless --max-links or --no-limit says otherwise.
 DEFAULT_MAX_LINKS = 7
@@ -32,10 +35,16 @@ class LimitError(ChaindynError):
 
 
 def features(spec: ChainSpec) -> list[float]:
-    spatial = sum(1 for link in spec.links if link.relation in ("perp", "perpz"))
+    path_lengths = spatial_on_paths = 0
+    for link in spec.links:
+        index = link.index
+        while index:  # down to the base
+            below = spec.links[index - 1]
+            path_lengths += 1
+            spatial_on_paths += below.relation in ("perp", "perpz")
+            index = below.parent
     fractions = 1.0 if any(link.cog != 0 for link in spec.links) else 0.0
-    branches = sum(1 for link in spec.links if link.parent not in (0, link.index - 1))
-    return [1.0, float(spec.numlinks), float(spatial), _inertia(spec), fractions, float(branches)]
+    return [1.0, float(spec.numlinks), float(path_lengths), float(spatial_on_paths), _inertia(spec), fractions]
 
 
 def _inertia(spec: ChainSpec) -> float:

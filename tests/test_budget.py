@@ -93,3 +93,19 @@ def test_memory_limit_stops_a_derivation_with_a_clear_message(tmp_path: Path, mo
     result = CliRunner().invoke(main, ["derive", str(spec), "--out", str(tmp_path / "out"), "--no-limit", "-q"])
     assert result.exit_code == 0, result.output
     assert (tmp_path / "out" / "grows.tex").is_file()
+
+
+def test_estimate_agrees_with_the_committed_measurements() -> None:
+    """bench/estimate-measurements.json: every chain that took more than a second is estimated within 4x."""
+    import json
+
+    saved = json.loads((Path(__file__).resolve().parents[1] / "bench" / "estimate-measurements.json").read_text())
+    checked = 0
+    for entry in saved["measurements"]:
+        seconds = entry["measured"]["seconds"] if entry["measured"] else None
+        if seconds is None or seconds < 1:
+            continue
+        estimate = budget.estimate_seconds(parse_spec(entry["spec"], "sample.yaml"))
+        assert seconds / 4 <= estimate <= seconds * 4, (entry["spec"], seconds, estimate)
+        checked += 1
+    assert checked >= 20
