@@ -889,6 +889,6 @@ def test_file_too_big_to_be_a_spec(tmp_path: Path) -> None:
 
 
 def test_many_bad_links_give_one_line(tmp_path: Path) -> None:
-    """1.5 million invalid links: one problem, not one per link."""
-    message, path = _load_error(tmp_path, "name: x\nlinks: [" + "bad, " * 150_000 + "bad]\n")
-    assert message == f"{path}:2:8: links: has 150001 links; a spec may have at most 1000"
+    """Many invalid links (the issue: 1.5 million printed 179 MB): one problem, not one per link."""
+    message, path = _load_error(tmp_path, "name: x\nlinks: [" + "bad, " * 1500 + "bad]\n")
+    assert message == f"{path}:2:8: links: has 1501 links; a spec may have at most 1000"
