@@ -91,7 +91,7 @@ def check_links(specs: Iterable[ChainSpec], max_links: int | None) -> None:
         if spec.numlinks > max_links:
             lines.append(
                 f"{spec.source or spec.name}: links: {spec.numlinks} links is more than the limit of {max_links} "
-                f"(expected: {duration(estimate_seconds(spec))} and much memory); "
+                f"(expected time: {duration(estimate_seconds(spec))}); "
                 f"--max-links {spec.numlinks} or --no-limit lifts it"
             )
     if lines:

@@ -110,10 +110,13 @@ def _say(quiet: bool) -> Callable[[str], None]:
 
 
 @contextmanager
-def _progress(jobs: Sequence[ChainJob], show: bool, label: str) -> Iterator[Progress | None]:
-    """A bar on stderr that moves with every stage of every chain, weighted by each chain's expected time."""
+def _progress(
+    jobs: Sequence[ChainJob], show: bool, label: str, say: Callable[[str], None]
+) -> Iterator[tuple[Progress | None, Callable[[str], None]]]:
+    """A bar on stderr that moves with every stage of every chain, weighted by each chain's expected time,
+    and a way to print a line above it."""
     if not show:
-        yield None
+        yield None, say
         return
     from chaindyn_cli import budget, pipeline
 
@@ -135,7 +138,12 @@ def _progress(jobs: Sequence[ChainJob], show: bool, label: str) -> Iterator[Prog
                 bar.current_item = item
                 bar.render_progress()
 
-        yield advance
+        def above(line: str) -> None:
+            click.echo("\r\033[K", err=True, nl=False)  # clear the bar's line, print, draw the bar again
+            say(line)
+            bar.render_progress()
+
+        yield advance, above
 
 
 def _open_cache(no_cache: bool, cache_dir: Path | None) -> Cache | None:
@@ -160,8 +168,9 @@ def _build(
 ) -> list[ChainOutput]:
     from chaindyn_cli import pipeline
 
-    with _progress(chain_jobs, show_progress and not quiet and sys.stderr.isatty(), label) as progress:
-        builder = pipeline.Builder(formats, stamps, jobs, store, limit, progress, _say(quiet))
+    show = show_progress and not quiet and sys.stderr.isatty()
+    with _progress(chain_jobs, show, label, _say(quiet)) as (progress, say):
+        builder = pipeline.Builder(formats, stamps, jobs, store, limit, progress, say)
         return builder.build(chain_jobs)
 
 

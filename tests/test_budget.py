@@ -38,8 +38,7 @@ LIMITS = [
         "above",
         chain("par par perp"),
         3,
-        "SPEC: links: 4 links is more than the limit of 3 (expected: 1 s and much memory); --max-links 4 or "
-        "--no-limit lifts it",
+        "SPEC: links: 4 links is more than the limit of 3 (expected time: 1 s); --max-links 4 or --no-limit lifts it",
     ),
 ]
 
