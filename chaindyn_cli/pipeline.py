@@ -390,6 +390,12 @@ class _Workers:
     def __init__(self, count: int, memory: int | None) -> None:
         import multiprocessing
 
+        # What every worker needs, imported once here so that forked workers share it instead of each
+        # importing sympy and the renderers again.
+        import chaindyn_cli.engine.derivation
+        import chaindyn_cli.publish.json_doc
+        import chaindyn_cli.publish.render  # noqa: F401
+
         methods = multiprocessing.get_all_start_methods()
         context = multiprocessing.get_context("fork" if "fork" in methods else None)
         self.connections = []
