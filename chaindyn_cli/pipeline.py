@@ -50,8 +50,8 @@ CLOSED_FORM_MAX_LINKS = 5
 PACKAGE_DIR = Path(__file__).resolve().parent
 #: Libraries whose version changes what the renderers print.
 OUTPUT_LIBRARIES: tuple[str, ...] = ("sympy", "jinja2", "pylatexenc")
-#: Share of a chain's time each stage takes (measured on 5- and 6-link chains), for the progress bar.
-STAGE_SHARES: dict[str, float] = {"M": 0.02, "compaction": 0.34, "C and B": 0.14, "rendering": 0.4, "code": 0.1}
+#: Share of a chain's time each stage takes (measured on a 5-link chain with inertia, every format), for the bar.
+STAGE_SHARES: dict[str, float] = {"M": 0.03, "compaction": 0.44, "C and B": 0.18, "rendering": 0.3, "code": 0.05}
 
 _NUMBER_WORDS = {1: "one", 2: "two", 3: "three", 4: "four", 5: "five", 6: "six", 7: "seven", 8: "eight"}
 
