@@ -537,22 +537,20 @@ def constant_relations(derivation: Derivation) -> tuple[ConstantRelation, ...]:
     base = reg.base
     kinematic = reg.kinematic
     ordered = sorted(range(len(base)), key=lambda b: _preference(reg.parameters[base.columns[b]]))
+    definitions = [base.definitions[beta] for beta in base.parameters]
+    others = sorted(
+        set().union(*(e.free_symbols for e in (*definitions, *(d for _, d in derivation.constants)))) - set(kinematic),
+        key=str,
+    )
+    # every polynomial once, as exponent dictionaries over (others, kinematic): cheap exact comparisons
+    variables = (*others, *kinematic)
+    beta_terms = [_as_dict(definition, variables) for definition in definitions]
+    vectors: dict[int, dict[tuple[int, ...], Poly]] = {b: _split_vector(beta_terms[b], len(others)) for b in ordered}
     relations = []
     for constant, definition in derivation.constants:
-        equals = []
-        for b in ordered:
-            beta = base.parameters[b]
-            ratio = sp.cancel(definition / base.definitions[beta])
-            if ratio.is_Rational:
-                equals.append((beta, ratio))
-        others = sorted(
-            (definition.free_symbols | set().union(*(d.free_symbols for d in base.definitions.values())))
-            - set(kinematic),
-            key=str,
-        )
-        vectors = {b: _coefficient_vector(base.definitions[base.parameters[b]], others, kinematic) for b in ordered}
-        vectors[-1] = _coefficient_vector(definition, others, kinematic)
-        _, found = dependencies(vectors, [*ordered, -1], len(kinematic))
+        terms = _as_dict(definition, variables)
+        equals = [(base.parameters[b], ratio) for b in ordered if (ratio := _ratio(terms, beta_terms[b])) is not None]
+        _, found = dependencies({**vectors, -1: _split_vector(terms, len(others))}, [*ordered, -1], len(kinematic))
         expression = None
         if -1 in found:
             scale, numerators = found[-1]
@@ -567,15 +565,23 @@ def constant_relations(derivation: Derivation) -> tuple[ConstantRelation, ...]:
     return tuple(relations)
 
 
-def _coefficient_vector(
-    expr: sp.Expr, others: list[sp.Symbol], kinematic: tuple[sp.Symbol, ...]
-) -> dict[tuple[int, ...], Poly]:
-    """A polynomial as a vector over monomials of `others`, entries polynomials in the kinematic symbols."""
-    poly = sp.Poly(expr, *others, *kinematic, domain="QQ")
+def _ratio(a: Poly, b: Poly) -> sp.Rational | None:
+    """r with a = r b for polynomials given as exponent dictionaries, if there is one."""
+    if not a or set(a) != set(b):
+        return None
+    first = next(iter(a))
+    r = a[first] / b[first]
+    if any(a[m] != r * b[m] for m in a):
+        return None
+    return sp.Rational(r.numerator, r.denominator)
+
+
+def _split_vector(terms: Poly, nothers: int) -> dict[tuple[int, ...], Poly]:
+    """A polynomial over (others, kinematic) as a vector over monomials of `others`, entries polynomials in
+    the kinematic symbols."""
     vector: dict[tuple[int, ...], Poly] = {}
-    for mono, c in poly.terms():
-        entry = vector.setdefault(tuple(mono[: len(others)]), {})
-        entry[tuple(mono[len(others) :])] = Fraction(int(c.p), int(c.q))
+    for mono, c in terms.items():
+        vector.setdefault(mono[:nothers], {})[mono[nothers:]] = c
     return vector
 
 
