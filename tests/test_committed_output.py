@@ -1,4 +1,5 @@
-"""The committed output/: every text expression in every chain's .tex reads back to the derived entry."""
+"""The committed output/: every text expression in every chain's .tex reads back to the derived entry, and
+the base-parameter section to the regressor's Y_b and base parameters."""
 
 from __future__ import annotations
 
@@ -9,6 +10,7 @@ import sympy as sp
 
 from chaindyn_cli.check.published import load_published
 from chaindyn_cli.engine.derivation import MATRIX_NAMES, derive
+from chaindyn_cli.engine.regressor import regressor
 from chaindyn_cli.model.spec import find_specs, load_spec
 
 REPO = Path(__file__).resolve().parents[1]
@@ -30,3 +32,10 @@ def test_text_expressions_parse_back_to_the_derivation(spec_file: Path) -> None:
         # ... and mean the same once they are expanded
         difference = document.expanded(name) - derivation.expanded(name)
         assert difference.applyfunc(lambda e: sp.expand(sp.expand_trig(e))) == sp.zeros(*difference.shape), name
+    base = regressor(derivation).base
+    assert document.matrices["Y_b"] == base.Y  # exactly, in the rates, accelerations and g_x, g_y, g_z
+    for beta in base.parameters:
+        assert document.matrices[beta.name] == sp.ImmutableMatrix([[base.definitions[beta]]]), beta
+    assert set(document.matrices) - set(published) - {"Y_b", *(b.name for b in base.parameters)} == set(
+        document.matrices
+    ) & {t.name for t in document.temporaries}

@@ -40,6 +40,7 @@ import sympy as sp
 
 from chaindyn_cli import ChainSpec, Derivation, LinkSpec, load_spec
 from chaindyn_cli.engine.kinematics import frames
+from chaindyn_cli.engine.regressor import regressor
 from chaindyn_cli.model import symbols
 from chaindyn_cli.model.linkage import linkage_from_spec
 from chaindyn_cli.model.spec import Meta, parse_spec
@@ -405,28 +406,44 @@ def matlab_code(path: Path) -> str:
 def test_matlab_blocks_run_in_octave_and_give_the_derivation(
     documents: Path, derivations: dict[str, Derivation]
 ) -> None:
+    """The blocks give the derivation's matrices, Y_b and the base parameters at random angles, rates,
+    accelerations, gravity and parameters; and, from the document alone, Y_b beta is the torque
+    M qdd + B [qd qd] + C [qd^2] + G g of the same document (gravity off the axes it shows)."""
     octave = tool("octave-cli", "octave")
     rng = random.Random(20250321)
     files = chain_files(documents, ".md") + chain_files(documents, ".org")
     script: list[str] = []
     expected: dict[tuple[str, str], list[float]] = {}
-    for number, path in enumerate(files):
+    for path in files:
         d = derivations[path.stem]
+        n = d.spec.numlinks
+        base = regressor(d).base
         tag = f"{path.parent.name}/{path.name}"
         point = {a: rng.uniform(-math.pi, math.pi) for a in d.angles}
         point |= {p: rng.uniform(0.3, 2.0) for p in sorted(d.parameters, key=str)}
+        point |= {symbols.by_name(f"thetad_{i}"): rng.uniform(-2.0, 2.0) for i in range(1, n + 1)}
+        point |= {symbols.by_name(f"thetadd_{i}"): rng.uniform(-3.0, 3.0) for i in range(1, n + 1)}
+        point |= {symbols.by_name(f"g_{w}"): rng.uniform(-9.0, 9.0) for w in d.spec.gravity_axes}
+        point |= {symbols.by_name(f"g_{w}"): 0.0 for w in "xyz" if w not in d.spec.gravity_axes}
         assignments = "\n".join(f"{symbol.name} = {value!r};" for symbol, value in point.items())
         shown = [name for name in d.published if d.matrices[name].cols]
-        prints = "\n".join(f'printf("%s|{name}|%s\\n", tag, sprintf("%.17g,", {name}(:)));' for name in shown)
+        quantities = [*shown, "Y_b", *(b.name for b in base.parameters)]
+        prints = "\n".join(f'printf("%s|{name}|%s\\n", tag, sprintf("%.17g,", {name}(:)));' for name in quantities)
+        real = path.stem != "hugeperppar3"  # its G_z and B are made up for the layout: no torque to agree with
+        check = _torque_check(d, base) if real else ""
         script.append(
             f"clear;\ntag = '{tag}';\ntry\n{assignments}\n{matlab_code(path)}\n{prints}\n"
-            f"catch err\nprintf('%s|ERROR|%s\\n', tag, err.message);\nend\n"
+            f"{check}\ncatch err\nprintf('%s|ERROR|%s\\n', tag, err.message);\nend\n"
         )
         values = {symbol: sp.Float(value, 30) for symbol, value in point.items()}
         for name in shown:
             evaluated = d.expanded(name).xreplace(values).evalf(30)
             expected[(tag, name)] = [float(e) for e in evaluated.T]  # column-major, as M(:)
-        assert number >= 0
+        expected[(tag, "Y_b")] = [float(e) for e in base.Y.xreplace(values).evalf(30).T]
+        for beta in base.parameters:
+            expected[(tag, beta.name)] = [float(base.definitions[beta].xreplace(values).evalf(30))]
+        if real:
+            expected[(tag, "tau")] = [0.0] * n
     source = documents / "blocks.m"
     source.write_text("\n".join(script), encoding="utf-8")
     run = subprocess.run([octave, "--no-gui", "--quiet", str(source)], capture_output=True, text=True, timeout=900)
@@ -440,12 +457,26 @@ def test_matlab_blocks_run_in_octave_and_give_the_derivation(
             results[(tag, name)] = [float(v) for v in values.rstrip(",").split(",")]
     for key, want in expected.items():
         got = results.get(key)
+        scale = max([1.0, *(abs(w) for w in want)]) if key[1] == "tau" else 1.0
         if got is None:
             problems.append(f"{key}: not computed")
-        elif len(got) != len(want) or any(abs(g - w) > 1e-9 * max(1.0, abs(w)) for g, w in zip(got, want)):
-            problems.append(f"{key}: Octave {got[:3]}..., derivation {want[:3]}...")
+        elif len(got) != len(want) or any(abs(g - w) > 1e-9 * max(scale, abs(w)) for g, w in zip(got, want)):
+            problems.append(f"{key}: Octave {got[:3]}..., expected {want[:3]}...")
     assert not problems, "\n".join(problems[:20])
-    print(f"{len(files)} files, {len(results)} matrices agree")
+    print(f"{len(files)} files, {len(results)} quantities agree")
+
+
+def _torque_check(d: Derivation, base) -> str:
+    """Octave lines printing Y_b beta - (M qdd + B [qd qd] + C [qd^2] + G g), all from the document's blocks."""
+    n = d.spec.numlinks
+    vector = lambda names: "[" + "; ".join(names) + "]"
+    qd = [f"thetad_{i}" for i in range(1, n + 1)]
+    terms = [f"M*{vector([f'thetadd_{i}' for i in range(1, n + 1)])}", f"C*{vector([f'{r}^2' for r in qd])}"]
+    if d.matrices["B"].cols:
+        terms.append(f"B*{vector([f'{qd[j]}*{qd[k]}' for j in range(n) for k in range(j + 1, n)])}")
+    terms += [f"G_{w}*g_{w}" for w in d.spec.gravity_axes]
+    beta = vector([b.name for b in base.parameters])
+    return f'tau = Y_b*{beta} - ({" + ".join(terms)});\nprintf("%s|tau|%s\\n", tag, sprintf("%.17g,", tau(:)));'
 
 
 # ---------------------------------------------------------------------------------------------------

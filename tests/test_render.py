@@ -22,6 +22,7 @@ import sympy as sp
 from sympy.parsing.sympy_parser import convert_xor, parse_expr, standard_transformations
 
 from chaindyn_cli import ChainSpec, Derivation, load_spec
+from chaindyn_cli.engine.regressor import regressor
 from chaindyn_cli.model import symbols
 from chaindyn_cli.model.spec import LinkSpec, Meta
 from chaindyn_cli.publish.notation import latex
@@ -219,7 +220,11 @@ def test_wide_entries_become_temporaries() -> None:
     c_cells = blocks["C"].cells
     assert c_cells[1][0] == "t_{2}" and c_cells[0][1] == "-t_{2}"
     assert blocks["B"].cells[0][0] == "-t_{3}"
-    assert [name for name in blocks if name.startswith("t_")] == ["t_1", "t_2", "t_3"]
+    temporaries = [name for name in blocks if name.startswith("t_")]
+    assert temporaries[:3] == ["t_1", "t_2", "t_3"]
+    # the others stand for wide entries of Y_b, numbered on after those of the published matrices
+    shown = {cell.strip("-") for row in blocks["Y_b"].cells for cell in row}
+    assert {f"t_{{{name[2:]}}}" for name in temporaries[3:]} == shown & {f"t_{{{k}}}" for k in range(4, 99)}
     lines = text.splitlines()
     assert lines[lines.index(r"\[M=") + 12] == "where"
 
@@ -417,11 +422,30 @@ def check_text_expressions(d: Derivation, blocks: dict[str, ParsedBlock]) -> Non
                 assert shown.xreplace(temporaries) == entry, f"{name}({i + 1},{j + 1}) shows {cell}"
     for symbol, definition in d.constants:
         assert read(blocks[symbol.name].texts[0]) == definition
+    check_base_parameters(d, blocks, read, temporaries)
     for symbol, value in temporaries.items():  # a temporary shown as a sum of temporaries adds up
         parts = temporary_sum(blocks[symbol.name].latex)
         if parts:
             total = sum(sign * temporaries[symbols.temporary(k)] for sign, k in parts)
             assert sp.expand((total - value).xreplace(temporaries)) == 0, symbol
+
+
+def check_base_parameters(
+    d: Derivation, blocks: dict[str, ParsedBlock], read: Callable[[str], sp.Expr], temporaries: dict
+) -> None:
+    """Y_b and every base parameter's definition read back to the regressor's, exactly; the cells shown
+    are the entries or the temporaries that stand for them."""
+    base = regressor(d).base
+    block = blocks["Y_b"]
+    rows, cols = base.Y.shape
+    assert len(block.texts) == rows * cols
+    assert sp.ImmutableMatrix(cols, rows, [read(t) for t in block.texts]).T == base.Y
+    for i, row in enumerate(block.cells):
+        for j, cell in enumerate(row):
+            if cell != latex(base.Y[i, j]):
+                assert read(cell.replace("{", "").replace("}", "")).xreplace(temporaries) == base.Y[i, j], cell
+    for beta in base.parameters:
+        assert read(blocks[beta.name].texts[0]) == base.definitions[beta], beta
 
 
 def temporary_sum(tex: str) -> list[tuple[int, int]] | None:

@@ -9,6 +9,7 @@ import sympy as sp
 from conftest import spec_files
 
 from chaindyn_cli import ChainSpec, Derivation, load_spec
+from chaindyn_cli.engine.regressor import regressor
 from chaindyn_cli.publish import notation
 from chaindyn_cli.publish.texwidth import Node, latex_width, parse, parse_fast, parse_pylatexenc
 
@@ -35,9 +36,12 @@ def normalised(nodes: list[Node]) -> list[Node]:
 
 
 def printed(d: Derivation) -> set[str]:
-    """The LaTeX of every entry, of every top-level term and of every constant of a derivation."""
+    """The LaTeX of every entry, of every top-level term and of every constant of a derivation, and of Y_b
+    and the base parameters."""
     exprs: list[sp.Expr] = [e for name in d.published for e in d.matrices[name]]
     exprs += [definition for _, definition in d.constants]
+    base = regressor(d).base
+    exprs += [*base.Y, *base.definitions.values()]
     found = set()
     for expr in exprs:
         found.add(notation.latex(expr))
@@ -71,6 +75,8 @@ def test_every_printed_entry_takes_the_fast_path_and_reads_as_pylatexenc_reads_i
         r"x_\theta",
         r"\frac {a} {b}",
         r"s_{1,10}\,c_{12}",
+        r"{\dot{\theta}_{1}}^2\,\ddot{\theta}_{2}",
+        r"x_\dot{\theta}",
     ],
 )
 def test_edge_cases_agree(tex: str) -> None:

@@ -108,9 +108,13 @@ def by_name(name: str) -> sp.Symbol:
 
 
 def parse_names(n_links: int) -> dict[str, sp.Symbol]:
-    """Every name a text expression of an n-link chain may use, for sympify(locals=...)."""
+    """Every name a text expression of an n-link chain may use, for sympify(locals=...): the angles and the
+    family's parameters, and what the base regressor Y_b holds besides (rates, accelerations, gravity)."""
     names: dict[str, sp.Symbol] = {}
     for i in range(1, n_links + 1):
-        for sym in (theta(i), length(i), cog_length(i), mass(i), *(inertia(a, i) for a in ("xx", "yy", "zz"))):
+        motion = (by_name(f"thetad_{i}"), by_name(f"thetadd_{i}"))
+        for sym in (theta(i), length(i), cog_length(i), mass(i), *(inertia(a, i) for a in ("xx", "yy", "zz")), *motion):
             names[sym.name] = sym
+    for axis in "xyz":
+        names[f"g_{axis}"] = by_name(f"g_{axis}")
     return names

@@ -21,11 +21,21 @@ from dataclasses import dataclass, field, replace
 import sympy as sp
 
 from chaindyn_cli.engine.derivation import Derivation
+from chaindyn_cli.engine.regressor import ConstantRelation, Regressor
 from chaindyn_cli.model import symbols
 from chaindyn_cli.publish import notation
 from chaindyn_cli.publish.texwidth import MEDIUM_SPACE_PT, latex_width
 
-__all__ = ["MAX_DISPLAY_HEIGHT_PT", "PAPER", "TEXT_WIDTH_PT", "WIDTH_BUDGET_PT", "Block", "Section", "sections"]
+__all__ = [
+    "MAX_DISPLAY_HEIGHT_PT",
+    "PAPER",
+    "TEXT_WIDTH_PT",
+    "WIDTH_BUDGET_PT",
+    "BaseShown",
+    "Block",
+    "Section",
+    "sections",
+]
 
 #: Page geometry of the master document; chain files are laid out for its text width.
 PAPER, MARGIN_CM = "a4paper", 2
@@ -84,7 +94,8 @@ class Section:
     constants it uses), or any other named list of displays; `note` is prose (with $math$) shown first.
 
     `code` lists the MATLAB statements in an order that runs: constants before the matrix that uses them
-    (temporaries are only a typesetting aid and stay out of it).
+    (temporaries are only a typesetting aid and stay out of it); base parameters are statements like the
+    matrices'.
     """
 
     name: str
@@ -92,6 +103,8 @@ class Section:
     blocks: tuple[Block, ...]
     note: str | None = None
     prelude: tuple[str, ...] = ()  # MATLAB lines before the statements (preallocation)
+    items: tuple[str, ...] = ()  # prose (with $math$) listed after the note
+    heading: bool = False  # the .tex shows the title too (the published quantities go without one)
 
     @property
     def code(self) -> tuple[str, ...]:
@@ -385,8 +398,9 @@ def _columns_note(name: str, n: int) -> str | None:
     return None
 
 
-def sections(derivation: Derivation) -> list[Section]:
-    """Every published quantity with the displays it needs, in the published order.
+def sections(derivation: Derivation, base: BaseShown | None = None) -> list[Section]:
+    """Every published quantity with the displays it needs, in the published order, then (given `base`)
+    the base parameters and Y_b.
 
     A matrix without columns (B of a one-link chain: there are no products of two rates) has no display,
     only a note that says so.
@@ -417,9 +431,168 @@ def sections(derivation: Derivation) -> list[Section]:
                 followers[0] = replace(followers[0], before="where")
         prelude = (f"{name} = zeros({full.rows}, {full.cols});",)
         sections.append(Section(name, title, tuple(blocks + followers), _columns_note(name, n), prelude))
+    if base is not None:
+        sections.append(_base_section(base, temps))
     return sections
 
 
 def temporaries(layout: Sequence[Section]) -> list[sp.Symbol]:
     """The temporaries a laid-out document defines."""
     return [symbols.temporary(int(b.name[2:])) for s in layout for b in s.blocks if b.role == "temporary"]
+
+
+# ---------------------------------------------------------------------------------------------------
+# Base parameters: tau = Y_b beta
+# ---------------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class BaseShown:
+    """What a document shows of a chain's base parameters (engine/regressor.py), in the order of beta."""
+
+    parameters: tuple[sp.Symbol, ...]  # beta
+    definitions: tuple[sp.Expr, ...]  # each beta in the spec's parameters
+    regrouping: tuple[tuple[sp.Symbol, tuple[tuple[sp.Expr, tuple[sp.Symbol, ...]], ...]], ...]
+    # (the standard parameter beta keeps, ((coefficient, standard parameters regrouped with it), ...))
+    Y: sp.ImmutableMatrix  # Y_b, n x len(beta)
+    standard: tuple[tuple[sp.Symbol, sp.Expr], ...]  # pi and each one's definition
+    unused: tuple[sp.Symbol, ...]  # standard parameters that do not enter tau
+    relations: tuple[ConstantRelation, ...]  # how the grouped constants a_k relate to beta
+
+    @classmethod
+    def of(cls, reg: Regressor, relations: tuple[ConstantRelation, ...]) -> BaseShown:
+        base = reg.base
+        regrouping = []
+        for row in range(len(base)):
+            kept = reg.parameters[base.columns[row]]
+            groups: dict[sp.Expr, list[sp.Symbol]] = {}
+            for p, standard in enumerate(reg.parameters):
+                coefficient = base.K[row, p]
+                if standard != kept and coefficient != 0:
+                    groups.setdefault(sp.factor(coefficient), []).append(standard)
+            regrouping.append((kept, tuple((c, tuple(members)) for c, members in groups.items())))
+        return cls(
+            parameters=base.parameters,
+            definitions=tuple(base.definitions[b] for b in base.parameters),
+            regrouping=tuple(regrouping),
+            Y=base.Y,
+            standard=tuple((p, reg.definitions[p]) for p in reg.parameters),
+            unused=reg.unused,
+            relations=relations,
+        )
+
+    def expressions(self) -> list[sp.Expr]:
+        """Every expression the section shows (for the legend's symbols)."""
+        shown: list[sp.Expr] = [*self.parameters, *self.definitions, *self.Y]
+        shown += [e for p, definition in self.standard for e in (p, definition)]
+        shown += [c * m for _, groups in self.regrouping for c, members in groups for m in members]
+        shown += [r.expression for r in self.relations if r.expression is not None]
+        return shown
+
+
+def _sum_latex(terms: Sequence[sp.Expr]) -> str:
+    """LaTeX of a sum whose terms are printed in the order given (sympy would reorder them)."""
+    out = ""
+    for k, term in enumerate(terms):
+        if notation.is_negative_term(term):
+            out += "-" + _latex(-term)
+        else:
+            out += ("+" if k else "") + _latex(term)
+    return out
+
+
+def _math_list(items: Sequence[str]) -> str:
+    """'$a$', '$a$ and $b$', '$a$, $b$ and $c$'."""
+    math = [f"${item}$" for item in items]
+    return math[0] if len(math) == 1 else ", ".join(math[:-1]) + " and " + math[-1]
+
+
+def _base_items(base: BaseShown) -> list[str]:
+    """The prose of the base-parameter section: pi and its definitions, each regrouping, the a_k."""
+    standard = [
+        _latex(p) if sp.expand(definition - p) == 0 else f"{_latex(p)} = {_latex(definition)}"
+        for p, definition in base.standard
+    ]
+    items = [
+        f"the standard parameters $\\pi$ of this chain ({len(standard)}): " + ", ".join(f"${s}$" for s in standard)
+    ]
+    if base.unused:
+        verb, column = ("does", "its column") if len(base.unused) == 1 else ("do", "their columns")
+        items.append(
+            f"{_math_list([_latex(p) for p in base.unused])} {verb} not enter $\\tau$ ({column} of $Y$ "
+            "zero): no measurement can tell them"
+        )
+    plain = []
+    for beta, (kept, groups) in zip(base.parameters, base.regrouping):
+        if not groups:
+            plain.append(_latex(beta))
+            continue
+        terms = [kept, *(c * sp.Add(*members) for c, members in groups)]
+        items.append(f"${_latex(beta)} = {_sum_latex(terms)}$")
+    if plain:
+        items.append(f"{_math_list(plain)}: standard parameters that are base parameters as they are")
+    if base.relations:
+        items.append(_constants_item(base.relations))
+    return items
+
+
+def _constants_item(relations: Sequence[ConstantRelation]) -> str:
+    """Which grouped constants a_k of M are base parameters, and how the others are made of them."""
+    equal, combined, other = [], [], []
+    for relation in relations:
+        name = _latex(relation.constant)
+        if relation.equals:
+            beta, ratio = relation.equals[0]
+            equal.append(f"{name} = {_latex(ratio * beta)}")
+        elif relation.expression is not None:
+            combined.append(f"{name} = {_latex(relation.expression)}")
+        else:
+            other.append(name)
+    parts = []
+    if equal:
+        verb = "is a base parameter" if len(equal) == 1 else "are base parameters"
+        parts.append(f"{_math_list(equal)} {verb}")
+    if combined:
+        verb = "is a combination" if len(combined) == 1 else "are combinations"
+        parts.append(f"{_math_list(combined)} {verb} of base parameters")
+    if other:
+        verb = "is not a combination" if len(other) == 1 else "are not combinations"
+        parts.append(f"{_math_list(other)} {verb} of base parameters")
+    return "of the grouped constants of $M$, " + "; ".join(parts)
+
+
+def _base_section(base: BaseShown, temps: _Temporaries) -> Section:
+    """Y_b with its temporaries, then each base parameter's definition in the spec's parameters."""
+    n, k = base.Y.shape
+    names = ", ".join(f"${_latex(b)}$" for b in base.parameters)
+    note = (
+        r"$\tau$ is linear in the inertial parameters: $\tau = Y\,\pi = Y_b\,\beta$. The standard parameters "
+        r"$\pi$ of link $i$ are taken in frame $i$ about its origin: the mass $m_i$, the first moments $MX_i$, "
+        r"$MY_i$, $MZ_i$ ($m_i$ times the COG) and the inertia about the origin $XX_i$, $XY_i$, $XZ_i$, $YY_i$, "
+        r"$YZ_i$, $ZZ_i$, those this chain's model makes non-zero. The base parameters $\beta$ are the "
+        f"{k} combinations of them that the torques determine (what identification can estimate): each keeps "
+        r"one column of $Y$ and is named after its standard parameter, with $R$ when others are regrouped "
+        f"into it. $Y_b$ (${n} \\times {k}$) holds those columns, which multiply {names} in this order; it "
+        r"holds all three components of $g$, whichever the gravity option shows."
+    )
+    known = len(temps.order)
+    shown = _fit_matrix("Y_b", base.Y, temps)
+    blocks = [_matrix_block("Y_b", shown, base.Y)]
+    followers: list[Block] = []
+    for symbol, expr in temps.order[known:]:
+        followers += _scalar_blocks(symbol, expr, "temporary", temps)
+    if followers:
+        followers[0] = replace(followers[0], before="where")
+    definitions: list[Block] = []
+    for beta, definition in zip(base.parameters, base.definitions):
+        definitions += _scalar_blocks(beta, definition, "parameter", temps)
+    definitions[0] = replace(definitions[0], before="and the base parameters in the spec's parameters")
+    return Section(
+        "Y_b",
+        "Base parameters",
+        tuple(blocks + followers + definitions),
+        note=note,
+        prelude=(f"Y_b = zeros({n}, {k});",),
+        items=tuple(_base_items(base)),
+        heading=True,
+    )

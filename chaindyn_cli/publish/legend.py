@@ -65,6 +65,8 @@ KINDS: tuple[Kind, ...] = (
         r"angle of joint $i$, about $z_i$; $\dot{\theta}_i$, $\ddot{\theta}_i$ its rate and acceleration, "
         r"$\tau_i$ the torque at the joint",
     ),
+    Kind("rate", re.compile(r"thetad_(\d+)"), r"\dot{\theta}_i", "rate of joint $i$ (in $Y_b$)"),
+    Kind("acceleration", re.compile(r"thetadd_(\d+)"), r"\ddot{\theta}_i", "acceleration of joint $i$ (in $Y_b$)"),
     Kind(
         "length",
         re.compile(r"L_(\d+)"),
@@ -101,6 +103,21 @@ KINDS: tuple[Kind, ...] = (
         re.compile(r"I(xy|xz|yz)(\d+)"),
         r"I_{xy\,i}, I_{xz\,i}, I_{yz\,i}",
         "products of inertia of link $i$ about its COG, in frame $i$",
+    ),
+    Kind(
+        "standard parameter",
+        re.compile(r"(MX|MY|MZ|XX|XY|XZ|YY|YZ|ZZ)_(\d+)"),
+        r"MX_i, \dots, ZZ_i",
+        "standard inertial parameters of link $i$ in frame $i$ about its origin: first moments $MX_i$, $MY_i$, "
+        "$MZ_i$ ($m_i$ times the COG), inertia about the origin $XX_i$, $XY_i$, $XZ_i$, $YY_i$, $YZ_i$, $ZZ_i$; "
+        r"with the masses they make $\pi$",
+    ),
+    Kind(
+        "base parameter",
+        re.compile(r"(MX|MY|MZ|XX|XY|XZ|YY|YZ|ZZ)_(\d+)R"),
+        r"ZZ_{iR}",
+        r"base parameters $\beta$: the combinations of standard parameters that the torques determine, named "
+        "after the one whose column of $Y$ they keep, with $R$ when others are regrouped into it",
     ),
     Kind(
         "constant",
@@ -198,15 +215,18 @@ def _gravity_item(spec: ChainSpec) -> str:
 # -- the symbols of a document -------------------------------------------------------------------
 
 
-def _atoms(derivation: Derivation) -> list[sp.Expr]:
+def _atoms(derivation: Derivation, shown: Sequence[sp.Expr] = ()) -> list[sp.Expr]:
     exprs = [e for name in derivation.published for e in derivation.matrices[name]]
-    return exprs + [definition for _, definition in derivation.constants]
+    return [*exprs, *(definition for _, definition in derivation.constants), *shown]
 
 
-def document_symbols(derivation: Derivation, temporaries: Iterable[sp.Symbol] = ()) -> list[sp.Symbol]:
-    """Every symbol a chain's document shows: angles, parameters, constants, temporaries, gravity."""
+def document_symbols(
+    derivation: Derivation, temporaries: Iterable[sp.Symbol] = (), shown: Sequence[sp.Expr] = ()
+) -> list[sp.Symbol]:
+    """Every symbol a chain's document shows: angles, parameters, constants, temporaries, gravity, and those
+    of the other expressions it shows (`shown`: the base parameters and Y_b)."""
     found: set[sp.Symbol] = set()
-    for expr in _atoms(derivation):
+    for expr in _atoms(derivation, shown):
         found |= expr.free_symbols
     found |= set(derivation.angles)
     found |= {sym for sym, _ in derivation.constants}
@@ -221,11 +241,13 @@ def _symbol_order(symbol: sp.Symbol) -> tuple[int, tuple[int, ...], str]:
     return KINDS.index(kind), numbers, symbol.name
 
 
-def _shorthands(derivation: Derivation) -> tuple[list[tuple[str, tuple[int, ...]]], sp.Expr | None]:
+def _shorthands(
+    derivation: Derivation, shown: Sequence[sp.Expr] = ()
+) -> tuple[list[tuple[str, tuple[int, ...]]], sp.Expr | None]:
     """The sine/cosine shorthands a document uses (letter, angle indices), and one angle it writes out."""
     found: set[tuple[str, tuple[int, ...]]] = set()
     written_out: list[sp.Expr] = []
-    for expr in _atoms(derivation):
+    for expr in _atoms(derivation, shown):
         for atom in expr.atoms(sp.sin, sp.cos):
             indices = notation.shorthand_indices(atom.args[0])
             if indices is None:
@@ -237,9 +259,9 @@ def _shorthands(derivation: Derivation) -> tuple[list[tuple[str, tuple[int, ...]
     return ordered, example
 
 
-def _symbol_items(derivation: Derivation, temporaries: Sequence[sp.Symbol]) -> list[str]:
+def _symbol_items(derivation: Derivation, temporaries: Sequence[sp.Symbol], shown: Sequence[sp.Expr] = ()) -> list[str]:
     by_kind: dict[str, list[sp.Symbol]] = {}
-    for symbol in document_symbols(derivation, temporaries):
+    for symbol in document_symbols(derivation, temporaries, shown):
         by_kind.setdefault(symbol_kind(symbol).key, []).append(symbol)
     items = []
     for kind in KINDS:
@@ -250,7 +272,7 @@ def _symbol_items(derivation: Derivation, temporaries: Sequence[sp.Symbol]) -> l
         generic = "" if kind.key in ("parameter", "gravity") else f" (${kind.generic}$)"
         items.append(f"{names}{generic}: {kind.meaning}")
         if kind.key == "angle":
-            items.append(_trig_item(derivation))
+            items.append(_trig_item(derivation, shown))
     return [item for item in items if item]
 
 
@@ -261,8 +283,8 @@ def _member_list(latex: Sequence[str]) -> str:
     return ", ".join(f"${tex}$" for tex in latex)
 
 
-def _trig_item(derivation: Derivation) -> str:
-    used, example = _shorthands(derivation)
+def _trig_item(derivation: Derivation, shown: Sequence[sp.Expr] = ()) -> str:
+    used, example = _shorthands(derivation, shown)
     if not used and example is None:
         return ""
     printer = notation.ChainLatexPrinter()
@@ -404,8 +426,15 @@ def _frame_items(relations: Iterable[str], tree: str | None) -> list[str]:
 # -- the legends -------------------------------------------------------------------------------------
 
 
-def chain_legend(derivation: Derivation, temporaries: Sequence[sp.Symbol] = (), full_in: str = "") -> Legend:
-    """The short legend of one chain's document (full_in names where the full one is, if anywhere)."""
+def chain_legend(
+    derivation: Derivation,
+    temporaries: Sequence[sp.Symbol] = (),
+    full_in: str = "",
+    shown: Sequence[sp.Expr] = (),
+    base_parameters: int = 0,
+) -> Legend:
+    """The short legend of one chain's document (full_in names where the full one is, if anywhere); `shown`
+    are the other expressions the document shows (the base parameters and Y_b, base_parameters of them)."""
     spec = derivation.spec
     n = spec.numlinks
     displays = [_equation(spec)]
@@ -422,6 +451,11 @@ def chain_legend(derivation: Derivation, temporaries: Sequence[sp.Symbol] = (), 
     displays.append(_squares_display(n))
     items.append(f"$[\\dot{{\\theta}}^{{2}}]$: the squares of the rates; $C$ is ${n} \\times {n}$")
     items.append(_gravity_item(spec))
+    if base_parameters:
+        items.append(
+            rf"$\tau = Y_b\,\beta$: the same torques, linear in the {base_parameters} base parameters $\beta$ "
+            r"(see Base parameters)"
+        )
     tree = notation.tree_note(spec) if spec.is_branched else None
     options = [*_cog_items(spec), _inertia_item(spec.inertia), *_joint_items(spec)]
     frames = _short_frame_items([r for r in spec.relations if r], tree)
@@ -430,14 +464,17 @@ def chain_legend(derivation: Derivation, temporaries: Sequence[sp.Symbol] = (), 
     return Legend(
         (
             Group("Equation of motion", tuple(displays), tuple(items), run_in=True),
-            Group("Symbols", (), tuple(_symbol_items(derivation, temporaries)), run_in=True),
+            Group("Symbols", (), tuple(_symbol_items(derivation, temporaries, shown)), run_in=True),
             Group("Options and frames", (), tuple(options + frames), run_in=True),
         )
     )
 
 
-def full_legend(derivations: Sequence[Derivation], temporaries: Iterable[sp.Symbol] = ()) -> Legend:
-    """The full legend, once for a set of chains (a master document)."""
+def full_legend(
+    derivations: Sequence[Derivation], temporaries: Iterable[sp.Symbol] = (), base_parameters: bool = True
+) -> Legend:
+    """The full legend, once for a set of chains (a master document); base_parameters: the chains'
+    documents have the base-parameter section (tau = Y_b beta)."""
     specs = [d.spec for d in derivations]
     sizes = sorted({spec.numlinks for spec in specs})
     equation = (
@@ -457,12 +494,22 @@ def full_legend(derivations: Sequence[Derivation], temporaries: Iterable[sp.Symb
         r"$G_x$, $G_y$, $G_z$: the coefficients of $g_x$, $g_y$, $g_z$ in $\tau$; a chain's gravity option "
         r"says which are shown (all, or one of $g_x$, $g_y$, $g_z$)",
     ]
+    if base_parameters:
+        items.append(
+            r"$\tau = Y\,\pi = Y_b\,\beta$: the torques are linear in the standard inertial parameters $\pi$ "
+            r"and in the base parameters $\beta$, the combinations of them that the torques determine; "
+            r"$Y_b$, the base regressor, holds the rates, accelerations and all three components of $g$, and "
+            r"its too-wide entries are temporaries $t_k$ like those of the other matrices"
+        )
     kinds: dict[str, None] = {}
     for derivation in derivations:
         for symbol in document_symbols(derivation):
             kinds.setdefault(symbol_kind(symbol).key, None)
     if any(True for _ in temporaries):
         kinds.setdefault("temporary", None)
+    if base_parameters:
+        for key in ("rate", "acceleration", "standard parameter", "base parameter", "temporary", "gravity"):
+            kinds.setdefault(key, None)
     symbol_items = []
     for kind in KINDS:
         if kind.key in kinds and kind.key != "parameter":

@@ -58,6 +58,8 @@ _THETA = re.compile(r"theta_(\d+)")
 # Symbol name -> LaTeX, for the names of chaindyn_cli.model.symbols (tried in order).
 _SYMBOL_LATEX: tuple[tuple[re.Pattern[str], str], ...] = (
     (_THETA, r"\theta_{{{0}}}"),
+    (re.compile(r"thetad_(\d+)"), r"\dot{{\theta}}_{{{0}}}"),
+    (re.compile(r"thetadd_(\d+)"), r"\ddot{{\theta}}_{{{0}}}"),
     (re.compile(r"Lcog(\d+)"), "L_{{cog{0}}}"),
     (re.compile(r"L_(\d+)"), "L_{{{0}}}"),
     (re.compile(r"m_(\d+)"), "m_{{{0}}}"),
@@ -67,6 +69,9 @@ _SYMBOL_LATEX: tuple[tuple[re.Pattern[str], str], ...] = (
     (re.compile(r"a_(\d+)"), "a_{{{0}}}"),
     (re.compile(r"t_(\d+)"), "t_{{{0}}}"),
     (re.compile(r"g_([xyz])"), "g_{{{0}}}"),
+    # standard inertial parameters (MX_2) and base parameters (ZZ_1R), as the display heads write them
+    (re.compile(r"(MX|MY|MZ|XX|XY|XZ|YY|YZ|ZZ)_(\d+R?)"), "{0}_{{{1}}}"),
+    (re.compile(r"Y_b"), "Y_b"),
 )
 
 

@@ -22,9 +22,11 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 import jinja2
+import sympy as sp
 
 import chaindyn_cli
 from chaindyn_cli.engine.derivation import Derivation
+from chaindyn_cli.engine.regressor import constant_relations, regressor
 from chaindyn_cli.errors import ChaindynError
 from chaindyn_cli.model.spec import ChainSpec
 from chaindyn_cli.publish import drawing, layout, notation, prose
@@ -326,8 +328,9 @@ def _document(derivation: Derivation) -> _Document:
     if _LAST_DOCUMENT and _LAST_DOCUMENT[0][0] is derivation:
         return _LAST_DOCUMENT[0][1]
     spec = derivation.spec
+    base = layout.BaseShown.of(regressor(derivation), constant_relations(derivation))
     with notation.decimal_numbers(bool(spec.values)):
-        laid_out = tuple(layout.sections(derivation))
+        laid_out = tuple(layout.sections(derivation, base))
     scene = drawing.scene(spec)
     corrections = None
     if spec.meta.corrections:
@@ -346,13 +349,45 @@ def _document(derivation: Derivation) -> _Document:
             derivation,
             layout.temporaries(laid_out),
             "in the master document (*dynamics.tex) and the README.md of the folder these files are in",
+            shown=base.expressions(),
+            base_parameters=len(base.parameters),
         ),
         corrections=corrections,
         sections=laid_out,
-        max_matrix_cols=max([MAX_MATRIX_COLS, *(m.cols for m in derivation.matrices.values())]),
+        max_matrix_cols=max([MAX_MATRIX_COLS, *(m.cols for m in derivation.matrices.values()), base.Y.cols]),
     )
     _LAST_DOCUMENT[:] = [(derivation, document)]
     return document
+
+
+@dataclass(frozen=True)
+class _Outline:
+    """What a master document or an index needs of a chain: far less than its document."""
+
+    heading: _Heading
+    temporaries: tuple[sp.Symbol, ...]  # those of the published quantities
+    max_matrix_cols: int
+
+
+_OUTLINES: dict[int, tuple[Derivation, _Outline]] = {}
+
+
+def _outline(derivation: Derivation) -> _Outline:
+    """A chain's heading, temporaries and widest matrix without its drawing, legend or base parameters
+    (a master and an index of a hundred chains ask for every one; the chain files themselves set
+    MaxMatrixCols before a wider matrix, such as a wide Y_b)."""
+    found = _OUTLINES.get(id(derivation))
+    if found is not None and found[0] is derivation:
+        return found[1]
+    outline = _Outline(
+        heading=_heading(derivation.spec),
+        temporaries=tuple(layout.temporaries(layout.sections(derivation))),
+        max_matrix_cols=max([MAX_MATRIX_COLS, *(m.cols for m in derivation.matrices.values())]),
+    )
+    if len(_OUTLINES) >= 1024:
+        _OUTLINES.clear()
+    _OUTLINES[id(derivation)] = (derivation, outline)
+    return outline
 
 
 def _cell_formatters(fmt: str) -> Callable[[str, bool], str]:
@@ -445,7 +480,7 @@ def render_master(
         for title, group in (("Unbranched chains", unbranched), ("Branched chains (trees)", branched))
         if group
     ]
-    temporaries = [t for d in chains for t in layout.temporaries(_document(d).sections)]
+    temporaries = [t for d in chains for t in _outline(d).temporaries]
     return _render_template(
         "master.tex.j2",
         title=tex_escape(group_title),
@@ -453,7 +488,7 @@ def render_master(
         legend=legend_.full_legend(chains, temporaries),
         p=prose.tex,
         sections=sections,
-        **_preamble(max([MAX_MATRIX_COLS, *(_document(d).max_matrix_cols for d in chains)])),
+        **_preamble(max([MAX_MATRIX_COLS, *(_outline(d).max_matrix_cols for d in chains)])),
     )
 
 
@@ -461,7 +496,7 @@ def _master_entry(derivation: Derivation, folder: str) -> dict[str, str]:
     name = derivation.spec.name
     where = f"{folder}/" if folder and folder != "." else ""
     return {
-        "heading": _document(derivation).heading.tex,
+        "heading": _outline(derivation).heading.tex,
         "label": f"chain:{name}",
         "files": (
             rf"{_tex_path(f'{where}{name}.tex')} (with the text expressions) and, beside it, "
@@ -509,7 +544,7 @@ def render_index(derivations: Iterable[Derivation], title: str = "Chains") -> st
                 "files": " · ".join(f"[{fmt}]({spec.name}.{fmt})" for fmt in (*CHAIN_FORMATS, "svg")),
             }
         )
-    temporaries = [t for d in chains for t in layout.temporaries(_document(d).sections)]
+    temporaries = [t for d in chains for t in _outline(d).temporaries]
     return _render_template(
         "index.md.j2", title=md_escape(title), rows=rows, legend=legend_.full_legend(chains, temporaries), p=prose.md
     )

@@ -3,7 +3,7 @@
 The layout (layout.py) asks for the width of every matrix entry, term and line it considers: thousands of
 strings for a big chain, so reading them must be cheap. Our printers write a small subset of LaTeX
 (letters, digits, ``+-=()``, groups, ``_`` and ``^``, ``\\frac``, ``\\left``/``\\right``, ``\\theta``,
-``\\cos``, ``\\,`` ...): `parse` reads that subset with one regular expression and falls back to
+``\\dot``, ``\\cos``, ``\\,`` ...): `parse` reads that subset with one regular expression and falls back to
 pylatexenc, a full LaTeX parser, for anything else. Both give the same tree (tests/test_texwidth.py);
 `latex_width` walks it.
 """
@@ -68,6 +68,8 @@ _FAST_MACROS: dict[str, int] = {
     **dict.fromkeys(_MACROS, 0),
     **dict.fromkeys(("left", "right", "bigl", "bigr", "big", "Bigl", "Bigr"), 0),
     "frac": 2,
+    "dot": 1,
+    "ddot": 1,
 }
 # A control word (and the spaces after it), a control symbol, a brace, a run of plain characters, other.
 _TOKEN = re.compile(r"\\([A-Za-z]+)\s*|\\(.)|([{}])|([^\\{}&~%$#]+)|(.)", re.S)
@@ -262,6 +264,14 @@ class _Measure:
             spacing = self.spacing("inner", level)
             self.prev = "inner"
             return spacing + max(widths, default=0.0) + 2 * _NULL_DELIMITER
+        if name in ("dot", "ddot"):  # an accent: as wide as its argument
+            spacing = self.spacing("ord", level)
+            inner = _Measure().nodes(arguments[0], level, display) if arguments else _UNKNOWN_MACRO
+            if self.script_next:
+                self.script_next = False
+                return self.scripted(_Measure().nodes(arguments[0], level + 1, False) if arguments else inner)
+            self.prev = "ord"
+            return spacing + inner
         if name in ("cos", "sin", "tan"):
             spacing = self.spacing("op", level)
             self.prev = "op"
