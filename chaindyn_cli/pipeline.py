@@ -22,6 +22,7 @@ import sympy as sp
 
 import chaindyn_cli
 from chaindyn_cli.engine.derivation import Derivation, derive
+from chaindyn_cli.engine.regressor import regressor, regressor_document
 from chaindyn_cli.engine.routines import build_routines
 from chaindyn_cli.errors import ChaindynError
 from chaindyn_cli.export import CODE_FORMATS, CODE_SUFFIXES, render_code
@@ -82,6 +83,7 @@ def chain_json(derivation: Derivation) -> str:
         },
         "constants": {sp.sstr(sym): sp.sstr(value) for sym, value in derivation.constants},
         "published": list(render.shown_matrices(derivation)),  # as the documents: a one-link chain has no B
+        **regressor_document(regressor(derivation)),  # "regressor" (Y, pi) and "base" (Y_b, beta)
     }
     return json.dumps(document, indent=2, ensure_ascii=False) + "\n"
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import random
 import shutil
 import stat
 from pathlib import Path
@@ -63,6 +64,38 @@ def test_derive_writes_requested_formats_and_json_reads_back(runner: CliRunner, 
         assert (read - matrix).expand() == sp.zeros(*matrix.shape), name
     constants = {sp.sympify(k, locals=names): sp.sympify(v, locals=names) for k, v in document["constants"].items()}
     assert constants == dict(derivation.constants)
+
+
+def test_json_regressor_and_base_parameters_give_the_torque_of_its_matrices(runner: CliRunner, tmp_path: Path) -> None:
+    """From the JSON alone: Y pi and Y_b beta (definitions put in) equal M qdd + B [qd qd] + C [qd^2] + G g of
+    its matrices at a random point; every string reads with sympify in the names the JSON gives."""
+    result = runner.invoke(main, ["derive", str(PERPPAR), "--out", str(tmp_path), "--format", "json"])
+    assert result.exit_code == 0, result.output
+    document = json.loads((tmp_path / "dneperppar3.json").read_text(encoding="utf-8"))
+    assert set(document["regressor"]) >= {"kinematic", "parameters", "definitions", "Y"}
+    assert set(document["base"]) >= {"parameters", "definitions", "Y"}
+    read = lambda text: sp.sympify(text)
+    rng = random.Random(5)
+    n = document["numlinks"]
+    names = [f"{kind}_{i}" for kind in ("theta", "thetad", "thetadd") for i in range(1, n + 1)]
+    names += ["g_x", "g_y", "g_z", *document["regressor"]["kinematic"], "Lcog1", "Lcog2", "Lcog3", "m_1", "m_2", "m_3"]
+    point = {sp.Symbol(name): sp.Float(rng.uniform(0.3, 2.0), 30) for name in names}
+    at = lambda expr: expr.xreplace(point)
+    matrix = lambda rows: sp.Matrix([[read(e) for e in row] for row in rows])
+    constants = {read(k): read(v) for k, v in document["constants"].items()}
+    m = {name: matrix(rows).xreplace(constants) for name, rows in document["matrices"].items()}
+    qd = [sp.Symbol(f"thetad_{i}") for i in range(1, n + 1)]
+    qdd = sp.Matrix([sp.Symbol(f"thetadd_{i}") for i in range(1, n + 1)])
+    products = sp.Matrix([qd[j] * qd[k] for j in range(n) for k in range(j + 1, n)])
+    squares = sp.Matrix([r**2 for r in qd])
+    tau = m["M"] * qdd + m["B"] * products + m["C"] * squares
+    tau += sum((m[f"G_{w}"] * sp.Symbol(f"g_{w}") for w in "xyz"), sp.zeros(n, 1))
+    for key in ("regressor", "base"):
+        entry = document[key]
+        values = sp.Matrix([read(entry["definitions"][name]) for name in entry["parameters"]])
+        difference = at(matrix(entry["Y"]) * values - tau).evalf(30)
+        assert max(abs(e) for e in difference) < 1e-20, key
+    assert len(document["base"]["parameters"]) == 8
 
 
 def test_derive_without_out_prints_a_summary_and_writes_to_cwd(

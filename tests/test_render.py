@@ -618,3 +618,24 @@ def test_legend_describes_every_symbol_and_option_of_a_chain() -> None:
         "\\dot{\\theta}_{1}\\dot{\\theta}_{2}",
     ):
         assert phrase in legend, phrase
+
+
+def test_legend_explains_the_symbols_of_the_base_parameters(derived: Callable[[ChainSpec], Derivation]) -> None:
+    """Y_b's rates, accelerations and gravity components, the base parameters and the standard ones: the
+    legend names every one (dnetypeA3 shows only G_y, but Y_b holds g_x too)."""
+    d = derived(load_spec(REPO / "specs" / "threelink" / "dnetypeA3.yaml"))
+    text = render_chain(d, "md")
+    legend = text[text.index("## Notation") : text.index("## M")]
+    base = regressor(d).base
+    shown = set().union(*(e.free_symbols for e in base.Y), *(e.free_symbols for e in base.definitions.values()))
+    assert {symbols.by_name("g_x"), symbols.by_name("thetad_2"), symbols.by_name("thetadd_3")} <= shown
+    for symbol in shown | {b for b in base.parameters if b.name.endswith("R")}:
+        assert f"$`{latex(symbol)}`$" in legend, symbol
+    for phrase in (
+        "rate of joint",
+        "acceleration of joint",
+        "standard inertial parameters",
+        "base parameters $`\\beta`$",
+    ):
+        assert phrase in legend, phrase
+    assert "(see Base parameters)" in legend and "## Base parameters" in text

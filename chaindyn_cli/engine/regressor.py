@@ -496,12 +496,14 @@ def _base_parameters(reg: Regressor) -> BaseParameters:
 
 def regressor_document(reg: Regressor) -> dict[str, dict[str, object]]:
     """The JSON's "regressor" and "base" entries: names, definitions in the spec's parameters, and Y, Y_b as
-    rows of strings sympy.sympify reads (in the JSON's angles, rates, accelerations, gravity and lengths);
-    "regrouping" gives each beta in pi (a row of K)."""
+    rows of strings sympy.sympify reads (in the angles theta_i, rates thetad_i, accelerations thetadd_i,
+    gravity g_x, g_y, g_z and the kinematic parameters, listed as "kinematic"); "regrouping" gives each beta
+    in pi (a row of K)."""
     rows = lambda matrix: [[sp.sstr(e) for e in matrix.row(i)] for i in range(matrix.rows)]
     base = reg.base
     return {
         "regressor": {
+            "kinematic": [k.name for k in reg.kinematic],
             "parameters": [p.name for p in reg.parameters],
             "definitions": {p.name: sp.sstr(reg.definitions[p]) for p in reg.parameters},
             "Y": rows(reg.Y),
