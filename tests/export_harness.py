@@ -24,7 +24,9 @@ import sympy as sp
 from pin_engine import build_model, pin_matrices, random_configuration, random_parameters
 
 from chaindyn_cli import ChainSpec, LinkSpec
+from chaindyn_cli.engine.regressor import regressor, standard_parameters
 from chaindyn_cli.engine.routines import ChainRoutines
+from chaindyn_cli.model.linkage import linkage_from_spec
 
 STRICT_C_FLAGS = ("-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-pedantic")
 REL = 1e-10
@@ -65,8 +67,20 @@ class State:
     def p(self, chain: ChainRoutines) -> np.ndarray:
         return np.array([self.values[s] for s in chain.parameters], dtype=float)
 
+    def k(self, chain: ChainRoutines) -> np.ndarray:
+        """The kinematic parameters the regressors take."""
+        return np.array([self.values[s] for s in chain.kinematic], dtype=float)
+
     def arguments(self, chain: ChainRoutines) -> dict[str, np.ndarray]:
-        return {"q": self.q, "qd": self.qd, "qdd": self.qdd, "tau": self.tau, "g": self.g, "p": self.p(chain)}
+        return {
+            "q": self.q,
+            "qd": self.qd,
+            "qdd": self.qdd,
+            "tau": self.tau,
+            "g": self.g,
+            "p": self.p(chain),
+            "k": self.k(chain),
+        }
 
 
 def random_states(spec: ChainSpec, rng: np.random.Generator, parameter_sets: int = 2, points: int = 2) -> list[State]:
@@ -82,9 +96,16 @@ def random_states(spec: ChainSpec, rng: np.random.Generator, parameter_sets: int
     return states
 
 
+#: Pinocchio's dynamic parameters per body: [m, mc_x, mc_y, mc_z, Ixx, Ixy, Iyy, Ixz, Iyz, Izz].
+PINOCCHIO_OFFSET = {"m": 0, "MX": 1, "MY": 2, "MZ": 3, "XX": 4, "XY": 5, "YY": 6, "XZ": 7, "YZ": 8, "ZZ": 9}
+
+
 def references(spec: ChainSpec, state: State, with_closed_form: bool) -> dict[str, np.ndarray]:
     """What every routine should return at the state, from Pinocchio (crba, computeGeneralizedGravity,
-    nonLinearEffects, rnea, aba; B and C from rnea with unit rates)."""
+    nonLinearEffects, rnea, aba; B and C from rnea with unit rates; the regressors are the columns of
+    computeJointTorqueRegressor that hold our standard parameters, and of those the base parameters keep).
+    base_parameters: beta from its definitions (engine/regressor.py); the tests check base_regressor times
+    it against rnea."""
     import pinocchio as pin
 
     chain = build_model(spec, state.values)
@@ -98,12 +119,30 @@ def references(spec: ChainSpec, state: State, with_closed_form: bool) -> dict[st
         "inverse_dynamics": back(pin.rnea(model, data, q, qd, qdd)),
         "forward_dynamics": back(pin.aba(model, data, q, qd, tau)),
     }
+    rows = np.array(pin.computeJointTorqueRegressor(model, data, q, qd, qdd)).reshape(chain.nq, -1)[chain.order]
+    standard = standard_parameters(linkage_from_spec(spec))[0]
+    columns = [
+        10 * int(chain.order[int(i) - 1]) + PINOCCHIO_OFFSET[name]
+        for name, _, i in (s.name.partition("_") for s in standard)
+    ]
+    out["regressor"] = rows[:, columns]
+    if with_closed_form:
+        base = regressor(spec).base
+        out["base_regressor"] = rows[:, [columns[k] for k in base.columns]]
+        out["base_parameters"] = np.array([float(base.definitions[b].xreplace(state.values)) for b in base.parameters])
     model.gravity.linear = np.zeros(3)
     out["velocity_terms"] = back(pin.nonLinearEffects(model, data, q, qd))
     if with_closed_form:
         matrices = pin_matrices(chain, state.q)
         out["B"], out["C"] = matrices["B"], matrices["C"]
     return out
+
+
+def assert_base_torque(results: dict[str, np.ndarray], expected: dict[str, np.ndarray], what: str) -> None:
+    """Y_b beta, both from the generated code, is RNEA's tau (when the chain has the base routines)."""
+    if "base_regressor" in results:
+        torque = results["base_regressor"] @ results["base_parameters"]
+        assert_close(torque, expected["inverse_dynamics"], f"{what}: base_regressor times base_parameters")
 
 
 def assert_close(ours: np.ndarray, ref: np.ndarray, what: str, rel: float = REL) -> None:

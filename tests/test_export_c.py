@@ -8,7 +8,7 @@ import re
 import numpy as np
 import pytest
 from export_cases import Prepared, cases, prepare
-from export_harness import assert_close, call_c, compile_library, references
+from export_harness import assert_base_torque, assert_close, call_c, compile_library, references
 
 from chaindyn_cli.export import render_code
 
@@ -33,21 +33,25 @@ def test_every_routine_agrees_with_pinocchio(built, name: str) -> None:
     for k, state in enumerate(item.states):
         expected = references(chain.spec, state, chain.closed_form)
         arguments = state.arguments(chain)
+        results = {}
         for routine in chain.routines:
             result = call_c(library, chain, routine.name, arguments)
             if routine.name == "forward_dynamics":
                 status, result = result
                 assert status == 0, f"{name}: forward_dynamics returned {status} at state {k}"
             assert_close(result, expected[routine.name], f"{name}.{routine.name} (C) at state {k}")
+            results[routine.name] = result
+        assert_base_torque(results, expected, f"{name} (C) at state {k}")
     assert {r.name for r in chain.routines} >= {
         "mass_matrix",
         "gravity",
         "velocity_terms",
         "inverse_dynamics",
         "forward_dynamics",
+        "regressor",
     }
     if chain.closed_form:
-        assert "C" in {r.name for r in chain.routines}
+        assert {"C", "base_regressor", "base_parameters"} <= {r.name for r in chain.routines}
 
 
 def test_forward_dynamics_reports_a_mass_matrix_that_is_not_positive_definite(built) -> None:
@@ -76,6 +80,11 @@ SIGNATURES = {
     r"const double tau\[{N}\], const double p\[{P}\], const double g\[3\], double qdd\[{N}\]\);",
     "B": r"void {n}_B\(const double q\[{N}\], const double p\[{P}\], double B\[{NB}\]\);",
     "C": r"void {n}_C\(const double q\[{N}\], const double p\[{P}\], double C\[{NN}\]\);",
+    "regressor": r"void {n}_regressor\(const double q\[{N}\], const double qd\[{N}\], const double qdd\[{N}\], "
+    r"const double k\[{K}\], const double g\[3\], double Y\[{NY}\]\);",
+    "base_regressor": r"void {n}_base_regressor\(const double q\[{N}\], const double qd\[{N}\], "
+    r"const double qdd\[{N}\], const double k\[{K}\], const double g\[3\], double Yb\[{NYB}\]\);",
+    "base_parameters": r"void {n}_base_parameters\(const double p\[{P}\], double beta\[{NBETA}\]\);",
 }
 
 
@@ -85,7 +94,9 @@ def test_header_declares_the_documented_signatures(built) -> None:
         chain = item.chain
         n = chain.numlinks
         header = files[f"{chain.identifier}.h"]
-        sizes = {"n": chain.identifier, "N": n, "P": len(chain.parameters), "NN": n * n, "NB": n * n * (n - 1) // 2}
+        sizes = {"n": chain.identifier, "N": n, "P": max(len(chain.parameters), 1), "NN": n * n}
+        sizes |= {"NB": n * n * (n - 1) // 2, "K": max(len(chain.kinematic), 1), "NY": n * len(chain.standard)}
+        sizes |= {"NYB": n * len(chain.base), "NBETA": len(chain.base)}
         for routine in chain.routines:
             pattern = SIGNATURES[routine.name].format(**sizes)
             assert re.search(pattern, header), f"{chain.identifier}.h: no declaration matching {pattern}"

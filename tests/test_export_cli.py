@@ -18,7 +18,9 @@ from chaindyn_cli.cli import main
 REPO = Path(__file__).resolve().parents[1]
 SPECS = REPO / "specs"
 PERPPAR = SPECS / "threelink" / "dneperppar3.yaml"
-ROUTINES = ("mass_matrix", "gravity", "velocity_terms", "inverse_dynamics", "forward_dynamics")
+ROUTINES = ("mass_matrix", "gravity", "velocity_terms", "inverse_dynamics", "forward_dynamics", "regressor")
+#: What the closed form adds: B and C, and the base parameters (the exact regressor is derived like it).
+CLOSED_FORM = ("B", "C", "base_regressor", "base_parameters")
 
 
 @pytest.fixture
@@ -33,7 +35,7 @@ def _files(folder: Path) -> list[str]:
 def test_derive_writes_code_next_to_documents(runner: CliRunner, tmp_path: Path) -> None:
     result = runner.invoke(main, ["derive", str(PERPPAR), "--out", str(tmp_path), "--format", "py,c,m,tex"])
     assert result.exit_code == 0, result.output
-    octave = [f"dneperppar3_{r}.m" for r in (*ROUTINES, "B", "C")]
+    octave = [f"dneperppar3_{r}.m" for r in (*ROUTINES, *CLOSED_FORM)]
     assert _files(tmp_path) == sorted(["dneperppar3.py", "dneperppar3.c", "dneperppar3.h", "dneperppar3.tex", *octave])
     module = import_module(tmp_path / "dneperppar3.py")
     assert module.PARAMETERS == tuple(p.name for p in derive(load_spec(PERPPAR)).parameters)
@@ -87,7 +89,8 @@ def test_a_long_chain_gets_code_without_the_closed_form(
     assert "long12: " in result.output and "12 links; code from the recursions" in result.output
     octave = sorted(f"long12_{r}.m" for r in ROUTINES)
     assert [f for f in _files(tmp_path) if f != "long12.yaml"] == sorted(["long12.c", "long12.h", "long12.py", *octave])
-    assert "long12_B" not in (tmp_path / "long12.h").read_text(encoding="utf-8")
+    header = (tmp_path / "long12.h").read_text(encoding="utf-8")
+    assert "long12_B" not in header and "long12_base" not in header and "long12_regressor(" in header
     # documents need the closed form: asking for them derives it
     result = runner.invoke(main, ["derive", str(spec), "--format", "tex"])
     assert result.exit_code != 0 and isinstance(result.exception, AssertionError)

@@ -91,7 +91,9 @@ def test_long_chain_needs_no_closed_form() -> None:
         "velocity_terms",
         "inverse_dynamics",
         "forward_dynamics",
+        "regressor",  # from the recursion; base_regressor and base_parameters need the exact regressor
     ]
+    assert len(chain.standard) == chain.routine("regressor").shape[1] == 5 * 12  # m, MX, XX, YY, ZZ each
     # link 1 turns about the base z axis only: Ixx1 and Iyy1 have no effect, every other parameter has
     expected = [p for p in linkage_from_spec(chain.spec).parameters if p.name not in ("Ixx1", "Iyy1")]
     assert list(chain.parameters) == expected
@@ -101,7 +103,7 @@ def test_headers_name_chain_parameters_equation_and_counts(derived) -> None:
     spec = load_spec(REPO_ROOT / "specs/threelink/dneperppar3.yaml")
     chain = build_routines(spec, derived(spec))
     files = render_code(chain)
-    assert len(files) == 2 + 1 + 7
+    assert len(files) == 2 + 1 + 10
     order = ", ".join(f"p[{k}] {s.name}" for k, s in enumerate(chain.parameters))
     one_based = ", ".join(f"p({k + 1}) {s.name}" for k, s in enumerate(chain.parameters))
     for file, text in files.items():
@@ -148,4 +150,35 @@ def test_a_parameter_the_closed_form_does_not_use_is_set_to_zero_and_left_out_of
         assert dropped not in chain.graph.inputs((*routine.nodes, *routine.guards), "p"), routine.name
     (text,) = render_code(chain, ("py",)).values()
     assert "Not in p (no effect on these equations, set to 0): m_1" in text
-    assert "m_1" not in text.split('"""', 2)[2]  # only the header mentions it
+    code = text.split('"""', 2)[2].split("\ndef ", 1)[1]  # the functions (m_1 is a standard parameter's name too)
+    assert not re.search(r"\bm_1\b", code)  # only the header mentions it
+
+
+def _compact_base_regressor_cost(spec, derived) -> float:
+    """What the documents' compact Y_b would cost as code: the same DAG, CSE and counting."""
+    from chaindyn_cli.engine.dag import Graph, SympyConverter
+    from chaindyn_cli.engine.regressor import regressor
+    from chaindyn_cli.model import symbols
+
+    reg = regressor(spec)
+    g = Graph()
+    n = spec.numlinks
+    nodes = {k: g.input("k", k) for k in reg.kinematic}
+    for i in range(n):
+        nodes[symbols.by_name(f"thetad_{i + 1}")] = g.input("qd", i)
+        nodes[symbols.by_name(f"thetadd_{i + 1}")] = g.input("qdd", i)
+    for w, axis in enumerate("xyz"):
+        nodes[symbols.by_name(f"g_{axis}")] = g.input("g", w)
+    convert = SympyConverter(g, nodes, list(reg.angles))
+    return g.count([convert(e) for e in reg.base.Y]).cost()
+
+
+def test_the_regressor_recursion_beats_the_closed_form(derived) -> None:
+    """Why the regressors come from the recursion only: the documents' compact Y_b, as code, never needs
+    fewer operations (a family chain, or a chain with inertia); one two-link chain ties."""
+    specs = [load_spec(p) for p in sorted(REPO_ROOT.glob("specs/**/*.yaml"))] + [mixed_chain(4)]
+    for spec in specs:
+        chain = build_routines(spec, derived(spec))
+        recursion = chain.routine("base_regressor").counts.cost()
+        assert recursion <= _compact_base_regressor_cost(spec, derived), spec.name
+        assert chain.routine("regressor").method == "customised Newton-Euler regressor"

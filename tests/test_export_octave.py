@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from export_cases import Prepared, cases, prepare
-from export_harness import assert_close, references, run_octave
+from export_harness import assert_base_torque, assert_close, references, run_octave
 
 from chaindyn_cli.export import render_code
 
@@ -47,6 +47,7 @@ def test_every_routine_agrees_with_pinocchio(octave, name: str) -> None:
     chain = item.chain
     for k, state in enumerate(item.states):
         expected = references(chain.spec, state, chain.closed_form)
+        found = {}
         for routine in chain.routines:
             outputs = results[f"{name}/{routine.name}/{k}"]
             ours = outputs[0].reshape(routine.shape, order="F")
@@ -55,6 +56,8 @@ def test_every_routine_agrees_with_pinocchio(octave, name: str) -> None:
             if routine.name == "forward_dynamics":
                 assert outputs[1].tolist() == [0.0], f"{name}: status {outputs[1]} at state {k}"
             assert_close(ours, expected[routine.name], f"{name}_{routine.name}.m at state {k}")
+            found[routine.name] = ours
+        assert_base_torque(found, expected, f"{name} (Octave) at state {k}")
 
 
 def test_forward_dynamics_status_and_error(octave) -> None:

@@ -8,7 +8,7 @@ import ast
 import numpy as np
 import pytest
 from export_cases import Prepared, cases, prepare
-from export_harness import assert_close, import_module, references
+from export_harness import assert_base_torque, assert_close, import_module, references
 
 from chaindyn_cli.export import render_code
 
@@ -34,14 +34,23 @@ def test_every_routine_agrees_with_pinocchio(modules, name: str) -> None:
     for k, state in enumerate(item.states):
         expected = references(chain.spec, state, chain.closed_form)
         arguments = state.arguments(chain)
-        by_name = dict(zip(module.PARAMETERS, arguments["p"].tolist()))
+        by_name = {
+            "p": dict(zip(module.PARAMETERS, arguments["p"].tolist())),
+            "k": dict(zip(module.KINEMATIC, arguments["k"].tolist())),
+        }
+        results = {}
         for routine in chain.routines:
             function = getattr(module, routine.name)
             args = [arguments[a] for a in routine.arguments]
             result = function(*args)
             assert_close(result, expected[routine.name], f"{name}.{routine.name} (Python) at state {k}")
-            mapped = function(*[by_name if a == "p" else arguments[a].tolist() for a in routine.arguments])
-            assert np.array_equal(mapped, result), f"{name}.{routine.name}: p as a mapping, vectors as lists"
+            mapped = function(*[by_name.get(a, arguments[a].tolist()) for a in routine.arguments])
+            assert np.array_equal(mapped, result), f"{name}.{routine.name}: p and k as mappings, vectors as lists"
+            results[routine.name] = result
+        assert_base_torque(results, expected, f"{name} (Python) at state {k}")
+    assert module.KINEMATIC == tuple(s.name for s in chain.kinematic)
+    assert module.STANDARD_PARAMETERS == tuple(s.name for s in chain.standard)
+    assert module.BASE_PARAMETERS == tuple(s.name for s in chain.base)
 
 
 def test_only_numpy_and_the_standard_library_are_imported(modules) -> None:

@@ -38,8 +38,9 @@ CONST, INPUT, SIN, COS, ADD, SUB, MUL, NEG, DIV, SQRT = (
 )
 
 #: Dependency ranks, used to order the factors of products and the terms of sums: parameter-only
-#: parts first (they are shared most), then angle-dependent parts, then rates, accelerations, gravity.
-RANK_OF_ARRAY = {"p": 1, "q": 2, "g": 3, "qd": 4, "qdd": 5, "tau": 6}
+#: parts first (they are shared most; k: the kinematic parameters the regressors take instead of p), then
+#: angle-dependent parts, then rates, accelerations, gravity.
+RANK_OF_ARRAY = {"p": 1, "k": 1, "q": 2, "g": 3, "qd": 4, "qdd": 5, "tau": 6}
 
 
 @dataclass(frozen=True)

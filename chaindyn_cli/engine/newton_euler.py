@@ -15,6 +15,10 @@ Backward, from the leaves: f_i = F_i + sum_c R_c f_c, n_i = N_i + sum_c (R_c n_c
 tau_i = axis_i n_i.z. Here R_i = rotation_i Rz(axis_i theta_i) and t_i are the linkage's (model/linkage.py),
 z_i carries the joint's axis sign.
 
+Regressor (tau = Y pi, pi the standard parameters about each frame origin): the same forward pass, then for
+each parameter the wrench of a unit of it alone (F = m a + U h, N = J wd + w x (J w) + h x a), carried to
+the base like the backward pass above.
+
 Mass matrix (CRBA): composite inertias (m, h, J about the origin) from the leaves, moved to the parent
 frame by  h' = R h + m t,  J' = R J R^T + ...  (parallel axes, with the cancelling terms left out); column
 j is the spatial force (axis_j z x h_j, axis_j J_j z) of a unit rate of joint j, carried up the tree.
@@ -22,6 +26,7 @@ j is the spatial force (axis_j z x h_j, axis_j J_j z) of a unit rate of joint j,
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from fractions import Fraction
 
@@ -33,6 +38,9 @@ from chaindyn_cli.model.linkage import TENSOR_ENTRIES, Linkage, Rotation
 Vec = list[int]
 #: Positions of xx, xy, xz, yy, yz, zz in a row-major 3x3 tensor.
 _SLOT = {rc: k for k, rc in enumerate(TENSOR_ENTRIES)}
+#: The standard parameters' places: first moments in h, inertia entries in the tensor (TENSOR_ENTRIES order).
+_MOMENTS = {"MX": 0, "MY": 1, "MZ": 2}
+_TENSOR_SLOT = {"XX": 0, "XY": 1, "XZ": 2, "YY": 3, "YZ": 4, "ZZ": 5}
 
 
 def _slot(r: int, c: int) -> int:
@@ -177,6 +185,24 @@ class ChainGraph:
         return self._cross(w, self._inertia_times(tensor, w))
 
     # -- inverse dynamics ---------------------------------------------------------------------------
+    def _forward(
+        self, b: BodyNodes, qd: Vec, qdd: Vec, w: dict[int, Vec], wd: dict[int, Vec], acc: dict[int, Vec]
+    ) -> None:
+        """Body b's angular velocity, its derivative and the acceleration of its origin, from its parent's."""
+        g = self.graph
+        p = b.parent
+        origin = self._add(acc[p], self._u_times(w[p], wd[p], b.translation))
+        acc[b.index] = self.to_child(b, origin)
+        rate = self._signed(b.axis, qd[b.index])
+        w_rotated = self.to_child(b, w[p])
+        w[b.index] = [w_rotated[0], w_rotated[1], g.add(w_rotated[2], rate)]
+        wd_rotated = self.to_child(b, wd[p])
+        wd[b.index] = [
+            g.add(wd_rotated[0], g.mul(w_rotated[1], rate)),
+            g.sub(wd_rotated[1], g.mul(w_rotated[0], rate)),
+            g.add(wd_rotated[2], self._signed(b.axis, qdd[b.index])),
+        ]
+
     def inverse_dynamics(self, qd: Vec, qdd: Vec, gravity: Vec) -> Vec:
         """tau for joint rates qd, accelerations qdd and the base's upward acceleration g (node lists)."""
         g = self.graph
@@ -187,18 +213,7 @@ class ChainGraph:
         force: dict[int, Vec] = {}
         moment: dict[int, Vec] = {}
         for b in self.bodies:
-            p = b.parent
-            origin = self._add(acc[p], self._u_times(w[p], wd[p], b.translation))
-            acc[b.index] = self.to_child(b, origin)
-            rate = self._signed(b.axis, qd[b.index])
-            w_rotated = self.to_child(b, w[p])
-            w[b.index] = [w_rotated[0], w_rotated[1], g.add(w_rotated[2], rate)]
-            wd_rotated = self.to_child(b, wd[p])
-            wd[b.index] = [
-                g.add(wd_rotated[0], g.mul(w_rotated[1], rate)),
-                g.sub(wd_rotated[1], g.mul(w_rotated[0], rate)),
-                g.add(wd_rotated[2], self._signed(b.axis, qdd[b.index])),
-            ]
+            self._forward(b, qd, qdd, w, wd, acc)
             wi, wdi = w[b.index], wd[b.index]
             f = self._add(self._scale(b.mass, acc[b.index]), self._u_times(wi, wdi, b.moment))
             n = self._add(self._inertia_times(b.inertia, wdi), self._gyroscopic(b.inertia, wi))
@@ -214,6 +229,50 @@ class ChainGraph:
                 force[b.parent] = self._add(force[b.parent], f_parent)
                 moment[b.parent] = self._add(moment[b.parent], n_parent)
         return tau
+
+    # -- regressor -----------------------------------------------------------------------------------
+    def regressor_columns(self, qd: Vec, qdd: Vec, gravity: Vec, columns: Sequence[tuple[int, str]]) -> list[Vec]:
+        """The columns of Y (tau = Y pi) for standard parameters given as (body index, name in
+        symbols.STANDARD_NAMES): the velocities and accelerations once, then per parameter the wrench a unit
+        of it gives its body, about the frame origin (the linkage's bodies are not used, only its frames),
+
+            m:  F = a,  N = 0;     h = e_k (MX, MY, MZ):  F = U e_k,  N = e_k x a;
+            J = E_rc (XX .. ZZ):  F = 0,  N = J wd + w x (J w),
+
+        carried to the base through the ancestors (f' = R f, n' = R n + t x f'); tau_j = axis_j n_j.z."""
+        g = self.graph
+        zero = [g.zero] * 3
+        w: dict[int, Vec] = {-1: zero}
+        wd: dict[int, Vec] = {-1: zero}
+        acc: dict[int, Vec] = {-1: list(gravity)}
+        for b in self.bodies:
+            self._forward(b, qd, qdd, w, wd, acc)
+        out = []
+        for index, name in columns:
+            f, n = self._unit_wrench(name, w[index], wd[index], acc[index])
+            tau = [g.zero] * self.n
+            b = self.bodies[index]
+            while True:
+                tau[b.index] = self._signed(b.axis, n[2])
+                if b.parent < 0:
+                    break
+                f = self.to_parent(b, f)
+                n = self._add(self.to_parent(b, n), self._cross(b.translation, f))
+                b = self.bodies[b.parent]
+            out.append(tau)
+        return out
+
+    def _unit_wrench(self, name: str, w: Vec, wd: Vec, acc: Vec) -> tuple[Vec, Vec]:
+        """Force and moment about the frame origin of a body whose only inertial parameter is a unit of `name`."""
+        g = self.graph
+        zero = [g.zero] * 3
+        if name == "m":
+            return list(acc), zero
+        if name in _MOMENTS:
+            h = [g.one if k == _MOMENTS[name] else g.zero for k in range(3)]
+            return self._u_times(w, wd, h), self._cross(h, acc)
+        tensor = tuple(g.one if slot == _TENSOR_SLOT[name] else g.zero for slot in range(6))
+        return zero, self._add(self._inertia_times(tensor, wd), self._gyroscopic(tensor, w))
 
     # -- mass matrix (composite rigid bodies) --------------------------------------------------------
     def _origin_inertia(self, b: BodyNodes) -> tuple[int, ...]:

@@ -10,17 +10,23 @@ Per routine the cheaper of the available methods is kept (by `OpCount.cost`, cou
   folded away);
 - forward_dynamics: M and the bias tau(q, qd, 0, g) by the cheapest combination, then Cholesky M = L L^T
   unrolled, with a positive-pivot check before each square root;
-- B and C: the closed form (only when the closed form is derived).
+- B and C: the closed form (only when the closed form is derived);
+- regressor (Y, tau = Y pi, pi the standard parameters of engine/regressor.py) from the joint states, the
+  kinematic parameters k (what places the frames: lengths, offsets) and g: the customised Newton-Euler
+  regressor (kinematics once, then the wrench of a unit of each parameter carried to the base; cheaper than
+  any closed form measured, see _regressor_routines);
+- base_regressor (Y_b, tau = Y_b beta): Y's columns of the base parameters; base_parameters: beta from p
+  (the definitions, with CSE).
 
-Without a derivation (long chains, code only) every routine comes from the recursions, and B and C are
-not offered.
+Without a derivation (long chains, code only) every routine comes from the recursions, and B, C and the
+base parameters (which need the exact regressor, derived like the closed form) are not offered.
 """
 
 from __future__ import annotations
 
 import re
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from itertools import combinations
 
 import sympy as sp
@@ -28,6 +34,7 @@ import sympy as sp
 from chaindyn_cli.engine.dag import Graph, OpCount, SympyConverter
 from chaindyn_cli.engine.derivation import Derivation
 from chaindyn_cli.engine.newton_euler import ChainGraph
+from chaindyn_cli.engine.regressor import Regressor, kinematic_symbols, regressor, standard_parameters
 from chaindyn_cli.model import symbols
 from chaindyn_cli.model.linkage import Linkage, linkage_from_spec
 from chaindyn_cli.model.spec import ChainSpec
@@ -40,6 +47,9 @@ ROUTINE_NAMES: tuple[str, ...] = (
     "forward_dynamics",
     "B",
     "C",
+    "regressor",
+    "base_regressor",
+    "base_parameters",
 )
 AXES = ("x", "y", "z")
 
@@ -63,8 +73,13 @@ class Routine:
 
     @property
     def is_vector(self) -> bool:
-        """G, h, tau and qdd are vectors; B and C are matrices even with one column."""
-        return self.name in ("gravity", "velocity_terms", "inverse_dynamics", "forward_dynamics")
+        """G, h, tau, qdd and beta are vectors; B, C, Y and Y_b are matrices even with one column."""
+        return self.name in ("gravity", "velocity_terms", "inverse_dynamics", "forward_dynamics", "base_parameters")
+
+    @property
+    def parameter_array(self) -> str:
+        """Which parameter vector the routine takes: p (the chain's parameters) or k (the kinematic ones)."""
+        return "k" if "k" in self.arguments else "p"
 
 
 @dataclass(frozen=True)
@@ -78,6 +93,9 @@ class ChainRoutines:
     zeroed: tuple[sp.Symbol, ...]  # parameters the graph reached that have no effect (set to 0)
     routines: tuple[Routine, ...]
     closed_form: bool
+    kinematic: tuple[sp.Symbol, ...] = ()  # k: what the regressors take instead of p
+    standard: tuple[sp.Symbol, ...] = ()  # pi: the columns of Y
+    base: tuple[sp.Symbol, ...] = ()  # beta: the columns of Y_b (with the closed form only)
 
     @property
     def numlinks(self) -> int:
@@ -85,6 +103,10 @@ class ChainRoutines:
 
     def routine(self, name: str) -> Routine:
         return next(r for r in self.routines if r.name == name)
+
+    def parameters_of(self, routine: Routine) -> tuple[sp.Symbol, ...]:
+        """The symbols of the parameter vector the routine takes, in order (k or p)."""
+        return self.kinematic if routine.parameter_array == "k" else self.parameters
 
 
 def identifier(name: str) -> str:
@@ -109,7 +131,8 @@ def chain_parameters(
 def build_routines(spec: ChainSpec, derivation: Derivation | None = None) -> ChainRoutines:
     """The routines of a chain; with a derivation its closed forms compete with the recursions."""
     linkage = linkage_from_spec(spec)
-    graph, routines = _build(linkage, derivation, zeroed=frozenset())
+    reg = regressor(linkage) if derivation is not None else None
+    graph, routines = _build(linkage, derivation, zeroed=frozenset(), reg=reg)
     reached = {
         sym
         for routine in routines
@@ -118,7 +141,7 @@ def build_routines(spec: ChainSpec, derivation: Derivation | None = None) -> Cha
     parameters = chain_parameters(linkage, derivation, reached)  # type: ignore[arg-type]
     zeroed = tuple(p for p in linkage.parameters if p in reached and p not in parameters)
     if zeroed:  # a parameter the closed form shows to have no effect: drop it from the code
-        graph, routines = _build(linkage, derivation, zeroed=frozenset(zeroed))
+        graph, routines = _build(linkage, derivation, zeroed=frozenset(zeroed), reg=reg)
     return ChainRoutines(
         spec=spec,
         identifier=identifier(spec.name),
@@ -127,11 +150,14 @@ def build_routines(spec: ChainSpec, derivation: Derivation | None = None) -> Cha
         zeroed=zeroed,
         routines=tuple(routines),
         closed_form=derivation is not None,
+        kinematic=kinematic_symbols(linkage),
+        standard=standard_parameters(linkage)[0],
+        base=reg.base.parameters if reg is not None else (),
     )
 
 
 def _build(
-    linkage: Linkage, derivation: Derivation | None, zeroed: frozenset[sp.Symbol]
+    linkage: Linkage, derivation: Derivation | None, zeroed: frozenset[sp.Symbol], reg: Regressor | None = None
 ) -> tuple[Graph, list[Routine]]:
     g = Graph()
     n = linkage.numlinks
@@ -218,7 +244,59 @@ def _build(
             )
         c_nodes = column_major(closed["C"])
         routines.append(Routine("C", ("q", "p"), "C", (n, n), c_nodes, "closed form", g.count(c_nodes)))
+    routines += _regressor_routines(g, linkage, reg, params, qd, qdd, gravity)
     return g, routines
+
+
+def _regressor_routines(
+    g: Graph,
+    linkage: Linkage,
+    reg: Regressor | None,
+    params: dict[sp.Symbol, int],
+    qd: list[int],
+    qdd: list[int],
+    gravity: list[int],
+) -> list[Routine]:
+    """regressor from the kinematic parameters k; with the exact regressor also base_regressor (the
+    columns the base parameters keep) and base_parameters.
+
+    Only the recursion is generated: written as DAGs, the closed forms (the exact columns one term per
+    frequency, or the documents' compact Y_b) never needed fewer operations on any chain measured (the
+    family, 108 four-link chains, the export tests' trees: one two-link chain ties;
+    tests/test_export_code.py keeps checking it), and the compact Y_b would cost code-only runs its
+    compaction."""
+    n = linkage.numlinks
+    kinematic = kinematic_symbols(linkage)
+    standard, _ = standard_parameters(linkage)
+    k_nodes = {k: g.input("k", k) for k in kinematic}
+    frames = ChainGraph(g, _frames_only(linkage, kinematic), k_nodes)
+    places = [(int(p.name.rpartition("_")[2]) - 1, p.name.rpartition("_")[0]) for p in standard]
+    columns = frames.regressor_columns(qd, qdd, gravity, places)
+    method = "customised Newton-Euler regressor"
+    arguments = ("q", "qd", "qdd", "k", "g")
+    nodes = tuple(node for column in columns for node in column)  # column-major
+    routines = [Routine("regressor", arguments, "Y", (n, len(standard)), nodes, method, g.count(nodes))]
+    if reg is None:
+        return routines
+    assert reg.parameters == standard and reg.kinematic == kinematic, "the regressor's pi and k differ"
+    base = reg.base
+    kept = tuple(node for k in base.columns for node in columns[k])
+    routines.append(Routine("base_regressor", arguments, "Yb", (n, len(base)), kept, method, g.count(kept)))
+    definitions = SympyConverter(g, params, ())
+    beta = tuple(definitions(base.definitions[b]) for b in base.parameters)
+    routines.append(
+        Routine("base_parameters", ("p",), "beta", (len(base), 1), beta, "the definitions, with CSE", g.count(beta))
+    )
+    return routines
+
+
+def _frames_only(linkage: Linkage, kinematic: tuple[sp.Symbol, ...]) -> Linkage:
+    """The linkage's frames with no inertia: what the regressor recursion reads (placed by k alone)."""
+    zero = sp.Integer(0)
+    bodies = tuple(
+        replace(body, mass=zero, moment=(zero,) * 3, inertia=(zero,) * 6, cog=(zero,) * 3) for body in linkage.bodies
+    )
+    return Linkage(linkage.name, bodies, kinematic)
 
 
 def _closed_forms(

@@ -11,9 +11,19 @@ Signatures (N links, P parameters, matrices column-major):
                                  const double p[P], const double g[3], double qdd[N]);
     void <name>_B(const double q[N], const double p[P], double B[N*N*(N-1)/2]);
     void <name>_C(const double q[N], const double p[P], double C[N*N]);
+    void <name>_regressor(const double q[N], const double qd[N], const double qdd[N], const double k[K],
+                          const double g[3], double Y[N*NPI]);
+    void <name>_base_regressor(const double q[N], const double qd[N], const double qdd[N], const double k[K],
+                               const double g[3], double Yb[N*NBETA]);
+    void <name>_base_parameters(const double p[P], double beta[NBETA]);
 
 forward_dynamics returns 0, or k > 0 when the k-th Cholesky pivot of M is not positive (qdd untouched).
-A chain whose parameters are all numbers (P = 0) declares p[1], unused: C has no zero-length arrays.
+The regressors take the kinematic parameters k (the lengths and offsets that place the frames, K of them),
+not p: tau = Y pi = Y_b beta holds for any inertial parameters. Y (N x NPI, the standard parameters pi) and
+Y_b (N x NBETA, the base parameters beta) are column-major; base_parameters gives beta from p, so
+base_regressor(...) times base_parameters(p) is inverse_dynamics(...). <NAME>_K, _NPI and _NBETA are
+defined in the header. A chain whose parameters are all numbers (P = 0, or K = 0) declares p[1] (k[1]),
+unused: C has no zero-length arrays.
 """
 
 from __future__ import annotations
@@ -31,9 +41,9 @@ DIALECT = Dialect(number=c_number, element=lambda array, i: f"{array}[{i}]", par
 
 def _size(chain: ChainRoutines, array: str) -> str:
     n = chain.numlinks
-    return {"q": str(n), "qd": str(n), "qdd": str(n), "tau": str(n), "g": "3", "p": str(max(len(chain.parameters), 1))}[
-        array
-    ]
+    sizes = {"q": n, "qd": n, "qdd": n, "tau": n, "g": 3, "p": max(len(chain.parameters), 1)}
+    sizes["k"] = max(len(chain.kinematic), 1)
+    return str(sizes[array])
 
 
 def signature(chain: ChainRoutines, routine: Routine) -> str:
@@ -52,12 +62,15 @@ def header(chain: ChainRoutines) -> str:
     guard = f"{chain.identifier.upper()}_H"
     prefix = chain.identifier.upper()
     lines = [
-        _comment(header_lines(chain, lambda k: f"p[{k}]", failure=FAILURE)),
+        _comment(header_lines(chain, lambda array, k: f"{array}[{k}]", failure=FAILURE)),
         f"#ifndef {guard}",
         f"#define {guard}",
         "",
         f"#define {prefix}_N {chain.numlinks}",
         f"#define {prefix}_P {len(chain.parameters)}",
+        f"#define {prefix}_K {len(chain.kinematic)}",
+        f"#define {prefix}_NPI {len(chain.standard)}",
+        *([f"#define {prefix}_NBETA {len(chain.base)}"] if chain.base else []),
         "",
         "#ifdef __cplusplus",
         'extern "C" {',
@@ -71,16 +84,16 @@ def header(chain: ChainRoutines) -> str:
 
 
 def _body(chain: ChainRoutines, routine: Routine) -> list[str]:
-    schedule = Schedule(chain.graph, routine, chain.parameters, DIALECT)
+    schedule = Schedule(chain.graph, routine, chain.parameters_of(routine), DIALECT)
     lines: list[str] = []
     for array in routine.arguments:
-        if array == "p":
+        if array == schedule.array:
             if not schedule.parameters:
-                lines.append("    (void)p;")
+                lines.append(f"    (void){array};")
         elif array not in schedule.arrays:
             lines.append(f"    (void){array};")
     for sym in schedule.parameters:
-        lines.append(f"    const double {schedule.parameter_names[sym]} = p[{schedule.position(sym)}];")
+        lines.append(f"    const double {schedule.parameter_names[sym]} = {schedule.array}[{schedule.position(sym)}];")
     checks = {node: k + 1 for k, node in enumerate(routine.guards)}
     for node, k in checks.items():  # a pivot that is an input or a constant: check it first
         if node not in schedule.names:
@@ -98,7 +111,7 @@ def _body(chain: ChainRoutines, routine: Routine) -> list[str]:
 
 def source(chain: ChainRoutines) -> str:
     parts = [
-        _comment(header_lines(chain, lambda k: f"p[{k}]", failure=FAILURE)),
+        _comment(header_lines(chain, lambda array, k: f"{array}[{k}]", failure=FAILURE)),
         "#include <math.h>",
         f'#include "{chain.identifier}.h"',
         "",

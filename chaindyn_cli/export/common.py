@@ -30,7 +30,7 @@ RESERVED = frozenset(
         " register restrict return short signed sizeof static struct switch typedef union unsigned void volatile"
         " while end endif endfor endfunction endwhile function global persistent otherwise unwind_protect"
         " elseif until parfor spmd classdef methods properties events".split(),
-        *"q qd qdd tau p g M G h B C np math sin cos sqrt nan status nargout error zeros float".split(),
+        *"q qd qdd tau p k g M G h B C Y Yb beta np math sin cos sqrt nan status nargout error zeros float".split(),
     }
 )
 
@@ -41,7 +41,7 @@ class Dialect:
 
     number: Callable[[Fraction], str]
     element: Callable[[str, int], str]  # an input array's element: q[0] / q1 / q(1)
-    parameter: Callable[[int], str]  # p[0] / p(1): where a parameter local comes from
+    parameter: Callable[[int], str]  # p[0] / p(1): where a parameter local comes from (k[0] / k(1) likewise)
 
 
 def c_number(value: Fraction) -> str:
@@ -54,7 +54,10 @@ PRECEDENCE = {dag.ADD: 1, dag.SUB: 1, dag.MUL: 2, dag.DIV: 2, dag.NEG: 3}
 
 
 class Schedule:
-    """The statements of one routine: temporaries in evaluation order and how to print any node."""
+    """The statements of one routine: temporaries in evaluation order and how to print any node.
+
+    `parameters` are the symbols of the parameter vector the routine takes (routine.parameter_array: p, or
+    k for the regressors), in order."""
 
     def __init__(self, graph: Graph, routine: Routine, parameters: tuple[sp.Symbol, ...], dialect: Dialect) -> None:
         self.graph = graph
@@ -68,10 +71,11 @@ class Schedule:
         interior = [n for n in reached if graph.ops[n] not in (dag.CONST, dag.INPUT)]
         guards = set(routine.guards)
         self.temporaries = [n for n in interior if uses[n] > 1 or graph.ops[n] in (dag.SIN, dag.COS) or n in guards]
+        self.array = routine.parameter_array
         self.parameters = [
             graph.values[n][1]  # type: ignore[index]
             for n in reached
-            if graph.ops[n] == dag.INPUT and graph.values[n][0] == "p"  # type: ignore[index]
+            if graph.ops[n] == dag.INPUT and graph.values[n][0] == self.array  # type: ignore[index]
         ]
         self.parameters.sort(key=parameters.index)
         self.parameter_names = parameter_names(parameters)
@@ -104,7 +108,7 @@ class Schedule:
             return f"({text})" if value < 0 and not top else text  # type: ignore[operator]
         if op == dag.INPUT:
             array, key = g.values[node]  # type: ignore[misc]
-            if array == "p":
+            if array in ("p", "k"):
                 return self.parameter_names[key]
             return self.dialect.element(array, key)
         args = g.args[node]
@@ -160,17 +164,21 @@ ROUTINE_TITLES = {
     "forward_dynamics": "qdd(q, qd, tau, g)",
     "B": "B(q), n x n(n-1)/2",
     "C": "C(q), n x n",
+    "regressor": "Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi",
+    "base_regressor": "Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta",
+    "base_parameters": "beta(p): the base parameters of the chain's parameters",
 }
 
 
 def header_lines(
     chain: ChainRoutines,
-    index_style: Callable[[int], str],
+    index_style: Callable[[str, int], str],
     routines: list[Routine] | None = None,
     failure: str = "",
 ) -> list[str]:
-    """The opening comment of every generated file, one line per entry, without comment markers;
-    `failure` says how the language's forward_dynamics reports a mass matrix that is not positive definite."""
+    """The opening comment of every generated file, one line per entry, without comment markers
+    (index_style(array, k) writes element k of an input array, p[0] or p(1)); `failure` says how the
+    language's forward_dynamics reports a mass matrix that is not positive definite."""
     spec = chain.spec
     n = chain.numlinks
     pairs = ", ".join(f"qd_{j} qd_{k}" for j in range(1, n + 1) for k in range(j + 1, n + 1)) or "none"
@@ -201,19 +209,42 @@ def header_lines(
         "",
         f"Parameters p ({len(chain.parameters)}), in this order:",
     ]
-    names = ", ".join(f"{index_style(k)} {sym.name}" for k, sym in enumerate(chain.parameters)) or "none"
+    names = ", ".join(f"{index_style('p', k)} {sym.name}" for k, sym in enumerate(chain.parameters)) or "none"
     lines.extend(_wrap(names, 100, "  "))
     if chain.zeroed:
         lines.append("  Not in p (no effect on these equations, set to 0): " + ", ".join(s.name for s in chain.zeroed))
+    lines += _identification_lines(chain, index_style)
     lines += ["", "Operation counts per call (each shared subexpression once), and the method:"]
     width = max(len(r.name) for r in chain.routines)
     for routine in routines or chain.routines:
         lines.append(f"  {routine.name:<{width}}  {routine.counts.text()}")
         lines.extend(_wrap(f"{ROUTINE_TITLES[routine.name]}: {routine.method}", 100, " " * (width + 4)))
     if not chain.closed_form:
-        lines.append("  (no closed form derived for this chain: B and C are not generated)")
+        lines.append(
+            "  (no closed form derived for this chain: B, C, base_regressor and base_parameters are not generated)"
+        )
     if failure and any(r.name == "forward_dynamics" for r in routines or chain.routines):
         lines += ["", *_wrap(failure, 100, "")]
+    return lines
+
+
+def _identification_lines(chain: ChainRoutines, index_style: Callable[[str, int], str]) -> list[str]:
+    """What the regressors take and give: k, the columns pi of Y and beta of Y_b, in order."""
+    k_names = ", ".join(f"{index_style('k', j)} {sym.name}" for j, sym in enumerate(chain.kinematic))
+    lines = [
+        "",
+        f"Kinematic parameters k ({len(chain.kinematic)}), what places the frames; the regressors take k, not p:",
+        *_wrap(k_names or "none", 100, "  "),
+        f"Standard parameters pi ({len(chain.standard)}), the columns of Y, each link's in its frame about its origin",
+        "  (m_i; first moments MX_i, MY_i, MZ_i = m_i times the COG; inertia about the origin XX_i .. ZZ_i):",
+        *_wrap(", ".join(sym.name for sym in chain.standard) or "none", 100, "  "),
+    ]
+    if chain.base:
+        lines += [
+            f"Base parameters beta ({len(chain.base)}), the columns of Y_b (their definitions: base_parameters, the",
+            "  chain's documents and JSON); tau = base_regressor(...) base_parameters(p):",
+            *_wrap(", ".join(sym.name for sym in chain.base), 100, "  "),
+        ]
     return lines
 
 

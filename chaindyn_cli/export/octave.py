@@ -6,10 +6,13 @@
     tau  = <name>_inverse_dynamics(q, qd, qdd, p, g)
     [qdd, status] = <name>_forward_dynamics(q, qd, tau, p, g)
     B    = <name>_B(q, p);   C = <name>_C(q, p)
+    Y    = <name>_regressor(q, qd, qdd, k, g);   Yb = <name>_base_regressor(q, qd, qdd, k, g)
+    beta = <name>_base_parameters(p)
 
 Vectors (rows or columns) in the order of the header; results are column vectors and full matrices.
 forward_dynamics: status 0, or k when the k-th Cholesky pivot of M is not positive (then qdd is NaN);
-called with one output it raises an error instead.
+called with one output it raises an error instead. The regressors take the kinematic parameters k (in the
+order of the header), not p: tau = Y pi = Yb beta, beta = base_parameters(p).
 """
 
 from __future__ import annotations
@@ -26,16 +29,16 @@ DIALECT = Dialect(number=c_number, element=lambda array, i: f"{array}({i + 1})",
 
 
 def _file(chain: ChainRoutines, routine: Routine) -> str:
-    schedule = Schedule(chain.graph, routine, chain.parameters, DIALECT)
+    schedule = Schedule(chain.graph, routine, chain.parameters_of(routine), DIALECT)
     name = f"{chain.identifier}_{routine.name}"
     result = "[qdd, status]" if routine.name == "forward_dynamics" else routine.result
     lines = [
         f"% {line}".rstrip()
-        for line in header_lines(chain, lambda k: f"p({k + 1})", [routine], FAILURE.format(name=name))
+        for line in header_lines(chain, lambda array, k: f"{array}({k + 1})", [routine], FAILURE.format(name=name))
     ]
     lines += [f"function {result} = {name}({', '.join(routine.arguments)})"]
     for sym in schedule.parameters:
-        lines.append(f"  {schedule.parameter_names[sym]} = p({schedule.position(sym) + 1});")
+        lines.append(f"  {schedule.parameter_names[sym]} = {schedule.array}({schedule.position(sym) + 1});")
     rows, cols = routine.shape
     checks = {node: k + 1 for k, node in enumerate(routine.guards)}
     if checks:

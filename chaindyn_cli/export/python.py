@@ -1,10 +1,13 @@
 """Python code for one chain: `<name>.py`, needing only NumPy (and the standard library's math).
 
 The module offers `mass_matrix(q, p)`, `gravity(q, p, g)`, `velocity_terms(q, qd, p)`,
-`inverse_dynamics(q, qd, qdd, p, g)`, `forward_dynamics(q, qd, tau, p, g)`, `B(q, p)`, `C(q, p)` and
-`PARAMETERS` (the parameter names in the order of p). `p` is a sequence in that order or a mapping from
-those names. Vectors come back as 1-D arrays, matrices as 2-D arrays. forward_dynamics raises
-numpy.linalg.LinAlgError when a Cholesky pivot of M is not positive.
+`inverse_dynamics(q, qd, qdd, p, g)`, `forward_dynamics(q, qd, tau, p, g)`, `B(q, p)`, `C(q, p)`,
+`regressor(q, qd, qdd, k, g)`, `base_regressor(q, qd, qdd, k, g)`, `base_parameters(p)` and `PARAMETERS`
+(the parameter names in the order of p), `KINEMATIC` (those of k, what the regressors take: the lengths and
+offsets that place the frames), `STANDARD_PARAMETERS` (pi, the columns of Y) and `BASE_PARAMETERS` (beta,
+the columns of Y_b). `p` and `k` are sequences in that order or mappings from those names. Vectors come
+back as 1-D arrays, matrices as 2-D arrays. forward_dynamics raises numpy.linalg.LinAlgError when a
+Cholesky pivot of M is not positive.
 """
 
 from __future__ import annotations
@@ -41,14 +44,15 @@ def _vector(x, n, name):
     return values
 
 
-def _parameters(p):
-    """p in the order of PARAMETERS, from a sequence in that order or a mapping from the names."""
+def _parameters(p, names=None, label="p"):
+    """p in the order of PARAMETERS (or of names), from a sequence in that order or a mapping from the names."""
+    names = PARAMETERS if names is None else names
     if type(p) is not np.ndarray and isinstance(p, Mapping):
-        missing = [name for name in PARAMETERS if name not in p]
+        missing = [name for name in names if name not in p]
         if missing:
-            raise KeyError(f"p: no value for {', '.join(missing)}")
-        return [p[name] for name in PARAMETERS]
-    return _vector(p, len(PARAMETERS), "p")
+            raise KeyError(f"{label}: no value for {', '.join(missing)}")
+        return [p[name] for name in names]
+    return _vector(p, len(names), label)
 '''
 
 _DOCS = {
@@ -59,6 +63,9 @@ _DOCS = {
     "forward_dynamics": "qdd with M qdd = tau - (B [qd_j qd_k] + C [qd^2] + G g), by Cholesky.",
     "B": "The Coriolis matrix B(q), N x N(N-1)/2 (columns: qd_j qd_k, j < k, lexicographic).",
     "C": "The centrifugal matrix C(q), N x N (columns: qd_i^2).",
+    "regressor": "Y with tau = Y pi, N x len(STANDARD_PARAMETERS); k in the order of KINEMATIC.",
+    "base_regressor": "Y_b with tau = Y_b beta, N x len(BASE_PARAMETERS); k in the order of KINEMATIC.",
+    "base_parameters": "beta, the base parameters (BASE_PARAMETERS) of the chain's parameters p.",
 }
 
 
@@ -69,7 +76,7 @@ def _unpack(names: list[str], source: str) -> str:
 
 
 def _function(chain: ChainRoutines, routine: Routine) -> list[str]:
-    schedule = Schedule(chain.graph, routine, chain.parameters, DIALECT)
+    schedule = Schedule(chain.graph, routine, chain.parameters_of(routine), DIALECT)
     n = chain.numlinks
     lines = [
         f"def {routine.name}({', '.join(routine.arguments)}):",
@@ -83,6 +90,9 @@ def _function(chain: ChainRoutines, routine: Routine) -> list[str]:
         if array == "p":
             names = [schedule.parameter_names[s] if s in used else "_" for s in chain.parameters]
             source = "_parameters(p)"
+        elif array == "k":
+            names = [schedule.parameter_names[s] if s in used else "_" for s in chain.kinematic]
+            source = '_parameters(k, KINEMATIC, "k")'
         else:
             size = 3 if array == "g" else n
             names = [_element(array, i) if (array, i) in used_elements else "_" for i in range(size)]
@@ -118,7 +128,7 @@ def _math_functions(chain: ChainRoutines) -> set[str]:
 
 
 def generate(chain: ChainRoutines) -> dict[str, str]:
-    doc = "\n".join(header_lines(chain, lambda k: f"p[{k}]", failure=FAILURE))
+    doc = "\n".join(header_lines(chain, lambda array, k: f"{array}[{k}]", failure=FAILURE))
     parts = [
         f'"""{doc}\n"""\n',
         "from collections.abc import Mapping",
@@ -128,6 +138,9 @@ def generate(chain: ChainRoutines) -> dict[str, str]:
         "",
         f"N = {chain.numlinks}",
         f"PARAMETERS = {tuple(s.name for s in chain.parameters)!r}",
+        f"KINEMATIC = {tuple(s.name for s in chain.kinematic)!r}",
+        f"STANDARD_PARAMETERS = {tuple(s.name for s in chain.standard)!r}",
+        f"BASE_PARAMETERS = {tuple(s.name for s in chain.base)!r}",
         _HELPERS,
     ]
     for routine in chain.routines:

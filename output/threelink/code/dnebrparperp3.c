@@ -13,6 +13,15 @@
  * Parameters p (7), in this order:
  *   p[0] L_1, p[1] Lcog1, p[2] m_1, p[3] Lcog2, p[4] m_2, p[5] Lcog3, p[6] m_3
  *
+ * Kinematic parameters k (1), what places the frames; the regressors take k, not p:
+ *   k[0] L_1
+ * Standard parameters pi (12), the columns of Y, each link's in its frame about its origin
+ *   (m_i; first moments MX_i, MY_i, MZ_i = m_i times the COG; inertia about the origin XX_i .. ZZ_i):
+ *   m_1, MX_1, YY_1, ZZ_1, m_2, MX_2, YY_2, ZZ_2, m_3, MX_3, YY_3, ZZ_3
+ * Base parameters beta (7), the columns of Y_b (their definitions: base_parameters, the
+ *   chain's documents and JSON); tau = base_regressor(...) base_parameters(p):
+ *   MX_1R, ZZ_1R, MX_2, ZZ_2, MX_3, YY_3, ZZ_3
+ *
  * Operation counts per call (each shared subexpression once), and the method:
  *   mass_matrix       15 mul, 10 add, 3 sin/cos
  *                     M(q): customised CRBA (composite rigid bodies)
@@ -30,6 +39,14 @@
  *                     B(q), n x n(n-1)/2: closed form
  *   C                 10 mul, 3 add, 3 sin/cos
  *                     C(q), n x n: closed form
+ *   regressor         32 mul, 18 add, 6 sin/cos
+ *                     Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler regressor
+ *   base_regressor    26 mul, 16 add, 6 sin/cos
+ *                     Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised Newton-Euler
+ *                     regressor
+ *   base_parameters   11 mul, 4 add, 0 sin/cos
+ *                     beta(p): the base parameters of the chain's parameters: the definitions, with
+ *                     CSE
  *
  * forward_dynamics returns 0, or k > 0 when the k-th Cholesky pivot of M is not positive (M is not
  * positive definite); qdd is then not written.
@@ -234,4 +251,128 @@ void dnebrparperp3_C(const double q[3], const double p[7], double C[9])
     C[6] = 0.0;
     C[7] = 0.0;
     C[8] = 0.0;
+}
+
+void dnebrparperp3_regressor(const double q[3], const double qd[3], const double qdd[3], const double k[1], const double g[3], double Y[36])
+{
+    const double L_1 = k[0];
+    const double c1 = cos(q[0]);
+    const double s1 = sin(q[0]);
+    const double c2 = cos(q[1]);
+    const double s2 = sin(q[1]);
+    const double c3 = cos(q[2]);
+    const double s3 = sin(q[2]);
+    const double t1 = c1*g[1] - s1*g[0];
+    const double t2 = qd[0] + qd[1];
+    const double t3 = s3*qd[0];
+    const double t4 = c3*qd[0];
+    const double t5 = qd[2]*t3;
+    const double t6 = qdd[0] + qdd[1];
+    const double t7 = t5 - c3*qdd[0];
+    const double t8 = c1*g[0] + s1*g[1] - qd[0]*qd[0]*L_1;
+    const double t9 = t1 + qdd[0]*L_1;
+    const double t10 = c2*t9 - s2*t8;
+    const double t11 = s3*qd[2]*t4;
+    Y[0] = 0.0;
+    Y[1] = 0.0;
+    Y[2] = 0.0;
+    Y[3] = t1;
+    Y[4] = 0.0;
+    Y[5] = 0.0;
+    Y[6] = 0.0;
+    Y[7] = 0.0;
+    Y[8] = 0.0;
+    Y[9] = qdd[0];
+    Y[10] = 0.0;
+    Y[11] = 0.0;
+    Y[12] = L_1*(s2*(c2*t8 + s2*t9) + c2*t10);
+    Y[13] = 0.0;
+    Y[14] = 0.0;
+    Y[15] = t10 - L_1*(s2*t2*t2 - c2*t6);
+    Y[16] = t10;
+    Y[17] = 0.0;
+    Y[18] = 0.0;
+    Y[19] = 0.0;
+    Y[20] = 0.0;
+    Y[21] = t6;
+    Y[22] = t6;
+    Y[23] = 0.0;
+    Y[24] = L_1*t9;
+    Y[25] = 0.0;
+    Y[26] = 0.0;
+    Y[27] = c3*t9 - (t5 + t7)*L_1;
+    Y[28] = 0.0;
+    Y[29] = c3*g[2] - s3*t8;
+    Y[30] = -(t11 + c3*t7);
+    Y[31] = 0.0;
+    Y[32] = t3*t4;
+    Y[33] = t11 - c3*t5;
+    Y[34] = 0.0;
+    Y[35] = qdd[2];
+}
+
+void dnebrparperp3_base_regressor(const double q[3], const double qd[3], const double qdd[3], const double k[1], const double g[3], double Yb[21])
+{
+    const double L_1 = k[0];
+    const double c1 = cos(q[0]);
+    const double s1 = sin(q[0]);
+    const double c2 = cos(q[1]);
+    const double s2 = sin(q[1]);
+    const double c3 = cos(q[2]);
+    const double s3 = sin(q[2]);
+    const double t1 = c1*g[1] - s1*g[0];
+    const double t2 = qd[0] + qd[1];
+    const double t3 = s3*qd[0];
+    const double t4 = c3*qd[0];
+    const double t5 = qd[2]*t3;
+    const double t6 = qdd[0] + qdd[1];
+    const double t7 = t5 - c3*qdd[0];
+    const double t8 = c1*g[0] + s1*g[1] - qd[0]*qd[0]*L_1;
+    const double t9 = t1 + qdd[0]*L_1;
+    const double t10 = c2*t9 - s2*t8;
+    const double t11 = s3*qd[2]*t4;
+    Yb[0] = t1;
+    Yb[1] = 0.0;
+    Yb[2] = 0.0;
+    Yb[3] = qdd[0];
+    Yb[4] = 0.0;
+    Yb[5] = 0.0;
+    Yb[6] = t10 - L_1*(s2*t2*t2 - c2*t6);
+    Yb[7] = t10;
+    Yb[8] = 0.0;
+    Yb[9] = t6;
+    Yb[10] = t6;
+    Yb[11] = 0.0;
+    Yb[12] = c3*t9 - (t5 + t7)*L_1;
+    Yb[13] = 0.0;
+    Yb[14] = c3*g[2] - s3*t8;
+    Yb[15] = -(t11 + c3*t7);
+    Yb[16] = 0.0;
+    Yb[17] = t3*t4;
+    Yb[18] = t11 - c3*t5;
+    Yb[19] = 0.0;
+    Yb[20] = qdd[2];
+}
+
+void dnebrparperp3_base_parameters(const double p[7], double beta[7])
+{
+    const double L_1 = p[0];
+    const double Lcog1 = p[1];
+    const double m_1 = p[2];
+    const double Lcog2 = p[3];
+    const double m_2 = p[4];
+    const double Lcog3 = p[5];
+    const double m_3 = p[6];
+    const double t1 = Lcog1*m_1;
+    const double t2 = Lcog2*m_2;
+    const double t3 = Lcog3*m_3;
+    const double t4 = Lcog3*t3;
+    const double t5 = L_1*L_1;
+    beta[0] = L_1*m_2 + t1 + L_1*m_3;
+    beta[1] = m_3*t5 + Lcog1*t1 + m_2*t5;
+    beta[2] = t2;
+    beta[3] = Lcog2*t2;
+    beta[4] = t3;
+    beta[5] = t4;
+    beta[6] = t4;
 }

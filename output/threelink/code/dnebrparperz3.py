@@ -12,6 +12,15 @@ tau = M(q) qdd + B(q) [qd_j qd_k] + C(q) [qd^2] + G_x g_x + G_y g_y + G_z g_z
 Parameters p (7), in this order:
   p[0] L_1, p[1] Lcog1, p[2] m_1, p[3] Lcog2, p[4] m_2, p[5] Lcog3, p[6] m_3
 
+Kinematic parameters k (1), what places the frames; the regressors take k, not p:
+  k[0] L_1
+Standard parameters pi (12), the columns of Y, each link's in its frame about its origin
+  (m_i; first moments MX_i, MY_i, MZ_i = m_i times the COG; inertia about the origin XX_i .. ZZ_i):
+  m_1, MX_1, YY_1, ZZ_1, m_2, MX_2, YY_2, ZZ_2, m_3, MX_3, YY_3, ZZ_3
+Base parameters beta (7), the columns of Y_b (their definitions: base_parameters, the
+  chain's documents and JSON); tau = base_regressor(...) base_parameters(p):
+  MX_1R, ZZ_1R, MX_2, ZZ_2, MX_3, YY_3, ZZ_3
+
 Operation counts per call (each shared subexpression once), and the method:
   mass_matrix       16 mul, 7 add, 3 sin/cos
                     M(q): customised CRBA (composite rigid bodies)
@@ -29,6 +38,14 @@ Operation counts per call (each shared subexpression once), and the method:
                     B(q), n x n(n-1)/2: closed form
   C                 11 mul, 4 add, 3 sin/cos
                     C(q), n x n: closed form
+  regressor         40 mul, 25 add, 6 sin/cos
+                    Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler regressor
+  base_regressor    30 mul, 20 add, 6 sin/cos
+                    Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised Newton-Euler
+                    regressor
+  base_parameters   11 mul, 4 add, 0 sin/cos
+                    beta(p): the base parameters of the chain's parameters: the definitions, with
+                    CSE
 
 forward_dynamics raises numpy.linalg.LinAlgError when a Cholesky pivot of M is not positive (M is
 not positive definite). p: a sequence in the order above, or a mapping from the names (PARAMETERS).
@@ -41,6 +58,9 @@ import numpy as np
 
 N = 3
 PARAMETERS = ('L_1', 'Lcog1', 'm_1', 'Lcog2', 'm_2', 'Lcog3', 'm_3')
+KINEMATIC = ('L_1',)
+STANDARD_PARAMETERS = ('m_1', 'MX_1', 'YY_1', 'ZZ_1', 'm_2', 'MX_2', 'YY_2', 'ZZ_2', 'm_3', 'MX_3', 'YY_3', 'ZZ_3')
+BASE_PARAMETERS = ('MX_1R', 'ZZ_1R', 'MX_2', 'ZZ_2', 'MX_3', 'YY_3', 'ZZ_3')
 
 
 def _vector(x, n, name):
@@ -56,14 +76,15 @@ def _vector(x, n, name):
     return values
 
 
-def _parameters(p):
-    """p in the order of PARAMETERS, from a sequence in that order or a mapping from the names."""
+def _parameters(p, names=None, label="p"):
+    """p in the order of PARAMETERS (or of names), from a sequence in that order or a mapping from the names."""
+    names = PARAMETERS if names is None else names
     if type(p) is not np.ndarray and isinstance(p, Mapping):
-        missing = [name for name in PARAMETERS if name not in p]
+        missing = [name for name in names if name not in p]
         if missing:
-            raise KeyError(f"p: no value for {', '.join(missing)}")
-        return [p[name] for name in PARAMETERS]
-    return _vector(p, len(PARAMETERS), "p")
+            raise KeyError(f"{label}: no value for {', '.join(missing)}")
+        return [p[name] for name in names]
+    return _vector(p, len(names), label)
 
 
 def mass_matrix(q, p):
@@ -231,3 +252,75 @@ def C(q, p):
     t1 = c3*s3
     t2 = s2*Lcog2*L_1*m_2
     return np.array([[0.0, -t2, -(s3*Lcog3*L_1*m_3)], [t2, 0.0, 0.0], [-((t1 + t1)*0.5*Lcog3*Lcog3*m_3), 0.0, 0.0]])
+
+
+def regressor(q, qd, qdd, k, g):
+    """Y with tau = Y pi, N x len(STANDARD_PARAMETERS); k in the order of KINEMATIC.
+
+    Operations: 40 mul, 25 add, 6 sin/cos."""
+    q1, q2, q3 = _vector(q, 3, "q")
+    qd1, qd2, qd3 = _vector(qd, 3, "qd")
+    qdd1, qdd2, qdd3 = _vector(qdd, 3, "qdd")
+    (L_1,) = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = cos(q1)
+    s1 = sin(q1)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    c3 = cos(q3)
+    s3 = sin(q3)
+    t1 = c1*gy - s1*gx
+    t2 = qd1 + qd2
+    t3 = c3*qd1
+    t4 = s3*qd1
+    t5 = qd3*t3
+    t6 = t3*t4
+    t7 = qdd1 + qdd2
+    t8 = c1*gx + s1*gy - qd1*qd1*L_1
+    t9 = t1 + qdd1*L_1
+    t10 = c2*t9 - s2*t8
+    t11 = s3*gz + c3*t9
+    t12 = c3*qd3*t4
+    return np.array([[0.0, t1, 0.0, qdd1, L_1*(s2*(c2*t8 + s2*t9) + c2*t10), t10 - L_1*(s2*t2*t2 - c2*t7), 0.0, t7, -(L_1*(s3*(c3*gz - s3*t9) - c3*t11)), -(s3*t8 + L_1*(s3*(t4*t4 + qd3*qd3) - c3*(qdd3 - t6))), t12 + s3*(t5 + s3*qdd1), -(t12 - s3*t5)], [0.0, 0.0, 0.0, 0.0, 0.0, t10, 0.0, t7, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t11, -t6, qdd3]])
+
+
+def base_regressor(q, qd, qdd, k, g):
+    """Y_b with tau = Y_b beta, N x len(BASE_PARAMETERS); k in the order of KINEMATIC.
+
+    Operations: 30 mul, 20 add, 6 sin/cos."""
+    q1, q2, q3 = _vector(q, 3, "q")
+    qd1, qd2, qd3 = _vector(qd, 3, "qd")
+    qdd1, qdd2, qdd3 = _vector(qdd, 3, "qdd")
+    (L_1,) = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = cos(q1)
+    s1 = sin(q1)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    c3 = cos(q3)
+    s3 = sin(q3)
+    t1 = c1*gy - s1*gx
+    t2 = qd1 + qd2
+    t3 = c3*qd1
+    t4 = s3*qd1
+    t5 = qd3*t3
+    t6 = t3*t4
+    t7 = qdd1 + qdd2
+    t8 = c1*gx + s1*gy - qd1*qd1*L_1
+    t9 = t1 + qdd1*L_1
+    t10 = c2*t9 - s2*t8
+    t11 = c3*qd3*t4
+    return np.array([[t1, qdd1, t10 - L_1*(s2*t2*t2 - c2*t7), t7, -(s3*t8 + L_1*(s3*(t4*t4 + qd3*qd3) - c3*(qdd3 - t6))), t11 + s3*(t5 + s3*qdd1), -(t11 - s3*t5)], [0.0, 0.0, t10, t7, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, s3*gz + c3*t9, -t6, qdd3]])
+
+
+def base_parameters(p):
+    """beta, the base parameters (BASE_PARAMETERS) of the chain's parameters p.
+
+    Operations: 11 mul, 4 add, 0 sin/cos."""
+    L_1, Lcog1, m_1, Lcog2, m_2, Lcog3, m_3 = _parameters(p)
+    t1 = Lcog1*m_1
+    t2 = Lcog2*m_2
+    t3 = Lcog3*m_3
+    t4 = Lcog3*t3
+    t5 = L_1*L_1
+    return np.array([t1 + L_1*m_3 + L_1*m_2, m_3*t5 + Lcog1*t1 + m_2*t5, t2, Lcog2*t2, t3, t4, t4])

@@ -13,6 +13,15 @@
  * Parameters p (7), in this order:
  *   p[0] L_1, p[1] Lcog1, p[2] m_1, p[3] Lcog2, p[4] m_2, p[5] Lcog3, p[6] m_3
  *
+ * Kinematic parameters k (1), what places the frames; the regressors take k, not p:
+ *   k[0] L_1
+ * Standard parameters pi (12), the columns of Y, each link's in its frame about its origin
+ *   (m_i; first moments MX_i, MY_i, MZ_i = m_i times the COG; inertia about the origin XX_i .. ZZ_i):
+ *   m_1, MX_1, YY_1, ZZ_1, m_2, MX_2, YY_2, ZZ_2, m_3, MX_3, YY_3, ZZ_3
+ * Base parameters beta (8), the columns of Y_b (their definitions: base_parameters, the
+ *   chain's documents and JSON); tau = base_regressor(...) base_parameters(p):
+ *   MX_1R, ZZ_1R, MX_2, YY_2, ZZ_2, MX_3, YY_3, ZZ_3
+ *
  * Operation counts per call (each shared subexpression once), and the method:
  *   mass_matrix       17 mul, 7 add, 4 sin/cos
  *                     M(q): customised CRBA (composite rigid bodies)
@@ -30,6 +39,14 @@
  *                     B(q), n x n(n-1)/2: closed form
  *   C                 15 mul, 5 add, 4 sin/cos
  *                     C(q), n x n: closed form
+ *   regressor         43 mul, 25 add, 6 sin/cos
+ *                     Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler regressor
+ *   base_regressor    37 mul, 22 add, 6 sin/cos
+ *                     Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised Newton-Euler
+ *                     regressor
+ *   base_parameters   11 mul, 4 add, 0 sin/cos
+ *                     beta(p): the base parameters of the chain's parameters: the definitions, with
+ *                     CSE
  *
  * forward_dynamics returns 0, or k > 0 when the k-th Cholesky pivot of M is not positive (M is not
  * positive definite); qdd is then not written.
@@ -40,6 +57,9 @@
 
 #define DNEBRPERPPERZ3_N 3
 #define DNEBRPERPPERZ3_P 7
+#define DNEBRPERPPERZ3_K 1
+#define DNEBRPERPPERZ3_NPI 12
+#define DNEBRPERPPERZ3_NBETA 8
 
 #ifdef __cplusplus
 extern "C" {
@@ -52,6 +72,9 @@ void dnebrperpperz3_inverse_dynamics(const double q[3], const double qd[3], cons
 int dnebrperpperz3_forward_dynamics(const double q[3], const double qd[3], const double tau[3], const double p[7], const double g[3], double qdd[3]);
 void dnebrperpperz3_B(const double q[3], const double p[7], double B[9]);
 void dnebrperpperz3_C(const double q[3], const double p[7], double C[9]);
+void dnebrperpperz3_regressor(const double q[3], const double qd[3], const double qdd[3], const double k[1], const double g[3], double Y[36]);
+void dnebrperpperz3_base_regressor(const double q[3], const double qd[3], const double qdd[3], const double k[1], const double g[3], double Yb[24]);
+void dnebrperpperz3_base_parameters(const double p[7], double beta[8]);
 
 #ifdef __cplusplus
 }

@@ -13,6 +13,15 @@
  * Parameters p (8), in this order:
  *   p[0] L_1, p[1] Lcog1, p[2] m_1, p[3] L_2, p[4] Lcog2, p[5] m_2, p[6] Lcog3, p[7] m_3
  *
+ * Kinematic parameters k (2), what places the frames; the regressors take k, not p:
+ *   k[0] L_1, k[1] L_2
+ * Standard parameters pi (12), the columns of Y, each link's in its frame about its origin
+ *   (m_i; first moments MX_i, MY_i, MZ_i = m_i times the COG; inertia about the origin XX_i .. ZZ_i):
+ *   m_1, MX_1, YY_1, ZZ_1, m_2, MX_2, YY_2, ZZ_2, m_3, MX_3, YY_3, ZZ_3
+ * Base parameters beta (7), the columns of Y_b (their definitions: base_parameters, the
+ *   chain's documents and JSON); tau = base_regressor(...) base_parameters(p):
+ *   MX_1R, ZZ_1R, MX_2R, ZZ_2R, MX_3, YY_3, ZZ_3
+ *
  * Operation counts per call (each shared subexpression once), and the method:
  *   mass_matrix       18 mul, 14 add, 4 sin/cos
  *                     M(q): customised CRBA (composite rigid bodies)
@@ -30,6 +39,14 @@
  *                     B(q), n x n(n-1)/2: closed form
  *   C                 18 mul, 7 add, 4 sin/cos
  *                     C(q), n x n: closed form
+ *   regressor         48 mul, 29 add, 6 sin/cos
+ *                     Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler regressor
+ *   base_regressor    37 mul, 24 add, 6 sin/cos
+ *                     Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised Newton-Euler
+ *                     regressor
+ *   base_parameters   14 mul, 6 add, 0 sin/cos
+ *                     beta(p): the base parameters of the chain's parameters: the definitions, with
+ *                     CSE
  *
  * forward_dynamics returns 0, or k > 0 when the k-th Cholesky pivot of M is not positive (M is not
  * positive definite); qdd is then not written.
@@ -287,4 +304,148 @@ void dneparperp3_C(const double q[3], const double p[8], double C[9])
     C[6] = -(t4*s2*c3);
     C[7] = 0.0;
     C[8] = 0.0;
+}
+
+void dneparperp3_regressor(const double q[3], const double qd[3], const double qdd[3], const double k[2], const double g[3], double Y[36])
+{
+    const double L_1 = k[0];
+    const double L_2 = k[1];
+    const double c1 = cos(q[0]);
+    const double s1 = sin(q[0]);
+    const double c2 = cos(q[1]);
+    const double s2 = sin(q[1]);
+    const double c3 = cos(q[2]);
+    const double s3 = sin(q[2]);
+    const double t1 = c1*g[1] - s1*g[0];
+    const double t2 = qd[0] + qd[1];
+    const double t3 = t2*t2;
+    const double t4 = s3*t2;
+    const double t5 = c3*t2;
+    const double t6 = qd[2]*t4;
+    const double t7 = t4*t5;
+    const double t8 = qdd[0] + qdd[1];
+    const double t9 = t6 - c3*t8;
+    const double t10 = t6 + t9;
+    const double t11 = c1*g[0] + s1*g[1] - qd[0]*qd[0]*L_1;
+    const double t12 = t1 + qdd[0]*L_1;
+    const double t13 = c2*t11 + s2*t12;
+    const double t14 = c2*t12 - s2*t11;
+    const double t15 = t13 - t3*L_2;
+    const double t16 = t14 + t8*L_2;
+    const double t17 = c3*g[2] - s3*t15;
+    const double t18 = L_2*t16;
+    const double t19 = c3*t16 - t10*L_2;
+    const double t20 = s3*qd[2]*t5;
+    const double t21 = -(t20 + c3*t9);
+    const double t22 = t20 - c3*t6;
+    Y[0] = 0.0;
+    Y[1] = 0.0;
+    Y[2] = 0.0;
+    Y[3] = t1;
+    Y[4] = 0.0;
+    Y[5] = 0.0;
+    Y[6] = 0.0;
+    Y[7] = 0.0;
+    Y[8] = 0.0;
+    Y[9] = qdd[0];
+    Y[10] = 0.0;
+    Y[11] = 0.0;
+    Y[12] = L_1*(s2*t13 + c2*t14);
+    Y[13] = 0.0;
+    Y[14] = 0.0;
+    Y[15] = t14 - L_1*(s2*t3 - c2*t8);
+    Y[16] = t14;
+    Y[17] = 0.0;
+    Y[18] = 0.0;
+    Y[19] = 0.0;
+    Y[20] = 0.0;
+    Y[21] = t8;
+    Y[22] = t8;
+    Y[23] = 0.0;
+    Y[24] = t18 + L_1*(s2*(c3*(s3*g[2] + c3*t15) - s3*t17) + c2*t16);
+    Y[25] = t18;
+    Y[26] = 0.0;
+    Y[27] = t19 - L_1*(s2*(c3*(t5*t5 + qd[2]*qd[2]) + s3*(qdd[2] + t7)) + c2*t10);
+    Y[28] = t19;
+    Y[29] = t17;
+    Y[30] = t21;
+    Y[31] = t21;
+    Y[32] = t7;
+    Y[33] = t22;
+    Y[34] = t22;
+    Y[35] = qdd[2];
+}
+
+void dneparperp3_base_regressor(const double q[3], const double qd[3], const double qdd[3], const double k[2], const double g[3], double Yb[21])
+{
+    const double L_1 = k[0];
+    const double L_2 = k[1];
+    const double c1 = cos(q[0]);
+    const double s1 = sin(q[0]);
+    const double c2 = cos(q[1]);
+    const double s2 = sin(q[1]);
+    const double c3 = cos(q[2]);
+    const double s3 = sin(q[2]);
+    const double t1 = c1*g[1] - s1*g[0];
+    const double t2 = qd[0] + qd[1];
+    const double t3 = t2*t2;
+    const double t4 = s3*t2;
+    const double t5 = c3*t2;
+    const double t6 = qd[2]*t4;
+    const double t7 = t4*t5;
+    const double t8 = qdd[0] + qdd[1];
+    const double t9 = t6 - c3*t8;
+    const double t10 = t6 + t9;
+    const double t11 = c1*g[0] + s1*g[1] - qd[0]*qd[0]*L_1;
+    const double t12 = t1 + qdd[0]*L_1;
+    const double t13 = c2*t12 - s2*t11;
+    const double t14 = c3*(t13 + t8*L_2) - t10*L_2;
+    const double t15 = s3*qd[2]*t5;
+    const double t16 = -(t15 + c3*t9);
+    const double t17 = t15 - c3*t6;
+    Yb[0] = t1;
+    Yb[1] = 0.0;
+    Yb[2] = 0.0;
+    Yb[3] = qdd[0];
+    Yb[4] = 0.0;
+    Yb[5] = 0.0;
+    Yb[6] = t13 - L_1*(s2*t3 - c2*t8);
+    Yb[7] = t13;
+    Yb[8] = 0.0;
+    Yb[9] = t8;
+    Yb[10] = t8;
+    Yb[11] = 0.0;
+    Yb[12] = t14 - L_1*(s2*(c3*(t5*t5 + qd[2]*qd[2]) + s3*(qdd[2] + t7)) + c2*t10);
+    Yb[13] = t14;
+    Yb[14] = c3*g[2] - s3*(c2*t11 + s2*t12 - t3*L_2);
+    Yb[15] = t16;
+    Yb[16] = t16;
+    Yb[17] = t7;
+    Yb[18] = t17;
+    Yb[19] = t17;
+    Yb[20] = qdd[2];
+}
+
+void dneparperp3_base_parameters(const double p[8], double beta[7])
+{
+    const double L_1 = p[0];
+    const double Lcog1 = p[1];
+    const double m_1 = p[2];
+    const double L_2 = p[3];
+    const double Lcog2 = p[4];
+    const double m_2 = p[5];
+    const double Lcog3 = p[6];
+    const double m_3 = p[7];
+    const double t1 = Lcog1*m_1;
+    const double t2 = Lcog2*m_2;
+    const double t3 = Lcog3*m_3;
+    const double t4 = Lcog3*t3;
+    const double t5 = L_1*L_1;
+    beta[0] = L_1*m_3 + t1 + L_1*m_2;
+    beta[1] = m_3*t5 + Lcog1*t1 + m_2*t5;
+    beta[2] = t2 + L_2*m_3;
+    beta[3] = Lcog2*t2 + m_3*L_2*L_2;
+    beta[4] = t3;
+    beta[5] = t4;
+    beta[6] = t4;
 }

@@ -12,6 +12,15 @@ tau = M(q) qdd + B(q) [qd_j qd_k] + C(q) [qd^2] + G_x g_x + G_y g_y + G_z g_z
 Parameters p (8), in this order:
   p[0] L_1, p[1] Lcog1, p[2] m_1, p[3] L_2, p[4] Lcog2, p[5] m_2, p[6] Lcog3, p[7] m_3
 
+Kinematic parameters k (2), what places the frames; the regressors take k, not p:
+  k[0] L_1, k[1] L_2
+Standard parameters pi (12), the columns of Y, each link's in its frame about its origin
+  (m_i; first moments MX_i, MY_i, MZ_i = m_i times the COG; inertia about the origin XX_i .. ZZ_i):
+  m_1, MX_1, YY_1, ZZ_1, m_2, MX_2, YY_2, ZZ_2, m_3, MX_3, YY_3, ZZ_3
+Base parameters beta (8), the columns of Y_b (their definitions: base_parameters, the
+  chain's documents and JSON); tau = base_regressor(...) base_parameters(p):
+  MX_1R, ZZ_1R, MX_2R, YY_2R, ZZ_2R, MX_3, YY_3, ZZ_3
+
 Operation counts per call (each shared subexpression once), and the method:
   mass_matrix       27 mul, 21 add, 4 sin/cos
                     M(q): customised CRBA (composite rigid bodies)
@@ -29,6 +38,14 @@ Operation counts per call (each shared subexpression once), and the method:
                     B(q), n x n(n-1)/2: closed form
   C                 36 mul, 17 add, 4 sin/cos
                     C(q), n x n: closed form
+  regressor         82 mul, 56 add, 6 sin/cos
+                    Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler regressor
+  base_regressor    67 mul, 47 add, 6 sin/cos
+                    Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised Newton-Euler
+                    regressor
+  base_parameters   14 mul, 6 add, 0 sin/cos
+                    beta(p): the base parameters of the chain's parameters: the definitions, with
+                    CSE
 
 forward_dynamics raises numpy.linalg.LinAlgError when a Cholesky pivot of M is not positive (M is
 not positive definite). p: a sequence in the order above, or a mapping from the names (PARAMETERS).
@@ -41,6 +58,9 @@ import numpy as np
 
 N = 3
 PARAMETERS = ('L_1', 'Lcog1', 'm_1', 'L_2', 'Lcog2', 'm_2', 'Lcog3', 'm_3')
+KINEMATIC = ('L_1', 'L_2')
+STANDARD_PARAMETERS = ('m_1', 'MX_1', 'YY_1', 'ZZ_1', 'm_2', 'MX_2', 'YY_2', 'ZZ_2', 'm_3', 'MX_3', 'YY_3', 'ZZ_3')
+BASE_PARAMETERS = ('MX_1R', 'ZZ_1R', 'MX_2R', 'YY_2R', 'ZZ_2R', 'MX_3', 'YY_3', 'ZZ_3')
 
 
 def _vector(x, n, name):
@@ -56,14 +76,15 @@ def _vector(x, n, name):
     return values
 
 
-def _parameters(p):
-    """p in the order of PARAMETERS, from a sequence in that order or a mapping from the names."""
+def _parameters(p, names=None, label="p"):
+    """p in the order of PARAMETERS (or of names), from a sequence in that order or a mapping from the names."""
+    names = PARAMETERS if names is None else names
     if type(p) is not np.ndarray and isinstance(p, Mapping):
-        missing = [name for name in PARAMETERS if name not in p]
+        missing = [name for name in names if name not in p]
         if missing:
-            raise KeyError(f"p: no value for {', '.join(missing)}")
-        return [p[name] for name in PARAMETERS]
-    return _vector(p, len(PARAMETERS), "p")
+            raise KeyError(f"{label}: no value for {', '.join(missing)}")
+        return [p[name] for name in names]
+    return _vector(p, len(names), label)
 
 
 def mass_matrix(q, p):
@@ -306,3 +327,116 @@ def C(q, p):
     t6 = Lcog3*t3
     t7 = s3*t6
     return np.array([[0.0, -(L_1*(s2*(t1 + t3) + t2*s23)), -(s23*Lcog3*L_1*m_3)], [-(s2x23*t6 + s2x2*0.5*(Lcog2*t1 + m_3*L_2*L_2) + s2x22x3*0.5*Lcog3*t2), 0.0, -t7], [(L_2*s3 - (L_2*s2x23 + Lcog3*s2x22x3))*0.5*t2, t7, 0.0]])
+
+
+def regressor(q, qd, qdd, k, g):
+    """Y with tau = Y pi, N x len(STANDARD_PARAMETERS); k in the order of KINEMATIC.
+
+    Operations: 82 mul, 56 add, 6 sin/cos."""
+    q1, q2, q3 = _vector(q, 3, "q")
+    qd1, qd2, qd3 = _vector(qd, 3, "qd")
+    qdd1, qdd2, qdd3 = _vector(qdd, 3, "qdd")
+    L_1, L_2 = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = cos(q1)
+    s1 = sin(q1)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    c3 = cos(q3)
+    s3 = sin(q3)
+    t1 = c1*gy - s1*gx
+    t2 = c2*qd1
+    t3 = s2*qd1
+    t4 = qd2*t3
+    t5 = qd2*t2
+    t6 = t3*t3 + qd2*qd2
+    t7 = t2*t3
+    t8 = c3*t2 - s3*t3
+    t9 = c3*t3 + s3*t2
+    t10 = qd2 + qd3
+    t11 = t9*t9 + t10*t10
+    t12 = t8*t9
+    t13 = -t12
+    t14 = t8*t10
+    t15 = t9*t10
+    t16 = t5 + s2*qdd1
+    t17 = qdd2 - t7
+    t18 = qd3*t8 + c3*t16 - s3*(t4 - c2*qdd1)
+    t19 = qdd2 + qdd3
+    t20 = t12 - t19
+    t21 = c1*gx + s1*gy - qd1*qd1*L_1
+    t22 = t1 + qdd1*L_1
+    t23 = c2*gz - s2*t22
+    t24 = s2*gz + c2*t22
+    t25 = t23 + t6*L_2
+    t26 = t24 + t17*L_2
+    t27 = t21 - (t5 + t16)*L_2
+    t28 = c3*t25 - s3*t26
+    t29 = c3*t26 + s3*t25
+    t30 = c2*t4
+    t31 = s3*t28 - c3*t29
+    t32 = s3*t11 + c3*t20
+    t33 = c3*t15
+    t34 = s3*t15
+    return np.array([[0.0, t1, 0.0, qdd1, -(L_1*(s2*t23 - c2*t24)), -(s2*t21 + L_1*(s2*t6 - c2*t17)), t30 + s2*t16, -(t30 - s2*t5), -(s2*L_2*t27 + L_1*(s2*(c3*t28 + s3*t29) + c2*t31)), -(c2*s3*t27 + s2*(c3*t27 - (t14 + t18)*L_2) + L_1*(s2*(c3*t11 - s3*t20) + c2*t32)), c2*(t33 + s3*t18) - s2*(t34 - c3*t18), -(c2*(t33 - s3*t14) - s2*(t34 + c3*t14))], [0.0, 0.0, 0.0, 0.0, 0.0, t24, -t7, qdd2, -(L_2*t31), t29 - L_2*t32, t13, t19], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t29, t13, t19]])
+
+
+def base_regressor(q, qd, qdd, k, g):
+    """Y_b with tau = Y_b beta, N x len(BASE_PARAMETERS); k in the order of KINEMATIC.
+
+    Operations: 67 mul, 47 add, 6 sin/cos."""
+    q1, q2, q3 = _vector(q, 3, "q")
+    qd1, qd2, qd3 = _vector(qd, 3, "qd")
+    qdd1, qdd2, qdd3 = _vector(qdd, 3, "qdd")
+    L_1, L_2 = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = cos(q1)
+    s1 = sin(q1)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    c3 = cos(q3)
+    s3 = sin(q3)
+    t1 = c1*gy - s1*gx
+    t2 = c2*qd1
+    t3 = s2*qd1
+    t4 = qd2*t3
+    t5 = qd2*t2
+    t6 = t3*t3 + qd2*qd2
+    t7 = t2*t3
+    t8 = c3*t2 - s3*t3
+    t9 = c3*t3 + s3*t2
+    t10 = qd2 + qd3
+    t11 = t9*t9 + t10*t10
+    t12 = t8*t9
+    t13 = -t12
+    t14 = t8*t10
+    t15 = t9*t10
+    t16 = t5 + s2*qdd1
+    t17 = qdd2 - t7
+    t18 = qd3*t8 + c3*t16 - s3*(t4 - c2*qdd1)
+    t19 = qdd2 + qdd3
+    t20 = t12 - t19
+    t21 = c1*gx + s1*gy - qd1*qd1*L_1
+    t22 = t1 + qdd1*L_1
+    t23 = s2*gz + c2*t22
+    t24 = t21 - (t5 + t16)*L_2
+    t25 = c3*(t23 + t17*L_2) + s3*(c2*gz - s2*t22 + t6*L_2)
+    t26 = c2*t4
+    t27 = s3*t11 + c3*t20
+    t28 = c3*t15
+    t29 = s3*t15
+    return np.array([[t1, qdd1, -(s2*t21 + L_1*(s2*t6 - c2*t17)), t26 + s2*t16, -(t26 - s2*t5), -(c2*s3*t24 + s2*(c3*t24 - (t14 + t18)*L_2) + L_1*(s2*(c3*t11 - s3*t20) + c2*t27)), c2*(t28 + s3*t18) - s2*(t29 - c3*t18), -(c2*(t28 - s3*t14) - s2*(t29 + c3*t14))], [0.0, 0.0, t23, -t7, qdd2, t25 - L_2*t27, t13, t19], [0.0, 0.0, 0.0, 0.0, 0.0, t25, t13, t19]])
+
+
+def base_parameters(p):
+    """beta, the base parameters (BASE_PARAMETERS) of the chain's parameters p.
+
+    Operations: 14 mul, 6 add, 0 sin/cos."""
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3 = _parameters(p)
+    t1 = Lcog1*m_1
+    t2 = Lcog2*m_2
+    t3 = Lcog3*m_3
+    t4 = Lcog3*t3
+    t5 = L_1*L_1
+    t6 = Lcog2*t2 + m_3*L_2*L_2
+    return np.array([L_1*m_3 + t1 + L_1*m_2, m_3*t5 + Lcog1*t1 + m_2*t5, t2 + L_2*m_3, t6, t6, t3, t4, t4])

@@ -13,6 +13,15 @@
  * Parameters p (8), in this order:
  *   p[0] L_1, p[1] Lcog1, p[2] m_1, p[3] L_2, p[4] Lcog2, p[5] m_2, p[6] Lcog3, p[7] m_3
  *
+ * Kinematic parameters k (2), what places the frames; the regressors take k, not p:
+ *   k[0] L_1, k[1] L_2
+ * Standard parameters pi (12), the columns of Y, each link's in its frame about its origin
+ *   (m_i; first moments MX_i, MY_i, MZ_i = m_i times the COG; inertia about the origin XX_i .. ZZ_i):
+ *   m_1, MX_1, YY_1, ZZ_1, m_2, MX_2, YY_2, ZZ_2, m_3, MX_3, YY_3, ZZ_3
+ * Base parameters beta (8), the columns of Y_b (their definitions: base_parameters, the
+ *   chain's documents and JSON); tau = base_regressor(...) base_parameters(p):
+ *   MX_1R, ZZ_1R, MX_2R, YY_2R, ZZ_2R, MX_3, YY_3, ZZ_3
+ *
  * Operation counts per call (each shared subexpression once), and the method:
  *   mass_matrix       26 mul, 21 add, 4 sin/cos
  *                     M(q): customised CRBA (composite rigid bodies)
@@ -30,6 +39,14 @@
  *                     B(q), n x n(n-1)/2: closed form
  *   C                 60 mul, 30 add, 4 sin/cos
  *                     C(q), n x n: closed form
+ *   regressor         82 mul, 54 add, 6 sin/cos
+ *                     Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler regressor
+ *   base_regressor    67 mul, 47 add, 6 sin/cos
+ *                     Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised Newton-Euler
+ *                     regressor
+ *   base_parameters   14 mul, 6 add, 0 sin/cos
+ *                     beta(p): the base parameters of the chain's parameters: the definitions, with
+ *                     CSE
  *
  * forward_dynamics returns 0, or k > 0 when the k-th Cholesky pivot of M is not positive (M is not
  * positive definite); qdd is then not written.
@@ -336,4 +353,174 @@ void dneperzperp3_C(const double q[3], const double p[8], double C[9])
     C[6] = t2*s2*(L_2*s3 - L_1*c3);
     C[7] = 0.0;
     C[8] = 0.0;
+}
+
+void dneperzperp3_regressor(const double q[3], const double qd[3], const double qdd[3], const double k[2], const double g[3], double Y[36])
+{
+    const double L_1 = k[0];
+    const double L_2 = k[1];
+    const double c1 = cos(q[0]);
+    const double s1 = sin(q[0]);
+    const double c2 = cos(q[1]);
+    const double s2 = sin(q[1]);
+    const double c3 = cos(q[2]);
+    const double s3 = sin(q[2]);
+    const double t1 = c1*g[1] - s1*g[0];
+    const double t2 = c2*qd[0];
+    const double t3 = s2*qd[0];
+    const double t4 = qd[1]*t3;
+    const double t5 = qd[1]*t2;
+    const double t6 = t3*t3 + qd[1]*qd[1];
+    const double t7 = t2*t3;
+    const double t8 = c3*t2 - s3*qd[1];
+    const double t9 = c3*qd[1] + s3*t2;
+    const double t10 = qd[2] - t3;
+    const double t11 = t9*t9 + t10*t10;
+    const double t12 = t8*t9;
+    const double t13 = t8*t10;
+    const double t14 = t9*t10;
+    const double t15 = t5 + s2*qdd[0];
+    const double t16 = qdd[1] - t7;
+    const double t17 = qd[2]*t8 + c3*qdd[1] - s3*(t4 - c2*qdd[0]);
+    const double t18 = qdd[2] - t15;
+    const double t19 = t12 - t18;
+    const double t20 = t13 + t17;
+    const double t21 = c1*g[0] + s1*g[1] - qd[0]*qd[0]*L_1;
+    const double t22 = t1 + qdd[0]*L_1;
+    const double t23 = c2*g[2] - s2*t22;
+    const double t24 = s2*g[2] + c2*t22;
+    const double t25 = t23 + t6*L_2;
+    const double t26 = t24 + t16*L_2;
+    const double t27 = t21 - (t5 + t15)*L_2;
+    const double t28 = c3*t25 - s3*t27;
+    const double t29 = c3*t27 + s3*t25;
+    const double t30 = c2*t4;
+    const double t31 = c3*t14;
+    const double t32 = s3*t14;
+    Y[0] = 0.0;
+    Y[1] = 0.0;
+    Y[2] = 0.0;
+    Y[3] = t1;
+    Y[4] = 0.0;
+    Y[5] = 0.0;
+    Y[6] = 0.0;
+    Y[7] = 0.0;
+    Y[8] = 0.0;
+    Y[9] = qdd[0];
+    Y[10] = 0.0;
+    Y[11] = 0.0;
+    Y[12] = -(L_1*(s2*t23 - c2*t24));
+    Y[13] = 0.0;
+    Y[14] = 0.0;
+    Y[15] = -(s2*t21 + L_1*(s2*t6 - c2*t16));
+    Y[16] = t24;
+    Y[17] = 0.0;
+    Y[18] = t30 + s2*t15;
+    Y[19] = -t7;
+    Y[20] = 0.0;
+    Y[21] = -(t30 - s2*t5);
+    Y[22] = qdd[1];
+    Y[23] = 0.0;
+    Y[24] = s2*L_2*(s3*t28 - c3*t29) - L_1*(s2*(c3*t28 + s3*t29) - c2*t26);
+    Y[25] = L_2*t26;
+    Y[26] = 0.0;
+    Y[27] = c2*s3*t26 - s2*(t29 - L_2*(s3*t11 + c3*t19)) - L_1*(s2*(c3*t11 - s3*t19) - c2*t20);
+    Y[28] = c3*t26 + t20*L_2;
+    Y[29] = t29;
+    Y[30] = c2*(t31 + s3*t17) + s2*t12;
+    Y[31] = -(t32 - c3*t17);
+    Y[32] = -t12;
+    Y[33] = -(c2*(t31 - s3*t13) + s2*t18);
+    Y[34] = t32 + c3*t13;
+    Y[35] = t18;
+}
+
+void dneperzperp3_base_regressor(const double q[3], const double qd[3], const double qdd[3], const double k[2], const double g[3], double Yb[24])
+{
+    const double L_1 = k[0];
+    const double L_2 = k[1];
+    const double c1 = cos(q[0]);
+    const double s1 = sin(q[0]);
+    const double c2 = cos(q[1]);
+    const double s2 = sin(q[1]);
+    const double c3 = cos(q[2]);
+    const double s3 = sin(q[2]);
+    const double t1 = c1*g[1] - s1*g[0];
+    const double t2 = c2*qd[0];
+    const double t3 = s2*qd[0];
+    const double t4 = qd[1]*t3;
+    const double t5 = qd[1]*t2;
+    const double t6 = t3*t3 + qd[1]*qd[1];
+    const double t7 = t2*t3;
+    const double t8 = c3*t2 - s3*qd[1];
+    const double t9 = c3*qd[1] + s3*t2;
+    const double t10 = qd[2] - t3;
+    const double t11 = t9*t9 + t10*t10;
+    const double t12 = t8*t9;
+    const double t13 = t8*t10;
+    const double t14 = t9*t10;
+    const double t15 = t5 + s2*qdd[0];
+    const double t16 = qdd[1] - t7;
+    const double t17 = qd[2]*t8 + c3*qdd[1] - s3*(t4 - c2*qdd[0]);
+    const double t18 = qdd[2] - t15;
+    const double t19 = t12 - t18;
+    const double t20 = t13 + t17;
+    const double t21 = c1*g[0] + s1*g[1] - qd[0]*qd[0]*L_1;
+    const double t22 = t1 + qdd[0]*L_1;
+    const double t23 = s2*g[2] + c2*t22;
+    const double t24 = t23 + t16*L_2;
+    const double t25 = c3*(t21 - (t5 + t15)*L_2) + s3*(c2*g[2] - s2*t22 + t6*L_2);
+    const double t26 = c2*t4;
+    const double t27 = c3*t14;
+    const double t28 = s3*t14;
+    Yb[0] = t1;
+    Yb[1] = 0.0;
+    Yb[2] = 0.0;
+    Yb[3] = qdd[0];
+    Yb[4] = 0.0;
+    Yb[5] = 0.0;
+    Yb[6] = -(s2*t21 + L_1*(s2*t6 - c2*t16));
+    Yb[7] = t23;
+    Yb[8] = 0.0;
+    Yb[9] = t26 + s2*t15;
+    Yb[10] = -t7;
+    Yb[11] = 0.0;
+    Yb[12] = -(t26 - s2*t5);
+    Yb[13] = qdd[1];
+    Yb[14] = 0.0;
+    Yb[15] = c2*s3*t24 - s2*(t25 - L_2*(s3*t11 + c3*t19)) - L_1*(s2*(c3*t11 - s3*t19) - c2*t20);
+    Yb[16] = c3*t24 + t20*L_2;
+    Yb[17] = t25;
+    Yb[18] = c2*(t27 + s3*t17) + s2*t12;
+    Yb[19] = -(t28 - c3*t17);
+    Yb[20] = -t12;
+    Yb[21] = -(c2*(t27 - s3*t13) + s2*t18);
+    Yb[22] = t28 + c3*t13;
+    Yb[23] = t18;
+}
+
+void dneperzperp3_base_parameters(const double p[8], double beta[8])
+{
+    const double L_1 = p[0];
+    const double Lcog1 = p[1];
+    const double m_1 = p[2];
+    const double L_2 = p[3];
+    const double Lcog2 = p[4];
+    const double m_2 = p[5];
+    const double Lcog3 = p[6];
+    const double m_3 = p[7];
+    const double t1 = Lcog1*m_1;
+    const double t2 = Lcog2*m_2;
+    const double t3 = Lcog3*m_3;
+    const double t4 = Lcog3*t3;
+    const double t5 = L_1*L_1;
+    const double t6 = Lcog2*t2 + m_3*L_2*L_2;
+    beta[0] = L_1*m_3 + t1 + L_1*m_2;
+    beta[1] = m_3*t5 + Lcog1*t1 + m_2*t5;
+    beta[2] = t2 + L_2*m_3;
+    beta[3] = t6;
+    beta[4] = t6;
+    beta[5] = t3;
+    beta[6] = t4;
+    beta[7] = t4;
 }

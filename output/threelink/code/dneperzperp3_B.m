@@ -12,6 +12,15 @@
 % Parameters p (8), in this order:
 %   p(1) L_1, p(2) Lcog1, p(3) m_1, p(4) L_2, p(5) Lcog2, p(6) m_2, p(7) Lcog3, p(8) m_3
 %
+% Kinematic parameters k (2), what places the frames; the regressors take k, not p:
+%   k(1) L_1, k(2) L_2
+% Standard parameters pi (12), the columns of Y, each link's in its frame about its origin
+%   (m_i; first moments MX_i, MY_i, MZ_i = m_i times the COG; inertia about the origin XX_i .. ZZ_i):
+%   m_1, MX_1, YY_1, ZZ_1, m_2, MX_2, YY_2, ZZ_2, m_3, MX_3, YY_3, ZZ_3
+% Base parameters beta (8), the columns of Y_b (their definitions: base_parameters, the
+%   chain's documents and JSON); tau = base_regressor(...) base_parameters(p):
+%   MX_1R, ZZ_1R, MX_2R, YY_2R, ZZ_2R, MX_3, YY_3, ZZ_3
+%
 % Operation counts per call (each shared subexpression once), and the method:
 %   B                 56 mul, 30 add, 4 sin/cos
 %                     B(q), n x n(n-1)/2: closed form

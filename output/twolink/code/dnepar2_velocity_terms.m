@@ -12,6 +12,15 @@
 % Parameters p (5), in this order:
 %   p(1) L_1, p(2) Lcog1, p(3) m_1, p(4) Lcog2, p(5) m_2
 %
+% Kinematic parameters k (1), what places the frames; the regressors take k, not p:
+%   k(1) L_1
+% Standard parameters pi (8), the columns of Y, each link's in its frame about its origin
+%   (m_i; first moments MX_i, MY_i, MZ_i = m_i times the COG; inertia about the origin XX_i .. ZZ_i):
+%   m_1, MX_1, YY_1, ZZ_1, m_2, MX_2, YY_2, ZZ_2
+% Base parameters beta (4), the columns of Y_b (their definitions: base_parameters, the
+%   chain's documents and JSON); tau = base_regressor(...) base_parameters(p):
+%   MX_1R, ZZ_1R, MX_2, ZZ_2
+%
 % Operation counts per call (each shared subexpression once), and the method:
 %   velocity_terms    11 mul, 2 add, 1 sin/cos
 %                     h = B [qd_j qd_k] + C [qd^2]: closed form B [qd_j qd_k] + C [qd^2]

@@ -13,6 +13,15 @@
  * Parameters p (5), in this order:
  *   p[0] L_1, p[1] Lcog1, p[2] m_1, p[3] Lcog2, p[4] m_2
  *
+ * Kinematic parameters k (1), what places the frames; the regressors take k, not p:
+ *   k[0] L_1
+ * Standard parameters pi (8), the columns of Y, each link's in its frame about its origin
+ *   (m_i; first moments MX_i, MY_i, MZ_i = m_i times the COG; inertia about the origin XX_i .. ZZ_i):
+ *   m_1, MX_1, YY_1, ZZ_1, m_2, MX_2, YY_2, ZZ_2
+ * Base parameters beta (5), the columns of Y_b (their definitions: base_parameters, the
+ *   chain's documents and JSON); tau = base_regressor(...) base_parameters(p):
+ *   MX_1R, ZZ_1R, MX_2, YY_2, ZZ_2
+ *
  * Operation counts per call (each shared subexpression once), and the method:
  *   mass_matrix       9 mul, 5 add, 2 sin/cos
  *                     M(q): customised CRBA (composite rigid bodies)
@@ -30,6 +39,14 @@
  *                     B(q), n x n(n-1)/2: closed form
  *   C                 7 mul, 2 add, 2 sin/cos
  *                     C(q), n x n: closed form
+ *   regressor         21 mul, 11 add, 4 sin/cos
+ *                     Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler regressor
+ *   base_regressor    20 mul, 11 add, 4 sin/cos
+ *                     Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised Newton-Euler
+ *                     regressor
+ *   base_parameters   7 mul, 2 add, 0 sin/cos
+ *                     beta(p): the base parameters of the chain's parameters: the definitions, with
+ *                     CSE
  *
  * forward_dynamics returns 0, or k > 0 when the k-th Cholesky pivot of M is not positive (M is not
  * positive definite); qdd is then not written.
@@ -159,4 +176,78 @@ void dneperp2_C(const double q[2], const double p[5], double C[4])
     C[1] = 0.5*Lcog2*m_2*(Lcog2*(t1 + t1) + s2*2.0*L_1);
     C[2] = 0.0;
     C[3] = 0.0;
+}
+
+void dneperp2_regressor(const double q[2], const double qd[2], const double qdd[2], const double k[1], const double g[3], double Y[16])
+{
+    const double L_1 = k[0];
+    const double c1 = cos(q[0]);
+    const double s1 = sin(q[0]);
+    const double c2 = cos(q[1]);
+    const double s2 = sin(q[1]);
+    const double t1 = c1*g[1] - s1*g[0];
+    const double t2 = s2*qd[0];
+    const double t3 = c2*qd[0];
+    const double t4 = qd[1]*t2;
+    const double t5 = t4 - c2*qdd[0];
+    const double t6 = t1 + qdd[0]*L_1;
+    const double t7 = s2*qd[1]*t3;
+    Y[0] = 0.0;
+    Y[1] = 0.0;
+    Y[2] = t1;
+    Y[3] = 0.0;
+    Y[4] = 0.0;
+    Y[5] = 0.0;
+    Y[6] = qdd[0];
+    Y[7] = 0.0;
+    Y[8] = L_1*t6;
+    Y[9] = 0.0;
+    Y[10] = c2*t6 - (t4 + t5)*L_1;
+    Y[11] = c2*g[2] - s2*(c1*g[0] + s1*g[1] - qd[0]*qd[0]*L_1);
+    Y[12] = -(t7 + c2*t5);
+    Y[13] = t2*t3;
+    Y[14] = t7 - c2*t4;
+    Y[15] = qdd[1];
+}
+
+void dneperp2_base_regressor(const double q[2], const double qd[2], const double qdd[2], const double k[1], const double g[3], double Yb[10])
+{
+    const double L_1 = k[0];
+    const double c1 = cos(q[0]);
+    const double s1 = sin(q[0]);
+    const double c2 = cos(q[1]);
+    const double s2 = sin(q[1]);
+    const double t1 = c1*g[1] - s1*g[0];
+    const double t2 = s2*qd[0];
+    const double t3 = c2*qd[0];
+    const double t4 = qd[1]*t2;
+    const double t5 = t4 - c2*qdd[0];
+    const double t6 = s2*qd[1]*t3;
+    Yb[0] = t1;
+    Yb[1] = 0.0;
+    Yb[2] = qdd[0];
+    Yb[3] = 0.0;
+    Yb[4] = c2*(t1 + qdd[0]*L_1) - (t4 + t5)*L_1;
+    Yb[5] = c2*g[2] - s2*(c1*g[0] + s1*g[1] - qd[0]*qd[0]*L_1);
+    Yb[6] = -(t6 + c2*t5);
+    Yb[7] = t2*t3;
+    Yb[8] = t6 - c2*t4;
+    Yb[9] = qdd[1];
+}
+
+void dneperp2_base_parameters(const double p[5], double beta[5])
+{
+    const double L_1 = p[0];
+    const double Lcog1 = p[1];
+    const double m_1 = p[2];
+    const double Lcog2 = p[3];
+    const double m_2 = p[4];
+    const double t1 = Lcog1*m_1;
+    const double t2 = Lcog2*m_2;
+    const double t3 = Lcog2*t2;
+    beta[0] = t1 + L_1*m_2;
+    beta[1] = Lcog1*t1 + m_2*L_1*L_1;
+    beta[2] = t2;
+    beta[3] = t3;
+    beta[4] = t3;
 }

@@ -13,6 +13,15 @@
  * Parameters p (5), in this order:
  *   p[0] L_1, p[1] Lcog1, p[2] m_1, p[3] Lcog2, p[4] m_2
  *
+ * Kinematic parameters k (1), what places the frames; the regressors take k, not p:
+ *   k[0] L_1
+ * Standard parameters pi (8), the columns of Y, each link's in its frame about its origin
+ *   (m_i; first moments MX_i, MY_i, MZ_i = m_i times the COG; inertia about the origin XX_i .. ZZ_i):
+ *   m_1, MX_1, YY_1, ZZ_1, m_2, MX_2, YY_2, ZZ_2
+ * Base parameters beta (5), the columns of Y_b (their definitions: base_parameters, the
+ *   chain's documents and JSON); tau = base_regressor(...) base_parameters(p):
+ *   MX_1R, ZZ_1R, MX_2, YY_2, ZZ_2
+ *
  * Operation counts per call (each shared subexpression once), and the method:
  *   mass_matrix       9 mul, 5 add, 2 sin/cos
  *                     M(q): customised CRBA (composite rigid bodies)
@@ -30,6 +39,14 @@
  *                     B(q), n x n(n-1)/2: closed form
  *   C                 7 mul, 2 add, 2 sin/cos
  *                     C(q), n x n: closed form
+ *   regressor         21 mul, 11 add, 4 sin/cos
+ *                     Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler regressor
+ *   base_regressor    20 mul, 11 add, 4 sin/cos
+ *                     Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised Newton-Euler
+ *                     regressor
+ *   base_parameters   7 mul, 2 add, 0 sin/cos
+ *                     beta(p): the base parameters of the chain's parameters: the definitions, with
+ *                     CSE
  *
  * forward_dynamics returns 0, or k > 0 when the k-th Cholesky pivot of M is not positive (M is not
  * positive definite); qdd is then not written.
@@ -40,6 +57,9 @@
 
 #define DNEPERP2_N 2
 #define DNEPERP2_P 5
+#define DNEPERP2_K 1
+#define DNEPERP2_NPI 8
+#define DNEPERP2_NBETA 5
 
 #ifdef __cplusplus
 extern "C" {
@@ -52,6 +72,9 @@ void dneperp2_inverse_dynamics(const double q[2], const double qd[2], const doub
 int dneperp2_forward_dynamics(const double q[2], const double qd[2], const double tau[2], const double p[5], const double g[3], double qdd[2]);
 void dneperp2_B(const double q[2], const double p[5], double B[2]);
 void dneperp2_C(const double q[2], const double p[5], double C[4]);
+void dneperp2_regressor(const double q[2], const double qd[2], const double qdd[2], const double k[1], const double g[3], double Y[16]);
+void dneperp2_base_regressor(const double q[2], const double qd[2], const double qdd[2], const double k[1], const double g[3], double Yb[10]);
+void dneperp2_base_parameters(const double p[5], double beta[5]);
 
 #ifdef __cplusplus
 }

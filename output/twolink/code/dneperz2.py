@@ -12,6 +12,15 @@ tau = M(q) qdd + B(q) [qd_j qd_k] + C(q) [qd^2] + G_x g_x + G_y g_y + G_z g_z
 Parameters p (5), in this order:
   p[0] L_1, p[1] Lcog1, p[2] m_1, p[3] Lcog2, p[4] m_2
 
+Kinematic parameters k (1), what places the frames; the regressors take k, not p:
+  k[0] L_1
+Standard parameters pi (8), the columns of Y, each link's in its frame about its origin
+  (m_i; first moments MX_i, MY_i, MZ_i = m_i times the COG; inertia about the origin XX_i .. ZZ_i):
+  m_1, MX_1, YY_1, ZZ_1, m_2, MX_2, YY_2, ZZ_2
+Base parameters beta (5), the columns of Y_b (their definitions: base_parameters, the
+  chain's documents and JSON); tau = base_regressor(...) base_parameters(p):
+  MX_1R, ZZ_1R, MX_2, YY_2, ZZ_2
+
 Operation counts per call (each shared subexpression once), and the method:
   mass_matrix       10 mul, 2 add, 2 sin/cos
                     M(q): customised CRBA (composite rigid bodies)
@@ -29,6 +38,14 @@ Operation counts per call (each shared subexpression once), and the method:
                     B(q), n x n(n-1)/2: closed form
   C                 8 mul, 3 add, 2 sin/cos
                     C(q), n x n: closed form
+  regressor         29 mul, 18 add, 4 sin/cos
+                    Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler regressor
+  base_regressor    24 mul, 15 add, 4 sin/cos
+                    Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised Newton-Euler
+                    regressor
+  base_parameters   7 mul, 2 add, 0 sin/cos
+                    beta(p): the base parameters of the chain's parameters: the definitions, with
+                    CSE
 
 forward_dynamics raises numpy.linalg.LinAlgError when a Cholesky pivot of M is not positive (M is
 not positive definite). p: a sequence in the order above, or a mapping from the names (PARAMETERS).
@@ -41,6 +58,9 @@ import numpy as np
 
 N = 2
 PARAMETERS = ('L_1', 'Lcog1', 'm_1', 'Lcog2', 'm_2')
+KINEMATIC = ('L_1',)
+STANDARD_PARAMETERS = ('m_1', 'MX_1', 'YY_1', 'ZZ_1', 'm_2', 'MX_2', 'YY_2', 'ZZ_2')
+BASE_PARAMETERS = ('MX_1R', 'ZZ_1R', 'MX_2', 'YY_2', 'ZZ_2')
 
 
 def _vector(x, n, name):
@@ -56,14 +76,15 @@ def _vector(x, n, name):
     return values
 
 
-def _parameters(p):
-    """p in the order of PARAMETERS, from a sequence in that order or a mapping from the names."""
+def _parameters(p, names=None, label="p"):
+    """p in the order of PARAMETERS (or of names), from a sequence in that order or a mapping from the names."""
+    names = PARAMETERS if names is None else names
     if type(p) is not np.ndarray and isinstance(p, Mapping):
-        missing = [name for name in PARAMETERS if name not in p]
+        missing = [name for name in names if name not in p]
         if missing:
-            raise KeyError(f"p: no value for {', '.join(missing)}")
-        return [p[name] for name in PARAMETERS]
-    return _vector(p, len(PARAMETERS), "p")
+            raise KeyError(f"{label}: no value for {', '.join(missing)}")
+        return [p[name] for name in names]
+    return _vector(p, len(names), label)
 
 
 def mass_matrix(q, p):
@@ -190,3 +211,60 @@ def C(q, p):
     s2 = sin(q2)
     t1 = c2*s2
     return np.array([[0.0, -(s2*Lcog2*L_1*m_2)], [-((t1 + t1)*0.5*Lcog2*Lcog2*m_2), 0.0]])
+
+
+def regressor(q, qd, qdd, k, g):
+    """Y with tau = Y pi, N x len(STANDARD_PARAMETERS); k in the order of KINEMATIC.
+
+    Operations: 29 mul, 18 add, 4 sin/cos."""
+    q1, q2 = _vector(q, 2, "q")
+    qd1, qd2 = _vector(qd, 2, "qd")
+    qdd1, qdd2 = _vector(qdd, 2, "qdd")
+    (L_1,) = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = cos(q1)
+    s1 = sin(q1)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    t1 = c1*gy - s1*gx
+    t2 = c2*qd1
+    t3 = s2*qd1
+    t4 = qd2*t2
+    t5 = t2*t3
+    t6 = t1 + qdd1*L_1
+    t7 = s2*gz + c2*t6
+    t8 = c2*qd2*t3
+    return np.array([[0.0, t1, 0.0, qdd1, -(L_1*(s2*(c2*gz - s2*t6) - c2*t7)), -(s2*(c1*gx + s1*gy - qd1*qd1*L_1) + L_1*(s2*(t3*t3 + qd2*qd2) - c2*(qdd2 - t5))), t8 + s2*(t4 + s2*qdd1), -(t8 - s2*t4)], [0.0, 0.0, 0.0, 0.0, 0.0, t7, -t5, qdd2]])
+
+
+def base_regressor(q, qd, qdd, k, g):
+    """Y_b with tau = Y_b beta, N x len(BASE_PARAMETERS); k in the order of KINEMATIC.
+
+    Operations: 24 mul, 15 add, 4 sin/cos."""
+    q1, q2 = _vector(q, 2, "q")
+    qd1, qd2 = _vector(qd, 2, "qd")
+    qdd1, qdd2 = _vector(qdd, 2, "qdd")
+    (L_1,) = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = cos(q1)
+    s1 = sin(q1)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    t1 = c1*gy - s1*gx
+    t2 = c2*qd1
+    t3 = s2*qd1
+    t4 = qd2*t2
+    t5 = t2*t3
+    t6 = c2*qd2*t3
+    return np.array([[t1, qdd1, -(s2*(c1*gx + s1*gy - qd1*qd1*L_1) + L_1*(s2*(t3*t3 + qd2*qd2) - c2*(qdd2 - t5))), t6 + s2*(t4 + s2*qdd1), -(t6 - s2*t4)], [0.0, 0.0, s2*gz + c2*(t1 + qdd1*L_1), -t5, qdd2]])
+
+
+def base_parameters(p):
+    """beta, the base parameters (BASE_PARAMETERS) of the chain's parameters p.
+
+    Operations: 7 mul, 2 add, 0 sin/cos."""
+    L_1, Lcog1, m_1, Lcog2, m_2 = _parameters(p)
+    t1 = Lcog1*m_1
+    t2 = Lcog2*m_2
+    t3 = Lcog2*t2
+    return np.array([t1 + L_1*m_2, Lcog1*t1 + m_2*L_1*L_1, t2, t3, t3])
