@@ -22,7 +22,6 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 import jinja2
-import sympy as sp
 
 import chaindyn_cli
 from chaindyn_cli.engine.derivation import Derivation
@@ -365,29 +364,18 @@ class _Outline:
     """What a master document or an index needs of a chain: far less than its document."""
 
     heading: _Heading
-    temporaries: tuple[sp.Symbol, ...]  # those of the published quantities
     max_matrix_cols: int
 
 
-_OUTLINES: dict[int, tuple[Derivation, _Outline]] = {}
-
-
 def _outline(derivation: Derivation) -> _Outline:
-    """A chain's heading, temporaries and widest matrix without its drawing, legend or base parameters
-    (a master and an index of a hundred chains ask for every one; the chain files themselves set
-    MaxMatrixCols before a wider matrix, such as a wide Y_b)."""
-    found = _OUTLINES.get(id(derivation))
-    if found is not None and found[0] is derivation:
-        return found[1]
-    outline = _Outline(
+    """A chain's heading and widest published matrix, without laying anything out: a master and an index of
+    a hundred chains ask for every one (in the process that gathers them). The chain files set
+    MaxMatrixCols themselves before a wider matrix, such as a wide Y_b; and every document has temporaries
+    (Y_b's at least), which the full legend always explains."""
+    return _Outline(
         heading=_heading(derivation.spec),
-        temporaries=tuple(layout.temporaries(layout.sections(derivation))),
         max_matrix_cols=max([MAX_MATRIX_COLS, *(m.cols for m in derivation.matrices.values())]),
     )
-    if len(_OUTLINES) >= 1024:
-        _OUTLINES.clear()
-    _OUTLINES[id(derivation)] = (derivation, outline)
-    return outline
 
 
 def _cell_formatters(fmt: str) -> Callable[[str, bool], str]:
@@ -480,12 +468,11 @@ def render_master(
         for title, group in (("Unbranched chains", unbranched), ("Branched chains (trees)", branched))
         if group
     ]
-    temporaries = [t for d in chains for t in _outline(d).temporaries]
     return _render_template(
         "master.tex.j2",
         title=tex_escape(group_title),
         date=tex_escape(datetime) if datetime else "",
-        legend=legend_.full_legend(chains, temporaries),
+        legend=legend_.full_legend(chains),
         p=prose.tex,
         sections=sections,
         **_preamble(max([MAX_MATRIX_COLS, *(_outline(d).max_matrix_cols for d in chains)])),
@@ -544,7 +531,6 @@ def render_index(derivations: Iterable[Derivation], title: str = "Chains") -> st
                 "files": " · ".join(f"[{fmt}]({spec.name}.{fmt})" for fmt in (*CHAIN_FORMATS, "svg")),
             }
         )
-    temporaries = [t for d in chains for t in _outline(d).temporaries]
     return _render_template(
-        "index.md.j2", title=md_escape(title), rows=rows, legend=legend_.full_legend(chains, temporaries), p=prose.md
+        "index.md.j2", title=md_escape(title), rows=rows, legend=legend_.full_legend(chains), p=prose.md
     )
