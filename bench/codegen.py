@@ -67,8 +67,19 @@ PAIRS = (  # (our routine, Pinocchio's algorithm)
     ("forward_dynamics", "aba"),
     ("gravity", "computeGeneralizedGravity"),
     ("velocity_terms", "nonLinearEffects"),
+    ("regressor", "computeJointTorqueRegressor"),
 )
-ROUTINE_COLUMNS = ("mass_matrix", "gravity", "velocity_terms", "inverse_dynamics", "forward_dynamics", "B", "C")
+ROUTINE_COLUMNS = (
+    "mass_matrix",
+    "gravity",
+    "velocity_terms",
+    "inverse_dynamics",
+    "forward_dynamics",
+    "B",
+    "C",
+    "regressor",
+    "base_regressor",
+)
 SHORT = {
     "mass_matrix": "M",
     "gravity": "G g",
@@ -77,7 +88,11 @@ SHORT = {
     "forward_dynamics": "qdd",
     "B": "B",
     "C": "C",
+    "regressor": "Y",
+    "base_regressor": "Y_b",
 }
+#: Pinocchio's dynamic parameters per body: [m, mc_x, mc_y, mc_z, Ixx, Ixy, Iyy, Ixz, Iyz, Izz].
+PINOCCHIO_OFFSET = {"m": 0, "MX": 1, "MY": 2, "MZ": 3, "XX": 4, "XY": 5, "YY": 6, "XZ": 7, "YZ": 8, "ZZ": 9}
 CXX_DEFINES = (  # from cmeel.prefix/lib/cmake/pinocchio/pinocchioTargets.cmake (pinocchio_headers)
     "-DBOOST_MPL_LIMIT_LIST_SIZE=30",
     "-DBOOST_MPL_LIMIT_VECTOR_SIZE=30",
@@ -222,6 +237,8 @@ class Numbers:
 
     bodies: list[dict[str, Any]]
     p: list[float]
+    k: list[float]  # the kinematic parameters (the regressors' k)
+    columns: list[int]  # the column of Pinocchio's regressor that holds each of our standard parameters
     g: list[float]
     q: np.ndarray
     qd: np.ndarray
@@ -253,6 +270,10 @@ def numbers(chain: ChainRoutines, seed: int, states: int) -> Numbers:
     return Numbers(
         bodies=bodies,
         p=[values[s] for s in chain.parameters],
+        k=[values[s] for s in chain.kinematic],
+        columns=[
+            10 * (int(i) - 1) + PINOCCHIO_OFFSET[name] for name, _, i in (s.name.partition("_") for s in chain.standard)
+        ],
         g=[0.0, 9.81, 0.0],  # gravity along -y: the base accelerates upward
         q=generator.uniform(-np.pi, np.pi, (states, n)),
         qd=generator.uniform(-2.0, 2.0, (states, n)),
@@ -305,6 +326,9 @@ def cxx_case(chain: ChainRoutines, nums: Numbers) -> str:
     size = lambda r: chain.routine(r).size
     lines += [
         f"  static const double P[] = {cxx_array(nums.p or [0.0])};",
+        f"  static const double KIN[] = {cxx_array(nums.k or [0.0])};",
+        f"  static const int COLUMNS[] = {{{', '.join(map(str, nums.columns))}}};",
+        f"  const int NPI = {len(nums.columns)};",
         f"  static const double G[3] = {cxx_array(nums.g)};",
         f"  static const double Q[] = {cxx_array(nums.q)};",
         f"  static const double QD[] = {cxx_array(nums.qd)};",
@@ -322,7 +346,7 @@ def cxx_case(chain: ChainRoutines, nums: Numbers) -> str:
         "    a.push_back(Eigen::Map<const Eigen::VectorXd>(QDD + k * N, N));",
         "    u.push_back(Eigen::Map<const Eigen::VectorXd>(TAU + k * N, N));",
         "  }",
-        f"  double out[{max(size('mass_matrix'), n)}];",
+        f"  double out[{max(size('mass_matrix'), n)}], y_out[{size('regressor')}], y_pin[{size('regressor')}];",
         "  volatile double sink = 0.0;",
         "  int status = 0;",
         "  // ours and theirs, as lambdas over state k, returning where the result is",
@@ -338,11 +362,20 @@ def cxx_case(chain: ChainRoutines, nums: Numbers) -> str:
         "  auto fd_pin = [&](int k) { pin::aba(model, data, q[k], v[k], u[k]); return data.ddq.data(); };",
         "  auto g_pin = [&](int k) { pin::computeGeneralizedGravity(model, data, q[k]); return data.g.data(); };",
         "  auto h_pin = [&](int k) { pin::nonLinearEffects(model0, data0, q[k], v[k]); return data0.nle.data(); };",
+        f"  auto y_ours = [&](int k) {{ {name}_regressor(Q + k * N, QD + k * N, QDD + k * N, KIN, G, y_out);"
+        " return y_out; };",
+        "  auto y_theirs = [&](int k) {  // all 10 N columns, then ours gathered (a copy of N NPI numbers)",
+        "    pin::computeJointTorqueRegressor(model, data, q[k], v[k], a[k]);",
+        "    for (int c = 0; c < NPI; ++c)",
+        "      for (int i = 0; i < N; ++i) y_pin[c * N + i] = data.jointTorqueRegressor(i, COLUMNS[c]);",
+        "    return y_pin;",
+        "  };",
         f'  compare_and_time("{name}", "mass_matrix", m_ours, m_pin, N, K, repeats, inner, true, sink);',
         f'  compare_and_time("{name}", "inverse_dynamics", id_ours, id_pin, N, K, repeats, inner, false, sink);',
         f'  compare_and_time("{name}", "forward_dynamics", fd_ours, fd_pin, N, K, repeats, inner, false, sink);',
         f'  compare_and_time("{name}", "gravity", g_ours, g_pin, N, K, repeats, inner, false, sink);',
         f'  compare_and_time("{name}", "velocity_terms", h_ours, h_pin, N, K, repeats, inner, false, sink);',
+        f'  compare_and_time("{name}", "regressor", y_ours, y_theirs, N, K, repeats, inner, false, sink, N * NPI);',
         f'  if (status) report_status("{name}", status);',
         "}",
     ]
@@ -354,6 +387,7 @@ CXX_PRELUDE = r"""
 #include <pinocchio/algorithm/crba.hpp>
 #include <pinocchio/algorithm/rnea.hpp>
 #include <pinocchio/algorithm/aba.hpp>
+#include <pinocchio/algorithm/regressor.hpp>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -380,9 +414,9 @@ template <class F> static double per_call(F &f, int K, int inner, volatile doubl
 // interleaved so that load on the machine hits both alike.
 template <class A, class B>
 static void compare_and_time(const char *name, const char *routine, A &ours, B &theirs, int N, int K, int repeats,
-                             int inner, bool upper_only, volatile double &sink) {
+                             int inner, bool upper_only, volatile double &sink, int entries = 0) {
   double worst = 0.0, scale = 1.0;
-  const int size = upper_only ? N * N : N;
+  const int size = entries ? entries : upper_only ? N * N : N;
   std::vector<double> mine(size);
   for (int k = 0; k < K; ++k) {
     const double *x = ours(k);
@@ -515,7 +549,7 @@ def python_times(chain: ChainRoutines, nums: Numbers, folder: Path, repeats: int
     model0 = pin.Model(model)
     model0.gravity.linear = np.zeros(3)
     data, data0 = model.createData(), model0.createData()
-    p, g = np.array(nums.p), np.array(nums.g)
+    p, g, kin = np.array(nums.p), np.array(nums.g), np.array(nums.k)
     states = list(zip(nums.q, nums.qd, nums.qdd, nums.tau))
     calls = {
         "mass_matrix": (lambda s: module.mass_matrix(s[0], p), lambda s: pin.crba(model, data, s[0])),
@@ -532,6 +566,10 @@ def python_times(chain: ChainRoutines, nums: Numbers, folder: Path, repeats: int
             lambda s: module.velocity_terms(s[0], s[1], p),
             lambda s: pin.nonLinearEffects(model0, data0, s[0], s[1]),
         ),
+        "regressor": (
+            lambda s: module.regressor(s[0], s[1], s[2], kin, g),
+            lambda s: pin.computeJointTorqueRegressor(model, data, s[0], s[1], s[2]),
+        ),
     }
     out = {}
     for name, (ours, theirs) in calls.items():
@@ -539,6 +577,8 @@ def python_times(chain: ChainRoutines, nums: Numbers, folder: Path, repeats: int
             a, b = np.asarray(ours(s)), np.asarray(theirs(s))
             if name == "mass_matrix":
                 a, b = np.triu(a), np.triu(b)
+            if name == "regressor":  # Pinocchio's has all ten columns of every body
+                b = b.reshape(len(a), -1)[:, nums.columns]
             if not np.allclose(a, b, rtol=1e-9, atol=1e-9):
                 raise AssertionError(f"{chain.identifier} {name}: generated Python differs from Pinocchio")
         times: dict[str, list[float]] = {"ours": [], "pin": []}
@@ -697,7 +737,10 @@ ns per call, ours / Pinocchio's = speed-up; median of {repeats} repeats, each {S
 and the definitions of Pinocchio's CMake config); the generated code is called through its C interface
 (a separately compiled object, not inlined), Pinocchio's algorithms with `Eigen::VectorXd` states of the
 same numbers. Gravity `g = [0, 9.81, 0]` (Pinocchio: `model.gravity.linear = -g`); nonLinearEffects on a copy
-of the model with zero gravity (= velocity_terms). Before timing, every pair is checked on all states.
+of the model with zero gravity (= velocity_terms). regressor: Pinocchio's computeJointTorqueRegressor
+computes all ten columns of every body, ours only the chain's standard parameters pi; its time includes
+gathering our columns from its matrix (a copy of N x len(pi) numbers). Before timing, every pair is checked
+on all states.
 {"Problems: " + "; ".join(problems) if problems else "All pairs agree to better than 1e-9 (relative)."}
 
 {cpp_section}
