@@ -141,6 +141,24 @@ BAD: list[tuple[str, str, str]] = [
         ),
     ),
     (
+        "offset-standard-parameter",
+        "name: x\nlinks: [{offset: MX_2}, {relation: perp}]\n",
+        (
+            "SPEC:2:18: links[1].offset: must be a number or a parameter name ([A-Za-z][A-Za-z0-9_]*), "
+            "got 'MX_2' (a reserved name)"
+        ),
+    ),
+    (
+        "cog-base-parameter-and-mass",
+        "name: x\nlinks: [{}, {relation: par, cog: [ZZ_1R, m_1, 0]}]\n",
+        (
+            "SPEC:2:35: links[2].cog[1]: must be a number or a parameter name ([A-Za-z][A-Za-z0-9_]*), "
+            "got 'ZZ_1R' (a reserved name)\n"
+            "SPEC:2:42: links[2].cog[2]: must be a number or a parameter name ([A-Za-z][A-Za-z0-9_]*), "
+            "got 'm_1' (a reserved name)"
+        ),
+    ),
+    (
         "cog-two-entries",
         "name: x\nlinks: [{cog: [1, 2]}]\n",
         (
