@@ -463,3 +463,28 @@ def test_general_bodies_regroup_as_khalil_in_full(spec: ChainSpec) -> None:
     # Link 2 keeps MZ_2R: link 1 turns about a fixed axis and has no parameter to take it.
     assert not kept & {f"{name}_{i}" for name in ("m", "YY", "MZ") for i in range(3, spec.numlinks + 1)}
     assert "MZ_2" in kept and "m_2" not in kept
+
+
+def test_past_the_separation_budget_y_and_y_b_are_the_linear_form(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A large Y_b (a six-joint arm) skips the separation search: the same matrix, more operations."""
+    from chaindyn_cli.engine import regressor as regressor_module
+    from chaindyn_cli.model.linkage import linkage_from_spec
+
+    spec = load_spec(REPO_ROOT / "specs/threelink/dneperppar3.yaml")
+    fresh = lambda: regressor_module._regressor.__wrapped__(linkage_from_spec(spec))
+    separated = fresh().base.Y
+    monkeypatch.setattr(regressor_module, "SEPARATION_BUDGET", 0)
+    reg = fresh()
+    linear = reg.base.Y
+    count = lambda m: sum(sp.count_ops(e) for e in m)
+    assert count(linear) > count(separated)
+    assert reg.Y.extract(list(range(spec.numlinks)), list(reg.base.columns)) == linear
+    rng = np.random.default_rng(4)
+    values = numeric_values(spec, rng)
+    q, qd, qdd, g = samples(spec, rng, count=2)
+    arguments = [*reg.angles, *reg.rates, *reg.accelerations, *reg.gravity]
+    for matrix in (separated, linear):
+        compiled = sp.lambdify(arguments, matrix.xreplace({k: values[k] for k in reg.kinematic}), modules="numpy")
+        exact = numeric_regressor(reg, values, reg.base.columns)(q, qd, qdd, g)
+        for k in range(q.shape[0]):
+            assert_close(np.array(compiled(*q[k], *qd[k], *qdd[k], *g[k]), dtype=float), exact[k], 1e-12, "Y_b")

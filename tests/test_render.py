@@ -639,3 +639,21 @@ def test_legend_explains_the_symbols_of_the_base_parameters(derived: Callable[[C
     ):
         assert phrase in legend, phrase
     assert "(see Base parameters)" in legend and "## Base parameters" in text
+
+
+def test_a_y_b_too_large_to_print_is_named_not_printed(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Past YB_DISPLAY_TERM_LIMIT the section keeps pi, the regroupings and every base parameter's display,
+    and says where Y_b is instead of printing it (what a six-joint arm imported from URDF needs)."""
+    from chaindyn_cli.publish import layout
+
+    monkeypatch.setattr(layout, "YB_DISPLAY_TERM_LIMIT", 0)
+    d = golden_derivation()
+    base = regressor(d).base
+    tex = render_chain(d, "tex")
+    blocks = parse_blocks(tex)
+    assert "Y_b" not in blocks and "too large to print usefully" in tex
+    assert {b.name for b in base.parameters} <= set(blocks)
+    for fmt in ("md", "org"):
+        text = render_chain(d, fmt)
+        assert "too large to print usefully" in text and "Y_b(" not in text and "Y_{b}=" not in text
+        assert all(f"{b.name} = " in text for b in base.parameters), fmt

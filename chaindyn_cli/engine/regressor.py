@@ -62,6 +62,11 @@ Column = dict[Key, Poly]
 #: Within a link, the order in which columns are preferred as base parameters (kept first).
 PREFERENCE: tuple[str, ...] = ("XX", "XY", "XZ", "YZ", "ZZ", "MX", "MY", "YY", "MZ", "m")
 GRAVITY_AXES: tuple[str, ...] = ("x", "y", "z")
+#: Y and Y_b are compacted like every published matrix, separation search included, while Y_b's exact columns
+#: have at most this many terms (the family: up to 148; four-link chains: up to 993; a six-link chain with
+#: inertia: 4800; a six-joint arm imported from URDF: 13382); past it, to the linear form only, which costs a
+#: fifteenth there for 50-60 % more operations (bench/RESULTS-identification.md).
+SEPARATION_BUDGET = 2000
 
 
 def acceleration(i: int) -> sp.Symbol:
@@ -140,6 +145,11 @@ class BaseParameters:
         """Y_b: n x len(beta), compact (only these columns of Y are compacted)."""
         return self.regressor.compact_columns(self.columns)
 
+    @cached_property
+    def terms(self) -> int:
+        """How large Y_b is: the terms of its exact columns (a term per frequency and kinematic monomial)."""
+        return sum(len(poly) for k in self.columns for poly in self.regressor.columns[k].values())
+
     def __len__(self) -> int:
         return len(self.parameters)
 
@@ -201,7 +211,10 @@ class Regressor:
 
     @cached_property
     def _compactor(self) -> Compactor:
-        return Compactor(self.kinematic, self.angles)
+        """The derivation's compaction while Y_b is at most SEPARATION_BUDGET terms, else the linear form."""
+        if self.base.terms <= SEPARATION_BUDGET:
+            return Compactor(self.kinematic, self.angles)
+        return _LinearCompactor(self.kinematic, self.angles)
 
     @cached_property
     def _compact(self) -> dict[int, tuple[sp.Expr, ...]]:
@@ -238,6 +251,13 @@ class Regressor:
             for mono, c in poly.items()
         }
         return TrigPoly(terms, self.numlinks, len(self.kinematic))
+
+
+class _LinearCompactor(Compactor):
+    """Compaction to the linear form (one term per frequency, coefficients factored), no separation search."""
+
+    def _separable_angles(self, tp: TrigPoly) -> list[int]:
+        return []
 
 
 # ---------------------------------------------------------------------------------------------------
@@ -686,11 +706,16 @@ def base_residuals(reg: Regressor) -> list[str]:
 
 
 def _as_dict(expr: sp.Expr, variables: tuple[sp.Symbol, ...]) -> Poly:
+    """A polynomial as exponent dictionary; with no variables (every parameter a number) a constant."""
+    if not variables:
+        value = sp.Rational(expr)
+        return {(): Fraction(int(value.p), int(value.q))} if value else {}
     poly = sp.Poly(expr, *variables, domain="QQ")
     return {tuple(m): Fraction(int(c.p), int(c.q)) for m, c in poly.terms() if c}
 
 
 __all__ = [
+    "SEPARATION_BUDGET",
     "BaseParameters",
     "ConstantRelation",
     "Regressor",

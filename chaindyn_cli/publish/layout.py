@@ -47,6 +47,10 @@ MAX_DISPLAY_HEIGHT_PT = 520.0
 _QUAD_PT = 10.0  # indentation of continuation lines
 _MATRIX_COLSEP_PT = 10.0  # 2 \arraycolsep between bmatrix columns
 MAX_MATRIX_COLS = 10  # amsmath's default MaxMatrixCols
+#: Y_b is printed while its exact columns have at most this many terms (engine/regressor.py: a six-link chain
+#: with inertia has 4800, a six-joint arm imported from URDF 13382, which would print as some 1300
+#: temporaries); past it the documents give the base parameters and say where Y_b is (JSON, code).
+YB_DISPLAY_TERM_LIMIT = 6000
 
 # ---------------------------------------------------------------------------------------------------
 # Layout: which entries become temporaries, how long expressions break
@@ -452,9 +456,11 @@ class BaseShown:
 
     parameters: tuple[sp.Symbol, ...]  # beta
     definitions: tuple[sp.Expr, ...]  # each beta in the spec's parameters
+    rows: int  # n: the joints
     regrouping: tuple[tuple[sp.Symbol, tuple[tuple[sp.Expr, tuple[sp.Symbol, ...]], ...]], ...]
     # (the standard parameter beta keeps, ((coefficient, standard parameters regrouped with it), ...))
-    Y: sp.ImmutableMatrix  # Y_b, n x len(beta)
+    Y: sp.ImmutableMatrix | None  # Y_b, n x len(beta); None when too large to print (YB_DISPLAY_TERM_LIMIT)
+    terms: int  # the terms of Y_b's exact columns
     standard: tuple[tuple[sp.Symbol, sp.Expr], ...]  # pi and each one's definition
     unused: tuple[sp.Symbol, ...]  # standard parameters that do not enter tau
     relations: tuple[ConstantRelation, ...]  # how the grouped constants a_k relate to beta
@@ -474,8 +480,10 @@ class BaseShown:
         return cls(
             parameters=base.parameters,
             definitions=tuple(base.definitions[b] for b in base.parameters),
+            rows=reg.numlinks,
             regrouping=tuple(regrouping),
-            Y=base.Y,
+            Y=base.Y if base.terms <= YB_DISPLAY_TERM_LIMIT else None,
+            terms=base.terms,
             standard=tuple((p, reg.definitions[p]) for p in reg.parameters),
             unused=reg.unused,
             relations=relations,
@@ -483,7 +491,7 @@ class BaseShown:
 
     def expressions(self) -> list[sp.Expr]:
         """Every expression the section shows (for the legend's symbols)."""
-        shown: list[sp.Expr] = [*self.parameters, *self.definitions, *self.Y]
+        shown: list[sp.Expr] = [*self.parameters, *self.definitions, *(self.Y if self.Y is not None else ())]
         shown += [e for p, definition in self.standard for e in (p, definition)]
         shown += [c * m for _, groups in self.regrouping for c, members in groups for m in members]
         shown += [r.expression for r in self.relations if r.expression is not None]
@@ -563,7 +571,7 @@ def _constants_item(relations: Sequence[ConstantRelation]) -> str:
 
 def _base_section(base: BaseShown, temps: _Temporaries) -> Section:
     """Y_b with its temporaries, then each base parameter's definition in the spec's parameters."""
-    n, k = base.Y.shape
+    n, k = base.rows, len(base.parameters)
     names = ", ".join(f"${_latex(b)}$" for b in base.parameters)
     note = (
         r"$\tau$ is linear in the inertial parameters: $\tau = Y\,\pi = Y_b\,\beta$. The standard parameters "
@@ -575,24 +583,36 @@ def _base_section(base: BaseShown, temps: _Temporaries) -> Section:
         f"into it. $Y_b$ (${n} \\times {k}$) holds those columns, which multiply {names} in this order; it "
         r"holds all three components of $g$, whichever the gravity option shows."
     )
-    known = len(temps.order)
-    shown = _fit_matrix("Y_b", base.Y, temps)
-    blocks = [_matrix_block("Y_b", shown, base.Y)]
+    blocks: list[Block] = []
     followers: list[Block] = []
-    for symbol, expr in temps.order[known:]:
-        followers += _scalar_blocks(symbol, expr, "temporary", temps)
-    if followers:
-        followers[0] = replace(followers[0], before="where")
+    prelude: tuple[str, ...] = ()
+    if base.Y is None:
+        note += (
+            f" Here $Y_b$ is too large to print usefully ({base.terms} terms): it is in the chain's JSON "
+            '("base", "Y") and its generated code (base_regressor).'
+        )
+    else:
+        known = len(temps.order)
+        shown = _fit_matrix("Y_b", base.Y, temps)
+        blocks.append(_matrix_block("Y_b", shown, base.Y))
+        for symbol, expr in temps.order[known:]:
+            followers += _scalar_blocks(symbol, expr, "temporary", temps)
+        if followers:
+            followers[0] = replace(followers[0], before="where")
+        prelude = (f"Y_b = zeros({n}, {k});",)
     definitions: list[Block] = []
     for beta, definition in zip(base.parameters, base.definitions):
         definitions += _scalar_blocks(beta, definition, "parameter", temps)
-    definitions[0] = replace(definitions[0], before="and the base parameters in the spec's parameters")
+    before = (
+        "and the base parameters in the spec's parameters" if blocks else "the base parameters in the spec's parameters"
+    )
+    definitions[0] = replace(definitions[0], before=before)
     return Section(
         "Y_b",
         "Base parameters",
         tuple(blocks + followers + definitions),
         note=note,
-        prelude=(f"Y_b = zeros({n}, {k});",),
+        prelude=prelude,
         items=tuple(_base_items(base)),
         heading=True,
     )

@@ -353,7 +353,7 @@ def _document(derivation: Derivation) -> _Document:
         ),
         corrections=corrections,
         sections=laid_out,
-        max_matrix_cols=max([MAX_MATRIX_COLS, *(m.cols for m in derivation.matrices.values()), base.Y.cols]),
+        max_matrix_cols=max([MAX_MATRIX_COLS, *(m.cols for m in derivation.matrices.values()), len(base.parameters)]),
     )
     _LAST_DOCUMENT[:] = [(derivation, document)]
     return document
