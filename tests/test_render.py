@@ -22,6 +22,7 @@ import sympy as sp
 from sympy.parsing.sympy_parser import convert_xor, parse_expr, standard_transformations
 
 from chaindyn_cli import ChainSpec, Derivation, load_spec
+from chaindyn_cli.engine.regressor import regressor
 from chaindyn_cli.model import symbols
 from chaindyn_cli.model.spec import LinkSpec, Meta
 from chaindyn_cli.publish.notation import latex
@@ -219,7 +220,11 @@ def test_wide_entries_become_temporaries() -> None:
     c_cells = blocks["C"].cells
     assert c_cells[1][0] == "t_{2}" and c_cells[0][1] == "-t_{2}"
     assert blocks["B"].cells[0][0] == "-t_{3}"
-    assert [name for name in blocks if name.startswith("t_")] == ["t_1", "t_2", "t_3"]
+    temporaries = [name for name in blocks if name.startswith("t_")]
+    assert temporaries[:3] == ["t_1", "t_2", "t_3"]
+    # the others stand for wide entries of Y_b, numbered on after those of the published matrices
+    shown = {cell.strip("-") for row in blocks["Y_b"].cells for cell in row}
+    assert {f"t_{{{name[2:]}}}" for name in temporaries[3:]} == shown & {f"t_{{{k}}}" for k in range(4, 99)}
     lines = text.splitlines()
     assert lines[lines.index(r"\[M=") + 12] == "where"
 
@@ -417,11 +422,30 @@ def check_text_expressions(d: Derivation, blocks: dict[str, ParsedBlock]) -> Non
                 assert shown.xreplace(temporaries) == entry, f"{name}({i + 1},{j + 1}) shows {cell}"
     for symbol, definition in d.constants:
         assert read(blocks[symbol.name].texts[0]) == definition
+    check_base_parameters(d, blocks, read, temporaries)
     for symbol, value in temporaries.items():  # a temporary shown as a sum of temporaries adds up
         parts = temporary_sum(blocks[symbol.name].latex)
         if parts:
             total = sum(sign * temporaries[symbols.temporary(k)] for sign, k in parts)
             assert sp.expand((total - value).xreplace(temporaries)) == 0, symbol
+
+
+def check_base_parameters(
+    d: Derivation, blocks: dict[str, ParsedBlock], read: Callable[[str], sp.Expr], temporaries: dict
+) -> None:
+    """Y_b and every base parameter's definition read back to the regressor's, exactly; the cells shown
+    are the entries or the temporaries that stand for them."""
+    base = regressor(d).base
+    block = blocks["Y_b"]
+    rows, cols = base.Y.shape
+    assert len(block.texts) == rows * cols
+    assert sp.ImmutableMatrix(cols, rows, [read(t) for t in block.texts]).T == base.Y
+    for i, row in enumerate(block.cells):
+        for j, cell in enumerate(row):
+            if cell != latex(base.Y[i, j]):
+                assert read(cell.replace("{", "").replace("}", "")).xreplace(temporaries) == base.Y[i, j], cell
+    for beta in base.parameters:
+        assert read(blocks[beta.name].texts[0]) == base.definitions[beta], beta
 
 
 def temporary_sum(tex: str) -> list[tuple[int, int]] | None:
@@ -594,3 +618,42 @@ def test_legend_describes_every_symbol_and_option_of_a_chain() -> None:
         "\\dot{\\theta}_{1}\\dot{\\theta}_{2}",
     ):
         assert phrase in legend, phrase
+
+
+def test_legend_explains_the_symbols_of_the_base_parameters(derived: Callable[[ChainSpec], Derivation]) -> None:
+    """Y_b's rates, accelerations and gravity components, the base parameters and the standard ones: the
+    legend names every one (dnetypeA3 shows only G_y, but Y_b holds g_x too)."""
+    d = derived(load_spec(REPO / "specs" / "threelink" / "dnetypeA3.yaml"))
+    text = render_chain(d, "md")
+    legend = text[text.index("## Notation") : text.index("## M")]
+    base = regressor(d).base
+    shown = set().union(*(e.free_symbols for e in base.Y), *(e.free_symbols for e in base.definitions.values()))
+    assert {symbols.by_name("g_x"), symbols.by_name("thetad_2"), symbols.by_name("thetadd_3")} <= shown
+    for symbol in shown | {b for b in base.parameters if b.name.endswith("R")}:
+        assert f"$`{latex(symbol)}`$" in legend, symbol
+    for phrase in (
+        "rate of joint",
+        "acceleration of joint",
+        "standard inertial parameters",
+        "base parameters $`\\beta`$",
+    ):
+        assert phrase in legend, phrase
+    assert "(see Base parameters)" in legend and "## Base parameters" in text
+
+
+def test_a_y_b_too_large_to_print_is_named_not_printed(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Past YB_DISPLAY_TERM_LIMIT the section keeps pi, the regroupings and every base parameter's display,
+    and says where Y_b is instead of printing it (what a six-joint arm imported from URDF needs)."""
+    from chaindyn_cli.publish import layout
+
+    monkeypatch.setattr(layout, "YB_DISPLAY_TERM_LIMIT", 0)
+    d = golden_derivation()
+    base = regressor(d).base
+    tex = render_chain(d, "tex")
+    blocks = parse_blocks(tex)
+    assert "Y_b" not in blocks and "too large to print usefully" in tex
+    assert {b.name for b in base.parameters} <= set(blocks)
+    for fmt in ("md", "org"):
+        text = render_chain(d, fmt)
+        assert "too large to print usefully" in text and "Y_b(" not in text and "Y_{b}=" not in text
+        assert all(f"{b.name} = " in text for b in base.parameters), fmt

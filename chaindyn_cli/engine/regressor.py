@@ -62,6 +62,11 @@ Column = dict[Key, Poly]
 #: Within a link, the order in which columns are preferred as base parameters (kept first).
 PREFERENCE: tuple[str, ...] = ("XX", "XY", "XZ", "YZ", "ZZ", "MX", "MY", "YY", "MZ", "m")
 GRAVITY_AXES: tuple[str, ...] = ("x", "y", "z")
+#: Y and Y_b are compacted like every published matrix, separation search included, while Y_b's exact columns
+#: have at most this many terms (the family: up to 148; four-link chains: up to 993; a six-link chain with
+#: inertia: 4800; a six-joint arm imported from URDF: 13382); past it, to the linear form only, which costs a
+#: fifteenth there for 50-60 % more operations (bench/RESULTS-identification.md).
+SEPARATION_BUDGET = 2000
 
 
 def acceleration(i: int) -> sp.Symbol:
@@ -140,6 +145,11 @@ class BaseParameters:
         """Y_b: n x len(beta), compact (only these columns of Y are compacted)."""
         return self.regressor.compact_columns(self.columns)
 
+    @cached_property
+    def terms(self) -> int:
+        """How large Y_b is: the terms of its exact columns (a term per frequency and kinematic monomial)."""
+        return sum(len(poly) for k in self.columns for poly in self.regressor.columns[k].values())
+
     def __len__(self) -> int:
         return len(self.parameters)
 
@@ -201,7 +211,10 @@ class Regressor:
 
     @cached_property
     def _compactor(self) -> Compactor:
-        return Compactor(self.kinematic, self.angles)
+        """The derivation's compaction while Y_b is at most SEPARATION_BUDGET terms, else the linear form."""
+        if self.base.terms <= SEPARATION_BUDGET:
+            return Compactor(self.kinematic, self.angles)
+        return _LinearCompactor(self.kinematic, self.angles)
 
     @cached_property
     def _compact(self) -> dict[int, tuple[sp.Expr, ...]]:
@@ -238,6 +251,13 @@ class Regressor:
             for mono, c in poly.items()
         }
         return TrigPoly(terms, self.numlinks, len(self.kinematic))
+
+
+class _LinearCompactor(Compactor):
+    """Compaction to the linear form (one term per frequency, coefficients factored), no separation search."""
+
+    def _separable_angles(self, tp: TrigPoly) -> list[int]:
+        return []
 
 
 # ---------------------------------------------------------------------------------------------------
@@ -496,12 +516,14 @@ def _base_parameters(reg: Regressor) -> BaseParameters:
 
 def regressor_document(reg: Regressor) -> dict[str, dict[str, object]]:
     """The JSON's "regressor" and "base" entries: names, definitions in the spec's parameters, and Y, Y_b as
-    rows of strings sympy.sympify reads (in the JSON's angles, rates, accelerations, gravity and lengths);
-    "regrouping" gives each beta in pi (a row of K)."""
+    rows of strings sympy.sympify reads (in the angles theta_i, rates thetad_i, accelerations thetadd_i,
+    gravity g_x, g_y, g_z and the kinematic parameters, listed as "kinematic"); "regrouping" gives each beta
+    in pi (a row of K)."""
     rows = lambda matrix: [[sp.sstr(e) for e in matrix.row(i)] for i in range(matrix.rows)]
     base = reg.base
     return {
         "regressor": {
+            "kinematic": [k.name for k in reg.kinematic],
             "parameters": [p.name for p in reg.parameters],
             "definitions": {p.name: sp.sstr(reg.definitions[p]) for p in reg.parameters},
             "Y": rows(reg.Y),
@@ -537,22 +559,20 @@ def constant_relations(derivation: Derivation) -> tuple[ConstantRelation, ...]:
     base = reg.base
     kinematic = reg.kinematic
     ordered = sorted(range(len(base)), key=lambda b: _preference(reg.parameters[base.columns[b]]))
+    definitions = [base.definitions[beta] for beta in base.parameters]
+    others = sorted(
+        set().union(*(e.free_symbols for e in (*definitions, *(d for _, d in derivation.constants)))) - set(kinematic),
+        key=str,
+    )
+    # every polynomial once, as exponent dictionaries over (others, kinematic): cheap exact comparisons
+    variables = (*others, *kinematic)
+    beta_terms = [_as_dict(definition, variables) for definition in definitions]
+    vectors: dict[int, dict[tuple[int, ...], Poly]] = {b: _split_vector(beta_terms[b], len(others)) for b in ordered}
     relations = []
     for constant, definition in derivation.constants:
-        equals = []
-        for b in ordered:
-            beta = base.parameters[b]
-            ratio = sp.cancel(definition / base.definitions[beta])
-            if ratio.is_Rational:
-                equals.append((beta, ratio))
-        others = sorted(
-            (definition.free_symbols | set().union(*(d.free_symbols for d in base.definitions.values())))
-            - set(kinematic),
-            key=str,
-        )
-        vectors = {b: _coefficient_vector(base.definitions[base.parameters[b]], others, kinematic) for b in ordered}
-        vectors[-1] = _coefficient_vector(definition, others, kinematic)
-        _, found = dependencies(vectors, [*ordered, -1], len(kinematic))
+        terms = _as_dict(definition, variables)
+        equals = [(base.parameters[b], ratio) for b in ordered if (ratio := _ratio(terms, beta_terms[b])) is not None]
+        _, found = dependencies({**vectors, -1: _split_vector(terms, len(others))}, [*ordered, -1], len(kinematic))
         expression = None
         if -1 in found:
             scale, numerators = found[-1]
@@ -567,15 +587,23 @@ def constant_relations(derivation: Derivation) -> tuple[ConstantRelation, ...]:
     return tuple(relations)
 
 
-def _coefficient_vector(
-    expr: sp.Expr, others: list[sp.Symbol], kinematic: tuple[sp.Symbol, ...]
-) -> dict[tuple[int, ...], Poly]:
-    """A polynomial as a vector over monomials of `others`, entries polynomials in the kinematic symbols."""
-    poly = sp.Poly(expr, *others, *kinematic, domain="QQ")
+def _ratio(a: Poly, b: Poly) -> sp.Rational | None:
+    """r with a = r b for polynomials given as exponent dictionaries, if there is one."""
+    if not a or set(a) != set(b):
+        return None
+    first = next(iter(a))
+    r = a[first] / b[first]
+    if any(a[m] != r * b[m] for m in a):
+        return None
+    return sp.Rational(r.numerator, r.denominator)
+
+
+def _split_vector(terms: Poly, nothers: int) -> dict[tuple[int, ...], Poly]:
+    """A polynomial over (others, kinematic) as a vector over monomials of `others`, entries polynomials in
+    the kinematic symbols."""
     vector: dict[tuple[int, ...], Poly] = {}
-    for mono, c in poly.terms():
-        entry = vector.setdefault(tuple(mono[: len(others)]), {})
-        entry[tuple(mono[len(others) :])] = Fraction(int(c.p), int(c.q))
+    for mono, c in terms.items():
+        vector.setdefault(mono[:nothers], {})[mono[nothers:]] = c
     return vector
 
 
@@ -678,11 +706,16 @@ def base_residuals(reg: Regressor) -> list[str]:
 
 
 def _as_dict(expr: sp.Expr, variables: tuple[sp.Symbol, ...]) -> Poly:
+    """A polynomial as exponent dictionary; with no variables (every parameter a number) a constant."""
+    if not variables:
+        value = sp.Rational(expr)
+        return {(): Fraction(int(value.p), int(value.q))} if value else {}
     poly = sp.Poly(expr, *variables, domain="QQ")
     return {tuple(m): Fraction(int(c.p), int(c.q)) for m, c in poly.terms() if c}
 
 
 __all__ = [
+    "SEPARATION_BUDGET",
     "BaseParameters",
     "ConstantRelation",
     "Regressor",

@@ -10,11 +10,13 @@ column of B multiplies. tau = M qdd + B [qd_j qd_k] + C [qd^2] + G_x g_x + G_y g
 from __future__ import annotations
 
 import json
+from fractions import Fraction
 from itertools import combinations
 
 import sympy as sp
 
 from chaindyn_cli.engine.derivation import Derivation
+from chaindyn_cli.engine.regressor import regressor, regressor_document
 from chaindyn_cli.publish import render
 
 GRAVITY: tuple[str, ...] = ("g_x", "g_y", "g_z")
@@ -23,6 +25,14 @@ GRAVITY: tuple[str, ...] = ("g_x", "g_y", "g_z")
 def _rows(matrix: sp.MatrixBase) -> list[list[str]]:
     """Nested lists of strings, one list per row (a matrix without columns gives empty rows)."""
     return [[sp.sstr(e) for e in matrix.row(i)] for i in range(matrix.rows)]
+
+
+def _number(value: Fraction) -> int | float | str:
+    """A value as JSON reads it exactly: an integer, a decimal that round-trips, else the fraction as text."""
+    if value.denominator == 1:
+        return value.numerator
+    as_float = float(value)
+    return as_float if Fraction(repr(as_float)) == value else f"{value.numerator}/{value.denominator}"
 
 
 def rate_pairs(numlinks: int) -> list[list[int]]:
@@ -52,6 +62,8 @@ def chain_json(derivation: Derivation) -> str:
         "expanded": {name: _rows(derivation.expanded(name)) for name in derivation.matrices},
         "constants": {sp.sstr(sym): sp.sstr(value) for sym, value in derivation.constants},
         "B_products": rate_pairs(n),
+        "values": {name: _number(value) for name, value in spec.values},
         "published": list(render.shown_matrices(derivation)),  # as the documents: a one-link chain has no B
+        **regressor_document(regressor(derivation)),  # "regressor" (Y, pi) and "base" (Y_b, beta)
     }
     return json.dumps(document, indent=2, ensure_ascii=False) + "\n"

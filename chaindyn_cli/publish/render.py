@@ -24,6 +24,7 @@ import jinja2
 
 import chaindyn_cli
 from chaindyn_cli.engine.derivation import Derivation
+from chaindyn_cli.engine.regressor import constant_relations, regressor
 from chaindyn_cli.errors import ChaindynError
 from chaindyn_cli.model import dates
 from chaindyn_cli.model.spec import ChainSpec
@@ -310,8 +311,9 @@ def _document(derivation: Derivation) -> _Document:
     if _LAST_DOCUMENT and _LAST_DOCUMENT[0][0] is derivation:
         return _LAST_DOCUMENT[0][1]
     spec = derivation.spec
+    base = layout.BaseShown.of(regressor(derivation), constant_relations(derivation))
     with notation.decimal_numbers(bool(spec.values)):
-        laid_out = tuple(layout.sections(derivation))
+        laid_out = tuple(layout.sections(derivation, base))
     scene = drawing.scene(spec)
     corrections = None
     if spec.meta.corrections:
@@ -330,13 +332,34 @@ def _document(derivation: Derivation) -> _Document:
             derivation,
             layout.temporaries(laid_out),
             "in the master document (*dynamics.tex) and the README.md of the folder these files are in",
+            shown=base.expressions(),
+            base_parameters=len(base.parameters),
         ),
         corrections=corrections,
         sections=laid_out,
-        max_matrix_cols=max([MAX_MATRIX_COLS, *(m.cols for m in derivation.matrices.values())]),
+        max_matrix_cols=max([MAX_MATRIX_COLS, *(m.cols for m in derivation.matrices.values()), len(base.parameters)]),
     )
     _LAST_DOCUMENT[:] = [(derivation, document)]
     return document
+
+
+@dataclass(frozen=True)
+class _Outline:
+    """What a master document or an index needs of a chain: far less than its document."""
+
+    heading: _Heading
+    max_matrix_cols: int
+
+
+def _outline(derivation: Derivation) -> _Outline:
+    """A chain's heading and widest published matrix, without laying anything out: a master and an index of
+    a hundred chains ask for every one (in the process that gathers them). The chain files set
+    MaxMatrixCols themselves before a wider matrix, such as a wide Y_b; and every document has temporaries
+    (Y_b's at least), which the full legend always explains."""
+    return _Outline(
+        heading=_heading(derivation.spec),
+        max_matrix_cols=max([MAX_MATRIX_COLS, *(m.cols for m in derivation.matrices.values())]),
+    )
 
 
 def _cell_formatters(fmt: str) -> Callable[[str, bool], str]:
@@ -429,15 +452,14 @@ def render_master(
         for title, group in (("Unbranched chains", unbranched), ("Branched chains (trees)", branched))
         if group
     ]
-    temporaries = [t for d in chains for t in layout.temporaries(_document(d).sections)]
     return _render_template(
         "master.tex.j2",
         title=tex_escape(group_title),
         date=tex_escape(datetime) if datetime else "",
-        legend=legend_.full_legend(chains, temporaries),
+        legend=legend_.full_legend(chains),
         p=prose.tex,
         sections=sections,
-        **_preamble(max([MAX_MATRIX_COLS, *(_document(d).max_matrix_cols for d in chains)])),
+        **_preamble(max([MAX_MATRIX_COLS, *(_outline(d).max_matrix_cols for d in chains)])),
     )
 
 
@@ -445,7 +467,7 @@ def _master_entry(derivation: Derivation, folder: str) -> dict[str, str]:
     name = derivation.spec.name
     where = f"{folder}/" if folder and folder != "." else ""
     return {
-        "heading": _document(derivation).heading.tex,
+        "heading": _outline(derivation).heading.tex,
         "label": f"chain:{name}",
         "files": (
             rf"{_tex_path(f'{where}{name}.tex')} (with the text expressions) and, beside it, "
@@ -493,7 +515,6 @@ def render_index(derivations: Iterable[Derivation], title: str = "Chains") -> st
                 "files": " · ".join(f"[{fmt}]({spec.name}.{fmt})" for fmt in (*CHAIN_FORMATS, "svg")),
             }
         )
-    temporaries = [t for d in chains for t in layout.temporaries(_document(d).sections)]
     return _render_template(
-        "index.md.j2", title=md_escape(title), rows=rows, legend=legend_.full_legend(chains, temporaries), p=prose.md
+        "index.md.j2", title=md_escape(title), rows=rows, legend=legend_.full_legend(chains), p=prose.md
     )
