@@ -6,6 +6,12 @@ by sympy.count_ops, the linear form (one term per frequency, coefficients factor
 out) with separated forms  E0 + cos(theta_j) A + sin(theta_j) B  for each angle theta_j that enters only
 at frequency +-1 (where A, B and E0 are compacted recursively). That is what gives  -s_1 (...)  for
 gravity vectors of spatial chains while keeping  c_123  for planar ones.
+
+The search is decided on costs alone: a candidate's count_ops follows from its parts' shapes (engine/shape.py
+mirrors how sympy's Add and Mul would combine them), so no sympy expression is built for a candidate that
+loses. Only the chosen form of each entry is built, once, with the real cos/sin. The tests check that every
+candidate's cost is the count_ops of the expression the old search built for it, and that the built forms
+are those expressions.
 """
 
 from __future__ import annotations
@@ -13,11 +19,14 @@ from __future__ import annotations
 import math
 from collections import defaultdict
 from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
 from fractions import Fraction
 
 import sympy as sp
 
+from chaindyn_cli.engine import shape
 from chaindyn_cli.engine.opcount import OpCounter
+from chaindyn_cli.engine.shape import Shape
 from chaindyn_cli.engine.trigpoly import COS, SIN, TrigPoly, _normalise
 
 # Past this many terms the search over separations is skipped: the linear form is kept.
@@ -28,6 +37,20 @@ SEPARATION_TERM_LIMIT = 400
 FULL_FACTOR_MIN_TERMS = 4
 FULL_FACTOR_MAX_TERMS = 8
 
+Poly = dict[tuple[int, ...], Fraction]
+
+
+@dataclass(frozen=True)
+class Form:
+    """The chosen way to write one TrigPoly: its count_ops, its shape, and how it is written (angle None: the
+    linear form; else separated on that angle, with flip_a / flip_b when cos/sin multiply -(-A))."""
+
+    cost: int
+    shape: Shape
+    angle: int | None = None
+    flip_a: bool = False
+    flip_b: bool = False
+
 
 class Compactor:
     """Compacts TrigPolys of one chain; memoises on the canonical form."""
@@ -35,15 +58,19 @@ class Compactor:
     def __init__(self, parameters: Sequence[sp.Symbol], angles: Sequence[sp.Symbol]) -> None:
         self.parameters = tuple(parameters)
         self.angles = tuple(angles)
-        self._memo: dict[frozenset, sp.Expr] = {}
-        self._trig_memo: dict[tuple[int, tuple[int, ...]], sp.Expr] = {}
+        self._forms: dict[frozenset, Form] = {}
+        self._built: dict[bool, dict[frozenset, sp.Expr]] = {False: {}, True: {}}
+        self._trig_memo: dict[tuple[int, tuple[int, ...], bool], sp.Expr] = {}
+        self._trig_cost: dict[tuple[int, tuple[int, ...]], int] = {}
         self._real: dict[sp.Symbol, sp.Expr] = {}
         self._factor_memo: dict[frozenset, sp.Expr] = {}
+        self._factor_shape: dict[frozenset, Shape] = {}
         self._angle_holders = {a: (sp.Dummy(f"c{a}"), sp.Dummy(f"s{a}")) for a in range(len(self.angles))}
         self._ops = OpCounter()
         for a, (c, s) in self._angle_holders.items():
             self._hold(c, sp.cos(self.angles[a]))
             self._hold(s, sp.sin(self.angles[a]))
+        self.audit: list[tuple[TrigPoly, int | None, int]] | None = None  # tests: (tp, angle, cost) per candidate
 
     def _hold(self, holder: sp.Symbol, function: sp.Expr) -> None:
         """holder stands for function: real() puts it back, and it costs what the function costs."""
@@ -56,16 +83,19 @@ class Compactor:
         factors += [p**e for p, e in zip(self.parameters, mono) if e]
         return sp.Mul(*factors)
 
-    def polynomial(self, terms: dict[tuple[int, ...], Fraction]) -> sp.Expr:
+    def polynomial(self, terms: Poly) -> sp.Expr:
         return sp.Add(*(self.monomial(m, c) for m, c in sorted(terms.items())))
 
-    def trig(self, kind: int, freq: tuple[int, ...]) -> sp.Expr:
-        """A placeholder symbol for cos/sin(freq . theta), so that factoring never reaches inside the angle."""
-        key = (kind, freq)
+    def trig(self, kind: int, freq: tuple[int, ...], real: bool = False) -> sp.Expr:
+        """cos/sin(freq . theta): the function itself (real), or a placeholder symbol standing for it, so that
+        sympy's canonical ordering and sign choices are those of the placeholder forms the search compares."""
+        key = (kind, freq, real)
         if key not in self._trig_memo:
             arg = sp.Add(*(k * a for k, a in zip(freq, self.angles) if k))
             if arg == 0:
                 self._trig_memo[key] = sp.Integer(1) if kind == COS else sp.Integer(0)
+            elif real:
+                self._trig_memo[key] = sp.cos(arg) if kind == COS else sp.sin(arg)
             else:
                 holder = sp.Dummy(f"{'cs'[kind]}{''.join(map(str, freq))}")
                 self._trig_memo[key] = holder
@@ -76,56 +106,98 @@ class Compactor:
         """Replace placeholders by the trig functions they stand for."""
         return expr.xreplace(self._real)
 
-    def compact_real(self, tp: TrigPoly) -> sp.Expr:
-        """The compact form with real trig functions: what the derivation returns."""
-        return self.real(self.compact(tp))
-
-    # -- compaction ----------------------------------------------------------------------------
     def compact(self, tp: TrigPoly) -> sp.Expr:
-        key = tp.key()
-        if key not in self._memo:
-            self._memo[key] = self._compact(tp)
-        return self._memo[key]
+        """The compact form over placeholders (see trig)."""
+        return self._build(tp, False)
 
-    def _factored_polynomial(self, terms: dict[tuple[int, ...], Fraction]) -> sp.Expr:
-        """content * rest: common monomial and rational factors pulled out; small rests factored fully."""
+    def compact_real(self, tp: TrigPoly) -> sp.Expr:
+        """The compact form with real trig functions: what the derivation returns (= real(compact(tp)))."""
+        return self._build(tp, True)
+
+    def cost(self, tp: TrigPoly) -> int:
+        """sympy.count_ops of compact_real(tp), from the search alone."""
+        return self._form(tp).cost
+
+    # -- the search, on costs --------------------------------------------------------------------
+    def _form(self, tp: TrigPoly) -> Form:
+        key = tp.key()
+        form = self._forms.get(key)
+        if form is None:
+            form = self._forms[key] = self._search(tp)
+        return form
+
+    def _search(self, tp: TrigPoly) -> Form:
+        """The cheapest candidate; on equal costs the first (linear, then the angles in order)."""
+        if tp.is_zero():
+            return Form(0, shape.ZERO)
+        linear = self._linear_shape(tp)
+        best = Form(shape.cost(linear), linear)
+        self._note(tp, None, best.cost)
+        if len(tp.terms) <= SEPARATION_TERM_LIMIT:
+            for angle in self._separable_angles(tp):
+                candidate = self._separated_form(tp, angle)
+                self._note(tp, angle, candidate.cost)
+                if candidate.cost < best.cost:
+                    best = candidate
+        return best
+
+    def _note(self, tp: TrigPoly, angle: int | None, cost: int) -> None:
+        if self.audit is not None:
+            self.audit.append((tp, angle, cost))
+
+    def _separated_form(self, tp: TrigPoly, angle: int) -> Form:
+        e0, a, b = self._split(tp, angle)
+        cos_cost, sin_cost = (self._ops.placeholders[h] for h in self._angle_holders[angle])
+        term_a, flip_a = self._times_shape(cos_cost, a)
+        term_b, flip_b = self._times_shape(sin_cost, b)
+        total = shape.add(shape.add(self._form(e0).shape, term_a), term_b)
+        return Form(shape.cost(total), total, angle, flip_a, flip_b)
+
+    def _times_shape(self, factor_cost: int, tp: TrigPoly) -> tuple[Shape, bool]:
+        """The shape of _times(factor, compact(tp)), and whether it writes -(factor * (-expr))."""
+        part = self._form(tp).shape
+        factor = shape.atom(factor_cost)
+        if isinstance(part, shape.Sum):
+            flip = shape.minus_sign_by_count(part)
+            if flip is None:  # as many negative terms as positive: sympy decides by sort keys
+                flip = bool(self._build(tp, False).could_extract_minus_sign())
+            if flip:
+                return shape.mul(shape.MINUS_ONE, shape.mul(factor, shape.mul(shape.MINUS_ONE, part))), True
+        return shape.mul(factor, part), False
+
+    def _linear_shape(self, tp: TrigPoly) -> Shape:
+        groups = tp.by_trig()
+        content = _content((m, c) for (_, _, m), c in tp.terms.items())
+        terms = []
+        for (kind, freq), coeffs in groups.items():
+            coefficient = self._factored_polynomial_shape(_divide(coeffs, content))
+            if any(freq):
+                terms.append(shape.mul(coefficient, shape.atom(self._trig_function_cost(kind, freq))))
+            else:
+                terms.append(coefficient)
+        return shape.mul(self._monomial_shape(*content), shape.add(*terms))
+
+    def _factored_polynomial_shape(self, terms: Poly) -> Shape:
         content = _content(terms.items())
         rest = _divide(terms, content)
         if FULL_FACTOR_MIN_TERMS <= len(rest) <= FULL_FACTOR_MAX_TERMS:
             key = frozenset(rest.items())
-            if key not in self._factor_memo:
-                self._factor_memo[key] = self._factor(rest)
-            inner = self._factor_memo[key]
+            inner = self._factor_shape.get(key)
+            if inner is None:
+                inner = self._factor_shape[key] = shape.of(self._factored(key, rest), self._ops)
         else:
-            inner = self.polynomial(rest)
-        return self.monomial(*content) * inner
+            inner = shape.add(*(self._monomial_shape(m, c) for m, c in rest.items()))
+        return shape.mul(self._monomial_shape(*content), inner)
 
-    def _factor(self, terms: dict[tuple[int, ...], Fraction]) -> sp.Expr:
-        """Complete factorisation over the rationals, straight from the exponent dictionary."""
-        poly = sp.Poly.from_dict(
-            {m: sp.Rational(c.numerator, c.denominator) for m, c in terms.items()}, *self.parameters, domain="QQ"
-        )
-        coeff, factors = poly.factor_list()
-        return sp.Mul(coeff, *(f.as_expr() ** e for f, e in factors))
+    def _monomial_shape(self, mono: tuple[int, ...], coeff: Fraction) -> Shape:
+        return shape.monomial(coeff, sum(1 for e in mono if e), sum(1 for e in mono if e > 1))
 
-    def _linear(self, tp: TrigPoly) -> sp.Expr:
-        """One term per frequency, each coefficient factored; the whole sum's common factor pulled out."""
-        groups = tp.by_trig()
-        content = _content((m, c) for (_, _, m), c in tp.terms.items())
-        terms = [
-            self._factored_polynomial(_divide(coeffs, content)) * self.trig(kind, freq)
-            for (kind, freq), coeffs in groups.items()
-        ]
-        return self.monomial(*content) * sp.Add(*terms)
-
-    def _compact(self, tp: TrigPoly) -> sp.Expr:
-        if tp.is_zero():
-            return sp.Integer(0)
-        candidates = [self._linear(tp)]
-        if len(tp.terms) <= SEPARATION_TERM_LIMIT:
-            for angle in self._separable_angles(tp):
-                candidates.append(self._separated(tp, angle))
-        return candidates[0] if len(candidates) == 1 else min(candidates, key=self._cost)
+    def _trig_function_cost(self, kind: int, freq: tuple[int, ...]) -> int:
+        key = (kind, freq)
+        found = self._trig_cost.get(key)
+        if found is None:
+            found = self._trig_cost[key] = self._ops.placeholders[self.trig(kind, freq)]  # type: ignore[index]
+        return found
 
     def _separable_angles(self, tp: TrigPoly) -> list[int]:
         found = []
@@ -135,7 +207,7 @@ class Compactor:
                 found.append(angle)
         return found
 
-    def _separated(self, tp: TrigPoly, angle: int) -> sp.Expr:
+    def _split(self, tp: TrigPoly, angle: int) -> tuple[TrigPoly, TrigPoly, TrigPoly]:
         """E = E0 + cos(theta_j) A + sin(theta_j) B with A, B, E0 free of theta_j."""
         parts: dict[str, dict] = {"0": defaultdict(Fraction), "c": defaultdict(Fraction), "s": defaultdict(Fraction)}
 
@@ -162,17 +234,78 @@ class Compactor:
                 put("s", COS, rest, mono, c)
         n, p = tp.nangles, tp.nparams
         e0, a, b = (TrigPoly(parts[x], n, p) for x in ("0", "c", "s"))
-        cos_holder, sin_holder = self._angle_holders[angle]
-        return self.compact(e0) + _times(cos_holder, self.compact(a)) + _times(sin_holder, self.compact(b))
+        return e0, a, b
+
+    # -- building the chosen forms ---------------------------------------------------------------
+    def _build(self, tp: TrigPoly, real: bool) -> sp.Expr:
+        memo = self._built[real]
+        key = tp.key()
+        found = memo.get(key)
+        if found is None:
+            if tp.is_zero():
+                found = sp.Integer(0)
+            elif len(tp.terms) > SEPARATION_TERM_LIMIT:  # a single candidate: no cost to count
+                found = self._linear(tp, real)
+            else:
+                form = self._form(tp)
+                found = self._linear(tp, real) if form.angle is None else self._separated(tp, form, real)
+            memo[key] = found
+        return found
+
+    def _factored_polynomial(self, terms: Poly) -> sp.Expr:
+        """content * rest: common monomial and rational factors pulled out; small rests factored fully."""
+        content = _content(terms.items())
+        rest = _divide(terms, content)
+        if FULL_FACTOR_MIN_TERMS <= len(rest) <= FULL_FACTOR_MAX_TERMS:
+            inner = self._factored(frozenset(rest.items()), rest)
+        else:
+            inner = self.polynomial(rest)
+        return self.monomial(*content) * inner
+
+    def _factored(self, key: frozenset, terms: Poly) -> sp.Expr:
+        found = self._factor_memo.get(key)
+        if found is None:
+            found = self._factor_memo[key] = self._factor(terms)
+        return found
+
+    def _factor(self, terms: Poly) -> sp.Expr:
+        """Complete factorisation over the rationals, straight from the exponent dictionary."""
+        poly = sp.Poly.from_dict(
+            {m: sp.Rational(c.numerator, c.denominator) for m, c in terms.items()}, *self.parameters, domain="QQ"
+        )
+        coeff, factors = poly.factor_list()
+        return sp.Mul(coeff, *(f.as_expr() ** e for f, e in factors))
+
+    def _linear(self, tp: TrigPoly, real: bool) -> sp.Expr:
+        """One term per frequency, each coefficient factored; the whole sum's common factor pulled out."""
+        groups = tp.by_trig()
+        content = _content((m, c) for (_, _, m), c in tp.terms.items())
+        terms = [
+            self._factored_polynomial(_divide(coeffs, content)) * self.trig(kind, freq, real)
+            for (kind, freq), coeffs in groups.items()
+        ]
+        return self.monomial(*content) * sp.Add(*terms)
+
+    def _separated(self, tp: TrigPoly, form: Form, real: bool) -> sp.Expr:
+        assert form.angle is not None
+        e0, a, b = self._split(tp, form.angle)
+        if real:
+            angle = self.angles[form.angle]
+            cos, sin = sp.cos(angle), sp.sin(angle)
+        else:
+            cos, sin = self._angle_holders[form.angle]
+        term_a = _times(cos, self._build(a, real), form.flip_a)
+        term_b = _times(sin, self._build(b, real), form.flip_b)
+        return self._build(e0, real) + term_a + term_b
 
     def _cost(self, expr: sp.Expr) -> int:
         """sympy.count_ops of the real expression, counted on the placeholders (see engine/opcount.py)."""
         return self._ops(expr)
 
 
-def _times(factor: sp.Expr, expr: sp.Expr) -> sp.Expr:
-    """factor * expr, written -factor * (a + b) rather than factor * (-a - b)."""
-    if isinstance(expr, sp.Add) and expr.could_extract_minus_sign():
+def _times(factor: sp.Expr, expr: sp.Expr, flip: bool) -> sp.Expr:
+    """factor * expr, written -factor * (a + b) rather than factor * (-a - b) (flip, as the search decided)."""
+    if flip:
         return -(factor * (-expr))
     return factor * expr
 
@@ -189,8 +322,6 @@ def _content(terms: Iterable[tuple[tuple[int, ...], Fraction]]) -> tuple[tuple[i
     return common, Fraction(num, den) * sign
 
 
-def _divide(
-    terms: dict[tuple[int, ...], Fraction], content: tuple[tuple[int, ...], Fraction]
-) -> dict[tuple[int, ...], Fraction]:
+def _divide(terms: Poly, content: tuple[tuple[int, ...], Fraction]) -> Poly:
     mono, coeff = content
     return {tuple(a - b for a, b in zip(m, mono)): c / coeff for m, c in terms.items()}

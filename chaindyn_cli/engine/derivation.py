@@ -20,7 +20,6 @@ import sympy as sp
 
 from chaindyn_cli.engine.compact import Compactor
 from chaindyn_cli.engine.dynamics import RawDynamics, derive_raw
-from chaindyn_cli.engine.opcount import OpCounter
 from chaindyn_cli.engine.trigpoly import TrigPoly
 from chaindyn_cli.model import symbols
 from chaindyn_cli.model.linkage import linkage_from_spec
@@ -118,6 +117,19 @@ def _split_named(poly: Poly, named: list[Poly]) -> tuple[list[tuple[int, Fractio
 def _mass_matrix_with_constants(
     raw: RawDynamics, compactor: Compactor
 ) -> tuple[tuple[tuple[sp.Symbol, sp.Expr], ...], sp.ImmutableMatrix]:
+    constants, lower = named_constant_parts(raw, compactor)
+    constants, lower = common_products(lower, raw.parameters, constants)
+    n = len(raw.M)
+    full = [[lower[(i, j)] if i >= j else lower[(j, i)] for j in range(n)] for i in range(n)]
+    return tuple(constants), sp.ImmutableMatrix(full)
+
+
+Constants = list[tuple[sp.Symbol, sp.Expr]]
+Lower = dict[tuple[int, int], sp.Expr]
+
+
+def named_constant_parts(raw: RawDynamics, compactor: Compactor) -> tuple[Constants, Lower]:
+    """Rule 1: the lower triangle of M (column-major) with its multi-term constant parts named."""
     n = len(raw.M)
     entries = [(i, j) for j in range(n) for i in range(j, n)]  # lower triangle, column-major
     constant_parts = {ij: raw.M[ij[0]][ij[1]].constant_part() for ij in entries}
@@ -151,37 +163,107 @@ def _mass_matrix_with_constants(
                 {(0, (0,) * tp.nangles, m): ratio * c for m, c in named[k].items()}, tp.nangles, tp.nparams
             )
         lower[ij] = named_part + compactor.compact_real(tp)
+    return constants, lower
 
-    # Rule 2: common two-parameter factors.
-    count = OpCounter()
-    next_number = len(constants) + 1
-    while True:
-        pair = _most_common_pair(list(lower.values()), raw.parameters)
-        if pair is None:
-            break
-        product = pair[0] * pair[1]
-        sym = symbols.constant(next_number)
-        replace = ProductReplacer(pair[0], pair[1], sym)
-        trial = {ij: replace(e) for ij, e in lower.items()}
-        before = sum(count(e) for e in lower.values())
-        after = sum(count(e) for e in trial.values()) + count(product)
-        if after >= before:
-            break
-        lower = trial
-        constants.append((sym, product))
-        next_number += 1
 
-    full = [[lower[(i, j)] if i >= j else lower[(j, i)] for j in range(n)] for i in range(n)]
-    return tuple(constants), sp.ImmutableMatrix(full)
+def common_products(lower: Lower, parameters: tuple[sp.Symbol, ...], constants: Constants) -> tuple[Constants, Lower]:
+    """Rule 2: common two-parameter factors become constants, decided on operation counts (see ProductSites)
+    and replaced once."""
+    constants = list(constants)
+    sites = ProductSites(list(lower.values()), parameters)
+    replacements: list[tuple[sp.Symbol, sp.Symbol, sp.Symbol]] = []
+    while (pair := sites.most_common_pair()) is not None:
+        if sites.saving(*pair) <= 1:  # no better than the constant's own multiplication
+            break
+        sym = symbols.constant(len(constants) + 1)
+        sites.replace(*pair)
+        replacements.append((*pair, sym))
+        constants.append((sym, pair[0] * pair[1]))
+    if replacements:
+        replace = ProductReplacer(replacements)
+        lower = {ij: replace(e) for ij, e in lower.items()}
+    return constants, lower
+
+
+class ProductSites:
+    """Every product in the entries of M (each occurrence of a Mul node) as the exponents of its parameter
+    factors: enough to count, without building anything, what replacing a*b by a new symbol saves.
+
+    In a product with a^i b^j (i, j >= 1) the replacement writes new^k a^(i-k) b^(j-k), k = min(i, j): one
+    factor fewer unless i != j, and one operation less or more for each power (exponent above 1) that goes or
+    comes; nothing else changes (the new symbol makes no two terms alike). Summed over the products this is
+    exactly the change of sympy.count_ops (the tests compare it with building and counting)."""
+
+    def __init__(self, exprs: list[sp.Expr], parameters: tuple[sp.Symbol, ...]) -> None:
+        allowed = set(parameters)
+        self.sites: list[dict[sp.Symbol, int]] = []
+        for expr in exprs:
+            for node in sp.preorder_traversal(expr):
+                if isinstance(node, sp.Mul):
+                    exponents: dict[sp.Symbol, int] = {}
+                    for factor in node.args:
+                        base, exp = factor.as_base_exp()
+                        if base in allowed:
+                            if not (exp.is_Integer and exp > 0):
+                                raise ValueError(f"a parameter power that is not a positive integer: {factor}")
+                            exponents[base] = int(exp)
+                    if len(exponents) >= 2:
+                        self.sites.append(exponents)
+        self.names = {p: str(p) for p in parameters}
+        self.containing: dict[sp.Symbol, set[int]] = {p: set() for p in parameters}
+        self.pairs: Counter[tuple[sp.Symbol, sp.Symbol]] = Counter()
+        for index, exponents in enumerate(self.sites):
+            for p in exponents:
+                self.containing[p].add(index)
+            self.pairs.update(self._pairs(exponents))
+
+    def _pairs(self, exponents: dict[sp.Symbol, int]) -> list[tuple[sp.Symbol, sp.Symbol]]:
+        present = sorted(exponents, key=self.names.__getitem__)
+        return [(a, b) for i, a in enumerate(present) for b in present[i + 1 :]]
+
+    def most_common_pair(self) -> tuple[sp.Symbol, sp.Symbol] | None:
+        """The pair of parameters that most often stand together as factors of a product (at least 3 times);
+        among equally common pairs the last by name, as str((a, b)) sorts them."""
+        counted = [(count, str(pair), pair) for pair, count in self.pairs.items() if count > 0]
+        if not counted:
+            return None
+        count, _, pair = max(counted, key=lambda entry: entry[:2])
+        return pair if count >= 3 else None
+
+    def _both(self, a: sp.Symbol, b: sp.Symbol) -> set[int]:
+        return self.containing[a] & self.containing[b]
+
+    def saving(self, a: sp.Symbol, b: sp.Symbol) -> int:
+        """How many operations replacing a*b saves in the products (the constant's own a*b not counted)."""
+        total = 0
+        for index in self._both(a, b):
+            i, j = self.sites[index][a], self.sites[index][b]
+            k = min(i, j)
+            total += (i == j) + (i > 1) + (j > 1) - (k > 1) - (i - k > 1) - (j - k > 1)
+        return total
+
+    def replace(self, a: sp.Symbol, b: sp.Symbol) -> None:
+        for index in self._both(a, b):
+            exponents = self.sites[index]
+            self.pairs.subtract(self._pairs(exponents))
+            k = min(exponents[a], exponents[b])
+            for p in (a, b):
+                exponents[p] -= k
+                if not exponents[p]:
+                    del exponents[p]
+                    self.containing[p].discard(index)
+            self.pairs.update(self._pairs(exponents))
 
 
 class ProductReplacer:
-    """expr.subs(a * b, new) for commutative symbols a, b, without sympy's general subs machinery (its powsimp
-    made this rule the slowest step for big chains): in every product, a^i b^j becomes new^k a^(i-k) b^(j-k)
-    with k = min(i, j), exactly as subs does (the tests compare the two)."""
+    """Each (a, b, new) in turn, expr.subs(a * b, new) for commutative symbols, without sympy's general subs
+    machinery (its powsimp made this rule the slowest step for big chains): in every product, a^i b^j becomes
+    new^k a^(i-k) b^(j-k) with k = min(i, j), exactly as subs does (the tests compare the two); what holds
+    no such product is returned as it is."""
 
-    def __init__(self, a: sp.Symbol, b: sp.Symbol, new: sp.Symbol) -> None:
-        self.a, self.b, self.new = a, b, new
+    def __init__(self, replacements: list[tuple[sp.Symbol, sp.Symbol, sp.Symbol]]) -> None:
+        self.replacements = replacements
+        self.bases = {x for a, b, _ in replacements for x in (a, b)}
         self._memo: dict[sp.Basic, sp.Basic] = {}
 
     def __call__(self, expr: sp.Basic) -> sp.Basic:
@@ -194,32 +276,28 @@ class ProductReplacer:
         if expr.is_Atom:
             return expr
         if expr.is_Mul:
-            exponents = {self.a: 0, self.b: 0}
+            exponents: dict[sp.Basic, int] = {}
             rest = []
+            changed = False
             for factor in expr.args:
                 base, exp = factor.as_base_exp()
-                if base in exponents and exp.is_Integer and exp > 0:
-                    exponents[base] += int(exp)
+                if base in self.bases and exp.is_Integer and exp > 0:
+                    exponents[base] = exponents.get(base, 0) + int(exp)
                 else:
-                    rest.append(self(factor))
-            k = min(exponents.values())
-            powers = [self.new**k] + [base ** (e - k) for base, e in exponents.items()]
-            return sp.Mul(*powers, *rest)
-        return expr.func(*(self(arg) for arg in expr.args))
-
-
-def _most_common_pair(exprs: list[sp.Expr], parameters: tuple[sp.Symbol, ...]) -> tuple[sp.Symbol, sp.Symbol] | None:
-    """The pair of parameters that most often stand together as factors of a product (at least 3 times)."""
-    allowed = set(parameters)
-    counts: Counter[tuple[sp.Symbol, sp.Symbol]] = Counter()
-    for expr in exprs:
-        for node in sp.preorder_traversal(expr):
-            if isinstance(node, sp.Mul):
-                present = sorted((b for b in (f.as_base_exp()[0] for f in node.args) if b in allowed), key=str)
-                for a_index, a in enumerate(present):
-                    for b in present[a_index + 1 :]:
-                        counts[(a, b)] += 1
-    if not counts:
-        return None
-    pair, count = max(counts.items(), key=lambda kv: (kv[1], str(kv[0])))
-    return pair if count >= 3 else None
+                    new_factor = self(factor)
+                    changed = changed or new_factor is not factor
+                    rest.append(new_factor)
+            for a, b, new in self.replacements:
+                k = min(exponents.get(a, 0), exponents.get(b, 0))
+                if k:
+                    exponents[a] -= k
+                    exponents[b] -= k
+                    exponents[new] = exponents.get(new, 0) + k
+                    changed = True
+            if not changed:
+                return expr
+            return sp.Mul(*(base**e for base, e in exponents.items() if e), *rest)
+        args = tuple(self(arg) for arg in expr.args)
+        if all(new is old for new, old in zip(args, expr.args)):
+            return expr
+        return expr.func(*args)
