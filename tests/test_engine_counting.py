@@ -117,6 +117,24 @@ def test_shapes_count_like_count_ops() -> None:
             assert shape.cost(shape.of(built, count)) == count(built), built
 
 
+def test_trig_function_costs_are_count_ops_of_the_functions() -> None:
+    """sympy writes sin(x - y - z) as -sin(-x + y + z): the search's cost of cos/sin of every frequency vector
+    of up to four angles with entries -2..2 is count_ops of the function sympy builds."""
+    angles = [symbols.theta(i) for i in range(1, 5)]
+    compactor = Compactor([], angles)
+    vectors = [(a, b, c, d) for a in range(-2, 3) for b in range(-2, 3) for c in range(-2, 3) for d in range(-2, 3)]
+    checked = 0
+    for freq in vectors:
+        first = next((x for x in freq if x), 0)
+        if first <= 0:  # canonical frequencies: the first non-zero entry positive
+            continue
+        arg = sum(k * a for k, a in zip(freq, angles))
+        for kind, function in ((0, sp.cos), (1, sp.sin)):
+            assert compactor._trig_function_cost(kind, freq) == sp.count_ops(function(arg)), (kind, freq)
+            checked += 1
+    assert checked == 624
+
+
 @pytest.mark.parametrize("spec", [WITH_NUMBERS, *CHAINS[5:]], ids=["numbers", "xtree3", "xtree7", "xtree13"])
 def test_grouped_products_equal_replacing_and_counting(spec: ChainSpec) -> None:
     raw, angles = raw_and_angles(spec)

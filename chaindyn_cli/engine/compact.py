@@ -17,7 +17,6 @@ are those expressions.
 from __future__ import annotations
 
 import math
-from collections import defaultdict
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from fractions import Fraction
@@ -27,7 +26,7 @@ import sympy as sp
 from chaindyn_cli.engine import shape
 from chaindyn_cli.engine.opcount import OpCounter
 from chaindyn_cli.engine.shape import Shape
-from chaindyn_cli.engine.trigpoly import COS, SIN, TrigPoly, _normalise
+from chaindyn_cli.engine.trigpoly import COS, SIN, TrigPoly
 
 # Past this many terms the search over separations is skipped: the linear form is kept.
 SEPARATION_TERM_LIMIT = 400
@@ -38,6 +37,7 @@ FULL_FACTOR_MIN_TERMS = 4
 FULL_FACTOR_MAX_TERMS = 8
 
 Poly = dict[tuple[int, ...], Fraction]
+IntPoly = dict[tuple[int, ...], int]
 
 
 @dataclass(frozen=True)
@@ -166,37 +166,38 @@ class Compactor:
         return shape.mul(factor, part), False
 
     def _linear_shape(self, tp: TrigPoly) -> Shape:
-        groups = tp.by_trig()
         content = _content((m, c) for (_, _, m), c in tp.terms.items())
         terms = []
-        for (kind, freq), coeffs in groups.items():
-            coefficient = self._factored_polynomial_shape(_divide(coeffs, content))
+        for (kind, freq), coeffs in tp.by_trig().items():
+            coefficient = self._factored_polynomial_shape(*_group_content(coeffs, content))
             if any(freq):
                 terms.append(shape.mul(coefficient, shape.atom(self._trig_function_cost(kind, freq))))
             else:
                 terms.append(coefficient)
         return shape.mul(self._monomial_shape(*content), shape.add(*terms))
 
-    def _factored_polynomial_shape(self, terms: Poly) -> Shape:
-        content = _content(terms.items())
-        rest = _divide(terms, content)
+    def _factored_polynomial_shape(self, mono: tuple[int, ...], coeff: Fraction, rest: IntPoly) -> Shape:
         if FULL_FACTOR_MIN_TERMS <= len(rest) <= FULL_FACTOR_MAX_TERMS:
             key = frozenset(rest.items())
             inner = self._factor_shape.get(key)
             if inner is None:
                 inner = self._factor_shape[key] = shape.of(self._factored(key, rest), self._ops)
         else:
-            inner = shape.add(*(self._monomial_shape(m, c) for m, c in rest.items()))
-        return shape.mul(self._monomial_shape(*content), inner)
+            inner = shape.add(*(self._monomial_shape(m, Fraction(c)) for m, c in rest.items()))
+        return shape.mul(self._monomial_shape(mono, coeff), inner)
 
     def _monomial_shape(self, mono: tuple[int, ...], coeff: Fraction) -> Shape:
         return shape.monomial(coeff, sum(1 for e in mono if e), sum(1 for e in mono if e > 1))
 
     def _trig_function_cost(self, kind: int, freq: tuple[int, ...]) -> int:
+        """count_ops of cos/sin(freq . theta), as sympy writes it: sin(x - y - z) is -sin(-x + y + z), a minus
+        more (the tests compare with count_ops of the function itself)."""
         key = (kind, freq)
         found = self._trig_cost.get(key)
         if found is None:
-            found = self._trig_cost[key] = self._ops.placeholders[self.trig(kind, freq)]  # type: ignore[index]
+            arg = sp.Add(*(k * a for k, a in zip(freq, self.angles) if k))
+            found = 1 + sp.count_ops(arg) + int(kind == SIN and arg.could_extract_minus_sign())
+            self._trig_cost[key] = found
         return found
 
     def _separable_angles(self, tp: TrigPoly) -> list[int]:
@@ -209,32 +210,38 @@ class Compactor:
 
     def _split(self, tp: TrigPoly, angle: int) -> tuple[TrigPoly, TrigPoly, TrigPoly]:
         """E = E0 + cos(theta_j) A + sin(theta_j) B with A, B, E0 free of theta_j."""
-        parts: dict[str, dict] = {"0": defaultdict(Fraction), "c": defaultdict(Fraction), "s": defaultdict(Fraction)}
-
-        def put(part: str, kind: int, freq: tuple[int, ...], mono: tuple[int, ...], c: Fraction) -> None:
-            kind, freq, sign = _normalise(kind, freq)
-            if sign:
-                parts[part][(kind, freq, mono)] += sign * c
-
+        e0: dict = {}
+        a: dict = {}
+        b: dict = {}
         for (kind, freq, mono), c in tp.terms.items():
             k = freq[angle]
             if k == 0:
-                parts["0"][(kind, freq, mono)] += c
+                e0[(kind, freq, mono)] = c
                 continue
             if k == -1:  # rewrite with +theta_j: cos(-x) = cos(x), sin(-x) = -sin(x)
                 freq = tuple(-x for x in freq)
                 if kind == SIN:
                     c = -c
-            rest = tuple(0 if a == angle else x for a, x in enumerate(freq))
+            rest = (*freq[:angle], 0, *freq[angle + 1 :])
+            flipped = False
+            for x in rest:  # normalise phi: first non-zero frequency positive
+                if x:
+                    if x < 0:
+                        rest = tuple(-y for y in rest)
+                        flipped = True
+                    break
+            else:
+                rest = None  # phi = 0: sin(phi) = 0, cos(phi) = 1
             if kind == COS:  # cos(t + phi) = cos t cos phi - sin t sin phi
-                put("c", COS, rest, mono, c)
-                put("s", SIN, rest, mono, -c)
+                _put(a, (COS, rest or (0,) * len(freq), mono), c)
+                if rest is not None:
+                    _put(b, (SIN, rest, mono), c if flipped else -c)
             else:  # sin(t + phi) = sin t cos phi + cos t sin phi
-                put("c", SIN, rest, mono, c)
-                put("s", COS, rest, mono, c)
+                if rest is not None:
+                    _put(a, (SIN, rest, mono), -c if flipped else c)
+                _put(b, (COS, rest or (0,) * len(freq), mono), c)
         n, p = tp.nangles, tp.nparams
-        e0, a, b = (TrigPoly(parts[x], n, p) for x in ("0", "c", "s"))
-        return e0, a, b
+        return TrigPoly(e0, n, p), TrigPoly(a, n, p), TrigPoly(b, n, p)
 
     # -- building the chosen forms ---------------------------------------------------------------
     def _build(self, tp: TrigPoly, real: bool) -> sp.Expr:
@@ -252,15 +259,13 @@ class Compactor:
             memo[key] = found
         return found
 
-    def _factored_polynomial(self, terms: Poly) -> sp.Expr:
+    def _factored_polynomial(self, mono: tuple[int, ...], coeff: Fraction, rest: IntPoly) -> sp.Expr:
         """content * rest: common monomial and rational factors pulled out; small rests factored fully."""
-        content = _content(terms.items())
-        rest = _divide(terms, content)
         if FULL_FACTOR_MIN_TERMS <= len(rest) <= FULL_FACTOR_MAX_TERMS:
             inner = self._factored(frozenset(rest.items()), rest)
         else:
-            inner = self.polynomial(rest)
-        return self.monomial(*content) * inner
+            inner = self.polynomial(rest)  # type: ignore[arg-type]
+        return self.monomial(mono, coeff) * inner
 
     def _factored(self, key: frozenset, terms: Poly) -> sp.Expr:
         found = self._factor_memo.get(key)
@@ -278,11 +283,10 @@ class Compactor:
 
     def _linear(self, tp: TrigPoly, real: bool) -> sp.Expr:
         """One term per frequency, each coefficient factored; the whole sum's common factor pulled out."""
-        groups = tp.by_trig()
         content = _content((m, c) for (_, _, m), c in tp.terms.items())
         terms = [
-            self._factored_polynomial(_divide(coeffs, content)) * self.trig(kind, freq, real)
-            for (kind, freq), coeffs in groups.items()
+            self._factored_polynomial(*_group_content(coeffs, content)) * self.trig(kind, freq, real)
+            for (kind, freq), coeffs in tp.by_trig().items()
         ]
         return self.monomial(*content) * sp.Add(*terms)
 
@@ -301,6 +305,11 @@ class Compactor:
     def _cost(self, expr: sp.Expr) -> int:
         """sympy.count_ops of the real expression, counted on the placeholders (see engine/opcount.py)."""
         return self._ops(expr)
+
+
+def _put(terms: dict, key: tuple, c: Fraction) -> None:
+    old = terms.get(key)
+    terms[key] = c if old is None else old + c
 
 
 def _times(factor: sp.Expr, expr: sp.Expr, flip: bool) -> sp.Expr:
@@ -322,6 +331,25 @@ def _content(terms: Iterable[tuple[tuple[int, ...], Fraction]]) -> tuple[tuple[i
     return common, Fraction(num, den) * sign
 
 
-def _divide(terms: Poly, content: tuple[tuple[int, ...], Fraction]) -> Poly:
-    mono, coeff = content
-    return {tuple(a - b for a, b in zip(m, mono)): c / coeff for m, c in terms.items()}
+def _group_content(
+    coeffs: Poly, content: tuple[tuple[int, ...], Fraction]
+) -> tuple[tuple[int, ...], Fraction, IntPoly]:
+    """One frequency's coefficient polynomial divided by the whole sum's content, as content * rest
+    (_content of the quotient, rest with integer coefficients): computed on the undivided coefficients, since
+    the quotient's content is the coefficients' own content over the sum's, and rest does not depend on it."""
+    common, coeff = content
+    low = tuple(min(exps) for exps in zip(*coeffs))
+    values = coeffs.values()
+    num = math.gcd(*(abs(c.numerator) for c in values))
+    den = math.lcm(*(c.denominator for c in values))
+    negative = sum(1 for c in values if c.numerator < 0)
+    if coeff < 0:
+        negative = len(coeffs) - negative
+    sign = -1 if 2 * negative > len(coeffs) else 1
+    rest_sign = sign if coeff > 0 else -sign
+    rest = {
+        tuple(a - b for a, b in zip(m, low)): rest_sign * c.numerator * (den // c.denominator) // num
+        for m, c in coeffs.items()
+    }
+    group = Fraction(sign * num * coeff.denominator, den * abs(coeff.numerator))
+    return tuple(a - b for a, b in zip(low, common)), group, rest
