@@ -6,19 +6,27 @@ by sympy.count_ops, the linear form (one term per frequency, coefficients factor
 out) with separated forms  E0 + cos(theta_j) A + sin(theta_j) B  for each angle theta_j that enters only
 at frequency +-1 (where A, B and E0 are compacted recursively). That is what gives  -s_1 (...)  for
 gravity vectors of spatial chains while keeping  c_123  for planar ones.
+
+The search is decided on costs alone: a candidate's count_ops follows from its parts' shapes (engine/shape.py
+mirrors how sympy's Add and Mul would combine them), so no sympy expression is built for a candidate that
+loses. Only the chosen form of each entry is built, once, with the real cos/sin. The tests check that every
+candidate's cost is the count_ops of the expression the old search built for it, and that the built forms
+are those expressions.
 """
 
 from __future__ import annotations
 
 import math
-from collections import defaultdict
 from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
 from fractions import Fraction
 
 import sympy as sp
 
+from chaindyn_cli.engine import shape
 from chaindyn_cli.engine.opcount import OpCounter
-from chaindyn_cli.engine.trigpoly import COS, SIN, TrigPoly, _normalise
+from chaindyn_cli.engine.shape import Shape
+from chaindyn_cli.engine.trigpoly import COS, SIN, TrigPoly
 
 # Past this many terms the search over separations is skipped: the linear form is kept.
 SEPARATION_TERM_LIMIT = 400
@@ -28,6 +36,21 @@ SEPARATION_TERM_LIMIT = 400
 FULL_FACTOR_MIN_TERMS = 4
 FULL_FACTOR_MAX_TERMS = 8
 
+Poly = dict[tuple[int, ...], Fraction]
+IntPoly = dict[tuple[int, ...], int]
+
+
+@dataclass(frozen=True)
+class Form:
+    """The chosen way to write one TrigPoly: its count_ops, its shape, and how it is written (angle None: the
+    linear form; else separated on that angle, with flip_a / flip_b when cos/sin multiply -(-A))."""
+
+    cost: int
+    shape: Shape
+    angle: int | None = None
+    flip_a: bool = False
+    flip_b: bool = False
+
 
 class Compactor:
     """Compacts TrigPolys of one chain; memoises on the canonical form."""
@@ -35,15 +58,19 @@ class Compactor:
     def __init__(self, parameters: Sequence[sp.Symbol], angles: Sequence[sp.Symbol]) -> None:
         self.parameters = tuple(parameters)
         self.angles = tuple(angles)
-        self._memo: dict[frozenset, sp.Expr] = {}
-        self._trig_memo: dict[tuple[int, tuple[int, ...]], sp.Expr] = {}
+        self._forms: dict[frozenset, Form] = {}
+        self._built: dict[bool, dict[frozenset, sp.Expr]] = {False: {}, True: {}}
+        self._trig_memo: dict[tuple[int, tuple[int, ...], bool], sp.Expr] = {}
+        self._trig_cost: dict[tuple[int, tuple[int, ...]], int] = {}
         self._real: dict[sp.Symbol, sp.Expr] = {}
         self._factor_memo: dict[frozenset, sp.Expr] = {}
+        self._factor_shape: dict[frozenset, Shape] = {}
         self._angle_holders = {a: (sp.Dummy(f"c{a}"), sp.Dummy(f"s{a}")) for a in range(len(self.angles))}
         self._ops = OpCounter()
         for a, (c, s) in self._angle_holders.items():
             self._hold(c, sp.cos(self.angles[a]))
             self._hold(s, sp.sin(self.angles[a]))
+        self.audit: list[tuple[TrigPoly, int | None, int]] | None = None  # tests: (tp, angle, cost) per candidate
 
     def _hold(self, holder: sp.Symbol, function: sp.Expr) -> None:
         """holder stands for function: real() puts it back, and it costs what the function costs."""
@@ -56,16 +83,19 @@ class Compactor:
         factors += [p**e for p, e in zip(self.parameters, mono) if e]
         return sp.Mul(*factors)
 
-    def polynomial(self, terms: dict[tuple[int, ...], Fraction]) -> sp.Expr:
+    def polynomial(self, terms: Poly) -> sp.Expr:
         return sp.Add(*(self.monomial(m, c) for m, c in sorted(terms.items())))
 
-    def trig(self, kind: int, freq: tuple[int, ...]) -> sp.Expr:
-        """A placeholder symbol for cos/sin(freq . theta), so that factoring never reaches inside the angle."""
-        key = (kind, freq)
+    def trig(self, kind: int, freq: tuple[int, ...], real: bool = False) -> sp.Expr:
+        """cos/sin(freq . theta): the function itself (real), or a placeholder symbol standing for it, so that
+        sympy's canonical ordering and sign choices are those of the placeholder forms the search compares."""
+        key = (kind, freq, real)
         if key not in self._trig_memo:
             arg = sp.Add(*(k * a for k, a in zip(freq, self.angles) if k))
             if arg == 0:
                 self._trig_memo[key] = sp.Integer(1) if kind == COS else sp.Integer(0)
+            elif real:
+                self._trig_memo[key] = sp.cos(arg) if kind == COS else sp.sin(arg)
             else:
                 holder = sp.Dummy(f"{'cs'[kind]}{''.join(map(str, freq))}")
                 self._trig_memo[key] = holder
@@ -76,56 +106,99 @@ class Compactor:
         """Replace placeholders by the trig functions they stand for."""
         return expr.xreplace(self._real)
 
-    def compact_real(self, tp: TrigPoly) -> sp.Expr:
-        """The compact form with real trig functions: what the derivation returns."""
-        return self.real(self.compact(tp))
-
-    # -- compaction ----------------------------------------------------------------------------
     def compact(self, tp: TrigPoly) -> sp.Expr:
+        """The compact form over placeholders (see trig)."""
+        return self._build(tp, False)
+
+    def compact_real(self, tp: TrigPoly) -> sp.Expr:
+        """The compact form with real trig functions: what the derivation returns (= real(compact(tp)))."""
+        return self._build(tp, True)
+
+    def cost(self, tp: TrigPoly) -> int:
+        """sympy.count_ops of compact_real(tp), from the search alone."""
+        return self._form(tp).cost
+
+    # -- the search, on costs --------------------------------------------------------------------
+    def _form(self, tp: TrigPoly) -> Form:
         key = tp.key()
-        if key not in self._memo:
-            self._memo[key] = self._compact(tp)
-        return self._memo[key]
+        form = self._forms.get(key)
+        if form is None:
+            form = self._forms[key] = self._search(tp)
+        return form
 
-    def _factored_polynomial(self, terms: dict[tuple[int, ...], Fraction]) -> sp.Expr:
-        """content * rest: common monomial and rational factors pulled out; small rests factored fully."""
-        content = _content(terms.items())
-        rest = _divide(terms, content)
-        if FULL_FACTOR_MIN_TERMS <= len(rest) <= FULL_FACTOR_MAX_TERMS:
-            key = frozenset(rest.items())
-            if key not in self._factor_memo:
-                self._factor_memo[key] = self._factor(rest)
-            inner = self._factor_memo[key]
-        else:
-            inner = self.polynomial(rest)
-        return self.monomial(*content) * inner
-
-    def _factor(self, terms: dict[tuple[int, ...], Fraction]) -> sp.Expr:
-        """Complete factorisation over the rationals, straight from the exponent dictionary."""
-        poly = sp.Poly.from_dict(
-            {m: sp.Rational(c.numerator, c.denominator) for m, c in terms.items()}, *self.parameters, domain="QQ"
-        )
-        coeff, factors = poly.factor_list()
-        return sp.Mul(coeff, *(f.as_expr() ** e for f, e in factors))
-
-    def _linear(self, tp: TrigPoly) -> sp.Expr:
-        """One term per frequency, each coefficient factored; the whole sum's common factor pulled out."""
-        groups = tp.by_trig()
-        content = _content((m, c) for (_, _, m), c in tp.terms.items())
-        terms = [
-            self._factored_polynomial(_divide(coeffs, content)) * self.trig(kind, freq)
-            for (kind, freq), coeffs in groups.items()
-        ]
-        return self.monomial(*content) * sp.Add(*terms)
-
-    def _compact(self, tp: TrigPoly) -> sp.Expr:
+    def _search(self, tp: TrigPoly) -> Form:
+        """The cheapest candidate; on equal costs the first (linear, then the angles in order)."""
         if tp.is_zero():
-            return sp.Integer(0)
-        candidates = [self._linear(tp)]
+            return Form(0, shape.ZERO)
+        linear = self._linear_shape(tp)
+        best = Form(shape.cost(linear), linear)
+        self._note(tp, None, best.cost)
         if len(tp.terms) <= SEPARATION_TERM_LIMIT:
             for angle in self._separable_angles(tp):
-                candidates.append(self._separated(tp, angle))
-        return candidates[0] if len(candidates) == 1 else min(candidates, key=self._cost)
+                candidate = self._separated_form(tp, angle)
+                self._note(tp, angle, candidate.cost)
+                if candidate.cost < best.cost:
+                    best = candidate
+        return best
+
+    def _note(self, tp: TrigPoly, angle: int | None, cost: int) -> None:
+        if self.audit is not None:
+            self.audit.append((tp, angle, cost))
+
+    def _separated_form(self, tp: TrigPoly, angle: int) -> Form:
+        e0, a, b = self._split(tp, angle)
+        cos_cost, sin_cost = (self._ops.placeholders[h] for h in self._angle_holders[angle])
+        term_a, flip_a = self._times_shape(cos_cost, a)
+        term_b, flip_b = self._times_shape(sin_cost, b)
+        total = shape.add(shape.add(self._form(e0).shape, term_a), term_b)
+        return Form(shape.cost(total), total, angle, flip_a, flip_b)
+
+    def _times_shape(self, factor_cost: int, tp: TrigPoly) -> tuple[Shape, bool]:
+        """The shape of _times(factor, compact(tp)), and whether it writes -(factor * (-expr))."""
+        part = self._form(tp).shape
+        factor = shape.atom(factor_cost)
+        if isinstance(part, shape.Sum):
+            flip = shape.minus_sign_by_count(part)
+            if flip is None:  # as many negative terms as positive: sympy decides by sort keys
+                flip = bool(self._build(tp, False).could_extract_minus_sign())
+            if flip:
+                return shape.mul(shape.MINUS_ONE, shape.mul(factor, shape.mul(shape.MINUS_ONE, part))), True
+        return shape.mul(factor, part), False
+
+    def _linear_shape(self, tp: TrigPoly) -> Shape:
+        content = _content((m, c) for (_, _, m), c in tp.terms.items())
+        terms = []
+        for (kind, freq), coeffs in tp.by_trig().items():
+            coefficient = self._factored_polynomial_shape(*_group_content(coeffs, content))
+            if any(freq):
+                terms.append(shape.mul(coefficient, shape.atom(self._trig_function_cost(kind, freq))))
+            else:
+                terms.append(coefficient)
+        return shape.mul(self._monomial_shape(*content), shape.add(*terms))
+
+    def _factored_polynomial_shape(self, mono: tuple[int, ...], coeff: Fraction, rest: IntPoly) -> Shape:
+        if FULL_FACTOR_MIN_TERMS <= len(rest) <= FULL_FACTOR_MAX_TERMS:
+            key = frozenset(rest.items())
+            inner = self._factor_shape.get(key)
+            if inner is None:
+                inner = self._factor_shape[key] = shape.of(self._factored(key, rest), self._ops)
+        else:
+            inner = shape.add(*(self._monomial_shape(m, Fraction(c)) for m, c in rest.items()))
+        return shape.mul(self._monomial_shape(mono, coeff), inner)
+
+    def _monomial_shape(self, mono: tuple[int, ...], coeff: Fraction) -> Shape:
+        return shape.monomial(coeff, sum(1 for e in mono if e), sum(1 for e in mono if e > 1))
+
+    def _trig_function_cost(self, kind: int, freq: tuple[int, ...]) -> int:
+        """count_ops of cos/sin(freq . theta), as sympy writes it: sin(x - y - z) is -sin(-x + y + z), a minus
+        more (the tests compare with count_ops of the function itself)."""
+        key = (kind, freq)
+        found = self._trig_cost.get(key)
+        if found is None:
+            arg = sp.Add(*(k * a for k, a in zip(freq, self.angles) if k))
+            found = 1 + sp.count_ops(arg) + int(kind == SIN and arg.could_extract_minus_sign())
+            self._trig_cost[key] = found
+        return found
 
     def _separable_angles(self, tp: TrigPoly) -> list[int]:
         found = []
@@ -135,44 +208,113 @@ class Compactor:
                 found.append(angle)
         return found
 
-    def _separated(self, tp: TrigPoly, angle: int) -> sp.Expr:
+    def _split(self, tp: TrigPoly, angle: int) -> tuple[TrigPoly, TrigPoly, TrigPoly]:
         """E = E0 + cos(theta_j) A + sin(theta_j) B with A, B, E0 free of theta_j."""
-        parts: dict[str, dict] = {"0": defaultdict(Fraction), "c": defaultdict(Fraction), "s": defaultdict(Fraction)}
-
-        def put(part: str, kind: int, freq: tuple[int, ...], mono: tuple[int, ...], c: Fraction) -> None:
-            kind, freq, sign = _normalise(kind, freq)
-            if sign:
-                parts[part][(kind, freq, mono)] += sign * c
-
+        e0: dict = {}
+        a: dict = {}
+        b: dict = {}
         for (kind, freq, mono), c in tp.terms.items():
             k = freq[angle]
             if k == 0:
-                parts["0"][(kind, freq, mono)] += c
+                e0[(kind, freq, mono)] = c
                 continue
             if k == -1:  # rewrite with +theta_j: cos(-x) = cos(x), sin(-x) = -sin(x)
                 freq = tuple(-x for x in freq)
                 if kind == SIN:
                     c = -c
-            rest = tuple(0 if a == angle else x for a, x in enumerate(freq))
+            rest = (*freq[:angle], 0, *freq[angle + 1 :])
+            flipped = False
+            for x in rest:  # normalise phi: first non-zero frequency positive
+                if x:
+                    if x < 0:
+                        rest = tuple(-y for y in rest)
+                        flipped = True
+                    break
+            else:
+                rest = None  # phi = 0: sin(phi) = 0, cos(phi) = 1
             if kind == COS:  # cos(t + phi) = cos t cos phi - sin t sin phi
-                put("c", COS, rest, mono, c)
-                put("s", SIN, rest, mono, -c)
+                _put(a, (COS, rest or (0,) * len(freq), mono), c)
+                if rest is not None:
+                    _put(b, (SIN, rest, mono), c if flipped else -c)
             else:  # sin(t + phi) = sin t cos phi + cos t sin phi
-                put("c", SIN, rest, mono, c)
-                put("s", COS, rest, mono, c)
+                if rest is not None:
+                    _put(a, (SIN, rest, mono), -c if flipped else c)
+                _put(b, (COS, rest or (0,) * len(freq), mono), c)
         n, p = tp.nangles, tp.nparams
-        e0, a, b = (TrigPoly(parts[x], n, p) for x in ("0", "c", "s"))
-        cos_holder, sin_holder = self._angle_holders[angle]
-        return self.compact(e0) + _times(cos_holder, self.compact(a)) + _times(sin_holder, self.compact(b))
+        return TrigPoly(e0, n, p), TrigPoly(a, n, p), TrigPoly(b, n, p)
+
+    # -- building the chosen forms ---------------------------------------------------------------
+    def _build(self, tp: TrigPoly, real: bool) -> sp.Expr:
+        memo = self._built[real]
+        key = tp.key()
+        found = memo.get(key)
+        if found is None:
+            if tp.is_zero():
+                found = sp.Integer(0)
+            elif len(tp.terms) > SEPARATION_TERM_LIMIT:  # a single candidate: no cost to count
+                found = self._linear(tp, real)
+            else:
+                form = self._form(tp)
+                found = self._linear(tp, real) if form.angle is None else self._separated(tp, form, real)
+            memo[key] = found
+        return found
+
+    def _factored_polynomial(self, mono: tuple[int, ...], coeff: Fraction, rest: IntPoly) -> sp.Expr:
+        """content * rest: common monomial and rational factors pulled out; small rests factored fully."""
+        if FULL_FACTOR_MIN_TERMS <= len(rest) <= FULL_FACTOR_MAX_TERMS:
+            inner = self._factored(frozenset(rest.items()), rest)
+        else:
+            inner = self.polynomial(rest)  # type: ignore[arg-type]
+        return self.monomial(mono, coeff) * inner
+
+    def _factored(self, key: frozenset, terms: Poly) -> sp.Expr:
+        found = self._factor_memo.get(key)
+        if found is None:
+            found = self._factor_memo[key] = self._factor(terms)
+        return found
+
+    def _factor(self, terms: Poly) -> sp.Expr:
+        """Complete factorisation over the rationals, straight from the exponent dictionary."""
+        poly = sp.Poly.from_dict(
+            {m: sp.Rational(c.numerator, c.denominator) for m, c in terms.items()}, *self.parameters, domain="QQ"
+        )
+        coeff, factors = poly.factor_list()
+        return sp.Mul(coeff, *(f.as_expr() ** e for f, e in factors))
+
+    def _linear(self, tp: TrigPoly, real: bool) -> sp.Expr:
+        """One term per frequency, each coefficient factored; the whole sum's common factor pulled out."""
+        content = _content((m, c) for (_, _, m), c in tp.terms.items())
+        terms = [
+            self._factored_polynomial(*_group_content(coeffs, content)) * self.trig(kind, freq, real)
+            for (kind, freq), coeffs in tp.by_trig().items()
+        ]
+        return self.monomial(*content) * sp.Add(*terms)
+
+    def _separated(self, tp: TrigPoly, form: Form, real: bool) -> sp.Expr:
+        assert form.angle is not None
+        e0, a, b = self._split(tp, form.angle)
+        if real:
+            angle = self.angles[form.angle]
+            cos, sin = sp.cos(angle), sp.sin(angle)
+        else:
+            cos, sin = self._angle_holders[form.angle]
+        term_a = _times(cos, self._build(a, real), form.flip_a)
+        term_b = _times(sin, self._build(b, real), form.flip_b)
+        return self._build(e0, real) + term_a + term_b
 
     def _cost(self, expr: sp.Expr) -> int:
         """sympy.count_ops of the real expression, counted on the placeholders (see engine/opcount.py)."""
         return self._ops(expr)
 
 
-def _times(factor: sp.Expr, expr: sp.Expr) -> sp.Expr:
-    """factor * expr, written -factor * (a + b) rather than factor * (-a - b)."""
-    if isinstance(expr, sp.Add) and expr.could_extract_minus_sign():
+def _put(terms: dict, key: tuple, c: Fraction) -> None:
+    old = terms.get(key)
+    terms[key] = c if old is None else old + c
+
+
+def _times(factor: sp.Expr, expr: sp.Expr, flip: bool) -> sp.Expr:
+    """factor * expr, written -factor * (a + b) rather than factor * (-a - b) (flip, as the search decided)."""
+    if flip:
         return -(factor * (-expr))
     return factor * expr
 
@@ -189,8 +331,25 @@ def _content(terms: Iterable[tuple[tuple[int, ...], Fraction]]) -> tuple[tuple[i
     return common, Fraction(num, den) * sign
 
 
-def _divide(
-    terms: dict[tuple[int, ...], Fraction], content: tuple[tuple[int, ...], Fraction]
-) -> dict[tuple[int, ...], Fraction]:
-    mono, coeff = content
-    return {tuple(a - b for a, b in zip(m, mono)): c / coeff for m, c in terms.items()}
+def _group_content(
+    coeffs: Poly, content: tuple[tuple[int, ...], Fraction]
+) -> tuple[tuple[int, ...], Fraction, IntPoly]:
+    """One frequency's coefficient polynomial divided by the whole sum's content, as content * rest
+    (_content of the quotient, rest with integer coefficients): computed on the undivided coefficients, since
+    the quotient's content is the coefficients' own content over the sum's, and rest does not depend on it."""
+    common, coeff = content
+    low = tuple(min(exps) for exps in zip(*coeffs))
+    values = coeffs.values()
+    num = math.gcd(*(abs(c.numerator) for c in values))
+    den = math.lcm(*(c.denominator for c in values))
+    negative = sum(1 for c in values if c.numerator < 0)
+    if coeff < 0:
+        negative = len(coeffs) - negative
+    sign = -1 if 2 * negative > len(coeffs) else 1
+    rest_sign = sign if coeff > 0 else -sign
+    rest = {
+        tuple(a - b for a, b in zip(m, low)): rest_sign * c.numerator * (den // c.denominator) // num
+        for m, c in coeffs.items()
+    }
+    group = Fraction(sign * num * coeff.denominator, den * abs(coeff.numerator))
+    return tuple(a - b for a, b in zip(low, common)), group, rest
