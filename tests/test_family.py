@@ -56,6 +56,15 @@ def test_generated_specs_equal_the_committed_ones_except_the_published_four() ->
             assert text == spec_text(chain, GENERIC_STAMP), chain.name
 
 
+def test_the_committed_four_link_specs_are_the_family_of_four() -> None:
+    """specs/fourlink is exactly what `chaindyn family --links 4` writes: nothing missing, added or edited."""
+    folder = REPO / "specs" / "fourlink"
+    chains = family(4)
+    assert sorted(p.name for p in find_specs(folder)) == sorted(f"{c.name}.yaml" for c in chains)
+    for chain in chains:
+        assert (folder / f"{chain.name}.yaml").read_text() == spec_text(chain, GENERIC_STAMP), chain.name
+
+
 def test_every_generated_spec_loads_and_says_what_it_is() -> None:
     for chain in family(4):
         spec = parse_spec(spec_text(chain), f"{chain.name}.yaml")

@@ -1,4 +1,4 @@
-"""The 18 shipped specs load, are complete and unique, and the loader resolves defaults as documented."""
+"""The 18 published-family specs (specs/twolink, specs/threelink) load, are complete and unique, and the loader resolves defaults as documented."""
 
 from __future__ import annotations
 
@@ -22,6 +22,11 @@ from chaindyn_cli.model.spec import (
 )
 
 SPECS = Path(__file__).resolve().parents[1] / "specs"
+FAMILY_FOLDERS = ("twolink", "threelink")  # specs/fourlink is `chaindyn family --links 4` (tests/test_family.py)
+
+
+def family_specs() -> list[Path]:
+    return [path for folder in FAMILY_FOLDERS for path in find_specs(SPECS / folder)]
 FIXED_DATETIME = "14-Dec-2026 00:00:00"  # non-published specs: outputs must not depend on the clock
 SHORT = {"par": "par", "perp": "perp", "perpz": "perz"}  # how a relation is spelled inside a name
 
@@ -29,14 +34,14 @@ SHORT = {"par": "par", "perp": "perp", "perpz": "perz"}  # how a relation is spe
 @pytest.fixture(scope="module")
 def specs() -> dict[str, ChainSpec]:
     """All shipped specs by name (load_specs also proves the names are unique)."""
-    return {spec.name: spec for spec in load_specs(find_specs(SPECS))}
+    return {spec.name: spec for spec in load_specs(family_specs())}
 
 
 def test_all_eighteen_load_with_unique_names(specs: dict[str, ChainSpec]) -> None:
-    paths = find_specs(SPECS)
+    paths = family_specs()
     assert len(paths) == 18
     assert len(specs) == 18
-    assert paths == sorted(paths)
+    assert all(find_specs(SPECS / f) == sorted(find_specs(SPECS / f)) for f in FAMILY_FOLDERS)
 
 
 def test_file_stem_is_the_name() -> None:

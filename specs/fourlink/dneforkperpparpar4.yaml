@@ -1,0 +1,13 @@
+# Four-link branched chain, joints 3 and 4 both on link 2, type perp par par.
+name: dneforkperpparpar4
+title: branched perp par par
+links:
+  - {}  # joint 1 turns about the base z axis
+  - {parent: 1, relation: perp}  # joint 2 perpendicular to joint 1, offset by link 1; on link 1
+  - {parent: 2, relation: par}  # joint 3 parallel to joint 2; on link 2
+  - {parent: 2, relation: par}  # joint 4 parallel to joint 2; also on link 2
+cog: 0
+inertia: 0
+gravity: all
+meta:
+  datetime: 14-Dec-2026 00:00:00

@@ -1,0 +1,13 @@
+# Four-link branched chain, joints 3 and 4 both on link 2, type perp perpz perpz.
+name: dneforkperpperzperz4
+title: branched perp perpz perpz
+links:
+  - {}  # joint 1 turns about the base z axis
+  - {parent: 1, relation: perp}  # joint 2 perpendicular to joint 1, offset by link 1; on link 1
+  - {parent: 2, relation: perpz}  # joint 3 perpendicular to joint 2, along link 2 (axes intersect); on link 2
+  - {parent: 2, relation: perpz}  # joint 4 perpendicular to joint 2, along link 2 (axes intersect); also on link 2
+cog: 0
+inertia: 0
+gravity: all
+meta:
+  datetime: 14-Dec-2026 00:00:00

@@ -1,0 +1,13 @@
+# Four-link branched chain, joints 2 and 4 both on link 1, type par perp par.
+name: dnehookparperppar4
+title: branched par perp par
+links:
+  - {}  # joint 1 turns about the base z axis
+  - {parent: 1, relation: par}  # joint 2 parallel to joint 1; on link 1
+  - {parent: 2, relation: perp}  # joint 3 perpendicular to joint 2, offset by link 2; on link 2
+  - {parent: 1, relation: par}  # joint 4 parallel to joint 1; also on link 1
+cog: 0
+inertia: 0
+gravity: all
+meta:
+  datetime: 14-Dec-2026 00:00:00

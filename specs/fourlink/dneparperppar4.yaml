@@ -1,0 +1,13 @@
+# Four-link unbranched chain, type par perp par.
+name: dneparperppar4
+title: par perp par
+links:
+  - {}  # joint 1 turns about the base z axis
+  - {relation: par}  # joint 2 parallel to joint 1
+  - {relation: perp}  # joint 3 perpendicular to joint 2, offset by link 2
+  - {relation: par}  # joint 4 parallel to joint 3
+cog: 0
+inertia: 0
+gravity: all
+meta:
+  datetime: 14-Dec-2026 00:00:00

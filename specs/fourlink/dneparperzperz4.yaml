@@ -1,0 +1,13 @@
+# Four-link unbranched chain, type par perpz perpz.
+name: dneparperzperz4
+title: par perpz perpz
+links:
+  - {}  # joint 1 turns about the base z axis
+  - {relation: par}  # joint 2 parallel to joint 1
+  - {relation: perpz}  # joint 3 perpendicular to joint 2, along link 2 (axes intersect)
+  - {relation: perpz}  # joint 4 perpendicular to joint 3, along link 3 (axes intersect)
+cog: 0
+inertia: 0
+gravity: all
+meta:
+  datetime: 14-Dec-2026 00:00:00
