@@ -214,8 +214,13 @@ def worker(code: Path, spec_file: Path) -> None:
     from sympy.core.cache import clear_cache
 
     import chaindyn_cli
-    from chaindyn_cli.engine.derivation import derive
-    from chaindyn_cli.model.spec import load_spec
+
+    try:
+        from chaindyn_cli.engine.derivation import derive
+        from chaindyn_cli.model.spec import load_spec
+    except ImportError:  # a baseline from before the package was grouped by stage
+        from chaindyn_cli.derivation import derive  # type: ignore[no-redef]
+        from chaindyn_cli.spec import load_spec  # type: ignore[no-redef]
 
     if not Path(chaindyn_cli.__file__).resolve().is_relative_to(code.resolve()):
         raise SystemExit(f"imported {chaindyn_cli.__file__}, not the code under {code}")

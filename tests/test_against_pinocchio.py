@@ -85,10 +85,11 @@ def kind(parents: tuple[int, ...], relations: tuple[str | None, ...]) -> tuple[o
 
 
 def test_spec_family_is_complete() -> None:
-    """The 18 specs: 3 two-link chains, 9 unbranched and 6 branched (joints 2, 3 on link 1) three-link chains."""
+    """The 18 specs of the published family: 3 two-link chains, 9 unbranched and 6 branched (joints 2, 3 on
+    link 1) three-link chains (specs/fourlink is the family of four, tests/test_family.py)."""
     from chaindyn_cli import load_spec
 
-    files = sorted(REPO_ROOT.glob("specs/**/*.yaml"))
+    files = sorted(REPO_ROOT.glob("specs/twolink/*.yaml")) + sorted(REPO_ROOT.glob("specs/threelink/*.yaml"))
     if not files:
         pytest.skip("no spec files under specs/ yet")
     specs = [load_spec(f) for f in files]
