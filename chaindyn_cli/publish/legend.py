@@ -255,7 +255,8 @@ def _shorthands(
             else:
                 found.add(("s" if isinstance(atom, sp.sin) else "c", indices))
     ordered = sorted(found, key=lambda item: (len(item[1]), item[1], item[0]))
-    example = min(written_out, key=lambda e: (len(str(e)), str(e))) if written_out else None
+    distinct = set(written_out)  # the same atom turns up in many entries: print each once
+    example = min(distinct, key=lambda e: (len(str(e)), str(e))) if distinct else None
     return ordered, example
 
 
