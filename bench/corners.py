@@ -209,6 +209,9 @@ def robot_samples() -> tuple[list[Sample], str]:
 
 
 def worker(code: Path, spec_file: Path) -> None:
+    # An editable install's finder answers for chaindyn_cli's submodules wherever chaindyn_cli itself came
+    # from, so without this the baseline's package ran this tree's engine (and before equalled after).
+    sys.meta_path[:] = [f for f in sys.meta_path if "editable" not in repr(f).lower()]
     sys.path.insert(0, str(code))
     import sympy as sp
     from sympy.core.cache import clear_cache
@@ -222,8 +225,9 @@ def worker(code: Path, spec_file: Path) -> None:
         from chaindyn_cli.derivation import derive  # type: ignore[no-redef]
         from chaindyn_cli.spec import load_spec  # type: ignore[no-redef]
 
-    if not Path(chaindyn_cli.__file__).resolve().is_relative_to(code.resolve()):
-        raise SystemExit(f"imported {chaindyn_cli.__file__}, not the code under {code}")
+    for module in (chaindyn_cli, sys.modules[derive.__module__], sys.modules[load_spec.__module__]):
+        if not Path(module.__file__ or "").resolve().is_relative_to(code.resolve()):
+            raise SystemExit(f"imported {module.__file__}, not the code under {code}")
     spec = load_spec(spec_file)
     clear_cache()
     gc.collect()
