@@ -61,6 +61,7 @@ BEGIN, END = "<!-- codegen: begin (bench/codegen.py writes this section) -->", "
 MIXED: tuple[str, ...] = ("perp", "par", "perpz", "perp", "par")
 SEED = 20251214
 STATES = 64
+MANY_STATES = 1024  # rows of one <routine>_many call
 PAIRS = (  # (our routine, Pinocchio's algorithm)
     ("mass_matrix", "crba"),
     ("inverse_dynamics", "rnea"),
@@ -571,6 +572,17 @@ def python_times(chain: ChainRoutines, nums: Numbers, folder: Path, repeats: int
             lambda s: pin.computeJointTorqueRegressor(model, data, s[0], s[1], s[2]),
         ),
     }
+    # a trajectory's worth of states for one _many call: the timed states repeated to MANY_STATES rows
+    tiled = [states[k % len(states)] for k in range(MANY_STATES)]
+    Q, QD, QDD, TAU = (np.array([s[i] for s in tiled]) for i in range(4))
+    many = {  # the same routines over every state in one call, per state
+        "mass_matrix": lambda: module.mass_matrix_many(Q, p),
+        "inverse_dynamics": lambda: module.inverse_dynamics_many(Q, QD, QDD, p, g),
+        "forward_dynamics": lambda: module.forward_dynamics_many(Q, QD, TAU, p, g),
+        "gravity": lambda: module.gravity_many(Q, p, g),
+        "velocity_terms": lambda: module.velocity_terms_many(Q, QD, p),
+        "regressor": lambda: module.regressor_many(Q, QD, QDD, kin, g),
+    }
     out = {}
     for name, (ours, theirs) in calls.items():
         for s in states[:4]:  # same numbers (crba: upper triangle)
@@ -581,7 +593,11 @@ def python_times(chain: ChainRoutines, nums: Numbers, folder: Path, repeats: int
                 b = b.reshape(len(a), -1)[:, nums.columns]
             if not np.allclose(a, b, rtol=1e-9, atol=1e-9):
                 raise AssertionError(f"{chain.identifier} {name}: generated Python differs from Pinocchio")
-        times: dict[str, list[float]] = {"ours": [], "pin": []}
+        stacked = np.asarray(many[name]())
+        for k, s in enumerate(states[:4]):
+            if not np.allclose(stacked[k], np.asarray(ours(s)), rtol=1e-12, atol=1e-12):
+                raise AssertionError(f"{chain.identifier} {name}_many: differs from {name} at state {k}")
+        times: dict[str, list[float]] = {"ours": [], "pin": [], "many": []}
         for r in range(repeats):
             order = (("ours", ours), ("pin", theirs)) if r % 2 == 0 else (("pin", theirs), ("ours", ours))
             for key, function in order:
@@ -589,18 +605,22 @@ def python_times(chain: ChainRoutines, nums: Numbers, folder: Path, repeats: int
                 for s in states:
                     function(s)
                 times[key].append((time.perf_counter_ns() - start) / len(states))
-        out[name] = (statistics.median(times["ours"]), statistics.median(times["pin"]))
+            start = time.perf_counter_ns()
+            many[name]()
+            times["many"].append((time.perf_counter_ns() - start) / MANY_STATES)
+        out[name] = (statistics.median(times["ours"]), statistics.median(times["pin"]), statistics.median(times["many"]))
     return out
 
 
-def python_table(results: dict[str, dict[str, tuple[float, float]]], labels: dict[str, str]) -> str:
+def python_table(results: dict[str, dict[str, tuple[float, float, float]]], labels: dict[str, str]) -> str:
+    """Per state: one call of ours, one call of Pinocchio's binding, and ours over all states at once."""
     header = ["chain", *(f"{ours} vs pin.{theirs}" for ours, theirs in PAIRS)]
     rows = []
     for case, routines in results.items():
         cells = []
         for ours, _ in PAIRS:
-            a, b = routines[ours]
-            cells.append(f"{a / 1000:.1f} / {b / 1000:.1f} µs = {b / a:.2f}x")
+            a, b, c = routines[ours]
+            cells.append(f"{a / 1000:.2f} / {b / 1000:.2f} µs = {b / a:.2f}x; _many {c / 1000:.3f} µs = {b / c:.1f}x")
         rows.append([labels[case], *cells])
     return markdown(header, rows)
 
@@ -747,8 +767,10 @@ on all states.
 
 ### Generated Python vs Pinocchio's Python bindings
 
-µs per call, ours / Pinocchio's = ratio (above 1: ours faster); same states, NumPy arrays in, median of
-{repeats} repeats over {STATES} states.
+µs per state: one call of ours / one call of Pinocchio's binding = ratio (above 1: ours faster); then
+`<routine>_many`, ours over {MANY_STATES} states in one call (rows of NumPy arrays, the {STATES} states repeated;
+what a trajectory or an identification needs), per state, and its ratio to Pinocchio's call. Same states, median of {repeats}
+repeats.
 
 {py_section}
 """

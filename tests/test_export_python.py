@@ -82,3 +82,43 @@ def test_forward_dynamics_raises_when_the_mass_matrix_is_not_positive_definite(m
     p = {name: (-1.0 if name.startswith("m_") else 1.0) for name in module.PARAMETERS}
     with pytest.raises(np.linalg.LinAlgError, match="not positive definite"):
         module.forward_dynamics(state.q, state.qd, state.tau, p, state.g)
+
+
+STATE_ARRAYS = ("q", "qd", "qdd", "tau")
+
+
+@pytest.mark.parametrize("name", [c.name for c in CASES])
+def test_many_states_at_once_equal_one_call_per_state(modules, name: str) -> None:
+    """<routine>_many: the states as rows (p, k, g shared) give the one-state routine's results, stacked;
+    the first state's also equal Pinocchio's."""
+    item, module, _ = modules[name]
+    chain = item.chain
+    shared = item.states[0].arguments(chain)
+    rows = [state.arguments(chain) for state in item.states]
+    expected = references(chain.spec, item.states[0], chain.closed_form)
+    for routine in chain.routines:
+        if not any(a in STATE_ARRAYS for a in routine.arguments):
+            assert not hasattr(module, f"{routine.name}_many")
+            continue
+        many = getattr(module, f"{routine.name}_many")(
+            *[np.array([r[a] for r in rows]) if a in STATE_ARRAYS else shared[a] for a in routine.arguments]
+        )
+        assert many.shape[0] == len(rows)
+        one = getattr(module, routine.name)
+        for k, r in enumerate(rows):
+            single = one(*[r[a] if a in STATE_ARRAYS else shared[a] for a in routine.arguments])
+            np.testing.assert_allclose(many[k], single, rtol=1e-12, atol=1e-12 * (1 + np.abs(single).max()))
+        assert_close(many[0], expected[routine.name], f"{name}.{routine.name}_many (Python) at state 0")
+
+
+def test_many_states_with_mismatched_shapes_is_a_clear_error(modules) -> None:
+    item, module, _ = modules["dneperppar3"]
+    state = item.states[0]
+    p = state.p(item.chain)
+    with pytest.raises(ValueError, match=r"q: expected an array of shape \(S, 3\), got shape \(3,\)"):
+        module.mass_matrix_many(state.q, p)
+    with pytest.raises(ValueError, match=r"qd: expected an array of shape \(2, 3\), got shape \(1, 3\)"):
+        module.velocity_terms_many([state.q, state.q], [state.qd], p)
+    bad = {name: (-1.0 if name.startswith("m_") else 1.0) for name in module.PARAMETERS}
+    with pytest.raises(np.linalg.LinAlgError, match="forward_dynamics_many: the mass matrix is not positive definite"):
+        module.forward_dynamics_many([state.q], [state.qd], [state.tau], bad, state.g)

@@ -1,4 +1,5 @@
-"""The 18 published-family specs (specs/twolink, specs/threelink) load, are complete and unique, and the loader resolves defaults as documented."""
+"""The 18 published-family specs (specs/twolink, specs/threelink) load, are complete and unique, and the
+loader resolves defaults as documented."""
 
 from __future__ import annotations
 
@@ -27,6 +28,8 @@ FAMILY_FOLDERS = ("twolink", "threelink")  # specs/fourlink is `chaindyn family 
 
 def family_specs() -> list[Path]:
     return [path for folder in FAMILY_FOLDERS for path in find_specs(SPECS / folder)]
+
+
 FIXED_DATETIME = "14-Dec-2026 00:00:00"  # non-published specs: outputs must not depend on the clock
 SHORT = {"par": "par", "perp": "perp", "perpz": "perz"}  # how a relation is spelled inside a name
 

@@ -519,7 +519,8 @@ def regressor_document(reg: Regressor) -> dict[str, dict[str, object]]:
     rows of strings sympy.sympify reads (in the angles theta_i, rates thetad_i, accelerations thetadd_i,
     gravity g_x, g_y, g_z and the kinematic parameters, listed as "kinematic"); "regrouping" gives each beta
     in pi (a row of K)."""
-    rows = lambda matrix: [[sp.sstr(e, order="none") for e in matrix.row(i)] for i in range(matrix.rows)]  # unsorted: 4x faster
+    # terms in sympy's canonical order, not sorted for print (4x faster, the same under every hash seed)
+    rows = lambda matrix: [[sp.sstr(e, order="none") for e in matrix.row(i)] for i in range(matrix.rows)]
     base = reg.base
     return {
         "regressor": {

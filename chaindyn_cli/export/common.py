@@ -42,6 +42,7 @@ class Dialect:
     number: Callable[[Fraction], str]
     element: Callable[[str, int], str]  # an input array's element: q[0] / q1 / q(1)
     parameter: Callable[[int], str]  # p[0] / p(1): where a parameter local comes from (k[0] / k(1) likewise)
+    function: Callable[[str], str] = lambda name: name  # sin / np.sin: how a math function is called
 
 
 def c_number(value: Fraction) -> str:
@@ -113,7 +114,7 @@ class Schedule:
             return self.dialect.element(array, key)
         args = g.args[node]
         if op in (dag.SIN, dag.COS, dag.SQRT):
-            return f"{op}({self.expression(args[0], top=False)})"
+            return f"{self.dialect.function(op)}({self.expression(args[0], top=False)})"
         if op == dag.NEG:
             return f"-{self._operand(args[0], 3)}"
         symbol = {dag.ADD: "+", dag.SUB: "-", dag.MUL: "*", dag.DIV: "/"}[op]

@@ -8,6 +8,11 @@ offsets that place the frames), `STANDARD_PARAMETERS` (pi, the columns of Y) and
 the columns of Y_b). `p` and `k` are sequences in that order or mappings from those names. Vectors come
 back as 1-D arrays, matrices as 2-D arrays. forward_dynamics raises numpy.linalg.LinAlgError when a
 Cholesky pivot of M is not positive.
+
+Each routine that takes a state also comes as `<routine>_many`, the same arithmetic on NumPy arrays: q, qd,
+qdd and tau of shape (S, N), one state per row, p, k and g shared; the results stacked along a first axis
+of length S. One call for a trajectory instead of S calls: a state costs tens of nanoseconds, not the
+microsecond of a Python call.
 """
 
 from __future__ import annotations
@@ -28,6 +33,8 @@ FAILURE = (
 )
 
 DIALECT = Dialect(number=c_number, element=_element, parameter=lambda k: f"p[{k}]")
+MANY_DIALECT = Dialect(number=c_number, element=_element, parameter=lambda k: f"p[{k}]", function=lambda f: f"np.{f}")
+STATE_ARRAYS = ("q", "qd", "qdd", "tau")  # what _many takes one row per state of
 
 _HELPERS = '''
 
@@ -53,6 +60,23 @@ def _parameters(p, names=None, label="p"):
             raise KeyError(f"{label}: no value for {', '.join(missing)}")
         return [p[name] for name in names]
     return _vector(p, len(names), label)
+
+
+def _states(x, n, name, count=None):
+    """x as n columns of S states: an array (or nested sequence) of shape (S, n), one state per row."""
+    values = np.asarray(x, dtype=float)
+    if values.ndim != 2 or values.shape[1] != n or (count is not None and values.shape[0] != count):
+        rows = "S" if count is None else str(count)
+        raise ValueError(f"{name}: expected an array of shape ({rows}, {n}), got shape {values.shape}")
+    return values.T
+
+
+def _stack(values, count, shape):
+    """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
+    out = np.empty((count, len(values)))
+    for i, value in enumerate(values):
+        out[:, i] = value
+    return out.reshape((count, *shape))
 '''
 
 _DOCS = {
@@ -121,6 +145,65 @@ def _function(chain: ChainRoutines, routine: Routine) -> list[str]:
     return lines
 
 
+def _function_many(chain: ChainRoutines, routine: Routine) -> list[str]:
+    """routine over S states at once: the same statements on arrays (see the module's docstring)."""
+    schedule = Schedule(chain.graph, routine, chain.parameters_of(routine), MANY_DIALECT)
+    n = chain.numlinks
+    lines = [
+        f"def {routine.name}_many({', '.join(routine.arguments)}):",
+        f'    """{routine.name} for S states: {", ".join(a for a in routine.arguments if a in STATE_ARRAYS)} of'
+        " shape (S, N), one state per row.",
+        "",
+        f'    Operations per state: {routine.counts.text()}."""',
+    ]
+    used = set(schedule.parameters)
+    used_elements = set(schedule.elements)
+    first = True
+    for array in routine.arguments:
+        if array in STATE_ARRAYS:
+            names = [_element(array, i) if (array, i) in used_elements else "_" for i in range(n)]
+            source = f'_states({array}, {n}, "{array}"{"" if first else ", _count"})'
+            lines.append(f"    _{array} = {source}")
+            if first:
+                lines.append(f"    _count = _{array}.shape[1]")
+                first = False
+            if any(name != "_" for name in names):
+                lines.append(_unpack(names, f"_{array}"))
+        elif array == "p":
+            names = [schedule.parameter_names[s] if s in used else "_" for s in chain.parameters]
+            source = "_parameters(p)"
+            lines.append(_unpack(names, source) if any(name != "_" for name in names) else f"    {source}")
+        elif array == "k":
+            names = [schedule.parameter_names[s] if s in used else "_" for s in chain.kinematic]
+            source = '_parameters(k, KINEMATIC, "k")'
+            lines.append(_unpack(names, source) if any(name != "_" for name in names) else f"    {source}")
+        else:
+            names = [_element(array, i) if (array, i) in used_elements else "_" for i in range(3)]
+            source = f'_vector({array}, 3, "{array}")'
+            lines.append(_unpack(names, source) if any(name != "_" for name in names) else f"    {source}")
+    checks = {node: k + 1 for k, node in enumerate(routine.guards)}
+
+    def check(expression: str, k: int) -> str:
+        message = f"{chain.identifier}.forward_dynamics_many: the mass matrix is not positive definite (pivot {k})"
+        return f'    if not np.all({expression} > 0.0):\n        raise np.linalg.LinAlgError("{message}")'
+
+    for node, k in checks.items():
+        if node not in schedule.names:
+            lines.append(check(schedule.expression(node), k))
+    for node in schedule.temporaries:
+        lines.append(f"    {schedule.names[node]} = {schedule.expression(node)}")
+        if node in checks:
+            lines.append(check(schedule.names[node], checks[node]))
+    values = [schedule.expression(node, top=False) for node in routine.nodes]
+    rows, cols = routine.shape
+    if routine.is_vector:
+        lines.append(f"    return _stack([{', '.join(values)}], _count, ({rows},))")
+    else:
+        row_major = [values[j * rows + i] for i in range(rows) for j in range(cols)]
+        lines.append(f"    return _stack([{', '.join(row_major)}], _count, ({rows}, {cols}))")
+    return lines
+
+
 def _math_functions(chain: ChainRoutines) -> set[str]:
     """The math functions the module calls (forward_dynamics always needs sqrt)."""
     ops = {chain.graph.ops[n] for r in chain.routines for n in chain.graph.reach((*r.nodes, *r.guards))}
@@ -147,4 +230,9 @@ def generate(chain: ChainRoutines) -> dict[str, str]:
         parts.append("")
         parts.extend(_function(chain, routine))
         parts.append("")
+    for routine in chain.routines:
+        if any(array in STATE_ARRAYS for array in routine.arguments):
+            parts.append("")
+            parts.extend(_function_many(chain, routine))
+            parts.append("")
     return {f"{chain.identifier}.py": "\n".join(parts)}

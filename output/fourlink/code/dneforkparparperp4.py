@@ -88,6 +88,23 @@ def _parameters(p, names=None, label="p"):
     return _vector(p, len(names), label)
 
 
+def _states(x, n, name, count=None):
+    """x as n columns of S states: an array (or nested sequence) of shape (S, n), one state per row."""
+    values = np.asarray(x, dtype=float)
+    if values.ndim != 2 or values.shape[1] != n or (count is not None and values.shape[0] != count):
+        rows = "S" if count is None else str(count)
+        raise ValueError(f"{name}: expected an array of shape ({rows}, {n}), got shape {values.shape}")
+    return values.T
+
+
+def _stack(values, count, shape):
+    """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
+    out = np.empty((count, len(values)))
+    for i, value in enumerate(values):
+        out[:, i] = value
+    return out.reshape((count, *shape))
+
+
 def mass_matrix(q, p):
     """The mass matrix M(q), N x N.
 
@@ -472,3 +489,401 @@ def base_parameters(p):
     t6 = L_2*L_2
     t7 = L_1*L_1
     return np.array([L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t7 + m_3*t7 + Lcog1*t1 + m_2*t7, L_2*m_3 + t2 + L_2*m_4, m_4*t6 + Lcog2*t2 + m_3*t6, t3, Lcog3*t3, t4, t5, t5])
+
+
+def mass_matrix_many(q, p):
+    """mass_matrix for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 28 mul, 25 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog3*t2
+    t5 = Lcog4*t3
+    t6 = c4*t3
+    t7 = L_2*m_4
+    t8 = c3*t2
+    t9 = L_2*m_3
+    t10 = Lcog2*t1 + t5 - t5*s4*s4 + L_2*(t6 + t6 + t7) + t4 + L_2*(t8 + t8 + t9)
+    t11 = s2*s3*t2
+    t12 = c2*(t1 + t6 + t7 + t8 + t9) - t11
+    t13 = t10 + L_1*t12
+    t14 = t4 + L_2*t8
+    t15 = t14 - L_1*(t11 - c2*t8)
+    t16 = -(L_1*s2*s4*t3)
+    return _stack([Lcog1*Lcog1*m_1 + t10 + L_1*(t12 + t12 + L_1*(m_3 + m_2 + m_4)), t13, t15, t16, t13, t10, t14, 0.0, t15, t14, t4, 0.0, t16, 0.0, 0.0, t5], _count, (4, 4))
+
+
+def gravity_many(q, p, g):
+    """gravity for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 41 mul, 22 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gx + s1*gy
+    t2 = c1*gy - s1*gx
+    t3 = c2*t1 + s2*t2
+    t4 = c2*t2 - s2*t1
+    t5 = m_2*t4
+    t6 = m_3*(c3*t3 + s3*t4)
+    t7 = m_3*(c3*t4 - s3*t3)
+    t8 = Lcog3*t7
+    t9 = m_4*(c4*gz - s4*t3)
+    t10 = m_4*t4
+    t11 = s3*t6 + c3*t7
+    t12 = Lcog2*t5 + c4*Lcog4*t10 + L_2*t10 + t8 + L_2*t11
+    return _stack([Lcog1*m_1*t2 + t12 + L_1*(s2*(m_2*t3 + c4*m_4*(c4*t3 + s4*gz) - s4*t9 + c3*t6 - s3*t7) + c2*(t5 + t10 + t11)), t12, t8, Lcog4*t9], _count, (4,))
+
+
+def velocity_terms_many(q, qd, p):
+    """velocity_terms for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 50 mul, 25 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = Lcog4*m_4
+    t2 = L_1*qd1*qd1
+    t3 = c2*t2
+    t4 = s2*t2
+    t5 = qd1 + qd2
+    t6 = m_2*t4
+    t7 = t5*t5
+    t8 = t3 + L_2*t7
+    t9 = qd3 + t5
+    t10 = m_3*(c3*t4 + s3*t8)
+    t11 = m_3*(c3*t8 - s3*t4) + Lcog3*m_3*t9*t9
+    t12 = Lcog3*t10
+    t13 = s4*t5
+    t14 = c4*t5
+    t15 = qd4*t13
+    t16 = m_4*s4*t8 + t1*t13*t14
+    t17 = m_4*t4 - t1*(t15 + t15)
+    t18 = s3*t11 - c3*t10
+    t19 = Lcog2*t6 + c4*Lcog4*t17 + L_2*t17 + t12 - L_2*t18
+    return _stack([t19 - L_1*(s2*(m_2*t3 + Lcog2*m_2*t7 + c4*(m_4*c4*t8 + t1*(t14*t14 + qd4*qd4)) + s4*t16 + c3*t11 + s3*t10) - c2*(t6 + t17 - t18)), t19, t12, Lcog4*t16], _count, (4,))
+
+
+def inverse_dynamics_many(q, qd, qdd, p, g):
+    """inverse_dynamics for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 67 mul, 42 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = c1*gy - s1*gx
+    t5 = qd1 + qd2
+    t6 = t5*t5
+    t7 = qd3 + t5
+    t8 = s4*t5
+    t9 = c4*t5
+    t10 = qd4*t8
+    t11 = c1*gx + s1*gy - L_1*qd1*qd1
+    t12 = t4 + L_1*qdd1
+    t13 = c2*t11 + s2*t12
+    t14 = c2*t12 - s2*t11
+    t15 = qdd1 + qdd2
+    t16 = m_2*t14 + t1*t15
+    t17 = L_2*t6 - t13
+    t18 = t14 + L_2*t15
+    t19 = t2*t7*t7 + m_3*(c3*t17 - s3*t18)
+    t20 = m_3*(c3*t18 + s3*t17) + t2*(qdd3 + t15)
+    t21 = Lcog3*t20
+    t22 = m_4*(c4*gz + s4*t17) + t3*(qdd4 + t8*t9)
+    t23 = m_4*t18 - t3*(t10 + t10 - c4*t15)
+    t24 = s3*t19 - c3*t20
+    t25 = Lcog2*t16 + c4*Lcog4*t23 + L_2*t23 + t21 - L_2*t24
+    return _stack([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + t25 - L_1*(s2*(t1*t6 - m_2*t13 + c4*(t3*(t9*t9 + qd4*qd4) - m_4*(s4*gz - c4*t17)) + s4*t22 + c3*t19 + s3*t20) - c2*(t16 + t23 - t24)), t25, t21, Lcog4*t22], _count, (4,))
+
+
+def forward_dynamics_many(q, qd, tau, p, g):
+    """forward_dynamics for S states: q, qd, tau of shape (S, N), one state per row.
+
+    Operations per state: 121 mul, 81 add, 8 sin/cos, 4 div, 4 sqrt."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _tau = _states(tau, 4, "tau", _count)
+    tau1, tau2, tau3, tau4 = _tau
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog3*t2
+    t5 = Lcog4*t3
+    t6 = c4*t3
+    t7 = L_2*m_4
+    t8 = c3*t2
+    t9 = L_2*m_3
+    t10 = Lcog2*t1 + t5 - t5*s4*s4 + L_2*(t6 + t6 + t7) + t4 + L_2*(t8 + t8 + t9)
+    t11 = s2*s3*t2
+    t12 = c2*(t1 + t6 + t7 + t8 + t9) - t11
+    t13 = Lcog1*Lcog1*m_1 + t10 + L_1*(t12 + t12 + L_1*(m_3 + m_2 + m_4))
+    if not np.all(t13 > 0.0):
+        raise np.linalg.LinAlgError("dneforkparparperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+    t14 = t4 + L_2*t8
+    t15 = c1*gy - s1*gx
+    t16 = qd1 + qd2
+    t17 = t16*t16
+    t18 = qd3 + t16
+    t19 = s4*t16
+    t20 = c4*t16
+    t21 = qd4*t19
+    t22 = c1*gx + s1*gy - L_1*qd1*qd1
+    t23 = s2*t15 + c2*t22
+    t24 = c2*t15 - s2*t22
+    t25 = m_2*t24
+    t26 = L_2*t17 - t23
+    t27 = m_3*(c3*t24 + s3*t26)
+    t28 = t2*t18*t18 + m_3*(c3*t26 - s3*t24)
+    t29 = Lcog3*t27
+    t30 = t3*t19*t20 + m_4*(c4*gz + s4*t26)
+    t31 = t3*(t21 + t21) - m_4*t24
+    t32 = s3*t28 - c3*t27
+    t33 = Lcog2*t25 - (c4*Lcog4*t31 + L_2*t31) + t29 - L_2*t32
+    t34 = 1.0/np.sqrt(t13)
+    t35 = (t10 + L_1*t12)*t34
+    t36 = (t14 - L_1*(t11 - c2*t8))*t34
+    t37 = L_1*s2*s4*t3*t34
+    t38 = t10 - t35*t35
+    if not np.all(t38 > 0.0):
+        raise np.linalg.LinAlgError("dneforkparparperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+    t39 = 1.0/np.sqrt(t38)
+    t40 = t39*(t14 - t35*t36)
+    t41 = t39*t35*t37
+    t42 = t4 - (t36*t36 + t40*t40)
+    if not np.all(t42 > 0.0):
+        raise np.linalg.LinAlgError("dneforkparparperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+    t43 = 1.0/np.sqrt(t42)
+    t44 = t43*(t36*t37 - t40*t41)
+    t45 = t5 - (t44*t44 + t37*t37 + t41*t41)
+    if not np.all(t45 > 0.0):
+        raise np.linalg.LinAlgError("dneforkparparperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+    t46 = 1.0/np.sqrt(t45)
+    t47 = (tau1 - (Lcog1*m_1*t15 + t33 - L_1*(s2*(t1*t17 - m_2*t23 + c4*(t3*(t20*t20 + qd4*qd4) - m_4*(s4*gz - c4*t26)) + s4*t30 + c3*t28 + s3*t27) - c2*(t25 - t31 - t32))))*t34
+    t48 = t39*(tau2 - t33 - t35*t47)
+    t49 = t43*(tau3 - t29 - (t36*t47 + t40*t48))
+    t50 = t46*t46*(tau4 - Lcog4*t30 - (t44*t49 - (t37*t47 - t41*t48)))
+    t51 = t43*(t49 - t44*t50)
+    t52 = t39*(t48 - (t40*t51 + t41*t50))
+    return _stack([t34*(t47 + t37*t50 - (t35*t52 + t36*t51)), t52, t51, t50], _count, (4,))
+
+
+def B_many(q, p):
+    """B for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 32 mul, 16 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t1 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t2 = Lcog4*m_4
+    t3 = c4*s4
+    t4 = L_2*m_3
+    s23 = s2*c3 + c2*s3
+    t5 = s2*c4
+    t6 = Lcog4*(t3 + t3) + s4*2.0*L_2
+    t7 = c2*s4
+    t8 = -(2.0*t1*(L_1*s23 + L_2*s3))
+    t9 = t2*(L_1*(t5 - t7) - (t6 + L_1*(t5 + t7)))
+    t10 = s3*2.0*Lcog3*t4
+    t11 = -t10
+    t12 = t2*t6
+    t13 = -t12
+    return _stack([-(2.0*L_1*(s2*(t4 + Lcog2*m_2 + L_2*m_4) + t1*s23) + t5*2.0*Lcog4*L_1*m_4), t8, t9, t8, t9, 0.0, 0.0, t11, t13, t11, t13, 0.0, t10, 0.0, 0.0, 0.0, 0.0, 0.0, t12, 0.0, 0.0, 0.0, 0.0, 0.0], _count, (4, 6))
+
+
+def C_many(q, p):
+    """C for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 27 mul, 13 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t1 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t2 = c4*s4
+    t3 = L_2*m_3
+    s23 = s2*c3 + c2*s3
+    t4 = Lcog4*L_1*m_4
+    t5 = t4*s2*c4
+    t6 = L_1*(s2*(t3 + Lcog2*m_2 + L_2*m_4) + t1*s23) + t5
+    t7 = t1*(L_1*s23 + L_2*s3)
+    t8 = s3*Lcog3*t3
+    t9 = 0.5*Lcog4*m_4*(Lcog4*(t2 + t2) + s4*2.0*L_2)
+    return _stack([0.0, -t6, -t7, -t5, t6, 0.0, -t8, 0.0, t7, t8, 0.0, 0.0, t9 + t4*c2*s4, t9, 0.0, 0.0], _count, (4, 4))
+
+
+def regressor_many(q, qd, qdd, k, g):
+    """regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 69 mul, 42 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, L_2 = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gy - s1*gx
+    t2 = qd1 + qd2
+    t3 = t2*t2
+    t4 = qd3 + t2
+    t5 = t4*t4
+    t6 = s4*t2
+    t7 = c4*t2
+    t8 = qd4*t6
+    t9 = t6*t7
+    t10 = qdd1 + qdd2
+    t11 = qdd3 + t10
+    t12 = t8 - c4*t10
+    t13 = t8 + t12
+    t14 = c1*gx + s1*gy - qd1*qd1*L_1
+    t15 = t1 + qdd1*L_1
+    t16 = c2*t14 + s2*t15
+    t17 = c2*t15 - s2*t14
+    t18 = t16 - t3*L_2
+    t19 = t17 + t10*L_2
+    t20 = c3*t18 + s3*t19
+    t21 = c3*t19 - s3*t18
+    t22 = c4*gz - s4*t18
+    t23 = s3*t20 + c3*t21
+    t24 = L_2*t23
+    t25 = s3*t5 - c3*t11
+    t26 = t21 - L_2*t25
+    t27 = L_2*t19
+    t28 = c4*t19 - t13*L_2
+    t29 = s4*qd4*t7
+    t30 = -(t29 + c4*t12)
+    t31 = t29 - c4*t8
+    return _stack([0.0, t1, 0.0, qdd1, L_1*(s2*t16 + c2*t17), t17 - L_1*(s2*t3 - c2*t10), 0.0, t10, t24 + L_1*(s2*(c3*t20 - s3*t21) + c2*t23), t26 - L_1*(s2*(c3*t5 + s3*t11) + c2*t25), 0.0, t11, t27 + L_1*(s2*(c4*(s4*gz + c4*t18) - s4*t22) + c2*t19), t28 - L_1*(s2*(c4*(t7*t7 + qd4*qd4) + s4*(qdd4 + t9)) + c2*t13), t30, t31, 0.0, 0.0, 0.0, 0.0, 0.0, t17, 0.0, t10, t24, t26, 0.0, t11, t27, t28, t30, t31, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t21, 0.0, t11, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t22, t9, qdd4], _count, (4, 16))
+
+
+def base_regressor_many(q, qd, qdd, k, g):
+    """base_regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 48 mul, 32 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, L_2 = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gy - s1*gx
+    t2 = qd1 + qd2
+    t3 = t2*t2
+    t4 = qd3 + t2
+    t5 = t4*t4
+    t6 = s4*t2
+    t7 = c4*t2
+    t8 = qd4*t6
+    t9 = t6*t7
+    t10 = qdd1 + qdd2
+    t11 = qdd3 + t10
+    t12 = t8 - c4*t10
+    t13 = t8 + t12
+    t14 = c1*gx + s1*gy - qd1*qd1*L_1
+    t15 = t1 + qdd1*L_1
+    t16 = c2*t15 - s2*t14
+    t17 = c2*t14 + s2*t15 - t3*L_2
+    t18 = t16 + t10*L_2
+    t19 = c3*t18 - s3*t17
+    t20 = s3*t5 - c3*t11
+    t21 = t19 - L_2*t20
+    t22 = c4*t18 - t13*L_2
+    t23 = s4*qd4*t7
+    t24 = -(t23 + c4*t12)
+    t25 = t23 - c4*t8
+    return _stack([t1, qdd1, t16 - L_1*(s2*t3 - c2*t10), t10, t21 - L_1*(s2*(c3*t5 + s3*t11) + c2*t20), t11, t22 - L_1*(s2*(c4*(t7*t7 + qd4*qd4) + s4*(qdd4 + t9)) + c2*t13), t24, t25, 0.0, 0.0, t16, t10, t21, t11, t22, t24, t25, 0.0, 0.0, 0.0, 0.0, t19, t11, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c4*gz - s4*t17, t9, qdd4], _count, (4, 9))

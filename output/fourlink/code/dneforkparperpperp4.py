@@ -88,6 +88,23 @@ def _parameters(p, names=None, label="p"):
     return _vector(p, len(names), label)
 
 
+def _states(x, n, name, count=None):
+    """x as n columns of S states: an array (or nested sequence) of shape (S, n), one state per row."""
+    values = np.asarray(x, dtype=float)
+    if values.ndim != 2 or values.shape[1] != n or (count is not None and values.shape[0] != count):
+        rows = "S" if count is None else str(count)
+        raise ValueError(f"{name}: expected an array of shape ({rows}, {n}), got shape {values.shape}")
+    return values.T
+
+
+def _stack(values, count, shape):
+    """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
+    out = np.empty((count, len(values)))
+    for i, value in enumerate(values):
+        out[:, i] = value
+    return out.reshape((count, *shape))
+
+
 def mass_matrix(q, p):
     """The mass matrix M(q), N x N.
 
@@ -478,3 +495,406 @@ def base_parameters(p):
     t7 = L_2*L_2
     t8 = L_1*L_1
     return np.array([L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t8 + m_3*t8 + Lcog1*t1 + m_2*t8, L_2*m_3 + t2 + L_2*m_4, m_4*t7 + Lcog2*t2 + m_3*t7, t3, t5, t5, t4, t6, t6])
+
+
+def mass_matrix_many(q, p):
+    """mass_matrix for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 28 mul, 23 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog3*t2
+    t5 = Lcog4*t3
+    t6 = c4*t3
+    t7 = L_2*m_4
+    t8 = c3*t2
+    t9 = L_2*m_3
+    t10 = Lcog2*t1 + t5 - t5*s4*s4 + L_2*(t6 + t6 + t7) + t4 - t4*s3*s3 + L_2*(t8 + t8 + t9)
+    t11 = c2*(t1 + t6 + t7 + t8 + t9)
+    t12 = t10 + L_1*t11
+    t13 = -(L_1*s2*s3*t2)
+    t14 = -(L_1*s2*s4*t3)
+    return _stack([Lcog1*Lcog1*m_1 + t10 + L_1*(t11 + t11 + L_1*(m_3 + m_2 + m_4)), t12, t13, t14, t12, t10, 0.0, 0.0, t13, 0.0, t4, 0.0, t14, 0.0, 0.0, t5], _count, (4, 4))
+
+
+def gravity_many(q, p, g):
+    """gravity for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 42 mul, 21 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gx + s1*gy
+    t2 = c1*gy - s1*gx
+    t3 = c2*t1 + s2*t2
+    t4 = c2*t2 - s2*t1
+    t5 = m_2*t4
+    t6 = m_3*(c3*gz - s3*t3)
+    t7 = m_3*t4
+    t8 = m_4*(c4*gz - s4*t3)
+    t9 = m_4*t4
+    t10 = Lcog2*t5 + c4*Lcog4*t9 + L_2*t9 + c3*Lcog3*t7 + L_2*t7
+    return _stack([Lcog1*m_1*t2 + t10 + L_1*(s2*(m_2*t3 + c4*m_4*(c4*t3 + s4*gz) - s4*t8 + c3*m_3*(c3*t3 + s3*gz) - s3*t6) + c2*(t7 + t5 + t9)), t10, Lcog3*t6, Lcog4*t8], _count, (4,))
+
+
+def velocity_terms_many(q, qd, p):
+    """velocity_terms for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 56 mul, 25 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t1 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t2 = Lcog4*m_4
+    t3 = L_1*qd1*qd1
+    t4 = c2*t3
+    t5 = s2*t3
+    t6 = qd1 + qd2
+    t7 = m_2*t5
+    t8 = t6*t6
+    t9 = t4 + L_2*t8
+    t10 = s3*t6
+    t11 = c3*t6
+    t12 = qd3*t10
+    t13 = m_3*s3*t9 + t1*t10*t11
+    t14 = m_3*t5 - t1*(t12 + t12)
+    t15 = s4*t6
+    t16 = c4*t6
+    t17 = qd4*t15
+    t18 = m_4*s4*t9 + t2*t15*t16
+    t19 = m_4*t5 - t2*(t17 + t17)
+    t20 = Lcog2*t7 + c4*Lcog4*t19 + L_2*t19 + c3*Lcog3*t14 + L_2*t14
+    return _stack([t20 - L_1*(s2*(m_2*t4 + Lcog2*m_2*t8 + c4*(m_4*c4*t9 + t2*(t16*t16 + qd4*qd4)) + s4*t18 + c3*(m_3*c3*t9 + t1*(t11*t11 + qd3*qd3)) + s3*t13) - c2*(t14 + t7 + t19)), t20, Lcog3*t13, Lcog4*t18], _count, (4,))
+
+
+def inverse_dynamics_many(q, qd, qdd, p, g):
+    """inverse_dynamics for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 75 mul, 44 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = c1*gy - s1*gx
+    t5 = qd1 + qd2
+    t6 = t5*t5
+    t7 = s3*t5
+    t8 = c3*t5
+    t9 = qd3*t7
+    t10 = s4*t5
+    t11 = c4*t5
+    t12 = qd4*t10
+    t13 = c1*gx + s1*gy - L_1*qd1*qd1
+    t14 = t4 + L_1*qdd1
+    t15 = c2*t13 + s2*t14
+    t16 = c2*t14 - s2*t13
+    t17 = qdd1 + qdd2
+    t18 = m_2*t16 + t1*t17
+    t19 = L_2*t6 - t15
+    t20 = t16 + L_2*t17
+    t21 = m_3*(c3*gz + s3*t19) + t2*(qdd3 + t7*t8)
+    t22 = m_3*t20 - t2*(t9 + t9 - c3*t17)
+    t23 = m_4*(c4*gz + s4*t19) + t3*(qdd4 + t10*t11)
+    t24 = m_4*t20 - t3*(t12 + t12 - c4*t17)
+    t25 = Lcog2*t18 + c4*Lcog4*t24 + L_2*t24 + c3*Lcog3*t22 + L_2*t22
+    return _stack([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + t25 - L_1*(s2*(t1*t6 - m_2*t15 + c4*(t3*(t11*t11 + qd4*qd4) - m_4*(s4*gz - c4*t19)) + s4*t23 + c3*(t2*(t8*t8 + qd3*qd3) - m_3*(s3*gz - c3*t19)) + s3*t21) - c2*(t22 + t18 + t24)), t25, Lcog3*t21, Lcog4*t23], _count, (4,))
+
+
+def forward_dynamics_many(q, qd, tau, p, g):
+    """forward_dynamics for S states: q, qd, tau of shape (S, N), one state per row.
+
+    Operations per state: 129 mul, 79 add, 8 sin/cos, 4 div, 4 sqrt."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _tau = _states(tau, 4, "tau", _count)
+    tau1, tau2, tau3, tau4 = _tau
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog3*t2
+    t5 = Lcog4*t3
+    t6 = c4*t3
+    t7 = L_2*m_4
+    t8 = c3*t2
+    t9 = L_2*m_3
+    t10 = Lcog2*t1 + t5 - t5*s4*s4 + L_2*(t6 + t6 + t7) + t4 - t4*s3*s3 + L_2*(t8 + t8 + t9)
+    t11 = c2*(t1 + t6 + t7 + t8 + t9)
+    t12 = Lcog1*Lcog1*m_1 + t10 + L_1*(t11 + t11 + L_1*(m_3 + m_2 + m_4))
+    if not np.all(t12 > 0.0):
+        raise np.linalg.LinAlgError("dneforkparperpperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+    t13 = c1*gy - s1*gx
+    t14 = qd1 + qd2
+    t15 = t14*t14
+    t16 = s3*t14
+    t17 = c3*t14
+    t18 = qd3*t16
+    t19 = s4*t14
+    t20 = c4*t14
+    t21 = qd4*t19
+    t22 = c1*gx + s1*gy - L_1*qd1*qd1
+    t23 = s2*t13 + c2*t22
+    t24 = c2*t13 - s2*t22
+    t25 = m_2*t24
+    t26 = L_2*t15 - t23
+    t27 = t2*t16*t17 + m_3*(c3*gz + s3*t26)
+    t28 = t2*(t18 + t18) - m_3*t24
+    t29 = t3*t19*t20 + m_4*(c4*gz + s4*t26)
+    t30 = t3*(t21 + t21) - m_4*t24
+    t31 = Lcog2*t25 - (c4*Lcog4*t30 + L_2*t30) - (c3*Lcog3*t28 + L_2*t28)
+    t32 = 1.0/np.sqrt(t12)
+    t33 = (t10 + L_1*t11)*t32
+    t34 = L_1*s2*s3*t2*t32
+    t35 = L_1*s2*s4*t3*t32
+    t36 = t10 - t33*t33
+    if not np.all(t36 > 0.0):
+        raise np.linalg.LinAlgError("dneforkparperpperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+    t37 = 1.0/np.sqrt(t36)
+    t38 = t37*t33*t34
+    t39 = t37*t33*t35
+    t40 = t4 - (t34*t34 + t38*t38)
+    if not np.all(t40 > 0.0):
+        raise np.linalg.LinAlgError("dneforkparperpperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+    t41 = 1.0/np.sqrt(t40)
+    t42 = t41*(t34*t35 + t38*t39)
+    t43 = t5 - (t42*t42 + t35*t35 + t39*t39)
+    if not np.all(t43 > 0.0):
+        raise np.linalg.LinAlgError("dneforkparperpperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+    t44 = 1.0/np.sqrt(t43)
+    t45 = (tau1 - (Lcog1*m_1*t13 + t31 - L_1*(s2*(t1*t15 - m_2*t23 + c4*(t3*(t20*t20 + qd4*qd4) - m_4*(s4*gz - c4*t26)) + s4*t29 + c3*(t2*(t17*t17 + qd3*qd3) - m_3*(s3*gz - c3*t26)) + s3*t27) + c2*(t28 - (t25 - t30)))))*t32
+    t46 = t37*(tau2 - t31 - t33*t45)
+    t47 = t41*(tau3 - Lcog3*t27 + t34*t45 - t38*t46)
+    t48 = t44*t44*(tau4 - Lcog4*t29 + t42*t47 + t35*t45 - t39*t46)
+    t49 = t41*(t47 + t42*t48)
+    t50 = t37*(t46 - (t38*t49 + t39*t48))
+    return _stack([t32*(t45 + t35*t48 - (t33*t50 - t34*t49)), t50, t49, t48], _count, (4,))
+
+
+def B_many(q, p):
+    """B for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 29 mul, 19 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t1 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t2 = Lcog4*m_4
+    t3 = c4*s4
+    t4 = c3*s3
+    t5 = s2*c3
+    t6 = s2*c4
+    t7 = 2.0*L_2
+    t8 = Lcog3*(t4 + t4) + s3*t7
+    t9 = c2*s3
+    t10 = Lcog4*(t3 + t3) + s4*t7
+    t11 = c2*s4
+    t12 = t1*(L_1*(t5 - t9) - (t8 + L_1*(t5 + t9)))
+    t13 = t2*(L_1*(t6 - t11) - (t10 + L_1*(t6 + t11)))
+    t14 = t1*t8
+    t15 = -t14
+    t16 = t2*t10
+    t17 = -t16
+    return _stack([-(2.0*L_1*s2*(c3*t1 + c4*t2 + L_2*m_3 + Lcog2*m_2 + L_2*m_4)), t12, t13, t12, t13, 0.0, 0.0, t15, t17, t15, t17, 0.0, t14, 0.0, 0.0, 0.0, 0.0, 0.0, t16, 0.0, 0.0, 0.0, 0.0, 0.0], _count, (4, 6))
+
+
+def C_many(q, p):
+    """C for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 32 mul, 13 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t1 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t2 = Lcog4*m_4
+    t3 = c4*s4
+    t4 = c3*s3
+    t5 = L_1*s2*(c3*t1 + c4*t2 + L_2*m_3 + Lcog2*m_2 + L_2*m_4)
+    t6 = Lcog3*L_1*m_3
+    t7 = Lcog4*L_1*m_4
+    t8 = 2.0*L_2
+    t9 = (Lcog3*(t4 + t4) + s3*t8)*0.5*t1
+    t10 = (Lcog4*(t3 + t3) + s4*t8)*0.5*t2
+    return _stack([0.0, -t5, -(t6*s2*c3), -(t7*s2*c4), t5, 0.0, 0.0, 0.0, t9 + t6*c2*s3, t9, 0.0, 0.0, t10 + t7*c2*s4, t10, 0.0, 0.0], _count, (4, 4))
+
+
+def regressor_many(q, qd, qdd, k, g):
+    """regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 74 mul, 45 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, L_2 = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gy - s1*gx
+    t2 = qd1 + qd2
+    t3 = t2*t2
+    t4 = s3*t2
+    t5 = c3*t2
+    t6 = qd3*t4
+    t7 = t4*t5
+    t8 = s4*t2
+    t9 = c4*t2
+    t10 = qd4*t8
+    t11 = t8*t9
+    t12 = qdd1 + qdd2
+    t13 = t6 - c3*t12
+    t14 = t6 + t13
+    t15 = t10 - c4*t12
+    t16 = t10 + t15
+    t17 = c1*gx + s1*gy - qd1*qd1*L_1
+    t18 = t1 + qdd1*L_1
+    t19 = c2*t17 + s2*t18
+    t20 = c2*t18 - s2*t17
+    t21 = t19 - t3*L_2
+    t22 = t20 + t12*L_2
+    t23 = c3*gz - s3*t21
+    t24 = c4*gz - s4*t21
+    t25 = L_2*t22
+    t26 = c2*t22
+    t27 = c3*t22 - t14*L_2
+    t28 = s3*qd3*t5
+    t29 = -(t28 + c3*t13)
+    t30 = t28 - c3*t6
+    t31 = c4*t22 - t16*L_2
+    t32 = s4*qd4*t9
+    t33 = -(t32 + c4*t15)
+    t34 = t32 - c4*t10
+    return _stack([0.0, t1, 0.0, qdd1, L_1*(s2*t19 + c2*t20), t20 - L_1*(s2*t3 - c2*t12), 0.0, t12, t25 + L_1*(s2*(c3*(s3*gz + c3*t21) - s3*t23) + t26), t27 - L_1*(s2*(c3*(t5*t5 + qd3*qd3) + s3*(qdd3 + t7)) + c2*t14), t29, t30, t25 + L_1*(t26 + s2*(c4*(s4*gz + c4*t21) - s4*t24)), t31 - L_1*(s2*(c4*(t9*t9 + qd4*qd4) + s4*(qdd4 + t11)) + c2*t16), t33, t34, 0.0, 0.0, 0.0, 0.0, 0.0, t20, 0.0, t12, t25, t27, t29, t30, t25, t31, t33, t34, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t23, t7, qdd3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t24, t11, qdd4], _count, (4, 16))
+
+
+def base_regressor_many(q, qd, qdd, k, g):
+    """base_regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 57 mul, 36 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, L_2 = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gy - s1*gx
+    t2 = qd1 + qd2
+    t3 = t2*t2
+    t4 = s3*t2
+    t5 = c3*t2
+    t6 = qd3*t4
+    t7 = t4*t5
+    t8 = s4*t2
+    t9 = c4*t2
+    t10 = qd4*t8
+    t11 = t8*t9
+    t12 = qdd1 + qdd2
+    t13 = t6 - c3*t12
+    t14 = t6 + t13
+    t15 = t10 - c4*t12
+    t16 = t10 + t15
+    t17 = c1*gx + s1*gy - qd1*qd1*L_1
+    t18 = t1 + qdd1*L_1
+    t19 = c2*t18 - s2*t17
+    t20 = c2*t17 + s2*t18 - t3*L_2
+    t21 = t19 + t12*L_2
+    t22 = c3*t21 - t14*L_2
+    t23 = s3*qd3*t5
+    t24 = -(t23 + c3*t13)
+    t25 = t23 - c3*t6
+    t26 = c4*t21 - t16*L_2
+    t27 = s4*qd4*t9
+    t28 = -(t27 + c4*t15)
+    t29 = t27 - c4*t10
+    return _stack([t1, qdd1, t19 - L_1*(s2*t3 - c2*t12), t12, t22 - L_1*(s2*(c3*(t5*t5 + qd3*qd3) + s3*(qdd3 + t7)) + c2*t14), t24, t25, t26 - L_1*(s2*(c4*(t9*t9 + qd4*qd4) + s4*(qdd4 + t11)) + c2*t16), t28, t29, 0.0, 0.0, t19, t12, t22, t24, t25, t26, t28, t29, 0.0, 0.0, 0.0, 0.0, c3*gz - s3*t20, t7, qdd3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c4*gz - s4*t20, t11, qdd4], _count, (4, 10))

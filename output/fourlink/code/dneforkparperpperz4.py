@@ -88,6 +88,23 @@ def _parameters(p, names=None, label="p"):
     return _vector(p, len(names), label)
 
 
+def _states(x, n, name, count=None):
+    """x as n columns of S states: an array (or nested sequence) of shape (S, n), one state per row."""
+    values = np.asarray(x, dtype=float)
+    if values.ndim != 2 or values.shape[1] != n or (count is not None and values.shape[0] != count):
+        rows = "S" if count is None else str(count)
+        raise ValueError(f"{name}: expected an array of shape ({rows}, {n}), got shape {values.shape}")
+    return values.T
+
+
+def _stack(values, count, shape):
+    """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
+    out = np.empty((count, len(values)))
+    for i, value in enumerate(values):
+        out[:, i] = value
+    return out.reshape((count, *shape))
+
+
 def mass_matrix(q, p):
     """The mass matrix M(q), N x N.
 
@@ -480,3 +497,408 @@ def base_parameters(p):
     t7 = L_2*L_2
     t8 = L_1*L_1
     return np.array([L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t8 + m_3*t8 + Lcog1*t1 + m_2*t8, t2 + L_2*m_4 + L_2*m_3, m_4*t7 + Lcog2*t2 + m_3*t7, t3, t5, t5, t4, t6, t6])
+
+
+def mass_matrix_many(q, p):
+    """mass_matrix for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 30 mul, 20 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog3*t2
+    t5 = Lcog4*t3
+    t6 = c4*t3
+    t7 = L_2*m_4
+    t8 = L_2*t6
+    t9 = c3*t2
+    t10 = L_2*m_3
+    t11 = Lcog2*t1 + t5*s4*s4 + L_2*t7 + t4 - t4*s3*s3 + L_2*(t9 + t9 + t10)
+    t12 = c2*(t1 + t7 + t9 + t10) - s2*s4*t3
+    t13 = t11 + L_1*t12
+    t14 = -(L_1*s2*s3*t2)
+    t15 = t8 + L_1*c2*t6
+    return _stack([Lcog1*Lcog1*m_1 + t11 + L_1*(t12 + t12 + L_1*(m_3 + m_2 + m_4)), t13, t14, t15, t13, t11, 0.0, t8, t14, 0.0, t4, 0.0, t15, t8, 0.0, t5], _count, (4, 4))
+
+
+def gravity_many(q, p, g):
+    """gravity for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 42 mul, 21 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gx + s1*gy
+    t2 = c1*gy - s1*gx
+    t3 = c2*t1 + s2*t2
+    t4 = c2*t2 - s2*t1
+    t5 = m_2*t4
+    t6 = m_3*(c3*gz - s3*t3)
+    t7 = m_3*t4
+    t8 = m_4*(c4*t4 + s4*gz)
+    t9 = m_4*t3
+    t10 = s4*m_4*(c4*gz - s4*t4) - c4*t8
+    t11 = Lcog2*t5 - (s4*Lcog4*t9 + L_2*t10) + c3*Lcog3*t7 + L_2*t7
+    return _stack([Lcog1*m_1*t2 + t11 + L_1*(s2*(m_2*t3 + t9 + c3*m_3*(c3*t3 + s3*gz) - s3*t6) + c2*(t7 + t5 - t10)), t11, Lcog3*t6, Lcog4*t8], _count, (4,))
+
+
+def velocity_terms_many(q, qd, p):
+    """velocity_terms for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 56 mul, 25 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t1 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t2 = Lcog4*m_4
+    t3 = L_1*qd1*qd1
+    t4 = c2*t3
+    t5 = s2*t3
+    t6 = qd1 + qd2
+    t7 = m_2*t5
+    t8 = t6*t6
+    t9 = t4 + L_2*t8
+    t10 = s3*t6
+    t11 = c3*t6
+    t12 = qd3*t10
+    t13 = m_3*s3*t9 + t1*t10*t11
+    t14 = m_3*t5 - t1*(t12 + t12)
+    t15 = c4*t6
+    t16 = s4*t6
+    t17 = qd4*t15
+    t18 = m_4*c4*t5 - t2*t15*t16
+    t19 = m_4*t9 + t2*(t17 + t17)
+    t20 = s4*(m_4*s4*t5 - t2*(t16*t16 + qd4*qd4)) + c4*t18
+    t21 = Lcog2*t7 + s4*Lcog4*t19 + L_2*t20 + c3*Lcog3*t14 + L_2*t14
+    return _stack([t21 - L_1*(s2*(m_2*t4 + Lcog2*m_2*t8 + t19 + c3*(m_3*c3*t9 + t1*(t11*t11 + qd3*qd3)) + s3*t13) - c2*(t14 + t7 + t20)), t21, Lcog3*t13, Lcog4*t18], _count, (4,))
+
+
+def inverse_dynamics_many(q, qd, qdd, p, g):
+    """inverse_dynamics for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 75 mul, 44 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = c1*gy - s1*gx
+    t5 = qd1 + qd2
+    t6 = t5*t5
+    t7 = s3*t5
+    t8 = c3*t5
+    t9 = qd3*t7
+    t10 = c4*t5
+    t11 = s4*t5
+    t12 = qd4*t10
+    t13 = c1*gx + s1*gy - L_1*qd1*qd1
+    t14 = t4 + L_1*qdd1
+    t15 = c2*t13 + s2*t14
+    t16 = c2*t14 - s2*t13
+    t17 = qdd1 + qdd2
+    t18 = m_2*t16 + t1*t17
+    t19 = L_2*t6 - t15
+    t20 = t16 + L_2*t17
+    t21 = m_3*(c3*gz + s3*t19) + t2*(qdd3 + t7*t8)
+    t22 = m_3*t20 - t2*(t9 + t9 - c3*t17)
+    t23 = m_4*(s4*gz + c4*t20) + t3*(qdd4 - t10*t11)
+    t24 = m_4*t19 + t3*(t12 + t12 + s4*t17)
+    t25 = s4*(t3*(t11*t11 + qd4*qd4) + m_4*(c4*gz - s4*t20)) - c4*t23
+    t26 = Lcog2*t18 + s4*Lcog4*t24 - L_2*t25 + c3*Lcog3*t22 + L_2*t22
+    return _stack([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + t26 - L_1*(s2*(t1*t6 - m_2*t15 + t24 + c3*(t2*(t8*t8 + qd3*qd3) - m_3*(s3*gz - c3*t19)) + s3*t21) - c2*(t22 + t18 - t25)), t26, Lcog3*t21, Lcog4*t23], _count, (4,))
+
+
+def forward_dynamics_many(q, qd, tau, p, g):
+    """forward_dynamics for S states: q, qd, tau of shape (S, N), one state per row.
+
+    Operations per state: 131 mul, 78 add, 8 sin/cos, 4 div, 4 sqrt."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _tau = _states(tau, 4, "tau", _count)
+    tau1, tau2, tau3, tau4 = _tau
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog3*t2
+    t5 = Lcog4*t3
+    t6 = c4*t3
+    t7 = L_2*m_4
+    t8 = L_2*t6
+    t9 = c3*t2
+    t10 = L_2*m_3
+    t11 = Lcog2*t1 + t5*s4*s4 + L_2*t7 + t4 - t4*s3*s3 + L_2*(t9 + t9 + t10)
+    t12 = c2*(t1 + t7 + t9 + t10) - s2*s4*t3
+    t13 = Lcog1*Lcog1*m_1 + t11 + L_1*(t12 + t12 + L_1*(m_3 + m_2 + m_4))
+    if not np.all(t13 > 0.0):
+        raise np.linalg.LinAlgError("dneforkparperpperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+    t14 = c1*gy - s1*gx
+    t15 = qd1 + qd2
+    t16 = t15*t15
+    t17 = s3*t15
+    t18 = c3*t15
+    t19 = qd3*t17
+    t20 = c4*t15
+    t21 = s4*t15
+    t22 = qd4*t20
+    t23 = c1*gx + s1*gy - L_1*qd1*qd1
+    t24 = s2*t14 + c2*t23
+    t25 = c2*t14 - s2*t23
+    t26 = m_2*t25
+    t27 = L_2*t16 - t24
+    t28 = t2*t17*t18 + m_3*(c3*gz + s3*t27)
+    t29 = t2*(t19 + t19) - m_3*t25
+    t30 = t3*t20*t21 - m_4*(s4*gz + c4*t25)
+    t31 = t3*(t22 + t22) + m_4*t27
+    t32 = s4*(t3*(t21*t21 + qd4*qd4) + m_4*(c4*gz - s4*t25)) + c4*t30
+    t33 = Lcog2*t26 + s4*Lcog4*t31 - L_2*t32 - (c3*Lcog3*t29 + L_2*t29)
+    t34 = 1.0/np.sqrt(t13)
+    t35 = (t11 + L_1*t12)*t34
+    t36 = L_1*s2*s3*t2*t34
+    t37 = (t8 + L_1*c2*t6)*t34
+    t38 = t11 - t35*t35
+    if not np.all(t38 > 0.0):
+        raise np.linalg.LinAlgError("dneforkparperpperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+    t39 = 1.0/np.sqrt(t38)
+    t40 = t39*t35*t36
+    t41 = t39*(t8 - t35*t37)
+    t42 = t4 - (t36*t36 + t40*t40)
+    if not np.all(t42 > 0.0):
+        raise np.linalg.LinAlgError("dneforkparperpperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+    t43 = 1.0/np.sqrt(t42)
+    t44 = t43*(t36*t37 - t40*t41)
+    t45 = t5 - (t44*t44 + t37*t37 + t41*t41)
+    if not np.all(t45 > 0.0):
+        raise np.linalg.LinAlgError("dneforkparperpperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+    t46 = 1.0/np.sqrt(t45)
+    t47 = (tau1 - (Lcog1*m_1*t14 + t33 - L_1*(s2*(t1*t16 - m_2*t24 + t31 + c3*(t2*(t18*t18 + qd3*qd3) - m_3*(s3*gz - c3*t27)) + s3*t28) + c2*(t29 - (t26 - t32)))))*t34
+    t48 = t39*(tau2 - t33 - t35*t47)
+    t49 = t43*(tau3 - Lcog3*t28 + t36*t47 - t40*t48)
+    t50 = t46*t46*(tau4 + Lcog4*t30 - (t44*t49 + t37*t47 + t41*t48))
+    t51 = t43*(t49 - t44*t50)
+    t52 = t39*(t48 - (t40*t51 + t41*t50))
+    return _stack([t34*(t47 - (t37*t50 + t35*t52 - t36*t51)), t52, t51, t50], _count, (4,))
+
+
+def B_many(q, p):
+    """B for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 29 mul, 15 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t1 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t2 = c4*s4
+    t3 = c3*s3
+    t4 = s2*c3
+    t5 = Lcog3*(t3 + t3) + s3*2.0*L_2
+    t6 = c2*s3
+    t7 = 2.0*Lcog4*L_1*m_4
+    t8 = t1*(L_1*(t4 - t6) - (t5 + L_1*(t4 + t6)))
+    t9 = Lcog4*Lcog4*m_4*(t2 + t2)
+    t10 = t9 - s2*c4*t7
+    t11 = t1*t5
+    t12 = -t11
+    return _stack([-(2.0*L_1*s2*(c3*t1 + Lcog2*m_2 + L_2*m_4 + L_2*m_3) + c2*s4*t7), t8, t10, t8, t10, 0.0, 0.0, t12, t9, t12, t9, 0.0, t11, 0.0, 0.0, 0.0, 0.0, 0.0, -t9, 0.0, 0.0, 0.0, 0.0, 0.0], _count, (4, 6))
+
+
+def C_many(q, p):
+    """C for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 35 mul, 16 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t1 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t2 = Lcog4*m_4
+    t3 = c4*s4
+    t4 = L_2*m_4
+    t5 = c3*s3
+    t6 = Lcog4*L_1*m_4
+    t7 = L_1*s2*(c3*t1 + Lcog2*m_2 + t4 + L_2*m_3) + t6*c2*s4
+    t8 = Lcog3*L_1*m_3
+    t9 = (Lcog3*(t5 + t5) + s3*2.0*L_2)*0.5*t1
+    t10 = (t3 + t3)*0.5*Lcog4*t2
+    return _stack([0.0, -t7, -(t8*s2*c3), -(t2*s4*(L_2 + L_1*c2)), t7, 0.0, 0.0, -(s4*Lcog4*t4), t9 + t8*c2*s3, t9, 0.0, 0.0, -(t10 - t6*s2*c4), -t10, 0.0, 0.0], _count, (4, 4))
+
+
+def regressor_many(q, qd, qdd, k, g):
+    """regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 76 mul, 50 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, L_2 = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gy - s1*gx
+    t2 = qd1 + qd2
+    t3 = t2*t2
+    t4 = s3*t2
+    t5 = c3*t2
+    t6 = qd3*t4
+    t7 = t4*t5
+    t8 = c4*t2
+    t9 = s4*t2
+    t10 = qd4*t8
+    t11 = t8*t9
+    t12 = qdd1 + qdd2
+    t13 = t6 - c3*t12
+    t14 = t6 + t13
+    t15 = t10 + s4*t12
+    t16 = c1*gx + s1*gy - qd1*qd1*L_1
+    t17 = t1 + qdd1*L_1
+    t18 = c2*t16 + s2*t17
+    t19 = c2*t17 - s2*t16
+    t20 = t18 - t3*L_2
+    t21 = t19 + t12*L_2
+    t22 = c3*gz - s3*t20
+    t23 = s4*gz + c4*t21
+    t24 = L_2*t21
+    t25 = c3*t21 - t14*L_2
+    t26 = s3*qd3*t5
+    t27 = -(t26 + c3*t13)
+    t28 = t26 - c3*t6
+    t29 = s4*(c4*gz - s4*t21) - c4*t23
+    t30 = L_2*t29
+    t31 = s4*(t9*t9 + qd4*qd4) - c4*(qdd4 - t11)
+    t32 = s4*t20 + L_2*t31
+    t33 = c4*qd4*t9
+    t34 = t33 + s4*t15
+    t35 = -(t33 - s4*t10)
+    return _stack([0.0, t1, 0.0, qdd1, L_1*(s2*t18 + c2*t19), t19 - L_1*(s2*t3 - c2*t12), 0.0, t12, t24 + L_1*(s2*(c3*(s3*gz + c3*t20) - s3*t22) + c2*t21), t25 - L_1*(s2*(c3*(t5*t5 + qd3*qd3) + s3*(qdd3 + t7)) + c2*t14), t27, t28, -(t30 - L_1*(s2*t20 - c2*t29)), -(t32 + L_1*(s2*(t10 + t15) + c2*t31)), t34, t35, 0.0, 0.0, 0.0, 0.0, 0.0, t19, 0.0, t12, t24, t25, t27, t28, -t30, -t32, t34, t35, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t22, t7, qdd3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t23, -t11, qdd4], _count, (4, 16))
+
+
+def base_regressor_many(q, qd, qdd, k, g):
+    """base_regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 57 mul, 39 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, L_2 = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gy - s1*gx
+    t2 = qd1 + qd2
+    t3 = t2*t2
+    t4 = s3*t2
+    t5 = c3*t2
+    t6 = qd3*t4
+    t7 = t4*t5
+    t8 = c4*t2
+    t9 = s4*t2
+    t10 = qd4*t8
+    t11 = t8*t9
+    t12 = qdd1 + qdd2
+    t13 = t6 - c3*t12
+    t14 = t6 + t13
+    t15 = t10 + s4*t12
+    t16 = c1*gx + s1*gy - qd1*qd1*L_1
+    t17 = t1 + qdd1*L_1
+    t18 = c2*t17 - s2*t16
+    t19 = c2*t16 + s2*t17 - t3*L_2
+    t20 = t18 + t12*L_2
+    t21 = c3*t20 - t14*L_2
+    t22 = s3*qd3*t5
+    t23 = -(t22 + c3*t13)
+    t24 = t22 - c3*t6
+    t25 = s4*(t9*t9 + qd4*qd4) - c4*(qdd4 - t11)
+    t26 = s4*t19 + L_2*t25
+    t27 = c4*qd4*t9
+    t28 = t27 + s4*t15
+    t29 = -(t27 - s4*t10)
+    return _stack([t1, qdd1, t18 - L_1*(s2*t3 - c2*t12), t12, t21 - L_1*(s2*(c3*(t5*t5 + qd3*qd3) + s3*(qdd3 + t7)) + c2*t14), t23, t24, -(t26 + L_1*(s2*(t10 + t15) + c2*t25)), t28, t29, 0.0, 0.0, t18, t12, t21, t23, t24, -t26, t28, t29, 0.0, 0.0, 0.0, 0.0, c3*gz - s3*t19, t7, qdd3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, s4*gz + c4*t20, -t11, qdd4], _count, (4, 10))

@@ -88,6 +88,23 @@ def _parameters(p, names=None, label="p"):
     return _vector(p, len(names), label)
 
 
+def _states(x, n, name, count=None):
+    """x as n columns of S states: an array (or nested sequence) of shape (S, n), one state per row."""
+    values = np.asarray(x, dtype=float)
+    if values.ndim != 2 or values.shape[1] != n or (count is not None and values.shape[0] != count):
+        rows = "S" if count is None else str(count)
+        raise ValueError(f"{name}: expected an array of shape ({rows}, {n}), got shape {values.shape}")
+    return values.T
+
+
+def _stack(values, count, shape):
+    """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
+    out = np.empty((count, len(values)))
+    for i, value in enumerate(values):
+        out[:, i] = value
+    return out.reshape((count, *shape))
+
+
 def mass_matrix(q, p):
     """The mass matrix M(q), N x N.
 
@@ -542,3 +559,469 @@ def base_parameters(p):
     t8 = L_1*L_1
     t9 = m_4*t7 + Lcog2*t2 + m_3*t7
     return np.array([L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t8 + m_3*t8 + Lcog1*t1 + m_2*t8, L_2*m_3 + t2 + L_2*m_4, t9, t9, t3, t5, t5, t4, t6, t6])
+
+
+def mass_matrix_many(q, p):
+    """mass_matrix for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 36 mul, 36 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    t7 = c4*t3
+    t8 = s4*t3
+    t9 = t6*s4*s4
+    t10 = L_2*m_4
+    t11 = L_2*(t7 + t7 + t10)
+    t12 = c3*t2
+    t13 = s3*t2
+    t14 = t5*s3*s3
+    t15 = L_2*m_3
+    t16 = L_2*(t12 + t12 + t15)
+    t17 = t4 + t6 - t9 + t11 + t5 - t14 + t16
+    t18 = c2*(t1 + t7 + t10 + t12 + t15) - s2*(t8 + t13)
+    t19 = c2*s2
+    t20 = t5 + L_2*t12
+    t21 = t6 + L_2*t7
+    return _stack([Lcog1*Lcog1*m_1 + t17 + s2*s2*(t9 + t14 - t17) - (t6*c4*s4 + L_2*t8 + t5*c3*s3 + L_2*t13)*(t19 + t19) + L_1*(t18 + t18 + L_1*(m_3 + m_2 + m_4)), 0.0, 0.0, 0.0, 0.0, t4 + t6 + t11 + t5 + t16, t20, t21, 0.0, t20, t5, 0.0, 0.0, t21, 0.0, t6], _count, (4, 4))
+
+
+def gravity_many(q, p, g):
+    """gravity for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 46 mul, 24 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t1 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t2 = Lcog4*m_4
+    s24 = s2*c4 + c2*s4
+    s23 = s2*c3 + c2*s3
+    t3 = L_2*m_3 + Lcog2*m_2 + L_2*m_4
+    t4 = c2*t3
+    t5 = t1*(c2*c3 - s2*s3)
+    t6 = t2*(c2*c4 - s2*s4)
+    t7 = t6 + t5 + t4 + L_1*m_4 + L_1*m_3 + Lcog1*m_1 + L_1*m_2
+    t8 = t2*s24 + s2*t3 + t1*s23
+    return _stack([-(gx*s1*t7 - gy*c1*t7), gz*(t6 + t4 + t5) - (gx*c1*t8 + gy*s1*t8), gz*t5 - (gx*t1*c1*s23 + gy*t1*s1*s23), gz*t6 - (gx*t2*c1*s24 + gy*t2*s1*s24)], _count, (4,))
+
+
+def velocity_terms_many(q, qd, p):
+    """velocity_terms for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 83 mul, 44 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = L_1*qd1*qd1
+    t5 = s2*t4
+    t6 = s2*qd1
+    t7 = c2*qd1
+    t8 = qd2*t7
+    t9 = qd2*t6
+    t10 = t6*t7
+    t11 = t9 + t9
+    t12 = t1*t11
+    t13 = L_2*t11
+    t14 = c2*t4 + L_2*(t7*t7 + qd2*qd2)
+    t15 = t5 + L_2*t10
+    t16 = c3*t6 + s3*t7
+    t17 = c3*t7 - s3*t6
+    t18 = qd2 + qd3
+    t19 = m_3*(c3*t15 + s3*t14) + t2*t16*t17
+    t20 = m_3*t13 + t2*(c3*t9 + s3*t8 + qd3*t16 + t16*t18)
+    t21 = Lcog3*t20
+    t22 = Lcog3*t19
+    t23 = c4*t6 + s4*t7
+    t24 = c4*t7 - s4*t6
+    t25 = qd2 + qd4
+    t26 = m_4*(c4*t15 + s4*t14) + t3*t23*t24
+    t27 = m_4*t13 + t3*(c4*t9 + s4*t8 + qd4*t23 + t23*t25)
+    t28 = Lcog4*t27
+    t29 = Lcog4*t26
+    return _stack([s2*(s4*t28 + s3*t21) - c2*(Lcog2*t12 + c4*t28 + L_2*t27 + c3*t21 + L_2*t20) - L_1*(t20 + t12 + t27), Lcog2*(m_2*t5 + t1*t10) + t29 - L_2*(s4*(m_4*(c4*t14 - s4*t15) + t3*(t24*t24 + t25*t25)) - c4*t26) + t22 - L_2*(s3*(m_3*(c3*t14 - s3*t15) + t2*(t17*t17 + t18*t18)) - c3*t19), t22, t29], _count, (4,))
+
+
+def inverse_dynamics_many(q, qd, qdd, p, g):
+    """inverse_dynamics for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 97 mul, 61 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = c1*gy - s1*gx
+    t5 = s2*qd1
+    t6 = c2*qd1
+    t7 = qd2*t5
+    t8 = c3*t5 + s3*t6
+    t9 = c3*t6 - s3*t5
+    t10 = qd2 + qd3
+    t11 = c4*t5 + s4*t6
+    t12 = c4*t6 - s4*t5
+    t13 = qd2 + qd4
+    t14 = c1*gx + s1*gy - L_1*qd1*qd1
+    t15 = t4 + L_1*qdd1
+    t16 = c2*gz - s2*t14
+    t17 = qd2*t6 + s2*qdd1
+    t18 = t7 - c2*qdd1
+    t19 = qdd2 + t5*t6
+    t20 = t7 + t18
+    t21 = m_2*t15 - t1*t20
+    t22 = L_2*(t6*t6 + qd2*qd2) - (s2*gz + c2*t14)
+    t23 = t16 + L_2*t19
+    t24 = t15 - L_2*t20
+    t25 = m_3*(c3*t23 + s3*t22) + t2*(t8*t9 + qdd2 + qdd3)
+    t26 = m_3*t24 - t2*(t8*t10 + qd3*t8 + c3*t18 + s3*t17)
+    t27 = Lcog3*t26
+    t28 = Lcog3*t25
+    t29 = m_4*(c4*t23 + s4*t22) + t3*(t11*t12 + qdd2 + qdd4)
+    t30 = m_4*t24 - t3*(t11*t13 + qd4*t11 + c4*t18 + s4*t17)
+    t31 = Lcog4*t30
+    t32 = Lcog4*t29
+    return _stack([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) - (s2*(s4*t31 + s3*t27) - c2*(Lcog2*t21 + c4*t31 + L_2*t30 + c3*t27 + L_2*t26) - L_1*(t26 + t21 + t30)), Lcog2*(m_2*t16 + t1*t19) + t32 - L_2*(s4*(t3*(t12*t12 + t13*t13) + m_4*(c4*t22 - s4*t23)) - c4*t29) + t28 - L_2*(s3*(t2*(t9*t9 + t10*t10) + m_3*(c3*t22 - s3*t23)) - c3*t25), t28, t32], _count, (4,))
+
+
+def forward_dynamics_many(q, qd, tau, p, g):
+    """forward_dynamics for S states: q, qd, tau of shape (S, N), one state per row.
+
+    Operations per state: 146 mul, 101 add, 8 sin/cos, 4 div, 4 sqrt."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _tau = _states(tau, 4, "tau", _count)
+    tau1, tau2, tau3, tau4 = _tau
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    t7 = c4*t3
+    t8 = s4*t3
+    t9 = t6*s4*s4
+    t10 = L_2*m_4
+    t11 = L_2*(t7 + t7 + t10)
+    t12 = c3*t2
+    t13 = s3*t2
+    t14 = t5*s3*s3
+    t15 = L_2*m_3
+    t16 = L_2*(t12 + t12 + t15)
+    t17 = t4 + t6 - t9 + t11 + t5 - t14 + t16
+    t18 = t4 + t6 + t11 + t5 + t16
+    if not np.all(t18 > 0.0):
+        raise np.linalg.LinAlgError("dneforkperpparpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+    t19 = c2*(t1 + t7 + t10 + t12 + t15) - s2*(t8 + t13)
+    t20 = c2*s2
+    t21 = Lcog1*Lcog1*m_1 + t17 + s2*s2*(t9 + t14 - t17) - (t6*c4*s4 + L_2*t8 + t5*c3*s3 + L_2*t13)*(t20 + t20) + L_1*(t19 + t19 + L_1*(m_3 + m_2 + m_4))
+    if not np.all(t21 > 0.0):
+        raise np.linalg.LinAlgError("dneforkperpparpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+    t22 = c1*gy - s1*gx
+    t23 = s2*qd1
+    t24 = c2*qd1
+    t25 = qd2*t24
+    t26 = qd2*t23
+    t27 = t23*t24
+    t28 = t26 + t26
+    t29 = c3*t23 + s3*t24
+    t30 = c3*t24 - s3*t23
+    t31 = qd2 + qd3
+    t32 = c4*t23 + s4*t24
+    t33 = c4*t24 - s4*t23
+    t34 = qd2 + qd4
+    t35 = c1*gx + s1*gy - L_1*qd1*qd1
+    t36 = c2*gz - s2*t35
+    t37 = L_2*(t24*t24 + qd2*qd2) - (s2*gz + c2*t35)
+    t38 = m_2*t22 - t1*t28
+    t39 = L_2*t27 + t36
+    t40 = t22 - L_2*t28
+    t41 = t2*t29*t30 + m_3*(s3*t37 + c3*t39)
+    t42 = t2*(c3*t26 + s3*t25 + qd3*t29 + t29*t31) - m_3*t40
+    t43 = Lcog3*t42
+    t44 = Lcog3*t41
+    t45 = t3*t32*t33 + m_4*(s4*t37 + c4*t39)
+    t46 = t3*(c4*t26 + s4*t25 + qd4*t32 + t32*t34) - m_4*t40
+    t47 = Lcog4*t46
+    t48 = Lcog4*t45
+    t49 = 1.0/np.sqrt(t21)
+    t50 = 1.0/np.sqrt(t18)
+    t51 = (t5 + L_2*t12)*t50
+    t52 = (t6 + L_2*t7)*t50
+    t53 = t5 - t51*t51
+    if not np.all(t53 > 0.0):
+        raise np.linalg.LinAlgError("dneforkperpparpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+    t54 = 1.0/np.sqrt(t53)
+    t55 = t54*t51*t52
+    t56 = t6 - (t52*t52 + t55*t55)
+    if not np.all(t56 > 0.0):
+        raise np.linalg.LinAlgError("dneforkperpparpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+    t57 = 1.0/np.sqrt(t56)
+    t58 = (tau2 - (Lcog2*(t1*t27 + m_2*t36) + t48 - L_2*(s4*(t3*(t33*t33 + t34*t34) + m_4*(c4*t37 - s4*t39)) - c4*t45) + t44 - L_2*(s3*(t2*(t30*t30 + t31*t31) + m_3*(c3*t37 - s3*t39)) - c3*t41)))*t50
+    t59 = t54*(tau3 - t44 - t51*t58)
+    t60 = t57*t57*(tau4 - t48 - (t52*t58 - t55*t59))
+    t61 = t54*(t59 + t55*t60)
+    return _stack([t49*(tau1 - (Lcog1*m_1*t22 + s2*(s4*t47 + s3*t43) + c2*(Lcog2*t38 - (c4*t47 + L_2*t46) - (c3*t43 + L_2*t42)) - L_1*(t42 - (t38 - t46))))*t49, t50*(t58 - (t51*t61 + t52*t60)), t61, t60], _count, (4,))
+
+
+def B_many(q, p):
+    """B for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 63 mul, 32 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = L_2*m_4
+    t5 = L_2*m_3
+    t6 = c2*s2
+    s2x2 = t6 + t6
+    t7 = L_2*L_2
+    t8 = s2*s2 - c2*c2
+    s2x24 = c4*s2x2 - s4*t8
+    s2x23 = c3*s2x2 - s3*t8
+    s2x22x3 = c3*s2x23 - s3*(c3*t8 + s3*s2x2)
+    s2x22x4 = c4*s2x24 - s4*(c4*t8 + s4*s2x2)
+    s24 = s2*c4 + c2*s4
+    s23 = s2*c3 + c2*s3
+    t9 = 2.0*L_1
+    t10 = 2.0*Lcog3*t5
+    t11 = 2.0*Lcog4*t4
+    return _stack([-(s2x24*t11 + s2x23*t10 + s24*2.0*Lcog4*L_1*m_4 + s23*2.0*Lcog3*L_1*m_3 + s2*2.0*L_1*(t5 + t1 + t4) + Lcog4*t3*s2x22x4 + s2x2*(m_4*t7 + Lcog2*t1 + m_3*t7) + Lcog3*t2*s2x22x3), -(t2*(s23*t9 + Lcog3*s2x22x3 + L_2*s3 + L_2*s2x23)), -(t3*(s24*t9 + Lcog4*s2x22x4 + L_2*s4 + L_2*s2x24)), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -(s3*t10), -(s4*t11), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], _count, (4, 6))
+
+
+def C_many(q, p):
+    """C for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 63 mul, 29 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = L_2*m_4
+    t5 = L_2*m_3
+    t6 = c2*s2
+    s2x2 = t6 + t6
+    t7 = L_2*L_2
+    t8 = s2*s2 - c2*c2
+    s2x24 = c4*s2x2 - s4*t8
+    s2x23 = c3*s2x2 - s3*t8
+    s2x22x3 = c3*s2x23 - s3*(c3*t8 + s3*s2x2)
+    s2x22x4 = c4*s2x24 - s4*(c4*t8 + s4*s2x2)
+    s24 = s2*c4 + c2*s4
+    s23 = s2*c3 + c2*s3
+    t9 = Lcog3*t5
+    t10 = Lcog4*t4
+    t11 = s3*t9
+    t12 = s4*t10
+    t13 = 2.0*L_1
+    return _stack([0.0, 0.0, 0.0, 0.0, s2x24*t10 + s2x23*t9 + s24*Lcog4*L_1*m_4 + s23*Lcog3*L_1*m_3 + s2x22x4*0.5*Lcog4*t3 + s2x22x3*0.5*Lcog3*t2 + s2x2*0.5*(m_4*t7 + Lcog2*t1 + m_3*t7) + s2*L_1*(t5 + t1 + t4), 0.0, -t11, -t12, (s23*t13 + Lcog3*s2x22x3 + L_2*s3 + L_2*s2x23)*0.5*t2, t11, 0.0, 0.0, (s24*t13 + Lcog4*s2x22x4 + L_2*s4 + L_2*s2x24)*0.5*t3, t12, 0.0, 0.0], _count, (4, 4))
+
+
+def regressor_many(q, qd, qdd, k, g):
+    """regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 108 mul, 69 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, L_2 = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gy - s1*gx
+    t2 = s2*qd1
+    t3 = c2*qd1
+    t4 = qd2*t3
+    t5 = qd2*t2
+    t6 = t2*t3
+    t7 = c3*t2 + s3*t3
+    t8 = c3*t3 - s3*t2
+    t9 = qd2 + qd3
+    t10 = t7*t8
+    t11 = t7*t9
+    t12 = t8*t9
+    t13 = c4*t2 + s4*t3
+    t14 = c4*t3 - s4*t2
+    t15 = qd2 + qd4
+    t16 = t13*t14
+    t17 = t13*t15
+    t18 = t14*t15
+    t19 = t4 + s2*qdd1
+    t20 = t5 - c2*qdd1
+    t21 = t5 + t20
+    t22 = qd3*t7 + c3*t20 + s3*t19
+    t23 = qdd2 + qdd3
+    t24 = t11 + t22
+    t25 = qd4*t13 + c4*t20 + s4*t19
+    t26 = qdd2 + qdd4
+    t27 = t17 + t25
+    t28 = c1*gx + s1*gy - qd1*qd1*L_1
+    t29 = t1 + qdd1*L_1
+    t30 = c2*gz - s2*t28
+    t31 = s2*gz + c2*t28 - (t3*t3 + qd2*qd2)*L_2
+    t32 = t30 + (qdd2 + t6)*L_2
+    t33 = t29 - t21*L_2
+    t34 = c3*t32 - s3*t31
+    t35 = c4*t32 - s4*t31
+    t36 = s2*t4
+    t37 = c2*L_2*t33 + L_1*t33
+    t38 = c3*t12
+    t39 = s3*t12
+    t40 = c4*t18
+    t41 = s4*t18
+    return _stack([0.0, t1, 0.0, qdd1, L_1*t29, c2*t29 - t21*L_1, -(t36 + c2*t20), t36 - c2*t5, t37, -(s2*s3*t33 - c2*(c3*t33 - t24*L_2) + t24*L_1), -(s2*(t38 - s3*t22) + c2*(t39 + c3*t22)), s2*(t38 + s3*t11) + c2*(t39 - c3*t11), t37, -(s2*s4*t33 - c2*(c4*t33 - t27*L_2) + t27*L_1), -(s2*(t40 - s4*t25) + c2*(t41 + c4*t25)), s2*(t40 + s4*t17) + c2*(t41 - c4*t17), 0.0, 0.0, 0.0, 0.0, 0.0, t30, t6, qdd2, L_2*(s3*(c3*t31 + s3*t32) + c3*t34), t34 - L_2*(s3*(t8*t8 + t9*t9) - c3*(t10 + t23)), t10, t23, L_2*(s4*(c4*t31 + s4*t32) + c4*t35), t35 - L_2*(s4*(t14*t14 + t15*t15) - c4*(t16 + t26)), t16, t26, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t34, t10, t23, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t35, t16, t26], _count, (4, 16))
+
+
+def base_regressor_many(q, qd, qdd, k, g):
+    """base_regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 94 mul, 64 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, L_2 = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gy - s1*gx
+    t2 = s2*qd1
+    t3 = c2*qd1
+    t4 = qd2*t3
+    t5 = qd2*t2
+    t6 = t2*t3
+    t7 = c3*t2 + s3*t3
+    t8 = c3*t3 - s3*t2
+    t9 = qd2 + qd3
+    t10 = t7*t8
+    t11 = t7*t9
+    t12 = t8*t9
+    t13 = c4*t2 + s4*t3
+    t14 = c4*t3 - s4*t2
+    t15 = qd2 + qd4
+    t16 = t13*t14
+    t17 = t13*t15
+    t18 = t14*t15
+    t19 = t4 + s2*qdd1
+    t20 = t5 - c2*qdd1
+    t21 = t5 + t20
+    t22 = qd3*t7 + c3*t20 + s3*t19
+    t23 = qdd2 + qdd3
+    t24 = t11 + t22
+    t25 = qd4*t13 + c4*t20 + s4*t19
+    t26 = qdd2 + qdd4
+    t27 = t17 + t25
+    t28 = c1*gx + s1*gy - qd1*qd1*L_1
+    t29 = t1 + qdd1*L_1
+    t30 = c2*gz - s2*t28
+    t31 = s2*gz + c2*t28 - (t3*t3 + qd2*qd2)*L_2
+    t32 = t30 + (qdd2 + t6)*L_2
+    t33 = t29 - t21*L_2
+    t34 = c3*t32 - s3*t31
+    t35 = c4*t32 - s4*t31
+    t36 = s2*t4
+    t37 = c3*t12
+    t38 = s3*t12
+    t39 = c4*t18
+    t40 = s4*t18
+    return _stack([t1, qdd1, c2*t29 - t21*L_1, -(t36 + c2*t20), t36 - c2*t5, -(s2*s3*t33 - c2*(c3*t33 - t24*L_2) + t24*L_1), -(s2*(t37 - s3*t22) + c2*(t38 + c3*t22)), s2*(t37 + s3*t11) + c2*(t38 - c3*t11), -(s2*s4*t33 - c2*(c4*t33 - t27*L_2) + t27*L_1), -(s2*(t39 - s4*t25) + c2*(t40 + c4*t25)), s2*(t39 + s4*t17) + c2*(t40 - c4*t17), 0.0, 0.0, t30, t6, qdd2, t34 - L_2*(s3*(t8*t8 + t9*t9) - c3*(t10 + t23)), t10, t23, t35 - L_2*(s4*(t14*t14 + t15*t15) - c4*(t16 + t26)), t16, t26, 0.0, 0.0, 0.0, 0.0, 0.0, t34, t10, t23, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t35, t16, t26], _count, (4, 11))

@@ -88,6 +88,23 @@ def _parameters(p, names=None, label="p"):
     return _vector(p, len(names), label)
 
 
+def _states(x, n, name, count=None):
+    """x as n columns of S states: an array (or nested sequence) of shape (S, n), one state per row."""
+    values = np.asarray(x, dtype=float)
+    if values.ndim != 2 or values.shape[1] != n or (count is not None and values.shape[0] != count):
+        rows = "S" if count is None else str(count)
+        raise ValueError(f"{name}: expected an array of shape ({rows}, {n}), got shape {values.shape}")
+    return values.T
+
+
+def _stack(values, count, shape):
+    """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
+    out = np.empty((count, len(values)))
+    for i, value in enumerate(values):
+        out[:, i] = value
+    return out.reshape((count, *shape))
+
+
 def mass_matrix(q, p):
     """The mass matrix M(q), N x N.
 
@@ -585,3 +602,512 @@ def base_parameters(p):
     t8 = L_2*L_2
     t9 = m_4*t8 + Lcog2*t2 + m_3*t8
     return np.array([L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t7 + m_3*t7 + Lcog1*t1 + m_2*t7, L_2*m_3 + t2 + L_2*m_4, t9, t9, t3, t5, t5, t4, t6, t6])
+
+
+def mass_matrix_many(q, p):
+    """mass_matrix for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 39 mul, 37 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    t7 = c4*t3
+    t8 = t6*s4*s4
+    t9 = L_2*m_4
+    t10 = L_2*(t7 + t7 + t9)
+    t11 = c3*t2
+    t12 = s3*t2
+    t13 = t5*s3*s3
+    t14 = L_2*m_3
+    t15 = L_2*(t11 + t11 + t14)
+    t16 = t4 + t6 + t10 + t5 - t13 + t15
+    t17 = c2*(t1 + t7 + t9 + t11 + t14) - s2*t12
+    t18 = c2*s2
+    t19 = -(s2*(t6*c4*s4 + L_2*s4*t3))
+    t20 = t5 + L_2*t11
+    t21 = -(c2*(t6 + L_2*t7) + L_1*t7)
+    return _stack([Lcog1*Lcog1*m_1 + t16 + s2*s2*(t8 + t13 - t16) - (t5*c3*s3 + L_2*t12)*(t18 + t18) + L_1*(t17 + t17 + L_1*(m_3 + m_2 + m_4)), t19, 0.0, t21, t19, t4 + t6 - t8 + t10 + t5 + t15, t20, 0.0, 0.0, t20, t5, 0.0, t21, 0.0, 0.0, t6], _count, (4, 4))
+
+
+def gravity_many(q, p, g):
+    """gravity for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 47 mul, 25 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gx + s1*gy
+    t2 = c1*gy - s1*gx
+    t3 = c2*t1 + s2*gz
+    t4 = c2*gz - s2*t1
+    t5 = m_2*t2
+    t6 = m_3*(c3*t4 - s3*t3)
+    t7 = m_3*t2
+    t8 = Lcog3*t7
+    t9 = Lcog3*t6
+    t10 = m_4*(c4*t2 + s4*t3)
+    t11 = m_4*t4
+    t12 = Lcog4*t11
+    t13 = Lcog4*t10
+    t14 = s4*m_4*(c4*t3 - s4*t2) - c4*t10
+    return _stack([Lcog1*m_1*t2 - (s2*(s4*t12 + s3*t8) - c2*(Lcog2*t5 + t13 - L_2*t14 + c3*t8 + L_2*t7) - L_1*(t7 + t5 - t14)), Lcog2*m_2*t4 + c4*t12 + L_2*t11 + t9 + L_2*(s3*m_3*(c3*t3 + s3*t4) + c3*t6), t9, -t13], _count, (4,))
+
+
+def velocity_terms_many(q, qd, p):
+    """velocity_terms for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 82 mul, 45 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = L_1*qd1*qd1
+    t5 = s2*t4
+    t6 = s2*qd1
+    t7 = c2*qd1
+    t8 = qd2*t7
+    t9 = qd2*t6
+    t10 = t6*t7
+    t11 = t9 + t9
+    t12 = t1*t11
+    t13 = L_2*t11
+    t14 = c2*t4 + L_2*(t7*t7 + qd2*qd2)
+    t15 = t5 + L_2*t10
+    t16 = c3*t6 + s3*t7
+    t17 = c3*t7 - s3*t6
+    t18 = qd2 + qd3
+    t19 = m_3*(c3*t15 + s3*t14) + t2*t16*t17
+    t20 = m_3*t13 + t2*(c3*t9 + s3*t8 + qd3*t16 + t16*t18)
+    t21 = Lcog3*t20
+    t22 = Lcog3*t19
+    t23 = c4*t6 + s4*qd2
+    t24 = c4*qd2 - s4*t6
+    t25 = qd4 - t7
+    t26 = m_4*(c4*t13 + s4*t14) + t3*(t9 + t23*t24)
+    t27 = m_4*t15 - t3*(s4*t8 + qd4*t23 + t23*t25)
+    t28 = Lcog4*t27
+    t29 = Lcog4*t26
+    t30 = s4*(m_4*(c4*t14 - s4*t13) + t3*(t24*t24 + t25*t25)) - c4*t26
+    return _stack([-(s2*(s4*t28 - s3*t21) + c2*(Lcog2*t12 + t29 - L_2*t30 + c3*t21 + L_2*t20) + L_1*(t20 + t12 - t30)), Lcog2*(m_2*t5 + t1*t10) + c4*t28 + L_2*t27 + t22 - L_2*(s3*(m_3*(c3*t14 - s3*t15) + t2*(t17*t17 + t18*t18)) - c3*t19), t22, t29], _count, (4,))
+
+
+def inverse_dynamics_many(q, qd, qdd, p, g):
+    """inverse_dynamics for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 97 mul, 62 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = c1*gy - s1*gx
+    t5 = s2*qd1
+    t6 = c2*qd1
+    t7 = qd2*t5
+    t8 = c3*t5 + s3*t6
+    t9 = c3*t6 - s3*t5
+    t10 = qd2 + qd3
+    t11 = c4*t5 + s4*qd2
+    t12 = c4*qd2 - s4*t5
+    t13 = qd4 - t6
+    t14 = c1*gx + s1*gy - L_1*qd1*qd1
+    t15 = t4 + L_1*qdd1
+    t16 = c2*gz - s2*t14
+    t17 = qd2*t6 + s2*qdd1
+    t18 = t7 - c2*qdd1
+    t19 = qdd2 + t5*t6
+    t20 = t7 + t18
+    t21 = m_2*t15 - t1*t20
+    t22 = L_2*(t6*t6 + qd2*qd2) - (s2*gz + c2*t14)
+    t23 = t16 + L_2*t19
+    t24 = t15 - L_2*t20
+    t25 = m_3*(c3*t23 + s3*t22) + t2*(t8*t9 + qdd2 + qdd3)
+    t26 = m_3*t24 - t2*(t8*t10 + qd3*t8 + c3*t18 + s3*t17)
+    t27 = Lcog3*t26
+    t28 = Lcog3*t25
+    t29 = m_4*(c4*t24 - s4*t22) - t3*(t11*t12 + qdd4 + t18)
+    t30 = m_4*t23 - t3*(t11*t13 + qd4*t11 - (c4*qdd2 - s4*t17))
+    t31 = Lcog4*t30
+    t32 = Lcog4*t29
+    t33 = s4*(t3*(t12*t12 + t13*t13) + m_4*(c4*t22 + s4*t24)) + c4*t29
+    return _stack([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) - (s2*(s4*t31 + s3*t27) - c2*(Lcog2*t21 + t32 + L_2*t33 + c3*t27 + L_2*t26) - L_1*(t26 + t21 + t33)), Lcog2*(m_2*t16 + t1*t19) + c4*t31 + L_2*t30 + t28 - L_2*(s3*(t2*(t9*t9 + t10*t10) + m_3*(c3*t22 - s3*t23)) - c3*t25), t28, -t32], _count, (4,))
+
+
+def forward_dynamics_many(q, qd, tau, p, g):
+    """forward_dynamics for S states: q, qd, tau of shape (S, N), one state per row.
+
+    Operations per state: 157 mul, 106 add, 8 sin/cos, 4 div, 4 sqrt."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _tau = _states(tau, 4, "tau", _count)
+    tau1, tau2, tau3, tau4 = _tau
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    t7 = c4*t3
+    t8 = t6*s4*s4
+    t9 = L_2*m_4
+    t10 = L_2*(t7 + t7 + t9)
+    t11 = c3*t2
+    t12 = s3*t2
+    t13 = t5*s3*s3
+    t14 = L_2*m_3
+    t15 = L_2*(t11 + t11 + t14)
+    t16 = t4 + t6 + t10 + t5 - t13 + t15
+    t17 = c2*(t1 + t7 + t9 + t11 + t14) - s2*t12
+    t18 = c2*s2
+    t19 = Lcog1*Lcog1*m_1 + t16 + s2*s2*(t8 + t13 - t16) - (t5*c3*s3 + L_2*t12)*(t18 + t18) + L_1*(t17 + t17 + L_1*(m_3 + m_2 + m_4))
+    if not np.all(t19 > 0.0):
+        raise np.linalg.LinAlgError("dneforkperpparperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+    t20 = c1*gy - s1*gx
+    t21 = s2*qd1
+    t22 = c2*qd1
+    t23 = qd2*t22
+    t24 = qd2*t21
+    t25 = t21*t22
+    t26 = t24 + t24
+    t27 = c3*t21 + s3*t22
+    t28 = c3*t22 - s3*t21
+    t29 = qd2 + qd3
+    t30 = c4*t21 + s4*qd2
+    t31 = c4*qd2 - s4*t21
+    t32 = qd4 - t22
+    t33 = c1*gx + s1*gy - L_1*qd1*qd1
+    t34 = c2*gz - s2*t33
+    t35 = L_2*(t22*t22 + qd2*qd2) - (s2*gz + c2*t33)
+    t36 = m_2*t20 - t1*t26
+    t37 = L_2*t25 + t34
+    t38 = t20 - L_2*t26
+    t39 = t2*t27*t28 + m_3*(s3*t35 + c3*t37)
+    t40 = t2*(c3*t24 + s3*t23 + qd3*t27 + t27*t29) - m_3*t38
+    t41 = Lcog3*t40
+    t42 = Lcog3*t39
+    t43 = t3*(t24 + t30*t31) + m_4*(s4*t35 - c4*t38)
+    t44 = t3*(s4*t23 + qd4*t30 + t30*t32) - m_4*t37
+    t45 = Lcog4*t44
+    t46 = Lcog4*t43
+    t47 = s4*(t3*(t31*t31 + t32*t32) + m_4*(c4*t35 + s4*t38)) - c4*t43
+    t48 = 1.0/np.sqrt(t19)
+    t49 = s2*(t6*c4*s4 + L_2*s4*t3)*t48
+    t50 = (c2*(t6 + L_2*t7) + L_1*t7)*t48
+    t51 = t4 + t6 - t8 + t10 + t5 + t15 - t49*t49
+    if not np.all(t51 > 0.0):
+        raise np.linalg.LinAlgError("dneforkperpparperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+    t52 = 1.0/np.sqrt(t51)
+    t53 = (t5 + L_2*t11)*t52
+    t54 = t52*t49*t50
+    t55 = t5 - t53*t53
+    if not np.all(t55 > 0.0):
+        raise np.linalg.LinAlgError("dneforkperpparperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+    t56 = 1.0/np.sqrt(t55)
+    t57 = t56*t53*t54
+    t58 = t6 - (t57*t57 + t50*t50 + t54*t54)
+    if not np.all(t58 > 0.0):
+        raise np.linalg.LinAlgError("dneforkperpparperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+    t59 = 1.0/np.sqrt(t58)
+    t60 = (tau1 - (Lcog1*m_1*t20 + s2*(s4*t45 + s3*t41) + c2*(Lcog2*t36 - (t46 - L_2*t47) - (c3*t41 + L_2*t40)) - L_1*(t40 - (t36 + t47))))*t48
+    t61 = t52*(tau2 - (Lcog2*(t1*t25 + m_2*t34) - (c4*t45 + L_2*t44) + t42 - L_2*(s3*(t2*(t28*t28 + t29*t29) + m_3*(c3*t35 - s3*t37)) - c3*t39)) + t49*t60)
+    t62 = t56*(tau3 - t42 - t53*t61)
+    t63 = t59*t59*(tau4 - t46 - (t57*t62 - (t50*t60 + t54*t61)))
+    t64 = t56*(t62 - t57*t63)
+    t65 = t52*(t61 - (t53*t64 - t54*t63))
+    return _stack([t48*(t60 + t49*t65 + t50*t63), t65, t64, t63], _count, (4,))
+
+
+def B_many(q, p):
+    """B for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 92 mul, 51 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog4*t3
+    t5 = c4*s4
+    s2x4 = t5 + t5
+    t6 = L_2*m_4
+    t7 = L_2*m_3
+    t8 = c2*s2
+    s2x2 = t8 + t8
+    t9 = L_2*L_2
+    t10 = s2*s2 - c2*c2
+    t11 = s2*c4
+    t12 = c2*s4
+    s24 = t11 + t12
+    s2m4 = t11 - t12
+    s2x23 = c3*s2x2 - s3*t10
+    t13 = c4*t10
+    t14 = s4*s2x2
+    t15 = c4*s2x2
+    t16 = s4*t10
+    s2x24 = t15 - t16
+    s2x2m4 = t15 + t16
+    s2x22x3 = c3*s2x23 - s3*(c3*t10 + s3*s2x2)
+    s23 = s2*c3 + c2*s3
+    t17 = s4*s4 - c4*c4
+    t18 = 0.25*t4
+    s2x2m2x4 = c4*s2x2m4 + s4*(t13 - t14)
+    s2x22x4 = c4*s2x24 - s4*(t13 + t14)
+    t19 = 2.0*L_2
+    t20 = Lcog4*L_1*m_4
+    t21 = Lcog4*t6
+    t22 = 4.0*L_1
+    t23 = 2.0*Lcog3*t7
+    t24 = t3*s2*(c4*t19 + Lcog4 - Lcog4*t17)
+    return _stack([-(s2x23*t23 + s23*2.0*Lcog3*L_1*m_3 + s2x2m4*t21 + s2x24*t21 + s2m4*t20 + s24*t20 + t18*s2x22x4 + t18*s2x2m2x4 + s2*2.0*L_1*(t7 + t1 + t6) + s2x2*0.25*(4.0*m_4*t9 + 4.0*m_3*t9 + 2.0*t4 + 4.0*Lcog2*t1) + Lcog3*t2*s2x22x3), -(t2*(s23*2.0*L_1 + Lcog3*s2x22x3 + L_2*s3 + L_2*s2x23)), -((s2x24*t19 + s4*4.0*L_2 + s24*t22 + Lcog4*s2x22x4 - (s2x4*2.0*Lcog4 + s2x2m4*t19 + Lcog4*s2x2m2x4 + s2m4*t22))*0.25*t3), 0.0, t4*s2*(1.0 + t17), 0.0, 0.0, 0.0, -t24, -(s3*t23), -(t3*(Lcog4*s2x4 + s4*t19)), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t24, 0.0, 0.0, 0.0, 0.0, 0.0], _count, (4, 6))
+
+
+def C_many(q, p):
+    """C for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 91 mul, 44 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog4*t3
+    t5 = c4*s4
+    s2x4 = t5 + t5
+    t6 = L_2*m_4
+    t7 = L_2*m_3
+    t8 = c2*s2
+    s2x2 = t8 + t8
+    t9 = L_2*L_2
+    t10 = s2*s2 - c2*c2
+    t11 = s2*c4
+    t12 = c2*s4
+    s24 = t11 + t12
+    s2m4 = t11 - t12
+    s2x23 = c3*s2x2 - s3*t10
+    t13 = c4*t10
+    t14 = s4*s2x2
+    t15 = c4*s2x2
+    t16 = s4*t10
+    s2x24 = t15 - t16
+    s2x2m4 = t15 + t16
+    s2x22x3 = c3*s2x23 - s3*(c3*t10 + s3*s2x2)
+    s23 = s2*c3 + c2*s3
+    s2x2m2x4 = c4*s2x2m4 + s4*(t13 - t14)
+    t17 = 0.125*t4
+    s2x22x4 = c4*s2x24 - s4*(t13 + t14)
+    t18 = 2.0*L_2
+    t19 = Lcog4*s2x4 + s4*t18
+    t20 = 0.5*t3
+    t21 = Lcog3*t7
+    t22 = 0.5*Lcog4*L_1*m_4
+    t23 = 0.5*Lcog4*t6
+    t24 = s3*t21
+    t25 = 4.0*L_1
+    return _stack([0.0, -(t20*c2*t19), 0.0, t3*s4*(L_1 + L_2*c2), s2x2m4*t23 + s2x24*t23 + s2m4*t22 + s24*t22 + s2x23*t21 + s23*Lcog3*L_1*m_3 + t17*s2x22x4 + s2x2m2x4*t17 + 0.5*Lcog3*t2*s2x22x3 + s2x2*0.125*(4.0*m_4*t9 + 4.0*m_3*t9 + 2.0*t4 + 4.0*Lcog2*t1) + s2*L_1*(t7 + t1 + t6), 0.0, -t24, 0.0, (s23*2.0*L_1 + Lcog3*s2x22x3 + L_2*s3 + L_2*s2x23)*0.5*t2, t24, 0.0, 0.0, (s4*4.0*L_2 + s24*t25 + s2x24*t18 - (s2x4*2.0*Lcog4 + s2x2m4*t18 + s2m4*t25 - (Lcog4*s2x22x4 - Lcog4*s2x2m2x4)))*0.125*t3, t19*t20, 0.0, 0.0], _count, (4, 4))
+
+
+def regressor_many(q, qd, qdd, k, g):
+    """regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 111 mul, 73 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, L_2 = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gy - s1*gx
+    t2 = s2*qd1
+    t3 = c2*qd1
+    t4 = qd2*t3
+    t5 = qd2*t2
+    t6 = t2*t3
+    t7 = c3*t2 + s3*t3
+    t8 = c3*t3 - s3*t2
+    t9 = qd2 + qd3
+    t10 = t7*t8
+    t11 = t7*t9
+    t12 = t8*t9
+    t13 = c4*t2 + s4*qd2
+    t14 = c4*qd2 - s4*t2
+    t15 = qd4 - t3
+    t16 = t13*t14
+    t17 = t13*t15
+    t18 = t14*t15
+    t19 = t4 + s2*qdd1
+    t20 = t5 - c2*qdd1
+    t21 = t5 + t20
+    t22 = qd3*t7 + c3*t20 + s3*t19
+    t23 = qdd2 + qdd3
+    t24 = t11 + t22
+    t25 = qd4*t13 - (c4*qdd2 - s4*t19)
+    t26 = qdd4 + t20
+    t27 = c1*gx + s1*gy - qd1*qd1*L_1
+    t28 = t1 + qdd1*L_1
+    t29 = c2*gz - s2*t27
+    t30 = s2*gz + c2*t27 - (t3*t3 + qd2*qd2)*L_2
+    t31 = t29 + (qdd2 + t6)*L_2
+    t32 = t28 - t21*L_2
+    t33 = c3*t31 - s3*t30
+    t34 = c4*t32 + s4*t30
+    t35 = s2*t4
+    t36 = c3*t12
+    t37 = s3*t12
+    t38 = s4*(c4*t30 - s4*t32) - c4*t34
+    t39 = s4*(t14*t14 + t15*t15) - c4*(t16 + t26)
+    t40 = c4*t18
+    t41 = s4*t18
+    return _stack([0.0, t1, 0.0, qdd1, L_1*t28, c2*t28 - t21*L_1, -(t35 + c2*t20), t35 - c2*t5, c2*L_2*t32 + L_1*t32, -(s2*s3*t32 - c2*(c3*t32 - t24*L_2) + t24*L_1), -(s2*(t36 - s3*t22) + c2*(t37 + c3*t22)), s2*(t36 + s3*t11) + c2*(t37 - c3*t11), -(c2*L_2*t38 + L_1*t38), -(s2*s4*t31 - c2*(t34 + L_2*t39) - L_1*t39), -(s2*(t40 - s4*t25) + c2*t16), s2*(t40 + s4*t17) - c2*t26, 0.0, 0.0, 0.0, 0.0, 0.0, t29, t6, qdd2, L_2*(s3*(c3*t30 + s3*t31) + c3*t33), t33 - L_2*(s3*(t8*t8 + t9*t9) - c3*(t10 + t23)), t10, t23, L_2*t31, c4*t31 - (t17 + t25)*L_2, -(t41 + c4*t25), t41 - c4*t17, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t33, t10, t23, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t34, t16, t26], _count, (4, 16))
+
+
+def base_regressor_many(q, qd, qdd, k, g):
+    """base_regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 94 mul, 66 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, L_2 = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gy - s1*gx
+    t2 = s2*qd1
+    t3 = c2*qd1
+    t4 = qd2*t3
+    t5 = qd2*t2
+    t6 = t2*t3
+    t7 = c3*t2 + s3*t3
+    t8 = c3*t3 - s3*t2
+    t9 = qd2 + qd3
+    t10 = t7*t8
+    t11 = t7*t9
+    t12 = t8*t9
+    t13 = c4*t2 + s4*qd2
+    t14 = c4*qd2 - s4*t2
+    t15 = qd4 - t3
+    t16 = t13*t14
+    t17 = t13*t15
+    t18 = t14*t15
+    t19 = t4 + s2*qdd1
+    t20 = t5 - c2*qdd1
+    t21 = t5 + t20
+    t22 = qd3*t7 + c3*t20 + s3*t19
+    t23 = qdd2 + qdd3
+    t24 = t11 + t22
+    t25 = qd4*t13 - (c4*qdd2 - s4*t19)
+    t26 = qdd4 + t20
+    t27 = c1*gx + s1*gy - qd1*qd1*L_1
+    t28 = t1 + qdd1*L_1
+    t29 = c2*gz - s2*t27
+    t30 = s2*gz + c2*t27 - (t3*t3 + qd2*qd2)*L_2
+    t31 = t29 + (qdd2 + t6)*L_2
+    t32 = t28 - t21*L_2
+    t33 = c3*t31 - s3*t30
+    t34 = c4*t32 + s4*t30
+    t35 = s2*t4
+    t36 = c3*t12
+    t37 = s3*t12
+    t38 = s4*(t14*t14 + t15*t15) - c4*(t16 + t26)
+    t39 = c4*t18
+    t40 = s4*t18
+    return _stack([t1, qdd1, c2*t28 - t21*L_1, -(t35 + c2*t20), t35 - c2*t5, -(s2*s3*t32 - c2*(c3*t32 - t24*L_2) + t24*L_1), -(s2*(t36 - s3*t22) + c2*(t37 + c3*t22)), s2*(t36 + s3*t11) + c2*(t37 - c3*t11), -(s2*s4*t31 - c2*(t34 + L_2*t38) - L_1*t38), -(s2*(t39 - s4*t25) + c2*t16), s2*(t39 + s4*t17) - c2*t26, 0.0, 0.0, t29, t6, qdd2, t33 - L_2*(s3*(t8*t8 + t9*t9) - c3*(t10 + t23)), t10, t23, c4*t31 - (t17 + t25)*L_2, -(t40 + c4*t25), t40 - c4*t17, 0.0, 0.0, 0.0, 0.0, 0.0, t33, t10, t23, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t34, t16, t26], _count, (4, 11))

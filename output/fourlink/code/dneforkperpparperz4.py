@@ -88,6 +88,23 @@ def _parameters(p, names=None, label="p"):
     return _vector(p, len(names), label)
 
 
+def _states(x, n, name, count=None):
+    """x as n columns of S states: an array (or nested sequence) of shape (S, n), one state per row."""
+    values = np.asarray(x, dtype=float)
+    if values.ndim != 2 or values.shape[1] != n or (count is not None and values.shape[0] != count):
+        rows = "S" if count is None else str(count)
+        raise ValueError(f"{name}: expected an array of shape ({rows}, {n}), got shape {values.shape}")
+    return values.T
+
+
+def _stack(values, count, shape):
+    """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
+    out = np.empty((count, len(values)))
+    for i, value in enumerate(values):
+        out[:, i] = value
+    return out.reshape((count, *shape))
+
+
 def mass_matrix(q, p):
     """The mass matrix M(q), N x N.
 
@@ -594,3 +611,521 @@ def base_parameters(p):
     t8 = L_2*L_2
     t9 = m_4*t8 + Lcog2*t2 + m_3*t8
     return np.array([L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t7 + m_3*t7 + Lcog1*t1 + m_2*t7, t2 + L_2*m_4 + L_2*m_3, t9, t9, t3, t5, t5, t4, t6, t6])
+
+
+def mass_matrix_many(q, p):
+    """mass_matrix for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 41 mul, 34 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    t7 = s4*t3
+    t8 = t6*s4*s4
+    t9 = L_2*m_4
+    t10 = L_2*t9
+    t11 = L_2*t7
+    t12 = L_2*c4*t3
+    t13 = c3*t2
+    t14 = s3*t2
+    t15 = t5*s3*s3
+    t16 = L_2*m_3
+    t17 = L_2*(t13 + t13 + t16)
+    t18 = t4 + t6 - t8 + t10 + t5 - t15 + t17
+    t19 = c2*(t1 + t9 + t13 + t16) - s2*(t7 + t14)
+    t20 = c2*s2
+    t21 = s2*t12 + c2*t6*c4*s4
+    t22 = t5 + L_2*t13
+    t23 = s2*t6 - c2*t11 - L_1*t7
+    return _stack([Lcog1*Lcog1*m_1 + t18 + s2*s2*(t6 + t15 - t18) - (t11 + t5*c3*s3 + L_2*t14)*(t20 + t20) + L_1*(t19 + t19 + L_1*(m_3 + m_2 + m_4)), t21, 0.0, t23, t21, t4 + t8 + t10 + t5 + t17, t22, t12, 0.0, t22, t5, 0.0, t23, t12, 0.0, t6], _count, (4, 4))
+
+
+def gravity_many(q, p, g):
+    """gravity for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 49 mul, 25 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gx + s1*gy
+    t2 = c1*gy - s1*gx
+    t3 = c2*t1 + s2*gz
+    t4 = c2*gz - s2*t1
+    t5 = m_2*t2
+    t6 = m_3*(c3*t4 - s3*t3)
+    t7 = m_3*t2
+    t8 = Lcog3*t7
+    t9 = Lcog3*t6
+    t10 = m_4*(c4*t2 + s4*t4)
+    t11 = m_4*(c4*t4 - s4*t2)
+    t12 = Lcog4*m_4*t3
+    t13 = Lcog4*t11
+    t14 = c4*t10 - s4*t11
+    return _stack([Lcog1*m_1*t2 + s2*(t13 - s3*t8) + c2*(Lcog2*t5 - (c4*t12 - L_2*t14) + c3*t8 + L_2*t7) + L_1*(t7 + t5 + t14), Lcog2*m_2*t4 - (s4*t12 - L_2*(s4*t10 + c4*t11)) + t9 + L_2*(s3*m_3*(c3*t3 + s3*t4) + c3*t6), t9, t13], _count, (4,))
+
+
+def velocity_terms_many(q, qd, p):
+    """velocity_terms for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 84 mul, 45 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = L_1*qd1*qd1
+    t5 = s2*t4
+    t6 = s2*qd1
+    t7 = c2*qd1
+    t8 = qd2*t7
+    t9 = qd2*t6
+    t10 = t6*t7
+    t11 = t9 + t9
+    t12 = t1*t11
+    t13 = L_2*t11
+    t14 = c2*t4 + L_2*(t7*t7 + qd2*qd2)
+    t15 = t5 + L_2*t10
+    t16 = c3*t6 + s3*t7
+    t17 = c3*t7 - s3*t6
+    t18 = qd2 + qd3
+    t19 = m_3*(c3*t15 + s3*t14) + t2*t16*t17
+    t20 = m_3*t13 + t2*(c3*t9 + s3*t8 + qd3*t16 + t16*t18)
+    t21 = Lcog3*t20
+    t22 = Lcog3*t19
+    t23 = c4*qd2 - s4*t7
+    t24 = c4*t7 + s4*qd2
+    t25 = qd4 + t6
+    t26 = m_4*(c4*t13 - s4*t15) + t3*(t24*t24 + t25*t25)
+    t27 = m_4*(c4*t15 + s4*t13) + t3*(t8 - t23*t24)
+    t28 = Lcog4*(m_4*t14 - t3*(c4*t9 - qd4*t23 - t23*t25))
+    t29 = Lcog4*t27
+    t30 = c4*t26 + s4*t27
+    return _stack([s2*(t29 + s3*t21) - c2*(Lcog2*t12 - (c4*t28 - L_2*t30) + c3*t21 + L_2*t20) - L_1*(t20 + t12 + t30), Lcog2*(m_2*t5 + t1*t10) + s4*t28 - L_2*(s4*t26 - c4*t27) + t22 - L_2*(s3*(m_3*(c3*t14 - s3*t15) + t2*(t17*t17 + t18*t18)) - c3*t19), t22, t29], _count, (4,))
+
+
+def inverse_dynamics_many(q, qd, qdd, p, g):
+    """inverse_dynamics for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 99 mul, 62 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = c1*gy - s1*gx
+    t5 = s2*qd1
+    t6 = c2*qd1
+    t7 = qd2*t5
+    t8 = c3*t5 + s3*t6
+    t9 = c3*t6 - s3*t5
+    t10 = qd2 + qd3
+    t11 = c4*qd2 - s4*t6
+    t12 = c4*t6 + s4*qd2
+    t13 = qd4 + t5
+    t14 = c1*gx + s1*gy - L_1*qd1*qd1
+    t15 = t4 + L_1*qdd1
+    t16 = c2*gz - s2*t14
+    t17 = qd2*t6 + s2*qdd1
+    t18 = t7 - c2*qdd1
+    t19 = qdd2 + t5*t6
+    t20 = t7 + t18
+    t21 = m_2*t15 - t1*t20
+    t22 = L_2*(t6*t6 + qd2*qd2) - (s2*gz + c2*t14)
+    t23 = t16 + L_2*t19
+    t24 = t15 - L_2*t20
+    t25 = m_3*(c3*t23 + s3*t22) + t2*(t8*t9 + qdd2 + qdd3)
+    t26 = m_3*t24 - t2*(t8*t10 + qd3*t8 + c3*t18 + s3*t17)
+    t27 = Lcog3*t26
+    t28 = Lcog3*t25
+    t29 = t3*(t12*t12 + t13*t13) - m_4*(c4*t24 + s4*t23)
+    t30 = m_4*(c4*t23 - s4*t24) - t3*(t11*t12 - (qdd4 + t17))
+    t31 = Lcog4*(m_4*t22 + t3*(t11*t13 + qd4*t11 - (c4*t18 - s4*qdd2)))
+    t32 = Lcog4*t30
+    t33 = c4*t29 + s4*t30
+    return _stack([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + s2*(t32 - s3*t27) + c2*(Lcog2*t21 + c4*t31 - L_2*t33 + c3*t27 + L_2*t26) + L_1*(t26 + t21 - t33), Lcog2*(m_2*t16 + t1*t19) + s4*t31 - L_2*(s4*t29 - c4*t30) + t28 - L_2*(s3*(t2*(t9*t9 + t10*t10) + m_3*(c3*t22 - s3*t23)) - c3*t25), t28, t32], _count, (4,))
+
+
+def forward_dynamics_many(q, qd, tau, p, g):
+    """forward_dynamics for S states: q, qd, tau of shape (S, N), one state per row.
+
+    Operations per state: 161 mul, 107 add, 8 sin/cos, 4 div, 4 sqrt."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _tau = _states(tau, 4, "tau", _count)
+    tau1, tau2, tau3, tau4 = _tau
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    t7 = s4*t3
+    t8 = t6*s4*s4
+    t9 = L_2*m_4
+    t10 = L_2*t9
+    t11 = L_2*t7
+    t12 = L_2*c4*t3
+    t13 = c3*t2
+    t14 = s3*t2
+    t15 = t5*s3*s3
+    t16 = L_2*m_3
+    t17 = L_2*(t13 + t13 + t16)
+    t18 = t4 + t6 - t8 + t10 + t5 - t15 + t17
+    t19 = c2*(t1 + t9 + t13 + t16) - s2*(t7 + t14)
+    t20 = c2*s2
+    t21 = Lcog1*Lcog1*m_1 + t18 + s2*s2*(t6 + t15 - t18) - (t11 + t5*c3*s3 + L_2*t14)*(t20 + t20) + L_1*(t19 + t19 + L_1*(m_3 + m_2 + m_4))
+    if not np.all(t21 > 0.0):
+        raise np.linalg.LinAlgError("dneforkperpparperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+    t22 = c1*gy - s1*gx
+    t23 = s2*qd1
+    t24 = c2*qd1
+    t25 = qd2*t24
+    t26 = qd2*t23
+    t27 = t23*t24
+    t28 = t26 + t26
+    t29 = c3*t23 + s3*t24
+    t30 = c3*t24 - s3*t23
+    t31 = qd2 + qd3
+    t32 = c4*qd2 - s4*t24
+    t33 = c4*t24 + s4*qd2
+    t34 = qd4 + t23
+    t35 = c1*gx + s1*gy - L_1*qd1*qd1
+    t36 = c2*gz - s2*t35
+    t37 = L_2*(t24*t24 + qd2*qd2) - (s2*gz + c2*t35)
+    t38 = m_2*t22 - t1*t28
+    t39 = L_2*t27 + t36
+    t40 = t22 - L_2*t28
+    t41 = t2*t29*t30 + m_3*(s3*t37 + c3*t39)
+    t42 = t2*(c3*t26 + s3*t25 + qd3*t29 + t29*t31) - m_3*t40
+    t43 = Lcog3*t42
+    t44 = Lcog3*t41
+    t45 = t3*(t33*t33 + t34*t34) - m_4*(c4*t40 + s4*t39)
+    t46 = t3*(t25 - t32*t33) + m_4*(c4*t39 - s4*t40)
+    t47 = Lcog4*(t3*(c4*t26 - qd4*t32 - t32*t34) - m_4*t37)
+    t48 = Lcog4*t46
+    t49 = c4*t45 + s4*t46
+    t50 = 1.0/np.sqrt(t21)
+    t51 = (s2*t12 + c2*t6*c4*s4)*t50
+    t52 = (s2*t6 - c2*t11 - L_1*t7)*t50
+    t53 = t4 + t8 + t10 + t5 + t17 - t51*t51
+    if not np.all(t53 > 0.0):
+        raise np.linalg.LinAlgError("dneforkperpparperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+    t54 = 1.0/np.sqrt(t53)
+    t55 = (t5 + L_2*t13)*t54
+    t56 = t54*(t12 - t51*t52)
+    t57 = t5 - t55*t55
+    if not np.all(t57 > 0.0):
+        raise np.linalg.LinAlgError("dneforkperpparperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+    t58 = 1.0/np.sqrt(t57)
+    t59 = t58*t55*t56
+    t60 = t6 - (t59*t59 + t52*t52 + t56*t56)
+    if not np.all(t60 > 0.0):
+        raise np.linalg.LinAlgError("dneforkperpparperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+    t61 = 1.0/np.sqrt(t60)
+    t62 = (tau1 - (Lcog1*m_1*t22 + s2*(t48 + s3*t43) + c2*(Lcog2*t38 - (c4*t47 + L_2*t49) - (c3*t43 + L_2*t42)) - L_1*(t42 - (t38 - t49))))*t50
+    t63 = t54*(tau2 - (Lcog2*(t1*t27 + m_2*t36) - (s4*t47 + L_2*(s4*t45 - c4*t46)) + t44 - L_2*(s3*(t2*(t30*t30 + t31*t31) + m_3*(c3*t37 - s3*t39)) - c3*t41)) - t51*t62)
+    t64 = t58*(tau3 - t44 - t55*t63)
+    t65 = t61*t61*(tau4 - t48 + t59*t64 - (t52*t62 + t56*t63))
+    t66 = t58*(t64 + t59*t65)
+    t67 = t54*(t63 - (t55*t66 + t56*t65))
+    return _stack([t50*(t62 - (t51*t67 + t52*t65)), t67, t66, t65], _count, (4,))
+
+
+def B_many(q, p):
+    """B for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 89 mul, 48 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog4*t3
+    t5 = c4*s4
+    s2x4 = t5 + t5
+    t6 = L_2*m_4
+    t7 = L_2*m_3
+    t8 = c2*s2
+    s2x2 = t8 + t8
+    t9 = L_2*L_2
+    t10 = s2*s2 - c2*c2
+    t11 = s2*c4
+    t12 = c2*s4
+    s24 = t11 + t12
+    s2x23 = c3*s2x2 - s3*t10
+    t13 = c4*t10
+    t14 = s4*s2x2
+    t15 = c4*s2x2
+    t16 = s4*t10
+    s2x24 = t15 - t16
+    s2x22x3 = c3*s2x23 - s3*(c3*t10 + s3*s2x2)
+    s2m4 = t11 - t12
+    s23 = s2*c3 + c2*s3
+    s2x2m4 = t15 + t16
+    t17 = s4*s4 - c4*c4
+    t18 = 0.25*t4
+    s2x2m2x4 = c4*s2x2m4 + s4*(t13 - t14)
+    s2x22x4 = c4*s2x24 - s4*(t13 + t14)
+    t19 = Lcog4*t6
+    t20 = Lcog4*L_1*m_4
+    t21 = 2.0*L_2
+    t22 = 4.0*L_1
+    t23 = 2.0*Lcog3*t7
+    t24 = t4*c2*(1.0 + t17) + s2*s4*2.0*t19
+    return _stack([-(s2x23*t23 + s23*2.0*Lcog3*L_1*m_3 + s2x24*t19 + s24*t20 - (s2x2m4*t19 + s2m4*t20 - (t18*s2x22x4 + t18*s2x2m2x4 + s2*2.0*L_1*(t1 + t6 + t7) + s2x2*0.25*(4.0*m_4*t9 + 4.0*m_3*t9 - (2.0*t4 - 4.0*Lcog2*t1)) + Lcog3*t2*s2x22x3))), -(t2*(s23*2.0*L_1 + Lcog3*s2x22x3 + L_2*s3 + L_2*s2x23)), -((s2m4*t22 + s24*t22 + s2x4*2.0*Lcog4 + s2x2m4*t21 + s2x24*t21 + Lcog4*s2x22x4 - Lcog4*s2x2m2x4)*0.25*t3), 0.0, t4*c2*(1.0 - t17), 0.0, 0.0, 0.0, -t24, -(s3*t23), t4*s2x4, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t24, 0.0, 0.0, 0.0, 0.0, 0.0], _count, (4, 6))
+
+
+def C_many(q, p):
+    """C for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 90 mul, 47 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog4*t3
+    t5 = c4*s4
+    s2x4 = t5 + t5
+    t6 = L_2*m_4
+    t7 = L_2*m_3
+    t8 = c2*s2
+    s2x2 = t8 + t8
+    t9 = L_2*L_2
+    t10 = 0.5*t4
+    t11 = s2*s2 - c2*c2
+    t12 = s2*c4
+    t13 = c2*s4
+    s24 = t12 + t13
+    s2x23 = c3*s2x2 - s3*t11
+    t14 = c4*t11
+    t15 = s4*s2x2
+    t16 = c4*s2x2
+    t17 = s4*t11
+    s2x24 = t16 - t17
+    s2x22x3 = c3*s2x23 - s3*(c3*t11 + s3*s2x2)
+    s2m4 = t12 - t13
+    s23 = s2*c3 + c2*s3
+    s2x2m4 = t16 + t17
+    s2x2m2x4 = c4*s2x2m4 + s4*(t14 - t15)
+    t18 = 0.125*t4
+    s2x22x4 = c4*s2x24 - s4*(t14 + t15)
+    t19 = Lcog4*t6
+    t20 = Lcog3*t7
+    t21 = 0.5*Lcog4*L_1*m_4
+    t22 = 0.5*t19
+    t23 = s3*t20
+    t24 = 2.0*L_2
+    t25 = 4.0*L_1
+    return _stack([0.0, -(t10*s2*s2x4 - c2*c4*t19), 0.0, -(t3*c4*(L_1 + L_2*c2)), -(s2x2m4*t22 + s2m4*t21 - (s2x24*t22 + s24*t21 + s2x23*t20 + s23*Lcog3*L_1*m_3 + t18*s2x22x4 + s2x2m2x4*t18 + 0.5*Lcog3*t2*s2x22x3 + s2x2*0.125*(4.0*m_4*t9 + 4.0*m_3*t9 - (2.0*t4 - 4.0*Lcog2*t1)) + s2*L_1*(t1 + t6 + t7))), 0.0, -t23, -(s4*t19), (s23*2.0*L_1 + Lcog3*s2x22x3 + L_2*s3 + L_2*s2x23)*0.5*t2, t23, 0.0, 0.0, (s2m4*t25 + s24*t25 + s2x4*2.0*Lcog4 + s2x2m4*t24 + s2x24*t24 + Lcog4*s2x22x4 - Lcog4*s2x2m2x4)*0.125*t3, -(s2x4*t10), 0.0, 0.0], _count, (4, 4))
+
+
+def regressor_many(q, qd, qdd, k, g):
+    """regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 115 mul, 73 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, L_2 = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gy - s1*gx
+    t2 = s2*qd1
+    t3 = c2*qd1
+    t4 = qd2*t3
+    t5 = qd2*t2
+    t6 = t2*t3
+    t7 = c3*t2 + s3*t3
+    t8 = c3*t3 - s3*t2
+    t9 = qd2 + qd3
+    t10 = t7*t8
+    t11 = t7*t9
+    t12 = t8*t9
+    t13 = c4*qd2 - s4*t3
+    t14 = c4*t3 + s4*qd2
+    t15 = qd4 + t2
+    t16 = t14*t14 + t15*t15
+    t17 = t13*t14
+    t18 = t13*t15
+    t19 = t14*t15
+    t20 = t4 + s2*qdd1
+    t21 = t5 - c2*qdd1
+    t22 = t5 + t21
+    t23 = qd3*t7 + c3*t21 + s3*t20
+    t24 = qdd2 + qdd3
+    t25 = t11 + t23
+    t26 = qd4*t13 - (c4*t21 - s4*qdd2)
+    t27 = qdd4 + t20
+    t28 = t17 - t27
+    t29 = c1*gx + s1*gy - qd1*qd1*L_1
+    t30 = t1 + qdd1*L_1
+    t31 = c2*gz - s2*t29
+    t32 = s2*gz + c2*t29 - (t3*t3 + qd2*qd2)*L_2
+    t33 = t31 + (qdd2 + t6)*L_2
+    t34 = t30 - t22*L_2
+    t35 = c3*t33 - s3*t32
+    t36 = c4*t34 + s4*t33
+    t37 = c4*t33 - s4*t34
+    t38 = s2*t4
+    t39 = c3*t12
+    t40 = s3*t12
+    t41 = c4*t36 - s4*t37
+    t42 = c4*t16 - s4*t28
+    t43 = c4*t19
+    t44 = s4*t19
+    return _stack([0.0, t1, 0.0, qdd1, L_1*t30, c2*t30 - t22*L_1, -(t38 + c2*t21), t38 - c2*t5, c2*L_2*t34 + L_1*t34, -(s2*s3*t34 - c2*(c3*t34 - t25*L_2) + t25*L_1), -(s2*(t39 - s3*t23) + c2*(t40 + c3*t23)), s2*(t39 + s3*t11) + c2*(t40 - c3*t11), c2*L_2*t41 + L_1*t41, s2*t37 - c2*(c4*t32 + L_2*t42) - L_1*t42, -(s2*t17 + c2*(t44 - c4*t26)), s2*t27 + c2*(t44 + c4*t18), 0.0, 0.0, 0.0, 0.0, 0.0, t31, t6, qdd2, L_2*(s3*(c3*t32 + s3*t33) + c3*t35), t35 - L_2*(s3*(t8*t8 + t9*t9) - c3*(t10 + t24)), t10, t24, L_2*(s4*t36 + c4*t37), -(s4*t32 + L_2*(s4*t16 + c4*t28)), t43 + s4*t26, -(t43 - s4*t18), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t35, t10, t24, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t37, -t17, t27], _count, (4, 16))
+
+
+def base_regressor_many(q, qd, qdd, k, g):
+    """base_regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 96 mul, 66 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, L_2 = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gy - s1*gx
+    t2 = s2*qd1
+    t3 = c2*qd1
+    t4 = qd2*t3
+    t5 = qd2*t2
+    t6 = t2*t3
+    t7 = c3*t2 + s3*t3
+    t8 = c3*t3 - s3*t2
+    t9 = qd2 + qd3
+    t10 = t7*t8
+    t11 = t7*t9
+    t12 = t8*t9
+    t13 = c4*qd2 - s4*t3
+    t14 = c4*t3 + s4*qd2
+    t15 = qd4 + t2
+    t16 = t14*t14 + t15*t15
+    t17 = t13*t14
+    t18 = t13*t15
+    t19 = t14*t15
+    t20 = t4 + s2*qdd1
+    t21 = t5 - c2*qdd1
+    t22 = t5 + t21
+    t23 = qd3*t7 + c3*t21 + s3*t20
+    t24 = qdd2 + qdd3
+    t25 = t11 + t23
+    t26 = qd4*t13 - (c4*t21 - s4*qdd2)
+    t27 = qdd4 + t20
+    t28 = t17 - t27
+    t29 = c1*gx + s1*gy - qd1*qd1*L_1
+    t30 = t1 + qdd1*L_1
+    t31 = c2*gz - s2*t29
+    t32 = s2*gz + c2*t29 - (t3*t3 + qd2*qd2)*L_2
+    t33 = t31 + (qdd2 + t6)*L_2
+    t34 = t30 - t22*L_2
+    t35 = c3*t33 - s3*t32
+    t36 = c4*t33 - s4*t34
+    t37 = s2*t4
+    t38 = c3*t12
+    t39 = s3*t12
+    t40 = c4*t16 - s4*t28
+    t41 = c4*t19
+    t42 = s4*t19
+    return _stack([t1, qdd1, c2*t30 - t22*L_1, -(t37 + c2*t21), t37 - c2*t5, -(s2*s3*t34 - c2*(c3*t34 - t25*L_2) + t25*L_1), -(s2*(t38 - s3*t23) + c2*(t39 + c3*t23)), s2*(t38 + s3*t11) + c2*(t39 - c3*t11), s2*t36 - c2*(c4*t32 + L_2*t40) - L_1*t40, -(s2*t17 + c2*(t42 - c4*t26)), s2*t27 + c2*(t42 + c4*t18), 0.0, 0.0, t31, t6, qdd2, t35 - L_2*(s3*(t8*t8 + t9*t9) - c3*(t10 + t24)), t10, t24, -(s4*t32 + L_2*(s4*t16 + c4*t28)), t41 + s4*t26, -(t41 - s4*t18), 0.0, 0.0, 0.0, 0.0, 0.0, t35, t10, t24, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t36, -t17, t27], _count, (4, 11))

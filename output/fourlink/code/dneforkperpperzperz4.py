@@ -88,6 +88,23 @@ def _parameters(p, names=None, label="p"):
     return _vector(p, len(names), label)
 
 
+def _states(x, n, name, count=None):
+    """x as n columns of S states: an array (or nested sequence) of shape (S, n), one state per row."""
+    values = np.asarray(x, dtype=float)
+    if values.ndim != 2 or values.shape[1] != n or (count is not None and values.shape[0] != count):
+        rows = "S" if count is None else str(count)
+        raise ValueError(f"{name}: expected an array of shape ({rows}, {n}), got shape {values.shape}")
+    return values.T
+
+
+def _stack(values, count, shape):
+    """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
+    out = np.empty((count, len(values)))
+    for i, value in enumerate(values):
+        out[:, i] = value
+    return out.reshape((count, *shape))
+
+
 def mass_matrix(q, p):
     """The mass matrix M(q), N x N.
 
@@ -639,3 +656,566 @@ def base_parameters(p):
     t8 = L_2*L_2
     t9 = m_4*t8 + Lcog2*t2 + m_3*t8
     return np.array([L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t7 + m_3*t7 + Lcog1*t1 + m_2*t7, t2 + L_2*m_4 + L_2*m_3, t9, t9, t3, t5, t5, t4, t6, t6])
+
+
+def mass_matrix_many(q, p):
+    """mass_matrix for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 44 mul, 33 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    t7 = s4*t3
+    t8 = t6*s4*s4
+    t9 = L_2*m_4
+    t10 = L_2*t9
+    t11 = L_2*t7
+    t12 = L_2*c4*t3
+    t13 = s3*t2
+    t14 = t5*s3*s3
+    t15 = L_2*m_3
+    t16 = L_2*t15
+    t17 = L_2*t13
+    t18 = L_2*c3*t2
+    t19 = t4 + t6 - t8 + t10 + t5 - t14 + t16
+    t20 = c2*(t1 + t9 + t15) - s2*(t7 + t13)
+    t21 = c2*s2
+    t22 = s2*(t12 + t18) + c2*(t6*c4*s4 + t5*c3*s3)
+    t23 = s2*t5 - c2*t17 - L_1*t13
+    t24 = s2*t6 - c2*t11 - L_1*t7
+    return _stack([Lcog1*Lcog1*m_1 + t19 + s2*s2*(t5 + t6 - t19) - (t11 + t17)*(t21 + t21) + L_1*(t20 + t20 + L_1*(m_3 + m_2 + m_4)), t22, t23, t24, t22, t4 + t8 + t10 + t14 + t16, t18, t12, t23, t18, t5, 0.0, t24, t12, 0.0, t6], _count, (4, 4))
+
+
+def gravity_many(q, p, g):
+    """gravity for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 51 mul, 26 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gx + s1*gy
+    t2 = c1*gy - s1*gx
+    t3 = c2*t1 + s2*gz
+    t4 = c2*gz - s2*t1
+    t5 = m_2*t2
+    t6 = m_3*(c3*t2 + s3*t4)
+    t7 = m_3*(c3*t4 - s3*t2)
+    t8 = Lcog3*m_3*t3
+    t9 = Lcog3*t7
+    t10 = m_4*(c4*t2 + s4*t4)
+    t11 = m_4*(c4*t4 - s4*t2)
+    t12 = Lcog4*m_4*t3
+    t13 = Lcog4*t11
+    t14 = c4*t10 - s4*t11
+    t15 = c3*t6 - s3*t7
+    return _stack([Lcog1*m_1*t2 + s2*(t9 + t13) + c2*(Lcog2*t5 - (c4*t12 - L_2*t14) - (c3*t8 - L_2*t15)) + L_1*(t5 + t14 + t15), Lcog2*m_2*t4 - (s4*t12 - L_2*(s4*t10 + c4*t11)) - (s3*t8 - L_2*(s3*t6 + c3*t7)), t9, t13], _count, (4,))
+
+
+def velocity_terms_many(q, qd, p):
+    """velocity_terms for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 85 mul, 46 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = L_1*qd1*qd1
+    t5 = s2*t4
+    t6 = s2*qd1
+    t7 = c2*qd1
+    t8 = qd2*t7
+    t9 = qd2*t6
+    t10 = t6*t7
+    t11 = t9 + t9
+    t12 = t1*t11
+    t13 = L_2*t11
+    t14 = c2*t4 + L_2*(t7*t7 + qd2*qd2)
+    t15 = t5 + L_2*t10
+    t16 = c3*qd2 - s3*t7
+    t17 = c3*t7 + s3*qd2
+    t18 = qd3 + t6
+    t19 = m_3*(c3*t13 - s3*t15) + t2*(t17*t17 + t18*t18)
+    t20 = m_3*(c3*t15 + s3*t13) + t2*(t8 - t16*t17)
+    t21 = Lcog3*(m_3*t14 - t2*(c3*t9 - qd3*t16 - t16*t18))
+    t22 = Lcog3*t20
+    t23 = c4*qd2 - s4*t7
+    t24 = c4*t7 + s4*qd2
+    t25 = qd4 + t6
+    t26 = m_4*(c4*t13 - s4*t15) + t3*(t24*t24 + t25*t25)
+    t27 = m_4*(c4*t15 + s4*t13) + t3*(t8 - t23*t24)
+    t28 = Lcog4*(m_4*t14 - t3*(c4*t9 - qd4*t23 - t23*t25))
+    t29 = Lcog4*t27
+    t30 = c4*t26 + s4*t27
+    t31 = c3*t19 + s3*t20
+    return _stack([s2*(t22 + t29) - c2*(Lcog2*t12 - (c4*t28 - L_2*t30) - (c3*t21 - L_2*t31)) - L_1*(t12 + t30 + t31), Lcog2*(m_2*t5 + t1*t10) + s4*t28 - L_2*(s4*t26 - c4*t27) + s3*t21 - L_2*(s3*t19 - c3*t20), t22, t29], _count, (4,))
+
+
+def inverse_dynamics_many(q, qd, qdd, p, g):
+    """inverse_dynamics for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 101 mul, 63 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = c1*gy - s1*gx
+    t5 = s2*qd1
+    t6 = c2*qd1
+    t7 = qd2*t5
+    t8 = c3*qd2 - s3*t6
+    t9 = c3*t6 + s3*qd2
+    t10 = qd3 + t5
+    t11 = c4*qd2 - s4*t6
+    t12 = c4*t6 + s4*qd2
+    t13 = qd4 + t5
+    t14 = c1*gx + s1*gy - L_1*qd1*qd1
+    t15 = t4 + L_1*qdd1
+    t16 = c2*gz - s2*t14
+    t17 = qd2*t6 + s2*qdd1
+    t18 = t7 - c2*qdd1
+    t19 = qdd2 + t5*t6
+    t20 = t7 + t18
+    t21 = m_2*t15 - t1*t20
+    t22 = L_2*(t6*t6 + qd2*qd2) - (s2*gz + c2*t14)
+    t23 = t16 + L_2*t19
+    t24 = t15 - L_2*t20
+    t25 = t2*(t9*t9 + t10*t10) - m_3*(c3*t24 + s3*t23)
+    t26 = m_3*(c3*t23 - s3*t24) - t2*(t8*t9 - (qdd3 + t17))
+    t27 = Lcog3*(m_3*t22 + t2*(t8*t10 + qd3*t8 - (c3*t18 - s3*qdd2)))
+    t28 = Lcog3*t26
+    t29 = t3*(t12*t12 + t13*t13) - m_4*(c4*t24 + s4*t23)
+    t30 = m_4*(c4*t23 - s4*t24) - t3*(t11*t12 - (qdd4 + t17))
+    t31 = Lcog4*(m_4*t22 + t3*(t11*t13 + qd4*t11 - (c4*t18 - s4*qdd2)))
+    t32 = Lcog4*t30
+    t33 = c4*t29 + s4*t30
+    t34 = c3*t25 + s3*t26
+    return _stack([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + s2*(t28 + t32) + c2*(Lcog2*t21 + c4*t31 - L_2*t33 + c3*t27 - L_2*t34) + L_1*(t21 - t33 - t34), Lcog2*(m_2*t16 + t1*t19) + s4*t31 - L_2*(s4*t29 - c4*t30) + s3*t27 - L_2*(s3*t25 - c3*t26), t28, t32], _count, (4,))
+
+
+def forward_dynamics_many(q, qd, tau, p, g):
+    """forward_dynamics for S states: q, qd, tau of shape (S, N), one state per row.
+
+    Operations per state: 171 mul, 112 add, 8 sin/cos, 4 div, 4 sqrt."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _tau = _states(tau, 4, "tau", _count)
+    tau1, tau2, tau3, tau4 = _tau
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    t7 = s4*t3
+    t8 = t6*s4*s4
+    t9 = L_2*m_4
+    t10 = L_2*t9
+    t11 = L_2*t7
+    t12 = L_2*c4*t3
+    t13 = s3*t2
+    t14 = t5*s3*s3
+    t15 = L_2*m_3
+    t16 = L_2*t15
+    t17 = L_2*t13
+    t18 = L_2*c3*t2
+    t19 = t4 + t6 - t8 + t10 + t5 - t14 + t16
+    t20 = c2*(t1 + t9 + t15) - s2*(t7 + t13)
+    t21 = c2*s2
+    t22 = Lcog1*Lcog1*m_1 + t19 + s2*s2*(t5 + t6 - t19) - (t11 + t17)*(t21 + t21) + L_1*(t20 + t20 + L_1*(m_3 + m_2 + m_4))
+    if not np.all(t22 > 0.0):
+        raise np.linalg.LinAlgError("dneforkperpperzperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+    t23 = c1*gy - s1*gx
+    t24 = s2*qd1
+    t25 = c2*qd1
+    t26 = qd2*t25
+    t27 = qd2*t24
+    t28 = t24*t25
+    t29 = t27 + t27
+    t30 = c3*qd2 - s3*t25
+    t31 = c3*t25 + s3*qd2
+    t32 = qd3 + t24
+    t33 = c4*qd2 - s4*t25
+    t34 = c4*t25 + s4*qd2
+    t35 = qd4 + t24
+    t36 = c1*gx + s1*gy - L_1*qd1*qd1
+    t37 = c2*gz - s2*t36
+    t38 = L_2*(t25*t25 + qd2*qd2) - (s2*gz + c2*t36)
+    t39 = m_2*t23 - t1*t29
+    t40 = L_2*t28 + t37
+    t41 = t23 - L_2*t29
+    t42 = t2*(t31*t31 + t32*t32) - m_3*(c3*t41 + s3*t40)
+    t43 = t2*(t26 - t30*t31) + m_3*(c3*t40 - s3*t41)
+    t44 = Lcog3*(t2*(c3*t27 - qd3*t30 - t30*t32) - m_3*t38)
+    t45 = Lcog3*t43
+    t46 = t3*(t34*t34 + t35*t35) - m_4*(c4*t41 + s4*t40)
+    t47 = t3*(t26 - t33*t34) + m_4*(c4*t40 - s4*t41)
+    t48 = Lcog4*(t3*(c4*t27 - qd4*t33 - t33*t35) - m_4*t38)
+    t49 = Lcog4*t47
+    t50 = c4*t46 + s4*t47
+    t51 = c3*t42 + s3*t43
+    t52 = 1.0/np.sqrt(t22)
+    t53 = (s2*(t12 + t18) + c2*(t6*c4*s4 + t5*c3*s3))*t52
+    t54 = (s2*t5 - c2*t17 - L_1*t13)*t52
+    t55 = (s2*t6 - c2*t11 - L_1*t7)*t52
+    t56 = t4 + t8 + t10 + t14 + t16 - t53*t53
+    if not np.all(t56 > 0.0):
+        raise np.linalg.LinAlgError("dneforkperpperzperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+    t57 = 1.0/np.sqrt(t56)
+    t58 = t57*(t18 - t53*t54)
+    t59 = t57*(t12 - t53*t55)
+    t60 = t5 - (t54*t54 + t58*t58)
+    if not np.all(t60 > 0.0):
+        raise np.linalg.LinAlgError("dneforkperpperzperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+    t61 = 1.0/np.sqrt(t60)
+    t62 = t61*(t54*t55 + t58*t59)
+    t63 = t6 - (t62*t62 + t55*t55 + t59*t59)
+    if not np.all(t63 > 0.0):
+        raise np.linalg.LinAlgError("dneforkperpperzperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+    t64 = 1.0/np.sqrt(t63)
+    t65 = (tau1 - (Lcog1*m_1*t23 + s2*(t45 + t49) + c2*(Lcog2*t39 - (c4*t48 + L_2*t50) - (c3*t44 + L_2*t51)) + L_1*(t39 - t50 - t51)))*t52
+    t66 = t57*(tau2 - (Lcog2*(t1*t28 + m_2*t37) - (s4*t48 + L_2*(s4*t46 - c4*t47)) - (s3*t44 + L_2*(s3*t42 - c3*t43))) - t53*t65)
+    t67 = t61*(tau3 - t45 - (t54*t65 + t58*t66))
+    t68 = t64*t64*(tau4 - t49 + t62*t67 - (t55*t65 + t59*t66))
+    t69 = t61*(t67 + t62*t68)
+    t70 = t57*(t66 - (t58*t69 + t59*t68))
+    return _stack([t52*(t65 - (t55*t68 + t53*t70 + t54*t69)), t70, t69, t68], _count, (4,))
+
+
+def B_many(q, p):
+    """B for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 108 mul, 64 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog3*t2
+    t5 = Lcog4*t3
+    t6 = c4*s4
+    s2x4 = t6 + t6
+    t7 = L_2*m_4
+    t8 = c3*s3
+    s2x3 = t8 + t8
+    t9 = L_2*m_3
+    t10 = c2*s2
+    s2x2 = t10 + t10
+    t11 = L_2*L_2
+    t12 = s2*s2 - c2*c2
+    t13 = s2*c4
+    t14 = c2*s4
+    s24 = t13 + t14
+    t15 = s2*c3
+    t16 = c2*s3
+    s23 = t15 + t16
+    t17 = c4*t12
+    t18 = s4*s2x2
+    t19 = c4*s2x2
+    t20 = s4*t12
+    s2x24 = t19 - t20
+    t21 = c3*t12
+    t22 = s3*s2x2
+    t23 = c3*s2x2
+    t24 = s3*t12
+    s2x23 = t23 - t24
+    s2m4 = t13 - t14
+    s2m3 = t15 - t16
+    s2x2m4 = t19 + t20
+    s2x2m3 = t23 + t24
+    t25 = s3*s3 - c3*c3
+    t26 = 0.25*t4
+    t27 = s4*s4 - c4*c4
+    t28 = 0.25*t5
+    s2x2m2x3 = c3*s2x2m3 + s3*(t21 - t22)
+    s2x22x3 = c3*s2x23 - s3*(t21 + t22)
+    s2x2m2x4 = c4*s2x2m4 + s4*(t17 - t18)
+    s2x22x4 = c4*s2x24 - s4*(t17 + t18)
+    t29 = Lcog3*L_1*m_3
+    t30 = Lcog4*L_1*m_4
+    t31 = Lcog3*t9
+    t32 = Lcog4*t7
+    t33 = 2.0*L_2
+    t34 = 4.0*L_1
+    t35 = t4*c2*(1.0 + t25) + s2*s3*2.0*t31
+    t36 = t5*c2*(1.0 + t27) + s2*s4*2.0*t32
+    return _stack([-(s2x24*t32 + s2x23*t31 + s24*t30 + s23*t29 - (s2x2m4*t32 + s2x2m3*t31 + s2m4*t30 + s2m3*t29 - (t28*s2x22x4 + t28*s2x2m2x4 + t26*s2x22x3 + t26*s2x2m2x3 + s2x2*0.25*(4.0*m_4*t11 + 4.0*m_3*t11 + 4.0*Lcog2*t1 - (2.0*t4 + 2.0*t5)) + s2*2.0*L_1*(t1 + t7 + t9)))), -((s2m3*t34 + s23*t34 + s2x3*2.0*Lcog3 + s2x2m3*t33 + s2x23*t33 + Lcog3*s2x22x3 - Lcog3*s2x2m2x3)*0.25*t2), -((s2m4*t34 + s24*t34 + s2x4*2.0*Lcog4 + s2x2m4*t33 + s2x24*t33 + Lcog4*s2x22x4 - Lcog4*s2x2m2x4)*0.25*t3), t4*c2*(1.0 - t25), t5*c2*(1.0 - t27), 0.0, 0.0, -t35, -t36, t4*s2x3, t5*s2x4, 0.0, t35, 0.0, 0.0, 0.0, 0.0, 0.0, t36, 0.0, 0.0, 0.0, 0.0, 0.0], _count, (4, 6))
+
+
+def C_many(q, p):
+    """C for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 107 mul, 63 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog3*t2
+    t5 = Lcog4*t3
+    t6 = c4*s4
+    s2x4 = t6 + t6
+    t7 = L_2*m_4
+    t8 = c3*s3
+    s2x3 = t8 + t8
+    t9 = L_2*m_3
+    t10 = c2*s2
+    s2x2 = t10 + t10
+    t11 = L_2*L_2
+    t12 = s2*s2 - c2*c2
+    t13 = s2*c4
+    t14 = c2*s4
+    s24 = t13 + t14
+    t15 = s2*c3
+    t16 = c2*s3
+    s23 = t15 + t16
+    t17 = c4*t12
+    t18 = s4*s2x2
+    t19 = c4*s2x2
+    t20 = s4*t12
+    s2x24 = t19 - t20
+    t21 = c3*t12
+    t22 = s3*s2x2
+    t23 = c3*s2x2
+    t24 = s3*t12
+    s2x23 = t23 - t24
+    s2m4 = t13 - t14
+    s2m3 = t15 - t16
+    s2x2m4 = t19 + t20
+    s2x2m3 = t23 + t24
+    s2x2m2x3 = c3*s2x2m3 + s3*(t21 - t22)
+    t25 = 0.125*t4
+    s2x22x3 = c3*s2x23 - s3*(t21 + t22)
+    s2x2m2x4 = c4*s2x2m4 + s4*(t17 - t18)
+    t26 = 0.125*t5
+    s2x22x4 = c4*s2x24 - s4*(t17 + t18)
+    t27 = s2x3*0.5*t4
+    t28 = s2x4*0.5*t5
+    t29 = L_1 + L_2*c2
+    t30 = 0.5*Lcog3*L_1*m_3
+    t31 = 0.5*Lcog4*L_1*m_4
+    t32 = Lcog3*t9
+    t33 = 0.5*t32
+    t34 = Lcog4*t7
+    t35 = 0.5*t34
+    t36 = 2.0*L_2
+    t37 = 4.0*L_1
+    return _stack([0.0, -(s2*(t27 + t28) - L_2*c2*(c4*t3 + c3*t2)), -(t2*c3*t29), -(t3*c4*t29), -(s2x2m4*t35 + s2x2m3*t33 + s2m4*t31 + s2m3*t30 - (s2x24*t35 + s2x23*t33 + s24*t31 + s23*t30 + t26*s2x22x4 + s2x2m2x4*t26 + t25*s2x22x3 + s2x2m2x3*t25 + s2x2*0.125*(4.0*m_4*t11 + 4.0*m_3*t11 + 4.0*Lcog2*t1 - (2.0*t4 + 2.0*t5)) + s2*L_1*(t1 + t7 + t9))), 0.0, -(s3*t32), -(s4*t34), (s2m3*t37 + s23*t37 + s2x3*2.0*Lcog3 + s2x2m3*t36 + s2x23*t36 + Lcog3*s2x22x3 - Lcog3*s2x2m2x3)*0.125*t2, -t27, 0.0, 0.0, (s2m4*t37 + s24*t37 + s2x4*2.0*Lcog4 + s2x2m4*t36 + s2x24*t36 + Lcog4*s2x22x4 - Lcog4*s2x2m2x4)*0.125*t3, -t28, 0.0, 0.0], _count, (4, 4))
+
+
+def regressor_many(q, qd, qdd, k, g):
+    """regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 119 mul, 76 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, L_2 = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gy - s1*gx
+    t2 = s2*qd1
+    t3 = c2*qd1
+    t4 = qd2*t3
+    t5 = qd2*t2
+    t6 = t2*t3
+    t7 = c3*qd2 - s3*t3
+    t8 = c3*t3 + s3*qd2
+    t9 = qd3 + t2
+    t10 = t8*t8 + t9*t9
+    t11 = t7*t8
+    t12 = t7*t9
+    t13 = t8*t9
+    t14 = c4*qd2 - s4*t3
+    t15 = c4*t3 + s4*qd2
+    t16 = qd4 + t2
+    t17 = t15*t15 + t16*t16
+    t18 = t14*t15
+    t19 = t14*t16
+    t20 = t15*t16
+    t21 = t4 + s2*qdd1
+    t22 = t5 - c2*qdd1
+    t23 = t5 + t22
+    t24 = qd3*t7 - (c3*t22 - s3*qdd2)
+    t25 = qdd3 + t21
+    t26 = t11 - t25
+    t27 = qd4*t14 - (c4*t22 - s4*qdd2)
+    t28 = qdd4 + t21
+    t29 = t18 - t28
+    t30 = c1*gx + s1*gy - qd1*qd1*L_1
+    t31 = t1 + qdd1*L_1
+    t32 = c2*gz - s2*t30
+    t33 = s2*gz + c2*t30 - (t3*t3 + qd2*qd2)*L_2
+    t34 = t32 + (qdd2 + t6)*L_2
+    t35 = t31 - t23*L_2
+    t36 = c3*t35 + s3*t34
+    t37 = c3*t34 - s3*t35
+    t38 = c4*t35 + s4*t34
+    t39 = c4*t34 - s4*t35
+    t40 = s2*t4
+    t41 = c3*t36 - s3*t37
+    t42 = c3*t10 - s3*t26
+    t43 = c3*t13
+    t44 = s3*t13
+    t45 = c4*t38 - s4*t39
+    t46 = c4*t17 - s4*t29
+    t47 = c4*t20
+    t48 = s4*t20
+    return _stack([0.0, t1, 0.0, qdd1, L_1*t31, c2*t31 - t23*L_1, -(t40 + c2*t22), t40 - c2*t5, c2*L_2*t41 + L_1*t41, s2*t37 - c2*(c3*t33 + L_2*t42) - L_1*t42, -(s2*t11 + c2*(t44 - c3*t24)), s2*t25 + c2*(t44 + c3*t12), c2*L_2*t45 + L_1*t45, s2*t39 - c2*(c4*t33 + L_2*t46) - L_1*t46, -(s2*t18 + c2*(t48 - c4*t27)), s2*t28 + c2*(t48 + c4*t19), 0.0, 0.0, 0.0, 0.0, 0.0, t32, t6, qdd2, L_2*(s3*t36 + c3*t37), -(s3*t33 + L_2*(s3*t10 + c3*t26)), t43 + s3*t24, -(t43 - s3*t12), L_2*(s4*t38 + c4*t39), -(s4*t33 + L_2*(s4*t17 + c4*t29)), t47 + s4*t27, -(t47 - s4*t19), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t37, -t11, t25, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t39, -t18, t28], _count, (4, 16))
+
+
+def base_regressor_many(q, qd, qdd, k, g):
+    """base_regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 98 mul, 68 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, L_2 = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gy - s1*gx
+    t2 = s2*qd1
+    t3 = c2*qd1
+    t4 = qd2*t3
+    t5 = qd2*t2
+    t6 = t2*t3
+    t7 = c3*qd2 - s3*t3
+    t8 = c3*t3 + s3*qd2
+    t9 = qd3 + t2
+    t10 = t8*t8 + t9*t9
+    t11 = t7*t8
+    t12 = t7*t9
+    t13 = t8*t9
+    t14 = c4*qd2 - s4*t3
+    t15 = c4*t3 + s4*qd2
+    t16 = qd4 + t2
+    t17 = t15*t15 + t16*t16
+    t18 = t14*t15
+    t19 = t14*t16
+    t20 = t15*t16
+    t21 = t4 + s2*qdd1
+    t22 = t5 - c2*qdd1
+    t23 = t5 + t22
+    t24 = qd3*t7 - (c3*t22 - s3*qdd2)
+    t25 = qdd3 + t21
+    t26 = t11 - t25
+    t27 = qd4*t14 - (c4*t22 - s4*qdd2)
+    t28 = qdd4 + t21
+    t29 = t18 - t28
+    t30 = c1*gx + s1*gy - qd1*qd1*L_1
+    t31 = t1 + qdd1*L_1
+    t32 = c2*gz - s2*t30
+    t33 = s2*gz + c2*t30 - (t3*t3 + qd2*qd2)*L_2
+    t34 = t32 + (qdd2 + t6)*L_2
+    t35 = t31 - t23*L_2
+    t36 = c3*t34 - s3*t35
+    t37 = c4*t34 - s4*t35
+    t38 = s2*t4
+    t39 = c3*t10 - s3*t26
+    t40 = c3*t13
+    t41 = s3*t13
+    t42 = c4*t17 - s4*t29
+    t43 = c4*t20
+    t44 = s4*t20
+    return _stack([t1, qdd1, c2*t31 - t23*L_1, -(t38 + c2*t22), t38 - c2*t5, s2*t36 - c2*(c3*t33 + L_2*t39) - L_1*t39, -(s2*t11 + c2*(t41 - c3*t24)), s2*t25 + c2*(t41 + c3*t12), s2*t37 - c2*(c4*t33 + L_2*t42) - L_1*t42, -(s2*t18 + c2*(t44 - c4*t27)), s2*t28 + c2*(t44 + c4*t19), 0.0, 0.0, t32, t6, qdd2, -(s3*t33 + L_2*(s3*t10 + c3*t26)), t40 + s3*t24, -(t40 - s3*t12), -(s4*t33 + L_2*(s4*t17 + c4*t29)), t43 + s4*t27, -(t43 - s4*t19), 0.0, 0.0, 0.0, 0.0, 0.0, t36, -t11, t25, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t37, -t18, t28], _count, (4, 11))

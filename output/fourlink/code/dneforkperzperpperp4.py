@@ -88,6 +88,23 @@ def _parameters(p, names=None, label="p"):
     return _vector(p, len(names), label)
 
 
+def _states(x, n, name, count=None):
+    """x as n columns of S states: an array (or nested sequence) of shape (S, n), one state per row."""
+    values = np.asarray(x, dtype=float)
+    if values.ndim != 2 or values.shape[1] != n or (count is not None and values.shape[0] != count):
+        rows = "S" if count is None else str(count)
+        raise ValueError(f"{name}: expected an array of shape ({rows}, {n}), got shape {values.shape}")
+    return values.T
+
+
+def _stack(values, count, shape):
+    """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
+    out = np.empty((count, len(values)))
+    for i, value in enumerate(values):
+        out[:, i] = value
+    return out.reshape((count, *shape))
+
+
 def mass_matrix(q, p):
     """The mass matrix M(q), N x N.
 
@@ -608,3 +625,535 @@ def base_parameters(p):
     t8 = L_2*L_2
     t9 = m_4*t8 + Lcog2*t2 + m_3*t8
     return np.array([L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t7 + m_3*t7 + Lcog1*t1 + m_2*t7, L_2*m_3 + t2 + L_2*m_4, t9, t9, t3, t5, t5, t4, t6, t6])
+
+
+def mass_matrix_many(q, p):
+    """mass_matrix for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 41 mul, 38 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    t7 = c4*t3
+    t8 = s4*t3
+    t9 = t6*s4*s4
+    t10 = L_2*m_4
+    t11 = L_2*(t7 + t7 + t10)
+    t12 = c3*t2
+    t13 = s3*t2
+    t14 = t5*s3*s3
+    t15 = L_2*m_3
+    t16 = L_2*(t12 + t12 + t15)
+    t17 = t8 + t13
+    t18 = t9 + t14
+    t19 = c2*(t6*c4*s4 + L_2*t8 + t5*c3*s3 + L_2*t13) + L_1*c2*(t1 + t7 + t10 + t12 + t15)
+    t20 = -(s2*(t5 + L_2*t12) + L_1*s2*t13)
+    t21 = -(s2*(t6 + L_2*t7) + L_1*s2*t8)
+    return _stack([Lcog1*Lcog1*m_1 + t18 - s2*s2*(t18 - (t4 + t6 + t11 + t5 + t16)) + L_1*(t17 + t17 + L_1*(m_3 + m_2 + m_4)), t19, t20, t21, t19, t4 + t6 - t9 + t11 + t5 - t14 + t16, 0.0, 0.0, t20, 0.0, t5, 0.0, t21, 0.0, 0.0, t6], _count, (4, 4))
+
+
+def gravity_many(q, p, g):
+    """gravity for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 55 mul, 23 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t1 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t2 = Lcog4*m_4
+    t3 = s3*t1 + s4*t2 + L_1*m_4 + L_1*m_3 + Lcog1*m_1 + L_1*m_2
+    t4 = c3*t1 + c4*t2 + L_2*m_3 + Lcog2*m_2 + L_2*m_4
+    t5 = c1*s2
+    t6 = s1*s2
+    return _stack([-(gx*(s1*t3 + t4*t5) - gy*(c1*t3 - t4*t6)), gz*s2*t4 - (gx*t4*s1*c2 - gy*t4*c1*c2), gz*t1*c2*s3 + gx*(t1*c1*c3 + t1*s3*t6) + gy*(t1*s1*c3 - t1*s3*t5), gz*t2*c2*s4 + gx*(t2*c1*c4 + t2*s4*t6) + gy*(t2*s1*c4 - t2*s4*t5)], _count, (4,))
+
+
+def velocity_terms_many(q, qd, p):
+    """velocity_terms for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 86 mul, 52 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = L_1*qd1*qd1
+    t5 = c2*qd1
+    t6 = s2*qd1
+    t7 = qd2*t6
+    t8 = qd2*t5
+    t9 = t6*t6 + qd2*qd2
+    t10 = t5*t6
+    t11 = t8 + t8
+    t12 = t1*t10
+    t13 = L_2*t9
+    t14 = L_2*t10
+    t15 = t4 + L_2*t11
+    t16 = c3*t5 - s3*qd2
+    t17 = c3*qd2 + s3*t5
+    t18 = qd3 - t6
+    t19 = m_3*(c3*t13 + s3*t15) + t2*(t17*t17 + t18*t18)
+    t20 = m_3*(c3*t15 - s3*t13) + t2*(t8 + t16*t17)
+    t21 = m_3*t14 + t2*(s3*t7 - qd3*t16 - t16*t18)
+    t22 = Lcog3*t21
+    t23 = Lcog3*t20
+    t24 = c4*t5 - s4*qd2
+    t25 = c4*qd2 + s4*t5
+    t26 = qd4 - t6
+    t27 = m_4*(c4*t13 + s4*t15) + t3*(t25*t25 + t26*t26)
+    t28 = m_4*(c4*t15 - s4*t13) + t3*(t8 + t24*t25)
+    t29 = m_4*t14 + t3*(s4*t7 - qd4*t24 - t24*t26)
+    t30 = Lcog4*t29
+    t31 = Lcog4*t28
+    return _stack([-(c2*(s4*t30 + s3*t22) - s2*(Lcog2*(m_2*t4 + t1*t11) + t31 + L_2*(s4*t27 + c4*t28) + t23 + L_2*(s3*t19 + c3*t20)) + L_1*(s2*(t1*t9 + c4*t27 - s4*t28 + c3*t19 - s3*t20) + c2*(t21 + t12 + t29))), -(Lcog2*t12 + c4*t30 + L_2*t29 + c3*t22 + L_2*t21), -t23, -t31], _count, (4,))
+
+
+def inverse_dynamics_many(q, qd, qdd, p, g):
+    """inverse_dynamics for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 105 mul, 67 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = c1*gy - s1*gx
+    t5 = c2*qd1
+    t6 = s2*qd1
+    t7 = qd2*t5
+    t8 = t6*t6 + qd2*qd2
+    t9 = c3*t5 - s3*qd2
+    t10 = c3*qd2 + s3*t5
+    t11 = qd3 - t6
+    t12 = c4*t5 - s4*qd2
+    t13 = c4*qd2 + s4*t5
+    t14 = qd4 - t6
+    t15 = c1*gx + s1*gy - L_1*qd1*qd1
+    t16 = t4 + L_1*qdd1
+    t17 = c2*gz - s2*t16
+    t18 = s2*gz + c2*t16
+    t19 = qd2*t6 - c2*qdd1
+    t20 = t7 + s2*qdd1
+    t21 = qdd2 - t5*t6
+    t22 = t7 + t20
+    t23 = m_2*t18 + t1*t21
+    t24 = L_2*t8 + t17
+    t25 = t18 + L_2*t21
+    t26 = t15 - L_2*t22
+    t27 = t2*(t10*t10 + t11*t11) + m_3*(c3*t24 - s3*t26)
+    t28 = m_3*(c3*t26 + s3*t24) - t2*(t9*t10 - (qdd3 - t20))
+    t29 = m_3*t25 + t2*(t9*t11 + qd3*t9 + c3*qdd2 - s3*t19)
+    t30 = Lcog3*t29
+    t31 = Lcog3*t28
+    t32 = t3*(t13*t13 + t14*t14) + m_4*(c4*t24 - s4*t26)
+    t33 = m_4*(c4*t26 + s4*t24) - t3*(t12*t13 - (qdd4 - t20))
+    t34 = m_4*t25 + t3*(t12*t14 + qd4*t12 + c4*qdd2 - s4*t19)
+    t35 = Lcog4*t34
+    t36 = Lcog4*t33
+    return _stack([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + c2*(s4*t35 + s3*t30) - s2*(Lcog2*(m_2*t15 - t1*t22) + t36 - L_2*(s4*t32 - c4*t33) + t31 - L_2*(s3*t27 - c3*t28)) - L_1*(s2*(t1*t8 + m_2*t17 + c4*t32 + s4*t33 + c3*t27 + s3*t28) - c2*(t29 + t23 + t34)), Lcog2*t23 + c4*t35 + L_2*t34 + c3*t30 + L_2*t29, t31, t36], _count, (4,))
+
+
+def forward_dynamics_many(q, qd, tau, p, g):
+    """forward_dynamics for S states: q, qd, tau of shape (S, N), one state per row.
+
+    Operations per state: 172 mul, 117 add, 8 sin/cos, 4 div, 4 sqrt."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _tau = _states(tau, 4, "tau", _count)
+    tau1, tau2, tau3, tau4 = _tau
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    t7 = c4*t3
+    t8 = s4*t3
+    t9 = t6*s4*s4
+    t10 = L_2*m_4
+    t11 = L_2*(t7 + t7 + t10)
+    t12 = c3*t2
+    t13 = s3*t2
+    t14 = t5*s3*s3
+    t15 = L_2*m_3
+    t16 = L_2*(t12 + t12 + t15)
+    t17 = t8 + t13
+    t18 = t9 + t14
+    t19 = Lcog1*Lcog1*m_1 + t18 - s2*s2*(t18 - (t4 + t6 + t11 + t5 + t16)) + L_1*(t17 + t17 + L_1*(m_3 + m_2 + m_4))
+    if not np.all(t19 > 0.0):
+        raise np.linalg.LinAlgError("dneforkperzperpperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+    t20 = c1*gy - s1*gx
+    t21 = c2*gz - s2*t20
+    t22 = c2*t20 + s2*gz
+    t23 = c2*qd1
+    t24 = s2*qd1
+    t25 = qd2*t24
+    t26 = qd2*t23
+    t27 = t24*t24 + qd2*qd2
+    t28 = t23*t24
+    t29 = t26 + t26
+    t30 = c3*t23 - s3*qd2
+    t31 = c3*qd2 + s3*t23
+    t32 = qd3 - t24
+    t33 = c4*t23 - s4*qd2
+    t34 = c4*qd2 + s4*t23
+    t35 = qd4 - t24
+    t36 = c1*gx + s1*gy - L_1*qd1*qd1
+    t37 = m_2*t22 - t1*t28
+    t38 = t21 + L_2*t27
+    t39 = t22 - L_2*t28
+    t40 = L_2*t29 - t36
+    t41 = t2*(t31*t31 + t32*t32) + m_3*(c3*t38 + s3*t40)
+    t42 = t2*(t26 + t30*t31) + m_3*(c3*t40 - s3*t38)
+    t43 = t2*(s3*t25 - qd3*t30 - t30*t32) - m_3*t39
+    t44 = Lcog3*t43
+    t45 = Lcog3*t42
+    t46 = t3*(t34*t34 + t35*t35) + m_4*(c4*t38 + s4*t40)
+    t47 = t3*(t26 + t33*t34) + m_4*(c4*t40 - s4*t38)
+    t48 = t3*(s4*t25 - qd4*t33 - t33*t35) - m_4*t39
+    t49 = Lcog4*t48
+    t50 = Lcog4*t47
+    t51 = 1.0/np.sqrt(t19)
+    t52 = (c2*(t6*c4*s4 + L_2*t8 + t5*c3*s3 + L_2*t13) + L_1*c2*(t1 + t7 + t10 + t12 + t15))*t51
+    t53 = (s2*(t5 + L_2*t12) + L_1*s2*t13)*t51
+    t54 = (s2*(t6 + L_2*t7) + L_1*s2*t8)*t51
+    t55 = t4 + t6 - t9 + t11 + t5 - t14 + t16 - t52*t52
+    if not np.all(t55 > 0.0):
+        raise np.linalg.LinAlgError("dneforkperzperpperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+    t56 = 1.0/np.sqrt(t55)
+    t57 = t56*t52*t53
+    t58 = t56*t52*t54
+    t59 = t5 - (t53*t53 + t57*t57)
+    if not np.all(t59 > 0.0):
+        raise np.linalg.LinAlgError("dneforkperzperpperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+    t60 = 1.0/np.sqrt(t59)
+    t61 = t60*(t53*t54 + t57*t58)
+    t62 = t6 - (t61*t61 + t54*t54 + t58*t58)
+    if not np.all(t62 > 0.0):
+        raise np.linalg.LinAlgError("dneforkperzperpperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+    t63 = 1.0/np.sqrt(t62)
+    t64 = (tau1 - (Lcog1*m_1*t20 - (c2*(s4*t49 + s3*t44) - s2*(Lcog2*(t1*t29 - m_2*t36) + t50 + L_2*(s4*t46 + c4*t47) + t45 + L_2*(s3*t41 + c3*t42)) + L_1*(s2*(m_2*t21 + t1*t27 + c4*t46 - s4*t47 + c3*t41 - s3*t42) + c2*(t43 - (t37 - t48))))))*t51
+    t65 = t56*(tau2 - (Lcog2*t37 - (c4*t49 + L_2*t48) - (c3*t44 + L_2*t43)) - t52*t64)
+    t66 = t60*(tau3 + t45 + t53*t64 - t57*t65)
+    t67 = t63*t63*(tau4 + t50 + t61*t66 + t54*t64 - t58*t65)
+    t68 = t60*(t66 + t61*t67)
+    t69 = t56*(t65 - (t57*t68 + t58*t67))
+    return _stack([t51*(t64 + t54*t67 - (t52*t69 - t53*t68)), t69, t68, t67], _count, (4,))
+
+
+def B_many(q, p):
+    """B for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 99 mul, 58 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t1 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t2 = Lcog4*m_4
+    t3 = Lcog3*t1
+    t4 = Lcog4*t2
+    t5 = c4*s4
+    s2x4 = t5 + t5
+    t6 = c3*s3
+    s2x3 = t6 + t6
+    t7 = c2*s2
+    s2x2 = t7 + t7
+    t8 = L_2*L_2
+    t9 = s2*s2 - c2*c2
+    t10 = c4*t9
+    t11 = s4*s2x2
+    t12 = c4*s2x2
+    t13 = s4*t9
+    s2x24 = t12 - t13
+    s2x2m4 = t12 + t13
+    t14 = c3*t9
+    t15 = s3*s2x2
+    t16 = c3*s2x2
+    t17 = s3*t9
+    s2x23 = t16 - t17
+    s2x2m3 = t16 + t17
+    t18 = 0.25*t3
+    t19 = 0.25*t4
+    s2x2m2x3 = c3*s2x2m3 + s3*(t14 - t15)
+    s2x22x3 = c3*s2x23 - s3*(t14 + t15)
+    s2x2m2x4 = c4*s2x2m4 + s4*(t10 - t11)
+    s2x22x4 = c4*s2x24 - s4*(t10 + t11)
+    t20 = Lcog3*L_2*m_3
+    t21 = Lcog4*L_2*m_4
+    t22 = 4.0*L_2
+    t23 = 2.0*L_2
+    t24 = 8.0*L_1
+    t25 = Lcog3*(s3*s3 - c3*c3)
+    t26 = 2.0*L_1
+    t27 = Lcog4*(s4*s4 - c4*c4)
+    t28 = t1*c2*(c3*t23 + Lcog3 - t25)
+    t29 = t2*c2*(c4*t23 + Lcog4 - t27)
+    return _stack([s2x2m4*t21 + s2x24*t21 + s2x2m3*t20 + s2x23*t20 + t19*s2x22x4 + t19*s2x2m2x4 + t18*s2x22x3 + s2x2*0.25*(4.0*m_4*t8 + 4.0*m_3*t8 + 4.0*Lcog2*Lcog2*m_2 + 2.0*t3 + 2.0*t4) + t18*s2x2m2x3, (c3*t24 + s2x3*2.0*Lcog3 + s2x23*t23 - (s2x2m3*t23 + s3*t22 - (Lcog3*s2x22x3 - Lcog3*s2x2m2x3)))*0.25*t1, (c4*t24 + s2x4*2.0*Lcog4 + s2x24*t23 - (s2x2m4*t23 + s4*t22 - (Lcog4*s2x22x4 - Lcog4*s2x2m2x4)))*0.25*t2, -(t1*c2*(s3*t26 + Lcog3 + t25)), -(t2*c2*(s4*t26 + Lcog4 + t27)), 0.0, 0.0, t28, t29, -(t1*(Lcog3*s2x3 + s3*t23)), -(t2*(Lcog4*s2x4 + s4*t23)), 0.0, -t28, 0.0, 0.0, 0.0, 0.0, 0.0, -t29, 0.0, 0.0, 0.0, 0.0, 0.0], _count, (4, 6))
+
+
+def C_many(q, p):
+    """C for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 106 mul, 56 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog3*t2
+    t5 = Lcog4*t3
+    t6 = c4*s4
+    s2x4 = t6 + t6
+    t7 = L_2*m_4
+    t8 = c3*s3
+    s2x3 = t8 + t8
+    t9 = L_2*m_3
+    t10 = c2*s2
+    s2x2 = t10 + t10
+    t11 = L_2*L_2
+    t12 = s2*s2 - c2*c2
+    t13 = c4*t12
+    t14 = s4*s2x2
+    t15 = c4*s2x2
+    t16 = s4*t12
+    s2x24 = t15 - t16
+    s2x2m4 = t15 + t16
+    t17 = c3*t12
+    t18 = s3*s2x2
+    t19 = c3*s2x2
+    t20 = s3*t12
+    s2x23 = t19 - t20
+    s2x2m3 = t19 + t20
+    s2x2m2x3 = c3*s2x2m3 + s3*(t17 - t18)
+    t21 = 0.125*t4
+    s2x22x3 = c3*s2x23 - s3*(t17 + t18)
+    s2x2m2x4 = c4*s2x2m4 + s4*(t13 - t14)
+    t22 = 0.125*t5
+    s2x22x4 = c4*s2x24 - s4*(t13 + t14)
+    t23 = Lcog3*t9
+    t24 = Lcog4*t7
+    t25 = 0.5*t23
+    t26 = 0.5*t24
+    t27 = 4.0*L_2
+    t28 = 2.0*L_2
+    t29 = 8.0*L_1
+    return _stack([0.0, -(s2*(s4*t24 + s3*t23 + c4*Lcog4*L_1*m_4 + c3*Lcog3*L_1*m_3 + s2x4*0.5*t5 + L_1*(t9 + t1 + t7) + s2x3*0.5*t4)), t2*s2*(L_2*s3 - L_1*c3), t3*s2*(L_2*s4 - L_1*c4), -(s2x2m4*t26 + s2x24*t26 + s2x2m3*t25 + s2x23*t25 + t22*s2x22x4 + s2x2m2x4*t22 + t21*s2x22x3 + s2x2*0.125*(4.0*m_4*t11 + 4.0*m_3*t11 + 4.0*Lcog2*t1 + 2.0*t4 + 2.0*t5) + s2x2m2x3*t21), 0.0, 0.0, 0.0, -((c3*t29 + s2x3*2.0*Lcog3 + s2x23*t28 - (s2x2m3*t28 + s3*t27 - (Lcog3*s2x22x3 - Lcog3*s2x2m2x3)))*0.125*t2), (Lcog3*s2x3 + s3*t28)*0.5*t2, 0.0, 0.0, -((c4*t29 + s2x4*2.0*Lcog4 + s2x24*t28 - (s2x2m4*t28 + s4*t27 - (Lcog4*s2x22x4 - Lcog4*s2x2m2x4)))*0.125*t3), (Lcog4*s2x4 + s4*t28)*0.5*t3, 0.0, 0.0], _count, (4, 4))
+
+
+def regressor_many(q, qd, qdd, k, g):
+    """regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 129 mul, 85 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, L_2 = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gy - s1*gx
+    t2 = c2*qd1
+    t3 = s2*qd1
+    t4 = qd2*t3
+    t5 = qd2*t2
+    t6 = t3*t3 + qd2*qd2
+    t7 = t2*t3
+    t8 = c3*t2 - s3*qd2
+    t9 = c3*qd2 + s3*t2
+    t10 = qd3 - t3
+    t11 = t9*t9 + t10*t10
+    t12 = t8*t9
+    t13 = t8*t10
+    t14 = t9*t10
+    t15 = c4*t2 - s4*qd2
+    t16 = c4*qd2 + s4*t2
+    t17 = qd4 - t3
+    t18 = t16*t16 + t17*t17
+    t19 = t15*t16
+    t20 = t15*t17
+    t21 = t16*t17
+    t22 = t4 - c2*qdd1
+    t23 = t5 + s2*qdd1
+    t24 = qdd2 - t7
+    t25 = qd3*t8 + c3*qdd2 - s3*t22
+    t26 = qdd3 - t23
+    t27 = t12 - t26
+    t28 = t13 + t25
+    t29 = qd4*t15 + c4*qdd2 - s4*t22
+    t30 = qdd4 - t23
+    t31 = t19 - t30
+    t32 = t20 + t29
+    t33 = c1*gx + s1*gy - qd1*qd1*L_1
+    t34 = t1 + qdd1*L_1
+    t35 = c2*gz - s2*t34
+    t36 = s2*gz + c2*t34
+    t37 = t35 + t6*L_2
+    t38 = t36 + t24*L_2
+    t39 = t33 - (t5 + t23)*L_2
+    t40 = c3*t37 - s3*t39
+    t41 = c3*t39 + s3*t37
+    t42 = c4*t37 - s4*t39
+    t43 = c4*t39 + s4*t37
+    t44 = c2*t4
+    t45 = L_2*t38
+    t46 = c2*t38
+    t47 = c3*t14
+    t48 = s3*t14
+    t49 = c4*t21
+    t50 = s4*t21
+    return _stack([0.0, t1, 0.0, qdd1, -(L_1*(s2*t35 - c2*t36)), -(s2*t33 + L_1*(s2*t6 - c2*t24)), t44 + s2*t23, -(t44 - s2*t5), s2*L_2*(s3*t40 - c3*t41) - L_1*(s2*(c3*t40 + s3*t41) - t46), c2*s3*t38 - s2*(t41 - L_2*(s3*t11 + c3*t27)) - L_1*(s2*(c3*t11 - s3*t27) - c2*t28), c2*(t47 + s3*t25) + s2*t12, -(c2*(t47 - s3*t13) + s2*t26), s2*L_2*(s4*t42 - c4*t43) + L_1*(t46 - s2*(c4*t42 + s4*t43)), c2*s4*t38 - s2*(t43 - L_2*(s4*t18 + c4*t31)) - L_1*(s2*(c4*t18 - s4*t31) - c2*t32), c2*(t49 + s4*t29) + s2*t19, -(c2*(t49 - s4*t20) + s2*t30), 0.0, 0.0, 0.0, 0.0, 0.0, t36, -t7, qdd2, t45, c3*t38 + t28*L_2, -(t48 - c3*t25), t48 + c3*t13, t45, c4*t38 + t32*L_2, -(t50 - c4*t29), t50 + c4*t20, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t41, -t12, t26, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t43, -t19, t30], _count, (4, 16))
+
+
+def base_regressor_many(q, qd, qdd, k, g):
+    """base_regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 104 mul, 73 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, L_2 = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gy - s1*gx
+    t2 = c2*qd1
+    t3 = s2*qd1
+    t4 = qd2*t3
+    t5 = qd2*t2
+    t6 = t3*t3 + qd2*qd2
+    t7 = t2*t3
+    t8 = c3*t2 - s3*qd2
+    t9 = c3*qd2 + s3*t2
+    t10 = qd3 - t3
+    t11 = t9*t9 + t10*t10
+    t12 = t8*t9
+    t13 = t8*t10
+    t14 = t9*t10
+    t15 = c4*t2 - s4*qd2
+    t16 = c4*qd2 + s4*t2
+    t17 = qd4 - t3
+    t18 = t16*t16 + t17*t17
+    t19 = t15*t16
+    t20 = t15*t17
+    t21 = t16*t17
+    t22 = t4 - c2*qdd1
+    t23 = t5 + s2*qdd1
+    t24 = qdd2 - t7
+    t25 = qd3*t8 + c3*qdd2 - s3*t22
+    t26 = qdd3 - t23
+    t27 = t12 - t26
+    t28 = t13 + t25
+    t29 = qd4*t15 + c4*qdd2 - s4*t22
+    t30 = qdd4 - t23
+    t31 = t19 - t30
+    t32 = t20 + t29
+    t33 = c1*gx + s1*gy - qd1*qd1*L_1
+    t34 = t1 + qdd1*L_1
+    t35 = s2*gz + c2*t34
+    t36 = c2*gz - s2*t34 + t6*L_2
+    t37 = t35 + t24*L_2
+    t38 = t33 - (t5 + t23)*L_2
+    t39 = c3*t38 + s3*t36
+    t40 = c4*t38 + s4*t36
+    t41 = c2*t4
+    t42 = c3*t14
+    t43 = s3*t14
+    t44 = c4*t21
+    t45 = s4*t21
+    return _stack([t1, qdd1, -(s2*t33 + L_1*(s2*t6 - c2*t24)), t41 + s2*t23, -(t41 - s2*t5), c2*s3*t37 - s2*(t39 - L_2*(s3*t11 + c3*t27)) - L_1*(s2*(c3*t11 - s3*t27) - c2*t28), c2*(t42 + s3*t25) + s2*t12, -(c2*(t42 - s3*t13) + s2*t26), c2*s4*t37 - s2*(t40 - L_2*(s4*t18 + c4*t31)) - L_1*(s2*(c4*t18 - s4*t31) - c2*t32), c2*(t44 + s4*t29) + s2*t19, -(c2*(t44 - s4*t20) + s2*t30), 0.0, 0.0, t35, -t7, qdd2, c3*t37 + t28*L_2, -(t43 - c3*t25), t43 + c3*t13, c4*t37 + t32*L_2, -(t45 - c4*t29), t45 + c4*t20, 0.0, 0.0, 0.0, 0.0, 0.0, t39, -t12, t26, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t40, -t19, t30], _count, (4, 11))

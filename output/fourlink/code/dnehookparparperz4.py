@@ -88,6 +88,23 @@ def _parameters(p, names=None, label="p"):
     return _vector(p, len(names), label)
 
 
+def _states(x, n, name, count=None):
+    """x as n columns of S states: an array (or nested sequence) of shape (S, n), one state per row."""
+    values = np.asarray(x, dtype=float)
+    if values.ndim != 2 or values.shape[1] != n or (count is not None and values.shape[0] != count):
+        rows = "S" if count is None else str(count)
+        raise ValueError(f"{name}: expected an array of shape ({rows}, {n}), got shape {values.shape}")
+    return values.T
+
+
+def _stack(values, count, shape):
+    """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
+    out = np.empty((count, len(values)))
+    for i, value in enumerate(values):
+        out[:, i] = value
+    return out.reshape((count, *shape))
+
+
 def mass_matrix(q, p):
     """The mass matrix M(q), N x N.
 
@@ -440,3 +457,370 @@ def base_parameters(p):
     t5 = Lcog4*t4
     t6 = L_1*L_1
     return np.array([L_1*m_3 + t1 + L_1*m_4 + L_1*m_2, m_4*t6 + m_3*t6 + Lcog1*t1 + m_2*t6, t2 + L_2*m_3, Lcog2*t2 + m_3*L_2*L_2, t3, Lcog3*t3, t4, t5, t5])
+
+
+def mass_matrix_many(q, p):
+    """mass_matrix for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 26 mul, 18 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog3*t2
+    t5 = Lcog4*t3
+    t6 = L_1*c4*t3
+    t7 = c3*t2
+    t8 = L_2*m_3
+    t9 = Lcog2*t1 + t4 + L_2*(t7 + t7 + t8)
+    t10 = s2*s3*t2
+    t11 = c2*(t1 + t7 + t8) - t10
+    t12 = t9 + L_1*t11
+    t13 = t4 + L_2*t7
+    t14 = t13 - L_1*(t10 - c2*t7)
+    return _stack([Lcog1*Lcog1*m_1 + t5*s4*s4 + L_1*L_1*m_4 + t9 + L_1*(t11 + t11 + L_1*(m_2 + m_3)), t12, t14, t6, t12, t9, t13, 0.0, t14, t13, t4, 0.0, t6, 0.0, 0.0, t5], _count, (4, 4))
+
+
+def gravity_many(q, p, g):
+    """gravity for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 41 mul, 20 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gx + s1*gy
+    t2 = c1*gy - s1*gx
+    t3 = c2*t1 + s2*t2
+    t4 = c2*t2 - s2*t1
+    t5 = m_2*t4
+    t6 = m_3*(c3*t3 + s3*t4)
+    t7 = m_3*(c3*t4 - s3*t3)
+    t8 = Lcog3*t7
+    t9 = m_4*(c4*t2 + s4*gz)
+    t10 = s3*t6 + c3*t7
+    t11 = Lcog2*t5 + t8 + L_2*t10
+    return _stack([Lcog1*m_1*t2 - (s4*Lcog4*m_4*t1 + L_1*(s4*m_4*(c4*gz - s4*t2) - c4*t9)) + t11 + L_1*(s2*(m_2*t3 + c3*t6 - s3*t7) + c2*(t5 + t10)), t11, t8, Lcog4*t9], _count, (4,))
+
+
+def velocity_terms_many(q, qd, p):
+    """velocity_terms for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 46 mul, 22 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = Lcog4*m_4
+    t2 = L_1*qd1*qd1
+    t3 = c2*t2
+    t4 = s2*t2
+    t5 = qd1 + qd2
+    t6 = m_2*t4
+    t7 = t5*t5
+    t8 = t3 + L_2*t7
+    t9 = qd3 + t5
+    t10 = m_3*(c3*t4 + s3*t8)
+    t11 = m_3*(c3*t8 - s3*t4) + Lcog3*m_3*t9*t9
+    t12 = Lcog3*t10
+    t13 = c4*qd1
+    t14 = s4*qd1
+    t15 = qd4*t13
+    t16 = t1*t13*t14
+    t17 = s3*t11 - c3*t10
+    t18 = Lcog2*t6 + t12 - L_2*t17
+    return _stack([s4*Lcog4*(m_4*t2 + t1*(t15 + t15)) - L_1*(s4*t1*(t14*t14 + qd4*qd4) + c4*t16) + t18 - L_1*(s2*(m_2*t3 + Lcog2*m_2*t7 + c3*t11 + s3*t10) - c2*(t6 - t17)), t18, t12, -(Lcog4*t16)], _count, (4,))
+
+
+def inverse_dynamics_many(q, qd, qdd, p, g):
+    """inverse_dynamics for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 67 mul, 40 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = c1*gy - s1*gx
+    t5 = qd1 + qd2
+    t6 = t5*t5
+    t7 = qd3 + t5
+    t8 = c4*qd1
+    t9 = s4*qd1
+    t10 = qd4*t8
+    t11 = c1*gx + s1*gy - L_1*qd1*qd1
+    t12 = t4 + L_1*qdd1
+    t13 = c2*t11 + s2*t12
+    t14 = c2*t12 - s2*t11
+    t15 = qdd1 + qdd2
+    t16 = m_2*t14 + t1*t15
+    t17 = L_2*t6 - t13
+    t18 = t14 + L_2*t15
+    t19 = t2*t7*t7 + m_3*(c3*t17 - s3*t18)
+    t20 = m_3*(c3*t18 + s3*t17) + t2*(qdd3 + t15)
+    t21 = Lcog3*t20
+    t22 = m_4*(s4*gz + c4*t12) + t3*(qdd4 - t8*t9)
+    t23 = s3*t19 - c3*t20
+    t24 = Lcog2*t16 + t21 - L_2*t23
+    return _stack([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) - (s4*Lcog4*(m_4*t11 - t3*(t10 + t10 + s4*qdd1)) + L_1*(s4*(t3*(t9*t9 + qd4*qd4) + m_4*(c4*gz - s4*t12)) - c4*t22)) + t24 - L_1*(s2*(t1*t6 - m_2*t13 + c3*t19 + s3*t20) - c2*(t16 - t23)), t24, t21, Lcog4*t22], _count, (4,))
+
+
+def forward_dynamics_many(q, qd, tau, p, g):
+    """forward_dynamics for S states: q, qd, tau of shape (S, N), one state per row.
+
+    Operations per state: 119 mul, 73 add, 8 sin/cos, 4 div, 4 sqrt."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _tau = _states(tau, 4, "tau", _count)
+    tau1, tau2, tau3, tau4 = _tau
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog3*t2
+    t5 = Lcog4*t3
+    t6 = c3*t2
+    t7 = L_2*m_3
+    t8 = Lcog2*t1 + t4 + L_2*(t6 + t6 + t7)
+    t9 = s2*s3*t2
+    t10 = c2*(t1 + t6 + t7) - t9
+    t11 = Lcog1*Lcog1*m_1 + t5*s4*s4 + L_1*L_1*m_4 + t8 + L_1*(t10 + t10 + L_1*(m_2 + m_3))
+    if not np.all(t11 > 0.0):
+        raise np.linalg.LinAlgError("dnehookparparperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+    t12 = t4 + L_2*t6
+    t13 = c1*gy - s1*gx
+    t14 = qd1 + qd2
+    t15 = t14*t14
+    t16 = qd3 + t14
+    t17 = c4*qd1
+    t18 = s4*qd1
+    t19 = qd4*t17
+    t20 = c1*gx + s1*gy - L_1*qd1*qd1
+    t21 = s2*t13 + c2*t20
+    t22 = c2*t13 - s2*t20
+    t23 = m_2*t22
+    t24 = L_2*t15 - t21
+    t25 = m_3*(c3*t22 + s3*t24)
+    t26 = t2*t16*t16 + m_3*(c3*t24 - s3*t22)
+    t27 = Lcog3*t25
+    t28 = m_4*(c4*t13 + s4*gz) - t3*t17*t18
+    t29 = s3*t26 - c3*t25
+    t30 = Lcog2*t23 + t27 - L_2*t29
+    t31 = 1.0/np.sqrt(t11)
+    t32 = (t8 + L_1*t10)*t31
+    t33 = (t12 - L_1*(t9 - c2*t6))*t31
+    t34 = L_1*c4*t3*t31
+    t35 = t8 - t32*t32
+    if not np.all(t35 > 0.0):
+        raise np.linalg.LinAlgError("dnehookparparperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+    t36 = 1.0/np.sqrt(t35)
+    t37 = t36*(t12 - t32*t33)
+    t38 = t36*t32*t34
+    t39 = t4 - (t33*t33 + t37*t37)
+    if not np.all(t39 > 0.0):
+        raise np.linalg.LinAlgError("dnehookparparperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+    t40 = 1.0/np.sqrt(t39)
+    t41 = t40*(t33*t34 - t37*t38)
+    t42 = t5 - (t41*t41 + t34*t34 + t38*t38)
+    if not np.all(t42 > 0.0):
+        raise np.linalg.LinAlgError("dnehookparparperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+    t43 = 1.0/np.sqrt(t42)
+    t44 = (tau1 - (Lcog1*m_1*t13 + s4*Lcog4*(t3*(t19 + t19) - m_4*t20) - L_1*(s4*(m_4*(c4*gz - s4*t13) + t3*(t18*t18 + qd4*qd4)) - c4*t28) + t30 - L_1*(s2*(t1*t15 - m_2*t21 + c3*t26 + s3*t25) - c2*(t23 - t29))))*t31
+    t45 = t36*(tau2 - t30 - t32*t44)
+    t46 = t40*(tau3 - t27 - (t33*t44 + t37*t45))
+    t47 = t43*t43*(tau4 - Lcog4*t28 + t41*t46 - (t34*t44 - t38*t45))
+    t48 = t40*(t46 + t41*t47)
+    t49 = t36*(t45 - (t37*t48 - t38*t47))
+    return _stack([t31*(t44 - (t34*t47 + t32*t49 + t33*t48)), t49, t48, t47], _count, (4,))
+
+
+def B_many(q, p):
+    """B for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 20 mul, 8 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t1 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t2 = c4*s4
+    t3 = L_2*m_3
+    s23 = s2*c3 + c2*s3
+    t4 = -((L_1*s23 + L_2*s3)*2.0*t1)
+    t5 = s3*2.0*Lcog3*t3
+    t6 = -t5
+    return _stack([-((s2*(Lcog2*m_2 + t3) + t1*s23)*2.0*L_1), t4, Lcog4*Lcog4*m_4*(t2 + t2), t4, 0.0, 0.0, 0.0, t6, 0.0, t6, 0.0, 0.0, t5, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], _count, (4, 6))
+
+
+def C_many(q, p):
+    """C for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 21 mul, 10 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t1 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t2 = c4*s4
+    t3 = L_2*m_3
+    s23 = s2*c3 + c2*s3
+    t4 = L_1*(s2*(Lcog2*m_2 + t3) + t1*s23)
+    t5 = t1*(L_1*s23 + L_2*s3)
+    t6 = s3*Lcog3*t3
+    return _stack([0.0, -t4, -t5, -(s4*Lcog4*L_1*m_4), t4, 0.0, -t6, 0.0, t5, t6, 0.0, 0.0, -((t2 + t2)*0.5*Lcog4*Lcog4*m_4), 0.0, 0.0, 0.0], _count, (4, 4))
+
+
+def regressor_many(q, qd, qdd, k, g):
+    """regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 63 mul, 40 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, L_2 = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gy - s1*gx
+    t2 = qd1 + qd2
+    t3 = t2*t2
+    t4 = qd3 + t2
+    t5 = t4*t4
+    t6 = c4*qd1
+    t7 = s4*qd1
+    t8 = qd4*t6
+    t9 = t6*t7
+    t10 = qdd1 + qdd2
+    t11 = qdd3 + t10
+    t12 = c1*gx + s1*gy - qd1*qd1*L_1
+    t13 = t1 + qdd1*L_1
+    t14 = c2*t12 + s2*t13
+    t15 = c2*t13 - s2*t12
+    t16 = t14 - t3*L_2
+    t17 = t15 + t10*L_2
+    t18 = c3*t16 + s3*t17
+    t19 = c3*t17 - s3*t16
+    t20 = s4*gz + c4*t13
+    t21 = s3*t18 + c3*t19
+    t22 = L_2*t21
+    t23 = s3*t5 - c3*t11
+    t24 = t19 - L_2*t23
+    t25 = c4*qd4*t7
+    return _stack([0.0, t1, 0.0, qdd1, L_1*(s2*t14 + c2*t15), t15 - L_1*(s2*t3 - c2*t10), 0.0, t10, t22 + L_1*(s2*(c3*t18 - s3*t19) + c2*t21), t24 - L_1*(s2*(c3*t5 + s3*t11) + c2*t23), 0.0, t11, -(L_1*(s4*(c4*gz - s4*t13) - c4*t20)), -(s4*t12 + L_1*(s4*(t7*t7 + qd4*qd4) - c4*(qdd4 - t9))), t25 + s4*(t8 + s4*qdd1), -(t25 - s4*t8), 0.0, 0.0, 0.0, 0.0, 0.0, t15, 0.0, t10, t22, t24, 0.0, t11, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t19, 0.0, t11, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t20, -t9, qdd4], _count, (4, 16))
+
+
+def base_regressor_many(q, qd, qdd, k, g):
+    """base_regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 45 mul, 31 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, L_2 = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gy - s1*gx
+    t2 = qd1 + qd2
+    t3 = t2*t2
+    t4 = qd3 + t2
+    t5 = t4*t4
+    t6 = c4*qd1
+    t7 = s4*qd1
+    t8 = qd4*t6
+    t9 = t6*t7
+    t10 = qdd1 + qdd2
+    t11 = qdd3 + t10
+    t12 = c1*gx + s1*gy - qd1*qd1*L_1
+    t13 = t1 + qdd1*L_1
+    t14 = c2*t13 - s2*t12
+    t15 = c3*(t14 + t10*L_2) - s3*(c2*t12 + s2*t13 - t3*L_2)
+    t16 = s3*t5 - c3*t11
+    t17 = t15 - L_2*t16
+    t18 = c4*qd4*t7
+    return _stack([t1, qdd1, t14 - L_1*(s2*t3 - c2*t10), t10, t17 - L_1*(s2*(c3*t5 + s3*t11) + c2*t16), t11, -(s4*t12 + L_1*(s4*(t7*t7 + qd4*qd4) - c4*(qdd4 - t9))), t18 + s4*(t8 + s4*qdd1), -(t18 - s4*t8), 0.0, 0.0, t14, t10, t17, t11, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t15, t11, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, s4*gz + c4*t13, -t9, qdd4], _count, (4, 9))

@@ -88,6 +88,23 @@ def _parameters(p, names=None, label="p"):
     return _vector(p, len(names), label)
 
 
+def _states(x, n, name, count=None):
+    """x as n columns of S states: an array (or nested sequence) of shape (S, n), one state per row."""
+    values = np.asarray(x, dtype=float)
+    if values.ndim != 2 or values.shape[1] != n or (count is not None and values.shape[0] != count):
+        rows = "S" if count is None else str(count)
+        raise ValueError(f"{name}: expected an array of shape ({rows}, {n}), got shape {values.shape}")
+    return values.T
+
+
+def _stack(values, count, shape):
+    """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
+    out = np.empty((count, len(values)))
+    for i, value in enumerate(values):
+        out[:, i] = value
+    return out.reshape((count, *shape))
+
+
 def mass_matrix(q, p):
     """The mass matrix M(q), N x N.
 
@@ -432,3 +449,362 @@ def base_parameters(p):
     t5 = Lcog3*t3
     t6 = L_1*L_1
     return np.array([L_1*m_3 + L_1*m_2 + t1 + L_1*m_4, m_4*t6 + m_3*t6 + Lcog1*t1 + m_2*t6, t2 + L_2*m_3, Lcog2*t2 + m_3*L_2*L_2, t3, t5, t5, t4, Lcog4*t4])
+
+
+def mass_matrix_many(q, p):
+    """mass_matrix for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 24 mul, 19 add, 5 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog3*t2
+    t5 = Lcog4*t3
+    t6 = c4*t3
+    t7 = c3*t2
+    t8 = L_2*m_3
+    t9 = Lcog2*t1 + t4 - t4*s3*s3 + L_2*(t7 + t7 + t8)
+    t10 = c2*(t1 + t7 + t8)
+    t11 = t9 + L_1*t10
+    t12 = -(L_1*s2*s3*t2)
+    t13 = t5 + L_1*t6
+    return _stack([Lcog1*Lcog1*m_1 + t5 + L_1*(t6 + t6 + L_1*m_4) + t9 + L_1*(t10 + t10 + L_1*(m_2 + m_3)), t11, t12, t13, t11, t9, 0.0, 0.0, t12, 0.0, t4, 0.0, t13, 0.0, 0.0, t5], _count, (4, 4))
+
+
+def gravity_many(q, p, g):
+    """gravity for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 39 mul, 19 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gx + s1*gy
+    t2 = c1*gy - s1*gx
+    t3 = c2*t1 + s2*t2
+    t4 = c2*t2 - s2*t1
+    t5 = m_2*t4
+    t6 = m_3*(c3*gz - s3*t3)
+    t7 = m_3*t4
+    t8 = m_4*(c4*t2 - s4*t1)
+    t9 = Lcog4*t8
+    t10 = Lcog2*t5 + c3*Lcog3*t7 + L_2*t7
+    return _stack([Lcog1*m_1*t2 + t9 + L_1*(s4*m_4*(c4*t1 + s4*t2) + c4*t8) + t10 + L_1*(s2*(m_2*t3 + c3*m_3*(c3*t3 + s3*gz) - s3*t6) + c2*(t5 + t7)), t10, Lcog3*t6, t9], _count, (4,))
+
+
+def velocity_terms_many(q, qd, p):
+    """velocity_terms for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 51 mul, 20 add, 5 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t1 = Lcog3*m_3
+    s4 = np.sin(q4)
+    t2 = c3*s3
+    t3 = qd1*qd1
+    t4 = s2*(c3*t1 + Lcog2*m_2 + L_2*m_3)
+    t5 = L_1*t4
+    t6 = Lcog3*L_1*m_3
+    t7 = s2*c3
+    t8 = Lcog4*L_1*m_4
+    t9 = s4*t8
+    t10 = Lcog3*(t2 + t2) + s3*2.0*L_2
+    t11 = 0.5*t1*t10
+    t12 = c2*s3
+    t13 = t1*(L_1*(t7 - t12) - (t10 + L_1*(t7 + t12)))
+    t14 = t1*t10
+    t15 = qd1*qd2
+    t16 = qd1*qd3
+    t17 = qd2*qd3
+    t18 = qd2*qd2
+    return _stack([-(t9*qd4*qd4 + qd3*qd3*t6*t7 + t5*t18 - (t13*t17 - (s4*2.0*t8*qd1*qd4 + 2.0*L_1*t4*t15 - t13*t16))), t3*t5 - (t14*t16 + t14*t17), t11*t18 + t14*t15 + t3*(t11 + t6*t12), t3*t9], _count, (4,))
+
+
+def inverse_dynamics_many(q, qd, qdd, p, g):
+    """inverse_dynamics for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 65 mul, 39 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = c1*gy - s1*gx
+    t5 = qd1 + qd2
+    t6 = t5*t5
+    t7 = s3*t5
+    t8 = c3*t5
+    t9 = qd3*t7
+    t10 = qd1 + qd4
+    t11 = c1*gx + s1*gy - L_1*qd1*qd1
+    t12 = t4 + L_1*qdd1
+    t13 = c2*t11 + s2*t12
+    t14 = c2*t12 - s2*t11
+    t15 = qdd1 + qdd2
+    t16 = m_2*t14 + t1*t15
+    t17 = L_2*t6 - t13
+    t18 = m_3*(c3*gz + s3*t17) + t2*(qdd3 + t7*t8)
+    t19 = m_3*(t14 + L_2*t15) - t2*(t9 + t9 - c3*t15)
+    t20 = m_4*(c4*t12 - s4*t11) + t3*(qdd1 + qdd4)
+    t21 = Lcog4*t20
+    t22 = Lcog2*t16 + c3*Lcog3*t19 + L_2*t19
+    return _stack([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + t21 - L_1*(s4*(t3*t10*t10 - m_4*(c4*t11 + s4*t12)) - c4*t20) + t22 - L_1*(s2*(t1*t6 - m_2*t13 + c3*(t2*(t8*t8 + qd3*qd3) - m_3*(s3*gz - c3*t17)) + s3*t18) - c2*(t16 + t19)), t22, Lcog3*t18, t21], _count, (4,))
+
+
+def forward_dynamics_many(q, qd, tau, p, g):
+    """forward_dynamics for S states: q, qd, tau of shape (S, N), one state per row.
+
+    Operations per state: 115 mul, 71 add, 8 sin/cos, 4 div, 4 sqrt."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _tau = _states(tau, 4, "tau", _count)
+    tau1, tau2, tau3, tau4 = _tau
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog3*t2
+    t5 = Lcog4*t3
+    t6 = c4*t3
+    t7 = c3*t2
+    t8 = L_2*m_3
+    t9 = Lcog2*t1 + t4 - t4*s3*s3 + L_2*(t7 + t7 + t8)
+    t10 = c2*(t1 + t7 + t8)
+    t11 = Lcog1*Lcog1*m_1 + t5 + L_1*(t6 + t6 + L_1*m_4) + t9 + L_1*(t10 + t10 + L_1*(m_2 + m_3))
+    if not np.all(t11 > 0.0):
+        raise np.linalg.LinAlgError("dnehookparperppar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+    t12 = c1*gy - s1*gx
+    t13 = qd1 + qd2
+    t14 = t13*t13
+    t15 = s3*t13
+    t16 = c3*t13
+    t17 = qd3*t15
+    t18 = qd1 + qd4
+    t19 = c1*gx + s1*gy - L_1*qd1*qd1
+    t20 = s2*t12 + c2*t19
+    t21 = c2*t12 - s2*t19
+    t22 = m_2*t21
+    t23 = L_2*t14 - t20
+    t24 = t2*t15*t16 + m_3*(c3*gz + s3*t23)
+    t25 = t2*(t17 + t17) - m_3*t21
+    t26 = m_4*(c4*t12 - s4*t19)
+    t27 = Lcog4*t26
+    t28 = Lcog2*t22 - (c3*Lcog3*t25 + L_2*t25)
+    t29 = 1.0/np.sqrt(t11)
+    t30 = (t9 + L_1*t10)*t29
+    t31 = L_1*s2*s3*t2*t29
+    t32 = (t5 + L_1*t6)*t29
+    t33 = t9 - t30*t30
+    if not np.all(t33 > 0.0):
+        raise np.linalg.LinAlgError("dnehookparperppar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+    t34 = 1.0/np.sqrt(t33)
+    t35 = t34*t30*t31
+    t36 = t34*t30*t32
+    t37 = t4 - (t31*t31 + t35*t35)
+    if not np.all(t37 > 0.0):
+        raise np.linalg.LinAlgError("dnehookparperppar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+    t38 = 1.0/np.sqrt(t37)
+    t39 = t38*(t31*t32 + t35*t36)
+    t40 = t5 - (t39*t39 + t32*t32 + t36*t36)
+    if not np.all(t40 > 0.0):
+        raise np.linalg.LinAlgError("dnehookparperppar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+    t41 = 1.0/np.sqrt(t40)
+    t42 = (tau1 - (Lcog1*m_1*t12 + t27 - L_1*(s4*(t3*t18*t18 - m_4*(s4*t12 + c4*t19)) - c4*t26) + t28 - L_1*(s2*(t1*t14 - m_2*t20 + c3*(t2*(t16*t16 + qd3*qd3) - m_3*(s3*gz - c3*t23)) + s3*t24) - c2*(t22 - t25))))*t29
+    t43 = t34*(tau2 - t28 - t30*t42)
+    t44 = t38*(tau3 - Lcog3*t24 + t31*t42 - t35*t43)
+    t45 = t41*t41*(tau4 - t27 - (t39*t44 + t32*t42 - t36*t43))
+    t46 = t38*(t44 - t39*t45)
+    t47 = t34*(t43 - (t35*t46 - t36*t45))
+    return _stack([t29*(t42 - (t32*t45 + t30*t47 - t31*t46)), t47, t46, t45], _count, (4,))
+
+
+def B_many(q, p):
+    """B for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 21 mul, 11 add, 5 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t1 = Lcog3*m_3
+    s4 = np.sin(q4)
+    t2 = c3*s3
+    t3 = s2*c3
+    t4 = Lcog3*(t2 + t2) + s3*2.0*L_2
+    t5 = c2*s3
+    t6 = t1*(L_1*(t3 - t5) - (t4 + L_1*(t3 + t5)))
+    t7 = t1*t4
+    t8 = -t7
+    return _stack([-(2.0*L_1*s2*(c3*t1 + Lcog2*m_2 + L_2*m_3)), t6, -(s4*2.0*Lcog4*L_1*m_4), t6, 0.0, 0.0, 0.0, t8, 0.0, t8, 0.0, 0.0, t7, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], _count, (4, 6))
+
+
+def C_many(q, p):
+    """C for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 21 mul, 8 add, 5 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t1 = Lcog3*m_3
+    s4 = np.sin(q4)
+    t2 = c3*s3
+    t3 = L_1*s2*(c3*t1 + Lcog2*m_2 + L_2*m_3)
+    t4 = Lcog3*L_1*m_3
+    t5 = s4*Lcog4*L_1*m_4
+    t6 = 0.5*t1*(Lcog3*(t2 + t2) + s3*2.0*L_2)
+    return _stack([0.0, -t3, -(t4*s2*c3), -t5, t3, 0.0, 0.0, 0.0, t6 + t4*c2*s3, t6, 0.0, 0.0, t5, 0.0, 0.0, 0.0], _count, (4, 4))
+
+
+def regressor_many(q, qd, qdd, k, g):
+    """regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 59 mul, 36 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, L_2 = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gy - s1*gx
+    t2 = qd1 + qd2
+    t3 = t2*t2
+    t4 = s3*t2
+    t5 = c3*t2
+    t6 = qd3*t4
+    t7 = t4*t5
+    t8 = qd1 + qd4
+    t9 = qdd1 + qdd2
+    t10 = t6 - c3*t9
+    t11 = t6 + t10
+    t12 = qdd1 + qdd4
+    t13 = c1*gx + s1*gy - qd1*qd1*L_1
+    t14 = t1 + qdd1*L_1
+    t15 = c2*t13 + s2*t14
+    t16 = c2*t14 - s2*t13
+    t17 = t15 - t3*L_2
+    t18 = t16 + t9*L_2
+    t19 = c3*gz - s3*t17
+    t20 = c4*t14 - s4*t13
+    t21 = L_2*t18
+    t22 = c3*t18 - t11*L_2
+    t23 = s3*qd3*t5
+    t24 = -(t23 + c3*t10)
+    t25 = t23 - c3*t6
+    return _stack([0.0, t1, 0.0, qdd1, L_1*(s2*t15 + c2*t16), t16 - L_1*(s2*t3 - c2*t9), 0.0, t9, t21 + L_1*(s2*(c3*(s3*gz + c3*t17) - s3*t19) + c2*t18), t22 - L_1*(s2*(c3*(t5*t5 + qd3*qd3) + s3*(qdd3 + t7)) + c2*t11), t24, t25, L_1*(s4*(c4*t13 + s4*t14) + c4*t20), t20 - L_1*(s4*t8*t8 - c4*t12), 0.0, t12, 0.0, 0.0, 0.0, 0.0, 0.0, t16, 0.0, t9, t21, t22, t24, t25, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t19, t7, qdd3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t20, 0.0, t12], _count, (4, 16))
+
+
+def base_regressor_many(q, qd, qdd, k, g):
+    """base_regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 43 mul, 29 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, L_2 = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gy - s1*gx
+    t2 = qd1 + qd2
+    t3 = t2*t2
+    t4 = s3*t2
+    t5 = c3*t2
+    t6 = qd3*t4
+    t7 = t4*t5
+    t8 = qd1 + qd4
+    t9 = qdd1 + qdd2
+    t10 = t6 - c3*t9
+    t11 = t6 + t10
+    t12 = qdd1 + qdd4
+    t13 = c1*gx + s1*gy - qd1*qd1*L_1
+    t14 = t1 + qdd1*L_1
+    t15 = c2*t14 - s2*t13
+    t16 = c4*t14 - s4*t13
+    t17 = c3*(t15 + t9*L_2) - t11*L_2
+    t18 = s3*qd3*t5
+    t19 = -(t18 + c3*t10)
+    t20 = t18 - c3*t6
+    return _stack([t1, qdd1, t15 - L_1*(s2*t3 - c2*t9), t9, t17 - L_1*(s2*(c3*(t5*t5 + qd3*qd3) + s3*(qdd3 + t7)) + c2*t11), t19, t20, t16 - L_1*(s4*t8*t8 - c4*t12), t12, 0.0, 0.0, t15, t9, t17, t19, t20, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c3*gz - s3*(c2*t13 + s2*t14 - t3*L_2), t7, qdd3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t16, t12], _count, (4, 9))

@@ -88,6 +88,23 @@ def _parameters(p, names=None, label="p"):
     return _vector(p, len(names), label)
 
 
+def _states(x, n, name, count=None):
+    """x as n columns of S states: an array (or nested sequence) of shape (S, n), one state per row."""
+    values = np.asarray(x, dtype=float)
+    if values.ndim != 2 or values.shape[1] != n or (count is not None and values.shape[0] != count):
+        rows = "S" if count is None else str(count)
+        raise ValueError(f"{name}: expected an array of shape ({rows}, {n}), got shape {values.shape}")
+    return values.T
+
+
+def _stack(values, count, shape):
+    """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
+    out = np.empty((count, len(values)))
+    for i, value in enumerate(values):
+        out[:, i] = value
+    return out.reshape((count, *shape))
+
+
 def mass_matrix(q, p):
     """The mass matrix M(q), N x N.
 
@@ -436,3 +453,365 @@ def base_parameters(p):
     t6 = Lcog4*t4
     t7 = L_1*L_1
     return np.array([L_1*m_3 + L_1*m_2 + t1 + L_1*m_4, m_4*t7 + m_3*t7 + Lcog1*t1 + m_2*t7, t2 + L_2*m_3, Lcog2*t2 + m_3*L_2*L_2, t3, t5, t5, t4, t6, t6])
+
+
+def mass_matrix_many(q, p):
+    """mass_matrix for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 27 mul, 16 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog3*t2
+    t5 = Lcog4*t3
+    t6 = c4*t3
+    t7 = c3*t2
+    t8 = L_2*m_3
+    t9 = L_2*t7
+    t10 = Lcog2*t1 + t4*s3*s3 + L_2*t8
+    t11 = c2*(t1 + t8) - s2*s3*t2
+    t12 = t10 + L_1*t11
+    t13 = t9 + L_1*c2*t7
+    return _stack([Lcog1*Lcog1*m_1 + t5 - t5*s4*s4 + L_1*(t6 + t6 + L_1*m_4) + t10 + L_1*(t11 + t11 + L_1*(m_2 + m_3)), t12, t13, 0.0, t12, t10, t9, 0.0, t13, t9, t4, 0.0, 0.0, 0.0, 0.0, t5], _count, (4, 4))
+
+
+def gravity_many(q, p, g):
+    """gravity for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 37 mul, 17 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gx + s1*gy
+    t2 = c1*gy - s1*gx
+    t3 = c2*t1 + s2*t2
+    t4 = c2*t2 - s2*t1
+    t5 = m_2*t4
+    t6 = m_3*(c3*t4 + s3*gz)
+    t7 = m_3*t3
+    t8 = m_4*t2
+    t9 = s3*m_3*(c3*gz - s3*t4) - c3*t6
+    t10 = Lcog2*t5 - (s3*Lcog3*t7 + L_2*t9)
+    return _stack([Lcog1*m_1*t2 + c4*Lcog4*t8 + L_1*t8 + t10 + L_1*(s2*(m_2*t3 + t7) + c2*(t5 - t9)), t10, Lcog3*t6, Lcog4*m_4*(c4*gz - s4*t1)], _count, (4,))
+
+
+def velocity_terms_many(q, qd, p):
+    """velocity_terms for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 48 mul, 20 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t1 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t2 = Lcog4*m_4
+    t3 = L_1*qd1*qd1
+    t4 = c2*t3
+    t5 = s2*t3
+    t6 = qd1 + qd2
+    t7 = m_2*t5
+    t8 = t6*t6
+    t9 = c3*t6
+    t10 = s3*t6
+    t11 = qd3*t9
+    t12 = m_3*c3*t5 - t1*t9*t10
+    t13 = m_3*(t4 + L_2*t8) + t1*(t11 + t11)
+    t14 = s4*qd1
+    t15 = qd4*t14
+    t16 = t2*(t15 + t15)
+    t17 = s3*(m_3*s3*t5 - t1*(t10*t10 + qd3*qd3)) + c3*t12
+    t18 = Lcog2*t7 + s3*Lcog3*t13 + L_2*t17
+    return _stack([-(c4*Lcog4*t16 + L_1*t16 - (t18 - L_1*(s2*(m_2*t4 + Lcog2*m_2*t8 + t13) - c2*(t7 + t17)))), t18, Lcog3*t12, Lcog4*(m_4*s4*t3 + t2*t14*c4*qd1)], _count, (4,))
+
+
+def inverse_dynamics_many(q, qd, qdd, p, g):
+    """inverse_dynamics for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 67 mul, 38 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = c1*gy - s1*gx
+    t5 = qd1 + qd2
+    t6 = t5*t5
+    t7 = c3*t5
+    t8 = s3*t5
+    t9 = qd3*t7
+    t10 = s4*qd1
+    t11 = qd4*t10
+    t12 = c1*gx + s1*gy - L_1*qd1*qd1
+    t13 = t4 + L_1*qdd1
+    t14 = c2*t12 + s2*t13
+    t15 = c2*t13 - s2*t12
+    t16 = qdd1 + qdd2
+    t17 = m_2*t15 + t1*t16
+    t18 = t15 + L_2*t16
+    t19 = m_3*(s3*gz + c3*t18) + t2*(qdd3 - t7*t8)
+    t20 = m_3*(L_2*t6 - t14) + t2*(t9 + t9 + s3*t16)
+    t21 = m_4*t13 - t3*(t11 + t11 - c4*qdd1)
+    t22 = s3*(t2*(t8*t8 + qd3*qd3) + m_3*(c3*gz - s3*t18)) - c3*t19
+    t23 = Lcog2*t17 + s3*Lcog3*t20 - L_2*t22
+    return _stack([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + c4*Lcog4*t21 + L_1*t21 + t23 - L_1*(s2*(t1*t6 - m_2*t14 + t20) - c2*(t17 - t22)), t23, Lcog3*t19, Lcog4*(m_4*(c4*gz - s4*t12) + t3*(qdd4 + t10*c4*qd1))], _count, (4,))
+
+
+def forward_dynamics_many(q, qd, tau, p, g):
+    """forward_dynamics for S states: q, qd, tau of shape (S, N), one state per row.
+
+    Operations per state: 105 mul, 59 add, 8 sin/cos, 4 div, 4 sqrt."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _tau = _states(tau, 4, "tau", _count)
+    tau1, tau2, tau3, tau4 = _tau
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog3*t2
+    t5 = Lcog4*t3
+    if not np.all(t5 > 0.0):
+        raise np.linalg.LinAlgError("dnehookparperzperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+    t6 = c4*t3
+    t7 = c3*t2
+    t8 = L_2*m_3
+    t9 = L_2*t7
+    t10 = Lcog2*t1 + t4*s3*s3 + L_2*t8
+    t11 = c2*(t1 + t8) - s2*s3*t2
+    t12 = Lcog1*Lcog1*m_1 + t5 - t5*s4*s4 + L_1*(t6 + t6 + L_1*m_4) + t10 + L_1*(t11 + t11 + L_1*(m_2 + m_3))
+    if not np.all(t12 > 0.0):
+        raise np.linalg.LinAlgError("dnehookparperzperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+    t13 = c1*gy - s1*gx
+    t14 = qd1 + qd2
+    t15 = t14*t14
+    t16 = c3*t14
+    t17 = s3*t14
+    t18 = qd3*t16
+    t19 = s4*qd1
+    t20 = qd4*t19
+    t21 = c1*gx + s1*gy - L_1*qd1*qd1
+    t22 = s2*t13 + c2*t21
+    t23 = c2*t13 - s2*t21
+    t24 = m_2*t23
+    t25 = t2*t16*t17 - m_3*(s3*gz + c3*t23)
+    t26 = t2*(t18 + t18) + m_3*(L_2*t15 - t22)
+    t27 = m_4*t13 - t3*(t20 + t20)
+    t28 = s3*(t2*(t17*t17 + qd3*qd3) + m_3*(c3*gz - s3*t23)) + c3*t25
+    t29 = Lcog2*t24 + s3*Lcog3*t26 - L_2*t28
+    t30 = 1.0/np.sqrt(t12)
+    t31 = (t10 + L_1*t11)*t30
+    t32 = (t9 + L_1*c2*t7)*t30
+    t33 = t10 - t31*t31
+    if not np.all(t33 > 0.0):
+        raise np.linalg.LinAlgError("dnehookparperzperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+    t34 = 1.0/np.sqrt(t33)
+    t35 = t34*(t9 - t31*t32)
+    t36 = t4 - (t32*t32 + t35*t35)
+    if not np.all(t36 > 0.0):
+        raise np.linalg.LinAlgError("dnehookparperzperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+    t37 = 1.0/np.sqrt(t36)
+    t38 = 1.0/np.sqrt(t5)
+    t39 = (tau1 - (Lcog1*m_1*t13 + c4*Lcog4*t27 + L_1*t27 + t29 - L_1*(s2*(t1*t15 - m_2*t22 + t26) - c2*(t24 - t28))))*t30
+    t40 = t34*(tau2 - t29 - t31*t39)
+    t41 = t37*t37*(tau3 + Lcog3*t25 - (t32*t39 + t35*t40))
+    t42 = t34*(t40 - t35*t41)
+    return _stack([t30*(t39 - (t31*t42 + t32*t41)), t42, t41, t38*(tau4 - Lcog4*(t3*t19*c4*qd1 + m_4*(c4*gz - s4*t21)))*t38], _count, (4,))
+
+
+def B_many(q, p):
+    """B for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 22 mul, 9 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c4*s4
+    t2 = c3*s3
+    t3 = 2.0*Lcog3*L_1*m_3
+    t4 = Lcog3*Lcog3*m_3*(t2 + t2)
+    t5 = t4 - s2*c3*t3
+    return _stack([-(s2*2.0*L_1*(Lcog2*m_2 + L_2*m_3) + c2*s3*t3), t5, -(Lcog4*m_4*(Lcog4*(t1 + t1) + s4*2.0*L_1)), t5, 0.0, 0.0, 0.0, t4, 0.0, t4, 0.0, 0.0, -t4, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], _count, (4, 6))
+
+
+def C_many(q, p):
+    """C for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 27 mul, 12 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t1 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t2 = c4*s4
+    t3 = c3*s3
+    t4 = L_2*m_3
+    t5 = Lcog3*L_1*m_3
+    t6 = s2*L_1*(Lcog2*m_2 + t4) + t5*c2*s3
+    t7 = (t3 + t3)*0.5*Lcog3*t1
+    return _stack([0.0, -t6, -(t1*s3*(L_2 + L_1*c2)), 0.0, t6, 0.0, -(s3*Lcog3*t4), 0.0, -(t7 - t5*s2*c3), -t7, 0.0, 0.0, (Lcog4*(t2 + t2) + s4*2.0*L_1)*0.5*Lcog4*m_4, 0.0, 0.0, 0.0], _count, (4, 4))
+
+
+def regressor_many(q, qd, qdd, k, g):
+    """regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 62 mul, 41 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, L_2 = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gy - s1*gx
+    t2 = qd1 + qd2
+    t3 = t2*t2
+    t4 = c3*t2
+    t5 = s3*t2
+    t6 = qd3*t4
+    t7 = t4*t5
+    t8 = s4*qd1
+    t9 = c4*qd1
+    t10 = qd4*t8
+    t11 = qdd1 + qdd2
+    t12 = t6 + s3*t11
+    t13 = t10 - c4*qdd1
+    t14 = c1*gx + s1*gy - qd1*qd1*L_1
+    t15 = t1 + qdd1*L_1
+    t16 = c2*t14 + s2*t15
+    t17 = c2*t15 - s2*t14
+    t18 = t16 - t3*L_2
+    t19 = t17 + t11*L_2
+    t20 = s3*gz + c3*t19
+    t21 = s3*(c3*gz - s3*t19) - c3*t20
+    t22 = L_2*t21
+    t23 = s3*(t5*t5 + qd3*qd3) - c3*(qdd3 - t7)
+    t24 = s3*t18 + L_2*t23
+    t25 = c3*qd3*t5
+    t26 = t25 + s3*t12
+    t27 = -(t25 - s3*t6)
+    t28 = s4*qd4*t9
+    return _stack([0.0, t1, 0.0, qdd1, L_1*(s2*t16 + c2*t17), t17 - L_1*(s2*t3 - c2*t11), 0.0, t11, -(t22 - L_1*(s2*t18 - c2*t21)), -(t24 + L_1*(s2*(t6 + t12) + c2*t23)), t26, t27, L_1*t15, c4*t15 - (t10 + t13)*L_1, -(t28 + c4*t13), t28 - c4*t10, 0.0, 0.0, 0.0, 0.0, 0.0, t17, 0.0, t11, -t22, -t24, t26, t27, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t20, -t7, qdd3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c4*gz - s4*t14, t8*t9, qdd4], _count, (4, 16))
+
+
+def base_regressor_many(q, qd, qdd, k, g):
+    """base_regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 50 mul, 34 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, L_2 = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gy - s1*gx
+    t2 = qd1 + qd2
+    t3 = t2*t2
+    t4 = c3*t2
+    t5 = s3*t2
+    t6 = qd3*t4
+    t7 = t4*t5
+    t8 = s4*qd1
+    t9 = c4*qd1
+    t10 = qd4*t8
+    t11 = qdd1 + qdd2
+    t12 = t6 + s3*t11
+    t13 = t10 - c4*qdd1
+    t14 = c1*gx + s1*gy - qd1*qd1*L_1
+    t15 = t1 + qdd1*L_1
+    t16 = c2*t15 - s2*t14
+    t17 = s3*(t5*t5 + qd3*qd3) - c3*(qdd3 - t7)
+    t18 = s3*(c2*t14 + s2*t15 - t3*L_2) + L_2*t17
+    t19 = c3*qd3*t5
+    t20 = t19 + s3*t12
+    t21 = -(t19 - s3*t6)
+    t22 = s4*qd4*t9
+    return _stack([t1, qdd1, t16 - L_1*(s2*t3 - c2*t11), t11, -(t18 + L_1*(s2*(t6 + t12) + c2*t17)), t20, t21, c4*t15 - (t10 + t13)*L_1, -(t22 + c4*t13), t22 - c4*t10, 0.0, 0.0, t16, t11, -t18, t20, t21, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, s3*gz + c3*(t16 + t11*L_2), -t7, qdd3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c4*gz - s4*t14, t8*t9, qdd4], _count, (4, 10))

@@ -88,6 +88,23 @@ def _parameters(p, names=None, label="p"):
     return _vector(p, len(names), label)
 
 
+def _states(x, n, name, count=None):
+    """x as n columns of S states: an array (or nested sequence) of shape (S, n), one state per row."""
+    values = np.asarray(x, dtype=float)
+    if values.ndim != 2 or values.shape[1] != n or (count is not None and values.shape[0] != count):
+        rows = "S" if count is None else str(count)
+        raise ValueError(f"{name}: expected an array of shape ({rows}, {n}), got shape {values.shape}")
+    return values.T
+
+
+def _stack(values, count, shape):
+    """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
+    out = np.empty((count, len(values)))
+    for i, value in enumerate(values):
+        out[:, i] = value
+    return out.reshape((count, *shape))
+
+
 def mass_matrix(q, p):
     """The mass matrix M(q), N x N.
 
@@ -480,3 +497,408 @@ def base_parameters(p):
     t7 = L_1*L_1
     t8 = Lcog2*t2 + m_3*L_2*L_2
     return np.array([L_1*m_3 + t1 + L_1*m_4 + L_1*m_2, m_4*t7 + m_3*t7 + Lcog1*t1 + m_2*t7, t2 + L_2*m_3, t8, t8, t3, t5, t5, t4, t6, t6])
+
+
+def mass_matrix_many(q, p):
+    """mass_matrix for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 32 mul, 23 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    t7 = L_1*c4*t3
+    t8 = c3*t2
+    t9 = s3*t2
+    t10 = t5*s3*s3
+    t11 = L_2*m_3
+    t12 = L_2*(t8 + t8 + t11)
+    t13 = t4 + t5 - t10 + t12
+    t14 = c2*(t1 + t8 + t11) - s2*t9
+    t15 = c2*s2
+    t16 = t5 + L_2*t8
+    return _stack([Lcog1*Lcog1*m_1 + t6*s4*s4 + L_1*L_1*m_4 + t13 + s2*s2*(t10 - t13) - (t5*c3*s3 + L_2*t9)*(t15 + t15) + L_1*(t14 + t14 + L_1*(m_2 + m_3)), 0.0, 0.0, t7, 0.0, t4 + t5 + t12, t16, 0.0, 0.0, t16, t5, 0.0, t7, 0.0, 0.0, t6], _count, (4, 4))
+
+
+def gravity_many(q, p, g):
+    """gravity for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 44 mul, 20 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t1 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t2 = Lcog4*m_4
+    s23 = s2*c3 + c2*s3
+    t3 = Lcog2*m_2 + L_2*m_3
+    t4 = c2*t3
+    t5 = t1*(c2*c3 - s2*s3)
+    t6 = t5 + t4 + L_1*m_3 + Lcog1*m_1 + L_1*m_4 + L_1*m_2
+    t7 = s2*t3 + t1*s23
+    return _stack([-(gx*(s1*t6 + t2*c1*s4) - gy*(c1*t6 - t2*s1*s4)), gz*(t4 + t5) - (gx*c1*t7 + gy*s1*t7), gz*t5 - (gx*t1*c1*s23 + gy*t1*s1*s23), gz*s4*t2 - (gx*t2*s1*c4 - gy*t2*c1*c4)], _count, (4,))
+
+
+def velocity_terms_many(q, qd, p):
+    """velocity_terms for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 70 mul, 32 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = L_1*qd1*qd1
+    t5 = s2*t4
+    t6 = s2*qd1
+    t7 = c2*qd1
+    t8 = qd2*t6
+    t9 = t6*t7
+    t10 = t8 + t8
+    t11 = t1*t10
+    t12 = c2*t4 + L_2*(t7*t7 + qd2*qd2)
+    t13 = t5 + L_2*t9
+    t14 = c3*t6 + s3*t7
+    t15 = c3*t7 - s3*t6
+    t16 = qd2 + qd3
+    t17 = m_3*(c3*t13 + s3*t12) + t2*t14*t15
+    t18 = m_3*L_2*t10 + t2*(c3*t8 + s3*qd2*t7 + qd3*t14 + t14*t16)
+    t19 = Lcog3*t18
+    t20 = Lcog3*t17
+    t21 = c4*qd1
+    t22 = s4*qd1
+    t23 = qd4*t21
+    t24 = t3*t21*t22
+    return _stack([s4*Lcog4*(m_4*t4 + t3*(t23 + t23)) - L_1*(s4*t3*(t22*t22 + qd4*qd4) + c4*t24) + s2*s3*t19 - c2*(Lcog2*t11 + c3*t19 + L_2*t18) - L_1*(t11 + t18), Lcog2*(m_2*t5 + t1*t9) + t20 - L_2*(s3*(m_3*(c3*t12 - s3*t13) + t2*(t15*t15 + t16*t16)) - c3*t17), t20, -(Lcog4*t24)], _count, (4,))
+
+
+def inverse_dynamics_many(q, qd, qdd, p, g):
+    """inverse_dynamics for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 91 mul, 52 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = c1*gy - s1*gx
+    t5 = s2*qd1
+    t6 = c2*qd1
+    t7 = qd2*t5
+    t8 = c3*t5 + s3*t6
+    t9 = c3*t6 - s3*t5
+    t10 = qd2 + qd3
+    t11 = c4*qd1
+    t12 = s4*qd1
+    t13 = qd4*t11
+    t14 = c1*gx + s1*gy - L_1*qd1*qd1
+    t15 = t4 + L_1*qdd1
+    t16 = c2*gz - s2*t14
+    t17 = t7 - c2*qdd1
+    t18 = qdd2 + t5*t6
+    t19 = t7 + t17
+    t20 = m_2*t15 - t1*t19
+    t21 = L_2*(t6*t6 + qd2*qd2) - (s2*gz + c2*t14)
+    t22 = t16 + L_2*t18
+    t23 = m_3*(c3*t22 + s3*t21) + t2*(t8*t9 + qdd2 + qdd3)
+    t24 = m_3*(t15 - L_2*t19) - t2*(t8*t10 + qd3*t8 + c3*t17 + s3*(qd2*t6 + s2*qdd1))
+    t25 = Lcog3*t24
+    t26 = Lcog3*t23
+    t27 = m_4*(s4*gz + c4*t15) + t3*(qdd4 - t11*t12)
+    return _stack([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) - (s4*Lcog4*(m_4*t14 - t3*(t13 + t13 + s4*qdd1)) + L_1*(s4*(t3*(t12*t12 + qd4*qd4) + m_4*(c4*gz - s4*t15)) - c4*t27)) - (s2*s3*t25 - c2*(Lcog2*t20 + c3*t25 + L_2*t24) - L_1*(t20 + t24)), Lcog2*(m_2*t16 + t1*t18) + t26 - L_2*(s3*(t2*(t9*t9 + t10*t10) + m_3*(c3*t21 - s3*t22)) - c3*t23), t26, Lcog4*t27], _count, (4,))
+
+
+def forward_dynamics_many(q, qd, tau, p, g):
+    """forward_dynamics for S states: q, qd, tau of shape (S, N), one state per row.
+
+    Operations per state: 130 mul, 76 add, 8 sin/cos, 4 div, 4 sqrt."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _tau = _states(tau, 4, "tau", _count)
+    tau1, tau2, tau3, tau4 = _tau
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    t7 = c3*t2
+    t8 = s3*t2
+    t9 = t5*s3*s3
+    t10 = L_2*m_3
+    t11 = L_2*(t7 + t7 + t10)
+    t12 = t4 + t5 - t9 + t11
+    t13 = t4 + t5 + t11
+    if not np.all(t13 > 0.0):
+        raise np.linalg.LinAlgError("dnehookperpparperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+    t14 = c2*(t1 + t7 + t10) - s2*t8
+    t15 = c2*s2
+    t16 = Lcog1*Lcog1*m_1 + t6*s4*s4 + L_1*L_1*m_4 + t12 + s2*s2*(t9 - t12) - (t5*c3*s3 + L_2*t8)*(t15 + t15) + L_1*(t14 + t14 + L_1*(m_2 + m_3))
+    if not np.all(t16 > 0.0):
+        raise np.linalg.LinAlgError("dnehookperpparperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+    t17 = c1*gy - s1*gx
+    t18 = s2*qd1
+    t19 = c2*qd1
+    t20 = qd2*t18
+    t21 = t18*t19
+    t22 = t20 + t20
+    t23 = c3*t18 + s3*t19
+    t24 = c3*t19 - s3*t18
+    t25 = qd2 + qd3
+    t26 = c4*qd1
+    t27 = s4*qd1
+    t28 = qd4*t26
+    t29 = c1*gx + s1*gy - L_1*qd1*qd1
+    t30 = c2*gz - s2*t29
+    t31 = L_2*(t19*t19 + qd2*qd2) - (s2*gz + c2*t29)
+    t32 = m_2*t17 - t1*t22
+    t33 = L_2*t21 + t30
+    t34 = t2*t23*t24 + m_3*(s3*t31 + c3*t33)
+    t35 = t2*(c3*t20 + s3*qd2*t19 + qd3*t23 + t23*t25) - m_3*(t17 - L_2*t22)
+    t36 = Lcog3*t35
+    t37 = Lcog3*t34
+    t38 = m_4*(c4*t17 + s4*gz) - t3*t26*t27
+    t39 = 1.0/np.sqrt(t16)
+    t40 = L_1*c4*t3*t39
+    t41 = 1.0/np.sqrt(t13)
+    t42 = (t5 + L_2*t7)*t41
+    t43 = t5 - t42*t42
+    if not np.all(t43 > 0.0):
+        raise np.linalg.LinAlgError("dnehookperpparperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+    t44 = 1.0/np.sqrt(t43)
+    t45 = t6 - t40*t40
+    if not np.all(t45 > 0.0):
+        raise np.linalg.LinAlgError("dnehookperpparperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+    t46 = 1.0/np.sqrt(t45)
+    t47 = (tau1 - (Lcog1*m_1*t17 + s4*Lcog4*(t3*(t28 + t28) - m_4*t29) - L_1*(s4*(m_4*(c4*gz - s4*t17) + t3*(t27*t27 + qd4*qd4)) - c4*t38) + s2*s3*t36 + c2*(Lcog2*t32 - (c3*t36 + L_2*t35)) + L_1*(t32 - t35)))*t39
+    t48 = (tau2 - (Lcog2*(t1*t21 + m_2*t30) + t37 - L_2*(s3*(t2*(t24*t24 + t25*t25) + m_3*(c3*t31 - s3*t33)) - c3*t34)))*t41
+    t49 = t46*t46*(tau4 - Lcog4*t38 - t40*t47)
+    t50 = t44*t44*(tau3 - t37 - t42*t48)
+    return _stack([t39*(t47 - t40*t49), t41*(t48 - t42*t50), t50, t49], _count, (4,))
+
+
+def B_many(q, p):
+    """B for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 41 mul, 19 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = c4*s4
+    t4 = L_2*m_3
+    t5 = c2*s2
+    s2x2 = t5 + t5
+    t6 = s2*s2 - c2*c2
+    s2x23 = c3*s2x2 - s3*t6
+    s2x22x3 = c3*s2x23 - s3*(c3*t6 + s3*s2x2)
+    s23 = s2*c3 + c2*s3
+    t7 = 2.0*Lcog3*t4
+    return _stack([-(s2x23*t7 + s23*2.0*Lcog3*L_1*m_3 + s2*2.0*L_1*(t1 + t4) + s2x2*(Lcog2*t1 + m_3*L_2*L_2) + Lcog3*t2*s2x22x3), -(t2*(s23*2.0*L_1 + Lcog3*s2x22x3 + L_2*s3 + L_2*s2x23)), Lcog4*Lcog4*m_4*(t3 + t3), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -(s3*t7), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], _count, (4, 6))
+
+
+def C_many(q, p):
+    """C for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 45 mul, 19 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = c4*s4
+    t4 = L_2*m_3
+    t5 = c2*s2
+    s2x2 = t5 + t5
+    t6 = s2*s2 - c2*c2
+    s2x23 = c3*s2x2 - s3*t6
+    s2x22x3 = c3*s2x23 - s3*(c3*t6 + s3*s2x2)
+    s23 = s2*c3 + c2*s3
+    t7 = Lcog3*t4
+    t8 = s3*t7
+    return _stack([0.0, 0.0, 0.0, -(s4*Lcog4*L_1*m_4), s2x23*t7 + s23*Lcog3*L_1*m_3 + s2x22x3*0.5*Lcog3*t2 + s2x2*0.5*(Lcog2*t1 + m_3*L_2*L_2) + s2*L_1*(t1 + t4), 0.0, -t8, 0.0, (s23*2.0*L_1 + Lcog3*s2x22x3 + L_2*s3 + L_2*s2x23)*0.5*t2, t8, 0.0, 0.0, -((t3 + t3)*0.5*Lcog4*Lcog4*m_4), 0.0, 0.0, 0.0], _count, (4, 4))
+
+
+def regressor_many(q, qd, qdd, k, g):
+    """regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 92 mul, 58 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, L_2 = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gy - s1*gx
+    t2 = s2*qd1
+    t3 = c2*qd1
+    t4 = qd2*t3
+    t5 = qd2*t2
+    t6 = t2*t3
+    t7 = c3*t2 + s3*t3
+    t8 = c3*t3 - s3*t2
+    t9 = qd2 + qd3
+    t10 = t7*t8
+    t11 = t7*t9
+    t12 = t8*t9
+    t13 = c4*qd1
+    t14 = s4*qd1
+    t15 = qd4*t13
+    t16 = t13*t14
+    t17 = t5 - c2*qdd1
+    t18 = t5 + t17
+    t19 = qd3*t7 + c3*t17 + s3*(t4 + s2*qdd1)
+    t20 = qdd2 + qdd3
+    t21 = t11 + t19
+    t22 = c1*gx + s1*gy - qd1*qd1*L_1
+    t23 = t1 + qdd1*L_1
+    t24 = c2*gz - s2*t22
+    t25 = s2*gz + c2*t22 - (t3*t3 + qd2*qd2)*L_2
+    t26 = t24 + (qdd2 + t6)*L_2
+    t27 = t23 - t18*L_2
+    t28 = c3*t26 - s3*t25
+    t29 = s4*gz + c4*t23
+    t30 = s2*t4
+    t31 = c3*t12
+    t32 = s3*t12
+    t33 = c4*qd4*t14
+    return _stack([0.0, t1, 0.0, qdd1, L_1*t23, c2*t23 - t18*L_1, -(t30 + c2*t17), t30 - c2*t5, c2*L_2*t27 + L_1*t27, -(s2*s3*t27 - c2*(c3*t27 - t21*L_2) + t21*L_1), -(s2*(t31 - s3*t19) + c2*(t32 + c3*t19)), s2*(t31 + s3*t11) + c2*(t32 - c3*t11), -(L_1*(s4*(c4*gz - s4*t23) - c4*t29)), -(s4*t22 + L_1*(s4*(t14*t14 + qd4*qd4) - c4*(qdd4 - t16))), t33 + s4*(t15 + s4*qdd1), -(t33 - s4*t15), 0.0, 0.0, 0.0, 0.0, 0.0, t24, t6, qdd2, L_2*(s3*(c3*t25 + s3*t26) + c3*t28), t28 - L_2*(s3*(t8*t8 + t9*t9) - c3*(t10 + t20)), t10, t20, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t28, t10, t20, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t29, -t16, qdd4], _count, (4, 16))
+
+
+def base_regressor_many(q, qd, qdd, k, g):
+    """base_regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 78 mul, 52 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, L_2 = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gy - s1*gx
+    t2 = s2*qd1
+    t3 = c2*qd1
+    t4 = qd2*t3
+    t5 = qd2*t2
+    t6 = t2*t3
+    t7 = c3*t2 + s3*t3
+    t8 = c3*t3 - s3*t2
+    t9 = qd2 + qd3
+    t10 = t7*t8
+    t11 = t7*t9
+    t12 = t8*t9
+    t13 = c4*qd1
+    t14 = s4*qd1
+    t15 = qd4*t13
+    t16 = t13*t14
+    t17 = t5 - c2*qdd1
+    t18 = t5 + t17
+    t19 = qd3*t7 + c3*t17 + s3*(t4 + s2*qdd1)
+    t20 = qdd2 + qdd3
+    t21 = t11 + t19
+    t22 = c1*gx + s1*gy - qd1*qd1*L_1
+    t23 = t1 + qdd1*L_1
+    t24 = c2*gz - s2*t22
+    t25 = t23 - t18*L_2
+    t26 = c3*(t24 + (qdd2 + t6)*L_2) - s3*(s2*gz + c2*t22 - (t3*t3 + qd2*qd2)*L_2)
+    t27 = s2*t4
+    t28 = c3*t12
+    t29 = s3*t12
+    t30 = c4*qd4*t14
+    return _stack([t1, qdd1, c2*t23 - t18*L_1, -(t27 + c2*t17), t27 - c2*t5, -(s2*s3*t25 - c2*(c3*t25 - t21*L_2) + t21*L_1), -(s2*(t28 - s3*t19) + c2*(t29 + c3*t19)), s2*(t28 + s3*t11) + c2*(t29 - c3*t11), -(s4*t22 + L_1*(s4*(t14*t14 + qd4*qd4) - c4*(qdd4 - t16))), t30 + s4*(t15 + s4*qdd1), -(t30 - s4*t15), 0.0, 0.0, t24, t6, qdd2, t26 - L_2*(s3*(t8*t8 + t9*t9) - c3*(t10 + t20)), t10, t20, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t26, t10, t20, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, s4*gz + c4*t23, -t16, qdd4], _count, (4, 11))

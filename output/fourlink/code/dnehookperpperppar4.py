@@ -88,6 +88,23 @@ def _parameters(p, names=None, label="p"):
     return _vector(p, len(names), label)
 
 
+def _states(x, n, name, count=None):
+    """x as n columns of S states: an array (or nested sequence) of shape (S, n), one state per row."""
+    values = np.asarray(x, dtype=float)
+    if values.ndim != 2 or values.shape[1] != n or (count is not None and values.shape[0] != count):
+        rows = "S" if count is None else str(count)
+        raise ValueError(f"{name}: expected an array of shape ({rows}, {n}), got shape {values.shape}")
+    return values.T
+
+
+def _stack(values, count, shape):
+    """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
+    out = np.empty((count, len(values)))
+    for i, value in enumerate(values):
+        out[:, i] = value
+    return out.reshape((count, *shape))
+
+
 def mass_matrix(q, p):
     """The mass matrix M(q), N x N.
 
@@ -514,3 +531,443 @@ def base_parameters(p):
     t6 = L_1*L_1
     t7 = Lcog2*t2 + m_3*L_2*L_2
     return np.array([L_1*m_3 + L_1*m_2 + t1 + L_1*m_4, m_4*t6 + m_3*t6 + Lcog1*t1 + m_2*t6, t2 + L_2*m_3, t7, t7, t3, t5, t5, t4, Lcog4*t4])
+
+
+def mass_matrix_many(q, p):
+    """mass_matrix for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 30 mul, 26 add, 5 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    t7 = c4*t3
+    t8 = c3*t2
+    t9 = t5*s3*s3
+    t10 = L_2*m_3
+    t11 = L_2*(t8 + t8 + t10)
+    t12 = t4 + t5 + t11
+    t13 = c2*(t1 + t8 + t10)
+    t14 = -(s2*(t5*c3*s3 + L_2*s3*t2))
+    t15 = -(c2*(t5 + L_2*t8) + L_1*t8)
+    t16 = t6 + L_1*t7
+    return _stack([Lcog1*Lcog1*m_1 + t6 + L_1*(t7 + t7 + L_1*m_4) + t12 + s2*s2*(t9 - t12) + L_1*(t13 + t13 + L_1*(m_2 + m_3)), t14, t15, t16, t14, t4 + t5 - t9 + t11, 0.0, 0.0, t15, 0.0, t5, 0.0, t16, 0.0, 0.0, t6], _count, (4, 4))
+
+
+def gravity_many(q, p, g):
+    """gravity for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 42 mul, 21 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gx + s1*gy
+    t2 = c1*gy - s1*gx
+    t3 = c2*t1 + s2*gz
+    t4 = c2*gz - s2*t1
+    t5 = m_2*t2
+    t6 = m_3*(c3*t2 + s3*t3)
+    t7 = m_3*t4
+    t8 = Lcog3*t7
+    t9 = Lcog3*t6
+    t10 = m_4*(c4*t2 - s4*t1)
+    t11 = Lcog4*t10
+    t12 = s3*m_3*(c3*t3 - s3*t2) - c3*t6
+    return _stack([Lcog1*m_1*t2 + t11 + L_1*(s4*m_4*(c4*t1 + s4*t2) + c4*t10) - (s2*s3*t8 - c2*(Lcog2*t5 + t9 - L_2*t12) - L_1*(t5 - t12)), Lcog2*m_2*t4 + c3*t8 + L_2*t7, -t9, t11], _count, (4,))
+
+
+def velocity_terms_many(q, qd, p):
+    """velocity_terms for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 63 mul, 30 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = L_1*qd1*qd1
+    t4 = s2*t3
+    t5 = s2*qd1
+    t6 = c2*qd1
+    t7 = qd2*t5
+    t8 = t5*t6
+    t9 = t7 + t7
+    t10 = t1*t9
+    t11 = L_2*t9
+    t12 = c2*t3 + L_2*(t6*t6 + qd2*qd2)
+    t13 = c3*t5 + s3*qd2
+    t14 = c3*qd2 - s3*t5
+    t15 = qd3 - t6
+    t16 = m_3*(c3*t11 + s3*t12) + t2*(t7 + t13*t14)
+    t17 = m_3*(t4 + L_2*t8) - t2*(s3*qd2*t6 + qd3*t13 + t13*t15)
+    t18 = Lcog3*t17
+    t19 = Lcog3*t16
+    t20 = qd1 + qd4
+    t21 = m_4*s4*t3
+    t22 = Lcog4*t21
+    t23 = s3*(m_3*(c3*t12 - s3*t11) + t2*(t14*t14 + t15*t15)) - c3*t16
+    return _stack([t22 - L_1*(s4*(m_4*c4*t3 + Lcog4*m_4*t20*t20) - c4*t21) - (s2*s3*t18 + c2*(Lcog2*t10 + t19 - L_2*t23) + L_1*(t10 - t23)), Lcog2*(m_2*t4 + t1*t8) + c3*t18 + L_2*t17, t19, t22], _count, (4,))
+
+
+def inverse_dynamics_many(q, qd, qdd, p, g):
+    """inverse_dynamics for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 81 mul, 50 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = c1*gy - s1*gx
+    t5 = s2*qd1
+    t6 = c2*qd1
+    t7 = qd2*t5
+    t8 = c3*t5 + s3*qd2
+    t9 = c3*qd2 - s3*t5
+    t10 = qd3 - t6
+    t11 = qd1 + qd4
+    t12 = c1*gx + s1*gy - L_1*qd1*qd1
+    t13 = t4 + L_1*qdd1
+    t14 = c2*gz - s2*t12
+    t15 = t7 - c2*qdd1
+    t16 = qdd2 + t5*t6
+    t17 = t7 + t15
+    t18 = m_2*t13 - t1*t17
+    t19 = L_2*(t6*t6 + qd2*qd2) - (s2*gz + c2*t12)
+    t20 = t13 - L_2*t17
+    t21 = m_3*(c3*t20 - s3*t19) - t2*(t8*t9 + qdd3 + t15)
+    t22 = m_3*(t14 + L_2*t16) - t2*(t8*t10 + qd3*t8 - (c3*qdd2 - s3*(qd2*t6 + s2*qdd1)))
+    t23 = Lcog3*t22
+    t24 = Lcog3*t21
+    t25 = m_4*(c4*t13 - s4*t12) + t3*(qdd1 + qdd4)
+    t26 = Lcog4*t25
+    t27 = s3*(t2*(t9*t9 + t10*t10) + m_3*(c3*t19 + s3*t20)) + c3*t21
+    return _stack([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + t26 - L_1*(s4*(t3*t11*t11 - m_4*(c4*t12 + s4*t13)) - c4*t25) - (s2*s3*t23 - c2*(Lcog2*t18 + t24 + L_2*t27) - L_1*(t18 + t27)), Lcog2*(m_2*t14 + t1*t16) + c3*t23 + L_2*t22, -t24, t26], _count, (4,))
+
+
+def forward_dynamics_many(q, qd, tau, p, g):
+    """forward_dynamics for S states: q, qd, tau of shape (S, N), one state per row.
+
+    Operations per state: 137 mul, 87 add, 8 sin/cos, 4 div, 4 sqrt."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _tau = _states(tau, 4, "tau", _count)
+    tau1, tau2, tau3, tau4 = _tau
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    t7 = c4*t3
+    t8 = c3*t2
+    t9 = t5*s3*s3
+    t10 = L_2*m_3
+    t11 = L_2*(t8 + t8 + t10)
+    t12 = t4 + t5 + t11
+    t13 = c2*(t1 + t8 + t10)
+    t14 = Lcog1*Lcog1*m_1 + t6 + L_1*(t7 + t7 + L_1*m_4) + t12 + s2*s2*(t9 - t12) + L_1*(t13 + t13 + L_1*(m_2 + m_3))
+    if not np.all(t14 > 0.0):
+        raise np.linalg.LinAlgError("dnehookperpperppar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+    t15 = c1*gy - s1*gx
+    t16 = s2*qd1
+    t17 = c2*qd1
+    t18 = qd2*t16
+    t19 = t16*t17
+    t20 = t18 + t18
+    t21 = c3*t16 + s3*qd2
+    t22 = c3*qd2 - s3*t16
+    t23 = qd3 - t17
+    t24 = qd1 + qd4
+    t25 = c1*gx + s1*gy - L_1*qd1*qd1
+    t26 = c2*gz - s2*t25
+    t27 = L_2*(t17*t17 + qd2*qd2) - (s2*gz + c2*t25)
+    t28 = m_2*t15 - t1*t20
+    t29 = t15 - L_2*t20
+    t30 = t2*(t18 + t21*t22) + m_3*(s3*t27 - c3*t29)
+    t31 = t2*(s3*qd2*t17 + qd3*t21 + t21*t23) - m_3*(L_2*t19 + t26)
+    t32 = Lcog3*t31
+    t33 = Lcog3*t30
+    t34 = m_4*(c4*t15 - s4*t25)
+    t35 = Lcog4*t34
+    t36 = s3*(t2*(t22*t22 + t23*t23) + m_3*(c3*t27 + s3*t29)) - c3*t30
+    t37 = 1.0/np.sqrt(t14)
+    t38 = s2*(t5*c3*s3 + L_2*s3*t2)*t37
+    t39 = (c2*(t5 + L_2*t8) + L_1*t8)*t37
+    t40 = (t6 + L_1*t7)*t37
+    t41 = t4 + t5 - t9 + t11 - t38*t38
+    if not np.all(t41 > 0.0):
+        raise np.linalg.LinAlgError("dnehookperpperppar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+    t42 = 1.0/np.sqrt(t41)
+    t43 = t42*t38*t39
+    t44 = t42*t38*t40
+    t45 = t5 - (t39*t39 + t43*t43)
+    if not np.all(t45 > 0.0):
+        raise np.linalg.LinAlgError("dnehookperpperppar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+    t46 = 1.0/np.sqrt(t45)
+    t47 = t46*(t39*t40 + t43*t44)
+    t48 = t6 - (t47*t47 + t40*t40 + t44*t44)
+    if not np.all(t48 > 0.0):
+        raise np.linalg.LinAlgError("dnehookperpperppar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+    t49 = 1.0/np.sqrt(t48)
+    t50 = (tau1 - (Lcog1*m_1*t15 + t35 - L_1*(s4*(t3*t24*t24 - m_4*(s4*t15 + c4*t25)) - c4*t34) + s2*s3*t32 + c2*(Lcog2*t28 - (t33 - L_2*t36)) + L_1*(t28 + t36)))*t37
+    t51 = t42*(tau2 - (Lcog2*(t1*t19 + m_2*t26) - (c3*t32 + L_2*t31)) + t38*t50)
+    t52 = t46*(tau3 - t33 + t39*t50 + t43*t51)
+    t53 = t49*t49*(tau4 - t35 - (t47*t52 + t40*t50 + t44*t51))
+    t54 = t46*(t52 - t47*t53)
+    t55 = t42*(t51 + t43*t54 - t44*t53)
+    return _stack([t37*(t50 - (t40*t53 - (t38*t55 + t39*t54))), t55, t54, t53], _count, (4,))
+
+
+def B_many(q, p):
+    """B for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 68 mul, 38 add, 5 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    s4 = np.sin(q4)
+    t3 = Lcog3*t2
+    t4 = c3*s3
+    s2x3 = t4 + t4
+    t5 = L_2*m_3
+    t6 = c2*s2
+    s2x2 = t6 + t6
+    t7 = s2*s2 - c2*c2
+    t8 = s2*c3
+    t9 = c2*s3
+    s23 = t8 + t9
+    s2m3 = t8 - t9
+    t10 = c3*t7
+    t11 = s3*s2x2
+    t12 = c3*s2x2
+    t13 = s3*t7
+    s2x23 = t12 - t13
+    s2x2m3 = t12 + t13
+    t14 = s3*s3 - c3*c3
+    t15 = 0.25*t3
+    s2x2m2x3 = c3*s2x2m3 + s3*(t10 - t11)
+    s2x22x3 = c3*s2x23 - s3*(t10 + t11)
+    t16 = 2.0*L_2
+    t17 = Lcog3*L_1*m_3
+    t18 = Lcog3*t5
+    t19 = 4.0*L_1
+    t20 = t2*s2*(c3*t16 + Lcog3 - Lcog3*t14)
+    return _stack([-(s2x2m3*t18 + s2x23*t18 + s2m3*t17 + s23*t17 + t15*s2x22x3 + t15*s2x2m2x3 + s2x2*0.25*(4.0*m_3*L_2*L_2 + 2.0*t3 + 4.0*Lcog2*t1) + s2*2.0*L_1*(t1 + t5)), -((s2x23*t16 + s3*4.0*L_2 + s23*t19 + Lcog3*s2x22x3 - (s2x3*2.0*Lcog3 + s2x2m3*t16 + Lcog3*s2x2m2x3 + s2m3*t19))*0.25*t2), -(s4*2.0*Lcog4*L_1*m_4), t3*s2*(1.0 + t14), 0.0, 0.0, 0.0, -t20, 0.0, -(t2*(Lcog3*s2x3 + s3*t16)), 0.0, 0.0, t20, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], _count, (4, 6))
+
+
+def C_many(q, p):
+    """C for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 66 mul, 32 add, 5 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    s4 = np.sin(q4)
+    t3 = Lcog3*t2
+    t4 = c3*s3
+    s2x3 = t4 + t4
+    t5 = L_2*m_3
+    t6 = c2*s2
+    s2x2 = t6 + t6
+    t7 = s2*s2 - c2*c2
+    t8 = s2*c3
+    t9 = c2*s3
+    s23 = t8 + t9
+    s2m3 = t8 - t9
+    t10 = c3*t7
+    t11 = s3*s2x2
+    t12 = c3*s2x2
+    t13 = s3*t7
+    s2x23 = t12 - t13
+    s2x2m3 = t12 + t13
+    s2x2m2x3 = c3*s2x2m3 + s3*(t10 - t11)
+    t14 = 0.125*t3
+    s2x22x3 = c3*s2x23 - s3*(t10 + t11)
+    t15 = 2.0*L_2
+    t16 = Lcog3*s2x3 + s3*t15
+    t17 = 0.5*t2
+    t18 = s4*Lcog4*L_1*m_4
+    t19 = 0.5*Lcog3*L_1*m_3
+    t20 = 0.5*Lcog3*t5
+    t21 = 4.0*L_1
+    return _stack([0.0, -(t17*c2*t16), t2*s3*(L_1 + L_2*c2), -t18, s2x2m3*t20 + s2x23*t20 + s2m3*t19 + s23*t19 + t14*s2x22x3 + s2x2m2x3*t14 + s2x2*0.125*(4.0*m_3*L_2*L_2 + 2.0*t3 + 4.0*Lcog2*t1) + s2*L_1*(t1 + t5), 0.0, 0.0, 0.0, (s3*4.0*L_2 + s23*t21 + s2x23*t15 - (s2x3*2.0*Lcog3 + s2x2m3*t15 + s2m3*t21 - (Lcog3*s2x22x3 - Lcog3*s2x2m2x3)))*0.125*t2, t16*t17, 0.0, 0.0, t18, 0.0, 0.0, 0.0], _count, (4, 4))
+
+
+def regressor_many(q, qd, qdd, k, g):
+    """regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 81 mul, 54 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, L_2 = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gy - s1*gx
+    t2 = s2*qd1
+    t3 = c2*qd1
+    t4 = qd2*t3
+    t5 = qd2*t2
+    t6 = t2*t3
+    t7 = c3*t2 + s3*qd2
+    t8 = c3*qd2 - s3*t2
+    t9 = qd3 - t3
+    t10 = t7*t8
+    t11 = t7*t9
+    t12 = t8*t9
+    t13 = qd1 + qd4
+    t14 = t5 - c2*qdd1
+    t15 = t5 + t14
+    t16 = qd3*t7 - (c3*qdd2 - s3*(t4 + s2*qdd1))
+    t17 = qdd3 + t14
+    t18 = qdd1 + qdd4
+    t19 = c1*gx + s1*gy - qd1*qd1*L_1
+    t20 = t1 + qdd1*L_1
+    t21 = c2*gz - s2*t19
+    t22 = s2*gz + c2*t19 - (t3*t3 + qd2*qd2)*L_2
+    t23 = t21 + (qdd2 + t6)*L_2
+    t24 = t20 - t15*L_2
+    t25 = c3*t24 + s3*t22
+    t26 = c4*t20 - s4*t19
+    t27 = s2*t4
+    t28 = s3*(c3*t22 - s3*t24) - c3*t25
+    t29 = s3*(t8*t8 + t9*t9) - c3*(t10 + t17)
+    t30 = c3*t12
+    t31 = s3*t12
+    return _stack([0.0, t1, 0.0, qdd1, L_1*t20, c2*t20 - t15*L_1, -(t27 + c2*t14), t27 - c2*t5, -(c2*L_2*t28 + L_1*t28), -(s2*s3*t23 - c2*(t25 + L_2*t29) - L_1*t29), -(s2*(t30 - s3*t16) + c2*t10), s2*(t30 + s3*t11) - c2*t17, L_1*(s4*(c4*t19 + s4*t20) + c4*t26), t26 - L_1*(s4*t13*t13 - c4*t18), 0.0, t18, 0.0, 0.0, 0.0, 0.0, 0.0, t21, t6, qdd2, L_2*t23, c3*t23 - (t11 + t16)*L_2, -(t31 + c3*t16), t31 - c3*t11, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t25, t10, t17, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t26, 0.0, t18], _count, (4, 16))
+
+
+def base_regressor_many(q, qd, qdd, k, g):
+    """base_regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 67 mul, 48 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, L_2 = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gy - s1*gx
+    t2 = s2*qd1
+    t3 = c2*qd1
+    t4 = qd2*t3
+    t5 = qd2*t2
+    t6 = t2*t3
+    t7 = c3*t2 + s3*qd2
+    t8 = c3*qd2 - s3*t2
+    t9 = qd3 - t3
+    t10 = t7*t8
+    t11 = t7*t9
+    t12 = t8*t9
+    t13 = qd1 + qd4
+    t14 = t5 - c2*qdd1
+    t15 = t5 + t14
+    t16 = qd3*t7 - (c3*qdd2 - s3*(t4 + s2*qdd1))
+    t17 = qdd3 + t14
+    t18 = qdd1 + qdd4
+    t19 = c1*gx + s1*gy - qd1*qd1*L_1
+    t20 = t1 + qdd1*L_1
+    t21 = c2*gz - s2*t19
+    t22 = t21 + (qdd2 + t6)*L_2
+    t23 = c3*(t20 - t15*L_2) + s3*(s2*gz + c2*t19 - (t3*t3 + qd2*qd2)*L_2)
+    t24 = c4*t20 - s4*t19
+    t25 = s2*t4
+    t26 = s3*(t8*t8 + t9*t9) - c3*(t10 + t17)
+    t27 = c3*t12
+    t28 = s3*t12
+    return _stack([t1, qdd1, c2*t20 - t15*L_1, -(t25 + c2*t14), t25 - c2*t5, -(s2*s3*t22 - c2*(t23 + L_2*t26) - L_1*t26), -(s2*(t27 - s3*t16) + c2*t10), s2*(t27 + s3*t11) - c2*t17, t24 - L_1*(s4*t13*t13 - c4*t18), t18, 0.0, 0.0, t21, t6, qdd2, c3*t22 - (t11 + t16)*L_2, -(t28 + c3*t16), t28 - c3*t11, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t23, t10, t17, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t24, t18], _count, (4, 10))

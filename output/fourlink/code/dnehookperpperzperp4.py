@@ -88,6 +88,23 @@ def _parameters(p, names=None, label="p"):
     return _vector(p, len(names), label)
 
 
+def _states(x, n, name, count=None):
+    """x as n columns of S states: an array (or nested sequence) of shape (S, n), one state per row."""
+    values = np.asarray(x, dtype=float)
+    if values.ndim != 2 or values.shape[1] != n or (count is not None and values.shape[0] != count):
+        rows = "S" if count is None else str(count)
+        raise ValueError(f"{name}: expected an array of shape ({rows}, {n}), got shape {values.shape}")
+    return values.T
+
+
+def _stack(values, count, shape):
+    """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
+    out = np.empty((count, len(values)))
+    for i, value in enumerate(values):
+        out[:, i] = value
+    return out.reshape((count, *shape))
+
+
 def mass_matrix(q, p):
     """The mass matrix M(q), N x N.
 
@@ -527,3 +544,455 @@ def base_parameters(p):
     t7 = L_1*L_1
     t8 = Lcog2*t2 + m_3*L_2*L_2
     return np.array([L_1*m_3 + L_1*m_2 + t1 + L_1*m_4, m_4*t7 + m_3*t7 + Lcog1*t1 + m_2*t7, t2 + L_2*m_3, t8, t8, t3, t5, t5, t4, t6, t6])
+
+
+def mass_matrix_many(q, p):
+    """mass_matrix for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 36 mul, 24 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    t7 = c4*t3
+    t8 = s3*t2
+    t9 = t5*s3*s3
+    t10 = L_2*m_3
+    t11 = L_2*t10
+    t12 = L_2*t8
+    t13 = L_2*c3*t2
+    t14 = t4 + t5 - t9 + t11
+    t15 = c2*(t1 + t10) - s2*t8
+    t16 = c2*s2
+    t17 = s2*t13 + c2*t5*c3*s3
+    t18 = s2*t5 - c2*t12 - L_1*t8
+    return _stack([Lcog1*Lcog1*m_1 + t6 - t6*s4*s4 + L_1*(t7 + t7 + L_1*m_4) + t14 + s2*s2*(t5 - t14) - t12*(t16 + t16) + L_1*(t15 + t15 + L_1*(m_2 + m_3)), t17, t18, 0.0, t17, t4 + t9 + t11, t13, 0.0, t18, t13, t5, 0.0, 0.0, 0.0, 0.0, t6], _count, (4, 4))
+
+
+def gravity_many(q, p, g):
+    """gravity for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 42 mul, 19 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gx + s1*gy
+    t2 = c1*gy - s1*gx
+    t3 = c2*gz - s2*t1
+    t4 = m_2*t2
+    t5 = m_3*(c3*t2 + s3*t3)
+    t6 = m_3*(c3*t3 - s3*t2)
+    t7 = Lcog3*m_3*(c2*t1 + s2*gz)
+    t8 = Lcog3*t6
+    t9 = m_4*t2
+    t10 = c3*t5 - s3*t6
+    return _stack([Lcog1*m_1*t2 + c4*Lcog4*t9 + L_1*t9 + s2*t8 + c2*(Lcog2*t4 - (c3*t7 - L_2*t10)) + L_1*(t4 + t10), Lcog2*m_2*t3 - (s3*t7 - L_2*(s3*t5 + c3*t6)), t8, Lcog4*m_4*(c4*gz - s4*t1)], _count, (4,))
+
+
+def velocity_terms_many(q, qd, p):
+    """velocity_terms for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 67 mul, 31 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = L_1*qd1*qd1
+    t5 = s2*t4
+    t6 = s2*qd1
+    t7 = c2*qd1
+    t8 = qd2*t6
+    t9 = t6*t7
+    t10 = t8 + t8
+    t11 = t1*t10
+    t12 = L_2*t10
+    t13 = t5 + L_2*t9
+    t14 = c3*qd2 - s3*t7
+    t15 = c3*t7 + s3*qd2
+    t16 = qd3 + t6
+    t17 = m_3*(c3*t12 - s3*t13) + t2*(t15*t15 + t16*t16)
+    t18 = m_3*(c3*t13 + s3*t12) + t2*(qd2*t7 - t14*t15)
+    t19 = Lcog3*(m_3*(c2*t4 + L_2*(t7*t7 + qd2*qd2)) - t2*(c3*t8 - qd3*t14 - t14*t16))
+    t20 = Lcog3*t18
+    t21 = s4*qd1
+    t22 = qd4*t21
+    t23 = t3*(t22 + t22)
+    t24 = c3*t17 + s3*t18
+    return _stack([-(c4*Lcog4*t23 + L_1*t23 - (s2*t20 - c2*(Lcog2*t11 - (c3*t19 - L_2*t24)) - L_1*(t11 + t24))), Lcog2*(m_2*t5 + t1*t9) + s3*t19 - L_2*(s3*t17 - c3*t18), t20, Lcog4*(m_4*s4*t4 + t3*t21*c4*qd1)], _count, (4,))
+
+
+def inverse_dynamics_many(q, qd, qdd, p, g):
+    """inverse_dynamics for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 85 mul, 49 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = c1*gy - s1*gx
+    t5 = s2*qd1
+    t6 = c2*qd1
+    t7 = qd2*t5
+    t8 = c3*qd2 - s3*t6
+    t9 = c3*t6 + s3*qd2
+    t10 = qd3 + t5
+    t11 = s4*qd1
+    t12 = qd4*t11
+    t13 = c1*gx + s1*gy - L_1*qd1*qd1
+    t14 = t4 + L_1*qdd1
+    t15 = c2*gz - s2*t13
+    t16 = t7 - c2*qdd1
+    t17 = qdd2 + t5*t6
+    t18 = t7 + t16
+    t19 = m_2*t14 - t1*t18
+    t20 = t15 + L_2*t17
+    t21 = t14 - L_2*t18
+    t22 = t2*(t9*t9 + t10*t10) - m_3*(c3*t21 + s3*t20)
+    t23 = m_3*(c3*t20 - s3*t21) - t2*(t8*t9 - (qdd3 + qd2*t6 + s2*qdd1))
+    t24 = Lcog3*(m_3*(L_2*(t6*t6 + qd2*qd2) - (s2*gz + c2*t13)) + t2*(t8*t10 + qd3*t8 - (c3*t16 - s3*qdd2)))
+    t25 = Lcog3*t23
+    t26 = m_4*t14 - t3*(t12 + t12 - c4*qdd1)
+    t27 = c3*t22 + s3*t23
+    return _stack([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + c4*Lcog4*t26 + L_1*t26 + s2*t25 + c2*(Lcog2*t19 + c3*t24 - L_2*t27) + L_1*(t19 - t27), Lcog2*(m_2*t15 + t1*t17) + s3*t24 - L_2*(s3*t22 - c3*t23), t25, Lcog4*(m_4*(c4*gz - s4*t13) + t3*(qdd4 + t11*c4*qd1))], _count, (4,))
+
+
+def forward_dynamics_many(q, qd, tau, p, g):
+    """forward_dynamics for S states: q, qd, tau of shape (S, N), one state per row.
+
+    Operations per state: 132 mul, 78 add, 8 sin/cos, 4 div, 4 sqrt."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _tau = _states(tau, 4, "tau", _count)
+    tau1, tau2, tau3, tau4 = _tau
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    if not np.all(t6 > 0.0):
+        raise np.linalg.LinAlgError("dnehookperpperzperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+    t7 = c4*t3
+    t8 = s3*t2
+    t9 = t5*s3*s3
+    t10 = L_2*m_3
+    t11 = L_2*t10
+    t12 = L_2*t8
+    t13 = L_2*c3*t2
+    t14 = t4 + t5 - t9 + t11
+    t15 = c2*(t1 + t10) - s2*t8
+    t16 = c2*s2
+    t17 = Lcog1*Lcog1*m_1 + t6 - t6*s4*s4 + L_1*(t7 + t7 + L_1*m_4) + t14 + s2*s2*(t5 - t14) - t12*(t16 + t16) + L_1*(t15 + t15 + L_1*(m_2 + m_3))
+    if not np.all(t17 > 0.0):
+        raise np.linalg.LinAlgError("dnehookperpperzperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+    t18 = c1*gy - s1*gx
+    t19 = s2*qd1
+    t20 = c2*qd1
+    t21 = qd2*t19
+    t22 = t19*t20
+    t23 = t21 + t21
+    t24 = c3*qd2 - s3*t20
+    t25 = c3*t20 + s3*qd2
+    t26 = qd3 + t19
+    t27 = s4*qd1
+    t28 = qd4*t27
+    t29 = c1*gx + s1*gy - L_1*qd1*qd1
+    t30 = c2*gz - s2*t29
+    t31 = m_2*t18 - t1*t23
+    t32 = L_2*t22 + t30
+    t33 = t18 - L_2*t23
+    t34 = t2*(t25*t25 + t26*t26) - m_3*(c3*t33 + s3*t32)
+    t35 = t2*(qd2*t20 - t24*t25) + m_3*(c3*t32 - s3*t33)
+    t36 = Lcog3*(t2*(c3*t21 - qd3*t24 - t24*t26) - m_3*(L_2*(t20*t20 + qd2*qd2) - (s2*gz + c2*t29)))
+    t37 = Lcog3*t35
+    t38 = m_4*t18 - t3*(t28 + t28)
+    t39 = c3*t34 + s3*t35
+    t40 = 1.0/np.sqrt(t17)
+    t41 = (s2*t13 + c2*t5*c3*s3)*t40
+    t42 = (s2*t5 - c2*t12 - L_1*t8)*t40
+    t43 = t4 + t9 + t11 - t41*t41
+    if not np.all(t43 > 0.0):
+        raise np.linalg.LinAlgError("dnehookperpperzperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+    t44 = 1.0/np.sqrt(t43)
+    t45 = t44*(t13 - t41*t42)
+    t46 = t5 - (t42*t42 + t45*t45)
+    if not np.all(t46 > 0.0):
+        raise np.linalg.LinAlgError("dnehookperpperzperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+    t47 = 1.0/np.sqrt(t46)
+    t48 = 1.0/np.sqrt(t6)
+    t49 = (tau1 - (Lcog1*m_1*t18 + c4*Lcog4*t38 + L_1*t38 + s2*t37 + c2*(Lcog2*t31 - (c3*t36 + L_2*t39)) + L_1*(t31 - t39)))*t40
+    t50 = t44*(tau2 - (Lcog2*(t1*t22 + m_2*t30) - (s3*t36 + L_2*(s3*t34 - c3*t35))) - t41*t49)
+    t51 = t47*t47*(tau3 - t37 - (t42*t49 + t45*t50))
+    t52 = t44*(t50 - t45*t51)
+    return _stack([t40*(t49 - (t41*t52 + t42*t51)), t52, t51, t48*(tau4 - Lcog4*(t3*t27*c4*qd1 + m_4*(c4*gz - s4*t29)))*t48], _count, (4,))
+
+
+def B_many(q, p):
+    """B for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 67 mul, 37 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog3*t2
+    t4 = c4*s4
+    t5 = c3*s3
+    s2x3 = t5 + t5
+    t6 = L_2*m_3
+    t7 = c2*s2
+    s2x2 = t7 + t7
+    t8 = s2*s2 - c2*c2
+    t9 = s2*c3
+    t10 = c2*s3
+    s23 = t9 + t10
+    t11 = c3*t8
+    t12 = s3*s2x2
+    t13 = c3*s2x2
+    t14 = s3*t8
+    s2x23 = t13 - t14
+    s2m3 = t9 - t10
+    s2x2m3 = t13 + t14
+    t15 = s3*s3 - c3*c3
+    t16 = 0.25*t3
+    s2x2m2x3 = c3*s2x2m3 + s3*(t11 - t12)
+    s2x22x3 = c3*s2x23 - s3*(t11 + t12)
+    t17 = Lcog3*t6
+    t18 = Lcog3*L_1*m_3
+    t19 = 2.0*L_2
+    t20 = 4.0*L_1
+    t21 = t3*c2*(1.0 + t15) + s2*s3*2.0*t17
+    return _stack([-(s2x23*t17 + s23*t18 - (s2x2m3*t17 + s2m3*t18 - (t16*s2x22x3 + t16*s2x2m2x3 + s2x2*0.25*(4.0*m_3*L_2*L_2 - (2.0*t3 - 4.0*Lcog2*t1)) + s2*2.0*L_1*(t1 + t6)))), -((s2m3*t20 + s23*t20 + s2x3*2.0*Lcog3 + s2x2m3*t19 + s2x23*t19 + Lcog3*s2x22x3 - Lcog3*s2x2m2x3)*0.25*t2), -(Lcog4*m_4*(Lcog4*(t4 + t4) + s4*2.0*L_1)), t3*c2*(1.0 - t15), 0.0, 0.0, 0.0, -t21, 0.0, t3*s2x3, 0.0, 0.0, t21, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], _count, (4, 6))
+
+
+def C_many(q, p):
+    """C for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 69 mul, 36 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog3*t2
+    t4 = c4*s4
+    t5 = c3*s3
+    s2x3 = t5 + t5
+    t6 = L_2*m_3
+    t7 = c2*s2
+    s2x2 = t7 + t7
+    t8 = 0.5*t3
+    t9 = s2*s2 - c2*c2
+    t10 = s2*c3
+    t11 = c2*s3
+    s23 = t10 + t11
+    t12 = c3*t9
+    t13 = s3*s2x2
+    t14 = c3*s2x2
+    t15 = s3*t9
+    s2x23 = t14 - t15
+    s2m3 = t10 - t11
+    s2x2m3 = t14 + t15
+    s2x2m2x3 = c3*s2x2m3 + s3*(t12 - t13)
+    t16 = 0.125*t3
+    s2x22x3 = c3*s2x23 - s3*(t12 + t13)
+    t17 = Lcog3*t6
+    t18 = 0.5*Lcog3*L_1*m_3
+    t19 = 0.5*t17
+    t20 = 2.0*L_2
+    t21 = 4.0*L_1
+    return _stack([0.0, -(t8*s2*s2x3 - c2*c3*t17), -(t2*c3*(L_1 + L_2*c2)), 0.0, -(s2x2m3*t19 + s2m3*t18 - (s2x23*t19 + s23*t18 + t16*s2x22x3 + s2x2m2x3*t16 + s2x2*0.125*(4.0*m_3*L_2*L_2 - (2.0*t3 - 4.0*Lcog2*t1)) + s2*L_1*(t1 + t6))), 0.0, -(s3*t17), 0.0, (s2m3*t21 + s23*t21 + s2x3*2.0*Lcog3 + s2x2m3*t20 + s2x23*t20 + Lcog3*s2x22x3 - Lcog3*s2x2m2x3)*0.125*t2, -(s2x3*t8), 0.0, 0.0, (Lcog4*(t4 + t4) + s4*2.0*L_1)*0.5*Lcog4*m_4, 0.0, 0.0, 0.0], _count, (4, 4))
+
+
+def regressor_many(q, qd, qdd, k, g):
+    """regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 87 mul, 54 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, L_2 = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gy - s1*gx
+    t2 = s2*qd1
+    t3 = c2*qd1
+    t4 = qd2*t3
+    t5 = qd2*t2
+    t6 = t2*t3
+    t7 = c3*qd2 - s3*t3
+    t8 = c3*t3 + s3*qd2
+    t9 = qd3 + t2
+    t10 = t8*t8 + t9*t9
+    t11 = t7*t8
+    t12 = t7*t9
+    t13 = t8*t9
+    t14 = s4*qd1
+    t15 = c4*qd1
+    t16 = qd4*t14
+    t17 = t5 - c2*qdd1
+    t18 = t5 + t17
+    t19 = qd3*t7 - (c3*t17 - s3*qdd2)
+    t20 = qdd3 + t4 + s2*qdd1
+    t21 = t11 - t20
+    t22 = t16 - c4*qdd1
+    t23 = c1*gx + s1*gy - qd1*qd1*L_1
+    t24 = t1 + qdd1*L_1
+    t25 = c2*gz - s2*t23
+    t26 = s2*gz + c2*t23 - (t3*t3 + qd2*qd2)*L_2
+    t27 = t25 + (qdd2 + t6)*L_2
+    t28 = t24 - t18*L_2
+    t29 = c3*t28 + s3*t27
+    t30 = c3*t27 - s3*t28
+    t31 = L_1*t24
+    t32 = s2*t4
+    t33 = c3*t29 - s3*t30
+    t34 = c3*t10 - s3*t21
+    t35 = c3*t13
+    t36 = s3*t13
+    t37 = s4*qd4*t15
+    return _stack([0.0, t1, 0.0, qdd1, t31, c2*t24 - t18*L_1, -(t32 + c2*t17), t32 - c2*t5, c2*L_2*t33 + L_1*t33, s2*t30 - c2*(c3*t26 + L_2*t34) - L_1*t34, -(s2*t11 + c2*(t36 - c3*t19)), s2*t20 + c2*(t36 + c3*t12), t31, c4*t24 - (t16 + t22)*L_1, -(t37 + c4*t22), t37 - c4*t16, 0.0, 0.0, 0.0, 0.0, 0.0, t25, t6, qdd2, L_2*(s3*t29 + c3*t30), -(s3*t26 + L_2*(s3*t10 + c3*t21)), t35 + s3*t19, -(t35 - s3*t12), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t30, -t11, t20, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c4*gz - s4*t23, t14*t15, qdd4], _count, (4, 16))
+
+
+def base_regressor_many(q, qd, qdd, k, g):
+    """base_regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 76 mul, 50 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, L_2 = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gy - s1*gx
+    t2 = s2*qd1
+    t3 = c2*qd1
+    t4 = qd2*t3
+    t5 = qd2*t2
+    t6 = t2*t3
+    t7 = c3*qd2 - s3*t3
+    t8 = c3*t3 + s3*qd2
+    t9 = qd3 + t2
+    t10 = t8*t8 + t9*t9
+    t11 = t7*t8
+    t12 = t7*t9
+    t13 = t8*t9
+    t14 = s4*qd1
+    t15 = c4*qd1
+    t16 = qd4*t14
+    t17 = t5 - c2*qdd1
+    t18 = t5 + t17
+    t19 = qd3*t7 - (c3*t17 - s3*qdd2)
+    t20 = qdd3 + t4 + s2*qdd1
+    t21 = t11 - t20
+    t22 = t16 - c4*qdd1
+    t23 = c1*gx + s1*gy - qd1*qd1*L_1
+    t24 = t1 + qdd1*L_1
+    t25 = c2*gz - s2*t23
+    t26 = s2*gz + c2*t23 - (t3*t3 + qd2*qd2)*L_2
+    t27 = c3*(t25 + (qdd2 + t6)*L_2) - s3*(t24 - t18*L_2)
+    t28 = s2*t4
+    t29 = c3*t10 - s3*t21
+    t30 = c3*t13
+    t31 = s3*t13
+    t32 = s4*qd4*t15
+    return _stack([t1, qdd1, c2*t24 - t18*L_1, -(t28 + c2*t17), t28 - c2*t5, s2*t27 - c2*(c3*t26 + L_2*t29) - L_1*t29, -(s2*t11 + c2*(t31 - c3*t19)), s2*t20 + c2*(t31 + c3*t12), c4*t24 - (t16 + t22)*L_1, -(t32 + c4*t22), t32 - c4*t16, 0.0, 0.0, t25, t6, qdd2, -(s3*t26 + L_2*(s3*t10 + c3*t21)), t30 + s3*t19, -(t30 - s3*t12), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t27, -t11, t20, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c4*gz - s4*t23, t14*t15, qdd4], _count, (4, 11))

@@ -88,6 +88,23 @@ def _parameters(p, names=None, label="p"):
     return _vector(p, len(names), label)
 
 
+def _states(x, n, name, count=None):
+    """x as n columns of S states: an array (or nested sequence) of shape (S, n), one state per row."""
+    values = np.asarray(x, dtype=float)
+    if values.ndim != 2 or values.shape[1] != n or (count is not None and values.shape[0] != count):
+        rows = "S" if count is None else str(count)
+        raise ValueError(f"{name}: expected an array of shape ({rows}, {n}), got shape {values.shape}")
+    return values.T
+
+
+def _stack(values, count, shape):
+    """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
+    out = np.empty((count, len(values)))
+    for i, value in enumerate(values):
+        out[:, i] = value
+    return out.reshape((count, *shape))
+
+
 def mass_matrix(q, p):
     """The mass matrix M(q), N x N.
 
@@ -494,3 +511,422 @@ def base_parameters(p):
     t7 = L_1*L_1
     t8 = Lcog2*t2 + m_3*L_2*L_2
     return np.array([L_1*m_3 + L_1*m_2 + t1 + L_1*m_4, m_4*t7 + m_3*t7 + Lcog1*t1 + m_2*t7, t2 + L_2*m_3, t8, t8, t3, t5, t5, t4, t6, t6])
+
+
+def mass_matrix_many(q, p):
+    """mass_matrix for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 34 mul, 26 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    t7 = c4*t3
+    t8 = c3*t2
+    t9 = s3*t2
+    t10 = t5*s3*s3
+    t11 = L_2*m_3
+    t12 = L_2*(t8 + t8 + t11)
+    t13 = s2*t9
+    t14 = c2*s2
+    t15 = L_1*(c2*(t1 + t8 + t11) - t13)
+    t16 = t5 + L_2*t8
+    t17 = -(L_1*(t13 - c2*t8))
+    return _stack([Lcog1*Lcog1*m_1 + t6 - t6*s4*s4 + L_1*(t7 + t7 + L_1*m_4) + t10 - (s2*s2*(t10 - (t4 + t5 - t10 + t12)) - (t5*c3*s3 + L_2*t9)*(t14 + t14)) + L_1*L_1*(m_2 + m_3), t15, t17, 0.0, t15, t4 + t5 + t12, t16, 0.0, t17, t16, t5, 0.0, 0.0, 0.0, 0.0, t6], _count, (4, 4))
+
+
+def gravity_many(q, p, g):
+    """gravity for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 42 mul, 19 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t1 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t2 = Lcog4*m_4
+    t3 = c4*t2
+    c23 = c2*c3 - s2*s3
+    t4 = Lcog2*m_2 + L_2*m_3
+    t5 = t1*c23 + c2*t4
+    t6 = t1*(s2*c3 + c2*s3)
+    t7 = s2*t4 + t6
+    t8 = t3 + L_1*m_3 + L_1*m_2 + Lcog1*m_1 + L_1*m_4
+    return _stack([-(gx*(c1*t7 + s1*t8) - gy*(c1*t8 - s1*t7)), gz*t7 - (gx*s1*t5 - gy*c1*t5), gz*t6 - (gx*t1*s1*c23 - gy*t1*c1*c23), gz*t3 - (gx*t2*c1*s4 + gy*t2*s1*s4)], _count, (4,))
+
+
+def velocity_terms_many(q, qd, p):
+    """velocity_terms for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 71 mul, 27 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog3*t2
+    t5 = c4*s4
+    t6 = L_2*m_3
+    t7 = c2*s2
+    s2x2 = t7 + t7
+    t8 = qd1*qd1
+    t9 = qd2*qd2
+    t10 = Lcog2*t1 + m_3*L_2*L_2
+    t11 = s2*s2 - c2*c2
+    s2x23 = c3*s2x2 - s3*t11
+    s2x22x3 = c3*s2x23 - s3*(c3*t11 + s3*s2x2)
+    s23 = s2*c3 + c2*s3
+    t12 = Lcog3*L_1*m_3
+    t13 = Lcog3*t6
+    t14 = s3*t13
+    t15 = L_2*s3 - (L_2*s2x23 + Lcog3*s2x22x3)
+    t16 = Lcog4*(t5 + t5) + s4*2.0*L_1
+    t17 = 2.0*t13
+    t18 = qd2*qd3
+    t19 = qd3*qd3
+    return _stack([-(s23*t12*t19 + t9*L_1*(s2*(t1 + t6) + t2*s23) + s23*2.0*t12*t18 + t3*t16*qd1*qd4 - ((s2x23*t17 + s2x2*t10 + t4*s2x22x3)*qd1*qd2 - t2*t15*qd1*qd3)), -(t14*t19 + s3*t17*t18 + t8*(s2x23*t13 + s2x2*0.5*t10 + s2x22x3*0.5*t4)), t8*t15*0.5*t2 + t9*t14, t8*t16*0.5*t3], _count, (4,))
+
+
+def inverse_dynamics_many(q, qd, qdd, p, g):
+    """inverse_dynamics for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 89 mul, 52 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = c1*gy - s1*gx
+    t5 = c2*qd1
+    t6 = s2*qd1
+    t7 = qd2*t5
+    t8 = t6*t6 + qd2*qd2
+    t9 = c3*t5 - s3*t6
+    t10 = c3*t6 + s3*t5
+    t11 = qd2 + qd3
+    t12 = s4*qd1
+    t13 = qd4*t12
+    t14 = c1*gx + s1*gy - L_1*qd1*qd1
+    t15 = t4 + L_1*qdd1
+    t16 = c2*gz - s2*t15
+    t17 = s2*gz + c2*t15
+    t18 = t7 + s2*qdd1
+    t19 = qdd2 - t5*t6
+    t20 = t7 + t18
+    t21 = m_2*t17 + t1*t19
+    t22 = L_2*t8 + t16
+    t23 = t17 + L_2*t19
+    t24 = t2*(t10*t10 + t11*t11) + m_3*(c3*t22 - s3*t23)
+    t25 = m_3*(c3*t23 + s3*t22) - t2*(t9*t10 - (qdd2 + qdd3))
+    t26 = m_3*(t14 - L_2*t20) - t2*(t9*t11 + qd3*t9 + c3*t18 - s3*(qd2*t6 - c2*qdd1))
+    t27 = Lcog3*t26
+    t28 = Lcog3*t25
+    t29 = m_4*t15 - t3*(t13 + t13 - c4*qdd1)
+    t30 = s3*t24 - c3*t25
+    return _stack([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + c4*Lcog4*t29 + L_1*t29 - (c2*s3*t27 + s2*(Lcog2*(m_2*t14 - t1*t20) + c3*t27 + L_2*t26) + L_1*(s2*(t1*t8 + m_2*t16 + c3*t24 + s3*t25) - c2*(t21 - t30))), Lcog2*t21 + t28 - L_2*t30, t28, Lcog4*(m_4*(c4*gz - s4*t14) + t3*(qdd4 + t12*c4*qd1))], _count, (4,))
+
+
+def forward_dynamics_many(q, qd, tau, p, g):
+    """forward_dynamics for S states: q, qd, tau of shape (S, N), one state per row.
+
+    Operations per state: 135 mul, 82 add, 8 sin/cos, 4 div, 4 sqrt."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _tau = _states(tau, 4, "tau", _count)
+    tau1, tau2, tau3, tau4 = _tau
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    if not np.all(t6 > 0.0):
+        raise np.linalg.LinAlgError("dnehookperzparperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+    t7 = c4*t3
+    t8 = c3*t2
+    t9 = s3*t2
+    t10 = t5*s3*s3
+    t11 = L_2*m_3
+    t12 = L_2*(t8 + t8 + t11)
+    t13 = s2*t9
+    t14 = c2*s2
+    t15 = Lcog1*Lcog1*m_1 + t6 - t6*s4*s4 + L_1*(t7 + t7 + L_1*m_4) + t10 - (s2*s2*(t10 - (t4 + t5 - t10 + t12)) - (t5*c3*s3 + L_2*t9)*(t14 + t14)) + L_1*L_1*(m_2 + m_3)
+    if not np.all(t15 > 0.0):
+        raise np.linalg.LinAlgError("dnehookperzparperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+    t16 = c1*gy - s1*gx
+    t17 = c2*gz - s2*t16
+    t18 = c2*t16 + s2*gz
+    t19 = c2*qd1
+    t20 = s2*qd1
+    t21 = qd2*t19
+    t22 = t20*t20 + qd2*qd2
+    t23 = t19*t20
+    t24 = t21 + t21
+    t25 = c3*t19 - s3*t20
+    t26 = c3*t20 + s3*t19
+    t27 = qd2 + qd3
+    t28 = s4*qd1
+    t29 = qd4*t28
+    t30 = c1*gx + s1*gy - L_1*qd1*qd1
+    t31 = m_2*t18 - t1*t23
+    t32 = t17 + L_2*t22
+    t33 = t18 - L_2*t23
+    t34 = t2*(t26*t26 + t27*t27) + m_3*(c3*t32 - s3*t33)
+    t35 = t2*t25*t26 - m_3*(c3*t33 + s3*t32)
+    t36 = t2*(c3*t21 - s3*qd2*t20 + qd3*t25 + t25*t27) + m_3*(L_2*t24 - t30)
+    t37 = Lcog3*t36
+    t38 = Lcog3*t35
+    t39 = m_4*t16 - t3*(t29 + t29)
+    t40 = s3*t34 + c3*t35
+    t41 = 1.0/np.sqrt(t15)
+    t42 = L_1*(c2*(t1 + t8 + t11) - t13)*t41
+    t43 = L_1*(t13 - c2*t8)*t41
+    t44 = t4 + t5 + t12 - t42*t42
+    if not np.all(t44 > 0.0):
+        raise np.linalg.LinAlgError("dnehookperzparperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+    t45 = 1.0/np.sqrt(t44)
+    t46 = t45*(t5 + L_2*t8 + t42*t43)
+    t47 = t5 - (t43*t43 + t46*t46)
+    if not np.all(t47 > 0.0):
+        raise np.linalg.LinAlgError("dnehookperzparperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+    t48 = 1.0/np.sqrt(t47)
+    t49 = 1.0/np.sqrt(t6)
+    t50 = (tau1 - (Lcog1*m_1*t16 + c4*Lcog4*t39 + L_1*t39 + c2*s3*t37 + s2*(Lcog2*(t1*t24 - m_2*t30) + c3*t37 + L_2*t36) - L_1*(s2*(m_2*t17 + t1*t22 + c3*t34 - s3*t35) - c2*(t31 - t40))))*t41
+    t51 = t45*(tau2 - (Lcog2*t31 - (t38 + L_2*t40)) - t42*t50)
+    t52 = t48*t48*(tau3 + t38 + t43*t50 - t46*t51)
+    t53 = t45*(t51 - t46*t52)
+    return _stack([t41*(t50 - (t42*t53 - t43*t52)), t53, t52, t49*(tau4 - Lcog4*(t3*t28*c4*qd1 + m_4*(c4*gz - s4*t30)))*t49], _count, (4,))
+
+
+def B_many(q, p):
+    """B for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 38 mul, 17 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t1 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t2 = c4*s4
+    t3 = c2*s2
+    s2x2 = t3 + t3
+    t4 = s2*s2 - c2*c2
+    s2x23 = c3*s2x2 - s3*t4
+    s2x22x3 = c3*s2x23 - s3*(c3*t4 + s3*s2x2)
+    t5 = 2.0*Lcog3*L_2*m_3
+    return _stack([s2x23*t5 + s2x2*(Lcog2*Lcog2*m_2 + m_3*L_2*L_2) + Lcog3*t1*s2x22x3, -(t1*(L_2*s3 - (L_2*s2x23 + Lcog3*s2x22x3))), -(Lcog4*m_4*(Lcog4*(t2 + t2) + s4*2.0*L_1)), -((s2*c3 + c2*s3)*2.0*Lcog3*L_1*m_3), 0.0, 0.0, 0.0, 0.0, 0.0, -(s3*t5), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], _count, (4, 6))
+
+
+def C_many(q, p):
+    """C for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 43 mul, 19 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = c4*s4
+    t4 = L_2*m_3
+    t5 = c2*s2
+    s2x2 = t5 + t5
+    t6 = s2*s2 - c2*c2
+    s2x23 = c3*s2x2 - s3*t6
+    s2x22x3 = c3*s2x23 - s3*(c3*t6 + s3*s2x2)
+    s23 = s2*c3 + c2*s3
+    t7 = Lcog3*t4
+    t8 = s3*t7
+    return _stack([0.0, -(L_1*(s2*(t1 + t4) + t2*s23)), -(s23*Lcog3*L_1*m_3), 0.0, -(s2x23*t7 + s2x2*0.5*(Lcog2*t1 + m_3*L_2*L_2) + s2x22x3*0.5*Lcog3*t2), 0.0, -t8, 0.0, (L_2*s3 - (L_2*s2x23 + Lcog3*s2x22x3))*0.5*t2, t8, 0.0, 0.0, (Lcog4*(t3 + t3) + s4*2.0*L_1)*0.5*Lcog4*m_4, 0.0, 0.0, 0.0], _count, (4, 4))
+
+
+def regressor_many(q, qd, qdd, k, g):
+    """regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 96 mul, 63 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, L_2 = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gy - s1*gx
+    t2 = c2*qd1
+    t3 = s2*qd1
+    t4 = qd2*t3
+    t5 = qd2*t2
+    t6 = t3*t3 + qd2*qd2
+    t7 = t2*t3
+    t8 = c3*t2 - s3*t3
+    t9 = c3*t3 + s3*t2
+    t10 = qd2 + qd3
+    t11 = t9*t9 + t10*t10
+    t12 = t8*t9
+    t13 = -t12
+    t14 = t8*t10
+    t15 = t9*t10
+    t16 = s4*qd1
+    t17 = c4*qd1
+    t18 = qd4*t16
+    t19 = t5 + s2*qdd1
+    t20 = qdd2 - t7
+    t21 = qd3*t8 + c3*t19 - s3*(t4 - c2*qdd1)
+    t22 = qdd2 + qdd3
+    t23 = t12 - t22
+    t24 = t18 - c4*qdd1
+    t25 = c1*gx + s1*gy - qd1*qd1*L_1
+    t26 = t1 + qdd1*L_1
+    t27 = c2*gz - s2*t26
+    t28 = s2*gz + c2*t26
+    t29 = t27 + t6*L_2
+    t30 = t28 + t20*L_2
+    t31 = t25 - (t5 + t19)*L_2
+    t32 = c3*t29 - s3*t30
+    t33 = c3*t30 + s3*t29
+    t34 = c2*t4
+    t35 = s3*t32 - c3*t33
+    t36 = s3*t11 + c3*t23
+    t37 = c3*t15
+    t38 = s3*t15
+    t39 = s4*qd4*t17
+    return _stack([0.0, t1, 0.0, qdd1, -(L_1*(s2*t27 - c2*t28)), -(s2*t25 + L_1*(s2*t6 - c2*t20)), t34 + s2*t19, -(t34 - s2*t5), -(s2*L_2*t31 + L_1*(s2*(c3*t32 + s3*t33) + c2*t35)), -(c2*s3*t31 + s2*(c3*t31 - (t14 + t21)*L_2) + L_1*(s2*(c3*t11 - s3*t23) + c2*t36)), c2*(t37 + s3*t21) - s2*(t38 - c3*t21), -(c2*(t37 - s3*t14) - s2*(t38 + c3*t14)), L_1*t26, c4*t26 - (t18 + t24)*L_1, -(t39 + c4*t24), t39 - c4*t18, 0.0, 0.0, 0.0, 0.0, 0.0, t28, -t7, qdd2, -(L_2*t35), t33 - L_2*t36, t13, t22, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t33, t13, t22, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c4*gz - s4*t25, t16*t17, qdd4], _count, (4, 16))
+
+
+def base_regressor_many(q, qd, qdd, k, g):
+    """base_regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 80 mul, 54 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, L_2 = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gy - s1*gx
+    t2 = c2*qd1
+    t3 = s2*qd1
+    t4 = qd2*t3
+    t5 = qd2*t2
+    t6 = t3*t3 + qd2*qd2
+    t7 = t2*t3
+    t8 = c3*t2 - s3*t3
+    t9 = c3*t3 + s3*t2
+    t10 = qd2 + qd3
+    t11 = t9*t9 + t10*t10
+    t12 = t8*t9
+    t13 = -t12
+    t14 = t8*t10
+    t15 = t9*t10
+    t16 = s4*qd1
+    t17 = c4*qd1
+    t18 = qd4*t16
+    t19 = t5 + s2*qdd1
+    t20 = qdd2 - t7
+    t21 = qd3*t8 + c3*t19 - s3*(t4 - c2*qdd1)
+    t22 = qdd2 + qdd3
+    t23 = t12 - t22
+    t24 = t18 - c4*qdd1
+    t25 = c1*gx + s1*gy - qd1*qd1*L_1
+    t26 = t1 + qdd1*L_1
+    t27 = s2*gz + c2*t26
+    t28 = t25 - (t5 + t19)*L_2
+    t29 = c3*(t27 + t20*L_2) + s3*(c2*gz - s2*t26 + t6*L_2)
+    t30 = c2*t4
+    t31 = s3*t11 + c3*t23
+    t32 = c3*t15
+    t33 = s3*t15
+    t34 = s4*qd4*t17
+    return _stack([t1, qdd1, -(s2*t25 + L_1*(s2*t6 - c2*t20)), t30 + s2*t19, -(t30 - s2*t5), -(c2*s3*t28 + s2*(c3*t28 - (t14 + t21)*L_2) + L_1*(s2*(c3*t11 - s3*t23) + c2*t31)), c2*(t32 + s3*t21) - s2*(t33 - c3*t21), -(c2*(t32 - s3*t14) - s2*(t33 + c3*t14)), c4*t26 - (t18 + t24)*L_1, -(t34 + c4*t24), t34 - c4*t18, 0.0, 0.0, t27, -t7, qdd2, t29 - L_2*t31, t13, t22, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t29, t13, t22, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c4*gz - s4*t25, t16*t17, qdd4], _count, (4, 11))

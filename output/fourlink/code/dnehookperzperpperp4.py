@@ -88,6 +88,23 @@ def _parameters(p, names=None, label="p"):
     return _vector(p, len(names), label)
 
 
+def _states(x, n, name, count=None):
+    """x as n columns of S states: an array (or nested sequence) of shape (S, n), one state per row."""
+    values = np.asarray(x, dtype=float)
+    if values.ndim != 2 or values.shape[1] != n or (count is not None and values.shape[0] != count):
+        rows = "S" if count is None else str(count)
+        raise ValueError(f"{name}: expected an array of shape ({rows}, {n}), got shape {values.shape}")
+    return values.T
+
+
+def _stack(values, count, shape):
+    """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
+    out = np.empty((count, len(values)))
+    for i, value in enumerate(values):
+        out[:, i] = value
+    return out.reshape((count, *shape))
+
+
 def mass_matrix(q, p):
     """The mass matrix M(q), N x N.
 
@@ -511,3 +528,439 @@ def base_parameters(p):
     t7 = L_1*L_1
     t8 = Lcog2*t2 + m_3*L_2*L_2
     return np.array([L_1*m_3 + L_1*m_2 + t1 + L_1*m_4, m_4*t7 + m_3*t7 + Lcog1*t1 + m_2*t7, t2 + L_2*m_3, t8, t8, t3, t5, t5, t4, t6, t6])
+
+
+def mass_matrix_many(q, p):
+    """mass_matrix for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 33 mul, 26 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    t7 = c4*t3
+    t8 = c3*t2
+    t9 = s3*t2
+    t10 = t5*s3*s3
+    t11 = L_2*m_3
+    t12 = L_2*(t8 + t8 + t11)
+    t13 = c2*(t5*c3*s3 + L_2*t9) + L_1*c2*(t1 + t8 + t11)
+    t14 = -(s2*(t5 + L_2*t8) + L_1*s2*t9)
+    return _stack([Lcog1*Lcog1*m_1 + t6 - t6*s4*s4 + L_1*(t7 + t7 + L_1*m_4) + t10 - s2*s2*(t10 - (t4 + t5 + t12)) + L_1*(t9 + t9 + L_1*(m_2 + m_3)), t13, t14, 0.0, t13, t4 + t5 - t10 + t12, 0.0, 0.0, t14, 0.0, t5, 0.0, 0.0, 0.0, 0.0, t6], _count, (4, 4))
+
+
+def gravity_many(q, p, g):
+    """gravity for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 45 mul, 21 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gx + s1*gy
+    t2 = c1*gy - s1*gx
+    t3 = c2*gz - s2*t2
+    t4 = c2*t2 + s2*gz
+    t5 = m_2*t4
+    t6 = m_3*(c3*t3 - s3*t1)
+    t7 = m_3*(c3*t1 + s3*t3)
+    t8 = m_3*t4
+    t9 = Lcog3*t8
+    t10 = Lcog3*t7
+    t11 = m_4*t2
+    return _stack([Lcog1*m_1*t2 + c4*Lcog4*t11 + L_1*t11 + c2*s3*t9 - s2*(Lcog2*m_2*t1 + t10 - L_2*(s3*t6 - c3*t7)) - L_1*(s2*(m_2*t3 + c3*t6 + s3*t7) - c2*(t5 + t8)), Lcog2*t5 + c3*t9 + L_2*t8, t10, Lcog4*m_4*(c4*gz - s4*t1)], _count, (4,))
+
+
+def velocity_terms_many(q, qd, p):
+    """velocity_terms for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 68 mul, 34 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = L_1*qd1*qd1
+    t5 = c2*qd1
+    t6 = s2*qd1
+    t7 = qd2*t5
+    t8 = t6*t6 + qd2*qd2
+    t9 = t5*t6
+    t10 = t7 + t7
+    t11 = t1*t9
+    t12 = L_2*t8
+    t13 = t4 + L_2*t10
+    t14 = c3*t5 - s3*qd2
+    t15 = c3*qd2 + s3*t5
+    t16 = qd3 - t6
+    t17 = m_3*(c3*t12 + s3*t13) + t2*(t15*t15 + t16*t16)
+    t18 = m_3*(c3*t13 - s3*t12) + t2*(t7 + t14*t15)
+    t19 = m_3*L_2*t9 + t2*(s3*qd2*t6 - qd3*t14 - t14*t16)
+    t20 = Lcog3*t19
+    t21 = Lcog3*t18
+    t22 = s4*qd1
+    t23 = qd4*t22
+    t24 = t3*(t23 + t23)
+    return _stack([-(c4*Lcog4*t24 + L_1*t24 + c2*s3*t20 - s2*(Lcog2*(m_2*t4 + t1*t10) + t21 + L_2*(s3*t17 + c3*t18)) + L_1*(s2*(t1*t8 + c3*t17 - s3*t18) + c2*(t11 + t19))), -(Lcog2*t11 + c3*t20 + L_2*t19), -t21, Lcog4*(m_4*s4*t4 + t3*t22*c4*qd1)], _count, (4,))
+
+
+def inverse_dynamics_many(q, qd, qdd, p, g):
+    """inverse_dynamics for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 89 mul, 52 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = c1*gy - s1*gx
+    t5 = c2*qd1
+    t6 = s2*qd1
+    t7 = qd2*t5
+    t8 = t6*t6 + qd2*qd2
+    t9 = c3*t5 - s3*qd2
+    t10 = c3*qd2 + s3*t5
+    t11 = qd3 - t6
+    t12 = s4*qd1
+    t13 = qd4*t12
+    t14 = c1*gx + s1*gy - L_1*qd1*qd1
+    t15 = t4 + L_1*qdd1
+    t16 = c2*gz - s2*t15
+    t17 = s2*gz + c2*t15
+    t18 = t7 + s2*qdd1
+    t19 = qdd2 - t5*t6
+    t20 = t7 + t18
+    t21 = m_2*t17 + t1*t19
+    t22 = L_2*t8 + t16
+    t23 = t14 - L_2*t20
+    t24 = t2*(t10*t10 + t11*t11) + m_3*(c3*t22 - s3*t23)
+    t25 = m_3*(c3*t23 + s3*t22) - t2*(t9*t10 - (qdd3 - t18))
+    t26 = m_3*(t17 + L_2*t19) + t2*(t9*t11 + qd3*t9 + c3*qdd2 - s3*(qd2*t6 - c2*qdd1))
+    t27 = Lcog3*t26
+    t28 = Lcog3*t25
+    t29 = m_4*t15 - t3*(t13 + t13 - c4*qdd1)
+    return _stack([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + c4*Lcog4*t29 + L_1*t29 + c2*s3*t27 - s2*(Lcog2*(m_2*t14 - t1*t20) + t28 - L_2*(s3*t24 - c3*t25)) - L_1*(s2*(t1*t8 + m_2*t16 + c3*t24 + s3*t25) - c2*(t21 + t26)), Lcog2*t21 + c3*t27 + L_2*t26, t28, Lcog4*(m_4*(c4*gz - s4*t14) + t3*(qdd4 + t12*c4*qd1))], _count, (4,))
+
+
+def forward_dynamics_many(q, qd, tau, p, g):
+    """forward_dynamics for S states: q, qd, tau of shape (S, N), one state per row.
+
+    Operations per state: 133 mul, 81 add, 8 sin/cos, 4 div, 4 sqrt."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _tau = _states(tau, 4, "tau", _count)
+    tau1, tau2, tau3, tau4 = _tau
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    if not np.all(t6 > 0.0):
+        raise np.linalg.LinAlgError("dnehookperzperpperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+    t7 = c4*t3
+    t8 = c3*t2
+    t9 = s3*t2
+    t10 = t5*s3*s3
+    t11 = L_2*m_3
+    t12 = L_2*(t8 + t8 + t11)
+    t13 = Lcog1*Lcog1*m_1 + t6 - t6*s4*s4 + L_1*(t7 + t7 + L_1*m_4) + t10 - s2*s2*(t10 - (t4 + t5 + t12)) + L_1*(t9 + t9 + L_1*(m_2 + m_3))
+    if not np.all(t13 > 0.0):
+        raise np.linalg.LinAlgError("dnehookperzperpperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+    t14 = c1*gy - s1*gx
+    t15 = c2*gz - s2*t14
+    t16 = c2*t14 + s2*gz
+    t17 = c2*qd1
+    t18 = s2*qd1
+    t19 = qd2*t17
+    t20 = t18*t18 + qd2*qd2
+    t21 = t17*t18
+    t22 = t19 + t19
+    t23 = c3*t17 - s3*qd2
+    t24 = c3*qd2 + s3*t17
+    t25 = qd3 - t18
+    t26 = s4*qd1
+    t27 = qd4*t26
+    t28 = c1*gx + s1*gy - L_1*qd1*qd1
+    t29 = m_2*t16 - t1*t21
+    t30 = t15 + L_2*t20
+    t31 = L_2*t22 - t28
+    t32 = t2*(t24*t24 + t25*t25) + m_3*(c3*t30 + s3*t31)
+    t33 = t2*(t19 + t23*t24) + m_3*(c3*t31 - s3*t30)
+    t34 = t2*(s3*qd2*t18 - qd3*t23 - t23*t25) - m_3*(t16 - L_2*t21)
+    t35 = Lcog3*t34
+    t36 = Lcog3*t33
+    t37 = m_4*t14 - t3*(t27 + t27)
+    t38 = 1.0/np.sqrt(t13)
+    t39 = (c2*(t5*c3*s3 + L_2*t9) + L_1*c2*(t1 + t8 + t11))*t38
+    t40 = (s2*(t5 + L_2*t8) + L_1*s2*t9)*t38
+    t41 = t4 + t5 - t10 + t12 - t39*t39
+    if not np.all(t41 > 0.0):
+        raise np.linalg.LinAlgError("dnehookperzperpperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+    t42 = 1.0/np.sqrt(t41)
+    t43 = t42*t39*t40
+    t44 = t5 - (t40*t40 + t43*t43)
+    if not np.all(t44 > 0.0):
+        raise np.linalg.LinAlgError("dnehookperzperpperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+    t45 = 1.0/np.sqrt(t44)
+    t46 = 1.0/np.sqrt(t6)
+    t47 = (tau1 - (Lcog1*m_1*t14 + c4*Lcog4*t37 + L_1*t37 - (c2*s3*t35 - s2*(Lcog2*(t1*t22 - m_2*t28) + t36 + L_2*(s3*t32 + c3*t33)) + L_1*(s2*(m_2*t15 + t1*t20 + c3*t32 - s3*t33) - c2*(t29 - t34)))))*t38
+    t48 = t42*(tau2 - (Lcog2*t29 - (c3*t35 + L_2*t34)) - t39*t47)
+    t49 = t45*t45*(tau3 + t36 + t40*t47 - t43*t48)
+    t50 = t42*(t48 - t43*t49)
+    return _stack([t38*(t47 - (t39*t50 - t40*t49)), t50, t49, t46*(tau4 - Lcog4*(t3*t26*c4*qd1 + m_4*(c4*gz - s4*t28)))*t46], _count, (4,))
+
+
+def B_many(q, p):
+    """B for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 61 mul, 33 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t1 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t2 = Lcog3*t1
+    t3 = c4*s4
+    t4 = c3*s3
+    s2x3 = t4 + t4
+    t5 = c2*s2
+    s2x2 = t5 + t5
+    t6 = s2*s2 - c2*c2
+    t7 = c3*t6
+    t8 = s3*s2x2
+    t9 = c3*s2x2
+    t10 = s3*t6
+    s2x23 = t9 - t10
+    s2x2m3 = t9 + t10
+    t11 = 0.25*t2
+    s2x2m2x3 = c3*s2x2m3 + s3*(t7 - t8)
+    s2x22x3 = c3*s2x23 - s3*(t7 + t8)
+    t12 = Lcog3*(s3*s3 - c3*c3)
+    t13 = Lcog3*L_2*m_3
+    t14 = 2.0*L_2
+    t15 = 2.0*L_1
+    t16 = t1*c2*(c3*t14 + Lcog3 - t12)
+    return _stack([s2x2m3*t13 + s2x23*t13 + t11*s2x22x3 + s2x2*0.25*(4.0*m_3*L_2*L_2 + 2.0*t2 + 4.0*Lcog2*Lcog2*m_2) + t11*s2x2m2x3, (c3*8.0*L_1 + s2x3*2.0*Lcog3 + s2x23*t14 - (s2x2m3*t14 + s3*4.0*L_2 - (Lcog3*s2x22x3 - Lcog3*s2x2m2x3)))*0.25*t1, -(Lcog4*m_4*(Lcog4*(t3 + t3) + s4*t15)), -(t1*c2*(s3*t15 + Lcog3 + t12)), 0.0, 0.0, 0.0, t16, 0.0, -(t1*(Lcog3*s2x3 + s3*t14)), 0.0, 0.0, -t16, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], _count, (4, 6))
+
+
+def C_many(q, p):
+    """C for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 67 mul, 32 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog3*t2
+    t4 = c4*s4
+    t5 = c3*s3
+    s2x3 = t5 + t5
+    t6 = L_2*m_3
+    t7 = c2*s2
+    s2x2 = t7 + t7
+    t8 = s2*s2 - c2*c2
+    t9 = c3*t8
+    t10 = s3*s2x2
+    t11 = c3*s2x2
+    t12 = s3*t8
+    s2x23 = t11 - t12
+    s2x2m3 = t11 + t12
+    s2x2m2x3 = c3*s2x2m3 + s3*(t9 - t10)
+    t13 = 0.125*t3
+    s2x22x3 = c3*s2x23 - s3*(t9 + t10)
+    t14 = Lcog3*t6
+    t15 = 0.5*t14
+    t16 = 2.0*L_2
+    return _stack([0.0, -(s2*(s3*t14 + c3*Lcog3*L_1*m_3 + L_1*(t1 + t6) + s2x3*0.5*t3)), t2*s2*(L_2*s3 - L_1*c3), 0.0, -(s2x2m3*t15 + s2x23*t15 + t13*s2x22x3 + s2x2*0.125*(4.0*m_3*L_2*L_2 + 2.0*t3 + 4.0*Lcog2*t1) + s2x2m2x3*t13), 0.0, 0.0, 0.0, -((c3*8.0*L_1 + s2x3*2.0*Lcog3 + s2x23*t16 - (s2x2m3*t16 + s3*4.0*L_2 - (Lcog3*s2x22x3 - Lcog3*s2x2m2x3)))*0.125*t2), 0.5*t2*(Lcog3*s2x3 + s3*t16), 0.0, 0.0, (Lcog4*(t4 + t4) + s4*2.0*L_1)*0.5*Lcog4*m_4, 0.0, 0.0, 0.0], _count, (4, 4))
+
+
+def regressor_many(q, qd, qdd, k, g):
+    """regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 96 mul, 61 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, L_2 = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gy - s1*gx
+    t2 = c2*qd1
+    t3 = s2*qd1
+    t4 = qd2*t3
+    t5 = qd2*t2
+    t6 = t3*t3 + qd2*qd2
+    t7 = t2*t3
+    t8 = c3*t2 - s3*qd2
+    t9 = c3*qd2 + s3*t2
+    t10 = qd3 - t3
+    t11 = t9*t9 + t10*t10
+    t12 = t8*t9
+    t13 = t8*t10
+    t14 = t9*t10
+    t15 = s4*qd1
+    t16 = c4*qd1
+    t17 = qd4*t15
+    t18 = t5 + s2*qdd1
+    t19 = qdd2 - t7
+    t20 = qd3*t8 + c3*qdd2 - s3*(t4 - c2*qdd1)
+    t21 = qdd3 - t18
+    t22 = t12 - t21
+    t23 = t13 + t20
+    t24 = t17 - c4*qdd1
+    t25 = c1*gx + s1*gy - qd1*qd1*L_1
+    t26 = t1 + qdd1*L_1
+    t27 = c2*gz - s2*t26
+    t28 = s2*gz + c2*t26
+    t29 = t27 + t6*L_2
+    t30 = t28 + t19*L_2
+    t31 = t25 - (t5 + t18)*L_2
+    t32 = c3*t29 - s3*t31
+    t33 = c3*t31 + s3*t29
+    t34 = c2*t4
+    t35 = c3*t14
+    t36 = s3*t14
+    t37 = s4*qd4*t16
+    return _stack([0.0, t1, 0.0, qdd1, -(L_1*(s2*t27 - c2*t28)), -(s2*t25 + L_1*(s2*t6 - c2*t19)), t34 + s2*t18, -(t34 - s2*t5), s2*L_2*(s3*t32 - c3*t33) - L_1*(s2*(c3*t32 + s3*t33) - c2*t30), c2*s3*t30 - s2*(t33 - L_2*(s3*t11 + c3*t22)) - L_1*(s2*(c3*t11 - s3*t22) - c2*t23), c2*(t35 + s3*t20) + s2*t12, -(c2*(t35 - s3*t13) + s2*t21), L_1*t26, c4*t26 - (t17 + t24)*L_1, -(t37 + c4*t24), t37 - c4*t17, 0.0, 0.0, 0.0, 0.0, 0.0, t28, -t7, qdd2, L_2*t30, c3*t30 + t23*L_2, -(t36 - c3*t20), t36 + c3*t13, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t33, -t12, t21, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c4*gz - s4*t25, t15*t16, qdd4], _count, (4, 16))
+
+
+def base_regressor_many(q, qd, qdd, k, g):
+    """base_regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 80 mul, 54 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, L_2 = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gy - s1*gx
+    t2 = c2*qd1
+    t3 = s2*qd1
+    t4 = qd2*t3
+    t5 = qd2*t2
+    t6 = t3*t3 + qd2*qd2
+    t7 = t2*t3
+    t8 = c3*t2 - s3*qd2
+    t9 = c3*qd2 + s3*t2
+    t10 = qd3 - t3
+    t11 = t9*t9 + t10*t10
+    t12 = t8*t9
+    t13 = t8*t10
+    t14 = t9*t10
+    t15 = s4*qd1
+    t16 = c4*qd1
+    t17 = qd4*t15
+    t18 = t5 + s2*qdd1
+    t19 = qdd2 - t7
+    t20 = qd3*t8 + c3*qdd2 - s3*(t4 - c2*qdd1)
+    t21 = qdd3 - t18
+    t22 = t12 - t21
+    t23 = t13 + t20
+    t24 = t17 - c4*qdd1
+    t25 = c1*gx + s1*gy - qd1*qd1*L_1
+    t26 = t1 + qdd1*L_1
+    t27 = s2*gz + c2*t26
+    t28 = t27 + t19*L_2
+    t29 = c3*(t25 - (t5 + t18)*L_2) + s3*(c2*gz - s2*t26 + t6*L_2)
+    t30 = c2*t4
+    t31 = c3*t14
+    t32 = s3*t14
+    t33 = s4*qd4*t16
+    return _stack([t1, qdd1, -(s2*t25 + L_1*(s2*t6 - c2*t19)), t30 + s2*t18, -(t30 - s2*t5), c2*s3*t28 - s2*(t29 - L_2*(s3*t11 + c3*t22)) - L_1*(s2*(c3*t11 - s3*t22) - c2*t23), c2*(t31 + s3*t20) + s2*t12, -(c2*(t31 - s3*t13) + s2*t21), c4*t26 - (t17 + t24)*L_1, -(t33 + c4*t24), t33 - c4*t17, 0.0, 0.0, t27, -t7, qdd2, c3*t28 + t23*L_2, -(t32 - c3*t20), t32 + c3*t13, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t29, -t12, t21, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c4*gz - s4*t25, t15*t16, qdd4], _count, (4, 11))

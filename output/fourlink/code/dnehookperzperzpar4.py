@@ -88,6 +88,23 @@ def _parameters(p, names=None, label="p"):
     return _vector(p, len(names), label)
 
 
+def _states(x, n, name, count=None):
+    """x as n columns of S states: an array (or nested sequence) of shape (S, n), one state per row."""
+    values = np.asarray(x, dtype=float)
+    if values.ndim != 2 or values.shape[1] != n or (count is not None and values.shape[0] != count):
+        rows = "S" if count is None else str(count)
+        raise ValueError(f"{name}: expected an array of shape ({rows}, {n}), got shape {values.shape}")
+    return values.T
+
+
+def _stack(values, count, shape):
+    """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
+    out = np.empty((count, len(values)))
+    for i, value in enumerate(values):
+        out[:, i] = value
+    return out.reshape((count, *shape))
+
+
 def mass_matrix(q, p):
     """The mass matrix M(q), N x N.
 
@@ -522,3 +539,451 @@ def base_parameters(p):
     t6 = L_1*L_1
     t7 = Lcog2*t2 + m_3*L_2*L_2
     return np.array([L_1*m_3 + L_1*m_2 + t1 + L_1*m_4, m_4*t6 + m_3*t6 + Lcog1*t1 + m_2*t6, t2 + L_2*m_3, t7, t7, t3, t5, t5, t4, Lcog4*t4])
+
+
+def mass_matrix_many(q, p):
+    """mass_matrix for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 37 mul, 27 add, 5 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    t7 = c4*t3
+    t8 = c3*t2
+    t9 = s3*t2
+    t10 = t5*s3*s3
+    t11 = L_2*m_3
+    t12 = L_2*t11
+    t13 = L_2*t9
+    t14 = L_2*t8
+    t15 = c2*s2
+    t16 = -(c2*t14 - s2*t5*c3*s3 - L_1*(c2*(t1 + t11) - s2*t9))
+    t17 = -(c2*t5 + s2*t13 - L_1*c2*t8)
+    t18 = t6 + L_1*t7
+    return _stack([Lcog1*Lcog1*m_1 + t6 + L_1*(t7 + t7 + L_1*m_4) + t5 - (s2*s2*(t5 - (t4 + t5 - t10 + t12)) - t13*(t15 + t15)) - L_1*(t8 + t8 - L_1*(m_2 + m_3)), t16, t17, t18, t16, t4 + t10 + t12, t14, 0.0, t17, t14, t5, 0.0, t18, 0.0, 0.0, t6], _count, (4, 4))
+
+
+def gravity_many(q, p, g):
+    """gravity for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 47 mul, 23 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gx + s1*gy
+    t2 = c1*gy - s1*gx
+    t3 = c2*gz - s2*t2
+    t4 = c2*t2 + s2*gz
+    t5 = m_2*t4
+    t6 = m_3*(c3*t1 - s3*t4)
+    t7 = m_3*(c3*t4 + s3*t1)
+    t8 = m_3*t3
+    t9 = Lcog3*t8
+    t10 = Lcog3*t7
+    t11 = m_4*(c4*t2 - s4*t1)
+    t12 = Lcog4*t11
+    t13 = s3*t6 - c3*t7
+    return _stack([Lcog1*m_1*t2 + t12 + L_1*(s4*m_4*(c4*t1 + s4*t2) + c4*t11) - (c2*t10 + s2*(Lcog2*m_2*t1 - (c3*t9 - L_2*(c3*t6 + s3*t7))) + L_1*(s2*(m_2*t3 + t8) - c2*(t5 - t13))), Lcog2*t5 + s3*t9 - L_2*t13, t10, t12], _count, (4,))
+
+
+def velocity_terms_many(q, qd, p):
+    """velocity_terms for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 66 mul, 34 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = L_1*qd1*qd1
+    t4 = c2*qd1
+    t5 = s2*qd1
+    t6 = qd2*t4
+    t7 = t5*t5 + qd2*qd2
+    t8 = t4*t5
+    t9 = t6 + t6
+    t10 = t1*t8
+    t11 = L_2*t8
+    t12 = t3 + L_2*t9
+    t13 = c3*qd2 - s3*t5
+    t14 = c3*t5 + s3*qd2
+    t15 = qd3 - t4
+    t16 = m_3*(c3*t12 - s3*t11) - t2*(t14*t14 + t15*t15)
+    t17 = m_3*(c3*t11 + s3*t12) - t2*(qd2*t5 - t13*t14)
+    t18 = m_3*L_2*t7 + t2*(c3*t6 + qd3*t13 + t13*t15)
+    t19 = Lcog3*t18
+    t20 = Lcog3*t17
+    t21 = qd1 + qd4
+    t22 = m_4*s4*t3
+    t23 = Lcog4*t22
+    t24 = s3*t16 - c3*t17
+    return _stack([t23 - L_1*(s4*(m_4*c4*t3 + Lcog4*m_4*t21*t21) - c4*t22) + c2*t20 + s2*(Lcog2*(m_2*t3 + t1*t9) + c3*t19 + L_2*(c3*t16 + s3*t17)) - L_1*(s2*(t1*t7 + t18) + c2*(t10 - t24)), -(Lcog2*t10 - (s3*t19 + L_2*t24)), -t20, t23], _count, (4,))
+
+
+def inverse_dynamics_many(q, qd, qdd, p, g):
+    """inverse_dynamics for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 87 mul, 53 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = c1*gy - s1*gx
+    t5 = c2*qd1
+    t6 = s2*qd1
+    t7 = qd2*t5
+    t8 = t6*t6 + qd2*qd2
+    t9 = c3*qd2 - s3*t6
+    t10 = c3*t6 + s3*qd2
+    t11 = qd3 - t5
+    t12 = qd1 + qd4
+    t13 = c1*gx + s1*gy - L_1*qd1*qd1
+    t14 = t4 + L_1*qdd1
+    t15 = c2*gz - s2*t14
+    t16 = s2*gz + c2*t14
+    t17 = t7 + s2*qdd1
+    t18 = qdd2 - t5*t6
+    t19 = t7 + t17
+    t20 = m_2*t16 + t1*t18
+    t21 = t16 + L_2*t18
+    t22 = t13 - L_2*t19
+    t23 = t2*(t10*t10 + t11*t11) + m_3*(c3*t22 - s3*t21)
+    t24 = m_3*(c3*t21 + s3*t22) - t2*(t9*t10 - (qdd3 + qd2*t6 - c2*qdd1))
+    t25 = m_3*(L_2*t8 + t15) + t2*(t9*t11 + qd3*t9 + c3*t17 + s3*qdd2)
+    t26 = Lcog3*t25
+    t27 = Lcog3*t24
+    t28 = m_4*(c4*t14 - s4*t13) + t3*(qdd1 + qdd4)
+    t29 = Lcog4*t28
+    t30 = s3*t23 - c3*t24
+    return _stack([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + t29 - L_1*(s4*(t3*t12*t12 - m_4*(c4*t13 + s4*t14)) - c4*t28) - (c2*t27 + s2*(Lcog2*(m_2*t13 - t1*t19) - (c3*t26 - L_2*(c3*t23 + s3*t24))) + L_1*(s2*(t1*t8 + m_2*t15 + t25) - c2*(t20 - t30))), Lcog2*t20 + s3*t26 - L_2*t30, t27, t29], _count, (4,))
+
+
+def forward_dynamics_many(q, qd, tau, p, g):
+    """forward_dynamics for S states: q, qd, tau of shape (S, N), one state per row.
+
+    Operations per state: 150 mul, 93 add, 8 sin/cos, 4 div, 4 sqrt."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _tau = _states(tau, 4, "tau", _count)
+    tau1, tau2, tau3, tau4 = _tau
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    t7 = c4*t3
+    t8 = c3*t2
+    t9 = s3*t2
+    t10 = t5*s3*s3
+    t11 = L_2*m_3
+    t12 = L_2*t11
+    t13 = L_2*t9
+    t14 = L_2*t8
+    t15 = c2*s2
+    t16 = Lcog1*Lcog1*m_1 + t6 + L_1*(t7 + t7 + L_1*m_4) + t5 - (s2*s2*(t5 - (t4 + t5 - t10 + t12)) - t13*(t15 + t15)) - L_1*(t8 + t8 - L_1*(m_2 + m_3))
+    if not np.all(t16 > 0.0):
+        raise np.linalg.LinAlgError("dnehookperzperzpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+    t17 = c1*gy - s1*gx
+    t18 = c2*gz - s2*t17
+    t19 = c2*t17 + s2*gz
+    t20 = c2*qd1
+    t21 = s2*qd1
+    t22 = qd2*t20
+    t23 = t21*t21 + qd2*qd2
+    t24 = t20*t21
+    t25 = t22 + t22
+    t26 = c3*qd2 - s3*t21
+    t27 = c3*t21 + s3*qd2
+    t28 = qd3 - t20
+    t29 = qd1 + qd4
+    t30 = c1*gx + s1*gy - L_1*qd1*qd1
+    t31 = m_2*t19 - t1*t24
+    t32 = t19 - L_2*t24
+    t33 = L_2*t25 - t30
+    t34 = t2*(t27*t27 + t28*t28) - m_3*(c3*t33 + s3*t32)
+    t35 = t2*(qd2*t21 - t26*t27) + m_3*(c3*t32 - s3*t33)
+    t36 = t2*(c3*t22 + qd3*t26 + t26*t28) + m_3*(t18 + L_2*t23)
+    t37 = Lcog3*t36
+    t38 = Lcog3*t35
+    t39 = m_4*(c4*t17 - s4*t30)
+    t40 = Lcog4*t39
+    t41 = s3*t34 - c3*t35
+    t42 = 1.0/np.sqrt(t16)
+    t43 = (c2*t14 - s2*t5*c3*s3 - L_1*(c2*(t1 + t11) - s2*t9))*t42
+    t44 = (c2*t5 + s2*t13 - L_1*c2*t8)*t42
+    t45 = (t6 + L_1*t7)*t42
+    t46 = t4 + t10 + t12 - t43*t43
+    if not np.all(t46 > 0.0):
+        raise np.linalg.LinAlgError("dnehookperzperzpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+    t47 = 1.0/np.sqrt(t46)
+    t48 = t47*(t14 - t43*t44)
+    t49 = t47*t43*t45
+    t50 = t5 - (t44*t44 + t48*t48)
+    if not np.all(t50 > 0.0):
+        raise np.linalg.LinAlgError("dnehookperzperzpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+    t51 = 1.0/np.sqrt(t50)
+    t52 = t51*(t44*t45 - t48*t49)
+    t53 = t6 - (t52*t52 + t45*t45 + t49*t49)
+    if not np.all(t53 > 0.0):
+        raise np.linalg.LinAlgError("dnehookperzperzpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+    t54 = 1.0/np.sqrt(t53)
+    t55 = (tau1 - (Lcog1*m_1*t17 + t40 - L_1*(s4*(t3*t29*t29 - m_4*(s4*t17 + c4*t30)) - c4*t39) - (c2*t38 - s2*(Lcog2*(t1*t25 - m_2*t30) + c3*t37 - L_2*(c3*t34 + s3*t35)) + L_1*(s2*(m_2*t18 + t1*t23 + t36) - c2*(t31 - t41)))))*t42
+    t56 = t47*(tau2 - (Lcog2*t31 + s3*t37 - L_2*t41) + t43*t55)
+    t57 = t51*(tau3 - t38 + t44*t55 - t48*t56)
+    t58 = t54*t54*(tau4 - t40 - (t52*t57 + t45*t55 + t49*t56))
+    t59 = t51*(t57 - t52*t58)
+    t60 = t47*(t56 - (t48*t59 + t49*t58))
+    return _stack([t42*(t55 - (t45*t58 - (t43*t60 + t44*t59))), t60, t59, t58], _count, (4,))
+
+
+def B_many(q, p):
+    """B for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 58 mul, 29 add, 5 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t1 = Lcog3*m_3
+    s4 = np.sin(q4)
+    t2 = Lcog3*t1
+    t3 = c3*s3
+    s2x3 = t3 + t3
+    t4 = c2*s2
+    s2x2 = t4 + t4
+    t5 = s2*s2 - c2*c2
+    t6 = c3*t5
+    t7 = s3*s2x2
+    t8 = c3*s2x2
+    t9 = s3*t5
+    s2x2m3 = t8 + t9
+    s2x23 = t8 - t9
+    s2x2m2x3 = c3*s2x2m3 + s3*(t6 - t7)
+    s2x22x3 = c3*s2x23 - s3*(t6 + t7)
+    t10 = s3*s3 - c3*c3
+    t11 = 0.25*t2
+    t12 = Lcog3*L_2*m_3
+    t13 = 2.0*L_2
+    t14 = t2*s2*(1.0 + t10) - c2*s3*2.0*t12
+    return _stack([-(s2x2m3*t12 - (s2x23*t12 + s2x22x3*t11 + s2x2*0.25*(4.0*m_3*L_2*L_2 - (2.0*t2 - 4.0*Lcog2*Lcog2*m_2)) + s2x2m2x3*t11)), (s3*8.0*L_1 + s2x2m3*t13 + s2x23*t13 - (s2x3*2.0*Lcog3 - (Lcog3*s2x22x3 - Lcog3*s2x2m2x3)))*0.25*t1, -(s4*2.0*Lcog4*L_1*m_4), -(t1*s2*(c3*2.0*L_1 - (Lcog3 - Lcog3*t10))), 0.0, 0.0, 0.0, -t14, 0.0, t2*s2x3, 0.0, 0.0, t14, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], _count, (4, 6))
+
+
+def C_many(q, p):
+    """C for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 62 mul, 36 add, 5 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    s4 = np.sin(q4)
+    t3 = Lcog3*t2
+    t4 = c3*s3
+    s2x3 = t4 + t4
+    t5 = L_2*m_3
+    t6 = c2*s2
+    s2x2 = t6 + t6
+    t7 = s2*s2 - c2*c2
+    t8 = c3*t7
+    t9 = s3*s2x2
+    t10 = c3*s2x2
+    t11 = s3*t7
+    s2x2m3 = t10 + t11
+    s2x23 = t10 - t11
+    s2x2m2x3 = c3*s2x2m3 + s3*(t8 - t9)
+    t12 = 0.125*t3
+    s2x22x3 = c3*s2x23 - s3*(t8 + t9)
+    t13 = 0.5*t2
+    t14 = c2*s3
+    t15 = s2*c3
+    t16 = Lcog3*t5
+    t17 = s4*Lcog4*L_1*m_4
+    t18 = 0.5*t16
+    t19 = 2.0*L_2
+    return _stack([0.0, -(s2*(L_1*(t1 + t5) - c3*t16) - t13*c2*(Lcog3*s2x3 - s3*2.0*L_1)), -(t13*((L_1 + L_2)*(t14 + t15) + (L_1 - L_2)*(t14 - t15))), -t17, -(s2x23*t18 - (s2x2m3*t18 - (t12*s2x22x3 + s2x2*0.125*(4.0*m_3*L_2*L_2 - (2.0*t3 - 4.0*Lcog2*t1)) + s2x2m2x3*t12))), 0.0, -(s3*t16), 0.0, -((s3*8.0*L_1 + s2x2m3*t19 + s2x23*t19 - (s2x3*2.0*Lcog3 - (Lcog3*s2x22x3 - Lcog3*s2x2m2x3)))*0.125*t2), -(s2x3*0.5*t3), 0.0, 0.0, t17, 0.0, 0.0, 0.0], _count, (4, 4))
+
+
+def regressor_many(q, qd, qdd, k, g):
+    """regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 93 mul, 64 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, L_2 = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gy - s1*gx
+    t2 = c2*qd1
+    t3 = s2*qd1
+    t4 = qd2*t3
+    t5 = qd2*t2
+    t6 = t3*t3 + qd2*qd2
+    t7 = t2*t3
+    t8 = c3*qd2 - s3*t3
+    t9 = c3*t3 + s3*qd2
+    t10 = qd3 - t2
+    t11 = t9*t9 + t10*t10
+    t12 = t8*t9
+    t13 = t8*t10
+    t14 = t9*t10
+    t15 = qd1 + qd4
+    t16 = t5 + s2*qdd1
+    t17 = qdd2 - t7
+    t18 = qd3*t8 + c3*t16 + s3*qdd2
+    t19 = qdd3 + t4 - c2*qdd1
+    t20 = t12 - t19
+    t21 = qdd1 + qdd4
+    t22 = c1*gx + s1*gy - qd1*qd1*L_1
+    t23 = t1 + qdd1*L_1
+    t24 = c2*gz - s2*t23
+    t25 = s2*gz + c2*t23
+    t26 = t24 + t6*L_2
+    t27 = t25 + t17*L_2
+    t28 = t22 - (t5 + t16)*L_2
+    t29 = c3*t28 - s3*t27
+    t30 = c3*t27 + s3*t28
+    t31 = c4*t23 - s4*t22
+    t32 = c2*t4
+    t33 = s3*t29 - c3*t30
+    t34 = s3*t11 + c3*t20
+    t35 = c3*t14
+    t36 = s3*t14
+    return _stack([0.0, t1, 0.0, qdd1, -(L_1*(s2*t24 - c2*t25)), -(s2*t22 + L_1*(s2*t6 - c2*t17)), t32 + s2*t16, -(t32 - s2*t5), -(s2*L_2*(c3*t29 + s3*t30) + L_1*(s2*t26 + c2*t33)), -(c2*t30 - s2*(c3*t26 - L_2*(c3*t11 - s3*t20)) + L_1*(s2*(t13 + t18) + c2*t34)), c2*t12 - s2*(t36 - c3*t18), -(c2*t19 - s2*(t36 + c3*t13)), L_1*(s4*(c4*t22 + s4*t23) + c4*t31), t31 - L_1*(s4*t15*t15 - c4*t21), 0.0, t21, 0.0, 0.0, 0.0, 0.0, 0.0, t25, -t7, qdd2, -(L_2*t33), s3*t26 - L_2*t34, t35 + s3*t18, -(t35 - s3*t13), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t30, -t12, t19, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t31, 0.0, t21], _count, (4, 16))
+
+
+def base_regressor_many(q, qd, qdd, k, g):
+    """base_regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 73 mul, 53 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, L_2 = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gy - s1*gx
+    t2 = c2*qd1
+    t3 = s2*qd1
+    t4 = qd2*t3
+    t5 = qd2*t2
+    t6 = t3*t3 + qd2*qd2
+    t7 = t2*t3
+    t8 = c3*qd2 - s3*t3
+    t9 = c3*t3 + s3*qd2
+    t10 = qd3 - t2
+    t11 = t9*t9 + t10*t10
+    t12 = t8*t9
+    t13 = t8*t10
+    t14 = t9*t10
+    t15 = qd1 + qd4
+    t16 = t5 + s2*qdd1
+    t17 = qdd2 - t7
+    t18 = qd3*t8 + c3*t16 + s3*qdd2
+    t19 = qdd3 + t4 - c2*qdd1
+    t20 = t12 - t19
+    t21 = qdd1 + qdd4
+    t22 = c1*gx + s1*gy - qd1*qd1*L_1
+    t23 = t1 + qdd1*L_1
+    t24 = s2*gz + c2*t23
+    t25 = c2*gz - s2*t23 + t6*L_2
+    t26 = c3*(t24 + t17*L_2) + s3*(t22 - (t5 + t16)*L_2)
+    t27 = c4*t23 - s4*t22
+    t28 = c2*t4
+    t29 = s3*t11 + c3*t20
+    t30 = c3*t14
+    t31 = s3*t14
+    return _stack([t1, qdd1, -(s2*t22 + L_1*(s2*t6 - c2*t17)), t28 + s2*t16, -(t28 - s2*t5), -(c2*t26 - s2*(c3*t25 - L_2*(c3*t11 - s3*t20)) + L_1*(s2*(t13 + t18) + c2*t29)), c2*t12 - s2*(t31 - c3*t18), -(c2*t19 - s2*(t31 + c3*t13)), t27 - L_1*(s4*t15*t15 - c4*t21), t21, 0.0, 0.0, t24, -t7, qdd2, s3*t25 - L_2*t29, t30 + s3*t18, -(t30 - s3*t13), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t26, -t12, t19, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t27, t21], _count, (4, 10))

@@ -88,6 +88,23 @@ def _parameters(p, names=None, label="p"):
     return _vector(p, len(names), label)
 
 
+def _states(x, n, name, count=None):
+    """x as n columns of S states: an array (or nested sequence) of shape (S, n), one state per row."""
+    values = np.asarray(x, dtype=float)
+    if values.ndim != 2 or values.shape[1] != n or (count is not None and values.shape[0] != count):
+        rows = "S" if count is None else str(count)
+        raise ValueError(f"{name}: expected an array of shape ({rows}, {n}), got shape {values.shape}")
+    return values.T
+
+
+def _stack(values, count, shape):
+    """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
+    out = np.empty((count, len(values)))
+    for i, value in enumerate(values):
+        out[:, i] = value
+    return out.reshape((count, *shape))
+
+
 def mass_matrix(q, p):
     """The mass matrix M(q), N x N.
 
@@ -526,3 +543,454 @@ def base_parameters(p):
     t7 = L_1*L_1
     t8 = Lcog2*t2 + m_3*L_2*L_2
     return np.array([L_1*m_3 + L_1*m_2 + t1 + L_1*m_4, m_4*t7 + m_3*t7 + Lcog1*t1 + m_2*t7, t2 + L_2*m_3, t8, t8, t3, t5, t5, t4, t6, t6])
+
+
+def mass_matrix_many(q, p):
+    """mass_matrix for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 38 mul, 27 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    t7 = c4*t3
+    t8 = c3*t2
+    t9 = s3*t2
+    t10 = t5*s3*s3
+    t11 = L_2*m_3
+    t12 = L_2*t11
+    t13 = L_2*t9
+    t14 = L_2*t8
+    t15 = c2*s2
+    t16 = -(c2*t14 - s2*t5*c3*s3 - L_1*(c2*(t1 + t11) - s2*t9))
+    t17 = -(c2*t5 + s2*t13 - L_1*c2*t8)
+    return _stack([Lcog1*Lcog1*m_1 + t6 - t6*s4*s4 + L_1*(t7 + t7 + L_1*m_4) + t5 - (s2*s2*(t5 - (t4 + t5 - t10 + t12)) - t13*(t15 + t15)) - L_1*(t8 + t8 - L_1*(m_2 + m_3)), t16, t17, 0.0, t16, t4 + t10 + t12, t14, 0.0, t17, t14, t5, 0.0, 0.0, 0.0, 0.0, t6], _count, (4, 4))
+
+
+def gravity_many(q, p, g):
+    """gravity for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 45 mul, 21 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gx + s1*gy
+    t2 = c1*gy - s1*gx
+    t3 = c2*gz - s2*t2
+    t4 = c2*t2 + s2*gz
+    t5 = m_2*t4
+    t6 = m_3*(c3*t1 - s3*t4)
+    t7 = m_3*(c3*t4 + s3*t1)
+    t8 = m_3*t3
+    t9 = Lcog3*t8
+    t10 = Lcog3*t7
+    t11 = m_4*t2
+    t12 = s3*t6 - c3*t7
+    return _stack([Lcog1*m_1*t2 + c4*Lcog4*t11 + L_1*t11 - (c2*t10 + s2*(Lcog2*m_2*t1 - (c3*t9 - L_2*(c3*t6 + s3*t7))) + L_1*(s2*(m_2*t3 + t8) - c2*(t5 - t12))), Lcog2*t5 + s3*t9 - L_2*t12, t10, Lcog4*m_4*(c4*gz - s4*t1)], _count, (4,))
+
+
+def velocity_terms_many(q, qd, p):
+    """velocity_terms for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 68 mul, 34 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = L_1*qd1*qd1
+    t5 = c2*qd1
+    t6 = s2*qd1
+    t7 = qd2*t5
+    t8 = t6*t6 + qd2*qd2
+    t9 = t5*t6
+    t10 = t7 + t7
+    t11 = t1*t9
+    t12 = L_2*t9
+    t13 = t4 + L_2*t10
+    t14 = c3*qd2 - s3*t6
+    t15 = c3*t6 + s3*qd2
+    t16 = qd3 - t5
+    t17 = m_3*(c3*t13 - s3*t12) - t2*(t15*t15 + t16*t16)
+    t18 = m_3*(c3*t12 + s3*t13) - t2*(qd2*t6 - t14*t15)
+    t19 = m_3*L_2*t8 + t2*(c3*t7 + qd3*t14 + t14*t16)
+    t20 = Lcog3*t19
+    t21 = Lcog3*t18
+    t22 = s4*qd1
+    t23 = qd4*t22
+    t24 = t3*(t23 + t23)
+    t25 = s3*t17 - c3*t18
+    return _stack([-(c4*Lcog4*t24 + L_1*t24 - (c2*t21 + s2*(Lcog2*(m_2*t4 + t1*t10) + c3*t20 + L_2*(c3*t17 + s3*t18)) - L_1*(s2*(t1*t8 + t19) + c2*(t11 - t25)))), -(Lcog2*t11 - (s3*t20 + L_2*t25)), -t21, Lcog4*(m_4*s4*t4 + t3*t22*c4*qd1)], _count, (4,))
+
+
+def inverse_dynamics_many(q, qd, qdd, p, g):
+    """inverse_dynamics for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 89 mul, 52 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = c1*gy - s1*gx
+    t5 = c2*qd1
+    t6 = s2*qd1
+    t7 = qd2*t5
+    t8 = t6*t6 + qd2*qd2
+    t9 = c3*qd2 - s3*t6
+    t10 = c3*t6 + s3*qd2
+    t11 = qd3 - t5
+    t12 = s4*qd1
+    t13 = qd4*t12
+    t14 = c1*gx + s1*gy - L_1*qd1*qd1
+    t15 = t4 + L_1*qdd1
+    t16 = c2*gz - s2*t15
+    t17 = s2*gz + c2*t15
+    t18 = t7 + s2*qdd1
+    t19 = qdd2 - t5*t6
+    t20 = t7 + t18
+    t21 = m_2*t17 + t1*t19
+    t22 = t17 + L_2*t19
+    t23 = t14 - L_2*t20
+    t24 = t2*(t10*t10 + t11*t11) + m_3*(c3*t23 - s3*t22)
+    t25 = m_3*(c3*t22 + s3*t23) - t2*(t9*t10 - (qdd3 + qd2*t6 - c2*qdd1))
+    t26 = m_3*(L_2*t8 + t16) + t2*(t9*t11 + qd3*t9 + c3*t18 + s3*qdd2)
+    t27 = Lcog3*t26
+    t28 = Lcog3*t25
+    t29 = m_4*t15 - t3*(t13 + t13 - c4*qdd1)
+    t30 = s3*t24 - c3*t25
+    return _stack([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + c4*Lcog4*t29 + L_1*t29 - (c2*t28 + s2*(Lcog2*(m_2*t14 - t1*t20) - (c3*t27 - L_2*(c3*t24 + s3*t25))) + L_1*(s2*(t1*t8 + m_2*t16 + t26) - c2*(t21 - t30))), Lcog2*t21 + s3*t27 - L_2*t30, t28, Lcog4*(m_4*(c4*gz - s4*t14) + t3*(qdd4 + t12*c4*qd1))], _count, (4,))
+
+
+def forward_dynamics_many(q, qd, tau, p, g):
+    """forward_dynamics for S states: q, qd, tau of shape (S, N), one state per row.
+
+    Operations per state: 138 mul, 82 add, 8 sin/cos, 4 div, 4 sqrt."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _tau = _states(tau, 4, "tau", _count)
+    tau1, tau2, tau3, tau4 = _tau
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    if not np.all(t6 > 0.0):
+        raise np.linalg.LinAlgError("dnehookperzperzperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+    t7 = c4*t3
+    t8 = c3*t2
+    t9 = s3*t2
+    t10 = t5*s3*s3
+    t11 = L_2*m_3
+    t12 = L_2*t11
+    t13 = L_2*t9
+    t14 = L_2*t8
+    t15 = c2*s2
+    t16 = Lcog1*Lcog1*m_1 + t6 - t6*s4*s4 + L_1*(t7 + t7 + L_1*m_4) + t5 - (s2*s2*(t5 - (t4 + t5 - t10 + t12)) - t13*(t15 + t15)) - L_1*(t8 + t8 - L_1*(m_2 + m_3))
+    if not np.all(t16 > 0.0):
+        raise np.linalg.LinAlgError("dnehookperzperzperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+    t17 = c1*gy - s1*gx
+    t18 = c2*gz - s2*t17
+    t19 = c2*t17 + s2*gz
+    t20 = c2*qd1
+    t21 = s2*qd1
+    t22 = qd2*t20
+    t23 = t21*t21 + qd2*qd2
+    t24 = t20*t21
+    t25 = t22 + t22
+    t26 = c3*qd2 - s3*t21
+    t27 = c3*t21 + s3*qd2
+    t28 = qd3 - t20
+    t29 = s4*qd1
+    t30 = qd4*t29
+    t31 = c1*gx + s1*gy - L_1*qd1*qd1
+    t32 = m_2*t19 - t1*t24
+    t33 = t19 - L_2*t24
+    t34 = L_2*t25 - t31
+    t35 = t2*(t27*t27 + t28*t28) - m_3*(c3*t34 + s3*t33)
+    t36 = t2*(qd2*t21 - t26*t27) + m_3*(c3*t33 - s3*t34)
+    t37 = t2*(c3*t22 + qd3*t26 + t26*t28) + m_3*(t18 + L_2*t23)
+    t38 = Lcog3*t37
+    t39 = Lcog3*t36
+    t40 = m_4*t17 - t3*(t30 + t30)
+    t41 = s3*t35 - c3*t36
+    t42 = 1.0/np.sqrt(t16)
+    t43 = (c2*t14 - s2*t5*c3*s3 - L_1*(c2*(t1 + t11) - s2*t9))*t42
+    t44 = (c2*t5 + s2*t13 - L_1*c2*t8)*t42
+    t45 = t4 + t10 + t12 - t43*t43
+    if not np.all(t45 > 0.0):
+        raise np.linalg.LinAlgError("dnehookperzperzperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+    t46 = 1.0/np.sqrt(t45)
+    t47 = t46*(t14 - t43*t44)
+    t48 = t5 - (t44*t44 + t47*t47)
+    if not np.all(t48 > 0.0):
+        raise np.linalg.LinAlgError("dnehookperzperzperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+    t49 = 1.0/np.sqrt(t48)
+    t50 = 1.0/np.sqrt(t6)
+    t51 = (tau1 - (Lcog1*m_1*t17 + c4*Lcog4*t40 + L_1*t40 - (c2*t39 - s2*(Lcog2*(t1*t25 - m_2*t31) + c3*t38 - L_2*(c3*t35 + s3*t36)) + L_1*(s2*(m_2*t18 + t1*t23 + t37) - c2*(t32 - t41)))))*t42
+    t52 = t46*(tau2 - (Lcog2*t32 + s3*t38 - L_2*t41) + t43*t51)
+    t53 = t49*t49*(tau3 - t39 + t44*t51 - t47*t52)
+    t54 = t46*(t52 - t47*t53)
+    return _stack([t42*(t51 + t43*t54 + t44*t53), t54, t53, t50*(tau4 - Lcog4*(t3*t29*c4*qd1 + m_4*(c4*gz - s4*t31)))*t50], _count, (4,))
+
+
+def B_many(q, p):
+    """B for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 59 mul, 31 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t1 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t2 = Lcog3*t1
+    t3 = c4*s4
+    t4 = c3*s3
+    s2x3 = t4 + t4
+    t5 = c2*s2
+    s2x2 = t5 + t5
+    t6 = s2*s2 - c2*c2
+    t7 = c3*t6
+    t8 = s3*s2x2
+    t9 = c3*s2x2
+    t10 = s3*t6
+    s2x2m3 = t9 + t10
+    s2x23 = t9 - t10
+    s2x2m2x3 = c3*s2x2m3 + s3*(t7 - t8)
+    s2x22x3 = c3*s2x23 - s3*(t7 + t8)
+    t11 = s3*s3 - c3*c3
+    t12 = 0.25*t2
+    t13 = 2.0*L_1
+    t14 = Lcog3*L_2*m_3
+    t15 = 2.0*L_2
+    t16 = t2*s2*(1.0 + t11) - c2*s3*2.0*t14
+    return _stack([-(s2x2m3*t14 - (s2x23*t14 + s2x22x3*t12 + s2x2*0.25*(4.0*m_3*L_2*L_2 - (2.0*t2 - 4.0*Lcog2*Lcog2*m_2)) + s2x2m2x3*t12)), (s3*8.0*L_1 + s2x2m3*t15 + s2x23*t15 - (s2x3*2.0*Lcog3 - (Lcog3*s2x22x3 - Lcog3*s2x2m2x3)))*0.25*t1, -(Lcog4*m_4*(Lcog4*(t3 + t3) + s4*t13)), -(t1*s2*(c3*t13 - (Lcog3 - Lcog3*t11))), 0.0, 0.0, 0.0, -t16, 0.0, t2*s2x3, 0.0, 0.0, t16, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], _count, (4, 6))
+
+
+def C_many(q, p):
+    """C for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 65 mul, 37 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog3*t2
+    t4 = c4*s4
+    t5 = c3*s3
+    s2x3 = t5 + t5
+    t6 = L_2*m_3
+    t7 = c2*s2
+    s2x2 = t7 + t7
+    t8 = s2*s2 - c2*c2
+    t9 = c3*t8
+    t10 = s3*s2x2
+    t11 = c3*s2x2
+    t12 = s3*t8
+    s2x2m3 = t11 + t12
+    s2x23 = t11 - t12
+    s2x2m2x3 = c3*s2x2m3 + s3*(t9 - t10)
+    t13 = 0.125*t3
+    s2x22x3 = c3*s2x23 - s3*(t9 + t10)
+    t14 = 2.0*L_1
+    t15 = 0.5*t2
+    t16 = c2*s3
+    t17 = s2*c3
+    t18 = Lcog3*t6
+    t19 = 0.5*t18
+    t20 = 2.0*L_2
+    return _stack([0.0, -(s2*(L_1*(t1 + t6) - c3*t18) - t15*c2*(Lcog3*s2x3 - s3*t14)), -(t15*((L_1 + L_2)*(t16 + t17) + (L_1 - L_2)*(t16 - t17))), 0.0, -(s2x23*t19 - (s2x2m3*t19 - (t13*s2x22x3 + s2x2*0.125*(4.0*m_3*L_2*L_2 - (2.0*t3 - 4.0*Lcog2*t1)) + s2x2m2x3*t13))), 0.0, -(s3*t18), 0.0, -((s3*8.0*L_1 + s2x2m3*t20 + s2x23*t20 - (s2x3*2.0*Lcog3 - (Lcog3*s2x22x3 - Lcog3*s2x2m2x3)))*0.125*t2), -(s2x3*0.5*t3), 0.0, 0.0, (Lcog4*(t4 + t4) + s4*t14)*0.5*Lcog4*m_4, 0.0, 0.0, 0.0], _count, (4, 4))
+
+
+def regressor_many(q, qd, qdd, k, g):
+    """regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 96 mul, 64 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, L_2 = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gy - s1*gx
+    t2 = c2*qd1
+    t3 = s2*qd1
+    t4 = qd2*t3
+    t5 = qd2*t2
+    t6 = t3*t3 + qd2*qd2
+    t7 = t2*t3
+    t8 = c3*qd2 - s3*t3
+    t9 = c3*t3 + s3*qd2
+    t10 = qd3 - t2
+    t11 = t9*t9 + t10*t10
+    t12 = t8*t9
+    t13 = t8*t10
+    t14 = t9*t10
+    t15 = s4*qd1
+    t16 = c4*qd1
+    t17 = qd4*t15
+    t18 = t5 + s2*qdd1
+    t19 = qdd2 - t7
+    t20 = qd3*t8 + c3*t18 + s3*qdd2
+    t21 = qdd3 + t4 - c2*qdd1
+    t22 = t12 - t21
+    t23 = t17 - c4*qdd1
+    t24 = c1*gx + s1*gy - qd1*qd1*L_1
+    t25 = t1 + qdd1*L_1
+    t26 = c2*gz - s2*t25
+    t27 = s2*gz + c2*t25
+    t28 = t26 + t6*L_2
+    t29 = t27 + t19*L_2
+    t30 = t24 - (t5 + t18)*L_2
+    t31 = c3*t30 - s3*t29
+    t32 = c3*t29 + s3*t30
+    t33 = c2*t4
+    t34 = s3*t31 - c3*t32
+    t35 = s3*t11 + c3*t22
+    t36 = c3*t14
+    t37 = s3*t14
+    t38 = s4*qd4*t16
+    return _stack([0.0, t1, 0.0, qdd1, -(L_1*(s2*t26 - c2*t27)), -(s2*t24 + L_1*(s2*t6 - c2*t19)), t33 + s2*t18, -(t33 - s2*t5), -(s2*L_2*(c3*t31 + s3*t32) + L_1*(s2*t28 + c2*t34)), -(c2*t32 - s2*(c3*t28 - L_2*(c3*t11 - s3*t22)) + L_1*(s2*(t13 + t20) + c2*t35)), c2*t12 - s2*(t37 - c3*t20), -(c2*t21 - s2*(t37 + c3*t13)), L_1*t25, c4*t25 - (t17 + t23)*L_1, -(t38 + c4*t23), t38 - c4*t17, 0.0, 0.0, 0.0, 0.0, 0.0, t27, -t7, qdd2, -(L_2*t34), s3*t28 - L_2*t35, t36 + s3*t20, -(t36 - s3*t13), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t32, -t12, t21, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c4*gz - s4*t24, t15*t16, qdd4], _count, (4, 16))
+
+
+def base_regressor_many(q, qd, qdd, k, g):
+    """base_regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 80 mul, 55 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, L_2 = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gy - s1*gx
+    t2 = c2*qd1
+    t3 = s2*qd1
+    t4 = qd2*t3
+    t5 = qd2*t2
+    t6 = t3*t3 + qd2*qd2
+    t7 = t2*t3
+    t8 = c3*qd2 - s3*t3
+    t9 = c3*t3 + s3*qd2
+    t10 = qd3 - t2
+    t11 = t9*t9 + t10*t10
+    t12 = t8*t9
+    t13 = t8*t10
+    t14 = t9*t10
+    t15 = s4*qd1
+    t16 = c4*qd1
+    t17 = qd4*t15
+    t18 = t5 + s2*qdd1
+    t19 = qdd2 - t7
+    t20 = qd3*t8 + c3*t18 + s3*qdd2
+    t21 = qdd3 + t4 - c2*qdd1
+    t22 = t12 - t21
+    t23 = t17 - c4*qdd1
+    t24 = c1*gx + s1*gy - qd1*qd1*L_1
+    t25 = t1 + qdd1*L_1
+    t26 = s2*gz + c2*t25
+    t27 = c2*gz - s2*t25 + t6*L_2
+    t28 = c3*(t26 + t19*L_2) + s3*(t24 - (t5 + t18)*L_2)
+    t29 = c2*t4
+    t30 = s3*t11 + c3*t22
+    t31 = c3*t14
+    t32 = s3*t14
+    t33 = s4*qd4*t16
+    return _stack([t1, qdd1, -(s2*t24 + L_1*(s2*t6 - c2*t19)), t29 + s2*t18, -(t29 - s2*t5), -(c2*t28 - s2*(c3*t27 - L_2*(c3*t11 - s3*t22)) + L_1*(s2*(t13 + t20) + c2*t30)), c2*t12 - s2*(t32 - c3*t20), -(c2*t21 - s2*(t32 + c3*t13)), c4*t25 - (t17 + t23)*L_1, -(t33 + c4*t23), t33 - c4*t17, 0.0, 0.0, t26, -t7, qdd2, s3*t27 - L_2*t30, t31 + s3*t20, -(t31 - s3*t13), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t28, -t12, t21, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c4*gz - s4*t24, t15*t16, qdd4], _count, (4, 11))

@@ -88,6 +88,23 @@ def _parameters(p, names=None, label="p"):
     return _vector(p, len(names), label)
 
 
+def _states(x, n, name, count=None):
+    """x as n columns of S states: an array (or nested sequence) of shape (S, n), one state per row."""
+    values = np.asarray(x, dtype=float)
+    if values.ndim != 2 or values.shape[1] != n or (count is not None and values.shape[0] != count):
+        rows = "S" if count is None else str(count)
+        raise ValueError(f"{name}: expected an array of shape ({rows}, {n}), got shape {values.shape}")
+    return values.T
+
+
+def _stack(values, count, shape):
+    """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
+    out = np.empty((count, len(values)))
+    for i, value in enumerate(values):
+        out[:, i] = value
+    return out.reshape((count, *shape))
+
+
 def mass_matrix(q, p):
     """The mass matrix M(q), N x N.
 
@@ -521,3 +538,451 @@ def base_parameters(p):
     t5 = L_1*L_1
     t6 = L_2*L_2
     return np.array([L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t5 + m_3*t5 + Lcog1*t1 + m_2*t5, L_2*m_4 + t2 + L_2*m_3, m_4*t6 + Lcog2*t2 + m_3*t6, t3 + L_3*m_4, Lcog3*t3 + m_4*L_3*L_3, t4, Lcog4*t4])
+
+
+def mass_matrix_many(q, p):
+    """mass_matrix for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 33 mul, 31 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog4*t3
+    t5 = c4*t3
+    t6 = s4*t3
+    t7 = L_3*m_4
+    t8 = m_3 + m_4
+    t9 = t2 + t5 + t7
+    t10 = Lcog3*t2 + t4 + L_3*(t5 + t5 + t7)
+    t11 = s3*t6
+    t12 = c3*t9 - t11
+    t13 = c3*t6
+    t14 = L_2*t8
+    t15 = Lcog2*t1 + t10 + L_2*(t12 + t12 + t14)
+    t16 = s2*(s3*t9 + t13)
+    t17 = c2*(t1 + t12 + t14) - t16
+    t18 = t15 + L_1*t17
+    t19 = t10 + L_2*t12
+    t20 = t19 - L_1*(t16 - c2*t12)
+    t21 = t4 + L_3*t5
+    t22 = t11 - c3*t5
+    t23 = t21 - L_2*t22
+    t24 = t23 - L_1*(s2*(t13 + s3*t5) + c2*t22)
+    return _stack([Lcog1*Lcog1*m_1 + t15 + L_1*(t17 + t17 + L_1*(m_2 + t8)), t18, t20, t24, t18, t15, t19, t23, t20, t19, t10, t21, t24, t23, t21, t4], _count, (4, 4))
+
+
+def gravity_many(q, p, g):
+    """gravity for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 40 mul, 23 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, _ = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gx + s1*gy
+    t2 = c1*gy - s1*gx
+    t3 = c2*t1 + s2*t2
+    t4 = c2*t2 - s2*t1
+    t5 = m_2*t4
+    t6 = c3*t3 + s3*t4
+    t7 = c3*t4 - s3*t3
+    t8 = m_3*t7
+    t9 = m_4*(c4*t6 + s4*t7)
+    t10 = m_4*(c4*t7 - s4*t6)
+    t11 = Lcog4*t10
+    t12 = s4*t9 + c4*t10
+    t13 = m_3*t6 + c4*t9 - s4*t10
+    t14 = t8 + t12
+    t15 = Lcog3*t8 + t11 + L_3*t12
+    t16 = s3*t13 + c3*t14
+    t17 = Lcog2*t5 + t15 + L_2*t16
+    return _stack([Lcog1*m_1*t2 + t17 + L_1*(s2*(m_2*t3 + c3*t13 - s3*t14) + c2*(t5 + t16)), t17, t15, t11], _count, (4,))
+
+
+def velocity_terms_many(q, qd, p):
+    """velocity_terms for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 45 mul, 26 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, _, _, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = L_1*qd1*qd1
+    t2 = c2*t1
+    t3 = s2*t1
+    t4 = qd1 + qd2
+    t5 = m_2*t3
+    t6 = t4*t4
+    t7 = t2 + L_2*t6
+    t8 = c3*t7 - s3*t3
+    t9 = c3*t3 + s3*t7
+    t10 = qd3 + t4
+    t11 = m_3*t9
+    t12 = t10*t10
+    t13 = t8 + L_3*t12
+    t14 = qd4 + t10
+    t15 = m_4*(c4*t9 + s4*t13)
+    t16 = m_4*(c4*t13 - s4*t9) + Lcog4*m_4*t14*t14
+    t17 = Lcog4*t15
+    t18 = s4*t16 - c4*t15
+    t19 = m_3*t8 + Lcog3*m_3*t12 + c4*t16 + s4*t15
+    t20 = t11 - t18
+    t21 = Lcog3*t11 + t17 - L_3*t18
+    t22 = s3*t19 - c3*t20
+    t23 = Lcog2*t5 + t21 - L_2*t22
+    return _stack([t23 - L_1*(s2*(m_2*t2 + Lcog2*m_2*t6 + c3*t19 + s3*t20) - c2*(t5 - t22)), t23, t21, t17], _count, (4,))
+
+
+def inverse_dynamics_many(q, qd, qdd, p, g):
+    """inverse_dynamics for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 61 mul, 42 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, _ = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = c1*gy - s1*gx
+    t5 = qd1 + qd2
+    t6 = t5*t5
+    t7 = qd3 + t5
+    t8 = t7*t7
+    t9 = qd4 + t7
+    t10 = c1*gx + s1*gy - L_1*qd1*qd1
+    t11 = t4 + L_1*qdd1
+    t12 = c2*t10 + s2*t11
+    t13 = c2*t11 - s2*t10
+    t14 = qdd1 + qdd2
+    t15 = m_2*t13 + t1*t14
+    t16 = L_2*t6 - t12
+    t17 = t13 + L_2*t14
+    t18 = c3*t16 - s3*t17
+    t19 = c3*t17 + s3*t16
+    t20 = qdd3 + t14
+    t21 = m_3*t19 + t2*t20
+    t22 = L_3*t8 + t18
+    t23 = t19 + L_3*t20
+    t24 = t3*t9*t9 + m_4*(c4*t22 - s4*t23)
+    t25 = m_4*(c4*t23 + s4*t22) + t3*(qdd4 + t20)
+    t26 = Lcog4*t25
+    t27 = s4*t24 - c4*t25
+    t28 = t2*t8 + m_3*t18 + c4*t24 + s4*t25
+    t29 = t21 - t27
+    t30 = Lcog3*t21 + t26 - L_3*t27
+    t31 = s3*t28 - c3*t29
+    t32 = Lcog2*t15 + t30 - L_2*t31
+    return _stack([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + t32 - L_1*(s2*(t1*t6 - m_2*t12 + c3*t28 + s3*t29) - c2*(t15 - t31)), t32, t30, t26], _count, (4,))
+
+
+def forward_dynamics_many(q, qd, tau, p, g):
+    """forward_dynamics for S states: q, qd, tau of shape (S, N), one state per row.
+
+    Operations per state: 119 mul, 89 add, 8 sin/cos, 4 div, 4 sqrt."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _tau = _states(tau, 4, "tau", _count)
+    tau1, tau2, tau3, tau4 = _tau
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, _ = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog4*t3
+    t5 = c4*t3
+    t6 = s4*t3
+    t7 = L_3*m_4
+    t8 = m_3 + m_4
+    t9 = t2 + t5 + t7
+    t10 = Lcog3*t2 + t4 + L_3*(t5 + t5 + t7)
+    t11 = s3*t6
+    t12 = c3*t9 - t11
+    t13 = c3*t6
+    t14 = L_2*t8
+    t15 = Lcog2*t1 + t10 + L_2*(t12 + t12 + t14)
+    t16 = s2*(s3*t9 + t13)
+    t17 = c2*(t1 + t12 + t14) - t16
+    t18 = Lcog1*Lcog1*m_1 + t15 + L_1*(t17 + t17 + L_1*(m_2 + t8))
+    if not np.all(t18 > 0.0):
+        raise np.linalg.LinAlgError("dneparparpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+    t19 = t10 + L_2*t12
+    t20 = t4 + L_3*t5
+    t21 = t11 - c3*t5
+    t22 = t20 - L_2*t21
+    t23 = c1*gy - s1*gx
+    t24 = qd1 + qd2
+    t25 = t24*t24
+    t26 = qd3 + t24
+    t27 = t26*t26
+    t28 = qd4 + t26
+    t29 = c1*gx + s1*gy - L_1*qd1*qd1
+    t30 = s2*t23 + c2*t29
+    t31 = c2*t23 - s2*t29
+    t32 = m_2*t31
+    t33 = L_2*t25 - t30
+    t34 = c3*t33 - s3*t31
+    t35 = c3*t31 + s3*t33
+    t36 = m_3*t35
+    t37 = L_3*t27 + t34
+    t38 = m_4*(c4*t35 + s4*t37)
+    t39 = t3*t28*t28 + m_4*(c4*t37 - s4*t35)
+    t40 = Lcog4*t38
+    t41 = s4*t39 - c4*t38
+    t42 = t2*t27 + m_3*t34 + c4*t39 + s4*t38
+    t43 = t36 - t41
+    t44 = Lcog3*t36 + t40 - L_3*t41
+    t45 = s3*t42 - c3*t43
+    t46 = Lcog2*t32 + t44 - L_2*t45
+    t47 = 1.0/np.sqrt(t18)
+    t48 = (t15 + L_1*t17)*t47
+    t49 = (t19 - L_1*(t16 - c2*t12))*t47
+    t50 = (t22 - L_1*(s2*(t13 + s3*t5) + c2*t21))*t47
+    t51 = t15 - t48*t48
+    if not np.all(t51 > 0.0):
+        raise np.linalg.LinAlgError("dneparparpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+    t52 = 1.0/np.sqrt(t51)
+    t53 = t52*(t19 - t48*t49)
+    t54 = t52*(t22 - t48*t50)
+    t55 = t10 - (t49*t49 + t53*t53)
+    if not np.all(t55 > 0.0):
+        raise np.linalg.LinAlgError("dneparparpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+    t56 = 1.0/np.sqrt(t55)
+    t57 = t56*(t20 - (t49*t50 + t53*t54))
+    t58 = t4 - (t57*t57 + t50*t50 + t54*t54)
+    if not np.all(t58 > 0.0):
+        raise np.linalg.LinAlgError("dneparparpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+    t59 = 1.0/np.sqrt(t58)
+    t60 = (tau1 - (Lcog1*m_1*t23 + t46 - L_1*(s2*(t1*t25 - m_2*t30 + c3*t42 + s3*t43) - c2*(t32 - t45))))*t47
+    t61 = t52*(tau2 - t46 - t48*t60)
+    t62 = t56*(tau3 - t44 - (t49*t60 + t53*t61))
+    t63 = t59*t59*(tau4 - t40 - (t57*t62 + t50*t60 + t54*t61))
+    t64 = t56*(t62 - t57*t63)
+    t65 = t52*(t61 - (t53*t64 + t54*t63))
+    return _stack([t47*(t60 - (t50*t63 + t48*t65 + t49*t64)), t65, t64, t63], _count, (4,))
+
+
+def B_many(q, p):
+    """B for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 45 mul, 22 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, _, _, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = Lcog4*m_4
+    t2 = L_3*m_4
+    s23 = s2*c3 + c2*s3
+    s234 = c4*s23 + s4*(c2*c3 - s2*s3)
+    t3 = Lcog3*m_3 + t2
+    t4 = L_2*m_4
+    s34 = s3*c4 + c3*s4
+    t5 = L_2*s34
+    t6 = L_3*s4
+    t7 = -(s34*2.0*Lcog4*t4 + s234*2.0*Lcog4*L_1*m_4 + s23*2.0*L_1*t3 + s3*2.0*L_2*t3)
+    t8 = 2.0*t1
+    t9 = -((t6 + L_1*s234 + t5)*t8)
+    t10 = (s3*t3 + t1*s34)*2.0*L_2
+    t11 = -t10
+    t12 = (t5 + t6)*t8
+    t13 = -t12
+    t14 = s4*2.0*Lcog4*t2
+    t15 = -t14
+    return _stack([-((t1*s234 + s23*t3 + s2*(t4 + Lcog2*m_2 + L_2*m_3))*2.0*L_1), t7, t9, t7, t9, t9, 0.0, t11, t13, t11, t13, t13, t10, 0.0, t15, 0.0, t15, t15, t12, t14, 0.0, t14, 0.0, 0.0], _count, (4, 6))
+
+
+def C_many(q, p):
+    """C for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 37 mul, 22 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, _, _, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = Lcog4*m_4
+    t2 = L_3*m_4
+    s23 = s2*c3 + c2*s3
+    s234 = c4*s23 + s4*(c2*c3 - s2*s3)
+    t3 = Lcog3*m_3 + t2
+    t4 = L_2*m_4
+    s34 = s3*c4 + c3*s4
+    t5 = L_1*(t1*s234 + s23*t3 + s2*(t4 + Lcog2*m_2 + L_2*m_3))
+    t6 = s34*Lcog4*t4 + s234*Lcog4*L_1*m_4 + s23*L_1*t3 + s3*L_2*t3
+    t7 = L_2*s34
+    t8 = L_3*s4
+    t9 = t1*(t8 + L_1*s234 + t7)
+    t10 = L_2*(s3*t3 + t1*s34)
+    t11 = t1*(t7 + t8)
+    t12 = s4*Lcog4*t2
+    return _stack([0.0, -t5, -t6, -t9, t5, 0.0, -t10, -t11, t6, t10, 0.0, -t12, t9, t11, t12, 0.0], _count, (4, 4))
+
+
+def regressor_many(q, qd, qdd, k, g):
+    """regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 74 mul, 47 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, L_2, L_3 = _parameters(k, KINEMATIC, "k")
+    gx, gy, _ = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gy - s1*gx
+    t2 = qd1 + qd2
+    t3 = t2*t2
+    t4 = qd3 + t2
+    t5 = t4*t4
+    t6 = qd4 + t4
+    t7 = t6*t6
+    t8 = qdd1 + qdd2
+    t9 = qdd3 + t8
+    t10 = qdd4 + t9
+    t11 = c1*gx + s1*gy - qd1*qd1*L_1
+    t12 = t1 + qdd1*L_1
+    t13 = c2*t11 + s2*t12
+    t14 = c2*t12 - s2*t11
+    t15 = t13 - t3*L_2
+    t16 = t14 + t8*L_2
+    t17 = c3*t15 + s3*t16
+    t18 = c3*t16 - s3*t15
+    t19 = t17 - t5*L_3
+    t20 = t18 + t9*L_3
+    t21 = c4*t19 + s4*t20
+    t22 = c4*t20 - s4*t19
+    t23 = s3*t17 + c3*t18
+    t24 = L_2*t23
+    t25 = s3*t5 - c3*t9
+    t26 = t18 - L_2*t25
+    t27 = c4*t21 - s4*t22
+    t28 = s4*t21 + c4*t22
+    t29 = L_3*t28
+    t30 = s3*t27 + c3*t28
+    t31 = t29 + L_2*t30
+    t32 = c4*t7 + s4*t10
+    t33 = s4*t7 - c4*t10
+    t34 = t22 - L_3*t33
+    t35 = s3*t32 + c3*t33
+    t36 = t34 - L_2*t35
+    return _stack([0.0, t1, 0.0, qdd1, L_1*(s2*t13 + c2*t14), t14 - L_1*(s2*t3 - c2*t8), 0.0, t8, t24 + L_1*(s2*(c3*t17 - s3*t18) + c2*t23), t26 - L_1*(s2*(c3*t5 + s3*t9) + c2*t25), 0.0, t9, t31 + L_1*(s2*(c3*t27 - s3*t28) + c2*t30), t36 - L_1*(s2*(c3*t32 - s3*t33) + c2*t35), 0.0, t10, 0.0, 0.0, 0.0, 0.0, 0.0, t14, 0.0, t8, t24, t26, 0.0, t9, t31, t36, 0.0, t10, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t18, 0.0, t9, t29, t34, 0.0, t10, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t22, 0.0, t10], _count, (4, 16))
+
+
+def base_regressor_many(q, qd, qdd, k, g):
+    """base_regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 48 mul, 34 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, L_2, L_3 = _parameters(k, KINEMATIC, "k")
+    gx, gy, _ = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gy - s1*gx
+    t2 = qd1 + qd2
+    t3 = t2*t2
+    t4 = qd3 + t2
+    t5 = t4*t4
+    t6 = qd4 + t4
+    t7 = t6*t6
+    t8 = qdd1 + qdd2
+    t9 = qdd3 + t8
+    t10 = qdd4 + t9
+    t11 = c1*gx + s1*gy - qd1*qd1*L_1
+    t12 = t1 + qdd1*L_1
+    t13 = c2*t12 - s2*t11
+    t14 = c2*t11 + s2*t12 - t3*L_2
+    t15 = t13 + t8*L_2
+    t16 = c3*t15 - s3*t14
+    t17 = c4*(t16 + t9*L_3) - s4*(c3*t14 + s3*t15 - t5*L_3)
+    t18 = s3*t5 - c3*t9
+    t19 = t16 - L_2*t18
+    t20 = c4*t7 + s4*t10
+    t21 = s4*t7 - c4*t10
+    t22 = t17 - L_3*t21
+    t23 = s3*t20 + c3*t21
+    t24 = t22 - L_2*t23
+    return _stack([t1, qdd1, t13 - L_1*(s2*t3 - c2*t8), t8, t19 - L_1*(s2*(c3*t5 + s3*t9) + c2*t18), t9, t24 - L_1*(s2*(c3*t20 - s3*t21) + c2*t23), t10, 0.0, 0.0, t13, t8, t19, t9, t24, t10, 0.0, 0.0, 0.0, 0.0, t16, t9, t22, t10, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t17, t10], _count, (4, 8))

@@ -88,6 +88,23 @@ def _parameters(p, names=None, label="p"):
     return _vector(p, len(names), label)
 
 
+def _states(x, n, name, count=None):
+    """x as n columns of S states: an array (or nested sequence) of shape (S, n), one state per row."""
+    values = np.asarray(x, dtype=float)
+    if values.ndim != 2 or values.shape[1] != n or (count is not None and values.shape[0] != count):
+        rows = "S" if count is None else str(count)
+        raise ValueError(f"{name}: expected an array of shape ({rows}, {n}), got shape {values.shape}")
+    return values.T
+
+
+def _stack(values, count, shape):
+    """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
+    out = np.empty((count, len(values)))
+    for i, value in enumerate(values):
+        out[:, i] = value
+    return out.reshape((count, *shape))
+
+
 def mass_matrix(q, p):
     """The mass matrix M(q), N x N.
 
@@ -535,3 +552,464 @@ def base_parameters(p):
     t6 = L_1*L_1
     t7 = L_2*L_2
     return np.array([L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t6 + m_3*t6 + Lcog1*t1 + m_2*t6, L_2*m_4 + t2 + L_2*m_3, m_4*t7 + Lcog2*t2 + m_3*t7, t3 + L_3*m_4, Lcog3*t3 + m_4*L_3*L_3, t4, t5, t5])
+
+
+def mass_matrix_many(q, p):
+    """mass_matrix for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 35 mul, 25 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog4*t3
+    t5 = c4*t3
+    t6 = s4*t3
+    t7 = L_3*m_4
+    t8 = L_3*t5
+    t9 = m_3 + m_4
+    t10 = t2 + t7
+    t11 = Lcog3*t2 + t4*s4*s4 + L_3*t7
+    t12 = c3*t10 - s3*t6
+    t13 = L_2*t9
+    t14 = Lcog2*t1 + t11 + L_2*(t12 + t12 + t13)
+    t15 = s2*(s3*t10 + c3*t6)
+    t16 = c2*(t1 + t12 + t13) - t15
+    t17 = t14 + L_1*t16
+    t18 = t11 + L_2*t12
+    t19 = t18 - L_1*(t15 - c2*t12)
+    t20 = c3*t5
+    t21 = t8 + L_2*t20
+    t22 = t21 - L_1*(s2*s3*t5 - c2*t20)
+    return _stack([Lcog1*Lcog1*m_1 + t14 + L_1*(t16 + t16 + L_1*(m_2 + t9)), t17, t19, t22, t17, t14, t18, t21, t19, t18, t11, t8, t22, t21, t8, t4], _count, (4, 4))
+
+
+def gravity_many(q, p, g):
+    """gravity for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 41 mul, 22 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gx + s1*gy
+    t2 = c1*gy - s1*gx
+    t3 = c2*t1 + s2*t2
+    t4 = c2*t2 - s2*t1
+    t5 = m_2*t4
+    t6 = c3*t3 + s3*t4
+    t7 = c3*t4 - s3*t3
+    t8 = m_3*t7
+    t9 = m_4*(c4*t7 + s4*gz)
+    t10 = m_4*t6
+    t11 = s4*m_4*(c4*gz - s4*t7) - c4*t9
+    t12 = m_3*t6 + t10
+    t13 = t8 - t11
+    t14 = Lcog3*t8 - (s4*Lcog4*t10 + L_3*t11)
+    t15 = s3*t12 + c3*t13
+    t16 = Lcog2*t5 + t14 + L_2*t15
+    return _stack([Lcog1*m_1*t2 + t16 + L_1*(s2*(m_2*t3 + c3*t12 - s3*t13) + c2*(t5 + t15)), t16, t14, Lcog4*t9], _count, (4,))
+
+
+def velocity_terms_many(q, qd, p):
+    """velocity_terms for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 51 mul, 26 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, _, _, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = Lcog4*m_4
+    t2 = L_1*qd1*qd1
+    t3 = c2*t2
+    t4 = s2*t2
+    t5 = qd1 + qd2
+    t6 = m_2*t4
+    t7 = t5*t5
+    t8 = t3 + L_2*t7
+    t9 = c3*t8 - s3*t4
+    t10 = c3*t4 + s3*t8
+    t11 = qd3 + t5
+    t12 = m_3*t10
+    t13 = t11*t11
+    t14 = c4*t11
+    t15 = s4*t11
+    t16 = qd4*t14
+    t17 = m_4*c4*t10 - t1*t14*t15
+    t18 = m_4*(t9 + L_3*t13) + t1*(t16 + t16)
+    t19 = s4*(m_4*s4*t10 - t1*(t15*t15 + qd4*qd4)) + c4*t17
+    t20 = m_3*t9 + Lcog3*m_3*t13 + t18
+    t21 = t12 + t19
+    t22 = Lcog3*t12 + s4*Lcog4*t18 + L_3*t19
+    t23 = s3*t20 - c3*t21
+    t24 = Lcog2*t6 + t22 - L_2*t23
+    return _stack([t24 - L_1*(s2*(m_2*t3 + Lcog2*m_2*t7 + c3*t20 + s3*t21) - c2*(t6 - t23)), t24, t22, Lcog4*t17], _count, (4,))
+
+
+def inverse_dynamics_many(q, qd, qdd, p, g):
+    """inverse_dynamics for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 69 mul, 44 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = c1*gy - s1*gx
+    t5 = qd1 + qd2
+    t6 = t5*t5
+    t7 = qd3 + t5
+    t8 = t7*t7
+    t9 = c4*t7
+    t10 = s4*t7
+    t11 = qd4*t9
+    t12 = c1*gx + s1*gy - L_1*qd1*qd1
+    t13 = t4 + L_1*qdd1
+    t14 = c2*t12 + s2*t13
+    t15 = c2*t13 - s2*t12
+    t16 = qdd1 + qdd2
+    t17 = m_2*t15 + t1*t16
+    t18 = L_2*t6 - t14
+    t19 = t15 + L_2*t16
+    t20 = c3*t18 - s3*t19
+    t21 = c3*t19 + s3*t18
+    t22 = qdd3 + t16
+    t23 = m_3*t21 + t2*t22
+    t24 = t21 + L_3*t22
+    t25 = m_4*(s4*gz + c4*t24) + t3*(qdd4 - t9*t10)
+    t26 = m_4*(L_3*t8 + t20) + t3*(t11 + t11 + s4*t22)
+    t27 = s4*(t3*(t10*t10 + qd4*qd4) + m_4*(c4*gz - s4*t24)) - c4*t25
+    t28 = t2*t8 + m_3*t20 + t26
+    t29 = t23 - t27
+    t30 = Lcog3*t23 + s4*Lcog4*t26 - L_3*t27
+    t31 = s3*t28 - c3*t29
+    t32 = Lcog2*t17 + t30 - L_2*t31
+    return _stack([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + t32 - L_1*(s2*(t1*t6 - m_2*t14 + c3*t28 + s3*t29) - c2*(t17 - t31)), t32, t30, Lcog4*t25], _count, (4,))
+
+
+def forward_dynamics_many(q, qd, tau, p, g):
+    """forward_dynamics for S states: q, qd, tau of shape (S, N), one state per row.
+
+    Operations per state: 129 mul, 85 add, 8 sin/cos, 4 div, 4 sqrt."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _tau = _states(tau, 4, "tau", _count)
+    tau1, tau2, tau3, tau4 = _tau
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog4*t3
+    t5 = c4*t3
+    t6 = s4*t3
+    t7 = L_3*m_4
+    t8 = L_3*t5
+    t9 = m_3 + m_4
+    t10 = t2 + t7
+    t11 = Lcog3*t2 + t4*s4*s4 + L_3*t7
+    t12 = c3*t10 - s3*t6
+    t13 = L_2*t9
+    t14 = Lcog2*t1 + t11 + L_2*(t12 + t12 + t13)
+    t15 = s2*(s3*t10 + c3*t6)
+    t16 = c2*(t1 + t12 + t13) - t15
+    t17 = Lcog1*Lcog1*m_1 + t14 + L_1*(t16 + t16 + L_1*(m_2 + t9))
+    if not np.all(t17 > 0.0):
+        raise np.linalg.LinAlgError("dneparparperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+    t18 = t11 + L_2*t12
+    t19 = c3*t5
+    t20 = t8 + L_2*t19
+    t21 = c1*gy - s1*gx
+    t22 = qd1 + qd2
+    t23 = t22*t22
+    t24 = qd3 + t22
+    t25 = t24*t24
+    t26 = c4*t24
+    t27 = s4*t24
+    t28 = qd4*t26
+    t29 = c1*gx + s1*gy - L_1*qd1*qd1
+    t30 = s2*t21 + c2*t29
+    t31 = c2*t21 - s2*t29
+    t32 = m_2*t31
+    t33 = L_2*t23 - t30
+    t34 = c3*t33 - s3*t31
+    t35 = c3*t31 + s3*t33
+    t36 = m_3*t35
+    t37 = t3*t26*t27 - m_4*(s4*gz + c4*t35)
+    t38 = t3*(t28 + t28) + m_4*(L_3*t25 + t34)
+    t39 = s4*(t3*(t27*t27 + qd4*qd4) + m_4*(c4*gz - s4*t35)) + c4*t37
+    t40 = t2*t25 + m_3*t34 + t38
+    t41 = t36 - t39
+    t42 = Lcog3*t36 + s4*Lcog4*t38 - L_3*t39
+    t43 = s3*t40 - c3*t41
+    t44 = Lcog2*t32 + t42 - L_2*t43
+    t45 = 1.0/np.sqrt(t17)
+    t46 = (t14 + L_1*t16)*t45
+    t47 = (t18 - L_1*(t15 - c2*t12))*t45
+    t48 = (t20 - L_1*(s2*s3*t5 - c2*t19))*t45
+    t49 = t14 - t46*t46
+    if not np.all(t49 > 0.0):
+        raise np.linalg.LinAlgError("dneparparperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+    t50 = 1.0/np.sqrt(t49)
+    t51 = t50*(t18 - t46*t47)
+    t52 = t50*(t20 - t46*t48)
+    t53 = t11 - (t47*t47 + t51*t51)
+    if not np.all(t53 > 0.0):
+        raise np.linalg.LinAlgError("dneparparperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+    t54 = 1.0/np.sqrt(t53)
+    t55 = t54*(t8 - (t47*t48 + t51*t52))
+    t56 = t4 - (t55*t55 + t48*t48 + t52*t52)
+    if not np.all(t56 > 0.0):
+        raise np.linalg.LinAlgError("dneparparperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+    t57 = 1.0/np.sqrt(t56)
+    t58 = (tau1 - (Lcog1*m_1*t21 + t44 - L_1*(s2*(t1*t23 - m_2*t30 + c3*t40 + s3*t41) - c2*(t32 - t43))))*t45
+    t59 = t50*(tau2 - t44 - t46*t58)
+    t60 = t54*(tau3 - t42 - (t47*t58 + t51*t59))
+    t61 = t57*t57*(tau4 + Lcog4*t37 - (t55*t60 + t48*t58 + t52*t59))
+    t62 = t54*(t60 - t55*t61)
+    t63 = t50*(t59 - (t51*t62 + t52*t61))
+    return _stack([t45*(t58 - (t48*t61 + t46*t63 + t47*t62)), t63, t62, t61], _count, (4,))
+
+
+def B_many(q, p):
+    """B for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 47 mul, 28 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, _, _, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = Lcog4*m_4
+    t2 = c4*s4
+    s2x4 = t2 + t2
+    t3 = Lcog3*m_3 + L_3*m_4
+    c23 = c2*c3 - s2*s3
+    s23 = s2*c3 + c2*s3
+    t4 = c4*s23
+    t5 = s4*c23
+    t6 = s3*c4
+    t7 = c3*s4
+    t8 = L_2*m_4
+    t9 = L_2*(t6 + t7)
+    t10 = L_2*(t6 - t7)
+    t11 = Lcog4*s2x4
+    t12 = s3*2.0*L_2*t3
+    t13 = -(s4*(L_1*c23 + L_2*c3)*2.0*t1 + s23*2.0*L_1*t3 + t12)
+    t14 = t1*(t11 - (t10 + t9 + L_1*(t4 + t5) + L_1*(t4 - t5)))
+    t15 = 2.0*Lcog4*t8
+    t16 = t12 + t7*t15
+    t17 = -t16
+    t18 = Lcog4*t1*s2x4
+    t19 = t18 - t6*t15
+    t20 = -t18
+    return _stack([-((t3*s23 + s2*(t8 + Lcog2*m_2 + L_2*m_3))*2.0*L_1 + t5*2.0*Lcog4*L_1*m_4), t13, t14, t13, t14, t14, 0.0, t17, t19, t17, t19, t19, t16, 0.0, t18, 0.0, t18, t18, -(t1*(t11 - (t9 + t10))), t20, 0.0, t20, 0.0, 0.0], _count, (4, 6))
+
+
+def C_many(q, p):
+    """C for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 48 mul, 33 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, _, _, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = Lcog4*m_4
+    t2 = c4*s4
+    s2x4 = t2 + t2
+    t3 = L_3*m_4
+    t4 = Lcog3*m_3 + t3
+    c23 = c2*c3 - s2*s3
+    s23 = s2*c3 + c2*s3
+    t5 = c4*s23
+    t6 = s4*c23
+    t7 = s3*c4
+    t8 = c3*s4
+    t9 = L_2*m_4
+    t10 = L_1*c23
+    t11 = L_2*c3
+    t12 = L_1*(t4*s23 + s2*(t9 + Lcog2*m_2 + L_2*m_3)) + t6*Lcog4*L_1*m_4
+    t13 = s3*L_2*t4
+    t14 = t1*s4*(t10 + t11) + s23*L_1*t4 + t13
+    t15 = Lcog4*t9
+    t16 = t13 + t8*t15
+    t17 = s2x4*0.5*Lcog4*t1
+    return _stack([0.0, -t12, -t14, -(t1*s4*(t11 + L_3 + t10)), t12, 0.0, -t16, -(t1*s4*(L_3 + t11)), t14, t16, 0.0, -(s4*Lcog4*t3), -((Lcog4*s2x4 - (L_2*(t7 - t8) + L_2*(t7 + t8) + L_1*(t5 + t6) + L_1*(t5 - t6)))*0.5*t1), -(t17 - t7*t15), -t17, 0.0], _count, (4, 4))
+
+
+def regressor_many(q, qd, qdd, k, g):
+    """regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 81 mul, 57 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, L_2, L_3 = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gy - s1*gx
+    t2 = qd1 + qd2
+    t3 = t2*t2
+    t4 = qd3 + t2
+    t5 = t4*t4
+    t6 = c4*t4
+    t7 = s4*t4
+    t8 = qd4*t6
+    t9 = t6*t7
+    t10 = qdd1 + qdd2
+    t11 = qdd3 + t10
+    t12 = t8 + s4*t11
+    t13 = t8 + t12
+    t14 = c1*gx + s1*gy - qd1*qd1*L_1
+    t15 = t1 + qdd1*L_1
+    t16 = c2*t14 + s2*t15
+    t17 = c2*t15 - s2*t14
+    t18 = t16 - t3*L_2
+    t19 = t17 + t10*L_2
+    t20 = c3*t18 + s3*t19
+    t21 = c3*t19 - s3*t18
+    t22 = t20 - t5*L_3
+    t23 = t21 + t11*L_3
+    t24 = s4*gz + c4*t23
+    t25 = s3*t20 + c3*t21
+    t26 = L_2*t25
+    t27 = s3*t5 - c3*t11
+    t28 = t21 - L_2*t27
+    t29 = s4*(c4*gz - s4*t23) - c4*t24
+    t30 = L_3*t29
+    t31 = s3*t22 - c3*t29
+    t32 = t30 - L_2*t31
+    t33 = s4*(t7*t7 + qd4*qd4) - c4*(qdd4 - t9)
+    t34 = s4*t22 + L_3*t33
+    t35 = s3*t13 + c3*t33
+    t36 = t34 + L_2*t35
+    t37 = c4*qd4*t7
+    t38 = t37 + s4*t12
+    t39 = -(t37 - s4*t8)
+    return _stack([0.0, t1, 0.0, qdd1, L_1*(s2*t16 + c2*t17), t17 - L_1*(s2*t3 - c2*t10), 0.0, t10, t26 + L_1*(s2*(c3*t20 - s3*t21) + c2*t25), t28 - L_1*(s2*(c3*t5 + s3*t11) + c2*t27), 0.0, t11, -(t32 - L_1*(s2*(c3*t22 + s3*t29) + c2*t31)), -(t36 + L_1*(s2*(c3*t13 - s3*t33) + c2*t35)), t38, t39, 0.0, 0.0, 0.0, 0.0, 0.0, t17, 0.0, t10, t26, t28, 0.0, t11, -t32, -t36, t38, t39, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t21, 0.0, t11, -t30, -t34, t38, t39, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t24, -t9, qdd4], _count, (4, 16))
+
+
+def base_regressor_many(q, qd, qdd, k, g):
+    """base_regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 57 mul, 42 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, L_2, L_3 = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gy - s1*gx
+    t2 = qd1 + qd2
+    t3 = t2*t2
+    t4 = qd3 + t2
+    t5 = t4*t4
+    t6 = c4*t4
+    t7 = s4*t4
+    t8 = qd4*t6
+    t9 = t6*t7
+    t10 = qdd1 + qdd2
+    t11 = qdd3 + t10
+    t12 = t8 + s4*t11
+    t13 = t8 + t12
+    t14 = c1*gx + s1*gy - qd1*qd1*L_1
+    t15 = t1 + qdd1*L_1
+    t16 = c2*t15 - s2*t14
+    t17 = c2*t14 + s2*t15 - t3*L_2
+    t18 = t16 + t10*L_2
+    t19 = c3*t18 - s3*t17
+    t20 = s3*t5 - c3*t11
+    t21 = t19 - L_2*t20
+    t22 = s4*(t7*t7 + qd4*qd4) - c4*(qdd4 - t9)
+    t23 = s4*(c3*t17 + s3*t18 - t5*L_3) + L_3*t22
+    t24 = s3*t13 + c3*t22
+    t25 = t23 + L_2*t24
+    t26 = c4*qd4*t7
+    t27 = t26 + s4*t12
+    t28 = -(t26 - s4*t8)
+    return _stack([t1, qdd1, t16 - L_1*(s2*t3 - c2*t10), t10, t21 - L_1*(s2*(c3*t5 + s3*t11) + c2*t20), t11, -(t25 + L_1*(s2*(c3*t13 - s3*t22) + c2*t24)), t27, t28, 0.0, 0.0, t16, t10, t21, t11, -t25, t27, t28, 0.0, 0.0, 0.0, 0.0, t19, t11, -t23, t27, t28, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, s4*gz + c4*(t19 + t11*L_3), -t9, qdd4], _count, (4, 9))

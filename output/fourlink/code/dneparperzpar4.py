@@ -88,6 +88,23 @@ def _parameters(p, names=None, label="p"):
     return _vector(p, len(names), label)
 
 
+def _states(x, n, name, count=None):
+    """x as n columns of S states: an array (or nested sequence) of shape (S, n), one state per row."""
+    values = np.asarray(x, dtype=float)
+    if values.ndim != 2 or values.shape[1] != n or (count is not None and values.shape[0] != count):
+        rows = "S" if count is None else str(count)
+        raise ValueError(f"{name}: expected an array of shape ({rows}, {n}), got shape {values.shape}")
+    return values.T
+
+
+def _stack(values, count, shape):
+    """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
+    out = np.empty((count, len(values)))
+    for i, value in enumerate(values):
+        out[:, i] = value
+    return out.reshape((count, *shape))
+
+
 def mass_matrix(q, p):
     """The mass matrix M(q), N x N.
 
@@ -601,3 +618,529 @@ def base_parameters(p):
     t7 = L_2*L_2
     t8 = Lcog3*t3 + m_4*L_3*L_3
     return np.array([L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t6 + m_3*t6 + Lcog1*t1 + m_2*t6, L_2*m_4 + t2 + L_2*m_3, m_4*t7 + Lcog2*t2 + m_3*t7, t3 + L_3*m_4, t8, t8, t4, t5, t5])
+
+
+def mass_matrix_many(q, p):
+    """mass_matrix for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 40 mul, 33 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog3*t2
+    t5 = Lcog4*t3
+    t6 = c4*t3
+    t7 = s4*t3
+    t8 = t5*s4*s4
+    t9 = L_3*m_4
+    t10 = L_3*(t6 + t6 + t9)
+    t11 = m_3 + m_4
+    t12 = t2 + t6 + t9
+    t13 = s3*t7
+    t14 = c3*t12 - t13
+    t15 = c3*s3
+    t16 = L_2*t11
+    t17 = L_2*t14
+    t18 = Lcog2*t1 + t8 - (s3*s3*(t8 - (t4 + t5 - t8 + t10)) - (t5*c4*s4 + L_3*t7)*(t15 + t15)) + L_2*t16
+    t19 = c2*(t1 + t16) - s2*(s3*t12 + c3*t7)
+    t20 = t18 + L_1*t19
+    t21 = t17 + L_1*c2*t14
+    t22 = t5 + L_3*t6
+    t23 = t13 - c3*t6
+    t24 = L_2*t23
+    t25 = -t24
+    t26 = -(t24 + L_1*c2*t23)
+    return _stack([Lcog1*Lcog1*m_1 + t18 + L_1*(t19 + t19 + L_1*(m_2 + t11)), t20, t21, t26, t20, t18, t17, t25, t21, t17, t4 + t5 + t10, t22, t26, t25, t22, t5], _count, (4, 4))
+
+
+def gravity_many(q, p, g):
+    """gravity for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 47 mul, 26 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gx + s1*gy
+    t2 = c1*gy - s1*gx
+    t3 = c2*t1 + s2*t2
+    t4 = c2*t2 - s2*t1
+    t5 = m_2*t4
+    t6 = c3*gz - s3*t4
+    t7 = c3*t4 + s3*gz
+    t8 = m_3*t7
+    t9 = m_3*t3
+    t10 = m_4*(c4*t6 - s4*t7)
+    t11 = m_4*(c4*t7 + s4*t6)
+    t12 = m_4*t3
+    t13 = Lcog4*t12
+    t14 = Lcog4*t11
+    t15 = s4*t10 - c4*t11
+    t16 = s3*(m_3*t6 + c4*t10 + s4*t11) - c3*(t8 - t15)
+    t17 = Lcog2*t5 - (c3*s4*t13 + s3*(Lcog3*t9 + c4*t13 + L_3*t12) + L_2*t16)
+    return _stack([Lcog1*m_1*t2 + t17 + L_1*(s2*(m_2*t3 + t9 + t12) + c2*(t5 - t16)), t17, Lcog3*t8 + t14 - L_3*t15, t14], _count, (4,))
+
+
+def velocity_terms_many(q, qd, p):
+    """velocity_terms for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 72 mul, 40 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, _, _, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t1 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t2 = Lcog4*m_4
+    t3 = L_1*qd1*qd1
+    t4 = c2*t3
+    t5 = s2*t3
+    t6 = qd1 + qd2
+    t7 = m_2*t5
+    t8 = t6*t6
+    t9 = t4 + L_2*t8
+    t10 = s3*t5
+    t11 = c3*t5
+    t12 = c3*t6
+    t13 = s3*t6
+    t14 = qd3*t12
+    t15 = t13*t13 + qd3*qd3
+    t16 = t12*t13
+    t17 = t14 + t14
+    t18 = m_3*t11 - t1*t16
+    t19 = m_3*t9 + t1*t17
+    t20 = t10 - L_3*t15
+    t21 = t11 - L_3*t16
+    t22 = c4*t12 - s4*t13
+    t23 = c4*t13 + s4*t12
+    t24 = qd3 + qd4
+    t25 = m_4*(c4*t20 + s4*t21) - t2*(t23*t23 + t24*t24)
+    t26 = m_4*(c4*t21 - s4*t20) - t2*t22*t23
+    t27 = m_4*(t9 + L_3*t17) + t2*(c4*t14 - s4*qd3*t13 + qd4*t22 + t22*t24)
+    t28 = Lcog4*t27
+    t29 = Lcog4*t26
+    t30 = s4*t25 + c4*t26
+    t31 = s3*(m_3*t10 - t1*t15 + c4*t25 - s4*t26) + c3*(t18 + t30)
+    t32 = Lcog2*t7 + c3*s4*t28 + s3*(Lcog3*t19 + c4*t28 + L_3*t27) + L_2*t31
+    return _stack([t32 - L_1*(s2*(m_2*t4 + Lcog2*m_2*t8 + t19 + t27) - c2*(t7 + t31)), t32, Lcog3*t18 + t29 + L_3*t30, t29], _count, (4,))
+
+
+def inverse_dynamics_many(q, qd, qdd, p, g):
+    """inverse_dynamics for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 89 mul, 58 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = c1*gy - s1*gx
+    t5 = qd1 + qd2
+    t6 = t5*t5
+    t7 = c3*t5
+    t8 = s3*t5
+    t9 = qd3*t7
+    t10 = t8*t8 + qd3*qd3
+    t11 = c4*t7 - s4*t8
+    t12 = c4*t8 + s4*t7
+    t13 = qd3 + qd4
+    t14 = c1*gx + s1*gy - L_1*qd1*qd1
+    t15 = t4 + L_1*qdd1
+    t16 = c2*t14 + s2*t15
+    t17 = c2*t15 - s2*t14
+    t18 = qdd1 + qdd2
+    t19 = m_2*t17 + t1*t18
+    t20 = L_2*t6 - t16
+    t21 = t17 + L_2*t18
+    t22 = c3*gz - s3*t21
+    t23 = s3*gz + c3*t21
+    t24 = t9 + s3*t18
+    t25 = qdd3 - t7*t8
+    t26 = t9 + t24
+    t27 = m_3*t23 + t2*t25
+    t28 = m_3*t20 + t2*t26
+    t29 = L_3*t10 + t22
+    t30 = t23 + L_3*t25
+    t31 = t3*(t12*t12 + t13*t13) + m_4*(c4*t29 - s4*t30)
+    t32 = m_4*(c4*t30 + s4*t29) - t3*(t11*t12 - (qdd3 + qdd4))
+    t33 = m_4*(t20 + L_3*t26) + t3*(t11*t13 + qd4*t11 + c4*t24 - s4*(qd3*t8 - c3*t18))
+    t34 = Lcog4*t33
+    t35 = Lcog4*t32
+    t36 = s4*t31 - c4*t32
+    t37 = s3*(t2*t10 + m_3*t22 + c4*t31 + s4*t32) - c3*(t27 - t36)
+    t38 = Lcog2*t19 + c3*s4*t34 + s3*(Lcog3*t28 + c4*t34 + L_3*t33) - L_2*t37
+    return _stack([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + t38 - L_1*(s2*(t1*t6 - m_2*t16 + t28 + t33) - c2*(t19 - t37)), t38, Lcog3*t27 + t35 - L_3*t36, t35], _count, (4,))
+
+
+def forward_dynamics_many(q, qd, tau, p, g):
+    """forward_dynamics for S states: q, qd, tau of shape (S, N), one state per row.
+
+    Operations per state: 155 mul, 105 add, 8 sin/cos, 4 div, 4 sqrt."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _tau = _states(tau, 4, "tau", _count)
+    tau1, tau2, tau3, tau4 = _tau
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog3*t2
+    t5 = Lcog4*t3
+    t6 = c4*t3
+    t7 = s4*t3
+    t8 = t5*s4*s4
+    t9 = L_3*m_4
+    t10 = L_3*(t6 + t6 + t9)
+    t11 = m_3 + m_4
+    t12 = t2 + t6 + t9
+    t13 = s3*t7
+    t14 = c3*t12 - t13
+    t15 = c3*s3
+    t16 = L_2*t11
+    t17 = L_2*t14
+    t18 = Lcog2*t1 + t8 - (s3*s3*(t8 - (t4 + t5 - t8 + t10)) - (t5*c4*s4 + L_3*t7)*(t15 + t15)) + L_2*t16
+    t19 = c2*(t1 + t16) - s2*(s3*t12 + c3*t7)
+    t20 = Lcog1*Lcog1*m_1 + t18 + L_1*(t19 + t19 + L_1*(m_2 + t11))
+    if not np.all(t20 > 0.0):
+        raise np.linalg.LinAlgError("dneparperzpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+    t21 = t13 - c3*t6
+    t22 = L_2*t21
+    t23 = c1*gy - s1*gx
+    t24 = qd1 + qd2
+    t25 = t24*t24
+    t26 = c3*t24
+    t27 = s3*t24
+    t28 = qd3*t26
+    t29 = t27*t27 + qd3*qd3
+    t30 = t26*t27
+    t31 = t28 + t28
+    t32 = c4*t26 - s4*t27
+    t33 = c4*t27 + s4*t26
+    t34 = qd3 + qd4
+    t35 = c1*gx + s1*gy - L_1*qd1*qd1
+    t36 = s2*t23 + c2*t35
+    t37 = c2*t23 - s2*t35
+    t38 = m_2*t37
+    t39 = L_2*t25 - t36
+    t40 = c3*gz - s3*t37
+    t41 = s3*gz + c3*t37
+    t42 = t2*t30 - m_3*t41
+    t43 = t2*t31 + m_3*t39
+    t44 = L_3*t29 + t40
+    t45 = L_3*t30 - t41
+    t46 = t3*(t33*t33 + t34*t34) + m_4*(c4*t44 + s4*t45)
+    t47 = t3*t32*t33 + m_4*(c4*t45 - s4*t44)
+    t48 = t3*(c4*t28 - s4*qd3*t27 + qd4*t32 + t32*t34) + m_4*(L_3*t31 + t39)
+    t49 = Lcog4*t48
+    t50 = Lcog4*t47
+    t51 = s4*t46 + c4*t47
+    t52 = s3*(t2*t29 + m_3*t40 + c4*t46 - s4*t47) + c3*(t42 + t51)
+    t53 = Lcog2*t38 + c3*s4*t49 + s3*(Lcog3*t43 + c4*t49 + L_3*t48) - L_2*t52
+    t54 = 1.0/np.sqrt(t20)
+    t55 = (t18 + L_1*t19)*t54
+    t56 = (t17 + L_1*c2*t14)*t54
+    t57 = (t22 + L_1*c2*t21)*t54
+    t58 = t18 - t55*t55
+    if not np.all(t58 > 0.0):
+        raise np.linalg.LinAlgError("dneparperzpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+    t59 = 1.0/np.sqrt(t58)
+    t60 = t59*(t17 - t55*t56)
+    t61 = t59*(t22 - t55*t57)
+    t62 = t4 + t5 + t10 - (t56*t56 + t60*t60)
+    if not np.all(t62 > 0.0):
+        raise np.linalg.LinAlgError("dneparperzpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+    t63 = 1.0/np.sqrt(t62)
+    t64 = t63*(t5 + L_3*t6 + t56*t57 + t60*t61)
+    t65 = t5 - (t64*t64 + t57*t57 + t61*t61)
+    if not np.all(t65 > 0.0):
+        raise np.linalg.LinAlgError("dneparperzpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+    t66 = 1.0/np.sqrt(t65)
+    t67 = (tau1 - (Lcog1*m_1*t23 + t53 - L_1*(s2*(t1*t25 - m_2*t36 + t43 + t48) - c2*(t38 - t52))))*t54
+    t68 = t59*(tau2 - t53 - t55*t67)
+    t69 = t63*(tau3 + Lcog3*t42 + t50 + L_3*t51 - (t56*t67 + t60*t68))
+    t70 = t66*t66*(tau4 + t50 - (t64*t69 - (t57*t67 + t61*t68)))
+    t71 = t63*(t69 - t64*t70)
+    t72 = t59*(t68 - (t60*t71 - t61*t70))
+    return _stack([t54*(t67 + t57*t70 - (t55*t72 + t56*t71)), t72, t71, t70], _count, (4,))
+
+
+def B_many(q, p):
+    """B for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 55 mul, 29 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, _, _, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t1 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t2 = Lcog4*m_4
+    t3 = L_3*m_4
+    t4 = c3*s3
+    s2x3 = t4 + t4
+    t5 = s3*s3 - c3*c3
+    s2x34 = c4*s2x3 - s4*t5
+    c34 = c3*c4 - s3*s4
+    s34 = s3*c4 + c3*s4
+    t6 = t1 + t3
+    t7 = 2.0*L_1
+    t8 = L_2*m_4
+    s2x32x4 = c4*s2x34 - s4*(c4*t5 + s4*s2x3)
+    t9 = 2.0*Lcog4*t3
+    t10 = s2x34*t9
+    t11 = s2x3*(Lcog3*t1 + m_4*L_3*L_3) + Lcog4*t2*s2x32x4
+    t12 = t10 - (t7*s2*(t2*c34 + c3*t6) - t11)
+    t13 = t2*(L_3*s4 - (L_3*s2x34 + Lcog4*s2x32x4))
+    t14 = -t13
+    t15 = 2.0*Lcog4*L_1*m_4
+    t16 = -(t13 + s2*c34*t15)
+    t17 = s34*2.0*Lcog4*t8
+    t18 = t10 + t11
+    return _stack([-(t7*c2*(t2*s34 + s3*t6) + s2*2.0*L_1*(t8 + Lcog2*m_2 + L_2*m_3)), t12, t16, t12, t16, -(t17 + c2*s34*t15), 0.0, t18, t14, t18, t14, -t17, -t18, 0.0, 0.0, 0.0, 0.0, -(s4*t9), t13, 0.0, 0.0, 0.0, 0.0, 0.0], _count, (4, 6))
+
+
+def C_many(q, p):
+    """C for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 54 mul, 32 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, _, _, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t1 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t2 = Lcog4*m_4
+    t3 = L_3*m_4
+    t4 = c3*s3
+    s2x3 = t4 + t4
+    t5 = s3*s3 - c3*c3
+    s2x34 = c4*s2x3 - s4*t5
+    c34 = c3*c4 - s3*s4
+    s34 = s3*c4 + c3*s4
+    t6 = t1 + t3
+    t7 = t2*s34 + s3*t6
+    t8 = L_2*m_4
+    s2x32x4 = c4*s2x34 - s4*(c4*t5 + s4*s2x3)
+    t9 = L_1*c2*t7
+    t10 = t9 + s2*L_1*(t8 + Lcog2*m_2 + L_2*m_3)
+    t11 = L_2*t7
+    t12 = s34*Lcog4*t8
+    t13 = Lcog4*L_1*m_4
+    t14 = s2x3*0.5*(Lcog3*t1 + m_4*L_3*L_3)
+    t15 = s2x32x4*0.5*Lcog4*t2
+    t16 = Lcog4*t3
+    t17 = s2x34*t16
+    t18 = s4*t16
+    t19 = 0.5*t2*(L_3*s4 - (L_3*s2x34 + Lcog4*s2x32x4))
+    return _stack([0.0, -t10, -(t9 + t11), -(t12 + t13*c2*s34), t10, 0.0, -t11, -t12, -(t17 + t15 + t14 - L_1*s2*(t2*c34 + c3*t6)), -(t17 + t14 + t15), 0.0, -t18, t19 + t13*s2*c34, t19, t18, 0.0], _count, (4, 4))
+
+
+def regressor_many(q, qd, qdd, k, g):
+    """regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 107 mul, 77 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, L_2, L_3 = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gy - s1*gx
+    t2 = qd1 + qd2
+    t3 = t2*t2
+    t4 = c3*t2
+    t5 = s3*t2
+    t6 = qd3*t5
+    t7 = qd3*t4
+    t8 = t5*t5 + qd3*qd3
+    t9 = t4*t5
+    t10 = c4*t4 - s4*t5
+    t11 = c4*t5 + s4*t4
+    t12 = qd3 + qd4
+    t13 = t11*t11 + t12*t12
+    t14 = t10*t11
+    t15 = -t14
+    t16 = t10*t12
+    t17 = t11*t12
+    t18 = qdd1 + qdd2
+    t19 = t7 + s3*t18
+    t20 = qdd3 - t9
+    t21 = t7 + t19
+    t22 = qd4*t10 + c4*t19 - s4*(t6 - c3*t18)
+    t23 = qdd3 + qdd4
+    t24 = t14 - t23
+    t25 = t16 + t22
+    t26 = c1*gx + s1*gy - qd1*qd1*L_1
+    t27 = t1 + qdd1*L_1
+    t28 = c2*t26 + s2*t27
+    t29 = c2*t27 - s2*t26
+    t30 = t28 - t3*L_2
+    t31 = t29 + t18*L_2
+    t32 = c3*gz - s3*t31
+    t33 = s3*gz + c3*t31
+    t34 = t32 + t8*L_3
+    t35 = t33 + t20*L_3
+    t36 = t30 - t21*L_3
+    t37 = c4*t34 - s4*t35
+    t38 = c4*t35 + s4*t34
+    t39 = s3*t32 - c3*t33
+    t40 = L_2*t39
+    t41 = s3*t8 - c3*t20
+    t42 = s3*t30 + L_2*t41
+    t43 = c3*t6
+    t44 = t43 + s3*t19
+    t45 = -(t43 - s3*t7)
+    t46 = s4*t37 - c4*t38
+    t47 = s3*(c4*t37 + s4*t38) + c3*t46
+    t48 = s3*L_3*t36 + L_2*t47
+    t49 = s4*t13 + c4*t24
+    t50 = s3*(c4*t13 - s4*t24) + c3*t49
+    t51 = c3*s4*t36 + s3*(c4*t36 - t25*L_3) + L_2*t50
+    t52 = c4*t17
+    t53 = s4*t17
+    t54 = c3*(t52 + s4*t22) - s3*(t53 - c4*t22)
+    t55 = -(c3*(t52 - s4*t16) - s3*(t53 + c4*t16))
+    return _stack([0.0, t1, 0.0, qdd1, L_1*(s2*t28 + c2*t29), t29 - L_1*(s2*t3 - c2*t18), 0.0, t18, -(t40 - L_1*(s2*t30 - c2*t39)), -(t42 + L_1*(s2*t21 + c2*t41)), t44, t45, -(t48 - L_1*(s2*t36 - c2*t47)), -(t51 + L_1*(s2*t25 + c2*t50)), t54, t55, 0.0, 0.0, 0.0, 0.0, 0.0, t29, 0.0, t18, -t40, -t42, t44, t45, -t48, -t51, t54, t55, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t33, -t9, qdd3, -(L_3*t46), t38 - L_3*t49, t15, t23, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t38, t15, t23], _count, (4, 16))
+
+
+def base_regressor_many(q, qd, qdd, k, g):
+    """base_regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 83 mul, 61 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, L_2, L_3 = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gy - s1*gx
+    t2 = qd1 + qd2
+    t3 = t2*t2
+    t4 = c3*t2
+    t5 = s3*t2
+    t6 = qd3*t5
+    t7 = qd3*t4
+    t8 = t5*t5 + qd3*qd3
+    t9 = t4*t5
+    t10 = c4*t4 - s4*t5
+    t11 = c4*t5 + s4*t4
+    t12 = qd3 + qd4
+    t13 = t11*t11 + t12*t12
+    t14 = t10*t11
+    t15 = -t14
+    t16 = t10*t12
+    t17 = t11*t12
+    t18 = qdd1 + qdd2
+    t19 = t7 + s3*t18
+    t20 = qdd3 - t9
+    t21 = t7 + t19
+    t22 = qd4*t10 + c4*t19 - s4*(t6 - c3*t18)
+    t23 = qdd3 + qdd4
+    t24 = t14 - t23
+    t25 = t16 + t22
+    t26 = c1*gx + s1*gy - qd1*qd1*L_1
+    t27 = t1 + qdd1*L_1
+    t28 = c2*t27 - s2*t26
+    t29 = c2*t26 + s2*t27 - t3*L_2
+    t30 = t28 + t18*L_2
+    t31 = s3*gz + c3*t30
+    t32 = t29 - t21*L_3
+    t33 = c4*(t31 + t20*L_3) + s4*(c3*gz - s3*t30 + t8*L_3)
+    t34 = s3*t8 - c3*t20
+    t35 = s3*t29 + L_2*t34
+    t36 = c3*t6
+    t37 = t36 + s3*t19
+    t38 = -(t36 - s3*t7)
+    t39 = s4*t13 + c4*t24
+    t40 = s3*(c4*t13 - s4*t24) + c3*t39
+    t41 = c3*s4*t32 + s3*(c4*t32 - t25*L_3) + L_2*t40
+    t42 = c4*t17
+    t43 = s4*t17
+    t44 = c3*(t42 + s4*t22) - s3*(t43 - c4*t22)
+    t45 = -(c3*(t42 - s4*t16) - s3*(t43 + c4*t16))
+    return _stack([t1, qdd1, t28 - L_1*(s2*t3 - c2*t18), t18, -(t35 + L_1*(s2*t21 + c2*t34)), t37, t38, -(t41 + L_1*(s2*t25 + c2*t40)), t44, t45, 0.0, 0.0, t28, t18, -t35, t37, t38, -t41, t44, t45, 0.0, 0.0, 0.0, 0.0, t31, -t9, qdd3, t33 - L_3*t39, t15, t23, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t33, t15, t23], _count, (4, 10))

@@ -88,6 +88,23 @@ def _parameters(p, names=None, label="p"):
     return _vector(p, len(names), label)
 
 
+def _states(x, n, name, count=None):
+    """x as n columns of S states: an array (or nested sequence) of shape (S, n), one state per row."""
+    values = np.asarray(x, dtype=float)
+    if values.ndim != 2 or values.shape[1] != n or (count is not None and values.shape[0] != count):
+        rows = "S" if count is None else str(count)
+        raise ValueError(f"{name}: expected an array of shape ({rows}, {n}), got shape {values.shape}")
+    return values.T
+
+
+def _stack(values, count, shape):
+    """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
+    out = np.empty((count, len(values)))
+    for i, value in enumerate(values):
+        out[:, i] = value
+    return out.reshape((count, *shape))
+
+
 def mass_matrix(q, p):
     """The mass matrix M(q), N x N.
 
@@ -616,3 +633,544 @@ def base_parameters(p):
     t7 = L_1*L_1
     t8 = Lcog3*t3 + m_4*L_3*L_3
     return np.array([L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t7 + m_3*t7 + Lcog1*t1 + m_2*t7, L_2*m_4 + t2 + L_2*m_3, m_4*t6 + Lcog2*t2 + m_3*t6, t3 + L_3*m_4, t8, t8, t4, t5, t5])
+
+
+def mass_matrix_many(q, p):
+    """mass_matrix for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 39 mul, 34 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog3*t2
+    t5 = Lcog4*t3
+    t6 = c4*t3
+    t7 = s4*t3
+    t8 = t5*s4*s4
+    t9 = L_3*m_4
+    t10 = L_3*(t6 + t6 + t9)
+    t11 = m_3 + m_4
+    t12 = t2 + t6 + t9
+    t13 = c3*t12
+    t14 = L_2*t11
+    t15 = c3*(t5*c4*s4 + L_3*t7) + L_2*t13
+    t16 = Lcog2*t1 + t8 - s3*s3*(t8 - (t4 + t5 + t10)) + L_2*(t7 + t7 + t14)
+    t17 = c2*(t1 + t7 + t14) - s2*s3*t12
+    t18 = t16 + L_1*t17
+    t19 = t15 + L_1*c2*t13
+    t20 = s3*t7
+    t21 = s3*(t5 + L_3*t6) + L_2*t20
+    t22 = -t21
+    t23 = -(t21 - L_1*(s2*t6 - c2*t20))
+    return _stack([Lcog1*Lcog1*m_1 + t16 + L_1*(t17 + t17 + L_1*(m_2 + t11)), t18, t19, t23, t18, t16, t15, t22, t19, t15, t4 + t5 - t8 + t10, 0.0, t23, t22, 0.0, t5], _count, (4, 4))
+
+
+def gravity_many(q, p, g):
+    """gravity for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 47 mul, 26 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gx + s1*gy
+    t2 = c1*gy - s1*gx
+    t3 = c2*t1 + s2*t2
+    t4 = c2*t2 - s2*t1
+    t5 = m_2*t4
+    t6 = c3*gz - s3*t4
+    t7 = c3*t4 + s3*gz
+    t8 = m_3*t7
+    t9 = m_3*t3
+    t10 = m_4*(c4*t6 - s4*t3)
+    t11 = m_4*(c4*t3 + s4*t6)
+    t12 = m_4*t7
+    t13 = Lcog4*t12
+    t14 = Lcog4*t11
+    t15 = s4*t10 - c4*t11
+    t16 = s3*(m_3*t6 + c4*t10 + s4*t11) - c3*(t8 + t12)
+    t17 = Lcog2*t5 + c3*s4*t13 - s3*(Lcog3*t9 + t14 - L_3*t15) - L_2*t16
+    return _stack([Lcog1*m_1*t2 + t17 + L_1*(s2*(m_2*t3 + t9 - t15) + c2*(t5 - t16)), t17, Lcog3*t8 + c4*t13 + L_3*t12, t14], _count, (4,))
+
+
+def velocity_terms_many(q, qd, p):
+    """velocity_terms for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 71 mul, 41 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, _, _, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t1 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t2 = Lcog4*m_4
+    t3 = L_1*qd1*qd1
+    t4 = c2*t3
+    t5 = s2*t3
+    t6 = qd1 + qd2
+    t7 = m_2*t5
+    t8 = t6*t6
+    t9 = t4 + L_2*t8
+    t10 = s3*t5
+    t11 = c3*t5
+    t12 = c3*t6
+    t13 = s3*t6
+    t14 = qd3*t12
+    t15 = t13*t13 + qd3*qd3
+    t16 = t12*t13
+    t17 = t14 + t14
+    t18 = m_3*t11 - t1*t16
+    t19 = m_3*t9 + t1*t17
+    t20 = t10 - L_3*t15
+    t21 = t9 + L_3*t17
+    t22 = c4*t12 - s4*qd3
+    t23 = c4*qd3 + s4*t12
+    t24 = qd4 - t13
+    t25 = m_4*(c4*t20 - s4*t21) - t2*(t23*t23 + t24*t24)
+    t26 = m_4*(c4*t21 + s4*t20) + t2*(t14 + t22*t23)
+    t27 = m_4*(t11 - L_3*t16) - t2*(s4*qd3*t13 - qd4*t22 - t22*t24)
+    t28 = Lcog4*t27
+    t29 = Lcog4*t26
+    t30 = s4*t25 - c4*t26
+    t31 = s3*(m_3*t10 - t1*t15 + c4*t25 + s4*t26) + c3*(t18 + t27)
+    t32 = Lcog2*t7 + c3*s4*t28 + s3*(Lcog3*t19 + t29 - L_3*t30) + L_2*t31
+    return _stack([t32 - L_1*(s2*(m_2*t4 + Lcog2*m_2*t8 + t19 - t30) - c2*(t7 + t31)), t32, Lcog3*t18 + c4*t28 + L_3*t27, -t29], _count, (4,))
+
+
+def inverse_dynamics_many(q, qd, qdd, p, g):
+    """inverse_dynamics for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 89 mul, 59 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = c1*gy - s1*gx
+    t5 = qd1 + qd2
+    t6 = t5*t5
+    t7 = c3*t5
+    t8 = s3*t5
+    t9 = qd3*t7
+    t10 = t8*t8 + qd3*qd3
+    t11 = c4*t7 - s4*qd3
+    t12 = c4*qd3 + s4*t7
+    t13 = qd4 - t8
+    t14 = c1*gx + s1*gy - L_1*qd1*qd1
+    t15 = t4 + L_1*qdd1
+    t16 = c2*t14 + s2*t15
+    t17 = c2*t15 - s2*t14
+    t18 = qdd1 + qdd2
+    t19 = m_2*t17 + t1*t18
+    t20 = L_2*t6 - t16
+    t21 = t17 + L_2*t18
+    t22 = c3*gz - s3*t21
+    t23 = s3*gz + c3*t21
+    t24 = t9 + s3*t18
+    t25 = qdd3 - t7*t8
+    t26 = t9 + t24
+    t27 = m_3*t23 + t2*t25
+    t28 = m_3*t20 + t2*t26
+    t29 = L_3*t10 + t22
+    t30 = t20 + L_3*t26
+    t31 = t3*(t12*t12 + t13*t13) + m_4*(c4*t29 + s4*t30)
+    t32 = m_4*(c4*t30 - s4*t29) + t3*(t11*t12 - (qdd4 - t24))
+    t33 = m_4*(t23 + L_3*t25) + t3*(t11*t13 + qd4*t11 + c4*qdd3 - s4*(qd3*t8 - c3*t18))
+    t34 = Lcog4*t33
+    t35 = Lcog4*t32
+    t36 = s4*t31 + c4*t32
+    t37 = s3*(t2*t10 + m_3*t22 + c4*t31 - s4*t32) - c3*(t27 + t33)
+    t38 = Lcog2*t19 + c3*s4*t34 + s3*(Lcog3*t28 + t35 + L_3*t36) - L_2*t37
+    return _stack([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + t38 - L_1*(s2*(t1*t6 - m_2*t16 + t28 + t36) - c2*(t19 - t37)), t38, Lcog3*t27 + c4*t34 + L_3*t33, -t35], _count, (4,))
+
+
+def forward_dynamics_many(q, qd, tau, p, g):
+    """forward_dynamics for S states: q, qd, tau of shape (S, N), one state per row.
+
+    Operations per state: 153 mul, 105 add, 8 sin/cos, 4 div, 4 sqrt."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _tau = _states(tau, 4, "tau", _count)
+    tau1, tau2, tau3, tau4 = _tau
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog3*t2
+    t5 = Lcog4*t3
+    t6 = c4*t3
+    t7 = s4*t3
+    t8 = t5*s4*s4
+    t9 = L_3*m_4
+    t10 = L_3*(t6 + t6 + t9)
+    t11 = m_3 + m_4
+    t12 = t2 + t6 + t9
+    t13 = c3*t12
+    t14 = L_2*t11
+    t15 = c3*(t5*c4*s4 + L_3*t7) + L_2*t13
+    t16 = Lcog2*t1 + t8 - s3*s3*(t8 - (t4 + t5 + t10)) + L_2*(t7 + t7 + t14)
+    t17 = c2*(t1 + t7 + t14) - s2*s3*t12
+    t18 = Lcog1*Lcog1*m_1 + t16 + L_1*(t17 + t17 + L_1*(m_2 + t11))
+    if not np.all(t18 > 0.0):
+        raise np.linalg.LinAlgError("dneparperzperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+    t19 = s3*t7
+    t20 = s3*(t5 + L_3*t6) + L_2*t19
+    t21 = c1*gy - s1*gx
+    t22 = qd1 + qd2
+    t23 = t22*t22
+    t24 = c3*t22
+    t25 = s3*t22
+    t26 = qd3*t24
+    t27 = t25*t25 + qd3*qd3
+    t28 = t24*t25
+    t29 = t26 + t26
+    t30 = c4*t24 - s4*qd3
+    t31 = c4*qd3 + s4*t24
+    t32 = qd4 - t25
+    t33 = c1*gx + s1*gy - L_1*qd1*qd1
+    t34 = s2*t21 + c2*t33
+    t35 = c2*t21 - s2*t33
+    t36 = m_2*t35
+    t37 = L_2*t23 - t34
+    t38 = c3*gz - s3*t35
+    t39 = s3*gz + c3*t35
+    t40 = t2*t28 - m_3*t39
+    t41 = t2*t29 + m_3*t37
+    t42 = L_3*t27 + t38
+    t43 = L_3*t29 + t37
+    t44 = t3*(t31*t31 + t32*t32) + m_4*(c4*t42 + s4*t43)
+    t45 = t3*(t26 + t30*t31) + m_4*(c4*t43 - s4*t42)
+    t46 = t3*(s4*qd3*t25 - qd4*t30 - t30*t32) + m_4*(L_3*t28 - t39)
+    t47 = Lcog4*t46
+    t48 = Lcog4*t45
+    t49 = s4*t44 + c4*t45
+    t50 = s3*(t2*t27 + m_3*t38 + c4*t44 - s4*t45) + c3*(t40 + t46)
+    t51 = Lcog2*t36 - (c3*s4*t47 - s3*(Lcog3*t41 + t48 + L_3*t49) + L_2*t50)
+    t52 = 1.0/np.sqrt(t18)
+    t53 = (t16 + L_1*t17)*t52
+    t54 = (t15 + L_1*c2*t13)*t52
+    t55 = (t20 - L_1*(s2*t6 - c2*t19))*t52
+    t56 = t16 - t53*t53
+    if not np.all(t56 > 0.0):
+        raise np.linalg.LinAlgError("dneparperzperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+    t57 = 1.0/np.sqrt(t56)
+    t58 = t57*(t15 - t53*t54)
+    t59 = t57*(t20 - t53*t55)
+    t60 = t4 + t5 - t8 + t10 - (t54*t54 + t58*t58)
+    if not np.all(t60 > 0.0):
+        raise np.linalg.LinAlgError("dneparperzperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+    t61 = 1.0/np.sqrt(t60)
+    t62 = t61*(t54*t55 + t58*t59)
+    t63 = t5 - (t62*t62 + t55*t55 + t59*t59)
+    if not np.all(t63 > 0.0):
+        raise np.linalg.LinAlgError("dneparperzperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+    t64 = 1.0/np.sqrt(t63)
+    t65 = (tau1 - (Lcog1*m_1*t21 + t51 - L_1*(s2*(t1*t23 - m_2*t34 + t41 + t49) - c2*(t36 - t50))))*t52
+    t66 = t57*(tau2 - t51 - t53*t65)
+    t67 = t61*(tau3 + Lcog3*t40 + c4*t47 + L_3*t46 - (t54*t65 + t58*t66))
+    t68 = t64*t64*(tau4 + t48 - (t62*t67 - (t55*t65 + t59*t66)))
+    t69 = t61*(t67 - t62*t68)
+    t70 = t57*(t66 - (t58*t69 - t59*t68))
+    return _stack([t52*(t65 + t55*t68 - (t53*t70 + t54*t69)), t70, t69, t68], _count, (4,))
+
+
+def B_many(q, p):
+    """B for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 84 mul, 49 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, _, _, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t1 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t2 = Lcog4*m_4
+    t3 = Lcog4*t2
+    t4 = c4*s4
+    s2x4 = t4 + t4
+    t5 = L_3*m_4
+    t6 = c3*s3
+    s2x3 = t6 + t6
+    t7 = s3*s3 - c3*c3
+    t8 = 2.0*L_1
+    t9 = c4*t7
+    t10 = s4*s2x3
+    t11 = c4*s2x3
+    t12 = s4*t7
+    s2x34 = t11 - t12
+    s2x3m4 = t11 + t12
+    t13 = 0.25*t3
+    s2x3m2x4 = c4*s2x3m4 + s4*(t9 - t10)
+    s2x32x4 = c4*s2x34 - s4*(t9 + t10)
+    t14 = c4*t2 + t1 + t5
+    t15 = c2*s4
+    t16 = s2*c4
+    t17 = Lcog4*(s4*s4 - c4*c4)
+    t18 = Lcog4*t5
+    t19 = 2.0*L_3
+    t20 = s2x3m4*t18 + s2x34*t18 + t13*s2x32x4 + s2x3*0.25*(4.0*m_4*L_3*L_3 + 2.0*t3 + 4.0*Lcog3*t1) + t13*s2x3m2x4
+    t21 = -(t8*t14*s2*c3 - t20)
+    t22 = (c4*8.0*L_2 + s2x4*2.0*Lcog4 + s2x34*t19 - (s2x3m4*t19 + s4*4.0*L_3 - (Lcog4*s2x32x4 - Lcog4*s2x3m2x4)))*0.25*t2
+    t23 = 2.0*Lcog4*L_1*m_4
+    t24 = s4*s2*s3*t23 + t22 + c2*c4*t23
+    t25 = s4*2.0*L_2
+    t26 = Lcog4 + t17
+    t27 = t2*c3*(c4*t19 + Lcog4 - t17)
+    t28 = -t27
+    return _stack([-(t8*s2*(s4*t2 + L_2*m_4 + Lcog2*m_2 + L_2*m_3) + t8*s3*c2*t14), t21, t24, t21, t24, -(t2*c3*(t25 + L_1*(t15 - t16) + L_1*(t15 + t16) + t26)), 0.0, t20, t22, t20, t22, -(t2*c3*(t25 + t26)), -t20, 0.0, t27, 0.0, t27, -(t2*(Lcog4*s2x4 + s4*t19)), -t22, t28, 0.0, t28, 0.0, 0.0], _count, (4, 6))
+
+
+def C_many(q, p):
+    """C for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 89 mul, 51 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, _, _, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t1 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t2 = Lcog4*m_4
+    t3 = Lcog4*t2
+    t4 = c4*s4
+    s2x4 = t4 + t4
+    t5 = L_3*m_4
+    t6 = c3*s3
+    s2x3 = t6 + t6
+    t7 = s3*s3 - c3*c3
+    t8 = L_2*m_4
+    t9 = c4*t7
+    t10 = s4*s2x3
+    t11 = c4*s2x3
+    t12 = s4*t7
+    s2x34 = t11 - t12
+    s2x3m4 = t11 + t12
+    s2x3m2x4 = c4*s2x3m4 + s4*(t9 - t10)
+    t13 = 0.125*t3
+    s2x32x4 = c4*s2x34 - s4*(t9 + t10)
+    t14 = t1 + t5
+    t15 = c4*t2 + t14
+    t16 = L_2*t14
+    t17 = c2*t15
+    t18 = s2x4*0.5*t3
+    t19 = L_1*s2*(s4*t2 + t8 + Lcog2*m_2 + L_2*m_3) + L_1*s3*t17
+    t20 = c4*Lcog4*t8
+    t21 = Lcog4*t5
+    t22 = s4*t21
+    t23 = 0.5*t21
+    t24 = s2x34*t23
+    t25 = s2x3m4*t23
+    t26 = t13*s2x32x4 + s2x3*0.125*(4.0*m_4*L_3*L_3 + 2.0*t3 + 4.0*Lcog3*t1) + s2x3m2x4*t13
+    t27 = 2.0*L_3
+    t28 = (c4*8.0*L_2 + s2x4*2.0*Lcog4 + s2x34*t27 - (s2x3m4*t27 + s4*4.0*L_3 - (Lcog4*s2x32x4 - Lcog4*s2x3m2x4)))*0.125*t2
+    t29 = Lcog4*L_1*m_4
+    return _stack([0.0, -t19, -(s3*(t22 + t20 + t18 + t16 + L_1*t17)), t2*s4*(L_3*s3 - L_1*s2) - t2*(L_2 + L_1*c2)*s3*c4, t19, 0.0, -(s3*(t22 + t20 + t16 + t18)), t2*s3*(L_3*s4 - L_2*c4), -(t25 + t24 - (L_1*t15*s2*c3 - t26)), -(t25 + t24 + t26), 0.0, 0.0, -(t29*s4*s2*s3 + t28 + t29*c2*c4), -t28, 0.5*t2*(Lcog4*s2x4 + s4*t27), 0.0], _count, (4, 4))
+
+
+def regressor_many(q, qd, qdd, k, g):
+    """regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 107 mul, 73 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, L_2, L_3 = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gy - s1*gx
+    t2 = qd1 + qd2
+    t3 = t2*t2
+    t4 = c3*t2
+    t5 = s3*t2
+    t6 = qd3*t5
+    t7 = qd3*t4
+    t8 = t5*t5 + qd3*qd3
+    t9 = t4*t5
+    t10 = c4*t4 - s4*qd3
+    t11 = c4*qd3 + s4*t4
+    t12 = qd4 - t5
+    t13 = t11*t11 + t12*t12
+    t14 = t10*t11
+    t15 = t10*t12
+    t16 = t11*t12
+    t17 = qdd1 + qdd2
+    t18 = t7 + s3*t17
+    t19 = qdd3 - t9
+    t20 = t7 + t18
+    t21 = qd4*t10 + c4*qdd3 - s4*(t6 - c3*t17)
+    t22 = qdd4 - t18
+    t23 = t14 - t22
+    t24 = t15 + t21
+    t25 = c1*gx + s1*gy - qd1*qd1*L_1
+    t26 = t1 + qdd1*L_1
+    t27 = c2*t25 + s2*t26
+    t28 = c2*t26 - s2*t25
+    t29 = t27 - t3*L_2
+    t30 = t28 + t17*L_2
+    t31 = c3*gz - s3*t30
+    t32 = s3*gz + c3*t30
+    t33 = t31 + t8*L_3
+    t34 = t32 + t19*L_3
+    t35 = t29 - t20*L_3
+    t36 = c4*t33 - s4*t35
+    t37 = c4*t35 + s4*t33
+    t38 = s3*t31 - c3*t32
+    t39 = L_2*t38
+    t40 = s3*t8 - c3*t19
+    t41 = s3*t29 + L_2*t40
+    t42 = c3*t6
+    t43 = t42 + s3*t18
+    t44 = -(t42 - s3*t7)
+    t45 = s4*t36 - c4*t37
+    t46 = s3*(c4*t36 + s4*t37) - c3*t34
+    t47 = s3*L_3*t45 - L_2*t46
+    t48 = s4*t13 + c4*t23
+    t49 = s3*(c4*t13 - s4*t23) - c3*t24
+    t50 = c3*s4*t34 - s3*(t37 - L_3*t48) - L_2*t49
+    t51 = c4*t16
+    t52 = s4*t16
+    t53 = c3*(t51 + s4*t21) + s3*t14
+    t54 = -(c3*(t51 - s4*t15) + s3*t22)
+    return _stack([0.0, t1, 0.0, qdd1, L_1*(s2*t27 + c2*t28), t28 - L_1*(s2*t3 - c2*t17), 0.0, t17, -(t39 - L_1*(s2*t29 - c2*t38)), -(t41 + L_1*(s2*t20 + c2*t40)), t43, t44, t47 - L_1*(s2*t45 + c2*t46), t50 - L_1*(s2*t48 + c2*t49), t53, t54, 0.0, 0.0, 0.0, 0.0, 0.0, t28, 0.0, t17, -t39, -t41, t43, t44, t47, t50, t53, t54, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t32, -t9, qdd3, L_3*t34, c4*t34 + t24*L_3, -(t52 - c4*t21), t52 + c4*t15, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t37, -t14, t22], _count, (4, 16))
+
+
+def base_regressor_many(q, qd, qdd, k, g):
+    """base_regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 83 mul, 60 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, L_2, L_3 = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gy - s1*gx
+    t2 = qd1 + qd2
+    t3 = t2*t2
+    t4 = c3*t2
+    t5 = s3*t2
+    t6 = qd3*t5
+    t7 = qd3*t4
+    t8 = t5*t5 + qd3*qd3
+    t9 = t4*t5
+    t10 = c4*t4 - s4*qd3
+    t11 = c4*qd3 + s4*t4
+    t12 = qd4 - t5
+    t13 = t11*t11 + t12*t12
+    t14 = t10*t11
+    t15 = t10*t12
+    t16 = t11*t12
+    t17 = qdd1 + qdd2
+    t18 = t7 + s3*t17
+    t19 = qdd3 - t9
+    t20 = t7 + t18
+    t21 = qd4*t10 + c4*qdd3 - s4*(t6 - c3*t17)
+    t22 = qdd4 - t18
+    t23 = t14 - t22
+    t24 = t15 + t21
+    t25 = c1*gx + s1*gy - qd1*qd1*L_1
+    t26 = t1 + qdd1*L_1
+    t27 = c2*t26 - s2*t25
+    t28 = c2*t25 + s2*t26 - t3*L_2
+    t29 = t27 + t17*L_2
+    t30 = s3*gz + c3*t29
+    t31 = t30 + t19*L_3
+    t32 = c4*(t28 - t20*L_3) + s4*(c3*gz - s3*t29 + t8*L_3)
+    t33 = s3*t8 - c3*t19
+    t34 = s3*t28 + L_2*t33
+    t35 = c3*t6
+    t36 = t35 + s3*t18
+    t37 = -(t35 - s3*t7)
+    t38 = s4*t13 + c4*t23
+    t39 = s3*(c4*t13 - s4*t23) - c3*t24
+    t40 = c3*s4*t31 - s3*(t32 - L_3*t38) - L_2*t39
+    t41 = c4*t16
+    t42 = s4*t16
+    t43 = c3*(t41 + s4*t21) + s3*t14
+    t44 = -(c3*(t41 - s4*t15) + s3*t22)
+    return _stack([t1, qdd1, t27 - L_1*(s2*t3 - c2*t17), t17, -(t34 + L_1*(s2*t20 + c2*t33)), t36, t37, t40 - L_1*(s2*t38 + c2*t39), t43, t44, 0.0, 0.0, t27, t17, -t34, t36, t37, t40, t43, t44, 0.0, 0.0, 0.0, 0.0, t30, -t9, qdd3, c4*t31 + t24*L_3, -(t42 - c4*t21), t42 + c4*t15, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t32, -t14, t22], _count, (4, 10))

@@ -88,6 +88,23 @@ def _parameters(p, names=None, label="p"):
     return _vector(p, len(names), label)
 
 
+def _states(x, n, name, count=None):
+    """x as n columns of S states: an array (or nested sequence) of shape (S, n), one state per row."""
+    values = np.asarray(x, dtype=float)
+    if values.ndim != 2 or values.shape[1] != n or (count is not None and values.shape[0] != count):
+        rows = "S" if count is None else str(count)
+        raise ValueError(f"{name}: expected an array of shape ({rows}, {n}), got shape {values.shape}")
+    return values.T
+
+
+def _stack(values, count, shape):
+    """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
+    out = np.empty((count, len(values)))
+    for i, value in enumerate(values):
+        out[:, i] = value
+    return out.reshape((count, *shape))
+
+
 def mass_matrix(q, p):
     """The mass matrix M(q), N x N.
 
@@ -661,3 +678,588 @@ def base_parameters(p):
     t8 = m_4*t7 + Lcog2*t2 + m_3*t7
     t9 = Lcog3*t3 + m_4*L_3*L_3
     return np.array([L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t6 + m_3*t6 + Lcog1*t1 + m_2*t6, L_2*m_4 + t2 + L_2*m_3, t8, t8, t3 + L_3*m_4, t9, t9, t4, t5, t5])
+
+
+def mass_matrix_many(q, p):
+    """mass_matrix for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 42 mul, 44 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    t7 = c4*t3
+    t8 = s4*t3
+    t9 = t6*s4*s4
+    t10 = L_3*m_4
+    t11 = L_3*(t7 + t7 + t10)
+    t12 = t6*c4*s4 + L_3*t8
+    t13 = m_3 + m_4
+    t14 = t2 + t7 + t10
+    t15 = t5 + t6 - t9 + t11
+    t16 = t5 + t6 + t11
+    t17 = s3*t8
+    t18 = c3*t14 - t17
+    t19 = s3*t14 + c3*t8
+    t20 = s3*s3
+    t21 = c3*s3
+    t22 = t9 - t15
+    t23 = t20*t22 - t12*(t21 + t21)
+    t24 = L_2*t13
+    t25 = L_2*(t18 + t18 + t24)
+    t26 = t4 + t15 + t23 + t25
+    t27 = c2*(t1 + t18 + t24) - s2*t19
+    t28 = c2*s2
+    t29 = t16 + L_2*t18
+    t30 = t6 + L_3*t7
+    t31 = t30 - L_2*(t17 - c3*t7)
+    return _stack([Lcog1*Lcog1*m_1 + t26 + s2*s2*(t9 - t23 - t26) + (t21*t22 - t12*(1.0 - (t20 + t20)) - L_2*t19)*(t28 + t28) + L_1*(t27 + t27 + L_1*(m_2 + t13)), 0.0, 0.0, 0.0, 0.0, t4 + t16 + t25, t29, t31, 0.0, t29, t16, t30, 0.0, t31, t30, t6], _count, (4, 4))
+
+
+def gravity_many(q, p, g):
+    """gravity for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 49 mul, 29 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = Lcog4*m_4
+    c34 = c3*c4 - s3*s4
+    s34 = s3*c4 + c3*s4
+    t2 = Lcog3*m_3 + L_3*m_4
+    s234 = c2*s34 + s2*c34
+    t3 = L_2*m_4 + Lcog2*m_2 + L_2*m_3
+    t4 = t2*(c2*c3 - s2*s3)
+    t5 = c2*t3
+    t6 = t1*(c2*c34 - s2*s34)
+    t7 = t6 + t5 + t4 + L_1*m_4 + L_1*m_3 + Lcog1*m_1 + L_1*m_2
+    t8 = t2*(s2*c3 + c2*s3)
+    t9 = t1*s234
+    t10 = t9 + t8 + s2*t3
+    t11 = t8 + t9
+    return _stack([-(gx*s1*t7 - gy*c1*t7), gz*(t6 + t4 + t5) - (gx*c1*t10 + gy*s1*t10), gz*(t4 + t6) - (gx*c1*t11 + gy*s1*t11), gz*t6 - (gx*t1*c1*s234 + gy*t1*s1*s234)], _count, (4,))
+
+
+def velocity_terms_many(q, qd, p):
+    """velocity_terms for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 93 mul, 53 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, _, _, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = L_1*qd1*qd1
+    t5 = s2*t4
+    t6 = s2*qd1
+    t7 = c2*qd1
+    t8 = qd2*t7
+    t9 = qd2*t6
+    t10 = t6*t7
+    t11 = t9 + t9
+    t12 = t1*t11
+    t13 = L_2*t11
+    t14 = c2*t4 + L_2*(t7*t7 + qd2*qd2)
+    t15 = t5 + L_2*t10
+    t16 = c3*t14 - s3*t15
+    t17 = c3*t15 + s3*t14
+    t18 = c3*t6 + s3*t7
+    t19 = c3*t7 - s3*t6
+    t20 = qd2 + qd3
+    t21 = c3*t9 + s3*t8 + qd3*t18
+    t22 = t19*t19 + t20*t20
+    t23 = t18*t19
+    t24 = t21 + t18*t20
+    t25 = m_3*t17 + t2*t23
+    t26 = m_3*t13 + t2*t24
+    t27 = t16 + L_3*t22
+    t28 = t17 + L_3*t23
+    t29 = c4*t18 + s4*t19
+    t30 = c4*t19 - s4*t18
+    t31 = qd4 + t20
+    t32 = m_4*(c4*t27 - s4*t28) + t3*(t30*t30 + t31*t31)
+    t33 = m_4*(c4*t28 + s4*t27) + t3*t29*t30
+    t34 = m_4*(t13 + L_3*t24) + t3*(c4*t21 + s4*(c3*t8 - s3*t9 + qd3*t19) + qd4*t29 + t29*t31)
+    t35 = Lcog4*t34
+    t36 = Lcog4*t33
+    t37 = s4*t32 - c4*t33
+    t38 = s4*t35
+    t39 = t26 + t34
+    t40 = Lcog3*t26 + c4*t35 + L_3*t34
+    t41 = Lcog3*t25 + t36 - L_3*t37
+    return _stack([s2*(c3*t38 + s3*t40) - c2*(Lcog2*t12 - (s3*t38 - c3*t40 - L_2*t39)) - L_1*(t12 + t39), Lcog2*(m_2*t5 + t1*t10) + t41 - L_2*(s3*(m_3*t16 + t2*t22 + c4*t32 + s4*t33) - c3*(t25 - t37)), t41, t36], _count, (4,))
+
+
+def inverse_dynamics_many(q, qd, qdd, p, g):
+    """inverse_dynamics for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 107 mul, 70 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = c1*gy - s1*gx
+    t5 = s2*qd1
+    t6 = c2*qd1
+    t7 = qd2*t5
+    t8 = c3*t5 + s3*t6
+    t9 = c3*t6 - s3*t5
+    t10 = qd2 + qd3
+    t11 = t9*t9 + t10*t10
+    t12 = c4*t8 + s4*t9
+    t13 = c4*t9 - s4*t8
+    t14 = qd4 + t10
+    t15 = c1*gx + s1*gy - L_1*qd1*qd1
+    t16 = t4 + L_1*qdd1
+    t17 = c2*gz - s2*t15
+    t18 = qd2*t6 + s2*qdd1
+    t19 = t7 - c2*qdd1
+    t20 = qdd2 + t5*t6
+    t21 = t7 + t19
+    t22 = m_2*t16 - t1*t21
+    t23 = L_2*(t6*t6 + qd2*qd2) - (s2*gz + c2*t15)
+    t24 = t17 + L_2*t20
+    t25 = t16 - L_2*t21
+    t26 = c3*t23 - s3*t24
+    t27 = c3*t24 + s3*t23
+    t28 = qd3*t8 + c3*t19 + s3*t18
+    t29 = qdd2 + qdd3
+    t30 = t8*t9 + t29
+    t31 = t8*t10 + t28
+    t32 = m_3*t27 + t2*t30
+    t33 = m_3*t25 - t2*t31
+    t34 = L_3*t11 + t26
+    t35 = t27 + L_3*t30
+    t36 = t3*(t13*t13 + t14*t14) + m_4*(c4*t34 - s4*t35)
+    t37 = m_4*(c4*t35 + s4*t34) + t3*(t12*t13 + qdd4 + t29)
+    t38 = m_4*(t25 - L_3*t31) - t3*(t12*t14 + qd4*t12 + c4*t28 + s4*(qd3*t9 + c3*t18 - s3*t19))
+    t39 = Lcog4*t38
+    t40 = Lcog4*t37
+    t41 = s4*t36 - c4*t37
+    t42 = s4*t39
+    t43 = t33 + t38
+    t44 = Lcog3*t33 + c4*t39 + L_3*t38
+    t45 = Lcog3*t32 + t40 - L_3*t41
+    return _stack([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) - (s2*(c3*t42 + s3*t44) - c2*(Lcog2*t22 - (s3*t42 - c3*t44 - L_2*t43)) - L_1*(t22 + t43)), Lcog2*(m_2*t17 + t1*t20) + t45 - L_2*(s3*(t2*t11 + m_3*t26 + c4*t36 + s4*t37) - c3*(t32 - t41)), t45, t40], _count, (4,))
+
+
+def forward_dynamics_many(q, qd, tau, p, g):
+    """forward_dynamics for S states: q, qd, tau of shape (S, N), one state per row.
+
+    Operations per state: 162 mul, 119 add, 8 sin/cos, 4 div, 4 sqrt."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _tau = _states(tau, 4, "tau", _count)
+    tau1, tau2, tau3, tau4 = _tau
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    t7 = c4*t3
+    t8 = s4*t3
+    t9 = t6*s4*s4
+    t10 = L_3*m_4
+    t11 = L_3*(t7 + t7 + t10)
+    t12 = t6*c4*s4 + L_3*t8
+    t13 = m_3 + m_4
+    t14 = t2 + t7 + t10
+    t15 = t5 + t6 - t9 + t11
+    t16 = t5 + t6 + t11
+    t17 = s3*t8
+    t18 = c3*t14 - t17
+    t19 = s3*t14 + c3*t8
+    t20 = s3*s3
+    t21 = c3*s3
+    t22 = t9 - t15
+    t23 = t20*t22 - t12*(t21 + t21)
+    t24 = L_2*t13
+    t25 = L_2*(t18 + t18 + t24)
+    t26 = t4 + t15 + t23 + t25
+    t27 = t4 + t16 + t25
+    if not np.all(t27 > 0.0):
+        raise np.linalg.LinAlgError("dneperpparpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+    t28 = c2*(t1 + t18 + t24) - s2*t19
+    t29 = c2*s2
+    t30 = Lcog1*Lcog1*m_1 + t26 + s2*s2*(t9 - t23 - t26) + (t21*t22 - t12*(1.0 - (t20 + t20)) - L_2*t19)*(t29 + t29) + L_1*(t28 + t28 + L_1*(m_2 + t13))
+    if not np.all(t30 > 0.0):
+        raise np.linalg.LinAlgError("dneperpparpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+    t31 = t6 + L_3*t7
+    t32 = c1*gy - s1*gx
+    t33 = s2*qd1
+    t34 = c2*qd1
+    t35 = qd2*t34
+    t36 = qd2*t33
+    t37 = t33*t34
+    t38 = t36 + t36
+    t39 = c3*t33 + s3*t34
+    t40 = c3*t34 - s3*t33
+    t41 = qd2 + qd3
+    t42 = c3*t36 + s3*t35 + qd3*t39
+    t43 = t40*t40 + t41*t41
+    t44 = t39*t40
+    t45 = t42 + t39*t41
+    t46 = c4*t39 + s4*t40
+    t47 = c4*t40 - s4*t39
+    t48 = qd4 + t41
+    t49 = c1*gx + s1*gy - L_1*qd1*qd1
+    t50 = c2*gz - s2*t49
+    t51 = L_2*(t34*t34 + qd2*qd2) - (s2*gz + c2*t49)
+    t52 = m_2*t32 - t1*t38
+    t53 = L_2*t37 + t50
+    t54 = t32 - L_2*t38
+    t55 = c3*t51 - s3*t53
+    t56 = s3*t51 + c3*t53
+    t57 = t2*t44 + m_3*t56
+    t58 = t2*t45 - m_3*t54
+    t59 = L_3*t43 + t55
+    t60 = L_3*t44 + t56
+    t61 = t3*(t47*t47 + t48*t48) + m_4*(c4*t59 - s4*t60)
+    t62 = t3*t46*t47 + m_4*(c4*t60 + s4*t59)
+    t63 = t3*(c4*t42 + s4*(c3*t35 - s3*t36 + qd3*t40) + qd4*t46 + t46*t48) + m_4*(L_3*t45 - t54)
+    t64 = Lcog4*t63
+    t65 = Lcog4*t62
+    t66 = s4*t61 - c4*t62
+    t67 = s4*t64
+    t68 = t58 + t63
+    t69 = Lcog3*t58 + c4*t64 + L_3*t63
+    t70 = Lcog3*t57 + t65 - L_3*t66
+    t71 = 1.0/np.sqrt(t30)
+    t72 = 1.0/np.sqrt(t27)
+    t73 = (t16 + L_2*t18)*t72
+    t74 = (t31 - L_2*(t17 - c3*t7))*t72
+    t75 = t16 - t73*t73
+    if not np.all(t75 > 0.0):
+        raise np.linalg.LinAlgError("dneperpparpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+    t76 = 1.0/np.sqrt(t75)
+    t77 = t76*(t31 - t73*t74)
+    t78 = t6 - (t74*t74 + t77*t77)
+    if not np.all(t78 > 0.0):
+        raise np.linalg.LinAlgError("dneperpparpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+    t79 = 1.0/np.sqrt(t78)
+    t80 = (tau2 - (Lcog2*(t1*t37 + m_2*t50) + t70 - L_2*(s3*(t2*t43 + m_3*t55 + c4*t61 + s4*t62) - c3*(t57 - t66))))*t72
+    t81 = t76*(tau3 - t70 - t73*t80)
+    t82 = t79*t79*(tau4 - t65 - (t74*t80 + t77*t81))
+    t83 = t76*(t81 - t77*t82)
+    return _stack([t71*(tau1 - (Lcog1*m_1*t32 + s2*(c3*t67 + s3*t69) + c2*(Lcog2*t52 + s3*t67 - c3*t69 - L_2*t68) + L_1*(t52 - t68)))*t71, t72*(t80 - (t73*t83 + t74*t82)), t83, t82], _count, (4,))
+
+
+def B_many(q, p):
+    """B for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 82 mul, 48 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, _, _, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = L_3*m_4
+    t5 = c2*s2
+    s2x2 = t5 + t5
+    t6 = L_2*L_2
+    t7 = s2*s2 - c2*c2
+    t8 = c3*t7 + s3*s2x2
+    s2x23 = c3*s2x2 - s3*t7
+    t9 = c3*t8 + s3*s2x23
+    s2x22x3 = c3*s2x23 - s3*t8
+    s34 = s3*c4 + c3*s4
+    s2x234 = c4*s2x23 - s4*t8
+    t10 = t2 + t4
+    t11 = L_2*t10
+    s2x22x34 = c4*s2x22x3 - s4*t9
+    s2x22x32x4 = c4*s2x22x34 - s4*(c4*t9 + s4*s2x22x3)
+    s234 = c2*s34 + s2*(c3*c4 - s3*s4)
+    t12 = L_2*m_4
+    t13 = Lcog4*t12
+    t14 = L_2*s34 + L_3*s4
+    t15 = s2x22x3*(Lcog3*t2 + m_4*L_3*L_3)
+    t16 = Lcog4*t3*s2x22x32x4
+    t17 = (s2*c3 + c2*s3)*2.0*L_1*t10
+    t18 = s234*2.0*Lcog4*L_1*m_4
+    t19 = 2.0*Lcog4*t4
+    t20 = s2x22x34*t19
+    t21 = -(t14*2.0*t3)
+    t22 = s4*t19
+    t23 = -t22
+    return _stack([-(t20 + s2x234*2.0*t13 + t18 + s2x23*2.0*t11 + s2*2.0*L_1*(t12 + t1 + L_2*m_3) + t17 + t16 + t15 + s2x2*(m_4*t6 + Lcog2*t1 + m_3*t6)), -(s2x234*t13 + s34*t13 + s2x23*t11 + s3*t11 + t20 + t18 + t17 + t15 + t16), -(t3*(s234*2.0*L_1 + Lcog4*s2x22x32x4 + L_3*s2x22x34 + t14 + L_2*s2x234)), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -((s3*t10 + t3*s34)*2.0*L_2), t21, t21, 0.0, 0.0, 0.0, 0.0, t23, t23, 0.0, 0.0, 0.0, t22, 0.0, 0.0], _count, (4, 6))
+
+
+def C_many(q, p):
+    """C for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 80 mul, 45 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, _, _, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = L_3*m_4
+    t5 = c2*s2
+    s2x2 = t5 + t5
+    t6 = L_2*L_2
+    t7 = s2*s2 - c2*c2
+    t8 = c3*t7 + s3*s2x2
+    s2x23 = c3*s2x2 - s3*t7
+    t9 = c3*t8 + s3*s2x23
+    s2x22x3 = c3*s2x23 - s3*t8
+    s34 = s3*c4 + c3*s4
+    s2x234 = c4*s2x23 - s4*t8
+    t10 = t2 + t4
+    t11 = L_2*t10
+    s2x22x34 = c4*s2x22x3 - s4*t9
+    s2x22x32x4 = c4*s2x22x34 - s4*(c4*t9 + s4*s2x22x3)
+    s234 = c2*s34 + s2*(c3*c4 - s3*s4)
+    t12 = L_2*m_4
+    t13 = s2x22x3*0.5*(Lcog3*t2 + m_4*L_3*L_3)
+    t14 = (s2*c3 + c2*s3)*L_1*t10
+    t15 = s2x22x32x4*0.5*Lcog4*t3
+    t16 = s234*Lcog4*L_1*m_4
+    t17 = Lcog4*t12
+    t18 = Lcog4*t4
+    t19 = s2x22x34*t18
+    t20 = L_2*(s3*t10 + t3*s34)
+    t21 = L_2*s34 + L_3*s4
+    t22 = t3*t21
+    t23 = 0.5*t11
+    t24 = 0.5*t17
+    t25 = s4*t18
+    return _stack([0.0, 0.0, 0.0, 0.0, t19 + s2x234*t17 + t16 + t15 + s2x23*t11 + s2*L_1*(t12 + t1 + L_2*m_3) + t14 + t13 + s2x2*0.5*(m_4*t6 + Lcog2*t1 + m_3*t6), 0.0, -t20, -t22, s2x234*t24 + s34*t24 + s2x23*t23 + s3*t23 + t19 + t16 + t15 + t13 + t14, t20, 0.0, -t25, (s234*2.0*L_1 + Lcog4*s2x22x32x4 + L_3*s2x22x34 + t21 + L_2*s2x234)*0.5*t3, t22, t25, 0.0], _count, (4, 4))
+
+
+def regressor_many(q, qd, qdd, k, g):
+    """regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 144 mul, 91 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, L_2, L_3 = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gy - s1*gx
+    t2 = s2*qd1
+    t3 = c2*qd1
+    t4 = qd2*t3
+    t5 = qd2*t2
+    t6 = t2*t3
+    t7 = c3*t2 + s3*t3
+    t8 = c3*t3 - s3*t2
+    t9 = qd2 + qd3
+    t10 = t8*t8 + t9*t9
+    t11 = t7*t8
+    t12 = t7*t9
+    t13 = t8*t9
+    t14 = c4*t7 + s4*t8
+    t15 = c4*t8 - s4*t7
+    t16 = qd4 + t9
+    t17 = t15*t15 + t16*t16
+    t18 = t14*t15
+    t19 = t14*t16
+    t20 = t15*t16
+    t21 = t4 + s2*qdd1
+    t22 = t5 - c2*qdd1
+    t23 = t5 + t22
+    t24 = qd3*t7 + c3*t22 + s3*t21
+    t25 = qdd2 + qdd3
+    t26 = t11 + t25
+    t27 = t12 + t24
+    t28 = qd4*t14 + c4*t24 + s4*(qd3*t8 + c3*t21 - s3*t22)
+    t29 = qdd4 + t25
+    t30 = t18 + t29
+    t31 = t19 + t28
+    t32 = c1*gx + s1*gy - qd1*qd1*L_1
+    t33 = t1 + qdd1*L_1
+    t34 = c2*gz - s2*t32
+    t35 = s2*gz + c2*t32 - (t3*t3 + qd2*qd2)*L_2
+    t36 = t34 + (qdd2 + t6)*L_2
+    t37 = t33 - t23*L_2
+    t38 = c3*t35 + s3*t36
+    t39 = c3*t36 - s3*t35
+    t40 = t38 - t10*L_3
+    t41 = t39 + t26*L_3
+    t42 = t37 - t27*L_3
+    t43 = c4*t40 + s4*t41
+    t44 = c4*t41 - s4*t40
+    t45 = s2*t4
+    t46 = c3*t13
+    t47 = s3*t13
+    t48 = s4*t43 + c4*t44
+    t49 = L_3*t42
+    t50 = L_3*t48
+    t51 = s4*t17 - c4*t30
+    t52 = s4*t42
+    t53 = c4*t42 - t31*L_3
+    t54 = t44 - L_3*t51
+    t55 = c4*t20
+    t56 = t55 - s4*t28
+    t57 = s4*t20
+    t58 = t57 + c4*t28
+    t59 = t55 + s4*t19
+    t60 = t57 - c4*t19
+    return _stack([0.0, t1, 0.0, qdd1, L_1*t33, c2*t33 - t23*L_1, -(t45 + c2*t22), t45 - c2*t5, c2*L_2*t37 + L_1*t37, -(s2*s3*t37 - c2*(c3*t37 - t27*L_2) + t27*L_1), -(s2*(t46 - s3*t24) + c2*(t47 + c3*t24)), s2*(t46 + s3*t12) + c2*(t47 - c3*t12), -(s2*s3*t49 - c2*(c3*t49 + L_2*t42) - L_1*t42), -(s2*(c3*t52 + s3*t53) + c2*(s3*t52 - c3*t53 + t31*L_2) + t31*L_1), -(s2*(c3*t56 - s3*t58) + c2*(s3*t56 + c3*t58)), s2*(c3*t59 - s3*t60) + c2*(s3*t59 + c3*t60), 0.0, 0.0, 0.0, 0.0, 0.0, t34, t6, qdd2, L_2*(s3*t38 + c3*t39), t39 - L_2*(s3*t10 - c3*t26), t11, t25, t50 + L_2*(s3*(c4*t43 - s4*t44) + c3*t48), t54 - L_2*(s3*(c4*t17 + s4*t30) + c3*t51), t18, t29, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t39, t11, t25, t50, t54, t18, t29, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t44, t18, t29], _count, (4, 16))
+
+
+def base_regressor_many(q, qd, qdd, k, g):
+    """base_regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 120 mul, 80 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, L_2, L_3 = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gy - s1*gx
+    t2 = s2*qd1
+    t3 = c2*qd1
+    t4 = qd2*t3
+    t5 = qd2*t2
+    t6 = t2*t3
+    t7 = c3*t2 + s3*t3
+    t8 = c3*t3 - s3*t2
+    t9 = qd2 + qd3
+    t10 = t8*t8 + t9*t9
+    t11 = t7*t8
+    t12 = t7*t9
+    t13 = t8*t9
+    t14 = c4*t7 + s4*t8
+    t15 = c4*t8 - s4*t7
+    t16 = qd4 + t9
+    t17 = t15*t15 + t16*t16
+    t18 = t14*t15
+    t19 = t14*t16
+    t20 = t15*t16
+    t21 = t4 + s2*qdd1
+    t22 = t5 - c2*qdd1
+    t23 = t5 + t22
+    t24 = qd3*t7 + c3*t22 + s3*t21
+    t25 = qdd2 + qdd3
+    t26 = t11 + t25
+    t27 = t12 + t24
+    t28 = qd4*t14 + c4*t24 + s4*(qd3*t8 + c3*t21 - s3*t22)
+    t29 = qdd4 + t25
+    t30 = t18 + t29
+    t31 = t19 + t28
+    t32 = c1*gx + s1*gy - qd1*qd1*L_1
+    t33 = t1 + qdd1*L_1
+    t34 = c2*gz - s2*t32
+    t35 = s2*gz + c2*t32 - (t3*t3 + qd2*qd2)*L_2
+    t36 = t34 + (qdd2 + t6)*L_2
+    t37 = t33 - t23*L_2
+    t38 = c3*t36 - s3*t35
+    t39 = t37 - t27*L_3
+    t40 = c4*(t38 + t26*L_3) - s4*(c3*t35 + s3*t36 - t10*L_3)
+    t41 = s2*t4
+    t42 = c3*t13
+    t43 = s3*t13
+    t44 = s4*t17 - c4*t30
+    t45 = s4*t39
+    t46 = c4*t39 - t31*L_3
+    t47 = t40 - L_3*t44
+    t48 = c4*t20
+    t49 = t48 - s4*t28
+    t50 = s4*t20
+    t51 = t50 + c4*t28
+    t52 = t48 + s4*t19
+    t53 = t50 - c4*t19
+    return _stack([t1, qdd1, c2*t33 - t23*L_1, -(t41 + c2*t22), t41 - c2*t5, -(s2*s3*t37 - c2*(c3*t37 - t27*L_2) + t27*L_1), -(s2*(t42 - s3*t24) + c2*(t43 + c3*t24)), s2*(t42 + s3*t12) + c2*(t43 - c3*t12), -(s2*(c3*t45 + s3*t46) + c2*(s3*t45 - c3*t46 + t31*L_2) + t31*L_1), -(s2*(c3*t49 - s3*t51) + c2*(s3*t49 + c3*t51)), s2*(c3*t52 - s3*t53) + c2*(s3*t52 + c3*t53), 0.0, 0.0, t34, t6, qdd2, t38 - L_2*(s3*t10 - c3*t26), t11, t25, t47 - L_2*(s3*(c4*t17 + s4*t30) + c3*t44), t18, t29, 0.0, 0.0, 0.0, 0.0, 0.0, t38, t11, t25, t47, t18, t29, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t40, t18, t29], _count, (4, 11))

@@ -88,6 +88,23 @@ def _parameters(p, names=None, label="p"):
     return _vector(p, len(names), label)
 
 
+def _states(x, n, name, count=None):
+    """x as n columns of S states: an array (or nested sequence) of shape (S, n), one state per row."""
+    values = np.asarray(x, dtype=float)
+    if values.ndim != 2 or values.shape[1] != n or (count is not None and values.shape[0] != count):
+        rows = "S" if count is None else str(count)
+        raise ValueError(f"{name}: expected an array of shape ({rows}, {n}), got shape {values.shape}")
+    return values.T
+
+
+def _stack(values, count, shape):
+    """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
+    out = np.empty((count, len(values)))
+    for i, value in enumerate(values):
+        out[:, i] = value
+    return out.reshape((count, *shape))
+
+
 def mass_matrix(q, p):
     """The mass matrix M(q), N x N.
 
@@ -744,3 +761,671 @@ def base_parameters(p):
     t8 = m_4*t7 + Lcog2*t2 + m_3*t7
     t9 = Lcog3*t3 + m_4*L_3*L_3
     return np.array([L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t6 + m_3*t6 + Lcog1*t1 + m_2*t6, L_2*m_4 + t2 + L_2*m_3, t8, t8, t3 + L_3*m_4, t9, t9, t4, t5, t5])
+
+
+def mass_matrix_many(q, p):
+    """mass_matrix for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 50 mul, 44 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    t7 = c4*t3
+    t8 = s4*t3
+    t9 = t6*s4*s4
+    t10 = L_3*m_4
+    t11 = L_3*(t7 + t7 + t10)
+    t12 = t6*c4*s4 + L_3*t8
+    t13 = m_3 + m_4
+    t14 = t2 + t7 + t10
+    t15 = t5 + t6 + t11
+    t16 = t5 + t6 - t9 + t11
+    t17 = c3*t14
+    t18 = s3*t14
+    t19 = t9 - t15
+    t20 = s3*s3*t19
+    t21 = c3*t12
+    t22 = L_2*t13
+    t23 = L_2*(t17 + t17 + t22)
+    t24 = t4 + t15 + t20 + t23
+    t25 = c2*(t1 + t17 + t22) - s2*t18
+    t26 = c2*s2
+    t27 = c2*s3*t12
+    t28 = -(s2*(t21 + L_2*t8) + t27)
+    t29 = t16 + L_2*t17
+    t30 = -(t27 + s2*t21)
+    t31 = t6 + L_3*t7
+    t32 = -(L_2*s3*t8)
+    t33 = s2*s3*t31 - c2*(c3*t31 + L_2*t7) - L_1*t7
+    return _stack([Lcog1*Lcog1*m_1 + t24 + s2*s2*(t9 - t20 - t24) + (c3*s3*t19 - L_2*t18)*(t26 + t26) + L_1*(t25 + t25 + L_1*(m_2 + t13)), t28, t30, t33, t28, t4 + t16 + t23, t29, t32, t30, t29, t16, 0.0, t33, t32, 0.0, t6], _count, (4, 4))
+
+
+def gravity_many(q, p, g):
+    """gravity for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 51 mul, 29 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gx + s1*gy
+    t2 = c1*gy - s1*gx
+    t3 = c2*t1 + s2*gz
+    t4 = c2*gz - s2*t1
+    t5 = m_2*t2
+    t6 = c3*t3 + s3*t4
+    t7 = c3*t4 - s3*t3
+    t8 = m_3*t7
+    t9 = m_3*t2
+    t10 = m_4*(c4*t6 - s4*t2)
+    t11 = m_4*(c4*t2 + s4*t6)
+    t12 = m_4*t7
+    t13 = Lcog4*t12
+    t14 = Lcog4*t11
+    t15 = s4*t10 - c4*t11
+    t16 = s4*t13
+    t17 = t9 - t15
+    t18 = Lcog3*t9 + t14 - L_3*t15
+    t19 = Lcog3*t8 + c4*t13 + L_3*t12
+    return _stack([Lcog1*m_1*t2 - (s2*(c3*t16 + s3*t18) - c2*(Lcog2*t5 - (s3*t16 - c3*t18 - L_2*t17)) - L_1*(t5 + t17)), Lcog2*m_2*t4 + t19 + L_2*(s3*(m_3*t6 + c4*t10 + s4*t11) + c3*(t8 + t12)), t19, -t14], _count, (4,))
+
+
+def velocity_terms_many(q, qd, p):
+    """velocity_terms for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 92 mul, 54 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, _, _, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = L_1*qd1*qd1
+    t5 = s2*t4
+    t6 = s2*qd1
+    t7 = c2*qd1
+    t8 = qd2*t7
+    t9 = qd2*t6
+    t10 = t6*t7
+    t11 = t9 + t9
+    t12 = t1*t11
+    t13 = L_2*t11
+    t14 = c2*t4 + L_2*(t7*t7 + qd2*qd2)
+    t15 = t5 + L_2*t10
+    t16 = c3*t14 - s3*t15
+    t17 = c3*t15 + s3*t14
+    t18 = c3*t6 + s3*t7
+    t19 = c3*t7 - s3*t6
+    t20 = qd2 + qd3
+    t21 = c3*t9 + s3*t8 + qd3*t18
+    t22 = t19*t19 + t20*t20
+    t23 = t18*t19
+    t24 = t21 + t18*t20
+    t25 = m_3*t17 + t2*t23
+    t26 = m_3*t13 + t2*t24
+    t27 = t16 + L_3*t22
+    t28 = t13 + L_3*t24
+    t29 = c4*t18 + s4*t20
+    t30 = c4*t20 - s4*t18
+    t31 = qd4 - t19
+    t32 = m_4*(c4*t27 - s4*t28) + t3*(t30*t30 + t31*t31)
+    t33 = m_4*(c4*t28 + s4*t27) + t3*(t21 + t29*t30)
+    t34 = m_4*(t17 + L_3*t23) - t3*(s4*(c3*t8 - s3*t9 + qd3*t19) + qd4*t29 + t29*t31)
+    t35 = Lcog4*t34
+    t36 = Lcog4*t33
+    t37 = s4*t32 - c4*t33
+    t38 = s4*t35
+    t39 = t26 - t37
+    t40 = Lcog3*t26 + t36 - L_3*t37
+    t41 = Lcog3*t25 + c4*t35 + L_3*t34
+    return _stack([-(s2*(c3*t38 - s3*t40) + c2*(Lcog2*t12 + s3*t38 + c3*t40 + L_2*t39) + L_1*(t12 + t39)), Lcog2*(m_2*t5 + t1*t10) + t41 - L_2*(s3*(m_3*t16 + t2*t22 + c4*t32 + s4*t33) - c3*(t25 + t34)), t41, t36], _count, (4,))
+
+
+def inverse_dynamics_many(q, qd, qdd, p, g):
+    """inverse_dynamics for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 107 mul, 71 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = c1*gy - s1*gx
+    t5 = s2*qd1
+    t6 = c2*qd1
+    t7 = qd2*t5
+    t8 = c3*t5 + s3*t6
+    t9 = c3*t6 - s3*t5
+    t10 = qd2 + qd3
+    t11 = t9*t9 + t10*t10
+    t12 = c4*t8 + s4*t10
+    t13 = c4*t10 - s4*t8
+    t14 = qd4 - t9
+    t15 = c1*gx + s1*gy - L_1*qd1*qd1
+    t16 = t4 + L_1*qdd1
+    t17 = c2*gz - s2*t15
+    t18 = qd2*t6 + s2*qdd1
+    t19 = t7 - c2*qdd1
+    t20 = qdd2 + t5*t6
+    t21 = t7 + t19
+    t22 = m_2*t16 - t1*t21
+    t23 = L_2*(t6*t6 + qd2*qd2) - (s2*gz + c2*t15)
+    t24 = t17 + L_2*t20
+    t25 = t16 - L_2*t21
+    t26 = c3*t23 - s3*t24
+    t27 = c3*t24 + s3*t23
+    t28 = qd3*t8 + c3*t19 + s3*t18
+    t29 = qdd2 + qdd3
+    t30 = t8*t9 + t29
+    t31 = t8*t10 + t28
+    t32 = m_3*t27 + t2*t30
+    t33 = m_3*t25 - t2*t31
+    t34 = L_3*t11 + t26
+    t35 = t25 - L_3*t31
+    t36 = t3*(t13*t13 + t14*t14) + m_4*(c4*t34 + s4*t35)
+    t37 = m_4*(c4*t35 - s4*t34) - t3*(t12*t13 + qdd4 + t28)
+    t38 = m_4*(t27 + L_3*t30) - t3*(t12*t14 + qd4*t12 - (c4*t29 - s4*(qd3*t9 + c3*t18 - s3*t19)))
+    t39 = Lcog4*t38
+    t40 = Lcog4*t37
+    t41 = s4*t36 + c4*t37
+    t42 = s4*t39
+    t43 = t33 + t41
+    t44 = Lcog3*t33 + t40 + L_3*t41
+    t45 = Lcog3*t32 + c4*t39 + L_3*t38
+    return _stack([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) - (s2*(c3*t42 + s3*t44) - c2*(Lcog2*t22 - (s3*t42 - c3*t44 - L_2*t43)) - L_1*(t22 + t43)), Lcog2*(m_2*t17 + t1*t20) + t45 - L_2*(s3*(t2*t11 + m_3*t26 + c4*t36 - s4*t37) - c3*(t32 + t38)), t45, -t40], _count, (4,))
+
+
+def forward_dynamics_many(q, qd, tau, p, g):
+    """forward_dynamics for S states: q, qd, tau of shape (S, N), one state per row.
+
+    Operations per state: 184 mul, 127 add, 8 sin/cos, 4 div, 4 sqrt."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _tau = _states(tau, 4, "tau", _count)
+    tau1, tau2, tau3, tau4 = _tau
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    t7 = c4*t3
+    t8 = s4*t3
+    t9 = t6*s4*s4
+    t10 = L_3*m_4
+    t11 = L_3*(t7 + t7 + t10)
+    t12 = t6*c4*s4 + L_3*t8
+    t13 = m_3 + m_4
+    t14 = t2 + t7 + t10
+    t15 = t5 + t6 + t11
+    t16 = t5 + t6 - t9 + t11
+    t17 = c3*t14
+    t18 = s3*t14
+    t19 = t9 - t15
+    t20 = s3*s3*t19
+    t21 = c3*t12
+    t22 = L_2*t13
+    t23 = L_2*(t17 + t17 + t22)
+    t24 = t4 + t15 + t20 + t23
+    t25 = c2*(t1 + t17 + t22) - s2*t18
+    t26 = c2*s2
+    t27 = c2*s3*t12
+    t28 = Lcog1*Lcog1*m_1 + t24 + s2*s2*(t9 - t20 - t24) + (c3*s3*t19 - L_2*t18)*(t26 + t26) + L_1*(t25 + t25 + L_1*(m_2 + t13))
+    if not np.all(t28 > 0.0):
+        raise np.linalg.LinAlgError("dneperpparperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+    t29 = t6 + L_3*t7
+    t30 = c1*gy - s1*gx
+    t31 = s2*qd1
+    t32 = c2*qd1
+    t33 = qd2*t32
+    t34 = qd2*t31
+    t35 = t31*t32
+    t36 = t34 + t34
+    t37 = c3*t31 + s3*t32
+    t38 = c3*t32 - s3*t31
+    t39 = qd2 + qd3
+    t40 = c3*t34 + s3*t33 + qd3*t37
+    t41 = t38*t38 + t39*t39
+    t42 = t37*t38
+    t43 = t40 + t37*t39
+    t44 = c4*t37 + s4*t39
+    t45 = c4*t39 - s4*t37
+    t46 = qd4 - t38
+    t47 = c1*gx + s1*gy - L_1*qd1*qd1
+    t48 = c2*gz - s2*t47
+    t49 = L_2*(t32*t32 + qd2*qd2) - (s2*gz + c2*t47)
+    t50 = m_2*t30 - t1*t36
+    t51 = L_2*t35 + t48
+    t52 = t30 - L_2*t36
+    t53 = c3*t49 - s3*t51
+    t54 = s3*t49 + c3*t51
+    t55 = t2*t42 + m_3*t54
+    t56 = t2*t43 - m_3*t52
+    t57 = L_3*t41 + t53
+    t58 = L_3*t43 - t52
+    t59 = t3*(t45*t45 + t46*t46) + m_4*(c4*t57 - s4*t58)
+    t60 = t3*(t40 + t44*t45) + m_4*(c4*t58 + s4*t57)
+    t61 = t3*(s4*(c3*t33 - s3*t34 + qd3*t38) + qd4*t44 + t44*t46) - m_4*(L_3*t42 + t54)
+    t62 = Lcog4*t61
+    t63 = Lcog4*t60
+    t64 = s4*t59 - c4*t60
+    t65 = s4*t62
+    t66 = t56 - t64
+    t67 = Lcog3*t56 + t63 - L_3*t64
+    t68 = Lcog3*t55 - (c4*t62 + L_3*t61)
+    t69 = 1.0/np.sqrt(t28)
+    t70 = (s2*(t21 + L_2*t8) + t27)*t69
+    t71 = (t27 + s2*t21)*t69
+    t72 = (s2*s3*t29 - c2*(c3*t29 + L_2*t7) - L_1*t7)*t69
+    t73 = t4 + t16 + t23 - t70*t70
+    if not np.all(t73 > 0.0):
+        raise np.linalg.LinAlgError("dneperpparperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+    t74 = 1.0/np.sqrt(t73)
+    t75 = t74*(t16 + L_2*t17 - t70*t71)
+    t76 = t74*(L_2*s3*t8 - t70*t72)
+    t77 = t16 - (t71*t71 + t75*t75)
+    if not np.all(t77 > 0.0):
+        raise np.linalg.LinAlgError("dneperpparperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+    t78 = 1.0/np.sqrt(t77)
+    t79 = t78*(t71*t72 + t75*t76)
+    t80 = t6 - (t79*t79 + t72*t72 + t76*t76)
+    if not np.all(t80 > 0.0):
+        raise np.linalg.LinAlgError("dneperpparperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+    t81 = 1.0/np.sqrt(t80)
+    t82 = (tau1 - (Lcog1*m_1*t30 + s2*(c3*t65 + s3*t67) + c2*(Lcog2*t50 + s3*t65 - c3*t67 - L_2*t66) + L_1*(t50 - t66)))*t69
+    t83 = t74*(tau2 - (Lcog2*(t1*t35 + m_2*t48) + t68 - L_2*(s3*(t2*t41 + m_3*t53 + c4*t59 + s4*t60) - c3*(t55 - t61))) + t70*t82)
+    t84 = t78*(tau3 - t68 + t71*t82 - t75*t83)
+    t85 = t81*t81*(tau4 - t63 - (t79*t84 + t72*t82 - t76*t83))
+    t86 = t78*(t84 - t79*t85)
+    t87 = t74*(t83 - (t75*t86 - t76*t85))
+    return _stack([t69*(t82 - (t72*t85 - (t70*t87 + t71*t86))), t87, t86, t85], _count, (4,))
+
+
+def B_many(q, p):
+    """B for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 139 mul, 90 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, _, _, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog4*t3
+    t5 = c4*s4
+    s2x4 = t5 + t5
+    t6 = L_3*m_4
+    t7 = c2*s2
+    s2x2 = t7 + t7
+    t8 = L_2*L_2
+    t9 = s2*s2 - c2*c2
+    t10 = c3*t9 + s3*s2x2
+    s2x23 = c3*s2x2 - s3*t9
+    t11 = c3*t10 + s3*s2x23
+    s2x22x3 = c3*s2x23 - s3*t10
+    c23 = c2*c3 - s2*s3
+    t12 = c2*s3
+    s23 = s2*c3 + t12
+    t13 = c4*c23
+    t14 = s4*s23
+    t15 = c4*s23
+    t16 = s4*c23
+    s234 = t15 + t16
+    s23m4 = t15 - t16
+    t17 = t2 + t6
+    t18 = L_2*t17
+    t19 = s3*c4
+    t20 = c3*s4
+    s34 = t19 + t20
+    s3m4 = t19 - t20
+    t21 = c4*s2x23
+    t22 = s4*t10
+    s2x234 = t21 - t22
+    s2x23m4 = t21 + t22
+    t23 = c4*t11
+    t24 = s4*s2x22x3
+    t25 = c4*s2x22x3
+    t26 = s4*t11
+    s2x22x34 = t25 - t26
+    s2x22x3m4 = t25 + t26
+    t27 = L_2*m_4
+    t28 = 0.25*t4
+    s2x22x3m2x4 = c4*s2x22x3m4 + s4*(t23 - t24)
+    s2x22x32x4 = c4*s2x22x34 - s4*(t23 + t24)
+    t29 = 2.0*L_3
+    t30 = Lcog4*s2x4 + s4*t29
+    s232x4 = c4*s234 + s4*(t13 - t14)
+    s23m2x4 = c4*s23m4 - s4*(t13 + t14)
+    t31 = 2.0*L_2
+    t32 = Lcog4*t27
+    t33 = Lcog4*L_1*m_4
+    t34 = 0.5*t32
+    t35 = Lcog4*t6
+    t36 = 4.0*L_1
+    t37 = s2x22x3*0.25*(4.0*m_4*L_3*L_3 + 2.0*t4 + 4.0*Lcog3*t2)
+    t38 = s23*2.0*L_1*t17
+    t39 = t28*s2x22x3m2x4
+    t40 = t28*s2x22x32x4
+    t41 = s234*t33
+    t42 = s23m4*t33
+    t43 = s2x22x34*t35
+    t44 = s2x22x3m4*t35
+    t45 = 0.5*t4*(2.0*s23 - (s232x4 + s23m2x4))
+    t46 = c4*t29 + Lcog4 - Lcog4*(s4*s4 - c4*c4)
+    t47 = c3*t46
+    t48 = t3*t12*t46
+    t49 = s2*(t3*t47 + c4*2.0*t32) + t48
+    t50 = t3*(L_2*s3m4 - (t30 + L_2*s34))
+    t51 = t48 + t3*s2*t47
+    t52 = t3*t30
+    t53 = -t52
+    return _stack([-(t44 + t43 + s2x23m4*t32 + s2x234*t32 + t42 + t41 + t40 + t39 + s2x23*2.0*t18 + s2*2.0*L_1*(t27 + t1 + L_2*m_3) + t38 + t37 + s2x2*0.25*(4.0*m_4*t8 + 4.0*Lcog2*t1 + 4.0*m_3*t8)), -(s2x23m4*t34 + s2x234*t34 + s3m4*t34 + s34*t34 + s2x23*t18 + s3*t18 + t44 + t43 + t42 + t41 + t40 + t39 + t37 + t38), -(0.25*t3*(s2x22x34*t29 + s2x234*t31 + s34*t31 + s4*4.0*L_3 + s234*t36 + Lcog4*s2x22x32x4 - (s2x4*2.0*Lcog4 + s2x22x3m4*t29 + s2x23m4*t31 + s3m4*t31 + Lcog4*s2x22x3m2x4 + s23m4*t36))), 0.5*t3*(s23m4*t29 - (s234*t29 - (Lcog4*s23m2x4 - Lcog4*s232x4))), t45, t45, 0.0, 0.0, -t49, -(t31*s3*(c4*t3 + t17)), t50, t50, 0.0, 0.0, -t51, 0.0, t53, t53, t49, t51, 0.0, t52, 0.0, 0.0], _count, (4, 6))
+
+
+def C_many(q, p):
+    """C for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 134 mul, 81 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, _, _, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog4*t3
+    t5 = c4*s4
+    s2x4 = t5 + t5
+    t6 = L_3*m_4
+    t7 = c2*s2
+    s2x2 = t7 + t7
+    t8 = L_2*L_2
+    t9 = s2*s2 - c2*c2
+    t10 = c3*t9 + s3*s2x2
+    s2x23 = c3*s2x2 - s3*t9
+    t11 = c3*t10 + s3*s2x23
+    s2x22x3 = c3*s2x23 - s3*t10
+    t12 = s2*s3
+    c23 = c2*c3 - t12
+    s23 = s2*c3 + c2*s3
+    t13 = c4*c23
+    t14 = s4*s23
+    t15 = c4*s23
+    t16 = s4*c23
+    s234 = t15 + t16
+    s23m4 = t15 - t16
+    t17 = t2 + t6
+    t18 = L_2*t17
+    t19 = s3*c4
+    t20 = c3*s4
+    s34 = t19 + t20
+    s3m4 = t19 - t20
+    t21 = c4*s2x23
+    t22 = s4*t10
+    s2x234 = t21 - t22
+    s2x23m4 = t21 + t22
+    t23 = c4*t11
+    t24 = s4*s2x22x3
+    t25 = c4*s2x22x3
+    t26 = s4*t11
+    s2x22x34 = t25 - t26
+    s2x22x3m4 = t25 + t26
+    t27 = L_2*m_4
+    s2x22x3m2x4 = c4*s2x22x3m4 + s4*(t23 - t24)
+    t28 = 0.125*t4
+    s2x22x32x4 = c4*s2x22x34 - s4*(t23 + t24)
+    t29 = 2.0*L_3
+    t30 = Lcog4*s2x4 + s4*t29
+    t31 = 0.5*t3
+    t32 = 2.0*L_2
+    t33 = Lcog4*t27
+    t34 = s2x22x3*0.125*(4.0*m_4*L_3*L_3 + 2.0*t4 + 4.0*Lcog3*t2)
+    t35 = s23*L_1*t17
+    t36 = s2x22x3m2x4*t28
+    t37 = t28*s2x22x32x4
+    t38 = 0.5*Lcog4*L_1*m_4
+    t39 = s234*t38
+    t40 = s23m4*t38
+    t41 = 0.5*t33
+    t42 = 0.5*Lcog4*t6
+    t43 = s2x22x34*t42
+    t44 = s2x22x3m4*t42
+    t45 = L_2*s3*(c4*t3 + t17)
+    t46 = 0.5*t18
+    t47 = 0.25*t33
+    t48 = 4.0*L_1
+    t49 = t30*t31
+    return _stack([0.0, -(c2*(t31*c3*t30 + s4*t33) - t31*t12*t30), 0.25*t3*(s23m4*t29 - (s234*t29 - (Lcog4*(c4*s23m4 - s4*(t13 + t14)) - Lcog4*(c4*s234 + s4*(t13 - t14))))), t3*s4*(L_3*c23 + L_1 + L_2*c2), t44 + t43 + s2x23m4*t41 + s2x234*t41 + t40 + t39 + t37 + t36 + s2x23*t18 + s2*L_1*(t27 + t1 + L_2*m_3) + t35 + t34 + s2x2*0.125*(4.0*m_4*t8 + 4.0*Lcog2*t1 + 4.0*m_3*t8), 0.0, -t45, -(t19*t33), s2x23m4*t47 + s2x234*t47 + s3m4*t47 + s34*t47 + s2x23*t46 + s3*t46 + t44 + t43 + t40 + t39 + t37 + t36 + t34 + t35, t45, 0.0, 0.0, (s4*4.0*L_3 + s234*t48 + s2x22x34*t29 + s2x234*t32 + s34*t32 - (s2x4*2.0*Lcog4 + s2x22x3m4*t29 + s2x23m4*t32 + s3m4*t32 + s23m4*t48 - (Lcog4*s2x22x32x4 - Lcog4*s2x22x3m2x4)))*0.125*t3, t49 + t20*t33, t49, 0.0], _count, (4, 4))
+
+
+def regressor_many(q, qd, qdd, k, g):
+    """regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 144 mul, 92 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, L_2, L_3 = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gy - s1*gx
+    t2 = s2*qd1
+    t3 = c2*qd1
+    t4 = qd2*t3
+    t5 = qd2*t2
+    t6 = t2*t3
+    t7 = c3*t2 + s3*t3
+    t8 = c3*t3 - s3*t2
+    t9 = qd2 + qd3
+    t10 = t8*t8 + t9*t9
+    t11 = t7*t8
+    t12 = t7*t9
+    t13 = t8*t9
+    t14 = c4*t7 + s4*t9
+    t15 = c4*t9 - s4*t7
+    t16 = qd4 - t8
+    t17 = t15*t15 + t16*t16
+    t18 = t14*t15
+    t19 = t14*t16
+    t20 = t15*t16
+    t21 = t4 + s2*qdd1
+    t22 = t5 - c2*qdd1
+    t23 = t5 + t22
+    t24 = qd3*t7 + c3*t22 + s3*t21
+    t25 = qdd2 + qdd3
+    t26 = t11 + t25
+    t27 = t12 + t24
+    t28 = qd4*t14 - (c4*t25 - s4*(qd3*t8 + c3*t21 - s3*t22))
+    t29 = qdd4 + t24
+    t30 = t18 + t29
+    t31 = t19 + t28
+    t32 = c1*gx + s1*gy - qd1*qd1*L_1
+    t33 = t1 + qdd1*L_1
+    t34 = c2*gz - s2*t32
+    t35 = s2*gz + c2*t32 - (t3*t3 + qd2*qd2)*L_2
+    t36 = t34 + (qdd2 + t6)*L_2
+    t37 = t33 - t23*L_2
+    t38 = c3*t35 + s3*t36
+    t39 = c3*t36 - s3*t35
+    t40 = t38 - t10*L_3
+    t41 = t39 + t26*L_3
+    t42 = t37 - t27*L_3
+    t43 = c4*t40 - s4*t42
+    t44 = c4*t42 + s4*t40
+    t45 = s2*t4
+    t46 = c3*t13
+    t47 = s3*t13
+    t48 = s4*t43 - c4*t44
+    t49 = L_3*t48
+    t50 = L_3*t41
+    t51 = s4*t17 - c4*t30
+    t52 = s4*t41
+    t53 = t44 + L_3*t51
+    t54 = c4*t41 - t31*L_3
+    t55 = c4*t20
+    t56 = t55 - s4*t28
+    t57 = s4*t20
+    t58 = -(t57 + c4*t28)
+    t59 = t55 + s4*t19
+    t60 = t57 - c4*t19
+    return _stack([0.0, t1, 0.0, qdd1, L_1*t33, c2*t33 - t23*L_1, -(t45 + c2*t22), t45 - c2*t5, c2*L_2*t37 + L_1*t37, -(s2*s3*t37 - c2*(c3*t37 - t27*L_2) + t27*L_1), -(s2*(t46 - s3*t24) + c2*(t47 + c3*t24)), s2*(t46 + s3*t12) + c2*(t47 - c3*t12), s2*s3*t49 - c2*(c3*t49 + L_2*t48) - L_1*t48, -(s2*(c3*t52 + s3*t53) + c2*(s3*t52 - c3*t53 - L_2*t51) - L_1*t51), -(s2*(c3*t56 - s3*t18) + c2*(s3*t56 + c3*t18)), s2*(c3*t59 + s3*t29) + c2*(s3*t59 - c3*t29), 0.0, 0.0, 0.0, 0.0, 0.0, t34, t6, qdd2, L_2*(s3*t38 + c3*t39), t39 - L_2*(s3*t10 - c3*t26), t11, t25, t50 + L_2*(s3*(c4*t43 + s4*t44) + c3*t41), t54 - L_2*(s3*(c4*t17 + s4*t30) + c3*t31), t58, t60, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t39, t11, t25, t50, t54, t58, t60, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t44, t18, t29], _count, (4, 16))
+
+
+def base_regressor_many(q, qd, qdd, k, g):
+    """base_regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 120 mul, 82 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, L_2, L_3 = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gy - s1*gx
+    t2 = s2*qd1
+    t3 = c2*qd1
+    t4 = qd2*t3
+    t5 = qd2*t2
+    t6 = t2*t3
+    t7 = c3*t2 + s3*t3
+    t8 = c3*t3 - s3*t2
+    t9 = qd2 + qd3
+    t10 = t8*t8 + t9*t9
+    t11 = t7*t8
+    t12 = t7*t9
+    t13 = t8*t9
+    t14 = c4*t7 + s4*t9
+    t15 = c4*t9 - s4*t7
+    t16 = qd4 - t8
+    t17 = t15*t15 + t16*t16
+    t18 = t14*t15
+    t19 = t14*t16
+    t20 = t15*t16
+    t21 = t4 + s2*qdd1
+    t22 = t5 - c2*qdd1
+    t23 = t5 + t22
+    t24 = qd3*t7 + c3*t22 + s3*t21
+    t25 = qdd2 + qdd3
+    t26 = t11 + t25
+    t27 = t12 + t24
+    t28 = qd4*t14 - (c4*t25 - s4*(qd3*t8 + c3*t21 - s3*t22))
+    t29 = qdd4 + t24
+    t30 = t18 + t29
+    t31 = t19 + t28
+    t32 = c1*gx + s1*gy - qd1*qd1*L_1
+    t33 = t1 + qdd1*L_1
+    t34 = c2*gz - s2*t32
+    t35 = s2*gz + c2*t32 - (t3*t3 + qd2*qd2)*L_2
+    t36 = t34 + (qdd2 + t6)*L_2
+    t37 = t33 - t23*L_2
+    t38 = c3*t36 - s3*t35
+    t39 = t38 + t26*L_3
+    t40 = c4*(t37 - t27*L_3) + s4*(c3*t35 + s3*t36 - t10*L_3)
+    t41 = s2*t4
+    t42 = c3*t13
+    t43 = s3*t13
+    t44 = s4*t17 - c4*t30
+    t45 = s4*t39
+    t46 = t40 + L_3*t44
+    t47 = c4*t39 - t31*L_3
+    t48 = c4*t20
+    t49 = t48 - s4*t28
+    t50 = s4*t20
+    t51 = -(t50 + c4*t28)
+    t52 = t48 + s4*t19
+    t53 = t50 - c4*t19
+    return _stack([t1, qdd1, c2*t33 - t23*L_1, -(t41 + c2*t22), t41 - c2*t5, -(s2*s3*t37 - c2*(c3*t37 - t27*L_2) + t27*L_1), -(s2*(t42 - s3*t24) + c2*(t43 + c3*t24)), s2*(t42 + s3*t12) + c2*(t43 - c3*t12), -(s2*(c3*t45 + s3*t46) + c2*(s3*t45 - c3*t46 - L_2*t44) - L_1*t44), -(s2*(c3*t49 - s3*t18) + c2*(s3*t49 + c3*t18)), s2*(c3*t52 + s3*t29) + c2*(s3*t52 - c3*t29), 0.0, 0.0, t34, t6, qdd2, t38 - L_2*(s3*t10 - c3*t26), t11, t25, t47 - L_2*(s3*(c4*t17 + s4*t30) + c3*t31), t51, t53, 0.0, 0.0, 0.0, 0.0, 0.0, t38, t11, t25, t47, t51, t53, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t40, t18, t29], _count, (4, 11))

@@ -88,6 +88,23 @@ def _parameters(p, names=None, label="p"):
     return _vector(p, len(names), label)
 
 
+def _states(x, n, name, count=None):
+    """x as n columns of S states: an array (or nested sequence) of shape (S, n), one state per row."""
+    values = np.asarray(x, dtype=float)
+    if values.ndim != 2 or values.shape[1] != n or (count is not None and values.shape[0] != count):
+        rows = "S" if count is None else str(count)
+        raise ValueError(f"{name}: expected an array of shape ({rows}, {n}), got shape {values.shape}")
+    return values.T
+
+
+def _stack(values, count, shape):
+    """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
+    out = np.empty((count, len(values)))
+    for i, value in enumerate(values):
+        out[:, i] = value
+    return out.reshape((count, *shape))
+
+
 def mass_matrix(q, p):
     """The mass matrix M(q), N x N.
 
@@ -968,3 +985,895 @@ def base_parameters(p):
     t8 = m_4*t7 + Lcog2*t2 + m_3*t7
     t9 = Lcog3*t3 + m_4*L_3*L_3
     return np.array([L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t6 + m_3*t6 + Lcog1*t1 + m_2*t6, L_2*m_4 + t2 + L_2*m_3, t8, t8, t3 + L_3*m_4, t9, t9, t4, t5, t5])
+
+
+def mass_matrix_many(q, p):
+    """mass_matrix for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 52 mul, 45 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    t7 = c4*t3
+    t8 = s4*t3
+    t9 = t6*s4*s4
+    t10 = L_3*m_4
+    t11 = L_3*(t7 + t7 + t10)
+    t12 = t6*c4*s4 + L_3*t8
+    t13 = m_3 + m_4
+    t14 = t2 + t7 + t10
+    t15 = t5 + t6 + t11
+    t16 = t5 + t6 - t9 + t11
+    t17 = c3*t14
+    t18 = t9 - t15
+    t19 = s3*s3*t18
+    t20 = c3*t12
+    t21 = s3*t12
+    t22 = -t21
+    t23 = L_2*t13
+    t24 = L_2*(t17 + t17 + t23)
+    t25 = t4 + t16 + t24
+    t26 = c2*(t1 + t17 + t23) + s2*t8
+    t27 = c2*s2
+    t28 = s2*(c3*s3*t18 - L_2*s3*t14) + c2*t21
+    t29 = -(s2*t20 + c2*(t16 + L_2*t17) + L_1*t17)
+    t30 = t6 + L_3*t7
+    t31 = s3*t8
+    t32 = -(c3*t30 + L_2*t7)
+    t33 = s2*s3*t30 + c2*L_2*t31 + L_1*t31
+    return _stack([Lcog1*Lcog1*m_1 + t25 + s2*s2*(t9 - t19 - t25) + (t20 + L_2*t8)*(t27 + t27) + L_1*(t26 + t26 + L_1*(m_2 + t13)), t28, t29, t33, t28, t4 + t15 + t19 + t24, t22, t32, t29, t22, t16, 0.0, t33, t32, 0.0, t6], _count, (4, 4))
+
+
+def gravity_many(q, p, g):
+    """gravity for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 51 mul, 30 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gx + s1*gy
+    t2 = c1*gy - s1*gx
+    t3 = c2*t1 + s2*gz
+    t4 = c2*gz - s2*t1
+    t5 = m_2*t2
+    t6 = c3*t3 - s3*t2
+    t7 = c3*t2 + s3*t3
+    t8 = m_3*t7
+    t9 = m_3*t4
+    t10 = m_4*(c4*t6 - s4*t4)
+    t11 = m_4*(c4*t4 + s4*t6)
+    t12 = m_4*t7
+    t13 = Lcog4*t12
+    t14 = Lcog4*t11
+    t15 = s4*t10 - c4*t11
+    t16 = s4*t13
+    t17 = Lcog3*t9 + t14 - L_3*t15
+    t18 = Lcog3*t8 + c4*t13 + L_3*t12
+    t19 = s3*(m_3*t6 + c4*t10 + s4*t11) - c3*(t8 + t12)
+    return _stack([Lcog1*m_1*t2 + s2*(c3*t16 - s3*t17) + c2*(Lcog2*t5 + t18 - L_2*t19) + L_1*(t5 - t19), Lcog2*m_2*t4 + s3*t16 + c3*t17 + L_2*(t9 - t15), -t18, -t14], _count, (4,))
+
+
+def velocity_terms_many(q, qd, p):
+    """velocity_terms for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 91 mul, 55 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, _, _, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = L_1*qd1*qd1
+    t5 = s2*t4
+    t6 = s2*qd1
+    t7 = c2*qd1
+    t8 = qd2*t7
+    t9 = qd2*t6
+    t10 = t6*t7
+    t11 = t9 + t9
+    t12 = t1*t11
+    t13 = L_2*t11
+    t14 = c2*t4 + L_2*(t7*t7 + qd2*qd2)
+    t15 = t5 + L_2*t10
+    t16 = c3*t14 - s3*t13
+    t17 = c3*t13 + s3*t14
+    t18 = c3*t6 + s3*qd2
+    t19 = c3*qd2 - s3*t6
+    t20 = qd3 - t7
+    t21 = s3*t8 + qd3*t18
+    t22 = t19*t19 + t20*t20
+    t23 = t9 + t18*t19
+    t24 = t21 + t18*t20
+    t25 = m_3*t17 + t2*t23
+    t26 = m_3*t15 - t2*t24
+    t27 = t16 + L_3*t22
+    t28 = t15 - L_3*t24
+    t29 = c4*t18 + s4*t20
+    t30 = c4*t20 - s4*t18
+    t31 = qd4 - t19
+    t32 = m_4*(c4*t27 + s4*t28) + t3*(t30*t30 + t31*t31)
+    t33 = m_4*(c4*t28 - s4*t27) - t3*(t21 + t29*t30)
+    t34 = m_4*(t17 + L_3*t23) + t3*(c4*t9 - s4*(c3*t8 + qd3*t19) - qd4*t29 - t29*t31)
+    t35 = Lcog4*t34
+    t36 = Lcog4*t33
+    t37 = s4*t32 + c4*t33
+    t38 = s4*t35
+    t39 = Lcog3*t26 + t36 + L_3*t37
+    t40 = Lcog3*t25 + c4*t35 + L_3*t34
+    t41 = s3*(m_3*t16 + t2*t22 + c4*t32 - s4*t33) - c3*(t25 + t34)
+    return _stack([-(s2*(c3*t38 + s3*t39) + c2*(Lcog2*t12 + t40 - L_2*t41) + L_1*(t12 - t41)), Lcog2*(m_2*t5 + t1*t10) - (s3*t38 - c3*t39 - L_2*(t26 + t37)), t40, -t36], _count, (4,))
+
+
+def inverse_dynamics_many(q, qd, qdd, p, g):
+    """inverse_dynamics for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 107 mul, 72 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = c1*gy - s1*gx
+    t5 = s2*qd1
+    t6 = c2*qd1
+    t7 = qd2*t5
+    t8 = c3*t5 + s3*qd2
+    t9 = c3*qd2 - s3*t5
+    t10 = qd3 - t6
+    t11 = t9*t9 + t10*t10
+    t12 = c4*t8 + s4*t10
+    t13 = c4*t10 - s4*t8
+    t14 = qd4 - t9
+    t15 = c1*gx + s1*gy - L_1*qd1*qd1
+    t16 = t4 + L_1*qdd1
+    t17 = c2*gz - s2*t15
+    t18 = qd2*t6 + s2*qdd1
+    t19 = t7 - c2*qdd1
+    t20 = qdd2 + t5*t6
+    t21 = t7 + t19
+    t22 = m_2*t16 - t1*t21
+    t23 = L_2*(t6*t6 + qd2*qd2) - (s2*gz + c2*t15)
+    t24 = t17 + L_2*t20
+    t25 = t16 - L_2*t21
+    t26 = c3*t23 + s3*t25
+    t27 = c3*t25 - s3*t23
+    t28 = qd3*t8 - (c3*qdd2 - s3*t18)
+    t29 = qdd3 + t19
+    t30 = t8*t9 + t29
+    t31 = t8*t10 + t28
+    t32 = m_3*t27 - t2*t30
+    t33 = m_3*t24 - t2*t31
+    t34 = L_3*t11 + t26
+    t35 = t24 - L_3*t31
+    t36 = t3*(t13*t13 + t14*t14) + m_4*(c4*t34 + s4*t35)
+    t37 = m_4*(c4*t35 - s4*t34) - t3*(t12*t13 + qdd4 + t28)
+    t38 = m_4*(t27 - L_3*t30) + t3*(t12*t14 + qd4*t12 - (c4*t29 - s4*(qd3*t9 + c3*t18 + s3*qdd2)))
+    t39 = Lcog4*t38
+    t40 = Lcog4*t37
+    t41 = s4*t36 + c4*t37
+    t42 = s4*t39
+    t43 = Lcog3*t33 + t40 + L_3*t41
+    t44 = Lcog3*t32 + c4*t39 + L_3*t38
+    t45 = s3*(t2*t11 + m_3*t26 + c4*t36 - s4*t37) + c3*(t32 + t38)
+    return _stack([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + s2*(c3*t42 - s3*t43) + c2*(Lcog2*t22 + t44 + L_2*t45) + L_1*(t22 + t45), Lcog2*(m_2*t17 + t1*t20) + s3*t42 + c3*t43 + L_2*(t33 + t41), -t44, -t40], _count, (4,))
+
+
+def forward_dynamics_many(q, qd, tau, p, g):
+    """forward_dynamics for S states: q, qd, tau of shape (S, N), one state per row.
+
+    Operations per state: 185 mul, 128 add, 8 sin/cos, 4 div, 4 sqrt."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _tau = _states(tau, 4, "tau", _count)
+    tau1, tau2, tau3, tau4 = _tau
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    t7 = c4*t3
+    t8 = s4*t3
+    t9 = t6*s4*s4
+    t10 = L_3*m_4
+    t11 = L_3*(t7 + t7 + t10)
+    t12 = t6*c4*s4 + L_3*t8
+    t13 = m_3 + m_4
+    t14 = t2 + t7 + t10
+    t15 = t5 + t6 + t11
+    t16 = t5 + t6 - t9 + t11
+    t17 = c3*t14
+    t18 = t9 - t15
+    t19 = s3*s3*t18
+    t20 = c3*t12
+    t21 = s3*t12
+    t22 = L_2*t13
+    t23 = L_2*(t17 + t17 + t22)
+    t24 = t4 + t16 + t23
+    t25 = c2*(t1 + t17 + t22) + s2*t8
+    t26 = c2*s2
+    t27 = Lcog1*Lcog1*m_1 + t24 + s2*s2*(t9 - t19 - t24) + (t20 + L_2*t8)*(t26 + t26) + L_1*(t25 + t25 + L_1*(m_2 + t13))
+    if not np.all(t27 > 0.0):
+        raise np.linalg.LinAlgError("dneperpperpperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+    t28 = t6 + L_3*t7
+    t29 = s3*t8
+    t30 = c1*gy - s1*gx
+    t31 = s2*qd1
+    t32 = c2*qd1
+    t33 = qd2*t32
+    t34 = qd2*t31
+    t35 = t31*t32
+    t36 = t34 + t34
+    t37 = c3*t31 + s3*qd2
+    t38 = c3*qd2 - s3*t31
+    t39 = qd3 - t32
+    t40 = s3*t33 + qd3*t37
+    t41 = t38*t38 + t39*t39
+    t42 = t34 + t37*t38
+    t43 = t40 + t37*t39
+    t44 = c4*t37 + s4*t39
+    t45 = c4*t39 - s4*t37
+    t46 = qd4 - t38
+    t47 = c1*gx + s1*gy - L_1*qd1*qd1
+    t48 = c2*gz - s2*t47
+    t49 = L_2*(t32*t32 + qd2*qd2) - (s2*gz + c2*t47)
+    t50 = m_2*t30 - t1*t36
+    t51 = L_2*t35 + t48
+    t52 = t30 - L_2*t36
+    t53 = c3*t49 + s3*t52
+    t54 = s3*t49 - c3*t52
+    t55 = t2*t42 + m_3*t54
+    t56 = t2*t43 - m_3*t51
+    t57 = L_3*t41 + t53
+    t58 = L_3*t43 - t51
+    t59 = t3*(t45*t45 + t46*t46) + m_4*(c4*t57 - s4*t58)
+    t60 = t3*(t40 + t44*t45) + m_4*(c4*t58 + s4*t57)
+    t61 = t3*(c4*t34 - s4*(c3*t33 + qd3*t38) - qd4*t44 - t44*t46) + m_4*(L_3*t42 + t54)
+    t62 = Lcog4*t61
+    t63 = Lcog4*t60
+    t64 = s4*t59 - c4*t60
+    t65 = s4*t62
+    t66 = Lcog3*t56 + t63 - L_3*t64
+    t67 = Lcog3*t55 + c4*t62 + L_3*t61
+    t68 = s3*(t2*t41 + m_3*t53 + c4*t59 + s4*t60) - c3*(t55 + t61)
+    t69 = 1.0/np.sqrt(t27)
+    t70 = (s2*(c3*s3*t18 - L_2*s3*t14) + c2*t21)*t69
+    t71 = (s2*t20 + c2*(t16 + L_2*t17) + L_1*t17)*t69
+    t72 = (s2*s3*t28 + c2*L_2*t29 + L_1*t29)*t69
+    t73 = t4 + t15 + t19 + t23 - t70*t70
+    if not np.all(t73 > 0.0):
+        raise np.linalg.LinAlgError("dneperpperpperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+    t74 = 1.0/np.sqrt(t73)
+    t75 = t74*(t21 - t70*t71)
+    t76 = t74*(c3*t28 + L_2*t7 + t70*t72)
+    t77 = t16 - (t71*t71 + t75*t75)
+    if not np.all(t77 > 0.0):
+        raise np.linalg.LinAlgError("dneperpperpperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+    t78 = 1.0/np.sqrt(t77)
+    t79 = t78*(t71*t72 - t75*t76)
+    t80 = t6 - (t79*t79 + t72*t72 + t76*t76)
+    if not np.all(t80 > 0.0):
+        raise np.linalg.LinAlgError("dneperpperpperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+    t81 = 1.0/np.sqrt(t80)
+    t82 = (tau1 - (Lcog1*m_1*t30 - (s2*(c3*t65 - s3*t66) - c2*(Lcog2*t50 - (t67 - L_2*t68)) - L_1*(t50 + t68))))*t69
+    t83 = t74*(tau2 - (Lcog2*(t1*t35 + m_2*t48) - (s3*t65 + c3*t66 + L_2*(t56 - t64))) - t70*t82)
+    t84 = t78*(tau3 - t67 + t71*t82 + t75*t83)
+    t85 = t81*t81*(tau4 - t63 - (t79*t84 + t72*t82 - t76*t83))
+    t86 = t78*(t84 - t79*t85)
+    t87 = t74*(t83 + t75*t86 + t76*t85)
+    return _stack([t69*(t82 - (t72*t85 + t70*t87 - t71*t86)), t87, t86, t85], _count, (4,))
+
+
+def B_many(q, p):
+    """B for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 313 mul, 250 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, _, _, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog3*t2
+    t5 = Lcog4*t3
+    t6 = c4*s4
+    s2x4 = t6 + t6
+    t7 = L_3*m_4
+    t8 = c3*s3
+    s2x3 = t8 + t8
+    t9 = c2*s2
+    s2x2 = t9 + t9
+    t10 = L_2*L_2
+    t11 = m_4*L_3*L_3
+    t12 = 0.5*t5
+    t13 = 8.0*t4
+    t14 = 4.0*t5
+    t15 = s3*s3 - c3*c3
+    t16 = 2.0*t5
+    t17 = 4.0*t4
+    t18 = s2*s2 - c2*c2
+    t19 = c3*t18
+    t20 = s3*s2x2
+    t21 = t19 - t20
+    t22 = c3*s2x2
+    t23 = s3*t18
+    s2x2m3 = t22 + t23
+    t24 = c3*t21 - s3*s2x2m3
+    s2x2m2x3 = c3*s2x2m3 + s3*t21
+    t25 = t19 + t20
+    s2x23 = t22 - t23
+    t26 = c3*t25 + s3*s2x23
+    s2x22x3 = c3*s2x23 - s3*t25
+    t27 = s2*c4
+    t28 = c2*s4
+    s2m4 = t27 - t28
+    t29 = t2 + t7
+    t30 = c2*c3
+    t31 = s2*s3
+    t32 = s2*c3
+    t33 = c2*s3
+    s23 = t32 + t33
+    t34 = L_1*t29
+    s2m3 = t32 - t33
+    t35 = L_2*t29
+    t36 = c4*s23
+    t37 = s4*(t30 - t31)
+    s234 = t36 + t37
+    s23m4 = t36 - t37
+    t38 = c4*s2m3
+    t39 = s4*(t30 + t31)
+    s2m34 = t38 + t39
+    s2m3m4 = t38 - t39
+    t40 = c3*c4
+    t41 = s3*s4
+    c34 = t40 - t41
+    t42 = s3*c4
+    t43 = c3*s4
+    s34 = t42 + t43
+    c3m4 = t40 + t41
+    s3m4 = t42 - t43
+    t44 = 0.5*t35
+    s24 = t27 + t28
+    t45 = L_2*m_4
+    t46 = c4*t15
+    t47 = s4*s2x3
+    t48 = t46 + t47
+    t49 = c4*s2x3
+    t50 = s4*t15
+    s2x34 = t49 - t50
+    t51 = t46 - t47
+    s2x3m4 = t49 + t50
+    t52 = c4*t25
+    t53 = s4*s2x23
+    t54 = c4*s2x23
+    t55 = s4*t25
+    s2x234 = t54 - t55
+    s2x232x4 = c4*s2x234 - s4*(t52 + t53)
+    t56 = 0.125*t5
+    t57 = c4*t21
+    t58 = s4*s2x2m3
+    t59 = c4*s2x2m3
+    t60 = s4*t21
+    s2x2m34 = t59 - t60
+    s2x2m32x4 = c4*s2x2m34 - s4*(t57 + t58)
+    t61 = c4*t51 - s4*s2x3m4
+    s2x3m2x4 = c4*s2x3m4 + s4*t51
+    t62 = 0.0625*t5
+    t63 = c4*t48 + s4*s2x34
+    s2x32x4 = c4*s2x34 - s4*t48
+    s2x2m3m4 = t59 + t60
+    t64 = t3*(L_2 + L_3)
+    t65 = 0.25*t64
+    s2x23m4 = t54 + t55
+    t66 = t3*(L_2 - L_3)
+    t67 = 0.25*t66
+    t68 = 2.0*L_2
+    t69 = c4*t18
+    t70 = s4*s2x2
+    t71 = c4*s2x2
+    t72 = s4*t18
+    s2x24 = t71 - t72
+    s2x2m4 = t71 + t72
+    t73 = c4*t24
+    t74 = s4*s2x2m2x3
+    t75 = c4*s2x2m2x3
+    t76 = s4*t24
+    s2x2m2x3m4 = t75 + t76
+    s2x2m2x34 = t75 - t76
+    t77 = c4*t26
+    t78 = s4*s2x22x3
+    t79 = c4*s2x22x3
+    t80 = s4*t26
+    s2x22x34 = t79 - t80
+    s2x22x3m4 = t79 + t80
+    t81 = s4*s4 - c4*c4
+    s2x2m3m2x4 = c4*s2x2m3m4 + s4*(t57 - t58)
+    s2x23m2x4 = c4*s2x23m4 + s4*(t52 - t53)
+    s2x2m2x3m2x4 = c4*s2x2m2x3m4 + s4*(t73 - t74)
+    s2x2m2x32x4 = c4*s2x2m2x34 - s4*(t73 + t74)
+    s2x22x3m2x4 = c4*s2x22x3m4 + s4*(t77 - t78)
+    s2x22x32x4 = c4*s2x22x34 - s4*(t77 + t78)
+    s2x2m2x4 = c4*s2x2m4 + s4*(t69 - t70)
+    s2x22x4 = c4*s2x24 - s4*(t69 + t70)
+    t82 = 2.0*L_3
+    t83 = Lcog4*s2x4 + s4*t82
+    t84 = 2.0*t35
+    t85 = 0.25*t5
+    t86 = 4.0*L_3
+    t87 = 4.0*t11
+    t88 = t87 + t16 + t17
+    t89 = Lcog4*t45
+    t90 = 0.5*t89
+    t91 = Lcog4*t7
+    t92 = 0.5*t91
+    t93 = 8.0*t11
+    t94 = Lcog4*L_1*m_4
+    t95 = 0.5*t94
+    t96 = 0.25*t91
+    t97 = 4.0*L_2
+    t98 = t86 - t97
+    t99 = 8.0*L_2
+    t100 = t86 + t97
+    t101 = 8.0*L_1
+    t102 = 6.0*Lcog4
+    t103 = 4.0*Lcog4
+    t104 = 2.0*Lcog4
+    t105 = 16.0*L_1
+    t106 = 0.0625*t88
+    t107 = s2x2m2x3*t106
+    t108 = s23*t34
+    t109 = t34*s2m3
+    t110 = 0.375*t5
+    t111 = t62*s2x2m2x32x4
+    t112 = t62*s2x22x3m2x4
+    t113 = t62*s2x22x32x4
+    t114 = t62*s2x2m2x3m2x4
+    t115 = s2m3m4*t95
+    t116 = 0.5*t64
+    t117 = s234*t95
+    t118 = s23m4*t95
+    t119 = s2m34*t95
+    t120 = 0.5*t66
+    t121 = s2x2m2x34*t96
+    t122 = s2x22x34*t96
+    t123 = s2x22x3m4*t96
+    t124 = s2x2m2x3m4*t96
+    t125 = 0.25*t88
+    t126 = t15*t125
+    t127 = t61*t85
+    t128 = t63*t85
+    t129 = t48*t91
+    t130 = t51*t91
+    t131 = c4*2.0*t91
+    t132 = t12 + t4 + t11 - t12*t81
+    t133 = Lcog4*t61
+    t134 = Lcog4*t63
+    t135 = t48*t82
+    t136 = t51*t82
+    t137 = t136 - (t135 - (t133 - t134))
+    t138 = 0.25*t3
+    t139 = c4*t82 + Lcog4 - Lcog4*t81
+    t140 = 1.0 + t81
+    t141 = c2*t83
+    t142 = t3*t141
+    t143 = s2*(t130 + t129 - (c3m4*t89 + c34*t89 - (t128 + t127 + t126 - (t131 + c3*t84 + t132)))) + t3*c3*t141
+    t144 = c34*t97
+    t145 = c3m4*t97
+    t146 = t5*t33*t140
+    t147 = t142 - t3*t32*t139
+    t148 = t3*s3*t139
+    return _stack([-(t124 + t123 + t122 + t121 + s2x2m4*0.5*t3*(L_3 + t68) + s2x24*0.5*t3*(L_3 - t68) + s2x2m34*t120 + s2x234*t120 + s2x23m4*t116 + t119 + t118 + t117 + s2m4*t94 + s2x2m3m4*t116 + t115 - (s24*t94 - (t114 - (s2x2m32x4*t85 + s2x232x4*t85 - (s2x2m3m2x4*t85 + t113 + t112 + t111 + s2x23m2x4*t85 + s2x22x4*t110 + s2x2m2x4*t110 + s2*2.0*L_1*(t45 + t1 + L_2*m_3) + s2x2m3*t35 + s2x23*t35 + t109 + t108 + s2x2*0.0625*(t93 + 16.0*m_4*t10 + 16.0*m_3*t10 + 16.0*Lcog2*t1 + t13 - t14) + t107 + s2x22x3*t106))))), -(s2x234*t67 + t65*s2x23m4 + s3m4*t90 + s34*t90 + t56*s2x23m2x4 + s2x23*t44 + s3*t35 - (s2x3*0.0625*(t93 + t13 + t14) - (s2x22x3*0.0625*(t16 + t17 + t87) - (t124 - (t123 + t122 - (t121 + t119 - (t118 + t117 - (t115 + t114 - (t113 + t112 - (t111 + t109 - (t108 - (t107 + s2x2m34*t67 + s2x2m3m4*t65 - (t56*s2x2m32x4 - (s2x232x4*t56 + t56*s2x2m3m2x4 + s2x2m3*t44 + s2x3m4*t92 + s2x34*t92 + t56*s2x3m2x4 + t56*s2x32x4)))))))))))))), (s2m4*t105 + s24*t105 + s3m4*t99 + s23m4*t101 + s2x2m2x4*t102 + s2x2m32x4*t103 + s2x232x4*t103 + s2x23m2x4*t103 + s2x34*t86 + s2x32x4*t104 + s2x22x3m4*t82 - (s2x3m2x4*t104 + s2x22x34*t82 + s2x2m2x34*t82 - (s2x2m2x3m4*t82 + s2x2m3m2x4*t103 - (s2x4*t103 + s2x3m4*t86 + s2x22x4*t102 + s34*t99 - (s2m3m4*t101 - (s2m34*t101 + s234*t101 + s4*24.0*L_3 - (s2x2m3m4*t100 - (Lcog4*s2x22x32x4 + Lcog4*s2x2m2x32x4 - (Lcog4*s2x2m2x3m2x4 + s2x2m4*(t86 + t99) + s2x23m4*t100 - (s2x24*(t86 - t99) - (s2x2m34*t98 + Lcog4*s2x22x3m2x4 + s2x234*t98)))))))))))*0.0625*t3, s2*(t131 + t130 + t129 + t128 + t127 + t126 + t132), -(t138*s2*t137 - t3*t33*t139), c3*(t28*2.0*t89 + t5*s2*t140 + s4*2.0*t94) + t142, 0.0, t143, t138*s2*(t145 - (t137 + t144)) - t146, -(s2x3m4*t91 + s2x34*t91 + s3m4*t89 + s34*t89 + s2x32x4*t85 + s2x3m2x4*t85 + s2x3*t125 + s3*t84), -(t138*(s2x34*t82 + s4*t86 + s34*t97 + Lcog4*s2x32x4 - (s2x4*t104 + s2x3m4*t82 + Lcog4*s2x3m2x4 + s3m4*t97))), t5*s3*t140, -t143, 0.0, t147, 0.0, -t148, -(t3*t83), t146 - t138*s2*(t135 + t145 + t134 - (t144 + t133 + t136)), -t147, 0.0, t148, 0.0, 0.0], _count, (4, 6))
+
+
+def C_many(q, p):
+    """C for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 281 mul, 207 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, _, _, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog3*t2
+    t5 = Lcog4*t3
+    t6 = c4*s4
+    s2x4 = t6 + t6
+    t7 = L_3*m_4
+    t8 = c3*s3
+    s2x3 = t8 + t8
+    t9 = c2*s2
+    s2x2 = t9 + t9
+    t10 = L_2*L_2
+    t11 = m_4*L_3*L_3
+    t12 = 8.0*t4
+    t13 = 4.0*t5
+    t14 = s3*s3 - c3*c3
+    t15 = 2.0*t5
+    t16 = 4.0*t4
+    t17 = s2*s2 - c2*c2
+    t18 = c3*t17
+    t19 = s3*s2x2
+    t20 = t18 - t19
+    t21 = c3*s2x2
+    t22 = s3*t17
+    s2x2m3 = t21 + t22
+    t23 = c3*t20 - s3*s2x2m3
+    s2x2m2x3 = c3*s2x2m3 + s3*t20
+    t24 = t18 + t19
+    s2x23 = t21 - t22
+    t25 = c3*t24 + s3*s2x23
+    s2x22x3 = c3*s2x23 - s3*t24
+    t26 = s2*c4
+    t27 = c2*s4
+    s2m4 = t26 - t27
+    t28 = t2 + t7
+    t29 = c2*c3
+    t30 = s2*s3
+    t31 = s2*c3
+    t32 = c2*s3
+    s23 = t31 + t32
+    s2m3 = t31 - t32
+    t33 = L_2*t28
+    t34 = c4*s23
+    t35 = s4*(t29 - t30)
+    s234 = t34 + t35
+    s23m4 = t34 - t35
+    t36 = c4*s2m3
+    t37 = s4*(t29 + t30)
+    s2m34 = t36 + t37
+    s2m3m4 = t36 - t37
+    t38 = s3*c4
+    t39 = c3*s4
+    s34 = t38 + t39
+    s3m4 = t38 - t39
+    t40 = 0.5*t33
+    s24 = t26 + t27
+    t41 = L_2*m_4
+    t42 = c4*t14
+    t43 = s4*s2x3
+    t44 = c4*s2x3
+    t45 = s4*t14
+    s2x34 = t44 - t45
+    s2x3m4 = t44 + t45
+    t46 = c4*t24
+    t47 = s4*s2x23
+    t48 = c4*s2x23
+    t49 = s4*t24
+    s2x234 = t48 - t49
+    s2x232x4 = c4*s2x234 - s4*(t46 + t47)
+    t50 = 0.125*t5
+    t51 = c4*t20
+    t52 = s4*s2x2m3
+    t53 = c4*s2x2m3
+    t54 = s4*t20
+    s2x2m34 = t53 - t54
+    s2x2m32x4 = c4*s2x2m34 - s4*(t51 + t52)
+    s2x3m2x4 = c4*s2x3m4 + s4*(t42 - t43)
+    t55 = 0.0625*t5
+    s2x32x4 = c4*s2x34 - s4*(t42 + t43)
+    s2x2m3m4 = t53 + t54
+    t56 = t3*(L_2 + L_3)
+    t57 = 0.25*t56
+    s2x23m4 = t48 + t49
+    t58 = t3*(L_2 - L_3)
+    t59 = 0.25*t58
+    t60 = 2.0*L_2
+    t61 = c4*t17
+    t62 = s4*s2x2
+    t63 = c4*s2x2
+    t64 = s4*t17
+    s2x24 = t63 - t64
+    s2x2m4 = t63 + t64
+    t65 = c4*t23
+    t66 = s4*s2x2m2x3
+    t67 = c4*s2x2m2x3
+    t68 = s4*t23
+    s2x2m2x3m4 = t67 + t68
+    s2x2m2x34 = t67 - t68
+    t69 = c4*t25
+    t70 = s4*s2x22x3
+    t71 = c4*s2x22x3
+    t72 = s4*t25
+    s2x22x34 = t71 - t72
+    s2x22x3m4 = t71 + t72
+    s2x2m3m2x4 = c4*s2x2m3m4 + s4*(t51 - t52)
+    s2x23m2x4 = c4*s2x23m4 + s4*(t46 - t47)
+    s2x2m2x3m2x4 = c4*s2x2m2x3m4 + s4*(t65 - t66)
+    t73 = 0.03125*t5
+    s2x2m2x32x4 = c4*s2x2m2x34 - s4*(t65 + t66)
+    s2x22x3m2x4 = c4*s2x22x3m4 + s4*(t69 - t70)
+    s2x22x32x4 = c4*s2x22x34 - s4*(t69 + t70)
+    s2x2m2x4 = c4*s2x2m4 + s4*(t61 - t62)
+    t74 = 0.1875*t5
+    s2x22x4 = c4*s2x24 - s4*(t61 + t62)
+    t75 = 2.0*L_3
+    t76 = Lcog4*s2x4 + s4*t75
+    t77 = 0.5*t3
+    t78 = c4*t3 + t28
+    t79 = 4.0*L_3
+    t80 = 4.0*t11
+    t81 = t80 + t15 + t16
+    t82 = Lcog4*t41
+    t83 = 0.5*t82
+    t84 = Lcog4*t7
+    t85 = 0.5*t84
+    t86 = s2x3m4*t85 + s2x34*t85 + s3m4*t83 + s34*t83 + s2x3*0.125*t81 + t50*s2x32x4 + s3*t33 + t50*s2x3m2x4
+    t87 = 0.03125*t81
+    t88 = s2x2m2x3*t87
+    t89 = 8.0*t11
+    t90 = 0.5*L_1*t28
+    t91 = s23*t90
+    t92 = s2m3*t90
+    t93 = s2x2m2x3m2x4*t73
+    t94 = t73*s2x2m2x32x4
+    t95 = t73*s2x22x3m2x4
+    t96 = t73*s2x22x32x4
+    t97 = Lcog4*L_1*m_4
+    t98 = 0.5*t97
+    t99 = 0.25*t97
+    t100 = s2m3m4*t99
+    t101 = 0.125*t84
+    t102 = s2x2m2x3m4*t101
+    t103 = s234*t99
+    t104 = s23m4*t99
+    t105 = s2m34*t99
+    t106 = s2x2m2x34*t101
+    t107 = s2x22x34*t101
+    t108 = s2x22x3m4*t101
+    t109 = 0.25*t33
+    t110 = 0.25*t84
+    t111 = 0.125*t58
+    t112 = 0.25*t82
+    t113 = 0.125*t56
+    t114 = 4.0*L_2
+    t115 = t79 - t114
+    t116 = 8.0*L_2
+    t117 = t79 + t114
+    t118 = 8.0*L_1
+    t119 = 6.0*Lcog4
+    t120 = 4.0*Lcog4
+    t121 = 2.0*Lcog4
+    t122 = 16.0*L_1
+    return _stack([0.0, -(c2*t86 + t77*t30*t76), s3*(t77*s2*t76 + L_1*t78 + L_2*c2*t78), s3*(t3*c4*(L_1 + L_2*c2) - s2*s4*t84), t108 + t107 + t106 + s2x2m4*0.25*t3*(L_3 + t60) + s2x24*0.25*t3*(L_3 - t60) + s2x2m34*t59 + s2x234*t59 + t57*s2x23m4 + t105 + t104 + t103 + t102 + s2x2m3m4*t57 + t100 - (s24*t98 - (s2m4*t98 + t74*s2x22x4 + s2x2m2x4*t74 + t96 + t95 + t94 + t50*s2x23m2x4 + t93 - (t50*s2x2m32x4 + s2x232x4*t50 - (t50*s2x2m3m2x4 + s2x2m3*t40 + s2x23*t40 + t92 + t91 + s2*L_1*(t41 + t1 + L_2*m_3) + s2x2*0.03125*(t89 + 16.0*m_4*t10 + 16.0*m_3*t10 + 16.0*Lcog2*t1 + t12 - t13) + t88 + s2x22x3*t87)))), 0.0, -(t77*c3*t76), t3*s4*(L_2 + L_3*c3), s2x23m4*t113 - (s2x2m3m4*t113 + t102 - (s3m4*t112 + s34*t112 - (t100 - (s2x234*t111 - (s2x2m34*t111 + t106 + s2x3m4*t110 + s2x34*t110 + t105 + t93 - (s2x2m32x4*t55 + t55*s2x23m2x4 - (t55*s2x2m3m2x4 - (s2x23*t109 - (t94 + s2x232x4*t55 + t55*s2x32x4 + s2x3m2x4*t55 + s2x2m3*t109 + t92 - (s3*t40 - (s2x3*0.03125*(t89 + t12 + t13) + t88 - (s2x22x3*0.03125*(t15 + t16 + t80) + t108 + t107 + t104 + t103 + t96 + t91 + t95)))))))))))), t86, 0.0, 0.0, -((s2m4*t122 + s24*t122 + s3m4*t116 + s23m4*t118 + s2x2m2x4*t119 + s2x2m32x4*t120 + s2x232x4*t120 + s2x23m2x4*t120 + s2x34*t79 + s2x32x4*t121 + s2x22x3m4*t75 - (s2x3m2x4*t121 + s2x22x34*t75 + s2x2m2x34*t75 - (s2x2m2x3m4*t75 + s2x2m3m2x4*t120 - (s2x4*t120 + s2x3m4*t79 + s2x22x4*t119 + s34*t116 - (s2m3m4*t118 - (s2m34*t118 + s234*t118 + s4*24.0*L_3 - (s2x2m3m4*t117 - (Lcog4*s2x22x32x4 + Lcog4*s2x2m2x32x4 - (Lcog4*s2x2m2x3m2x4 + s2x2m4*(t79 + t116) + s2x23m4*t117 - (s2x24*(t79 - t116) - (s2x2m34*t115 + Lcog4*s2x22x3m2x4 + s2x234*t115)))))))))))*0.03125*t3), (s4*t79 + s34*t114 + s2x34*t75 - (s2x4*t121 + s2x3m4*t75 + s3m4*t114 - (Lcog4*s2x32x4 - Lcog4*s2x3m2x4)))*0.125*t3, t76*t77, 0.0], _count, (4, 4))
+
+
+def regressor_many(q, qd, qdd, k, g):
+    """regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 144 mul, 98 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, L_2, L_3 = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gy - s1*gx
+    t2 = s2*qd1
+    t3 = c2*qd1
+    t4 = qd2*t3
+    t5 = qd2*t2
+    t6 = t2*t3
+    t7 = c3*t2 + s3*qd2
+    t8 = c3*qd2 - s3*t2
+    t9 = qd3 - t3
+    t10 = t8*t8 + t9*t9
+    t11 = t7*t8
+    t12 = t7*t9
+    t13 = t8*t9
+    t14 = c4*t7 + s4*t9
+    t15 = c4*t9 - s4*t7
+    t16 = qd4 - t8
+    t17 = t15*t15 + t16*t16
+    t18 = t14*t15
+    t19 = t14*t16
+    t20 = t15*t16
+    t21 = t4 + s2*qdd1
+    t22 = t5 - c2*qdd1
+    t23 = t5 + t22
+    t24 = qd3*t7 - (c3*qdd2 - s3*t21)
+    t25 = qdd3 + t22
+    t26 = t11 + t25
+    t27 = t12 + t24
+    t28 = qd4*t14 - (c4*t25 - s4*(qd3*t8 + c3*t21 + s3*qdd2))
+    t29 = qdd4 + t24
+    t30 = t18 + t29
+    t31 = t19 + t28
+    t32 = c1*gx + s1*gy - qd1*qd1*L_1
+    t33 = t1 + qdd1*L_1
+    t34 = c2*gz - s2*t32
+    t35 = s2*gz + c2*t32 - (t3*t3 + qd2*qd2)*L_2
+    t36 = t34 + (qdd2 + t6)*L_2
+    t37 = t33 - t23*L_2
+    t38 = c3*t35 - s3*t37
+    t39 = c3*t37 + s3*t35
+    t40 = t38 - t10*L_3
+    t41 = t39 - t26*L_3
+    t42 = t36 - t27*L_3
+    t43 = c4*t40 - s4*t42
+    t44 = c4*t42 + s4*t40
+    t45 = s2*t4
+    t46 = s3*t38 - c3*t39
+    t47 = s3*t10 - c3*t26
+    t48 = c3*t13
+    t49 = s3*t13
+    t50 = s4*t43 - c4*t44
+    t51 = L_3*t50
+    t52 = L_3*t41
+    t53 = s3*(c4*t43 + s4*t44) - c3*t41
+    t54 = s4*t17 - c4*t30
+    t55 = s4*t41
+    t56 = t44 + L_3*t54
+    t57 = c4*t41 + t31*L_3
+    t58 = s3*(c4*t17 + s4*t30) + c3*t31
+    t59 = c4*t20
+    t60 = t59 - s4*t28
+    t61 = s4*t20
+    t62 = t61 + c4*t28
+    t63 = t59 + s4*t19
+    t64 = t61 - c4*t19
+    return _stack([0.0, t1, 0.0, qdd1, L_1*t33, c2*t33 - t23*L_1, -(t45 + c2*t22), t45 - c2*t5, -(c2*L_2*t46 + L_1*t46), -(s2*s3*t36 - c2*(t39 + L_2*t47) - L_1*t47), -(s2*(t48 - s3*t24) + c2*t11), s2*(t48 + s3*t12) - c2*t25, s2*s3*t51 + c2*(t52 - L_2*t53) - L_1*t53, s2*(c3*t55 - s3*t56) + c2*(t57 + L_2*t58) + L_1*t58, -(s2*(c3*t60 - s3*t18) - c2*t62), s2*(c3*t63 + s3*t29) - c2*t64, 0.0, 0.0, 0.0, 0.0, 0.0, t34, t6, qdd2, L_2*t36, c3*t36 - t27*L_2, -(t49 + c3*t24), t49 - c3*t12, -(c3*t51 + L_2*t50), s3*t55 + c3*t56 + L_2*t54, -(s3*t60 + c3*t18), s3*t63 - c3*t29, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t39, t11, t25, -t52, -t57, -t62, t64, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t44, t18, t29], _count, (4, 16))
+
+
+def base_regressor_many(q, qd, qdd, k, g):
+    """base_regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 120 mul, 85 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, L_2, L_3 = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gy - s1*gx
+    t2 = s2*qd1
+    t3 = c2*qd1
+    t4 = qd2*t3
+    t5 = qd2*t2
+    t6 = t2*t3
+    t7 = c3*t2 + s3*qd2
+    t8 = c3*qd2 - s3*t2
+    t9 = qd3 - t3
+    t10 = t8*t8 + t9*t9
+    t11 = t7*t8
+    t12 = t7*t9
+    t13 = t8*t9
+    t14 = c4*t7 + s4*t9
+    t15 = c4*t9 - s4*t7
+    t16 = qd4 - t8
+    t17 = t15*t15 + t16*t16
+    t18 = t14*t15
+    t19 = t14*t16
+    t20 = t15*t16
+    t21 = t4 + s2*qdd1
+    t22 = t5 - c2*qdd1
+    t23 = t5 + t22
+    t24 = qd3*t7 - (c3*qdd2 - s3*t21)
+    t25 = qdd3 + t22
+    t26 = t11 + t25
+    t27 = t12 + t24
+    t28 = qd4*t14 - (c4*t25 - s4*(qd3*t8 + c3*t21 + s3*qdd2))
+    t29 = qdd4 + t24
+    t30 = t18 + t29
+    t31 = t19 + t28
+    t32 = c1*gx + s1*gy - qd1*qd1*L_1
+    t33 = t1 + qdd1*L_1
+    t34 = c2*gz - s2*t32
+    t35 = s2*gz + c2*t32 - (t3*t3 + qd2*qd2)*L_2
+    t36 = t34 + (qdd2 + t6)*L_2
+    t37 = t33 - t23*L_2
+    t38 = c3*t37 + s3*t35
+    t39 = t38 - t26*L_3
+    t40 = c4*(t36 - t27*L_3) + s4*(c3*t35 - s3*t37 - t10*L_3)
+    t41 = s2*t4
+    t42 = s3*t10 - c3*t26
+    t43 = c3*t13
+    t44 = s3*t13
+    t45 = s4*t17 - c4*t30
+    t46 = s4*t39
+    t47 = t40 + L_3*t45
+    t48 = c4*t39 + t31*L_3
+    t49 = s3*(c4*t17 + s4*t30) + c3*t31
+    t50 = c4*t20
+    t51 = t50 - s4*t28
+    t52 = s4*t20
+    t53 = t52 + c4*t28
+    t54 = t50 + s4*t19
+    t55 = t52 - c4*t19
+    return _stack([t1, qdd1, c2*t33 - t23*L_1, -(t41 + c2*t22), t41 - c2*t5, -(s2*s3*t36 - c2*(t38 + L_2*t42) - L_1*t42), -(s2*(t43 - s3*t24) + c2*t11), s2*(t43 + s3*t12) - c2*t25, s2*(c3*t46 - s3*t47) + c2*(t48 + L_2*t49) + L_1*t49, -(s2*(c3*t51 - s3*t18) - c2*t53), s2*(c3*t54 + s3*t29) - c2*t55, 0.0, 0.0, t34, t6, qdd2, c3*t36 - t27*L_2, -(t44 + c3*t24), t44 - c3*t12, s3*t46 + c3*t47 + L_2*t45, -(s3*t51 + c3*t18), s3*t54 - c3*t29, 0.0, 0.0, 0.0, 0.0, 0.0, -t38, t11, t25, -t48, -t53, t55, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t40, t18, t29], _count, (4, 11))

@@ -88,6 +88,23 @@ def _parameters(p, names=None, label="p"):
     return _vector(p, len(names), label)
 
 
+def _states(x, n, name, count=None):
+    """x as n columns of S states: an array (or nested sequence) of shape (S, n), one state per row."""
+    values = np.asarray(x, dtype=float)
+    if values.ndim != 2 or values.shape[1] != n or (count is not None and values.shape[0] != count):
+        rows = "S" if count is None else str(count)
+        raise ValueError(f"{name}: expected an array of shape ({rows}, {n}), got shape {values.shape}")
+    return values.T
+
+
+def _stack(values, count, shape):
+    """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
+    out = np.empty((count, len(values)))
+    for i, value in enumerate(values):
+        out[:, i] = value
+    return out.reshape((count, *shape))
+
+
 def mass_matrix(q, p):
     """The mass matrix M(q), N x N.
 
@@ -954,3 +971,881 @@ def base_parameters(p):
     t8 = m_4*t7 + Lcog2*t2 + m_3*t7
     t9 = Lcog3*t3 + m_4*L_3*L_3
     return np.array([L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t6 + m_3*t6 + Lcog1*t1 + m_2*t6, L_2*m_4 + t2 + L_2*m_3, t8, t8, t3 + L_3*m_4, t9, t9, t4, t5, t5])
+
+
+def mass_matrix_many(q, p):
+    """mass_matrix for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 60 mul, 49 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    t7 = c4*t3
+    t8 = s4*t3
+    t9 = t6*s4*s4
+    t10 = t6*c4*s4
+    t11 = L_3*m_4
+    t12 = L_3*t11
+    t13 = L_3*t8
+    t14 = L_3*t7
+    t15 = m_3 + m_4
+    t16 = t2 + t11
+    t17 = t5 + t6 - t9 + t12
+    t18 = t5 + t9 + t12
+    t19 = c3*t16 - s3*t8
+    t20 = s3*s3
+    t21 = c3*s3
+    t22 = t6 - t17
+    t23 = t20*t22 - t13*(t21 + t21)
+    t24 = c3*t14 - s3*t10
+    t25 = s3*t14 + c3*t10
+    t26 = L_2*t15
+    t27 = L_2*(t19 + t19 + t26)
+    t28 = t4 + t18 + t27
+    t29 = c2*(t1 + t19 + t26) - s2*t7
+    t30 = c2*s2
+    t31 = s2*(t21*t22 - t13*(1.0 - (t20 + t20)) - L_2*(s3*t16 + c3*t8)) - c2*t25
+    t32 = s2*t24 - c2*(t18 + L_2*t19) - L_1*t19
+    t33 = c3*t7
+    t34 = s3*t6 - c3*t13 - L_2*t8
+    t35 = s2*(c3*t6 + s3*t13) - c2*(t14 + L_2*t33) - L_1*t33
+    return _stack([Lcog1*Lcog1*m_1 + t28 + s2*s2*(t6 - t23 - t28) - (t24 + L_2*t7)*(t30 + t30) + L_1*(t29 + t29 + L_1*(m_2 + t15)), t31, t32, t35, t31, t4 + t17 + t23 + t27, t25, t34, t32, t25, t18, t14, t35, t34, t14, t6], _count, (4, 4))
+
+
+def gravity_many(q, p, g):
+    """gravity for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 51 mul, 30 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gx + s1*gy
+    t2 = c1*gy - s1*gx
+    t3 = c2*t1 + s2*gz
+    t4 = c2*gz - s2*t1
+    t5 = m_2*t2
+    t6 = c3*t3 - s3*t2
+    t7 = c3*t2 + s3*t3
+    t8 = m_3*t7
+    t9 = m_3*t4
+    t10 = m_4*(c4*t4 - s4*t7)
+    t11 = m_4*(c4*t7 + s4*t4)
+    t12 = m_4*t6
+    t13 = Lcog4*t12
+    t14 = Lcog4*t11
+    t15 = c4*t10 + s4*t11
+    t16 = s4*t10 - c4*t11
+    t17 = Lcog3*t9 - (c4*t13 - L_3*t15)
+    t18 = Lcog3*t8 + s4*t13 - L_3*t16
+    t19 = s3*(m_3*t6 + t12) - c3*(t8 - t16)
+    return _stack([Lcog1*m_1*t2 - (s2*(c3*t14 + s3*t17) - c2*(Lcog2*t5 + t18 - L_2*t19) - L_1*(t5 - t19)), Lcog2*m_2*t4 - (s3*t14 - c3*t17 - L_2*(t9 + t15)), -t18, -t14], _count, (4,))
+
+
+def velocity_terms_many(q, qd, p):
+    """velocity_terms for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 91 mul, 53 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, _, _, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = L_1*qd1*qd1
+    t5 = s2*t4
+    t6 = s2*qd1
+    t7 = c2*qd1
+    t8 = qd2*t7
+    t9 = qd2*t6
+    t10 = t6*t7
+    t11 = t9 + t9
+    t12 = t1*t11
+    t13 = L_2*t11
+    t14 = c2*t4 + L_2*(t7*t7 + qd2*qd2)
+    t15 = t5 + L_2*t10
+    t16 = c3*t14 - s3*t13
+    t17 = c3*t13 + s3*t14
+    t18 = c3*t6 + s3*qd2
+    t19 = c3*qd2 - s3*t6
+    t20 = qd3 - t7
+    t21 = s3*t8 + qd3*t18
+    t22 = t19*t19 + t20*t20
+    t23 = t9 + t18*t19
+    t24 = t21 + t18*t20
+    t25 = m_3*t17 + t2*t23
+    t26 = m_3*t15 - t2*t24
+    t27 = t17 + L_3*t23
+    t28 = t15 - L_3*t24
+    t29 = c4*t20 - s4*t19
+    t30 = c4*t19 + s4*t20
+    t31 = qd4 + t18
+    t32 = m_4*(c4*t28 + s4*t27) - t3*(t30*t30 + t31*t31)
+    t33 = m_4*(c4*t27 - s4*t28) + t3*(c3*t8 + qd3*t19 - t29*t30)
+    t34 = m_4*(t16 + L_3*t22) - t3*(c4*t21 - s4*t9 - qd4*t29 - t29*t31)
+    t35 = Lcog4*t34
+    t36 = Lcog4*t33
+    t37 = c4*t32 - s4*t33
+    t38 = s4*t32 + c4*t33
+    t39 = Lcog3*t26 + c4*t35 + L_3*t37
+    t40 = Lcog3*t25 + s4*t35 + L_3*t38
+    t41 = s3*(m_3*t16 + t2*t22 + t34) - c3*(t25 + t38)
+    return _stack([s2*(c3*t36 - s3*t39) - c2*(Lcog2*t12 + t40 - L_2*t41) - L_1*(t12 - t41), Lcog2*(m_2*t5 + t1*t10) + s3*t36 + c3*t39 + L_2*(t26 + t37), t40, t36], _count, (4,))
+
+
+def inverse_dynamics_many(q, qd, qdd, p, g):
+    """inverse_dynamics for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 107 mul, 72 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = c1*gy - s1*gx
+    t5 = s2*qd1
+    t6 = c2*qd1
+    t7 = qd2*t5
+    t8 = c3*t5 + s3*qd2
+    t9 = c3*qd2 - s3*t5
+    t10 = qd3 - t6
+    t11 = t9*t9 + t10*t10
+    t12 = c4*t10 - s4*t9
+    t13 = c4*t9 + s4*t10
+    t14 = qd4 + t8
+    t15 = c1*gx + s1*gy - L_1*qd1*qd1
+    t16 = t4 + L_1*qdd1
+    t17 = c2*gz - s2*t15
+    t18 = qd2*t6 + s2*qdd1
+    t19 = t7 - c2*qdd1
+    t20 = qdd2 + t5*t6
+    t21 = t7 + t19
+    t22 = m_2*t16 - t1*t21
+    t23 = L_2*(t6*t6 + qd2*qd2) - (s2*gz + c2*t15)
+    t24 = t17 + L_2*t20
+    t25 = t16 - L_2*t21
+    t26 = c3*t23 + s3*t25
+    t27 = c3*t25 - s3*t23
+    t28 = qd3*t8 - (c3*qdd2 - s3*t18)
+    t29 = qdd3 + t19
+    t30 = t8*t9 + t29
+    t31 = t8*t10 + t28
+    t32 = m_3*t27 - t2*t30
+    t33 = m_3*t24 - t2*t31
+    t34 = t27 - L_3*t30
+    t35 = t24 - L_3*t31
+    t36 = t3*(t13*t13 + t14*t14) - m_4*(c4*t35 - s4*t34)
+    t37 = m_4*(c4*t34 + s4*t35) + t3*(t12*t13 - (qdd4 + qd3*t9 + c3*t18 + s3*qdd2))
+    t38 = m_4*(L_3*t11 + t26) + t3*(t12*t14 + qd4*t12 - (c4*t28 - s4*t29))
+    t39 = Lcog4*t38
+    t40 = Lcog4*t37
+    t41 = c4*t36 - s4*t37
+    t42 = s4*t36 + c4*t37
+    t43 = Lcog3*t33 + c4*t39 - L_3*t41
+    t44 = Lcog3*t32 - (s4*t39 - L_3*t42)
+    t45 = s3*(t2*t11 + m_3*t26 + t38) + c3*(t32 + t42)
+    return _stack([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) - (s2*(c3*t40 + s3*t43) - c2*(Lcog2*t22 + t44 + L_2*t45) - L_1*(t22 + t45)), Lcog2*(m_2*t17 + t1*t20) - (s3*t40 - c3*t43 - L_2*(t33 - t41)), -t44, -t40], _count, (4,))
+
+
+def forward_dynamics_many(q, qd, tau, p, g):
+    """forward_dynamics for S states: q, qd, tau of shape (S, N), one state per row.
+
+    Operations per state: 193 mul, 136 add, 8 sin/cos, 4 div, 4 sqrt."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _tau = _states(tau, 4, "tau", _count)
+    tau1, tau2, tau3, tau4 = _tau
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    t7 = c4*t3
+    t8 = s4*t3
+    t9 = t6*s4*s4
+    t10 = t6*c4*s4
+    t11 = L_3*m_4
+    t12 = L_3*t11
+    t13 = L_3*t8
+    t14 = L_3*t7
+    t15 = m_3 + m_4
+    t16 = t2 + t11
+    t17 = t5 + t6 - t9 + t12
+    t18 = t5 + t9 + t12
+    t19 = c3*t16 - s3*t8
+    t20 = s3*s3
+    t21 = c3*s3
+    t22 = t6 - t17
+    t23 = t20*t22 - t13*(t21 + t21)
+    t24 = c3*t14 - s3*t10
+    t25 = s3*t14 + c3*t10
+    t26 = L_2*t15
+    t27 = L_2*(t19 + t19 + t26)
+    t28 = t4 + t18 + t27
+    t29 = c2*(t1 + t19 + t26) - s2*t7
+    t30 = c2*s2
+    t31 = Lcog1*Lcog1*m_1 + t28 + s2*s2*(t6 - t23 - t28) - (t24 + L_2*t7)*(t30 + t30) + L_1*(t29 + t29 + L_1*(m_2 + t15))
+    if not np.all(t31 > 0.0):
+        raise np.linalg.LinAlgError("dneperpperpperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+    t32 = c3*t7
+    t33 = c1*gy - s1*gx
+    t34 = s2*qd1
+    t35 = c2*qd1
+    t36 = qd2*t35
+    t37 = qd2*t34
+    t38 = t34*t35
+    t39 = t37 + t37
+    t40 = c3*t34 + s3*qd2
+    t41 = c3*qd2 - s3*t34
+    t42 = qd3 - t35
+    t43 = s3*t36 + qd3*t40
+    t44 = t41*t41 + t42*t42
+    t45 = t37 + t40*t41
+    t46 = t43 + t40*t42
+    t47 = c4*t42 - s4*t41
+    t48 = c4*t41 + s4*t42
+    t49 = qd4 + t40
+    t50 = c1*gx + s1*gy - L_1*qd1*qd1
+    t51 = c2*gz - s2*t50
+    t52 = L_2*(t35*t35 + qd2*qd2) - (s2*gz + c2*t50)
+    t53 = m_2*t33 - t1*t39
+    t54 = L_2*t38 + t51
+    t55 = t33 - L_2*t39
+    t56 = c3*t52 + s3*t55
+    t57 = s3*t52 - c3*t55
+    t58 = t2*t45 + m_3*t57
+    t59 = t2*t46 - m_3*t54
+    t60 = L_3*t45 + t57
+    t61 = L_3*t46 - t54
+    t62 = t3*(t48*t48 + t49*t49) + m_4*(c4*t61 - s4*t60)
+    t63 = t3*(c3*t36 + qd3*t41 - t47*t48) + m_4*(c4*t60 + s4*t61)
+    t64 = t3*(c4*t43 - s4*t37 - qd4*t47 - t47*t49) - m_4*(L_3*t44 + t56)
+    t65 = Lcog4*t64
+    t66 = Lcog4*t63
+    t67 = c4*t62 + s4*t63
+    t68 = s4*t62 - c4*t63
+    t69 = Lcog3*t59 + c4*t65 + L_3*t67
+    t70 = Lcog3*t58 - (s4*t65 + L_3*t68)
+    t71 = s3*(t2*t44 + m_3*t56 - t64) - c3*(t58 - t68)
+    t72 = 1.0/np.sqrt(t31)
+    t73 = (s2*(t21*t22 - t13*(1.0 - (t20 + t20)) - L_2*(s3*t16 + c3*t8)) - c2*t25)*t72
+    t74 = (s2*t24 - c2*(t18 + L_2*t19) - L_1*t19)*t72
+    t75 = (s2*(c3*t6 + s3*t13) - c2*(t14 + L_2*t32) - L_1*t32)*t72
+    t76 = t4 + t17 + t23 + t27 - t73*t73
+    if not np.all(t76 > 0.0):
+        raise np.linalg.LinAlgError("dneperpperpperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+    t77 = 1.0/np.sqrt(t76)
+    t78 = t77*(t25 - t73*t74)
+    t79 = t77*(s3*t6 - c3*t13 - L_2*t8 - t73*t75)
+    t80 = t18 - (t74*t74 + t78*t78)
+    if not np.all(t80 > 0.0):
+        raise np.linalg.LinAlgError("dneperpperpperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+    t81 = 1.0/np.sqrt(t80)
+    t82 = t81*(t14 - (t74*t75 + t78*t79))
+    t83 = t6 - (t82*t82 + t75*t75 + t79*t79)
+    if not np.all(t83 > 0.0):
+        raise np.linalg.LinAlgError("dneperpperpperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+    t84 = 1.0/np.sqrt(t83)
+    t85 = (tau1 - (Lcog1*m_1*t33 + s2*(c3*t66 + s3*t69) + c2*(Lcog2*t53 - (t70 - L_2*t71)) + L_1*(t53 + t71)))*t72
+    t86 = t77*(tau2 - (Lcog2*(t1*t38 + m_2*t51) + s3*t66 - c3*t69 - L_2*(t59 + t67)) - t73*t85)
+    t87 = t81*(tau3 - t70 - (t74*t85 + t78*t86))
+    t88 = t84*t84*(tau4 - t66 - (t82*t87 + t75*t85 + t79*t86))
+    t89 = t81*(t87 - t82*t88)
+    t90 = t77*(t86 - (t78*t89 + t79*t88))
+    return _stack([t72*(t85 - (t75*t88 + t73*t90 + t74*t89)), t90, t89, t88], _count, (4,))
+
+
+def B_many(q, p):
+    """B for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 308 mul, 246 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, _, _, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog3*t2
+    t5 = Lcog4*t3
+    t6 = c4*s4
+    s2x4 = t6 + t6
+    t7 = L_3*m_4
+    t8 = t2 + t7
+    t9 = c3*s3
+    s2x3 = t9 + t9
+    t10 = c2*s2
+    s2x2 = t10 + t10
+    t11 = L_2*L_2
+    t12 = m_4*L_3*L_3
+    t13 = 0.5*t5
+    t14 = t13 + t4 + t12
+    t15 = s3*s3 - c3*c3
+    t16 = s2*s2 - c2*c2
+    t17 = c3*t16
+    t18 = s3*s2x2
+    t19 = t17 - t18
+    t20 = c3*s2x2
+    t21 = s3*t16
+    s2x2m3 = t20 + t21
+    t22 = c3*t19 - s3*s2x2m3
+    s2x2m2x3 = c3*s2x2m3 + s3*t19
+    t23 = t17 + t18
+    s2x23 = t20 - t21
+    t24 = c3*t23 + s3*s2x23
+    s2x22x3 = c3*s2x23 - s3*t23
+    t25 = c2*c3
+    t26 = s2*s3
+    t27 = s2*c3
+    t28 = c2*s3
+    s23 = t27 + t28
+    t29 = L_1*t8
+    s2m3 = t27 - t28
+    t30 = L_2*t8
+    t31 = c4*s23
+    t32 = s4*(t25 - t26)
+    s234 = t31 + t32
+    t33 = c4*s2m3
+    t34 = s4*(t25 + t26)
+    s2m3m4 = t33 - t34
+    t35 = c3*c4
+    t36 = s3*s4
+    c34 = t35 - t36
+    t37 = s3*c4
+    t38 = c3*s4
+    s34 = t37 + t38
+    t39 = 0.5*t30
+    t40 = c2*c4
+    t41 = s2*s4
+    c24 = t40 - t41
+    c2m4 = t40 + t41
+    t42 = L_2*m_4
+    t43 = c4*t16
+    t44 = s4*s2x2
+    t45 = t43 - t44
+    t46 = c4*s2x2
+    t47 = s4*t16
+    s2x2m2x4 = c4*(t46 + t47) + s4*t45
+    t48 = t43 + t44
+    s2x22x4 = c4*(t46 - t47) - s4*t48
+    s23m4 = t31 - t32
+    s2m34 = t33 + t34
+    c3m4 = t35 + t36
+    s3m4 = t37 - t38
+    t49 = c4*t23
+    t50 = s4*s2x23
+    t51 = t49 - t50
+    t52 = c4*s2x23
+    t53 = s4*t23
+    s2x23m4 = t52 + t53
+    t54 = c4*t19
+    t55 = s4*s2x2m3
+    t56 = t54 + t55
+    t57 = c4*s2x2m3
+    t58 = s4*t19
+    s2x2m34 = t57 - t58
+    t59 = c4*t15
+    t60 = s4*s2x3
+    t61 = t59 + t60
+    t62 = c4*s2x3
+    t63 = s4*t15
+    s2x34 = t62 - t63
+    t64 = t49 + t50
+    s2x234 = t52 - t53
+    t65 = c4*t22
+    t66 = s4*s2x2m2x3
+    t67 = c4*s2x2m2x3
+    t68 = s4*t22
+    s2x2m2x34 = t67 - t68
+    t69 = c4*t24
+    t70 = s4*s2x22x3
+    t71 = c4*s2x22x3
+    t72 = s4*t24
+    s2x22x3m4 = t71 + t72
+    t73 = s4*s4 - c4*c4
+    t74 = 0.125*t5
+    t75 = c4*t64 + s4*s2x234
+    t76 = t59 - t60
+    s2x3m4 = t62 + t63
+    t77 = c4*t76 - s4*s2x3m4
+    s2x3m2x4 = c4*s2x3m4 + s4*t76
+    t78 = 0.0625*t5
+    t79 = c4*t61 + s4*s2x34
+    s2x32x4 = c4*s2x34 - s4*t61
+    t80 = t54 - t55
+    s2x2m3m4 = t57 + t58
+    s2x2m2x3m4 = t67 + t68
+    s2x22x34 = t71 - t72
+    t81 = c4*t80 - s4*s2x2m3m4
+    t82 = c4*t51 - s4*s2x23m4
+    t83 = c4*t56 + s4*s2x2m34
+    s2x2m2x3m2x4 = c4*s2x2m2x3m4 + s4*(t65 - t66)
+    s2x2m2x32x4 = c4*s2x2m2x34 - s4*(t65 + t66)
+    s2x22x3m2x4 = c4*s2x22x3m4 + s4*(t69 - t70)
+    s2x22x32x4 = c4*s2x22x34 - s4*(t69 + t70)
+    t84 = t13*t73
+    t85 = 2.0*t30
+    t86 = 0.25*t5
+    t87 = Lcog4*t7
+    t88 = 4.0*t12 - (2.0*t5 - 4.0*t4)
+    t89 = Lcog4*t42
+    t90 = 0.5*t89
+    t91 = 0.5*t87
+    t92 = Lcog4*L_1*m_4
+    t93 = 8.0*t12
+    t94 = 8.0*t4 - 4.0*t5
+    t95 = 0.5*t92
+    t96 = 0.25*t89
+    t97 = 0.25*t87
+    t98 = 16.0*L_1
+    t99 = 8.0*L_1
+    t100 = 8.0*L_2
+    t101 = 6.0*Lcog4
+    t102 = 4.0*L_2
+    t103 = 4.0*L_3
+    t104 = 4.0*Lcog4
+    t105 = 2.0*L_3
+    t106 = 2.0*Lcog4
+    t107 = 0.0625*t88
+    t108 = s2x2m2x3*t107
+    t109 = s2x22x3*t107
+    t110 = s23*t29
+    t111 = t29*s2m3
+    t112 = t78*s2x2m2x32x4
+    t113 = t78*s2x22x3m2x4
+    t114 = t78*s2x22x32x4
+    t115 = t78*s2x2m2x3m2x4
+    t116 = 0.375*t5
+    t117 = s23m4*t95
+    t118 = s2m34*t95
+    t119 = s2m3m4*t95
+    t120 = s234*t95
+    t121 = s2x22x34*t97
+    t122 = s2x2m2x3m4*t97
+    t123 = s2x2m2x34*t97
+    t124 = s2x22x3m4*t97
+    t125 = 0.25*t88
+    t126 = t15*t125
+    t127 = t77*t86
+    t128 = t79*t86
+    t129 = t61*t87
+    t130 = t76*t87
+    t131 = 1.0 + t73
+    t132 = 2.0*t87
+    t133 = t5*c3*t131 + t36*t132
+    t134 = c4*t103
+    t135 = t61*t105
+    t136 = t76*t105
+    t137 = Lcog4*t79 - Lcog4*t77
+    t138 = 0.25*t3
+    t139 = 1.0 - t73
+    t140 = t5*c2*s2x4
+    t141 = c2*(t5*s3*s2x4 - t35*t132) + s2*(c3m4*t89 - (c34*t89 + t130 - (t129 + t128 + t127 + t126 - (c3*t85 + t14 + t84))))
+    t142 = t138*s2*(c3m4*t102 + c34*t102 - (t136 + t135 - (t134 - t137))) + t5*t25*t139
+    t143 = t140 - s2*(t5*s3*t131 - t38*t132)
+    return _stack([t124 + t123 - (t122 + t121 - (t56*t91 + t51*t91 + t64*t91 + t80*t91 - (s2x234*t90 + t120 - (t45*t89 + t48*t89 - (c2m4*t92 + c24*t92 - (s2x2m34*t90 + s2x23m4*t90 - (s2x2m3m4*t90 + t119 - (t118 + t117 + s2x22x4*t116 + s2x2m2x4*t116 - (t115 + t83*t86 + t82*t86 + t114 + t113 + t112 - (t75*t86 + t81*t86 - (s2*2.0*L_1*(t42 + t1 + L_2*m_3) + s2x2m3*t30 + s2x23*t30 + t111 + t110 + s2x2*0.0625*(t93 + 16.0*m_4*t11 + 16.0*m_3*t11 + 16.0*Lcog2*t1 + t94) + t108 + t109))))))))))), -(t123 + s2x234*t96 + s34*t90 + t118 + t74*t82 + s2x23*t39 + s3*t30 - (s2x3*0.0625*(t93 + t94) + t124 + t122 - (t121 + t120 - (t119 + t117 + t115 - (t114 + t113 - (t112 + t111 - (t110 + t109 - (t108 - (t56*t97 - (t51*t97 + t64*t97 - (t80*t97 + s2x2m34*t96 - (s2x23m4*t96 + s2x2m3m4*t96 + t74*t75 - (t74*t81 - (t74*t83 + s2x2m3*t39 - (s2x3m4*t91 - (s3m4*t90 + s2x34*t91 + t74*s2x3m2x4 + t74*s2x32x4)))))))))))))))), (c2m4*t98 - (t45*t100 - (s2m34*t99 + s2x22x4*t101 + s2x4*t104 - (t83*t104 + t81*t104 - (s2x3m4*t103 + s2x34*t103 - (t51*t103 + t80*t103 - (s2x2m34*t102 + s2x32x4*t106 + s2x2m2x34*t105 - (s2x3m2x4*t106 + s2x22x3m4*t105 + s2x22x34*t105 - (s2x2m2x3m4*t105 + t75*t104 + t82*t104 + t56*t103 + t64*t103 - (s2x23m4*t102 + s2x234*t102 - (s2x2m3m4*t102 - (s2x2m2x4*t101 + s3m4*t100 + s34*t100 - (t48*t100 + s2m3m4*t99 - (s23m4*t99 + s234*t99 + c24*t98 + Lcog4*s2x22x32x4 + Lcog4*s2x2m2x32x4 - (Lcog4*s2x22x3m2x4 + Lcog4*s2x2m2x3m2x4)))))))))))))))*0.0625*t3, -(s2*(t130 - (t129 + t128 + t127 + t84 + t14 + t126))), c2*t133 + t138*s2*(t136 + t135 + t134 + t137), s3*(t40*2.0*t89 - (t5*s2*t139 - c4*2.0*t92)) - t140, 0.0, t141, -t142, -(s2x34*t87 + s34*t89 - (s2x3m4*t87 + s3m4*t89 - (s2x32x4*t86 + s2x3m2x4*t86 + s2x3*t125 + s3*t85))), -((s3m4*t102 + s34*t102 + s2x4*t106 + s2x3m4*t105 + s2x34*t105 + Lcog4*s2x32x4 - Lcog4*s2x3m2x4)*t138), t5*c3*t139, -t141, 0.0, -t143, 0.0, -t133, t5*s2x4, t142, t143, 0.0, t133, 0.0, 0.0], _count, (4, 6))
+
+
+def C_many(q, p):
+    """C for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 285 mul, 214 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, _, _, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog3*t2
+    t5 = Lcog4*t3
+    t6 = c4*s4
+    s2x4 = t6 + t6
+    t7 = L_3*m_4
+    t8 = t2 + t7
+    t9 = c3*s3
+    s2x3 = t9 + t9
+    t10 = c2*s2
+    s2x2 = t10 + t10
+    t11 = L_2*L_2
+    t12 = m_4*L_3*L_3
+    t13 = 0.5*t5
+    t14 = s3*s3 - c3*c3
+    t15 = s2*s2 - c2*c2
+    t16 = c3*t15
+    t17 = s3*s2x2
+    t18 = t16 - t17
+    t19 = c3*s2x2
+    t20 = s3*t15
+    s2x2m3 = t19 + t20
+    t21 = c3*t18 - s3*s2x2m3
+    s2x2m2x3 = c3*s2x2m3 + s3*t18
+    t22 = t16 + t17
+    s2x23 = t19 - t20
+    t23 = c3*t22 + s3*s2x23
+    s2x22x3 = c3*s2x23 - s3*t22
+    t24 = c2*c3
+    t25 = s2*s3
+    t26 = s2*c3
+    t27 = c2*s3
+    s23 = t26 + t27
+    t28 = L_1*t8
+    s2m3 = t26 - t27
+    t29 = L_2*t8
+    t30 = c4*s23
+    t31 = s4*(t24 - t25)
+    s234 = t30 + t31
+    t32 = c4*s2m3
+    t33 = s4*(t24 + t25)
+    s2m3m4 = t32 - t33
+    t34 = s3*c4
+    t35 = c3*s4
+    s34 = t34 + t35
+    t36 = 0.5*t29
+    t37 = c2*c4
+    t38 = s2*s4
+    c24 = t37 - t38
+    t39 = s2*c4
+    c2m4 = t37 + t38
+    t40 = L_2*m_4
+    t41 = c4*t15
+    t42 = s4*s2x2
+    t43 = t41 - t42
+    t44 = c4*s2x2
+    t45 = s4*t15
+    s2x2m2x4 = c4*(t44 + t45) + s4*t43
+    t46 = 0.1875*t5
+    t47 = t41 + t42
+    s2x22x4 = c4*(t44 - t45) - s4*t47
+    s23m4 = t30 - t31
+    s2m34 = t32 + t33
+    s3m4 = t34 - t35
+    t48 = c4*t22
+    t49 = s4*s2x23
+    t50 = t48 - t49
+    t51 = c4*s2x23
+    t52 = s4*t22
+    s2x23m4 = t51 + t52
+    t53 = c4*t18
+    t54 = s4*s2x2m3
+    t55 = t53 + t54
+    t56 = c4*s2x2m3
+    t57 = s4*t18
+    s2x2m34 = t56 - t57
+    t58 = c4*t14
+    t59 = s4*s2x3
+    t60 = c4*s2x3
+    t61 = s4*t14
+    s2x34 = t60 - t61
+    t62 = t48 + t49
+    s2x234 = t51 - t52
+    t63 = c4*t21
+    t64 = s4*s2x2m2x3
+    t65 = c4*s2x2m2x3
+    t66 = s4*t21
+    s2x2m2x34 = t65 - t66
+    t67 = c4*t23
+    t68 = s4*s2x22x3
+    t69 = c4*s2x22x3
+    t70 = s4*t23
+    s2x22x3m4 = t69 + t70
+    t71 = 0.125*t5
+    t72 = c4*t62 + s4*s2x234
+    s2x3m4 = t60 + t61
+    s2x3m2x4 = c4*s2x3m4 + s4*(t58 - t59)
+    t73 = 0.0625*t5
+    s2x32x4 = c4*s2x34 - s4*(t58 + t59)
+    t74 = t53 - t54
+    s2x2m3m4 = t56 + t57
+    s2x2m2x3m4 = t65 + t66
+    s2x22x34 = t69 - t70
+    t75 = c4*t74 - s4*s2x2m3m4
+    t76 = c4*t50 - s4*s2x23m4
+    t77 = c4*t55 + s4*s2x2m34
+    s2x2m2x3m2x4 = c4*s2x2m2x3m4 + s4*(t63 - t64)
+    t78 = 0.03125*t5
+    s2x2m2x32x4 = c4*s2x2m2x34 - s4*(t63 + t64)
+    s2x22x3m2x4 = c4*s2x22x3m4 + s4*(t67 - t68)
+    s2x22x32x4 = c4*s2x22x34 - s4*(t67 + t68)
+    t79 = Lcog4*t7
+    t80 = 4.0*t12 - (2.0*t5 - 4.0*t4)
+    t81 = Lcog4*t40
+    t82 = 0.5*t81
+    t83 = 0.5*t79
+    t84 = s2x3m4*t83 + s3m4*t82 - (s2x34*t83 + s34*t82 + s2x3*0.125*t80 + t71*s2x32x4 + s3*t29 + t71*s2x3m2x4)
+    t85 = Lcog4*L_1*m_4
+    t86 = 0.03125*t80
+    t87 = s2x2m2x3*t86
+    t88 = s2x22x3*t86
+    t89 = 8.0*t12
+    t90 = 8.0*t4 - 4.0*t5
+    t91 = 0.5*t28
+    t92 = s23*t91
+    t93 = s2m3*t91
+    t94 = s2x2m2x3m2x4*t78
+    t95 = t78*s2x2m2x32x4
+    t96 = t78*s2x22x3m2x4
+    t97 = t78*s2x22x32x4
+    t98 = 0.5*t85
+    t99 = 0.25*t85
+    t100 = s23m4*t99
+    t101 = s2m34*t99
+    t102 = s2m3m4*t99
+    t103 = 0.25*t81
+    t104 = 0.125*t79
+    t105 = s2x2m2x3m4*t104
+    t106 = s2x2m2x34*t104
+    t107 = s2x22x3m4*t104
+    t108 = s234*t99
+    t109 = 0.25*t79
+    t110 = s2x22x34*t104
+    t111 = 0.25*t29
+    t112 = 0.125*t81
+    t113 = 16.0*L_1
+    t114 = 8.0*L_1
+    t115 = 8.0*L_2
+    t116 = 6.0*Lcog4
+    t117 = 4.0*L_2
+    t118 = 4.0*L_3
+    t119 = 4.0*Lcog4
+    t120 = 2.0*L_3
+    t121 = 2.0*Lcog4
+    return _stack([0.0, s2*(t13*c3*s2x4 + t34*t79) + c2*t84, s3*(t28 + c2*t29 - t39*t79) + c3*(c2*s4*t81 - (t13*s2*s2x4 - s4*t85)), s4*(c3*t85 + t3*c2*(L_3 + L_2*c3)) + s3*t39*t79, t110 - (t55*t109 + t50*t109 + t62*t109 + t74*t109 - (s2x234*t103 + t108 - (t107 + t106 - (t105 - (s2x2m34*t103 + s2x23m4*t103 - (s2x2m3m4*t103 + t102 - (t101 + t100 + t43*t82 + t47*t82 - (c2m4*t98 + c24*t98 + t97 + t96 + t95 - (t71*t72 + t71*t75 - (t94 + t71*t77 + t71*t76 - (t46*s2x22x4 + s2x2m2x4*t46 - (s2x2m3*t36 + s2x23*t36 + t93 + t92 + s2*L_1*(t40 + t1 + L_2*m_3) + s2x2*0.03125*(t89 + 16.0*m_4*t11 + 16.0*m_3*t11 + 16.0*Lcog2*t1 + t90) + t87 + t88)))))))))))), 0.0, -(t13*s3*s2x4 - c3*c4*t79), -(t3*c4*(L_2 + L_3*c3)), -(t105 + t50*t104 + t62*t104 - (s2x2m34*t112 + s2x234*t112 - (s2x2m3m4*t112 - (s2x3m4*t109 + s34*t103 - (t102 - (t55*t104 + t74*t104 - (s2x23m4*t112 + s2x34*t109 + s3m4*t103 + t94 + t73*t77 + t72*t73 - (s2x23*t111 - (t95 + t73*s2x32x4 + s2x3m2x4*t73 - (t73*t76 + t73*t75 - (s2x2m3*t111 + t93 - (s3*t36 - (t87 + s2x3*0.03125*(t89 + t90) - (t110 + t108 - (t107 - (t106 + t101 - (t100 - (t97 + t96 + t88 + t92)))))))))))))))))), -t84, 0.0, -(s4*t79), -((c2m4*t113 - (t43*t115 - (s2m34*t114 + s2x22x4*t116 + s2x4*t119 - (t77*t119 + t75*t119 - (s2x3m4*t118 + s2x34*t118 - (t50*t118 + t74*t118 - (s2x2m34*t117 + s2x32x4*t121 + s2x2m2x34*t120 - (s2x3m2x4*t121 + s2x22x3m4*t120 + s2x22x34*t120 - (s2x2m2x3m4*t120 + t72*t119 + t76*t119 + t55*t118 + t62*t118 - (s2x23m4*t117 + s2x234*t117 - (s2x2m3m4*t117 - (s2x2m2x4*t116 + s3m4*t115 + s34*t115 - (t47*t115 + s2m3m4*t114 - (s23m4*t114 + s234*t114 + c24*t113 + Lcog4*s2x22x32x4 + Lcog4*s2x2m2x32x4 - (Lcog4*s2x22x3m2x4 + Lcog4*s2x2m2x3m2x4)))))))))))))))*0.03125*t3), (s3m4*t117 + s34*t117 + s2x4*t121 + s2x3m4*t120 + s2x34*t120 + Lcog4*s2x32x4 - Lcog4*s2x3m2x4)*0.125*t3, -(s2x4*t13), 0.0], _count, (4, 4))
+
+
+def regressor_many(q, qd, qdd, k, g):
+    """regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 144 mul, 100 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, L_2, L_3 = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gy - s1*gx
+    t2 = s2*qd1
+    t3 = c2*qd1
+    t4 = qd2*t3
+    t5 = qd2*t2
+    t6 = t2*t3
+    t7 = c3*t2 + s3*qd2
+    t8 = c3*qd2 - s3*t2
+    t9 = qd3 - t3
+    t10 = t8*t8 + t9*t9
+    t11 = t7*t8
+    t12 = t7*t9
+    t13 = t8*t9
+    t14 = c4*t9 - s4*t8
+    t15 = c4*t8 + s4*t9
+    t16 = qd4 + t7
+    t17 = t15*t15 + t16*t16
+    t18 = t14*t15
+    t19 = t14*t16
+    t20 = t15*t16
+    t21 = t4 + s2*qdd1
+    t22 = t5 - c2*qdd1
+    t23 = t5 + t22
+    t24 = qd3*t7 - (c3*qdd2 - s3*t21)
+    t25 = qdd3 + t22
+    t26 = t11 + t25
+    t27 = t12 + t24
+    t28 = qd4*t14 - (c4*t24 - s4*t25)
+    t29 = qdd4 + qd3*t8 + c3*t21 + s3*qdd2
+    t30 = t18 - t29
+    t31 = c1*gx + s1*gy - qd1*qd1*L_1
+    t32 = t1 + qdd1*L_1
+    t33 = c2*gz - s2*t31
+    t34 = s2*gz + c2*t31 - (t3*t3 + qd2*qd2)*L_2
+    t35 = t33 + (qdd2 + t6)*L_2
+    t36 = t32 - t23*L_2
+    t37 = c3*t34 - s3*t36
+    t38 = c3*t36 + s3*t34
+    t39 = t37 - t10*L_3
+    t40 = t38 - t26*L_3
+    t41 = t35 - t27*L_3
+    t42 = c4*t41 - s4*t40
+    t43 = c4*t40 + s4*t41
+    t44 = s2*t4
+    t45 = s3*t37 - c3*t38
+    t46 = s3*t10 - c3*t26
+    t47 = c3*t13
+    t48 = s3*t13
+    t49 = c4*t42 + s4*t43
+    t50 = s4*t42 - c4*t43
+    t51 = L_3*t49
+    t52 = L_3*t50
+    t53 = s3*t39 + c3*t50
+    t54 = c4*t17 - s4*t30
+    t55 = s4*t17 + c4*t30
+    t56 = c4*t39 + L_3*t54
+    t57 = s4*t39 + L_3*t55
+    t58 = s3*(t19 + t28) + c3*t55
+    t59 = c4*t20
+    t60 = t59 + s4*t28
+    t61 = s4*t20
+    t62 = t61 - c4*t28
+    t63 = t59 - s4*t19
+    t64 = t61 + c4*t19
+    return _stack([0.0, t1, 0.0, qdd1, L_1*t32, c2*t32 - t23*L_1, -(t44 + c2*t22), t44 - c2*t5, -(c2*L_2*t45 + L_1*t45), -(s2*s3*t35 - c2*(t38 + L_2*t46) - L_1*t46), -(s2*(t47 - s3*t24) + c2*t11), s2*(t47 + s3*t12) - c2*t25, -(s2*s3*t51 + c2*(t52 + L_2*t53) + L_1*t53), -(s2*(c3*t43 - s3*t56) - c2*(t57 + L_2*t58) - L_1*t58), -(s2*(c3*t18 - s3*t62) + c2*t60), s2*(c3*t29 - s3*t64) + c2*t63, 0.0, 0.0, 0.0, 0.0, 0.0, t33, t6, qdd2, L_2*t35, c3*t35 - t27*L_2, -(t48 + c3*t24), t48 - c3*t12, c3*t51 + L_2*t49, -(s3*t43 + c3*t56 + L_2*t54), -(s3*t18 + c3*t62), s3*t29 + c3*t64, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t38, t11, t25, t52, -t57, t60, -t63, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t43, -t18, t29], _count, (4, 16))
+
+
+def base_regressor_many(q, qd, qdd, k, g):
+    """base_regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 120 mul, 88 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, L_2, L_3 = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gy - s1*gx
+    t2 = s2*qd1
+    t3 = c2*qd1
+    t4 = qd2*t3
+    t5 = qd2*t2
+    t6 = t2*t3
+    t7 = c3*t2 + s3*qd2
+    t8 = c3*qd2 - s3*t2
+    t9 = qd3 - t3
+    t10 = t8*t8 + t9*t9
+    t11 = t7*t8
+    t12 = t7*t9
+    t13 = t8*t9
+    t14 = c4*t9 - s4*t8
+    t15 = c4*t8 + s4*t9
+    t16 = qd4 + t7
+    t17 = t15*t15 + t16*t16
+    t18 = t14*t15
+    t19 = t14*t16
+    t20 = t15*t16
+    t21 = t4 + s2*qdd1
+    t22 = t5 - c2*qdd1
+    t23 = t5 + t22
+    t24 = qd3*t7 - (c3*qdd2 - s3*t21)
+    t25 = qdd3 + t22
+    t26 = t11 + t25
+    t27 = t12 + t24
+    t28 = qd4*t14 - (c4*t24 - s4*t25)
+    t29 = qdd4 + qd3*t8 + c3*t21 + s3*qdd2
+    t30 = t18 - t29
+    t31 = c1*gx + s1*gy - qd1*qd1*L_1
+    t32 = t1 + qdd1*L_1
+    t33 = c2*gz - s2*t31
+    t34 = s2*gz + c2*t31 - (t3*t3 + qd2*qd2)*L_2
+    t35 = t33 + (qdd2 + t6)*L_2
+    t36 = t32 - t23*L_2
+    t37 = c3*t36 + s3*t34
+    t38 = c3*t34 - s3*t36 - t10*L_3
+    t39 = c4*(t37 - t26*L_3) + s4*(t35 - t27*L_3)
+    t40 = s2*t4
+    t41 = s3*t10 - c3*t26
+    t42 = c3*t13
+    t43 = s3*t13
+    t44 = c4*t17 - s4*t30
+    t45 = s4*t17 + c4*t30
+    t46 = c4*t38 + L_3*t44
+    t47 = s4*t38 + L_3*t45
+    t48 = s3*(t19 + t28) + c3*t45
+    t49 = c4*t20
+    t50 = t49 + s4*t28
+    t51 = s4*t20
+    t52 = t51 - c4*t28
+    t53 = t49 - s4*t19
+    t54 = t51 + c4*t19
+    return _stack([t1, qdd1, c2*t32 - t23*L_1, -(t40 + c2*t22), t40 - c2*t5, -(s2*s3*t35 - c2*(t37 + L_2*t41) - L_1*t41), -(s2*(t42 - s3*t24) + c2*t11), s2*(t42 + s3*t12) - c2*t25, -(s2*(c3*t39 - s3*t46) - c2*(t47 + L_2*t48) - L_1*t48), -(s2*(c3*t18 - s3*t52) + c2*t50), s2*(c3*t29 - s3*t54) + c2*t53, 0.0, 0.0, t33, t6, qdd2, c3*t35 - t27*L_2, -(t43 + c3*t24), t43 - c3*t12, -(s3*t39 + c3*t46 + L_2*t44), -(s3*t18 + c3*t52), s3*t29 + c3*t54, 0.0, 0.0, 0.0, 0.0, 0.0, -t37, t11, t25, -t47, t50, -t53, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t39, -t18, t29], _count, (4, 11))

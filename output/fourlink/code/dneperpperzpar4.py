@@ -88,6 +88,23 @@ def _parameters(p, names=None, label="p"):
     return _vector(p, len(names), label)
 
 
+def _states(x, n, name, count=None):
+    """x as n columns of S states: an array (or nested sequence) of shape (S, n), one state per row."""
+    values = np.asarray(x, dtype=float)
+    if values.ndim != 2 or values.shape[1] != n or (count is not None and values.shape[0] != count):
+        rows = "S" if count is None else str(count)
+        raise ValueError(f"{name}: expected an array of shape ({rows}, {n}), got shape {values.shape}")
+    return values.T
+
+
+def _stack(values, count, shape):
+    """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
+    out = np.empty((count, len(values)))
+    for i, value in enumerate(values):
+        out[:, i] = value
+    return out.reshape((count, *shape))
+
+
 def mass_matrix(q, p):
     """The mass matrix M(q), N x N.
 
@@ -798,3 +815,725 @@ def base_parameters(p):
     t8 = m_4*t7 + Lcog2*t2 + m_3*t7
     t9 = Lcog3*t3 + m_4*L_3*L_3
     return np.array([L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t6 + m_3*t6 + Lcog1*t1 + m_2*t6, L_2*m_4 + t2 + L_2*m_3, t8, t8, t3 + L_3*m_4, t9, t9, t4, t5, t5])
+
+
+def mass_matrix_many(q, p):
+    """mass_matrix for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 52 mul, 45 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    t7 = c4*t3
+    t8 = s4*t3
+    t9 = t6*s4*s4
+    t10 = L_3*m_4
+    t11 = L_3*(t7 + t7 + t10)
+    t12 = t6*c4*s4 + L_3*t8
+    t13 = m_3 + m_4
+    t14 = t2 + t7 + t10
+    t15 = t5 + t6 - t9 + t11
+    t16 = t5 + t6 + t11
+    t17 = s3*t8
+    t18 = c3*t8
+    t19 = s3*t14 + t18
+    t20 = s3*s3
+    t21 = c3*s3
+    t22 = t9 - t15
+    t23 = t20*t22 - t12*(t21 + t21)
+    t24 = L_2*t13
+    t25 = L_2*t24
+    t26 = L_2*t19
+    t27 = L_2*(c3*t14 - t17)
+    t28 = t4 + t15 + t23 + t25
+    t29 = c2*(t1 + t24) - s2*t19
+    t30 = c2*s2
+    t31 = s2*t27 - c2*(t21*t22 - t12*(1.0 - (t20 + t20)))
+    t32 = s2*t16 - c2*t26 - L_1*t19
+    t33 = t6 + L_3*t7
+    t34 = t18 + s3*t7
+    t35 = -(L_2*(t17 - c3*t7))
+    t36 = s2*t33 - c2*L_2*t34 - L_1*t34
+    return _stack([Lcog1*Lcog1*m_1 + t28 + s2*s2*(t16 - t28) - t26*(t30 + t30) + L_1*(t29 + t29 + L_1*(m_2 + t13)), t31, t32, t36, t31, t4 + t9 - t23 + t25, t27, t35, t32, t27, t16, t33, t36, t35, t33, t6], _count, (4, 4))
+
+
+def gravity_many(q, p, g):
+    """gravity for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 53 mul, 28 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gx + s1*gy
+    t2 = c1*gy - s1*gx
+    t3 = c2*t1 + s2*gz
+    t4 = c2*gz - s2*t1
+    t5 = m_2*t2
+    t6 = c3*t2 + s3*t4
+    t7 = c3*t4 - s3*t2
+    t8 = m_3*t7
+    t9 = m_4*(c4*t6 + s4*t7)
+    t10 = m_4*(c4*t7 - s4*t6)
+    t11 = m_4*t3
+    t12 = Lcog4*t11
+    t13 = Lcog4*t10
+    t14 = s4*t9 + c4*t10
+    t15 = s4*t12
+    t16 = m_3*t6 + c4*t9 - s4*t10
+    t17 = t8 + t14
+    t18 = Lcog3*m_3*t3 + c4*t12 + L_3*t11
+    t19 = Lcog3*t8 + t13 + L_3*t14
+    t20 = c3*t16 - s3*t17
+    return _stack([Lcog1*m_1*t2 + s2*t19 + c2*(Lcog2*t5 + s3*t15 - c3*t18 + L_2*t20) + L_1*(t5 + t20), Lcog2*m_2*t4 - (c3*t15 + s3*t18 - L_2*(s3*t16 + c3*t17)), t19, t13], _count, (4,))
+
+
+def velocity_terms_many(q, qd, p):
+    """velocity_terms for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 93 mul, 53 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, _, _, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = L_1*qd1*qd1
+    t5 = s2*t4
+    t6 = s2*qd1
+    t7 = c2*qd1
+    t8 = qd2*t7
+    t9 = qd2*t6
+    t10 = t6*t7
+    t11 = t9 + t9
+    t12 = t1*t11
+    t13 = L_2*t11
+    t14 = c2*t4 + L_2*(t7*t7 + qd2*qd2)
+    t15 = t5 + L_2*t10
+    t16 = c3*t13 - s3*t15
+    t17 = c3*t15 + s3*t13
+    t18 = c3*qd2 - s3*t7
+    t19 = c3*t7 + s3*qd2
+    t20 = qd3 + t6
+    t21 = c3*t9 - qd3*t18
+    t22 = t19*t19 + t20*t20
+    t23 = t8 - t18*t19
+    t24 = t21 - t18*t20
+    t25 = m_3*t17 + t2*t23
+    t26 = t16 + L_3*t22
+    t27 = t17 + L_3*t23
+    t28 = c4*t18 - s4*t19
+    t29 = c4*t19 + s4*t18
+    t30 = qd4 + t20
+    t31 = m_4*(c4*t26 - s4*t27) + t3*(t29*t29 + t30*t30)
+    t32 = m_4*(c4*t27 + s4*t26) + t3*(t8 - t28*t29)
+    t33 = m_4*(t14 - L_3*t24) - t3*(c4*t21 - s4*(s3*t9 - qd3*t19) - qd4*t28 - t28*t30)
+    t34 = Lcog4*t33
+    t35 = Lcog4*t32
+    t36 = s4*t31 - c4*t32
+    t37 = s4*t34
+    t38 = m_3*t16 + t2*t22 + c4*t31 + s4*t32
+    t39 = t25 - t36
+    t40 = Lcog3*(m_3*t14 - t2*t24) + c4*t34 + L_3*t33
+    t41 = Lcog3*t25 + t35 - L_3*t36
+    t42 = c3*t38 + s3*t39
+    return _stack([s2*t41 - c2*(Lcog2*t12 + s3*t37 - c3*t40 + L_2*t42) - L_1*(t12 + t42), Lcog2*(m_2*t5 + t1*t10) + c3*t37 + s3*t40 - L_2*(s3*t38 - c3*t39), t41, t35], _count, (4,))
+
+
+def inverse_dynamics_many(q, qd, qdd, p, g):
+    """inverse_dynamics for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 109 mul, 70 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = c1*gy - s1*gx
+    t5 = s2*qd1
+    t6 = c2*qd1
+    t7 = qd2*t5
+    t8 = c3*qd2 - s3*t6
+    t9 = c3*t6 + s3*qd2
+    t10 = qd3 + t5
+    t11 = t9*t9 + t10*t10
+    t12 = c4*t8 - s4*t9
+    t13 = c4*t9 + s4*t8
+    t14 = qd4 + t10
+    t15 = c1*gx + s1*gy - L_1*qd1*qd1
+    t16 = t4 + L_1*qdd1
+    t17 = c2*gz - s2*t15
+    t18 = t7 - c2*qdd1
+    t19 = qdd2 + t5*t6
+    t20 = t7 + t18
+    t21 = m_2*t16 - t1*t20
+    t22 = L_2*(t6*t6 + qd2*qd2) - (s2*gz + c2*t15)
+    t23 = t17 + L_2*t19
+    t24 = t16 - L_2*t20
+    t25 = c3*t24 + s3*t23
+    t26 = c3*t23 - s3*t24
+    t27 = qd3*t8 - (c3*t18 - s3*qdd2)
+    t28 = qdd3 + qd2*t6 + s2*qdd1
+    t29 = t8*t9 - t28
+    t30 = t8*t10 + t27
+    t31 = m_3*t26 - t2*t29
+    t32 = L_3*t11 - t25
+    t33 = t26 - L_3*t29
+    t34 = t3*(t13*t13 + t14*t14) + m_4*(c4*t32 - s4*t33)
+    t35 = m_4*(c4*t33 + s4*t32) - t3*(t12*t13 - (qdd4 + t28))
+    t36 = m_4*(t22 + L_3*t30) + t3*(t12*t14 + qd4*t12 + c4*t27 - s4*(qd3*t9 - (c3*qdd2 + s3*t18)))
+    t37 = Lcog4*t36
+    t38 = Lcog4*t35
+    t39 = s4*t34 - c4*t35
+    t40 = s4*t37
+    t41 = t2*t11 - m_3*t25 + c4*t34 + s4*t35
+    t42 = t31 - t39
+    t43 = Lcog3*(m_3*t22 + t2*t30) + c4*t37 + L_3*t36
+    t44 = Lcog3*t31 + t38 - L_3*t39
+    t45 = c3*t41 + s3*t42
+    return _stack([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + s2*t44 + c2*(Lcog2*t21 - (s3*t40 - c3*t43 + L_2*t45)) + L_1*(t21 - t45), Lcog2*(m_2*t17 + t1*t19) + c3*t40 + s3*t43 - L_2*(s3*t41 - c3*t42), t44, t38], _count, (4,))
+
+
+def forward_dynamics_many(q, qd, tau, p, g):
+    """forward_dynamics for S states: q, qd, tau of shape (S, N), one state per row.
+
+    Operations per state: 187 mul, 131 add, 8 sin/cos, 4 div, 4 sqrt."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _tau = _states(tau, 4, "tau", _count)
+    tau1, tau2, tau3, tau4 = _tau
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    t7 = c4*t3
+    t8 = s4*t3
+    t9 = t6*s4*s4
+    t10 = L_3*m_4
+    t11 = L_3*(t7 + t7 + t10)
+    t12 = t6*c4*s4 + L_3*t8
+    t13 = m_3 + m_4
+    t14 = t2 + t7 + t10
+    t15 = t5 + t6 - t9 + t11
+    t16 = t5 + t6 + t11
+    t17 = s3*t8
+    t18 = c3*t8
+    t19 = s3*t14 + t18
+    t20 = s3*s3
+    t21 = c3*s3
+    t22 = t9 - t15
+    t23 = t20*t22 - t12*(t21 + t21)
+    t24 = L_2*t13
+    t25 = L_2*t24
+    t26 = L_2*t19
+    t27 = L_2*(c3*t14 - t17)
+    t28 = t4 + t15 + t23 + t25
+    t29 = c2*(t1 + t24) - s2*t19
+    t30 = c2*s2
+    t31 = Lcog1*Lcog1*m_1 + t28 + s2*s2*(t16 - t28) - t26*(t30 + t30) + L_1*(t29 + t29 + L_1*(m_2 + t13))
+    if not np.all(t31 > 0.0):
+        raise np.linalg.LinAlgError("dneperpperzpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+    t32 = t6 + L_3*t7
+    t33 = t18 + s3*t7
+    t34 = c1*gy - s1*gx
+    t35 = s2*qd1
+    t36 = c2*qd1
+    t37 = qd2*t36
+    t38 = qd2*t35
+    t39 = t35*t36
+    t40 = t38 + t38
+    t41 = c3*qd2 - s3*t36
+    t42 = c3*t36 + s3*qd2
+    t43 = qd3 + t35
+    t44 = c3*t38 - qd3*t41
+    t45 = t42*t42 + t43*t43
+    t46 = t37 - t41*t42
+    t47 = t44 - t41*t43
+    t48 = c4*t41 - s4*t42
+    t49 = c4*t42 + s4*t41
+    t50 = qd4 + t43
+    t51 = c1*gx + s1*gy - L_1*qd1*qd1
+    t52 = c2*gz - s2*t51
+    t53 = L_2*(t36*t36 + qd2*qd2) - (s2*gz + c2*t51)
+    t54 = m_2*t34 - t1*t40
+    t55 = L_2*t39 + t52
+    t56 = t34 - L_2*t40
+    t57 = c3*t56 + s3*t55
+    t58 = c3*t55 - s3*t56
+    t59 = t2*t46 + m_3*t58
+    t60 = L_3*t45 - t57
+    t61 = L_3*t46 + t58
+    t62 = t3*(t49*t49 + t50*t50) + m_4*(c4*t60 - s4*t61)
+    t63 = t3*(t37 - t48*t49) + m_4*(c4*t61 + s4*t60)
+    t64 = t3*(c4*t44 - s4*(s3*t38 - qd3*t42) - qd4*t48 - t48*t50) + m_4*(L_3*t47 - t53)
+    t65 = Lcog4*t64
+    t66 = Lcog4*t63
+    t67 = s4*t62 - c4*t63
+    t68 = s4*t65
+    t69 = t2*t45 - m_3*t57 + c4*t62 + s4*t63
+    t70 = t59 - t67
+    t71 = Lcog3*(t2*t47 - m_3*t53) + c4*t65 + L_3*t64
+    t72 = Lcog3*t59 + t66 - L_3*t67
+    t73 = c3*t69 + s3*t70
+    t74 = 1.0/np.sqrt(t31)
+    t75 = (s2*t27 - c2*(t21*t22 - t12*(1.0 - (t20 + t20))))*t74
+    t76 = (s2*t16 - c2*t26 - L_1*t19)*t74
+    t77 = (s2*t32 - c2*L_2*t33 - L_1*t33)*t74
+    t78 = t4 + t9 - t23 + t25 - t75*t75
+    if not np.all(t78 > 0.0):
+        raise np.linalg.LinAlgError("dneperpperzpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+    t79 = 1.0/np.sqrt(t78)
+    t80 = t79*(t27 - t75*t76)
+    t81 = t79*(L_2*(t17 - c3*t7) + t75*t77)
+    t82 = t16 - (t76*t76 + t80*t80)
+    if not np.all(t82 > 0.0):
+        raise np.linalg.LinAlgError("dneperpperzpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+    t83 = 1.0/np.sqrt(t82)
+    t84 = t83*(t32 - (t76*t77 - t80*t81))
+    t85 = t6 - (t84*t84 + t77*t77 + t81*t81)
+    if not np.all(t85 > 0.0):
+        raise np.linalg.LinAlgError("dneperpperzpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+    t86 = 1.0/np.sqrt(t85)
+    t87 = (tau1 - (Lcog1*m_1*t34 + s2*t72 + c2*(Lcog2*t54 + s3*t68 - c3*t71 - L_2*t73) + L_1*(t54 - t73)))*t74
+    t88 = t79*(tau2 - (Lcog2*(t1*t39 + m_2*t52) - (c3*t68 + s3*t71 + L_2*(s3*t69 - c3*t70))) - t75*t87)
+    t89 = t83*(tau3 - t72 - (t76*t87 + t80*t88))
+    t90 = t86*t86*(tau4 - t66 - (t84*t89 + t77*t87 - t81*t88))
+    t91 = t83*(t89 - t84*t90)
+    t92 = t79*(t88 - (t80*t91 - t81*t90))
+    return _stack([t74*(t87 - (t77*t90 + t75*t92 + t76*t91)), t92, t91, t90], _count, (4,))
+
+
+def B_many(q, p):
+    """B for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 177 mul, 132 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, _, _, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog3*t2
+    t5 = Lcog4*t3
+    t6 = L_3*m_4
+    t7 = c3*s3
+    s2x3 = t7 + t7
+    t8 = c2*s2
+    s2x2 = t8 + t8
+    t9 = m_4*L_3*L_3
+    t10 = t9 + t4 + t5
+    t11 = L_2*L_2
+    t12 = s2*s2 - c2*c2
+    t13 = c3*t12
+    t14 = s3*s2x2
+    t15 = t13 - t14
+    t16 = c3*s2x2
+    t17 = s3*t12
+    s2x2m3 = t16 + t17
+    t18 = c3*t15 - s3*s2x2m3
+    s2x2m2x3 = c3*s2x2m3 + s3*t15
+    t19 = t13 + t14
+    s2x23 = t16 - t17
+    t20 = c3*t19 + s3*s2x23
+    s2x22x3 = c3*s2x23 - s3*t19
+    t21 = 2.0*t4
+    t22 = s3*s3 - c3*c3
+    t23 = c2*c3
+    t24 = s2*s3
+    t25 = s2*c3
+    t26 = c2*s3
+    s23 = t25 + t26
+    s234 = c4*s23 + s4*(t23 - t24)
+    t27 = t2 + t6
+    t28 = L_1*t27
+    s2x234 = c4*s2x23 - s4*t19
+    t29 = L_2*t27
+    t30 = 0.5*t29
+    t31 = c4*t22 + s4*s2x3
+    s2x34 = c4*s2x3 - s4*t22
+    s2m3 = t25 - t26
+    s2m3m4 = c4*s2m3 - s4*(t23 + t24)
+    t32 = L_2*m_4
+    s2x2m3m4 = c4*s2x2m3 + s4*t15
+    t33 = c4*s2x2
+    t34 = s4*t12
+    s2x24 = t33 - t34
+    s2x2m4 = t33 + t34
+    s2x2m2x3m4 = c4*s2x2m2x3 + s4*t18
+    s2x22x34 = c4*s2x22x3 - s4*t20
+    t35 = c4*t31 + s4*s2x34
+    s2x32x4 = c4*s2x34 - s4*t31
+    t36 = 0.25*t5
+    s2x2m2x3m2x4 = c4*s2x2m2x3m4 + s4*(c4*t18 - s4*s2x2m2x3)
+    s2x22x32x4 = c4*s2x22x34 - s4*(c4*t20 + s4*s2x22x3)
+    c34 = c3*c4 - s3*s4
+    s34 = s3*c4 + c3*s4
+    t37 = L_3*c4
+    t38 = Lcog4 + t37
+    t39 = t4 + t9
+    t40 = Lcog4*t6
+    t41 = Lcog4*L_1*m_4
+    t42 = Lcog4*t32
+    t43 = s2*s4
+    t44 = 2.0*t9
+    t45 = 0.5*t42
+    t46 = 0.5*t40
+    t47 = 4.0*L_1
+    t48 = 2.0*L_2
+    t49 = 0.25*t39
+    t50 = s2x2m2x3*t49
+    t51 = s2x22x3*t49
+    t52 = t28*s2m3
+    t53 = s23*t28
+    t54 = t36*s2x22x32x4
+    t55 = t36*s2x2m2x3m2x4
+    t56 = s2x2m2x3m4*t46
+    t57 = s234*t41
+    t58 = s2m3m4*t41
+    t59 = s2x22x34*t46
+    t60 = t22*t39
+    t61 = t5*t35
+    t62 = 2.0*t40
+    t63 = c4*t62
+    t64 = t31*t62
+    t65 = L_3*t31
+    t66 = Lcog4*t35
+    t67 = 2.0*t42
+    t68 = t43*t62
+    t69 = c2*(t64 + t63 + t61 + t10 + t60) + s2*(t3*s34 + s3*t27)*t48
+    t70 = t67*s2*s34
+    t71 = c2*c4
+    return _stack([-(t59 + s2x234*t42 - (s2x2m3m4*t42 + t58 - (t57 + t56 - (s2x2m4*t46 + s2x24*t46 - (t55 + t54 + s2*2.0*L_1*(t32 + t1 + L_2*m_3) + s2x23*t29 + t53 - (s2x2m3*t29 + t52 + s2x2*0.25*(t44 - (4.0*m_4*t11 + 4.0*m_3*t11 + 4.0*Lcog2*t1 - (t21 + 2.0*t5))) - (t50 + t51))))))), -(s2x234*t45 + t58 + s2x23*t30 + t52 + s2x3*0.25*(t21 + t44) + t59 + t57 - (t56 + t55 - (t54 + t53 + t51 - (t50 - (s2x34*t40 + s2x32x4*0.5*t5 + s2x2m3*t30 + s2x2m3m4*t45))))), -((s4*6.0*L_3 + s234*t47 + s2x32x4*2.0*Lcog4 + s2x34*2.0*L_3 + s2x234*t48 + s2x2m3m4*t48 + s2m3m4*t47 - (L_3*s2x24 - (Lcog4*s2x22x32x4 - (Lcog4*s2x2m2x3m2x4 - (L_3*s2x22x34 + L_3*s2x2m4 - L_3*s2x2m2x3m4)))))*0.25*t3), -(c2*(t64 - (t63 - (t61 - (t10 - t60))))), -(t3*c2*(t66 - (t38 - t65))), -(t68 + c34*2.0*t41 + c2*c34*t67), 0.0, -t69, -(t3*c2*(t37 + t66 + Lcog4 + t65) + t70), s2x34*t62 + s2x3*t39 + t5*s2x32x4, -(t3*(L_3*s4 - (L_3*s2x34 + Lcog4*s2x32x4))), -(s34*t67), t69, 0.0, -(t40*(t43 + t71 + t43 - t71)), 0.0, 0.0, -(s4*t62), t70 + t3*c2*(t66 + t38 + t65), t68, 0.0, 0.0, 0.0, 0.0], _count, (4, 6))
+
+
+def C_many(q, p):
+    """C for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 165 mul, 106 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, _, _, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog3*t2
+    t5 = Lcog4*t3
+    t6 = L_3*m_4
+    t7 = c3*s3
+    s2x3 = t7 + t7
+    t8 = c2*s2
+    s2x2 = t8 + t8
+    t9 = m_4*L_3*L_3
+    t10 = L_2*L_2
+    t11 = s2*s2 - c2*c2
+    t12 = c3*t11
+    t13 = s3*s2x2
+    t14 = t12 - t13
+    t15 = c3*s2x2
+    t16 = s3*t11
+    s2x2m3 = t15 + t16
+    t17 = c3*t14 - s3*s2x2m3
+    s2x2m2x3 = c3*s2x2m3 + s3*t14
+    t18 = t12 + t13
+    s2x23 = t15 - t16
+    t19 = c3*t18 + s3*s2x23
+    s2x22x3 = c3*s2x23 - s3*t18
+    t20 = 2.0*t4
+    t21 = s3*s3 - c3*c3
+    t22 = c2*c3
+    t23 = s2*s3
+    t24 = s2*c3
+    t25 = c2*s3
+    s23 = t24 + t25
+    s234 = c4*s23 + s4*(t22 - t23)
+    t26 = t2 + t6
+    s2x234 = c4*s2x23 - s4*t18
+    t27 = L_2*t26
+    t28 = 0.5*t27
+    s2x34 = c4*s2x3 - s4*t21
+    s2m3 = t24 - t25
+    s2m3m4 = c4*s2m3 - s4*(t22 + t23)
+    t29 = L_2*m_4
+    s2x2m3m4 = c4*s2x2m3 + s4*t14
+    t30 = c4*s2x2
+    t31 = s4*t11
+    s2x24 = t30 - t31
+    s2x2m4 = t30 + t31
+    s2x2m2x3m4 = c4*s2x2m2x3 + s4*t17
+    s2x22x34 = c4*s2x22x3 - s4*t19
+    s2x32x4 = c4*s2x34 - s4*(c4*t21 + s4*s2x3)
+    s2x2m2x3m2x4 = c4*s2x2m2x3m4 + s4*(c4*t17 - s4*s2x2m2x3)
+    t32 = 0.125*t5
+    s2x22x32x4 = c4*s2x22x34 - s4*(c4*t19 + s4*s2x22x3)
+    c34 = c3*c4 - s3*s4
+    s34 = s3*c4 + c3*s4
+    t33 = t3*c34 + c3*t26
+    t34 = t4 + t9
+    t35 = Lcog4*t6
+    t36 = s2x34*t35 + s2x32x4*0.5*t5 + s2x3*0.5*t34
+    t37 = L_2*c2*t33
+    t38 = Lcog4*L_1*m_4
+    t39 = Lcog4*t29
+    t40 = 0.125*t34
+    t41 = s2x2m2x3*t40
+    t42 = s2x22x3*t40
+    t43 = 2.0*t9
+    t44 = 0.5*L_1*t26
+    t45 = s23*t44
+    t46 = s2m3*t44
+    t47 = s2x2m2x3m2x4*t32
+    t48 = t32*s2x22x32x4
+    t49 = 0.5*t38
+    t50 = s234*t49
+    t51 = s2m3m4*t49
+    t52 = 0.5*t39
+    t53 = 0.25*t35
+    t54 = s2x2m2x3m4*t53
+    t55 = s2x22x34*t53
+    t56 = 0.25*t27
+    t57 = 0.25*t39
+    t58 = s4*t35
+    t59 = 4.0*L_1
+    t60 = 2.0*L_2
+    return _stack([0.0, -(s2*t36 - t37), -(t37 + L_1*t33), -(t35*s2*s4 + c34*t38 + c2*c34*t39), t55 + t54 - (s2x2m4*t53 + s2x24*t53 - (s2x234*t52 - (s2x2m3m4*t52 + t51 - (t50 + t48 + t47 - (s2x2m3*t28 + t46 - (s2x23*t28 + t45 + s2*L_1*(t29 + t1 + L_2*m_3) - (s2x2*0.125*(t43 - (4.0*m_4*t10 + 4.0*m_3*t10 + 4.0*Lcog2*t1 - (t20 + 2.0*t5))) - (t41 + t42)))))))), 0.0, -(L_2*(t3*s34 + s3*t26)), -(s34*t39), -(t54 - (s2x234*t57 + s2x2m3m4*t57 + s2x34*0.5*t35 - (t47 - (s2x32x4*0.25*t5 + s2x2m3*t56 + s2x23*t56 + s2x3*0.125*(t20 + t43) - (t41 - (t55 + t51 + t50 + t48 + t46 + t42 + t45)))))), -t36, 0.0, -t58, (s4*6.0*L_3 + s234*t59 + s2x32x4*2.0*Lcog4 + s2x34*2.0*L_3 + s2x234*t60 + s2x2m3m4*t60 + s2m3m4*t59 - (L_3*s2x24 - (Lcog4*s2x22x32x4 - (Lcog4*s2x2m2x3m2x4 - (L_3*s2x22x34 + L_3*s2x2m4 - L_3*s2x2m2x3m4)))))*0.125*t3, (L_3*s4 - (L_3*s2x34 + Lcog4*s2x32x4))*0.5*t3, t58, 0.0], _count, (4, 4))
+
+
+def regressor_many(q, qd, qdd, k, g):
+    """regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 152 mul, 99 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, L_2, L_3 = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gy - s1*gx
+    t2 = s2*qd1
+    t3 = c2*qd1
+    t4 = qd2*t3
+    t5 = qd2*t2
+    t6 = t2*t3
+    t7 = c3*qd2 - s3*t3
+    t8 = c3*t3 + s3*qd2
+    t9 = qd3 + t2
+    t10 = t8*t8 + t9*t9
+    t11 = t7*t8
+    t12 = t7*t9
+    t13 = t8*t9
+    t14 = c4*t7 - s4*t8
+    t15 = c4*t8 + s4*t7
+    t16 = qd4 + t9
+    t17 = t15*t15 + t16*t16
+    t18 = t14*t15
+    t19 = -t18
+    t20 = t14*t16
+    t21 = t15*t16
+    t22 = t5 - c2*qdd1
+    t23 = t5 + t22
+    t24 = qd3*t7 - (c3*t22 - s3*qdd2)
+    t25 = qdd3 + t4 + s2*qdd1
+    t26 = t11 - t25
+    t27 = qd4*t14 + c4*t24 - s4*(qd3*t8 - (c3*qdd2 + s3*t22))
+    t28 = qdd4 + t25
+    t29 = t18 - t28
+    t30 = c1*gx + s1*gy - qd1*qd1*L_1
+    t31 = t1 + qdd1*L_1
+    t32 = c2*gz - s2*t30
+    t33 = s2*gz + c2*t30 - (t3*t3 + qd2*qd2)*L_2
+    t34 = t32 + (qdd2 + t6)*L_2
+    t35 = t31 - t23*L_2
+    t36 = c3*t35 + s3*t34
+    t37 = c3*t34 - s3*t35
+    t38 = t36 - t10*L_3
+    t39 = t37 - t26*L_3
+    t40 = t33 - (t12 + t24)*L_3
+    t41 = c4*t38 + s4*t39
+    t42 = c4*t39 - s4*t38
+    t43 = s2*t4
+    t44 = c3*t36 - s3*t37
+    t45 = c3*t10 - s3*t26
+    t46 = c3*t13
+    t47 = s3*t13
+    t48 = c4*t41 - s4*t42
+    t49 = s4*t41 + c4*t42
+    t50 = L_3*t40
+    t51 = L_3*t49
+    t52 = c3*t48 - s3*t49
+    t53 = c4*t17 - s4*t29
+    t54 = s4*t17 + c4*t29
+    t55 = s4*t40
+    t56 = c4*t40 - (t20 + t27)*L_3
+    t57 = t42 - L_3*t54
+    t58 = c3*t53 - s3*t54
+    t59 = c4*t21
+    t60 = t59 + s4*t27
+    t61 = s4*t21
+    t62 = t61 - c4*t27
+    t63 = t59 - s4*t20
+    t64 = t61 + c4*t20
+    return _stack([0.0, t1, 0.0, qdd1, L_1*t31, c2*t31 - t23*L_1, -(t43 + c2*t22), t43 - c2*t5, c2*L_2*t44 + L_1*t44, s2*t37 - c2*(c3*t33 + L_2*t45) - L_1*t45, -(s2*t11 + c2*(t47 - c3*t24)), s2*t25 + c2*(t47 + c3*t12), s2*t51 - c2*(c3*t50 - L_2*t52) + L_1*t52, s2*t57 + c2*(s3*t55 - c3*t56 - L_2*t58) - L_1*t58, -(s2*t18 + c2*(s3*t60 + c3*t62)), s2*t28 + c2*(s3*t63 + c3*t64), 0.0, 0.0, 0.0, 0.0, 0.0, t32, t6, qdd2, L_2*(s3*t36 + c3*t37), -(s3*t33 + L_2*(s3*t10 + c3*t26)), t46 + s3*t24, -(t46 - s3*t12), -(s3*t50 - L_2*(s3*t48 + c3*t49)), -(c3*t55 + s3*t56 + L_2*(s3*t53 + c3*t54)), c3*t60 - s3*t62, -(c3*t63 - s3*t64), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t37, -t11, t25, t51, t57, t19, t28, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t42, t19, t28], _count, (4, 16))
+
+
+def base_regressor_many(q, qd, qdd, k, g):
+    """base_regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 124 mul, 86 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, L_2, L_3 = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gy - s1*gx
+    t2 = s2*qd1
+    t3 = c2*qd1
+    t4 = qd2*t3
+    t5 = qd2*t2
+    t6 = t2*t3
+    t7 = c3*qd2 - s3*t3
+    t8 = c3*t3 + s3*qd2
+    t9 = qd3 + t2
+    t10 = t8*t8 + t9*t9
+    t11 = t7*t8
+    t12 = t7*t9
+    t13 = t8*t9
+    t14 = c4*t7 - s4*t8
+    t15 = c4*t8 + s4*t7
+    t16 = qd4 + t9
+    t17 = t15*t15 + t16*t16
+    t18 = t14*t15
+    t19 = -t18
+    t20 = t14*t16
+    t21 = t15*t16
+    t22 = t5 - c2*qdd1
+    t23 = t5 + t22
+    t24 = qd3*t7 - (c3*t22 - s3*qdd2)
+    t25 = qdd3 + t4 + s2*qdd1
+    t26 = t11 - t25
+    t27 = qd4*t14 + c4*t24 - s4*(qd3*t8 - (c3*qdd2 + s3*t22))
+    t28 = qdd4 + t25
+    t29 = t18 - t28
+    t30 = c1*gx + s1*gy - qd1*qd1*L_1
+    t31 = t1 + qdd1*L_1
+    t32 = c2*gz - s2*t30
+    t33 = s2*gz + c2*t30 - (t3*t3 + qd2*qd2)*L_2
+    t34 = t32 + (qdd2 + t6)*L_2
+    t35 = t31 - t23*L_2
+    t36 = c3*t34 - s3*t35
+    t37 = t33 - (t12 + t24)*L_3
+    t38 = c4*(t36 - t26*L_3) - s4*(c3*t35 + s3*t34 - t10*L_3)
+    t39 = s2*t4
+    t40 = c3*t10 - s3*t26
+    t41 = c3*t13
+    t42 = s3*t13
+    t43 = c4*t17 - s4*t29
+    t44 = s4*t17 + c4*t29
+    t45 = s4*t37
+    t46 = c4*t37 - (t20 + t27)*L_3
+    t47 = t38 - L_3*t44
+    t48 = c3*t43 - s3*t44
+    t49 = c4*t21
+    t50 = t49 + s4*t27
+    t51 = s4*t21
+    t52 = t51 - c4*t27
+    t53 = t49 - s4*t20
+    t54 = t51 + c4*t20
+    return _stack([t1, qdd1, c2*t31 - t23*L_1, -(t39 + c2*t22), t39 - c2*t5, s2*t36 - c2*(c3*t33 + L_2*t40) - L_1*t40, -(s2*t11 + c2*(t42 - c3*t24)), s2*t25 + c2*(t42 + c3*t12), s2*t47 + c2*(s3*t45 - c3*t46 - L_2*t48) - L_1*t48, -(s2*t18 + c2*(s3*t50 + c3*t52)), s2*t28 + c2*(s3*t53 + c3*t54), 0.0, 0.0, t32, t6, qdd2, -(s3*t33 + L_2*(s3*t10 + c3*t26)), t41 + s3*t24, -(t41 - s3*t12), -(c3*t45 + s3*t46 + L_2*(s3*t43 + c3*t44)), c3*t50 - s3*t52, -(c3*t53 - s3*t54), 0.0, 0.0, 0.0, 0.0, 0.0, t36, -t11, t25, t47, t19, t28, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t38, t19, t28], _count, (4, 11))

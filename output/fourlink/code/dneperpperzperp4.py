@@ -88,6 +88,23 @@ def _parameters(p, names=None, label="p"):
     return _vector(p, len(names), label)
 
 
+def _states(x, n, name, count=None):
+    """x as n columns of S states: an array (or nested sequence) of shape (S, n), one state per row."""
+    values = np.asarray(x, dtype=float)
+    if values.ndim != 2 or values.shape[1] != n or (count is not None and values.shape[0] != count):
+        rows = "S" if count is None else str(count)
+        raise ValueError(f"{name}: expected an array of shape ({rows}, {n}), got shape {values.shape}")
+    return values.T
+
+
+def _stack(values, count, shape):
+    """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
+    out = np.empty((count, len(values)))
+    for i, value in enumerate(values):
+        out[:, i] = value
+    return out.reshape((count, *shape))
+
+
 def mass_matrix(q, p):
     """The mass matrix M(q), N x N.
 
@@ -947,3 +964,874 @@ def base_parameters(p):
     t8 = m_4*t7 + Lcog2*t2 + m_3*t7
     t9 = Lcog3*t3 + m_4*L_3*L_3
     return np.array([L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t6 + m_3*t6 + Lcog1*t1 + m_2*t6, L_2*m_4 + t2 + L_2*m_3, t8, t8, t3 + L_3*m_4, t9, t9, t4, t5, t5])
+
+
+def mass_matrix_many(q, p):
+    """mass_matrix for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 51 mul, 43 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    t7 = c4*t3
+    t8 = s4*t3
+    t9 = t6*s4*s4
+    t10 = L_3*m_4
+    t11 = L_3*(t7 + t7 + t10)
+    t12 = t6*c4*s4 + L_3*t8
+    t13 = m_3 + m_4
+    t14 = t2 + t7 + t10
+    t15 = t5 + t6 + t11
+    t16 = t5 + t6 - t9 + t11
+    t17 = s3*t14
+    t18 = t9 - t15
+    t19 = s3*s3*t18
+    t20 = L_2*t13
+    t21 = L_2*(t8 + t8 + t20)
+    t22 = s3*t12 + L_2*t17
+    t23 = c3*t12 + L_2*c3*t14
+    t24 = t4 + t15 + t19 + t21
+    t25 = c2*(t1 + t8 + t20) - s2*t17
+    t26 = c2*s2
+    t27 = s2*t23 - c2*c3*s3*t18
+    t28 = s2*t16 - c2*t22 - L_1*t17
+    t29 = t6 + L_3*t7
+    t30 = c3*t8
+    t31 = -(s3*t29 + L_2*s3*t8)
+    t32 = -(c2*(c3*t29 + L_2*t30) + L_1*t30)
+    return _stack([Lcog1*Lcog1*m_1 + t24 + s2*s2*(t16 - t24) - t22*(t26 + t26) + L_1*(t25 + t25 + L_1*(m_2 + t13)), t27, t28, t32, t27, t4 + t9 - t19 + t21, t23, t31, t28, t23, t16, 0.0, t32, t31, 0.0, t6], _count, (4, 4))
+
+
+def gravity_many(q, p, g):
+    """gravity for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 53 mul, 28 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gx + s1*gy
+    t2 = c1*gy - s1*gx
+    t3 = c2*t1 + s2*gz
+    t4 = c2*gz - s2*t1
+    t5 = m_2*t2
+    t6 = c3*t2 + s3*t4
+    t7 = c3*t4 - s3*t2
+    t8 = m_3*t7
+    t9 = m_4*(c4*t6 + s4*t3)
+    t10 = m_4*(c4*t3 - s4*t6)
+    t11 = m_4*t7
+    t12 = Lcog4*t11
+    t13 = Lcog4*t10
+    t14 = s4*t12
+    t15 = m_3*t6 + c4*t9 - s4*t10
+    t16 = t8 + t11
+    t17 = Lcog3*m_3*t3 + t13 + L_3*(s4*t9 + c4*t10)
+    t18 = Lcog3*t8 + c4*t12 + L_3*t11
+    t19 = c3*t15 - s3*t16
+    return _stack([Lcog1*m_1*t2 + s2*t18 + c2*(Lcog2*t5 - (s3*t14 + c3*t17 - L_2*t19)) + L_1*(t5 + t19), Lcog2*m_2*t4 + c3*t14 - s3*t17 + L_2*(s3*t15 + c3*t16), t18, t13], _count, (4,))
+
+
+def velocity_terms_many(q, qd, p):
+    """velocity_terms for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 93 mul, 54 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, _, _, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = L_1*qd1*qd1
+    t5 = s2*t4
+    t6 = s2*qd1
+    t7 = c2*qd1
+    t8 = qd2*t7
+    t9 = qd2*t6
+    t10 = t6*t7
+    t11 = t9 + t9
+    t12 = t1*t11
+    t13 = L_2*t11
+    t14 = c2*t4 + L_2*(t7*t7 + qd2*qd2)
+    t15 = t5 + L_2*t10
+    t16 = c3*t13 - s3*t15
+    t17 = c3*t15 + s3*t13
+    t18 = c3*qd2 - s3*t7
+    t19 = c3*t7 + s3*qd2
+    t20 = qd3 + t6
+    t21 = c3*t9 - qd3*t18
+    t22 = t19*t19 + t20*t20
+    t23 = t8 - t18*t19
+    t24 = t21 - t18*t20
+    t25 = m_3*t17 + t2*t23
+    t26 = t16 + L_3*t22
+    t27 = t14 - L_3*t24
+    t28 = c4*t18 - s4*t20
+    t29 = c4*t20 + s4*t18
+    t30 = qd4 - t19
+    t31 = m_4*(c4*t26 + s4*t27) + t3*(t29*t29 + t30*t30)
+    t32 = m_4*(c4*t27 - s4*t26) - t3*(t21 - t28*t29)
+    t33 = m_4*(t17 + L_3*t23) + t3*(c4*t8 + s4*(s3*t9 - qd3*t19) + qd4*t28 + t28*t30)
+    t34 = Lcog4*t33
+    t35 = Lcog4*t32
+    t36 = s4*t34
+    t37 = m_3*t16 + t2*t22 + c4*t31 - s4*t32
+    t38 = t25 + t33
+    t39 = Lcog3*(m_3*t14 - t2*t24) + t35 + L_3*(s4*t31 + c4*t32)
+    t40 = Lcog3*t25 + c4*t34 + L_3*t33
+    t41 = c3*t37 + s3*t38
+    return _stack([s2*t40 - c2*(Lcog2*t12 + s3*t36 - c3*t39 + L_2*t41) - L_1*(t12 + t41), Lcog2*(m_2*t5 + t1*t10) + c3*t36 + s3*t39 - L_2*(s3*t37 - c3*t38), t40, -t35], _count, (4,))
+
+
+def inverse_dynamics_many(q, qd, qdd, p, g):
+    """inverse_dynamics for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 109 mul, 71 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = c1*gy - s1*gx
+    t5 = s2*qd1
+    t6 = c2*qd1
+    t7 = qd2*t5
+    t8 = c3*qd2 - s3*t6
+    t9 = c3*t6 + s3*qd2
+    t10 = qd3 + t5
+    t11 = t9*t9 + t10*t10
+    t12 = c4*t8 - s4*t10
+    t13 = c4*t10 + s4*t8
+    t14 = qd4 - t9
+    t15 = c1*gx + s1*gy - L_1*qd1*qd1
+    t16 = t4 + L_1*qdd1
+    t17 = c2*gz - s2*t15
+    t18 = t7 - c2*qdd1
+    t19 = qdd2 + t5*t6
+    t20 = t7 + t18
+    t21 = m_2*t16 - t1*t20
+    t22 = L_2*(t6*t6 + qd2*qd2) - (s2*gz + c2*t15)
+    t23 = t17 + L_2*t19
+    t24 = t16 - L_2*t20
+    t25 = c3*t24 + s3*t23
+    t26 = c3*t23 - s3*t24
+    t27 = qd3*t8 - (c3*t18 - s3*qdd2)
+    t28 = qdd3 + qd2*t6 + s2*qdd1
+    t29 = t8*t9 - t28
+    t30 = t8*t10 + t27
+    t31 = m_3*t26 - t2*t29
+    t32 = L_3*t11 - t25
+    t33 = t22 + L_3*t30
+    t34 = t3*(t13*t13 + t14*t14) + m_4*(c4*t32 + s4*t33)
+    t35 = m_4*(c4*t33 - s4*t32) + t3*(t12*t13 - (qdd4 - t27))
+    t36 = m_4*(t26 - L_3*t29) + t3*(t12*t14 + qd4*t12 + c4*t28 - s4*(qd3*t9 - (c3*qdd2 + s3*t18)))
+    t37 = Lcog4*t36
+    t38 = Lcog4*t35
+    t39 = s4*t37
+    t40 = t2*t11 - m_3*t25 + c4*t34 - s4*t35
+    t41 = t31 + t36
+    t42 = Lcog3*(m_3*t22 + t2*t30) + t38 + L_3*(s4*t34 + c4*t35)
+    t43 = Lcog3*t31 + c4*t37 + L_3*t36
+    t44 = c3*t40 + s3*t41
+    return _stack([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + s2*t43 + c2*(Lcog2*t21 - (s3*t39 - c3*t42 + L_2*t44)) + L_1*(t21 - t44), Lcog2*(m_2*t17 + t1*t19) + c3*t39 + s3*t42 - L_2*(s3*t40 - c3*t41), t43, -t38], _count, (4,))
+
+
+def forward_dynamics_many(q, qd, tau, p, g):
+    """forward_dynamics for S states: q, qd, tau of shape (S, N), one state per row.
+
+    Operations per state: 186 mul, 127 add, 8 sin/cos, 4 div, 4 sqrt."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _tau = _states(tau, 4, "tau", _count)
+    tau1, tau2, tau3, tau4 = _tau
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    t7 = c4*t3
+    t8 = s4*t3
+    t9 = t6*s4*s4
+    t10 = L_3*m_4
+    t11 = L_3*(t7 + t7 + t10)
+    t12 = t6*c4*s4 + L_3*t8
+    t13 = m_3 + m_4
+    t14 = t2 + t7 + t10
+    t15 = t5 + t6 + t11
+    t16 = t5 + t6 - t9 + t11
+    t17 = s3*t14
+    t18 = t9 - t15
+    t19 = s3*s3*t18
+    t20 = L_2*t13
+    t21 = L_2*(t8 + t8 + t20)
+    t22 = s3*t12 + L_2*t17
+    t23 = c3*t12 + L_2*c3*t14
+    t24 = t4 + t15 + t19 + t21
+    t25 = c2*(t1 + t8 + t20) - s2*t17
+    t26 = c2*s2
+    t27 = Lcog1*Lcog1*m_1 + t24 + s2*s2*(t16 - t24) - t22*(t26 + t26) + L_1*(t25 + t25 + L_1*(m_2 + t13))
+    if not np.all(t27 > 0.0):
+        raise np.linalg.LinAlgError("dneperpperzperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+    t28 = t6 + L_3*t7
+    t29 = c3*t8
+    t30 = c1*gy - s1*gx
+    t31 = s2*qd1
+    t32 = c2*qd1
+    t33 = qd2*t32
+    t34 = qd2*t31
+    t35 = t31*t32
+    t36 = t34 + t34
+    t37 = c3*qd2 - s3*t32
+    t38 = c3*t32 + s3*qd2
+    t39 = qd3 + t31
+    t40 = c3*t34 - qd3*t37
+    t41 = t38*t38 + t39*t39
+    t42 = t33 - t37*t38
+    t43 = t40 - t37*t39
+    t44 = c4*t37 - s4*t39
+    t45 = c4*t39 + s4*t37
+    t46 = qd4 - t38
+    t47 = c1*gx + s1*gy - L_1*qd1*qd1
+    t48 = c2*gz - s2*t47
+    t49 = L_2*(t32*t32 + qd2*qd2) - (s2*gz + c2*t47)
+    t50 = m_2*t30 - t1*t36
+    t51 = L_2*t35 + t48
+    t52 = t30 - L_2*t36
+    t53 = c3*t52 + s3*t51
+    t54 = c3*t51 - s3*t52
+    t55 = t2*t42 + m_3*t54
+    t56 = L_3*t41 - t53
+    t57 = L_3*t43 - t49
+    t58 = t3*(t45*t45 + t46*t46) + m_4*(c4*t56 - s4*t57)
+    t59 = t3*(t40 - t44*t45) + m_4*(c4*t57 + s4*t56)
+    t60 = t3*(c4*t33 + s4*(s3*t34 - qd3*t38) + qd4*t44 + t44*t46) + m_4*(L_3*t42 + t54)
+    t61 = Lcog4*t60
+    t62 = Lcog4*t59
+    t63 = s4*t61
+    t64 = t2*t41 - m_3*t53 + c4*t58 + s4*t59
+    t65 = t55 + t60
+    t66 = Lcog3*(t2*t43 - m_3*t49) + t62 - L_3*(s4*t58 - c4*t59)
+    t67 = Lcog3*t55 + c4*t61 + L_3*t60
+    t68 = c3*t64 + s3*t65
+    t69 = 1.0/np.sqrt(t27)
+    t70 = (s2*t23 - c2*c3*s3*t18)*t69
+    t71 = (s2*t16 - c2*t22 - L_1*t17)*t69
+    t72 = (c2*(c3*t28 + L_2*t29) + L_1*t29)*t69
+    t73 = t4 + t9 - t19 + t21 - t70*t70
+    if not np.all(t73 > 0.0):
+        raise np.linalg.LinAlgError("dneperpperzperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+    t74 = 1.0/np.sqrt(t73)
+    t75 = t74*(t23 - t70*t71)
+    t76 = t74*(s3*t28 + L_2*s3*t8 - t70*t72)
+    t77 = t16 - (t71*t71 + t75*t75)
+    if not np.all(t77 > 0.0):
+        raise np.linalg.LinAlgError("dneperpperzperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+    t78 = 1.0/np.sqrt(t77)
+    t79 = t78*(t71*t72 + t75*t76)
+    t80 = t6 - (t79*t79 + t72*t72 + t76*t76)
+    if not np.all(t80 > 0.0):
+        raise np.linalg.LinAlgError("dneperpperzperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+    t81 = 1.0/np.sqrt(t80)
+    t82 = (tau1 - (Lcog1*m_1*t30 + s2*t67 + c2*(Lcog2*t50 - (s3*t63 + c3*t66 + L_2*t68)) + L_1*(t50 - t68)))*t69
+    t83 = t74*(tau2 - (Lcog2*(t1*t35 + m_2*t48) + c3*t63 - s3*t66 - L_2*(s3*t64 - c3*t65)) - t70*t82)
+    t84 = t78*(tau3 - t67 - (t71*t82 + t75*t83))
+    t85 = t81*t81*(tau4 - t62 - (t79*t84 - (t72*t82 + t76*t83)))
+    t86 = t78*(t84 - t79*t85)
+    t87 = t74*(t83 - (t75*t86 - t76*t85))
+    return _stack([t69*(t82 + t72*t85 - (t70*t87 + t71*t86)), t87, t86, t85], _count, (4,))
+
+
+def B_many(q, p):
+    """B for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 304 mul, 242 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, _, _, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog3*t2
+    t5 = Lcog4*t3
+    t6 = c4*s4
+    s2x4 = t6 + t6
+    t7 = L_3*m_4
+    t8 = c3*s3
+    s2x3 = t8 + t8
+    t9 = c2*s2
+    s2x2 = t9 + t9
+    t10 = L_2*L_2
+    t11 = m_4*L_3*L_3
+    t12 = 0.5*t5
+    t13 = 2.0*t5
+    t14 = 4.0*t4
+    t15 = s2*s2 - c2*c2
+    t16 = c3*t15
+    t17 = s3*s2x2
+    t18 = t16 - t17
+    t19 = c3*s2x2
+    t20 = s3*t15
+    s2x2m3 = t19 + t20
+    t21 = c3*t18 - s3*s2x2m3
+    s2x2m2x3 = c3*s2x2m3 + s3*t18
+    t22 = t16 + t17
+    s2x23 = t19 - t20
+    t23 = c3*t22 + s3*s2x23
+    s2x22x3 = c3*s2x23 - s3*t22
+    t24 = 4.0*t5
+    t25 = 8.0*t4
+    t26 = s3*s3 - c3*c3
+    t27 = c2*c4
+    t28 = s2*s4
+    c24 = t27 - t28
+    t29 = t2 + t7
+    t30 = c2*c3
+    t31 = s2*s3
+    t32 = s2*c3
+    t33 = c2*s3
+    s23 = t32 + t33
+    t34 = L_1*t29
+    t35 = c4*s23
+    t36 = s4*(t30 - t31)
+    s234 = t35 + t36
+    s23m4 = t35 - t36
+    t37 = c4*t15
+    t38 = s4*s2x2
+    t39 = t37 + t38
+    t40 = c4*s2x2
+    t41 = s4*t15
+    s2x24 = t40 - t41
+    t42 = L_2*t29
+    t43 = 0.5*t42
+    c2m4 = t27 + t28
+    s2m3 = t32 - t33
+    t44 = L_2*m_4
+    t45 = t37 - t38
+    s2x2m4 = t40 + t41
+    s2x2m2x4 = c4*s2x2m4 + s4*t45
+    s2x22x4 = c4*s2x24 - s4*t39
+    t46 = c4*s2m3
+    t47 = s4*(t30 + t31)
+    s2m34 = t46 + t47
+    s2m3m4 = t46 - t47
+    t48 = c4*t18
+    t49 = s4*s2x2m3
+    t50 = t48 - t49
+    t51 = c4*s2x2m3
+    t52 = s4*t18
+    s2x2m3m4 = t51 + t52
+    t53 = t48 + t49
+    s2x2m34 = t51 - t52
+    t54 = c4*t22
+    t55 = s4*s2x23
+    t56 = t54 - t55
+    t57 = c4*s2x23
+    t58 = s4*t22
+    s2x23m4 = t57 + t58
+    t59 = c4*t50 - s4*s2x2m3m4
+    t60 = 0.125*t5
+    t61 = c4*t56 - s4*s2x23m4
+    t62 = c4*t53 + s4*s2x2m34
+    t63 = t54 + t55
+    s2x234 = t57 - t58
+    t64 = c4*t26
+    t65 = s4*s2x3
+    t66 = t64 + t65
+    t67 = c4*s2x3
+    t68 = s4*t26
+    s2x34 = t67 - t68
+    t69 = t64 - t65
+    s2x3m4 = t67 + t68
+    t70 = c4*t21
+    t71 = s4*s2x2m2x3
+    t72 = c4*s2x2m2x3
+    t73 = s4*t21
+    s2x2m2x3m4 = t72 + t73
+    s2x2m2x34 = t72 - t73
+    t74 = c4*t23
+    t75 = s4*s2x22x3
+    t76 = c4*s2x22x3
+    t77 = s4*t23
+    s2x22x34 = t76 - t77
+    s2x22x3m4 = t76 + t77
+    t78 = s4*s4 - c4*c4
+    t79 = c4*t63 + s4*s2x234
+    t80 = c4*t69 - s4*s2x3m4
+    s2x3m2x4 = c4*s2x3m4 + s4*t69
+    t81 = 0.0625*t5
+    t82 = c4*t66 + s4*s2x34
+    s2x32x4 = c4*s2x34 - s4*t66
+    s2x2m2x3m2x4 = c4*s2x2m2x3m4 + s4*(t70 - t71)
+    s2x2m2x32x4 = c4*s2x2m2x34 - s4*(t70 + t71)
+    s2x22x3m2x4 = c4*s2x22x3m4 + s4*(t74 - t75)
+    s2x22x32x4 = c4*s2x22x34 - s4*(t74 + t75)
+    t83 = 0.25*t5
+    t84 = Lcog4*t78
+    t85 = 4.0*L_3
+    t86 = 4.0*t11
+    t87 = t86 + t13 + t14
+    t88 = Lcog4*t7
+    t89 = 0.5*t88
+    t90 = Lcog4*t44
+    t91 = Lcog4*L_1*m_4
+    t92 = 8.0*t11
+    t93 = 0.5*t91
+    t94 = 0.5*t90
+    t95 = 0.25*t90
+    t96 = 0.25*t88
+    t97 = 8.0*L_1
+    t98 = 6.0*Lcog4
+    t99 = 4.0*L_2
+    t100 = 4.0*Lcog4
+    t101 = 2.0*L_3
+    t102 = 2.0*Lcog4
+    t103 = 8.0*L_2
+    t104 = 16.0*L_1
+    t105 = Lcog4*s2x4 + s4*t101
+    t106 = 0.0625*t87
+    t107 = s2x22x3*t106
+    t108 = t34*s2m3
+    t109 = s23*t34
+    t110 = t81*s2x2m2x32x4
+    t111 = t81*s2x22x3m2x4
+    t112 = t81*s2x22x32x4
+    t113 = t81*s2x2m2x3m2x4
+    t114 = 0.375*t5
+    t115 = s2m34*t93
+    t116 = s234*t93
+    t117 = s23m4*t93
+    t118 = s2m3m4*t93
+    t119 = s2x2m2x34*t96
+    t120 = s2x22x34*t96
+    t121 = s2x22x3m4*t96
+    t122 = s2x2m2x3m4*t96
+    t123 = 0.25*t87
+    t124 = t26*t123
+    t125 = t80*t83
+    t126 = t82*t83
+    t127 = t66*t88
+    t128 = t69*t88
+    t129 = 2.0*t88
+    t130 = c4*t129
+    t131 = t12 + t4 + t11 - t12*t78
+    t132 = Lcog4*t82
+    t133 = Lcog4*t80
+    t134 = t69*t101
+    t135 = t66*t101
+    t136 = 0.25*t3
+    t137 = t136*c2*(t135 - (t134 - (t132 - t133)))
+    t138 = c4*t101 + Lcog4 - t84
+    t139 = s4*2.0*L_2 + Lcog4 + t84
+    t140 = t3*s2*t105
+    t141 = c2*(t130 + t128 + t127 + t126 + t125 + t124 + t131) + t31*(s4*t129 + c4*2.0*t90 + 2.0*t42 + t5*s2x4)
+    t142 = t3*t32*t139
+    t143 = t140 + t3*t33*t138
+    t144 = t3*c3*t138
+    return _stack([-(t122 + t121 + t120 + t119 - (t53*t89 + t56*t89 - (s2x23m4*t94 + s2x234*t94 - (s2x2m3m4*t94 + t118 - (t117 + t116 - (t45*t90 - (c2m4*t91 - (s2x2m4*t89 + s2x24*t89 - (t63*t89 + t50*t89 - (s2x2m34*t94 + t115 - (t39*t90 - (c24*t91 + s2x22x4*t114 + s2x2m2x4*t114 - (t113 + t79*t83 + t59*t83 + t112 + t111 + t110 - (t62*t83 + t61*t83 - (s2*2.0*L_1*(t44 + t1 + L_2*m_3) + s2x23*t42 + t109 - (s2x2m3*t42 + t108 + s2x2*0.0625*(t92 - (16.0*m_4*t10 + 16.0*m_3*t10 + 16.0*Lcog2*t1 + t24 - t25)) - (s2x2m2x3*t106 + t107))))))))))))))))), -(t63*t96 + s2x23m4*t95 + s2x234*t95 + t115 + t118 + t60*t79 + s2x23*t43 + t108 + s2x3*0.0625*(t92 + t24 + t25) - (s2x2m2x3*0.0625*(t13 + t14 + t86) + t122 - (t121 + t120 - (t119 - (t117 + t116 - (t113 - (t112 + t111 - (t110 - (t109 + t107 + s2x3m4*t89 + s2x34*t89 + t60*s2x32x4 + t60*s2x3m2x4 + t53*t96 - (t56*t96 - (s2x2m3m4*t95 - (t50*t96 - (s2x2m34*t95 + t60*t62 - (t60*t61 - (s2x2m3*t43 - t59*t60))))))))))))))), (c4*16.0*L_2 + c2m4*t104 + c24*t104 - (t45*t103 + t39*t103 + s2m3m4*t97 - (s2m34*t97 + s23m4*t97 + s2x22x4*t98 - (t79*t100 + t61*t100 - (s2x3m4*t85 + s2x24*t85 - (t56*t85 + t63*t85 - (s2x2m34*t99 + s2x23m4*t99 - (s2x2m3m4*t99 - (s2x3m2x4*t102 + s2x22x3m4*t101 - (s2x32x4*t102 + s2x22x34*t101 + s2x2m2x34*t101 - (s2x2m2x3m4*t101 - (s2x4*t100 - (t62*t100 + t59*t100 - (s2x2m4*t85 + s2x34*t85 - (t53*t85 + t50*t85 - (s2x234*t99 + s2x2m2x4*t98 + s234*t97 + s4*24.0*L_3 + Lcog4*s2x22x32x4 + Lcog4*s2x2m2x32x4 - (Lcog4*s2x22x3m2x4 + Lcog4*s2x2m2x3m2x4)))))))))))))))))*0.0625*t3, c2*(t130 - (t128 + t127 + t126 + t125 + t124 - t131)), -(t137 - t3*t32*t138), s3*(t3*c2*t139 + s4*2.0*t91) - t140, 0.0, -t141, -(t137 + t142), s2x3m4*t88 + s2x34*t88 + s2x32x4*t83 + s2x3*t123 + s2x3m2x4*t83, (c4*t103 + s2x4*t102 + s2x34*t101 - (s2x3m4*t101 + s4*t85 - (Lcog4*s2x32x4 - Lcog4*s2x3m2x4)))*t136, -(t3*c3*t139), t141, 0.0, -t143, 0.0, t144, -(t3*t105), t142 - t136*c2*(t134 + t133 - (t132 + t135)), t143, 0.0, -t144, 0.0, 0.0], _count, (4, 6))
+
+
+def C_many(q, p):
+    """C for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 276 mul, 215 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, _, _, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog3*t2
+    t5 = Lcog4*t3
+    t6 = c4*s4
+    s2x4 = t6 + t6
+    t7 = L_3*m_4
+    t8 = c3*s3
+    s2x3 = t8 + t8
+    t9 = c2*s2
+    s2x2 = t9 + t9
+    t10 = L_2*L_2
+    t11 = m_4*L_3*L_3
+    t12 = 2.0*t5
+    t13 = 4.0*t4
+    t14 = s2*s2 - c2*c2
+    t15 = c3*t14
+    t16 = s3*s2x2
+    t17 = t15 - t16
+    t18 = c3*s2x2
+    t19 = s3*t14
+    s2x2m3 = t18 + t19
+    t20 = c3*t17 - s3*s2x2m3
+    s2x2m2x3 = c3*s2x2m3 + s3*t17
+    t21 = t15 + t16
+    s2x23 = t18 - t19
+    t22 = c3*t21 + s3*s2x23
+    s2x22x3 = c3*s2x23 - s3*t21
+    t23 = 4.0*t5
+    t24 = 8.0*t4
+    t25 = s3*s3 - c3*c3
+    t26 = c2*c4
+    t27 = s2*s4
+    c24 = t26 - t27
+    t28 = t2 + t7
+    t29 = c2*c3
+    t30 = s2*s3
+    t31 = s2*c3
+    t32 = c2*s3
+    s23 = t31 + t32
+    t33 = c4*s23
+    t34 = s4*(t29 - t30)
+    s234 = t33 + t34
+    s23m4 = t33 - t34
+    t35 = c4*t14
+    t36 = s4*s2x2
+    t37 = t35 + t36
+    t38 = c4*s2x2
+    t39 = s4*t14
+    s2x24 = t38 - t39
+    t40 = L_2*t28
+    t41 = 0.5*t40
+    c2m4 = t26 + t27
+    s2m3 = t31 - t32
+    t42 = L_2*m_4
+    t43 = t35 - t36
+    s2x2m4 = t38 + t39
+    s2x2m2x4 = c4*s2x2m4 + s4*t43
+    t44 = 0.1875*t5
+    s2x22x4 = c4*s2x24 - s4*t37
+    t45 = c4*s2m3
+    t46 = s4*(t29 + t30)
+    s2m34 = t45 + t46
+    s2m3m4 = t45 - t46
+    t47 = c4*t17
+    t48 = s4*s2x2m3
+    t49 = t47 - t48
+    t50 = c4*s2x2m3
+    t51 = s4*t17
+    s2x2m3m4 = t50 + t51
+    t52 = t47 + t48
+    s2x2m34 = t50 - t51
+    t53 = c4*t21
+    t54 = s4*s2x23
+    t55 = t53 - t54
+    t56 = c4*s2x23
+    t57 = s4*t21
+    s2x23m4 = t56 + t57
+    t58 = c4*t49 - s4*s2x2m3m4
+    t59 = 0.125*t5
+    t60 = c4*t55 - s4*s2x23m4
+    t61 = c4*t52 + s4*s2x2m34
+    t62 = t53 + t54
+    s2x234 = t56 - t57
+    t63 = c4*t25
+    t64 = s4*s2x3
+    t65 = c4*s2x3
+    t66 = s4*t25
+    s2x34 = t65 - t66
+    s2x3m4 = t65 + t66
+    t67 = c4*t20
+    t68 = s4*s2x2m2x3
+    t69 = c4*s2x2m2x3
+    t70 = s4*t20
+    s2x2m2x3m4 = t69 + t70
+    s2x2m2x34 = t69 - t70
+    t71 = c4*t22
+    t72 = s4*s2x22x3
+    t73 = c4*s2x22x3
+    t74 = s4*t22
+    s2x22x34 = t73 - t74
+    s2x22x3m4 = t73 + t74
+    t75 = c4*t62 + s4*s2x234
+    s2x3m2x4 = c4*s2x3m4 + s4*(t63 - t64)
+    t76 = 0.0625*t5
+    s2x32x4 = c4*s2x34 - s4*(t63 + t64)
+    s2x2m2x3m2x4 = c4*s2x2m2x3m4 + s4*(t67 - t68)
+    t77 = 0.03125*t5
+    s2x2m2x32x4 = c4*s2x2m2x34 - s4*(t67 + t68)
+    s2x22x3m2x4 = c4*s2x22x3m4 + s4*(t71 - t72)
+    s2x22x32x4 = c4*s2x22x34 - s4*(t71 + t72)
+    t78 = t59*s2x3m2x4
+    t79 = t59*s2x32x4
+    t80 = 4.0*L_3
+    t81 = 4.0*t11
+    t82 = t81 + t12 + t13
+    t83 = s2x3*0.125*t82
+    t84 = Lcog4*t7
+    t85 = 0.5*t84
+    t86 = s2x34*t85
+    t87 = s2x3m4*t85
+    t88 = Lcog4*t42
+    t89 = s4*t84 + c4*t88 + t40 + s2x4*0.5*t5
+    t90 = Lcog4*L_1*m_4
+    t91 = L_3*s4 - L_2*c4
+    t92 = 0.03125*t82
+    t93 = s2x22x3*t92
+    t94 = 8.0*t11
+    t95 = 0.5*L_1*t28
+    t96 = s23*t95
+    t97 = s2m3*t95
+    t98 = s2x2m2x3m2x4*t77
+    t99 = t77*s2x2m2x32x4
+    t100 = t77*s2x22x3m2x4
+    t101 = t77*s2x22x32x4
+    t102 = 0.5*t90
+    t103 = 0.5*t88
+    t104 = 0.25*t90
+    t105 = s2m34*t104
+    t106 = 0.25*t88
+    t107 = 0.25*t84
+    t108 = 0.125*t84
+    t109 = s2x2m2x3m4*t108
+    t110 = s234*t104
+    t111 = s23m4*t104
+    t112 = s2m3m4*t104
+    t113 = s2x2m2x34*t108
+    t114 = s2x22x34*t108
+    t115 = s2x22x3m4*t108
+    t116 = 0.25*t40
+    t117 = 0.125*t88
+    t118 = 8.0*L_1
+    t119 = 6.0*Lcog4
+    t120 = 4.0*L_2
+    t121 = 4.0*Lcog4
+    t122 = 2.0*L_3
+    t123 = 2.0*Lcog4
+    t124 = 8.0*L_2
+    t125 = 16.0*L_1
+    return _stack([0.0, -(s2*(t87 + t86 + t83 + t78 + t79) - t29*t89), -(c3*(L_1*(c4*t3 + t28) + c2*t89)), -(c3*(c4*t90 - t3*c2*t91)), t115 + t114 + t113 - (t52*t107 + t55*t107 - (s2x23m4*t106 + s2x234*t106 - (s2x2m3m4*t106 + t112 - (t111 + t110 + t109 - (s2x2m4*t107 + s2x24*t107 - (t62*t107 + t49*t107 - (s2x2m34*t106 + t105 - (t37*t103 - (c24*t102 + t43*t103 - (c2m4*t102 + t101 + t100 + t99 - (t59*t61 + t59*t60 - (t98 + t59*t75 + t58*t59 - (s2x2m3*t41 + t97 + t44*s2x22x4 + s2x2m2x4*t44 - (s2x23*t41 + t96 + s2*L_1*(t42 + t1 + L_2*m_3) - (s2x2*0.03125*(t94 - (16.0*m_4*t10 + 16.0*m_3*t10 + 16.0*Lcog2*t1 + t23 - t24)) - (s2x2m2x3*t92 + t93)))))))))))))))), 0.0, -(s3*t89), t3*s3*t91, -(t109 + t55*t108 + t49*t108 - (s2x2m34*t117 + s2x23m4*t117 + s2x234*t117 + s2x3m4*t107 + s2x34*t107 - (t113 - (t52*t108 + t62*t108 + s2x2m3m4*t117 - (t98 - (t76*s2x32x4 + s2x3m2x4*t76 - (t60*t76 + t58*t76 - (s2x2m3*t116 + s2x23*t116 - (t99 - (t61*t76 + t75*t76 + s2x3*0.03125*(t94 + t23 + t24) - (s2x2m2x3*0.03125*(t12 + t13 + t81) - (t115 + t114 + t112 + t111 + t110 + t105 + t101 + t100 + t97 + t93 + t96)))))))))))), -(t87 + t86 + t79 + t78 + t83), 0.0, 0.0, -((c4*16.0*L_2 + c2m4*t125 + c24*t125 - (t43*t124 + t37*t124 + s2m3m4*t118 - (s2m34*t118 + s23m4*t118 + s2x22x4*t119 - (t75*t121 + t60*t121 - (s2x3m4*t80 + s2x24*t80 - (t55*t80 + t62*t80 - (s2x2m34*t120 + s2x23m4*t120 - (s2x2m3m4*t120 - (s2x3m2x4*t123 + s2x22x3m4*t122 - (s2x32x4*t123 + s2x22x34*t122 + s2x2m2x34*t122 - (s2x2m2x3m4*t122 - (s2x4*t121 - (t61*t121 + t58*t121 - (s2x2m4*t80 + s2x34*t80 - (t52*t80 + t49*t80 - (s2x234*t120 + s2x2m2x4*t119 + s234*t118 + s4*24.0*L_3 + Lcog4*s2x22x32x4 + Lcog4*s2x2m2x32x4 - (Lcog4*s2x22x3m2x4 + Lcog4*s2x2m2x3m2x4)))))))))))))))))*0.03125*t3), -((c4*t124 + s2x4*t123 + s2x34*t122 - (s2x3m4*t122 + s4*t80 - (Lcog4*s2x32x4 - Lcog4*s2x3m2x4)))*0.125*t3), 0.5*t3*(Lcog4*s2x4 + s4*t122), 0.0], _count, (4, 4))
+
+
+def regressor_many(q, qd, qdd, k, g):
+    """regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 152 mul, 99 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, L_2, L_3 = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gy - s1*gx
+    t2 = s2*qd1
+    t3 = c2*qd1
+    t4 = qd2*t3
+    t5 = qd2*t2
+    t6 = t2*t3
+    t7 = c3*qd2 - s3*t3
+    t8 = c3*t3 + s3*qd2
+    t9 = qd3 + t2
+    t10 = t8*t8 + t9*t9
+    t11 = t7*t8
+    t12 = t7*t9
+    t13 = t8*t9
+    t14 = c4*t7 - s4*t9
+    t15 = c4*t9 + s4*t7
+    t16 = qd4 - t8
+    t17 = t15*t15 + t16*t16
+    t18 = t14*t15
+    t19 = t14*t16
+    t20 = t15*t16
+    t21 = t5 - c2*qdd1
+    t22 = t5 + t21
+    t23 = qd3*t7 - (c3*t21 - s3*qdd2)
+    t24 = qdd3 + t4 + s2*qdd1
+    t25 = t11 - t24
+    t26 = qd4*t14 + c4*t24 - s4*(qd3*t8 - (c3*qdd2 + s3*t21))
+    t27 = qdd4 - t23
+    t28 = t18 - t27
+    t29 = t19 + t26
+    t30 = c1*gx + s1*gy - qd1*qd1*L_1
+    t31 = t1 + qdd1*L_1
+    t32 = c2*gz - s2*t30
+    t33 = s2*gz + c2*t30 - (t3*t3 + qd2*qd2)*L_2
+    t34 = t32 + (qdd2 + t6)*L_2
+    t35 = t31 - t22*L_2
+    t36 = c3*t35 + s3*t34
+    t37 = c3*t34 - s3*t35
+    t38 = t36 - t10*L_3
+    t39 = t37 - t25*L_3
+    t40 = t33 - (t12 + t23)*L_3
+    t41 = c4*t38 + s4*t40
+    t42 = c4*t40 - s4*t38
+    t43 = s2*t4
+    t44 = c3*t36 - s3*t37
+    t45 = c3*t10 - s3*t25
+    t46 = c3*t13
+    t47 = s3*t13
+    t48 = c4*t41 - s4*t42
+    t49 = L_3*(s4*t41 + c4*t42)
+    t50 = L_3*t39
+    t51 = c3*t48 - s3*t39
+    t52 = c4*t17 - s4*t28
+    t53 = s4*t39
+    t54 = t42 - L_3*(s4*t17 + c4*t28)
+    t55 = c4*t39 + t29*L_3
+    t56 = c3*t52 + s3*t29
+    t57 = c4*t20
+    t58 = t57 + s4*t26
+    t59 = s4*t20
+    t60 = t59 - c4*t26
+    t61 = t57 - s4*t19
+    t62 = t59 + c4*t19
+    return _stack([0.0, t1, 0.0, qdd1, L_1*t31, c2*t31 - t22*L_1, -(t43 + c2*t21), t43 - c2*t5, c2*L_2*t44 + L_1*t44, s2*t37 - c2*(c3*t33 + L_2*t45) - L_1*t45, -(s2*t11 + c2*(t47 - c3*t23)), s2*t24 + c2*(t47 + c3*t12), s2*t50 - c2*(c3*t49 - L_2*t51) + L_1*t51, s2*t55 - c2*(s3*t53 + c3*t54 + L_2*t56) - L_1*t56, -(s2*t60 + c2*(s3*t58 - c3*t18)), s2*t62 + c2*(s3*t61 - c3*t27), 0.0, 0.0, 0.0, 0.0, 0.0, t32, t6, qdd2, L_2*(s3*t36 + c3*t37), -(s3*t33 + L_2*(s3*t10 + c3*t25)), t46 + s3*t23, -(t46 - s3*t12), -(s3*t49 - L_2*(s3*t48 + c3*t39)), c3*t53 - s3*t54 - L_2*(s3*t52 - c3*t29), c3*t58 + s3*t18, -(c3*t61 + s3*t27), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t37, -t11, t24, t50, t55, -t60, t62, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t42, -t18, t27], _count, (4, 16))
+
+
+def base_regressor_many(q, qd, qdd, k, g):
+    """base_regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 124 mul, 86 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, L_2, L_3 = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gy - s1*gx
+    t2 = s2*qd1
+    t3 = c2*qd1
+    t4 = qd2*t3
+    t5 = qd2*t2
+    t6 = t2*t3
+    t7 = c3*qd2 - s3*t3
+    t8 = c3*t3 + s3*qd2
+    t9 = qd3 + t2
+    t10 = t8*t8 + t9*t9
+    t11 = t7*t8
+    t12 = t7*t9
+    t13 = t8*t9
+    t14 = c4*t7 - s4*t9
+    t15 = c4*t9 + s4*t7
+    t16 = qd4 - t8
+    t17 = t15*t15 + t16*t16
+    t18 = t14*t15
+    t19 = t14*t16
+    t20 = t15*t16
+    t21 = t5 - c2*qdd1
+    t22 = t5 + t21
+    t23 = qd3*t7 - (c3*t21 - s3*qdd2)
+    t24 = qdd3 + t4 + s2*qdd1
+    t25 = t11 - t24
+    t26 = qd4*t14 + c4*t24 - s4*(qd3*t8 - (c3*qdd2 + s3*t21))
+    t27 = qdd4 - t23
+    t28 = t18 - t27
+    t29 = t19 + t26
+    t30 = c1*gx + s1*gy - qd1*qd1*L_1
+    t31 = t1 + qdd1*L_1
+    t32 = c2*gz - s2*t30
+    t33 = s2*gz + c2*t30 - (t3*t3 + qd2*qd2)*L_2
+    t34 = t32 + (qdd2 + t6)*L_2
+    t35 = t31 - t22*L_2
+    t36 = c3*t34 - s3*t35
+    t37 = t36 - t25*L_3
+    t38 = c4*(t33 - (t12 + t23)*L_3) - s4*(c3*t35 + s3*t34 - t10*L_3)
+    t39 = s2*t4
+    t40 = c3*t10 - s3*t25
+    t41 = c3*t13
+    t42 = s3*t13
+    t43 = c4*t17 - s4*t28
+    t44 = s4*t37
+    t45 = t38 - L_3*(s4*t17 + c4*t28)
+    t46 = c4*t37 + t29*L_3
+    t47 = c3*t43 + s3*t29
+    t48 = c4*t20
+    t49 = t48 + s4*t26
+    t50 = s4*t20
+    t51 = t50 - c4*t26
+    t52 = t48 - s4*t19
+    t53 = t50 + c4*t19
+    return _stack([t1, qdd1, c2*t31 - t22*L_1, -(t39 + c2*t21), t39 - c2*t5, s2*t36 - c2*(c3*t33 + L_2*t40) - L_1*t40, -(s2*t11 + c2*(t42 - c3*t23)), s2*t24 + c2*(t42 + c3*t12), s2*t46 - c2*(s3*t44 + c3*t45 + L_2*t47) - L_1*t47, -(s2*t51 + c2*(s3*t49 - c3*t18)), s2*t53 + c2*(s3*t52 - c3*t27), 0.0, 0.0, t32, t6, qdd2, -(s3*t33 + L_2*(s3*t10 + c3*t25)), t41 + s3*t23, -(t41 - s3*t12), c3*t44 - s3*t45 - L_2*(s3*t43 - c3*t29), c3*t49 + s3*t18, -(c3*t52 + s3*t27), 0.0, 0.0, 0.0, 0.0, 0.0, t36, -t11, t24, t46, -t51, t53, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t38, -t18, t27], _count, (4, 11))

@@ -88,6 +88,23 @@ def _parameters(p, names=None, label="p"):
     return _vector(p, len(names), label)
 
 
+def _states(x, n, name, count=None):
+    """x as n columns of S states: an array (or nested sequence) of shape (S, n), one state per row."""
+    values = np.asarray(x, dtype=float)
+    if values.ndim != 2 or values.shape[1] != n or (count is not None and values.shape[0] != count):
+        rows = "S" if count is None else str(count)
+        raise ValueError(f"{name}: expected an array of shape ({rows}, {n}), got shape {values.shape}")
+    return values.T
+
+
+def _stack(values, count, shape):
+    """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
+    out = np.empty((count, len(values)))
+    for i, value in enumerate(values):
+        out[:, i] = value
+    return out.reshape((count, *shape))
+
+
 def mass_matrix(q, p):
     """The mass matrix M(q), N x N.
 
@@ -947,3 +964,874 @@ def base_parameters(p):
     t8 = m_4*t7 + Lcog2*t2 + m_3*t7
     t9 = Lcog3*t3 + m_4*L_3*L_3
     return np.array([L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t6 + m_3*t6 + Lcog1*t1 + m_2*t6, L_2*m_4 + t2 + L_2*m_3, t8, t8, t3 + L_3*m_4, t9, t9, t4, t5, t5])
+
+
+def mass_matrix_many(q, p):
+    """mass_matrix for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 60 mul, 51 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    t7 = c4*t3
+    t8 = s4*t3
+    t9 = t6*s4*s4
+    t10 = t6*c4*s4
+    t11 = L_3*m_4
+    t12 = L_3*t11
+    t13 = L_3*t8
+    t14 = L_3*t7
+    t15 = m_3 + m_4
+    t16 = t2 + t11
+    t17 = t5 + t6 - t9 + t12
+    t18 = t5 + t9 + t12
+    t19 = s3*t16 + c3*t8
+    t20 = s3*s3
+    t21 = c3*s3
+    t22 = t6 - t17
+    t23 = t20*t22 - t13*(t21 + t21)
+    t24 = L_2*t15
+    t25 = L_2*(t7 + t7 - t24)
+    t26 = s3*t14 + c3*t10 - L_2*t19
+    t27 = c3*t14 - s3*t10 - L_2*(c3*t16 - s3*t8)
+    t28 = -t27
+    t29 = t4 + t17 + t23 - t25
+    t30 = c2*(t1 - (t7 - t24)) - s2*t19
+    t31 = c2*s2
+    t32 = -(s2*t27 + c2*(t21*t22 - t13*(1.0 - (t20 + t20))))
+    t33 = s2*t18 + c2*t26 - L_1*t19
+    t34 = s3*t7
+    t35 = -(c3*t6 + s3*t13 - L_2*c3*t7)
+    t36 = s2*t14 + c2*(s3*t6 - c3*t13 - L_2*t34) - L_1*t34
+    return _stack([Lcog1*Lcog1*m_1 + t29 + s2*s2*(t18 - t29) + t26*(t31 + t31) + L_1*(t30 + t30 + L_1*(m_2 + t15)), t32, t33, t36, t32, t4 + t6 - t23 - t25, t28, t35, t33, t28, t18, t14, t36, t35, t14, t6], _count, (4, 4))
+
+
+def gravity_many(q, p, g):
+    """gravity for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 53 mul, 28 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gx + s1*gy
+    t2 = c1*gy - s1*gx
+    t3 = c2*t1 + s2*gz
+    t4 = c2*gz - s2*t1
+    t5 = m_2*t2
+    t6 = c3*t2 + s3*t4
+    t7 = c3*t4 - s3*t2
+    t8 = m_3*t7
+    t9 = m_4*(c4*t3 - s4*t7)
+    t10 = m_4*(c4*t7 + s4*t3)
+    t11 = m_4*t6
+    t12 = Lcog4*t11
+    t13 = Lcog4*t10
+    t14 = s4*t9 - c4*t10
+    t15 = m_3*t6 + t11
+    t16 = t8 - t14
+    t17 = Lcog3*m_3*t3 + c4*t12 + L_3*(c4*t9 + s4*t10)
+    t18 = Lcog3*t8 - (s4*t12 + L_3*t14)
+    t19 = c3*t15 - s3*t16
+    return _stack([Lcog1*m_1*t2 + s2*t18 + c2*(Lcog2*t5 + s3*t13 - c3*t17 + L_2*t19) + L_1*(t5 + t19), Lcog2*m_2*t4 - (c3*t13 + s3*t17 - L_2*(s3*t15 + c3*t16)), t18, t13], _count, (4,))
+
+
+def velocity_terms_many(q, qd, p):
+    """velocity_terms for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 93 mul, 53 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, _, _, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = L_1*qd1*qd1
+    t5 = s2*t4
+    t6 = s2*qd1
+    t7 = c2*qd1
+    t8 = qd2*t7
+    t9 = qd2*t6
+    t10 = t6*t7
+    t11 = t9 + t9
+    t12 = t1*t11
+    t13 = L_2*t11
+    t14 = c2*t4 + L_2*(t7*t7 + qd2*qd2)
+    t15 = t5 + L_2*t10
+    t16 = c3*t13 - s3*t15
+    t17 = c3*t15 + s3*t13
+    t18 = c3*qd2 - s3*t7
+    t19 = c3*t7 + s3*qd2
+    t20 = qd3 + t6
+    t21 = c3*t9 - qd3*t18
+    t22 = t19*t19 + t20*t20
+    t23 = t8 - t18*t19
+    t24 = t21 - t18*t20
+    t25 = m_3*t17 + t2*t23
+    t26 = t17 + L_3*t23
+    t27 = t14 - L_3*t24
+    t28 = c4*t20 - s4*t19
+    t29 = c4*t19 + s4*t20
+    t30 = qd4 - t18
+    t31 = m_4*(c4*t27 + s4*t26) - t3*(t29*t29 + t30*t30)
+    t32 = m_4*(c4*t26 - s4*t27) - t3*(s3*t9 - qd3*t19 + t28*t29)
+    t33 = m_4*(t16 + L_3*t22) - t3*(c4*t21 - s4*t8 - qd4*t28 - t28*t30)
+    t34 = Lcog4*t33
+    t35 = Lcog4*t32
+    t36 = s4*t31 + c4*t32
+    t37 = m_3*t16 + t2*t22 + t33
+    t38 = t25 + t36
+    t39 = Lcog3*(m_3*t14 - t2*t24) + c4*t34 + L_3*(c4*t31 - s4*t32)
+    t40 = Lcog3*t25 + s4*t34 + L_3*t36
+    t41 = c3*t37 + s3*t38
+    return _stack([s2*t40 - c2*(Lcog2*t12 - (s3*t35 + c3*t39 - L_2*t41)) - L_1*(t12 + t41), Lcog2*(m_2*t5 + t1*t10) - (c3*t35 - s3*t39 + L_2*(s3*t37 - c3*t38)), t40, t35], _count, (4,))
+
+
+def inverse_dynamics_many(q, qd, qdd, p, g):
+    """inverse_dynamics for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 109 mul, 70 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = c1*gy - s1*gx
+    t5 = s2*qd1
+    t6 = c2*qd1
+    t7 = qd2*t5
+    t8 = c3*qd2 - s3*t6
+    t9 = c3*t6 + s3*qd2
+    t10 = qd3 + t5
+    t11 = t9*t9 + t10*t10
+    t12 = c4*t10 - s4*t9
+    t13 = c4*t9 + s4*t10
+    t14 = qd4 - t8
+    t15 = c1*gx + s1*gy - L_1*qd1*qd1
+    t16 = t4 + L_1*qdd1
+    t17 = c2*gz - s2*t15
+    t18 = t7 - c2*qdd1
+    t19 = qdd2 + t5*t6
+    t20 = t7 + t18
+    t21 = m_2*t16 - t1*t20
+    t22 = L_2*(t6*t6 + qd2*qd2) - (s2*gz + c2*t15)
+    t23 = t17 + L_2*t19
+    t24 = t16 - L_2*t20
+    t25 = c3*t24 + s3*t23
+    t26 = c3*t23 - s3*t24
+    t27 = qd3*t8 - (c3*t18 - s3*qdd2)
+    t28 = qdd3 + qd2*t6 + s2*qdd1
+    t29 = t8*t9 - t28
+    t30 = t8*t10 + t27
+    t31 = m_3*t26 - t2*t29
+    t32 = t26 - L_3*t29
+    t33 = t22 + L_3*t30
+    t34 = t3*(t13*t13 + t14*t14) - m_4*(c4*t33 + s4*t32)
+    t35 = m_4*(c4*t32 - s4*t33) - t3*(t12*t13 - (qdd4 + qd3*t9 - (c3*qdd2 + s3*t18)))
+    t36 = m_4*(L_3*t11 - t25) + t3*(t12*t14 + qd4*t12 + c4*t27 + s4*t28)
+    t37 = Lcog4*t36
+    t38 = Lcog4*t35
+    t39 = s4*t34 - c4*t35
+    t40 = t2*t11 - m_3*t25 + t36
+    t41 = t31 - t39
+    t42 = Lcog3*(m_3*t22 + t2*t30) + c4*t37 - L_3*(c4*t34 + s4*t35)
+    t43 = Lcog3*t31 + s4*t37 - L_3*t39
+    t44 = c3*t40 + s3*t41
+    return _stack([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + s2*t43 + c2*(Lcog2*t21 + s3*t38 + c3*t42 - L_2*t44) + L_1*(t21 - t44), Lcog2*(m_2*t17 + t1*t19) - (c3*t38 - s3*t42 + L_2*(s3*t40 - c3*t41)), t43, t38], _count, (4,))
+
+
+def forward_dynamics_many(q, qd, tau, p, g):
+    """forward_dynamics for S states: q, qd, tau of shape (S, N), one state per row.
+
+    Operations per state: 195 mul, 135 add, 8 sin/cos, 4 div, 4 sqrt."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _tau = _states(tau, 4, "tau", _count)
+    tau1, tau2, tau3, tau4 = _tau
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    t7 = c4*t3
+    t8 = s4*t3
+    t9 = t6*s4*s4
+    t10 = t6*c4*s4
+    t11 = L_3*m_4
+    t12 = L_3*t11
+    t13 = L_3*t8
+    t14 = L_3*t7
+    t15 = m_3 + m_4
+    t16 = t2 + t11
+    t17 = t5 + t6 - t9 + t12
+    t18 = t5 + t9 + t12
+    t19 = s3*t16 + c3*t8
+    t20 = s3*s3
+    t21 = c3*s3
+    t22 = t6 - t17
+    t23 = t20*t22 - t13*(t21 + t21)
+    t24 = L_2*t15
+    t25 = L_2*(t7 + t7 - t24)
+    t26 = s3*t14 + c3*t10 - L_2*t19
+    t27 = c3*t14 - s3*t10 - L_2*(c3*t16 - s3*t8)
+    t28 = t4 + t17 + t23 - t25
+    t29 = c2*(t1 - (t7 - t24)) - s2*t19
+    t30 = c2*s2
+    t31 = Lcog1*Lcog1*m_1 + t28 + s2*s2*(t18 - t28) + t26*(t30 + t30) + L_1*(t29 + t29 + L_1*(m_2 + t15))
+    if not np.all(t31 > 0.0):
+        raise np.linalg.LinAlgError("dneperpperzperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+    t32 = s3*t7
+    t33 = c1*gy - s1*gx
+    t34 = s2*qd1
+    t35 = c2*qd1
+    t36 = qd2*t35
+    t37 = qd2*t34
+    t38 = t34*t35
+    t39 = t37 + t37
+    t40 = c3*qd2 - s3*t35
+    t41 = c3*t35 + s3*qd2
+    t42 = qd3 + t34
+    t43 = c3*t37 - qd3*t40
+    t44 = t41*t41 + t42*t42
+    t45 = t36 - t40*t41
+    t46 = t43 - t40*t42
+    t47 = c4*t42 - s4*t41
+    t48 = c4*t41 + s4*t42
+    t49 = qd4 - t40
+    t50 = c1*gx + s1*gy - L_1*qd1*qd1
+    t51 = c2*gz - s2*t50
+    t52 = L_2*(t35*t35 + qd2*qd2) - (s2*gz + c2*t50)
+    t53 = m_2*t33 - t1*t39
+    t54 = L_2*t38 + t51
+    t55 = t33 - L_2*t39
+    t56 = c3*t55 + s3*t54
+    t57 = c3*t54 - s3*t55
+    t58 = t2*t45 + m_3*t57
+    t59 = L_3*t45 + t57
+    t60 = L_3*t46 - t52
+    t61 = t3*(t48*t48 + t49*t49) + m_4*(c4*t60 - s4*t59)
+    t62 = t3*(s3*t37 - qd3*t41 + t47*t48) - m_4*(c4*t59 + s4*t60)
+    t63 = t3*(c4*t43 - s4*t36 - qd4*t47 - t47*t49) - m_4*(L_3*t44 - t56)
+    t64 = Lcog4*t63
+    t65 = Lcog4*t62
+    t66 = s4*t61 + c4*t62
+    t67 = t2*t44 - m_3*t56 - t63
+    t68 = t58 - t66
+    t69 = Lcog3*(t2*t46 - m_3*t52) + c4*t64 + L_3*(c4*t61 - s4*t62)
+    t70 = Lcog3*t58 - (s4*t64 + L_3*t66)
+    t71 = c3*t67 + s3*t68
+    t72 = 1.0/np.sqrt(t31)
+    t73 = (s2*t27 + c2*(t21*t22 - t13*(1.0 - (t20 + t20))))*t72
+    t74 = (s2*t18 + c2*t26 - L_1*t19)*t72
+    t75 = (s2*t14 + c2*(s3*t6 - c3*t13 - L_2*t32) - L_1*t32)*t72
+    t76 = t4 + t6 - t23 - t25 - t73*t73
+    if not np.all(t76 > 0.0):
+        raise np.linalg.LinAlgError("dneperpperzperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+    t77 = 1.0/np.sqrt(t76)
+    t78 = t77*(t27 - t73*t74)
+    t79 = t77*(c3*t6 + s3*t13 - L_2*c3*t7 - t73*t75)
+    t80 = t18 - (t74*t74 + t78*t78)
+    if not np.all(t80 > 0.0):
+        raise np.linalg.LinAlgError("dneperpperzperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+    t81 = 1.0/np.sqrt(t80)
+    t82 = t81*(t14 - (t74*t75 + t78*t79))
+    t83 = t6 - (t82*t82 + t75*t75 + t79*t79)
+    if not np.all(t83 > 0.0):
+        raise np.linalg.LinAlgError("dneperpperzperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+    t84 = 1.0/np.sqrt(t83)
+    t85 = (tau1 - (Lcog1*m_1*t33 + s2*t70 + c2*(Lcog2*t53 - (s3*t65 + c3*t69 + L_2*t71)) + L_1*(t53 - t71)))*t72
+    t86 = t77*(tau2 - (Lcog2*(t1*t38 + m_2*t51) + c3*t65 - s3*t69 - L_2*(s3*t67 - c3*t68)) + t73*t85)
+    t87 = t81*(tau3 - t70 - (t74*t85 - t78*t86))
+    t88 = t84*t84*(tau4 + t65 - (t82*t87 + t75*t85 - t79*t86))
+    t89 = t81*(t87 - t82*t88)
+    t90 = t77*(t86 + t78*t89 + t79*t88)
+    return _stack([t72*(t85 - (t75*t88 - (t73*t90 - t74*t89))), t90, t89, t88], _count, (4,))
+
+
+def B_many(q, p):
+    """B for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 290 mul, 223 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, _, _, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog3*t2
+    t5 = Lcog4*t3
+    t6 = c4*s4
+    s2x4 = t6 + t6
+    t7 = L_3*m_4
+    t8 = t2 + t7
+    t9 = c3*s3
+    s2x3 = t9 + t9
+    t10 = c2*s2
+    s2x2 = t10 + t10
+    t11 = L_2*L_2
+    t12 = m_4*L_3*L_3
+    t13 = 0.5*t5
+    t14 = t13 + t4 + t12
+    t15 = s3*s3 - c3*c3
+    t16 = s2*s2 - c2*c2
+    t17 = c3*t16
+    t18 = s3*s2x2
+    t19 = t17 - t18
+    t20 = c3*s2x2
+    t21 = s3*t16
+    s2x2m3 = t20 + t21
+    t22 = c3*t19 - s3*s2x2m3
+    s2x2m2x3 = c3*s2x2m3 + s3*t19
+    t23 = t17 + t18
+    s2x23 = t20 - t21
+    t24 = c3*t23 + s3*s2x23
+    s2x22x3 = c3*s2x23 - s3*t23
+    t25 = c2*c3
+    t26 = s2*s3
+    t27 = s2*c3
+    t28 = c2*s3
+    s23 = t27 + t28
+    t29 = L_1*t8
+    t30 = c4*s23
+    t31 = s4*(t25 - t26)
+    s234 = t30 + t31
+    s2m3 = t27 - t28
+    t32 = c4*s2m3
+    t33 = s4*(t25 + t26)
+    s2m34 = t32 + t33
+    t34 = L_2*t8
+    t35 = 0.5*t34
+    t36 = s2*c4
+    t37 = c2*s4
+    s24 = t36 + t37
+    s2m4 = t36 - t37
+    t38 = L_2*m_4
+    s23m4 = t30 - t31
+    s2m3m4 = t32 - t33
+    t39 = c4*t16
+    t40 = s4*s2x2
+    t41 = c4*s2x2
+    t42 = s4*t16
+    s2x24 = t41 - t42
+    s2x2m4 = t41 + t42
+    t43 = c4*t15
+    t44 = s4*s2x3
+    t45 = t43 - t44
+    t46 = c4*s2x3
+    t47 = s4*t15
+    s2x3m4 = t46 + t47
+    t48 = c4*t23
+    t49 = s4*s2x23
+    t50 = c4*s2x23
+    t51 = s4*t23
+    s2x23m4 = t50 + t51
+    t52 = t3*(L_2 + L_3)
+    t53 = 0.25*t52
+    t54 = c4*t22
+    t55 = s4*s2x2m2x3
+    t56 = c4*s2x2m2x3
+    t57 = s4*t22
+    s2x2m2x34 = t56 - t57
+    t58 = c4*t24
+    t59 = s4*s2x22x3
+    t60 = c4*s2x22x3
+    t61 = s4*t24
+    s2x22x3m4 = t60 + t61
+    t62 = s4*s4 - c4*c4
+    t63 = 0.125*t5
+    s2x234 = t50 - t51
+    s2x232x4 = c4*s2x234 - s4*(t48 + t49)
+    t64 = c4*t19
+    t65 = s4*s2x2m3
+    t66 = c4*s2x2m3
+    t67 = s4*t19
+    s2x2m34 = t66 - t67
+    s2x2m32x4 = c4*s2x2m34 - s4*(t64 + t65)
+    t68 = t43 + t44
+    s2x34 = t46 - t47
+    t69 = t3*(L_2 - L_3)
+    t70 = 0.25*t69
+    s2x2m3m4 = t66 + t67
+    s2x2m2x3m4 = t56 + t57
+    s2x22x34 = t60 - t61
+    s2x2m3m2x4 = c4*s2x2m3m4 + s4*(t64 - t65)
+    s2x23m2x4 = c4*s2x23m4 + s4*(t48 - t49)
+    t71 = c4*t45 - s4*s2x3m4
+    s2x3m2x4 = c4*s2x3m4 + s4*t45
+    t72 = 0.0625*t5
+    t73 = c4*t68 + s4*s2x34
+    s2x32x4 = c4*s2x34 - s4*t68
+    s2x2m2x3m2x4 = c4*s2x2m2x3m4 + s4*(t54 - t55)
+    s2x2m2x32x4 = c4*s2x2m2x34 - s4*(t54 + t55)
+    s2x22x3m2x4 = c4*s2x22x3m4 + s4*(t58 - t59)
+    s2x22x32x4 = c4*s2x22x34 - s4*(t58 + t59)
+    s2x2m2x4 = c4*s2x2m4 + s4*(t39 - t40)
+    s2x22x4 = c4*s2x24 - s4*(t39 + t40)
+    t74 = 2.0*L_2
+    t75 = t13*t62
+    t76 = 0.25*t5
+    t77 = Lcog4*t7
+    t78 = 4.0*t12 - (2.0*t5 - 4.0*t4)
+    t79 = 0.5*t77
+    t80 = Lcog4*L_1*m_4
+    t81 = 8.0*t12
+    t82 = 4.0*t5 - 8.0*t4
+    t83 = 0.5*t80
+    t84 = Lcog4*t38
+    t85 = 0.25*t77
+    t86 = 4.0*L_3
+    t87 = 4.0*L_2
+    t88 = t86 - t87
+    t89 = t86 + t87
+    t90 = 16.0*L_1
+    t91 = 8.0*L_1
+    t92 = 8.0*L_2
+    t93 = 6.0*Lcog4
+    t94 = 4.0*Lcog4
+    t95 = 2.0*L_3
+    t96 = 2.0*Lcog4
+    t97 = 0.0625*t78
+    t98 = s2x2m2x3*t97
+    t99 = s2x22x3*t97
+    t100 = t29*s2m3
+    t101 = s23*t29
+    t102 = 0.375*t5
+    t103 = t72*s2x2m2x32x4
+    t104 = t72*s2x22x3m2x4
+    t105 = t72*s2x22x32x4
+    t106 = t72*s2x2m2x3m2x4
+    t107 = s23m4*t83
+    t108 = 0.5*t52
+    t109 = 0.5*t69
+    t110 = s234*t83
+    t111 = s2m34*t83
+    t112 = s2m3m4*t83
+    t113 = s2x22x34*t85
+    t114 = s2x2m2x3m4*t85
+    t115 = s2x2m2x34*t85
+    t116 = s2x22x3m4*t85
+    t117 = 0.25*t78
+    t118 = t15*t117
+    t119 = t71*t76
+    t120 = t73*t76
+    t121 = t68*t77
+    t122 = t45*t77
+    t123 = 1.0 + t62
+    t124 = 2.0*t77
+    t125 = t5*s3*t123 - c3*s4*t124
+    t126 = c4*t86
+    t127 = t45*t95 + t68*t95 + Lcog4*t73 - Lcog4*t71
+    t128 = 0.25*t3
+    t129 = c4*t74 - (Lcog4 - Lcog4*t62)
+    t130 = t5*s2*s2x4
+    t131 = s2*(s3*(2.0*t34 - c4*t124) - t3*c3*(Lcog4*s2x4 - s4*t74)) + c2*(t75 - (t122 - (t121 + t120 + t119 + t14 + t118)))
+    t132 = t128*c2*(t126 + t127) + t3*t26*t129
+    t133 = t130 - c2*(t5*c3*t123 + s3*s4*t124)
+    return _stack([t116 + t115 - (t114 + t113 + s2x234*t109 + s2x2m34*t108 - (t112 - (t111 + t110 - (s2x2m3m4*t109 + s2x23m4*t108 + t107 + s2x2m4*t84 + s2x24*t84 + s2m4*t80 + s24*t80 - (t106 - (s2x2m32x4*t76 + s2x232x4*t76 - (s2x2m3m2x4*t76 + t105 + t104 + t103 + s2x23m2x4*t76 + s2x22x4*t102 + s2x2m2x4*t102 + s2*2.0*L_1*(t38 + t1 + L_2*m_3) + s2x23*t34 + t101 - (s2x2m3*t34 + t100 + s2x2*0.0625*(t81 - (16.0*m_4*t11 + 16.0*m_3*t11 + 16.0*Lcog2*t1 + t82)) - (t98 + t99))))))))), -(s2x234*t70 + t115 + t112 + t63*s2x23m2x4 + s2x23*t35 + t100 + s2x3*0.0625*(t81 - t82) - (t116 + t114 - (t113 - (t111 - (t110 - (t107 + t106 - (t105 + t104 - (t103 - (t101 + t99 - (t98 - (s2x34*t79 + t63*s2x32x4 + t63*s2x3m2x4 - (t53*s2x2m34 - (t70*s2x2m3m4 - (s2x23m4*t53 - (t63*s2x2m32x4 - (t63*s2x232x4 + t63*s2x2m3m2x4 + s2x3m4*t79 - s2x2m3*t35)))))))))))))))), -((s2m4*t90 + s2x2m4*t92 + s2m34*t91 + s23m4*t91 + s234*t91 + s2x22x4*t93 - (s2x2m3m2x4*t94 - (s2x3m4*t86 + s2x34*t86 + s2x32x4*t96 + s2x22x3m4*t95 + s2x22x34*t95 - (s2x2m2x3m4*t95 + s2x3m2x4*t96 + s2x2m2x34*t95 + s2x2m32x4*t94 + s2x232x4*t94 + s2x23m2x4*t94 + s2x4*t94 + s2x2m2x4*t93 + s2x24*t92 - (s2m3m4*t91 - (s4*16.0*L_2 + s24*t90 + s2x2m3m4*t88 + Lcog4*s2x22x3m2x4 - (s2x2m34*t89 + s2x23m4*t89 - (s2x234*t88 - (Lcog4*s2x22x32x4 - (Lcog4*s2x2m2x3m2x4 - Lcog4*s2x2m2x32x4))))))))))*0.0625*t3), c2*(t122 - (t121 + t120 + t119 - (t14 + t75 - t118))), -(s2*t125 - t128*c2*(t126 - t127)), -(c3*(t3*c2*t129 + c4*2.0*t80) - t130), 0.0, -t131, -t132, -(s2x3m4*t77 - (s2x34*t77 + s2x32x4*t76 + s2x3*t117 + s2x3m2x4*t76)), (s4*t92 + s2x3m4*t95 + s2x34*t95 - (s2x4*t96 - (Lcog4*s2x32x4 - Lcog4*s2x3m2x4)))*t128, -(t3*s3*t129), t131, 0.0, t133, 0.0, -t125, t5*s2x4, t132, -t133, 0.0, t125, 0.0, 0.0], _count, (4, 6))
+
+
+def C_many(q, p):
+    """C for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 270 mul, 203 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, _, _, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog3*t2
+    t5 = Lcog4*t3
+    t6 = c4*s4
+    s2x4 = t6 + t6
+    t7 = L_3*m_4
+    t8 = t2 + t7
+    t9 = c3*s3
+    s2x3 = t9 + t9
+    t10 = c2*s2
+    s2x2 = t10 + t10
+    t11 = L_2*L_2
+    t12 = m_4*L_3*L_3
+    t13 = s3*s3 - c3*c3
+    t14 = s2*s2 - c2*c2
+    t15 = c3*t14
+    t16 = s3*s2x2
+    t17 = t15 - t16
+    t18 = c3*s2x2
+    t19 = s3*t14
+    s2x2m3 = t18 + t19
+    t20 = c3*t17 - s3*s2x2m3
+    s2x2m2x3 = c3*s2x2m3 + s3*t17
+    t21 = t15 + t16
+    s2x23 = t18 - t19
+    t22 = c3*t21 + s3*s2x23
+    s2x22x3 = c3*s2x23 - s3*t21
+    t23 = c2*c3
+    t24 = s2*s3
+    t25 = s2*c3
+    t26 = c2*s3
+    s23 = t25 + t26
+    t27 = L_1*t8
+    t28 = c4*s23
+    t29 = s4*(t23 - t24)
+    s234 = t28 + t29
+    s2m3 = t25 - t26
+    t30 = c4*s2m3
+    t31 = s4*(t23 + t24)
+    s2m34 = t30 + t31
+    t32 = L_2*t8
+    t33 = 0.5*t32
+    t34 = s2*c4
+    t35 = c2*s4
+    s24 = t34 + t35
+    s2m4 = t34 - t35
+    t36 = L_2*m_4
+    s23m4 = t28 - t29
+    s2m3m4 = t30 - t31
+    t37 = c4*t14
+    t38 = s4*s2x2
+    t39 = c4*s2x2
+    t40 = s4*t14
+    s2x24 = t39 - t40
+    s2x2m4 = t39 + t40
+    t41 = c4*t13
+    t42 = s4*s2x3
+    t43 = c4*s2x3
+    t44 = s4*t13
+    s2x3m4 = t43 + t44
+    t45 = L_2 + L_3
+    t46 = c4*t21
+    t47 = s4*s2x23
+    t48 = c4*s2x23
+    t49 = s4*t21
+    s2x23m4 = t48 + t49
+    t50 = t3*t45
+    t51 = 0.25*t50
+    t52 = c4*t20
+    t53 = s4*s2x2m2x3
+    t54 = c4*s2x2m2x3
+    t55 = s4*t20
+    s2x2m2x34 = t54 - t55
+    t56 = c4*t22
+    t57 = s4*s2x22x3
+    t58 = c4*s2x22x3
+    t59 = s4*t22
+    s2x22x3m4 = t58 + t59
+    t60 = 0.125*t5
+    s2x234 = t48 - t49
+    s2x232x4 = c4*s2x234 - s4*(t46 + t47)
+    t61 = c4*t17
+    t62 = s4*s2x2m3
+    t63 = c4*s2x2m3
+    t64 = s4*t17
+    s2x2m34 = t63 - t64
+    s2x2m32x4 = c4*s2x2m34 - s4*(t61 + t62)
+    s2x34 = t43 - t44
+    t65 = L_2 - L_3
+    t66 = t3*t65
+    t67 = 0.25*t66
+    s2x2m3m4 = t63 + t64
+    s2x2m2x3m4 = t54 + t55
+    s2x22x34 = t58 - t59
+    s2x2m3m2x4 = c4*s2x2m3m4 + s4*(t61 - t62)
+    s2x23m2x4 = c4*s2x23m4 + s4*(t46 - t47)
+    s2x3m2x4 = c4*s2x3m4 + s4*(t41 - t42)
+    t68 = 0.0625*t5
+    s2x32x4 = c4*s2x34 - s4*(t41 + t42)
+    s2x2m2x3m2x4 = c4*s2x2m2x3m4 + s4*(t52 - t53)
+    t69 = 0.03125*t5
+    s2x2m2x32x4 = c4*s2x2m2x34 - s4*(t52 + t53)
+    s2x22x3m2x4 = c4*s2x22x3m4 + s4*(t56 - t57)
+    s2x22x32x4 = c4*s2x22x34 - s4*(t56 + t57)
+    s2x2m2x4 = c4*s2x2m4 + s4*(t37 - t38)
+    t70 = 0.1875*t5
+    s2x22x4 = c4*s2x24 - s4*(t37 + t38)
+    t71 = t60*s2x3m2x4
+    t72 = t60*s2x32x4
+    t73 = Lcog4*s2x4 - s4*2.0*L_2
+    t74 = 0.5*t3
+    t75 = c3*s4
+    t76 = s3*c4
+    t77 = Lcog4*t7
+    t78 = t32 - c4*t77
+    t79 = 4.0*t12 - (2.0*t5 - 4.0*t4)
+    t80 = s2x3*0.125*t79
+    t81 = 0.5*t77
+    t82 = s2x34*t81
+    t83 = s2x3m4*t81
+    t84 = Lcog4*L_1*m_4
+    t85 = 0.03125*t79
+    t86 = s2x2m2x3*t85
+    t87 = s2x22x3*t85
+    t88 = 8.0*t12
+    t89 = 4.0*t5 - 8.0*t4
+    t90 = 0.5*t27
+    t91 = s23*t90
+    t92 = s2m3*t90
+    t93 = s2x2m2x3m2x4*t69
+    t94 = t69*s2x2m2x32x4
+    t95 = t69*s2x22x3m2x4
+    t96 = t69*s2x22x32x4
+    t97 = 0.5*t84
+    t98 = 0.5*Lcog4*t36
+    t99 = 0.25*t84
+    t100 = s23m4*t99
+    t101 = 0.125*t77
+    t102 = s2x2m2x3m4*t101
+    t103 = s2x2m2x34*t101
+    t104 = s2x22x3m4*t101
+    t105 = s234*t99
+    t106 = s2m34*t99
+    t107 = s2m3m4*t99
+    t108 = s2x22x34*t101
+    t109 = 0.25*t32
+    t110 = 0.25*t77
+    t111 = 0.125*t50
+    t112 = 0.125*t66
+    t113 = 4.0*L_3
+    t114 = 4.0*L_2
+    t115 = t113 - t114
+    t116 = t113 + t114
+    t117 = 16.0*L_1
+    t118 = 8.0*L_1
+    t119 = 8.0*L_2
+    t120 = 6.0*Lcog4
+    t121 = 4.0*Lcog4
+    t122 = 2.0*L_3
+    t123 = 2.0*Lcog4
+    return _stack([0.0, c2*(t74*s3*t73 + c3*t78) + s2*(t83 - (t82 + t80 + t71 + t72)), -(c3*(t27 + c2*t78) + s3*(t74*c2*t73 - s4*t84)), -(s4*(s2*t77 - t3*s3*(L_1 + L_2*c2)) + c4*t23*t77), t108 + s2x234*t67 + t51*s2x2m34 - (t107 - (t106 + t105 - (t104 + t103 - (t102 - (t67*s2x2m3m4 + s2x23m4*t51 + t100 + s2x2m4*t98 + s2x24*t98 + s2m4*t97 + s24*t97 - (t70*s2x22x4 + s2x2m2x4*t70 + t96 + t95 + t94 + t60*s2x23m2x4 + t93 - (t60*s2x2m32x4 + t60*s2x232x4 - (t60*s2x2m3m2x4 - (s2x2m3*t33 + t92 - (s2x23*t33 + t91 + s2*L_1*(t36 + t1 + L_2*m_3) - (s2x2*0.03125*(t88 - (16.0*m_4*t11 + 16.0*m_3*t11 + 16.0*Lcog2*t1 + t89)) - (t86 + t87)))))))))))), 0.0, -(s3*t78 - t74*c3*t73), -(t74*(t45*(t75 + t76) + t65*(t75 - t76))), s2x234*t112 - (t102 - (s2x34*t110 + s2x2m3m4*t112 - (s2x2m34*t111 + s2x23m4*t111 + s2x3m4*t110 + t106 + t93 - (s2x2m32x4*t68 + s2x23m2x4*t68 - (s2x2m3m2x4*t68 - (t68*s2x32x4 + s2x3m2x4*t68 + s2x2m3*t109 + s2x23*t109 - (t94 + s2x232x4*t68 - (s2x3*0.03125*(t88 - t89) - (t86 - (t108 + t107 + t105 - (t104 - (t103 - (t100 - (t96 + t95 + t92 + t87 + t91)))))))))))))), -(t82 + t72 + t71 + t80 - t83), 0.0, -(s4*t77), (s2m4*t117 + s2x2m4*t119 + s2m34*t118 + s23m4*t118 + s234*t118 + s2x22x4*t120 - (s2x2m3m2x4*t121 - (s2x3m4*t113 + s2x34*t113 + s2x32x4*t123 + s2x22x3m4*t122 + s2x22x34*t122 - (s2x2m2x3m4*t122 + s2x3m2x4*t123 + s2x2m2x34*t122 + s2x2m32x4*t121 + s2x232x4*t121 + s2x23m2x4*t121 + s2x4*t121 + s2x2m2x4*t120 + s2x24*t119 - (s2m3m4*t118 - (s4*16.0*L_2 + s24*t117 + s2x2m3m4*t115 + Lcog4*s2x22x3m2x4 - (s2x2m34*t116 + s2x23m4*t116 - (s2x234*t115 - (Lcog4*s2x22x32x4 - (Lcog4*s2x2m2x3m2x4 - Lcog4*s2x2m2x32x4))))))))))*0.03125*t3, -((s4*t119 + s2x3m4*t122 + s2x34*t122 - (s2x4*t123 - (Lcog4*s2x32x4 - Lcog4*s2x3m2x4)))*0.125*t3), -(s2x4*0.5*t5), 0.0], _count, (4, 4))
+
+
+def regressor_many(q, qd, qdd, k, g):
+    """regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 152 mul, 104 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, L_2, L_3 = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gy - s1*gx
+    t2 = s2*qd1
+    t3 = c2*qd1
+    t4 = qd2*t3
+    t5 = qd2*t2
+    t6 = t2*t3
+    t7 = c3*qd2 - s3*t3
+    t8 = c3*t3 + s3*qd2
+    t9 = qd3 + t2
+    t10 = t8*t8 + t9*t9
+    t11 = t7*t8
+    t12 = t7*t9
+    t13 = t8*t9
+    t14 = c4*t9 - s4*t8
+    t15 = c4*t8 + s4*t9
+    t16 = qd4 - t7
+    t17 = t15*t15 + t16*t16
+    t18 = t14*t15
+    t19 = t14*t16
+    t20 = t15*t16
+    t21 = t5 - c2*qdd1
+    t22 = t5 + t21
+    t23 = qd3*t7 - (c3*t21 - s3*qdd2)
+    t24 = qdd3 + t4 + s2*qdd1
+    t25 = t11 - t24
+    t26 = qd4*t14 + c4*t23 + s4*t24
+    t27 = qdd4 + qd3*t8 - (c3*qdd2 + s3*t21)
+    t28 = t18 - t27
+    t29 = t19 + t26
+    t30 = c1*gx + s1*gy - qd1*qd1*L_1
+    t31 = t1 + qdd1*L_1
+    t32 = c2*gz - s2*t30
+    t33 = s2*gz + c2*t30 - (t3*t3 + qd2*qd2)*L_2
+    t34 = t32 + (qdd2 + t6)*L_2
+    t35 = t31 - t22*L_2
+    t36 = c3*t35 + s3*t34
+    t37 = c3*t34 - s3*t35
+    t38 = t36 - t10*L_3
+    t39 = t37 - t25*L_3
+    t40 = t33 - (t12 + t23)*L_3
+    t41 = c4*t40 - s4*t39
+    t42 = c4*t39 + s4*t40
+    t43 = s2*t4
+    t44 = c3*t36 - s3*t37
+    t45 = c3*t10 - s3*t25
+    t46 = c3*t13
+    t47 = s3*t13
+    t48 = s4*t41 - c4*t42
+    t49 = L_3*(c4*t41 + s4*t42)
+    t50 = L_3*t48
+    t51 = c3*t38 + s3*t48
+    t52 = s4*t17 + c4*t28
+    t53 = c4*t38 + L_3*(c4*t17 - s4*t28)
+    t54 = s4*t38 + L_3*t52
+    t55 = c3*t29 - s3*t52
+    t56 = c4*t20
+    t57 = t56 + s4*t26
+    t58 = s4*t20
+    t59 = t58 - c4*t26
+    t60 = t56 - s4*t19
+    t61 = t58 + c4*t19
+    return _stack([0.0, t1, 0.0, qdd1, L_1*t31, c2*t31 - t22*L_1, -(t43 + c2*t21), t43 - c2*t5, c2*L_2*t44 + L_1*t44, s2*t37 - c2*(c3*t33 + L_2*t45) - L_1*t45, -(s2*t11 + c2*(t47 - c3*t23)), s2*t24 + c2*(t47 + c3*t12), -(s2*t50 + c2*(c3*t49 - L_2*t51) - L_1*t51), -(s2*t54 - c2*(s3*t42 - c3*t53 - L_2*t55) + L_1*t55), s2*t57 - c2*(s3*t18 + c3*t59), -(s2*t60 - c2*(s3*t27 + c3*t61)), 0.0, 0.0, 0.0, 0.0, 0.0, t32, t6, qdd2, L_2*(s3*t36 + c3*t37), -(s3*t33 + L_2*(s3*t10 + c3*t25)), t46 + s3*t23, -(t46 - s3*t12), -(s3*t49 - L_2*(s3*t38 - c3*t48)), -(c3*t42 + s3*t53 + L_2*(s3*t29 + c3*t52)), c3*t18 - s3*t59, -(c3*t27 - s3*t61), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t37, -t11, t24, -t50, -t54, t57, -t60, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t42, -t18, t27], _count, (4, 16))
+
+
+def base_regressor_many(q, qd, qdd, k, g):
+    """base_regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 124 mul, 89 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, L_2, L_3 = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gy - s1*gx
+    t2 = s2*qd1
+    t3 = c2*qd1
+    t4 = qd2*t3
+    t5 = qd2*t2
+    t6 = t2*t3
+    t7 = c3*qd2 - s3*t3
+    t8 = c3*t3 + s3*qd2
+    t9 = qd3 + t2
+    t10 = t8*t8 + t9*t9
+    t11 = t7*t8
+    t12 = t7*t9
+    t13 = t8*t9
+    t14 = c4*t9 - s4*t8
+    t15 = c4*t8 + s4*t9
+    t16 = qd4 - t7
+    t17 = t15*t15 + t16*t16
+    t18 = t14*t15
+    t19 = t14*t16
+    t20 = t15*t16
+    t21 = t5 - c2*qdd1
+    t22 = t5 + t21
+    t23 = qd3*t7 - (c3*t21 - s3*qdd2)
+    t24 = qdd3 + t4 + s2*qdd1
+    t25 = t11 - t24
+    t26 = qd4*t14 + c4*t23 + s4*t24
+    t27 = qdd4 + qd3*t8 - (c3*qdd2 + s3*t21)
+    t28 = t18 - t27
+    t29 = t19 + t26
+    t30 = c1*gx + s1*gy - qd1*qd1*L_1
+    t31 = t1 + qdd1*L_1
+    t32 = c2*gz - s2*t30
+    t33 = s2*gz + c2*t30 - (t3*t3 + qd2*qd2)*L_2
+    t34 = t32 + (qdd2 + t6)*L_2
+    t35 = t31 - t22*L_2
+    t36 = c3*t34 - s3*t35
+    t37 = c3*t35 + s3*t34 - t10*L_3
+    t38 = c4*(t36 - t25*L_3) + s4*(t33 - (t12 + t23)*L_3)
+    t39 = s2*t4
+    t40 = c3*t10 - s3*t25
+    t41 = c3*t13
+    t42 = s3*t13
+    t43 = s4*t17 + c4*t28
+    t44 = c4*t37 + L_3*(c4*t17 - s4*t28)
+    t45 = s4*t37 + L_3*t43
+    t46 = c3*t29 - s3*t43
+    t47 = c4*t20
+    t48 = t47 + s4*t26
+    t49 = s4*t20
+    t50 = t49 - c4*t26
+    t51 = t47 - s4*t19
+    t52 = t49 + c4*t19
+    return _stack([t1, qdd1, c2*t31 - t22*L_1, -(t39 + c2*t21), t39 - c2*t5, s2*t36 - c2*(c3*t33 + L_2*t40) - L_1*t40, -(s2*t11 + c2*(t42 - c3*t23)), s2*t24 + c2*(t42 + c3*t12), -(s2*t45 - c2*(s3*t38 - c3*t44 - L_2*t46) + L_1*t46), s2*t48 - c2*(s3*t18 + c3*t50), -(s2*t51 - c2*(s3*t27 + c3*t52)), 0.0, 0.0, t32, t6, qdd2, -(s3*t33 + L_2*(s3*t10 + c3*t25)), t41 + s3*t23, -(t41 - s3*t12), -(c3*t38 + s3*t44 + L_2*(s3*t29 + c3*t43)), c3*t18 - s3*t50, -(c3*t27 - s3*t52), 0.0, 0.0, 0.0, 0.0, 0.0, t36, -t11, t24, -t45, t48, -t51, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t38, -t18, t27], _count, (4, 11))

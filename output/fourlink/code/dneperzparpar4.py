@@ -88,6 +88,23 @@ def _parameters(p, names=None, label="p"):
     return _vector(p, len(names), label)
 
 
+def _states(x, n, name, count=None):
+    """x as n columns of S states: an array (or nested sequence) of shape (S, n), one state per row."""
+    values = np.asarray(x, dtype=float)
+    if values.ndim != 2 or values.shape[1] != n or (count is not None and values.shape[0] != count):
+        rows = "S" if count is None else str(count)
+        raise ValueError(f"{name}: expected an array of shape ({rows}, {n}), got shape {values.shape}")
+    return values.T
+
+
+def _stack(values, count, shape):
+    """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
+    out = np.empty((count, len(values)))
+    for i, value in enumerate(values):
+        out[:, i] = value
+    return out.reshape((count, *shape))
+
+
 def mass_matrix(q, p):
     """The mass matrix M(q), N x N.
 
@@ -696,3 +713,623 @@ def base_parameters(p):
     t8 = m_4*t7 + Lcog2*t2 + m_3*t7
     t9 = Lcog3*t3 + m_4*L_3*L_3
     return np.array([L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t6 + m_3*t6 + Lcog1*t1 + m_2*t6, L_2*m_4 + t2 + L_2*m_3, t8, t8, t3 + L_3*m_4, t9, t9, t4, t5, t5])
+
+
+def mass_matrix_many(q, p):
+    """mass_matrix for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 49 mul, 47 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    t7 = c4*t3
+    t8 = s4*t3
+    t9 = t6*s4*s4
+    t10 = L_3*m_4
+    t11 = L_3*(t7 + t7 + t10)
+    t12 = t6*c4*s4 + L_3*t8
+    t13 = m_3 + m_4
+    t14 = t2 + t7 + t10
+    t15 = t5 + t6 - t9 + t11
+    t16 = t5 + t6 + t11
+    t17 = s3*t8
+    t18 = c3*t14 - t17
+    t19 = c3*t8
+    t20 = s3*t14 + t19
+    t21 = s3*s3
+    t22 = c3*s3
+    t23 = t9 - t15
+    t24 = t21*t23 - t12*(t22 + t22)
+    t25 = t9 - t24
+    t26 = L_2*t13
+    t27 = L_2*(t18 + t18 + t26)
+    t28 = s2*t20
+    t29 = c2*s2
+    t30 = L_1*(c2*(t1 + t18 + t26) - t28)
+    t31 = t16 + L_2*t18
+    t32 = -(L_1*(t28 - c2*t18))
+    t33 = t6 + L_3*t7
+    t34 = t17 - c3*t7
+    t35 = t33 - L_2*t34
+    t36 = -(L_1*(s2*(t19 + s3*t7) + c2*t34))
+    return _stack([Lcog1*Lcog1*m_1 + t25 - (s2*s2*(t25 - (t4 + t15 + t24 + t27)) + (t22*t23 - t12*(1.0 - (t21 + t21)) - L_2*t20)*(t29 + t29)) + L_1*L_1*(m_2 + t13), t30, t32, t36, t30, t4 + t16 + t27, t31, t35, t32, t31, t16, t33, t36, t35, t33, t6], _count, (4, 4))
+
+
+def gravity_many(q, p, g):
+    """gravity for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 51 mul, 27 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = Lcog4*m_4
+    c34 = c3*c4 - s3*s4
+    s34 = s3*c4 + c3*s4
+    t2 = Lcog3*m_3 + L_3*m_4
+    c234 = c2*c34 - s2*s34
+    t3 = L_2*m_4 + Lcog2*m_2 + L_2*m_3
+    t4 = t1*c234 + t2*(c2*c3 - s2*s3)
+    t5 = c2*t3 + t4
+    t6 = t2*(s2*c3 + c2*s3)
+    t7 = t1*(c2*s34 + s2*c34)
+    t8 = t7 + t6 + s2*t3
+    t9 = L_1*m_4 + L_1*m_3 + Lcog1*m_1 + L_1*m_2
+    return _stack([-(gx*(c1*t8 + s1*t9) - gy*(c1*t9 - s1*t8)), gz*t8 - (gx*s1*t5 - gy*c1*t5), gz*(t6 + t7) - (gx*s1*t4 - gy*c1*t4), gz*t7 - (gx*t1*s1*c234 - gy*t1*c1*c234)], _count, (4,))
+
+
+def velocity_terms_many(q, qd, p):
+    """velocity_terms for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 96 mul, 58 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, _, _, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = L_1*qd1*qd1
+    t5 = c2*qd1
+    t6 = s2*qd1
+    t7 = qd2*t6
+    t8 = qd2*t5
+    t9 = t6*t6 + qd2*qd2
+    t10 = t5*t6
+    t11 = t8 + t8
+    t12 = t1*t10
+    t13 = L_2*t9
+    t14 = L_2*t10
+    t15 = t4 + L_2*t11
+    t16 = c3*t13 + s3*t14
+    t17 = c3*t14 - s3*t13
+    t18 = c3*t5 - s3*t6
+    t19 = c3*t6 + s3*t5
+    t20 = qd2 + qd3
+    t21 = c3*t8 - s3*t7 + qd3*t18
+    t22 = t19*t19 + t20*t20
+    t23 = t18*t19
+    t24 = t21 + t18*t20
+    t25 = m_3*t17 + t2*t23
+    t26 = m_3*t15 + t2*t24
+    t27 = t16 + L_3*t22
+    t28 = t17 + L_3*t23
+    t29 = c4*t18 - s4*t19
+    t30 = c4*t19 + s4*t18
+    t31 = qd4 + t20
+    t32 = m_4*(c4*t27 + s4*t28) + t3*(t30*t30 + t31*t31)
+    t33 = m_4*(c4*t28 - s4*t27) + t3*t29*t30
+    t34 = m_4*(t15 + L_3*t24) + t3*(c4*t21 - s4*(c3*t7 + s3*t8 + qd3*t19) + qd4*t29 + t29*t31)
+    t35 = Lcog4*t34
+    t36 = Lcog4*t33
+    t37 = s4*t32 + c4*t33
+    t38 = s4*t35
+    t39 = m_3*t16 + t2*t22 + c4*t32 - s4*t33
+    t40 = t25 + t37
+    t41 = Lcog3*t26 + c4*t35 + L_3*t34
+    t42 = Lcog3*t25 + t36 + L_3*t37
+    t43 = s3*t39 + c3*t40
+    return _stack([c2*(c3*t38 + s3*t41) + s2*(Lcog2*(m_2*t4 + t1*t11) - (s3*t38 - c3*t41 - L_2*(t26 + t34))) - L_1*(s2*(t1*t9 + c3*t39 - s3*t40) + c2*(t12 + t43)), -(Lcog2*t12 + t42 + L_2*t43), -t42, -t36], _count, (4,))
+
+
+def inverse_dynamics_many(q, qd, qdd, p, g):
+    """inverse_dynamics for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 113 mul, 74 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = c1*gy - s1*gx
+    t5 = c2*qd1
+    t6 = s2*qd1
+    t7 = qd2*t5
+    t8 = t6*t6 + qd2*qd2
+    t9 = c3*t5 - s3*t6
+    t10 = c3*t6 + s3*t5
+    t11 = qd2 + qd3
+    t12 = t10*t10 + t11*t11
+    t13 = c4*t9 - s4*t10
+    t14 = c4*t10 + s4*t9
+    t15 = qd4 + t11
+    t16 = c1*gx + s1*gy - L_1*qd1*qd1
+    t17 = t4 + L_1*qdd1
+    t18 = c2*gz - s2*t17
+    t19 = s2*gz + c2*t17
+    t20 = qd2*t6 - c2*qdd1
+    t21 = t7 + s2*qdd1
+    t22 = qdd2 - t5*t6
+    t23 = t7 + t21
+    t24 = m_2*t19 + t1*t22
+    t25 = L_2*t8 + t18
+    t26 = t19 + L_2*t22
+    t27 = t16 - L_2*t23
+    t28 = c3*t25 - s3*t26
+    t29 = c3*t26 + s3*t25
+    t30 = qd3*t9 + c3*t21 - s3*t20
+    t31 = qdd2 + qdd3
+    t32 = t9*t10 - t31
+    t33 = t9*t11 + t30
+    t34 = m_3*t29 - t2*t32
+    t35 = m_3*t27 - t2*t33
+    t36 = L_3*t12 + t28
+    t37 = t29 - L_3*t32
+    t38 = t3*(t14*t14 + t15*t15) + m_4*(c4*t36 - s4*t37)
+    t39 = m_4*(c4*t37 + s4*t36) - t3*(t13*t14 - (qdd4 + t31))
+    t40 = m_4*(t27 - L_3*t33) - t3*(t13*t15 + qd4*t13 + c4*t30 - s4*(qd3*t10 + c3*t20 + s3*t21))
+    t41 = Lcog4*t40
+    t42 = Lcog4*t39
+    t43 = s4*t38 - c4*t39
+    t44 = s4*t41
+    t45 = t2*t12 + m_3*t28 + c4*t38 + s4*t39
+    t46 = t34 - t43
+    t47 = Lcog3*t35 + c4*t41 + L_3*t40
+    t48 = Lcog3*t34 + t42 - L_3*t43
+    t49 = s3*t45 - c3*t46
+    return _stack([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) - (c2*(c3*t44 + s3*t47) + s2*(Lcog2*(m_2*t16 - t1*t23) - (s3*t44 - c3*t47 - L_2*(t35 + t40))) + L_1*(s2*(t1*t8 + m_2*t18 + c3*t45 + s3*t46) - c2*(t24 - t49))), Lcog2*t24 + t48 - L_2*t49, t48, t42], _count, (4,))
+
+
+def forward_dynamics_many(q, qd, tau, p, g):
+    """forward_dynamics for S states: q, qd, tau of shape (S, N), one state per row.
+
+    Operations per state: 190 mul, 136 add, 8 sin/cos, 4 div, 4 sqrt."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _tau = _states(tau, 4, "tau", _count)
+    tau1, tau2, tau3, tau4 = _tau
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    t7 = c4*t3
+    t8 = s4*t3
+    t9 = t6*s4*s4
+    t10 = L_3*m_4
+    t11 = L_3*(t7 + t7 + t10)
+    t12 = t6*c4*s4 + L_3*t8
+    t13 = m_3 + m_4
+    t14 = t2 + t7 + t10
+    t15 = t5 + t6 - t9 + t11
+    t16 = t5 + t6 + t11
+    t17 = s3*t8
+    t18 = c3*t14 - t17
+    t19 = c3*t8
+    t20 = s3*t14 + t19
+    t21 = s3*s3
+    t22 = c3*s3
+    t23 = t9 - t15
+    t24 = t21*t23 - t12*(t22 + t22)
+    t25 = t9 - t24
+    t26 = L_2*t13
+    t27 = L_2*(t18 + t18 + t26)
+    t28 = s2*t20
+    t29 = c2*s2
+    t30 = Lcog1*Lcog1*m_1 + t25 - (s2*s2*(t25 - (t4 + t15 + t24 + t27)) + (t22*t23 - t12*(1.0 - (t21 + t21)) - L_2*t20)*(t29 + t29)) + L_1*L_1*(m_2 + t13)
+    if not np.all(t30 > 0.0):
+        raise np.linalg.LinAlgError("dneperzparpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+    t31 = t6 + L_3*t7
+    t32 = t17 - c3*t7
+    t33 = c1*gy - s1*gx
+    t34 = c2*gz - s2*t33
+    t35 = c2*t33 + s2*gz
+    t36 = c2*qd1
+    t37 = s2*qd1
+    t38 = qd2*t37
+    t39 = qd2*t36
+    t40 = t37*t37 + qd2*qd2
+    t41 = t36*t37
+    t42 = t39 + t39
+    t43 = c3*t36 - s3*t37
+    t44 = c3*t37 + s3*t36
+    t45 = qd2 + qd3
+    t46 = c3*t39 - s3*t38 + qd3*t43
+    t47 = t44*t44 + t45*t45
+    t48 = t43*t44
+    t49 = t46 + t43*t45
+    t50 = c4*t43 - s4*t44
+    t51 = c4*t44 + s4*t43
+    t52 = qd4 + t45
+    t53 = c1*gx + s1*gy - L_1*qd1*qd1
+    t54 = m_2*t35 - t1*t41
+    t55 = t34 + L_2*t40
+    t56 = t35 - L_2*t41
+    t57 = L_2*t42 - t53
+    t58 = c3*t55 - s3*t56
+    t59 = c3*t56 + s3*t55
+    t60 = t2*t48 - m_3*t59
+    t61 = t2*t49 + m_3*t57
+    t62 = L_3*t47 + t58
+    t63 = L_3*t48 - t59
+    t64 = t3*(t51*t51 + t52*t52) + m_4*(c4*t62 + s4*t63)
+    t65 = t3*t50*t51 + m_4*(c4*t63 - s4*t62)
+    t66 = t3*(c4*t46 - s4*(c3*t38 + s3*t39 + qd3*t44) + qd4*t50 + t50*t52) + m_4*(L_3*t49 + t57)
+    t67 = Lcog4*t66
+    t68 = Lcog4*t65
+    t69 = s4*t64 + c4*t65
+    t70 = s4*t67
+    t71 = t2*t47 + m_3*t58 + c4*t64 - s4*t65
+    t72 = t60 + t69
+    t73 = Lcog3*t61 + c4*t67 + L_3*t66
+    t74 = Lcog3*t60 + t68 + L_3*t69
+    t75 = s3*t71 + c3*t72
+    t76 = 1.0/np.sqrt(t30)
+    t77 = L_1*(c2*(t1 + t18 + t26) - t28)*t76
+    t78 = L_1*(t28 - c2*t18)*t76
+    t79 = L_1*(s2*(t19 + s3*t7) + c2*t32)*t76
+    t80 = t4 + t16 + t27 - t77*t77
+    if not np.all(t80 > 0.0):
+        raise np.linalg.LinAlgError("dneperzparpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+    t81 = 1.0/np.sqrt(t80)
+    t82 = t81*(t16 + L_2*t18 + t77*t78)
+    t83 = t81*(t31 - L_2*t32 + t77*t79)
+    t84 = t16 - (t78*t78 + t82*t82)
+    if not np.all(t84 > 0.0):
+        raise np.linalg.LinAlgError("dneperzparpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+    t85 = 1.0/np.sqrt(t84)
+    t86 = t85*(t31 - (t78*t79 + t82*t83))
+    t87 = t6 - (t86*t86 + t79*t79 + t83*t83)
+    if not np.all(t87 > 0.0):
+        raise np.linalg.LinAlgError("dneperzparpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+    t88 = 1.0/np.sqrt(t87)
+    t89 = (tau1 - (Lcog1*m_1*t33 + c2*(c3*t70 + s3*t73) + s2*(Lcog2*(t1*t42 - m_2*t53) - (s3*t70 - c3*t73 - L_2*(t61 + t66))) - L_1*(s2*(m_2*t34 + t1*t40 + c3*t71 - s3*t72) - c2*(t54 - t75))))*t76
+    t90 = t81*(tau2 - (Lcog2*t54 - (t74 + L_2*t75)) - t77*t89)
+    t91 = t85*(tau3 + t74 + t78*t89 - t82*t90)
+    t92 = t88*t88*(tau4 + t68 - (t86*t91 - (t79*t89 - t83*t90)))
+    t93 = t85*(t91 - t86*t92)
+    t94 = t81*(t90 - (t82*t93 + t83*t92))
+    return _stack([t76*(t89 + t79*t92 - (t77*t94 - t78*t93)), t94, t93, t92], _count, (4,))
+
+
+def B_many(q, p):
+    """B for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 77 mul, 43 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, _, _, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t1 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t2 = Lcog4*m_4
+    t3 = L_3*m_4
+    t4 = c2*s2
+    s2x2 = t4 + t4
+    t5 = L_2*L_2
+    t6 = s2*s2 - c2*c2
+    t7 = c3*t6 + s3*s2x2
+    s2x23 = c3*s2x2 - s3*t6
+    t8 = c3*t7 + s3*s2x23
+    s2x22x3 = c3*s2x23 - s3*t7
+    s34 = s3*c4 + c3*s4
+    t9 = t1 + t3
+    t10 = L_2*t9
+    s2x234 = c4*s2x23 - s4*t7
+    s2x22x34 = c4*s2x22x3 - s4*t8
+    s2x22x32x4 = c4*s2x22x34 - s4*(c4*t8 + s4*s2x22x3)
+    s234 = c2*s34 + s2*(c3*c4 - s3*s4)
+    t11 = Lcog4*L_2*m_4
+    t12 = L_2*s34
+    t13 = L_3*s4
+    t14 = s2x22x3*(Lcog3*t1 + m_4*L_3*L_3)
+    t15 = Lcog4*t2*s2x22x32x4
+    t16 = 2.0*Lcog4*t3
+    t17 = s2x22x34*t16
+    t18 = -(s234*2.0*Lcog4*L_1*m_4)
+    t19 = -((t12 + t13)*2.0*t2)
+    t20 = s4*t16
+    t21 = -t20
+    return _stack([t17 + s2x234*2.0*t11 + s2x23*2.0*t10 + t15 + t14 + s2x2*(m_4*t5 + Lcog2*Lcog2*m_2 + m_3*t5), -(s34*t11 + s3*t10 - (t17 + t15 + t14 + s2x23*t10 + s2x234*t11)), -(t2*(t13 + t12 - (Lcog4*s2x22x32x4 + L_2*s2x234 + L_3*s2x22x34))), -((t9*(s2*c3 + c2*s3) + t2*s234)*2.0*L_1), t18, t18, 0.0, 0.0, 0.0, -((s3*t9 + t2*s34)*2.0*L_2), t19, t19, 0.0, 0.0, 0.0, 0.0, t21, t21, 0.0, 0.0, 0.0, t20, 0.0, 0.0], _count, (4, 6))
+
+
+def C_many(q, p):
+    """C for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 79 mul, 48 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, _, _, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = L_3*m_4
+    t5 = c2*s2
+    s2x2 = t5 + t5
+    t6 = L_2*L_2
+    t7 = s2*s2 - c2*c2
+    t8 = c3*t7 + s3*s2x2
+    s2x23 = c3*s2x2 - s3*t7
+    t9 = c3*t8 + s3*s2x23
+    s2x22x3 = c3*s2x23 - s3*t8
+    s34 = s3*c4 + c3*s4
+    t10 = t2 + t4
+    t11 = L_2*t10
+    s2x234 = c4*s2x23 - s4*t8
+    s2x22x34 = c4*s2x22x3 - s4*t9
+    s2x22x32x4 = c4*s2x22x34 - s4*(c4*t9 + s4*s2x22x3)
+    s234 = c2*s34 + s2*(c3*c4 - s3*s4)
+    t12 = L_2*m_4
+    t13 = t10*(s2*c3 + c2*s3)
+    t14 = t3*s234
+    t15 = s2x22x3*0.5*(Lcog3*t2 + m_4*L_3*L_3)
+    t16 = s2x22x32x4*0.5*Lcog4*t3
+    t17 = Lcog4*t12
+    t18 = Lcog4*t4
+    t19 = s2x22x34*t18
+    t20 = L_2*(s3*t10 + t3*s34)
+    t21 = L_2*s34
+    t22 = L_3*s4
+    t23 = t3*(t21 + t22)
+    t24 = 0.5*t11
+    t25 = 0.5*t17
+    t26 = s4*t18
+    return _stack([0.0, -(L_1*(t14 + t13 + s2*(t12 + t1 + L_2*m_3))), -(L_1*(t13 + t14)), -(s234*Lcog4*L_1*m_4), -(t19 + s2x234*t17 + t16 + s2x23*t11 + t15 + s2x2*0.5*(m_4*t6 + Lcog2*t1 + m_3*t6)), 0.0, -t20, -t23, -(s2x234*t25 - (s34*t25 - (s2x23*t24 - (s3*t24 - (t19 + t15 + t16))))), t20, 0.0, -t26, (t22 + t21 - (Lcog4*s2x22x32x4 + L_2*s2x234 + L_3*s2x22x34))*0.5*t3, t23, t26, 0.0], _count, (4, 4))
+
+
+def regressor_many(q, qd, qdd, k, g):
+    """regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 164 mul, 110 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, L_2, L_3 = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gy - s1*gx
+    t2 = c2*qd1
+    t3 = s2*qd1
+    t4 = qd2*t3
+    t5 = qd2*t2
+    t6 = t3*t3 + qd2*qd2
+    t7 = t2*t3
+    t8 = c3*t2 - s3*t3
+    t9 = c3*t3 + s3*t2
+    t10 = qd2 + qd3
+    t11 = t9*t9 + t10*t10
+    t12 = t8*t9
+    t13 = -t12
+    t14 = t8*t10
+    t15 = t9*t10
+    t16 = c4*t8 - s4*t9
+    t17 = c4*t9 + s4*t8
+    t18 = qd4 + t10
+    t19 = t17*t17 + t18*t18
+    t20 = t16*t17
+    t21 = -t20
+    t22 = t16*t18
+    t23 = t17*t18
+    t24 = t4 - c2*qdd1
+    t25 = t5 + s2*qdd1
+    t26 = qdd2 - t7
+    t27 = qd3*t8 + c3*t25 - s3*t24
+    t28 = qdd2 + qdd3
+    t29 = t12 - t28
+    t30 = t14 + t27
+    t31 = qd4*t16 + c4*t27 - s4*(qd3*t9 + c3*t24 + s3*t25)
+    t32 = qdd4 + t28
+    t33 = t20 - t32
+    t34 = t22 + t31
+    t35 = c1*gx + s1*gy - qd1*qd1*L_1
+    t36 = t1 + qdd1*L_1
+    t37 = c2*gz - s2*t36
+    t38 = s2*gz + c2*t36
+    t39 = t37 + t6*L_2
+    t40 = t38 + t26*L_2
+    t41 = t35 - (t5 + t25)*L_2
+    t42 = c3*t39 - s3*t40
+    t43 = c3*t40 + s3*t39
+    t44 = t42 + t11*L_3
+    t45 = t43 - t29*L_3
+    t46 = t41 - t30*L_3
+    t47 = c4*t44 - s4*t45
+    t48 = c4*t45 + s4*t44
+    t49 = c2*t4
+    t50 = s3*t42 - c3*t43
+    t51 = s3*t11 + c3*t29
+    t52 = c3*t15
+    t53 = s3*t15
+    t54 = c4*t47 + s4*t48
+    t55 = s4*t47 - c4*t48
+    t56 = L_3*t46
+    t57 = L_3*t55
+    t58 = s3*t54 + c3*t55
+    t59 = c4*t19 - s4*t33
+    t60 = s4*t19 + c4*t33
+    t61 = s4*t46
+    t62 = c4*t46 - t34*L_3
+    t63 = t48 - L_3*t60
+    t64 = s3*t59 + c3*t60
+    t65 = c4*t23
+    t66 = t65 + s4*t31
+    t67 = s4*t23
+    t68 = t67 - c4*t31
+    t69 = t65 - s4*t22
+    t70 = t67 + c4*t22
+    return _stack([0.0, t1, 0.0, qdd1, -(L_1*(s2*t37 - c2*t38)), -(s2*t35 + L_1*(s2*t6 - c2*t26)), t49 + s2*t25, -(t49 - s2*t5), -(s2*L_2*t41 + L_1*(s2*(c3*t42 + s3*t43) + c2*t50)), -(c2*s3*t41 + s2*(c3*t41 - t30*L_2) + L_1*(s2*(c3*t11 - s3*t29) + c2*t51)), c2*(t52 + s3*t27) - s2*(t53 - c3*t27), -(c2*(t52 - s3*t14) - s2*(t53 + c3*t14)), -(c2*s3*t56 + s2*(c3*t56 + L_2*t46) + L_1*(s2*(c3*t54 - s3*t55) + c2*t58)), -(c2*(c3*t61 + s3*t62) - s2*(s3*t61 - c3*t62 + t34*L_2) + L_1*(s2*(c3*t59 - s3*t60) + c2*t64)), c2*(c3*t66 - s3*t68) - s2*(s3*t66 + c3*t68), -(c2*(c3*t69 - s3*t70) - s2*(s3*t69 + c3*t70)), 0.0, 0.0, 0.0, 0.0, 0.0, t38, -t7, qdd2, -(L_2*t50), t43 - L_2*t51, t13, t28, -(t57 + L_2*t58), t63 - L_2*t64, t21, t32, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t43, t13, t28, -t57, t63, t21, t32, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t48, t21, t32], _count, (4, 16))
+
+
+def base_regressor_many(q, qd, qdd, k, g):
+    """base_regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 130 mul, 89 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, L_2, L_3 = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gy - s1*gx
+    t2 = c2*qd1
+    t3 = s2*qd1
+    t4 = qd2*t3
+    t5 = qd2*t2
+    t6 = t3*t3 + qd2*qd2
+    t7 = t2*t3
+    t8 = c3*t2 - s3*t3
+    t9 = c3*t3 + s3*t2
+    t10 = qd2 + qd3
+    t11 = t9*t9 + t10*t10
+    t12 = t8*t9
+    t13 = -t12
+    t14 = t8*t10
+    t15 = t9*t10
+    t16 = c4*t8 - s4*t9
+    t17 = c4*t9 + s4*t8
+    t18 = qd4 + t10
+    t19 = t17*t17 + t18*t18
+    t20 = t16*t17
+    t21 = -t20
+    t22 = t16*t18
+    t23 = t17*t18
+    t24 = t4 - c2*qdd1
+    t25 = t5 + s2*qdd1
+    t26 = qdd2 - t7
+    t27 = qd3*t8 + c3*t25 - s3*t24
+    t28 = qdd2 + qdd3
+    t29 = t12 - t28
+    t30 = t14 + t27
+    t31 = qd4*t16 + c4*t27 - s4*(qd3*t9 + c3*t24 + s3*t25)
+    t32 = qdd4 + t28
+    t33 = t20 - t32
+    t34 = t22 + t31
+    t35 = c1*gx + s1*gy - qd1*qd1*L_1
+    t36 = t1 + qdd1*L_1
+    t37 = s2*gz + c2*t36
+    t38 = c2*gz - s2*t36 + t6*L_2
+    t39 = t37 + t26*L_2
+    t40 = t35 - (t5 + t25)*L_2
+    t41 = c3*t39 + s3*t38
+    t42 = t40 - t30*L_3
+    t43 = c4*(t41 - t29*L_3) + s4*(c3*t38 - s3*t39 + t11*L_3)
+    t44 = c2*t4
+    t45 = s3*t11 + c3*t29
+    t46 = c3*t15
+    t47 = s3*t15
+    t48 = c4*t19 - s4*t33
+    t49 = s4*t19 + c4*t33
+    t50 = s4*t42
+    t51 = c4*t42 - t34*L_3
+    t52 = t43 - L_3*t49
+    t53 = s3*t48 + c3*t49
+    t54 = c4*t23
+    t55 = t54 + s4*t31
+    t56 = s4*t23
+    t57 = t56 - c4*t31
+    t58 = t54 - s4*t22
+    t59 = t56 + c4*t22
+    return _stack([t1, qdd1, -(s2*t35 + L_1*(s2*t6 - c2*t26)), t44 + s2*t25, -(t44 - s2*t5), -(c2*s3*t40 + s2*(c3*t40 - t30*L_2) + L_1*(s2*(c3*t11 - s3*t29) + c2*t45)), c2*(t46 + s3*t27) - s2*(t47 - c3*t27), -(c2*(t46 - s3*t14) - s2*(t47 + c3*t14)), -(c2*(c3*t50 + s3*t51) - s2*(s3*t50 - c3*t51 + t34*L_2) + L_1*(s2*(c3*t48 - s3*t49) + c2*t53)), c2*(c3*t55 - s3*t57) - s2*(s3*t55 + c3*t57), -(c2*(c3*t58 - s3*t59) - s2*(s3*t58 + c3*t59)), 0.0, 0.0, t37, -t7, qdd2, t41 - L_2*t45, t13, t28, t52 - L_2*t53, t21, t32, 0.0, 0.0, 0.0, 0.0, 0.0, t41, t13, t28, t52, t21, t32, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t43, t21, t32], _count, (4, 11))

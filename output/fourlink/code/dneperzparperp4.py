@@ -88,6 +88,23 @@ def _parameters(p, names=None, label="p"):
     return _vector(p, len(names), label)
 
 
+def _states(x, n, name, count=None):
+    """x as n columns of S states: an array (or nested sequence) of shape (S, n), one state per row."""
+    values = np.asarray(x, dtype=float)
+    if values.ndim != 2 or values.shape[1] != n or (count is not None and values.shape[0] != count):
+        rows = "S" if count is None else str(count)
+        raise ValueError(f"{name}: expected an array of shape ({rows}, {n}), got shape {values.shape}")
+    return values.T
+
+
+def _stack(values, count, shape):
+    """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
+    out = np.empty((count, len(values)))
+    for i, value in enumerate(values):
+        out[:, i] = value
+    return out.reshape((count, *shape))
+
+
 def mass_matrix(q, p):
     """The mass matrix M(q), N x N.
 
@@ -753,3 +770,680 @@ def base_parameters(p):
     t8 = m_4*t7 + Lcog2*t2 + m_3*t7
     t9 = Lcog3*t3 + m_4*L_3*L_3
     return np.array([L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t6 + m_3*t6 + Lcog1*t1 + m_2*t6, L_2*m_4 + t2 + L_2*m_3, t8, t8, t3 + L_3*m_4, t9, t9, t4, t5, t5])
+
+
+def mass_matrix_many(q, p):
+    """mass_matrix for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 56 mul, 48 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    t7 = c4*t3
+    t8 = s4*t3
+    t9 = t6*s4*s4
+    t10 = L_3*m_4
+    t11 = L_3*(t7 + t7 + t10)
+    t12 = t6*c4*s4 + L_3*t8
+    t13 = m_3 + m_4
+    t14 = t2 + t7 + t10
+    t15 = t5 + t6 + t11
+    t16 = t5 + t6 - t9 + t11
+    t17 = c3*t14
+    t18 = s3*t14
+    t19 = t9 - t15
+    t20 = s3*s3*t19
+    t21 = t9 - t20
+    t22 = c3*t12
+    t23 = L_2*t13
+    t24 = L_2*(t17 + t17 + t23)
+    t25 = s2*t18
+    t26 = c2*s2
+    t27 = s2*s3*t12
+    t28 = c2*(t22 + L_2*t8) - t27 + L_1*(c2*(t1 + t17 + t23) - t25)
+    t29 = t16 + L_2*t17
+    t30 = -(t27 - c2*t22 + L_1*(t25 - c2*t17))
+    t31 = t6 + L_3*t7
+    t32 = s3*t8
+    t33 = -(L_2*t32)
+    t34 = -(c2*s3*t31 + s2*(c3*t31 + L_2*t7) + L_1*(s2*c3*t8 + c2*t32))
+    return _stack([Lcog1*Lcog1*m_1 + t21 - (s2*s2*(t21 - (t4 + t15 + t20 + t24)) + (c3*s3*t19 - L_2*t18)*(t26 + t26)) + L_1*(t8 + t8 + L_1*(m_2 + t13)), t28, t30, t34, t28, t4 + t16 + t24, t29, t33, t30, t29, t16, 0.0, t34, t33, 0.0, t6], _count, (4, 4))
+
+
+def gravity_many(q, p, g):
+    """gravity for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 53 mul, 28 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = Lcog4*m_4
+    t2 = Lcog3*m_3 + L_3*m_4
+    t3 = L_2*m_4 + Lcog2*m_2 + L_2*m_3
+    t4 = s2*s3 - c2*c3
+    s23 = s2*c3 + c2*s3
+    t5 = s4*s23
+    t6 = t2*s23
+    t7 = t1*c4*s23
+    t8 = t7 + t6 + s2*t3
+    t9 = s4*t1 + L_1*m_4 + L_1*m_3 + Lcog1*m_1 + L_1*m_2
+    t10 = t2*t4
+    t11 = t1*c4*t4
+    t12 = t11 + t10 - c2*t3
+    t13 = t10 + t11
+    return _stack([-(gx*(c1*t8 + s1*t9) - gy*(c1*t9 - s1*t8)), gz*t8 + gx*s1*t12 - gy*c1*t12, gz*(t6 + t7) + gx*s1*t13 - gy*c1*t13, -(gz*t1*s4*t4 - (gx*(t1*c1*c4 + t1*s1*t5) + gy*(t1*s1*c4 - t1*c1*t5)))], _count, (4,))
+
+
+def velocity_terms_many(q, qd, p):
+    """velocity_terms for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 95 mul, 59 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, _, _, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = L_1*qd1*qd1
+    t5 = c2*qd1
+    t6 = s2*qd1
+    t7 = qd2*t6
+    t8 = qd2*t5
+    t9 = t6*t6 + qd2*qd2
+    t10 = t5*t6
+    t11 = t8 + t8
+    t12 = t1*t10
+    t13 = L_2*t9
+    t14 = L_2*t10
+    t15 = t4 + L_2*t11
+    t16 = c3*t13 + s3*t14
+    t17 = c3*t14 - s3*t13
+    t18 = c3*t5 - s3*t6
+    t19 = c3*t6 + s3*t5
+    t20 = qd2 + qd3
+    t21 = c3*t8 - s3*t7 + qd3*t18
+    t22 = t19*t19 + t20*t20
+    t23 = t18*t19
+    t24 = t21 + t18*t20
+    t25 = m_3*t17 + t2*t23
+    t26 = m_3*t15 + t2*t24
+    t27 = t16 + L_3*t22
+    t28 = t15 + L_3*t24
+    t29 = c4*t18 - s4*t20
+    t30 = c4*t20 + s4*t18
+    t31 = qd4 - t19
+    t32 = m_4*(c4*t27 + s4*t28) + t3*(t30*t30 + t31*t31)
+    t33 = m_4*(c4*t28 - s4*t27) + t3*(t21 + t29*t30)
+    t34 = m_4*(t17 + L_3*t23) + t3*(s4*(c3*t7 + s3*t8 + qd3*t19) - qd4*t29 - t29*t31)
+    t35 = Lcog4*t34
+    t36 = Lcog4*t33
+    t37 = s4*t32 + c4*t33
+    t38 = s4*t35
+    t39 = m_3*t16 + t2*t22 + c4*t32 - s4*t33
+    t40 = t25 + t34
+    t41 = Lcog3*t26 + t36 + L_3*t37
+    t42 = Lcog3*t25 + c4*t35 + L_3*t34
+    t43 = s3*t39 + c3*t40
+    return _stack([-(c2*(c3*t38 - s3*t41) - s2*(Lcog2*(m_2*t4 + t1*t11) + s3*t38 + c3*t41 + L_2*(t26 + t37)) + L_1*(s2*(t1*t9 + c3*t39 - s3*t40) + c2*(t12 + t43))), -(Lcog2*t12 + t42 + L_2*t43), -t42, -t36], _count, (4,))
+
+
+def inverse_dynamics_many(q, qd, qdd, p, g):
+    """inverse_dynamics for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 113 mul, 74 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = c1*gy - s1*gx
+    t5 = c2*qd1
+    t6 = s2*qd1
+    t7 = qd2*t5
+    t8 = t6*t6 + qd2*qd2
+    t9 = c3*t5 - s3*t6
+    t10 = c3*t6 + s3*t5
+    t11 = qd2 + qd3
+    t12 = t10*t10 + t11*t11
+    t13 = c4*t9 - s4*t11
+    t14 = c4*t11 + s4*t9
+    t15 = qd4 - t10
+    t16 = c1*gx + s1*gy - L_1*qd1*qd1
+    t17 = t4 + L_1*qdd1
+    t18 = c2*gz - s2*t17
+    t19 = s2*gz + c2*t17
+    t20 = qd2*t6 - c2*qdd1
+    t21 = t7 + s2*qdd1
+    t22 = qdd2 - t5*t6
+    t23 = t7 + t21
+    t24 = m_2*t19 + t1*t22
+    t25 = L_2*t8 + t18
+    t26 = t19 + L_2*t22
+    t27 = t16 - L_2*t23
+    t28 = c3*t25 - s3*t26
+    t29 = c3*t26 + s3*t25
+    t30 = qd3*t9 + c3*t21 - s3*t20
+    t31 = qdd2 + qdd3
+    t32 = t9*t10 - t31
+    t33 = t9*t11 + t30
+    t34 = m_3*t29 - t2*t32
+    t35 = m_3*t27 - t2*t33
+    t36 = L_3*t12 + t28
+    t37 = t27 - L_3*t33
+    t38 = t3*(t14*t14 + t15*t15) + m_4*(c4*t36 - s4*t37)
+    t39 = m_4*(c4*t37 + s4*t36) - t3*(t13*t14 - (qdd4 - t30))
+    t40 = m_4*(t29 - L_3*t32) + t3*(t13*t15 + qd4*t13 + c4*t31 - s4*(qd3*t10 + c3*t20 + s3*t21))
+    t41 = Lcog4*t40
+    t42 = Lcog4*t39
+    t43 = s4*t38 - c4*t39
+    t44 = s4*t41
+    t45 = t2*t12 + m_3*t28 + c4*t38 + s4*t39
+    t46 = t34 + t40
+    t47 = Lcog3*t35 + t42 - L_3*t43
+    t48 = Lcog3*t34 + c4*t41 + L_3*t40
+    t49 = s3*t45 - c3*t46
+    return _stack([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + c2*(c3*t44 - s3*t47) - s2*(Lcog2*(m_2*t16 - t1*t23) + s3*t44 + c3*t47 + L_2*(t35 - t43)) - L_1*(s2*(t1*t8 + m_2*t18 + c3*t45 + s3*t46) - c2*(t24 - t49)), Lcog2*t24 + t48 - L_2*t49, t48, t42], _count, (4,))
+
+
+def forward_dynamics_many(q, qd, tau, p, g):
+    """forward_dynamics for S states: q, qd, tau of shape (S, N), one state per row.
+
+    Operations per state: 196 mul, 135 add, 8 sin/cos, 4 div, 4 sqrt."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _tau = _states(tau, 4, "tau", _count)
+    tau1, tau2, tau3, tau4 = _tau
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    t7 = c4*t3
+    t8 = s4*t3
+    t9 = t6*s4*s4
+    t10 = L_3*m_4
+    t11 = L_3*(t7 + t7 + t10)
+    t12 = t6*c4*s4 + L_3*t8
+    t13 = m_3 + m_4
+    t14 = t2 + t7 + t10
+    t15 = t5 + t6 + t11
+    t16 = t5 + t6 - t9 + t11
+    t17 = c3*t14
+    t18 = s3*t14
+    t19 = t9 - t15
+    t20 = s3*s3*t19
+    t21 = t9 - t20
+    t22 = c3*t12
+    t23 = L_2*t13
+    t24 = L_2*(t17 + t17 + t23)
+    t25 = s2*t18
+    t26 = c2*s2
+    t27 = s2*s3*t12
+    t28 = Lcog1*Lcog1*m_1 + t21 - (s2*s2*(t21 - (t4 + t15 + t20 + t24)) + (c3*s3*t19 - L_2*t18)*(t26 + t26)) + L_1*(t8 + t8 + L_1*(m_2 + t13))
+    if not np.all(t28 > 0.0):
+        raise np.linalg.LinAlgError("dneperzparperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+    t29 = t6 + L_3*t7
+    t30 = s3*t8
+    t31 = c1*gy - s1*gx
+    t32 = c2*gz - s2*t31
+    t33 = c2*t31 + s2*gz
+    t34 = c2*qd1
+    t35 = s2*qd1
+    t36 = qd2*t35
+    t37 = qd2*t34
+    t38 = t35*t35 + qd2*qd2
+    t39 = t34*t35
+    t40 = t37 + t37
+    t41 = c3*t34 - s3*t35
+    t42 = c3*t35 + s3*t34
+    t43 = qd2 + qd3
+    t44 = c3*t37 - s3*t36 + qd3*t41
+    t45 = t42*t42 + t43*t43
+    t46 = t41*t42
+    t47 = t44 + t41*t43
+    t48 = c4*t41 - s4*t43
+    t49 = c4*t43 + s4*t41
+    t50 = qd4 - t42
+    t51 = c1*gx + s1*gy - L_1*qd1*qd1
+    t52 = m_2*t33 - t1*t39
+    t53 = t32 + L_2*t38
+    t54 = t33 - L_2*t39
+    t55 = L_2*t40 - t51
+    t56 = c3*t53 - s3*t54
+    t57 = c3*t54 + s3*t53
+    t58 = t2*t46 - m_3*t57
+    t59 = t2*t47 + m_3*t55
+    t60 = L_3*t45 + t56
+    t61 = L_3*t47 + t55
+    t62 = t3*(t49*t49 + t50*t50) + m_4*(c4*t60 + s4*t61)
+    t63 = t3*(t44 + t48*t49) + m_4*(c4*t61 - s4*t60)
+    t64 = t3*(s4*(c3*t36 + s3*t37 + qd3*t42) - qd4*t48 - t48*t50) + m_4*(L_3*t46 - t57)
+    t65 = Lcog4*t64
+    t66 = Lcog4*t63
+    t67 = s4*t62 + c4*t63
+    t68 = s4*t65
+    t69 = t2*t45 + m_3*t56 + c4*t62 - s4*t63
+    t70 = t58 + t64
+    t71 = Lcog3*t59 + t66 + L_3*t67
+    t72 = Lcog3*t58 + c4*t65 + L_3*t64
+    t73 = s3*t69 + c3*t70
+    t74 = 1.0/np.sqrt(t28)
+    t75 = (c2*(t22 + L_2*t8) - t27 + L_1*(c2*(t1 + t17 + t23) - t25))*t74
+    t76 = (t27 - c2*t22 + L_1*(t25 - c2*t17))*t74
+    t77 = (c2*s3*t29 + s2*(c3*t29 + L_2*t7) + L_1*(s2*c3*t8 + c2*t30))*t74
+    t78 = t4 + t16 + t24 - t75*t75
+    if not np.all(t78 > 0.0):
+        raise np.linalg.LinAlgError("dneperzparperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+    t79 = 1.0/np.sqrt(t78)
+    t80 = t79*(t16 + L_2*t17 + t75*t76)
+    t81 = t79*(L_2*t30 - t75*t77)
+    t82 = t16 - (t76*t76 + t80*t80)
+    if not np.all(t82 > 0.0):
+        raise np.linalg.LinAlgError("dneperzparperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+    t83 = 1.0/np.sqrt(t82)
+    t84 = t83*(t76*t77 - t80*t81)
+    t85 = t6 - (t84*t84 + t77*t77 + t81*t81)
+    if not np.all(t85 > 0.0):
+        raise np.linalg.LinAlgError("dneperzparperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+    t86 = 1.0/np.sqrt(t85)
+    t87 = (tau1 - (Lcog1*m_1*t31 - (c2*(c3*t68 - s3*t71) - s2*(Lcog2*(t1*t40 - m_2*t51) + s3*t68 + c3*t71 + L_2*(t59 + t67)) + L_1*(s2*(m_2*t32 + t1*t38 + c3*t69 - s3*t70) - c2*(t52 - t73)))))*t74
+    t88 = t79*(tau2 - (Lcog2*t52 - (t72 + L_2*t73)) - t75*t87)
+    t89 = t83*(tau3 + t72 + t76*t87 - t80*t88)
+    t90 = t86*t86*(tau4 + t66 + t84*t89 + t77*t87 + t81*t88)
+    t91 = t83*(t89 + t84*t90)
+    t92 = t79*(t88 - (t80*t91 - t81*t90))
+    return _stack([t74*(t87 + t77*t90 - (t75*t92 - t76*t91)), t92, t91, t90], _count, (4,))
+
+
+def B_many(q, p):
+    """B for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 136 mul, 83 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, _, _, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t1 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t2 = Lcog4*m_4
+    t3 = Lcog4*t2
+    t4 = c4*s4
+    s2x4 = t4 + t4
+    t5 = L_3*m_4
+    t6 = c2*s2
+    s2x2 = t6 + t6
+    t7 = L_2*L_2
+    t8 = 0.5*t3
+    t9 = s2*s2 - c2*c2
+    t10 = c3*t9 + s3*s2x2
+    s2x23 = c3*s2x2 - s3*t9
+    t11 = c3*t10 + s3*s2x23
+    s2x22x3 = c3*s2x23 - s3*t10
+    t12 = t1 + t5
+    t13 = L_2*t12
+    t14 = s3*c4
+    t15 = c3*s4
+    s34 = t14 + t15
+    s3m4 = t14 - t15
+    t16 = c4*s2x23
+    t17 = s4*t10
+    s2x234 = t16 - t17
+    s2x23m4 = t16 + t17
+    t18 = c4*t11
+    t19 = s4*s2x22x3
+    t20 = c4*s2x22x3
+    t21 = s4*t11
+    s2x22x34 = t20 - t21
+    s2x22x3m4 = t20 + t21
+    t22 = 0.25*t3
+    s2x22x3m2x4 = c4*s2x22x3m4 + s4*(t18 - t19)
+    s2x22x32x4 = c4*s2x22x34 - s4*(t18 + t19)
+    t23 = s2*s3
+    t24 = c2*c3
+    t25 = t23 - t24
+    s23 = s2*c3 + c2*s3
+    t26 = s4*s23
+    t27 = Lcog4*(s4*s4 - c4*c4)
+    t28 = 2.0*L_2
+    t29 = c4*s23
+    t30 = c4*t25
+    t31 = s4*t25
+    t32 = Lcog4*L_1*m_4
+    t33 = Lcog4*t5
+    t34 = Lcog4*L_2*m_4
+    t35 = 0.5*t34
+    t36 = 2.0*L_3
+    t37 = Lcog4*s2x4 + s4*t36
+    t38 = s2x22x3*0.25*(4.0*m_4*L_3*L_3 + 2.0*t3 + 4.0*Lcog3*t1)
+    t39 = t22*s2x22x3m2x4
+    t40 = t22*s2x22x32x4
+    t41 = s2x22x34*t33
+    t42 = s2x22x3m4*t33
+    t43 = t26 + t30
+    s234 = t29 - t31
+    c23m4 = t26 - t30
+    s23m4 = t29 + t31
+    t44 = s4*2.0*L_1 + Lcog4 + t27
+    t45 = t2*t23*t44 - t2*t24*t44
+    t46 = c4*t36 + Lcog4 - t27
+    t47 = t2*t23*t46
+    t48 = c2*(t2*c3*t46 + c4*2.0*t34) - t47
+    t49 = t2*(L_2*s3m4 - (t37 + L_2*s34))
+    t50 = t47 - t2*t24*t46
+    t51 = t2*t37
+    t52 = -t51
+    return _stack([t42 + t41 + s2x23m4*t34 + s2x234*t34 + t40 + t39 + s2x23*2.0*t13 + t38 + s2x2*0.25*(4.0*m_4*t7 + 4.0*Lcog2*Lcog2*m_2 + 4.0*m_3*t7), -(s3m4*t35 + s34*t35 + s3*t13 - (t42 + t41 + t40 + t39 + t38 + s2x23m4*t35 + s2x23*t13 + s2x234*t35)), (c4*8.0*L_1 + s2x4*2.0*Lcog4 + s2x22x34*t36 + s2x234*t28 + s3m4*t28 - (s2x22x3m4*t36 + s2x23m4*t28 + s34*t28 + s4*4.0*L_3 - (Lcog4*s2x22x32x4 - Lcog4*s2x22x3m2x4)))*0.25*t2, -(t33*c23m4 + t32*s23m4 + t32*s234 + t33*t43 + t8*(c4*c23m4 + s4*s23m4) + t8*(c4*t43 + s4*s234) + s23*2.0*L_1*t12), t45, t45, 0.0, 0.0, t48, -(t28*s3*(c4*t2 + t12)), t49, t49, 0.0, 0.0, -t50, 0.0, t52, t52, -t48, t50, 0.0, t51, 0.0, 0.0], _count, (4, 6))
+
+
+def C_many(q, p):
+    """C for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 117 mul, 71 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, _, _, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog4*t3
+    t5 = c4*s4
+    s2x4 = t5 + t5
+    t6 = L_3*m_4
+    t7 = c2*s2
+    s2x2 = t7 + t7
+    t8 = L_2*L_2
+    t9 = s2*s2 - c2*c2
+    t10 = c3*t9 + s3*s2x2
+    s2x23 = c3*s2x2 - s3*t9
+    t11 = c3*t10 + s3*s2x23
+    s2x22x3 = c3*s2x23 - s3*t10
+    t12 = t2 + t6
+    t13 = L_2*t12
+    t14 = s3*c4
+    t15 = c3*s4
+    s34 = t14 + t15
+    s3m4 = t14 - t15
+    t16 = c4*s2x23
+    t17 = s4*t10
+    s2x234 = t16 - t17
+    s2x23m4 = t16 + t17
+    t18 = c4*t11
+    t19 = s4*s2x22x3
+    t20 = c4*s2x22x3
+    t21 = s4*t11
+    s2x22x34 = t20 - t21
+    s2x22x3m4 = t20 + t21
+    s2x22x3m2x4 = c4*s2x22x3m4 + s4*(t18 - t19)
+    t22 = 0.125*t4
+    s2x22x32x4 = c4*s2x22x34 - s4*(t18 + t19)
+    t23 = L_2*m_4
+    t24 = c2*s3
+    s23 = s2*c3 + t24
+    t25 = 2.0*L_2
+    t26 = Lcog4*L_1*m_4
+    t27 = Lcog4*t6
+    t28 = s4*t27 + c4*t26 + L_1*t12 + s2x4*0.5*t4
+    t29 = c3*t28
+    t30 = Lcog4*t23
+    t31 = t24*t28
+    t32 = s2x22x3*0.125*(4.0*m_4*L_3*L_3 + 2.0*t4 + 4.0*Lcog3*t2)
+    t33 = s2x22x3m2x4*t22
+    t34 = t22*s2x22x32x4
+    t35 = 0.5*t30
+    t36 = 0.5*t27
+    t37 = s2x22x34*t36
+    t38 = s2x22x3m4*t36
+    t39 = L_2*s3*(c4*t3 + t12)
+    t40 = 0.5*t13
+    t41 = 0.25*t30
+    t42 = 2.0*L_3
+    t43 = 0.5*t3*(Lcog4*s2x4 + s4*t42)
+    return _stack([0.0, -(s2*(s4*t30 + L_1*(t23 + t1 + L_2*m_3) + t29) + t31), -(t31 + s2*t29), t3*s4*(L_2*s2 + L_3*s23) - c4*s23*t26, -(t38 + t37 + s2x23m4*t35 + s2x234*t35 + t34 + t33 + s2x23*t13 + t32 + s2x2*0.125*(4.0*m_4*t8 + 4.0*Lcog2*t1 + 4.0*m_3*t8)), 0.0, -t39, -(t14*t30), s3m4*t41 + s34*t41 - (s2x23m4*t41 + s2x234*t41 + s2x23*t40 - (s3*t40 - (t38 + t37 + t34 + t32 + t33))), t39, 0.0, 0.0, -((c4*8.0*L_1 + s2x4*2.0*Lcog4 + s2x22x34*t42 + s2x234*t25 + s3m4*t25 - (s2x22x3m4*t42 + s2x23m4*t25 + s34*t25 + s4*4.0*L_3 - (Lcog4*s2x22x32x4 - Lcog4*s2x22x3m2x4)))*0.125*t3), t43 + t15*t30, t43, 0.0], _count, (4, 4))
+
+
+def regressor_many(q, qd, qdd, k, g):
+    """regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 164 mul, 107 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, L_2, L_3 = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gy - s1*gx
+    t2 = c2*qd1
+    t3 = s2*qd1
+    t4 = qd2*t3
+    t5 = qd2*t2
+    t6 = t3*t3 + qd2*qd2
+    t7 = t2*t3
+    t8 = c3*t2 - s3*t3
+    t9 = c3*t3 + s3*t2
+    t10 = qd2 + qd3
+    t11 = t9*t9 + t10*t10
+    t12 = t8*t9
+    t13 = -t12
+    t14 = t8*t10
+    t15 = t9*t10
+    t16 = c4*t8 - s4*t10
+    t17 = c4*t10 + s4*t8
+    t18 = qd4 - t9
+    t19 = t17*t17 + t18*t18
+    t20 = t16*t17
+    t21 = t16*t18
+    t22 = t17*t18
+    t23 = t4 - c2*qdd1
+    t24 = t5 + s2*qdd1
+    t25 = qdd2 - t7
+    t26 = qd3*t8 + c3*t24 - s3*t23
+    t27 = qdd2 + qdd3
+    t28 = t12 - t27
+    t29 = t14 + t26
+    t30 = qd4*t16 + c4*t27 - s4*(qd3*t9 + c3*t23 + s3*t24)
+    t31 = qdd4 - t26
+    t32 = t20 - t31
+    t33 = t21 + t30
+    t34 = c1*gx + s1*gy - qd1*qd1*L_1
+    t35 = t1 + qdd1*L_1
+    t36 = c2*gz - s2*t35
+    t37 = s2*gz + c2*t35
+    t38 = t36 + t6*L_2
+    t39 = t37 + t25*L_2
+    t40 = t34 - (t5 + t24)*L_2
+    t41 = c3*t38 - s3*t39
+    t42 = c3*t39 + s3*t38
+    t43 = t41 + t11*L_3
+    t44 = t42 - t28*L_3
+    t45 = t40 - t29*L_3
+    t46 = c4*t43 - s4*t45
+    t47 = c4*t45 + s4*t43
+    t48 = c2*t4
+    t49 = s3*t41 - c3*t42
+    t50 = s3*t11 + c3*t28
+    t51 = c3*t15
+    t52 = s3*t15
+    t53 = c4*t46 + s4*t47
+    t54 = s4*t46 - c4*t47
+    t55 = L_3*t54
+    t56 = L_3*t44
+    t57 = s3*t53 - c3*t44
+    t58 = c4*t19 - s4*t32
+    t59 = s4*t19 + c4*t32
+    t60 = s4*t44
+    t61 = t47 - L_3*t59
+    t62 = c4*t44 + t33*L_3
+    t63 = s3*t58 - c3*t33
+    t64 = c4*t22
+    t65 = t64 + s4*t30
+    t66 = s4*t22
+    t67 = -(t66 - c4*t30)
+    t68 = t64 - s4*t21
+    t69 = t66 + c4*t21
+    return _stack([0.0, t1, 0.0, qdd1, -(L_1*(s2*t36 - c2*t37)), -(s2*t34 + L_1*(s2*t6 - c2*t25)), t48 + s2*t24, -(t48 - s2*t5), -(s2*L_2*t40 + L_1*(s2*(c3*t41 + s3*t42) + c2*t49)), -(c2*s3*t40 + s2*(c3*t40 - t29*L_2) + L_1*(s2*(c3*t11 - s3*t28) + c2*t50)), c2*(t51 + s3*t26) - s2*(t52 - c3*t26), -(c2*(t51 - s3*t14) - s2*(t52 + c3*t14)), c2*s3*t55 + s2*(c3*t55 + L_2*t54) - L_1*(s2*(c3*t53 + s3*t44) + c2*t57), c2*(c3*t60 - s3*t61) - s2*(s3*t60 + c3*t61 - L_2*t59) - L_1*(s2*(c3*t58 + s3*t33) + c2*t63), c2*(c3*t65 + s3*t20) - s2*(s3*t65 - c3*t20), -(c2*(c3*t68 + s3*t31) - s2*(s3*t68 - c3*t31)), 0.0, 0.0, 0.0, 0.0, 0.0, t37, -t7, qdd2, -(L_2*t49), t42 - L_2*t50, t13, t27, t56 - L_2*t57, t62 - L_2*t63, t67, t69, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t42, t13, t27, t56, t62, t67, t69, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t47, -t20, t31], _count, (4, 16))
+
+
+def base_regressor_many(q, qd, qdd, k, g):
+    """base_regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 130 mul, 89 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, L_2, L_3 = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gy - s1*gx
+    t2 = c2*qd1
+    t3 = s2*qd1
+    t4 = qd2*t3
+    t5 = qd2*t2
+    t6 = t3*t3 + qd2*qd2
+    t7 = t2*t3
+    t8 = c3*t2 - s3*t3
+    t9 = c3*t3 + s3*t2
+    t10 = qd2 + qd3
+    t11 = t9*t9 + t10*t10
+    t12 = t8*t9
+    t13 = -t12
+    t14 = t8*t10
+    t15 = t9*t10
+    t16 = c4*t8 - s4*t10
+    t17 = c4*t10 + s4*t8
+    t18 = qd4 - t9
+    t19 = t17*t17 + t18*t18
+    t20 = t16*t17
+    t21 = t16*t18
+    t22 = t17*t18
+    t23 = t4 - c2*qdd1
+    t24 = t5 + s2*qdd1
+    t25 = qdd2 - t7
+    t26 = qd3*t8 + c3*t24 - s3*t23
+    t27 = qdd2 + qdd3
+    t28 = t12 - t27
+    t29 = t14 + t26
+    t30 = qd4*t16 + c4*t27 - s4*(qd3*t9 + c3*t23 + s3*t24)
+    t31 = qdd4 - t26
+    t32 = t20 - t31
+    t33 = t21 + t30
+    t34 = c1*gx + s1*gy - qd1*qd1*L_1
+    t35 = t1 + qdd1*L_1
+    t36 = s2*gz + c2*t35
+    t37 = c2*gz - s2*t35 + t6*L_2
+    t38 = t36 + t25*L_2
+    t39 = t34 - (t5 + t24)*L_2
+    t40 = c3*t38 + s3*t37
+    t41 = t40 - t28*L_3
+    t42 = c4*(t39 - t29*L_3) + s4*(c3*t37 - s3*t38 + t11*L_3)
+    t43 = c2*t4
+    t44 = s3*t11 + c3*t28
+    t45 = c3*t15
+    t46 = s3*t15
+    t47 = c4*t19 - s4*t32
+    t48 = s4*t19 + c4*t32
+    t49 = s4*t41
+    t50 = t42 - L_3*t48
+    t51 = c4*t41 + t33*L_3
+    t52 = s3*t47 - c3*t33
+    t53 = c4*t22
+    t54 = t53 + s4*t30
+    t55 = s4*t22
+    t56 = -(t55 - c4*t30)
+    t57 = t53 - s4*t21
+    t58 = t55 + c4*t21
+    return _stack([t1, qdd1, -(s2*t34 + L_1*(s2*t6 - c2*t25)), t43 + s2*t24, -(t43 - s2*t5), -(c2*s3*t39 + s2*(c3*t39 - t29*L_2) + L_1*(s2*(c3*t11 - s3*t28) + c2*t44)), c2*(t45 + s3*t26) - s2*(t46 - c3*t26), -(c2*(t45 - s3*t14) - s2*(t46 + c3*t14)), c2*(c3*t49 - s3*t50) - s2*(s3*t49 + c3*t50 - L_2*t48) - L_1*(s2*(c3*t47 + s3*t33) + c2*t52), c2*(c3*t54 + s3*t20) - s2*(s3*t54 - c3*t20), -(c2*(c3*t57 + s3*t31) - s2*(s3*t57 - c3*t31)), 0.0, 0.0, t36, -t7, qdd2, t40 - L_2*t44, t13, t27, t51 - L_2*t52, t56, t58, 0.0, 0.0, 0.0, 0.0, 0.0, t40, t13, t27, t51, t56, t58, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t42, -t20, t31], _count, (4, 11))

@@ -88,6 +88,23 @@ def _parameters(p, names=None, label="p"):
     return _vector(p, len(names), label)
 
 
+def _states(x, n, name, count=None):
+    """x as n columns of S states: an array (or nested sequence) of shape (S, n), one state per row."""
+    values = np.asarray(x, dtype=float)
+    if values.ndim != 2 or values.shape[1] != n or (count is not None and values.shape[0] != count):
+        rows = "S" if count is None else str(count)
+        raise ValueError(f"{name}: expected an array of shape ({rows}, {n}), got shape {values.shape}")
+    return values.T
+
+
+def _stack(values, count, shape):
+    """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
+    out = np.empty((count, len(values)))
+    for i, value in enumerate(values):
+        out[:, i] = value
+    return out.reshape((count, *shape))
+
+
 def mass_matrix(q, p):
     """The mass matrix M(q), N x N.
 
@@ -768,3 +785,695 @@ def base_parameters(p):
     t8 = m_4*t7 + Lcog2*t2 + m_3*t7
     t9 = Lcog3*t3 + m_4*L_3*L_3
     return np.array([L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t6 + m_3*t6 + Lcog1*t1 + m_2*t6, L_2*m_4 + t2 + L_2*m_3, t8, t8, t3 + L_3*m_4, t9, t9, t4, t5, t5])
+
+
+def mass_matrix_many(q, p):
+    """mass_matrix for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 64 mul, 54 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    t7 = c4*t3
+    t8 = s4*t3
+    t9 = t6*s4*s4
+    t10 = t6*c4*s4
+    t11 = L_3*m_4
+    t12 = L_3*t11
+    t13 = L_3*t8
+    t14 = L_3*t7
+    t15 = m_3 + m_4
+    t16 = t2 + t11
+    t17 = t5 + t6 - t9 + t12
+    t18 = t5 + t9 + t12
+    t19 = c3*t16 - s3*t8
+    t20 = s3*t16 + c3*t8
+    t21 = s3*s3
+    t22 = c3*s3
+    t23 = t6 - t17
+    t24 = t21*t23 - t13*(t22 + t22)
+    t25 = t6 - t24
+    t26 = c3*t14 - s3*t10
+    t27 = L_2*t15
+    t28 = L_2*(t19 + t19 + t27)
+    t29 = s2*t20
+    t30 = c2*s2
+    t31 = s2*(s3*t14 + c3*t10)
+    t32 = -(c2*(t26 + L_2*t7) - t31 - L_1*(c2*(t1 + t19 + t27) - t29))
+    t33 = t18 + L_2*t19
+    t34 = t31 - c2*t26 - L_1*(t29 - c2*t19)
+    t35 = c3*t7
+    t36 = t14 + L_2*t35
+    t37 = -(c2*(c3*t6 + s3*t13) - s2*(s3*t6 - c3*t13 - L_2*t8) + L_1*(s2*s3*t7 - c2*t35))
+    return _stack([Lcog1*Lcog1*m_1 + t25 - (s2*s2*(t25 - (t4 + t17 + t24 + t28)) + (t22*t23 - t13*(1.0 - (t21 + t21)) - L_2*t20)*(t30 + t30)) - L_1*(t7 + t7 - L_1*(m_2 + t15)), t32, t34, t37, t32, t4 + t18 + t28, t33, t36, t34, t33, t18, t14, t37, t36, t14, t6], _count, (4, 4))
+
+
+def gravity_many(q, p, g):
+    """gravity for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 53 mul, 27 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = Lcog4*m_4
+    t2 = Lcog3*m_3 + L_3*m_4
+    t3 = L_2*m_4 + Lcog2*m_2 + L_2*m_3
+    c23 = c2*c3 - s2*s3
+    s23 = s2*c3 + c2*s3
+    t4 = c4*c23
+    t5 = t2*s23
+    t6 = t1*s4*c23
+    t7 = t6 + t5 + s2*t3
+    t8 = c4*t1 - (L_1*m_4 + L_1*m_3 + Lcog1*m_1 + L_1*m_2)
+    t9 = t2*c23
+    t10 = t1*s4*s23
+    t11 = t10 - (t9 + c2*t3)
+    t12 = t9 - t10
+    return _stack([-(gx*(c1*t7 - s1*t8) + gy*(c1*t8 + s1*t7)), gz*t7 + gx*s1*t11 - gy*c1*t11, gz*(t5 + t6) - (gx*s1*t12 - gy*c1*t12), gz*t1*c4*s23 + gx*(t1*c1*s4 - t1*s1*t4) + gy*(t1*s1*s4 + t1*c1*t4)], _count, (4,))
+
+
+def velocity_terms_many(q, qd, p):
+    """velocity_terms for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 95 mul, 58 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, _, _, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = L_1*qd1*qd1
+    t5 = c2*qd1
+    t6 = s2*qd1
+    t7 = qd2*t6
+    t8 = qd2*t5
+    t9 = t6*t6 + qd2*qd2
+    t10 = t5*t6
+    t11 = t8 + t8
+    t12 = t1*t10
+    t13 = L_2*t9
+    t14 = L_2*t10
+    t15 = t4 + L_2*t11
+    t16 = c3*t13 + s3*t14
+    t17 = c3*t14 - s3*t13
+    t18 = c3*t5 - s3*t6
+    t19 = c3*t6 + s3*t5
+    t20 = qd2 + qd3
+    t21 = c3*t8 - s3*t7 + qd3*t18
+    t22 = t19*t19 + t20*t20
+    t23 = t18*t19
+    t24 = t21 + t18*t20
+    t25 = m_3*t17 + t2*t23
+    t26 = m_3*t15 + t2*t24
+    t27 = t17 + L_3*t23
+    t28 = t15 + L_3*t24
+    t29 = c4*t20 - s4*t19
+    t30 = c4*t19 + s4*t20
+    t31 = qd4 - t18
+    t32 = m_4*(c4*t28 - s4*t27) - t3*(t30*t30 + t31*t31)
+    t33 = m_4*(c4*t27 + s4*t28) - t3*(c3*t7 + s3*t8 + qd3*t19 - t29*t30)
+    t34 = m_4*(t16 + L_3*t22) + t3*(c4*t21 + qd4*t29 + t29*t31)
+    t35 = Lcog4*t34
+    t36 = Lcog4*t33
+    t37 = c4*t32 + s4*t33
+    t38 = s4*t32 - c4*t33
+    t39 = m_3*t16 + t2*t22 + t34
+    t40 = t25 - t38
+    t41 = Lcog3*t26 + c4*t35 + L_3*t37
+    t42 = Lcog3*t25 - (s4*t35 + L_3*t38)
+    t43 = s3*t39 + c3*t40
+    return _stack([c2*(c3*t36 + s3*t41) + s2*(Lcog2*(m_2*t4 + t1*t11) - (s3*t36 - c3*t41 - L_2*(t26 + t37))) - L_1*(s2*(t1*t9 + c3*t39 - s3*t40) + c2*(t12 + t43)), -(Lcog2*t12 + t42 + L_2*t43), -t42, -t36], _count, (4,))
+
+
+def inverse_dynamics_many(q, qd, qdd, p, g):
+    """inverse_dynamics for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 113 mul, 74 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = c1*gy - s1*gx
+    t5 = c2*qd1
+    t6 = s2*qd1
+    t7 = qd2*t5
+    t8 = t6*t6 + qd2*qd2
+    t9 = c3*t5 - s3*t6
+    t10 = c3*t6 + s3*t5
+    t11 = qd2 + qd3
+    t12 = t10*t10 + t11*t11
+    t13 = c4*t11 - s4*t10
+    t14 = c4*t10 + s4*t11
+    t15 = qd4 - t9
+    t16 = c1*gx + s1*gy - L_1*qd1*qd1
+    t17 = t4 + L_1*qdd1
+    t18 = c2*gz - s2*t17
+    t19 = s2*gz + c2*t17
+    t20 = qd2*t6 - c2*qdd1
+    t21 = t7 + s2*qdd1
+    t22 = qdd2 - t5*t6
+    t23 = t7 + t21
+    t24 = m_2*t19 + t1*t22
+    t25 = L_2*t8 + t18
+    t26 = t19 + L_2*t22
+    t27 = t16 - L_2*t23
+    t28 = c3*t25 - s3*t26
+    t29 = c3*t26 + s3*t25
+    t30 = qd3*t9 + c3*t21 - s3*t20
+    t31 = qdd2 + qdd3
+    t32 = t9*t10 - t31
+    t33 = t9*t11 + t30
+    t34 = m_3*t29 - t2*t32
+    t35 = m_3*t27 - t2*t33
+    t36 = t29 - L_3*t32
+    t37 = t27 - L_3*t33
+    t38 = t3*(t14*t14 + t15*t15) + m_4*(c4*t37 - s4*t36)
+    t39 = m_4*(c4*t36 + s4*t37) - t3*(t13*t14 - (qdd4 + qd3*t10 + c3*t20 + s3*t21))
+    t40 = m_4*(L_3*t12 + t28) + t3*(t13*t15 + qd4*t13 + c4*t30 + s4*t31)
+    t41 = Lcog4*t40
+    t42 = Lcog4*t39
+    t43 = c4*t38 + s4*t39
+    t44 = s4*t38 - c4*t39
+    t45 = t2*t12 + m_3*t28 + t40
+    t46 = t34 - t44
+    t47 = Lcog3*t35 - (c4*t41 - L_3*t43)
+    t48 = Lcog3*t34 + s4*t41 - L_3*t44
+    t49 = s3*t45 - c3*t46
+    return _stack([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) - (c2*(c3*t42 + s3*t47) + s2*(Lcog2*(m_2*t16 - t1*t23) - (s3*t42 - c3*t47 - L_2*(t35 + t43))) + L_1*(s2*(t1*t8 + m_2*t18 + c3*t45 + s3*t46) - c2*(t24 - t49))), Lcog2*t24 + t48 - L_2*t49, t48, t42], _count, (4,))
+
+
+def forward_dynamics_many(q, qd, tau, p, g):
+    """forward_dynamics for S states: q, qd, tau of shape (S, N), one state per row.
+
+    Operations per state: 204 mul, 143 add, 8 sin/cos, 4 div, 4 sqrt."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _tau = _states(tau, 4, "tau", _count)
+    tau1, tau2, tau3, tau4 = _tau
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    t7 = c4*t3
+    t8 = s4*t3
+    t9 = t6*s4*s4
+    t10 = t6*c4*s4
+    t11 = L_3*m_4
+    t12 = L_3*t11
+    t13 = L_3*t8
+    t14 = L_3*t7
+    t15 = m_3 + m_4
+    t16 = t2 + t11
+    t17 = t5 + t6 - t9 + t12
+    t18 = t5 + t9 + t12
+    t19 = c3*t16 - s3*t8
+    t20 = s3*t16 + c3*t8
+    t21 = s3*s3
+    t22 = c3*s3
+    t23 = t6 - t17
+    t24 = t21*t23 - t13*(t22 + t22)
+    t25 = t6 - t24
+    t26 = c3*t14 - s3*t10
+    t27 = L_2*t15
+    t28 = L_2*(t19 + t19 + t27)
+    t29 = s2*t20
+    t30 = c2*s2
+    t31 = s2*(s3*t14 + c3*t10)
+    t32 = Lcog1*Lcog1*m_1 + t25 - (s2*s2*(t25 - (t4 + t17 + t24 + t28)) + (t22*t23 - t13*(1.0 - (t21 + t21)) - L_2*t20)*(t30 + t30)) - L_1*(t7 + t7 - L_1*(m_2 + t15))
+    if not np.all(t32 > 0.0):
+        raise np.linalg.LinAlgError("dneperzparperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+    t33 = c3*t7
+    t34 = c1*gy - s1*gx
+    t35 = c2*gz - s2*t34
+    t36 = c2*t34 + s2*gz
+    t37 = c2*qd1
+    t38 = s2*qd1
+    t39 = qd2*t38
+    t40 = qd2*t37
+    t41 = t38*t38 + qd2*qd2
+    t42 = t37*t38
+    t43 = t40 + t40
+    t44 = c3*t37 - s3*t38
+    t45 = c3*t38 + s3*t37
+    t46 = qd2 + qd3
+    t47 = c3*t40 - s3*t39 + qd3*t44
+    t48 = t45*t45 + t46*t46
+    t49 = t44*t45
+    t50 = t47 + t44*t46
+    t51 = c4*t46 - s4*t45
+    t52 = c4*t45 + s4*t46
+    t53 = qd4 - t44
+    t54 = c1*gx + s1*gy - L_1*qd1*qd1
+    t55 = m_2*t36 - t1*t42
+    t56 = t35 + L_2*t41
+    t57 = t36 - L_2*t42
+    t58 = L_2*t43 - t54
+    t59 = c3*t56 - s3*t57
+    t60 = c3*t57 + s3*t56
+    t61 = t2*t49 - m_3*t60
+    t62 = t2*t50 + m_3*t58
+    t63 = L_3*t49 - t60
+    t64 = L_3*t50 + t58
+    t65 = t3*(t52*t52 + t53*t53) - m_4*(c4*t64 - s4*t63)
+    t66 = t3*(c3*t39 + s3*t40 + qd3*t45 - t51*t52) - m_4*(c4*t63 + s4*t64)
+    t67 = t3*(c4*t47 + qd4*t51 + t51*t53) + m_4*(L_3*t48 + t59)
+    t68 = Lcog4*t67
+    t69 = Lcog4*t66
+    t70 = c4*t65 + s4*t66
+    t71 = s4*t65 - c4*t66
+    t72 = t2*t48 + m_3*t59 + t67
+    t73 = t61 + t71
+    t74 = Lcog3*t62 + c4*t68 - L_3*t70
+    t75 = Lcog3*t61 - (s4*t68 - L_3*t71)
+    t76 = s3*t72 + c3*t73
+    t77 = 1.0/np.sqrt(t32)
+    t78 = (c2*(t26 + L_2*t7) - t31 - L_1*(c2*(t1 + t19 + t27) - t29))*t77
+    t79 = (t31 - c2*t26 - L_1*(t29 - c2*t19))*t77
+    t80 = (c2*(c3*t6 + s3*t13) - s2*(s3*t6 - c3*t13 - L_2*t8) + L_1*(s2*s3*t7 - c2*t33))*t77
+    t81 = t4 + t18 + t28 - t78*t78
+    if not np.all(t81 > 0.0):
+        raise np.linalg.LinAlgError("dneperzparperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+    t82 = 1.0/np.sqrt(t81)
+    t83 = t82*(t18 + L_2*t19 + t78*t79)
+    t84 = t82*(t14 + L_2*t33 - t78*t80)
+    t85 = t18 - (t79*t79 + t83*t83)
+    if not np.all(t85 > 0.0):
+        raise np.linalg.LinAlgError("dneperzparperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+    t86 = 1.0/np.sqrt(t85)
+    t87 = t86*(t14 + t79*t80 - t83*t84)
+    t88 = t6 - (t87*t87 + t80*t80 + t84*t84)
+    if not np.all(t88 > 0.0):
+        raise np.linalg.LinAlgError("dneperzparperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+    t89 = 1.0/np.sqrt(t88)
+    t90 = (tau1 - (Lcog1*m_1*t34 - (c2*(c3*t69 - s3*t74) - s2*(Lcog2*(t1*t43 - m_2*t54) + s3*t69 + c3*t74 + L_2*(t62 - t70)) + L_1*(s2*(m_2*t35 + t1*t41 + c3*t72 - s3*t73) - c2*(t55 - t76)))))*t77
+    t91 = t82*(tau2 - (Lcog2*t55 - (t75 + L_2*t76)) + t78*t90)
+    t92 = t86*(tau3 + t75 - (t79*t90 + t83*t91))
+    t93 = t89*t89*(tau4 - t69 - (t87*t92 - (t80*t90 - t84*t91)))
+    t94 = t86*(t92 - t87*t93)
+    t95 = t82*(t91 - (t83*t94 + t84*t93))
+    return _stack([t77*(t90 + t80*t93 + t78*t95 - t79*t94), t95, t94, t93], _count, (4,))
+
+
+def B_many(q, p):
+    """B for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 130 mul, 88 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, _, _, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t1 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t2 = Lcog4*m_4
+    t3 = Lcog4*t2
+    t4 = c4*s4
+    s2x4 = t4 + t4
+    t5 = L_3*m_4
+    t6 = t1 + t5
+    t7 = c2*s2
+    s2x2 = t7 + t7
+    t8 = L_2*L_2
+    t9 = 0.5*t3
+    t10 = s2*s2 - c2*c2
+    t11 = c3*t10 + s3*s2x2
+    s2x23 = c3*s2x2 - s3*t10
+    t12 = c3*t11 + s3*s2x23
+    s2x22x3 = c3*s2x23 - s3*t11
+    t13 = L_2*t6
+    t14 = s3*c4
+    t15 = c3*s4
+    s34 = t14 + t15
+    t16 = c4*s2x23
+    t17 = s4*t11
+    s2x23m4 = t16 + t17
+    t18 = c4*t12
+    t19 = s4*s2x22x3
+    t20 = c4*s2x22x3
+    t21 = s4*t12
+    s2x22x3m4 = t20 + t21
+    s3m4 = t14 - t15
+    s2x234 = t16 - t17
+    s2x22x34 = t20 - t21
+    s2x22x3m2x4 = c4*s2x22x3m4 + s4*(t18 - t19)
+    s2x22x32x4 = c4*s2x22x34 - s4*(t18 + t19)
+    t22 = 0.25*t3
+    t23 = 0.5*t2
+    c23 = c2*c3 - s2*s3
+    t24 = s2*c3
+    t25 = c2*s3
+    s23 = t24 + t25
+    t26 = c4*c23
+    t27 = s4*s23
+    t28 = c4*s23
+    t29 = s4*c23
+    s234 = t28 + t29
+    s23m4 = t28 - t29
+    s232x4 = c4*s234 + s4*(t26 - t27)
+    s23m2x4 = c4*s23m4 - s4*(t26 + t27)
+    t30 = 2.0*t13
+    t31 = Lcog4*t5
+    t32 = Lcog4*L_2*m_4
+    t33 = 0.5*t32
+    t34 = 2.0*L_2
+    t35 = 2.0*Lcog4
+    t36 = 2.0*L_3
+    t37 = s2x22x3*0.25*(4.0*m_4*L_3*L_3 - (2.0*t3 - 4.0*Lcog3*t1))
+    t38 = s2x22x3m2x4*t22
+    t39 = s2x22x32x4*t22
+    t40 = s2x22x34*t31
+    t41 = s2x22x3m4*t31
+    t42 = c4*2.0*L_1 - (Lcog4 - Lcog4*(s4*s4 - c4*c4))
+    t43 = -(t2*t25*t42 + t2*t24*t42)
+    t44 = s2*c4
+    t45 = c2*s4
+    t46 = s23m4*t36
+    t47 = s23*t35
+    t48 = s234*t36
+    t49 = Lcog4*s23m2x4 + Lcog4*s232x4
+    t50 = t23*(t48 + t34*(t44 + t45) - (t47 + t46 + t34*(t44 - t45) - t49))
+    t51 = 2.0*t32
+    t52 = t3*s2x4
+    t53 = t52 - t14*t51
+    t54 = t23*(t48 - (t47 + t46 - t49))
+    return _stack([-(t41 + s2x23m4*t32 - (t40 + s2x234*t32 + t39 + t38 + s2x23*t30 + t37 + s2x2*0.25*(4.0*m_4*t8 + 4.0*Lcog2*Lcog2*m_2 + 4.0*m_3*t8))), -(s2x23m4*t33 + s34*t33 - (s3m4*t33 - (t41 - (t40 + t39 + t38 + t37 - (s3*t13 - (s2x23*t13 + s2x234*t33)))))), (s4*8.0*L_1 + s2x22x3m4*t36 + s2x22x34*t36 + s2x23m4*t34 + s2x234*t34 - (s2x4*t35 + s3m4*t34 + s34*t34 - (Lcog4*s2x22x32x4 - Lcog4*s2x22x3m2x4)))*0.25*t2, -(s234*t2*(L_1 - L_3) - (s23m4*t2*(L_1 + L_3) - (t9*s23m2x4 - (t9*s232x4 - s23*2.0*L_1*t6)))), t43, t43, 0.0, 0.0, t50, -(s3*t30 + t15*t51), t53, t53, 0.0, 0.0, t54, 0.0, t52, t52, -t50, -t54, 0.0, -t52, 0.0, 0.0], _count, (4, 6))
+
+
+def C_many(q, p):
+    """C for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 139 mul, 86 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, _, _, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog4*t3
+    t5 = c4*s4
+    s2x4 = t5 + t5
+    t6 = L_3*m_4
+    t7 = t2 + t6
+    t8 = c2*s2
+    s2x2 = t8 + t8
+    t9 = L_2*L_2
+    t10 = s2*s2 - c2*c2
+    t11 = c3*t10 + s3*s2x2
+    s2x23 = c3*s2x2 - s3*t10
+    t12 = c3*t11 + s3*s2x23
+    s2x22x3 = c3*s2x23 - s3*t11
+    t13 = L_2*t7
+    t14 = s3*c4
+    t15 = c3*s4
+    s34 = t14 + t15
+    t16 = c4*s2x23
+    t17 = s4*t11
+    s2x23m4 = t16 + t17
+    t18 = c4*t12
+    t19 = s4*s2x22x3
+    t20 = c4*s2x22x3
+    t21 = s4*t12
+    s2x22x3m4 = t20 + t21
+    s3m4 = t14 - t15
+    s2x234 = t16 - t17
+    s2x22x34 = t20 - t21
+    s2x22x3m2x4 = c4*s2x22x3m4 + s4*(t18 - t19)
+    t22 = 0.125*t4
+    s2x22x32x4 = c4*s2x22x34 - s4*(t18 + t19)
+    t23 = 0.25*t4
+    t24 = L_1*t7
+    t25 = Lcog4*s2x4 - s4*2.0*L_1
+    t26 = 0.5*t3
+    t27 = L_2*m_4
+    c23 = c2*c3 - s2*s3
+    s23 = s2*c3 + c2*s3
+    t28 = c4*c23
+    t29 = s4*s23
+    t30 = c4*s23
+    t31 = s4*c23
+    s234 = t30 + t31
+    s23m4 = t30 - t31
+    t32 = Lcog4*t6
+    t33 = t24 - c4*t32
+    t34 = Lcog4*t27
+    t35 = s2x22x3*0.125*(4.0*m_4*L_3*L_3 - (2.0*t4 - 4.0*Lcog3*t2))
+    t36 = s2x22x3m2x4*t22
+    t37 = t22*s2x22x32x4
+    t38 = 0.5*t34
+    t39 = 0.5*t32
+    t40 = s2x22x3m4*t39
+    t41 = s2x22x34*t39
+    t42 = s3*t13 + t15*t34
+    t43 = 0.5*t13
+    t44 = 0.25*t34
+    t45 = 2.0*L_2
+    t46 = 2.0*L_3
+    t47 = s2x4*0.5*t4
+    return _stack([0.0, c2*(t26*c3*t25 - s3*t33) + s2*(c4*t34 - (c3*t33 + L_1*(t27 + t1 + L_2*m_3) + t26*s3*t25)), -(s234*0.5*t3*(L_1 - L_3) - (s23m4*0.5*t3*(L_1 + L_3) + t23*(c4*s234 + s4*(t28 - t29)) - (t24*s23 + t23*(c4*s23m4 - s4*(t28 + t29))))), -(t3*c4*(L_2*s2 + L_3*s23) + t31*Lcog4*L_1*m_4), -(t41 + s2x234*t38 - (t40 + s2x23m4*t38 - (t37 + t36 + s2x23*t13 + t35 + s2x2*0.125*(4.0*m_4*t9 + 4.0*Lcog2*t1 + 4.0*m_3*t9)))), 0.0, -t42, -(t3*s4*(L_3 + L_2*c3)), s2x23m4*t44 + s34*t44 - (s2x234*t44 + s3m4*t44 + s2x23*t43 - (s3*t43 - (t41 - (t40 - (t37 + t35 + t36))))), t42, 0.0, -(s4*t32), -((s4*8.0*L_1 + s2x22x3m4*t46 + s2x22x34*t46 + s2x23m4*t45 + s2x234*t45 - (s2x4*2.0*Lcog4 + s3m4*t45 + s34*t45 - (Lcog4*s2x22x32x4 - Lcog4*s2x22x3m2x4)))*0.125*t3), -(t47 - t14*t34), -t47, 0.0], _count, (4, 4))
+
+
+def regressor_many(q, qd, qdd, k, g):
+    """regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 164 mul, 111 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, L_2, L_3 = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gy - s1*gx
+    t2 = c2*qd1
+    t3 = s2*qd1
+    t4 = qd2*t3
+    t5 = qd2*t2
+    t6 = t3*t3 + qd2*qd2
+    t7 = t2*t3
+    t8 = c3*t2 - s3*t3
+    t9 = c3*t3 + s3*t2
+    t10 = qd2 + qd3
+    t11 = t9*t9 + t10*t10
+    t12 = t8*t9
+    t13 = -t12
+    t14 = t8*t10
+    t15 = t9*t10
+    t16 = c4*t10 - s4*t9
+    t17 = c4*t9 + s4*t10
+    t18 = qd4 - t8
+    t19 = t17*t17 + t18*t18
+    t20 = t16*t17
+    t21 = t16*t18
+    t22 = t17*t18
+    t23 = t4 - c2*qdd1
+    t24 = t5 + s2*qdd1
+    t25 = qdd2 - t7
+    t26 = qd3*t8 + c3*t24 - s3*t23
+    t27 = qdd2 + qdd3
+    t28 = t12 - t27
+    t29 = t14 + t26
+    t30 = qd4*t16 + c4*t26 + s4*t27
+    t31 = qdd4 + qd3*t9 + c3*t23 + s3*t24
+    t32 = t20 - t31
+    t33 = t21 + t30
+    t34 = c1*gx + s1*gy - qd1*qd1*L_1
+    t35 = t1 + qdd1*L_1
+    t36 = c2*gz - s2*t35
+    t37 = s2*gz + c2*t35
+    t38 = t36 + t6*L_2
+    t39 = t37 + t25*L_2
+    t40 = t34 - (t5 + t24)*L_2
+    t41 = c3*t38 - s3*t39
+    t42 = c3*t39 + s3*t38
+    t43 = t41 + t11*L_3
+    t44 = t42 - t28*L_3
+    t45 = t40 - t29*L_3
+    t46 = c4*t45 - s4*t44
+    t47 = c4*t44 + s4*t45
+    t48 = c2*t4
+    t49 = s3*t41 - c3*t42
+    t50 = s3*t11 + c3*t28
+    t51 = c3*t15
+    t52 = s3*t15
+    t53 = c4*t46 + s4*t47
+    t54 = s4*t46 - c4*t47
+    t55 = L_3*t53
+    t56 = L_3*t54
+    t57 = s3*t43 + c3*t54
+    t58 = c4*t19 - s4*t32
+    t59 = s4*t19 + c4*t32
+    t60 = c4*t43 - L_3*t58
+    t61 = s4*t43 - L_3*t59
+    t62 = s3*t33 + c3*t59
+    t63 = c4*t22
+    t64 = t63 + s4*t30
+    t65 = s4*t22
+    t66 = t65 - c4*t30
+    t67 = t65 + c4*t21
+    t68 = -(t63 - s4*t21)
+    return _stack([0.0, t1, 0.0, qdd1, -(L_1*(s2*t36 - c2*t37)), -(s2*t34 + L_1*(s2*t6 - c2*t25)), t48 + s2*t24, -(t48 - s2*t5), -(s2*L_2*t40 + L_1*(s2*(c3*t41 + s3*t42) + c2*t49)), -(c2*s3*t40 + s2*(c3*t40 - t29*L_2) + L_1*(s2*(c3*t11 - s3*t28) + c2*t50)), c2*(t51 + s3*t26) - s2*(t52 - c3*t26), -(c2*(t51 - s3*t14) - s2*(t52 + c3*t14)), -(c2*s3*t55 + s2*(c3*t55 + L_2*t53) + L_1*(s2*(c3*t43 - s3*t54) + c2*t57)), -(c2*(c3*t47 - s3*t60) - s2*(s3*t47 + c3*t60 - L_2*t58) + L_1*(s2*(c3*t33 - s3*t59) + c2*t62)), c2*(c3*t20 - s3*t66) - s2*(s3*t20 + c3*t66), -(c2*(c3*t31 - s3*t67) - s2*(s3*t31 + c3*t67)), 0.0, 0.0, 0.0, 0.0, 0.0, t37, -t7, qdd2, -(L_2*t49), t42 - L_2*t50, t13, t27, -(t56 + L_2*t57), t61 - L_2*t62, t64, t68, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t42, t13, t27, -t56, t61, t64, t68, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t47, -t20, t31], _count, (4, 16))
+
+
+def base_regressor_many(q, qd, qdd, k, g):
+    """base_regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 130 mul, 90 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, L_2, L_3 = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gy - s1*gx
+    t2 = c2*qd1
+    t3 = s2*qd1
+    t4 = qd2*t3
+    t5 = qd2*t2
+    t6 = t3*t3 + qd2*qd2
+    t7 = t2*t3
+    t8 = c3*t2 - s3*t3
+    t9 = c3*t3 + s3*t2
+    t10 = qd2 + qd3
+    t11 = t9*t9 + t10*t10
+    t12 = t8*t9
+    t13 = -t12
+    t14 = t8*t10
+    t15 = t9*t10
+    t16 = c4*t10 - s4*t9
+    t17 = c4*t9 + s4*t10
+    t18 = qd4 - t8
+    t19 = t17*t17 + t18*t18
+    t20 = t16*t17
+    t21 = t16*t18
+    t22 = t17*t18
+    t23 = t4 - c2*qdd1
+    t24 = t5 + s2*qdd1
+    t25 = qdd2 - t7
+    t26 = qd3*t8 + c3*t24 - s3*t23
+    t27 = qdd2 + qdd3
+    t28 = t12 - t27
+    t29 = t14 + t26
+    t30 = qd4*t16 + c4*t26 + s4*t27
+    t31 = qdd4 + qd3*t9 + c3*t23 + s3*t24
+    t32 = t20 - t31
+    t33 = t21 + t30
+    t34 = c1*gx + s1*gy - qd1*qd1*L_1
+    t35 = t1 + qdd1*L_1
+    t36 = s2*gz + c2*t35
+    t37 = c2*gz - s2*t35 + t6*L_2
+    t38 = t36 + t25*L_2
+    t39 = t34 - (t5 + t24)*L_2
+    t40 = c3*t38 + s3*t37
+    t41 = c3*t37 - s3*t38 + t11*L_3
+    t42 = c4*(t40 - t28*L_3) + s4*(t39 - t29*L_3)
+    t43 = c2*t4
+    t44 = s3*t11 + c3*t28
+    t45 = c3*t15
+    t46 = s3*t15
+    t47 = c4*t19 - s4*t32
+    t48 = s4*t19 + c4*t32
+    t49 = c4*t41 - L_3*t47
+    t50 = s4*t41 - L_3*t48
+    t51 = s3*t33 + c3*t48
+    t52 = c4*t22
+    t53 = t52 + s4*t30
+    t54 = s4*t22
+    t55 = t54 - c4*t30
+    t56 = t54 + c4*t21
+    t57 = -(t52 - s4*t21)
+    return _stack([t1, qdd1, -(s2*t34 + L_1*(s2*t6 - c2*t25)), t43 + s2*t24, -(t43 - s2*t5), -(c2*s3*t39 + s2*(c3*t39 - t29*L_2) + L_1*(s2*(c3*t11 - s3*t28) + c2*t44)), c2*(t45 + s3*t26) - s2*(t46 - c3*t26), -(c2*(t45 - s3*t14) - s2*(t46 + c3*t14)), -(c2*(c3*t42 - s3*t49) - s2*(s3*t42 + c3*t49 - L_2*t47) + L_1*(s2*(c3*t33 - s3*t48) + c2*t51)), c2*(c3*t20 - s3*t55) - s2*(s3*t20 + c3*t55), -(c2*(c3*t31 - s3*t56) - s2*(s3*t31 + c3*t56)), 0.0, 0.0, t36, -t7, qdd2, t40 - L_2*t44, t13, t27, t50 - L_2*t51, t53, t57, 0.0, 0.0, 0.0, 0.0, 0.0, t40, t13, t27, t50, t53, t57, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t42, -t20, t31], _count, (4, 11))

@@ -88,6 +88,23 @@ def _parameters(p, names=None, label="p"):
     return _vector(p, len(names), label)
 
 
+def _states(x, n, name, count=None):
+    """x as n columns of S states: an array (or nested sequence) of shape (S, n), one state per row."""
+    values = np.asarray(x, dtype=float)
+    if values.ndim != 2 or values.shape[1] != n or (count is not None and values.shape[0] != count):
+        rows = "S" if count is None else str(count)
+        raise ValueError(f"{name}: expected an array of shape ({rows}, {n}), got shape {values.shape}")
+    return values.T
+
+
+def _stack(values, count, shape):
+    """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
+    out = np.empty((count, len(values)))
+    for i, value in enumerate(values):
+        out[:, i] = value
+    return out.reshape((count, *shape))
+
+
 def mass_matrix(q, p):
     """The mass matrix M(q), N x N.
 
@@ -768,3 +785,695 @@ def base_parameters(p):
     t8 = m_4*t7 + Lcog2*t2 + m_3*t7
     t9 = Lcog3*t3 + m_4*L_3*L_3
     return np.array([L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t6 + m_3*t6 + Lcog1*t1 + m_2*t6, L_2*m_4 + t2 + L_2*m_3, t8, t8, t3 + L_3*m_4, t9, t9, t4, t5, t5])
+
+
+def mass_matrix_many(q, p):
+    """mass_matrix for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 48 mul, 48 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    t7 = c4*t3
+    t8 = s4*t3
+    t9 = t6*s4*s4
+    t10 = L_3*m_4
+    t11 = L_3*(t7 + t7 + t10)
+    t12 = t6*c4*s4 + L_3*t8
+    t13 = m_3 + m_4
+    t14 = t2 + t7 + t10
+    t15 = t5 + t6 - t9 + t11
+    t16 = t5 + t6 + t11
+    t17 = s3*t8
+    t18 = c3*t14 - t17
+    t19 = c3*t8
+    t20 = s3*t14 + t19
+    t21 = s3*s3
+    t22 = c3*s3
+    t23 = t9 - t15
+    t24 = t21*t23 - t12*(t22 + t22)
+    t25 = t9 - t24
+    t26 = L_2*t13
+    t27 = L_2*(t18 + t18 + t26)
+    t28 = -(c2*(t22*t23 - t12*(1.0 - (t21 + t21)) - L_2*t20) - L_1*c2*(t1 + t18 + t26))
+    t29 = -(s2*(t16 + L_2*t18) + L_1*s2*t20)
+    t30 = t6 + L_3*t7
+    t31 = -(s2*(t30 - L_2*(t17 - c3*t7)) + L_1*s2*(t19 + s3*t7))
+    return _stack([Lcog1*Lcog1*m_1 + t25 - s2*s2*(t25 - (t4 + t16 + t27)) + L_1*(t20 + t20 + L_1*(m_2 + t13)), t28, t29, t31, t28, t4 + t15 + t24 + t27, 0.0, 0.0, t29, 0.0, t16, t30, t31, 0.0, t30, t6], _count, (4, 4))
+
+
+def gravity_many(q, p, g):
+    """gravity for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 55 mul, 28 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = Lcog4*m_4
+    c34 = c3*c4 - s3*s4
+    s34 = s3*c4 + c3*s4
+    t2 = Lcog3*m_3 + L_3*m_4
+    t3 = s3*t2
+    t4 = t1*s34
+    t5 = t4 + t3 + L_1*m_4 + L_1*m_3 + Lcog1*m_1 + L_1*m_2
+    t6 = c3*t2
+    t7 = t1*c34
+    t8 = t7 + L_2*m_4 + Lcog2*m_2 + L_2*m_3 + t6
+    t9 = c1*s2
+    t10 = t6 + t7
+    t11 = t3 + t4
+    t12 = s1*s2
+    return _stack([-(gx*(s1*t5 + t8*t9) - gy*(c1*t5 - t8*t12)), gz*s2*t8 - (gx*t8*s1*c2 - gy*t8*c1*c2), gz*c2*t11 + gx*(c1*t10 + t11*t12) + gy*(s1*t10 - t9*t11), gz*t1*c2*s34 + gx*(t1*c1*c34 + t1*s34*t12) + gy*(t1*s1*c34 - t1*s34*t9)], _count, (4,))
+
+
+def velocity_terms_many(q, qd, p):
+    """velocity_terms for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 94 mul, 59 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, _, _, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = L_1*qd1*qd1
+    t5 = c2*qd1
+    t6 = s2*qd1
+    t7 = qd2*t6
+    t8 = qd2*t5
+    t9 = t6*t6 + qd2*qd2
+    t10 = t5*t6
+    t11 = t8 + t8
+    t12 = t1*t10
+    t13 = L_2*t9
+    t14 = L_2*t10
+    t15 = t4 + L_2*t11
+    t16 = c3*t13 + s3*t15
+    t17 = c3*t15 - s3*t13
+    t18 = c3*t5 - s3*qd2
+    t19 = c3*qd2 + s3*t5
+    t20 = qd3 - t6
+    t21 = s3*t7 - qd3*t18
+    t22 = t19*t19 + t20*t20
+    t23 = t8 + t18*t19
+    t24 = t21 - t18*t20
+    t25 = m_3*t17 + t2*t23
+    t26 = m_3*t14 + t2*t24
+    t27 = t16 + L_3*t22
+    t28 = t17 + L_3*t23
+    t29 = c4*t18 - s4*t19
+    t30 = c4*t19 + s4*t18
+    t31 = qd4 + t20
+    t32 = m_4*(c4*t27 + s4*t28) + t3*(t30*t30 + t31*t31)
+    t33 = m_4*(c4*t28 - s4*t27) + t3*(t8 + t29*t30)
+    t34 = m_4*(t14 + L_3*t24) + t3*(c4*t21 + s4*(c3*t7 + qd3*t19) - qd4*t29 - t29*t31)
+    t35 = Lcog4*t34
+    t36 = Lcog4*t33
+    t37 = s4*t32 + c4*t33
+    t38 = s4*t35
+    t39 = m_3*t16 + t2*t22 + c4*t32 - s4*t33
+    t40 = t25 + t37
+    t41 = t26 + t34
+    t42 = Lcog3*t26 + c4*t35 + L_3*t34
+    t43 = Lcog3*t25 + t36 + L_3*t37
+    return _stack([-(c2*(c3*t38 + s3*t42) - s2*(Lcog2*(m_2*t4 + t1*t11) + t43 + L_2*(s3*t39 + c3*t40)) + L_1*(s2*(t1*t9 + c3*t39 - s3*t40) + c2*(t12 + t41))), -(Lcog2*t12 - (s3*t38 - c3*t42 - L_2*t41)), -t43, -t36], _count, (4,))
+
+
+def inverse_dynamics_many(q, qd, qdd, p, g):
+    """inverse_dynamics for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 113 mul, 74 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = c1*gy - s1*gx
+    t5 = c2*qd1
+    t6 = s2*qd1
+    t7 = qd2*t5
+    t8 = t6*t6 + qd2*qd2
+    t9 = c3*t5 - s3*qd2
+    t10 = c3*qd2 + s3*t5
+    t11 = qd3 - t6
+    t12 = t10*t10 + t11*t11
+    t13 = c4*t9 - s4*t10
+    t14 = c4*t10 + s4*t9
+    t15 = qd4 + t11
+    t16 = c1*gx + s1*gy - L_1*qd1*qd1
+    t17 = t4 + L_1*qdd1
+    t18 = c2*gz - s2*t17
+    t19 = s2*gz + c2*t17
+    t20 = qd2*t6 - c2*qdd1
+    t21 = t7 + s2*qdd1
+    t22 = qdd2 - t5*t6
+    t23 = t7 + t21
+    t24 = m_2*t19 + t1*t22
+    t25 = L_2*t8 + t18
+    t26 = t19 + L_2*t22
+    t27 = t16 - L_2*t23
+    t28 = c3*t25 - s3*t27
+    t29 = c3*t27 + s3*t25
+    t30 = qd3*t9 + c3*qdd2 - s3*t20
+    t31 = qdd3 - t21
+    t32 = t9*t10 - t31
+    t33 = t9*t11 + t30
+    t34 = m_3*t29 - t2*t32
+    t35 = m_3*t26 + t2*t33
+    t36 = L_3*t12 + t28
+    t37 = t29 - L_3*t32
+    t38 = t3*(t14*t14 + t15*t15) + m_4*(c4*t36 - s4*t37)
+    t39 = m_4*(c4*t37 + s4*t36) - t3*(t13*t14 - (qdd4 + t31))
+    t40 = m_4*(t26 + L_3*t33) + t3*(t13*t15 + qd4*t13 + c4*t30 - s4*(qd3*t10 + c3*t20 + s3*qdd2))
+    t41 = Lcog4*t40
+    t42 = Lcog4*t39
+    t43 = s4*t38 - c4*t39
+    t44 = s4*t41
+    t45 = t2*t12 + m_3*t28 + c4*t38 + s4*t39
+    t46 = t34 - t43
+    t47 = t35 + t40
+    t48 = Lcog3*t35 + c4*t41 + L_3*t40
+    t49 = Lcog3*t34 + t42 - L_3*t43
+    return _stack([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + c2*(c3*t44 + s3*t48) - s2*(Lcog2*(m_2*t16 - t1*t23) + t49 - L_2*(s3*t45 - c3*t46)) - L_1*(s2*(t1*t8 + m_2*t18 + c3*t45 + s3*t46) - c2*(t24 + t47)), Lcog2*t24 - (s3*t44 - c3*t48 - L_2*t47), t49, t42], _count, (4,))
+
+
+def forward_dynamics_many(q, qd, tau, p, g):
+    """forward_dynamics for S states: q, qd, tau of shape (S, N), one state per row.
+
+    Operations per state: 187 mul, 134 add, 8 sin/cos, 4 div, 4 sqrt."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _tau = _states(tau, 4, "tau", _count)
+    tau1, tau2, tau3, tau4 = _tau
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    t7 = c4*t3
+    t8 = s4*t3
+    t9 = t6*s4*s4
+    t10 = L_3*m_4
+    t11 = L_3*(t7 + t7 + t10)
+    t12 = t6*c4*s4 + L_3*t8
+    t13 = m_3 + m_4
+    t14 = t2 + t7 + t10
+    t15 = t5 + t6 - t9 + t11
+    t16 = t5 + t6 + t11
+    t17 = s3*t8
+    t18 = c3*t14 - t17
+    t19 = c3*t8
+    t20 = s3*t14 + t19
+    t21 = s3*s3
+    t22 = c3*s3
+    t23 = t9 - t15
+    t24 = t21*t23 - t12*(t22 + t22)
+    t25 = t9 - t24
+    t26 = L_2*t13
+    t27 = L_2*(t18 + t18 + t26)
+    t28 = Lcog1*Lcog1*m_1 + t25 - s2*s2*(t25 - (t4 + t16 + t27)) + L_1*(t20 + t20 + L_1*(m_2 + t13))
+    if not np.all(t28 > 0.0):
+        raise np.linalg.LinAlgError("dneperzperppar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+    t29 = t6 + L_3*t7
+    t30 = c1*gy - s1*gx
+    t31 = c2*gz - s2*t30
+    t32 = c2*t30 + s2*gz
+    t33 = c2*qd1
+    t34 = s2*qd1
+    t35 = qd2*t34
+    t36 = qd2*t33
+    t37 = t34*t34 + qd2*qd2
+    t38 = t33*t34
+    t39 = t36 + t36
+    t40 = c3*t33 - s3*qd2
+    t41 = c3*qd2 + s3*t33
+    t42 = qd3 - t34
+    t43 = s3*t35 - qd3*t40
+    t44 = t41*t41 + t42*t42
+    t45 = t36 + t40*t41
+    t46 = t43 - t40*t42
+    t47 = c4*t40 - s4*t41
+    t48 = c4*t41 + s4*t40
+    t49 = qd4 + t42
+    t50 = c1*gx + s1*gy - L_1*qd1*qd1
+    t51 = m_2*t32 - t1*t38
+    t52 = t31 + L_2*t37
+    t53 = t32 - L_2*t38
+    t54 = L_2*t39 - t50
+    t55 = c3*t52 + s3*t54
+    t56 = c3*t54 - s3*t52
+    t57 = t2*t45 + m_3*t56
+    t58 = t2*t46 - m_3*t53
+    t59 = L_3*t44 + t55
+    t60 = L_3*t45 + t56
+    t61 = t3*(t48*t48 + t49*t49) + m_4*(c4*t59 + s4*t60)
+    t62 = t3*(t36 + t47*t48) + m_4*(c4*t60 - s4*t59)
+    t63 = t3*(c4*t43 + s4*(c3*t35 + qd3*t41) - qd4*t47 - t47*t49) + m_4*(L_3*t46 - t53)
+    t64 = Lcog4*t63
+    t65 = Lcog4*t62
+    t66 = s4*t61 + c4*t62
+    t67 = s4*t64
+    t68 = t2*t44 + m_3*t55 + c4*t61 - s4*t62
+    t69 = t57 + t66
+    t70 = t58 + t63
+    t71 = Lcog3*t58 + c4*t64 + L_3*t63
+    t72 = Lcog3*t57 + t65 + L_3*t66
+    t73 = 1.0/np.sqrt(t28)
+    t74 = (c2*(t22*t23 - t12*(1.0 - (t21 + t21)) - L_2*t20) - L_1*c2*(t1 + t18 + t26))*t73
+    t75 = (s2*(t16 + L_2*t18) + L_1*s2*t20)*t73
+    t76 = (s2*(t29 - L_2*(t17 - c3*t7)) + L_1*s2*(t19 + s3*t7))*t73
+    t77 = t4 + t15 + t24 + t27 - t74*t74
+    if not np.all(t77 > 0.0):
+        raise np.linalg.LinAlgError("dneperzperppar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+    t78 = 1.0/np.sqrt(t77)
+    t79 = t78*t74*t75
+    t80 = t78*t74*t76
+    t81 = t16 - (t75*t75 + t79*t79)
+    if not np.all(t81 > 0.0):
+        raise np.linalg.LinAlgError("dneperzperppar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+    t82 = 1.0/np.sqrt(t81)
+    t83 = t82*(t29 - (t75*t76 + t79*t80))
+    t84 = t6 - (t83*t83 + t76*t76 + t80*t80)
+    if not np.all(t84 > 0.0):
+        raise np.linalg.LinAlgError("dneperzperppar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+    t85 = 1.0/np.sqrt(t84)
+    t86 = (tau1 - (Lcog1*m_1*t30 - (c2*(c3*t67 + s3*t71) - s2*(Lcog2*(t1*t39 - m_2*t50) + t72 + L_2*(s3*t68 + c3*t69)) + L_1*(s2*(m_2*t31 + t1*t37 + c3*t68 - s3*t69) - c2*(t51 - t70)))))*t73
+    t87 = t78*(tau2 - (Lcog2*t51 + s3*t67 - c3*t71 - L_2*t70) + t74*t86)
+    t88 = t82*(tau3 + t72 + t75*t86 + t79*t87)
+    t89 = t85*t85*(tau4 + t65 - (t83*t88 - (t76*t86 + t80*t87)))
+    t90 = t82*(t88 - t83*t89)
+    t91 = t78*(t87 + t79*t90 + t80*t89)
+    return _stack([t73*(t86 + t76*t89 + t74*t91 + t75*t90), t91, t90, t89], _count, (4,))
+
+
+def B_many(q, p):
+    """B for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 171 mul, 118 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, _, _, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t1 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t2 = Lcog4*m_4
+    t3 = Lcog3*t1
+    t4 = Lcog4*t2
+    t5 = L_3*m_4
+    t6 = c3*s3
+    s2x3 = t6 + t6
+    t7 = c2*s2
+    s2x2 = t7 + t7
+    t8 = m_4*L_3*L_3
+    t9 = t8 + t3 + t4
+    t10 = L_2*L_2
+    t11 = s2*s2 - c2*c2
+    t12 = c3*t11
+    t13 = s3*s2x2
+    t14 = t12 - t13
+    t15 = c3*s2x2
+    t16 = s3*t11
+    s2x2m3 = t15 + t16
+    t17 = c3*t14 - s3*s2x2m3
+    s2x2m2x3 = c3*s2x2m3 + s3*t14
+    t18 = t12 + t13
+    s2x23 = t15 - t16
+    t19 = c3*t18 + s3*s2x23
+    s2x22x3 = c3*s2x23 - s3*t18
+    t20 = 2.0*t3
+    t21 = s3*s3 - c3*c3
+    c34 = c3*c4 - s3*s4
+    s34 = s3*c4 + c3*s4
+    t22 = t1 + t5
+    t23 = L_2*t22
+    t24 = 2.0*L_1*t22
+    s2x2m3m4 = c4*s2x2m3 + s4*t14
+    s2x234 = c4*s2x23 - s4*t18
+    t25 = 0.5*t23
+    t26 = c4*t21 + s4*s2x3
+    s2x34 = c4*s2x3 - s4*t21
+    t27 = c4*s2x2
+    t28 = s4*t11
+    s2x24 = t27 - t28
+    s2x2m4 = t27 + t28
+    s2x2m2x3m4 = c4*s2x2m2x3 + s4*t17
+    s2x22x34 = c4*s2x22x3 - s4*t19
+    t29 = c4*t26 + s4*s2x34
+    s2x32x4 = c4*s2x34 - s4*t26
+    t30 = 0.25*t4
+    s2x2m2x3m2x4 = c4*s2x2m2x3m4 + s4*(c4*t17 - s4*s2x2m2x3)
+    s2x22x32x4 = c4*s2x22x34 - s4*(c4*t19 + s4*s2x22x3)
+    t31 = 2.0*t23
+    t32 = Lcog4 + L_3*c4
+    t33 = t3 + t8
+    t34 = Lcog4*L_2*m_4
+    t35 = Lcog4*t5
+    t36 = L_3*s4
+    t37 = 2.0*t8
+    t38 = 0.5*t34
+    t39 = 0.5*t35
+    t40 = 2.0*L_2
+    t41 = 0.25*t33
+    t42 = s2x2m2x3*t41
+    t43 = s2x22x3*t41
+    t44 = t30*s2x2m2x3m2x4
+    t45 = t30*s2x22x32x4
+    t46 = s2x22x34*t39
+    t47 = s2x2m2x3m4*t39
+    t48 = 2.0*Lcog4*L_1*m_4
+    t49 = t21*t33
+    t50 = t4*t29
+    t51 = 2.0*t35
+    t52 = t26*t51
+    t53 = c4*t51
+    t54 = L_3*t26
+    t55 = Lcog4*t29
+    t56 = 2.0*t34
+    t57 = c2*(t52 - (c34*t56 - (t50 + t49 - (t53 + t9 + c3*t31))))
+    t58 = t2*c2*(c34*t40 - (t55 - (t32 - t54)))
+    t59 = s2*s4
+    t60 = c2*c4
+    return _stack([t47 + s2x2m3m4*t34 + t46 + s2x2m4*t39 + s2x24*t39 + s2x234*t34 + t45 + t44 + s2x2m3*t23 + s2x23*t23 + s2x2*0.25*(t37 + 4.0*m_4*t10 + 4.0*m_3*t10 + 4.0*Lcog2*Lcog2*m_2 + t20 + 2.0*t4) + t42 + t43, c34*t48 - (t47 + t44 - (c3*t24 + s2x3*0.25*(t20 + t37) - (t42 - (t46 + t45 + t43 + s2x234*t38 - (s2x2m3m4*t38 + s2x2m3*t25 - (s2x23*t25 - (s34*t34 + s3*t23 - (s2x32x4*0.5*t4 + s2x34*t35)))))))), (c34*8.0*L_1 + s2x32x4*2.0*Lcog4 + s2x34*2.0*L_3 + s2x234*t40 - (s2x2m3m4*t40 + s34*4.0*L_2 + s4*6.0*L_3 + L_3*s2x2m4 - (Lcog4*s2x22x32x4 - (Lcog4*s2x2m2x3m2x4 - (L_3*s2x22x34 + L_3*s2x24 - L_3*s2x2m2x3m4)))))*0.25*t2, -(c2*(t53 + s34*t48 + t52 + t50 + t49 + t9 + s3*t24)), -(t2*c2*(s34*2.0*L_1 + t55 + t32 + t54)), -(s2*(L_1*c34 - (L_2*s34 + t36))*2.0*t2), 0.0, -t57, t58, -(s2x34*t51 + s34*t56 + s3*t31 + s2x3*t33 + t4*s2x32x4), -(t2*(s34*t40 + Lcog4*s2x32x4 + t36 + L_3*s2x34)), 0.0, t57, 0.0, t51*t59, 0.0, 0.0, -(s4*t51), -t58, -(t35*(t59 + t60 + t59 - t60)), 0.0, 0.0, 0.0, 0.0], _count, (4, 6))
+
+
+def C_many(q, p):
+    """C for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 149 mul, 102 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, _, _, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog3*t2
+    t5 = Lcog4*t3
+    t6 = L_3*m_4
+    t7 = c3*s3
+    s2x3 = t7 + t7
+    t8 = c2*s2
+    s2x2 = t8 + t8
+    t9 = m_4*L_3*L_3
+    t10 = L_2*L_2
+    t11 = s2*s2 - c2*c2
+    t12 = c3*t11
+    t13 = s3*s2x2
+    t14 = t12 - t13
+    t15 = c3*s2x2
+    t16 = s3*t11
+    s2x2m3 = t15 + t16
+    t17 = c3*t14 - s3*s2x2m3
+    s2x2m2x3 = c3*s2x2m3 + s3*t14
+    t18 = t12 + t13
+    s2x23 = t15 - t16
+    t19 = c3*t18 + s3*s2x23
+    s2x22x3 = c3*s2x23 - s3*t18
+    t20 = 2.0*t4
+    t21 = s3*s3 - c3*c3
+    c34 = c3*c4 - s3*s4
+    s34 = s3*c4 + c3*s4
+    t22 = t2 + t6
+    t23 = L_2*t22
+    s2x2m3m4 = c4*s2x2m3 + s4*t14
+    s2x234 = c4*s2x23 - s4*t18
+    t24 = 0.5*t23
+    s2x34 = c4*s2x3 - s4*t21
+    t25 = c4*s2x2
+    t26 = s4*t11
+    s2x24 = t25 - t26
+    s2x2m4 = t25 + t26
+    s2x2m2x3m4 = c4*s2x2m2x3 + s4*t17
+    s2x22x34 = c4*s2x22x3 - s4*t19
+    s2x32x4 = c4*s2x34 - s4*(c4*t21 + s4*s2x3)
+    s2x2m2x3m2x4 = c4*s2x2m2x3m4 + s4*(c4*t17 - s4*s2x2m2x3)
+    t27 = 0.125*t5
+    s2x22x32x4 = c4*s2x22x34 - s4*(c4*t19 + s4*s2x22x3)
+    t28 = L_2*m_4
+    t29 = c3*L_1*t22
+    t30 = s3*t23
+    t31 = s2x32x4*0.5*t5
+    t32 = t4 + t9
+    t33 = s2x3*0.5*t32
+    t34 = c34*Lcog4*L_1*m_4
+    t35 = Lcog4*t28
+    t36 = s34*t35
+    t37 = Lcog4*t6
+    t38 = s2x34*t37
+    t39 = L_3*s4
+    t40 = 0.125*t32
+    t41 = s2x2m2x3*t40
+    t42 = s2x22x3*t40
+    t43 = 2.0*t9
+    t44 = t27*s2x22x32x4
+    t45 = s2x2m2x3m2x4*t27
+    t46 = 0.5*t35
+    t47 = 0.25*t37
+    t48 = s2x22x34*t47
+    t49 = s2x2m2x3m4*t47
+    t50 = 0.25*t23
+    t51 = 0.25*t35
+    t52 = s4*t37
+    t53 = 2.0*L_2
+    return _stack([0.0, -(s2*(t38 + t36 + t34 + t33 + t31 + t30 + L_1*(t28 + t1 + L_2*m_3) + t29)), s2*(t36 + t30 - (t29 + t34)), -(t3*s2*(L_1*c34 - (L_2*s34 + t39))), -(t49 + t48 + s2x2m4*t47 + s2x24*t47 + s2x234*t46 + s2x2m3m4*t46 + t45 + t44 + s2x2m3*t24 + s2x23*t24 + s2x2*0.125*(t43 + 4.0*m_4*t10 + 4.0*m_3*t10 + 4.0*Lcog2*t1 + t20 + 2.0*t5) + t41 + t42), 0.0, 0.0, 0.0, -(s2x234*t51 - (s2x2m3m4*t51 - (s2x34*0.5*t37 + t34 - (s34*t46 + s2x2m3*t50 - (s2x32x4*0.25*t5 + s2x23*t50 + t29 - (s3*t24 - (s2x3*0.125*(t20 + t43) - (t49 - (t48 - (t45 - (t44 - (t41 - t42)))))))))))), t38 + t36 + t33 + t30 + t31, 0.0, -t52, -((c34*8.0*L_1 + s2x32x4*2.0*Lcog4 + s2x34*2.0*L_3 + s2x234*t53 - (s2x2m3m4*t53 + s34*4.0*L_2 + s4*6.0*L_3 + L_3*s2x2m4 - (Lcog4*s2x22x32x4 - (Lcog4*s2x2m2x3m2x4 - (L_3*s2x22x34 + L_3*s2x24 - L_3*s2x2m2x3m4)))))*0.125*t3), (s34*t53 + Lcog4*s2x32x4 + t39 + L_3*s2x34)*0.5*t3, t52, 0.0], _count, (4, 4))
+
+
+def regressor_many(q, qd, qdd, k, g):
+    """regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 164 mul, 107 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, L_2, L_3 = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gy - s1*gx
+    t2 = c2*qd1
+    t3 = s2*qd1
+    t4 = qd2*t3
+    t5 = qd2*t2
+    t6 = t3*t3 + qd2*qd2
+    t7 = t2*t3
+    t8 = c3*t2 - s3*qd2
+    t9 = c3*qd2 + s3*t2
+    t10 = qd3 - t3
+    t11 = t9*t9 + t10*t10
+    t12 = t8*t9
+    t13 = t8*t10
+    t14 = t9*t10
+    t15 = c4*t8 - s4*t9
+    t16 = c4*t9 + s4*t8
+    t17 = qd4 + t10
+    t18 = t16*t16 + t17*t17
+    t19 = t15*t16
+    t20 = -t19
+    t21 = t15*t17
+    t22 = t16*t17
+    t23 = t4 - c2*qdd1
+    t24 = t5 + s2*qdd1
+    t25 = qdd2 - t7
+    t26 = qd3*t8 + c3*qdd2 - s3*t23
+    t27 = qdd3 - t24
+    t28 = t12 - t27
+    t29 = t13 + t26
+    t30 = qd4*t15 + c4*t26 - s4*(qd3*t9 + c3*t23 + s3*qdd2)
+    t31 = qdd4 + t27
+    t32 = t19 - t31
+    t33 = t21 + t30
+    t34 = c1*gx + s1*gy - qd1*qd1*L_1
+    t35 = t1 + qdd1*L_1
+    t36 = c2*gz - s2*t35
+    t37 = s2*gz + c2*t35
+    t38 = t36 + t6*L_2
+    t39 = t37 + t25*L_2
+    t40 = t34 - (t5 + t24)*L_2
+    t41 = c3*t38 - s3*t40
+    t42 = c3*t40 + s3*t38
+    t43 = t41 + t11*L_3
+    t44 = t42 - t28*L_3
+    t45 = t39 + t29*L_3
+    t46 = c4*t43 - s4*t44
+    t47 = c4*t44 + s4*t43
+    t48 = c2*t4
+    t49 = c3*t14
+    t50 = s3*t14
+    t51 = c4*t46 + s4*t47
+    t52 = s4*t46 - c4*t47
+    t53 = L_3*t45
+    t54 = L_3*t52
+    t55 = c4*t18 - s4*t32
+    t56 = s4*t18 + c4*t32
+    t57 = s4*t45
+    t58 = c4*t45 + t33*L_3
+    t59 = t47 - L_3*t56
+    t60 = c4*t22
+    t61 = t60 + s4*t30
+    t62 = s4*t22
+    t63 = t62 - c4*t30
+    t64 = t60 - s4*t21
+    t65 = t62 + c4*t21
+    return _stack([0.0, t1, 0.0, qdd1, -(L_1*(s2*t36 - c2*t37)), -(s2*t34 + L_1*(s2*t6 - c2*t25)), t48 + s2*t24, -(t48 - s2*t5), s2*L_2*(s3*t41 - c3*t42) - L_1*(s2*(c3*t41 + s3*t42) - c2*t39), c2*s3*t39 - s2*(t42 - L_2*(s3*t11 + c3*t28)) - L_1*(s2*(c3*t11 - s3*t28) - c2*t29), c2*(t49 + s3*t26) + s2*t12, -(c2*(t49 - s3*t13) + s2*t27), c2*s3*t53 + s2*(t54 + L_2*(s3*t51 + c3*t52)) - L_1*(s2*(c3*t51 - s3*t52) - c2*t45), c2*(c3*t57 + s3*t58) - s2*(t59 - L_2*(s3*t55 + c3*t56)) - L_1*(s2*(c3*t55 - s3*t56) - c2*t33), c2*(c3*t61 - s3*t63) + s2*t19, -(c2*(c3*t64 - s3*t65) + s2*t31), 0.0, 0.0, 0.0, 0.0, 0.0, t37, -t7, qdd2, L_2*t39, c3*t39 + t29*L_2, -(t50 - c3*t26), t50 + c3*t13, c3*t53 + L_2*t45, -(s3*t57 - c3*t58 - t33*L_2), -(s3*t61 + c3*t63), s3*t64 + c3*t65, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t42, -t12, t27, -t54, t59, t20, t31, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t47, t20, t31], _count, (4, 16))
+
+
+def base_regressor_many(q, qd, qdd, k, g):
+    """base_regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 130 mul, 90 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, L_2, L_3 = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gy - s1*gx
+    t2 = c2*qd1
+    t3 = s2*qd1
+    t4 = qd2*t3
+    t5 = qd2*t2
+    t6 = t3*t3 + qd2*qd2
+    t7 = t2*t3
+    t8 = c3*t2 - s3*qd2
+    t9 = c3*qd2 + s3*t2
+    t10 = qd3 - t3
+    t11 = t9*t9 + t10*t10
+    t12 = t8*t9
+    t13 = t8*t10
+    t14 = t9*t10
+    t15 = c4*t8 - s4*t9
+    t16 = c4*t9 + s4*t8
+    t17 = qd4 + t10
+    t18 = t16*t16 + t17*t17
+    t19 = t15*t16
+    t20 = -t19
+    t21 = t15*t17
+    t22 = t16*t17
+    t23 = t4 - c2*qdd1
+    t24 = t5 + s2*qdd1
+    t25 = qdd2 - t7
+    t26 = qd3*t8 + c3*qdd2 - s3*t23
+    t27 = qdd3 - t24
+    t28 = t12 - t27
+    t29 = t13 + t26
+    t30 = qd4*t15 + c4*t26 - s4*(qd3*t9 + c3*t23 + s3*qdd2)
+    t31 = qdd4 + t27
+    t32 = t19 - t31
+    t33 = t21 + t30
+    t34 = c1*gx + s1*gy - qd1*qd1*L_1
+    t35 = t1 + qdd1*L_1
+    t36 = s2*gz + c2*t35
+    t37 = c2*gz - s2*t35 + t6*L_2
+    t38 = t36 + t25*L_2
+    t39 = t34 - (t5 + t24)*L_2
+    t40 = c3*t39 + s3*t37
+    t41 = t38 + t29*L_3
+    t42 = c4*(t40 - t28*L_3) + s4*(c3*t37 - s3*t39 + t11*L_3)
+    t43 = c2*t4
+    t44 = c3*t14
+    t45 = s3*t14
+    t46 = c4*t18 - s4*t32
+    t47 = s4*t18 + c4*t32
+    t48 = s4*t41
+    t49 = c4*t41 + t33*L_3
+    t50 = t42 - L_3*t47
+    t51 = c4*t22
+    t52 = t51 + s4*t30
+    t53 = s4*t22
+    t54 = t53 - c4*t30
+    t55 = t51 - s4*t21
+    t56 = t53 + c4*t21
+    return _stack([t1, qdd1, -(s2*t34 + L_1*(s2*t6 - c2*t25)), t43 + s2*t24, -(t43 - s2*t5), c2*s3*t38 - s2*(t40 - L_2*(s3*t11 + c3*t28)) - L_1*(s2*(c3*t11 - s3*t28) - c2*t29), c2*(t44 + s3*t26) + s2*t12, -(c2*(t44 - s3*t13) + s2*t27), c2*(c3*t48 + s3*t49) - s2*(t50 - L_2*(s3*t46 + c3*t47)) - L_1*(s2*(c3*t46 - s3*t47) - c2*t33), c2*(c3*t52 - s3*t54) + s2*t19, -(c2*(c3*t55 - s3*t56) + s2*t31), 0.0, 0.0, t36, -t7, qdd2, c3*t38 + t29*L_2, -(t45 - c3*t26), t45 + c3*t13, -(s3*t48 - c3*t49 - t33*L_2), -(s3*t52 + c3*t54), s3*t55 + c3*t56, 0.0, 0.0, 0.0, 0.0, 0.0, t40, -t12, t27, t50, t20, t31, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t42, t20, t31], _count, (4, 11))

@@ -88,6 +88,23 @@ def _parameters(p, names=None, label="p"):
     return _vector(p, len(names), label)
 
 
+def _states(x, n, name, count=None):
+    """x as n columns of S states: an array (or nested sequence) of shape (S, n), one state per row."""
+    values = np.asarray(x, dtype=float)
+    if values.ndim != 2 or values.shape[1] != n or (count is not None and values.shape[0] != count):
+        rows = "S" if count is None else str(count)
+        raise ValueError(f"{name}: expected an array of shape ({rows}, {n}), got shape {values.shape}")
+    return values.T
+
+
+def _stack(values, count, shape):
+    """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
+    out = np.empty((count, len(values)))
+    for i, value in enumerate(values):
+        out[:, i] = value
+    return out.reshape((count, *shape))
+
+
 def mass_matrix(q, p):
     """The mass matrix M(q), N x N.
 
@@ -939,3 +956,866 @@ def base_parameters(p):
     t8 = m_4*t7 + Lcog2*t2 + m_3*t7
     t9 = Lcog3*t3 + m_4*L_3*L_3
     return np.array([L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t6 + m_3*t6 + Lcog1*t1 + m_2*t6, L_2*m_4 + t2 + L_2*m_3, t8, t8, t3 + L_3*m_4, t9, t9, t4, t5, t5])
+
+
+def mass_matrix_many(q, p):
+    """mass_matrix for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 57 mul, 48 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    t7 = c4*t3
+    t8 = s4*t3
+    t9 = t6*s4*s4
+    t10 = L_3*m_4
+    t11 = L_3*(t7 + t7 + t10)
+    t12 = t6*c4*s4 + L_3*t8
+    t13 = m_3 + m_4
+    t14 = t2 + t7 + t10
+    t15 = t5 + t6 + t11
+    t16 = t5 + t6 - t9 + t11
+    t17 = c3*t14
+    t18 = s3*t14
+    t19 = t9 - t15
+    t20 = s3*s3*t19
+    t21 = t9 - t20
+    t22 = c3*t12
+    t23 = s3*t12
+    t24 = -t23
+    t25 = L_2*t13
+    t26 = L_2*(t17 + t17 + t25)
+    t27 = c2*s2
+    t28 = -(c2*(c3*s3*t19 - L_2*t18) - s2*t23 - L_1*(c2*(t1 + t17 + t25) + s2*t8))
+    t29 = c2*t22 - s2*(t16 + L_2*t17) - L_1*s2*t18
+    t30 = t6 + L_3*t7
+    t31 = -(c3*t30 + L_2*t7)
+    t32 = -(c2*s3*t30 - s2*L_2*s3*t8 + L_1*(s2*c3*t8 + c2*t7))
+    return _stack([Lcog1*Lcog1*m_1 + t21 - (s2*s2*(t21 - (t4 + t16 + t26)) + (t22 + L_2*t8)*(t27 + t27)) + L_1*(t18 + t18 + L_1*(m_2 + t13)), t28, t29, t32, t28, t4 + t15 + t20 + t26, t24, t31, t29, t24, t16, 0.0, t32, t31, 0.0, t6], _count, (4, 4))
+
+
+def gravity_many(q, p, g):
+    """gravity for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 56 mul, 32 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gx + s1*gy
+    t2 = c1*gy - s1*gx
+    t3 = c2*gz - s2*t2
+    t4 = c2*t2 + s2*gz
+    t5 = m_2*t4
+    t6 = c3*t3 - s3*t1
+    t7 = c3*t1 + s3*t3
+    t8 = m_3*t7
+    t9 = m_3*t4
+    t10 = m_4*(c4*t6 + s4*t4)
+    t11 = m_4*(c4*t4 - s4*t6)
+    t12 = m_4*t7
+    t13 = Lcog4*t12
+    t14 = Lcog4*t11
+    t15 = s4*t10 + c4*t11
+    t16 = s4*t13
+    t17 = m_3*t6 + c4*t10 - s4*t11
+    t18 = t8 + t12
+    t19 = t9 + t15
+    t20 = Lcog3*t9 + t14 + L_3*t15
+    t21 = Lcog3*t8 + c4*t13 + L_3*t12
+    return _stack([Lcog1*m_1*t2 + c2*(c3*t16 + s3*t20) - s2*(Lcog2*m_2*t1 + t21 - L_2*(s3*t17 - c3*t18)) - L_1*(s2*(m_2*t3 + c3*t17 + s3*t18) - c2*(t5 + t19)), Lcog2*t5 - (s3*t16 - c3*t20 - L_2*t19), t21, -t14], _count, (4,))
+
+
+def velocity_terms_many(q, qd, p):
+    """velocity_terms for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 94 mul, 58 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, _, _, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = L_1*qd1*qd1
+    t5 = c2*qd1
+    t6 = s2*qd1
+    t7 = qd2*t6
+    t8 = qd2*t5
+    t9 = t6*t6 + qd2*qd2
+    t10 = t5*t6
+    t11 = t8 + t8
+    t12 = t1*t10
+    t13 = L_2*t9
+    t14 = L_2*t10
+    t15 = t4 + L_2*t11
+    t16 = c3*t13 + s3*t15
+    t17 = c3*t15 - s3*t13
+    t18 = c3*t5 - s3*qd2
+    t19 = c3*qd2 + s3*t5
+    t20 = qd3 - t6
+    t21 = s3*t7 - qd3*t18
+    t22 = t19*t19 + t20*t20
+    t23 = t8 + t18*t19
+    t24 = t21 - t18*t20
+    t25 = m_3*t17 + t2*t23
+    t26 = m_3*t14 + t2*t24
+    t27 = t16 + L_3*t22
+    t28 = t14 + L_3*t24
+    t29 = c4*t18 - s4*t20
+    t30 = c4*t20 + s4*t18
+    t31 = qd4 - t19
+    t32 = m_4*(c4*t27 - s4*t28) + t3*(t30*t30 + t31*t31)
+    t33 = m_4*(c4*t28 + s4*t27) + t3*(t21 - t29*t30)
+    t34 = m_4*(t17 + L_3*t23) + t3*(c4*t8 + s4*(c3*t7 + qd3*t19) - qd4*t29 - t29*t31)
+    t35 = Lcog4*t34
+    t36 = Lcog4*t33
+    t37 = s4*t32 - c4*t33
+    t38 = s4*t35
+    t39 = m_3*t16 + t2*t22 + c4*t32 + s4*t33
+    t40 = t25 + t34
+    t41 = t26 - t37
+    t42 = Lcog3*t26 + t36 - L_3*t37
+    t43 = Lcog3*t25 + c4*t35 + L_3*t34
+    return _stack([-(c2*(c3*t38 + s3*t42) - s2*(Lcog2*(m_2*t4 + t1*t11) + t43 + L_2*(s3*t39 + c3*t40)) + L_1*(s2*(t1*t9 + c3*t39 - s3*t40) + c2*(t12 + t41))), -(Lcog2*t12 - (s3*t38 - c3*t42 - L_2*t41)), -t43, t36], _count, (4,))
+
+
+def inverse_dynamics_many(q, qd, qdd, p, g):
+    """inverse_dynamics for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 113 mul, 75 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = c1*gy - s1*gx
+    t5 = c2*qd1
+    t6 = s2*qd1
+    t7 = qd2*t5
+    t8 = t6*t6 + qd2*qd2
+    t9 = c3*t5 - s3*qd2
+    t10 = c3*qd2 + s3*t5
+    t11 = qd3 - t6
+    t12 = t10*t10 + t11*t11
+    t13 = c4*t9 - s4*t11
+    t14 = c4*t11 + s4*t9
+    t15 = qd4 - t10
+    t16 = c1*gx + s1*gy - L_1*qd1*qd1
+    t17 = t4 + L_1*qdd1
+    t18 = c2*gz - s2*t17
+    t19 = s2*gz + c2*t17
+    t20 = qd2*t6 - c2*qdd1
+    t21 = t7 + s2*qdd1
+    t22 = qdd2 - t5*t6
+    t23 = t7 + t21
+    t24 = m_2*t19 + t1*t22
+    t25 = L_2*t8 + t18
+    t26 = t19 + L_2*t22
+    t27 = t16 - L_2*t23
+    t28 = c3*t25 - s3*t27
+    t29 = c3*t27 + s3*t25
+    t30 = qd3*t9 + c3*qdd2 - s3*t20
+    t31 = qdd3 - t21
+    t32 = t9*t10 - t31
+    t33 = t9*t11 + t30
+    t34 = m_3*t29 - t2*t32
+    t35 = m_3*t26 + t2*t33
+    t36 = L_3*t12 + t28
+    t37 = t26 + L_3*t33
+    t38 = t3*(t14*t14 + t15*t15) + m_4*(c4*t36 + s4*t37)
+    t39 = m_4*(c4*t37 - s4*t36) + t3*(t13*t14 - (qdd4 - t30))
+    t40 = m_4*(t29 - L_3*t32) + t3*(t13*t15 + qd4*t13 + c4*t31 - s4*(qd3*t10 + c3*t20 + s3*qdd2))
+    t41 = Lcog4*t40
+    t42 = Lcog4*t39
+    t43 = s4*t38 + c4*t39
+    t44 = s4*t41
+    t45 = t2*t12 + m_3*t28 + c4*t38 - s4*t39
+    t46 = t34 + t40
+    t47 = t35 + t43
+    t48 = Lcog3*t35 + t42 + L_3*t43
+    t49 = Lcog3*t34 + c4*t41 + L_3*t40
+    return _stack([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + c2*(c3*t44 + s3*t48) - s2*(Lcog2*(m_2*t16 - t1*t23) + t49 - L_2*(s3*t45 - c3*t46)) - L_1*(s2*(t1*t8 + m_2*t18 + c3*t45 + s3*t46) - c2*(t24 + t47)), Lcog2*t24 - (s3*t44 - c3*t48 - L_2*t47), t49, -t42], _count, (4,))
+
+
+def forward_dynamics_many(q, qd, tau, p, g):
+    """forward_dynamics for S states: q, qd, tau of shape (S, N), one state per row.
+
+    Operations per state: 196 mul, 134 add, 8 sin/cos, 4 div, 4 sqrt."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _tau = _states(tau, 4, "tau", _count)
+    tau1, tau2, tau3, tau4 = _tau
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    t7 = c4*t3
+    t8 = s4*t3
+    t9 = t6*s4*s4
+    t10 = L_3*m_4
+    t11 = L_3*(t7 + t7 + t10)
+    t12 = t6*c4*s4 + L_3*t8
+    t13 = m_3 + m_4
+    t14 = t2 + t7 + t10
+    t15 = t5 + t6 + t11
+    t16 = t5 + t6 - t9 + t11
+    t17 = c3*t14
+    t18 = s3*t14
+    t19 = t9 - t15
+    t20 = s3*s3*t19
+    t21 = t9 - t20
+    t22 = c3*t12
+    t23 = s3*t12
+    t24 = L_2*t13
+    t25 = L_2*(t17 + t17 + t24)
+    t26 = c2*s2
+    t27 = Lcog1*Lcog1*m_1 + t21 - (s2*s2*(t21 - (t4 + t16 + t25)) + (t22 + L_2*t8)*(t26 + t26)) + L_1*(t18 + t18 + L_1*(m_2 + t13))
+    if not np.all(t27 > 0.0):
+        raise np.linalg.LinAlgError("dneperzperpperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+    t28 = t6 + L_3*t7
+    t29 = c1*gy - s1*gx
+    t30 = c2*gz - s2*t29
+    t31 = c2*t29 + s2*gz
+    t32 = c2*qd1
+    t33 = s2*qd1
+    t34 = qd2*t33
+    t35 = qd2*t32
+    t36 = t33*t33 + qd2*qd2
+    t37 = t32*t33
+    t38 = t35 + t35
+    t39 = c3*t32 - s3*qd2
+    t40 = c3*qd2 + s3*t32
+    t41 = qd3 - t33
+    t42 = s3*t34 - qd3*t39
+    t43 = t40*t40 + t41*t41
+    t44 = t35 + t39*t40
+    t45 = t42 - t39*t41
+    t46 = c4*t39 - s4*t41
+    t47 = c4*t41 + s4*t39
+    t48 = qd4 - t40
+    t49 = c1*gx + s1*gy - L_1*qd1*qd1
+    t50 = m_2*t31 - t1*t37
+    t51 = t30 + L_2*t36
+    t52 = t31 - L_2*t37
+    t53 = L_2*t38 - t49
+    t54 = c3*t51 + s3*t53
+    t55 = c3*t53 - s3*t51
+    t56 = t2*t44 + m_3*t55
+    t57 = t2*t45 - m_3*t52
+    t58 = L_3*t43 + t54
+    t59 = L_3*t45 - t52
+    t60 = t3*(t47*t47 + t48*t48) + m_4*(c4*t58 - s4*t59)
+    t61 = t3*(t42 - t46*t47) + m_4*(c4*t59 + s4*t58)
+    t62 = t3*(c4*t35 + s4*(c3*t34 + qd3*t40) - qd4*t46 - t46*t48) + m_4*(L_3*t44 + t55)
+    t63 = Lcog4*t62
+    t64 = Lcog4*t61
+    t65 = s4*t60 - c4*t61
+    t66 = s4*t63
+    t67 = t2*t43 + m_3*t54 + c4*t60 + s4*t61
+    t68 = t56 + t62
+    t69 = t57 - t65
+    t70 = Lcog3*t57 + t64 - L_3*t65
+    t71 = Lcog3*t56 + c4*t63 + L_3*t62
+    t72 = 1.0/np.sqrt(t27)
+    t73 = (c2*(c3*s3*t19 - L_2*t18) - s2*t23 - L_1*(c2*(t1 + t17 + t24) + s2*t8))*t72
+    t74 = (c2*t22 - s2*(t16 + L_2*t17) - L_1*s2*t18)*t72
+    t75 = (c2*s3*t28 - s2*L_2*s3*t8 + L_1*(s2*c3*t8 + c2*t7))*t72
+    t76 = t4 + t15 + t20 + t25 - t73*t73
+    if not np.all(t76 > 0.0):
+        raise np.linalg.LinAlgError("dneperzperpperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+    t77 = 1.0/np.sqrt(t76)
+    t78 = t77*(t23 - t73*t74)
+    t79 = t77*(c3*t28 + L_2*t7 + t73*t75)
+    t80 = t16 - (t74*t74 + t78*t78)
+    if not np.all(t80 > 0.0):
+        raise np.linalg.LinAlgError("dneperzperpperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+    t81 = 1.0/np.sqrt(t80)
+    t82 = t81*(t74*t75 - t78*t79)
+    t83 = t6 - (t82*t82 + t75*t75 + t79*t79)
+    if not np.all(t83 > 0.0):
+        raise np.linalg.LinAlgError("dneperzperpperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+    t84 = 1.0/np.sqrt(t83)
+    t85 = (tau1 - (Lcog1*m_1*t29 - (c2*(c3*t66 + s3*t70) - s2*(Lcog2*(t1*t38 - m_2*t49) + t71 + L_2*(s3*t67 + c3*t68)) + L_1*(s2*(m_2*t30 + t1*t36 + c3*t67 - s3*t68) - c2*(t50 - t69)))))*t72
+    t86 = t77*(tau2 - (Lcog2*t50 + s3*t66 - c3*t70 - L_2*t69) + t73*t85)
+    t87 = t81*(tau3 + t71 - (t74*t85 - t78*t86))
+    t88 = t84*t84*(tau4 - t64 - (t82*t87 - (t75*t85 + t79*t86)))
+    t89 = t81*(t87 - t82*t88)
+    t90 = t77*(t86 + t78*t89 + t79*t88)
+    return _stack([t72*(t85 + t75*t88 + t73*t90 - t74*t89), t90, t89, t88], _count, (4,))
+
+
+def B_many(q, p):
+    """B for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 302 mul, 234 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, _, _, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t1 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t2 = Lcog4*m_4
+    t3 = Lcog3*t1
+    t4 = Lcog4*t2
+    t5 = c4*s4
+    s2x4 = t5 + t5
+    t6 = L_3*m_4
+    t7 = c3*s3
+    s2x3 = t7 + t7
+    t8 = c2*s2
+    s2x2 = t8 + t8
+    t9 = L_2*L_2
+    t10 = m_4*L_3*L_3
+    t11 = 0.5*t4
+    t12 = t11 + t3 + t10
+    t13 = 2.0*t4
+    t14 = 4.0*t3
+    t15 = s2*s2 - c2*c2
+    t16 = c3*t15
+    t17 = s3*s2x2
+    t18 = t16 - t17
+    t19 = c3*s2x2
+    t20 = s3*t15
+    s2x2m3 = t19 + t20
+    t21 = c3*t18 - s3*s2x2m3
+    s2x2m2x3 = c3*s2x2m3 + s3*t18
+    t22 = t16 + t17
+    s2x23 = t19 - t20
+    t23 = c3*t22 + s3*s2x23
+    s2x22x3 = c3*s2x23 - s3*t22
+    t24 = 4.0*t4
+    t25 = 8.0*t3
+    t26 = s3*s3 - c3*c3
+    t27 = c3*c4
+    t28 = s3*s4
+    c34 = t27 - t28
+    t29 = s3*c4
+    t30 = c3*s4
+    s34 = t29 + t30
+    c3m4 = t27 + t28
+    s3m4 = t29 - t30
+    t31 = t1 + t6
+    t32 = L_2*t31
+    t33 = 2.0*L_1*t31
+    t34 = c4*t15
+    t35 = s4*s2x2
+    t36 = c4*s2x2
+    t37 = s4*t15
+    s2x2m4 = t36 + t37
+    s2x2m2x4 = c4*s2x2m4 + s4*(t34 - t35)
+    s2x24 = t36 - t37
+    s2x22x4 = c4*s2x24 - s4*(t34 + t35)
+    t38 = 0.5*t32
+    t39 = c4*t26
+    t40 = s4*s2x3
+    t41 = t39 + t40
+    t42 = c4*s2x3
+    t43 = s4*t26
+    s2x34 = t42 - t43
+    t44 = t39 - t40
+    s2x3m4 = t42 + t43
+    t45 = c4*t18
+    t46 = s4*s2x2m3
+    t47 = c4*s2x2m3
+    t48 = s4*t18
+    s2x2m3m4 = t47 + t48
+    t49 = t2*(L_2 + L_3)
+    t50 = 0.25*t49
+    t51 = c4*t22
+    t52 = s4*s2x23
+    t53 = c4*s2x23
+    t54 = s4*t22
+    s2x23m4 = t53 + t54
+    s2x234 = t53 - t54
+    t55 = t2*(L_2 - L_3)
+    t56 = 0.25*t55
+    s2x2m34 = t47 - t48
+    t57 = 2.0*L_2
+    t58 = c4*t21
+    t59 = s4*s2x2m2x3
+    t60 = c4*s2x2m2x3
+    t61 = s4*t21
+    s2x2m2x3m4 = t60 + t61
+    s2x2m2x34 = t60 - t61
+    t62 = c4*t23
+    t63 = s4*s2x22x3
+    t64 = c4*s2x22x3
+    t65 = s4*t23
+    s2x22x34 = t64 - t65
+    s2x22x3m4 = t64 + t65
+    s2x2m3m2x4 = c4*s2x2m3m4 + s4*(t45 - t46)
+    t66 = 0.125*t4
+    s2x23m2x4 = c4*s2x23m4 + s4*(t51 - t52)
+    t67 = c4*t44 - s4*s2x3m4
+    s2x3m2x4 = c4*s2x3m4 + s4*t44
+    t68 = 0.0625*t4
+    t69 = c4*t41 + s4*s2x34
+    s2x32x4 = c4*s2x34 - s4*t41
+    s2x2m2x3m2x4 = c4*s2x2m2x3m4 + s4*(t58 - t59)
+    s2x2m2x32x4 = c4*s2x2m2x34 - s4*(t58 + t59)
+    s2x22x3m2x4 = c4*s2x22x3m4 + s4*(t62 - t63)
+    s2x22x32x4 = c4*s2x22x34 - s4*(t62 + t63)
+    t70 = s4*s4 - c4*c4
+    s2x232x4 = c4*s2x234 - s4*(t51 + t52)
+    s2x2m32x4 = c4*s2x2m34 - s4*(t45 + t46)
+    t71 = 2.0*L_3
+    t72 = Lcog4*s2x4 + s4*t71
+    t73 = t11*t70
+    t74 = c2*c3
+    t75 = 2.0*t32
+    t76 = 0.25*t4
+    t77 = 4.0*L_3
+    t78 = Lcog4*L_1*m_4
+    t79 = 4.0*t10
+    t80 = t79 + t13 + t14
+    t81 = Lcog4*L_2*m_4
+    t82 = 0.5*t81
+    t83 = Lcog4*t6
+    t84 = 0.5*t83
+    t85 = 8.0*t10
+    t86 = t13 + t14 + t79
+    t87 = 0.25*t83
+    t88 = 4.0*L_2
+    t89 = t77 - t88
+    t90 = 8.0*L_2
+    t91 = t77 + t88
+    t92 = 16.0*L_1
+    t93 = 6.0*Lcog4
+    t94 = 4.0*Lcog4
+    t95 = 2.0*Lcog4
+    t96 = 0.0625*t80
+    t97 = s2x22x3*t96
+    t98 = t68*s2x2m2x3m2x4
+    t99 = t68*s2x2m2x32x4
+    t100 = t68*s2x22x3m2x4
+    t101 = t68*s2x22x32x4
+    t102 = 0.375*t4
+    t103 = 0.5*t49
+    t104 = 0.5*t55
+    t105 = s2x2m2x3m4*t87
+    t106 = s2x2m2x34*t87
+    t107 = s2x22x34*t87
+    t108 = s2x22x3m4*t87
+    t109 = t67*t76
+    t110 = t69*t76
+    t111 = t41*t83
+    t112 = t44*t83
+    t113 = c4*2.0*t83
+    t114 = c4*t71 + Lcog4 - Lcog4*t70
+    t115 = t2*s3*t114
+    t116 = Lcog4*t69
+    t117 = Lcog4*t67
+    t118 = 4.0*L_1
+    t119 = t44*t71
+    t120 = t41*t71
+    t121 = t116 - t117
+    t122 = 0.25*t2
+    t123 = 1.0 + t70
+    t124 = 0.25*t80
+    t125 = c2*(t112 + t111 - (c3m4*t81 + c34*t81 - (t110 + t109 + t26*t124 - (t113 + c3*t75 + t12 - t73)))) - t2*s2*c3*t72
+    t126 = c3m4*t88
+    t127 = c34*t88
+    t128 = t4*t123*s2*s3
+    t129 = t2*s2*t72 + t2*t74*t114
+    return _stack([t108 + t107 + t106 + t105 + s2x2m3m4*t103 + s2x2m4*0.5*t2*(L_3 + t57) + s2x24*0.5*t2*(L_3 - t57) + s2x2m34*t104 + s2x234*t104 + s2x23m4*t103 + s2x22x4*t102 + s2x2m2x4*t102 + t101 + t100 + t99 + s2x23m2x4*t76 + t98 - (s2x2m32x4*t76 + s2x232x4*t76 - (s2x2m3m2x4*t76 + s2x2m3*t32 + s2x23*t32 + s2x2*0.0625*(t85 + 16.0*m_4*t9 + 16.0*m_3*t9 + 16.0*Lcog2*Lcog2*m_2 - (t24 - t25)) + s2x2m2x3*t96 + t97)), -(t105 + t106 + s3m4*t82 + s34*t82 - (c3m4*t78 + c34*t78 - (t98 + t99 + t66*s2x232x4 - (c3*t33 - (s3*t32 - (s2x3*0.0625*(t85 + t24 + t25) - (s2x2m2x3*0.0625*t86 - (t108 + t107 + t101 + t100 + t97 - (s2x2m3m4*t50 + t56*s2x2m34 - (s2x234*t56 + t50*s2x23m4 + t66*s2x2m32x4 - (s2x2m3m2x4*t66 - (t66*s2x23m2x4 - (s2x2m3*t38 - (s2x23*t38 + s2x3m4*t84 + s2x34*t84 + t66*s2x3m2x4 + t66*s2x32x4)))))))))))))), -((s4*24.0*L_3 + c3m4*t92 + s34*t90 + s2x2m2x4*t93 + s2x2m32x4*t94 + s2x232x4*t94 + s2x23m2x4*t94 + s2x4*t94 + s2x3m4*t77 + s2x3m2x4*t95 + s2x22x3m4*t71 - (s2x32x4*t95 + s2x22x34*t71 + s2x2m2x34*t71 - (s2x2m2x3m4*t71 + s2x2m3m2x4*t94 - (s2x34*t77 + s2x22x4*t93 + s3m4*t90 + c34*t92 - (s2x2m3m4*t91 - (Lcog4*s2x22x32x4 + Lcog4*s2x2m2x32x4 - (Lcog4*s2x2m2x3m2x4 + s2x2m4*(t77 + t90) + s2x23m4*t91 - (s2x24*(t77 - t90) - (s2x2m34*t89 + Lcog4*s2x22x3m2x4 + s2x234*t89)))))))))*0.0625*t2), -(c2*(t113 + t112 + t111 + s3m4*t78 + s34*t78 + t110 + t109 + t26*0.25*t86 - (t73 - (t12 + s3*t33)))), s2*(t115 + c4*2.0*t78) + t122*c2*(s3m4*t118 - (t120 - (t119 - (s34*t118 + t121)))), -(t2*s2*(L_2*s3m4 + L_1*c34 - (L_2*s34 + t72 + L_1*c3m4)) + t4*t74*t123), 0.0, -t125, t122*c2*(t127 - (t126 + t120 - (t119 - t121))) - t128, -(s2x3m4*t83 + s2x34*t83 + s3m4*t81 + s34*t81 + s2x32x4*t76 + s2x3m2x4*t76 + s2x3*t124 + s3*t75), -(t122*(s2x34*t71 + s4*t77 + s34*t88 + Lcog4*s2x32x4 - (s2x4*t95 + s2x3m4*t71 + Lcog4*s2x3m2x4 + s3m4*t88))), t4*s3*t123, t125, 0.0, t129, 0.0, -t115, -(t2*t72), t128 - t122*c2*(t119 + t127 + t117 - (t126 + t116 + t120)), -t129, 0.0, t115, 0.0, 0.0], _count, (4, 6))
+
+
+def C_many(q, p):
+    """C for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 266 mul, 196 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, _, _, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog3*t2
+    t5 = Lcog4*t3
+    t6 = c4*s4
+    s2x4 = t6 + t6
+    t7 = L_3*m_4
+    t8 = c3*s3
+    s2x3 = t8 + t8
+    t9 = c2*s2
+    s2x2 = t9 + t9
+    t10 = L_2*L_2
+    t11 = m_4*L_3*L_3
+    t12 = 2.0*t5
+    t13 = 4.0*t4
+    t14 = s2*s2 - c2*c2
+    t15 = c3*t14
+    t16 = s3*s2x2
+    t17 = t15 - t16
+    t18 = c3*s2x2
+    t19 = s3*t14
+    s2x2m3 = t18 + t19
+    t20 = c3*t17 - s3*s2x2m3
+    s2x2m2x3 = c3*s2x2m3 + s3*t17
+    t21 = t15 + t16
+    s2x23 = t18 - t19
+    t22 = c3*t21 + s3*s2x23
+    s2x22x3 = c3*s2x23 - s3*t21
+    t23 = 4.0*t5
+    t24 = 8.0*t4
+    t25 = s3*s3 - c3*c3
+    t26 = c3*c4
+    t27 = s3*s4
+    c34 = t26 - t27
+    t28 = s3*c4
+    t29 = c3*s4
+    s34 = t28 + t29
+    c3m4 = t26 + t27
+    s3m4 = t28 - t29
+    t30 = t2 + t7
+    t31 = L_2*t30
+    t32 = c4*t14
+    t33 = s4*s2x2
+    t34 = c4*s2x2
+    t35 = s4*t14
+    s2x2m4 = t34 + t35
+    s2x2m2x4 = c4*s2x2m4 + s4*(t32 - t33)
+    t36 = 0.1875*t5
+    s2x24 = t34 - t35
+    s2x22x4 = c4*s2x24 - s4*(t32 + t33)
+    t37 = 0.5*t31
+    t38 = c4*t25
+    t39 = s4*s2x3
+    t40 = c4*s2x3
+    t41 = s4*t25
+    s2x34 = t40 - t41
+    s2x3m4 = t40 + t41
+    t42 = c4*t17
+    t43 = s4*s2x2m3
+    t44 = c4*s2x2m3
+    t45 = s4*t17
+    s2x2m3m4 = t44 + t45
+    t46 = t3*(L_2 + L_3)
+    t47 = 0.25*t46
+    t48 = c4*t21
+    t49 = s4*s2x23
+    t50 = c4*s2x23
+    t51 = s4*t21
+    s2x23m4 = t50 + t51
+    s2x234 = t50 - t51
+    t52 = t3*(L_2 - L_3)
+    t53 = 0.25*t52
+    s2x2m34 = t44 - t45
+    t54 = 2.0*L_2
+    t55 = c4*t20
+    t56 = s4*s2x2m2x3
+    t57 = c4*s2x2m2x3
+    t58 = s4*t20
+    s2x2m2x3m4 = t57 + t58
+    s2x2m2x34 = t57 - t58
+    t59 = c4*t22
+    t60 = s4*s2x22x3
+    t61 = c4*s2x22x3
+    t62 = s4*t22
+    s2x22x34 = t61 - t62
+    s2x22x3m4 = t61 + t62
+    s2x2m3m2x4 = c4*s2x2m3m4 + s4*(t42 - t43)
+    t63 = 0.125*t5
+    s2x23m2x4 = c4*s2x23m4 + s4*(t48 - t49)
+    s2x3m2x4 = c4*s2x3m4 + s4*(t38 - t39)
+    t64 = 0.0625*t5
+    s2x32x4 = c4*s2x34 - s4*(t38 + t39)
+    s2x2m2x3m2x4 = c4*s2x2m2x3m4 + s4*(t55 - t56)
+    t65 = 0.03125*t5
+    s2x2m2x32x4 = c4*s2x2m2x34 - s4*(t55 + t56)
+    s2x22x3m2x4 = c4*s2x22x3m4 + s4*(t59 - t60)
+    s2x22x32x4 = c4*s2x22x34 - s4*(t59 + t60)
+    s2x232x4 = c4*s2x234 - s4*(t48 + t49)
+    s2x2m32x4 = c4*s2x2m34 - s4*(t42 + t43)
+    t66 = 2.0*L_3
+    t67 = Lcog4*s2x4 + s4*t66
+    t68 = 0.5*t3
+    t69 = s3*t67
+    t70 = L_2*m_4
+    t71 = c3*L_1*t30
+    t72 = s3*t31
+    t73 = t63*s2x3m2x4
+    t74 = t63*s2x32x4
+    t75 = c4*t3 + t30
+    t76 = 4.0*L_3
+    t77 = Lcog4*L_1*m_4
+    t78 = 4.0*t11
+    t79 = t78 + t12 + t13
+    t80 = s2x3*0.125*t79
+    t81 = 0.5*t77
+    t82 = c34*t81
+    t83 = c3m4*t81
+    t84 = Lcog4*t70
+    t85 = 0.5*t84
+    t86 = s34*t85
+    t87 = s3m4*t85
+    t88 = Lcog4*t7
+    t89 = 0.5*t88
+    t90 = s2x34*t89
+    t91 = s2x3m4*t89
+    t92 = 0.03125*t79
+    t93 = s2x22x3*t92
+    t94 = 8.0*t11
+    t95 = t65*s2x2m2x32x4
+    t96 = t65*s2x22x3m2x4
+    t97 = t65*s2x22x32x4
+    t98 = s2x2m2x3m2x4*t65
+    t99 = 0.125*t88
+    t100 = s2x2m2x34*t99
+    t101 = s2x22x34*t99
+    t102 = s2x22x3m4*t99
+    t103 = s2x2m2x3m4*t99
+    t104 = 0.25*t31
+    t105 = 0.25*t88
+    t106 = 0.125*t46
+    t107 = 0.125*t52
+    t108 = 0.25*t84
+    t109 = 4.0*L_2
+    t110 = t76 - t109
+    t111 = 8.0*L_2
+    t112 = t76 + t109
+    t113 = 16.0*L_1
+    t114 = 6.0*Lcog4
+    t115 = 4.0*Lcog4
+    t116 = 2.0*Lcog4
+    return _stack([0.0, c2*(t68*t69 + s4*t77) - s2*(t91 + t90 + t87 + t86 + t83 + t82 + t80 + t74 + t73 + t72 + L_1*(t70 + t1 + L_2*m_3) + t71), -(s2*(L_1*c3*t75 - L_2*s3*t75) + t68*c2*t69), t3*c2*s4*(L_1 + L_3*s3) + t3*(L_2*s3 - L_1*c3)*s2*c4, -(t103 + s2x2m3m4*t47 + t102 + t101 + t100 + s2x2m4*0.25*t3*(L_3 + t54) + s2x24*0.25*t3*(L_3 - t54) + t53*s2x2m34 + s2x234*t53 + t47*s2x23m4 + t98 - (t63*s2x2m32x4 + t63*s2x232x4 - (s2x2m3m2x4*t63 + t97 + t96 + t95 + t63*s2x23m2x4 + s2x2m3*t37 + s2x23*t37 + t36*s2x22x4 + s2x2m2x4*t36 + s2x2*0.03125*(t94 + 16.0*m_4*t10 + 16.0*m_3*t10 + 16.0*Lcog2*t1 - (t23 - t24)) + s2x2m2x3*t92 + t93))), 0.0, -(t68*c3*t67), t3*s4*(L_2 + L_3*c3), s3m4*t108 + s34*t108 + s2x2m34*t107 - (s2x234*t107 + s2x23m4*t106 - (s2x2m3m4*t106 - (s2x3m4*t105 + s2x34*t105 + t83 + t82 - (t64*s2x232x4 + s2x2m3*t104 - (t64*s2x2m32x4 + s2x23m2x4*t64 - (s2x2m3m2x4*t64 - (t64*s2x32x4 + s2x3m2x4*t64 + s2x23*t104 + t71 - (s3*t37 - (s2x3*0.03125*(t94 + t23 + t24) - (s2x2m2x3*0.03125*(t12 + t13 + t78) + t103 - (t102 + t101 - (t100 + t98 - (t97 + t96 + t93 - t95))))))))))))), t91 + t90 + t87 + t86 + t80 + t74 + t72 + t73, 0.0, 0.0, (s4*24.0*L_3 + c3m4*t113 + s34*t111 + s2x2m2x4*t114 + s2x2m32x4*t115 + s2x232x4*t115 + s2x23m2x4*t115 + s2x4*t115 + s2x3m4*t76 + s2x3m2x4*t116 + s2x22x3m4*t66 - (s2x32x4*t116 + s2x22x34*t66 + s2x2m2x34*t66 - (s2x2m2x3m4*t66 + s2x2m3m2x4*t115 - (s2x34*t76 + s2x22x4*t114 + s3m4*t111 + c34*t113 - (s2x2m3m4*t112 - (Lcog4*s2x22x32x4 + Lcog4*s2x2m2x32x4 - (Lcog4*s2x2m2x3m2x4 + s2x2m4*(t76 + t111) + s2x23m4*t112 - (s2x24*(t76 - t111) - (s2x2m34*t110 + Lcog4*s2x22x3m2x4 + s2x234*t110)))))))))*0.03125*t3, (s4*t76 + s34*t109 + s2x34*t66 - (s2x4*t116 + s2x3m4*t66 + s3m4*t109 - (Lcog4*s2x32x4 - Lcog4*s2x3m2x4)))*0.125*t3, t67*t68, 0.0], _count, (4, 4))
+
+
+def regressor_many(q, qd, qdd, k, g):
+    """regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 164 mul, 108 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, L_2, L_3 = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gy - s1*gx
+    t2 = c2*qd1
+    t3 = s2*qd1
+    t4 = qd2*t3
+    t5 = qd2*t2
+    t6 = t3*t3 + qd2*qd2
+    t7 = t2*t3
+    t8 = c3*t2 - s3*qd2
+    t9 = c3*qd2 + s3*t2
+    t10 = qd3 - t3
+    t11 = t9*t9 + t10*t10
+    t12 = t8*t9
+    t13 = t8*t10
+    t14 = t9*t10
+    t15 = c4*t8 - s4*t10
+    t16 = c4*t10 + s4*t8
+    t17 = qd4 - t9
+    t18 = t16*t16 + t17*t17
+    t19 = t15*t16
+    t20 = t15*t17
+    t21 = t16*t17
+    t22 = t4 - c2*qdd1
+    t23 = t5 + s2*qdd1
+    t24 = qdd2 - t7
+    t25 = qd3*t8 + c3*qdd2 - s3*t22
+    t26 = qdd3 - t23
+    t27 = t12 - t26
+    t28 = t13 + t25
+    t29 = qd4*t15 + c4*t26 - s4*(qd3*t9 + c3*t22 + s3*qdd2)
+    t30 = qdd4 - t25
+    t31 = t19 - t30
+    t32 = t20 + t29
+    t33 = c1*gx + s1*gy - qd1*qd1*L_1
+    t34 = t1 + qdd1*L_1
+    t35 = c2*gz - s2*t34
+    t36 = s2*gz + c2*t34
+    t37 = t35 + t6*L_2
+    t38 = t36 + t24*L_2
+    t39 = t33 - (t5 + t23)*L_2
+    t40 = c3*t37 - s3*t39
+    t41 = c3*t39 + s3*t37
+    t42 = t40 + t11*L_3
+    t43 = t41 - t27*L_3
+    t44 = t38 + t28*L_3
+    t45 = c4*t42 + s4*t44
+    t46 = c4*t44 - s4*t42
+    t47 = c2*t4
+    t48 = c3*t14
+    t49 = s3*t14
+    t50 = c4*t45 - s4*t46
+    t51 = s4*t45 + c4*t46
+    t52 = L_3*t51
+    t53 = L_3*t43
+    t54 = c4*t18 - s4*t31
+    t55 = s4*t18 + c4*t31
+    t56 = s4*t43
+    t57 = t46 + L_3*t55
+    t58 = c4*t43 + t32*L_3
+    t59 = c4*t21
+    t60 = t59 + s4*t29
+    t61 = s4*t21
+    t62 = t61 - c4*t29
+    t63 = t59 - s4*t20
+    t64 = t61 + c4*t20
+    return _stack([0.0, t1, 0.0, qdd1, -(L_1*(s2*t35 - c2*t36)), -(s2*t33 + L_1*(s2*t6 - c2*t24)), t47 + s2*t23, -(t47 - s2*t5), s2*L_2*(s3*t40 - c3*t41) - L_1*(s2*(c3*t40 + s3*t41) - c2*t38), c2*s3*t38 - s2*(t41 - L_2*(s3*t11 + c3*t27)) - L_1*(s2*(c3*t11 - s3*t27) - c2*t28), c2*(t48 + s3*t25) + s2*t12, -(c2*(t48 - s3*t13) + s2*t26), c2*s3*t52 - s2*(t53 - L_2*(s3*t50 - c3*t43)) - L_1*(s2*(c3*t50 + s3*t43) - c2*t51), c2*(c3*t56 + s3*t57) - s2*(t58 - L_2*(s3*t54 - c3*t32)) - L_1*(s2*(c3*t54 + s3*t32) - c2*t55), c2*(c3*t60 + s3*t19) + s2*t62, -(c2*(c3*t63 + s3*t30) + s2*t64), 0.0, 0.0, 0.0, 0.0, 0.0, t36, -t7, qdd2, L_2*t38, c3*t38 + t28*L_2, -(t49 - c3*t25), t49 + c3*t13, c3*t52 + L_2*t51, -(s3*t56 - c3*t57 - L_2*t55), -(s3*t60 - c3*t19), s3*t63 - c3*t30, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t41, -t12, t26, t53, t58, -t62, t64, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t46, -t19, t30], _count, (4, 16))
+
+
+def base_regressor_many(q, qd, qdd, k, g):
+    """base_regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 130 mul, 92 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, L_2, L_3 = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gy - s1*gx
+    t2 = c2*qd1
+    t3 = s2*qd1
+    t4 = qd2*t3
+    t5 = qd2*t2
+    t6 = t3*t3 + qd2*qd2
+    t7 = t2*t3
+    t8 = c3*t2 - s3*qd2
+    t9 = c3*qd2 + s3*t2
+    t10 = qd3 - t3
+    t11 = t9*t9 + t10*t10
+    t12 = t8*t9
+    t13 = t8*t10
+    t14 = t9*t10
+    t15 = c4*t8 - s4*t10
+    t16 = c4*t10 + s4*t8
+    t17 = qd4 - t9
+    t18 = t16*t16 + t17*t17
+    t19 = t15*t16
+    t20 = t15*t17
+    t21 = t16*t17
+    t22 = t4 - c2*qdd1
+    t23 = t5 + s2*qdd1
+    t24 = qdd2 - t7
+    t25 = qd3*t8 + c3*qdd2 - s3*t22
+    t26 = qdd3 - t23
+    t27 = t12 - t26
+    t28 = t13 + t25
+    t29 = qd4*t15 + c4*t26 - s4*(qd3*t9 + c3*t22 + s3*qdd2)
+    t30 = qdd4 - t25
+    t31 = t19 - t30
+    t32 = t20 + t29
+    t33 = c1*gx + s1*gy - qd1*qd1*L_1
+    t34 = t1 + qdd1*L_1
+    t35 = s2*gz + c2*t34
+    t36 = c2*gz - s2*t34 + t6*L_2
+    t37 = t35 + t24*L_2
+    t38 = t33 - (t5 + t23)*L_2
+    t39 = c3*t38 + s3*t36
+    t40 = t39 - t27*L_3
+    t41 = c4*(t37 + t28*L_3) - s4*(c3*t36 - s3*t38 + t11*L_3)
+    t42 = c2*t4
+    t43 = c3*t14
+    t44 = s3*t14
+    t45 = c4*t18 - s4*t31
+    t46 = s4*t18 + c4*t31
+    t47 = s4*t40
+    t48 = t41 + L_3*t46
+    t49 = c4*t40 + t32*L_3
+    t50 = c4*t21
+    t51 = t50 + s4*t29
+    t52 = s4*t21
+    t53 = t52 - c4*t29
+    t54 = t50 - s4*t20
+    t55 = t52 + c4*t20
+    return _stack([t1, qdd1, -(s2*t33 + L_1*(s2*t6 - c2*t24)), t42 + s2*t23, -(t42 - s2*t5), c2*s3*t37 - s2*(t39 - L_2*(s3*t11 + c3*t27)) - L_1*(s2*(c3*t11 - s3*t27) - c2*t28), c2*(t43 + s3*t25) + s2*t12, -(c2*(t43 - s3*t13) + s2*t26), c2*(c3*t47 + s3*t48) - s2*(t49 - L_2*(s3*t45 - c3*t32)) - L_1*(s2*(c3*t45 + s3*t32) - c2*t46), c2*(c3*t51 + s3*t19) + s2*t53, -(c2*(c3*t54 + s3*t30) + s2*t55), 0.0, 0.0, t35, -t7, qdd2, c3*t37 + t28*L_2, -(t44 - c3*t25), t44 + c3*t13, -(s3*t47 - c3*t48 - L_2*t46), -(s3*t51 - c3*t19), s3*t54 - c3*t30, 0.0, 0.0, 0.0, 0.0, 0.0, t39, -t12, t26, t49, -t53, t55, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t41, -t19, t30], _count, (4, 11))

@@ -88,6 +88,23 @@ def _parameters(p, names=None, label="p"):
     return _vector(p, len(names), label)
 
 
+def _states(x, n, name, count=None):
+    """x as n columns of S states: an array (or nested sequence) of shape (S, n), one state per row."""
+    values = np.asarray(x, dtype=float)
+    if values.ndim != 2 or values.shape[1] != n or (count is not None and values.shape[0] != count):
+        rows = "S" if count is None else str(count)
+        raise ValueError(f"{name}: expected an array of shape ({rows}, {n}), got shape {values.shape}")
+    return values.T
+
+
+def _stack(values, count, shape):
+    """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
+    out = np.empty((count, len(values)))
+    for i, value in enumerate(values):
+        out[:, i] = value
+    return out.reshape((count, *shape))
+
+
 def mass_matrix(q, p):
     """The mass matrix M(q), N x N.
 
@@ -920,3 +937,847 @@ def base_parameters(p):
     t8 = m_4*t7 + Lcog2*t2 + m_3*t7
     t9 = Lcog3*t3 + m_4*L_3*L_3
     return np.array([L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t6 + m_3*t6 + Lcog1*t1 + m_2*t6, L_2*m_4 + t2 + L_2*m_3, t8, t8, t3 + L_3*m_4, t9, t9, t4, t5, t5])
+
+
+def mass_matrix_many(q, p):
+    """mass_matrix for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 65 mul, 54 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    t7 = c4*t3
+    t8 = s4*t3
+    t9 = t6*s4*s4
+    t10 = t6*c4*s4
+    t11 = L_3*m_4
+    t12 = L_3*t11
+    t13 = L_3*t8
+    t14 = L_3*t7
+    t15 = m_3 + m_4
+    t16 = t2 + t11
+    t17 = t5 + t6 - t9 + t12
+    t18 = t5 + t9 + t12
+    t19 = c3*t16 - s3*t8
+    t20 = s3*t16 + c3*t8
+    t21 = s3*s3
+    t22 = c3*s3
+    t23 = t6 - t17
+    t24 = t21*t23 - t13*(t22 + t22)
+    t25 = t6 - t24
+    t26 = c3*t14 - s3*t10
+    t27 = s3*t14 + c3*t10
+    t28 = L_2*t15
+    t29 = L_2*(t19 + t19 + t28)
+    t30 = c2*s2
+    t31 = -(c2*(t22*t23 - t13*(1.0 - (t21 + t21)) - L_2*t20) + s2*t27 - L_1*(c2*(t1 + t19 + t28) - s2*t7))
+    t32 = -(c2*t26 + s2*(t18 + L_2*t19) + L_1*s2*t20)
+    t33 = s3*t6 - c3*t13 - L_2*t8
+    t34 = -(c2*(c3*t6 + s3*t13) + s2*(t14 + L_2*c3*t7) + L_1*(s2*s3*t7 + c2*t8))
+    return _stack([Lcog1*Lcog1*m_1 + t25 - (s2*s2*(t25 - (t4 + t18 + t29)) - (t26 + L_2*t7)*(t30 + t30)) + L_1*(t20 + t20 + L_1*(m_2 + t15)), t31, t32, t34, t31, t4 + t17 + t24 + t29, t27, t33, t32, t27, t18, t14, t34, t33, t14, t6], _count, (4, 4))
+
+
+def gravity_many(q, p, g):
+    """gravity for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 56 mul, 31 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gx + s1*gy
+    t2 = c1*gy - s1*gx
+    t3 = c2*gz - s2*t2
+    t4 = c2*t2 + s2*gz
+    t5 = m_2*t4
+    t6 = c3*t3 - s3*t1
+    t7 = c3*t1 + s3*t3
+    t8 = m_3*t7
+    t9 = m_3*t4
+    t10 = m_4*(c4*t4 + s4*t7)
+    t11 = m_4*(c4*t7 - s4*t4)
+    t12 = m_4*t6
+    t13 = Lcog4*t12
+    t14 = Lcog4*t11
+    t15 = c4*t10 - s4*t11
+    t16 = s4*t10 + c4*t11
+    t17 = m_3*t6 + t12
+    t18 = t8 + t16
+    t19 = t9 + t15
+    t20 = Lcog3*t9 + c4*t13 + L_3*t15
+    t21 = Lcog3*t8 + s4*t13 + L_3*t16
+    return _stack([Lcog1*m_1*t2 - (c2*(c3*t14 - s3*t20) + s2*(Lcog2*m_2*t1 + t21 - L_2*(s3*t17 - c3*t18)) + L_1*(s2*(m_2*t3 + c3*t17 + s3*t18) - c2*(t5 + t19))), Lcog2*t5 + s3*t14 + c3*t20 + L_2*t19, t21, t14], _count, (4,))
+
+
+def velocity_terms_many(q, qd, p):
+    """velocity_terms for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 94 mul, 58 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, _, _, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = L_1*qd1*qd1
+    t5 = c2*qd1
+    t6 = s2*qd1
+    t7 = qd2*t6
+    t8 = qd2*t5
+    t9 = t6*t6 + qd2*qd2
+    t10 = t5*t6
+    t11 = t8 + t8
+    t12 = t1*t10
+    t13 = L_2*t9
+    t14 = L_2*t10
+    t15 = t4 + L_2*t11
+    t16 = c3*t13 + s3*t15
+    t17 = c3*t15 - s3*t13
+    t18 = c3*t5 - s3*qd2
+    t19 = c3*qd2 + s3*t5
+    t20 = qd3 - t6
+    t21 = s3*t7 - qd3*t18
+    t22 = t19*t19 + t20*t20
+    t23 = t8 + t18*t19
+    t24 = t21 - t18*t20
+    t25 = m_3*t17 + t2*t23
+    t26 = m_3*t14 + t2*t24
+    t27 = t17 + L_3*t23
+    t28 = t14 + L_3*t24
+    t29 = c4*t20 - s4*t19
+    t30 = c4*t19 + s4*t20
+    t31 = qd4 - t18
+    t32 = m_4*(c4*t28 + s4*t27) + t3*(t30*t30 + t31*t31)
+    t33 = m_4*(c4*t27 - s4*t28) - t3*(c3*t7 + qd3*t19 - t29*t30)
+    t34 = m_4*(t16 + L_3*t22) - t3*(c4*t21 + s4*t8 - qd4*t29 - t29*t31)
+    t35 = Lcog4*t34
+    t36 = Lcog4*t33
+    t37 = c4*t32 - s4*t33
+    t38 = s4*t32 + c4*t33
+    t39 = m_3*t16 + t2*t22 + t34
+    t40 = t25 + t38
+    t41 = t26 + t37
+    t42 = Lcog3*t26 - (c4*t35 - L_3*t37)
+    t43 = Lcog3*t25 - (s4*t35 - L_3*t38)
+    return _stack([c2*(c3*t36 - s3*t42) + s2*(Lcog2*(m_2*t4 + t1*t11) + t43 + L_2*(s3*t39 + c3*t40)) - L_1*(s2*(t1*t9 + c3*t39 - s3*t40) + c2*(t12 + t41)), -(Lcog2*t12 + s3*t36 + c3*t42 + L_2*t41), -t43, -t36], _count, (4,))
+
+
+def inverse_dynamics_many(q, qd, qdd, p, g):
+    """inverse_dynamics for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 113 mul, 74 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = c1*gy - s1*gx
+    t5 = c2*qd1
+    t6 = s2*qd1
+    t7 = qd2*t5
+    t8 = t6*t6 + qd2*qd2
+    t9 = c3*t5 - s3*qd2
+    t10 = c3*qd2 + s3*t5
+    t11 = qd3 - t6
+    t12 = t10*t10 + t11*t11
+    t13 = c4*t11 - s4*t10
+    t14 = c4*t10 + s4*t11
+    t15 = qd4 - t9
+    t16 = c1*gx + s1*gy - L_1*qd1*qd1
+    t17 = t4 + L_1*qdd1
+    t18 = c2*gz - s2*t17
+    t19 = s2*gz + c2*t17
+    t20 = qd2*t6 - c2*qdd1
+    t21 = t7 + s2*qdd1
+    t22 = qdd2 - t5*t6
+    t23 = t7 + t21
+    t24 = m_2*t19 + t1*t22
+    t25 = L_2*t8 + t18
+    t26 = t19 + L_2*t22
+    t27 = t16 - L_2*t23
+    t28 = c3*t25 - s3*t27
+    t29 = c3*t27 + s3*t25
+    t30 = qd3*t9 + c3*qdd2 - s3*t20
+    t31 = qdd3 - t21
+    t32 = t9*t10 - t31
+    t33 = t9*t11 + t30
+    t34 = m_3*t29 - t2*t32
+    t35 = m_3*t26 + t2*t33
+    t36 = t29 - L_3*t32
+    t37 = t26 + L_3*t33
+    t38 = t3*(t14*t14 + t15*t15) - m_4*(c4*t37 + s4*t36)
+    t39 = m_4*(c4*t36 - s4*t37) - t3*(t13*t14 - (qdd4 + qd3*t10 + c3*t20 + s3*qdd2))
+    t40 = m_4*(L_3*t12 + t28) + t3*(t13*t15 + qd4*t13 + c4*t30 + s4*t31)
+    t41 = Lcog4*t40
+    t42 = Lcog4*t39
+    t43 = c4*t38 + s4*t39
+    t44 = s4*t38 - c4*t39
+    t45 = t2*t12 + m_3*t28 + t40
+    t46 = t34 - t44
+    t47 = t35 - t43
+    t48 = Lcog3*t35 + c4*t41 - L_3*t43
+    t49 = Lcog3*t34 + s4*t41 - L_3*t44
+    return _stack([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) - (c2*(c3*t42 - s3*t48) + s2*(Lcog2*(m_2*t16 - t1*t23) + t49 - L_2*(s3*t45 - c3*t46)) + L_1*(s2*(t1*t8 + m_2*t18 + c3*t45 + s3*t46) - c2*(t24 + t47))), Lcog2*t24 + s3*t42 + c3*t48 + L_2*t47, t49, t42], _count, (4,))
+
+
+def forward_dynamics_many(q, qd, tau, p, g):
+    """forward_dynamics for S states: q, qd, tau of shape (S, N), one state per row.
+
+    Operations per state: 204 mul, 142 add, 8 sin/cos, 4 div, 4 sqrt."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _tau = _states(tau, 4, "tau", _count)
+    tau1, tau2, tau3, tau4 = _tau
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    t7 = c4*t3
+    t8 = s4*t3
+    t9 = t6*s4*s4
+    t10 = t6*c4*s4
+    t11 = L_3*m_4
+    t12 = L_3*t11
+    t13 = L_3*t8
+    t14 = L_3*t7
+    t15 = m_3 + m_4
+    t16 = t2 + t11
+    t17 = t5 + t6 - t9 + t12
+    t18 = t5 + t9 + t12
+    t19 = c3*t16 - s3*t8
+    t20 = s3*t16 + c3*t8
+    t21 = s3*s3
+    t22 = c3*s3
+    t23 = t6 - t17
+    t24 = t21*t23 - t13*(t22 + t22)
+    t25 = t6 - t24
+    t26 = c3*t14 - s3*t10
+    t27 = s3*t14 + c3*t10
+    t28 = L_2*t15
+    t29 = L_2*(t19 + t19 + t28)
+    t30 = c2*s2
+    t31 = Lcog1*Lcog1*m_1 + t25 - (s2*s2*(t25 - (t4 + t18 + t29)) - (t26 + L_2*t7)*(t30 + t30)) + L_1*(t20 + t20 + L_1*(m_2 + t15))
+    if not np.all(t31 > 0.0):
+        raise np.linalg.LinAlgError("dneperzperpperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+    t32 = c1*gy - s1*gx
+    t33 = c2*gz - s2*t32
+    t34 = c2*t32 + s2*gz
+    t35 = c2*qd1
+    t36 = s2*qd1
+    t37 = qd2*t36
+    t38 = qd2*t35
+    t39 = t36*t36 + qd2*qd2
+    t40 = t35*t36
+    t41 = t38 + t38
+    t42 = c3*t35 - s3*qd2
+    t43 = c3*qd2 + s3*t35
+    t44 = qd3 - t36
+    t45 = s3*t37 - qd3*t42
+    t46 = t43*t43 + t44*t44
+    t47 = t38 + t42*t43
+    t48 = t45 - t42*t44
+    t49 = c4*t44 - s4*t43
+    t50 = c4*t43 + s4*t44
+    t51 = qd4 - t42
+    t52 = c1*gx + s1*gy - L_1*qd1*qd1
+    t53 = m_2*t34 - t1*t40
+    t54 = t33 + L_2*t39
+    t55 = t34 - L_2*t40
+    t56 = L_2*t41 - t52
+    t57 = c3*t54 + s3*t56
+    t58 = c3*t56 - s3*t54
+    t59 = t2*t47 + m_3*t58
+    t60 = t2*t48 - m_3*t55
+    t61 = L_3*t47 + t58
+    t62 = L_3*t48 - t55
+    t63 = t3*(t50*t50 + t51*t51) + m_4*(c4*t62 + s4*t61)
+    t64 = t3*(c3*t37 + qd3*t43 - t49*t50) - m_4*(c4*t61 - s4*t62)
+    t65 = t3*(c4*t45 + s4*t38 - qd4*t49 - t49*t51) - m_4*(L_3*t46 + t57)
+    t66 = Lcog4*t65
+    t67 = Lcog4*t64
+    t68 = c4*t63 + s4*t64
+    t69 = s4*t63 - c4*t64
+    t70 = t2*t46 + m_3*t57 - t65
+    t71 = t59 + t69
+    t72 = t60 + t68
+    t73 = Lcog3*t60 + c4*t66 + L_3*t68
+    t74 = Lcog3*t59 + s4*t66 + L_3*t69
+    t75 = 1.0/np.sqrt(t31)
+    t76 = (c2*(t22*t23 - t13*(1.0 - (t21 + t21)) - L_2*t20) + s2*t27 - L_1*(c2*(t1 + t19 + t28) - s2*t7))*t75
+    t77 = (c2*t26 + s2*(t18 + L_2*t19) + L_1*s2*t20)*t75
+    t78 = (c2*(c3*t6 + s3*t13) + s2*(t14 + L_2*c3*t7) + L_1*(s2*s3*t7 + c2*t8))*t75
+    t79 = t4 + t17 + t24 + t29 - t76*t76
+    if not np.all(t79 > 0.0):
+        raise np.linalg.LinAlgError("dneperzperpperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+    t80 = 1.0/np.sqrt(t79)
+    t81 = t80*(t27 - t76*t77)
+    t82 = t80*(s3*t6 - c3*t13 - L_2*t8 - t76*t78)
+    t83 = t18 - (t77*t77 + t81*t81)
+    if not np.all(t83 > 0.0):
+        raise np.linalg.LinAlgError("dneperzperpperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+    t84 = 1.0/np.sqrt(t83)
+    t85 = t84*(t14 - (t77*t78 + t81*t82))
+    t86 = t6 - (t85*t85 + t78*t78 + t82*t82)
+    if not np.all(t86 > 0.0):
+        raise np.linalg.LinAlgError("dneperzperpperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+    t87 = 1.0/np.sqrt(t86)
+    t88 = (tau1 - (Lcog1*m_1*t32 - (c2*(c3*t67 + s3*t73) - s2*(Lcog2*(t1*t41 - m_2*t52) + t74 + L_2*(s3*t70 + c3*t71)) + L_1*(s2*(m_2*t33 + t1*t39 + c3*t70 - s3*t71) - c2*(t53 - t72)))))*t75
+    t89 = t80*(tau2 - (Lcog2*t53 + s3*t67 - c3*t73 - L_2*t72) + t76*t88)
+    t90 = t84*(tau3 + t74 + t77*t88 - t81*t89)
+    t91 = t87*t87*(tau4 - t67 - (t85*t90 - (t78*t88 - t82*t89)))
+    t92 = t84*(t90 - t85*t91)
+    t93 = t80*(t89 - (t81*t92 + t82*t91))
+    return _stack([t75*(t88 + t78*t91 + t76*t93 + t77*t92), t93, t92, t91], _count, (4,))
+
+
+def B_many(q, p):
+    """B for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 297 mul, 227 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, _, _, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t1 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t2 = Lcog4*m_4
+    t3 = Lcog3*t1
+    t4 = Lcog4*t2
+    t5 = c4*s4
+    s2x4 = t5 + t5
+    t6 = L_3*m_4
+    t7 = t1 + t6
+    t8 = c3*s3
+    s2x3 = t8 + t8
+    t9 = c2*s2
+    s2x2 = t9 + t9
+    t10 = L_2*L_2
+    t11 = m_4*L_3*L_3
+    t12 = 0.5*t4
+    t13 = t12 + t3 + t11
+    t14 = s3*s3 - c3*c3
+    t15 = s2*s2 - c2*c2
+    t16 = c3*t15
+    t17 = s3*s2x2
+    t18 = t16 - t17
+    t19 = c3*s2x2
+    t20 = s3*t15
+    s2x2m3 = t19 + t20
+    t21 = c3*t18 - s3*s2x2m3
+    s2x2m2x3 = c3*s2x2m3 + s3*t18
+    t22 = t16 + t17
+    s2x23 = t19 - t20
+    t23 = c3*t22 + s3*s2x23
+    s2x22x3 = c3*s2x23 - s3*t22
+    t24 = c3*c4
+    t25 = s3*s4
+    c34 = t24 - t25
+    t26 = s3*c4
+    t27 = c3*s4
+    s34 = t26 + t27
+    t28 = L_2*t7
+    t29 = c4*t15
+    t30 = s4*s2x2
+    t31 = t29 + t30
+    t32 = c4*s2x2
+    t33 = s4*t15
+    t34 = t29 - t30
+    c3m4 = t24 + t25
+    s3m4 = t26 - t27
+    t35 = 2.0*L_1*t7
+    t36 = 0.5*t28
+    t37 = c4*t18
+    t38 = s4*s2x2m3
+    t39 = t37 - t38
+    t40 = c4*s2x2m3
+    t41 = s4*t18
+    s2x2m3m4 = t40 + t41
+    t42 = c4*t22
+    t43 = s4*s2x23
+    t44 = t42 + t43
+    t45 = c4*s2x23
+    t46 = s4*t22
+    s2x234 = t45 - t46
+    t47 = c4*t14
+    t48 = s4*s2x3
+    t49 = t47 + t48
+    t50 = c4*s2x3
+    t51 = s4*t14
+    s2x34 = t50 - t51
+    t52 = c4*s2x2m2x3
+    t53 = s4*t21
+    s2x2m2x3m4 = t52 + t53
+    t54 = c4*s2x22x3
+    t55 = s4*t23
+    s2x22x34 = t54 - t55
+    t56 = s4*s4 - c4*c4
+    t57 = 0.125*t4
+    t58 = c4*t39 - s4*s2x2m3m4
+    t59 = t42 - t43
+    s2x23m4 = t45 + t46
+    t60 = c4*t59 - s4*s2x23m4
+    t61 = t37 + t38
+    s2x2m34 = t40 - t41
+    t62 = c4*t61 + s4*s2x2m34
+    t63 = t47 - t48
+    s2x3m4 = t50 + t51
+    t64 = c4*t63 - s4*s2x3m4
+    s2x3m2x4 = c4*s2x3m4 + s4*t63
+    t65 = 0.0625*t4
+    t66 = c4*t49 + s4*s2x34
+    s2x32x4 = c4*s2x34 - s4*t49
+    s2x2m2x3m2x4 = c4*s2x2m2x3m4 + s4*(c4*t21 - s4*s2x2m2x3)
+    s2x2m2x32x4 = c3*(c4*s2x2m34 - s4*t61) + s3*t62
+    s2x22x3m2x4 = c3*(c4*s2x23m4 + s4*t59) - s3*t60
+    s2x22x32x4 = c4*s2x22x34 - s4*(c4*t23 + s4*s2x22x3)
+    s2x2m2x34 = t52 - t53
+    s2x22x3m4 = t54 + t55
+    t67 = c4*t44 + s4*s2x234
+    s2x2m2x4 = c4*(t32 + t33) + s4*t34
+    s2x22x4 = c4*(t32 - t33) - s4*t31
+    t68 = t12*t56
+    t69 = 2.0*t28
+    t70 = 0.25*t4
+    t71 = Lcog4*L_1*m_4
+    t72 = Lcog4*t6
+    t73 = 4.0*t11 - (2.0*t4 - 4.0*t3)
+    t74 = Lcog4*L_2*m_4
+    t75 = 0.5*t74
+    t76 = 0.5*t72
+    t77 = 8.0*t11
+    t78 = 4.0*t4 - 8.0*t3
+    t79 = 0.25*t74
+    t80 = 0.25*t72
+    t81 = 8.0*L_2
+    t82 = 6.0*Lcog4
+    t83 = 4.0*L_2
+    t84 = 4.0*L_3
+    t85 = 4.0*Lcog4
+    t86 = 2.0*L_3
+    t87 = 2.0*Lcog4
+    t88 = 16.0*L_1
+    t89 = 0.0625*t73
+    t90 = s2x2m2x3*t89
+    t91 = s2x22x3*t89
+    t92 = 0.375*t4
+    t93 = t65*s2x2m2x3m2x4
+    t94 = t65*s2x2m2x32x4
+    t95 = t65*s2x22x3m2x4
+    t96 = t65*s2x22x32x4
+    t97 = s2x2m2x3m4*t80
+    t98 = s2x2m2x34*t80
+    t99 = s2x22x3m4*t80
+    t100 = s2x22x34*t80
+    t101 = 0.25*t73
+    t102 = t14*t101
+    t103 = t64*t70
+    t104 = t66*t70
+    t105 = t63*t72
+    t106 = t49*t72
+    t107 = 1.0 + t56
+    t108 = t4*c3*t107
+    t109 = 2.0*t71
+    t110 = 2.0*t72
+    t111 = t25*t110
+    t112 = Lcog4*t64
+    t113 = Lcog4*t66
+    t114 = t49*t86
+    t115 = t63*t86
+    t116 = 4.0*L_1
+    t117 = c4*t84
+    t118 = 0.25*t2
+    t119 = t4*s2x4
+    t120 = 1.0 - t56
+    t121 = c2*(c3m4*t74 + t106 - (c34*t74 - (t104 + t103 + t102 - (t105 + c3*t69 + t13 + t68)))) - s2*(t4*s3*s2x4 - t24*t110)
+    t122 = t118*c2*(c3m4*t83 + c34*t83 - (t115 + t114 + t113 - (t112 + t117))) - t4*t120*s2*c3
+    t123 = c2*(t4*s3*t107 - t27*t110) + t4*s2*s2x4
+    t124 = t108 + t111
+    return _stack([t100 - (t99 + t98 - (t97 - (s2x2m34*t75 + s2x23m4*t75 - (s2x2m3m4*t75 - (t61*t76 + t59*t76 + t44*t76 + t39*t76 - (s2x234*t75 - (t34*t74 + t31*t74 - (t96 + t95 + t94 - (t67*t70 + t58*t70 - (t93 + t62*t70 + t60*t70 - (s2x22x4*t92 + s2x2m2x4*t92 - (s2x2m3*t28 + s2x23*t28 + s2x2*0.0625*(t77 + 16.0*m_4*t10 + 16.0*m_3*t10 + 16.0*Lcog2*Lcog2*m_2 - t78) + t90 + t91)))))))))))), -(t97 + t59*t80 + t44*t80 + s2x23m4*t79 + s34*t75 + c3m4*t71 - (c34*t71 - (t93 + t57*t67 + t94 - (c3*t35 - (s3*t28 - (s2x3*0.0625*(t77 - t78) - (t90 - (t100 - (t99 - (t98 + t96 + t95 + t91 + s2x2m34*t79 - (s2x2m3m4*t79 - (t61*t80 + t39*t80 + s2x234*t79 - (t57*t62 - (t57*t60 + t57*t58 - (s2x2m3*t36 - (s2x23*t36 - (s2x3m4*t76 - (s3m4*t75 + s2x34*t76 + t57*s2x3m2x4 + t57*s2x32x4)))))))))))))))))), (c3m4*t88 + c34*t88 - (t31*t81 - (s2x2m2x4*t82 + s2x4*t85 - (t67*t85 + t60*t85 - (s2x3m4*t84 + s2x34*t84 - (t61*t84 + t44*t84 - (s2x23m4*t83 + s2x234*t83 - (s2x2m3m4*t83 - (s2x32x4*t87 + s2x22x3m4*t86 + s2x22x34*t86 - (s2x2m2x3m4*t86 + s2x3m2x4*t87 + s2x2m2x34*t86 - (t62*t85 + t58*t85 + t59*t84 + t39*t84 - (s2x2m34*t83 + s2x22x4*t82 + s3m4*t81 + s34*t81 - (t34*t81 - (Lcog4*s2x22x3m2x4 - (Lcog4*s2x22x32x4 - (Lcog4*s2x2m2x3m2x4 - Lcog4*s2x2m2x32x4))))))))))))))))*0.0625*t2, -(c2*(t106 - (s3m4*t71 + t105 - (s34*t71 + t104 + t103 + t102 + t68 + t13 + s3*t35)))), s2*(t111 + t108 + s4*t109) - t118*c2*(t117 + s3m4*t116 + s34*t116 + t115 + t114 - (t112 - t113)), -(s2*(t24*t109 + t119 - t26*2.0*t74) - t4*t120*c2*s3), 0.0, -t121, t122, -(s2x34*t72 + s34*t74 - (s2x3m4*t72 + s3m4*t74 - (s2x32x4*t70 + s2x3m2x4*t70 + s2x3*t101 + s3*t69))), -((s3m4*t83 + s34*t83 + s2x4*t87 + s2x3m4*t86 + s2x34*t86 + Lcog4*s2x32x4 - Lcog4*s2x3m2x4)*t118), t4*c3*t120, t121, 0.0, -t123, 0.0, -t124, t119, -t122, t123, 0.0, t124, 0.0, 0.0], _count, (4, 6))
+
+
+def C_many(q, p):
+    """C for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 266 mul, 204 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, _, _, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog3*t2
+    t5 = Lcog4*t3
+    t6 = c4*s4
+    s2x4 = t6 + t6
+    t7 = L_3*m_4
+    t8 = t2 + t7
+    t9 = c3*s3
+    s2x3 = t9 + t9
+    t10 = c2*s2
+    s2x2 = t10 + t10
+    t11 = L_2*L_2
+    t12 = m_4*L_3*L_3
+    t13 = 0.5*t5
+    t14 = s3*s3 - c3*c3
+    t15 = s2*s2 - c2*c2
+    t16 = c3*t15
+    t17 = s3*s2x2
+    t18 = t16 - t17
+    t19 = c3*s2x2
+    t20 = s3*t15
+    s2x2m3 = t19 + t20
+    t21 = c3*t18 - s3*s2x2m3
+    s2x2m2x3 = c3*s2x2m3 + s3*t18
+    t22 = t16 + t17
+    s2x23 = t19 - t20
+    t23 = c3*t22 + s3*s2x23
+    s2x22x3 = c3*s2x23 - s3*t22
+    t24 = c3*c4
+    t25 = s3*s4
+    c34 = t24 - t25
+    t26 = s3*c4
+    t27 = c3*s4
+    s34 = t26 + t27
+    t28 = L_2*t8
+    t29 = c4*t15
+    t30 = s4*s2x2
+    t31 = t29 + t30
+    t32 = c4*s2x2
+    t33 = s4*t15
+    t34 = t29 - t30
+    c3m4 = t24 + t25
+    s3m4 = t26 - t27
+    t35 = L_1*t8
+    t36 = 0.5*t28
+    t37 = c4*t18
+    t38 = s4*s2x2m3
+    t39 = t37 - t38
+    t40 = c4*s2x2m3
+    t41 = s4*t18
+    s2x2m3m4 = t40 + t41
+    t42 = c4*t22
+    t43 = s4*s2x23
+    t44 = t42 + t43
+    t45 = c4*s2x23
+    t46 = s4*t22
+    s2x234 = t45 - t46
+    t47 = c4*t14
+    t48 = s4*s2x3
+    t49 = c4*s2x3
+    t50 = s4*t14
+    s2x34 = t49 - t50
+    t51 = c4*s2x2m2x3
+    t52 = s4*t21
+    s2x2m2x3m4 = t51 + t52
+    t53 = c4*s2x22x3
+    t54 = s4*t23
+    s2x22x34 = t53 - t54
+    t55 = 0.125*t5
+    t56 = c4*t39 - s4*s2x2m3m4
+    t57 = t42 - t43
+    s2x23m4 = t45 + t46
+    t58 = c4*t57 - s4*s2x23m4
+    t59 = t37 + t38
+    s2x2m34 = t40 - t41
+    t60 = c4*t59 + s4*s2x2m34
+    s2x3m4 = t49 + t50
+    s2x3m2x4 = c4*s2x3m4 + s4*(t47 - t48)
+    t61 = 0.0625*t5
+    s2x32x4 = c4*s2x34 - s4*(t47 + t48)
+    s2x2m2x3m2x4 = c4*s2x2m2x3m4 + s4*(c4*t21 - s4*s2x2m2x3)
+    t62 = 0.03125*t5
+    s2x2m2x32x4 = c3*(c4*s2x2m34 - s4*t59) + s3*t60
+    s2x22x3m2x4 = c3*(c4*s2x23m4 + s4*t57) - s3*t58
+    s2x22x32x4 = c4*s2x22x34 - s4*(c4*t23 + s4*s2x22x3)
+    s2x2m2x34 = t51 - t52
+    s2x22x3m4 = t53 + t54
+    t63 = c4*t44 + s4*s2x234
+    s2x2m2x4 = c4*(t32 + t33) + s4*t34
+    t64 = 0.1875*t5
+    s2x22x4 = c4*(t32 - t33) - s4*t31
+    t65 = L_2*m_4
+    t66 = c3*t35
+    t67 = s3*t28
+    t68 = t55*s2x3m2x4
+    t69 = t55*s2x32x4
+    t70 = t13*c3*s2x4
+    t71 = Lcog4*L_1*m_4
+    t72 = Lcog4*t7
+    t73 = t26*t72
+    t74 = 4.0*t12 - (2.0*t5 - 4.0*t4)
+    t75 = s2x3*0.125*t74
+    t76 = 0.5*t71
+    t77 = c34*t76
+    t78 = Lcog4*t65
+    t79 = 0.5*t78
+    t80 = s34*t79
+    t81 = 0.5*t72
+    t82 = s2x34*t81
+    t83 = c3m4*t76
+    t84 = s3m4*t79
+    t85 = s2x3m4*t81
+    t86 = 0.03125*t74
+    t87 = s2x2m2x3*t86
+    t88 = s2x22x3*t86
+    t89 = 8.0*t12
+    t90 = 4.0*t5 - 8.0*t4
+    t91 = t62*s2x2m2x32x4
+    t92 = t62*s2x22x3m2x4
+    t93 = t62*s2x22x32x4
+    t94 = s2x2m2x3m2x4*t62
+    t95 = 0.25*t78
+    t96 = 0.25*t72
+    t97 = 0.125*t72
+    t98 = s2x22x34*t97
+    t99 = s2x2m2x3m4*t97
+    t100 = s2x2m2x34*t97
+    t101 = s2x22x3m4*t97
+    t102 = 0.25*t28
+    t103 = 0.125*t78
+    t104 = 8.0*L_2
+    t105 = 6.0*Lcog4
+    t106 = 4.0*L_2
+    t107 = 4.0*L_3
+    t108 = 4.0*Lcog4
+    t109 = 2.0*L_3
+    t110 = 2.0*Lcog4
+    t111 = 16.0*L_1
+    return _stack([0.0, -(c2*(t73 + t70 + c4*t71) - s2*(t85 + t84 + t83 - (t82 + t80 + t77 + t75 + t69 + t68 + t67 + L_1*(t65 + t1 + L_2*m_3) + t66))), s2*(s3*(t28 + s4*t71) - c3*(t35 - s4*t78)) + c2*(t70 + t73), t3*(L_2*c3 + L_3 + L_1*s3)*s2*s4 - t3*(L_1 + L_3*s3)*c2*c4, t101 + t100 - (t99 - (s2x2m34*t95 + s2x23m4*t95 - (s2x2m3m4*t95 + t98 - (t59*t96 + t57*t96 + t44*t96 + t39*t96 - (s2x234*t95 - (t34*t79 + t31*t79 + t64*s2x22x4 + s2x2m2x4*t64 - (t94 + t55*t60 + t55*t58 + t93 + t92 + t91 - (t55*t63 + t55*t56 - (s2x2m3*t36 + s2x23*t36 + s2x2*0.03125*(t89 + 16.0*m_4*t11 + 16.0*m_3*t11 + 16.0*Lcog2*t1 - t90) + t87 + t88))))))))), 0.0, -(t13*s3*s2x4 - t24*t72), -(t3*c4*(L_2 + L_3*c3)), -(t59*t97 + t39*t97 - (s2x23m4*t103 + s2x3m4*t96 + s34*t95 - (t100 - (t57*t97 + t44*t97 - (s2x2m34*t103 + s2x234*t103 - (s2x2m3m4*t103 - (s2x34*t96 + s3m4*t95 + t77 + t58*t61 + t56*t61 - (s2x2m3*t102 - (t61*s2x32x4 + s2x3m2x4*t61 - (t60*t61 + t61*t63 - (s2x23*t102 + t66 - (s3*t36 - (s2x3*0.03125*(t89 - t90) - (t101 + t99 - (t98 - (t94 - (t93 + t92 - (t91 - (t88 - (t83 + t87)))))))))))))))))))), -(t85 + t84 - (t82 + t80 + t75 + t69 + t67 + t68)), 0.0, -(s4*t72), -((c3m4*t111 + c34*t111 - (t31*t104 - (s2x2m2x4*t105 + s2x4*t108 - (t63*t108 + t58*t108 - (s2x3m4*t107 + s2x34*t107 - (t59*t107 + t44*t107 - (s2x23m4*t106 + s2x234*t106 - (s2x2m3m4*t106 - (s2x32x4*t110 + s2x22x3m4*t109 + s2x22x34*t109 - (s2x2m2x3m4*t109 + s2x3m2x4*t110 + s2x2m2x34*t109 - (t60*t108 + t56*t108 + t57*t107 + t39*t107 - (s2x2m34*t106 + s2x22x4*t105 + s3m4*t104 + s34*t104 - (t34*t104 - (Lcog4*s2x22x3m2x4 - (Lcog4*s2x22x32x4 - (Lcog4*s2x2m2x3m2x4 - Lcog4*s2x2m2x32x4))))))))))))))))*0.03125*t3), (s3m4*t106 + s34*t106 + s2x4*t110 + s2x3m4*t109 + s2x34*t109 + Lcog4*s2x32x4 - Lcog4*s2x3m2x4)*0.125*t3, -(s2x4*t13), 0.0], _count, (4, 4))
+
+
+def regressor_many(q, qd, qdd, k, g):
+    """regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 164 mul, 107 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, L_2, L_3 = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gy - s1*gx
+    t2 = c2*qd1
+    t3 = s2*qd1
+    t4 = qd2*t3
+    t5 = qd2*t2
+    t6 = t3*t3 + qd2*qd2
+    t7 = t2*t3
+    t8 = c3*t2 - s3*qd2
+    t9 = c3*qd2 + s3*t2
+    t10 = qd3 - t3
+    t11 = t9*t9 + t10*t10
+    t12 = t8*t9
+    t13 = t8*t10
+    t14 = t9*t10
+    t15 = c4*t10 - s4*t9
+    t16 = c4*t9 + s4*t10
+    t17 = qd4 - t8
+    t18 = t16*t16 + t17*t17
+    t19 = t15*t16
+    t20 = t15*t17
+    t21 = t16*t17
+    t22 = t4 - c2*qdd1
+    t23 = t5 + s2*qdd1
+    t24 = qdd2 - t7
+    t25 = qd3*t8 + c3*qdd2 - s3*t22
+    t26 = qdd3 - t23
+    t27 = t12 - t26
+    t28 = t13 + t25
+    t29 = qd4*t15 + c4*t25 + s4*t26
+    t30 = qdd4 + qd3*t9 + c3*t22 + s3*qdd2
+    t31 = t19 - t30
+    t32 = t20 + t29
+    t33 = c1*gx + s1*gy - qd1*qd1*L_1
+    t34 = t1 + qdd1*L_1
+    t35 = c2*gz - s2*t34
+    t36 = s2*gz + c2*t34
+    t37 = t35 + t6*L_2
+    t38 = t36 + t24*L_2
+    t39 = t33 - (t5 + t23)*L_2
+    t40 = c3*t37 - s3*t39
+    t41 = c3*t39 + s3*t37
+    t42 = t40 + t11*L_3
+    t43 = t41 - t27*L_3
+    t44 = t38 + t28*L_3
+    t45 = c4*t44 + s4*t43
+    t46 = c4*t43 - s4*t44
+    t47 = c2*t4
+    t48 = c3*t14
+    t49 = s3*t14
+    t50 = c4*t45 - s4*t46
+    t51 = s4*t45 + c4*t46
+    t52 = L_3*t50
+    t53 = L_3*t51
+    t54 = c4*t18 - s4*t31
+    t55 = s4*t18 + c4*t31
+    t56 = c4*t42 - L_3*t54
+    t57 = s4*t42 - L_3*t55
+    t58 = c4*t21
+    t59 = t58 + s4*t29
+    t60 = s4*t21
+    t61 = t60 - c4*t29
+    t62 = t58 - s4*t20
+    t63 = t60 + c4*t20
+    return _stack([0.0, t1, 0.0, qdd1, -(L_1*(s2*t35 - c2*t36)), -(s2*t33 + L_1*(s2*t6 - c2*t24)), t47 + s2*t23, -(t47 - s2*t5), s2*L_2*(s3*t40 - c3*t41) - L_1*(s2*(c3*t40 + s3*t41) - c2*t38), c2*s3*t38 - s2*(t41 - L_2*(s3*t11 + c3*t27)) - L_1*(s2*(c3*t11 - s3*t27) - c2*t28), c2*(t48 + s3*t25) + s2*t12, -(c2*(t48 - s3*t13) + s2*t26), c2*s3*t52 - s2*(t53 - L_2*(s3*t42 - c3*t51)) - L_1*(s2*(c3*t42 + s3*t51) - c2*t50), -(c2*(c3*t46 - s3*t56) + s2*(t57 - L_2*(s3*t32 + c3*t55)) + L_1*(s2*(c3*t32 - s3*t55) + c2*t54)), c2*(c3*t19 - s3*t61) - s2*t59, -(c2*(c3*t30 - s3*t63) - s2*t62), 0.0, 0.0, 0.0, 0.0, 0.0, t36, -t7, qdd2, L_2*t38, c3*t38 + t28*L_2, -(t49 - c3*t25), t49 + c3*t13, c3*t52 + L_2*t50, s3*t46 + c3*t56 - L_2*t54, -(s3*t19 + c3*t61), s3*t30 + c3*t63, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t41, -t12, t26, t53, t57, t59, -t62, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t46, -t19, t30], _count, (4, 16))
+
+
+def base_regressor_many(q, qd, qdd, k, g):
+    """base_regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 130 mul, 91 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, L_2, L_3 = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gy - s1*gx
+    t2 = c2*qd1
+    t3 = s2*qd1
+    t4 = qd2*t3
+    t5 = qd2*t2
+    t6 = t3*t3 + qd2*qd2
+    t7 = t2*t3
+    t8 = c3*t2 - s3*qd2
+    t9 = c3*qd2 + s3*t2
+    t10 = qd3 - t3
+    t11 = t9*t9 + t10*t10
+    t12 = t8*t9
+    t13 = t8*t10
+    t14 = t9*t10
+    t15 = c4*t10 - s4*t9
+    t16 = c4*t9 + s4*t10
+    t17 = qd4 - t8
+    t18 = t16*t16 + t17*t17
+    t19 = t15*t16
+    t20 = t15*t17
+    t21 = t16*t17
+    t22 = t4 - c2*qdd1
+    t23 = t5 + s2*qdd1
+    t24 = qdd2 - t7
+    t25 = qd3*t8 + c3*qdd2 - s3*t22
+    t26 = qdd3 - t23
+    t27 = t12 - t26
+    t28 = t13 + t25
+    t29 = qd4*t15 + c4*t25 + s4*t26
+    t30 = qdd4 + qd3*t9 + c3*t22 + s3*qdd2
+    t31 = t19 - t30
+    t32 = t20 + t29
+    t33 = c1*gx + s1*gy - qd1*qd1*L_1
+    t34 = t1 + qdd1*L_1
+    t35 = s2*gz + c2*t34
+    t36 = c2*gz - s2*t34 + t6*L_2
+    t37 = t35 + t24*L_2
+    t38 = t33 - (t5 + t23)*L_2
+    t39 = c3*t38 + s3*t36
+    t40 = c3*t36 - s3*t38 + t11*L_3
+    t41 = c4*(t39 - t27*L_3) - s4*(t37 + t28*L_3)
+    t42 = c2*t4
+    t43 = c3*t14
+    t44 = s3*t14
+    t45 = c4*t18 - s4*t31
+    t46 = s4*t18 + c4*t31
+    t47 = c4*t40 - L_3*t45
+    t48 = s4*t40 - L_3*t46
+    t49 = c4*t21
+    t50 = t49 + s4*t29
+    t51 = s4*t21
+    t52 = t51 - c4*t29
+    t53 = t49 - s4*t20
+    t54 = t51 + c4*t20
+    return _stack([t1, qdd1, -(s2*t33 + L_1*(s2*t6 - c2*t24)), t42 + s2*t23, -(t42 - s2*t5), c2*s3*t37 - s2*(t39 - L_2*(s3*t11 + c3*t27)) - L_1*(s2*(c3*t11 - s3*t27) - c2*t28), c2*(t43 + s3*t25) + s2*t12, -(c2*(t43 - s3*t13) + s2*t26), -(c2*(c3*t41 - s3*t47) + s2*(t48 - L_2*(s3*t32 + c3*t46)) + L_1*(s2*(c3*t32 - s3*t46) + c2*t45)), c2*(c3*t19 - s3*t52) - s2*t50, -(c2*(c3*t30 - s3*t54) - s2*t53), 0.0, 0.0, t35, -t7, qdd2, c3*t37 + t28*L_2, -(t44 - c3*t25), t44 + c3*t13, s3*t41 + c3*t47 - L_2*t45, -(s3*t19 + c3*t52), s3*t30 + c3*t54, 0.0, 0.0, 0.0, 0.0, 0.0, t39, -t12, t26, t48, t50, -t53, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t41, -t19, t30], _count, (4, 11))

@@ -88,6 +88,23 @@ def _parameters(p, names=None, label="p"):
     return _vector(p, len(names), label)
 
 
+def _states(x, n, name, count=None):
+    """x as n columns of S states: an array (or nested sequence) of shape (S, n), one state per row."""
+    values = np.asarray(x, dtype=float)
+    if values.ndim != 2 or values.shape[1] != n or (count is not None and values.shape[0] != count):
+        rows = "S" if count is None else str(count)
+        raise ValueError(f"{name}: expected an array of shape ({rows}, {n}), got shape {values.shape}")
+    return values.T
+
+
+def _stack(values, count, shape):
+    """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
+    out = np.empty((count, len(values)))
+    for i, value in enumerate(values):
+        out[:, i] = value
+    return out.reshape((count, *shape))
+
+
 def mass_matrix(q, p):
     """The mass matrix M(q), N x N.
 
@@ -777,3 +794,704 @@ def base_parameters(p):
     t8 = m_4*t7 + Lcog2*t2 + m_3*t7
     t9 = Lcog3*t3 + m_4*L_3*L_3
     return np.array([L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t6 + m_3*t6 + Lcog1*t1 + m_2*t6, L_2*m_4 + t2 + L_2*m_3, t8, t8, t3 + L_3*m_4, t9, t9, t4, t5, t5])
+
+
+def mass_matrix_many(q, p):
+    """mass_matrix for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 55 mul, 49 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    t7 = c4*t3
+    t8 = s4*t3
+    t9 = t6*s4*s4
+    t10 = L_3*m_4
+    t11 = L_3*(t7 + t7 + t10)
+    t12 = t6*c4*s4 + L_3*t8
+    t13 = m_3 + m_4
+    t14 = t2 + t7 + t10
+    t15 = t5 + t6 - t9 + t11
+    t16 = t5 + t6 + t11
+    t17 = s3*t8
+    t18 = c3*t14 - t17
+    t19 = c3*t8
+    t20 = s3*t14 + t19
+    t21 = s3*s3
+    t22 = c3*s3
+    t23 = t9 - t15
+    t24 = t21*t23 - t12*(t22 + t22)
+    t25 = L_2*t13
+    t26 = L_2*t25
+    t27 = L_2*t20
+    t28 = L_2*t18
+    t29 = c2*s2
+    t30 = -(c2*t28 + s2*(t22*t23 - t12*(1.0 - (t21 + t21))) - L_1*(c2*(t1 + t25) - s2*t20))
+    t31 = -(c2*t16 + s2*t27 - L_1*c2*t18)
+    t32 = t6 + L_3*t7
+    t33 = t17 - c3*t7
+    t34 = -(L_2*t33)
+    t35 = -(c2*t32 + s2*L_2*(t19 + s3*t7) + L_1*c2*t33)
+    return _stack([Lcog1*Lcog1*m_1 + t16 - (s2*s2*(t16 - (t4 + t15 + t24 + t26)) - t27*(t29 + t29)) - L_1*(t18 + t18 - L_1*(m_2 + t13)), t30, t31, t35, t30, t4 + t9 - t24 + t26, t28, t34, t31, t28, t16, t32, t35, t34, t32, t6], _count, (4, 4))
+
+
+def gravity_many(q, p, g):
+    """gravity for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 56 mul, 28 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = Lcog4*m_4
+    t2 = Lcog3*m_3 + L_3*m_4
+    c34 = c3*c4 - s3*s4
+    s34 = s3*c4 + c3*s4
+    t3 = L_2*m_4 + Lcog2*m_2 + L_2*m_3
+    t4 = t1*s34 + s3*t2
+    t5 = t1*c34
+    t6 = c3*t2
+    t7 = t5 + t6
+    t8 = c2*t4 + s2*t3
+    t9 = t5 + t6 - (L_1*m_4 + L_1*m_3 + Lcog1*m_1 + L_1*m_2)
+    t10 = s2*t4 - c2*t3
+    t11 = s1*c2
+    t12 = c1*c2
+    return _stack([-(gx*(c1*t8 - s1*t9) + gy*(c1*t9 + s1*t8)), gz*t8 + gx*s1*t10 - gy*c1*t10, gz*s2*t7 + gx*(c1*t4 - t7*t11) + gy*(s1*t4 + t7*t12), gz*t1*s2*c34 + gx*(t1*c1*s34 - t1*c34*t11) + gy*(t1*s1*s34 + t1*c34*t12)], _count, (4,))
+
+
+def velocity_terms_many(q, qd, p):
+    """velocity_terms for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 94 mul, 58 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, _, _, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = L_1*qd1*qd1
+    t5 = c2*qd1
+    t6 = s2*qd1
+    t7 = qd2*t6
+    t8 = qd2*t5
+    t9 = t6*t6 + qd2*qd2
+    t10 = t5*t6
+    t11 = t8 + t8
+    t12 = t1*t10
+    t13 = L_2*t9
+    t14 = L_2*t10
+    t15 = t4 + L_2*t11
+    t16 = c3*t15 - s3*t14
+    t17 = c3*t14 + s3*t15
+    t18 = c3*qd2 - s3*t6
+    t19 = c3*t6 + s3*qd2
+    t20 = qd3 - t5
+    t21 = c3*t8 + qd3*t18
+    t22 = t19*t19 + t20*t20
+    t23 = t7 - t18*t19
+    t24 = t21 + t18*t20
+    t25 = m_3*t17 - t2*t23
+    t26 = m_3*t13 + t2*t24
+    t27 = t16 - L_3*t22
+    t28 = t17 - L_3*t23
+    t29 = c4*t18 - s4*t19
+    t30 = c4*t19 + s4*t18
+    t31 = qd4 + t20
+    t32 = m_4*(c4*t27 - s4*t28) - t3*(t30*t30 + t31*t31)
+    t33 = m_4*(c4*t28 + s4*t27) - t3*(t7 - t29*t30)
+    t34 = m_4*(t13 + L_3*t24) + t3*(c4*t21 - s4*(s3*t8 + qd3*t19) + qd4*t29 + t29*t31)
+    t35 = Lcog4*t34
+    t36 = Lcog4*t33
+    t37 = s4*t32 - c4*t33
+    t38 = s4*t35
+    t39 = m_3*t16 - t2*t22 + c4*t32 + s4*t33
+    t40 = t25 - t37
+    t41 = Lcog3*t26 + c4*t35 + L_3*t34
+    t42 = Lcog3*t25 + t36 - L_3*t37
+    t43 = s3*t39 - c3*t40
+    return _stack([c2*t42 + s2*(Lcog2*(m_2*t4 + t1*t11) - (s3*t38 - c3*t41 - L_2*(c3*t39 + s3*t40))) - L_1*(s2*(t1*t9 + t26 + t34) + c2*(t12 - t43)), -(Lcog2*t12 - (c3*t38 + s3*t41 + L_2*t43)), -t42, -t36], _count, (4,))
+
+
+def inverse_dynamics_many(q, qd, qdd, p, g):
+    """inverse_dynamics for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 113 mul, 74 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = c1*gy - s1*gx
+    t5 = c2*qd1
+    t6 = s2*qd1
+    t7 = qd2*t5
+    t8 = t6*t6 + qd2*qd2
+    t9 = c3*qd2 - s3*t6
+    t10 = c3*t6 + s3*qd2
+    t11 = qd3 - t5
+    t12 = t10*t10 + t11*t11
+    t13 = c4*t9 - s4*t10
+    t14 = c4*t10 + s4*t9
+    t15 = qd4 + t11
+    t16 = c1*gx + s1*gy - L_1*qd1*qd1
+    t17 = t4 + L_1*qdd1
+    t18 = c2*gz - s2*t17
+    t19 = s2*gz + c2*t17
+    t20 = t7 + s2*qdd1
+    t21 = qdd2 - t5*t6
+    t22 = t7 + t20
+    t23 = m_2*t19 + t1*t21
+    t24 = L_2*t8 + t18
+    t25 = t19 + L_2*t21
+    t26 = t16 - L_2*t22
+    t27 = c3*t26 - s3*t25
+    t28 = c3*t25 + s3*t26
+    t29 = qd3*t9 + c3*t20 + s3*qdd2
+    t30 = qdd3 + qd2*t6 - c2*qdd1
+    t31 = t9*t10 - t30
+    t32 = t9*t11 + t29
+    t33 = m_3*t28 - t2*t31
+    t34 = m_3*t24 + t2*t32
+    t35 = L_3*t12 + t27
+    t36 = t28 - L_3*t31
+    t37 = t3*(t14*t14 + t15*t15) + m_4*(c4*t35 - s4*t36)
+    t38 = m_4*(c4*t36 + s4*t35) - t3*(t13*t14 - (qdd4 + t30))
+    t39 = m_4*(t24 + L_3*t32) + t3*(t13*t15 + qd4*t13 + c4*t29 - s4*(qd3*t10 - (c3*qdd2 - s3*t20)))
+    t40 = Lcog4*t39
+    t41 = Lcog4*t38
+    t42 = s4*t37 - c4*t38
+    t43 = s4*t40
+    t44 = t2*t12 + m_3*t27 + c4*t37 + s4*t38
+    t45 = t33 - t42
+    t46 = Lcog3*t34 + c4*t40 + L_3*t39
+    t47 = Lcog3*t33 + t41 - L_3*t42
+    t48 = s3*t44 - c3*t45
+    return _stack([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) - (c2*t47 + s2*(Lcog2*(m_2*t16 - t1*t22) + s3*t43 - c3*t46 + L_2*(c3*t44 + s3*t45)) + L_1*(s2*(t1*t8 + m_2*t18 + t34 + t39) - c2*(t23 - t48))), Lcog2*t23 + c3*t43 + s3*t46 - L_2*t48, t47, t41], _count, (4,))
+
+
+def forward_dynamics_many(q, qd, tau, p, g):
+    """forward_dynamics for S states: q, qd, tau of shape (S, N), one state per row.
+
+    Operations per state: 194 mul, 136 add, 8 sin/cos, 4 div, 4 sqrt."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _tau = _states(tau, 4, "tau", _count)
+    tau1, tau2, tau3, tau4 = _tau
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    t7 = c4*t3
+    t8 = s4*t3
+    t9 = t6*s4*s4
+    t10 = L_3*m_4
+    t11 = L_3*(t7 + t7 + t10)
+    t12 = t6*c4*s4 + L_3*t8
+    t13 = m_3 + m_4
+    t14 = t2 + t7 + t10
+    t15 = t5 + t6 - t9 + t11
+    t16 = t5 + t6 + t11
+    t17 = s3*t8
+    t18 = c3*t14 - t17
+    t19 = c3*t8
+    t20 = s3*t14 + t19
+    t21 = s3*s3
+    t22 = c3*s3
+    t23 = t9 - t15
+    t24 = t21*t23 - t12*(t22 + t22)
+    t25 = L_2*t13
+    t26 = L_2*t25
+    t27 = L_2*t20
+    t28 = L_2*t18
+    t29 = c2*s2
+    t30 = Lcog1*Lcog1*m_1 + t16 - (s2*s2*(t16 - (t4 + t15 + t24 + t26)) - t27*(t29 + t29)) - L_1*(t18 + t18 - L_1*(m_2 + t13))
+    if not np.all(t30 > 0.0):
+        raise np.linalg.LinAlgError("dneperzperzpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+    t31 = t6 + L_3*t7
+    t32 = t17 - c3*t7
+    t33 = c1*gy - s1*gx
+    t34 = c2*gz - s2*t33
+    t35 = c2*t33 + s2*gz
+    t36 = c2*qd1
+    t37 = s2*qd1
+    t38 = qd2*t37
+    t39 = qd2*t36
+    t40 = t37*t37 + qd2*qd2
+    t41 = t36*t37
+    t42 = t39 + t39
+    t43 = c3*qd2 - s3*t37
+    t44 = c3*t37 + s3*qd2
+    t45 = qd3 - t36
+    t46 = c3*t39 + qd3*t43
+    t47 = t44*t44 + t45*t45
+    t48 = t38 - t43*t44
+    t49 = t46 + t43*t45
+    t50 = c4*t43 - s4*t44
+    t51 = c4*t44 + s4*t43
+    t52 = qd4 + t45
+    t53 = c1*gx + s1*gy - L_1*qd1*qd1
+    t54 = m_2*t35 - t1*t41
+    t55 = t34 + L_2*t40
+    t56 = t35 - L_2*t41
+    t57 = L_2*t42 - t53
+    t58 = c3*t57 + s3*t56
+    t59 = c3*t56 - s3*t57
+    t60 = t2*t48 + m_3*t59
+    t61 = t2*t49 + m_3*t55
+    t62 = L_3*t47 - t58
+    t63 = L_3*t48 + t59
+    t64 = t3*(t51*t51 + t52*t52) + m_4*(c4*t62 - s4*t63)
+    t65 = t3*(t38 - t50*t51) + m_4*(c4*t63 + s4*t62)
+    t66 = t3*(c4*t46 - s4*(s3*t39 + qd3*t44) + qd4*t50 + t50*t52) + m_4*(L_3*t49 + t55)
+    t67 = Lcog4*t66
+    t68 = Lcog4*t65
+    t69 = s4*t64 - c4*t65
+    t70 = s4*t67
+    t71 = t2*t47 - m_3*t58 + c4*t64 + s4*t65
+    t72 = t60 - t69
+    t73 = Lcog3*t61 + c4*t67 + L_3*t66
+    t74 = Lcog3*t60 + t68 - L_3*t69
+    t75 = s3*t71 - c3*t72
+    t76 = 1.0/np.sqrt(t30)
+    t77 = (c2*t28 + s2*(t22*t23 - t12*(1.0 - (t21 + t21))) - L_1*(c2*(t1 + t25) - s2*t20))*t76
+    t78 = (c2*t16 + s2*t27 - L_1*c2*t18)*t76
+    t79 = (c2*t31 + s2*L_2*(t19 + s3*t7) + L_1*c2*t32)*t76
+    t80 = t4 + t9 - t24 + t26 - t77*t77
+    if not np.all(t80 > 0.0):
+        raise np.linalg.LinAlgError("dneperzperzpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+    t81 = 1.0/np.sqrt(t80)
+    t82 = t81*(t28 - t77*t78)
+    t83 = t81*(L_2*t32 + t77*t79)
+    t84 = t16 - (t78*t78 + t82*t82)
+    if not np.all(t84 > 0.0):
+        raise np.linalg.LinAlgError("dneperzperzpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+    t85 = 1.0/np.sqrt(t84)
+    t86 = t85*(t31 - (t78*t79 - t82*t83))
+    t87 = t6 - (t86*t86 + t79*t79 + t83*t83)
+    if not np.all(t87 > 0.0):
+        raise np.linalg.LinAlgError("dneperzperzpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+    t88 = 1.0/np.sqrt(t87)
+    t89 = (tau1 - (Lcog1*m_1*t33 - (c2*t74 - s2*(Lcog2*(t1*t42 - m_2*t53) - (s3*t70 - c3*t73 + L_2*(c3*t71 + s3*t72))) + L_1*(s2*(m_2*t34 + t1*t40 + t61 + t66) - c2*(t54 - t75)))))*t76
+    t90 = t81*(tau2 - (Lcog2*t54 + c3*t70 + s3*t73 - L_2*t75) + t77*t89)
+    t91 = t85*(tau3 - t74 + t78*t89 - t82*t90)
+    t92 = t88*t88*(tau4 - t68 - (t86*t91 - (t79*t89 + t83*t90)))
+    t93 = t85*(t91 - t86*t92)
+    t94 = t81*(t90 - (t82*t93 - t83*t92))
+    return _stack([t76*(t89 + t79*t92 + t77*t94 + t78*t93), t94, t93, t92], _count, (4,))
+
+
+def B_many(q, p):
+    """B for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 170 mul, 117 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, _, _, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t1 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t2 = Lcog4*m_4
+    t3 = Lcog3*t1
+    t4 = Lcog4*t2
+    t5 = L_3*m_4
+    t6 = c3*s3
+    s2x3 = t6 + t6
+    t7 = c2*s2
+    s2x2 = t7 + t7
+    t8 = m_4*L_3*L_3
+    t9 = t8 + t3 + t4
+    t10 = L_2*L_2
+    t11 = s2*s2 - c2*c2
+    t12 = c3*t11
+    t13 = s3*s2x2
+    t14 = t12 - t13
+    t15 = c3*s2x2
+    t16 = s3*t11
+    s2x2m3 = t15 + t16
+    t17 = c3*t14 - s3*s2x2m3
+    s2x2m2x3 = c3*s2x2m3 + s3*t14
+    t18 = t12 + t13
+    s2x23 = t15 - t16
+    t19 = c3*t18 + s3*s2x23
+    s2x22x3 = c3*s2x23 - s3*t18
+    t20 = 2.0*t3
+    t21 = s3*s3 - c3*c3
+    s2x2m3m4 = c4*s2x2m3 + s4*t14
+    t22 = t1 + t5
+    t23 = L_2*t22
+    t24 = 0.5*t23
+    t25 = c4*t21 + s4*s2x3
+    s2x34 = c4*s2x3 - s4*t21
+    c34 = c3*c4 - s3*s4
+    s34 = s3*c4 + c3*s4
+    t26 = 2.0*L_1*t22
+    s2x234 = c4*s2x23 - s4*t18
+    s2x2m2x3m4 = c4*s2x2m2x3 + s4*t17
+    s2x22x34 = c4*s2x22x3 - s4*t19
+    s2x2m2x3m2x4 = c4*s2x2m2x3m4 + s4*(c4*t17 - s4*s2x2m2x3)
+    s2x22x32x4 = c4*s2x22x34 - s4*(c4*t19 + s4*s2x22x3)
+    t27 = c4*s2x2
+    t28 = s4*t11
+    s2x24 = t27 - t28
+    s2x2m4 = t27 + t28
+    t29 = c4*t25 + s4*s2x34
+    s2x32x4 = c4*s2x34 - s4*t25
+    t30 = 0.25*t4
+    t31 = L_3*c4
+    t32 = Lcog4 + t31
+    t33 = Lcog4*L_2*m_4
+    t34 = t3 + t8
+    t35 = Lcog4*t5
+    t36 = L_3*s4
+    t37 = 2.0*t8
+    t38 = 0.5*t33
+    t39 = 0.5*t35
+    t40 = 2.0*L_2
+    t41 = 0.25*t34
+    t42 = s2x2m2x3*t41
+    t43 = s2x22x3*t41
+    t44 = s2x2m2x3m2x4*t30
+    t45 = s2x22x32x4*t30
+    t46 = s2x22x34*t39
+    t47 = s2x2m2x3m4*t39
+    t48 = 2.0*Lcog4*L_1*m_4
+    t49 = t21*t34
+    t50 = t4*t29
+    t51 = 2.0*t35
+    t52 = c4*t51
+    t53 = t25*t51
+    t54 = L_3*t25
+    t55 = Lcog4*t29
+    t56 = 2.0*t33
+    t57 = s2*(t53 + t52 + t50 + t9 + t49) - c2*(t2*s34 + s3*t22)*t40
+    t58 = t56*c2*s34
+    t59 = c2*s4
+    t60 = s2*c4
+    return _stack([t47 - (s2x2m4*t39 + s2x24*t39 - (t46 + s2x234*t33 - (s2x2m3m4*t33 - (t45 + t44 - (s2x2m3*t23 - (s2x23*t23 - (s2x2*0.25*(t37 - (4.0*m_4*t10 + 4.0*m_3*t10 + 4.0*Lcog2*Lcog2*m_2 - (t20 + 2.0*t4))) - (t42 + t43)))))))), s34*t48 - (t47 + t44 - (s3*t26 - (s2x3*0.25*(t20 + t37) + t42 - (t46 + t45 + t43 - (s2x34*t35 + s2x32x4*0.5*t4 - (s2x234*t38 + s2x2m3m4*t38 + s2x2m3*t24 + s2x23*t24)))))), -((s2x32x4*2.0*Lcog4 + s2x34*2.0*L_3 + s4*6.0*L_3 + L_3*s2x24 + Lcog4*s2x2m2x3m2x4 + L_3*s2x2m2x3m4 - (s2x2m3m4*t40 + s2x234*t40 + s34*8.0*L_1 + Lcog4*s2x22x32x4 + L_3*s2x2m4 + L_3*s2x22x34))*0.25*t2), -(s2*(t53 - (t52 - (c34*t48 + t50 + t49 - (t9 - c3*t26))))), -(t2*s2*(c34*2.0*L_1 + t55 - (t32 - t54))), c2*(t36 - L_1*s34)*2.0*t2 - s2*c34*t56, 0.0, -t57, -(t2*s2*(t31 + t55 + Lcog4 + t54) - t58), s2x34*t51 + s2x3*t34 + t4*s2x32x4, -(t2*(t36 - (L_3*s2x34 + Lcog4*s2x32x4))), -(s34*t56), t57, 0.0, t51*t59, 0.0, 0.0, -(s4*t51), -(t58 - t2*s2*(t55 + t32 + t54)), -(t35*(t59 + t60 + t59 - t60)), 0.0, 0.0, 0.0, 0.0], _count, (4, 6))
+
+
+def C_many(q, p):
+    """C for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 155 mul, 97 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, _, _, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog3*t2
+    t5 = Lcog4*t3
+    t6 = L_3*m_4
+    t7 = c3*s3
+    s2x3 = t7 + t7
+    t8 = c2*s2
+    s2x2 = t8 + t8
+    t9 = m_4*L_3*L_3
+    t10 = L_2*L_2
+    t11 = s2*s2 - c2*c2
+    t12 = c3*t11
+    t13 = s3*s2x2
+    t14 = t12 - t13
+    t15 = c3*s2x2
+    t16 = s3*t11
+    s2x2m3 = t15 + t16
+    t17 = c3*t14 - s3*s2x2m3
+    s2x2m2x3 = c3*s2x2m3 + s3*t14
+    t18 = t12 + t13
+    s2x23 = t15 - t16
+    t19 = c3*t18 + s3*s2x23
+    s2x22x3 = c3*s2x23 - s3*t18
+    t20 = 2.0*t4
+    t21 = s3*s3 - c3*c3
+    s2x2m3m4 = c4*s2x2m3 + s4*t14
+    t22 = t2 + t6
+    t23 = L_2*t22
+    t24 = 0.5*t23
+    s2x34 = c4*s2x3 - s4*t21
+    c34 = c3*c4 - s3*s4
+    s34 = s3*c4 + c3*s4
+    s2x234 = c4*s2x23 - s4*t18
+    s2x2m2x3m4 = c4*s2x2m2x3 + s4*t17
+    s2x22x34 = c4*s2x22x3 - s4*t19
+    s2x2m2x3m2x4 = c4*s2x2m2x3m4 + s4*(c4*t17 - s4*s2x2m2x3)
+    t25 = 0.125*t5
+    s2x22x32x4 = c4*s2x22x34 - s4*(c4*t19 + s4*s2x22x3)
+    t26 = c4*s2x2
+    t27 = s4*t11
+    s2x24 = t26 - t27
+    s2x2m4 = t26 + t27
+    s2x32x4 = c4*s2x34 - s4*(c4*t21 + s4*s2x3)
+    t28 = s2x32x4*0.5*t5
+    t29 = s3*L_1*t22
+    t30 = L_2*m_4
+    t31 = t3*s34 + s3*t22
+    t32 = Lcog4*t30
+    t33 = t4 + t9
+    t34 = s2x3*0.5*t33
+    t35 = Lcog4*t6
+    t36 = s2x34*t35
+    t37 = s34*Lcog4*L_1*m_4
+    t38 = L_3*s4
+    t39 = 0.125*t33
+    t40 = s2x2m2x3*t39
+    t41 = s2x22x3*t39
+    t42 = 2.0*t9
+    t43 = t25*s2x22x32x4
+    t44 = s2x2m2x3m2x4*t25
+    t45 = 0.5*t32
+    t46 = 0.25*t35
+    t47 = s2x22x34*t46
+    t48 = s2x2m2x3m4*t46
+    t49 = 0.25*t23
+    t50 = 0.25*t32
+    t51 = s4*t35
+    t52 = 2.0*L_2
+    return _stack([0.0, s2*(c34*t32 - (L_1*(t30 + t1 + L_2*m_3) - c3*t23)) - c2*(t37 - (t36 + t34 + t28 - t29)), -(L_1*c2*t31 + L_2*s2*(t3*c34 + c3*t22)), t3*c2*(t38 - L_1*s34) - s2*c34*t32, -(t48 - (s2x2m4*t46 + s2x24*t46 - (t47 + s2x234*t45 - (s2x2m3m4*t45 - (t44 + t43 + s2x23*t24 - (s2x2m3*t24 + s2x2*0.125*(t42 - (4.0*m_4*t10 + 4.0*m_3*t10 + 4.0*Lcog2*t1 - (t20 + 2.0*t5))) - (t40 + t41))))))), 0.0, -(L_2*t31), -(s34*t32), -(s2x2m3m4*t50 + s2x234*t50 - (s2x34*0.5*t35 + s2x32x4*0.25*t5 - (s2x2m3*t49 + s2x23*t49 - (s2x3*0.125*(t20 + t42) + t48 - (t47 - (t44 - (t43 + t41 - (t40 - (t29 + t37))))))))), -(t36 + t28 + t34), 0.0, -t51, (s4*6.0*L_3 + s2x32x4*2.0*Lcog4 + s2x34*2.0*L_3 - (s2x2m3m4*t52 + s2x234*t52 + s34*8.0*L_1 + Lcog4*s2x22x32x4 - (Lcog4*s2x2m2x3m2x4 - (L_3*s2x22x34 - (L_3*s2x2m2x3m4 + L_3*s2x24 - L_3*s2x2m4)))))*0.125*t3, (t38 - (L_3*s2x34 + Lcog4*s2x32x4))*0.5*t3, t51, 0.0], _count, (4, 4))
+
+
+def regressor_many(q, qd, qdd, k, g):
+    """regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 164 mul, 110 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, L_2, L_3 = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gy - s1*gx
+    t2 = c2*qd1
+    t3 = s2*qd1
+    t4 = qd2*t3
+    t5 = qd2*t2
+    t6 = t3*t3 + qd2*qd2
+    t7 = t2*t3
+    t8 = c3*qd2 - s3*t3
+    t9 = c3*t3 + s3*qd2
+    t10 = qd3 - t2
+    t11 = t9*t9 + t10*t10
+    t12 = t8*t9
+    t13 = t8*t10
+    t14 = t9*t10
+    t15 = c4*t8 - s4*t9
+    t16 = c4*t9 + s4*t8
+    t17 = qd4 + t10
+    t18 = t16*t16 + t17*t17
+    t19 = t15*t16
+    t20 = -t19
+    t21 = t15*t17
+    t22 = t16*t17
+    t23 = t5 + s2*qdd1
+    t24 = qdd2 - t7
+    t25 = qd3*t8 + c3*t23 + s3*qdd2
+    t26 = qdd3 + t4 - c2*qdd1
+    t27 = t12 - t26
+    t28 = t13 + t25
+    t29 = qd4*t15 + c4*t25 - s4*(qd3*t9 - (c3*qdd2 - s3*t23))
+    t30 = qdd4 + t26
+    t31 = t19 - t30
+    t32 = t21 + t29
+    t33 = c1*gx + s1*gy - qd1*qd1*L_1
+    t34 = t1 + qdd1*L_1
+    t35 = c2*gz - s2*t34
+    t36 = s2*gz + c2*t34
+    t37 = t35 + t6*L_2
+    t38 = t36 + t24*L_2
+    t39 = t33 - (t5 + t23)*L_2
+    t40 = c3*t39 - s3*t38
+    t41 = c3*t38 + s3*t39
+    t42 = t40 + t11*L_3
+    t43 = t41 - t27*L_3
+    t44 = t37 + t28*L_3
+    t45 = c4*t42 - s4*t43
+    t46 = c4*t43 + s4*t42
+    t47 = c2*t4
+    t48 = s3*t40 - c3*t41
+    t49 = s3*t11 + c3*t27
+    t50 = c3*t14
+    t51 = s3*t14
+    t52 = c4*t45 + s4*t46
+    t53 = s4*t45 - c4*t46
+    t54 = L_3*t44
+    t55 = L_3*t53
+    t56 = s3*t52 + c3*t53
+    t57 = c4*t18 - s4*t31
+    t58 = s4*t18 + c4*t31
+    t59 = s4*t44
+    t60 = c4*t44 + t32*L_3
+    t61 = t46 - L_3*t58
+    t62 = s3*t57 + c3*t58
+    t63 = c4*t22
+    t64 = t63 + s4*t29
+    t65 = s4*t22
+    t66 = t65 - c4*t29
+    t67 = t63 - s4*t21
+    t68 = t65 + c4*t21
+    return _stack([0.0, t1, 0.0, qdd1, -(L_1*(s2*t35 - c2*t36)), -(s2*t33 + L_1*(s2*t6 - c2*t24)), t47 + s2*t23, -(t47 - s2*t5), -(s2*L_2*(c3*t40 + s3*t41) + L_1*(s2*t37 + c2*t48)), -(c2*t41 - s2*(c3*t37 - L_2*(c3*t11 - s3*t27)) + L_1*(s2*t28 + c2*t49)), c2*t12 - s2*(t51 - c3*t25), -(c2*t26 - s2*(t51 + c3*t13)), c2*t55 + s2*(c3*t54 - L_2*(c3*t52 - s3*t53)) - L_1*(s2*t44 + c2*t56), -(c2*t61 + s2*(s3*t59 - c3*t60 + L_2*(c3*t57 - s3*t58)) + L_1*(s2*t32 + c2*t62)), c2*t19 - s2*(s3*t64 + c3*t66), -(c2*t30 - s2*(s3*t67 + c3*t68)), 0.0, 0.0, 0.0, 0.0, 0.0, t36, -t7, qdd2, -(L_2*t48), s3*t37 - L_2*t49, t50 + s3*t25, -(t50 - s3*t13), s3*t54 - L_2*t56, c3*t59 + s3*t60 - L_2*t62, c3*t64 - s3*t66, -(c3*t67 - s3*t68), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t41, -t12, t26, -t55, t61, t20, t30, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t46, t20, t30], _count, (4, 16))
+
+
+def base_regressor_many(q, qd, qdd, k, g):
+    """base_regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 130 mul, 91 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, L_2, L_3 = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gy - s1*gx
+    t2 = c2*qd1
+    t3 = s2*qd1
+    t4 = qd2*t3
+    t5 = qd2*t2
+    t6 = t3*t3 + qd2*qd2
+    t7 = t2*t3
+    t8 = c3*qd2 - s3*t3
+    t9 = c3*t3 + s3*qd2
+    t10 = qd3 - t2
+    t11 = t9*t9 + t10*t10
+    t12 = t8*t9
+    t13 = t8*t10
+    t14 = t9*t10
+    t15 = c4*t8 - s4*t9
+    t16 = c4*t9 + s4*t8
+    t17 = qd4 + t10
+    t18 = t16*t16 + t17*t17
+    t19 = t15*t16
+    t20 = -t19
+    t21 = t15*t17
+    t22 = t16*t17
+    t23 = t5 + s2*qdd1
+    t24 = qdd2 - t7
+    t25 = qd3*t8 + c3*t23 + s3*qdd2
+    t26 = qdd3 + t4 - c2*qdd1
+    t27 = t12 - t26
+    t28 = t13 + t25
+    t29 = qd4*t15 + c4*t25 - s4*(qd3*t9 - (c3*qdd2 - s3*t23))
+    t30 = qdd4 + t26
+    t31 = t19 - t30
+    t32 = t21 + t29
+    t33 = c1*gx + s1*gy - qd1*qd1*L_1
+    t34 = t1 + qdd1*L_1
+    t35 = s2*gz + c2*t34
+    t36 = c2*gz - s2*t34 + t6*L_2
+    t37 = t35 + t24*L_2
+    t38 = t33 - (t5 + t23)*L_2
+    t39 = c3*t37 + s3*t38
+    t40 = t36 + t28*L_3
+    t41 = c4*(t39 - t27*L_3) + s4*(c3*t38 - s3*t37 + t11*L_3)
+    t42 = c2*t4
+    t43 = s3*t11 + c3*t27
+    t44 = c3*t14
+    t45 = s3*t14
+    t46 = c4*t18 - s4*t31
+    t47 = s4*t18 + c4*t31
+    t48 = s4*t40
+    t49 = c4*t40 + t32*L_3
+    t50 = t41 - L_3*t47
+    t51 = s3*t46 + c3*t47
+    t52 = c4*t22
+    t53 = t52 + s4*t29
+    t54 = s4*t22
+    t55 = t54 - c4*t29
+    t56 = t52 - s4*t21
+    t57 = t54 + c4*t21
+    return _stack([t1, qdd1, -(s2*t33 + L_1*(s2*t6 - c2*t24)), t42 + s2*t23, -(t42 - s2*t5), -(c2*t39 - s2*(c3*t36 - L_2*(c3*t11 - s3*t27)) + L_1*(s2*t28 + c2*t43)), c2*t12 - s2*(t45 - c3*t25), -(c2*t26 - s2*(t45 + c3*t13)), -(c2*t50 + s2*(s3*t48 - c3*t49 + L_2*(c3*t46 - s3*t47)) + L_1*(s2*t32 + c2*t51)), c2*t19 - s2*(s3*t53 + c3*t55), -(c2*t30 - s2*(s3*t56 + c3*t57)), 0.0, 0.0, t35, -t7, qdd2, s3*t36 - L_2*t43, t44 + s3*t25, -(t44 - s3*t13), c3*t48 + s3*t49 - L_2*t51, c3*t53 - s3*t55, -(c3*t56 - s3*t57), 0.0, 0.0, 0.0, 0.0, 0.0, t39, -t12, t26, t50, t20, t30, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t41, t20, t30], _count, (4, 11))

@@ -88,6 +88,23 @@ def _parameters(p, names=None, label="p"):
     return _vector(p, len(names), label)
 
 
+def _states(x, n, name, count=None):
+    """x as n columns of S states: an array (or nested sequence) of shape (S, n), one state per row."""
+    values = np.asarray(x, dtype=float)
+    if values.ndim != 2 or values.shape[1] != n or (count is not None and values.shape[0] != count):
+        rows = "S" if count is None else str(count)
+        raise ValueError(f"{name}: expected an array of shape ({rows}, {n}), got shape {values.shape}")
+    return values.T
+
+
+def _stack(values, count, shape):
+    """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
+    out = np.empty((count, len(values)))
+    for i, value in enumerate(values):
+        out[:, i] = value
+    return out.reshape((count, *shape))
+
+
 def mass_matrix(q, p):
     """The mass matrix M(q), N x N.
 
@@ -929,3 +946,856 @@ def base_parameters(p):
     t8 = m_4*t7 + Lcog2*t2 + m_3*t7
     t9 = Lcog3*t3 + m_4*L_3*L_3
     return np.array([L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t6 + m_3*t6 + Lcog1*t1 + m_2*t6, L_2*m_4 + t2 + L_2*m_3, t8, t8, t3 + L_3*m_4, t9, t9, t4, t5, t5])
+
+
+def mass_matrix_many(q, p):
+    """mass_matrix for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 55 mul, 47 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    t7 = c4*t3
+    t8 = s4*t3
+    t9 = t6*s4*s4
+    t10 = L_3*m_4
+    t11 = L_3*(t7 + t7 + t10)
+    t12 = t6*c4*s4 + L_3*t8
+    t13 = m_3 + m_4
+    t14 = t2 + t7 + t10
+    t15 = t5 + t6 + t11
+    t16 = t5 + t6 - t9 + t11
+    t17 = c3*t14
+    t18 = s3*t14
+    t19 = t9 - t15
+    t20 = s3*s3*t19
+    t21 = L_2*t13
+    t22 = L_2*(t8 + t8 + t21)
+    t23 = s3*t12 + L_2*t18
+    t24 = c3*t12 + L_2*t17
+    t25 = c2*s2
+    t26 = -(c2*t24 + s2*c3*s3*t19 - L_1*(c2*(t1 + t8 + t21) - s2*t18))
+    t27 = -(c2*t16 + s2*t23 - L_1*c2*t17)
+    t28 = t6 + L_3*t7
+    t29 = s3*t8
+    t30 = -(s3*t28 + L_2*t29)
+    t31 = -(s2*(c3*t28 + L_2*c3*t8) - L_1*(s2*t7 - c2*t29))
+    return _stack([Lcog1*Lcog1*m_1 + t16 - (s2*s2*(t16 - (t4 + t15 + t20 + t22)) - t23*(t25 + t25)) - L_1*(t17 + t17 - L_1*(m_2 + t13)), t26, t27, t31, t26, t4 + t9 - t20 + t22, t24, t30, t27, t24, t16, 0.0, t31, t30, 0.0, t6], _count, (4, 4))
+
+
+def gravity_many(q, p, g):
+    """gravity for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 56 mul, 32 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gx + s1*gy
+    t2 = c1*gy - s1*gx
+    t3 = c2*gz - s2*t2
+    t4 = c2*t2 + s2*gz
+    t5 = m_2*t4
+    t6 = c3*t1 - s3*t4
+    t7 = c3*t4 + s3*t1
+    t8 = m_3*t7
+    t9 = m_3*t3
+    t10 = m_4*(c4*t6 + s4*t3)
+    t11 = m_4*(c4*t3 - s4*t6)
+    t12 = m_4*t7
+    t13 = Lcog4*t12
+    t14 = Lcog4*t11
+    t15 = s4*t10 + c4*t11
+    t16 = s4*t13
+    t17 = m_3*t6 + c4*t10 - s4*t11
+    t18 = t8 + t12
+    t19 = Lcog3*t9 + t14 + L_3*t15
+    t20 = Lcog3*t8 + c4*t13 + L_3*t12
+    t21 = s3*t17 - c3*t18
+    return _stack([Lcog1*m_1*t2 - (c2*t20 + s2*(Lcog2*m_2*t1 + s3*t16 - c3*t19 + L_2*(c3*t17 + s3*t18)) + L_1*(s2*(m_2*t3 + t9 + t15) - c2*(t5 - t21))), Lcog2*t5 + c3*t16 + s3*t19 - L_2*t21, t20, -t14], _count, (4,))
+
+
+def velocity_terms_many(q, qd, p):
+    """velocity_terms for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 94 mul, 58 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, _, _, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = L_1*qd1*qd1
+    t5 = c2*qd1
+    t6 = s2*qd1
+    t7 = qd2*t6
+    t8 = qd2*t5
+    t9 = t6*t6 + qd2*qd2
+    t10 = t5*t6
+    t11 = t8 + t8
+    t12 = t1*t10
+    t13 = L_2*t9
+    t14 = L_2*t10
+    t15 = t4 + L_2*t11
+    t16 = c3*t15 - s3*t14
+    t17 = c3*t14 + s3*t15
+    t18 = c3*qd2 - s3*t6
+    t19 = c3*t6 + s3*qd2
+    t20 = qd3 - t5
+    t21 = c3*t8 + qd3*t18
+    t22 = t19*t19 + t20*t20
+    t23 = t7 - t18*t19
+    t24 = t21 + t18*t20
+    t25 = m_3*t17 - t2*t23
+    t26 = m_3*t13 + t2*t24
+    t27 = t16 - L_3*t22
+    t28 = t13 + L_3*t24
+    t29 = c4*t18 - s4*t20
+    t30 = c4*t20 + s4*t18
+    t31 = qd4 - t19
+    t32 = m_4*(c4*t27 - s4*t28) - t3*(t30*t30 + t31*t31)
+    t33 = m_4*(c4*t28 + s4*t27) + t3*(t21 + t29*t30)
+    t34 = m_4*(t17 - L_3*t23) - t3*(c4*t7 - s4*(s3*t8 + qd3*t19) + qd4*t29 + t29*t31)
+    t35 = Lcog4*t34
+    t36 = Lcog4*t33
+    t37 = s4*t32 - c4*t33
+    t38 = s4*t35
+    t39 = m_3*t16 - t2*t22 + c4*t32 + s4*t33
+    t40 = t25 + t34
+    t41 = Lcog3*t26 + t36 - L_3*t37
+    t42 = Lcog3*t25 + c4*t35 + L_3*t34
+    t43 = s3*t39 - c3*t40
+    return _stack([c2*t42 + s2*(Lcog2*(m_2*t4 + t1*t11) + s3*t38 + c3*t41 + L_2*(c3*t39 + s3*t40)) - L_1*(s2*(t1*t9 + t26 - t37) + c2*(t12 - t43)), -(Lcog2*t12 + c3*t38 - s3*t41 - L_2*t43), -t42, -t36], _count, (4,))
+
+
+def inverse_dynamics_many(q, qd, qdd, p, g):
+    """inverse_dynamics for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 113 mul, 75 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = c1*gy - s1*gx
+    t5 = c2*qd1
+    t6 = s2*qd1
+    t7 = qd2*t5
+    t8 = t6*t6 + qd2*qd2
+    t9 = c3*qd2 - s3*t6
+    t10 = c3*t6 + s3*qd2
+    t11 = qd3 - t5
+    t12 = t10*t10 + t11*t11
+    t13 = c4*t9 - s4*t11
+    t14 = c4*t11 + s4*t9
+    t15 = qd4 - t10
+    t16 = c1*gx + s1*gy - L_1*qd1*qd1
+    t17 = t4 + L_1*qdd1
+    t18 = c2*gz - s2*t17
+    t19 = s2*gz + c2*t17
+    t20 = t7 + s2*qdd1
+    t21 = qdd2 - t5*t6
+    t22 = t7 + t20
+    t23 = m_2*t19 + t1*t21
+    t24 = L_2*t8 + t18
+    t25 = t19 + L_2*t21
+    t26 = t16 - L_2*t22
+    t27 = c3*t26 - s3*t25
+    t28 = c3*t25 + s3*t26
+    t29 = qd3*t9 + c3*t20 + s3*qdd2
+    t30 = qdd3 + qd2*t6 - c2*qdd1
+    t31 = t9*t10 - t30
+    t32 = t9*t11 + t29
+    t33 = m_3*t28 - t2*t31
+    t34 = m_3*t24 + t2*t32
+    t35 = L_3*t12 + t27
+    t36 = t24 + L_3*t32
+    t37 = t3*(t14*t14 + t15*t15) + m_4*(c4*t35 + s4*t36)
+    t38 = m_4*(c4*t36 - s4*t35) + t3*(t13*t14 - (qdd4 - t29))
+    t39 = m_4*(t28 - L_3*t31) + t3*(t13*t15 + qd4*t13 + c4*t30 - s4*(qd3*t10 - (c3*qdd2 - s3*t20)))
+    t40 = Lcog4*t39
+    t41 = Lcog4*t38
+    t42 = s4*t37 + c4*t38
+    t43 = s4*t40
+    t44 = t2*t12 + m_3*t27 + c4*t37 - s4*t38
+    t45 = t33 + t39
+    t46 = Lcog3*t34 + t41 + L_3*t42
+    t47 = Lcog3*t33 + c4*t40 + L_3*t39
+    t48 = s3*t44 - c3*t45
+    return _stack([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) - (c2*t47 + s2*(Lcog2*(m_2*t16 - t1*t22) + s3*t43 - c3*t46 + L_2*(c3*t44 + s3*t45)) + L_1*(s2*(t1*t8 + m_2*t18 + t34 + t42) - c2*(t23 - t48))), Lcog2*t23 + c3*t43 + s3*t46 - L_2*t48, t47, -t41], _count, (4,))
+
+
+def forward_dynamics_many(q, qd, tau, p, g):
+    """forward_dynamics for S states: q, qd, tau of shape (S, N), one state per row.
+
+    Operations per state: 194 mul, 133 add, 8 sin/cos, 4 div, 4 sqrt."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _tau = _states(tau, 4, "tau", _count)
+    tau1, tau2, tau3, tau4 = _tau
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    t7 = c4*t3
+    t8 = s4*t3
+    t9 = t6*s4*s4
+    t10 = L_3*m_4
+    t11 = L_3*(t7 + t7 + t10)
+    t12 = t6*c4*s4 + L_3*t8
+    t13 = m_3 + m_4
+    t14 = t2 + t7 + t10
+    t15 = t5 + t6 + t11
+    t16 = t5 + t6 - t9 + t11
+    t17 = c3*t14
+    t18 = s3*t14
+    t19 = t9 - t15
+    t20 = s3*s3*t19
+    t21 = L_2*t13
+    t22 = L_2*(t8 + t8 + t21)
+    t23 = s3*t12 + L_2*t18
+    t24 = c3*t12 + L_2*t17
+    t25 = c2*s2
+    t26 = Lcog1*Lcog1*m_1 + t16 - (s2*s2*(t16 - (t4 + t15 + t20 + t22)) - t23*(t25 + t25)) - L_1*(t17 + t17 - L_1*(m_2 + t13))
+    if not np.all(t26 > 0.0):
+        raise np.linalg.LinAlgError("dneperzperzperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+    t27 = t6 + L_3*t7
+    t28 = s3*t8
+    t29 = c1*gy - s1*gx
+    t30 = c2*gz - s2*t29
+    t31 = c2*t29 + s2*gz
+    t32 = c2*qd1
+    t33 = s2*qd1
+    t34 = qd2*t33
+    t35 = qd2*t32
+    t36 = t33*t33 + qd2*qd2
+    t37 = t32*t33
+    t38 = t35 + t35
+    t39 = c3*qd2 - s3*t33
+    t40 = c3*t33 + s3*qd2
+    t41 = qd3 - t32
+    t42 = c3*t35 + qd3*t39
+    t43 = t40*t40 + t41*t41
+    t44 = t34 - t39*t40
+    t45 = t42 + t39*t41
+    t46 = c4*t39 - s4*t41
+    t47 = c4*t41 + s4*t39
+    t48 = qd4 - t40
+    t49 = c1*gx + s1*gy - L_1*qd1*qd1
+    t50 = m_2*t31 - t1*t37
+    t51 = t30 + L_2*t36
+    t52 = t31 - L_2*t37
+    t53 = L_2*t38 - t49
+    t54 = c3*t53 + s3*t52
+    t55 = c3*t52 - s3*t53
+    t56 = t2*t44 + m_3*t55
+    t57 = t2*t45 + m_3*t51
+    t58 = L_3*t43 - t54
+    t59 = L_3*t45 + t51
+    t60 = t3*(t47*t47 + t48*t48) + m_4*(c4*t58 + s4*t59)
+    t61 = t3*(t42 + t46*t47) + m_4*(c4*t59 - s4*t58)
+    t62 = t3*(c4*t34 - s4*(s3*t35 + qd3*t40) + qd4*t46 + t46*t48) + m_4*(L_3*t44 + t55)
+    t63 = Lcog4*t62
+    t64 = Lcog4*t61
+    t65 = s4*t60 + c4*t61
+    t66 = s4*t63
+    t67 = t2*t43 - m_3*t54 + c4*t60 - s4*t61
+    t68 = t56 + t62
+    t69 = Lcog3*t57 + t64 + L_3*t65
+    t70 = Lcog3*t56 + c4*t63 + L_3*t62
+    t71 = s3*t67 - c3*t68
+    t72 = 1.0/np.sqrt(t26)
+    t73 = (c2*t24 + s2*c3*s3*t19 - L_1*(c2*(t1 + t8 + t21) - s2*t18))*t72
+    t74 = (c2*t16 + s2*t23 - L_1*c2*t17)*t72
+    t75 = (s2*(c3*t27 + L_2*c3*t8) - L_1*(s2*t7 - c2*t28))*t72
+    t76 = t4 + t9 - t20 + t22 - t73*t73
+    if not np.all(t76 > 0.0):
+        raise np.linalg.LinAlgError("dneperzperzperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+    t77 = 1.0/np.sqrt(t76)
+    t78 = t77*(t24 - t73*t74)
+    t79 = t77*(s3*t27 + L_2*t28 + t73*t75)
+    t80 = t16 - (t74*t74 + t78*t78)
+    if not np.all(t80 > 0.0):
+        raise np.linalg.LinAlgError("dneperzperzperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+    t81 = 1.0/np.sqrt(t80)
+    t82 = t81*(t74*t75 - t78*t79)
+    t83 = t6 - (t82*t82 + t75*t75 + t79*t79)
+    if not np.all(t83 > 0.0):
+        raise np.linalg.LinAlgError("dneperzperzperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+    t84 = 1.0/np.sqrt(t83)
+    t85 = (tau1 - (Lcog1*m_1*t29 - (c2*t70 - s2*(Lcog2*(t1*t38 - m_2*t49) - (s3*t66 - c3*t69 + L_2*(c3*t67 + s3*t68))) + L_1*(s2*(m_2*t30 + t1*t36 + t57 + t65) - c2*(t50 - t71)))))*t72
+    t86 = t77*(tau2 - (Lcog2*t50 + c3*t66 + s3*t69 - L_2*t71) + t73*t85)
+    t87 = t81*(tau3 - t70 + t74*t85 - t78*t86)
+    t88 = t84*t84*(tau4 + t64 + t82*t87 + t75*t85 + t79*t86)
+    t89 = t81*(t87 + t82*t88)
+    t90 = t77*(t86 - (t78*t89 - t79*t88))
+    return _stack([t72*(t85 + t75*t88 + t73*t90 + t74*t89), t90, t89, t88], _count, (4,))
+
+
+def B_many(q, p):
+    """B for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 297 mul, 230 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, _, _, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t1 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t2 = Lcog4*m_4
+    t3 = Lcog3*t1
+    t4 = Lcog4*t2
+    t5 = c4*s4
+    s2x4 = t5 + t5
+    t6 = L_3*m_4
+    t7 = c3*s3
+    s2x3 = t7 + t7
+    t8 = c2*s2
+    s2x2 = t8 + t8
+    t9 = L_2*L_2
+    t10 = m_4*L_3*L_3
+    t11 = 0.5*t4
+    t12 = t11 + t3 + t10
+    t13 = 8.0*t3
+    t14 = 4.0*t4
+    t15 = s3*s3 - c3*c3
+    t16 = 2.0*t4
+    t17 = 4.0*t3
+    t18 = s2*s2 - c2*c2
+    t19 = c3*t18
+    t20 = s3*s2x2
+    t21 = t19 - t20
+    t22 = c3*s2x2
+    t23 = s3*t18
+    s2x2m3 = t22 + t23
+    t24 = c3*t21 - s3*s2x2m3
+    s2x2m2x3 = c3*s2x2m3 + s3*t21
+    t25 = t19 + t20
+    s2x23 = t22 - t23
+    t26 = c3*t25 + s3*s2x23
+    s2x22x3 = c3*s2x23 - s3*t25
+    t27 = c4*t18
+    t28 = s4*s2x2
+    t29 = t27 - t28
+    t30 = c4*s2x2
+    t31 = s4*t18
+    s2x2m4 = t30 + t31
+    t32 = t1 + t6
+    t33 = L_2*t32
+    t34 = 0.5*t33
+    t35 = c3*c4
+    t36 = s3*s4
+    c34 = t35 - t36
+    t37 = s3*c4
+    t38 = c3*s4
+    s34 = t37 + t38
+    c3m4 = t35 + t36
+    s3m4 = t37 - t38
+    t39 = 2.0*L_1*t32
+    t40 = t27 + t28
+    s2x24 = t30 - t31
+    t41 = c4*t25
+    t42 = s4*s2x23
+    t43 = t41 + t42
+    t44 = c4*s2x23
+    t45 = s4*t25
+    s2x234 = t44 - t45
+    t46 = t41 - t42
+    s2x23m4 = t44 + t45
+    t47 = c4*t24
+    t48 = s4*s2x2m2x3
+    t49 = c4*s2x2m2x3
+    t50 = s4*t24
+    s2x2m2x3m4 = t49 + t50
+    s2x2m2x34 = t49 - t50
+    t51 = c4*t26
+    t52 = s4*s2x22x3
+    t53 = c4*s2x22x3
+    t54 = s4*t26
+    s2x22x34 = t53 - t54
+    s2x22x3m4 = t53 + t54
+    t55 = c4*t43 + s4*s2x234
+    t56 = 0.125*t4
+    s2x2m2x3m2x4 = c4*s2x2m2x3m4 + s4*(t47 - t48)
+    s2x2m2x32x4 = c4*s2x2m2x34 - s4*(t47 + t48)
+    s2x22x3m2x4 = c4*s2x22x3m4 + s4*(t51 - t52)
+    s2x22x32x4 = c4*s2x22x34 - s4*(t51 + t52)
+    t57 = c4*t21
+    t58 = s4*s2x2m3
+    t59 = t57 - t58
+    t60 = c4*s2x2m3
+    t61 = s4*t21
+    s2x2m3m4 = t60 + t61
+    t62 = t57 + t58
+    s2x2m34 = t60 - t61
+    t63 = c4*t15
+    t64 = s4*s2x3
+    t65 = t63 + t64
+    t66 = c4*s2x3
+    t67 = s4*t15
+    s2x34 = t66 - t67
+    t68 = t63 - t64
+    s2x3m4 = t66 + t67
+    t69 = s4*s4 - c4*c4
+    t70 = c4*t59 - s4*s2x2m3m4
+    t71 = c4*t46 - s4*s2x23m4
+    t72 = c4*t62 + s4*s2x2m34
+    t73 = c4*t68 - s4*s2x3m4
+    s2x3m2x4 = c4*s2x3m4 + s4*t68
+    t74 = 0.0625*t4
+    t75 = c4*t65 + s4*s2x34
+    s2x32x4 = c4*s2x34 - s4*t65
+    s2x2m2x4 = c4*s2x2m4 + s4*t29
+    s2x22x4 = c4*s2x24 - s4*t40
+    t76 = t11*t69
+    t77 = s2*s3
+    t78 = 0.25*t4
+    t79 = Lcog4*t69
+    t80 = 4.0*L_3
+    t81 = Lcog4*L_2*m_4
+    t82 = Lcog4*t6
+    t83 = 4.0*t10
+    t84 = t83 + t16 + t17
+    t85 = 0.5*t82
+    t86 = Lcog4*L_1*m_4
+    t87 = 8.0*t10
+    t88 = 0.5*t81
+    t89 = 0.25*t81
+    t90 = 0.25*t82
+    t91 = 16.0*L_1
+    t92 = 6.0*Lcog4
+    t93 = 4.0*L_2
+    t94 = 4.0*Lcog4
+    t95 = 2.0*L_3
+    t96 = 2.0*Lcog4
+    t97 = 8.0*L_2
+    t98 = Lcog4*s2x4 + s4*t95
+    t99 = 0.0625*t84
+    t100 = s2x22x3*t99
+    t101 = 0.375*t4
+    t102 = s2x2m2x3m2x4*t74
+    t103 = s2x2m2x32x4*t74
+    t104 = s2x22x3m2x4*t74
+    t105 = s2x22x32x4*t74
+    t106 = s2x2m2x3m4*t90
+    t107 = s2x2m2x34*t90
+    t108 = s2x22x34*t90
+    t109 = s2x22x3m4*t90
+    t110 = 0.25*t84
+    t111 = t15*t110
+    t112 = t73*t78
+    t113 = t75*t78
+    t114 = t65*t82
+    t115 = t68*t82
+    t116 = 2.0*t82
+    t117 = c4*t116
+    t118 = c4*t95 + Lcog4 - t79
+    t119 = t2*c3*t118
+    t120 = Lcog4*t75
+    t121 = Lcog4*t73
+    t122 = 4.0*L_1
+    t123 = t68*t95
+    t124 = t65*t95
+    t125 = t120 - t121
+    t126 = 0.25*t2
+    t127 = s4*2.0*L_2 + Lcog4 + t79
+    t128 = s2*(t117 + t115 + t114 + t113 + t112 + t111 + t12 - t76) - c2*s3*(s4*t116 + c4*2.0*t81 + 2.0*t33 + t4*s2x4)
+    t129 = t2*c2*c3*t127
+    t130 = t2*c2*t98 - t2*t77*t118
+    return _stack([t109 + t108 + t107 + t106 - (s2x2m4*t85 + s2x24*t85 - (t43*t85 + t59*t85 - (s2x2m34*t88 - (t40*t81 - (t62*t85 + t46*t85 - (s2x23m4*t88 + s2x234*t88 - (s2x2m3m4*t88 + t29*t81 - (t105 + t104 + t103 - (t72*t78 + t71*t78 - (t102 + t55*t78 + t70*t78 - (s2x22x4*t101 + s2x2m2x4*t101 + s2x2m3*t33 - (s2x23*t33 - (s2x2*0.0625*(t87 - (16.0*m_4*t9 + 16.0*m_3*t9 + 16.0*Lcog2*Lcog2*m_2 - (t13 - t14))) - (s2x2m2x3*t99 + t100)))))))))))))), -(t106 + t46*t90 + t107 - (s3m4*t86 + s34*t86 - (t102 + t56*t71 + t103 - (s3*t39 - (s2x2m2x3*0.0625*(t16 + t17 + t83) + s2x3*0.0625*(t87 + t13 + t14) - (t109 + t108 + t105 + t104 + t100 - (s2x3m4*t85 + s2x34*t85 + t56*s2x32x4 + t56*s2x3m2x4 - (t43*t90 - (t59*t90 - (s2x2m34*t89 + t62*t90 + s2x23m4*t89 + s2x234*t89 + s2x2m3m4*t89 + t55*t56 - (t56*t70 - (t56*t72 + s2x2m3*t34 + s2x23*t34)))))))))))), -((s4*24.0*L_3 + s3m4*t91 - (t29*t97 + t40*t97 - (s2x22x4*t92 + s2x4*t94 - (t55*t94 + t71*t94 - (s2x34*t80 + s2x24*t80 - (t46*t80 + t43*t80 - (s2x2m34*t93 + s2x23m4*t93 - (s2x2m3m4*t93 - (s2x32x4*t96 + s2x22x3m4*t95 - (s2x3m2x4*t96 + s2x22x34*t95 + s2x2m2x34*t95 - (s2x2m2x3m4*t95 + t72*t94 + t70*t94 - (s2x3m4*t80 + s2x2m4*t80 - (t62*t80 + t59*t80 - (s2x234*t93 + s2x2m2x4*t92 + c4*16.0*L_2 + s34*t91 + Lcog4*s2x22x32x4 + Lcog4*s2x2m2x32x4 - (Lcog4*s2x22x3m2x4 + Lcog4*s2x2m2x3m2x4)))))))))))))))*0.0625*t2), s2*(t117 - (c3m4*t86 + c34*t86 + t115 + t114 + t113 + t112 + t111 + t76 - (t12 - c3*t39))), -(c2*(t119 - c4*2.0*t86) - t126*s2*(c3m4*t122 - (t124 - (t123 - (c34*t122 + t125))))), -(t2*c2*(L_1*s34 - (t98 + L_1*s3m4)) - t2*t77*t127), 0.0, -t128, -(t126*s2*(t124 - (t123 - t125)) - t129), s2x3m4*t82 + s2x34*t82 + s2x32x4*t78 + s2x3*t110 + s2x3m2x4*t78, (c4*t97 + s2x4*t96 + s2x34*t95 - (s2x3m4*t95 + s4*t80 - (Lcog4*s2x32x4 - Lcog4*s2x3m2x4)))*t126, -(t2*c3*t127), t128, 0.0, t130, 0.0, t119, -(t2*t98), -(t129 + t126*s2*(t123 + t121 - (t120 + t124))), -t130, 0.0, -t119, 0.0, 0.0], _count, (4, 6))
+
+
+def C_many(q, p):
+    """C for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 263 mul, 202 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, _, _, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog3*t2
+    t5 = Lcog4*t3
+    t6 = c4*s4
+    s2x4 = t6 + t6
+    t7 = L_3*m_4
+    t8 = c3*s3
+    s2x3 = t8 + t8
+    t9 = c2*s2
+    s2x2 = t9 + t9
+    t10 = L_2*L_2
+    t11 = m_4*L_3*L_3
+    t12 = 8.0*t4
+    t13 = 4.0*t5
+    t14 = s3*s3 - c3*c3
+    t15 = 2.0*t5
+    t16 = 4.0*t4
+    t17 = s2*s2 - c2*c2
+    t18 = c3*t17
+    t19 = s3*s2x2
+    t20 = t18 - t19
+    t21 = c3*s2x2
+    t22 = s3*t17
+    s2x2m3 = t21 + t22
+    t23 = c3*t20 - s3*s2x2m3
+    s2x2m2x3 = c3*s2x2m3 + s3*t20
+    t24 = t18 + t19
+    s2x23 = t21 - t22
+    t25 = c3*t24 + s3*s2x23
+    s2x22x3 = c3*s2x23 - s3*t24
+    t26 = c4*t17
+    t27 = s4*s2x2
+    t28 = t26 - t27
+    t29 = c4*s2x2
+    t30 = s4*t17
+    s2x2m4 = t29 + t30
+    t31 = t2 + t7
+    t32 = L_2*t31
+    t33 = 0.5*t32
+    t34 = s3*c4
+    t35 = c3*s4
+    s34 = t34 + t35
+    s3m4 = t34 - t35
+    t36 = t26 + t27
+    s2x24 = t29 - t30
+    t37 = c4*t24
+    t38 = s4*s2x23
+    t39 = t37 + t38
+    t40 = c4*s2x23
+    t41 = s4*t24
+    s2x234 = t40 - t41
+    t42 = t37 - t38
+    s2x23m4 = t40 + t41
+    t43 = c4*t23
+    t44 = s4*s2x2m2x3
+    t45 = c4*s2x2m2x3
+    t46 = s4*t23
+    s2x2m2x3m4 = t45 + t46
+    s2x2m2x34 = t45 - t46
+    t47 = c4*t25
+    t48 = s4*s2x22x3
+    t49 = c4*s2x22x3
+    t50 = s4*t25
+    s2x22x34 = t49 - t50
+    s2x22x3m4 = t49 + t50
+    t51 = c4*t39 + s4*s2x234
+    t52 = 0.125*t5
+    s2x2m2x3m2x4 = c4*s2x2m2x3m4 + s4*(t43 - t44)
+    t53 = 0.03125*t5
+    s2x2m2x32x4 = c4*s2x2m2x34 - s4*(t43 + t44)
+    s2x22x3m2x4 = c4*s2x22x3m4 + s4*(t47 - t48)
+    s2x22x32x4 = c4*s2x22x34 - s4*(t47 + t48)
+    t54 = c4*t20
+    t55 = s4*s2x2m3
+    t56 = t54 - t55
+    t57 = c4*s2x2m3
+    t58 = s4*t20
+    s2x2m3m4 = t57 + t58
+    t59 = t54 + t55
+    s2x2m34 = t57 - t58
+    t60 = c4*t14
+    t61 = s4*s2x3
+    t62 = c4*s2x3
+    t63 = s4*t14
+    s2x34 = t62 - t63
+    s2x3m4 = t62 + t63
+    t64 = c4*t56 - s4*s2x2m3m4
+    t65 = c4*t42 - s4*s2x23m4
+    t66 = c4*t59 + s4*s2x2m34
+    s2x3m2x4 = c4*s2x3m4 + s4*(t60 - t61)
+    t67 = 0.0625*t5
+    s2x32x4 = c4*s2x34 - s4*(t60 + t61)
+    s2x2m2x4 = c4*s2x2m4 + s4*t28
+    t68 = 0.1875*t5
+    s2x22x4 = c4*s2x24 - s4*t36
+    t69 = s3*L_1*t31
+    t70 = t52*s2x3m2x4
+    t71 = t52*s2x32x4
+    t72 = L_2*m_4
+    t73 = c2*s3
+    t74 = 4.0*L_3
+    t75 = 0.5*t3
+    t76 = Lcog4*t72
+    t77 = Lcog4*t7
+    t78 = s4*t77 + c4*t76 + t32 + s2x4*0.5*t5
+    t79 = c3*t78
+    t80 = 4.0*t11
+    t81 = t80 + t15 + t16
+    t82 = s2x3*0.125*t81
+    t83 = 0.5*t77
+    t84 = s2x34*t83
+    t85 = s2x3m4*t83
+    t86 = 0.5*Lcog4*L_1*m_4
+    t87 = s34*t86
+    t88 = s3m4*t86
+    t89 = s2*c3
+    t90 = 0.03125*t81
+    t91 = s2x22x3*t90
+    t92 = 8.0*t11
+    t93 = t53*s2x2m2x32x4
+    t94 = t53*s2x22x3m2x4
+    t95 = t53*s2x22x32x4
+    t96 = s2x2m2x3m2x4*t53
+    t97 = 0.5*t76
+    t98 = 0.25*t76
+    t99 = 0.25*t77
+    t100 = 0.125*t77
+    t101 = s2x2m2x34*t100
+    t102 = s2x22x34*t100
+    t103 = s2x22x3m4*t100
+    t104 = s2x2m2x3m4*t100
+    t105 = 0.25*t32
+    t106 = 0.125*t76
+    t107 = 16.0*L_1
+    t108 = 6.0*Lcog4
+    t109 = 4.0*L_2
+    t110 = 4.0*Lcog4
+    t111 = 2.0*L_3
+    t112 = 2.0*Lcog4
+    t113 = 8.0*L_2
+    return _stack([0.0, -(s2*(L_1*(s4*t3 + t72 + t1 + L_2*m_3) - t79) + c2*(t88 + t87 - (t85 + t84 + t82 + t71 - (t69 - t70)))), -(s2*t79 + L_1*(c4*t3 + t31)*t73), -(t75*c4*((L_1 + L_2)*(t73 + t89) + (L_1 - L_2)*(t73 - t89)) + t3*(L_1 - L_3*c3)*s2*s4), -(t104 - (s2x2m4*t99 + s2x24*t99 - (t39*t99 + t56*t99 - (s2x2m34*t98 - (t103 + t102 + t101 - (t59*t99 + t42*t99 - (s2x23m4*t98 + s2x234*t98 - (s2x2m3m4*t98 + t28*t97 - (t36*t97 - (t68*s2x22x4 + s2x2m2x4*t68 - (t96 + t51*t52 + t52*t64 + t95 + t94 + t93 - (t52*t66 + t52*t65 - (s2x23*t33 - (s2x2m3*t33 + s2x2*0.03125*(t92 - (16.0*m_4*t10 + 16.0*m_3*t10 + 16.0*Lcog2*t1 - (t12 - t13))) - (s2x2m2x3*t90 + t91))))))))))))))), 0.0, -(s3*t78), t3*s3*(L_3*s4 - L_2*c4), -(t59*t100 + t39*t100 + s2x2m3m4*t106 - (s2x3m4*t99 + s2x34*t99 + t42*t100 + t56*t100 - (s2x2m34*t106 + s2x23m4*t106 + s2x234*t106 - (t67*s2x32x4 + s2x3m2x4*t67 - (t66*t67 + t51*t67 - (t65*t67 + t64*t67 - (s2x2m3*t105 + s2x23*t105 - (s2x2m2x3*0.03125*(t15 + t16 + t80) + s2x3*0.03125*(t92 + t12 + t13) + t104 - (t103 + t102 - (t101 + t96 - (t95 + t94 - (t93 - (t91 + t88 + t69 + t87))))))))))))), -(t85 + t84 + t71 + t70 + t82), 0.0, 0.0, (s4*24.0*L_3 + s3m4*t107 - (t28*t113 + t36*t113 - (s2x22x4*t108 + s2x4*t110 - (t51*t110 + t65*t110 - (s2x34*t74 + s2x24*t74 - (t42*t74 + t39*t74 - (s2x2m34*t109 + s2x23m4*t109 - (s2x2m3m4*t109 - (s2x32x4*t112 + s2x22x3m4*t111 - (s2x3m2x4*t112 + s2x22x34*t111 + s2x2m2x34*t111 - (s2x2m2x3m4*t111 + t66*t110 + t64*t110 - (s2x3m4*t74 + s2x2m4*t74 - (t59*t74 + t56*t74 - (s2x234*t109 + s2x2m2x4*t108 + c4*16.0*L_2 + s34*t107 + Lcog4*s2x22x32x4 + Lcog4*s2x2m2x32x4 - (Lcog4*s2x22x3m2x4 + Lcog4*s2x2m2x3m2x4)))))))))))))))*0.03125*t3, -((c4*t113 + s2x4*t112 + s2x34*t111 - (s2x3m4*t111 + s4*t74 - (Lcog4*s2x32x4 - Lcog4*s2x3m2x4)))*0.125*t3), t75*(Lcog4*s2x4 + s4*t111), 0.0], _count, (4, 4))
+
+
+def regressor_many(q, qd, qdd, k, g):
+    """regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 164 mul, 112 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, L_2, L_3 = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gy - s1*gx
+    t2 = c2*qd1
+    t3 = s2*qd1
+    t4 = qd2*t3
+    t5 = qd2*t2
+    t6 = t3*t3 + qd2*qd2
+    t7 = t2*t3
+    t8 = c3*qd2 - s3*t3
+    t9 = c3*t3 + s3*qd2
+    t10 = qd3 - t2
+    t11 = t9*t9 + t10*t10
+    t12 = t8*t9
+    t13 = t8*t10
+    t14 = t9*t10
+    t15 = c4*t8 - s4*t10
+    t16 = c4*t10 + s4*t8
+    t17 = qd4 - t9
+    t18 = t16*t16 + t17*t17
+    t19 = t15*t16
+    t20 = t15*t17
+    t21 = t16*t17
+    t22 = t5 + s2*qdd1
+    t23 = qdd2 - t7
+    t24 = qd3*t8 + c3*t22 + s3*qdd2
+    t25 = qdd3 + t4 - c2*qdd1
+    t26 = t12 - t25
+    t27 = t13 + t24
+    t28 = qd4*t15 + c4*t25 - s4*(qd3*t9 - (c3*qdd2 - s3*t22))
+    t29 = qdd4 - t24
+    t30 = t19 - t29
+    t31 = t20 + t28
+    t32 = c1*gx + s1*gy - qd1*qd1*L_1
+    t33 = t1 + qdd1*L_1
+    t34 = c2*gz - s2*t33
+    t35 = s2*gz + c2*t33
+    t36 = t34 + t6*L_2
+    t37 = t35 + t23*L_2
+    t38 = t32 - (t5 + t22)*L_2
+    t39 = c3*t38 - s3*t37
+    t40 = c3*t37 + s3*t38
+    t41 = t39 + t11*L_3
+    t42 = t40 - t26*L_3
+    t43 = t36 + t27*L_3
+    t44 = c4*t41 + s4*t43
+    t45 = c4*t43 - s4*t41
+    t46 = c2*t4
+    t47 = s3*t39 - c3*t40
+    t48 = s3*t11 + c3*t26
+    t49 = c3*t14
+    t50 = s3*t14
+    t51 = c4*t44 - s4*t45
+    t52 = s4*t44 + c4*t45
+    t53 = L_3*t52
+    t54 = L_3*t42
+    t55 = s3*t51 - c3*t42
+    t56 = c4*t18 - s4*t30
+    t57 = s4*t18 + c4*t30
+    t58 = s4*t42
+    t59 = t45 + L_3*t57
+    t60 = c4*t42 + t31*L_3
+    t61 = s3*t56 - c3*t31
+    t62 = c4*t21
+    t63 = t62 + s4*t28
+    t64 = s4*t21
+    t65 = t64 - c4*t28
+    t66 = t62 - s4*t20
+    t67 = t64 + c4*t20
+    return _stack([0.0, t1, 0.0, qdd1, -(L_1*(s2*t34 - c2*t35)), -(s2*t32 + L_1*(s2*t6 - c2*t23)), t46 + s2*t22, -(t46 - s2*t5), -(s2*L_2*(c3*t39 + s3*t40) + L_1*(s2*t36 + c2*t47)), -(c2*t40 - s2*(c3*t36 - L_2*(c3*t11 - s3*t26)) + L_1*(s2*t27 + c2*t48)), c2*t12 - s2*(t50 - c3*t24), -(c2*t25 - s2*(t50 + c3*t13)), -(c2*t54 - s2*(c3*t53 - L_2*(c3*t51 + s3*t42)) + L_1*(s2*t52 + c2*t55)), -(c2*t60 + s2*(s3*t58 - c3*t59 + L_2*(c3*t56 + s3*t31)) + L_1*(s2*t57 + c2*t61)), c2*t65 - s2*(s3*t63 - c3*t19), -(c2*t67 - s2*(s3*t66 - c3*t29)), 0.0, 0.0, 0.0, 0.0, 0.0, t35, -t7, qdd2, -(L_2*t47), s3*t36 - L_2*t48, t49 + s3*t24, -(t49 - s3*t13), s3*t53 - L_2*t55, c3*t58 + s3*t59 - L_2*t61, c3*t63 + s3*t19, -(c3*t66 + s3*t29), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t40, -t12, t25, t54, t60, -t65, t67, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t45, -t19, t29], _count, (4, 16))
+
+
+def base_regressor_many(q, qd, qdd, k, g):
+    """base_regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 130 mul, 93 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, L_2, L_3 = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gy - s1*gx
+    t2 = c2*qd1
+    t3 = s2*qd1
+    t4 = qd2*t3
+    t5 = qd2*t2
+    t6 = t3*t3 + qd2*qd2
+    t7 = t2*t3
+    t8 = c3*qd2 - s3*t3
+    t9 = c3*t3 + s3*qd2
+    t10 = qd3 - t2
+    t11 = t9*t9 + t10*t10
+    t12 = t8*t9
+    t13 = t8*t10
+    t14 = t9*t10
+    t15 = c4*t8 - s4*t10
+    t16 = c4*t10 + s4*t8
+    t17 = qd4 - t9
+    t18 = t16*t16 + t17*t17
+    t19 = t15*t16
+    t20 = t15*t17
+    t21 = t16*t17
+    t22 = t5 + s2*qdd1
+    t23 = qdd2 - t7
+    t24 = qd3*t8 + c3*t22 + s3*qdd2
+    t25 = qdd3 + t4 - c2*qdd1
+    t26 = t12 - t25
+    t27 = t13 + t24
+    t28 = qd4*t15 + c4*t25 - s4*(qd3*t9 - (c3*qdd2 - s3*t22))
+    t29 = qdd4 - t24
+    t30 = t19 - t29
+    t31 = t20 + t28
+    t32 = c1*gx + s1*gy - qd1*qd1*L_1
+    t33 = t1 + qdd1*L_1
+    t34 = s2*gz + c2*t33
+    t35 = c2*gz - s2*t33 + t6*L_2
+    t36 = t34 + t23*L_2
+    t37 = t32 - (t5 + t22)*L_2
+    t38 = c3*t36 + s3*t37
+    t39 = t38 - t26*L_3
+    t40 = c4*(t35 + t27*L_3) - s4*(c3*t37 - s3*t36 + t11*L_3)
+    t41 = c2*t4
+    t42 = s3*t11 + c3*t26
+    t43 = c3*t14
+    t44 = s3*t14
+    t45 = c4*t18 - s4*t30
+    t46 = s4*t18 + c4*t30
+    t47 = s4*t39
+    t48 = t40 + L_3*t46
+    t49 = c4*t39 + t31*L_3
+    t50 = s3*t45 - c3*t31
+    t51 = c4*t21
+    t52 = t51 + s4*t28
+    t53 = s4*t21
+    t54 = t53 - c4*t28
+    t55 = t51 - s4*t20
+    t56 = t53 + c4*t20
+    return _stack([t1, qdd1, -(s2*t32 + L_1*(s2*t6 - c2*t23)), t41 + s2*t22, -(t41 - s2*t5), -(c2*t38 - s2*(c3*t35 - L_2*(c3*t11 - s3*t26)) + L_1*(s2*t27 + c2*t42)), c2*t12 - s2*(t44 - c3*t24), -(c2*t25 - s2*(t44 + c3*t13)), -(c2*t49 + s2*(s3*t47 - c3*t48 + L_2*(c3*t45 + s3*t31)) + L_1*(s2*t46 + c2*t50)), c2*t54 - s2*(s3*t52 - c3*t19), -(c2*t56 - s2*(s3*t55 - c3*t29)), 0.0, 0.0, t34, -t7, qdd2, s3*t35 - L_2*t42, t43 + s3*t24, -(t43 - s3*t13), c3*t47 + s3*t48 - L_2*t50, c3*t52 + s3*t19, -(c3*t55 + s3*t29), 0.0, 0.0, 0.0, 0.0, 0.0, t38, -t12, t25, t49, -t54, t56, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t40, -t19, t29], _count, (4, 11))

@@ -88,6 +88,23 @@ def _parameters(p, names=None, label="p"):
     return _vector(p, len(names), label)
 
 
+def _states(x, n, name, count=None):
+    """x as n columns of S states: an array (or nested sequence) of shape (S, n), one state per row."""
+    values = np.asarray(x, dtype=float)
+    if values.ndim != 2 or values.shape[1] != n or (count is not None and values.shape[0] != count):
+        rows = "S" if count is None else str(count)
+        raise ValueError(f"{name}: expected an array of shape ({rows}, {n}), got shape {values.shape}")
+    return values.T
+
+
+def _stack(values, count, shape):
+    """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
+    out = np.empty((count, len(values)))
+    for i, value in enumerate(values):
+        out[:, i] = value
+    return out.reshape((count, *shape))
+
+
 def mass_matrix(q, p):
     """The mass matrix M(q), N x N.
 
@@ -928,3 +945,855 @@ def base_parameters(p):
     t8 = m_4*t7 + Lcog2*t2 + m_3*t7
     t9 = Lcog3*t3 + m_4*L_3*L_3
     return np.array([L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t6 + m_3*t6 + Lcog1*t1 + m_2*t6, L_2*m_4 + t2 + L_2*m_3, t8, t8, t3 + L_3*m_4, t9, t9, t4, t5, t5])
+
+
+def mass_matrix_many(q, p):
+    """mass_matrix for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 64 mul, 54 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    t7 = c4*t3
+    t8 = s4*t3
+    t9 = t6*s4*s4
+    t10 = t6*c4*s4
+    t11 = L_3*m_4
+    t12 = L_3*t11
+    t13 = L_3*t8
+    t14 = L_3*t7
+    t15 = m_3 + m_4
+    t16 = t2 + t11
+    t17 = t5 + t6 - t9 + t12
+    t18 = t5 + t9 + t12
+    t19 = c3*t16 - s3*t8
+    t20 = s3*t16 + c3*t8
+    t21 = s3*s3
+    t22 = c3*s3
+    t23 = t6 - t17
+    t24 = t21*t23 - t13*(t22 + t22)
+    t25 = L_2*t15
+    t26 = L_2*(t7 + t7 - t25)
+    t27 = s3*t14 + c3*t10 - L_2*t20
+    t28 = c3*t14 - s3*t10 - L_2*t19
+    t29 = -t28
+    t30 = c2*s2
+    t31 = c2*t28 - s2*(t22*t23 - t13*(1.0 - (t21 + t21))) + L_1*(c2*(t1 - (t7 - t25)) - s2*t20)
+    t32 = -(c2*t18 - s2*t27 - L_1*c2*t19)
+    t33 = c3*t7
+    t34 = -(c3*t6 + s3*t13 - L_2*t33)
+    t35 = -(c2*t14 - s2*(s3*t6 - c3*t13 - L_2*s3*t7) - L_1*(s2*t8 + c2*t33))
+    return _stack([Lcog1*Lcog1*m_1 + t18 - (s2*s2*(t18 - (t4 + t17 + t24 - t26)) + t27*(t30 + t30)) - L_1*(t19 + t19 - L_1*(m_2 + t15)), t31, t32, t35, t31, t4 + t6 - t24 - t26, t29, t34, t32, t29, t18, t14, t35, t34, t14, t6], _count, (4, 4))
+
+
+def gravity_many(q, p, g):
+    """gravity for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 56 mul, 31 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gx + s1*gy
+    t2 = c1*gy - s1*gx
+    t3 = c2*gz - s2*t2
+    t4 = c2*t2 + s2*gz
+    t5 = m_2*t4
+    t6 = c3*t1 - s3*t4
+    t7 = c3*t4 + s3*t1
+    t8 = m_3*t7
+    t9 = m_3*t3
+    t10 = m_4*(c4*t3 + s4*t7)
+    t11 = m_4*(c4*t7 - s4*t3)
+    t12 = m_4*t6
+    t13 = Lcog4*t12
+    t14 = Lcog4*t11
+    t15 = c4*t10 - s4*t11
+    t16 = s4*t10 + c4*t11
+    t17 = m_3*t6 + t12
+    t18 = t8 + t16
+    t19 = Lcog3*t9 + c4*t13 + L_3*t15
+    t20 = Lcog3*t8 + s4*t13 + L_3*t16
+    t21 = s3*t17 - c3*t18
+    return _stack([Lcog1*m_1*t2 - (c2*t20 + s2*(Lcog2*m_2*t1 - (s3*t14 + c3*t19 - L_2*(c3*t17 + s3*t18))) + L_1*(s2*(m_2*t3 + t9 + t15) - c2*(t5 - t21))), Lcog2*t5 - (c3*t14 - s3*t19 + L_2*t21), t20, t14], _count, (4,))
+
+
+def velocity_terms_many(q, qd, p):
+    """velocity_terms for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 94 mul, 58 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, _, _, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = L_1*qd1*qd1
+    t5 = c2*qd1
+    t6 = s2*qd1
+    t7 = qd2*t6
+    t8 = qd2*t5
+    t9 = t6*t6 + qd2*qd2
+    t10 = t5*t6
+    t11 = t8 + t8
+    t12 = t1*t10
+    t13 = L_2*t9
+    t14 = L_2*t10
+    t15 = t4 + L_2*t11
+    t16 = c3*t15 - s3*t14
+    t17 = c3*t14 + s3*t15
+    t18 = c3*qd2 - s3*t6
+    t19 = c3*t6 + s3*qd2
+    t20 = qd3 - t5
+    t21 = c3*t8 + qd3*t18
+    t22 = t19*t19 + t20*t20
+    t23 = t7 - t18*t19
+    t24 = t21 + t18*t20
+    t25 = m_3*t17 - t2*t23
+    t26 = m_3*t13 + t2*t24
+    t27 = t17 - L_3*t23
+    t28 = t13 + L_3*t24
+    t29 = c4*t20 - s4*t19
+    t30 = c4*t19 + s4*t20
+    t31 = qd4 - t18
+    t32 = m_4*(c4*t28 - s4*t27) - t3*(t30*t30 + t31*t31)
+    t33 = m_4*(c4*t27 + s4*t28) - t3*(s3*t8 + qd3*t19 - t29*t30)
+    t34 = m_4*(t16 - L_3*t22) - t3*(c4*t21 + s4*t7 + qd4*t29 + t29*t31)
+    t35 = Lcog4*t34
+    t36 = Lcog4*t33
+    t37 = c4*t32 + s4*t33
+    t38 = s4*t32 - c4*t33
+    t39 = m_3*t16 - t2*t22 + t34
+    t40 = t25 - t38
+    t41 = Lcog3*t26 - (c4*t35 - L_3*t37)
+    t42 = Lcog3*t25 + s4*t35 - L_3*t38
+    t43 = s3*t39 - c3*t40
+    return _stack([c2*t42 + s2*(Lcog2*(m_2*t4 + t1*t11) - (s3*t36 - c3*t41 - L_2*(c3*t39 + s3*t40))) - L_1*(s2*(t1*t9 + t26 + t37) + c2*(t12 - t43)), -(Lcog2*t12 - (c3*t36 + s3*t41 + L_2*t43)), -t42, -t36], _count, (4,))
+
+
+def inverse_dynamics_many(q, qd, qdd, p, g):
+    """inverse_dynamics for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 113 mul, 74 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = c1*gy - s1*gx
+    t5 = c2*qd1
+    t6 = s2*qd1
+    t7 = qd2*t5
+    t8 = t6*t6 + qd2*qd2
+    t9 = c3*qd2 - s3*t6
+    t10 = c3*t6 + s3*qd2
+    t11 = qd3 - t5
+    t12 = t10*t10 + t11*t11
+    t13 = c4*t11 - s4*t10
+    t14 = c4*t10 + s4*t11
+    t15 = qd4 - t9
+    t16 = c1*gx + s1*gy - L_1*qd1*qd1
+    t17 = t4 + L_1*qdd1
+    t18 = c2*gz - s2*t17
+    t19 = s2*gz + c2*t17
+    t20 = t7 + s2*qdd1
+    t21 = qdd2 - t5*t6
+    t22 = t7 + t20
+    t23 = m_2*t19 + t1*t21
+    t24 = L_2*t8 + t18
+    t25 = t19 + L_2*t21
+    t26 = t16 - L_2*t22
+    t27 = c3*t26 - s3*t25
+    t28 = c3*t25 + s3*t26
+    t29 = qd3*t9 + c3*t20 + s3*qdd2
+    t30 = qdd3 + qd2*t6 - c2*qdd1
+    t31 = t9*t10 - t30
+    t32 = t9*t11 + t29
+    t33 = m_3*t28 - t2*t31
+    t34 = m_3*t24 + t2*t32
+    t35 = t28 - L_3*t31
+    t36 = t24 + L_3*t32
+    t37 = t3*(t14*t14 + t15*t15) - m_4*(c4*t36 + s4*t35)
+    t38 = m_4*(c4*t35 - s4*t36) - t3*(t13*t14 - (qdd4 + qd3*t10 - (c3*qdd2 - s3*t20)))
+    t39 = m_4*(L_3*t12 + t27) + t3*(t13*t15 + qd4*t13 + c4*t29 + s4*t30)
+    t40 = Lcog4*t39
+    t41 = Lcog4*t38
+    t42 = c4*t37 + s4*t38
+    t43 = s4*t37 - c4*t38
+    t44 = t2*t12 + m_3*t27 + t39
+    t45 = t33 - t43
+    t46 = Lcog3*t34 + c4*t40 - L_3*t42
+    t47 = Lcog3*t33 + s4*t40 - L_3*t43
+    t48 = s3*t44 - c3*t45
+    return _stack([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) - (c2*t47 + s2*(Lcog2*(m_2*t16 - t1*t22) - (s3*t41 + c3*t46 - L_2*(c3*t44 + s3*t45))) + L_1*(s2*(t1*t8 + m_2*t18 + t34 - t42) - c2*(t23 - t48))), Lcog2*t23 - (c3*t41 - s3*t46 + L_2*t48), t47, t41], _count, (4,))
+
+
+def forward_dynamics_many(q, qd, tau, p, g):
+    """forward_dynamics for S states: q, qd, tau of shape (S, N), one state per row.
+
+    Operations per state: 203 mul, 141 add, 8 sin/cos, 4 div, 4 sqrt."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _tau = _states(tau, 4, "tau", _count)
+    tau1, tau2, tau3, tau4 = _tau
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    t7 = c4*t3
+    t8 = s4*t3
+    t9 = t6*s4*s4
+    t10 = t6*c4*s4
+    t11 = L_3*m_4
+    t12 = L_3*t11
+    t13 = L_3*t8
+    t14 = L_3*t7
+    t15 = m_3 + m_4
+    t16 = t2 + t11
+    t17 = t5 + t6 - t9 + t12
+    t18 = t5 + t9 + t12
+    t19 = c3*t16 - s3*t8
+    t20 = s3*t16 + c3*t8
+    t21 = s3*s3
+    t22 = c3*s3
+    t23 = t6 - t17
+    t24 = t21*t23 - t13*(t22 + t22)
+    t25 = L_2*t15
+    t26 = L_2*(t7 + t7 - t25)
+    t27 = s3*t14 + c3*t10 - L_2*t20
+    t28 = c3*t14 - s3*t10 - L_2*t19
+    t29 = c2*s2
+    t30 = Lcog1*Lcog1*m_1 + t18 - (s2*s2*(t18 - (t4 + t17 + t24 - t26)) + t27*(t29 + t29)) - L_1*(t19 + t19 - L_1*(m_2 + t15))
+    if not np.all(t30 > 0.0):
+        raise np.linalg.LinAlgError("dneperzperzperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+    t31 = c3*t7
+    t32 = c1*gy - s1*gx
+    t33 = c2*gz - s2*t32
+    t34 = c2*t32 + s2*gz
+    t35 = c2*qd1
+    t36 = s2*qd1
+    t37 = qd2*t36
+    t38 = qd2*t35
+    t39 = t36*t36 + qd2*qd2
+    t40 = t35*t36
+    t41 = t38 + t38
+    t42 = c3*qd2 - s3*t36
+    t43 = c3*t36 + s3*qd2
+    t44 = qd3 - t35
+    t45 = c3*t38 + qd3*t42
+    t46 = t43*t43 + t44*t44
+    t47 = t37 - t42*t43
+    t48 = t45 + t42*t44
+    t49 = c4*t44 - s4*t43
+    t50 = c4*t43 + s4*t44
+    t51 = qd4 - t42
+    t52 = c1*gx + s1*gy - L_1*qd1*qd1
+    t53 = m_2*t34 - t1*t40
+    t54 = t33 + L_2*t39
+    t55 = t34 - L_2*t40
+    t56 = L_2*t41 - t52
+    t57 = c3*t56 + s3*t55
+    t58 = c3*t55 - s3*t56
+    t59 = t2*t47 + m_3*t58
+    t60 = t2*t48 + m_3*t54
+    t61 = L_3*t47 + t58
+    t62 = L_3*t48 + t54
+    t63 = t3*(t50*t50 + t51*t51) - m_4*(c4*t62 + s4*t61)
+    t64 = t3*(s3*t38 + qd3*t43 - t49*t50) + m_4*(c4*t61 - s4*t62)
+    t65 = t3*(c4*t45 + s4*t37 + qd4*t49 + t49*t51) + m_4*(L_3*t46 - t57)
+    t66 = Lcog4*t65
+    t67 = Lcog4*t64
+    t68 = c4*t63 + s4*t64
+    t69 = s4*t63 - c4*t64
+    t70 = t2*t46 - m_3*t57 + t65
+    t71 = t59 - t69
+    t72 = Lcog3*t60 + c4*t66 - L_3*t68
+    t73 = Lcog3*t59 + s4*t66 - L_3*t69
+    t74 = s3*t70 - c3*t71
+    t75 = 1.0/np.sqrt(t30)
+    t76 = (c2*t28 - s2*(t22*t23 - t13*(1.0 - (t21 + t21))) + L_1*(c2*(t1 - (t7 - t25)) - s2*t20))*t75
+    t77 = (c2*t18 - s2*t27 - L_1*c2*t19)*t75
+    t78 = (c2*t14 - s2*(s3*t6 - c3*t13 - L_2*s3*t7) - L_1*(s2*t8 + c2*t31))*t75
+    t79 = t4 + t6 - t24 - t26 - t76*t76
+    if not np.all(t79 > 0.0):
+        raise np.linalg.LinAlgError("dneperzperzperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+    t80 = 1.0/np.sqrt(t79)
+    t81 = t80*(t28 - t76*t77)
+    t82 = t80*(c3*t6 + s3*t13 - L_2*t31 - t76*t78)
+    t83 = t18 - (t77*t77 + t81*t81)
+    if not np.all(t83 > 0.0):
+        raise np.linalg.LinAlgError("dneperzperzperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+    t84 = 1.0/np.sqrt(t83)
+    t85 = t84*(t14 - (t77*t78 + t81*t82))
+    t86 = t6 - (t85*t85 + t78*t78 + t82*t82)
+    if not np.all(t86 > 0.0):
+        raise np.linalg.LinAlgError("dneperzperzperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+    t87 = 1.0/np.sqrt(t86)
+    t88 = (tau1 - (Lcog1*m_1*t32 - (c2*t73 - s2*(Lcog2*(t1*t41 - m_2*t52) + s3*t67 + c3*t72 - L_2*(c3*t70 + s3*t71)) + L_1*(s2*(m_2*t33 + t1*t39 + t60 - t68) - c2*(t53 - t74)))))*t75
+    t89 = t80*(tau2 - (Lcog2*t53 - (c3*t67 - s3*t72 + L_2*t74)) - t76*t88)
+    t90 = t84*(tau3 - t73 + t77*t88 + t81*t89)
+    t91 = t87*t87*(tau4 - t67 - (t85*t90 - (t78*t88 + t82*t89)))
+    t92 = t84*(t90 - t85*t91)
+    t93 = t80*(t89 + t81*t92 + t82*t91)
+    return _stack([t75*(t88 + t78*t91 - (t76*t93 - t77*t92)), t93, t92, t91], _count, (4,))
+
+
+def B_many(q, p):
+    """B for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 283 mul, 209 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, _, _, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t1 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t2 = Lcog4*m_4
+    t3 = Lcog3*t1
+    t4 = Lcog4*t2
+    t5 = c4*s4
+    s2x4 = t5 + t5
+    t6 = L_3*m_4
+    t7 = t1 + t6
+    t8 = c3*s3
+    s2x3 = t8 + t8
+    t9 = c2*s2
+    s2x2 = t9 + t9
+    t10 = L_2*L_2
+    t11 = m_4*L_3*L_3
+    t12 = 0.5*t4
+    t13 = t12 + t3 + t11
+    t14 = 8.0*t3
+    t15 = 4.0*t4
+    t16 = s3*s3 - c3*c3
+    t17 = s2*s2 - c2*c2
+    t18 = c3*t17
+    t19 = s3*s2x2
+    t20 = t18 - t19
+    t21 = c3*s2x2
+    t22 = s3*t17
+    s2x2m3 = t21 + t22
+    t23 = c3*t20 - s3*s2x2m3
+    s2x2m2x3 = c3*s2x2m3 + s3*t20
+    t24 = t18 + t19
+    s2x23 = t21 - t22
+    t25 = c3*t24 + s3*s2x23
+    s2x22x3 = c3*s2x23 - s3*t24
+    t26 = c3*c4
+    t27 = s3*s4
+    c3m4 = t26 + t27
+    t28 = s3*c4
+    t29 = c3*s4
+    s3m4 = t28 - t29
+    t30 = c4*t17
+    t31 = s4*s2x2
+    t32 = c4*s2x2
+    t33 = s4*t17
+    s2x24 = t32 - t33
+    t34 = t30 - t31
+    s2x2m4 = t32 + t33
+    t35 = L_2*t7
+    t36 = 0.5*t35
+    c34 = t26 - t27
+    s34 = t28 + t29
+    t37 = 2.0*L_1*t7
+    t38 = c4*t34 - s4*s2x2m4
+    s2x2m2x4 = c4*s2x2m4 + s4*t34
+    s2x22x4 = c4*s2x24 - s4*(t30 + t31)
+    t39 = c4*t16
+    t40 = s4*s2x3
+    t41 = t39 - t40
+    t42 = c4*s2x3
+    t43 = s4*t16
+    s2x3m4 = t42 + t43
+    t44 = c4*t20
+    t45 = s4*s2x2m3
+    t46 = c4*s2x2m3
+    t47 = s4*t20
+    s2x2m34 = t46 - t47
+    t48 = t2*(L_2 + L_3)
+    t49 = 0.25*t48
+    t50 = c4*s2x23
+    t51 = s4*t24
+    s2x234 = t50 - t51
+    t52 = t2*(L_2 - L_3)
+    t53 = 0.25*t52
+    s2x2m3m4 = t46 + t47
+    t54 = c4*t23
+    t55 = s4*s2x2m2x3
+    t56 = c4*s2x2m2x3
+    t57 = s4*t23
+    s2x2m2x3m4 = t56 + t57
+    t58 = c4*s2x22x3
+    t59 = s4*t25
+    s2x22x34 = t58 - t59
+    t60 = s4*s4 - c4*c4
+    t61 = 0.125*t4
+    s2x2m3m2x4 = c4*s2x2m3m4 + s4*(t44 - t45)
+    s2x23m2x4 = c3*s2x2m2x4 - s3*t38
+    s2x2m2x3m2x4 = c4*s2x2m2x3m4 + s4*(t54 - t55)
+    s2x2m2x34 = t56 - t57
+    s2x2m2x32x4 = c4*s2x2m2x34 - s4*(t54 + t55)
+    s2x22x3m2x4 = c3*s2x23m2x4 - s3*(c3*t38 + s3*s2x2m2x4)
+    s2x22x32x4 = c4*s2x22x34 - s4*(c4*t25 + s4*s2x22x3)
+    t62 = t39 + t40
+    s2x34 = t42 - t43
+    s2x23m4 = t50 + t51
+    s2x22x3m4 = t58 + t59
+    s2x232x4 = c4*s2x234 - s4*(c4*t24 + s4*s2x23)
+    s2x2m32x4 = c4*s2x2m34 - s4*(t44 + t45)
+    t63 = c4*t41 - s4*s2x3m4
+    s2x3m2x4 = c4*s2x3m4 + s4*t41
+    t64 = 0.0625*t4
+    t65 = c4*t62 + s4*s2x34
+    s2x32x4 = c4*s2x34 - s4*t62
+    t66 = Lcog4*s2x4
+    t67 = 2.0*L_2
+    t68 = t12*t60
+    t69 = 0.25*t4
+    t70 = 4.0*t11 - (2.0*t4 - 4.0*t3)
+    t71 = Lcog4*L_1*m_4
+    t72 = Lcog4*t6
+    t73 = 0.5*t72
+    t74 = Lcog4*L_2*m_4
+    t75 = 8.0*t11
+    t76 = 0.25*t72
+    t77 = 4.0*L_3
+    t78 = 4.0*L_2
+    t79 = t77 - t78
+    t80 = t77 + t78
+    t81 = 8.0*L_2
+    t82 = 6.0*Lcog4
+    t83 = 4.0*Lcog4
+    t84 = 2.0*L_3
+    t85 = 2.0*Lcog4
+    t86 = 16.0*L_1
+    t87 = 0.0625*t70
+    t88 = s2x2m2x3*t87
+    t89 = s2x22x3*t87
+    t90 = s2x2m2x3m2x4*t64
+    t91 = s2x2m2x32x4*t64
+    t92 = s2x22x3m2x4*t64
+    t93 = s2x22x32x4*t64
+    t94 = 0.375*t4
+    t95 = 0.5*t48
+    t96 = 0.5*t52
+    t97 = s2x2m2x3m4*t76
+    t98 = s2x2m2x34*t76
+    t99 = s2x22x3m4*t76
+    t100 = s2x22x34*t76
+    t101 = 0.25*t70
+    t102 = t16*t101
+    t103 = t63*t69
+    t104 = t65*t69
+    t105 = t62*t72
+    t106 = t41*t72
+    t107 = 1.0 + t60
+    t108 = t4*s3*t107
+    t109 = 2.0*t72
+    t110 = t29*t109
+    t111 = 4.0*L_1
+    t112 = t62*t84
+    t113 = t41*t84
+    t114 = c4*t77
+    t115 = Lcog4*t65 - Lcog4*t63
+    t116 = 0.25*t2
+    t117 = c4*t67 - (Lcog4 - Lcog4*t60)
+    t118 = c2*(s3*(2.0*t35 - c4*t109) - t2*c3*(t66 - s4*t67)) - s2*(t68 - (t106 - (t105 + t104 + t103 + t13 + t102)))
+    t119 = t116*s2*(t114 + t113 + t112 + t115) - t2*t117*c2*s3
+    t120 = s2*(t4*c3*t107 + t27*t109) + t4*c2*s2x4
+    t121 = t108 - t110
+    return _stack([t100 - (t99 + t98 - (t97 - (s2x2m3m4*t96 + s2x23m4*t95 + s2x2m4*t74 + s2x24*t74 - (s2x234*t96 + s2x2m34*t95 + s2x22x4*t94 + s2x2m2x4*t94 + t93 + t92 + t91 + s2x23m2x4*t69 + t90 - (s2x2m32x4*t69 + s2x232x4*t69 - (s2x2m3m2x4*t69 - (s2x2m3*t35 - (s2x23*t35 - (s2x2*0.0625*(t75 - (16.0*m_4*t10 + 16.0*m_3*t10 + 16.0*Lcog2*Lcog2*m_2 - (t14 - t15))) - (t88 + t89)))))))))), -(t97 + t49*s2x23m4 + s3m4*t71 - (s34*t71 - (t90 + t91 + t61*s2x232x4 - (s3*t37 - (t88 - (s2x3*0.0625*(t15 - (t14 + t75)) + t100 - (t99 - (t98 + t93 + t92 + t89 - (s2x34*t73 + t61*s2x32x4 + t61*s2x3m2x4 - (t53*s2x2m3m4 + s2x234*t53 - (s2x2m34*t49 - (t61*s2x2m32x4 - (t61*s2x2m3m2x4 - (t61*s2x23m2x4 + s2x23*t36 + s2x3m4*t73 + s2x2m3*t36)))))))))))))), (s4*16.0*L_2 + s3m4*t86 + s34*t86 + s2x2m4*t81 + s2x22x4*t82 - (s2x2m3m2x4*t83 - (s2x4*t83 + s2x3m2x4*t85 + s2x22x3m4*t84 + s2x22x34*t84 - (s2x2m2x3m4*t84 + s2x32x4*t85 + s2x2m2x34*t84 + s2x2m32x4*t83 + s2x232x4*t83 + s2x23m2x4*t83 + s2x3m4*t77 + s2x34*t77 + s2x2m2x4*t82 + s2x24*t81 + s2x2m3m4*t79 + Lcog4*s2x22x3m2x4 - (s2x2m34*t80 + s2x23m4*t80 - (s2x234*t79 - (Lcog4*s2x22x32x4 - (Lcog4*s2x2m2x3m2x4 - Lcog4*s2x2m2x32x4))))))))*0.0625*t2, s2*(t106 - (c34*t71 + t105 - (c3m4*t71 - (t104 + t103 + t102 - (t68 + t13 - c3*t37))))), -(c2*(t110 - (t108 + s4*2.0*t71)) - t116*s2*(t114 - (t113 + t112 + c3m4*t111 + c34*t111 + t115))), -(t2*c2*(L_1*s3m4 + t66 + L_1*s34) + t2*s2*c3*t117), 0.0, t118, -t119, -(s2x3m4*t72 - (s2x34*t72 + s2x32x4*t69 + s2x3*t101 + s2x3m2x4*t69)), (s4*t81 + s2x3m4*t84 + s2x34*t84 - (s2x4*t85 - (Lcog4*s2x32x4 - Lcog4*s2x3m2x4)))*t116, -(t2*s3*t117), -t118, 0.0, -t120, 0.0, -t121, t4*s2x4, t119, t120, 0.0, t121, 0.0, 0.0], _count, (4, 6))
+
+
+def C_many(q, p):
+    """C for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 252 mul, 185 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, _, _, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog3*t2
+    t5 = Lcog4*t3
+    t6 = c4*s4
+    s2x4 = t6 + t6
+    t7 = L_3*m_4
+    t8 = t2 + t7
+    t9 = c3*s3
+    s2x3 = t9 + t9
+    t10 = c2*s2
+    s2x2 = t10 + t10
+    t11 = L_2*L_2
+    t12 = m_4*L_3*L_3
+    t13 = 8.0*t4
+    t14 = 4.0*t5
+    t15 = s3*s3 - c3*c3
+    t16 = s2*s2 - c2*c2
+    t17 = c3*t16
+    t18 = s3*s2x2
+    t19 = t17 - t18
+    t20 = c3*s2x2
+    t21 = s3*t16
+    s2x2m3 = t20 + t21
+    t22 = c3*t19 - s3*s2x2m3
+    s2x2m2x3 = c3*s2x2m3 + s3*t19
+    t23 = t17 + t18
+    s2x23 = t20 - t21
+    t24 = c3*t23 + s3*s2x23
+    s2x22x3 = c3*s2x23 - s3*t23
+    t25 = s3*c4
+    t26 = c3*s4
+    s3m4 = t25 - t26
+    t27 = c4*t16
+    t28 = s4*s2x2
+    t29 = c4*s2x2
+    t30 = s4*t16
+    s2x24 = t29 - t30
+    t31 = t27 - t28
+    s2x2m4 = t29 + t30
+    t32 = L_2*t8
+    t33 = 0.5*t32
+    s34 = t25 + t26
+    t34 = c4*t31 - s4*s2x2m4
+    s2x2m2x4 = c4*s2x2m4 + s4*t31
+    t35 = 0.1875*t5
+    s2x22x4 = c4*s2x24 - s4*(t27 + t28)
+    t36 = c4*t15
+    t37 = s4*s2x3
+    t38 = c4*s2x3
+    t39 = s4*t15
+    s2x3m4 = t38 + t39
+    t40 = L_2 + L_3
+    t41 = c4*t19
+    t42 = s4*s2x2m3
+    t43 = c4*s2x2m3
+    t44 = s4*t19
+    s2x2m34 = t43 - t44
+    t45 = t3*t40
+    t46 = 0.25*t45
+    t47 = L_2 - L_3
+    t48 = c4*s2x23
+    t49 = s4*t23
+    s2x234 = t48 - t49
+    t50 = t3*t47
+    t51 = 0.25*t50
+    s2x2m3m4 = t43 + t44
+    t52 = c4*t22
+    t53 = s4*s2x2m2x3
+    t54 = c4*s2x2m2x3
+    t55 = s4*t22
+    s2x2m2x3m4 = t54 + t55
+    t56 = c4*s2x22x3
+    t57 = s4*t24
+    s2x22x34 = t56 - t57
+    t58 = 0.125*t5
+    s2x2m3m2x4 = c4*s2x2m3m4 + s4*(t41 - t42)
+    s2x23m2x4 = c3*s2x2m2x4 - s3*t34
+    s2x2m2x3m2x4 = c4*s2x2m2x3m4 + s4*(t52 - t53)
+    t59 = 0.03125*t5
+    s2x2m2x34 = t54 - t55
+    s2x2m2x32x4 = c4*s2x2m2x34 - s4*(t52 + t53)
+    s2x22x3m2x4 = c3*s2x23m2x4 - s3*(c3*t34 + s3*s2x2m2x4)
+    s2x22x32x4 = c4*s2x22x34 - s4*(c4*t24 + s4*s2x22x3)
+    s2x34 = t38 - t39
+    s2x23m4 = t48 + t49
+    s2x22x3m4 = t56 + t57
+    s2x232x4 = c4*s2x234 - s4*(c4*t23 + s4*s2x23)
+    s2x2m32x4 = c4*s2x2m34 - s4*(t41 + t42)
+    s2x3m2x4 = c4*s2x3m4 + s4*(t36 - t37)
+    t60 = 0.0625*t5
+    s2x32x4 = c4*s2x34 - s4*(t36 + t37)
+    t61 = L_2*m_4
+    t62 = Lcog4*s2x4 - s4*2.0*L_2
+    t63 = 0.5*t3
+    t64 = t63*s3*t62
+    t65 = s3*L_1*t8
+    t66 = t58*s2x3m2x4
+    t67 = t58*s2x32x4
+    t68 = 4.0*t12 - (2.0*t5 - 4.0*t4)
+    t69 = s2x3*0.125*t68
+    t70 = Lcog4*L_1*m_4
+    t71 = 0.5*t70
+    t72 = s3m4*t71
+    t73 = Lcog4*t7
+    t74 = 0.5*t73
+    t75 = s2x34*t74
+    t76 = s34*t71
+    t77 = s2x3m4*t74
+    t78 = t32 - c4*t73
+    t79 = c3*t78
+    t80 = Lcog4*t61
+    t81 = 0.03125*t68
+    t82 = s2x2m2x3*t81
+    t83 = s2x22x3*t81
+    t84 = 8.0*t12
+    t85 = t59*s2x2m2x32x4
+    t86 = t59*s2x22x3m2x4
+    t87 = t59*s2x22x32x4
+    t88 = s2x2m2x3m2x4*t59
+    t89 = 0.5*t80
+    t90 = 0.125*t73
+    t91 = s2x22x34*t90
+    t92 = s2x2m2x3m4*t90
+    t93 = s2x2m2x34*t90
+    t94 = s2x22x3m4*t90
+    t95 = 0.25*t32
+    t96 = 0.25*t73
+    t97 = 0.125*t50
+    t98 = 0.125*t45
+    t99 = 4.0*L_3
+    t100 = 4.0*L_2
+    t101 = t99 - t100
+    t102 = t99 + t100
+    t103 = 8.0*L_2
+    t104 = 6.0*Lcog4
+    t105 = 4.0*Lcog4
+    t106 = 2.0*L_3
+    t107 = 2.0*Lcog4
+    t108 = 16.0*L_1
+    return _stack([0.0, -(c2*(t77 + t76 - (t75 + t72 + t69 + t67 - (t65 - t66))) - s2*(t79 + L_1*(c4*t3 - (t61 + t1 + L_2*m_3)) + t64)), -(s2*(t64 + t79) + c2*(t65 + t26*t70)), s2*(t3*c4*(L_1 - L_3*c3) + s3*s4*t80) + t3*(L_3 - L_1*c3)*c2*s4, t94 + t93 - (t92 - (t51*s2x2m3m4 + t46*s2x23m4 - (t91 + s2x234*t51 + s2x2m34*t46 - (s2x2m4*t89 + s2x24*t89 - (t88 - (t58*s2x2m32x4 + t58*s2x232x4 - (t58*s2x2m3m2x4 + t87 + t86 + t85 + t58*s2x23m2x4 + s2x23*t33 + t35*s2x22x4 + s2x2m2x4*t35 - (s2x2m3*t33 + s2x2*0.03125*(t84 - (16.0*m_4*t11 + 16.0*m_3*t11 + 16.0*Lcog2*t1 - (t13 - t14))) - (t82 + t83))))))))), 0.0, t63*c3*t62 - s3*t78, -(t63*(s34*t40 - s3m4*t47)), -(s2x234*t97 - (s2x2m34*t98 + s2x23m4*t98 + s2x34*t96 - (s2x2m3m4*t97 + t93 + s2x3m4*t96 - (s2x232x4*t60 + t60*s2x32x4 + s2x3m2x4*t60 - (s2x2m32x4*t60 + s2x23m2x4*t60 - (s2x2m3m2x4*t60 - (s2x2m3*t95 + s2x23*t95 + s2x3*0.03125*(t14 - (t13 + t84)) - (t94 + t92 - (t91 - (t88 - (t87 + t86 - (t85 - (t83 - (t82 - (t76 + t65 - t72))))))))))))))), -(t75 + t67 + t66 + t69 - t77), 0.0, -(s4*t73), -((s4*16.0*L_2 + s3m4*t108 + s34*t108 + s2x2m4*t103 + s2x22x4*t104 - (s2x2m3m2x4*t105 - (s2x4*t105 + s2x3m2x4*t107 + s2x22x3m4*t106 + s2x22x34*t106 - (s2x2m2x3m4*t106 + s2x32x4*t107 + s2x2m2x34*t106 + s2x2m32x4*t105 + s2x232x4*t105 + s2x23m2x4*t105 + s2x3m4*t99 + s2x34*t99 + s2x2m2x4*t104 + s2x24*t103 + s2x2m3m4*t101 + Lcog4*s2x22x3m2x4 - (s2x2m34*t102 + s2x23m4*t102 - (s2x234*t101 - (Lcog4*s2x22x32x4 - (Lcog4*s2x2m2x3m2x4 - Lcog4*s2x2m2x32x4))))))))*0.03125*t3), -((s4*t103 + s2x3m4*t106 + s2x34*t106 - (s2x4*t107 - (Lcog4*s2x32x4 - Lcog4*s2x3m2x4)))*0.125*t3), -(s2x4*0.5*t5), 0.0], _count, (4, 4))
+
+
+def regressor_many(q, qd, qdd, k, g):
+    """regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 164 mul, 112 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, L_2, L_3 = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gy - s1*gx
+    t2 = c2*qd1
+    t3 = s2*qd1
+    t4 = qd2*t3
+    t5 = qd2*t2
+    t6 = t3*t3 + qd2*qd2
+    t7 = t2*t3
+    t8 = c3*qd2 - s3*t3
+    t9 = c3*t3 + s3*qd2
+    t10 = qd3 - t2
+    t11 = t9*t9 + t10*t10
+    t12 = t8*t9
+    t13 = t8*t10
+    t14 = t9*t10
+    t15 = c4*t10 - s4*t9
+    t16 = c4*t9 + s4*t10
+    t17 = qd4 - t8
+    t18 = t16*t16 + t17*t17
+    t19 = t15*t16
+    t20 = t15*t17
+    t21 = t16*t17
+    t22 = t5 + s2*qdd1
+    t23 = qdd2 - t7
+    t24 = qd3*t8 + c3*t22 + s3*qdd2
+    t25 = qdd3 + t4 - c2*qdd1
+    t26 = t12 - t25
+    t27 = t13 + t24
+    t28 = qd4*t15 + c4*t24 + s4*t25
+    t29 = qdd4 + qd3*t9 - (c3*qdd2 - s3*t22)
+    t30 = t19 - t29
+    t31 = t20 + t28
+    t32 = c1*gx + s1*gy - qd1*qd1*L_1
+    t33 = t1 + qdd1*L_1
+    t34 = c2*gz - s2*t33
+    t35 = s2*gz + c2*t33
+    t36 = t34 + t6*L_2
+    t37 = t35 + t23*L_2
+    t38 = t32 - (t5 + t22)*L_2
+    t39 = c3*t38 - s3*t37
+    t40 = c3*t37 + s3*t38
+    t41 = t39 + t11*L_3
+    t42 = t40 - t26*L_3
+    t43 = t36 + t27*L_3
+    t44 = c4*t43 + s4*t42
+    t45 = c4*t42 - s4*t43
+    t46 = c2*t4
+    t47 = s3*t39 - c3*t40
+    t48 = s3*t11 + c3*t26
+    t49 = c3*t14
+    t50 = s3*t14
+    t51 = c4*t44 - s4*t45
+    t52 = s4*t44 + c4*t45
+    t53 = L_3*t51
+    t54 = L_3*t52
+    t55 = s3*t41 - c3*t52
+    t56 = c4*t18 - s4*t30
+    t57 = s4*t18 + c4*t30
+    t58 = c4*t41 - L_3*t56
+    t59 = s4*t41 - L_3*t57
+    t60 = s3*t31 + c3*t57
+    t61 = c4*t21
+    t62 = t61 + s4*t28
+    t63 = s4*t21
+    t64 = t63 - c4*t28
+    t65 = t61 - s4*t20
+    t66 = t63 + c4*t20
+    return _stack([0.0, t1, 0.0, qdd1, -(L_1*(s2*t34 - c2*t35)), -(s2*t32 + L_1*(s2*t6 - c2*t23)), t46 + s2*t22, -(t46 - s2*t5), -(s2*L_2*(c3*t39 + s3*t40) + L_1*(s2*t36 + c2*t47)), -(c2*t40 - s2*(c3*t36 - L_2*(c3*t11 - s3*t26)) + L_1*(s2*t27 + c2*t48)), c2*t12 - s2*(t50 - c3*t24), -(c2*t25 - s2*(t50 + c3*t13)), -(c2*t54 - s2*(c3*t53 - L_2*(c3*t41 + s3*t52)) + L_1*(s2*t51 + c2*t55)), -(c2*t59 - s2*(s3*t45 + c3*t58 - L_2*(c3*t31 - s3*t57)) - L_1*(s2*t56 - c2*t60)), -(c2*t62 + s2*(s3*t19 + c3*t64)), c2*t65 + s2*(s3*t29 + c3*t66), 0.0, 0.0, 0.0, 0.0, 0.0, t35, -t7, qdd2, -(L_2*t47), s3*t36 - L_2*t48, t49 + s3*t24, -(t49 - s3*t13), s3*t53 - L_2*t55, -(c3*t45 - s3*t58 + L_2*t60), c3*t19 - s3*t64, -(c3*t29 - s3*t66), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t40, -t12, t25, t54, t59, t62, -t65, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t45, -t19, t29], _count, (4, 16))
+
+
+def base_regressor_many(q, qd, qdd, k, g):
+    """base_regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 130 mul, 93 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, L_2, L_3 = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gy - s1*gx
+    t2 = c2*qd1
+    t3 = s2*qd1
+    t4 = qd2*t3
+    t5 = qd2*t2
+    t6 = t3*t3 + qd2*qd2
+    t7 = t2*t3
+    t8 = c3*qd2 - s3*t3
+    t9 = c3*t3 + s3*qd2
+    t10 = qd3 - t2
+    t11 = t9*t9 + t10*t10
+    t12 = t8*t9
+    t13 = t8*t10
+    t14 = t9*t10
+    t15 = c4*t10 - s4*t9
+    t16 = c4*t9 + s4*t10
+    t17 = qd4 - t8
+    t18 = t16*t16 + t17*t17
+    t19 = t15*t16
+    t20 = t15*t17
+    t21 = t16*t17
+    t22 = t5 + s2*qdd1
+    t23 = qdd2 - t7
+    t24 = qd3*t8 + c3*t22 + s3*qdd2
+    t25 = qdd3 + t4 - c2*qdd1
+    t26 = t12 - t25
+    t27 = t13 + t24
+    t28 = qd4*t15 + c4*t24 + s4*t25
+    t29 = qdd4 + qd3*t9 - (c3*qdd2 - s3*t22)
+    t30 = t19 - t29
+    t31 = t20 + t28
+    t32 = c1*gx + s1*gy - qd1*qd1*L_1
+    t33 = t1 + qdd1*L_1
+    t34 = s2*gz + c2*t33
+    t35 = c2*gz - s2*t33 + t6*L_2
+    t36 = t34 + t23*L_2
+    t37 = t32 - (t5 + t22)*L_2
+    t38 = c3*t36 + s3*t37
+    t39 = c3*t37 - s3*t36 + t11*L_3
+    t40 = c4*(t38 - t26*L_3) - s4*(t35 + t27*L_3)
+    t41 = c2*t4
+    t42 = s3*t11 + c3*t26
+    t43 = c3*t14
+    t44 = s3*t14
+    t45 = c4*t18 - s4*t30
+    t46 = s4*t18 + c4*t30
+    t47 = c4*t39 - L_3*t45
+    t48 = s4*t39 - L_3*t46
+    t49 = s3*t31 + c3*t46
+    t50 = c4*t21
+    t51 = t50 + s4*t28
+    t52 = s4*t21
+    t53 = t52 - c4*t28
+    t54 = t50 - s4*t20
+    t55 = t52 + c4*t20
+    return _stack([t1, qdd1, -(s2*t32 + L_1*(s2*t6 - c2*t23)), t41 + s2*t22, -(t41 - s2*t5), -(c2*t38 - s2*(c3*t35 - L_2*(c3*t11 - s3*t26)) + L_1*(s2*t27 + c2*t42)), c2*t12 - s2*(t44 - c3*t24), -(c2*t25 - s2*(t44 + c3*t13)), -(c2*t48 - s2*(s3*t40 + c3*t47 - L_2*(c3*t31 - s3*t46)) - L_1*(s2*t45 - c2*t49)), -(c2*t51 + s2*(s3*t19 + c3*t53)), c2*t54 + s2*(s3*t29 + c3*t55), 0.0, 0.0, t34, -t7, qdd2, s3*t35 - L_2*t42, t43 + s3*t24, -(t43 - s3*t13), -(c3*t40 - s3*t47 + L_2*t49), c3*t19 - s3*t53, -(c3*t29 - s3*t55), 0.0, 0.0, 0.0, 0.0, 0.0, t38, -t12, t25, t48, t51, -t54, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t40, -t19, t29], _count, (4, 11))

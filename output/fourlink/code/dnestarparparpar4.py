@@ -87,6 +87,23 @@ def _parameters(p, names=None, label="p"):
     return _vector(p, len(names), label)
 
 
+def _states(x, n, name, count=None):
+    """x as n columns of S states: an array (or nested sequence) of shape (S, n), one state per row."""
+    values = np.asarray(x, dtype=float)
+    if values.ndim != 2 or values.shape[1] != n or (count is not None and values.shape[0] != count):
+        rows = "S" if count is None else str(count)
+        raise ValueError(f"{name}: expected an array of shape ({rows}, {n}), got shape {values.shape}")
+    return values.T
+
+
+def _stack(values, count, shape):
+    """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
+    out = np.empty((count, len(values)))
+    for i, value in enumerate(values):
+        out[:, i] = value
+    return out.reshape((count, *shape))
+
+
 def mass_matrix(q, p):
     """The mass matrix M(q), N x N.
 
@@ -362,3 +379,294 @@ def base_parameters(p):
     t4 = Lcog4*m_4
     t5 = L_1*L_1
     return np.array([L_1*m_2 + L_1*m_3 + t1 + L_1*m_4, m_4*t5 + m_3*t5 + Lcog1*t1 + m_2*t5, t2, Lcog2*t2, t3, Lcog3*t3, t4, Lcog4*t4])
+
+
+def mass_matrix_many(q, p):
+    """mass_matrix for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 20 mul, 15 add, 3 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    t7 = c4*t3
+    t8 = c3*t2
+    t9 = c2*t1
+    t10 = t4 + L_1*t9
+    t11 = t5 + L_1*t8
+    t12 = t6 + L_1*t7
+    return _stack([Lcog1*Lcog1*m_1 + t6 + L_1*(t7 + t7 + L_1*m_4) + t5 + L_1*(t8 + t8 + L_1*m_3) + t4 + L_1*(t9 + t9 + L_1*m_2), t10, t11, t12, t10, t4, 0.0, 0.0, t11, 0.0, t5, 0.0, t12, 0.0, 0.0, t6], _count, (4, 4))
+
+
+def gravity_many(q, p, g):
+    """gravity for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 36 mul, 17 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, _ = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gx + s1*gy
+    t2 = c1*gy - s1*gx
+    t3 = m_2*(c2*t2 - s2*t1)
+    t4 = Lcog2*t3
+    t5 = m_3*(c3*t2 - s3*t1)
+    t6 = Lcog3*t5
+    t7 = m_4*(c4*t2 - s4*t1)
+    t8 = Lcog4*t7
+    return _stack([Lcog1*m_1*t2 + t8 + L_1*(s4*m_4*(c4*t1 + s4*t2) + c4*t7) + t6 + L_1*(s3*m_3*(c3*t1 + s3*t2) + c3*t5) + t4 + L_1*(s2*m_2*(c2*t1 + s2*t2) + c2*t3), t4, t6, t8], _count, (4,))
+
+
+def velocity_terms_many(q, qd, p):
+    """velocity_terms for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 31 mul, 6 add, 3 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, _, _, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    s2 = np.sin(q2)
+    s3 = np.sin(q3)
+    s4 = np.sin(q4)
+    t1 = qd1*qd1
+    t2 = Lcog2*L_1*m_2
+    t3 = s2*t2
+    t4 = Lcog3*L_1*m_3
+    t5 = s3*t4
+    t6 = Lcog4*L_1*m_4
+    t7 = s4*t6
+    return _stack([-(t7*qd4*qd4 + t5*qd3*qd3 + t3*qd2*qd2 + s4*2.0*t6*qd1*qd4 + s2*2.0*t2*qd1*qd2 + s3*2.0*t4*qd1*qd3), t1*t3, t1*t5, t1*t7], _count, (4,))
+
+
+def inverse_dynamics_many(q, qd, qdd, p, g):
+    """inverse_dynamics for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 53 mul, 32 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, Lcog1, m_1, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, _ = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = c1*gy - s1*gx
+    t5 = qd1 + qd2
+    t6 = qd1 + qd3
+    t7 = qd1 + qd4
+    t8 = c1*gx + s1*gy - L_1*qd1*qd1
+    t9 = t4 + L_1*qdd1
+    t10 = m_2*(c2*t9 - s2*t8) + t1*(qdd1 + qdd2)
+    t11 = Lcog2*t10
+    t12 = m_3*(c3*t9 - s3*t8) + t2*(qdd1 + qdd3)
+    t13 = Lcog3*t12
+    t14 = m_4*(c4*t9 - s4*t8) + t3*(qdd1 + qdd4)
+    t15 = Lcog4*t14
+    return _stack([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + t15 - L_1*(s4*(t3*t7*t7 - m_4*(c4*t8 + s4*t9)) - c4*t14) + t13 - L_1*(s3*(t2*t6*t6 - m_3*(c3*t8 + s3*t9)) - c3*t12) + t11 - L_1*(s2*(t1*t5*t5 - m_2*(c2*t8 + s2*t9)) - c2*t10), t11, t13, t15], _count, (4,))
+
+
+def forward_dynamics_many(q, qd, tau, p, g):
+    """forward_dynamics for S states: q, qd, tau of shape (S, N), one state per row.
+
+    Operations per state: 100 mul, 62 add, 8 sin/cos, 4 div, 4 sqrt."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _tau = _states(tau, 4, "tau", _count)
+    tau1, tau2, tau3, tau4 = _tau
+    L_1, Lcog1, m_1, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, _ = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    t7 = c4*t3
+    t8 = c3*t2
+    t9 = c2*t1
+    t10 = Lcog1*Lcog1*m_1 + t6 + L_1*(t7 + t7 + L_1*m_4) + t5 + L_1*(t8 + t8 + L_1*m_3) + t4 + L_1*(t9 + t9 + L_1*m_2)
+    if not np.all(t10 > 0.0):
+        raise np.linalg.LinAlgError("dnestarparparpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+    t11 = c1*gy - s1*gx
+    t12 = qd1 + qd2
+    t13 = qd1 + qd3
+    t14 = qd1 + qd4
+    t15 = c1*gx + s1*gy - L_1*qd1*qd1
+    t16 = m_2*(c2*t11 - s2*t15)
+    t17 = Lcog2*t16
+    t18 = m_3*(c3*t11 - s3*t15)
+    t19 = Lcog3*t18
+    t20 = m_4*(c4*t11 - s4*t15)
+    t21 = Lcog4*t20
+    t22 = 1.0/np.sqrt(t10)
+    t23 = (t4 + L_1*t9)*t22
+    t24 = (t5 + L_1*t8)*t22
+    t25 = (t6 + L_1*t7)*t22
+    t26 = t4 - t23*t23
+    if not np.all(t26 > 0.0):
+        raise np.linalg.LinAlgError("dnestarparparpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+    t27 = 1.0/np.sqrt(t26)
+    t28 = t27*t23*t24
+    t29 = t27*t23*t25
+    t30 = t5 - (t24*t24 + t28*t28)
+    if not np.all(t30 > 0.0):
+        raise np.linalg.LinAlgError("dnestarparparpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+    t31 = 1.0/np.sqrt(t30)
+    t32 = t31*(t24*t25 + t28*t29)
+    t33 = t6 - (t32*t32 + t25*t25 + t29*t29)
+    if not np.all(t33 > 0.0):
+        raise np.linalg.LinAlgError("dnestarparparpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+    t34 = 1.0/np.sqrt(t33)
+    t35 = (tau1 - (Lcog1*m_1*t11 + t21 - L_1*(s4*(t3*t14*t14 - m_4*(s4*t11 + c4*t15)) - c4*t20) + t19 - L_1*(s3*(t2*t13*t13 - m_3*(s3*t11 + c3*t15)) - c3*t18) + t17 - L_1*(s2*(t1*t12*t12 - m_2*(s2*t11 + c2*t15)) - c2*t16)))*t22
+    t36 = t27*(tau2 - t17 - t23*t35)
+    t37 = t31*(tau3 - t19 - (t24*t35 - t28*t36))
+    t38 = t34*t34*(tau4 - t21 + t32*t37 - (t25*t35 - t29*t36))
+    t39 = t31*(t37 + t32*t38)
+    t40 = t27*(t36 + t28*t39 + t29*t38)
+    return _stack([t22*(t35 - (t25*t38 + t23*t40 + t24*t39)), t40, t39, t38], _count, (4,))
+
+
+def B_many(q, p):
+    """B for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 12 mul, 3 add, 3 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, _, _, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    s2 = np.sin(q2)
+    s3 = np.sin(q3)
+    s4 = np.sin(q4)
+    return _stack([-(s2*2.0*Lcog2*L_1*m_2), -(s3*2.0*Lcog3*L_1*m_3), -(s4*2.0*Lcog4*L_1*m_4), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], _count, (4, 6))
+
+
+def C_many(q, p):
+    """C for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 9 mul, 3 add, 3 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, _, _, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    s2 = np.sin(q2)
+    s3 = np.sin(q3)
+    s4 = np.sin(q4)
+    t1 = s2*Lcog2*L_1*m_2
+    t2 = s3*Lcog3*L_1*m_3
+    t3 = s4*Lcog4*L_1*m_4
+    return _stack([0.0, -t1, -t2, -t3, t1, 0.0, 0.0, 0.0, t2, 0.0, 0.0, 0.0, t3, 0.0, 0.0, 0.0], _count, (4, 4))
+
+
+def regressor_many(q, qd, qdd, k, g):
+    """regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 40 mul, 25 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    (L_1,) = _parameters(k, KINEMATIC, "k")
+    gx, gy, _ = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gy - s1*gx
+    t2 = qd1 + qd2
+    t3 = qd1 + qd3
+    t4 = qd1 + qd4
+    t5 = qdd1 + qdd2
+    t6 = qdd1 + qdd3
+    t7 = qdd1 + qdd4
+    t8 = c1*gx + s1*gy - qd1*qd1*L_1
+    t9 = t1 + qdd1*L_1
+    t10 = c2*t9 - s2*t8
+    t11 = c3*t9 - s3*t8
+    t12 = c4*t9 - s4*t8
+    return _stack([0.0, t1, 0.0, qdd1, L_1*(s2*(c2*t8 + s2*t9) + c2*t10), t10 - L_1*(s2*t2*t2 - c2*t5), 0.0, t5, L_1*(s3*(c3*t8 + s3*t9) + c3*t11), t11 - L_1*(s3*t3*t3 - c3*t6), 0.0, t6, L_1*(s4*(c4*t8 + s4*t9) + c4*t12), t12 - L_1*(s4*t4*t4 - c4*t7), 0.0, t7, 0.0, 0.0, 0.0, 0.0, 0.0, t10, 0.0, t5, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t11, 0.0, t6, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t12, 0.0, t7], _count, (4, 16))
+
+
+def base_regressor_many(q, qd, qdd, k, g):
+    """base_regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 25 mul, 19 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    (L_1,) = _parameters(k, KINEMATIC, "k")
+    gx, gy, _ = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gy - s1*gx
+    t2 = qd1 + qd2
+    t3 = qd1 + qd3
+    t4 = qd1 + qd4
+    t5 = qdd1 + qdd2
+    t6 = qdd1 + qdd3
+    t7 = qdd1 + qdd4
+    t8 = c1*gx + s1*gy - qd1*qd1*L_1
+    t9 = t1 + qdd1*L_1
+    t10 = c2*t9 - s2*t8
+    t11 = c3*t9 - s3*t8
+    t12 = c4*t9 - s4*t8
+    return _stack([t1, qdd1, t10 - L_1*(s2*t2*t2 - c2*t5), t5, t11 - L_1*(s3*t3*t3 - c3*t6), t6, t12 - L_1*(s4*t4*t4 - c4*t7), t7, 0.0, 0.0, t10, t5, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t11, t6, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t12, t7], _count, (4, 8))

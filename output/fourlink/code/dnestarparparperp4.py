@@ -87,6 +87,23 @@ def _parameters(p, names=None, label="p"):
     return _vector(p, len(names), label)
 
 
+def _states(x, n, name, count=None):
+    """x as n columns of S states: an array (or nested sequence) of shape (S, n), one state per row."""
+    values = np.asarray(x, dtype=float)
+    if values.ndim != 2 or values.shape[1] != n or (count is not None and values.shape[0] != count):
+        rows = "S" if count is None else str(count)
+        raise ValueError(f"{name}: expected an array of shape ({rows}, {n}), got shape {values.shape}")
+    return values.T
+
+
+def _stack(values, count, shape):
+    """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
+    out = np.empty((count, len(values)))
+    for i, value in enumerate(values):
+        out[:, i] = value
+    return out.reshape((count, *shape))
+
+
 def mass_matrix(q, p):
     """The mass matrix M(q), N x N.
 
@@ -365,3 +382,296 @@ def base_parameters(p):
     t5 = Lcog4*t4
     t6 = L_1*L_1
     return np.array([L_1*m_2 + L_1*m_3 + t1 + L_1*m_4, m_4*t6 + m_3*t6 + Lcog1*t1 + m_2*t6, t2, Lcog2*t2, t3, Lcog3*t3, t4, t5, t5])
+
+
+def mass_matrix_many(q, p):
+    """mass_matrix for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 21 mul, 15 add, 4 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    t7 = c4*t3
+    t8 = c3*t2
+    t9 = c2*t1
+    t10 = t4 + L_1*t9
+    t11 = t5 + L_1*t8
+    return _stack([Lcog1*Lcog1*m_1 + t6 - t6*s4*s4 + L_1*(t7 + t7 + L_1*m_4) + t5 + L_1*(t8 + t8 + L_1*m_3) + t4 + L_1*(t9 + t9 + L_1*m_2), t10, t11, 0.0, t10, t4, 0.0, 0.0, t11, 0.0, t5, 0.0, 0.0, 0.0, 0.0, t6], _count, (4, 4))
+
+
+def gravity_many(q, p, g):
+    """gravity for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 34 mul, 15 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gx + s1*gy
+    t2 = c1*gy - s1*gx
+    t3 = m_2*(c2*t2 - s2*t1)
+    t4 = Lcog2*t3
+    t5 = m_3*(c3*t2 - s3*t1)
+    t6 = Lcog3*t5
+    t7 = m_4*t2
+    return _stack([Lcog1*m_1*t2 + c4*Lcog4*t7 + L_1*t7 + t6 + L_1*(s3*m_3*(c3*t1 + s3*t2) + c3*t5) + t4 + L_1*(s2*m_2*(c2*t1 + s2*t2) + c2*t3), t4, t6, Lcog4*m_4*(c4*gz - s4*t1)], _count, (4,))
+
+
+def velocity_terms_many(q, qd, p):
+    """velocity_terms for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 32 mul, 7 add, 4 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, _, _, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    s2 = np.sin(q2)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = Lcog4*m_4
+    t2 = c4*s4
+    t3 = qd1*qd1
+    t4 = Lcog2*L_1*m_2
+    t5 = s2*t4
+    t6 = Lcog3*L_1*m_3
+    t7 = s3*t6
+    t8 = Lcog4*(t2 + t2) + s4*2.0*L_1
+    return _stack([-(t7*qd3*qd3 + t5*qd2*qd2 + t1*t8*qd1*qd4 + s2*2.0*t4*qd1*qd2 + s3*2.0*t6*qd1*qd3), t3*t5, t3*t7, t3*0.5*t1*t8], _count, (4,))
+
+
+def inverse_dynamics_many(q, qd, qdd, p, g):
+    """inverse_dynamics for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 55 mul, 31 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, Lcog1, m_1, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = c1*gy - s1*gx
+    t5 = qd1 + qd2
+    t6 = qd1 + qd3
+    t7 = s4*qd1
+    t8 = qd4*t7
+    t9 = c1*gx + s1*gy - L_1*qd1*qd1
+    t10 = t4 + L_1*qdd1
+    t11 = m_2*(c2*t10 - s2*t9) + t1*(qdd1 + qdd2)
+    t12 = Lcog2*t11
+    t13 = m_3*(c3*t10 - s3*t9) + t2*(qdd1 + qdd3)
+    t14 = Lcog3*t13
+    t15 = m_4*t10 - t3*(t8 + t8 - c4*qdd1)
+    return _stack([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + c4*Lcog4*t15 + L_1*t15 + t14 - L_1*(s3*(t2*t6*t6 - m_3*(c3*t9 + s3*t10)) - c3*t13) + t12 - L_1*(s2*(t1*t5*t5 - m_2*(c2*t9 + s2*t10)) - c2*t11), t12, t14, Lcog4*(m_4*(c4*gz - s4*t9) + t3*(qdd4 + t7*c4*qd1))], _count, (4,))
+
+
+def forward_dynamics_many(q, qd, tau, p, g):
+    """forward_dynamics for S states: q, qd, tau of shape (S, N), one state per row.
+
+    Operations per state: 88 mul, 51 add, 8 sin/cos, 4 div, 4 sqrt."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _tau = _states(tau, 4, "tau", _count)
+    tau1, tau2, tau3, tau4 = _tau
+    L_1, Lcog1, m_1, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    if not np.all(t6 > 0.0):
+        raise np.linalg.LinAlgError("dnestarparparperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+    t7 = c4*t3
+    t8 = c3*t2
+    t9 = c2*t1
+    t10 = Lcog1*Lcog1*m_1 + t6 - t6*s4*s4 + L_1*(t7 + t7 + L_1*m_4) + t5 + L_1*(t8 + t8 + L_1*m_3) + t4 + L_1*(t9 + t9 + L_1*m_2)
+    if not np.all(t10 > 0.0):
+        raise np.linalg.LinAlgError("dnestarparparperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+    t11 = c1*gy - s1*gx
+    t12 = qd1 + qd2
+    t13 = qd1 + qd3
+    t14 = s4*qd1
+    t15 = qd4*t14
+    t16 = c1*gx + s1*gy - L_1*qd1*qd1
+    t17 = m_2*(c2*t11 - s2*t16)
+    t18 = Lcog2*t17
+    t19 = m_3*(c3*t11 - s3*t16)
+    t20 = Lcog3*t19
+    t21 = m_4*t11 - t3*(t15 + t15)
+    t22 = 1.0/np.sqrt(t10)
+    t23 = (t4 + L_1*t9)*t22
+    t24 = (t5 + L_1*t8)*t22
+    t25 = t4 - t23*t23
+    if not np.all(t25 > 0.0):
+        raise np.linalg.LinAlgError("dnestarparparperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+    t26 = 1.0/np.sqrt(t25)
+    t27 = t26*t23*t24
+    t28 = t5 - (t24*t24 + t27*t27)
+    if not np.all(t28 > 0.0):
+        raise np.linalg.LinAlgError("dnestarparparperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+    t29 = 1.0/np.sqrt(t28)
+    t30 = 1.0/np.sqrt(t6)
+    t31 = (tau1 - (Lcog1*m_1*t11 + c4*Lcog4*t21 + L_1*t21 + t20 - L_1*(s3*(t2*t13*t13 - m_3*(s3*t11 + c3*t16)) - c3*t19) + t18 - L_1*(s2*(t1*t12*t12 - m_2*(s2*t11 + c2*t16)) - c2*t17)))*t22
+    t32 = t26*(tau2 - t18 - t23*t31)
+    t33 = t29*t29*(tau3 - t20 - (t24*t31 - t27*t32))
+    t34 = t26*(t32 + t27*t33)
+    return _stack([t22*(t31 - (t23*t34 + t24*t33)), t34, t33, t30*(tau4 - Lcog4*(t3*t14*c4*qd1 + m_4*(c4*gz - s4*t16)))*t30], _count, (4,))
+
+
+def B_many(q, p):
+    """B for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 14 mul, 5 add, 4 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, _, _, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    s2 = np.sin(q2)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c4*s4
+    return _stack([-(s2*2.0*Lcog2*L_1*m_2), -(s3*2.0*Lcog3*L_1*m_3), -(Lcog4*m_4*(Lcog4*(t1 + t1) + s4*2.0*L_1)), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], _count, (4, 6))
+
+
+def C_many(q, p):
+    """C for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 13 mul, 4 add, 4 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, _, _, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    s2 = np.sin(q2)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c4*s4
+    t2 = s2*Lcog2*L_1*m_2
+    t3 = s3*Lcog3*L_1*m_3
+    return _stack([0.0, -t2, -t3, 0.0, t2, 0.0, 0.0, 0.0, t3, 0.0, 0.0, 0.0, 0.5*Lcog4*m_4*(Lcog4*(t1 + t1) + s4*2.0*L_1), 0.0, 0.0, 0.0], _count, (4, 4))
+
+
+def regressor_many(q, qd, qdd, k, g):
+    """regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 43 mul, 25 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    (L_1,) = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gy - s1*gx
+    t2 = qd1 + qd2
+    t3 = qd1 + qd3
+    t4 = s4*qd1
+    t5 = c4*qd1
+    t6 = qd4*t4
+    t7 = qdd1 + qdd2
+    t8 = qdd1 + qdd3
+    t9 = t6 - c4*qdd1
+    t10 = c1*gx + s1*gy - qd1*qd1*L_1
+    t11 = t1 + qdd1*L_1
+    t12 = c2*t11 - s2*t10
+    t13 = c3*t11 - s3*t10
+    t14 = s4*qd4*t5
+    return _stack([0.0, t1, 0.0, qdd1, L_1*(s2*(c2*t10 + s2*t11) + c2*t12), t12 - L_1*(s2*t2*t2 - c2*t7), 0.0, t7, L_1*(s3*(c3*t10 + s3*t11) + c3*t13), t13 - L_1*(s3*t3*t3 - c3*t8), 0.0, t8, L_1*t11, c4*t11 - (t6 + t9)*L_1, -(t14 + c4*t9), t14 - c4*t6, 0.0, 0.0, 0.0, 0.0, 0.0, t12, 0.0, t7, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t13, 0.0, t8, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c4*gz - s4*t10, t4*t5, qdd4], _count, (4, 16))
+
+
+def base_regressor_many(q, qd, qdd, k, g):
+    """base_regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 32 mul, 21 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    (L_1,) = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gy - s1*gx
+    t2 = qd1 + qd2
+    t3 = qd1 + qd3
+    t4 = s4*qd1
+    t5 = c4*qd1
+    t6 = qd4*t4
+    t7 = qdd1 + qdd2
+    t8 = qdd1 + qdd3
+    t9 = t6 - c4*qdd1
+    t10 = c1*gx + s1*gy - qd1*qd1*L_1
+    t11 = t1 + qdd1*L_1
+    t12 = c2*t11 - s2*t10
+    t13 = c3*t11 - s3*t10
+    t14 = s4*qd4*t5
+    return _stack([t1, qdd1, t12 - L_1*(s2*t2*t2 - c2*t7), t7, t13 - L_1*(s3*t3*t3 - c3*t8), t8, c4*t11 - (t6 + t9)*L_1, -(t14 + c4*t9), t14 - c4*t6, 0.0, 0.0, t12, t7, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t13, t8, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c4*gz - s4*t10, t4*t5, qdd4], _count, (4, 9))

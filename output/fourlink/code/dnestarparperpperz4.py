@@ -87,6 +87,23 @@ def _parameters(p, names=None, label="p"):
     return _vector(p, len(names), label)
 
 
+def _states(x, n, name, count=None):
+    """x as n columns of S states: an array (or nested sequence) of shape (S, n), one state per row."""
+    values = np.asarray(x, dtype=float)
+    if values.ndim != 2 or values.shape[1] != n or (count is not None and values.shape[0] != count):
+        rows = "S" if count is None else str(count)
+        raise ValueError(f"{name}: expected an array of shape ({rows}, {n}), got shape {values.shape}")
+    return values.T
+
+
+def _stack(values, count, shape):
+    """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
+    out = np.empty((count, len(values)))
+    for i, value in enumerate(values):
+        out[:, i] = value
+    return out.reshape((count, *shape))
+
+
 def mass_matrix(q, p):
     """The mass matrix M(q), N x N.
 
@@ -376,3 +393,306 @@ def base_parameters(p):
     t6 = Lcog4*t4
     t7 = L_1*L_1
     return np.array([L_1*m_2 + t1 + L_1*m_4 + L_1*m_3, m_4*t7 + m_3*t7 + Lcog1*t1 + m_2*t7, t2, Lcog2*t2, t3, t5, t5, t4, t6, t6])
+
+
+def mass_matrix_many(q, p):
+    """mass_matrix for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 23 mul, 12 add, 5 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    t7 = L_1*c4*t3
+    t8 = c3*t2
+    t9 = c2*t1
+    t10 = t4 + L_1*t9
+    return _stack([Lcog1*Lcog1*m_1 + t6*s4*s4 + L_1*L_1*m_4 + t5 - t5*s3*s3 + L_1*(t8 + t8 + L_1*m_3) + t4 + L_1*(t9 + t9 + L_1*m_2), t10, 0.0, t7, t10, t4, 0.0, 0.0, 0.0, 0.0, t5, 0.0, t7, 0.0, 0.0, t6], _count, (4, 4))
+
+
+def gravity_many(q, p, g):
+    """gravity for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 37 mul, 15 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gx + s1*gy
+    t2 = c1*gy - s1*gx
+    t3 = m_2*(c2*t2 - s2*t1)
+    t4 = Lcog2*t3
+    t5 = m_3*t2
+    t6 = m_4*(c4*t2 + s4*gz)
+    return _stack([Lcog1*m_1*t2 - (s4*Lcog4*m_4*t1 + L_1*(s4*m_4*(c4*gz - s4*t2) - c4*t6)) + c3*Lcog3*t5 + L_1*t5 + t4 + L_1*(s2*m_2*(c2*t1 + s2*t2) + c2*t3), t4, Lcog3*m_3*(c3*gz - s3*t1), Lcog4*t6], _count, (4,))
+
+
+def velocity_terms_many(q, qd, p):
+    """velocity_terms for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 36 mul, 9 add, 5 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, _, _, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t1 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t2 = Lcog4*Lcog4*m_4
+    t3 = c4*s4
+    s2x4 = t3 + t3
+    t4 = c3*s3
+    t5 = qd1*qd1
+    t6 = Lcog2*L_1*m_2
+    t7 = s2*t6
+    t8 = Lcog3*(t4 + t4) + s3*2.0*L_1
+    return _stack([-(qd4*qd4*s4*Lcog4*L_1*m_4 + t7*qd2*qd2 - (t2*s2x4*qd1*qd4 - (s2*2.0*t6*qd1*qd2 + t1*t8*qd1*qd3))), t5*t7, t5*t8*0.5*t1, -(t5*s2x4*0.5*t2)], _count, (4,))
+
+
+def inverse_dynamics_many(q, qd, qdd, p, g):
+    """inverse_dynamics for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 65 mul, 34 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, Lcog1, m_1, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = c1*gy - s1*gx
+    t5 = qd1 + qd2
+    t6 = s3*qd1
+    t7 = qd3*t6
+    t8 = c4*qd1
+    t9 = s4*qd1
+    t10 = qd4*t8
+    t11 = c1*gx + s1*gy - L_1*qd1*qd1
+    t12 = t4 + L_1*qdd1
+    t13 = m_2*(c2*t12 - s2*t11) + t1*(qdd1 + qdd2)
+    t14 = Lcog2*t13
+    t15 = m_3*t12 - t2*(t7 + t7 - c3*qdd1)
+    t16 = m_4*(s4*gz + c4*t12) + t3*(qdd4 - t8*t9)
+    return _stack([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) - (s4*Lcog4*(m_4*t11 - t3*(t10 + t10 + s4*qdd1)) + L_1*(s4*(t3*(t9*t9 + qd4*qd4) + m_4*(c4*gz - s4*t12)) - c4*t16)) + c3*Lcog3*t15 + L_1*t15 + t14 - L_1*(s2*(t1*t5*t5 - m_2*(c2*t11 + s2*t12)) - c2*t13), t14, Lcog3*(m_3*(c3*gz - s3*t11) + t2*(qdd3 + t6*c3*qd1)), Lcog4*t16], _count, (4,))
+
+
+def forward_dynamics_many(q, qd, tau, p, g):
+    """forward_dynamics for S states: q, qd, tau of shape (S, N), one state per row.
+
+    Operations per state: 100 mul, 51 add, 8 sin/cos, 4 div, 4 sqrt."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _tau = _states(tau, 4, "tau", _count)
+    tau1, tau2, tau3, tau4 = _tau
+    L_1, Lcog1, m_1, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    if not np.all(t5 > 0.0):
+        raise np.linalg.LinAlgError("dnestarparperpperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+    t6 = Lcog4*t3
+    t7 = c3*t2
+    t8 = c2*t1
+    t9 = Lcog1*Lcog1*m_1 + t6*s4*s4 + L_1*L_1*m_4 + t5 - t5*s3*s3 + L_1*(t7 + t7 + L_1*m_3) + t4 + L_1*(t8 + t8 + L_1*m_2)
+    if not np.all(t9 > 0.0):
+        raise np.linalg.LinAlgError("dnestarparperpperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+    t10 = c1*gy - s1*gx
+    t11 = qd1 + qd2
+    t12 = s3*qd1
+    t13 = qd3*t12
+    t14 = c4*qd1
+    t15 = s4*qd1
+    t16 = qd4*t14
+    t17 = c1*gx + s1*gy - L_1*qd1*qd1
+    t18 = m_2*(c2*t10 - s2*t17)
+    t19 = Lcog2*t18
+    t20 = m_3*t10 - t2*(t13 + t13)
+    t21 = m_4*(c4*t10 + s4*gz) - t3*t14*t15
+    t22 = 1.0/np.sqrt(t9)
+    t23 = (t4 + L_1*t8)*t22
+    t24 = L_1*c4*t3*t22
+    t25 = t4 - t23*t23
+    if not np.all(t25 > 0.0):
+        raise np.linalg.LinAlgError("dnestarparperpperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+    t26 = 1.0/np.sqrt(t25)
+    t27 = t26*t23*t24
+    t28 = 1.0/np.sqrt(t5)
+    t29 = t6 - (t24*t24 + t27*t27)
+    if not np.all(t29 > 0.0):
+        raise np.linalg.LinAlgError("dnestarparperpperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+    t30 = 1.0/np.sqrt(t29)
+    t31 = (tau1 - (Lcog1*m_1*t10 + s4*Lcog4*(t3*(t16 + t16) - m_4*t17) - L_1*(s4*(m_4*(c4*gz - s4*t10) + t3*(t15*t15 + qd4*qd4)) - c4*t21) + c3*Lcog3*t20 + L_1*t20 + t19 - L_1*(s2*(t1*t11*t11 - m_2*(s2*t10 + c2*t17)) - c2*t18)))*t22
+    t32 = t26*(tau2 - t19 - t23*t31)
+    t33 = t30*t30*(tau4 - Lcog4*t21 - (t24*t31 - t27*t32))
+    t34 = t26*(t32 + t27*t33)
+    return _stack([t22*(t31 - (t23*t34 + t24*t33)), t34, t28*(tau3 - Lcog3*(t2*t12*c3*qd1 + m_3*(c3*gz - s3*t17)))*t28, t33], _count, (4,))
+
+
+def B_many(q, p):
+    """B for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 14 mul, 5 add, 5 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, _, _, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c4*s4
+    t2 = c3*s3
+    return _stack([-(s2*2.0*Lcog2*L_1*m_2), -(Lcog3*m_3*(Lcog3*(t2 + t2) + s3*2.0*L_1)), Lcog4*Lcog4*m_4*(t1 + t1), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], _count, (4, 6))
+
+
+def C_many(q, p):
+    """C for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 18 mul, 6 add, 5 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, _, _, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c4*s4
+    t2 = c3*s3
+    t3 = s2*Lcog2*L_1*m_2
+    return _stack([0.0, -t3, 0.0, -(s4*Lcog4*L_1*m_4), t3, 0.0, 0.0, 0.0, (Lcog3*(t2 + t2) + s3*2.0*L_1)*0.5*Lcog3*m_3, 0.0, 0.0, 0.0, -((t1 + t1)*0.5*Lcog4*Lcog4*m_4), 0.0, 0.0, 0.0], _count, (4, 4))
+
+
+def regressor_many(q, qd, qdd, k, g):
+    """regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 54 mul, 32 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    (L_1,) = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gy - s1*gx
+    t2 = qd1 + qd2
+    t3 = s3*qd1
+    t4 = c3*qd1
+    t5 = qd3*t3
+    t6 = c4*qd1
+    t7 = s4*qd1
+    t8 = qd4*t6
+    t9 = t6*t7
+    t10 = qdd1 + qdd2
+    t11 = t5 - c3*qdd1
+    t12 = c1*gx + s1*gy - qd1*qd1*L_1
+    t13 = t1 + qdd1*L_1
+    t14 = c2*t13 - s2*t12
+    t15 = s4*gz + c4*t13
+    t16 = s3*qd3*t4
+    t17 = c4*qd4*t7
+    return _stack([0.0, t1, 0.0, qdd1, L_1*(s2*(c2*t12 + s2*t13) + c2*t14), t14 - L_1*(s2*t2*t2 - c2*t10), 0.0, t10, L_1*t13, c3*t13 - (t5 + t11)*L_1, -(t16 + c3*t11), t16 - c3*t5, -(L_1*(s4*(c4*gz - s4*t13) - c4*t15)), -(s4*t12 + L_1*(s4*(t7*t7 + qd4*qd4) - c4*(qdd4 - t9))), t17 + s4*(t8 + s4*qdd1), -(t17 - s4*t8), 0.0, 0.0, 0.0, 0.0, 0.0, t14, 0.0, t10, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c3*gz - s3*t12, t3*t4, qdd3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t15, -t9, qdd4], _count, (4, 16))
+
+
+def base_regressor_many(q, qd, qdd, k, g):
+    """base_regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 43 mul, 27 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    (L_1,) = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gy - s1*gx
+    t2 = qd1 + qd2
+    t3 = s3*qd1
+    t4 = c3*qd1
+    t5 = qd3*t3
+    t6 = c4*qd1
+    t7 = s4*qd1
+    t8 = qd4*t6
+    t9 = t6*t7
+    t10 = qdd1 + qdd2
+    t11 = t5 - c3*qdd1
+    t12 = c1*gx + s1*gy - qd1*qd1*L_1
+    t13 = t1 + qdd1*L_1
+    t14 = c2*t13 - s2*t12
+    t15 = s3*qd3*t4
+    t16 = c4*qd4*t7
+    return _stack([t1, qdd1, t14 - L_1*(s2*t2*t2 - c2*t10), t10, c3*t13 - (t5 + t11)*L_1, -(t15 + c3*t11), t15 - c3*t5, -(s4*t12 + L_1*(s4*(t7*t7 + qd4*qd4) - c4*(qdd4 - t9))), t16 + s4*(t8 + s4*qdd1), -(t16 - s4*t8), 0.0, 0.0, t14, t10, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c3*gz - s3*t12, t3*t4, qdd3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, s4*gz + c4*t13, -t9, qdd4], _count, (4, 10))

@@ -87,6 +87,23 @@ def _parameters(p, names=None, label="p"):
     return _vector(p, len(names), label)
 
 
+def _states(x, n, name, count=None):
+    """x as n columns of S states: an array (or nested sequence) of shape (S, n), one state per row."""
+    values = np.asarray(x, dtype=float)
+    if values.ndim != 2 or values.shape[1] != n or (count is not None and values.shape[0] != count):
+        rows = "S" if count is None else str(count)
+        raise ValueError(f"{name}: expected an array of shape ({rows}, {n}), got shape {values.shape}")
+    return values.T
+
+
+def _stack(values, count, shape):
+    """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
+    out = np.empty((count, len(values)))
+    for i, value in enumerate(values):
+        out[:, i] = value
+    return out.reshape((count, *shape))
+
+
 def mass_matrix(q, p):
     """The mass matrix M(q), N x N.
 
@@ -384,3 +401,313 @@ def base_parameters(p):
     t7 = Lcog4*t4
     t8 = L_1*L_1
     return np.array([L_1*m_2 + t1 + L_1*m_4 + L_1*m_3, m_4*t8 + m_3*t8 + Lcog1*t1 + m_2*t8, t2, t5, t5, t3, t6, t6, t4, t7, t7])
+
+
+def mass_matrix_many(q, p):
+    """mass_matrix for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 24 mul, 12 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    t7 = L_1*c4*t3
+    t8 = c3*t2
+    t9 = c2*t1
+    return _stack([Lcog1*Lcog1*m_1 + t6*s4*s4 + L_1*L_1*m_4 + t5 - t5*s3*s3 + L_1*(t8 + t8 + L_1*m_3) + t4 - t4*s2*s2 + L_1*(t9 + t9 + L_1*m_2), 0.0, 0.0, t7, 0.0, t4, 0.0, 0.0, 0.0, 0.0, t5, 0.0, t7, 0.0, 0.0, t6], _count, (4, 4))
+
+
+def gravity_many(q, p, g):
+    """gravity for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 35 mul, 13 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gx + s1*gy
+    t2 = c1*gy - s1*gx
+    t3 = m_2*t2
+    t4 = m_3*t2
+    t5 = m_4*(c4*t2 + s4*gz)
+    return _stack([Lcog1*m_1*t2 - (s4*Lcog4*m_4*t1 + L_1*(s4*m_4*(c4*gz - s4*t2) - c4*t5)) + c3*Lcog3*t4 + L_1*t4 + c2*Lcog2*t3 + L_1*t3, Lcog2*m_2*(c2*gz - s2*t1), Lcog3*m_3*(c3*gz - s3*t1), Lcog4*t5], _count, (4,))
+
+
+def velocity_terms_many(q, qd, p):
+    """velocity_terms for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 36 mul, 10 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, _, _, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*Lcog4*m_4
+    t4 = c4*s4
+    s2x4 = t4 + t4
+    t5 = c3*s3
+    t6 = c2*s2
+    t7 = qd1*qd1
+    t8 = 2.0*L_1
+    t9 = Lcog2*(t6 + t6) + s2*t8
+    t10 = Lcog3*(t5 + t5) + s3*t8
+    return _stack([-(qd4*qd4*s4*Lcog4*L_1*m_4 - (t3*s2x4*qd1*qd4 - (t1*t9*qd1*qd2 + t2*t10*qd1*qd3))), t7*t9*0.5*t1, t7*t10*0.5*t2, -(t7*s2x4*0.5*t3)], _count, (4,))
+
+
+def inverse_dynamics_many(q, qd, qdd, p, g):
+    """inverse_dynamics for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 67 mul, 33 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, Lcog1, m_1, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = c1*gy - s1*gx
+    t5 = s2*qd1
+    t6 = qd2*t5
+    t7 = s3*qd1
+    t8 = qd3*t7
+    t9 = c4*qd1
+    t10 = s4*qd1
+    t11 = qd4*t9
+    t12 = c1*gx + s1*gy - L_1*qd1*qd1
+    t13 = t4 + L_1*qdd1
+    t14 = m_2*t13 - t1*(t6 + t6 - c2*qdd1)
+    t15 = m_3*t13 - t2*(t8 + t8 - c3*qdd1)
+    t16 = m_4*(s4*gz + c4*t13) + t3*(qdd4 - t9*t10)
+    return _stack([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) - (s4*Lcog4*(m_4*t12 - t3*(t11 + t11 + s4*qdd1)) + L_1*(s4*(t3*(t10*t10 + qd4*qd4) + m_4*(c4*gz - s4*t13)) - c4*t16)) + c3*Lcog3*t15 + L_1*t15 + c2*Lcog2*t14 + L_1*t14, Lcog2*(m_2*(c2*gz - s2*t12) + t1*(qdd2 + t5*c2*qd1)), Lcog3*(m_3*(c3*gz - s3*t12) + t2*(qdd3 + t7*c3*qd1)), Lcog4*t16], _count, (4,))
+
+
+def forward_dynamics_many(q, qd, tau, p, g):
+    """forward_dynamics for S states: q, qd, tau of shape (S, N), one state per row.
+
+    Operations per state: 94 mul, 44 add, 8 sin/cos, 4 div, 4 sqrt."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _tau = _states(tau, 4, "tau", _count)
+    tau1, tau2, tau3, tau4 = _tau
+    L_1, Lcog1, m_1, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    if not np.all(t4 > 0.0):
+        raise np.linalg.LinAlgError("dnestarperpperpperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+    t5 = Lcog3*t2
+    if not np.all(t5 > 0.0):
+        raise np.linalg.LinAlgError("dnestarperpperpperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+    t6 = Lcog4*t3
+    t7 = c3*t2
+    t8 = c2*t1
+    t9 = Lcog1*Lcog1*m_1 + t6*s4*s4 + L_1*L_1*m_4 + t5 - t5*s3*s3 + L_1*(t7 + t7 + L_1*m_3) + t4 - t4*s2*s2 + L_1*(t8 + t8 + L_1*m_2)
+    if not np.all(t9 > 0.0):
+        raise np.linalg.LinAlgError("dnestarperpperpperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+    t10 = c1*gy - s1*gx
+    t11 = s2*qd1
+    t12 = qd2*t11
+    t13 = s3*qd1
+    t14 = qd3*t13
+    t15 = c4*qd1
+    t16 = s4*qd1
+    t17 = qd4*t15
+    t18 = c1*gx + s1*gy - L_1*qd1*qd1
+    t19 = m_2*t10 - t1*(t12 + t12)
+    t20 = m_3*t10 - t2*(t14 + t14)
+    t21 = m_4*(c4*t10 + s4*gz) - t3*t15*t16
+    t22 = 1.0/np.sqrt(t9)
+    t23 = L_1*c4*t3*t22
+    t24 = 1.0/np.sqrt(t4)
+    t25 = 1.0/np.sqrt(t5)
+    t26 = t6 - t23*t23
+    if not np.all(t26 > 0.0):
+        raise np.linalg.LinAlgError("dnestarperpperpperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+    t27 = 1.0/np.sqrt(t26)
+    t28 = (tau1 - (Lcog1*m_1*t10 + s4*Lcog4*(t3*(t17 + t17) - m_4*t18) - L_1*(s4*(m_4*(c4*gz - s4*t10) + t3*(t16*t16 + qd4*qd4)) - c4*t21) + c3*Lcog3*t20 + L_1*t20 + c2*Lcog2*t19 + L_1*t19))*t22
+    t29 = t27*t27*(tau4 - Lcog4*t21 - t23*t28)
+    return _stack([t22*(t28 - t23*t29), t24*(tau2 - Lcog2*(t1*t11*c2*qd1 + m_2*(c2*gz - s2*t18)))*t24, t25*(tau3 - Lcog3*(t2*t13*c3*qd1 + m_3*(c3*gz - s3*t18)))*t25, t29], _count, (4,))
+
+
+def B_many(q, p):
+    """B for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 15 mul, 7 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, _, _, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c4*s4
+    t2 = c3*s3
+    t3 = c2*s2
+    t4 = 2.0*L_1
+    return _stack([-(Lcog2*m_2*(Lcog2*(t3 + t3) + s2*t4)), -(Lcog3*m_3*(Lcog3*(t2 + t2) + s3*t4)), Lcog4*Lcog4*m_4*(t1 + t1), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], _count, (4, 6))
+
+
+def C_many(q, p):
+    """C for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 21 mul, 7 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, _, _, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c4*s4
+    t2 = c3*s3
+    t3 = c2*s2
+    t4 = 2.0*L_1
+    return _stack([0.0, 0.0, 0.0, -(s4*Lcog4*L_1*m_4), (Lcog2*(t3 + t3) + s2*t4)*0.5*Lcog2*m_2, 0.0, 0.0, 0.0, (Lcog3*(t2 + t2) + s3*t4)*0.5*Lcog3*m_3, 0.0, 0.0, 0.0, -((t1 + t1)*0.5*Lcog4*Lcog4*m_4), 0.0, 0.0, 0.0], _count, (4, 4))
+
+
+def regressor_many(q, qd, qdd, k, g):
+    """regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 56 mul, 32 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    (L_1,) = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gy - s1*gx
+    t2 = s2*qd1
+    t3 = c2*qd1
+    t4 = qd2*t2
+    t5 = s3*qd1
+    t6 = c3*qd1
+    t7 = qd3*t5
+    t8 = c4*qd1
+    t9 = s4*qd1
+    t10 = qd4*t8
+    t11 = t8*t9
+    t12 = t4 - c2*qdd1
+    t13 = t7 - c3*qdd1
+    t14 = c1*gx + s1*gy - qd1*qd1*L_1
+    t15 = t1 + qdd1*L_1
+    t16 = s4*gz + c4*t15
+    t17 = L_1*t15
+    t18 = s2*qd2*t3
+    t19 = s3*qd3*t6
+    t20 = c4*qd4*t9
+    return _stack([0.0, t1, 0.0, qdd1, t17, c2*t15 - (t4 + t12)*L_1, -(t18 + c2*t12), t18 - c2*t4, t17, c3*t15 - (t7 + t13)*L_1, -(t19 + c3*t13), t19 - c3*t7, -(L_1*(s4*(c4*gz - s4*t15) - c4*t16)), -(s4*t14 + L_1*(s4*(t9*t9 + qd4*qd4) - c4*(qdd4 - t11))), t20 + s4*(t10 + s4*qdd1), -(t20 - s4*t10), 0.0, 0.0, 0.0, 0.0, 0.0, c2*gz - s2*t14, t2*t3, qdd2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c3*gz - s3*t14, t5*t6, qdd3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t16, -t11, qdd4], _count, (4, 16))
+
+
+def base_regressor_many(q, qd, qdd, k, g):
+    """base_regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 50 mul, 29 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    (L_1,) = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gy - s1*gx
+    t2 = s2*qd1
+    t3 = c2*qd1
+    t4 = qd2*t2
+    t5 = s3*qd1
+    t6 = c3*qd1
+    t7 = qd3*t5
+    t8 = c4*qd1
+    t9 = s4*qd1
+    t10 = qd4*t8
+    t11 = t8*t9
+    t12 = t4 - c2*qdd1
+    t13 = t7 - c3*qdd1
+    t14 = c1*gx + s1*gy - qd1*qd1*L_1
+    t15 = t1 + qdd1*L_1
+    t16 = s2*qd2*t3
+    t17 = s3*qd3*t6
+    t18 = c4*qd4*t9
+    return _stack([t1, qdd1, c2*t15 - (t4 + t12)*L_1, -(t16 + c2*t12), t16 - c2*t4, c3*t15 - (t7 + t13)*L_1, -(t17 + c3*t13), t17 - c3*t7, -(s4*t14 + L_1*(s4*(t9*t9 + qd4*qd4) - c4*(qdd4 - t11))), t18 + s4*(t10 + s4*qdd1), -(t18 - s4*t10), 0.0, 0.0, c2*gz - s2*t14, t2*t3, qdd2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c3*gz - s3*t14, t5*t6, qdd3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, s4*gz + c4*t15, -t11, qdd4], _count, (4, 11))

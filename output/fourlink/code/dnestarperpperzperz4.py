@@ -87,6 +87,23 @@ def _parameters(p, names=None, label="p"):
     return _vector(p, len(names), label)
 
 
+def _states(x, n, name, count=None):
+    """x as n columns of S states: an array (or nested sequence) of shape (S, n), one state per row."""
+    values = np.asarray(x, dtype=float)
+    if values.ndim != 2 or values.shape[1] != n or (count is not None and values.shape[0] != count):
+        rows = "S" if count is None else str(count)
+        raise ValueError(f"{name}: expected an array of shape ({rows}, {n}), got shape {values.shape}")
+    return values.T
+
+
+def _stack(values, count, shape):
+    """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
+    out = np.empty((count, len(values)))
+    for i, value in enumerate(values):
+        out[:, i] = value
+    return out.reshape((count, *shape))
+
+
 def mass_matrix(q, p):
     """The mass matrix M(q), N x N.
 
@@ -392,3 +409,321 @@ def base_parameters(p):
     t7 = Lcog4*t4
     t8 = L_1*L_1
     return np.array([t1 + L_1*m_4 + L_1*m_3 + L_1*m_2, m_4*t8 + m_3*t8 + Lcog1*t1 + m_2*t8, t2, t5, t5, t3, t6, t6, t4, t7, t7])
+
+
+def mass_matrix_many(q, p):
+    """mass_matrix for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 25 mul, 9 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    t7 = L_1*c4*t3
+    t8 = L_1*c3*t2
+    t9 = c2*t1
+    return _stack([Lcog1*Lcog1*m_1 + t6*s4*s4 + L_1*L_1*m_4 + t5*s3*s3 + L_1*L_1*m_3 + t4 - t4*s2*s2 + L_1*(t9 + t9 + L_1*m_2), 0.0, t8, t7, 0.0, t4, 0.0, 0.0, t8, 0.0, t5, 0.0, t7, 0.0, 0.0, t6], _count, (4, 4))
+
+
+def gravity_many(q, p, g):
+    """gravity for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 37 mul, 15 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = s4*t3
+    t5 = s3*t2
+    t6 = t4 + t5
+    t7 = c2*t1
+    t8 = t7 + Lcog1*m_1 + L_1*m_4 + L_1*m_3 + L_1*m_2
+    return _stack([-(gx*(c1*t6 + s1*t8) - gy*(c1*t8 - s1*t6)), gz*t7 - (gx*t1*c1*s2 + gy*t1*s1*s2), gz*t5 - (gx*t2*s1*c3 - gy*t2*c1*c3), gz*t4 - (gx*t3*s1*c4 - gy*t3*c1*c4)], _count, (4,))
+
+
+def velocity_terms_many(q, qd, p):
+    """velocity_terms for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 40 mul, 11 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, _, _, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t2 = Lcog3*Lcog3*m_3
+    t3 = Lcog4*Lcog4*m_4
+    t4 = c4*s4
+    s2x4 = t4 + t4
+    t5 = c3*s3
+    s2x3 = t5 + t5
+    t6 = c2*s2
+    t7 = qd1*qd1
+    t8 = Lcog2*(t6 + t6) + s2*2.0*L_1
+    return _stack([-(qd4*qd4*s4*Lcog4*L_1*m_4 + qd3*qd3*s3*Lcog3*L_1*m_3 - (t3*s2x4*qd1*qd4 - (t1*t8*qd1*qd2 - t2*s2x3*qd1*qd3))), t7*t8*0.5*t1, -(t7*s2x3*0.5*t2), -(t7*s2x4*0.5*t3)], _count, (4,))
+
+
+def inverse_dynamics_many(q, qd, qdd, p, g):
+    """inverse_dynamics for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 75 mul, 37 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, Lcog1, m_1, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = c1*gy - s1*gx
+    t5 = s2*qd1
+    t6 = qd2*t5
+    t7 = c3*qd1
+    t8 = s3*qd1
+    t9 = qd3*t7
+    t10 = c4*qd1
+    t11 = s4*qd1
+    t12 = qd4*t10
+    t13 = c1*gx + s1*gy - L_1*qd1*qd1
+    t14 = t4 + L_1*qdd1
+    t15 = m_2*t14 - t1*(t6 + t6 - c2*qdd1)
+    t16 = m_3*(s3*gz + c3*t14) + t2*(qdd3 - t7*t8)
+    t17 = m_4*(s4*gz + c4*t14) + t3*(qdd4 - t10*t11)
+    return _stack([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) - (s4*Lcog4*(m_4*t13 - t3*(t12 + t12 + s4*qdd1)) + L_1*(s4*(t3*(t11*t11 + qd4*qd4) + m_4*(c4*gz - s4*t14)) - c4*t17)) - (s3*Lcog3*(m_3*t13 - t2*(t9 + t9 + s3*qdd1)) + L_1*(s3*(t2*(t8*t8 + qd3*qd3) + m_3*(c3*gz - s3*t14)) - c3*t16)) + c2*Lcog2*t15 + L_1*t15, Lcog2*(m_2*(c2*gz - s2*t13) + t1*(qdd2 + t5*c2*qd1)), Lcog3*t16, Lcog4*t17], _count, (4,))
+
+
+def forward_dynamics_many(q, qd, tau, p, g):
+    """forward_dynamics for S states: q, qd, tau of shape (S, N), one state per row.
+
+    Operations per state: 108 mul, 48 add, 8 sin/cos, 4 div, 4 sqrt."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _tau = _states(tau, 4, "tau", _count)
+    tau1, tau2, tau3, tau4 = _tau
+    L_1, Lcog1, m_1, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    t1 = Lcog1*m_1
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t2 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t3 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t4 = Lcog4*m_4
+    t5 = Lcog2*t2
+    if not np.all(t5 > 0.0):
+        raise np.linalg.LinAlgError("dnestarperpperzperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+    t6 = Lcog3*t3
+    t7 = Lcog4*t4
+    t8 = s4*t4
+    t9 = c4*s4
+    s2x4 = t9 + t9
+    t10 = L_1*m_4
+    t11 = s3*t3
+    t12 = c3*s3
+    s2x3 = t12 + t12
+    t13 = L_1*m_3
+    t14 = t8 + t11
+    t15 = c2*t2
+    t16 = c2*s2
+    t17 = L_1*m_2
+    t18 = Lcog1*t1 + t7*s4*s4 + L_1*t10 + t6*s3*s3 + L_1*t13 + t5 - t5*s2*s2 + L_1*(t15 + t15 + t17)
+    if not np.all(t18 > 0.0):
+        raise np.linalg.LinAlgError("dnestarperpperzperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+    t19 = qd1*qd1
+    t20 = t15 + t1 + t10 + t13 + t17
+    t21 = Lcog2*(t16 + t16) + s2*2.0*L_1
+    t22 = 1.0/np.sqrt(t18)
+    t23 = L_1*c3*t3*t22
+    t24 = L_1*c4*t4*t22
+    t25 = 1.0/np.sqrt(t5)
+    t26 = t6 - t23*t23
+    if not np.all(t26 > 0.0):
+        raise np.linalg.LinAlgError("dnestarperpperzperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+    t27 = 1.0/np.sqrt(t26)
+    t28 = t27*t23*t24
+    t29 = t7 - (t24*t24 + t28*t28)
+    if not np.all(t29 > 0.0):
+        raise np.linalg.LinAlgError("dnestarperpperzperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+    t30 = 1.0/np.sqrt(t29)
+    t31 = t22*(tau1 + gx*(c1*t14 + s1*t20) - gy*(c1*t20 - s1*t14) + qd4*qd4*s4*Lcog4*t10 + qd3*qd3*s3*Lcog3*t13 - (t7*s2x4*qd1*qd4 - (t2*t21*qd1*qd2 - t6*s2x3*qd1*qd3)))
+    t32 = t27*(tau3 - (gz*t11 - (gx*t3*s1*c3 - gy*t3*c1*c3) - t19*s2x3*0.5*t6) - t23*t31)
+    t33 = t30*t30*(tau4 - (gz*t8 - (gx*t4*s1*c4 - gy*t4*c1*c4) - t19*s2x4*0.5*t7) - (t24*t31 - t28*t32))
+    t34 = t27*(t32 + t28*t33)
+    return _stack([t22*(t31 - (t23*t34 + t24*t33)), t25*t25*(tau2 - (gz*t15 - (gx*t2*c1*s2 + gy*t2*s1*s2) + t19*t21*0.5*t2)), t34, t33], _count, (4,))
+
+
+def B_many(q, p):
+    """B for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 14 mul, 5 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, _, _, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c4*s4
+    t2 = c3*s3
+    t3 = c2*s2
+    return _stack([-(Lcog2*m_2*(Lcog2*(t3 + t3) + s2*2.0*L_1)), Lcog3*Lcog3*m_3*(t2 + t2), Lcog4*Lcog4*m_4*(t1 + t1), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], _count, (4, 6))
+
+
+def C_many(q, p):
+    """C for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 23 mul, 8 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, _, _, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c4*s4
+    t2 = c3*s3
+    t3 = c2*s2
+    return _stack([0.0, 0.0, -(s3*Lcog3*L_1*m_3), -(s4*Lcog4*L_1*m_4), (Lcog2*(t3 + t3) + s2*2.0*L_1)*0.5*Lcog2*m_2, 0.0, 0.0, 0.0, -((t2 + t2)*0.5*Lcog3*Lcog3*m_3), 0.0, 0.0, 0.0, -((t1 + t1)*0.5*Lcog4*Lcog4*m_4), 0.0, 0.0, 0.0], _count, (4, 4))
+
+
+def regressor_many(q, qd, qdd, k, g):
+    """regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 65 mul, 39 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    (L_1,) = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gy - s1*gx
+    t2 = s2*qd1
+    t3 = c2*qd1
+    t4 = qd2*t2
+    t5 = c3*qd1
+    t6 = s3*qd1
+    t7 = qd3*t5
+    t8 = t5*t6
+    t9 = c4*qd1
+    t10 = s4*qd1
+    t11 = qd4*t9
+    t12 = t9*t10
+    t13 = t4 - c2*qdd1
+    t14 = c1*gx + s1*gy - qd1*qd1*L_1
+    t15 = t1 + qdd1*L_1
+    t16 = s3*gz + c3*t15
+    t17 = s4*gz + c4*t15
+    t18 = s2*qd2*t3
+    t19 = c3*qd3*t6
+    t20 = c4*qd4*t10
+    return _stack([0.0, t1, 0.0, qdd1, L_1*t15, c2*t15 - (t4 + t13)*L_1, -(t18 + c2*t13), t18 - c2*t4, -(L_1*(s3*(c3*gz - s3*t15) - c3*t16)), -(s3*t14 + L_1*(s3*(t6*t6 + qd3*qd3) - c3*(qdd3 - t8))), t19 + s3*(t7 + s3*qdd1), -(t19 - s3*t7), -(L_1*(s4*(c4*gz - s4*t15) - c4*t17)), -(s4*t14 + L_1*(s4*(t10*t10 + qd4*qd4) - c4*(qdd4 - t12))), t20 + s4*(t11 + s4*qdd1), -(t20 - s4*t11), 0.0, 0.0, 0.0, 0.0, 0.0, c2*gz - s2*t14, t2*t3, qdd2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t16, -t8, qdd3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t17, -t12, qdd4], _count, (4, 16))
+
+
+def base_regressor_many(q, qd, qdd, k, g):
+    """base_regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 54 mul, 33 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    (L_1,) = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gy - s1*gx
+    t2 = s2*qd1
+    t3 = c2*qd1
+    t4 = qd2*t2
+    t5 = c3*qd1
+    t6 = s3*qd1
+    t7 = qd3*t5
+    t8 = t5*t6
+    t9 = c4*qd1
+    t10 = s4*qd1
+    t11 = qd4*t9
+    t12 = t9*t10
+    t13 = t4 - c2*qdd1
+    t14 = c1*gx + s1*gy - qd1*qd1*L_1
+    t15 = t1 + qdd1*L_1
+    t16 = s2*qd2*t3
+    t17 = c3*qd3*t6
+    t18 = c4*qd4*t10
+    return _stack([t1, qdd1, c2*t15 - (t4 + t13)*L_1, -(t16 + c2*t13), t16 - c2*t4, -(s3*t14 + L_1*(s3*(t6*t6 + qd3*qd3) - c3*(qdd3 - t8))), t17 + s3*(t7 + s3*qdd1), -(t17 - s3*t7), -(s4*t14 + L_1*(s4*(t10*t10 + qd4*qd4) - c4*(qdd4 - t12))), t18 + s4*(t11 + s4*qdd1), -(t18 - s4*t11), 0.0, 0.0, c2*gz - s2*t14, t2*t3, qdd2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, s3*gz + c3*t15, -t8, qdd3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, s4*gz + c4*t15, -t12, qdd4], _count, (4, 11))

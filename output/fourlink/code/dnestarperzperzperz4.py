@@ -87,6 +87,23 @@ def _parameters(p, names=None, label="p"):
     return _vector(p, len(names), label)
 
 
+def _states(x, n, name, count=None):
+    """x as n columns of S states: an array (or nested sequence) of shape (S, n), one state per row."""
+    values = np.asarray(x, dtype=float)
+    if values.ndim != 2 or values.shape[1] != n or (count is not None and values.shape[0] != count):
+        rows = "S" if count is None else str(count)
+        raise ValueError(f"{name}: expected an array of shape ({rows}, {n}), got shape {values.shape}")
+    return values.T
+
+
+def _stack(values, count, shape):
+    """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
+    out = np.empty((count, len(values)))
+    for i, value in enumerate(values):
+        out[:, i] = value
+    return out.reshape((count, *shape))
+
+
 def mass_matrix(q, p):
     """The mass matrix M(q), N x N.
 
@@ -400,3 +417,329 @@ def base_parameters(p):
     t7 = Lcog4*t4
     t8 = L_1*L_1
     return np.array([t1 + L_1*m_4 + L_1*m_3 + L_1*m_2, m_4*t8 + m_3*t8 + Lcog1*t1 + m_2*t8, t2, t5, t5, t3, t6, t6, t4, t7, t7])
+
+
+def mass_matrix_many(q, p):
+    """mass_matrix for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 26 mul, 6 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    t7 = L_1*c4*t3
+    t8 = L_1*c3*t2
+    t9 = L_1*c2*t1
+    return _stack([Lcog1*Lcog1*m_1 + t6*s4*s4 + L_1*L_1*m_4 + t5*s3*s3 + L_1*L_1*m_3 + t4*s2*s2 + L_1*L_1*m_2, t9, t8, t7, t9, t4, 0.0, 0.0, t8, 0.0, t5, 0.0, t7, 0.0, 0.0, t6], _count, (4, 4))
+
+
+def gravity_many(q, p, g):
+    """gravity for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 37 mul, 15 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = s4*t3
+    t5 = s3*t2
+    t6 = s2*t1
+    t7 = Lcog1*m_1 + L_1*m_4 + L_1*m_3 + L_1*m_2
+    t8 = t4 + t5 + t6
+    return _stack([-(gx*(c1*t8 + s1*t7) - gy*(c1*t7 - s1*t8)), gz*t6 - (gx*t1*s1*c2 - gy*t1*c1*c2), gz*t5 - (gx*t2*s1*c3 - gy*t2*c1*c3), gz*t4 - (gx*t3*s1*c4 - gy*t3*c1*c4)], _count, (4,))
+
+
+def velocity_terms_many(q, qd, p):
+    """velocity_terms for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 43 mul, 12 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, _, _, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = Lcog2*Lcog2*m_2
+    t2 = Lcog3*Lcog3*m_3
+    t3 = Lcog4*Lcog4*m_4
+    t4 = c4*s4
+    s2x4 = t4 + t4
+    t5 = c3*s3
+    s2x3 = t5 + t5
+    t6 = c2*s2
+    s2x2 = t6 + t6
+    t7 = qd1*qd1
+    return _stack([-(qd4*qd4*s4*Lcog4*L_1*m_4 + qd3*qd3*s3*Lcog3*L_1*m_3 + qd2*qd2*s2*Lcog2*L_1*m_2 - (t3*s2x4*qd1*qd4 + t1*s2x2*qd1*qd2 + t2*s2x3*qd1*qd3)), -(t7*s2x2*0.5*t1), -(t7*s2x3*0.5*t2), -(t7*s2x4*0.5*t3)], _count, (4,))
+
+
+def inverse_dynamics_many(q, qd, qdd, p, g):
+    """inverse_dynamics for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 83 mul, 41 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, Lcog1, m_1, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = c1*gy - s1*gx
+    t5 = c2*qd1
+    t6 = s2*qd1
+    t7 = qd2*t5
+    t8 = c3*qd1
+    t9 = s3*qd1
+    t10 = qd3*t8
+    t11 = c4*qd1
+    t12 = s4*qd1
+    t13 = qd4*t11
+    t14 = c1*gx + s1*gy - L_1*qd1*qd1
+    t15 = t4 + L_1*qdd1
+    t16 = m_2*(s2*gz + c2*t15) + t1*(qdd2 - t5*t6)
+    t17 = m_3*(s3*gz + c3*t15) + t2*(qdd3 - t8*t9)
+    t18 = m_4*(s4*gz + c4*t15) + t3*(qdd4 - t11*t12)
+    return _stack([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) - (s4*Lcog4*(m_4*t14 - t3*(t13 + t13 + s4*qdd1)) + L_1*(s4*(t3*(t12*t12 + qd4*qd4) + m_4*(c4*gz - s4*t15)) - c4*t18)) - (s3*Lcog3*(m_3*t14 - t2*(t10 + t10 + s3*qdd1)) + L_1*(s3*(t2*(t9*t9 + qd3*qd3) + m_3*(c3*gz - s3*t15)) - c3*t17)) - (s2*Lcog2*(m_2*t14 - t1*(t7 + t7 + s2*qdd1)) + L_1*(s2*(t1*(t6*t6 + qd2*qd2) + m_2*(c2*gz - s2*t15)) - c2*t16)), Lcog2*t16, Lcog3*t17, Lcog4*t18], _count, (4,))
+
+
+def forward_dynamics_many(q, qd, tau, p, g):
+    """forward_dynamics for S states: q, qd, tau of shape (S, N), one state per row.
+
+    Operations per state: 126 mul, 55 add, 8 sin/cos, 4 div, 4 sqrt."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _tau = _states(tau, 4, "tau", _count)
+    tau1, tau2, tau3, tau4 = _tau
+    L_1, Lcog1, m_1, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    t1 = Lcog1*m_1
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t2 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t3 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t4 = Lcog4*m_4
+    t5 = Lcog2*t2
+    t6 = Lcog3*t3
+    t7 = Lcog4*t4
+    t8 = s4*t4
+    t9 = c4*s4
+    s2x4 = t9 + t9
+    t10 = L_1*m_4
+    t11 = s3*t3
+    t12 = c3*s3
+    s2x3 = t12 + t12
+    t13 = L_1*m_3
+    t14 = s2*t2
+    t15 = c2*s2
+    s2x2 = t15 + t15
+    t16 = L_1*m_2
+    t17 = t1 + t10 + t13 + t16
+    t18 = t8 + t11 + t14
+    t19 = Lcog1*t1 + t7*s4*s4 + L_1*t10 + t6*s3*s3 + L_1*t13 + t5*s2*s2 + L_1*t16
+    if not np.all(t19 > 0.0):
+        raise np.linalg.LinAlgError("dnestarperzperzperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+    t20 = qd1*qd1
+    t21 = 1.0/np.sqrt(t19)
+    t22 = L_1*c2*t2*t21
+    t23 = L_1*c3*t3*t21
+    t24 = L_1*c4*t4*t21
+    t25 = t5 - t22*t22
+    if not np.all(t25 > 0.0):
+        raise np.linalg.LinAlgError("dnestarperzperzperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+    t26 = 1.0/np.sqrt(t25)
+    t27 = t26*t22*t23
+    t28 = t26*t22*t24
+    t29 = t6 - (t23*t23 + t27*t27)
+    if not np.all(t29 > 0.0):
+        raise np.linalg.LinAlgError("dnestarperzperzperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+    t30 = 1.0/np.sqrt(t29)
+    t31 = t30*(t23*t24 + t27*t28)
+    t32 = t7 - (t31*t31 + t24*t24 + t28*t28)
+    if not np.all(t32 > 0.0):
+        raise np.linalg.LinAlgError("dnestarperzperzperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+    t33 = 1.0/np.sqrt(t32)
+    t34 = t21*(tau1 + gx*(c1*t18 + s1*t17) - gy*(c1*t17 - s1*t18) + qd4*qd4*s4*Lcog4*t10 + qd3*qd3*s3*Lcog3*t13 + qd2*qd2*s2*Lcog2*t16 - (t7*s2x4*qd1*qd4 + t5*s2x2*qd1*qd2 + t6*s2x3*qd1*qd3))
+    t35 = t26*(tau2 - (gz*t14 - (gx*t2*s1*c2 - gy*t2*c1*c2) - t20*s2x2*0.5*t5) - t22*t34)
+    t36 = t30*(tau3 - (gz*t11 - (gx*t3*s1*c3 - gy*t3*c1*c3) - t20*s2x3*0.5*t6) - (t23*t34 - t27*t35))
+    t37 = t33*t33*(tau4 - (gz*t8 - (gx*t4*s1*c4 - gy*t4*c1*c4) - t20*s2x4*0.5*t7) + t31*t36 - (t24*t34 - t28*t35))
+    t38 = t30*(t36 + t31*t37)
+    t39 = t26*(t35 + t27*t38 + t28*t37)
+    return _stack([t21*(t34 - (t24*t37 + t22*t39 + t23*t38)), t39, t38, t37], _count, (4,))
+
+
+def B_many(q, p):
+    """B for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 12 mul, 3 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _, _, _, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c4*s4
+    t2 = c3*s3
+    t3 = c2*s2
+    return _stack([Lcog2*Lcog2*m_2*(t3 + t3), Lcog3*Lcog3*m_3*(t2 + t2), Lcog4*Lcog4*m_4*(t1 + t1), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], _count, (4, 6))
+
+
+def C_many(q, p):
+    """C for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 24 mul, 9 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    L_1, _, _, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c4*s4
+    t2 = c3*s3
+    t3 = c2*s2
+    return _stack([0.0, -(s2*Lcog2*L_1*m_2), -(s3*Lcog3*L_1*m_3), -(s4*Lcog4*L_1*m_4), -((t3 + t3)*0.5*Lcog2*Lcog2*m_2), 0.0, 0.0, 0.0, -((t2 + t2)*0.5*Lcog3*Lcog3*m_3), 0.0, 0.0, 0.0, -((t1 + t1)*0.5*Lcog4*Lcog4*m_4), 0.0, 0.0, 0.0], _count, (4, 4))
+
+
+def regressor_many(q, qd, qdd, k, g):
+    """regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 73 mul, 46 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    (L_1,) = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gy - s1*gx
+    t2 = c2*qd1
+    t3 = s2*qd1
+    t4 = qd2*t2
+    t5 = t2*t3
+    t6 = c3*qd1
+    t7 = s3*qd1
+    t8 = qd3*t6
+    t9 = t6*t7
+    t10 = c4*qd1
+    t11 = s4*qd1
+    t12 = qd4*t10
+    t13 = t10*t11
+    t14 = c1*gx + s1*gy - qd1*qd1*L_1
+    t15 = t1 + qdd1*L_1
+    t16 = s2*gz + c2*t15
+    t17 = s3*gz + c3*t15
+    t18 = s4*gz + c4*t15
+    t19 = c2*qd2*t3
+    t20 = c3*qd3*t7
+    t21 = c4*qd4*t11
+    return _stack([0.0, t1, 0.0, qdd1, -(L_1*(s2*(c2*gz - s2*t15) - c2*t16)), -(s2*t14 + L_1*(s2*(t3*t3 + qd2*qd2) - c2*(qdd2 - t5))), t19 + s2*(t4 + s2*qdd1), -(t19 - s2*t4), -(L_1*(s3*(c3*gz - s3*t15) - c3*t17)), -(s3*t14 + L_1*(s3*(t7*t7 + qd3*qd3) - c3*(qdd3 - t9))), t20 + s3*(t8 + s3*qdd1), -(t20 - s3*t8), -(L_1*(s4*(c4*gz - s4*t15) - c4*t18)), -(s4*t14 + L_1*(s4*(t11*t11 + qd4*qd4) - c4*(qdd4 - t13))), t21 + s4*(t12 + s4*qdd1), -(t21 - s4*t12), 0.0, 0.0, 0.0, 0.0, 0.0, t16, -t5, qdd2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t17, -t9, qdd3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t18, -t13, qdd4], _count, (4, 16))
+
+
+def base_regressor_many(q, qd, qdd, k, g):
+    """base_regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 58 mul, 37 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    (L_1,) = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gy - s1*gx
+    t2 = c2*qd1
+    t3 = s2*qd1
+    t4 = qd2*t2
+    t5 = t2*t3
+    t6 = c3*qd1
+    t7 = s3*qd1
+    t8 = qd3*t6
+    t9 = t6*t7
+    t10 = c4*qd1
+    t11 = s4*qd1
+    t12 = qd4*t10
+    t13 = t10*t11
+    t14 = c1*gx + s1*gy - qd1*qd1*L_1
+    t15 = t1 + qdd1*L_1
+    t16 = c2*qd2*t3
+    t17 = c3*qd3*t7
+    t18 = c4*qd4*t11
+    return _stack([t1, qdd1, -(s2*t14 + L_1*(s2*(t3*t3 + qd2*qd2) - c2*(qdd2 - t5))), t16 + s2*(t4 + s2*qdd1), -(t16 - s2*t4), -(s3*t14 + L_1*(s3*(t7*t7 + qd3*qd3) - c3*(qdd3 - t9))), t17 + s3*(t8 + s3*qdd1), -(t17 - s3*t8), -(s4*t14 + L_1*(s4*(t11*t11 + qd4*qd4) - c4*(qdd4 - t13))), t18 + s4*(t12 + s4*qdd1), -(t18 - s4*t12), 0.0, 0.0, s2*gz + c2*t15, -t5, qdd2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, s3*gz + c3*t15, -t9, qdd3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, s4*gz + c4*t15, -t13, qdd4], _count, (4, 11))

@@ -87,6 +87,23 @@ def _parameters(p, names=None, label="p"):
     return _vector(p, len(names), label)
 
 
+def _states(x, n, name, count=None):
+    """x as n columns of S states: an array (or nested sequence) of shape (S, n), one state per row."""
+    values = np.asarray(x, dtype=float)
+    if values.ndim != 2 or values.shape[1] != n or (count is not None and values.shape[0] != count):
+        rows = "S" if count is None else str(count)
+        raise ValueError(f"{name}: expected an array of shape ({rows}, {n}), got shape {values.shape}")
+    return values.T
+
+
+def _stack(values, count, shape):
+    """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
+    out = np.empty((count, len(values)))
+    for i, value in enumerate(values):
+        out[:, i] = value
+    return out.reshape((count, *shape))
+
+
 def mass_matrix(q, p):
     """The mass matrix M(q), N x N.
 
@@ -326,3 +343,257 @@ def base_parameters(p):
     t5 = Lcog3*t3
     t6 = L_1*L_1
     return np.array([L_1*m_2 + t1 + L_1*m_3, m_3*t6 + Lcog1*t1 + m_2*t6, t2, t4, t4, t3, t5, t5])
+
+
+def mass_matrix_many(q, p):
+    """mass_matrix for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 16 mul, 10 add, 4 sin/cos."""
+    _q = _states(q, 3, "q")
+    _count = _q.shape[1]
+    _, q2, q3 = _q
+    L_1, Lcog1, m_1, Lcog2, m_2, Lcog3, m_3 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    t3 = Lcog2*t1
+    t4 = Lcog3*t2
+    t5 = c3*t2
+    t6 = c2*t1
+    return _stack([Lcog1*Lcog1*m_1 + t4 - t4*s3*s3 + L_1*(t5 + t5 + L_1*m_3) + t3 - t3*s2*s2 + L_1*(t6 + t6 + L_1*m_2), 0.0, 0.0, 0.0, t3, 0.0, 0.0, 0.0, t4], _count, (3, 3))
+
+
+def gravity_many(q, p, g):
+    """gravity for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 22 mul, 8 add, 6 sin/cos."""
+    _q = _states(q, 3, "q")
+    _count = _q.shape[1]
+    q1, q2, q3 = _q
+    L_1, Lcog1, m_1, Lcog2, m_2, Lcog3, m_3 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t1 = c1*gx + s1*gy
+    t2 = c1*gy - s1*gx
+    t3 = m_2*t2
+    t4 = m_3*t2
+    return _stack([Lcog1*m_1*t2 + c3*Lcog3*t4 + L_1*t4 + c2*Lcog2*t3 + L_1*t3, Lcog2*m_2*(c2*gz - s2*t1), Lcog3*m_3*(c3*gz - s3*t1)], _count, (3,))
+
+
+def velocity_terms_many(q, qd, p):
+    """velocity_terms for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 22 mul, 6 add, 4 sin/cos."""
+    _q = _states(q, 3, "q")
+    _count = _q.shape[1]
+    _, q2, q3 = _q
+    _qd = _states(qd, 3, "qd", _count)
+    qd1, qd2, qd3 = _qd
+    L_1, _, _, Lcog2, m_2, Lcog3, m_3 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    t3 = c3*s3
+    t4 = c2*s2
+    t5 = qd1*qd1
+    t6 = 2.0*L_1
+    t7 = Lcog2*(t4 + t4) + s2*t6
+    t8 = Lcog3*(t3 + t3) + s3*t6
+    return _stack([-(t1*t7*qd1*qd2 + t2*t8*qd1*qd3), t5*t7*0.5*t1, t5*t8*0.5*t2], _count, (3,))
+
+
+def inverse_dynamics_many(q, qd, qdd, p, g):
+    """inverse_dynamics for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 43 mul, 21 add, 6 sin/cos."""
+    _q = _states(q, 3, "q")
+    _count = _q.shape[1]
+    q1, q2, q3 = _q
+    _qd = _states(qd, 3, "qd", _count)
+    qd1, qd2, qd3 = _qd
+    _qdd = _states(qdd, 3, "qdd", _count)
+    qdd1, qdd2, qdd3 = _qdd
+    L_1, Lcog1, m_1, Lcog2, m_2, Lcog3, m_3 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    t3 = c1*gy - s1*gx
+    t4 = s2*qd1
+    t5 = qd2*t4
+    t6 = s3*qd1
+    t7 = qd3*t6
+    t8 = c1*gx + s1*gy - L_1*qd1*qd1
+    t9 = t3 + L_1*qdd1
+    t10 = m_2*t9 - t1*(t5 + t5 - c2*qdd1)
+    t11 = m_3*t9 - t2*(t7 + t7 - c3*qdd1)
+    return _stack([Lcog1*(m_1*t3 + Lcog1*m_1*qdd1) + c3*Lcog3*t11 + L_1*t11 + c2*Lcog2*t10 + L_1*t10, Lcog2*(m_2*(c2*gz - s2*t8) + t1*(qdd2 + t4*c2*qd1)), Lcog3*(m_3*(c3*gz - s3*t8) + t2*(qdd3 + t6*c3*qd1))], _count, (3,))
+
+
+def forward_dynamics_many(q, qd, tau, p, g):
+    """forward_dynamics for S states: q, qd, tau of shape (S, N), one state per row.
+
+    Operations per state: 58 mul, 28 add, 6 sin/cos, 3 div, 3 sqrt."""
+    _q = _states(q, 3, "q")
+    _count = _q.shape[1]
+    q1, q2, q3 = _q
+    _qd = _states(qd, 3, "qd", _count)
+    qd1, qd2, qd3 = _qd
+    _tau = _states(tau, 3, "tau", _count)
+    tau1, tau2, tau3 = _tau
+    L_1, Lcog1, m_1, Lcog2, m_2, Lcog3, m_3 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    t3 = Lcog2*t1
+    if not np.all(t3 > 0.0):
+        raise np.linalg.LinAlgError("dnebrperpperp3.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+    t4 = Lcog3*t2
+    if not np.all(t4 > 0.0):
+        raise np.linalg.LinAlgError("dnebrperpperp3.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+    t5 = c3*t2
+    t6 = c2*t1
+    t7 = Lcog1*Lcog1*m_1 + t4 - t4*s3*s3 + L_1*(t5 + t5 + L_1*m_3) + t3 - t3*s2*s2 + L_1*(t6 + t6 + L_1*m_2)
+    if not np.all(t7 > 0.0):
+        raise np.linalg.LinAlgError("dnebrperpperp3.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+    t8 = c1*gy - s1*gx
+    t9 = s2*qd1
+    t10 = qd2*t9
+    t11 = s3*qd1
+    t12 = qd3*t11
+    t13 = c1*gx + s1*gy - L_1*qd1*qd1
+    t14 = m_2*t8 - t1*(t10 + t10)
+    t15 = m_3*t8 - t2*(t12 + t12)
+    t16 = 1.0/np.sqrt(t7)
+    t17 = 1.0/np.sqrt(t3)
+    t18 = 1.0/np.sqrt(t4)
+    return _stack([t16*(tau1 - (Lcog1*m_1*t8 + c3*Lcog3*t15 + L_1*t15 + c2*Lcog2*t14 + L_1*t14))*t16, t17*(tau2 - Lcog2*(t1*t9*c2*qd1 + m_2*(c2*gz - s2*t13)))*t17, t18*(tau3 - Lcog3*(t2*t11*c3*qd1 + m_3*(c3*gz - s3*t13)))*t18], _count, (3,))
+
+
+def B_many(q, p):
+    """B for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 11 mul, 6 add, 4 sin/cos."""
+    _q = _states(q, 3, "q")
+    _count = _q.shape[1]
+    _, q2, q3 = _q
+    L_1, _, _, Lcog2, m_2, Lcog3, m_3 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t1 = c3*s3
+    t2 = c2*s2
+    t3 = 2.0*L_1
+    return _stack([-(Lcog2*m_2*(Lcog2*(t2 + t2) + s2*t3)), -(Lcog3*m_3*(Lcog3*(t1 + t1) + s3*t3)), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], _count, (3, 3))
+
+
+def C_many(q, p):
+    """C for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 13 mul, 4 add, 4 sin/cos."""
+    _q = _states(q, 3, "q")
+    _count = _q.shape[1]
+    _, q2, q3 = _q
+    L_1, _, _, Lcog2, m_2, Lcog3, m_3 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t1 = c3*s3
+    t2 = c2*s2
+    t3 = 2.0*L_1
+    return _stack([0.0, 0.0, 0.0, (Lcog2*(t2 + t2) + s2*t3)*0.5*Lcog2*m_2, 0.0, 0.0, (Lcog3*(t1 + t1) + s3*t3)*0.5*Lcog3*m_3, 0.0, 0.0], _count, (3, 3))
+
+
+def regressor_many(q, qd, qdd, k, g):
+    """regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 34 mul, 18 add, 6 sin/cos."""
+    _q = _states(q, 3, "q")
+    _count = _q.shape[1]
+    q1, q2, q3 = _q
+    _qd = _states(qd, 3, "qd", _count)
+    qd1, qd2, qd3 = _qd
+    _qdd = _states(qdd, 3, "qdd", _count)
+    qdd1, qdd2, qdd3 = _qdd
+    (L_1,) = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t1 = c1*gy - s1*gx
+    t2 = s2*qd1
+    t3 = c2*qd1
+    t4 = qd2*t2
+    t5 = s3*qd1
+    t6 = c3*qd1
+    t7 = qd3*t5
+    t8 = t4 - c2*qdd1
+    t9 = t7 - c3*qdd1
+    t10 = c1*gx + s1*gy - qd1*qd1*L_1
+    t11 = t1 + qdd1*L_1
+    t12 = L_1*t11
+    t13 = s2*qd2*t3
+    t14 = s3*qd3*t6
+    return _stack([0.0, t1, 0.0, qdd1, t12, c2*t11 - (t4 + t8)*L_1, -(t13 + c2*t8), t13 - c2*t4, t12, c3*t11 - (t7 + t9)*L_1, -(t14 + c3*t9), t14 - c3*t7, 0.0, 0.0, 0.0, 0.0, 0.0, c2*gz - s2*t10, t2*t3, qdd2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c3*gz - s3*t10, t5*t6, qdd3], _count, (3, 12))
+
+
+def base_regressor_many(q, qd, qdd, k, g):
+    """base_regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 33 mul, 18 add, 6 sin/cos."""
+    _q = _states(q, 3, "q")
+    _count = _q.shape[1]
+    q1, q2, q3 = _q
+    _qd = _states(qd, 3, "qd", _count)
+    qd1, qd2, qd3 = _qd
+    _qdd = _states(qdd, 3, "qdd", _count)
+    qdd1, qdd2, qdd3 = _qdd
+    (L_1,) = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t1 = c1*gy - s1*gx
+    t2 = s2*qd1
+    t3 = c2*qd1
+    t4 = qd2*t2
+    t5 = s3*qd1
+    t6 = c3*qd1
+    t7 = qd3*t5
+    t8 = t4 - c2*qdd1
+    t9 = t7 - c3*qdd1
+    t10 = c1*gx + s1*gy - qd1*qd1*L_1
+    t11 = t1 + qdd1*L_1
+    t12 = s2*qd2*t3
+    t13 = s3*qd3*t6
+    return _stack([t1, qdd1, c2*t11 - (t4 + t8)*L_1, -(t12 + c2*t8), t12 - c2*t4, c3*t11 - (t7 + t9)*L_1, -(t13 + c3*t9), t13 - c3*t7, 0.0, 0.0, c2*gz - s2*t10, t2*t3, qdd2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c3*gz - s3*t10, t5*t6, qdd3], _count, (3, 8))

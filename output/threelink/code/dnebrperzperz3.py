@@ -87,6 +87,23 @@ def _parameters(p, names=None, label="p"):
     return _vector(p, len(names), label)
 
 
+def _states(x, n, name, count=None):
+    """x as n columns of S states: an array (or nested sequence) of shape (S, n), one state per row."""
+    values = np.asarray(x, dtype=float)
+    if values.ndim != 2 or values.shape[1] != n or (count is not None and values.shape[0] != count):
+        rows = "S" if count is None else str(count)
+        raise ValueError(f"{name}: expected an array of shape ({rows}, {n}), got shape {values.shape}")
+    return values.T
+
+
+def _stack(values, count, shape):
+    """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
+    out = np.empty((count, len(values)))
+    for i, value in enumerate(values):
+        out[:, i] = value
+    return out.reshape((count, *shape))
+
+
 def mass_matrix(q, p):
     """The mass matrix M(q), N x N.
 
@@ -339,3 +356,270 @@ def base_parameters(p):
     t5 = Lcog3*t3
     t6 = L_1*L_1
     return np.array([t1 + L_1*m_3 + L_1*m_2, m_3*t6 + Lcog1*t1 + m_2*t6, t2, t4, t4, t3, t5, t5])
+
+
+def mass_matrix_many(q, p):
+    """mass_matrix for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 18 mul, 4 add, 4 sin/cos."""
+    _q = _states(q, 3, "q")
+    _count = _q.shape[1]
+    _, q2, q3 = _q
+    L_1, Lcog1, m_1, Lcog2, m_2, Lcog3, m_3 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    t3 = Lcog2*t1
+    t4 = Lcog3*t2
+    t5 = L_1*c3*t2
+    t6 = L_1*c2*t1
+    return _stack([Lcog1*Lcog1*m_1 + t4*s3*s3 + L_1*L_1*m_3 + t3*s2*s2 + L_1*L_1*m_2, t6, t5, t6, t3, 0.0, t5, 0.0, t4], _count, (3, 3))
+
+
+def gravity_many(q, p, g):
+    """gravity for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 27 mul, 11 add, 6 sin/cos."""
+    _q = _states(q, 3, "q")
+    _count = _q.shape[1]
+    q1, q2, q3 = _q
+    L_1, Lcog1, m_1, Lcog2, m_2, Lcog3, m_3 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    t3 = s3*t2
+    t4 = s2*t1
+    t5 = Lcog1*m_1 + L_1*m_3 + L_1*m_2
+    t6 = t3 + t4
+    return _stack([-(gx*(c1*t6 + s1*t5) - gy*(c1*t5 - s1*t6)), gz*t4 - (gx*t1*s1*c2 - gy*t1*c1*c2), gz*t3 - (gx*t2*s1*c3 - gy*t2*c1*c3)], _count, (3,))
+
+
+def velocity_terms_many(q, qd, p):
+    """velocity_terms for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 29 mul, 8 add, 4 sin/cos."""
+    _q = _states(q, 3, "q")
+    _count = _q.shape[1]
+    _, q2, q3 = _q
+    _qd = _states(qd, 3, "qd", _count)
+    qd1, qd2, qd3 = _qd
+    L_1, _, _, Lcog2, m_2, Lcog3, m_3 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t1 = Lcog2*Lcog2*m_2
+    t2 = Lcog3*Lcog3*m_3
+    t3 = c3*s3
+    s2x3 = t3 + t3
+    t4 = c2*s2
+    s2x2 = t4 + t4
+    t5 = qd1*qd1
+    return _stack([-(qd3*qd3*s3*Lcog3*L_1*m_3 + qd2*qd2*s2*Lcog2*L_1*m_2 - (t1*s2x2*qd1*qd2 + t2*s2x3*qd1*qd3)), -(t5*s2x2*0.5*t1), -(t5*s2x3*0.5*t2)], _count, (3,))
+
+
+def inverse_dynamics_many(q, qd, qdd, p, g):
+    """inverse_dynamics for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 59 mul, 29 add, 6 sin/cos."""
+    _q = _states(q, 3, "q")
+    _count = _q.shape[1]
+    q1, q2, q3 = _q
+    _qd = _states(qd, 3, "qd", _count)
+    qd1, qd2, qd3 = _qd
+    _qdd = _states(qdd, 3, "qdd", _count)
+    qdd1, qdd2, qdd3 = _qdd
+    L_1, Lcog1, m_1, Lcog2, m_2, Lcog3, m_3 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    t3 = c1*gy - s1*gx
+    t4 = c2*qd1
+    t5 = s2*qd1
+    t6 = qd2*t4
+    t7 = c3*qd1
+    t8 = s3*qd1
+    t9 = qd3*t7
+    t10 = c1*gx + s1*gy - L_1*qd1*qd1
+    t11 = t3 + L_1*qdd1
+    t12 = m_2*(s2*gz + c2*t11) + t1*(qdd2 - t4*t5)
+    t13 = m_3*(s3*gz + c3*t11) + t2*(qdd3 - t7*t8)
+    return _stack([Lcog1*(m_1*t3 + Lcog1*m_1*qdd1) - (s3*Lcog3*(m_3*t10 - t2*(t9 + t9 + s3*qdd1)) + L_1*(s3*(t2*(t8*t8 + qd3*qd3) + m_3*(c3*gz - s3*t11)) - c3*t13)) - (s2*Lcog2*(m_2*t10 - t1*(t6 + t6 + s2*qdd1)) + L_1*(s2*(t1*(t5*t5 + qd2*qd2) + m_2*(c2*gz - s2*t11)) - c2*t12)), Lcog2*t12, Lcog3*t13], _count, (3,))
+
+
+def forward_dynamics_many(q, qd, tau, p, g):
+    """forward_dynamics for S states: q, qd, tau of shape (S, N), one state per row.
+
+    Operations per state: 82 mul, 34 add, 6 sin/cos, 3 div, 3 sqrt."""
+    _q = _states(q, 3, "q")
+    _count = _q.shape[1]
+    q1, q2, q3 = _q
+    _qd = _states(qd, 3, "qd", _count)
+    qd1, qd2, qd3 = _qd
+    _tau = _states(tau, 3, "tau", _count)
+    tau1, tau2, tau3 = _tau
+    L_1, Lcog1, m_1, Lcog2, m_2, Lcog3, m_3 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    t1 = Lcog1*m_1
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t2 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t3 = Lcog3*m_3
+    t4 = Lcog2*t2
+    t5 = Lcog3*t3
+    t6 = s3*t3
+    t7 = c3*s3
+    s2x3 = t7 + t7
+    t8 = L_1*m_3
+    t9 = s2*t2
+    t10 = c2*s2
+    s2x2 = t10 + t10
+    t11 = L_1*m_2
+    t12 = t1 + t8 + t11
+    t13 = t6 + t9
+    t14 = Lcog1*t1 + t5*s3*s3 + L_1*t8 + t4*s2*s2 + L_1*t11
+    if not np.all(t14 > 0.0):
+        raise np.linalg.LinAlgError("dnebrperzperz3.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+    t15 = qd1*qd1
+    t16 = 1.0/np.sqrt(t14)
+    t17 = L_1*c2*t2*t16
+    t18 = L_1*c3*t3*t16
+    t19 = t4 - t17*t17
+    if not np.all(t19 > 0.0):
+        raise np.linalg.LinAlgError("dnebrperzperz3.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+    t20 = 1.0/np.sqrt(t19)
+    t21 = t20*t17*t18
+    t22 = t5 - (t18*t18 + t21*t21)
+    if not np.all(t22 > 0.0):
+        raise np.linalg.LinAlgError("dnebrperzperz3.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+    t23 = 1.0/np.sqrt(t22)
+    t24 = t16*(tau1 + gx*(c1*t13 + s1*t12) - gy*(c1*t12 - s1*t13) + qd3*qd3*s3*Lcog3*t8 + qd2*qd2*s2*Lcog2*t11 - (t4*s2x2*qd1*qd2 + t5*s2x3*qd1*qd3))
+    t25 = t20*(tau2 - (gz*t9 - (gx*t2*s1*c2 - gy*t2*c1*c2) - t15*s2x2*0.5*t4) - t17*t24)
+    t26 = t23*t23*(tau3 - (gz*t6 - (gx*t3*s1*c3 - gy*t3*c1*c3) - t15*s2x3*0.5*t5) - (t18*t24 - t21*t25))
+    t27 = t20*(t25 + t21*t26)
+    return _stack([t16*(t24 - (t17*t27 + t18*t26)), t27, t26], _count, (3,))
+
+
+def B_many(q, p):
+    """B for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 8 mul, 2 add, 4 sin/cos."""
+    _q = _states(q, 3, "q")
+    _count = _q.shape[1]
+    _, q2, q3 = _q
+    _, _, _, Lcog2, m_2, Lcog3, m_3 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t1 = c3*s3
+    t2 = c2*s2
+    return _stack([Lcog2*Lcog2*m_2*(t2 + t2), Lcog3*Lcog3*m_3*(t1 + t1), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], _count, (3, 3))
+
+
+def C_many(q, p):
+    """C for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 16 mul, 6 add, 4 sin/cos."""
+    _q = _states(q, 3, "q")
+    _count = _q.shape[1]
+    _, q2, q3 = _q
+    L_1, _, _, Lcog2, m_2, Lcog3, m_3 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t1 = c3*s3
+    t2 = c2*s2
+    return _stack([0.0, -(s2*Lcog2*L_1*m_2), -(s3*Lcog3*L_1*m_3), -((t2 + t2)*0.5*Lcog2*Lcog2*m_2), 0.0, 0.0, -((t1 + t1)*0.5*Lcog3*Lcog3*m_3), 0.0, 0.0], _count, (3, 3))
+
+
+def regressor_many(q, qd, qdd, k, g):
+    """regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 51 mul, 32 add, 6 sin/cos."""
+    _q = _states(q, 3, "q")
+    _count = _q.shape[1]
+    q1, q2, q3 = _q
+    _qd = _states(qd, 3, "qd", _count)
+    qd1, qd2, qd3 = _qd
+    _qdd = _states(qdd, 3, "qdd", _count)
+    qdd1, qdd2, qdd3 = _qdd
+    (L_1,) = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t1 = c1*gy - s1*gx
+    t2 = c2*qd1
+    t3 = s2*qd1
+    t4 = qd2*t2
+    t5 = t2*t3
+    t6 = c3*qd1
+    t7 = s3*qd1
+    t8 = qd3*t6
+    t9 = t6*t7
+    t10 = c1*gx + s1*gy - qd1*qd1*L_1
+    t11 = t1 + qdd1*L_1
+    t12 = s2*gz + c2*t11
+    t13 = s3*gz + c3*t11
+    t14 = c2*qd2*t3
+    t15 = c3*qd3*t7
+    return _stack([0.0, t1, 0.0, qdd1, -(L_1*(s2*(c2*gz - s2*t11) - c2*t12)), -(s2*t10 + L_1*(s2*(t3*t3 + qd2*qd2) - c2*(qdd2 - t5))), t14 + s2*(t4 + s2*qdd1), -(t14 - s2*t4), -(L_1*(s3*(c3*gz - s3*t11) - c3*t13)), -(s3*t10 + L_1*(s3*(t7*t7 + qd3*qd3) - c3*(qdd3 - t9))), t15 + s3*(t8 + s3*qdd1), -(t15 - s3*t8), 0.0, 0.0, 0.0, 0.0, 0.0, t12, -t5, qdd2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t13, -t9, qdd3], _count, (3, 12))
+
+
+def base_regressor_many(q, qd, qdd, k, g):
+    """base_regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 41 mul, 26 add, 6 sin/cos."""
+    _q = _states(q, 3, "q")
+    _count = _q.shape[1]
+    q1, q2, q3 = _q
+    _qd = _states(qd, 3, "qd", _count)
+    qd1, qd2, qd3 = _qd
+    _qdd = _states(qdd, 3, "qdd", _count)
+    qdd1, qdd2, qdd3 = _qdd
+    (L_1,) = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t1 = c1*gy - s1*gx
+    t2 = c2*qd1
+    t3 = s2*qd1
+    t4 = qd2*t2
+    t5 = t2*t3
+    t6 = c3*qd1
+    t7 = s3*qd1
+    t8 = qd3*t6
+    t9 = t6*t7
+    t10 = c1*gx + s1*gy - qd1*qd1*L_1
+    t11 = t1 + qdd1*L_1
+    t12 = c2*qd2*t3
+    t13 = c3*qd3*t7
+    return _stack([t1, qdd1, -(s2*t10 + L_1*(s2*(t3*t3 + qd2*qd2) - c2*(qdd2 - t5))), t12 + s2*(t4 + s2*qdd1), -(t12 - s2*t4), -(s3*t10 + L_1*(s3*(t7*t7 + qd3*qd3) - c3*(qdd3 - t9))), t13 + s3*(t8 + s3*qdd1), -(t13 - s3*t8), 0.0, 0.0, s2*gz + c2*t11, -t5, qdd2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, s3*gz + c3*t11, -t9, qdd3], _count, (3, 8))

@@ -87,6 +87,23 @@ def _parameters(p, names=None, label="p"):
     return _vector(p, len(names), label)
 
 
+def _states(x, n, name, count=None):
+    """x as n columns of S states: an array (or nested sequence) of shape (S, n), one state per row."""
+    values = np.asarray(x, dtype=float)
+    if values.ndim != 2 or values.shape[1] != n or (count is not None and values.shape[0] != count):
+        rows = "S" if count is None else str(count)
+        raise ValueError(f"{name}: expected an array of shape ({rows}, {n}), got shape {values.shape}")
+    return values.T
+
+
+def _stack(values, count, shape):
+    """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
+    out = np.empty((count, len(values)))
+    for i, value in enumerate(values):
+        out[:, i] = value
+    return out.reshape((count, *shape))
+
+
 def mass_matrix(q, p):
     """The mass matrix M(q), N x N.
 
@@ -382,3 +399,314 @@ def base_parameters(p):
     t4 = Lcog3*t3
     t5 = L_1*L_1
     return np.array([L_1*m_3 + t1 + L_1*m_2, m_3*t5 + Lcog1*t1 + m_2*t5, t2 + L_2*m_3, Lcog2*t2 + m_3*L_2*L_2, t3, t4, t4])
+
+
+def mass_matrix_many(q, p):
+    """mass_matrix for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 20 mul, 11 add, 4 sin/cos."""
+    _q = _states(q, 3, "q")
+    _count = _q.shape[1]
+    _, q2, q3 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    t3 = Lcog3*t2
+    t4 = c3*t2
+    t5 = L_2*m_3
+    t6 = L_2*t4
+    t7 = Lcog2*t1 + t3*s3*s3 + L_2*t5
+    t8 = c2*(t1 + t5) - s2*s3*t2
+    t9 = t7 + L_1*t8
+    t10 = t6 + L_1*c2*t4
+    return _stack([Lcog1*Lcog1*m_1 + t7 + L_1*(t8 + t8 + L_1*(m_2 + m_3)), t9, t10, t9, t7, t6, t10, t6, t3], _count, (3, 3))
+
+
+def gravity_many(q, p, g):
+    """gravity for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 29 mul, 14 add, 6 sin/cos."""
+    _q = _states(q, 3, "q")
+    _count = _q.shape[1]
+    q1, q2, q3 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t1 = c1*gx + s1*gy
+    t2 = c1*gy - s1*gx
+    t3 = c2*t1 + s2*t2
+    t4 = c2*t2 - s2*t1
+    t5 = m_2*t4
+    t6 = m_3*(c3*t4 + s3*gz)
+    t7 = m_3*t3
+    t8 = s3*m_3*(c3*gz - s3*t4) - c3*t6
+    t9 = Lcog2*t5 - (s3*Lcog3*t7 + L_2*t8)
+    return _stack([Lcog1*m_1*t2 + t9 + L_1*(s2*(m_2*t3 + t7) + c2*(t5 - t8)), t9, Lcog3*t6], _count, (3,))
+
+
+def velocity_terms_many(q, qd, p):
+    """velocity_terms for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 35 mul, 15 add, 4 sin/cos."""
+    _q = _states(q, 3, "q")
+    _count = _q.shape[1]
+    _, q2, q3 = _q
+    _qd = _states(qd, 3, "qd", _count)
+    qd1, qd2, qd3 = _qd
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t1 = Lcog3*m_3
+    t2 = L_1*qd1*qd1
+    t3 = c2*t2
+    t4 = s2*t2
+    t5 = qd1 + qd2
+    t6 = m_2*t4
+    t7 = t5*t5
+    t8 = c3*t5
+    t9 = s3*t5
+    t10 = qd3*t8
+    t11 = m_3*c3*t4 - t1*t8*t9
+    t12 = m_3*(t3 + L_2*t7) + t1*(t10 + t10)
+    t13 = s3*(m_3*s3*t4 - t1*(t9*t9 + qd3*qd3)) + c3*t11
+    t14 = Lcog2*t6 + s3*Lcog3*t12 + L_2*t13
+    return _stack([t14 - L_1*(s2*(m_2*t3 + Lcog2*m_2*t7 + t12) - c2*(t6 + t13)), t14, Lcog3*t11], _count, (3,))
+
+
+def inverse_dynamics_many(q, qd, qdd, p, g):
+    """inverse_dynamics for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 51 mul, 30 add, 6 sin/cos."""
+    _q = _states(q, 3, "q")
+    _count = _q.shape[1]
+    q1, q2, q3 = _q
+    _qd = _states(qd, 3, "qd", _count)
+    qd1, qd2, qd3 = _qd
+    _qdd = _states(qdd, 3, "qdd", _count)
+    qdd1, qdd2, qdd3 = _qdd
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    t3 = c1*gy - s1*gx
+    t4 = qd1 + qd2
+    t5 = t4*t4
+    t6 = c3*t4
+    t7 = s3*t4
+    t8 = qd3*t6
+    t9 = c1*gx + s1*gy - L_1*qd1*qd1
+    t10 = t3 + L_1*qdd1
+    t11 = c2*t9 + s2*t10
+    t12 = c2*t10 - s2*t9
+    t13 = qdd1 + qdd2
+    t14 = m_2*t12 + t1*t13
+    t15 = t12 + L_2*t13
+    t16 = m_3*(s3*gz + c3*t15) + t2*(qdd3 - t6*t7)
+    t17 = m_3*(L_2*t5 - t11) + t2*(t8 + t8 + s3*t13)
+    t18 = s3*(t2*(t7*t7 + qd3*qd3) + m_3*(c3*gz - s3*t15)) - c3*t16
+    t19 = Lcog2*t14 + s3*Lcog3*t17 - L_2*t18
+    return _stack([Lcog1*(m_1*t3 + Lcog1*m_1*qdd1) + t19 - L_1*(s2*(t1*t5 - m_2*t11 + t17) - c2*(t14 - t18)), t19, Lcog3*t16], _count, (3,))
+
+
+def forward_dynamics_many(q, qd, tau, p, g):
+    """forward_dynamics for S states: q, qd, tau of shape (S, N), one state per row.
+
+    Operations per state: 82 mul, 47 add, 6 sin/cos, 3 div, 3 sqrt."""
+    _q = _states(q, 3, "q")
+    _count = _q.shape[1]
+    q1, q2, q3 = _q
+    _qd = _states(qd, 3, "qd", _count)
+    qd1, qd2, qd3 = _qd
+    _tau = _states(tau, 3, "tau", _count)
+    tau1, tau2, tau3 = _tau
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    t3 = Lcog3*t2
+    t4 = c3*t2
+    t5 = L_2*m_3
+    t6 = L_2*t4
+    t7 = Lcog2*t1 + t3*s3*s3 + L_2*t5
+    t8 = c2*(t1 + t5) - s2*s3*t2
+    t9 = Lcog1*Lcog1*m_1 + t7 + L_1*(t8 + t8 + L_1*(m_2 + m_3))
+    if not np.all(t9 > 0.0):
+        raise np.linalg.LinAlgError("dneparperz3.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+    t10 = c1*gy - s1*gx
+    t11 = qd1 + qd2
+    t12 = t11*t11
+    t13 = c3*t11
+    t14 = s3*t11
+    t15 = qd3*t13
+    t16 = c1*gx + s1*gy - L_1*qd1*qd1
+    t17 = s2*t10 + c2*t16
+    t18 = c2*t10 - s2*t16
+    t19 = m_2*t18
+    t20 = t2*t13*t14 - m_3*(s3*gz + c3*t18)
+    t21 = t2*(t15 + t15) + m_3*(L_2*t12 - t17)
+    t22 = s3*(t2*(t14*t14 + qd3*qd3) + m_3*(c3*gz - s3*t18)) + c3*t20
+    t23 = Lcog2*t19 + s3*Lcog3*t21 - L_2*t22
+    t24 = 1.0/np.sqrt(t9)
+    t25 = (t7 + L_1*t8)*t24
+    t26 = (t6 + L_1*c2*t4)*t24
+    t27 = t7 - t25*t25
+    if not np.all(t27 > 0.0):
+        raise np.linalg.LinAlgError("dneparperz3.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+    t28 = 1.0/np.sqrt(t27)
+    t29 = t28*(t6 - t25*t26)
+    t30 = t3 - (t26*t26 + t29*t29)
+    if not np.all(t30 > 0.0):
+        raise np.linalg.LinAlgError("dneparperz3.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+    t31 = 1.0/np.sqrt(t30)
+    t32 = (tau1 - (Lcog1*m_1*t10 + t23 - L_1*(s2*(t1*t12 - m_2*t17 + t21) - c2*(t19 - t22))))*t24
+    t33 = t28*(tau2 - t23 - t25*t32)
+    t34 = t31*t31*(tau3 + Lcog3*t20 - (t26*t32 + t29*t33))
+    t35 = t28*(t33 - t29*t34)
+    return _stack([t24*(t32 - (t25*t35 + t26*t34)), t35, t34], _count, (3,))
+
+
+def B_many(q, p):
+    """B for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 16 mul, 6 add, 4 sin/cos."""
+    _q = _states(q, 3, "q")
+    _count = _q.shape[1]
+    _, q2, q3 = _q
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t1 = c3*s3
+    t2 = 2.0*Lcog3*L_1*m_3
+    t3 = Lcog3*Lcog3*m_3*(t1 + t1)
+    t4 = t3 - s2*c3*t2
+    return _stack([-(s2*2.0*L_1*(Lcog2*m_2 + L_2*m_3) + c2*s3*t2), t4, t4, 0.0, t3, t3, -t3, 0.0, 0.0], _count, (3, 3))
+
+
+def C_many(q, p):
+    """C for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 20 mul, 10 add, 4 sin/cos."""
+    _q = _states(q, 3, "q")
+    _count = _q.shape[1]
+    _, q2, q3 = _q
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t1 = Lcog3*m_3
+    t2 = c3*s3
+    t3 = L_2*m_3
+    t4 = Lcog3*L_1*m_3
+    t5 = s2*L_1*(Lcog2*m_2 + t3) + t4*c2*s3
+    t6 = (t2 + t2)*0.5*Lcog3*t1
+    return _stack([0.0, -t5, -(t1*s3*(L_2 + L_1*c2)), t5, 0.0, -(s3*Lcog3*t3), -(t6 - t4*s2*c3), -t6, 0.0], _count, (3, 3))
+
+
+def regressor_many(q, qd, qdd, k, g):
+    """regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 48 mul, 34 add, 6 sin/cos."""
+    _q = _states(q, 3, "q")
+    _count = _q.shape[1]
+    q1, q2, q3 = _q
+    _qd = _states(qd, 3, "qd", _count)
+    qd1, qd2, qd3 = _qd
+    _qdd = _states(qdd, 3, "qdd", _count)
+    qdd1, qdd2, qdd3 = _qdd
+    L_1, L_2 = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t1 = c1*gy - s1*gx
+    t2 = qd1 + qd2
+    t3 = t2*t2
+    t4 = c3*t2
+    t5 = s3*t2
+    t6 = qd3*t4
+    t7 = t4*t5
+    t8 = qdd1 + qdd2
+    t9 = t6 + s3*t8
+    t10 = c1*gx + s1*gy - qd1*qd1*L_1
+    t11 = t1 + qdd1*L_1
+    t12 = c2*t10 + s2*t11
+    t13 = c2*t11 - s2*t10
+    t14 = t12 - t3*L_2
+    t15 = t13 + t8*L_2
+    t16 = s3*gz + c3*t15
+    t17 = s3*(c3*gz - s3*t15) - c3*t16
+    t18 = L_2*t17
+    t19 = s3*(t5*t5 + qd3*qd3) - c3*(qdd3 - t7)
+    t20 = s3*t14 + L_2*t19
+    t21 = c3*qd3*t5
+    t22 = t21 + s3*t9
+    t23 = -(t21 - s3*t6)
+    return _stack([0.0, t1, 0.0, qdd1, L_1*(s2*t12 + c2*t13), t13 - L_1*(s2*t3 - c2*t8), 0.0, t8, -(t18 - L_1*(s2*t14 - c2*t17)), -(t20 + L_1*(s2*(t6 + t9) + c2*t19)), t22, t23, 0.0, 0.0, 0.0, 0.0, 0.0, t13, 0.0, t8, -t18, -t20, t22, t23, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t16, -t7, qdd3], _count, (3, 12))
+
+
+def base_regressor_many(q, qd, qdd, k, g):
+    """base_regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 37 mul, 27 add, 6 sin/cos."""
+    _q = _states(q, 3, "q")
+    _count = _q.shape[1]
+    q1, q2, q3 = _q
+    _qd = _states(qd, 3, "qd", _count)
+    qd1, qd2, qd3 = _qd
+    _qdd = _states(qdd, 3, "qdd", _count)
+    qdd1, qdd2, qdd3 = _qdd
+    L_1, L_2 = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t1 = c1*gy - s1*gx
+    t2 = qd1 + qd2
+    t3 = t2*t2
+    t4 = c3*t2
+    t5 = s3*t2
+    t6 = qd3*t4
+    t7 = t4*t5
+    t8 = qdd1 + qdd2
+    t9 = t6 + s3*t8
+    t10 = c1*gx + s1*gy - qd1*qd1*L_1
+    t11 = t1 + qdd1*L_1
+    t12 = c2*t11 - s2*t10
+    t13 = s3*(t5*t5 + qd3*qd3) - c3*(qdd3 - t7)
+    t14 = s3*(c2*t10 + s2*t11 - t3*L_2) + L_2*t13
+    t15 = c3*qd3*t5
+    t16 = t15 + s3*t9
+    t17 = -(t15 - s3*t6)
+    return _stack([t1, qdd1, t12 - L_1*(s2*t3 - c2*t8), t8, -(t14 + L_1*(s2*(t6 + t9) + c2*t13)), t16, t17, 0.0, 0.0, t12, t8, -t14, t16, t17, 0.0, 0.0, 0.0, 0.0, s3*gz + c3*(t12 + t8*L_2), -t7, qdd3], _count, (3, 7))

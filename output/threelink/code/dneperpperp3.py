@@ -87,6 +87,23 @@ def _parameters(p, names=None, label="p"):
     return _vector(p, len(names), label)
 
 
+def _states(x, n, name, count=None):
+    """x as n columns of S states: an array (or nested sequence) of shape (S, n), one state per row."""
+    values = np.asarray(x, dtype=float)
+    if values.ndim != 2 or values.shape[1] != n or (count is not None and values.shape[0] != count):
+        rows = "S" if count is None else str(count)
+        raise ValueError(f"{name}: expected an array of shape ({rows}, {n}), got shape {values.shape}")
+    return values.T
+
+
+def _stack(values, count, shape):
+    """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
+    out = np.empty((count, len(values)))
+    for i, value in enumerate(values):
+        out[:, i] = value
+    return out.reshape((count, *shape))
+
+
 def mass_matrix(q, p):
     """The mass matrix M(q), N x N.
 
@@ -462,3 +479,393 @@ def base_parameters(p):
     t5 = L_1*L_1
     t6 = Lcog2*t2 + m_3*L_2*L_2
     return np.array([L_1*m_3 + t1 + L_1*m_2, m_3*t5 + Lcog1*t1 + m_2*t5, t2 + L_2*m_3, t6, t6, t3, t4, t4])
+
+
+def mass_matrix_many(q, p):
+    """mass_matrix for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 24 mul, 21 add, 4 sin/cos."""
+    _q = _states(q, 3, "q")
+    _count = _q.shape[1]
+    _, q2, q3 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    t3 = Lcog2*t1
+    t4 = Lcog3*t2
+    t5 = c3*t2
+    t6 = t4*s3*s3
+    t7 = L_2*m_3
+    t8 = L_2*(t5 + t5 + t7)
+    t9 = t3 + t4 + t8
+    t10 = c2*(t1 + t5 + t7)
+    t11 = -(s2*(t4*c3*s3 + L_2*s3*t2))
+    t12 = -(c2*(t4 + L_2*t5) + L_1*t5)
+    return _stack([Lcog1*Lcog1*m_1 + t9 + s2*s2*(t6 - t9) + L_1*(t10 + t10 + L_1*(m_2 + m_3)), t11, t12, t11, t3 + t4 - t6 + t8, 0.0, t12, 0.0, t4], _count, (3, 3))
+
+
+def gravity_many(q, p, g):
+    """gravity for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 32 mul, 16 add, 6 sin/cos."""
+    _q = _states(q, 3, "q")
+    _count = _q.shape[1]
+    q1, q2, q3 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t1 = c1*gx + s1*gy
+    t2 = c1*gy - s1*gx
+    t3 = c2*t1 + s2*gz
+    t4 = c2*gz - s2*t1
+    t5 = m_2*t2
+    t6 = m_3*(c3*t2 + s3*t3)
+    t7 = m_3*t4
+    t8 = Lcog3*t7
+    t9 = Lcog3*t6
+    t10 = s3*m_3*(c3*t3 - s3*t2) - c3*t6
+    return _stack([Lcog1*m_1*t2 - (s2*s3*t8 - c2*(Lcog2*t5 + t9 - L_2*t10) - L_1*(t5 - t10)), Lcog2*m_2*t4 + c3*t8 + L_2*t7, -t9], _count, (3,))
+
+
+def velocity_terms_many(q, qd, p):
+    """velocity_terms for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 52 mul, 26 add, 4 sin/cos."""
+    _q = _states(q, 3, "q")
+    _count = _q.shape[1]
+    _, q2, q3 = _q
+    _qd = _states(qd, 3, "qd", _count)
+    qd1, qd2, qd3 = _qd
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    t3 = L_1*qd1*qd1
+    t4 = s2*t3
+    t5 = s2*qd1
+    t6 = c2*qd1
+    t7 = qd2*t5
+    t8 = t5*t6
+    t9 = t7 + t7
+    t10 = t1*t9
+    t11 = L_2*t9
+    t12 = c2*t3 + L_2*(t6*t6 + qd2*qd2)
+    t13 = c3*t5 + s3*qd2
+    t14 = c3*qd2 - s3*t5
+    t15 = qd3 - t6
+    t16 = m_3*(c3*t11 + s3*t12) + t2*(t7 + t13*t14)
+    t17 = m_3*(t4 + L_2*t8) - t2*(s3*qd2*t6 + qd3*t13 + t13*t15)
+    t18 = Lcog3*t17
+    t19 = Lcog3*t16
+    t20 = s3*(m_3*(c3*t12 - s3*t11) + t2*(t14*t14 + t15*t15)) - c3*t16
+    return _stack([-(s2*s3*t18 + c2*(Lcog2*t10 + t19 - L_2*t20) + L_1*(t10 - t20)), Lcog2*(m_2*t4 + t1*t8) + c3*t18 + L_2*t17, t19], _count, (3,))
+
+
+def inverse_dynamics_many(q, qd, qdd, p, g):
+    """inverse_dynamics for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 67 mul, 41 add, 6 sin/cos."""
+    _q = _states(q, 3, "q")
+    _count = _q.shape[1]
+    q1, q2, q3 = _q
+    _qd = _states(qd, 3, "qd", _count)
+    qd1, qd2, qd3 = _qd
+    _qdd = _states(qdd, 3, "qdd", _count)
+    qdd1, qdd2, qdd3 = _qdd
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    t3 = c1*gy - s1*gx
+    t4 = s2*qd1
+    t5 = c2*qd1
+    t6 = qd2*t4
+    t7 = c3*t4 + s3*qd2
+    t8 = c3*qd2 - s3*t4
+    t9 = qd3 - t5
+    t10 = c1*gx + s1*gy - L_1*qd1*qd1
+    t11 = t3 + L_1*qdd1
+    t12 = c2*gz - s2*t10
+    t13 = t6 - c2*qdd1
+    t14 = qdd2 + t4*t5
+    t15 = t6 + t13
+    t16 = m_2*t11 - t1*t15
+    t17 = L_2*(t5*t5 + qd2*qd2) - (s2*gz + c2*t10)
+    t18 = t11 - L_2*t15
+    t19 = m_3*(c3*t18 - s3*t17) - t2*(t7*t8 + qdd3 + t13)
+    t20 = m_3*(t12 + L_2*t14) - t2*(t7*t9 + qd3*t7 - (c3*qdd2 - s3*(qd2*t5 + s2*qdd1)))
+    t21 = Lcog3*t20
+    t22 = Lcog3*t19
+    t23 = s3*(t2*(t8*t8 + t9*t9) + m_3*(c3*t17 + s3*t18)) + c3*t19
+    return _stack([Lcog1*(m_1*t3 + Lcog1*m_1*qdd1) - (s2*s3*t21 - c2*(Lcog2*t16 + t22 + L_2*t23) - L_1*(t16 + t23)), Lcog2*(m_2*t12 + t1*t14) + c3*t21 + L_2*t20, -t22], _count, (3,))
+
+
+def forward_dynamics_many(q, qd, tau, p, g):
+    """forward_dynamics for S states: q, qd, tau of shape (S, N), one state per row.
+
+    Operations per state: 102 mul, 64 add, 6 sin/cos, 3 div, 3 sqrt."""
+    _q = _states(q, 3, "q")
+    _count = _q.shape[1]
+    q1, q2, q3 = _q
+    _qd = _states(qd, 3, "qd", _count)
+    qd1, qd2, qd3 = _qd
+    _tau = _states(tau, 3, "tau", _count)
+    tau1, tau2, tau3 = _tau
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    t3 = Lcog2*t1
+    t4 = Lcog3*t2
+    t5 = c3*t2
+    t6 = t4*s3*s3
+    t7 = L_2*m_3
+    t8 = L_2*(t5 + t5 + t7)
+    t9 = t3 + t4 + t8
+    t10 = c2*(t1 + t5 + t7)
+    t11 = Lcog1*Lcog1*m_1 + t9 + s2*s2*(t6 - t9) + L_1*(t10 + t10 + L_1*(m_2 + m_3))
+    if not np.all(t11 > 0.0):
+        raise np.linalg.LinAlgError("dneperpperp3.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+    t12 = c1*gy - s1*gx
+    t13 = s2*qd1
+    t14 = c2*qd1
+    t15 = qd2*t13
+    t16 = t13*t14
+    t17 = t15 + t15
+    t18 = c3*t13 + s3*qd2
+    t19 = c3*qd2 - s3*t13
+    t20 = qd3 - t14
+    t21 = c1*gx + s1*gy - L_1*qd1*qd1
+    t22 = c2*gz - s2*t21
+    t23 = L_2*(t14*t14 + qd2*qd2) - (s2*gz + c2*t21)
+    t24 = m_2*t12 - t1*t17
+    t25 = t12 - L_2*t17
+    t26 = t2*(t15 + t18*t19) + m_3*(s3*t23 - c3*t25)
+    t27 = t2*(s3*qd2*t14 + qd3*t18 + t18*t20) - m_3*(L_2*t16 + t22)
+    t28 = Lcog3*t27
+    t29 = Lcog3*t26
+    t30 = s3*(t2*(t19*t19 + t20*t20) + m_3*(c3*t23 + s3*t25)) - c3*t26
+    t31 = 1.0/np.sqrt(t11)
+    t32 = s2*(t4*c3*s3 + L_2*s3*t2)*t31
+    t33 = (c2*(t4 + L_2*t5) + L_1*t5)*t31
+    t34 = t3 + t4 - t6 + t8 - t32*t32
+    if not np.all(t34 > 0.0):
+        raise np.linalg.LinAlgError("dneperpperp3.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+    t35 = 1.0/np.sqrt(t34)
+    t36 = t35*t32*t33
+    t37 = t4 - (t33*t33 + t36*t36)
+    if not np.all(t37 > 0.0):
+        raise np.linalg.LinAlgError("dneperpperp3.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+    t38 = 1.0/np.sqrt(t37)
+    t39 = (tau1 - (Lcog1*m_1*t12 + s2*s3*t28 + c2*(Lcog2*t24 - (t29 - L_2*t30)) + L_1*(t24 + t30)))*t31
+    t40 = t35*(tau2 - (Lcog2*(t1*t16 + m_2*t22) - (c3*t28 + L_2*t27)) + t32*t39)
+    t41 = t38*t38*(tau3 - t29 + t33*t39 + t36*t40)
+    t42 = t35*(t40 + t36*t41)
+    return _stack([t31*(t39 + t32*t42 + t33*t41), t42, t41], _count, (3,))
+
+
+def B_many(q, p):
+    """B for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 64 mul, 37 add, 4 sin/cos."""
+    _q = _states(q, 3, "q")
+    _count = _q.shape[1]
+    _, q2, q3 = _q
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    t3 = Lcog3*t2
+    t4 = c3*s3
+    s2x3 = t4 + t4
+    t5 = L_2*m_3
+    t6 = c2*s2
+    s2x2 = t6 + t6
+    t7 = s2*s2 - c2*c2
+    t8 = s2*c3
+    t9 = c2*s3
+    s23 = t8 + t9
+    s2m3 = t8 - t9
+    t10 = c3*t7
+    t11 = s3*s2x2
+    t12 = c3*s2x2
+    t13 = s3*t7
+    s2x23 = t12 - t13
+    s2x2m3 = t12 + t13
+    t14 = s3*s3 - c3*c3
+    t15 = 0.25*t3
+    s2x2m2x3 = c3*s2x2m3 + s3*(t10 - t11)
+    s2x22x3 = c3*s2x23 - s3*(t10 + t11)
+    t16 = 2.0*L_2
+    t17 = Lcog3*L_1*m_3
+    t18 = Lcog3*t5
+    t19 = 4.0*L_1
+    t20 = t2*s2*(c3*t16 + Lcog3 - Lcog3*t14)
+    return _stack([-(s2x2m3*t18 + s2x23*t18 + s2m3*t17 + s23*t17 + t15*s2x22x3 + t15*s2x2m2x3 + s2x2*0.25*(4.0*m_3*L_2*L_2 + 2.0*t3 + 4.0*Lcog2*t1) + s2*2.0*L_1*(t1 + t5)), -((s2x23*t16 + s3*4.0*L_2 + s23*t19 + Lcog3*s2x22x3 - (s2x3*2.0*Lcog3 + s2x2m3*t16 + Lcog3*s2x2m2x3 + s2m3*t19))*0.25*t2), t3*s2*(1.0 + t14), 0.0, -t20, -(t2*(Lcog3*s2x3 + s3*t16)), t20, 0.0, 0.0], _count, (3, 3))
+
+
+def C_many(q, p):
+    """C for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 63 mul, 31 add, 4 sin/cos."""
+    _q = _states(q, 3, "q")
+    _count = _q.shape[1]
+    _, q2, q3 = _q
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    t3 = Lcog3*t2
+    t4 = c3*s3
+    s2x3 = t4 + t4
+    t5 = L_2*m_3
+    t6 = c2*s2
+    s2x2 = t6 + t6
+    t7 = s2*s2 - c2*c2
+    t8 = s2*c3
+    t9 = c2*s3
+    s23 = t8 + t9
+    s2m3 = t8 - t9
+    t10 = c3*t7
+    t11 = s3*s2x2
+    t12 = c3*s2x2
+    t13 = s3*t7
+    s2x23 = t12 - t13
+    s2x2m3 = t12 + t13
+    s2x2m2x3 = c3*s2x2m3 + s3*(t10 - t11)
+    t14 = 0.125*t3
+    s2x22x3 = c3*s2x23 - s3*(t10 + t11)
+    t15 = 2.0*L_2
+    t16 = Lcog3*s2x3 + s3*t15
+    t17 = 0.5*t2
+    t18 = 0.5*Lcog3*L_1*m_3
+    t19 = 0.5*Lcog3*t5
+    t20 = 4.0*L_1
+    return _stack([0.0, -(t17*c2*t16), t2*s3*(L_1 + L_2*c2), s2x2m3*t19 + s2x23*t19 + s2m3*t18 + s23*t18 + t14*s2x22x3 + s2x2m2x3*t14 + s2x2*0.125*(4.0*m_3*L_2*L_2 + 2.0*t3 + 4.0*Lcog2*t1) + s2*L_1*(t1 + t5), 0.0, 0.0, (s3*4.0*L_2 + s23*t20 + s2x23*t15 - (s2x3*2.0*Lcog3 + s2x2m3*t15 + s2m3*t20 - (Lcog3*s2x22x3 - Lcog3*s2x2m2x3)))*0.125*t2, t16*t17, 0.0], _count, (3, 3))
+
+
+def regressor_many(q, qd, qdd, k, g):
+    """regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 70 mul, 47 add, 6 sin/cos."""
+    _q = _states(q, 3, "q")
+    _count = _q.shape[1]
+    q1, q2, q3 = _q
+    _qd = _states(qd, 3, "qd", _count)
+    qd1, qd2, qd3 = _qd
+    _qdd = _states(qdd, 3, "qdd", _count)
+    qdd1, qdd2, qdd3 = _qdd
+    L_1, L_2 = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t1 = c1*gy - s1*gx
+    t2 = s2*qd1
+    t3 = c2*qd1
+    t4 = qd2*t3
+    t5 = qd2*t2
+    t6 = t2*t3
+    t7 = c3*t2 + s3*qd2
+    t8 = c3*qd2 - s3*t2
+    t9 = qd3 - t3
+    t10 = t7*t8
+    t11 = t7*t9
+    t12 = t8*t9
+    t13 = t5 - c2*qdd1
+    t14 = t5 + t13
+    t15 = qd3*t7 - (c3*qdd2 - s3*(t4 + s2*qdd1))
+    t16 = qdd3 + t13
+    t17 = c1*gx + s1*gy - qd1*qd1*L_1
+    t18 = t1 + qdd1*L_1
+    t19 = c2*gz - s2*t17
+    t20 = s2*gz + c2*t17 - (t3*t3 + qd2*qd2)*L_2
+    t21 = t19 + (qdd2 + t6)*L_2
+    t22 = t18 - t14*L_2
+    t23 = c3*t22 + s3*t20
+    t24 = s2*t4
+    t25 = s3*(c3*t20 - s3*t22) - c3*t23
+    t26 = s3*(t8*t8 + t9*t9) - c3*(t10 + t16)
+    t27 = c3*t12
+    t28 = s3*t12
+    return _stack([0.0, t1, 0.0, qdd1, L_1*t18, c2*t18 - t14*L_1, -(t24 + c2*t13), t24 - c2*t5, -(c2*L_2*t25 + L_1*t25), -(s2*s3*t21 - c2*(t23 + L_2*t26) - L_1*t26), -(s2*(t27 - s3*t15) + c2*t10), s2*(t27 + s3*t11) - c2*t16, 0.0, 0.0, 0.0, 0.0, 0.0, t19, t6, qdd2, L_2*t21, c3*t21 - (t11 + t15)*L_2, -(t28 + c3*t15), t28 - c3*t11, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t23, t10, t16], _count, (3, 12))
+
+
+def base_regressor_many(q, qd, qdd, k, g):
+    """base_regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 61 mul, 43 add, 6 sin/cos."""
+    _q = _states(q, 3, "q")
+    _count = _q.shape[1]
+    q1, q2, q3 = _q
+    _qd = _states(qd, 3, "qd", _count)
+    qd1, qd2, qd3 = _qd
+    _qdd = _states(qdd, 3, "qdd", _count)
+    qdd1, qdd2, qdd3 = _qdd
+    L_1, L_2 = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t1 = c1*gy - s1*gx
+    t2 = s2*qd1
+    t3 = c2*qd1
+    t4 = qd2*t3
+    t5 = qd2*t2
+    t6 = t2*t3
+    t7 = c3*t2 + s3*qd2
+    t8 = c3*qd2 - s3*t2
+    t9 = qd3 - t3
+    t10 = t7*t8
+    t11 = t7*t9
+    t12 = t8*t9
+    t13 = t5 - c2*qdd1
+    t14 = t5 + t13
+    t15 = qd3*t7 - (c3*qdd2 - s3*(t4 + s2*qdd1))
+    t16 = qdd3 + t13
+    t17 = c1*gx + s1*gy - qd1*qd1*L_1
+    t18 = t1 + qdd1*L_1
+    t19 = c2*gz - s2*t17
+    t20 = t19 + (qdd2 + t6)*L_2
+    t21 = c3*(t18 - t14*L_2) + s3*(s2*gz + c2*t17 - (t3*t3 + qd2*qd2)*L_2)
+    t22 = s2*t4
+    t23 = s3*(t8*t8 + t9*t9) - c3*(t10 + t16)
+    t24 = c3*t12
+    t25 = s3*t12
+    return _stack([t1, qdd1, c2*t18 - t14*L_1, -(t22 + c2*t13), t22 - c2*t5, -(s2*s3*t20 - c2*(t21 + L_2*t23) - L_1*t23), -(s2*(t24 - s3*t15) + c2*t10), s2*(t24 + s3*t11) - c2*t16, 0.0, 0.0, t19, t6, qdd2, c3*t20 - (t11 + t15)*L_2, -(t25 + c3*t15), t25 - c3*t11, 0.0, 0.0, 0.0, 0.0, 0.0, -t21, t10, t16], _count, (3, 8))

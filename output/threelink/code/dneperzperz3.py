@@ -87,6 +87,23 @@ def _parameters(p, names=None, label="p"):
     return _vector(p, len(names), label)
 
 
+def _states(x, n, name, count=None):
+    """x as n columns of S states: an array (or nested sequence) of shape (S, n), one state per row."""
+    values = np.asarray(x, dtype=float)
+    if values.ndim != 2 or values.shape[1] != n or (count is not None and values.shape[0] != count):
+        rows = "S" if count is None else str(count)
+        raise ValueError(f"{name}: expected an array of shape ({rows}, {n}), got shape {values.shape}")
+    return values.T
+
+
+def _stack(values, count, shape):
+    """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
+    out = np.empty((count, len(values)))
+    for i, value in enumerate(values):
+        out[:, i] = value
+    return out.reshape((count, *shape))
+
+
 def mass_matrix(q, p):
     """The mass matrix M(q), N x N.
 
@@ -470,3 +487,401 @@ def base_parameters(p):
     t5 = L_1*L_1
     t6 = Lcog2*t2 + m_3*L_2*L_2
     return np.array([L_1*m_3 + t1 + L_1*m_2, m_3*t5 + Lcog1*t1 + m_2*t5, t2 + L_2*m_3, t6, t6, t3, t4, t4])
+
+
+def mass_matrix_many(q, p):
+    """mass_matrix for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 31 mul, 22 add, 4 sin/cos."""
+    _q = _states(q, 3, "q")
+    _count = _q.shape[1]
+    _, q2, q3 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    t3 = Lcog2*t1
+    t4 = Lcog3*t2
+    t5 = c3*t2
+    t6 = s3*t2
+    t7 = t4*s3*s3
+    t8 = L_2*m_3
+    t9 = L_2*t8
+    t10 = L_2*t6
+    t11 = L_2*t5
+    t12 = c2*s2
+    t13 = -(c2*t11 - s2*t4*c3*s3 - L_1*(c2*(t1 + t8) - s2*t6))
+    t14 = -(c2*t4 + s2*t10 - L_1*c2*t5)
+    return _stack([Lcog1*Lcog1*m_1 + t4 - (s2*s2*(t4 - (t3 + t4 - t7 + t9)) - t10*(t12 + t12)) - L_1*(t5 + t5 - L_1*(m_2 + m_3)), t13, t14, t13, t3 + t7 + t9, t11, t14, t11, t4], _count, (3, 3))
+
+
+def gravity_many(q, p, g):
+    """gravity for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 37 mul, 18 add, 6 sin/cos."""
+    _q = _states(q, 3, "q")
+    _count = _q.shape[1]
+    q1, q2, q3 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t1 = c1*gx + s1*gy
+    t2 = c1*gy - s1*gx
+    t3 = c2*gz - s2*t2
+    t4 = c2*t2 + s2*gz
+    t5 = m_2*t4
+    t6 = m_3*(c3*t1 - s3*t4)
+    t7 = m_3*(c3*t4 + s3*t1)
+    t8 = m_3*t3
+    t9 = Lcog3*t8
+    t10 = Lcog3*t7
+    t11 = s3*t6 - c3*t7
+    return _stack([Lcog1*m_1*t2 - (c2*t10 + s2*(Lcog2*m_2*t1 - (c3*t9 - L_2*(c3*t6 + s3*t7))) + L_1*(s2*(m_2*t3 + t8) - c2*(t5 - t11))), Lcog2*t5 + s3*t9 - L_2*t11, t10], _count, (3,))
+
+
+def velocity_terms_many(q, qd, p):
+    """velocity_terms for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 55 mul, 29 add, 4 sin/cos."""
+    _q = _states(q, 3, "q")
+    _count = _q.shape[1]
+    _, q2, q3 = _q
+    _qd = _states(qd, 3, "qd", _count)
+    qd1, qd2, qd3 = _qd
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    t3 = L_1*qd1*qd1
+    t4 = c2*qd1
+    t5 = s2*qd1
+    t6 = qd2*t4
+    t7 = t5*t5 + qd2*qd2
+    t8 = t4*t5
+    t9 = t6 + t6
+    t10 = t1*t8
+    t11 = L_2*t8
+    t12 = t3 + L_2*t9
+    t13 = c3*qd2 - s3*t5
+    t14 = c3*t5 + s3*qd2
+    t15 = qd3 - t4
+    t16 = m_3*(c3*t12 - s3*t11) - t2*(t14*t14 + t15*t15)
+    t17 = m_3*(c3*t11 + s3*t12) - t2*(qd2*t5 - t13*t14)
+    t18 = m_3*L_2*t7 + t2*(c3*t6 + qd3*t13 + t13*t15)
+    t19 = Lcog3*t18
+    t20 = Lcog3*t17
+    t21 = s3*t16 - c3*t17
+    return _stack([c2*t20 + s2*(Lcog2*(m_2*t3 + t1*t9) + c3*t19 + L_2*(c3*t16 + s3*t17)) - L_1*(s2*(t1*t7 + t18) + c2*(t10 - t21)), -(Lcog2*t10 - (s3*t19 + L_2*t21)), -t20], _count, (3,))
+
+
+def inverse_dynamics_many(q, qd, qdd, p, g):
+    """inverse_dynamics for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 73 mul, 44 add, 6 sin/cos."""
+    _q = _states(q, 3, "q")
+    _count = _q.shape[1]
+    q1, q2, q3 = _q
+    _qd = _states(qd, 3, "qd", _count)
+    qd1, qd2, qd3 = _qd
+    _qdd = _states(qdd, 3, "qdd", _count)
+    qdd1, qdd2, qdd3 = _qdd
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    t3 = c1*gy - s1*gx
+    t4 = c2*qd1
+    t5 = s2*qd1
+    t6 = qd2*t4
+    t7 = t5*t5 + qd2*qd2
+    t8 = c3*qd2 - s3*t5
+    t9 = c3*t5 + s3*qd2
+    t10 = qd3 - t4
+    t11 = c1*gx + s1*gy - L_1*qd1*qd1
+    t12 = t3 + L_1*qdd1
+    t13 = c2*gz - s2*t12
+    t14 = s2*gz + c2*t12
+    t15 = t6 + s2*qdd1
+    t16 = qdd2 - t4*t5
+    t17 = t6 + t15
+    t18 = m_2*t14 + t1*t16
+    t19 = t14 + L_2*t16
+    t20 = t11 - L_2*t17
+    t21 = t2*(t9*t9 + t10*t10) + m_3*(c3*t20 - s3*t19)
+    t22 = m_3*(c3*t19 + s3*t20) - t2*(t8*t9 - (qdd3 + qd2*t5 - c2*qdd1))
+    t23 = m_3*(L_2*t7 + t13) + t2*(t8*t10 + qd3*t8 + c3*t15 + s3*qdd2)
+    t24 = Lcog3*t23
+    t25 = Lcog3*t22
+    t26 = s3*t21 - c3*t22
+    return _stack([Lcog1*(m_1*t3 + Lcog1*m_1*qdd1) - (c2*t25 + s2*(Lcog2*(m_2*t11 - t1*t17) - (c3*t24 - L_2*(c3*t21 + s3*t22))) + L_1*(s2*(t1*t7 + m_2*t13 + t23) - c2*(t18 - t26))), Lcog2*t18 + s3*t24 - L_2*t26, t25], _count, (3,))
+
+
+def forward_dynamics_many(q, qd, tau, p, g):
+    """forward_dynamics for S states: q, qd, tau of shape (S, N), one state per row.
+
+    Operations per state: 115 mul, 70 add, 6 sin/cos, 3 div, 3 sqrt."""
+    _q = _states(q, 3, "q")
+    _count = _q.shape[1]
+    q1, q2, q3 = _q
+    _qd = _states(qd, 3, "qd", _count)
+    qd1, qd2, qd3 = _qd
+    _tau = _states(tau, 3, "tau", _count)
+    tau1, tau2, tau3 = _tau
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    t3 = Lcog2*t1
+    t4 = Lcog3*t2
+    t5 = c3*t2
+    t6 = s3*t2
+    t7 = t4*s3*s3
+    t8 = L_2*m_3
+    t9 = L_2*t8
+    t10 = L_2*t6
+    t11 = L_2*t5
+    t12 = c2*s2
+    t13 = Lcog1*Lcog1*m_1 + t4 - (s2*s2*(t4 - (t3 + t4 - t7 + t9)) - t10*(t12 + t12)) - L_1*(t5 + t5 - L_1*(m_2 + m_3))
+    if not np.all(t13 > 0.0):
+        raise np.linalg.LinAlgError("dneperzperz3.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+    t14 = c1*gy - s1*gx
+    t15 = c2*gz - s2*t14
+    t16 = c2*t14 + s2*gz
+    t17 = c2*qd1
+    t18 = s2*qd1
+    t19 = qd2*t17
+    t20 = t18*t18 + qd2*qd2
+    t21 = t17*t18
+    t22 = t19 + t19
+    t23 = c3*qd2 - s3*t18
+    t24 = c3*t18 + s3*qd2
+    t25 = qd3 - t17
+    t26 = c1*gx + s1*gy - L_1*qd1*qd1
+    t27 = m_2*t16 - t1*t21
+    t28 = t16 - L_2*t21
+    t29 = L_2*t22 - t26
+    t30 = t2*(t24*t24 + t25*t25) - m_3*(c3*t29 + s3*t28)
+    t31 = t2*(qd2*t18 - t23*t24) + m_3*(c3*t28 - s3*t29)
+    t32 = t2*(c3*t19 + qd3*t23 + t23*t25) + m_3*(t15 + L_2*t20)
+    t33 = Lcog3*t32
+    t34 = Lcog3*t31
+    t35 = s3*t30 - c3*t31
+    t36 = 1.0/np.sqrt(t13)
+    t37 = (c2*t11 - s2*t4*c3*s3 - L_1*(c2*(t1 + t8) - s2*t6))*t36
+    t38 = (c2*t4 + s2*t10 - L_1*c2*t5)*t36
+    t39 = t3 + t7 + t9 - t37*t37
+    if not np.all(t39 > 0.0):
+        raise np.linalg.LinAlgError("dneperzperz3.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+    t40 = 1.0/np.sqrt(t39)
+    t41 = t40*(t11 - t37*t38)
+    t42 = t4 - (t38*t38 + t41*t41)
+    if not np.all(t42 > 0.0):
+        raise np.linalg.LinAlgError("dneperzperz3.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+    t43 = 1.0/np.sqrt(t42)
+    t44 = (tau1 - (Lcog1*m_1*t14 - (c2*t34 - s2*(Lcog2*(t1*t22 - m_2*t26) + c3*t33 - L_2*(c3*t30 + s3*t31)) + L_1*(s2*(m_2*t15 + t1*t20 + t32) - c2*(t27 - t35)))))*t36
+    t45 = t40*(tau2 - (Lcog2*t27 + s3*t33 - L_2*t35) + t37*t44)
+    t46 = t43*t43*(tau3 - t34 + t38*t44 - t41*t45)
+    t47 = t40*(t45 - t41*t46)
+    return _stack([t36*(t44 + t37*t47 + t38*t46), t47, t46], _count, (3,))
+
+
+def B_many(q, p):
+    """B for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 54 mul, 28 add, 4 sin/cos."""
+    _q = _states(q, 3, "q")
+    _count = _q.shape[1]
+    _, q2, q3 = _q
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t1 = Lcog3*m_3
+    t2 = Lcog3*t1
+    t3 = c3*s3
+    s2x3 = t3 + t3
+    t4 = c2*s2
+    s2x2 = t4 + t4
+    t5 = s2*s2 - c2*c2
+    t6 = c3*t5
+    t7 = s3*s2x2
+    t8 = c3*s2x2
+    t9 = s3*t5
+    s2x2m3 = t8 + t9
+    s2x23 = t8 - t9
+    s2x2m2x3 = c3*s2x2m3 + s3*(t6 - t7)
+    s2x22x3 = c3*s2x23 - s3*(t6 + t7)
+    t10 = s3*s3 - c3*c3
+    t11 = 0.25*t2
+    t12 = Lcog3*L_2*m_3
+    t13 = 2.0*L_2
+    t14 = t2*s2*(1.0 + t10) - c2*s3*2.0*t12
+    return _stack([-(s2x2m3*t12 - (s2x23*t12 + s2x22x3*t11 + s2x2*0.25*(4.0*m_3*L_2*L_2 - (2.0*t2 - 4.0*Lcog2*Lcog2*m_2)) + s2x2m2x3*t11)), (s3*8.0*L_1 + s2x2m3*t13 + s2x23*t13 - (s2x3*2.0*Lcog3 - (Lcog3*s2x22x3 - Lcog3*s2x2m2x3)))*0.25*t1, -(t1*s2*(c3*2.0*L_1 - (Lcog3 - Lcog3*t10))), 0.0, -t14, t2*s2x3, t14, 0.0, 0.0], _count, (3, 3))
+
+
+def C_many(q, p):
+    """C for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 59 mul, 35 add, 4 sin/cos."""
+    _q = _states(q, 3, "q")
+    _count = _q.shape[1]
+    _, q2, q3 = _q
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    t3 = Lcog3*t2
+    t4 = c3*s3
+    s2x3 = t4 + t4
+    t5 = L_2*m_3
+    t6 = c2*s2
+    s2x2 = t6 + t6
+    t7 = s2*s2 - c2*c2
+    t8 = c3*t7
+    t9 = s3*s2x2
+    t10 = c3*s2x2
+    t11 = s3*t7
+    s2x2m3 = t10 + t11
+    s2x23 = t10 - t11
+    s2x2m2x3 = c3*s2x2m3 + s3*(t8 - t9)
+    t12 = 0.125*t3
+    s2x22x3 = c3*s2x23 - s3*(t8 + t9)
+    t13 = 0.5*t2
+    t14 = c2*s3
+    t15 = s2*c3
+    t16 = Lcog3*t5
+    t17 = 0.5*t16
+    t18 = 2.0*L_2
+    return _stack([0.0, -(s2*(L_1*(t1 + t5) - c3*t16) - t13*c2*(Lcog3*s2x3 - s3*2.0*L_1)), -(t13*((L_1 + L_2)*(t14 + t15) + (L_1 - L_2)*(t14 - t15))), -(s2x23*t17 - (s2x2m3*t17 - (t12*s2x22x3 + s2x2*0.125*(4.0*m_3*L_2*L_2 - (2.0*t3 - 4.0*Lcog2*t1)) + s2x2m2x3*t12))), 0.0, -(s3*t16), -((s3*8.0*L_1 + s2x2m3*t18 + s2x23*t18 - (s2x3*2.0*Lcog3 - (Lcog3*s2x22x3 - Lcog3*s2x2m2x3)))*0.125*t2), -(s2x3*0.5*t3), 0.0], _count, (3, 3))
+
+
+def regressor_many(q, qd, qdd, k, g):
+    """regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 82 mul, 57 add, 6 sin/cos."""
+    _q = _states(q, 3, "q")
+    _count = _q.shape[1]
+    q1, q2, q3 = _q
+    _qd = _states(qd, 3, "qd", _count)
+    qd1, qd2, qd3 = _qd
+    _qdd = _states(qdd, 3, "qdd", _count)
+    qdd1, qdd2, qdd3 = _qdd
+    L_1, L_2 = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t1 = c1*gy - s1*gx
+    t2 = c2*qd1
+    t3 = s2*qd1
+    t4 = qd2*t3
+    t5 = qd2*t2
+    t6 = t3*t3 + qd2*qd2
+    t7 = t2*t3
+    t8 = c3*qd2 - s3*t3
+    t9 = c3*t3 + s3*qd2
+    t10 = qd3 - t2
+    t11 = t9*t9 + t10*t10
+    t12 = t8*t9
+    t13 = t8*t10
+    t14 = t9*t10
+    t15 = t5 + s2*qdd1
+    t16 = qdd2 - t7
+    t17 = qd3*t8 + c3*t15 + s3*qdd2
+    t18 = qdd3 + t4 - c2*qdd1
+    t19 = t12 - t18
+    t20 = c1*gx + s1*gy - qd1*qd1*L_1
+    t21 = t1 + qdd1*L_1
+    t22 = c2*gz - s2*t21
+    t23 = s2*gz + c2*t21
+    t24 = t22 + t6*L_2
+    t25 = t23 + t16*L_2
+    t26 = t20 - (t5 + t15)*L_2
+    t27 = c3*t26 - s3*t25
+    t28 = c3*t25 + s3*t26
+    t29 = c2*t4
+    t30 = s3*t27 - c3*t28
+    t31 = s3*t11 + c3*t19
+    t32 = c3*t14
+    t33 = s3*t14
+    return _stack([0.0, t1, 0.0, qdd1, -(L_1*(s2*t22 - c2*t23)), -(s2*t20 + L_1*(s2*t6 - c2*t16)), t29 + s2*t15, -(t29 - s2*t5), -(s2*L_2*(c3*t27 + s3*t28) + L_1*(s2*t24 + c2*t30)), -(c2*t28 - s2*(c3*t24 - L_2*(c3*t11 - s3*t19)) + L_1*(s2*(t13 + t17) + c2*t31)), c2*t12 - s2*(t33 - c3*t17), -(c2*t18 - s2*(t33 + c3*t13)), 0.0, 0.0, 0.0, 0.0, 0.0, t23, -t7, qdd2, -(L_2*t30), s3*t24 - L_2*t31, t32 + s3*t17, -(t32 - s3*t13), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t28, -t12, t18], _count, (3, 12))
+
+
+def base_regressor_many(q, qd, qdd, k, g):
+    """base_regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 67 mul, 48 add, 6 sin/cos."""
+    _q = _states(q, 3, "q")
+    _count = _q.shape[1]
+    q1, q2, q3 = _q
+    _qd = _states(qd, 3, "qd", _count)
+    qd1, qd2, qd3 = _qd
+    _qdd = _states(qdd, 3, "qdd", _count)
+    qdd1, qdd2, qdd3 = _qdd
+    L_1, L_2 = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t1 = c1*gy - s1*gx
+    t2 = c2*qd1
+    t3 = s2*qd1
+    t4 = qd2*t3
+    t5 = qd2*t2
+    t6 = t3*t3 + qd2*qd2
+    t7 = t2*t3
+    t8 = c3*qd2 - s3*t3
+    t9 = c3*t3 + s3*qd2
+    t10 = qd3 - t2
+    t11 = t9*t9 + t10*t10
+    t12 = t8*t9
+    t13 = t8*t10
+    t14 = t9*t10
+    t15 = t5 + s2*qdd1
+    t16 = qdd2 - t7
+    t17 = qd3*t8 + c3*t15 + s3*qdd2
+    t18 = qdd3 + t4 - c2*qdd1
+    t19 = t12 - t18
+    t20 = c1*gx + s1*gy - qd1*qd1*L_1
+    t21 = t1 + qdd1*L_1
+    t22 = s2*gz + c2*t21
+    t23 = c2*gz - s2*t21 + t6*L_2
+    t24 = c3*(t22 + t16*L_2) + s3*(t20 - (t5 + t15)*L_2)
+    t25 = c2*t4
+    t26 = s3*t11 + c3*t19
+    t27 = c3*t14
+    t28 = s3*t14
+    return _stack([t1, qdd1, -(s2*t20 + L_1*(s2*t6 - c2*t16)), t25 + s2*t15, -(t25 - s2*t5), -(c2*t24 - s2*(c3*t23 - L_2*(c3*t11 - s3*t19)) + L_1*(s2*(t13 + t17) + c2*t26)), c2*t12 - s2*(t28 - c3*t17), -(c2*t18 - s2*(t28 + c3*t13)), 0.0, 0.0, t22, -t7, qdd2, s3*t23 - L_2*t26, t27 + s3*t17, -(t27 - s3*t13), 0.0, 0.0, 0.0, 0.0, 0.0, t24, -t12, t18], _count, (3, 8))

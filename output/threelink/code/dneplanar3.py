@@ -87,6 +87,23 @@ def _parameters(p, names=None, label="p"):
     return _vector(p, len(names), label)
 
 
+def _states(x, n, name, count=None):
+    """x as n columns of S states: an array (or nested sequence) of shape (S, n), one state per row."""
+    values = np.asarray(x, dtype=float)
+    if values.ndim != 2 or values.shape[1] != n or (count is not None and values.shape[0] != count):
+        rows = "S" if count is None else str(count)
+        raise ValueError(f"{name}: expected an array of shape ({rows}, {n}), got shape {values.shape}")
+    return values.T
+
+
+def _stack(values, count, shape):
+    """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
+    out = np.empty((count, len(values)))
+    for i, value in enumerate(values):
+        out[:, i] = value
+    return out.reshape((count, *shape))
+
+
 def mass_matrix(q, p):
     """The mass matrix M(q), N x N.
 
@@ -377,3 +394,310 @@ def base_parameters(p):
     t3 = Lcog3*m_3
     t4 = L_1*L_1
     return np.array([L_1*m_3 + t1 + L_1*m_2, m_3*t4 + Lcog1*t1 + m_2*t4, t2 + L_2*m_3, Lcog2*t2 + m_3*L_2*L_2, t3, Lcog3*t3])
+
+
+def mass_matrix_many(q, p):
+    """mass_matrix for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 18 mul, 16 add, 4 sin/cos."""
+    _q = _states(q, 3, "q")
+    _count = _q.shape[1]
+    _, q2, q3 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    t3 = Lcog3*t2
+    t4 = c3*t2
+    t5 = L_2*m_3
+    t6 = Lcog2*t1 + t3 + L_2*(t4 + t4 + t5)
+    t7 = s2*s3*t2
+    t8 = c2*(t1 + t4 + t5) - t7
+    t9 = t6 + L_1*t8
+    t10 = t3 + L_2*t4
+    t11 = t10 - L_1*(t7 - c2*t4)
+    return _stack([Lcog1*Lcog1*m_1 + t6 + L_1*(t8 + t8 + L_1*(m_2 + m_3)), t9, t11, t9, t6, t10, t11, t10, t3], _count, (3, 3))
+
+
+def gravity_many(q, p, g):
+    """gravity for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 28 mul, 15 add, 6 sin/cos."""
+    _q = _states(q, 3, "q")
+    _count = _q.shape[1]
+    q1, q2, q3 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3 = _parameters(p)
+    gx, gy, _ = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t1 = c1*gx + s1*gy
+    t2 = c1*gy - s1*gx
+    t3 = c2*t1 + s2*t2
+    t4 = c2*t2 - s2*t1
+    t5 = m_2*t4
+    t6 = m_3*(c3*t3 + s3*t4)
+    t7 = m_3*(c3*t4 - s3*t3)
+    t8 = Lcog3*t7
+    t9 = s3*t6 + c3*t7
+    t10 = Lcog2*t5 + t8 + L_2*t9
+    return _stack([Lcog1*m_1*t2 + t10 + L_1*(s2*(m_2*t3 + c3*t6 - s3*t7) + c2*(t5 + t9)), t10, t8], _count, (3,))
+
+
+def velocity_terms_many(q, qd, p):
+    """velocity_terms for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 29 mul, 15 add, 4 sin/cos."""
+    _q = _states(q, 3, "q")
+    _count = _q.shape[1]
+    _, q2, q3 = _q
+    _qd = _states(qd, 3, "qd", _count)
+    qd1, qd2, qd3 = _qd
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t1 = L_1*qd1*qd1
+    t2 = c2*t1
+    t3 = s2*t1
+    t4 = qd1 + qd2
+    t5 = m_2*t3
+    t6 = t4*t4
+    t7 = t2 + L_2*t6
+    t8 = qd3 + t4
+    t9 = m_3*(c3*t3 + s3*t7)
+    t10 = m_3*(c3*t7 - s3*t3) + Lcog3*m_3*t8*t8
+    t11 = Lcog3*t9
+    t12 = s3*t10 - c3*t9
+    t13 = Lcog2*t5 + t11 - L_2*t12
+    return _stack([t13 - L_1*(s2*(m_2*t2 + Lcog2*m_2*t6 + c3*t10 + s3*t9) - c2*(t5 - t12)), t13, t11], _count, (3,))
+
+
+def inverse_dynamics_many(q, qd, qdd, p, g):
+    """inverse_dynamics for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 43 mul, 28 add, 6 sin/cos."""
+    _q = _states(q, 3, "q")
+    _count = _q.shape[1]
+    q1, q2, q3 = _q
+    _qd = _states(qd, 3, "qd", _count)
+    qd1, qd2, qd3 = _qd
+    _qdd = _states(qdd, 3, "qdd", _count)
+    qdd1, qdd2, qdd3 = _qdd
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3 = _parameters(p)
+    gx, gy, _ = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    t3 = c1*gy - s1*gx
+    t4 = qd1 + qd2
+    t5 = t4*t4
+    t6 = qd3 + t4
+    t7 = c1*gx + s1*gy - L_1*qd1*qd1
+    t8 = t3 + L_1*qdd1
+    t9 = c2*t7 + s2*t8
+    t10 = c2*t8 - s2*t7
+    t11 = qdd1 + qdd2
+    t12 = m_2*t10 + t1*t11
+    t13 = L_2*t5 - t9
+    t14 = t10 + L_2*t11
+    t15 = t2*t6*t6 + m_3*(c3*t13 - s3*t14)
+    t16 = m_3*(c3*t14 + s3*t13) + t2*(qdd3 + t11)
+    t17 = Lcog3*t16
+    t18 = s3*t15 - c3*t16
+    t19 = Lcog2*t12 + t17 - L_2*t18
+    return _stack([Lcog1*(m_1*t3 + Lcog1*m_1*qdd1) + t19 - L_1*(s2*(t1*t5 - m_2*t9 + c3*t15 + s3*t16) - c2*(t12 - t18)), t19, t17], _count, (3,))
+
+
+def forward_dynamics_many(q, qd, tau, p, g):
+    """forward_dynamics for S states: q, qd, tau of shape (S, N), one state per row.
+
+    Operations per state: 72 mul, 50 add, 6 sin/cos, 3 div, 3 sqrt."""
+    _q = _states(q, 3, "q")
+    _count = _q.shape[1]
+    q1, q2, q3 = _q
+    _qd = _states(qd, 3, "qd", _count)
+    qd1, qd2, qd3 = _qd
+    _tau = _states(tau, 3, "tau", _count)
+    tau1, tau2, tau3 = _tau
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3 = _parameters(p)
+    gx, gy, _ = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    t3 = Lcog3*t2
+    t4 = c3*t2
+    t5 = L_2*m_3
+    t6 = Lcog2*t1 + t3 + L_2*(t4 + t4 + t5)
+    t7 = s2*s3*t2
+    t8 = c2*(t1 + t4 + t5) - t7
+    t9 = Lcog1*Lcog1*m_1 + t6 + L_1*(t8 + t8 + L_1*(m_2 + m_3))
+    if not np.all(t9 > 0.0):
+        raise np.linalg.LinAlgError("dneplanar3.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+    t10 = t3 + L_2*t4
+    t11 = c1*gy - s1*gx
+    t12 = qd1 + qd2
+    t13 = t12*t12
+    t14 = qd3 + t12
+    t15 = c1*gx + s1*gy - L_1*qd1*qd1
+    t16 = s2*t11 + c2*t15
+    t17 = c2*t11 - s2*t15
+    t18 = m_2*t17
+    t19 = L_2*t13 - t16
+    t20 = m_3*(c3*t17 + s3*t19)
+    t21 = t2*t14*t14 + m_3*(c3*t19 - s3*t17)
+    t22 = Lcog3*t20
+    t23 = s3*t21 - c3*t20
+    t24 = Lcog2*t18 + t22 - L_2*t23
+    t25 = 1.0/np.sqrt(t9)
+    t26 = (t6 + L_1*t8)*t25
+    t27 = (t10 - L_1*(t7 - c2*t4))*t25
+    t28 = t6 - t26*t26
+    if not np.all(t28 > 0.0):
+        raise np.linalg.LinAlgError("dneplanar3.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+    t29 = 1.0/np.sqrt(t28)
+    t30 = t29*(t10 - t26*t27)
+    t31 = t3 - (t27*t27 + t30*t30)
+    if not np.all(t31 > 0.0):
+        raise np.linalg.LinAlgError("dneplanar3.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+    t32 = 1.0/np.sqrt(t31)
+    t33 = (tau1 - (Lcog1*m_1*t11 + t24 - L_1*(s2*(t1*t13 - m_2*t16 + c3*t21 + s3*t20) - c2*(t18 - t23))))*t25
+    t34 = t29*(tau2 - t24 - t26*t33)
+    t35 = t32*t32*(tau3 - t22 - (t27*t33 + t30*t34))
+    t36 = t29*(t34 - t30*t35)
+    return _stack([t25*(t33 - (t26*t36 + t27*t35)), t36, t35], _count, (3,))
+
+
+def B_many(q, p):
+    """B for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 16 mul, 7 add, 4 sin/cos."""
+    _q = _states(q, 3, "q")
+    _count = _q.shape[1]
+    _, q2, q3 = _q
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t1 = Lcog3*m_3
+    t2 = L_2*m_3
+    s23 = s2*c3 + c2*s3
+    t3 = -((L_1*s23 + L_2*s3)*2.0*t1)
+    t4 = s3*2.0*Lcog3*t2
+    t5 = -t4
+    return _stack([-((s2*(Lcog2*m_2 + t2) + t1*s23)*2.0*L_1), t3, t3, 0.0, t5, t5, t4, 0.0, 0.0], _count, (3, 3))
+
+
+def C_many(q, p):
+    """C for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 13 mul, 7 add, 4 sin/cos."""
+    _q = _states(q, 3, "q")
+    _count = _q.shape[1]
+    _, q2, q3 = _q
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t1 = Lcog3*m_3
+    t2 = L_2*m_3
+    s23 = s2*c3 + c2*s3
+    t3 = L_1*(s2*(Lcog2*m_2 + t2) + t1*s23)
+    t4 = t1*(L_1*s23 + L_2*s3)
+    t5 = s3*Lcog3*t2
+    return _stack([0.0, -t3, -t4, t3, 0.0, -t5, t4, t5, 0.0], _count, (3, 3))
+
+
+def regressor_many(q, qd, qdd, k, g):
+    """regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 41 mul, 26 add, 6 sin/cos."""
+    _q = _states(q, 3, "q")
+    _count = _q.shape[1]
+    q1, q2, q3 = _q
+    _qd = _states(qd, 3, "qd", _count)
+    qd1, qd2, qd3 = _qd
+    _qdd = _states(qdd, 3, "qdd", _count)
+    qdd1, qdd2, qdd3 = _qdd
+    L_1, L_2 = _parameters(k, KINEMATIC, "k")
+    gx, gy, _ = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t1 = c1*gy - s1*gx
+    t2 = qd1 + qd2
+    t3 = t2*t2
+    t4 = qd3 + t2
+    t5 = t4*t4
+    t6 = qdd1 + qdd2
+    t7 = qdd3 + t6
+    t8 = c1*gx + s1*gy - qd1*qd1*L_1
+    t9 = t1 + qdd1*L_1
+    t10 = c2*t8 + s2*t9
+    t11 = c2*t9 - s2*t8
+    t12 = t10 - t3*L_2
+    t13 = t11 + t6*L_2
+    t14 = c3*t12 + s3*t13
+    t15 = c3*t13 - s3*t12
+    t16 = s3*t14 + c3*t15
+    t17 = L_2*t16
+    t18 = s3*t5 - c3*t7
+    t19 = t15 - L_2*t18
+    return _stack([0.0, t1, 0.0, qdd1, L_1*(s2*t10 + c2*t11), t11 - L_1*(s2*t3 - c2*t6), 0.0, t6, t17 + L_1*(s2*(c3*t14 - s3*t15) + c2*t16), t19 - L_1*(s2*(c3*t5 + s3*t7) + c2*t18), 0.0, t7, 0.0, 0.0, 0.0, 0.0, 0.0, t11, 0.0, t6, t17, t19, 0.0, t7, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t15, 0.0, t7], _count, (3, 12))
+
+
+def base_regressor_many(q, qd, qdd, k, g):
+    """base_regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 28 mul, 20 add, 6 sin/cos."""
+    _q = _states(q, 3, "q")
+    _count = _q.shape[1]
+    q1, q2, q3 = _q
+    _qd = _states(qd, 3, "qd", _count)
+    qd1, qd2, qd3 = _qd
+    _qdd = _states(qdd, 3, "qdd", _count)
+    qdd1, qdd2, qdd3 = _qdd
+    L_1, L_2 = _parameters(k, KINEMATIC, "k")
+    gx, gy, _ = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t1 = c1*gy - s1*gx
+    t2 = qd1 + qd2
+    t3 = t2*t2
+    t4 = qd3 + t2
+    t5 = t4*t4
+    t6 = qdd1 + qdd2
+    t7 = qdd3 + t6
+    t8 = c1*gx + s1*gy - qd1*qd1*L_1
+    t9 = t1 + qdd1*L_1
+    t10 = c2*t9 - s2*t8
+    t11 = c3*(t10 + t6*L_2) - s3*(c2*t8 + s2*t9 - t3*L_2)
+    t12 = s3*t5 - c3*t7
+    t13 = t11 - L_2*t12
+    return _stack([t1, qdd1, t10 - L_1*(s2*t3 - c2*t6), t6, t13 - L_1*(s2*(c3*t5 + s3*t7) + c2*t12), t7, 0.0, 0.0, t10, t6, t13, t7, 0.0, 0.0, 0.0, 0.0, t11, t7], _count, (3, 6))

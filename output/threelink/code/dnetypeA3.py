@@ -87,6 +87,23 @@ def _parameters(p, names=None, label="p"):
     return _vector(p, len(names), label)
 
 
+def _states(x, n, name, count=None):
+    """x as n columns of S states: an array (or nested sequence) of shape (S, n), one state per row."""
+    values = np.asarray(x, dtype=float)
+    if values.ndim != 2 or values.shape[1] != n or (count is not None and values.shape[0] != count):
+        rows = "S" if count is None else str(count)
+        raise ValueError(f"{name}: expected an array of shape ({rows}, {n}), got shape {values.shape}")
+    return values.T
+
+
+def _stack(values, count, shape):
+    """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
+    out = np.empty((count, len(values)))
+    for i, value in enumerate(values):
+        out[:, i] = value
+    return out.reshape((count, *shape))
+
+
 def mass_matrix(q, p):
     """The mass matrix M(q), N x N.
 
@@ -313,3 +330,246 @@ def base_parameters(p):
     t3 = Lcog3*m_3
     t4 = L_1*L_1
     return np.array([L_1*m_2 + t1 + L_1*m_3, m_3*t4 + L_1*t1 + m_2*t4, t2, Lcog2*t2, t3, Lcog3*t3])
+
+
+def mass_matrix_many(q, p):
+    """mass_matrix for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 14 mul, 10 add, 2 sin/cos."""
+    _q = _states(q, 3, "q")
+    _count = _q.shape[1]
+    _, q2, q3 = _q
+    L_1, m_1, Lcog2, m_2, Lcog3, m_3 = _parameters(p)
+    c2 = np.cos(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    t2 = Lcog3*m_3
+    t3 = Lcog2*t1
+    t4 = Lcog3*t2
+    t5 = c3*t2
+    t6 = c2*t1
+    t7 = t3 + L_1*t6
+    t8 = t4 + L_1*t5
+    return _stack([L_1*L_1*m_1 + t4 + L_1*(t5 + t5 + L_1*m_3) + t3 + L_1*(t6 + t6 + L_1*m_2), t7, t8, t7, t3, 0.0, t8, 0.0, t4], _count, (3, 3))
+
+
+def gravity_many(q, p, g):
+    """gravity for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 26 mul, 12 add, 6 sin/cos."""
+    _q = _states(q, 3, "q")
+    _count = _q.shape[1]
+    q1, q2, q3 = _q
+    L_1, m_1, Lcog2, m_2, Lcog3, m_3 = _parameters(p)
+    gx, gy, _ = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t1 = c1*gx + s1*gy
+    t2 = c1*gy - s1*gx
+    t3 = m_2*(c2*t2 - s2*t1)
+    t4 = Lcog2*t3
+    t5 = m_3*(c3*t2 - s3*t1)
+    t6 = Lcog3*t5
+    return _stack([L_1*m_1*t2 + t6 + L_1*(s3*m_3*(c3*t1 + s3*t2) + c3*t5) + t4 + L_1*(s2*m_2*(c2*t1 + s2*t2) + c2*t3), t4, t6], _count, (3,))
+
+
+def velocity_terms_many(q, qd, p):
+    """velocity_terms for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 21 mul, 4 add, 2 sin/cos."""
+    _q = _states(q, 3, "q")
+    _count = _q.shape[1]
+    _, q2, q3 = _q
+    _qd = _states(qd, 3, "qd", _count)
+    qd1, qd2, qd3 = _qd
+    L_1, _, Lcog2, m_2, Lcog3, m_3 = _parameters(p)
+    s2 = np.sin(q2)
+    s3 = np.sin(q3)
+    t1 = qd1*qd1
+    t2 = L_1*Lcog2*m_2
+    t3 = s2*t2
+    t4 = L_1*Lcog3*m_3
+    t5 = s3*t4
+    return _stack([-(t5*qd3*qd3 + t3*qd2*qd2 + s2*2.0*t2*qd1*qd2 + s3*2.0*t4*qd1*qd3), t1*t3, t1*t5], _count, (3,))
+
+
+def inverse_dynamics_many(q, qd, qdd, p, g):
+    """inverse_dynamics for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 39 mul, 23 add, 6 sin/cos."""
+    _q = _states(q, 3, "q")
+    _count = _q.shape[1]
+    q1, q2, q3 = _q
+    _qd = _states(qd, 3, "qd", _count)
+    qd1, qd2, qd3 = _qd
+    _qdd = _states(qdd, 3, "qdd", _count)
+    qdd1, qdd2, qdd3 = _qdd
+    L_1, m_1, Lcog2, m_2, Lcog3, m_3 = _parameters(p)
+    gx, gy, _ = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    t3 = c1*gy - s1*gx
+    t4 = qd1 + qd2
+    t5 = qd1 + qd3
+    t6 = c1*gx + s1*gy - L_1*qd1*qd1
+    t7 = t3 + L_1*qdd1
+    t8 = m_2*(c2*t7 - s2*t6) + t1*(qdd1 + qdd2)
+    t9 = Lcog2*t8
+    t10 = m_3*(c3*t7 - s3*t6) + t2*(qdd1 + qdd3)
+    t11 = Lcog3*t10
+    return _stack([L_1*(m_1*t3 + L_1*m_1*qdd1) + t11 - L_1*(s3*(t2*t5*t5 - m_3*(c3*t6 + s3*t7)) - c3*t10) + t9 - L_1*(s2*(t1*t4*t4 - m_2*(c2*t6 + s2*t7)) - c2*t8), t9, t11], _count, (3,))
+
+
+def forward_dynamics_many(q, qd, tau, p, g):
+    """forward_dynamics for S states: q, qd, tau of shape (S, N), one state per row.
+
+    Operations per state: 65 mul, 39 add, 6 sin/cos, 3 div, 3 sqrt."""
+    _q = _states(q, 3, "q")
+    _count = _q.shape[1]
+    q1, q2, q3 = _q
+    _qd = _states(qd, 3, "qd", _count)
+    qd1, qd2, qd3 = _qd
+    _tau = _states(tau, 3, "tau", _count)
+    tau1, tau2, tau3 = _tau
+    L_1, m_1, Lcog2, m_2, Lcog3, m_3 = _parameters(p)
+    gx, gy, _ = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    t3 = Lcog2*t1
+    t4 = Lcog3*t2
+    t5 = c3*t2
+    t6 = c2*t1
+    t7 = L_1*L_1*m_1 + t4 + L_1*(t5 + t5 + L_1*m_3) + t3 + L_1*(t6 + t6 + L_1*m_2)
+    if not np.all(t7 > 0.0):
+        raise np.linalg.LinAlgError("dnetypeA3.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+    t8 = c1*gy - s1*gx
+    t9 = qd1 + qd2
+    t10 = qd1 + qd3
+    t11 = c1*gx + s1*gy - L_1*qd1*qd1
+    t12 = m_2*(c2*t8 - s2*t11)
+    t13 = Lcog2*t12
+    t14 = m_3*(c3*t8 - s3*t11)
+    t15 = Lcog3*t14
+    t16 = 1.0/np.sqrt(t7)
+    t17 = (t3 + L_1*t6)*t16
+    t18 = (t4 + L_1*t5)*t16
+    t19 = t3 - t17*t17
+    if not np.all(t19 > 0.0):
+        raise np.linalg.LinAlgError("dnetypeA3.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+    t20 = 1.0/np.sqrt(t19)
+    t21 = t20*t17*t18
+    t22 = t4 - (t18*t18 + t21*t21)
+    if not np.all(t22 > 0.0):
+        raise np.linalg.LinAlgError("dnetypeA3.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+    t23 = 1.0/np.sqrt(t22)
+    t24 = (tau1 - (L_1*m_1*t8 + t15 - L_1*(s3*(t2*t10*t10 - m_3*(s3*t8 + c3*t11)) - c3*t14) + t13 - L_1*(s2*(t1*t9*t9 - m_2*(s2*t8 + c2*t11)) - c2*t12)))*t16
+    t25 = t20*(tau2 - t13 - t17*t24)
+    t26 = t23*t23*(tau3 - t15 - (t18*t24 - t21*t25))
+    t27 = t20*(t25 + t21*t26)
+    return _stack([t16*(t24 - (t17*t27 + t18*t26)), t27, t26], _count, (3,))
+
+
+def B_many(q, p):
+    """B for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 8 mul, 2 add, 2 sin/cos."""
+    _q = _states(q, 3, "q")
+    _count = _q.shape[1]
+    _, q2, q3 = _q
+    L_1, _, Lcog2, m_2, Lcog3, m_3 = _parameters(p)
+    s2 = np.sin(q2)
+    s3 = np.sin(q3)
+    return _stack([-(s2*2.0*L_1*Lcog2*m_2), -(s3*2.0*L_1*Lcog3*m_3), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], _count, (3, 3))
+
+
+def C_many(q, p):
+    """C for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 6 mul, 2 add, 2 sin/cos."""
+    _q = _states(q, 3, "q")
+    _count = _q.shape[1]
+    _, q2, q3 = _q
+    L_1, _, Lcog2, m_2, Lcog3, m_3 = _parameters(p)
+    s2 = np.sin(q2)
+    s3 = np.sin(q3)
+    t1 = s2*L_1*Lcog2*m_2
+    t2 = s3*L_1*Lcog3*m_3
+    return _stack([0.0, -t1, -t2, t1, 0.0, 0.0, t2, 0.0, 0.0], _count, (3, 3))
+
+
+def regressor_many(q, qd, qdd, k, g):
+    """regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 29 mul, 18 add, 6 sin/cos."""
+    _q = _states(q, 3, "q")
+    _count = _q.shape[1]
+    q1, q2, q3 = _q
+    _qd = _states(qd, 3, "qd", _count)
+    qd1, qd2, qd3 = _qd
+    _qdd = _states(qdd, 3, "qdd", _count)
+    qdd1, qdd2, qdd3 = _qdd
+    (L_1,) = _parameters(k, KINEMATIC, "k")
+    gx, gy, _ = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t1 = c1*gy - s1*gx
+    t2 = qd1 + qd2
+    t3 = qd1 + qd3
+    t4 = qdd1 + qdd2
+    t5 = qdd1 + qdd3
+    t6 = c1*gx + s1*gy - qd1*qd1*L_1
+    t7 = t1 + qdd1*L_1
+    t8 = c2*t7 - s2*t6
+    t9 = c3*t7 - s3*t6
+    return _stack([0.0, t1, 0.0, qdd1, L_1*(s2*(c2*t6 + s2*t7) + c2*t8), t8 - L_1*(s2*t2*t2 - c2*t4), 0.0, t4, L_1*(s3*(c3*t6 + s3*t7) + c3*t9), t9 - L_1*(s3*t3*t3 - c3*t5), 0.0, t5, 0.0, 0.0, 0.0, 0.0, 0.0, t8, 0.0, t4, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t9, 0.0, t5], _count, (3, 12))
+
+
+def base_regressor_many(q, qd, qdd, k, g):
+    """base_regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 19 mul, 14 add, 6 sin/cos."""
+    _q = _states(q, 3, "q")
+    _count = _q.shape[1]
+    q1, q2, q3 = _q
+    _qd = _states(qd, 3, "qd", _count)
+    qd1, qd2, qd3 = _qd
+    _qdd = _states(qdd, 3, "qdd", _count)
+    qdd1, qdd2, qdd3 = _qdd
+    (L_1,) = _parameters(k, KINEMATIC, "k")
+    gx, gy, _ = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t1 = c1*gy - s1*gx
+    t2 = qd1 + qd2
+    t3 = qd1 + qd3
+    t4 = qdd1 + qdd2
+    t5 = qdd1 + qdd3
+    t6 = c1*gx + s1*gy - qd1*qd1*L_1
+    t7 = t1 + qdd1*L_1
+    t8 = c2*t7 - s2*t6
+    t9 = c3*t7 - s3*t6
+    return _stack([t1, qdd1, t8 - L_1*(s2*t2*t2 - c2*t4), t4, t9 - L_1*(s3*t3*t3 - c3*t5), t5, 0.0, 0.0, t8, t4, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t9, t5], _count, (3, 6))

@@ -87,6 +87,23 @@ def _parameters(p, names=None, label="p"):
     return _vector(p, len(names), label)
 
 
+def _states(x, n, name, count=None):
+    """x as n columns of S states: an array (or nested sequence) of shape (S, n), one state per row."""
+    values = np.asarray(x, dtype=float)
+    if values.ndim != 2 or values.shape[1] != n or (count is not None and values.shape[0] != count):
+        rows = "S" if count is None else str(count)
+        raise ValueError(f"{name}: expected an array of shape ({rows}, {n}), got shape {values.shape}")
+    return values.T
+
+
+def _stack(values, count, shape):
+    """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
+    out = np.empty((count, len(values)))
+    for i, value in enumerate(values):
+        out[:, i] = value
+    return out.reshape((count, *shape))
+
+
 def mass_matrix(q, p):
     """The mass matrix M(q), N x N.
 
@@ -261,3 +278,196 @@ def base_parameters(p):
     t1 = Lcog1*m_1
     t2 = Lcog2*m_2
     return np.array([t1 + L_1*m_2, Lcog1*t1 + m_2*L_1*L_1, t2, Lcog2*t2])
+
+
+def mass_matrix_many(q, p):
+    """mass_matrix for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 8 mul, 5 add, 1 sin/cos."""
+    _q = _states(q, 2, "q")
+    _count = _q.shape[1]
+    _, q2 = _q
+    L_1, Lcog1, m_1, Lcog2, m_2 = _parameters(p)
+    c2 = np.cos(q2)
+    t1 = Lcog2*m_2
+    t2 = Lcog2*t1
+    t3 = c2*t1
+    t4 = t2 + L_1*t3
+    return _stack([Lcog1*Lcog1*m_1 + t2 + L_1*(t3 + t3 + L_1*m_2), t4, t4, t2], _count, (2, 2))
+
+
+def gravity_many(q, p, g):
+    """gravity for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 16 mul, 7 add, 4 sin/cos."""
+    _q = _states(q, 2, "q")
+    _count = _q.shape[1]
+    q1, q2 = _q
+    L_1, Lcog1, m_1, Lcog2, m_2 = _parameters(p)
+    gx, gy, _ = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = c1*gx + s1*gy
+    t2 = c1*gy - s1*gx
+    t3 = m_2*(c2*t2 - s2*t1)
+    t4 = Lcog2*t3
+    return _stack([Lcog1*m_1*t2 + t4 + L_1*(s2*m_2*(c2*t1 + s2*t2) + c2*t3), t4], _count, (2,))
+
+
+def velocity_terms_many(q, qd, p):
+    """velocity_terms for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 11 mul, 2 add, 1 sin/cos."""
+    _q = _states(q, 2, "q")
+    _count = _q.shape[1]
+    _, q2 = _q
+    _qd = _states(qd, 2, "qd", _count)
+    qd1, qd2 = _qd
+    L_1, _, _, Lcog2, m_2 = _parameters(p)
+    s2 = np.sin(q2)
+    t1 = Lcog2*L_1*m_2
+    t2 = s2*t1
+    return _stack([-(s2*2.0*t1*qd1*qd2 + t2*qd2*qd2), qd1*qd1*t2], _count, (2,))
+
+
+def inverse_dynamics_many(q, qd, qdd, p, g):
+    """inverse_dynamics for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 25 mul, 14 add, 4 sin/cos."""
+    _q = _states(q, 2, "q")
+    _count = _q.shape[1]
+    q1, q2 = _q
+    _qd = _states(qd, 2, "qd", _count)
+    qd1, qd2 = _qd
+    _qdd = _states(qdd, 2, "qdd", _count)
+    qdd1, qdd2 = _qdd
+    L_1, Lcog1, m_1, Lcog2, m_2 = _parameters(p)
+    gx, gy, _ = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    t2 = c1*gy - s1*gx
+    t3 = qd1 + qd2
+    t4 = c1*gx + s1*gy - L_1*qd1*qd1
+    t5 = t2 + L_1*qdd1
+    t6 = m_2*(c2*t5 - s2*t4) + t1*(qdd1 + qdd2)
+    t7 = Lcog2*t6
+    return _stack([Lcog1*(m_1*t2 + Lcog1*m_1*qdd1) + t7 - L_1*(s2*(t1*t3*t3 - m_2*(c2*t4 + s2*t5)) - c2*t6), t7], _count, (2,))
+
+
+def forward_dynamics_many(q, qd, tau, p, g):
+    """forward_dynamics for S states: q, qd, tau of shape (S, N), one state per row.
+
+    Operations per state: 36 mul, 20 add, 4 sin/cos, 2 div, 2 sqrt."""
+    _q = _states(q, 2, "q")
+    _count = _q.shape[1]
+    q1, q2 = _q
+    _qd = _states(qd, 2, "qd", _count)
+    qd1, qd2 = _qd
+    _tau = _states(tau, 2, "tau", _count)
+    tau1, tau2 = _tau
+    L_1, Lcog1, m_1, Lcog2, m_2 = _parameters(p)
+    gx, gy, _ = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    t2 = Lcog2*t1
+    t3 = c2*t1
+    t4 = Lcog1*Lcog1*m_1 + t2 + L_1*(t3 + t3 + L_1*m_2)
+    if not np.all(t4 > 0.0):
+        raise np.linalg.LinAlgError("dnepar2.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+    t5 = c1*gy - s1*gx
+    t6 = qd1 + qd2
+    t7 = c1*gx + s1*gy - L_1*qd1*qd1
+    t8 = m_2*(c2*t5 - s2*t7)
+    t9 = Lcog2*t8
+    t10 = 1.0/np.sqrt(t4)
+    t11 = (t2 + L_1*t3)*t10
+    t12 = t2 - t11*t11
+    if not np.all(t12 > 0.0):
+        raise np.linalg.LinAlgError("dnepar2.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+    t13 = 1.0/np.sqrt(t12)
+    t14 = (tau1 - (Lcog1*m_1*t5 + t9 - L_1*(s2*(t1*t6*t6 - m_2*(s2*t5 + c2*t7)) - c2*t8)))*t10
+    t15 = t13*t13*(tau2 - t9 - t11*t14)
+    return _stack([t10*(t14 - t11*t15), t15], _count, (2,))
+
+
+def B_many(q, p):
+    """B for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 4 mul, 1 add, 1 sin/cos."""
+    _q = _states(q, 2, "q")
+    _count = _q.shape[1]
+    _, q2 = _q
+    L_1, _, _, Lcog2, m_2 = _parameters(p)
+    s2 = np.sin(q2)
+    return _stack([-(s2*2.0*Lcog2*L_1*m_2), 0.0], _count, (2, 1))
+
+
+def C_many(q, p):
+    """C for S states: q of shape (S, N), one state per row.
+
+    Operations per state: 3 mul, 1 add, 1 sin/cos."""
+    _q = _states(q, 2, "q")
+    _count = _q.shape[1]
+    _, q2 = _q
+    L_1, _, _, Lcog2, m_2 = _parameters(p)
+    s2 = np.sin(q2)
+    t1 = s2*Lcog2*L_1*m_2
+    return _stack([0.0, -t1, t1, 0.0], _count, (2, 2))
+
+
+def regressor_many(q, qd, qdd, k, g):
+    """regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 18 mul, 11 add, 4 sin/cos."""
+    _q = _states(q, 2, "q")
+    _count = _q.shape[1]
+    q1, q2 = _q
+    _qd = _states(qd, 2, "qd", _count)
+    qd1, qd2 = _qd
+    _qdd = _states(qdd, 2, "qdd", _count)
+    qdd1, qdd2 = _qdd
+    (L_1,) = _parameters(k, KINEMATIC, "k")
+    gx, gy, _ = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = c1*gy - s1*gx
+    t2 = qd1 + qd2
+    t3 = qdd1 + qdd2
+    t4 = c1*gx + s1*gy - qd1*qd1*L_1
+    t5 = t1 + qdd1*L_1
+    t6 = c2*t5 - s2*t4
+    return _stack([0.0, t1, 0.0, qdd1, L_1*(s2*(c2*t4 + s2*t5) + c2*t6), t6 - L_1*(s2*t2*t2 - c2*t3), 0.0, t3, 0.0, 0.0, 0.0, 0.0, 0.0, t6, 0.0, t3], _count, (2, 8))
+
+
+def base_regressor_many(q, qd, qdd, k, g):
+    """base_regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+
+    Operations per state: 13 mul, 9 add, 4 sin/cos."""
+    _q = _states(q, 2, "q")
+    _count = _q.shape[1]
+    q1, q2 = _q
+    _qd = _states(qd, 2, "qd", _count)
+    qd1, qd2 = _qd
+    _qdd = _states(qdd, 2, "qdd", _count)
+    qdd1, qdd2 = _qdd
+    (L_1,) = _parameters(k, KINEMATIC, "k")
+    gx, gy, _ = _vector(g, 3, "g")
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = c1*gy - s1*gx
+    t2 = qd1 + qd2
+    t3 = qdd1 + qdd2
+    t4 = c2*(t1 + qdd1*L_1) - s2*(c1*gx + s1*gy - qd1*qd1*L_1)
+    return _stack([t1, qdd1, t4 - L_1*(s2*t2*t2 - c2*t3), t3, 0.0, 0.0, t4, t3], _count, (2, 4))
