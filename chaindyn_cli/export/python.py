@@ -99,17 +99,22 @@ def _unpack(names: list[str], source: str) -> str:
     return f"    {', '.join(names)} = {source}"
 
 
-def _function(chain: ChainRoutines, routine: Routine) -> list[str]:
-    schedule = Schedule(chain.graph, routine, chain.parameters_of(routine), DIALECT)
+def _function(chain: ChainRoutines, routine: Routine, many: bool = False) -> list[str]:
+    """The routine for one state, or with many=True its <routine>_many over S states (the same statements on
+    arrays, the states as rows; see the module's docstring)."""
+    schedule = Schedule(chain.graph, routine, chain.parameters_of(routine), MANY_DIALECT if many else DIALECT)
     n = chain.numlinks
-    lines = [
-        f"def {routine.name}({', '.join(routine.arguments)}):",
-        f'    """{_DOCS[routine.name]}',
-        "",
-        f'    Operations: {routine.counts.text()}."""',
-    ]
+    name = f"{routine.name}_many" if many else routine.name
+    if many:
+        states = ", ".join(a for a in routine.arguments if a in STATE_ARRAYS)
+        doc = [f'    """{routine.name} for S states: {states} of shape (S, N), one state per row.', ""]
+        doc.append(f'    Operations per state: {routine.counts.text()}."""')
+    else:
+        doc = [f'    """{_DOCS[routine.name]}', "", f'    Operations: {routine.counts.text()}."""']
+    lines = [f"def {name}({', '.join(routine.arguments)}):", *doc]
     used = set(schedule.parameters)
     used_elements = set(schedule.elements)
+    counted = False  # _many: the first state array gives S, the others are checked against it
     for array in routine.arguments:  # every argument is checked; values the routine does not need become _
         if array == "p":
             names = [schedule.parameter_names[s] if s in used else "_" for s in chain.parameters]
@@ -121,12 +126,21 @@ def _function(chain: ChainRoutines, routine: Routine) -> list[str]:
             size = 3 if array == "g" else n
             names = [_element(array, i) if (array, i) in used_elements else "_" for i in range(size)]
             source = f'_vector({array}, {size}, "{array}")'
+            if many and array in STATE_ARRAYS:
+                lines.append(f'    _{array} = _states({array}, {n}, "{array}"{", _count" if counted else ""})')
+                if not counted:
+                    lines.append(f"    _count = _{array}.shape[1]")
+                    counted = True
+                if any(name != "_" for name in names):
+                    lines.append(_unpack(names, f"_{array}"))
+                continue
         lines.append(_unpack(names, source) if any(name != "_" for name in names) else f"    {source}")
     checks = {node: k + 1 for k, node in enumerate(routine.guards)}
 
     def check(expression: str, k: int) -> str:
-        message = f"{chain.identifier}.forward_dynamics: the mass matrix is not positive definite (pivot {k})"
-        return f'    if not {expression} > 0.0:\n        raise np.linalg.LinAlgError("{message}")'
+        message = f"{chain.identifier}.{name}: the mass matrix is not positive definite (pivot {k})"
+        condition = f"np.all({expression} > 0.0)" if many else f"{expression} > 0.0"
+        return f'    if not {condition}:\n        raise np.linalg.LinAlgError("{message}")'
 
     for node, k in checks.items():
         if node not in schedule.names:
@@ -137,70 +151,15 @@ def _function(chain: ChainRoutines, routine: Routine) -> list[str]:
             lines.append(check(schedule.names[node], checks[node]))
     values = [schedule.expression(node, top=False) for node in routine.nodes]
     rows, cols = routine.shape
-    if routine.is_vector:
+    if many:
+        row_major = [values[j * rows + i] for i in range(rows) for j in range(cols)]
+        shape = f"({rows},)" if routine.is_vector else f"({rows}, {cols})"
+        lines.append(f"    return _stack([{', '.join(row_major)}], _count, {shape})")
+    elif routine.is_vector:
         lines.append(f"    return np.array([{', '.join(values)}])")
     else:
         matrix = ", ".join("[" + ", ".join(values[j * rows + i] for j in range(cols)) + "]" for i in range(rows))
         lines.append(f"    return np.array([{matrix}])")
-    return lines
-
-
-def _function_many(chain: ChainRoutines, routine: Routine) -> list[str]:
-    """routine over S states at once: the same statements on arrays (see the module's docstring)."""
-    schedule = Schedule(chain.graph, routine, chain.parameters_of(routine), MANY_DIALECT)
-    n = chain.numlinks
-    lines = [
-        f"def {routine.name}_many({', '.join(routine.arguments)}):",
-        f'    """{routine.name} for S states: {", ".join(a for a in routine.arguments if a in STATE_ARRAYS)} of'
-        " shape (S, N), one state per row.",
-        "",
-        f'    Operations per state: {routine.counts.text()}."""',
-    ]
-    used = set(schedule.parameters)
-    used_elements = set(schedule.elements)
-    first = True
-    for array in routine.arguments:
-        if array in STATE_ARRAYS:
-            names = [_element(array, i) if (array, i) in used_elements else "_" for i in range(n)]
-            source = f'_states({array}, {n}, "{array}"{"" if first else ", _count"})'
-            lines.append(f"    _{array} = {source}")
-            if first:
-                lines.append(f"    _count = _{array}.shape[1]")
-                first = False
-            if any(name != "_" for name in names):
-                lines.append(_unpack(names, f"_{array}"))
-        elif array == "p":
-            names = [schedule.parameter_names[s] if s in used else "_" for s in chain.parameters]
-            source = "_parameters(p)"
-            lines.append(_unpack(names, source) if any(name != "_" for name in names) else f"    {source}")
-        elif array == "k":
-            names = [schedule.parameter_names[s] if s in used else "_" for s in chain.kinematic]
-            source = '_parameters(k, KINEMATIC, "k")'
-            lines.append(_unpack(names, source) if any(name != "_" for name in names) else f"    {source}")
-        else:
-            names = [_element(array, i) if (array, i) in used_elements else "_" for i in range(3)]
-            source = f'_vector({array}, 3, "{array}")'
-            lines.append(_unpack(names, source) if any(name != "_" for name in names) else f"    {source}")
-    checks = {node: k + 1 for k, node in enumerate(routine.guards)}
-
-    def check(expression: str, k: int) -> str:
-        message = f"{chain.identifier}.forward_dynamics_many: the mass matrix is not positive definite (pivot {k})"
-        return f'    if not np.all({expression} > 0.0):\n        raise np.linalg.LinAlgError("{message}")'
-
-    for node, k in checks.items():
-        if node not in schedule.names:
-            lines.append(check(schedule.expression(node), k))
-    for node in schedule.temporaries:
-        lines.append(f"    {schedule.names[node]} = {schedule.expression(node)}")
-        if node in checks:
-            lines.append(check(schedule.names[node], checks[node]))
-    values = [schedule.expression(node, top=False) for node in routine.nodes]
-    rows, cols = routine.shape
-    if routine.is_vector:
-        lines.append(f"    return _stack([{', '.join(values)}], _count, ({rows},))")
-    else:
-        row_major = [values[j * rows + i] for i in range(rows) for j in range(cols)]
-        lines.append(f"    return _stack([{', '.join(row_major)}], _count, ({rows}, {cols}))")
     return lines
 
 
@@ -233,6 +192,6 @@ def generate(chain: ChainRoutines) -> dict[str, str]:
     for routine in chain.routines:
         if any(array in STATE_ARRAYS for array in routine.arguments):
             parts.append("")
-            parts.extend(_function_many(chain, routine))
+            parts.extend(_function(chain, routine, many=True))
             parts.append("")
     return {f"{chain.identifier}.py": "\n".join(parts)}
