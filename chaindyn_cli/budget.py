@@ -5,8 +5,8 @@ spec's shape: links; the summed length of every link's path from the base (a lin
 joint below it, so a long serial chain costs more than a bushy tree of as many links); the summed number of
 spatial joints (perp, perpz) on those paths (each multiplies the trigonometric terms); inertia; COGs at
 fractions of the links. It only needs to tell seconds from minutes (to say so before a long chain starts)
-and from hours; `bench/ESTIMATE.md` shows how well it does (within a factor 1.3 for half the sample, 4 at
-worst).
+and from hours; `bench/ESTIMATE.md` shows how well it does (estimate / measured 0.58 .. 1.55, median 1.04,
+refitted after the engine got faster).
 """
 
 from __future__ import annotations
@@ -20,7 +20,7 @@ from chaindyn_cli.model.spec import ChainSpec
 
 FEATURE_NAMES: tuple[str, ...] = ("1", "links", "path lengths", "spatial joints on paths", "inertia", "cog fractions")
 #: ln(seconds) = COEFFICIENTS . features (bench/estimate.py, bench/ESTIMATE.md)
-COEFFICIENTS: tuple[float, ...] = (-0.976, -0.9, 0.388, 0.246, 0.079, 0.191)
+COEFFICIENTS: tuple[float, ...] = (-0.937, -0.535, 0.214, 0.167, 0.024, 0.103)
 
 #: Chains above this many links are refused unless --max-links or --no-limit says otherwise.
 DEFAULT_MAX_LINKS = 7
