@@ -156,8 +156,9 @@ class ReferenceCompactor:
         return self.compact(e0) + _times(cos_holder, self.compact(a)) + _times(sin_holder, self.compact(b))
 
     def _cost(self, expr: sp.Expr) -> int:
-        """sympy.count_ops of the real expression, counted on the placeholders (see engine/opcount.py)."""
-        return self._ops(expr)
+        """sympy.count_ops of the real expression, with the real cos/sin in it: the ground truth (counting
+        on the placeholders once overstated sin(x - y - z), which sympy writes -sin(-x + y + z))."""
+        return sp.count_ops(self.real(expr))
 
 
 def _times(factor: sp.Expr, expr: sp.Expr) -> sp.Expr:

@@ -62,6 +62,7 @@ class Compactor:
         self._built: dict[bool, dict[frozenset, sp.Expr]] = {False: {}, True: {}}
         self._trig_memo: dict[tuple[int, tuple[int, ...], bool], sp.Expr] = {}
         self._trig_cost: dict[tuple[int, tuple[int, ...]], int] = {}
+        self._trig_shape: dict[tuple[int, tuple[int, ...]], Shape] = {}
         self._real: dict[sp.Symbol, sp.Expr] = {}
         self._factor_memo: dict[frozenset, sp.Expr] = {}
         self._factor_shape: dict[frozenset, Shape] = {}
@@ -171,7 +172,7 @@ class Compactor:
         for (kind, freq), coeffs in tp.by_trig().items():
             coefficient = self._factored_polynomial_shape(*_group_content(coeffs, content))
             if any(freq):
-                terms.append(shape.mul(coefficient, shape.atom(self._trig_function_cost(kind, freq))))
+                terms.append(shape.mul(coefficient, self._trig_function_shape(kind, freq)))
             else:
                 terms.append(coefficient)
         return shape.mul(self._monomial_shape(*content), shape.add(*terms))
@@ -188,6 +189,20 @@ class Compactor:
 
     def _monomial_shape(self, mono: tuple[int, ...], coeff: Fraction) -> Shape:
         return shape.monomial(coeff, sum(1 for e in mono if e), sum(1 for e in mono if e > 1))
+
+    def _trig_function_shape(self, kind: int, freq: tuple[int, ...]) -> Shape:
+        """cos/sin(freq . theta) as sympy builds it: sin(x - y - z) is the product -1 * sin(-x + y + z), whose
+        minus merges with a coefficient and costs nothing in a sum (a plain atom of one more operation
+        overstated such terms, and the search once kept a form one operation dearer)."""
+        key = (kind, freq)
+        found = self._trig_shape.get(key)
+        if found is None:
+            cost = self._trig_function_cost(kind, freq)
+            arg = sp.Add(*(k * a for k, a in zip(freq, self.angles) if k))
+            negated = kind == SIN and arg.could_extract_minus_sign()
+            found = shape.mul(shape.MINUS_ONE, shape.atom(cost - 1)) if negated else shape.atom(cost)
+            self._trig_shape[key] = found
+        return found
 
     def _trig_function_cost(self, kind: int, freq: tuple[int, ...]) -> int:
         """count_ops of cos/sin(freq . theta), as sympy writes it: sin(x - y - z) is -sin(-x + y + z), a minus
