@@ -312,17 +312,21 @@ def cell(result: dict[str, Any] | None, key: str) -> str:
     if not result:
         return "—"
     if "error" in result:
-        return result["error"]
+        error = result["error"]
+        if "unknown key" in error or "must be" in error:
+            return "n/a (options the tree cannot read)"
+        return f"failed: {error[:80]}"
     return fmt_s(result[key])
 
 
 def distribution(results: dict[str, dict[str, Any]], names: list[str], key: str) -> tuple[str, str, str, str]:
     values = [(results[n][key], n) for n in names if n in results and "error" not in results[n]]
-    if len(values) < len(names):
-        return "n/a", "n/a", "n/a", f"{len(names) - len(values)} runs failed or timed out"
+    if not values:
+        return "n/a", "n/a", "n/a", "no run succeeded (options the tree cannot read)"
     times = [v for v, _ in values]
     top, top_name = max(values)
-    return fmt_s(statistics.median(times)), fmt_s(percentile90(times)), fmt_s(top), top_name
+    missing = f" ({len(values)} of {len(names)}: the tree cannot read the others)" if len(values) < len(names) else ""
+    return fmt_s(statistics.median(times)), fmt_s(percentile90(times)), fmt_s(top), top_name + missing
 
 
 def machine() -> str:
@@ -374,11 +378,15 @@ def render(data: dict[str, Any], samples: list[Sample]) -> str:
         names = groups[group]
         if not names:
             continue
-        for tree, results in (("before", before), ("after", after)):
+        both = [n for n in names if n in before and "error" not in before[n]]
+        trees = [("before", before, names), ("after", after, names)]
+        if before and 0 < len(both) < len(names):  # the same specs as before, for a like-for-like distribution
+            trees.append((f"after, the {len(both)} specs before read", after, both))
+        for tree, results, chosen in trees:
             if not results:
                 continue
-            w = distribution(results, names, "wall")
-            c = distribution(results, names, "cpu")
+            w = distribution(results, chosen, "wall")
+            c = distribution(results, chosen, "cpu")
             rows.append([label, tree, w[0], w[1], w[2], w[3], c[0], c[1], c[2]])
     out += table(rows)
     out += ["", "## Every spec", ""]

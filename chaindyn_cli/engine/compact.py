@@ -132,15 +132,13 @@ class Compactor:
         if tp.is_zero():
             return Form(0, shape.ZERO)
         linear = self._linear_shape(tp)
-        best = Form(shape.cost(linear), linear)
-        self._note(tp, None, best.cost)
+        candidates = [Form(shape.cost(linear), linear)]
+        self._note(tp, None, candidates[0].cost)
         if len(tp.terms) <= SEPARATION_TERM_LIMIT:
             for angle in self._separable_angles(tp):
-                candidate = self._separated_form(tp, angle)
-                self._note(tp, angle, candidate.cost)
-                if candidate.cost < best.cost:
-                    best = candidate
-        return best
+                candidates.append(self._separated_form(tp, angle))
+                self._note(tp, angle, candidates[-1].cost)
+        return min(candidates, key=lambda form: form.cost)  # the first of equal costs
 
     def _note(self, tp: TrigPoly, angle: int | None, cost: int) -> None:
         if self.audit is not None:
@@ -191,16 +189,16 @@ class Compactor:
         return shape.monomial(coeff, sum(1 for e in mono if e), sum(1 for e in mono if e > 1))
 
     def _trig_function_shape(self, kind: int, freq: tuple[int, ...]) -> Shape:
-        """cos/sin(freq . theta) as sympy builds it: sin(x - y - z) is the product -1 * sin(-x + y + z), whose
-        minus merges with a coefficient and costs nothing in a sum (a plain atom of one more operation
-        overstated such terms, and the search once kept a form one operation dearer)."""
+        """cos/sin(freq . theta) as sympy builds it: sin(x - y - z) is -1 * sin(-x + y + z), whose minus merges
+        with a coefficient and is free in a sum (an atom one operation dearer overstated such terms, and the
+        search kept forms up to an operation dearer than the expressions' own counts)."""
         key = (kind, freq)
         found = self._trig_shape.get(key)
         if found is None:
             cost = self._trig_function_cost(kind, freq)
             arg = sp.Add(*(k * a for k, a in zip(freq, self.angles) if k))
             negated = kind == SIN and arg.could_extract_minus_sign()
-            found = shape.mul(shape.MINUS_ONE, shape.atom(cost - 1)) if negated else shape.atom(cost)
+            found = shape.held_minus(shape.atom(cost - 1)) if negated else shape.atom(cost)
             self._trig_shape[key] = found
         return found
 

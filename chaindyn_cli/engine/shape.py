@@ -29,30 +29,38 @@ import sympy as sp
 
 
 class Prod(NamedTuple):
-    """coeff * f_1 ... f_nf, none of them a number, their count_ops summing to fc (nf = 1, coeff 1: an atom)."""
+    """coeff * f_1 ... f_nf, none of them a number, their count_ops summing to fc (nf = 1, coeff 1: an atom).
+
+    held: the sign of the product as written with placeholders differs from coeff's: it holds an odd number
+    of sines that sympy writes with a minus (sin(x - y - z) = -sin(-x + y + z)), whose minus is in coeff.
+    Compaction builds on placeholders and decides how to write a term by its signs there."""
 
     coeff: Fraction
     nf: int
     fc: int
+    held: bool = False
 
 
 class Sum:
     """An Add of at least two terms, each a Fraction (at most one) or a Prod."""
 
-    __slots__ = ("cost", "negative", "terms")
+    __slots__ = ("cost", "held_negative", "negative", "terms")
 
     def __init__(self, terms: list[Fraction | Prod]) -> None:
         self.terms = terms
-        negative = 0
+        negative = held_negative = 0
         total = 0
         for t in terms:
             if isinstance(t, Fraction):
                 negative += t < 0
+                held_negative += t < 0
                 total += (t.numerator < 0) + (t.denominator != 1)
             else:
                 negative += t.coeff < 0
+                held_negative += (t.coeff < 0) != t.held
                 total += _prod_cost(t)
         self.negative = negative
+        self.held_negative = held_negative  # negative terms as written with placeholders
         self.cost = total - negative + len(terms) - 1 + (negative == len(terms))
 
 
@@ -85,7 +93,7 @@ def monomial(coeff: Fraction, factors: int, powers: int) -> Shape:
 
 
 def _scaled(x: Fraction | Prod, r: Fraction) -> Fraction | Prod:
-    return x * r if isinstance(x, Fraction) else Prod(x.coeff * r, x.nf, x.fc)
+    return x * r if isinstance(x, Fraction) else Prod(x.coeff * r, x.nf, x.fc, x.held)
 
 
 def mul(x: Shape, y: Shape) -> Shape:
@@ -103,10 +111,10 @@ def mul(x: Shape, y: Shape) -> Shape:
         if isinstance(other, Sum):  # distributed: 2 (x + y) = 2 x + 2 y
             return Sum([_scaled(t, r) for t in other.terms])
         assert isinstance(other, Prod)
-        return Prod(other.coeff * r, other.nf, other.fc)
-    cx, nx, fx = (ONE, 1, x.cost) if isinstance(x, Sum) else x  # type: ignore[misc]
-    cy, ny, fy = (ONE, 1, y.cost) if isinstance(y, Sum) else y  # type: ignore[misc]
-    return Prod(cx * cy, nx + ny, fx + fy)
+        return Prod(other.coeff * r, other.nf, other.fc, other.held)
+    cx, nx, fx, hx = (ONE, 1, x.cost, False) if isinstance(x, Sum) else x  # type: ignore[misc]
+    cy, ny, fy, hy = (ONE, 1, y.cost, False) if isinstance(y, Sum) else y  # type: ignore[misc]
+    return Prod(cx * cy, nx + ny, fx + fy, hx != hy)
 
 
 def add(*xs: Shape) -> Shape:
@@ -134,12 +142,17 @@ def add(*xs: Shape) -> Shape:
 
 
 def minus_sign_by_count(x: Sum) -> bool | None:
-    """Add.could_extract_minus_sign() where the count of negative terms decides it; None on a tie (sympy then
-    compares sort keys of the expression)."""
-    positive = len(x.terms) - x.negative
-    if positive == x.negative:
+    """Add.could_extract_minus_sign() of the sum as written with placeholders, where the count of negative
+    terms decides it; None on a tie (sympy then compares sort keys of the expression)."""
+    positive = len(x.terms) - x.held_negative
+    if positive == x.held_negative:
         return None
-    return x.negative > positive
+    return x.held_negative > positive
+
+
+def held_minus(x: Prod) -> Prod:
+    """A sine that sympy writes with a minus: the minus in the coefficient, the placeholder's sign kept."""
+    return Prod(-x.coeff, x.nf, x.fc, not x.held)
 
 
 def of(expr: sp.Expr, count: Callable[[sp.Expr], int]) -> Shape:
