@@ -608,7 +608,11 @@ def python_times(chain: ChainRoutines, nums: Numbers, folder: Path, repeats: int
             start = time.perf_counter_ns()
             many[name]()
             times["many"].append((time.perf_counter_ns() - start) / MANY_STATES)
-        out[name] = (statistics.median(times["ours"]), statistics.median(times["pin"]), statistics.median(times["many"]))
+        out[name] = (
+            statistics.median(times["ours"]),
+            statistics.median(times["pin"]),
+            statistics.median(times["many"]),
+        )
     return out
 
 
@@ -768,9 +772,9 @@ on all states.
 ### Generated Python vs Pinocchio's Python bindings
 
 µs per state: one call of ours / one call of Pinocchio's binding = ratio (above 1: ours faster); then
-`<routine>_many`, ours over {MANY_STATES} states in one call (rows of NumPy arrays, the {STATES} states repeated;
-what a trajectory or an identification needs), per state, and its ratio to Pinocchio's call. Same states, median of {repeats}
-repeats.
+`<routine>_many`, ours over {MANY_STATES} states in one call (rows of NumPy arrays, the {STATES} states
+repeated; what a trajectory or an identification needs), per state, and its ratio to Pinocchio's call.
+Same states, median of {repeats} repeats.
 
 {py_section}
 """
