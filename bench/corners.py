@@ -30,6 +30,7 @@ import json
 import os
 import platform
 import random
+import re
 import resource
 import statistics
 import subprocess
@@ -498,6 +499,7 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     parser.add_argument("--json", type=Path, default=RESULTS_JSON, help="raw results (default bench/corners.json)")
     parser.add_argument("--before-only", action="store_true", help="measure only the before tree (to save it)")
     parser.add_argument("--show", metavar="NAME", help="print the spec NAME and exit")
+    parser.add_argument("--report-only", action="store_true", help="write the reports again from --json")
     return parser.parse_args(argv)
 
 
@@ -521,6 +523,10 @@ def main(argv: list[str] | None = None) -> int:
             print(f"unknown specs: {', '.join(sorted(unknown))}", file=sys.stderr)
             return 2
         samples = [s for s in samples if s.name in args.only]
+    if args.report_only:  # the tables again from the saved run
+        data = json.loads(args.json.read_text())
+        write_reports(args, render(data, samples))
+        return 0
     start = time.time()
     load_start = " / ".join(f"{x:.2f}" for x in os.getloadavg())
     saved_before = json.loads(args.before.read_text())["before"] if args.before else {}
@@ -577,9 +583,32 @@ def main(argv: list[str] | None = None) -> int:
         **results,
     }
     args.json.write_text(json.dumps(data, indent=1) + "\n")
-    args.out.write_text(render(data, samples))
+    write_reports(args, render(data, samples))
     print(f"wrote {args.out} and {args.json}")
     return 0
+
+
+SUMMARY_BEGIN, SUMMARY_END = "<!-- corners: begin (bench/corners.py writes this section) -->", "<!-- corners: end -->"
+
+
+def write_reports(args: argparse.Namespace, report: str) -> None:
+    """The full report to --out; with the default --out also its distribution and bars into bench/RESULTS.md
+    (between markers that bench/run.py keeps)."""
+    args.out.write_text(report)
+    if args.out != RESULTS_MD:
+        return
+    head = report.split("## Distribution", 1)[0].splitlines()[2]  # the line with the date and command
+    distribution = report.split("## Distribution", 1)[1].split("## Every spec", 1)[0].strip()
+    bars = report.split("## Bars", 1)[1].strip()
+    section = (
+        f"{SUMMARY_BEGIN}\n## No slow corners (issue 14; details in bench/CORNERS.md)\n\n{head}\n\n"
+        f"{distribution}\n\n{bars}\n{SUMMARY_END}\n"
+    )
+    results = BENCH / "RESULTS.md"
+    text = results.read_text() if results.exists() else ""
+    pattern = re.compile(re.escape(SUMMARY_BEGIN) + r".*?" + re.escape(SUMMARY_END) + r"\n?", re.S)
+    text = pattern.sub(lambda _: section, text) if pattern.search(text) else text.rstrip("\n") + "\n\n" + section
+    results.write_text(text)
 
 
 if __name__ == "__main__":

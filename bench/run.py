@@ -798,11 +798,17 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def kept_codegen_section(path: Path) -> str:
-    """bench/codegen.py's section of the results file, which this script's run leaves as it is."""
+    """bench/corners.py's and bench/codegen.py's sections of the results file, which this script's run
+    leaves as they are."""
     if not path.exists():
         return ""
-    found = re.search(r"<!-- codegen: begin.*?<!-- codegen: end -->\n?", path.read_text(), re.S)
-    return "\n" + found.group(0) if found else ""
+    text = path.read_text()
+    kept = [
+        found.group(0)
+        for marker in ("corners", "codegen")
+        if (found := re.search(rf"<!-- {marker}: begin.*?<!-- {marker}: end -->\n?", text, re.S))
+    ]
+    return "".join("\n" + section for section in kept)
 
 
 def render(
