@@ -104,3 +104,15 @@ def test_one_link_chain_has_no_rate_products() -> None:
     assert document["B_products"] == []
     assert document["matrices"]["B"] == [[]]  # one row, no columns
     assert "B" not in document["published"]  # as the documents show it
+
+
+def test_values_are_the_specs_numbers_exactly() -> None:
+    """ "values": each number of the spec's values:, as JSON reads it back to the same rational."""
+    spec = parse_spec(
+        "name: valued\nlinks:\n  - {}\n  - {relation: perp}\ncog: 0\ninertia: 0\n"
+        "values: {L_1: 0.425, m_1: 3, Lcog1: 0.1, m_2: 1/3}\n",
+        "valued.yaml",
+    )
+    document = json.loads(chain_json(derive(spec)))
+    assert document["values"] == {"L_1": 0.425, "m_1": 3, "Lcog1": 0.1, "m_2": "1/3"}
+    assert json.loads(chain_json(derive(load_spec(REPO / "specs" / "twolink" / "dnepar2.yaml"))))["values"] == {}
