@@ -22,7 +22,7 @@ from chaindyn_cli.errors import ChaindynError
 
 if TYPE_CHECKING:
     from chaindyn_cli.cache import Cache
-    from chaindyn_cli.pipeline import ChainJob, ChainOutput, Progress
+    from chaindyn_cli.pipeline import ChainJob, ChainOutput, Progress, Stamps
 
 EXIT_DIFFERENCES = 1
 EXIT_BAD_INPUT = 2
@@ -144,6 +144,33 @@ def _progress(
             bar.render_progress()
 
         yield advance, above
+
+
+def _document_set(
+    chain_jobs: Sequence[ChainJob],
+    stamps: Stamps,
+    jobs: int | None,
+    store: Cache | None,
+    no_limit: bool,
+    quiet: bool,
+    show_progress: bool,
+) -> dict[str, str | bytes]:
+    """Every chain built (from the cache where it can) and the files of the whole document set, as
+    regenerate writes them and diff compares them."""
+    from chaindyn_cli import pipeline
+
+    outputs = _build(
+        chain_jobs,
+        pipeline.REGENERATE_FORMATS,
+        stamps=stamps,
+        jobs=jobs or _jobs_default(),
+        store=store,
+        limit=not no_limit,
+        quiet=quiet,
+        show_progress=show_progress,
+        label="chains",
+    )
+    return pipeline.document_set(chain_jobs, outputs, store)
 
 
 def _open_cache(no_cache: bool, cache_dir: Path | None) -> Cache | None:
@@ -337,19 +364,7 @@ def regenerate(
         lambda: writer.check_writable(out_dir),
         lambda: writer.check_paths(out_dir, planned),
     )
-    store = _open_cache(no_cache, cache_dir)
-    outputs = _build(
-        chain_jobs,
-        pipeline.REGENERATE_FORMATS,
-        stamps=stamps,
-        jobs=jobs or _jobs_default(),
-        store=store,
-        limit=not no_limit,
-        quiet=quiet,
-        show_progress=True,
-        label="chains",
-    )
-    files = pipeline.document_set(chain_jobs, outputs, store)
+    files = _document_set(chain_jobs, stamps, jobs, _open_cache(no_cache, cache_dir), no_limit, quiet, True)
     writer.check_paths(out_dir, sorted(files))  # the code files' names are known now
     with writer.locked(out_dir, waiting=_say(quiet)):
         files = pipeline.settle_stamps(files, out_dir, stamps)
@@ -418,18 +433,9 @@ def diff(
         report, differs = compare.compare_reference(specs, specs_dir, reference_dir, seed=seed)
     else:
         store = _open_cache(no_cache, cache_dir)
-        outputs = _build(
-            chain_jobs,
-            pipeline.REGENERATE_FORMATS,
-            stamps=stamps,
-            jobs=jobs or _jobs_default(),
-            store=store,
-            limit=not no_limit,
-            quiet=False,
-            show_progress=False,
-            label="chains",
+        files = pipeline.settle_stamps(
+            _document_set(chain_jobs, stamps, jobs, store, no_limit, False, False), out_dir, stamps
         )
-        files = pipeline.settle_stamps(pipeline.document_set(chain_jobs, outputs, store), out_dir, stamps)
         report, differs = compare.compare_committed(files, specs_dir, out_dir, seed=seed)
     click.echo(report, nl=not report.endswith("\n"))
     sys.exit(EXIT_DIFFERENCES if differs else 0)
