@@ -130,7 +130,7 @@ def test_trig_function_costs_are_count_ops_of_the_functions() -> None:
             continue
         arg = sum(k * a for k, a in zip(freq, angles))
         for kind, function in ((0, sp.cos), (1, sp.sin)):
-            assert compactor._trig_function_cost(kind, freq) == sp.count_ops(function(arg)), (kind, freq)
+            assert shape.cost(compactor._trig_function_shape(kind, freq)) == sp.count_ops(function(arg)), (kind, freq)
             checked += 1
     assert checked == 624
 

@@ -61,7 +61,6 @@ class Compactor:
         self._forms: dict[frozenset, Form] = {}
         self._built: dict[bool, dict[frozenset, sp.Expr]] = {False: {}, True: {}}
         self._trig_memo: dict[tuple[int, tuple[int, ...], bool], sp.Expr] = {}
-        self._trig_cost: dict[tuple[int, tuple[int, ...]], int] = {}
         self._trig_shape: dict[tuple[int, tuple[int, ...]], Shape] = {}
         self._real: dict[sp.Symbol, sp.Expr] = {}
         self._factor_memo: dict[frozenset, sp.Expr] = {}
@@ -191,26 +190,15 @@ class Compactor:
     def _trig_function_shape(self, kind: int, freq: tuple[int, ...]) -> Shape:
         """cos/sin(freq . theta) as sympy builds it: sin(x - y - z) is -1 * sin(-x + y + z), whose minus merges
         with a coefficient and is free in a sum (an atom one operation dearer overstated such terms, and the
-        search kept forms up to an operation dearer than the expressions' own counts)."""
+        search kept forms up to an operation dearer than the expressions' own counts). Its cost is count_ops
+        of the function (the tests compare)."""
         key = (kind, freq)
         found = self._trig_shape.get(key)
         if found is None:
-            cost = self._trig_function_cost(kind, freq)
             arg = sp.Add(*(k * a for k, a in zip(freq, self.angles) if k))
-            negated = kind == SIN and arg.could_extract_minus_sign()
-            found = shape.held_minus(shape.atom(cost - 1)) if negated else shape.atom(cost)
+            function = shape.atom(1 + sp.count_ops(arg))
+            found = shape.held_minus(function) if kind == SIN and arg.could_extract_minus_sign() else function
             self._trig_shape[key] = found
-        return found
-
-    def _trig_function_cost(self, kind: int, freq: tuple[int, ...]) -> int:
-        """count_ops of cos/sin(freq . theta), as sympy writes it: sin(x - y - z) is -sin(-x + y + z), a minus
-        more (the tests compare with count_ops of the function itself)."""
-        key = (kind, freq)
-        found = self._trig_cost.get(key)
-        if found is None:
-            arg = sp.Add(*(k * a for k, a in zip(freq, self.angles) if k))
-            found = 1 + sp.count_ops(arg) + int(kind == SIN and arg.could_extract_minus_sign())
-            self._trig_cost[key] = found
         return found
 
     def _separable_angles(self, tp: TrigPoly) -> list[int]:
