@@ -326,7 +326,8 @@ def _cog_items(spec: ChainSpec) -> list[str]:
             key = "at the end of the link, $L_{{{i}}}$ along $x_{{{i}}}$ (cog: 1)"
         else:
             key = (
-                f"at ${_fraction_latex(link.cog)}\\,L_{{{{{{i}}}}}}$ along $x_{{{{{{i}}}}}}$ (cog: {_number(link.cog)})"
+                f"at ${_fraction_latex(link.cog)}\\,L_{{{{{{i}}}}}}$ along $x_{{{{{{i}}}}}}$"
+                f" (cog: {notation.option_number(link.cog)})"
             )
         groups.setdefault(key, []).append(link.index)
     items = []
@@ -346,10 +347,6 @@ def _quantity_latex(quantity: Fraction | str) -> str:
 
 def _fraction_latex(value: Fraction) -> str:
     return notation.latex(sp.Rational(value.numerator, value.denominator))
-
-
-def _number(value: Fraction) -> str:
-    return str(value.numerator) if value.denominator == 1 else repr(float(value))
 
 
 def _inertia_item(inertia: int | str) -> str:
@@ -555,4 +552,4 @@ def _cog_general(cog: Fraction, vector: tuple | None) -> str:
         return r"cog: 0: the COG of link $i$ at an explicit distance $L_{cog\,i}$ from joint $i$, along $x_i$"
     if cog == 1:
         return "cog: 1: the COG at the end of the link, $L_i$ along $x_i$"
-    return f"cog: {_number(cog)}: the COG of link $i$ at ${_fraction_latex(cog)}\\,L_i$ along $x_i$"
+    return f"cog: {notation.option_number(cog)}: the COG of link $i$ at ${_fraction_latex(cog)}\\,L_i$ along $x_i$"

@@ -22,6 +22,7 @@ import re
 from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from contextvars import ContextVar
+from fractions import Fraction
 from functools import lru_cache
 
 import sympy as sp
@@ -135,6 +136,11 @@ def decimal_numbers(enabled: bool = True) -> Iterator[None]:
         yield
     finally:
         _DECIMALS.reset(token)
+
+
+def option_number(value: Fraction) -> str:
+    """A spec option's number as the headers and legends show it: 0, 1, 0.5 (the nearest double, briefly)."""
+    return str(value.numerator) if value.denominator == 1 else repr(float(value))
 
 
 def decimal(value: sp.Rational) -> str | None:

@@ -146,9 +146,7 @@ def _single_line(value: str, what: str) -> str:
 
 def _number(value: Fraction | str) -> str:
     """0, 1, 0.5: a cog fraction the way the MATLAB header shows it ('vector' as it is)."""
-    if isinstance(value, str):
-        return value
-    return str(value.numerator) if value.denominator == 1 else repr(float(value))
+    return value if isinstance(value, str) else notation.option_number(value)
 
 
 def _link_cogs(spec: ChainSpec) -> list[str] | None:
