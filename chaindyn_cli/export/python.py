@@ -17,6 +17,8 @@ microsecond of a Python call.
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 from chaindyn_cli.engine.routines import ChainRoutines, Routine
 from chaindyn_cli.export.common import Dialect, Schedule, c_number, header_lines
 
@@ -33,7 +35,7 @@ FAILURE = (
 )
 
 DIALECT = Dialect(number=c_number, element=_element, parameter=lambda k: f"p[{k}]")
-MANY_DIALECT = Dialect(number=c_number, element=_element, parameter=lambda k: f"p[{k}]", function=lambda f: f"np.{f}")
+MANY_DIALECT = replace(DIALECT, function=lambda f: f"np.{f}")  # the same, with NumPy's sin/cos/sqrt on arrays
 STATE_ARRAYS = ("q", "qd", "qdd", "tau")  # what _many takes one row per state of
 
 _HELPERS = '''
