@@ -350,26 +350,16 @@ def git_describe() -> str:
     return done.stdout.strip() or "unknown"
 
 
-def render(data: dict[str, Any], samples: list[Sample]) -> str:
+def sample_groups(data: dict[str, Any], samples: list[Sample]) -> dict[str, list[str]]:
+    """The names measured after, by group (random sample, the issue's chains, robots)."""
+    after = data["after"]
+    return {g: [s.name for s in samples if s.group == g and s.name in after] for g in ("random", "issue", "robot")}
+
+
+def distribution_table(data: dict[str, Any], groups: dict[str, list[str]]) -> list[str]:
+    """Median, 90th percentile and max, wall and CPU, per group and tree (and after over the specs before
+    read, where it could not read them all)."""
     before, after = data["before"], data["after"]
-    groups = {g: [s.name for s in samples if s.group == g and s.name in after] for g in ("random", "issue", "robot")}
-    out = [
-        "# No slow corners: derive() over every option (`python bench/corners.py`)",
-        "",
-        f"{data['when']}, {data['seconds']:.0f} s: `{data['command']}`",
-        "",
-        f"- machine: {data['machine']}; load average at start {data['load_start']}, at end {data['load_end']}"
-        " (shared: other sessions run their tests here, so CPU time is quoted next to wall time)",
-        f"- before: {data['before_label']}; after: {data['after_label']}",
-        f"- {data['repeats']} runs per spec and tree, each a fresh process (PYTHONHASHSEED=0, sympy cache cleared), "
-        "before and after interleaved; medians quoted. Peak RSS: ru_maxrss of the worker after derive (the "
-        f"interpreter with sympy and chaindyn imported: about {data.get('rss_floor', 0):.0f} MiB before derive).",
-        "- ops: `Derivation.operation_count()` (count_ops of the published matrices, grouped constants once); "
-        "same result: the digest (srepr of every matrix and constant) of after equals before's.",
-    ]
-    if data.get("robot_note"):
-        out.append(f"- {data['robot_note']}")
-    out += ["", "## Distribution", ""]
     rows = [["specs", "tree", "median wall", "p90 wall", "max wall", "slowest", "median CPU", "p90 CPU", "max CPU"]]
     for group, label in (
         ("random", f"random sample ({len(groups['random'])} specs, seed {SEED})"),
@@ -389,7 +379,30 @@ def render(data: dict[str, Any], samples: list[Sample]) -> str:
             w = distribution(results, chosen, "wall")
             c = distribution(results, chosen, "cpu")
             rows.append([label, tree, w[0], w[1], w[2], w[3], c[0], c[1], c[2]])
-    out += table(rows)
+    return table(rows)
+
+
+def render(data: dict[str, Any], samples: list[Sample]) -> str:
+    before, after = data["before"], data["after"]
+    groups = sample_groups(data, samples)
+    out = [
+        "# No slow corners: derive() over every option (`python bench/corners.py`)",
+        "",
+        f"{data['when']}, {data['seconds']:.0f} s: `{data['command']}`",
+        "",
+        f"- machine: {data['machine']}; load average at start {data['load_start']}, at end {data['load_end']}"
+        " (shared: other sessions run their tests here, so CPU time is quoted next to wall time)",
+        f"- before: {data['before_label']}; after: {data['after_label']}",
+        f"- {data['repeats']} runs per spec and tree, each a fresh process (PYTHONHASHSEED=0, sympy cache cleared), "
+        "before and after interleaved; medians quoted. Peak RSS: ru_maxrss of the worker after derive (the "
+        f"interpreter with sympy and chaindyn imported: about {data.get('rss_floor', 0):.0f} MiB before derive).",
+        "- ops: `Derivation.operation_count()` (count_ops of the published matrices, grouped constants once); "
+        "same result: the digest (srepr of every matrix and constant) of after equals before's.",
+    ]
+    if data.get("robot_note"):
+        out.append(f"- {data['robot_note']}")
+    out += ["", "## Distribution", ""]
+    out += distribution_table(data, groups)
     out += ["", "## Every spec", ""]
     rows = [
         [
@@ -525,7 +538,7 @@ def main(argv: list[str] | None = None) -> int:
         samples = [s for s in samples if s.name in args.only]
     if args.report_only:  # the tables again from the saved run
         data = json.loads(args.json.read_text())
-        write_reports(args, render(data, samples))
+        write_reports(args, data, samples)
         return 0
     start = time.time()
     load_start = " / ".join(f"{x:.2f}" for x in os.getloadavg())
@@ -583,7 +596,7 @@ def main(argv: list[str] | None = None) -> int:
         **results,
     }
     args.json.write_text(json.dumps(data, indent=1) + "\n")
-    write_reports(args, render(data, samples))
+    write_reports(args, data, samples)
     print(f"wrote {args.out} and {args.json}")
     return 0
 
@@ -591,18 +604,26 @@ def main(argv: list[str] | None = None) -> int:
 SUMMARY_BEGIN, SUMMARY_END = "<!-- corners: begin (bench/corners.py writes this section) -->", "<!-- corners: end -->"
 
 
-def write_reports(args: argparse.Namespace, report: str) -> None:
+def write_reports(args: argparse.Namespace, data: dict[str, Any], samples: list[Sample]) -> None:
     """The full report to --out; with the default --out also its distribution and bars into bench/RESULTS.md
     (between markers that bench/run.py keeps)."""
-    args.out.write_text(report)
+    args.out.write_text(render(data, samples))
     if args.out != RESULTS_MD:
         return
-    head = report.split("## Distribution", 1)[0].splitlines()[2]  # the line with the date and command
-    distribution = report.split("## Distribution", 1)[1].split("## Every spec", 1)[0].strip()
-    bars = report.split("## Bars", 1)[1].strip()
-    section = (
-        f"{SUMMARY_BEGIN}\n## No slow corners (issue 14; details in bench/CORNERS.md)\n\n{head}\n\n"
-        f"{distribution}\n\n{bars}\n{SUMMARY_END}\n"
+    groups = sample_groups(data, samples)
+    section = "\n".join(
+        [
+            SUMMARY_BEGIN,
+            "## No slow corners (issue 14; details in bench/CORNERS.md)",
+            "",
+            f"{data['when']}, {data['seconds']:.0f} s: `{data['command']}`",
+            "",
+            *distribution_table(data, groups),
+            "",
+            *bars(data, groups),
+            SUMMARY_END,
+            "",
+        ]
     )
     results = BENCH / "RESULTS.md"
     text = results.read_text() if results.exists() else ""
