@@ -48,6 +48,7 @@ if str(ROOT) not in sys.path:
 
 import numpy as np  # noqa: E402
 import sympy as sp  # noqa: E402
+from cpu import cpu_model  # noqa: E402
 
 import chaindyn_cli  # noqa: E402
 from chaindyn_cli import ChainSpec, LinkSpec, derive, load_spec  # noqa: E402
@@ -646,14 +647,7 @@ def tool_version(cmd: list[str]) -> str:
 def machine() -> str:
     import pinocchio
 
-    cpu = "unknown CPU"
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
+    cpu = cpu_model("unknown CPU")
     load = " / ".join(f"{x:.2f}" for x in os.getloadavg())
     git = tool_version(["git", "-C", str(ROOT), "rev-parse", "--short", "HEAD"])
     return (

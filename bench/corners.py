@@ -44,6 +44,8 @@ from fractions import Fraction
 from pathlib import Path
 from typing import Any
 
+from cpu import cpu_model
+
 BENCH = Path(__file__).resolve().parent
 ROOT = BENCH.parent
 RESULTS_MD = BENCH / "CORNERS.md"
@@ -331,14 +333,7 @@ def distribution(results: dict[str, dict[str, Any]], names: list[str], key: str)
 
 
 def machine() -> str:
-    cpu = "unknown"
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
+    cpu = cpu_model()
     import sympy
 
     python = f"Python {platform.python_version()}, sympy {sympy.__version__}"

@@ -38,6 +38,8 @@ from itertools import combinations
 from pathlib import Path
 from typing import Any
 
+from cpu import cpu_model
+
 BENCH = Path(__file__).resolve().parent
 ROOT = BENCH.parent
 if str(ROOT) not in sys.path:
@@ -664,14 +666,7 @@ def machine() -> dict[str, str]:
 
     import chaindyn_cli
 
-    cpu = "unknown"
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
+    cpu = cpu_model()
     try:
         commit = subprocess.run(
             ["git", "describe", "--always", "--dirty"], cwd=ROOT, capture_output=True, text=True, timeout=30
