@@ -51,7 +51,7 @@ from chaindyn_cli.engine import routines as routines_module  # noqa: E402
 from chaindyn_cli.engine.compact import Compactor  # noqa: E402
 from chaindyn_cli.export import render_code  # noqa: E402
 from chaindyn_cli.model.spec import ChainSpec  # noqa: E402
-from chaindyn_cli.publish import layout, notation, render, texwidth  # noqa: E402
+from chaindyn_cli.publish import layout, render  # noqa: E402
 
 
 class _LinearOnly(Compactor):
@@ -64,8 +64,7 @@ class _LinearOnly(Compactor):
 def clear_caches() -> None:
     sp.core.cache.clear_cache()
     regressor_module._regressor.cache_clear()
-    for cached in (notation._latex, notation._matlab, notation._printing_order, texwidth.latex_width):
-        cached.cache_clear()
+    layout.clear_memos()
     render._LAST_DOCUMENT.clear()
     gc.collect()
 
@@ -93,8 +92,7 @@ def measure(spec: ChainSpec) -> dict[str, float]:
     row["relations"], relations = timed(lambda: regressor_module.constant_relations(d))
     shown = layout.BaseShown.of(reg, relations)
     without, _ = timed(lambda: layout.sections(d))
-    notation._latex.cache_clear()
-    texwidth.latex_width.cache_clear()
+    layout.clear_memos()
     with_base, _ = timed(lambda: layout.sections(d, shown))
     row["Y_b layout"] = max(0.0, with_base - without)
     row["Y_b ops"] = ops(y_b)

@@ -12,9 +12,22 @@ from sympy.parsing.sympy_parser import convert_xor, parse_expr, standard_transfo
 
 from chaindyn_cli import ChainSpec, Derivation, load_spec
 from chaindyn_cli.engine.derivation import MATRIX_NAMES
+from chaindyn_cli.engine.regressor import regressor
 from chaindyn_cli.model import symbols
 from chaindyn_cli.model.spec import LinkSpec, Meta
-from chaindyn_cli.publish.notation import latex, latex_text, matlab, type_line, type_math, type_text
+from chaindyn_cli.publish.notation import (
+    decimal_numbers,
+    latex,
+    latex_pieces,
+    latex_text,
+    matlab,
+    sympy_term_order,
+    text,
+    type_line,
+    type_math,
+    type_text,
+)
+from chaindyn_cli.publish.texwidth import joined_width, latex_width
 
 th = symbols.theta
 L, Lc, m, a, t = symbols.length, symbols.cog_length, symbols.mass, symbols.constant, symbols.temporary
@@ -188,3 +201,72 @@ def test_published_type_lines() -> None:
 def test_latex_text() -> None:
     assert latex_text(r"$\perp_z \parallel $") == "⊥z∥"
     assert latex_text(r"plain \& text") == "plain & text"
+
+
+# -- the printers' shortcuts print what sympy's own machinery would -----------------------------------
+
+
+def _sums(exprs: list[sp.Expr]) -> list[sp.Add]:
+    found = {a for e in exprs for a in sp.preorder_traversal(e) if isinstance(a, sp.Add)}
+    return sorted(found, key=sp.default_sort_key)
+
+
+def _shown(d: Derivation) -> list[sp.Expr]:
+    """Every expression a chain's documents and JSON print: matrices, constants, Y and Y_b."""
+    reg = regressor(d)
+    exprs = [e for name in MATRIX_NAMES for e in d.matrices[name]] + [value for _, value in d.constants]
+    return exprs + list(reg.Y) + list(reg.base.Y) + list(reg.base.definitions.values())
+
+
+def test_term_order_is_sympys(spec_path: Path, derived: Callable[[ChainSpec], Derivation]) -> None:
+    """sympy_term_order is as_ordered_terms without its recomputed sort keys: the same order, every sum."""
+    sums = _sums(_shown(derived(load_spec(spec_path))))
+    assert sums
+    wrong = [str(s) for s in sums if sympy_term_order(s) != s.as_ordered_terms()]
+    assert not wrong, wrong[:3]
+
+
+@pytest.mark.parametrize(
+    "expr",
+    [
+        1 - L(1),  # sympy's special case: a number first
+        2 - 3 * L(1),
+        -L(1) + L(2) * sp.sqrt(2) + L(2),  # a number factor folded into the coefficient
+        L(1) ** 2 + L(1) + 1,
+        sp.sin(th(1)) ** 2 + sp.cos(th(1)) * L(1) - sp.Rational(1, 3) * m(2),
+    ],
+    ids=str,
+)
+def test_term_order_edge_cases(expr: sp.Add) -> None:
+    assert sympy_term_order(expr) == expr.as_ordered_terms()
+
+
+def test_printed_once_prints_as_sympy(spec_path: Path, derived: Callable[[ChainSpec], Derivation]) -> None:
+    """The memoised text printer writes sympy.sstr's characters, in both term orders."""
+    exprs = _shown(derived(load_spec(spec_path)))
+    for order in (None, "none"):
+        wrong = [str(e) for e in exprs if text(e, order=order) != sp.sstr(e, order=order)]
+        assert not wrong, (order, wrong[:3])
+
+
+def test_memo_follows_decimal_numbers() -> None:
+    """Decimal numbers are part of what is remembered: the same expression prints both ways."""
+    expr = sp.Rational(1, 4) * L(1) * m(2)
+    plain = (latex(expr), matlab(expr), latex_pieces(expr))
+    with decimal_numbers():
+        decimals = (latex(expr), matlab(expr), latex_pieces(expr))
+    assert plain == (r"\frac{L_{1}\,m_{2}}{4}", "(L_1*m_2)/4", (r"\frac{L_{1}\,m_{2}}{4}",))
+    assert decimals == (r"0.25\,L_{1}\,m_{2}", "0.25*L_1*m_2", ("0.25", r"\,", "L_{1}", r"\,", "m_{2}"))
+    assert (latex(expr), matlab(expr)) == plain[:2]
+
+
+def test_pieces_join_to_the_latex_and_measure_alike(
+    spec_path: Path, derived: Callable[[ChainSpec], Derivation]
+) -> None:
+    """latex_pieces joins to latex exactly, and the width summed over its pieces is the whole string's."""
+    for expr in _shown(derived(load_spec(spec_path))):
+        pieces = latex_pieces(expr)
+        tex = latex(expr)
+        assert "".join(pieces) == tex
+        for display in (False, True):
+            assert joined_width(pieces, display) == pytest.approx(latex_width(tex, display), rel=1e-12, abs=1e-9)

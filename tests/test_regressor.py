@@ -23,11 +23,11 @@ from chaindyn_cli.engine.regressor import (
     dependencies,
     mass_matrix_in_base,
     regressor,
-    regressor_document,
     regressor_residuals,
 )
 from chaindyn_cli.identify import numeric_regressor
 from chaindyn_cli.model import symbols
+from chaindyn_cli.publish.json_doc import regressor_document
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
 FAMILY = sorted(REPO_ROOT.glob("specs/**/*.yaml"))

@@ -514,30 +514,6 @@ def _base_parameters(reg: Regressor) -> BaseParameters:
 # ---------------------------------------------------------------------------------------------------
 
 
-def regressor_document(reg: Regressor) -> dict[str, dict[str, object]]:
-    """The JSON's "regressor" and "base" entries: names, definitions in the spec's parameters, and Y, Y_b as
-    rows of strings sympy.sympify reads (in the angles theta_i, rates thetad_i, accelerations thetadd_i,
-    gravity g_x, g_y, g_z and the kinematic parameters, listed as "kinematic"); "regrouping" gives each beta
-    in pi (a row of K)."""
-    # terms in sympy's canonical order, not sorted for print (4x faster, the same under every hash seed)
-    rows = lambda matrix: [[sp.sstr(e, order="none") for e in matrix.row(i)] for i in range(matrix.rows)]
-    base = reg.base
-    return {
-        "regressor": {
-            "kinematic": [k.name for k in reg.kinematic],
-            "parameters": [p.name for p in reg.parameters],
-            "definitions": {p.name: sp.sstr(reg.definitions[p]) for p in reg.parameters},
-            "Y": rows(reg.Y),
-        },
-        "base": {
-            "parameters": [b.name for b in base.parameters],
-            "definitions": {b.name: sp.sstr(base.definitions[b]) for b in base.parameters},
-            "regrouping": {b.name: sp.sstr(base.regrouping[b]) for b in base.parameters},
-            "Y": rows(base.Y),
-        },
-    }
-
-
 @dataclass(frozen=True)
 class ConstantRelation:
     """How a grouped constant a_k of the derivation relates to the base parameters."""
@@ -730,7 +706,6 @@ __all__ = [
     "mass_matrix_in_base",
     "rate",
     "regressor",
-    "regressor_document",
     "regressor_residuals",
     "signals",
     "standard_linkage",

@@ -16,8 +16,9 @@ from itertools import combinations
 import sympy as sp
 
 from chaindyn_cli.engine.derivation import Derivation
-from chaindyn_cli.engine.regressor import regressor, regressor_document
+from chaindyn_cli.engine.regressor import Regressor, regressor
 from chaindyn_cli.publish import render
+from chaindyn_cli.publish.notation import text
 
 GRAVITY: tuple[str, ...] = ("g_x", "g_y", "g_z")
 
@@ -25,7 +26,7 @@ GRAVITY: tuple[str, ...] = ("g_x", "g_y", "g_z")
 def _rows(matrix: sp.MatrixBase) -> list[list[str]]:
     """Nested lists of strings, one list per row (a matrix without columns gives empty rows). The terms in
     sympy's own (canonical, hash-independent) order: sorting them for print cost 4x the printing itself."""
-    return [[sp.sstr(e, order="none") for e in matrix.row(i)] for i in range(matrix.rows)]
+    return [[text(e, order="none") for e in matrix.row(i)] for i in range(matrix.rows)]
 
 
 def _number(value: Fraction) -> int | float | str:
@@ -41,6 +42,28 @@ def rate_pairs(numlinks: int) -> list[list[int]]:
     return [[j + 1, k + 1] for j, k in combinations(range(numlinks), 2)]
 
 
+def regressor_document(reg: Regressor) -> dict[str, dict[str, object]]:
+    """The JSON's "regressor" and "base" entries: names, definitions in the spec's parameters, and Y, Y_b as
+    rows of strings sympy.sympify reads (in the angles theta_i, rates thetad_i, accelerations thetadd_i,
+    gravity g_x, g_y, g_z and the kinematic parameters, listed as "kinematic"); "regrouping" gives each beta
+    in pi (a row of K)."""
+    base = reg.base
+    return {
+        "regressor": {
+            "kinematic": [k.name for k in reg.kinematic],
+            "parameters": [p.name for p in reg.parameters],
+            "definitions": {p.name: text(reg.definitions[p]) for p in reg.parameters},
+            "Y": _rows(reg.Y),
+        },
+        "base": {
+            "parameters": [b.name for b in base.parameters],
+            "definitions": {b.name: text(base.definitions[b]) for b in base.parameters},
+            "regrouping": {b.name: text(base.regrouping[b]) for b in base.parameters},
+            "Y": _rows(base.Y),
+        },
+    }
+
+
 def chain_json(derivation: Derivation) -> str:
     """The chain, its symbols and every matrix, compact and expanded, as indented JSON."""
     spec = derivation.spec
@@ -54,14 +77,14 @@ def chain_json(derivation: Derivation) -> str:
             for link in spec.links
         ],
         "options": {"cog": str(spec.cog), "inertia": spec.inertia, "gravity": spec.gravity},
-        "parameters": [sp.sstr(p) for p in derivation.parameters],
-        "angles": [sp.sstr(a) for a in derivation.angles],
+        "parameters": [text(p) for p in derivation.parameters],
+        "angles": [text(a) for a in derivation.angles],
         "rates": [f"thetad_{i}" for i in range(1, n + 1)],
         "accelerations": [f"thetadd_{i}" for i in range(1, n + 1)],
         "gravity": list(GRAVITY),
         "matrices": {name: _rows(matrix) for name, matrix in derivation.matrices.items()},
         "expanded": {name: _rows(derivation.expanded(name)) for name in derivation.matrices},
-        "constants": {sp.sstr(sym): sp.sstr(value) for sym, value in derivation.constants},
+        "constants": {text(sym): text(value) for sym, value in derivation.constants},
         "B_products": rate_pairs(n),
         "values": {name: _number(value) for name, value in spec.values},
         "published": list(render.shown_matrices(derivation)),  # as the documents: a one-link chain has no B

@@ -17,14 +17,15 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
+from functools import lru_cache
 
 import sympy as sp
 
 from chaindyn_cli.engine.derivation import Derivation
 from chaindyn_cli.engine.regressor import ConstantRelation, Regressor
 from chaindyn_cli.model import symbols
-from chaindyn_cli.publish import notation
-from chaindyn_cli.publish.texwidth import MEDIUM_SPACE_PT, latex_width
+from chaindyn_cli.publish import notation, texwidth
+from chaindyn_cli.publish.texwidth import MEDIUM_SPACE_PT, joined_width, latex_width
 
 __all__ = [
     "MAX_DISPLAY_HEIGHT_PT",
@@ -34,6 +35,7 @@ __all__ = [
     "BaseShown",
     "Block",
     "Section",
+    "clear_memos",
     "sections",
 ]
 
@@ -159,6 +161,28 @@ class _Temporaries:
 _latex = notation.latex  # memoised there: the layout loops ask for the same entries many times
 
 
+def _width(expr: sp.Expr, display: bool = False) -> float:
+    """latex_width of the expression's LaTeX, from its printed pieces (each distinct one measured once).
+
+    Rounded to a millionth of a point: entries that TeX sets equally wide (s_2 and c_3 in the same place)
+    then compare equal, whatever order the glyph widths were added in, and a tie goes to the first entry
+    (_fit_matrix), not to the last bit of a float.
+    """
+    return _width_of(expr, display, notation.decimals_on())
+
+
+@lru_cache(maxsize=1 << 16)
+def _width_of(expr: sp.Expr, display: bool, decimals: bool) -> float:
+    return round(joined_width(notation.latex_pieces(expr), display), 6)
+
+
+def clear_memos() -> None:
+    """Forget every printed string and measured width (for benchmarks that time the layout from cold)."""
+    _width_of.cache_clear()
+    notation.clear_memos()
+    texwidth.clear_memos()
+
+
 def _name_latex(name: str) -> str:
     """The LaTeX of a quantity's name: a_1 -> a_{1}, G_x -> G_{x}, M -> M."""
     head, _, tail = name.partition("_")
@@ -180,7 +204,7 @@ def _matrix_width(name: str, widths: list[list[float]], colsep: float = _MATRIX_
 
 def _column_gap(name: str, shown: list[list[sp.Expr]]) -> float | None:
     """A narrower \\arraycolsep (pt) for a matrix too wide even with temporaries (many columns), else None."""
-    widths = [[latex_width(_latex(e)) for e in row] for row in shown]
+    widths = [[_width(e) for e in row] for row in shown]
     columns = len(shown[0])
     if columns < 2 or _matrix_width(name, widths) <= WIDTH_BUDGET_PT:
         return None
@@ -211,10 +235,10 @@ def _fit_matrix(name: str, matrix: sp.ImmutableMatrix, temps: _Temporaries) -> l
     # Long entries that already have a temporary (from an earlier matrix) use it.
     for i, row in enumerate(original):
         for j, entry in enumerate(row):
-            if temps.lookup(entry) is not None and latex_width(_latex(entry)) > WIDTH_BUDGET_PT / 4:
+            if temps.lookup(entry) is not None and _width(entry) > WIDTH_BUDGET_PT / 4:
                 substitute(entry, keep_sign=positive_diagonal and i == j)
     while True:
-        widths = [[latex_width(_latex(e)) for e in row] for row in shown]
+        widths = [[_width(e) for e in row] for row in shown]
         if _matrix_width(name, widths) <= WIDTH_BUDGET_PT:
             return shown
         # The widest entry not yet replaced; ties go to the first in column-major order.
@@ -231,27 +255,31 @@ def _fit_matrix(name: str, matrix: sp.ImmutableMatrix, temps: _Temporaries) -> l
         substitute(original[i][j], keep_sign=positive_diagonal and i == j)
 
 
-def _chunks(expr: sp.Expr, avail: float) -> list[str]:
+#: A piece of a long display between which lines may break: the LaTeX strings it is made of (a sign, a
+#: term), measured one by one (texwidth.joined_width) and written joined.
+Chunk = tuple[str, ...]
+
+
+def _chunks(expr: sp.Expr, avail: float) -> list[Chunk]:
     r"""LaTeX pieces of expr between which a line may break: its top-level terms, with their signs.
 
     A term too long for a line is itself cut inside its widest bracketed sum, written with \bigl( \bigr)
     so that the two brackets may sit on different lines.
     """
-    chunks: list[str] = []
+    chunks: list[Chunk] = []
     for k, (sign, term) in enumerate(notation.ordered_terms(expr)):
-        lead = "-" if sign == "-" else ("+" if k else "")
-        tex = _latex(term)
-        if latex_width(tex, display=True) <= avail:
-            chunks.append(lead + tex)
+        lead = ("-",) if sign == "-" else (("+",) if k else ())
+        if _width(term, display=True) <= avail:
+            chunks.append((*lead, _latex(term)))
             continue
         inner = _product_chunks(term, avail)
-        chunks.extend([lead + inner[0], *inner[1:]])
+        chunks.extend([(*lead, *inner[0]), *inner[1:]])
     return chunks
 
 
 def _widest_sum(factors: Sequence[sp.Expr]) -> sp.Expr | None:
     sums = [f for f in factors if isinstance(f, sp.Add)]
-    return max(sums, key=lambda f: latex_width(_latex(f), display=True)) if sums else None
+    return max(sums, key=lambda f: _width(f, display=True)) if sums else None
 
 
 def _split_product(term: sp.Expr) -> tuple[str, sp.Expr] | None:
@@ -270,30 +298,30 @@ def _split_product(term: sp.Expr) -> tuple[str, sp.Expr] | None:
     return (head + notation.THIN if head else ""), widest
 
 
-def _product_chunks(term: sp.Expr, avail: float) -> list[str]:
+def _product_chunks(term: sp.Expr, avail: float) -> list[Chunk]:
     """A long product as pieces: coefficient and short factors, then its widest sum broken up."""
     split = _split_product(term)
     if split is None:
-        return [_latex(term)]
+        return [(_latex(term),)]
     head, widest = split
-    inner = _chunks(widest, avail - 2 * _QUAD_PT)
-    pieces = [rf"{head}\bigl({inner[0]}", *inner[1:]]
-    pieces[-1] += r"\bigr)"
-    return pieces
+    texts = ["".join(chunk) for chunk in _chunks(widest, avail - 2 * _QUAD_PT)]
+    texts[0] = rf"{head}\bigl({texts[0]}"
+    texts[-1] += r"\bigr)"
+    return [(text,) for text in texts]
 
 
-def _pack(chunks: Sequence[str], avail: float) -> list[str]:
+def _pack(chunks: Sequence[Chunk], avail: float) -> list[str]:
     """Greedy lines of chunks; continuation lines are indented by a quad."""
     lines: list[str] = []
     width = 0.0
     for chunk in chunks:
-        chunk_width = latex_width(chunk, display=True)
+        chunk_width = joined_width(chunk, display=True)
         limit = avail - (_QUAD_PT if lines else 0.0)
         if lines and width + 2 * MEDIUM_SPACE_PT + chunk_width <= limit:
-            lines[-1] += chunk
+            lines[-1] += "".join(chunk)
             width += 2 * MEDIUM_SPACE_PT + chunk_width
         else:
-            lines.append(chunk)
+            lines.append("".join(chunk))
             width = chunk_width
     return lines
 
@@ -345,16 +373,17 @@ def _scalar_blocks(symbol: sp.Symbol, expr: sp.Expr, role: str, temps: _Temporar
     text = notation.matlab(expr)
     single = _latex(expr)
     later: list[tuple[sp.Symbol, sp.Expr]] = []
-    if latex_width(single, display=True) <= avail:
+    if _width(expr, display=True) <= avail:
         tex, math = single, f"{_name_latex(name)}={single}"
     else:
         lines = _pack(_chunks(expr, avail - _QUAD_PT), avail)
         if _height(lines) > MAX_DISPLAY_HEIGHT_PT:
             known = len(temps.order)
-            chunks: list[str] = []
+            chunks: list[Chunk] = []
             for k, part in enumerate(_shorten(expr, temps)):
                 pieces = _chunks(part, avail - _QUAD_PT)
-                chunks += [("+" if k and not pieces[0].startswith("-") else "") + pieces[0], *pieces[1:]]
+                lead = ("+",) if k and not pieces[0][0].startswith("-") else ()
+                chunks += [(*lead, *pieces[0]), *pieces[1:]]
             later = temps.order[known:]
             lines = _pack(chunks, avail)
         tex, math = _aligned(name, lines) if len(lines) > 1 else (lines[0], f"{_name_latex(name)}={lines[0]}")
@@ -379,7 +408,7 @@ def _shorten(expr: sp.Expr, temps: _Temporaries) -> list[sp.Expr]:
     runs: list[list[sp.Expr]] = [[]]
     width = 0.0
     for term in terms:
-        term_width = latex_width(_latex(term), display=True)
+        term_width = _width(term, display=True)
         if runs[-1] and width + term_width > budget:
             runs.append([])
             width = 0.0

@@ -28,6 +28,7 @@ from functools import lru_cache
 import sympy as sp
 from pylatexenc import latexwalker, macrospec
 from pylatexenc.latex2text import LatexNodes2Text, SpecialsTextSpec, get_default_latex_context_db
+from sympy.core.exprtools import decompose_power
 from sympy.printing.latex import LatexPrinter
 from sympy.printing.precedence import PRECEDENCE
 from sympy.printing.str import StrPrinter
@@ -39,12 +40,16 @@ __all__ = [
     "THIN",
     "ChainLatexPrinter",
     "MatlabPrinter",
+    "clear_memos",
+    "decimals_on",
     "is_negative_term",
     "latex",
+    "latex_pieces",
     "latex_text",
     "matlab",
     "ordered_terms",
     "shorthand_indices",
+    "text",
     "tree_note",
     "type_line",
     "type_math",
@@ -96,13 +101,27 @@ def shorthand_indices(arg: sp.Basic) -> tuple[int, ...] | None:
 
 def _ordered_factors(expr: sp.Expr) -> list[sp.Expr]:
     """sympy's factor order with bracketed sums last: -s_1 (...) and c_1 (...) as published."""
-    factors = list(expr.as_ordered_factors()) if isinstance(expr, sp.Mul) else [expr]
+    if not isinstance(expr, sp.Mul):
+        factors = [expr]
+    elif expr.is_commutative and not (expr.args[0].is_Number and expr.args[0].is_extended_negative):
+        factors = sorted(expr.args, key=_sort_key)  # Mul.as_ordered_factors, with the keys remembered
+    else:
+        factors = list(expr.as_ordered_factors())
     return sorted(factors, key=lambda f: isinstance(f.as_base_exp()[0], sp.Add))
 
 
 def _constant_terms_first(terms: Sequence[sp.Expr]) -> list[sp.Expr]:
     """sympy's term order, but angle-free terms first: M_22 = a_3 + 2 L_2 a_4 c_3 as published."""
-    return sorted(terms, key=lambda term: any(_angle_index(s) is not None for s in term.free_symbols))
+    return sorted(terms, key=_has_angle)
+
+
+@lru_cache(maxsize=1 << 16)
+def _has_angle(expr: sp.Basic) -> bool:
+    """Whether a joint angle occurs in expr (free_symbols, walked afresh on every call, with the subterms'
+    answers remembered)."""
+    if isinstance(expr, sp.Symbol):
+        return _angle_index(expr) is not None
+    return any(_has_angle(arg) for arg in expr.args)
 
 
 @lru_cache(maxsize=1 << 16)
@@ -112,7 +131,72 @@ def _printing_order(expr: sp.Add) -> tuple[sp.Expr, ...]:
     sympy's ordering (`as_ordered_terms`) is the costliest step of printing a long expression, and the
     same sums are printed as LaTeX, as MATLAB text and split into lines, so each is ordered once.
     """
-    return tuple(_constant_terms_first(expr.as_ordered_terms()))
+    return tuple(_constant_terms_first(sympy_term_order(expr)))
+
+
+_NUMBERS = (sp.Number, sp.NumberSymbol)
+
+
+def _not_number(term: sp.Basic) -> bool:
+    return not isinstance(term, _NUMBERS)
+
+
+@lru_cache(maxsize=1 << 16)
+def _sort_key(expr: sp.Basic) -> tuple:
+    """sympy's sort key (`Basic.sort_key`), remembered past sympy's own cache of 1000 entries: ordering the
+    factors and terms of a big chain's expressions asks for the same keys many thousand times."""
+    return expr.sort_key()
+
+
+def sympy_term_order(expr: sp.Add) -> list[sp.Expr]:
+    """`expr.as_ordered_terms()`, the same order, at a fraction of its cost on long sums.
+
+    sympy (core/expr.py, `as_ordered_terms` with `as_terms`) sorts the terms by their exponent vectors
+    over the generators (powers' bases, in `default_sort_key` order), descending, then by the numeric
+    coefficient; most of its time goes into sort keys of the same few generators, recomputed for every
+    sum. This is that algorithm with the generators' keys remembered; sums outside it (non-commutative
+    factors, the special two-term case sympy treats first) are left to sympy. tests/test_notation.py
+    compares the two on every sum of the committed chains.
+    """
+    args = expr.args
+    if not expr.is_commutative:
+        return list(expr.as_ordered_terms())
+    if len(args) == 2:  # sympy's special case: 1 - x stays in that order
+        first, second = sorted(args, key=_not_number)
+        if isinstance(first, _NUMBERS) and isinstance(second, sp.Mul):
+            factors = sorted(second.args, key=_not_number)
+            if len(factors) == 2 and isinstance(factors[0], sp.Number) and first.is_positive and factors[0].is_negative:
+                return [first, second]
+    rows: list[tuple[sp.Expr, complex, dict[sp.Basic, sp.Expr]]] = []
+    generators: set[sp.Basic] = set()
+    for term in args:
+        coeff, rest = term.as_coeff_Mul()
+        # complex() of a sympy number evaluates it with mpmath; a rational's is the correctly rounded quotient
+        value = complex(int(coeff.p) / int(coeff.q)) if isinstance(coeff, sp.Rational) else complex(coeff)
+        powers: dict[sp.Basic, sp.Expr] = {}
+        if rest is not sp.S.One:
+            for factor in sp.Mul.make_args(rest):
+                if factor.is_number:
+                    try:
+                        value *= complex(factor)
+                    except (TypeError, ValueError):
+                        pass
+                    else:
+                        continue
+                base, exp = decompose_power(factor)
+                powers[base] = exp
+                generators.add(base)
+        rows.append((term, value, powers))
+    index = {g: i for i, g in enumerate(sorted(generators, key=_sort_key))}
+
+    def key(row: tuple[sp.Expr, complex, dict[sp.Basic, sp.Expr]]) -> tuple:
+        _, value, powers = row
+        monomial = [0] * len(index)
+        for base, exp in powers.items():
+            monomial[index[base]] = -exp
+        return tuple(monomial), (), ((bool(value.imag), value.imag), (value.real, value.imag))
+
+    return [term for term, _, _ in sorted(rows, key=key)]
 
 
 def is_negative_term(expr: sp.Basic) -> bool:
@@ -161,13 +245,47 @@ def decimal(value: sp.Rational) -> str | None:
     return f"{'-' if value < 0 else ''}{whole}.{str(fraction).rjust(digits, '0')}"
 
 
-class ChainLatexPrinter(LatexPrinter):
+class MemoPrinter:
+    """A printer mixin that prints each subexpression once.
+
+    The same products (L_1 m_2 s_2, ...) recur across the thousands of terms of a big chain's matrices and
+    its regressor, and sympy's printers walk each afresh (precedence, ordering, parenthesizing). The text
+    of a subexpression does not depend on where it sits, only on the printer's settings and on whether
+    decimal numbers are on, which are part of the key; calls with printer keywords (LaTeX's ``exp=``, an
+    explicit ``order=``) and Floats (whose text depends on the nesting depth) are not memoised.
+    """
+
+    MEMO_LIMIT = 1 << 18  # entries; past it the memo starts again (a regenerate prints many chains)
+
+    def __init__(self, settings: dict | None = None) -> None:
+        super().__init__(settings)  # type: ignore[call-arg]
+        self._memo: dict[tuple[sp.Basic, bool], str] = {}
+
+    def forget(self) -> None:
+        self._memo.clear()
+        if hasattr(self, "_pieces"):
+            self._pieces.clear()
+
+    def _print(self, expr: object, **kwargs: object) -> str:
+        if kwargs or not isinstance(expr, sp.Basic) or isinstance(expr, sp.Float):
+            return super()._print(expr, **kwargs)  # type: ignore[misc]
+        key = (expr, _DECIMALS.get())
+        text = self._memo.get(key)
+        if text is None:
+            if len(self._memo) >= self.MEMO_LIMIT:
+                self._memo.clear()
+            text = self._memo[key] = super()._print(expr)  # type: ignore[misc]
+        return text
+
+
+class ChainLatexPrinter(MemoPrinter, LatexPrinter):
     """LaTeX in the published notation (see module docstring)."""
 
     printmethod = "_chaindyn_latex"
 
     def __init__(self, settings: dict | None = None) -> None:
         super().__init__({"mul_symbol": r"\,", **(settings or {})})
+        self._pieces: dict[tuple[sp.Basic, bool], tuple[str, ...]] = {}
 
     # -- atoms ---------------------------------------------------------------------------------
     def _print_Symbol(self, expr: sp.Symbol, style: str = "plain") -> str:
@@ -220,21 +338,67 @@ class ChainLatexPrinter(LatexPrinter):
         """Factors joined by \\, ; a rational coefficient p/q becomes \\frac{p ...}{q ...}."""
         if is_negative_term(expr):
             return "-" + self._print(-expr)
-        coeff, rest = expr.as_coeff_Mul()
-        factors = _ordered_factors(rest)
-        as_decimal = decimal(coeff)
-        numer: list[str] = [as_decimal] if as_decimal else ([] if coeff.p == 1 else [str(coeff.p)])
-        denom: list[str] = [] if coeff.q == 1 or as_decimal else [str(coeff.q)]
-        for factor in factors:
-            base, exp = factor.as_base_exp()
-            if exp.is_Number and exp.is_negative:
-                denom.append(self._factor(base**-exp))
-            elif factor != 1:
-                numer.append(self._factor(factor))
-        num_tex = THIN.join(numer) or "1"
+        numer, denom = self._mul_parts(expr)
+        num_tex = THIN.join(self._factor(f) if isinstance(f, sp.Basic) else f for f in numer) or "1"
         if not denom:
             return num_tex
-        return rf"\frac{{{num_tex}}}{{{THIN.join(denom)}}}"
+        den_tex = THIN.join(self._factor(f) if isinstance(f, sp.Basic) else f for f in denom)
+        return rf"\frac{{{num_tex}}}{{{den_tex}}}"
+
+    def _mul_parts(self, expr: sp.Mul) -> tuple[list[sp.Expr | str], list[sp.Expr | str]]:
+        """The numerator's and the denominator's factors of a positive product, the coefficient's digits
+        as text."""
+        coeff, rest = expr.as_coeff_Mul()
+        as_decimal = decimal(coeff)
+        numer: list[sp.Expr | str] = [as_decimal] if as_decimal else ([] if coeff.p == 1 else [str(coeff.p)])
+        denom: list[sp.Expr | str] = [] if coeff.q == 1 or as_decimal else [str(coeff.q)]
+        for factor in _ordered_factors(rest):
+            base, exp = factor.as_base_exp()
+            if exp.is_Number and exp.is_negative:
+                denom.append(base**-exp)
+            elif factor is not sp.S.One:
+                numer.append(factor)
+        return numer, denom
+
+    def pieces(self, expr: sp.Expr) -> tuple[str, ...]:
+        """The LaTeX of expr as whole pieces that join to it: signs, products' factors and their
+        separators, a bracketed sum's brackets and terms. What texwidth.joined_width measures one by one,
+        so that each recurring factor (s_2, L_{1}, ...) is read once, not once per term it is in."""
+        key = (expr, _DECIMALS.get())
+        found = self._pieces.get(key)
+        if found is None:
+            if len(self._pieces) >= self.MEMO_LIMIT:
+                self._pieces.clear()
+            found = self._pieces[key] = self._split(expr)
+        return found
+
+    def _split(self, expr: sp.Expr) -> tuple[str, ...]:
+        if isinstance(expr, sp.Add):
+            out: list[str] = []
+            for i, term in enumerate(self._as_ordered_terms(expr)):
+                if i and is_negative_term(term):
+                    out.append("-")
+                    term = -term
+                elif i:
+                    out.append("+")
+                out += self.pieces(term)
+            return tuple(out)
+        if isinstance(expr, sp.Mul):
+            if is_negative_term(expr):
+                return ("-", *self.pieces(-expr))
+            numer, denom = self._mul_parts(expr)
+            if denom or not numer:
+                return (self._print(expr),)
+            out = []
+            for k, factor in enumerate(numer):
+                if k:
+                    out.append(THIN)
+                if isinstance(factor, sp.Add):
+                    out += [r"\left(", *self.pieces(factor), r"\right)"]
+                else:
+                    out.append(self._print(factor) if isinstance(factor, sp.Basic) else factor)
+            return tuple(out)
+        return (self._print(expr),)
 
     def _print_Rational(self, expr: sp.Rational) -> str:
         return decimal(expr) or super()._print_Rational(expr)
@@ -260,7 +424,7 @@ def _exponent(exp: str) -> str:
     return exp if len(exp) == 1 else f"{{{exp}}}"
 
 
-class MatlabPrinter(StrPrinter):
+class MatlabPrinter(MemoPrinter, StrPrinter):
     """MATLAB text of the published ``% `` lines: ``^`` powers and ``(p*...)/q`` rational coefficients."""
 
     printmethod = "_chaindyn_matlab"
@@ -323,29 +487,48 @@ class MatlabPrinter(StrPrinter):
         return decimal(expr) or (str(expr.p) if expr.q == 1 else f"{expr.p}/{expr.q}")
 
 
+class TextPrinter(MemoPrinter, StrPrinter):
+    """sympy's own text (`sympy.sstr`), memoised: what the JSON holds, read back by `sympy.sympify`."""
+
+
 _LATEX = ChainLatexPrinter()
 _MATLAB = MatlabPrinter({"order": None})
+_TEXT = TextPrinter()
+_TEXT_AS_STORED = TextPrinter({"order": "none"})
+
+
+def text(expr: sp.Basic, order: str | None = None) -> str:
+    """`sympy.sstr(expr)`, the same characters; with order="none" the terms of sums in sympy's canonical
+    order rather than sorted for print (4x cheaper, the same under every hash seed)."""
+    return (_TEXT_AS_STORED if order == "none" else _TEXT).doprint(expr)
 
 
 def latex(expr: sp.Basic) -> str:
     """LaTeX of an expression in the published notation."""
-    return _latex(sp.sympify(expr))
+    return _LATEX.doprint(sp.sympify(expr))
+
+
+def latex_pieces(expr: sp.Basic) -> tuple[str, ...]:
+    """latex(expr) as whole pieces that join to it (ChainLatexPrinter.pieces)."""
+    return _LATEX.pieces(sp.sympify(expr))
+
+
+def decimals_on() -> bool:
+    """Whether numbers print as decimals here (decimal_numbers): part of any memo of printed output."""
+    return _DECIMALS.get()
 
 
 def matlab(expr: sp.Basic) -> str:
     """MATLAB text of an expression; parses back to the same expression."""
-    return _matlab(sp.sympify(expr))
+    return _MATLAB.doprint(sp.sympify(expr))
 
 
-# Memoised: a document prints each entry several times (display, text expression, MATLAB code, widths).
-@lru_cache(maxsize=1 << 14)
-def _latex(expr: sp.Basic) -> str:
-    return _LATEX.doprint(expr)
-
-
-@lru_cache(maxsize=1 << 14)
-def _matlab(expr: sp.Basic) -> str:
-    return _MATLAB.doprint(expr)
+def clear_memos() -> None:
+    """Forget every printed string and term order (for benchmarks that time printing from cold)."""
+    for printer in (_LATEX, _MATLAB, _TEXT, _TEXT_AS_STORED):
+        printer.forget()
+    for cached in (_printing_order, _sort_key, _has_angle):
+        cached.cache_clear()
 
 
 def ordered_terms(expr: sp.Expr) -> list[tuple[str, sp.Expr]]:

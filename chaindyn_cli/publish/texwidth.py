@@ -17,7 +17,16 @@ from functools import lru_cache
 from pylatexenc import latexwalker
 from pylatexenc.latexwalker import LatexCharsNode, LatexGroupNode, LatexMacroNode, LatexNode
 
-__all__ = ["MEDIUM_SPACE_PT", "Node", "latex_width", "parse", "parse_fast", "parse_pylatexenc"]
+__all__ = [
+    "MEDIUM_SPACE_PT",
+    "Node",
+    "clear_memos",
+    "joined_width",
+    "latex_width",
+    "parse",
+    "parse_fast",
+    "parse_pylatexenc",
+]
 
 # Glyph widths in pt of cmmi10 letters and cmr10 digits/punctuation (text size) and of their 7 pt
 # versions (script size), as measured by TeX.
@@ -288,6 +297,50 @@ class _Measure:
 
 
 @lru_cache(maxsize=1 << 16)
+def _tree(tex: str) -> list[Node]:
+    """parse, remembered: a term is measured in text and display style and after different items."""
+    return parse(tex)
+
+
 def latex_width(tex: str, display: bool = False) -> float:
     """Estimated width in pt of math LaTeX at 10 pt: text style (a matrix cell) or display style."""
-    return _Measure().nodes(parse(tex), 0, display)
+    return _piece(tex, display, "open")[0]
+
+
+#: After an opening item or a binary operator TeX spaces the next atom alike (spacing() and chars() treat
+#: both the same), so a piece measured after either has one width.
+_SAME_START = {"bin": "open"}
+
+
+@lru_cache(maxsize=1 << 17)
+def _piece(tex: str, display: bool, start: str) -> tuple[float, str | None]:
+    """(width, atom class at its end) of a piece measured after an item of class `start`; the class is None
+    when the piece leaves a script or a delimiter pending (what follows cannot be measured on its own)."""
+    measure = _Measure()
+    measure.prev = start
+    width = measure.nodes(_tree(tex), 0, display)
+    return width, None if measure.script_next or measure.delimiter_next else measure.prev
+
+
+def clear_memos() -> None:
+    """Forget every measured string (for benchmarks that time the layout from cold)."""
+    for cached in (_tree, _piece):
+        cached.cache_clear()
+
+
+def joined_width(pieces: Sequence[str], display: bool = False) -> float:
+    """latex_width of the pieces' concatenation, from each piece's own width (each measured once).
+
+    The layout asks for the widths of long sums, of their terms and of lines made of terms: summing
+    the terms' widths (with the spacing each gets after the piece before it) reads every term once
+    instead of once per string it appears in. Pieces must each be whole groups (as printed terms and
+    signs are); the result equals latex_width of the joined string up to the order of the additions.
+    """
+    total, state = 0.0, "open"
+    for k, tex in enumerate(pieces):
+        width, end = _piece(tex, display, _SAME_START.get(state, state))
+        if end is None and k < len(pieces) - 1:
+            return latex_width("".join(pieces), display)
+        total += width
+        state = end or state
+    return total
