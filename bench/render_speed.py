@@ -2,7 +2,10 @@
 
 The bar (issue 14): rendering every format (tex, org, md with its SVG drawing, json) costs at most half the
 derivation. Each run is a fresh worker process (this script with --worker) that clears sympy's cache,
-derives the chain and then renders it, so both numbers come from one process in the state the CLI is in.
+derives the chain, computes its regressor (the pipeline's "regressor" stage: Y and Y_b compacted, the
+engine's symbolic work the documents show since issue 11) and then renders it, so every number comes from
+one process in the state the CLI is in. The table gives the ratio both ways: to derive + regressor (all the
+engine's work) and to derive alone.
 
     python bench/render_speed.py                      # the default chains, 3 runs each, a Markdown table
     python bench/render_speed.py --repeats 5 --out bench/RENDER.md
@@ -50,6 +53,7 @@ def worker(key: str) -> dict[str, float]:
 
     from chaindyn_cli import pipeline
     from chaindyn_cli.engine.derivation import derive
+    from chaindyn_cli.engine.regressor import derive_identification
     from chaindyn_cli.model.spec import parse_spec
 
     spec = parse_spec(spec_text(key), f"{key}.yaml")
@@ -57,11 +61,14 @@ def worker(key: str) -> dict[str, float]:
     start = time.perf_counter()
     derivation = derive(spec)
     derived = time.perf_counter()
+    derive_identification(derivation)  # the pipeline's "regressor" stage: Y and Y_b compact
+    identified = time.perf_counter()
     files = pipeline.render_chain_files(derivation, FORMATS)
     rendered = time.perf_counter()
     return {
         "derive": derived - start,
-        "render": rendered - derived,
+        "regressor": identified - derived,
+        "render": rendered - identified,
         "operations": derivation.operation_count(),
         "files": len(files),
     }
@@ -85,17 +92,20 @@ def main() -> None:
         print(json.dumps(worker(args.worker)))
         return
     rows = [
-        "| chain | what | operations | derive (s) | render all formats (s) | render / derive |",
-        "|---|---|---:|---:|---:|---:|",
+        "| chain | what | operations | derive (s) | regressor (s) | render all formats (s) "
+        "| render / (derive + regressor) | render / derive |",
+        "|---|---|---:|---:|---:|---:|---:|---:|",
     ]
     for key in args.only or list(CASES):
         runs = [run(key) for _ in range(args.repeats)]
-        derive_s = statistics.median(r["derive"] for r in runs)
-        render_s = statistics.median(r["render"] for r in runs)
-        ratio = statistics.median(r["render"] / r["derive"] for r in runs)
+        derive_s, regressor_s, render_s = (
+            statistics.median(r[k] for r in runs) for k in ("derive", "regressor", "render")
+        )
+        ratio = statistics.median(r["render"] / (r["derive"] + r["regressor"]) for r in runs)
+        plain = statistics.median(r["render"] / r["derive"] for r in runs)
         rows.append(
-            f"| {key} | {CASES[key][3]} | {int(runs[0]['operations'])} | {derive_s:.2f} | {render_s:.2f} | "
-            f"{100 * ratio:.0f} % |"
+            f"| {key} | {CASES[key][3]} | {int(runs[0]['operations'])} | {derive_s:.2f} | {regressor_s:.2f} | "
+            f"{render_s:.2f} | {100 * ratio:.0f} % | {100 * plain:.0f} % |"
         )
         print(rows[-1], file=sys.stderr)
     table = "\n".join(rows) + "\n"

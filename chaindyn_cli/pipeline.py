@@ -51,7 +51,14 @@ PACKAGE_DIR = Path(__file__).resolve().parent
 #: Libraries whose version changes what the renderers print.
 OUTPUT_LIBRARIES: tuple[str, ...] = ("sympy", "jinja2", "pylatexenc")
 #: Share of a chain's time each stage takes (measured on a 5-link chain with inertia, every format), for the bar.
-STAGE_SHARES: dict[str, float] = {"M": 0.03, "compaction": 0.44, "C and B": 0.18, "rendering": 0.3, "code": 0.05}
+STAGE_SHARES: dict[str, float] = {
+    "M": 0.03,
+    "compaction": 0.44,
+    "C and B": 0.18,
+    "regressor": 0.1,
+    "rendering": 0.2,
+    "code": 0.05,
+}
 
 _NUMBER_WORDS = {1: "one", 2: "two", 3: "three", 4: "four", 5: "five", 6: "six", 7: "seven", 8: "eight"}
 
@@ -203,6 +210,12 @@ def build_chain(
     documents = [f for f in formats if f not in CODE_FORMATS]
     code = [f for f in formats if f in CODE_FORMATS]
     derivation = derive(spec, progress) if needs_closed_form(spec, formats) else None
+    if derivation is not None and documents:
+        from chaindyn_cli.engine.regressor import derive_identification
+
+        if progress:
+            progress("regressor")
+        derive_identification(derivation)
     if progress:
         progress("rendering")
     files = render_chain_files(derivation, documents, stamp) if derivation is not None else {}

@@ -528,6 +528,32 @@ class ConstantRelation:
         return bool(self.equals)
 
 
+@dataclass(frozen=True)
+class Identification:
+    """What a derived chain's documents, JSON and code show of its identification: the regressor with Y and
+    Y_b compact, and how the grouped constants a_k relate to the base parameters."""
+
+    regressor: Regressor
+    relations: tuple[ConstantRelation, ...]
+
+
+_LAST_IDENTIFICATION: list[tuple[Derivation, Identification]] = []
+
+
+def derive_identification(derivation: Derivation) -> Identification:
+    """The regressor's part of a derivation, computed in full (Y compacted column by column, Y_b among them,
+    the constants' relations): the symbolic work that follows derive(), done once, so that rendering only
+    prints and lays out. The pipeline runs it as a stage of its own ("regressor"); the last one is kept."""
+    if _LAST_IDENTIFICATION and _LAST_IDENTIFICATION[0][0] is derivation:
+        return _LAST_IDENTIFICATION[0][1]
+    reg = regressor(derivation)
+    reg.Y  # noqa: B018 - every column compact, once (the JSON's Y; Y_b's columns are among them)
+    reg.base.Y  # noqa: B018
+    found = Identification(reg, constant_relations(derivation))
+    _LAST_IDENTIFICATION[:] = [(derivation, found)]
+    return found
+
+
 def constant_relations(derivation: Derivation) -> tuple[ConstantRelation, ...]:
     """For every a_k: the base parameters it equals (a rational multiple of the definition), and its
     expression as a combination of base parameters with coefficients in the kinematic symbols (betas taken
@@ -695,12 +721,14 @@ __all__ = [
     "SEPARATION_BUDGET",
     "BaseParameters",
     "ConstantRelation",
+    "Identification",
     "Regressor",
     "Signal",
     "acceleration",
     "base_residuals",
     "constant_relations",
     "dependencies",
+    "derive_identification",
     "gravity",
     "kinematic_symbols",
     "mass_matrix_in_base",

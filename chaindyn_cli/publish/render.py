@@ -24,7 +24,7 @@ import jinja2
 
 import chaindyn_cli
 from chaindyn_cli.engine.derivation import Derivation
-from chaindyn_cli.engine.regressor import constant_relations, regressor
+from chaindyn_cli.engine.regressor import derive_identification
 from chaindyn_cli.errors import ChaindynError
 from chaindyn_cli.model import dates
 from chaindyn_cli.model.spec import ChainSpec
@@ -309,7 +309,8 @@ def _document(derivation: Derivation) -> _Document:
     if _LAST_DOCUMENT and _LAST_DOCUMENT[0][0] is derivation:
         return _LAST_DOCUMENT[0][1]
     spec = derivation.spec
-    base = layout.BaseShown.of(regressor(derivation), constant_relations(derivation))
+    identification = derive_identification(derivation)
+    base = layout.BaseShown.of(identification.regressor, identification.relations)
     with notation.decimal_numbers(bool(spec.values)):
         laid_out = tuple(layout.sections(derivation, base))
     scene = drawing.scene(spec)
