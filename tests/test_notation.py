@@ -15,6 +15,7 @@ from chaindyn_cli.engine.derivation import MATRIX_NAMES
 from chaindyn_cli.engine.regressor import regressor
 from chaindyn_cli.model import symbols
 from chaindyn_cli.model.spec import LinkSpec, Meta
+from chaindyn_cli.publish import notation
 from chaindyn_cli.publish.notation import (
     decimal_numbers,
     latex,
@@ -270,3 +271,11 @@ def test_pieces_join_to_the_latex_and_measure_alike(
         assert "".join(pieces) == tex
         for display in (False, True):
             assert joined_width(pieces, display) == pytest.approx(latex_width(tex, display), rel=1e-12, abs=1e-9)
+
+
+def test_sort_keys_are_sympys(spec_path: Path, derived: Callable[[ChainSpec], Derivation]) -> None:
+    """The remembered sort keys equal sympy's own, for every subexpression a chain prints."""
+    exprs = _shown(derived(load_spec(spec_path)))
+    subexpressions = sorted({s for e in exprs for s in sp.preorder_traversal(e)}, key=sp.default_sort_key)
+    wrong = [str(s) for s in subexpressions if notation._sort_key(s) != s.sort_key()]
+    assert not wrong, wrong[:3]

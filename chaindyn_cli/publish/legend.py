@@ -225,9 +225,7 @@ def document_symbols(
 ) -> list[sp.Symbol]:
     """Every symbol a chain's document shows: angles, parameters, constants, temporaries, gravity, and those
     of the other expressions it shows (`shown`: the base parameters and Y_b)."""
-    found: set[sp.Symbol] = set()
-    for expr in _atoms(derivation, shown):
-        found |= expr.free_symbols
+    found, _ = _symbols_and_trig(_atoms(derivation, shown))
     found |= set(derivation.angles)
     found |= {sym for sym, _ in derivation.constants}
     found |= set(temporaries)
@@ -247,17 +245,35 @@ def _shorthands(
     """The sine/cosine shorthands a document uses (letter, angle indices), and one angle it writes out."""
     found: set[tuple[str, tuple[int, ...]]] = set()
     written_out: list[sp.Expr] = []
-    for expr in _atoms(derivation, shown):
-        for atom in expr.atoms(sp.sin, sp.cos):
-            indices = notation.shorthand_indices(atom.args[0])
-            if indices is None:
-                written_out.append(atom)
-            else:
-                found.add(("s" if isinstance(atom, sp.sin) else "c", indices))
+    for atom in _symbols_and_trig(_atoms(derivation, shown))[1]:
+        indices = notation.shorthand_indices(atom.args[0])
+        if indices is None:
+            written_out.append(atom)
+        else:
+            found.add(("s" if isinstance(atom, sp.sin) else "c", indices))
     ordered = sorted(found, key=lambda item: (len(item[1]), item[1], item[0]))
-    distinct = set(written_out)  # the same atom turns up in many entries: print each once
-    example = min(distinct, key=lambda e: (len(str(e)), str(e))) if distinct else None
+    example = min(written_out, key=lambda e: (len(notation.text(e)), notation.text(e))) if written_out else None
     return ordered, example
+
+
+def _symbols_and_trig(exprs: Iterable[sp.Expr]) -> tuple[set[sp.Symbol], set[sp.Expr]]:
+    """The symbols and the sines and cosines in the expressions: one walk, each shared subexpression once
+    (the entries of a big chain share most of theirs; free_symbols and atoms walk every one afresh)."""
+    seen: set[sp.Basic] = set()
+    found: set[sp.Symbol] = set()
+    trig: set[sp.Expr] = set()
+    stack: list[sp.Basic] = list(exprs)
+    while stack:
+        expr = stack.pop()
+        if expr in seen:
+            continue
+        seen.add(expr)
+        if isinstance(expr, sp.Symbol):
+            found.add(expr)
+        elif isinstance(expr, (sp.sin, sp.cos)):
+            trig.add(expr)
+        stack.extend(expr.args)
+    return found, trig
 
 
 def _symbol_items(derivation: Derivation, temporaries: Sequence[sp.Symbol], shown: Sequence[sp.Expr] = ()) -> list[str]:

@@ -101,12 +101,7 @@ def shorthand_indices(arg: sp.Basic) -> tuple[int, ...] | None:
 
 def _ordered_factors(expr: sp.Expr) -> list[sp.Expr]:
     """sympy's factor order with bracketed sums last: -s_1 (...) and c_1 (...) as published."""
-    if not isinstance(expr, sp.Mul):
-        factors = [expr]
-    elif expr.is_commutative and not (expr.args[0].is_Number and expr.args[0].is_extended_negative):
-        factors = sorted(expr.args, key=_sort_key)  # Mul.as_ordered_factors, with the keys remembered
-    else:
-        factors = list(expr.as_ordered_factors())
+    factors = _sorted_factors(expr) if isinstance(expr, sp.Mul) else [expr]
     return sorted(factors, key=lambda f: isinstance(f.as_base_exp()[0], sp.Add))
 
 
@@ -141,11 +136,41 @@ def _not_number(term: sp.Basic) -> bool:
     return not isinstance(term, _NUMBERS)
 
 
-@lru_cache(maxsize=1 << 16)
+@lru_cache(maxsize=1 << 17)
 def _sort_key(expr: sp.Basic) -> tuple:
-    """sympy's sort key (`Basic.sort_key`), remembered past sympy's own cache of 1000 entries: ordering the
-    factors and terms of a big chain's expressions asks for the same keys many thousand times."""
-    return expr.sort_key()
+    """sympy's sort key (`Expr.sort_key`, core/expr.py), built from the remembered keys of the parts.
+
+    Ordering the factors and terms of a big chain's expressions asks for the keys of the same subexpressions
+    many thousand times; sympy keeps 1000 of them and orders every sum inside a key afresh. This is its
+    construction (coefficient, base and exponent, the class, the keys of the ordered arguments) with
+    sympy_term_order and the factor order below, and sympy's own method for atoms and anything unusual.
+    tests/test_notation.py compares the two on every subexpression of the committed chains.
+    """
+    if not isinstance(expr, sp.Expr) or expr.is_Atom:
+        return expr.sort_key()
+    coeff, rest = expr.as_coeff_Mul()
+    exp: sp.Expr = sp.S.One
+    if rest.is_Pow:
+        rest, exp = rest.as_base_exp()
+        if rest is sp.S.Exp1:
+            return expr.sort_key()
+    if rest.is_Atom or not rest.is_commutative:
+        return expr.sort_key()
+    if isinstance(rest, sp.Add):
+        args: Sequence[sp.Basic] = sympy_term_order(rest)
+    elif isinstance(rest, sp.Mul):
+        args = _sorted_factors(rest)
+    else:
+        args = rest.args
+    keys = tuple(_sort_key(arg) for arg in args)
+    return rest.class_key(), (len(keys), keys), _sort_key(exp), coeff
+
+
+def _sorted_factors(expr: sp.Mul) -> list[sp.Expr]:
+    """`Mul.as_ordered_factors` with remembered keys (sympy's own where a negative number leads)."""
+    if expr.is_commutative and not (expr.args[0].is_Number and expr.args[0].is_extended_negative):
+        return sorted(expr.args, key=_sort_key)
+    return list(expr.as_ordered_factors())
 
 
 def sympy_term_order(expr: sp.Add) -> list[sp.Expr]:
