@@ -270,7 +270,7 @@ def _chunks(expr: sp.Expr, avail: float) -> list[Chunk]:
     for k, (sign, term) in enumerate(notation.ordered_terms(expr)):
         lead = ("-",) if sign == "-" else (("+",) if k else ())
         if _width(term, display=True) <= avail:
-            chunks.append((*lead, _latex(term)))
+            chunks.append((*lead, *notation.latex_pieces(term)))
             continue
         inner = _product_chunks(term, avail)
         chunks.extend([(*lead, *inner[0]), *inner[1:]])
@@ -304,10 +304,10 @@ def _product_chunks(term: sp.Expr, avail: float) -> list[Chunk]:
     if split is None:
         return [(_latex(term),)]
     head, widest = split
-    texts = ["".join(chunk) for chunk in _chunks(widest, avail - 2 * _QUAD_PT)]
-    texts[0] = rf"{head}\bigl({texts[0]}"
-    texts[-1] += r"\bigr)"
-    return [(text,) for text in texts]
+    chunks = _chunks(widest, avail - 2 * _QUAD_PT)
+    chunks[0] = (rf"{head}\bigl(", *chunks[0])
+    chunks[-1] = (*chunks[-1], r"\bigr)")
+    return chunks
 
 
 def _pack(chunks: Sequence[Chunk], avail: float) -> list[str]:

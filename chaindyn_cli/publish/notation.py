@@ -30,7 +30,7 @@ from pylatexenc import latexwalker, macrospec
 from pylatexenc.latex2text import LatexNodes2Text, SpecialsTextSpec, get_default_latex_context_db
 from sympy.core.exprtools import decompose_power
 from sympy.printing.latex import LatexPrinter
-from sympy.printing.precedence import PRECEDENCE
+from sympy.printing.precedence import PRECEDENCE, precedence
 from sympy.printing.str import StrPrinter
 
 from chaindyn_cli.model.spec import ChainSpec
@@ -229,6 +229,8 @@ def is_negative_term(expr: sp.Basic) -> bool:
     if isinstance(expr, sp.Add):
         return False
     coeff = expr.as_coeff_Mul()[0]
+    if isinstance(coeff, sp.Rational):  # its sign without the assumption system (which deduces every fact)
+        return coeff.p < 0
     return bool(coeff.is_Number and coeff.is_negative)
 
 
@@ -301,6 +303,37 @@ class MemoPrinter:
                 self._memo.clear()
             text = self._memo[key] = super()._print(expr)  # type: ignore[misc]
         return text
+
+
+@lru_cache(maxsize=1 << 17)
+def _precedence(expr: sp.Basic) -> int:
+    """sympy's precedence, remembered: for a product it negates the product to see whether a minus sign
+    comes out (Mul.could_extract_minus_sign), for every term of every sum the text printers print."""
+    return precedence(expr)
+
+
+class StrMemoPrinter(MemoPrinter):
+    """For printers built on sympy's StrPrinter: its parenthesize and _print_Add, the same text, with the
+    precedence of each subexpression remembered."""
+
+    def parenthesize(self, item: sp.Basic, level: int, strict: bool = False) -> str:
+        prec = _precedence(item) if isinstance(item, sp.Basic) else precedence(item)
+        if prec < level or (not strict and prec <= level):
+            return f"({self._print(item)})"
+        return self._print(item)
+
+    def _print_Add(self, expr: sp.Add, order: str | None = None) -> str:
+        prec = _precedence(expr)
+        parts: list[str] = []
+        for term in self._as_ordered_terms(expr, order=order):  # type: ignore[attr-defined]
+            t = self._print(term)
+            if t.startswith("-") and not term.is_Add:
+                sign, t = "-", t[1:]
+            else:
+                sign = "+"
+            parts += [sign, f"({t})" if _precedence(term) < prec or term.is_Add else t]
+        sign = parts.pop(0)
+        return ("" if sign == "+" else sign) + " ".join(parts)
 
 
 class ChainLatexPrinter(MemoPrinter, LatexPrinter):
@@ -423,6 +456,9 @@ class ChainLatexPrinter(MemoPrinter, LatexPrinter):
                 else:
                     out.append(self._print(factor) if isinstance(factor, sp.Basic) else factor)
             return tuple(out)
+        if isinstance(expr, (sp.sin, sp.cos)) and shorthand_indices(expr.args[0]) is None:
+            macro = r"\sin" if isinstance(expr, sp.sin) else r"\cos"  # written out, as _print_trig does
+            return (macro, r"\left(", *self.pieces(expr.args[0]), r"\right)")
         return (self._print(expr),)
 
     def _print_Rational(self, expr: sp.Rational) -> str:
@@ -449,7 +485,7 @@ def _exponent(exp: str) -> str:
     return exp if len(exp) == 1 else f"{{{exp}}}"
 
 
-class MatlabPrinter(MemoPrinter, StrPrinter):
+class MatlabPrinter(StrMemoPrinter, StrPrinter):
     """MATLAB text of the published ``% `` lines: ``^`` powers and ``(p*...)/q`` rational coefficients."""
 
     printmethod = "_chaindyn_matlab"
@@ -512,7 +548,7 @@ class MatlabPrinter(MemoPrinter, StrPrinter):
         return decimal(expr) or (str(expr.p) if expr.q == 1 else f"{expr.p}/{expr.q}")
 
 
-class TextPrinter(MemoPrinter, StrPrinter):
+class TextPrinter(StrMemoPrinter, StrPrinter):
     """sympy's own text (`sympy.sstr`), memoised: what the JSON holds, read back by `sympy.sympify`."""
 
 
@@ -552,7 +588,7 @@ def clear_memos() -> None:
     """Forget every printed string and term order (for benchmarks that time printing from cold)."""
     for printer in (_LATEX, _MATLAB, _TEXT, _TEXT_AS_STORED):
         printer.forget()
-    for cached in (_printing_order, _sort_key, _has_angle):
+    for cached in (_printing_order, _sort_key, _has_angle, _precedence):
         cached.cache_clear()
 
 
