@@ -9,6 +9,7 @@ from pathlib import Path
 import pytest
 import sympy as sp
 from sympy.parsing.sympy_parser import convert_xor, parse_expr, standard_transformations
+from sympy.printing.precedence import precedence
 
 from chaindyn_cli import ChainSpec, Derivation, load_spec
 from chaindyn_cli.engine.derivation import MATRIX_NAMES
@@ -215,7 +216,8 @@ def _sums(exprs: list[sp.Expr]) -> list[sp.Add]:
 def _shown(d: Derivation) -> list[sp.Expr]:
     """Every expression a chain's documents and JSON print: matrices, constants, Y and Y_b."""
     reg = regressor(d)
-    exprs = [e for name in MATRIX_NAMES for e in d.matrices[name]] + [value for _, value in d.constants]
+    exprs = [e for name in MATRIX_NAMES for e in (*d.matrices[name], *d.expanded(name))]
+    exprs += [value for _, value in d.constants]
     return exprs + list(reg.Y) + list(reg.base.Y) + list(reg.base.definitions.values())
 
 
@@ -279,3 +281,31 @@ def test_sort_keys_are_sympys(spec_path: Path, derived: Callable[[ChainSpec], De
     subexpressions = sorted({s for e in exprs for s in sp.preorder_traversal(e)}, key=sp.default_sort_key)
     wrong = [str(s) for s in subexpressions if notation._sort_key(s) != s.sort_key()]
     assert not wrong, wrong[:3]
+
+
+def test_precedence_is_sympys(spec_path: Path, derived: Callable[[ChainSpec], Derivation]) -> None:
+    """The text printers' remembered precedence equals sympy's for every subexpression a chain prints."""
+    exprs = _shown(derived(load_spec(spec_path)))
+    subexpressions = sorted({s for e in exprs for s in sp.preorder_traversal(e)}, key=sp.default_sort_key)
+    subexpressions += [-s for s in subexpressions if isinstance(s, sp.Mul)] + [sp.zoo * L(1), -2 * L(1) * m(2)]
+    wrong = [str(s) for s in subexpressions if notation._precedence(s) != precedence(s)]
+    assert not wrong, wrong[:3]
+
+
+@pytest.mark.parametrize(
+    "expr",
+    [
+        -L(1) * m(2) / 2,
+        sp.Rational(3, 4) * L(1) * (L(2) + m(3)),
+        -(L(2) + m(3)) * sp.sin(th(1)),
+        L(1) / (2 * m(2)),  # a negative power: StrPrinter's own path
+        2 * sp.sqrt(2) * L(1),
+        sp.Mul(1, L(1), evaluate=False),  # unevaluated
+        -(sp.cos(th(1) - th(2)) ** 2) * L(1) ** 3,
+        sp.Float(0.5) * L(1),
+    ],
+    ids=str,
+)
+def test_text_products_as_sympy(expr: sp.Expr) -> None:
+    for order in (None, "none"):
+        assert text(expr, order=order) == sp.sstr(expr, order=order)

@@ -137,8 +137,9 @@ class _Temporaries:
         """t_k or -t_k standing for expr, if there is one."""
         if expr in self.by_expr:
             return self.by_expr[expr]
-        if -expr in self.by_expr:
-            return -self.by_expr[-expr]
+        negated = _negated(expr)
+        if negated in self.by_expr:
+            return -self.by_expr[negated]
         return None
 
     def name(self, expr: sp.Expr, keep_sign: bool = False) -> sp.Expr:
@@ -148,10 +149,10 @@ class _Temporaries:
         for expr itself rather than showing -t_k.
         """
         found = self.lookup(expr)
-        if found is not None and not (keep_sign and found.could_extract_minus_sign()):
+        if found is not None and not (keep_sign and _minus_outside(found)):
             return found
-        negative = not keep_sign and bool(expr.could_extract_minus_sign())
-        key = -expr if negative else expr
+        negative = not keep_sign and _minus_outside(expr)
+        key = _negated(expr) if negative else expr
         symbol = symbols.temporary(len(self.order) + 1)
         self.by_expr[key] = symbol
         self.order.append((symbol, key))
@@ -159,6 +160,19 @@ class _Temporaries:
 
 
 _latex = notation.latex  # memoised there: the layout loops ask for the same entries many times
+
+
+@lru_cache(maxsize=1 << 14)
+def _negated(expr: sp.Expr) -> sp.Expr:
+    """-expr, built once: negating a long sum rebuilds every term, and the layout asks for it in every
+    lookup of a temporary and every comparison of a matrix entry with one."""
+    return -expr
+
+
+@lru_cache(maxsize=1 << 14)
+def _minus_outside(expr: sp.Expr) -> bool:
+    """sympy's could_extract_minus_sign (for a sum it negates the sum), once per expression."""
+    return bool(expr.could_extract_minus_sign())
 
 
 def _width(expr: sp.Expr, display: bool = False) -> float:
@@ -178,7 +192,8 @@ def _width_of(expr: sp.Expr, display: bool, decimals: bool) -> float:
 
 def clear_memos() -> None:
     """Forget every printed string and measured width (for benchmarks that time the layout from cold)."""
-    _width_of.cache_clear()
+    for cached in (_width_of, _negated, _minus_outside):
+        cached.cache_clear()
     notation.clear_memos()
     texwidth.clear_memos()
 
@@ -223,13 +238,14 @@ def _fit_matrix(name: str, matrix: sp.ImmutableMatrix, temps: _Temporaries) -> l
     def substitute(expr: sp.Expr, keep_sign: bool = False) -> None:
         """Show expr (and -expr) as its temporary wherever it appears in the matrix."""
         symbol = temps.name(expr, keep_sign)
+        negated = _negated(expr)
         for i, row in enumerate(original):
             for j, entry in enumerate(row):
-                if positive_diagonal and i == j and entry == -expr and not keep_sign:
+                if positive_diagonal and i == j and entry == negated and not keep_sign:
                     continue  # it gets a temporary of its own, shown without a minus
                 if entry == expr:
                     shown[i][j] = symbol
-                elif entry == -expr:
+                elif entry == negated:
                     shown[i][j] = -symbol
 
     # Long entries that already have a temporary (from an earlier matrix) use it.

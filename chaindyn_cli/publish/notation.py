@@ -29,6 +29,7 @@ import sympy as sp
 from pylatexenc import latexwalker, macrospec
 from pylatexenc.latex2text import LatexNodes2Text, SpecialsTextSpec, get_default_latex_context_db
 from sympy.core.exprtools import decompose_power
+from sympy.core.mul import _keep_coeff
 from sympy.printing.latex import LatexPrinter
 from sympy.printing.precedence import PRECEDENCE, precedence
 from sympy.printing.str import StrPrinter
@@ -307,9 +308,17 @@ class MemoPrinter:
 
 @lru_cache(maxsize=1 << 17)
 def _precedence(expr: sp.Basic) -> int:
-    """sympy's precedence, remembered: for a product it negates the product to see whether a minus sign
-    comes out (Mul.could_extract_minus_sign), for every term of every sum the text printers print."""
-    return precedence(expr)
+    """sympy's precedence (printing/precedence.py), remembered, and for a product without building its
+    negation: precedence_Mul asks Mul.could_extract_minus_sign, which compares the product with its
+    negation (equal only with a zoo factor, left to sympy) and then reads the sign of the leading number."""
+    if not isinstance(expr, sp.Mul) or sp.S.ComplexInfinity in expr.args:
+        return precedence(expr)
+    mul = PRECEDENCE["Mul"]
+    if any(isinstance(arg, sp.Function) and getattr(arg, "precedence", mul) < mul for arg in expr.args):
+        return mul
+    first = expr.args[0]
+    negative = first.p < 0 if isinstance(first, sp.Rational) else first.is_Number and first.is_extended_negative
+    return PRECEDENCE["Add"] if negative else mul
 
 
 class StrMemoPrinter(MemoPrinter):
@@ -550,6 +559,38 @@ class MatlabPrinter(StrMemoPrinter, StrPrinter):
 
 class TextPrinter(StrMemoPrinter, StrPrinter):
     """sympy's own text (`sympy.sstr`), memoised: what the JSON holds, read back by `sympy.sympify`."""
+
+    def _print_Mul(self, expr: sp.Mul) -> str:
+        """StrPrinter's product text for the products chains have (a rational coefficient, factors without
+        negative powers), without its detour through a negated copy; anything else goes to StrPrinter."""
+        args = expr.args
+        unevaluated = args[0] is sp.S.One or any(
+            isinstance(a, sp.Number) or (a.is_Pow and all(ai.is_Integer for ai in a.args)) for a in args[1:]
+        )
+        coeff, rest = expr.as_coeff_Mul()
+        if unevaluated or not expr.is_commutative or not isinstance(coeff, sp.Rational):
+            return super()._print_Mul(expr)
+        positive = _keep_coeff(-coeff, rest) if coeff.p < 0 else expr
+        if self.order in ("old", "none"):
+            factors: Sequence[sp.Expr] = sp.Mul.make_args(positive)
+        else:
+            factors = _sorted_factors(positive) if isinstance(positive, sp.Mul) else [positive]
+        numerator: list[sp.Expr] = []
+        denominator: list[sp.Expr] = []
+        for factor in factors:
+            if factor.is_Pow and factor.exp.as_coeff_Mul()[0] < 0:
+                return super()._print_Mul(expr)
+            if isinstance(factor, sp.Rational):
+                numerator += [sp.Integer(factor.p)] if factor.p != 1 else []
+                denominator += [sp.Integer(factor.q)] if factor.q != 1 else []
+            else:
+                numerator.append(factor)
+        prec = _precedence(expr)
+        text = ("-" if coeff.p < 0 else "") + "*".join(self.parenthesize(f, prec) for f in numerator or [sp.S.One])
+        if not denominator:
+            return text
+        below = [self.parenthesize(f, prec) for f in denominator]
+        return text + "/" + (below[0] if len(below) == 1 else "(" + "*".join(below) + ")")
 
 
 _LATEX = ChainLatexPrinter()
