@@ -16,7 +16,7 @@ from chaindyn_cli.engine.derivation import MATRIX_NAMES
 from chaindyn_cli.engine.regressor import regressor
 from chaindyn_cli.model import symbols
 from chaindyn_cli.model.spec import LinkSpec, Meta
-from chaindyn_cli.publish import notation
+from chaindyn_cli.publish import layout, notation
 from chaindyn_cli.publish.notation import (
     decimal_numbers,
     latex,
@@ -309,3 +309,16 @@ def test_precedence_is_sympys(spec_path: Path, derived: Callable[[ChainSpec], De
 def test_text_products_as_sympy(expr: sp.Expr) -> None:
     for order in (None, "none"):
         assert text(expr, order=order) == sp.sstr(expr, order=order)
+
+
+def test_minus_outside_is_sympys(spec_path: Path, derived: Callable[[ChainSpec], Derivation]) -> None:
+    """The layout's remembered could_extract_minus_sign equals sympy's, for every sum and product a chain
+    prints and their negations."""
+    exprs = _shown(derived(load_spec(spec_path)))
+    parts = sorted(
+        {s for e in exprs for s in sp.preorder_traversal(e) if isinstance(s, (sp.Add, sp.Mul))},
+        key=sp.default_sort_key,
+    )
+    parts += [-p for p in parts] + [sp.zoo * L(1), L(1) - L(2), L(2) - L(1)]
+    wrong = [str(p) for p in parts if layout._minus_outside(p) != p.could_extract_minus_sign()]
+    assert not wrong, wrong[:3]

@@ -169,9 +169,23 @@ def _negated(expr: sp.Expr) -> sp.Expr:
     return -expr
 
 
-@lru_cache(maxsize=1 << 14)
+@lru_cache(maxsize=1 << 16)
 def _minus_outside(expr: sp.Expr) -> bool:
-    """sympy's could_extract_minus_sign (for a sum it negates the sum), once per expression."""
+    """sympy's could_extract_minus_sign, once per expression and built from its terms' answers.
+
+    For a sum sympy (core/add.py) counts the terms that could give up a minus, each by negating the term,
+    and breaks a tie by comparing the sort keys of the sum and its negation; a product gives one up when
+    its leading number is negative (sympy also compares it with its negation, equal only with a zoo
+    factor, which is left to sympy).
+    """
+    if isinstance(expr, sp.Add):
+        negative = sum(1 for term in expr.args if _minus_outside(term))
+        positive = len(expr.args) - negative
+        if positive != negative:
+            return negative > positive
+        return bool(notation.sort_key(expr) < notation.sort_key(_negated(expr)))
+    if isinstance(expr, sp.Mul) and sp.S.ComplexInfinity not in expr.args:
+        return notation.is_negative_term(expr)
     return bool(expr.could_extract_minus_sign())
 
 

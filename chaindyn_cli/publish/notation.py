@@ -50,6 +50,7 @@ __all__ = [
     "matlab",
     "ordered_terms",
     "shorthand_indices",
+    "sort_key",
     "text",
     "tree_note",
     "type_line",
@@ -165,6 +166,11 @@ def _sort_key(expr: sp.Basic) -> tuple:
         args = rest.args
     keys = tuple(_sort_key(arg) for arg in args)
     return rest.class_key(), (len(keys), keys), _sort_key(exp), coeff
+
+
+def sort_key(expr: sp.Basic) -> tuple:
+    """`expr.sort_key()`, from remembered parts (see _sort_key)."""
+    return _sort_key(expr)
 
 
 def _sorted_factors(expr: sp.Mul) -> list[sp.Expr]:
@@ -572,7 +578,7 @@ class TextPrinter(StrMemoPrinter, StrPrinter):
             return super()._print_Mul(expr)
         positive = _keep_coeff(-coeff, rest) if coeff.p < 0 else expr
         if self.order in ("old", "none"):
-            factors: Sequence[sp.Expr] = sp.Mul.make_args(positive)
+            factors: Sequence[sp.Expr] = positive.args if isinstance(positive, sp.Mul) else (positive,)
         else:
             factors = _sorted_factors(positive) if isinstance(positive, sp.Mul) else [positive]
         numerator: list[sp.Expr] = []
