@@ -129,7 +129,7 @@ def _progress(
         def advance(index: int, stage: str) -> None:
             # a stage that begins completes the ones before it
             done = 1.0 if stage == "done" else sum(shares[s] for s in order[: order.index(stage)])
-            step = round((done - reached[index]) * weights[index])
+            step = round(done * weights[index]) - round(reached[index] * weights[index])  # no rounding drift
             reached[index] = done
             item = f"{jobs[index].spec.name}: {stage}"
             if step > 0:

@@ -185,7 +185,8 @@ def test_progress_on_a_terminal_moves_through_the_stages(tmp_path: Path) -> None
     os.close(main)
     assert process.wait(30) == 0
     text = shown.decode("utf-8", "replace")
-    for stage in ("dnepar2: M", "dnepar2: compaction", "dnepar2: C and B", "dnepar2: rendering", "100%"):
+    stages = ("dnepar2: M", "dnepar2: compaction", "dnepar2: C and B", "dnepar2: regressor", "dnepar2: rendering")
+    for stage in (*stages, "100%"):
         assert stage in text, text
 
 
