@@ -5,7 +5,9 @@ derivation. Each run is a fresh worker process (this script with --worker) that 
 derives the chain, computes its regressor (the pipeline's "regressor" stage: Y and Y_b compacted, the
 engine's symbolic work the documents show since issue 11) and then renders it, so every number comes from
 one process in the state the CLI is in. The table gives the ratio both ways: to derive + regressor (all the
-engine's work) and to derive alone.
+engine's work) and to derive alone. The modules of both stages are imported before the clock starts (an
+import is not a derivation or a rendering; where bytecode is not cached, PYTHONDONTWRITEBYTECODE, it is
+most of a small chain's rendering).
 
     python bench/render_speed.py                      # the default chains, 3 runs each, a Markdown table
     python bench/render_speed.py --repeats 5 --out bench/RENDER.md
@@ -55,6 +57,7 @@ def worker(key: str) -> dict[str, float]:
     from chaindyn_cli.engine.derivation import derive
     from chaindyn_cli.engine.regressor import derive_identification
     from chaindyn_cli.model.spec import parse_spec
+    from chaindyn_cli.publish import json_doc, render  # noqa: F401 - imported before the clock, as the engine is
 
     spec = parse_spec(spec_text(key), f"{key}.yaml")
     sympy.core.cache.clear_cache()
