@@ -199,29 +199,11 @@ def sympy_term_order(expr: sp.Add) -> list[sp.Expr]:
             factors = sorted(second.args, key=_not_number)
             if len(factors) == 2 and isinstance(factors[0], sp.Number) and first.is_positive and factors[0].is_negative:
                 return [first, second]
-    rows: list[tuple[sp.Expr, complex, dict[sp.Basic, sp.Expr]]] = []
-    generators: set[sp.Basic] = set()
-    for term in args:
-        coeff, rest = term.as_coeff_Mul()
-        # complex() of a sympy number evaluates it with mpmath; a rational's is the correctly rounded quotient
-        value = complex(int(coeff.p) / int(coeff.q)) if isinstance(coeff, sp.Rational) else complex(coeff)
-        powers: dict[sp.Basic, sp.Expr] = {}
-        if rest is not sp.S.One:
-            for factor in sp.Mul.make_args(rest):
-                if factor.is_number:
-                    try:
-                        value *= complex(factor)
-                    except (TypeError, ValueError):
-                        pass
-                    else:
-                        continue
-                base, exp = decompose_power(factor)
-                powers[base] = exp
-                generators.add(base)
-        rows.append((term, value, powers))
+    rows = [(term, *_term_powers(term)) for term in args]
+    generators = {base for _, _, powers in rows for base in powers}
     index = {g: i for i, g in enumerate(sorted(generators, key=_sort_key))}
 
-    def key(row: tuple[sp.Expr, complex, dict[sp.Basic, sp.Expr]]) -> tuple:
+    def key(row: tuple[sp.Expr, complex, dict[sp.Basic, int]]) -> tuple:
         _, value, powers = row
         monomial = [0] * len(index)
         for base, exp in powers.items():
@@ -229,6 +211,35 @@ def sympy_term_order(expr: sp.Add) -> list[sp.Expr]:
         return tuple(monomial), (), ((bool(value.imag), value.imag), (value.real, value.imag))
 
     return [term for term, _, _ in sorted(rows, key=key)]
+
+
+def _term_powers(term: sp.Expr) -> tuple[complex, dict[sp.Basic, int]]:
+    """A term as sympy's as_terms reads it: its numeric value and the exponent of each generator."""
+    coeff, rest = term.as_coeff_Mul()
+    # complex() of a sympy number evaluates it with mpmath; a rational's is the correctly rounded quotient
+    value = complex(int(coeff.p) / int(coeff.q)) if isinstance(coeff, sp.Rational) else complex(coeff)
+    powers: dict[sp.Basic, int] = {}
+    if rest is sp.S.One:
+        return value, powers
+    for factor in rest.args if isinstance(rest, sp.Mul) else (rest,):
+        if isinstance(factor, sp.Symbol):
+            powers[factor] = 1
+            continue
+        if factor.is_number:
+            try:
+                value *= complex(factor)
+            except (TypeError, ValueError):
+                pass
+            else:
+                continue
+        if isinstance(factor, sp.Pow) and factor.exp.is_Integer and not factor.base.is_Rational:
+            powers[factor.base] = int(factor.exp)  # decompose_power's answer for an integer power
+        elif isinstance(factor, sp.Pow):
+            base, exp = decompose_power(factor)
+            powers[base] = exp
+        else:
+            powers[factor] = 1
+    return value, powers
 
 
 def is_negative_term(expr: sp.Basic) -> bool:
