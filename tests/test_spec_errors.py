@@ -376,6 +376,11 @@ CASES: list[tuple[str, str, str]] = [
         "SPEC:2:10: gravity: must be one of g_x, g_y, g_z, all, got 'gy' (did you mean 'g_y'?)",
     ),
     (
+        "gravity-axis-alone",
+        "name: x\ngravity: z\nlinks: [{}, {relation: par}]\n",
+        "SPEC:2:10: gravity: must be one of g_x, g_y, g_z, all, got 'z' (did you mean 'g_z'?)",
+    ),
+    (
         "gravity-wrong-case",
         "name: x\ngravity: ALL\nlinks: [{}, {relation: par}]\n",
         "SPEC:2:10: gravity: must be one of g_x, g_y, g_z, all, got 'ALL' (did you mean 'all'?)",

@@ -238,7 +238,12 @@ def _is(node: Node, kind: str) -> bool:
 def _suggest(word: str, choices: Iterable[str]) -> str:
     """A did-you-mean suffix, empty when nothing is close."""
     options = list(choices)
-    close = [c for c in options if c.lower() == word.lower()] or difflib.get_close_matches(word, options, n=1)
+    lowered = word.lower()
+    close = (
+        [c for c in options if c.lower() == lowered]
+        or [c for c in options if c.lower().endswith("_" + lowered)]  # the axis alone: z for g_z
+        or difflib.get_close_matches(word, options, n=1)
+    )
     return f" (did you mean {close[0]!r}?)" if close else ""
 
 
