@@ -279,7 +279,7 @@ def test_sort_keys_are_sympys(spec_path: Path, derived: Callable[[ChainSpec], De
     """The remembered sort keys equal sympy's own, for every subexpression a chain prints."""
     exprs = _shown(derived(load_spec(spec_path)))
     subexpressions = sorted({s for e in exprs for s in sp.preorder_traversal(e)}, key=sp.default_sort_key)
-    wrong = [str(s) for s in subexpressions if notation._sort_key(s) != s.sort_key()]
+    wrong = [str(s) for s in subexpressions if notation.sort_key(s) != s.sort_key()]
     assert not wrong, wrong[:3]
 
 

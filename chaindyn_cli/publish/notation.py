@@ -139,7 +139,7 @@ def _not_number(term: sp.Basic) -> bool:
 
 
 @lru_cache(maxsize=1 << 17)
-def _sort_key(expr: sp.Basic) -> tuple:
+def sort_key(expr: sp.Basic) -> tuple:
     """sympy's sort key (`Expr.sort_key`, core/expr.py), built from the remembered keys of the parts.
 
     Ordering the factors and terms of a big chain's expressions asks for the keys of the same subexpressions
@@ -164,19 +164,14 @@ def _sort_key(expr: sp.Basic) -> tuple:
         args = _sorted_factors(rest)
     else:
         args = rest.args
-    keys = tuple(_sort_key(arg) for arg in args)
-    return rest.class_key(), (len(keys), keys), _sort_key(exp), coeff
-
-
-def sort_key(expr: sp.Basic) -> tuple:
-    """`expr.sort_key()`, from remembered parts (see _sort_key)."""
-    return _sort_key(expr)
+    keys = tuple(sort_key(arg) for arg in args)
+    return rest.class_key(), (len(keys), keys), sort_key(exp), coeff
 
 
 def _sorted_factors(expr: sp.Mul) -> list[sp.Expr]:
     """`Mul.as_ordered_factors` with remembered keys (sympy's own where a negative number leads)."""
     if expr.is_commutative and not (expr.args[0].is_Number and expr.args[0].is_extended_negative):
-        return sorted(expr.args, key=_sort_key)
+        return sorted(expr.args, key=sort_key)
     return list(expr.as_ordered_factors())
 
 
@@ -201,7 +196,7 @@ def sympy_term_order(expr: sp.Add) -> list[sp.Expr]:
                 return [first, second]
     rows = [(term, *_term_powers(term)) for term in args]
     generators = {base for _, _, powers in rows for base in powers}
-    index = {g: i for i, g in enumerate(sorted(generators, key=_sort_key))}
+    index = {g: i for i, g in enumerate(sorted(generators, key=sort_key))}
 
     def key(row: tuple[sp.Expr, complex, dict[sp.Basic, int]]) -> tuple:
         _, value, powers = row
@@ -308,8 +303,6 @@ class MemoPrinter:
 
     def forget(self) -> None:
         self._memo.clear()
-        if hasattr(self, "_pieces"):
-            self._pieces.clear()
 
     def _print(self, expr: object, **kwargs: object) -> str:
         if kwargs or not isinstance(expr, sp.Basic) or isinstance(expr, sp.Float):
@@ -370,6 +363,10 @@ class ChainLatexPrinter(MemoPrinter, LatexPrinter):
     def __init__(self, settings: dict | None = None) -> None:
         super().__init__({"mul_symbol": r"\,", **(settings or {})})
         self._pieces: dict[tuple[sp.Basic, bool], tuple[str, ...]] = {}
+
+    def forget(self) -> None:
+        super().forget()
+        self._pieces.clear()
 
     # -- atoms ---------------------------------------------------------------------------------
     def _print_Symbol(self, expr: sp.Symbol, style: str = "plain") -> str:
@@ -646,7 +643,7 @@ def clear_memos() -> None:
     """Forget every printed string and term order (for benchmarks that time printing from cold)."""
     for printer in (_LATEX, _MATLAB, _TEXT, _TEXT_AS_STORED):
         printer.forget()
-    for cached in (_printing_order, _sort_key, _has_angle, _precedence):
+    for cached in (_printing_order, sort_key, _has_angle, _precedence):
         cached.cache_clear()
 
 
