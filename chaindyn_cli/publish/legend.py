@@ -225,8 +225,14 @@ def document_symbols(
 ) -> list[sp.Symbol]:
     """Every symbol a chain's document shows: angles, parameters, constants, temporaries, gravity, and those
     of the other expressions it shows (`shown`: the base parameters and Y_b)."""
-    found, _ = _symbols_and_trig(_atoms(derivation, shown))
-    found |= set(derivation.angles)
+    return _document_symbols(derivation, _symbols_and_trig(_atoms(derivation, shown))[0], temporaries)
+
+
+def _document_symbols(
+    derivation: Derivation, in_expressions: set[sp.Symbol], temporaries: Iterable[sp.Symbol]
+) -> list[sp.Symbol]:
+    """document_symbols, given the symbols found in the document's expressions."""
+    found = in_expressions | set(derivation.angles)
     found |= {sym for sym, _ in derivation.constants}
     found |= set(temporaries)
     found |= {symbols.by_name(f"g_{w}") for w in derivation.spec.gravity_axes}
@@ -239,13 +245,12 @@ def _symbol_order(symbol: sp.Symbol) -> tuple[int, tuple[int, ...], str]:
     return KINDS.index(kind), numbers, symbol.name
 
 
-def _shorthands(
-    derivation: Derivation, shown: Sequence[sp.Expr] = ()
-) -> tuple[list[tuple[str, tuple[int, ...]]], sp.Expr | None]:
-    """The sine/cosine shorthands a document uses (letter, angle indices), and one angle it writes out."""
+def _shorthands(trig: Iterable[sp.Expr]) -> tuple[list[tuple[str, tuple[int, ...]]], sp.Expr | None]:
+    """The sine/cosine shorthands a document uses (letter, angle indices), and one angle it writes out, from
+    the sines and cosines it shows."""
     found: set[tuple[str, tuple[int, ...]]] = set()
     written_out: list[sp.Expr] = []
-    for atom in _symbols_and_trig(_atoms(derivation, shown))[1]:
+    for atom in trig:
         indices = notation.shorthand_indices(atom.args[0])
         if indices is None:
             written_out.append(atom)
@@ -277,8 +282,9 @@ def _symbols_and_trig(exprs: Iterable[sp.Expr]) -> tuple[set[sp.Symbol], set[sp.
 
 
 def _symbol_items(derivation: Derivation, temporaries: Sequence[sp.Symbol], shown: Sequence[sp.Expr] = ()) -> list[str]:
+    in_expressions, trig = _symbols_and_trig(_atoms(derivation, shown))  # one walk for both
     by_kind: dict[str, list[sp.Symbol]] = {}
-    for symbol in document_symbols(derivation, temporaries, shown):
+    for symbol in _document_symbols(derivation, in_expressions, temporaries):
         by_kind.setdefault(symbol_kind(symbol).key, []).append(symbol)
     items = []
     for kind in KINDS:
@@ -289,7 +295,7 @@ def _symbol_items(derivation: Derivation, temporaries: Sequence[sp.Symbol], show
         generic = "" if kind.key in ("parameter", "gravity") else f" (${kind.generic}$)"
         items.append(f"{names}{generic}: {kind.meaning}")
         if kind.key == "angle":
-            items.append(_trig_item(derivation, shown))
+            items.append(_trig_item(trig))
     return [item for item in items if item]
 
 
@@ -300,8 +306,8 @@ def _member_list(latex: Sequence[str]) -> str:
     return ", ".join(f"${tex}$" for tex in latex)
 
 
-def _trig_item(derivation: Derivation, shown: Sequence[sp.Expr] = ()) -> str:
-    used, example = _shorthands(derivation, shown)
+def _trig_item(trig: Iterable[sp.Expr]) -> str:
+    used, example = _shorthands(trig)
     if not used and example is None:
         return ""
     printer = notation.ChainLatexPrinter()
