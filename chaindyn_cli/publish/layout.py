@@ -557,17 +557,6 @@ class BaseShown:
         return shown
 
 
-def _sum_latex(terms: Sequence[sp.Expr]) -> str:
-    """LaTeX of a sum whose terms are printed in the order given (sympy would reorder them)."""
-    out = ""
-    for k, term in enumerate(terms):
-        if notation.is_negative_term(term):
-            out += "-" + _latex(-term)
-        else:
-            out += ("+" if k else "") + _latex(term)
-    return out
-
-
 def _math_list(items: Sequence[str]) -> str:
     """'$a$', '$a$ and $b$', '$a$, $b$ and $c$'."""
     math = [f"${item}$" for item in items]
@@ -595,7 +584,7 @@ def _base_items(base: BaseShown) -> list[str]:
             plain.append(_latex(beta))
             continue
         terms = [kept, *(c * sp.Add(*members) for c, members in groups)]
-        items.append(f"${_latex(beta)} = {_sum_latex(terms)}$")
+        items.append(f"${_latex(beta)} = {notation.latex_sum(terms)}$")
     if plain:
         items.append(f"{_math_list(plain)}: standard parameters that are base parameters as they are")
     if base.relations:

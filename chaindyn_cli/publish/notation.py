@@ -46,6 +46,7 @@ __all__ = [
     "is_negative_term",
     "latex",
     "latex_pieces",
+    "latex_sum",
     "latex_text",
     "matlab",
     "ordered_terms",
@@ -405,8 +406,12 @@ class ChainLatexPrinter(MemoPrinter, LatexPrinter):
 
     def _print_Add(self, expr: sp.Add, order: str | None = None) -> str:
         """Terms joined by + and - without spaces, as published."""
+        return self.sum_of(self._as_ordered_terms(expr, order=order))
+
+    def sum_of(self, terms: Sequence[sp.Expr]) -> str:
+        """The LaTeX of a sum of these terms in this order (a sum's own order is _as_ordered_terms')."""
         tex = ""
-        for i, term in enumerate(self._as_ordered_terms(expr, order=order)):
+        for i, term in enumerate(terms):
             if i and is_negative_term(term):
                 tex += "-"
                 term = -term
@@ -622,6 +627,11 @@ def text(expr: sp.Basic, order: str | None = None) -> str:
 def latex(expr: sp.Basic) -> str:
     """LaTeX of an expression in the published notation."""
     return _LATEX.doprint(sp.sympify(expr))
+
+
+def latex_sum(terms: Sequence[sp.Expr]) -> str:
+    """LaTeX of a sum whose terms are printed in the order given (sympy would reorder them)."""
+    return _LATEX.sum_of(terms)
 
 
 def latex_pieces(expr: sp.Basic) -> tuple[str, ...]:
