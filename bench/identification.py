@@ -48,17 +48,10 @@ from regressor import four_link_family  # noqa: E402
 from chaindyn_cli import derive, load_spec  # noqa: E402
 from chaindyn_cli.engine import regressor as regressor_module  # noqa: E402
 from chaindyn_cli.engine import routines as routines_module  # noqa: E402
-from chaindyn_cli.engine.compact import Compactor  # noqa: E402
+from chaindyn_cli.engine.compact import LinearCompactor  # noqa: E402
 from chaindyn_cli.export import render_code  # noqa: E402
 from chaindyn_cli.model.spec import ChainSpec  # noqa: E402
 from chaindyn_cli.publish import layout, render  # noqa: E402
-
-
-class _LinearOnly(Compactor):
-    """Compaction without the separation search: the linear form of every entry."""
-
-    def _separable_angles(self, tp: object) -> list[int]:
-        return []
 
 
 def clear_caches() -> None:
@@ -99,7 +92,7 @@ def measure(spec: ChainSpec) -> dict[str, float]:
     clear_caches()
     reg = regressor_module.regressor(d)
     _ = reg.base
-    reg.__dict__["_compactor"] = _LinearOnly(reg.kinematic, reg.angles)
+    reg.__dict__["_compactor"] = LinearCompactor(reg.kinematic, reg.angles)
     row["compact Y_b, linear"], linear = timed(lambda: reg.base.Y)
     row["Y_b ops, linear"] = ops(linear)
     clear_caches()

@@ -308,6 +308,14 @@ class Compactor:
         return self._ops(expr)
 
 
+class LinearCompactor(Compactor):
+    """Compaction to the linear form only (one term per frequency, coefficients factored), without the
+    separation search: for expressions too large for the search to pay (a large Y_b)."""
+
+    def _separable_angles(self, tp: TrigPoly) -> list[int]:
+        return []
+
+
 def _put(terms: dict, key: tuple, c: Fraction) -> None:
     old = terms.get(key)
     terms[key] = c if old is None else old + c

@@ -43,7 +43,7 @@ from types import MappingProxyType
 
 import sympy as sp
 
-from chaindyn_cli.engine.compact import Compactor
+from chaindyn_cli.engine.compact import Compactor, LinearCompactor
 from chaindyn_cli.engine.derivation import Derivation
 from chaindyn_cli.engine.derivation import _mass_matrix_with_constants as group_mass_matrix
 from chaindyn_cli.engine.dynamics import RawDynamics, derive_raw
@@ -214,7 +214,7 @@ class Regressor:
         """The derivation's compaction while Y_b is at most SEPARATION_BUDGET terms, else the linear form."""
         if self.base.terms <= SEPARATION_BUDGET:
             return Compactor(self.kinematic, self.angles)
-        return _LinearCompactor(self.kinematic, self.angles)
+        return LinearCompactor(self.kinematic, self.angles)
 
     @cached_property
     def _compact(self) -> dict[int, tuple[sp.Expr, ...]]:
@@ -251,13 +251,6 @@ class Regressor:
             for mono, c in poly.items()
         }
         return TrigPoly(terms, self.numlinks, len(self.kinematic))
-
-
-class _LinearCompactor(Compactor):
-    """Compaction to the linear form (one term per frequency, coefficients factored), no separation search."""
-
-    def _separable_angles(self, tp: TrigPoly) -> list[int]:
-        return []
 
 
 # ---------------------------------------------------------------------------------------------------
