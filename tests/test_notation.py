@@ -275,12 +275,73 @@ def test_pieces_join_to_the_latex_and_measure_alike(
             assert joined_width(pieces, display) == pytest.approx(latex_width(tex, display), rel=1e-12, abs=1e-9)
 
 
+class _DirectLatex(notation.ChainLatexPrinter):
+    JOIN_PIECES = False
+
+
+def test_joined_pieces_print_as_the_printer_does(spec_path: Path, derived: Callable[[ChainSpec], Derivation]) -> None:
+    """Sums and products print as their pieces joined: the characters the printer writes directly."""
+    direct = _DirectLatex()
+    for decimals in (False, True):
+        with decimal_numbers(decimals):
+            wrong = [str(e) for e in _shown(derived(load_spec(spec_path))) if latex(e) != direct.doprint(e)]
+        assert not wrong, (decimals, wrong[:3])
+
+
+def test_negative_terms_are_sympys(spec_path: Path, derived: Callable[[ChainSpec], Derivation]) -> None:
+    """is_negative_term reads the sign of sympy's as_coeff_Mul coefficient, for every subexpression."""
+    exprs = _shown(derived(load_spec(spec_path)))
+    parts = sorted({s for e in exprs for s in sp.preorder_traversal(e)}, key=sp.default_sort_key)
+    parts += [-p for p in parts]
+    wrong = [str(p) for p in parts if notation.is_negative_term(p) != _sympy_negative(p)]
+    assert not wrong, wrong[:3]
+
+
+def _sympy_negative(expr: sp.Basic) -> bool:
+    if isinstance(expr, sp.Add) or not isinstance(expr, sp.Expr):
+        return False
+    coeff = expr.as_coeff_Mul()[0]
+    return bool(coeff.is_Number and coeff.is_negative)
+
+
+@pytest.mark.parametrize(
+    ("expr", "negative"),
+    [
+        (-L(1), True),
+        (L(1), False),
+        (-2 * L(1) * m(2), True),
+        (sp.Rational(-1, 2) * L(1), True),
+        (sp.Float(-0.5) * L(1), True),
+        (sp.Integer(-3), True),
+        (sp.S.Zero, False),
+        (-sp.pi, True),
+        (sp.pi, False),
+        (sp.S.NegativeInfinity, False),  # only extended negative: sympy calls it not negative
+        (L(1) - L(2), False),  # a sum has no leading sign of its own
+        (-sp.sin(th(1)), True),
+    ],
+    ids=str,
+)
+def test_negative_term_edge_cases(expr: sp.Expr, negative: bool) -> None:
+    assert notation.is_negative_term(expr) is negative
+    assert _sympy_negative(expr) is negative
+
+
 def test_sort_keys_are_sympys(spec_path: Path, derived: Callable[[ChainSpec], Derivation]) -> None:
-    """The remembered sort keys equal sympy's own, for every subexpression a chain prints."""
+    """The remembered sort keys equal sympy's own, for every subexpression a chain prints, and order them
+    the same; they hold Python numbers only (compared without sympy)."""
     exprs = _shown(derived(load_spec(spec_path)))
     subexpressions = sorted({s for e in exprs for s in sp.preorder_traversal(e)}, key=sp.default_sort_key)
     wrong = [str(s) for s in subexpressions if notation.sort_key(s) != s.sort_key()]
     assert not wrong, wrong[:3]
+    sympy_objects = [str(s) for s in subexpressions if _holds_sympy(notation.sort_key(s))]
+    assert not sympy_objects, sympy_objects[:3]
+    shuffled = subexpressions[::-1]
+    assert sorted(shuffled, key=notation.sort_key) == sorted(shuffled, key=lambda s: s.sort_key())
+
+
+def _holds_sympy(key: object) -> bool:
+    return isinstance(key, sp.Basic) or (isinstance(key, tuple) and any(_holds_sympy(part) for part in key))
 
 
 def test_precedence_is_sympys(spec_path: Path, derived: Callable[[ChainSpec], Derivation]) -> None:
@@ -322,3 +383,20 @@ def test_minus_outside_is_sympys(spec_path: Path, derived: Callable[[ChainSpec],
     parts += [-p for p in parts] + [sp.zoo * L(1), L(1) - L(2), L(2) - L(1)]
     wrong = [str(p) for p in parts if layout._minus_outside(p) != p.could_extract_minus_sign()]
     assert not wrong, wrong[:3]
+
+
+def test_temporaries_are_found_for_either_sign() -> None:
+    """A temporary stands for its expression and its negation, and for nothing else with the same terms."""
+    temps = layout._Temporaries()
+    long_sum = L(1) * m(2) * sp.sin(th(2)) - L(2) * m(3) * sp.cos(th(3)) + a(1)
+    t_1 = temps.name(long_sum)
+    assert temps.lookup(long_sum) == t_1
+    assert temps.lookup(-long_sum) == -t_1
+    assert temps.lookup(L(1) * m(2) * sp.sin(th(2)) + L(2) * m(3) * sp.cos(th(3)) + a(1)) is None  # one sign flipped
+    assert temps.lookup(long_sum + 1) is None
+    t_2 = temps.name(-L(1) * m(2) - L(2) * m(3))  # kept without its leading minus: t_2 = L_1 m_2 + L_2 m_3
+    assert t_2 == -t(2)
+    assert temps.lookup(L(1) * m(2) + L(2) * m(3)) == t(2)
+    assert temps.order[1] == (t(2), L(1) * m(2) + L(2) * m(3))
+    t_3 = temps.name(-L(3))  # a single term, either sign
+    assert (t_3, temps.lookup(L(3))) == (-t(3), t(3))

@@ -147,18 +147,21 @@ def sort_key(expr: sp.Basic) -> tuple:
     many thousand times; sympy keeps 1000 of them and orders every sum inside a key afresh. This is its
     construction (coefficient, base and exponent, the class, the keys of the ordered arguments) with
     sympy_term_order and the factor order below, and sympy's own method for atoms and anything unusual.
-    tests/test_notation.py compares the two on every subexpression of the committed chains.
+    Its rational numbers (the coefficient, exponents) are Python's: comparing two keys compares them, and
+    sympy compares its numbers through sympify each time (most of the cost of ordering a sum's generators
+    and a product's factors); the order is the same. tests/test_notation.py compares the two on every
+    subexpression of the committed chains.
     """
     if not isinstance(expr, sp.Expr) or expr.is_Atom:
-        return expr.sort_key()
+        return _plain(expr.sort_key())
     coeff, rest = expr.as_coeff_Mul()
     exp: sp.Expr = sp.S.One
     if rest.is_Pow:
         rest, exp = rest.as_base_exp()
         if rest is sp.S.Exp1:
-            return expr.sort_key()
+            return _plain(expr.sort_key())
     if rest.is_Atom or not rest.is_commutative:
-        return expr.sort_key()
+        return _plain(expr.sort_key())
     if isinstance(rest, sp.Add):
         args: Sequence[sp.Basic] = sympy_term_order(rest)
     elif isinstance(rest, sp.Mul):
@@ -166,7 +169,18 @@ def sort_key(expr: sp.Basic) -> tuple:
     else:
         args = rest.args
     keys = tuple(sort_key(arg) for arg in args)
-    return rest.class_key(), (len(keys), keys), sort_key(exp), coeff
+    return rest.class_key(), (len(keys), keys), sort_key(exp), _plain(coeff)
+
+
+def _plain(key: object) -> object:
+    """A sort key (or a part of one) with sympy's rationals as int and Fraction."""
+    if isinstance(key, tuple):
+        return tuple(_plain(part) for part in key)
+    if isinstance(key, sp.Integer):
+        return int(key.p)
+    if isinstance(key, sp.Rational):
+        return Fraction(int(key.p), int(key.q))
+    return key
 
 
 def _sorted_factors(expr: sp.Mul) -> list[sp.Expr]:
@@ -211,38 +225,50 @@ def sympy_term_order(expr: sp.Add) -> list[sp.Expr]:
 
 def _term_powers(term: sp.Expr) -> tuple[complex, dict[sp.Basic, int]]:
     """A term as sympy's as_terms reads it: its numeric value and the exponent of each generator."""
-    coeff, rest = term.as_coeff_Mul()
+    if isinstance(term, sp.Mul):  # as_coeff_Mul's split, without building the product of the rest
+        factors = term.args
+        coeff = factors[0] if factors[0].is_Number else sp.S.One
+        factors = factors[1:] if coeff is factors[0] else factors
+    else:
+        coeff, rest = term.as_coeff_Mul()
+        factors = () if rest is sp.S.One else (rest,)
     # complex() of a sympy number evaluates it with mpmath; a rational's is the correctly rounded quotient
     value = complex(int(coeff.p) / int(coeff.q)) if isinstance(coeff, sp.Rational) else complex(coeff)
     powers: dict[sp.Basic, int] = {}
-    if rest is sp.S.One:
-        return value, powers
-    for factor in rest.args if isinstance(rest, sp.Mul) else (rest,):
-        if isinstance(factor, sp.Symbol):
-            powers[factor] = 1
-            continue
-        if factor.is_number:
-            try:
-                value *= complex(factor)
-            except (TypeError, ValueError):
-                pass
-            else:
-                continue
-        if isinstance(factor, sp.Pow) and factor.exp.is_Integer and not factor.base.is_Rational:
-            powers[factor.base] = int(factor.exp)  # decompose_power's answer for an integer power
-        elif isinstance(factor, sp.Pow):
-            base, exp = decompose_power(factor)
-            powers[base] = exp
+    for factor in factors:
+        number, base, exp = _factor_power(factor)
+        if base is None:
+            value *= number
         else:
-            powers[factor] = 1
+            powers[base] = exp
     return value, powers
+
+
+@lru_cache(maxsize=1 << 16)
+def _factor_power(factor: sp.Expr) -> tuple[complex, sp.Basic | None, int]:
+    """(its value, None, 0) for a numeric factor of a term, else (1, generator, exponent), as as_terms reads
+    it; remembered, since the same factors (L_1, s_2, m_3) recur in thousands of terms."""
+    if isinstance(factor, sp.Symbol):
+        return 1, factor, 1
+    if factor.is_number:
+        try:
+            return complex(factor), None, 0
+        except (TypeError, ValueError):
+            pass
+    if isinstance(factor, sp.Pow) and factor.exp.is_Integer and not factor.base.is_Rational:
+        return 1, factor.base, int(factor.exp)  # decompose_power's answer for an integer power
+    if isinstance(factor, sp.Pow):
+        base, exp = decompose_power(factor)
+        return 1, base, exp
+    return 1, factor, 1
 
 
 def is_negative_term(expr: sp.Basic) -> bool:
     """True when a term prints with a leading minus (negative numeric coefficient)."""
     if isinstance(expr, sp.Add):
         return False
-    coeff = expr.as_coeff_Mul()[0]
+    # as_coeff_Mul's coefficient (a product's leading number, a number itself), without building the rest
+    coeff = expr.args[0] if isinstance(expr, sp.Mul) else expr
     if isinstance(coeff, sp.Rational):  # its sign without the assumption system (which deduces every fact)
         return coeff.p < 0
     return bool(coeff.is_Number and coeff.is_negative)
@@ -360,6 +386,9 @@ class ChainLatexPrinter(MemoPrinter, LatexPrinter):
     """LaTeX in the published notation (see module docstring)."""
 
     printmethod = "_chaindyn_latex"
+    #: A sum or product prints as its pieces joined (each is split into pieces to be measured anyway, and
+    #: one split serves both); False prints it directly, as tests/test_notation.py does to compare the two.
+    JOIN_PIECES = True
 
     def __init__(self, settings: dict | None = None) -> None:
         super().__init__({"mul_symbol": r"\,", **(settings or {})})
@@ -406,6 +435,8 @@ class ChainLatexPrinter(MemoPrinter, LatexPrinter):
 
     def _print_Add(self, expr: sp.Add, order: str | None = None) -> str:
         """Terms joined by + and - without spaces, as published."""
+        if self.JOIN_PIECES and (order or self.order) is None:
+            return "".join(self.pieces(expr))
         return self.sum_of(self._as_ordered_terms(expr, order=order))
 
     def sum_of(self, terms: Sequence[sp.Expr]) -> str:
@@ -425,6 +456,8 @@ class ChainLatexPrinter(MemoPrinter, LatexPrinter):
         if is_negative_term(expr):
             return "-" + self._print(-expr)
         numer, denom = self._mul_parts(expr)
+        if self.JOIN_PIECES and numer and not denom:
+            return "".join(self.pieces(expr))  # factors and separators, as _split gives them
         num_tex = THIN.join(self._factor(f) if isinstance(f, sp.Basic) else f for f in numer) or "1"
         if not denom:
             return num_tex
@@ -653,7 +686,7 @@ def clear_memos() -> None:
     """Forget every printed string and term order (for benchmarks that time printing from cold)."""
     for printer in (_LATEX, _MATLAB, _TEXT, _TEXT_AS_STORED):
         printer.forget()
-    for cached in (_printing_order, sort_key, _has_angle, _precedence):
+    for cached in (_printing_order, sort_key, _has_angle, _precedence, _factor_power):
         cached.cache_clear()
 
 
