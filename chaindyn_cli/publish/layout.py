@@ -132,14 +132,19 @@ class _Temporaries:
 
     by_expr: dict[sp.Expr, sp.Symbol] = field(default_factory=dict)
     order: list[tuple[sp.Symbol, sp.Expr]] = field(default_factory=list)
+    by_terms: dict[frozenset[sp.Expr], list[sp.Expr]] = field(default_factory=dict)  # _unsigned -> by_expr keys
 
     def lookup(self, expr: sp.Expr) -> sp.Expr | None:
-        """t_k or -t_k standing for expr, if there is one."""
+        """t_k or -t_k standing for expr, if there is one.
+
+        -expr is looked for among the temporaries whose terms are expr's up to their signs: negating a
+        long sum rebuilds and re-sorts it, and every matrix entry is looked up.
+        """
         if expr in self.by_expr:
             return self.by_expr[expr]
-        negated = _negated(expr)
-        if negated in self.by_expr:
-            return -self.by_expr[negated]
+        for known in self.by_terms.get(_unsigned(expr), ()):
+            if _negated(known) == expr:
+                return -self.by_expr[known]
         return None
 
     def name(self, expr: sp.Expr, keep_sign: bool = False) -> sp.Expr:
@@ -155,6 +160,7 @@ class _Temporaries:
         key = _negated(expr) if negative else expr
         symbol = symbols.temporary(len(self.order) + 1)
         self.by_expr[key] = symbol
+        self.by_terms.setdefault(_unsigned(key), []).append(key)
         self.order.append((symbol, key))
         return -symbol if negative else symbol
 
@@ -164,9 +170,15 @@ _latex = notation.latex  # memoised there: the layout loops ask for the same ent
 
 @lru_cache(maxsize=1 << 14)
 def _negated(expr: sp.Expr) -> sp.Expr:
-    """-expr, built once: negating a long sum rebuilds every term, and the layout asks for it in every
-    lookup of a temporary and every comparison of a matrix entry with one."""
+    """-expr, built once: negating a long sum rebuilds every term, and the layout asks for the negation
+    of each temporary and of each expression it replaces in every comparison with a matrix entry."""
     return -expr
+
+
+def _unsigned(expr: sp.Expr) -> frozenset[sp.Expr]:
+    """The terms of expr with their signs dropped: the same for expr and -expr."""
+    terms = expr.args if isinstance(expr, sp.Add) else (expr,)
+    return frozenset(_negated(term) if notation.is_negative_term(term) else term for term in terms)
 
 
 @lru_cache(maxsize=1 << 16)
