@@ -143,7 +143,7 @@ class _Temporaries:
         if expr in self.by_expr:
             return self.by_expr[expr]
         for known in self.by_terms.get(_unsigned(expr), ()):
-            if _negated(known) == expr:
+            if notation.negated(known) == expr:
                 return -self.by_expr[known]
         return None
 
@@ -157,7 +157,7 @@ class _Temporaries:
         if found is not None and not (keep_sign and _minus_outside(found)):
             return found
         negative = not keep_sign and _minus_outside(expr)
-        key = _negated(expr) if negative else expr
+        key = notation.negated(expr) if negative else expr
         symbol = symbols.temporary(len(self.order) + 1)
         self.by_expr[key] = symbol
         self.by_terms.setdefault(_unsigned(key), []).append(key)
@@ -168,17 +168,10 @@ class _Temporaries:
 _latex = notation.latex  # memoised there: the layout loops ask for the same entries many times
 
 
-@lru_cache(maxsize=1 << 14)
-def _negated(expr: sp.Expr) -> sp.Expr:
-    """-expr, built once: negating a long sum rebuilds every term, and the layout asks for the negation
-    of each temporary and of each expression it replaces in every comparison with a matrix entry."""
-    return -expr
-
-
 def _unsigned(expr: sp.Expr) -> frozenset[sp.Expr]:
     """The terms of expr with their signs dropped: the same for expr and -expr."""
     terms = expr.args if isinstance(expr, sp.Add) else (expr,)
-    return frozenset(_negated(term) if notation.is_negative_term(term) else term for term in terms)
+    return frozenset(notation.negated(term) if notation.is_negative_term(term) else term for term in terms)
 
 
 @lru_cache(maxsize=1 << 16)
@@ -195,7 +188,7 @@ def _minus_outside(expr: sp.Expr) -> bool:
         positive = len(expr.args) - negative
         if positive != negative:
             return negative > positive
-        return bool(notation.sort_key(expr) < notation.sort_key(_negated(expr)))
+        return bool(notation.sort_key(expr) < notation.sort_key(notation.negated(expr)))
     if isinstance(expr, sp.Mul) and sp.S.ComplexInfinity not in expr.args:
         return notation.is_negative_term(expr)
     return bool(expr.could_extract_minus_sign())
@@ -218,7 +211,7 @@ def _width_of(expr: sp.Expr, display: bool, decimals: bool) -> float:
 
 def clear_memos() -> None:
     """Forget every printed string and measured width (for benchmarks that time the layout from cold)."""
-    for cached in (_width_of, _negated, _minus_outside):
+    for cached in (_width_of, _minus_outside):
         cached.cache_clear()
     notation.clear_memos()
     texwidth.clear_memos()
@@ -264,7 +257,7 @@ def _fit_matrix(name: str, matrix: sp.ImmutableMatrix, temps: _Temporaries) -> l
     def substitute(expr: sp.Expr, keep_sign: bool = False) -> None:
         """Show expr (and -expr) as its temporary wherever it appears in the matrix."""
         symbol = temps.name(expr, keep_sign)
-        negated = _negated(expr)
+        negated = notation.negated(expr)
         for i, row in enumerate(original):
             for j, entry in enumerate(row):
                 if positive_diagonal and i == j and entry == negated and not keep_sign:
@@ -438,7 +431,7 @@ def _scalar_blocks(symbol: sp.Symbol, expr: sp.Expr, role: str, temps: _Temporar
 
 def _shorten(expr: sp.Expr, temps: _Temporaries) -> list[sp.Expr]:
     """Parts that add up to expr: runs of its terms (or its widest bracketed sum) replaced by temporaries."""
-    terms = [term if sign == "+" else -term for sign, term in notation.ordered_terms(expr)]
+    terms = notation.printing_terms(expr)
     if len(terms) == 1:
         split = _split_product(expr)
         if split is None:

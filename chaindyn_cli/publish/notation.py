@@ -49,7 +49,9 @@ __all__ = [
     "latex_sum",
     "latex_text",
     "matlab",
+    "negated",
     "ordered_terms",
+    "printing_terms",
     "shorthand_indices",
     "sort_key",
     "text",
@@ -274,6 +276,14 @@ def is_negative_term(expr: sp.Basic) -> bool:
     return bool(coeff.is_Number and coeff.is_negative)
 
 
+@lru_cache(maxsize=1 << 16)
+def negated(expr: sp.Expr) -> sp.Expr:
+    """-expr, built once: the printers write a negative term as a minus and its negation, the layout
+    compares entries with the negations of its temporaries, and the same terms recur across sums (negating
+    a long sum rebuilds and re-sorts every term)."""
+    return -expr
+
+
 _DECIMALS: ContextVar[bool] = ContextVar("chaindyn_decimals", default=False)
 
 
@@ -326,20 +336,21 @@ class MemoPrinter:
 
     def __init__(self, settings: dict | None = None) -> None:
         super().__init__(settings)  # type: ignore[call-arg]
-        self._memo: dict[tuple[sp.Basic, bool], str] = {}
+        self._memos: tuple[dict[sp.Basic, str], dict[sp.Basic, str]] = ({}, {})  # without, with decimals
 
     def forget(self) -> None:
-        self._memo.clear()
+        for memo in self._memos:
+            memo.clear()
 
     def _print(self, expr: object, **kwargs: object) -> str:
         if kwargs or not isinstance(expr, sp.Basic) or isinstance(expr, sp.Float):
             return super()._print(expr, **kwargs)  # type: ignore[misc]
-        key = (expr, _DECIMALS.get())
-        text = self._memo.get(key)
+        memo = self._memos[_DECIMALS.get()]
+        text = memo.get(expr)
         if text is None:
-            if len(self._memo) >= self.MEMO_LIMIT:
-                self._memo.clear()
-            text = self._memo[key] = super()._print(expr)  # type: ignore[misc]
+            if len(memo) >= self.MEMO_LIMIT:
+                memo.clear()
+            text = memo[expr] = super()._print(expr)  # type: ignore[misc]
         return text
 
 
@@ -392,11 +403,12 @@ class ChainLatexPrinter(MemoPrinter, LatexPrinter):
 
     def __init__(self, settings: dict | None = None) -> None:
         super().__init__({"mul_symbol": r"\,", **(settings or {})})
-        self._pieces: dict[tuple[sp.Basic, bool], tuple[str, ...]] = {}
+        self._pieces: tuple[dict[sp.Basic, tuple[str, ...]], ...] = ({}, {})  # without, with decimals
 
     def forget(self) -> None:
         super().forget()
-        self._pieces.clear()
+        for pieces in self._pieces:
+            pieces.clear()
 
     # -- atoms ---------------------------------------------------------------------------------
     def _print_Symbol(self, expr: sp.Symbol, style: str = "plain") -> str:
@@ -445,7 +457,7 @@ class ChainLatexPrinter(MemoPrinter, LatexPrinter):
         for i, term in enumerate(terms):
             if i and is_negative_term(term):
                 tex += "-"
-                term = -term
+                term = negated(term)
             elif i:
                 tex += "+"
             tex += self._print(term)
@@ -454,7 +466,7 @@ class ChainLatexPrinter(MemoPrinter, LatexPrinter):
     def _print_Mul(self, expr: sp.Mul) -> str:
         """Factors joined by \\, ; a rational coefficient p/q becomes \\frac{p ...}{q ...}."""
         if is_negative_term(expr):
-            return "-" + self._print(-expr)
+            return "-" + self._print(negated(expr))
         numer, denom = self._mul_parts(expr)
         if self.JOIN_PIECES and numer and not denom:
             return "".join(self.pieces(expr))  # factors and separators, as _split gives them
@@ -483,12 +495,12 @@ class ChainLatexPrinter(MemoPrinter, LatexPrinter):
         """The LaTeX of expr as whole pieces that join to it: signs, products' factors and their
         separators, a bracketed sum's brackets and terms. What texwidth.joined_width measures one by one,
         so that each recurring factor (s_2, L_{1}, ...) is read once, not once per term it is in."""
-        key = (expr, _DECIMALS.get())
-        found = self._pieces.get(key)
+        memo = self._pieces[_DECIMALS.get()]
+        found = memo.get(expr)
         if found is None:
-            if len(self._pieces) >= self.MEMO_LIMIT:
-                self._pieces.clear()
-            found = self._pieces[key] = self._split(expr)
+            if len(memo) >= self.MEMO_LIMIT:
+                memo.clear()
+            found = memo[expr] = self._split(expr)
         return found
 
     def _split(self, expr: sp.Expr) -> tuple[str, ...]:
@@ -497,14 +509,14 @@ class ChainLatexPrinter(MemoPrinter, LatexPrinter):
             for i, term in enumerate(self._as_ordered_terms(expr)):
                 if i and is_negative_term(term):
                     out.append("-")
-                    term = -term
+                    term = negated(term)
                 elif i:
                     out.append("+")
                 out += self.pieces(term)
             return tuple(out)
         if isinstance(expr, sp.Mul):
             if is_negative_term(expr):
-                return ("-", *self.pieces(-expr))
+                return ("-", *self.pieces(negated(expr)))
             numer, denom = self._mul_parts(expr)
             if denom or not numer:
                 return (self._print(expr),)
@@ -569,7 +581,7 @@ class MatlabPrinter(StrMemoPrinter, StrPrinter):
         """
         sign = ""
         if is_negative_term(expr):
-            sign, expr = "-", -expr
+            sign, expr = "-", negated(expr)
             if not isinstance(expr, sp.Mul):
                 text = self._print(expr)
                 return f"-({text})" if isinstance(expr, sp.Add) else f"-{text}"
@@ -686,20 +698,18 @@ def clear_memos() -> None:
     """Forget every printed string and term order (for benchmarks that time printing from cold)."""
     for printer in (_LATEX, _MATLAB, _TEXT, _TEXT_AS_STORED):
         printer.forget()
-    for cached in (_printing_order, sort_key, _has_angle, _precedence, _factor_power):
+    for cached in (_printing_order, sort_key, _has_angle, _precedence, _factor_power, negated):
         cached.cache_clear()
+
+
+def printing_terms(expr: sp.Expr) -> list[sp.Expr]:
+    """The top-level terms of expr in printing order (expr itself when it is not a sum)."""
+    return _LATEX._as_ordered_terms(expr) if isinstance(expr, sp.Add) else [expr]
 
 
 def ordered_terms(expr: sp.Expr) -> list[tuple[str, sp.Expr]]:
     """The top-level terms of expr in printing order, as (sign, positive term), for line breaking."""
-    terms = _LATEX._as_ordered_terms(expr) if isinstance(expr, sp.Add) else [expr]
-    result: list[tuple[str, sp.Expr]] = []
-    for term in terms:
-        if is_negative_term(term):
-            result.append(("-", -term))
-        else:
-            result.append(("+", term))
-    return result
+    return [("-", negated(term)) if is_negative_term(term) else ("+", term) for term in printing_terms(expr)]
 
 
 # -- type lines ------------------------------------------------------------------------------------
