@@ -13,6 +13,7 @@ import re
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from fractions import Fraction
+from functools import lru_cache
 
 import sympy as sp
 
@@ -149,7 +150,13 @@ _RELATION_MEANING = {
 
 
 def symbol_kind(symbol: sp.Symbol) -> Kind:
-    return next(kind for kind in KINDS if kind.pattern.fullmatch(symbol.name))
+    return _kind_of(symbol.name)
+
+
+@lru_cache(maxsize=1 << 12)
+def _kind_of(name: str) -> Kind:
+    """The first kind whose pattern the name matches (asked for every symbol a document lists, twice)."""
+    return next(kind for kind in KINDS if kind.pattern.fullmatch(name))
 
 
 def _dot(i: int, accent: str = "dot") -> str:
