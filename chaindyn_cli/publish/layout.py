@@ -253,19 +253,22 @@ def _fit_matrix(name: str, matrix: sp.ImmutableMatrix, temps: _Temporaries) -> l
     shown = [row[:] for row in original]
 
     positive_diagonal = name == "M"  # a mass matrix's diagonal entries are positive: never show -t_k there
+    places: dict[sp.Expr, list[tuple[int, int]]] = {}  # where each distinct entry stands
+    for i, row in enumerate(original):
+        for j, entry in enumerate(row):
+            places.setdefault(entry, []).append((i, j))
+    widths = [[_width(e) for e in row] for row in shown]  # kept up to date as entries are replaced
 
     def substitute(expr: sp.Expr, keep_sign: bool = False) -> None:
         """Show expr (and -expr) as its temporary wherever it appears in the matrix."""
         symbol = temps.name(expr, keep_sign)
         negated = notation.negated(expr)
-        for i, row in enumerate(original):
-            for j, entry in enumerate(row):
-                if positive_diagonal and i == j and entry == negated and not keep_sign:
-                    continue  # it gets a temporary of its own, shown without a minus
-                if entry == expr:
-                    shown[i][j] = symbol
-                elif entry == negated:
-                    shown[i][j] = -symbol
+        for i, j in sorted({*places.get(expr, ()), *places.get(negated, ())}):
+            entry = original[i][j]
+            if positive_diagonal and i == j and entry == negated and not keep_sign:
+                continue  # it gets a temporary of its own, shown without a minus
+            shown[i][j] = symbol if entry == expr else -symbol
+            widths[i][j] = _width(shown[i][j])
 
     # Long entries that already have a temporary (from an earlier matrix) use it.
     for i, row in enumerate(original):
@@ -273,7 +276,6 @@ def _fit_matrix(name: str, matrix: sp.ImmutableMatrix, temps: _Temporaries) -> l
             if temps.lookup(entry) is not None and _width(entry) > WIDTH_BUDGET_PT / 4:
                 substitute(entry, keep_sign=positive_diagonal and i == j)
     while True:
-        widths = [[_width(e) for e in row] for row in shown]
         if _matrix_width(name, widths) <= WIDTH_BUDGET_PT:
             return shown
         # The widest entry not yet replaced; ties go to the first in column-major order.
@@ -281,7 +283,7 @@ def _fit_matrix(name: str, matrix: sp.ImmutableMatrix, temps: _Temporaries) -> l
             (widths[i][j], (j, i))
             for j in range(matrix.cols)
             for i in range(matrix.rows)
-            if shown[i][j] == original[i][j] and widths[i][j] > 20
+            if shown[i][j] is original[i][j] and widths[i][j] > 20
         ]
         if not candidates:
             return shown  # nothing left to shorten: the matrix is as narrow as it gets
