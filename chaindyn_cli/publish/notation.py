@@ -225,8 +225,10 @@ def sympy_term_order(expr: sp.Add) -> list[sp.Expr]:
     return [term for term, _, _ in sorted(rows, key=key)]
 
 
+@lru_cache(maxsize=1 << 17)
 def _term_powers(term: sp.Expr) -> tuple[complex, dict[sp.Basic, int]]:
-    """A term as sympy's as_terms reads it: its numeric value and the exponent of each generator."""
+    """A term as sympy's as_terms reads it: its numeric value and the exponent of each generator (not to be
+    changed: remembered, since most terms recur across the sums of a chain, four times on average)."""
     if isinstance(term, sp.Mul):  # as_coeff_Mul's split, without building the product of the rest
         factors = term.args
         coeff = factors[0] if factors[0].is_Number else sp.S.One
@@ -698,7 +700,7 @@ def clear_memos() -> None:
     """Forget every printed string and term order (for benchmarks that time printing from cold)."""
     for printer in (_LATEX, _MATLAB, _TEXT, _TEXT_AS_STORED):
         printer.forget()
-    for cached in (_printing_order, sort_key, _has_angle, _precedence, _factor_power, negated):
+    for cached in (_printing_order, sort_key, _has_angle, _precedence, _factor_power, _term_powers, negated):
         cached.cache_clear()
 
 
