@@ -119,7 +119,7 @@ title: every option
 links:
   - {offset: 0.1, zero: 90}
   - {relation: perpz, offset: d, axis: -1, cog: [0.1, y2, 1/4]}
-  - {relation: par, at: [L_2, 0.2, 0], cog: vector}
+  - {relation: par, at: [L_2, 0.2, h3], cog: vector}
 cog: 0.5
 inertia: full
 gravity: g_z
@@ -130,7 +130,8 @@ meta: {datetime: 01-Jan-2025 00:00:00}
 
 def every_option(derived: Callable[[ChainSpec], Derivation]) -> Derivation:
     """A chain that uses every spec option: offsets, a zero angle, a reversed axis, COG vectors, a joint
-    placed off the link line, full inertia, a number for a parameter, one gravity vector."""
+    placed off the link line (by a length of its own, h3, drawn at a nominal length), full inertia, a number
+    for a parameter, one gravity vector."""
     return derived(parse_spec(EVERY_OPTION, "options3.yaml"))
 
 

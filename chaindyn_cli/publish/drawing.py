@@ -103,7 +103,7 @@ def nominal_values(spec: ChainSpec) -> dict[sp.Symbol, float]:
 
     Link lengths shrink along the chain (1, 0.88, 0.76, ...) so that branches of a tree can be told
     apart; COG lengths are half the link; offsets and other named lengths 0.3; COG coordinates off the
-    link axis 0.
+    link axis 0; any other named length (in an offset, a COG vector or a joint's place `at`) 0.3.
     """
     values: dict[sp.Symbol, float] = {}
     for link in spec.links:
@@ -114,7 +114,7 @@ def nominal_values(spec: ChainSpec) -> dict[sp.Symbol, float]:
         values[symbols.cog_component("x", i)] = 0.5 * _nominal_length(i)
         values[symbols.cog_component("y", i)] = 0.0
         values[symbols.cog_component("z", i)] = 0.0
-        for quantity in (link.offset, *(link.cog_vector or ())):
+        for quantity in (link.offset, *(link.cog_vector or ()), *(link.at or ())):
             if isinstance(quantity, str):
                 values.setdefault(symbols.by_name(quantity), 0.3)
     for name, number in spec.values:
