@@ -228,6 +228,20 @@ class _Measure:
         return 0.0
 
     def chars(self, chars: str, level: int, display: bool) -> float:
+        """The width of a run of plain characters, from this measure's state (remembered with the state
+        it leaves: the same digits, subscripts and signs recur in thousands of terms)."""
+        key = (chars, level, display, self.prev, self.script_next, self.delimiter_next)
+        found = _CHARS.get(key)
+        if found is None:
+            if len(_CHARS) >= 1 << 16:
+                _CHARS.clear()
+            total = self._chars(chars, level, display)
+            found = _CHARS[key] = (total, self.prev, self.script_next, self.delimiter_next)
+            return total
+        total, self.prev, self.script_next, self.delimiter_next = found
+        return total
+
+    def _chars(self, chars: str, level: int, display: bool) -> float:
         total = 0.0
         for char in chars:
             if char.isspace():
@@ -296,6 +310,10 @@ class _Measure:
         return spacing + widths[index]
 
 
+#: (characters, level, display, the measure's state) -> (width, the state after them): _Measure.chars.
+_CHARS: dict[tuple[str, int, bool, str, bool, bool], tuple[float, str, bool, bool]] = {}
+
+
 @lru_cache(maxsize=1 << 16)
 def _tree(tex: str) -> list[Node]:
     """parse, remembered: a term is measured in text and display style and after different items."""
@@ -326,6 +344,7 @@ def clear_memos() -> None:
     """Forget every measured string (for benchmarks that time the layout from cold)."""
     for cached in (_tree, _piece):
         cached.cache_clear()
+    _CHARS.clear()
 
 
 def joined_width(pieces: Sequence[str], display: bool = False) -> float:
