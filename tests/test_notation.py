@@ -229,6 +229,16 @@ def test_term_order_is_sympys(spec_path: Path, derived: Callable[[ChainSpec], De
     assert not wrong, wrong[:3]
 
 
+def test_sparse_term_order_is_sympys(
+    spec_path: Path, derived: Callable[[ChainSpec], Derivation], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The sparse exponent vectors (for sums with many generators) order every sum as sympy does."""
+    monkeypatch.setattr(notation, "SPARSE_FROM", 0)
+    sums = _sums(_shown(derived(load_spec(spec_path))))
+    wrong = [str(s) for s in sums if sympy_term_order(s) != s.as_ordered_terms()]
+    assert not wrong, wrong[:3]
+
+
 @pytest.mark.parametrize(
     "expr",
     [
@@ -237,10 +247,14 @@ def test_term_order_is_sympys(spec_path: Path, derived: Callable[[ChainSpec], De
         -L(1) + L(2) * sp.sqrt(2) + L(2),  # a number factor folded into the coefficient
         L(1) ** 2 + L(1) + 1,
         sp.sin(th(1)) ** 2 + sp.cos(th(1)) * L(1) - sp.Rational(1, 3) * m(2),
+        L(1) ** 2 * m(2) + L(1) * m(2) ** 2 + L(1) * m(2) + m(2) + L(1) ** 3,  # one a prefix of another
+        L(1) / m(2) + L(1) * m(2) + m(2) ** -2,  # negative exponents: the dense vector
     ],
     ids=str,
 )
-def test_term_order_edge_cases(expr: sp.Add) -> None:
+@pytest.mark.parametrize("sparse_from", [0, 32])
+def test_term_order_edge_cases(expr: sp.Add, sparse_from: int, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(notation, "SPARSE_FROM", sparse_from)
     assert sympy_term_order(expr) == expr.as_ordered_terms()
 
 

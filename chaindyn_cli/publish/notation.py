@@ -29,7 +29,6 @@ import sympy as sp
 from pylatexenc import latexwalker, macrospec
 from pylatexenc.latex2text import LatexNodes2Text, SpecialsTextSpec, get_default_latex_context_db
 from sympy.core.exprtools import decompose_power
-from sympy.core.mul import _keep_coeff
 from sympy.printing.latex import LatexPrinter
 from sympy.printing.precedence import PRECEDENCE, precedence
 from sympy.printing.str import StrPrinter
@@ -192,6 +191,11 @@ def _sorted_factors(expr: sp.Mul) -> list[sp.Expr]:
     return list(expr.as_ordered_factors())
 
 
+#: Generators of a sum above which sympy_term_order writes exponent vectors sparsely (below, the dense
+#: vector is cheaper to build).
+SPARSE_FROM = 32
+
+
 def sympy_term_order(expr: sp.Add) -> list[sp.Expr]:
     """`expr.as_ordered_terms()`, the same order, at a fraction of its cost on long sums.
 
@@ -199,8 +203,12 @@ def sympy_term_order(expr: sp.Add) -> list[sp.Expr]:
     over the generators (powers' bases, in `default_sort_key` order), descending, then by the numeric
     coefficient; most of its time goes into sort keys of the same few generators, recomputed for every
     sum. This is that algorithm with the generators' keys remembered; sums outside it (non-commutative
-    factors, the special two-term case sympy treats first) are left to sympy. tests/test_notation.py
-    compares the two on every sum of the committed chains.
+    factors, the special two-term case sympy treats first) are left to sympy. Where every exponent is
+    positive the exponent vector is written sparsely, ((generator, -exponent) of those present, ...,
+    (end,)), which compares as the dense vector does (at the first generator where two terms differ, the
+    one that has it, or has it to a higher power, comes first; the end mark follows every generator): a
+    big chain's sums have hundreds of generators, a term about five. tests/test_notation.py compares the
+    two on every sum of the committed chains.
     """
     args = expr.args
     if not expr.is_commutative:
@@ -214,13 +222,19 @@ def sympy_term_order(expr: sp.Add) -> list[sp.Expr]:
     rows = [(term, *_term_powers(term)) for term in args]
     generators = {base for _, _, powers in rows for base in powers}
     index = {g: i for i, g in enumerate(sorted(generators, key=sort_key))}
+    end = (len(index),)
+    sparse = len(index) > SPARSE_FROM and all(exp > 0 for _, _, powers in rows for exp in powers.values())
 
     def key(row: tuple[sp.Expr, complex, dict[sp.Basic, int]]) -> tuple:
         _, value, powers = row
-        monomial = [0] * len(index)
-        for base, exp in powers.items():
-            monomial[index[base]] = -exp
-        return tuple(monomial), (), ((bool(value.imag), value.imag), (value.real, value.imag))
+        if sparse:  # (generator, -exponent) of those present, in generator order, then the end mark
+            monomial: tuple = (*sorted((index[base], -exp) for base, exp in powers.items()), end)
+        else:  # sympy's exponent vector over every generator
+            dense = [0] * len(index)
+            for base, exp in powers.items():
+                dense[index[base]] = -exp
+            monomial = tuple(dense)
+        return monomial, (), ((bool(value.imag), value.imag), (value.real, value.imag))
 
     return [term for term, _, _ in sorted(rows, key=key)]
 
@@ -633,14 +647,15 @@ class TextPrinter(StrMemoPrinter, StrPrinter):
         unevaluated = args[0] is sp.S.One or any(
             isinstance(a, sp.Number) or (a.is_Pow and all(ai.is_Integer for ai in a.args)) for a in args[1:]
         )
-        coeff, rest = expr.as_coeff_Mul()
+        coeff = args[0] if args[0].is_Number else sp.S.One  # as_coeff_Mul's, without building the rest
         if unevaluated or not expr.is_commutative or not isinstance(coeff, sp.Rational):
             return super()._print_Mul(expr)
-        positive = _keep_coeff(-coeff, rest) if coeff.p < 0 else expr
-        if self.order in ("old", "none"):
-            factors: Sequence[sp.Expr] = positive.args if isinstance(positive, sp.Mul) else (positive,)
-        else:
-            factors = _sorted_factors(positive) if isinstance(positive, sp.Mul) else [positive]
+        # the factors of _keep_coeff(-coeff, rest) where the coefficient is negative, without building it
+        factors: Sequence[sp.Expr] = args
+        if coeff.p < 0:
+            factors = args[1:] if coeff == -1 else (-coeff, *args[1:])
+        if self.order not in ("old", "none") and len(factors) > 1:
+            factors = sorted(factors, key=sort_key)  # _sorted_factors: the leading number is positive now
         numerator: list[sp.Expr] = []
         denominator: list[sp.Expr] = []
         for factor in factors:
