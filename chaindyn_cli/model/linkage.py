@@ -22,6 +22,7 @@ import math
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, replace
 from fractions import Fraction
+from functools import lru_cache
 
 import sympy as sp
 
@@ -176,8 +177,10 @@ def chain_parameter_order(spec: ChainSpec) -> tuple[sp.Symbol, ...]:
     return tuple(symbols.by_name(name) for name in parameter_names(spec))
 
 
+@lru_cache(maxsize=64)
 def linkage_from_spec(spec: ChainSpec) -> Linkage:
-    """The spec's chain with its values substituted."""
+    """The spec's chain with its values substituted (remembered: the derivation, its regressor, the code
+    export and the drawing each ask for it, and a linkage is frozen)."""
     bodies = tuple(_body(spec, link) for link in spec.links)
     values = {symbols.by_name(name): sp.Rational(v.numerator, v.denominator) for name, v in spec.values}
     if values:
