@@ -640,6 +640,12 @@ class MatlabPrinter(StrMemoPrinter, StrPrinter):
 class TextPrinter(StrMemoPrinter, StrPrinter):
     """sympy's own text (`sympy.sstr`), memoised: what the JSON holds, read back by `sympy.sympify`."""
 
+    def _as_ordered_terms(self, expr: sp.Expr, order: str | None = None) -> list[sp.Expr]:
+        """StrPrinter's term order; sympy's default one (as_ordered_terms) without its recomputed keys."""
+        if (order or self.order) is None and isinstance(expr, sp.Add):
+            return sympy_term_order(expr)
+        return super()._as_ordered_terms(expr, order=order)  # type: ignore[misc]
+
     def _print_Mul(self, expr: sp.Mul) -> str:
         """StrPrinter's product text for the products chains have (a rational coefficient, factors without
         negative powers), without its detour through a negated copy; anything else goes to StrPrinter."""
