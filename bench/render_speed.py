@@ -42,7 +42,16 @@ CASES: dict[str, tuple[int, str, int, str]] = {
 FORMATS = ("tex", "org", "md", "json")
 
 
+def sample_texts() -> dict[str, str]:
+    """The seeded sample of bench/corners.py (32 six-link specs over every option), by name."""
+    import corners  # bench/corners.py, beside this script
+
+    return {sample.name: sample.text for sample in corners.random_sample()}
+
+
 def spec_text(key: str) -> str:
+    if key not in CASES:
+        return sample_texts()[key]
     links, cog, inertia, _ = CASES[key]
     lines = [f"name: {key}", "links:", "  - {}"]
     lines += [f"  - {{relation: {relation}}}" for relation in MIXED[: links - 1]]
@@ -89,10 +98,16 @@ def main() -> None:
     parser.add_argument("--worker", help=argparse.SUPPRESS)
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--only", nargs="*", choices=sorted(CASES), default=None)
+    parser.add_argument(
+        "--sample", action="store_true", help="instead: bench/corners.py's random sample, each spec once"
+    )
     parser.add_argument("--out", type=Path, default=None, help="also write the table to this file")
     args = parser.parse_args()
     if args.worker:
         print(json.dumps(worker(args.worker)))
+        return
+    if args.sample:
+        print(sample_report(args.repeats))
         return
     rows = [
         "| chain | what | operations | derive (s) | regressor (s) | render all formats (s) "
@@ -120,6 +135,35 @@ def main() -> None:
     print(table + "\n" + note)
     if args.out:
         args.out.write_text(table + "\n" + note, encoding="utf-8")
+
+
+def sample_report(repeats: int) -> str:
+    """The ratio render / derive over the seeded sample: its distribution and the specs above the bar."""
+    ratios: dict[str, tuple[float, float, float]] = {}
+    for name in sample_texts():
+        runs = [run(name) for _ in range(repeats)]
+        derive_s, render_s = (statistics.median(r[k] for r in runs) for k in ("derive", "render"))
+        ratios[name] = (derive_s, render_s, statistics.median(r["render"] / r["derive"] for r in runs))
+        share = ratios[name][2]
+        print(f"{name}: derive {derive_s:.2f} s, render {render_s:.2f} s, {100 * share:.0f} %", file=sys.stderr)
+    ordered = sorted(ratios.values(), key=lambda r: r[2])
+    shares = [r[2] for r in ordered]
+    p90 = shares[min(len(shares) - 1, int(0.9 * len(shares)))]
+    worst = max(ratios, key=lambda k: ratios[k][2])
+    worst_derive, worst_render, worst_share = ratios[worst]
+    heavy = {k: v for k, v in ratios.items() if v[0] >= 1.0}  # chains that take a second or more to derive
+    lines = [
+        f"{len(ratios)} specs of bench/corners.py's sample, {repeats} run(s) each; render / derive: "
+        f"median {100 * statistics.median(shares):.0f} %, 90th percentile {100 * p90:.0f} %, "
+        f"max {100 * worst_share:.0f} % ({worst}: derive {worst_derive:.2f} s, render {worst_render:.2f} s)",
+        f"specs deriving in 1 s or more ({len(heavy)}): max "
+        + (f"{100 * max(v[2] for v in heavy.values()):.0f} %" if heavy else "n/a"),
+        "",
+        "| spec | derive (s) | render all formats (s) | render / derive |",
+        "|---|---:|---:|---:|",
+    ]
+    lines += [f"| {k} | {v[0]:.2f} | {v[1]:.2f} | {100 * v[2]:.0f} % |" for k, v in ratios.items()]
+    return "\n".join(lines) + "\n"
 
 
 if __name__ == "__main__":
