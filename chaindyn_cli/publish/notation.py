@@ -241,8 +241,8 @@ def sympy_term_order(expr: sp.Add) -> list[sp.Expr]:
 
 @lru_cache(maxsize=1 << 17)
 def _term_powers(term: sp.Expr) -> tuple[complex, dict[sp.Basic, int]]:
-    """A term as sympy's as_terms reads it: its numeric value and the exponent of each generator (not to be
-    changed: remembered, since most terms recur across the sums of a chain, four times on average)."""
+    """A term as sympy's as_terms reads it: its numeric value and the exponent of each generator. Remembered
+    (most terms recur across a chain's sums, four times on average), so the dict is shared: read it only."""
     if isinstance(term, sp.Mul):  # as_coeff_Mul's split, without building the product of the rest
         factors = term.args
         coeff = factors[0] if factors[0].is_Number else sp.S.One

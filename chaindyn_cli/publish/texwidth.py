@@ -228,20 +228,14 @@ class _Measure:
         return 0.0
 
     def chars(self, chars: str, level: int, display: bool) -> float:
-        """The width of a run of plain characters, from this measure's state (remembered with the state
-        it leaves: the same digits, subscripts and signs recur in thousands of terms)."""
-        key = (chars, level, display, self.prev, self.script_next, self.delimiter_next)
-        found = _CHARS.get(key)
-        if found is None:
-            if len(_CHARS) >= 1 << 16:
-                _CHARS.clear()
-            total = self._chars(chars, level, display)
-            found = _CHARS[key] = (total, self.prev, self.script_next, self.delimiter_next)
-            return total
-        total, self.prev, self.script_next, self.delimiter_next = found
+        """The width of a run of plain characters from this measure's state, which it leaves as the run
+        does (_run: the same digits, subscripts and signs recur in thousands of terms)."""
+        total, self.prev, self.script_next, self.delimiter_next = _run(
+            chars, level, display, self.prev, self.script_next, self.delimiter_next
+        )
         return total
 
-    def _chars(self, chars: str, level: int, display: bool) -> float:
+    def measure_chars(self, chars: str, level: int, display: bool) -> float:
         total = 0.0
         for char in chars:
             if char.isspace():
@@ -310,8 +304,15 @@ class _Measure:
         return spacing + widths[index]
 
 
-#: (characters, level, display, the measure's state) -> (width, the state after them): _Measure.chars.
-_CHARS: dict[tuple[str, int, bool, str, bool, bool], tuple[float, str, bool, bool]] = {}
+@lru_cache(maxsize=1 << 16)
+def _run(
+    chars: str, level: int, display: bool, prev: str, script_next: bool, delimiter_next: bool
+) -> tuple[float, str, bool, bool]:
+    """(width, the state after them) of plain characters measured from a state (_Measure.chars)."""
+    measure = _Measure()
+    measure.prev, measure.script_next, measure.delimiter_next = prev, script_next, delimiter_next
+    width = measure.measure_chars(chars, level, display)
+    return width, measure.prev, measure.script_next, measure.delimiter_next
 
 
 @lru_cache(maxsize=1 << 16)
@@ -342,9 +343,8 @@ def _piece(tex: str, display: bool, start: str) -> tuple[float, str | None]:
 
 def clear_memos() -> None:
     """Forget every measured string (for benchmarks that time the layout from cold)."""
-    for cached in (_tree, _piece):
+    for cached in (_tree, _piece, _run):
         cached.cache_clear()
-    _CHARS.clear()
 
 
 def joined_width(pieces: Sequence[str], display: bool = False) -> float:
