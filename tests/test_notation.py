@@ -229,13 +229,10 @@ def test_term_order_is_sympys(spec_path: Path, derived: Callable[[ChainSpec], De
     assert not wrong, wrong[:3]
 
 
-def test_sparse_term_order_is_sympys(
-    spec_path: Path, derived: Callable[[ChainSpec], Derivation], monkeypatch: pytest.MonkeyPatch
-) -> None:
-    """The sparse exponent vectors (for sums with many generators) order every sum as sympy does."""
-    monkeypatch.setattr(notation, "SPARSE_FROM", 0)
-    sums = _sums(_shown(derived(load_spec(spec_path))))
-    wrong = [str(s) for s in sums if sympy_term_order(s) != s.as_ordered_terms()]
+def test_dense_term_order_is_sympys(spec_path: Path, derived: Callable[[ChainSpec], Derivation]) -> None:
+    """The dense exponent vectors (for sums with a negative power) order every sum as sympy does too."""
+    sums = [s for s in _sums(_shown(derived(load_spec(spec_path)))) if len(s.args) > 2]  # not the 2-term case
+    wrong = [str(s) for s in sums if notation.dense_term_order(s.args) != s.as_ordered_terms()]
     assert not wrong, wrong[:3]
 
 
@@ -252,10 +249,10 @@ def test_sparse_term_order_is_sympys(
     ],
     ids=str,
 )
-@pytest.mark.parametrize("sparse_from", [0, 32])
-def test_term_order_edge_cases(expr: sp.Add, sparse_from: int, monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setattr(notation, "SPARSE_FROM", sparse_from)
+def test_term_order_edge_cases(expr: sp.Add) -> None:
     assert sympy_term_order(expr) == expr.as_ordered_terms()
+    if len(expr.args) > 2:
+        assert notation.dense_term_order(expr.args) == expr.as_ordered_terms()
 
 
 def test_printed_once_prints_as_sympy(spec_path: Path, derived: Callable[[ChainSpec], Derivation]) -> None:

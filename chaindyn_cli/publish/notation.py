@@ -191,11 +191,6 @@ def _sorted_factors(expr: sp.Mul) -> list[sp.Expr]:
     return list(expr.as_ordered_factors())
 
 
-#: Generators of a sum above which sympy_term_order writes exponent vectors sparsely (below, the dense
-#: vector is cheaper to build).
-SPARSE_FROM = 32
-
-
 def sympy_term_order(expr: sp.Add) -> list[sp.Expr]:
     """`expr.as_ordered_terms()`, the same order, at a fraction of its cost on long sums.
 
@@ -204,11 +199,9 @@ def sympy_term_order(expr: sp.Add) -> list[sp.Expr]:
     coefficient; most of its time goes into sort keys of the same few generators, recomputed for every
     sum. This is that algorithm with the generators' keys remembered; sums outside it (non-commutative
     factors, the special two-term case sympy treats first) are left to sympy. Where every exponent is
-    positive the exponent vector is written sparsely, ((generator, -exponent) of those present, ...,
-    (end,)), which compares as the dense vector does (at the first generator where two terms differ, the
-    one that has it, or has it to a higher power, comes first; the end mark follows every generator): a
-    big chain's sums have hundreds of generators, a term about five. tests/test_notation.py compares the
-    two on every sum of the committed chains.
+    positive a term's key is the same in every sum (_term_key) and remembered: a big chain's sums have
+    hundreds of generators, a term about five, and most terms recur in several sums. tests/test_notation.py
+    compares both ways with sympy's on every sum of the committed chains.
     """
     args = expr.args
     if not expr.is_commutative:
@@ -219,24 +212,48 @@ def sympy_term_order(expr: sp.Add) -> list[sp.Expr]:
             factors = sorted(second.args, key=_not_number)
             if len(factors) == 2 and isinstance(factors[0], sp.Number) and first.is_positive and factors[0].is_negative:
                 return [first, second]
-    rows = [(term, *_term_powers(term)) for term in args]
+    keys = [_term_key(term) for term in args]
+    if None in keys:
+        return dense_term_order(args)
+    return [term for _, term in sorted(zip(keys, args), key=_first)]
+
+
+def dense_term_order(terms: Sequence[sp.Expr]) -> list[sp.Expr]:
+    """The terms in sympy's order by its own keys: the exponent vector over every generator of the sum (in
+    sort-key order), descending, then the value (any exponents, negative ones included)."""
+    rows = [(term, *_term_powers(term)) for term in terms]
     generators = {base for _, _, powers in rows for base in powers}
     index = {g: i for i, g in enumerate(sorted(generators, key=sort_key))}
-    end = (len(index),)
-    sparse = len(index) > SPARSE_FROM and all(exp > 0 for _, _, powers in rows for exp in powers.values())
 
     def key(row: tuple[sp.Expr, complex, dict[sp.Basic, int]]) -> tuple:
         _, value, powers = row
-        if sparse:  # (generator, -exponent) of those present, in generator order, then the end mark
-            monomial: tuple = (*sorted((index[base], -exp) for base, exp in powers.items()), end)
-        else:  # sympy's exponent vector over every generator
-            dense = [0] * len(index)
-            for base, exp in powers.items():
-                dense[index[base]] = -exp
-            monomial = tuple(dense)
-        return monomial, (), ((bool(value.imag), value.imag), (value.real, value.imag))
+        dense = [0] * len(index)
+        for base, exp in powers.items():
+            dense[index[base]] = -exp
+        return tuple(dense), (), ((bool(value.imag), value.imag), (value.real, value.imag))
 
     return [term for term, _, _ in sorted(rows, key=key)]
+
+
+def _first(pair: tuple) -> object:
+    return pair[0]
+
+
+@lru_cache(maxsize=1 << 17)
+def _term_key(term: sp.Expr) -> tuple | None:
+    """A term's key in sympy's term order, the same in every sum; None where an exponent is not positive.
+
+    sympy compares exponent vectors over the sum's generators. With positive exponents the vector written
+    sparsely, ((0, generator's sort key, -exponent) of those present, ..., (1,)), compares the same way: at
+    the first generator where two terms differ, the one that has it (its negative entry below the other's
+    0), or has it to a higher power, comes first, and the end mark (1,) follows every generator. It names
+    generators by their sort keys instead of their places in one sum, so it holds in every sum.
+    """
+    value, powers = _term_powers(term)
+    if any(exp <= 0 for exp in powers.values()):
+        return None
+    monomial = (*sorted((0, sort_key(base), -exp) for base, exp in powers.items()), (1,))
+    return monomial, (), ((bool(value.imag), value.imag), (value.real, value.imag))
 
 
 @lru_cache(maxsize=1 << 17)
@@ -721,7 +738,7 @@ def clear_memos() -> None:
     """Forget every printed string and term order (for benchmarks that time printing from cold)."""
     for printer in (_LATEX, _MATLAB, _TEXT, _TEXT_AS_STORED):
         printer.forget()
-    for cached in (_printing_order, sort_key, _has_angle, _precedence, _factor_power, _term_powers, negated):
+    for cached in (_printing_order, sort_key, _has_angle, _precedence, _factor_power, _term_powers, _term_key, negated):
         cached.cache_clear()
 
 
