@@ -4,10 +4,10 @@ The bar (issue 14): rendering every format (tex, org, md with its SVG drawing, j
 derivation. Each run is a fresh worker process (this script with --worker) that clears sympy's cache,
 derives the chain, computes its regressor (the pipeline's "regressor" stage: Y and Y_b compacted, the
 engine's symbolic work the documents show since issue 11) and then renders it, so every number comes from
-one process in the state the CLI is in. The table gives the ratio both ways: to derive + regressor (all the
-engine's work) and to derive alone. The modules of both stages are imported before the clock starts (an
-import is not a derivation or a rendering; where bytecode is not cached, PYTHONDONTWRITEBYTECODE, it is
-most of a small chain's rendering).
+one process in the state the CLI is in (its garbage collector tuned as the CLI tunes it). The table gives
+the ratio both ways: to derive + regressor (all the engine's work) and to derive alone. The modules of
+both stages are imported before the clock starts (an import is not a derivation or a rendering; where
+bytecode is not cached, PYTHONDONTWRITEBYTECODE, it is most of a small chain's rendering).
 
     python bench/render_speed.py                      # the default chains, 3 runs each, a Markdown table
     python bench/render_speed.py --repeats 5 --out bench/RENDER.md
@@ -62,13 +62,14 @@ def spec_text(key: str) -> str:
 def worker(key: str) -> dict[str, float]:
     import sympy
 
-    from chaindyn_cli import pipeline
+    from chaindyn_cli import budget, pipeline
     from chaindyn_cli.engine.derivation import derive
     from chaindyn_cli.engine.regressor import derive_identification
     from chaindyn_cli.model.spec import parse_spec
     from chaindyn_cli.publish import json_doc, render  # noqa: F401 - imported before the clock, as the engine is
 
     spec = parse_spec(spec_text(key), f"{key}.yaml")
+    budget.tune_collector()  # as the command line and its workers do
     sympy.core.cache.clear_cache()
     start = time.perf_counter()
     derivation = derive(spec)

@@ -11,6 +11,7 @@ refitted after the engine got faster).
 
 from __future__ import annotations
 
+import gc
 import math
 import os
 from collections.abc import Iterable
@@ -105,3 +106,16 @@ def memory_limit(workers: int) -> int | None:
     except (ValueError, OSError, AttributeError):
         return None
     return max(1 << 30, total * 3 // 4 // max(1, workers))
+
+
+#: The cyclic garbage collector's first threshold while the command line works (CPython's default: 700).
+#: A derivation and its documents make millions of small objects without cycles (sympy expressions, printed
+#: strings) that live until the run ends; with the default, the collector walks that growing heap again and
+#: again: 15-20 % of rendering a six-link chain, 5-10 % of deriving a large one (bench/RENDER.md).
+COLLECTOR_THRESHOLD = 10_000
+
+
+def tune_collector() -> None:
+    """Collect cyclic garbage less often (COLLECTOR_THRESHOLD): for the command line and its workers only; a
+    program that calls the library keeps its own settings."""
+    gc.set_threshold(COLLECTOR_THRESHOLD, 10, 10)

@@ -71,6 +71,9 @@ def main() -> None:
       chaindyn regenerate
       chaindyn diff
     """
+    from chaindyn_cli import budget
+
+    budget.tune_collector()
 
 
 def _jobs_default() -> int:

@@ -350,6 +350,7 @@ def _worker(connection: Any, parent: int, memory: int | None) -> None:
     """Derive what the parent sends, report stages and results; never prints, never catches Ctrl-C."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     _die_with_parent(parent)
+    budget.tune_collector()  # inherited where the worker is forked, not where it is spawned
     if memory is not None:
         with contextlib.suppress(ValueError, OSError, ImportError):
             import resource

@@ -649,3 +649,32 @@ def test_regenerate_with_nothing_to_do_imports_neither_sympy_nor_the_renderers(t
     imported = {line.split("|")[-1].strip().split(".")[0] for line in warm.stderr.splitlines() if "|" in line}
     assert not imported & {"sympy", "jinja2", "pylatexenc", "mpmath"}, sorted(imported)
     assert warm.stdout.splitlines()[-1] == "3 chains, 53 files in out; 0 changed"
+
+
+def test_the_command_line_collects_garbage_less_often_a_library_caller_keeps_its_own(
+    runner: CliRunner, tmp_path: Path
+) -> None:
+    """The CLI raises the collector's first threshold (its runs keep millions of acyclic objects alive);
+    importing the library and deriving with it leaves the caller's settings alone."""
+    import gc
+    import subprocess
+    import sys
+
+    from chaindyn_cli import budget
+
+    before = gc.get_threshold()
+    try:
+        result = runner.invoke(main, ["family", "--links", "2", "--out", str(tmp_path / "family")])
+        assert result.exit_code == 0, result.output
+        assert gc.get_threshold() == (budget.COLLECTOR_THRESHOLD, 10, 10)
+    finally:
+        gc.set_threshold(*before)
+    program = (
+        "import gc; from chaindyn_cli import derive, load_spec; "
+        "derive(load_spec('specs/twolink/dnepar2.yaml')); print(gc.get_threshold())"
+    )
+    ran = subprocess.run([sys.executable, "-c", program], capture_output=True, text=True, check=True, cwd=REPO)
+    plain = subprocess.run(
+        [sys.executable, "-c", "import gc; print(gc.get_threshold())"], capture_output=True, text=True
+    )
+    assert ran.stdout.strip() == plain.stdout.strip() != str((budget.COLLECTOR_THRESHOLD, 10, 10))
