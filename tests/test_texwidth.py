@@ -11,7 +11,15 @@ from conftest import spec_files
 from chaindyn_cli import ChainSpec, Derivation, load_spec
 from chaindyn_cli.engine.regressor import regressor
 from chaindyn_cli.publish import notation
-from chaindyn_cli.publish.texwidth import Node, latex_width, parse, parse_fast, parse_pylatexenc
+from chaindyn_cli.publish.texwidth import (
+    FractionPiece,
+    Node,
+    joined_width,
+    latex_width,
+    parse,
+    parse_fast,
+    parse_pylatexenc,
+)
 
 
 def normalised(nodes: list[Node]) -> list[Node]:
@@ -95,3 +103,25 @@ def test_other_latex_falls_back_to_pylatexenc(tex: str) -> None:
 def test_unbalanced_braces_are_an_error_as_before() -> None:
     with pytest.raises(Exception, match=r"(?i)brace|group|unexpected|end"):
         latex_width("{x")
+
+
+L1, L2, m2, m3, th2 = sp.symbols("L_1 L_2 m_2 m_3 theta_2")
+
+
+@pytest.mark.parametrize(
+    "expr",
+    [
+        L1 * m2 / 2,
+        -3 * L1 * L2 * sp.sin(th2) / 4,
+        L1 * (m2 / 2 + m3 / 3) * sp.cos(th2) / 5,  # fractions inside a fraction's bracketed numerator
+        L1 / m2,
+        2 * L1 + L2 * m3 / 8,  # a fraction after an ordinary atom and a binary sign
+    ],
+    ids=str,
+)
+def test_fractions_measured_from_their_parts_as_the_whole_string(expr: sp.Expr) -> None:
+    """A fraction piece is measured from its numerator's and denominator's pieces: the width of its LaTeX."""
+    pieces = notation.latex_pieces(expr)
+    assert any(isinstance(piece, FractionPiece) for piece in pieces)
+    for display in (False, True):
+        assert joined_width(pieces, display) == pytest.approx(latex_width(notation.latex(expr), display), abs=1e-9)

@@ -34,6 +34,7 @@ from sympy.printing.precedence import PRECEDENCE, precedence
 from sympy.printing.str import StrPrinter
 
 from chaindyn_cli.model.spec import ChainSpec
+from chaindyn_cli.publish.texwidth import FractionPiece
 
 __all__ = [
     "RELATION_LATEX",
@@ -526,8 +527,9 @@ class ChainLatexPrinter(MemoPrinter, LatexPrinter):
 
     def pieces(self, expr: sp.Expr) -> tuple[str, ...]:
         """The LaTeX of expr as whole pieces that join to it: signs, products' factors and their
-        separators, a bracketed sum's brackets and terms. What texwidth.joined_width measures one by one,
-        so that each recurring factor (s_2, L_{1}, ...) is read once, not once per term it is in."""
+        separators, a bracketed sum's brackets and terms, a fraction as one piece that knows its numerator's
+        and denominator's pieces. What texwidth.joined_width measures one by one, so that each recurring
+        factor (s_2, L_{1}, ...) is read once, not once per term it is in."""
         memo = self._pieces[_DECIMALS.get()]
         found = memo.get(expr)
         if found is None:
@@ -551,21 +553,28 @@ class ChainLatexPrinter(MemoPrinter, LatexPrinter):
             if is_negative_term(expr):
                 return ("-", *self.pieces(negated(expr)))
             numer, denom = self._mul_parts(expr)
-            if denom or not numer:
+            if denom:  # one piece, measured from its numerator's and denominator's pieces
+                parts = (self._product_pieces(numer) or ("1",), self._product_pieces(denom))
+                return (FractionPiece(self._print(expr), *parts),)
+            if not numer:
                 return (self._print(expr),)
-            out = []
-            for k, factor in enumerate(numer):
-                if k:
-                    out.append(THIN)
-                if isinstance(factor, sp.Add):
-                    out += [r"\left(", *self.pieces(factor), r"\right)"]
-                else:
-                    out.append(self._print(factor) if isinstance(factor, sp.Basic) else factor)
-            return tuple(out)
+            return self._product_pieces(numer)
         if isinstance(expr, (sp.sin, sp.cos)) and shorthand_indices(expr.args[0]) is None:
             macro = r"\sin" if isinstance(expr, sp.sin) else r"\cos"  # written out, as _print_trig does
             return (macro, r"\left(", *self.pieces(expr.args[0]), r"\right)")
         return (self._print(expr),)
+
+    def _product_pieces(self, factors: Sequence[sp.Expr | str]) -> tuple[str, ...]:
+        """The pieces of factors joined by \\, as _print_Mul joins them (a bracketed sum's terms apart)."""
+        out: list[str] = []
+        for k, factor in enumerate(factors):
+            if k:
+                out.append(THIN)
+            if isinstance(factor, sp.Add):
+                out += [r"\left(", *self.pieces(factor), r"\right)"]
+            else:
+                out.append(self._print(factor) if isinstance(factor, sp.Basic) else factor)
+        return tuple(out)
 
     def _print_Rational(self, expr: sp.Rational) -> str:
         return decimal(expr) or super()._print_Rational(expr)

@@ -332,13 +332,36 @@ _SAME_START = {"bin": "open"}
 
 
 @lru_cache(maxsize=1 << 17)
-def _piece(tex: str, display: bool, start: str) -> tuple[float, str | None]:
+def _piece(tex: str, display: bool, start: str, level: int = 0) -> tuple[float, str | None]:
     """(width, atom class at its end) of a piece measured after an item of class `start`; the class is None
     when the piece leaves a script or a delimiter pending (what follows cannot be measured on its own)."""
     measure = _Measure()
     measure.prev = start
-    width = measure.nodes(_tree(tex), 0, display)
+    width = measure.nodes(_tree(tex), level, display)
     return width, None if measure.script_next or measure.delimiter_next else measure.prev
+
+
+class FractionPiece(str):
+    """A piece that is one \\frac{...}{...}, with the pieces of its numerator and denominator: measured from
+    them (each recurring factor read once) instead of as one long string."""
+
+    numerator: tuple[str, ...]
+    denominator: tuple[str, ...]
+
+    def __new__(cls, tex: str, numerator: Sequence[str], denominator: Sequence[str]) -> FractionPiece:
+        piece = super().__new__(cls, tex)
+        piece.numerator, piece.denominator = tuple(numerator), tuple(denominator)
+        return piece
+
+
+def _fraction(piece: FractionPiece, display: bool, start: str, level: int) -> tuple[float, str]:
+    """_Measure.macro's width of \\frac: the space before an inner atom, the wider of its parts measured on
+    their own one style smaller (the same style in a display), and the null delimiters."""
+    inner = level if display else level + 1
+    widths = [_joined(part, False, inner) for part in (piece.numerator, piece.denominator)]
+    measure = _Measure()
+    measure.prev = start
+    return measure.spacing("inner", level) + max(widths) + 2 * _NULL_DELIMITER, "inner"
 
 
 def clear_memos() -> None:
@@ -348,6 +371,10 @@ def clear_memos() -> None:
 
 
 def joined_width(pieces: Sequence[str], display: bool = False) -> float:
+    return _joined(pieces, display, 0)
+
+
+def _joined(pieces: Sequence[str], display: bool, level: int) -> float:
     """latex_width of the pieces' concatenation, from each piece's own width (each measured once).
 
     The layout asks for the widths of long sums, of their terms and of lines made of terms: summing
@@ -357,9 +384,13 @@ def joined_width(pieces: Sequence[str], display: bool = False) -> float:
     """
     total, state = 0.0, "open"
     for k, tex in enumerate(pieces):
-        width, end = _piece(tex, display, _SAME_START.get(state, state))
+        start = _SAME_START.get(state, state)
+        if isinstance(tex, FractionPiece):
+            width, end = _fraction(tex, display, start, level)
+        else:
+            width, end = _piece(tex, display, start, level)
         if end is None and k < len(pieces) - 1:
-            return latex_width("".join(pieces), display)
+            return _piece("".join(pieces), display, "open", level)[0]
         total += width
         state = end or state
     return total
