@@ -5,7 +5,8 @@ strings for a big chain, so reading them must be cheap. Our printers write a sma
 (letters, digits, ``+-=()``, groups, ``_`` and ``^``, ``\\frac``, ``\\left``/``\\right``, ``\\theta``,
 ``\\dot``, ``\\cos``, ``\\,`` ...): `parse` reads that subset with one regular expression and falls back to
 pylatexenc, a full LaTeX parser, for anything else. Both give the same tree (tests/test_texwidth.py);
-`latex_width` walks it.
+`latex_width` walks it. `joined_width` adds up printed pieces measured one by one (a FractionPiece from its
+numerator's and denominator's pieces), so that a factor recurring in thousands of terms is read once.
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ from pylatexenc.latexwalker import LatexCharsNode, LatexGroupNode, LatexMacroNod
 
 __all__ = [
     "MEDIUM_SPACE_PT",
+    "FractionPiece",
     "Node",
     "clear_memos",
     "joined_width",
