@@ -19,7 +19,7 @@ keeps exactly the published tokens, so readers of ``Type=`` lines still find one
 from __future__ import annotations
 
 import re
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from contextvars import ContextVar
 from fractions import Fraction
@@ -427,7 +427,17 @@ class StrMemoPrinter(MemoPrinter):
         return ("" if sign == "+" else sign) + " ".join(parts)
 
 
-class ChainLatexPrinter(MemoPrinter, LatexPrinter):
+class PublishedOrder:
+    """A printer mixin for the published term order: sympy's, angle-free terms first, each sum ordered once
+    for every printer (_printing_order)."""
+
+    def _as_ordered_terms(self, expr: sp.Expr, order: str | None = None) -> list[sp.Expr]:
+        if (order or self.order) is None and isinstance(expr, sp.Add):  # type: ignore[attr-defined]
+            return list(_printing_order(expr))
+        return _constant_terms_first(super()._as_ordered_terms(expr, order=order))  # type: ignore[misc]
+
+
+class ChainLatexPrinter(MemoPrinter, PublishedOrder, LatexPrinter):
     """LaTeX in the published notation (see module docstring)."""
 
     printmethod = "_chaindyn_latex"
@@ -474,11 +484,6 @@ class ChainLatexPrinter(MemoPrinter, LatexPrinter):
         return self._print_trig(expr, "s", r"\sin", exp)
 
     # -- operators -----------------------------------------------------------------------------
-    def _as_ordered_terms(self, expr: sp.Expr, order: str | None = None) -> list[sp.Expr]:
-        if (order or self.order) is None and isinstance(expr, sp.Add):
-            return list(_printing_order(expr))
-        return _constant_terms_first(super()._as_ordered_terms(expr, order=order))
-
     def _print_Add(self, expr: sp.Add, order: str | None = None) -> str:
         """Terms joined by + and - without spaces, as published."""
         if self.JOIN_PIECES and (order or self.order) is None:
@@ -487,23 +492,29 @@ class ChainLatexPrinter(MemoPrinter, LatexPrinter):
 
     def sum_of(self, terms: Sequence[sp.Expr]) -> str:
         """The LaTeX of a sum of these terms in this order (a sum's own order is _as_ordered_terms')."""
-        tex = ""
+        return "".join(self._signed(terms, lambda term: (self._print(term),)))
+
+    @staticmethod
+    def _signed(terms: Sequence[sp.Expr], written: Callable[[sp.Expr], Sequence[str]]) -> tuple[str, ...]:
+        """The terms, each written as `written` writes it, joined by + and by - before a negative one's
+        negation (a leading minus stays the term's own)."""
+        out: list[str] = []
         for i, term in enumerate(terms):
             if i and is_negative_term(term):
-                tex += "-"
+                out.append("-")
                 term = negated(term)
             elif i:
-                tex += "+"
-            tex += self._print(term)
-        return tex
+                out.append("+")
+            out += written(term)
+        return tuple(out)
 
     def _print_Mul(self, expr: sp.Mul) -> str:
         """Factors joined by \\, ; a rational coefficient p/q becomes \\frac{p ...}{q ...}."""
+        if self.JOIN_PIECES:
+            return "".join(self.pieces(expr))  # signs, factors and separators, as _split gives them
         if is_negative_term(expr):
             return "-" + self._print(negated(expr))
         numer, denom = self._mul_parts(expr)
-        if self.JOIN_PIECES and numer and not denom:
-            return "".join(self.pieces(expr))  # factors and separators, as _split gives them
         num_tex = THIN.join(self._factor(f) if isinstance(f, sp.Basic) else f for f in numer) or "1"
         if not denom:
             return num_tex
@@ -540,25 +551,16 @@ class ChainLatexPrinter(MemoPrinter, LatexPrinter):
 
     def _split(self, expr: sp.Expr) -> tuple[str, ...]:
         if isinstance(expr, sp.Add):
-            out: list[str] = []
-            for i, term in enumerate(self._as_ordered_terms(expr)):
-                if i and is_negative_term(term):
-                    out.append("-")
-                    term = negated(term)
-                elif i:
-                    out.append("+")
-                out += self.pieces(term)
-            return tuple(out)
+            return self._signed(self._as_ordered_terms(expr), self.pieces)
         if isinstance(expr, sp.Mul):
             if is_negative_term(expr):
                 return ("-", *self.pieces(negated(expr)))
             numer, denom = self._mul_parts(expr)
-            if denom:  # one piece, measured from its numerator's and denominator's pieces
-                parts = (self._product_pieces(numer) or ("1",), self._product_pieces(denom))
-                return (FractionPiece(self._print(expr), *parts),)
-            if not numer:
-                return (self._print(expr),)
-            return self._product_pieces(numer)
+            above = self._product_pieces(numer) or ("1",)
+            if not denom:
+                return above
+            below = self._product_pieces(denom)  # one piece, measured from both parts' pieces
+            return (FractionPiece(rf"\frac{{{''.join(above)}}}{{{''.join(below)}}}", above, below),)
         if isinstance(expr, (sp.sin, sp.cos)) and shorthand_indices(expr.args[0]) is None:
             macro = r"\sin" if isinstance(expr, sp.sin) else r"\cos"  # written out, as _print_trig does
             return (macro, r"\left(", *self.pieces(expr.args[0]), r"\right)")
@@ -600,7 +602,7 @@ def _exponent(exp: str) -> str:
     return exp if len(exp) == 1 else f"{{{exp}}}"
 
 
-class MatlabPrinter(StrMemoPrinter, StrPrinter):
+class MatlabPrinter(StrMemoPrinter, PublishedOrder, StrPrinter):
     """MATLAB text of the published ``% `` lines: ``^`` powers and ``(p*...)/q`` rational coefficients."""
 
     printmethod = "_chaindyn_matlab"
@@ -653,11 +655,6 @@ class MatlabPrinter(StrMemoPrinter, StrPrinter):
         simple = len(texts) <= 1 and coeff.p == 1 and not as_decimal and not sums_first
         divisor = divisors[0] if len(divisors) == 1 else "(" + "*".join(divisors) + ")"
         return f"{sign}{body if simple else f'({body})'}/{divisor}"
-
-    def _as_ordered_terms(self, expr: sp.Expr, order: str | None = None) -> list[sp.Expr]:
-        if (order or self.order) is None and isinstance(expr, sp.Add):
-            return list(_printing_order(expr))
-        return _constant_terms_first(super()._as_ordered_terms(expr, order=order))
 
     def _print_Rational(self, expr: sp.Rational) -> str:
         return decimal(expr) or (str(expr.p) if expr.q == 1 else f"{expr.p}/{expr.q}")
