@@ -229,6 +229,13 @@ class _Measure:
             return _THIN
         return 0.0
 
+    def fraction(self, widths: Sequence[float], level: int) -> float:
+        """\\frac whose numerator and denominator measure `widths` on their own: the space before an inner
+        atom, the wider part, and the null delimiters."""
+        spacing = self.spacing("inner", level)
+        self.prev = "inner"
+        return spacing + max(widths, default=0.0) + 2 * _NULL_DELIMITER
+
     def chars(self, chars: str, level: int, display: bool) -> float:
         """The width of a run of plain characters from this measure's state, which it leaves as the run
         does (_run: the same digits, subscripts and signs recur in thousands of terms)."""
@@ -278,11 +285,8 @@ class _Measure:
             self.prev = "open" if name in ("left", "bigl", "Bigl") else "inner"
             return spacing
         if name == "frac":
-            inner_level = level if display else level + 1
-            widths = [_Measure().nodes(argument, inner_level, False) for argument in arguments]
-            spacing = self.spacing("inner", level)
-            self.prev = "inner"
-            return spacing + max(widths, default=0.0) + 2 * _NULL_DELIMITER
+            inner = _fraction_level(level, display)
+            return self.fraction([_Measure().nodes(argument, inner, False) for argument in arguments], level)
         if name in ("dot", "ddot"):  # an accent: as wide as its argument
             spacing = self.spacing("ord", level)
             inner = _Measure().nodes(arguments[0], level, display) if arguments else _UNKNOWN_MACRO
@@ -356,14 +360,18 @@ class FractionPiece(str):
         return piece
 
 
+def _fraction_level(level: int, display: bool) -> int:
+    """The level a fraction's parts are set at: one style smaller, the same in a display."""
+    return level if display else level + 1
+
+
 def _fraction(piece: FractionPiece, display: bool, start: str, level: int) -> tuple[float, str]:
-    """_Measure.macro's width of \\frac: the space before an inner atom, the wider of its parts measured on
-    their own one style smaller (the same style in a display), and the null delimiters."""
-    inner = level if display else level + 1
-    widths = [_joined(part, False, inner) for part in (piece.numerator, piece.denominator)]
+    """(width, "inner") of a FractionPiece after an item of class `start`, from its parts' joined pieces."""
+    inner = _fraction_level(level, display)
     measure = _Measure()
     measure.prev = start
-    return measure.spacing("inner", level) + max(widths) + 2 * _NULL_DELIMITER, "inner"
+    widths = [_joined(part, False, inner) for part in (piece.numerator, piece.denominator)]
+    return measure.fraction(widths, level), "inner"
 
 
 def clear_memos() -> None:
@@ -373,10 +381,6 @@ def clear_memos() -> None:
 
 
 def joined_width(pieces: Sequence[str], display: bool = False) -> float:
-    return _joined(pieces, display, 0)
-
-
-def _joined(pieces: Sequence[str], display: bool, level: int) -> float:
     """latex_width of the pieces' concatenation, from each piece's own width (each measured once).
 
     The layout asks for the widths of long sums, of their terms and of lines made of terms: summing
@@ -384,6 +388,11 @@ def _joined(pieces: Sequence[str], display: bool, level: int) -> float:
     instead of once per string it appears in. Pieces must each be whole groups (as printed terms and
     signs are); the result equals latex_width of the joined string up to the order of the additions.
     """
+    return _joined(pieces, display, 0)
+
+
+def _joined(pieces: Sequence[str], display: bool, level: int) -> float:
+    """joined_width at a level (0 text or display style, 1 script style: a fraction's parts)."""
     total, state = 0.0, "open"
     for k, tex in enumerate(pieces):
         start = _SAME_START.get(state, state)
