@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 import sympy as sp
-from sympy.parsing.sympy_parser import convert_xor, parse_expr, standard_transformations
+from sympy.parsing.sympy_parser import convert_xor, parse_expr, rationalize, standard_transformations
 from sympy.printing.precedence import precedence
 
 from chaindyn_cli import ChainSpec, Derivation, load_spec
@@ -272,6 +272,49 @@ def test_memo_follows_decimal_numbers() -> None:
     assert plain == (r"\frac{L_{1}\,m_{2}}{4}", "(L_1*m_2)/4", (r"\frac{L_{1}\,m_{2}}{4}",))
     assert decimals == (r"0.25\,L_{1}\,m_{2}", "0.25*L_1*m_2", ("0.25", r"\,", "L_{1}", r"\,", "m_{2}"))
     assert (latex(expr), matlab(expr)) == plain[:2]
+
+
+x5, y6 = symbols.by_name("xcog5"), symbols.by_name("ycog6")
+#: (product, its LaTeX and MATLAB text with decimal numbers on) - a chain with values: prints its numbers
+#: where they take fewest digits, inside or outside a bracketed sum
+READABLE: list[tuple[sp.Expr, str, str]] = [
+    (  # a robot's 12-decimal mass under a common factor: the factor moves into the sum
+        sp.Rational(1, 4 * 10**12) * L(1) * sp.cos(th(2)) * (10**12 * a(7) + 2902434423391 * x5),
+        r"0.25\,L_{1}\,c_2\,\left(a_{7}+2.902434423391\,x_{cog5}\right)",
+        "0.25*L_1*cos(theta_2)*(a_7 + 2.902434423391*xcog5)",
+    ),
+    (  # and a constant term of the sum too
+        sp.Rational(1197, 80000000) * sp.sin(th(2)) * (8000 * L(2) * m(3) + 2717),
+        r"0.1197\,s_2\,\left(L_{2}\,m_{3}+0.339625\right)",
+        "0.1197*sin(theta_2)*(L_2*m_3 + 0.339625)",
+    ),
+    (  # nothing gets shorter: as it was
+        sp.Rational(1, 8) * L(1) * (3 * a(7) + 7 * m(2)),
+        r"0.125\,L_{1}\,\left(3\,a_{7}+7\,m_{2}\right)",
+        "0.125*L_1*(3*a_7 + 7*m_2)",
+    ),
+    (  # a fraction that does not terminate stays a fraction: no digits are invented
+        a(7) * sp.cos(th(2)) * (145744576428100647 * x5 + 252437011301075696 * y6) / 4663826445699220880,
+        r"\frac{a_{7}\,c_2\,\left(145744576428100647\,x_{cog5}+252437011301075696\,y_{cog6}\right)}"
+        "{4663826445699220880}",
+        "(a_7*cos(theta_2)*(145744576428100647*xcog5 + 252437011301075696*ycog6))/4663826445699220880",
+    ),
+]
+
+
+@pytest.mark.parametrize(("expr", "tex", "matlab_text"), READABLE, ids=[str(e)[:40] for e in READABLE])
+def test_decimal_numbers_sit_where_they_are_shortest(expr: sp.Expr, tex: str, matlab_text: str) -> None:
+    """With decimals on, the same number, exactly: the MATLAB text reads back (decimals as the rationals they
+    are) to expr's value, and to the product the printers wrote; without decimals, nothing moves."""
+    plain = (latex(expr), matlab(expr))
+    with decimal_numbers():
+        assert (latex(expr), matlab(expr)) == (tex, matlab_text)
+        written = notation.coefficient_and_factors(expr)
+    names = symbols.parse_names(6) | {"a_7": a(7), "xcog5": x5, "ycog6": y6}
+    back = parse_expr(matlab_text, local_dict=names, transformations=(*TRANSFORMATIONS, rationalize))
+    assert sp.expand(back - expr) == 0
+    assert back == sp.Mul(*written)
+    assert "." not in "".join(plain)  # fractions, the number outside its sums, as the published documents
 
 
 def test_pieces_join_to_the_latex_and_measure_alike(

@@ -209,7 +209,8 @@ def test_exact_message(case_id: str, text: str, expected: str) -> None:
 
 def test_numbers_print_as_decimals_and_read_back_exactly() -> None:
     """A chain with values: its documents show 0.425, not 17/40, and the text expressions of the .tex read back
-    to exactly the derived entries (decimals are read as the rationals they are)."""
+    to exactly the derived entries (decimals are read as the rationals they are; a product's number may sit
+    inside its sum, where it writes fewer digits, so the entries are compared as values, exactly)."""
     from chaindyn_cli.check.published import parse_published_tex
     from chaindyn_cli.engine.derivation import derive
     from chaindyn_cli.publish.render import render_chain
@@ -222,5 +223,7 @@ def test_numbers_print_as_decimals_and_read_back_exactly() -> None:
     tex = render_chain(d, "tex")
     assert "0.425" in tex and "17/40" not in tex and r"\frac{17}{40}" not in tex
     published = parse_published_tex(tex, "nums.tex")
+    assert "(8000*L_2*m_3 + 2717)" not in tex and "(L_2*m_3 + 0.339625)" in tex  # not 1197*(8000 ...)/80000000
     for name in ("M", "G_x", "G_y", "G_z", "C", "B"):
-        assert published.expanded(name) == d.expanded(name).applyfunc(lambda e: e), name
+        difference = (published.expanded(name) - d.expanded(name)).applyfunc(sp.expand)
+        assert difference.is_zero_matrix, name

@@ -9,6 +9,10 @@ the expression tree, never by editing printed strings.
   ``\\cos\\left(2\\,\\theta_{2}+\\theta_{3}\\right)``.
 - MATLAB text is what the ``% `` lines of a published ``.tex`` hold (``theta_2``, ``Lcog3``, ``^``,
   ``(L_2^2*m_3)/2``). It round-trips exactly through ``sympy.parse_expr`` with ``convert_xor``.
+- For a chain with numbers substituted (``values:``), numbers that terminate print as decimals, and a
+  product's number sits inside or outside its bracketed sums wherever that writes fewer digits
+  (``0.25 L_1 (a_7 + 2.902434423391 x_cog5)``, not ``(1000000000000 a_7 + 2902434423391 x_cog5) L_1 / 4e12``):
+  the same number exactly; its text reads back (decimals as the rationals they are) to the same value.
 
 Type lines: the relation of each link 2..n to its parent, in link order (``$\\perp \\parallel $``). In a
 branched chain (a tree) the same relations are followed by a plain-text note outside the math naming which
@@ -342,6 +346,12 @@ def decimal(value: sp.Rational) -> str | None:
     """The exact decimal text of a rational with a terminating expansion, when decimal numbers are on."""
     if not _DECIMALS.get() or value.q == 1:
         return None
+    return _terminating(value)
+
+
+@lru_cache(maxsize=1 << 14)
+def _terminating(value: sp.Rational) -> str | None:
+    """The exact decimal text of a non-integer rational, if its expansion terminates."""
     rest = int(value.q)
     for prime in (2, 5):
         while rest % prime == 0:
@@ -354,6 +364,64 @@ def decimal(value: sp.Rational) -> str | None:
     scaled = abs(int(value.p)) * 10**digits // int(value.q)
     whole, fraction = divmod(scaled, 10**digits)
     return f"{'-' if value < 0 else ''}{whole}.{str(fraction).rjust(digits, '0')}"
+
+
+def _written_length(value: sp.Rational) -> int:
+    """The characters a coefficient takes in decimal mode: none for 1 and -1 (not written), a decimal's or
+    a fraction's digits."""
+    value = abs(value)  # a sign is written either way: as the product's or as the sum's
+    if value.q == 1:
+        return 0 if value.p == 1 else len(str(value.p))
+    text = _terminating(value)
+    return len(text) if text else len(str(value.p)) + len(str(value.q))
+
+
+def _term_coefficients(total: sp.Add) -> list[sp.Rational] | None:
+    coefficients = [term.as_coeff_Mul()[0] for term in total.args]
+    return coefficients if all(isinstance(k, sp.Rational) for k in coefficients) else None
+
+
+@lru_cache(maxsize=1 << 16)
+def readable_product(expr: sp.Mul) -> tuple[sp.Rational, sp.Expr] | None:
+    """A positive product c x (k_1 y_1 + k_2 y_2 + ...) with its number moved into or out of its sums where
+    that writes fewer digits: for chains with values:, whose exact rationals compaction leaves as an integer
+    sum under one small factor, 0.00000000000025 L_1 (1000000000000 a_7 + 2902434423391 x_cog5) reads
+    0.25 L_1 (a_7 + 2.902434423391 x_cog5). The same number, exactly; None where nothing gets shorter.
+
+    Only for products with a factor besides their sums, so that the MATLAB text, read back, stays this
+    product (a number times one bracketed sum alone would be multiplied out by sympy)."""
+    coeff, rest = expr.as_coeff_Mul()
+    factors = list(sp.Mul.make_args(rest))
+    if all(isinstance(f, sp.Add) for f in factors):
+        return None
+    changed = False
+    for index, factor in enumerate(factors):
+        coefficients = _term_coefficients(factor) if isinstance(factor, sp.Add) else None
+        divisor = _shortest_divisor(coeff, coefficients) if coefficients else None
+        if divisor is not None:
+            factors[index] = sp.Add(*(term / divisor for term in factor.args))
+            coeff, changed = coeff * divisor, True
+    return (coeff, sp.Mul(*factors)) if changed else None
+
+
+def _shortest_divisor(coeff: sp.Rational, coefficients: list[sp.Rational]) -> sp.Rational | None:
+    """The term coefficient d that c d (... k_j / d ...) writes in the fewest digits, if fewer than now."""
+
+    def cost(divisor: sp.Rational) -> int:
+        return _written_length(coeff * divisor) + sum(_written_length(k / divisor) for k in coefficients)
+
+    divisor = min(sorted({abs(k) for k in coefficients}), key=cost)
+    return divisor if cost(divisor) < cost(sp.S.One) else None
+
+
+def coefficient_and_factors(expr: sp.Mul) -> tuple[sp.Rational, sp.Expr]:
+    """A positive product's number and the product of its other factors, as the printers write it: in
+    decimal mode (values:) with its number moved where it writes fewer digits (readable_product)."""
+    if _DECIMALS.get():
+        readable = readable_product(expr)
+        if readable is not None:
+            return readable
+    return expr.as_coeff_Mul()
 
 
 class MemoPrinter:
@@ -524,7 +592,7 @@ class ChainLatexPrinter(MemoPrinter, PublishedOrder, LatexPrinter):
     def _mul_parts(self, expr: sp.Mul) -> tuple[list[sp.Expr | str], list[sp.Expr | str]]:
         """The numerator's and the denominator's factors of a positive product, the coefficient's digits
         as text."""
-        coeff, rest = expr.as_coeff_Mul()
+        coeff, rest = coefficient_and_factors(expr)
         as_decimal = decimal(coeff)
         numer: list[sp.Expr | str] = [as_decimal] if as_decimal else ([] if coeff.p == 1 else [str(coeff.p)])
         denom: list[sp.Expr | str] = [] if coeff.q == 1 or as_decimal else [str(coeff.q)]
@@ -629,7 +697,7 @@ class MatlabPrinter(StrMemoPrinter, PublishedOrder, StrPrinter):
             if not isinstance(expr, sp.Mul):
                 text = self._print(expr)
                 return f"-({text})" if isinstance(expr, sp.Add) else f"-{text}"
-        coeff, rest = expr.as_coeff_Mul()
+        coeff, rest = coefficient_and_factors(expr)
         as_decimal = decimal(coeff)
         numer: list[sp.Expr] = []
         denom: list[sp.Expr] = []
