@@ -34,8 +34,8 @@ class Frame:
         return (self.rotation[0][2], self.rotation[1][2], self.rotation[2][2])
 
 
-def _number(expr: sp.Expr, values: Mapping[sp.Symbol, float]) -> float:
-    value = sp.sympify(expr).xreplace({k: sp.Float(v) for k, v in values.items()})
+def _number(expr: sp.Expr, values: Mapping[sp.Symbol, sp.Float]) -> float:
+    value = sp.sympify(expr).xreplace(values)
     if value.free_symbols:
         missing = ", ".join(sorted(s.name for s in value.free_symbols))
         raise ValueError(f"no number for {missing}")
@@ -55,19 +55,20 @@ def frames(
 ) -> tuple[Frame, ...]:
     """Every frame at the given joint angles (default: the zero configuration)."""
     q = list(angles) if angles is not None else [0.0] * linkage.numlinks
+    numbers = {symbol: sp.Float(value) for symbol, value in values.items()}  # once, not per coordinate
     placed: dict[int, Frame] = {}
     identity: Matrix = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
     for body in linkage.bodies:
         parent = placed.get(body.parent)
         parent_rotation = parent.rotation if parent else identity
         parent_origin = parent.origin if parent else (0.0, 0.0, 0.0)
-        translation = [_number(e, values) for e in body.translation]
+        translation = [_number(e, numbers) for e in body.translation]
         offset = _apply(parent_rotation, translation)
         origin = tuple(o + t for o, t in zip(parent_origin, offset))
         angle = body.axis * q[body.index - 1]
         rz = ((math.cos(angle), -math.sin(angle), 0.0), (math.sin(angle), math.cos(angle), 0.0), (0.0, 0.0, 1.0))
         rotation = _mul(_mul(parent_rotation, body.rotation), rz)
-        cog_local = [_number(e, values) for e in body.cog]
+        cog_local = [_number(e, numbers) for e in body.cog]
         cog = tuple(o + c for o, c in zip(origin, _apply(rotation, cog_local)))
         placed[body.index] = Frame(body.index, body.parent, origin, rotation, cog)  # type: ignore[arg-type]
     return tuple(placed[body.index] for body in linkage.bodies)
