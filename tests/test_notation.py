@@ -317,6 +317,51 @@ def test_decimal_numbers_sit_where_they_are_shortest(expr: sp.Expr, tex: str, ma
     assert "." not in "".join(plain)  # fractions, the number outside its sums, as the published documents
 
 
+ROBOT_NUMBERS = """\
+name: numbers
+links:
+  - {offset: d}
+  - {relation: perpz, cog: [0.028720000001, ycog2, 0.003495]}
+  - {relation: perp, offset: -0.102349389178}
+cog: vector
+inertia: full
+values: {d_1: 0.333, L_2: 0.316000000017, m_1: 4.970684, m_2: 1.118276760247, xcog1: 0.002081}
+"""
+
+
+def test_readable_products_of_a_robot_are_the_same_numbers() -> None:
+    """Over every product of a chain with a robot's 12-decimal numbers: where the printers move a number, the
+    product they write is the same exactly, and the sum divided term by term is sympy's own Add of those
+    terms, argument for argument (readable_product builds it without sympy's flattening)."""
+    from chaindyn_cli.engine.derivation import derive
+    from chaindyn_cli.model.spec import parse_spec
+
+    d = derive(parse_spec(ROBOT_NUMBERS, "numbers.yaml"))
+    products = {
+        node
+        for matrix in d.matrices.values()
+        for entry in matrix
+        for node in sp.preorder_traversal(entry)
+        if isinstance(node, sp.Mul) and not notation.is_negative_term(node)
+    }
+    moved = 0
+    for product in sorted(products, key=sp.default_sort_key):
+        readable = notation.readable_product(product)
+        if readable is None:
+            continue
+        moved += 1
+        coeff, rest = readable
+        assert sp.expand(coeff * rest - product) == 0, product
+        for total, written in zip(sp.Mul.make_args(product.as_coeff_Mul()[1]), sp.Mul.make_args(rest)):
+            if isinstance(written, sp.Add) and written != total:
+                divisor = sp.cancel(total / written)
+                assert divisor.is_Rational and written.args == sp.Add(*(t / divisor for t in total.args)).args
+    assert moved >= 20, moved  # the chain's numbers do move: the test reaches what it checks
+    with decimal_numbers():
+        shown = [latex(e) for e in d.matrices["M"]]
+    assert not any("000000000" in tex for tex in shown), [tex for tex in shown if "000000000" in tex][:1]
+
+
 def test_pieces_join_to_the_latex_and_measure_alike(
     spec_path: Path, derived: Callable[[ChainSpec], Derivation]
 ) -> None:

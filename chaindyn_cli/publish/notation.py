@@ -28,10 +28,12 @@ from contextlib import contextmanager
 from contextvars import ContextVar
 from fractions import Fraction
 from functools import lru_cache
+from math import gcd
 
 import sympy as sp
 from pylatexenc import latexwalker, macrospec
 from pylatexenc.latex2text import LatexNodes2Text, SpecialsTextSpec, get_default_latex_context_db
+from sympy.core.add import _addsort
 from sympy.core.exprtools import decompose_power
 from sympy.printing.latex import LatexPrinter
 from sympy.printing.precedence import PRECEDENCE, precedence
@@ -366,19 +368,98 @@ def _terminating(value: sp.Rational) -> str | None:
     return f"{'-' if value < 0 else ''}{whole}.{str(fraction).rjust(digits, '0')}"
 
 
-def _written_length(value: sp.Rational) -> int:
-    """The characters a coefficient takes in decimal mode: none for 1 and -1 (not written), a decimal's or
-    a fraction's digits."""
-    value = abs(value)  # a sign is written either way: as the product's or as the sum's
-    if value.q == 1:
-        return 0 if value.p == 1 else len(str(value.p))
-    text = _terminating(value)
-    return len(text) if text else len(str(value.p)) + len(str(value.q))
+#: A rational as (numerator, denominator) in lowest terms, denominator positive: plain integers, because
+#: readable_product weighs thousands of them per chain (Fraction and sympy arithmetic are slow here).
+Ratio = tuple[int, int]
 
 
-def _term_coefficients(total: sp.Add) -> list[sp.Rational] | None:
-    coefficients = [term.as_coeff_Mul()[0] for term in total.args]
-    return coefficients if all(isinstance(k, sp.Rational) for k in coefficients) else None
+@lru_cache(maxsize=1 << 16)
+def _written_length(p: int, q: int) -> int:
+    """The characters |p/q| takes in decimal mode: none for 1 (not written), an integer's, a terminating
+    decimal's or a fraction's digits. The sign is written either way (the product's or the sum's)."""
+    p = abs(p)
+    if q == 1:
+        return 0 if p == 1 else len(str(p))
+    twos = fives = 0
+    rest = q
+    while rest % 2 == 0:
+        rest, twos = rest // 2, twos + 1
+    while rest % 5 == 0:
+        rest, fives = rest // 5, fives + 1
+    if rest != 1:
+        return len(str(p)) + len(str(q))
+    return len(str(p // q)) + 1 + max(twos, fives)  # whole part, point, the digits after it
+
+
+def _ratio_length(p: int, q: int) -> int:
+    g = gcd(p, q)
+    return _written_length(p // g, q // g)
+
+
+#: how many of a sum's coefficients readable_product tries as the number to take out of it (the shortest
+#: written first): enough for the sums of a robot's data, few enough for a sum of hundreds of terms
+_DIVISOR_CANDIDATES = 8
+
+
+def _ratio(number: sp.Basic) -> Ratio:
+    return (int(number.p), int(number.q)) if isinstance(number, sp.Rational) else (1, 1)
+
+
+@lru_cache(maxsize=1 << 16)
+def _sum_numbers(total: sp.Add) -> tuple[Ratio, ...]:
+    """The rational coefficients of a sum's terms (1 for a term without a number in front), but for terms
+    that take any number into a bracketed sum of their own (readable_product again): they write it where
+    it is shortest, so what the outer sum's number costs them is not counted."""
+    terms = [term for term in total.args if not _absorbs(term)]
+    return tuple(_ratio(term.args[0] if isinstance(term, sp.Mul) else term) for term in terms)
+
+
+def _absorbs(term: sp.Expr) -> bool:
+    if not isinstance(term, sp.Mul):
+        return False
+    factors = [f for f in term.args if not f.is_Number]
+    return any(isinstance(f, sp.Add) for f in factors) and not all(isinstance(f, sp.Add) for f in factors)
+
+
+@lru_cache(maxsize=1 << 16)
+def _shortest_divisor(coeff: Ratio, numbers: tuple[Ratio, ...]) -> Ratio | None:
+    """The term coefficient d that c d (... k_j / d ...) writes in the fewest digits, if fewer than now."""
+    (cp, cq) = coeff
+
+    def cost(divisor: Ratio) -> int:
+        a, b = divisor
+        return _ratio_length(cp * a, cq * b) + sum(_ratio_length(p * b, q * a) for p, q in numbers)
+
+    distinct = {(abs(p), q) for p, q in numbers}
+    candidates = sorted(distinct, key=lambda k: (_written_length(*k), k))[:_DIVISOR_CANDIDATES]
+    divisor = min(candidates, key=cost)
+    return divisor if divisor != (1, 1) and cost(divisor) < cost((1, 1)) else None
+
+
+@lru_cache(maxsize=1 << 16)
+def _divided(total: sp.Add, divisor: Ratio) -> sp.Expr:
+    """total / divisor term by term, one object per sum and divisor (the printers' memos find it again)."""
+    factor = sp.Rational(divisor[1], divisor[0])
+    terms = [_scaled(term, factor) for term in total.args]
+    # sympy's Add of terms that are all different: its number first, the rest in its canonical order
+    # (tested equal to sp.Add(*terms)), without collecting like terms again (5x faster on these sums)
+    numbers = [term for term in terms if term.is_Number]
+    others = [term for term in terms if not term.is_Number]
+    _addsort(others)
+    return sp.Add._from_args(numbers + others)
+
+
+def _scaled(term: sp.Expr, factor: sp.Rational) -> sp.Expr:
+    """term * factor, for a term of a sum: its number replaced, the canonical order of its factors kept
+    (a product's number comes first), without sympy's flattening of the whole product again."""
+    if isinstance(term, sp.Rational):
+        return term * factor
+    args = term.args if isinstance(term, sp.Mul) else (term,)
+    coeff, rest = (args[0], args[1:]) if isinstance(args[0], sp.Rational) else (sp.S.One, args)
+    coeff = coeff * factor
+    if coeff is sp.S.One:
+        return rest[0] if len(rest) == 1 else sp.Mul._from_args(rest)
+    return sp.Mul._from_args((coeff, *rest))
 
 
 @lru_cache(maxsize=1 << 16)
@@ -389,29 +470,25 @@ def readable_product(expr: sp.Mul) -> tuple[sp.Rational, sp.Expr] | None:
     0.25 L_1 (a_7 + 2.902434423391 x_cog5). The same number, exactly; None where nothing gets shorter.
 
     Only for products with a factor besides their sums, so that the MATLAB text, read back, stays this
-    product (a number times one bracketed sum alone would be multiplied out by sympy)."""
-    coeff, rest = expr.as_coeff_Mul()
-    factors = list(sp.Mul.make_args(rest))
+    product (a number times one bracketed sum alone would be multiplied out by sympy). The product of the
+    other factors it returns is for the printers, which order factors themselves: it is not re-sorted."""
+    args = expr.args
+    if not any(isinstance(f, sp.Add) for f in args):
+        return None
+    numbered = isinstance(args[0], sp.Rational)
+    (cp, cq), factors = _ratio(args[0]), list(args[1:] if numbered else args)
     if all(isinstance(f, sp.Add) for f in factors):
         return None
     changed = False
     for index, factor in enumerate(factors):
-        coefficients = _term_coefficients(factor) if isinstance(factor, sp.Add) else None
-        divisor = _shortest_divisor(coeff, coefficients) if coefficients else None
+        numbers = _sum_numbers(factor) if isinstance(factor, sp.Add) else None
+        divisor = _shortest_divisor((cp, cq), numbers) if numbers else None
         if divisor is not None:
-            factors[index] = sp.Add(*(term / divisor for term in factor.args))
-            coeff, changed = coeff * divisor, True
-    return (coeff, sp.Mul(*factors)) if changed else None
-
-
-def _shortest_divisor(coeff: sp.Rational, coefficients: list[sp.Rational]) -> sp.Rational | None:
-    """The term coefficient d that c d (... k_j / d ...) writes in the fewest digits, if fewer than now."""
-
-    def cost(divisor: sp.Rational) -> int:
-        return _written_length(coeff * divisor) + sum(_written_length(k / divisor) for k in coefficients)
-
-    divisor = min(sorted({abs(k) for k in coefficients}), key=cost)
-    return divisor if cost(divisor) < cost(sp.S.One) else None
+            factors[index] = _divided(factor, divisor)
+            cp, cq = cp * divisor[0], cq * divisor[1]
+            g = gcd(cp, cq)
+            cp, cq, changed = cp // g, cq // g, True
+    return (sp.Rational(cp, cq), sp.Mul._from_args(factors)) if changed else None
 
 
 def coefficient_and_factors(expr: sp.Mul) -> tuple[sp.Rational, sp.Expr]:
