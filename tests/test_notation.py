@@ -293,6 +293,17 @@ READABLE: list[tuple[sp.Expr, str, str]] = [
         r"0.125\,L_{1}\,\left(3\,a_{7}+7\,m_{2}\right)",
         "0.125*L_1*(3*a_7 + 7*m_2)",
     ),
+    (  # fewer characters, but 2284863086/1112368457 inside: decimals are never traded for a fraction
+        sp.cos(th(5))
+        * (
+            sp.Rational(17136473145, 10**12) * sp.sin(th(2) + th(3) + th(4))
+            + sp.Rational(83427634275, 10**13) * (sp.sin(th(2) - 2 * th(6)) + sp.sin(th(2) + 2 * th(6)))
+        ),
+        r"c_5\,\left(0.0083427634275\,\sin\left(\theta_{2}-2\,\theta_{6}\right)"
+        r"+0.0083427634275\,\sin\left(\theta_{2}+2\,\theta_{6}\right)+0.017136473145\,s_{234}\right)",
+        "cos(theta_5)*(0.0083427634275*sin(theta_2 - 2*theta_6) + 0.0083427634275*sin(theta_2 + 2*theta_6) "
+        "+ 0.017136473145*sin(theta_2 + theta_3 + theta_4))",
+    ),
     (  # a fraction that does not terminate stays a fraction: no digits are invented
         a(7) * sp.cos(th(2)) * (145744576428100647 * x5 + 252437011301075696 * y6) / 4663826445699220880,
         r"\frac{a_{7}\,c_2\,\left(145744576428100647\,x_{cog5}+252437011301075696\,y_{cog6}\right)}"

@@ -376,7 +376,9 @@ Ratio = tuple[int, int]
 @lru_cache(maxsize=1 << 16)
 def _written_length(p: int, q: int) -> int:
     """The characters |p/q| takes in decimal mode: none for 1 (not written), an integer's, a terminating
-    decimal's or a fraction's digits. The sign is written either way (the product's or the sum's)."""
+    decimal's digits, or for a fraction (whose expansion does not terminate) its digits plus _FRACTION, so
+    that weighing numbers never trades decimals for a fraction (fewer fractions first, then fewer digits).
+    The sign is written either way (the product's or the sum's)."""
     p = abs(p)
     if q == 1:
         return 0 if p == 1 else len(str(p))
@@ -387,8 +389,11 @@ def _written_length(p: int, q: int) -> int:
     while rest % 5 == 0:
         rest, fives = rest // 5, fives + 1
     if rest != 1:
-        return len(str(p)) + len(str(q))
+        return _FRACTION + len(str(p)) + len(str(q))
     return len(str(p // q)) + 1 + max(twos, fives)  # whole part, point, the digits after it
+
+
+_FRACTION = 10**6  # more than the digits of any sum: a fraction outweighs every decimal
 
 
 def _ratio_length(p: int, q: int) -> int:
