@@ -351,18 +351,23 @@ def decimal(value: sp.Rational) -> str | None:
     return _terminating(value)
 
 
+@lru_cache(maxsize=1 << 16)
+def _decimal_places(q: int) -> int | None:
+    """How many digits after the point p/q (in lowest terms) takes, if its expansion terminates: q = 2^a 5^b."""
+    twos = fives = 0
+    while q % 2 == 0:
+        q, twos = q // 2, twos + 1
+    while q % 5 == 0:
+        q, fives = q // 5, fives + 1
+    return max(twos, fives) if q == 1 else None
+
+
 @lru_cache(maxsize=1 << 14)
 def _terminating(value: sp.Rational) -> str | None:
     """The exact decimal text of a non-integer rational, if its expansion terminates."""
-    rest = int(value.q)
-    for prime in (2, 5):
-        while rest % prime == 0:
-            rest //= prime
-    if rest != 1:
+    digits = _decimal_places(int(value.q))
+    if digits is None:
         return None
-    digits = 1
-    while (value * 10**digits).q != 1:
-        digits += 1
     scaled = abs(int(value.p)) * 10**digits // int(value.q)
     whole, fraction = divmod(scaled, 10**digits)
     return f"{'-' if value < 0 else ''}{whole}.{str(fraction).rjust(digits, '0')}"
@@ -382,15 +387,10 @@ def _written_length(p: int, q: int) -> int:
     p = abs(p)
     if q == 1:
         return 0 if p == 1 else len(str(p))
-    twos = fives = 0
-    rest = q
-    while rest % 2 == 0:
-        rest, twos = rest // 2, twos + 1
-    while rest % 5 == 0:
-        rest, fives = rest // 5, fives + 1
-    if rest != 1:
+    places = _decimal_places(q)
+    if places is None:
         return _FRACTION + len(str(p)) + len(str(q))
-    return len(str(p // q)) + 1 + max(twos, fives)  # whole part, point, the digits after it
+    return len(str(p // q)) + 1 + places  # whole part, point, the digits after it
 
 
 _FRACTION = 10**6  # more than the digits of any sum: a fraction outweighs every decimal
