@@ -117,7 +117,7 @@ EVERY_OPTION = """\
 name: options3
 title: every option
 links:
-  - {offset: 0.1, zero: 90}
+  - {offset: 0.1, zero: 30}
   - {relation: perpz, offset: d, axis: -1, cog: [0.1, y2, 1/4]}
   - {relation: par, at: [L_2, 0.2, h3], cog: vector}
 cog: 0.5
@@ -129,7 +129,8 @@ meta: {datetime: 01-Jan-2025 00:00:00}
 
 
 def every_option(derived: Callable[[ChainSpec], Derivation]) -> Derivation:
-    """A chain that uses every spec option: offsets, a zero angle, a reversed axis, COG vectors, a joint
+    """A chain that uses every spec option: offsets, a zero angle that is not a quarter turn (its fractions of
+    more than 15 digits print rounded, and the readers' checks run on that), a reversed axis, COG vectors, a joint
     placed off the link line (by a length of its own, h3, drawn at a nominal length), full inertia, a number
     for a parameter, one gravity vector."""
     return derived(parse_spec(EVERY_OPTION, "options3.yaml"))

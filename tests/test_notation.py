@@ -6,6 +6,7 @@ from collections.abc import Callable
 from fractions import Fraction
 from pathlib import Path
 
+import numpy as np
 import pytest
 import sympy as sp
 from sympy.parsing.sympy_parser import convert_xor, parse_expr, rationalize, standard_transformations
@@ -304,11 +305,24 @@ READABLE: list[tuple[sp.Expr, str, str]] = [
         "cos(theta_5)*(0.0083427634275*sin(theta_2 - 2*theta_6) + 0.0083427634275*sin(theta_2 + 2*theta_6) "
         "+ 0.017136473145*sin(theta_2 + theta_3 + theta_4))",
     ),
-    (  # a fraction that does not terminate stays a fraction: no digits are invented
+    (  # a fraction that does not terminate and fits a double stays a fraction: no digits are invented
+        sp.Rational(600488, 31499) * x5 * (a(7) + x5),
+        r"\frac{600488\,x_{cog5}\,\left(a_{7}+x_{cog5}\right)}{31499}",
+        "(600488*xcog5*(a_7 + xcog5))/31499",
+    ),
+]
+#: fractions longer than a double (a zero angle of 30 degrees: (x + sqrt(3) y)/32 within 1e-16) print rounded
+ROUNDED: list[tuple[sp.Expr, str, str]] = [
+    (
         a(7) * sp.cos(th(2)) * (145744576428100647 * x5 + 252437011301075696 * y6) / 4663826445699220880,
-        r"\frac{a_{7}\,c_2\,\left(145744576428100647\,x_{cog5}+252437011301075696\,y_{cog6}\right)}"
-        "{4663826445699220880}",
-        "(a_7*cos(theta_2)*(145744576428100647*xcog5 + 252437011301075696*ycog6))/4663826445699220880",
+        r"0.03125\,a_{7}\,c_2\,\left(x_{cog5}+1.73205080756888\,y_{cog6}\right)",
+        "0.03125*a_7*cos(theta_2)*(xcog5 + 1.73205080756888*ycog6)",
+    ),
+    (
+        -sp.Rational(11223484165855852605101606641804775547, 120725699535646902500000000000000000000000000)
+        * sp.sin(th(5)),
+        r"-0.0000000929668182418928\,s_5",
+        "-0.0000000929668182418928*sin(theta_5)",
     ),
 ]
 
@@ -326,6 +340,26 @@ def test_decimal_numbers_sit_where_they_are_shortest(expr: sp.Expr, tex: str, ma
     assert sp.expand(back - expr) == 0
     assert back == sp.Mul(*written)
     assert "." not in "".join(plain)  # fractions, the number outside its sums, as the published documents
+
+
+@pytest.mark.parametrize(("expr", "tex", "matlab_text"), ROUNDED, ids=[str(e)[:40] for e in ROUNDED])
+def test_fractions_longer_than_a_double_print_rounded(expr: sp.Expr, tex: str, matlab_text: str) -> None:
+    """With decimals on, a fraction of more than 15 digits above or below the line prints to 15 significant
+    digits (each within 5e-15 of itself): read back, within 1e-14 of the terms' size at random points (a term's
+    number is a product of two rounded ones at most); without decimals, exactly as it is."""
+    with decimal_numbers():
+        assert (latex(expr), matlab(expr)) == (tex, matlab_text)
+    names = symbols.parse_names(6) | {"a_7": a(7), "xcog5": x5, "ycog6": y6}
+    back = parse_expr(matlab_text, local_dict=names, transformations=(*TRANSFORMATIONS, rationalize))
+    assert back != expr  # rounded, not exact
+    rng = np.random.default_rng(5)
+    terms = sp.Add.make_args(sp.expand(expr))
+    for _ in range(20):
+        point = {s: sp.Float(rng.uniform(-2, 2), 30) for s in expr.free_symbols}
+        exact, shown = expr.xreplace(point).evalf(30), back.xreplace(point).evalf(30)
+        size = sum(abs(term.xreplace(point).evalf(30)) for term in terms)
+        assert abs(shown - exact) <= 1e-14 * size
+    assert parse(matlab(expr), 6, {"a_7": a(7), "xcog5": x5, "ycog6": y6}) == expr
 
 
 ROBOT_NUMBERS = """\

@@ -411,7 +411,11 @@ def _joint_items(spec: ChainSpec) -> list[str]:
         given = ", ".join(
             f"${notation.latex(symbols.by_name(name))} = {_fraction_latex(v)}$" for name, v in spec.values
         )
-        items.append(f"numbers given for parameters: {given}")
+        items.append(
+            f"numbers given for parameters: {given}; numbers are written as exact decimals where they end, else as"
+            f" fractions, and a fraction with more than {notation.EXACT_DIGITS} digits above or below the line"
+            " (a zero angle that is not a quarter turn gives them) to 15 significant digits"
+        )
     return items
 
 

@@ -12,7 +12,9 @@ the expression tree, never by editing printed strings.
 - For a chain with numbers substituted (``values:``), numbers that terminate print as decimals, and a
   product's number sits inside or outside its bracketed sums wherever that writes fewer digits
   (``0.25 L_1 (a_7 + 2.902434423391 x_cog5)``, not ``(1000000000000 a_7 + 2902434423391 x_cog5) L_1 / 4e12``):
-  the same number exactly; its text reads back (decimals as the rationals they are) to the same value.
+  the same number exactly; its text reads back (decimals as the rationals they are) to the same value. Only
+  a fraction longer than a double (more than 15 digits above or below the line, from a zero angle that is
+  not a quarter turn) is rounded, to 15 significant digits (see decimal_numbers).
 
 Type lines: the relation of each link 2..n to its parent, in link order (``$\\perp \\parallel $``). In a
 branched chain (a tree) the same relations are followed by a plain-text note outside the math naming which
@@ -26,6 +28,7 @@ import re
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from contextvars import ContextVar
+from decimal import Decimal
 from fractions import Fraction
 from functools import lru_cache
 from math import gcd
@@ -331,7 +334,11 @@ _DECIMALS: ContextVar[bool] = ContextVar("chaindyn_decimals", default=False)
 def decimal_numbers(enabled: bool = True) -> Iterator[None]:
     """Within this block, numbers that have a finite decimal expansion print as decimals (0.13585, not
     2717/20000): for chains with numbers substituted (values:), where fractions only hide the robot's data.
-    Still exact: the published-document reader reads decimals back as the same rationals."""
+    Still exact: the published-document reader reads decimals back as the same rationals. The one exception:
+    a fraction with more than 15 digits above or below the line (a zero angle that is not a quarter turn
+    makes them: its exactly orthogonal rotation has entries near 10^18 in their denominators) prints rounded
+    to 15 significant digits, 0.03125 rather than 145744576428100647/4663826445699220880: within 5e-15 of
+    itself, the precision a URDF writes its angles to, and no double holds the fraction anyway."""
     token = _DECIMALS.set(enabled)
     try:
         yield
@@ -345,10 +352,24 @@ def option_number(value: Fraction) -> str:
 
 
 def decimal(value: sp.Rational) -> str | None:
-    """The exact decimal text of a rational with a terminating expansion, when decimal numbers are on."""
+    """The exact decimal text of a rational with a terminating expansion, when decimal numbers are on; a
+    fraction too long to read or to hold in a double, rounded (see decimal_numbers)."""
     if not _DECIMALS.get() or value.q == 1:
         return None
-    return _terminating(value)
+    return _terminating(value) or _rounded(value)
+
+
+#: the digits of a numerator or denominator that a fraction may have and still print as one (a double's)
+EXACT_DIGITS = 15
+
+
+@lru_cache(maxsize=1 << 14)
+def _rounded(value: sp.Rational) -> str | None:
+    """A fraction with more than EXACT_DIGITS digits above or below the line, to 15 significant digits."""
+    if len(str(abs(int(value.p)))) <= EXACT_DIGITS and len(str(int(value.q))) <= EXACT_DIGITS:
+        return None
+    text = format(Decimal(f"{float(abs(value)):.15g}"), "f")
+    return f"-{text}" if value < 0 else text
 
 
 @lru_cache(maxsize=1 << 16)
@@ -389,6 +410,8 @@ def _written_length(p: int, q: int) -> int:
         return 0 if p == 1 else len(str(p))
     places = _decimal_places(q)
     if places is None:
+        if len(str(p)) > EXACT_DIGITS or len(str(q)) > EXACT_DIGITS:  # printed rounded (_rounded)
+            return len(format(Decimal(f"{p / q:.15g}"), "f"))
         return _FRACTION + len(str(p)) + len(str(q))
     return len(str(p // q)) + 1 + places  # whole part, point, the digits after it
 
