@@ -324,6 +324,16 @@ ROUNDED: list[tuple[sp.Expr, str, str]] = [
         r"-0.0000000929668182418928\,s_5",
         "-0.0000000929668182418928*sin(theta_5)",
     ),
+    (  # the long numbers sit in the terms' own sums: they come out through the terms
+        L(3)
+        * (
+            (-2914891528562012940 * L(1) - 145744576428100647) * sp.sin(th(2) + th(3))
+            + (5048740226021513920 * L(1) + 252437011301075696) * sp.cos(th(2) + th(3))
+        )
+        / 11659566114248052200,
+        r"0.0125\,L_{3}\,\left(s_{23}\,\left(-20\,L_{1}-1\right)+1.73205080756888\,c_{23}\,\left(20\,L_{1}+1\right)\right)",
+        "0.0125*L_3*(sin(theta_2 + theta_3)*(-20*L_1 - 1) + 1.73205080756888*cos(theta_2 + theta_3)*(20*L_1 + 1))",
+    ),
 ]
 
 

@@ -433,35 +433,73 @@ def _ratio(number: sp.Basic) -> Ratio:
     return (int(number.p), int(number.q)) if isinstance(number, sp.Rational) else (1, 1)
 
 
+#: A term of a sum as the weighing sees it: its number, and for a term with a bracketed sum of its own
+#: (which takes a number in, readable_product again) the plain numbers of that sum's terms, else None.
+Term = tuple[int, int, "tuple[Ratio, ...] | None"]
+
+
 @lru_cache(maxsize=1 << 16)
-def _sum_numbers(total: sp.Add) -> tuple[Ratio, ...]:
-    """The rational coefficients of a sum's terms (1 for a term without a number in front), but for terms
-    that take any number into a bracketed sum of their own (readable_product again): they write it where
-    it is shortest, so what the outer sum's number costs them is not counted."""
-    terms = [term for term in total.args if not _absorbs(term)]
-    return tuple(_ratio(term.args[0] if isinstance(term, sp.Mul) else term) for term in terms)
+def _sum_numbers(total: sp.Add) -> tuple[Term, ...]:
+    """Each term's rational coefficient (1 for a term without a number in front) and, for a term that has
+    a bracketed sum of its own, that sum's numbers (one level: deeper sums count as plain numbers)."""
+    return tuple(_term_numbers(term) for term in total.args)
 
 
-def _absorbs(term: sp.Expr) -> bool:
+def _term_numbers(term: sp.Expr) -> Term:
+    p, q = _ratio(term.args[0] if isinstance(term, sp.Mul) else term)
+    inner = _own_sum(term)
+    return (p, q, tuple((p, q) for p, q, _ in _sum_numbers(inner)) if inner is not None else None)
+
+
+def _own_sum(term: sp.Expr) -> sp.Add | None:
+    """The first bracketed sum of a product that has a factor besides its sums (what readable_product
+    rewrites), else None."""
     if not isinstance(term, sp.Mul):
-        return False
+        return None
     factors = [f for f in term.args if not f.is_Number]
-    return any(isinstance(f, sp.Add) for f in factors) and not all(isinstance(f, sp.Add) for f in factors)
+    sums = [f for f in factors if isinstance(f, sp.Add)]
+    return sums[0] if sums and len(sums) < len(factors) else None
+
+
+def _term_cost(p: int, q: int, inner: tuple[Ratio, ...] | None) -> int:
+    """The characters a term's number p/q costs: its own, or for a term with a sum of its own the least
+    that the number and that sum's numbers cost together, moved where they are shortest."""
+    if inner is None:
+        return _ratio_length(p, q)
+    g = gcd(p, q)
+    return _best_cost((p // g, q // g), inner)
 
 
 @lru_cache(maxsize=1 << 16)
-def _shortest_divisor(coeff: Ratio, numbers: tuple[Ratio, ...]) -> Ratio | None:
-    """The term coefficient d that c d (... k_j / d ...) writes in the fewest digits, if fewer than now."""
-    (cp, cq) = coeff
+def _best_cost(coeff: Ratio, numbers: tuple[Ratio, ...]) -> int:
+    terms = tuple((p, q, None) for p, q in numbers)
+    return min(_cost(coeff, terms, divisor) for divisor in ((1, 1), *_candidates(terms)))
 
-    def cost(divisor: Ratio) -> int:
-        a, b = divisor
-        return _ratio_length(cp * a, cq * b) + sum(_ratio_length(p * b, q * a) for p, q in numbers)
 
-    distinct = {(abs(p), q) for p, q in numbers}
-    candidates = sorted(distinct, key=lambda k: (_written_length(*k), k))[:_DIVISOR_CANDIDATES]
-    divisor = min(candidates, key=cost)
-    return divisor if divisor != (1, 1) and cost(divisor) < cost((1, 1)) else None
+def _cost(coeff: Ratio, terms: tuple[Term, ...], divisor: Ratio) -> int:
+    """What c d (... k_j / d ...) writes, in characters (see _written_length)."""
+    (cp, cq), (a, b) = coeff, divisor
+    return _ratio_length(cp * a, cq * b) + sum(_term_cost(p * b, q * a, inner) for p, q, inner in terms)
+
+
+def _candidates(terms: tuple[Term, ...]) -> list[Ratio]:
+    """The numbers worth taking out of a sum: its terms' own, and those of a term's own sum times the term's
+    (a number that sits in a term's sum comes out through the term)."""
+    distinct = {(abs(p), q) for p, q, _ in terms}
+    for p, q, inner in terms:
+        for ip, iq in inner or ():
+            a, b = abs(p * ip), q * iq
+            g = gcd(a, b)
+            distinct.add((a // g, b // g))
+    return sorted(distinct, key=lambda k: (_written_length(*k), k))[:_DIVISOR_CANDIDATES]
+
+
+@lru_cache(maxsize=1 << 16)
+def _shortest_divisor(coeff: Ratio, terms: tuple[Term, ...]) -> Ratio | None:
+    """The term coefficient d that c d (... k_j / d ...) writes in the fewest characters, if fewer than now."""
+    divisor = min(_candidates(terms), key=lambda d: _cost(coeff, terms, d))
+    better = divisor != (1, 1) and _cost(coeff, terms, divisor) < _cost(coeff, terms, (1, 1))
+    return divisor if better else None
 
 
 @lru_cache(maxsize=1 << 16)
