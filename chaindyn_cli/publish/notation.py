@@ -366,10 +366,20 @@ EXACT_DIGITS = 15
 @lru_cache(maxsize=1 << 14)
 def _rounded(value: sp.Rational) -> str | None:
     """A fraction with more than EXACT_DIGITS digits above or below the line, to 15 significant digits."""
-    if len(str(abs(int(value.p)))) <= EXACT_DIGITS and len(str(int(value.q))) <= EXACT_DIGITS:
+    p, q = abs(int(value.p)), int(value.q)
+    if not _longer_than_double(p, q):
         return None
-    text = format(Decimal(f"{float(abs(value)):.15g}"), "f")
+    text = _rounded_text(p, q)
     return f"-{text}" if value < 0 else text
+
+
+def _longer_than_double(p: int, q: int) -> bool:
+    return len(str(p)) > EXACT_DIGITS or len(str(q)) > EXACT_DIGITS
+
+
+def _rounded_text(p: int, q: int) -> str:
+    """p/q (positive) to 15 significant digits, written out without an exponent, as the exact decimals are."""
+    return format(Decimal(f"{p / q:.15g}"), "f")
 
 
 @lru_cache(maxsize=1 << 16)
@@ -410,8 +420,8 @@ def _written_length(p: int, q: int) -> int:
         return 0 if p == 1 else len(str(p))
     places = _decimal_places(q)
     if places is None:
-        if len(str(p)) > EXACT_DIGITS or len(str(q)) > EXACT_DIGITS:  # printed rounded (_rounded)
-            return len(format(Decimal(f"{p / q:.15g}"), "f"))
+        if _longer_than_double(p, q):  # printed rounded (_rounded)
+            return len(_rounded_text(p, q))
         return _FRACTION + len(str(p)) + len(str(q))
     return len(str(p // q)) + 1 + places  # whole part, point, the digits after it
 
