@@ -311,7 +311,8 @@ READABLE: list[tuple[sp.Expr, str, str]] = [
         "(600488*xcog5*(a_7 + xcog5))/31499",
     ),
 ]
-#: fractions longer than a double (a zero angle of 30 degrees: (x + sqrt(3) y)/32 within 1e-16) print rounded
+#: numbers longer than a double (a zero angle of 30 degrees: (x + sqrt(3) y)/32 within 1e-16; products of a
+#: robot's numbers) print rounded
 ROUNDED: list[tuple[sp.Expr, str, str]] = [
     (
         a(7) * sp.cos(th(2)) * (145744576428100647 * x5 + 252437011301075696 * y6) / 4663826445699220880,
@@ -323,6 +324,11 @@ ROUNDED: list[tuple[sp.Expr, str, str]] = [
         * sp.sin(th(5)),
         r"-0.0000000929668182418928\,s_5",
         "-0.0000000929668182418928*sin(theta_5)",
+    ),
+    (  # an exact decimal of 22 significant digits, a product of a robot's numbers (the SO-101's M(1,1))
+        sp.Rational("0.0056164071651343439823923291061275") + sp.Rational("0.002492673079497995888") * sp.sin(th(2)),
+        r"0.00561640716513434+0.002492673079498\,s_2",
+        "0.00561640716513434 + 0.002492673079498*sin(theta_2)",
     ),
     (  # the long numbers sit in the terms' own sums: they come out through the terms
         L(3)
@@ -353,10 +359,11 @@ def test_decimal_numbers_sit_where_they_are_shortest(expr: sp.Expr, tex: str, ma
 
 
 @pytest.mark.parametrize(("expr", "tex", "matlab_text"), ROUNDED, ids=[str(e)[:40] for e in ROUNDED])
-def test_fractions_longer_than_a_double_print_rounded(expr: sp.Expr, tex: str, matlab_text: str) -> None:
-    """With decimals on, a fraction of more than 15 digits above or below the line prints to 15 significant
-    digits (each within 5e-15 of itself): read back, within 1e-14 of the terms' size at random points (a term's
-    number is a product of two rounded ones at most); without decimals, exactly as it is."""
+def test_numbers_longer_than_a_double_print_rounded(expr: sp.Expr, tex: str, matlab_text: str) -> None:
+    """With decimals on, a fraction of more than 15 digits above or below the line, or a decimal of more than
+    15 significant digits, prints to 15 significant digits (each within 5e-15 of itself): read back, within
+    1e-14 of the terms' size at random points (a term's number is a product of two rounded ones at most);
+    without decimals, exactly as it is."""
     with decimal_numbers():
         assert (latex(expr), matlab(expr)) == (tex, matlab_text)
     names = symbols.parse_names(6) | {"a_7": a(7), "xcog5": x5, "ycog6": y6}

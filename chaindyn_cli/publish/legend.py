@@ -413,8 +413,9 @@ def _joint_items(spec: ChainSpec) -> list[str]:
         )
         items.append(
             f"numbers given for parameters: {given}; numbers are written as exact decimals where they end, else as"
-            f" fractions, and a fraction with more than {notation.EXACT_DIGITS} digits above or below the line"
-            " (a zero angle that is not a quarter turn gives them) to 15 significant digits"
+            f" fractions, and one longer than a double holds (more than {notation.EXACT_DIGITS} significant"
+            f" digits, or a fraction with more than {notation.EXACT_DIGITS} digits above or below the line, as a"
+            " zero angle that is not a quarter turn gives) to 15 significant digits"
         )
     return items
 

@@ -13,8 +13,9 @@ the expression tree, never by editing printed strings.
   product's number sits inside or outside its bracketed sums wherever that writes fewer digits
   (``0.25 L_1 (a_7 + 2.902434423391 x_cog5)``, not ``(1000000000000 a_7 + 2902434423391 x_cog5) L_1 / 4e12``):
   the same number exactly; its text reads back (decimals as the rationals they are) to the same value. Only
-  a fraction longer than a double (more than 15 digits above or below the line, from a zero angle that is
-  not a quarter turn) is rounded, to 15 significant digits (see decimal_numbers).
+  a number longer than a double (a fraction of more than 15 digits above or below the line, from a zero
+  angle that is not a quarter turn, or a decimal of more than 15 significant digits) is rounded, to 15
+  significant digits (see decimal_numbers).
 
 Type lines: the relation of each link 2..n to its parent, in link order (``$\\perp \\parallel $``). In a
 branched chain (a tree) the same relations are followed by a plain-text note outside the math naming which
@@ -335,10 +336,12 @@ def decimal_numbers(enabled: bool = True) -> Iterator[None]:
     """Within this block, numbers that have a finite decimal expansion print as decimals (0.13585, not
     2717/20000): for chains with numbers substituted (values:), where fractions only hide the robot's data.
     Still exact: the published-document reader reads decimals back as the same rationals. The one exception:
-    a fraction with more than 15 digits above or below the line (a zero angle that is not a quarter turn
-    makes them: its exactly orthogonal rotation has entries near 10^18 in their denominators) prints rounded
-    to 15 significant digits, 0.03125 rather than 145744576428100647/4663826445699220880: within 5e-15 of
-    itself, the precision a URDF writes its angles to, and no double holds the fraction anyway."""
+    a number longer than a double holds - a fraction with more than 15 digits above or below the line (a
+    zero angle that is not a quarter turn makes them: its exactly orthogonal rotation has entries near 10^18
+    in their denominators), or a decimal of more than 15 significant digits (products of a robot's 12-digit
+    numbers) - prints rounded to 15 significant digits: 0.03125 rather than
+    145744576428100647/4663826445699220880, 0.00561640716513434 rather than
+    0.0056164071651343439823923291061275; within 5e-15 of itself, beyond the precision of the robot's data."""
     token = _DECIMALS.set(enabled)
     try:
         yield
@@ -359,22 +362,30 @@ def decimal(value: sp.Rational) -> str | None:
     return _terminating(value) or _rounded(value)
 
 
-#: the digits of a numerator or denominator that a fraction may have and still print as one (a double's)
+#: the digits a number may have and still print exactly (a double's): a fraction's above and below the
+#: line, a decimal's significant ones
 EXACT_DIGITS = 15
 
 
 @lru_cache(maxsize=1 << 14)
 def _rounded(value: sp.Rational) -> str | None:
-    """A fraction with more than EXACT_DIGITS digits above or below the line, to 15 significant digits."""
+    """A number too long for a double (_too_long), to 15 significant digits."""
     p, q = abs(int(value.p)), int(value.q)
-    if not _longer_than_double(p, q):
+    if not _too_long(p, q):
         return None
     text = _rounded_text(p, q)
     return f"-{text}" if value < 0 else text
 
 
-def _longer_than_double(p: int, q: int) -> bool:
-    return len(str(p)) > EXACT_DIGITS or len(str(q)) > EXACT_DIGITS
+@lru_cache(maxsize=1 << 16)
+def _too_long(p: int, q: int) -> bool:
+    """Whether p/q (positive, q > 1, lowest terms) is longer than a double holds: a fraction with more than
+    EXACT_DIGITS digits above or below the line, or a decimal with more than EXACT_DIGITS significant digits
+    (a product of a robot's 12-digit numbers: 0.0056164071651343439823923291061275)."""
+    places = _decimal_places(q)
+    if places is None:
+        return len(str(p)) > EXACT_DIGITS or len(str(q)) > EXACT_DIGITS
+    return len(str(p * 10**places // q)) > EXACT_DIGITS
 
 
 def _rounded_text(p: int, q: int) -> str:
@@ -395,9 +406,10 @@ def _decimal_places(q: int) -> int | None:
 
 @lru_cache(maxsize=1 << 14)
 def _terminating(value: sp.Rational) -> str | None:
-    """The exact decimal text of a non-integer rational, if its expansion terminates."""
+    """The exact decimal text of a non-integer rational, if its expansion terminates in at most EXACT_DIGITS
+    significant digits (a longer one is rounded, _rounded)."""
     digits = _decimal_places(int(value.q))
-    if digits is None:
+    if digits is None or _too_long(abs(int(value.p)), int(value.q)):
         return None
     scaled = abs(int(value.p)) * 10**digits // int(value.q)
     whole, fraction = divmod(scaled, 10**digits)
@@ -418,10 +430,10 @@ def _written_length(p: int, q: int) -> int:
     p = abs(p)
     if q == 1:
         return 0 if p == 1 else len(str(p))
+    if _too_long(p, q):  # printed rounded (_rounded)
+        return len(_rounded_text(p, q))
     places = _decimal_places(q)
     if places is None:
-        if _longer_than_double(p, q):  # printed rounded (_rounded)
-            return len(_rounded_text(p, q))
         return _FRACTION + len(str(p)) + len(str(q))
     return len(str(p // q)) + 1 + places  # whole part, point, the digits after it
 
