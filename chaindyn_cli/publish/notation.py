@@ -356,10 +356,10 @@ def option_number(value: Fraction) -> str:
 
 def decimal(value: sp.Rational) -> str | None:
     """The exact decimal text of a rational with a terminating expansion, when decimal numbers are on; a
-    fraction too long to read or to hold in a double, rounded (see decimal_numbers)."""
+    number too long to read or to hold in a double, rounded (see decimal_numbers)."""
     if not _DECIMALS.get() or value.q == 1:
         return None
-    return _terminating(value) or _rounded(value)
+    return _decimal_text(value)
 
 
 #: the digits a number may have and still print exactly (a double's): a fraction's above and below the
@@ -368,12 +368,18 @@ EXACT_DIGITS = 15
 
 
 @lru_cache(maxsize=1 << 14)
-def _rounded(value: sp.Rational) -> str | None:
-    """A number too long for a double (_too_long), to 15 significant digits."""
+def _decimal_text(value: sp.Rational) -> str | None:
+    """A non-integer rational as a decimal: rounded where it is too long for a double (_too_long), else
+    exact where its expansion terminates; None for a fraction that stays one."""
     p, q = abs(int(value.p)), int(value.q)
-    if not _too_long(p, q):
-        return None
-    text = _rounded_text(p, q)
+    if _too_long(p, q):
+        text = _rounded_text(p, q)
+    else:
+        digits = _decimal_places(q)
+        if digits is None:
+            return None
+        whole, fraction = divmod(p * 10**digits // q, 10**digits)
+        text = f"{whole}.{str(fraction).rjust(digits, '0')}"
     return f"-{text}" if value < 0 else text
 
 
@@ -402,18 +408,6 @@ def _decimal_places(q: int) -> int | None:
     while q % 5 == 0:
         q, fives = q // 5, fives + 1
     return max(twos, fives) if q == 1 else None
-
-
-@lru_cache(maxsize=1 << 14)
-def _terminating(value: sp.Rational) -> str | None:
-    """The exact decimal text of a non-integer rational, if its expansion terminates in at most EXACT_DIGITS
-    significant digits (a longer one is rounded, _rounded)."""
-    digits = _decimal_places(int(value.q))
-    if digits is None or _too_long(abs(int(value.p)), int(value.q)):
-        return None
-    scaled = abs(int(value.p)) * 10**digits // int(value.q)
-    whole, fraction = divmod(scaled, 10**digits)
-    return f"{'-' if value < 0 else ''}{whole}.{str(fraction).rjust(digits, '0')}"
 
 
 #: A rational as (numerator, denominator) in lowest terms, denominator positive: plain integers, because
