@@ -968,10 +968,13 @@ def matlab(expr: sp.Basic) -> str:
 
 
 def clear_memos() -> None:
-    """Forget every printed string and term order (for benchmarks that time printing from cold)."""
+    """Forget every printed string, term order and weighed number (for benchmarks that time printing from
+    cold)."""
     for printer in (_LATEX, _MATLAB, _TEXT, _TEXT_AS_STORED):
         printer.forget()
-    for cached in (_printing_order, sort_key, _has_angle, _precedence, _factor_power, _term_powers, _term_key, negated):
+    ordering = (_printing_order, sort_key, _has_angle, _precedence, _factor_power, _term_powers, _term_key, negated)
+    numbers = (readable_product, _sum_numbers, _shortest_divisor, _best_cost, _divided, _decimal_text, _too_long)
+    for cached in (*ordering, *numbers, _written_length, _decimal_places):
         cached.cache_clear()
 
 
