@@ -464,7 +464,7 @@ def _sum_numbers(total: sp.Add) -> tuple[Term, ...]:
 def _term_numbers(term: sp.Expr) -> Term:
     p, q = _ratio(term.args[0] if isinstance(term, sp.Mul) else term)
     inner = _own_sum(term)
-    return (p, q, tuple((p, q) for p, q, _ in _sum_numbers(inner)) if inner is not None else None)
+    return (p, q, tuple((ip, iq) for ip, iq, _ in _sum_numbers(inner)) if inner is not None else None)
 
 
 def _own_sum(term: sp.Expr) -> sp.Add | None:
