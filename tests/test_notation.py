@@ -330,6 +330,14 @@ ROUNDED: list[tuple[sp.Expr, str, str]] = [
         r"0.00561640716513434+0.002492673079498\,s_2",
         "0.00561640716513434 + 0.002492673079498*sin(theta_2)",
     ),
+    (  # a 45-degree zero angle's cos and sin differ by 5e-17: a number that rounds to 1 is not written
+        sp.sin(th(1))
+        * (140281745063256665 * sp.sin(th(2)) - 140281745063256672 * sp.cos(th(2)))
+        * m(3)
+        / 198388346421822553,
+        r"0.707106781186547\,m_{3}\,s_1\,\left(s_2-c_2\right)",
+        "0.707106781186547*m_3*sin(theta_1)*(sin(theta_2) - cos(theta_2))",
+    ),
     (  # the long numbers sit in the terms' own sums: they come out through the terms
         L(3)
         * (

@@ -575,12 +575,13 @@ def readable_product(expr: sp.Mul) -> tuple[sp.Rational, sp.Expr] | None:
 
 def coefficient_and_factors(expr: sp.Mul) -> tuple[sp.Rational, sp.Expr]:
     """A positive product's number and the product of its other factors, as the printers write it: in
-    decimal mode (values:) with its number moved where it writes fewer digits (readable_product)."""
-    if _DECIMALS.get():
-        readable = readable_product(expr)
-        if readable is not None:
-            return readable
-    return expr.as_coeff_Mul()
+    decimal mode (values:) with its number moved where it writes fewer digits (readable_product), and a
+    number that rounds to 1 (1.00000000000000005, from a 45-degree zero angle's rotation) not written, as 1
+    is not: it is 1 to the 15 significant digits such numbers print with."""
+    if not _DECIMALS.get():
+        return expr.as_coeff_Mul()
+    coeff, rest = readable_product(expr) or expr.as_coeff_Mul()
+    return (sp.S.One, rest) if coeff.q != 1 and decimal(coeff) == "1" else (coeff, rest)
 
 
 class MemoPrinter:
