@@ -301,6 +301,19 @@ def joint(name: str, parent: str, child: str, kind: str = "revolute", axis: str 
 BAD_URDFS = [
     ("not-xml", "<robot><link name='a'></robot>", {}, "URDF:1:25: not well-formed XML: mismatched tag"),
     ("not-robot", "<model/>", {}, "URDF:1: the root element must be <robot>, got <model>"),
+    ("empty-robot", "<robot name='r'>\n</robot>", {}, "URDF:1: no <link> elements: the robot is empty"),
+    (
+        "two-roots",
+        robot(joint("j1", "base", "a")).replace("</robot>", "<link name='stray'/></robot>"),
+        {},
+        "URDF:1: a URDF is a tree with one root link; roots found: base, stray",
+    ),
+    (
+        "loop",
+        "<robot name='r'><link name='a'/><link name='b'/>" + joint("j1", "a", "b") + joint("j2", "b", "a") + "</robot>",
+        {},
+        "URDF:1: a URDF is a tree with one root link; roots found: none (the joints form a loop)",
+    ),
     (
         "unknown-link",
         robot(joint("j1", "base", "a")).replace('<child link="a"/>', '<child link="nowhere"/>'),
@@ -357,7 +370,7 @@ def test_bad_urdf_gives_one_clear_line_per_problem(
     path.write_text(text)
     with pytest.raises(UrdfError) as caught:
         import_urdf(path, **options)
-    assert str(caught.value) == expected.replace("URDF", str(path))
+    assert str(caught.value) == expected.replace("URDF:", f"{path}:")
 
 
 def test_cli_import_and_export(tmp_path: Path) -> None:

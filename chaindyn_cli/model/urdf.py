@@ -202,7 +202,9 @@ def read_urdf(path: str | Path, tolerance: float = DEFAULT_TOLERANCE) -> Urdf:
             joints[joint.name] = joint
     children = {j.child for j in joints.values()}
     roots = [name for name in links if name not in children]
-    if not reader.problems and len(roots) != 1:
+    if not reader.problems and not links:
+        reader.fail(root, "no <link> elements: the robot is empty")
+    elif not reader.problems and len(roots) != 1:
         found = ", ".join(roots) or "none (the joints form a loop)"
         reader.fail(root, f"a URDF is a tree with one root link; roots found: {found}")
     if reader.problems:
