@@ -54,6 +54,8 @@ ROBOT_CASES = [
     ("ur5", "ur_description/urdf/ur5_robot.urdf", None),
     ("panda", "panda_description/urdf/panda.urdf", "panda_hand"),
     ("z1", "z1_description/urdf/z1.urdf", "link06"),
+    ("bolt-leg", "bolt_description/robots/bolt.urdf", "FR_FOOT"),  # a biped: one leg, the other locked
+    ("a1-leg", "a1_description/urdf/a1.urdf", "RL_foot"),  # a quadruped's fourth leg
 ]
 IDS = [case[0] for case in ROBOT_CASES]
 
@@ -340,6 +342,13 @@ BAD_URDFS = [
         {},
         "URDF:6: joint 'j2': its axis is at 30 deg to the axis of joint 'j1'; chaindyn is exact only for axes "
         "parallel or perpendicular to the one before (and the first along a root axis)",
+    ),
+    (
+        "two-limbs-on-the-base",
+        robot(joint("j1", "base", "a"), joint("j2", "base", "b"), joint("j3", "b", "c")),
+        {},
+        "URDF:7: joint 'j2' moves on the base, as joint 'j1' does: a chain has one joint on its base\n"
+        "URDF: import one limb at a time with --tip LINK (leaf links: a, c) or name its joints with --joints",
     ),
     (
         "tip-unknown",

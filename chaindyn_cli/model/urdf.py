@@ -3,7 +3,8 @@
 Reading (``import_urdf``). The URDF's revolute and continuous joints from the root to the tip (or the named
 ones) become the chain's joints; every other joint is locked at zero and the bodies it carries are merged
 into the body of the nearest moving joint above them (mass, COG and inertia combined by the parallel-axis
-theorem). The spec's theta_i are the URDF joint positions (same zero, same sign), and its gravity vectors lie
+theorem). One of them may move on the base (a spec's link 1 alone sits there): other limbs are imported one
+at a time. The spec's theta_i are the URDF joint positions (same zero, same sign), and its gravity vectors lie
 along the URDF root frame's axes, so equations and URDF compare directly.
 
 The engine is exact because every rotation between link frames is a signed permutation. That holds when
@@ -478,7 +479,30 @@ def _bodies(urdf: Urdf, moving: Sequence[Joint]) -> tuple[list[_Body], list[str]
                 visit(joint.child, body)
 
     visit(urdf.root, 0)
+    on_base = [b for b in bodies if b.parent == 0]
+    if len(on_base) > 1:  # the spec's rule: link 1 alone sits on the base; other limbs are other chains
+        raise UrdfError("\n".join(_several_on_base(urdf, on_base)))
     return bodies, locked
+
+
+def _several_on_base(urdf: Urdf, on_base: Sequence[_Body]) -> list[str]:
+    first = on_base[0].joint.name
+    problems = [
+        f"{urdf.source}:{b.joint.line}: joint {b.joint.name!r} moves on the base, as joint {first!r} does: "
+        "a chain has one joint on its base"
+        for b in on_base[1:]
+    ]
+    leaves: list[str] = []
+    for body in on_base:
+        stack = [body.joint.child]
+        while stack:
+            link = stack.pop()
+            kids = urdf.children(link)
+            leaves += [] if kids else [link]
+            stack += [j.child for j in reversed(kids)]
+    hint = f"import one limb at a time with --tip LINK (leaf links: {', '.join(leaves)})"
+    hint += " or name its joints with --joints"
+    return [*problems, f"{urdf.source}: {hint}"]
 
 
 #: T(relation) e_z: where each relation puts the joint's axis in its parent's frame.
