@@ -4,17 +4,24 @@ printed code does, sin/cos of each angle once, shared subexpressions, headers, d
 from __future__ import annotations
 
 import dataclasses
+import math
 import os
 import re
 import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
+import pytest
+import sympy as sp
 from export_harness import mixed_chain
 
 from chaindyn_cli import load_spec
-from chaindyn_cli.engine.routines import build_routines
+from chaindyn_cli.engine.dag import Graph
+from chaindyn_cli.engine.routines import Routine, build_routines
+from chaindyn_cli.export import python as python_export
 from chaindyn_cli.export import render_code
+from chaindyn_cli.export.common import MAX_INLINE_DEPTH, Schedule
 from chaindyn_cli.model.linkage import linkage_from_spec
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
@@ -182,3 +189,28 @@ def test_the_regressor_recursion_beats_the_closed_form(derived) -> None:
         recursion = chain.routine("base_regressor").counts.cost()
         assert recursion <= _compact_base_regressor_cost(spec, derived), spec.name
         assert chain.routine("regressor").method == "customised Newton-Euler regressor"
+
+
+def test_a_sum_thousands_of_terms_deep_prints_in_statements_no_deeper_than_the_bound() -> None:
+    """A 7-link arm's closed form inlined sums 4,000 operations deep: past Python's recursion limit (the
+    printers recurse) and the 200 nested parentheses Python's parser reads. Temporaries bound the nesting."""
+    graph = Graph()
+    masses = sp.symbols("m_1:41")
+    terms = []
+    for k in range(4000):
+        sin_q, cos_q = graph.sincos(k % 3)
+        terms.append(graph.mul(graph.input("p", masses[k % 40]), sin_q if k % 2 else cos_q))
+    root = graph.neg(graph.sum(terms))
+    routine = Routine("deep", ("q", "p"), "y", (1, 1), (root,), "test", graph.count([root]))
+    schedule = Schedule(graph, routine, masses, python_export.DIALECT)
+    statements = [f"{schedule.names[n]} = {schedule.expression(n)}" for n in schedule.temporaries]
+    statements.append(f"y = {schedule.expression(root, top=root not in schedule.names)}")
+    assert len(statements) > 4000 // MAX_INLINE_DEPTH
+    assert max(s.count("+") + s.count("-") + s.count("*") for s in statements) <= MAX_INLINE_DEPTH
+    rng = np.random.default_rng(7)
+    q, p = rng.normal(size=3), rng.normal(size=40)
+    scope = {"sin": math.sin, "cos": math.cos} | {f"q{i + 1}": q[i] for i in range(3)}
+    scope |= {schedule.parameter_names[m]: p[k] for k, m in enumerate(masses)}
+    exec(compile("\n".join(statements), "deep", "exec"), scope)
+    expected = -sum(p[k % 40] * (math.sin(q[k % 3]) if k % 2 else math.cos(q[k % 3])) for k in range(4000))
+    assert scope["y"] == pytest.approx(expected, rel=1e-12)

@@ -2,8 +2,9 @@
 expression prints (the three languages agree on + - * / and unary minus), and the header comment.
 
 A node gets a temporary when the routine uses it more than once, when it is a sin/cos (named s1, c1,
-c23, ... after the angles), or when it is a pivot the routine checks; every other node is printed in
-place. Nodes are emitted in id order, which is an evaluation order (see engine/dag.py).
+c23, ... after the angles), when it is a pivot the routine checks, or when printing it in place would nest
+deeper than MAX_INLINE_DEPTH operations; every other node is printed in place. Nodes are emitted in id
+order, which is an evaluation order (see engine/dag.py).
 """
 
 from __future__ import annotations
@@ -53,6 +54,11 @@ def c_number(value: Fraction) -> str:
 
 PRECEDENCE = {dag.ADD: 1, dag.SUB: 1, dag.MUL: 2, dag.DIV: 2, dag.NEG: 3}
 
+#: The deepest an expression printed in place may nest; a deeper node gets a temporary. The closed form of a
+#: 7-link arm inlines sums thousands of operations deep, past Python's recursion limit here and the 200
+#: nested parentheses Python's parser reads; the committed chains nest at most 47.
+MAX_INLINE_DEPTH = 64
+
 
 class Schedule:
     """The statements of one routine: temporaries in evaluation order and how to print any node.
@@ -71,7 +77,13 @@ class Schedule:
         uses.update(self.roots)
         interior = [n for n in reached if graph.ops[n] not in (dag.CONST, dag.INPUT)]
         guards = set(routine.guards)
-        self.temporaries = [n for n in interior if uses[n] > 1 or graph.ops[n] in (dag.SIN, dag.COS) or n in guards]
+        named = {n for n in interior if uses[n] > 1 or graph.ops[n] in (dag.SIN, dag.COS) or n in guards}
+        depth: dict[int, int] = {}
+        for node in interior:  # id order: a node's arguments come first
+            depth[node] = 1 + max((depth.get(a, 0) for a in graph.args[node] if a not in named), default=0)
+            if depth[node] >= MAX_INLINE_DEPTH:
+                named.add(node)
+        self.temporaries = [n for n in interior if n in named]
         self.array = routine.parameter_array
         self.parameters = [
             graph.values[n][1]  # type: ignore[index]
