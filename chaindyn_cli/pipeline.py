@@ -376,9 +376,22 @@ def _worker(connection: Any, parent: int, memory: int | None) -> None:
                 if _out_of_memory(exc, memory):
                     connection.send(("memory", index, None))
                 else:
-                    connection.send(("crash", index, traceback.format_exc()))
+                    connection.send(("crash", index, _fault(exc)))
             except BaseException:
                 os._exit(OUT_OF_MEMORY_EXIT if memory is not None else 1)
+
+
+def _fault(exc: BaseException) -> str:
+    """A worker's failure that is chaindyn's own, in one line: what was raised and where in chaindyn (a whole
+    traceback from a worker would be cut to its first lines, which never hold the exception)."""
+    text = str(exc).splitlines()[0] if str(exc) else ""
+    ours = [f for f in traceback.extract_tb(exc.__traceback__) if f"{os.sep}chaindyn_cli{os.sep}" in f.filename]
+    place = ""
+    if ours:
+        frame = ours[-1]
+        path = frame.filename[frame.filename.rindex(f"{os.sep}chaindyn_cli{os.sep}") + 1 :]
+        place = f" at {path}:{frame.lineno} in {frame.name}"
+    return f"{type(exc).__name__}{': ' + text if text else ''}{place}"
 
 
 def _out_of_memory(exc: BaseException, memory: int | None) -> bool:
@@ -472,7 +485,7 @@ def _failure(kind: str, spec: ChainSpec, payload: Any, memory: int | None) -> Ch
     if kind == "error":
         return payload
     if kind == "crash":
-        detail = f":\n{payload}"
+        detail = f": {payload}; a fault in chaindyn: please report it with the spec"
     elif isinstance(payload, int) and payload < 0:
         detail = f" (killed by {signal.Signals(-payload).name}; by the system, for lack of memory?)"
     else:

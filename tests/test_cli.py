@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import os
 import random
+import re
 import shutil
 import stat
 from pathlib import Path
@@ -108,6 +109,35 @@ def test_derive_without_out_prints_a_summary_and_writes_to_cwd(
     assert "dneperppar3: ⊥∥" in result.output
     assert "M 3x3" in result.output and "B 3x3" in result.output
     assert "wrote dneperppar3.tex" in result.output
+
+
+def test_a_fault_in_a_worker_is_one_line_naming_the_exception_and_where(
+    runner: CliRunner, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A bug of ours inside a worker: the parent prints what was raised and where, not a traceback cut to
+    its first 20 lines (which never reach the exception), and writes nothing."""
+    from chaindyn_cli import pipeline
+    from chaindyn_cli.publish import render
+
+    def faulty(spec, formats, stamp, progress=None):  # a fault deep inside chaindyn: a wrong type passed on
+        return render.resolve_datetime(spec, 12)
+
+    monkeypatch.setattr(pipeline, "build_chain", faulty)  # the workers are forked: they inherit it
+    specs, out = tmp_path / "specs", tmp_path / "out"
+    shutil.copytree(SPECS / "twolink", specs / "twolink")
+    args = ["--specs", str(specs), "--out", str(out), "--cache", str(tmp_path / "cache"), "--jobs", "2"]
+    result = runner.invoke(main, ["regenerate", *args, "--quiet"])
+    assert result.exit_code == 2, result.output
+    lines = result.stderr.splitlines()
+    assert lines, result.output
+    pattern = (
+        r"chaindyn: error: .*/dne\w+2\.yaml: the worker deriving dne\w+2 failed: TypeError: expected string or "
+        r"bytes-like object, got 'int' at chaindyn_cli/publish/render\.py:\d+ in resolve_datetime; a fault in "
+        r"chaindyn: please report it with the spec"
+    )
+    assert re.fullmatch(pattern, lines[0]), lines
+    assert "Traceback" not in result.output
+    assert not out.exists()
 
 
 def test_regenerate_then_diff_is_clean_and_a_second_run_rewrites_nothing(runner: CliRunner, tmp_path: Path) -> None:
