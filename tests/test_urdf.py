@@ -327,14 +327,16 @@ BAD_URDFS = [
         robot(joint("j1", "base", "a"), joint("j2", "a", "b", kind="prismatic"), joint("j3", "b", "c")),
         {},
         "URDF:7: joint 'j2' is prismatic: chaindyn models revolute joints only\n"
-        "URDF: lock them by naming the joints to keep with --joints, or end the chain before them with --tip",
+        "URDF: lock them by naming the joints to keep with --joints, or end the chain before them with --tip"
+        " (they hang from: a)",
     ),
     (
         "mimic",
         robot(joint("j1", "base", "a"), joint("j2", "a", "b", extra='<mimic joint="j1"/>')),
         {},
         "URDF:6: joint 'j2' is revolute, mimic: chaindyn models revolute joints only\n"
-        "URDF: lock them by naming the joints to keep with --joints, or end the chain before them with --tip",
+        "URDF: lock them by naming the joints to keep with --joints, or end the chain before them with --tip"
+        " (they hang from: a)",
     ),
     (
         "skewed-axis",

@@ -442,12 +442,16 @@ def select_joints(urdf: Urdf, joints: Sequence[str] | None = None, tip: str | No
         order = list(urdf.joints)
         return sorted(chosen, key=lambda j: order.index(j.name))
     candidates = _path_to(urdf, tip) if tip is not None else list(urdf.joints.values())
-    for joint in candidates:
-        if joint.type in ("prismatic", "floating", "planar") or (joint.mimic and joint.type in MOVING_TYPES):
-            problems.append(_unsupported(urdf, joint))
-    if problems:
+    unsupported = [
+        joint
+        for joint in candidates
+        if joint.type in ("prismatic", "floating", "planar") or (joint.mimic and joint.type in MOVING_TYPES)
+    ]
+    if unsupported:
+        above = ", ".join(dict.fromkeys(j.parent for j in unsupported))
         hint = "lock them by naming the joints to keep with --joints, or end the chain before them with --tip"
-        raise UrdfError("\n".join([*problems, f"{urdf.source}: {hint}"]))
+        hint += f" (they hang from: {above})"
+        raise UrdfError("\n".join([*(_unsupported(urdf, j) for j in unsupported), f"{urdf.source}: {hint}"]))
     chosen = [j for j in candidates if j.type in MOVING_TYPES]
     if not chosen:
         raise UrdfError(f"{urdf.source}: no revolute or continuous joints to model")
