@@ -276,7 +276,8 @@ def derive(
                 f"{name}.tex": render.render_chain(d, "tex", stamps.of(d.spec)),
                 f"{name}-standalone.tex": render.render_standalone(d, stamps.of(d.spec)),
             }
-            files[f"{name}.pdf"] = latex.build_pdf(sources, f"{name}-standalone.tex")
+            label = f"{output.spec.source or name}: {name}.pdf"
+            files[f"{name}.pdf"] = latex.build_pdf(sources, f"{name}-standalone.tex", name=label)
     writer.check_paths(folder, sorted(files))  # the code files' names are known now
     with writer.locked(folder, waiting=_say(quiet)):
         files = pipeline.settle_stamps(files, folder, stamps)

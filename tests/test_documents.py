@@ -234,6 +234,24 @@ def test_derive_pdf_gives_a_standalone_pdf_of_a_chain(tmp_path: Path) -> None:
     assert sorted(p.name for p in tmp_path.iterdir()) == ["dneperz2.md", "dneperz2.pdf", "dneperz2.svg"]
 
 
+def test_a_pdf_that_fails_says_what_stopped_pdflatex(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """The error TeX stopped with (here a line longer than its buffer, which pdflatex prints only on stderr),
+    named by the spec and the PDF, not a log in a temporary folder that is gone; nothing written."""
+    tool("pdflatex", "texlive-latex-base texlive-latex-recommended texlive-pictures")
+    from click.testing import CliRunner
+
+    from chaindyn_cli.cli import main
+
+    monkeypatch.setenv("buf_size", "500")  # kpathsea reads texmf.cnf's variables from the environment too
+    spec = REPO / "specs" / "twolink" / "dneperz2.yaml"
+    result = CliRunner().invoke(main, ["derive", str(spec), "--out", str(tmp_path), "--pdf", "--format", "md"])
+    assert result.exit_code == 2, result.output
+    assert result.stderr == (
+        f"chaindyn: error: {spec}: dneperz2.pdf: pdflatex failed: ! Unable to read an entire line---bufsize=500.\n"
+    )
+    assert list(tmp_path.iterdir()) == []
+
+
 # ---------------------------------------------------------------------------------------------------
 # Markdown: cmark-gfm as on GitHub, then KaTeX
 # ---------------------------------------------------------------------------------------------------

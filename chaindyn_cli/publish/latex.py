@@ -34,12 +34,32 @@ def _pdflatex() -> str:
     return executable
 
 
-def compile_pdf(master: Path, timeout: float = 300) -> PdfBuild:
+#: A TeX error: `! ...` at a line's start, or glued to what TeX wrote before it on that line (a file's `)`,
+#: a page's `]`, a line number).
+TEX_ERROR = re.compile(r"(?:^|(?<=[\])\d]))!\s.*$", re.MULTILINE)
+
+
+def _failure(log: str, *printed: str) -> str:
+    """What stopped pdflatex: the first error of its log, or of what it printed (a fatal error such as a line
+    too long for TeX's buffer reaches only its stderr), with the input line TeX gives for it (`l.142 ...`);
+    else the log's last line."""
+    for text in (log, *printed):
+        if (error := TEX_ERROR.search(text)) is not None:
+            after = text[error.end() :].splitlines()[:12]
+            where = next((line.strip() for line in after if re.match(r"l\.\d+", line)), "")
+            return f"{error.group(0).strip()} ({where[:60]})" if where else error.group(0).strip()
+    last = [line.strip() for line in (log or "\n".join(printed)).splitlines() if line.strip()]
+    return last[-1] if last else "no log"
+
+
+def compile_pdf(master: Path, timeout: float = 300, name: str | None = None) -> PdfBuild:
     """pdflatex in the master's folder (chain files are \\input from there); the PDF lands beside it.
 
     Runs again while LaTeX asks for it (table of contents, bookmarks). SOURCE_DATE_EPOCH and
-    FORCE_SOURCE_DATE make pdfTeX's own dates reproducible too.
+    FORCE_SOURCE_DATE make pdfTeX's own dates reproducible too. `name` stands for the master in messages
+    (a temporary folder's path means nothing to the user).
     """
+    where = name or str(master)
     executable = _pdflatex()
     env = dict(os.environ)
     if "SOURCE_DATE_EPOCH" in env:
@@ -52,21 +72,21 @@ def compile_pdf(master: Path, timeout: float = 300) -> PdfBuild:
                 command, cwd=master.parent, capture_output=True, text=True, errors="replace", timeout=timeout, env=env
             )
         except subprocess.TimeoutExpired:
-            raise ChaindynError(f"{master}: pdflatex did not finish in {timeout:.0f} s") from None
+            raise ChaindynError(f"{where}: pdflatex did not finish in {timeout:.0f} s") from None
         log = log_path.read_text(encoding="latin-1") if log_path.exists() else run.stdout
         if run.returncode != 0:
-            errors = [line for line in log.splitlines() if line.startswith("!")]
-            raise ChaindynError(f"{master}: pdflatex failed: {errors[0] if errors else 'see ' + str(log_path)}")
+            raise ChaindynError(f"{where}: pdflatex failed: {_failure(log, run.stderr, run.stdout)}")
         if not RERUN.search(log):
             break
     pages = PAGES.search(log.replace("\n", ""))
     return PdfBuild(master.with_suffix(".pdf"), int(pages.group(1)) if pages else 0, tuple(OVERFULL.findall(log)))
 
 
-def build_pdf(files: Mapping[str, str], main: str, timeout: float = 300) -> bytes:
-    """The PDF of `main` among `files` (name -> LaTeX), compiled in a temporary folder that is removed."""
+def build_pdf(files: Mapping[str, str], main: str, timeout: float = 300, name: str | None = None) -> bytes:
+    """The PDF of `main` among `files` (name -> LaTeX), compiled in a temporary folder that is removed;
+    `name` says in messages what is built (default: `main`)."""
     with tempfile.TemporaryDirectory(prefix="chaindyn-pdf-") as folder:
-        for name, text in files.items():
-            (Path(folder) / name).write_text(text, encoding="utf-8")
-        build = compile_pdf(Path(folder) / main, timeout=timeout)
+        for file_name, text in files.items():
+            (Path(folder) / file_name).write_text(text, encoding="utf-8")
+        build = compile_pdf(Path(folder) / main, timeout=timeout, name=name or main)
         return build.pdf.read_bytes()
