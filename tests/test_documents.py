@@ -252,6 +252,50 @@ def test_a_pdf_that_fails_says_what_stopped_pdflatex(tmp_path: Path, monkeypatch
     assert list(tmp_path.iterdir()) == []
 
 
+def test_an_entry_longer_than_a_tex_line_goes_on_in_continued_lines(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, derived: Callable[[ChainSpec], Derivation]
+) -> None:
+    """TeX reads every line, comments too, whole into a buffer (200,000 characters in TeX Live; the closed form
+    of a seven-joint arm had entries of 380,000, and pdflatex stopped). An entry longer than TEXT_LINE_LIMIT
+    goes on in further % lines: pdflatex with a buffer a little above the limit, which the entry's single line
+    would overflow, compiles the document; the tools' reader and Octave read the lines back as the entry."""
+    from chaindyn_cli.check.published import parse_published_tex
+    from chaindyn_cli.publish.layout import TEXT_LINE_LIMIT
+    from chaindyn_cli.publish.render import render_standalone
+
+    base = derived(load_spec(REPO / "specs" / "threelink" / "dneperppar3.yaml"))
+    th, L, m = symbols.theta, symbols.length, symbols.mass
+    long = sp.Add(*(k * L(1) * m(2) * sp.cos(k * th(2) + th(3)) for k in range(1, 650)))
+    matrices = dict(base.matrices) | {"G_z": sp.ImmutableMatrix([long, 0, 0])}
+    spec = ChainSpec(name="longperppar3", title="a long entry", links=base.spec.links, meta=base.spec.meta)
+    d = Derivation(spec, base.constants, MappingProxyType(matrices), base.parameters)
+    tex = render_chain_files(d, ("tex",))["longperppar3.tex"]
+    lines = tex.splitlines()
+    assert max(len(line) for line in lines) <= TEXT_LINE_LIMIT
+    start = lines.index(r"\[G_z=")
+    first = next(k for k in range(start, len(lines)) if lines[k].startswith("% "))
+    entry = [lines[first]]
+    while entry[-1].endswith(" ..."):
+        entry.append(lines[first + len(entry)])
+    assert len(entry) >= 3 and sum(map(len, entry)) > 2 * TEXT_LINE_LIMIT
+
+    assert parse_published_tex(tex, "longperppar3.tex").matrices["G_z"] == d.matrices["G_z"]
+
+    tool("pdflatex", "texlive-latex-base texlive-latex-recommended texlive-pictures")
+    monkeypatch.setenv("buf_size", str(TEXT_LINE_LIMIT + 1000))
+    sources = {"longperppar3.tex": tex, "standalone.tex": render_standalone(d)}
+    assert latex.build_pdf(sources, "standalone.tex").startswith(b"%PDF")
+
+    octave = tool("octave-cli", "octave")
+    values = {L(1): 0.7, m(2): 1.3, th(2): 0.4, th(3): -1.1}
+    code = "\n".join(f"{symbol.name} = {value!r};" for symbol, value in values.items())
+    code += "\nv = " + "\n".join(line[2:] for line in entry) + ";\nprintf('%.17g\\n', v);\n"
+    (tmp_path / "entry.m").write_text(code, encoding="utf-8")
+    run = subprocess.run([octave, "--no-gui", "--quiet", str(tmp_path / "entry.m")], capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr
+    assert float(run.stdout) == pytest.approx(float(long.xreplace(values).evalf(30)), rel=1e-12)
+
+
 # ---------------------------------------------------------------------------------------------------
 # Markdown: cmark-gfm as on GitHub, then KaTeX
 # ---------------------------------------------------------------------------------------------------

@@ -25,6 +25,7 @@ from chaindyn_cli import ChainSpec, Derivation, load_spec
 from chaindyn_cli.engine.regressor import regressor
 from chaindyn_cli.model import symbols
 from chaindyn_cli.model.spec import LinkSpec, Meta
+from chaindyn_cli.publish.layout import text_lines
 from chaindyn_cli.publish.notation import latex
 from chaindyn_cli.publish.render import (
     TEXT_WIDTH_PT,
@@ -257,6 +258,39 @@ def test_huge_sum_is_split_across_displays() -> None:
     assert parts is not None and len(parts) >= 2
 
 
+LONG_SUM = " + ".join(f"{k}*L_1*cos({k}*theta_2)" for k in range(1, 40)) + " - m_2"
+TEXT_LINES = [
+    # (case, text, limit, expected lines)
+    ("short", "L_1*m_2 + a_3", 20, ("L_1*m_2 + a_3",)),
+    ("at the limit", "a_1 + a_2 - a_3", 15, ("a_1 + a_2 - a_3",)),
+    ("before the last operator in reach", "a_1 + a_2 - a_3 + a_4", 16, ("a_1 + a_2 ...", "- a_3 + a_4")),
+    ("three lines", "a_1 + a_2 + a_3 + a_4 + a_5", 14, ("a_1 + a_2 ...", "+ a_3 ...", "+ a_4 + a_5")),
+    ("no name or number cut", "100000*L_1 + 200000*L_2", 16, ("100000*L_1 ...", "+ 200000*L_2")),
+    (
+        "no operator in reach: the next one",
+        "sin(theta_1)*cos(theta_2) + a_1",
+        12,
+        ("sin(theta_1)*cos(theta_2) ...", "+ a_1"),
+    ),
+    ("no operator at all", "sin(theta_1)*cos(theta_2)", 12, ("sin(theta_1)*cos(theta_2)",)),
+]
+
+
+@pytest.mark.parametrize(("case", "text", "limit", "expected"), TEXT_LINES, ids=[c[0] for c in TEXT_LINES])
+def test_a_long_text_expression_goes_on_in_matlab_continuation_lines(
+    case: str, text: str, limit: int, expected: tuple[str, ...]
+) -> None:
+    assert text_lines(text, limit) == expected
+
+
+def test_continued_lines_are_within_the_limit_and_join_back_to_the_text() -> None:
+    for limit in (40, 100, 333):
+        lines = text_lines(LONG_SUM, limit)
+        assert len(lines) > 1 and all(len(line) <= limit for line in lines)
+        assert all(line.endswith(" ...") for line in lines[:-1]) and not lines[-1].endswith("...")
+        assert " ".join(line.removesuffix(" ...") for line in lines) == LONG_SUM
+
+
 # -- dates ------------------------------------------------------------------------------------------
 
 
@@ -392,7 +426,10 @@ def parse_blocks(text: str) -> dict[str, ParsedBlock]:
             current = blocks[name] = ParsedBlock(name)
             in_math = True
         elif line.startswith("% ") and current is not None and not STAMP.fullmatch(line[2:]):
-            current.texts.append(line[2:])
+            if current.texts and current.texts[-1].endswith(" ..."):  # MATLAB's continuation
+                current.texts[-1] = f"{current.texts[-1][:-4]} {line[2:]}"
+            else:
+                current.texts.append(line[2:])
     assert not in_math, "unclosed display"
     return blocks
 

@@ -1,7 +1,8 @@
 """Read a published LaTeX document back: its header and the machine-readable text expressions.
 
 A published `.tex` file holds, for each quantity, a `\\[NAME=` ... `\\]` block (LaTeX for people) followed
-by one `% ` line per matrix element in column-major order (MATLAB syntax, for tools). Grouped constants
+by one `% ` line per matrix element in column-major order (MATLAB syntax, for tools; a line ending in
+MATLAB's continuation `...` goes on in the next). Grouped constants
 `a_k` (or `a<k>` in older documents) follow the word `where` in the same layout. Only the text expressions
 are parsed into sympy; the LaTeX block only supplies the matrix shape (rows `\\\\`, columns `&`).
 """
@@ -225,7 +226,12 @@ def _blocks(lines: list[str], source: str) -> list[_Block]:
         elif stripped.startswith("\\["):
             raise ChaindynError(f"{source}: line {lineno}: cannot read block start {stripped[:40]!r}")
         elif stripped.startswith("%") and current is not None and not _STAMP.match(stripped):
-            current.texts.append((lineno, stripped[1:].strip()))
+            text = stripped[1:].strip()
+            if current.texts and current.texts[-1][1].endswith("..."):  # MATLAB's continuation: the same entry
+                first, before = current.texts[-1]
+                current.texts[-1] = (first, f"{before[:-3].rstrip()} {text}")
+            else:
+                current.texts.append((lineno, text))
     if in_latex:
         assert current is not None
         raise ChaindynError(f"{source}: line {current.line}: {current.name} has no closing \\]")

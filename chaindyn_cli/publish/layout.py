@@ -53,6 +53,34 @@ MAX_MATRIX_COLS = 10  # amsmath's default MaxMatrixCols
 #: with inertia has 4800, a six-joint arm imported from URDF 13382, which would print as some 1300
 #: temporaries); past it the documents give the base parameters and say where Y_b is (JSON, code).
 YB_DISPLAY_TERM_LIMIT = 6000
+#: The longest `% ` text line of a .tex file. TeX reads every line whole, comments too, into a buffer of
+#: 200,000 characters (TeX Live's buf_size): the closed form of a seven-joint arm has entries of 380,000,
+#: and pdflatex stopped at them. A longer entry goes on further `% ` lines, each but the last ending in
+#: MATLAB's continuation ` ...` (the committed documents' lines are under 3,000 characters).
+TEXT_LINE_LIMIT = 10_000
+CONTINUATION = " ..."
+
+
+def text_lines(text: str, limit: int | None = None) -> tuple[str, ...]:
+    """A text expression as `% ` lines of at most `limit` characters: broken before a ` + ` or ` - ` (so no
+    name or number is cut), every line but the last ending in MATLAB's ` ...`."""
+    limit = TEXT_LINE_LIMIT if limit is None else limit
+    room = limit - len(CONTINUATION)
+    lines: list[str] = []
+    start = 0
+    while len(text) - start > limit:
+        reach = start + room + len(" + ")  # an operator starting at most `room` in
+        cut = max(text.rfind(" + ", start + 1, reach), text.rfind(" - ", start + 1, reach))
+        if cut < 0:  # no operator in reach: the next one, however far
+            later = [k for k in (text.find(" + ", reach - 2), text.find(" - ", reach - 2)) if k >= 0]
+            if not later:
+                break
+            cut = min(later)
+        lines.append(text[start:cut] + CONTINUATION)
+        start = cut + 1
+    lines.append(text[start:])
+    return tuple(lines)
+
 
 # ---------------------------------------------------------------------------------------------------
 # Layout: which entries become temporaries, how long expressions break
@@ -81,6 +109,11 @@ class Block:
     @property
     def head(self) -> str:
         return display_head(self.name)
+
+    @property
+    def text_lines(self) -> tuple[str, ...]:
+        """The text expressions as the .tex file's `% ` lines (a long one continued, see TEXT_LINE_LIMIT)."""
+        return tuple(line for text in self.texts for line in text_lines(text))
 
 
 #: What each published quantity is, for section titles.

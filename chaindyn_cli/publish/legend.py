@@ -21,6 +21,7 @@ from chaindyn_cli.engine.derivation import Derivation
 from chaindyn_cli.model import symbols
 from chaindyn_cli.model.spec import ChainSpec
 from chaindyn_cli.publish import notation
+from chaindyn_cli.publish.layout import TEXT_LINE_LIMIT
 from chaindyn_cli.publish.texwidth import latex_width
 
 __all__ = ["KINDS", "Group", "Kind", "Legend", "chain_legend", "full_legend", "products", "symbol_kind"]
@@ -564,7 +565,9 @@ def full_legend(
         frames.append("trees (branched chains): every child of a link sits at the end of that link, $[L_i, 0, 0]$")
     text = [
         "each matrix display is followed, in the .tex files, by one % line per entry in column-major order: "
-        "the entry in MATLAB syntax (theta_2, Lcog3, a_4, powers as in MATLAB), exact; tools read these lines",
+        "the entry in MATLAB syntax (theta_2, Lcog3, a_4, powers as in MATLAB), exact; tools read these lines "
+        f"(an entry longer than {TEXT_LINE_LIMIT:,} characters goes on in further % lines, each but the last "
+        "ending in MATLAB's continuation ...)",
         "the .md and .org files carry the same entries as MATLAB code blocks that run in order in Octave or "
         "MATLAB once the angles and parameters are set",
     ]
