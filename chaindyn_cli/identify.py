@@ -13,6 +13,10 @@ The data file (CSV, comma-separated, one header line):
 in any order: joint angles (rad), rates (rad/s), accelerations (rad/s^2), joint torques (N m), and optionally
 the upward acceleration of the base per sample (m/s^2; otherwise --gravity). Blank lines and lines starting
 with '#' are skipped.
+
+With the same gravity in every sample, the base parameters are those for that gravity
+(regressor.base_for_gravity): with the ones for gravity in every direction, the stacked Y_b of a robot on the
+floor is rank-deficient whenever a mass sits on an offset from a vertical first joint.
 """
 
 from __future__ import annotations
@@ -27,7 +31,14 @@ from pathlib import Path
 import numpy as np
 import sympy as sp
 
-from chaindyn_cli.engine.regressor import GRAVITY_AXES, Regressor, Signal, regressor
+from chaindyn_cli.engine.regressor import (
+    GRAVITY_AXES,
+    Regressor,
+    Signal,
+    base_for_gravity,
+    gravity_columns,
+    regressor,
+)
 from chaindyn_cli.errors import ChaindynError
 from chaindyn_cli.model import symbols
 from chaindyn_cli.model.linkage import chain_parameter_order
@@ -284,9 +295,11 @@ class Identification:
     equations: int
     estimates: tuple[Estimate, ...]
     known: tuple[Estimate, ...]  # base parameters the values fix (moved to the torque side)
-    not_excited: tuple[Estimate, ...]  # columns of Y_b that are zero on these samples
+    not_excited: tuple[Estimate, ...]  # base parameters that enter no torque of these samples
     condition_number: float
     residual_rms: float
+    gravity: tuple[float, float, float] | None = None  # the one gravity vector of every sample, if so
+    regrouped: tuple[sp.Symbol, ...] = ()  # base parameters (gravity in every direction) this gravity regroups
 
 
 def identify(
@@ -308,8 +321,17 @@ def identify(
     if samples.gravity is not None and gravity is not None:
         raise DataError(f"{samples.source}: gravity is given both as columns g_x, g_y, g_z and by --gravity")
     g = samples.gravity if samples.gravity is not None else np.tile(gravity or default_gravity(spec), (len(samples), 1))
-    base = reg.base
-    shown = _shown_definitions(spec, dict(values), base.definitions)
+    fixed = tuple(float(w) for w in g[0]) if len(g) and bool(np.all(g == g[0])) else None
+    base, regrouped, silent = reg.base, [], []
+    exact = [Fraction(repr(w)) for w in fixed] if fixed is not None else None
+    if exact is not None:  # one gravity vector: fewer combinations reach the torques (base_for_gravity)
+        base = base_for_gravity(reg, exact)
+        columns = gravity_columns(reg, exact)
+        for beta, k in zip(reg.base.parameters, reg.base.columns):
+            if k not in base.columns:
+                (regrouped if columns[k] else silent).append(beta)
+    shown = _shown_definitions(spec, dict(values), base.definitions, exact)
+    general = _shown_definitions(spec, dict(values), reg.base.definitions)
     stacked = numeric_regressor(reg, {}, base.columns)(samples.q, samples.qd, samples.qdd, g)
     rows = stacked.reshape(len(samples) * reg.numlinks, len(base))
     torque = samples.tau.reshape(-1).copy()
@@ -325,7 +347,8 @@ def identify(
     norms = np.linalg.norm(rows[:, unknown], axis=0) if unknown else np.zeros(0)
     scale = float(norms.max()) if norms.size else 0.0
     excited = [c for c, norm in zip(unknown, norms) if norm > 1e-12 * scale]
-    not_excited = [
+    not_excited = [Estimate(beta, general[beta], math.nan, None) for beta in silent]
+    not_excited += [
         Estimate(base.parameters[c], shown[base.parameters[c]], math.nan, None) for c in unknown if c not in excited
     ]
     matrix = rows[:, excited]
@@ -373,15 +396,22 @@ def identify(
         not_excited=tuple(not_excited),
         condition_number=condition,
         residual_rms=rms,
+        gravity=fixed,
+        regrouped=tuple(regrouped),
     )
 
 
 def _shown_definitions(
-    spec: ChainSpec, values: Mapping[str, Fraction], definitions: Mapping[sp.Symbol, sp.Expr]
+    spec: ChainSpec,
+    values: Mapping[str, Fraction],
+    definitions: Mapping[sp.Symbol, sp.Expr],
+    gravity: Sequence[Fraction] | None = None,
 ) -> dict[sp.Symbol, sp.Expr]:
     """Each base parameter's definition as the spec has it (L_1 m_2 + ..., clearer than the numbers put in),
-    wherever that is exactly the definition with the values substituted; else the latter."""
-    symbolic = regressor(spec).base.definitions
+    wherever that is exactly the definition with the values substituted; else the latter. `gravity`: the
+    base parameters are those for that one gravity vector (base_for_gravity)."""
+    general = regressor(spec)
+    symbolic = (general.base if gravity is None else base_for_gravity(general, gravity)).definitions
     substitution = {symbols.by_name(name): sp.Rational(v.numerator, v.denominator) for name, v in values.items()}
     shown = {}
     for beta, definition in definitions.items():
@@ -416,6 +446,13 @@ def render_text(result: Identification) -> str:
     if result.not_excited:
         names = ", ".join(str(e.parameter) for e in result.not_excited)
         lines.append(f"not excited by these samples (not estimated): {names}")
+    if result.regrouped:
+        names = ", ".join(str(p) for p in result.regrouped)
+        g = ", ".join(f"{w:g}" for w in result.gravity or ())
+        lines.append(
+            f"regrouped into the others, gravity being ({g}) in every sample: {names}"
+            " (samples with the base tilted would estimate them apart)"
+        )
     return "\n".join(lines) + "\n"
 
 
@@ -439,6 +476,8 @@ def render_json(result: Identification) -> str:
             {"name": str(e.parameter), "value": e.value, "definition": sp.sstr(e.definition)} for e in result.known
         ],
         "not_excited": [{"name": str(e.parameter), "definition": sp.sstr(e.definition)} for e in result.not_excited],
+        "gravity": list(result.gravity) if result.gravity is not None else None,
+        "regrouped": [str(p) for p in result.regrouped],
     }
     return json.dumps(document, indent=2) + "\n"
 

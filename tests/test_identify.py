@@ -17,7 +17,7 @@ from pin_engine import build_model, random_parameters, random_trees
 
 from chaindyn_cli import ChainSpec, load_spec
 from chaindyn_cli.cli import main
-from chaindyn_cli.engine.regressor import regressor
+from chaindyn_cli.engine.regressor import base_for_gravity, regressor
 from chaindyn_cli.identify import column_names, identify_file
 from chaindyn_cli.model import symbols
 
@@ -148,6 +148,45 @@ def test_constant_gravity_leaves_gravity_only_parameters_unexcited(tmp_path: Pat
     truth = true_base(spec, values)
     for p in result["parameters"]:
         assert abs(p["estimate"] - truth[p["name"]]) <= 1e-8 * max(1.0, abs(truth[p["name"]]))
+
+
+def true_base_for_gravity(spec: ChainSpec, values: dict, g: tuple[float, float, float]) -> dict[str, float]:
+    base = base_for_gravity(regressor(spec), [Fraction(repr(w)) for w in g])
+    return {b.name: float(base.definitions[b].xreplace(values)) for b in base.parameters}
+
+
+#: A UR5's first three joints in the family's words: link 1's COG on joint 1's axis, joint 2 at L_1 from it.
+SHOULDER = """\
+name: shoulder3
+links:
+  - {cog: [0, 0, 0]}
+  - {relation: perpz}
+  - {relation: par}
+cog: 0
+inertia: 1
+"""
+
+
+def test_a_robot_on_the_floor_with_its_shoulder_off_the_vertical_axis(tmp_path: Path) -> None:
+    """On the floor, joint 2 L_1 out from joint 1's vertical axis: the mass beyond it is seen only as inertia
+    about joint 1 (m_2R regroups into ZZ_1R). The base parameters for any gravity are rank-deficient over
+    such samples (identify used to stop there, asking for more motion, on the UR5's first three joints);
+    those for this one gravity are estimated, to their true values."""
+    source = tmp_path / "shoulder3.yaml"
+    source.write_text(SHOULDER)
+    spec = load_spec(source)
+    g = (0.0, 0.0, 9.81)
+    values, path = experiment(spec, 6, tmp_path, gravity=np.array(g))
+    result = run_json([str(source), str(path), *length_options(spec, values)])
+    assert result["gravity"] == list(g)
+    assert result["regrouped"] == ["m_2R"]
+    assert result["not_excited"] == []
+    truth = true_base_for_gravity(spec, values, g)
+    assert [p["name"] for p in result["parameters"]] == list(truth)
+    for p in result["parameters"]:
+        assert abs(p["estimate"] - truth[p["name"]]) <= 1e-8 * max(1.0, abs(truth[p["name"]])), p["name"]
+    definition = sp.sympify(next(p["definition"] for p in result["parameters"] if p["name"] == "ZZ_1R"))
+    assert sp.Symbol("L_1") ** 2 * sp.Symbol("m_2") in sp.Add.make_args(sp.expand(definition))
 
 
 def test_fixed_values_leave_only_the_rest_to_estimate(tmp_path: Path) -> None:

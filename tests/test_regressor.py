@@ -18,6 +18,7 @@ from pin_engine import assert_close, build_model, random_parameters, random_tree
 from chaindyn_cli import ChainSpec, LinkSpec, load_spec
 from chaindyn_cli.engine.regressor import (
     PREFERENCE,
+    base_for_gravity,
     base_residuals,
     constant_relations,
     dependencies,
@@ -327,6 +328,34 @@ def test_regressor_against_pinocchio(spec: ChainSpec) -> None:
     assert numeric_rank(ours.reshape(count * n, -1)) == len(reg.base)
     assert numeric_rank(theirs[:, :, columns].reshape(count * n, -1)) == len(reg.base)
     assert numeric_rank(base.reshape(count * n, -1)) == len(reg.base)  # Y_b has full column rank
+
+
+#: A robot on the floor (gravity along joint 1's axis in the family's frames) and one on a wall.
+ONE_GRAVITY = {"floor": (0.0, 0.0, 9.81), "wall": (0.0, 9.81, 0.0)}
+
+
+@pytest.mark.parametrize("where", ONE_GRAVITY)
+@pytest.mark.parametrize("spec", CHAINS, ids=IDS)
+def test_base_parameters_for_one_gravity_against_pinocchio(spec: ChainSpec, where: str) -> None:
+    """With the same gravity in every sample (no tilting base), fewer combinations reach the torques: the
+    number of base parameters for that gravity is the rank of Pinocchio's regressor stacked with it, Y_b has
+    full column rank, and Y_b beta is RNEA's tau."""
+    g = ONE_GRAVITY[where]
+    reg = regressor(spec)
+    base = base_for_gravity(reg, [Fraction(repr(w)) for w in g])
+    rng = np.random.default_rng(zlib.crc32(f"{spec.name} {where}".encode()))
+    values = numeric_values(spec, rng)
+    q, qd, qdd, _ = samples(spec, rng)
+    fixed = np.tile(g, (q.shape[0], 1))
+    theirs, tau, chain = pinocchio_regressor(spec, values, q, qd, qdd, fixed)
+    n, count = spec.numlinks, q.shape[0]
+    columns = [pinocchio_column(reg, p, chain) for p in range(len(reg.parameters))]
+    assert numeric_rank(theirs[:, :, columns].reshape(count * n, -1)) == len(base)
+    ours = numeric_regressor(reg, values, base.columns)(q, qd, qdd, fixed)
+    assert numeric_rank(ours.reshape(count * n, -1)) == len(base)
+    beta = np.array([float(base.definitions[b].xreplace(values)) for b in base.parameters])
+    assert_close(ours @ beta, tau, 1e-10, f"{spec.name}: Y_b beta against RNEA, gravity {g}")
+    assert set(base.columns) <= set(reg.base.columns) and len(base) <= len(reg.base)
 
 
 @pytest.mark.parametrize("spec", [load_spec(path) for path in FAMILY] + TREES[:4], ids=lambda s: s.name)

@@ -34,7 +34,7 @@ do not enter tau at all and are in no base parameter.
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from fractions import Fraction
 from functools import cached_property, lru_cache
@@ -467,10 +467,11 @@ def _coefficient(numerator: Poly, scale: Poly, variables: tuple[sp.Symbol, ...])
     return sp.expand(quotient) if quotient.is_polynomial(*variables) else quotient
 
 
-def _base_parameters(reg: Regressor) -> BaseParameters:
+def _base_parameters(reg: Regressor, columns: Sequence[Column] | None = None) -> BaseParameters:
     pi = reg.parameters
     order = sorted(range(len(pi)), key=lambda p: _preference(pi[p]))
-    kept, relations = dependencies(dict(enumerate(reg.columns)), order, len(reg.kinematic))
+    vectors = dict(enumerate(reg.columns if columns is None else columns))
+    kept, relations = dependencies(vectors, order, len(reg.kinematic))
     kept.sort()
     grouped: dict[int, list[tuple[int, sp.Expr]]] = {k: [] for k in kept}
     for d in sorted(relations):
@@ -500,6 +501,34 @@ def _base_parameters(reg: Regressor) -> BaseParameters:
         sp.ImmutableMatrix(K),
         reg,
     )
+
+
+def gravity_columns(reg: Regressor, g: Sequence[Fraction]) -> tuple[Column, ...]:
+    """Y's columns when gravity is one fixed vector g = (g_x, g_y, g_z): the three gravity signals become one."""
+    n = reg.numlinks
+    first = len(signals(n)) - len(GRAVITY_AXES)  # the gravity signals come last
+    merged: list[Column] = []
+    for column in reg.columns:
+        out: dict = {}
+        for (i, s, kind, freq), poly in column.items():
+            weight = Fraction(1) if s < first else Fraction(g[s - first])
+            if not weight:
+                continue
+            key = (i, min(s, first), kind, freq)
+            into = out.setdefault(key, {})
+            for mono, c in poly.items():
+                into[mono] = into.get(mono, Fraction(0)) + weight * c
+        merged.append({key: poly for key, poly in out.items() if any(poly.values())})
+    return tuple(merged)
+
+
+def base_for_gravity(reg: Regressor, g: Sequence[Fraction]) -> BaseParameters:
+    """The base parameters when gravity is the same vector g in every sample (a robot standing still on the
+    floor). Fewer combinations reach the torques than with gravity in every direction: a first moment that
+    only horizontal gravity turns drops out, and a mass on an offset from a vertical first joint is seen
+    only as inertia about it, so it regroups into ZZ_1R. K holds for this g only; Y_b is the kept columns of
+    Y, evaluated at g."""
+    return _base_parameters(reg, gravity_columns(reg, g))
 
 
 # ---------------------------------------------------------------------------------------------------
