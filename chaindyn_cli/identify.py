@@ -449,9 +449,10 @@ def render_text(result: Identification) -> str:
     if result.regrouped:
         names = ", ".join(str(p) for p in result.regrouped)
         g = ", ".join(f"{w:g}" for w in result.gravity or ())
+        them = "them" if len(result.regrouped) > 1 else "it"
         lines.append(
             f"regrouped into the others, gravity being ({g}) in every sample: {names}"
-            " (samples with the base tilted would estimate them apart)"
+            f" (samples with the base tilted would estimate {them} apart)"
         )
     return "\n".join(lines) + "\n"
 

@@ -181,6 +181,12 @@ def test_a_robot_on_the_floor_with_its_shoulder_off_the_vertical_axis(tmp_path: 
     assert result["gravity"] == list(g)
     assert result["regrouped"] == ["m_2R"]
     assert result["not_excited"] == []
+    text = CliRunner().invoke(main, ["identify", str(source), str(path), *length_options(spec, values)])
+    assert text.exit_code == 0, text.output
+    assert text.stdout.splitlines()[-1] == (
+        "regrouped into the others, gravity being (0, 0, 9.81) in every sample: m_2R"
+        " (samples with the base tilted would estimate it apart)"
+    )
     truth = true_base_for_gravity(spec, values, g)
     assert [p["name"] for p in result["parameters"]] == list(truth)
     for p in result["parameters"]:
