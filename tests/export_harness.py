@@ -102,7 +102,7 @@ PINOCCHIO_OFFSET = {"m": 0, "MX": 1, "MY": 2, "MZ": 3, "XX": 4, "XY": 5, "YY": 6
 
 def references(spec: ChainSpec, state: State, with_closed_form: bool) -> dict[str, np.ndarray]:
     """What every routine should return at the state, from Pinocchio (crba, computeGeneralizedGravity,
-    nonLinearEffects, rnea, aba; B and C from rnea with unit rates; the regressors are the columns of
+    nonLinearEffects, rnea, aba; B and C from rnea with unit rates, for every chain; the regressors are the columns of
     computeJointTorqueRegressor that hold our standard parameters, and of those the base parameters keep).
     base_parameters: beta from its definitions (engine/regressor.py); the tests check base_regressor times
     it against rnea."""
@@ -132,9 +132,8 @@ def references(spec: ChainSpec, state: State, with_closed_form: bool) -> dict[st
         out["base_parameters"] = np.array([float(base.definitions[b].xreplace(state.values)) for b in base.parameters])
     model.gravity.linear = np.zeros(3)
     out["velocity_terms"] = back(pin.nonLinearEffects(model, data, q, qd))
-    if with_closed_form:
-        matrices = pin_matrices(chain, state.q)
-        out["B"], out["C"] = matrices["B"], matrices["C"]
+    matrices = pin_matrices(chain, state.q)
+    out["B"], out["C"] = matrices["B"], matrices["C"]
     return out
 
 

@@ -48,10 +48,11 @@ def test_every_routine_agrees_with_pinocchio(built, name: str) -> None:
         "velocity_terms",
         "inverse_dynamics",
         "forward_dynamics",
+        "C",
         "regressor",
     }
     if chain.closed_form:
-        assert {"C", "base_regressor", "base_parameters"} <= {r.name for r in chain.routines}
+        assert {"base_regressor", "base_parameters"} <= {r.name for r in chain.routines}
 
 
 def test_forward_dynamics_reports_a_mass_matrix_that_is_not_positive_definite(built) -> None:

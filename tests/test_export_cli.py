@@ -18,9 +18,9 @@ from chaindyn_cli.cli import main
 REPO = Path(__file__).resolve().parents[1]
 SPECS = REPO / "specs"
 PERPPAR = SPECS / "threelink" / "dneperppar3.yaml"
-ROUTINES = ("mass_matrix", "gravity", "velocity_terms", "inverse_dynamics", "forward_dynamics", "regressor")
-#: What the closed form adds: B and C, and the base parameters (the exact regressor is derived like it).
-CLOSED_FORM = ("B", "C", "base_regressor", "base_parameters")
+ROUTINES = ("mass_matrix", "gravity", "velocity_terms", "inverse_dynamics", "forward_dynamics", "B", "C", "regressor")
+#: What the closed form adds: the base parameters (the exact regressor is derived like it).
+CLOSED_FORM = ("base_regressor", "base_parameters")
 
 
 @pytest.fixture
@@ -90,7 +90,7 @@ def test_a_long_chain_gets_code_without_the_closed_form(
     octave = sorted(f"long12_{r}.m" for r in ROUTINES)
     assert [f for f in _files(tmp_path) if f != "long12.yaml"] == sorted(["long12.c", "long12.h", "long12.py", *octave])
     header = (tmp_path / "long12.h").read_text(encoding="utf-8")
-    assert "long12_B" not in header and "long12_base" not in header and "long12_regressor(" in header
+    assert "long12_base" not in header and "long12_B(" in header and "long12_regressor(" in header
     # documents need the closed form: for 12 links it is refused by the link limit, and lifting it derives it
     result = runner.invoke(main, ["derive", str(spec), "--format", "tex"])
     assert result.exit_code == 2 and "12 links is more than the limit of 7" in result.stderr

@@ -18,7 +18,7 @@ from export_harness import mixed_chain
 
 from chaindyn_cli import load_spec
 from chaindyn_cli.engine.dag import Graph
-from chaindyn_cli.engine.routines import Routine, build_routines
+from chaindyn_cli.engine.routines import UNIT_RATES, Routine, build_routines
 from chaindyn_cli.export import python as python_export
 from chaindyn_cli.export import render_code
 from chaindyn_cli.export.common import MAX_INLINE_DEPTH, Schedule
@@ -98,8 +98,11 @@ def test_long_chain_needs_no_closed_form() -> None:
         "velocity_terms",
         "inverse_dynamics",
         "forward_dynamics",
+        "B",  # at unit rates, from the recursion
+        "C",
         "regressor",  # from the recursion; base_regressor and base_parameters need the exact regressor
     ]
+    assert chain.routine("B").method == chain.routine("C").method == UNIT_RATES
     assert len(chain.standard) == chain.routine("regressor").shape[1] == 5 * 12  # m, MX, XX, YY, ZZ each
     # link 1 turns about the base z axis only: Ixx1 and Iyy1 have no effect, every other parameter has
     expected = [p for p in linkage_from_spec(chain.spec).parameters if p.name not in ("Ixx1", "Iyy1")]

@@ -229,23 +229,41 @@ def _build(
     add("velocity_terms", ("q", "qd", "p"), "h", (n, 1), best(velocity))
     add("inverse_dynamics", ("q", "qd", "qdd", "p", "g"), "tau", (n, 1), best(inverse))
     routines.append(_forward_dynamics(g, mass, bias, tau_in, n))
+    b_rows, c_rows = _velocity_matrices(g, chain, n)
+    b_candidates = [(UNIT_RATES, column_major(b_rows))] if n > 1 else []
+    c_candidates = [(UNIT_RATES, column_major(c_rows))]
     if derivation is not None:
         if n > 1:
-            routines.append(
-                Routine(
-                    "B",
-                    ("q", "p"),
-                    "B",
-                    (n, n * (n - 1) // 2),
-                    column_major(closed["B"]),
-                    "closed form",
-                    g.count(column_major(closed["B"])),
-                )
-            )
-        c_nodes = column_major(closed["C"])
-        routines.append(Routine("C", ("q", "p"), "C", (n, n), c_nodes, "closed form", g.count(c_nodes)))
+            b_candidates.append(("closed form", column_major(closed["B"])))
+        c_candidates.append(("closed form", column_major(closed["C"])))
+    if n > 1:
+        add("B", ("q", "p"), "B", (n, n * (n - 1) // 2), best(b_candidates))
+    add("C", ("q", "p"), "C", (n, n), best(c_candidates))
     routines += _regressor_routines(g, linkage, reg, params, qd, qdd, gravity)
     return g, routines
+
+
+#: How B and C come from the recursion: h(q, qd) = B [qd_j qd_k] + C [qd^2] is quadratic in the rates.
+UNIT_RATES = "recursive Newton-Euler at unit rates: C(:,i) = h(e_i), B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k)"
+
+
+def _velocity_matrices(g: Graph, chain: ChainGraph, n: int) -> tuple[list[list[int]], list[list[int]]]:
+    """B and C (rows) from the velocity terms at unit rates, with neither acceleration nor gravity: the
+    graph folds the zeros and ones, and shares the kinematics between the columns. For six and seven links
+    a fraction of the closed form's cost (the xArm7's B: 9,150 operations against 158,560)."""
+    none, still = [g.zero] * n, [g.zero] * 3
+
+    def h(*joints: int) -> list[int]:
+        return chain.inverse_dynamics([g.one if k in joints else g.zero for k in range(n)], none, still)
+
+    c_columns = [h(i) for i in range(n)]
+    b_columns = [
+        [g.sub(g.sub(both, cj), ck) for both, cj, ck in zip(h(j, k), c_columns[j], c_columns[k])]
+        for j, k in combinations(range(n), 2)
+    ]
+    b_rows = [[column[i] for column in b_columns] for i in range(n)]
+    c_rows = [[column[i] for column in c_columns] for i in range(n)]
+    return b_rows, c_rows
 
 
 def _regressor_routines(

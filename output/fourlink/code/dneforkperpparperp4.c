@@ -38,8 +38,9 @@
  *                     Newton-Euler
  *   B                 92 mul, 51 add, 6 sin/cos
  *                     B(q), n x n(n-1)/2: closed form
- *   C                 91 mul, 44 add, 6 sin/cos
- *                     C(q), n x n: closed form
+ *   C                 82 mul, 34 add, 6 sin/cos
+ *                     C(q), n x n: recursive Newton-Euler at unit rates: C(:,i) = h(e_i), B(:,jk) =
+ *                     h(e_j + e_k) - C(:,j) - C(:,k)
  *   regressor         111 mul, 73 add, 8 sin/cos
  *                     Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler regressor
  *   base_regressor    94 mul, 66 add, 8 sin/cos
@@ -449,59 +450,46 @@ void dneforkperpparperp4_C(const double q[4], const double p[10], double C[16])
     const double m_4 = p[9];
     const double c2 = cos(q[1]);
     const double s2 = sin(q[1]);
-    const double t1 = Lcog2*m_2;
     const double c3 = cos(q[2]);
     const double s3 = sin(q[2]);
-    const double t2 = Lcog3*m_3;
+    const double t1 = Lcog3*m_3;
     const double c4 = cos(q[3]);
     const double s4 = sin(q[3]);
-    const double t3 = Lcog4*m_4;
-    const double t4 = Lcog4*t3;
-    const double t5 = c4*s4;
-    const double s2x4 = t5 + t5;
-    const double t6 = L_2*m_4;
-    const double t7 = L_2*m_3;
-    const double t8 = c2*s2;
-    const double s2x2 = t8 + t8;
-    const double t9 = L_2*L_2;
-    const double t10 = s2*s2 - c2*c2;
-    const double t11 = s2*c4;
-    const double t12 = c2*s4;
-    const double s24 = t11 + t12;
-    const double s2m4 = t11 - t12;
-    const double s2x23 = c3*s2x2 - s3*t10;
-    const double t13 = c4*t10;
-    const double t14 = s4*s2x2;
-    const double t15 = c4*s2x2;
-    const double t16 = s4*t10;
-    const double s2x24 = t15 - t16;
-    const double s2x2m4 = t15 + t16;
-    const double s2x22x3 = c3*s2x23 - s3*(c3*t10 + s3*s2x2);
-    const double s23 = s2*c3 + c2*s3;
-    const double s2x2m2x4 = c4*s2x2m4 + s4*(t13 - t14);
-    const double t17 = 0.125*t4;
-    const double s2x22x4 = c4*s2x24 - s4*(t13 + t14);
-    const double t18 = 2.0*L_2;
-    const double t19 = Lcog4*s2x4 + s4*t18;
-    const double t20 = 0.5*t3;
-    const double t21 = Lcog3*t7;
-    const double t22 = 0.5*Lcog4*L_1*m_4;
-    const double t23 = 0.5*Lcog4*t6;
-    const double t24 = s3*t21;
-    const double t25 = 4.0*L_1;
-    C[0] = 0.0;
-    C[1] = s2x2m4*t23 + s2x24*t23 + s2m4*t22 + s24*t22 + s2x23*t21 + s23*Lcog3*L_1*m_3 + t17*s2x22x4 + s2x2m2x4*t17 + 0.5*Lcog3*t2*s2x22x3 + s2x2*0.125*(4.0*m_4*t9 + 4.0*m_3*t9 + 2.0*t4 + 4.0*Lcog2*t1) + s2*L_1*(t7 + t1 + t6);
-    C[2] = (s23*2.0*L_1 + Lcog3*s2x22x3 + L_2*s3 + L_2*s2x23)*0.5*t2;
-    C[3] = (s4*4.0*L_2 + s24*t25 + s2x24*t18 - (s2x4*2.0*Lcog4 + s2x2m4*t18 + s2m4*t25 - (Lcog4*s2x22x4 - Lcog4*s2x2m2x4)))*0.125*t3;
-    C[4] = -(t20*c2*t19);
-    C[5] = 0.0;
-    C[6] = t24;
-    C[7] = t19*t20;
+    const double t2 = Lcog4*m_4;
+    const double t3 = s4*t2;
+    const double t4 = c2*s2;
+    const double t5 = c2*c2;
+    const double t6 = s2*s4;
+    const double t7 = s2*c4;
+    const double c23 = c2*c3 - s2*s3;
+    const double t8 = L_1*s2;
+    const double t9 = L_1*c2 + L_2*t5;
+    const double t10 = t8 + L_2*t4;
+    const double t11 = m_3*(c3*t10 + s3*t9) + t1*c23*(s2*c3 + c2*s3);
+    const double t12 = Lcog3*t11;
+    const double t13 = m_4*s4*t9 - t2*t6*t7;
+    const double t14 = m_4*t10 + t2*c2*t7;
+    const double t15 = Lcog4*t14;
+    const double t16 = Lcog4*t13;
+    const double t17 = s4*(m_4*c4*t9 + t2*(t5 + t6*t6)) - c4*t13;
+    const double t18 = m_3*L_2*s3;
+    const double t19 = Lcog3*t18;
+    const double t20 = m_4*L_2*s4 + t2*c4*s4;
+    const double t21 = Lcog4*t20;
+    const double t22 = s4*(m_4*L_2*c4 + t2*c4*c4) - c4*t20;
+    C[0] = -(s2*s4*t15 + c2*(t16 - L_2*t17) - L_1*t17);
+    C[1] = Lcog2*(m_2*t8 + Lcog2*m_2*t4) + c4*t15 + L_2*t14 + t12 - L_2*(s3*(m_3*(c3*t9 - s3*t10) + t1*c23*c23) - c3*t11);
+    C[2] = t12;
+    C[3] = t16;
+    C[4] = -(c2*(t21 - L_2*t22) - L_1*t22);
+    C[5] = t19 - L_2*(s3*(t1 + m_3*L_2*c3) - c3*t18);
+    C[6] = t19;
+    C[7] = t21;
     C[8] = 0.0;
-    C[9] = -t24;
+    C[9] = -(L_2*s3*t1);
     C[10] = 0.0;
     C[11] = 0.0;
-    C[12] = t3*s4*(L_1 + L_2*c2);
+    C[12] = L_1*t3 + c2*L_2*t3;
     C[13] = 0.0;
     C[14] = 0.0;
     C[15] = 0.0;

@@ -38,8 +38,9 @@
  *                     Newton-Euler
  *   B                 92 mul, 51 add, 6 sin/cos
  *                     B(q), n x n(n-1)/2: closed form
- *   C                 91 mul, 44 add, 6 sin/cos
- *                     C(q), n x n: closed form
+ *   C                 82 mul, 34 add, 6 sin/cos
+ *                     C(q), n x n: recursive Newton-Euler at unit rates: C(:,i) = h(e_i), B(:,jk) =
+ *                     h(e_j + e_k) - C(:,j) - C(:,k)
  *   regressor         111 mul, 73 add, 8 sin/cos
  *                     Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler regressor
  *   base_regressor    94 mul, 66 add, 8 sin/cos

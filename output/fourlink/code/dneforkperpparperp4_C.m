@@ -23,8 +23,9 @@
 %   MX_1R, ZZ_1R, MX_2R, YY_2R, ZZ_2R, MX_3, YY_3, ZZ_3, MX_4, YY_4, ZZ_4
 %
 % Operation counts per call (each shared subexpression once), and the method:
-%   C                 91 mul, 44 add, 6 sin/cos
-%                     C(q), n x n: closed form
+%   C                 82 mul, 34 add, 6 sin/cos
+%                     C(q), n x n: recursive Newton-Euler at unit rates: C(:,i) = h(e_i), B(:,jk) =
+%                     h(e_j + e_k) - C(:,j) - C(:,k)
 function C = dneforkperpparperp4_C(q, p)
   L_1 = p(1);
   L_2 = p(4);
@@ -36,45 +37,32 @@ function C = dneforkperpparperp4_C(q, p)
   m_4 = p(10);
   c2 = cos(q(2));
   s2 = sin(q(2));
-  t1 = Lcog2*m_2;
   c3 = cos(q(3));
   s3 = sin(q(3));
-  t2 = Lcog3*m_3;
+  t1 = Lcog3*m_3;
   c4 = cos(q(4));
   s4 = sin(q(4));
-  t3 = Lcog4*m_4;
-  t4 = Lcog4*t3;
-  t5 = c4*s4;
-  s2x4 = t5 + t5;
-  t6 = L_2*m_4;
-  t7 = L_2*m_3;
-  t8 = c2*s2;
-  s2x2 = t8 + t8;
-  t9 = L_2*L_2;
-  t10 = s2*s2 - c2*c2;
-  t11 = s2*c4;
-  t12 = c2*s4;
-  s24 = t11 + t12;
-  s2m4 = t11 - t12;
-  s2x23 = c3*s2x2 - s3*t10;
-  t13 = c4*t10;
-  t14 = s4*s2x2;
-  t15 = c4*s2x2;
-  t16 = s4*t10;
-  s2x24 = t15 - t16;
-  s2x2m4 = t15 + t16;
-  s2x22x3 = c3*s2x23 - s3*(c3*t10 + s3*s2x2);
-  s23 = s2*c3 + c2*s3;
-  s2x2m2x4 = c4*s2x2m4 + s4*(t13 - t14);
-  t17 = 0.125*t4;
-  s2x22x4 = c4*s2x24 - s4*(t13 + t14);
-  t18 = 2.0*L_2;
-  t19 = Lcog4*s2x4 + s4*t18;
-  t20 = 0.5*t3;
-  t21 = Lcog3*t7;
-  t22 = 0.5*Lcog4*L_1*m_4;
-  t23 = 0.5*Lcog4*t6;
-  t24 = s3*t21;
-  t25 = 4.0*L_1;
-  C = reshape([0.0, -(t20*c2*t19), 0.0, t3*s4*(L_1 + L_2*c2); s2x2m4*t23 + s2x24*t23 + s2m4*t22 + s24*t22 + s2x23*t21 + s23*Lcog3*L_1*m_3 + t17*s2x22x4 + s2x2m2x4*t17 + 0.5*Lcog3*t2*s2x22x3 + s2x2*0.125*(4.0*m_4*t9 + 4.0*m_3*t9 + 2.0*t4 + 4.0*Lcog2*t1) + s2*L_1*(t7 + t1 + t6), 0.0, -t24, 0.0; (s23*2.0*L_1 + Lcog3*s2x22x3 + L_2*s3 + L_2*s2x23)*0.5*t2, t24, 0.0, 0.0; (s4*4.0*L_2 + s24*t25 + s2x24*t18 - (s2x4*2.0*Lcog4 + s2x2m4*t18 + s2m4*t25 - (Lcog4*s2x22x4 - Lcog4*s2x2m2x4)))*0.125*t3, t19*t20, 0.0, 0.0], 4, 4);
+  t2 = Lcog4*m_4;
+  t3 = s4*t2;
+  t4 = c2*s2;
+  t5 = c2*c2;
+  t6 = s2*s4;
+  t7 = s2*c4;
+  c23 = c2*c3 - s2*s3;
+  t8 = L_1*s2;
+  t9 = L_1*c2 + L_2*t5;
+  t10 = t8 + L_2*t4;
+  t11 = m_3*(c3*t10 + s3*t9) + t1*c23*(s2*c3 + c2*s3);
+  t12 = Lcog3*t11;
+  t13 = m_4*s4*t9 - t2*t6*t7;
+  t14 = m_4*t10 + t2*c2*t7;
+  t15 = Lcog4*t14;
+  t16 = Lcog4*t13;
+  t17 = s4*(m_4*c4*t9 + t2*(t5 + t6*t6)) - c4*t13;
+  t18 = m_3*L_2*s3;
+  t19 = Lcog3*t18;
+  t20 = m_4*L_2*s4 + t2*c4*s4;
+  t21 = Lcog4*t20;
+  t22 = s4*(m_4*L_2*c4 + t2*c4*c4) - c4*t20;
+  C = reshape([-(s2*s4*t15 + c2*(t16 - L_2*t17) - L_1*t17), -(c2*(t21 - L_2*t22) - L_1*t22), 0.0, L_1*t3 + c2*L_2*t3; Lcog2*(m_2*t8 + Lcog2*m_2*t4) + c4*t15 + L_2*t14 + t12 - L_2*(s3*(m_3*(c3*t9 - s3*t10) + t1*c23*c23) - c3*t11), t19 - L_2*(s3*(t1 + m_3*L_2*c3) - c3*t18), -(L_2*s3*t1), 0.0; t12, t19, 0.0, 0.0; t16, t21, 0.0, 0.0], 4, 4);
 end

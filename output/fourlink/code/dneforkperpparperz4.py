@@ -37,8 +37,9 @@ Operation counts per call (each shared subexpression once), and the method:
                     Newton-Euler
   B                 89 mul, 48 add, 6 sin/cos
                     B(q), n x n(n-1)/2: closed form
-  C                 90 mul, 47 add, 6 sin/cos
-                    C(q), n x n: closed form
+  C                 91 mul, 39 add, 6 sin/cos
+                    C(q), n x n: recursive Newton-Euler at unit rates: C(:,i) = h(e_i), B(:,jk) =
+                    h(e_j + e_k) - C(:,j) - C(:,k)
   regressor         115 mul, 73 add, 8 sin/cos
                     Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler regressor
   base_regressor    96 mul, 66 add, 8 sin/cos
@@ -422,52 +423,40 @@ def B(q, p):
 def C(q, p):
     """The centrifugal matrix C(q), N x N (columns: qd_i^2).
 
-    Operations: 90 mul, 47 add, 6 sin/cos."""
+    Operations: 91 mul, 39 add, 6 sin/cos."""
     _, q2, q3, q4 = _vector(q, 4, "q")
     L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
     c2 = cos(q2)
     s2 = sin(q2)
-    t1 = Lcog2*m_2
     c3 = cos(q3)
     s3 = sin(q3)
-    t2 = Lcog3*m_3
+    t1 = Lcog3*m_3
     c4 = cos(q4)
     s4 = sin(q4)
-    t3 = Lcog4*m_4
-    t4 = Lcog4*t3
-    t5 = c4*s4
-    s2x4 = t5 + t5
-    t6 = L_2*m_4
-    t7 = L_2*m_3
-    t8 = c2*s2
-    s2x2 = t8 + t8
-    t9 = L_2*L_2
-    t10 = 0.5*t4
-    t11 = s2*s2 - c2*c2
-    t12 = s2*c4
-    t13 = c2*s4
-    s24 = t12 + t13
-    s2x23 = c3*s2x2 - s3*t11
-    t14 = c4*t11
-    t15 = s4*s2x2
-    t16 = c4*s2x2
-    t17 = s4*t11
-    s2x24 = t16 - t17
-    s2x22x3 = c3*s2x23 - s3*(c3*t11 + s3*s2x2)
-    s2m4 = t12 - t13
-    s23 = s2*c3 + c2*s3
-    s2x2m4 = t16 + t17
-    s2x2m2x4 = c4*s2x2m4 + s4*(t14 - t15)
-    t18 = 0.125*t4
-    s2x22x4 = c4*s2x24 - s4*(t14 + t15)
-    t19 = Lcog4*t6
-    t20 = Lcog3*t7
-    t21 = 0.5*Lcog4*L_1*m_4
-    t22 = 0.5*t19
-    t23 = s3*t20
-    t24 = 2.0*L_2
-    t25 = 4.0*L_1
-    return np.array([[0.0, -(t10*s2*s2x4 - c2*c4*t19), 0.0, -(t3*c4*(L_1 + L_2*c2))], [-(s2x2m4*t22 + s2m4*t21 - (s2x24*t22 + s24*t21 + s2x23*t20 + s23*Lcog3*L_1*m_3 + t18*s2x22x4 + s2x2m2x4*t18 + 0.5*Lcog3*t2*s2x22x3 + s2x2*0.125*(4.0*m_4*t9 + 4.0*m_3*t9 - (2.0*t4 - 4.0*Lcog2*t1)) + s2*L_1*(t1 + t6 + t7))), 0.0, -t23, -(s4*t19)], [(s23*2.0*L_1 + Lcog3*s2x22x3 + L_2*s3 + L_2*s2x23)*0.5*t2, t23, 0.0, 0.0], [(s2m4*t25 + s24*t25 + s2x4*2.0*Lcog4 + s2x2m4*t24 + s2x24*t24 + Lcog4*s2x22x4 - Lcog4*s2x2m2x4)*0.125*t3, -(s2x4*t10), 0.0, 0.0]])
+    t2 = Lcog4*m_4
+    t3 = c4*t2
+    t4 = c2*s2
+    t5 = c2*c4
+    t6 = c2*s4
+    c23 = c2*c3 - s2*s3
+    t7 = Lcog4*L_2*m_4
+    t8 = L_1*s2
+    t9 = L_1*c2 + L_2*c2*c2
+    t10 = t8 + L_2*t4
+    t11 = m_3*(c3*t10 + s3*t9) + t1*c23*(s2*c3 + c2*s3)
+    t12 = Lcog3*t11
+    t13 = m_4*s4*t10 - t2*(s2*s2 + t5*t5)
+    t14 = m_4*c4*t10 + t2*t5*t6
+    t15 = Lcog4*(m_4*t9 - t2*s2*t6)
+    t16 = Lcog4*t14
+    t17 = c4*t13 - s4*t14
+    t18 = m_3*L_2*s3
+    t19 = Lcog3*t18
+    t20 = t2*s4*s4
+    t21 = t2*c4*s4
+    t22 = Lcog4*t21
+    t23 = c4*t20 - s4*t21
+    return np.array([[s2*t16 + c2*(c4*t15 + L_2*t17) + L_1*t17, -(s2*t22 - c2*(c4*t7 - L_2*t23) + L_1*t23), 0.0, -(c2*L_2*t3 + L_1*t3)], [Lcog2*(m_2*t8 + Lcog2*m_2*t4) + s4*t15 + L_2*(s4*t13 + c4*t14) + t12 - L_2*(s3*(m_3*(c3*t9 - s3*t10) + t1*c23*c23) - c3*t11), s4*t7 - L_2*(s4*t20 + c4*t21) + t19 - L_2*(s3*(t1 + m_3*L_2*c3) - c3*t18), -(L_2*s3*t1), -(L_2*s4*t2)], [t12, t19, 0.0, 0.0], [t16, -t22, 0.0, 0.0]])
 
 
 def regressor(q, qd, qdd, k, g):
@@ -947,54 +936,42 @@ def B_many(q, p):
 def C_many(q, p):
     """C for S states: q of shape (S, N), one state per row.
 
-    Operations per state: 90 mul, 47 add, 6 sin/cos."""
+    Operations per state: 91 mul, 39 add, 6 sin/cos."""
     _q = _states(q, 4, "q")
     _count = _q.shape[1]
     _, q2, q3, q4 = _q
     L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
     c2 = np.cos(q2)
     s2 = np.sin(q2)
-    t1 = Lcog2*m_2
     c3 = np.cos(q3)
     s3 = np.sin(q3)
-    t2 = Lcog3*m_3
+    t1 = Lcog3*m_3
     c4 = np.cos(q4)
     s4 = np.sin(q4)
-    t3 = Lcog4*m_4
-    t4 = Lcog4*t3
-    t5 = c4*s4
-    s2x4 = t5 + t5
-    t6 = L_2*m_4
-    t7 = L_2*m_3
-    t8 = c2*s2
-    s2x2 = t8 + t8
-    t9 = L_2*L_2
-    t10 = 0.5*t4
-    t11 = s2*s2 - c2*c2
-    t12 = s2*c4
-    t13 = c2*s4
-    s24 = t12 + t13
-    s2x23 = c3*s2x2 - s3*t11
-    t14 = c4*t11
-    t15 = s4*s2x2
-    t16 = c4*s2x2
-    t17 = s4*t11
-    s2x24 = t16 - t17
-    s2x22x3 = c3*s2x23 - s3*(c3*t11 + s3*s2x2)
-    s2m4 = t12 - t13
-    s23 = s2*c3 + c2*s3
-    s2x2m4 = t16 + t17
-    s2x2m2x4 = c4*s2x2m4 + s4*(t14 - t15)
-    t18 = 0.125*t4
-    s2x22x4 = c4*s2x24 - s4*(t14 + t15)
-    t19 = Lcog4*t6
-    t20 = Lcog3*t7
-    t21 = 0.5*Lcog4*L_1*m_4
-    t22 = 0.5*t19
-    t23 = s3*t20
-    t24 = 2.0*L_2
-    t25 = 4.0*L_1
-    return _stack([0.0, -(t10*s2*s2x4 - c2*c4*t19), 0.0, -(t3*c4*(L_1 + L_2*c2)), -(s2x2m4*t22 + s2m4*t21 - (s2x24*t22 + s24*t21 + s2x23*t20 + s23*Lcog3*L_1*m_3 + t18*s2x22x4 + s2x2m2x4*t18 + 0.5*Lcog3*t2*s2x22x3 + s2x2*0.125*(4.0*m_4*t9 + 4.0*m_3*t9 - (2.0*t4 - 4.0*Lcog2*t1)) + s2*L_1*(t1 + t6 + t7))), 0.0, -t23, -(s4*t19), (s23*2.0*L_1 + Lcog3*s2x22x3 + L_2*s3 + L_2*s2x23)*0.5*t2, t23, 0.0, 0.0, (s2m4*t25 + s24*t25 + s2x4*2.0*Lcog4 + s2x2m4*t24 + s2x24*t24 + Lcog4*s2x22x4 - Lcog4*s2x2m2x4)*0.125*t3, -(s2x4*t10), 0.0, 0.0], _count, (4, 4))
+    t2 = Lcog4*m_4
+    t3 = c4*t2
+    t4 = c2*s2
+    t5 = c2*c4
+    t6 = c2*s4
+    c23 = c2*c3 - s2*s3
+    t7 = Lcog4*L_2*m_4
+    t8 = L_1*s2
+    t9 = L_1*c2 + L_2*c2*c2
+    t10 = t8 + L_2*t4
+    t11 = m_3*(c3*t10 + s3*t9) + t1*c23*(s2*c3 + c2*s3)
+    t12 = Lcog3*t11
+    t13 = m_4*s4*t10 - t2*(s2*s2 + t5*t5)
+    t14 = m_4*c4*t10 + t2*t5*t6
+    t15 = Lcog4*(m_4*t9 - t2*s2*t6)
+    t16 = Lcog4*t14
+    t17 = c4*t13 - s4*t14
+    t18 = m_3*L_2*s3
+    t19 = Lcog3*t18
+    t20 = t2*s4*s4
+    t21 = t2*c4*s4
+    t22 = Lcog4*t21
+    t23 = c4*t20 - s4*t21
+    return _stack([s2*t16 + c2*(c4*t15 + L_2*t17) + L_1*t17, -(s2*t22 - c2*(c4*t7 - L_2*t23) + L_1*t23), 0.0, -(c2*L_2*t3 + L_1*t3), Lcog2*(m_2*t8 + Lcog2*m_2*t4) + s4*t15 + L_2*(s4*t13 + c4*t14) + t12 - L_2*(s3*(m_3*(c3*t9 - s3*t10) + t1*c23*c23) - c3*t11), s4*t7 - L_2*(s4*t20 + c4*t21) + t19 - L_2*(s3*(t1 + m_3*L_2*c3) - c3*t18), -(L_2*s3*t1), -(L_2*s4*t2), t12, t19, 0.0, 0.0, t16, -t22, 0.0, 0.0], _count, (4, 4))
 
 
 def regressor_many(q, qd, qdd, k, g):

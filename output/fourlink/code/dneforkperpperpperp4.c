@@ -38,8 +38,9 @@
  *                     Newton-Euler
  *   B                 113 mul, 70 add, 6 sin/cos
  *                     B(q), n x n(n-1)/2: closed form
- *   C                 114 mul, 60 add, 6 sin/cos
- *                     C(q), n x n: closed form
+ *   C                 91 mul, 39 add, 6 sin/cos
+ *                     C(q), n x n: recursive Newton-Euler at unit rates: C(:,i) = h(e_i), B(:,jk) =
+ *                     h(e_j + e_k) - C(:,j) - C(:,k)
  *   regressor         110 mul, 76 add, 8 sin/cos
  *                     Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler regressor
  *   base_regressor    94 mul, 68 add, 8 sin/cos
@@ -467,74 +468,52 @@ void dneforkperpperpperp4_C(const double q[4], const double p[10], double C[16])
     const double m_4 = p[9];
     const double c2 = cos(q[1]);
     const double s2 = sin(q[1]);
-    const double t1 = Lcog2*m_2;
     const double c3 = cos(q[2]);
     const double s3 = sin(q[2]);
-    const double t2 = Lcog3*m_3;
+    const double t1 = Lcog3*m_3;
     const double c4 = cos(q[3]);
     const double s4 = sin(q[3]);
-    const double t3 = Lcog4*m_4;
-    const double t4 = Lcog3*t2;
-    const double t5 = Lcog4*t3;
-    const double t6 = c4*s4;
-    const double s2x4 = t6 + t6;
-    const double t7 = L_2*m_4;
-    const double t8 = c3*s3;
-    const double s2x3 = t8 + t8;
-    const double t9 = L_2*m_3;
-    const double t10 = c2*s2;
-    const double s2x2 = t10 + t10;
-    const double t11 = L_2*L_2;
-    const double t12 = s2*s2 - c2*c2;
-    const double t13 = s2*c4;
-    const double t14 = c2*s4;
-    const double s24 = t13 + t14;
-    const double s2m4 = t13 - t14;
-    const double t15 = s2*c3;
-    const double t16 = c2*s3;
-    const double s23 = t15 + t16;
-    const double s2m3 = t15 - t16;
-    const double t17 = c4*t12;
-    const double t18 = s4*s2x2;
-    const double t19 = c4*s2x2;
-    const double t20 = s4*t12;
-    const double s2x24 = t19 - t20;
-    const double s2x2m4 = t19 + t20;
-    const double t21 = c3*t12;
-    const double t22 = s3*s2x2;
-    const double t23 = c3*s2x2;
-    const double t24 = s3*t12;
-    const double s2x23 = t23 - t24;
-    const double s2x2m3 = t23 + t24;
-    const double s2x2m2x3 = c3*s2x2m3 + s3*(t21 - t22);
-    const double t25 = 0.125*t4;
-    const double s2x22x3 = c3*s2x23 - s3*(t21 + t22);
-    const double s2x2m2x4 = c4*s2x2m4 + s4*(t17 - t18);
-    const double t26 = 0.125*t5;
-    const double s2x22x4 = c4*s2x24 - s4*(t17 + t18);
-    const double t27 = Lcog3*t9;
-    const double t28 = Lcog4*t7;
-    const double t29 = L_1 + L_2*c2;
-    const double t30 = 0.5*Lcog3*L_1*m_3;
-    const double t31 = 0.5*Lcog4*L_1*m_4;
-    const double t32 = 0.5*t27;
-    const double t33 = 0.5*t28;
-    const double t34 = 4.0*L_1;
-    const double t35 = 2.0*L_2;
-    const double t36 = 4.0*L_2;
-    C[0] = 0.0;
-    C[1] = s2x2m4*t33 + s2x24*t33 + s2x2m3*t32 + s2x23*t32 + s2m4*t31 + s24*t31 + s2m3*t30 + s23*t30 + t26*s2x22x4 + s2x2m2x4*t26 + t25*s2x22x3 + s2x2m2x3*t25 + s2x2*0.125*(4.0*m_4*t11 + 4.0*m_3*t11 + 4.0*Lcog2*t1 + 2.0*t4 + 2.0*t5) + s2*L_1*(t9 + t1 + t7);
-    C[2] = (s3*t36 + s23*t34 + s2x23*t35 - (s2x3*2.0*Lcog3 + s2x2m3*t35 + s2m3*t34 - (Lcog3*s2x22x3 - Lcog3*s2x2m2x3)))*0.125*t2;
-    C[3] = (s4*t36 + s24*t34 + s2x24*t35 - (s2x4*2.0*Lcog4 + s2x2m4*t35 + s2m4*t34 - (Lcog4*s2x22x4 - Lcog4*s2x2m2x4)))*0.125*t3;
-    C[4] = -(c2*(s4*t28 + s3*t27 + s2x3*0.5*t4 + s2x4*0.5*t5));
+    const double t2 = Lcog4*m_4;
+    const double t3 = s4*t2;
+    const double t4 = s3*t1;
+    const double t5 = c2*s2;
+    const double t6 = c2*c2;
+    const double t7 = s2*s4;
+    const double t8 = s2*c4;
+    const double t9 = s2*s3;
+    const double t10 = s2*c3;
+    const double t11 = L_1*s2;
+    const double t12 = L_1*c2 + L_2*t6;
+    const double t13 = t11 + L_2*t5;
+    const double t14 = m_3*s3*t12 - t1*t9*t10;
+    const double t15 = m_3*t13 + t1*c2*t10;
+    const double t16 = Lcog3*t15;
+    const double t17 = Lcog3*t14;
+    const double t18 = m_4*s4*t12 - t2*t7*t8;
+    const double t19 = m_4*t13 + t2*c2*t8;
+    const double t20 = Lcog4*t19;
+    const double t21 = Lcog4*t18;
+    const double t22 = s4*(m_4*c4*t12 + t2*(t6 + t7*t7)) - c4*t18;
+    const double t23 = s3*(m_3*c3*t12 + t1*(t6 + t9*t9)) - c3*t14;
+    const double t24 = m_3*L_2*s3 + t1*c3*s3;
+    const double t25 = Lcog3*t24;
+    const double t26 = m_4*L_2*s4 + t2*c4*s4;
+    const double t27 = Lcog4*t26;
+    const double t28 = s4*(m_4*L_2*c4 + t2*c4*c4) - c4*t26;
+    const double t29 = s3*(m_3*L_2*c3 + t1*c3*c3) - c3*t24;
+    C[0] = -(s2*(s4*t20 + s3*t16) + c2*(t21 - L_2*t22 + t17 - L_2*t23) - L_1*(t22 + t23));
+    C[1] = Lcog2*(m_2*t11 + Lcog2*m_2*t5) + c4*t20 + L_2*t19 + c3*t16 + L_2*t15;
+    C[2] = t17;
+    C[3] = t21;
+    C[4] = -(c2*(t27 - L_2*t28 + t25 - L_2*t29) - L_1*(t28 + t29));
     C[5] = 0.0;
-    C[6] = (Lcog3*s2x3 + s3*t35)*0.5*t2;
-    C[7] = (Lcog4*s2x4 + s4*t35)*0.5*t3;
-    C[8] = t2*s3*t29;
+    C[6] = t25;
+    C[7] = t27;
+    C[8] = c2*L_2*t4 + L_1*t4;
     C[9] = 0.0;
     C[10] = 0.0;
     C[11] = 0.0;
-    C[12] = t3*s4*t29;
+    C[12] = c2*L_2*t3 + L_1*t3;
     C[13] = 0.0;
     C[14] = 0.0;
     C[15] = 0.0;

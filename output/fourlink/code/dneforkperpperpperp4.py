@@ -37,8 +37,9 @@ Operation counts per call (each shared subexpression once), and the method:
                     Newton-Euler
   B                 113 mul, 70 add, 6 sin/cos
                     B(q), n x n(n-1)/2: closed form
-  C                 114 mul, 60 add, 6 sin/cos
-                    C(q), n x n: closed form
+  C                 91 mul, 39 add, 6 sin/cos
+                    C(q), n x n: recursive Newton-Euler at unit rates: C(:,i) = h(e_i), B(:,jk) =
+                    h(e_j + e_k) - C(:,j) - C(:,k)
   regressor         110 mul, 76 add, 8 sin/cos
                     Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler regressor
   base_regressor    94 mul, 68 add, 8 sin/cos
@@ -436,67 +437,45 @@ def B(q, p):
 def C(q, p):
     """The centrifugal matrix C(q), N x N (columns: qd_i^2).
 
-    Operations: 114 mul, 60 add, 6 sin/cos."""
+    Operations: 91 mul, 39 add, 6 sin/cos."""
     _, q2, q3, q4 = _vector(q, 4, "q")
     L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
     c2 = cos(q2)
     s2 = sin(q2)
-    t1 = Lcog2*m_2
     c3 = cos(q3)
     s3 = sin(q3)
-    t2 = Lcog3*m_3
+    t1 = Lcog3*m_3
     c4 = cos(q4)
     s4 = sin(q4)
-    t3 = Lcog4*m_4
-    t4 = Lcog3*t2
-    t5 = Lcog4*t3
-    t6 = c4*s4
-    s2x4 = t6 + t6
-    t7 = L_2*m_4
-    t8 = c3*s3
-    s2x3 = t8 + t8
-    t9 = L_2*m_3
-    t10 = c2*s2
-    s2x2 = t10 + t10
-    t11 = L_2*L_2
-    t12 = s2*s2 - c2*c2
-    t13 = s2*c4
-    t14 = c2*s4
-    s24 = t13 + t14
-    s2m4 = t13 - t14
-    t15 = s2*c3
-    t16 = c2*s3
-    s23 = t15 + t16
-    s2m3 = t15 - t16
-    t17 = c4*t12
-    t18 = s4*s2x2
-    t19 = c4*s2x2
-    t20 = s4*t12
-    s2x24 = t19 - t20
-    s2x2m4 = t19 + t20
-    t21 = c3*t12
-    t22 = s3*s2x2
-    t23 = c3*s2x2
-    t24 = s3*t12
-    s2x23 = t23 - t24
-    s2x2m3 = t23 + t24
-    s2x2m2x3 = c3*s2x2m3 + s3*(t21 - t22)
-    t25 = 0.125*t4
-    s2x22x3 = c3*s2x23 - s3*(t21 + t22)
-    s2x2m2x4 = c4*s2x2m4 + s4*(t17 - t18)
-    t26 = 0.125*t5
-    s2x22x4 = c4*s2x24 - s4*(t17 + t18)
-    t27 = Lcog3*t9
-    t28 = Lcog4*t7
-    t29 = L_1 + L_2*c2
-    t30 = 0.5*Lcog3*L_1*m_3
-    t31 = 0.5*Lcog4*L_1*m_4
-    t32 = 0.5*t27
-    t33 = 0.5*t28
-    t34 = 4.0*L_1
-    t35 = 2.0*L_2
-    t36 = 4.0*L_2
-    return np.array([[0.0, -(c2*(s4*t28 + s3*t27 + s2x3*0.5*t4 + s2x4*0.5*t5)), t2*s3*t29, t3*s4*t29], [s2x2m4*t33 + s2x24*t33 + s2x2m3*t32 + s2x23*t32 + s2m4*t31 + s24*t31 + s2m3*t30 + s23*t30 + t26*s2x22x4 + s2x2m2x4*t26 + t25*s2x22x3 + s2x2m2x3*t25 + s2x2*0.125*(4.0*m_4*t11 + 4.0*m_3*t11 + 4.0*Lcog2*t1 + 2.0*t4 + 2.0*t5) + s2*L_1*(t9 + t1 + t7), 0.0, 0.0, 0.0], [(s3*t36 + s23*t34 + s2x23*t35 - (s2x3*2.0*Lcog3 + s2x2m3*t35 + s2m3*t34 - (Lcog3*s2x22x3 - Lcog3*s2x2m2x3)))*0.125*t2, (Lcog3*s2x3 + s3*t35)*0.5*t2, 0.0, 0.0], [(s4*t36 + s24*t34 + s2x24*t35 - (s2x4*2.0*Lcog4 + s2x2m4*t35 + s2m4*t34 - (Lcog4*s2x22x4 - Lcog4*s2x2m2x4)))*0.125*t3, (Lcog4*s2x4 + s4*t35)*0.5*t3, 0.0, 0.0]])
+    t2 = Lcog4*m_4
+    t3 = s4*t2
+    t4 = s3*t1
+    t5 = c2*s2
+    t6 = c2*c2
+    t7 = s2*s4
+    t8 = s2*c4
+    t9 = s2*s3
+    t10 = s2*c3
+    t11 = L_1*s2
+    t12 = L_1*c2 + L_2*t6
+    t13 = t11 + L_2*t5
+    t14 = m_3*s3*t12 - t1*t9*t10
+    t15 = m_3*t13 + t1*c2*t10
+    t16 = Lcog3*t15
+    t17 = Lcog3*t14
+    t18 = m_4*s4*t12 - t2*t7*t8
+    t19 = m_4*t13 + t2*c2*t8
+    t20 = Lcog4*t19
+    t21 = Lcog4*t18
+    t22 = s4*(m_4*c4*t12 + t2*(t6 + t7*t7)) - c4*t18
+    t23 = s3*(m_3*c3*t12 + t1*(t6 + t9*t9)) - c3*t14
+    t24 = m_3*L_2*s3 + t1*c3*s3
+    t25 = Lcog3*t24
+    t26 = m_4*L_2*s4 + t2*c4*s4
+    t27 = Lcog4*t26
+    t28 = s4*(m_4*L_2*c4 + t2*c4*c4) - c4*t26
+    t29 = s3*(m_3*L_2*c3 + t1*c3*c3) - c3*t24
+    return np.array([[-(s2*(s4*t20 + s3*t16) + c2*(t21 - L_2*t22 + t17 - L_2*t23) - L_1*(t22 + t23)), -(c2*(t27 - L_2*t28 + t25 - L_2*t29) - L_1*(t28 + t29)), c2*L_2*t4 + L_1*t4, c2*L_2*t3 + L_1*t3], [Lcog2*(m_2*t11 + Lcog2*m_2*t5) + c4*t20 + L_2*t19 + c3*t16 + L_2*t15, 0.0, 0.0, 0.0], [t17, t25, 0.0, 0.0], [t21, t27, 0.0, 0.0]])
 
 
 def regressor(q, qd, qdd, k, g):
@@ -987,69 +966,47 @@ def B_many(q, p):
 def C_many(q, p):
     """C for S states: q of shape (S, N), one state per row.
 
-    Operations per state: 114 mul, 60 add, 6 sin/cos."""
+    Operations per state: 91 mul, 39 add, 6 sin/cos."""
     _q = _states(q, 4, "q")
     _count = _q.shape[1]
     _, q2, q3, q4 = _q
     L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
     c2 = np.cos(q2)
     s2 = np.sin(q2)
-    t1 = Lcog2*m_2
     c3 = np.cos(q3)
     s3 = np.sin(q3)
-    t2 = Lcog3*m_3
+    t1 = Lcog3*m_3
     c4 = np.cos(q4)
     s4 = np.sin(q4)
-    t3 = Lcog4*m_4
-    t4 = Lcog3*t2
-    t5 = Lcog4*t3
-    t6 = c4*s4
-    s2x4 = t6 + t6
-    t7 = L_2*m_4
-    t8 = c3*s3
-    s2x3 = t8 + t8
-    t9 = L_2*m_3
-    t10 = c2*s2
-    s2x2 = t10 + t10
-    t11 = L_2*L_2
-    t12 = s2*s2 - c2*c2
-    t13 = s2*c4
-    t14 = c2*s4
-    s24 = t13 + t14
-    s2m4 = t13 - t14
-    t15 = s2*c3
-    t16 = c2*s3
-    s23 = t15 + t16
-    s2m3 = t15 - t16
-    t17 = c4*t12
-    t18 = s4*s2x2
-    t19 = c4*s2x2
-    t20 = s4*t12
-    s2x24 = t19 - t20
-    s2x2m4 = t19 + t20
-    t21 = c3*t12
-    t22 = s3*s2x2
-    t23 = c3*s2x2
-    t24 = s3*t12
-    s2x23 = t23 - t24
-    s2x2m3 = t23 + t24
-    s2x2m2x3 = c3*s2x2m3 + s3*(t21 - t22)
-    t25 = 0.125*t4
-    s2x22x3 = c3*s2x23 - s3*(t21 + t22)
-    s2x2m2x4 = c4*s2x2m4 + s4*(t17 - t18)
-    t26 = 0.125*t5
-    s2x22x4 = c4*s2x24 - s4*(t17 + t18)
-    t27 = Lcog3*t9
-    t28 = Lcog4*t7
-    t29 = L_1 + L_2*c2
-    t30 = 0.5*Lcog3*L_1*m_3
-    t31 = 0.5*Lcog4*L_1*m_4
-    t32 = 0.5*t27
-    t33 = 0.5*t28
-    t34 = 4.0*L_1
-    t35 = 2.0*L_2
-    t36 = 4.0*L_2
-    return _stack([0.0, -(c2*(s4*t28 + s3*t27 + s2x3*0.5*t4 + s2x4*0.5*t5)), t2*s3*t29, t3*s4*t29, s2x2m4*t33 + s2x24*t33 + s2x2m3*t32 + s2x23*t32 + s2m4*t31 + s24*t31 + s2m3*t30 + s23*t30 + t26*s2x22x4 + s2x2m2x4*t26 + t25*s2x22x3 + s2x2m2x3*t25 + s2x2*0.125*(4.0*m_4*t11 + 4.0*m_3*t11 + 4.0*Lcog2*t1 + 2.0*t4 + 2.0*t5) + s2*L_1*(t9 + t1 + t7), 0.0, 0.0, 0.0, (s3*t36 + s23*t34 + s2x23*t35 - (s2x3*2.0*Lcog3 + s2x2m3*t35 + s2m3*t34 - (Lcog3*s2x22x3 - Lcog3*s2x2m2x3)))*0.125*t2, (Lcog3*s2x3 + s3*t35)*0.5*t2, 0.0, 0.0, (s4*t36 + s24*t34 + s2x24*t35 - (s2x4*2.0*Lcog4 + s2x2m4*t35 + s2m4*t34 - (Lcog4*s2x22x4 - Lcog4*s2x2m2x4)))*0.125*t3, (Lcog4*s2x4 + s4*t35)*0.5*t3, 0.0, 0.0], _count, (4, 4))
+    t2 = Lcog4*m_4
+    t3 = s4*t2
+    t4 = s3*t1
+    t5 = c2*s2
+    t6 = c2*c2
+    t7 = s2*s4
+    t8 = s2*c4
+    t9 = s2*s3
+    t10 = s2*c3
+    t11 = L_1*s2
+    t12 = L_1*c2 + L_2*t6
+    t13 = t11 + L_2*t5
+    t14 = m_3*s3*t12 - t1*t9*t10
+    t15 = m_3*t13 + t1*c2*t10
+    t16 = Lcog3*t15
+    t17 = Lcog3*t14
+    t18 = m_4*s4*t12 - t2*t7*t8
+    t19 = m_4*t13 + t2*c2*t8
+    t20 = Lcog4*t19
+    t21 = Lcog4*t18
+    t22 = s4*(m_4*c4*t12 + t2*(t6 + t7*t7)) - c4*t18
+    t23 = s3*(m_3*c3*t12 + t1*(t6 + t9*t9)) - c3*t14
+    t24 = m_3*L_2*s3 + t1*c3*s3
+    t25 = Lcog3*t24
+    t26 = m_4*L_2*s4 + t2*c4*s4
+    t27 = Lcog4*t26
+    t28 = s4*(m_4*L_2*c4 + t2*c4*c4) - c4*t26
+    t29 = s3*(m_3*L_2*c3 + t1*c3*c3) - c3*t24
+    return _stack([-(s2*(s4*t20 + s3*t16) + c2*(t21 - L_2*t22 + t17 - L_2*t23) - L_1*(t22 + t23)), -(c2*(t27 - L_2*t28 + t25 - L_2*t29) - L_1*(t28 + t29)), c2*L_2*t4 + L_1*t4, c2*L_2*t3 + L_1*t3, Lcog2*(m_2*t11 + Lcog2*m_2*t5) + c4*t20 + L_2*t19 + c3*t16 + L_2*t15, 0.0, 0.0, 0.0, t17, t25, 0.0, 0.0, t21, t27, 0.0, 0.0], _count, (4, 4))
 
 
 def regressor_many(q, qd, qdd, k, g):

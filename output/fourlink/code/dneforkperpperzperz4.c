@@ -38,8 +38,9 @@
  *                     Newton-Euler
  *   B                 108 mul, 64 add, 6 sin/cos
  *                     B(q), n x n(n-1)/2: closed form
- *   C                 107 mul, 63 add, 6 sin/cos
- *                     C(q), n x n: closed form
+ *   C                 107 mul, 49 add, 6 sin/cos
+ *                     C(q), n x n: recursive Newton-Euler at unit rates: C(:,i) = h(e_i), B(:,jk) =
+ *                     h(e_j + e_k) - C(:,j) - C(:,k)
  *   regressor         119 mul, 76 add, 8 sin/cos
  *                     Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler regressor
  *   base_regressor    98 mul, 68 add, 8 sin/cos
@@ -476,76 +477,57 @@ void dneforkperpperzperz4_C(const double q[4], const double p[10], double C[16])
     const double m_4 = p[9];
     const double c2 = cos(q[1]);
     const double s2 = sin(q[1]);
-    const double t1 = Lcog2*m_2;
     const double c3 = cos(q[2]);
     const double s3 = sin(q[2]);
-    const double t2 = Lcog3*m_3;
+    const double t1 = Lcog3*m_3;
     const double c4 = cos(q[3]);
     const double s4 = sin(q[3]);
-    const double t3 = Lcog4*m_4;
-    const double t4 = Lcog3*t2;
-    const double t5 = Lcog4*t3;
-    const double t6 = c4*s4;
-    const double s2x4 = t6 + t6;
-    const double t7 = L_2*m_4;
-    const double t8 = c3*s3;
-    const double s2x3 = t8 + t8;
-    const double t9 = L_2*m_3;
-    const double t10 = c2*s2;
-    const double s2x2 = t10 + t10;
-    const double t11 = L_2*L_2;
-    const double t12 = s2*s2 - c2*c2;
-    const double t13 = s2*c4;
-    const double t14 = c2*s4;
-    const double s24 = t13 + t14;
-    const double t15 = s2*c3;
-    const double t16 = c2*s3;
-    const double s23 = t15 + t16;
-    const double t17 = c4*t12;
-    const double t18 = s4*s2x2;
-    const double t19 = c4*s2x2;
-    const double t20 = s4*t12;
-    const double s2x24 = t19 - t20;
-    const double t21 = c3*t12;
-    const double t22 = s3*s2x2;
-    const double t23 = c3*s2x2;
-    const double t24 = s3*t12;
-    const double s2x23 = t23 - t24;
-    const double s2m4 = t13 - t14;
-    const double s2m3 = t15 - t16;
-    const double s2x2m4 = t19 + t20;
-    const double s2x2m3 = t23 + t24;
-    const double s2x2m2x3 = c3*s2x2m3 + s3*(t21 - t22);
-    const double t25 = 0.125*t4;
-    const double s2x22x3 = c3*s2x23 - s3*(t21 + t22);
-    const double s2x2m2x4 = c4*s2x2m4 + s4*(t17 - t18);
-    const double t26 = 0.125*t5;
-    const double s2x22x4 = c4*s2x24 - s4*(t17 + t18);
-    const double t27 = s2x3*0.5*t4;
-    const double t28 = s2x4*0.5*t5;
-    const double t29 = L_1 + L_2*c2;
-    const double t30 = 0.5*Lcog3*L_1*m_3;
-    const double t31 = 0.5*Lcog4*L_1*m_4;
-    const double t32 = Lcog3*t9;
-    const double t33 = 0.5*t32;
-    const double t34 = Lcog4*t7;
-    const double t35 = 0.5*t34;
-    const double t36 = 2.0*L_2;
-    const double t37 = 4.0*L_1;
-    C[0] = 0.0;
-    C[1] = -(s2x2m4*t35 + s2x2m3*t33 + s2m4*t31 + s2m3*t30 - (s2x24*t35 + s2x23*t33 + s24*t31 + s23*t30 + t26*s2x22x4 + s2x2m2x4*t26 + t25*s2x22x3 + s2x2m2x3*t25 + s2x2*0.125*(4.0*m_4*t11 + 4.0*m_3*t11 + 4.0*Lcog2*t1 - (2.0*t4 + 2.0*t5)) + s2*L_1*(t1 + t7 + t9)));
-    C[2] = (s2m3*t37 + s23*t37 + s2x3*2.0*Lcog3 + s2x2m3*t36 + s2x23*t36 + Lcog3*s2x22x3 - Lcog3*s2x2m2x3)*0.125*t2;
-    C[3] = (s2m4*t37 + s24*t37 + s2x4*2.0*Lcog4 + s2x2m4*t36 + s2x24*t36 + Lcog4*s2x22x4 - Lcog4*s2x2m2x4)*0.125*t3;
-    C[4] = -(s2*(t27 + t28) - L_2*c2*(c4*t3 + c3*t2));
-    C[5] = 0.0;
-    C[6] = -t27;
-    C[7] = -t28;
-    C[8] = -(t2*c3*t29);
-    C[9] = -(s3*t32);
+    const double t2 = Lcog4*m_4;
+    const double t3 = c4*t2;
+    const double t4 = c3*t1;
+    const double t5 = s2*s2;
+    const double t6 = c2*s2;
+    const double t7 = c2*c4;
+    const double t8 = c2*s4;
+    const double t9 = c2*c3;
+    const double t10 = c2*s3;
+    const double t11 = Lcog3*L_2*m_3;
+    const double t12 = Lcog4*L_2*m_4;
+    const double t13 = L_1*s2;
+    const double t14 = L_1*c2 + L_2*c2*c2;
+    const double t15 = t13 + L_2*t6;
+    const double t16 = m_3*s3*t15 - t1*(t5 + t9*t9);
+    const double t17 = m_3*c3*t15 + t1*t9*t10;
+    const double t18 = Lcog3*(m_3*t14 - t1*s2*t10);
+    const double t19 = Lcog3*t17;
+    const double t20 = m_4*s4*t15 - t2*(t5 + t7*t7);
+    const double t21 = m_4*c4*t15 + t2*t7*t8;
+    const double t22 = Lcog4*(m_4*t14 - t2*s2*t8);
+    const double t23 = Lcog4*t21;
+    const double t24 = c4*t20 - s4*t21;
+    const double t25 = c3*t16 - s3*t17;
+    const double t26 = t1*s3*s3;
+    const double t27 = t1*c3*s3;
+    const double t28 = Lcog3*t27;
+    const double t29 = t2*s4*s4;
+    const double t30 = t2*c4*s4;
+    const double t31 = Lcog4*t30;
+    const double t32 = c4*t29 - s4*t30;
+    const double t33 = c3*t26 - s3*t27;
+    C[0] = s2*(t19 + t23) + c2*(c4*t22 + L_2*t24 + c3*t18 + L_2*t25) + L_1*(t24 + t25);
+    C[1] = Lcog2*(m_2*t13 + Lcog2*m_2*t6) + s4*t22 + L_2*(s4*t20 + c4*t21) + s3*t18 + L_2*(s3*t16 + c3*t17);
+    C[2] = t19;
+    C[3] = t23;
+    C[4] = -(s2*(t28 + t31) - c2*(c4*t12 - L_2*t32 + c3*t11 - L_2*t33) + L_1*(t32 + t33));
+    C[5] = s4*t12 - L_2*(s4*t29 + c4*t30) + s3*t11 - L_2*(s3*t26 + c3*t27);
+    C[6] = -t28;
+    C[7] = -t31;
+    C[8] = -(c2*L_2*t4 + L_1*t4);
+    C[9] = -(L_2*s3*t1);
     C[10] = 0.0;
     C[11] = 0.0;
-    C[12] = -(t3*c4*t29);
-    C[13] = -(s4*t34);
+    C[12] = -(c2*L_2*t3 + L_1*t3);
+    C[13] = -(L_2*s4*t2);
     C[14] = 0.0;
     C[15] = 0.0;
 }

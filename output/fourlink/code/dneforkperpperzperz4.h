@@ -38,8 +38,9 @@
  *                     Newton-Euler
  *   B                 108 mul, 64 add, 6 sin/cos
  *                     B(q), n x n(n-1)/2: closed form
- *   C                 107 mul, 63 add, 6 sin/cos
- *                     C(q), n x n: closed form
+ *   C                 107 mul, 49 add, 6 sin/cos
+ *                     C(q), n x n: recursive Newton-Euler at unit rates: C(:,i) = h(e_i), B(:,jk) =
+ *                     h(e_j + e_k) - C(:,j) - C(:,k)
  *   regressor         119 mul, 76 add, 8 sin/cos
  *                     Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler regressor
  *   base_regressor    98 mul, 68 add, 8 sin/cos

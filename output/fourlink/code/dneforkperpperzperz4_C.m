@@ -23,8 +23,9 @@
 %   MX_1R, ZZ_1R, MX_2R, YY_2R, ZZ_2R, MX_3, YY_3, ZZ_3, MX_4, YY_4, ZZ_4
 %
 % Operation counts per call (each shared subexpression once), and the method:
-%   C                 107 mul, 63 add, 6 sin/cos
-%                     C(q), n x n: closed form
+%   C                 107 mul, 49 add, 6 sin/cos
+%                     C(q), n x n: recursive Newton-Euler at unit rates: C(:,i) = h(e_i), B(:,jk) =
+%                     h(e_j + e_k) - C(:,j) - C(:,k)
 function C = dneforkperpperzperz4_C(q, p)
   L_1 = p(1);
   L_2 = p(4);
@@ -36,61 +37,42 @@ function C = dneforkperpperzperz4_C(q, p)
   m_4 = p(10);
   c2 = cos(q(2));
   s2 = sin(q(2));
-  t1 = Lcog2*m_2;
   c3 = cos(q(3));
   s3 = sin(q(3));
-  t2 = Lcog3*m_3;
+  t1 = Lcog3*m_3;
   c4 = cos(q(4));
   s4 = sin(q(4));
-  t3 = Lcog4*m_4;
-  t4 = Lcog3*t2;
-  t5 = Lcog4*t3;
-  t6 = c4*s4;
-  s2x4 = t6 + t6;
-  t7 = L_2*m_4;
-  t8 = c3*s3;
-  s2x3 = t8 + t8;
-  t9 = L_2*m_3;
-  t10 = c2*s2;
-  s2x2 = t10 + t10;
-  t11 = L_2*L_2;
-  t12 = s2*s2 - c2*c2;
-  t13 = s2*c4;
-  t14 = c2*s4;
-  s24 = t13 + t14;
-  t15 = s2*c3;
-  t16 = c2*s3;
-  s23 = t15 + t16;
-  t17 = c4*t12;
-  t18 = s4*s2x2;
-  t19 = c4*s2x2;
-  t20 = s4*t12;
-  s2x24 = t19 - t20;
-  t21 = c3*t12;
-  t22 = s3*s2x2;
-  t23 = c3*s2x2;
-  t24 = s3*t12;
-  s2x23 = t23 - t24;
-  s2m4 = t13 - t14;
-  s2m3 = t15 - t16;
-  s2x2m4 = t19 + t20;
-  s2x2m3 = t23 + t24;
-  s2x2m2x3 = c3*s2x2m3 + s3*(t21 - t22);
-  t25 = 0.125*t4;
-  s2x22x3 = c3*s2x23 - s3*(t21 + t22);
-  s2x2m2x4 = c4*s2x2m4 + s4*(t17 - t18);
-  t26 = 0.125*t5;
-  s2x22x4 = c4*s2x24 - s4*(t17 + t18);
-  t27 = s2x3*0.5*t4;
-  t28 = s2x4*0.5*t5;
-  t29 = L_1 + L_2*c2;
-  t30 = 0.5*Lcog3*L_1*m_3;
-  t31 = 0.5*Lcog4*L_1*m_4;
-  t32 = Lcog3*t9;
-  t33 = 0.5*t32;
-  t34 = Lcog4*t7;
-  t35 = 0.5*t34;
-  t36 = 2.0*L_2;
-  t37 = 4.0*L_1;
-  C = reshape([0.0, -(s2*(t27 + t28) - L_2*c2*(c4*t3 + c3*t2)), -(t2*c3*t29), -(t3*c4*t29); -(s2x2m4*t35 + s2x2m3*t33 + s2m4*t31 + s2m3*t30 - (s2x24*t35 + s2x23*t33 + s24*t31 + s23*t30 + t26*s2x22x4 + s2x2m2x4*t26 + t25*s2x22x3 + s2x2m2x3*t25 + s2x2*0.125*(4.0*m_4*t11 + 4.0*m_3*t11 + 4.0*Lcog2*t1 - (2.0*t4 + 2.0*t5)) + s2*L_1*(t1 + t7 + t9))), 0.0, -(s3*t32), -(s4*t34); (s2m3*t37 + s23*t37 + s2x3*2.0*Lcog3 + s2x2m3*t36 + s2x23*t36 + Lcog3*s2x22x3 - Lcog3*s2x2m2x3)*0.125*t2, -t27, 0.0, 0.0; (s2m4*t37 + s24*t37 + s2x4*2.0*Lcog4 + s2x2m4*t36 + s2x24*t36 + Lcog4*s2x22x4 - Lcog4*s2x2m2x4)*0.125*t3, -t28, 0.0, 0.0], 4, 4);
+  t2 = Lcog4*m_4;
+  t3 = c4*t2;
+  t4 = c3*t1;
+  t5 = s2*s2;
+  t6 = c2*s2;
+  t7 = c2*c4;
+  t8 = c2*s4;
+  t9 = c2*c3;
+  t10 = c2*s3;
+  t11 = Lcog3*L_2*m_3;
+  t12 = Lcog4*L_2*m_4;
+  t13 = L_1*s2;
+  t14 = L_1*c2 + L_2*c2*c2;
+  t15 = t13 + L_2*t6;
+  t16 = m_3*s3*t15 - t1*(t5 + t9*t9);
+  t17 = m_3*c3*t15 + t1*t9*t10;
+  t18 = Lcog3*(m_3*t14 - t1*s2*t10);
+  t19 = Lcog3*t17;
+  t20 = m_4*s4*t15 - t2*(t5 + t7*t7);
+  t21 = m_4*c4*t15 + t2*t7*t8;
+  t22 = Lcog4*(m_4*t14 - t2*s2*t8);
+  t23 = Lcog4*t21;
+  t24 = c4*t20 - s4*t21;
+  t25 = c3*t16 - s3*t17;
+  t26 = t1*s3*s3;
+  t27 = t1*c3*s3;
+  t28 = Lcog3*t27;
+  t29 = t2*s4*s4;
+  t30 = t2*c4*s4;
+  t31 = Lcog4*t30;
+  t32 = c4*t29 - s4*t30;
+  t33 = c3*t26 - s3*t27;
+  C = reshape([s2*(t19 + t23) + c2*(c4*t22 + L_2*t24 + c3*t18 + L_2*t25) + L_1*(t24 + t25), -(s2*(t28 + t31) - c2*(c4*t12 - L_2*t32 + c3*t11 - L_2*t33) + L_1*(t32 + t33)), -(c2*L_2*t4 + L_1*t4), -(c2*L_2*t3 + L_1*t3); Lcog2*(m_2*t13 + Lcog2*m_2*t6) + s4*t22 + L_2*(s4*t20 + c4*t21) + s3*t18 + L_2*(s3*t16 + c3*t17), s4*t12 - L_2*(s4*t29 + c4*t30) + s3*t11 - L_2*(s3*t26 + c3*t27), -(L_2*s3*t1), -(L_2*s4*t2); t19, -t28, 0.0, 0.0; t23, -t31, 0.0, 0.0], 4, 4);
 end

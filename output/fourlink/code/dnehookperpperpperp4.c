@@ -38,8 +38,9 @@
  *                     Newton-Euler
  *   B                 70 mul, 40 add, 6 sin/cos
  *                     B(q), n x n(n-1)/2: closed form
- *   C                 70 mul, 33 add, 6 sin/cos
- *                     C(q), n x n: closed form
+ *   C                 59 mul, 22 add, 6 sin/cos
+ *                     C(q), n x n: recursive Newton-Euler at unit rates: C(:,i) = h(e_i), B(:,jk) =
+ *                     h(e_j + e_k) - C(:,j) - C(:,k)
  *   regressor         83 mul, 54 add, 8 sin/cos
  *                     Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler regressor
  *   base_regressor    74 mul, 50 add, 8 sin/cos
@@ -406,48 +407,35 @@ void dnehookperpperpperp4_C(const double q[4], const double p[10], double C[16])
     const double m_4 = p[9];
     const double c2 = cos(q[1]);
     const double s2 = sin(q[1]);
-    const double t1 = Lcog2*m_2;
     const double c3 = cos(q[2]);
     const double s3 = sin(q[2]);
-    const double t2 = Lcog3*m_3;
+    const double t1 = Lcog3*m_3;
     const double c4 = cos(q[3]);
     const double s4 = sin(q[3]);
-    const double t3 = Lcog3*t2;
-    const double t4 = c4*s4;
-    const double t5 = c3*s3;
-    const double s2x3 = t5 + t5;
-    const double t6 = L_2*m_3;
-    const double t7 = c2*s2;
-    const double s2x2 = t7 + t7;
-    const double t8 = s2*s2 - c2*c2;
-    const double t9 = s2*c3;
-    const double t10 = c2*s3;
-    const double s23 = t9 + t10;
-    const double s2m3 = t9 - t10;
-    const double t11 = c3*t8;
-    const double t12 = s3*s2x2;
-    const double t13 = c3*s2x2;
-    const double t14 = s3*t8;
-    const double s2x23 = t13 - t14;
-    const double s2x2m3 = t13 + t14;
-    const double s2x2m2x3 = c3*s2x2m3 + s3*(t11 - t12);
-    const double t15 = 0.125*t3;
-    const double s2x22x3 = c3*s2x23 - s3*(t11 + t12);
-    const double t16 = 2.0*L_2;
-    const double t17 = Lcog3*s2x3 + s3*t16;
-    const double t18 = 0.5*t2;
-    const double t19 = 0.5*Lcog3*L_1*m_3;
-    const double t20 = 0.5*Lcog3*t6;
-    const double t21 = 4.0*L_1;
-    C[0] = 0.0;
-    C[1] = s2x2m3*t20 + s2x23*t20 + s2m3*t19 + s23*t19 + t15*s2x22x3 + s2x2m2x3*t15 + s2x2*0.125*(4.0*m_3*L_2*L_2 + 2.0*t3 + 4.0*Lcog2*t1) + s2*L_1*(t1 + t6);
-    C[2] = (s3*4.0*L_2 + s23*t21 + s2x23*t16 - (s2x3*2.0*Lcog3 + s2x2m3*t16 + s2m3*t21 - (Lcog3*s2x22x3 - Lcog3*s2x2m2x3)))*0.125*t2;
-    C[3] = (Lcog4*(t4 + t4) + s4*2.0*L_1)*0.5*Lcog4*m_4;
-    C[4] = -(t18*c2*t17);
+    const double t2 = s3*t1;
+    const double t3 = c2*s2;
+    const double t4 = c2*c2;
+    const double t5 = s2*s3;
+    const double t6 = s2*c3;
+    const double t7 = L_1*s2;
+    const double t8 = L_1*c2 + L_2*t4;
+    const double t9 = m_3*s3*t8 - t1*t5*t6;
+    const double t10 = m_3*(t7 + L_2*t3) + t1*c2*t6;
+    const double t11 = Lcog3*t10;
+    const double t12 = Lcog3*t9;
+    const double t13 = s3*(m_3*c3*t8 + t1*(t4 + t5*t5)) - c3*t9;
+    const double t14 = m_3*L_2*s3 + t1*c3*s3;
+    const double t15 = Lcog3*t14;
+    const double t16 = s3*(m_3*L_2*c3 + t1*c3*c3) - c3*t14;
+    C[0] = -(s2*s3*t11 + c2*(t12 - L_2*t13) - L_1*t13);
+    C[1] = Lcog2*(m_2*t7 + Lcog2*m_2*t3) + c3*t11 + L_2*t10;
+    C[2] = t12;
+    C[3] = Lcog4*(m_4*L_1*s4 + Lcog4*m_4*c4*s4);
+    C[4] = -(c2*(t15 - L_2*t16) - L_1*t16);
     C[5] = 0.0;
-    C[6] = t17*t18;
+    C[6] = t15;
     C[7] = 0.0;
-    C[8] = t2*s3*(L_1 + L_2*c2);
+    C[8] = L_1*t2 + c2*L_2*t2;
     C[9] = 0.0;
     C[10] = 0.0;
     C[11] = 0.0;

@@ -38,8 +38,9 @@
  *                     Newton-Euler
  *   B                 70 mul, 40 add, 6 sin/cos
  *                     B(q), n x n(n-1)/2: closed form
- *   C                 70 mul, 33 add, 6 sin/cos
- *                     C(q), n x n: closed form
+ *   C                 59 mul, 22 add, 6 sin/cos
+ *                     C(q), n x n: recursive Newton-Euler at unit rates: C(:,i) = h(e_i), B(:,jk) =
+ *                     h(e_j + e_k) - C(:,j) - C(:,k)
  *   regressor         83 mul, 54 add, 8 sin/cos
  *                     Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler regressor
  *   base_regressor    74 mul, 50 add, 8 sin/cos

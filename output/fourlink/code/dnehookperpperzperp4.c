@@ -38,8 +38,9 @@
  *                     Newton-Euler
  *   B                 67 mul, 37 add, 6 sin/cos
  *                     B(q), n x n(n-1)/2: closed form
- *   C                 69 mul, 36 add, 6 sin/cos
- *                     C(q), n x n: closed form
+ *   C                 68 mul, 26 add, 6 sin/cos
+ *                     C(q), n x n: recursive Newton-Euler at unit rates: C(:,i) = h(e_i), B(:,jk) =
+ *                     h(e_j + e_k) - C(:,j) - C(:,k)
  *   regressor         87 mul, 54 add, 8 sin/cos
  *                     Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler regressor
  *   base_regressor    76 mul, 50 add, 8 sin/cos
@@ -411,49 +412,37 @@ void dnehookperpperzperp4_C(const double q[4], const double p[10], double C[16])
     const double m_4 = p[9];
     const double c2 = cos(q[1]);
     const double s2 = sin(q[1]);
-    const double t1 = Lcog2*m_2;
     const double c3 = cos(q[2]);
     const double s3 = sin(q[2]);
-    const double t2 = Lcog3*m_3;
+    const double t1 = Lcog3*m_3;
     const double c4 = cos(q[3]);
     const double s4 = sin(q[3]);
-    const double t3 = Lcog3*t2;
-    const double t4 = c4*s4;
-    const double t5 = c3*s3;
-    const double s2x3 = t5 + t5;
-    const double t6 = L_2*m_3;
-    const double t7 = c2*s2;
-    const double s2x2 = t7 + t7;
-    const double t8 = 0.5*t3;
-    const double t9 = s2*s2 - c2*c2;
-    const double t10 = s2*c3;
-    const double t11 = c2*s3;
-    const double s23 = t10 + t11;
-    const double t12 = c3*t9;
-    const double t13 = s3*s2x2;
-    const double t14 = c3*s2x2;
-    const double t15 = s3*t9;
-    const double s2x23 = t14 - t15;
-    const double s2m3 = t10 - t11;
-    const double s2x2m3 = t14 + t15;
-    const double s2x2m2x3 = c3*s2x2m3 + s3*(t12 - t13);
-    const double t16 = 0.125*t3;
-    const double s2x22x3 = c3*s2x23 - s3*(t12 + t13);
-    const double t17 = Lcog3*t6;
-    const double t18 = 0.5*Lcog3*L_1*m_3;
-    const double t19 = 0.5*t17;
-    const double t20 = 2.0*L_2;
-    const double t21 = 4.0*L_1;
-    C[0] = 0.0;
-    C[1] = -(s2x2m3*t19 + s2m3*t18 - (s2x23*t19 + s23*t18 + t16*s2x22x3 + s2x2m2x3*t16 + s2x2*0.125*(4.0*m_3*L_2*L_2 - (2.0*t3 - 4.0*Lcog2*t1)) + s2*L_1*(t1 + t6)));
-    C[2] = (s2m3*t21 + s23*t21 + s2x3*2.0*Lcog3 + s2x2m3*t20 + s2x23*t20 + Lcog3*s2x22x3 - Lcog3*s2x2m2x3)*0.125*t2;
-    C[3] = (Lcog4*(t4 + t4) + s4*2.0*L_1)*0.5*Lcog4*m_4;
-    C[4] = -(t8*s2*s2x3 - c2*c3*t17);
-    C[5] = 0.0;
-    C[6] = -(s2x3*t8);
+    const double t2 = c3*t1;
+    const double t3 = c2*s2;
+    const double t4 = c2*c3;
+    const double t5 = c2*s3;
+    const double t6 = Lcog3*L_2*m_3;
+    const double t7 = L_1*s2;
+    const double t8 = t7 + L_2*t3;
+    const double t9 = m_3*s3*t8 - t1*(s2*s2 + t4*t4);
+    const double t10 = m_3*c3*t8 + t1*t4*t5;
+    const double t11 = Lcog3*(m_3*(L_1*c2 + L_2*c2*c2) - t1*s2*t5);
+    const double t12 = Lcog3*t10;
+    const double t13 = c3*t9 - s3*t10;
+    const double t14 = t1*s3*s3;
+    const double t15 = t1*c3*s3;
+    const double t16 = Lcog3*t15;
+    const double t17 = c3*t14 - s3*t15;
+    C[0] = s2*t12 + c2*(c3*t11 + L_2*t13) + L_1*t13;
+    C[1] = Lcog2*(m_2*t7 + Lcog2*m_2*t3) + s3*t11 + L_2*(s3*t9 + c3*t10);
+    C[2] = t12;
+    C[3] = Lcog4*(m_4*L_1*s4 + Lcog4*m_4*c4*s4);
+    C[4] = -(s2*t16 - c2*(c3*t6 - L_2*t17) + L_1*t17);
+    C[5] = s3*t6 - L_2*(s3*t14 + c3*t15);
+    C[6] = -t16;
     C[7] = 0.0;
-    C[8] = -(t2*c3*(L_1 + L_2*c2));
-    C[9] = -(s3*t17);
+    C[8] = -(c2*L_2*t2 + L_1*t2);
+    C[9] = -(L_2*s3*t1);
     C[10] = 0.0;
     C[11] = 0.0;
     C[12] = 0.0;

@@ -38,8 +38,9 @@
  *                     Newton-Euler
  *   B                 67 mul, 37 add, 6 sin/cos
  *                     B(q), n x n(n-1)/2: closed form
- *   C                 69 mul, 36 add, 6 sin/cos
- *                     C(q), n x n: closed form
+ *   C                 68 mul, 26 add, 6 sin/cos
+ *                     C(q), n x n: recursive Newton-Euler at unit rates: C(:,i) = h(e_i), B(:,jk) =
+ *                     h(e_j + e_k) - C(:,j) - C(:,k)
  *   regressor         87 mul, 54 add, 8 sin/cos
  *                     Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler regressor
  *   base_regressor    76 mul, 50 add, 8 sin/cos

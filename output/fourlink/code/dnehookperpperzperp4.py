@@ -37,8 +37,9 @@ Operation counts per call (each shared subexpression once), and the method:
                     Newton-Euler
   B                 67 mul, 37 add, 6 sin/cos
                     B(q), n x n(n-1)/2: closed form
-  C                 69 mul, 36 add, 6 sin/cos
-                    C(q), n x n: closed form
+  C                 68 mul, 26 add, 6 sin/cos
+                    C(q), n x n: recursive Newton-Euler at unit rates: C(:,i) = h(e_i), B(:,jk) =
+                    h(e_j + e_k) - C(:,j) - C(:,k)
   regressor         87 mul, 54 add, 8 sin/cos
                     Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler regressor
   base_regressor    76 mul, 50 add, 8 sin/cos
@@ -380,45 +381,33 @@ def B(q, p):
 def C(q, p):
     """The centrifugal matrix C(q), N x N (columns: qd_i^2).
 
-    Operations: 69 mul, 36 add, 6 sin/cos."""
+    Operations: 68 mul, 26 add, 6 sin/cos."""
     _, q2, q3, q4 = _vector(q, 4, "q")
     L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
     c2 = cos(q2)
     s2 = sin(q2)
-    t1 = Lcog2*m_2
     c3 = cos(q3)
     s3 = sin(q3)
-    t2 = Lcog3*m_3
+    t1 = Lcog3*m_3
     c4 = cos(q4)
     s4 = sin(q4)
-    t3 = Lcog3*t2
-    t4 = c4*s4
-    t5 = c3*s3
-    s2x3 = t5 + t5
-    t6 = L_2*m_3
-    t7 = c2*s2
-    s2x2 = t7 + t7
-    t8 = 0.5*t3
-    t9 = s2*s2 - c2*c2
-    t10 = s2*c3
-    t11 = c2*s3
-    s23 = t10 + t11
-    t12 = c3*t9
-    t13 = s3*s2x2
-    t14 = c3*s2x2
-    t15 = s3*t9
-    s2x23 = t14 - t15
-    s2m3 = t10 - t11
-    s2x2m3 = t14 + t15
-    s2x2m2x3 = c3*s2x2m3 + s3*(t12 - t13)
-    t16 = 0.125*t3
-    s2x22x3 = c3*s2x23 - s3*(t12 + t13)
-    t17 = Lcog3*t6
-    t18 = 0.5*Lcog3*L_1*m_3
-    t19 = 0.5*t17
-    t20 = 2.0*L_2
-    t21 = 4.0*L_1
-    return np.array([[0.0, -(t8*s2*s2x3 - c2*c3*t17), -(t2*c3*(L_1 + L_2*c2)), 0.0], [-(s2x2m3*t19 + s2m3*t18 - (s2x23*t19 + s23*t18 + t16*s2x22x3 + s2x2m2x3*t16 + s2x2*0.125*(4.0*m_3*L_2*L_2 - (2.0*t3 - 4.0*Lcog2*t1)) + s2*L_1*(t1 + t6))), 0.0, -(s3*t17), 0.0], [(s2m3*t21 + s23*t21 + s2x3*2.0*Lcog3 + s2x2m3*t20 + s2x23*t20 + Lcog3*s2x22x3 - Lcog3*s2x2m2x3)*0.125*t2, -(s2x3*t8), 0.0, 0.0], [(Lcog4*(t4 + t4) + s4*2.0*L_1)*0.5*Lcog4*m_4, 0.0, 0.0, 0.0]])
+    t2 = c3*t1
+    t3 = c2*s2
+    t4 = c2*c3
+    t5 = c2*s3
+    t6 = Lcog3*L_2*m_3
+    t7 = L_1*s2
+    t8 = t7 + L_2*t3
+    t9 = m_3*s3*t8 - t1*(s2*s2 + t4*t4)
+    t10 = m_3*c3*t8 + t1*t4*t5
+    t11 = Lcog3*(m_3*(L_1*c2 + L_2*c2*c2) - t1*s2*t5)
+    t12 = Lcog3*t10
+    t13 = c3*t9 - s3*t10
+    t14 = t1*s3*s3
+    t15 = t1*c3*s3
+    t16 = Lcog3*t15
+    t17 = c3*t14 - s3*t15
+    return np.array([[s2*t12 + c2*(c3*t11 + L_2*t13) + L_1*t13, -(s2*t16 - c2*(c3*t6 - L_2*t17) + L_1*t17), -(c2*L_2*t2 + L_1*t2), 0.0], [Lcog2*(m_2*t7 + Lcog2*m_2*t3) + s3*t11 + L_2*(s3*t9 + c3*t10), s3*t6 - L_2*(s3*t14 + c3*t15), -(L_2*s3*t1), 0.0], [t12, -t16, 0.0, 0.0], [Lcog4*(m_4*L_1*s4 + Lcog4*m_4*c4*s4), 0.0, 0.0, 0.0]])
 
 
 def regressor(q, qd, qdd, k, g):
@@ -838,47 +827,35 @@ def B_many(q, p):
 def C_many(q, p):
     """C for S states: q of shape (S, N), one state per row.
 
-    Operations per state: 69 mul, 36 add, 6 sin/cos."""
+    Operations per state: 68 mul, 26 add, 6 sin/cos."""
     _q = _states(q, 4, "q")
     _count = _q.shape[1]
     _, q2, q3, q4 = _q
     L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
     c2 = np.cos(q2)
     s2 = np.sin(q2)
-    t1 = Lcog2*m_2
     c3 = np.cos(q3)
     s3 = np.sin(q3)
-    t2 = Lcog3*m_3
+    t1 = Lcog3*m_3
     c4 = np.cos(q4)
     s4 = np.sin(q4)
-    t3 = Lcog3*t2
-    t4 = c4*s4
-    t5 = c3*s3
-    s2x3 = t5 + t5
-    t6 = L_2*m_3
-    t7 = c2*s2
-    s2x2 = t7 + t7
-    t8 = 0.5*t3
-    t9 = s2*s2 - c2*c2
-    t10 = s2*c3
-    t11 = c2*s3
-    s23 = t10 + t11
-    t12 = c3*t9
-    t13 = s3*s2x2
-    t14 = c3*s2x2
-    t15 = s3*t9
-    s2x23 = t14 - t15
-    s2m3 = t10 - t11
-    s2x2m3 = t14 + t15
-    s2x2m2x3 = c3*s2x2m3 + s3*(t12 - t13)
-    t16 = 0.125*t3
-    s2x22x3 = c3*s2x23 - s3*(t12 + t13)
-    t17 = Lcog3*t6
-    t18 = 0.5*Lcog3*L_1*m_3
-    t19 = 0.5*t17
-    t20 = 2.0*L_2
-    t21 = 4.0*L_1
-    return _stack([0.0, -(t8*s2*s2x3 - c2*c3*t17), -(t2*c3*(L_1 + L_2*c2)), 0.0, -(s2x2m3*t19 + s2m3*t18 - (s2x23*t19 + s23*t18 + t16*s2x22x3 + s2x2m2x3*t16 + s2x2*0.125*(4.0*m_3*L_2*L_2 - (2.0*t3 - 4.0*Lcog2*t1)) + s2*L_1*(t1 + t6))), 0.0, -(s3*t17), 0.0, (s2m3*t21 + s23*t21 + s2x3*2.0*Lcog3 + s2x2m3*t20 + s2x23*t20 + Lcog3*s2x22x3 - Lcog3*s2x2m2x3)*0.125*t2, -(s2x3*t8), 0.0, 0.0, (Lcog4*(t4 + t4) + s4*2.0*L_1)*0.5*Lcog4*m_4, 0.0, 0.0, 0.0], _count, (4, 4))
+    t2 = c3*t1
+    t3 = c2*s2
+    t4 = c2*c3
+    t5 = c2*s3
+    t6 = Lcog3*L_2*m_3
+    t7 = L_1*s2
+    t8 = t7 + L_2*t3
+    t9 = m_3*s3*t8 - t1*(s2*s2 + t4*t4)
+    t10 = m_3*c3*t8 + t1*t4*t5
+    t11 = Lcog3*(m_3*(L_1*c2 + L_2*c2*c2) - t1*s2*t5)
+    t12 = Lcog3*t10
+    t13 = c3*t9 - s3*t10
+    t14 = t1*s3*s3
+    t15 = t1*c3*s3
+    t16 = Lcog3*t15
+    t17 = c3*t14 - s3*t15
+    return _stack([s2*t12 + c2*(c3*t11 + L_2*t13) + L_1*t13, -(s2*t16 - c2*(c3*t6 - L_2*t17) + L_1*t17), -(c2*L_2*t2 + L_1*t2), 0.0, Lcog2*(m_2*t7 + Lcog2*m_2*t3) + s3*t11 + L_2*(s3*t9 + c3*t10), s3*t6 - L_2*(s3*t14 + c3*t15), -(L_2*s3*t1), 0.0, t12, -t16, 0.0, 0.0, Lcog4*(m_4*L_1*s4 + Lcog4*m_4*c4*s4), 0.0, 0.0, 0.0], _count, (4, 4))
 
 
 def regressor_many(q, qd, qdd, k, g):

@@ -23,8 +23,9 @@
 %   MX_1R, ZZ_1R, MX_2R, YY_2R, ZZ_2R, MX_3, YY_3, ZZ_3, MX_4, YY_4, ZZ_4
 %
 % Operation counts per call (each shared subexpression once), and the method:
-%   C                 70 mul, 37 add, 6 sin/cos
-%                     C(q), n x n: closed form
+%   C                 76 mul, 30 add, 6 sin/cos
+%                     C(q), n x n: recursive Newton-Euler at unit rates: C(:,i) = h(e_i), B(:,jk) =
+%                     h(e_j + e_k) - C(:,j) - C(:,k)
 function C = dnehookperpperzperz4_C(q, p)
   L_1 = p(1);
   L_2 = p(4);
@@ -36,38 +37,28 @@ function C = dnehookperpperzperz4_C(q, p)
   m_4 = p(10);
   c2 = cos(q(2));
   s2 = sin(q(2));
-  t1 = Lcog2*m_2;
   c3 = cos(q(3));
   s3 = sin(q(3));
-  t2 = Lcog3*m_3;
+  t1 = Lcog3*m_3;
   c4 = cos(q(4));
   s4 = sin(q(4));
-  t3 = Lcog3*t2;
-  t4 = c4*s4;
-  t5 = c3*s3;
-  s2x3 = t5 + t5;
-  t6 = L_2*m_3;
-  t7 = c2*s2;
-  s2x2 = t7 + t7;
-  t8 = 0.5*t3;
-  t9 = s2*s2 - c2*c2;
-  t10 = s2*c3;
-  t11 = c2*s3;
-  s23 = t10 + t11;
-  t12 = c3*t9;
-  t13 = s3*s2x2;
-  t14 = c3*s2x2;
-  t15 = s3*t9;
-  s2x23 = t14 - t15;
-  s2m3 = t10 - t11;
-  s2x2m3 = t14 + t15;
-  s2x2m2x3 = c3*s2x2m3 + s3*(t12 - t13);
-  t16 = 0.125*t3;
-  s2x22x3 = c3*s2x23 - s3*(t12 + t13);
-  t17 = Lcog3*t6;
-  t18 = 0.5*Lcog3*L_1*m_3;
-  t19 = 0.5*t17;
-  t20 = 2.0*L_2;
-  t21 = 4.0*L_1;
-  C = reshape([0.0, -(t8*s2*s2x3 - c2*c3*t17), -(t2*c3*(L_1 + L_2*c2)), -(s4*Lcog4*L_1*m_4); -(s2x2m3*t19 + s2m3*t18 - (s2x23*t19 + s23*t18 + t16*s2x22x3 + s2x2m2x3*t16 + s2x2*0.125*(4.0*m_3*L_2*L_2 - (2.0*t3 - 4.0*Lcog2*t1)) + s2*L_1*(t1 + t6))), 0.0, -(s3*t17), 0.0; (s2m3*t21 + s23*t21 + s2x3*2.0*Lcog3 + s2x2m3*t20 + s2x23*t20 + Lcog3*s2x22x3 - Lcog3*s2x2m2x3)*0.125*t2, -(s2x3*t8), 0.0, 0.0; -((t4 + t4)*0.5*Lcog4*Lcog4*m_4), 0.0, 0.0, 0.0], 4, 4);
+  t2 = Lcog4*m_4;
+  t3 = c3*t1;
+  t4 = c2*s2;
+  t5 = c2*c3;
+  t6 = c2*s3;
+  t7 = Lcog3*L_2*m_3;
+  t8 = L_1*s2;
+  t9 = t8 + L_2*t4;
+  t10 = m_3*s3*t9 - t1*(s2*s2 + t5*t5);
+  t11 = m_3*c3*t9 + t1*t5*t6;
+  t12 = Lcog3*(m_3*(L_1*c2 + L_2*c2*c2) - t1*s2*t6);
+  t13 = Lcog3*t11;
+  t14 = t2*c4*s4;
+  t15 = c3*t10 - s3*t11;
+  t16 = t1*s3*s3;
+  t17 = t1*c3*s3;
+  t18 = Lcog3*t17;
+  t19 = c3*t16 - s3*t17;
+  C = reshape([s4*Lcog4*L_1*m_4 - L_1*(s4*t2*s4*s4 + c4*t14) + s2*t13 + c2*(c3*t12 + L_2*t15) + L_1*t15, -(s2*t18 - c2*(c3*t7 - L_2*t19) + L_1*t19), -(c2*L_2*t3 + L_1*t3), -(L_1*s4*t2); Lcog2*(m_2*t8 + Lcog2*m_2*t4) + s3*t12 + L_2*(s3*t10 + c3*t11), s3*t7 - L_2*(s3*t16 + c3*t17), -(L_2*s3*t1), 0.0; t13, -t18, 0.0, 0.0; -(Lcog4*t14), 0.0, 0.0, 0.0], 4, 4);
 end

@@ -37,8 +37,9 @@ Operation counts per call (each shared subexpression once), and the method:
                     Newton-Euler
   B                 139 mul, 90 add, 6 sin/cos
                     B(q), n x n(n-1)/2: closed form
-  C                 134 mul, 81 add, 6 sin/cos
-                    C(q), n x n: closed form
+  C                 127 mul, 64 add, 6 sin/cos
+                    C(q), n x n: recursive Newton-Euler at unit rates: C(:,i) = h(e_i), B(:,jk) =
+                    h(e_j + e_k) - C(:,j) - C(:,k)
   regressor         144 mul, 92 add, 8 sin/cos
                     Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler regressor
   base_regressor    120 mul, 82 add, 8 sin/cos
@@ -516,81 +517,63 @@ def B(q, p):
 def C(q, p):
     """The centrifugal matrix C(q), N x N (columns: qd_i^2).
 
-    Operations: 134 mul, 81 add, 6 sin/cos."""
+    Operations: 127 mul, 64 add, 6 sin/cos."""
     _, q2, q3, q4 = _vector(q, 4, "q")
     L_1, _, _, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
     c2 = cos(q2)
     s2 = sin(q2)
-    t1 = Lcog2*m_2
     c3 = cos(q3)
     s3 = sin(q3)
-    t2 = Lcog3*m_3
+    t1 = Lcog3*m_3
     c4 = cos(q4)
     s4 = sin(q4)
-    t3 = Lcog4*m_4
-    t4 = Lcog4*t3
-    t5 = c4*s4
-    s2x4 = t5 + t5
-    t6 = L_3*m_4
-    t7 = c2*s2
-    s2x2 = t7 + t7
-    t8 = L_2*L_2
-    t9 = s2*s2 - c2*c2
-    t10 = c3*t9 + s3*s2x2
-    s2x23 = c3*s2x2 - s3*t9
-    t11 = c3*t10 + s3*s2x23
-    s2x22x3 = c3*s2x23 - s3*t10
-    t12 = s2*s3
-    c23 = c2*c3 - t12
+    t2 = Lcog4*m_4
+    t3 = s4*t2
+    t4 = L_3*t3
+    t5 = c2*s2
+    c23 = c2*c3 - s2*s3
     s23 = s2*c3 + c2*s3
-    t13 = c4*c23
-    t14 = s4*s23
-    t15 = c4*s23
-    t16 = s4*c23
-    s234 = t15 + t16
-    s23m4 = t15 - t16
-    t17 = t2 + t6
-    t18 = L_2*t17
-    t19 = s3*c4
-    t20 = c3*s4
-    s34 = t19 + t20
-    s3m4 = t19 - t20
-    t21 = c4*s2x23
-    t22 = s4*t10
-    s2x234 = t21 - t22
-    s2x23m4 = t21 + t22
-    t23 = c4*t11
-    t24 = s4*s2x22x3
-    t25 = c4*s2x22x3
-    t26 = s4*t11
-    s2x22x34 = t25 - t26
-    s2x22x3m4 = t25 + t26
-    t27 = L_2*m_4
-    s2x22x3m2x4 = c4*s2x22x3m4 + s4*(t23 - t24)
-    t28 = 0.125*t4
-    s2x22x32x4 = c4*s2x22x34 - s4*(t23 + t24)
-    t29 = 2.0*L_3
-    t30 = Lcog4*s2x4 + s4*t29
-    t31 = 0.5*t3
-    t32 = 2.0*L_2
-    t33 = Lcog4*t27
-    t34 = s2x22x3*0.125*(4.0*m_4*L_3*L_3 + 2.0*t4 + 4.0*Lcog3*t2)
-    t35 = s23*L_1*t17
-    t36 = s2x22x3m2x4*t28
-    t37 = t28*s2x22x32x4
-    t38 = 0.5*Lcog4*L_1*m_4
-    t39 = s234*t38
-    t40 = s23m4*t38
-    t41 = 0.5*t33
-    t42 = 0.5*Lcog4*t6
-    t43 = s2x22x34*t42
-    t44 = s2x22x3m4*t42
-    t45 = L_2*s3*(c4*t3 + t17)
-    t46 = 0.5*t18
-    t47 = 0.25*t33
-    t48 = 4.0*L_1
-    t49 = t30*t31
-    return np.array([[0.0, -(c2*(t31*c3*t30 + s4*t33) - t31*t12*t30), 0.25*t3*(s23m4*t29 - (s234*t29 - (Lcog4*(c4*s23m4 - s4*(t13 + t14)) - Lcog4*(c4*s234 + s4*(t13 - t14))))), t3*s4*(L_3*c23 + L_1 + L_2*c2)], [t44 + t43 + s2x23m4*t41 + s2x234*t41 + t40 + t39 + t37 + t36 + s2x23*t18 + s2*L_1*(t27 + t1 + L_2*m_3) + t35 + t34 + s2x2*0.125*(4.0*m_4*t8 + 4.0*Lcog2*t1 + 4.0*m_3*t8), 0.0, -t45, -(t19*t33)], [s2x23m4*t47 + s2x234*t47 + s3m4*t47 + s34*t47 + s2x23*t46 + s3*t46 + t44 + t43 + t40 + t39 + t37 + t36 + t34 + t35, t45, 0.0, 0.0], [(s4*4.0*L_3 + s234*t48 + s2x22x34*t29 + s2x234*t32 + s34*t32 - (s2x4*2.0*Lcog4 + s2x22x3m4*t29 + s2x23m4*t32 + s3m4*t32 + s23m4*t48 - (Lcog4*s2x22x32x4 - Lcog4*s2x22x3m2x4)))*0.125*t3, t49 + t20*t33, t49, 0.0]])
+    t6 = s4*s23
+    t7 = c4*s23
+    t8 = L_1*s2
+    t9 = L_1*c2 + L_2*c2*c2
+    t10 = t8 + L_2*t5
+    t11 = c3*t9 - s3*t10
+    t12 = c3*t10 + s3*t9
+    t13 = c23*c23
+    t14 = c23*s23
+    t15 = m_3*t12 + t1*t14
+    t16 = t11 + L_3*t13
+    t17 = m_4*c4*t16 + t2*(t13 + t6*t6)
+    t18 = m_4*s4*t16 - t2*t6*t7
+    t19 = m_4*(t12 + L_3*t14) + t2*c23*t7
+    t20 = Lcog4*t19
+    t21 = Lcog4*t18
+    t22 = s4*t17 - c4*t18
+    t23 = s4*t20
+    t24 = t21 - L_3*t22
+    t25 = Lcog3*t15 + c4*t20 + L_3*t19
+    t26 = L_2*c3
+    t27 = L_2*s3
+    t28 = m_3*t27
+    t29 = L_3 + t26
+    t30 = m_4*t27
+    t31 = t2*c4*c4
+    t32 = t2*c4*s4
+    t33 = m_4*c4*t29 + t31
+    t34 = m_4*s4*t29 + t32
+    t35 = Lcog4*t30
+    t36 = Lcog4*t34
+    t37 = s4*t33 - c4*t34
+    t38 = s4*t35
+    t39 = t36 - L_3*t37
+    t40 = Lcog3*t28 + c4*t35 + L_3*t30
+    t41 = t31 + m_4*L_3*c4
+    t42 = t32 + m_4*L_3*s4
+    t43 = Lcog4*t42
+    t44 = s4*t41 - c4*t42
+    t45 = t43 - L_3*t44
+    return np.array([[-(s2*(c3*t23 - s3*t24) + c2*(s3*t23 + c3*t24 - L_2*t22) - L_1*t22), -(s2*(c3*t38 - s3*t39) + c2*(s3*t38 + c3*t39 - L_2*t37) - L_1*t37), s2*s3*t45 - c2*(c3*t45 - L_2*t44) + L_1*t44, L_1*t3 - (s2*s3*t4 - c2*(L_2*t3 + c3*t4))], [Lcog2*(m_2*t8 + Lcog2*m_2*t5) + t25 - L_2*(s3*(m_3*t11 + t1*t13 + c4*t17 + s4*t18) - c3*(t15 + t19)), t40 - L_2*(s3*(t1 + m_3*t26 + c4*t33 + s4*t34) - c3*(t28 + t30)), -(L_2*s3*(t1 + c4*t41 + s4*t42)), -(L_2*s3*c4*t2)], [t25, t40, 0.0, 0.0], [t21, t36, t43, 0.0]])
 
 
 def regressor(q, qd, qdd, k, g):
@@ -1191,83 +1174,65 @@ def B_many(q, p):
 def C_many(q, p):
     """C for S states: q of shape (S, N), one state per row.
 
-    Operations per state: 134 mul, 81 add, 6 sin/cos."""
+    Operations per state: 127 mul, 64 add, 6 sin/cos."""
     _q = _states(q, 4, "q")
     _count = _q.shape[1]
     _, q2, q3, q4 = _q
     L_1, _, _, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
     c2 = np.cos(q2)
     s2 = np.sin(q2)
-    t1 = Lcog2*m_2
     c3 = np.cos(q3)
     s3 = np.sin(q3)
-    t2 = Lcog3*m_3
+    t1 = Lcog3*m_3
     c4 = np.cos(q4)
     s4 = np.sin(q4)
-    t3 = Lcog4*m_4
-    t4 = Lcog4*t3
-    t5 = c4*s4
-    s2x4 = t5 + t5
-    t6 = L_3*m_4
-    t7 = c2*s2
-    s2x2 = t7 + t7
-    t8 = L_2*L_2
-    t9 = s2*s2 - c2*c2
-    t10 = c3*t9 + s3*s2x2
-    s2x23 = c3*s2x2 - s3*t9
-    t11 = c3*t10 + s3*s2x23
-    s2x22x3 = c3*s2x23 - s3*t10
-    t12 = s2*s3
-    c23 = c2*c3 - t12
+    t2 = Lcog4*m_4
+    t3 = s4*t2
+    t4 = L_3*t3
+    t5 = c2*s2
+    c23 = c2*c3 - s2*s3
     s23 = s2*c3 + c2*s3
-    t13 = c4*c23
-    t14 = s4*s23
-    t15 = c4*s23
-    t16 = s4*c23
-    s234 = t15 + t16
-    s23m4 = t15 - t16
-    t17 = t2 + t6
-    t18 = L_2*t17
-    t19 = s3*c4
-    t20 = c3*s4
-    s34 = t19 + t20
-    s3m4 = t19 - t20
-    t21 = c4*s2x23
-    t22 = s4*t10
-    s2x234 = t21 - t22
-    s2x23m4 = t21 + t22
-    t23 = c4*t11
-    t24 = s4*s2x22x3
-    t25 = c4*s2x22x3
-    t26 = s4*t11
-    s2x22x34 = t25 - t26
-    s2x22x3m4 = t25 + t26
-    t27 = L_2*m_4
-    s2x22x3m2x4 = c4*s2x22x3m4 + s4*(t23 - t24)
-    t28 = 0.125*t4
-    s2x22x32x4 = c4*s2x22x34 - s4*(t23 + t24)
-    t29 = 2.0*L_3
-    t30 = Lcog4*s2x4 + s4*t29
-    t31 = 0.5*t3
-    t32 = 2.0*L_2
-    t33 = Lcog4*t27
-    t34 = s2x22x3*0.125*(4.0*m_4*L_3*L_3 + 2.0*t4 + 4.0*Lcog3*t2)
-    t35 = s23*L_1*t17
-    t36 = s2x22x3m2x4*t28
-    t37 = t28*s2x22x32x4
-    t38 = 0.5*Lcog4*L_1*m_4
-    t39 = s234*t38
-    t40 = s23m4*t38
-    t41 = 0.5*t33
-    t42 = 0.5*Lcog4*t6
-    t43 = s2x22x34*t42
-    t44 = s2x22x3m4*t42
-    t45 = L_2*s3*(c4*t3 + t17)
-    t46 = 0.5*t18
-    t47 = 0.25*t33
-    t48 = 4.0*L_1
-    t49 = t30*t31
-    return _stack([0.0, -(c2*(t31*c3*t30 + s4*t33) - t31*t12*t30), 0.25*t3*(s23m4*t29 - (s234*t29 - (Lcog4*(c4*s23m4 - s4*(t13 + t14)) - Lcog4*(c4*s234 + s4*(t13 - t14))))), t3*s4*(L_3*c23 + L_1 + L_2*c2), t44 + t43 + s2x23m4*t41 + s2x234*t41 + t40 + t39 + t37 + t36 + s2x23*t18 + s2*L_1*(t27 + t1 + L_2*m_3) + t35 + t34 + s2x2*0.125*(4.0*m_4*t8 + 4.0*Lcog2*t1 + 4.0*m_3*t8), 0.0, -t45, -(t19*t33), s2x23m4*t47 + s2x234*t47 + s3m4*t47 + s34*t47 + s2x23*t46 + s3*t46 + t44 + t43 + t40 + t39 + t37 + t36 + t34 + t35, t45, 0.0, 0.0, (s4*4.0*L_3 + s234*t48 + s2x22x34*t29 + s2x234*t32 + s34*t32 - (s2x4*2.0*Lcog4 + s2x22x3m4*t29 + s2x23m4*t32 + s3m4*t32 + s23m4*t48 - (Lcog4*s2x22x32x4 - Lcog4*s2x22x3m2x4)))*0.125*t3, t49 + t20*t33, t49, 0.0], _count, (4, 4))
+    t6 = s4*s23
+    t7 = c4*s23
+    t8 = L_1*s2
+    t9 = L_1*c2 + L_2*c2*c2
+    t10 = t8 + L_2*t5
+    t11 = c3*t9 - s3*t10
+    t12 = c3*t10 + s3*t9
+    t13 = c23*c23
+    t14 = c23*s23
+    t15 = m_3*t12 + t1*t14
+    t16 = t11 + L_3*t13
+    t17 = m_4*c4*t16 + t2*(t13 + t6*t6)
+    t18 = m_4*s4*t16 - t2*t6*t7
+    t19 = m_4*(t12 + L_3*t14) + t2*c23*t7
+    t20 = Lcog4*t19
+    t21 = Lcog4*t18
+    t22 = s4*t17 - c4*t18
+    t23 = s4*t20
+    t24 = t21 - L_3*t22
+    t25 = Lcog3*t15 + c4*t20 + L_3*t19
+    t26 = L_2*c3
+    t27 = L_2*s3
+    t28 = m_3*t27
+    t29 = L_3 + t26
+    t30 = m_4*t27
+    t31 = t2*c4*c4
+    t32 = t2*c4*s4
+    t33 = m_4*c4*t29 + t31
+    t34 = m_4*s4*t29 + t32
+    t35 = Lcog4*t30
+    t36 = Lcog4*t34
+    t37 = s4*t33 - c4*t34
+    t38 = s4*t35
+    t39 = t36 - L_3*t37
+    t40 = Lcog3*t28 + c4*t35 + L_3*t30
+    t41 = t31 + m_4*L_3*c4
+    t42 = t32 + m_4*L_3*s4
+    t43 = Lcog4*t42
+    t44 = s4*t41 - c4*t42
+    t45 = t43 - L_3*t44
+    return _stack([-(s2*(c3*t23 - s3*t24) + c2*(s3*t23 + c3*t24 - L_2*t22) - L_1*t22), -(s2*(c3*t38 - s3*t39) + c2*(s3*t38 + c3*t39 - L_2*t37) - L_1*t37), s2*s3*t45 - c2*(c3*t45 - L_2*t44) + L_1*t44, L_1*t3 - (s2*s3*t4 - c2*(L_2*t3 + c3*t4)), Lcog2*(m_2*t8 + Lcog2*m_2*t5) + t25 - L_2*(s3*(m_3*t11 + t1*t13 + c4*t17 + s4*t18) - c3*(t15 + t19)), t40 - L_2*(s3*(t1 + m_3*t26 + c4*t33 + s4*t34) - c3*(t28 + t30)), -(L_2*s3*(t1 + c4*t41 + s4*t42)), -(L_2*s3*c4*t2), t25, t40, 0.0, 0.0, t21, t36, t43, 0.0], _count, (4, 4))
 
 
 def regressor_many(q, qd, qdd, k, g):

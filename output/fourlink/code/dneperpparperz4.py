@@ -37,8 +37,9 @@ Operation counts per call (each shared subexpression once), and the method:
                     Newton-Euler
   B                 127 mul, 92 add, 6 sin/cos
                     B(q), n x n(n-1)/2: closed form
-  C                 131 mul, 88 add, 6 sin/cos
-                    C(q), n x n: closed form
+  C                 133 mul, 69 add, 6 sin/cos
+                    C(q), n x n: recursive Newton-Euler at unit rates: C(:,i) = h(e_i), B(:,jk) =
+                    h(e_j + e_k) - C(:,j) - C(:,k)
   regressor         144 mul, 94 add, 8 sin/cos
                     Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler regressor
   base_regressor    120 mul, 83 add, 8 sin/cos
@@ -530,87 +531,66 @@ def B(q, p):
 def C(q, p):
     """The centrifugal matrix C(q), N x N (columns: qd_i^2).
 
-    Operations: 131 mul, 88 add, 6 sin/cos."""
+    Operations: 133 mul, 69 add, 6 sin/cos."""
     _, q2, q3, q4 = _vector(q, 4, "q")
     L_1, _, _, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
     c2 = cos(q2)
     s2 = sin(q2)
-    t1 = Lcog2*m_2
     c3 = cos(q3)
     s3 = sin(q3)
-    t2 = Lcog3*m_3
+    t1 = Lcog3*m_3
     c4 = cos(q4)
     s4 = sin(q4)
-    t3 = Lcog4*m_4
-    t4 = Lcog4*t3
-    t5 = c4*s4
-    s2x4 = t5 + t5
-    t6 = L_3*m_4
-    t7 = t2 + t6
+    t2 = Lcog4*m_4
+    t3 = c4*t2
+    t4 = s4*t2
+    t5 = L_3*m_4
+    t6 = L_3*t4
+    t7 = L_3*t3
     t8 = c2*s2
-    s2x2 = t8 + t8
-    t9 = L_2*L_2
-    t10 = s2*s2 - c2*c2
-    t11 = c3*t10 + s3*s2x2
-    s2x23 = c3*s2x2 - s3*t10
-    t12 = c3*t11 + s3*s2x23
-    s2x22x3 = c3*s2x23 - s3*t11
     c23 = c2*c3 - s2*s3
     s23 = s2*c3 + c2*s3
-    t13 = c4*c23
-    t14 = s4*s23
-    c234 = t13 - t14
-    t15 = c4*s23
-    t16 = s4*c23
-    s234 = t15 + t16
-    t17 = L_2*t7
-    t18 = s3*c4
-    t19 = c3*s4
-    s34 = t18 + t19
-    t20 = c4*s2x23
-    t21 = s4*t11
-    s2x234 = t20 - t21
-    t22 = c4*t12
-    t23 = s4*s2x22x3
-    t24 = c4*s2x22x3
-    t25 = s4*t12
-    s2x22x34 = t24 - t25
-    c23m4 = t13 + t14
-    s23m4 = t15 - t16
-    t26 = L_2*m_4
-    s3m4 = t18 - t19
-    s2x23m4 = t20 + t21
-    s2x22x3m4 = t24 + t25
-    s2x22x3m2x4 = c4*s2x22x3m4 + s4*(t22 - t23)
-    t27 = 0.125*t4
-    s2x22x32x4 = c4*s2x22x34 - s4*(t22 + t23)
-    t28 = c2*c4
-    t29 = s2*s4
-    t30 = 2.0*L_2
-    t31 = 2.0*L_3
-    t32 = 0.25*t3
-    t33 = c234*t31
-    t34 = c23m4*t31
-    t35 = Lcog4*(c4*c234 - s4*s234) - Lcog4*(c4*c23m4 + s4*s23m4)
-    t36 = s2x22x3*0.125*(4.0*m_4*L_3*L_3 - (2.0*t4 - 4.0*Lcog3*t2))
-    t37 = s23*L_1*t7
-    t38 = s2x22x3m2x4*t27
-    t39 = t27*s2x22x32x4
-    t40 = 0.5*Lcog4*L_1*m_4
-    t41 = s234*t40
-    t42 = Lcog4*t26
-    t43 = 0.5*t42
-    t44 = Lcog4*t6
-    t45 = 0.5*t44
-    t46 = s2x22x34*t45
-    t47 = s23m4*t40
-    t48 = s2x22x3m4*t45
-    t49 = s3*t17 + t19*t42
-    t50 = 0.5*t17
-    t51 = 0.25*t42
-    t52 = 4.0*L_1
-    t53 = s2x4*0.5*t4
-    return np.array([[0.0, t32*(t34 + t33 + t30*(t28 + t29) + (t28 - t29)*t30 + t35), t32*(t34 + t33 + t35), -(t3*c4*(L_3*c23 + L_1 + L_2*c2))], [-(t48 + s2x23m4*t43 + t47 - (t46 + s2x234*t43 + t41 + t39 + t38 + s2x23*t17 + s2*L_1*(t26 + t1 + L_2*m_3) + t37 + t36 + s2x2*0.125*(4.0*m_4*t9 + 4.0*Lcog2*t1 + 4.0*m_3*t9))), 0.0, -t49, -(t3*s4*(L_3 + L_2*c3))], [s2x234*t51 + s34*t51 - (s2x23m4*t51 + s3m4*t51 - (s2x23*t50 + s3*t50 - (t48 + t47 - (t46 + t41 + t39 + t38 + t36 + t37)))), t49, 0.0, -(s4*t44)], [(s23m4*t52 + s234*t52 + s2x4*2.0*Lcog4 + s2x22x3m4*t31 + s2x22x34*t31 + s2x23m4*t30 + s2x234*t30 + s3m4*t30 + s34*t30 + Lcog4*s2x22x32x4 - Lcog4*s2x22x3m2x4)*0.125*t3, -(t53 - t18*t42), -t53, 0.0]])
+    t9 = c4*c23
+    t10 = s4*c23
+    t11 = L_2*c3
+    t12 = Lcog4*t5
+    t13 = L_1*s2
+    t14 = L_1*c2 + L_2*c2*c2
+    t15 = t13 + L_2*t8
+    t16 = c3*t14 - s3*t15
+    t17 = c3*t15 + s3*t14
+    t18 = c23*c23
+    t19 = c23*s23
+    t20 = m_3*t17 + t1*t19
+    t21 = t17 + L_3*t19
+    t22 = m_4*s4*t21 - t2*(t9*t9 + s23*s23)
+    t23 = m_4*c4*t21 + t2*t9*t10
+    t24 = m_4*(t16 + L_3*t18) - t2*s23*t10
+    t25 = Lcog4*t24
+    t26 = Lcog4*t23
+    t27 = c4*t22 - s4*t23
+    t28 = s4*t22 + c4*t23
+    t29 = c4*t25 + L_3*t27
+    t30 = Lcog3*t20 + s4*t25 + L_3*t28
+    t31 = L_2*s3
+    t32 = m_3*t31
+    t33 = m_4*(L_3 + t11)
+    t34 = t2*s4*s4
+    t35 = t2*c4*s4
+    t36 = m_4*s4*t31 - t34
+    t37 = m_4*c4*t31 - t35
+    t38 = Lcog4*t33
+    t39 = Lcog4*t37
+    t40 = c4*t36 - s4*t37
+    t41 = s4*t36 + c4*t37
+    t42 = c4*t38 + L_3*t40
+    t43 = Lcog3*t32 + s4*t38 + L_3*t41
+    t44 = Lcog4*t35
+    t45 = c4*t34 - s4*t35
+    t46 = s4*t34 + c4*t35
+    t47 = c4*t12 - L_3*t45
+    t48 = s4*t12 - L_3*t46
+    return np.array([[s2*(c3*t26 - s3*t29) + c2*(s3*t26 + c3*t29 + L_2*t27) + L_1*t27, s2*(c3*t39 - s3*t42) + c2*(s3*t39 + c3*t42 + L_2*t40) + L_1*t40, -(s2*(c3*t44 + s3*t47) + c2*(s3*t44 - c3*t47 + L_2*t45) + L_1*t45), -(L_1*t3 - (s2*s3*t7 - c2*(c3*t7 + L_2*t3)))], [Lcog2*(m_2*t13 + Lcog2*m_2*t8) + t30 - L_2*(s3*(m_3*t16 + t1*t18 + t24) - c3*(t20 + t28)), t43 - L_2*(s3*(t1 + m_3*t11 + t33) - c3*(t32 + t41)), t48 - L_2*(s3*(t1 + t5) + c3*t46), -(t6 + L_2*c3*t4)], [t30, t43, t48, -t6], [t26, t39, -t44, 0.0]])
 
 
 def regressor(q, qd, qdd, k, g):
@@ -1224,89 +1204,68 @@ def B_many(q, p):
 def C_many(q, p):
     """C for S states: q of shape (S, N), one state per row.
 
-    Operations per state: 131 mul, 88 add, 6 sin/cos."""
+    Operations per state: 133 mul, 69 add, 6 sin/cos."""
     _q = _states(q, 4, "q")
     _count = _q.shape[1]
     _, q2, q3, q4 = _q
     L_1, _, _, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
     c2 = np.cos(q2)
     s2 = np.sin(q2)
-    t1 = Lcog2*m_2
     c3 = np.cos(q3)
     s3 = np.sin(q3)
-    t2 = Lcog3*m_3
+    t1 = Lcog3*m_3
     c4 = np.cos(q4)
     s4 = np.sin(q4)
-    t3 = Lcog4*m_4
-    t4 = Lcog4*t3
-    t5 = c4*s4
-    s2x4 = t5 + t5
-    t6 = L_3*m_4
-    t7 = t2 + t6
+    t2 = Lcog4*m_4
+    t3 = c4*t2
+    t4 = s4*t2
+    t5 = L_3*m_4
+    t6 = L_3*t4
+    t7 = L_3*t3
     t8 = c2*s2
-    s2x2 = t8 + t8
-    t9 = L_2*L_2
-    t10 = s2*s2 - c2*c2
-    t11 = c3*t10 + s3*s2x2
-    s2x23 = c3*s2x2 - s3*t10
-    t12 = c3*t11 + s3*s2x23
-    s2x22x3 = c3*s2x23 - s3*t11
     c23 = c2*c3 - s2*s3
     s23 = s2*c3 + c2*s3
-    t13 = c4*c23
-    t14 = s4*s23
-    c234 = t13 - t14
-    t15 = c4*s23
-    t16 = s4*c23
-    s234 = t15 + t16
-    t17 = L_2*t7
-    t18 = s3*c4
-    t19 = c3*s4
-    s34 = t18 + t19
-    t20 = c4*s2x23
-    t21 = s4*t11
-    s2x234 = t20 - t21
-    t22 = c4*t12
-    t23 = s4*s2x22x3
-    t24 = c4*s2x22x3
-    t25 = s4*t12
-    s2x22x34 = t24 - t25
-    c23m4 = t13 + t14
-    s23m4 = t15 - t16
-    t26 = L_2*m_4
-    s3m4 = t18 - t19
-    s2x23m4 = t20 + t21
-    s2x22x3m4 = t24 + t25
-    s2x22x3m2x4 = c4*s2x22x3m4 + s4*(t22 - t23)
-    t27 = 0.125*t4
-    s2x22x32x4 = c4*s2x22x34 - s4*(t22 + t23)
-    t28 = c2*c4
-    t29 = s2*s4
-    t30 = 2.0*L_2
-    t31 = 2.0*L_3
-    t32 = 0.25*t3
-    t33 = c234*t31
-    t34 = c23m4*t31
-    t35 = Lcog4*(c4*c234 - s4*s234) - Lcog4*(c4*c23m4 + s4*s23m4)
-    t36 = s2x22x3*0.125*(4.0*m_4*L_3*L_3 - (2.0*t4 - 4.0*Lcog3*t2))
-    t37 = s23*L_1*t7
-    t38 = s2x22x3m2x4*t27
-    t39 = t27*s2x22x32x4
-    t40 = 0.5*Lcog4*L_1*m_4
-    t41 = s234*t40
-    t42 = Lcog4*t26
-    t43 = 0.5*t42
-    t44 = Lcog4*t6
-    t45 = 0.5*t44
-    t46 = s2x22x34*t45
-    t47 = s23m4*t40
-    t48 = s2x22x3m4*t45
-    t49 = s3*t17 + t19*t42
-    t50 = 0.5*t17
-    t51 = 0.25*t42
-    t52 = 4.0*L_1
-    t53 = s2x4*0.5*t4
-    return _stack([0.0, t32*(t34 + t33 + t30*(t28 + t29) + (t28 - t29)*t30 + t35), t32*(t34 + t33 + t35), -(t3*c4*(L_3*c23 + L_1 + L_2*c2)), -(t48 + s2x23m4*t43 + t47 - (t46 + s2x234*t43 + t41 + t39 + t38 + s2x23*t17 + s2*L_1*(t26 + t1 + L_2*m_3) + t37 + t36 + s2x2*0.125*(4.0*m_4*t9 + 4.0*Lcog2*t1 + 4.0*m_3*t9))), 0.0, -t49, -(t3*s4*(L_3 + L_2*c3)), s2x234*t51 + s34*t51 - (s2x23m4*t51 + s3m4*t51 - (s2x23*t50 + s3*t50 - (t48 + t47 - (t46 + t41 + t39 + t38 + t36 + t37)))), t49, 0.0, -(s4*t44), (s23m4*t52 + s234*t52 + s2x4*2.0*Lcog4 + s2x22x3m4*t31 + s2x22x34*t31 + s2x23m4*t30 + s2x234*t30 + s3m4*t30 + s34*t30 + Lcog4*s2x22x32x4 - Lcog4*s2x22x3m2x4)*0.125*t3, -(t53 - t18*t42), -t53, 0.0], _count, (4, 4))
+    t9 = c4*c23
+    t10 = s4*c23
+    t11 = L_2*c3
+    t12 = Lcog4*t5
+    t13 = L_1*s2
+    t14 = L_1*c2 + L_2*c2*c2
+    t15 = t13 + L_2*t8
+    t16 = c3*t14 - s3*t15
+    t17 = c3*t15 + s3*t14
+    t18 = c23*c23
+    t19 = c23*s23
+    t20 = m_3*t17 + t1*t19
+    t21 = t17 + L_3*t19
+    t22 = m_4*s4*t21 - t2*(t9*t9 + s23*s23)
+    t23 = m_4*c4*t21 + t2*t9*t10
+    t24 = m_4*(t16 + L_3*t18) - t2*s23*t10
+    t25 = Lcog4*t24
+    t26 = Lcog4*t23
+    t27 = c4*t22 - s4*t23
+    t28 = s4*t22 + c4*t23
+    t29 = c4*t25 + L_3*t27
+    t30 = Lcog3*t20 + s4*t25 + L_3*t28
+    t31 = L_2*s3
+    t32 = m_3*t31
+    t33 = m_4*(L_3 + t11)
+    t34 = t2*s4*s4
+    t35 = t2*c4*s4
+    t36 = m_4*s4*t31 - t34
+    t37 = m_4*c4*t31 - t35
+    t38 = Lcog4*t33
+    t39 = Lcog4*t37
+    t40 = c4*t36 - s4*t37
+    t41 = s4*t36 + c4*t37
+    t42 = c4*t38 + L_3*t40
+    t43 = Lcog3*t32 + s4*t38 + L_3*t41
+    t44 = Lcog4*t35
+    t45 = c4*t34 - s4*t35
+    t46 = s4*t34 + c4*t35
+    t47 = c4*t12 - L_3*t45
+    t48 = s4*t12 - L_3*t46
+    return _stack([s2*(c3*t26 - s3*t29) + c2*(s3*t26 + c3*t29 + L_2*t27) + L_1*t27, s2*(c3*t39 - s3*t42) + c2*(s3*t39 + c3*t42 + L_2*t40) + L_1*t40, -(s2*(c3*t44 + s3*t47) + c2*(s3*t44 - c3*t47 + L_2*t45) + L_1*t45), -(L_1*t3 - (s2*s3*t7 - c2*(c3*t7 + L_2*t3))), Lcog2*(m_2*t13 + Lcog2*m_2*t8) + t30 - L_2*(s3*(m_3*t16 + t1*t18 + t24) - c3*(t20 + t28)), t43 - L_2*(s3*(t1 + m_3*t11 + t33) - c3*(t32 + t41)), t48 - L_2*(s3*(t1 + t5) + c3*t46), -(t6 + L_2*c3*t4), t30, t43, t48, -t6, t26, t39, -t44, 0.0], _count, (4, 4))
 
 
 def regressor_many(q, qd, qdd, k, g):

@@ -38,8 +38,9 @@
  *                     Newton-Euler
  *   B                 181 mul, 131 add, 6 sin/cos
  *                     B(q), n x n(n-1)/2: closed form
- *   C                 165 mul, 104 add, 6 sin/cos
- *                     C(q), n x n: closed form
+ *   C                 127 mul, 69 add, 6 sin/cos
+ *                     C(q), n x n: recursive Newton-Euler at unit rates: C(:,i) = h(e_i), B(:,jk) =
+ *                     h(e_j + e_k) - C(:,j) - C(:,k)
  *   regressor         144 mul, 98 add, 8 sin/cos
  *                     Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler regressor
  *   base_regressor    120 mul, 86 add, 8 sin/cos

@@ -37,8 +37,9 @@ Operation counts per call (each shared subexpression once), and the method:
                     Newton-Euler
   B                 181 mul, 131 add, 6 sin/cos
                     B(q), n x n(n-1)/2: closed form
-  C                 165 mul, 104 add, 6 sin/cos
-                    C(q), n x n: closed form
+  C                 127 mul, 69 add, 6 sin/cos
+                    C(q), n x n: recursive Newton-Euler at unit rates: C(:,i) = h(e_i), B(:,jk) =
+                    h(e_j + e_k) - C(:,j) - C(:,k)
   regressor         144 mul, 98 add, 8 sin/cos
                     Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler regressor
   base_regressor    120 mul, 86 add, 8 sin/cos
@@ -536,97 +537,69 @@ def B(q, p):
 def C(q, p):
     """The centrifugal matrix C(q), N x N (columns: qd_i^2).
 
-    Operations: 165 mul, 104 add, 6 sin/cos."""
+    Operations: 127 mul, 69 add, 6 sin/cos."""
     _, q2, q3, q4 = _vector(q, 4, "q")
     L_1, _, _, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
     c2 = cos(q2)
     s2 = sin(q2)
-    t1 = Lcog2*m_2
     c3 = cos(q3)
     s3 = sin(q3)
-    t2 = Lcog3*m_3
+    t1 = Lcog3*m_3
     c4 = cos(q4)
     s4 = sin(q4)
-    t3 = Lcog4*m_4
-    t4 = Lcog3*t2
-    t5 = Lcog4*t3
-    t6 = L_3*m_4
-    t7 = c3*s3
-    s2x3 = t7 + t7
-    t8 = c2*s2
-    s2x2 = t8 + t8
-    t9 = m_4*L_3*L_3
-    t10 = L_2*L_2
-    t11 = s2*s2 - c2*c2
-    t12 = c3*t11
-    t13 = s3*s2x2
-    t14 = t12 - t13
-    t15 = c3*s2x2
-    t16 = s3*t11
-    s2x2m3 = t15 + t16
-    t17 = c3*t14 - s3*s2x2m3
-    s2x2m2x3 = c3*s2x2m3 + s3*t14
-    t18 = t12 + t13
-    s2x23 = t15 - t16
-    t19 = c3*t18 + s3*s2x23
-    s2x22x3 = c3*s2x23 - s3*t18
-    t20 = 2.0*t4
-    t21 = s3*s3 - c3*c3
-    t22 = c2*c3
-    t23 = s2*s3
-    t24 = s2*c3
-    t25 = c2*s3
-    s23 = t24 + t25
-    s234 = c4*s23 + s4*(t22 - t23)
-    s2m3 = t24 - t25
-    s2m3m4 = c4*s2m3 - s4*(t22 + t23)
-    t26 = t2 + t6
-    s34 = s3*c4 + c3*s4
-    t27 = L_2*t26
-    s2x2m3m4 = c4*s2x2m3 + s4*t14
-    s2x234 = c4*s2x23 - s4*t18
-    t28 = 0.5*t27
-    t29 = L_2*m_4
-    s2x34 = c4*s2x3 - s4*t21
-    s2x32x4 = c4*s2x34 - s4*(c4*t21 + s4*s2x3)
-    t30 = c4*s2x2
-    t31 = s4*t11
-    s2x24 = t30 - t31
-    s2x2m4 = t30 + t31
-    s2x2m2x3m4 = c4*s2x2m2x3 + s4*t17
-    s2x22x34 = c4*s2x22x3 - s4*t19
-    s2x2m2x3m2x4 = c4*s2x2m2x3m4 + s4*(c4*t17 - s4*s2x2m2x3)
-    t32 = 0.125*t5
-    s2x22x32x4 = c4*s2x22x34 - s4*(c4*t19 + s4*s2x22x3)
-    t33 = s3*t26 + t3*s34
-    t34 = t4 + t9
-    t35 = Lcog4*t29
-    t36 = Lcog4*t6
-    t37 = s2x34*t36 + s34*t35 + s2x3*0.5*t34 + s3*t27 + s2x32x4*0.5*t5
-    t38 = Lcog4*L_1*m_4
-    t39 = L_3*s4
-    t40 = 0.125*t34
-    t41 = s2x2m2x3*t40
-    t42 = s2x22x3*t40
-    t43 = 2.0*t9
-    t44 = 0.5*L_1*t26
-    t45 = s23*t44
-    t46 = s2m3*t44
-    t47 = s2x2m2x3m2x4*t32
-    t48 = t32*s2x22x32x4
-    t49 = 0.5*t38
-    t50 = s234*t49
-    t51 = 0.5*t35
-    t52 = s2m3m4*t49
-    t53 = 0.25*t36
-    t54 = s2x2m2x3m4*t53
-    t55 = s2x22x34*t53
-    t56 = 0.25*t27
-    t57 = 0.25*t35
-    t58 = s4*t36
-    t59 = 2.0*L_2
-    t60 = 4.0*L_1
-    return np.array([[0.0, -(c2*t37), L_1*t33 + L_2*c2*t33, s34*t38 + t3*c2*(L_2*s34 + t39)], [t55 + s2x2m4*t53 + s2x24*t53 + t54 + s2x2m3m4*t51 + t52 + s2x234*t51 + t50 + t48 + t47 + s2x2m3*t28 + s2x23*t28 + t46 + t45 + s2*L_1*(t29 + t1 + L_2*m_3) + s2x2*0.125*(t43 + 4.0*m_4*t10 + 4.0*m_3*t10 + 4.0*Lcog2*t1 + t20 + 2.0*t5) + t41 + t42, 0.0, 0.0, 0.0], [-(t54 - (s2x234*t57 - (s2x2m3m4*t57 + s2x34*0.5*t36 - (s34*t51 - (t52 + t47 - (s2x23*t56 - (s2x32x4*0.25*t5 + s2x2m3*t56 + t46 - (s3*t28 - (s2x3*0.125*(t20 + t43) + t41 - (t55 + t50 + t48 + t42 + t45)))))))))), t37, 0.0, -t58], [(s4*6.0*L_3 + s34*4.0*L_2 - (s2m3m4*t60 - (s234*t60 + s2x234*t59 - (s2x2m3m4*t59 + s2x32x4*2.0*Lcog4 + s2x34*2.0*L_3 + L_3*s2x2m4 - (Lcog4*s2x22x32x4 - (Lcog4*s2x2m2x3m2x4 - (L_3*s2x22x34 + L_3*s2x24 - L_3*s2x2m2x3m4)))))))*0.125*t3, (s34*t59 + Lcog4*s2x32x4 + t39 + L_3*s2x34)*0.5*t3, t58, 0.0]])
+    t2 = Lcog4*m_4
+    t3 = s4*t2
+    t4 = L_3*t3
+    t5 = c3*s3
+    t6 = c2*s2
+    t7 = c3*t3 + s3*c4*t2
+    t8 = c2*c2
+    t9 = c3*c3
+    t10 = s2*s3
+    t11 = s2*c3
+    c34 = c3*c4 - s3*s4
+    t12 = L_1*s2
+    t13 = L_1*c2 + L_2*t8
+    t14 = t12 + L_2*t6
+    t15 = c3*t13
+    t16 = s3*t13
+    t17 = t8 + t10*t10
+    t18 = t10*t11
+    t19 = c2*t11
+    t20 = m_3*t16 - t1*t18
+    t21 = m_3*t14 + t1*t19
+    t22 = t15 + L_3*t17
+    t23 = t16 - L_3*t18
+    t24 = c4*t11 - s4*t10
+    t25 = c4*t10 + s4*t11
+    t26 = m_4*(c4*t22 - s4*t23) + t2*(t8 + t25*t25)
+    t27 = m_4*(c4*t23 + s4*t22) - t2*t24*t25
+    t28 = m_4*(t14 + L_3*t19) + t2*c2*t24
+    t29 = Lcog4*t28
+    t30 = Lcog4*t27
+    t31 = s4*t26 - c4*t27
+    t32 = s4*t29
+    t33 = Lcog3*t21 + c4*t29 + L_3*t28
+    t34 = Lcog3*t20 + t30 - L_3*t31
+    t35 = s3*(m_3*t15 + t1*t17 + c4*t26 + s4*t27) - c3*(t20 - t31)
+    t36 = L_2*c3
+    t37 = L_2*s3
+    t38 = m_3*t37 + t1*t5
+    t39 = t36 + L_3*t9
+    t40 = t37 + L_3*t5
+    t41 = m_4*(c4*t39 - s4*t40) + t2*c34*c34
+    t42 = m_4*(c4*t40 + s4*t39) + t2*c34*(s3*c4 + c3*s4)
+    t43 = Lcog4*t42
+    t44 = s4*t41 - c4*t42
+    t45 = Lcog3*t38 + t43 - L_3*t44
+    t46 = s3*(m_3*t36 + t1*t9 + c4*t41 + s4*t42) - c3*(t38 - t44)
+    t47 = m_4*L_3*s4
+    t48 = t2 + m_4*L_3*c4
+    t49 = Lcog4*t47
+    t50 = s4*t48 - c4*t47
+    t51 = t49 - L_3*t50
+    t52 = s3*(t1 + c4*t48 + s4*t47) + c3*t50
+    return np.array([[-(s2*(c3*t32 + s3*t33) + c2*(t34 - L_2*t35) - L_1*t35), -(c2*(t45 - L_2*t46) - L_1*t46), -(c2*(t51 - L_2*t52) - L_1*t52), c2*(t4 + L_2*t7) + L_1*t7], [Lcog2*(m_2*t12 + Lcog2*m_2*t6) - (s3*t32 - c3*t33 - L_2*(t21 + t28)), 0.0, 0.0, 0.0], [t34, t45, t51, -t4], [t30, t43, t49, 0.0]])
 
 
 def regressor(q, qd, qdd, k, g):
@@ -1253,99 +1226,71 @@ def B_many(q, p):
 def C_many(q, p):
     """C for S states: q of shape (S, N), one state per row.
 
-    Operations per state: 165 mul, 104 add, 6 sin/cos."""
+    Operations per state: 127 mul, 69 add, 6 sin/cos."""
     _q = _states(q, 4, "q")
     _count = _q.shape[1]
     _, q2, q3, q4 = _q
     L_1, _, _, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
     c2 = np.cos(q2)
     s2 = np.sin(q2)
-    t1 = Lcog2*m_2
     c3 = np.cos(q3)
     s3 = np.sin(q3)
-    t2 = Lcog3*m_3
+    t1 = Lcog3*m_3
     c4 = np.cos(q4)
     s4 = np.sin(q4)
-    t3 = Lcog4*m_4
-    t4 = Lcog3*t2
-    t5 = Lcog4*t3
-    t6 = L_3*m_4
-    t7 = c3*s3
-    s2x3 = t7 + t7
-    t8 = c2*s2
-    s2x2 = t8 + t8
-    t9 = m_4*L_3*L_3
-    t10 = L_2*L_2
-    t11 = s2*s2 - c2*c2
-    t12 = c3*t11
-    t13 = s3*s2x2
-    t14 = t12 - t13
-    t15 = c3*s2x2
-    t16 = s3*t11
-    s2x2m3 = t15 + t16
-    t17 = c3*t14 - s3*s2x2m3
-    s2x2m2x3 = c3*s2x2m3 + s3*t14
-    t18 = t12 + t13
-    s2x23 = t15 - t16
-    t19 = c3*t18 + s3*s2x23
-    s2x22x3 = c3*s2x23 - s3*t18
-    t20 = 2.0*t4
-    t21 = s3*s3 - c3*c3
-    t22 = c2*c3
-    t23 = s2*s3
-    t24 = s2*c3
-    t25 = c2*s3
-    s23 = t24 + t25
-    s234 = c4*s23 + s4*(t22 - t23)
-    s2m3 = t24 - t25
-    s2m3m4 = c4*s2m3 - s4*(t22 + t23)
-    t26 = t2 + t6
-    s34 = s3*c4 + c3*s4
-    t27 = L_2*t26
-    s2x2m3m4 = c4*s2x2m3 + s4*t14
-    s2x234 = c4*s2x23 - s4*t18
-    t28 = 0.5*t27
-    t29 = L_2*m_4
-    s2x34 = c4*s2x3 - s4*t21
-    s2x32x4 = c4*s2x34 - s4*(c4*t21 + s4*s2x3)
-    t30 = c4*s2x2
-    t31 = s4*t11
-    s2x24 = t30 - t31
-    s2x2m4 = t30 + t31
-    s2x2m2x3m4 = c4*s2x2m2x3 + s4*t17
-    s2x22x34 = c4*s2x22x3 - s4*t19
-    s2x2m2x3m2x4 = c4*s2x2m2x3m4 + s4*(c4*t17 - s4*s2x2m2x3)
-    t32 = 0.125*t5
-    s2x22x32x4 = c4*s2x22x34 - s4*(c4*t19 + s4*s2x22x3)
-    t33 = s3*t26 + t3*s34
-    t34 = t4 + t9
-    t35 = Lcog4*t29
-    t36 = Lcog4*t6
-    t37 = s2x34*t36 + s34*t35 + s2x3*0.5*t34 + s3*t27 + s2x32x4*0.5*t5
-    t38 = Lcog4*L_1*m_4
-    t39 = L_3*s4
-    t40 = 0.125*t34
-    t41 = s2x2m2x3*t40
-    t42 = s2x22x3*t40
-    t43 = 2.0*t9
-    t44 = 0.5*L_1*t26
-    t45 = s23*t44
-    t46 = s2m3*t44
-    t47 = s2x2m2x3m2x4*t32
-    t48 = t32*s2x22x32x4
-    t49 = 0.5*t38
-    t50 = s234*t49
-    t51 = 0.5*t35
-    t52 = s2m3m4*t49
-    t53 = 0.25*t36
-    t54 = s2x2m2x3m4*t53
-    t55 = s2x22x34*t53
-    t56 = 0.25*t27
-    t57 = 0.25*t35
-    t58 = s4*t36
-    t59 = 2.0*L_2
-    t60 = 4.0*L_1
-    return _stack([0.0, -(c2*t37), L_1*t33 + L_2*c2*t33, s34*t38 + t3*c2*(L_2*s34 + t39), t55 + s2x2m4*t53 + s2x24*t53 + t54 + s2x2m3m4*t51 + t52 + s2x234*t51 + t50 + t48 + t47 + s2x2m3*t28 + s2x23*t28 + t46 + t45 + s2*L_1*(t29 + t1 + L_2*m_3) + s2x2*0.125*(t43 + 4.0*m_4*t10 + 4.0*m_3*t10 + 4.0*Lcog2*t1 + t20 + 2.0*t5) + t41 + t42, 0.0, 0.0, 0.0, -(t54 - (s2x234*t57 - (s2x2m3m4*t57 + s2x34*0.5*t36 - (s34*t51 - (t52 + t47 - (s2x23*t56 - (s2x32x4*0.25*t5 + s2x2m3*t56 + t46 - (s3*t28 - (s2x3*0.125*(t20 + t43) + t41 - (t55 + t50 + t48 + t42 + t45)))))))))), t37, 0.0, -t58, (s4*6.0*L_3 + s34*4.0*L_2 - (s2m3m4*t60 - (s234*t60 + s2x234*t59 - (s2x2m3m4*t59 + s2x32x4*2.0*Lcog4 + s2x34*2.0*L_3 + L_3*s2x2m4 - (Lcog4*s2x22x32x4 - (Lcog4*s2x2m2x3m2x4 - (L_3*s2x22x34 + L_3*s2x24 - L_3*s2x2m2x3m4)))))))*0.125*t3, (s34*t59 + Lcog4*s2x32x4 + t39 + L_3*s2x34)*0.5*t3, t58, 0.0], _count, (4, 4))
+    t2 = Lcog4*m_4
+    t3 = s4*t2
+    t4 = L_3*t3
+    t5 = c3*s3
+    t6 = c2*s2
+    t7 = c3*t3 + s3*c4*t2
+    t8 = c2*c2
+    t9 = c3*c3
+    t10 = s2*s3
+    t11 = s2*c3
+    c34 = c3*c4 - s3*s4
+    t12 = L_1*s2
+    t13 = L_1*c2 + L_2*t8
+    t14 = t12 + L_2*t6
+    t15 = c3*t13
+    t16 = s3*t13
+    t17 = t8 + t10*t10
+    t18 = t10*t11
+    t19 = c2*t11
+    t20 = m_3*t16 - t1*t18
+    t21 = m_3*t14 + t1*t19
+    t22 = t15 + L_3*t17
+    t23 = t16 - L_3*t18
+    t24 = c4*t11 - s4*t10
+    t25 = c4*t10 + s4*t11
+    t26 = m_4*(c4*t22 - s4*t23) + t2*(t8 + t25*t25)
+    t27 = m_4*(c4*t23 + s4*t22) - t2*t24*t25
+    t28 = m_4*(t14 + L_3*t19) + t2*c2*t24
+    t29 = Lcog4*t28
+    t30 = Lcog4*t27
+    t31 = s4*t26 - c4*t27
+    t32 = s4*t29
+    t33 = Lcog3*t21 + c4*t29 + L_3*t28
+    t34 = Lcog3*t20 + t30 - L_3*t31
+    t35 = s3*(m_3*t15 + t1*t17 + c4*t26 + s4*t27) - c3*(t20 - t31)
+    t36 = L_2*c3
+    t37 = L_2*s3
+    t38 = m_3*t37 + t1*t5
+    t39 = t36 + L_3*t9
+    t40 = t37 + L_3*t5
+    t41 = m_4*(c4*t39 - s4*t40) + t2*c34*c34
+    t42 = m_4*(c4*t40 + s4*t39) + t2*c34*(s3*c4 + c3*s4)
+    t43 = Lcog4*t42
+    t44 = s4*t41 - c4*t42
+    t45 = Lcog3*t38 + t43 - L_3*t44
+    t46 = s3*(m_3*t36 + t1*t9 + c4*t41 + s4*t42) - c3*(t38 - t44)
+    t47 = m_4*L_3*s4
+    t48 = t2 + m_4*L_3*c4
+    t49 = Lcog4*t47
+    t50 = s4*t48 - c4*t47
+    t51 = t49 - L_3*t50
+    t52 = s3*(t1 + c4*t48 + s4*t47) + c3*t50
+    return _stack([-(s2*(c3*t32 + s3*t33) + c2*(t34 - L_2*t35) - L_1*t35), -(c2*(t45 - L_2*t46) - L_1*t46), -(c2*(t51 - L_2*t52) - L_1*t52), c2*(t4 + L_2*t7) + L_1*t7, Lcog2*(m_2*t12 + Lcog2*m_2*t6) - (s3*t32 - c3*t33 - L_2*(t21 + t28)), 0.0, 0.0, 0.0, t34, t45, t51, -t4, t30, t43, t49, 0.0], _count, (4, 4))
 
 
 def regressor_many(q, qd, qdd, k, g):

@@ -38,8 +38,9 @@
  *                     Newton-Euler
  *   B                 313 mul, 250 add, 6 sin/cos
  *                     B(q), n x n(n-1)/2: closed form
- *   C                 281 mul, 207 add, 6 sin/cos
- *                     C(q), n x n: closed form
+ *   C                 146 mul, 75 add, 6 sin/cos
+ *                     C(q), n x n: recursive Newton-Euler at unit rates: C(:,i) = h(e_i), B(:,jk) =
+ *                     h(e_j + e_k) - C(:,j) - C(:,k)
  *   regressor         144 mul, 98 add, 8 sin/cos
  *                     Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler regressor
  *   base_regressor    120 mul, 85 add, 8 sin/cos

@@ -38,8 +38,9 @@
  *                     Newton-Euler
  *   B                 308 mul, 246 add, 6 sin/cos
  *                     B(q), n x n(n-1)/2: closed form
- *   C                 285 mul, 214 add, 6 sin/cos
- *                     C(q), n x n: closed form
+ *   C                 153 mul, 78 add, 6 sin/cos
+ *                     C(q), n x n: recursive Newton-Euler at unit rates: C(:,i) = h(e_i), B(:,jk) =
+ *                     h(e_j + e_k) - C(:,j) - C(:,k)
  *   regressor         144 mul, 100 add, 8 sin/cos
  *                     Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler regressor
  *   base_regressor    120 mul, 88 add, 8 sin/cos

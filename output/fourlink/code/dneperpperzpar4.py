@@ -37,8 +37,9 @@ Operation counts per call (each shared subexpression once), and the method:
                     Newton-Euler
   B                 177 mul, 132 add, 6 sin/cos
                     B(q), n x n(n-1)/2: closed form
-  C                 165 mul, 106 add, 6 sin/cos
-                    C(q), n x n: closed form
+  C                 149 mul, 77 add, 6 sin/cos
+                    C(q), n x n: recursive Newton-Euler at unit rates: C(:,i) = h(e_i), B(:,jk) =
+                    h(e_j + e_k) - C(:,j) - C(:,k)
   regressor         152 mul, 99 add, 8 sin/cos
                     Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler regressor
   base_regressor    124 mul, 86 add, 8 sin/cos
@@ -548,98 +549,76 @@ def B(q, p):
 def C(q, p):
     """The centrifugal matrix C(q), N x N (columns: qd_i^2).
 
-    Operations: 165 mul, 106 add, 6 sin/cos."""
+    Operations: 149 mul, 77 add, 6 sin/cos."""
     _, q2, q3, q4 = _vector(q, 4, "q")
     L_1, _, _, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
     c2 = cos(q2)
     s2 = sin(q2)
-    t1 = Lcog2*m_2
     c3 = cos(q3)
     s3 = sin(q3)
-    t2 = Lcog3*m_3
+    t1 = Lcog3*m_3
     c4 = cos(q4)
     s4 = sin(q4)
-    t3 = Lcog4*m_4
-    t4 = Lcog3*t2
-    t5 = Lcog4*t3
-    t6 = L_3*m_4
+    t2 = Lcog4*m_4
+    t3 = c4*t2
+    t4 = s4*t2
+    t5 = L_3*t4
+    t6 = s3*s3
     t7 = c3*s3
-    s2x3 = t7 + t7
-    t8 = c2*s2
-    s2x2 = t8 + t8
-    t9 = m_4*L_3*L_3
-    t10 = L_2*L_2
-    t11 = s2*s2 - c2*c2
-    t12 = c3*t11
-    t13 = s3*s2x2
-    t14 = t12 - t13
-    t15 = c3*s2x2
-    t16 = s3*t11
-    s2x2m3 = t15 + t16
-    t17 = c3*t14 - s3*s2x2m3
-    s2x2m2x3 = c3*s2x2m3 + s3*t14
-    t18 = t12 + t13
-    s2x23 = t15 - t16
-    t19 = c3*t18 + s3*s2x23
-    s2x22x3 = c3*s2x23 - s3*t18
-    t20 = 2.0*t4
-    t21 = s3*s3 - c3*c3
-    t22 = c2*c3
-    t23 = s2*s3
-    t24 = s2*c3
-    t25 = c2*s3
-    s23 = t24 + t25
-    s234 = c4*s23 + s4*(t22 - t23)
-    t26 = t2 + t6
-    s2x234 = c4*s2x23 - s4*t18
-    t27 = L_2*t26
-    t28 = 0.5*t27
-    s2x34 = c4*s2x3 - s4*t21
-    s2m3 = t24 - t25
-    s2m3m4 = c4*s2m3 - s4*(t22 + t23)
-    t29 = L_2*m_4
-    s2x2m3m4 = c4*s2x2m3 + s4*t14
-    t30 = c4*s2x2
-    t31 = s4*t11
-    s2x24 = t30 - t31
-    s2x2m4 = t30 + t31
-    s2x2m2x3m4 = c4*s2x2m2x3 + s4*t17
-    s2x22x34 = c4*s2x22x3 - s4*t19
-    s2x32x4 = c4*s2x34 - s4*(c4*t21 + s4*s2x3)
-    s2x2m2x3m2x4 = c4*s2x2m2x3m4 + s4*(c4*t17 - s4*s2x2m2x3)
-    t32 = 0.125*t5
-    s2x22x32x4 = c4*s2x22x34 - s4*(c4*t19 + s4*s2x22x3)
-    c34 = c3*c4 - s3*s4
+    t8 = s2*s2
+    t9 = c2*s2
+    t10 = s3*t4 - c3*t3
+    t11 = c2*c3
+    t12 = c2*s3
+    t13 = L_2*m_4
     s34 = s3*c4 + c3*s4
-    t33 = t3*c34 + c3*t26
-    t34 = t4 + t9
-    t35 = Lcog4*t6
-    t36 = s2x34*t35 + s2x32x4*0.5*t5 + s2x3*0.5*t34
-    t37 = L_2*c2*t33
-    t38 = Lcog4*L_1*m_4
-    t39 = Lcog4*t29
-    t40 = 0.125*t34
-    t41 = s2x2m2x3*t40
-    t42 = s2x22x3*t40
-    t43 = 2.0*t9
-    t44 = 0.5*L_1*t26
-    t45 = s23*t44
-    t46 = s2m3*t44
-    t47 = s2x2m2x3m2x4*t32
-    t48 = t32*s2x22x32x4
-    t49 = 0.5*t38
-    t50 = s234*t49
-    t51 = s2m3m4*t49
-    t52 = 0.5*t39
-    t53 = 0.25*t35
-    t54 = s2x2m2x3m4*t53
-    t55 = s2x22x34*t53
-    t56 = 0.25*t27
-    t57 = 0.25*t39
-    t58 = s4*t35
-    t59 = 4.0*L_1
-    t60 = 2.0*L_2
-    return np.array([[0.0, -(s2*t36 - t37), -(t37 + L_1*t33), -(t35*s2*s4 + c34*t38 + c2*c34*t39)], [t55 + t54 - (s2x2m4*t53 + s2x24*t53 - (s2x234*t52 - (s2x2m3m4*t52 + t51 - (t50 + t48 + t47 - (s2x2m3*t28 + t46 - (s2x23*t28 + t45 + s2*L_1*(t29 + t1 + L_2*m_3) - (s2x2*0.125*(t43 - (4.0*m_4*t10 + 4.0*m_3*t10 + 4.0*Lcog2*t1 - (t20 + 2.0*t5))) - (t41 + t42)))))))), 0.0, -(L_2*(t3*s34 + s3*t26)), -(s34*t39)], [-(t54 - (s2x234*t57 + s2x2m3m4*t57 + s2x34*0.5*t35 - (t47 - (s2x32x4*0.25*t5 + s2x2m3*t56 + s2x23*t56 + s2x3*0.125*(t20 + t43) - (t41 - (t55 + t51 + t50 + t48 + t46 + t42 + t45)))))), -t36, 0.0, -t58], [(s4*6.0*L_3 + s234*t59 + s2x32x4*2.0*Lcog4 + s2x34*2.0*L_3 + s2x234*t60 + s2x2m3m4*t60 + s2m3m4*t59 - (L_3*s2x24 - (Lcog4*s2x22x32x4 - (Lcog4*s2x2m2x3m2x4 - (L_3*s2x22x34 + L_3*s2x2m4 - L_3*s2x2m2x3m4)))))*0.125*t3, (L_3*s4 - (L_3*s2x34 + Lcog4*s2x32x4))*0.5*t3, t58, 0.0]])
+    t14 = Lcog4*t13
+    t15 = L_1*s2
+    t16 = L_1*c2 + L_2*c2*c2
+    t17 = t15 + L_2*t9
+    t18 = s3*t17
+    t19 = c3*t17
+    t20 = t8 + t11*t11
+    t21 = t11*t12
+    t22 = s2*t12
+    t23 = m_3*t19 + t1*t21
+    t24 = t18 - L_3*t20
+    t25 = t19 + L_3*t21
+    t26 = c4*t12 + s4*t11
+    t27 = c4*t11 - s4*t12
+    t28 = m_4*(c4*t24 + s4*t25) - t2*(t8 + t27*t27)
+    t29 = m_4*(c4*t25 - s4*t24) + t2*t26*t27
+    t30 = m_4*(t16 - L_3*t22) - t2*s2*t26
+    t31 = Lcog4*t30
+    t32 = Lcog4*t29
+    t33 = s4*t28 + c4*t29
+    t34 = s4*t31
+    t35 = m_3*t18 - t1*t20 + c4*t28 - s4*t29
+    t36 = t23 + t33
+    t37 = Lcog3*(m_3*t16 - t1*t22) + c4*t31 + L_3*t30
+    t38 = Lcog3*t23 + t32 + L_3*t33
+    t39 = c3*t35 - s3*t36
+    t40 = t1*t7
+    t41 = L_3*t6
+    t42 = L_3*t7
+    t43 = m_4*(c4*t41 + s4*t42) + t2*s34*s34
+    t44 = m_4*(c4*t42 - s4*t41) + t2*(c3*c4 - s3*s4)*s34
+    t45 = Lcog4*t44
+    t46 = s4*t43 + c4*t44
+    t47 = s4*t14
+    t48 = t1*t6 + c4*t43 - s4*t44
+    t49 = t40 + t46
+    t50 = Lcog3*L_2*m_3 + c4*t14 + L_3*t13
+    t51 = Lcog3*t40 + t45 + L_3*t46
+    t52 = c3*t48 - s3*t49
+    t53 = m_4*L_3*s4
+    t54 = t2 + m_4*L_3*c4
+    t55 = Lcog4*t53
+    t56 = s4*t54 - c4*t53
+    t57 = t55 - L_3*t56
+    t58 = t1 + c4*t54 + s4*t53
+    t59 = c3*t58 - s3*t56
+    return np.array([[s2*t38 - c2*(s3*t34 - c3*t37 - L_2*t39) + L_1*t39, -(s2*t51 + c2*(s3*t47 - c3*t50 + L_2*t52) + L_1*t52), s2*t57 - c2*L_2*t59 - L_1*t59, -(s2*t5 - c2*L_2*t10 - L_1*t10)], [Lcog2*(m_2*t15 + Lcog2*m_2*t9) + c3*t34 + s3*t37 + L_2*(s3*t35 + c3*t36), c3*t47 + s3*t50 - L_2*(s3*t48 + c3*t49), -(L_2*(s3*t58 + c3*t56)), -(L_2*(c3*t4 + s3*t3))], [t38, -t51, t57, -t5], [t32, -t45, t55, 0.0]])
 
 
 def regressor(q, qd, qdd, k, g):
@@ -1277,100 +1256,78 @@ def B_many(q, p):
 def C_many(q, p):
     """C for S states: q of shape (S, N), one state per row.
 
-    Operations per state: 165 mul, 106 add, 6 sin/cos."""
+    Operations per state: 149 mul, 77 add, 6 sin/cos."""
     _q = _states(q, 4, "q")
     _count = _q.shape[1]
     _, q2, q3, q4 = _q
     L_1, _, _, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
     c2 = np.cos(q2)
     s2 = np.sin(q2)
-    t1 = Lcog2*m_2
     c3 = np.cos(q3)
     s3 = np.sin(q3)
-    t2 = Lcog3*m_3
+    t1 = Lcog3*m_3
     c4 = np.cos(q4)
     s4 = np.sin(q4)
-    t3 = Lcog4*m_4
-    t4 = Lcog3*t2
-    t5 = Lcog4*t3
-    t6 = L_3*m_4
+    t2 = Lcog4*m_4
+    t3 = c4*t2
+    t4 = s4*t2
+    t5 = L_3*t4
+    t6 = s3*s3
     t7 = c3*s3
-    s2x3 = t7 + t7
-    t8 = c2*s2
-    s2x2 = t8 + t8
-    t9 = m_4*L_3*L_3
-    t10 = L_2*L_2
-    t11 = s2*s2 - c2*c2
-    t12 = c3*t11
-    t13 = s3*s2x2
-    t14 = t12 - t13
-    t15 = c3*s2x2
-    t16 = s3*t11
-    s2x2m3 = t15 + t16
-    t17 = c3*t14 - s3*s2x2m3
-    s2x2m2x3 = c3*s2x2m3 + s3*t14
-    t18 = t12 + t13
-    s2x23 = t15 - t16
-    t19 = c3*t18 + s3*s2x23
-    s2x22x3 = c3*s2x23 - s3*t18
-    t20 = 2.0*t4
-    t21 = s3*s3 - c3*c3
-    t22 = c2*c3
-    t23 = s2*s3
-    t24 = s2*c3
-    t25 = c2*s3
-    s23 = t24 + t25
-    s234 = c4*s23 + s4*(t22 - t23)
-    t26 = t2 + t6
-    s2x234 = c4*s2x23 - s4*t18
-    t27 = L_2*t26
-    t28 = 0.5*t27
-    s2x34 = c4*s2x3 - s4*t21
-    s2m3 = t24 - t25
-    s2m3m4 = c4*s2m3 - s4*(t22 + t23)
-    t29 = L_2*m_4
-    s2x2m3m4 = c4*s2x2m3 + s4*t14
-    t30 = c4*s2x2
-    t31 = s4*t11
-    s2x24 = t30 - t31
-    s2x2m4 = t30 + t31
-    s2x2m2x3m4 = c4*s2x2m2x3 + s4*t17
-    s2x22x34 = c4*s2x22x3 - s4*t19
-    s2x32x4 = c4*s2x34 - s4*(c4*t21 + s4*s2x3)
-    s2x2m2x3m2x4 = c4*s2x2m2x3m4 + s4*(c4*t17 - s4*s2x2m2x3)
-    t32 = 0.125*t5
-    s2x22x32x4 = c4*s2x22x34 - s4*(c4*t19 + s4*s2x22x3)
-    c34 = c3*c4 - s3*s4
+    t8 = s2*s2
+    t9 = c2*s2
+    t10 = s3*t4 - c3*t3
+    t11 = c2*c3
+    t12 = c2*s3
+    t13 = L_2*m_4
     s34 = s3*c4 + c3*s4
-    t33 = t3*c34 + c3*t26
-    t34 = t4 + t9
-    t35 = Lcog4*t6
-    t36 = s2x34*t35 + s2x32x4*0.5*t5 + s2x3*0.5*t34
-    t37 = L_2*c2*t33
-    t38 = Lcog4*L_1*m_4
-    t39 = Lcog4*t29
-    t40 = 0.125*t34
-    t41 = s2x2m2x3*t40
-    t42 = s2x22x3*t40
-    t43 = 2.0*t9
-    t44 = 0.5*L_1*t26
-    t45 = s23*t44
-    t46 = s2m3*t44
-    t47 = s2x2m2x3m2x4*t32
-    t48 = t32*s2x22x32x4
-    t49 = 0.5*t38
-    t50 = s234*t49
-    t51 = s2m3m4*t49
-    t52 = 0.5*t39
-    t53 = 0.25*t35
-    t54 = s2x2m2x3m4*t53
-    t55 = s2x22x34*t53
-    t56 = 0.25*t27
-    t57 = 0.25*t39
-    t58 = s4*t35
-    t59 = 4.0*L_1
-    t60 = 2.0*L_2
-    return _stack([0.0, -(s2*t36 - t37), -(t37 + L_1*t33), -(t35*s2*s4 + c34*t38 + c2*c34*t39), t55 + t54 - (s2x2m4*t53 + s2x24*t53 - (s2x234*t52 - (s2x2m3m4*t52 + t51 - (t50 + t48 + t47 - (s2x2m3*t28 + t46 - (s2x23*t28 + t45 + s2*L_1*(t29 + t1 + L_2*m_3) - (s2x2*0.125*(t43 - (4.0*m_4*t10 + 4.0*m_3*t10 + 4.0*Lcog2*t1 - (t20 + 2.0*t5))) - (t41 + t42)))))))), 0.0, -(L_2*(t3*s34 + s3*t26)), -(s34*t39), -(t54 - (s2x234*t57 + s2x2m3m4*t57 + s2x34*0.5*t35 - (t47 - (s2x32x4*0.25*t5 + s2x2m3*t56 + s2x23*t56 + s2x3*0.125*(t20 + t43) - (t41 - (t55 + t51 + t50 + t48 + t46 + t42 + t45)))))), -t36, 0.0, -t58, (s4*6.0*L_3 + s234*t59 + s2x32x4*2.0*Lcog4 + s2x34*2.0*L_3 + s2x234*t60 + s2x2m3m4*t60 + s2m3m4*t59 - (L_3*s2x24 - (Lcog4*s2x22x32x4 - (Lcog4*s2x2m2x3m2x4 - (L_3*s2x22x34 + L_3*s2x2m4 - L_3*s2x2m2x3m4)))))*0.125*t3, (L_3*s4 - (L_3*s2x34 + Lcog4*s2x32x4))*0.5*t3, t58, 0.0], _count, (4, 4))
+    t14 = Lcog4*t13
+    t15 = L_1*s2
+    t16 = L_1*c2 + L_2*c2*c2
+    t17 = t15 + L_2*t9
+    t18 = s3*t17
+    t19 = c3*t17
+    t20 = t8 + t11*t11
+    t21 = t11*t12
+    t22 = s2*t12
+    t23 = m_3*t19 + t1*t21
+    t24 = t18 - L_3*t20
+    t25 = t19 + L_3*t21
+    t26 = c4*t12 + s4*t11
+    t27 = c4*t11 - s4*t12
+    t28 = m_4*(c4*t24 + s4*t25) - t2*(t8 + t27*t27)
+    t29 = m_4*(c4*t25 - s4*t24) + t2*t26*t27
+    t30 = m_4*(t16 - L_3*t22) - t2*s2*t26
+    t31 = Lcog4*t30
+    t32 = Lcog4*t29
+    t33 = s4*t28 + c4*t29
+    t34 = s4*t31
+    t35 = m_3*t18 - t1*t20 + c4*t28 - s4*t29
+    t36 = t23 + t33
+    t37 = Lcog3*(m_3*t16 - t1*t22) + c4*t31 + L_3*t30
+    t38 = Lcog3*t23 + t32 + L_3*t33
+    t39 = c3*t35 - s3*t36
+    t40 = t1*t7
+    t41 = L_3*t6
+    t42 = L_3*t7
+    t43 = m_4*(c4*t41 + s4*t42) + t2*s34*s34
+    t44 = m_4*(c4*t42 - s4*t41) + t2*(c3*c4 - s3*s4)*s34
+    t45 = Lcog4*t44
+    t46 = s4*t43 + c4*t44
+    t47 = s4*t14
+    t48 = t1*t6 + c4*t43 - s4*t44
+    t49 = t40 + t46
+    t50 = Lcog3*L_2*m_3 + c4*t14 + L_3*t13
+    t51 = Lcog3*t40 + t45 + L_3*t46
+    t52 = c3*t48 - s3*t49
+    t53 = m_4*L_3*s4
+    t54 = t2 + m_4*L_3*c4
+    t55 = Lcog4*t53
+    t56 = s4*t54 - c4*t53
+    t57 = t55 - L_3*t56
+    t58 = t1 + c4*t54 + s4*t53
+    t59 = c3*t58 - s3*t56
+    return _stack([s2*t38 - c2*(s3*t34 - c3*t37 - L_2*t39) + L_1*t39, -(s2*t51 + c2*(s3*t47 - c3*t50 + L_2*t52) + L_1*t52), s2*t57 - c2*L_2*t59 - L_1*t59, -(s2*t5 - c2*L_2*t10 - L_1*t10), Lcog2*(m_2*t15 + Lcog2*m_2*t9) + c3*t34 + s3*t37 + L_2*(s3*t35 + c3*t36), c3*t47 + s3*t50 - L_2*(s3*t48 + c3*t49), -(L_2*(s3*t58 + c3*t56)), -(L_2*(c3*t4 + s3*t3)), t38, -t51, t57, -t5, t32, -t45, t55, 0.0], _count, (4, 4))
 
 
 def regressor_many(q, qd, qdd, k, g):

@@ -38,8 +38,9 @@
  *                     Newton-Euler
  *   B                 304 mul, 242 add, 6 sin/cos
  *                     B(q), n x n(n-1)/2: closed form
- *   C                 276 mul, 215 add, 6 sin/cos
- *                     C(q), n x n: closed form
+ *   C                 151 mul, 76 add, 6 sin/cos
+ *                     C(q), n x n: recursive Newton-Euler at unit rates: C(:,i) = h(e_i), B(:,jk) =
+ *                     h(e_j + e_k) - C(:,j) - C(:,k)
  *   regressor         152 mul, 99 add, 8 sin/cos
  *                     Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler regressor
  *   base_regressor    124 mul, 86 add, 8 sin/cos

@@ -38,8 +38,9 @@
  *                     Newton-Euler
  *   B                 290 mul, 223 add, 6 sin/cos
  *                     B(q), n x n(n-1)/2: closed form
- *   C                 270 mul, 203 add, 6 sin/cos
- *                     C(q), n x n: closed form
+ *   C                 161 mul, 81 add, 6 sin/cos
+ *                     C(q), n x n: recursive Newton-Euler at unit rates: C(:,i) = h(e_i), B(:,jk) =
+ *                     h(e_j + e_k) - C(:,j) - C(:,k)
  *   regressor         152 mul, 104 add, 8 sin/cos
  *                     Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler regressor
  *   base_regressor    124 mul, 89 add, 8 sin/cos

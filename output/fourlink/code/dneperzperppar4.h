@@ -38,8 +38,9 @@
  *                     Newton-Euler
  *   B                 171 mul, 118 add, 6 sin/cos
  *                     B(q), n x n(n-1)/2: closed form
- *   C                 149 mul, 102 add, 6 sin/cos
- *                     C(q), n x n: closed form
+ *   C                 142 mul, 80 add, 6 sin/cos
+ *                     C(q), n x n: recursive Newton-Euler at unit rates: C(:,i) = h(e_i), B(:,jk) =
+ *                     h(e_j + e_k) - C(:,j) - C(:,k)
  *   regressor         164 mul, 107 add, 8 sin/cos
  *                     Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler regressor
  *   base_regressor    130 mul, 90 add, 8 sin/cos

@@ -37,8 +37,9 @@ Operation counts per call (each shared subexpression once), and the method:
                     Newton-Euler
   B                 171 mul, 118 add, 6 sin/cos
                     B(q), n x n(n-1)/2: closed form
-  C                 149 mul, 102 add, 6 sin/cos
-                    C(q), n x n: closed form
+  C                 142 mul, 80 add, 6 sin/cos
+                    C(q), n x n: recursive Newton-Euler at unit rates: C(:,i) = h(e_i), B(:,jk) =
+                    h(e_j + e_k) - C(:,j) - C(:,k)
   regressor         164 mul, 107 add, 8 sin/cos
                     Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler regressor
   base_regressor    130 mul, 90 add, 8 sin/cos
@@ -526,7 +527,7 @@ def B(q, p):
 def C(q, p):
     """The centrifugal matrix C(q), N x N (columns: qd_i^2).
 
-    Operations: 149 mul, 102 add, 6 sin/cos."""
+    Operations: 142 mul, 80 add, 6 sin/cos."""
     _, q2, q3, q4 = _vector(q, 4, "q")
     L_1, _, _, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
     c2 = cos(q2)
@@ -538,75 +539,61 @@ def C(q, p):
     c4 = cos(q4)
     s4 = sin(q4)
     t3 = Lcog4*m_4
-    t4 = Lcog3*t2
-    t5 = Lcog4*t3
-    t6 = L_3*m_4
+    t4 = c4*t3
+    t5 = s4*t3
+    t6 = L_3*t5
     t7 = c3*s3
-    s2x3 = t7 + t7
-    t8 = c2*s2
-    s2x2 = t8 + t8
-    t9 = m_4*L_3*L_3
-    t10 = L_2*L_2
-    t11 = s2*s2 - c2*c2
-    t12 = c3*t11
-    t13 = s3*s2x2
-    t14 = t12 - t13
-    t15 = c3*s2x2
-    t16 = s3*t11
-    s2x2m3 = t15 + t16
-    t17 = c3*t14 - s3*s2x2m3
-    s2x2m2x3 = c3*s2x2m3 + s3*t14
-    t18 = t12 + t13
-    s2x23 = t15 - t16
-    t19 = c3*t18 + s3*s2x23
-    s2x22x3 = c3*s2x23 - s3*t18
-    t20 = 2.0*t4
-    t21 = s3*s3 - c3*c3
+    t8 = s2*s2
+    t9 = c2*s2
+    t10 = c3*c3
     c34 = c3*c4 - s3*s4
-    s34 = s3*c4 + c3*s4
-    t22 = t2 + t6
-    t23 = L_2*t22
-    s2x2m3m4 = c4*s2x2m3 + s4*t14
-    s2x234 = c4*s2x23 - s4*t18
-    t24 = 0.5*t23
-    s2x34 = c4*s2x3 - s4*t21
-    t25 = c4*s2x2
-    t26 = s4*t11
-    s2x24 = t25 - t26
-    s2x2m4 = t25 + t26
-    s2x2m2x3m4 = c4*s2x2m2x3 + s4*t17
-    s2x22x34 = c4*s2x22x3 - s4*t19
-    s2x32x4 = c4*s2x34 - s4*(c4*t21 + s4*s2x3)
-    s2x2m2x3m2x4 = c4*s2x2m2x3m4 + s4*(c4*t17 - s4*s2x2m2x3)
-    t27 = 0.125*t5
-    s2x22x32x4 = c4*s2x22x34 - s4*(c4*t19 + s4*s2x22x3)
-    t28 = L_2*m_4
-    t29 = c3*L_1*t22
-    t30 = s3*t23
-    t31 = s2x32x4*0.5*t5
-    t32 = t4 + t9
-    t33 = s2x3*0.5*t32
-    t34 = c34*Lcog4*L_1*m_4
-    t35 = Lcog4*t28
-    t36 = s34*t35
-    t37 = Lcog4*t6
-    t38 = s2x34*t37
-    t39 = L_3*s4
-    t40 = 0.125*t32
-    t41 = s2x2m2x3*t40
-    t42 = s2x22x3*t40
-    t43 = 2.0*t9
-    t44 = t27*s2x22x32x4
-    t45 = s2x2m2x3m2x4*t27
-    t46 = 0.5*t35
-    t47 = 0.25*t37
-    t48 = s2x22x34*t47
-    t49 = s2x2m2x3m4*t47
-    t50 = 0.25*t23
-    t51 = 0.25*t35
-    t52 = s4*t37
-    t53 = 2.0*L_2
-    return np.array([[0.0, -(s2*(t38 + t36 + t34 + t33 + t31 + t30 + L_1*(t28 + t1 + L_2*m_3) + t29)), s2*(t36 + t30 - (t29 + t34)), -(t3*s2*(L_1*c34 - (L_2*s34 + t39)))], [-(t49 + t48 + s2x2m4*t47 + s2x24*t47 + s2x234*t46 + s2x2m3m4*t46 + t45 + t44 + s2x2m3*t24 + s2x23*t24 + s2x2*0.125*(t43 + 4.0*m_4*t10 + 4.0*m_3*t10 + 4.0*Lcog2*t1 + t20 + 2.0*t5) + t41 + t42), 0.0, 0.0, 0.0], [-(s2x234*t51 - (s2x2m3m4*t51 - (s2x34*0.5*t37 + t34 - (s34*t46 + s2x2m3*t50 - (s2x32x4*0.25*t5 + s2x23*t50 + t29 - (s3*t24 - (s2x3*0.125*(t20 + t43) - (t49 - (t48 - (t45 - (t44 - (t41 - t42)))))))))))), t38 + t36 + t33 + t30 + t31, 0.0, -t52], [-((c34*8.0*L_1 + s2x32x4*2.0*Lcog4 + s2x34*2.0*L_3 + s2x234*t53 - (s2x2m3m4*t53 + s34*4.0*L_2 + s4*6.0*L_3 + L_3*s2x2m4 - (Lcog4*s2x22x32x4 - (Lcog4*s2x2m2x3m2x4 - (L_3*s2x22x34 + L_3*s2x24 - L_3*s2x2m2x3m4)))))*0.125*t3), (s34*t53 + Lcog4*s2x32x4 + t39 + L_3*s2x34)*0.5*t3, t52, 0.0]])
+    t11 = t1*t9
+    t12 = L_2*t8
+    t13 = L_2*t9
+    t14 = c3*t12 + L_1*s3
+    t15 = L_1*c3 - s3*t12
+    t16 = c2*c3
+    t17 = c2*s3
+    t18 = t8 + t17*t17
+    t19 = t16*t17
+    t20 = s2*t16
+    t21 = m_3*t15 + t2*t19
+    t22 = m_3*t13 + t2*t20
+    t23 = t14 + L_3*t18
+    t24 = t15 + L_3*t19
+    t25 = c4*t16 - s4*t17
+    t26 = c4*t17 + s4*t16
+    t27 = m_4*(c4*t23 + s4*t24) + t3*(t8 + t26*t26)
+    t28 = m_4*(c4*t24 - s4*t23) + t3*t25*t26
+    t29 = m_4*(t13 + L_3*t20) + t3*s2*t25
+    t30 = Lcog4*t29
+    t31 = Lcog4*t28
+    t32 = s4*t27 + c4*t28
+    t33 = s4*t30
+    t34 = m_3*t14 + t2*t18 + c4*t27 - s4*t28
+    t35 = t21 + t32
+    t36 = t22 + t29
+    t37 = Lcog3*t22 + c4*t30 + L_3*t29
+    t38 = Lcog3*t21 + t31 + L_3*t32
+    t39 = L_2*c3
+    t40 = L_2*s3
+    t41 = m_3*t40 + t2*t7
+    t42 = t39 + L_3*t10
+    t43 = t40 + L_3*t7
+    t44 = m_4*(c4*t42 - s4*t43) + t3*c34*c34
+    t45 = m_4*(c4*t43 + s4*t42) + t3*c34*(s3*c4 + c3*s4)
+    t46 = Lcog4*t45
+    t47 = s4*t44 - c4*t45
+    t48 = m_3*t39 + t2*t10 + c4*t44 + s4*t45
+    t49 = t41 - t47
+    t50 = Lcog3*t41 + t46 - L_3*t47
+    t51 = m_4*L_3*s4
+    t52 = t3 + m_4*L_3*c4
+    t53 = Lcog4*t51
+    t54 = s4*t52 - c4*t51
+    t55 = t53 - L_3*t54
+    t56 = t2 + c4*t52 + s4*t51
+    return np.array([[-(c2*(c3*t33 + s3*t37) - s2*(Lcog2*L_1*m_2 + t38 + L_2*(s3*t34 + c3*t35)) + L_1*(s2*(t1*t8 + c3*t34 - s3*t35) + c2*(t11 + t36))), -(s2*(t50 - L_2*(s3*t48 - c3*t49)) + L_1*s2*(t1 + c3*t48 + s3*t49)), -(s2*(t55 - L_2*(s3*t56 + c3*t54)) + L_1*s2*(c3*t56 - s3*t54)), s2*(t6 + L_2*(c3*t5 + s3*t4)) + L_1*s2*(s3*t5 - c3*t4)], [-(Lcog2*t11 - (s3*t33 - c3*t37 - L_2*t36)), 0.0, 0.0, 0.0], [-t38, t50, t55, -t6], [-t31, t46, t53, 0.0]])
 
 
 def regressor(q, qd, qdd, k, g):
@@ -1225,7 +1212,7 @@ def B_many(q, p):
 def C_many(q, p):
     """C for S states: q of shape (S, N), one state per row.
 
-    Operations per state: 149 mul, 102 add, 6 sin/cos."""
+    Operations per state: 142 mul, 80 add, 6 sin/cos."""
     _q = _states(q, 4, "q")
     _count = _q.shape[1]
     _, q2, q3, q4 = _q
@@ -1239,75 +1226,61 @@ def C_many(q, p):
     c4 = np.cos(q4)
     s4 = np.sin(q4)
     t3 = Lcog4*m_4
-    t4 = Lcog3*t2
-    t5 = Lcog4*t3
-    t6 = L_3*m_4
+    t4 = c4*t3
+    t5 = s4*t3
+    t6 = L_3*t5
     t7 = c3*s3
-    s2x3 = t7 + t7
-    t8 = c2*s2
-    s2x2 = t8 + t8
-    t9 = m_4*L_3*L_3
-    t10 = L_2*L_2
-    t11 = s2*s2 - c2*c2
-    t12 = c3*t11
-    t13 = s3*s2x2
-    t14 = t12 - t13
-    t15 = c3*s2x2
-    t16 = s3*t11
-    s2x2m3 = t15 + t16
-    t17 = c3*t14 - s3*s2x2m3
-    s2x2m2x3 = c3*s2x2m3 + s3*t14
-    t18 = t12 + t13
-    s2x23 = t15 - t16
-    t19 = c3*t18 + s3*s2x23
-    s2x22x3 = c3*s2x23 - s3*t18
-    t20 = 2.0*t4
-    t21 = s3*s3 - c3*c3
+    t8 = s2*s2
+    t9 = c2*s2
+    t10 = c3*c3
     c34 = c3*c4 - s3*s4
-    s34 = s3*c4 + c3*s4
-    t22 = t2 + t6
-    t23 = L_2*t22
-    s2x2m3m4 = c4*s2x2m3 + s4*t14
-    s2x234 = c4*s2x23 - s4*t18
-    t24 = 0.5*t23
-    s2x34 = c4*s2x3 - s4*t21
-    t25 = c4*s2x2
-    t26 = s4*t11
-    s2x24 = t25 - t26
-    s2x2m4 = t25 + t26
-    s2x2m2x3m4 = c4*s2x2m2x3 + s4*t17
-    s2x22x34 = c4*s2x22x3 - s4*t19
-    s2x32x4 = c4*s2x34 - s4*(c4*t21 + s4*s2x3)
-    s2x2m2x3m2x4 = c4*s2x2m2x3m4 + s4*(c4*t17 - s4*s2x2m2x3)
-    t27 = 0.125*t5
-    s2x22x32x4 = c4*s2x22x34 - s4*(c4*t19 + s4*s2x22x3)
-    t28 = L_2*m_4
-    t29 = c3*L_1*t22
-    t30 = s3*t23
-    t31 = s2x32x4*0.5*t5
-    t32 = t4 + t9
-    t33 = s2x3*0.5*t32
-    t34 = c34*Lcog4*L_1*m_4
-    t35 = Lcog4*t28
-    t36 = s34*t35
-    t37 = Lcog4*t6
-    t38 = s2x34*t37
-    t39 = L_3*s4
-    t40 = 0.125*t32
-    t41 = s2x2m2x3*t40
-    t42 = s2x22x3*t40
-    t43 = 2.0*t9
-    t44 = t27*s2x22x32x4
-    t45 = s2x2m2x3m2x4*t27
-    t46 = 0.5*t35
-    t47 = 0.25*t37
-    t48 = s2x22x34*t47
-    t49 = s2x2m2x3m4*t47
-    t50 = 0.25*t23
-    t51 = 0.25*t35
-    t52 = s4*t37
-    t53 = 2.0*L_2
-    return _stack([0.0, -(s2*(t38 + t36 + t34 + t33 + t31 + t30 + L_1*(t28 + t1 + L_2*m_3) + t29)), s2*(t36 + t30 - (t29 + t34)), -(t3*s2*(L_1*c34 - (L_2*s34 + t39))), -(t49 + t48 + s2x2m4*t47 + s2x24*t47 + s2x234*t46 + s2x2m3m4*t46 + t45 + t44 + s2x2m3*t24 + s2x23*t24 + s2x2*0.125*(t43 + 4.0*m_4*t10 + 4.0*m_3*t10 + 4.0*Lcog2*t1 + t20 + 2.0*t5) + t41 + t42), 0.0, 0.0, 0.0, -(s2x234*t51 - (s2x2m3m4*t51 - (s2x34*0.5*t37 + t34 - (s34*t46 + s2x2m3*t50 - (s2x32x4*0.25*t5 + s2x23*t50 + t29 - (s3*t24 - (s2x3*0.125*(t20 + t43) - (t49 - (t48 - (t45 - (t44 - (t41 - t42)))))))))))), t38 + t36 + t33 + t30 + t31, 0.0, -t52, -((c34*8.0*L_1 + s2x32x4*2.0*Lcog4 + s2x34*2.0*L_3 + s2x234*t53 - (s2x2m3m4*t53 + s34*4.0*L_2 + s4*6.0*L_3 + L_3*s2x2m4 - (Lcog4*s2x22x32x4 - (Lcog4*s2x2m2x3m2x4 - (L_3*s2x22x34 + L_3*s2x24 - L_3*s2x2m2x3m4)))))*0.125*t3), (s34*t53 + Lcog4*s2x32x4 + t39 + L_3*s2x34)*0.5*t3, t52, 0.0], _count, (4, 4))
+    t11 = t1*t9
+    t12 = L_2*t8
+    t13 = L_2*t9
+    t14 = c3*t12 + L_1*s3
+    t15 = L_1*c3 - s3*t12
+    t16 = c2*c3
+    t17 = c2*s3
+    t18 = t8 + t17*t17
+    t19 = t16*t17
+    t20 = s2*t16
+    t21 = m_3*t15 + t2*t19
+    t22 = m_3*t13 + t2*t20
+    t23 = t14 + L_3*t18
+    t24 = t15 + L_3*t19
+    t25 = c4*t16 - s4*t17
+    t26 = c4*t17 + s4*t16
+    t27 = m_4*(c4*t23 + s4*t24) + t3*(t8 + t26*t26)
+    t28 = m_4*(c4*t24 - s4*t23) + t3*t25*t26
+    t29 = m_4*(t13 + L_3*t20) + t3*s2*t25
+    t30 = Lcog4*t29
+    t31 = Lcog4*t28
+    t32 = s4*t27 + c4*t28
+    t33 = s4*t30
+    t34 = m_3*t14 + t2*t18 + c4*t27 - s4*t28
+    t35 = t21 + t32
+    t36 = t22 + t29
+    t37 = Lcog3*t22 + c4*t30 + L_3*t29
+    t38 = Lcog3*t21 + t31 + L_3*t32
+    t39 = L_2*c3
+    t40 = L_2*s3
+    t41 = m_3*t40 + t2*t7
+    t42 = t39 + L_3*t10
+    t43 = t40 + L_3*t7
+    t44 = m_4*(c4*t42 - s4*t43) + t3*c34*c34
+    t45 = m_4*(c4*t43 + s4*t42) + t3*c34*(s3*c4 + c3*s4)
+    t46 = Lcog4*t45
+    t47 = s4*t44 - c4*t45
+    t48 = m_3*t39 + t2*t10 + c4*t44 + s4*t45
+    t49 = t41 - t47
+    t50 = Lcog3*t41 + t46 - L_3*t47
+    t51 = m_4*L_3*s4
+    t52 = t3 + m_4*L_3*c4
+    t53 = Lcog4*t51
+    t54 = s4*t52 - c4*t51
+    t55 = t53 - L_3*t54
+    t56 = t2 + c4*t52 + s4*t51
+    return _stack([-(c2*(c3*t33 + s3*t37) - s2*(Lcog2*L_1*m_2 + t38 + L_2*(s3*t34 + c3*t35)) + L_1*(s2*(t1*t8 + c3*t34 - s3*t35) + c2*(t11 + t36))), -(s2*(t50 - L_2*(s3*t48 - c3*t49)) + L_1*s2*(t1 + c3*t48 + s3*t49)), -(s2*(t55 - L_2*(s3*t56 + c3*t54)) + L_1*s2*(c3*t56 - s3*t54)), s2*(t6 + L_2*(c3*t5 + s3*t4)) + L_1*s2*(s3*t5 - c3*t4), -(Lcog2*t11 - (s3*t33 - c3*t37 - L_2*t36)), 0.0, 0.0, 0.0, -t38, t50, t55, -t6, -t31, t46, t53, 0.0], _count, (4, 4))
 
 
 def regressor_many(q, qd, qdd, k, g):

@@ -38,8 +38,9 @@
  *                     Newton-Euler
  *   B                 297 mul, 227 add, 6 sin/cos
  *                     B(q), n x n(n-1)/2: closed form
- *   C                 266 mul, 204 add, 6 sin/cos
- *                     C(q), n x n: closed form
+ *   C                 170 mul, 92 add, 6 sin/cos
+ *                     C(q), n x n: recursive Newton-Euler at unit rates: C(:,i) = h(e_i), B(:,jk) =
+ *                     h(e_j + e_k) - C(:,j) - C(:,k)
  *   regressor         164 mul, 107 add, 8 sin/cos
  *                     Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler regressor
  *   base_regressor    130 mul, 91 add, 8 sin/cos

@@ -37,8 +37,9 @@ Operation counts per call (each shared subexpression once), and the method:
                     Newton-Euler
   B                 170 mul, 117 add, 6 sin/cos
                     B(q), n x n(n-1)/2: closed form
-  C                 155 mul, 97 add, 6 sin/cos
-                    C(q), n x n: closed form
+  C                 157 mul, 86 add, 6 sin/cos
+                    C(q), n x n: recursive Newton-Euler at unit rates: C(:,i) = h(e_i), B(:,jk) =
+                    h(e_j + e_k) - C(:,j) - C(:,k)
   regressor         164 mul, 110 add, 8 sin/cos
                     Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler regressor
   base_regressor    130 mul, 91 add, 8 sin/cos
@@ -532,7 +533,7 @@ def B(q, p):
 def C(q, p):
     """The centrifugal matrix C(q), N x N (columns: qd_i^2).
 
-    Operations: 155 mul, 97 add, 6 sin/cos."""
+    Operations: 157 mul, 86 add, 6 sin/cos."""
     _, q2, q3, q4 = _vector(q, 4, "q")
     L_1, _, _, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
     c2 = cos(q2)
@@ -544,74 +545,68 @@ def C(q, p):
     c4 = cos(q4)
     s4 = sin(q4)
     t3 = Lcog4*m_4
-    t4 = Lcog3*t2
-    t5 = Lcog4*t3
-    t6 = L_3*m_4
-    t7 = c3*s3
-    s2x3 = t7 + t7
-    t8 = c2*s2
-    s2x2 = t8 + t8
-    t9 = m_4*L_3*L_3
-    t10 = L_2*L_2
-    t11 = s2*s2 - c2*c2
-    t12 = c3*t11
-    t13 = s3*s2x2
-    t14 = t12 - t13
-    t15 = c3*s2x2
-    t16 = s3*t11
-    s2x2m3 = t15 + t16
-    t17 = c3*t14 - s3*s2x2m3
-    s2x2m2x3 = c3*s2x2m3 + s3*t14
-    t18 = t12 + t13
-    s2x23 = t15 - t16
-    t19 = c3*t18 + s3*s2x23
-    s2x22x3 = c3*s2x23 - s3*t18
-    t20 = 2.0*t4
-    t21 = s3*s3 - c3*c3
-    s2x2m3m4 = c4*s2x2m3 + s4*t14
-    t22 = t2 + t6
-    t23 = L_2*t22
-    t24 = 0.5*t23
-    s2x34 = c4*s2x3 - s4*t21
-    c34 = c3*c4 - s3*s4
+    t4 = c4*t3
+    t5 = s4*t3
+    t6 = L_3*t5
+    t7 = s3*s3
+    t8 = c3*s3
+    t9 = s2*s2
+    t10 = c2*s2
+    t11 = c3*t5 + s3*t4
+    t12 = c2*c2
     s34 = s3*c4 + c3*s4
-    s2x234 = c4*s2x23 - s4*t18
-    s2x2m2x3m4 = c4*s2x2m2x3 + s4*t17
-    s2x22x34 = c4*s2x22x3 - s4*t19
-    s2x2m2x3m2x4 = c4*s2x2m2x3m4 + s4*(c4*t17 - s4*s2x2m2x3)
-    t25 = 0.125*t5
-    s2x22x32x4 = c4*s2x22x34 - s4*(c4*t19 + s4*s2x22x3)
-    t26 = c4*s2x2
-    t27 = s4*t11
-    s2x24 = t26 - t27
-    s2x2m4 = t26 + t27
-    s2x32x4 = c4*s2x34 - s4*(c4*t21 + s4*s2x3)
-    t28 = s2x32x4*0.5*t5
-    t29 = s3*L_1*t22
-    t30 = L_2*m_4
-    t31 = t3*s34 + s3*t22
-    t32 = Lcog4*t30
-    t33 = t4 + t9
-    t34 = s2x3*0.5*t33
-    t35 = Lcog4*t6
-    t36 = s2x34*t35
-    t37 = s34*Lcog4*L_1*m_4
-    t38 = L_3*s4
-    t39 = 0.125*t33
-    t40 = s2x2m2x3*t39
-    t41 = s2x22x3*t39
-    t42 = 2.0*t9
-    t43 = t25*s2x22x32x4
-    t44 = s2x2m2x3m2x4*t25
-    t45 = 0.5*t32
-    t46 = 0.25*t35
-    t47 = s2x22x34*t46
-    t48 = s2x2m2x3m4*t46
-    t49 = 0.25*t23
-    t50 = 0.25*t32
-    t51 = s4*t35
-    t52 = 2.0*L_2
-    return np.array([[0.0, s2*(c34*t32 - (L_1*(t30 + t1 + L_2*m_3) - c3*t23)) - c2*(t37 - (t36 + t34 + t28 - t29)), -(L_1*c2*t31 + L_2*s2*(t3*c34 + c3*t22)), t3*c2*(t38 - L_1*s34) - s2*c34*t32], [-(t48 - (s2x2m4*t46 + s2x24*t46 - (t47 + s2x234*t45 - (s2x2m3m4*t45 - (t44 + t43 + s2x23*t24 - (s2x2m3*t24 + s2x2*0.125*(t42 - (4.0*m_4*t10 + 4.0*m_3*t10 + 4.0*Lcog2*t1 - (t20 + 2.0*t5))) - (t40 + t41))))))), 0.0, -(L_2*t31), -(s34*t32)], [-(s2x2m3m4*t50 + s2x234*t50 - (s2x34*0.5*t35 + s2x32x4*0.25*t5 - (s2x2m3*t49 + s2x23*t49 - (s2x3*0.125*(t20 + t42) + t48 - (t47 - (t44 - (t43 + t41 - (t40 - (t29 + t37))))))))), -(t36 + t28 + t34), 0.0, -t51], [(s4*6.0*L_3 + s2x32x4*2.0*Lcog4 + s2x34*2.0*L_3 - (s2x2m3m4*t52 + s2x234*t52 + s34*8.0*L_1 + Lcog4*s2x22x32x4 - (Lcog4*s2x2m2x3m2x4 - (L_3*s2x22x34 - (L_3*s2x2m2x3m4 + L_3*s2x24 - L_3*s2x2m4)))))*0.125*t3, (t38 - (L_3*s2x34 + Lcog4*s2x32x4))*0.5*t3, t51, 0.0]])
+    t13 = L_2*m_3
+    t14 = L_2*m_4
+    t15 = Lcog4*t14
+    t16 = t1*t10
+    t17 = L_2*t9
+    t18 = L_2*t10
+    t19 = L_1*c3 - s3*t18
+    t20 = c3*t18 + L_1*s3
+    t21 = s2*s3
+    t22 = s2*c3
+    t23 = t12 + t22*t22
+    t24 = t21*t22
+    t25 = c2*t21
+    t26 = m_3*t20 - t2*t24
+    t27 = m_3*t17 + t2*t25
+    t28 = t19 - L_3*t23
+    t29 = t20 - L_3*t24
+    t30 = c4*t21 + s4*t22
+    t31 = c4*t22 - s4*t21
+    t32 = m_4*(c4*t28 - s4*t29) - t3*(t12 + t31*t31)
+    t33 = m_4*(c4*t29 + s4*t28) - t3*t30*t31
+    t34 = m_4*(t17 + L_3*t25) + t3*c2*t30
+    t35 = Lcog4*t34
+    t36 = Lcog4*t33
+    t37 = s4*t32 - c4*t33
+    t38 = s4*t35
+    t39 = m_3*t19 - t2*t23 + c4*t32 + s4*t33
+    t40 = t26 - t37
+    t41 = Lcog3*t27 + c4*t35 + L_3*t34
+    t42 = Lcog3*t26 + t36 - L_3*t37
+    t43 = s3*t39 - c3*t40
+    t44 = t2*t8
+    t45 = L_3*t7
+    t46 = L_3*t8
+    t47 = m_4*(c4*t45 + s4*t46) + t3*s34*s34
+    t48 = m_4*(c4*t46 - s4*t45) + t3*(c3*c4 - s3*s4)*s34
+    t49 = Lcog4*t48
+    t50 = s4*t47 + c4*t48
+    t51 = s4*t15
+    t52 = t2*t7 + c4*t47 - s4*t48
+    t53 = t44 + t50
+    t54 = Lcog3*t13 + c4*t15 + L_3*t14
+    t55 = Lcog3*t44 + t49 + L_3*t50
+    t56 = s3*t52 + c3*t53
+    t57 = m_4*L_3*s4
+    t58 = t3 + m_4*L_3*c4
+    t59 = Lcog4*t57
+    t60 = s4*t58 - c4*t57
+    t61 = t59 - L_3*t60
+    t62 = t2 + c4*t58 + s4*t57
+    t63 = s3*t62 + c3*t60
+    return np.array([[c2*t42 + s2*(Lcog2*L_1*m_2 - (s3*t38 - c3*t41 - L_2*(c3*t39 + s3*t40))) - L_1*(s2*(t1*t9 + t27 + t34) + c2*(t16 - t43)), c2*t55 - s2*(s3*t51 - c3*t54 + L_2*(c3*t52 - s3*t53)) - L_1*(s2*(t1 + t13 + t14) + c2*t56), -(c2*t61 + s2*L_2*(c3*t62 - s3*t60) + L_1*c2*t63), c2*t6 + s2*L_2*(s3*t5 - c3*t4) - L_1*c2*t11], [-(Lcog2*t16 - (c3*t38 + s3*t41 + L_2*t43)), c3*t51 + s3*t54 - L_2*t56, -(L_2*t63), -(L_2*t11)], [-t42, -t55, t61, -t6], [-t36, -t49, t59, 0.0]])
 
 
 def regressor(q, qd, qdd, k, g):
@@ -1240,7 +1235,7 @@ def B_many(q, p):
 def C_many(q, p):
     """C for S states: q of shape (S, N), one state per row.
 
-    Operations per state: 155 mul, 97 add, 6 sin/cos."""
+    Operations per state: 157 mul, 86 add, 6 sin/cos."""
     _q = _states(q, 4, "q")
     _count = _q.shape[1]
     _, q2, q3, q4 = _q
@@ -1254,74 +1249,68 @@ def C_many(q, p):
     c4 = np.cos(q4)
     s4 = np.sin(q4)
     t3 = Lcog4*m_4
-    t4 = Lcog3*t2
-    t5 = Lcog4*t3
-    t6 = L_3*m_4
-    t7 = c3*s3
-    s2x3 = t7 + t7
-    t8 = c2*s2
-    s2x2 = t8 + t8
-    t9 = m_4*L_3*L_3
-    t10 = L_2*L_2
-    t11 = s2*s2 - c2*c2
-    t12 = c3*t11
-    t13 = s3*s2x2
-    t14 = t12 - t13
-    t15 = c3*s2x2
-    t16 = s3*t11
-    s2x2m3 = t15 + t16
-    t17 = c3*t14 - s3*s2x2m3
-    s2x2m2x3 = c3*s2x2m3 + s3*t14
-    t18 = t12 + t13
-    s2x23 = t15 - t16
-    t19 = c3*t18 + s3*s2x23
-    s2x22x3 = c3*s2x23 - s3*t18
-    t20 = 2.0*t4
-    t21 = s3*s3 - c3*c3
-    s2x2m3m4 = c4*s2x2m3 + s4*t14
-    t22 = t2 + t6
-    t23 = L_2*t22
-    t24 = 0.5*t23
-    s2x34 = c4*s2x3 - s4*t21
-    c34 = c3*c4 - s3*s4
+    t4 = c4*t3
+    t5 = s4*t3
+    t6 = L_3*t5
+    t7 = s3*s3
+    t8 = c3*s3
+    t9 = s2*s2
+    t10 = c2*s2
+    t11 = c3*t5 + s3*t4
+    t12 = c2*c2
     s34 = s3*c4 + c3*s4
-    s2x234 = c4*s2x23 - s4*t18
-    s2x2m2x3m4 = c4*s2x2m2x3 + s4*t17
-    s2x22x34 = c4*s2x22x3 - s4*t19
-    s2x2m2x3m2x4 = c4*s2x2m2x3m4 + s4*(c4*t17 - s4*s2x2m2x3)
-    t25 = 0.125*t5
-    s2x22x32x4 = c4*s2x22x34 - s4*(c4*t19 + s4*s2x22x3)
-    t26 = c4*s2x2
-    t27 = s4*t11
-    s2x24 = t26 - t27
-    s2x2m4 = t26 + t27
-    s2x32x4 = c4*s2x34 - s4*(c4*t21 + s4*s2x3)
-    t28 = s2x32x4*0.5*t5
-    t29 = s3*L_1*t22
-    t30 = L_2*m_4
-    t31 = t3*s34 + s3*t22
-    t32 = Lcog4*t30
-    t33 = t4 + t9
-    t34 = s2x3*0.5*t33
-    t35 = Lcog4*t6
-    t36 = s2x34*t35
-    t37 = s34*Lcog4*L_1*m_4
-    t38 = L_3*s4
-    t39 = 0.125*t33
-    t40 = s2x2m2x3*t39
-    t41 = s2x22x3*t39
-    t42 = 2.0*t9
-    t43 = t25*s2x22x32x4
-    t44 = s2x2m2x3m2x4*t25
-    t45 = 0.5*t32
-    t46 = 0.25*t35
-    t47 = s2x22x34*t46
-    t48 = s2x2m2x3m4*t46
-    t49 = 0.25*t23
-    t50 = 0.25*t32
-    t51 = s4*t35
-    t52 = 2.0*L_2
-    return _stack([0.0, s2*(c34*t32 - (L_1*(t30 + t1 + L_2*m_3) - c3*t23)) - c2*(t37 - (t36 + t34 + t28 - t29)), -(L_1*c2*t31 + L_2*s2*(t3*c34 + c3*t22)), t3*c2*(t38 - L_1*s34) - s2*c34*t32, -(t48 - (s2x2m4*t46 + s2x24*t46 - (t47 + s2x234*t45 - (s2x2m3m4*t45 - (t44 + t43 + s2x23*t24 - (s2x2m3*t24 + s2x2*0.125*(t42 - (4.0*m_4*t10 + 4.0*m_3*t10 + 4.0*Lcog2*t1 - (t20 + 2.0*t5))) - (t40 + t41))))))), 0.0, -(L_2*t31), -(s34*t32), -(s2x2m3m4*t50 + s2x234*t50 - (s2x34*0.5*t35 + s2x32x4*0.25*t5 - (s2x2m3*t49 + s2x23*t49 - (s2x3*0.125*(t20 + t42) + t48 - (t47 - (t44 - (t43 + t41 - (t40 - (t29 + t37))))))))), -(t36 + t28 + t34), 0.0, -t51, (s4*6.0*L_3 + s2x32x4*2.0*Lcog4 + s2x34*2.0*L_3 - (s2x2m3m4*t52 + s2x234*t52 + s34*8.0*L_1 + Lcog4*s2x22x32x4 - (Lcog4*s2x2m2x3m2x4 - (L_3*s2x22x34 - (L_3*s2x2m2x3m4 + L_3*s2x24 - L_3*s2x2m4)))))*0.125*t3, (t38 - (L_3*s2x34 + Lcog4*s2x32x4))*0.5*t3, t51, 0.0], _count, (4, 4))
+    t13 = L_2*m_3
+    t14 = L_2*m_4
+    t15 = Lcog4*t14
+    t16 = t1*t10
+    t17 = L_2*t9
+    t18 = L_2*t10
+    t19 = L_1*c3 - s3*t18
+    t20 = c3*t18 + L_1*s3
+    t21 = s2*s3
+    t22 = s2*c3
+    t23 = t12 + t22*t22
+    t24 = t21*t22
+    t25 = c2*t21
+    t26 = m_3*t20 - t2*t24
+    t27 = m_3*t17 + t2*t25
+    t28 = t19 - L_3*t23
+    t29 = t20 - L_3*t24
+    t30 = c4*t21 + s4*t22
+    t31 = c4*t22 - s4*t21
+    t32 = m_4*(c4*t28 - s4*t29) - t3*(t12 + t31*t31)
+    t33 = m_4*(c4*t29 + s4*t28) - t3*t30*t31
+    t34 = m_4*(t17 + L_3*t25) + t3*c2*t30
+    t35 = Lcog4*t34
+    t36 = Lcog4*t33
+    t37 = s4*t32 - c4*t33
+    t38 = s4*t35
+    t39 = m_3*t19 - t2*t23 + c4*t32 + s4*t33
+    t40 = t26 - t37
+    t41 = Lcog3*t27 + c4*t35 + L_3*t34
+    t42 = Lcog3*t26 + t36 - L_3*t37
+    t43 = s3*t39 - c3*t40
+    t44 = t2*t8
+    t45 = L_3*t7
+    t46 = L_3*t8
+    t47 = m_4*(c4*t45 + s4*t46) + t3*s34*s34
+    t48 = m_4*(c4*t46 - s4*t45) + t3*(c3*c4 - s3*s4)*s34
+    t49 = Lcog4*t48
+    t50 = s4*t47 + c4*t48
+    t51 = s4*t15
+    t52 = t2*t7 + c4*t47 - s4*t48
+    t53 = t44 + t50
+    t54 = Lcog3*t13 + c4*t15 + L_3*t14
+    t55 = Lcog3*t44 + t49 + L_3*t50
+    t56 = s3*t52 + c3*t53
+    t57 = m_4*L_3*s4
+    t58 = t3 + m_4*L_3*c4
+    t59 = Lcog4*t57
+    t60 = s4*t58 - c4*t57
+    t61 = t59 - L_3*t60
+    t62 = t2 + c4*t58 + s4*t57
+    t63 = s3*t62 + c3*t60
+    return _stack([c2*t42 + s2*(Lcog2*L_1*m_2 - (s3*t38 - c3*t41 - L_2*(c3*t39 + s3*t40))) - L_1*(s2*(t1*t9 + t27 + t34) + c2*(t16 - t43)), c2*t55 - s2*(s3*t51 - c3*t54 + L_2*(c3*t52 - s3*t53)) - L_1*(s2*(t1 + t13 + t14) + c2*t56), -(c2*t61 + s2*L_2*(c3*t62 - s3*t60) + L_1*c2*t63), c2*t6 + s2*L_2*(s3*t5 - c3*t4) - L_1*c2*t11, -(Lcog2*t16 - (c3*t38 + s3*t41 + L_2*t43)), c3*t51 + s3*t54 - L_2*t56, -(L_2*t63), -(L_2*t11), -t42, -t55, t61, -t6, -t36, -t49, t59, 0.0], _count, (4, 4))
 
 
 def regressor_many(q, qd, qdd, k, g):

@@ -35,10 +35,12 @@
  *                     qdd(q, qd, tau, g): Cholesky M = L L^T (unrolled, pivots checked); M:
  *                     customised CRBA (composite rigid bodies); bias: customised recursive
  *                     Newton-Euler
- *   B                 16 mul, 9 add, 6 sin/cos
- *                     B(q), n x n(n-1)/2: closed form
- *   C                 19 mul, 6 add, 6 sin/cos
- *                     C(q), n x n: closed form
+ *   B                 15 mul, 9 add, 6 sin/cos
+ *                     B(q), n x n(n-1)/2: recursive Newton-Euler at unit rates: C(:,i) = h(e_i),
+ *                     B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k)
+ *   C                 18 mul, 3 add, 6 sin/cos
+ *                     C(q), n x n: recursive Newton-Euler at unit rates: C(:,i) = h(e_i), B(:,jk) =
+ *                     h(e_j + e_k) - C(:,j) - C(:,k)
  *   regressor         47 mul, 25 add, 8 sin/cos
  *                     Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler regressor
  *   base_regressor    46 mul, 25 add, 8 sin/cos
@@ -271,19 +273,18 @@ void dnestarperpperpperp4_B(const double q[4], const double p[9], double B[24])
     const double s3 = sin(q[2]);
     const double c4 = cos(q[3]);
     const double s4 = sin(q[3]);
-    const double t1 = c4*s4;
-    const double t2 = c3*s3;
-    const double t3 = c2*s2;
-    const double t4 = 2.0*L_1;
-    B[0] = -(Lcog2*m_2*(Lcog2*(t3 + t3) + s2*t4));
+    const double t1 = Lcog2*m_2*(s2 + s2);
+    const double t2 = Lcog3*m_3*(s3 + s3);
+    const double t3 = Lcog4*m_4*(s4 + s4);
+    B[0] = -(c2*Lcog2*t1 + L_1*t1);
     B[1] = 0.0;
     B[2] = 0.0;
     B[3] = 0.0;
-    B[4] = -(Lcog3*m_3*(Lcog3*(t2 + t2) + s3*t4));
+    B[4] = -(c3*Lcog3*t2 + L_1*t2);
     B[5] = 0.0;
     B[6] = 0.0;
     B[7] = 0.0;
-    B[8] = -(Lcog4*m_4*(Lcog4*(t1 + t1) + s4*t4));
+    B[8] = -(c4*Lcog4*t3 + L_1*t3);
     B[9] = 0.0;
     B[10] = 0.0;
     B[11] = 0.0;
@@ -316,14 +317,10 @@ void dnestarperpperpperp4_C(const double q[4], const double p[9], double C[16])
     const double s3 = sin(q[2]);
     const double c4 = cos(q[3]);
     const double s4 = sin(q[3]);
-    const double t1 = c4*s4;
-    const double t2 = c3*s3;
-    const double t3 = c2*s2;
-    const double t4 = 2.0*L_1;
     C[0] = 0.0;
-    C[1] = (Lcog2*(t3 + t3) + s2*t4)*0.5*Lcog2*m_2;
-    C[2] = (Lcog3*(t2 + t2) + s3*t4)*0.5*Lcog3*m_3;
-    C[3] = (Lcog4*(t1 + t1) + s4*t4)*0.5*Lcog4*m_4;
+    C[1] = Lcog2*(m_2*L_1*s2 + Lcog2*m_2*c2*s2);
+    C[2] = Lcog3*(m_3*L_1*s3 + Lcog3*m_3*c3*s3);
+    C[3] = Lcog4*(m_4*L_1*s4 + Lcog4*m_4*c4*s4);
     C[4] = 0.0;
     C[5] = 0.0;
     C[6] = 0.0;

@@ -34,10 +34,12 @@ Operation counts per call (each shared subexpression once), and the method:
                     qdd(q, qd, tau, g): Cholesky M = L L^T (unrolled, pivots checked); M:
                     customised CRBA (composite rigid bodies); bias: customised recursive
                     Newton-Euler
-  B                 16 mul, 9 add, 6 sin/cos
-                    B(q), n x n(n-1)/2: closed form
-  C                 19 mul, 6 add, 6 sin/cos
-                    C(q), n x n: closed form
+  B                 15 mul, 9 add, 6 sin/cos
+                    B(q), n x n(n-1)/2: recursive Newton-Euler at unit rates: C(:,i) = h(e_i),
+                    B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k)
+  C                 18 mul, 3 add, 6 sin/cos
+                    C(q), n x n: recursive Newton-Euler at unit rates: C(:,i) = h(e_i), B(:,jk) =
+                    h(e_j + e_k) - C(:,j) - C(:,k)
   regressor         47 mul, 25 add, 8 sin/cos
                     Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler regressor
   base_regressor    46 mul, 25 add, 8 sin/cos
@@ -269,7 +271,7 @@ def forward_dynamics(q, qd, tau, p, g):
 def B(q, p):
     """The Coriolis matrix B(q), N x N(N-1)/2 (columns: qd_j qd_k, j < k, lexicographic).
 
-    Operations: 16 mul, 9 add, 6 sin/cos."""
+    Operations: 15 mul, 9 add, 6 sin/cos."""
     _, q2, q3, q4 = _vector(q, 4, "q")
     L_1, _, _, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
     c2 = cos(q2)
@@ -278,17 +280,16 @@ def B(q, p):
     s3 = sin(q3)
     c4 = cos(q4)
     s4 = sin(q4)
-    t1 = c4*s4
-    t2 = c3*s3
-    t3 = c2*s2
-    t4 = 2.0*L_1
-    return np.array([[-(Lcog2*m_2*(Lcog2*(t3 + t3) + s2*t4)), -(Lcog3*m_3*(Lcog3*(t2 + t2) + s3*t4)), -(Lcog4*m_4*(Lcog4*(t1 + t1) + s4*t4)), 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]])
+    t1 = Lcog2*m_2*(s2 + s2)
+    t2 = Lcog3*m_3*(s3 + s3)
+    t3 = Lcog4*m_4*(s4 + s4)
+    return np.array([[-(c2*Lcog2*t1 + L_1*t1), -(c3*Lcog3*t2 + L_1*t2), -(c4*Lcog4*t3 + L_1*t3), 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]])
 
 
 def C(q, p):
     """The centrifugal matrix C(q), N x N (columns: qd_i^2).
 
-    Operations: 19 mul, 6 add, 6 sin/cos."""
+    Operations: 18 mul, 3 add, 6 sin/cos."""
     _, q2, q3, q4 = _vector(q, 4, "q")
     L_1, _, _, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
     c2 = cos(q2)
@@ -297,11 +298,7 @@ def C(q, p):
     s3 = sin(q3)
     c4 = cos(q4)
     s4 = sin(q4)
-    t1 = c4*s4
-    t2 = c3*s3
-    t3 = c2*s2
-    t4 = 2.0*L_1
-    return np.array([[0.0, 0.0, 0.0, 0.0], [(Lcog2*(t3 + t3) + s2*t4)*0.5*Lcog2*m_2, 0.0, 0.0, 0.0], [(Lcog3*(t2 + t2) + s3*t4)*0.5*Lcog3*m_3, 0.0, 0.0, 0.0], [(Lcog4*(t1 + t1) + s4*t4)*0.5*Lcog4*m_4, 0.0, 0.0, 0.0]])
+    return np.array([[0.0, 0.0, 0.0, 0.0], [Lcog2*(m_2*L_1*s2 + Lcog2*m_2*c2*s2), 0.0, 0.0, 0.0], [Lcog3*(m_3*L_1*s3 + Lcog3*m_3*c3*s3), 0.0, 0.0, 0.0], [Lcog4*(m_4*L_1*s4 + Lcog4*m_4*c4*s4), 0.0, 0.0, 0.0]])
 
 
 def regressor(q, qd, qdd, k, g):
@@ -577,7 +574,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
 def B_many(q, p):
     """B for S states: q of shape (S, N), one state per row.
 
-    Operations per state: 16 mul, 9 add, 6 sin/cos."""
+    Operations per state: 15 mul, 9 add, 6 sin/cos."""
     _q = _states(q, 4, "q")
     _count = _q.shape[1]
     _, q2, q3, q4 = _q
@@ -588,17 +585,16 @@ def B_many(q, p):
     s3 = np.sin(q3)
     c4 = np.cos(q4)
     s4 = np.sin(q4)
-    t1 = c4*s4
-    t2 = c3*s3
-    t3 = c2*s2
-    t4 = 2.0*L_1
-    return _stack([-(Lcog2*m_2*(Lcog2*(t3 + t3) + s2*t4)), -(Lcog3*m_3*(Lcog3*(t2 + t2) + s3*t4)), -(Lcog4*m_4*(Lcog4*(t1 + t1) + s4*t4)), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], _count, (4, 6))
+    t1 = Lcog2*m_2*(s2 + s2)
+    t2 = Lcog3*m_3*(s3 + s3)
+    t3 = Lcog4*m_4*(s4 + s4)
+    return _stack([-(c2*Lcog2*t1 + L_1*t1), -(c3*Lcog3*t2 + L_1*t2), -(c4*Lcog4*t3 + L_1*t3), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], _count, (4, 6))
 
 
 def C_many(q, p):
     """C for S states: q of shape (S, N), one state per row.
 
-    Operations per state: 19 mul, 6 add, 6 sin/cos."""
+    Operations per state: 18 mul, 3 add, 6 sin/cos."""
     _q = _states(q, 4, "q")
     _count = _q.shape[1]
     _, q2, q3, q4 = _q
@@ -609,11 +605,7 @@ def C_many(q, p):
     s3 = np.sin(q3)
     c4 = np.cos(q4)
     s4 = np.sin(q4)
-    t1 = c4*s4
-    t2 = c3*s3
-    t3 = c2*s2
-    t4 = 2.0*L_1
-    return _stack([0.0, 0.0, 0.0, 0.0, (Lcog2*(t3 + t3) + s2*t4)*0.5*Lcog2*m_2, 0.0, 0.0, 0.0, (Lcog3*(t2 + t2) + s3*t4)*0.5*Lcog3*m_3, 0.0, 0.0, 0.0, (Lcog4*(t1 + t1) + s4*t4)*0.5*Lcog4*m_4, 0.0, 0.0, 0.0], _count, (4, 4))
+    return _stack([0.0, 0.0, 0.0, 0.0, Lcog2*(m_2*L_1*s2 + Lcog2*m_2*c2*s2), 0.0, 0.0, 0.0, Lcog3*(m_3*L_1*s3 + Lcog3*m_3*c3*s3), 0.0, 0.0, 0.0, Lcog4*(m_4*L_1*s4 + Lcog4*m_4*c4*s4), 0.0, 0.0, 0.0], _count, (4, 4))
 
 
 def regressor_many(q, qd, qdd, k, g):

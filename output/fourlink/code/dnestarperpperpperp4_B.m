@@ -22,8 +22,9 @@
 %   MX_1R, ZZ_1R, MX_2, YY_2, ZZ_2, MX_3, YY_3, ZZ_3, MX_4, YY_4, ZZ_4
 %
 % Operation counts per call (each shared subexpression once), and the method:
-%   B                 16 mul, 9 add, 6 sin/cos
-%                     B(q), n x n(n-1)/2: closed form
+%   B                 15 mul, 9 add, 6 sin/cos
+%                     B(q), n x n(n-1)/2: recursive Newton-Euler at unit rates: C(:,i) = h(e_i),
+%                     B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k)
 function B = dnestarperpperpperp4_B(q, p)
   L_1 = p(1);
   Lcog2 = p(4);
@@ -38,9 +39,8 @@ function B = dnestarperpperpperp4_B(q, p)
   s3 = sin(q(3));
   c4 = cos(q(4));
   s4 = sin(q(4));
-  t1 = c4*s4;
-  t2 = c3*s3;
-  t3 = c2*s2;
-  t4 = 2.0*L_1;
-  B = reshape([-(Lcog2*m_2*(Lcog2*(t3 + t3) + s2*t4)), -(Lcog3*m_3*(Lcog3*(t2 + t2) + s3*t4)), -(Lcog4*m_4*(Lcog4*(t1 + t1) + s4*t4)), 0.0, 0.0, 0.0; 0.0, 0.0, 0.0, 0.0, 0.0, 0.0; 0.0, 0.0, 0.0, 0.0, 0.0, 0.0; 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], 4, 6);
+  t1 = Lcog2*m_2*(s2 + s2);
+  t2 = Lcog3*m_3*(s3 + s3);
+  t3 = Lcog4*m_4*(s4 + s4);
+  B = reshape([-(c2*Lcog2*t1 + L_1*t1), -(c3*Lcog3*t2 + L_1*t2), -(c4*Lcog4*t3 + L_1*t3), 0.0, 0.0, 0.0; 0.0, 0.0, 0.0, 0.0, 0.0, 0.0; 0.0, 0.0, 0.0, 0.0, 0.0, 0.0; 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], 4, 6);
 end

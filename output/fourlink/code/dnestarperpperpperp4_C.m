@@ -22,8 +22,9 @@
 %   MX_1R, ZZ_1R, MX_2, YY_2, ZZ_2, MX_3, YY_3, ZZ_3, MX_4, YY_4, ZZ_4
 %
 % Operation counts per call (each shared subexpression once), and the method:
-%   C                 19 mul, 6 add, 6 sin/cos
-%                     C(q), n x n: closed form
+%   C                 18 mul, 3 add, 6 sin/cos
+%                     C(q), n x n: recursive Newton-Euler at unit rates: C(:,i) = h(e_i), B(:,jk) =
+%                     h(e_j + e_k) - C(:,j) - C(:,k)
 function C = dnestarperpperpperp4_C(q, p)
   L_1 = p(1);
   Lcog2 = p(4);
@@ -38,9 +39,5 @@ function C = dnestarperpperpperp4_C(q, p)
   s3 = sin(q(3));
   c4 = cos(q(4));
   s4 = sin(q(4));
-  t1 = c4*s4;
-  t2 = c3*s3;
-  t3 = c2*s2;
-  t4 = 2.0*L_1;
-  C = reshape([0.0, 0.0, 0.0, 0.0; (Lcog2*(t3 + t3) + s2*t4)*0.5*Lcog2*m_2, 0.0, 0.0, 0.0; (Lcog3*(t2 + t2) + s3*t4)*0.5*Lcog3*m_3, 0.0, 0.0, 0.0; (Lcog4*(t1 + t1) + s4*t4)*0.5*Lcog4*m_4, 0.0, 0.0, 0.0], 4, 4);
+  C = reshape([0.0, 0.0, 0.0, 0.0; Lcog2*(m_2*L_1*s2 + Lcog2*m_2*c2*s2), 0.0, 0.0, 0.0; Lcog3*(m_3*L_1*s3 + Lcog3*m_3*c3*s3), 0.0, 0.0, 0.0; Lcog4*(m_4*L_1*s4 + Lcog4*m_4*c4*s4), 0.0, 0.0, 0.0], 4, 4);
 end

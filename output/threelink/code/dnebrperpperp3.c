@@ -35,10 +35,12 @@
  *                     qdd(q, qd, tau, g): Cholesky M = L L^T (unrolled, pivots checked); M:
  *                     customised CRBA (composite rigid bodies); bias: customised recursive
  *                     Newton-Euler
- *   B                 11 mul, 6 add, 4 sin/cos
- *                     B(q), n x n(n-1)/2: closed form
- *   C                 13 mul, 4 add, 4 sin/cos
- *                     C(q), n x n: closed form
+ *   B                 10 mul, 6 add, 4 sin/cos
+ *                     B(q), n x n(n-1)/2: recursive Newton-Euler at unit rates: C(:,i) = h(e_i),
+ *                     B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k)
+ *   C                 12 mul, 2 add, 4 sin/cos
+ *                     C(q), n x n: recursive Newton-Euler at unit rates: C(:,i) = h(e_i), B(:,jk) =
+ *                     h(e_j + e_k) - C(:,j) - C(:,k)
  *   regressor         34 mul, 18 add, 6 sin/cos
  *                     Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler regressor
  *   base_regressor    33 mul, 18 add, 6 sin/cos
@@ -217,13 +219,12 @@ void dnebrperpperp3_B(const double q[3], const double p[7], double B[9])
     const double s2 = sin(q[1]);
     const double c3 = cos(q[2]);
     const double s3 = sin(q[2]);
-    const double t1 = c3*s3;
-    const double t2 = c2*s2;
-    const double t3 = 2.0*L_1;
-    B[0] = -(Lcog2*m_2*(Lcog2*(t2 + t2) + s2*t3));
+    const double t1 = Lcog2*m_2*(s2 + s2);
+    const double t2 = Lcog3*m_3*(s3 + s3);
+    B[0] = -(c2*Lcog2*t1 + L_1*t1);
     B[1] = 0.0;
     B[2] = 0.0;
-    B[3] = -(Lcog3*m_3*(Lcog3*(t1 + t1) + s3*t3));
+    B[3] = -(c3*Lcog3*t2 + L_1*t2);
     B[4] = 0.0;
     B[5] = 0.0;
     B[6] = 0.0;
@@ -242,12 +243,9 @@ void dnebrperpperp3_C(const double q[3], const double p[7], double C[9])
     const double s2 = sin(q[1]);
     const double c3 = cos(q[2]);
     const double s3 = sin(q[2]);
-    const double t1 = c3*s3;
-    const double t2 = c2*s2;
-    const double t3 = 2.0*L_1;
     C[0] = 0.0;
-    C[1] = (Lcog2*(t2 + t2) + s2*t3)*0.5*Lcog2*m_2;
-    C[2] = (Lcog3*(t1 + t1) + s3*t3)*0.5*Lcog3*m_3;
+    C[1] = Lcog2*(m_2*L_1*s2 + Lcog2*m_2*c2*s2);
+    C[2] = Lcog3*(m_3*L_1*s3 + Lcog3*m_3*c3*s3);
     C[3] = 0.0;
     C[4] = 0.0;
     C[5] = 0.0;

@@ -35,10 +35,12 @@
  *                     qdd(q, qd, tau, g): Cholesky M = L L^T (unrolled, pivots checked); M:
  *                     customised CRBA (composite rigid bodies); bias: customised recursive
  *                     Newton-Euler
- *   B                 11 mul, 6 add, 4 sin/cos
- *                     B(q), n x n(n-1)/2: closed form
- *   C                 13 mul, 4 add, 4 sin/cos
- *                     C(q), n x n: closed form
+ *   B                 10 mul, 6 add, 4 sin/cos
+ *                     B(q), n x n(n-1)/2: recursive Newton-Euler at unit rates: C(:,i) = h(e_i),
+ *                     B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k)
+ *   C                 12 mul, 2 add, 4 sin/cos
+ *                     C(q), n x n: recursive Newton-Euler at unit rates: C(:,i) = h(e_i), B(:,jk) =
+ *                     h(e_j + e_k) - C(:,j) - C(:,k)
  *   regressor         34 mul, 18 add, 6 sin/cos
  *                     Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler regressor
  *   base_regressor    33 mul, 18 add, 6 sin/cos

@@ -34,10 +34,12 @@ Operation counts per call (each shared subexpression once), and the method:
                     qdd(q, qd, tau, g): Cholesky M = L L^T (unrolled, pivots checked); M:
                     customised CRBA (composite rigid bodies); bias: customised recursive
                     Newton-Euler
-  B                 11 mul, 6 add, 4 sin/cos
-                    B(q), n x n(n-1)/2: closed form
-  C                 13 mul, 4 add, 4 sin/cos
-                    C(q), n x n: closed form
+  B                 10 mul, 6 add, 4 sin/cos
+                    B(q), n x n(n-1)/2: recursive Newton-Euler at unit rates: C(:,i) = h(e_i),
+                    B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k)
+  C                 12 mul, 2 add, 4 sin/cos
+                    C(q), n x n: recursive Newton-Euler at unit rates: C(:,i) = h(e_i), B(:,jk) =
+                    h(e_j + e_k) - C(:,j) - C(:,k)
   regressor         34 mul, 18 add, 6 sin/cos
                     Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler regressor
   base_regressor    33 mul, 18 add, 6 sin/cos
@@ -239,33 +241,29 @@ def forward_dynamics(q, qd, tau, p, g):
 def B(q, p):
     """The Coriolis matrix B(q), N x N(N-1)/2 (columns: qd_j qd_k, j < k, lexicographic).
 
-    Operations: 11 mul, 6 add, 4 sin/cos."""
+    Operations: 10 mul, 6 add, 4 sin/cos."""
     _, q2, q3 = _vector(q, 3, "q")
     L_1, _, _, Lcog2, m_2, Lcog3, m_3 = _parameters(p)
     c2 = cos(q2)
     s2 = sin(q2)
     c3 = cos(q3)
     s3 = sin(q3)
-    t1 = c3*s3
-    t2 = c2*s2
-    t3 = 2.0*L_1
-    return np.array([[-(Lcog2*m_2*(Lcog2*(t2 + t2) + s2*t3)), -(Lcog3*m_3*(Lcog3*(t1 + t1) + s3*t3)), 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]])
+    t1 = Lcog2*m_2*(s2 + s2)
+    t2 = Lcog3*m_3*(s3 + s3)
+    return np.array([[-(c2*Lcog2*t1 + L_1*t1), -(c3*Lcog3*t2 + L_1*t2), 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]])
 
 
 def C(q, p):
     """The centrifugal matrix C(q), N x N (columns: qd_i^2).
 
-    Operations: 13 mul, 4 add, 4 sin/cos."""
+    Operations: 12 mul, 2 add, 4 sin/cos."""
     _, q2, q3 = _vector(q, 3, "q")
     L_1, _, _, Lcog2, m_2, Lcog3, m_3 = _parameters(p)
     c2 = cos(q2)
     s2 = sin(q2)
     c3 = cos(q3)
     s3 = sin(q3)
-    t1 = c3*s3
-    t2 = c2*s2
-    t3 = 2.0*L_1
-    return np.array([[0.0, 0.0, 0.0], [(Lcog2*(t2 + t2) + s2*t3)*0.5*Lcog2*m_2, 0.0, 0.0], [(Lcog3*(t1 + t1) + s3*t3)*0.5*Lcog3*m_3, 0.0, 0.0]])
+    return np.array([[0.0, 0.0, 0.0], [Lcog2*(m_2*L_1*s2 + Lcog2*m_2*c2*s2), 0.0, 0.0], [Lcog3*(m_3*L_1*s3 + Lcog3*m_3*c3*s3), 0.0, 0.0]])
 
 
 def regressor(q, qd, qdd, k, g):
@@ -495,7 +493,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
 def B_many(q, p):
     """B for S states: q of shape (S, N), one state per row.
 
-    Operations per state: 11 mul, 6 add, 4 sin/cos."""
+    Operations per state: 10 mul, 6 add, 4 sin/cos."""
     _q = _states(q, 3, "q")
     _count = _q.shape[1]
     _, q2, q3 = _q
@@ -504,16 +502,15 @@ def B_many(q, p):
     s2 = np.sin(q2)
     c3 = np.cos(q3)
     s3 = np.sin(q3)
-    t1 = c3*s3
-    t2 = c2*s2
-    t3 = 2.0*L_1
-    return _stack([-(Lcog2*m_2*(Lcog2*(t2 + t2) + s2*t3)), -(Lcog3*m_3*(Lcog3*(t1 + t1) + s3*t3)), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], _count, (3, 3))
+    t1 = Lcog2*m_2*(s2 + s2)
+    t2 = Lcog3*m_3*(s3 + s3)
+    return _stack([-(c2*Lcog2*t1 + L_1*t1), -(c3*Lcog3*t2 + L_1*t2), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], _count, (3, 3))
 
 
 def C_many(q, p):
     """C for S states: q of shape (S, N), one state per row.
 
-    Operations per state: 13 mul, 4 add, 4 sin/cos."""
+    Operations per state: 12 mul, 2 add, 4 sin/cos."""
     _q = _states(q, 3, "q")
     _count = _q.shape[1]
     _, q2, q3 = _q
@@ -522,10 +519,7 @@ def C_many(q, p):
     s2 = np.sin(q2)
     c3 = np.cos(q3)
     s3 = np.sin(q3)
-    t1 = c3*s3
-    t2 = c2*s2
-    t3 = 2.0*L_1
-    return _stack([0.0, 0.0, 0.0, (Lcog2*(t2 + t2) + s2*t3)*0.5*Lcog2*m_2, 0.0, 0.0, (Lcog3*(t1 + t1) + s3*t3)*0.5*Lcog3*m_3, 0.0, 0.0], _count, (3, 3))
+    return _stack([0.0, 0.0, 0.0, Lcog2*(m_2*L_1*s2 + Lcog2*m_2*c2*s2), 0.0, 0.0, Lcog3*(m_3*L_1*s3 + Lcog3*m_3*c3*s3), 0.0, 0.0], _count, (3, 3))
 
 
 def regressor_many(q, qd, qdd, k, g):

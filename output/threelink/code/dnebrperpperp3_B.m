@@ -22,8 +22,9 @@
 %   MX_1R, ZZ_1R, MX_2, YY_2, ZZ_2, MX_3, YY_3, ZZ_3
 %
 % Operation counts per call (each shared subexpression once), and the method:
-%   B                 11 mul, 6 add, 4 sin/cos
-%                     B(q), n x n(n-1)/2: closed form
+%   B                 10 mul, 6 add, 4 sin/cos
+%                     B(q), n x n(n-1)/2: recursive Newton-Euler at unit rates: C(:,i) = h(e_i),
+%                     B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k)
 function B = dnebrperpperp3_B(q, p)
   L_1 = p(1);
   Lcog2 = p(4);
@@ -34,8 +35,7 @@ function B = dnebrperpperp3_B(q, p)
   s2 = sin(q(2));
   c3 = cos(q(3));
   s3 = sin(q(3));
-  t1 = c3*s3;
-  t2 = c2*s2;
-  t3 = 2.0*L_1;
-  B = reshape([-(Lcog2*m_2*(Lcog2*(t2 + t2) + s2*t3)), -(Lcog3*m_3*(Lcog3*(t1 + t1) + s3*t3)), 0.0; 0.0, 0.0, 0.0; 0.0, 0.0, 0.0], 3, 3);
+  t1 = Lcog2*m_2*(s2 + s2);
+  t2 = Lcog3*m_3*(s3 + s3);
+  B = reshape([-(c2*Lcog2*t1 + L_1*t1), -(c3*Lcog3*t2 + L_1*t2), 0.0; 0.0, 0.0, 0.0; 0.0, 0.0, 0.0], 3, 3);
 end

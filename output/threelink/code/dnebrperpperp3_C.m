@@ -22,8 +22,9 @@
 %   MX_1R, ZZ_1R, MX_2, YY_2, ZZ_2, MX_3, YY_3, ZZ_3
 %
 % Operation counts per call (each shared subexpression once), and the method:
-%   C                 13 mul, 4 add, 4 sin/cos
-%                     C(q), n x n: closed form
+%   C                 12 mul, 2 add, 4 sin/cos
+%                     C(q), n x n: recursive Newton-Euler at unit rates: C(:,i) = h(e_i), B(:,jk) =
+%                     h(e_j + e_k) - C(:,j) - C(:,k)
 function C = dnebrperpperp3_C(q, p)
   L_1 = p(1);
   Lcog2 = p(4);
@@ -34,8 +35,5 @@ function C = dnebrperpperp3_C(q, p)
   s2 = sin(q(2));
   c3 = cos(q(3));
   s3 = sin(q(3));
-  t1 = c3*s3;
-  t2 = c2*s2;
-  t3 = 2.0*L_1;
-  C = reshape([0.0, 0.0, 0.0; (Lcog2*(t2 + t2) + s2*t3)*0.5*Lcog2*m_2, 0.0, 0.0; (Lcog3*(t1 + t1) + s3*t3)*0.5*Lcog3*m_3, 0.0, 0.0], 3, 3);
+  C = reshape([0.0, 0.0, 0.0; Lcog2*(m_2*L_1*s2 + Lcog2*m_2*c2*s2), 0.0, 0.0; Lcog3*(m_3*L_1*s3 + Lcog3*m_3*c3*s3), 0.0, 0.0], 3, 3);
 end

@@ -37,8 +37,9 @@
  *                     Newton-Euler
  *   B                 64 mul, 37 add, 4 sin/cos
  *                     B(q), n x n(n-1)/2: closed form
- *   C                 63 mul, 31 add, 4 sin/cos
- *                     C(q), n x n: closed form
+ *   C                 53 mul, 21 add, 4 sin/cos
+ *                     C(q), n x n: recursive Newton-Euler at unit rates: C(:,i) = h(e_i), B(:,jk) =
+ *                     h(e_j + e_k) - C(:,j) - C(:,k)
  *   regressor         70 mul, 47 add, 6 sin/cos
  *                     Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler regressor
  *   base_regressor    61 mul, 43 add, 6 sin/cos
@@ -332,43 +333,31 @@ void dneperpperp3_C(const double q[3], const double p[8], double C[9])
     const double m_3 = p[7];
     const double c2 = cos(q[1]);
     const double s2 = sin(q[1]);
-    const double t1 = Lcog2*m_2;
     const double c3 = cos(q[2]);
     const double s3 = sin(q[2]);
-    const double t2 = Lcog3*m_3;
-    const double t3 = Lcog3*t2;
-    const double t4 = c3*s3;
-    const double s2x3 = t4 + t4;
-    const double t5 = L_2*m_3;
-    const double t6 = c2*s2;
-    const double s2x2 = t6 + t6;
-    const double t7 = s2*s2 - c2*c2;
-    const double t8 = s2*c3;
-    const double t9 = c2*s3;
-    const double s23 = t8 + t9;
-    const double s2m3 = t8 - t9;
-    const double t10 = c3*t7;
-    const double t11 = s3*s2x2;
-    const double t12 = c3*s2x2;
-    const double t13 = s3*t7;
-    const double s2x23 = t12 - t13;
-    const double s2x2m3 = t12 + t13;
-    const double s2x2m2x3 = c3*s2x2m3 + s3*(t10 - t11);
-    const double t14 = 0.125*t3;
-    const double s2x22x3 = c3*s2x23 - s3*(t10 + t11);
-    const double t15 = 2.0*L_2;
-    const double t16 = Lcog3*s2x3 + s3*t15;
-    const double t17 = 0.5*t2;
-    const double t18 = 0.5*Lcog3*L_1*m_3;
-    const double t19 = 0.5*Lcog3*t5;
-    const double t20 = 4.0*L_1;
-    C[0] = 0.0;
-    C[1] = s2x2m3*t19 + s2x23*t19 + s2m3*t18 + s23*t18 + t14*s2x22x3 + s2x2m2x3*t14 + s2x2*0.125*(4.0*m_3*L_2*L_2 + 2.0*t3 + 4.0*Lcog2*t1) + s2*L_1*(t1 + t5);
-    C[2] = (s3*4.0*L_2 + s23*t20 + s2x23*t15 - (s2x3*2.0*Lcog3 + s2x2m3*t15 + s2m3*t20 - (Lcog3*s2x22x3 - Lcog3*s2x2m2x3)))*0.125*t2;
-    C[3] = -(t17*c2*t16);
+    const double t1 = Lcog3*m_3;
+    const double t2 = s3*t1;
+    const double t3 = c2*s2;
+    const double t4 = c2*c2;
+    const double t5 = s2*s3;
+    const double t6 = s2*c3;
+    const double t7 = L_1*s2;
+    const double t8 = L_1*c2 + L_2*t4;
+    const double t9 = m_3*s3*t8 - t1*t5*t6;
+    const double t10 = m_3*(t7 + L_2*t3) + t1*c2*t6;
+    const double t11 = Lcog3*t10;
+    const double t12 = Lcog3*t9;
+    const double t13 = s3*(m_3*c3*t8 + t1*(t4 + t5*t5)) - c3*t9;
+    const double t14 = m_3*L_2*s3 + t1*c3*s3;
+    const double t15 = Lcog3*t14;
+    const double t16 = s3*(m_3*L_2*c3 + t1*c3*c3) - c3*t14;
+    C[0] = -(s2*s3*t11 + c2*(t12 - L_2*t13) - L_1*t13);
+    C[1] = Lcog2*(m_2*t7 + Lcog2*m_2*t3) + c3*t11 + L_2*t10;
+    C[2] = t12;
+    C[3] = -(c2*(t15 - L_2*t16) - L_1*t16);
     C[4] = 0.0;
-    C[5] = t16*t17;
-    C[6] = t2*s3*(L_1 + L_2*c2);
+    C[5] = t15;
+    C[6] = L_1*t2 + c2*L_2*t2;
     C[7] = 0.0;
     C[8] = 0.0;
 }

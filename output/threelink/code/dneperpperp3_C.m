@@ -22,8 +22,9 @@
 %   MX_1R, ZZ_1R, MX_2R, YY_2R, ZZ_2R, MX_3, YY_3, ZZ_3
 %
 % Operation counts per call (each shared subexpression once), and the method:
-%   C                 63 mul, 31 add, 4 sin/cos
-%                     C(q), n x n: closed form
+%   C                 53 mul, 21 add, 4 sin/cos
+%                     C(q), n x n: recursive Newton-Euler at unit rates: C(:,i) = h(e_i), B(:,jk) =
+%                     h(e_j + e_k) - C(:,j) - C(:,k)
 function C = dneperpperp3_C(q, p)
   L_1 = p(1);
   L_2 = p(4);
@@ -33,35 +34,23 @@ function C = dneperpperp3_C(q, p)
   m_3 = p(8);
   c2 = cos(q(2));
   s2 = sin(q(2));
-  t1 = Lcog2*m_2;
   c3 = cos(q(3));
   s3 = sin(q(3));
-  t2 = Lcog3*m_3;
-  t3 = Lcog3*t2;
-  t4 = c3*s3;
-  s2x3 = t4 + t4;
-  t5 = L_2*m_3;
-  t6 = c2*s2;
-  s2x2 = t6 + t6;
-  t7 = s2*s2 - c2*c2;
-  t8 = s2*c3;
-  t9 = c2*s3;
-  s23 = t8 + t9;
-  s2m3 = t8 - t9;
-  t10 = c3*t7;
-  t11 = s3*s2x2;
-  t12 = c3*s2x2;
-  t13 = s3*t7;
-  s2x23 = t12 - t13;
-  s2x2m3 = t12 + t13;
-  s2x2m2x3 = c3*s2x2m3 + s3*(t10 - t11);
-  t14 = 0.125*t3;
-  s2x22x3 = c3*s2x23 - s3*(t10 + t11);
-  t15 = 2.0*L_2;
-  t16 = Lcog3*s2x3 + s3*t15;
-  t17 = 0.5*t2;
-  t18 = 0.5*Lcog3*L_1*m_3;
-  t19 = 0.5*Lcog3*t5;
-  t20 = 4.0*L_1;
-  C = reshape([0.0, -(t17*c2*t16), t2*s3*(L_1 + L_2*c2); s2x2m3*t19 + s2x23*t19 + s2m3*t18 + s23*t18 + t14*s2x22x3 + s2x2m2x3*t14 + s2x2*0.125*(4.0*m_3*L_2*L_2 + 2.0*t3 + 4.0*Lcog2*t1) + s2*L_1*(t1 + t5), 0.0, 0.0; (s3*4.0*L_2 + s23*t20 + s2x23*t15 - (s2x3*2.0*Lcog3 + s2x2m3*t15 + s2m3*t20 - (Lcog3*s2x22x3 - Lcog3*s2x2m2x3)))*0.125*t2, t16*t17, 0.0], 3, 3);
+  t1 = Lcog3*m_3;
+  t2 = s3*t1;
+  t3 = c2*s2;
+  t4 = c2*c2;
+  t5 = s2*s3;
+  t6 = s2*c3;
+  t7 = L_1*s2;
+  t8 = L_1*c2 + L_2*t4;
+  t9 = m_3*s3*t8 - t1*t5*t6;
+  t10 = m_3*(t7 + L_2*t3) + t1*c2*t6;
+  t11 = Lcog3*t10;
+  t12 = Lcog3*t9;
+  t13 = s3*(m_3*c3*t8 + t1*(t4 + t5*t5)) - c3*t9;
+  t14 = m_3*L_2*s3 + t1*c3*s3;
+  t15 = Lcog3*t14;
+  t16 = s3*(m_3*L_2*c3 + t1*c3*c3) - c3*t14;
+  C = reshape([-(s2*s3*t11 + c2*(t12 - L_2*t13) - L_1*t13), -(c2*(t15 - L_2*t16) - L_1*t16), L_1*t2 + c2*L_2*t2; Lcog2*(m_2*t7 + Lcog2*m_2*t3) + c3*t11 + L_2*t10, 0.0, 0.0; t12, t15, 0.0], 3, 3);
 end

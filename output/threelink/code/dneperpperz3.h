@@ -37,8 +37,9 @@
  *                     Newton-Euler
  *   B                 61 mul, 34 add, 4 sin/cos
  *                     B(q), n x n(n-1)/2: closed form
- *   C                 62 mul, 34 add, 4 sin/cos
- *                     C(q), n x n: closed form
+ *   C                 62 mul, 25 add, 4 sin/cos
+ *                     C(q), n x n: recursive Newton-Euler at unit rates: C(:,i) = h(e_i), B(:,jk) =
+ *                     h(e_j + e_k) - C(:,j) - C(:,k)
  *   regressor         74 mul, 47 add, 6 sin/cos
  *                     Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler regressor
  *   base_regressor    63 mul, 43 add, 6 sin/cos

@@ -35,10 +35,12 @@
  *                     qdd(q, qd, tau, g): Cholesky M = L L^T (unrolled, pivots checked); M:
  *                     customised CRBA (composite rigid bodies); bias: customised recursive
  *                     Newton-Euler
- *   B                 6 mul, 3 add, 2 sin/cos
- *                     B(q), n x n(n-1)/2: closed form
- *   C                 7 mul, 2 add, 2 sin/cos
- *                     C(q), n x n: closed form
+ *   B                 5 mul, 3 add, 2 sin/cos
+ *                     B(q), n x n(n-1)/2: recursive Newton-Euler at unit rates: C(:,i) = h(e_i),
+ *                     B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k)
+ *   C                 6 mul, 1 add, 2 sin/cos
+ *                     C(q), n x n: recursive Newton-Euler at unit rates: C(:,i) = h(e_i), B(:,jk) =
+ *                     h(e_j + e_k) - C(:,j) - C(:,k)
  *   regressor         21 mul, 11 add, 4 sin/cos
  *                     Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler regressor
  *   base_regressor    20 mul, 11 add, 4 sin/cos
@@ -159,8 +161,8 @@ void dneperp2_B(const double q[2], const double p[5], double B[2])
     const double m_2 = p[4];
     const double c2 = cos(q[1]);
     const double s2 = sin(q[1]);
-    const double t1 = c2*s2;
-    B[0] = -(Lcog2*m_2*(Lcog2*(t1 + t1) + s2*2.0*L_1));
+    const double t1 = Lcog2*m_2*(s2 + s2);
+    B[0] = -(c2*Lcog2*t1 + L_1*t1);
     B[1] = 0.0;
 }
 
@@ -171,9 +173,8 @@ void dneperp2_C(const double q[2], const double p[5], double C[4])
     const double m_2 = p[4];
     const double c2 = cos(q[1]);
     const double s2 = sin(q[1]);
-    const double t1 = c2*s2;
     C[0] = 0.0;
-    C[1] = 0.5*Lcog2*m_2*(Lcog2*(t1 + t1) + s2*2.0*L_1);
+    C[1] = Lcog2*(m_2*L_1*s2 + Lcog2*m_2*c2*s2);
     C[2] = 0.0;
     C[3] = 0.0;
 }

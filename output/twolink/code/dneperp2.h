@@ -35,10 +35,12 @@
  *                     qdd(q, qd, tau, g): Cholesky M = L L^T (unrolled, pivots checked); M:
  *                     customised CRBA (composite rigid bodies); bias: customised recursive
  *                     Newton-Euler
- *   B                 6 mul, 3 add, 2 sin/cos
- *                     B(q), n x n(n-1)/2: closed form
- *   C                 7 mul, 2 add, 2 sin/cos
- *                     C(q), n x n: closed form
+ *   B                 5 mul, 3 add, 2 sin/cos
+ *                     B(q), n x n(n-1)/2: recursive Newton-Euler at unit rates: C(:,i) = h(e_i),
+ *                     B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k)
+ *   C                 6 mul, 1 add, 2 sin/cos
+ *                     C(q), n x n: recursive Newton-Euler at unit rates: C(:,i) = h(e_i), B(:,jk) =
+ *                     h(e_j + e_k) - C(:,j) - C(:,k)
  *   regressor         21 mul, 11 add, 4 sin/cos
  *                     Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler regressor
  *   base_regressor    20 mul, 11 add, 4 sin/cos

@@ -34,10 +34,12 @@ Operation counts per call (each shared subexpression once), and the method:
                     qdd(q, qd, tau, g): Cholesky M = L L^T (unrolled, pivots checked); M:
                     customised CRBA (composite rigid bodies); bias: customised recursive
                     Newton-Euler
-  B                 6 mul, 3 add, 2 sin/cos
-                    B(q), n x n(n-1)/2: closed form
-  C                 7 mul, 2 add, 2 sin/cos
-                    C(q), n x n: closed form
+  B                 5 mul, 3 add, 2 sin/cos
+                    B(q), n x n(n-1)/2: recursive Newton-Euler at unit rates: C(:,i) = h(e_i),
+                    B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k)
+  C                 6 mul, 1 add, 2 sin/cos
+                    C(q), n x n: recursive Newton-Euler at unit rates: C(:,i) = h(e_i), B(:,jk) =
+                    h(e_j + e_k) - C(:,j) - C(:,k)
   regressor         21 mul, 11 add, 4 sin/cos
                     Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler regressor
   base_regressor    20 mul, 11 add, 4 sin/cos
@@ -203,25 +205,24 @@ def forward_dynamics(q, qd, tau, p, g):
 def B(q, p):
     """The Coriolis matrix B(q), N x N(N-1)/2 (columns: qd_j qd_k, j < k, lexicographic).
 
-    Operations: 6 mul, 3 add, 2 sin/cos."""
+    Operations: 5 mul, 3 add, 2 sin/cos."""
     _, q2 = _vector(q, 2, "q")
     L_1, _, _, Lcog2, m_2 = _parameters(p)
     c2 = cos(q2)
     s2 = sin(q2)
-    t1 = c2*s2
-    return np.array([[-(Lcog2*m_2*(Lcog2*(t1 + t1) + s2*2.0*L_1))], [0.0]])
+    t1 = Lcog2*m_2*(s2 + s2)
+    return np.array([[-(c2*Lcog2*t1 + L_1*t1)], [0.0]])
 
 
 def C(q, p):
     """The centrifugal matrix C(q), N x N (columns: qd_i^2).
 
-    Operations: 7 mul, 2 add, 2 sin/cos."""
+    Operations: 6 mul, 1 add, 2 sin/cos."""
     _, q2 = _vector(q, 2, "q")
     L_1, _, _, Lcog2, m_2 = _parameters(p)
     c2 = cos(q2)
     s2 = sin(q2)
-    t1 = c2*s2
-    return np.array([[0.0, 0.0], [0.5*Lcog2*m_2*(Lcog2*(t1 + t1) + s2*2.0*L_1), 0.0]])
+    return np.array([[0.0, 0.0], [Lcog2*(m_2*L_1*s2 + Lcog2*m_2*c2*s2), 0.0]])
 
 
 def regressor(q, qd, qdd, k, g):
@@ -394,29 +395,28 @@ def forward_dynamics_many(q, qd, tau, p, g):
 def B_many(q, p):
     """B for S states: q of shape (S, N), one state per row.
 
-    Operations per state: 6 mul, 3 add, 2 sin/cos."""
+    Operations per state: 5 mul, 3 add, 2 sin/cos."""
     _q = _states(q, 2, "q")
     _count = _q.shape[1]
     _, q2 = _q
     L_1, _, _, Lcog2, m_2 = _parameters(p)
     c2 = np.cos(q2)
     s2 = np.sin(q2)
-    t1 = c2*s2
-    return _stack([-(Lcog2*m_2*(Lcog2*(t1 + t1) + s2*2.0*L_1)), 0.0], _count, (2, 1))
+    t1 = Lcog2*m_2*(s2 + s2)
+    return _stack([-(c2*Lcog2*t1 + L_1*t1), 0.0], _count, (2, 1))
 
 
 def C_many(q, p):
     """C for S states: q of shape (S, N), one state per row.
 
-    Operations per state: 7 mul, 2 add, 2 sin/cos."""
+    Operations per state: 6 mul, 1 add, 2 sin/cos."""
     _q = _states(q, 2, "q")
     _count = _q.shape[1]
     _, q2 = _q
     L_1, _, _, Lcog2, m_2 = _parameters(p)
     c2 = np.cos(q2)
     s2 = np.sin(q2)
-    t1 = c2*s2
-    return _stack([0.0, 0.0, 0.5*Lcog2*m_2*(Lcog2*(t1 + t1) + s2*2.0*L_1), 0.0], _count, (2, 2))
+    return _stack([0.0, 0.0, Lcog2*(m_2*L_1*s2 + Lcog2*m_2*c2*s2), 0.0], _count, (2, 2))
 
 
 def regressor_many(q, qd, qdd, k, g):

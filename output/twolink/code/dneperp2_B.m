@@ -22,14 +22,15 @@
 %   MX_1R, ZZ_1R, MX_2, YY_2, ZZ_2
 %
 % Operation counts per call (each shared subexpression once), and the method:
-%   B                 6 mul, 3 add, 2 sin/cos
-%                     B(q), n x n(n-1)/2: closed form
+%   B                 5 mul, 3 add, 2 sin/cos
+%                     B(q), n x n(n-1)/2: recursive Newton-Euler at unit rates: C(:,i) = h(e_i),
+%                     B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k)
 function B = dneperp2_B(q, p)
   L_1 = p(1);
   Lcog2 = p(4);
   m_2 = p(5);
   c2 = cos(q(2));
   s2 = sin(q(2));
-  t1 = c2*s2;
-  B = reshape([-(Lcog2*m_2*(Lcog2*(t1 + t1) + s2*2.0*L_1)); 0.0], 2, 1);
+  t1 = Lcog2*m_2*(s2 + s2);
+  B = reshape([-(c2*Lcog2*t1 + L_1*t1); 0.0], 2, 1);
 end

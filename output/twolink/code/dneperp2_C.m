@@ -22,14 +22,14 @@
 %   MX_1R, ZZ_1R, MX_2, YY_2, ZZ_2
 %
 % Operation counts per call (each shared subexpression once), and the method:
-%   C                 7 mul, 2 add, 2 sin/cos
-%                     C(q), n x n: closed form
+%   C                 6 mul, 1 add, 2 sin/cos
+%                     C(q), n x n: recursive Newton-Euler at unit rates: C(:,i) = h(e_i), B(:,jk) =
+%                     h(e_j + e_k) - C(:,j) - C(:,k)
 function C = dneperp2_C(q, p)
   L_1 = p(1);
   Lcog2 = p(4);
   m_2 = p(5);
   c2 = cos(q(2));
   s2 = sin(q(2));
-  t1 = c2*s2;
-  C = reshape([0.0, 0.0; 0.5*Lcog2*m_2*(Lcog2*(t1 + t1) + s2*2.0*L_1), 0.0], 2, 2);
+  C = reshape([0.0, 0.0; Lcog2*(m_2*L_1*s2 + Lcog2*m_2*c2*s2), 0.0], 2, 2);
 end
