@@ -331,7 +331,6 @@ def identify(
             if k not in base.columns:
                 (regrouped if columns[k] else silent).append(beta)
     shown = _shown_definitions(spec, dict(values), base.definitions, exact)
-    general = _shown_definitions(spec, dict(values), reg.base.definitions)
     stacked = numeric_regressor(reg, {}, base.columns)(samples.q, samples.qd, samples.qdd, g)
     rows = stacked.reshape(len(samples) * reg.numlinks, len(base))
     torque = samples.tau.reshape(-1).copy()
@@ -347,6 +346,7 @@ def identify(
     norms = np.linalg.norm(rows[:, unknown], axis=0) if unknown else np.zeros(0)
     scale = float(norms.max()) if norms.size else 0.0
     excited = [c for c, norm in zip(unknown, norms) if norm > 1e-12 * scale]
+    general = _shown_definitions(spec, dict(values), reg.base.definitions) if silent else {}
     not_excited = [Estimate(beta, general[beta], math.nan, None) for beta in silent]
     not_excited += [
         Estimate(base.parameters[c], shown[base.parameters[c]], math.nan, None) for c in unknown if c not in excited
