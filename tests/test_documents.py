@@ -107,6 +107,25 @@ def huge_chain(derived: Callable[[ChainSpec], Derivation]) -> Derivation:
     return Derivation(spec, base.constants, MappingProxyType(matrices), base.parameters)
 
 
+def wide_chain(derived: Callable[[ChainSpec], Derivation]) -> Derivation:
+    """A real chain with a made-up 3 x 24 B (the width of a four-link tree's Y_b with full inertia): too wide
+    for the page even with its columns 1 pt apart, so it is set in smaller type."""
+    base = derived(load_spec(REPO / "specs" / "threelink" / "dneperppar3.yaml"))
+    th, L, m = symbols.theta, symbols.length, symbols.mass
+    wide = [[-(i + 1) * L(1) * m(2) * sp.sin((j + 1) * th(2) - th(3)) for j in range(24)] for i in range(3)]
+    matrices = dict(base.matrices) | {"B": sp.ImmutableMatrix(wide)}
+    spec = ChainSpec(name="wideperppar3", title="a very wide B", links=base.spec.links, meta=base.spec.meta)
+    return Derivation(spec, base.constants, MappingProxyType(matrices), base.parameters)
+
+
+def extreme_chains(derived: Callable[[ChainSpec], Derivation]) -> list[Derivation]:
+    return [huge_chain(derived), wide_chain(derived), one_link(derived), every_option(derived)]
+
+
+#: The extreme documents whose matrices are made up for the layout: no torque to agree with.
+MADE_UP = ("hugeperppar3", "wideperppar3")
+
+
 def one_link(derived: Callable[[ChainSpec], Derivation]) -> Derivation:
     """One joint: no products of two rates, so no B."""
     links = (LinkSpec(1, 0, None, Fraction(1, 2)),)
@@ -143,7 +162,7 @@ def documents(tmp_path_factory: pytest.TempPathFactory, derived: Callable[[Chain
         pytest.skip("no committed output/ (run chaindyn regenerate)")
     root = tmp_path_factory.mktemp("documents")
     shutil.copytree(OUTPUT, root, dirs_exist_ok=True)
-    chains = [huge_chain(derived), one_link(derived), every_option(derived)]
+    chains = extreme_chains(derived)
     folder = root / EXTRA
     folder.mkdir()
     for d in chains:
@@ -158,7 +177,7 @@ def documents(tmp_path_factory: pytest.TempPathFactory, derived: Callable[[Chain
 def derivations(derived: Callable[[ChainSpec], Derivation]) -> dict[str, Derivation]:
     """The derivation behind every document, by chain name."""
     found = {name: derived(spec) for name, spec in specs_by_name().items()}
-    for d in (huge_chain(derived), one_link(derived), every_option(derived)):
+    for d in extreme_chains(derived):
         found[d.spec.name] = d
     return found
 
@@ -493,7 +512,7 @@ def test_matlab_blocks_run_in_octave_and_give_the_derivation(
         shown = [name for name in d.published if d.matrices[name].cols]
         quantities = [*shown, "Y_b", *(b.name for b in base.parameters)]
         prints = "\n".join(f'printf("%s|{name}|%s\\n", tag, sprintf("%.17g,", {name}(:)));' for name in quantities)
-        real = path.stem != "hugeperppar3"  # its G_z and B are made up for the layout: no torque to agree with
+        real = path.stem not in MADE_UP
         check = _torque_check(d, base) if real else ""
         script.append(
             f"clear;\ntag = '{tag}';\ntry\n{assignments}\n{matlab_code(path)}\n{prints}\n"

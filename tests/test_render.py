@@ -25,7 +25,7 @@ from chaindyn_cli import ChainSpec, Derivation, load_spec
 from chaindyn_cli.engine.regressor import regressor
 from chaindyn_cli.model import symbols
 from chaindyn_cli.model.spec import LinkSpec, Meta
-from chaindyn_cli.publish.layout import text_lines
+from chaindyn_cli.publish.layout import SMALLER_TYPE, text_lines
 from chaindyn_cli.publish.notation import latex
 from chaindyn_cli.publish.render import (
     TEXT_WIDTH_PT,
@@ -528,6 +528,31 @@ def test_many_columns() -> None:
     assert len(blocks["B"].cells[0]) == 15
     check_text_expressions(d, blocks)
     assert r"\setlength" not in render_chain(d, "md")  # KaTeX has no \setlength; Markdown viewers scroll
+
+
+def test_a_matrix_too_wide_even_with_close_columns_is_set_in_smaller_type() -> None:
+    """A 3 x 24 B (as wide as a four-link tree's Y_b with full inertia) does not fit with its columns 1 pt
+    apart: the display is set in a smaller type, in a group of its own; the entries stay exact."""
+    base = golden_derivation()
+    wide = [[-(i + 1) * L(1) * m(2) * s((j + 1) * th(2) - th(3)) for j in range(24)] for i in range(3)]
+    d = Derivation(
+        base.spec,
+        base.constants,
+        MappingProxyType(dict(base.matrices) | {"B": sp.ImmutableMatrix(wide)}),
+        base.parameters,
+    )
+    text = render_chain(d, "tex")
+    lines = text.splitlines()
+    b = lines.index(r"\[B=")
+    assert lines[b - 3] == r"\setcounter{MaxMatrixCols}{24}"
+    assert lines[b - 2] in {rf"\begingroup\{size}" for size, _ in SMALLER_TYPE}
+    assert re.match(r"\\setlength\{\\arraycolsep\}\{\d+(\.5)?pt\}\\begin\{bmatrix\}", lines[b + 1])
+    assert lines[b + 2 : b + 4] == [r"\]", r"\endgroup"]
+    assert text.count(r"\begingroup") == text.count(r"\endgroup") == 1
+    blocks = parse_blocks(text)
+    assert len(blocks["B"].cells[0]) == 24
+    check_text_expressions(d, blocks)
+    assert r"\begingroup" not in render_chain(d, "md")  # Markdown viewers scroll
 
 
 # -- what every format must get right -----------------------------------------------------------------

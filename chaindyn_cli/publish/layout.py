@@ -105,6 +105,7 @@ class Block:
     code: tuple[str, ...]
     before: str | None = None  # a word printed before the display ("where")
     setup: tuple[str, ...] = ()  # LaTeX lines the display needs first (\setcounter{MaxMatrixCols}{..})
+    size: str | None = None  # a smaller type for the display (.tex only: "small" sets it in \small)
 
     @property
     def head(self) -> str:
@@ -269,15 +270,31 @@ def _matrix_width(name: str, widths: list[list[float]], colsep: float = _MATRIX_
     return _prefix_width(name) + brackets + sum(column_widths) + colsep * (columns - 1)
 
 
-def _column_gap(name: str, shown: list[list[sp.Expr]]) -> float | None:
-    """A narrower \\arraycolsep (pt) for a matrix too wide even with temporaries (many columns), else None."""
+#: Smaller type for a matrix too wide even with its columns 1 pt apart (a tree's Y_b of 24 columns, a
+#: seven-link B of 21): LaTeX's size and how much narrower it sets such a display, measured with pdflatex
+#: on a bmatrix of temporaries (-t_{57} ... -t_{84}): smaller sizes use relatively wider fonts, so \tiny
+#: saves a quarter, not half. A matrix wider still runs into the margin.
+SMALLER_TYPE: tuple[tuple[str, float], ...] = (
+    ("small", 0.93),
+    ("footnotesize", 0.88),
+    ("scriptsize", 0.84),
+    ("tiny", 0.78),
+)
+
+
+def _column_gap(name: str, shown: list[list[sp.Expr]]) -> tuple[float | None, str | None]:
+    """A narrower \\arraycolsep (pt) for a matrix too wide even with temporaries (many columns), else None; and
+    where the columns would have to be closer than 1 pt, the first smaller type (SMALLER_TYPE) they fit in."""
     widths = [[_width(e) for e in row] for row in shown]
     columns = len(shown[0])
     if columns < 2 or _matrix_width(name, widths) <= WIDTH_BUDGET_PT:
-        return None
-    room = WIDTH_BUDGET_PT - _matrix_width(name, widths, colsep=0.0)
-    gap = math.floor(room / (columns - 1)) / 2  # half of each gap, rounded down to 0.5 pt
-    return max(0.5, gap)
+        return None, None
+    natural = _matrix_width(name, widths, colsep=0.0)
+    for size, scale in ((None, 1.0), *SMALLER_TYPE):
+        gap = math.floor((WIDTH_BUDGET_PT - scale * natural) / (columns - 1)) / 2  # half a gap, to 0.5 pt
+        if gap >= 0.5:
+            return min(gap, _MATRIX_COLSEP_PT / 2), size
+    return 0.5, SMALLER_TYPE[-1][0]
 
 
 def _fit_matrix(name: str, matrix: sp.ImmutableMatrix, temps: _Temporaries) -> list[list[sp.Expr]]:
@@ -413,7 +430,7 @@ def _matrix_block(name: str, shown: list[list[sp.Expr]], full: sp.ImmutableMatri
     rows = [" & ".join(_latex(e) for e in row) for row in shown]
     body = r"\begin{bmatrix} " + r"\\ ".join(rows) + r" \end{bmatrix}"
     by_line = r"\begin{bmatrix} " + "\\\\\n".join(rows) + r" \end{bmatrix}"  # Markdown and org: a row a line
-    gap = _column_gap(name, shown)
+    gap, size = _column_gap(name, shown)
     tex = body if gap is None else rf"\setlength{{\arraycolsep}}{{{gap:g}pt}}{body}"  # local to the display
     texts = tuple(notation.matlab(e) for e in full.T)  # column-major
     code = tuple(
@@ -429,6 +446,7 @@ def _matrix_block(name: str, shown: list[list[sp.Expr]], full: sp.ImmutableMatri
         texts=texts,
         code=code,
         setup=setup,
+        size=size,
     )
 
 
