@@ -416,7 +416,7 @@ def _joint_items(spec: ChainSpec) -> list[str]:
             f"numbers given for parameters: {given}; numbers are written as exact decimals where they end, else as"
             f" fractions, and one longer than a double holds (more than {notation.EXACT_DIGITS} significant"
             f" digits, or a fraction with more than {notation.EXACT_DIGITS} digits above or below the line, as a"
-            " zero angle that is not a quarter turn gives) to 15 significant digits"
+            f" zero angle that is not a quarter turn gives) to {notation.EXACT_DIGITS} significant digits"
         )
     return items
 

@@ -395,8 +395,9 @@ def _too_long(p: int, q: int) -> bool:
 
 
 def _rounded_text(p: int, q: int) -> str:
-    """p/q (positive) to 15 significant digits, written out without an exponent, as the exact decimals are."""
-    return format(Decimal(f"{p / q:.15g}"), "f")
+    """p/q (positive) to EXACT_DIGITS significant digits, written out without an exponent, as the exact
+    decimals are."""
+    return format(Decimal(f"{p / q:.{EXACT_DIGITS}g}"), "f")
 
 
 @lru_cache(maxsize=1 << 16)
