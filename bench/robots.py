@@ -73,6 +73,7 @@ def describe(case: str) -> dict:
     from test_urdf import ROBOTS as FOLDER
 
     from chaindyn_cli.check import reduce as reduction
+    from chaindyn_cli.check import reduce_command
     from chaindyn_cli.model.spec import parse_spec
     from chaindyn_cli.model.urdf import import_urdf
 
@@ -90,7 +91,7 @@ def describe(case: str) -> dict:
         "snapped": max((e for _, e in imported.snapped), default=0.0),
     }
     if len(imported.joints) > 3:
-        linkage, names, _ = reduction.load_model(path, tip)
+        linkage, names, _ = reduce_command.load_model(path, tip)
         locks = {k: 0 for k in range(4, len(names) + 1)}
         verdict = reduction.prove(reduction.reduce_linkage(linkage, locks, ()), ideal=True)
         out["reduces_to"] = verdict.form.reframed.chain.name if verdict.reduces else "-"

@@ -650,27 +650,15 @@ def reduce_command(
       chaindyn reduce arm4.yaml --lock 4 --massless 4
       chaindyn reduce my4link.tex --family dneperppar3 --lock 4 --massless 4
     """
-    from chaindyn_cli.check import reduce as reduction
+    from chaindyn_cli.check import reduce_command as reduction
 
     if model.suffix.lower() == ".tex":
         if family_name is None:
             raise click.UsageError("equations alone (.tex) need --family NAME: the chain they must reduce to")
-        differing, chain, links = reduction.check_equations(model, family_name, lock, massless)
-        if as_json:
-            import json
-
-            click.echo(
-                json.dumps(
-                    {"equations": str(model), "family": chain.name, "reduces": not differing, "differing": differing},
-                    indent=2,
-                )
-            )
-        else:
-            verdict = "reduce to" if not differing else "do not reduce to"
-            click.echo(f"{model}: equations of {links} links {verdict} {chain.name}")
-            if differing:
-                click.echo("  entries that differ in meaning: " + ", ".join(differing[:12]))
-        sys.exit(0 if not differing else EXIT_DIFFERENCES)
+        alone = reduction.run_equations(model, family_name, lock, massless)
+        render = reduction.render_equations_json if as_json else reduction.render_equations_text
+        click.echo(render(alone), nl=False)
+        sys.exit(0 if alone.reduces else EXIT_DIFFERENCES)
     report = reduction.run(model, lock, massless, ideal, tip=tip, equations=equations, family_name=family_name)
     click.echo(reduction.render_json(report) if as_json else reduction.render_text(report), nl=False)
     sys.exit(0 if report.reduces else EXIT_DIFFERENCES)

@@ -15,12 +15,14 @@ chain of the family - under which mapping, and how much of it does the family le
 3. **Prove** (`prove`): the model, with what ``ideal`` leaves out removed but in its own frames and angles,
    has exactly the family chain's M, C, B and G with the mapping substituted (canonical trigonometric
    polynomials, term by term), and numerically at random states.
+
+The user's own equations are reduced and compared in `check/equations.py`; the command's words, the report
+and its text and JSON in `check/reduce_command.py`.
 """
 
 from __future__ import annotations
 
 import math
-import re
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from fractions import Fraction
@@ -32,7 +34,7 @@ import sympy as sp
 from chaindyn_cli.engine.dynamics import RawDynamics, derive_raw
 from chaindyn_cli.engine.trigpoly import COS, SIN, TrigPoly, _normalise
 from chaindyn_cli.errors import ChaindynError
-from chaindyn_cli.model import family, symbols
+from chaindyn_cli.model import family
 from chaindyn_cli.model.linkage import RELATION_ROTATION, TENSOR_ENTRIES, Body, Linkage, rz
 
 ZERO = sp.Integer(0)
@@ -57,13 +59,13 @@ def _rotation(matrix: sp.Matrix) -> tuple[tuple[Fraction, ...], ...]:
 NUMERIC_ZERO = 1e-12
 
 
-def _zero(expr: sp.Expr) -> bool:
+def is_zero(expr: sp.Expr) -> bool:
     expr = sp.expand(expr)
     return expr == 0 or bool(expr.is_number and abs(float(expr)) < NUMERIC_ZERO)
 
 
 def _all_zero(vector: sp.Matrix) -> bool:
-    return all(_zero(v) for v in vector)
+    return all(is_zero(v) for v in vector)
 
 
 def _tensor(matrix: sp.Matrix) -> tuple[sp.Expr, ...]:
@@ -115,7 +117,7 @@ def _lock(bodies: dict[int, Body], index: int, degrees: Fraction) -> None:
         mass=mass,
         moment=tuple(sp.expand(v) for v in moment),
         inertia=_tensor(inertia),
-        cog=tuple(sp.cancel(v / mass) if not _zero(mass) else ZERO for v in moment),
+        cog=tuple(sp.cancel(v / mass) if not is_zero(mass) else ZERO for v in moment),
     )
 
 
@@ -136,7 +138,7 @@ def reduce_linkage(linkage: Linkage, locks: Mapping[int, Fraction], massless: Se
 
     for index in sorted(bodies, reverse=True):  # a joint whose whole subtree is massless moves nothing
         if index in bodies and all(
-            _zero(bodies[k].mass) and all(map(_zero, bodies[k].inertia)) for k in subtree(index)
+            is_zero(bodies[k].mass) and all(map(is_zero, bodies[k].inertia)) for k in subtree(index)
         ):
             for k in subtree(index):
                 bodies.pop(k)
@@ -221,7 +223,7 @@ def _positive_along(direction: sp.Matrix, length: sp.Expr) -> tuple[sp.Matrix, s
 def _single_axis(vector: sp.Matrix, axes: sp.Matrix) -> tuple[sp.Matrix, sp.Expr] | None:
     """(unit direction, length) when vector lies along one of the frame's axes."""
     parts = [(axes[:, c], _dot(axes[:, c], vector)) for c in range(3)]
-    nonzero = [(d, v) for d, v in parts if not _zero(v)]
+    nonzero = [(d, v) for d, v in parts if not is_zero(v)]
     return _positive_along(*nonzero[0]) if len(nonzero) == 1 else None
 
 
@@ -238,7 +240,7 @@ def _numeric_direction(vector: sp.Matrix, z: sp.Matrix, x0: sp.Matrix) -> tuple[
 def _angle(cos: sp.Expr, sin: sp.Expr) -> Fraction | None:
     """Degrees: exact quarter turns, any numeric angle to 1e-9 deg; None for a symbolic one."""
     for quarter, (c, s) in enumerate(((1, 0), (0, 1), (-1, 0), (0, -1))):
-        if _zero(cos - c) and _zero(sin - s):
+        if is_zero(cos - c) and is_zero(sin - s):
             return Fraction(90 * quarter)
     if cos.is_number and sin.is_number:
         return Fraction(format(math.degrees(math.atan2(float(sin), float(cos))) % 360, ".9f"))
@@ -273,8 +275,8 @@ def reframe(reduced: Reduced) -> Reframed:
 
     # the family's base frame: z along joint 1's axis, x along the model's first base axis across it
     a1 = axis[0]
-    z0 = -a1 if _negative(a1[2]) or (_zero(a1[2]) and _negative(a1[0] + a1[1])) else a1
-    x0 = next(E[:, c] for c in range(3) if _zero(_dot(E[:, c], z0)))
+    z0 = -a1 if _negative(a1[2]) or (is_zero(a1[2]) and _negative(a1[0] + a1[1])) else a1
+    x0 = next(E[:, c] for c in range(3) if is_zero(_dot(E[:, c], z0)))
     base = sp.Matrix.hstack(x0, _cross(z0, x0), z0)
 
     frames: list[Frame] = []
@@ -302,7 +304,7 @@ def reframe(reduced: Reduced) -> Reframed:
             across = (miss - axis[k - 1] * along).applyfunc(sp.expand)
             if not _all_zero(across):
                 breaks.append(f"{name(k)} is off its parent's link line by {_vector_text(parent.axes.T * across)}")
-            if not _zero(along):  # the joint's link runs d along its axis from where its parent's link arrives
+            if not is_zero(along):  # the joint's link runs d along its axis from where its parent's link arrives
                 offsets.append((k, sp.expand(along * parent_axes[:, 2].dot(axis[k - 1]))))
         z = parent_axes[:, 2]
         sign = 1 if _all_zero(z - axis[k - 1]) else -1
@@ -316,7 +318,7 @@ def reframe(reduced: Reduced) -> Reframed:
                 r = (world[first - 1][1] - here).applyfunc(sp.expand)
                 normal = _cross(z, c)
                 across_normal = _dot(r, normal)
-                if not _zero(across_normal):
+                if not is_zero(across_normal):
                     x, length = _positive_along(normal, across_normal)
                 else:  # the axes meet: along the child's axis, to where the child's own link leaves it
                     target = exit_point(first)
@@ -397,13 +399,13 @@ class FamilyForm:
             if k in has_children:
                 out[f"L_{j}"] = frame.length
             out[f"m_{j}"] = q.mass
-            out[f"Lcog{j}"] = sp.cancel(q.moment[0] / q.mass) if not _zero(q.mass) else ZERO
-            if not _zero(q.mass):
+            out[f"Lcog{j}"] = sp.cancel(q.moment[0] / q.mass) if not is_zero(q.mass) else ZERO
+            if not is_zero(q.mass):
                 about_cog = q.inertia - ((q.moment.T * q.moment)[0, 0] * E - q.moment * q.moment.T) / q.mass
             else:
                 about_cog = q.inertia
             for name, c in (("xx", 0), ("yy", 1), ("zz", 2)):
-                if not _zero(about_cog[c, c]):
+                if not is_zero(about_cog[c, c]):
                     out[f"I{name}{j}"] = sp.cancel(about_cog[c, c])
         return dict(sorted(out.items(), key=lambda kv: (int("".join(ch for ch in kv[0] if ch.isdigit())), kv[0])))
 
@@ -426,26 +428,26 @@ def family_form(reframed: Reframed) -> FamilyForm:
         h_model = turn * sp.Matrix(body.moment)
         h = (h_model + m * s).applyfunc(sp.expand)
         j = _shift_inertia(turn * body.inertia_matrix() * turn.T, m, h_model, s).applyfunc(sp.expand)
-        if not (_zero(h[1]) and _zero(h[2])):
+        if not (is_zero(h[1]) and is_zero(h[2])):
             left_out.append(
                 f"link {name(body.index)}'s COG is off its link line by "
-                + ", ".join(f"{a} {_text(h[c] / m)}" for a, c in (("y", 1), ("z", 2)) if not _zero(h[c]))
+                + ", ".join(f"{a} {_text(h[c] / m)}" for a, c in (("y", 1), ("z", 2)) if not is_zero(h[c]))
             )
         products = [
-            (label, sp.cancel(j[r, c] + h[r] * h[c] / m) if not _zero(m) else j[r, c])
+            (label, sp.cancel(j[r, c] + h[r] * h[c] / m) if not is_zero(m) else j[r, c])
             for label, (r, c) in (("xy", (0, 1)), ("xz", (0, 2)), ("yz", (1, 2)))
         ]
-        products = [(label, v) for label, v in products if not _zero(sp.numer(sp.together(v)))]
+        products = [(label, v) for label, v in products if not is_zero(sp.numer(sp.together(v)))]
         if products:
             left_out.append(
                 f"link {name(body.index)}'s inertia about its COG has products "
                 + ", ".join(f"I{label} {_text(v)}" for label, v in products)
             )
-        if _zero(h[1]) and _zero(h[2]) and not products:
+        if is_zero(h[1]) and is_zero(h[2]) and not products:
             inertials.append(Inertial(m, h, j))
             continue
         shift = sp.Matrix([h[1] ** 2 + h[2] ** 2, h[2] ** 2, h[1] ** 2])
-        diagonal = [j[c, c] - (sp.cancel(shift[c] / m) if not _zero(shift[c]) else ZERO) for c in range(3)]
+        diagonal = [j[c, c] - (sp.cancel(shift[c] / m) if not is_zero(shift[c]) else ZERO) for c in range(3)]
         exact &= all(sp.denom(sp.together(v)).is_number for v in diagonal)
         inertials.append(Inertial(m, sp.Matrix([h[0], 0, 0]), sp.diag(*[sp.expand(v) for v in diagonal])))
     return FamilyForm(reframed, inertials, left_out, exact and all(f.offset is not None for f in reframed.frames))
@@ -467,7 +469,7 @@ def family_linkage(form: FamilyForm, parameters: Sequence[sp.Symbol]) -> Linkage
                 mass=q.mass,
                 moment=tuple(q.moment),
                 inertia=_tensor(q.inertia),
-                cog=(sp.cancel(q.moment[0] / q.mass) if not _zero(q.mass) else ZERO, ZERO, ZERO),
+                cog=(sp.cancel(q.moment[0] / q.mass) if not is_zero(q.mass) else ZERO, ZERO, ZERO),
             )
         )
     bodies.sort(key=lambda b: b.index)
@@ -748,369 +750,3 @@ def _prove(reduced: Reduced, form: FamilyForm, ideal: bool, states: int, seed: i
     clean = not form.reframed.breaks and (ideal or not form.left_out)
     reduces = clean and (not differing if exact else (numeric == numeric and numeric < 1e-9))
     return Verdict(form, reduces, exact, differing, numeric, neglected)
-
-
-# ---------------------------------------------------------------------------------------------------
-# The user's own equations (the % lines of a .tex in the published layout)
-# ---------------------------------------------------------------------------------------------------
-
-
-def _renamed(expr: sp.Expr, renumber: Mapping[int, int]) -> sp.Expr:
-    """Symbols with a link number (theta_4, L_4, Lcog4, m_4, Ixx4, d_4, ...) renumbered; others kept."""
-    table = {}
-    for s in expr.free_symbols:
-        match = re.fullmatch(r"(.*?)(\d+)", s.name)
-        if match and int(match.group(2)) in renumber:
-            table[s] = symbols.by_name(f"{match.group(1)}{renumber[int(match.group(2))]}")
-    return expr.xreplace(table)
-
-
-def reduce_equations(
-    matrices: Mapping[str, sp.Matrix], n: int, locks: Mapping[int, Fraction], massless: Sequence[int]
-) -> tuple[dict[str, sp.Matrix], tuple[int, ...]]:
-    """Equations of an n-link model with joints locked (theta_k fixed, its row and column gone) and links
-    massless (their masses and inertias zero), the remaining joints renumbered 1.. in order."""
-
-    zero: dict[sp.Symbol, sp.Expr] = {}
-    for k in massless:
-        zero[symbols.mass(k)] = ZERO
-        for axis in symbols.INERTIA_AXES:
-            zero[symbols.inertia(axis, k)] = ZERO
-        for name in ("MX", "MY", "MZ", "XX", "XY", "XZ", "YY", "YZ", "ZZ"):
-            zero[symbols.standard(name, k)] = ZERO
-    for k, degrees in locks.items():
-        zero[symbols.theta(k)] = sp.pi * sp.Rational(Fraction(degrees).numerator, Fraction(degrees).denominator) / 180
-    keep = [k for k in range(1, n + 1) if k not in locks]
-    renumber = {old: new for new, old in enumerate(keep, start=1)}
-    rows = [k - 1 for k in keep]
-    pairs = list(combinations(range(n), 2))
-    kept_pairs = [c for c, (a, b) in enumerate(pairs) if a in rows and b in rows]
-    out: dict[str, sp.Matrix] = {}
-    for name, matrix in matrices.items():
-        m = matrix.xreplace(zero)
-        if name in ("M", "C"):
-            m = m.extract(rows, rows)
-        elif name == "B":
-            m = m.extract(rows, kept_pairs) if kept_pairs else sp.zeros(len(rows), 0)
-        else:
-            m = m.extract(rows, [0])
-        out[name] = m.applyfunc(lambda e: _renamed(sp.expand_trig(e), renumber) if e.free_symbols else e)
-    return out, tuple(keep)
-
-
-# ---------------------------------------------------------------------------------------------------
-# The report
-# ---------------------------------------------------------------------------------------------------
-
-
-@dataclass
-class Report:
-    model: str
-    joint_names: tuple[str, ...]  # of the model, by model joint
-    locks: dict[int, Fraction]
-    massless: tuple[int, ...]
-    ideal: bool
-    verdict: Verdict
-    equations: dict | None = None  # {"source", "differing": [...]} when the user's equations were checked
-
-    @property
-    def reduces(self) -> bool:
-        ok = self.verdict.reduces
-        return ok and (self.equations is None or not self.equations["differing"])
-
-
-def _label(report: Report, k: int) -> str:
-    name = report.joint_names[k - 1]
-    return f"joint {k}" if name == str(k) else f"joint {k} ({name})"
-
-
-def _number(value: sp.Expr) -> str:
-    value = sp.sympify(value)
-    if value.is_number:
-        number = float(value)
-        return f"{number:.9g}"
-    return sp.sstr(sp.factor_terms(value))
-
-
-def _direction(column: sp.Matrix) -> str:
-    axes = "xyz"
-    for c in range(3):
-        if _zero(column[c] - 1):
-            return f"model {axes[c]}"
-        if _zero(column[c] + 1):
-            return f"-model {axes[c]}"
-    return "[" + ", ".join(_number(v) for v in column) + "]"
-
-
-def render_text(report: Report) -> str:
-    v = report.verdict
-    rf = v.form.reframed
-    chain = rf.chain
-    locked = ", ".join(
-        f"{_label(report, k)} at {_number(sp.Rational(a.numerator, a.denominator))} deg"
-        for k, a in sorted(report.locks.items())
-    )
-    massless = ", ".join(_label(report, k) for k in report.massless)
-    lines = [
-        f"{report.model}: {len(report.joint_names)} joints; locked: {locked or 'none'}; massless: {massless or 'none'}"
-        + ("; ideal" if report.ideal else "")
-    ]
-    from chaindyn_cli.publish.notation import RELATION_LATEX, latex_text
-
-    symbols_text = latex_text("$" + " ".join(RELATION_LATEX[r] for r in chain.relations[1:] if r) + "$")
-    which = "one of the 18 published" if chain.numlinks in (2, 3) else f"the family chain of {chain.numlinks} links"
-    verb = "reduces to" if report.reduces else "does not reduce exactly to"
-    lines.append(f"{verb} {chain.name} ({symbols_text or 'one joint'}, {which})")
-    for k, f in enumerate(rf.frames, start=1):
-        model_joint = rf.reduced.joints[k - 1]
-        j = rf.order[k - 1]
-        sign = "" if f.sign == 1 else "-"
-        offset = "" if not f.offset else f" + {_number(sp.Rational(f.offset.numerator, f.offset.denominator))} deg"
-        flip = " (axis flipped)" if f.sign == -1 else ""
-        lines.append(f"  {_label(report, model_joint)} -> family joint {j}: theta_{j} = {sign}theta{offset}{flip}")
-    lines.append("  family base frame: " + ", ".join(f"{a} = {_direction(rf.base[:, c])}" for c, a in enumerate("xyz")))
-    parameters = ", ".join(f"{name} = {_number(value)}" for name, value in v.form.parameters.items())
-    lines.append(f"  parameters: {parameters}")
-    if v.exact:
-        proof = (
-            "M, C, B and G equal exactly (canonical trigonometric polynomials)"
-            if not v.differing
-            else ("entries differ: " + ", ".join(v.differing[:8]))
-        )
-    else:
-        proof = f"numerically only ({v.numeric_because})"
-    if v.numeric == v.numeric:
-        proof += f"; largest relative difference at random states: {v.numeric:.2g}"
-    lines.append(f"  proof: {proof}")
-    for reason in rf.breaks:
-        lines.append(f"  breaks it: {reason}")
-    if v.form.left_out:
-        title = "left out by --ideal" if report.ideal else "the family has no place for"
-        lines += [f"  {title}: {item}" for item in v.form.left_out]
-        lines.append(
-            f"  their size: {100 * v.neglected[0]:.3g} % of M and {100 * v.neglected[1]:.3g} % of tau "
-            "(largest difference over the largest entry, at random states)"
-        )
-        if not report.ideal:
-            lines.append("  with --ideal they are left out and the rest is checked")
-    if report.equations is not None:
-        eq = report.equations
-        if eq["differing"]:
-            lines.append(f"  your equations ({eq['source']}) differ from it in: " + ", ".join(eq["differing"][:12]))
-        else:
-            lines.append(f"  your equations ({eq['source']}) reduce to it: every entry equal in meaning")
-    return "\n".join(lines) + "\n"
-
-
-def render_json(report: Report) -> str:
-    import json
-
-    v = report.verdict
-    rf = v.form.reframed
-    document = {
-        "model": report.model,
-        "joints": list(report.joint_names),
-        "locked": {str(k): float(a) for k, a in sorted(report.locks.items())},
-        "massless": list(report.massless),
-        "ideal": report.ideal,
-        "reduces": report.reduces,
-        "family": {
-            "name": rf.chain.name,
-            "links": rf.chain.numlinks,
-            "parents": list(rf.chain.parents),
-            "relations": list(rf.chain.relations),
-        },
-        "mapping": [
-            {
-                "joint": rf.reduced.joints[k - 1],
-                "family_joint": rf.order[k - 1],
-                "sign": f.sign,
-                "offset_degrees": float(f.offset) if f.offset is not None else None,
-            }
-            for k, f in enumerate(rf.frames, start=1)
-        ],
-        "base": [[str(x) for x in rf.base.row(r)] for r in range(3)],
-        "parameters": {name: sp.sstr(value) for name, value in v.form.parameters.items()},
-        "proof": {"exact": v.exact, "differing": v.differing, "largest_relative_difference": v.numeric},
-        "breaks": rf.breaks,
-        "left_out": v.form.left_out,
-        "neglected": {"M": v.neglected[0], "tau": v.neglected[1]},
-        "equations": report.equations,
-    }
-    return json.dumps(document, indent=2) + "\n"
-
-
-# ---------------------------------------------------------------------------------------------------
-# From the command line's words
-# ---------------------------------------------------------------------------------------------------
-
-
-def parse_joints(text: str | None, names: Sequence[str], what: str, angles: bool) -> dict[int, Fraction]:
-    """'4,5=90,wrist_1_joint' -> {4: 0, 5: 90, ...}: joints by number (1-based) or by the model's names."""
-    out: dict[int, Fraction] = {}
-    if not text:
-        return out
-    problems = []
-    for item in (part.strip() for part in text.split(",") if part.strip()):
-        key, _, angle = item.partition("=")
-        key = key.strip()
-        index = int(key) if key.isdigit() else (names.index(key) + 1 if key in names else None)
-        if index is None or not 1 <= index <= len(names):
-            known = ", ".join(names) if any(not n.isdigit() for n in names) else f"1..{len(names)}"
-            problems.append(f"{what} {key!r}: no such joint (the model's: {known})")
-            continue
-        if angle and not angles:
-            problems.append(f"{what} {item!r}: a link has no angle")
-            continue
-        try:
-            out[index] = Fraction(angle.strip()) if angle else Fraction(0)
-        except (ValueError, ZeroDivisionError):
-            problems.append(f"{what} {item!r}: the angle must be a number of degrees")
-    if problems:
-        raise ReduceError("\n".join(problems))
-    return out
-
-
-def load_model(path, tip: str | None = None):
-    """(linkage, joint names, spec) of a spec or URDF file."""
-    from pathlib import Path
-
-    from chaindyn_cli.model.linkage import linkage_from_spec
-    from chaindyn_cli.model.spec import load_spec, parse_spec
-
-    path = Path(path)
-    if path.suffix.lower() == ".urdf":
-        from chaindyn_cli.model.urdf import import_urdf
-
-        spec = parse_spec(import_urdf(path, tip=tip).text, str(path))
-    elif path.suffix.lower() in (".yaml", ".yml"):
-        if tip is not None:
-            raise ReduceError("--tip is for URDF models")
-        spec = load_spec(path)
-    else:
-        raise ReduceError(f"{path}: a model is a spec (.yaml) or a URDF (.urdf); equations (.tex) go with --equations")
-    names = tuple(spec.meta.joints.split()) if spec.meta.joints else tuple(str(k) for k in range(1, spec.numlinks + 1))
-    return linkage_from_spec(spec), names, spec
-
-
-def run(
-    model_path,
-    lock: str | None,
-    massless: str | None,
-    ideal: bool,
-    tip: str | None = None,
-    equations=None,
-    family_name: str | None = None,
-) -> Report:
-    """What `chaindyn reduce` does."""
-    from pathlib import Path
-
-    from chaindyn_cli.check.published import load_published
-
-    linkage, names, _ = load_model(model_path, tip)
-    locks = parse_joints(lock, names, "--lock", angles=True)
-    light = tuple(parse_joints(massless, names, "--massless", angles=False))
-    reduced = reduce_linkage(linkage, locks, light)
-    verdict = prove(reduced, ideal)
-    if family_name is not None and verdict.form.reframed.chain.name != family_name:
-        verdict.reduces = False
-        verdict.form.reframed.breaks.append(f"it is {verdict.form.reframed.chain.name}, not {family_name}")
-    report = Report(str(model_path), names, locks, light, ideal, verdict)
-    if equations is not None:
-        published = load_published(equations)
-        theirs = {
-            name: published.expanded(name)
-            for name in ("M", "G_x", "G_y", "G_z", "C", "B")
-            if name in published.matrices
-        }
-        if published.nlinks != linkage.numlinks:
-            raise ReduceError(f"{equations}: equations of {published.nlinks} links for a model of {linkage.numlinks}")
-        reduced_theirs, keep = reduce_equations(theirs, linkage.numlinks, locks, light)
-        differing = compare_equations(reduced_theirs, _expanded(reduced.linkage), keep)
-        report.equations = {"source": str(Path(equations)), "differing": differing}
-    return report
-
-
-def compare_equations(theirs: Mapping[str, sp.Matrix], ours: Mapping[str, sp.Matrix], keep: Sequence[int]) -> list[str]:
-    """Entries of the user's (reduced) equations that differ in meaning from ours, named in the model's joint
-    numbers: M(2,3), B(1, qd2 qd4), G_x(3)."""
-    import random
-
-    from chaindyn_cli.check.compare import same_meaning
-
-    rng = random.Random(0)
-    pairs = list(combinations(keep, 2))
-    differing = []
-    for name, matrix in theirs.items():
-        mine = ours[name]
-        if mine.shape != matrix.shape:
-            differing.append(f"{name} (shape {matrix.shape}, not {mine.shape})")
-            continue
-        for i in range(matrix.rows):
-            for j in range(matrix.cols):
-                if not same_meaning(matrix[i, j], mine[i, j], rng):
-                    if name in ("M", "C"):
-                        differing.append(f"{name}({keep[i]},{keep[j]})")
-                    elif name == "B":
-                        a, b = pairs[j]
-                        differing.append(f"B({keep[i]}, qd{a} qd{b})")
-                    else:
-                        differing.append(f"{name}({keep[i]})")
-    return differing
-
-
-def check_equations(
-    equations, family_name: str, lock: str | None, massless: str | None
-) -> tuple[list[str], family.FamilyChain, int]:
-    """The user's equations of a bigger model, reduced by locks and massless links, against a family chain of
-    the same parameter names: (differing entries, the chain, the model's number of links)."""
-    from dataclasses import replace as copy
-
-    from chaindyn_cli.check.published import load_published
-    from chaindyn_cli.model.linkage import linkage_from_spec
-    from chaindyn_cli.model.spec import parse_spec
-
-    published = load_published(equations)
-    n = published.nlinks
-    names = tuple(str(k) for k in range(1, n + 1))
-    locks = parse_joints(lock, names, "--lock", angles=True)
-    light = tuple(parse_joints(massless, names, "--massless", angles=False))
-    theirs = {
-        name: published.expanded(name) for name in ("M", "G_x", "G_y", "G_z", "C", "B") if name in published.matrices
-    }
-    reduced, keep = reduce_equations(theirs, n, locks, light)
-    remaining = n - len(locks)
-    chain = next((c for c in family.family(remaining) if c.name == family_name), None) if remaining <= 6 else None
-    if chain is None:
-        raise ReduceError(f"--family {family_name!r}: not a family chain of {remaining} links")
-    inertia = any(s.name.startswith("I") for m in reduced.values() for s in m.free_symbols)
-    spec = parse_spec(family.spec_text(chain, "01-Jan-2000 00:00:00"), family_name)
-    spec = copy(spec, inertia=1 if inertia else 0)
-    ours = _expanded(linkage_from_spec(spec))
-    differing = compare_equations({k: v for k, v in reduced.items() if k in ours}, ours, keep)
-    return differing, chain, n
-
-
-def _expanded(linkage: Linkage) -> dict[str, sp.Matrix]:
-    """The exact matrices of a linkage as sympy expressions (no compaction needed to compare by meaning)."""
-
-    raw = derive_raw(linkage)
-    n = linkage.numlinks
-    angles = [symbols.theta(k) for k in range(1, n + 1)]
-
-    def expr(tp: TrigPoly) -> sp.Expr:
-        total = []
-        for (kind, freq, mono), c in tp.terms.items():
-            arg = sum(f * a for f, a in zip(freq, angles))
-            trig = sp.cos(arg) if kind == COS else sp.sin(arg)
-            term = sp.Rational(c.numerator, c.denominator) * trig
-            for p, e in zip(linkage.parameters, mono):
-                term *= p**e
-            total.append(term)
-        return sp.Add(*total)
-
-    out = {name: sp.Matrix([[expr(e) for e in row] for row in getattr(raw, name)]) for name in ("M", "C")}
-    out["B"] = sp.Matrix([[expr(e) for e in row] for row in raw.B]) if n > 1 else sp.zeros(n, 0)
-    for axis in "xyz":
-        out[f"G_{axis}"] = sp.Matrix([[expr(e)] for e in raw.G[axis]])
-    return out

@@ -1,0 +1,152 @@
+"""The user's own equations (the % lines of a .tex in the published layout) reduced like a model - joints
+locked, links massless, the rest renumbered - and compared with ours entry by entry, by meaning.
+
+This is the family as an oracle for a bigger model: `check_equations` reduces equations of n links and holds
+them against the family chain they must become; `compare_equations` against a reduced model's own matrices.
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Mapping, Sequence
+from fractions import Fraction
+from itertools import combinations
+
+import sympy as sp
+
+from chaindyn_cli.check.reduce import ZERO, ReduceError
+from chaindyn_cli.engine.dynamics import derive_raw
+from chaindyn_cli.engine.trigpoly import COS, TrigPoly
+from chaindyn_cli.model import family, symbols
+from chaindyn_cli.model.linkage import Linkage
+
+
+def _renamed(expr: sp.Expr, renumber: Mapping[int, int]) -> sp.Expr:
+    """Symbols with a link number (theta_4, L_4, Lcog4, m_4, Ixx4, d_4, ...) renumbered; others kept."""
+    table = {}
+    for s in expr.free_symbols:
+        match = re.fullmatch(r"(.*?)(\d+)", s.name)
+        if match and int(match.group(2)) in renumber:
+            table[s] = symbols.by_name(f"{match.group(1)}{renumber[int(match.group(2))]}")
+    return expr.xreplace(table)
+
+
+def reduce_equations(
+    matrices: Mapping[str, sp.Matrix], n: int, locks: Mapping[int, Fraction], massless: Sequence[int]
+) -> tuple[dict[str, sp.Matrix], tuple[int, ...]]:
+    """Equations of an n-link model with joints locked (theta_k fixed, its row and column gone) and links
+    massless (their masses and inertias zero), the remaining joints renumbered 1.. in order."""
+
+    zero: dict[sp.Symbol, sp.Expr] = {}
+    for k in massless:
+        zero[symbols.mass(k)] = ZERO
+        for axis in symbols.INERTIA_AXES:
+            zero[symbols.inertia(axis, k)] = ZERO
+        for name in ("MX", "MY", "MZ", "XX", "XY", "XZ", "YY", "YZ", "ZZ"):
+            zero[symbols.standard(name, k)] = ZERO
+    for k, degrees in locks.items():
+        zero[symbols.theta(k)] = sp.pi * sp.Rational(Fraction(degrees).numerator, Fraction(degrees).denominator) / 180
+    keep = [k for k in range(1, n + 1) if k not in locks]
+    renumber = {old: new for new, old in enumerate(keep, start=1)}
+    rows = [k - 1 for k in keep]
+    pairs = list(combinations(range(n), 2))
+    kept_pairs = [c for c, (a, b) in enumerate(pairs) if a in rows and b in rows]
+    out: dict[str, sp.Matrix] = {}
+    for name, matrix in matrices.items():
+        m = matrix.xreplace(zero)
+        if name in ("M", "C"):
+            m = m.extract(rows, rows)
+        elif name == "B":
+            m = m.extract(rows, kept_pairs) if kept_pairs else sp.zeros(len(rows), 0)
+        else:
+            m = m.extract(rows, [0])
+        out[name] = m.applyfunc(lambda e: _renamed(sp.expand_trig(e), renumber) if e.free_symbols else e)
+    return out, tuple(keep)
+
+
+def compare_equations(theirs: Mapping[str, sp.Matrix], ours: Mapping[str, sp.Matrix], keep: Sequence[int]) -> list[str]:
+    """Entries of the user's (reduced) equations that differ in meaning from ours, named in the model's joint
+    numbers: M(2,3), B(1, qd2 qd4), G_x(3)."""
+    import random
+
+    from chaindyn_cli.check.compare import same_meaning
+
+    rng = random.Random(0)
+    pairs = list(combinations(keep, 2))
+    differing = []
+    for name, matrix in theirs.items():
+        mine = ours[name]
+        if mine.shape != matrix.shape:
+            differing.append(f"{name} (shape {matrix.shape}, not {mine.shape})")
+            continue
+        for i in range(matrix.rows):
+            for j in range(matrix.cols):
+                if not same_meaning(matrix[i, j], mine[i, j], rng):
+                    if name in ("M", "C"):
+                        differing.append(f"{name}({keep[i]},{keep[j]})")
+                    elif name == "B":
+                        a, b = pairs[j]
+                        differing.append(f"B({keep[i]}, qd{a} qd{b})")
+                    else:
+                        differing.append(f"{name}({keep[i]})")
+    return differing
+
+
+EQUATION_NAMES = ("M", "G_x", "G_y", "G_z", "C", "B")
+
+
+def read_equations(path) -> tuple[dict[str, sp.Matrix], int]:
+    """The matrices of a .tex in the published layout (its % lines), expanded, and its number of links."""
+    from chaindyn_cli.check.published import load_published
+
+    published = load_published(path)
+    matrices = {name: published.expanded(name) for name in EQUATION_NAMES if name in published.matrices}
+    return matrices, published.nlinks
+
+
+def check_equations(
+    theirs: Mapping[str, sp.Matrix], n: int, family_name: str, locks: Mapping[int, Fraction], massless: Sequence[int]
+) -> tuple[list[str], family.FamilyChain]:
+    """The user's equations of an n-link model, reduced by locks and massless links, against a family chain
+    of the same parameter names: (differing entries, the chain)."""
+    from dataclasses import replace as copy
+
+    from chaindyn_cli.model.linkage import linkage_from_spec
+    from chaindyn_cli.model.spec import parse_spec
+
+    reduced, keep = reduce_equations(theirs, n, locks, massless)
+    remaining = n - len(locks)
+    chain = next((c for c in family.family(remaining) if c.name == family_name), None) if remaining <= 6 else None
+    if chain is None:
+        raise ReduceError(f"--family {family_name!r}: not a family chain of {remaining} links")
+    inertia = any(s.name.startswith("I") for m in reduced.values() for s in m.free_symbols)
+    spec = parse_spec(family.spec_text(chain, "01-Jan-2000 00:00:00"), family_name)
+    spec = copy(spec, inertia=1 if inertia else 0)
+    ours = expanded_matrices(linkage_from_spec(spec))
+    differing = compare_equations({k: v for k, v in reduced.items() if k in ours}, ours, keep)
+    return differing, chain
+
+
+def expanded_matrices(linkage: Linkage) -> dict[str, sp.Matrix]:
+    """The exact matrices of a linkage as sympy expressions (no compaction needed to compare by meaning)."""
+
+    raw = derive_raw(linkage)
+    n = linkage.numlinks
+    angles = [symbols.theta(k) for k in range(1, n + 1)]
+
+    def expr(tp: TrigPoly) -> sp.Expr:
+        total = []
+        for (kind, freq, mono), c in tp.terms.items():
+            arg = sum(f * a for f, a in zip(freq, angles))
+            trig = sp.cos(arg) if kind == COS else sp.sin(arg)
+            term = sp.Rational(c.numerator, c.denominator) * trig
+            for p, e in zip(linkage.parameters, mono):
+                term *= p**e
+            total.append(term)
+        return sp.Add(*total)
+
+    out = {name: sp.Matrix([[expr(e) for e in row] for row in getattr(raw, name)]) for name in ("M", "C")}
+    out["B"] = sp.Matrix([[expr(e) for e in row] for row in raw.B]) if n > 1 else sp.zeros(n, 0)
+    for axis in "xyz":
+        out[f"G_{axis}"] = sp.Matrix([[expr(e)] for e in raw.G[axis]])
+    return out

@@ -1,0 +1,275 @@
+"""What `chaindyn reduce` does with its words: the model read (a spec or a URDF), the joints to lock and the
+links to make massless parsed, the reduction proved (`check/reduce.py`), the user's equations checked
+(`check/equations.py`), and the report written as text or JSON. Only `cli.py` calls it.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Sequence
+from dataclasses import dataclass
+from fractions import Fraction
+from pathlib import Path
+
+import sympy as sp
+
+from chaindyn_cli.check.equations import (
+    check_equations,
+    compare_equations,
+    expanded_matrices,
+    read_equations,
+    reduce_equations,
+)
+from chaindyn_cli.check.reduce import ReduceError, Verdict, is_zero, prove, reduce_linkage
+
+
+@dataclass
+class Report:
+    model: str
+    joint_names: tuple[str, ...]  # of the model, by model joint
+    locks: dict[int, Fraction]
+    massless: tuple[int, ...]
+    ideal: bool
+    verdict: Verdict
+    equations: dict | None = None  # {"source", "differing": [...]} when the user's equations were checked
+
+    @property
+    def reduces(self) -> bool:
+        ok = self.verdict.reduces
+        return ok and (self.equations is None or not self.equations["differing"])
+
+
+def _label(report: Report, k: int) -> str:
+    name = report.joint_names[k - 1]
+    return f"joint {k}" if name == str(k) else f"joint {k} ({name})"
+
+
+def _number(value: sp.Expr) -> str:
+    value = sp.sympify(value)
+    if value.is_number:
+        number = float(value)
+        return f"{number:.9g}"
+    return sp.sstr(sp.factor_terms(value))
+
+
+def _direction(column: sp.Matrix) -> str:
+    axes = "xyz"
+    for c in range(3):
+        if is_zero(column[c] - 1):
+            return f"model {axes[c]}"
+        if is_zero(column[c] + 1):
+            return f"-model {axes[c]}"
+    return "[" + ", ".join(_number(v) for v in column) + "]"
+
+
+def render_text(report: Report) -> str:
+    v = report.verdict
+    rf = v.form.reframed
+    chain = rf.chain
+    locked = ", ".join(
+        f"{_label(report, k)} at {_number(sp.Rational(a.numerator, a.denominator))} deg"
+        for k, a in sorted(report.locks.items())
+    )
+    massless = ", ".join(_label(report, k) for k in report.massless)
+    lines = [
+        f"{report.model}: {len(report.joint_names)} joints; locked: {locked or 'none'}; massless: {massless or 'none'}"
+        + ("; ideal" if report.ideal else "")
+    ]
+    from chaindyn_cli.publish.notation import RELATION_LATEX, latex_text
+
+    symbols_text = latex_text("$" + " ".join(RELATION_LATEX[r] for r in chain.relations[1:] if r) + "$")
+    which = "one of the 18 published" if chain.numlinks in (2, 3) else f"the family chain of {chain.numlinks} links"
+    verb = "reduces to" if report.reduces else "does not reduce exactly to"
+    lines.append(f"{verb} {chain.name} ({symbols_text or 'one joint'}, {which})")
+    for k, f in enumerate(rf.frames, start=1):
+        model_joint = rf.reduced.joints[k - 1]
+        j = rf.order[k - 1]
+        sign = "" if f.sign == 1 else "-"
+        offset = "" if not f.offset else f" + {_number(sp.Rational(f.offset.numerator, f.offset.denominator))} deg"
+        flip = " (axis flipped)" if f.sign == -1 else ""
+        lines.append(f"  {_label(report, model_joint)} -> family joint {j}: theta_{j} = {sign}theta{offset}{flip}")
+    lines.append("  family base frame: " + ", ".join(f"{a} = {_direction(rf.base[:, c])}" for c, a in enumerate("xyz")))
+    parameters = ", ".join(f"{name} = {_number(value)}" for name, value in v.form.parameters.items())
+    lines.append(f"  parameters: {parameters}")
+    if v.exact:
+        proof = (
+            "M, C, B and G equal exactly (canonical trigonometric polynomials)"
+            if not v.differing
+            else ("entries differ: " + ", ".join(v.differing[:8]))
+        )
+    else:
+        proof = f"numerically only ({v.numeric_because})"
+    if v.numeric == v.numeric:
+        proof += f"; largest relative difference at random states: {v.numeric:.2g}"
+    lines.append(f"  proof: {proof}")
+    for reason in rf.breaks:
+        lines.append(f"  breaks it: {reason}")
+    if v.form.left_out:
+        title = "left out by --ideal" if report.ideal else "the family has no place for"
+        lines += [f"  {title}: {item}" for item in v.form.left_out]
+        lines.append(
+            f"  their size: {100 * v.neglected[0]:.3g} % of M and {100 * v.neglected[1]:.3g} % of tau "
+            "(largest difference over the largest entry, at random states)"
+        )
+        if not report.ideal:
+            lines.append("  with --ideal they are left out and the rest is checked")
+    if report.equations is not None:
+        eq = report.equations
+        if eq["differing"]:
+            lines.append(f"  your equations ({eq['source']}) differ from it in: " + ", ".join(eq["differing"][:12]))
+        else:
+            lines.append(f"  your equations ({eq['source']}) reduce to it: every entry equal in meaning")
+    return "\n".join(lines) + "\n"
+
+
+def render_json(report: Report) -> str:
+    v = report.verdict
+    rf = v.form.reframed
+    document = {
+        "model": report.model,
+        "joints": list(report.joint_names),
+        "locked": {str(k): float(a) for k, a in sorted(report.locks.items())},
+        "massless": list(report.massless),
+        "ideal": report.ideal,
+        "reduces": report.reduces,
+        "family": {
+            "name": rf.chain.name,
+            "links": rf.chain.numlinks,
+            "parents": list(rf.chain.parents),
+            "relations": list(rf.chain.relations),
+        },
+        "mapping": [
+            {
+                "joint": rf.reduced.joints[k - 1],
+                "family_joint": rf.order[k - 1],
+                "sign": f.sign,
+                "offset_degrees": float(f.offset) if f.offset is not None else None,
+            }
+            for k, f in enumerate(rf.frames, start=1)
+        ],
+        "base": [[str(x) for x in rf.base.row(r)] for r in range(3)],
+        "parameters": {name: sp.sstr(value) for name, value in v.form.parameters.items()},
+        "proof": {"exact": v.exact, "differing": v.differing, "largest_relative_difference": v.numeric},
+        "breaks": rf.breaks,
+        "left_out": v.form.left_out,
+        "neglected": {"M": v.neglected[0], "tau": v.neglected[1]},
+        "equations": report.equations,
+    }
+    return json.dumps(document, indent=2) + "\n"
+
+
+def parse_joints(text: str | None, names: Sequence[str], what: str, angles: bool) -> dict[int, Fraction]:
+    """'4,5=90,wrist_1_joint' -> {4: 0, 5: 90, ...}: joints by number (1-based) or by the model's names."""
+    out: dict[int, Fraction] = {}
+    if not text:
+        return out
+    problems = []
+    for item in (part.strip() for part in text.split(",") if part.strip()):
+        key, _, angle = item.partition("=")
+        key = key.strip()
+        index = int(key) if key.isdigit() else (names.index(key) + 1 if key in names else None)
+        if index is None or not 1 <= index <= len(names):
+            known = ", ".join(names) if any(not n.isdigit() for n in names) else f"1..{len(names)}"
+            problems.append(f"{what} {key!r}: no such joint (the model's: {known})")
+            continue
+        if angle and not angles:
+            problems.append(f"{what} {item!r}: a link has no angle")
+            continue
+        try:
+            out[index] = Fraction(angle.strip()) if angle else Fraction(0)
+        except (ValueError, ZeroDivisionError):
+            problems.append(f"{what} {item!r}: the angle must be a number of degrees")
+    if problems:
+        raise ReduceError("\n".join(problems))
+    return out
+
+
+def load_model(path, tip: str | None = None):
+    """(linkage, joint names, spec) of a spec or URDF file."""
+    from chaindyn_cli.model.linkage import linkage_from_spec
+    from chaindyn_cli.model.spec import load_spec, parse_spec
+
+    path = Path(path)
+    if path.suffix.lower() == ".urdf":
+        from chaindyn_cli.model.urdf import import_urdf
+
+        spec = parse_spec(import_urdf(path, tip=tip).text, str(path))
+    elif path.suffix.lower() in (".yaml", ".yml"):
+        if tip is not None:
+            raise ReduceError("--tip is for URDF models")
+        spec = load_spec(path)
+    else:
+        raise ReduceError(f"{path}: a model is a spec (.yaml) or a URDF (.urdf); equations (.tex) go with --equations")
+    names = tuple(spec.meta.joints.split()) if spec.meta.joints else tuple(str(k) for k in range(1, spec.numlinks + 1))
+    return linkage_from_spec(spec), names, spec
+
+
+def run(
+    model_path,
+    lock: str | None,
+    massless: str | None,
+    ideal: bool,
+    tip: str | None = None,
+    equations=None,
+    family_name: str | None = None,
+) -> Report:
+    """What `chaindyn reduce MODEL` does."""
+    linkage, names, _ = load_model(model_path, tip)
+    locks = parse_joints(lock, names, "--lock", angles=True)
+    light = tuple(parse_joints(massless, names, "--massless", angles=False))
+    reduced = reduce_linkage(linkage, locks, light)
+    verdict = prove(reduced, ideal)
+    if family_name is not None and verdict.form.reframed.chain.name != family_name:
+        verdict.reduces = False
+        verdict.form.reframed.breaks.append(f"it is {verdict.form.reframed.chain.name}, not {family_name}")
+    report = Report(str(model_path), names, locks, light, ideal, verdict)
+    if equations is not None:
+        theirs, links = read_equations(equations)
+        if links != linkage.numlinks:
+            raise ReduceError(f"{equations}: equations of {links} links for a model of {linkage.numlinks}")
+        reduced_theirs, keep = reduce_equations(theirs, linkage.numlinks, locks, light)
+        differing = compare_equations(reduced_theirs, expanded_matrices(reduced.linkage), keep)
+        report.equations = {"source": str(Path(equations)), "differing": differing}
+    return report
+
+
+@dataclass
+class EquationsReport:
+    """`chaindyn reduce EQUATIONS.tex --family NAME`: do the user's equations alone reduce to the chain?"""
+
+    source: str
+    links: int
+    family: str
+    differing: list[str]
+
+    @property
+    def reduces(self) -> bool:
+        return not self.differing
+
+
+def run_equations(path, family_name: str, lock: str | None, massless: str | None) -> EquationsReport:
+    """What `chaindyn reduce EQUATIONS.tex --family NAME` does: the joints are those of the equations, by number."""
+    theirs, n = read_equations(path)
+    names = tuple(str(k) for k in range(1, n + 1))
+    locks = parse_joints(lock, names, "--lock", angles=True)
+    light = tuple(parse_joints(massless, names, "--massless", angles=False))
+    differing, chain = check_equations(theirs, n, family_name, locks, light)
+    return EquationsReport(str(path), n, chain.name, differing)
+
+
+def render_equations_text(report: EquationsReport) -> str:
+    verdict = "reduce to" if report.reduces else "do not reduce to"
+    lines = [f"{report.source}: equations of {report.links} links {verdict} {report.family}"]
+    if report.differing:
+        lines.append("  entries that differ in meaning: " + ", ".join(report.differing[:12]))
+    return "\n".join(lines) + "\n"
+
+
+def render_equations_json(report: EquationsReport) -> str:
+    document = {
+        "equations": report.source,
+        "family": report.family,
+        "reduces": report.reduces,
+        "differing": report.differing,
+    }
+    return json.dumps(document, indent=2) + "\n"
