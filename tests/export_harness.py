@@ -207,7 +207,10 @@ def import_module(path: Path) -> ModuleType:
 
 # -- Octave ------------------------------------------------------------------------------------------------
 def _octave_vector(x: np.ndarray) -> str:
-    return "[" + " ".join(repr(float(v)) for v in np.asarray(x).reshape(-1)) + "]"
+    """A row of numbers; a 2-D array (one column per state) keeps its shape."""
+    x = np.asarray(x)
+    row = "[" + " ".join(repr(float(v)) for v in x.reshape(-1, order="F")) + "]"
+    return f"reshape({row}, {x.shape[0]}, {x.shape[1]})" if x.ndim == 2 else row
 
 
 def run_octave(

@@ -113,7 +113,7 @@ def test_headers_name_chain_parameters_equation_and_counts(derived) -> None:
     spec = load_spec(REPO_ROOT / "specs/threelink/dneperppar3.yaml")
     chain = build_routines(spec, derived(spec))
     files = render_code(chain)
-    assert len(files) == 2 + 1 + 10
+    assert len(files) == 2 + 1 + 10 + 9  # C, Python, Octave: a file per routine and one per routine of a state
     order = ", ".join(f"p[{k}] {s.name}" for k, s in enumerate(chain.parameters))
     one_based = ", ".join(f"p({k + 1}) {s.name}" for k, s in enumerate(chain.parameters))
     for file, text in files.items():

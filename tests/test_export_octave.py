@@ -11,7 +11,9 @@ from export_harness import assert_base_torque, assert_close, references, run_oct
 from chaindyn_cli.export import render_code
 
 CASES = cases()
+STATE_ARRAYS = ("q", "qd", "qdd", "tau")
 BAD = "dneperppar3"  # negative masses: M is not positive definite
+PARTLY = "dneperp2"  # parameters L_1, Lcog1, m_1, Lcog2, m_2
 
 
 @pytest.fixture(scope="module")
@@ -31,11 +33,30 @@ def octave(
                 function = f"{chain.identifier}_{routine.name}"
                 nout = 2 if routine.name == "forward_dynamics" else 1
                 calls.append((f"{name}/{routine.name}/{k}", function, [arguments[a] for a in routine.arguments], nout))
+        # <routine>_many: states 0 and 1 (one parameter set) as rows, g shared (state 0's), and state 1 alone
+        # with that g to compare with
+        first, second = item.states[0].arguments(chain), item.states[1].arguments(chain)
+        rows = {a: np.vstack([first[a], second[a]]) for a in STATE_ARRAYS}
+        for routine in chain.routines:
+            if not any(a in STATE_ARRAYS for a in routine.arguments):
+                continue
+            function = f"{chain.identifier}_{routine.name}"
+            nout = 2 if routine.name == "forward_dynamics" else 1
+            many = [rows.get(a, first[a]) for a in routine.arguments]
+            calls.append((f"{name}/{routine.name}/many", f"{function}_many", many, nout))
+            alone = [second[a] if a in STATE_ARRAYS else first[a] for a in routine.arguments]
+            calls.append((f"{name}/{routine.name}/1g0", function, alone, nout))
     bad = prepared[BAD]
     arguments = bad.states[0].arguments(bad.chain)
     arguments["p"] = np.array([-1.0 if s.name.startswith("m_") else 1.0 for s in bad.chain.parameters])
     bad_arguments = [arguments[a] for a in bad.chain.routine("forward_dynamics").arguments]
     calls.append(("bad", f"{BAD}_forward_dynamics", bad_arguments, 2))
+    # a mass matrix positive definite at theta_2 = 0 and not at theta_2 = pi (m_1 < 0): M(1,1) = 3/4 - s2^2/4 + c2
+    q = np.array([[0.3, 0.0], [0.3, np.pi]])
+    qd, tau = np.array([[0.5, -0.2], [0.5, -0.2]]), np.array([[1.0, 2.0], [1.0, 2.0]])
+    light = [np.array([1.0, 0.5, -2.0, 0.5, 1.0]), np.array([0.0, 9.81, 0.0])]
+    calls.append(("partly", f"{PARTLY}_forward_dynamics_many", [q, qd, tau, *light], 2))
+    calls.append(("partly0", f"{PARTLY}_forward_dynamics", [q[0], qd[0], tau[0], *light], 2))
     results = run_octave(folder, calls, expect_error=("bad1", f"{BAD}_forward_dynamics", bad_arguments))
     return prepared, results
 
@@ -65,3 +86,38 @@ def test_forward_dynamics_status_and_error(octave) -> None:
     qdd, status = results["bad"]
     assert status[0] >= 1 and np.isnan(qdd).all()
     assert f"bad1:{BAD}_forward_dynamics:notPositiveDefinite" in results
+
+
+def test_forward_dynamics_status_per_state(octave) -> None:
+    """Of two states, the one whose mass matrix is not positive definite gets its pivot's number and a row of
+    NaN; the other is computed as alone."""
+    prepared, results = octave
+    assert [s.name for s in prepared[PARTLY].chain.parameters] == ["L_1", "Lcog1", "m_1", "Lcog2", "m_2"]
+    qdd, status = results["partly"]
+    alone, alone_status = results["partly0"]
+    assert status[0] == 0 and status[1] >= 1 and alone_status.tolist() == [0.0]
+    rows = qdd.reshape(2, 2, order="F")
+    assert np.isnan(rows[1]).all() and np.isfinite(rows[0]).all()
+    np.testing.assert_allclose(rows[0], alone, rtol=1e-13)
+
+
+@pytest.mark.parametrize("name", [c.name for c in CASES])
+def test_many_states_at_once_equal_one_call_per_state(octave, name: str) -> None:
+    """<routine>_many takes S states as rows (p, k, g shared) and gives S x N vectors and N x N x S matrices,
+    state for state the one-state routine's."""
+    prepared, results = octave
+    chain = prepared[name].chain
+    for routine in chain.routines:
+        if not any(a in STATE_ARRAYS for a in routine.arguments):
+            assert f"{name}/{routine.name}/many" not in results
+            continue
+        single = [results[f"{name}/{routine.name}/{key}"][0] for key in ("0", "1g0")]
+        many = results[f"{name}/{routine.name}/many"]
+        size = routine.size
+        assert many[0].size == 2 * size, f"{name}_{routine.name}_many.m: {many[0].size} numbers for 2 states"
+        per_state = many[0].reshape(2, size, order="F") if routine.is_vector else many[0].reshape(size, 2, order="F").T
+        for k in (0, 1):
+            scale = 1e-12 * (1 + np.abs(single[k]).max(initial=0.0))
+            np.testing.assert_allclose(per_state[k], single[k], rtol=1e-12, atol=scale, err_msg=f"{name} state {k}")
+        if routine.name == "forward_dynamics":
+            assert many[1].tolist() == [0.0, 0.0]

@@ -1,5 +1,6 @@
 """What the C, Python and Octave printers share: which DAG nodes become named temporaries, how an
-expression prints (the three languages agree on + - * / and unary minus), and the header comment.
+expression prints (the three languages agree on + - and unary minus, and on * / but for Octave's
+element-wise .* ./ over many states), and the header comment.
 
 A node gets a temporary when the routine uses it more than once, when it is a sin/cos (named s1, c1,
 c23, ... after the angles), when it is a pivot the routine checks, or when printing it in place would nest
@@ -38,12 +39,14 @@ RESERVED = frozenset(
 
 @dataclass(frozen=True)
 class Dialect:
-    """How one language spells atoms; the operators are common to all three."""
+    """How one language spells atoms and its product and quotient."""
 
     number: Callable[[Fraction], str]
-    element: Callable[[str, int], str]  # an input array's element: q[0] / q1 / q(1)
+    element: Callable[[str, int], str]  # an input array's element: q[0] / q1 / q(1,:)
     parameter: Callable[[int], str]  # p[0] / p(1): where a parameter local comes from (k[0] / k(1) likewise)
     function: Callable[[str], str] = lambda name: name  # sin / np.sin: how a math function is called
+    times: str = "*"  # Octave over many states: .*
+    over: str = "/"  # Octave over many states: ./
 
 
 def c_number(value: Fraction) -> str:
@@ -129,11 +132,13 @@ class Schedule:
             return f"{self.dialect.function(op)}({self.expression(args[0], top=False)})"
         if op == dag.NEG:
             return f"-{self._operand(args[0], 3)}"
-        symbol = {dag.ADD: "+", dag.SUB: "-", dag.MUL: "*", dag.DIV: "/"}[op]
+        symbol = {dag.ADD: "+", dag.SUB: "-"}.get(op, "")
         prec = PRECEDENCE[op]
         left = self._operand(args[0], prec)
         right = self._operand(args[1], prec + (1 if op in (dag.SUB, dag.DIV) else 0))
-        return f"{left} {symbol} {right}" if prec == 1 else f"{left}*{right}" if op == dag.MUL else f"{left}/{right}"
+        if prec == 1:
+            return f"{left} {symbol} {right}"
+        return f"{left}{self.dialect.times if op == dag.MUL else self.dialect.over}{right}"
 
     def _operand(self, node: int, needed: int) -> str:
         text = self.expression(node, top=False)
@@ -223,7 +228,7 @@ def header_lines(
         f"Parameters p ({len(chain.parameters)}), in this order:",
     ]
     names = ", ".join(f"{index_style('p', k)} {sym.name}" for k, sym in enumerate(chain.parameters)) or "none"
-    lines.extend(_wrap(names, 100, "  "))
+    lines.extend(wrap(names, 100, "  "))
     if chain.zeroed:
         lines.append("  Not in p (no effect on these equations, set to 0): " + ", ".join(s.name for s in chain.zeroed))
     lines += _identification_lines(chain, index_style)
@@ -231,13 +236,13 @@ def header_lines(
     width = max(len(r.name) for r in chain.routines)
     for routine in routines or chain.routines:
         lines.append(f"  {routine.name:<{width}}  {routine.counts.text()}")
-        lines.extend(_wrap(f"{ROUTINE_TITLES[routine.name]}: {routine.method}", 100, " " * (width + 4)))
+        lines.extend(wrap(f"{ROUTINE_TITLES[routine.name]}: {routine.method}", 100, " " * (width + 4)))
     if not chain.closed_form:
         lines.append(
             "  (no closed form derived for this chain: B, C, base_regressor and base_parameters are not generated)"
         )
     if failure and any(r.name == "forward_dynamics" for r in routines or chain.routines):
-        lines += ["", *_wrap(failure, 100, "")]
+        lines += ["", *wrap(failure, 100, "")]
     return lines
 
 
@@ -247,16 +252,16 @@ def _identification_lines(chain: ChainRoutines, index_style: Callable[[str, int]
     lines = [
         "",
         f"Kinematic parameters k ({len(chain.kinematic)}), what places the frames; the regressors take k, not p:",
-        *_wrap(k_names or "none", 100, "  "),
+        *wrap(k_names or "none", 100, "  "),
         f"Standard parameters pi ({len(chain.standard)}), the columns of Y, each link's in its frame about its origin",
         "  (m_i; first moments MX_i, MY_i, MZ_i = m_i times the COG; inertia about the origin XX_i .. ZZ_i):",
-        *_wrap(", ".join(sym.name for sym in chain.standard) or "none", 100, "  "),
+        *wrap(", ".join(sym.name for sym in chain.standard) or "none", 100, "  "),
     ]
     if chain.base:
         lines += [
             f"Base parameters beta ({len(chain.base)}), the columns of Y_b (their definitions: base_parameters, the",
             "  chain's documents and JSON); tau = base_regressor(...) base_parameters(p):",
-            *_wrap(", ".join(sym.name for sym in chain.base), 100, "  "),
+            *wrap(", ".join(sym.name for sym in chain.base), 100, "  "),
         ]
     return lines
 
@@ -265,7 +270,7 @@ def _number(value: Fraction) -> str:
     return str(value.numerator) if value.denominator == 1 else str(value)
 
 
-def _wrap(text: str, width: int, indent: str) -> list[str]:
+def wrap(text: str, width: int, indent: str) -> list[str]:
     out: list[str] = []
     line = indent
     for word in text.split(" "):

@@ -13,12 +13,19 @@ Vectors (rows or columns) in the order of the header; results are column vectors
 forward_dynamics: status 0, or k when the k-th Cholesky pivot of M is not positive (then qdd is NaN);
 called with one output it raises an error instead. The regressors take the kinematic parameters k (in the
 order of the header), not p: tau = Y pi = Yb beta, beta = base_parameters(p).
+
+Every routine of a state also comes as `<name>_<routine>_many.m`, as Python's `<routine>_many`: q, qd, qdd
+and tau S x N, one state per row (a trajectory as the Robotics Toolbox and a CSV of samples hold it), p, k
+and g shared; vectors come back S x N, matrices N x N x S (M(:, :, s) is state s's). The same statements
+with element-wise products on columns of S states: in Octave a state then costs a fraction of a
+microsecond, where one call costs tens. The one-state files stay scalar code, for an ODE solver's calls.
 """
 
 from __future__ import annotations
 
+from chaindyn_cli.engine import dag
 from chaindyn_cli.engine.routines import ChainRoutines, Routine
-from chaindyn_cli.export.common import Dialect, Schedule, c_number, header_lines
+from chaindyn_cli.export.common import Dialect, Schedule, c_number, header_lines, wrap
 
 FAILURE = (
     "[qdd, status] = {name}(...): status 0, or k > 0 when the k-th Cholesky pivot of M is not"
@@ -26,6 +33,7 @@ FAILURE = (
 )
 
 DIALECT = Dialect(number=c_number, element=lambda array, i: f"{array}({i + 1})", parameter=lambda k: f"p({k + 1})")
+STATE_ARRAYS = ("q", "qd", "qdd", "tau")  # what a _many routine takes one row per state of
 
 
 def _file(chain: ChainRoutines, routine: Routine) -> str:
@@ -36,6 +44,8 @@ def _file(chain: ChainRoutines, routine: Routine) -> str:
         f"% {line}".rstrip()
         for line in header_lines(chain, lambda array, k: f"{array}({k + 1})", [routine], FAILURE.format(name=name))
     ]
+    if any(a in STATE_ARRAYS for a in routine.arguments):
+        lines += ["%", f"% Many states at once (a trajectory, one state per row): {name}_many.m."]
     lines += [f"function {result} = {name}({', '.join(routine.arguments)})"]
     for sym in schedule.parameters:
         lines.append(f"  {schedule.parameter_names[sym]} = {schedule.array}({schedule.position(sym) + 1});")
@@ -74,5 +84,129 @@ def _file(chain: ChainRoutines, routine: Routine) -> str:
     return "\n".join(lines) + "\n"
 
 
+MANY = (
+    "This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g"
+    " are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as"
+    " {name}.m gives it."
+)
+MANY_FAILURE = (
+    "[qdd, status] = {name}(...): status S x 1, per state 0, or k > 0 when the k-th Cholesky pivot of its M"
+    " is not positive (M is not positive definite), its row of qdd then NaN; with one output it raises an"
+    " error instead."
+)
+#: Element-wise products and quotients on columns of S states: q(:,1) is every state's theta_1 (g(1): shared).
+MANY_DIALECT = Dialect(
+    number=c_number,
+    element=lambda array, i: f"{array}(:,{i + 1})" if array in STATE_ARRAYS else f"{array}({i + 1})",
+    parameter=lambda k: f"p({k + 1})",
+    times=".*",
+    over="./",
+)
+
+
+def _many_file(chain: ChainRoutines, routine: Routine) -> str:
+    schedule = Schedule(chain.graph, routine, chain.parameters_of(routine), MANY_DIALECT)
+    single = f"{chain.identifier}_{routine.name}"
+    name = f"{single}_many"
+    n = chain.numlinks
+    result = "[qdd, status]" if routine.name == "forward_dynamics" else routine.result
+    header = header_lines(chain, lambda array, k: f"{array}({k + 1})", [routine], MANY_FAILURE.format(name=name))
+    lines = [f"% {line}".rstrip() for line in header]
+    lines += ["%", *(f"% {line}" for line in wrap(MANY.format(name=single), 100, ""))]
+    lines.append(f"function {result} = {name}({', '.join(routine.arguments)})")
+    arrays = [a for a in routine.arguments if a in STATE_ARRAYS]
+    lines.append(f"  S = size({arrays[0]}, 1);")
+    for a in arrays:
+        same = "" if a == arrays[0] else f" || size({a}, 1) ~= S"
+        rule = "one state per row" if a == arrays[0] else f"one state per row, S = %d as {arrays[0]}"
+        lines += [
+            f"  if ndims({a}) ~= 2 || size({a}, 2) ~= {n}{same}",
+            f"    error('{name}:size', '{name}: {a} must be S x {n}, {rule}'{'' if a == arrays[0] else ', S'});",
+            "  end",
+        ]
+    if "g" in routine.arguments:
+        lines += [
+            "  if numel(g) ~= 3",
+            f"    error('{name}:size', '{name}: g must be [g_x, g_y, g_z], shared by every state');",
+            "  end",
+        ]
+    for sym in schedule.parameters:
+        lines.append(f"  {schedule.parameter_names[sym]} = {schedule.array}({schedule.position(sym) + 1});")
+    rows, cols = routine.shape
+    checks = {node: k + 1 for k, node in enumerate(routine.guards)}
+    if checks:
+        lines.append("  status = zeros(S, 1);")
+    message = f"{name}: the mass matrix is not positive definite"
+
+    def fail_all(expression: str, k: int) -> list[str]:
+        """A pivot of the parameters alone: not positive in any state, so nothing more to compute."""
+        return [
+            f"  if ~({expression} > 0)",
+            f"    status(:) = {k};",
+            f"    qdd = nan(S, {rows});",
+            "    if nargout < 2",
+            f"      error('{name}:notPositiveDefinite', '{message} (pivot {k})');",
+            "    end",
+            "    return;",
+            "  end",
+        ]
+
+    def fail_some(variable: str, k: int) -> list[str]:
+        """A pivot of the state: the states where it is not positive get status k (unless an earlier pivot
+        failed) and go on as NaN, so that no square root of a negative number makes the results complex."""
+        return [
+            f"  bad = ~({variable} > 0);",
+            "  if any(bad)",
+            f"    status(status == 0 & bad) = {k};",
+            f"    {variable}(bad) = NaN;",
+            "  end",
+        ]
+
+    for node, k in checks.items():
+        if node not in schedule.names:
+            lines.extend(fail_all(schedule.expression(node), k))
+    for node in schedule.temporaries:
+        variable = schedule.names[node]
+        lines.append(f"  {variable} = {schedule.expression(node)};")
+        if node in checks:
+            state = _depends_on_state(chain, node)
+            lines.extend(fail_some(variable, checks[node]) if state else fail_all(variable, checks[node]))
+    # one column of S per entry, column-major; an entry of the parameters alone is made a column of S
+    fixed = [not _depends_on_state(chain, node) for node in routine.nodes]
+    if any(fixed):
+        lines.append("  z = zeros(S, 1);")
+    values = [schedule.expression(node, top=False) for node in routine.nodes]
+    values = [("z" if v == "0.0" else f"z + {v}") if f else v for v, f in zip(values, fixed)]
+    if routine.is_vector:
+        lines.append(f"  {routine.result} = [{', '.join(values)}];")
+    else:
+        lines.append(f"  {routine.result} = reshape([{', '.join(values)}].', {rows}, {cols}, S);")
+    if checks:
+        lines += [
+            "  if any(status)",
+            "    qdd(status > 0, :) = NaN;",
+            "    if nargout < 2",
+            "      state = find(status, 1);",
+            f"      error('{name}:notPositiveDefinite', '{message} (pivot %d at state %d)', status(state), state);",
+            "    end",
+            "  end",
+        ]
+    lines.append("end")
+    return "\n".join(lines) + "\n"
+
+
+def _depends_on_state(chain: ChainRoutines, node: int) -> bool:
+    graph = chain.graph
+    return any(
+        graph.ops[n] == dag.INPUT and graph.values[n][0] in (*STATE_ARRAYS, "g")  # type: ignore[index]
+        for n in graph.reach([node])
+    )
+
+
 def generate(chain: ChainRoutines) -> dict[str, str]:
-    return {f"{chain.identifier}_{r.name}.m": _file(chain, r) for r in chain.routines}
+    files = {}
+    for r in chain.routines:
+        files[f"{chain.identifier}_{r.name}.m"] = _file(chain, r)
+        if any(a in STATE_ARRAYS for a in r.arguments):
+            files[f"{chain.identifier}_{r.name}_many.m"] = _many_file(chain, r)
+    return files

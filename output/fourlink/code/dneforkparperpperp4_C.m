@@ -25,6 +25,8 @@
 % Operation counts per call (each shared subexpression once), and the method:
 %   C                 32 mul, 13 add, 6 sin/cos
 %                     C(q), n x n: closed form
+%
+% Many states at once (a trajectory, one state per row): dneforkparperpperp4_C_many.m.
 function C = dneforkparperpperp4_C(q, p)
   L_1 = p(1);
   L_2 = p(4);

@@ -25,6 +25,8 @@
 % Operation counts per call (each shared subexpression once), and the method:
 %   B                 92 mul, 51 add, 6 sin/cos
 %                     B(q), n x n(n-1)/2: closed form
+%
+% Many states at once (a trajectory, one state per row): dneforkperpparperp4_B_many.m.
 function B = dneforkperpparperp4_B(q, p)
   L_1 = p(1);
   L_2 = p(4);

@@ -25,6 +25,8 @@
 % Operation counts per call (each shared subexpression once), and the method:
 %   gravity           47 mul, 25 add, 8 sin/cos
 %                     G_x g_x + G_y g_y + G_z g_z: customised recursive Newton-Euler
+%
+% Many states at once (a trajectory, one state per row): dneforkperpparperp4_gravity_many.m.
 function G = dneforkperpparperp4_gravity(q, p, g)
   L_1 = p(1);
   Lcog1 = p(2);

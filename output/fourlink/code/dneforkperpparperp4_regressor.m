@@ -25,6 +25,8 @@
 % Operation counts per call (each shared subexpression once), and the method:
 %   regressor         111 mul, 73 add, 8 sin/cos
 %                     Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler regressor
+%
+% Many states at once (a trajectory, one state per row): dneforkperpparperp4_regressor_many.m.
 function Y = dneforkperpparperp4_regressor(q, qd, qdd, k, g)
   L_1 = k(1);
   L_2 = k(2);

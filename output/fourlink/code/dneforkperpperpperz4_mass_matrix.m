@@ -25,6 +25,8 @@
 % Operation counts per call (each shared subexpression once), and the method:
 %   mass_matrix       43 mul, 35 add, 6 sin/cos
 %                     M(q): customised CRBA (composite rigid bodies)
+%
+% Many states at once (a trajectory, one state per row): dneforkperpperpperz4_mass_matrix_many.m.
 function M = dneforkperpperpperz4_mass_matrix(q, p)
   L_1 = p(1);
   Lcog1 = p(2);

@@ -25,6 +25,8 @@
 % Operation counts per call (each shared subexpression once), and the method:
 %   velocity_terms    47 mul, 17 add, 5 sin/cos
 %                     h = B [qd_j qd_k] + C [qd^2]: closed form B [qd_j qd_k] + C [qd^2]
+%
+% Many states at once (a trajectory, one state per row): dnehookparparpar4_velocity_terms_many.m.
 function h = dnehookparparpar4_velocity_terms(q, qd, p)
   L_1 = p(1);
   L_2 = p(4);

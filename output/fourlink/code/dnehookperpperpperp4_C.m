@@ -26,6 +26,8 @@
 %   C                 59 mul, 22 add, 6 sin/cos
 %                     C(q), n x n: recursive Newton-Euler at unit rates: C(:,i) = h(e_i), B(:,jk) =
 %                     h(e_j + e_k) - C(:,j) - C(:,k)
+%
+% Many states at once (a trajectory, one state per row): dnehookperpperpperp4_C_many.m.
 function C = dnehookperpperpperp4_C(q, p)
   L_1 = p(1);
   L_2 = p(4);

@@ -25,6 +25,8 @@
 % Operation counts per call (each shared subexpression once), and the method:
 %   B                 65 mul, 35 add, 6 sin/cos
 %                     B(q), n x n(n-1)/2: closed form
+%
+% Many states at once (a trajectory, one state per row): dnehookperpperzperz4_B_many.m.
 function B = dnehookperpperzperz4_B(q, p)
   L_1 = p(1);
   L_2 = p(4);

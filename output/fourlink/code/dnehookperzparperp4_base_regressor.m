@@ -26,6 +26,8 @@
 %   base_regressor    80 mul, 54 add, 8 sin/cos
 %                     Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised Newton-Euler
 %                     regressor
+%
+% Many states at once (a trajectory, one state per row): dnehookperzparperp4_base_regressor_many.m.
 function Yb = dnehookperzparperp4_base_regressor(q, qd, qdd, k, g)
   L_1 = k(1);
   L_2 = k(2);

@@ -25,6 +25,8 @@
 % Operation counts per call (each shared subexpression once), and the method:
 %   C                 54 mul, 32 add, 6 sin/cos
 %                     C(q), n x n: closed form
+%
+% Many states at once (a trajectory, one state per row): dneparperzpar4_C_many.m.
 function C = dneparperzpar4_C(q, p)
   L_1 = p(1);
   L_2 = p(4);

@@ -26,6 +26,8 @@
 %   C                 149 mul, 77 add, 6 sin/cos
 %                     C(q), n x n: recursive Newton-Euler at unit rates: C(:,i) = h(e_i), B(:,jk) =
 %                     h(e_j + e_k) - C(:,j) - C(:,k)
+%
+% Many states at once (a trajectory, one state per row): dneperpperzpar4_C_many.m.
 function C = dneperpperzpar4_C(q, p)
   L_1 = p(1);
   L_2 = p(4);

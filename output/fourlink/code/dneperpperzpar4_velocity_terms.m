@@ -25,6 +25,8 @@
 % Operation counts per call (each shared subexpression once), and the method:
 %   velocity_terms    93 mul, 53 add, 6 sin/cos
 %                     h = B [qd_j qd_k] + C [qd^2]: customised recursive Newton-Euler
+%
+% Many states at once (a trajectory, one state per row): dneperpperzpar4_velocity_terms_many.m.
 function h = dneperpperzpar4_velocity_terms(q, qd, p)
   L_1 = p(1);
   L_2 = p(4);

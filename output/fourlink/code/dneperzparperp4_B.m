@@ -25,6 +25,8 @@
 % Operation counts per call (each shared subexpression once), and the method:
 %   B                 136 mul, 83 add, 6 sin/cos
 %                     B(q), n x n(n-1)/2: closed form
+%
+% Many states at once (a trajectory, one state per row): dneperzparperp4_B_many.m.
 function B = dneperzparperp4_B(q, p)
   L_1 = p(1);
   L_2 = p(4);

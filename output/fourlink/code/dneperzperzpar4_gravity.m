@@ -25,6 +25,8 @@
 % Operation counts per call (each shared subexpression once), and the method:
 %   gravity           56 mul, 28 add, 8 sin/cos
 %                     G_x g_x + G_y g_y + G_z g_z: closed form G_x g_x + G_y g_y + G_z g_z
+%
+% Many states at once (a trajectory, one state per row): dneperzperzpar4_gravity_many.m.
 function G = dneperzperzpar4_gravity(q, p, g)
   L_1 = p(1);
   Lcog1 = p(2);

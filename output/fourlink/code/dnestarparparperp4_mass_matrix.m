@@ -24,6 +24,8 @@
 % Operation counts per call (each shared subexpression once), and the method:
 %   mass_matrix       21 mul, 15 add, 4 sin/cos
 %                     M(q): customised CRBA (composite rigid bodies)
+%
+% Many states at once (a trajectory, one state per row): dnestarparparperp4_mass_matrix_many.m.
 function M = dnestarparparperp4_mass_matrix(q, p)
   L_1 = p(1);
   Lcog1 = p(2);

@@ -24,6 +24,8 @@
 % Operation counts per call (each shared subexpression once), and the method:
 %   B                 12 mul, 3 add, 4 sin/cos
 %                     B(q), n x n(n-1)/2: closed form
+%
+% Many states at once (a trajectory, one state per row): dnestarparparperz4_B_many.m.
 function B = dnestarparparperz4_B(q, p)
   L_1 = p(1);
   Lcog2 = p(4);

@@ -24,6 +24,8 @@
 % Operation counts per call (each shared subexpression once), and the method:
 %   inverse_dynamics  63 mul, 35 add, 8 sin/cos
 %                     tau(q, qd, qdd, g): customised recursive Newton-Euler
+%
+% Many states at once (a trajectory, one state per row): dnestarparparperz4_inverse_dynamics_many.m.
 function tau = dnestarparparperz4_inverse_dynamics(q, qd, qdd, p, g)
   L_1 = p(1);
   Lcog1 = p(2);

@@ -24,6 +24,8 @@
 % Operation counts per call (each shared subexpression once), and the method:
 %   velocity_terms    35 mul, 8 add, 4 sin/cos
 %                     h = B [qd_j qd_k] + C [qd^2]: closed form B [qd_j qd_k] + C [qd^2]
+%
+% Many states at once (a trajectory, one state per row): dnestarparparperz4_velocity_terms_many.m.
 function h = dnestarparparperz4_velocity_terms(q, qd, p)
   L_1 = p(1);
   Lcog2 = p(4);

@@ -24,6 +24,8 @@
 % Operation counts per call (each shared subexpression once), and the method:
 %   B                 15 mul, 7 add, 5 sin/cos
 %                     B(q), n x n(n-1)/2: closed form
+%
+% Many states at once (a trajectory, one state per row): dnestarparperpperp4_B_many.m.
 function B = dnestarparperpperp4_B(q, p)
   L_1 = p(1);
   Lcog2 = p(4);

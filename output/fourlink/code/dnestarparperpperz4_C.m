@@ -24,6 +24,8 @@
 % Operation counts per call (each shared subexpression once), and the method:
 %   C                 18 mul, 6 add, 5 sin/cos
 %                     C(q), n x n: closed form
+%
+% Many states at once (a trajectory, one state per row): dnestarparperpperz4_C_many.m.
 function C = dnestarparperpperz4_C(q, p)
   L_1 = p(1);
   Lcog2 = p(4);

@@ -24,6 +24,8 @@
 % Operation counts per call (each shared subexpression once), and the method:
 %   mass_matrix       23 mul, 12 add, 5 sin/cos
 %                     M(q): customised CRBA (composite rigid bodies)
+%
+% Many states at once (a trajectory, one state per row): dnestarparperpperz4_mass_matrix_many.m.
 function M = dnestarparperpperz4_mass_matrix(q, p)
   L_1 = p(1);
   Lcog1 = p(2);

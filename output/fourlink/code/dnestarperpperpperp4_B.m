@@ -25,6 +25,8 @@
 %   B                 15 mul, 9 add, 6 sin/cos
 %                     B(q), n x n(n-1)/2: recursive Newton-Euler at unit rates: C(:,i) = h(e_i),
 %                     B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k)
+%
+% Many states at once (a trajectory, one state per row): dnestarperpperpperp4_B_many.m.
 function B = dnestarperpperpperp4_B(q, p)
   L_1 = p(1);
   Lcog2 = p(4);

@@ -25,6 +25,8 @@
 %   base_regressor    46 mul, 25 add, 8 sin/cos
 %                     Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised Newton-Euler
 %                     regressor
+%
+% Many states at once (a trajectory, one state per row): dnestarperpperpperp4_base_regressor_many.m.
 function Yb = dnestarperpperpperp4_base_regressor(q, qd, qdd, k, g)
   L_1 = k(1);
   c1 = cos(q(1));

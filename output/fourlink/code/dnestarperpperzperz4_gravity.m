@@ -24,6 +24,8 @@
 % Operation counts per call (each shared subexpression once), and the method:
 %   gravity           37 mul, 15 add, 8 sin/cos
 %                     G_x g_x + G_y g_y + G_z g_z: closed form G_x g_x + G_y g_y + G_z g_z
+%
+% Many states at once (a trajectory, one state per row): dnestarperpperzperz4_gravity_many.m.
 function G = dnestarperpperzperz4_gravity(q, p, g)
   L_1 = p(1);
   Lcog1 = p(2);

@@ -24,6 +24,8 @@
 % Operation counts per call (each shared subexpression once), and the method:
 %   B                 12 mul, 3 add, 6 sin/cos
 %                     B(q), n x n(n-1)/2: closed form
+%
+% Many states at once (a trajectory, one state per row): dnestarperzperzperz4_B_many.m.
 function B = dnestarperzperzperz4_B(q, p)
   Lcog2 = p(4);
   m_2 = p(5);

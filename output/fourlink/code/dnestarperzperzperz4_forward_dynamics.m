@@ -30,6 +30,8 @@
 % [qdd, status] = dnestarperzperzperz4_forward_dynamics(...): status 0, or k > 0 when the k-th
 % Cholesky pivot of M is not positive (M is not positive definite), qdd then NaN; with one output it
 % raises an error instead.
+%
+% Many states at once (a trajectory, one state per row): dnestarperzperzperz4_forward_dynamics_many.m.
 function [qdd, status] = dnestarperzperzperz4_forward_dynamics(q, qd, tau, p, g)
   L_1 = p(1);
   Lcog1 = p(2);

@@ -24,6 +24,8 @@
 % Operation counts per call (each shared subexpression once), and the method:
 %   B                 10 mul, 4 add, 3 sin/cos
 %                     B(q), n x n(n-1)/2: closed form
+%
+% Many states at once (a trajectory, one state per row): dnebrparperp3_B_many.m.
 function B = dnebrparperp3_B(q, p)
   L_1 = p(1);
   Lcog2 = p(4);

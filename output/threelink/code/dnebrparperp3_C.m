@@ -24,6 +24,8 @@
 % Operation counts per call (each shared subexpression once), and the method:
 %   C                 10 mul, 3 add, 3 sin/cos
 %                     C(q), n x n: closed form
+%
+% Many states at once (a trajectory, one state per row): dnebrparperp3_C_many.m.
 function C = dnebrparperp3_C(q, p)
   L_1 = p(1);
   Lcog2 = p(4);

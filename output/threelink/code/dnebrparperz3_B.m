@@ -24,6 +24,8 @@
 % Operation counts per call (each shared subexpression once), and the method:
 %   B                 8 mul, 2 add, 3 sin/cos
 %                     B(q), n x n(n-1)/2: closed form
+%
+% Many states at once (a trajectory, one state per row): dnebrparperz3_B_many.m.
 function B = dnebrparperz3_B(q, p)
   L_1 = p(1);
   Lcog2 = p(4);

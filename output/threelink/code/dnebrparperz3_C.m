@@ -24,6 +24,8 @@
 % Operation counts per call (each shared subexpression once), and the method:
 %   C                 11 mul, 4 add, 3 sin/cos
 %                     C(q), n x n: closed form
+%
+% Many states at once (a trajectory, one state per row): dnebrparperz3_C_many.m.
 function C = dnebrparperz3_C(q, p)
   L_1 = p(1);
   Lcog2 = p(4);

@@ -25,6 +25,8 @@
 %   base_regressor    30 mul, 20 add, 6 sin/cos
 %                     Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised Newton-Euler
 %                     regressor
+%
+% Many states at once (a trajectory, one state per row): dnebrparperz3_base_regressor_many.m.
 function Yb = dnebrparperz3_base_regressor(q, qd, qdd, k, g)
   L_1 = k(1);
   c1 = cos(q(1));

@@ -25,6 +25,8 @@
 %   C                 12 mul, 2 add, 4 sin/cos
 %                     C(q), n x n: recursive Newton-Euler at unit rates: C(:,i) = h(e_i), B(:,jk) =
 %                     h(e_j + e_k) - C(:,j) - C(:,k)
+%
+% Many states at once (a trajectory, one state per row): dnebrperpperp3_C_many.m.
 function C = dnebrperpperp3_C(q, p)
   L_1 = p(1);
   Lcog2 = p(4);

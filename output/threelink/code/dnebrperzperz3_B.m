@@ -24,6 +24,8 @@
 % Operation counts per call (each shared subexpression once), and the method:
 %   B                 8 mul, 2 add, 4 sin/cos
 %                     B(q), n x n(n-1)/2: closed form
+%
+% Many states at once (a trajectory, one state per row): dnebrperzperz3_B_many.m.
 function B = dnebrperzperz3_B(q, p)
   Lcog2 = p(4);
   m_2 = p(5);

@@ -24,6 +24,8 @@
 % Operation counts per call (each shared subexpression once), and the method:
 %   C                 16 mul, 6 add, 4 sin/cos
 %                     C(q), n x n: closed form
+%
+% Many states at once (a trajectory, one state per row): dnebrperzperz3_C_many.m.
 function C = dnebrperzperz3_C(q, p)
   L_1 = p(1);
   Lcog2 = p(4);

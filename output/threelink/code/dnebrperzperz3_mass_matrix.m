@@ -24,6 +24,8 @@
 % Operation counts per call (each shared subexpression once), and the method:
 %   mass_matrix       18 mul, 4 add, 4 sin/cos
 %                     M(q): customised CRBA (composite rigid bodies)
+%
+% Many states at once (a trajectory, one state per row): dnebrperzperz3_mass_matrix_many.m.
 function M = dnebrperzperz3_mass_matrix(q, p)
   L_1 = p(1);
   Lcog1 = p(2);

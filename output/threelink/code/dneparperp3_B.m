@@ -24,6 +24,8 @@
 % Operation counts per call (each shared subexpression once), and the method:
 %   B                 17 mul, 10 add, 4 sin/cos
 %                     B(q), n x n(n-1)/2: closed form
+%
+% Many states at once (a trajectory, one state per row): dneparperp3_B_many.m.
 function B = dneparperp3_B(q, p)
   L_1 = p(1);
   L_2 = p(4);

@@ -24,6 +24,8 @@
 % Operation counts per call (each shared subexpression once), and the method:
 %   regressor         48 mul, 34 add, 6 sin/cos
 %                     Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler regressor
+%
+% Many states at once (a trajectory, one state per row): dneparperz3_regressor_many.m.
 function Y = dneparperz3_regressor(q, qd, qdd, k, g)
   L_1 = k(1);
   L_2 = k(2);

@@ -24,6 +24,8 @@
 % Operation counts per call (each shared subexpression once), and the method:
 %   C                 37 mul, 16 add, 4 sin/cos
 %                     C(q), n x n: closed form
+%
+% Many states at once (a trajectory, one state per row): dneperppar3_C_many.m.
 function C = dneperppar3_C(q, p)
   L_1 = p(1);
   L_2 = p(4);

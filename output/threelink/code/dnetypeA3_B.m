@@ -24,6 +24,8 @@
 % Operation counts per call (each shared subexpression once), and the method:
 %   B                 8 mul, 2 add, 2 sin/cos
 %                     B(q), n x n(n-1)/2: closed form
+%
+% Many states at once (a trajectory, one state per row): dnetypeA3_B_many.m.
 function B = dnetypeA3_B(q, p)
   L_1 = p(1);
   Lcog2 = p(3);

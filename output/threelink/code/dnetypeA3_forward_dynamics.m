@@ -30,6 +30,8 @@
 % [qdd, status] = dnetypeA3_forward_dynamics(...): status 0, or k > 0 when the k-th Cholesky pivot of
 % M is not positive (M is not positive definite), qdd then NaN; with one output it raises an error
 % instead.
+%
+% Many states at once (a trajectory, one state per row): dnetypeA3_forward_dynamics_many.m.
 function [qdd, status] = dnetypeA3_forward_dynamics(q, qd, tau, p, g)
   L_1 = p(1);
   m_1 = p(2);

@@ -24,6 +24,8 @@
 % Operation counts per call (each shared subexpression once), and the method:
 %   mass_matrix       14 mul, 10 add, 2 sin/cos
 %                     M(q): customised CRBA (composite rigid bodies)
+%
+% Many states at once (a trajectory, one state per row): dnetypeA3_mass_matrix_many.m.
 function M = dnetypeA3_mass_matrix(q, p)
   L_1 = p(1);
   m_1 = p(2);

@@ -24,6 +24,8 @@
 % Operation counts per call (each shared subexpression once), and the method:
 %   B                 4 mul, 1 add, 1 sin/cos
 %                     B(q), n x n(n-1)/2: closed form
+%
+% Many states at once (a trajectory, one state per row): dnepar2_B_many.m.
 function B = dnepar2_B(q, p)
   L_1 = p(1);
   Lcog2 = p(4);

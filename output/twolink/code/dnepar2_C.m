@@ -24,6 +24,8 @@
 % Operation counts per call (each shared subexpression once), and the method:
 %   C                 3 mul, 1 add, 1 sin/cos
 %                     C(q), n x n: closed form
+%
+% Many states at once (a trajectory, one state per row): dnepar2_C_many.m.
 function C = dnepar2_C(q, p)
   L_1 = p(1);
   Lcog2 = p(4);

@@ -24,6 +24,8 @@
 % Operation counts per call (each shared subexpression once), and the method:
 %   velocity_terms    12 mul, 3 add, 2 sin/cos
 %                     h = B [qd_j qd_k] + C [qd^2]: closed form B [qd_j qd_k] + C [qd^2]
+%
+% Many states at once (a trajectory, one state per row): dneperp2_velocity_terms_many.m.
 function h = dneperp2_velocity_terms(q, qd, p)
   L_1 = p(1);
   Lcog2 = p(4);

@@ -24,6 +24,8 @@
 % Operation counts per call (each shared subexpression once), and the method:
 %   B                 4 mul, 1 add, 2 sin/cos
 %                     B(q), n x n(n-1)/2: closed form
+%
+% Many states at once (a trajectory, one state per row): dneperz2_B_many.m.
 function B = dneperz2_B(q, p)
   Lcog2 = p(4);
   m_2 = p(5);
