@@ -23,6 +23,8 @@ microsecond, where one call costs tens. The one-state files stay scalar code, fo
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 from chaindyn_cli.engine import dag
 from chaindyn_cli.engine.routines import ChainRoutines, Routine
 from chaindyn_cli.export.common import Dialect, Schedule, c_number, header_lines, wrap
@@ -46,15 +48,12 @@ def _file(chain: ChainRoutines, routine: Routine) -> str:
     ]
     if any(a in STATE_ARRAYS for a in routine.arguments):
         lines += ["%", f"% Many states at once (a trajectory, one state per row): {name}_many.m."]
-    lines += [f"function {result} = {name}({', '.join(routine.arguments)})"]
-    for sym in schedule.parameters:
-        lines.append(f"  {schedule.parameter_names[sym]} = {schedule.array}({schedule.position(sym) + 1});")
+    lines += [f"function {result} = {name}({', '.join(routine.arguments)})", *_parameter_locals(schedule)]
     rows, cols = routine.shape
-    checks = {node: k + 1 for k, node in enumerate(routine.guards)}
-    if checks:
+    if routine.guards:
         lines.append("  status = 0;")
 
-    def check(expression: str, k: int) -> list[str]:
+    def check(expression: str, k: int, _of_state: bool) -> list[str]:
         message = f"{name}: the mass matrix is not positive definite (pivot {k})"
         return [
             f"  if ~({expression} > 0)",
@@ -67,13 +66,7 @@ def _file(chain: ChainRoutines, routine: Routine) -> str:
             "  end",
         ]
 
-    for node, k in checks.items():
-        if node not in schedule.names:
-            lines.extend(check(schedule.expression(node), k))
-    for node in schedule.temporaries:
-        lines.append(f"  {schedule.names[node]} = {schedule.expression(node)};")
-        if node in checks:
-            lines.extend(check(schedule.names[node], checks[node]))
+    lines += _temporaries(chain, routine, schedule, check)
     values = [schedule.expression(node, top=False) for node in routine.nodes]
     if routine.is_vector:
         lines.append(f"  {routine.result} = [{'; '.join(values)}];")
@@ -130,11 +123,9 @@ def _many_file(chain: ChainRoutines, routine: Routine) -> str:
             f"    error('{name}:size', '{name}: g must be [g_x, g_y, g_z], shared by every state');",
             "  end",
         ]
-    for sym in schedule.parameters:
-        lines.append(f"  {schedule.parameter_names[sym]} = {schedule.array}({schedule.position(sym) + 1});")
+    lines += _parameter_locals(schedule)
     rows, cols = routine.shape
-    checks = {node: k + 1 for k, node in enumerate(routine.guards)}
-    if checks:
+    if routine.guards:
         lines.append("  status = zeros(S, 1);")
     message = f"{name}: the mass matrix is not positive definite"
 
@@ -162,15 +153,10 @@ def _many_file(chain: ChainRoutines, routine: Routine) -> str:
             "  end",
         ]
 
-    for node, k in checks.items():
-        if node not in schedule.names:
-            lines.extend(fail_all(schedule.expression(node), k))
-    for node in schedule.temporaries:
-        variable = schedule.names[node]
-        lines.append(f"  {variable} = {schedule.expression(node)};")
-        if node in checks:
-            state = _depends_on_state(chain, node)
-            lines.extend(fail_some(variable, checks[node]) if state else fail_all(variable, checks[node]))
+    def check(expression: str, k: int, of_state: bool) -> list[str]:
+        return fail_some(expression, k) if of_state else fail_all(expression, k)
+
+    lines += _temporaries(chain, routine, schedule, check)
     # one column of S per entry, column-major; an entry of the parameters alone is made a column of S
     fixed = [not _depends_on_state(chain, node) for node in routine.nodes]
     if any(fixed):
@@ -181,7 +167,7 @@ def _many_file(chain: ChainRoutines, routine: Routine) -> str:
         lines.append(f"  {routine.result} = [{', '.join(values)}];")
     else:
         lines.append(f"  {routine.result} = reshape([{', '.join(values)}].', {rows}, {cols}, S);")
-    if checks:
+    if routine.guards:
         lines += [
             "  if any(status)",
             "    qdd(status > 0, :) = NaN;",
@@ -193,6 +179,31 @@ def _many_file(chain: ChainRoutines, routine: Routine) -> str:
         ]
     lines.append("end")
     return "\n".join(lines) + "\n"
+
+
+def _parameter_locals(schedule: Schedule) -> list[str]:
+    return [
+        f"  {schedule.parameter_names[sym]} = {schedule.array}({schedule.position(sym) + 1});"
+        for sym in schedule.parameters
+    ]
+
+
+def _temporaries(
+    chain: ChainRoutines, routine: Routine, schedule: Schedule, check: Callable[[str, int, bool], list[str]]
+) -> list[str]:
+    """The temporaries in evaluation order; after each Cholesky pivot (or first, for a pivot that is no
+    temporary) the lines check(expression, k, of_state) gives for pivot k, of_state when it varies with the
+    state."""
+    checks = {node: k + 1 for k, node in enumerate(routine.guards)}
+    lines = []
+    for node, k in checks.items():
+        if node not in schedule.names:
+            lines += check(schedule.expression(node), k, False)
+    for node in schedule.temporaries:
+        lines.append(f"  {schedule.names[node]} = {schedule.expression(node)};")
+        if node in checks:
+            lines += check(schedule.names[node], checks[node], _depends_on_state(chain, node))
+    return lines
 
 
 def _depends_on_state(chain: ChainRoutines, node: int) -> bool:
