@@ -17,7 +17,8 @@ CODE_SUFFIXES: tuple[str, ...] = (".c", ".h", ".py", ".m")
 def generate_code(
     spec: ChainSpec, derivation: Derivation | None = None, formats: Sequence[str] = CODE_FORMATS
 ) -> dict[str, str]:
-    """{file name: text} for the chosen code formats ("c": .h and .c, "py": .py, "m": one .m per routine).
+    """{file name: text} for the chosen code formats ("c": .h and .c, "py": .py, "m": one .m per routine and
+    a _many.m per routine of a state).
 
     With a derivation the closed-form matrices compete with the recursions and B, C are generated;
     without one (long chains) only the recursions are used.
