@@ -158,11 +158,10 @@ def _many_file(chain: ChainRoutines, routine: Routine) -> str:
 
     lines += _temporaries(chain, routine, schedule, check)
     # one column of S per entry, column-major; an entry of the parameters alone is made a column of S
-    fixed = [not _depends_on_state(chain, node) for node in routine.nodes]
-    if any(fixed):
+    varying = _of_state(chain, routine)
+    if not all(node in varying for node in routine.nodes):
         lines.append("  z = zeros(S, 1);")
-    values = [schedule.expression(node, top=False) for node in routine.nodes]
-    values = [("z" if v == "0.0" else f"z + {v}") if f else v for v, f in zip(values, fixed)]
+    values = [_column(chain, schedule, node, node in varying) for node in routine.nodes]
     if routine.is_vector:
         lines.append(f"  {routine.result} = [{', '.join(values)}];")
     else:
@@ -195,6 +194,7 @@ def _temporaries(
     temporary) the lines check(expression, k, of_state) gives for pivot k, of_state when it varies with the
     state."""
     checks = {node: k + 1 for k, node in enumerate(routine.guards)}
+    varying = _of_state(chain, routine)
     lines = []
     for node, k in checks.items():
         if node not in schedule.names:
@@ -202,16 +202,31 @@ def _temporaries(
     for node in schedule.temporaries:
         lines.append(f"  {schedule.names[node]} = {schedule.expression(node)};")
         if node in checks:
-            lines += check(schedule.names[node], checks[node], _depends_on_state(chain, node))
+            lines += check(schedule.names[node], checks[node], node in varying)
     return lines
 
 
-def _depends_on_state(chain: ChainRoutines, node: int) -> bool:
+def _of_state(chain: ChainRoutines, routine: Routine) -> set[int]:
+    """The routine's nodes that vary with the state (q, qd, qdd, tau or g), found in one pass in evaluation
+    order (a node's arguments come first)."""
     graph = chain.graph
-    return any(
-        graph.ops[n] == dag.INPUT and graph.values[n][0] in (*STATE_ARRAYS, "g")  # type: ignore[index]
-        for n in graph.reach([node])
-    )
+    varying: set[int] = set()
+    for node in graph.reach([*routine.nodes, *routine.guards]):
+        if graph.ops[node] == dag.INPUT:
+            if graph.values[node][0] in (*STATE_ARRAYS, "g"):  # type: ignore[index]
+                varying.add(node)
+        elif any(a in varying for a in graph.args[node]):
+            varying.add(node)
+    return varying
+
+
+def _column(chain: ChainRoutines, schedule: Schedule, node: int, varying: bool) -> str:
+    """An entry as a column of S: as it is when it varies with the state, else z (zeros(S, 1)) plus it."""
+    text = schedule.expression(node, top=False)
+    if varying:
+        return text
+    zero = chain.graph.ops[node] == dag.CONST and chain.graph.values[node] == 0
+    return "z" if zero else f"z + {text}"
 
 
 def generate(chain: ChainRoutines) -> dict[str, str]:
