@@ -44,6 +44,9 @@ def octave(
             nout = 2 if routine.name == "forward_dynamics" else 1
             many = [rows.get(a, first[a]) for a in routine.arguments]
             calls.append((f"{name}/{routine.name}/many", f"{function}_many", many, nout))
+            if "g" in routine.arguments:  # one gravity per state (S x 3): each state's own
+                own = [np.vstack([first["g"], second["g"]]) if a == "g" else x for a, x in zip(routine.arguments, many)]
+                calls.append((f"{name}/{routine.name}/many-g", f"{function}_many", own, nout))
             alone = [second[a] if a in STATE_ARRAYS else first[a] for a in routine.arguments]
             calls.append((f"{name}/{routine.name}/1g0", function, alone, nout))
     bad = prepared[BAD]
@@ -103,8 +106,8 @@ def test_forward_dynamics_status_per_state(octave) -> None:
 
 @pytest.mark.parametrize("name", [c.name for c in CASES])
 def test_many_states_at_once_equal_one_call_per_state(octave, name: str) -> None:
-    """<routine>_many takes S states as rows (p, k, g shared) and gives S x N vectors and N x N x S matrices,
-    state for state the one-state routine's."""
+    """<routine>_many takes S states as rows (p, k shared; g shared or S x 3) and gives S x N vectors and
+    N x N x S matrices, state for state the one-state routine's."""
     prepared, results = octave
     chain = prepared[name].chain
     for routine in chain.routines:
@@ -121,3 +124,10 @@ def test_many_states_at_once_equal_one_call_per_state(octave, name: str) -> None
             np.testing.assert_allclose(per_state[k], single[k], rtol=1e-12, atol=scale, err_msg=f"{name} state {k}")
         if routine.name == "forward_dynamics":
             assert many[1].tolist() == [0.0, 0.0]
+        if "g" in routine.arguments:  # each state's own g: the one-state calls of states 0 and 1
+            own = results[f"{name}/{routine.name}/many-g"][0]
+            own = own.reshape(2, size, order="F") if routine.is_vector else own.reshape(size, 2, order="F").T
+            for k in (0, 1):
+                alone = results[f"{name}/{routine.name}/{k}"][0]
+                scale = 1e-12 * (1 + np.abs(alone).max(initial=0.0))
+                np.testing.assert_allclose(own[k], alone, rtol=1e-12, atol=scale, err_msg=f"{name} own g {k}")

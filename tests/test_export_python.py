@@ -89,8 +89,8 @@ STATE_ARRAYS = ("q", "qd", "qdd", "tau")
 
 @pytest.mark.parametrize("name", [c.name for c in CASES])
 def test_many_states_at_once_equal_one_call_per_state(modules, name: str) -> None:
-    """<routine>_many: the states as rows (p, k, g shared) give the one-state routine's results, stacked;
-    the first state's also equal Pinocchio's."""
+    """<routine>_many: the states as rows (p, k shared; g shared, or one per state) give the one-state
+    routine's results, stacked; the first state's also equal Pinocchio's."""
     item, module, _ = modules[name]
     chain = item.chain
     shared = item.states[0].arguments(chain)
@@ -109,6 +109,13 @@ def test_many_states_at_once_equal_one_call_per_state(modules, name: str) -> Non
             single = one(*[r[a] if a in STATE_ARRAYS else shared[a] for a in routine.arguments])
             np.testing.assert_allclose(many[k], single, rtol=1e-12, atol=1e-12 * (1 + np.abs(single).max()))
         assert_close(many[0], expected[routine.name], f"{name}.{routine.name}_many (Python) at state 0")
+        if "g" in routine.arguments:  # one gravity per state, shape (S, 3): each state's own g
+            own = getattr(module, f"{routine.name}_many")(
+                *[np.array([r[a] for r in rows]) if a in (*STATE_ARRAYS, "g") else shared[a] for a in routine.arguments]
+            )
+            for k, r in enumerate(rows):
+                single = one(*[r[a] if a in (*STATE_ARRAYS, "g") else shared[a] for a in routine.arguments])
+                np.testing.assert_allclose(own[k], single, rtol=1e-12, atol=1e-12 * (1 + np.abs(single).max()))
 
 
 def test_many_states_with_mismatched_shapes_is_a_clear_error(modules) -> None:
@@ -119,6 +126,8 @@ def test_many_states_with_mismatched_shapes_is_a_clear_error(modules) -> None:
         module.mass_matrix_many(state.q, p)
     with pytest.raises(ValueError, match=r"qd: expected an array of shape \(2, 3\), got shape \(1, 3\)"):
         module.velocity_terms_many([state.q, state.q], [state.qd], p)
+    with pytest.raises(ValueError, match=r"g: expected 3 values or an array of shape \(2, 3\), got shape \(3, 3\)"):
+        module.gravity_many([state.q, state.q], p, [state.g] * 3)
     bad = {name: (-1.0 if name.startswith("m_") else 1.0) for name in module.PARAMETERS}
     with pytest.raises(np.linalg.LinAlgError, match="forward_dynamics_many: the mass matrix is not positive definite"):
         module.forward_dynamics_many([state.q], [state.qd], [state.tau], bad, state.g)

@@ -15,8 +15,8 @@ called with one output it raises an error instead. The regressors take the kinem
 order of the header), not p: tau = Y pi = Yb beta, beta = base_parameters(p).
 
 Every routine of a state also comes as `<name>_<routine>_many.m`, as Python's `<routine>_many`: q, qd, qdd
-and tau S x N, one state per row (a trajectory as the Robotics Toolbox and a CSV of samples hold it), p, k
-and g shared; vectors come back S x N, matrices N x N x S (M(:, :, s) is state s's). The same statements
+and tau S x N, one state per row (a trajectory as the Robotics Toolbox and a CSV of samples hold it), p and
+k shared, g shared or S x 3; vectors come back S x N, matrices N x N x S (M(:, :, s) is state s's). The same statements
 with element-wise products on columns of S states: in Octave a state then costs a fraction of a
 microsecond, where one call costs tens. The one-state files stay scalar code, for an ODE solver's calls.
 """
@@ -78,19 +78,19 @@ def _file(chain: ChainRoutines, routine: Routine) -> str:
 
 
 MANY = (
-    "This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g"
-    " are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as"
-    " {name}.m gives it."
+    "This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are"
+    " shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x S"
+    " (Y and Y_b: N x len x S), each state's as {name}.m gives it."
 )
 MANY_FAILURE = (
     "[qdd, status] = {name}(...): status S x 1, per state 0, or k > 0 when the k-th Cholesky pivot of its M"
     " is not positive (M is not positive definite), its row of qdd then NaN; with one output it raises an"
     " error instead."
 )
-#: Element-wise products and quotients on columns of S states: q(:,1) is every state's theta_1 (g(1): shared).
+#: Element-wise products and quotients on columns of S states: q(:,1) is every state's theta_1.
 MANY_DIALECT = Dialect(
     number=c_number,
-    element=lambda array, i: f"{array}(:,{i + 1})" if array in STATE_ARRAYS else f"{array}({i + 1})",
+    element=lambda array, i: f"{array}(:,{i + 1})",
     parameter=lambda k: f"p({k + 1})",
     times=".*",
     over="./",
@@ -117,10 +117,12 @@ def _many_file(chain: ChainRoutines, routine: Routine) -> str:
             f"    error('{name}:size', '{name}: {a} must be S x {n}, {rule}'{'' if a == arrays[0] else ', S'});",
             "  end",
         ]
-    if "g" in routine.arguments:
+    if "g" in routine.arguments:  # g(:, 1) is then g_x of every state, or the one g_x all share
         lines += [
-            "  if numel(g) ~= 3",
-            f"    error('{name}:size', '{name}: g must be [g_x, g_y, g_z], shared by every state');",
+            "  if numel(g) == 3",
+            "    g = reshape(g, 1, 3);",
+            "  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3",
+            f"    error('{name}:size', '{name}: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);",
             "  end",
         ]
     lines += _parameter_locals(schedule)
@@ -207,13 +209,13 @@ def _temporaries(
 
 
 def _of_state(chain: ChainRoutines, routine: Routine) -> set[int]:
-    """The routine's nodes that vary with the state (q, qd, qdd, tau or g), found in one pass in evaluation
-    order (a node's arguments come first)."""
+    """The routine's nodes that vary with the state (q, qd, qdd or tau; g may be one for all states), found
+    in one pass in evaluation order (a node's arguments come first)."""
     graph = chain.graph
     varying: set[int] = set()
     for node in graph.reach([*routine.nodes, *routine.guards]):
         if graph.ops[node] == dag.INPUT:
-            if graph.values[node][0] in (*STATE_ARRAYS, "g"):  # type: ignore[index]
+            if graph.values[node][0] in STATE_ARRAYS:  # type: ignore[index]
                 varying.add(node)
         elif any(a in varying for a in graph.args[node]):
             varying.add(node)

@@ -10,8 +10,9 @@ back as 1-D arrays, matrices as 2-D arrays. forward_dynamics raises numpy.linalg
 Cholesky pivot of M is not positive.
 
 Each routine that takes a state also comes as `<routine>_many`, the same arithmetic on NumPy arrays: q, qd,
-qdd and tau of shape (S, N), one state per row, p, k and g shared; the results stacked along a first axis
-of length S. One call for a trajectory instead of S calls: a state costs tens of nanoseconds, not the
+qdd and tau of shape (S, N), one state per row, p and k shared, g shared (3 numbers) or one per state
+(shape (S, 3): a tilting base, or samples taken in several mountings); the results stacked along a first
+axis of length S. One call for a trajectory instead of S calls: a state costs tens of nanoseconds, not the
 microsecond of a Python call.
 """
 
@@ -73,6 +74,16 @@ def _states(x, n, name, count=None):
     return values.T
 
 
+def _gravity(g, count):
+    """g for S states: 3 numbers shared by every state, or an array of shape (S, 3), one gravity per state."""
+    values = np.asarray(g, dtype=float)
+    if values.shape == (count, 3):
+        return values.T
+    if values.size == 3:
+        return values.ravel().tolist()
+    raise ValueError(f"g: expected 3 values or an array of shape ({count}, 3), got shape {values.shape}")
+
+
 def _stack(values, count, shape):
     """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
     out = np.empty((count, len(values)))
@@ -109,7 +120,8 @@ def _function(chain: ChainRoutines, routine: Routine, many: bool = False) -> lis
     name = f"{routine.name}_many" if many else routine.name
     if many:
         states = ", ".join(a for a in routine.arguments if a in STATE_ARRAYS)
-        doc = [f'    """{routine.name} for S states: {states} of shape (S, N), one state per row.', ""]
+        per_state = ", g of shape (S, 3) or 3 numbers" if "g" in routine.arguments else ""
+        doc = [f'    """{routine.name} for S states: {states} of shape (S, N), one state per row{per_state}.', ""]
         doc.append(f'    Operations per state: {routine.counts.text()}."""')
     else:
         doc = [f'    """{_DOCS[routine.name]}', "", f'    Operations: {routine.counts.text()}."""']
@@ -128,6 +140,8 @@ def _function(chain: ChainRoutines, routine: Routine, many: bool = False) -> lis
             size = 3 if array == "g" else n
             names = [_element(array, i) if (array, i) in used_elements else "_" for i in range(size)]
             source = f'_vector({array}, {size}, "{array}")'
+            if many and array == "g":
+                source = "_gravity(g, _count)"
             if many and array in STATE_ARRAYS:
                 lines.append(f'    _{array} = _states({array}, {n}, "{array}"{", _count" if counted else ""})')
                 if not counted:

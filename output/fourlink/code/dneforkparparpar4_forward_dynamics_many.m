@@ -32,9 +32,9 @@
 % when the k-th Cholesky pivot of its M is not positive (M is not positive definite), its row of qdd
 % then NaN; with one output it raises an error instead.
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dneforkparparpar4_forward_dynamics.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dneforkparparpar4_forward_dynamics.m gives it.
 function [qdd, status] = dneforkparparpar4_forward_dynamics_many(q, qd, tau, p, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4
@@ -46,8 +46,10 @@ function [qdd, status] = dneforkparparpar4_forward_dynamics_many(q, qd, tau, p, 
   if ndims(tau) ~= 2 || size(tau, 2) ~= 4 || size(tau, 1) ~= S
     error('dneforkparparpar4_forward_dynamics_many:size', 'dneforkparparpar4_forward_dynamics_many: tau must be S x 4, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dneforkparparpar4_forward_dynamics_many:size', 'dneforkparparpar4_forward_dynamics_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dneforkparparpar4_forward_dynamics_many:size', 'dneforkparparpar4_forward_dynamics_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = p(1);
   Lcog1 = p(2);
@@ -89,12 +91,12 @@ function [qdd, status] = dneforkparparpar4_forward_dynamics_many(q, qd, tau, p, 
   end
   t15 = t4 + L_2.*t9;
   t16 = t5 + L_2.*t6;
-  t17 = c1.*g(2) - s1.*g(1);
+  t17 = c1.*g(:,2) - s1.*g(:,1);
   t18 = qd(:,1) + qd(:,2);
   t19 = t18.*t18;
   t20 = qd(:,3) + t18;
   t21 = qd(:,4) + t18;
-  t22 = c1.*g(1) + s1.*g(2) - L_1.*qd(:,1).*qd(:,1);
+  t22 = c1.*g(:,1) + s1.*g(:,2) - L_1.*qd(:,1).*qd(:,1);
   t23 = s2.*t17 + c2.*t22;
   t24 = c2.*t17 - s2.*t22;
   t25 = m_2.*t24;

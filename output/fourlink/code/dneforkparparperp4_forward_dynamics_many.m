@@ -32,9 +32,9 @@
 % when the k-th Cholesky pivot of its M is not positive (M is not positive definite), its row of qdd
 % then NaN; with one output it raises an error instead.
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dneforkparparperp4_forward_dynamics.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dneforkparparperp4_forward_dynamics.m gives it.
 function [qdd, status] = dneforkparparperp4_forward_dynamics_many(q, qd, tau, p, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4
@@ -46,8 +46,10 @@ function [qdd, status] = dneforkparparperp4_forward_dynamics_many(q, qd, tau, p,
   if ndims(tau) ~= 2 || size(tau, 2) ~= 4 || size(tau, 1) ~= S
     error('dneforkparparperp4_forward_dynamics_many:size', 'dneforkparparperp4_forward_dynamics_many: tau must be S x 4, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dneforkparparperp4_forward_dynamics_many:size', 'dneforkparparperp4_forward_dynamics_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dneforkparparperp4_forward_dynamics_many:size', 'dneforkparparperp4_forward_dynamics_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = p(1);
   Lcog1 = p(2);
@@ -87,14 +89,14 @@ function [qdd, status] = dneforkparparperp4_forward_dynamics_many(q, qd, tau, p,
     t13(bad) = NaN;
   end
   t14 = t4 + L_2.*t8;
-  t15 = c1.*g(2) - s1.*g(1);
+  t15 = c1.*g(:,2) - s1.*g(:,1);
   t16 = qd(:,1) + qd(:,2);
   t17 = t16.*t16;
   t18 = qd(:,3) + t16;
   t19 = s4.*t16;
   t20 = c4.*t16;
   t21 = qd(:,4).*t19;
-  t22 = c1.*g(1) + s1.*g(2) - L_1.*qd(:,1).*qd(:,1);
+  t22 = c1.*g(:,1) + s1.*g(:,2) - L_1.*qd(:,1).*qd(:,1);
   t23 = s2.*t15 + c2.*t22;
   t24 = c2.*t15 - s2.*t22;
   t25 = m_2.*t24;
@@ -102,7 +104,7 @@ function [qdd, status] = dneforkparparperp4_forward_dynamics_many(q, qd, tau, p,
   t27 = m_3.*(c3.*t24 + s3.*t26);
   t28 = t2.*t18.*t18 + m_3.*(c3.*t26 - s3.*t24);
   t29 = Lcog3.*t27;
-  t30 = t3.*t19.*t20 + m_4.*(c4.*g(3) + s4.*t26);
+  t30 = t3.*t19.*t20 + m_4.*(c4.*g(:,3) + s4.*t26);
   t31 = t3.*(t21 + t21) - m_4.*t24;
   t32 = s3.*t28 - c3.*t27;
   t33 = Lcog2.*t25 - (c4.*Lcog4.*t31 + L_2.*t31) + t29 - L_2.*t32;
@@ -134,7 +136,7 @@ function [qdd, status] = dneforkparparperp4_forward_dynamics_many(q, qd, tau, p,
     t45(bad) = NaN;
   end
   t46 = 1.0./sqrt(t45);
-  t47 = (tau(:,1) - (Lcog1.*m_1.*t15 + t33 - L_1.*(s2.*(t1.*t17 - m_2.*t23 + c4.*(t3.*(t20.*t20 + qd(:,4).*qd(:,4)) - m_4.*(s4.*g(3) - c4.*t26)) + s4.*t30 + c3.*t28 + s3.*t27) - c2.*(t25 - t31 - t32)))).*t34;
+  t47 = (tau(:,1) - (Lcog1.*m_1.*t15 + t33 - L_1.*(s2.*(t1.*t17 - m_2.*t23 + c4.*(t3.*(t20.*t20 + qd(:,4).*qd(:,4)) - m_4.*(s4.*g(:,3) - c4.*t26)) + s4.*t30 + c3.*t28 + s3.*t27) - c2.*(t25 - t31 - t32)))).*t34;
   t48 = t39.*(tau(:,2) - t33 - t35.*t47);
   t49 = t43.*(tau(:,3) - t29 - (t36.*t47 + t40.*t48));
   t50 = t46.*t46.*(tau(:,4) - Lcog4.*t30 - (t44.*t49 - (t37.*t47 - t41.*t48)));

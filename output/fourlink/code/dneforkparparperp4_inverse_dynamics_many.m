@@ -26,9 +26,9 @@
 %   inverse_dynamics  67 mul, 42 add, 8 sin/cos
 %                     tau(q, qd, qdd, g): customised recursive Newton-Euler
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dneforkparparperp4_inverse_dynamics.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dneforkparparperp4_inverse_dynamics.m gives it.
 function tau = dneforkparparperp4_inverse_dynamics_many(q, qd, qdd, p, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4
@@ -40,8 +40,10 @@ function tau = dneforkparparperp4_inverse_dynamics_many(q, qd, qdd, p, g)
   if ndims(qdd) ~= 2 || size(qdd, 2) ~= 4 || size(qdd, 1) ~= S
     error('dneforkparparperp4_inverse_dynamics_many:size', 'dneforkparparperp4_inverse_dynamics_many: qdd must be S x 4, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dneforkparparperp4_inverse_dynamics_many:size', 'dneforkparparperp4_inverse_dynamics_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dneforkparparperp4_inverse_dynamics_many:size', 'dneforkparparperp4_inverse_dynamics_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = p(1);
   Lcog1 = p(2);
@@ -64,14 +66,14 @@ function tau = dneforkparparperp4_inverse_dynamics_many(q, qd, qdd, p, g)
   c4 = cos(q(:,4));
   s4 = sin(q(:,4));
   t3 = Lcog4.*m_4;
-  t4 = c1.*g(2) - s1.*g(1);
+  t4 = c1.*g(:,2) - s1.*g(:,1);
   t5 = qd(:,1) + qd(:,2);
   t6 = t5.*t5;
   t7 = qd(:,3) + t5;
   t8 = s4.*t5;
   t9 = c4.*t5;
   t10 = qd(:,4).*t8;
-  t11 = c1.*g(1) + s1.*g(2) - L_1.*qd(:,1).*qd(:,1);
+  t11 = c1.*g(:,1) + s1.*g(:,2) - L_1.*qd(:,1).*qd(:,1);
   t12 = t4 + L_1.*qdd(:,1);
   t13 = c2.*t11 + s2.*t12;
   t14 = c2.*t12 - s2.*t11;
@@ -82,9 +84,9 @@ function tau = dneforkparparperp4_inverse_dynamics_many(q, qd, qdd, p, g)
   t19 = t2.*t7.*t7 + m_3.*(c3.*t17 - s3.*t18);
   t20 = m_3.*(c3.*t18 + s3.*t17) + t2.*(qdd(:,3) + t15);
   t21 = Lcog3.*t20;
-  t22 = m_4.*(c4.*g(3) + s4.*t17) + t3.*(qdd(:,4) + t8.*t9);
+  t22 = m_4.*(c4.*g(:,3) + s4.*t17) + t3.*(qdd(:,4) + t8.*t9);
   t23 = m_4.*t18 - t3.*(t10 + t10 - c4.*t15);
   t24 = s3.*t19 - c3.*t20;
   t25 = Lcog2.*t16 + c4.*Lcog4.*t23 + L_2.*t23 + t21 - L_2.*t24;
-  tau = [Lcog1.*(m_1.*t4 + Lcog1.*m_1.*qdd(:,1)) + t25 - L_1.*(s2.*(t1.*t6 - m_2.*t13 + c4.*(t3.*(t9.*t9 + qd(:,4).*qd(:,4)) - m_4.*(s4.*g(3) - c4.*t17)) + s4.*t22 + c3.*t19 + s3.*t20) - c2.*(t16 + t23 - t24)), t25, t21, Lcog4.*t22];
+  tau = [Lcog1.*(m_1.*t4 + Lcog1.*m_1.*qdd(:,1)) + t25 - L_1.*(s2.*(t1.*t6 - m_2.*t13 + c4.*(t3.*(t9.*t9 + qd(:,4).*qd(:,4)) - m_4.*(s4.*g(:,3) - c4.*t17)) + s4.*t22 + c3.*t19 + s3.*t20) - c2.*(t16 + t23 - t24)), t25, t21, Lcog4.*t22];
 end

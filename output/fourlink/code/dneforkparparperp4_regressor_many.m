@@ -26,9 +26,9 @@
 %   regressor         69 mul, 42 add, 8 sin/cos
 %                     Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler regressor
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dneforkparparperp4_regressor.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dneforkparparperp4_regressor.m gives it.
 function Y = dneforkparparperp4_regressor_many(q, qd, qdd, k, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4
@@ -40,8 +40,10 @@ function Y = dneforkparparperp4_regressor_many(q, qd, qdd, k, g)
   if ndims(qdd) ~= 2 || size(qdd, 2) ~= 4 || size(qdd, 1) ~= S
     error('dneforkparparperp4_regressor_many:size', 'dneforkparparperp4_regressor_many: qdd must be S x 4, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dneforkparparperp4_regressor_many:size', 'dneforkparparperp4_regressor_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dneforkparparperp4_regressor_many:size', 'dneforkparparperp4_regressor_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = k(1);
   L_2 = k(2);
@@ -53,7 +55,7 @@ function Y = dneforkparparperp4_regressor_many(q, qd, qdd, k, g)
   s3 = sin(q(:,3));
   c4 = cos(q(:,4));
   s4 = sin(q(:,4));
-  t1 = c1.*g(2) - s1.*g(1);
+  t1 = c1.*g(:,2) - s1.*g(:,1);
   t2 = qd(:,1) + qd(:,2);
   t3 = t2.*t2;
   t4 = qd(:,3) + t2;
@@ -66,7 +68,7 @@ function Y = dneforkparparperp4_regressor_many(q, qd, qdd, k, g)
   t11 = qdd(:,3) + t10;
   t12 = t8 - c4.*t10;
   t13 = t8 + t12;
-  t14 = c1.*g(1) + s1.*g(2) - qd(:,1).*qd(:,1).*L_1;
+  t14 = c1.*g(:,1) + s1.*g(:,2) - qd(:,1).*qd(:,1).*L_1;
   t15 = t1 + qdd(:,1).*L_1;
   t16 = c2.*t14 + s2.*t15;
   t17 = c2.*t15 - s2.*t14;
@@ -74,7 +76,7 @@ function Y = dneforkparparperp4_regressor_many(q, qd, qdd, k, g)
   t19 = t17 + t10.*L_2;
   t20 = c3.*t18 + s3.*t19;
   t21 = c3.*t19 - s3.*t18;
-  t22 = c4.*g(3) - s4.*t18;
+  t22 = c4.*g(:,3) - s4.*t18;
   t23 = s3.*t20 + c3.*t21;
   t24 = L_2.*t23;
   t25 = s3.*t5 - c3.*t11;
@@ -85,5 +87,5 @@ function Y = dneforkparparperp4_regressor_many(q, qd, qdd, k, g)
   t30 = -(t29 + c4.*t12);
   t31 = t29 - c4.*t8;
   z = zeros(S, 1);
-  Y = reshape([z, z, z, z, t1, z, z, z, z, z, z, z, qdd(:,1), z, z, z, L_1.*(s2.*t16 + c2.*t17), z, z, z, t17 - L_1.*(s2.*t3 - c2.*t10), t17, z, z, z, z, z, z, t10, t10, z, z, t24 + L_1.*(s2.*(c3.*t20 - s3.*t21) + c2.*t23), t24, z, z, t26 - L_1.*(s2.*(c3.*t5 + s3.*t11) + c2.*t25), t26, t21, z, z, z, z, z, t11, t11, t11, z, t27 + L_1.*(s2.*(c4.*(s4.*g(3) + c4.*t18) - s4.*t22) + c2.*t19), t27, z, z, t28 - L_1.*(s2.*(c4.*(t7.*t7 + qd(:,4).*qd(:,4)) + s4.*(qdd(:,4) + t9)) + c2.*t13), t28, z, t22, t30, t30, z, t9, t31, t31, z, qdd(:,4)].', 4, 16, S);
+  Y = reshape([z, z, z, z, t1, z, z, z, z, z, z, z, qdd(:,1), z, z, z, L_1.*(s2.*t16 + c2.*t17), z, z, z, t17 - L_1.*(s2.*t3 - c2.*t10), t17, z, z, z, z, z, z, t10, t10, z, z, t24 + L_1.*(s2.*(c3.*t20 - s3.*t21) + c2.*t23), t24, z, z, t26 - L_1.*(s2.*(c3.*t5 + s3.*t11) + c2.*t25), t26, t21, z, z, z, z, z, t11, t11, t11, z, t27 + L_1.*(s2.*(c4.*(s4.*g(:,3) + c4.*t18) - s4.*t22) + c2.*t19), t27, z, z, t28 - L_1.*(s2.*(c4.*(t7.*t7 + qd(:,4).*qd(:,4)) + s4.*(qdd(:,4) + t9)) + c2.*t13), t28, z, t22, t30, t30, z, t9, t31, t31, z, qdd(:,4)].', 4, 16, S);
 end

@@ -32,9 +32,9 @@
 % when the k-th Cholesky pivot of its M is not positive (M is not positive definite), its row of qdd
 % then NaN; with one output it raises an error instead.
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dneforkparparperz4_forward_dynamics.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dneforkparparperz4_forward_dynamics.m gives it.
 function [qdd, status] = dneforkparparperz4_forward_dynamics_many(q, qd, tau, p, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4
@@ -46,8 +46,10 @@ function [qdd, status] = dneforkparparperz4_forward_dynamics_many(q, qd, tau, p,
   if ndims(tau) ~= 2 || size(tau, 2) ~= 4 || size(tau, 1) ~= S
     error('dneforkparparperz4_forward_dynamics_many:size', 'dneforkparparperz4_forward_dynamics_many: tau must be S x 4, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dneforkparparperz4_forward_dynamics_many:size', 'dneforkparparperz4_forward_dynamics_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dneforkparparperz4_forward_dynamics_many:size', 'dneforkparparperz4_forward_dynamics_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = p(1);
   Lcog1 = p(2);
@@ -88,14 +90,14 @@ function [qdd, status] = dneforkparparperz4_forward_dynamics_many(q, qd, tau, p,
     t14(bad) = NaN;
   end
   t15 = t4 + L_2.*t9;
-  t16 = c1.*g(2) - s1.*g(1);
+  t16 = c1.*g(:,2) - s1.*g(:,1);
   t17 = qd(:,1) + qd(:,2);
   t18 = t17.*t17;
   t19 = qd(:,3) + t17;
   t20 = c4.*t17;
   t21 = s4.*t17;
   t22 = qd(:,4).*t20;
-  t23 = c1.*g(1) + s1.*g(2) - L_1.*qd(:,1).*qd(:,1);
+  t23 = c1.*g(:,1) + s1.*g(:,2) - L_1.*qd(:,1).*qd(:,1);
   t24 = s2.*t16 + c2.*t23;
   t25 = c2.*t16 - s2.*t23;
   t26 = m_2.*t25;
@@ -103,9 +105,9 @@ function [qdd, status] = dneforkparparperz4_forward_dynamics_many(q, qd, tau, p,
   t28 = m_3.*(c3.*t25 + s3.*t27);
   t29 = t2.*t19.*t19 + m_3.*(c3.*t27 - s3.*t25);
   t30 = Lcog3.*t28;
-  t31 = t3.*t20.*t21 - m_4.*(s4.*g(3) + c4.*t25);
+  t31 = t3.*t20.*t21 - m_4.*(s4.*g(:,3) + c4.*t25);
   t32 = t3.*(t22 + t22) + m_4.*t27;
-  t33 = s4.*(t3.*(t21.*t21 + qd(:,4).*qd(:,4)) + m_4.*(c4.*g(3) - s4.*t25)) + c4.*t31;
+  t33 = s4.*(t3.*(t21.*t21 + qd(:,4).*qd(:,4)) + m_4.*(c4.*g(:,3) - s4.*t25)) + c4.*t31;
   t34 = s3.*t29 - c3.*t28;
   t35 = Lcog2.*t26 + s4.*Lcog4.*t32 - L_2.*t33 + t30 - L_2.*t34;
   t36 = 1.0./sqrt(t14);

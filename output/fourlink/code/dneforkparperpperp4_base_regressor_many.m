@@ -27,9 +27,9 @@
 %                     Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised Newton-Euler
 %                     regressor
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dneforkparperpperp4_base_regressor.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dneforkparperpperp4_base_regressor.m gives it.
 function Yb = dneforkparperpperp4_base_regressor_many(q, qd, qdd, k, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4
@@ -41,8 +41,10 @@ function Yb = dneforkparperpperp4_base_regressor_many(q, qd, qdd, k, g)
   if ndims(qdd) ~= 2 || size(qdd, 2) ~= 4 || size(qdd, 1) ~= S
     error('dneforkparperpperp4_base_regressor_many:size', 'dneforkparperpperp4_base_regressor_many: qdd must be S x 4, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dneforkparperpperp4_base_regressor_many:size', 'dneforkparperpperp4_base_regressor_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dneforkparperpperp4_base_regressor_many:size', 'dneforkparperpperp4_base_regressor_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = k(1);
   L_2 = k(2);
@@ -54,7 +56,7 @@ function Yb = dneforkparperpperp4_base_regressor_many(q, qd, qdd, k, g)
   s3 = sin(q(:,3));
   c4 = cos(q(:,4));
   s4 = sin(q(:,4));
-  t1 = c1.*g(2) - s1.*g(1);
+  t1 = c1.*g(:,2) - s1.*g(:,1);
   t2 = qd(:,1) + qd(:,2);
   t3 = t2.*t2;
   t4 = s3.*t2;
@@ -70,7 +72,7 @@ function Yb = dneforkparperpperp4_base_regressor_many(q, qd, qdd, k, g)
   t14 = t6 + t13;
   t15 = t10 - c4.*t12;
   t16 = t10 + t15;
-  t17 = c1.*g(1) + s1.*g(2) - qd(:,1).*qd(:,1).*L_1;
+  t17 = c1.*g(:,1) + s1.*g(:,2) - qd(:,1).*qd(:,1).*L_1;
   t18 = t1 + qdd(:,1).*L_1;
   t19 = c2.*t18 - s2.*t17;
   t20 = c2.*t17 + s2.*t18 - t3.*L_2;
@@ -84,5 +86,5 @@ function Yb = dneforkparperpperp4_base_regressor_many(q, qd, qdd, k, g)
   t28 = -(t27 + c4.*t15);
   t29 = t27 - c4.*t10;
   z = zeros(S, 1);
-  Yb = reshape([t1, z, z, z, qdd(:,1), z, z, z, t19 - L_1.*(s2.*t3 - c2.*t12), t19, z, z, t12, t12, z, z, t22 - L_1.*(s2.*(c3.*(t5.*t5 + qd(:,3).*qd(:,3)) + s3.*(qdd(:,3) + t7)) + c2.*t14), t22, c3.*g(3) - s3.*t20, z, t24, t24, t7, z, t25, t25, qdd(:,3), z, t26 - L_1.*(s2.*(c4.*(t9.*t9 + qd(:,4).*qd(:,4)) + s4.*(qdd(:,4) + t11)) + c2.*t16), t26, z, c4.*g(3) - s4.*t20, t28, t28, z, t11, t29, t29, z, qdd(:,4)].', 4, 10, S);
+  Yb = reshape([t1, z, z, z, qdd(:,1), z, z, z, t19 - L_1.*(s2.*t3 - c2.*t12), t19, z, z, t12, t12, z, z, t22 - L_1.*(s2.*(c3.*(t5.*t5 + qd(:,3).*qd(:,3)) + s3.*(qdd(:,3) + t7)) + c2.*t14), t22, c3.*g(:,3) - s3.*t20, z, t24, t24, t7, z, t25, t25, qdd(:,3), z, t26 - L_1.*(s2.*(c4.*(t9.*t9 + qd(:,4).*qd(:,4)) + s4.*(qdd(:,4) + t11)) + c2.*t16), t26, z, c4.*g(:,3) - s4.*t20, t28, t28, z, t11, t29, t29, z, qdd(:,4)].', 4, 10, S);
 end

@@ -32,9 +32,9 @@
 % when the k-th Cholesky pivot of its M is not positive (M is not positive definite), its row of qdd
 % then NaN; with one output it raises an error instead.
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dneforkparperpperp4_forward_dynamics.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dneforkparperpperp4_forward_dynamics.m gives it.
 function [qdd, status] = dneforkparperpperp4_forward_dynamics_many(q, qd, tau, p, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4
@@ -46,8 +46,10 @@ function [qdd, status] = dneforkparperpperp4_forward_dynamics_many(q, qd, tau, p
   if ndims(tau) ~= 2 || size(tau, 2) ~= 4 || size(tau, 1) ~= S
     error('dneforkparperpperp4_forward_dynamics_many:size', 'dneforkparperpperp4_forward_dynamics_many: tau must be S x 4, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dneforkparperpperp4_forward_dynamics_many:size', 'dneforkparperpperp4_forward_dynamics_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dneforkparperpperp4_forward_dynamics_many:size', 'dneforkparperpperp4_forward_dynamics_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = p(1);
   Lcog1 = p(2);
@@ -85,7 +87,7 @@ function [qdd, status] = dneforkparperpperp4_forward_dynamics_many(q, qd, tau, p
     status(status == 0 & bad) = 1;
     t12(bad) = NaN;
   end
-  t13 = c1.*g(2) - s1.*g(1);
+  t13 = c1.*g(:,2) - s1.*g(:,1);
   t14 = qd(:,1) + qd(:,2);
   t15 = t14.*t14;
   t16 = s3.*t14;
@@ -94,14 +96,14 @@ function [qdd, status] = dneforkparperpperp4_forward_dynamics_many(q, qd, tau, p
   t19 = s4.*t14;
   t20 = c4.*t14;
   t21 = qd(:,4).*t19;
-  t22 = c1.*g(1) + s1.*g(2) - L_1.*qd(:,1).*qd(:,1);
+  t22 = c1.*g(:,1) + s1.*g(:,2) - L_1.*qd(:,1).*qd(:,1);
   t23 = s2.*t13 + c2.*t22;
   t24 = c2.*t13 - s2.*t22;
   t25 = m_2.*t24;
   t26 = L_2.*t15 - t23;
-  t27 = t2.*t16.*t17 + m_3.*(c3.*g(3) + s3.*t26);
+  t27 = t2.*t16.*t17 + m_3.*(c3.*g(:,3) + s3.*t26);
   t28 = t2.*(t18 + t18) - m_3.*t24;
-  t29 = t3.*t19.*t20 + m_4.*(c4.*g(3) + s4.*t26);
+  t29 = t3.*t19.*t20 + m_4.*(c4.*g(:,3) + s4.*t26);
   t30 = t3.*(t21 + t21) - m_4.*t24;
   t31 = Lcog2.*t25 - (c4.*Lcog4.*t30 + L_2.*t30) - (c3.*Lcog3.*t28 + L_2.*t28);
   t32 = 1.0./sqrt(t12);
@@ -132,7 +134,7 @@ function [qdd, status] = dneforkparperpperp4_forward_dynamics_many(q, qd, tau, p
     t43(bad) = NaN;
   end
   t44 = 1.0./sqrt(t43);
-  t45 = (tau(:,1) - (Lcog1.*m_1.*t13 + t31 - L_1.*(s2.*(t1.*t15 - m_2.*t23 + c4.*(t3.*(t20.*t20 + qd(:,4).*qd(:,4)) - m_4.*(s4.*g(3) - c4.*t26)) + s4.*t29 + c3.*(t2.*(t17.*t17 + qd(:,3).*qd(:,3)) - m_3.*(s3.*g(3) - c3.*t26)) + s3.*t27) + c2.*(t28 - (t25 - t30))))).*t32;
+  t45 = (tau(:,1) - (Lcog1.*m_1.*t13 + t31 - L_1.*(s2.*(t1.*t15 - m_2.*t23 + c4.*(t3.*(t20.*t20 + qd(:,4).*qd(:,4)) - m_4.*(s4.*g(:,3) - c4.*t26)) + s4.*t29 + c3.*(t2.*(t17.*t17 + qd(:,3).*qd(:,3)) - m_3.*(s3.*g(:,3) - c3.*t26)) + s3.*t27) + c2.*(t28 - (t25 - t30))))).*t32;
   t46 = t37.*(tau(:,2) - t31 - t33.*t45);
   t47 = t41.*(tau(:,3) - Lcog3.*t27 + t34.*t45 - t38.*t46);
   t48 = t44.*t44.*(tau(:,4) - Lcog4.*t29 + t42.*t47 + t35.*t45 - t39.*t46);

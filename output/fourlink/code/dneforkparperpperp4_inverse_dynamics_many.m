@@ -26,9 +26,9 @@
 %   inverse_dynamics  75 mul, 44 add, 8 sin/cos
 %                     tau(q, qd, qdd, g): customised recursive Newton-Euler
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dneforkparperpperp4_inverse_dynamics.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dneforkparperpperp4_inverse_dynamics.m gives it.
 function tau = dneforkparperpperp4_inverse_dynamics_many(q, qd, qdd, p, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4
@@ -40,8 +40,10 @@ function tau = dneforkparperpperp4_inverse_dynamics_many(q, qd, qdd, p, g)
   if ndims(qdd) ~= 2 || size(qdd, 2) ~= 4 || size(qdd, 1) ~= S
     error('dneforkparperpperp4_inverse_dynamics_many:size', 'dneforkparperpperp4_inverse_dynamics_many: qdd must be S x 4, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dneforkparperpperp4_inverse_dynamics_many:size', 'dneforkparperpperp4_inverse_dynamics_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dneforkparperpperp4_inverse_dynamics_many:size', 'dneforkparperpperp4_inverse_dynamics_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = p(1);
   Lcog1 = p(2);
@@ -64,7 +66,7 @@ function tau = dneforkparperpperp4_inverse_dynamics_many(q, qd, qdd, p, g)
   c4 = cos(q(:,4));
   s4 = sin(q(:,4));
   t3 = Lcog4.*m_4;
-  t4 = c1.*g(2) - s1.*g(1);
+  t4 = c1.*g(:,2) - s1.*g(:,1);
   t5 = qd(:,1) + qd(:,2);
   t6 = t5.*t5;
   t7 = s3.*t5;
@@ -73,7 +75,7 @@ function tau = dneforkparperpperp4_inverse_dynamics_many(q, qd, qdd, p, g)
   t10 = s4.*t5;
   t11 = c4.*t5;
   t12 = qd(:,4).*t10;
-  t13 = c1.*g(1) + s1.*g(2) - L_1.*qd(:,1).*qd(:,1);
+  t13 = c1.*g(:,1) + s1.*g(:,2) - L_1.*qd(:,1).*qd(:,1);
   t14 = t4 + L_1.*qdd(:,1);
   t15 = c2.*t13 + s2.*t14;
   t16 = c2.*t14 - s2.*t13;
@@ -81,10 +83,10 @@ function tau = dneforkparperpperp4_inverse_dynamics_many(q, qd, qdd, p, g)
   t18 = m_2.*t16 + t1.*t17;
   t19 = L_2.*t6 - t15;
   t20 = t16 + L_2.*t17;
-  t21 = m_3.*(c3.*g(3) + s3.*t19) + t2.*(qdd(:,3) + t7.*t8);
+  t21 = m_3.*(c3.*g(:,3) + s3.*t19) + t2.*(qdd(:,3) + t7.*t8);
   t22 = m_3.*t20 - t2.*(t9 + t9 - c3.*t17);
-  t23 = m_4.*(c4.*g(3) + s4.*t19) + t3.*(qdd(:,4) + t10.*t11);
+  t23 = m_4.*(c4.*g(:,3) + s4.*t19) + t3.*(qdd(:,4) + t10.*t11);
   t24 = m_4.*t20 - t3.*(t12 + t12 - c4.*t17);
   t25 = Lcog2.*t18 + c4.*Lcog4.*t24 + L_2.*t24 + c3.*Lcog3.*t22 + L_2.*t22;
-  tau = [Lcog1.*(m_1.*t4 + Lcog1.*m_1.*qdd(:,1)) + t25 - L_1.*(s2.*(t1.*t6 - m_2.*t15 + c4.*(t3.*(t11.*t11 + qd(:,4).*qd(:,4)) - m_4.*(s4.*g(3) - c4.*t19)) + s4.*t23 + c3.*(t2.*(t8.*t8 + qd(:,3).*qd(:,3)) - m_3.*(s3.*g(3) - c3.*t19)) + s3.*t21) - c2.*(t22 + t18 + t24)), t25, Lcog3.*t21, Lcog4.*t23];
+  tau = [Lcog1.*(m_1.*t4 + Lcog1.*m_1.*qdd(:,1)) + t25 - L_1.*(s2.*(t1.*t6 - m_2.*t15 + c4.*(t3.*(t11.*t11 + qd(:,4).*qd(:,4)) - m_4.*(s4.*g(:,3) - c4.*t19)) + s4.*t23 + c3.*(t2.*(t8.*t8 + qd(:,3).*qd(:,3)) - m_3.*(s3.*g(:,3) - c3.*t19)) + s3.*t21) - c2.*(t22 + t18 + t24)), t25, Lcog3.*t21, Lcog4.*t23];
 end

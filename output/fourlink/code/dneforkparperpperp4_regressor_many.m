@@ -26,9 +26,9 @@
 %   regressor         74 mul, 45 add, 8 sin/cos
 %                     Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler regressor
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dneforkparperpperp4_regressor.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dneforkparperpperp4_regressor.m gives it.
 function Y = dneforkparperpperp4_regressor_many(q, qd, qdd, k, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4
@@ -40,8 +40,10 @@ function Y = dneforkparperpperp4_regressor_many(q, qd, qdd, k, g)
   if ndims(qdd) ~= 2 || size(qdd, 2) ~= 4 || size(qdd, 1) ~= S
     error('dneforkparperpperp4_regressor_many:size', 'dneforkparperpperp4_regressor_many: qdd must be S x 4, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dneforkparperpperp4_regressor_many:size', 'dneforkparperpperp4_regressor_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dneforkparperpperp4_regressor_many:size', 'dneforkparperpperp4_regressor_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = k(1);
   L_2 = k(2);
@@ -53,7 +55,7 @@ function Y = dneforkparperpperp4_regressor_many(q, qd, qdd, k, g)
   s3 = sin(q(:,3));
   c4 = cos(q(:,4));
   s4 = sin(q(:,4));
-  t1 = c1.*g(2) - s1.*g(1);
+  t1 = c1.*g(:,2) - s1.*g(:,1);
   t2 = qd(:,1) + qd(:,2);
   t3 = t2.*t2;
   t4 = s3.*t2;
@@ -69,14 +71,14 @@ function Y = dneforkparperpperp4_regressor_many(q, qd, qdd, k, g)
   t14 = t6 + t13;
   t15 = t10 - c4.*t12;
   t16 = t10 + t15;
-  t17 = c1.*g(1) + s1.*g(2) - qd(:,1).*qd(:,1).*L_1;
+  t17 = c1.*g(:,1) + s1.*g(:,2) - qd(:,1).*qd(:,1).*L_1;
   t18 = t1 + qdd(:,1).*L_1;
   t19 = c2.*t17 + s2.*t18;
   t20 = c2.*t18 - s2.*t17;
   t21 = t19 - t3.*L_2;
   t22 = t20 + t12.*L_2;
-  t23 = c3.*g(3) - s3.*t21;
-  t24 = c4.*g(3) - s4.*t21;
+  t23 = c3.*g(:,3) - s3.*t21;
+  t24 = c4.*g(:,3) - s4.*t21;
   t25 = L_2.*t22;
   t26 = c2.*t22;
   t27 = c3.*t22 - t14.*L_2;
@@ -88,5 +90,5 @@ function Y = dneforkparperpperp4_regressor_many(q, qd, qdd, k, g)
   t33 = -(t32 + c4.*t15);
   t34 = t32 - c4.*t10;
   z = zeros(S, 1);
-  Y = reshape([z, z, z, z, t1, z, z, z, z, z, z, z, qdd(:,1), z, z, z, L_1.*(s2.*t19 + c2.*t20), z, z, z, t20 - L_1.*(s2.*t3 - c2.*t12), t20, z, z, z, z, z, z, t12, t12, z, z, t25 + L_1.*(s2.*(c3.*(s3.*g(3) + c3.*t21) - s3.*t23) + t26), t25, z, z, t27 - L_1.*(s2.*(c3.*(t5.*t5 + qd(:,3).*qd(:,3)) + s3.*(qdd(:,3) + t7)) + c2.*t14), t27, t23, z, t29, t29, t7, z, t30, t30, qdd(:,3), z, t25 + L_1.*(t26 + s2.*(c4.*(s4.*g(3) + c4.*t21) - s4.*t24)), t25, z, z, t31 - L_1.*(s2.*(c4.*(t9.*t9 + qd(:,4).*qd(:,4)) + s4.*(qdd(:,4) + t11)) + c2.*t16), t31, z, t24, t33, t33, z, t11, t34, t34, z, qdd(:,4)].', 4, 16, S);
+  Y = reshape([z, z, z, z, t1, z, z, z, z, z, z, z, qdd(:,1), z, z, z, L_1.*(s2.*t19 + c2.*t20), z, z, z, t20 - L_1.*(s2.*t3 - c2.*t12), t20, z, z, z, z, z, z, t12, t12, z, z, t25 + L_1.*(s2.*(c3.*(s3.*g(:,3) + c3.*t21) - s3.*t23) + t26), t25, z, z, t27 - L_1.*(s2.*(c3.*(t5.*t5 + qd(:,3).*qd(:,3)) + s3.*(qdd(:,3) + t7)) + c2.*t14), t27, t23, z, t29, t29, t7, z, t30, t30, qdd(:,3), z, t25 + L_1.*(t26 + s2.*(c4.*(s4.*g(:,3) + c4.*t21) - s4.*t24)), t25, z, z, t31 - L_1.*(s2.*(c4.*(t9.*t9 + qd(:,4).*qd(:,4)) + s4.*(qdd(:,4) + t11)) + c2.*t16), t31, z, t24, t33, t33, z, t11, t34, t34, z, qdd(:,4)].', 4, 16, S);
 end

@@ -32,9 +32,9 @@
 % when the k-th Cholesky pivot of its M is not positive (M is not positive definite), its row of qdd
 % then NaN; with one output it raises an error instead.
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dneforkparperpperz4_forward_dynamics.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dneforkparperpperz4_forward_dynamics.m gives it.
 function [qdd, status] = dneforkparperpperz4_forward_dynamics_many(q, qd, tau, p, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4
@@ -46,8 +46,10 @@ function [qdd, status] = dneforkparperpperz4_forward_dynamics_many(q, qd, tau, p
   if ndims(tau) ~= 2 || size(tau, 2) ~= 4 || size(tau, 1) ~= S
     error('dneforkparperpperz4_forward_dynamics_many:size', 'dneforkparperpperz4_forward_dynamics_many: tau must be S x 4, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dneforkparperpperz4_forward_dynamics_many:size', 'dneforkparperpperz4_forward_dynamics_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dneforkparperpperz4_forward_dynamics_many:size', 'dneforkparperpperz4_forward_dynamics_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = p(1);
   Lcog1 = p(2);
@@ -86,7 +88,7 @@ function [qdd, status] = dneforkparperpperz4_forward_dynamics_many(q, qd, tau, p
     status(status == 0 & bad) = 1;
     t13(bad) = NaN;
   end
-  t14 = c1.*g(2) - s1.*g(1);
+  t14 = c1.*g(:,2) - s1.*g(:,1);
   t15 = qd(:,1) + qd(:,2);
   t16 = t15.*t15;
   t17 = s3.*t15;
@@ -95,16 +97,16 @@ function [qdd, status] = dneforkparperpperz4_forward_dynamics_many(q, qd, tau, p
   t20 = c4.*t15;
   t21 = s4.*t15;
   t22 = qd(:,4).*t20;
-  t23 = c1.*g(1) + s1.*g(2) - L_1.*qd(:,1).*qd(:,1);
+  t23 = c1.*g(:,1) + s1.*g(:,2) - L_1.*qd(:,1).*qd(:,1);
   t24 = s2.*t14 + c2.*t23;
   t25 = c2.*t14 - s2.*t23;
   t26 = m_2.*t25;
   t27 = L_2.*t16 - t24;
-  t28 = t2.*t17.*t18 + m_3.*(c3.*g(3) + s3.*t27);
+  t28 = t2.*t17.*t18 + m_3.*(c3.*g(:,3) + s3.*t27);
   t29 = t2.*(t19 + t19) - m_3.*t25;
-  t30 = t3.*t20.*t21 - m_4.*(s4.*g(3) + c4.*t25);
+  t30 = t3.*t20.*t21 - m_4.*(s4.*g(:,3) + c4.*t25);
   t31 = t3.*(t22 + t22) + m_4.*t27;
-  t32 = s4.*(t3.*(t21.*t21 + qd(:,4).*qd(:,4)) + m_4.*(c4.*g(3) - s4.*t25)) + c4.*t30;
+  t32 = s4.*(t3.*(t21.*t21 + qd(:,4).*qd(:,4)) + m_4.*(c4.*g(:,3) - s4.*t25)) + c4.*t30;
   t33 = Lcog2.*t26 + s4.*Lcog4.*t31 - L_2.*t32 - (c3.*Lcog3.*t29 + L_2.*t29);
   t34 = 1.0./sqrt(t13);
   t35 = (t11 + L_1.*t12).*t34;
@@ -134,7 +136,7 @@ function [qdd, status] = dneforkparperpperz4_forward_dynamics_many(q, qd, tau, p
     t45(bad) = NaN;
   end
   t46 = 1.0./sqrt(t45);
-  t47 = (tau(:,1) - (Lcog1.*m_1.*t14 + t33 - L_1.*(s2.*(t1.*t16 - m_2.*t24 + t31 + c3.*(t2.*(t18.*t18 + qd(:,3).*qd(:,3)) - m_3.*(s3.*g(3) - c3.*t27)) + s3.*t28) + c2.*(t29 - (t26 - t32))))).*t34;
+  t47 = (tau(:,1) - (Lcog1.*m_1.*t14 + t33 - L_1.*(s2.*(t1.*t16 - m_2.*t24 + t31 + c3.*(t2.*(t18.*t18 + qd(:,3).*qd(:,3)) - m_3.*(s3.*g(:,3) - c3.*t27)) + s3.*t28) + c2.*(t29 - (t26 - t32))))).*t34;
   t48 = t39.*(tau(:,2) - t33 - t35.*t47);
   t49 = t43.*(tau(:,3) - Lcog3.*t28 + t36.*t47 - t40.*t48);
   t50 = t46.*t46.*(tau(:,4) + Lcog4.*t30 - (t44.*t49 + t37.*t47 + t41.*t48));

@@ -27,9 +27,9 @@
 %                     Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised Newton-Euler
 %                     regressor
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dneforkparperzperz4_base_regressor.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dneforkparperzperz4_base_regressor.m gives it.
 function Yb = dneforkparperzperz4_base_regressor_many(q, qd, qdd, k, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4
@@ -41,8 +41,10 @@ function Yb = dneforkparperzperz4_base_regressor_many(q, qd, qdd, k, g)
   if ndims(qdd) ~= 2 || size(qdd, 2) ~= 4 || size(qdd, 1) ~= S
     error('dneforkparperzperz4_base_regressor_many:size', 'dneforkparperzperz4_base_regressor_many: qdd must be S x 4, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dneforkparperzperz4_base_regressor_many:size', 'dneforkparperzperz4_base_regressor_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dneforkparperzperz4_base_regressor_many:size', 'dneforkparperzperz4_base_regressor_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = k(1);
   L_2 = k(2);
@@ -54,7 +56,7 @@ function Yb = dneforkparperzperz4_base_regressor_many(q, qd, qdd, k, g)
   s3 = sin(q(:,3));
   c4 = cos(q(:,4));
   s4 = sin(q(:,4));
-  t1 = c1.*g(2) - s1.*g(1);
+  t1 = c1.*g(:,2) - s1.*g(:,1);
   t2 = qd(:,1) + qd(:,2);
   t3 = t2.*t2;
   t4 = c3.*t2;
@@ -68,7 +70,7 @@ function Yb = dneforkparperzperz4_base_regressor_many(q, qd, qdd, k, g)
   t12 = qdd(:,1) + qdd(:,2);
   t13 = t6 + s3.*t12;
   t14 = t10 + s4.*t12;
-  t15 = c1.*g(1) + s1.*g(2) - qd(:,1).*qd(:,1).*L_1;
+  t15 = c1.*g(:,1) + s1.*g(:,2) - qd(:,1).*qd(:,1).*L_1;
   t16 = t1 + qdd(:,1).*L_1;
   t17 = c2.*t16 - s2.*t15;
   t18 = c2.*t15 + s2.*t16 - t3.*L_2;
@@ -84,5 +86,5 @@ function Yb = dneforkparperzperz4_base_regressor_many(q, qd, qdd, k, g)
   t28 = t27 + s4.*t14;
   t29 = -(t27 - s4.*t10);
   z = zeros(S, 1);
-  Yb = reshape([t1, z, z, z, qdd(:,1), z, z, z, t17 - L_1.*(s2.*t3 - c2.*t12), t17, z, z, t12, t12, z, z, -(t21 + L_1.*(s2.*(t6 + t13) + c2.*t20)), -t21, s3.*g(3) + c3.*t19, z, t23, t23, -t7, z, t24, t24, qdd(:,3), z, -(t26 + L_1.*(s2.*(t10 + t14) + c2.*t25)), -t26, z, s4.*g(3) + c4.*t19, t28, t28, z, -t11, t29, t29, z, qdd(:,4)].', 4, 10, S);
+  Yb = reshape([t1, z, z, z, qdd(:,1), z, z, z, t17 - L_1.*(s2.*t3 - c2.*t12), t17, z, z, t12, t12, z, z, -(t21 + L_1.*(s2.*(t6 + t13) + c2.*t20)), -t21, s3.*g(:,3) + c3.*t19, z, t23, t23, -t7, z, t24, t24, qdd(:,3), z, -(t26 + L_1.*(s2.*(t10 + t14) + c2.*t25)), -t26, z, s4.*g(:,3) + c4.*t19, t28, t28, z, -t11, t29, t29, z, qdd(:,4)].', 4, 10, S);
 end

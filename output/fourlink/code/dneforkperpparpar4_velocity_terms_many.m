@@ -26,9 +26,9 @@
 %   velocity_terms    83 mul, 44 add, 6 sin/cos
 %                     h = B [qd_j qd_k] + C [qd^2]: customised recursive Newton-Euler
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dneforkperpparpar4_velocity_terms.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dneforkperpparpar4_velocity_terms.m gives it.
 function h = dneforkperpparpar4_velocity_terms_many(q, qd, p)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4

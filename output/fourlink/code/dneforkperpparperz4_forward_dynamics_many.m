@@ -32,9 +32,9 @@
 % when the k-th Cholesky pivot of its M is not positive (M is not positive definite), its row of qdd
 % then NaN; with one output it raises an error instead.
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dneforkperpparperz4_forward_dynamics.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dneforkperpparperz4_forward_dynamics.m gives it.
 function [qdd, status] = dneforkperpparperz4_forward_dynamics_many(q, qd, tau, p, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4
@@ -46,8 +46,10 @@ function [qdd, status] = dneforkperpparperz4_forward_dynamics_many(q, qd, tau, p
   if ndims(tau) ~= 2 || size(tau, 2) ~= 4 || size(tau, 1) ~= S
     error('dneforkperpparperz4_forward_dynamics_many:size', 'dneforkperpparperz4_forward_dynamics_many: tau must be S x 4, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dneforkperpparperz4_forward_dynamics_many:size', 'dneforkperpparperz4_forward_dynamics_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dneforkperpparperz4_forward_dynamics_many:size', 'dneforkperpparperz4_forward_dynamics_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = p(1);
   Lcog1 = p(2);
@@ -94,7 +96,7 @@ function [qdd, status] = dneforkperpparperz4_forward_dynamics_many(q, qd, tau, p
     status(status == 0 & bad) = 1;
     t21(bad) = NaN;
   end
-  t22 = c1.*g(2) - s1.*g(1);
+  t22 = c1.*g(:,2) - s1.*g(:,1);
   t23 = s2.*qd(:,1);
   t24 = c2.*qd(:,1);
   t25 = qd(:,2).*t24;
@@ -107,9 +109,9 @@ function [qdd, status] = dneforkperpparperz4_forward_dynamics_many(q, qd, tau, p
   t32 = c4.*qd(:,2) - s4.*t24;
   t33 = c4.*t24 + s4.*qd(:,2);
   t34 = qd(:,4) + t23;
-  t35 = c1.*g(1) + s1.*g(2) - L_1.*qd(:,1).*qd(:,1);
-  t36 = c2.*g(3) - s2.*t35;
-  t37 = L_2.*(t24.*t24 + qd(:,2).*qd(:,2)) - (s2.*g(3) + c2.*t35);
+  t35 = c1.*g(:,1) + s1.*g(:,2) - L_1.*qd(:,1).*qd(:,1);
+  t36 = c2.*g(:,3) - s2.*t35;
+  t37 = L_2.*(t24.*t24 + qd(:,2).*qd(:,2)) - (s2.*g(:,3) + c2.*t35);
   t38 = m_2.*t22 - t1.*t28;
   t39 = L_2.*t27 + t36;
   t40 = t22 - L_2.*t28;

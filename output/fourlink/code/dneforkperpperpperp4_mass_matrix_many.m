@@ -26,9 +26,9 @@
 %   mass_matrix       38 mul, 37 add, 6 sin/cos
 %                     M(q): customised CRBA (composite rigid bodies)
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dneforkperpperpperp4_mass_matrix.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dneforkperpperpperp4_mass_matrix.m gives it.
 function M = dneforkperpperpperp4_mass_matrix_many(q, p)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4

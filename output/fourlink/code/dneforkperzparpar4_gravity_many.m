@@ -26,16 +26,18 @@
 %   gravity           48 mul, 23 add, 8 sin/cos
 %                     G_x g_x + G_y g_y + G_z g_z: closed form G_x g_x + G_y g_y + G_z g_z
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dneforkperzparpar4_gravity.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dneforkperzparpar4_gravity.m gives it.
 function G = dneforkperzparpar4_gravity_many(q, p, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4
     error('dneforkperzparpar4_gravity_many:size', 'dneforkperzparpar4_gravity_many: q must be S x 4, one state per row');
   end
-  if numel(g) ~= 3
-    error('dneforkperzparpar4_gravity_many:size', 'dneforkperzparpar4_gravity_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dneforkperzparpar4_gravity_many:size', 'dneforkperzparpar4_gravity_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = p(1);
   Lcog1 = p(2);
@@ -65,5 +67,5 @@ function G = dneforkperzparpar4_gravity_many(q, p, g)
   t6 = t2.*(s2.*c4 + c2.*s4);
   t7 = t6 + s2.*t3 + t5;
   t8 = L_1.*m_4 + L_1.*m_3 + Lcog1.*m_1 + L_1.*m_2;
-  G = [-(g(1).*(c1.*t7 + s1.*t8) - g(2).*(c1.*t8 - s1.*t7)), g(3).*t7 - (g(1).*s1.*t4 - g(2).*c1.*t4), g(3).*t5 - (g(1).*t1.*s1.*c23 - g(2).*t1.*c1.*c23), g(3).*t6 - (g(1).*t2.*s1.*c24 - g(2).*t2.*c1.*c24)];
+  G = [-(g(:,1).*(c1.*t7 + s1.*t8) - g(:,2).*(c1.*t8 - s1.*t7)), g(:,3).*t7 - (g(:,1).*s1.*t4 - g(:,2).*c1.*t4), g(:,3).*t5 - (g(:,1).*t1.*s1.*c23 - g(:,2).*t1.*c1.*c23), g(:,3).*t6 - (g(:,1).*t2.*s1.*c24 - g(:,2).*t2.*c1.*c24)];
 end

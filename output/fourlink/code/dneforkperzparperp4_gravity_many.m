@@ -26,16 +26,18 @@
 %   gravity           55 mul, 24 add, 8 sin/cos
 %                     G_x g_x + G_y g_y + G_z g_z: closed form G_x g_x + G_y g_y + G_z g_z
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dneforkperzparperp4_gravity.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dneforkperzparperp4_gravity.m gives it.
 function G = dneforkperzparperp4_gravity_many(q, p, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4
     error('dneforkperzparperp4_gravity_many:size', 'dneforkperzparperp4_gravity_many: q must be S x 4, one state per row');
   end
-  if numel(g) ~= 3
-    error('dneforkperzparperp4_gravity_many:size', 'dneforkperzparperp4_gravity_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dneforkperzparperp4_gravity_many:size', 'dneforkperzparperp4_gravity_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = p(1);
   Lcog1 = p(2);
@@ -63,5 +65,5 @@ function G = dneforkperzparperp4_gravity_many(q, p, g)
   t6 = t2.*s2.*c4 + s2.*t3 + t5;
   t7 = s4.*t2 + L_1.*m_4 + L_1.*m_3 + Lcog1.*m_1 + L_1.*m_2;
   t8 = t2.*c2.*c4 + c2.*t3 - t1.*t4;
-  G = [-(g(1).*(c1.*t6 + s1.*t7) - g(2).*(c1.*t7 - s1.*t6)), g(3).*t6 - (g(1).*s1.*t8 - g(2).*c1.*t8), g(3).*t5 + g(1).*t1.*s1.*t4 - g(2).*t1.*c1.*t4, g(3).*t2.*c2.*s4 + g(1).*(t2.*c1.*c4 + t2.*s4.*s1.*s2) + g(2).*(t2.*s1.*c4 - t2.*s4.*c1.*s2)];
+  G = [-(g(:,1).*(c1.*t6 + s1.*t7) - g(:,2).*(c1.*t7 - s1.*t6)), g(:,3).*t6 - (g(:,1).*s1.*t8 - g(:,2).*c1.*t8), g(:,3).*t5 + g(:,1).*t1.*s1.*t4 - g(:,2).*t1.*c1.*t4, g(:,3).*t2.*c2.*s4 + g(:,1).*(t2.*c1.*c4 + t2.*s4.*s1.*s2) + g(:,2).*(t2.*s1.*c4 - t2.*s4.*c1.*s2)];
 end

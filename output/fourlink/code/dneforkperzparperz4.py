@@ -97,6 +97,16 @@ def _states(x, n, name, count=None):
     return values.T
 
 
+def _gravity(g, count):
+    """g for S states: 3 numbers shared by every state, or an array of shape (S, 3), one gravity per state."""
+    values = np.asarray(g, dtype=float)
+    if values.shape == (count, 3):
+        return values.T
+    if values.size == 3:
+        return values.ravel().tolist()
+    raise ValueError(f"g: expected 3 values or an array of shape ({count}, 3), got shape {values.shape}")
+
+
 def _stack(values, count, shape):
     """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
     out = np.empty((count, len(values)))
@@ -661,14 +671,14 @@ def mass_matrix_many(q, p):
 
 
 def gravity_many(q, p, g):
-    """gravity for S states: q of shape (S, N), one state per row.
+    """gravity for S states: q of shape (S, N), one state per row, g of shape (S, 3) or 3 numbers.
 
     Operations per state: 55 mul, 24 add, 8 sin/cos."""
     _q = _states(q, 4, "q")
     _count = _q.shape[1]
     q1, q2, q3, q4 = _q
     L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
-    gx, gy, gz = _vector(g, 3, "g")
+    gx, gy, gz = _gravity(g, _count)
     c1 = np.cos(q1)
     s1 = np.sin(q1)
     c2 = np.cos(q2)
@@ -741,7 +751,7 @@ def velocity_terms_many(q, qd, p):
 
 
 def inverse_dynamics_many(q, qd, qdd, p, g):
-    """inverse_dynamics for S states: q, qd, qdd of shape (S, N), one state per row.
+    """inverse_dynamics for S states: q, qd, qdd of shape (S, N), one state per row, g of shape (S, 3) or 3 numbers.
 
     Operations per state: 105 mul, 67 add, 8 sin/cos."""
     _q = _states(q, 4, "q")
@@ -752,7 +762,7 @@ def inverse_dynamics_many(q, qd, qdd, p, g):
     _qdd = _states(qdd, 4, "qdd", _count)
     qdd1, qdd2, qdd3, qdd4 = _qdd
     L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
-    gx, gy, gz = _vector(g, 3, "g")
+    gx, gy, gz = _gravity(g, _count)
     c1 = np.cos(q1)
     s1 = np.sin(q1)
     c2 = np.cos(q2)
@@ -803,7 +813,7 @@ def inverse_dynamics_many(q, qd, qdd, p, g):
 
 
 def forward_dynamics_many(q, qd, tau, p, g):
-    """forward_dynamics for S states: q, qd, tau of shape (S, N), one state per row.
+    """forward_dynamics for S states: q, qd, tau of shape (S, N), one state per row, g of shape (S, 3) or 3 numbers.
 
     Operations per state: 178 mul, 119 add, 8 sin/cos, 4 div, 4 sqrt."""
     _q = _states(q, 4, "q")
@@ -814,7 +824,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     _tau = _states(tau, 4, "tau", _count)
     tau1, tau2, tau3, tau4 = _tau
     L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
-    gx, gy, gz = _vector(g, 3, "g")
+    gx, gy, gz = _gravity(g, _count)
     c1 = np.cos(q1)
     s1 = np.sin(q1)
     c2 = np.cos(q2)
@@ -999,7 +1009,7 @@ def C_many(q, p):
 
 
 def regressor_many(q, qd, qdd, k, g):
-    """regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+    """regressor for S states: q, qd, qdd of shape (S, N), one state per row, g of shape (S, 3) or 3 numbers.
 
     Operations per state: 131 mul, 90 add, 8 sin/cos."""
     _q = _states(q, 4, "q")
@@ -1010,7 +1020,7 @@ def regressor_many(q, qd, qdd, k, g):
     _qdd = _states(qdd, 4, "qdd", _count)
     qdd1, qdd2, qdd3, qdd4 = _qdd
     L_1, L_2 = _parameters(k, KINEMATIC, "k")
-    gx, gy, gz = _vector(g, 3, "g")
+    gx, gy, gz = _gravity(g, _count)
     c1 = np.cos(q1)
     s1 = np.sin(q1)
     c2 = np.cos(q2)
@@ -1074,7 +1084,7 @@ def regressor_many(q, qd, qdd, k, g):
 
 
 def base_regressor_many(q, qd, qdd, k, g):
-    """base_regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+    """base_regressor for S states: q, qd, qdd of shape (S, N), one state per row, g of shape (S, 3) or 3 numbers.
 
     Operations per state: 104 mul, 74 add, 8 sin/cos."""
     _q = _states(q, 4, "q")
@@ -1085,7 +1095,7 @@ def base_regressor_many(q, qd, qdd, k, g):
     _qdd = _states(qdd, 4, "qdd", _count)
     qdd1, qdd2, qdd3, qdd4 = _qdd
     L_1, L_2 = _parameters(k, KINEMATIC, "k")
-    gx, gy, gz = _vector(g, 3, "g")
+    gx, gy, gz = _gravity(g, _count)
     c1 = np.cos(q1)
     s1 = np.sin(q1)
     c2 = np.cos(q2)

@@ -32,9 +32,9 @@
 % 0 when the k-th Cholesky pivot of its M is not positive (M is not positive definite), its row of
 % qdd then NaN; with one output it raises an error instead.
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dneforkperzperpperp4_forward_dynamics.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dneforkperzperpperp4_forward_dynamics.m gives it.
 function [qdd, status] = dneforkperzperpperp4_forward_dynamics_many(q, qd, tau, p, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4
@@ -46,8 +46,10 @@ function [qdd, status] = dneforkperzperpperp4_forward_dynamics_many(q, qd, tau, 
   if ndims(tau) ~= 2 || size(tau, 2) ~= 4 || size(tau, 1) ~= S
     error('dneforkperzperpperp4_forward_dynamics_many:size', 'dneforkperzperpperp4_forward_dynamics_many: tau must be S x 4, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dneforkperzperpperp4_forward_dynamics_many:size', 'dneforkperzperpperp4_forward_dynamics_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dneforkperzperpperp4_forward_dynamics_many:size', 'dneforkperzperpperp4_forward_dynamics_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = p(1);
   Lcog1 = p(2);
@@ -92,9 +94,9 @@ function [qdd, status] = dneforkperzperpperp4_forward_dynamics_many(q, qd, tau, 
     status(status == 0 & bad) = 1;
     t19(bad) = NaN;
   end
-  t20 = c1.*g(2) - s1.*g(1);
-  t21 = c2.*g(3) - s2.*t20;
-  t22 = c2.*t20 + s2.*g(3);
+  t20 = c1.*g(:,2) - s1.*g(:,1);
+  t21 = c2.*g(:,3) - s2.*t20;
+  t22 = c2.*t20 + s2.*g(:,3);
   t23 = c2.*qd(:,1);
   t24 = s2.*qd(:,1);
   t25 = qd(:,2).*t24;
@@ -108,7 +110,7 @@ function [qdd, status] = dneforkperzperpperp4_forward_dynamics_many(q, qd, tau, 
   t33 = c4.*t23 - s4.*qd(:,2);
   t34 = c4.*qd(:,2) + s4.*t23;
   t35 = qd(:,4) - t24;
-  t36 = c1.*g(1) + s1.*g(2) - L_1.*qd(:,1).*qd(:,1);
+  t36 = c1.*g(:,1) + s1.*g(:,2) - L_1.*qd(:,1).*qd(:,1);
   t37 = m_2.*t22 - t1.*t28;
   t38 = t21 + L_2.*t27;
   t39 = t22 - L_2.*t28;

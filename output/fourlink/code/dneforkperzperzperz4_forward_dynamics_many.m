@@ -32,9 +32,9 @@
 % 0 when the k-th Cholesky pivot of its M is not positive (M is not positive definite), its row of
 % qdd then NaN; with one output it raises an error instead.
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dneforkperzperzperz4_forward_dynamics.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dneforkperzperzperz4_forward_dynamics.m gives it.
 function [qdd, status] = dneforkperzperzperz4_forward_dynamics_many(q, qd, tau, p, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4
@@ -46,8 +46,10 @@ function [qdd, status] = dneforkperzperzperz4_forward_dynamics_many(q, qd, tau, 
   if ndims(tau) ~= 2 || size(tau, 2) ~= 4 || size(tau, 1) ~= S
     error('dneforkperzperzperz4_forward_dynamics_many:size', 'dneforkperzperzperz4_forward_dynamics_many: tau must be S x 4, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dneforkperzperzperz4_forward_dynamics_many:size', 'dneforkperzperzperz4_forward_dynamics_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dneforkperzperzperz4_forward_dynamics_many:size', 'dneforkperzperzperz4_forward_dynamics_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = p(1);
   Lcog1 = p(2);
@@ -97,9 +99,9 @@ function [qdd, status] = dneforkperzperzperz4_forward_dynamics_many(q, qd, tau, 
     status(status == 0 & bad) = 1;
     t24(bad) = NaN;
   end
-  t25 = c1.*g(2) - s1.*g(1);
-  t26 = c2.*g(3) - s2.*t25;
-  t27 = c2.*t25 + s2.*g(3);
+  t25 = c1.*g(:,2) - s1.*g(:,1);
+  t26 = c2.*g(:,3) - s2.*t25;
+  t27 = c2.*t25 + s2.*g(:,3);
   t28 = c2.*qd(:,1);
   t29 = s2.*qd(:,1);
   t30 = qd(:,2).*t29;
@@ -113,7 +115,7 @@ function [qdd, status] = dneforkperzperzperz4_forward_dynamics_many(q, qd, tau, 
   t38 = c4.*qd(:,2) - s4.*t29;
   t39 = c4.*t29 + s4.*qd(:,2);
   t40 = qd(:,4) - t28;
-  t41 = c1.*g(1) + s1.*g(2) - L_1.*qd(:,1).*qd(:,1);
+  t41 = c1.*g(:,1) + s1.*g(:,2) - L_1.*qd(:,1).*qd(:,1);
   t42 = m_2.*t27 - t1.*t33;
   t43 = t26 + L_2.*t32;
   t44 = t27 - L_2.*t33;

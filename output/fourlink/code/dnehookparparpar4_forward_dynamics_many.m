@@ -32,9 +32,9 @@
 % when the k-th Cholesky pivot of its M is not positive (M is not positive definite), its row of qdd
 % then NaN; with one output it raises an error instead.
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dnehookparparpar4_forward_dynamics.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dnehookparparpar4_forward_dynamics.m gives it.
 function [qdd, status] = dnehookparparpar4_forward_dynamics_many(q, qd, tau, p, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4
@@ -46,8 +46,10 @@ function [qdd, status] = dnehookparparpar4_forward_dynamics_many(q, qd, tau, p, 
   if ndims(tau) ~= 2 || size(tau, 2) ~= 4 || size(tau, 1) ~= S
     error('dnehookparparpar4_forward_dynamics_many:size', 'dnehookparparpar4_forward_dynamics_many: tau must be S x 4, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dnehookparparpar4_forward_dynamics_many:size', 'dnehookparparpar4_forward_dynamics_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dnehookparparpar4_forward_dynamics_many:size', 'dnehookparparpar4_forward_dynamics_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = p(1);
   Lcog1 = p(2);
@@ -86,12 +88,12 @@ function [qdd, status] = dnehookparparpar4_forward_dynamics_many(q, qd, tau, p, 
     t12(bad) = NaN;
   end
   t13 = t4 + L_2.*t7;
-  t14 = c1.*g(2) - s1.*g(1);
+  t14 = c1.*g(:,2) - s1.*g(:,1);
   t15 = qd(:,1) + qd(:,2);
   t16 = t15.*t15;
   t17 = qd(:,3) + t15;
   t18 = qd(:,1) + qd(:,4);
-  t19 = c1.*g(1) + s1.*g(2) - L_1.*qd(:,1).*qd(:,1);
+  t19 = c1.*g(:,1) + s1.*g(:,2) - L_1.*qd(:,1).*qd(:,1);
   t20 = s2.*t14 + c2.*t19;
   t21 = c2.*t14 - s2.*t19;
   t22 = m_2.*t21;

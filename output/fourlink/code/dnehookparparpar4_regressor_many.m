@@ -26,9 +26,9 @@
 %   regressor         52 mul, 33 add, 8 sin/cos
 %                     Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler regressor
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dnehookparparpar4_regressor.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dnehookparparpar4_regressor.m gives it.
 function Y = dnehookparparpar4_regressor_many(q, qd, qdd, k, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4
@@ -40,8 +40,10 @@ function Y = dnehookparparpar4_regressor_many(q, qd, qdd, k, g)
   if ndims(qdd) ~= 2 || size(qdd, 2) ~= 4 || size(qdd, 1) ~= S
     error('dnehookparparpar4_regressor_many:size', 'dnehookparparpar4_regressor_many: qdd must be S x 4, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dnehookparparpar4_regressor_many:size', 'dnehookparparpar4_regressor_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dnehookparparpar4_regressor_many:size', 'dnehookparparpar4_regressor_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = k(1);
   L_2 = k(2);
@@ -53,7 +55,7 @@ function Y = dnehookparparpar4_regressor_many(q, qd, qdd, k, g)
   s3 = sin(q(:,3));
   c4 = cos(q(:,4));
   s4 = sin(q(:,4));
-  t1 = c1.*g(2) - s1.*g(1);
+  t1 = c1.*g(:,2) - s1.*g(:,1);
   t2 = qd(:,1) + qd(:,2);
   t3 = t2.*t2;
   t4 = qd(:,3) + t2;
@@ -62,7 +64,7 @@ function Y = dnehookparparpar4_regressor_many(q, qd, qdd, k, g)
   t7 = qdd(:,1) + qdd(:,2);
   t8 = qdd(:,3) + t7;
   t9 = qdd(:,1) + qdd(:,4);
-  t10 = c1.*g(1) + s1.*g(2) - qd(:,1).*qd(:,1).*L_1;
+  t10 = c1.*g(:,1) + s1.*g(:,2) - qd(:,1).*qd(:,1).*L_1;
   t11 = t1 + qdd(:,1).*L_1;
   t12 = c2.*t10 + s2.*t11;
   t13 = c2.*t11 - s2.*t10;

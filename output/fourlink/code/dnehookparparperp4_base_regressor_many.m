@@ -27,9 +27,9 @@
 %                     Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised Newton-Euler
 %                     regressor
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dnehookparparperp4_base_regressor.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dnehookparparperp4_base_regressor.m gives it.
 function Yb = dnehookparparperp4_base_regressor_many(q, qd, qdd, k, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4
@@ -41,8 +41,10 @@ function Yb = dnehookparparperp4_base_regressor_many(q, qd, qdd, k, g)
   if ndims(qdd) ~= 2 || size(qdd, 2) ~= 4 || size(qdd, 1) ~= S
     error('dnehookparparperp4_base_regressor_many:size', 'dnehookparparperp4_base_regressor_many: qdd must be S x 4, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dnehookparparperp4_base_regressor_many:size', 'dnehookparparperp4_base_regressor_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dnehookparparperp4_base_regressor_many:size', 'dnehookparparperp4_base_regressor_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = k(1);
   L_2 = k(2);
@@ -54,7 +56,7 @@ function Yb = dnehookparparperp4_base_regressor_many(q, qd, qdd, k, g)
   s3 = sin(q(:,3));
   c4 = cos(q(:,4));
   s4 = sin(q(:,4));
-  t1 = c1.*g(2) - s1.*g(1);
+  t1 = c1.*g(:,2) - s1.*g(:,1);
   t2 = qd(:,1) + qd(:,2);
   t3 = t2.*t2;
   t4 = qd(:,3) + t2;
@@ -65,7 +67,7 @@ function Yb = dnehookparparperp4_base_regressor_many(q, qd, qdd, k, g)
   t9 = qdd(:,1) + qdd(:,2);
   t10 = qdd(:,3) + t9;
   t11 = t8 - c4.*qdd(:,1);
-  t12 = c1.*g(1) + s1.*g(2) - qd(:,1).*qd(:,1).*L_1;
+  t12 = c1.*g(:,1) + s1.*g(:,2) - qd(:,1).*qd(:,1).*L_1;
   t13 = t1 + qdd(:,1).*L_1;
   t14 = c2.*t13 - s2.*t12;
   t15 = c3.*(t14 + t9.*L_2) - s3.*(c2.*t12 + s2.*t13 - t3.*L_2);
@@ -73,5 +75,5 @@ function Yb = dnehookparparperp4_base_regressor_many(q, qd, qdd, k, g)
   t17 = t15 - L_2.*t16;
   t18 = s4.*qd(:,4).*t7;
   z = zeros(S, 1);
-  Yb = reshape([t1, z, z, z, qdd(:,1), z, z, z, t14 - L_1.*(s2.*t3 - c2.*t9), t14, z, z, t9, t9, z, z, t17 - L_1.*(s2.*(c3.*t5 + s3.*t10) + c2.*t16), t17, t15, z, t10, t10, t10, z, c4.*t13 - (t8 + t11).*L_1, z, z, c4.*g(3) - s4.*t12, -(t18 + c4.*t11), z, z, t6.*t7, t18 - c4.*t8, z, z, qdd(:,4)].', 4, 9, S);
+  Yb = reshape([t1, z, z, z, qdd(:,1), z, z, z, t14 - L_1.*(s2.*t3 - c2.*t9), t14, z, z, t9, t9, z, z, t17 - L_1.*(s2.*(c3.*t5 + s3.*t10) + c2.*t16), t17, t15, z, t10, t10, t10, z, c4.*t13 - (t8 + t11).*L_1, z, z, c4.*g(:,3) - s4.*t12, -(t18 + c4.*t11), z, z, t6.*t7, t18 - c4.*t8, z, z, qdd(:,4)].', 4, 9, S);
 end

@@ -32,9 +32,9 @@
 % when the k-th Cholesky pivot of its M is not positive (M is not positive definite), its row of qdd
 % then NaN; with one output it raises an error instead.
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dnehookparparperp4_forward_dynamics.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dnehookparparperp4_forward_dynamics.m gives it.
 function [qdd, status] = dnehookparparperp4_forward_dynamics_many(q, qd, tau, p, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4
@@ -46,8 +46,10 @@ function [qdd, status] = dnehookparparperp4_forward_dynamics_many(q, qd, tau, p,
   if ndims(tau) ~= 2 || size(tau, 2) ~= 4 || size(tau, 1) ~= S
     error('dnehookparparperp4_forward_dynamics_many:size', 'dnehookparparperp4_forward_dynamics_many: tau must be S x 4, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dnehookparparperp4_forward_dynamics_many:size', 'dnehookparparperp4_forward_dynamics_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dnehookparparperp4_forward_dynamics_many:size', 'dnehookparparperp4_forward_dynamics_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = p(1);
   Lcog1 = p(2);
@@ -94,13 +96,13 @@ function [qdd, status] = dnehookparparperp4_forward_dynamics_many(q, qd, tau, p,
     t12(bad) = NaN;
   end
   t13 = t4 + L_2.*t7;
-  t14 = c1.*g(2) - s1.*g(1);
+  t14 = c1.*g(:,2) - s1.*g(:,1);
   t15 = qd(:,1) + qd(:,2);
   t16 = t15.*t15;
   t17 = qd(:,3) + t15;
   t18 = s4.*qd(:,1);
   t19 = qd(:,4).*t18;
-  t20 = c1.*g(1) + s1.*g(2) - L_1.*qd(:,1).*qd(:,1);
+  t20 = c1.*g(:,1) + s1.*g(:,2) - L_1.*qd(:,1).*qd(:,1);
   t21 = s2.*t14 + c2.*t20;
   t22 = c2.*t14 - s2.*t20;
   t23 = m_2.*t22;
@@ -134,7 +136,7 @@ function [qdd, status] = dnehookparparperp4_forward_dynamics_many(q, qd, tau, p,
   t41 = t35.*(tau(:,2) - t30 - t32.*t40);
   t42 = t38.*t38.*(tau(:,3) - t27 - (t33.*t40 + t36.*t41));
   t43 = t35.*(t41 - t36.*t42);
-  qdd = [t31.*(t40 - (t32.*t43 + t33.*t42)), t43, t42, t39.*(tau(:,4) - Lcog4.*(t3.*t18.*c4.*qd(:,1) + m_4.*(c4.*g(3) - s4.*t20))).*t39];
+  qdd = [t31.*(t40 - (t32.*t43 + t33.*t42)), t43, t42, t39.*(tau(:,4) - Lcog4.*(t3.*t18.*c4.*qd(:,1) + m_4.*(c4.*g(:,3) - s4.*t20))).*t39];
   if any(status)
     qdd(status > 0, :) = NaN;
     if nargout < 2

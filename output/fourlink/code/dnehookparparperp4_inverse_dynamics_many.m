@@ -26,9 +26,9 @@
 %   inverse_dynamics  59 mul, 36 add, 8 sin/cos
 %                     tau(q, qd, qdd, g): customised recursive Newton-Euler
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dnehookparparperp4_inverse_dynamics.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dnehookparparperp4_inverse_dynamics.m gives it.
 function tau = dnehookparparperp4_inverse_dynamics_many(q, qd, qdd, p, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4
@@ -40,8 +40,10 @@ function tau = dnehookparparperp4_inverse_dynamics_many(q, qd, qdd, p, g)
   if ndims(qdd) ~= 2 || size(qdd, 2) ~= 4 || size(qdd, 1) ~= S
     error('dnehookparparperp4_inverse_dynamics_many:size', 'dnehookparparperp4_inverse_dynamics_many: qdd must be S x 4, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dnehookparparperp4_inverse_dynamics_many:size', 'dnehookparparperp4_inverse_dynamics_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dnehookparparperp4_inverse_dynamics_many:size', 'dnehookparparperp4_inverse_dynamics_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = p(1);
   Lcog1 = p(2);
@@ -64,13 +66,13 @@ function tau = dnehookparparperp4_inverse_dynamics_many(q, qd, qdd, p, g)
   c4 = cos(q(:,4));
   s4 = sin(q(:,4));
   t3 = Lcog4.*m_4;
-  t4 = c1.*g(2) - s1.*g(1);
+  t4 = c1.*g(:,2) - s1.*g(:,1);
   t5 = qd(:,1) + qd(:,2);
   t6 = t5.*t5;
   t7 = qd(:,3) + t5;
   t8 = s4.*qd(:,1);
   t9 = qd(:,4).*t8;
-  t10 = c1.*g(1) + s1.*g(2) - L_1.*qd(:,1).*qd(:,1);
+  t10 = c1.*g(:,1) + s1.*g(:,2) - L_1.*qd(:,1).*qd(:,1);
   t11 = t4 + L_1.*qdd(:,1);
   t12 = c2.*t10 + s2.*t11;
   t13 = c2.*t11 - s2.*t10;
@@ -84,5 +86,5 @@ function tau = dnehookparparperp4_inverse_dynamics_many(q, qd, qdd, p, g)
   t21 = m_4.*t11 - t3.*(t9 + t9 - c4.*qdd(:,1));
   t22 = s3.*t18 - c3.*t19;
   t23 = Lcog2.*t15 + t20 - L_2.*t22;
-  tau = [Lcog1.*(m_1.*t4 + Lcog1.*m_1.*qdd(:,1)) + c4.*Lcog4.*t21 + L_1.*t21 + t23 - L_1.*(s2.*(t1.*t6 - m_2.*t12 + c3.*t18 + s3.*t19) - c2.*(t15 - t22)), t23, t20, Lcog4.*(m_4.*(c4.*g(3) - s4.*t10) + t3.*(qdd(:,4) + t8.*c4.*qd(:,1)))];
+  tau = [Lcog1.*(m_1.*t4 + Lcog1.*m_1.*qdd(:,1)) + c4.*Lcog4.*t21 + L_1.*t21 + t23 - L_1.*(s2.*(t1.*t6 - m_2.*t12 + c3.*t18 + s3.*t19) - c2.*(t15 - t22)), t23, t20, Lcog4.*(m_4.*(c4.*g(:,3) - s4.*t10) + t3.*(qdd(:,4) + t8.*c4.*qd(:,1)))];
 end

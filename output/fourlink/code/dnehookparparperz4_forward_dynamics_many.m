@@ -32,9 +32,9 @@
 % when the k-th Cholesky pivot of its M is not positive (M is not positive definite), its row of qdd
 % then NaN; with one output it raises an error instead.
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dnehookparparperz4_forward_dynamics.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dnehookparparperz4_forward_dynamics.m gives it.
 function [qdd, status] = dnehookparparperz4_forward_dynamics_many(q, qd, tau, p, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4
@@ -46,8 +46,10 @@ function [qdd, status] = dnehookparparperz4_forward_dynamics_many(q, qd, tau, p,
   if ndims(tau) ~= 2 || size(tau, 2) ~= 4 || size(tau, 1) ~= S
     error('dnehookparparperz4_forward_dynamics_many:size', 'dnehookparparperz4_forward_dynamics_many: tau must be S x 4, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dnehookparparperz4_forward_dynamics_many:size', 'dnehookparparperz4_forward_dynamics_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dnehookparparperz4_forward_dynamics_many:size', 'dnehookparparperz4_forward_dynamics_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = p(1);
   Lcog1 = p(2);
@@ -85,14 +87,14 @@ function [qdd, status] = dnehookparparperz4_forward_dynamics_many(q, qd, tau, p,
     t11(bad) = NaN;
   end
   t12 = t4 + L_2.*t6;
-  t13 = c1.*g(2) - s1.*g(1);
+  t13 = c1.*g(:,2) - s1.*g(:,1);
   t14 = qd(:,1) + qd(:,2);
   t15 = t14.*t14;
   t16 = qd(:,3) + t14;
   t17 = c4.*qd(:,1);
   t18 = s4.*qd(:,1);
   t19 = qd(:,4).*t17;
-  t20 = c1.*g(1) + s1.*g(2) - L_1.*qd(:,1).*qd(:,1);
+  t20 = c1.*g(:,1) + s1.*g(:,2) - L_1.*qd(:,1).*qd(:,1);
   t21 = s2.*t13 + c2.*t20;
   t22 = c2.*t13 - s2.*t20;
   t23 = m_2.*t22;
@@ -100,7 +102,7 @@ function [qdd, status] = dnehookparparperz4_forward_dynamics_many(q, qd, tau, p,
   t25 = m_3.*(c3.*t22 + s3.*t24);
   t26 = t2.*t16.*t16 + m_3.*(c3.*t24 - s3.*t22);
   t27 = Lcog3.*t25;
-  t28 = m_4.*(c4.*t13 + s4.*g(3)) - t3.*t17.*t18;
+  t28 = m_4.*(c4.*t13 + s4.*g(:,3)) - t3.*t17.*t18;
   t29 = s3.*t26 - c3.*t25;
   t30 = Lcog2.*t23 + t27 - L_2.*t29;
   t31 = 1.0./sqrt(t11);
@@ -131,7 +133,7 @@ function [qdd, status] = dnehookparparperz4_forward_dynamics_many(q, qd, tau, p,
     t42(bad) = NaN;
   end
   t43 = 1.0./sqrt(t42);
-  t44 = (tau(:,1) - (Lcog1.*m_1.*t13 + s4.*Lcog4.*(t3.*(t19 + t19) - m_4.*t20) - L_1.*(s4.*(m_4.*(c4.*g(3) - s4.*t13) + t3.*(t18.*t18 + qd(:,4).*qd(:,4))) - c4.*t28) + t30 - L_1.*(s2.*(t1.*t15 - m_2.*t21 + c3.*t26 + s3.*t25) - c2.*(t23 - t29)))).*t31;
+  t44 = (tau(:,1) - (Lcog1.*m_1.*t13 + s4.*Lcog4.*(t3.*(t19 + t19) - m_4.*t20) - L_1.*(s4.*(m_4.*(c4.*g(:,3) - s4.*t13) + t3.*(t18.*t18 + qd(:,4).*qd(:,4))) - c4.*t28) + t30 - L_1.*(s2.*(t1.*t15 - m_2.*t21 + c3.*t26 + s3.*t25) - c2.*(t23 - t29)))).*t31;
   t45 = t36.*(tau(:,2) - t30 - t32.*t44);
   t46 = t40.*(tau(:,3) - t27 - (t33.*t44 + t37.*t45));
   t47 = t43.*t43.*(tau(:,4) - Lcog4.*t28 + t41.*t46 - (t34.*t44 - t38.*t45));

@@ -26,9 +26,9 @@
 %   regressor         63 mul, 40 add, 8 sin/cos
 %                     Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler regressor
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dnehookparparperz4_regressor.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dnehookparparperz4_regressor.m gives it.
 function Y = dnehookparparperz4_regressor_many(q, qd, qdd, k, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4
@@ -40,8 +40,10 @@ function Y = dnehookparparperz4_regressor_many(q, qd, qdd, k, g)
   if ndims(qdd) ~= 2 || size(qdd, 2) ~= 4 || size(qdd, 1) ~= S
     error('dnehookparparperz4_regressor_many:size', 'dnehookparparperz4_regressor_many: qdd must be S x 4, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dnehookparparperz4_regressor_many:size', 'dnehookparparperz4_regressor_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dnehookparparperz4_regressor_many:size', 'dnehookparparperz4_regressor_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = k(1);
   L_2 = k(2);
@@ -53,7 +55,7 @@ function Y = dnehookparparperz4_regressor_many(q, qd, qdd, k, g)
   s3 = sin(q(:,3));
   c4 = cos(q(:,4));
   s4 = sin(q(:,4));
-  t1 = c1.*g(2) - s1.*g(1);
+  t1 = c1.*g(:,2) - s1.*g(:,1);
   t2 = qd(:,1) + qd(:,2);
   t3 = t2.*t2;
   t4 = qd(:,3) + t2;
@@ -64,7 +66,7 @@ function Y = dnehookparparperz4_regressor_many(q, qd, qdd, k, g)
   t9 = t6.*t7;
   t10 = qdd(:,1) + qdd(:,2);
   t11 = qdd(:,3) + t10;
-  t12 = c1.*g(1) + s1.*g(2) - qd(:,1).*qd(:,1).*L_1;
+  t12 = c1.*g(:,1) + s1.*g(:,2) - qd(:,1).*qd(:,1).*L_1;
   t13 = t1 + qdd(:,1).*L_1;
   t14 = c2.*t12 + s2.*t13;
   t15 = c2.*t13 - s2.*t12;
@@ -72,12 +74,12 @@ function Y = dnehookparparperz4_regressor_many(q, qd, qdd, k, g)
   t17 = t15 + t10.*L_2;
   t18 = c3.*t16 + s3.*t17;
   t19 = c3.*t17 - s3.*t16;
-  t20 = s4.*g(3) + c4.*t13;
+  t20 = s4.*g(:,3) + c4.*t13;
   t21 = s3.*t18 + c3.*t19;
   t22 = L_2.*t21;
   t23 = s3.*t5 - c3.*t11;
   t24 = t19 - L_2.*t23;
   t25 = c4.*qd(:,4).*t7;
   z = zeros(S, 1);
-  Y = reshape([z, z, z, z, t1, z, z, z, z, z, z, z, qdd(:,1), z, z, z, L_1.*(s2.*t14 + c2.*t15), z, z, z, t15 - L_1.*(s2.*t3 - c2.*t10), t15, z, z, z, z, z, z, t10, t10, z, z, t22 + L_1.*(s2.*(c3.*t18 - s3.*t19) + c2.*t21), t22, z, z, t24 - L_1.*(s2.*(c3.*t5 + s3.*t11) + c2.*t23), t24, t19, z, z, z, z, z, t11, t11, t11, z, -(L_1.*(s4.*(c4.*g(3) - s4.*t13) - c4.*t20)), z, z, z, -(s4.*t12 + L_1.*(s4.*(t7.*t7 + qd(:,4).*qd(:,4)) - c4.*(qdd(:,4) - t9))), z, z, t20, t25 + s4.*(t8 + s4.*qdd(:,1)), z, z, -t9, -(t25 - s4.*t8), z, z, qdd(:,4)].', 4, 16, S);
+  Y = reshape([z, z, z, z, t1, z, z, z, z, z, z, z, qdd(:,1), z, z, z, L_1.*(s2.*t14 + c2.*t15), z, z, z, t15 - L_1.*(s2.*t3 - c2.*t10), t15, z, z, z, z, z, z, t10, t10, z, z, t22 + L_1.*(s2.*(c3.*t18 - s3.*t19) + c2.*t21), t22, z, z, t24 - L_1.*(s2.*(c3.*t5 + s3.*t11) + c2.*t23), t24, t19, z, z, z, z, z, t11, t11, t11, z, -(L_1.*(s4.*(c4.*g(:,3) - s4.*t13) - c4.*t20)), z, z, z, -(s4.*t12 + L_1.*(s4.*(t7.*t7 + qd(:,4).*qd(:,4)) - c4.*(qdd(:,4) - t9))), z, z, t20, t25 + s4.*(t8 + s4.*qdd(:,1)), z, z, -t9, -(t25 - s4.*t8), z, z, qdd(:,4)].', 4, 16, S);
 end

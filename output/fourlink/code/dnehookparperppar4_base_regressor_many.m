@@ -27,9 +27,9 @@
 %                     Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised Newton-Euler
 %                     regressor
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dnehookparperppar4_base_regressor.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dnehookparperppar4_base_regressor.m gives it.
 function Yb = dnehookparperppar4_base_regressor_many(q, qd, qdd, k, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4
@@ -41,8 +41,10 @@ function Yb = dnehookparperppar4_base_regressor_many(q, qd, qdd, k, g)
   if ndims(qdd) ~= 2 || size(qdd, 2) ~= 4 || size(qdd, 1) ~= S
     error('dnehookparperppar4_base_regressor_many:size', 'dnehookparperppar4_base_regressor_many: qdd must be S x 4, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dnehookparperppar4_base_regressor_many:size', 'dnehookparperppar4_base_regressor_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dnehookparperppar4_base_regressor_many:size', 'dnehookparperppar4_base_regressor_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = k(1);
   L_2 = k(2);
@@ -54,7 +56,7 @@ function Yb = dnehookparperppar4_base_regressor_many(q, qd, qdd, k, g)
   s3 = sin(q(:,3));
   c4 = cos(q(:,4));
   s4 = sin(q(:,4));
-  t1 = c1.*g(2) - s1.*g(1);
+  t1 = c1.*g(:,2) - s1.*g(:,1);
   t2 = qd(:,1) + qd(:,2);
   t3 = t2.*t2;
   t4 = s3.*t2;
@@ -66,7 +68,7 @@ function Yb = dnehookparperppar4_base_regressor_many(q, qd, qdd, k, g)
   t10 = t6 - c3.*t9;
   t11 = t6 + t10;
   t12 = qdd(:,1) + qdd(:,4);
-  t13 = c1.*g(1) + s1.*g(2) - qd(:,1).*qd(:,1).*L_1;
+  t13 = c1.*g(:,1) + s1.*g(:,2) - qd(:,1).*qd(:,1).*L_1;
   t14 = t1 + qdd(:,1).*L_1;
   t15 = c2.*t14 - s2.*t13;
   t16 = c4.*t14 - s4.*t13;
@@ -75,5 +77,5 @@ function Yb = dnehookparperppar4_base_regressor_many(q, qd, qdd, k, g)
   t19 = -(t18 + c3.*t10);
   t20 = t18 - c3.*t6;
   z = zeros(S, 1);
-  Yb = reshape([t1, z, z, z, qdd(:,1), z, z, z, t15 - L_1.*(s2.*t3 - c2.*t9), t15, z, z, t9, t9, z, z, t17 - L_1.*(s2.*(c3.*(t5.*t5 + qd(:,3).*qd(:,3)) + s3.*(qdd(:,3) + t7)) + c2.*t11), t17, c3.*g(3) - s3.*(c2.*t13 + s2.*t14 - t3.*L_2), z, t19, t19, t7, z, t20, t20, qdd(:,3), z, t16 - L_1.*(s4.*t8.*t8 - c4.*t12), z, z, t16, t12, z, z, t12].', 4, 9, S);
+  Yb = reshape([t1, z, z, z, qdd(:,1), z, z, z, t15 - L_1.*(s2.*t3 - c2.*t9), t15, z, z, t9, t9, z, z, t17 - L_1.*(s2.*(c3.*(t5.*t5 + qd(:,3).*qd(:,3)) + s3.*(qdd(:,3) + t7)) + c2.*t11), t17, c3.*g(:,3) - s3.*(c2.*t13 + s2.*t14 - t3.*L_2), z, t19, t19, t7, z, t20, t20, qdd(:,3), z, t16 - L_1.*(s4.*t8.*t8 - c4.*t12), z, z, t16, t12, z, z, t12].', 4, 9, S);
 end

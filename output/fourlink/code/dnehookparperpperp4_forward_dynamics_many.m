@@ -32,9 +32,9 @@
 % when the k-th Cholesky pivot of its M is not positive (M is not positive definite), its row of qdd
 % then NaN; with one output it raises an error instead.
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dnehookparperpperp4_forward_dynamics.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dnehookparperpperp4_forward_dynamics.m gives it.
 function [qdd, status] = dnehookparperpperp4_forward_dynamics_many(q, qd, tau, p, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4
@@ -46,8 +46,10 @@ function [qdd, status] = dnehookparperpperp4_forward_dynamics_many(q, qd, tau, p
   if ndims(tau) ~= 2 || size(tau, 2) ~= 4 || size(tau, 1) ~= S
     error('dnehookparperpperp4_forward_dynamics_many:size', 'dnehookparperpperp4_forward_dynamics_many: tau must be S x 4, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dnehookparperpperp4_forward_dynamics_many:size', 'dnehookparperpperp4_forward_dynamics_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dnehookparperpperp4_forward_dynamics_many:size', 'dnehookparperpperp4_forward_dynamics_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = p(1);
   Lcog1 = p(2);
@@ -92,7 +94,7 @@ function [qdd, status] = dnehookparperpperp4_forward_dynamics_many(q, qd, tau, p
     status(status == 0 & bad) = 1;
     t11(bad) = NaN;
   end
-  t12 = c1.*g(2) - s1.*g(1);
+  t12 = c1.*g(:,2) - s1.*g(:,1);
   t13 = qd(:,1) + qd(:,2);
   t14 = t13.*t13;
   t15 = s3.*t13;
@@ -100,12 +102,12 @@ function [qdd, status] = dnehookparperpperp4_forward_dynamics_many(q, qd, tau, p
   t17 = qd(:,3).*t15;
   t18 = s4.*qd(:,1);
   t19 = qd(:,4).*t18;
-  t20 = c1.*g(1) + s1.*g(2) - L_1.*qd(:,1).*qd(:,1);
+  t20 = c1.*g(:,1) + s1.*g(:,2) - L_1.*qd(:,1).*qd(:,1);
   t21 = s2.*t12 + c2.*t20;
   t22 = c2.*t12 - s2.*t20;
   t23 = m_2.*t22;
   t24 = L_2.*t14 - t21;
-  t25 = t2.*t15.*t16 + m_3.*(c3.*g(3) + s3.*t24);
+  t25 = t2.*t15.*t16 + m_3.*(c3.*g(:,3) + s3.*t24);
   t26 = t2.*(t17 + t17) - m_3.*t22;
   t27 = m_4.*t12 - t3.*(t19 + t19);
   t28 = Lcog2.*t23 - (c3.*Lcog3.*t26 + L_2.*t26);
@@ -128,11 +130,11 @@ function [qdd, status] = dnehookparperpperp4_forward_dynamics_many(q, qd, tau, p
   end
   t36 = 1.0./sqrt(t35);
   t37 = 1.0./sqrt(t5);
-  t38 = (tau(:,1) - (Lcog1.*m_1.*t12 + c4.*Lcog4.*t27 + L_1.*t27 + t28 - L_1.*(s2.*(t1.*t14 - m_2.*t21 + c3.*(t2.*(t16.*t16 + qd(:,3).*qd(:,3)) - m_3.*(s3.*g(3) - c3.*t24)) + s3.*t25) - c2.*(t23 - t26)))).*t29;
+  t38 = (tau(:,1) - (Lcog1.*m_1.*t12 + c4.*Lcog4.*t27 + L_1.*t27 + t28 - L_1.*(s2.*(t1.*t14 - m_2.*t21 + c3.*(t2.*(t16.*t16 + qd(:,3).*qd(:,3)) - m_3.*(s3.*g(:,3) - c3.*t24)) + s3.*t25) - c2.*(t23 - t26)))).*t29;
   t39 = t33.*(tau(:,2) - t28 - t30.*t38);
   t40 = t36.*t36.*(tau(:,3) - Lcog3.*t25 + t31.*t38 - t34.*t39);
   t41 = t33.*(t39 - t34.*t40);
-  qdd = [t29.*(t38 - (t30.*t41 - t31.*t40)), t41, t40, t37.*(tau(:,4) - Lcog4.*(t3.*t18.*c4.*qd(:,1) + m_4.*(c4.*g(3) - s4.*t20))).*t37];
+  qdd = [t29.*(t38 - (t30.*t41 - t31.*t40)), t41, t40, t37.*(tau(:,4) - Lcog4.*(t3.*t18.*c4.*qd(:,1) + m_4.*(c4.*g(:,3) - s4.*t20))).*t37];
   if any(status)
     qdd(status > 0, :) = NaN;
     if nargout < 2

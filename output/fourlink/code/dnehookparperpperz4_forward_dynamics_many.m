@@ -32,9 +32,9 @@
 % when the k-th Cholesky pivot of its M is not positive (M is not positive definite), its row of qdd
 % then NaN; with one output it raises an error instead.
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dnehookparperpperz4_forward_dynamics.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dnehookparperpperz4_forward_dynamics.m gives it.
 function [qdd, status] = dnehookparperpperz4_forward_dynamics_many(q, qd, tau, p, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4
@@ -46,8 +46,10 @@ function [qdd, status] = dnehookparperpperz4_forward_dynamics_many(q, qd, tau, p
   if ndims(tau) ~= 2 || size(tau, 2) ~= 4 || size(tau, 1) ~= S
     error('dnehookparperpperz4_forward_dynamics_many:size', 'dnehookparperpperz4_forward_dynamics_many: tau must be S x 4, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dnehookparperpperz4_forward_dynamics_many:size', 'dnehookparperpperz4_forward_dynamics_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dnehookparperpperz4_forward_dynamics_many:size', 'dnehookparperpperz4_forward_dynamics_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = p(1);
   Lcog1 = p(2);
@@ -83,7 +85,7 @@ function [qdd, status] = dnehookparperpperz4_forward_dynamics_many(q, qd, tau, p
     status(status == 0 & bad) = 1;
     t10(bad) = NaN;
   end
-  t11 = c1.*g(2) - s1.*g(1);
+  t11 = c1.*g(:,2) - s1.*g(:,1);
   t12 = qd(:,1) + qd(:,2);
   t13 = t12.*t12;
   t14 = s3.*t12;
@@ -92,14 +94,14 @@ function [qdd, status] = dnehookparperpperz4_forward_dynamics_many(q, qd, tau, p
   t17 = c4.*qd(:,1);
   t18 = s4.*qd(:,1);
   t19 = qd(:,4).*t17;
-  t20 = c1.*g(1) + s1.*g(2) - L_1.*qd(:,1).*qd(:,1);
+  t20 = c1.*g(:,1) + s1.*g(:,2) - L_1.*qd(:,1).*qd(:,1);
   t21 = s2.*t11 + c2.*t20;
   t22 = c2.*t11 - s2.*t20;
   t23 = m_2.*t22;
   t24 = L_2.*t13 - t21;
-  t25 = t2.*t14.*t15 + m_3.*(c3.*g(3) + s3.*t24);
+  t25 = t2.*t14.*t15 + m_3.*(c3.*g(:,3) + s3.*t24);
   t26 = t2.*(t16 + t16) - m_3.*t22;
-  t27 = m_4.*(c4.*t11 + s4.*g(3)) - t3.*t17.*t18;
+  t27 = m_4.*(c4.*t11 + s4.*g(:,3)) - t3.*t17.*t18;
   t28 = Lcog2.*t23 - (c3.*Lcog3.*t26 + L_2.*t26);
   t29 = 1.0./sqrt(t10);
   t30 = (t8 + L_1.*t9).*t29;
@@ -129,7 +131,7 @@ function [qdd, status] = dnehookparperpperz4_forward_dynamics_many(q, qd, tau, p
     t40(bad) = NaN;
   end
   t41 = 1.0./sqrt(t40);
-  t42 = (tau(:,1) - (Lcog1.*m_1.*t11 + s4.*Lcog4.*(t3.*(t19 + t19) - m_4.*t20) - L_1.*(s4.*(m_4.*(c4.*g(3) - s4.*t11) + t3.*(t18.*t18 + qd(:,4).*qd(:,4))) - c4.*t27) + t28 - L_1.*(s2.*(t1.*t13 - m_2.*t21 + c3.*(t2.*(t15.*t15 + qd(:,3).*qd(:,3)) - m_3.*(s3.*g(3) - c3.*t24)) + s3.*t25) - c2.*(t23 - t26)))).*t29;
+  t42 = (tau(:,1) - (Lcog1.*m_1.*t11 + s4.*Lcog4.*(t3.*(t19 + t19) - m_4.*t20) - L_1.*(s4.*(m_4.*(c4.*g(:,3) - s4.*t11) + t3.*(t18.*t18 + qd(:,4).*qd(:,4))) - c4.*t27) + t28 - L_1.*(s2.*(t1.*t13 - m_2.*t21 + c3.*(t2.*(t15.*t15 + qd(:,3).*qd(:,3)) - m_3.*(s3.*g(:,3) - c3.*t24)) + s3.*t25) - c2.*(t23 - t26)))).*t29;
   t43 = t34.*(tau(:,2) - t28 - t30.*t42);
   t44 = t38.*(tau(:,3) - Lcog3.*t25 + t31.*t42 - t35.*t43);
   t45 = t41.*t41.*(tau(:,4) - Lcog4.*t27 - (t39.*t44 + t32.*t42 - t36.*t43));

@@ -26,16 +26,18 @@
 %   gravity           42 mul, 19 add, 8 sin/cos
 %                     G_x g_x + G_y g_y + G_z g_z: customised recursive Newton-Euler
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dnehookparperpperz4_gravity.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dnehookparperpperz4_gravity.m gives it.
 function G = dnehookparperpperz4_gravity_many(q, p, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4
     error('dnehookparperpperz4_gravity_many:size', 'dnehookparperpperz4_gravity_many: q must be S x 4, one state per row');
   end
-  if numel(g) ~= 3
-    error('dnehookparperpperz4_gravity_many:size', 'dnehookparperpperz4_gravity_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dnehookparperpperz4_gravity_many:size', 'dnehookparperpperz4_gravity_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = p(1);
   Lcog1 = p(2);
@@ -55,14 +57,14 @@ function G = dnehookparperpperz4_gravity_many(q, p, g)
   s3 = sin(q(:,3));
   c4 = cos(q(:,4));
   s4 = sin(q(:,4));
-  t1 = c1.*g(1) + s1.*g(2);
-  t2 = c1.*g(2) - s1.*g(1);
+  t1 = c1.*g(:,1) + s1.*g(:,2);
+  t2 = c1.*g(:,2) - s1.*g(:,1);
   t3 = c2.*t1 + s2.*t2;
   t4 = c2.*t2 - s2.*t1;
   t5 = m_2.*t4;
-  t6 = m_3.*(c3.*g(3) - s3.*t3);
+  t6 = m_3.*(c3.*g(:,3) - s3.*t3);
   t7 = m_3.*t4;
-  t8 = m_4.*(c4.*t2 + s4.*g(3));
+  t8 = m_4.*(c4.*t2 + s4.*g(:,3));
   t9 = Lcog2.*t5 + c3.*Lcog3.*t7 + L_2.*t7;
-  G = [Lcog1.*m_1.*t2 - (s4.*Lcog4.*m_4.*t1 + L_1.*(s4.*m_4.*(c4.*g(3) - s4.*t2) - c4.*t8)) + t9 + L_1.*(s2.*(m_2.*t3 + c3.*m_3.*(c3.*t3 + s3.*g(3)) - s3.*t6) + c2.*(t5 + t7)), t9, Lcog3.*t6, Lcog4.*t8];
+  G = [Lcog1.*m_1.*t2 - (s4.*Lcog4.*m_4.*t1 + L_1.*(s4.*m_4.*(c4.*g(:,3) - s4.*t2) - c4.*t8)) + t9 + L_1.*(s2.*(m_2.*t3 + c3.*m_3.*(c3.*t3 + s3.*g(:,3)) - s3.*t6) + c2.*(t5 + t7)), t9, Lcog3.*t6, Lcog4.*t8];
 end

@@ -32,9 +32,9 @@
 % when the k-th Cholesky pivot of its M is not positive (M is not positive definite), its row of qdd
 % then NaN; with one output it raises an error instead.
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dnehookparperzpar4_forward_dynamics.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dnehookparperzpar4_forward_dynamics.m gives it.
 function [qdd, status] = dnehookparperzpar4_forward_dynamics_many(q, qd, tau, p, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4
@@ -46,8 +46,10 @@ function [qdd, status] = dnehookparperzpar4_forward_dynamics_many(q, qd, tau, p,
   if ndims(tau) ~= 2 || size(tau, 2) ~= 4 || size(tau, 1) ~= S
     error('dnehookparperzpar4_forward_dynamics_many:size', 'dnehookparperzpar4_forward_dynamics_many: tau must be S x 4, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dnehookparperzpar4_forward_dynamics_many:size', 'dnehookparperzpar4_forward_dynamics_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dnehookparperzpar4_forward_dynamics_many:size', 'dnehookparperzpar4_forward_dynamics_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = p(1);
   Lcog1 = p(2);
@@ -85,22 +87,22 @@ function [qdd, status] = dnehookparperzpar4_forward_dynamics_many(q, qd, tau, p,
     status(status == 0 & bad) = 1;
     t12(bad) = NaN;
   end
-  t13 = c1.*g(2) - s1.*g(1);
+  t13 = c1.*g(:,2) - s1.*g(:,1);
   t14 = qd(:,1) + qd(:,2);
   t15 = t14.*t14;
   t16 = c3.*t14;
   t17 = s3.*t14;
   t18 = qd(:,3).*t16;
   t19 = qd(:,1) + qd(:,4);
-  t20 = c1.*g(1) + s1.*g(2) - L_1.*qd(:,1).*qd(:,1);
+  t20 = c1.*g(:,1) + s1.*g(:,2) - L_1.*qd(:,1).*qd(:,1);
   t21 = s2.*t13 + c2.*t20;
   t22 = c2.*t13 - s2.*t20;
   t23 = m_2.*t22;
-  t24 = t2.*t16.*t17 - m_3.*(s3.*g(3) + c3.*t22);
+  t24 = t2.*t16.*t17 - m_3.*(s3.*g(:,3) + c3.*t22);
   t25 = t2.*(t18 + t18) + m_3.*(L_2.*t15 - t21);
   t26 = m_4.*(c4.*t13 - s4.*t20);
   t27 = Lcog4.*t26;
-  t28 = s3.*(t2.*(t17.*t17 + qd(:,3).*qd(:,3)) + m_3.*(c3.*g(3) - s3.*t22)) + c3.*t24;
+  t28 = s3.*(t2.*(t17.*t17 + qd(:,3).*qd(:,3)) + m_3.*(c3.*g(:,3) - s3.*t22)) + c3.*t24;
   t29 = Lcog2.*t23 + s3.*Lcog3.*t25 - L_2.*t28;
   t30 = 1.0./sqrt(t12);
   t31 = (t10 + L_1.*t11).*t30;

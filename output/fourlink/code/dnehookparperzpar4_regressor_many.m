@@ -26,9 +26,9 @@
 %   regressor         59 mul, 41 add, 8 sin/cos
 %                     Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler regressor
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dnehookparperzpar4_regressor.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dnehookparperzpar4_regressor.m gives it.
 function Y = dnehookparperzpar4_regressor_many(q, qd, qdd, k, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4
@@ -40,8 +40,10 @@ function Y = dnehookparperzpar4_regressor_many(q, qd, qdd, k, g)
   if ndims(qdd) ~= 2 || size(qdd, 2) ~= 4 || size(qdd, 1) ~= S
     error('dnehookparperzpar4_regressor_many:size', 'dnehookparperzpar4_regressor_many: qdd must be S x 4, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dnehookparperzpar4_regressor_many:size', 'dnehookparperzpar4_regressor_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dnehookparperzpar4_regressor_many:size', 'dnehookparperzpar4_regressor_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = k(1);
   L_2 = k(2);
@@ -53,7 +55,7 @@ function Y = dnehookparperzpar4_regressor_many(q, qd, qdd, k, g)
   s3 = sin(q(:,3));
   c4 = cos(q(:,4));
   s4 = sin(q(:,4));
-  t1 = c1.*g(2) - s1.*g(1);
+  t1 = c1.*g(:,2) - s1.*g(:,1);
   t2 = qd(:,1) + qd(:,2);
   t3 = t2.*t2;
   t4 = c3.*t2;
@@ -64,15 +66,15 @@ function Y = dnehookparperzpar4_regressor_many(q, qd, qdd, k, g)
   t9 = qdd(:,1) + qdd(:,2);
   t10 = t6 + s3.*t9;
   t11 = qdd(:,1) + qdd(:,4);
-  t12 = c1.*g(1) + s1.*g(2) - qd(:,1).*qd(:,1).*L_1;
+  t12 = c1.*g(:,1) + s1.*g(:,2) - qd(:,1).*qd(:,1).*L_1;
   t13 = t1 + qdd(:,1).*L_1;
   t14 = c2.*t12 + s2.*t13;
   t15 = c2.*t13 - s2.*t12;
   t16 = t14 - t3.*L_2;
   t17 = t15 + t9.*L_2;
-  t18 = s3.*g(3) + c3.*t17;
+  t18 = s3.*g(:,3) + c3.*t17;
   t19 = c4.*t13 - s4.*t12;
-  t20 = s3.*(c3.*g(3) - s3.*t17) - c3.*t18;
+  t20 = s3.*(c3.*g(:,3) - s3.*t17) - c3.*t18;
   t21 = L_2.*t20;
   t22 = s3.*(t5.*t5 + qd(:,3).*qd(:,3)) - c3.*(qdd(:,3) - t7);
   t23 = s3.*t16 + L_2.*t22;

@@ -27,9 +27,9 @@
 %                     Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised Newton-Euler
 %                     regressor
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dnehookparperzperp4_base_regressor.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dnehookparperzperp4_base_regressor.m gives it.
 function Yb = dnehookparperzperp4_base_regressor_many(q, qd, qdd, k, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4
@@ -41,8 +41,10 @@ function Yb = dnehookparperzperp4_base_regressor_many(q, qd, qdd, k, g)
   if ndims(qdd) ~= 2 || size(qdd, 2) ~= 4 || size(qdd, 1) ~= S
     error('dnehookparperzperp4_base_regressor_many:size', 'dnehookparperzperp4_base_regressor_many: qdd must be S x 4, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dnehookparperzperp4_base_regressor_many:size', 'dnehookparperzperp4_base_regressor_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dnehookparperzperp4_base_regressor_many:size', 'dnehookparperzperp4_base_regressor_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = k(1);
   L_2 = k(2);
@@ -54,7 +56,7 @@ function Yb = dnehookparperzperp4_base_regressor_many(q, qd, qdd, k, g)
   s3 = sin(q(:,3));
   c4 = cos(q(:,4));
   s4 = sin(q(:,4));
-  t1 = c1.*g(2) - s1.*g(1);
+  t1 = c1.*g(:,2) - s1.*g(:,1);
   t2 = qd(:,1) + qd(:,2);
   t3 = t2.*t2;
   t4 = c3.*t2;
@@ -67,7 +69,7 @@ function Yb = dnehookparperzperp4_base_regressor_many(q, qd, qdd, k, g)
   t11 = qdd(:,1) + qdd(:,2);
   t12 = t6 + s3.*t11;
   t13 = t10 - c4.*qdd(:,1);
-  t14 = c1.*g(1) + s1.*g(2) - qd(:,1).*qd(:,1).*L_1;
+  t14 = c1.*g(:,1) + s1.*g(:,2) - qd(:,1).*qd(:,1).*L_1;
   t15 = t1 + qdd(:,1).*L_1;
   t16 = c2.*t15 - s2.*t14;
   t17 = s3.*(t5.*t5 + qd(:,3).*qd(:,3)) - c3.*(qdd(:,3) - t7);
@@ -77,5 +79,5 @@ function Yb = dnehookparperzperp4_base_regressor_many(q, qd, qdd, k, g)
   t21 = -(t19 - s3.*t6);
   t22 = s4.*qd(:,4).*t9;
   z = zeros(S, 1);
-  Yb = reshape([t1, z, z, z, qdd(:,1), z, z, z, t16 - L_1.*(s2.*t3 - c2.*t11), t16, z, z, t11, t11, z, z, -(t18 + L_1.*(s2.*(t6 + t12) + c2.*t17)), -t18, s3.*g(3) + c3.*(t16 + t11.*L_2), z, t20, t20, -t7, z, t21, t21, qdd(:,3), z, c4.*t15 - (t10 + t13).*L_1, z, z, c4.*g(3) - s4.*t14, -(t22 + c4.*t13), z, z, t8.*t9, t22 - c4.*t10, z, z, qdd(:,4)].', 4, 10, S);
+  Yb = reshape([t1, z, z, z, qdd(:,1), z, z, z, t16 - L_1.*(s2.*t3 - c2.*t11), t16, z, z, t11, t11, z, z, -(t18 + L_1.*(s2.*(t6 + t12) + c2.*t17)), -t18, s3.*g(:,3) + c3.*(t16 + t11.*L_2), z, t20, t20, -t7, z, t21, t21, qdd(:,3), z, c4.*t15 - (t10 + t13).*L_1, z, z, c4.*g(:,3) - s4.*t14, -(t22 + c4.*t13), z, z, t8.*t9, t22 - c4.*t10, z, z, qdd(:,4)].', 4, 10, S);
 end

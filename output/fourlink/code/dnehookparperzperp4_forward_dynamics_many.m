@@ -32,9 +32,9 @@
 % when the k-th Cholesky pivot of its M is not positive (M is not positive definite), its row of qdd
 % then NaN; with one output it raises an error instead.
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dnehookparperzperp4_forward_dynamics.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dnehookparperzperp4_forward_dynamics.m gives it.
 function [qdd, status] = dnehookparperzperp4_forward_dynamics_many(q, qd, tau, p, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4
@@ -46,8 +46,10 @@ function [qdd, status] = dnehookparperzperp4_forward_dynamics_many(q, qd, tau, p
   if ndims(tau) ~= 2 || size(tau, 2) ~= 4 || size(tau, 1) ~= S
     error('dnehookparperzperp4_forward_dynamics_many:size', 'dnehookparperzperp4_forward_dynamics_many: tau must be S x 4, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dnehookparperzperp4_forward_dynamics_many:size', 'dnehookparperzperp4_forward_dynamics_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dnehookparperzperp4_forward_dynamics_many:size', 'dnehookparperzperp4_forward_dynamics_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = p(1);
   Lcog1 = p(2);
@@ -93,7 +95,7 @@ function [qdd, status] = dnehookparperzperp4_forward_dynamics_many(q, qd, tau, p
     status(status == 0 & bad) = 1;
     t12(bad) = NaN;
   end
-  t13 = c1.*g(2) - s1.*g(1);
+  t13 = c1.*g(:,2) - s1.*g(:,1);
   t14 = qd(:,1) + qd(:,2);
   t15 = t14.*t14;
   t16 = c3.*t14;
@@ -101,14 +103,14 @@ function [qdd, status] = dnehookparperzperp4_forward_dynamics_many(q, qd, tau, p
   t18 = qd(:,3).*t16;
   t19 = s4.*qd(:,1);
   t20 = qd(:,4).*t19;
-  t21 = c1.*g(1) + s1.*g(2) - L_1.*qd(:,1).*qd(:,1);
+  t21 = c1.*g(:,1) + s1.*g(:,2) - L_1.*qd(:,1).*qd(:,1);
   t22 = s2.*t13 + c2.*t21;
   t23 = c2.*t13 - s2.*t21;
   t24 = m_2.*t23;
-  t25 = t2.*t16.*t17 - m_3.*(s3.*g(3) + c3.*t23);
+  t25 = t2.*t16.*t17 - m_3.*(s3.*g(:,3) + c3.*t23);
   t26 = t2.*(t18 + t18) + m_3.*(L_2.*t15 - t22);
   t27 = m_4.*t13 - t3.*(t20 + t20);
-  t28 = s3.*(t2.*(t17.*t17 + qd(:,3).*qd(:,3)) + m_3.*(c3.*g(3) - s3.*t23)) + c3.*t25;
+  t28 = s3.*(t2.*(t17.*t17 + qd(:,3).*qd(:,3)) + m_3.*(c3.*g(:,3) - s3.*t23)) + c3.*t25;
   t29 = Lcog2.*t24 + s3.*Lcog3.*t26 - L_2.*t28;
   t30 = 1.0./sqrt(t12);
   t31 = (t10 + L_1.*t11).*t30;
@@ -133,7 +135,7 @@ function [qdd, status] = dnehookparperzperp4_forward_dynamics_many(q, qd, tau, p
   t40 = t34.*(tau(:,2) - t29 - t31.*t39);
   t41 = t37.*t37.*(tau(:,3) + Lcog3.*t25 - (t32.*t39 + t35.*t40));
   t42 = t34.*(t40 - t35.*t41);
-  qdd = [t30.*(t39 - (t31.*t42 + t32.*t41)), t42, t41, t38.*(tau(:,4) - Lcog4.*(t3.*t19.*c4.*qd(:,1) + m_4.*(c4.*g(3) - s4.*t21))).*t38];
+  qdd = [t30.*(t39 - (t31.*t42 + t32.*t41)), t42, t41, t38.*(tau(:,4) - Lcog4.*(t3.*t19.*c4.*qd(:,1) + m_4.*(c4.*g(:,3) - s4.*t21))).*t38];
   if any(status)
     qdd(status > 0, :) = NaN;
     if nargout < 2

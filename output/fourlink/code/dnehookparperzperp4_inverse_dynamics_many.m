@@ -26,9 +26,9 @@
 %   inverse_dynamics  67 mul, 38 add, 8 sin/cos
 %                     tau(q, qd, qdd, g): customised recursive Newton-Euler
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dnehookparperzperp4_inverse_dynamics.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dnehookparperzperp4_inverse_dynamics.m gives it.
 function tau = dnehookparperzperp4_inverse_dynamics_many(q, qd, qdd, p, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4
@@ -40,8 +40,10 @@ function tau = dnehookparperzperp4_inverse_dynamics_many(q, qd, qdd, p, g)
   if ndims(qdd) ~= 2 || size(qdd, 2) ~= 4 || size(qdd, 1) ~= S
     error('dnehookparperzperp4_inverse_dynamics_many:size', 'dnehookparperzperp4_inverse_dynamics_many: qdd must be S x 4, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dnehookparperzperp4_inverse_dynamics_many:size', 'dnehookparperzperp4_inverse_dynamics_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dnehookparperzperp4_inverse_dynamics_many:size', 'dnehookparperzperp4_inverse_dynamics_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = p(1);
   Lcog1 = p(2);
@@ -64,7 +66,7 @@ function tau = dnehookparperzperp4_inverse_dynamics_many(q, qd, qdd, p, g)
   c4 = cos(q(:,4));
   s4 = sin(q(:,4));
   t3 = Lcog4.*m_4;
-  t4 = c1.*g(2) - s1.*g(1);
+  t4 = c1.*g(:,2) - s1.*g(:,1);
   t5 = qd(:,1) + qd(:,2);
   t6 = t5.*t5;
   t7 = c3.*t5;
@@ -72,17 +74,17 @@ function tau = dnehookparperzperp4_inverse_dynamics_many(q, qd, qdd, p, g)
   t9 = qd(:,3).*t7;
   t10 = s4.*qd(:,1);
   t11 = qd(:,4).*t10;
-  t12 = c1.*g(1) + s1.*g(2) - L_1.*qd(:,1).*qd(:,1);
+  t12 = c1.*g(:,1) + s1.*g(:,2) - L_1.*qd(:,1).*qd(:,1);
   t13 = t4 + L_1.*qdd(:,1);
   t14 = c2.*t12 + s2.*t13;
   t15 = c2.*t13 - s2.*t12;
   t16 = qdd(:,1) + qdd(:,2);
   t17 = m_2.*t15 + t1.*t16;
   t18 = t15 + L_2.*t16;
-  t19 = m_3.*(s3.*g(3) + c3.*t18) + t2.*(qdd(:,3) - t7.*t8);
+  t19 = m_3.*(s3.*g(:,3) + c3.*t18) + t2.*(qdd(:,3) - t7.*t8);
   t20 = m_3.*(L_2.*t6 - t14) + t2.*(t9 + t9 + s3.*t16);
   t21 = m_4.*t13 - t3.*(t11 + t11 - c4.*qdd(:,1));
-  t22 = s3.*(t2.*(t8.*t8 + qd(:,3).*qd(:,3)) + m_3.*(c3.*g(3) - s3.*t18)) - c3.*t19;
+  t22 = s3.*(t2.*(t8.*t8 + qd(:,3).*qd(:,3)) + m_3.*(c3.*g(:,3) - s3.*t18)) - c3.*t19;
   t23 = Lcog2.*t17 + s3.*Lcog3.*t20 - L_2.*t22;
-  tau = [Lcog1.*(m_1.*t4 + Lcog1.*m_1.*qdd(:,1)) + c4.*Lcog4.*t21 + L_1.*t21 + t23 - L_1.*(s2.*(t1.*t6 - m_2.*t14 + t20) - c2.*(t17 - t22)), t23, Lcog3.*t19, Lcog4.*(m_4.*(c4.*g(3) - s4.*t12) + t3.*(qdd(:,4) + t10.*c4.*qd(:,1)))];
+  tau = [Lcog1.*(m_1.*t4 + Lcog1.*m_1.*qdd(:,1)) + c4.*Lcog4.*t21 + L_1.*t21 + t23 - L_1.*(s2.*(t1.*t6 - m_2.*t14 + t20) - c2.*(t17 - t22)), t23, Lcog3.*t19, Lcog4.*(m_4.*(c4.*g(:,3) - s4.*t12) + t3.*(qdd(:,4) + t10.*c4.*qd(:,1)))];
 end

@@ -26,9 +26,9 @@
 %   regressor         70 mul, 48 add, 8 sin/cos
 %                     Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler regressor
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dnehookparperzperz4_regressor.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dnehookparperzperz4_regressor.m gives it.
 function Y = dnehookparperzperz4_regressor_many(q, qd, qdd, k, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4
@@ -40,8 +40,10 @@ function Y = dnehookparperzperz4_regressor_many(q, qd, qdd, k, g)
   if ndims(qdd) ~= 2 || size(qdd, 2) ~= 4 || size(qdd, 1) ~= S
     error('dnehookparperzperz4_regressor_many:size', 'dnehookparperzperz4_regressor_many: qdd must be S x 4, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dnehookparperzperz4_regressor_many:size', 'dnehookparperzperz4_regressor_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dnehookparperzperz4_regressor_many:size', 'dnehookparperzperz4_regressor_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = k(1);
   L_2 = k(2);
@@ -53,7 +55,7 @@ function Y = dnehookparperzperz4_regressor_many(q, qd, qdd, k, g)
   s3 = sin(q(:,3));
   c4 = cos(q(:,4));
   s4 = sin(q(:,4));
-  t1 = c1.*g(2) - s1.*g(1);
+  t1 = c1.*g(:,2) - s1.*g(:,1);
   t2 = qd(:,1) + qd(:,2);
   t3 = t2.*t2;
   t4 = c3.*t2;
@@ -66,15 +68,15 @@ function Y = dnehookparperzperz4_regressor_many(q, qd, qdd, k, g)
   t11 = t8.*t9;
   t12 = qdd(:,1) + qdd(:,2);
   t13 = t6 + s3.*t12;
-  t14 = c1.*g(1) + s1.*g(2) - qd(:,1).*qd(:,1).*L_1;
+  t14 = c1.*g(:,1) + s1.*g(:,2) - qd(:,1).*qd(:,1).*L_1;
   t15 = t1 + qdd(:,1).*L_1;
   t16 = c2.*t14 + s2.*t15;
   t17 = c2.*t15 - s2.*t14;
   t18 = t16 - t3.*L_2;
   t19 = t17 + t12.*L_2;
-  t20 = s3.*g(3) + c3.*t19;
-  t21 = s4.*g(3) + c4.*t15;
-  t22 = s3.*(c3.*g(3) - s3.*t19) - c3.*t20;
+  t20 = s3.*g(:,3) + c3.*t19;
+  t21 = s4.*g(:,3) + c4.*t15;
+  t22 = s3.*(c3.*g(:,3) - s3.*t19) - c3.*t20;
   t23 = L_2.*t22;
   t24 = s3.*(t5.*t5 + qd(:,3).*qd(:,3)) - c3.*(qdd(:,3) - t7);
   t25 = s3.*t18 + L_2.*t24;
@@ -83,5 +85,5 @@ function Y = dnehookparperzperz4_regressor_many(q, qd, qdd, k, g)
   t28 = -(t26 - s3.*t6);
   t29 = c4.*qd(:,4).*t9;
   z = zeros(S, 1);
-  Y = reshape([z, z, z, z, t1, z, z, z, z, z, z, z, qdd(:,1), z, z, z, L_1.*(s2.*t16 + c2.*t17), z, z, z, t17 - L_1.*(s2.*t3 - c2.*t12), t17, z, z, z, z, z, z, t12, t12, z, z, -(t23 - L_1.*(s2.*t18 - c2.*t22)), -t23, z, z, -(t25 + L_1.*(s2.*(t6 + t13) + c2.*t24)), -t25, t20, z, t27, t27, -t7, z, t28, t28, qdd(:,3), z, -(L_1.*(s4.*(c4.*g(3) - s4.*t15) - c4.*t21)), z, z, z, -(s4.*t14 + L_1.*(s4.*(t9.*t9 + qd(:,4).*qd(:,4)) - c4.*(qdd(:,4) - t11))), z, z, t21, t29 + s4.*(t10 + s4.*qdd(:,1)), z, z, -t11, -(t29 - s4.*t10), z, z, qdd(:,4)].', 4, 16, S);
+  Y = reshape([z, z, z, z, t1, z, z, z, z, z, z, z, qdd(:,1), z, z, z, L_1.*(s2.*t16 + c2.*t17), z, z, z, t17 - L_1.*(s2.*t3 - c2.*t12), t17, z, z, z, z, z, z, t12, t12, z, z, -(t23 - L_1.*(s2.*t18 - c2.*t22)), -t23, z, z, -(t25 + L_1.*(s2.*(t6 + t13) + c2.*t24)), -t25, t20, z, t27, t27, -t7, z, t28, t28, qdd(:,3), z, -(L_1.*(s4.*(c4.*g(:,3) - s4.*t15) - c4.*t21)), z, z, z, -(s4.*t14 + L_1.*(s4.*(t9.*t9 + qd(:,4).*qd(:,4)) - c4.*(qdd(:,4) - t11))), z, z, t21, t29 + s4.*(t10 + s4.*qdd(:,1)), z, z, -t11, -(t29 - s4.*t10), z, z, qdd(:,4)].', 4, 16, S);
 end

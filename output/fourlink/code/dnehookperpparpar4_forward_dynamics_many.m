@@ -32,9 +32,9 @@
 % when the k-th Cholesky pivot of its M is not positive (M is not positive definite), its row of qdd
 % then NaN; with one output it raises an error instead.
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dnehookperpparpar4_forward_dynamics.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dnehookperpparpar4_forward_dynamics.m gives it.
 function [qdd, status] = dnehookperpparpar4_forward_dynamics_many(q, qd, tau, p, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4
@@ -46,8 +46,10 @@ function [qdd, status] = dnehookperpparpar4_forward_dynamics_many(q, qd, tau, p,
   if ndims(tau) ~= 2 || size(tau, 2) ~= 4 || size(tau, 1) ~= S
     error('dnehookperpparpar4_forward_dynamics_many:size', 'dnehookperpparpar4_forward_dynamics_many: tau must be S x 4, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dnehookperpparpar4_forward_dynamics_many:size', 'dnehookperpparpar4_forward_dynamics_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dnehookperpparpar4_forward_dynamics_many:size', 'dnehookperpparpar4_forward_dynamics_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = p(1);
   Lcog1 = p(2);
@@ -95,7 +97,7 @@ function [qdd, status] = dnehookperpparpar4_forward_dynamics_many(q, qd, tau, p,
     status(status == 0 & bad) = 1;
     t17(bad) = NaN;
   end
-  t18 = c1.*g(2) - s1.*g(1);
+  t18 = c1.*g(:,2) - s1.*g(:,1);
   t19 = s2.*qd(:,1);
   t20 = c2.*qd(:,1);
   t21 = qd(:,2).*t19;
@@ -105,9 +107,9 @@ function [qdd, status] = dnehookperpparpar4_forward_dynamics_many(q, qd, tau, p,
   t25 = c3.*t20 - s3.*t19;
   t26 = qd(:,2) + qd(:,3);
   t27 = qd(:,1) + qd(:,4);
-  t28 = c1.*g(1) + s1.*g(2) - L_1.*qd(:,1).*qd(:,1);
-  t29 = c2.*g(3) - s2.*t28;
-  t30 = L_2.*(t20.*t20 + qd(:,2).*qd(:,2)) - (s2.*g(3) + c2.*t28);
+  t28 = c1.*g(:,1) + s1.*g(:,2) - L_1.*qd(:,1).*qd(:,1);
+  t29 = c2.*g(:,3) - s2.*t28;
+  t30 = L_2.*(t20.*t20 + qd(:,2).*qd(:,2)) - (s2.*g(:,3) + c2.*t28);
   t31 = m_2.*t18 - t1.*t23;
   t32 = L_2.*t22 + t29;
   t33 = t2.*t24.*t25 + m_3.*(s3.*t30 + c3.*t32);

@@ -32,9 +32,9 @@
 % when the k-th Cholesky pivot of its M is not positive (M is not positive definite), its row of qdd
 % then NaN; with one output it raises an error instead.
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dnehookperpparperp4_forward_dynamics.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dnehookperpparperp4_forward_dynamics.m gives it.
 function [qdd, status] = dnehookperpparperp4_forward_dynamics_many(q, qd, tau, p, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4
@@ -46,8 +46,10 @@ function [qdd, status] = dnehookperpparperp4_forward_dynamics_many(q, qd, tau, p
   if ndims(tau) ~= 2 || size(tau, 2) ~= 4 || size(tau, 1) ~= S
     error('dnehookperpparperp4_forward_dynamics_many:size', 'dnehookperpparperp4_forward_dynamics_many: tau must be S x 4, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dnehookperpparperp4_forward_dynamics_many:size', 'dnehookperpparperp4_forward_dynamics_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dnehookperpparperp4_forward_dynamics_many:size', 'dnehookperpparperp4_forward_dynamics_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = p(1);
   Lcog1 = p(2);
@@ -103,7 +105,7 @@ function [qdd, status] = dnehookperpparperp4_forward_dynamics_many(q, qd, tau, p
     status(status == 0 & bad) = 1;
     t17(bad) = NaN;
   end
-  t18 = c1.*g(2) - s1.*g(1);
+  t18 = c1.*g(:,2) - s1.*g(:,1);
   t19 = s2.*qd(:,1);
   t20 = c2.*qd(:,1);
   t21 = qd(:,2).*t19;
@@ -114,9 +116,9 @@ function [qdd, status] = dnehookperpparperp4_forward_dynamics_many(q, qd, tau, p
   t26 = qd(:,2) + qd(:,3);
   t27 = s4.*qd(:,1);
   t28 = qd(:,4).*t27;
-  t29 = c1.*g(1) + s1.*g(2) - L_1.*qd(:,1).*qd(:,1);
-  t30 = c2.*g(3) - s2.*t29;
-  t31 = L_2.*(t20.*t20 + qd(:,2).*qd(:,2)) - (s2.*g(3) + c2.*t29);
+  t29 = c1.*g(:,1) + s1.*g(:,2) - L_1.*qd(:,1).*qd(:,1);
+  t30 = c2.*g(:,3) - s2.*t29;
+  t31 = L_2.*(t20.*t20 + qd(:,2).*qd(:,2)) - (s2.*g(:,3) + c2.*t29);
   t32 = m_2.*t18 - t1.*t23;
   t33 = L_2.*t22 + t30;
   t34 = t2.*t24.*t25 + m_3.*(s3.*t31 + c3.*t33);
@@ -137,7 +139,7 @@ function [qdd, status] = dnehookperpparperp4_forward_dynamics_many(q, qd, tau, p
   t44 = 1.0./sqrt(t6);
   t45 = (tau(:,2) - (Lcog2.*(t1.*t22 + m_2.*t30) + t37 - L_2.*(s3.*(t2.*(t25.*t25 + t26.*t26) + m_3.*(c3.*t31 - s3.*t33)) - c3.*t34))).*t40;
   t46 = t43.*t43.*(tau(:,3) - t37 - t41.*t45);
-  qdd = [t39.*(tau(:,1) - (Lcog1.*m_1.*t18 + c4.*Lcog4.*t38 + L_1.*t38 + s2.*s3.*t36 + c2.*(Lcog2.*t32 - (c3.*t36 + L_2.*t35)) + L_1.*(t32 - t35))).*t39, t40.*(t45 - t41.*t46), t46, t44.*(tau(:,4) - Lcog4.*(t3.*t27.*c4.*qd(:,1) + m_4.*(c4.*g(3) - s4.*t29))).*t44];
+  qdd = [t39.*(tau(:,1) - (Lcog1.*m_1.*t18 + c4.*Lcog4.*t38 + L_1.*t38 + s2.*s3.*t36 + c2.*(Lcog2.*t32 - (c3.*t36 + L_2.*t35)) + L_1.*(t32 - t35))).*t39, t40.*(t45 - t41.*t46), t46, t44.*(tau(:,4) - Lcog4.*(t3.*t27.*c4.*qd(:,1) + m_4.*(c4.*g(:,3) - s4.*t29))).*t44];
   if any(status)
     qdd(status > 0, :) = NaN;
     if nargout < 2

@@ -32,9 +32,9 @@
 % when the k-th Cholesky pivot of its M is not positive (M is not positive definite), its row of qdd
 % then NaN; with one output it raises an error instead.
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dnehookperpparperz4_forward_dynamics.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dnehookperpparperz4_forward_dynamics.m gives it.
 function [qdd, status] = dnehookperpparperz4_forward_dynamics_many(q, qd, tau, p, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4
@@ -46,8 +46,10 @@ function [qdd, status] = dnehookperpparperz4_forward_dynamics_many(q, qd, tau, p
   if ndims(tau) ~= 2 || size(tau, 2) ~= 4 || size(tau, 1) ~= S
     error('dnehookperpparperz4_forward_dynamics_many:size', 'dnehookperpparperz4_forward_dynamics_many: tau must be S x 4, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dnehookperpparperz4_forward_dynamics_many:size', 'dnehookperpparperz4_forward_dynamics_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dnehookperpparperz4_forward_dynamics_many:size', 'dnehookperpparperz4_forward_dynamics_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = p(1);
   Lcog1 = p(2);
@@ -94,7 +96,7 @@ function [qdd, status] = dnehookperpparperz4_forward_dynamics_many(q, qd, tau, p
     status(status == 0 & bad) = 1;
     t16(bad) = NaN;
   end
-  t17 = c1.*g(2) - s1.*g(1);
+  t17 = c1.*g(:,2) - s1.*g(:,1);
   t18 = s2.*qd(:,1);
   t19 = c2.*qd(:,1);
   t20 = qd(:,2).*t18;
@@ -106,16 +108,16 @@ function [qdd, status] = dnehookperpparperz4_forward_dynamics_many(q, qd, tau, p
   t26 = c4.*qd(:,1);
   t27 = s4.*qd(:,1);
   t28 = qd(:,4).*t26;
-  t29 = c1.*g(1) + s1.*g(2) - L_1.*qd(:,1).*qd(:,1);
-  t30 = c2.*g(3) - s2.*t29;
-  t31 = L_2.*(t19.*t19 + qd(:,2).*qd(:,2)) - (s2.*g(3) + c2.*t29);
+  t29 = c1.*g(:,1) + s1.*g(:,2) - L_1.*qd(:,1).*qd(:,1);
+  t30 = c2.*g(:,3) - s2.*t29;
+  t31 = L_2.*(t19.*t19 + qd(:,2).*qd(:,2)) - (s2.*g(:,3) + c2.*t29);
   t32 = m_2.*t17 - t1.*t22;
   t33 = L_2.*t21 + t30;
   t34 = t2.*t23.*t24 + m_3.*(s3.*t31 + c3.*t33);
   t35 = t2.*(c3.*t20 + s3.*qd(:,2).*t19 + qd(:,3).*t23 + t23.*t25) - m_3.*(t17 - L_2.*t22);
   t36 = Lcog3.*t35;
   t37 = Lcog3.*t34;
-  t38 = m_4.*(c4.*t17 + s4.*g(3)) - t3.*t26.*t27;
+  t38 = m_4.*(c4.*t17 + s4.*g(:,3)) - t3.*t26.*t27;
   t39 = 1.0./sqrt(t16);
   t40 = L_1.*c4.*t3.*t39;
   t41 = 1.0./sqrt(t13);
@@ -134,7 +136,7 @@ function [qdd, status] = dnehookperpparperz4_forward_dynamics_many(q, qd, tau, p
     t45(bad) = NaN;
   end
   t46 = 1.0./sqrt(t45);
-  t47 = (tau(:,1) - (Lcog1.*m_1.*t17 + s4.*Lcog4.*(t3.*(t28 + t28) - m_4.*t29) - L_1.*(s4.*(m_4.*(c4.*g(3) - s4.*t17) + t3.*(t27.*t27 + qd(:,4).*qd(:,4))) - c4.*t38) + s2.*s3.*t36 + c2.*(Lcog2.*t32 - (c3.*t36 + L_2.*t35)) + L_1.*(t32 - t35))).*t39;
+  t47 = (tau(:,1) - (Lcog1.*m_1.*t17 + s4.*Lcog4.*(t3.*(t28 + t28) - m_4.*t29) - L_1.*(s4.*(m_4.*(c4.*g(:,3) - s4.*t17) + t3.*(t27.*t27 + qd(:,4).*qd(:,4))) - c4.*t38) + s2.*s3.*t36 + c2.*(Lcog2.*t32 - (c3.*t36 + L_2.*t35)) + L_1.*(t32 - t35))).*t39;
   t48 = (tau(:,2) - (Lcog2.*(t1.*t21 + m_2.*t30) + t37 - L_2.*(s3.*(t2.*(t24.*t24 + t25.*t25) + m_3.*(c3.*t31 - s3.*t33)) - c3.*t34))).*t41;
   t49 = t46.*t46.*(tau(:,4) - Lcog4.*t38 - t40.*t47);
   t50 = t44.*t44.*(tau(:,3) - t37 - t42.*t48);

@@ -26,9 +26,9 @@
 %   regressor         92 mul, 58 add, 8 sin/cos
 %                     Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler regressor
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dnehookperpparperz4_regressor.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dnehookperpparperz4_regressor.m gives it.
 function Y = dnehookperpparperz4_regressor_many(q, qd, qdd, k, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4
@@ -40,8 +40,10 @@ function Y = dnehookperpparperz4_regressor_many(q, qd, qdd, k, g)
   if ndims(qdd) ~= 2 || size(qdd, 2) ~= 4 || size(qdd, 1) ~= S
     error('dnehookperpparperz4_regressor_many:size', 'dnehookperpparperz4_regressor_many: qdd must be S x 4, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dnehookperpparperz4_regressor_many:size', 'dnehookperpparperz4_regressor_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dnehookperpparperz4_regressor_many:size', 'dnehookperpparperz4_regressor_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = k(1);
   L_2 = k(2);
@@ -53,7 +55,7 @@ function Y = dnehookperpparperz4_regressor_many(q, qd, qdd, k, g)
   s3 = sin(q(:,3));
   c4 = cos(q(:,4));
   s4 = sin(q(:,4));
-  t1 = c1.*g(2) - s1.*g(1);
+  t1 = c1.*g(:,2) - s1.*g(:,1);
   t2 = s2.*qd(:,1);
   t3 = c2.*qd(:,1);
   t4 = qd(:,2).*t3;
@@ -74,18 +76,18 @@ function Y = dnehookperpparperz4_regressor_many(q, qd, qdd, k, g)
   t19 = qd(:,3).*t7 + c3.*t17 + s3.*(t4 + s2.*qdd(:,1));
   t20 = qdd(:,2) + qdd(:,3);
   t21 = t11 + t19;
-  t22 = c1.*g(1) + s1.*g(2) - qd(:,1).*qd(:,1).*L_1;
+  t22 = c1.*g(:,1) + s1.*g(:,2) - qd(:,1).*qd(:,1).*L_1;
   t23 = t1 + qdd(:,1).*L_1;
-  t24 = c2.*g(3) - s2.*t22;
-  t25 = s2.*g(3) + c2.*t22 - (t3.*t3 + qd(:,2).*qd(:,2)).*L_2;
+  t24 = c2.*g(:,3) - s2.*t22;
+  t25 = s2.*g(:,3) + c2.*t22 - (t3.*t3 + qd(:,2).*qd(:,2)).*L_2;
   t26 = t24 + (qdd(:,2) + t6).*L_2;
   t27 = t23 - t18.*L_2;
   t28 = c3.*t26 - s3.*t25;
-  t29 = s4.*g(3) + c4.*t23;
+  t29 = s4.*g(:,3) + c4.*t23;
   t30 = s2.*t4;
   t31 = c3.*t12;
   t32 = s3.*t12;
   t33 = c4.*qd(:,4).*t14;
   z = zeros(S, 1);
-  Y = reshape([z, z, z, z, t1, z, z, z, z, z, z, z, qdd(:,1), z, z, z, L_1.*t23, z, z, z, c2.*t23 - t18.*L_1, t24, z, z, -(t30 + c2.*t17), t6, z, z, t30 - c2.*t5, qdd(:,2), z, z, c2.*L_2.*t27 + L_1.*t27, L_2.*(s3.*(c3.*t25 + s3.*t26) + c3.*t28), z, z, -(s2.*s3.*t27 - c2.*(c3.*t27 - t21.*L_2) + t21.*L_1), t28 - L_2.*(s3.*(t8.*t8 + t9.*t9) - c3.*(t10 + t20)), t28, z, -(s2.*(t31 - s3.*t19) + c2.*(t32 + c3.*t19)), t10, t10, z, s2.*(t31 + s3.*t11) + c2.*(t32 - c3.*t11), t20, t20, z, -(L_1.*(s4.*(c4.*g(3) - s4.*t23) - c4.*t29)), z, z, z, -(s4.*t22 + L_1.*(s4.*(t14.*t14 + qd(:,4).*qd(:,4)) - c4.*(qdd(:,4) - t16))), z, z, t29, t33 + s4.*(t15 + s4.*qdd(:,1)), z, z, -t16, -(t33 - s4.*t15), z, z, qdd(:,4)].', 4, 16, S);
+  Y = reshape([z, z, z, z, t1, z, z, z, z, z, z, z, qdd(:,1), z, z, z, L_1.*t23, z, z, z, c2.*t23 - t18.*L_1, t24, z, z, -(t30 + c2.*t17), t6, z, z, t30 - c2.*t5, qdd(:,2), z, z, c2.*L_2.*t27 + L_1.*t27, L_2.*(s3.*(c3.*t25 + s3.*t26) + c3.*t28), z, z, -(s2.*s3.*t27 - c2.*(c3.*t27 - t21.*L_2) + t21.*L_1), t28 - L_2.*(s3.*(t8.*t8 + t9.*t9) - c3.*(t10 + t20)), t28, z, -(s2.*(t31 - s3.*t19) + c2.*(t32 + c3.*t19)), t10, t10, z, s2.*(t31 + s3.*t11) + c2.*(t32 - c3.*t11), t20, t20, z, -(L_1.*(s4.*(c4.*g(:,3) - s4.*t23) - c4.*t29)), z, z, z, -(s4.*t22 + L_1.*(s4.*(t14.*t14 + qd(:,4).*qd(:,4)) - c4.*(qdd(:,4) - t16))), z, z, t29, t33 + s4.*(t15 + s4.*qdd(:,1)), z, z, -t16, -(t33 - s4.*t15), z, z, qdd(:,4)].', 4, 16, S);
 end

@@ -32,9 +32,9 @@
 % 0 when the k-th Cholesky pivot of its M is not positive (M is not positive definite), its row of
 % qdd then NaN; with one output it raises an error instead.
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dnehookperpperpperp4_forward_dynamics.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dnehookperpperpperp4_forward_dynamics.m gives it.
 function [qdd, status] = dnehookperpperpperp4_forward_dynamics_many(q, qd, tau, p, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4
@@ -46,8 +46,10 @@ function [qdd, status] = dnehookperpperpperp4_forward_dynamics_many(q, qd, tau, 
   if ndims(tau) ~= 2 || size(tau, 2) ~= 4 || size(tau, 1) ~= S
     error('dnehookperpperpperp4_forward_dynamics_many:size', 'dnehookperpperpperp4_forward_dynamics_many: tau must be S x 4, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dnehookperpperpperp4_forward_dynamics_many:size', 'dnehookperpperpperp4_forward_dynamics_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dnehookperpperpperp4_forward_dynamics_many:size', 'dnehookperpperpperp4_forward_dynamics_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = p(1);
   Lcog1 = p(2);
@@ -95,7 +97,7 @@ function [qdd, status] = dnehookperpperpperp4_forward_dynamics_many(q, qd, tau, 
     status(status == 0 & bad) = 1;
     t14(bad) = NaN;
   end
-  t15 = c1.*g(2) - s1.*g(1);
+  t15 = c1.*g(:,2) - s1.*g(:,1);
   t16 = s2.*qd(:,1);
   t17 = c2.*qd(:,1);
   t18 = qd(:,2).*t16;
@@ -106,9 +108,9 @@ function [qdd, status] = dnehookperpperpperp4_forward_dynamics_many(q, qd, tau, 
   t23 = qd(:,3) - t17;
   t24 = s4.*qd(:,1);
   t25 = qd(:,4).*t24;
-  t26 = c1.*g(1) + s1.*g(2) - L_1.*qd(:,1).*qd(:,1);
-  t27 = c2.*g(3) - s2.*t26;
-  t28 = L_2.*(t17.*t17 + qd(:,2).*qd(:,2)) - (s2.*g(3) + c2.*t26);
+  t26 = c1.*g(:,1) + s1.*g(:,2) - L_1.*qd(:,1).*qd(:,1);
+  t27 = c2.*g(:,3) - s2.*t26;
+  t28 = L_2.*(t17.*t17 + qd(:,2).*qd(:,2)) - (s2.*g(:,3) + c2.*t26);
   t29 = m_2.*t15 - t1.*t20;
   t30 = t15 - L_2.*t20;
   t31 = t2.*(t18 + t21.*t22) + m_3.*(s3.*t28 - c3.*t30);
@@ -140,7 +142,7 @@ function [qdd, status] = dnehookperpperpperp4_forward_dynamics_many(q, qd, tau, 
   t47 = t41.*(tau(:,2) - (Lcog2.*(t1.*t19 + m_2.*t27) - (c3.*t33 + L_2.*t32)) + t38.*t46);
   t48 = t44.*t44.*(tau(:,3) - t34 + t39.*t46 + t42.*t47);
   t49 = t41.*(t47 + t42.*t48);
-  qdd = [t37.*(t46 + t38.*t49 + t39.*t48), t49, t48, t45.*(tau(:,4) - Lcog4.*(t3.*t24.*c4.*qd(:,1) + m_4.*(c4.*g(3) - s4.*t26))).*t45];
+  qdd = [t37.*(t46 + t38.*t49 + t39.*t48), t49, t48, t45.*(tau(:,4) - Lcog4.*(t3.*t24.*c4.*qd(:,1) + m_4.*(c4.*g(:,3) - s4.*t26))).*t45];
   if any(status)
     qdd(status > 0, :) = NaN;
     if nargout < 2

@@ -26,9 +26,9 @@
 %   inverse_dynamics  83 mul, 49 add, 8 sin/cos
 %                     tau(q, qd, qdd, g): customised recursive Newton-Euler
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dnehookperpperpperp4_inverse_dynamics.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dnehookperpperpperp4_inverse_dynamics.m gives it.
 function tau = dnehookperpperpperp4_inverse_dynamics_many(q, qd, qdd, p, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4
@@ -40,8 +40,10 @@ function tau = dnehookperpperpperp4_inverse_dynamics_many(q, qd, qdd, p, g)
   if ndims(qdd) ~= 2 || size(qdd, 2) ~= 4 || size(qdd, 1) ~= S
     error('dnehookperpperpperp4_inverse_dynamics_many:size', 'dnehookperpperpperp4_inverse_dynamics_many: qdd must be S x 4, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dnehookperpperpperp4_inverse_dynamics_many:size', 'dnehookperpperpperp4_inverse_dynamics_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dnehookperpperpperp4_inverse_dynamics_many:size', 'dnehookperpperpperp4_inverse_dynamics_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = p(1);
   Lcog1 = p(2);
@@ -64,7 +66,7 @@ function tau = dnehookperpperpperp4_inverse_dynamics_many(q, qd, qdd, p, g)
   c4 = cos(q(:,4));
   s4 = sin(q(:,4));
   t3 = Lcog4.*m_4;
-  t4 = c1.*g(2) - s1.*g(1);
+  t4 = c1.*g(:,2) - s1.*g(:,1);
   t5 = s2.*qd(:,1);
   t6 = c2.*qd(:,1);
   t7 = qd(:,2).*t5;
@@ -73,14 +75,14 @@ function tau = dnehookperpperpperp4_inverse_dynamics_many(q, qd, qdd, p, g)
   t10 = qd(:,3) - t6;
   t11 = s4.*qd(:,1);
   t12 = qd(:,4).*t11;
-  t13 = c1.*g(1) + s1.*g(2) - L_1.*qd(:,1).*qd(:,1);
+  t13 = c1.*g(:,1) + s1.*g(:,2) - L_1.*qd(:,1).*qd(:,1);
   t14 = t4 + L_1.*qdd(:,1);
-  t15 = c2.*g(3) - s2.*t13;
+  t15 = c2.*g(:,3) - s2.*t13;
   t16 = t7 - c2.*qdd(:,1);
   t17 = qdd(:,2) + t5.*t6;
   t18 = t7 + t16;
   t19 = m_2.*t14 - t1.*t18;
-  t20 = L_2.*(t6.*t6 + qd(:,2).*qd(:,2)) - (s2.*g(3) + c2.*t13);
+  t20 = L_2.*(t6.*t6 + qd(:,2).*qd(:,2)) - (s2.*g(:,3) + c2.*t13);
   t21 = t14 - L_2.*t18;
   t22 = m_3.*(c3.*t21 - s3.*t20) - t2.*(t8.*t9 + qdd(:,3) + t16);
   t23 = m_3.*(t15 + L_2.*t17) - t2.*(t8.*t10 + qd(:,3).*t8 - (c3.*qdd(:,2) - s3.*(qd(:,2).*t6 + s2.*qdd(:,1))));
@@ -88,5 +90,5 @@ function tau = dnehookperpperpperp4_inverse_dynamics_many(q, qd, qdd, p, g)
   t25 = Lcog3.*t22;
   t26 = m_4.*t14 - t3.*(t12 + t12 - c4.*qdd(:,1));
   t27 = s3.*(t2.*(t9.*t9 + t10.*t10) + m_3.*(c3.*t20 + s3.*t21)) + c3.*t22;
-  tau = [Lcog1.*(m_1.*t4 + Lcog1.*m_1.*qdd(:,1)) + c4.*Lcog4.*t26 + L_1.*t26 - (s2.*s3.*t24 - c2.*(Lcog2.*t19 + t25 + L_2.*t27) - L_1.*(t19 + t27)), Lcog2.*(m_2.*t15 + t1.*t17) + c3.*t24 + L_2.*t23, -t25, Lcog4.*(m_4.*(c4.*g(3) - s4.*t13) + t3.*(qdd(:,4) + t11.*c4.*qd(:,1)))];
+  tau = [Lcog1.*(m_1.*t4 + Lcog1.*m_1.*qdd(:,1)) + c4.*Lcog4.*t26 + L_1.*t26 - (s2.*s3.*t24 - c2.*(Lcog2.*t19 + t25 + L_2.*t27) - L_1.*(t19 + t27)), Lcog2.*(m_2.*t15 + t1.*t17) + c3.*t24 + L_2.*t23, -t25, Lcog4.*(m_4.*(c4.*g(:,3) - s4.*t13) + t3.*(qdd(:,4) + t11.*c4.*qd(:,1)))];
 end

@@ -27,9 +27,9 @@
 %                     Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised Newton-Euler
 %                     regressor
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dnehookperpperpperz4_base_regressor.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dnehookperpperpperz4_base_regressor.m gives it.
 function Yb = dnehookperpperpperz4_base_regressor_many(q, qd, qdd, k, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4
@@ -41,8 +41,10 @@ function Yb = dnehookperpperpperz4_base_regressor_many(q, qd, qdd, k, g)
   if ndims(qdd) ~= 2 || size(qdd, 2) ~= 4 || size(qdd, 1) ~= S
     error('dnehookperpperpperz4_base_regressor_many:size', 'dnehookperpperpperz4_base_regressor_many: qdd must be S x 4, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dnehookperpperpperz4_base_regressor_many:size', 'dnehookperpperpperz4_base_regressor_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dnehookperpperpperz4_base_regressor_many:size', 'dnehookperpperpperz4_base_regressor_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = k(1);
   L_2 = k(2);
@@ -54,7 +56,7 @@ function Yb = dnehookperpperpperz4_base_regressor_many(q, qd, qdd, k, g)
   s3 = sin(q(:,3));
   c4 = cos(q(:,4));
   s4 = sin(q(:,4));
-  t1 = c1.*g(2) - s1.*g(1);
+  t1 = c1.*g(:,2) - s1.*g(:,1);
   t2 = s2.*qd(:,1);
   t3 = c2.*qd(:,1);
   t4 = qd(:,2).*t3;
@@ -74,16 +76,16 @@ function Yb = dnehookperpperpperz4_base_regressor_many(q, qd, qdd, k, g)
   t18 = t5 + t17;
   t19 = qd(:,3).*t7 - (c3.*qdd(:,2) - s3.*(t4 + s2.*qdd(:,1)));
   t20 = qdd(:,3) + t17;
-  t21 = c1.*g(1) + s1.*g(2) - qd(:,1).*qd(:,1).*L_1;
+  t21 = c1.*g(:,1) + s1.*g(:,2) - qd(:,1).*qd(:,1).*L_1;
   t22 = t1 + qdd(:,1).*L_1;
-  t23 = c2.*g(3) - s2.*t21;
+  t23 = c2.*g(:,3) - s2.*t21;
   t24 = t23 + (qdd(:,2) + t6).*L_2;
-  t25 = c3.*(t22 - t18.*L_2) + s3.*(s2.*g(3) + c2.*t21 - (t3.*t3 + qd(:,2).*qd(:,2)).*L_2);
+  t25 = c3.*(t22 - t18.*L_2) + s3.*(s2.*g(:,3) + c2.*t21 - (t3.*t3 + qd(:,2).*qd(:,2)).*L_2);
   t26 = s2.*t4;
   t27 = s3.*(t8.*t8 + t9.*t9) - c3.*(t10 + t20);
   t28 = c3.*t12;
   t29 = s3.*t12;
   t30 = c4.*qd(:,4).*t14;
   z = zeros(S, 1);
-  Yb = reshape([t1, z, z, z, qdd(:,1), z, z, z, c2.*t22 - t18.*L_1, t23, z, z, -(t26 + c2.*t17), t6, z, z, t26 - c2.*t5, qdd(:,2), z, z, -(s2.*s3.*t24 - c2.*(t25 + L_2.*t27) - L_1.*t27), c3.*t24 - (t11 + t19).*L_2, -t25, z, -(s2.*(t28 - s3.*t19) + c2.*t10), -(t29 + c3.*t19), t10, z, s2.*(t28 + s3.*t11) - c2.*t20, t29 - c3.*t11, t20, z, -(s4.*t21 + L_1.*(s4.*(t14.*t14 + qd(:,4).*qd(:,4)) - c4.*(qdd(:,4) - t16))), z, z, s4.*g(3) + c4.*t22, t30 + s4.*(t15 + s4.*qdd(:,1)), z, z, -t16, -(t30 - s4.*t15), z, z, qdd(:,4)].', 4, 11, S);
+  Yb = reshape([t1, z, z, z, qdd(:,1), z, z, z, c2.*t22 - t18.*L_1, t23, z, z, -(t26 + c2.*t17), t6, z, z, t26 - c2.*t5, qdd(:,2), z, z, -(s2.*s3.*t24 - c2.*(t25 + L_2.*t27) - L_1.*t27), c3.*t24 - (t11 + t19).*L_2, -t25, z, -(s2.*(t28 - s3.*t19) + c2.*t10), -(t29 + c3.*t19), t10, z, s2.*(t28 + s3.*t11) - c2.*t20, t29 - c3.*t11, t20, z, -(s4.*t21 + L_1.*(s4.*(t14.*t14 + qd(:,4).*qd(:,4)) - c4.*(qdd(:,4) - t16))), z, z, s4.*g(:,3) + c4.*t22, t30 + s4.*(t15 + s4.*qdd(:,1)), z, z, -t16, -(t30 - s4.*t15), z, z, qdd(:,4)].', 4, 11, S);
 end

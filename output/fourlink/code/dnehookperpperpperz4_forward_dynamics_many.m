@@ -32,9 +32,9 @@
 % 0 when the k-th Cholesky pivot of its M is not positive (M is not positive definite), its row of
 % qdd then NaN; with one output it raises an error instead.
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dnehookperpperpperz4_forward_dynamics.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dnehookperpperpperz4_forward_dynamics.m gives it.
 function [qdd, status] = dnehookperpperpperz4_forward_dynamics_many(q, qd, tau, p, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4
@@ -46,8 +46,10 @@ function [qdd, status] = dnehookperpperpperz4_forward_dynamics_many(q, qd, tau, 
   if ndims(tau) ~= 2 || size(tau, 2) ~= 4 || size(tau, 1) ~= S
     error('dnehookperpperpperz4_forward_dynamics_many:size', 'dnehookperpperpperz4_forward_dynamics_many: tau must be S x 4, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dnehookperpperpperz4_forward_dynamics_many:size', 'dnehookperpperpperz4_forward_dynamics_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dnehookperpperpperz4_forward_dynamics_many:size', 'dnehookperpperpperz4_forward_dynamics_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = p(1);
   Lcog1 = p(2);
@@ -86,7 +88,7 @@ function [qdd, status] = dnehookperpperpperz4_forward_dynamics_many(q, qd, tau, 
     status(status == 0 & bad) = 1;
     t13(bad) = NaN;
   end
-  t14 = c1.*g(2) - s1.*g(1);
+  t14 = c1.*g(:,2) - s1.*g(:,1);
   t15 = s2.*qd(:,1);
   t16 = c2.*qd(:,1);
   t17 = qd(:,2).*t15;
@@ -98,16 +100,16 @@ function [qdd, status] = dnehookperpperpperz4_forward_dynamics_many(q, qd, tau, 
   t23 = c4.*qd(:,1);
   t24 = s4.*qd(:,1);
   t25 = qd(:,4).*t23;
-  t26 = c1.*g(1) + s1.*g(2) - L_1.*qd(:,1).*qd(:,1);
-  t27 = c2.*g(3) - s2.*t26;
-  t28 = L_2.*(t16.*t16 + qd(:,2).*qd(:,2)) - (s2.*g(3) + c2.*t26);
+  t26 = c1.*g(:,1) + s1.*g(:,2) - L_1.*qd(:,1).*qd(:,1);
+  t27 = c2.*g(:,3) - s2.*t26;
+  t28 = L_2.*(t16.*t16 + qd(:,2).*qd(:,2)) - (s2.*g(:,3) + c2.*t26);
   t29 = m_2.*t14 - t1.*t19;
   t30 = t14 - L_2.*t19;
   t31 = t2.*(t17 + t20.*t21) + m_3.*(s3.*t28 - c3.*t30);
   t32 = t2.*(s3.*qd(:,2).*t16 + qd(:,3).*t20 + t20.*t22) - m_3.*(L_2.*t18 + t27);
   t33 = Lcog3.*t32;
   t34 = Lcog3.*t31;
-  t35 = m_4.*(c4.*t14 + s4.*g(3)) - t3.*t23.*t24;
+  t35 = m_4.*(c4.*t14 + s4.*g(:,3)) - t3.*t23.*t24;
   t36 = s3.*(t2.*(t21.*t21 + t22.*t22) + m_3.*(c3.*t28 + s3.*t30)) - c3.*t31;
   t37 = 1.0./sqrt(t13);
   t38 = s2.*(t5.*c3.*s3 + L_2.*s3.*t2).*t37;
@@ -137,7 +139,7 @@ function [qdd, status] = dnehookperpperpperz4_forward_dynamics_many(q, qd, tau, 
     t48(bad) = NaN;
   end
   t49 = 1.0./sqrt(t48);
-  t50 = (tau(:,1) - (Lcog1.*m_1.*t14 + s4.*Lcog4.*(t3.*(t25 + t25) - m_4.*t26) - L_1.*(s4.*(m_4.*(c4.*g(3) - s4.*t14) + t3.*(t24.*t24 + qd(:,4).*qd(:,4))) - c4.*t35) + s2.*s3.*t33 + c2.*(Lcog2.*t29 - (t34 - L_2.*t36)) + L_1.*(t29 + t36))).*t37;
+  t50 = (tau(:,1) - (Lcog1.*m_1.*t14 + s4.*Lcog4.*(t3.*(t25 + t25) - m_4.*t26) - L_1.*(s4.*(m_4.*(c4.*g(:,3) - s4.*t14) + t3.*(t24.*t24 + qd(:,4).*qd(:,4))) - c4.*t35) + s2.*s3.*t33 + c2.*(Lcog2.*t29 - (t34 - L_2.*t36)) + L_1.*(t29 + t36))).*t37;
   t51 = t42.*(tau(:,2) - (Lcog2.*(t1.*t18 + m_2.*t27) - (c3.*t33 + L_2.*t32)) + t38.*t50);
   t52 = t46.*(tau(:,3) - t34 + t39.*t50 + t43.*t51);
   t53 = t49.*t49.*(tau(:,4) - Lcog4.*t35 - (t47.*t52 + t40.*t50 + t44.*t51));

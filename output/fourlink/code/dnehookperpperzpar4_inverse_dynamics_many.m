@@ -26,9 +26,9 @@
 %   inverse_dynamics  83 mul, 50 add, 8 sin/cos
 %                     tau(q, qd, qdd, g): customised recursive Newton-Euler
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dnehookperpperzpar4_inverse_dynamics.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dnehookperpperzpar4_inverse_dynamics.m gives it.
 function tau = dnehookperpperzpar4_inverse_dynamics_many(q, qd, qdd, p, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4
@@ -40,8 +40,10 @@ function tau = dnehookperpperzpar4_inverse_dynamics_many(q, qd, qdd, p, g)
   if ndims(qdd) ~= 2 || size(qdd, 2) ~= 4 || size(qdd, 1) ~= S
     error('dnehookperpperzpar4_inverse_dynamics_many:size', 'dnehookperpperzpar4_inverse_dynamics_many: qdd must be S x 4, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dnehookperpperzpar4_inverse_dynamics_many:size', 'dnehookperpperzpar4_inverse_dynamics_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dnehookperpperzpar4_inverse_dynamics_many:size', 'dnehookperpperzpar4_inverse_dynamics_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = p(1);
   Lcog1 = p(2);
@@ -64,7 +66,7 @@ function tau = dnehookperpperzpar4_inverse_dynamics_many(q, qd, qdd, p, g)
   c4 = cos(q(:,4));
   s4 = sin(q(:,4));
   t3 = Lcog4.*m_4;
-  t4 = c1.*g(2) - s1.*g(1);
+  t4 = c1.*g(:,2) - s1.*g(:,1);
   t5 = s2.*qd(:,1);
   t6 = c2.*qd(:,1);
   t7 = qd(:,2).*t5;
@@ -72,9 +74,9 @@ function tau = dnehookperpperzpar4_inverse_dynamics_many(q, qd, qdd, p, g)
   t9 = c3.*t6 + s3.*qd(:,2);
   t10 = qd(:,3) + t5;
   t11 = qd(:,1) + qd(:,4);
-  t12 = c1.*g(1) + s1.*g(2) - L_1.*qd(:,1).*qd(:,1);
+  t12 = c1.*g(:,1) + s1.*g(:,2) - L_1.*qd(:,1).*qd(:,1);
   t13 = t4 + L_1.*qdd(:,1);
-  t14 = c2.*g(3) - s2.*t12;
+  t14 = c2.*g(:,3) - s2.*t12;
   t15 = t7 - c2.*qdd(:,1);
   t16 = qdd(:,2) + t5.*t6;
   t17 = t7 + t15;
@@ -83,7 +85,7 @@ function tau = dnehookperpperzpar4_inverse_dynamics_many(q, qd, qdd, p, g)
   t20 = t13 - L_2.*t17;
   t21 = t2.*(t9.*t9 + t10.*t10) - m_3.*(c3.*t20 + s3.*t19);
   t22 = m_3.*(c3.*t19 - s3.*t20) - t2.*(t8.*t9 - (qdd(:,3) + qd(:,2).*t6 + s2.*qdd(:,1)));
-  t23 = Lcog3.*(m_3.*(L_2.*(t6.*t6 + qd(:,2).*qd(:,2)) - (s2.*g(3) + c2.*t12)) + t2.*(t8.*t10 + qd(:,3).*t8 - (c3.*t15 - s3.*qdd(:,2))));
+  t23 = Lcog3.*(m_3.*(L_2.*(t6.*t6 + qd(:,2).*qd(:,2)) - (s2.*g(:,3) + c2.*t12)) + t2.*(t8.*t10 + qd(:,3).*t8 - (c3.*t15 - s3.*qdd(:,2))));
   t24 = Lcog3.*t22;
   t25 = m_4.*(c4.*t13 - s4.*t12) + t3.*(qdd(:,1) + qdd(:,4));
   t26 = Lcog4.*t25;

@@ -27,9 +27,9 @@
 %                     Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised Newton-Euler
 %                     regressor
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dnehookperpperzperp4_base_regressor.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dnehookperpperzperp4_base_regressor.m gives it.
 function Yb = dnehookperpperzperp4_base_regressor_many(q, qd, qdd, k, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4
@@ -41,8 +41,10 @@ function Yb = dnehookperpperzperp4_base_regressor_many(q, qd, qdd, k, g)
   if ndims(qdd) ~= 2 || size(qdd, 2) ~= 4 || size(qdd, 1) ~= S
     error('dnehookperpperzperp4_base_regressor_many:size', 'dnehookperpperzperp4_base_regressor_many: qdd must be S x 4, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dnehookperpperzperp4_base_regressor_many:size', 'dnehookperpperzperp4_base_regressor_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dnehookperpperzperp4_base_regressor_many:size', 'dnehookperpperzperp4_base_regressor_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = k(1);
   L_2 = k(2);
@@ -54,7 +56,7 @@ function Yb = dnehookperpperzperp4_base_regressor_many(q, qd, qdd, k, g)
   s3 = sin(q(:,3));
   c4 = cos(q(:,4));
   s4 = sin(q(:,4));
-  t1 = c1.*g(2) - s1.*g(1);
+  t1 = c1.*g(:,2) - s1.*g(:,1);
   t2 = s2.*qd(:,1);
   t3 = c2.*qd(:,1);
   t4 = qd(:,2).*t3;
@@ -76,10 +78,10 @@ function Yb = dnehookperpperzperp4_base_regressor_many(q, qd, qdd, k, g)
   t20 = qdd(:,3) + t4 + s2.*qdd(:,1);
   t21 = t11 - t20;
   t22 = t16 - c4.*qdd(:,1);
-  t23 = c1.*g(1) + s1.*g(2) - qd(:,1).*qd(:,1).*L_1;
+  t23 = c1.*g(:,1) + s1.*g(:,2) - qd(:,1).*qd(:,1).*L_1;
   t24 = t1 + qdd(:,1).*L_1;
-  t25 = c2.*g(3) - s2.*t23;
-  t26 = s2.*g(3) + c2.*t23 - (t3.*t3 + qd(:,2).*qd(:,2)).*L_2;
+  t25 = c2.*g(:,3) - s2.*t23;
+  t26 = s2.*g(:,3) + c2.*t23 - (t3.*t3 + qd(:,2).*qd(:,2)).*L_2;
   t27 = c3.*(t25 + (qdd(:,2) + t6).*L_2) - s3.*(t24 - t18.*L_2);
   t28 = s2.*t4;
   t29 = c3.*t10 - s3.*t21;
@@ -87,5 +89,5 @@ function Yb = dnehookperpperzperp4_base_regressor_many(q, qd, qdd, k, g)
   t31 = s3.*t13;
   t32 = s4.*qd(:,4).*t15;
   z = zeros(S, 1);
-  Yb = reshape([t1, z, z, z, qdd(:,1), z, z, z, c2.*t24 - t18.*L_1, t25, z, z, -(t28 + c2.*t17), t6, z, z, t28 - c2.*t5, qdd(:,2), z, z, s2.*t27 - c2.*(c3.*t26 + L_2.*t29) - L_1.*t29, -(s3.*t26 + L_2.*(s3.*t10 + c3.*t21)), t27, z, -(s2.*t11 + c2.*(t31 - c3.*t19)), t30 + s3.*t19, -t11, z, s2.*t20 + c2.*(t31 + c3.*t12), -(t30 - s3.*t12), t20, z, c4.*t24 - (t16 + t22).*L_1, z, z, c4.*g(3) - s4.*t23, -(t32 + c4.*t22), z, z, t14.*t15, t32 - c4.*t16, z, z, qdd(:,4)].', 4, 11, S);
+  Yb = reshape([t1, z, z, z, qdd(:,1), z, z, z, c2.*t24 - t18.*L_1, t25, z, z, -(t28 + c2.*t17), t6, z, z, t28 - c2.*t5, qdd(:,2), z, z, s2.*t27 - c2.*(c3.*t26 + L_2.*t29) - L_1.*t29, -(s3.*t26 + L_2.*(s3.*t10 + c3.*t21)), t27, z, -(s2.*t11 + c2.*(t31 - c3.*t19)), t30 + s3.*t19, -t11, z, s2.*t20 + c2.*(t31 + c3.*t12), -(t30 - s3.*t12), t20, z, c4.*t24 - (t16 + t22).*L_1, z, z, c4.*g(:,3) - s4.*t23, -(t32 + c4.*t22), z, z, t14.*t15, t32 - c4.*t16, z, z, qdd(:,4)].', 4, 11, S);
 end

@@ -32,9 +32,9 @@
 % 0 when the k-th Cholesky pivot of its M is not positive (M is not positive definite), its row of
 % qdd then NaN; with one output it raises an error instead.
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dnehookperpperzperp4_forward_dynamics.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dnehookperpperzperp4_forward_dynamics.m gives it.
 function [qdd, status] = dnehookperpperzperp4_forward_dynamics_many(q, qd, tau, p, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4
@@ -46,8 +46,10 @@ function [qdd, status] = dnehookperpperzperp4_forward_dynamics_many(q, qd, tau, 
   if ndims(tau) ~= 2 || size(tau, 2) ~= 4 || size(tau, 1) ~= S
     error('dnehookperpperzperp4_forward_dynamics_many:size', 'dnehookperpperzperp4_forward_dynamics_many: tau must be S x 4, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dnehookperpperzperp4_forward_dynamics_many:size', 'dnehookperpperzperp4_forward_dynamics_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dnehookperpperzperp4_forward_dynamics_many:size', 'dnehookperpperzperp4_forward_dynamics_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = p(1);
   Lcog1 = p(2);
@@ -98,7 +100,7 @@ function [qdd, status] = dnehookperpperzperp4_forward_dynamics_many(q, qd, tau, 
     status(status == 0 & bad) = 1;
     t17(bad) = NaN;
   end
-  t18 = c1.*g(2) - s1.*g(1);
+  t18 = c1.*g(:,2) - s1.*g(:,1);
   t19 = s2.*qd(:,1);
   t20 = c2.*qd(:,1);
   t21 = qd(:,2).*t19;
@@ -109,14 +111,14 @@ function [qdd, status] = dnehookperpperzperp4_forward_dynamics_many(q, qd, tau, 
   t26 = qd(:,3) + t19;
   t27 = s4.*qd(:,1);
   t28 = qd(:,4).*t27;
-  t29 = c1.*g(1) + s1.*g(2) - L_1.*qd(:,1).*qd(:,1);
-  t30 = c2.*g(3) - s2.*t29;
+  t29 = c1.*g(:,1) + s1.*g(:,2) - L_1.*qd(:,1).*qd(:,1);
+  t30 = c2.*g(:,3) - s2.*t29;
   t31 = m_2.*t18 - t1.*t23;
   t32 = L_2.*t22 + t30;
   t33 = t18 - L_2.*t23;
   t34 = t2.*(t25.*t25 + t26.*t26) - m_3.*(c3.*t33 + s3.*t32);
   t35 = t2.*(qd(:,2).*t20 - t24.*t25) + m_3.*(c3.*t32 - s3.*t33);
-  t36 = Lcog3.*(t2.*(c3.*t21 - qd(:,3).*t24 - t24.*t26) - m_3.*(L_2.*(t20.*t20 + qd(:,2).*qd(:,2)) - (s2.*g(3) + c2.*t29)));
+  t36 = Lcog3.*(t2.*(c3.*t21 - qd(:,3).*t24 - t24.*t26) - m_3.*(L_2.*(t20.*t20 + qd(:,2).*qd(:,2)) - (s2.*g(:,3) + c2.*t29)));
   t37 = Lcog3.*t35;
   t38 = m_4.*t18 - t3.*(t28 + t28);
   t39 = c3.*t34 + s3.*t35;
@@ -143,7 +145,7 @@ function [qdd, status] = dnehookperpperzperp4_forward_dynamics_many(q, qd, tau, 
   t50 = t44.*(tau(:,2) - (Lcog2.*(t1.*t22 + m_2.*t30) - (s3.*t36 + L_2.*(s3.*t34 - c3.*t35))) - t41.*t49);
   t51 = t47.*t47.*(tau(:,3) - t37 - (t42.*t49 + t45.*t50));
   t52 = t44.*(t50 - t45.*t51);
-  qdd = [t40.*(t49 - (t41.*t52 + t42.*t51)), t52, t51, t48.*(tau(:,4) - Lcog4.*(t3.*t27.*c4.*qd(:,1) + m_4.*(c4.*g(3) - s4.*t29))).*t48];
+  qdd = [t40.*(t49 - (t41.*t52 + t42.*t51)), t52, t51, t48.*(tau(:,4) - Lcog4.*(t3.*t27.*c4.*qd(:,1) + m_4.*(c4.*g(:,3) - s4.*t29))).*t48];
   if any(status)
     qdd(status > 0, :) = NaN;
     if nargout < 2

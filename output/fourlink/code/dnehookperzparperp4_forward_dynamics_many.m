@@ -32,9 +32,9 @@
 % when the k-th Cholesky pivot of its M is not positive (M is not positive definite), its row of qdd
 % then NaN; with one output it raises an error instead.
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dnehookperzparperp4_forward_dynamics.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dnehookperzparperp4_forward_dynamics.m gives it.
 function [qdd, status] = dnehookperzparperp4_forward_dynamics_many(q, qd, tau, p, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4
@@ -46,8 +46,10 @@ function [qdd, status] = dnehookperzparperp4_forward_dynamics_many(q, qd, tau, p
   if ndims(tau) ~= 2 || size(tau, 2) ~= 4 || size(tau, 1) ~= S
     error('dnehookperzparperp4_forward_dynamics_many:size', 'dnehookperzparperp4_forward_dynamics_many: tau must be S x 4, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dnehookperzparperp4_forward_dynamics_many:size', 'dnehookperzparperp4_forward_dynamics_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dnehookperzparperp4_forward_dynamics_many:size', 'dnehookperzparperp4_forward_dynamics_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = p(1);
   Lcog1 = p(2);
@@ -96,9 +98,9 @@ function [qdd, status] = dnehookperzparperp4_forward_dynamics_many(q, qd, tau, p
     status(status == 0 & bad) = 1;
     t15(bad) = NaN;
   end
-  t16 = c1.*g(2) - s1.*g(1);
-  t17 = c2.*g(3) - s2.*t16;
-  t18 = c2.*t16 + s2.*g(3);
+  t16 = c1.*g(:,2) - s1.*g(:,1);
+  t17 = c2.*g(:,3) - s2.*t16;
+  t18 = c2.*t16 + s2.*g(:,3);
   t19 = c2.*qd(:,1);
   t20 = s2.*qd(:,1);
   t21 = qd(:,2).*t19;
@@ -110,7 +112,7 @@ function [qdd, status] = dnehookperzparperp4_forward_dynamics_many(q, qd, tau, p
   t27 = qd(:,2) + qd(:,3);
   t28 = s4.*qd(:,1);
   t29 = qd(:,4).*t28;
-  t30 = c1.*g(1) + s1.*g(2) - L_1.*qd(:,1).*qd(:,1);
+  t30 = c1.*g(:,1) + s1.*g(:,2) - L_1.*qd(:,1).*qd(:,1);
   t31 = m_2.*t18 - t1.*t23;
   t32 = t17 + L_2.*t22;
   t33 = t18 - L_2.*t23;
@@ -144,7 +146,7 @@ function [qdd, status] = dnehookperzparperp4_forward_dynamics_many(q, qd, tau, p
   t51 = t45.*(tau(:,2) - (Lcog2.*t31 - (t38 + L_2.*t40)) - t42.*t50);
   t52 = t48.*t48.*(tau(:,3) + t38 + t43.*t50 - t46.*t51);
   t53 = t45.*(t51 - t46.*t52);
-  qdd = [t41.*(t50 - (t42.*t53 - t43.*t52)), t53, t52, t49.*(tau(:,4) - Lcog4.*(t3.*t28.*c4.*qd(:,1) + m_4.*(c4.*g(3) - s4.*t30))).*t49];
+  qdd = [t41.*(t50 - (t42.*t53 - t43.*t52)), t53, t52, t49.*(tau(:,4) - Lcog4.*(t3.*t28.*c4.*qd(:,1) + m_4.*(c4.*g(:,3) - s4.*t30))).*t49];
   if any(status)
     qdd(status > 0, :) = NaN;
     if nargout < 2

@@ -26,9 +26,9 @@
 %   regressor         96 mul, 63 add, 8 sin/cos
 %                     Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler regressor
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dnehookperzparperp4_regressor.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dnehookperzparperp4_regressor.m gives it.
 function Y = dnehookperzparperp4_regressor_many(q, qd, qdd, k, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4
@@ -40,8 +40,10 @@ function Y = dnehookperzparperp4_regressor_many(q, qd, qdd, k, g)
   if ndims(qdd) ~= 2 || size(qdd, 2) ~= 4 || size(qdd, 1) ~= S
     error('dnehookperzparperp4_regressor_many:size', 'dnehookperzparperp4_regressor_many: qdd must be S x 4, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dnehookperzparperp4_regressor_many:size', 'dnehookperzparperp4_regressor_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dnehookperzparperp4_regressor_many:size', 'dnehookperzparperp4_regressor_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = k(1);
   L_2 = k(2);
@@ -53,7 +55,7 @@ function Y = dnehookperzparperp4_regressor_many(q, qd, qdd, k, g)
   s3 = sin(q(:,3));
   c4 = cos(q(:,4));
   s4 = sin(q(:,4));
-  t1 = c1.*g(2) - s1.*g(1);
+  t1 = c1.*g(:,2) - s1.*g(:,1);
   t2 = c2.*qd(:,1);
   t3 = s2.*qd(:,1);
   t4 = qd(:,2).*t3;
@@ -77,10 +79,10 @@ function Y = dnehookperzparperp4_regressor_many(q, qd, qdd, k, g)
   t22 = qdd(:,2) + qdd(:,3);
   t23 = t12 - t22;
   t24 = t18 - c4.*qdd(:,1);
-  t25 = c1.*g(1) + s1.*g(2) - qd(:,1).*qd(:,1).*L_1;
+  t25 = c1.*g(:,1) + s1.*g(:,2) - qd(:,1).*qd(:,1).*L_1;
   t26 = t1 + qdd(:,1).*L_1;
-  t27 = c2.*g(3) - s2.*t26;
-  t28 = s2.*g(3) + c2.*t26;
+  t27 = c2.*g(:,3) - s2.*t26;
+  t28 = s2.*g(:,3) + c2.*t26;
   t29 = t27 + t6.*L_2;
   t30 = t28 + t20.*L_2;
   t31 = t25 - (t5 + t19).*L_2;
@@ -93,5 +95,5 @@ function Y = dnehookperzparperp4_regressor_many(q, qd, qdd, k, g)
   t38 = s3.*t15;
   t39 = s4.*qd(:,4).*t17;
   z = zeros(S, 1);
-  Y = reshape([z, z, z, z, t1, z, z, z, z, z, z, z, qdd(:,1), z, z, z, -(L_1.*(s2.*t27 - c2.*t28)), z, z, z, -(s2.*t25 + L_1.*(s2.*t6 - c2.*t20)), t28, z, z, t34 + s2.*t19, -t7, z, z, -(t34 - s2.*t5), qdd(:,2), z, z, -(s2.*L_2.*t31 + L_1.*(s2.*(c3.*t32 + s3.*t33) + c2.*t35)), -(L_2.*t35), z, z, -(c2.*s3.*t31 + s2.*(c3.*t31 - (t14 + t21).*L_2) + L_1.*(s2.*(c3.*t11 - s3.*t23) + c2.*t36)), t33 - L_2.*t36, t33, z, c2.*(t37 + s3.*t21) - s2.*(t38 - c3.*t21), t13, t13, z, -(c2.*(t37 - s3.*t14) - s2.*(t38 + c3.*t14)), t22, t22, z, L_1.*t26, z, z, z, c4.*t26 - (t18 + t24).*L_1, z, z, c4.*g(3) - s4.*t25, -(t39 + c4.*t24), z, z, t16.*t17, t39 - c4.*t18, z, z, qdd(:,4)].', 4, 16, S);
+  Y = reshape([z, z, z, z, t1, z, z, z, z, z, z, z, qdd(:,1), z, z, z, -(L_1.*(s2.*t27 - c2.*t28)), z, z, z, -(s2.*t25 + L_1.*(s2.*t6 - c2.*t20)), t28, z, z, t34 + s2.*t19, -t7, z, z, -(t34 - s2.*t5), qdd(:,2), z, z, -(s2.*L_2.*t31 + L_1.*(s2.*(c3.*t32 + s3.*t33) + c2.*t35)), -(L_2.*t35), z, z, -(c2.*s3.*t31 + s2.*(c3.*t31 - (t14 + t21).*L_2) + L_1.*(s2.*(c3.*t11 - s3.*t23) + c2.*t36)), t33 - L_2.*t36, t33, z, c2.*(t37 + s3.*t21) - s2.*(t38 - c3.*t21), t13, t13, z, -(c2.*(t37 - s3.*t14) - s2.*(t38 + c3.*t14)), t22, t22, z, L_1.*t26, z, z, z, c4.*t26 - (t18 + t24).*L_1, z, z, c4.*g(:,3) - s4.*t25, -(t39 + c4.*t24), z, z, t16.*t17, t39 - c4.*t18, z, z, qdd(:,4)].', 4, 16, S);
 end

@@ -27,9 +27,9 @@
 %                     Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised Newton-Euler
 %                     regressor
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dnehookperzparperz4_base_regressor.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dnehookperzparperz4_base_regressor.m gives it.
 function Yb = dnehookperzparperz4_base_regressor_many(q, qd, qdd, k, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4
@@ -41,8 +41,10 @@ function Yb = dnehookperzparperz4_base_regressor_many(q, qd, qdd, k, g)
   if ndims(qdd) ~= 2 || size(qdd, 2) ~= 4 || size(qdd, 1) ~= S
     error('dnehookperzparperz4_base_regressor_many:size', 'dnehookperzparperz4_base_regressor_many: qdd must be S x 4, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dnehookperzparperz4_base_regressor_many:size', 'dnehookperzparperz4_base_regressor_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dnehookperzparperz4_base_regressor_many:size', 'dnehookperzparperz4_base_regressor_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = k(1);
   L_2 = k(2);
@@ -54,7 +56,7 @@ function Yb = dnehookperzparperz4_base_regressor_many(q, qd, qdd, k, g)
   s3 = sin(q(:,3));
   c4 = cos(q(:,4));
   s4 = sin(q(:,4));
-  t1 = c1.*g(2) - s1.*g(1);
+  t1 = c1.*g(:,2) - s1.*g(:,1);
   t2 = c2.*qd(:,1);
   t3 = s2.*qd(:,1);
   t4 = qd(:,2).*t3;
@@ -78,16 +80,16 @@ function Yb = dnehookperzparperz4_base_regressor_many(q, qd, qdd, k, g)
   t22 = qd(:,3).*t8 + c3.*t20 - s3.*(t4 - c2.*qdd(:,1));
   t23 = qdd(:,2) + qdd(:,3);
   t24 = t12 - t23;
-  t25 = c1.*g(1) + s1.*g(2) - qd(:,1).*qd(:,1).*L_1;
+  t25 = c1.*g(:,1) + s1.*g(:,2) - qd(:,1).*qd(:,1).*L_1;
   t26 = t1 + qdd(:,1).*L_1;
-  t27 = s2.*g(3) + c2.*t26;
+  t27 = s2.*g(:,3) + c2.*t26;
   t28 = t25 - (t5 + t20).*L_2;
-  t29 = c3.*(t27 + t21.*L_2) + s3.*(c2.*g(3) - s2.*t26 + t6.*L_2);
+  t29 = c3.*(t27 + t21.*L_2) + s3.*(c2.*g(:,3) - s2.*t26 + t6.*L_2);
   t30 = c2.*t4;
   t31 = s3.*t11 + c3.*t24;
   t32 = c3.*t15;
   t33 = s3.*t15;
   t34 = c4.*qd(:,4).*t17;
   z = zeros(S, 1);
-  Yb = reshape([t1, z, z, z, qdd(:,1), z, z, z, -(s2.*t25 + L_1.*(s2.*t6 - c2.*t21)), t27, z, z, t30 + s2.*t20, -t7, z, z, -(t30 - s2.*t5), qdd(:,2), z, z, -(c2.*s3.*t28 + s2.*(c3.*t28 - (t14 + t22).*L_2) + L_1.*(s2.*(c3.*t11 - s3.*t24) + c2.*t31)), t29 - L_2.*t31, t29, z, c2.*(t32 + s3.*t22) - s2.*(t33 - c3.*t22), t13, t13, z, -(c2.*(t32 - s3.*t14) - s2.*(t33 + c3.*t14)), t23, t23, z, -(s4.*t25 + L_1.*(s4.*(t17.*t17 + qd(:,4).*qd(:,4)) - c4.*(qdd(:,4) - t19))), z, z, s4.*g(3) + c4.*t26, t34 + s4.*(t18 + s4.*qdd(:,1)), z, z, -t19, -(t34 - s4.*t18), z, z, qdd(:,4)].', 4, 11, S);
+  Yb = reshape([t1, z, z, z, qdd(:,1), z, z, z, -(s2.*t25 + L_1.*(s2.*t6 - c2.*t21)), t27, z, z, t30 + s2.*t20, -t7, z, z, -(t30 - s2.*t5), qdd(:,2), z, z, -(c2.*s3.*t28 + s2.*(c3.*t28 - (t14 + t22).*L_2) + L_1.*(s2.*(c3.*t11 - s3.*t24) + c2.*t31)), t29 - L_2.*t31, t29, z, c2.*(t32 + s3.*t22) - s2.*(t33 - c3.*t22), t13, t13, z, -(c2.*(t32 - s3.*t14) - s2.*(t33 + c3.*t14)), t23, t23, z, -(s4.*t25 + L_1.*(s4.*(t17.*t17 + qd(:,4).*qd(:,4)) - c4.*(qdd(:,4) - t19))), z, z, s4.*g(:,3) + c4.*t26, t34 + s4.*(t18 + s4.*qdd(:,1)), z, z, -t19, -(t34 - s4.*t18), z, z, qdd(:,4)].', 4, 11, S);
 end

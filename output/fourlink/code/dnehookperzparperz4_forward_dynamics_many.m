@@ -32,9 +32,9 @@
 % when the k-th Cholesky pivot of its M is not positive (M is not positive definite), its row of qdd
 % then NaN; with one output it raises an error instead.
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dnehookperzparperz4_forward_dynamics.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dnehookperzparperz4_forward_dynamics.m gives it.
 function [qdd, status] = dnehookperzparperz4_forward_dynamics_many(q, qd, tau, p, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4
@@ -46,8 +46,10 @@ function [qdd, status] = dnehookperzparperz4_forward_dynamics_many(q, qd, tau, p
   if ndims(tau) ~= 2 || size(tau, 2) ~= 4 || size(tau, 1) ~= S
     error('dnehookperzparperz4_forward_dynamics_many:size', 'dnehookperzparperz4_forward_dynamics_many: tau must be S x 4, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dnehookperzparperz4_forward_dynamics_many:size', 'dnehookperzparperz4_forward_dynamics_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dnehookperzparperz4_forward_dynamics_many:size', 'dnehookperzparperz4_forward_dynamics_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = p(1);
   Lcog1 = p(2);
@@ -87,9 +89,9 @@ function [qdd, status] = dnehookperzparperz4_forward_dynamics_many(q, qd, tau, p
     status(status == 0 & bad) = 1;
     t14(bad) = NaN;
   end
-  t15 = c1.*g(2) - s1.*g(1);
-  t16 = c2.*g(3) - s2.*t15;
-  t17 = c2.*t15 + s2.*g(3);
+  t15 = c1.*g(:,2) - s1.*g(:,1);
+  t16 = c2.*g(:,3) - s2.*t15;
+  t17 = c2.*t15 + s2.*g(:,3);
   t18 = c2.*qd(:,1);
   t19 = s2.*qd(:,1);
   t20 = qd(:,2).*t18;
@@ -102,7 +104,7 @@ function [qdd, status] = dnehookperzparperz4_forward_dynamics_many(q, qd, tau, p
   t27 = c4.*qd(:,1);
   t28 = s4.*qd(:,1);
   t29 = qd(:,4).*t27;
-  t30 = c1.*g(1) + s1.*g(2) - L_1.*qd(:,1).*qd(:,1);
+  t30 = c1.*g(:,1) + s1.*g(:,2) - L_1.*qd(:,1).*qd(:,1);
   t31 = m_2.*t17 - t1.*t22;
   t32 = t16 + L_2.*t21;
   t33 = t17 - L_2.*t22;
@@ -111,7 +113,7 @@ function [qdd, status] = dnehookperzparperz4_forward_dynamics_many(q, qd, tau, p
   t36 = t2.*(c3.*t20 - s3.*qd(:,2).*t19 + qd(:,3).*t24 + t24.*t26) + m_3.*(L_2.*t23 - t30);
   t37 = Lcog3.*t36;
   t38 = Lcog3.*t35;
-  t39 = m_4.*(c4.*t15 + s4.*g(3)) - t3.*t27.*t28;
+  t39 = m_4.*(c4.*t15 + s4.*g(:,3)) - t3.*t27.*t28;
   t40 = s3.*t34 + c3.*t35;
   t41 = 1.0./sqrt(t14);
   t42 = L_1.*(c2.*(t1 + t7 + t10) - t12).*t41;
@@ -141,7 +143,7 @@ function [qdd, status] = dnehookperzparperz4_forward_dynamics_many(q, qd, tau, p
     t52(bad) = NaN;
   end
   t53 = 1.0./sqrt(t52);
-  t54 = (tau(:,1) - (Lcog1.*m_1.*t15 + s4.*Lcog4.*(t3.*(t29 + t29) - m_4.*t30) - L_1.*(s4.*(m_4.*(c4.*g(3) - s4.*t15) + t3.*(t28.*t28 + qd(:,4).*qd(:,4))) - c4.*t39) + c2.*s3.*t37 + s2.*(Lcog2.*(t1.*t23 - m_2.*t30) + c3.*t37 + L_2.*t36) - L_1.*(s2.*(m_2.*t16 + t1.*t21 + c3.*t34 - s3.*t35) - c2.*(t31 - t40)))).*t41;
+  t54 = (tau(:,1) - (Lcog1.*m_1.*t15 + s4.*Lcog4.*(t3.*(t29 + t29) - m_4.*t30) - L_1.*(s4.*(m_4.*(c4.*g(:,3) - s4.*t15) + t3.*(t28.*t28 + qd(:,4).*qd(:,4))) - c4.*t39) + c2.*s3.*t37 + s2.*(Lcog2.*(t1.*t23 - m_2.*t30) + c3.*t37 + L_2.*t36) - L_1.*(s2.*(m_2.*t16 + t1.*t21 + c3.*t34 - s3.*t35) - c2.*(t31 - t40)))).*t41;
   t55 = t46.*(tau(:,2) - (Lcog2.*t31 - (t38 + L_2.*t40)) - t42.*t54);
   t56 = t50.*(tau(:,3) + t38 + t43.*t54 - t47.*t55);
   t57 = t53.*t53.*(tau(:,4) - Lcog4.*t39 - (t51.*t56 + t44.*t54 - t48.*t55));

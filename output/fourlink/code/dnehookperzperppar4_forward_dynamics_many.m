@@ -32,9 +32,9 @@
 % when the k-th Cholesky pivot of its M is not positive (M is not positive definite), its row of qdd
 % then NaN; with one output it raises an error instead.
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dnehookperzperppar4_forward_dynamics.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dnehookperzperppar4_forward_dynamics.m gives it.
 function [qdd, status] = dnehookperzperppar4_forward_dynamics_many(q, qd, tau, p, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4
@@ -46,8 +46,10 @@ function [qdd, status] = dnehookperzperppar4_forward_dynamics_many(q, qd, tau, p
   if ndims(tau) ~= 2 || size(tau, 2) ~= 4 || size(tau, 1) ~= S
     error('dnehookperzperppar4_forward_dynamics_many:size', 'dnehookperzperppar4_forward_dynamics_many: tau must be S x 4, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dnehookperzperppar4_forward_dynamics_many:size', 'dnehookperzperppar4_forward_dynamics_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dnehookperzperppar4_forward_dynamics_many:size', 'dnehookperzperppar4_forward_dynamics_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = p(1);
   Lcog1 = p(2);
@@ -86,9 +88,9 @@ function [qdd, status] = dnehookperzperppar4_forward_dynamics_many(q, qd, tau, p
     status(status == 0 & bad) = 1;
     t13(bad) = NaN;
   end
-  t14 = c1.*g(2) - s1.*g(1);
-  t15 = c2.*g(3) - s2.*t14;
-  t16 = c2.*t14 + s2.*g(3);
+  t14 = c1.*g(:,2) - s1.*g(:,1);
+  t15 = c2.*g(:,3) - s2.*t14;
+  t16 = c2.*t14 + s2.*g(:,3);
   t17 = c2.*qd(:,1);
   t18 = s2.*qd(:,1);
   t19 = qd(:,2).*t17;
@@ -99,7 +101,7 @@ function [qdd, status] = dnehookperzperppar4_forward_dynamics_many(q, qd, tau, p
   t24 = c3.*qd(:,2) + s3.*t17;
   t25 = qd(:,3) - t18;
   t26 = qd(:,1) + qd(:,4);
-  t27 = c1.*g(1) + s1.*g(2) - L_1.*qd(:,1).*qd(:,1);
+  t27 = c1.*g(:,1) + s1.*g(:,2) - L_1.*qd(:,1).*qd(:,1);
   t28 = m_2.*t16 - t1.*t21;
   t29 = t15 + L_2.*t20;
   t30 = L_2.*t22 - t27;

@@ -32,9 +32,9 @@
 % 0 when the k-th Cholesky pivot of its M is not positive (M is not positive definite), its row of
 % qdd then NaN; with one output it raises an error instead.
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dnehookperzperpperp4_forward_dynamics.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dnehookperzperpperp4_forward_dynamics.m gives it.
 function [qdd, status] = dnehookperzperpperp4_forward_dynamics_many(q, qd, tau, p, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4
@@ -46,8 +46,10 @@ function [qdd, status] = dnehookperzperpperp4_forward_dynamics_many(q, qd, tau, 
   if ndims(tau) ~= 2 || size(tau, 2) ~= 4 || size(tau, 1) ~= S
     error('dnehookperzperpperp4_forward_dynamics_many:size', 'dnehookperzperpperp4_forward_dynamics_many: tau must be S x 4, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dnehookperzperpperp4_forward_dynamics_many:size', 'dnehookperzperpperp4_forward_dynamics_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dnehookperzperpperp4_forward_dynamics_many:size', 'dnehookperzperpperp4_forward_dynamics_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = p(1);
   Lcog1 = p(2);
@@ -94,9 +96,9 @@ function [qdd, status] = dnehookperzperpperp4_forward_dynamics_many(q, qd, tau, 
     status(status == 0 & bad) = 1;
     t13(bad) = NaN;
   end
-  t14 = c1.*g(2) - s1.*g(1);
-  t15 = c2.*g(3) - s2.*t14;
-  t16 = c2.*t14 + s2.*g(3);
+  t14 = c1.*g(:,2) - s1.*g(:,1);
+  t15 = c2.*g(:,3) - s2.*t14;
+  t16 = c2.*t14 + s2.*g(:,3);
   t17 = c2.*qd(:,1);
   t18 = s2.*qd(:,1);
   t19 = qd(:,2).*t17;
@@ -108,7 +110,7 @@ function [qdd, status] = dnehookperzperpperp4_forward_dynamics_many(q, qd, tau, 
   t25 = qd(:,3) - t18;
   t26 = s4.*qd(:,1);
   t27 = qd(:,4).*t26;
-  t28 = c1.*g(1) + s1.*g(2) - L_1.*qd(:,1).*qd(:,1);
+  t28 = c1.*g(:,1) + s1.*g(:,2) - L_1.*qd(:,1).*qd(:,1);
   t29 = m_2.*t16 - t1.*t21;
   t30 = t15 + L_2.*t20;
   t31 = L_2.*t22 - t28;
@@ -141,7 +143,7 @@ function [qdd, status] = dnehookperzperpperp4_forward_dynamics_many(q, qd, tau, 
   t48 = t42.*(tau(:,2) - (Lcog2.*t29 - (c3.*t35 + L_2.*t34)) - t39.*t47);
   t49 = t45.*t45.*(tau(:,3) + t36 + t40.*t47 - t43.*t48);
   t50 = t42.*(t48 - t43.*t49);
-  qdd = [t38.*(t47 - (t39.*t50 - t40.*t49)), t50, t49, t46.*(tau(:,4) - Lcog4.*(t3.*t26.*c4.*qd(:,1) + m_4.*(c4.*g(3) - s4.*t28))).*t46];
+  qdd = [t38.*(t47 - (t39.*t50 - t40.*t49)), t50, t49, t46.*(tau(:,4) - Lcog4.*(t3.*t26.*c4.*qd(:,1) + m_4.*(c4.*g(:,3) - s4.*t28))).*t46];
   if any(status)
     qdd(status > 0, :) = NaN;
     if nargout < 2

@@ -26,9 +26,9 @@
 %   inverse_dynamics  89 mul, 52 add, 8 sin/cos
 %                     tau(q, qd, qdd, g): customised recursive Newton-Euler
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dnehookperzperpperp4_inverse_dynamics.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dnehookperzperpperp4_inverse_dynamics.m gives it.
 function tau = dnehookperzperpperp4_inverse_dynamics_many(q, qd, qdd, p, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4
@@ -40,8 +40,10 @@ function tau = dnehookperzperpperp4_inverse_dynamics_many(q, qd, qdd, p, g)
   if ndims(qdd) ~= 2 || size(qdd, 2) ~= 4 || size(qdd, 1) ~= S
     error('dnehookperzperpperp4_inverse_dynamics_many:size', 'dnehookperzperpperp4_inverse_dynamics_many: qdd must be S x 4, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dnehookperzperpperp4_inverse_dynamics_many:size', 'dnehookperzperpperp4_inverse_dynamics_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dnehookperzperpperp4_inverse_dynamics_many:size', 'dnehookperzperpperp4_inverse_dynamics_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = p(1);
   Lcog1 = p(2);
@@ -64,7 +66,7 @@ function tau = dnehookperzperpperp4_inverse_dynamics_many(q, qd, qdd, p, g)
   c4 = cos(q(:,4));
   s4 = sin(q(:,4));
   t3 = Lcog4.*m_4;
-  t4 = c1.*g(2) - s1.*g(1);
+  t4 = c1.*g(:,2) - s1.*g(:,1);
   t5 = c2.*qd(:,1);
   t6 = s2.*qd(:,1);
   t7 = qd(:,2).*t5;
@@ -74,10 +76,10 @@ function tau = dnehookperzperpperp4_inverse_dynamics_many(q, qd, qdd, p, g)
   t11 = qd(:,3) - t6;
   t12 = s4.*qd(:,1);
   t13 = qd(:,4).*t12;
-  t14 = c1.*g(1) + s1.*g(2) - L_1.*qd(:,1).*qd(:,1);
+  t14 = c1.*g(:,1) + s1.*g(:,2) - L_1.*qd(:,1).*qd(:,1);
   t15 = t4 + L_1.*qdd(:,1);
-  t16 = c2.*g(3) - s2.*t15;
-  t17 = s2.*g(3) + c2.*t15;
+  t16 = c2.*g(:,3) - s2.*t15;
+  t17 = s2.*g(:,3) + c2.*t15;
   t18 = t7 + s2.*qdd(:,1);
   t19 = qdd(:,2) - t5.*t6;
   t20 = t7 + t18;
@@ -90,5 +92,5 @@ function tau = dnehookperzperpperp4_inverse_dynamics_many(q, qd, qdd, p, g)
   t27 = Lcog3.*t26;
   t28 = Lcog3.*t25;
   t29 = m_4.*t15 - t3.*(t13 + t13 - c4.*qdd(:,1));
-  tau = [Lcog1.*(m_1.*t4 + Lcog1.*m_1.*qdd(:,1)) + c4.*Lcog4.*t29 + L_1.*t29 + c2.*s3.*t27 - s2.*(Lcog2.*(m_2.*t14 - t1.*t20) + t28 - L_2.*(s3.*t24 - c3.*t25)) - L_1.*(s2.*(t1.*t8 + m_2.*t16 + c3.*t24 + s3.*t25) - c2.*(t21 + t26)), Lcog2.*t21 + c3.*t27 + L_2.*t26, t28, Lcog4.*(m_4.*(c4.*g(3) - s4.*t14) + t3.*(qdd(:,4) + t12.*c4.*qd(:,1)))];
+  tau = [Lcog1.*(m_1.*t4 + Lcog1.*m_1.*qdd(:,1)) + c4.*Lcog4.*t29 + L_1.*t29 + c2.*s3.*t27 - s2.*(Lcog2.*(m_2.*t14 - t1.*t20) + t28 - L_2.*(s3.*t24 - c3.*t25)) - L_1.*(s2.*(t1.*t8 + m_2.*t16 + c3.*t24 + s3.*t25) - c2.*(t21 + t26)), Lcog2.*t21 + c3.*t27 + L_2.*t26, t28, Lcog4.*(m_4.*(c4.*g(:,3) - s4.*t14) + t3.*(qdd(:,4) + t12.*c4.*qd(:,1)))];
 end

@@ -32,9 +32,9 @@
 % 0 when the k-th Cholesky pivot of its M is not positive (M is not positive definite), its row of
 % qdd then NaN; with one output it raises an error instead.
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dnehookperzperpperz4_forward_dynamics.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dnehookperzperpperz4_forward_dynamics.m gives it.
 function [qdd, status] = dnehookperzperpperz4_forward_dynamics_many(q, qd, tau, p, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4
@@ -46,8 +46,10 @@ function [qdd, status] = dnehookperzperpperz4_forward_dynamics_many(q, qd, tau, 
   if ndims(tau) ~= 2 || size(tau, 2) ~= 4 || size(tau, 1) ~= S
     error('dnehookperzperpperz4_forward_dynamics_many:size', 'dnehookperzperpperz4_forward_dynamics_many: tau must be S x 4, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dnehookperzperpperz4_forward_dynamics_many:size', 'dnehookperzperpperz4_forward_dynamics_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dnehookperzperpperz4_forward_dynamics_many:size', 'dnehookperzperpperz4_forward_dynamics_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = p(1);
   Lcog1 = p(2);
@@ -85,9 +87,9 @@ function [qdd, status] = dnehookperzperpperz4_forward_dynamics_many(q, qd, tau, 
     status(status == 0 & bad) = 1;
     t12(bad) = NaN;
   end
-  t13 = c1.*g(2) - s1.*g(1);
-  t14 = c2.*g(3) - s2.*t13;
-  t15 = c2.*t13 + s2.*g(3);
+  t13 = c1.*g(:,2) - s1.*g(:,1);
+  t14 = c2.*g(:,3) - s2.*t13;
+  t15 = c2.*t13 + s2.*g(:,3);
   t16 = c2.*qd(:,1);
   t17 = s2.*qd(:,1);
   t18 = qd(:,2).*t16;
@@ -100,7 +102,7 @@ function [qdd, status] = dnehookperzperpperz4_forward_dynamics_many(q, qd, tau, 
   t25 = c4.*qd(:,1);
   t26 = s4.*qd(:,1);
   t27 = qd(:,4).*t25;
-  t28 = c1.*g(1) + s1.*g(2) - L_1.*qd(:,1).*qd(:,1);
+  t28 = c1.*g(:,1) + s1.*g(:,2) - L_1.*qd(:,1).*qd(:,1);
   t29 = m_2.*t15 - t1.*t20;
   t30 = t14 + L_2.*t19;
   t31 = L_2.*t21 - t28;
@@ -109,7 +111,7 @@ function [qdd, status] = dnehookperzperpperz4_forward_dynamics_many(q, qd, tau, 
   t34 = t2.*(s3.*qd(:,2).*t17 - qd(:,3).*t22 - t22.*t24) - m_3.*(t15 - L_2.*t20);
   t35 = Lcog3.*t34;
   t36 = Lcog3.*t33;
-  t37 = m_4.*(c4.*t13 + s4.*g(3)) - t3.*t25.*t26;
+  t37 = m_4.*(c4.*t13 + s4.*g(:,3)) - t3.*t25.*t26;
   t38 = 1.0./sqrt(t12);
   t39 = (c2.*(t5.*c3.*s3 + L_2.*t8) + L_1.*c2.*(t1 + t7 + t10)).*t38;
   t40 = (s2.*(t5 + L_2.*t7) + L_1.*s2.*t8).*t38;
@@ -138,7 +140,7 @@ function [qdd, status] = dnehookperzperpperz4_forward_dynamics_many(q, qd, tau, 
     t49(bad) = NaN;
   end
   t50 = 1.0./sqrt(t49);
-  t51 = (tau(:,1) - (Lcog1.*m_1.*t13 + s4.*Lcog4.*(t3.*(t27 + t27) - m_4.*t28) - L_1.*(s4.*(m_4.*(c4.*g(3) - s4.*t13) + t3.*(t26.*t26 + qd(:,4).*qd(:,4))) - c4.*t37) - (c2.*s3.*t35 - s2.*(Lcog2.*(t1.*t21 - m_2.*t28) + t36 + L_2.*(s3.*t32 + c3.*t33)) + L_1.*(s2.*(m_2.*t14 + t1.*t19 + c3.*t32 - s3.*t33) - c2.*(t29 - t34))))).*t38;
+  t51 = (tau(:,1) - (Lcog1.*m_1.*t13 + s4.*Lcog4.*(t3.*(t27 + t27) - m_4.*t28) - L_1.*(s4.*(m_4.*(c4.*g(:,3) - s4.*t13) + t3.*(t26.*t26 + qd(:,4).*qd(:,4))) - c4.*t37) - (c2.*s3.*t35 - s2.*(Lcog2.*(t1.*t21 - m_2.*t28) + t36 + L_2.*(s3.*t32 + c3.*t33)) + L_1.*(s2.*(m_2.*t14 + t1.*t19 + c3.*t32 - s3.*t33) - c2.*(t29 - t34))))).*t38;
   t52 = t43.*(tau(:,2) - (Lcog2.*t29 - (c3.*t35 + L_2.*t34)) - t39.*t51);
   t53 = t47.*(tau(:,3) + t36 + t40.*t51 - t44.*t52);
   t54 = t50.*t50.*(tau(:,4) - Lcog4.*t37 - (t48.*t53 + t41.*t51 - t45.*t52));

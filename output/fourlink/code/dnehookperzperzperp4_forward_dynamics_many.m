@@ -32,9 +32,9 @@
 % 0 when the k-th Cholesky pivot of its M is not positive (M is not positive definite), its row of
 % qdd then NaN; with one output it raises an error instead.
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dnehookperzperzperp4_forward_dynamics.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dnehookperzperzperp4_forward_dynamics.m gives it.
 function [qdd, status] = dnehookperzperzperp4_forward_dynamics_many(q, qd, tau, p, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4
@@ -46,8 +46,10 @@ function [qdd, status] = dnehookperzperzperp4_forward_dynamics_many(q, qd, tau, 
   if ndims(tau) ~= 2 || size(tau, 2) ~= 4 || size(tau, 1) ~= S
     error('dnehookperzperzperp4_forward_dynamics_many:size', 'dnehookperzperzperp4_forward_dynamics_many: tau must be S x 4, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dnehookperzperzperp4_forward_dynamics_many:size', 'dnehookperzperzperp4_forward_dynamics_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dnehookperzperzperp4_forward_dynamics_many:size', 'dnehookperzperzperp4_forward_dynamics_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = p(1);
   Lcog1 = p(2);
@@ -97,9 +99,9 @@ function [qdd, status] = dnehookperzperzperp4_forward_dynamics_many(q, qd, tau, 
     status(status == 0 & bad) = 1;
     t16(bad) = NaN;
   end
-  t17 = c1.*g(2) - s1.*g(1);
-  t18 = c2.*g(3) - s2.*t17;
-  t19 = c2.*t17 + s2.*g(3);
+  t17 = c1.*g(:,2) - s1.*g(:,1);
+  t18 = c2.*g(:,3) - s2.*t17;
+  t19 = c2.*t17 + s2.*g(:,3);
   t20 = c2.*qd(:,1);
   t21 = s2.*qd(:,1);
   t22 = qd(:,2).*t20;
@@ -111,7 +113,7 @@ function [qdd, status] = dnehookperzperzperp4_forward_dynamics_many(q, qd, tau, 
   t28 = qd(:,3) - t20;
   t29 = s4.*qd(:,1);
   t30 = qd(:,4).*t29;
-  t31 = c1.*g(1) + s1.*g(2) - L_1.*qd(:,1).*qd(:,1);
+  t31 = c1.*g(:,1) + s1.*g(:,2) - L_1.*qd(:,1).*qd(:,1);
   t32 = m_2.*t19 - t1.*t24;
   t33 = t19 - L_2.*t24;
   t34 = L_2.*t25 - t31;
@@ -145,7 +147,7 @@ function [qdd, status] = dnehookperzperzperp4_forward_dynamics_many(q, qd, tau, 
   t52 = t46.*(tau(:,2) - (Lcog2.*t32 + s3.*t38 - L_2.*t41) + t43.*t51);
   t53 = t49.*t49.*(tau(:,3) - t39 + t44.*t51 - t47.*t52);
   t54 = t46.*(t52 - t47.*t53);
-  qdd = [t42.*(t51 + t43.*t54 + t44.*t53), t54, t53, t50.*(tau(:,4) - Lcog4.*(t3.*t29.*c4.*qd(:,1) + m_4.*(c4.*g(3) - s4.*t31))).*t50];
+  qdd = [t42.*(t51 + t43.*t54 + t44.*t53), t54, t53, t50.*(tau(:,4) - Lcog4.*(t3.*t29.*c4.*qd(:,1) + m_4.*(c4.*g(:,3) - s4.*t31))).*t50];
   if any(status)
     qdd(status > 0, :) = NaN;
     if nargout < 2

@@ -26,9 +26,9 @@
 %   regressor         96 mul, 64 add, 8 sin/cos
 %                     Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler regressor
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dnehookperzperzperp4_regressor.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dnehookperzperzperp4_regressor.m gives it.
 function Y = dnehookperzperzperp4_regressor_many(q, qd, qdd, k, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4
@@ -40,8 +40,10 @@ function Y = dnehookperzperzperp4_regressor_many(q, qd, qdd, k, g)
   if ndims(qdd) ~= 2 || size(qdd, 2) ~= 4 || size(qdd, 1) ~= S
     error('dnehookperzperzperp4_regressor_many:size', 'dnehookperzperzperp4_regressor_many: qdd must be S x 4, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dnehookperzperzperp4_regressor_many:size', 'dnehookperzperzperp4_regressor_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dnehookperzperzperp4_regressor_many:size', 'dnehookperzperzperp4_regressor_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = k(1);
   L_2 = k(2);
@@ -53,7 +55,7 @@ function Y = dnehookperzperzperp4_regressor_many(q, qd, qdd, k, g)
   s3 = sin(q(:,3));
   c4 = cos(q(:,4));
   s4 = sin(q(:,4));
-  t1 = c1.*g(2) - s1.*g(1);
+  t1 = c1.*g(:,2) - s1.*g(:,1);
   t2 = c2.*qd(:,1);
   t3 = s2.*qd(:,1);
   t4 = qd(:,2).*t3;
@@ -76,10 +78,10 @@ function Y = dnehookperzperzperp4_regressor_many(q, qd, qdd, k, g)
   t21 = qdd(:,3) + t4 - c2.*qdd(:,1);
   t22 = t12 - t21;
   t23 = t17 - c4.*qdd(:,1);
-  t24 = c1.*g(1) + s1.*g(2) - qd(:,1).*qd(:,1).*L_1;
+  t24 = c1.*g(:,1) + s1.*g(:,2) - qd(:,1).*qd(:,1).*L_1;
   t25 = t1 + qdd(:,1).*L_1;
-  t26 = c2.*g(3) - s2.*t25;
-  t27 = s2.*g(3) + c2.*t25;
+  t26 = c2.*g(:,3) - s2.*t25;
+  t27 = s2.*g(:,3) + c2.*t25;
   t28 = t26 + t6.*L_2;
   t29 = t27 + t19.*L_2;
   t30 = t24 - (t5 + t18).*L_2;
@@ -92,5 +94,5 @@ function Y = dnehookperzperzperp4_regressor_many(q, qd, qdd, k, g)
   t37 = s3.*t14;
   t38 = s4.*qd(:,4).*t16;
   z = zeros(S, 1);
-  Y = reshape([z, z, z, z, t1, z, z, z, z, z, z, z, qdd(:,1), z, z, z, -(L_1.*(s2.*t26 - c2.*t27)), z, z, z, -(s2.*t24 + L_1.*(s2.*t6 - c2.*t19)), t27, z, z, t33 + s2.*t18, -t7, z, z, -(t33 - s2.*t5), qdd(:,2), z, z, -(s2.*L_2.*(c3.*t31 + s3.*t32) + L_1.*(s2.*t28 + c2.*t34)), -(L_2.*t34), z, z, -(c2.*t32 - s2.*(c3.*t28 - L_2.*(c3.*t11 - s3.*t22)) + L_1.*(s2.*(t13 + t20) + c2.*t35)), s3.*t28 - L_2.*t35, t32, z, c2.*t12 - s2.*(t37 - c3.*t20), t36 + s3.*t20, -t12, z, -(c2.*t21 - s2.*(t37 + c3.*t13)), -(t36 - s3.*t13), t21, z, L_1.*t25, z, z, z, c4.*t25 - (t17 + t23).*L_1, z, z, c4.*g(3) - s4.*t24, -(t38 + c4.*t23), z, z, t15.*t16, t38 - c4.*t17, z, z, qdd(:,4)].', 4, 16, S);
+  Y = reshape([z, z, z, z, t1, z, z, z, z, z, z, z, qdd(:,1), z, z, z, -(L_1.*(s2.*t26 - c2.*t27)), z, z, z, -(s2.*t24 + L_1.*(s2.*t6 - c2.*t19)), t27, z, z, t33 + s2.*t18, -t7, z, z, -(t33 - s2.*t5), qdd(:,2), z, z, -(s2.*L_2.*(c3.*t31 + s3.*t32) + L_1.*(s2.*t28 + c2.*t34)), -(L_2.*t34), z, z, -(c2.*t32 - s2.*(c3.*t28 - L_2.*(c3.*t11 - s3.*t22)) + L_1.*(s2.*(t13 + t20) + c2.*t35)), s3.*t28 - L_2.*t35, t32, z, c2.*t12 - s2.*(t37 - c3.*t20), t36 + s3.*t20, -t12, z, -(c2.*t21 - s2.*(t37 + c3.*t13)), -(t36 - s3.*t13), t21, z, L_1.*t25, z, z, z, c4.*t25 - (t17 + t23).*L_1, z, z, c4.*g(:,3) - s4.*t24, -(t38 + c4.*t23), z, z, t15.*t16, t38 - c4.*t17, z, z, qdd(:,4)].', 4, 16, S);
 end

@@ -27,9 +27,9 @@
 %                     Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised Newton-Euler
 %                     regressor
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dnehookperzperzperz4_base_regressor.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dnehookperzperzperz4_base_regressor.m gives it.
 function Yb = dnehookperzperzperz4_base_regressor_many(q, qd, qdd, k, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4
@@ -41,8 +41,10 @@ function Yb = dnehookperzperzperz4_base_regressor_many(q, qd, qdd, k, g)
   if ndims(qdd) ~= 2 || size(qdd, 2) ~= 4 || size(qdd, 1) ~= S
     error('dnehookperzperzperz4_base_regressor_many:size', 'dnehookperzperzperz4_base_regressor_many: qdd must be S x 4, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dnehookperzperzperz4_base_regressor_many:size', 'dnehookperzperzperz4_base_regressor_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dnehookperzperzperz4_base_regressor_many:size', 'dnehookperzperzperz4_base_regressor_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = k(1);
   L_2 = k(2);
@@ -54,7 +56,7 @@ function Yb = dnehookperzperzperz4_base_regressor_many(q, qd, qdd, k, g)
   s3 = sin(q(:,3));
   c4 = cos(q(:,4));
   s4 = sin(q(:,4));
-  t1 = c1.*g(2) - s1.*g(1);
+  t1 = c1.*g(:,2) - s1.*g(:,1);
   t2 = c2.*qd(:,1);
   t3 = s2.*qd(:,1);
   t4 = qd(:,2).*t3;
@@ -77,10 +79,10 @@ function Yb = dnehookperzperzperz4_base_regressor_many(q, qd, qdd, k, g)
   t21 = qd(:,3).*t8 + c3.*t19 + s3.*qdd(:,2);
   t22 = qdd(:,3) + t4 - c2.*qdd(:,1);
   t23 = t12 - t22;
-  t24 = c1.*g(1) + s1.*g(2) - qd(:,1).*qd(:,1).*L_1;
+  t24 = c1.*g(:,1) + s1.*g(:,2) - qd(:,1).*qd(:,1).*L_1;
   t25 = t1 + qdd(:,1).*L_1;
-  t26 = s2.*g(3) + c2.*t25;
-  t27 = c2.*g(3) - s2.*t25 + t6.*L_2;
+  t26 = s2.*g(:,3) + c2.*t25;
+  t27 = c2.*g(:,3) - s2.*t25 + t6.*L_2;
   t28 = c3.*(t26 + t20.*L_2) + s3.*(t24 - (t5 + t19).*L_2);
   t29 = c2.*t4;
   t30 = s3.*t11 + c3.*t23;
@@ -88,5 +90,5 @@ function Yb = dnehookperzperzperz4_base_regressor_many(q, qd, qdd, k, g)
   t32 = s3.*t14;
   t33 = c4.*qd(:,4).*t16;
   z = zeros(S, 1);
-  Yb = reshape([t1, z, z, z, qdd(:,1), z, z, z, -(s2.*t24 + L_1.*(s2.*t6 - c2.*t20)), t26, z, z, t29 + s2.*t19, -t7, z, z, -(t29 - s2.*t5), qdd(:,2), z, z, -(c2.*t28 - s2.*(c3.*t27 - L_2.*(c3.*t11 - s3.*t23)) + L_1.*(s2.*(t13 + t21) + c2.*t30)), s3.*t27 - L_2.*t30, t28, z, c2.*t12 - s2.*(t32 - c3.*t21), t31 + s3.*t21, -t12, z, -(c2.*t22 - s2.*(t32 + c3.*t13)), -(t31 - s3.*t13), t22, z, -(s4.*t24 + L_1.*(s4.*(t16.*t16 + qd(:,4).*qd(:,4)) - c4.*(qdd(:,4) - t18))), z, z, s4.*g(3) + c4.*t25, t33 + s4.*(t17 + s4.*qdd(:,1)), z, z, -t18, -(t33 - s4.*t17), z, z, qdd(:,4)].', 4, 11, S);
+  Yb = reshape([t1, z, z, z, qdd(:,1), z, z, z, -(s2.*t24 + L_1.*(s2.*t6 - c2.*t20)), t26, z, z, t29 + s2.*t19, -t7, z, z, -(t29 - s2.*t5), qdd(:,2), z, z, -(c2.*t28 - s2.*(c3.*t27 - L_2.*(c3.*t11 - s3.*t23)) + L_1.*(s2.*(t13 + t21) + c2.*t30)), s3.*t27 - L_2.*t30, t28, z, c2.*t12 - s2.*(t32 - c3.*t21), t31 + s3.*t21, -t12, z, -(c2.*t22 - s2.*(t32 + c3.*t13)), -(t31 - s3.*t13), t22, z, -(s4.*t24 + L_1.*(s4.*(t16.*t16 + qd(:,4).*qd(:,4)) - c4.*(qdd(:,4) - t18))), z, z, s4.*g(:,3) + c4.*t25, t33 + s4.*(t17 + s4.*qdd(:,1)), z, z, -t18, -(t33 - s4.*t17), z, z, qdd(:,4)].', 4, 11, S);
 end

@@ -32,9 +32,9 @@
 % 0 when the k-th Cholesky pivot of its M is not positive (M is not positive definite), its row of
 % qdd then NaN; with one output it raises an error instead.
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dnehookperzperzperz4_forward_dynamics.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dnehookperzperzperz4_forward_dynamics.m gives it.
 function [qdd, status] = dnehookperzperzperz4_forward_dynamics_many(q, qd, tau, p, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4
@@ -46,8 +46,10 @@ function [qdd, status] = dnehookperzperzperz4_forward_dynamics_many(q, qd, tau, 
   if ndims(tau) ~= 2 || size(tau, 2) ~= 4 || size(tau, 1) ~= S
     error('dnehookperzperzperz4_forward_dynamics_many:size', 'dnehookperzperzperz4_forward_dynamics_many: tau must be S x 4, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dnehookperzperzperz4_forward_dynamics_many:size', 'dnehookperzperzperz4_forward_dynamics_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dnehookperzperzperz4_forward_dynamics_many:size', 'dnehookperzperzperz4_forward_dynamics_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = p(1);
   Lcog1 = p(2);
@@ -88,9 +90,9 @@ function [qdd, status] = dnehookperzperzperz4_forward_dynamics_many(q, qd, tau, 
     status(status == 0 & bad) = 1;
     t15(bad) = NaN;
   end
-  t16 = c1.*g(2) - s1.*g(1);
-  t17 = c2.*g(3) - s2.*t16;
-  t18 = c2.*t16 + s2.*g(3);
+  t16 = c1.*g(:,2) - s1.*g(:,1);
+  t17 = c2.*g(:,3) - s2.*t16;
+  t18 = c2.*t16 + s2.*g(:,3);
   t19 = c2.*qd(:,1);
   t20 = s2.*qd(:,1);
   t21 = qd(:,2).*t19;
@@ -103,7 +105,7 @@ function [qdd, status] = dnehookperzperzperz4_forward_dynamics_many(q, qd, tau, 
   t28 = c4.*qd(:,1);
   t29 = s4.*qd(:,1);
   t30 = qd(:,4).*t28;
-  t31 = c1.*g(1) + s1.*g(2) - L_1.*qd(:,1).*qd(:,1);
+  t31 = c1.*g(:,1) + s1.*g(:,2) - L_1.*qd(:,1).*qd(:,1);
   t32 = m_2.*t18 - t1.*t23;
   t33 = t18 - L_2.*t23;
   t34 = L_2.*t24 - t31;
@@ -112,7 +114,7 @@ function [qdd, status] = dnehookperzperzperz4_forward_dynamics_many(q, qd, tau, 
   t37 = t2.*(c3.*t21 + qd(:,3).*t25 + t25.*t27) + m_3.*(t17 + L_2.*t22);
   t38 = Lcog3.*t37;
   t39 = Lcog3.*t36;
-  t40 = m_4.*(c4.*t16 + s4.*g(3)) - t3.*t28.*t29;
+  t40 = m_4.*(c4.*t16 + s4.*g(:,3)) - t3.*t28.*t29;
   t41 = s3.*t35 - c3.*t36;
   t42 = 1.0./sqrt(t15);
   t43 = (c2.*t13 - s2.*t5.*c3.*s3 - L_1.*(c2.*(t1 + t10) - s2.*t8)).*t42;
@@ -142,7 +144,7 @@ function [qdd, status] = dnehookperzperzperz4_forward_dynamics_many(q, qd, tau, 
     t53(bad) = NaN;
   end
   t54 = 1.0./sqrt(t53);
-  t55 = (tau(:,1) - (Lcog1.*m_1.*t16 + s4.*Lcog4.*(t3.*(t30 + t30) - m_4.*t31) - L_1.*(s4.*(m_4.*(c4.*g(3) - s4.*t16) + t3.*(t29.*t29 + qd(:,4).*qd(:,4))) - c4.*t40) - (c2.*t39 - s2.*(Lcog2.*(t1.*t24 - m_2.*t31) + c3.*t38 - L_2.*(c3.*t35 + s3.*t36)) + L_1.*(s2.*(m_2.*t17 + t1.*t22 + t37) - c2.*(t32 - t41))))).*t42;
+  t55 = (tau(:,1) - (Lcog1.*m_1.*t16 + s4.*Lcog4.*(t3.*(t30 + t30) - m_4.*t31) - L_1.*(s4.*(m_4.*(c4.*g(:,3) - s4.*t16) + t3.*(t29.*t29 + qd(:,4).*qd(:,4))) - c4.*t40) - (c2.*t39 - s2.*(Lcog2.*(t1.*t24 - m_2.*t31) + c3.*t38 - L_2.*(c3.*t35 + s3.*t36)) + L_1.*(s2.*(m_2.*t17 + t1.*t22 + t37) - c2.*(t32 - t41))))).*t42;
   t56 = t47.*(tau(:,2) - (Lcog2.*t32 + s3.*t38 - L_2.*t41) + t43.*t55);
   t57 = t51.*(tau(:,3) - t39 + t44.*t55 - t48.*t56);
   t58 = t54.*t54.*(tau(:,4) - Lcog4.*t40 - (t52.*t57 + t45.*t55 + t49.*t56));

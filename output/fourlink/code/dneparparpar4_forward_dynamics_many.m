@@ -32,9 +32,9 @@
 % the k-th Cholesky pivot of its M is not positive (M is not positive definite), its row of qdd then
 % NaN; with one output it raises an error instead.
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dneparparpar4_forward_dynamics.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dneparparpar4_forward_dynamics.m gives it.
 function [qdd, status] = dneparparpar4_forward_dynamics_many(q, qd, tau, p, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4
@@ -46,8 +46,10 @@ function [qdd, status] = dneparparpar4_forward_dynamics_many(q, qd, tau, p, g)
   if ndims(tau) ~= 2 || size(tau, 2) ~= 4 || size(tau, 1) ~= S
     error('dneparparpar4_forward_dynamics_many:size', 'dneparparpar4_forward_dynamics_many: tau must be S x 4, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dneparparpar4_forward_dynamics_many:size', 'dneparparpar4_forward_dynamics_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dneparparpar4_forward_dynamics_many:size', 'dneparparpar4_forward_dynamics_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = p(1);
   Lcog1 = p(2);
@@ -96,13 +98,13 @@ function [qdd, status] = dneparparpar4_forward_dynamics_many(q, qd, tau, p, g)
   t20 = t4 + L_3.*t5;
   t21 = t11 - c3.*t5;
   t22 = t20 - L_2.*t21;
-  t23 = c1.*g(2) - s1.*g(1);
+  t23 = c1.*g(:,2) - s1.*g(:,1);
   t24 = qd(:,1) + qd(:,2);
   t25 = t24.*t24;
   t26 = qd(:,3) + t24;
   t27 = t26.*t26;
   t28 = qd(:,4) + t26;
-  t29 = c1.*g(1) + s1.*g(2) - L_1.*qd(:,1).*qd(:,1);
+  t29 = c1.*g(:,1) + s1.*g(:,2) - L_1.*qd(:,1).*qd(:,1);
   t30 = s2.*t23 + c2.*t29;
   t31 = c2.*t23 - s2.*t29;
   t32 = m_2.*t31;

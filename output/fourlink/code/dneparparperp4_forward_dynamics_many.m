@@ -32,9 +32,9 @@
 % the k-th Cholesky pivot of its M is not positive (M is not positive definite), its row of qdd then
 % NaN; with one output it raises an error instead.
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dneparparperp4_forward_dynamics.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dneparparperp4_forward_dynamics.m gives it.
 function [qdd, status] = dneparparperp4_forward_dynamics_many(q, qd, tau, p, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4
@@ -46,8 +46,10 @@ function [qdd, status] = dneparparperp4_forward_dynamics_many(q, qd, tau, p, g)
   if ndims(tau) ~= 2 || size(tau, 2) ~= 4 || size(tau, 1) ~= S
     error('dneparparperp4_forward_dynamics_many:size', 'dneparparperp4_forward_dynamics_many: tau must be S x 4, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dneparparperp4_forward_dynamics_many:size', 'dneparparperp4_forward_dynamics_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dneparparperp4_forward_dynamics_many:size', 'dneparparperp4_forward_dynamics_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = p(1);
   Lcog1 = p(2);
@@ -93,7 +95,7 @@ function [qdd, status] = dneparparperp4_forward_dynamics_many(q, qd, tau, p, g)
   t17 = t10 + L_2.*t11;
   t18 = s3.*t6;
   t19 = L_2.*t18;
-  t20 = c1.*g(2) - s1.*g(1);
+  t20 = c1.*g(:,2) - s1.*g(:,1);
   t21 = qd(:,1) + qd(:,2);
   t22 = t21.*t21;
   t23 = qd(:,3) + t21;
@@ -101,7 +103,7 @@ function [qdd, status] = dneparparperp4_forward_dynamics_many(q, qd, tau, p, g)
   t25 = s4.*t23;
   t26 = c4.*t23;
   t27 = qd(:,4).*t25;
-  t28 = c1.*g(1) + s1.*g(2) - L_1.*qd(:,1).*qd(:,1);
+  t28 = c1.*g(:,1) + s1.*g(:,2) - L_1.*qd(:,1).*qd(:,1);
   t29 = s2.*t20 + c2.*t28;
   t30 = c2.*t20 - s2.*t28;
   t31 = m_2.*t30;
@@ -110,9 +112,9 @@ function [qdd, status] = dneparparperp4_forward_dynamics_many(q, qd, tau, p, g)
   t34 = c3.*t30 + s3.*t32;
   t35 = m_3.*t34;
   t36 = L_3.*t24 + t33;
-  t37 = t3.*t25.*t26 + m_4.*(c4.*g(3) + s4.*t36);
+  t37 = t3.*t25.*t26 + m_4.*(c4.*g(:,3) + s4.*t36);
   t38 = t3.*(t27 + t27) - m_4.*t34;
-  t39 = t2.*t24 + m_3.*t33 + c4.*(t3.*(t26.*t26 + qd(:,4).*qd(:,4)) - m_4.*(s4.*g(3) - c4.*t36)) + s4.*t37;
+  t39 = t2.*t24 + m_3.*t33 + c4.*(t3.*(t26.*t26 + qd(:,4).*qd(:,4)) - m_4.*(s4.*g(:,3) - c4.*t36)) + s4.*t37;
   t40 = t35 - t38;
   t41 = Lcog3.*t35 - (c4.*Lcog4.*t38 + L_3.*t38);
   t42 = s3.*t39 - c3.*t40;

@@ -27,9 +27,9 @@
 %                     Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised Newton-Euler
 %                     regressor
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dneparparperz4_base_regressor.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dneparparperz4_base_regressor.m gives it.
 function Yb = dneparparperz4_base_regressor_many(q, qd, qdd, k, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4
@@ -41,8 +41,10 @@ function Yb = dneparparperz4_base_regressor_many(q, qd, qdd, k, g)
   if ndims(qdd) ~= 2 || size(qdd, 2) ~= 4 || size(qdd, 1) ~= S
     error('dneparparperz4_base_regressor_many:size', 'dneparparperz4_base_regressor_many: qdd must be S x 4, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dneparparperz4_base_regressor_many:size', 'dneparparperz4_base_regressor_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dneparparperz4_base_regressor_many:size', 'dneparparperz4_base_regressor_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = k(1);
   L_2 = k(2);
@@ -55,7 +57,7 @@ function Yb = dneparparperz4_base_regressor_many(q, qd, qdd, k, g)
   s3 = sin(q(:,3));
   c4 = cos(q(:,4));
   s4 = sin(q(:,4));
-  t1 = c1.*g(2) - s1.*g(1);
+  t1 = c1.*g(:,2) - s1.*g(:,1);
   t2 = qd(:,1) + qd(:,2);
   t3 = t2.*t2;
   t4 = qd(:,3) + t2;
@@ -68,7 +70,7 @@ function Yb = dneparparperz4_base_regressor_many(q, qd, qdd, k, g)
   t11 = qdd(:,3) + t10;
   t12 = t8 + s4.*t11;
   t13 = t8 + t12;
-  t14 = c1.*g(1) + s1.*g(2) - qd(:,1).*qd(:,1).*L_1;
+  t14 = c1.*g(:,1) + s1.*g(:,2) - qd(:,1).*qd(:,1).*L_1;
   t15 = t1 + qdd(:,1).*L_1;
   t16 = c2.*t15 - s2.*t14;
   t17 = c2.*t14 + s2.*t15 - t3.*L_2;
@@ -84,5 +86,5 @@ function Yb = dneparparperz4_base_regressor_many(q, qd, qdd, k, g)
   t27 = t26 + s4.*t12;
   t28 = -(t26 - s4.*t8);
   z = zeros(S, 1);
-  Yb = reshape([t1, z, z, z, qdd(:,1), z, z, z, t16 - L_1.*(s2.*t3 - c2.*t10), t16, z, z, t10, t10, z, z, t21 - L_1.*(s2.*(c3.*t5 + s3.*t11) + c2.*t20), t21, t19, z, t11, t11, t11, z, -(t25 + L_1.*(s2.*(c3.*t13 - s3.*t22) + c2.*t24)), -t25, -t23, s4.*g(3) + c4.*(t19 + t11.*L_3), t27, t27, t27, -t9, t28, t28, t28, qdd(:,4)].', 4, 9, S);
+  Yb = reshape([t1, z, z, z, qdd(:,1), z, z, z, t16 - L_1.*(s2.*t3 - c2.*t10), t16, z, z, t10, t10, z, z, t21 - L_1.*(s2.*(c3.*t5 + s3.*t11) + c2.*t20), t21, t19, z, t11, t11, t11, z, -(t25 + L_1.*(s2.*(c3.*t13 - s3.*t22) + c2.*t24)), -t25, -t23, s4.*g(:,3) + c4.*(t19 + t11.*L_3), t27, t27, t27, -t9, t28, t28, t28, qdd(:,4)].', 4, 9, S);
 end

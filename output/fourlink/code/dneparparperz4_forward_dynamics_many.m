@@ -32,9 +32,9 @@
 % the k-th Cholesky pivot of its M is not positive (M is not positive definite), its row of qdd then
 % NaN; with one output it raises an error instead.
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dneparparperz4_forward_dynamics.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dneparparperz4_forward_dynamics.m gives it.
 function [qdd, status] = dneparparperz4_forward_dynamics_many(q, qd, tau, p, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4
@@ -46,8 +46,10 @@ function [qdd, status] = dneparparperz4_forward_dynamics_many(q, qd, tau, p, g)
   if ndims(tau) ~= 2 || size(tau, 2) ~= 4 || size(tau, 1) ~= S
     error('dneparparperz4_forward_dynamics_many:size', 'dneparparperz4_forward_dynamics_many: tau must be S x 4, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dneparparperz4_forward_dynamics_many:size', 'dneparparperz4_forward_dynamics_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dneparparperz4_forward_dynamics_many:size', 'dneparparperz4_forward_dynamics_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = p(1);
   Lcog1 = p(2);
@@ -94,7 +96,7 @@ function [qdd, status] = dneparparperz4_forward_dynamics_many(q, qd, tau, p, g)
   t18 = t11 + L_2.*t12;
   t19 = c3.*t5;
   t20 = t8 + L_2.*t19;
-  t21 = c1.*g(2) - s1.*g(1);
+  t21 = c1.*g(:,2) - s1.*g(:,1);
   t22 = qd(:,1) + qd(:,2);
   t23 = t22.*t22;
   t24 = qd(:,3) + t22;
@@ -102,7 +104,7 @@ function [qdd, status] = dneparparperz4_forward_dynamics_many(q, qd, tau, p, g)
   t26 = c4.*t24;
   t27 = s4.*t24;
   t28 = qd(:,4).*t26;
-  t29 = c1.*g(1) + s1.*g(2) - L_1.*qd(:,1).*qd(:,1);
+  t29 = c1.*g(:,1) + s1.*g(:,2) - L_1.*qd(:,1).*qd(:,1);
   t30 = s2.*t21 + c2.*t29;
   t31 = c2.*t21 - s2.*t29;
   t32 = m_2.*t31;
@@ -110,9 +112,9 @@ function [qdd, status] = dneparparperz4_forward_dynamics_many(q, qd, tau, p, g)
   t34 = c3.*t33 - s3.*t31;
   t35 = c3.*t31 + s3.*t33;
   t36 = m_3.*t35;
-  t37 = t3.*t26.*t27 - m_4.*(s4.*g(3) + c4.*t35);
+  t37 = t3.*t26.*t27 - m_4.*(s4.*g(:,3) + c4.*t35);
   t38 = t3.*(t28 + t28) + m_4.*(L_3.*t25 + t34);
-  t39 = s4.*(t3.*(t27.*t27 + qd(:,4).*qd(:,4)) + m_4.*(c4.*g(3) - s4.*t35)) + c4.*t37;
+  t39 = s4.*(t3.*(t27.*t27 + qd(:,4).*qd(:,4)) + m_4.*(c4.*g(:,3) - s4.*t35)) + c4.*t37;
   t40 = t2.*t25 + m_3.*t34 + t38;
   t41 = t36 - t39;
   t42 = Lcog3.*t36 + s4.*Lcog4.*t38 - L_3.*t39;

@@ -26,9 +26,9 @@
 %   inverse_dynamics  69 mul, 44 add, 8 sin/cos
 %                     tau(q, qd, qdd, g): customised recursive Newton-Euler
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dneparparperz4_inverse_dynamics.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dneparparperz4_inverse_dynamics.m gives it.
 function tau = dneparparperz4_inverse_dynamics_many(q, qd, qdd, p, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4
@@ -40,8 +40,10 @@ function tau = dneparparperz4_inverse_dynamics_many(q, qd, qdd, p, g)
   if ndims(qdd) ~= 2 || size(qdd, 2) ~= 4 || size(qdd, 1) ~= S
     error('dneparparperz4_inverse_dynamics_many:size', 'dneparparperz4_inverse_dynamics_many: qdd must be S x 4, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dneparparperz4_inverse_dynamics_many:size', 'dneparparperz4_inverse_dynamics_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dneparparperz4_inverse_dynamics_many:size', 'dneparparperz4_inverse_dynamics_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = p(1);
   Lcog1 = p(2);
@@ -65,7 +67,7 @@ function tau = dneparparperz4_inverse_dynamics_many(q, qd, qdd, p, g)
   c4 = cos(q(:,4));
   s4 = sin(q(:,4));
   t3 = Lcog4.*m_4;
-  t4 = c1.*g(2) - s1.*g(1);
+  t4 = c1.*g(:,2) - s1.*g(:,1);
   t5 = qd(:,1) + qd(:,2);
   t6 = t5.*t5;
   t7 = qd(:,3) + t5;
@@ -73,7 +75,7 @@ function tau = dneparparperz4_inverse_dynamics_many(q, qd, qdd, p, g)
   t9 = c4.*t7;
   t10 = s4.*t7;
   t11 = qd(:,4).*t9;
-  t12 = c1.*g(1) + s1.*g(2) - L_1.*qd(:,1).*qd(:,1);
+  t12 = c1.*g(:,1) + s1.*g(:,2) - L_1.*qd(:,1).*qd(:,1);
   t13 = t4 + L_1.*qdd(:,1);
   t14 = c2.*t12 + s2.*t13;
   t15 = c2.*t13 - s2.*t12;
@@ -86,9 +88,9 @@ function tau = dneparparperz4_inverse_dynamics_many(q, qd, qdd, p, g)
   t22 = qdd(:,3) + t16;
   t23 = m_3.*t21 + t2.*t22;
   t24 = t21 + L_3.*t22;
-  t25 = m_4.*(s4.*g(3) + c4.*t24) + t3.*(qdd(:,4) - t9.*t10);
+  t25 = m_4.*(s4.*g(:,3) + c4.*t24) + t3.*(qdd(:,4) - t9.*t10);
   t26 = m_4.*(L_3.*t8 + t20) + t3.*(t11 + t11 + s4.*t22);
-  t27 = s4.*(t3.*(t10.*t10 + qd(:,4).*qd(:,4)) + m_4.*(c4.*g(3) - s4.*t24)) - c4.*t25;
+  t27 = s4.*(t3.*(t10.*t10 + qd(:,4).*qd(:,4)) + m_4.*(c4.*g(:,3) - s4.*t24)) - c4.*t25;
   t28 = t2.*t8 + m_3.*t20 + t26;
   t29 = t23 - t27;
   t30 = Lcog3.*t23 + s4.*Lcog4.*t26 - L_3.*t27;

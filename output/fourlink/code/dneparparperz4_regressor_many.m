@@ -26,9 +26,9 @@
 %   regressor         81 mul, 57 add, 8 sin/cos
 %                     Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler regressor
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dneparparperz4_regressor.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dneparparperz4_regressor.m gives it.
 function Y = dneparparperz4_regressor_many(q, qd, qdd, k, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4
@@ -40,8 +40,10 @@ function Y = dneparparperz4_regressor_many(q, qd, qdd, k, g)
   if ndims(qdd) ~= 2 || size(qdd, 2) ~= 4 || size(qdd, 1) ~= S
     error('dneparparperz4_regressor_many:size', 'dneparparperz4_regressor_many: qdd must be S x 4, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dneparparperz4_regressor_many:size', 'dneparparperz4_regressor_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dneparparperz4_regressor_many:size', 'dneparparperz4_regressor_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = k(1);
   L_2 = k(2);
@@ -54,7 +56,7 @@ function Y = dneparparperz4_regressor_many(q, qd, qdd, k, g)
   s3 = sin(q(:,3));
   c4 = cos(q(:,4));
   s4 = sin(q(:,4));
-  t1 = c1.*g(2) - s1.*g(1);
+  t1 = c1.*g(:,2) - s1.*g(:,1);
   t2 = qd(:,1) + qd(:,2);
   t3 = t2.*t2;
   t4 = qd(:,3) + t2;
@@ -67,7 +69,7 @@ function Y = dneparparperz4_regressor_many(q, qd, qdd, k, g)
   t11 = qdd(:,3) + t10;
   t12 = t8 + s4.*t11;
   t13 = t8 + t12;
-  t14 = c1.*g(1) + s1.*g(2) - qd(:,1).*qd(:,1).*L_1;
+  t14 = c1.*g(:,1) + s1.*g(:,2) - qd(:,1).*qd(:,1).*L_1;
   t15 = t1 + qdd(:,1).*L_1;
   t16 = c2.*t14 + s2.*t15;
   t17 = c2.*t15 - s2.*t14;
@@ -77,12 +79,12 @@ function Y = dneparparperz4_regressor_many(q, qd, qdd, k, g)
   t21 = c3.*t19 - s3.*t18;
   t22 = t20 - t5.*L_3;
   t23 = t21 + t11.*L_3;
-  t24 = s4.*g(3) + c4.*t23;
+  t24 = s4.*g(:,3) + c4.*t23;
   t25 = s3.*t20 + c3.*t21;
   t26 = L_2.*t25;
   t27 = s3.*t5 - c3.*t11;
   t28 = t21 - L_2.*t27;
-  t29 = s4.*(c4.*g(3) - s4.*t23) - c4.*t24;
+  t29 = s4.*(c4.*g(:,3) - s4.*t23) - c4.*t24;
   t30 = L_3.*t29;
   t31 = s3.*t22 - c3.*t29;
   t32 = t30 - L_2.*t31;

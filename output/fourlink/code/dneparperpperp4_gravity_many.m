@@ -26,16 +26,18 @@
 %   gravity           47 mul, 27 add, 8 sin/cos
 %                     G_x g_x + G_y g_y + G_z g_z: customised recursive Newton-Euler
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dneparperpperp4_gravity.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dneparperpperp4_gravity.m gives it.
 function G = dneparperpperp4_gravity_many(q, p, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4
     error('dneparperpperp4_gravity_many:size', 'dneparperpperp4_gravity_many: q must be S x 4, one state per row');
   end
-  if numel(g) ~= 3
-    error('dneparperpperp4_gravity_many:size', 'dneparperpperp4_gravity_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dneparperpperp4_gravity_many:size', 'dneparperpperp4_gravity_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = p(1);
   Lcog1 = p(2);
@@ -56,13 +58,13 @@ function G = dneparperpperp4_gravity_many(q, p, g)
   s3 = sin(q(:,3));
   c4 = cos(q(:,4));
   s4 = sin(q(:,4));
-  t1 = c1.*g(1) + s1.*g(2);
-  t2 = c1.*g(2) - s1.*g(1);
+  t1 = c1.*g(:,1) + s1.*g(:,2);
+  t2 = c1.*g(:,2) - s1.*g(:,1);
   t3 = c2.*t1 + s2.*t2;
   t4 = c2.*t2 - s2.*t1;
   t5 = m_2.*t4;
-  t6 = c3.*t3 + s3.*g(3);
-  t7 = c3.*g(3) - s3.*t3;
+  t6 = c3.*t3 + s3.*g(:,3);
+  t7 = c3.*g(:,3) - s3.*t3;
   t8 = m_3.*t7;
   t9 = m_3.*t4;
   t10 = m_4.*(c4.*t6 - s4.*t4);

@@ -27,9 +27,9 @@
 %                     Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised Newton-Euler
 %                     regressor
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dneparperpperz4_base_regressor.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dneparperpperz4_base_regressor.m gives it.
 function Yb = dneparperpperz4_base_regressor_many(q, qd, qdd, k, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4
@@ -41,8 +41,10 @@ function Yb = dneparperpperz4_base_regressor_many(q, qd, qdd, k, g)
   if ndims(qdd) ~= 2 || size(qdd, 2) ~= 4 || size(qdd, 1) ~= S
     error('dneparperpperz4_base_regressor_many:size', 'dneparperpperz4_base_regressor_many: qdd must be S x 4, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dneparperpperz4_base_regressor_many:size', 'dneparperpperz4_base_regressor_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dneparperpperz4_base_regressor_many:size', 'dneparperpperz4_base_regressor_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = k(1);
   L_2 = k(2);
@@ -55,7 +57,7 @@ function Yb = dneparperpperz4_base_regressor_many(q, qd, qdd, k, g)
   s3 = sin(q(:,3));
   c4 = cos(q(:,4));
   s4 = sin(q(:,4));
-  t1 = c1.*g(2) - s1.*g(1);
+  t1 = c1.*g(:,2) - s1.*g(:,1);
   t2 = qd(:,1) + qd(:,2);
   t3 = t2.*t2;
   t4 = s3.*t2;
@@ -78,13 +80,13 @@ function Yb = dneparperpperz4_base_regressor_many(q, qd, qdd, k, g)
   t21 = qd(:,4).*t10 - (c4.*t18 - s4.*qdd(:,3));
   t22 = qdd(:,4) + t6 + s3.*t17;
   t23 = t14 - t22;
-  t24 = c1.*g(1) + s1.*g(2) - qd(:,1).*qd(:,1).*L_1;
+  t24 = c1.*g(:,1) + s1.*g(:,2) - qd(:,1).*qd(:,1).*L_1;
   t25 = t1 + qdd(:,1).*L_1;
   t26 = c2.*t25 - s2.*t24;
   t27 = c2.*t24 + s2.*t25 - t3.*L_2;
   t28 = t26 + t17.*L_2;
-  t29 = c3.*g(3) - s3.*t27;
-  t30 = s3.*g(3) + c3.*t27 - t8.*L_3;
+  t29 = c3.*g(:,3) - s3.*t27;
+  t30 = s3.*g(:,3) + c3.*t27 - t8.*L_3;
   t31 = c4.*(t29 + t19.*L_3) - s4.*(t28 - t20.*L_3);
   t32 = c3.*t28 - t20.*L_2;
   t33 = s3.*t6;

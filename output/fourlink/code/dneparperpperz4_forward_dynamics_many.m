@@ -32,9 +32,9 @@
 % when the k-th Cholesky pivot of its M is not positive (M is not positive definite), its row of qdd
 % then NaN; with one output it raises an error instead.
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dneparperpperz4_forward_dynamics.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dneparperpperz4_forward_dynamics.m gives it.
 function [qdd, status] = dneparperpperz4_forward_dynamics_many(q, qd, tau, p, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4
@@ -46,8 +46,10 @@ function [qdd, status] = dneparperpperz4_forward_dynamics_many(q, qd, tau, p, g)
   if ndims(tau) ~= 2 || size(tau, 2) ~= 4 || size(tau, 1) ~= S
     error('dneparperpperz4_forward_dynamics_many:size', 'dneparperpperz4_forward_dynamics_many: tau must be S x 4, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dneparperpperz4_forward_dynamics_many:size', 'dneparperpperz4_forward_dynamics_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dneparperpperz4_forward_dynamics_many:size', 'dneparperpperz4_forward_dynamics_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = p(1);
   Lcog1 = p(2);
@@ -97,7 +99,7 @@ function [qdd, status] = dneparperpperz4_forward_dynamics_many(q, qd, tau, p, g)
     t22(bad) = NaN;
   end
   t23 = s3.*t5 - c3.*t11 - L_2.*t7;
-  t24 = c1.*g(2) - s1.*g(1);
+  t24 = c1.*g(:,2) - s1.*g(:,1);
   t25 = qd(:,1) + qd(:,2);
   t26 = t25.*t25;
   t27 = s3.*t25;
@@ -109,13 +111,13 @@ function [qdd, status] = dneparperpperz4_forward_dynamics_many(q, qd, tau, p, g)
   t33 = c4.*qd(:,3) - s4.*t28;
   t34 = c4.*t28 + s4.*qd(:,3);
   t35 = qd(:,4) + t27;
-  t36 = c1.*g(1) + s1.*g(2) - L_1.*qd(:,1).*qd(:,1);
+  t36 = c1.*g(:,1) + s1.*g(:,2) - L_1.*qd(:,1).*qd(:,1);
   t37 = s2.*t24 + c2.*t36;
   t38 = c2.*t24 - s2.*t36;
   t39 = m_2.*t38;
   t40 = L_2.*t26 - t37;
-  t41 = s3.*g(3) - c3.*t40;
-  t42 = c3.*g(3) + s3.*t40;
+  t41 = s3.*g(:,3) - c3.*t40;
+  t42 = c3.*g(:,3) + s3.*t40;
   t43 = t2.*t31 + m_3.*t42;
   t44 = t2.*t32 - m_3.*t38;
   t45 = L_3.*t31 + t42;

@@ -32,9 +32,9 @@
 % the k-th Cholesky pivot of its M is not positive (M is not positive definite), its row of qdd then
 % NaN; with one output it raises an error instead.
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dneparperzpar4_forward_dynamics.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dneparperzpar4_forward_dynamics.m gives it.
 function [qdd, status] = dneparperzpar4_forward_dynamics_many(q, qd, tau, p, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4
@@ -46,8 +46,10 @@ function [qdd, status] = dneparperzpar4_forward_dynamics_many(q, qd, tau, p, g)
   if ndims(tau) ~= 2 || size(tau, 2) ~= 4 || size(tau, 1) ~= S
     error('dneparperzpar4_forward_dynamics_many:size', 'dneparperzpar4_forward_dynamics_many: tau must be S x 4, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dneparperzpar4_forward_dynamics_many:size', 'dneparperzpar4_forward_dynamics_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dneparperzpar4_forward_dynamics_many:size', 'dneparperzpar4_forward_dynamics_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = p(1);
   Lcog1 = p(2);
@@ -96,7 +98,7 @@ function [qdd, status] = dneparperzpar4_forward_dynamics_many(q, qd, tau, p, g)
   end
   t21 = t13 - c3.*t6;
   t22 = L_2.*t21;
-  t23 = c1.*g(2) - s1.*g(1);
+  t23 = c1.*g(:,2) - s1.*g(:,1);
   t24 = qd(:,1) + qd(:,2);
   t25 = t24.*t24;
   t26 = c3.*t24;
@@ -108,13 +110,13 @@ function [qdd, status] = dneparperzpar4_forward_dynamics_many(q, qd, tau, p, g)
   t32 = c4.*t26 - s4.*t27;
   t33 = c4.*t27 + s4.*t26;
   t34 = qd(:,3) + qd(:,4);
-  t35 = c1.*g(1) + s1.*g(2) - L_1.*qd(:,1).*qd(:,1);
+  t35 = c1.*g(:,1) + s1.*g(:,2) - L_1.*qd(:,1).*qd(:,1);
   t36 = s2.*t23 + c2.*t35;
   t37 = c2.*t23 - s2.*t35;
   t38 = m_2.*t37;
   t39 = L_2.*t25 - t36;
-  t40 = c3.*g(3) - s3.*t37;
-  t41 = s3.*g(3) + c3.*t37;
+  t40 = c3.*g(:,3) - s3.*t37;
+  t41 = s3.*g(:,3) + c3.*t37;
   t42 = t2.*t30 - m_3.*t41;
   t43 = t2.*t31 + m_3.*t39;
   t44 = L_3.*t29 + t40;

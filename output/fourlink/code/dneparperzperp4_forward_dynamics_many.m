@@ -32,9 +32,9 @@
 % when the k-th Cholesky pivot of its M is not positive (M is not positive definite), its row of qdd
 % then NaN; with one output it raises an error instead.
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dneparperzperp4_forward_dynamics.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dneparperzperp4_forward_dynamics.m gives it.
 function [qdd, status] = dneparperzperp4_forward_dynamics_many(q, qd, tau, p, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4
@@ -46,8 +46,10 @@ function [qdd, status] = dneparperzperp4_forward_dynamics_many(q, qd, tau, p, g)
   if ndims(tau) ~= 2 || size(tau, 2) ~= 4 || size(tau, 1) ~= S
     error('dneparperzperp4_forward_dynamics_many:size', 'dneparperzperp4_forward_dynamics_many: tau must be S x 4, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dneparperzperp4_forward_dynamics_many:size', 'dneparperzperp4_forward_dynamics_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dneparperzperp4_forward_dynamics_many:size', 'dneparperzperp4_forward_dynamics_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = p(1);
   Lcog1 = p(2);
@@ -94,7 +96,7 @@ function [qdd, status] = dneparperzperp4_forward_dynamics_many(q, qd, tau, p, g)
   end
   t19 = s3.*t7;
   t20 = s3.*(t5 + L_3.*t6) + L_2.*t19;
-  t21 = c1.*g(2) - s1.*g(1);
+  t21 = c1.*g(:,2) - s1.*g(:,1);
   t22 = qd(:,1) + qd(:,2);
   t23 = t22.*t22;
   t24 = c3.*t22;
@@ -106,13 +108,13 @@ function [qdd, status] = dneparperzperp4_forward_dynamics_many(q, qd, tau, p, g)
   t30 = c4.*t24 - s4.*qd(:,3);
   t31 = c4.*qd(:,3) + s4.*t24;
   t32 = qd(:,4) - t25;
-  t33 = c1.*g(1) + s1.*g(2) - L_1.*qd(:,1).*qd(:,1);
+  t33 = c1.*g(:,1) + s1.*g(:,2) - L_1.*qd(:,1).*qd(:,1);
   t34 = s2.*t21 + c2.*t33;
   t35 = c2.*t21 - s2.*t33;
   t36 = m_2.*t35;
   t37 = L_2.*t23 - t34;
-  t38 = c3.*g(3) - s3.*t35;
-  t39 = s3.*g(3) + c3.*t35;
+  t38 = c3.*g(:,3) - s3.*t35;
+  t39 = s3.*g(:,3) + c3.*t35;
   t40 = t2.*t28 - m_3.*t39;
   t41 = t2.*t29 + m_3.*t37;
   t42 = L_3.*t27 + t38;

@@ -26,9 +26,9 @@
 %   inverse_dynamics  89 mul, 58 add, 8 sin/cos
 %                     tau(q, qd, qdd, g): customised recursive Newton-Euler
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dneparperzperz4_inverse_dynamics.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dneparperzperz4_inverse_dynamics.m gives it.
 function tau = dneparperzperz4_inverse_dynamics_many(q, qd, qdd, p, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4
@@ -40,8 +40,10 @@ function tau = dneparperzperz4_inverse_dynamics_many(q, qd, qdd, p, g)
   if ndims(qdd) ~= 2 || size(qdd, 2) ~= 4 || size(qdd, 1) ~= S
     error('dneparperzperz4_inverse_dynamics_many:size', 'dneparperzperz4_inverse_dynamics_many: qdd must be S x 4, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dneparperzperz4_inverse_dynamics_many:size', 'dneparperzperz4_inverse_dynamics_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dneparperzperz4_inverse_dynamics_many:size', 'dneparperzperz4_inverse_dynamics_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = p(1);
   Lcog1 = p(2);
@@ -65,7 +67,7 @@ function tau = dneparperzperz4_inverse_dynamics_many(q, qd, qdd, p, g)
   c4 = cos(q(:,4));
   s4 = sin(q(:,4));
   t3 = Lcog4.*m_4;
-  t4 = c1.*g(2) - s1.*g(1);
+  t4 = c1.*g(:,2) - s1.*g(:,1);
   t5 = qd(:,1) + qd(:,2);
   t6 = t5.*t5;
   t7 = c3.*t5;
@@ -75,7 +77,7 @@ function tau = dneparperzperz4_inverse_dynamics_many(q, qd, qdd, p, g)
   t11 = c4.*qd(:,3) - s4.*t8;
   t12 = c4.*t8 + s4.*qd(:,3);
   t13 = qd(:,4) - t7;
-  t14 = c1.*g(1) + s1.*g(2) - L_1.*qd(:,1).*qd(:,1);
+  t14 = c1.*g(:,1) + s1.*g(:,2) - L_1.*qd(:,1).*qd(:,1);
   t15 = t4 + L_1.*qdd(:,1);
   t16 = c2.*t14 + s2.*t15;
   t17 = c2.*t15 - s2.*t14;
@@ -83,8 +85,8 @@ function tau = dneparperzperz4_inverse_dynamics_many(q, qd, qdd, p, g)
   t19 = m_2.*t17 + t1.*t18;
   t20 = L_2.*t6 - t16;
   t21 = t17 + L_2.*t18;
-  t22 = c3.*g(3) - s3.*t21;
-  t23 = s3.*g(3) + c3.*t21;
+  t22 = c3.*g(:,3) - s3.*t21;
+  t23 = s3.*g(:,3) + c3.*t21;
   t24 = t9 + s3.*t18;
   t25 = qdd(:,3) - t7.*t8;
   t26 = t9 + t24;

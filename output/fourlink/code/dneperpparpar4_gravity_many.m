@@ -26,16 +26,18 @@
 %   gravity           49 mul, 29 add, 8 sin/cos
 %                     G_x g_x + G_y g_y + G_z g_z: closed form G_x g_x + G_y g_y + G_z g_z
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dneperpparpar4_gravity.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dneperpparpar4_gravity.m gives it.
 function G = dneperpparpar4_gravity_many(q, p, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4
     error('dneperpparpar4_gravity_many:size', 'dneperpparpar4_gravity_many: q must be S x 4, one state per row');
   end
-  if numel(g) ~= 3
-    error('dneperpparpar4_gravity_many:size', 'dneperpparpar4_gravity_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dneperpparpar4_gravity_many:size', 'dneperpparpar4_gravity_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = p(1);
   Lcog1 = p(2);
@@ -70,5 +72,5 @@ function G = dneperpparpar4_gravity_many(q, p, g)
   t9 = t1.*s234;
   t10 = t9 + t8 + s2.*t3;
   t11 = t8 + t9;
-  G = [-(g(1).*s1.*t7 - g(2).*c1.*t7), g(3).*(t6 + t4 + t5) - (g(1).*c1.*t10 + g(2).*s1.*t10), g(3).*(t4 + t6) - (g(1).*c1.*t11 + g(2).*s1.*t11), g(3).*t6 - (g(1).*t1.*c1.*s234 + g(2).*t1.*s1.*s234)];
+  G = [-(g(:,1).*s1.*t7 - g(:,2).*c1.*t7), g(:,3).*(t6 + t4 + t5) - (g(:,1).*c1.*t10 + g(:,2).*s1.*t10), g(:,3).*(t4 + t6) - (g(:,1).*c1.*t11 + g(:,2).*s1.*t11), g(:,3).*t6 - (g(:,1).*t1.*c1.*s234 + g(:,2).*t1.*s1.*s234)];
 end

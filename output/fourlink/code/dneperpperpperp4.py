@@ -98,6 +98,16 @@ def _states(x, n, name, count=None):
     return values.T
 
 
+def _gravity(g, count):
+    """g for S states: 3 numbers shared by every state, or an array of shape (S, 3), one gravity per state."""
+    values = np.asarray(g, dtype=float)
+    if values.shape == (count, 3):
+        return values.T
+    if values.size == 3:
+        return values.ravel().tolist()
+    raise ValueError(f"g: expected 3 values or an array of shape ({count}, 3), got shape {values.shape}")
+
+
 def _stack(values, count, shape):
     """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
     out = np.empty((count, len(values)))
@@ -934,14 +944,14 @@ def mass_matrix_many(q, p):
 
 
 def gravity_many(q, p, g):
-    """gravity for S states: q of shape (S, N), one state per row.
+    """gravity for S states: q of shape (S, N), one state per row, g of shape (S, 3) or 3 numbers.
 
     Operations per state: 51 mul, 30 add, 8 sin/cos."""
     _q = _states(q, 4, "q")
     _count = _q.shape[1]
     q1, q2, q3, q4 = _q
     L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
-    gx, gy, gz = _vector(g, 3, "g")
+    gx, gy, gz = _gravity(g, _count)
     c1 = np.cos(q1)
     s1 = np.sin(q1)
     c2 = np.cos(q2)
@@ -1033,7 +1043,7 @@ def velocity_terms_many(q, qd, p):
 
 
 def inverse_dynamics_many(q, qd, qdd, p, g):
-    """inverse_dynamics for S states: q, qd, qdd of shape (S, N), one state per row.
+    """inverse_dynamics for S states: q, qd, qdd of shape (S, N), one state per row, g of shape (S, 3) or 3 numbers.
 
     Operations per state: 107 mul, 72 add, 8 sin/cos."""
     _q = _states(q, 4, "q")
@@ -1044,7 +1054,7 @@ def inverse_dynamics_many(q, qd, qdd, p, g):
     _qdd = _states(qdd, 4, "qdd", _count)
     qdd1, qdd2, qdd3, qdd4 = _qdd
     L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
-    gx, gy, gz = _vector(g, 3, "g")
+    gx, gy, gz = _gravity(g, _count)
     c1 = np.cos(q1)
     s1 = np.sin(q1)
     c2 = np.cos(q2)
@@ -1102,7 +1112,7 @@ def inverse_dynamics_many(q, qd, qdd, p, g):
 
 
 def forward_dynamics_many(q, qd, tau, p, g):
-    """forward_dynamics for S states: q, qd, tau of shape (S, N), one state per row.
+    """forward_dynamics for S states: q, qd, tau of shape (S, N), one state per row, g of shape (S, 3) or 3 numbers.
 
     Operations per state: 185 mul, 128 add, 8 sin/cos, 4 div, 4 sqrt."""
     _q = _states(q, 4, "q")
@@ -1113,7 +1123,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     _tau = _states(tau, 4, "tau", _count)
     tau1, tau2, tau3, tau4 = _tau
     L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
-    gx, gy, gz = _vector(g, 3, "g")
+    gx, gy, gz = _gravity(g, _count)
     c1 = np.cos(q1)
     s1 = np.sin(q1)
     c2 = np.cos(q2)
@@ -1504,7 +1514,7 @@ def C_many(q, p):
 
 
 def regressor_many(q, qd, qdd, k, g):
-    """regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+    """regressor for S states: q, qd, qdd of shape (S, N), one state per row, g of shape (S, 3) or 3 numbers.
 
     Operations per state: 144 mul, 98 add, 8 sin/cos."""
     _q = _states(q, 4, "q")
@@ -1515,7 +1525,7 @@ def regressor_many(q, qd, qdd, k, g):
     _qdd = _states(qdd, 4, "qdd", _count)
     qdd1, qdd2, qdd3, qdd4 = _qdd
     L_1, L_2, L_3 = _parameters(k, KINEMATIC, "k")
-    gx, gy, gz = _vector(g, 3, "g")
+    gx, gy, gz = _gravity(g, _count)
     c1 = np.cos(q1)
     s1 = np.sin(q1)
     c2 = np.cos(q2)
@@ -1592,7 +1602,7 @@ def regressor_many(q, qd, qdd, k, g):
 
 
 def base_regressor_many(q, qd, qdd, k, g):
-    """base_regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+    """base_regressor for S states: q, qd, qdd of shape (S, N), one state per row, g of shape (S, 3) or 3 numbers.
 
     Operations per state: 120 mul, 85 add, 8 sin/cos."""
     _q = _states(q, 4, "q")
@@ -1603,7 +1613,7 @@ def base_regressor_many(q, qd, qdd, k, g):
     _qdd = _states(qdd, 4, "qdd", _count)
     qdd1, qdd2, qdd3, qdd4 = _qdd
     L_1, L_2, L_3 = _parameters(k, KINEMATIC, "k")
-    gx, gy, gz = _vector(g, 3, "g")
+    gx, gy, gz = _gravity(g, _count)
     c1 = np.cos(q1)
     s1 = np.sin(q1)
     c2 = np.cos(q2)

@@ -27,9 +27,9 @@
 %                     Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised Newton-Euler
 %                     regressor
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dneperpperzperp4_base_regressor.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dneperpperzperp4_base_regressor.m gives it.
 function Yb = dneperpperzperp4_base_regressor_many(q, qd, qdd, k, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4
@@ -41,8 +41,10 @@ function Yb = dneperpperzperp4_base_regressor_many(q, qd, qdd, k, g)
   if ndims(qdd) ~= 2 || size(qdd, 2) ~= 4 || size(qdd, 1) ~= S
     error('dneperpperzperp4_base_regressor_many:size', 'dneperpperzperp4_base_regressor_many: qdd must be S x 4, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dneperpperzperp4_base_regressor_many:size', 'dneperpperzperp4_base_regressor_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dneperpperzperp4_base_regressor_many:size', 'dneperpperzperp4_base_regressor_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = k(1);
   L_2 = k(2);
@@ -55,7 +57,7 @@ function Yb = dneperpperzperp4_base_regressor_many(q, qd, qdd, k, g)
   s3 = sin(q(:,3));
   c4 = cos(q(:,4));
   s4 = sin(q(:,4));
-  t1 = c1.*g(2) - s1.*g(1);
+  t1 = c1.*g(:,2) - s1.*g(:,1);
   t2 = s2.*qd(:,1);
   t3 = c2.*qd(:,1);
   t4 = qd(:,2).*t3;
@@ -84,10 +86,10 @@ function Yb = dneperpperzperp4_base_regressor_many(q, qd, qdd, k, g)
   t27 = qdd(:,4) - t23;
   t28 = t18 - t27;
   t29 = t19 + t26;
-  t30 = c1.*g(1) + s1.*g(2) - qd(:,1).*qd(:,1).*L_1;
+  t30 = c1.*g(:,1) + s1.*g(:,2) - qd(:,1).*qd(:,1).*L_1;
   t31 = t1 + qdd(:,1).*L_1;
-  t32 = c2.*g(3) - s2.*t30;
-  t33 = s2.*g(3) + c2.*t30 - (t3.*t3 + qd(:,2).*qd(:,2)).*L_2;
+  t32 = c2.*g(:,3) - s2.*t30;
+  t33 = s2.*g(:,3) + c2.*t30 - (t3.*t3 + qd(:,2).*qd(:,2)).*L_2;
   t34 = t32 + (qdd(:,2) + t6).*L_2;
   t35 = t31 - t22.*L_2;
   t36 = c3.*t34 - s3.*t35;

@@ -26,9 +26,9 @@
 %   inverse_dynamics  109 mul, 71 add, 8 sin/cos
 %                     tau(q, qd, qdd, g): customised recursive Newton-Euler
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dneperpperzperp4_inverse_dynamics.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dneperpperzperp4_inverse_dynamics.m gives it.
 function tau = dneperpperzperp4_inverse_dynamics_many(q, qd, qdd, p, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4
@@ -40,8 +40,10 @@ function tau = dneperpperzperp4_inverse_dynamics_many(q, qd, qdd, p, g)
   if ndims(qdd) ~= 2 || size(qdd, 2) ~= 4 || size(qdd, 1) ~= S
     error('dneperpperzperp4_inverse_dynamics_many:size', 'dneperpperzperp4_inverse_dynamics_many: qdd must be S x 4, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dneperpperzperp4_inverse_dynamics_many:size', 'dneperpperzperp4_inverse_dynamics_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dneperpperzperp4_inverse_dynamics_many:size', 'dneperpperzperp4_inverse_dynamics_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = p(1);
   Lcog1 = p(2);
@@ -65,7 +67,7 @@ function tau = dneperpperzperp4_inverse_dynamics_many(q, qd, qdd, p, g)
   c4 = cos(q(:,4));
   s4 = sin(q(:,4));
   t3 = Lcog4.*m_4;
-  t4 = c1.*g(2) - s1.*g(1);
+  t4 = c1.*g(:,2) - s1.*g(:,1);
   t5 = s2.*qd(:,1);
   t6 = c2.*qd(:,1);
   t7 = qd(:,2).*t5;
@@ -76,14 +78,14 @@ function tau = dneperpperzperp4_inverse_dynamics_many(q, qd, qdd, p, g)
   t12 = c4.*t8 - s4.*t10;
   t13 = c4.*t10 + s4.*t8;
   t14 = qd(:,4) - t9;
-  t15 = c1.*g(1) + s1.*g(2) - L_1.*qd(:,1).*qd(:,1);
+  t15 = c1.*g(:,1) + s1.*g(:,2) - L_1.*qd(:,1).*qd(:,1);
   t16 = t4 + L_1.*qdd(:,1);
-  t17 = c2.*g(3) - s2.*t15;
+  t17 = c2.*g(:,3) - s2.*t15;
   t18 = t7 - c2.*qdd(:,1);
   t19 = qdd(:,2) + t5.*t6;
   t20 = t7 + t18;
   t21 = m_2.*t16 - t1.*t20;
-  t22 = L_2.*(t6.*t6 + qd(:,2).*qd(:,2)) - (s2.*g(3) + c2.*t15);
+  t22 = L_2.*(t6.*t6 + qd(:,2).*qd(:,2)) - (s2.*g(:,3) + c2.*t15);
   t23 = t17 + L_2.*t19;
   t24 = t16 - L_2.*t20;
   t25 = c3.*t24 + s3.*t23;

@@ -26,9 +26,9 @@
 %   B                 136 mul, 83 add, 6 sin/cos
 %                     B(q), n x n(n-1)/2: closed form
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dneperzparperp4_B.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dneperzparperp4_B.m gives it.
 function B = dneperzparperp4_B_many(q, p)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4

@@ -26,16 +26,18 @@
 %   gravity           55 mul, 28 add, 8 sin/cos
 %                     G_x g_x + G_y g_y + G_z g_z: closed form G_x g_x + G_y g_y + G_z g_z
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dneperzperppar4_gravity.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dneperzperppar4_gravity.m gives it.
 function G = dneperzperppar4_gravity_many(q, p, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4
     error('dneperzperppar4_gravity_many:size', 'dneperzperppar4_gravity_many: q must be S x 4, one state per row');
   end
-  if numel(g) ~= 3
-    error('dneperzperppar4_gravity_many:size', 'dneperzperppar4_gravity_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dneperzperppar4_gravity_many:size', 'dneperzperppar4_gravity_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = p(1);
   Lcog1 = p(2);
@@ -70,5 +72,5 @@ function G = dneperzperppar4_gravity_many(q, p, g)
   t10 = t6 + t7;
   t11 = t3 + t4;
   t12 = s1.*s2;
-  G = [-(g(1).*(s1.*t5 + t8.*t9) - g(2).*(c1.*t5 - t8.*t12)), g(3).*s2.*t8 - (g(1).*t8.*s1.*c2 - g(2).*t8.*c1.*c2), g(3).*c2.*t11 + g(1).*(c1.*t10 + t11.*t12) + g(2).*(s1.*t10 - t9.*t11), g(3).*t1.*c2.*s34 + g(1).*(t1.*c1.*c34 + t1.*s34.*t12) + g(2).*(t1.*s1.*c34 - t1.*s34.*t9)];
+  G = [-(g(:,1).*(s1.*t5 + t8.*t9) - g(:,2).*(c1.*t5 - t8.*t12)), g(:,3).*s2.*t8 - (g(:,1).*t8.*s1.*c2 - g(:,2).*t8.*c1.*c2), g(:,3).*c2.*t11 + g(:,1).*(c1.*t10 + t11.*t12) + g(:,2).*(s1.*t10 - t9.*t11), g(:,3).*t1.*c2.*s34 + g(:,1).*(t1.*c1.*c34 + t1.*s34.*t12) + g(:,2).*(t1.*s1.*c34 - t1.*s34.*t9)];
 end

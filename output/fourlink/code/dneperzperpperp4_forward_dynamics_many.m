@@ -32,9 +32,9 @@
 % when the k-th Cholesky pivot of its M is not positive (M is not positive definite), its row of qdd
 % then NaN; with one output it raises an error instead.
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dneperzperpperp4_forward_dynamics.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dneperzperpperp4_forward_dynamics.m gives it.
 function [qdd, status] = dneperzperpperp4_forward_dynamics_many(q, qd, tau, p, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4
@@ -46,8 +46,10 @@ function [qdd, status] = dneperzperpperp4_forward_dynamics_many(q, qd, tau, p, g
   if ndims(tau) ~= 2 || size(tau, 2) ~= 4 || size(tau, 1) ~= S
     error('dneperzperpperp4_forward_dynamics_many:size', 'dneperzperpperp4_forward_dynamics_many: tau must be S x 4, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dneperzperpperp4_forward_dynamics_many:size', 'dneperzperpperp4_forward_dynamics_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dneperzperpperp4_forward_dynamics_many:size', 'dneperzperpperp4_forward_dynamics_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = p(1);
   Lcog1 = p(2);
@@ -102,9 +104,9 @@ function [qdd, status] = dneperzperpperp4_forward_dynamics_many(q, qd, tau, p, g
     t27(bad) = NaN;
   end
   t28 = t6 + L_3.*t7;
-  t29 = c1.*g(2) - s1.*g(1);
-  t30 = c2.*g(3) - s2.*t29;
-  t31 = c2.*t29 + s2.*g(3);
+  t29 = c1.*g(:,2) - s1.*g(:,1);
+  t30 = c2.*g(:,3) - s2.*t29;
+  t31 = c2.*t29 + s2.*g(:,3);
   t32 = c2.*qd(:,1);
   t33 = s2.*qd(:,1);
   t34 = qd(:,2).*t33;
@@ -122,7 +124,7 @@ function [qdd, status] = dneperzperpperp4_forward_dynamics_many(q, qd, tau, p, g
   t46 = c4.*t39 - s4.*t41;
   t47 = c4.*t41 + s4.*t39;
   t48 = qd(:,4) - t40;
-  t49 = c1.*g(1) + s1.*g(2) - L_1.*qd(:,1).*qd(:,1);
+  t49 = c1.*g(:,1) + s1.*g(:,2) - L_1.*qd(:,1).*qd(:,1);
   t50 = m_2.*t31 - t1.*t37;
   t51 = t30 + L_2.*t36;
   t52 = t31 - L_2.*t37;

@@ -26,9 +26,9 @@
 %   inverse_dynamics  113 mul, 75 add, 8 sin/cos
 %                     tau(q, qd, qdd, g): customised recursive Newton-Euler
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dneperzperpperp4_inverse_dynamics.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dneperzperpperp4_inverse_dynamics.m gives it.
 function tau = dneperzperpperp4_inverse_dynamics_many(q, qd, qdd, p, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4
@@ -40,8 +40,10 @@ function tau = dneperzperpperp4_inverse_dynamics_many(q, qd, qdd, p, g)
   if ndims(qdd) ~= 2 || size(qdd, 2) ~= 4 || size(qdd, 1) ~= S
     error('dneperzperpperp4_inverse_dynamics_many:size', 'dneperzperpperp4_inverse_dynamics_many: qdd must be S x 4, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dneperzperpperp4_inverse_dynamics_many:size', 'dneperzperpperp4_inverse_dynamics_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dneperzperpperp4_inverse_dynamics_many:size', 'dneperzperpperp4_inverse_dynamics_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = p(1);
   Lcog1 = p(2);
@@ -65,7 +67,7 @@ function tau = dneperzperpperp4_inverse_dynamics_many(q, qd, qdd, p, g)
   c4 = cos(q(:,4));
   s4 = sin(q(:,4));
   t3 = Lcog4.*m_4;
-  t4 = c1.*g(2) - s1.*g(1);
+  t4 = c1.*g(:,2) - s1.*g(:,1);
   t5 = c2.*qd(:,1);
   t6 = s2.*qd(:,1);
   t7 = qd(:,2).*t5;
@@ -77,10 +79,10 @@ function tau = dneperzperpperp4_inverse_dynamics_many(q, qd, qdd, p, g)
   t13 = c4.*t9 - s4.*t11;
   t14 = c4.*t11 + s4.*t9;
   t15 = qd(:,4) - t10;
-  t16 = c1.*g(1) + s1.*g(2) - L_1.*qd(:,1).*qd(:,1);
+  t16 = c1.*g(:,1) + s1.*g(:,2) - L_1.*qd(:,1).*qd(:,1);
   t17 = t4 + L_1.*qdd(:,1);
-  t18 = c2.*g(3) - s2.*t17;
-  t19 = s2.*g(3) + c2.*t17;
+  t18 = c2.*g(:,3) - s2.*t17;
+  t19 = s2.*g(:,3) + c2.*t17;
   t20 = qd(:,2).*t6 - c2.*qdd(:,1);
   t21 = t7 + s2.*qdd(:,1);
   t22 = qdd(:,2) - t5.*t6;

@@ -32,9 +32,9 @@
 % when the k-th Cholesky pivot of its M is not positive (M is not positive definite), its row of qdd
 % then NaN; with one output it raises an error instead.
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dneperzperzpar4_forward_dynamics.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dneperzperzpar4_forward_dynamics.m gives it.
 function [qdd, status] = dneperzperzpar4_forward_dynamics_many(q, qd, tau, p, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4
@@ -46,8 +46,10 @@ function [qdd, status] = dneperzperzpar4_forward_dynamics_many(q, qd, tau, p, g)
   if ndims(tau) ~= 2 || size(tau, 2) ~= 4 || size(tau, 1) ~= S
     error('dneperzperzpar4_forward_dynamics_many:size', 'dneperzperzpar4_forward_dynamics_many: tau must be S x 4, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dneperzperzpar4_forward_dynamics_many:size', 'dneperzperzpar4_forward_dynamics_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dneperzperzpar4_forward_dynamics_many:size', 'dneperzperzpar4_forward_dynamics_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = p(1);
   Lcog1 = p(2);
@@ -106,9 +108,9 @@ function [qdd, status] = dneperzperzpar4_forward_dynamics_many(q, qd, tau, p, g)
   end
   t31 = t6 + L_3.*t7;
   t32 = t17 - c3.*t7;
-  t33 = c1.*g(2) - s1.*g(1);
-  t34 = c2.*g(3) - s2.*t33;
-  t35 = c2.*t33 + s2.*g(3);
+  t33 = c1.*g(:,2) - s1.*g(:,1);
+  t34 = c2.*g(:,3) - s2.*t33;
+  t35 = c2.*t33 + s2.*g(:,3);
   t36 = c2.*qd(:,1);
   t37 = s2.*qd(:,1);
   t38 = qd(:,2).*t37;
@@ -126,7 +128,7 @@ function [qdd, status] = dneperzperzpar4_forward_dynamics_many(q, qd, tau, p, g)
   t50 = c4.*t43 - s4.*t44;
   t51 = c4.*t44 + s4.*t43;
   t52 = qd(:,4) + t45;
-  t53 = c1.*g(1) + s1.*g(2) - L_1.*qd(:,1).*qd(:,1);
+  t53 = c1.*g(:,1) + s1.*g(:,2) - L_1.*qd(:,1).*qd(:,1);
   t54 = m_2.*t35 - t1.*t41;
   t55 = t34 + L_2.*t40;
   t56 = t35 - L_2.*t41;

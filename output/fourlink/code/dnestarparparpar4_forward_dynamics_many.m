@@ -31,9 +31,9 @@
 % when the k-th Cholesky pivot of its M is not positive (M is not positive definite), its row of qdd
 % then NaN; with one output it raises an error instead.
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dnestarparparpar4_forward_dynamics.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dnestarparparpar4_forward_dynamics.m gives it.
 function [qdd, status] = dnestarparparpar4_forward_dynamics_many(q, qd, tau, p, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4
@@ -45,8 +45,10 @@ function [qdd, status] = dnestarparparpar4_forward_dynamics_many(q, qd, tau, p, 
   if ndims(tau) ~= 2 || size(tau, 2) ~= 4 || size(tau, 1) ~= S
     error('dnestarparparpar4_forward_dynamics_many:size', 'dnestarparparpar4_forward_dynamics_many: tau must be S x 4, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dnestarparparpar4_forward_dynamics_many:size', 'dnestarparparpar4_forward_dynamics_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dnestarparparpar4_forward_dynamics_many:size', 'dnestarparparpar4_forward_dynamics_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = p(1);
   Lcog1 = p(2);
@@ -81,11 +83,11 @@ function [qdd, status] = dnestarparparpar4_forward_dynamics_many(q, qd, tau, p, 
     status(status == 0 & bad) = 1;
     t10(bad) = NaN;
   end
-  t11 = c1.*g(2) - s1.*g(1);
+  t11 = c1.*g(:,2) - s1.*g(:,1);
   t12 = qd(:,1) + qd(:,2);
   t13 = qd(:,1) + qd(:,3);
   t14 = qd(:,1) + qd(:,4);
-  t15 = c1.*g(1) + s1.*g(2) - L_1.*qd(:,1).*qd(:,1);
+  t15 = c1.*g(:,1) + s1.*g(:,2) - L_1.*qd(:,1).*qd(:,1);
   t16 = m_2.*(c2.*t11 - s2.*t15);
   t17 = Lcog2.*t16;
   t18 = m_3.*(c3.*t11 - s3.*t15);

@@ -25,9 +25,9 @@
 %   regressor         40 mul, 25 add, 8 sin/cos
 %                     Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler regressor
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dnestarparparpar4_regressor.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dnestarparparpar4_regressor.m gives it.
 function Y = dnestarparparpar4_regressor_many(q, qd, qdd, k, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4
@@ -39,8 +39,10 @@ function Y = dnestarparparpar4_regressor_many(q, qd, qdd, k, g)
   if ndims(qdd) ~= 2 || size(qdd, 2) ~= 4 || size(qdd, 1) ~= S
     error('dnestarparparpar4_regressor_many:size', 'dnestarparparpar4_regressor_many: qdd must be S x 4, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dnestarparparpar4_regressor_many:size', 'dnestarparparpar4_regressor_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dnestarparparpar4_regressor_many:size', 'dnestarparparpar4_regressor_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = k(1);
   c1 = cos(q(:,1));
@@ -51,14 +53,14 @@ function Y = dnestarparparpar4_regressor_many(q, qd, qdd, k, g)
   s3 = sin(q(:,3));
   c4 = cos(q(:,4));
   s4 = sin(q(:,4));
-  t1 = c1.*g(2) - s1.*g(1);
+  t1 = c1.*g(:,2) - s1.*g(:,1);
   t2 = qd(:,1) + qd(:,2);
   t3 = qd(:,1) + qd(:,3);
   t4 = qd(:,1) + qd(:,4);
   t5 = qdd(:,1) + qdd(:,2);
   t6 = qdd(:,1) + qdd(:,3);
   t7 = qdd(:,1) + qdd(:,4);
-  t8 = c1.*g(1) + s1.*g(2) - qd(:,1).*qd(:,1).*L_1;
+  t8 = c1.*g(:,1) + s1.*g(:,2) - qd(:,1).*qd(:,1).*L_1;
   t9 = t1 + qdd(:,1).*L_1;
   t10 = c2.*t9 - s2.*t8;
   t11 = c3.*t9 - s3.*t8;

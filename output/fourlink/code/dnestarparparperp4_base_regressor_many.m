@@ -26,9 +26,9 @@
 %                     Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised Newton-Euler
 %                     regressor
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dnestarparparperp4_base_regressor.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dnestarparparperp4_base_regressor.m gives it.
 function Yb = dnestarparparperp4_base_regressor_many(q, qd, qdd, k, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4
@@ -40,8 +40,10 @@ function Yb = dnestarparparperp4_base_regressor_many(q, qd, qdd, k, g)
   if ndims(qdd) ~= 2 || size(qdd, 2) ~= 4 || size(qdd, 1) ~= S
     error('dnestarparparperp4_base_regressor_many:size', 'dnestarparparperp4_base_regressor_many: qdd must be S x 4, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dnestarparparperp4_base_regressor_many:size', 'dnestarparparperp4_base_regressor_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dnestarparparperp4_base_regressor_many:size', 'dnestarparparperp4_base_regressor_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = k(1);
   c1 = cos(q(:,1));
@@ -52,7 +54,7 @@ function Yb = dnestarparparperp4_base_regressor_many(q, qd, qdd, k, g)
   s3 = sin(q(:,3));
   c4 = cos(q(:,4));
   s4 = sin(q(:,4));
-  t1 = c1.*g(2) - s1.*g(1);
+  t1 = c1.*g(:,2) - s1.*g(:,1);
   t2 = qd(:,1) + qd(:,2);
   t3 = qd(:,1) + qd(:,3);
   t4 = s4.*qd(:,1);
@@ -61,11 +63,11 @@ function Yb = dnestarparparperp4_base_regressor_many(q, qd, qdd, k, g)
   t7 = qdd(:,1) + qdd(:,2);
   t8 = qdd(:,1) + qdd(:,3);
   t9 = t6 - c4.*qdd(:,1);
-  t10 = c1.*g(1) + s1.*g(2) - qd(:,1).*qd(:,1).*L_1;
+  t10 = c1.*g(:,1) + s1.*g(:,2) - qd(:,1).*qd(:,1).*L_1;
   t11 = t1 + qdd(:,1).*L_1;
   t12 = c2.*t11 - s2.*t10;
   t13 = c3.*t11 - s3.*t10;
   t14 = s4.*qd(:,4).*t5;
   z = zeros(S, 1);
-  Yb = reshape([t1, z, z, z, qdd(:,1), z, z, z, t12 - L_1.*(s2.*t2.*t2 - c2.*t7), t12, z, z, t7, t7, z, z, t13 - L_1.*(s3.*t3.*t3 - c3.*t8), z, t13, z, t8, z, t8, z, c4.*t11 - (t6 + t9).*L_1, z, z, c4.*g(3) - s4.*t10, -(t14 + c4.*t9), z, z, t4.*t5, t14 - c4.*t6, z, z, qdd(:,4)].', 4, 9, S);
+  Yb = reshape([t1, z, z, z, qdd(:,1), z, z, z, t12 - L_1.*(s2.*t2.*t2 - c2.*t7), t12, z, z, t7, t7, z, z, t13 - L_1.*(s3.*t3.*t3 - c3.*t8), z, t13, z, t8, z, t8, z, c4.*t11 - (t6 + t9).*L_1, z, z, c4.*g(:,3) - s4.*t10, -(t14 + c4.*t9), z, z, t4.*t5, t14 - c4.*t6, z, z, qdd(:,4)].', 4, 9, S);
 end

@@ -31,9 +31,9 @@
 % when the k-th Cholesky pivot of its M is not positive (M is not positive definite), its row of qdd
 % then NaN; with one output it raises an error instead.
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dnestarparparperp4_forward_dynamics.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dnestarparparperp4_forward_dynamics.m gives it.
 function [qdd, status] = dnestarparparperp4_forward_dynamics_many(q, qd, tau, p, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4
@@ -45,8 +45,10 @@ function [qdd, status] = dnestarparparperp4_forward_dynamics_many(q, qd, tau, p,
   if ndims(tau) ~= 2 || size(tau, 2) ~= 4 || size(tau, 1) ~= S
     error('dnestarparparperp4_forward_dynamics_many:size', 'dnestarparparperp4_forward_dynamics_many: tau must be S x 4, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dnestarparparperp4_forward_dynamics_many:size', 'dnestarparparperp4_forward_dynamics_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dnestarparparperp4_forward_dynamics_many:size', 'dnestarparparperp4_forward_dynamics_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = p(1);
   Lcog1 = p(2);
@@ -89,12 +91,12 @@ function [qdd, status] = dnestarparparperp4_forward_dynamics_many(q, qd, tau, p,
     status(status == 0 & bad) = 1;
     t10(bad) = NaN;
   end
-  t11 = c1.*g(2) - s1.*g(1);
+  t11 = c1.*g(:,2) - s1.*g(:,1);
   t12 = qd(:,1) + qd(:,2);
   t13 = qd(:,1) + qd(:,3);
   t14 = s4.*qd(:,1);
   t15 = qd(:,4).*t14;
-  t16 = c1.*g(1) + s1.*g(2) - L_1.*qd(:,1).*qd(:,1);
+  t16 = c1.*g(:,1) + s1.*g(:,2) - L_1.*qd(:,1).*qd(:,1);
   t17 = m_2.*(c2.*t11 - s2.*t16);
   t18 = Lcog2.*t17;
   t19 = m_3.*(c3.*t11 - s3.*t16);
@@ -123,7 +125,7 @@ function [qdd, status] = dnestarparparperp4_forward_dynamics_many(q, qd, tau, p,
   t32 = t26.*(tau(:,2) - t18 - t23.*t31);
   t33 = t29.*t29.*(tau(:,3) - t20 - (t24.*t31 - t27.*t32));
   t34 = t26.*(t32 + t27.*t33);
-  qdd = [t22.*(t31 - (t23.*t34 + t24.*t33)), t34, t33, t30.*(tau(:,4) - Lcog4.*(t3.*t14.*c4.*qd(:,1) + m_4.*(c4.*g(3) - s4.*t16))).*t30];
+  qdd = [t22.*(t31 - (t23.*t34 + t24.*t33)), t34, t33, t30.*(tau(:,4) - Lcog4.*(t3.*t14.*c4.*qd(:,1) + m_4.*(c4.*g(:,3) - s4.*t16))).*t30];
   if any(status)
     qdd(status > 0, :) = NaN;
     if nargout < 2

@@ -25,9 +25,9 @@
 %   inverse_dynamics  55 mul, 31 add, 8 sin/cos
 %                     tau(q, qd, qdd, g): customised recursive Newton-Euler
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dnestarparparperp4_inverse_dynamics.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dnestarparparperp4_inverse_dynamics.m gives it.
 function tau = dnestarparparperp4_inverse_dynamics_many(q, qd, qdd, p, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4
@@ -39,8 +39,10 @@ function tau = dnestarparparperp4_inverse_dynamics_many(q, qd, qdd, p, g)
   if ndims(qdd) ~= 2 || size(qdd, 2) ~= 4 || size(qdd, 1) ~= S
     error('dnestarparparperp4_inverse_dynamics_many:size', 'dnestarparparperp4_inverse_dynamics_many: qdd must be S x 4, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dnestarparparperp4_inverse_dynamics_many:size', 'dnestarparparperp4_inverse_dynamics_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dnestarparparperp4_inverse_dynamics_many:size', 'dnestarparparperp4_inverse_dynamics_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = p(1);
   Lcog1 = p(2);
@@ -62,17 +64,17 @@ function tau = dnestarparparperp4_inverse_dynamics_many(q, qd, qdd, p, g)
   c4 = cos(q(:,4));
   s4 = sin(q(:,4));
   t3 = Lcog4.*m_4;
-  t4 = c1.*g(2) - s1.*g(1);
+  t4 = c1.*g(:,2) - s1.*g(:,1);
   t5 = qd(:,1) + qd(:,2);
   t6 = qd(:,1) + qd(:,3);
   t7 = s4.*qd(:,1);
   t8 = qd(:,4).*t7;
-  t9 = c1.*g(1) + s1.*g(2) - L_1.*qd(:,1).*qd(:,1);
+  t9 = c1.*g(:,1) + s1.*g(:,2) - L_1.*qd(:,1).*qd(:,1);
   t10 = t4 + L_1.*qdd(:,1);
   t11 = m_2.*(c2.*t10 - s2.*t9) + t1.*(qdd(:,1) + qdd(:,2));
   t12 = Lcog2.*t11;
   t13 = m_3.*(c3.*t10 - s3.*t9) + t2.*(qdd(:,1) + qdd(:,3));
   t14 = Lcog3.*t13;
   t15 = m_4.*t10 - t3.*(t8 + t8 - c4.*qdd(:,1));
-  tau = [Lcog1.*(m_1.*t4 + Lcog1.*m_1.*qdd(:,1)) + c4.*Lcog4.*t15 + L_1.*t15 + t14 - L_1.*(s3.*(t2.*t6.*t6 - m_3.*(c3.*t9 + s3.*t10)) - c3.*t13) + t12 - L_1.*(s2.*(t1.*t5.*t5 - m_2.*(c2.*t9 + s2.*t10)) - c2.*t11), t12, t14, Lcog4.*(m_4.*(c4.*g(3) - s4.*t9) + t3.*(qdd(:,4) + t7.*c4.*qd(:,1)))];
+  tau = [Lcog1.*(m_1.*t4 + Lcog1.*m_1.*qdd(:,1)) + c4.*Lcog4.*t15 + L_1.*t15 + t14 - L_1.*(s3.*(t2.*t6.*t6 - m_3.*(c3.*t9 + s3.*t10)) - c3.*t13) + t12 - L_1.*(s2.*(t1.*t5.*t5 - m_2.*(c2.*t9 + s2.*t10)) - c2.*t11), t12, t14, Lcog4.*(m_4.*(c4.*g(:,3) - s4.*t9) + t3.*(qdd(:,4) + t7.*c4.*qd(:,1)))];
 end

@@ -31,9 +31,9 @@
 % when the k-th Cholesky pivot of its M is not positive (M is not positive definite), its row of qdd
 % then NaN; with one output it raises an error instead.
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dnestarparparperz4_forward_dynamics.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dnestarparparperz4_forward_dynamics.m gives it.
 function [qdd, status] = dnestarparparperz4_forward_dynamics_many(q, qd, tau, p, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4
@@ -45,8 +45,10 @@ function [qdd, status] = dnestarparparperz4_forward_dynamics_many(q, qd, tau, p,
   if ndims(tau) ~= 2 || size(tau, 2) ~= 4 || size(tau, 1) ~= S
     error('dnestarparparperz4_forward_dynamics_many:size', 'dnestarparparperz4_forward_dynamics_many: tau must be S x 4, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dnestarparparperz4_forward_dynamics_many:size', 'dnestarparparperz4_forward_dynamics_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dnestarparparperz4_forward_dynamics_many:size', 'dnestarparparperz4_forward_dynamics_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = p(1);
   Lcog1 = p(2);
@@ -80,18 +82,18 @@ function [qdd, status] = dnestarparparperz4_forward_dynamics_many(q, qd, tau, p,
     status(status == 0 & bad) = 1;
     t9(bad) = NaN;
   end
-  t10 = c1.*g(2) - s1.*g(1);
+  t10 = c1.*g(:,2) - s1.*g(:,1);
   t11 = qd(:,1) + qd(:,2);
   t12 = qd(:,1) + qd(:,3);
   t13 = c4.*qd(:,1);
   t14 = s4.*qd(:,1);
   t15 = qd(:,4).*t13;
-  t16 = c1.*g(1) + s1.*g(2) - L_1.*qd(:,1).*qd(:,1);
+  t16 = c1.*g(:,1) + s1.*g(:,2) - L_1.*qd(:,1).*qd(:,1);
   t17 = m_2.*(c2.*t10 - s2.*t16);
   t18 = Lcog2.*t17;
   t19 = m_3.*(c3.*t10 - s3.*t16);
   t20 = Lcog3.*t19;
-  t21 = m_4.*(c4.*t10 + s4.*g(3)) - t3.*t13.*t14;
+  t21 = m_4.*(c4.*t10 + s4.*g(:,3)) - t3.*t13.*t14;
   t22 = 1.0./sqrt(t9);
   t23 = (t4 + L_1.*t8).*t22;
   t24 = (t5 + L_1.*t7).*t22;
@@ -120,7 +122,7 @@ function [qdd, status] = dnestarparparperz4_forward_dynamics_many(q, qd, tau, p,
     t33(bad) = NaN;
   end
   t34 = 1.0./sqrt(t33);
-  t35 = (tau(:,1) - (Lcog1.*m_1.*t10 + s4.*Lcog4.*(t3.*(t15 + t15) - m_4.*t16) - L_1.*(s4.*(m_4.*(c4.*g(3) - s4.*t10) + t3.*(t14.*t14 + qd(:,4).*qd(:,4))) - c4.*t21) + t20 - L_1.*(s3.*(t2.*t12.*t12 - m_3.*(s3.*t10 + c3.*t16)) - c3.*t19) + t18 - L_1.*(s2.*(t1.*t11.*t11 - m_2.*(s2.*t10 + c2.*t16)) - c2.*t17))).*t22;
+  t35 = (tau(:,1) - (Lcog1.*m_1.*t10 + s4.*Lcog4.*(t3.*(t15 + t15) - m_4.*t16) - L_1.*(s4.*(m_4.*(c4.*g(:,3) - s4.*t10) + t3.*(t14.*t14 + qd(:,4).*qd(:,4))) - c4.*t21) + t20 - L_1.*(s3.*(t2.*t12.*t12 - m_3.*(s3.*t10 + c3.*t16)) - c3.*t19) + t18 - L_1.*(s2.*(t1.*t11.*t11 - m_2.*(s2.*t10 + c2.*t16)) - c2.*t17))).*t22;
   t36 = t27.*(tau(:,2) - t18 - t23.*t35);
   t37 = t31.*(tau(:,3) - t20 - (t24.*t35 - t28.*t36));
   t38 = t34.*t34.*(tau(:,4) - Lcog4.*t21 + t32.*t37 - (t25.*t35 - t29.*t36));

@@ -31,9 +31,9 @@
 % when the k-th Cholesky pivot of its M is not positive (M is not positive definite), its row of qdd
 % then NaN; with one output it raises an error instead.
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dnestarparperpperp4_forward_dynamics.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dnestarparperpperp4_forward_dynamics.m gives it.
 function [qdd, status] = dnestarparperpperp4_forward_dynamics_many(q, qd, tau, p, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4
@@ -45,8 +45,10 @@ function [qdd, status] = dnestarparperpperp4_forward_dynamics_many(q, qd, tau, p
   if ndims(tau) ~= 2 || size(tau, 2) ~= 4 || size(tau, 1) ~= S
     error('dnestarparperpperp4_forward_dynamics_many:size', 'dnestarparperpperp4_forward_dynamics_many: tau must be S x 4, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dnestarparperpperp4_forward_dynamics_many:size', 'dnestarparperpperp4_forward_dynamics_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dnestarparperpperp4_forward_dynamics_many:size', 'dnestarparperpperp4_forward_dynamics_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = p(1);
   Lcog1 = p(2);
@@ -97,13 +99,13 @@ function [qdd, status] = dnestarparperpperp4_forward_dynamics_many(q, qd, tau, p
     status(status == 0 & bad) = 1;
     t10(bad) = NaN;
   end
-  t11 = c1.*g(2) - s1.*g(1);
+  t11 = c1.*g(:,2) - s1.*g(:,1);
   t12 = qd(:,1) + qd(:,2);
   t13 = s3.*qd(:,1);
   t14 = qd(:,3).*t13;
   t15 = s4.*qd(:,1);
   t16 = qd(:,4).*t15;
-  t17 = c1.*g(1) + s1.*g(2) - L_1.*qd(:,1).*qd(:,1);
+  t17 = c1.*g(:,1) + s1.*g(:,2) - L_1.*qd(:,1).*qd(:,1);
   t18 = m_2.*(c2.*t11 - s2.*t17);
   t19 = Lcog2.*t18;
   t20 = m_3.*t11 - t2.*(t14 + t14);
@@ -121,7 +123,7 @@ function [qdd, status] = dnestarparperpperp4_forward_dynamics_many(q, qd, tau, p
   t27 = 1.0./sqrt(t6);
   t28 = (tau(:,1) - (Lcog1.*m_1.*t11 + c4.*Lcog4.*t21 + L_1.*t21 + c3.*Lcog3.*t20 + L_1.*t20 + t19 - L_1.*(s2.*(t1.*t12.*t12 - m_2.*(s2.*t11 + c2.*t17)) - c2.*t18))).*t22;
   t29 = t25.*t25.*(tau(:,2) - t19 - t23.*t28);
-  qdd = [t22.*(t28 - t23.*t29), t29, t26.*(tau(:,3) - Lcog3.*(t2.*t13.*c3.*qd(:,1) + m_3.*(c3.*g(3) - s3.*t17))).*t26, t27.*(tau(:,4) - Lcog4.*(t3.*t15.*c4.*qd(:,1) + m_4.*(c4.*g(3) - s4.*t17))).*t27];
+  qdd = [t22.*(t28 - t23.*t29), t29, t26.*(tau(:,3) - Lcog3.*(t2.*t13.*c3.*qd(:,1) + m_3.*(c3.*g(:,3) - s3.*t17))).*t26, t27.*(tau(:,4) - Lcog4.*(t3.*t15.*c4.*qd(:,1) + m_4.*(c4.*g(:,3) - s4.*t17))).*t27];
   if any(status)
     qdd(status > 0, :) = NaN;
     if nargout < 2

@@ -31,9 +31,9 @@
 % when the k-th Cholesky pivot of its M is not positive (M is not positive definite), its row of qdd
 % then NaN; with one output it raises an error instead.
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dnestarparperpperz4_forward_dynamics.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dnestarparperpperz4_forward_dynamics.m gives it.
 function [qdd, status] = dnestarparperpperz4_forward_dynamics_many(q, qd, tau, p, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4
@@ -45,8 +45,10 @@ function [qdd, status] = dnestarparperpperz4_forward_dynamics_many(q, qd, tau, p
   if ndims(tau) ~= 2 || size(tau, 2) ~= 4 || size(tau, 1) ~= S
     error('dnestarparperpperz4_forward_dynamics_many:size', 'dnestarparperpperz4_forward_dynamics_many: tau must be S x 4, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dnestarparperpperz4_forward_dynamics_many:size', 'dnestarparperpperz4_forward_dynamics_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dnestarparperpperz4_forward_dynamics_many:size', 'dnestarparperpperz4_forward_dynamics_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = p(1);
   Lcog1 = p(2);
@@ -88,18 +90,18 @@ function [qdd, status] = dnestarparperpperz4_forward_dynamics_many(q, qd, tau, p
     status(status == 0 & bad) = 1;
     t9(bad) = NaN;
   end
-  t10 = c1.*g(2) - s1.*g(1);
+  t10 = c1.*g(:,2) - s1.*g(:,1);
   t11 = qd(:,1) + qd(:,2);
   t12 = s3.*qd(:,1);
   t13 = qd(:,3).*t12;
   t14 = c4.*qd(:,1);
   t15 = s4.*qd(:,1);
   t16 = qd(:,4).*t14;
-  t17 = c1.*g(1) + s1.*g(2) - L_1.*qd(:,1).*qd(:,1);
+  t17 = c1.*g(:,1) + s1.*g(:,2) - L_1.*qd(:,1).*qd(:,1);
   t18 = m_2.*(c2.*t10 - s2.*t17);
   t19 = Lcog2.*t18;
   t20 = m_3.*t10 - t2.*(t13 + t13);
-  t21 = m_4.*(c4.*t10 + s4.*g(3)) - t3.*t14.*t15;
+  t21 = m_4.*(c4.*t10 + s4.*g(:,3)) - t3.*t14.*t15;
   t22 = 1.0./sqrt(t9);
   t23 = (t4 + L_1.*t8).*t22;
   t24 = L_1.*c4.*t3.*t22;
@@ -119,11 +121,11 @@ function [qdd, status] = dnestarparperpperz4_forward_dynamics_many(q, qd, tau, p
     t29(bad) = NaN;
   end
   t30 = 1.0./sqrt(t29);
-  t31 = (tau(:,1) - (Lcog1.*m_1.*t10 + s4.*Lcog4.*(t3.*(t16 + t16) - m_4.*t17) - L_1.*(s4.*(m_4.*(c4.*g(3) - s4.*t10) + t3.*(t15.*t15 + qd(:,4).*qd(:,4))) - c4.*t21) + c3.*Lcog3.*t20 + L_1.*t20 + t19 - L_1.*(s2.*(t1.*t11.*t11 - m_2.*(s2.*t10 + c2.*t17)) - c2.*t18))).*t22;
+  t31 = (tau(:,1) - (Lcog1.*m_1.*t10 + s4.*Lcog4.*(t3.*(t16 + t16) - m_4.*t17) - L_1.*(s4.*(m_4.*(c4.*g(:,3) - s4.*t10) + t3.*(t15.*t15 + qd(:,4).*qd(:,4))) - c4.*t21) + c3.*Lcog3.*t20 + L_1.*t20 + t19 - L_1.*(s2.*(t1.*t11.*t11 - m_2.*(s2.*t10 + c2.*t17)) - c2.*t18))).*t22;
   t32 = t26.*(tau(:,2) - t19 - t23.*t31);
   t33 = t30.*t30.*(tau(:,4) - Lcog4.*t21 - (t24.*t31 - t27.*t32));
   t34 = t26.*(t32 + t27.*t33);
-  qdd = [t22.*(t31 - (t23.*t34 + t24.*t33)), t34, t28.*(tau(:,3) - Lcog3.*(t2.*t12.*c3.*qd(:,1) + m_3.*(c3.*g(3) - s3.*t17))).*t28, t33];
+  qdd = [t22.*(t31 - (t23.*t34 + t24.*t33)), t34, t28.*(tau(:,3) - Lcog3.*(t2.*t12.*c3.*qd(:,1) + m_3.*(c3.*g(:,3) - s3.*t17))).*t28, t33];
   if any(status)
     qdd(status > 0, :) = NaN;
     if nargout < 2

@@ -31,9 +31,9 @@
 % when the k-th Cholesky pivot of its M is not positive (M is not positive definite), its row of qdd
 % then NaN; with one output it raises an error instead.
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dnestarparperzperz4_forward_dynamics.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dnestarparperzperz4_forward_dynamics.m gives it.
 function [qdd, status] = dnestarparperzperz4_forward_dynamics_many(q, qd, tau, p, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4
@@ -45,8 +45,10 @@ function [qdd, status] = dnestarparperzperz4_forward_dynamics_many(q, qd, tau, p
   if ndims(tau) ~= 2 || size(tau, 2) ~= 4 || size(tau, 1) ~= S
     error('dnestarparperzperz4_forward_dynamics_many:size', 'dnestarparperzperz4_forward_dynamics_many: tau must be S x 4, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dnestarparperzperz4_forward_dynamics_many:size', 'dnestarparperzperz4_forward_dynamics_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dnestarparperzperz4_forward_dynamics_many:size', 'dnestarparperzperz4_forward_dynamics_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = p(1);
   Lcog1 = p(2);
@@ -79,7 +81,7 @@ function [qdd, status] = dnestarparperzperz4_forward_dynamics_many(q, qd, tau, p
     status(status == 0 & bad) = 1;
     t8(bad) = NaN;
   end
-  t9 = c1.*g(2) - s1.*g(1);
+  t9 = c1.*g(:,2) - s1.*g(:,1);
   t10 = qd(:,1) + qd(:,2);
   t11 = c3.*qd(:,1);
   t12 = s3.*qd(:,1);
@@ -87,11 +89,11 @@ function [qdd, status] = dnestarparperzperz4_forward_dynamics_many(q, qd, tau, p
   t14 = c4.*qd(:,1);
   t15 = s4.*qd(:,1);
   t16 = qd(:,4).*t14;
-  t17 = c1.*g(1) + s1.*g(2) - L_1.*qd(:,1).*qd(:,1);
+  t17 = c1.*g(:,1) + s1.*g(:,2) - L_1.*qd(:,1).*qd(:,1);
   t18 = m_2.*(c2.*t9 - s2.*t17);
   t19 = Lcog2.*t18;
-  t20 = m_3.*(c3.*t9 + s3.*g(3)) - t2.*t11.*t12;
-  t21 = m_4.*(c4.*t9 + s4.*g(3)) - t3.*t14.*t15;
+  t20 = m_3.*(c3.*t9 + s3.*g(:,3)) - t2.*t11.*t12;
+  t21 = m_4.*(c4.*t9 + s4.*g(:,3)) - t3.*t14.*t15;
   t22 = 1.0./sqrt(t8);
   t23 = (t4 + L_1.*t7).*t22;
   t24 = L_1.*c3.*t2.*t22;
@@ -120,7 +122,7 @@ function [qdd, status] = dnestarparperzperz4_forward_dynamics_many(q, qd, tau, p
     t33(bad) = NaN;
   end
   t34 = 1.0./sqrt(t33);
-  t35 = (tau(:,1) - (Lcog1.*m_1.*t9 + s4.*Lcog4.*(t3.*(t16 + t16) - m_4.*t17) - L_1.*(s4.*(m_4.*(c4.*g(3) - s4.*t9) + t3.*(t15.*t15 + qd(:,4).*qd(:,4))) - c4.*t21) + s3.*Lcog3.*(t2.*(t13 + t13) - m_3.*t17) - L_1.*(s3.*(m_3.*(c3.*g(3) - s3.*t9) + t2.*(t12.*t12 + qd(:,3).*qd(:,3))) - c3.*t20) + t19 - L_1.*(s2.*(t1.*t10.*t10 - m_2.*(s2.*t9 + c2.*t17)) - c2.*t18))).*t22;
+  t35 = (tau(:,1) - (Lcog1.*m_1.*t9 + s4.*Lcog4.*(t3.*(t16 + t16) - m_4.*t17) - L_1.*(s4.*(m_4.*(c4.*g(:,3) - s4.*t9) + t3.*(t15.*t15 + qd(:,4).*qd(:,4))) - c4.*t21) + s3.*Lcog3.*(t2.*(t13 + t13) - m_3.*t17) - L_1.*(s3.*(m_3.*(c3.*g(:,3) - s3.*t9) + t2.*(t12.*t12 + qd(:,3).*qd(:,3))) - c3.*t20) + t19 - L_1.*(s2.*(t1.*t10.*t10 - m_2.*(s2.*t9 + c2.*t17)) - c2.*t18))).*t22;
   t36 = t27.*(tau(:,2) - t19 - t23.*t35);
   t37 = t31.*(tau(:,3) - Lcog3.*t20 - (t24.*t35 - t28.*t36));
   t38 = t34.*t34.*(tau(:,4) - Lcog4.*t21 + t32.*t37 - (t25.*t35 - t29.*t36));

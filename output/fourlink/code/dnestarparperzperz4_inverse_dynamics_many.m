@@ -25,9 +25,9 @@
 %   inverse_dynamics  73 mul, 38 add, 8 sin/cos
 %                     tau(q, qd, qdd, g): customised recursive Newton-Euler
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dnestarparperzperz4_inverse_dynamics.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dnestarparperzperz4_inverse_dynamics.m gives it.
 function tau = dnestarparperzperz4_inverse_dynamics_many(q, qd, qdd, p, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4
@@ -39,8 +39,10 @@ function tau = dnestarparperzperz4_inverse_dynamics_many(q, qd, qdd, p, g)
   if ndims(qdd) ~= 2 || size(qdd, 2) ~= 4 || size(qdd, 1) ~= S
     error('dnestarparperzperz4_inverse_dynamics_many:size', 'dnestarparperzperz4_inverse_dynamics_many: qdd must be S x 4, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dnestarparperzperz4_inverse_dynamics_many:size', 'dnestarparperzperz4_inverse_dynamics_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dnestarparperzperz4_inverse_dynamics_many:size', 'dnestarparperzperz4_inverse_dynamics_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = p(1);
   Lcog1 = p(2);
@@ -62,7 +64,7 @@ function tau = dnestarparperzperz4_inverse_dynamics_many(q, qd, qdd, p, g)
   c4 = cos(q(:,4));
   s4 = sin(q(:,4));
   t3 = Lcog4.*m_4;
-  t4 = c1.*g(2) - s1.*g(1);
+  t4 = c1.*g(:,2) - s1.*g(:,1);
   t5 = qd(:,1) + qd(:,2);
   t6 = c3.*qd(:,1);
   t7 = s3.*qd(:,1);
@@ -70,11 +72,11 @@ function tau = dnestarparperzperz4_inverse_dynamics_many(q, qd, qdd, p, g)
   t9 = c4.*qd(:,1);
   t10 = s4.*qd(:,1);
   t11 = qd(:,4).*t9;
-  t12 = c1.*g(1) + s1.*g(2) - L_1.*qd(:,1).*qd(:,1);
+  t12 = c1.*g(:,1) + s1.*g(:,2) - L_1.*qd(:,1).*qd(:,1);
   t13 = t4 + L_1.*qdd(:,1);
   t14 = m_2.*(c2.*t13 - s2.*t12) + t1.*(qdd(:,1) + qdd(:,2));
   t15 = Lcog2.*t14;
-  t16 = m_3.*(s3.*g(3) + c3.*t13) + t2.*(qdd(:,3) - t6.*t7);
-  t17 = m_4.*(s4.*g(3) + c4.*t13) + t3.*(qdd(:,4) - t9.*t10);
-  tau = [Lcog1.*(m_1.*t4 + Lcog1.*m_1.*qdd(:,1)) - (s4.*Lcog4.*(m_4.*t12 - t3.*(t11 + t11 + s4.*qdd(:,1))) + L_1.*(s4.*(t3.*(t10.*t10 + qd(:,4).*qd(:,4)) + m_4.*(c4.*g(3) - s4.*t13)) - c4.*t17)) - (s3.*Lcog3.*(m_3.*t12 - t2.*(t8 + t8 + s3.*qdd(:,1))) + L_1.*(s3.*(t2.*(t7.*t7 + qd(:,3).*qd(:,3)) + m_3.*(c3.*g(3) - s3.*t13)) - c3.*t16)) + t15 - L_1.*(s2.*(t1.*t5.*t5 - m_2.*(c2.*t12 + s2.*t13)) - c2.*t14), t15, Lcog3.*t16, Lcog4.*t17];
+  t16 = m_3.*(s3.*g(:,3) + c3.*t13) + t2.*(qdd(:,3) - t6.*t7);
+  t17 = m_4.*(s4.*g(:,3) + c4.*t13) + t3.*(qdd(:,4) - t9.*t10);
+  tau = [Lcog1.*(m_1.*t4 + Lcog1.*m_1.*qdd(:,1)) - (s4.*Lcog4.*(m_4.*t12 - t3.*(t11 + t11 + s4.*qdd(:,1))) + L_1.*(s4.*(t3.*(t10.*t10 + qd(:,4).*qd(:,4)) + m_4.*(c4.*g(:,3) - s4.*t13)) - c4.*t17)) - (s3.*Lcog3.*(m_3.*t12 - t2.*(t8 + t8 + s3.*qdd(:,1))) + L_1.*(s3.*(t2.*(t7.*t7 + qd(:,3).*qd(:,3)) + m_3.*(c3.*g(:,3) - s3.*t13)) - c3.*t16)) + t15 - L_1.*(s2.*(t1.*t5.*t5 - m_2.*(c2.*t12 + s2.*t13)) - c2.*t14), t15, Lcog3.*t16, Lcog4.*t17];
 end

@@ -26,9 +26,9 @@
 %                     Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised Newton-Euler
 %                     regressor
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dnestarperpperpperp4_base_regressor.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dnestarperpperpperp4_base_regressor.m gives it.
 function Yb = dnestarperpperpperp4_base_regressor_many(q, qd, qdd, k, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4
@@ -40,8 +40,10 @@ function Yb = dnestarperpperpperp4_base_regressor_many(q, qd, qdd, k, g)
   if ndims(qdd) ~= 2 || size(qdd, 2) ~= 4 || size(qdd, 1) ~= S
     error('dnestarperpperpperp4_base_regressor_many:size', 'dnestarperpperpperp4_base_regressor_many: qdd must be S x 4, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dnestarperpperpperp4_base_regressor_many:size', 'dnestarperpperpperp4_base_regressor_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dnestarperpperpperp4_base_regressor_many:size', 'dnestarperpperpperp4_base_regressor_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = k(1);
   c1 = cos(q(:,1));
@@ -52,7 +54,7 @@ function Yb = dnestarperpperpperp4_base_regressor_many(q, qd, qdd, k, g)
   s3 = sin(q(:,3));
   c4 = cos(q(:,4));
   s4 = sin(q(:,4));
-  t1 = c1.*g(2) - s1.*g(1);
+  t1 = c1.*g(:,2) - s1.*g(:,1);
   t2 = s2.*qd(:,1);
   t3 = c2.*qd(:,1);
   t4 = qd(:,2).*t2;
@@ -65,11 +67,11 @@ function Yb = dnestarperpperpperp4_base_regressor_many(q, qd, qdd, k, g)
   t11 = t4 - c2.*qdd(:,1);
   t12 = t7 - c3.*qdd(:,1);
   t13 = t10 - c4.*qdd(:,1);
-  t14 = c1.*g(1) + s1.*g(2) - qd(:,1).*qd(:,1).*L_1;
+  t14 = c1.*g(:,1) + s1.*g(:,2) - qd(:,1).*qd(:,1).*L_1;
   t15 = t1 + qdd(:,1).*L_1;
   t16 = s2.*qd(:,2).*t3;
   t17 = s3.*qd(:,3).*t6;
   t18 = s4.*qd(:,4).*t9;
   z = zeros(S, 1);
-  Yb = reshape([t1, z, z, z, qdd(:,1), z, z, z, c2.*t15 - (t4 + t11).*L_1, c2.*g(3) - s2.*t14, z, z, -(t16 + c2.*t11), t2.*t3, z, z, t16 - c2.*t4, qdd(:,2), z, z, c3.*t15 - (t7 + t12).*L_1, z, c3.*g(3) - s3.*t14, z, -(t17 + c3.*t12), z, t5.*t6, z, t17 - c3.*t7, z, qdd(:,3), z, c4.*t15 - (t10 + t13).*L_1, z, z, c4.*g(3) - s4.*t14, -(t18 + c4.*t13), z, z, t8.*t9, t18 - c4.*t10, z, z, qdd(:,4)].', 4, 11, S);
+  Yb = reshape([t1, z, z, z, qdd(:,1), z, z, z, c2.*t15 - (t4 + t11).*L_1, c2.*g(:,3) - s2.*t14, z, z, -(t16 + c2.*t11), t2.*t3, z, z, t16 - c2.*t4, qdd(:,2), z, z, c3.*t15 - (t7 + t12).*L_1, z, c3.*g(:,3) - s3.*t14, z, -(t17 + c3.*t12), z, t5.*t6, z, t17 - c3.*t7, z, qdd(:,3), z, c4.*t15 - (t10 + t13).*L_1, z, z, c4.*g(:,3) - s4.*t14, -(t18 + c4.*t13), z, z, t8.*t9, t18 - c4.*t10, z, z, qdd(:,4)].', 4, 11, S);
 end

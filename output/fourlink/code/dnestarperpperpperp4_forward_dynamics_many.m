@@ -31,9 +31,9 @@
 % 0 when the k-th Cholesky pivot of its M is not positive (M is not positive definite), its row of
 % qdd then NaN; with one output it raises an error instead.
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dnestarperpperpperp4_forward_dynamics.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dnestarperpperpperp4_forward_dynamics.m gives it.
 function [qdd, status] = dnestarperpperpperp4_forward_dynamics_many(q, qd, tau, p, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4
@@ -45,8 +45,10 @@ function [qdd, status] = dnestarperpperpperp4_forward_dynamics_many(q, qd, tau, 
   if ndims(tau) ~= 2 || size(tau, 2) ~= 4 || size(tau, 1) ~= S
     error('dnestarperpperpperp4_forward_dynamics_many:size', 'dnestarperpperpperp4_forward_dynamics_many: tau must be S x 4, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dnestarperpperpperp4_forward_dynamics_many:size', 'dnestarperpperpperp4_forward_dynamics_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dnestarperpperpperp4_forward_dynamics_many:size', 'dnestarperpperpperp4_forward_dynamics_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = p(1);
   Lcog1 = p(2);
@@ -105,14 +107,14 @@ function [qdd, status] = dnestarperpperpperp4_forward_dynamics_many(q, qd, tau, 
     status(status == 0 & bad) = 1;
     t10(bad) = NaN;
   end
-  t11 = c1.*g(2) - s1.*g(1);
+  t11 = c1.*g(:,2) - s1.*g(:,1);
   t12 = s2.*qd(:,1);
   t13 = qd(:,2).*t12;
   t14 = s3.*qd(:,1);
   t15 = qd(:,3).*t14;
   t16 = s4.*qd(:,1);
   t17 = qd(:,4).*t16;
-  t18 = c1.*g(1) + s1.*g(2) - L_1.*qd(:,1).*qd(:,1);
+  t18 = c1.*g(:,1) + s1.*g(:,2) - L_1.*qd(:,1).*qd(:,1);
   t19 = m_2.*t11 - t1.*(t13 + t13);
   t20 = m_3.*t11 - t2.*(t15 + t15);
   t21 = m_4.*t11 - t3.*(t17 + t17);
@@ -120,7 +122,7 @@ function [qdd, status] = dnestarperpperpperp4_forward_dynamics_many(q, qd, tau, 
   t23 = 1.0./sqrt(t4);
   t24 = 1.0./sqrt(t5);
   t25 = 1.0./sqrt(t6);
-  qdd = [t22.*(tau(:,1) - (Lcog1.*m_1.*t11 + c4.*Lcog4.*t21 + L_1.*t21 + c3.*Lcog3.*t20 + L_1.*t20 + c2.*Lcog2.*t19 + L_1.*t19)).*t22, t23.*(tau(:,2) - Lcog2.*(t1.*t12.*c2.*qd(:,1) + m_2.*(c2.*g(3) - s2.*t18))).*t23, t24.*(tau(:,3) - Lcog3.*(t2.*t14.*c3.*qd(:,1) + m_3.*(c3.*g(3) - s3.*t18))).*t24, t25.*(tau(:,4) - Lcog4.*(t3.*t16.*c4.*qd(:,1) + m_4.*(c4.*g(3) - s4.*t18))).*t25];
+  qdd = [t22.*(tau(:,1) - (Lcog1.*m_1.*t11 + c4.*Lcog4.*t21 + L_1.*t21 + c3.*Lcog3.*t20 + L_1.*t20 + c2.*Lcog2.*t19 + L_1.*t19)).*t22, t23.*(tau(:,2) - Lcog2.*(t1.*t12.*c2.*qd(:,1) + m_2.*(c2.*g(:,3) - s2.*t18))).*t23, t24.*(tau(:,3) - Lcog3.*(t2.*t14.*c3.*qd(:,1) + m_3.*(c3.*g(:,3) - s3.*t18))).*t24, t25.*(tau(:,4) - Lcog4.*(t3.*t16.*c4.*qd(:,1) + m_4.*(c4.*g(:,3) - s4.*t18))).*t25];
   if any(status)
     qdd(status > 0, :) = NaN;
     if nargout < 2

@@ -31,9 +31,9 @@
 % 0 when the k-th Cholesky pivot of its M is not positive (M is not positive definite), its row of
 % qdd then NaN; with one output it raises an error instead.
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dnestarperpperpperz4_forward_dynamics.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dnestarperpperpperz4_forward_dynamics.m gives it.
 function [qdd, status] = dnestarperpperpperz4_forward_dynamics_many(q, qd, tau, p, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4
@@ -45,8 +45,10 @@ function [qdd, status] = dnestarperpperpperz4_forward_dynamics_many(q, qd, tau, 
   if ndims(tau) ~= 2 || size(tau, 2) ~= 4 || size(tau, 1) ~= S
     error('dnestarperpperpperz4_forward_dynamics_many:size', 'dnestarperpperpperz4_forward_dynamics_many: tau must be S x 4, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dnestarperpperpperz4_forward_dynamics_many:size', 'dnestarperpperpperz4_forward_dynamics_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dnestarperpperpperz4_forward_dynamics_many:size', 'dnestarperpperpperz4_forward_dynamics_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = p(1);
   Lcog1 = p(2);
@@ -96,7 +98,7 @@ function [qdd, status] = dnestarperpperpperz4_forward_dynamics_many(q, qd, tau, 
     status(status == 0 & bad) = 1;
     t9(bad) = NaN;
   end
-  t10 = c1.*g(2) - s1.*g(1);
+  t10 = c1.*g(:,2) - s1.*g(:,1);
   t11 = s2.*qd(:,1);
   t12 = qd(:,2).*t11;
   t13 = s3.*qd(:,1);
@@ -104,10 +106,10 @@ function [qdd, status] = dnestarperpperpperz4_forward_dynamics_many(q, qd, tau, 
   t15 = c4.*qd(:,1);
   t16 = s4.*qd(:,1);
   t17 = qd(:,4).*t15;
-  t18 = c1.*g(1) + s1.*g(2) - L_1.*qd(:,1).*qd(:,1);
+  t18 = c1.*g(:,1) + s1.*g(:,2) - L_1.*qd(:,1).*qd(:,1);
   t19 = m_2.*t10 - t1.*(t12 + t12);
   t20 = m_3.*t10 - t2.*(t14 + t14);
-  t21 = m_4.*(c4.*t10 + s4.*g(3)) - t3.*t15.*t16;
+  t21 = m_4.*(c4.*t10 + s4.*g(:,3)) - t3.*t15.*t16;
   t22 = 1.0./sqrt(t9);
   t23 = L_1.*c4.*t3.*t22;
   t24 = 1.0./sqrt(t4);
@@ -119,9 +121,9 @@ function [qdd, status] = dnestarperpperpperz4_forward_dynamics_many(q, qd, tau, 
     t26(bad) = NaN;
   end
   t27 = 1.0./sqrt(t26);
-  t28 = (tau(:,1) - (Lcog1.*m_1.*t10 + s4.*Lcog4.*(t3.*(t17 + t17) - m_4.*t18) - L_1.*(s4.*(m_4.*(c4.*g(3) - s4.*t10) + t3.*(t16.*t16 + qd(:,4).*qd(:,4))) - c4.*t21) + c3.*Lcog3.*t20 + L_1.*t20 + c2.*Lcog2.*t19 + L_1.*t19)).*t22;
+  t28 = (tau(:,1) - (Lcog1.*m_1.*t10 + s4.*Lcog4.*(t3.*(t17 + t17) - m_4.*t18) - L_1.*(s4.*(m_4.*(c4.*g(:,3) - s4.*t10) + t3.*(t16.*t16 + qd(:,4).*qd(:,4))) - c4.*t21) + c3.*Lcog3.*t20 + L_1.*t20 + c2.*Lcog2.*t19 + L_1.*t19)).*t22;
   t29 = t27.*t27.*(tau(:,4) - Lcog4.*t21 - t23.*t28);
-  qdd = [t22.*(t28 - t23.*t29), t24.*(tau(:,2) - Lcog2.*(t1.*t11.*c2.*qd(:,1) + m_2.*(c2.*g(3) - s2.*t18))).*t24, t25.*(tau(:,3) - Lcog3.*(t2.*t13.*c3.*qd(:,1) + m_3.*(c3.*g(3) - s3.*t18))).*t25, t29];
+  qdd = [t22.*(t28 - t23.*t29), t24.*(tau(:,2) - Lcog2.*(t1.*t11.*c2.*qd(:,1) + m_2.*(c2.*g(:,3) - s2.*t18))).*t24, t25.*(tau(:,3) - Lcog3.*(t2.*t13.*c3.*qd(:,1) + m_3.*(c3.*g(:,3) - s3.*t18))).*t25, t29];
   if any(status)
     qdd(status > 0, :) = NaN;
     if nargout < 2

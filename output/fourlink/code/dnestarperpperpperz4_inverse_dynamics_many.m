@@ -25,9 +25,9 @@
 %   inverse_dynamics  67 mul, 33 add, 8 sin/cos
 %                     tau(q, qd, qdd, g): customised recursive Newton-Euler
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dnestarperpperpperz4_inverse_dynamics.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dnestarperpperpperz4_inverse_dynamics.m gives it.
 function tau = dnestarperpperpperz4_inverse_dynamics_many(q, qd, qdd, p, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4
@@ -39,8 +39,10 @@ function tau = dnestarperpperpperz4_inverse_dynamics_many(q, qd, qdd, p, g)
   if ndims(qdd) ~= 2 || size(qdd, 2) ~= 4 || size(qdd, 1) ~= S
     error('dnestarperpperpperz4_inverse_dynamics_many:size', 'dnestarperpperpperz4_inverse_dynamics_many: qdd must be S x 4, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dnestarperpperpperz4_inverse_dynamics_many:size', 'dnestarperpperpperz4_inverse_dynamics_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dnestarperpperpperz4_inverse_dynamics_many:size', 'dnestarperpperpperz4_inverse_dynamics_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = p(1);
   Lcog1 = p(2);
@@ -62,7 +64,7 @@ function tau = dnestarperpperpperz4_inverse_dynamics_many(q, qd, qdd, p, g)
   c4 = cos(q(:,4));
   s4 = sin(q(:,4));
   t3 = Lcog4.*m_4;
-  t4 = c1.*g(2) - s1.*g(1);
+  t4 = c1.*g(:,2) - s1.*g(:,1);
   t5 = s2.*qd(:,1);
   t6 = qd(:,2).*t5;
   t7 = s3.*qd(:,1);
@@ -70,10 +72,10 @@ function tau = dnestarperpperpperz4_inverse_dynamics_many(q, qd, qdd, p, g)
   t9 = c4.*qd(:,1);
   t10 = s4.*qd(:,1);
   t11 = qd(:,4).*t9;
-  t12 = c1.*g(1) + s1.*g(2) - L_1.*qd(:,1).*qd(:,1);
+  t12 = c1.*g(:,1) + s1.*g(:,2) - L_1.*qd(:,1).*qd(:,1);
   t13 = t4 + L_1.*qdd(:,1);
   t14 = m_2.*t13 - t1.*(t6 + t6 - c2.*qdd(:,1));
   t15 = m_3.*t13 - t2.*(t8 + t8 - c3.*qdd(:,1));
-  t16 = m_4.*(s4.*g(3) + c4.*t13) + t3.*(qdd(:,4) - t9.*t10);
-  tau = [Lcog1.*(m_1.*t4 + Lcog1.*m_1.*qdd(:,1)) - (s4.*Lcog4.*(m_4.*t12 - t3.*(t11 + t11 + s4.*qdd(:,1))) + L_1.*(s4.*(t3.*(t10.*t10 + qd(:,4).*qd(:,4)) + m_4.*(c4.*g(3) - s4.*t13)) - c4.*t16)) + c3.*Lcog3.*t15 + L_1.*t15 + c2.*Lcog2.*t14 + L_1.*t14, Lcog2.*(m_2.*(c2.*g(3) - s2.*t12) + t1.*(qdd(:,2) + t5.*c2.*qd(:,1))), Lcog3.*(m_3.*(c3.*g(3) - s3.*t12) + t2.*(qdd(:,3) + t7.*c3.*qd(:,1))), Lcog4.*t16];
+  t16 = m_4.*(s4.*g(:,3) + c4.*t13) + t3.*(qdd(:,4) - t9.*t10);
+  tau = [Lcog1.*(m_1.*t4 + Lcog1.*m_1.*qdd(:,1)) - (s4.*Lcog4.*(m_4.*t12 - t3.*(t11 + t11 + s4.*qdd(:,1))) + L_1.*(s4.*(t3.*(t10.*t10 + qd(:,4).*qd(:,4)) + m_4.*(c4.*g(:,3) - s4.*t13)) - c4.*t16)) + c3.*Lcog3.*t15 + L_1.*t15 + c2.*Lcog2.*t14 + L_1.*t14, Lcog2.*(m_2.*(c2.*g(:,3) - s2.*t12) + t1.*(qdd(:,2) + t5.*c2.*qd(:,1))), Lcog3.*(m_3.*(c3.*g(:,3) - s3.*t12) + t2.*(qdd(:,3) + t7.*c3.*qd(:,1))), Lcog4.*t16];
 end

@@ -31,9 +31,9 @@
 % 0 when the k-th Cholesky pivot of its M is not positive (M is not positive definite), its row of
 % qdd then NaN; with one output it raises an error instead.
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dnestarperpperzperz4_forward_dynamics.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dnestarperpperzperz4_forward_dynamics.m gives it.
 function [qdd, status] = dnestarperpperzperz4_forward_dynamics_many(q, qd, tau, p, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4
@@ -45,8 +45,10 @@ function [qdd, status] = dnestarperpperzperz4_forward_dynamics_many(q, qd, tau, 
   if ndims(tau) ~= 2 || size(tau, 2) ~= 4 || size(tau, 1) ~= S
     error('dnestarperpperzperz4_forward_dynamics_many:size', 'dnestarperpperzperz4_forward_dynamics_many: tau must be S x 4, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dnestarperpperzperz4_forward_dynamics_many:size', 'dnestarperpperzperz4_forward_dynamics_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dnestarperpperzperz4_forward_dynamics_many:size', 'dnestarperpperzperz4_forward_dynamics_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = p(1);
   Lcog1 = p(2);
@@ -121,11 +123,11 @@ function [qdd, status] = dnestarperpperzperz4_forward_dynamics_many(q, qd, tau, 
     t29(bad) = NaN;
   end
   t30 = 1.0./sqrt(t29);
-  t31 = t22.*(tau(:,1) + g(1).*(c1.*t14 + s1.*t20) - g(2).*(c1.*t20 - s1.*t14) + qd(:,4).*qd(:,4).*s4.*Lcog4.*t10 + qd(:,3).*qd(:,3).*s3.*Lcog3.*t13 - (t7.*s2x4.*qd(:,1).*qd(:,4) - (t2.*t21.*qd(:,1).*qd(:,2) - t6.*s2x3.*qd(:,1).*qd(:,3))));
-  t32 = t27.*(tau(:,3) - (g(3).*t11 - (g(1).*t3.*s1.*c3 - g(2).*t3.*c1.*c3) - t19.*s2x3.*0.5.*t6) - t23.*t31);
-  t33 = t30.*t30.*(tau(:,4) - (g(3).*t8 - (g(1).*t4.*s1.*c4 - g(2).*t4.*c1.*c4) - t19.*s2x4.*0.5.*t7) - (t24.*t31 - t28.*t32));
+  t31 = t22.*(tau(:,1) + g(:,1).*(c1.*t14 + s1.*t20) - g(:,2).*(c1.*t20 - s1.*t14) + qd(:,4).*qd(:,4).*s4.*Lcog4.*t10 + qd(:,3).*qd(:,3).*s3.*Lcog3.*t13 - (t7.*s2x4.*qd(:,1).*qd(:,4) - (t2.*t21.*qd(:,1).*qd(:,2) - t6.*s2x3.*qd(:,1).*qd(:,3))));
+  t32 = t27.*(tau(:,3) - (g(:,3).*t11 - (g(:,1).*t3.*s1.*c3 - g(:,2).*t3.*c1.*c3) - t19.*s2x3.*0.5.*t6) - t23.*t31);
+  t33 = t30.*t30.*(tau(:,4) - (g(:,3).*t8 - (g(:,1).*t4.*s1.*c4 - g(:,2).*t4.*c1.*c4) - t19.*s2x4.*0.5.*t7) - (t24.*t31 - t28.*t32));
   t34 = t27.*(t32 + t28.*t33);
-  qdd = [t22.*(t31 - (t23.*t34 + t24.*t33)), t25.*t25.*(tau(:,2) - (g(3).*t15 - (g(1).*t2.*c1.*s2 + g(2).*t2.*s1.*s2) + t19.*t21.*0.5.*t2)), t34, t33];
+  qdd = [t22.*(t31 - (t23.*t34 + t24.*t33)), t25.*t25.*(tau(:,2) - (g(:,3).*t15 - (g(:,1).*t2.*c1.*s2 + g(:,2).*t2.*s1.*s2) + t19.*t21.*0.5.*t2)), t34, t33];
   if any(status)
     qdd(status > 0, :) = NaN;
     if nargout < 2

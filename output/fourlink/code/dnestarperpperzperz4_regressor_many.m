@@ -25,9 +25,9 @@
 %   regressor         65 mul, 39 add, 8 sin/cos
 %                     Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler regressor
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dnestarperpperzperz4_regressor.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dnestarperpperzperz4_regressor.m gives it.
 function Y = dnestarperpperzperz4_regressor_many(q, qd, qdd, k, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4
@@ -39,8 +39,10 @@ function Y = dnestarperpperzperz4_regressor_many(q, qd, qdd, k, g)
   if ndims(qdd) ~= 2 || size(qdd, 2) ~= 4 || size(qdd, 1) ~= S
     error('dnestarperpperzperz4_regressor_many:size', 'dnestarperpperzperz4_regressor_many: qdd must be S x 4, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dnestarperpperzperz4_regressor_many:size', 'dnestarperpperzperz4_regressor_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dnestarperpperzperz4_regressor_many:size', 'dnestarperpperzperz4_regressor_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = k(1);
   c1 = cos(q(:,1));
@@ -51,7 +53,7 @@ function Y = dnestarperpperzperz4_regressor_many(q, qd, qdd, k, g)
   s3 = sin(q(:,3));
   c4 = cos(q(:,4));
   s4 = sin(q(:,4));
-  t1 = c1.*g(2) - s1.*g(1);
+  t1 = c1.*g(:,2) - s1.*g(:,1);
   t2 = s2.*qd(:,1);
   t3 = c2.*qd(:,1);
   t4 = qd(:,2).*t2;
@@ -64,13 +66,13 @@ function Y = dnestarperpperzperz4_regressor_many(q, qd, qdd, k, g)
   t11 = qd(:,4).*t9;
   t12 = t9.*t10;
   t13 = t4 - c2.*qdd(:,1);
-  t14 = c1.*g(1) + s1.*g(2) - qd(:,1).*qd(:,1).*L_1;
+  t14 = c1.*g(:,1) + s1.*g(:,2) - qd(:,1).*qd(:,1).*L_1;
   t15 = t1 + qdd(:,1).*L_1;
-  t16 = s3.*g(3) + c3.*t15;
-  t17 = s4.*g(3) + c4.*t15;
+  t16 = s3.*g(:,3) + c3.*t15;
+  t17 = s4.*g(:,3) + c4.*t15;
   t18 = s2.*qd(:,2).*t3;
   t19 = c3.*qd(:,3).*t6;
   t20 = c4.*qd(:,4).*t10;
   z = zeros(S, 1);
-  Y = reshape([z, z, z, z, t1, z, z, z, z, z, z, z, qdd(:,1), z, z, z, L_1.*t15, z, z, z, c2.*t15 - (t4 + t13).*L_1, c2.*g(3) - s2.*t14, z, z, -(t18 + c2.*t13), t2.*t3, z, z, t18 - c2.*t4, qdd(:,2), z, z, -(L_1.*(s3.*(c3.*g(3) - s3.*t15) - c3.*t16)), z, z, z, -(s3.*t14 + L_1.*(s3.*(t6.*t6 + qd(:,3).*qd(:,3)) - c3.*(qdd(:,3) - t8))), z, t16, z, t19 + s3.*(t7 + s3.*qdd(:,1)), z, -t8, z, -(t19 - s3.*t7), z, qdd(:,3), z, -(L_1.*(s4.*(c4.*g(3) - s4.*t15) - c4.*t17)), z, z, z, -(s4.*t14 + L_1.*(s4.*(t10.*t10 + qd(:,4).*qd(:,4)) - c4.*(qdd(:,4) - t12))), z, z, t17, t20 + s4.*(t11 + s4.*qdd(:,1)), z, z, -t12, -(t20 - s4.*t11), z, z, qdd(:,4)].', 4, 16, S);
+  Y = reshape([z, z, z, z, t1, z, z, z, z, z, z, z, qdd(:,1), z, z, z, L_1.*t15, z, z, z, c2.*t15 - (t4 + t13).*L_1, c2.*g(:,3) - s2.*t14, z, z, -(t18 + c2.*t13), t2.*t3, z, z, t18 - c2.*t4, qdd(:,2), z, z, -(L_1.*(s3.*(c3.*g(:,3) - s3.*t15) - c3.*t16)), z, z, z, -(s3.*t14 + L_1.*(s3.*(t6.*t6 + qd(:,3).*qd(:,3)) - c3.*(qdd(:,3) - t8))), z, t16, z, t19 + s3.*(t7 + s3.*qdd(:,1)), z, -t8, z, -(t19 - s3.*t7), z, qdd(:,3), z, -(L_1.*(s4.*(c4.*g(:,3) - s4.*t15) - c4.*t17)), z, z, z, -(s4.*t14 + L_1.*(s4.*(t10.*t10 + qd(:,4).*qd(:,4)) - c4.*(qdd(:,4) - t12))), z, z, t17, t20 + s4.*(t11 + s4.*qdd(:,1)), z, z, -t12, -(t20 - s4.*t11), z, z, qdd(:,4)].', 4, 16, S);
 end

@@ -25,9 +25,9 @@
 %   regressor         73 mul, 46 add, 8 sin/cos
 %                     Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler regressor
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dnestarperzperzperz4_regressor.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dnestarperzperzperz4_regressor.m gives it.
 function Y = dnestarperzperzperz4_regressor_many(q, qd, qdd, k, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4
@@ -39,8 +39,10 @@ function Y = dnestarperzperzperz4_regressor_many(q, qd, qdd, k, g)
   if ndims(qdd) ~= 2 || size(qdd, 2) ~= 4 || size(qdd, 1) ~= S
     error('dnestarperzperzperz4_regressor_many:size', 'dnestarperzperzperz4_regressor_many: qdd must be S x 4, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dnestarperzperzperz4_regressor_many:size', 'dnestarperzperzperz4_regressor_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dnestarperzperzperz4_regressor_many:size', 'dnestarperzperzperz4_regressor_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = k(1);
   c1 = cos(q(:,1));
@@ -51,7 +53,7 @@ function Y = dnestarperzperzperz4_regressor_many(q, qd, qdd, k, g)
   s3 = sin(q(:,3));
   c4 = cos(q(:,4));
   s4 = sin(q(:,4));
-  t1 = c1.*g(2) - s1.*g(1);
+  t1 = c1.*g(:,2) - s1.*g(:,1);
   t2 = c2.*qd(:,1);
   t3 = s2.*qd(:,1);
   t4 = qd(:,2).*t2;
@@ -64,14 +66,14 @@ function Y = dnestarperzperzperz4_regressor_many(q, qd, qdd, k, g)
   t11 = s4.*qd(:,1);
   t12 = qd(:,4).*t10;
   t13 = t10.*t11;
-  t14 = c1.*g(1) + s1.*g(2) - qd(:,1).*qd(:,1).*L_1;
+  t14 = c1.*g(:,1) + s1.*g(:,2) - qd(:,1).*qd(:,1).*L_1;
   t15 = t1 + qdd(:,1).*L_1;
-  t16 = s2.*g(3) + c2.*t15;
-  t17 = s3.*g(3) + c3.*t15;
-  t18 = s4.*g(3) + c4.*t15;
+  t16 = s2.*g(:,3) + c2.*t15;
+  t17 = s3.*g(:,3) + c3.*t15;
+  t18 = s4.*g(:,3) + c4.*t15;
   t19 = c2.*qd(:,2).*t3;
   t20 = c3.*qd(:,3).*t7;
   t21 = c4.*qd(:,4).*t11;
   z = zeros(S, 1);
-  Y = reshape([z, z, z, z, t1, z, z, z, z, z, z, z, qdd(:,1), z, z, z, -(L_1.*(s2.*(c2.*g(3) - s2.*t15) - c2.*t16)), z, z, z, -(s2.*t14 + L_1.*(s2.*(t3.*t3 + qd(:,2).*qd(:,2)) - c2.*(qdd(:,2) - t5))), t16, z, z, t19 + s2.*(t4 + s2.*qdd(:,1)), -t5, z, z, -(t19 - s2.*t4), qdd(:,2), z, z, -(L_1.*(s3.*(c3.*g(3) - s3.*t15) - c3.*t17)), z, z, z, -(s3.*t14 + L_1.*(s3.*(t7.*t7 + qd(:,3).*qd(:,3)) - c3.*(qdd(:,3) - t9))), z, t17, z, t20 + s3.*(t8 + s3.*qdd(:,1)), z, -t9, z, -(t20 - s3.*t8), z, qdd(:,3), z, -(L_1.*(s4.*(c4.*g(3) - s4.*t15) - c4.*t18)), z, z, z, -(s4.*t14 + L_1.*(s4.*(t11.*t11 + qd(:,4).*qd(:,4)) - c4.*(qdd(:,4) - t13))), z, z, t18, t21 + s4.*(t12 + s4.*qdd(:,1)), z, z, -t13, -(t21 - s4.*t12), z, z, qdd(:,4)].', 4, 16, S);
+  Y = reshape([z, z, z, z, t1, z, z, z, z, z, z, z, qdd(:,1), z, z, z, -(L_1.*(s2.*(c2.*g(:,3) - s2.*t15) - c2.*t16)), z, z, z, -(s2.*t14 + L_1.*(s2.*(t3.*t3 + qd(:,2).*qd(:,2)) - c2.*(qdd(:,2) - t5))), t16, z, z, t19 + s2.*(t4 + s2.*qdd(:,1)), -t5, z, z, -(t19 - s2.*t4), qdd(:,2), z, z, -(L_1.*(s3.*(c3.*g(:,3) - s3.*t15) - c3.*t17)), z, z, z, -(s3.*t14 + L_1.*(s3.*(t7.*t7 + qd(:,3).*qd(:,3)) - c3.*(qdd(:,3) - t9))), z, t17, z, t20 + s3.*(t8 + s3.*qdd(:,1)), z, -t9, z, -(t20 - s3.*t8), z, qdd(:,3), z, -(L_1.*(s4.*(c4.*g(:,3) - s4.*t15) - c4.*t18)), z, z, z, -(s4.*t14 + L_1.*(s4.*(t11.*t11 + qd(:,4).*qd(:,4)) - c4.*(qdd(:,4) - t13))), z, z, t18, t21 + s4.*(t12 + s4.*qdd(:,1)), z, z, -t13, -(t21 - s4.*t12), z, z, qdd(:,4)].', 4, 16, S);
 end

@@ -31,9 +31,9 @@
 % the k-th Cholesky pivot of its M is not positive (M is not positive definite), its row of qdd then
 % NaN; with one output it raises an error instead.
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dnebrparperp3_forward_dynamics.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dnebrparperp3_forward_dynamics.m gives it.
 function [qdd, status] = dnebrparperp3_forward_dynamics_many(q, qd, tau, p, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 3
@@ -45,8 +45,10 @@ function [qdd, status] = dnebrparperp3_forward_dynamics_many(q, qd, tau, p, g)
   if ndims(tau) ~= 2 || size(tau, 2) ~= 3 || size(tau, 1) ~= S
     error('dnebrparperp3_forward_dynamics_many:size', 'dnebrparperp3_forward_dynamics_many: tau must be S x 3, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dnebrparperp3_forward_dynamics_many:size', 'dnebrparperp3_forward_dynamics_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dnebrparperp3_forward_dynamics_many:size', 'dnebrparperp3_forward_dynamics_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = p(1);
   Lcog1 = p(2);
@@ -82,11 +84,11 @@ function [qdd, status] = dnebrparperp3_forward_dynamics_many(q, qd, tau, p, g)
     status(status == 0 & bad) = 1;
     t7(bad) = NaN;
   end
-  t8 = c1.*g(2) - s1.*g(1);
+  t8 = c1.*g(:,2) - s1.*g(:,1);
   t9 = qd(:,1) + qd(:,2);
   t10 = s3.*qd(:,1);
   t11 = qd(:,3).*t10;
-  t12 = c1.*g(1) + s1.*g(2) - L_1.*qd(:,1).*qd(:,1);
+  t12 = c1.*g(:,1) + s1.*g(:,2) - L_1.*qd(:,1).*qd(:,1);
   t13 = m_2.*(c2.*t8 - s2.*t12);
   t14 = Lcog2.*t13;
   t15 = m_3.*t8 - t2.*(t11 + t11);
@@ -102,7 +104,7 @@ function [qdd, status] = dnebrparperp3_forward_dynamics_many(q, qd, tau, p, g)
   t20 = 1.0./sqrt(t4);
   t21 = (tau(:,1) - (Lcog1.*m_1.*t8 + c3.*Lcog3.*t15 + L_1.*t15 + t14 - L_1.*(s2.*(t1.*t9.*t9 - m_2.*(s2.*t8 + c2.*t12)) - c2.*t13))).*t16;
   t22 = t19.*t19.*(tau(:,2) - t14 - t17.*t21);
-  qdd = [t16.*(t21 - t17.*t22), t22, t20.*(tau(:,3) - Lcog3.*(t2.*t10.*c3.*qd(:,1) + m_3.*(c3.*g(3) - s3.*t12))).*t20];
+  qdd = [t16.*(t21 - t17.*t22), t22, t20.*(tau(:,3) - Lcog3.*(t2.*t10.*c3.*qd(:,1) + m_3.*(c3.*g(:,3) - s3.*t12))).*t20];
   if any(status)
     qdd(status > 0, :) = NaN;
     if nargout < 2

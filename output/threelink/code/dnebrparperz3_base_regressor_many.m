@@ -26,9 +26,9 @@
 %                     Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised Newton-Euler
 %                     regressor
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dnebrparperz3_base_regressor.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dnebrparperz3_base_regressor.m gives it.
 function Yb = dnebrparperz3_base_regressor_many(q, qd, qdd, k, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 3
@@ -40,8 +40,10 @@ function Yb = dnebrparperz3_base_regressor_many(q, qd, qdd, k, g)
   if ndims(qdd) ~= 2 || size(qdd, 2) ~= 3 || size(qdd, 1) ~= S
     error('dnebrparperz3_base_regressor_many:size', 'dnebrparperz3_base_regressor_many: qdd must be S x 3, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dnebrparperz3_base_regressor_many:size', 'dnebrparperz3_base_regressor_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dnebrparperz3_base_regressor_many:size', 'dnebrparperz3_base_regressor_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = k(1);
   c1 = cos(q(:,1));
@@ -50,17 +52,17 @@ function Yb = dnebrparperz3_base_regressor_many(q, qd, qdd, k, g)
   s2 = sin(q(:,2));
   c3 = cos(q(:,3));
   s3 = sin(q(:,3));
-  t1 = c1.*g(2) - s1.*g(1);
+  t1 = c1.*g(:,2) - s1.*g(:,1);
   t2 = qd(:,1) + qd(:,2);
   t3 = c3.*qd(:,1);
   t4 = s3.*qd(:,1);
   t5 = qd(:,3).*t3;
   t6 = t3.*t4;
   t7 = qdd(:,1) + qdd(:,2);
-  t8 = c1.*g(1) + s1.*g(2) - qd(:,1).*qd(:,1).*L_1;
+  t8 = c1.*g(:,1) + s1.*g(:,2) - qd(:,1).*qd(:,1).*L_1;
   t9 = t1 + qdd(:,1).*L_1;
   t10 = c2.*t9 - s2.*t8;
   t11 = c3.*qd(:,3).*t4;
   z = zeros(S, 1);
-  Yb = reshape([t1, z, z, qdd(:,1), z, z, t10 - L_1.*(s2.*t2.*t2 - c2.*t7), t10, z, t7, t7, z, -(s3.*t8 + L_1.*(s3.*(t4.*t4 + qd(:,3).*qd(:,3)) - c3.*(qdd(:,3) - t6))), z, s3.*g(3) + c3.*t9, t11 + s3.*(t5 + s3.*qdd(:,1)), z, -t6, -(t11 - s3.*t5), z, qdd(:,3)].', 3, 7, S);
+  Yb = reshape([t1, z, z, qdd(:,1), z, z, t10 - L_1.*(s2.*t2.*t2 - c2.*t7), t10, z, t7, t7, z, -(s3.*t8 + L_1.*(s3.*(t4.*t4 + qd(:,3).*qd(:,3)) - c3.*(qdd(:,3) - t6))), z, s3.*g(:,3) + c3.*t9, t11 + s3.*(t5 + s3.*qdd(:,1)), z, -t6, -(t11 - s3.*t5), z, qdd(:,3)].', 3, 7, S);
 end

@@ -31,9 +31,9 @@
 % the k-th Cholesky pivot of its M is not positive (M is not positive definite), its row of qdd then
 % NaN; with one output it raises an error instead.
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dnebrparperz3_forward_dynamics.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dnebrparperz3_forward_dynamics.m gives it.
 function [qdd, status] = dnebrparperz3_forward_dynamics_many(q, qd, tau, p, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 3
@@ -45,8 +45,10 @@ function [qdd, status] = dnebrparperz3_forward_dynamics_many(q, qd, tau, p, g)
   if ndims(tau) ~= 2 || size(tau, 2) ~= 3 || size(tau, 1) ~= S
     error('dnebrparperz3_forward_dynamics_many:size', 'dnebrparperz3_forward_dynamics_many: tau must be S x 3, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dnebrparperz3_forward_dynamics_many:size', 'dnebrparperz3_forward_dynamics_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dnebrparperz3_forward_dynamics_many:size', 'dnebrparperz3_forward_dynamics_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = p(1);
   Lcog1 = p(2);
@@ -73,15 +75,15 @@ function [qdd, status] = dnebrparperz3_forward_dynamics_many(q, qd, tau, p, g)
     status(status == 0 & bad) = 1;
     t6(bad) = NaN;
   end
-  t7 = c1.*g(2) - s1.*g(1);
+  t7 = c1.*g(:,2) - s1.*g(:,1);
   t8 = qd(:,1) + qd(:,2);
   t9 = c3.*qd(:,1);
   t10 = s3.*qd(:,1);
   t11 = qd(:,3).*t9;
-  t12 = c1.*g(1) + s1.*g(2) - L_1.*qd(:,1).*qd(:,1);
+  t12 = c1.*g(:,1) + s1.*g(:,2) - L_1.*qd(:,1).*qd(:,1);
   t13 = m_2.*(c2.*t7 - s2.*t12);
   t14 = Lcog2.*t13;
-  t15 = m_3.*(c3.*t7 + s3.*g(3)) - t2.*t9.*t10;
+  t15 = m_3.*(c3.*t7 + s3.*g(:,3)) - t2.*t9.*t10;
   t16 = 1.0./sqrt(t6);
   t17 = (t3 + L_1.*t5).*t16;
   t18 = L_1.*c3.*t2.*t16;
@@ -100,7 +102,7 @@ function [qdd, status] = dnebrparperz3_forward_dynamics_many(q, qd, tau, p, g)
     t22(bad) = NaN;
   end
   t23 = 1.0./sqrt(t22);
-  t24 = (tau(:,1) - (Lcog1.*m_1.*t7 + s3.*Lcog3.*(t2.*(t11 + t11) - m_3.*t12) - L_1.*(s3.*(m_3.*(c3.*g(3) - s3.*t7) + t2.*(t10.*t10 + qd(:,3).*qd(:,3))) - c3.*t15) + t14 - L_1.*(s2.*(t1.*t8.*t8 - m_2.*(s2.*t7 + c2.*t12)) - c2.*t13))).*t16;
+  t24 = (tau(:,1) - (Lcog1.*m_1.*t7 + s3.*Lcog3.*(t2.*(t11 + t11) - m_3.*t12) - L_1.*(s3.*(m_3.*(c3.*g(:,3) - s3.*t7) + t2.*(t10.*t10 + qd(:,3).*qd(:,3))) - c3.*t15) + t14 - L_1.*(s2.*(t1.*t8.*t8 - m_2.*(s2.*t7 + c2.*t12)) - c2.*t13))).*t16;
   t25 = t20.*(tau(:,2) - t14 - t17.*t24);
   t26 = t23.*t23.*(tau(:,3) - Lcog3.*t15 - (t18.*t24 - t21.*t25));
   t27 = t20.*(t25 + t21.*t26);

@@ -31,9 +31,9 @@
 % the k-th Cholesky pivot of its M is not positive (M is not positive definite), its row of qdd then
 % NaN; with one output it raises an error instead.
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dnebrperpperz3_forward_dynamics.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dnebrperpperz3_forward_dynamics.m gives it.
 function [qdd, status] = dnebrperpperz3_forward_dynamics_many(q, qd, tau, p, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 3
@@ -45,8 +45,10 @@ function [qdd, status] = dnebrperpperz3_forward_dynamics_many(q, qd, tau, p, g)
   if ndims(tau) ~= 2 || size(tau, 2) ~= 3 || size(tau, 1) ~= S
     error('dnebrperpperz3_forward_dynamics_many:size', 'dnebrperpperz3_forward_dynamics_many: tau must be S x 3, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dnebrperpperz3_forward_dynamics_many:size', 'dnebrperpperz3_forward_dynamics_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dnebrperpperz3_forward_dynamics_many:size', 'dnebrperpperz3_forward_dynamics_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = p(1);
   Lcog1 = p(2);
@@ -81,15 +83,15 @@ function [qdd, status] = dnebrperpperz3_forward_dynamics_many(q, qd, tau, p, g)
     status(status == 0 & bad) = 1;
     t6(bad) = NaN;
   end
-  t7 = c1.*g(2) - s1.*g(1);
+  t7 = c1.*g(:,2) - s1.*g(:,1);
   t8 = s2.*qd(:,1);
   t9 = qd(:,2).*t8;
   t10 = c3.*qd(:,1);
   t11 = s3.*qd(:,1);
   t12 = qd(:,3).*t10;
-  t13 = c1.*g(1) + s1.*g(2) - L_1.*qd(:,1).*qd(:,1);
+  t13 = c1.*g(:,1) + s1.*g(:,2) - L_1.*qd(:,1).*qd(:,1);
   t14 = m_2.*t7 - t1.*(t9 + t9);
-  t15 = m_3.*(c3.*t7 + s3.*g(3)) - t2.*t10.*t11;
+  t15 = m_3.*(c3.*t7 + s3.*g(:,3)) - t2.*t10.*t11;
   t16 = 1.0./sqrt(t6);
   t17 = L_1.*c3.*t2.*t16;
   t18 = 1.0./sqrt(t3);
@@ -100,9 +102,9 @@ function [qdd, status] = dnebrperpperz3_forward_dynamics_many(q, qd, tau, p, g)
     t19(bad) = NaN;
   end
   t20 = 1.0./sqrt(t19);
-  t21 = (tau(:,1) - (Lcog1.*m_1.*t7 + s3.*Lcog3.*(t2.*(t12 + t12) - m_3.*t13) - L_1.*(s3.*(m_3.*(c3.*g(3) - s3.*t7) + t2.*(t11.*t11 + qd(:,3).*qd(:,3))) - c3.*t15) + c2.*Lcog2.*t14 + L_1.*t14)).*t16;
+  t21 = (tau(:,1) - (Lcog1.*m_1.*t7 + s3.*Lcog3.*(t2.*(t12 + t12) - m_3.*t13) - L_1.*(s3.*(m_3.*(c3.*g(:,3) - s3.*t7) + t2.*(t11.*t11 + qd(:,3).*qd(:,3))) - c3.*t15) + c2.*Lcog2.*t14 + L_1.*t14)).*t16;
   t22 = t20.*t20.*(tau(:,3) - Lcog3.*t15 - t17.*t21);
-  qdd = [t16.*(t21 - t17.*t22), t18.*(tau(:,2) - Lcog2.*(t1.*t8.*c2.*qd(:,1) + m_2.*(c2.*g(3) - s2.*t13))).*t18, t22];
+  qdd = [t16.*(t21 - t17.*t22), t18.*(tau(:,2) - Lcog2.*(t1.*t8.*c2.*qd(:,1) + m_2.*(c2.*g(:,3) - s2.*t13))).*t18, t22];
   if any(status)
     qdd(status > 0, :) = NaN;
     if nargout < 2

@@ -25,16 +25,18 @@
 %   gravity           27 mul, 10 add, 6 sin/cos
 %                     G_x g_x + G_y g_y + G_z g_z: customised recursive Newton-Euler
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dnebrperpperz3_gravity.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dnebrperpperz3_gravity.m gives it.
 function G = dnebrperpperz3_gravity_many(q, p, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 3
     error('dnebrperpperz3_gravity_many:size', 'dnebrperpperz3_gravity_many: q must be S x 3, one state per row');
   end
-  if numel(g) ~= 3
-    error('dnebrperpperz3_gravity_many:size', 'dnebrperpperz3_gravity_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dnebrperpperz3_gravity_many:size', 'dnebrperpperz3_gravity_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = p(1);
   Lcog1 = p(2);
@@ -49,9 +51,9 @@ function G = dnebrperpperz3_gravity_many(q, p, g)
   s2 = sin(q(:,2));
   c3 = cos(q(:,3));
   s3 = sin(q(:,3));
-  t1 = c1.*g(1) + s1.*g(2);
-  t2 = c1.*g(2) - s1.*g(1);
+  t1 = c1.*g(:,1) + s1.*g(:,2);
+  t2 = c1.*g(:,2) - s1.*g(:,1);
   t3 = m_2.*t2;
-  t4 = m_3.*(c3.*t2 + s3.*g(3));
-  G = [Lcog1.*m_1.*t2 - (s3.*Lcog3.*m_3.*t1 + L_1.*(s3.*m_3.*(c3.*g(3) - s3.*t2) - c3.*t4)) + c2.*Lcog2.*t3 + L_1.*t3, Lcog2.*m_2.*(c2.*g(3) - s2.*t1), Lcog3.*t4];
+  t4 = m_3.*(c3.*t2 + s3.*g(:,3));
+  G = [Lcog1.*m_1.*t2 - (s3.*Lcog3.*m_3.*t1 + L_1.*(s3.*m_3.*(c3.*g(:,3) - s3.*t2) - c3.*t4)) + c2.*Lcog2.*t3 + L_1.*t3, Lcog2.*m_2.*(c2.*g(:,3) - s2.*t1), Lcog3.*t4];
 end

@@ -31,9 +31,9 @@
 % the k-th Cholesky pivot of its M is not positive (M is not positive definite), its row of qdd then
 % NaN; with one output it raises an error instead.
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dnebrperzperz3_forward_dynamics.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dnebrperzperz3_forward_dynamics.m gives it.
 function [qdd, status] = dnebrperzperz3_forward_dynamics_many(q, qd, tau, p, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 3
@@ -45,8 +45,10 @@ function [qdd, status] = dnebrperzperz3_forward_dynamics_many(q, qd, tau, p, g)
   if ndims(tau) ~= 2 || size(tau, 2) ~= 3 || size(tau, 1) ~= S
     error('dnebrperzperz3_forward_dynamics_many:size', 'dnebrperzperz3_forward_dynamics_many: tau must be S x 3, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dnebrperzperz3_forward_dynamics_many:size', 'dnebrperzperz3_forward_dynamics_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dnebrperzperz3_forward_dynamics_many:size', 'dnebrperzperz3_forward_dynamics_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = p(1);
   Lcog1 = p(2);
@@ -102,9 +104,9 @@ function [qdd, status] = dnebrperzperz3_forward_dynamics_many(q, qd, tau, p, g)
     t22(bad) = NaN;
   end
   t23 = 1.0./sqrt(t22);
-  t24 = t16.*(tau(:,1) + g(1).*(c1.*t13 + s1.*t12) - g(2).*(c1.*t12 - s1.*t13) + qd(:,3).*qd(:,3).*s3.*Lcog3.*t8 + qd(:,2).*qd(:,2).*s2.*Lcog2.*t11 - (t4.*s2x2.*qd(:,1).*qd(:,2) + t5.*s2x3.*qd(:,1).*qd(:,3)));
-  t25 = t20.*(tau(:,2) - (g(3).*t9 - (g(1).*t2.*s1.*c2 - g(2).*t2.*c1.*c2) - t15.*s2x2.*0.5.*t4) - t17.*t24);
-  t26 = t23.*t23.*(tau(:,3) - (g(3).*t6 - (g(1).*t3.*s1.*c3 - g(2).*t3.*c1.*c3) - t15.*s2x3.*0.5.*t5) - (t18.*t24 - t21.*t25));
+  t24 = t16.*(tau(:,1) + g(:,1).*(c1.*t13 + s1.*t12) - g(:,2).*(c1.*t12 - s1.*t13) + qd(:,3).*qd(:,3).*s3.*Lcog3.*t8 + qd(:,2).*qd(:,2).*s2.*Lcog2.*t11 - (t4.*s2x2.*qd(:,1).*qd(:,2) + t5.*s2x3.*qd(:,1).*qd(:,3)));
+  t25 = t20.*(tau(:,2) - (g(:,3).*t9 - (g(:,1).*t2.*s1.*c2 - g(:,2).*t2.*c1.*c2) - t15.*s2x2.*0.5.*t4) - t17.*t24);
+  t26 = t23.*t23.*(tau(:,3) - (g(:,3).*t6 - (g(:,1).*t3.*s1.*c3 - g(:,2).*t3.*c1.*c3) - t15.*s2x3.*0.5.*t5) - (t18.*t24 - t21.*t25));
   t27 = t20.*(t25 + t21.*t26);
   qdd = [t16.*(t24 - (t17.*t27 + t18.*t26)), t27, t26];
   if any(status)

@@ -31,9 +31,9 @@
 % the k-th Cholesky pivot of its M is not positive (M is not positive definite), its row of qdd then
 % NaN; with one output it raises an error instead.
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dneparperp3_forward_dynamics.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dneparperp3_forward_dynamics.m gives it.
 function [qdd, status] = dneparperp3_forward_dynamics_many(q, qd, tau, p, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 3
@@ -45,8 +45,10 @@ function [qdd, status] = dneparperp3_forward_dynamics_many(q, qd, tau, p, g)
   if ndims(tau) ~= 2 || size(tau, 2) ~= 3 || size(tau, 1) ~= S
     error('dneparperp3_forward_dynamics_many:size', 'dneparperp3_forward_dynamics_many: tau must be S x 3, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dneparperp3_forward_dynamics_many:size', 'dneparperp3_forward_dynamics_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dneparperp3_forward_dynamics_many:size', 'dneparperp3_forward_dynamics_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = p(1);
   Lcog1 = p(2);
@@ -76,18 +78,18 @@ function [qdd, status] = dneparperp3_forward_dynamics_many(q, qd, tau, p, g)
     status(status == 0 & bad) = 1;
     t8(bad) = NaN;
   end
-  t9 = c1.*g(2) - s1.*g(1);
+  t9 = c1.*g(:,2) - s1.*g(:,1);
   t10 = qd(:,1) + qd(:,2);
   t11 = t10.*t10;
   t12 = s3.*t10;
   t13 = c3.*t10;
   t14 = qd(:,3).*t12;
-  t15 = c1.*g(1) + s1.*g(2) - L_1.*qd(:,1).*qd(:,1);
+  t15 = c1.*g(:,1) + s1.*g(:,2) - L_1.*qd(:,1).*qd(:,1);
   t16 = s2.*t9 + c2.*t15;
   t17 = c2.*t9 - s2.*t15;
   t18 = m_2.*t17;
   t19 = L_2.*t11 - t16;
-  t20 = t2.*t12.*t13 + m_3.*(c3.*g(3) + s3.*t19);
+  t20 = t2.*t12.*t13 + m_3.*(c3.*g(:,3) + s3.*t19);
   t21 = t2.*(t14 + t14) - m_3.*t17;
   t22 = Lcog2.*t18 - (c3.*Lcog3.*t21 + L_2.*t21);
   t23 = 1.0./sqrt(t8);
@@ -108,7 +110,7 @@ function [qdd, status] = dneparperp3_forward_dynamics_many(q, qd, tau, p, g)
     t29(bad) = NaN;
   end
   t30 = 1.0./sqrt(t29);
-  t31 = (tau(:,1) - (Lcog1.*m_1.*t9 + t22 - L_1.*(s2.*(t1.*t11 - m_2.*t16 + c3.*(t2.*(t13.*t13 + qd(:,3).*qd(:,3)) - m_3.*(s3.*g(3) - c3.*t19)) + s3.*t20) - c2.*(t18 - t21)))).*t23;
+  t31 = (tau(:,1) - (Lcog1.*m_1.*t9 + t22 - L_1.*(s2.*(t1.*t11 - m_2.*t16 + c3.*(t2.*(t13.*t13 + qd(:,3).*qd(:,3)) - m_3.*(s3.*g(:,3) - c3.*t19)) + s3.*t20) - c2.*(t18 - t21)))).*t23;
   t32 = t27.*(tau(:,2) - t22 - t24.*t31);
   t33 = t30.*t30.*(tau(:,3) - Lcog3.*t20 + t25.*t31 - t28.*t32);
   t34 = t27.*(t32 - t28.*t33);

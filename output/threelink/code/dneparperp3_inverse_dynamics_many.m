@@ -25,9 +25,9 @@
 %   inverse_dynamics  51 mul, 30 add, 6 sin/cos
 %                     tau(q, qd, qdd, g): customised recursive Newton-Euler
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dneparperp3_inverse_dynamics.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dneparperp3_inverse_dynamics.m gives it.
 function tau = dneparperp3_inverse_dynamics_many(q, qd, qdd, p, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 3
@@ -39,8 +39,10 @@ function tau = dneparperp3_inverse_dynamics_many(q, qd, qdd, p, g)
   if ndims(qdd) ~= 2 || size(qdd, 2) ~= 3 || size(qdd, 1) ~= S
     error('dneparperp3_inverse_dynamics_many:size', 'dneparperp3_inverse_dynamics_many: qdd must be S x 3, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dneparperp3_inverse_dynamics_many:size', 'dneparperp3_inverse_dynamics_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dneparperp3_inverse_dynamics_many:size', 'dneparperp3_inverse_dynamics_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = p(1);
   Lcog1 = p(2);
@@ -58,21 +60,21 @@ function tau = dneparperp3_inverse_dynamics_many(q, qd, qdd, p, g)
   c3 = cos(q(:,3));
   s3 = sin(q(:,3));
   t2 = Lcog3.*m_3;
-  t3 = c1.*g(2) - s1.*g(1);
+  t3 = c1.*g(:,2) - s1.*g(:,1);
   t4 = qd(:,1) + qd(:,2);
   t5 = t4.*t4;
   t6 = s3.*t4;
   t7 = c3.*t4;
   t8 = qd(:,3).*t6;
-  t9 = c1.*g(1) + s1.*g(2) - L_1.*qd(:,1).*qd(:,1);
+  t9 = c1.*g(:,1) + s1.*g(:,2) - L_1.*qd(:,1).*qd(:,1);
   t10 = t3 + L_1.*qdd(:,1);
   t11 = c2.*t9 + s2.*t10;
   t12 = c2.*t10 - s2.*t9;
   t13 = qdd(:,1) + qdd(:,2);
   t14 = m_2.*t12 + t1.*t13;
   t15 = L_2.*t5 - t11;
-  t16 = m_3.*(c3.*g(3) + s3.*t15) + t2.*(qdd(:,3) + t6.*t7);
+  t16 = m_3.*(c3.*g(:,3) + s3.*t15) + t2.*(qdd(:,3) + t6.*t7);
   t17 = m_3.*(t12 + L_2.*t13) - t2.*(t8 + t8 - c3.*t13);
   t18 = Lcog2.*t14 + c3.*Lcog3.*t17 + L_2.*t17;
-  tau = [Lcog1.*(m_1.*t3 + Lcog1.*m_1.*qdd(:,1)) + t18 - L_1.*(s2.*(t1.*t5 - m_2.*t11 + c3.*(t2.*(t7.*t7 + qd(:,3).*qd(:,3)) - m_3.*(s3.*g(3) - c3.*t15)) + s3.*t16) - c2.*(t14 + t17)), t18, Lcog3.*t16];
+  tau = [Lcog1.*(m_1.*t3 + Lcog1.*m_1.*qdd(:,1)) + t18 - L_1.*(s2.*(t1.*t5 - m_2.*t11 + c3.*(t2.*(t7.*t7 + qd(:,3).*qd(:,3)) - m_3.*(s3.*g(:,3) - c3.*t15)) + s3.*t16) - c2.*(t14 + t17)), t18, Lcog3.*t16];
 end

@@ -25,9 +25,9 @@
 %   regressor         48 mul, 29 add, 6 sin/cos
 %                     Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler regressor
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dneparperp3_regressor.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dneparperp3_regressor.m gives it.
 function Y = dneparperp3_regressor_many(q, qd, qdd, k, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 3
@@ -39,8 +39,10 @@ function Y = dneparperp3_regressor_many(q, qd, qdd, k, g)
   if ndims(qdd) ~= 2 || size(qdd, 2) ~= 3 || size(qdd, 1) ~= S
     error('dneparperp3_regressor_many:size', 'dneparperp3_regressor_many: qdd must be S x 3, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dneparperp3_regressor_many:size', 'dneparperp3_regressor_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dneparperp3_regressor_many:size', 'dneparperp3_regressor_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = k(1);
   L_2 = k(2);
@@ -50,7 +52,7 @@ function Y = dneparperp3_regressor_many(q, qd, qdd, k, g)
   s2 = sin(q(:,2));
   c3 = cos(q(:,3));
   s3 = sin(q(:,3));
-  t1 = c1.*g(2) - s1.*g(1);
+  t1 = c1.*g(:,2) - s1.*g(:,1);
   t2 = qd(:,1) + qd(:,2);
   t3 = t2.*t2;
   t4 = s3.*t2;
@@ -60,18 +62,18 @@ function Y = dneparperp3_regressor_many(q, qd, qdd, k, g)
   t8 = qdd(:,1) + qdd(:,2);
   t9 = t6 - c3.*t8;
   t10 = t6 + t9;
-  t11 = c1.*g(1) + s1.*g(2) - qd(:,1).*qd(:,1).*L_1;
+  t11 = c1.*g(:,1) + s1.*g(:,2) - qd(:,1).*qd(:,1).*L_1;
   t12 = t1 + qdd(:,1).*L_1;
   t13 = c2.*t11 + s2.*t12;
   t14 = c2.*t12 - s2.*t11;
   t15 = t13 - t3.*L_2;
   t16 = t14 + t8.*L_2;
-  t17 = c3.*g(3) - s3.*t15;
+  t17 = c3.*g(:,3) - s3.*t15;
   t18 = L_2.*t16;
   t19 = c3.*t16 - t10.*L_2;
   t20 = s3.*qd(:,3).*t5;
   t21 = -(t20 + c3.*t9);
   t22 = t20 - c3.*t6;
   z = zeros(S, 1);
-  Y = reshape([z, z, z, t1, z, z, z, z, z, qdd(:,1), z, z, L_1.*(s2.*t13 + c2.*t14), z, z, t14 - L_1.*(s2.*t3 - c2.*t8), t14, z, z, z, z, t8, t8, z, t18 + L_1.*(s2.*(c3.*(s3.*g(3) + c3.*t15) - s3.*t17) + c2.*t16), t18, z, t19 - L_1.*(s2.*(c3.*(t5.*t5 + qd(:,3).*qd(:,3)) + s3.*(qdd(:,3) + t7)) + c2.*t10), t19, t17, t21, t21, t7, t22, t22, qdd(:,3)].', 3, 12, S);
+  Y = reshape([z, z, z, t1, z, z, z, z, z, qdd(:,1), z, z, L_1.*(s2.*t13 + c2.*t14), z, z, t14 - L_1.*(s2.*t3 - c2.*t8), t14, z, z, z, z, t8, t8, z, t18 + L_1.*(s2.*(c3.*(s3.*g(:,3) + c3.*t15) - s3.*t17) + c2.*t16), t18, z, t19 - L_1.*(s2.*(c3.*(t5.*t5 + qd(:,3).*qd(:,3)) + s3.*(qdd(:,3) + t7)) + c2.*t10), t19, t17, t21, t21, t7, t22, t22, qdd(:,3)].', 3, 12, S);
 end

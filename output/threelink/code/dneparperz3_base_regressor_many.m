@@ -26,9 +26,9 @@
 %                     Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised Newton-Euler
 %                     regressor
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dneparperz3_base_regressor.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dneparperz3_base_regressor.m gives it.
 function Yb = dneparperz3_base_regressor_many(q, qd, qdd, k, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 3
@@ -40,8 +40,10 @@ function Yb = dneparperz3_base_regressor_many(q, qd, qdd, k, g)
   if ndims(qdd) ~= 2 || size(qdd, 2) ~= 3 || size(qdd, 1) ~= S
     error('dneparperz3_base_regressor_many:size', 'dneparperz3_base_regressor_many: qdd must be S x 3, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dneparperz3_base_regressor_many:size', 'dneparperz3_base_regressor_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dneparperz3_base_regressor_many:size', 'dneparperz3_base_regressor_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = k(1);
   L_2 = k(2);
@@ -51,7 +53,7 @@ function Yb = dneparperz3_base_regressor_many(q, qd, qdd, k, g)
   s2 = sin(q(:,2));
   c3 = cos(q(:,3));
   s3 = sin(q(:,3));
-  t1 = c1.*g(2) - s1.*g(1);
+  t1 = c1.*g(:,2) - s1.*g(:,1);
   t2 = qd(:,1) + qd(:,2);
   t3 = t2.*t2;
   t4 = c3.*t2;
@@ -60,7 +62,7 @@ function Yb = dneparperz3_base_regressor_many(q, qd, qdd, k, g)
   t7 = t4.*t5;
   t8 = qdd(:,1) + qdd(:,2);
   t9 = t6 + s3.*t8;
-  t10 = c1.*g(1) + s1.*g(2) - qd(:,1).*qd(:,1).*L_1;
+  t10 = c1.*g(:,1) + s1.*g(:,2) - qd(:,1).*qd(:,1).*L_1;
   t11 = t1 + qdd(:,1).*L_1;
   t12 = c2.*t11 - s2.*t10;
   t13 = s3.*(t5.*t5 + qd(:,3).*qd(:,3)) - c3.*(qdd(:,3) - t7);
@@ -69,5 +71,5 @@ function Yb = dneparperz3_base_regressor_many(q, qd, qdd, k, g)
   t16 = t15 + s3.*t9;
   t17 = -(t15 - s3.*t6);
   z = zeros(S, 1);
-  Yb = reshape([t1, z, z, qdd(:,1), z, z, t12 - L_1.*(s2.*t3 - c2.*t8), t12, z, t8, t8, z, -(t14 + L_1.*(s2.*(t6 + t9) + c2.*t13)), -t14, s3.*g(3) + c3.*(t12 + t8.*L_2), t16, t16, -t7, t17, t17, qdd(:,3)].', 3, 7, S);
+  Yb = reshape([t1, z, z, qdd(:,1), z, z, t12 - L_1.*(s2.*t3 - c2.*t8), t12, z, t8, t8, z, -(t14 + L_1.*(s2.*(t6 + t9) + c2.*t13)), -t14, s3.*g(:,3) + c3.*(t12 + t8.*L_2), t16, t16, -t7, t17, t17, qdd(:,3)].', 3, 7, S);
 end

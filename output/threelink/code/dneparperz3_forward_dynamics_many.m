@@ -31,9 +31,9 @@
 % the k-th Cholesky pivot of its M is not positive (M is not positive definite), its row of qdd then
 % NaN; with one output it raises an error instead.
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dneparperz3_forward_dynamics.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dneparperz3_forward_dynamics.m gives it.
 function [qdd, status] = dneparperz3_forward_dynamics_many(q, qd, tau, p, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 3
@@ -45,8 +45,10 @@ function [qdd, status] = dneparperz3_forward_dynamics_many(q, qd, tau, p, g)
   if ndims(tau) ~= 2 || size(tau, 2) ~= 3 || size(tau, 1) ~= S
     error('dneparperz3_forward_dynamics_many:size', 'dneparperz3_forward_dynamics_many: tau must be S x 3, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dneparperz3_forward_dynamics_many:size', 'dneparperz3_forward_dynamics_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dneparperz3_forward_dynamics_many:size', 'dneparperz3_forward_dynamics_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = p(1);
   Lcog1 = p(2);
@@ -77,19 +79,19 @@ function [qdd, status] = dneparperz3_forward_dynamics_many(q, qd, tau, p, g)
     status(status == 0 & bad) = 1;
     t9(bad) = NaN;
   end
-  t10 = c1.*g(2) - s1.*g(1);
+  t10 = c1.*g(:,2) - s1.*g(:,1);
   t11 = qd(:,1) + qd(:,2);
   t12 = t11.*t11;
   t13 = c3.*t11;
   t14 = s3.*t11;
   t15 = qd(:,3).*t13;
-  t16 = c1.*g(1) + s1.*g(2) - L_1.*qd(:,1).*qd(:,1);
+  t16 = c1.*g(:,1) + s1.*g(:,2) - L_1.*qd(:,1).*qd(:,1);
   t17 = s2.*t10 + c2.*t16;
   t18 = c2.*t10 - s2.*t16;
   t19 = m_2.*t18;
-  t20 = t2.*t13.*t14 - m_3.*(s3.*g(3) + c3.*t18);
+  t20 = t2.*t13.*t14 - m_3.*(s3.*g(:,3) + c3.*t18);
   t21 = t2.*(t15 + t15) + m_3.*(L_2.*t12 - t17);
-  t22 = s3.*(t2.*(t14.*t14 + qd(:,3).*qd(:,3)) + m_3.*(c3.*g(3) - s3.*t18)) + c3.*t20;
+  t22 = s3.*(t2.*(t14.*t14 + qd(:,3).*qd(:,3)) + m_3.*(c3.*g(:,3) - s3.*t18)) + c3.*t20;
   t23 = Lcog2.*t19 + s3.*Lcog3.*t21 - L_2.*t22;
   t24 = 1.0./sqrt(t9);
   t25 = (t7 + L_1.*t8).*t24;

@@ -25,9 +25,9 @@
 %   regressor         48 mul, 34 add, 6 sin/cos
 %                     Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler regressor
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dneparperz3_regressor.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dneparperz3_regressor.m gives it.
 function Y = dneparperz3_regressor_many(q, qd, qdd, k, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 3
@@ -39,8 +39,10 @@ function Y = dneparperz3_regressor_many(q, qd, qdd, k, g)
   if ndims(qdd) ~= 2 || size(qdd, 2) ~= 3 || size(qdd, 1) ~= S
     error('dneparperz3_regressor_many:size', 'dneparperz3_regressor_many: qdd must be S x 3, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dneparperz3_regressor_many:size', 'dneparperz3_regressor_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dneparperz3_regressor_many:size', 'dneparperz3_regressor_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = k(1);
   L_2 = k(2);
@@ -50,7 +52,7 @@ function Y = dneparperz3_regressor_many(q, qd, qdd, k, g)
   s2 = sin(q(:,2));
   c3 = cos(q(:,3));
   s3 = sin(q(:,3));
-  t1 = c1.*g(2) - s1.*g(1);
+  t1 = c1.*g(:,2) - s1.*g(:,1);
   t2 = qd(:,1) + qd(:,2);
   t3 = t2.*t2;
   t4 = c3.*t2;
@@ -59,14 +61,14 @@ function Y = dneparperz3_regressor_many(q, qd, qdd, k, g)
   t7 = t4.*t5;
   t8 = qdd(:,1) + qdd(:,2);
   t9 = t6 + s3.*t8;
-  t10 = c1.*g(1) + s1.*g(2) - qd(:,1).*qd(:,1).*L_1;
+  t10 = c1.*g(:,1) + s1.*g(:,2) - qd(:,1).*qd(:,1).*L_1;
   t11 = t1 + qdd(:,1).*L_1;
   t12 = c2.*t10 + s2.*t11;
   t13 = c2.*t11 - s2.*t10;
   t14 = t12 - t3.*L_2;
   t15 = t13 + t8.*L_2;
-  t16 = s3.*g(3) + c3.*t15;
-  t17 = s3.*(c3.*g(3) - s3.*t15) - c3.*t16;
+  t16 = s3.*g(:,3) + c3.*t15;
+  t17 = s3.*(c3.*g(:,3) - s3.*t15) - c3.*t16;
   t18 = L_2.*t17;
   t19 = s3.*(t5.*t5 + qd(:,3).*qd(:,3)) - c3.*(qdd(:,3) - t7);
   t20 = s3.*t14 + L_2.*t19;

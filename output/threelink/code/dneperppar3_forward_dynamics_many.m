@@ -31,9 +31,9 @@
 % the k-th Cholesky pivot of its M is not positive (M is not positive definite), its row of qdd then
 % NaN; with one output it raises an error instead.
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dneperppar3_forward_dynamics.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dneperppar3_forward_dynamics.m gives it.
 function [qdd, status] = dneperppar3_forward_dynamics_many(q, qd, tau, p, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 3
@@ -45,8 +45,10 @@ function [qdd, status] = dneperppar3_forward_dynamics_many(q, qd, tau, p, g)
   if ndims(tau) ~= 2 || size(tau, 2) ~= 3 || size(tau, 1) ~= S
     error('dneperppar3_forward_dynamics_many:size', 'dneperppar3_forward_dynamics_many: tau must be S x 3, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dneperppar3_forward_dynamics_many:size', 'dneperppar3_forward_dynamics_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dneperppar3_forward_dynamics_many:size', 'dneperppar3_forward_dynamics_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = p(1);
   Lcog1 = p(2);
@@ -87,7 +89,7 @@ function [qdd, status] = dneperppar3_forward_dynamics_many(q, qd, tau, p, g)
     status(status == 0 & bad) = 1;
     t14(bad) = NaN;
   end
-  t15 = c1.*g(2) - s1.*g(1);
+  t15 = c1.*g(:,2) - s1.*g(:,1);
   t16 = s2.*qd(:,1);
   t17 = c2.*qd(:,1);
   t18 = qd(:,2).*t16;
@@ -96,9 +98,9 @@ function [qdd, status] = dneperppar3_forward_dynamics_many(q, qd, tau, p, g)
   t21 = c3.*t16 + s3.*t17;
   t22 = c3.*t17 - s3.*t16;
   t23 = qd(:,2) + qd(:,3);
-  t24 = c1.*g(1) + s1.*g(2) - L_1.*qd(:,1).*qd(:,1);
-  t25 = c2.*g(3) - s2.*t24;
-  t26 = L_2.*(t17.*t17 + qd(:,2).*qd(:,2)) - (s2.*g(3) + c2.*t24);
+  t24 = c1.*g(:,1) + s1.*g(:,2) - L_1.*qd(:,1).*qd(:,1);
+  t25 = c2.*g(:,3) - s2.*t24;
+  t26 = L_2.*(t17.*t17 + qd(:,2).*qd(:,2)) - (s2.*g(:,3) + c2.*t24);
   t27 = m_2.*t15 - t1.*t20;
   t28 = L_2.*t19 + t25;
   t29 = t2.*t21.*t22 + m_3.*(s3.*t26 + c3.*t28);

@@ -25,16 +25,18 @@
 %   gravity           30 mul, 15 add, 6 sin/cos
 %                     G_x g_x + G_y g_y + G_z g_z: closed form G_x g_x + G_y g_y + G_z g_z
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dneperppar3_gravity.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dneperppar3_gravity.m gives it.
 function G = dneperppar3_gravity_many(q, p, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 3
     error('dneperppar3_gravity_many:size', 'dneperppar3_gravity_many: q must be S x 3, one state per row');
   end
-  if numel(g) ~= 3
-    error('dneperppar3_gravity_many:size', 'dneperppar3_gravity_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dneperppar3_gravity_many:size', 'dneperppar3_gravity_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = p(1);
   Lcog1 = p(2);
@@ -57,5 +59,5 @@ function G = dneperppar3_gravity_many(q, p, g)
   t4 = t1.*(c2.*c3 - s2.*s3);
   t5 = t4 + t3 + L_1.*m_3 + Lcog1.*m_1 + L_1.*m_2;
   t6 = s2.*t2 + t1.*s23;
-  G = [-(g(1).*s1.*t5 - g(2).*c1.*t5), g(3).*(t3 + t4) - (g(1).*c1.*t6 + g(2).*s1.*t6), g(3).*t4 - (g(1).*t1.*c1.*s23 + g(2).*t1.*s1.*s23)];
+  G = [-(g(:,1).*s1.*t5 - g(:,2).*c1.*t5), g(:,3).*(t3 + t4) - (g(:,1).*c1.*t6 + g(:,2).*s1.*t6), g(:,3).*t4 - (g(:,1).*t1.*c1.*s23 + g(:,2).*t1.*s1.*s23)];
 end

@@ -26,9 +26,9 @@
 %                     C(q), n x n: recursive Newton-Euler at unit rates: C(:,i) = h(e_i), B(:,jk) =
 %                     h(e_j + e_k) - C(:,j) - C(:,k)
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dneperpperp3_C.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dneperpperp3_C.m gives it.
 function C = dneperpperp3_C_many(q, p)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 3

@@ -31,9 +31,9 @@
 % the k-th Cholesky pivot of its M is not positive (M is not positive definite), its row of qdd then
 % NaN; with one output it raises an error instead.
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dneperpperp3_forward_dynamics.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dneperpperp3_forward_dynamics.m gives it.
 function [qdd, status] = dneperpperp3_forward_dynamics_many(q, qd, tau, p, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 3
@@ -45,8 +45,10 @@ function [qdd, status] = dneperpperp3_forward_dynamics_many(q, qd, tau, p, g)
   if ndims(tau) ~= 2 || size(tau, 2) ~= 3 || size(tau, 1) ~= S
     error('dneperpperp3_forward_dynamics_many:size', 'dneperpperp3_forward_dynamics_many: tau must be S x 3, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dneperpperp3_forward_dynamics_many:size', 'dneperpperp3_forward_dynamics_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dneperpperp3_forward_dynamics_many:size', 'dneperpperp3_forward_dynamics_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = p(1);
   Lcog1 = p(2);
@@ -79,7 +81,7 @@ function [qdd, status] = dneperpperp3_forward_dynamics_many(q, qd, tau, p, g)
     status(status == 0 & bad) = 1;
     t11(bad) = NaN;
   end
-  t12 = c1.*g(2) - s1.*g(1);
+  t12 = c1.*g(:,2) - s1.*g(:,1);
   t13 = s2.*qd(:,1);
   t14 = c2.*qd(:,1);
   t15 = qd(:,2).*t13;
@@ -88,9 +90,9 @@ function [qdd, status] = dneperpperp3_forward_dynamics_many(q, qd, tau, p, g)
   t18 = c3.*t13 + s3.*qd(:,2);
   t19 = c3.*qd(:,2) - s3.*t13;
   t20 = qd(:,3) - t14;
-  t21 = c1.*g(1) + s1.*g(2) - L_1.*qd(:,1).*qd(:,1);
-  t22 = c2.*g(3) - s2.*t21;
-  t23 = L_2.*(t14.*t14 + qd(:,2).*qd(:,2)) - (s2.*g(3) + c2.*t21);
+  t21 = c1.*g(:,1) + s1.*g(:,2) - L_1.*qd(:,1).*qd(:,1);
+  t22 = c2.*g(:,3) - s2.*t21;
+  t23 = L_2.*(t14.*t14 + qd(:,2).*qd(:,2)) - (s2.*g(:,3) + c2.*t21);
   t24 = m_2.*t12 - t1.*t17;
   t25 = t12 - L_2.*t17;
   t26 = t2.*(t15 + t18.*t19) + m_3.*(s3.*t23 - c3.*t25);

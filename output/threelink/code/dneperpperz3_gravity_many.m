@@ -25,16 +25,18 @@
 %   gravity           34 mul, 16 add, 6 sin/cos
 %                     G_x g_x + G_y g_y + G_z g_z: customised recursive Newton-Euler
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dneperpperz3_gravity.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dneperpperz3_gravity.m gives it.
 function G = dneperpperz3_gravity_many(q, p, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 3
     error('dneperpperz3_gravity_many:size', 'dneperpperz3_gravity_many: q must be S x 3, one state per row');
   end
-  if numel(g) ~= 3
-    error('dneperpperz3_gravity_many:size', 'dneperpperz3_gravity_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dneperpperz3_gravity_many:size', 'dneperpperz3_gravity_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = p(1);
   Lcog1 = p(2);
@@ -50,13 +52,13 @@ function G = dneperpperz3_gravity_many(q, p, g)
   s2 = sin(q(:,2));
   c3 = cos(q(:,3));
   s3 = sin(q(:,3));
-  t1 = c1.*g(1) + s1.*g(2);
-  t2 = c1.*g(2) - s1.*g(1);
-  t3 = c2.*g(3) - s2.*t1;
+  t1 = c1.*g(:,1) + s1.*g(:,2);
+  t2 = c1.*g(:,2) - s1.*g(:,1);
+  t3 = c2.*g(:,3) - s2.*t1;
   t4 = m_2.*t2;
   t5 = m_3.*(c3.*t2 + s3.*t3);
   t6 = m_3.*(c3.*t3 - s3.*t2);
-  t7 = Lcog3.*m_3.*(c2.*t1 + s2.*g(3));
+  t7 = Lcog3.*m_3.*(c2.*t1 + s2.*g(:,3));
   t8 = Lcog3.*t6;
   t9 = c3.*t5 - s3.*t6;
   G = [Lcog1.*m_1.*t2 + s2.*t8 + c2.*(Lcog2.*t4 - (c3.*t7 - L_2.*t9)) + L_1.*(t4 + t9), Lcog2.*m_2.*t3 - (s3.*t7 - L_2.*(s3.*t5 + c3.*t6)), t8];

@@ -31,9 +31,9 @@
 % the k-th Cholesky pivot of its M is not positive (M is not positive definite), its row of qdd then
 % NaN; with one output it raises an error instead.
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dneperzpar3_forward_dynamics.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dneperzpar3_forward_dynamics.m gives it.
 function [qdd, status] = dneperzpar3_forward_dynamics_many(q, qd, tau, p, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 3
@@ -45,8 +45,10 @@ function [qdd, status] = dneperzpar3_forward_dynamics_many(q, qd, tau, p, g)
   if ndims(tau) ~= 2 || size(tau, 2) ~= 3 || size(tau, 1) ~= S
     error('dneperzpar3_forward_dynamics_many:size', 'dneperzpar3_forward_dynamics_many: tau must be S x 3, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dneperzpar3_forward_dynamics_many:size', 'dneperzpar3_forward_dynamics_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dneperzpar3_forward_dynamics_many:size', 'dneperzpar3_forward_dynamics_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = p(1);
   Lcog1 = p(2);
@@ -80,9 +82,9 @@ function [qdd, status] = dneperzpar3_forward_dynamics_many(q, qd, tau, p, g)
     status(status == 0 & bad) = 1;
     t12(bad) = NaN;
   end
-  t13 = c1.*g(2) - s1.*g(1);
-  t14 = c2.*g(3) - s2.*t13;
-  t15 = c2.*t13 + s2.*g(3);
+  t13 = c1.*g(:,2) - s1.*g(:,1);
+  t14 = c2.*g(:,3) - s2.*t13;
+  t15 = c2.*t13 + s2.*g(:,3);
   t16 = c2.*qd(:,1);
   t17 = s2.*qd(:,1);
   t18 = qd(:,2).*t16;
@@ -92,7 +94,7 @@ function [qdd, status] = dneperzpar3_forward_dynamics_many(q, qd, tau, p, g)
   t22 = c3.*t16 - s3.*t17;
   t23 = c3.*t17 + s3.*t16;
   t24 = qd(:,2) + qd(:,3);
-  t25 = c1.*g(1) + s1.*g(2) - L_1.*qd(:,1).*qd(:,1);
+  t25 = c1.*g(:,1) + s1.*g(:,2) - L_1.*qd(:,1).*qd(:,1);
   t26 = m_2.*t15 - t1.*t20;
   t27 = t14 + L_2.*t19;
   t28 = t15 - L_2.*t20;

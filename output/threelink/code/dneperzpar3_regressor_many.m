@@ -25,9 +25,9 @@
 %   regressor         82 mul, 56 add, 6 sin/cos
 %                     Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler regressor
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dneperzpar3_regressor.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dneperzpar3_regressor.m gives it.
 function Y = dneperzpar3_regressor_many(q, qd, qdd, k, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 3
@@ -39,8 +39,10 @@ function Y = dneperzpar3_regressor_many(q, qd, qdd, k, g)
   if ndims(qdd) ~= 2 || size(qdd, 2) ~= 3 || size(qdd, 1) ~= S
     error('dneperzpar3_regressor_many:size', 'dneperzpar3_regressor_many: qdd must be S x 3, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dneperzpar3_regressor_many:size', 'dneperzpar3_regressor_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dneperzpar3_regressor_many:size', 'dneperzpar3_regressor_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = k(1);
   L_2 = k(2);
@@ -50,7 +52,7 @@ function Y = dneperzpar3_regressor_many(q, qd, qdd, k, g)
   s2 = sin(q(:,2));
   c3 = cos(q(:,3));
   s3 = sin(q(:,3));
-  t1 = c1.*g(2) - s1.*g(1);
+  t1 = c1.*g(:,2) - s1.*g(:,1);
   t2 = c2.*qd(:,1);
   t3 = s2.*qd(:,1);
   t4 = qd(:,2).*t3;
@@ -70,10 +72,10 @@ function Y = dneperzpar3_regressor_many(q, qd, qdd, k, g)
   t18 = qd(:,3).*t8 + c3.*t16 - s3.*(t4 - c2.*qdd(:,1));
   t19 = qdd(:,2) + qdd(:,3);
   t20 = t12 - t19;
-  t21 = c1.*g(1) + s1.*g(2) - qd(:,1).*qd(:,1).*L_1;
+  t21 = c1.*g(:,1) + s1.*g(:,2) - qd(:,1).*qd(:,1).*L_1;
   t22 = t1 + qdd(:,1).*L_1;
-  t23 = c2.*g(3) - s2.*t22;
-  t24 = s2.*g(3) + c2.*t22;
+  t23 = c2.*g(:,3) - s2.*t22;
+  t24 = s2.*g(:,3) + c2.*t22;
   t25 = t23 + t6.*L_2;
   t26 = t24 + t17.*L_2;
   t27 = t21 - (t5 + t16).*L_2;

@@ -31,9 +31,9 @@
 % the k-th Cholesky pivot of its M is not positive (M is not positive definite), its row of qdd then
 % NaN; with one output it raises an error instead.
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dneperzperp3_forward_dynamics.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dneperzperp3_forward_dynamics.m gives it.
 function [qdd, status] = dneperzperp3_forward_dynamics_many(q, qd, tau, p, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 3
@@ -45,8 +45,10 @@ function [qdd, status] = dneperzperp3_forward_dynamics_many(q, qd, tau, p, g)
   if ndims(tau) ~= 2 || size(tau, 2) ~= 3 || size(tau, 1) ~= S
     error('dneperzperp3_forward_dynamics_many:size', 'dneperzperp3_forward_dynamics_many: tau must be S x 3, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dneperzperp3_forward_dynamics_many:size', 'dneperzperp3_forward_dynamics_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dneperzperp3_forward_dynamics_many:size', 'dneperzperp3_forward_dynamics_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = p(1);
   Lcog1 = p(2);
@@ -78,9 +80,9 @@ function [qdd, status] = dneperzperp3_forward_dynamics_many(q, qd, tau, p, g)
     status(status == 0 & bad) = 1;
     t10(bad) = NaN;
   end
-  t11 = c1.*g(2) - s1.*g(1);
-  t12 = c2.*g(3) - s2.*t11;
-  t13 = c2.*t11 + s2.*g(3);
+  t11 = c1.*g(:,2) - s1.*g(:,1);
+  t12 = c2.*g(:,3) - s2.*t11;
+  t13 = c2.*t11 + s2.*g(:,3);
   t14 = c2.*qd(:,1);
   t15 = s2.*qd(:,1);
   t16 = qd(:,2).*t14;
@@ -90,7 +92,7 @@ function [qdd, status] = dneperzperp3_forward_dynamics_many(q, qd, tau, p, g)
   t20 = c3.*t14 - s3.*qd(:,2);
   t21 = c3.*qd(:,2) + s3.*t14;
   t22 = qd(:,3) - t15;
-  t23 = c1.*g(1) + s1.*g(2) - L_1.*qd(:,1).*qd(:,1);
+  t23 = c1.*g(:,1) + s1.*g(:,2) - L_1.*qd(:,1).*qd(:,1);
   t24 = m_2.*t13 - t1.*t18;
   t25 = t12 + L_2.*t17;
   t26 = L_2.*t19 - t23;

@@ -25,16 +25,18 @@
 %   gravity           37 mul, 15 add, 6 sin/cos
 %                     G_x g_x + G_y g_y + G_z g_z: closed form G_x g_x + G_y g_y + G_z g_z
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dneperzperp3_gravity.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dneperzperp3_gravity.m gives it.
 function G = dneperzperp3_gravity_many(q, p, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 3
     error('dneperzperp3_gravity_many:size', 'dneperzperp3_gravity_many: q must be S x 3, one state per row');
   end
-  if numel(g) ~= 3
-    error('dneperzperp3_gravity_many:size', 'dneperzperp3_gravity_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dneperzperp3_gravity_many:size', 'dneperzperp3_gravity_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = p(1);
   Lcog1 = p(2);
@@ -55,5 +57,5 @@ function G = dneperzperp3_gravity_many(q, p, g)
   t3 = c3.*t1 + Lcog2.*m_2 + L_2.*m_3;
   t4 = c1.*s2;
   t5 = s1.*s2;
-  G = [-(g(1).*(s1.*t2 + t3.*t4) - g(2).*(c1.*t2 - t3.*t5)), g(3).*s2.*t3 - (g(1).*t3.*s1.*c2 - g(2).*t3.*c1.*c2), g(3).*t1.*c2.*s3 + g(1).*(t1.*c1.*c3 + t1.*s3.*t5) + g(2).*(t1.*s1.*c3 - t1.*s3.*t4)];
+  G = [-(g(:,1).*(s1.*t2 + t3.*t4) - g(:,2).*(c1.*t2 - t3.*t5)), g(:,3).*s2.*t3 - (g(:,1).*t3.*s1.*c2 - g(:,2).*t3.*c1.*c2), g(:,3).*t1.*c2.*s3 + g(:,1).*(t1.*c1.*c3 + t1.*s3.*t5) + g(:,2).*(t1.*s1.*c3 - t1.*s3.*t4)];
 end

@@ -26,9 +26,9 @@
 %                     Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised Newton-Euler
 %                     regressor
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dneperzperz3_base_regressor.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dneperzperz3_base_regressor.m gives it.
 function Yb = dneperzperz3_base_regressor_many(q, qd, qdd, k, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 3
@@ -40,8 +40,10 @@ function Yb = dneperzperz3_base_regressor_many(q, qd, qdd, k, g)
   if ndims(qdd) ~= 2 || size(qdd, 2) ~= 3 || size(qdd, 1) ~= S
     error('dneperzperz3_base_regressor_many:size', 'dneperzperz3_base_regressor_many: qdd must be S x 3, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dneperzperz3_base_regressor_many:size', 'dneperzperz3_base_regressor_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dneperzperz3_base_regressor_many:size', 'dneperzperz3_base_regressor_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = k(1);
   L_2 = k(2);
@@ -51,7 +53,7 @@ function Yb = dneperzperz3_base_regressor_many(q, qd, qdd, k, g)
   s2 = sin(q(:,2));
   c3 = cos(q(:,3));
   s3 = sin(q(:,3));
-  t1 = c1.*g(2) - s1.*g(1);
+  t1 = c1.*g(:,2) - s1.*g(:,1);
   t2 = c2.*qd(:,1);
   t3 = s2.*qd(:,1);
   t4 = qd(:,2).*t3;
@@ -70,10 +72,10 @@ function Yb = dneperzperz3_base_regressor_many(q, qd, qdd, k, g)
   t17 = qd(:,3).*t8 + c3.*t15 + s3.*qdd(:,2);
   t18 = qdd(:,3) + t4 - c2.*qdd(:,1);
   t19 = t12 - t18;
-  t20 = c1.*g(1) + s1.*g(2) - qd(:,1).*qd(:,1).*L_1;
+  t20 = c1.*g(:,1) + s1.*g(:,2) - qd(:,1).*qd(:,1).*L_1;
   t21 = t1 + qdd(:,1).*L_1;
-  t22 = s2.*g(3) + c2.*t21;
-  t23 = c2.*g(3) - s2.*t21 + t6.*L_2;
+  t22 = s2.*g(:,3) + c2.*t21;
+  t23 = c2.*g(:,3) - s2.*t21 + t6.*L_2;
   t24 = c3.*(t22 + t16.*L_2) + s3.*(t20 - (t5 + t15).*L_2);
   t25 = c2.*t4;
   t26 = s3.*t11 + c3.*t19;

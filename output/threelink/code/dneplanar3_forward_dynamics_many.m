@@ -31,9 +31,9 @@
 % k-th Cholesky pivot of its M is not positive (M is not positive definite), its row of qdd then NaN;
 % with one output it raises an error instead.
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dneplanar3_forward_dynamics.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dneplanar3_forward_dynamics.m gives it.
 function [qdd, status] = dneplanar3_forward_dynamics_many(q, qd, tau, p, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 3
@@ -45,8 +45,10 @@ function [qdd, status] = dneplanar3_forward_dynamics_many(q, qd, tau, p, g)
   if ndims(tau) ~= 2 || size(tau, 2) ~= 3 || size(tau, 1) ~= S
     error('dneplanar3_forward_dynamics_many:size', 'dneplanar3_forward_dynamics_many: tau must be S x 3, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dneplanar3_forward_dynamics_many:size', 'dneplanar3_forward_dynamics_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dneplanar3_forward_dynamics_many:size', 'dneplanar3_forward_dynamics_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = p(1);
   Lcog1 = p(2);
@@ -78,11 +80,11 @@ function [qdd, status] = dneplanar3_forward_dynamics_many(q, qd, tau, p, g)
     t9(bad) = NaN;
   end
   t10 = t3 + L_2.*t4;
-  t11 = c1.*g(2) - s1.*g(1);
+  t11 = c1.*g(:,2) - s1.*g(:,1);
   t12 = qd(:,1) + qd(:,2);
   t13 = t12.*t12;
   t14 = qd(:,3) + t12;
-  t15 = c1.*g(1) + s1.*g(2) - L_1.*qd(:,1).*qd(:,1);
+  t15 = c1.*g(:,1) + s1.*g(:,2) - L_1.*qd(:,1).*qd(:,1);
   t16 = s2.*t11 + c2.*t15;
   t17 = c2.*t11 - s2.*t15;
   t18 = m_2.*t17;

@@ -25,9 +25,9 @@
 %   inverse_dynamics  39 mul, 23 add, 6 sin/cos
 %                     tau(q, qd, qdd, g): customised recursive Newton-Euler
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dnetypeA3_inverse_dynamics.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dnetypeA3_inverse_dynamics.m gives it.
 function tau = dnetypeA3_inverse_dynamics_many(q, qd, qdd, p, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 3
@@ -39,8 +39,10 @@ function tau = dnetypeA3_inverse_dynamics_many(q, qd, qdd, p, g)
   if ndims(qdd) ~= 2 || size(qdd, 2) ~= 3 || size(qdd, 1) ~= S
     error('dnetypeA3_inverse_dynamics_many:size', 'dnetypeA3_inverse_dynamics_many: qdd must be S x 3, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dnetypeA3_inverse_dynamics_many:size', 'dnetypeA3_inverse_dynamics_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dnetypeA3_inverse_dynamics_many:size', 'dnetypeA3_inverse_dynamics_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = p(1);
   m_1 = p(2);
@@ -56,10 +58,10 @@ function tau = dnetypeA3_inverse_dynamics_many(q, qd, qdd, p, g)
   c3 = cos(q(:,3));
   s3 = sin(q(:,3));
   t2 = Lcog3.*m_3;
-  t3 = c1.*g(2) - s1.*g(1);
+  t3 = c1.*g(:,2) - s1.*g(:,1);
   t4 = qd(:,1) + qd(:,2);
   t5 = qd(:,1) + qd(:,3);
-  t6 = c1.*g(1) + s1.*g(2) - L_1.*qd(:,1).*qd(:,1);
+  t6 = c1.*g(:,1) + s1.*g(:,2) - L_1.*qd(:,1).*qd(:,1);
   t7 = t3 + L_1.*qdd(:,1);
   t8 = m_2.*(c2.*t7 - s2.*t6) + t1.*(qdd(:,1) + qdd(:,2));
   t9 = Lcog2.*t8;

@@ -31,9 +31,9 @@
 % k-th Cholesky pivot of its M is not positive (M is not positive definite), its row of qdd then NaN;
 % with one output it raises an error instead.
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dnepar2_forward_dynamics.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dnepar2_forward_dynamics.m gives it.
 function [qdd, status] = dnepar2_forward_dynamics_many(q, qd, tau, p, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 2
@@ -45,8 +45,10 @@ function [qdd, status] = dnepar2_forward_dynamics_many(q, qd, tau, p, g)
   if ndims(tau) ~= 2 || size(tau, 2) ~= 2 || size(tau, 1) ~= S
     error('dnepar2_forward_dynamics_many:size', 'dnepar2_forward_dynamics_many: tau must be S x 2, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dnepar2_forward_dynamics_many:size', 'dnepar2_forward_dynamics_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dnepar2_forward_dynamics_many:size', 'dnepar2_forward_dynamics_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = p(1);
   Lcog1 = p(2);
@@ -67,9 +69,9 @@ function [qdd, status] = dnepar2_forward_dynamics_many(q, qd, tau, p, g)
     status(status == 0 & bad) = 1;
     t4(bad) = NaN;
   end
-  t5 = c1.*g(2) - s1.*g(1);
+  t5 = c1.*g(:,2) - s1.*g(:,1);
   t6 = qd(:,1) + qd(:,2);
-  t7 = c1.*g(1) + s1.*g(2) - L_1.*qd(:,1).*qd(:,1);
+  t7 = c1.*g(:,1) + s1.*g(:,2) - L_1.*qd(:,1).*qd(:,1);
   t8 = m_2.*(c2.*t5 - s2.*t7);
   t9 = Lcog2.*t8;
   t10 = 1.0./sqrt(t4);

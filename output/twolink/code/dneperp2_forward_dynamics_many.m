@@ -31,9 +31,9 @@
 % k-th Cholesky pivot of its M is not positive (M is not positive definite), its row of qdd then NaN;
 % with one output it raises an error instead.
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dneperp2_forward_dynamics.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dneperp2_forward_dynamics.m gives it.
 function [qdd, status] = dneperp2_forward_dynamics_many(q, qd, tau, p, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 2
@@ -45,8 +45,10 @@ function [qdd, status] = dneperp2_forward_dynamics_many(q, qd, tau, p, g)
   if ndims(tau) ~= 2 || size(tau, 2) ~= 2 || size(tau, 1) ~= S
     error('dneperp2_forward_dynamics_many:size', 'dneperp2_forward_dynamics_many: tau must be S x 2, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dneperp2_forward_dynamics_many:size', 'dneperp2_forward_dynamics_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dneperp2_forward_dynamics_many:size', 'dneperp2_forward_dynamics_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = p(1);
   Lcog1 = p(2);
@@ -75,13 +77,13 @@ function [qdd, status] = dneperp2_forward_dynamics_many(q, qd, tau, p, g)
     status(status == 0 & bad) = 1;
     t4(bad) = NaN;
   end
-  t5 = c1.*g(2) - s1.*g(1);
+  t5 = c1.*g(:,2) - s1.*g(:,1);
   t6 = s2.*qd(:,1);
   t7 = qd(:,2).*t6;
   t8 = m_2.*t5 - t1.*(t7 + t7);
   t9 = 1.0./sqrt(t4);
   t10 = 1.0./sqrt(t2);
-  qdd = [t9.*(tau(:,1) - (Lcog1.*m_1.*t5 + c2.*Lcog2.*t8 + L_1.*t8)).*t9, t10.*(tau(:,2) - Lcog2.*(t1.*t6.*c2.*qd(:,1) + m_2.*(c2.*g(3) - s2.*(c1.*g(1) + s1.*g(2) - L_1.*qd(:,1).*qd(:,1))))).*t10];
+  qdd = [t9.*(tau(:,1) - (Lcog1.*m_1.*t5 + c2.*Lcog2.*t8 + L_1.*t8)).*t9, t10.*(tau(:,2) - Lcog2.*(t1.*t6.*c2.*qd(:,1) + m_2.*(c2.*g(:,3) - s2.*(c1.*g(:,1) + s1.*g(:,2) - L_1.*qd(:,1).*qd(:,1))))).*t10];
   if any(status)
     qdd(status > 0, :) = NaN;
     if nargout < 2

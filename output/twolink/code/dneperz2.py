@@ -96,6 +96,16 @@ def _states(x, n, name, count=None):
     return values.T
 
 
+def _gravity(g, count):
+    """g for S states: 3 numbers shared by every state, or an array of shape (S, 3), one gravity per state."""
+    values = np.asarray(g, dtype=float)
+    if values.shape == (count, 3):
+        return values.T
+    if values.size == 3:
+        return values.ravel().tolist()
+    raise ValueError(f"g: expected 3 values or an array of shape ({count}, 3), got shape {values.shape}")
+
+
 def _stack(values, count, shape):
     """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
     out = np.empty((count, len(values)))
@@ -304,14 +314,14 @@ def mass_matrix_many(q, p):
 
 
 def gravity_many(q, p, g):
-    """gravity for S states: q of shape (S, N), one state per row.
+    """gravity for S states: q of shape (S, N), one state per row, g of shape (S, 3) or 3 numbers.
 
     Operations per state: 19 mul, 7 add, 4 sin/cos."""
     _q = _states(q, 2, "q")
     _count = _q.shape[1]
     q1, q2 = _q
     L_1, Lcog1, m_1, Lcog2, m_2 = _parameters(p)
-    gx, gy, gz = _vector(g, 3, "g")
+    gx, gy, gz = _gravity(g, _count)
     c1 = np.cos(q1)
     s1 = np.sin(q1)
     c2 = np.cos(q2)
@@ -340,7 +350,7 @@ def velocity_terms_many(q, qd, p):
 
 
 def inverse_dynamics_many(q, qd, qdd, p, g):
-    """inverse_dynamics for S states: q, qd, qdd of shape (S, N), one state per row.
+    """inverse_dynamics for S states: q, qd, qdd of shape (S, N), one state per row, g of shape (S, 3) or 3 numbers.
 
     Operations per state: 35 mul, 17 add, 4 sin/cos."""
     _q = _states(q, 2, "q")
@@ -351,7 +361,7 @@ def inverse_dynamics_many(q, qd, qdd, p, g):
     _qdd = _states(qdd, 2, "qdd", _count)
     qdd1, qdd2 = _qdd
     L_1, Lcog1, m_1, Lcog2, m_2 = _parameters(p)
-    gx, gy, gz = _vector(g, 3, "g")
+    gx, gy, gz = _gravity(g, _count)
     c1 = np.cos(q1)
     s1 = np.sin(q1)
     c2 = np.cos(q2)
@@ -367,7 +377,7 @@ def inverse_dynamics_many(q, qd, qdd, p, g):
 
 
 def forward_dynamics_many(q, qd, tau, p, g):
-    """forward_dynamics for S states: q, qd, tau of shape (S, N), one state per row.
+    """forward_dynamics for S states: q, qd, tau of shape (S, N), one state per row, g of shape (S, 3) or 3 numbers.
 
     Operations per state: 46 mul, 17 add, 4 sin/cos, 2 div, 2 sqrt."""
     _q = _states(q, 2, "q")
@@ -378,7 +388,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     _tau = _states(tau, 2, "tau", _count)
     tau1, tau2 = _tau
     L_1, Lcog1, m_1, Lcog2, m_2 = _parameters(p)
-    gx, gy, gz = _vector(g, 3, "g")
+    gx, gy, gz = _gravity(g, _count)
     c1 = np.cos(q1)
     s1 = np.sin(q1)
     t1 = Lcog1*m_1
@@ -433,7 +443,7 @@ def C_many(q, p):
 
 
 def regressor_many(q, qd, qdd, k, g):
-    """regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+    """regressor for S states: q, qd, qdd of shape (S, N), one state per row, g of shape (S, 3) or 3 numbers.
 
     Operations per state: 29 mul, 18 add, 4 sin/cos."""
     _q = _states(q, 2, "q")
@@ -444,7 +454,7 @@ def regressor_many(q, qd, qdd, k, g):
     _qdd = _states(qdd, 2, "qdd", _count)
     qdd1, qdd2 = _qdd
     (L_1,) = _parameters(k, KINEMATIC, "k")
-    gx, gy, gz = _vector(g, 3, "g")
+    gx, gy, gz = _gravity(g, _count)
     c1 = np.cos(q1)
     s1 = np.sin(q1)
     c2 = np.cos(q2)
@@ -461,7 +471,7 @@ def regressor_many(q, qd, qdd, k, g):
 
 
 def base_regressor_many(q, qd, qdd, k, g):
-    """base_regressor for S states: q, qd, qdd of shape (S, N), one state per row.
+    """base_regressor for S states: q, qd, qdd of shape (S, N), one state per row, g of shape (S, 3) or 3 numbers.
 
     Operations per state: 24 mul, 15 add, 4 sin/cos."""
     _q = _states(q, 2, "q")
@@ -472,7 +482,7 @@ def base_regressor_many(q, qd, qdd, k, g):
     _qdd = _states(qdd, 2, "qdd", _count)
     qdd1, qdd2 = _qdd
     (L_1,) = _parameters(k, KINEMATIC, "k")
-    gx, gy, gz = _vector(g, 3, "g")
+    gx, gy, gz = _gravity(g, _count)
     c1 = np.cos(q1)
     s1 = np.sin(q1)
     c2 = np.cos(q2)

@@ -26,9 +26,9 @@
 %                     Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised Newton-Euler
 %                     regressor
 %
-% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p, k and g
-% are shared. Vectors come back S x N, matrices N x N x S (Y and Y_b: N x len x S), each state's as
-% dneperz2_base_regressor.m gives it.
+% This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
+% S (Y and Y_b: N x len x S), each state's as dneperz2_base_regressor.m gives it.
 function Yb = dneperz2_base_regressor_many(q, qd, qdd, k, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 2
@@ -40,20 +40,22 @@ function Yb = dneperz2_base_regressor_many(q, qd, qdd, k, g)
   if ndims(qdd) ~= 2 || size(qdd, 2) ~= 2 || size(qdd, 1) ~= S
     error('dneperz2_base_regressor_many:size', 'dneperz2_base_regressor_many: qdd must be S x 2, one state per row, S = %d as q', S);
   end
-  if numel(g) ~= 3
-    error('dneperz2_base_regressor_many:size', 'dneperz2_base_regressor_many: g must be [g_x, g_y, g_z], shared by every state');
+  if numel(g) == 3
+    g = reshape(g, 1, 3);
+  elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
+    error('dneperz2_base_regressor_many:size', 'dneperz2_base_regressor_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
   L_1 = k(1);
   c1 = cos(q(:,1));
   s1 = sin(q(:,1));
   c2 = cos(q(:,2));
   s2 = sin(q(:,2));
-  t1 = c1.*g(2) - s1.*g(1);
+  t1 = c1.*g(:,2) - s1.*g(:,1);
   t2 = c2.*qd(:,1);
   t3 = s2.*qd(:,1);
   t4 = qd(:,2).*t2;
   t5 = t2.*t3;
   t6 = c2.*qd(:,2).*t3;
   z = zeros(S, 1);
-  Yb = reshape([t1, z, qdd(:,1), z, -(s2.*(c1.*g(1) + s1.*g(2) - qd(:,1).*qd(:,1).*L_1) + L_1.*(s2.*(t3.*t3 + qd(:,2).*qd(:,2)) - c2.*(qdd(:,2) - t5))), s2.*g(3) + c2.*(t1 + qdd(:,1).*L_1), t6 + s2.*(t4 + s2.*qdd(:,1)), -t5, -(t6 - s2.*t4), qdd(:,2)].', 2, 5, S);
+  Yb = reshape([t1, z, qdd(:,1), z, -(s2.*(c1.*g(:,1) + s1.*g(:,2) - qd(:,1).*qd(:,1).*L_1) + L_1.*(s2.*(t3.*t3 + qd(:,2).*qd(:,2)) - c2.*(qdd(:,2) - t5))), s2.*g(:,3) + c2.*(t1 + qdd(:,1).*L_1), t6 + s2.*(t4 + s2.*qdd(:,1)), -t5, -(t6 - s2.*t4), qdd(:,2)].', 2, 5, S);
 end
