@@ -16,9 +16,10 @@ order of the header), not p: tau = Y pi = Yb beta, beta = base_parameters(p).
 
 Every routine of a state also comes as `<name>_<routine>_many.m`, as Python's `<routine>_many`: q, qd, qdd
 and tau S x N, one state per row (a trajectory as the Robotics Toolbox and a CSV of samples hold it), p and
-k shared, g shared or S x 3; vectors come back S x N, matrices N x N x S (M(:, :, s) is state s's). The same statements
-with element-wise products on columns of S states: in Octave a state then costs a fraction of a
-microsecond, where one call costs tens. The one-state files stay scalar code, for an ODE solver's calls.
+k shared, g shared or S x 3; vectors come back S x N, matrices N x N x S (M(:, :, s) is state s's). The
+same statements with element-wise products on columns of S states: in Octave a state then costs a
+fraction of a microsecond, where one call costs tens. The one-state files stay scalar code, for an ODE
+solver's calls.
 """
 
 from __future__ import annotations
