@@ -462,8 +462,16 @@ def diff(
     help="Upward acceleration of the base in m/s^2, unless DATA.csv has columns g_x, g_y, g_z"
     " [default: 9.81 along the spec's gravity axis, z when it is 'all'].",
 )
+@click.option(
+    "--friction",
+    metavar="KINDS",
+    default=None,
+    help="Also estimate joint friction: viscous (Fv_i qd_i), coulomb (Fc_i sign(qd_i)) or viscous,coulomb.",
+)
 @click.option("--json", "as_json", is_flag=True, help="Print the result as JSON, for scripts.")
-def identify(spec_file: Path, data_file: Path, values: tuple[str, ...], gravity: str | None, as_json: bool) -> None:
+def identify(
+    spec_file: Path, data_file: Path, values: tuple[str, ...], gravity: str | None, friction: str | None, as_json: bool
+) -> None:
     """Estimate a chain's base parameters from measured samples by least squares.
 
     DATA.csv has a header line naming the columns q1..qn, qd1..qdn, qdd1..qddn, tau1..taun (rad, rad/s,
@@ -473,11 +481,12 @@ def identify(spec_file: Path, data_file: Path, values: tuple[str, ...], gravity:
     \b
     Example:
       chaindyn identify specs/threelink/dneplanar3.yaml samples.csv --value L_1=0.4 --value L_2=0.3
+      chaindyn identify arm.yaml measured.csv --friction viscous,coulomb
     """
     from chaindyn_cli import identify as identification
     from chaindyn_cli.model.spec import load_spec
 
-    result = identification.identify_file(load_spec(spec_file), data_file, values, gravity)
+    result = identification.identify_file(load_spec(spec_file), data_file, values, gravity, friction)
     click.echo(identification.render_json(result) if as_json else identification.render_text(result), nl=False)
 
 

@@ -14,6 +14,10 @@ in any order: joint angles (rad), rates (rad/s), accelerations (rad/s^2), joint 
 the upward acceleration of the base per sample (m/s^2; otherwise --gravity). Blank lines and lines starting
 with '#' are skipped.
 
+Joint friction (`--friction viscous,coulomb`): tau_i = (Y_b beta)_i + Fv_i qd_i + Fc_i sign(qd_i), the
+usual model of a real robot's joints (Khalil and Dombre; SymPyBotics' fv_i, fc_i); each kind adds one
+column per joint to the stacked Y_b and one estimate per joint to the report.
+
 With the same gravity in every sample, the base parameters are those for that gravity
 (regressor.base_for_gravity): with the ones for gravity in every direction, the stacked Y_b of a robot on the
 floor is rank-deficient whenever a mass sits on an offset from a vertical first joint.
@@ -261,6 +265,32 @@ def parse_gravity(text: str) -> tuple[float, float, float]:
     return numbers[0], numbers[1], numbers[2]
 
 
+FRICTION_KINDS = ("viscous", "coulomb")
+
+
+def parse_friction(text: str) -> tuple[str, ...]:
+    """--friction viscous, coulomb or viscous,coulomb: the joint friction to estimate with the parameters."""
+    kinds = tuple(part.strip().lower() for part in text.split(",") if part.strip())
+    if not kinds or any(kind not in FRICTION_KINDS for kind in kinds) or len(set(kinds)) != len(kinds):
+        raise DataError(f"--friction {text!r}: expected viscous, coulomb or viscous,coulomb")
+    return tuple(kind for kind in FRICTION_KINDS if kind in kinds)
+
+
+def friction_columns(samples: Samples, n: int, kinds: Sequence[str]) -> tuple[np.ndarray, list[sp.Symbol]]:
+    """The stacked regressor's friction columns (rows sample-major, as Y_b's) and their parameters: per
+    kind, one column per joint, qd_i (viscous, Fv_i) or sign(qd_i) (Coulomb, Fc_i) in joint i's rows."""
+    count = len(samples)
+    columns, names = [], []
+    for kind in kinds:
+        signal = samples.qd if kind == "viscous" else np.sign(samples.qd)
+        for i in range(n):
+            column = np.zeros((count, n))
+            column[:, i] = signal[:, i]
+            columns.append(column.reshape(-1))
+            names.append(sp.Symbol(f"{'Fv' if kind == 'viscous' else 'Fc'}_{i + 1}"))
+    return (np.column_stack(columns) if columns else np.zeros((count * n, 0))), names
+
+
 STANDARD_GRAVITY = 9.81
 
 
@@ -300,6 +330,8 @@ class Identification:
     residual_rms: float
     gravity: tuple[float, float, float] | None = None  # the one gravity vector of every sample, if so
     regrouped: tuple[sp.Symbol, ...] = ()  # base parameters (gravity in every direction) this gravity regroups
+    friction: tuple[str, ...] = ()  # the joint friction estimated with them: viscous, coulomb
+    friction_parameters: tuple[sp.Symbol, ...] = ()  # Fv_i, Fc_i: among the estimates (or not excited)
 
 
 def identify(
@@ -307,8 +339,10 @@ def identify(
     samples: Samples,
     values: Sequence[tuple[str, Fraction]] = (),
     gravity: tuple[float, float, float] | None = None,
+    friction: Sequence[str] = (),
 ) -> Identification:
-    """Least squares tau = Y_b beta over the samples, beta the base parameters not fixed by the values."""
+    """Least squares tau = Y_b beta (+ the friction terms) over the samples, beta the base parameters not
+    fixed by the values."""
     given = dict(spec.values)
     given.update(dict(values))
     chain = replace(spec, values=tuple(sorted(given.items())))
@@ -343,21 +377,25 @@ def identify(
             value = float(definition)
             torque -= rows[:, column] * value
             known.append(Estimate(beta, shown[beta], value, 0.0))
+    extra, friction_names = friction_columns(samples, reg.numlinks, friction)
+    rows = np.hstack([rows, extra])
+    parameters = [*base.parameters, *friction_names]
+    shown.update({name: name for name in friction_names})
+    unknown += range(len(base), len(parameters))
     norms = np.linalg.norm(rows[:, unknown], axis=0) if unknown else np.zeros(0)
     scale = float(norms.max()) if norms.size else 0.0
     excited = [c for c, norm in zip(unknown, norms) if norm > 1e-12 * scale]
     general = _shown_definitions(spec, dict(values), reg.base.definitions) if silent else {}
     not_excited = [Estimate(beta, general[beta], math.nan, None) for beta in silent]
-    not_excited += [
-        Estimate(base.parameters[c], shown[base.parameters[c]], math.nan, None) for c in unknown if c not in excited
-    ]
+    not_excited += [Estimate(parameters[c], shown[parameters[c]], math.nan, None) for c in unknown if c not in excited]
     matrix = rows[:, excited]
     equations, unknowns = matrix.shape
     if equations < unknowns:
         count = len(samples)
         gives = "1 sample gives" if count == 1 else f"{count} samples give"
+        what = "base parameters" if not friction_names else "base parameters and friction coefficients"
         raise DataError(
-            f"{samples.source}: {gives} {equations} equations for {unknowns} base parameters;"
+            f"{samples.source}: {gives} {equations} equations for {unknowns} {what};"
             f" at least {-(-unknowns // reg.numlinks)} samples are needed"
         )
     estimates: list[Estimate] = []
@@ -369,7 +407,7 @@ def identify(
         rank = int(np.sum(s > s[0] * max(matrix.shape) * np.finfo(float).eps))
         if rank < unknowns:
             weakest = vt[-1]
-            involved = [str(base.parameters[excited[k]]) for k in np.argsort(-np.abs(weakest)) if abs(weakest[k]) > 0.1]
+            involved = [str(parameters[excited[k]]) for k in np.argsort(-np.abs(weakest)) if abs(weakest[k]) > 0.1]
             raise DataError(
                 f"{samples.source}: the samples do not determine every base parameter: Y_b ({equations} x {unknowns})"
                 f" has numerical rank {rank} (condition number {condition:.3g}); the least determined combination"
@@ -381,7 +419,7 @@ def identify(
         variance = float(residual @ residual) / freedom if freedom else math.nan
         spread = np.sqrt(variance * np.sum((vt.T / s) ** 2, axis=1)) if freedom else [None] * unknowns
         for k, column in enumerate(excited):
-            beta = base.parameters[column]
+            beta = parameters[column]
             std = None if spread[k] is None else float(spread[k])
             estimates.append(Estimate(beta, shown[beta], float(solution[k]), std))
     rms = float(np.sqrt(np.mean(residual**2))) if residual.size else 0.0
@@ -398,6 +436,8 @@ def identify(
         residual_rms=rms,
         gravity=fixed,
         regrouped=tuple(regrouped),
+        friction=tuple(friction),
+        friction_parameters=tuple(friction_names),
     )
 
 
@@ -428,18 +468,23 @@ def _shown_definitions(
 
 def render_text(result: Identification) -> str:
     """A table for people: each base parameter, its estimate, standard deviation and definition."""
+    coefficients = sum(e.parameter in result.friction_parameters for e in result.estimates)
+    friction = f" and {coefficients} friction coefficients" if coefficients else ""
     lines = [
-        f"{result.chain}: {len(result.estimates)} base parameters from {result.samples} samples"
-        f" ({result.equations} equations) in {result.source}",
+        f"{result.chain}: {len(result.estimates) - coefficients} base parameters{friction} from {result.samples}"
+        f" samples ({result.equations} equations) in {result.source}",
         f"condition number of Y_b: {result.condition_number:.4g}; residual RMS: {result.residual_rms:.3g} N m",
     ]
     table = [("parameter", "estimate", "std. dev.", "definition")]
     for e in result.estimates:
         std = "n/a" if e.std is None else f"{e.std:.3g}"
-        table.append((str(e.parameter), f"{e.value:.10g}", std, sp.sstr(e.definition)))
+        table.append((str(e.parameter), f"{e.value:.10g}", std, _definition_text(e, result.friction_parameters)))
     widths = [max(len(row[c]) for row in table) for c in range(3)]
     for row in table:
         lines.append("  " + "  ".join(cell.ljust(width) for cell, width in zip(row[:3], widths)) + "  " + row[3])
+    if result.friction:
+        terms = " + ".join({"viscous": "Fv_i qd_i", "coulomb": "Fc_i sign(qd_i)"}[kind] for kind in result.friction)
+        lines.append(f"friction: tau_i = (Y_b beta)_i + {terms}, estimated with the base parameters")
     if result.known:
         fixed = ", ".join(f"{e.parameter} = {e.value:.10g}" for e in result.known)
         lines.append(f"fixed by the values: {fixed}")
@@ -455,6 +500,16 @@ def render_text(result: Identification) -> str:
             f" (samples with the base tilted would estimate {them} apart)"
         )
     return "\n".join(lines) + "\n"
+
+
+def _definition_text(e: Estimate, friction: Sequence[sp.Symbol]) -> str:
+    """A base parameter's definition; for a friction coefficient, what it is (its definition is itself)."""
+    if e.parameter not in friction:
+        return sp.sstr(e.definition)
+    kind, joint = e.parameter.name.split("_")
+    if kind == "Fv":
+        return f"viscous friction of joint {joint} (N m s/rad)"
+    return f"Coulomb friction of joint {joint} (N m)"
 
 
 def _entry(e: Estimate) -> dict[str, object]:
@@ -479,14 +534,20 @@ def render_json(result: Identification) -> str:
         "not_excited": [{"name": str(e.parameter), "definition": sp.sstr(e.definition)} for e in result.not_excited],
         "gravity": list(result.gravity) if result.gravity is not None else None,
         "regrouped": [str(p) for p in result.regrouped],
+        "friction": list(result.friction),
     }
     return json.dumps(document, indent=2) + "\n"
 
 
 def identify_file(
-    spec: ChainSpec, data: str | Path, values: Sequence[str] = (), gravity: str | None = None
+    spec: ChainSpec,
+    data: str | Path,
+    values: Sequence[str] = (),
+    gravity: str | None = None,
+    friction: str | None = None,
 ) -> Identification:
     """What `chaindyn identify` does: options parsed, data read, least squares solved."""
     pairs = parse_values(values, spec)
     g = parse_gravity(gravity) if gravity is not None else None
-    return identify(spec, read_samples(data, spec.numlinks), pairs, g)
+    kinds = parse_friction(friction) if friction is not None else ()
+    return identify(spec, read_samples(data, spec.numlinks), pairs, g, kinds)

@@ -323,6 +323,7 @@ BAD_OPTIONS = [
         [*LENGTHS, "--gravity", "0,9.81"],
         "--gravity '0,9.81': expected three numbers GX,GY,GZ (m/s^2), e.g. 0,0,9.81",
     ),
+    ("friction", [*LENGTHS, "--friction", "dry"], "--friction 'dry': expected viscous, coulomb or viscous,coulomb"),
     (
         "gravity twice",
         [*LENGTHS, "--gravity", "0,9.81,0"],
@@ -397,3 +398,59 @@ def test_value_options_are_exact_numbers() -> None:
         ("L_2", Fraction(1, 3)),
         ("m_3", Fraction(1, 5)),
     )
+
+
+# ---------------------------------------------------------------------------------------------------
+# Joint friction
+# ---------------------------------------------------------------------------------------------------
+
+VISCOUS, COULOMB = np.array([0.4, 0.25, 0.1]), np.array([0.6, 0.3, 0.2])
+
+
+def test_joint_friction_is_estimated_with_the_base_parameters(tmp_path: Path) -> None:
+    """Torques of Pinocchio's RNEA plus Fv_i qd_i + Fc_i sign(qd_i): with --friction viscous,coulomb every
+    base parameter and every friction coefficient comes back; without, the residuals show what is missing."""
+    spec = load_spec(REPO_ROOT / "specs/threelink/dneperppar3.yaml")
+    rng = np.random.default_rng(7)
+    values = random_parameters(spec, rng)
+    q, qd, qdd = trajectory(spec.numlinks, rng)
+    g = tilting_gravity(q.shape[0])
+    tau = simulate(spec, values, q, qd, qdd, g) + VISCOUS * qd + COULOMB * np.sign(qd)
+    path = write_csv(tmp_path / "friction.csv", spec.numlinks, q, qd, qdd, tau, g)
+    options = [str(spec.source), str(path), *length_options(spec, values)]
+    result = run_json([*options, "--friction", "viscous,coulomb"])
+    truth = true_base(spec, values)
+    truth |= {f"Fv_{i + 1}": float(v) for i, v in enumerate(VISCOUS)}
+    truth |= {f"Fc_{i + 1}": float(v) for i, v in enumerate(COULOMB)}
+    estimates = {p["name"]: p["estimate"] for p in result["parameters"]}
+    assert list(estimates) == list(truth)
+    for name, value in truth.items():
+        assert abs(estimates[name] - value) <= 1e-8 * max(1.0, abs(value)), name
+    assert result["friction"] == ["viscous", "coulomb"] and result["residual_rms"] < 1e-9
+    viscous = run_json([*options, "--friction", "VISCOUS"])  # the Coulomb part left in the residuals
+    assert viscous["friction"] == ["viscous"] and not any(p["name"].startswith("Fc") for p in viscous["parameters"])
+    plain = run_json(options)
+    assert plain["friction"] == [] and plain["residual_rms"] > viscous["residual_rms"] > 0.05
+    text = CliRunner().invoke(main, ["identify", *options, "--friction", "coulomb,viscous"])
+    assert text.exit_code == 0, text.output
+    lines = text.output.splitlines()
+    counts = f"{len(truth) - 6} base parameters and 6 friction coefficients"
+    assert lines[0] == f"dneperppar3: {counts} from 400 samples (1200 equations) in {path}"
+    assert "friction: tau_i = (Y_b beta)_i + Fv_i qd_i + Fc_i sign(qd_i), estimated with the base parameters" in lines
+    (fc3,) = [line for line in lines if line.split()[:1] == ["Fc_3"]]
+    assert math.isclose(float(fc3.split()[1]), 0.2, rel_tol=1e-8) and fc3.endswith("Coulomb friction of joint 3 (N m)")
+
+
+def test_a_joint_that_does_not_move_leaves_its_friction_unexcited(tmp_path: Path) -> None:
+    spec = load_spec(PLANAR)
+    rng = np.random.default_rng(8)
+    values = random_parameters(spec, rng)
+    q, qd, qdd = trajectory(spec.numlinks, rng)
+    q[:, 2], qd[:, 2], qdd[:, 2] = 0.3, 0.0, 0.0  # joint 3 held still
+    g = tilting_gravity(q.shape[0])
+    tau = simulate(spec, values, q, qd, qdd, g) + VISCOUS * qd
+    path = write_csv(tmp_path / "still.csv", spec.numlinks, q, qd, qdd, tau, g)
+    result = identify_file(spec, path, [f"{k}={values[k]!r}" for k in regressor(spec).kinematic], None, "viscous")
+    assert "Fv_3" in [str(e.parameter) for e in result.not_excited]
+    found = {str(e.parameter): e.value for e in result.estimates}
+    assert math.isclose(found["Fv_1"], 0.4, rel_tol=1e-6) and math.isclose(found["Fv_2"], 0.25, rel_tol=1e-6)
