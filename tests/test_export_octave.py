@@ -104,6 +104,20 @@ def test_forward_dynamics_status_per_state(octave) -> None:
     np.testing.assert_allclose(rows[0], alone, rtol=1e-13)
 
 
+def _per_state(flat: np.ndarray, routine, states: int) -> np.ndarray:
+    """A _many result as it comes back (column-major: S x N, or N x N x S) as one row per state, each row the
+    one-state result flattened column-major."""
+    size = routine.size
+    assert flat.size == states * size, f"{routine.name}_many: {flat.size} numbers for {states} states"
+    return flat.reshape(states, size, order="F") if routine.is_vector else flat.reshape(size, states, order="F").T
+
+
+def _assert_each_state(rows: np.ndarray, singles: list[np.ndarray], label: str) -> None:
+    for k, single in enumerate(singles):
+        scale = 1e-12 * (1 + np.abs(single).max(initial=0.0))
+        np.testing.assert_allclose(rows[k], single, rtol=1e-12, atol=scale, err_msg=f"{label} state {k}")
+
+
 @pytest.mark.parametrize("name", [c.name for c in CASES])
 def test_many_states_at_once_equal_one_call_per_state(octave, name: str) -> None:
     """<routine>_many takes S states as rows (p, k shared; g shared or S x 3) and gives S x N vectors and
@@ -111,23 +125,14 @@ def test_many_states_at_once_equal_one_call_per_state(octave, name: str) -> None
     prepared, results = octave
     chain = prepared[name].chain
     for routine in chain.routines:
+        key = f"{name}/{routine.name}"
         if not any(a in STATE_ARRAYS for a in routine.arguments):
-            assert f"{name}/{routine.name}/many" not in results
+            assert f"{key}/many" not in results
             continue
-        single = [results[f"{name}/{routine.name}/{key}"][0] for key in ("0", "1g0")]
-        many = results[f"{name}/{routine.name}/many"]
-        size = routine.size
-        assert many[0].size == 2 * size, f"{name}_{routine.name}_many.m: {many[0].size} numbers for 2 states"
-        per_state = many[0].reshape(2, size, order="F") if routine.is_vector else many[0].reshape(size, 2, order="F").T
-        for k in (0, 1):
-            scale = 1e-12 * (1 + np.abs(single[k]).max(initial=0.0))
-            np.testing.assert_allclose(per_state[k], single[k], rtol=1e-12, atol=scale, err_msg=f"{name} state {k}")
+        many = results[f"{key}/many"]  # g shared: state 0's, so state 1 alone was called with it too
+        _assert_each_state(_per_state(many[0], routine, 2), [results[f"{key}/{k}"][0] for k in ("0", "1g0")], name)
         if routine.name == "forward_dynamics":
             assert many[1].tolist() == [0.0, 0.0]
         if "g" in routine.arguments:  # each state's own g: the one-state calls of states 0 and 1
-            own = results[f"{name}/{routine.name}/many-g"][0]
-            own = own.reshape(2, size, order="F") if routine.is_vector else own.reshape(size, 2, order="F").T
-            for k in (0, 1):
-                alone = results[f"{name}/{routine.name}/{k}"][0]
-                scale = 1e-12 * (1 + np.abs(alone).max(initial=0.0))
-                np.testing.assert_allclose(own[k], alone, rtol=1e-12, atol=scale, err_msg=f"{name} own g {k}")
+            own = _per_state(results[f"{key}/many-g"][0], routine, 2)
+            _assert_each_state(own, [results[f"{key}/{k}"][0] for k in ("0", "1")], f"{name} own g")

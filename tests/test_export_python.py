@@ -96,26 +96,27 @@ def test_many_states_at_once_equal_one_call_per_state(modules, name: str) -> Non
     shared = item.states[0].arguments(chain)
     rows = [state.arguments(chain) for state in item.states]
     expected = references(chain.spec, item.states[0], chain.closed_form)
+
+    def each_state_alone(routine, per_state: tuple[str, ...]) -> np.ndarray:
+        """<routine>_many with the arrays in per_state one row per state (the others shared, state 0's),
+        checked row by row against the one-state routine; its result."""
+        many = getattr(module, f"{routine.name}_many")(
+            *[np.array([r[a] for r in rows]) if a in per_state else shared[a] for a in routine.arguments]
+        )
+        assert many.shape[0] == len(rows)
+        for k, r in enumerate(rows):
+            single = getattr(module, routine.name)(*[r[a] if a in per_state else shared[a] for a in routine.arguments])
+            np.testing.assert_allclose(many[k], single, rtol=1e-12, atol=1e-12 * (1 + np.abs(single).max()))
+        return many
+
     for routine in chain.routines:
         if not any(a in STATE_ARRAYS for a in routine.arguments):
             assert not hasattr(module, f"{routine.name}_many")
             continue
-        many = getattr(module, f"{routine.name}_many")(
-            *[np.array([r[a] for r in rows]) if a in STATE_ARRAYS else shared[a] for a in routine.arguments]
-        )
-        assert many.shape[0] == len(rows)
-        one = getattr(module, routine.name)
-        for k, r in enumerate(rows):
-            single = one(*[r[a] if a in STATE_ARRAYS else shared[a] for a in routine.arguments])
-            np.testing.assert_allclose(many[k], single, rtol=1e-12, atol=1e-12 * (1 + np.abs(single).max()))
+        many = each_state_alone(routine, STATE_ARRAYS)
         assert_close(many[0], expected[routine.name], f"{name}.{routine.name}_many (Python) at state 0")
         if "g" in routine.arguments:  # one gravity per state, shape (S, 3): each state's own g
-            own = getattr(module, f"{routine.name}_many")(
-                *[np.array([r[a] for r in rows]) if a in (*STATE_ARRAYS, "g") else shared[a] for a in routine.arguments]
-            )
-            for k, r in enumerate(rows):
-                single = one(*[r[a] if a in (*STATE_ARRAYS, "g") else shared[a] for a in routine.arguments])
-                np.testing.assert_allclose(own[k], single, rtol=1e-12, atol=1e-12 * (1 + np.abs(single).max()))
+            each_state_alone(routine, (*STATE_ARRAYS, "g"))
 
 
 def test_many_states_with_mismatched_shapes_is_a_clear_error(modules) -> None:
