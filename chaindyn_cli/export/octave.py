@@ -24,7 +24,7 @@ solver's calls.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Set
 
 from chaindyn_cli.engine import dag
 from chaindyn_cli.engine.routines import ChainRoutines, Routine
@@ -67,7 +67,7 @@ def _file(chain: ChainRoutines, routine: Routine) -> str:
             "  end",
         ]
 
-    lines += _temporaries(chain, routine, schedule, check)
+    lines += _temporaries(routine, schedule, check, frozenset())  # one state: every pivot checked alike
     values = [schedule.expression(node, top=False) for node in routine.nodes]
     if routine.is_vector:
         lines.append(f"  {routine.result} = [{'; '.join(values)}];")
@@ -159,9 +159,9 @@ def _many_file(chain: ChainRoutines, routine: Routine) -> str:
     def check(expression: str, k: int, of_state: bool) -> list[str]:
         return fail_some(expression, k) if of_state else fail_all(expression, k)
 
-    lines += _temporaries(chain, routine, schedule, check)
-    # one column of S per entry, column-major; an entry of the parameters alone is made a column of S
     varying = _of_state(chain, routine)
+    lines += _temporaries(routine, schedule, check, varying)
+    # one column of S per entry, column-major; an entry of the parameters alone is made a column of S
     if not all(node in varying for node in routine.nodes):
         lines.append("  z = zeros(S, 1);")
     values = [_column(chain, schedule, node, node in varying) for node in routine.nodes]
@@ -191,13 +191,15 @@ def _parameter_locals(schedule: Schedule) -> list[str]:
 
 
 def _temporaries(
-    chain: ChainRoutines, routine: Routine, schedule: Schedule, check: Callable[[str, int, bool], list[str]]
+    routine: Routine,
+    schedule: Schedule,
+    check: Callable[[str, int, bool], list[str]],
+    varying: Set[int],
 ) -> list[str]:
     """The temporaries in evaluation order; after each Cholesky pivot (or first, for a pivot that is no
-    temporary) the lines check(expression, k, of_state) gives for pivot k, of_state when it varies with the
-    state."""
+    temporary) the lines check(expression, k, of_state) gives for pivot k, of_state when it is among the
+    nodes that vary with the state."""
     checks = {node: k + 1 for k, node in enumerate(routine.guards)}
-    varying = _of_state(chain, routine)
     lines = []
     for node, k in checks.items():
         if node not in schedule.names:
