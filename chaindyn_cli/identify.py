@@ -295,10 +295,8 @@ STANDARD_GRAVITY = 9.81
 
 
 def default_gravity(spec: ChainSpec) -> tuple[float, float, float]:
-    """9.81 m/s^2 along the spec's gravity axis when it names one (g_y: a chain in a vertical x-y plane),
-    else along z (joint 1's axis: a robot standing on the floor)."""
-    axis = spec.gravity_axes[0] if len(spec.gravity_axes) == 1 else "z"
-    return tuple(STANDARD_GRAVITY if a == axis else 0.0 for a in GRAVITY_AXES)  # type: ignore[return-value]
+    """9.81 m/s^2 along the spec's floor axis (ChainSpec.floor_axis)."""
+    return tuple(STANDARD_GRAVITY if a == spec.floor_axis else 0.0 for a in GRAVITY_AXES)  # type: ignore[return-value]
 
 
 # ---------------------------------------------------------------------------------------------------

@@ -63,6 +63,7 @@ class State:
     tau: np.ndarray
     g: np.ndarray
     values: dict[sp.Symbol, float]
+    on_floor: bool = False  # g along the spec's floor axis: the floor base parameters hold too
 
     def p(self, chain: ChainRoutines) -> np.ndarray:
         return np.array([self.values[s] for s in chain.parameters], dtype=float)
@@ -84,15 +85,21 @@ class State:
 
 
 def random_states(spec: ChainSpec, rng: np.random.Generator, parameter_sets: int = 2, points: int = 2) -> list[State]:
+    """Random states; the last of each parameter set has gravity along the spec's floor axis only (a robot on
+    the floor: what the floor base parameters are for), the others gravity in any direction."""
     n = spec.numlinks
     states = []
+    floor = "xyz".index(spec.floor_axis)
     for _ in range(parameter_sets):
         values = random_parameters(spec, rng)
-        for _ in range(points):
+        for point in range(points):
             q, qd = random_configuration(spec, rng)
             qdd, tau = rng.uniform(-2.0, 2.0, n), rng.uniform(-5.0, 5.0, n)
             g = rng.normal(0.0, 6.0, 3)
-            states.append(State(q, qd, qdd, tau, g, values))
+            on_floor = point == points - 1
+            if on_floor:
+                g = np.where(np.arange(3) == floor, g, 0.0)
+            states.append(State(q, qd, qdd, tau, g, values, on_floor))
     return states
 
 
@@ -127,9 +134,11 @@ def references(spec: ChainSpec, state: State, with_closed_form: bool) -> dict[st
     ]
     out["regressor"] = rows[:, columns]
     if with_closed_form:
-        base = regressor(spec).base
-        out["base_regressor"] = rows[:, [columns[k] for k in base.columns]]
-        out["base_parameters"] = np.array([float(base.definitions[b].xreplace(state.values)) for b in base.parameters])
+        reg = regressor(spec)
+        for prefix, base in (("", reg.base), ("floor_", reg.floor(spec.floor_axis))):
+            out[f"{prefix}base_regressor"] = rows[:, [columns[k] for k in base.columns]]
+            beta = [float(base.definitions[b].xreplace(state.values)) for b in base.parameters]
+            out[f"{prefix}base_parameters"] = np.array(beta)
     model.gravity.linear = np.zeros(3)
     out["velocity_terms"] = back(pin.nonLinearEffects(model, data, q, qd))
     matrices = pin_matrices(chain, state.q)
@@ -137,11 +146,17 @@ def references(spec: ChainSpec, state: State, with_closed_form: bool) -> dict[st
     return out
 
 
-def assert_base_torque(results: dict[str, np.ndarray], expected: dict[str, np.ndarray], what: str) -> None:
-    """Y_b beta, both from the generated code, is RNEA's tau (when the chain has the base routines)."""
+def assert_base_torque(
+    results: dict[str, np.ndarray], expected: dict[str, np.ndarray], what: str, state: State
+) -> None:
+    """Y_b beta, both from the generated code, is RNEA's tau (when the chain has the base routines); and with
+    gravity along the floor axis, so is Y_b,floor beta_floor."""
     if "base_regressor" in results:
         torque = results["base_regressor"] @ results["base_parameters"]
         assert_close(torque, expected["inverse_dynamics"], f"{what}: base_regressor times base_parameters")
+    if "floor_base_regressor" in results and state.on_floor:
+        torque = results["floor_base_regressor"] @ results["floor_base_parameters"]
+        assert_close(torque, expected["inverse_dynamics"], f"{what}: floor_base_regressor times its parameters")
 
 
 def assert_close(ours: np.ndarray, ref: np.ndarray, what: str, rel: float = REL) -> None:

@@ -69,7 +69,9 @@ def test_derive_writes_requested_formats_and_json_reads_back(runner: CliRunner, 
 
 def test_json_regressor_and_base_parameters_give_the_torque_of_its_matrices(runner: CliRunner, tmp_path: Path) -> None:
     """From the JSON alone: Y pi and Y_b beta (definitions put in) equal M qdd + B [qd qd] + C [qd^2] + G g of
-    its matrices at a random point; every string reads with sympify in the names the JSON gives."""
+    its matrices at a random point, and with gravity along the floor axis so does the floor's Y beta_floor
+    (but not at the point's own gravity: the floor base drops what only horizontal gravity turns); every
+    string reads with sympify in the names the JSON gives."""
     result = runner.invoke(main, ["derive", str(PERPPAR), "--out", str(tmp_path), "--format", "json"])
     assert result.exit_code == 0, result.output
     document = json.loads((tmp_path / "dneperppar3.json").read_text(encoding="utf-8"))
@@ -97,6 +99,13 @@ def test_json_regressor_and_base_parameters_give_the_torque_of_its_matrices(runn
         difference = at(matrix(entry["Y"]) * values - tau).evalf(30)
         assert max(abs(e) for e in difference) < 1e-20, key
     assert len(document["base"]["parameters"]) == 8
+    floor = document["floor"]
+    assert floor["axis"] == "z" and len(floor["parameters"]) == 7
+    values = sp.Matrix([read(floor["definitions"][name]) for name in floor["parameters"]])
+    residual = matrix(floor["Y"]) * values - tau
+    on_floor = {sp.Symbol("g_x"): 0, sp.Symbol("g_y"): 0}
+    assert max(abs(e) for e in at(residual.xreplace(on_floor)).evalf(30)) < 1e-20
+    assert max(abs(e) for e in at(residual).evalf(30)) > 1e-3
 
 
 def test_derive_without_out_prints_a_summary_and_writes_to_cwd(
@@ -198,11 +207,11 @@ def test_diff_tells_meaning_from_layout(runner: CliRunner, tmp_path: Path) -> No
     assert result.exit_code == 1, result.output
     assert result.output.splitlines() == [
         f"{tex}: timestamp only: 01-Jan-2030 12:34:56 -> 14-Dec-2026 00:00:00 (regenerate rewrites it)",
-        f"differences in {out}: 1 timestamp only (of 80 files); chaindyn regenerate would write them",
+        f"differences in {out}: 1 timestamp only (of 89 files); chaindyn regenerate would write them",
     ]
     result = runner.invoke(main, ["regenerate", *args, "--no-cache"])
     assert result.exit_code == 0, result.output
-    assert result.output.splitlines()[-2:] == [f"wrote {tex}", f"3 chains, 80 files in {out}; 1 changed"]
+    assert result.output.splitlines()[-2:] == [f"wrote {tex}", f"3 chains, 89 files in {out}; 1 changed"]
     assert tex.read_text(encoding="utf-8") == text
     assert runner.invoke(main, ["diff", *args]).exit_code == 0
 
@@ -503,7 +512,7 @@ def test_regenerating_an_undated_spec_twice_is_byte_identical(
     assert b"datetime=21-Mar-2025 17:33:00" in first["mine/mine.tex"]
     result = runner.invoke(main, ["regenerate", *args])  # an hour later
     assert result.exit_code == 0, result.output
-    assert result.output.splitlines()[-1] == f"1 chain, 28 files in {out}; 0 changed"
+    assert result.output.splitlines()[-1] == f"1 chain, 31 files in {out}; 0 changed"
     assert _tree(out) == first
     result = runner.invoke(main, ["diff", *args])  # two hours later
     assert result.exit_code == 0, result.output
@@ -514,7 +523,7 @@ def test_regenerating_an_undated_spec_twice_is_byte_identical(
     clock = iter([1742578380.0 + 3 * 3600, 1742578380.0 + 4 * 3600])
     assert runner.invoke(main, ["diff", *args]).exit_code == 0
     result = runner.invoke(main, ["regenerate", *args])
-    assert result.output.splitlines()[-1] == f"1 chain, 28 files in {out}; 0 changed"
+    assert result.output.splitlines()[-1] == f"1 chain, 31 files in {out}; 0 changed"
     assert _tree(out) == edited
 
 
@@ -534,7 +543,7 @@ def test_a_changed_undated_spec_is_stamped_anew(
     assert result.exit_code == 0, result.output
     # every file changes: the relation is also in the code, the index and the master's title
     lines = result.output.splitlines()
-    assert lines[-1] == f"1 chain, 28 files in {out}; 28 changed"
+    assert lines[-1] == f"1 chain, 31 files in {out}; 31 changed"
     written = sorted(f"wrote {path}" for path in out.rglob("*") if path.is_file())
     assert lines[:-1] == [*written[:SHOWN_FILES], f"... and {len(written) - SHOWN_FILES} more"]
     assert "datetime=21-Mar-2025 17:34:00" in (out / "mine.tex").read_text(encoding="utf-8")
@@ -679,7 +688,7 @@ def test_regenerate_with_nothing_to_do_imports_neither_sympy_nor_the_renderers(t
     assert warm.returncode == 0, warm.stderr
     imported = {line.split("|")[-1].strip().split(".")[0] for line in warm.stderr.splitlines() if "|" in line}
     assert not imported & {"sympy", "jinja2", "pylatexenc", "mpmath"}, sorted(imported)
-    assert warm.stdout.splitlines()[-1] == "3 chains, 80 files in out; 0 changed"
+    assert warm.stdout.splitlines()[-1] == "3 chains, 89 files in out; 0 changed"
 
 
 def test_the_command_line_collects_garbage_less_often_a_library_caller_keeps_its_own(

@@ -41,7 +41,7 @@ def test_every_routine_agrees_with_pinocchio(built, name: str) -> None:
                 assert status == 0, f"{name}: forward_dynamics returned {status} at state {k}"
             assert_close(result, expected[routine.name], f"{name}.{routine.name} (C) at state {k}")
             results[routine.name] = result
-        assert_base_torque(results, expected, f"{name} (C) at state {k}")
+        assert_base_torque(results, expected, f"{name} (C) at state {k}", state)
     assert {r.name for r in chain.routines} >= {
         "mass_matrix",
         "gravity",
@@ -52,7 +52,9 @@ def test_every_routine_agrees_with_pinocchio(built, name: str) -> None:
         "regressor",
     }
     if chain.closed_form:
-        assert {"base_regressor", "base_parameters"} <= {r.name for r in chain.routines}
+        assert {"base_regressor", "base_parameters", "floor_base_regressor", "floor_base_parameters"} <= {
+            r.name for r in chain.routines
+        }
 
 
 def test_forward_dynamics_reports_a_mass_matrix_that_is_not_positive_definite(built) -> None:
@@ -86,6 +88,9 @@ SIGNATURES = {
     "base_regressor": r"void {n}_base_regressor\(const double q\[{N}\], const double qd\[{N}\], "
     r"const double qdd\[{N}\], const double k\[{K}\], const double g\[3\], double Yb\[{NYB}\]\);",
     "base_parameters": r"void {n}_base_parameters\(const double p\[{P}\], double beta\[{NBETA}\]\);",
+    "floor_base_regressor": r"void {n}_floor_base_regressor\(const double q\[{N}\], const double qd\[{N}\], "
+    r"const double qdd\[{N}\], const double k\[{K}\], const double g\[3\], double Yb_floor\[{NYF}\]\);",
+    "floor_base_parameters": r"void {n}_floor_base_parameters\(const double p\[{P}\], double beta_floor\[{NFLOOR}\]\);",
 }
 
 
@@ -98,6 +103,7 @@ def test_header_declares_the_documented_signatures(built) -> None:
         sizes = {"n": chain.identifier, "N": n, "P": max(len(chain.parameters), 1), "NN": n * n}
         sizes |= {"NB": n * n * (n - 1) // 2, "K": max(len(chain.kinematic), 1), "NY": n * len(chain.standard)}
         sizes |= {"NYB": n * len(chain.base), "NBETA": len(chain.base)}
+        sizes |= {"NYF": n * len(chain.floor), "NFLOOR": len(chain.floor)}
         for routine in chain.routines:
             pattern = SIGNATURES[routine.name].format(**sizes)
             assert re.search(pattern, header), f"{chain.identifier}.h: no declaration matching {pattern}"

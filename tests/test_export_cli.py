@@ -20,7 +20,7 @@ SPECS = REPO / "specs"
 PERPPAR = SPECS / "threelink" / "dneperppar3.yaml"
 ROUTINES = ("mass_matrix", "gravity", "velocity_terms", "inverse_dynamics", "forward_dynamics", "B", "C", "regressor")
 #: What the closed form adds: the base parameters (the exact regressor is derived like it).
-CLOSED_FORM = ("base_regressor", "base_parameters")
+CLOSED_FORM = ("base_regressor", "base_parameters", "floor_base_regressor", "floor_base_parameters")
 
 
 @pytest.fixture
@@ -36,7 +36,7 @@ def test_derive_writes_code_next_to_documents(runner: CliRunner, tmp_path: Path)
     result = runner.invoke(main, ["derive", str(PERPPAR), "--out", str(tmp_path), "--format", "py,c,m,tex"])
     assert result.exit_code == 0, result.output
     octave = [f"dneperppar3_{r}.m" for r in (*ROUTINES, *CLOSED_FORM)]
-    octave += [f"dneperppar3_{r}_many.m" for r in (*ROUTINES, *CLOSED_FORM) if r != "base_parameters"]
+    octave += [f"dneperppar3_{r}_many.m" for r in (*ROUTINES, *CLOSED_FORM) if not r.endswith("base_parameters")]
     assert _files(tmp_path) == sorted(["dneperppar3.py", "dneperppar3.c", "dneperppar3.h", "dneperppar3.tex", *octave])
     module = import_module(tmp_path / "dneperppar3.py")
     assert module.PARAMETERS == tuple(p.name for p in derive(load_spec(PERPPAR)).parameters)

@@ -81,7 +81,7 @@ def test_every_routine_agrees_with_pinocchio(octave, name: str) -> None:
                 assert outputs[1].tolist() == [0.0], f"{name}: status {outputs[1]} at state {k}"
             assert_close(ours, expected[routine.name], f"{name}_{routine.name}.m at state {k}")
             found[routine.name] = ours
-        assert_base_torque(found, expected, f"{name} (Octave) at state {k}")
+        assert_base_torque(found, expected, f"{name} (Octave) at state {k}", state)
 
 
 def test_forward_dynamics_status_and_error(octave) -> None:

@@ -47,7 +47,7 @@ def test_every_routine_agrees_with_pinocchio(modules, name: str) -> None:
             mapped = function(*[by_name.get(a, arguments[a].tolist()) for a in routine.arguments])
             assert np.array_equal(mapped, result), f"{name}.{routine.name}: p and k as mappings, vectors as lists"
             results[routine.name] = result
-        assert_base_torque(results, expected, f"{name} (Python) at state {k}")
+        assert_base_torque(results, expected, f"{name} (Python) at state {k}", state)
     assert module.KINEMATIC == tuple(s.name for s in chain.kinematic)
     assert module.STANDARD_PARAMETERS == tuple(s.name for s in chain.standard)
     assert module.BASE_PARAMETERS == tuple(s.name for s in chain.base)

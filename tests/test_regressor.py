@@ -358,6 +358,28 @@ def test_base_parameters_for_one_gravity_against_pinocchio(spec: ChainSpec, wher
     assert set(base.columns) <= set(reg.base.columns) and len(base) <= len(reg.base)
 
 
+@pytest.mark.parametrize("axis", ["x", "y", "z"])
+@pytest.mark.parametrize("spec", CHAINS[:6], ids=IDS[:6])
+def test_floor_base_parameters_hold_for_any_gravity_along_the_axis(spec: ChainSpec, axis: str) -> None:
+    """Regressor.floor(axis), what the JSON's "floor" and the generated floor routines give: the base
+    parameters for gravity along that axis of any magnitude and sign, and pickled as such (not as the general
+    ones: workers and the cache pickle them)."""
+    import pickle
+
+    reg = regressor(spec)
+    floor = reg.floor(axis)
+    for magnitude in (Fraction(981, 100), Fraction(-3)):
+        other = base_for_gravity(reg, [magnitude if a == axis else Fraction(0) for a in "xyz"])
+        assert (other.parameters, other.columns) == (floor.parameters, floor.columns)
+        assert dict(other.definitions) == dict(floor.definitions)
+    again = pickle.loads(pickle.dumps(floor))
+    assert (again.parameters, dict(again.definitions), again.gravity) == (
+        floor.parameters,
+        dict(floor.definitions),
+        floor.gravity,
+    )
+
+
 @pytest.mark.parametrize("spec", [load_spec(path) for path in FAMILY] + TREES[:4], ids=lambda s: s.name)
 def test_compact_regressor_is_the_exact_one(spec: ChainSpec) -> None:
     """The sympy Y (what documents and JSON show) equals the exact one at random points."""
@@ -394,15 +416,18 @@ def test_regressor_document_reads_back(name: str) -> None:
     import json
 
     reg = regressor(load_spec(REPO_ROOT / f"specs/threelink/{name}.yaml"))
-    document = json.loads(json.dumps(regressor_document(reg)))
+    document = json.loads(json.dumps(regressor_document(reg, "z")))
+    floor = reg.floor("z")
     assert document["regressor"]["parameters"] == [p.name for p in reg.parameters]
-    assert document["base"]["parameters"] == [b.name for b in reg.base.parameters]
+    assert document["floor"]["axis"] == "z"
+    for key, base in (("base", reg.base), ("floor", floor)):
+        assert document[key]["parameters"] == [b.name for b in base.parameters]
+        for b in base.parameters:
+            assert parse(document[key]["definitions"][b.name]) == base.definitions[b]
+            assert sp.expand(parse(document[key]["regrouping"][b.name]) - base.regrouping[b]) == 0
     for p in reg.parameters:
         assert parse(document["regressor"]["definitions"][p.name]) == reg.definitions[p]
-    for b in reg.base.parameters:
-        assert parse(document["base"]["definitions"][b.name]) == reg.base.definitions[b]
-        assert sp.expand(parse(document["base"]["regrouping"][b.name]) - reg.base.regrouping[b]) == 0
-    for key, matrix in (("regressor", reg.Y), ("base", reg.base.Y)):
+    for key, matrix in (("regressor", reg.Y), ("base", reg.base.Y), ("floor", floor.Y)):
         rows = document[key]["Y"]
         assert (len(rows), len(rows[0])) == matrix.shape
         for i, row in enumerate(rows):

@@ -139,6 +139,7 @@ class BaseParameters:
     definitions: Mapping[sp.Symbol, sp.Expr]  # beta -> expression in the spec's parameters
     K: sp.ImmutableMatrix  # len(beta) x len(pi), entries in the kinematic symbols
     regressor: Regressor = field(repr=False, compare=False)
+    gravity: tuple[Fraction, ...] | None = None  # the one gravity vector they hold for; None: every gravity
 
     @cached_property
     def Y(self) -> sp.ImmutableMatrix:
@@ -154,8 +155,8 @@ class BaseParameters:
         return len(self.parameters)
 
     def __reduce__(self) -> tuple[object, tuple[object, ...]]:
-        """Pickled as its chain's linkage, like Regressor."""
-        return _base_of, (self.regressor.linkage,)
+        """Pickled as its chain's linkage (and gravity), like Regressor."""
+        return _base_of, (self.regressor.linkage, self.gravity)
 
 
 @dataclass(frozen=True, eq=False)
@@ -178,6 +179,18 @@ class Regressor:
     def base(self) -> BaseParameters:
         """The base parameters (computed on first use, in milliseconds)."""
         return _base_parameters(self)
+
+    def floor(self, axis: str) -> BaseParameters:
+        """The base parameters of the robot standing on the floor: gravity fixed along the base's `axis`
+        (x, y or z; any magnitude and sign give the same ones). See base_for_gravity."""
+        found = self._floors.get(axis)
+        if found is None:
+            found = self._floors[axis] = base_for_gravity(self, floor_gravity(axis))
+        return found
+
+    @cached_property
+    def _floors(self) -> dict[str, BaseParameters]:
+        return {}
 
     @property
     def angles(self) -> tuple[sp.Symbol, ...]:
@@ -336,8 +349,8 @@ def regressor(source: ChainSpec | Derivation | Linkage) -> Regressor:
     return _regressor(_linkage_of(source))
 
 
-def _base_of(linkage: Linkage) -> BaseParameters:
-    return regressor(linkage).base
+def _base_of(linkage: Linkage, gravity: Sequence[Fraction] | None = None) -> BaseParameters:
+    return regressor(linkage).base if gravity is None else base_for_gravity(regressor(linkage), gravity)
 
 
 @lru_cache(maxsize=256)
@@ -467,7 +480,9 @@ def _coefficient(numerator: Poly, scale: Poly, variables: tuple[sp.Symbol, ...])
     return sp.expand(quotient) if quotient.is_polynomial(*variables) else quotient
 
 
-def _base_parameters(reg: Regressor, columns: Sequence[Column] | None = None) -> BaseParameters:
+def _base_parameters(
+    reg: Regressor, columns: Sequence[Column] | None = None, gravity: tuple[Fraction, ...] | None = None
+) -> BaseParameters:
     pi = reg.parameters
     order = sorted(range(len(pi)), key=lambda p: _preference(pi[p]))
     vectors = dict(enumerate(reg.columns if columns is None else columns))
@@ -500,6 +515,7 @@ def _base_parameters(reg: Regressor, columns: Sequence[Column] | None = None) ->
         MappingProxyType(definitions),
         sp.ImmutableMatrix(K),
         reg,
+        gravity,
     )
 
 
@@ -528,7 +544,12 @@ def base_for_gravity(reg: Regressor, g: Sequence[Fraction]) -> BaseParameters:
     only horizontal gravity turns drops out, and a mass on an offset from a vertical first joint is seen
     only as inertia about it, so it regroups into ZZ_1R. K holds for this g only; Y_b is the kept columns of
     Y, evaluated at g."""
-    return _base_parameters(reg, gravity_columns(reg, g))
+    return _base_parameters(reg, gravity_columns(reg, g), tuple(Fraction(c) for c in g))
+
+
+def floor_gravity(axis: str) -> tuple[Fraction, ...]:
+    """A unit gravity vector along the base's x, y or z axis."""
+    return tuple(Fraction(a == axis) for a in GRAVITY_AXES)
 
 
 # ---------------------------------------------------------------------------------------------------

@@ -16,7 +16,10 @@ Per routine the cheaper of the available methods is kept (by `OpCount.cost`, cou
   regressor (kinematics once, then the wrench of a unit of each parameter carried to the base; cheaper than
   any closed form measured, see _regressor_routines);
 - base_regressor (Y_b, tau = Y_b beta): Y's columns of the base parameters; base_parameters: beta from p
-  (the definitions, with CSE).
+  (the definitions, with CSE);
+- floor_base_regressor and floor_base_parameters: the same for a robot on the floor, gravity fixed along
+  the spec's floor axis (ChainSpec.floor_axis): fewer columns, each of full rank stacked over such samples
+  (Regressor.floor), where the general Y_b is rank-deficient for some arms.
 
 Without a derivation (long chains, code only) every routine comes from the recursions, and B, C and the
 base parameters (which need the exact regressor, derived like the closed form) are not offered.
@@ -34,7 +37,7 @@ import sympy as sp
 from chaindyn_cli.engine.dag import Graph, OpCount, SympyConverter
 from chaindyn_cli.engine.derivation import Derivation
 from chaindyn_cli.engine.newton_euler import ChainGraph
-from chaindyn_cli.engine.regressor import Regressor, kinematic_symbols, regressor, standard_parameters
+from chaindyn_cli.engine.regressor import BaseParameters, Regressor, kinematic_symbols, regressor, standard_parameters
 from chaindyn_cli.model import symbols
 from chaindyn_cli.model.linkage import Linkage, linkage_from_spec
 from chaindyn_cli.model.spec import ChainSpec
@@ -50,6 +53,8 @@ ROUTINE_NAMES: tuple[str, ...] = (
     "regressor",
     "base_regressor",
     "base_parameters",
+    "floor_base_regressor",
+    "floor_base_parameters",
 )
 AXES = ("x", "y", "z")
 
@@ -74,7 +79,8 @@ class Routine:
     @property
     def is_vector(self) -> bool:
         """G, h, tau, qdd and beta are vectors; B, C, Y and Y_b are matrices even with one column."""
-        return self.name in ("gravity", "velocity_terms", "inverse_dynamics", "forward_dynamics", "base_parameters")
+        vectors = ("gravity", "velocity_terms", "inverse_dynamics", "forward_dynamics")
+        return self.name in (*vectors, "base_parameters", "floor_base_parameters")
 
     @property
     def parameter_array(self) -> str:
@@ -96,6 +102,7 @@ class ChainRoutines:
     kinematic: tuple[sp.Symbol, ...] = ()  # k: what the regressors take instead of p
     standard: tuple[sp.Symbol, ...] = ()  # pi: the columns of Y
     base: tuple[sp.Symbol, ...] = ()  # beta: the columns of Y_b (with the closed form only)
+    floor: tuple[sp.Symbol, ...] = ()  # the columns of the floor's Y_b (with the closed form only)
 
     @property
     def numlinks(self) -> int:
@@ -132,7 +139,8 @@ def build_routines(spec: ChainSpec, derivation: Derivation | None = None) -> Cha
     """The routines of a chain; with a derivation its closed forms compete with the recursions."""
     linkage = linkage_from_spec(spec)
     reg = regressor(linkage) if derivation is not None else None
-    graph, routines = _build(linkage, derivation, zeroed=frozenset(), reg=reg)
+    floor = reg.floor(spec.floor_axis) if reg is not None else None
+    graph, routines = _build(linkage, derivation, zeroed=frozenset(), reg=reg, floor=floor)
     reached = {
         sym
         for routine in routines
@@ -141,7 +149,7 @@ def build_routines(spec: ChainSpec, derivation: Derivation | None = None) -> Cha
     parameters = chain_parameters(linkage, derivation, reached)  # type: ignore[arg-type]
     zeroed = tuple(p for p in linkage.parameters if p in reached and p not in parameters)
     if zeroed:  # a parameter the closed form shows to have no effect: drop it from the code
-        graph, routines = _build(linkage, derivation, zeroed=frozenset(zeroed), reg=reg)
+        graph, routines = _build(linkage, derivation, zeroed=frozenset(zeroed), reg=reg, floor=floor)
     return ChainRoutines(
         spec=spec,
         identifier=identifier(spec.name),
@@ -153,11 +161,16 @@ def build_routines(spec: ChainSpec, derivation: Derivation | None = None) -> Cha
         kinematic=kinematic_symbols(linkage),
         standard=standard_parameters(linkage)[0],
         base=reg.base.parameters if reg is not None else (),
+        floor=floor.parameters if floor is not None else (),
     )
 
 
 def _build(
-    linkage: Linkage, derivation: Derivation | None, zeroed: frozenset[sp.Symbol], reg: Regressor | None = None
+    linkage: Linkage,
+    derivation: Derivation | None,
+    zeroed: frozenset[sp.Symbol],
+    reg: Regressor | None = None,
+    floor: BaseParameters | None = None,
 ) -> tuple[Graph, list[Routine]]:
     g = Graph()
     n = linkage.numlinks
@@ -239,7 +252,7 @@ def _build(
     if n > 1:
         add("B", ("q", "p"), "B", (n, n * (n - 1) // 2), best(b_candidates))
     add("C", ("q", "p"), "C", (n, n), best(c_candidates))
-    routines += _regressor_routines(g, linkage, reg, params, qd, qdd, gravity)
+    routines += _regressor_routines(g, linkage, reg, floor, params, qd, qdd, gravity)
     return g, routines
 
 
@@ -270,13 +283,15 @@ def _regressor_routines(
     g: Graph,
     linkage: Linkage,
     reg: Regressor | None,
+    floor: BaseParameters | None,
     params: dict[sp.Symbol, int],
     qd: list[int],
     qdd: list[int],
     gravity: list[int],
 ) -> list[Routine]:
     """regressor from the kinematic parameters k; with the exact regressor also base_regressor (the
-    columns the base parameters keep) and base_parameters.
+    columns the base parameters keep) and base_parameters, and their floor versions (`floor`: the base
+    parameters for gravity along one axis; its regressor is Y's columns it keeps, at the g given).
 
     Only the recursion is generated: written as DAGs, the closed forms (the exact columns one term per
     frequency, or the documents' compact Y_b) never needed fewer operations on any chain measured (the
@@ -297,14 +312,20 @@ def _regressor_routines(
     if reg is None:
         return routines
     assert reg.parameters == standard and reg.kinematic == kinematic, "the regressor's pi and k differ"
-    base = reg.base
-    kept = tuple(node for k in base.columns for node in columns[k])
-    routines.append(Routine("base_regressor", arguments, "Yb", (n, len(base)), kept, method, g.count(kept)))
     definitions = SympyConverter(g, params, ())
-    beta = tuple(definitions(base.definitions[b]) for b in base.parameters)
-    routines.append(
-        Routine("base_parameters", ("p",), "beta", (len(base), 1), beta, "the definitions, with CSE", g.count(beta))
-    )
+    for prefix, base, suffix in (("", reg.base, ""), ("floor_", floor, "_floor")):
+        if base is None:
+            continue
+        kept = tuple(node for k in base.columns for node in columns[k])
+        routines.append(
+            Routine(f"{prefix}base_regressor", arguments, f"Yb{suffix}", (n, len(base)), kept, method, g.count(kept))
+        )
+        beta = tuple(definitions(base.definitions[b]) for b in base.parameters)
+        method_beta = "the definitions, with CSE"
+        shape = (len(base), 1)
+        routines.append(
+            Routine(f"{prefix}base_parameters", ("p",), f"beta{suffix}", shape, beta, method_beta, g.count(beta))
+        )
     return routines
 
 

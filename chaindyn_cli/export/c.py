@@ -16,14 +16,19 @@ Signatures (N links, P parameters, matrices column-major):
     void <name>_base_regressor(const double q[N], const double qd[N], const double qdd[N], const double k[K],
                                const double g[3], double Yb[N*NBETA]);
     void <name>_base_parameters(const double p[P], double beta[NBETA]);
+    void <name>_floor_base_regressor(const double q[N], const double qd[N], const double qdd[N],
+                                     const double k[K], const double g[3], double Yb_floor[N*NFLOOR]);
+    void <name>_floor_base_parameters(const double p[P], double beta_floor[NFLOOR]);
 
 forward_dynamics returns 0, or k > 0 when the k-th Cholesky pivot of M is not positive (qdd untouched).
 The regressors take the kinematic parameters k (the lengths and offsets that place the frames, K of them),
 not p: tau = Y pi = Y_b beta holds for any inertial parameters. Y (N x NPI, the standard parameters pi) and
 Y_b (N x NBETA, the base parameters beta) are column-major; base_parameters gives beta from p, so
-base_regressor(...) times base_parameters(p) is inverse_dynamics(...). <NAME>_K, _NPI and _NBETA are
-defined in the header. A chain whose parameters are all numbers (P = 0, or K = 0) declares p[1] (k[1]),
-unused: C has no zero-length arrays.
+base_regressor(...) times base_parameters(p) is inverse_dynamics(...). The floor versions hold the base
+parameters of the robot on the floor (gravity along the header's floor axis only): fewer, and of full rank
+stacked over such samples; floor_base_regressor(...) times floor_base_parameters(p) is inverse_dynamics(...)
+for such g. <NAME>_K, _NPI, _NBETA and _NFLOOR are defined in the header. A chain whose parameters are all
+numbers (P = 0, or K = 0) declares p[1] (k[1]), unused: C has no zero-length arrays.
 """
 
 from __future__ import annotations
@@ -71,6 +76,7 @@ def header(chain: ChainRoutines) -> str:
         f"#define {prefix}_K {len(chain.kinematic)}",
         f"#define {prefix}_NPI {len(chain.standard)}",
         *([f"#define {prefix}_NBETA {len(chain.base)}"] if chain.base else []),
+        *([f"#define {prefix}_NFLOOR {len(chain.floor)}"] if chain.floor else []),
         "",
         "#ifdef __cplusplus",
         'extern "C" {',

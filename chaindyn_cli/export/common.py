@@ -32,7 +32,8 @@ RESERVED = frozenset(
         " register restrict return short signed sizeof static struct switch typedef union unsigned void volatile"
         " while end endif endfor endfunction endwhile function global persistent otherwise unwind_protect"
         " elseif until parfor spmd classdef methods properties events".split(),
-        *"q qd qdd tau p k g M G h B C Y Yb beta np math sin cos sqrt nan status nargout error zeros float".split(),
+        *"q qd qdd tau p k g M G h B C Y Yb beta Yb_floor beta_floor np math sin cos sqrt nan status nargout".split(),
+        *"error zeros float".split(),
     }
 )
 
@@ -185,6 +186,9 @@ ROUTINE_TITLES = {
     "regressor": "Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi",
     "base_regressor": "Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta",
     "base_parameters": "beta(p): the base parameters of the chain's parameters",
+    "floor_base_regressor": "Y_b,floor(q, qd, qdd, k, g), n x len(beta_floor): tau = Y_b,floor beta_floor for g"
+    " along the floor axis",
+    "floor_base_parameters": "beta_floor(p): the base parameters of the chain on the floor",
 }
 
 
@@ -239,7 +243,7 @@ def header_lines(
         lines.extend(wrap(f"{ROUTINE_TITLES[routine.name]}: {routine.method}", 100, " " * (width + 4)))
     if not chain.closed_form:
         lines.append(
-            "  (no closed form derived for this chain: B, C, base_regressor and base_parameters are not generated)"
+            "  (no closed form derived for this chain: B, C and the base regressors and parameters are not generated)"
         )
     if failure and any(r.name == "forward_dynamics" for r in routines or chain.routines):
         lines += ["", *wrap(failure, 100, "")]
@@ -263,6 +267,17 @@ def _identification_lines(chain: ChainRoutines, index_style: Callable[[str, int]
             "  chain's documents and JSON); tau = base_regressor(...) base_parameters(p):",
             *wrap(", ".join(sym.name for sym in chain.base), 100, "  "),
         ]
+    if chain.floor:
+        axis = chain.spec.floor_axis
+        g = ", ".join(f"g_{a}" if a == axis else "0" for a in "xyz")
+        text = (
+            f"Base parameters on the floor beta_floor ({len(chain.floor)}), the columns of Y_b,floor: those"
+            f" identifiable when gravity is the same vector along {axis} in every sample, g = [{g}] (a robot on the"
+            " floor, where the stacked Y_b can be rank-deficient); tau = floor_base_regressor(...)"
+            " floor_base_parameters(p) for such g. A name may stand for another combination than in beta"
+            ' (definitions: the JSON\'s "floor"):'
+        )
+        lines += [*wrap(text, 100, ""), *wrap(", ".join(sym.name for sym in chain.floor), 100, "  ")]
     return lines
 
 

@@ -8,11 +8,13 @@
     B    = <name>_B(q, p);   C = <name>_C(q, p)
     Y    = <name>_regressor(q, qd, qdd, k, g);   Yb = <name>_base_regressor(q, qd, qdd, k, g)
     beta = <name>_base_parameters(p)
+    Ybf  = <name>_floor_base_regressor(q, qd, qdd, k, g);   betaf = <name>_floor_base_parameters(p)
 
 Vectors (rows or columns) in the order of the header; results are column vectors and full matrices.
 forward_dynamics: status 0, or k when the k-th Cholesky pivot of M is not positive (then qdd is NaN);
 called with one output it raises an error instead. The regressors take the kinematic parameters k (in the
-order of the header), not p: tau = Y pi = Yb beta, beta = base_parameters(p).
+order of the header), not p: tau = Y pi = Yb beta, beta = base_parameters(p); for gravity along the
+header's floor axis also tau = Ybf betaf, with fewer columns (the base parameters of a robot on the floor).
 
 Every routine of a state also comes as `<name>_<routine>_many.m`, as Python's `<routine>_many`: q, qd, qdd
 and tau S x N, one state per row (a trajectory as the Robotics Toolbox and a CSV of samples hold it), p and

@@ -2,12 +2,13 @@
 
 The module offers `mass_matrix(q, p)`, `gravity(q, p, g)`, `velocity_terms(q, qd, p)`,
 `inverse_dynamics(q, qd, qdd, p, g)`, `forward_dynamics(q, qd, tau, p, g)`, `B(q, p)`, `C(q, p)`,
-`regressor(q, qd, qdd, k, g)`, `base_regressor(q, qd, qdd, k, g)`, `base_parameters(p)` and `PARAMETERS`
-(the parameter names in the order of p), `KINEMATIC` (those of k, what the regressors take: the lengths and
-offsets that place the frames), `STANDARD_PARAMETERS` (pi, the columns of Y) and `BASE_PARAMETERS` (beta,
-the columns of Y_b). `p` and `k` are sequences in that order or mappings from those names. Vectors come
-back as 1-D arrays, matrices as 2-D arrays. forward_dynamics raises numpy.linalg.LinAlgError when a
-Cholesky pivot of M is not positive.
+`regressor(q, qd, qdd, k, g)`, `base_regressor(q, qd, qdd, k, g)`, `base_parameters(p)`,
+`floor_base_regressor(q, qd, qdd, k, g)`, `floor_base_parameters(p)` and `PARAMETERS` (the parameter names
+in the order of p), `KINEMATIC` (those of k, what the regressors take: the lengths and offsets that place
+the frames), `STANDARD_PARAMETERS` (pi, the columns of Y), `BASE_PARAMETERS` (beta, the columns of Y_b),
+`FLOOR_AXIS` and `FLOOR_BASE_PARAMETERS` (the base parameters when gravity is fixed along that axis). `p`
+and `k` are sequences in that order or mappings from those names. Vectors come back as 1-D arrays, matrices
+as 2-D arrays. forward_dynamics raises numpy.linalg.LinAlgError when a Cholesky pivot of M is not positive.
 
 Each routine that takes a state also comes as `<routine>_many`, the same arithmetic on NumPy arrays: q, qd,
 qdd and tau of shape (S, N), one state per row, p and k shared, g shared (3 numbers) or one per state
@@ -103,6 +104,10 @@ _DOCS = {
     "regressor": "Y with tau = Y pi, N x len(STANDARD_PARAMETERS); k in the order of KINEMATIC.",
     "base_regressor": "Y_b with tau = Y_b beta, N x len(BASE_PARAMETERS); k in the order of KINEMATIC.",
     "base_parameters": "beta, the base parameters (BASE_PARAMETERS) of the chain's parameters p.",
+    "floor_base_regressor": (
+        "Y_b,floor with tau = Y_b,floor beta_floor when g lies along FLOOR_AXIS, N x len(FLOOR_BASE_PARAMETERS)."
+    ),
+    "floor_base_parameters": "beta_floor (FLOOR_BASE_PARAMETERS) of the chain's parameters p: the robot on the floor.",
 }
 
 
@@ -199,6 +204,8 @@ def generate(chain: ChainRoutines) -> dict[str, str]:
         f"KINEMATIC = {tuple(s.name for s in chain.kinematic)!r}",
         f"STANDARD_PARAMETERS = {tuple(s.name for s in chain.standard)!r}",
         f"BASE_PARAMETERS = {tuple(s.name for s in chain.base)!r}",
+        f"FLOOR_AXIS = {chain.spec.floor_axis!r}",
+        f"FLOOR_BASE_PARAMETERS = {tuple(s.name for s in chain.floor)!r}",
         _HELPERS,
     ]
     for routine in chain.routines:

@@ -104,6 +104,12 @@ class ChainSpec:
         return ("x", "y", "z") if self.gravity == "all" else (self.gravity[-1],)
 
     @property
+    def floor_axis(self) -> str:
+        """The base axis gravity lies along for a robot standing on the floor: the spec's gravity axis when it
+        names one (y: a chain in a vertical x-y plane), else z (joint 1's axis)."""
+        return self.gravity_axes[0] if len(self.gravity_axes) == 1 else "z"
+
+    @property
     def inertia_axes(self) -> tuple[str, ...]:
         """The entries of each link's inertia about its COG that are parameters (xx, ..., see INERTIA_AXES)."""
         return {0: (), 1: DIAGONAL_AXES, "full": INERTIA_AXES}[self.inertia]

@@ -16,7 +16,7 @@ from itertools import combinations
 import sympy as sp
 
 from chaindyn_cli.engine.derivation import Derivation
-from chaindyn_cli.engine.regressor import Regressor, regressor
+from chaindyn_cli.engine.regressor import BaseParameters, Regressor, regressor
 from chaindyn_cli.publish import render
 from chaindyn_cli.publish.notation import text
 
@@ -42,12 +42,21 @@ def rate_pairs(numlinks: int) -> list[list[int]]:
     return [[j + 1, k + 1] for j, k in combinations(range(numlinks), 2)]
 
 
-def regressor_document(reg: Regressor) -> dict[str, dict[str, object]]:
-    """The JSON's "regressor" and "base" entries: names, definitions in the spec's parameters, and Y, Y_b as
-    rows of strings sympy.sympify reads (in the angles theta_i, rates thetad_i, accelerations thetadd_i,
-    gravity g_x, g_y, g_z and the kinematic parameters, listed as "kinematic"); "regrouping" gives each beta
-    in pi (a row of K)."""
-    base = reg.base
+def _base_document(base: BaseParameters) -> dict[str, object]:
+    return {
+        "parameters": [b.name for b in base.parameters],
+        "definitions": {b.name: text(base.definitions[b]) for b in base.parameters},
+        "regrouping": {b.name: text(base.regrouping[b]) for b in base.parameters},
+        "Y": _rows(base.Y),
+    }
+
+
+def regressor_document(reg: Regressor, floor_axis: str = "z") -> dict[str, dict[str, object]]:
+    """The JSON's "regressor", "base" and "floor" entries: names, definitions in the spec's parameters, and
+    Y, Y_b as rows of strings sympy.sympify reads (in the angles theta_i, rates thetad_i, accelerations
+    thetadd_i, gravity g_x, g_y, g_z and the kinematic parameters, listed as "kinematic"); "regrouping" gives
+    each beta in pi (a row of K). "floor": the base parameters when gravity lies along `floor_axis` in every
+    sample (Regressor.floor), its "Y" the columns of Y they keep: tau = Y beta_floor for such g."""
     return {
         "regressor": {
             "kinematic": [k.name for k in reg.kinematic],
@@ -55,12 +64,8 @@ def regressor_document(reg: Regressor) -> dict[str, dict[str, object]]:
             "definitions": {p.name: text(reg.definitions[p]) for p in reg.parameters},
             "Y": _rows(reg.Y),
         },
-        "base": {
-            "parameters": [b.name for b in base.parameters],
-            "definitions": {b.name: text(base.definitions[b]) for b in base.parameters},
-            "regrouping": {b.name: text(base.regrouping[b]) for b in base.parameters},
-            "Y": _rows(base.Y),
-        },
+        "base": _base_document(reg.base),
+        "floor": {"axis": floor_axis, **_base_document(reg.floor(floor_axis))},
     }
 
 
@@ -88,6 +93,7 @@ def chain_json(derivation: Derivation) -> str:
         "B_products": rate_pairs(n),
         "values": {name: _number(value) for name, value in spec.values},
         "published": list(render.shown_matrices(derivation)),  # as the documents: a one-link chain has no B
-        **regressor_document(regressor(derivation)),  # "regressor" (Y, pi) and "base" (Y_b, beta)
+        # "regressor" (Y, pi), "base" (Y_b, beta) and "floor" (the base parameters of the robot on the floor)
+        **regressor_document(regressor(derivation), spec.floor_axis),
     }
     return json.dumps(document, indent=2, ensure_ascii=False) + "\n"

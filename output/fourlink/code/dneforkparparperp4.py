@@ -21,32 +21,45 @@ Standard parameters pi (16), the columns of Y, each link's in its frame about it
 Base parameters beta (9), the columns of Y_b (their definitions: base_parameters, the
   chain's documents and JSON); tau = base_regressor(...) base_parameters(p):
   MX_1R, ZZ_1R, MX_2R, ZZ_2R, MX_3, ZZ_3, MX_4, YY_4, ZZ_4
+Base parameters on the floor beta_floor (8), the columns of Y_b,floor: those identifiable when
+gravity is the same vector along z in every sample, g = [0, 0, g_z] (a robot on the floor, where
+the stacked Y_b can be rank-deficient); tau = floor_base_regressor(...) floor_base_parameters(p)
+for such g. A name may stand for another combination than in beta (definitions: the JSON's
+"floor"):
+  ZZ_1R, MX_2R, ZZ_2R, MX_3, ZZ_3, MX_4, YY_4, ZZ_4
 
 Operation counts per call (each shared subexpression once), and the method:
-  mass_matrix       28 mul, 25 add, 6 sin/cos
-                    M(q): customised CRBA (composite rigid bodies)
-  gravity           41 mul, 22 add, 8 sin/cos
-                    G_x g_x + G_y g_y + G_z g_z: customised recursive Newton-Euler
-  velocity_terms    50 mul, 25 add, 6 sin/cos
-                    h = B [qd_j qd_k] + C [qd^2]: customised recursive Newton-Euler
-  inverse_dynamics  67 mul, 42 add, 8 sin/cos
-                    tau(q, qd, qdd, g): customised recursive Newton-Euler
-  forward_dynamics  121 mul, 81 add, 8 sin/cos, 4 div, 4 sqrt
-                    qdd(q, qd, tau, g): Cholesky M = L L^T (unrolled, pivots checked); M:
-                    customised CRBA (composite rigid bodies); bias: customised recursive
-                    Newton-Euler
-  B                 32 mul, 16 add, 6 sin/cos
-                    B(q), n x n(n-1)/2: closed form
-  C                 27 mul, 13 add, 6 sin/cos
-                    C(q), n x n: closed form
-  regressor         69 mul, 42 add, 8 sin/cos
-                    Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler regressor
-  base_regressor    48 mul, 32 add, 8 sin/cos
-                    Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised Newton-Euler
-                    regressor
-  base_parameters   20 mul, 10 add, 0 sin/cos
-                    beta(p): the base parameters of the chain's parameters: the definitions, with
-                    CSE
+  mass_matrix            28 mul, 25 add, 6 sin/cos
+                         M(q): customised CRBA (composite rigid bodies)
+  gravity                41 mul, 22 add, 8 sin/cos
+                         G_x g_x + G_y g_y + G_z g_z: customised recursive Newton-Euler
+  velocity_terms         50 mul, 25 add, 6 sin/cos
+                         h = B [qd_j qd_k] + C [qd^2]: customised recursive Newton-Euler
+  inverse_dynamics       67 mul, 42 add, 8 sin/cos
+                         tau(q, qd, qdd, g): customised recursive Newton-Euler
+  forward_dynamics       121 mul, 81 add, 8 sin/cos, 4 div, 4 sqrt
+                         qdd(q, qd, tau, g): Cholesky M = L L^T (unrolled, pivots checked); M:
+                         customised CRBA (composite rigid bodies); bias: customised recursive
+                         Newton-Euler
+  B                      32 mul, 16 add, 6 sin/cos
+                         B(q), n x n(n-1)/2: closed form
+  C                      27 mul, 13 add, 6 sin/cos
+                         C(q), n x n: closed form
+  regressor              69 mul, 42 add, 8 sin/cos
+                         Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
+                         regressor
+  base_regressor         48 mul, 32 add, 8 sin/cos
+                         Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised
+                         Newton-Euler regressor
+  base_parameters        20 mul, 10 add, 0 sin/cos
+                         beta(p): the base parameters of the chain's parameters: the definitions,
+                         with CSE
+  floor_base_regressor   48 mul, 32 add, 8 sin/cos
+                         Y_b,floor(q, qd, qdd, k, g), n x len(beta_floor): tau = Y_b,floor
+                         beta_floor for g along the floor axis: customised Newton-Euler regressor
+  floor_base_parameters  17 mul, 7 add, 0 sin/cos
+                         beta_floor(p): the base parameters of the chain on the floor: the
+                         definitions, with CSE
 
 forward_dynamics raises numpy.linalg.LinAlgError when a Cholesky pivot of M is not positive (M is
 not positive definite). p: a sequence in the order above, or a mapping from the names (PARAMETERS).
@@ -62,6 +75,8 @@ PARAMETERS = ('L_1', 'Lcog1', 'm_1', 'L_2', 'Lcog2', 'm_2', 'Lcog3', 'm_3', 'Lco
 KINEMATIC = ('L_1', 'L_2')
 STANDARD_PARAMETERS = ('m_1', 'MX_1', 'YY_1', 'ZZ_1', 'm_2', 'MX_2', 'YY_2', 'ZZ_2', 'm_3', 'MX_3', 'YY_3', 'ZZ_3', 'm_4', 'MX_4', 'YY_4', 'ZZ_4')
 BASE_PARAMETERS = ('MX_1R', 'ZZ_1R', 'MX_2R', 'ZZ_2R', 'MX_3', 'ZZ_3', 'MX_4', 'YY_4', 'ZZ_4')
+FLOOR_AXIS = 'z'
+FLOOR_BASE_PARAMETERS = ('ZZ_1R', 'MX_2R', 'ZZ_2R', 'MX_3', 'ZZ_3', 'MX_4', 'YY_4', 'ZZ_4')
 
 
 def _vector(x, n, name):
@@ -501,6 +516,64 @@ def base_parameters(p):
     return np.array([L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t7 + m_3*t7 + Lcog1*t1 + m_2*t7, L_2*m_3 + t2 + L_2*m_4, m_4*t6 + Lcog2*t2 + m_3*t6, t3, Lcog3*t3, t4, t5, t5])
 
 
+def floor_base_regressor(q, qd, qdd, k, g):
+    """Y_b,floor with tau = Y_b,floor beta_floor when g lies along FLOOR_AXIS, N x len(FLOOR_BASE_PARAMETERS).
+
+    Operations: 48 mul, 32 add, 8 sin/cos."""
+    q1, q2, q3, q4 = _vector(q, 4, "q")
+    qd1, qd2, qd3, qd4 = _vector(qd, 4, "qd")
+    qdd1, qdd2, qdd3, qdd4 = _vector(qdd, 4, "qdd")
+    L_1, L_2 = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = cos(q1)
+    s1 = sin(q1)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    c3 = cos(q3)
+    s3 = sin(q3)
+    c4 = cos(q4)
+    s4 = sin(q4)
+    t1 = qd1 + qd2
+    t2 = t1*t1
+    t3 = qd3 + t1
+    t4 = t3*t3
+    t5 = s4*t1
+    t6 = c4*t1
+    t7 = qd4*t5
+    t8 = t5*t6
+    t9 = qdd1 + qdd2
+    t10 = qdd3 + t9
+    t11 = t7 - c4*t9
+    t12 = t7 + t11
+    t13 = c1*gx + s1*gy - qd1*qd1*L_1
+    t14 = c1*gy - s1*gx + qdd1*L_1
+    t15 = c2*t14 - s2*t13
+    t16 = c2*t13 + s2*t14 - t2*L_2
+    t17 = t15 + t9*L_2
+    t18 = c3*t17 - s3*t16
+    t19 = s3*t4 - c3*t10
+    t20 = t18 - L_2*t19
+    t21 = c4*t17 - t12*L_2
+    t22 = s4*qd4*t6
+    t23 = -(t22 + c4*t11)
+    t24 = t22 - c4*t7
+    return np.array([[qdd1, t15 - L_1*(s2*t2 - c2*t9), t9, t20 - L_1*(s2*(c3*t4 + s3*t10) + c2*t19), t10, t21 - L_1*(s2*(c4*(t6*t6 + qd4*qd4) + s4*(qdd4 + t8)) + c2*t12), t23, t24], [0.0, t15, t9, t20, t10, t21, t23, t24], [0.0, 0.0, 0.0, t18, t10, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, c4*gz - s4*t16, t8, qdd4]])
+
+
+def floor_base_parameters(p):
+    """beta_floor (FLOOR_BASE_PARAMETERS) of the chain's parameters p: the robot on the floor.
+
+    Operations: 17 mul, 7 add, 0 sin/cos."""
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    t1 = Lcog2*m_2
+    t2 = Lcog3*m_3
+    t3 = Lcog4*m_4
+    t4 = Lcog4*t3
+    t5 = L_2*L_2
+    t6 = L_1*L_1
+    return np.array([m_4*t6 + m_3*t6 + Lcog1*Lcog1*m_1 + m_2*t6, L_2*m_3 + t1 + L_2*m_4, m_4*t5 + Lcog2*t1 + m_3*t5, t2, Lcog3*t2, t3, t4, t4])
+
+
 def mass_matrix_many(q, p):
     """mass_matrix for S states: q of shape (S, N), one state per row.
 
@@ -897,3 +970,51 @@ def base_regressor_many(q, qd, qdd, k, g):
     t24 = -(t23 + c4*t12)
     t25 = t23 - c4*t8
     return _stack([t1, qdd1, t16 - L_1*(s2*t3 - c2*t10), t10, t21 - L_1*(s2*(c3*t5 + s3*t11) + c2*t20), t11, t22 - L_1*(s2*(c4*(t7*t7 + qd4*qd4) + s4*(qdd4 + t9)) + c2*t13), t24, t25, 0.0, 0.0, t16, t10, t21, t11, t22, t24, t25, 0.0, 0.0, 0.0, 0.0, t19, t11, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c4*gz - s4*t17, t9, qdd4], _count, (4, 9))
+
+
+def floor_base_regressor_many(q, qd, qdd, k, g):
+    """floor_base_regressor for S states: q, qd, qdd of shape (S, N), one state per row, g of shape (S, 3) or 3 numbers.
+
+    Operations per state: 48 mul, 32 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, L_2 = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _gravity(g, _count)
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = qd1 + qd2
+    t2 = t1*t1
+    t3 = qd3 + t1
+    t4 = t3*t3
+    t5 = s4*t1
+    t6 = c4*t1
+    t7 = qd4*t5
+    t8 = t5*t6
+    t9 = qdd1 + qdd2
+    t10 = qdd3 + t9
+    t11 = t7 - c4*t9
+    t12 = t7 + t11
+    t13 = c1*gx + s1*gy - qd1*qd1*L_1
+    t14 = c1*gy - s1*gx + qdd1*L_1
+    t15 = c2*t14 - s2*t13
+    t16 = c2*t13 + s2*t14 - t2*L_2
+    t17 = t15 + t9*L_2
+    t18 = c3*t17 - s3*t16
+    t19 = s3*t4 - c3*t10
+    t20 = t18 - L_2*t19
+    t21 = c4*t17 - t12*L_2
+    t22 = s4*qd4*t6
+    t23 = -(t22 + c4*t11)
+    t24 = t22 - c4*t7
+    return _stack([qdd1, t15 - L_1*(s2*t2 - c2*t9), t9, t20 - L_1*(s2*(c3*t4 + s3*t10) + c2*t19), t10, t21 - L_1*(s2*(c4*(t6*t6 + qd4*qd4) + s4*(qdd4 + t8)) + c2*t12), t23, t24, 0.0, t15, t9, t20, t10, t21, t23, t24, 0.0, 0.0, 0.0, t18, t10, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c4*gz - s4*t16, t8, qdd4], _count, (4, 8))

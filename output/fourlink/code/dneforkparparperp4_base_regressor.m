@@ -21,11 +21,17 @@
 % Base parameters beta (9), the columns of Y_b (their definitions: base_parameters, the
 %   chain's documents and JSON); tau = base_regressor(...) base_parameters(p):
 %   MX_1R, ZZ_1R, MX_2R, ZZ_2R, MX_3, ZZ_3, MX_4, YY_4, ZZ_4
+% Base parameters on the floor beta_floor (8), the columns of Y_b,floor: those identifiable when
+% gravity is the same vector along z in every sample, g = [0, 0, g_z] (a robot on the floor, where
+% the stacked Y_b can be rank-deficient); tau = floor_base_regressor(...) floor_base_parameters(p)
+% for such g. A name may stand for another combination than in beta (definitions: the JSON's
+% "floor"):
+%   ZZ_1R, MX_2R, ZZ_2R, MX_3, ZZ_3, MX_4, YY_4, ZZ_4
 %
 % Operation counts per call (each shared subexpression once), and the method:
-%   base_regressor    48 mul, 32 add, 8 sin/cos
-%                     Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised Newton-Euler
-%                     regressor
+%   base_regressor         48 mul, 32 add, 8 sin/cos
+%                          Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised
+%                          Newton-Euler regressor
 %
 % Many states at once (a trajectory, one state per row): dneforkparparperp4_base_regressor_many.m.
 function Yb = dneforkparparperp4_base_regressor(q, qd, qdd, k, g)

@@ -22,33 +22,46 @@
  * Base parameters beta (11), the columns of Y_b (their definitions: base_parameters, the
  *   chain's documents and JSON); tau = base_regressor(...) base_parameters(p):
  *   MX_1R, ZZ_1R, MX_2R, YY_2R, ZZ_2R, MX_3, YY_3, ZZ_3, MX_4, YY_4, ZZ_4
+ * Base parameters on the floor beta_floor (10), the columns of Y_b,floor: those identifiable when
+ * gravity is the same vector along z in every sample, g = [0, 0, g_z] (a robot on the floor, where
+ * the stacked Y_b can be rank-deficient); tau = floor_base_regressor(...) floor_base_parameters(p)
+ * for such g. A name may stand for another combination than in beta (definitions: the JSON's
+ * "floor"):
+ *   ZZ_1R, MX_2R, YY_2R, ZZ_2R, MX_3, YY_3, ZZ_3, MX_4, YY_4, ZZ_4
  *
  * Operation counts per call (each shared subexpression once), and the method:
- *   mass_matrix       41 mul, 34 add, 6 sin/cos
- *                     M(q): customised CRBA (composite rigid bodies)
- *   gravity           49 mul, 25 add, 8 sin/cos
- *                     G_x g_x + G_y g_y + G_z g_z: customised recursive Newton-Euler
- *   velocity_terms    84 mul, 45 add, 6 sin/cos
- *                     h = B [qd_j qd_k] + C [qd^2]: customised recursive Newton-Euler
- *   inverse_dynamics  99 mul, 62 add, 8 sin/cos
- *                     tau(q, qd, qdd, g): customised recursive Newton-Euler
- *   forward_dynamics  161 mul, 107 add, 8 sin/cos, 4 div, 4 sqrt
- *                     qdd(q, qd, tau, g): Cholesky M = L L^T (unrolled, pivots checked); M:
- *                     customised CRBA (composite rigid bodies); bias: customised recursive
- *                     Newton-Euler
- *   B                 89 mul, 48 add, 6 sin/cos
- *                     B(q), n x n(n-1)/2: closed form
- *   C                 91 mul, 39 add, 6 sin/cos
- *                     C(q), n x n: recursive Newton-Euler at unit rates: C(:,i) = h(e_i), B(:,jk) =
- *                     h(e_j + e_k) - C(:,j) - C(:,k)
- *   regressor         115 mul, 73 add, 8 sin/cos
- *                     Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler regressor
- *   base_regressor    96 mul, 66 add, 8 sin/cos
- *                     Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised Newton-Euler
- *                     regressor
- *   base_parameters   20 mul, 10 add, 0 sin/cos
- *                     beta(p): the base parameters of the chain's parameters: the definitions, with
- *                     CSE
+ *   mass_matrix            41 mul, 34 add, 6 sin/cos
+ *                          M(q): customised CRBA (composite rigid bodies)
+ *   gravity                49 mul, 25 add, 8 sin/cos
+ *                          G_x g_x + G_y g_y + G_z g_z: customised recursive Newton-Euler
+ *   velocity_terms         84 mul, 45 add, 6 sin/cos
+ *                          h = B [qd_j qd_k] + C [qd^2]: customised recursive Newton-Euler
+ *   inverse_dynamics       99 mul, 62 add, 8 sin/cos
+ *                          tau(q, qd, qdd, g): customised recursive Newton-Euler
+ *   forward_dynamics       161 mul, 107 add, 8 sin/cos, 4 div, 4 sqrt
+ *                          qdd(q, qd, tau, g): Cholesky M = L L^T (unrolled, pivots checked); M:
+ *                          customised CRBA (composite rigid bodies); bias: customised recursive
+ *                          Newton-Euler
+ *   B                      89 mul, 48 add, 6 sin/cos
+ *                          B(q), n x n(n-1)/2: closed form
+ *   C                      91 mul, 39 add, 6 sin/cos
+ *                          C(q), n x n: recursive Newton-Euler at unit rates: C(:,i) = h(e_i),
+ *                          B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k)
+ *   regressor              115 mul, 73 add, 8 sin/cos
+ *                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
+ *                          regressor
+ *   base_regressor         96 mul, 66 add, 8 sin/cos
+ *                          Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised
+ *                          Newton-Euler regressor
+ *   base_parameters        20 mul, 10 add, 0 sin/cos
+ *                          beta(p): the base parameters of the chain's parameters: the definitions,
+ *                          with CSE
+ *   floor_base_regressor   96 mul, 66 add, 8 sin/cos
+ *                          Y_b,floor(q, qd, qdd, k, g), n x len(beta_floor): tau = Y_b,floor
+ *                          beta_floor for g along the floor axis: customised Newton-Euler regressor
+ *   floor_base_parameters  17 mul, 7 add, 0 sin/cos
+ *                          beta_floor(p): the base parameters of the chain on the floor: the
+ *                          definitions, with CSE
  *
  * forward_dynamics returns 0, or k > 0 when the k-th Cholesky pivot of M is not positive (M is not
  * positive definite); qdd is then not written.
@@ -754,4 +767,131 @@ void dneforkperpparperz4_base_parameters(const double p[10], double beta[11])
     beta[8] = t4;
     beta[9] = t6;
     beta[10] = t6;
+}
+
+void dneforkperpparperz4_floor_base_regressor(const double q[4], const double qd[4], const double qdd[4], const double k[2], const double g[3], double Yb_floor[40])
+{
+    const double L_1 = k[0];
+    const double L_2 = k[1];
+    const double c1 = cos(q[0]);
+    const double s1 = sin(q[0]);
+    const double c2 = cos(q[1]);
+    const double s2 = sin(q[1]);
+    const double c3 = cos(q[2]);
+    const double s3 = sin(q[2]);
+    const double c4 = cos(q[3]);
+    const double s4 = sin(q[3]);
+    const double t1 = s2*qd[0];
+    const double t2 = c2*qd[0];
+    const double t3 = qd[1]*t2;
+    const double t4 = qd[1]*t1;
+    const double t5 = t1*t2;
+    const double t6 = c3*t1 + s3*t2;
+    const double t7 = c3*t2 - s3*t1;
+    const double t8 = qd[1] + qd[2];
+    const double t9 = t6*t7;
+    const double t10 = t6*t8;
+    const double t11 = t7*t8;
+    const double t12 = c4*qd[1] - s4*t2;
+    const double t13 = c4*t2 + s4*qd[1];
+    const double t14 = qd[3] + t1;
+    const double t15 = t13*t13 + t14*t14;
+    const double t16 = t12*t13;
+    const double t17 = t12*t14;
+    const double t18 = t13*t14;
+    const double t19 = t3 + s2*qdd[0];
+    const double t20 = t4 - c2*qdd[0];
+    const double t21 = t4 + t20;
+    const double t22 = qd[2]*t6 + c3*t20 + s3*t19;
+    const double t23 = qdd[1] + qdd[2];
+    const double t24 = t10 + t22;
+    const double t25 = qd[3]*t12 - (c4*t20 - s4*qdd[1]);
+    const double t26 = qdd[3] + t19;
+    const double t27 = t16 - t26;
+    const double t28 = c1*g[0] + s1*g[1] - qd[0]*qd[0]*L_1;
+    const double t29 = c1*g[1] - s1*g[0] + qdd[0]*L_1;
+    const double t30 = c2*g[2] - s2*t28;
+    const double t31 = s2*g[2] + c2*t28 - (t2*t2 + qd[1]*qd[1])*L_2;
+    const double t32 = t30 + (qdd[1] + t5)*L_2;
+    const double t33 = t29 - t21*L_2;
+    const double t34 = c3*t32 - s3*t31;
+    const double t35 = c4*t32 - s4*t33;
+    const double t36 = s2*t3;
+    const double t37 = c3*t11;
+    const double t38 = s3*t11;
+    const double t39 = c4*t15 - s4*t27;
+    const double t40 = c4*t18;
+    const double t41 = s4*t18;
+    Yb_floor[0] = qdd[0];
+    Yb_floor[1] = 0.0;
+    Yb_floor[2] = 0.0;
+    Yb_floor[3] = 0.0;
+    Yb_floor[4] = c2*t29 - t21*L_1;
+    Yb_floor[5] = t30;
+    Yb_floor[6] = 0.0;
+    Yb_floor[7] = 0.0;
+    Yb_floor[8] = -(t36 + c2*t20);
+    Yb_floor[9] = t5;
+    Yb_floor[10] = 0.0;
+    Yb_floor[11] = 0.0;
+    Yb_floor[12] = t36 - c2*t4;
+    Yb_floor[13] = qdd[1];
+    Yb_floor[14] = 0.0;
+    Yb_floor[15] = 0.0;
+    Yb_floor[16] = -(s2*s3*t33 - c2*(c3*t33 - t24*L_2) + t24*L_1);
+    Yb_floor[17] = t34 - L_2*(s3*(t7*t7 + t8*t8) - c3*(t9 + t23));
+    Yb_floor[18] = t34;
+    Yb_floor[19] = 0.0;
+    Yb_floor[20] = -(s2*(t37 - s3*t22) + c2*(t38 + c3*t22));
+    Yb_floor[21] = t9;
+    Yb_floor[22] = t9;
+    Yb_floor[23] = 0.0;
+    Yb_floor[24] = s2*(t37 + s3*t10) + c2*(t38 - c3*t10);
+    Yb_floor[25] = t23;
+    Yb_floor[26] = t23;
+    Yb_floor[27] = 0.0;
+    Yb_floor[28] = s2*t35 - c2*(c4*t31 + L_2*t39) - L_1*t39;
+    Yb_floor[29] = -(s4*t31 + L_2*(s4*t15 + c4*t27));
+    Yb_floor[30] = 0.0;
+    Yb_floor[31] = t35;
+    Yb_floor[32] = -(s2*t16 + c2*(t41 - c4*t25));
+    Yb_floor[33] = t40 + s4*t25;
+    Yb_floor[34] = 0.0;
+    Yb_floor[35] = -t16;
+    Yb_floor[36] = s2*t26 + c2*(t41 + c4*t17);
+    Yb_floor[37] = -(t40 - s4*t17);
+    Yb_floor[38] = 0.0;
+    Yb_floor[39] = t26;
+}
+
+void dneforkperpparperz4_floor_base_parameters(const double p[10], double beta_floor[10])
+{
+    const double L_1 = p[0];
+    const double Lcog1 = p[1];
+    const double m_1 = p[2];
+    const double L_2 = p[3];
+    const double Lcog2 = p[4];
+    const double m_2 = p[5];
+    const double Lcog3 = p[6];
+    const double m_3 = p[7];
+    const double Lcog4 = p[8];
+    const double m_4 = p[9];
+    const double t1 = Lcog2*m_2;
+    const double t2 = Lcog3*m_3;
+    const double t3 = Lcog4*m_4;
+    const double t4 = Lcog3*t2;
+    const double t5 = Lcog4*t3;
+    const double t6 = L_1*L_1;
+    const double t7 = L_2*L_2;
+    const double t8 = m_4*t7 + Lcog2*t1 + m_3*t7;
+    beta_floor[0] = m_4*t6 + m_3*t6 + Lcog1*Lcog1*m_1 + m_2*t6;
+    beta_floor[1] = t1 + L_2*m_4 + L_2*m_3;
+    beta_floor[2] = t8;
+    beta_floor[3] = t8;
+    beta_floor[4] = t2;
+    beta_floor[5] = t4;
+    beta_floor[6] = t4;
+    beta_floor[7] = t3;
+    beta_floor[8] = t5;
+    beta_floor[9] = t5;
 }

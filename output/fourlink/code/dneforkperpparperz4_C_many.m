@@ -21,11 +21,17 @@
 % Base parameters beta (11), the columns of Y_b (their definitions: base_parameters, the
 %   chain's documents and JSON); tau = base_regressor(...) base_parameters(p):
 %   MX_1R, ZZ_1R, MX_2R, YY_2R, ZZ_2R, MX_3, YY_3, ZZ_3, MX_4, YY_4, ZZ_4
+% Base parameters on the floor beta_floor (10), the columns of Y_b,floor: those identifiable when
+% gravity is the same vector along z in every sample, g = [0, 0, g_z] (a robot on the floor, where
+% the stacked Y_b can be rank-deficient); tau = floor_base_regressor(...) floor_base_parameters(p)
+% for such g. A name may stand for another combination than in beta (definitions: the JSON's
+% "floor"):
+%   ZZ_1R, MX_2R, YY_2R, ZZ_2R, MX_3, YY_3, ZZ_3, MX_4, YY_4, ZZ_4
 %
 % Operation counts per call (each shared subexpression once), and the method:
-%   C                 91 mul, 39 add, 6 sin/cos
-%                     C(q), n x n: recursive Newton-Euler at unit rates: C(:,i) = h(e_i), B(:,jk) =
-%                     h(e_j + e_k) - C(:,j) - C(:,k)
+%   C                      91 mul, 39 add, 6 sin/cos
+%                          C(q), n x n: recursive Newton-Euler at unit rates: C(:,i) = h(e_i),
+%                          B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k)
 %
 % This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
 % shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x

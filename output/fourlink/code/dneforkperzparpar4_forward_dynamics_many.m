@@ -21,12 +21,18 @@
 % Base parameters beta (11), the columns of Y_b (their definitions: base_parameters, the
 %   chain's documents and JSON); tau = base_regressor(...) base_parameters(p):
 %   MX_1R, ZZ_1R, MX_2R, YY_2R, ZZ_2R, MX_3, YY_3, ZZ_3, MX_4, YY_4, ZZ_4
+% Base parameters on the floor beta_floor (10), the columns of Y_b,floor: those identifiable when
+% gravity is the same vector along z in every sample, g = [0, 0, g_z] (a robot on the floor, where
+% the stacked Y_b can be rank-deficient); tau = floor_base_regressor(...) floor_base_parameters(p)
+% for such g. A name may stand for another combination than in beta (definitions: the JSON's
+% "floor"):
+%   ZZ_1R, MX_2R, YY_2R, ZZ_2R, MX_3, YY_3, ZZ_3, MX_4, YY_4, ZZ_4
 %
 % Operation counts per call (each shared subexpression once), and the method:
-%   forward_dynamics  176 mul, 119 add, 8 sin/cos, 4 div, 4 sqrt
-%                     qdd(q, qd, tau, g): Cholesky M = L L^T (unrolled, pivots checked); M:
-%                     customised CRBA (composite rigid bodies); bias: customised recursive
-%                     Newton-Euler
+%   forward_dynamics       176 mul, 119 add, 8 sin/cos, 4 div, 4 sqrt
+%                          qdd(q, qd, tau, g): Cholesky M = L L^T (unrolled, pivots checked); M:
+%                          customised CRBA (composite rigid bodies); bias: customised recursive
+%                          Newton-Euler
 %
 % [qdd, status] = dneforkperzparpar4_forward_dynamics_many(...): status S x 1, per state 0, or k > 0
 % when the k-th Cholesky pivot of its M is not positive (M is not positive definite), its row of qdd

@@ -22,32 +22,45 @@
  * Base parameters beta (9), the columns of Y_b (their definitions: base_parameters, the
  *   chain's documents and JSON); tau = base_regressor(...) base_parameters(p):
  *   MX_1R, ZZ_1R, MX_2R, ZZ_2R, MX_3, ZZ_3, MX_4, YY_4, ZZ_4
+ * Base parameters on the floor beta_floor (8), the columns of Y_b,floor: those identifiable when
+ * gravity is the same vector along z in every sample, g = [0, 0, g_z] (a robot on the floor, where
+ * the stacked Y_b can be rank-deficient); tau = floor_base_regressor(...) floor_base_parameters(p)
+ * for such g. A name may stand for another combination than in beta (definitions: the JSON's
+ * "floor"):
+ *   ZZ_1R, MX_2R, ZZ_2R, MX_3, ZZ_3, MX_4, YY_4, ZZ_4
  *
  * Operation counts per call (each shared subexpression once), and the method:
- *   mass_matrix       26 mul, 18 add, 6 sin/cos
- *                     M(q): customised CRBA (composite rigid bodies)
- *   gravity           41 mul, 20 add, 8 sin/cos
- *                     G_x g_x + G_y g_y + G_z g_z: customised recursive Newton-Euler
- *   velocity_terms    46 mul, 22 add, 6 sin/cos
- *                     h = B [qd_j qd_k] + C [qd^2]: customised recursive Newton-Euler
- *   inverse_dynamics  67 mul, 40 add, 8 sin/cos
- *                     tau(q, qd, qdd, g): customised recursive Newton-Euler
- *   forward_dynamics  119 mul, 73 add, 8 sin/cos, 4 div, 4 sqrt
- *                     qdd(q, qd, tau, g): Cholesky M = L L^T (unrolled, pivots checked); M:
- *                     customised CRBA (composite rigid bodies); bias: customised recursive
- *                     Newton-Euler
- *   B                 20 mul, 8 add, 6 sin/cos
- *                     B(q), n x n(n-1)/2: closed form
- *   C                 21 mul, 10 add, 6 sin/cos
- *                     C(q), n x n: closed form
- *   regressor         63 mul, 40 add, 8 sin/cos
- *                     Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler regressor
- *   base_regressor    45 mul, 31 add, 8 sin/cos
- *                     Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised Newton-Euler
- *                     regressor
- *   base_parameters   18 mul, 8 add, 0 sin/cos
- *                     beta(p): the base parameters of the chain's parameters: the definitions, with
- *                     CSE
+ *   mass_matrix            26 mul, 18 add, 6 sin/cos
+ *                          M(q): customised CRBA (composite rigid bodies)
+ *   gravity                41 mul, 20 add, 8 sin/cos
+ *                          G_x g_x + G_y g_y + G_z g_z: customised recursive Newton-Euler
+ *   velocity_terms         46 mul, 22 add, 6 sin/cos
+ *                          h = B [qd_j qd_k] + C [qd^2]: customised recursive Newton-Euler
+ *   inverse_dynamics       67 mul, 40 add, 8 sin/cos
+ *                          tau(q, qd, qdd, g): customised recursive Newton-Euler
+ *   forward_dynamics       119 mul, 73 add, 8 sin/cos, 4 div, 4 sqrt
+ *                          qdd(q, qd, tau, g): Cholesky M = L L^T (unrolled, pivots checked); M:
+ *                          customised CRBA (composite rigid bodies); bias: customised recursive
+ *                          Newton-Euler
+ *   B                      20 mul, 8 add, 6 sin/cos
+ *                          B(q), n x n(n-1)/2: closed form
+ *   C                      21 mul, 10 add, 6 sin/cos
+ *                          C(q), n x n: closed form
+ *   regressor              63 mul, 40 add, 8 sin/cos
+ *                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
+ *                          regressor
+ *   base_regressor         45 mul, 31 add, 8 sin/cos
+ *                          Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised
+ *                          Newton-Euler regressor
+ *   base_parameters        18 mul, 8 add, 0 sin/cos
+ *                          beta(p): the base parameters of the chain's parameters: the definitions,
+ *                          with CSE
+ *   floor_base_regressor   45 mul, 31 add, 8 sin/cos
+ *                          Y_b,floor(q, qd, qdd, k, g), n x len(beta_floor): tau = Y_b,floor
+ *                          beta_floor for g along the floor axis: customised Newton-Euler regressor
+ *   floor_base_parameters  15 mul, 5 add, 0 sin/cos
+ *                          beta_floor(p): the base parameters of the chain on the floor: the
+ *                          definitions, with CSE
  *
  * forward_dynamics returns 0, or k > 0 when the k-th Cholesky pivot of M is not positive (M is not
  * positive definite); qdd is then not written.
@@ -601,4 +614,94 @@ void dnehookparparperz4_base_parameters(const double p[10], double beta[9])
     beta[6] = t4;
     beta[7] = t5;
     beta[8] = t5;
+}
+
+void dnehookparparperz4_floor_base_regressor(const double q[4], const double qd[4], const double qdd[4], const double k[2], const double g[3], double Yb_floor[32])
+{
+    const double L_1 = k[0];
+    const double L_2 = k[1];
+    const double c1 = cos(q[0]);
+    const double s1 = sin(q[0]);
+    const double c2 = cos(q[1]);
+    const double s2 = sin(q[1]);
+    const double c3 = cos(q[2]);
+    const double s3 = sin(q[2]);
+    const double c4 = cos(q[3]);
+    const double s4 = sin(q[3]);
+    const double t1 = qd[0] + qd[1];
+    const double t2 = t1*t1;
+    const double t3 = qd[2] + t1;
+    const double t4 = t3*t3;
+    const double t5 = c4*qd[0];
+    const double t6 = s4*qd[0];
+    const double t7 = qd[3]*t5;
+    const double t8 = t5*t6;
+    const double t9 = qdd[0] + qdd[1];
+    const double t10 = qdd[2] + t9;
+    const double t11 = c1*g[0] + s1*g[1] - qd[0]*qd[0]*L_1;
+    const double t12 = c1*g[1] - s1*g[0] + qdd[0]*L_1;
+    const double t13 = c2*t12 - s2*t11;
+    const double t14 = c3*(t13 + t9*L_2) - s3*(c2*t11 + s2*t12 - t2*L_2);
+    const double t15 = s3*t4 - c3*t10;
+    const double t16 = t14 - L_2*t15;
+    const double t17 = c4*qd[3]*t6;
+    Yb_floor[0] = qdd[0];
+    Yb_floor[1] = 0.0;
+    Yb_floor[2] = 0.0;
+    Yb_floor[3] = 0.0;
+    Yb_floor[4] = t13 - L_1*(s2*t2 - c2*t9);
+    Yb_floor[5] = t13;
+    Yb_floor[6] = 0.0;
+    Yb_floor[7] = 0.0;
+    Yb_floor[8] = t9;
+    Yb_floor[9] = t9;
+    Yb_floor[10] = 0.0;
+    Yb_floor[11] = 0.0;
+    Yb_floor[12] = t16 - L_1*(s2*(c3*t4 + s3*t10) + c2*t15);
+    Yb_floor[13] = t16;
+    Yb_floor[14] = t14;
+    Yb_floor[15] = 0.0;
+    Yb_floor[16] = t10;
+    Yb_floor[17] = t10;
+    Yb_floor[18] = t10;
+    Yb_floor[19] = 0.0;
+    Yb_floor[20] = -(s4*t11 + L_1*(s4*(t6*t6 + qd[3]*qd[3]) - c4*(qdd[3] - t8)));
+    Yb_floor[21] = 0.0;
+    Yb_floor[22] = 0.0;
+    Yb_floor[23] = s4*g[2] + c4*t12;
+    Yb_floor[24] = t17 + s4*(t7 + s4*qdd[0]);
+    Yb_floor[25] = 0.0;
+    Yb_floor[26] = 0.0;
+    Yb_floor[27] = -t8;
+    Yb_floor[28] = -(t17 - s4*t7);
+    Yb_floor[29] = 0.0;
+    Yb_floor[30] = 0.0;
+    Yb_floor[31] = qdd[3];
+}
+
+void dnehookparparperz4_floor_base_parameters(const double p[10], double beta_floor[8])
+{
+    const double L_1 = p[0];
+    const double Lcog1 = p[1];
+    const double m_1 = p[2];
+    const double L_2 = p[3];
+    const double Lcog2 = p[4];
+    const double m_2 = p[5];
+    const double Lcog3 = p[6];
+    const double m_3 = p[7];
+    const double Lcog4 = p[8];
+    const double m_4 = p[9];
+    const double t1 = Lcog2*m_2;
+    const double t2 = Lcog3*m_3;
+    const double t3 = Lcog4*m_4;
+    const double t4 = Lcog4*t3;
+    const double t5 = L_1*L_1;
+    beta_floor[0] = m_4*t5 + m_3*t5 + Lcog1*Lcog1*m_1 + m_2*t5;
+    beta_floor[1] = t1 + L_2*m_3;
+    beta_floor[2] = Lcog2*t1 + m_3*L_2*L_2;
+    beta_floor[3] = t2;
+    beta_floor[4] = Lcog3*t2;
+    beta_floor[5] = t3;
+    beta_floor[6] = t4;
+    beta_floor[7] = t4;
 }

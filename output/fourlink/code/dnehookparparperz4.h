@@ -22,32 +22,45 @@
  * Base parameters beta (9), the columns of Y_b (their definitions: base_parameters, the
  *   chain's documents and JSON); tau = base_regressor(...) base_parameters(p):
  *   MX_1R, ZZ_1R, MX_2R, ZZ_2R, MX_3, ZZ_3, MX_4, YY_4, ZZ_4
+ * Base parameters on the floor beta_floor (8), the columns of Y_b,floor: those identifiable when
+ * gravity is the same vector along z in every sample, g = [0, 0, g_z] (a robot on the floor, where
+ * the stacked Y_b can be rank-deficient); tau = floor_base_regressor(...) floor_base_parameters(p)
+ * for such g. A name may stand for another combination than in beta (definitions: the JSON's
+ * "floor"):
+ *   ZZ_1R, MX_2R, ZZ_2R, MX_3, ZZ_3, MX_4, YY_4, ZZ_4
  *
  * Operation counts per call (each shared subexpression once), and the method:
- *   mass_matrix       26 mul, 18 add, 6 sin/cos
- *                     M(q): customised CRBA (composite rigid bodies)
- *   gravity           41 mul, 20 add, 8 sin/cos
- *                     G_x g_x + G_y g_y + G_z g_z: customised recursive Newton-Euler
- *   velocity_terms    46 mul, 22 add, 6 sin/cos
- *                     h = B [qd_j qd_k] + C [qd^2]: customised recursive Newton-Euler
- *   inverse_dynamics  67 mul, 40 add, 8 sin/cos
- *                     tau(q, qd, qdd, g): customised recursive Newton-Euler
- *   forward_dynamics  119 mul, 73 add, 8 sin/cos, 4 div, 4 sqrt
- *                     qdd(q, qd, tau, g): Cholesky M = L L^T (unrolled, pivots checked); M:
- *                     customised CRBA (composite rigid bodies); bias: customised recursive
- *                     Newton-Euler
- *   B                 20 mul, 8 add, 6 sin/cos
- *                     B(q), n x n(n-1)/2: closed form
- *   C                 21 mul, 10 add, 6 sin/cos
- *                     C(q), n x n: closed form
- *   regressor         63 mul, 40 add, 8 sin/cos
- *                     Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler regressor
- *   base_regressor    45 mul, 31 add, 8 sin/cos
- *                     Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised Newton-Euler
- *                     regressor
- *   base_parameters   18 mul, 8 add, 0 sin/cos
- *                     beta(p): the base parameters of the chain's parameters: the definitions, with
- *                     CSE
+ *   mass_matrix            26 mul, 18 add, 6 sin/cos
+ *                          M(q): customised CRBA (composite rigid bodies)
+ *   gravity                41 mul, 20 add, 8 sin/cos
+ *                          G_x g_x + G_y g_y + G_z g_z: customised recursive Newton-Euler
+ *   velocity_terms         46 mul, 22 add, 6 sin/cos
+ *                          h = B [qd_j qd_k] + C [qd^2]: customised recursive Newton-Euler
+ *   inverse_dynamics       67 mul, 40 add, 8 sin/cos
+ *                          tau(q, qd, qdd, g): customised recursive Newton-Euler
+ *   forward_dynamics       119 mul, 73 add, 8 sin/cos, 4 div, 4 sqrt
+ *                          qdd(q, qd, tau, g): Cholesky M = L L^T (unrolled, pivots checked); M:
+ *                          customised CRBA (composite rigid bodies); bias: customised recursive
+ *                          Newton-Euler
+ *   B                      20 mul, 8 add, 6 sin/cos
+ *                          B(q), n x n(n-1)/2: closed form
+ *   C                      21 mul, 10 add, 6 sin/cos
+ *                          C(q), n x n: closed form
+ *   regressor              63 mul, 40 add, 8 sin/cos
+ *                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
+ *                          regressor
+ *   base_regressor         45 mul, 31 add, 8 sin/cos
+ *                          Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised
+ *                          Newton-Euler regressor
+ *   base_parameters        18 mul, 8 add, 0 sin/cos
+ *                          beta(p): the base parameters of the chain's parameters: the definitions,
+ *                          with CSE
+ *   floor_base_regressor   45 mul, 31 add, 8 sin/cos
+ *                          Y_b,floor(q, qd, qdd, k, g), n x len(beta_floor): tau = Y_b,floor
+ *                          beta_floor for g along the floor axis: customised Newton-Euler regressor
+ *   floor_base_parameters  15 mul, 5 add, 0 sin/cos
+ *                          beta_floor(p): the base parameters of the chain on the floor: the
+ *                          definitions, with CSE
  *
  * forward_dynamics returns 0, or k > 0 when the k-th Cholesky pivot of M is not positive (M is not
  * positive definite); qdd is then not written.
@@ -61,6 +74,7 @@
 #define DNEHOOKPARPARPERZ4_K 2
 #define DNEHOOKPARPARPERZ4_NPI 16
 #define DNEHOOKPARPARPERZ4_NBETA 9
+#define DNEHOOKPARPARPERZ4_NFLOOR 8
 
 #ifdef __cplusplus
 extern "C" {
@@ -76,6 +90,8 @@ void dnehookparparperz4_C(const double q[4], const double p[10], double C[16]);
 void dnehookparparperz4_regressor(const double q[4], const double qd[4], const double qdd[4], const double k[2], const double g[3], double Y[64]);
 void dnehookparparperz4_base_regressor(const double q[4], const double qd[4], const double qdd[4], const double k[2], const double g[3], double Yb[36]);
 void dnehookparparperz4_base_parameters(const double p[10], double beta[9]);
+void dnehookparparperz4_floor_base_regressor(const double q[4], const double qd[4], const double qdd[4], const double k[2], const double g[3], double Yb_floor[32]);
+void dnehookparparperz4_floor_base_parameters(const double p[10], double beta_floor[8]);
 
 #ifdef __cplusplus
 }

@@ -22,32 +22,45 @@
  * Base parameters beta (9), the columns of Y_b (their definitions: base_parameters, the
  *   chain's documents and JSON); tau = base_regressor(...) base_parameters(p):
  *   MX_1R, ZZ_1R, MX_2R, ZZ_2R, MX_3, YY_3, ZZ_3, MX_4, ZZ_4
+ * Base parameters on the floor beta_floor (8), the columns of Y_b,floor: those identifiable when
+ * gravity is the same vector along z in every sample, g = [0, 0, g_z] (a robot on the floor, where
+ * the stacked Y_b can be rank-deficient); tau = floor_base_regressor(...) floor_base_parameters(p)
+ * for such g. A name may stand for another combination than in beta (definitions: the JSON's
+ * "floor"):
+ *   ZZ_1R, MX_2R, ZZ_2R, MX_3, YY_3, ZZ_3, MX_4, ZZ_4
  *
  * Operation counts per call (each shared subexpression once), and the method:
- *   mass_matrix       24 mul, 19 add, 5 sin/cos
- *                     M(q): customised CRBA (composite rigid bodies)
- *   gravity           39 mul, 19 add, 8 sin/cos
- *                     G_x g_x + G_y g_y + G_z g_z: customised recursive Newton-Euler
- *   velocity_terms    51 mul, 20 add, 5 sin/cos
- *                     h = B [qd_j qd_k] + C [qd^2]: closed form B [qd_j qd_k] + C [qd^2]
- *   inverse_dynamics  65 mul, 39 add, 8 sin/cos
- *                     tau(q, qd, qdd, g): customised recursive Newton-Euler
- *   forward_dynamics  115 mul, 71 add, 8 sin/cos, 4 div, 4 sqrt
- *                     qdd(q, qd, tau, g): Cholesky M = L L^T (unrolled, pivots checked); M:
- *                     customised CRBA (composite rigid bodies); bias: customised recursive
- *                     Newton-Euler
- *   B                 21 mul, 11 add, 5 sin/cos
- *                     B(q), n x n(n-1)/2: closed form
- *   C                 21 mul, 8 add, 5 sin/cos
- *                     C(q), n x n: closed form
- *   regressor         59 mul, 36 add, 8 sin/cos
- *                     Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler regressor
- *   base_regressor    43 mul, 29 add, 8 sin/cos
- *                     Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised Newton-Euler
- *                     regressor
- *   base_parameters   18 mul, 8 add, 0 sin/cos
- *                     beta(p): the base parameters of the chain's parameters: the definitions, with
- *                     CSE
+ *   mass_matrix            24 mul, 19 add, 5 sin/cos
+ *                          M(q): customised CRBA (composite rigid bodies)
+ *   gravity                39 mul, 19 add, 8 sin/cos
+ *                          G_x g_x + G_y g_y + G_z g_z: customised recursive Newton-Euler
+ *   velocity_terms         51 mul, 20 add, 5 sin/cos
+ *                          h = B [qd_j qd_k] + C [qd^2]: closed form B [qd_j qd_k] + C [qd^2]
+ *   inverse_dynamics       65 mul, 39 add, 8 sin/cos
+ *                          tau(q, qd, qdd, g): customised recursive Newton-Euler
+ *   forward_dynamics       115 mul, 71 add, 8 sin/cos, 4 div, 4 sqrt
+ *                          qdd(q, qd, tau, g): Cholesky M = L L^T (unrolled, pivots checked); M:
+ *                          customised CRBA (composite rigid bodies); bias: customised recursive
+ *                          Newton-Euler
+ *   B                      21 mul, 11 add, 5 sin/cos
+ *                          B(q), n x n(n-1)/2: closed form
+ *   C                      21 mul, 8 add, 5 sin/cos
+ *                          C(q), n x n: closed form
+ *   regressor              59 mul, 36 add, 8 sin/cos
+ *                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
+ *                          regressor
+ *   base_regressor         43 mul, 29 add, 8 sin/cos
+ *                          Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised
+ *                          Newton-Euler regressor
+ *   base_parameters        18 mul, 8 add, 0 sin/cos
+ *                          beta(p): the base parameters of the chain's parameters: the definitions,
+ *                          with CSE
+ *   floor_base_regressor   43 mul, 29 add, 8 sin/cos
+ *                          Y_b,floor(q, qd, qdd, k, g), n x len(beta_floor): tau = Y_b,floor
+ *                          beta_floor for g along the floor axis: customised Newton-Euler regressor
+ *   floor_base_parameters  15 mul, 5 add, 0 sin/cos
+ *                          beta_floor(p): the base parameters of the chain on the floor: the
+ *                          definitions, with CSE
  *
  * forward_dynamics returns 0, or k > 0 when the k-th Cholesky pivot of M is not positive (M is not
  * positive definite); qdd is then not written.
@@ -61,6 +74,7 @@
 #define DNEHOOKPARPERPPAR4_K 2
 #define DNEHOOKPARPERPPAR4_NPI 16
 #define DNEHOOKPARPERPPAR4_NBETA 9
+#define DNEHOOKPARPERPPAR4_NFLOOR 8
 
 #ifdef __cplusplus
 extern "C" {
@@ -76,6 +90,8 @@ void dnehookparperppar4_C(const double q[4], const double p[10], double C[16]);
 void dnehookparperppar4_regressor(const double q[4], const double qd[4], const double qdd[4], const double k[2], const double g[3], double Y[64]);
 void dnehookparperppar4_base_regressor(const double q[4], const double qd[4], const double qdd[4], const double k[2], const double g[3], double Yb[36]);
 void dnehookparperppar4_base_parameters(const double p[10], double beta[9]);
+void dnehookparperppar4_floor_base_regressor(const double q[4], const double qd[4], const double qdd[4], const double k[2], const double g[3], double Yb_floor[32]);
+void dnehookparperppar4_floor_base_parameters(const double p[10], double beta_floor[8]);
 
 #ifdef __cplusplus
 }

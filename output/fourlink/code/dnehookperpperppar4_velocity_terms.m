@@ -21,10 +21,16 @@
 % Base parameters beta (10), the columns of Y_b (their definitions: base_parameters, the
 %   chain's documents and JSON); tau = base_regressor(...) base_parameters(p):
 %   MX_1R, ZZ_1R, MX_2R, YY_2R, ZZ_2R, MX_3, YY_3, ZZ_3, MX_4, ZZ_4
+% Base parameters on the floor beta_floor (9), the columns of Y_b,floor: those identifiable when
+% gravity is the same vector along z in every sample, g = [0, 0, g_z] (a robot on the floor, where
+% the stacked Y_b can be rank-deficient); tau = floor_base_regressor(...) floor_base_parameters(p)
+% for such g. A name may stand for another combination than in beta (definitions: the JSON's
+% "floor"):
+%   ZZ_1R, MX_2R, YY_2R, ZZ_2R, MX_3, YY_3, ZZ_3, MX_4, ZZ_4
 %
 % Operation counts per call (each shared subexpression once), and the method:
-%   velocity_terms    63 mul, 30 add, 6 sin/cos
-%                     h = B [qd_j qd_k] + C [qd^2]: customised recursive Newton-Euler
+%   velocity_terms         63 mul, 30 add, 6 sin/cos
+%                          h = B [qd_j qd_k] + C [qd^2]: customised recursive Newton-Euler
 %
 % Many states at once (a trajectory, one state per row): dnehookperpperppar4_velocity_terms_many.m.
 function h = dnehookperpperppar4_velocity_terms(q, qd, p)

@@ -21,10 +21,16 @@
 % Base parameters beta (10), the columns of Y_b (their definitions: base_parameters, the
 %   chain's documents and JSON); tau = base_regressor(...) base_parameters(p):
 %   MX_1R, ZZ_1R, MX_2R, YY_2R, ZZ_2R, MX_3, YY_3, ZZ_3, MX_4, ZZ_4
+% Base parameters on the floor beta_floor (9), the columns of Y_b,floor: those identifiable when
+% gravity is the same vector along z in every sample, g = [0, 0, g_z] (a robot on the floor, where
+% the stacked Y_b can be rank-deficient); tau = floor_base_regressor(...) floor_base_parameters(p)
+% for such g. A name may stand for another combination than in beta (definitions: the JSON's
+% "floor"):
+%   ZZ_1R, MX_2R, YY_2R, ZZ_2R, MX_3, YY_3, ZZ_3, MX_4, ZZ_4
 %
 % Operation counts per call (each shared subexpression once), and the method:
-%   gravity           47 mul, 23 add, 8 sin/cos
-%                     G_x g_x + G_y g_y + G_z g_z: customised recursive Newton-Euler
+%   gravity                47 mul, 23 add, 8 sin/cos
+%                          G_x g_x + G_y g_y + G_z g_z: customised recursive Newton-Euler
 %
 % Many states at once (a trajectory, one state per row): dnehookperzperzpar4_gravity_many.m.
 function G = dnehookperzperzpar4_gravity(q, p, g)

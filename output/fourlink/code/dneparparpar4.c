@@ -22,32 +22,45 @@
  * Base parameters beta (8), the columns of Y_b (their definitions: base_parameters, the
  *   chain's documents and JSON); tau = base_regressor(...) base_parameters(p):
  *   MX_1R, ZZ_1R, MX_2R, ZZ_2R, MX_3R, ZZ_3R, MX_4, ZZ_4
+ * Base parameters on the floor beta_floor (7), the columns of Y_b,floor: those identifiable when
+ * gravity is the same vector along z in every sample, g = [0, 0, g_z] (a robot on the floor, where
+ * the stacked Y_b can be rank-deficient); tau = floor_base_regressor(...) floor_base_parameters(p)
+ * for such g. A name may stand for another combination than in beta (definitions: the JSON's
+ * "floor"):
+ *   ZZ_1R, MX_2R, ZZ_2R, MX_3R, ZZ_3R, MX_4, ZZ_4
  *
  * Operation counts per call (each shared subexpression once), and the method:
- *   mass_matrix       33 mul, 31 add, 6 sin/cos
- *                     M(q): customised CRBA (composite rigid bodies)
- *   gravity           40 mul, 23 add, 8 sin/cos
- *                     G_x g_x + G_y g_y + G_z g_z: customised recursive Newton-Euler
- *   velocity_terms    45 mul, 26 add, 6 sin/cos
- *                     h = B [qd_j qd_k] + C [qd^2]: customised recursive Newton-Euler
- *   inverse_dynamics  61 mul, 42 add, 8 sin/cos
- *                     tau(q, qd, qdd, g): customised recursive Newton-Euler
- *   forward_dynamics  119 mul, 89 add, 8 sin/cos, 4 div, 4 sqrt
- *                     qdd(q, qd, tau, g): Cholesky M = L L^T (unrolled, pivots checked); M:
- *                     customised CRBA (composite rigid bodies); bias: customised recursive
- *                     Newton-Euler
- *   B                 45 mul, 22 add, 6 sin/cos
- *                     B(q), n x n(n-1)/2: closed form
- *   C                 37 mul, 22 add, 6 sin/cos
- *                     C(q), n x n: closed form
- *   regressor         74 mul, 47 add, 8 sin/cos
- *                     Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler regressor
- *   base_regressor    48 mul, 34 add, 8 sin/cos
- *                     Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised Newton-Euler
- *                     regressor
- *   base_parameters   23 mul, 12 add, 0 sin/cos
- *                     beta(p): the base parameters of the chain's parameters: the definitions, with
- *                     CSE
+ *   mass_matrix            33 mul, 31 add, 6 sin/cos
+ *                          M(q): customised CRBA (composite rigid bodies)
+ *   gravity                40 mul, 23 add, 8 sin/cos
+ *                          G_x g_x + G_y g_y + G_z g_z: customised recursive Newton-Euler
+ *   velocity_terms         45 mul, 26 add, 6 sin/cos
+ *                          h = B [qd_j qd_k] + C [qd^2]: customised recursive Newton-Euler
+ *   inverse_dynamics       61 mul, 42 add, 8 sin/cos
+ *                          tau(q, qd, qdd, g): customised recursive Newton-Euler
+ *   forward_dynamics       119 mul, 89 add, 8 sin/cos, 4 div, 4 sqrt
+ *                          qdd(q, qd, tau, g): Cholesky M = L L^T (unrolled, pivots checked); M:
+ *                          customised CRBA (composite rigid bodies); bias: customised recursive
+ *                          Newton-Euler
+ *   B                      45 mul, 22 add, 6 sin/cos
+ *                          B(q), n x n(n-1)/2: closed form
+ *   C                      37 mul, 22 add, 6 sin/cos
+ *                          C(q), n x n: closed form
+ *   regressor              74 mul, 47 add, 8 sin/cos
+ *                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
+ *                          regressor
+ *   base_regressor         48 mul, 34 add, 8 sin/cos
+ *                          Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised
+ *                          Newton-Euler regressor
+ *   base_parameters        23 mul, 12 add, 0 sin/cos
+ *                          beta(p): the base parameters of the chain's parameters: the definitions,
+ *                          with CSE
+ *   floor_base_regressor   48 mul, 34 add, 8 sin/cos
+ *                          Y_b,floor(q, qd, qdd, k, g), n x len(beta_floor): tau = Y_b,floor
+ *                          beta_floor for g along the floor axis: customised Newton-Euler regressor
+ *   floor_base_parameters  20 mul, 9 add, 0 sin/cos
+ *                          beta_floor(p): the base parameters of the chain on the floor: the
+ *                          definitions, with CSE
  *
  * forward_dynamics returns 0, or k > 0 when the k-th Cholesky pivot of M is not positive (M is not
  * positive definite); qdd is then not written.
@@ -687,4 +700,97 @@ void dneparparpar4_base_parameters(const double p[11], double beta[8])
     beta[5] = Lcog3*t3 + m_4*L_3*L_3;
     beta[6] = t4;
     beta[7] = Lcog4*t4;
+}
+
+void dneparparpar4_floor_base_regressor(const double q[4], const double qd[4], const double qdd[4], const double k[3], const double g[3], double Yb_floor[28])
+{
+    const double L_1 = k[0];
+    const double L_2 = k[1];
+    const double L_3 = k[2];
+    const double c1 = cos(q[0]);
+    const double s1 = sin(q[0]);
+    const double c2 = cos(q[1]);
+    const double s2 = sin(q[1]);
+    const double c3 = cos(q[2]);
+    const double s3 = sin(q[2]);
+    const double c4 = cos(q[3]);
+    const double s4 = sin(q[3]);
+    const double t1 = qd[0] + qd[1];
+    const double t2 = t1*t1;
+    const double t3 = qd[2] + t1;
+    const double t4 = t3*t3;
+    const double t5 = qd[3] + t3;
+    const double t6 = t5*t5;
+    const double t7 = qdd[0] + qdd[1];
+    const double t8 = qdd[2] + t7;
+    const double t9 = qdd[3] + t8;
+    const double t10 = c1*g[0] + s1*g[1] - qd[0]*qd[0]*L_1;
+    const double t11 = c1*g[1] - s1*g[0] + qdd[0]*L_1;
+    const double t12 = c2*t11 - s2*t10;
+    const double t13 = c2*t10 + s2*t11 - t2*L_2;
+    const double t14 = t12 + t7*L_2;
+    const double t15 = c3*t14 - s3*t13;
+    const double t16 = c4*(t15 + t8*L_3) - s4*(c3*t13 + s3*t14 - t4*L_3);
+    const double t17 = s3*t4 - c3*t8;
+    const double t18 = t15 - L_2*t17;
+    const double t19 = c4*t6 + s4*t9;
+    const double t20 = s4*t6 - c4*t9;
+    const double t21 = t16 - L_3*t20;
+    const double t22 = s3*t19 + c3*t20;
+    const double t23 = t21 - L_2*t22;
+    Yb_floor[0] = qdd[0];
+    Yb_floor[1] = 0.0;
+    Yb_floor[2] = 0.0;
+    Yb_floor[3] = 0.0;
+    Yb_floor[4] = t12 - L_1*(s2*t2 - c2*t7);
+    Yb_floor[5] = t12;
+    Yb_floor[6] = 0.0;
+    Yb_floor[7] = 0.0;
+    Yb_floor[8] = t7;
+    Yb_floor[9] = t7;
+    Yb_floor[10] = 0.0;
+    Yb_floor[11] = 0.0;
+    Yb_floor[12] = t18 - L_1*(s2*(c3*t4 + s3*t8) + c2*t17);
+    Yb_floor[13] = t18;
+    Yb_floor[14] = t15;
+    Yb_floor[15] = 0.0;
+    Yb_floor[16] = t8;
+    Yb_floor[17] = t8;
+    Yb_floor[18] = t8;
+    Yb_floor[19] = 0.0;
+    Yb_floor[20] = t23 - L_1*(s2*(c3*t19 - s3*t20) + c2*t22);
+    Yb_floor[21] = t23;
+    Yb_floor[22] = t21;
+    Yb_floor[23] = t16;
+    Yb_floor[24] = t9;
+    Yb_floor[25] = t9;
+    Yb_floor[26] = t9;
+    Yb_floor[27] = t9;
+}
+
+void dneparparpar4_floor_base_parameters(const double p[11], double beta_floor[7])
+{
+    const double L_1 = p[0];
+    const double Lcog1 = p[1];
+    const double m_1 = p[2];
+    const double L_2 = p[3];
+    const double Lcog2 = p[4];
+    const double m_2 = p[5];
+    const double L_3 = p[6];
+    const double Lcog3 = p[7];
+    const double m_3 = p[8];
+    const double Lcog4 = p[9];
+    const double m_4 = p[10];
+    const double t1 = Lcog2*m_2;
+    const double t2 = Lcog3*m_3;
+    const double t3 = Lcog4*m_4;
+    const double t4 = L_1*L_1;
+    const double t5 = L_2*L_2;
+    beta_floor[0] = m_4*t4 + m_3*t4 + Lcog1*Lcog1*m_1 + m_2*t4;
+    beta_floor[1] = L_2*m_4 + t1 + L_2*m_3;
+    beta_floor[2] = m_4*t5 + Lcog2*t1 + m_3*t5;
+    beta_floor[3] = t2 + L_3*m_4;
+    beta_floor[4] = Lcog3*t2 + m_4*L_3*L_3;
+    beta_floor[5] = t3;
+    beta_floor[6] = Lcog4*t3;
 }

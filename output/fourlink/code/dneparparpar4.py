@@ -21,32 +21,45 @@ Standard parameters pi (16), the columns of Y, each link's in its frame about it
 Base parameters beta (8), the columns of Y_b (their definitions: base_parameters, the
   chain's documents and JSON); tau = base_regressor(...) base_parameters(p):
   MX_1R, ZZ_1R, MX_2R, ZZ_2R, MX_3R, ZZ_3R, MX_4, ZZ_4
+Base parameters on the floor beta_floor (7), the columns of Y_b,floor: those identifiable when
+gravity is the same vector along z in every sample, g = [0, 0, g_z] (a robot on the floor, where
+the stacked Y_b can be rank-deficient); tau = floor_base_regressor(...) floor_base_parameters(p)
+for such g. A name may stand for another combination than in beta (definitions: the JSON's
+"floor"):
+  ZZ_1R, MX_2R, ZZ_2R, MX_3R, ZZ_3R, MX_4, ZZ_4
 
 Operation counts per call (each shared subexpression once), and the method:
-  mass_matrix       33 mul, 31 add, 6 sin/cos
-                    M(q): customised CRBA (composite rigid bodies)
-  gravity           40 mul, 23 add, 8 sin/cos
-                    G_x g_x + G_y g_y + G_z g_z: customised recursive Newton-Euler
-  velocity_terms    45 mul, 26 add, 6 sin/cos
-                    h = B [qd_j qd_k] + C [qd^2]: customised recursive Newton-Euler
-  inverse_dynamics  61 mul, 42 add, 8 sin/cos
-                    tau(q, qd, qdd, g): customised recursive Newton-Euler
-  forward_dynamics  119 mul, 89 add, 8 sin/cos, 4 div, 4 sqrt
-                    qdd(q, qd, tau, g): Cholesky M = L L^T (unrolled, pivots checked); M:
-                    customised CRBA (composite rigid bodies); bias: customised recursive
-                    Newton-Euler
-  B                 45 mul, 22 add, 6 sin/cos
-                    B(q), n x n(n-1)/2: closed form
-  C                 37 mul, 22 add, 6 sin/cos
-                    C(q), n x n: closed form
-  regressor         74 mul, 47 add, 8 sin/cos
-                    Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler regressor
-  base_regressor    48 mul, 34 add, 8 sin/cos
-                    Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised Newton-Euler
-                    regressor
-  base_parameters   23 mul, 12 add, 0 sin/cos
-                    beta(p): the base parameters of the chain's parameters: the definitions, with
-                    CSE
+  mass_matrix            33 mul, 31 add, 6 sin/cos
+                         M(q): customised CRBA (composite rigid bodies)
+  gravity                40 mul, 23 add, 8 sin/cos
+                         G_x g_x + G_y g_y + G_z g_z: customised recursive Newton-Euler
+  velocity_terms         45 mul, 26 add, 6 sin/cos
+                         h = B [qd_j qd_k] + C [qd^2]: customised recursive Newton-Euler
+  inverse_dynamics       61 mul, 42 add, 8 sin/cos
+                         tau(q, qd, qdd, g): customised recursive Newton-Euler
+  forward_dynamics       119 mul, 89 add, 8 sin/cos, 4 div, 4 sqrt
+                         qdd(q, qd, tau, g): Cholesky M = L L^T (unrolled, pivots checked); M:
+                         customised CRBA (composite rigid bodies); bias: customised recursive
+                         Newton-Euler
+  B                      45 mul, 22 add, 6 sin/cos
+                         B(q), n x n(n-1)/2: closed form
+  C                      37 mul, 22 add, 6 sin/cos
+                         C(q), n x n: closed form
+  regressor              74 mul, 47 add, 8 sin/cos
+                         Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
+                         regressor
+  base_regressor         48 mul, 34 add, 8 sin/cos
+                         Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised
+                         Newton-Euler regressor
+  base_parameters        23 mul, 12 add, 0 sin/cos
+                         beta(p): the base parameters of the chain's parameters: the definitions,
+                         with CSE
+  floor_base_regressor   48 mul, 34 add, 8 sin/cos
+                         Y_b,floor(q, qd, qdd, k, g), n x len(beta_floor): tau = Y_b,floor
+                         beta_floor for g along the floor axis: customised Newton-Euler regressor
+  floor_base_parameters  20 mul, 9 add, 0 sin/cos
+                         beta_floor(p): the base parameters of the chain on the floor: the
+                         definitions, with CSE
 
 forward_dynamics raises numpy.linalg.LinAlgError when a Cholesky pivot of M is not positive (M is
 not positive definite). p: a sequence in the order above, or a mapping from the names (PARAMETERS).
@@ -62,6 +75,8 @@ PARAMETERS = ('L_1', 'Lcog1', 'm_1', 'L_2', 'Lcog2', 'm_2', 'L_3', 'Lcog3', 'm_3
 KINEMATIC = ('L_1', 'L_2', 'L_3')
 STANDARD_PARAMETERS = ('m_1', 'MX_1', 'YY_1', 'ZZ_1', 'm_2', 'MX_2', 'YY_2', 'ZZ_2', 'm_3', 'MX_3', 'YY_3', 'ZZ_3', 'm_4', 'MX_4', 'YY_4', 'ZZ_4')
 BASE_PARAMETERS = ('MX_1R', 'ZZ_1R', 'MX_2R', 'ZZ_2R', 'MX_3R', 'ZZ_3R', 'MX_4', 'ZZ_4')
+FLOOR_AXIS = 'z'
+FLOOR_BASE_PARAMETERS = ('ZZ_1R', 'MX_2R', 'ZZ_2R', 'MX_3R', 'ZZ_3R', 'MX_4', 'ZZ_4')
 
 
 def _vector(x, n, name):
@@ -550,6 +565,62 @@ def base_parameters(p):
     return np.array([L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t5 + m_3*t5 + Lcog1*t1 + m_2*t5, L_2*m_4 + t2 + L_2*m_3, m_4*t6 + Lcog2*t2 + m_3*t6, t3 + L_3*m_4, Lcog3*t3 + m_4*L_3*L_3, t4, Lcog4*t4])
 
 
+def floor_base_regressor(q, qd, qdd, k, g):
+    """Y_b,floor with tau = Y_b,floor beta_floor when g lies along FLOOR_AXIS, N x len(FLOOR_BASE_PARAMETERS).
+
+    Operations: 48 mul, 34 add, 8 sin/cos."""
+    q1, q2, q3, q4 = _vector(q, 4, "q")
+    qd1, qd2, qd3, qd4 = _vector(qd, 4, "qd")
+    qdd1, qdd2, qdd3, qdd4 = _vector(qdd, 4, "qdd")
+    L_1, L_2, L_3 = _parameters(k, KINEMATIC, "k")
+    gx, gy, _ = _vector(g, 3, "g")
+    c1 = cos(q1)
+    s1 = sin(q1)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    c3 = cos(q3)
+    s3 = sin(q3)
+    c4 = cos(q4)
+    s4 = sin(q4)
+    t1 = qd1 + qd2
+    t2 = t1*t1
+    t3 = qd3 + t1
+    t4 = t3*t3
+    t5 = qd4 + t3
+    t6 = t5*t5
+    t7 = qdd1 + qdd2
+    t8 = qdd3 + t7
+    t9 = qdd4 + t8
+    t10 = c1*gx + s1*gy - qd1*qd1*L_1
+    t11 = c1*gy - s1*gx + qdd1*L_1
+    t12 = c2*t11 - s2*t10
+    t13 = c2*t10 + s2*t11 - t2*L_2
+    t14 = t12 + t7*L_2
+    t15 = c3*t14 - s3*t13
+    t16 = c4*(t15 + t8*L_3) - s4*(c3*t13 + s3*t14 - t4*L_3)
+    t17 = s3*t4 - c3*t8
+    t18 = t15 - L_2*t17
+    t19 = c4*t6 + s4*t9
+    t20 = s4*t6 - c4*t9
+    t21 = t16 - L_3*t20
+    t22 = s3*t19 + c3*t20
+    t23 = t21 - L_2*t22
+    return np.array([[qdd1, t12 - L_1*(s2*t2 - c2*t7), t7, t18 - L_1*(s2*(c3*t4 + s3*t8) + c2*t17), t8, t23 - L_1*(s2*(c3*t19 - s3*t20) + c2*t22), t9], [0.0, t12, t7, t18, t8, t23, t9], [0.0, 0.0, 0.0, t15, t8, t21, t9], [0.0, 0.0, 0.0, 0.0, 0.0, t16, t9]])
+
+
+def floor_base_parameters(p):
+    """beta_floor (FLOOR_BASE_PARAMETERS) of the chain's parameters p: the robot on the floor.
+
+    Operations: 20 mul, 9 add, 0 sin/cos."""
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    t1 = Lcog2*m_2
+    t2 = Lcog3*m_3
+    t3 = Lcog4*m_4
+    t4 = L_1*L_1
+    t5 = L_2*L_2
+    return np.array([m_4*t4 + m_3*t4 + Lcog1*Lcog1*m_1 + m_2*t4, L_2*m_4 + t1 + L_2*m_3, m_4*t5 + Lcog2*t1 + m_3*t5, t2 + L_3*m_4, Lcog3*t2 + m_4*L_3*L_3, t3, Lcog4*t3])
+
+
 def mass_matrix_many(q, p):
     """mass_matrix for S states: q of shape (S, N), one state per row.
 
@@ -996,3 +1067,50 @@ def base_regressor_many(q, qd, qdd, k, g):
     t23 = s3*t20 + c3*t21
     t24 = t22 - L_2*t23
     return _stack([t1, qdd1, t13 - L_1*(s2*t3 - c2*t8), t8, t19 - L_1*(s2*(c3*t5 + s3*t9) + c2*t18), t9, t24 - L_1*(s2*(c3*t20 - s3*t21) + c2*t23), t10, 0.0, 0.0, t13, t8, t19, t9, t24, t10, 0.0, 0.0, 0.0, 0.0, t16, t9, t22, t10, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t17, t10], _count, (4, 8))
+
+
+def floor_base_regressor_many(q, qd, qdd, k, g):
+    """floor_base_regressor for S states: q, qd, qdd of shape (S, N), one state per row, g of shape (S, 3) or 3 numbers.
+
+    Operations per state: 48 mul, 34 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, L_2, L_3 = _parameters(k, KINEMATIC, "k")
+    gx, gy, _ = _gravity(g, _count)
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = qd1 + qd2
+    t2 = t1*t1
+    t3 = qd3 + t1
+    t4 = t3*t3
+    t5 = qd4 + t3
+    t6 = t5*t5
+    t7 = qdd1 + qdd2
+    t8 = qdd3 + t7
+    t9 = qdd4 + t8
+    t10 = c1*gx + s1*gy - qd1*qd1*L_1
+    t11 = c1*gy - s1*gx + qdd1*L_1
+    t12 = c2*t11 - s2*t10
+    t13 = c2*t10 + s2*t11 - t2*L_2
+    t14 = t12 + t7*L_2
+    t15 = c3*t14 - s3*t13
+    t16 = c4*(t15 + t8*L_3) - s4*(c3*t13 + s3*t14 - t4*L_3)
+    t17 = s3*t4 - c3*t8
+    t18 = t15 - L_2*t17
+    t19 = c4*t6 + s4*t9
+    t20 = s4*t6 - c4*t9
+    t21 = t16 - L_3*t20
+    t22 = s3*t19 + c3*t20
+    t23 = t21 - L_2*t22
+    return _stack([qdd1, t12 - L_1*(s2*t2 - c2*t7), t7, t18 - L_1*(s2*(c3*t4 + s3*t8) + c2*t17), t8, t23 - L_1*(s2*(c3*t19 - s3*t20) + c2*t22), t9, 0.0, t12, t7, t18, t8, t23, t9, 0.0, 0.0, 0.0, t15, t8, t21, t9, 0.0, 0.0, 0.0, 0.0, 0.0, t16, t9], _count, (4, 7))

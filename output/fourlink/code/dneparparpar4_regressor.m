@@ -21,10 +21,17 @@
 % Base parameters beta (8), the columns of Y_b (their definitions: base_parameters, the
 %   chain's documents and JSON); tau = base_regressor(...) base_parameters(p):
 %   MX_1R, ZZ_1R, MX_2R, ZZ_2R, MX_3R, ZZ_3R, MX_4, ZZ_4
+% Base parameters on the floor beta_floor (7), the columns of Y_b,floor: those identifiable when
+% gravity is the same vector along z in every sample, g = [0, 0, g_z] (a robot on the floor, where
+% the stacked Y_b can be rank-deficient); tau = floor_base_regressor(...) floor_base_parameters(p)
+% for such g. A name may stand for another combination than in beta (definitions: the JSON's
+% "floor"):
+%   ZZ_1R, MX_2R, ZZ_2R, MX_3R, ZZ_3R, MX_4, ZZ_4
 %
 % Operation counts per call (each shared subexpression once), and the method:
-%   regressor         74 mul, 47 add, 8 sin/cos
-%                     Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler regressor
+%   regressor              74 mul, 47 add, 8 sin/cos
+%                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
+%                          regressor
 %
 % Many states at once (a trajectory, one state per row): dneparparpar4_regressor_many.m.
 function Y = dneparparpar4_regressor(q, qd, qdd, k, g)

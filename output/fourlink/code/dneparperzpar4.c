@@ -22,32 +22,45 @@
  * Base parameters beta (10), the columns of Y_b (their definitions: base_parameters, the
  *   chain's documents and JSON); tau = base_regressor(...) base_parameters(p):
  *   MX_1R, ZZ_1R, MX_2R, ZZ_2R, MX_3R, YY_3R, ZZ_3R, MX_4, YY_4, ZZ_4
+ * Base parameters on the floor beta_floor (9), the columns of Y_b,floor: those identifiable when
+ * gravity is the same vector along z in every sample, g = [0, 0, g_z] (a robot on the floor, where
+ * the stacked Y_b can be rank-deficient); tau = floor_base_regressor(...) floor_base_parameters(p)
+ * for such g. A name may stand for another combination than in beta (definitions: the JSON's
+ * "floor"):
+ *   ZZ_1R, MX_2R, ZZ_2R, MX_3R, YY_3R, ZZ_3R, MX_4, YY_4, ZZ_4
  *
  * Operation counts per call (each shared subexpression once), and the method:
- *   mass_matrix       40 mul, 33 add, 6 sin/cos
- *                     M(q): customised CRBA (composite rigid bodies)
- *   gravity           47 mul, 26 add, 8 sin/cos
- *                     G_x g_x + G_y g_y + G_z g_z: customised recursive Newton-Euler
- *   velocity_terms    72 mul, 40 add, 6 sin/cos
- *                     h = B [qd_j qd_k] + C [qd^2]: customised recursive Newton-Euler
- *   inverse_dynamics  89 mul, 58 add, 8 sin/cos
- *                     tau(q, qd, qdd, g): customised recursive Newton-Euler
- *   forward_dynamics  155 mul, 105 add, 8 sin/cos, 4 div, 4 sqrt
- *                     qdd(q, qd, tau, g): Cholesky M = L L^T (unrolled, pivots checked); M:
- *                     customised CRBA (composite rigid bodies); bias: customised recursive
- *                     Newton-Euler
- *   B                 55 mul, 29 add, 6 sin/cos
- *                     B(q), n x n(n-1)/2: closed form
- *   C                 54 mul, 32 add, 6 sin/cos
- *                     C(q), n x n: closed form
- *   regressor         107 mul, 77 add, 8 sin/cos
- *                     Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler regressor
- *   base_regressor    83 mul, 61 add, 8 sin/cos
- *                     Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised Newton-Euler
- *                     regressor
- *   base_parameters   23 mul, 12 add, 0 sin/cos
- *                     beta(p): the base parameters of the chain's parameters: the definitions, with
- *                     CSE
+ *   mass_matrix            40 mul, 33 add, 6 sin/cos
+ *                          M(q): customised CRBA (composite rigid bodies)
+ *   gravity                47 mul, 26 add, 8 sin/cos
+ *                          G_x g_x + G_y g_y + G_z g_z: customised recursive Newton-Euler
+ *   velocity_terms         72 mul, 40 add, 6 sin/cos
+ *                          h = B [qd_j qd_k] + C [qd^2]: customised recursive Newton-Euler
+ *   inverse_dynamics       89 mul, 58 add, 8 sin/cos
+ *                          tau(q, qd, qdd, g): customised recursive Newton-Euler
+ *   forward_dynamics       155 mul, 105 add, 8 sin/cos, 4 div, 4 sqrt
+ *                          qdd(q, qd, tau, g): Cholesky M = L L^T (unrolled, pivots checked); M:
+ *                          customised CRBA (composite rigid bodies); bias: customised recursive
+ *                          Newton-Euler
+ *   B                      55 mul, 29 add, 6 sin/cos
+ *                          B(q), n x n(n-1)/2: closed form
+ *   C                      54 mul, 32 add, 6 sin/cos
+ *                          C(q), n x n: closed form
+ *   regressor              107 mul, 77 add, 8 sin/cos
+ *                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
+ *                          regressor
+ *   base_regressor         83 mul, 61 add, 8 sin/cos
+ *                          Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised
+ *                          Newton-Euler regressor
+ *   base_parameters        23 mul, 12 add, 0 sin/cos
+ *                          beta(p): the base parameters of the chain's parameters: the definitions,
+ *                          with CSE
+ *   floor_base_regressor   83 mul, 61 add, 8 sin/cos
+ *                          Y_b,floor(q, qd, qdd, k, g), n x len(beta_floor): tau = Y_b,floor
+ *                          beta_floor for g along the floor axis: customised Newton-Euler regressor
+ *   floor_base_parameters  20 mul, 9 add, 0 sin/cos
+ *                          beta_floor(p): the base parameters of the chain on the floor: the
+ *                          definitions, with CSE
  *
  * forward_dynamics returns 0, or k > 0 when the k-th Cholesky pivot of M is not positive (M is not
  * positive definite); qdd is then not written.
@@ -777,4 +790,130 @@ void dneparperzpar4_base_parameters(const double p[11], double beta[10])
     beta[7] = t4;
     beta[8] = t5;
     beta[9] = t5;
+}
+
+void dneparperzpar4_floor_base_regressor(const double q[4], const double qd[4], const double qdd[4], const double k[3], const double g[3], double Yb_floor[36])
+{
+    const double L_1 = k[0];
+    const double L_2 = k[1];
+    const double L_3 = k[2];
+    const double c1 = cos(q[0]);
+    const double s1 = sin(q[0]);
+    const double c2 = cos(q[1]);
+    const double s2 = sin(q[1]);
+    const double c3 = cos(q[2]);
+    const double s3 = sin(q[2]);
+    const double c4 = cos(q[3]);
+    const double s4 = sin(q[3]);
+    const double t1 = qd[0] + qd[1];
+    const double t2 = t1*t1;
+    const double t3 = c3*t1;
+    const double t4 = s3*t1;
+    const double t5 = qd[2]*t4;
+    const double t6 = qd[2]*t3;
+    const double t7 = t4*t4 + qd[2]*qd[2];
+    const double t8 = t3*t4;
+    const double t9 = c4*t3 - s4*t4;
+    const double t10 = c4*t4 + s4*t3;
+    const double t11 = qd[2] + qd[3];
+    const double t12 = t10*t10 + t11*t11;
+    const double t13 = t9*t10;
+    const double t14 = -t13;
+    const double t15 = t9*t11;
+    const double t16 = t10*t11;
+    const double t17 = qdd[0] + qdd[1];
+    const double t18 = t6 + s3*t17;
+    const double t19 = qdd[2] - t8;
+    const double t20 = t6 + t18;
+    const double t21 = qd[3]*t9 + c4*t18 - s4*(t5 - c3*t17);
+    const double t22 = qdd[2] + qdd[3];
+    const double t23 = t13 - t22;
+    const double t24 = t15 + t21;
+    const double t25 = c1*g[0] + s1*g[1] - qd[0]*qd[0]*L_1;
+    const double t26 = c1*g[1] - s1*g[0] + qdd[0]*L_1;
+    const double t27 = c2*t26 - s2*t25;
+    const double t28 = c2*t25 + s2*t26 - t2*L_2;
+    const double t29 = t27 + t17*L_2;
+    const double t30 = s3*g[2] + c3*t29;
+    const double t31 = t28 - t20*L_3;
+    const double t32 = c4*(t30 + t19*L_3) + s4*(c3*g[2] - s3*t29 + t7*L_3);
+    const double t33 = s3*t7 - c3*t19;
+    const double t34 = s3*t28 + L_2*t33;
+    const double t35 = c3*t5;
+    const double t36 = t35 + s3*t18;
+    const double t37 = -(t35 - s3*t6);
+    const double t38 = s4*t12 + c4*t23;
+    const double t39 = s3*(c4*t12 - s4*t23) + c3*t38;
+    const double t40 = c3*s4*t31 + s3*(c4*t31 - t24*L_3) + L_2*t39;
+    const double t41 = c4*t16;
+    const double t42 = s4*t16;
+    const double t43 = c3*(t41 + s4*t21) - s3*(t42 - c4*t21);
+    const double t44 = -(c3*(t41 - s4*t15) - s3*(t42 + c4*t15));
+    Yb_floor[0] = qdd[0];
+    Yb_floor[1] = 0.0;
+    Yb_floor[2] = 0.0;
+    Yb_floor[3] = 0.0;
+    Yb_floor[4] = t27 - L_1*(s2*t2 - c2*t17);
+    Yb_floor[5] = t27;
+    Yb_floor[6] = 0.0;
+    Yb_floor[7] = 0.0;
+    Yb_floor[8] = t17;
+    Yb_floor[9] = t17;
+    Yb_floor[10] = 0.0;
+    Yb_floor[11] = 0.0;
+    Yb_floor[12] = -(t34 + L_1*(s2*t20 + c2*t33));
+    Yb_floor[13] = -t34;
+    Yb_floor[14] = t30;
+    Yb_floor[15] = 0.0;
+    Yb_floor[16] = t36;
+    Yb_floor[17] = t36;
+    Yb_floor[18] = -t8;
+    Yb_floor[19] = 0.0;
+    Yb_floor[20] = t37;
+    Yb_floor[21] = t37;
+    Yb_floor[22] = qdd[2];
+    Yb_floor[23] = 0.0;
+    Yb_floor[24] = -(t40 + L_1*(s2*t24 + c2*t39));
+    Yb_floor[25] = -t40;
+    Yb_floor[26] = t32 - L_3*t38;
+    Yb_floor[27] = t32;
+    Yb_floor[28] = t43;
+    Yb_floor[29] = t43;
+    Yb_floor[30] = t14;
+    Yb_floor[31] = t14;
+    Yb_floor[32] = t44;
+    Yb_floor[33] = t44;
+    Yb_floor[34] = t22;
+    Yb_floor[35] = t22;
+}
+
+void dneparperzpar4_floor_base_parameters(const double p[11], double beta_floor[9])
+{
+    const double L_1 = p[0];
+    const double Lcog1 = p[1];
+    const double m_1 = p[2];
+    const double L_2 = p[3];
+    const double Lcog2 = p[4];
+    const double m_2 = p[5];
+    const double L_3 = p[6];
+    const double Lcog3 = p[7];
+    const double m_3 = p[8];
+    const double Lcog4 = p[9];
+    const double m_4 = p[10];
+    const double t1 = Lcog2*m_2;
+    const double t2 = Lcog3*m_3;
+    const double t3 = Lcog4*m_4;
+    const double t4 = Lcog4*t3;
+    const double t5 = L_1*L_1;
+    const double t6 = L_2*L_2;
+    const double t7 = Lcog3*t2 + m_4*L_3*L_3;
+    beta_floor[0] = m_4*t5 + m_3*t5 + Lcog1*Lcog1*m_1 + m_2*t5;
+    beta_floor[1] = L_2*m_4 + t1 + L_2*m_3;
+    beta_floor[2] = m_4*t6 + Lcog2*t1 + m_3*t6;
+    beta_floor[3] = t2 + L_3*m_4;
+    beta_floor[4] = t7;
+    beta_floor[5] = t7;
+    beta_floor[6] = t3;
+    beta_floor[7] = t4;
+    beta_floor[8] = t4;
 }

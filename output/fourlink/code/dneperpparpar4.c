@@ -22,32 +22,45 @@
  * Base parameters beta (11), the columns of Y_b (their definitions: base_parameters, the
  *   chain's documents and JSON); tau = base_regressor(...) base_parameters(p):
  *   MX_1R, ZZ_1R, MX_2R, YY_2R, ZZ_2R, MX_3R, YY_3R, ZZ_3R, MX_4, YY_4, ZZ_4
+ * Base parameters on the floor beta_floor (10), the columns of Y_b,floor: those identifiable when
+ * gravity is the same vector along z in every sample, g = [0, 0, g_z] (a robot on the floor, where
+ * the stacked Y_b can be rank-deficient); tau = floor_base_regressor(...) floor_base_parameters(p)
+ * for such g. A name may stand for another combination than in beta (definitions: the JSON's
+ * "floor"):
+ *   ZZ_1R, MX_2R, YY_2R, ZZ_2R, MX_3R, YY_3R, ZZ_3R, MX_4, YY_4, ZZ_4
  *
  * Operation counts per call (each shared subexpression once), and the method:
- *   mass_matrix       42 mul, 44 add, 6 sin/cos
- *                     M(q): customised CRBA (composite rigid bodies)
- *   gravity           49 mul, 29 add, 8 sin/cos
- *                     G_x g_x + G_y g_y + G_z g_z: closed form G_x g_x + G_y g_y + G_z g_z
- *   velocity_terms    93 mul, 53 add, 6 sin/cos
- *                     h = B [qd_j qd_k] + C [qd^2]: customised recursive Newton-Euler
- *   inverse_dynamics  107 mul, 70 add, 8 sin/cos
- *                     tau(q, qd, qdd, g): customised recursive Newton-Euler
- *   forward_dynamics  162 mul, 119 add, 8 sin/cos, 4 div, 4 sqrt
- *                     qdd(q, qd, tau, g): Cholesky M = L L^T (unrolled, pivots checked); M:
- *                     customised CRBA (composite rigid bodies); bias: customised recursive
- *                     Newton-Euler
- *   B                 82 mul, 48 add, 6 sin/cos
- *                     B(q), n x n(n-1)/2: closed form
- *   C                 80 mul, 45 add, 6 sin/cos
- *                     C(q), n x n: closed form
- *   regressor         144 mul, 91 add, 8 sin/cos
- *                     Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler regressor
- *   base_regressor    120 mul, 80 add, 8 sin/cos
- *                     Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised Newton-Euler
- *                     regressor
- *   base_parameters   23 mul, 12 add, 0 sin/cos
- *                     beta(p): the base parameters of the chain's parameters: the definitions, with
- *                     CSE
+ *   mass_matrix            42 mul, 44 add, 6 sin/cos
+ *                          M(q): customised CRBA (composite rigid bodies)
+ *   gravity                49 mul, 29 add, 8 sin/cos
+ *                          G_x g_x + G_y g_y + G_z g_z: closed form G_x g_x + G_y g_y + G_z g_z
+ *   velocity_terms         93 mul, 53 add, 6 sin/cos
+ *                          h = B [qd_j qd_k] + C [qd^2]: customised recursive Newton-Euler
+ *   inverse_dynamics       107 mul, 70 add, 8 sin/cos
+ *                          tau(q, qd, qdd, g): customised recursive Newton-Euler
+ *   forward_dynamics       162 mul, 119 add, 8 sin/cos, 4 div, 4 sqrt
+ *                          qdd(q, qd, tau, g): Cholesky M = L L^T (unrolled, pivots checked); M:
+ *                          customised CRBA (composite rigid bodies); bias: customised recursive
+ *                          Newton-Euler
+ *   B                      82 mul, 48 add, 6 sin/cos
+ *                          B(q), n x n(n-1)/2: closed form
+ *   C                      80 mul, 45 add, 6 sin/cos
+ *                          C(q), n x n: closed form
+ *   regressor              144 mul, 91 add, 8 sin/cos
+ *                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
+ *                          regressor
+ *   base_regressor         120 mul, 80 add, 8 sin/cos
+ *                          Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised
+ *                          Newton-Euler regressor
+ *   base_parameters        23 mul, 12 add, 0 sin/cos
+ *                          beta(p): the base parameters of the chain's parameters: the definitions,
+ *                          with CSE
+ *   floor_base_regressor   120 mul, 80 add, 8 sin/cos
+ *                          Y_b,floor(q, qd, qdd, k, g), n x len(beta_floor): tau = Y_b,floor
+ *                          beta_floor for g along the floor axis: customised Newton-Euler regressor
+ *   floor_base_parameters  20 mul, 9 add, 0 sin/cos
+ *                          beta_floor(p): the base parameters of the chain on the floor: the
+ *                          definitions, with CSE
  *
  * forward_dynamics returns 0, or k > 0 when the k-th Cholesky pivot of M is not positive (M is not
  * positive definite); qdd is then not written.
@@ -842,4 +855,144 @@ void dneperpparpar4_base_parameters(const double p[11], double beta[11])
     beta[8] = t4;
     beta[9] = t5;
     beta[10] = t5;
+}
+
+void dneperpparpar4_floor_base_regressor(const double q[4], const double qd[4], const double qdd[4], const double k[3], const double g[3], double Yb_floor[40])
+{
+    const double L_1 = k[0];
+    const double L_2 = k[1];
+    const double L_3 = k[2];
+    const double c1 = cos(q[0]);
+    const double s1 = sin(q[0]);
+    const double c2 = cos(q[1]);
+    const double s2 = sin(q[1]);
+    const double c3 = cos(q[2]);
+    const double s3 = sin(q[2]);
+    const double c4 = cos(q[3]);
+    const double s4 = sin(q[3]);
+    const double t1 = s2*qd[0];
+    const double t2 = c2*qd[0];
+    const double t3 = qd[1]*t2;
+    const double t4 = qd[1]*t1;
+    const double t5 = t1*t2;
+    const double t6 = c3*t1 + s3*t2;
+    const double t7 = c3*t2 - s3*t1;
+    const double t8 = qd[1] + qd[2];
+    const double t9 = t7*t7 + t8*t8;
+    const double t10 = t6*t7;
+    const double t11 = t6*t8;
+    const double t12 = t7*t8;
+    const double t13 = c4*t6 + s4*t7;
+    const double t14 = c4*t7 - s4*t6;
+    const double t15 = qd[3] + t8;
+    const double t16 = t14*t14 + t15*t15;
+    const double t17 = t13*t14;
+    const double t18 = t13*t15;
+    const double t19 = t14*t15;
+    const double t20 = t3 + s2*qdd[0];
+    const double t21 = t4 - c2*qdd[0];
+    const double t22 = t4 + t21;
+    const double t23 = qd[2]*t6 + c3*t21 + s3*t20;
+    const double t24 = qdd[1] + qdd[2];
+    const double t25 = t10 + t24;
+    const double t26 = t11 + t23;
+    const double t27 = qd[3]*t13 + c4*t23 + s4*(qd[2]*t7 + c3*t20 - s3*t21);
+    const double t28 = qdd[3] + t24;
+    const double t29 = t17 + t28;
+    const double t30 = t18 + t27;
+    const double t31 = c1*g[0] + s1*g[1] - qd[0]*qd[0]*L_1;
+    const double t32 = c1*g[1] - s1*g[0] + qdd[0]*L_1;
+    const double t33 = c2*g[2] - s2*t31;
+    const double t34 = s2*g[2] + c2*t31 - (t2*t2 + qd[1]*qd[1])*L_2;
+    const double t35 = t33 + (qdd[1] + t5)*L_2;
+    const double t36 = t32 - t22*L_2;
+    const double t37 = c3*t35 - s3*t34;
+    const double t38 = t36 - t26*L_3;
+    const double t39 = c4*(t37 + t25*L_3) - s4*(c3*t34 + s3*t35 - t9*L_3);
+    const double t40 = s2*t3;
+    const double t41 = c3*t12;
+    const double t42 = s3*t12;
+    const double t43 = s4*t16 - c4*t29;
+    const double t44 = s4*t38;
+    const double t45 = c4*t38 - t30*L_3;
+    const double t46 = t39 - L_3*t43;
+    const double t47 = c4*t19;
+    const double t48 = t47 - s4*t27;
+    const double t49 = s4*t19;
+    const double t50 = t49 + c4*t27;
+    const double t51 = t47 + s4*t18;
+    const double t52 = t49 - c4*t18;
+    Yb_floor[0] = qdd[0];
+    Yb_floor[1] = 0.0;
+    Yb_floor[2] = 0.0;
+    Yb_floor[3] = 0.0;
+    Yb_floor[4] = c2*t32 - t22*L_1;
+    Yb_floor[5] = t33;
+    Yb_floor[6] = 0.0;
+    Yb_floor[7] = 0.0;
+    Yb_floor[8] = -(t40 + c2*t21);
+    Yb_floor[9] = t5;
+    Yb_floor[10] = 0.0;
+    Yb_floor[11] = 0.0;
+    Yb_floor[12] = t40 - c2*t4;
+    Yb_floor[13] = qdd[1];
+    Yb_floor[14] = 0.0;
+    Yb_floor[15] = 0.0;
+    Yb_floor[16] = -(s2*s3*t36 - c2*(c3*t36 - t26*L_2) + t26*L_1);
+    Yb_floor[17] = t37 - L_2*(s3*t9 - c3*t25);
+    Yb_floor[18] = t37;
+    Yb_floor[19] = 0.0;
+    Yb_floor[20] = -(s2*(t41 - s3*t23) + c2*(t42 + c3*t23));
+    Yb_floor[21] = t10;
+    Yb_floor[22] = t10;
+    Yb_floor[23] = 0.0;
+    Yb_floor[24] = s2*(t41 + s3*t11) + c2*(t42 - c3*t11);
+    Yb_floor[25] = t24;
+    Yb_floor[26] = t24;
+    Yb_floor[27] = 0.0;
+    Yb_floor[28] = -(s2*(c3*t44 + s3*t45) + c2*(s3*t44 - c3*t45 + t30*L_2) + t30*L_1);
+    Yb_floor[29] = t46 - L_2*(s3*(c4*t16 + s4*t29) + c3*t43);
+    Yb_floor[30] = t46;
+    Yb_floor[31] = t39;
+    Yb_floor[32] = -(s2*(c3*t48 - s3*t50) + c2*(s3*t48 + c3*t50));
+    Yb_floor[33] = t17;
+    Yb_floor[34] = t17;
+    Yb_floor[35] = t17;
+    Yb_floor[36] = s2*(c3*t51 - s3*t52) + c2*(s3*t51 + c3*t52);
+    Yb_floor[37] = t28;
+    Yb_floor[38] = t28;
+    Yb_floor[39] = t28;
+}
+
+void dneperpparpar4_floor_base_parameters(const double p[11], double beta_floor[10])
+{
+    const double L_1 = p[0];
+    const double Lcog1 = p[1];
+    const double m_1 = p[2];
+    const double L_2 = p[3];
+    const double Lcog2 = p[4];
+    const double m_2 = p[5];
+    const double L_3 = p[6];
+    const double Lcog3 = p[7];
+    const double m_3 = p[8];
+    const double Lcog4 = p[9];
+    const double m_4 = p[10];
+    const double t1 = Lcog2*m_2;
+    const double t2 = Lcog3*m_3;
+    const double t3 = Lcog4*m_4;
+    const double t4 = Lcog4*t3;
+    const double t5 = L_1*L_1;
+    const double t6 = L_2*L_2;
+    const double t7 = m_4*t6 + Lcog2*t1 + m_3*t6;
+    const double t8 = Lcog3*t2 + m_4*L_3*L_3;
+    beta_floor[0] = m_4*t5 + m_3*t5 + Lcog1*Lcog1*m_1 + m_2*t5;
+    beta_floor[1] = L_2*m_4 + t1 + L_2*m_3;
+    beta_floor[2] = t7;
+    beta_floor[3] = t7;
+    beta_floor[4] = t2 + L_3*m_4;
+    beta_floor[5] = t8;
+    beta_floor[6] = t8;
+    beta_floor[7] = t3;
+    beta_floor[8] = t4;
+    beta_floor[9] = t4;
 }

@@ -21,33 +21,46 @@ Standard parameters pi (16), the columns of Y, each link's in its frame about it
 Base parameters beta (11), the columns of Y_b (their definitions: base_parameters, the
   chain's documents and JSON); tau = base_regressor(...) base_parameters(p):
   MX_1R, ZZ_1R, MX_2R, YY_2R, ZZ_2R, MX_3R, YY_3R, ZZ_3R, MX_4, YY_4, ZZ_4
+Base parameters on the floor beta_floor (10), the columns of Y_b,floor: those identifiable when
+gravity is the same vector along z in every sample, g = [0, 0, g_z] (a robot on the floor, where
+the stacked Y_b can be rank-deficient); tau = floor_base_regressor(...) floor_base_parameters(p)
+for such g. A name may stand for another combination than in beta (definitions: the JSON's
+"floor"):
+  ZZ_1R, MX_2R, YY_2R, ZZ_2R, MX_3R, YY_3R, ZZ_3R, MX_4, YY_4, ZZ_4
 
 Operation counts per call (each shared subexpression once), and the method:
-  mass_matrix       51 mul, 43 add, 6 sin/cos
-                    M(q): customised CRBA (composite rigid bodies)
-  gravity           53 mul, 28 add, 8 sin/cos
-                    G_x g_x + G_y g_y + G_z g_z: customised recursive Newton-Euler
-  velocity_terms    93 mul, 54 add, 6 sin/cos
-                    h = B [qd_j qd_k] + C [qd^2]: customised recursive Newton-Euler
-  inverse_dynamics  109 mul, 71 add, 8 sin/cos
-                    tau(q, qd, qdd, g): customised recursive Newton-Euler
-  forward_dynamics  186 mul, 127 add, 8 sin/cos, 4 div, 4 sqrt
-                    qdd(q, qd, tau, g): Cholesky M = L L^T (unrolled, pivots checked); M:
-                    customised CRBA (composite rigid bodies); bias: customised recursive
-                    Newton-Euler
-  B                 304 mul, 242 add, 6 sin/cos
-                    B(q), n x n(n-1)/2: closed form
-  C                 151 mul, 76 add, 6 sin/cos
-                    C(q), n x n: recursive Newton-Euler at unit rates: C(:,i) = h(e_i), B(:,jk) =
-                    h(e_j + e_k) - C(:,j) - C(:,k)
-  regressor         152 mul, 99 add, 8 sin/cos
-                    Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler regressor
-  base_regressor    124 mul, 86 add, 8 sin/cos
-                    Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised Newton-Euler
-                    regressor
-  base_parameters   23 mul, 12 add, 0 sin/cos
-                    beta(p): the base parameters of the chain's parameters: the definitions, with
-                    CSE
+  mass_matrix            51 mul, 43 add, 6 sin/cos
+                         M(q): customised CRBA (composite rigid bodies)
+  gravity                53 mul, 28 add, 8 sin/cos
+                         G_x g_x + G_y g_y + G_z g_z: customised recursive Newton-Euler
+  velocity_terms         93 mul, 54 add, 6 sin/cos
+                         h = B [qd_j qd_k] + C [qd^2]: customised recursive Newton-Euler
+  inverse_dynamics       109 mul, 71 add, 8 sin/cos
+                         tau(q, qd, qdd, g): customised recursive Newton-Euler
+  forward_dynamics       186 mul, 127 add, 8 sin/cos, 4 div, 4 sqrt
+                         qdd(q, qd, tau, g): Cholesky M = L L^T (unrolled, pivots checked); M:
+                         customised CRBA (composite rigid bodies); bias: customised recursive
+                         Newton-Euler
+  B                      304 mul, 242 add, 6 sin/cos
+                         B(q), n x n(n-1)/2: closed form
+  C                      151 mul, 76 add, 6 sin/cos
+                         C(q), n x n: recursive Newton-Euler at unit rates: C(:,i) = h(e_i),
+                         B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k)
+  regressor              152 mul, 99 add, 8 sin/cos
+                         Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
+                         regressor
+  base_regressor         124 mul, 86 add, 8 sin/cos
+                         Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised
+                         Newton-Euler regressor
+  base_parameters        23 mul, 12 add, 0 sin/cos
+                         beta(p): the base parameters of the chain's parameters: the definitions,
+                         with CSE
+  floor_base_regressor   124 mul, 86 add, 8 sin/cos
+                         Y_b,floor(q, qd, qdd, k, g), n x len(beta_floor): tau = Y_b,floor
+                         beta_floor for g along the floor axis: customised Newton-Euler regressor
+  floor_base_parameters  20 mul, 9 add, 0 sin/cos
+                         beta_floor(p): the base parameters of the chain on the floor: the
+                         definitions, with CSE
 
 forward_dynamics raises numpy.linalg.LinAlgError when a Cholesky pivot of M is not positive (M is
 not positive definite). p: a sequence in the order above, or a mapping from the names (PARAMETERS).
@@ -63,6 +76,8 @@ PARAMETERS = ('L_1', 'Lcog1', 'm_1', 'L_2', 'Lcog2', 'm_2', 'L_3', 'Lcog3', 'm_3
 KINEMATIC = ('L_1', 'L_2', 'L_3')
 STANDARD_PARAMETERS = ('m_1', 'MX_1', 'YY_1', 'ZZ_1', 'm_2', 'MX_2', 'YY_2', 'ZZ_2', 'm_3', 'MX_3', 'YY_3', 'ZZ_3', 'm_4', 'MX_4', 'YY_4', 'ZZ_4')
 BASE_PARAMETERS = ('MX_1R', 'ZZ_1R', 'MX_2R', 'YY_2R', 'ZZ_2R', 'MX_3R', 'YY_3R', 'ZZ_3R', 'MX_4', 'YY_4', 'ZZ_4')
+FLOOR_AXIS = 'z'
+FLOOR_BASE_PARAMETERS = ('ZZ_1R', 'MX_2R', 'YY_2R', 'ZZ_2R', 'MX_3R', 'YY_3R', 'ZZ_3R', 'MX_4', 'YY_4', 'ZZ_4')
 
 
 def _vector(x, n, name):
@@ -873,6 +888,94 @@ def base_parameters(p):
     return np.array([L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t6 + m_3*t6 + Lcog1*t1 + m_2*t6, L_2*m_4 + t2 + L_2*m_3, t8, t8, t3 + L_3*m_4, t9, t9, t4, t5, t5])
 
 
+def floor_base_regressor(q, qd, qdd, k, g):
+    """Y_b,floor with tau = Y_b,floor beta_floor when g lies along FLOOR_AXIS, N x len(FLOOR_BASE_PARAMETERS).
+
+    Operations: 124 mul, 86 add, 8 sin/cos."""
+    q1, q2, q3, q4 = _vector(q, 4, "q")
+    qd1, qd2, qd3, qd4 = _vector(qd, 4, "qd")
+    qdd1, qdd2, qdd3, qdd4 = _vector(qdd, 4, "qdd")
+    L_1, L_2, L_3 = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = cos(q1)
+    s1 = sin(q1)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    c3 = cos(q3)
+    s3 = sin(q3)
+    c4 = cos(q4)
+    s4 = sin(q4)
+    t1 = s2*qd1
+    t2 = c2*qd1
+    t3 = qd2*t2
+    t4 = qd2*t1
+    t5 = t1*t2
+    t6 = c3*qd2 - s3*t2
+    t7 = c3*t2 + s3*qd2
+    t8 = qd3 + t1
+    t9 = t7*t7 + t8*t8
+    t10 = t6*t7
+    t11 = t6*t8
+    t12 = t7*t8
+    t13 = c4*t6 - s4*t8
+    t14 = c4*t8 + s4*t6
+    t15 = qd4 - t7
+    t16 = t14*t14 + t15*t15
+    t17 = t13*t14
+    t18 = t13*t15
+    t19 = t14*t15
+    t20 = t4 - c2*qdd1
+    t21 = t4 + t20
+    t22 = qd3*t6 - (c3*t20 - s3*qdd2)
+    t23 = qdd3 + t3 + s2*qdd1
+    t24 = t10 - t23
+    t25 = qd4*t13 + c4*t23 - s4*(qd3*t7 - (c3*qdd2 + s3*t20))
+    t26 = qdd4 - t22
+    t27 = t17 - t26
+    t28 = t18 + t25
+    t29 = c1*gx + s1*gy - qd1*qd1*L_1
+    t30 = c1*gy - s1*gx + qdd1*L_1
+    t31 = c2*gz - s2*t29
+    t32 = s2*gz + c2*t29 - (t2*t2 + qd2*qd2)*L_2
+    t33 = t31 + (qdd2 + t5)*L_2
+    t34 = t30 - t21*L_2
+    t35 = c3*t33 - s3*t34
+    t36 = t35 - t24*L_3
+    t37 = c4*(t32 - (t11 + t22)*L_3) - s4*(c3*t34 + s3*t33 - t9*L_3)
+    t38 = s2*t3
+    t39 = c3*t9 - s3*t24
+    t40 = c3*t12
+    t41 = s3*t12
+    t42 = c4*t16 - s4*t27
+    t43 = s4*t36
+    t44 = t37 - L_3*(s4*t16 + c4*t27)
+    t45 = c4*t36 + t28*L_3
+    t46 = c3*t42 + s3*t28
+    t47 = c4*t19
+    t48 = t47 + s4*t25
+    t49 = s4*t19
+    t50 = t49 - c4*t25
+    t51 = t47 - s4*t18
+    t52 = t49 + c4*t18
+    return np.array([[qdd1, c2*t30 - t21*L_1, -(t38 + c2*t20), t38 - c2*t4, s2*t35 - c2*(c3*t32 + L_2*t39) - L_1*t39, -(s2*t10 + c2*(t41 - c3*t22)), s2*t23 + c2*(t41 + c3*t11), s2*t45 - c2*(s3*t43 + c3*t44 + L_2*t46) - L_1*t46, -(s2*t50 + c2*(s3*t48 - c3*t17)), s2*t52 + c2*(s3*t51 - c3*t26)], [0.0, t31, t5, qdd2, -(s3*t32 + L_2*(s3*t9 + c3*t24)), t40 + s3*t22, -(t40 - s3*t11), c3*t43 - s3*t44 - L_2*(s3*t42 - c3*t28), c3*t48 + s3*t17, -(c3*t51 + s3*t26)], [0.0, 0.0, 0.0, 0.0, t35, -t10, t23, t45, -t50, t52], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t37, -t17, t26]])
+
+
+def floor_base_parameters(p):
+    """beta_floor (FLOOR_BASE_PARAMETERS) of the chain's parameters p: the robot on the floor.
+
+    Operations: 20 mul, 9 add, 0 sin/cos."""
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    t1 = Lcog2*m_2
+    t2 = Lcog3*m_3
+    t3 = Lcog4*m_4
+    t4 = Lcog4*t3
+    t5 = L_1*L_1
+    t6 = L_2*L_2
+    t7 = m_4*t6 + Lcog2*t1 + m_3*t6
+    t8 = Lcog3*t2 + m_4*L_3*L_3
+    return np.array([m_4*t5 + m_3*t5 + Lcog1*Lcog1*m_1 + m_2*t5, L_2*m_4 + t1 + L_2*m_3, t7, t7, t2 + L_3*m_4, t8, t8, t3, t4, t4])
+
+
 def mass_matrix_many(q, p):
     """mass_matrix for S states: q of shape (S, N), one state per row.
 
@@ -1638,3 +1741,79 @@ def base_regressor_many(q, qd, qdd, k, g):
     t52 = t48 - s4*t19
     t53 = t50 + c4*t19
     return _stack([t1, qdd1, c2*t31 - t22*L_1, -(t39 + c2*t21), t39 - c2*t5, s2*t36 - c2*(c3*t33 + L_2*t40) - L_1*t40, -(s2*t11 + c2*(t42 - c3*t23)), s2*t24 + c2*(t42 + c3*t12), s2*t46 - c2*(s3*t44 + c3*t45 + L_2*t47) - L_1*t47, -(s2*t51 + c2*(s3*t49 - c3*t18)), s2*t53 + c2*(s3*t52 - c3*t27), 0.0, 0.0, t32, t6, qdd2, -(s3*t33 + L_2*(s3*t10 + c3*t25)), t41 + s3*t23, -(t41 - s3*t12), c3*t44 - s3*t45 - L_2*(s3*t43 - c3*t29), c3*t49 + s3*t18, -(c3*t52 + s3*t27), 0.0, 0.0, 0.0, 0.0, 0.0, t36, -t11, t24, t46, -t51, t53, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t38, -t18, t27], _count, (4, 11))
+
+
+def floor_base_regressor_many(q, qd, qdd, k, g):
+    """floor_base_regressor for S states: q, qd, qdd of shape (S, N), one state per row, g of shape (S, 3) or 3 numbers.
+
+    Operations per state: 124 mul, 86 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, L_2, L_3 = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _gravity(g, _count)
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = s2*qd1
+    t2 = c2*qd1
+    t3 = qd2*t2
+    t4 = qd2*t1
+    t5 = t1*t2
+    t6 = c3*qd2 - s3*t2
+    t7 = c3*t2 + s3*qd2
+    t8 = qd3 + t1
+    t9 = t7*t7 + t8*t8
+    t10 = t6*t7
+    t11 = t6*t8
+    t12 = t7*t8
+    t13 = c4*t6 - s4*t8
+    t14 = c4*t8 + s4*t6
+    t15 = qd4 - t7
+    t16 = t14*t14 + t15*t15
+    t17 = t13*t14
+    t18 = t13*t15
+    t19 = t14*t15
+    t20 = t4 - c2*qdd1
+    t21 = t4 + t20
+    t22 = qd3*t6 - (c3*t20 - s3*qdd2)
+    t23 = qdd3 + t3 + s2*qdd1
+    t24 = t10 - t23
+    t25 = qd4*t13 + c4*t23 - s4*(qd3*t7 - (c3*qdd2 + s3*t20))
+    t26 = qdd4 - t22
+    t27 = t17 - t26
+    t28 = t18 + t25
+    t29 = c1*gx + s1*gy - qd1*qd1*L_1
+    t30 = c1*gy - s1*gx + qdd1*L_1
+    t31 = c2*gz - s2*t29
+    t32 = s2*gz + c2*t29 - (t2*t2 + qd2*qd2)*L_2
+    t33 = t31 + (qdd2 + t5)*L_2
+    t34 = t30 - t21*L_2
+    t35 = c3*t33 - s3*t34
+    t36 = t35 - t24*L_3
+    t37 = c4*(t32 - (t11 + t22)*L_3) - s4*(c3*t34 + s3*t33 - t9*L_3)
+    t38 = s2*t3
+    t39 = c3*t9 - s3*t24
+    t40 = c3*t12
+    t41 = s3*t12
+    t42 = c4*t16 - s4*t27
+    t43 = s4*t36
+    t44 = t37 - L_3*(s4*t16 + c4*t27)
+    t45 = c4*t36 + t28*L_3
+    t46 = c3*t42 + s3*t28
+    t47 = c4*t19
+    t48 = t47 + s4*t25
+    t49 = s4*t19
+    t50 = t49 - c4*t25
+    t51 = t47 - s4*t18
+    t52 = t49 + c4*t18
+    return _stack([qdd1, c2*t30 - t21*L_1, -(t38 + c2*t20), t38 - c2*t4, s2*t35 - c2*(c3*t32 + L_2*t39) - L_1*t39, -(s2*t10 + c2*(t41 - c3*t22)), s2*t23 + c2*(t41 + c3*t11), s2*t45 - c2*(s3*t43 + c3*t44 + L_2*t46) - L_1*t46, -(s2*t50 + c2*(s3*t48 - c3*t17)), s2*t52 + c2*(s3*t51 - c3*t26), 0.0, t31, t5, qdd2, -(s3*t32 + L_2*(s3*t9 + c3*t24)), t40 + s3*t22, -(t40 - s3*t11), c3*t43 - s3*t44 - L_2*(s3*t42 - c3*t28), c3*t48 + s3*t17, -(c3*t51 + s3*t26), 0.0, 0.0, 0.0, 0.0, t35, -t10, t23, t45, -t50, t52, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t37, -t17, t26], _count, (4, 10))

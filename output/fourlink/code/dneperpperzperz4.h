@@ -22,33 +22,46 @@
  * Base parameters beta (11), the columns of Y_b (their definitions: base_parameters, the
  *   chain's documents and JSON); tau = base_regressor(...) base_parameters(p):
  *   MX_1R, ZZ_1R, MX_2R, YY_2R, ZZ_2R, MX_3R, YY_3R, ZZ_3R, MX_4, YY_4, ZZ_4
+ * Base parameters on the floor beta_floor (10), the columns of Y_b,floor: those identifiable when
+ * gravity is the same vector along z in every sample, g = [0, 0, g_z] (a robot on the floor, where
+ * the stacked Y_b can be rank-deficient); tau = floor_base_regressor(...) floor_base_parameters(p)
+ * for such g. A name may stand for another combination than in beta (definitions: the JSON's
+ * "floor"):
+ *   ZZ_1R, MX_2R, YY_2R, ZZ_2R, MX_3R, YY_3R, ZZ_3R, MX_4, YY_4, ZZ_4
  *
  * Operation counts per call (each shared subexpression once), and the method:
- *   mass_matrix       60 mul, 51 add, 6 sin/cos
- *                     M(q): customised CRBA (composite rigid bodies)
- *   gravity           53 mul, 28 add, 8 sin/cos
- *                     G_x g_x + G_y g_y + G_z g_z: customised recursive Newton-Euler
- *   velocity_terms    93 mul, 53 add, 6 sin/cos
- *                     h = B [qd_j qd_k] + C [qd^2]: customised recursive Newton-Euler
- *   inverse_dynamics  109 mul, 70 add, 8 sin/cos
- *                     tau(q, qd, qdd, g): customised recursive Newton-Euler
- *   forward_dynamics  195 mul, 135 add, 8 sin/cos, 4 div, 4 sqrt
- *                     qdd(q, qd, tau, g): Cholesky M = L L^T (unrolled, pivots checked); M:
- *                     customised CRBA (composite rigid bodies); bias: customised recursive
- *                     Newton-Euler
- *   B                 290 mul, 223 add, 6 sin/cos
- *                     B(q), n x n(n-1)/2: closed form
- *   C                 161 mul, 81 add, 6 sin/cos
- *                     C(q), n x n: recursive Newton-Euler at unit rates: C(:,i) = h(e_i), B(:,jk) =
- *                     h(e_j + e_k) - C(:,j) - C(:,k)
- *   regressor         152 mul, 104 add, 8 sin/cos
- *                     Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler regressor
- *   base_regressor    124 mul, 89 add, 8 sin/cos
- *                     Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised Newton-Euler
- *                     regressor
- *   base_parameters   23 mul, 12 add, 0 sin/cos
- *                     beta(p): the base parameters of the chain's parameters: the definitions, with
- *                     CSE
+ *   mass_matrix            60 mul, 51 add, 6 sin/cos
+ *                          M(q): customised CRBA (composite rigid bodies)
+ *   gravity                53 mul, 28 add, 8 sin/cos
+ *                          G_x g_x + G_y g_y + G_z g_z: customised recursive Newton-Euler
+ *   velocity_terms         93 mul, 53 add, 6 sin/cos
+ *                          h = B [qd_j qd_k] + C [qd^2]: customised recursive Newton-Euler
+ *   inverse_dynamics       109 mul, 70 add, 8 sin/cos
+ *                          tau(q, qd, qdd, g): customised recursive Newton-Euler
+ *   forward_dynamics       195 mul, 135 add, 8 sin/cos, 4 div, 4 sqrt
+ *                          qdd(q, qd, tau, g): Cholesky M = L L^T (unrolled, pivots checked); M:
+ *                          customised CRBA (composite rigid bodies); bias: customised recursive
+ *                          Newton-Euler
+ *   B                      290 mul, 223 add, 6 sin/cos
+ *                          B(q), n x n(n-1)/2: closed form
+ *   C                      161 mul, 81 add, 6 sin/cos
+ *                          C(q), n x n: recursive Newton-Euler at unit rates: C(:,i) = h(e_i),
+ *                          B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k)
+ *   regressor              152 mul, 104 add, 8 sin/cos
+ *                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
+ *                          regressor
+ *   base_regressor         124 mul, 89 add, 8 sin/cos
+ *                          Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised
+ *                          Newton-Euler regressor
+ *   base_parameters        23 mul, 12 add, 0 sin/cos
+ *                          beta(p): the base parameters of the chain's parameters: the definitions,
+ *                          with CSE
+ *   floor_base_regressor   124 mul, 89 add, 8 sin/cos
+ *                          Y_b,floor(q, qd, qdd, k, g), n x len(beta_floor): tau = Y_b,floor
+ *                          beta_floor for g along the floor axis: customised Newton-Euler regressor
+ *   floor_base_parameters  20 mul, 9 add, 0 sin/cos
+ *                          beta_floor(p): the base parameters of the chain on the floor: the
+ *                          definitions, with CSE
  *
  * forward_dynamics returns 0, or k > 0 when the k-th Cholesky pivot of M is not positive (M is not
  * positive definite); qdd is then not written.
@@ -62,6 +75,7 @@
 #define DNEPERPPERZPERZ4_K 3
 #define DNEPERPPERZPERZ4_NPI 16
 #define DNEPERPPERZPERZ4_NBETA 11
+#define DNEPERPPERZPERZ4_NFLOOR 10
 
 #ifdef __cplusplus
 extern "C" {
@@ -77,6 +91,8 @@ void dneperpperzperz4_C(const double q[4], const double p[11], double C[16]);
 void dneperpperzperz4_regressor(const double q[4], const double qd[4], const double qdd[4], const double k[3], const double g[3], double Y[64]);
 void dneperpperzperz4_base_regressor(const double q[4], const double qd[4], const double qdd[4], const double k[3], const double g[3], double Yb[44]);
 void dneperpperzperz4_base_parameters(const double p[11], double beta[11]);
+void dneperpperzperz4_floor_base_regressor(const double q[4], const double qd[4], const double qdd[4], const double k[3], const double g[3], double Yb_floor[40]);
+void dneperpperzperz4_floor_base_parameters(const double p[11], double beta_floor[10]);
 
 #ifdef __cplusplus
 }

@@ -21,33 +21,46 @@ Standard parameters pi (16), the columns of Y, each link's in its frame about it
 Base parameters beta (11), the columns of Y_b (their definitions: base_parameters, the
   chain's documents and JSON); tau = base_regressor(...) base_parameters(p):
   MX_1R, ZZ_1R, MX_2R, YY_2R, ZZ_2R, MX_3R, YY_3R, ZZ_3R, MX_4, YY_4, ZZ_4
+Base parameters on the floor beta_floor (10), the columns of Y_b,floor: those identifiable when
+gravity is the same vector along z in every sample, g = [0, 0, g_z] (a robot on the floor, where
+the stacked Y_b can be rank-deficient); tau = floor_base_regressor(...) floor_base_parameters(p)
+for such g. A name may stand for another combination than in beta (definitions: the JSON's
+"floor"):
+  ZZ_1R, MX_2R, YY_2R, ZZ_2R, MX_3R, YY_3R, ZZ_3R, MX_4, YY_4, ZZ_4
 
 Operation counts per call (each shared subexpression once), and the method:
-  mass_matrix       48 mul, 48 add, 6 sin/cos
-                    M(q): customised CRBA (composite rigid bodies)
-  gravity           55 mul, 28 add, 8 sin/cos
-                    G_x g_x + G_y g_y + G_z g_z: closed form G_x g_x + G_y g_y + G_z g_z
-  velocity_terms    94 mul, 59 add, 6 sin/cos
-                    h = B [qd_j qd_k] + C [qd^2]: customised recursive Newton-Euler
-  inverse_dynamics  113 mul, 74 add, 8 sin/cos
-                    tau(q, qd, qdd, g): customised recursive Newton-Euler
-  forward_dynamics  187 mul, 134 add, 8 sin/cos, 4 div, 4 sqrt
-                    qdd(q, qd, tau, g): Cholesky M = L L^T (unrolled, pivots checked); M:
-                    customised CRBA (composite rigid bodies); bias: customised recursive
-                    Newton-Euler
-  B                 171 mul, 118 add, 6 sin/cos
-                    B(q), n x n(n-1)/2: closed form
-  C                 142 mul, 80 add, 6 sin/cos
-                    C(q), n x n: recursive Newton-Euler at unit rates: C(:,i) = h(e_i), B(:,jk) =
-                    h(e_j + e_k) - C(:,j) - C(:,k)
-  regressor         164 mul, 107 add, 8 sin/cos
-                    Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler regressor
-  base_regressor    130 mul, 90 add, 8 sin/cos
-                    Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised Newton-Euler
-                    regressor
-  base_parameters   23 mul, 12 add, 0 sin/cos
-                    beta(p): the base parameters of the chain's parameters: the definitions, with
-                    CSE
+  mass_matrix            48 mul, 48 add, 6 sin/cos
+                         M(q): customised CRBA (composite rigid bodies)
+  gravity                55 mul, 28 add, 8 sin/cos
+                         G_x g_x + G_y g_y + G_z g_z: closed form G_x g_x + G_y g_y + G_z g_z
+  velocity_terms         94 mul, 59 add, 6 sin/cos
+                         h = B [qd_j qd_k] + C [qd^2]: customised recursive Newton-Euler
+  inverse_dynamics       113 mul, 74 add, 8 sin/cos
+                         tau(q, qd, qdd, g): customised recursive Newton-Euler
+  forward_dynamics       187 mul, 134 add, 8 sin/cos, 4 div, 4 sqrt
+                         qdd(q, qd, tau, g): Cholesky M = L L^T (unrolled, pivots checked); M:
+                         customised CRBA (composite rigid bodies); bias: customised recursive
+                         Newton-Euler
+  B                      171 mul, 118 add, 6 sin/cos
+                         B(q), n x n(n-1)/2: closed form
+  C                      142 mul, 80 add, 6 sin/cos
+                         C(q), n x n: recursive Newton-Euler at unit rates: C(:,i) = h(e_i),
+                         B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k)
+  regressor              164 mul, 107 add, 8 sin/cos
+                         Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
+                         regressor
+  base_regressor         130 mul, 90 add, 8 sin/cos
+                         Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised
+                         Newton-Euler regressor
+  base_parameters        23 mul, 12 add, 0 sin/cos
+                         beta(p): the base parameters of the chain's parameters: the definitions,
+                         with CSE
+  floor_base_regressor   130 mul, 90 add, 8 sin/cos
+                         Y_b,floor(q, qd, qdd, k, g), n x len(beta_floor): tau = Y_b,floor
+                         beta_floor for g along the floor axis: customised Newton-Euler regressor
+  floor_base_parameters  20 mul, 9 add, 0 sin/cos
+                         beta_floor(p): the base parameters of the chain on the floor: the
+                         definitions, with CSE
 
 forward_dynamics raises numpy.linalg.LinAlgError when a Cholesky pivot of M is not positive (M is
 not positive definite). p: a sequence in the order above, or a mapping from the names (PARAMETERS).
@@ -63,6 +76,8 @@ PARAMETERS = ('L_1', 'Lcog1', 'm_1', 'L_2', 'Lcog2', 'm_2', 'L_3', 'Lcog3', 'm_3
 KINEMATIC = ('L_1', 'L_2', 'L_3')
 STANDARD_PARAMETERS = ('m_1', 'MX_1', 'YY_1', 'ZZ_1', 'm_2', 'MX_2', 'YY_2', 'ZZ_2', 'm_3', 'MX_3', 'YY_3', 'ZZ_3', 'm_4', 'MX_4', 'YY_4', 'ZZ_4')
 BASE_PARAMETERS = ('MX_1R', 'ZZ_1R', 'MX_2R', 'YY_2R', 'ZZ_2R', 'MX_3R', 'YY_3R', 'ZZ_3R', 'MX_4', 'YY_4', 'ZZ_4')
+FLOOR_AXIS = 'z'
+FLOOR_BASE_PARAMETERS = ('ZZ_1R', 'MX_2R', 'YY_2R', 'ZZ_2R', 'MX_3R', 'YY_3R', 'ZZ_3R', 'MX_4', 'YY_4', 'ZZ_4')
 
 
 def _vector(x, n, name):
@@ -784,6 +799,97 @@ def base_parameters(p):
     return np.array([L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t6 + m_3*t6 + Lcog1*t1 + m_2*t6, L_2*m_4 + t2 + L_2*m_3, t8, t8, t3 + L_3*m_4, t9, t9, t4, t5, t5])
 
 
+def floor_base_regressor(q, qd, qdd, k, g):
+    """Y_b,floor with tau = Y_b,floor beta_floor when g lies along FLOOR_AXIS, N x len(FLOOR_BASE_PARAMETERS).
+
+    Operations: 130 mul, 90 add, 8 sin/cos."""
+    q1, q2, q3, q4 = _vector(q, 4, "q")
+    qd1, qd2, qd3, qd4 = _vector(qd, 4, "qd")
+    qdd1, qdd2, qdd3, qdd4 = _vector(qdd, 4, "qdd")
+    L_1, L_2, L_3 = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = cos(q1)
+    s1 = sin(q1)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    c3 = cos(q3)
+    s3 = sin(q3)
+    c4 = cos(q4)
+    s4 = sin(q4)
+    t1 = c2*qd1
+    t2 = s2*qd1
+    t3 = qd2*t2
+    t4 = qd2*t1
+    t5 = t2*t2 + qd2*qd2
+    t6 = t1*t2
+    t7 = c3*t1 - s3*qd2
+    t8 = c3*qd2 + s3*t1
+    t9 = qd3 - t2
+    t10 = t8*t8 + t9*t9
+    t11 = t7*t8
+    t12 = t7*t9
+    t13 = t8*t9
+    t14 = c4*t7 - s4*t8
+    t15 = c4*t8 + s4*t7
+    t16 = qd4 + t9
+    t17 = t15*t15 + t16*t16
+    t18 = t14*t15
+    t19 = -t18
+    t20 = t14*t16
+    t21 = t15*t16
+    t22 = t3 - c2*qdd1
+    t23 = t4 + s2*qdd1
+    t24 = qdd2 - t6
+    t25 = qd3*t7 + c3*qdd2 - s3*t22
+    t26 = qdd3 - t23
+    t27 = t11 - t26
+    t28 = t12 + t25
+    t29 = qd4*t14 + c4*t25 - s4*(qd3*t8 + c3*t22 + s3*qdd2)
+    t30 = qdd4 + t26
+    t31 = t18 - t30
+    t32 = t20 + t29
+    t33 = c1*gx + s1*gy - qd1*qd1*L_1
+    t34 = c1*gy - s1*gx + qdd1*L_1
+    t35 = s2*gz + c2*t34
+    t36 = c2*gz - s2*t34 + t5*L_2
+    t37 = t35 + t24*L_2
+    t38 = t33 - (t4 + t23)*L_2
+    t39 = c3*t38 + s3*t36
+    t40 = t37 + t28*L_3
+    t41 = c4*(t39 - t27*L_3) + s4*(c3*t36 - s3*t38 + t10*L_3)
+    t42 = c2*t3
+    t43 = c3*t13
+    t44 = s3*t13
+    t45 = c4*t17 - s4*t31
+    t46 = s4*t17 + c4*t31
+    t47 = s4*t40
+    t48 = c4*t40 + t32*L_3
+    t49 = t41 - L_3*t46
+    t50 = c4*t21
+    t51 = t50 + s4*t29
+    t52 = s4*t21
+    t53 = t52 - c4*t29
+    t54 = t50 - s4*t20
+    t55 = t52 + c4*t20
+    return np.array([[qdd1, -(s2*t33 + L_1*(s2*t5 - c2*t24)), t42 + s2*t23, -(t42 - s2*t4), c2*s3*t37 - s2*(t39 - L_2*(s3*t10 + c3*t27)) - L_1*(s2*(c3*t10 - s3*t27) - c2*t28), c2*(t43 + s3*t25) + s2*t11, -(c2*(t43 - s3*t12) + s2*t26), c2*(c3*t47 + s3*t48) - s2*(t49 - L_2*(s3*t45 + c3*t46)) - L_1*(s2*(c3*t45 - s3*t46) - c2*t32), c2*(c3*t51 - s3*t53) + s2*t18, -(c2*(c3*t54 - s3*t55) + s2*t30)], [0.0, t35, -t6, qdd2, c3*t37 + t28*L_2, -(t44 - c3*t25), t44 + c3*t12, -(s3*t47 - c3*t48 - t32*L_2), -(s3*t51 + c3*t53), s3*t54 + c3*t55], [0.0, 0.0, 0.0, 0.0, t39, -t11, t26, t49, t19, t30], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t41, t19, t30]])
+
+
+def floor_base_parameters(p):
+    """beta_floor (FLOOR_BASE_PARAMETERS) of the chain's parameters p: the robot on the floor.
+
+    Operations: 20 mul, 9 add, 0 sin/cos."""
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    t1 = Lcog2*m_2
+    t2 = Lcog3*m_3
+    t3 = Lcog4*m_4
+    t4 = Lcog4*t3
+    t5 = L_1*L_1
+    t6 = L_2*L_2
+    t7 = m_4*t6 + Lcog2*t1 + m_3*t6
+    t8 = Lcog3*t2 + m_4*L_3*L_3
+    return np.array([m_4*t5 + m_3*t5 + Lcog1*Lcog1*m_1 + m_2*t5, L_2*m_4 + t1 + L_2*m_3, t7, t7, t2 + L_3*m_4, t8, t8, t3, t4, t4])
+
+
 def mass_matrix_many(q, p):
     """mass_matrix for S states: q of shape (S, N), one state per row.
 
@@ -1460,3 +1566,82 @@ def base_regressor_many(q, qd, qdd, k, g):
     t55 = t51 - s4*t21
     t56 = t53 + c4*t21
     return _stack([t1, qdd1, -(s2*t34 + L_1*(s2*t6 - c2*t25)), t43 + s2*t24, -(t43 - s2*t5), c2*s3*t38 - s2*(t40 - L_2*(s3*t11 + c3*t28)) - L_1*(s2*(c3*t11 - s3*t28) - c2*t29), c2*(t44 + s3*t26) + s2*t12, -(c2*(t44 - s3*t13) + s2*t27), c2*(c3*t48 + s3*t49) - s2*(t50 - L_2*(s3*t46 + c3*t47)) - L_1*(s2*(c3*t46 - s3*t47) - c2*t33), c2*(c3*t52 - s3*t54) + s2*t19, -(c2*(c3*t55 - s3*t56) + s2*t31), 0.0, 0.0, t36, -t7, qdd2, c3*t38 + t29*L_2, -(t45 - c3*t26), t45 + c3*t13, -(s3*t48 - c3*t49 - t33*L_2), -(s3*t52 + c3*t54), s3*t55 + c3*t56, 0.0, 0.0, 0.0, 0.0, 0.0, t40, -t12, t27, t50, t20, t31, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t42, t20, t31], _count, (4, 11))
+
+
+def floor_base_regressor_many(q, qd, qdd, k, g):
+    """floor_base_regressor for S states: q, qd, qdd of shape (S, N), one state per row, g of shape (S, 3) or 3 numbers.
+
+    Operations per state: 130 mul, 90 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    L_1, L_2, L_3 = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _gravity(g, _count)
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c2*qd1
+    t2 = s2*qd1
+    t3 = qd2*t2
+    t4 = qd2*t1
+    t5 = t2*t2 + qd2*qd2
+    t6 = t1*t2
+    t7 = c3*t1 - s3*qd2
+    t8 = c3*qd2 + s3*t1
+    t9 = qd3 - t2
+    t10 = t8*t8 + t9*t9
+    t11 = t7*t8
+    t12 = t7*t9
+    t13 = t8*t9
+    t14 = c4*t7 - s4*t8
+    t15 = c4*t8 + s4*t7
+    t16 = qd4 + t9
+    t17 = t15*t15 + t16*t16
+    t18 = t14*t15
+    t19 = -t18
+    t20 = t14*t16
+    t21 = t15*t16
+    t22 = t3 - c2*qdd1
+    t23 = t4 + s2*qdd1
+    t24 = qdd2 - t6
+    t25 = qd3*t7 + c3*qdd2 - s3*t22
+    t26 = qdd3 - t23
+    t27 = t11 - t26
+    t28 = t12 + t25
+    t29 = qd4*t14 + c4*t25 - s4*(qd3*t8 + c3*t22 + s3*qdd2)
+    t30 = qdd4 + t26
+    t31 = t18 - t30
+    t32 = t20 + t29
+    t33 = c1*gx + s1*gy - qd1*qd1*L_1
+    t34 = c1*gy - s1*gx + qdd1*L_1
+    t35 = s2*gz + c2*t34
+    t36 = c2*gz - s2*t34 + t5*L_2
+    t37 = t35 + t24*L_2
+    t38 = t33 - (t4 + t23)*L_2
+    t39 = c3*t38 + s3*t36
+    t40 = t37 + t28*L_3
+    t41 = c4*(t39 - t27*L_3) + s4*(c3*t36 - s3*t38 + t10*L_3)
+    t42 = c2*t3
+    t43 = c3*t13
+    t44 = s3*t13
+    t45 = c4*t17 - s4*t31
+    t46 = s4*t17 + c4*t31
+    t47 = s4*t40
+    t48 = c4*t40 + t32*L_3
+    t49 = t41 - L_3*t46
+    t50 = c4*t21
+    t51 = t50 + s4*t29
+    t52 = s4*t21
+    t53 = t52 - c4*t29
+    t54 = t50 - s4*t20
+    t55 = t52 + c4*t20
+    return _stack([qdd1, -(s2*t33 + L_1*(s2*t5 - c2*t24)), t42 + s2*t23, -(t42 - s2*t4), c2*s3*t37 - s2*(t39 - L_2*(s3*t10 + c3*t27)) - L_1*(s2*(c3*t10 - s3*t27) - c2*t28), c2*(t43 + s3*t25) + s2*t11, -(c2*(t43 - s3*t12) + s2*t26), c2*(c3*t47 + s3*t48) - s2*(t49 - L_2*(s3*t45 + c3*t46)) - L_1*(s2*(c3*t45 - s3*t46) - c2*t32), c2*(c3*t51 - s3*t53) + s2*t18, -(c2*(c3*t54 - s3*t55) + s2*t30), 0.0, t35, -t6, qdd2, c3*t37 + t28*L_2, -(t44 - c3*t25), t44 + c3*t12, -(s3*t47 - c3*t48 - t32*L_2), -(s3*t51 + c3*t53), s3*t54 + c3*t55, 0.0, 0.0, 0.0, 0.0, t39, -t11, t26, t49, t19, t30, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t41, t19, t30], _count, (4, 10))

@@ -22,33 +22,46 @@
  * Base parameters beta (11), the columns of Y_b (their definitions: base_parameters, the
  *   chain's documents and JSON); tau = base_regressor(...) base_parameters(p):
  *   MX_1R, ZZ_1R, MX_2R, YY_2R, ZZ_2R, MX_3R, YY_3R, ZZ_3R, MX_4, YY_4, ZZ_4
+ * Base parameters on the floor beta_floor (10), the columns of Y_b,floor: those identifiable when
+ * gravity is the same vector along z in every sample, g = [0, 0, g_z] (a robot on the floor, where
+ * the stacked Y_b can be rank-deficient); tau = floor_base_regressor(...) floor_base_parameters(p)
+ * for such g. A name may stand for another combination than in beta (definitions: the JSON's
+ * "floor"):
+ *   ZZ_1R, MX_2R, YY_2R, ZZ_2R, MX_3R, YY_3R, ZZ_3R, MX_4, YY_4, ZZ_4
  *
  * Operation counts per call (each shared subexpression once), and the method:
- *   mass_matrix       55 mul, 49 add, 6 sin/cos
- *                     M(q): customised CRBA (composite rigid bodies)
- *   gravity           56 mul, 28 add, 8 sin/cos
- *                     G_x g_x + G_y g_y + G_z g_z: closed form G_x g_x + G_y g_y + G_z g_z
- *   velocity_terms    94 mul, 58 add, 6 sin/cos
- *                     h = B [qd_j qd_k] + C [qd^2]: customised recursive Newton-Euler
- *   inverse_dynamics  113 mul, 74 add, 8 sin/cos
- *                     tau(q, qd, qdd, g): customised recursive Newton-Euler
- *   forward_dynamics  194 mul, 136 add, 8 sin/cos, 4 div, 4 sqrt
- *                     qdd(q, qd, tau, g): Cholesky M = L L^T (unrolled, pivots checked); M:
- *                     customised CRBA (composite rigid bodies); bias: customised recursive
- *                     Newton-Euler
- *   B                 170 mul, 117 add, 6 sin/cos
- *                     B(q), n x n(n-1)/2: closed form
- *   C                 157 mul, 86 add, 6 sin/cos
- *                     C(q), n x n: recursive Newton-Euler at unit rates: C(:,i) = h(e_i), B(:,jk) =
- *                     h(e_j + e_k) - C(:,j) - C(:,k)
- *   regressor         164 mul, 110 add, 8 sin/cos
- *                     Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler regressor
- *   base_regressor    130 mul, 91 add, 8 sin/cos
- *                     Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised Newton-Euler
- *                     regressor
- *   base_parameters   23 mul, 12 add, 0 sin/cos
- *                     beta(p): the base parameters of the chain's parameters: the definitions, with
- *                     CSE
+ *   mass_matrix            55 mul, 49 add, 6 sin/cos
+ *                          M(q): customised CRBA (composite rigid bodies)
+ *   gravity                56 mul, 28 add, 8 sin/cos
+ *                          G_x g_x + G_y g_y + G_z g_z: closed form G_x g_x + G_y g_y + G_z g_z
+ *   velocity_terms         94 mul, 58 add, 6 sin/cos
+ *                          h = B [qd_j qd_k] + C [qd^2]: customised recursive Newton-Euler
+ *   inverse_dynamics       113 mul, 74 add, 8 sin/cos
+ *                          tau(q, qd, qdd, g): customised recursive Newton-Euler
+ *   forward_dynamics       194 mul, 136 add, 8 sin/cos, 4 div, 4 sqrt
+ *                          qdd(q, qd, tau, g): Cholesky M = L L^T (unrolled, pivots checked); M:
+ *                          customised CRBA (composite rigid bodies); bias: customised recursive
+ *                          Newton-Euler
+ *   B                      170 mul, 117 add, 6 sin/cos
+ *                          B(q), n x n(n-1)/2: closed form
+ *   C                      157 mul, 86 add, 6 sin/cos
+ *                          C(q), n x n: recursive Newton-Euler at unit rates: C(:,i) = h(e_i),
+ *                          B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k)
+ *   regressor              164 mul, 110 add, 8 sin/cos
+ *                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
+ *                          regressor
+ *   base_regressor         130 mul, 91 add, 8 sin/cos
+ *                          Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised
+ *                          Newton-Euler regressor
+ *   base_parameters        23 mul, 12 add, 0 sin/cos
+ *                          beta(p): the base parameters of the chain's parameters: the definitions,
+ *                          with CSE
+ *   floor_base_regressor   130 mul, 91 add, 8 sin/cos
+ *                          Y_b,floor(q, qd, qdd, k, g), n x len(beta_floor): tau = Y_b,floor
+ *                          beta_floor for g along the floor axis: customised Newton-Euler regressor
+ *   floor_base_parameters  20 mul, 9 add, 0 sin/cos
+ *                          beta_floor(p): the base parameters of the chain on the floor: the
+ *                          definitions, with CSE
  *
  * forward_dynamics returns 0, or k > 0 when the k-th Cholesky pivot of M is not positive (M is not
  * positive definite); qdd is then not written.
@@ -953,4 +966,148 @@ void dneperzperzpar4_base_parameters(const double p[11], double beta[11])
     beta[8] = t4;
     beta[9] = t5;
     beta[10] = t5;
+}
+
+void dneperzperzpar4_floor_base_regressor(const double q[4], const double qd[4], const double qdd[4], const double k[3], const double g[3], double Yb_floor[40])
+{
+    const double L_1 = k[0];
+    const double L_2 = k[1];
+    const double L_3 = k[2];
+    const double c1 = cos(q[0]);
+    const double s1 = sin(q[0]);
+    const double c2 = cos(q[1]);
+    const double s2 = sin(q[1]);
+    const double c3 = cos(q[2]);
+    const double s3 = sin(q[2]);
+    const double c4 = cos(q[3]);
+    const double s4 = sin(q[3]);
+    const double t1 = c2*qd[0];
+    const double t2 = s2*qd[0];
+    const double t3 = qd[1]*t2;
+    const double t4 = qd[1]*t1;
+    const double t5 = t2*t2 + qd[1]*qd[1];
+    const double t6 = t1*t2;
+    const double t7 = c3*qd[1] - s3*t2;
+    const double t8 = c3*t2 + s3*qd[1];
+    const double t9 = qd[2] - t1;
+    const double t10 = t8*t8 + t9*t9;
+    const double t11 = t7*t8;
+    const double t12 = t7*t9;
+    const double t13 = t8*t9;
+    const double t14 = c4*t7 - s4*t8;
+    const double t15 = c4*t8 + s4*t7;
+    const double t16 = qd[3] + t9;
+    const double t17 = t15*t15 + t16*t16;
+    const double t18 = t14*t15;
+    const double t19 = -t18;
+    const double t20 = t14*t16;
+    const double t21 = t15*t16;
+    const double t22 = t4 + s2*qdd[0];
+    const double t23 = qdd[1] - t6;
+    const double t24 = qd[2]*t7 + c3*t22 + s3*qdd[1];
+    const double t25 = qdd[2] + t3 - c2*qdd[0];
+    const double t26 = t11 - t25;
+    const double t27 = t12 + t24;
+    const double t28 = qd[3]*t14 + c4*t24 - s4*(qd[2]*t8 - (c3*qdd[1] - s3*t22));
+    const double t29 = qdd[3] + t25;
+    const double t30 = t18 - t29;
+    const double t31 = t20 + t28;
+    const double t32 = c1*g[0] + s1*g[1] - qd[0]*qd[0]*L_1;
+    const double t33 = c1*g[1] - s1*g[0] + qdd[0]*L_1;
+    const double t34 = s2*g[2] + c2*t33;
+    const double t35 = c2*g[2] - s2*t33 + t5*L_2;
+    const double t36 = t34 + t23*L_2;
+    const double t37 = t32 - (t4 + t22)*L_2;
+    const double t38 = c3*t36 + s3*t37;
+    const double t39 = t35 + t27*L_3;
+    const double t40 = c4*(t38 - t26*L_3) + s4*(c3*t37 - s3*t36 + t10*L_3);
+    const double t41 = c2*t3;
+    const double t42 = s3*t10 + c3*t26;
+    const double t43 = c3*t13;
+    const double t44 = s3*t13;
+    const double t45 = c4*t17 - s4*t30;
+    const double t46 = s4*t17 + c4*t30;
+    const double t47 = s4*t39;
+    const double t48 = c4*t39 + t31*L_3;
+    const double t49 = t40 - L_3*t46;
+    const double t50 = s3*t45 + c3*t46;
+    const double t51 = c4*t21;
+    const double t52 = t51 + s4*t28;
+    const double t53 = s4*t21;
+    const double t54 = t53 - c4*t28;
+    const double t55 = t51 - s4*t20;
+    const double t56 = t53 + c4*t20;
+    Yb_floor[0] = qdd[0];
+    Yb_floor[1] = 0.0;
+    Yb_floor[2] = 0.0;
+    Yb_floor[3] = 0.0;
+    Yb_floor[4] = -(s2*t32 + L_1*(s2*t5 - c2*t23));
+    Yb_floor[5] = t34;
+    Yb_floor[6] = 0.0;
+    Yb_floor[7] = 0.0;
+    Yb_floor[8] = t41 + s2*t22;
+    Yb_floor[9] = -t6;
+    Yb_floor[10] = 0.0;
+    Yb_floor[11] = 0.0;
+    Yb_floor[12] = -(t41 - s2*t4);
+    Yb_floor[13] = qdd[1];
+    Yb_floor[14] = 0.0;
+    Yb_floor[15] = 0.0;
+    Yb_floor[16] = -(c2*t38 - s2*(c3*t35 - L_2*(c3*t10 - s3*t26)) + L_1*(s2*t27 + c2*t42));
+    Yb_floor[17] = s3*t35 - L_2*t42;
+    Yb_floor[18] = t38;
+    Yb_floor[19] = 0.0;
+    Yb_floor[20] = c2*t11 - s2*(t44 - c3*t24);
+    Yb_floor[21] = t43 + s3*t24;
+    Yb_floor[22] = -t11;
+    Yb_floor[23] = 0.0;
+    Yb_floor[24] = -(c2*t25 - s2*(t44 + c3*t12));
+    Yb_floor[25] = -(t43 - s3*t12);
+    Yb_floor[26] = t25;
+    Yb_floor[27] = 0.0;
+    Yb_floor[28] = -(c2*t49 + s2*(s3*t47 - c3*t48 + L_2*(c3*t45 - s3*t46)) + L_1*(s2*t31 + c2*t50));
+    Yb_floor[29] = c3*t47 + s3*t48 - L_2*t50;
+    Yb_floor[30] = t49;
+    Yb_floor[31] = t40;
+    Yb_floor[32] = c2*t18 - s2*(s3*t52 + c3*t54);
+    Yb_floor[33] = c3*t52 - s3*t54;
+    Yb_floor[34] = t19;
+    Yb_floor[35] = t19;
+    Yb_floor[36] = -(c2*t29 - s2*(s3*t55 + c3*t56));
+    Yb_floor[37] = -(c3*t55 - s3*t56);
+    Yb_floor[38] = t29;
+    Yb_floor[39] = t29;
+}
+
+void dneperzperzpar4_floor_base_parameters(const double p[11], double beta_floor[10])
+{
+    const double L_1 = p[0];
+    const double Lcog1 = p[1];
+    const double m_1 = p[2];
+    const double L_2 = p[3];
+    const double Lcog2 = p[4];
+    const double m_2 = p[5];
+    const double L_3 = p[6];
+    const double Lcog3 = p[7];
+    const double m_3 = p[8];
+    const double Lcog4 = p[9];
+    const double m_4 = p[10];
+    const double t1 = Lcog2*m_2;
+    const double t2 = Lcog3*m_3;
+    const double t3 = Lcog4*m_4;
+    const double t4 = Lcog4*t3;
+    const double t5 = L_1*L_1;
+    const double t6 = L_2*L_2;
+    const double t7 = m_4*t6 + Lcog2*t1 + m_3*t6;
+    const double t8 = Lcog3*t2 + m_4*L_3*L_3;
+    beta_floor[0] = m_4*t5 + m_3*t5 + Lcog1*Lcog1*m_1 + m_2*t5;
+    beta_floor[1] = L_2*m_4 + t1 + L_2*m_3;
+    beta_floor[2] = t7;
+    beta_floor[3] = t7;
+    beta_floor[4] = t2 + L_3*m_4;
+    beta_floor[5] = t8;
+    beta_floor[6] = t8;
+    beta_floor[7] = t3;
+    beta_floor[8] = t4;
+    beta_floor[9] = t4;
 }

@@ -21,10 +21,16 @@
 % Base parameters beta (11), the columns of Y_b (their definitions: base_parameters, the
 %   chain's documents and JSON); tau = base_regressor(...) base_parameters(p):
 %   MX_1R, ZZ_1R, MX_2R, YY_2R, ZZ_2R, MX_3R, YY_3R, ZZ_3R, MX_4, YY_4, ZZ_4
+% Base parameters on the floor beta_floor (10), the columns of Y_b,floor: those identifiable when
+% gravity is the same vector along z in every sample, g = [0, 0, g_z] (a robot on the floor, where
+% the stacked Y_b can be rank-deficient); tau = floor_base_regressor(...) floor_base_parameters(p)
+% for such g. A name may stand for another combination than in beta (definitions: the JSON's
+% "floor"):
+%   ZZ_1R, MX_2R, YY_2R, ZZ_2R, MX_3R, YY_3R, ZZ_3R, MX_4, YY_4, ZZ_4
 %
 % Operation counts per call (each shared subexpression once), and the method:
-%   B                 283 mul, 209 add, 6 sin/cos
-%                     B(q), n x n(n-1)/2: closed form
+%   B                      283 mul, 209 add, 6 sin/cos
+%                          B(q), n x n(n-1)/2: closed form
 %
 % Many states at once (a trajectory, one state per row): dneperzperzperz4_B_many.m.
 function B = dneperzperzperz4_B(q, p)

@@ -20,12 +20,18 @@
 % Base parameters beta (9), the columns of Y_b (their definitions: base_parameters, the
 %   chain's documents and JSON); tau = base_regressor(...) base_parameters(p):
 %   MX_1R, ZZ_1R, MX_2, ZZ_2, MX_3, ZZ_3, MX_4, YY_4, ZZ_4
+% Base parameters on the floor beta_floor (8), the columns of Y_b,floor: those identifiable when
+% gravity is the same vector along z in every sample, g = [0, 0, g_z] (a robot on the floor, where
+% the stacked Y_b can be rank-deficient); tau = floor_base_regressor(...) floor_base_parameters(p)
+% for such g. A name may stand for another combination than in beta (definitions: the JSON's
+% "floor"):
+%   ZZ_1R, MX_2, ZZ_2, MX_3, ZZ_3, MX_4, YY_4, ZZ_4
 %
 % Operation counts per call (each shared subexpression once), and the method:
-%   forward_dynamics  112 mul, 62 add, 8 sin/cos, 4 div, 4 sqrt
-%                     qdd(q, qd, tau, g): Cholesky M = L L^T (unrolled, pivots checked); M:
-%                     customised CRBA (composite rigid bodies); bias: customised recursive
-%                     Newton-Euler
+%   forward_dynamics       112 mul, 62 add, 8 sin/cos, 4 div, 4 sqrt
+%                          qdd(q, qd, tau, g): Cholesky M = L L^T (unrolled, pivots checked); M:
+%                          customised CRBA (composite rigid bodies); bias: customised recursive
+%                          Newton-Euler
 %
 % [qdd, status] = dnestarparparperz4_forward_dynamics(...): status 0, or k > 0 when the k-th Cholesky
 % pivot of M is not positive (M is not positive definite), qdd then NaN; with one output it raises an

@@ -21,32 +21,45 @@
  * Base parameters beta (10), the columns of Y_b (their definitions: base_parameters, the
  *   chain's documents and JSON); tau = base_regressor(...) base_parameters(p):
  *   MX_1R, ZZ_1R, MX_2, ZZ_2, MX_3, YY_3, ZZ_3, MX_4, YY_4, ZZ_4
+ * Base parameters on the floor beta_floor (9), the columns of Y_b,floor: those identifiable when
+ * gravity is the same vector along z in every sample, g = [0, 0, g_z] (a robot on the floor, where
+ * the stacked Y_b can be rank-deficient); tau = floor_base_regressor(...) floor_base_parameters(p)
+ * for such g. A name may stand for another combination than in beta (definitions: the JSON's
+ * "floor"):
+ *   ZZ_1R, MX_2, ZZ_2, MX_3, YY_3, ZZ_3, MX_4, YY_4, ZZ_4
  *
  * Operation counts per call (each shared subexpression once), and the method:
- *   mass_matrix       23 mul, 12 add, 5 sin/cos
- *                     M(q): customised CRBA (composite rigid bodies)
- *   gravity           37 mul, 15 add, 8 sin/cos
- *                     G_x g_x + G_y g_y + G_z g_z: customised recursive Newton-Euler
- *   velocity_terms    36 mul, 9 add, 5 sin/cos
- *                     h = B [qd_j qd_k] + C [qd^2]: closed form B [qd_j qd_k] + C [qd^2]
- *   inverse_dynamics  65 mul, 34 add, 8 sin/cos
- *                     tau(q, qd, qdd, g): customised recursive Newton-Euler
- *   forward_dynamics  100 mul, 51 add, 8 sin/cos, 4 div, 4 sqrt
- *                     qdd(q, qd, tau, g): Cholesky M = L L^T (unrolled, pivots checked); M:
- *                     customised CRBA (composite rigid bodies); bias: customised recursive
- *                     Newton-Euler
- *   B                 14 mul, 5 add, 5 sin/cos
- *                     B(q), n x n(n-1)/2: closed form
- *   C                 18 mul, 6 add, 5 sin/cos
- *                     C(q), n x n: closed form
- *   regressor         54 mul, 32 add, 8 sin/cos
- *                     Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler regressor
- *   base_regressor    43 mul, 27 add, 8 sin/cos
- *                     Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised Newton-Euler
- *                     regressor
- *   base_parameters   15 mul, 6 add, 0 sin/cos
- *                     beta(p): the base parameters of the chain's parameters: the definitions, with
- *                     CSE
+ *   mass_matrix            23 mul, 12 add, 5 sin/cos
+ *                          M(q): customised CRBA (composite rigid bodies)
+ *   gravity                37 mul, 15 add, 8 sin/cos
+ *                          G_x g_x + G_y g_y + G_z g_z: customised recursive Newton-Euler
+ *   velocity_terms         36 mul, 9 add, 5 sin/cos
+ *                          h = B [qd_j qd_k] + C [qd^2]: closed form B [qd_j qd_k] + C [qd^2]
+ *   inverse_dynamics       65 mul, 34 add, 8 sin/cos
+ *                          tau(q, qd, qdd, g): customised recursive Newton-Euler
+ *   forward_dynamics       100 mul, 51 add, 8 sin/cos, 4 div, 4 sqrt
+ *                          qdd(q, qd, tau, g): Cholesky M = L L^T (unrolled, pivots checked); M:
+ *                          customised CRBA (composite rigid bodies); bias: customised recursive
+ *                          Newton-Euler
+ *   B                      14 mul, 5 add, 5 sin/cos
+ *                          B(q), n x n(n-1)/2: closed form
+ *   C                      18 mul, 6 add, 5 sin/cos
+ *                          C(q), n x n: closed form
+ *   regressor              54 mul, 32 add, 8 sin/cos
+ *                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
+ *                          regressor
+ *   base_regressor         43 mul, 27 add, 8 sin/cos
+ *                          Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised
+ *                          Newton-Euler regressor
+ *   base_parameters        15 mul, 6 add, 0 sin/cos
+ *                          beta(p): the base parameters of the chain's parameters: the definitions,
+ *                          with CSE
+ *   floor_base_regressor   43 mul, 27 add, 8 sin/cos
+ *                          Y_b,floor(q, qd, qdd, k, g), n x len(beta_floor): tau = Y_b,floor
+ *                          beta_floor for g along the floor axis: customised Newton-Euler regressor
+ *   floor_base_parameters  12 mul, 3 add, 0 sin/cos
+ *                          beta_floor(p): the base parameters of the chain on the floor: the
+ *                          definitions, with CSE
  *
  * forward_dynamics returns 0, or k > 0 when the k-th Cholesky pivot of M is not positive (M is not
  * positive definite); qdd is then not written.
@@ -60,6 +73,7 @@
 #define DNESTARPARPERPPERZ4_K 1
 #define DNESTARPARPERPPERZ4_NPI 16
 #define DNESTARPARPERPPERZ4_NBETA 10
+#define DNESTARPARPERPPERZ4_NFLOOR 9
 
 #ifdef __cplusplus
 extern "C" {
@@ -75,6 +89,8 @@ void dnestarparperpperz4_C(const double q[4], const double p[9], double C[16]);
 void dnestarparperpperz4_regressor(const double q[4], const double qd[4], const double qdd[4], const double k[1], const double g[3], double Y[64]);
 void dnestarparperpperz4_base_regressor(const double q[4], const double qd[4], const double qdd[4], const double k[1], const double g[3], double Yb[40]);
 void dnestarparperpperz4_base_parameters(const double p[9], double beta[10]);
+void dnestarparperpperz4_floor_base_regressor(const double q[4], const double qd[4], const double qdd[4], const double k[1], const double g[3], double Yb_floor[36]);
+void dnestarparperpperz4_floor_base_parameters(const double p[9], double beta_floor[9]);
 
 #ifdef __cplusplus
 }

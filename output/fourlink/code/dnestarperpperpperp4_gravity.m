@@ -20,10 +20,16 @@
 % Base parameters beta (11), the columns of Y_b (their definitions: base_parameters, the
 %   chain's documents and JSON); tau = base_regressor(...) base_parameters(p):
 %   MX_1R, ZZ_1R, MX_2, YY_2, ZZ_2, MX_3, YY_3, ZZ_3, MX_4, YY_4, ZZ_4
+% Base parameters on the floor beta_floor (10), the columns of Y_b,floor: those identifiable when
+% gravity is the same vector along z in every sample, g = [0, 0, g_z] (a robot on the floor, where
+% the stacked Y_b can be rank-deficient); tau = floor_base_regressor(...) floor_base_parameters(p)
+% for such g. A name may stand for another combination than in beta (definitions: the JSON's
+% "floor"):
+%   ZZ_1R, MX_2, YY_2, ZZ_2, MX_3, YY_3, ZZ_3, MX_4, YY_4, ZZ_4
 %
 % Operation counts per call (each shared subexpression once), and the method:
-%   gravity           30 mul, 11 add, 8 sin/cos
-%                     G_x g_x + G_y g_y + G_z g_z: customised recursive Newton-Euler
+%   gravity                30 mul, 11 add, 8 sin/cos
+%                          G_x g_x + G_y g_y + G_z g_z: customised recursive Newton-Euler
 %
 % Many states at once (a trajectory, one state per row): dnestarperpperpperp4_gravity_many.m.
 function G = dnestarperpperpperp4_gravity(q, p, g)

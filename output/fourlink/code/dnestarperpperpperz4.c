@@ -21,32 +21,45 @@
  * Base parameters beta (11), the columns of Y_b (their definitions: base_parameters, the
  *   chain's documents and JSON); tau = base_regressor(...) base_parameters(p):
  *   MX_1R, ZZ_1R, MX_2, YY_2, ZZ_2, MX_3, YY_3, ZZ_3, MX_4, YY_4, ZZ_4
+ * Base parameters on the floor beta_floor (10), the columns of Y_b,floor: those identifiable when
+ * gravity is the same vector along z in every sample, g = [0, 0, g_z] (a robot on the floor, where
+ * the stacked Y_b can be rank-deficient); tau = floor_base_regressor(...) floor_base_parameters(p)
+ * for such g. A name may stand for another combination than in beta (definitions: the JSON's
+ * "floor"):
+ *   ZZ_1R, MX_2, YY_2, ZZ_2, MX_3, YY_3, ZZ_3, MX_4, YY_4, ZZ_4
  *
  * Operation counts per call (each shared subexpression once), and the method:
- *   mass_matrix       24 mul, 12 add, 6 sin/cos
- *                     M(q): customised CRBA (composite rigid bodies)
- *   gravity           35 mul, 13 add, 8 sin/cos
- *                     G_x g_x + G_y g_y + G_z g_z: customised recursive Newton-Euler
- *   velocity_terms    36 mul, 10 add, 6 sin/cos
- *                     h = B [qd_j qd_k] + C [qd^2]: closed form B [qd_j qd_k] + C [qd^2]
- *   inverse_dynamics  67 mul, 33 add, 8 sin/cos
- *                     tau(q, qd, qdd, g): customised recursive Newton-Euler
- *   forward_dynamics  94 mul, 44 add, 8 sin/cos, 4 div, 4 sqrt
- *                     qdd(q, qd, tau, g): Cholesky M = L L^T (unrolled, pivots checked); M:
- *                     customised CRBA (composite rigid bodies); bias: customised recursive
- *                     Newton-Euler
- *   B                 15 mul, 7 add, 6 sin/cos
- *                     B(q), n x n(n-1)/2: closed form
- *   C                 21 mul, 7 add, 6 sin/cos
- *                     C(q), n x n: closed form
- *   regressor         56 mul, 32 add, 8 sin/cos
- *                     Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler regressor
- *   base_regressor    50 mul, 29 add, 8 sin/cos
- *                     Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised Newton-Euler
- *                     regressor
- *   base_parameters   15 mul, 6 add, 0 sin/cos
- *                     beta(p): the base parameters of the chain's parameters: the definitions, with
- *                     CSE
+ *   mass_matrix            24 mul, 12 add, 6 sin/cos
+ *                          M(q): customised CRBA (composite rigid bodies)
+ *   gravity                35 mul, 13 add, 8 sin/cos
+ *                          G_x g_x + G_y g_y + G_z g_z: customised recursive Newton-Euler
+ *   velocity_terms         36 mul, 10 add, 6 sin/cos
+ *                          h = B [qd_j qd_k] + C [qd^2]: closed form B [qd_j qd_k] + C [qd^2]
+ *   inverse_dynamics       67 mul, 33 add, 8 sin/cos
+ *                          tau(q, qd, qdd, g): customised recursive Newton-Euler
+ *   forward_dynamics       94 mul, 44 add, 8 sin/cos, 4 div, 4 sqrt
+ *                          qdd(q, qd, tau, g): Cholesky M = L L^T (unrolled, pivots checked); M:
+ *                          customised CRBA (composite rigid bodies); bias: customised recursive
+ *                          Newton-Euler
+ *   B                      15 mul, 7 add, 6 sin/cos
+ *                          B(q), n x n(n-1)/2: closed form
+ *   C                      21 mul, 7 add, 6 sin/cos
+ *                          C(q), n x n: closed form
+ *   regressor              56 mul, 32 add, 8 sin/cos
+ *                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
+ *                          regressor
+ *   base_regressor         50 mul, 29 add, 8 sin/cos
+ *                          Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised
+ *                          Newton-Euler regressor
+ *   base_parameters        15 mul, 6 add, 0 sin/cos
+ *                          beta(p): the base parameters of the chain's parameters: the definitions,
+ *                          with CSE
+ *   floor_base_regressor   50 mul, 29 add, 8 sin/cos
+ *                          Y_b,floor(q, qd, qdd, k, g), n x len(beta_floor): tau = Y_b,floor
+ *                          beta_floor for g along the floor axis: customised Newton-Euler regressor
+ *   floor_base_parameters  12 mul, 3 add, 0 sin/cos
+ *                          beta_floor(p): the base parameters of the chain on the floor: the
+ *                          definitions, with CSE
  *
  * forward_dynamics returns 0, or k > 0 when the k-th Cholesky pivot of M is not positive (M is not
  * positive definite); qdd is then not written.
@@ -545,4 +558,104 @@ void dnestarperpperpperz4_base_parameters(const double p[9], double beta[11])
     beta[8] = t4;
     beta[9] = t7;
     beta[10] = t7;
+}
+
+void dnestarperpperpperz4_floor_base_regressor(const double q[4], const double qd[4], const double qdd[4], const double k[1], const double g[3], double Yb_floor[40])
+{
+    const double L_1 = k[0];
+    const double c1 = cos(q[0]);
+    const double s1 = sin(q[0]);
+    const double c2 = cos(q[1]);
+    const double s2 = sin(q[1]);
+    const double c3 = cos(q[2]);
+    const double s3 = sin(q[2]);
+    const double c4 = cos(q[3]);
+    const double s4 = sin(q[3]);
+    const double t1 = s2*qd[0];
+    const double t2 = c2*qd[0];
+    const double t3 = qd[1]*t1;
+    const double t4 = s3*qd[0];
+    const double t5 = c3*qd[0];
+    const double t6 = qd[2]*t4;
+    const double t7 = c4*qd[0];
+    const double t8 = s4*qd[0];
+    const double t9 = qd[3]*t7;
+    const double t10 = t7*t8;
+    const double t11 = t3 - c2*qdd[0];
+    const double t12 = t6 - c3*qdd[0];
+    const double t13 = c1*g[0] + s1*g[1] - qd[0]*qd[0]*L_1;
+    const double t14 = c1*g[1] - s1*g[0] + qdd[0]*L_1;
+    const double t15 = s2*qd[1]*t2;
+    const double t16 = s3*qd[2]*t5;
+    const double t17 = c4*qd[3]*t8;
+    Yb_floor[0] = qdd[0];
+    Yb_floor[1] = 0.0;
+    Yb_floor[2] = 0.0;
+    Yb_floor[3] = 0.0;
+    Yb_floor[4] = c2*t14 - (t3 + t11)*L_1;
+    Yb_floor[5] = c2*g[2] - s2*t13;
+    Yb_floor[6] = 0.0;
+    Yb_floor[7] = 0.0;
+    Yb_floor[8] = -(t15 + c2*t11);
+    Yb_floor[9] = t1*t2;
+    Yb_floor[10] = 0.0;
+    Yb_floor[11] = 0.0;
+    Yb_floor[12] = t15 - c2*t3;
+    Yb_floor[13] = qdd[1];
+    Yb_floor[14] = 0.0;
+    Yb_floor[15] = 0.0;
+    Yb_floor[16] = c3*t14 - (t6 + t12)*L_1;
+    Yb_floor[17] = 0.0;
+    Yb_floor[18] = c3*g[2] - s3*t13;
+    Yb_floor[19] = 0.0;
+    Yb_floor[20] = -(t16 + c3*t12);
+    Yb_floor[21] = 0.0;
+    Yb_floor[22] = t4*t5;
+    Yb_floor[23] = 0.0;
+    Yb_floor[24] = t16 - c3*t6;
+    Yb_floor[25] = 0.0;
+    Yb_floor[26] = qdd[2];
+    Yb_floor[27] = 0.0;
+    Yb_floor[28] = -(s4*t13 + L_1*(s4*(t8*t8 + qd[3]*qd[3]) - c4*(qdd[3] - t10)));
+    Yb_floor[29] = 0.0;
+    Yb_floor[30] = 0.0;
+    Yb_floor[31] = s4*g[2] + c4*t14;
+    Yb_floor[32] = t17 + s4*(t9 + s4*qdd[0]);
+    Yb_floor[33] = 0.0;
+    Yb_floor[34] = 0.0;
+    Yb_floor[35] = -t10;
+    Yb_floor[36] = -(t17 - s4*t9);
+    Yb_floor[37] = 0.0;
+    Yb_floor[38] = 0.0;
+    Yb_floor[39] = qdd[3];
+}
+
+void dnestarperpperpperz4_floor_base_parameters(const double p[9], double beta_floor[10])
+{
+    const double L_1 = p[0];
+    const double Lcog1 = p[1];
+    const double m_1 = p[2];
+    const double Lcog2 = p[3];
+    const double m_2 = p[4];
+    const double Lcog3 = p[5];
+    const double m_3 = p[6];
+    const double Lcog4 = p[7];
+    const double m_4 = p[8];
+    const double t1 = Lcog2*m_2;
+    const double t2 = Lcog3*m_3;
+    const double t3 = Lcog4*m_4;
+    const double t4 = Lcog2*t1;
+    const double t5 = Lcog3*t2;
+    const double t6 = Lcog4*t3;
+    const double t7 = L_1*L_1;
+    beta_floor[0] = m_4*t7 + m_3*t7 + Lcog1*Lcog1*m_1 + m_2*t7;
+    beta_floor[1] = t1;
+    beta_floor[2] = t4;
+    beta_floor[3] = t4;
+    beta_floor[4] = t2;
+    beta_floor[5] = t5;
+    beta_floor[6] = t5;
+    beta_floor[7] = t3;
+    beta_floor[8] = t6;
+    beta_floor[9] = t6;
 }

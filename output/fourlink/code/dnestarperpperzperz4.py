@@ -20,32 +20,45 @@ Standard parameters pi (16), the columns of Y, each link's in its frame about it
 Base parameters beta (11), the columns of Y_b (their definitions: base_parameters, the
   chain's documents and JSON); tau = base_regressor(...) base_parameters(p):
   MX_1R, ZZ_1R, MX_2, YY_2, ZZ_2, MX_3, YY_3, ZZ_3, MX_4, YY_4, ZZ_4
+Base parameters on the floor beta_floor (10), the columns of Y_b,floor: those identifiable when
+gravity is the same vector along z in every sample, g = [0, 0, g_z] (a robot on the floor, where
+the stacked Y_b can be rank-deficient); tau = floor_base_regressor(...) floor_base_parameters(p)
+for such g. A name may stand for another combination than in beta (definitions: the JSON's
+"floor"):
+  ZZ_1R, MX_2, YY_2, ZZ_2, MX_3, YY_3, ZZ_3, MX_4, YY_4, ZZ_4
 
 Operation counts per call (each shared subexpression once), and the method:
-  mass_matrix       25 mul, 9 add, 6 sin/cos
-                    M(q): customised CRBA (composite rigid bodies)
-  gravity           37 mul, 15 add, 8 sin/cos
-                    G_x g_x + G_y g_y + G_z g_z: closed form G_x g_x + G_y g_y + G_z g_z
-  velocity_terms    40 mul, 11 add, 6 sin/cos
-                    h = B [qd_j qd_k] + C [qd^2]: closed form B [qd_j qd_k] + C [qd^2]
-  inverse_dynamics  75 mul, 37 add, 8 sin/cos
-                    tau(q, qd, qdd, g): customised recursive Newton-Euler
-  forward_dynamics  108 mul, 48 add, 8 sin/cos, 4 div, 4 sqrt
-                    qdd(q, qd, tau, g): Cholesky M = L L^T (unrolled, pivots checked); M:
-                    customised CRBA (composite rigid bodies); bias: closed form B [qd_j qd_k] + C
-                    [qd^2] + G g
-  B                 14 mul, 5 add, 6 sin/cos
-                    B(q), n x n(n-1)/2: closed form
-  C                 23 mul, 8 add, 6 sin/cos
-                    C(q), n x n: closed form
-  regressor         65 mul, 39 add, 8 sin/cos
-                    Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler regressor
-  base_regressor    54 mul, 33 add, 8 sin/cos
-                    Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised Newton-Euler
-                    regressor
-  base_parameters   15 mul, 6 add, 0 sin/cos
-                    beta(p): the base parameters of the chain's parameters: the definitions, with
-                    CSE
+  mass_matrix            25 mul, 9 add, 6 sin/cos
+                         M(q): customised CRBA (composite rigid bodies)
+  gravity                37 mul, 15 add, 8 sin/cos
+                         G_x g_x + G_y g_y + G_z g_z: closed form G_x g_x + G_y g_y + G_z g_z
+  velocity_terms         40 mul, 11 add, 6 sin/cos
+                         h = B [qd_j qd_k] + C [qd^2]: closed form B [qd_j qd_k] + C [qd^2]
+  inverse_dynamics       75 mul, 37 add, 8 sin/cos
+                         tau(q, qd, qdd, g): customised recursive Newton-Euler
+  forward_dynamics       108 mul, 48 add, 8 sin/cos, 4 div, 4 sqrt
+                         qdd(q, qd, tau, g): Cholesky M = L L^T (unrolled, pivots checked); M:
+                         customised CRBA (composite rigid bodies); bias: closed form B [qd_j qd_k]
+                         + C [qd^2] + G g
+  B                      14 mul, 5 add, 6 sin/cos
+                         B(q), n x n(n-1)/2: closed form
+  C                      23 mul, 8 add, 6 sin/cos
+                         C(q), n x n: closed form
+  regressor              65 mul, 39 add, 8 sin/cos
+                         Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
+                         regressor
+  base_regressor         54 mul, 33 add, 8 sin/cos
+                         Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised
+                         Newton-Euler regressor
+  base_parameters        15 mul, 6 add, 0 sin/cos
+                         beta(p): the base parameters of the chain's parameters: the definitions,
+                         with CSE
+  floor_base_regressor   54 mul, 33 add, 8 sin/cos
+                         Y_b,floor(q, qd, qdd, k, g), n x len(beta_floor): tau = Y_b,floor
+                         beta_floor for g along the floor axis: customised Newton-Euler regressor
+  floor_base_parameters  12 mul, 3 add, 0 sin/cos
+                         beta_floor(p): the base parameters of the chain on the floor: the
+                         definitions, with CSE
 
 forward_dynamics raises numpy.linalg.LinAlgError when a Cholesky pivot of M is not positive (M is
 not positive definite). p: a sequence in the order above, or a mapping from the names (PARAMETERS).
@@ -61,6 +74,8 @@ PARAMETERS = ('L_1', 'Lcog1', 'm_1', 'Lcog2', 'm_2', 'Lcog3', 'm_3', 'Lcog4', 'm
 KINEMATIC = ('L_1',)
 STANDARD_PARAMETERS = ('m_1', 'MX_1', 'YY_1', 'ZZ_1', 'm_2', 'MX_2', 'YY_2', 'ZZ_2', 'm_3', 'MX_3', 'YY_3', 'ZZ_3', 'm_4', 'MX_4', 'YY_4', 'ZZ_4')
 BASE_PARAMETERS = ('MX_1R', 'ZZ_1R', 'MX_2', 'YY_2', 'ZZ_2', 'MX_3', 'YY_3', 'ZZ_3', 'MX_4', 'YY_4', 'ZZ_4')
+FLOOR_AXIS = 'z'
+FLOOR_BASE_PARAMETERS = ('ZZ_1R', 'MX_2', 'YY_2', 'ZZ_2', 'MX_3', 'YY_3', 'ZZ_3', 'MX_4', 'YY_4', 'ZZ_4')
 
 
 def _vector(x, n, name):
@@ -421,6 +436,58 @@ def base_parameters(p):
     return np.array([t1 + L_1*m_4 + L_1*m_3 + L_1*m_2, m_4*t8 + m_3*t8 + Lcog1*t1 + m_2*t8, t2, t5, t5, t3, t6, t6, t4, t7, t7])
 
 
+def floor_base_regressor(q, qd, qdd, k, g):
+    """Y_b,floor with tau = Y_b,floor beta_floor when g lies along FLOOR_AXIS, N x len(FLOOR_BASE_PARAMETERS).
+
+    Operations: 54 mul, 33 add, 8 sin/cos."""
+    q1, q2, q3, q4 = _vector(q, 4, "q")
+    qd1, qd2, qd3, qd4 = _vector(qd, 4, "qd")
+    qdd1, qdd2, qdd3, qdd4 = _vector(qdd, 4, "qdd")
+    (L_1,) = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = cos(q1)
+    s1 = sin(q1)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    c3 = cos(q3)
+    s3 = sin(q3)
+    c4 = cos(q4)
+    s4 = sin(q4)
+    t1 = s2*qd1
+    t2 = c2*qd1
+    t3 = qd2*t1
+    t4 = c3*qd1
+    t5 = s3*qd1
+    t6 = qd3*t4
+    t7 = t4*t5
+    t8 = c4*qd1
+    t9 = s4*qd1
+    t10 = qd4*t8
+    t11 = t8*t9
+    t12 = t3 - c2*qdd1
+    t13 = c1*gx + s1*gy - qd1*qd1*L_1
+    t14 = c1*gy - s1*gx + qdd1*L_1
+    t15 = s2*qd2*t2
+    t16 = c3*qd3*t5
+    t17 = c4*qd4*t9
+    return np.array([[qdd1, c2*t14 - (t3 + t12)*L_1, -(t15 + c2*t12), t15 - c2*t3, -(s3*t13 + L_1*(s3*(t5*t5 + qd3*qd3) - c3*(qdd3 - t7))), t16 + s3*(t6 + s3*qdd1), -(t16 - s3*t6), -(s4*t13 + L_1*(s4*(t9*t9 + qd4*qd4) - c4*(qdd4 - t11))), t17 + s4*(t10 + s4*qdd1), -(t17 - s4*t10)], [0.0, c2*gz - s2*t13, t1*t2, qdd2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, s3*gz + c3*t14, -t7, qdd3, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, s4*gz + c4*t14, -t11, qdd4]])
+
+
+def floor_base_parameters(p):
+    """beta_floor (FLOOR_BASE_PARAMETERS) of the chain's parameters p: the robot on the floor.
+
+    Operations: 12 mul, 3 add, 0 sin/cos."""
+    L_1, Lcog1, m_1, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    t1 = Lcog2*m_2
+    t2 = Lcog3*m_3
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    t7 = L_1*L_1
+    return np.array([m_4*t7 + m_3*t7 + Lcog1*Lcog1*m_1 + m_2*t7, t1, t4, t4, t2, t5, t5, t3, t6, t6])
+
+
 def mass_matrix_many(q, p):
     """mass_matrix for S states: q of shape (S, N), one state per row.
 
@@ -737,3 +804,44 @@ def base_regressor_many(q, qd, qdd, k, g):
     t17 = c3*qd3*t6
     t18 = c4*qd4*t10
     return _stack([t1, qdd1, c2*t15 - (t4 + t13)*L_1, -(t16 + c2*t13), t16 - c2*t4, -(s3*t14 + L_1*(s3*(t6*t6 + qd3*qd3) - c3*(qdd3 - t8))), t17 + s3*(t7 + s3*qdd1), -(t17 - s3*t7), -(s4*t14 + L_1*(s4*(t10*t10 + qd4*qd4) - c4*(qdd4 - t12))), t18 + s4*(t11 + s4*qdd1), -(t18 - s4*t11), 0.0, 0.0, c2*gz - s2*t14, t2*t3, qdd2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, s3*gz + c3*t15, -t8, qdd3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, s4*gz + c4*t15, -t12, qdd4], _count, (4, 11))
+
+
+def floor_base_regressor_many(q, qd, qdd, k, g):
+    """floor_base_regressor for S states: q, qd, qdd of shape (S, N), one state per row, g of shape (S, 3) or 3 numbers.
+
+    Operations per state: 54 mul, 33 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    _qdd = _states(qdd, 4, "qdd", _count)
+    qdd1, qdd2, qdd3, qdd4 = _qdd
+    (L_1,) = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _gravity(g, _count)
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = s2*qd1
+    t2 = c2*qd1
+    t3 = qd2*t1
+    t4 = c3*qd1
+    t5 = s3*qd1
+    t6 = qd3*t4
+    t7 = t4*t5
+    t8 = c4*qd1
+    t9 = s4*qd1
+    t10 = qd4*t8
+    t11 = t8*t9
+    t12 = t3 - c2*qdd1
+    t13 = c1*gx + s1*gy - qd1*qd1*L_1
+    t14 = c1*gy - s1*gx + qdd1*L_1
+    t15 = s2*qd2*t2
+    t16 = c3*qd3*t5
+    t17 = c4*qd4*t9
+    return _stack([qdd1, c2*t14 - (t3 + t12)*L_1, -(t15 + c2*t12), t15 - c2*t3, -(s3*t13 + L_1*(s3*(t5*t5 + qd3*qd3) - c3*(qdd3 - t7))), t16 + s3*(t6 + s3*qdd1), -(t16 - s3*t6), -(s4*t13 + L_1*(s4*(t9*t9 + qd4*qd4) - c4*(qdd4 - t11))), t17 + s4*(t10 + s4*qdd1), -(t17 - s4*t10), 0.0, c2*gz - s2*t13, t1*t2, qdd2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, s3*gz + c3*t14, -t7, qdd3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, s4*gz + c4*t14, -t11, qdd4], _count, (4, 10))

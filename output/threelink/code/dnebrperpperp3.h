@@ -21,34 +21,47 @@
  * Base parameters beta (8), the columns of Y_b (their definitions: base_parameters, the
  *   chain's documents and JSON); tau = base_regressor(...) base_parameters(p):
  *   MX_1R, ZZ_1R, MX_2, YY_2, ZZ_2, MX_3, YY_3, ZZ_3
+ * Base parameters on the floor beta_floor (7), the columns of Y_b,floor: those identifiable when
+ * gravity is the same vector along z in every sample, g = [0, 0, g_z] (a robot on the floor, where
+ * the stacked Y_b can be rank-deficient); tau = floor_base_regressor(...) floor_base_parameters(p)
+ * for such g. A name may stand for another combination than in beta (definitions: the JSON's
+ * "floor"):
+ *   ZZ_1R, MX_2, YY_2, ZZ_2, MX_3, YY_3, ZZ_3
  *
  * Operation counts per call (each shared subexpression once), and the method:
- *   mass_matrix       16 mul, 10 add, 4 sin/cos
- *                     M(q): customised CRBA (composite rigid bodies)
- *   gravity           22 mul, 8 add, 6 sin/cos
- *                     G_x g_x + G_y g_y + G_z g_z: customised recursive Newton-Euler
- *   velocity_terms    22 mul, 6 add, 4 sin/cos
- *                     h = B [qd_j qd_k] + C [qd^2]: closed form B [qd_j qd_k] + C [qd^2]
- *   inverse_dynamics  43 mul, 21 add, 6 sin/cos
- *                     tau(q, qd, qdd, g): customised recursive Newton-Euler
- *   forward_dynamics  58 mul, 28 add, 6 sin/cos, 3 div, 3 sqrt
- *                     qdd(q, qd, tau, g): Cholesky M = L L^T (unrolled, pivots checked); M:
- *                     customised CRBA (composite rigid bodies); bias: customised recursive
- *                     Newton-Euler
- *   B                 10 mul, 6 add, 4 sin/cos
- *                     B(q), n x n(n-1)/2: recursive Newton-Euler at unit rates: C(:,i) = h(e_i),
- *                     B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k)
- *   C                 12 mul, 2 add, 4 sin/cos
- *                     C(q), n x n: recursive Newton-Euler at unit rates: C(:,i) = h(e_i), B(:,jk) =
- *                     h(e_j + e_k) - C(:,j) - C(:,k)
- *   regressor         34 mul, 18 add, 6 sin/cos
- *                     Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler regressor
- *   base_regressor    33 mul, 18 add, 6 sin/cos
- *                     Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised Newton-Euler
- *                     regressor
- *   base_parameters   11 mul, 4 add, 0 sin/cos
- *                     beta(p): the base parameters of the chain's parameters: the definitions, with
- *                     CSE
+ *   mass_matrix            16 mul, 10 add, 4 sin/cos
+ *                          M(q): customised CRBA (composite rigid bodies)
+ *   gravity                22 mul, 8 add, 6 sin/cos
+ *                          G_x g_x + G_y g_y + G_z g_z: customised recursive Newton-Euler
+ *   velocity_terms         22 mul, 6 add, 4 sin/cos
+ *                          h = B [qd_j qd_k] + C [qd^2]: closed form B [qd_j qd_k] + C [qd^2]
+ *   inverse_dynamics       43 mul, 21 add, 6 sin/cos
+ *                          tau(q, qd, qdd, g): customised recursive Newton-Euler
+ *   forward_dynamics       58 mul, 28 add, 6 sin/cos, 3 div, 3 sqrt
+ *                          qdd(q, qd, tau, g): Cholesky M = L L^T (unrolled, pivots checked); M:
+ *                          customised CRBA (composite rigid bodies); bias: customised recursive
+ *                          Newton-Euler
+ *   B                      10 mul, 6 add, 4 sin/cos
+ *                          B(q), n x n(n-1)/2: recursive Newton-Euler at unit rates: C(:,i) = h(e_i),
+ *                          B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k)
+ *   C                      12 mul, 2 add, 4 sin/cos
+ *                          C(q), n x n: recursive Newton-Euler at unit rates: C(:,i) = h(e_i),
+ *                          B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k)
+ *   regressor              34 mul, 18 add, 6 sin/cos
+ *                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
+ *                          regressor
+ *   base_regressor         33 mul, 18 add, 6 sin/cos
+ *                          Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised
+ *                          Newton-Euler regressor
+ *   base_parameters        11 mul, 4 add, 0 sin/cos
+ *                          beta(p): the base parameters of the chain's parameters: the definitions,
+ *                          with CSE
+ *   floor_base_regressor   33 mul, 18 add, 6 sin/cos
+ *                          Y_b,floor(q, qd, qdd, k, g), n x len(beta_floor): tau = Y_b,floor
+ *                          beta_floor for g along the floor axis: customised Newton-Euler regressor
+ *   floor_base_parameters  9 mul, 2 add, 0 sin/cos
+ *                          beta_floor(p): the base parameters of the chain on the floor: the
+ *                          definitions, with CSE
  *
  * forward_dynamics returns 0, or k > 0 when the k-th Cholesky pivot of M is not positive (M is not
  * positive definite); qdd is then not written.
@@ -62,6 +75,7 @@
 #define DNEBRPERPPERP3_K 1
 #define DNEBRPERPPERP3_NPI 12
 #define DNEBRPERPPERP3_NBETA 8
+#define DNEBRPERPPERP3_NFLOOR 7
 
 #ifdef __cplusplus
 extern "C" {
@@ -77,6 +91,8 @@ void dnebrperpperp3_C(const double q[3], const double p[7], double C[9]);
 void dnebrperpperp3_regressor(const double q[3], const double qd[3], const double qdd[3], const double k[1], const double g[3], double Y[36]);
 void dnebrperpperp3_base_regressor(const double q[3], const double qd[3], const double qdd[3], const double k[1], const double g[3], double Yb[24]);
 void dnebrperpperp3_base_parameters(const double p[7], double beta[8]);
+void dnebrperpperp3_floor_base_regressor(const double q[3], const double qd[3], const double qdd[3], const double k[1], const double g[3], double Yb_floor[21]);
+void dnebrperpperp3_floor_base_parameters(const double p[7], double beta_floor[7]);
 
 #ifdef __cplusplus
 }

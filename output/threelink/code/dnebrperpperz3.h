@@ -21,32 +21,45 @@
  * Base parameters beta (8), the columns of Y_b (their definitions: base_parameters, the
  *   chain's documents and JSON); tau = base_regressor(...) base_parameters(p):
  *   MX_1R, ZZ_1R, MX_2, YY_2, ZZ_2, MX_3, YY_3, ZZ_3
+ * Base parameters on the floor beta_floor (7), the columns of Y_b,floor: those identifiable when
+ * gravity is the same vector along z in every sample, g = [0, 0, g_z] (a robot on the floor, where
+ * the stacked Y_b can be rank-deficient); tau = floor_base_regressor(...) floor_base_parameters(p)
+ * for such g. A name may stand for another combination than in beta (definitions: the JSON's
+ * "floor"):
+ *   ZZ_1R, MX_2, YY_2, ZZ_2, MX_3, YY_3, ZZ_3
  *
  * Operation counts per call (each shared subexpression once), and the method:
- *   mass_matrix       17 mul, 7 add, 4 sin/cos
- *                     M(q): customised CRBA (composite rigid bodies)
- *   gravity           27 mul, 10 add, 6 sin/cos
- *                     G_x g_x + G_y g_y + G_z g_z: customised recursive Newton-Euler
- *   velocity_terms    26 mul, 7 add, 4 sin/cos
- *                     h = B [qd_j qd_k] + C [qd^2]: closed form B [qd_j qd_k] + C [qd^2]
- *   inverse_dynamics  51 mul, 25 add, 6 sin/cos
- *                     tau(q, qd, qdd, g): customised recursive Newton-Euler
- *   forward_dynamics  71 mul, 32 add, 6 sin/cos, 3 div, 3 sqrt
- *                     qdd(q, qd, tau, g): Cholesky M = L L^T (unrolled, pivots checked); M:
- *                     customised CRBA (composite rigid bodies); bias: customised recursive
- *                     Newton-Euler
- *   B                 10 mul, 4 add, 4 sin/cos
- *                     B(q), n x n(n-1)/2: closed form
- *   C                 15 mul, 5 add, 4 sin/cos
- *                     C(q), n x n: closed form
- *   regressor         43 mul, 25 add, 6 sin/cos
- *                     Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler regressor
- *   base_regressor    37 mul, 22 add, 6 sin/cos
- *                     Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised Newton-Euler
- *                     regressor
- *   base_parameters   11 mul, 4 add, 0 sin/cos
- *                     beta(p): the base parameters of the chain's parameters: the definitions, with
- *                     CSE
+ *   mass_matrix            17 mul, 7 add, 4 sin/cos
+ *                          M(q): customised CRBA (composite rigid bodies)
+ *   gravity                27 mul, 10 add, 6 sin/cos
+ *                          G_x g_x + G_y g_y + G_z g_z: customised recursive Newton-Euler
+ *   velocity_terms         26 mul, 7 add, 4 sin/cos
+ *                          h = B [qd_j qd_k] + C [qd^2]: closed form B [qd_j qd_k] + C [qd^2]
+ *   inverse_dynamics       51 mul, 25 add, 6 sin/cos
+ *                          tau(q, qd, qdd, g): customised recursive Newton-Euler
+ *   forward_dynamics       71 mul, 32 add, 6 sin/cos, 3 div, 3 sqrt
+ *                          qdd(q, qd, tau, g): Cholesky M = L L^T (unrolled, pivots checked); M:
+ *                          customised CRBA (composite rigid bodies); bias: customised recursive
+ *                          Newton-Euler
+ *   B                      10 mul, 4 add, 4 sin/cos
+ *                          B(q), n x n(n-1)/2: closed form
+ *   C                      15 mul, 5 add, 4 sin/cos
+ *                          C(q), n x n: closed form
+ *   regressor              43 mul, 25 add, 6 sin/cos
+ *                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
+ *                          regressor
+ *   base_regressor         37 mul, 22 add, 6 sin/cos
+ *                          Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised
+ *                          Newton-Euler regressor
+ *   base_parameters        11 mul, 4 add, 0 sin/cos
+ *                          beta(p): the base parameters of the chain's parameters: the definitions,
+ *                          with CSE
+ *   floor_base_regressor   37 mul, 22 add, 6 sin/cos
+ *                          Y_b,floor(q, qd, qdd, k, g), n x len(beta_floor): tau = Y_b,floor
+ *                          beta_floor for g along the floor axis: customised Newton-Euler regressor
+ *   floor_base_parameters  9 mul, 2 add, 0 sin/cos
+ *                          beta_floor(p): the base parameters of the chain on the floor: the
+ *                          definitions, with CSE
  *
  * forward_dynamics returns 0, or k > 0 when the k-th Cholesky pivot of M is not positive (M is not
  * positive definite); qdd is then not written.
@@ -60,6 +73,7 @@
 #define DNEBRPERPPERZ3_K 1
 #define DNEBRPERPPERZ3_NPI 12
 #define DNEBRPERPPERZ3_NBETA 8
+#define DNEBRPERPPERZ3_NFLOOR 7
 
 #ifdef __cplusplus
 extern "C" {
@@ -75,6 +89,8 @@ void dnebrperpperz3_C(const double q[3], const double p[7], double C[9]);
 void dnebrperpperz3_regressor(const double q[3], const double qd[3], const double qdd[3], const double k[1], const double g[3], double Y[36]);
 void dnebrperpperz3_base_regressor(const double q[3], const double qd[3], const double qdd[3], const double k[1], const double g[3], double Yb[24]);
 void dnebrperpperz3_base_parameters(const double p[7], double beta[8]);
+void dnebrperpperz3_floor_base_regressor(const double q[3], const double qd[3], const double qdd[3], const double k[1], const double g[3], double Yb_floor[21]);
+void dnebrperpperz3_floor_base_parameters(const double p[7], double beta_floor[7]);
 
 #ifdef __cplusplus
 }

@@ -20,32 +20,45 @@ Standard parameters pi (12), the columns of Y, each link's in its frame about it
 Base parameters beta (8), the columns of Y_b (their definitions: base_parameters, the
   chain's documents and JSON); tau = base_regressor(...) base_parameters(p):
   MX_1R, ZZ_1R, MX_2, YY_2, ZZ_2, MX_3, YY_3, ZZ_3
+Base parameters on the floor beta_floor (7), the columns of Y_b,floor: those identifiable when
+gravity is the same vector along z in every sample, g = [0, 0, g_z] (a robot on the floor, where
+the stacked Y_b can be rank-deficient); tau = floor_base_regressor(...) floor_base_parameters(p)
+for such g. A name may stand for another combination than in beta (definitions: the JSON's
+"floor"):
+  ZZ_1R, MX_2, YY_2, ZZ_2, MX_3, YY_3, ZZ_3
 
 Operation counts per call (each shared subexpression once), and the method:
-  mass_matrix       18 mul, 4 add, 4 sin/cos
-                    M(q): customised CRBA (composite rigid bodies)
-  gravity           27 mul, 11 add, 6 sin/cos
-                    G_x g_x + G_y g_y + G_z g_z: closed form G_x g_x + G_y g_y + G_z g_z
-  velocity_terms    29 mul, 8 add, 4 sin/cos
-                    h = B [qd_j qd_k] + C [qd^2]: closed form B [qd_j qd_k] + C [qd^2]
-  inverse_dynamics  59 mul, 29 add, 6 sin/cos
-                    tau(q, qd, qdd, g): customised recursive Newton-Euler
-  forward_dynamics  82 mul, 34 add, 6 sin/cos, 3 div, 3 sqrt
-                    qdd(q, qd, tau, g): Cholesky M = L L^T (unrolled, pivots checked); M:
-                    customised CRBA (composite rigid bodies); bias: closed form B [qd_j qd_k] + C
-                    [qd^2] + G g
-  B                 8 mul, 2 add, 4 sin/cos
-                    B(q), n x n(n-1)/2: closed form
-  C                 16 mul, 6 add, 4 sin/cos
-                    C(q), n x n: closed form
-  regressor         51 mul, 32 add, 6 sin/cos
-                    Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler regressor
-  base_regressor    41 mul, 26 add, 6 sin/cos
-                    Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised Newton-Euler
-                    regressor
-  base_parameters   11 mul, 4 add, 0 sin/cos
-                    beta(p): the base parameters of the chain's parameters: the definitions, with
-                    CSE
+  mass_matrix            18 mul, 4 add, 4 sin/cos
+                         M(q): customised CRBA (composite rigid bodies)
+  gravity                27 mul, 11 add, 6 sin/cos
+                         G_x g_x + G_y g_y + G_z g_z: closed form G_x g_x + G_y g_y + G_z g_z
+  velocity_terms         29 mul, 8 add, 4 sin/cos
+                         h = B [qd_j qd_k] + C [qd^2]: closed form B [qd_j qd_k] + C [qd^2]
+  inverse_dynamics       59 mul, 29 add, 6 sin/cos
+                         tau(q, qd, qdd, g): customised recursive Newton-Euler
+  forward_dynamics       82 mul, 34 add, 6 sin/cos, 3 div, 3 sqrt
+                         qdd(q, qd, tau, g): Cholesky M = L L^T (unrolled, pivots checked); M:
+                         customised CRBA (composite rigid bodies); bias: closed form B [qd_j qd_k]
+                         + C [qd^2] + G g
+  B                      8 mul, 2 add, 4 sin/cos
+                         B(q), n x n(n-1)/2: closed form
+  C                      16 mul, 6 add, 4 sin/cos
+                         C(q), n x n: closed form
+  regressor              51 mul, 32 add, 6 sin/cos
+                         Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
+                         regressor
+  base_regressor         41 mul, 26 add, 6 sin/cos
+                         Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised
+                         Newton-Euler regressor
+  base_parameters        11 mul, 4 add, 0 sin/cos
+                         beta(p): the base parameters of the chain's parameters: the definitions,
+                         with CSE
+  floor_base_regressor   41 mul, 26 add, 6 sin/cos
+                         Y_b,floor(q, qd, qdd, k, g), n x len(beta_floor): tau = Y_b,floor
+                         beta_floor for g along the floor axis: customised Newton-Euler regressor
+  floor_base_parameters  9 mul, 2 add, 0 sin/cos
+                         beta_floor(p): the base parameters of the chain on the floor: the
+                         definitions, with CSE
 
 forward_dynamics raises numpy.linalg.LinAlgError when a Cholesky pivot of M is not positive (M is
 not positive definite). p: a sequence in the order above, or a mapping from the names (PARAMETERS).
@@ -61,6 +74,8 @@ PARAMETERS = ('L_1', 'Lcog1', 'm_1', 'Lcog2', 'm_2', 'Lcog3', 'm_3')
 KINEMATIC = ('L_1',)
 STANDARD_PARAMETERS = ('m_1', 'MX_1', 'YY_1', 'ZZ_1', 'm_2', 'MX_2', 'YY_2', 'ZZ_2', 'm_3', 'MX_3', 'YY_3', 'ZZ_3')
 BASE_PARAMETERS = ('MX_1R', 'ZZ_1R', 'MX_2', 'YY_2', 'ZZ_2', 'MX_3', 'YY_3', 'ZZ_3')
+FLOOR_AXIS = 'z'
+FLOOR_BASE_PARAMETERS = ('ZZ_1R', 'MX_2', 'YY_2', 'ZZ_2', 'MX_3', 'YY_3', 'ZZ_3')
 
 
 def _vector(x, n, name):
@@ -368,6 +383,49 @@ def base_parameters(p):
     return np.array([t1 + L_1*m_3 + L_1*m_2, m_3*t6 + Lcog1*t1 + m_2*t6, t2, t4, t4, t3, t5, t5])
 
 
+def floor_base_regressor(q, qd, qdd, k, g):
+    """Y_b,floor with tau = Y_b,floor beta_floor when g lies along FLOOR_AXIS, N x len(FLOOR_BASE_PARAMETERS).
+
+    Operations: 41 mul, 26 add, 6 sin/cos."""
+    q1, q2, q3 = _vector(q, 3, "q")
+    qd1, qd2, qd3 = _vector(qd, 3, "qd")
+    qdd1, qdd2, qdd3 = _vector(qdd, 3, "qdd")
+    (L_1,) = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = cos(q1)
+    s1 = sin(q1)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    c3 = cos(q3)
+    s3 = sin(q3)
+    t1 = c2*qd1
+    t2 = s2*qd1
+    t3 = qd2*t1
+    t4 = t1*t2
+    t5 = c3*qd1
+    t6 = s3*qd1
+    t7 = qd3*t5
+    t8 = t5*t6
+    t9 = c1*gx + s1*gy - qd1*qd1*L_1
+    t10 = c1*gy - s1*gx + qdd1*L_1
+    t11 = c2*qd2*t2
+    t12 = c3*qd3*t6
+    return np.array([[qdd1, -(s2*t9 + L_1*(s2*(t2*t2 + qd2*qd2) - c2*(qdd2 - t4))), t11 + s2*(t3 + s2*qdd1), -(t11 - s2*t3), -(s3*t9 + L_1*(s3*(t6*t6 + qd3*qd3) - c3*(qdd3 - t8))), t12 + s3*(t7 + s3*qdd1), -(t12 - s3*t7)], [0.0, s2*gz + c2*t10, -t4, qdd2, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, s3*gz + c3*t10, -t8, qdd3]])
+
+
+def floor_base_parameters(p):
+    """beta_floor (FLOOR_BASE_PARAMETERS) of the chain's parameters p: the robot on the floor.
+
+    Operations: 9 mul, 2 add, 0 sin/cos."""
+    L_1, Lcog1, m_1, Lcog2, m_2, Lcog3, m_3 = _parameters(p)
+    t1 = Lcog2*m_2
+    t2 = Lcog3*m_3
+    t3 = Lcog2*t1
+    t4 = Lcog3*t2
+    t5 = L_1*L_1
+    return np.array([m_3*t5 + Lcog1*Lcog1*m_1 + m_2*t5, t1, t3, t3, t2, t4, t4])
+
+
 def mass_matrix_many(q, p):
     """mass_matrix for S states: q of shape (S, N), one state per row.
 
@@ -633,3 +691,37 @@ def base_regressor_many(q, qd, qdd, k, g):
     t12 = c2*qd2*t3
     t13 = c3*qd3*t7
     return _stack([t1, qdd1, -(s2*t10 + L_1*(s2*(t3*t3 + qd2*qd2) - c2*(qdd2 - t5))), t12 + s2*(t4 + s2*qdd1), -(t12 - s2*t4), -(s3*t10 + L_1*(s3*(t7*t7 + qd3*qd3) - c3*(qdd3 - t9))), t13 + s3*(t8 + s3*qdd1), -(t13 - s3*t8), 0.0, 0.0, s2*gz + c2*t11, -t5, qdd2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, s3*gz + c3*t11, -t9, qdd3], _count, (3, 8))
+
+
+def floor_base_regressor_many(q, qd, qdd, k, g):
+    """floor_base_regressor for S states: q, qd, qdd of shape (S, N), one state per row, g of shape (S, 3) or 3 numbers.
+
+    Operations per state: 41 mul, 26 add, 6 sin/cos."""
+    _q = _states(q, 3, "q")
+    _count = _q.shape[1]
+    q1, q2, q3 = _q
+    _qd = _states(qd, 3, "qd", _count)
+    qd1, qd2, qd3 = _qd
+    _qdd = _states(qdd, 3, "qdd", _count)
+    qdd1, qdd2, qdd3 = _qdd
+    (L_1,) = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _gravity(g, _count)
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t1 = c2*qd1
+    t2 = s2*qd1
+    t3 = qd2*t1
+    t4 = t1*t2
+    t5 = c3*qd1
+    t6 = s3*qd1
+    t7 = qd3*t5
+    t8 = t5*t6
+    t9 = c1*gx + s1*gy - qd1*qd1*L_1
+    t10 = c1*gy - s1*gx + qdd1*L_1
+    t11 = c2*qd2*t2
+    t12 = c3*qd3*t6
+    return _stack([qdd1, -(s2*t9 + L_1*(s2*(t2*t2 + qd2*qd2) - c2*(qdd2 - t4))), t11 + s2*(t3 + s2*qdd1), -(t11 - s2*t3), -(s3*t9 + L_1*(s3*(t6*t6 + qd3*qd3) - c3*(qdd3 - t8))), t12 + s3*(t7 + s3*qdd1), -(t12 - s3*t7), 0.0, s2*gz + c2*t10, -t4, qdd2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, s3*gz + c3*t10, -t8, qdd3], _count, (3, 7))

@@ -20,10 +20,16 @@
 % Base parameters beta (7), the columns of Y_b (their definitions: base_parameters, the
 %   chain's documents and JSON); tau = base_regressor(...) base_parameters(p):
 %   MX_1R, ZZ_1R, MX_2R, ZZ_2R, MX_3, YY_3, ZZ_3
+% Base parameters on the floor beta_floor (6), the columns of Y_b,floor: those identifiable when
+% gravity is the same vector along z in every sample, g = [0, 0, g_z] (a robot on the floor, where
+% the stacked Y_b can be rank-deficient); tau = floor_base_regressor(...) floor_base_parameters(p)
+% for such g. A name may stand for another combination than in beta (definitions: the JSON's
+% "floor"):
+%   ZZ_1R, MX_2R, ZZ_2R, MX_3, YY_3, ZZ_3
 %
 % Operation counts per call (each shared subexpression once), and the method:
-%   inverse_dynamics  51 mul, 30 add, 6 sin/cos
-%                     tau(q, qd, qdd, g): customised recursive Newton-Euler
+%   inverse_dynamics       51 mul, 30 add, 6 sin/cos
+%                          tau(q, qd, qdd, g): customised recursive Newton-Euler
 %
 % Many states at once (a trajectory, one state per row): dneparperp3_inverse_dynamics_many.m.
 function tau = dneparperp3_inverse_dynamics(q, qd, qdd, p, g)

@@ -20,10 +20,16 @@
 % Base parameters beta (8), the columns of Y_b (their definitions: base_parameters, the
 %   chain's documents and JSON); tau = base_regressor(...) base_parameters(p):
 %   MX_1R, ZZ_1R, MX_2R, YY_2R, ZZ_2R, MX_3, YY_3, ZZ_3
+% Base parameters on the floor beta_floor (7), the columns of Y_b,floor: those identifiable when
+% gravity is the same vector along z in every sample, g = [0, 0, g_z] (a robot on the floor, where
+% the stacked Y_b can be rank-deficient); tau = floor_base_regressor(...) floor_base_parameters(p)
+% for such g. A name may stand for another combination than in beta (definitions: the JSON's
+% "floor"):
+%   ZZ_1R, MX_2R, YY_2R, ZZ_2R, MX_3, YY_3, ZZ_3
 %
 % Operation counts per call (each shared subexpression once), and the method:
-%   mass_matrix       24 mul, 21 add, 4 sin/cos
-%                     M(q): customised CRBA (composite rigid bodies)
+%   mass_matrix            24 mul, 21 add, 4 sin/cos
+%                          M(q): customised CRBA (composite rigid bodies)
 %
 % Many states at once (a trajectory, one state per row): dneperppar3_mass_matrix_many.m.
 function M = dneperppar3_mass_matrix(q, p)

@@ -20,33 +20,46 @@ Standard parameters pi (12), the columns of Y, each link's in its frame about it
 Base parameters beta (8), the columns of Y_b (their definitions: base_parameters, the
   chain's documents and JSON); tau = base_regressor(...) base_parameters(p):
   MX_1R, ZZ_1R, MX_2R, YY_2R, ZZ_2R, MX_3, YY_3, ZZ_3
+Base parameters on the floor beta_floor (7), the columns of Y_b,floor: those identifiable when
+gravity is the same vector along z in every sample, g = [0, 0, g_z] (a robot on the floor, where
+the stacked Y_b can be rank-deficient); tau = floor_base_regressor(...) floor_base_parameters(p)
+for such g. A name may stand for another combination than in beta (definitions: the JSON's
+"floor"):
+  ZZ_1R, MX_2R, YY_2R, ZZ_2R, MX_3, YY_3, ZZ_3
 
 Operation counts per call (each shared subexpression once), and the method:
-  mass_matrix       24 mul, 21 add, 4 sin/cos
-                    M(q): customised CRBA (composite rigid bodies)
-  gravity           32 mul, 16 add, 6 sin/cos
-                    G_x g_x + G_y g_y + G_z g_z: customised recursive Newton-Euler
-  velocity_terms    52 mul, 26 add, 4 sin/cos
-                    h = B [qd_j qd_k] + C [qd^2]: customised recursive Newton-Euler
-  inverse_dynamics  67 mul, 41 add, 6 sin/cos
-                    tau(q, qd, qdd, g): customised recursive Newton-Euler
-  forward_dynamics  102 mul, 64 add, 6 sin/cos, 3 div, 3 sqrt
-                    qdd(q, qd, tau, g): Cholesky M = L L^T (unrolled, pivots checked); M:
-                    customised CRBA (composite rigid bodies); bias: customised recursive
-                    Newton-Euler
-  B                 64 mul, 37 add, 4 sin/cos
-                    B(q), n x n(n-1)/2: closed form
-  C                 53 mul, 21 add, 4 sin/cos
-                    C(q), n x n: recursive Newton-Euler at unit rates: C(:,i) = h(e_i), B(:,jk) =
-                    h(e_j + e_k) - C(:,j) - C(:,k)
-  regressor         70 mul, 47 add, 6 sin/cos
-                    Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler regressor
-  base_regressor    61 mul, 43 add, 6 sin/cos
-                    Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised Newton-Euler
-                    regressor
-  base_parameters   14 mul, 6 add, 0 sin/cos
-                    beta(p): the base parameters of the chain's parameters: the definitions, with
-                    CSE
+  mass_matrix            24 mul, 21 add, 4 sin/cos
+                         M(q): customised CRBA (composite rigid bodies)
+  gravity                32 mul, 16 add, 6 sin/cos
+                         G_x g_x + G_y g_y + G_z g_z: customised recursive Newton-Euler
+  velocity_terms         52 mul, 26 add, 4 sin/cos
+                         h = B [qd_j qd_k] + C [qd^2]: customised recursive Newton-Euler
+  inverse_dynamics       67 mul, 41 add, 6 sin/cos
+                         tau(q, qd, qdd, g): customised recursive Newton-Euler
+  forward_dynamics       102 mul, 64 add, 6 sin/cos, 3 div, 3 sqrt
+                         qdd(q, qd, tau, g): Cholesky M = L L^T (unrolled, pivots checked); M:
+                         customised CRBA (composite rigid bodies); bias: customised recursive
+                         Newton-Euler
+  B                      64 mul, 37 add, 4 sin/cos
+                         B(q), n x n(n-1)/2: closed form
+  C                      53 mul, 21 add, 4 sin/cos
+                         C(q), n x n: recursive Newton-Euler at unit rates: C(:,i) = h(e_i),
+                         B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k)
+  regressor              70 mul, 47 add, 6 sin/cos
+                         Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
+                         regressor
+  base_regressor         61 mul, 43 add, 6 sin/cos
+                         Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised
+                         Newton-Euler regressor
+  base_parameters        14 mul, 6 add, 0 sin/cos
+                         beta(p): the base parameters of the chain's parameters: the definitions,
+                         with CSE
+  floor_base_regressor   61 mul, 43 add, 6 sin/cos
+                         Y_b,floor(q, qd, qdd, k, g), n x len(beta_floor): tau = Y_b,floor
+                         beta_floor for g along the floor axis: customised Newton-Euler regressor
+  floor_base_parameters  12 mul, 4 add, 0 sin/cos
+                         beta_floor(p): the base parameters of the chain on the floor: the
+                         definitions, with CSE
 
 forward_dynamics raises numpy.linalg.LinAlgError when a Cholesky pivot of M is not positive (M is
 not positive definite). p: a sequence in the order above, or a mapping from the names (PARAMETERS).
@@ -62,6 +75,8 @@ PARAMETERS = ('L_1', 'Lcog1', 'm_1', 'L_2', 'Lcog2', 'm_2', 'Lcog3', 'm_3')
 KINEMATIC = ('L_1', 'L_2')
 STANDARD_PARAMETERS = ('m_1', 'MX_1', 'YY_1', 'ZZ_1', 'm_2', 'MX_2', 'YY_2', 'ZZ_2', 'm_3', 'MX_3', 'YY_3', 'ZZ_3')
 BASE_PARAMETERS = ('MX_1R', 'ZZ_1R', 'MX_2R', 'YY_2R', 'ZZ_2R', 'MX_3', 'YY_3', 'ZZ_3')
+FLOOR_AXIS = 'z'
+FLOOR_BASE_PARAMETERS = ('ZZ_1R', 'MX_2R', 'YY_2R', 'ZZ_2R', 'MX_3', 'YY_3', 'ZZ_3')
 
 
 def _vector(x, n, name):
@@ -480,6 +495,61 @@ def base_parameters(p):
     return np.array([L_1*m_3 + t1 + L_1*m_2, m_3*t5 + Lcog1*t1 + m_2*t5, t2 + L_2*m_3, t6, t6, t3, t4, t4])
 
 
+def floor_base_regressor(q, qd, qdd, k, g):
+    """Y_b,floor with tau = Y_b,floor beta_floor when g lies along FLOOR_AXIS, N x len(FLOOR_BASE_PARAMETERS).
+
+    Operations: 61 mul, 43 add, 6 sin/cos."""
+    q1, q2, q3 = _vector(q, 3, "q")
+    qd1, qd2, qd3 = _vector(qd, 3, "qd")
+    qdd1, qdd2, qdd3 = _vector(qdd, 3, "qdd")
+    L_1, L_2 = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = cos(q1)
+    s1 = sin(q1)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    c3 = cos(q3)
+    s3 = sin(q3)
+    t1 = s2*qd1
+    t2 = c2*qd1
+    t3 = qd2*t2
+    t4 = qd2*t1
+    t5 = t1*t2
+    t6 = c3*t1 + s3*qd2
+    t7 = c3*qd2 - s3*t1
+    t8 = qd3 - t2
+    t9 = t6*t7
+    t10 = t6*t8
+    t11 = t7*t8
+    t12 = t4 - c2*qdd1
+    t13 = t4 + t12
+    t14 = qd3*t6 - (c3*qdd2 - s3*(t3 + s2*qdd1))
+    t15 = qdd3 + t12
+    t16 = c1*gx + s1*gy - qd1*qd1*L_1
+    t17 = c1*gy - s1*gx + qdd1*L_1
+    t18 = c2*gz - s2*t16
+    t19 = t18 + (qdd2 + t5)*L_2
+    t20 = c3*(t17 - t13*L_2) + s3*(s2*gz + c2*t16 - (t2*t2 + qd2*qd2)*L_2)
+    t21 = s2*t3
+    t22 = s3*(t7*t7 + t8*t8) - c3*(t9 + t15)
+    t23 = c3*t11
+    t24 = s3*t11
+    return np.array([[qdd1, c2*t17 - t13*L_1, -(t21 + c2*t12), t21 - c2*t4, -(s2*s3*t19 - c2*(t20 + L_2*t22) - L_1*t22), -(s2*(t23 - s3*t14) + c2*t9), s2*(t23 + s3*t10) - c2*t15], [0.0, t18, t5, qdd2, c3*t19 - (t10 + t14)*L_2, -(t24 + c3*t14), t24 - c3*t10], [0.0, 0.0, 0.0, 0.0, -t20, t9, t15]])
+
+
+def floor_base_parameters(p):
+    """beta_floor (FLOOR_BASE_PARAMETERS) of the chain's parameters p: the robot on the floor.
+
+    Operations: 12 mul, 4 add, 0 sin/cos."""
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3 = _parameters(p)
+    t1 = Lcog2*m_2
+    t2 = Lcog3*m_3
+    t3 = Lcog3*t2
+    t4 = L_1*L_1
+    t5 = Lcog2*t1 + m_3*L_2*L_2
+    return np.array([m_3*t4 + Lcog1*Lcog1*m_1 + m_2*t4, t1 + L_2*m_3, t5, t5, t2, t3, t3])
+
+
 def mass_matrix_many(q, p):
     """mass_matrix for S states: q of shape (S, N), one state per row.
 
@@ -856,3 +926,49 @@ def base_regressor_many(q, qd, qdd, k, g):
     t24 = c3*t12
     t25 = s3*t12
     return _stack([t1, qdd1, c2*t18 - t14*L_1, -(t22 + c2*t13), t22 - c2*t5, -(s2*s3*t20 - c2*(t21 + L_2*t23) - L_1*t23), -(s2*(t24 - s3*t15) + c2*t10), s2*(t24 + s3*t11) - c2*t16, 0.0, 0.0, t19, t6, qdd2, c3*t20 - (t11 + t15)*L_2, -(t25 + c3*t15), t25 - c3*t11, 0.0, 0.0, 0.0, 0.0, 0.0, -t21, t10, t16], _count, (3, 8))
+
+
+def floor_base_regressor_many(q, qd, qdd, k, g):
+    """floor_base_regressor for S states: q, qd, qdd of shape (S, N), one state per row, g of shape (S, 3) or 3 numbers.
+
+    Operations per state: 61 mul, 43 add, 6 sin/cos."""
+    _q = _states(q, 3, "q")
+    _count = _q.shape[1]
+    q1, q2, q3 = _q
+    _qd = _states(qd, 3, "qd", _count)
+    qd1, qd2, qd3 = _qd
+    _qdd = _states(qdd, 3, "qdd", _count)
+    qdd1, qdd2, qdd3 = _qdd
+    L_1, L_2 = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _gravity(g, _count)
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t1 = s2*qd1
+    t2 = c2*qd1
+    t3 = qd2*t2
+    t4 = qd2*t1
+    t5 = t1*t2
+    t6 = c3*t1 + s3*qd2
+    t7 = c3*qd2 - s3*t1
+    t8 = qd3 - t2
+    t9 = t6*t7
+    t10 = t6*t8
+    t11 = t7*t8
+    t12 = t4 - c2*qdd1
+    t13 = t4 + t12
+    t14 = qd3*t6 - (c3*qdd2 - s3*(t3 + s2*qdd1))
+    t15 = qdd3 + t12
+    t16 = c1*gx + s1*gy - qd1*qd1*L_1
+    t17 = c1*gy - s1*gx + qdd1*L_1
+    t18 = c2*gz - s2*t16
+    t19 = t18 + (qdd2 + t5)*L_2
+    t20 = c3*(t17 - t13*L_2) + s3*(s2*gz + c2*t16 - (t2*t2 + qd2*qd2)*L_2)
+    t21 = s2*t3
+    t22 = s3*(t7*t7 + t8*t8) - c3*(t9 + t15)
+    t23 = c3*t11
+    t24 = s3*t11
+    return _stack([qdd1, c2*t17 - t13*L_1, -(t21 + c2*t12), t21 - c2*t4, -(s2*s3*t19 - c2*(t20 + L_2*t22) - L_1*t22), -(s2*(t23 - s3*t14) + c2*t9), s2*(t23 + s3*t10) - c2*t15, 0.0, t18, t5, qdd2, c3*t19 - (t10 + t14)*L_2, -(t24 + c3*t14), t24 - c3*t10, 0.0, 0.0, 0.0, 0.0, -t20, t9, t15], _count, (3, 7))

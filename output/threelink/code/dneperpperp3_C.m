@@ -20,11 +20,17 @@
 % Base parameters beta (8), the columns of Y_b (their definitions: base_parameters, the
 %   chain's documents and JSON); tau = base_regressor(...) base_parameters(p):
 %   MX_1R, ZZ_1R, MX_2R, YY_2R, ZZ_2R, MX_3, YY_3, ZZ_3
+% Base parameters on the floor beta_floor (7), the columns of Y_b,floor: those identifiable when
+% gravity is the same vector along z in every sample, g = [0, 0, g_z] (a robot on the floor, where
+% the stacked Y_b can be rank-deficient); tau = floor_base_regressor(...) floor_base_parameters(p)
+% for such g. A name may stand for another combination than in beta (definitions: the JSON's
+% "floor"):
+%   ZZ_1R, MX_2R, YY_2R, ZZ_2R, MX_3, YY_3, ZZ_3
 %
 % Operation counts per call (each shared subexpression once), and the method:
-%   C                 53 mul, 21 add, 4 sin/cos
-%                     C(q), n x n: recursive Newton-Euler at unit rates: C(:,i) = h(e_i), B(:,jk) =
-%                     h(e_j + e_k) - C(:,j) - C(:,k)
+%   C                      53 mul, 21 add, 4 sin/cos
+%                          C(q), n x n: recursive Newton-Euler at unit rates: C(:,i) = h(e_i),
+%                          B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k)
 %
 % Many states at once (a trajectory, one state per row): dneperpperp3_C_many.m.
 function C = dneperpperp3_C(q, p)

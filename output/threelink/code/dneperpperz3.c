@@ -21,33 +21,46 @@
  * Base parameters beta (8), the columns of Y_b (their definitions: base_parameters, the
  *   chain's documents and JSON); tau = base_regressor(...) base_parameters(p):
  *   MX_1R, ZZ_1R, MX_2R, YY_2R, ZZ_2R, MX_3, YY_3, ZZ_3
+ * Base parameters on the floor beta_floor (7), the columns of Y_b,floor: those identifiable when
+ * gravity is the same vector along z in every sample, g = [0, 0, g_z] (a robot on the floor, where
+ * the stacked Y_b can be rank-deficient); tau = floor_base_regressor(...) floor_base_parameters(p)
+ * for such g. A name may stand for another combination than in beta (definitions: the JSON's
+ * "floor"):
+ *   ZZ_1R, MX_2R, YY_2R, ZZ_2R, MX_3, YY_3, ZZ_3
  *
  * Operation counts per call (each shared subexpression once), and the method:
- *   mass_matrix       29 mul, 19 add, 4 sin/cos
- *                     M(q): customised CRBA (composite rigid bodies)
- *   gravity           34 mul, 16 add, 6 sin/cos
- *                     G_x g_x + G_y g_y + G_z g_z: customised recursive Newton-Euler
- *   velocity_terms    54 mul, 26 add, 4 sin/cos
- *                     h = B [qd_j qd_k] + C [qd^2]: customised recursive Newton-Euler
- *   inverse_dynamics  69 mul, 41 add, 6 sin/cos
- *                     tau(q, qd, qdd, g): customised recursive Newton-Euler
- *   forward_dynamics  109 mul, 66 add, 6 sin/cos, 3 div, 3 sqrt
- *                     qdd(q, qd, tau, g): Cholesky M = L L^T (unrolled, pivots checked); M:
- *                     customised CRBA (composite rigid bodies); bias: customised recursive
- *                     Newton-Euler
- *   B                 61 mul, 34 add, 4 sin/cos
- *                     B(q), n x n(n-1)/2: closed form
- *   C                 62 mul, 25 add, 4 sin/cos
- *                     C(q), n x n: recursive Newton-Euler at unit rates: C(:,i) = h(e_i), B(:,jk) =
- *                     h(e_j + e_k) - C(:,j) - C(:,k)
- *   regressor         74 mul, 47 add, 6 sin/cos
- *                     Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler regressor
- *   base_regressor    63 mul, 43 add, 6 sin/cos
- *                     Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised Newton-Euler
- *                     regressor
- *   base_parameters   14 mul, 6 add, 0 sin/cos
- *                     beta(p): the base parameters of the chain's parameters: the definitions, with
- *                     CSE
+ *   mass_matrix            29 mul, 19 add, 4 sin/cos
+ *                          M(q): customised CRBA (composite rigid bodies)
+ *   gravity                34 mul, 16 add, 6 sin/cos
+ *                          G_x g_x + G_y g_y + G_z g_z: customised recursive Newton-Euler
+ *   velocity_terms         54 mul, 26 add, 4 sin/cos
+ *                          h = B [qd_j qd_k] + C [qd^2]: customised recursive Newton-Euler
+ *   inverse_dynamics       69 mul, 41 add, 6 sin/cos
+ *                          tau(q, qd, qdd, g): customised recursive Newton-Euler
+ *   forward_dynamics       109 mul, 66 add, 6 sin/cos, 3 div, 3 sqrt
+ *                          qdd(q, qd, tau, g): Cholesky M = L L^T (unrolled, pivots checked); M:
+ *                          customised CRBA (composite rigid bodies); bias: customised recursive
+ *                          Newton-Euler
+ *   B                      61 mul, 34 add, 4 sin/cos
+ *                          B(q), n x n(n-1)/2: closed form
+ *   C                      62 mul, 25 add, 4 sin/cos
+ *                          C(q), n x n: recursive Newton-Euler at unit rates: C(:,i) = h(e_i),
+ *                          B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k)
+ *   regressor              74 mul, 47 add, 6 sin/cos
+ *                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
+ *                          regressor
+ *   base_regressor         63 mul, 43 add, 6 sin/cos
+ *                          Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised
+ *                          Newton-Euler regressor
+ *   base_parameters        14 mul, 6 add, 0 sin/cos
+ *                          beta(p): the base parameters of the chain's parameters: the definitions,
+ *                          with CSE
+ *   floor_base_regressor   63 mul, 43 add, 6 sin/cos
+ *                          Y_b,floor(q, qd, qdd, k, g), n x len(beta_floor): tau = Y_b,floor
+ *                          beta_floor for g along the floor axis: customised Newton-Euler regressor
+ *   floor_base_parameters  12 mul, 4 add, 0 sin/cos
+ *                          beta_floor(p): the base parameters of the chain on the floor: the
+ *                          definitions, with CSE
  *
  * forward_dynamics returns 0, or k > 0 when the k-th Cholesky pivot of M is not positive (M is not
  * positive definite); qdd is then not written.
@@ -534,4 +547,87 @@ void dneperpperz3_base_parameters(const double p[8], double beta[8])
     beta[5] = t3;
     beta[6] = t4;
     beta[7] = t4;
+}
+
+void dneperpperz3_floor_base_regressor(const double q[3], const double qd[3], const double qdd[3], const double k[2], const double g[3], double Yb_floor[21])
+{
+    const double L_1 = k[0];
+    const double L_2 = k[1];
+    const double c1 = cos(q[0]);
+    const double s1 = sin(q[0]);
+    const double c2 = cos(q[1]);
+    const double s2 = sin(q[1]);
+    const double c3 = cos(q[2]);
+    const double s3 = sin(q[2]);
+    const double t1 = s2*qd[0];
+    const double t2 = c2*qd[0];
+    const double t3 = qd[1]*t2;
+    const double t4 = qd[1]*t1;
+    const double t5 = t1*t2;
+    const double t6 = c3*qd[1] - s3*t2;
+    const double t7 = c3*t2 + s3*qd[1];
+    const double t8 = qd[2] + t1;
+    const double t9 = t7*t7 + t8*t8;
+    const double t10 = t6*t7;
+    const double t11 = t6*t8;
+    const double t12 = t7*t8;
+    const double t13 = t4 - c2*qdd[0];
+    const double t14 = t4 + t13;
+    const double t15 = qd[2]*t6 - (c3*t13 - s3*qdd[1]);
+    const double t16 = qdd[2] + t3 + s2*qdd[0];
+    const double t17 = t10 - t16;
+    const double t18 = c1*g[0] + s1*g[1] - qd[0]*qd[0]*L_1;
+    const double t19 = c1*g[1] - s1*g[0] + qdd[0]*L_1;
+    const double t20 = c2*g[2] - s2*t18;
+    const double t21 = s2*g[2] + c2*t18 - (t2*t2 + qd[1]*qd[1])*L_2;
+    const double t22 = c3*(t20 + (qdd[1] + t5)*L_2) - s3*(t19 - t14*L_2);
+    const double t23 = s2*t3;
+    const double t24 = c3*t9 - s3*t17;
+    const double t25 = c3*t12;
+    const double t26 = s3*t12;
+    Yb_floor[0] = qdd[0];
+    Yb_floor[1] = 0.0;
+    Yb_floor[2] = 0.0;
+    Yb_floor[3] = c2*t19 - t14*L_1;
+    Yb_floor[4] = t20;
+    Yb_floor[5] = 0.0;
+    Yb_floor[6] = -(t23 + c2*t13);
+    Yb_floor[7] = t5;
+    Yb_floor[8] = 0.0;
+    Yb_floor[9] = t23 - c2*t4;
+    Yb_floor[10] = qdd[1];
+    Yb_floor[11] = 0.0;
+    Yb_floor[12] = s2*t22 - c2*(c3*t21 + L_2*t24) - L_1*t24;
+    Yb_floor[13] = -(s3*t21 + L_2*(s3*t9 + c3*t17));
+    Yb_floor[14] = t22;
+    Yb_floor[15] = -(s2*t10 + c2*(t26 - c3*t15));
+    Yb_floor[16] = t25 + s3*t15;
+    Yb_floor[17] = -t10;
+    Yb_floor[18] = s2*t16 + c2*(t26 + c3*t11);
+    Yb_floor[19] = -(t25 - s3*t11);
+    Yb_floor[20] = t16;
+}
+
+void dneperpperz3_floor_base_parameters(const double p[8], double beta_floor[7])
+{
+    const double L_1 = p[0];
+    const double Lcog1 = p[1];
+    const double m_1 = p[2];
+    const double L_2 = p[3];
+    const double Lcog2 = p[4];
+    const double m_2 = p[5];
+    const double Lcog3 = p[6];
+    const double m_3 = p[7];
+    const double t1 = Lcog2*m_2;
+    const double t2 = Lcog3*m_3;
+    const double t3 = Lcog3*t2;
+    const double t4 = L_1*L_1;
+    const double t5 = Lcog2*t1 + m_3*L_2*L_2;
+    beta_floor[0] = m_3*t4 + Lcog1*Lcog1*m_1 + m_2*t4;
+    beta_floor[1] = t1 + L_2*m_3;
+    beta_floor[2] = t5;
+    beta_floor[3] = t5;
+    beta_floor[4] = t2;
+    beta_floor[5] = t3;
+    beta_floor[6] = t3;
 }

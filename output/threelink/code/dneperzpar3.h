@@ -21,32 +21,45 @@
  * Base parameters beta (8), the columns of Y_b (their definitions: base_parameters, the
  *   chain's documents and JSON); tau = base_regressor(...) base_parameters(p):
  *   MX_1R, ZZ_1R, MX_2R, YY_2R, ZZ_2R, MX_3, YY_3, ZZ_3
+ * Base parameters on the floor beta_floor (7), the columns of Y_b,floor: those identifiable when
+ * gravity is the same vector along z in every sample, g = [0, 0, g_z] (a robot on the floor, where
+ * the stacked Y_b can be rank-deficient); tau = floor_base_regressor(...) floor_base_parameters(p)
+ * for such g. A name may stand for another combination than in beta (definitions: the JSON's
+ * "floor"):
+ *   ZZ_1R, MX_2R, YY_2R, ZZ_2R, MX_3, YY_3, ZZ_3
  *
  * Operation counts per call (each shared subexpression once), and the method:
- *   mass_matrix       27 mul, 21 add, 4 sin/cos
- *                     M(q): customised CRBA (composite rigid bodies)
- *   gravity           32 mul, 15 add, 6 sin/cos
- *                     G_x g_x + G_y g_y + G_z g_z: closed form G_x g_x + G_y g_y + G_z g_z
- *   velocity_terms    60 mul, 24 add, 4 sin/cos
- *                     h = B [qd_j qd_k] + C [qd^2]: closed form B [qd_j qd_k] + C [qd^2]
- *   inverse_dynamics  73 mul, 44 add, 6 sin/cos
- *                     tau(q, qd, qdd, g): customised recursive Newton-Euler
- *   forward_dynamics  112 mul, 70 add, 6 sin/cos, 3 div, 3 sqrt
- *                     qdd(q, qd, tau, g): Cholesky M = L L^T (unrolled, pivots checked); M:
- *                     customised CRBA (composite rigid bodies); bias: customised recursive
- *                     Newton-Euler
- *   B                 32 mul, 14 add, 4 sin/cos
- *                     B(q), n x n(n-1)/2: closed form
- *   C                 36 mul, 17 add, 4 sin/cos
- *                     C(q), n x n: closed form
- *   regressor         82 mul, 56 add, 6 sin/cos
- *                     Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler regressor
- *   base_regressor    67 mul, 47 add, 6 sin/cos
- *                     Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised Newton-Euler
- *                     regressor
- *   base_parameters   14 mul, 6 add, 0 sin/cos
- *                     beta(p): the base parameters of the chain's parameters: the definitions, with
- *                     CSE
+ *   mass_matrix            27 mul, 21 add, 4 sin/cos
+ *                          M(q): customised CRBA (composite rigid bodies)
+ *   gravity                32 mul, 15 add, 6 sin/cos
+ *                          G_x g_x + G_y g_y + G_z g_z: closed form G_x g_x + G_y g_y + G_z g_z
+ *   velocity_terms         60 mul, 24 add, 4 sin/cos
+ *                          h = B [qd_j qd_k] + C [qd^2]: closed form B [qd_j qd_k] + C [qd^2]
+ *   inverse_dynamics       73 mul, 44 add, 6 sin/cos
+ *                          tau(q, qd, qdd, g): customised recursive Newton-Euler
+ *   forward_dynamics       112 mul, 70 add, 6 sin/cos, 3 div, 3 sqrt
+ *                          qdd(q, qd, tau, g): Cholesky M = L L^T (unrolled, pivots checked); M:
+ *                          customised CRBA (composite rigid bodies); bias: customised recursive
+ *                          Newton-Euler
+ *   B                      32 mul, 14 add, 4 sin/cos
+ *                          B(q), n x n(n-1)/2: closed form
+ *   C                      36 mul, 17 add, 4 sin/cos
+ *                          C(q), n x n: closed form
+ *   regressor              82 mul, 56 add, 6 sin/cos
+ *                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
+ *                          regressor
+ *   base_regressor         67 mul, 47 add, 6 sin/cos
+ *                          Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised
+ *                          Newton-Euler regressor
+ *   base_parameters        14 mul, 6 add, 0 sin/cos
+ *                          beta(p): the base parameters of the chain's parameters: the definitions,
+ *                          with CSE
+ *   floor_base_regressor   67 mul, 47 add, 6 sin/cos
+ *                          Y_b,floor(q, qd, qdd, k, g), n x len(beta_floor): tau = Y_b,floor
+ *                          beta_floor for g along the floor axis: customised Newton-Euler regressor
+ *   floor_base_parameters  12 mul, 4 add, 0 sin/cos
+ *                          beta_floor(p): the base parameters of the chain on the floor: the
+ *                          definitions, with CSE
  *
  * forward_dynamics returns 0, or k > 0 when the k-th Cholesky pivot of M is not positive (M is not
  * positive definite); qdd is then not written.
@@ -60,6 +73,7 @@
 #define DNEPERZPAR3_K 2
 #define DNEPERZPAR3_NPI 12
 #define DNEPERZPAR3_NBETA 8
+#define DNEPERZPAR3_NFLOOR 7
 
 #ifdef __cplusplus
 extern "C" {
@@ -75,6 +89,8 @@ void dneperzpar3_C(const double q[3], const double p[8], double C[9]);
 void dneperzpar3_regressor(const double q[3], const double qd[3], const double qdd[3], const double k[2], const double g[3], double Y[36]);
 void dneperzpar3_base_regressor(const double q[3], const double qd[3], const double qdd[3], const double k[2], const double g[3], double Yb[24]);
 void dneperzpar3_base_parameters(const double p[8], double beta[8]);
+void dneperzpar3_floor_base_regressor(const double q[3], const double qd[3], const double qdd[3], const double k[2], const double g[3], double Yb_floor[21]);
+void dneperzpar3_floor_base_parameters(const double p[8], double beta_floor[7]);
 
 #ifdef __cplusplus
 }

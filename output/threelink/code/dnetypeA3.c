@@ -21,32 +21,45 @@
  * Base parameters beta (6), the columns of Y_b (their definitions: base_parameters, the
  *   chain's documents and JSON); tau = base_regressor(...) base_parameters(p):
  *   MX_1R, ZZ_1R, MX_2, ZZ_2, MX_3, ZZ_3
+ * Base parameters on the floor beta_floor (6), the columns of Y_b,floor: those identifiable when
+ * gravity is the same vector along y in every sample, g = [0, g_y, 0] (a robot on the floor, where
+ * the stacked Y_b can be rank-deficient); tau = floor_base_regressor(...) floor_base_parameters(p)
+ * for such g. A name may stand for another combination than in beta (definitions: the JSON's
+ * "floor"):
+ *   MX_1R, ZZ_1R, MX_2, ZZ_2, MX_3, ZZ_3
  *
  * Operation counts per call (each shared subexpression once), and the method:
- *   mass_matrix       14 mul, 10 add, 2 sin/cos
- *                     M(q): customised CRBA (composite rigid bodies)
- *   gravity           26 mul, 12 add, 6 sin/cos
- *                     G_x g_x + G_y g_y + G_z g_z: customised recursive Newton-Euler
- *   velocity_terms    21 mul, 4 add, 2 sin/cos
- *                     h = B [qd_j qd_k] + C [qd^2]: closed form B [qd_j qd_k] + C [qd^2]
- *   inverse_dynamics  39 mul, 23 add, 6 sin/cos
- *                     tau(q, qd, qdd, g): customised recursive Newton-Euler
- *   forward_dynamics  65 mul, 39 add, 6 sin/cos, 3 div, 3 sqrt
- *                     qdd(q, qd, tau, g): Cholesky M = L L^T (unrolled, pivots checked); M:
- *                     customised CRBA (composite rigid bodies); bias: customised recursive
- *                     Newton-Euler
- *   B                 8 mul, 2 add, 2 sin/cos
- *                     B(q), n x n(n-1)/2: closed form
- *   C                 6 mul, 2 add, 2 sin/cos
- *                     C(q), n x n: closed form
- *   regressor         29 mul, 18 add, 6 sin/cos
- *                     Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler regressor
- *   base_regressor    19 mul, 14 add, 6 sin/cos
- *                     Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised Newton-Euler
- *                     regressor
- *   base_parameters   11 mul, 4 add, 0 sin/cos
- *                     beta(p): the base parameters of the chain's parameters: the definitions, with
- *                     CSE
+ *   mass_matrix            14 mul, 10 add, 2 sin/cos
+ *                          M(q): customised CRBA (composite rigid bodies)
+ *   gravity                26 mul, 12 add, 6 sin/cos
+ *                          G_x g_x + G_y g_y + G_z g_z: customised recursive Newton-Euler
+ *   velocity_terms         21 mul, 4 add, 2 sin/cos
+ *                          h = B [qd_j qd_k] + C [qd^2]: closed form B [qd_j qd_k] + C [qd^2]
+ *   inverse_dynamics       39 mul, 23 add, 6 sin/cos
+ *                          tau(q, qd, qdd, g): customised recursive Newton-Euler
+ *   forward_dynamics       65 mul, 39 add, 6 sin/cos, 3 div, 3 sqrt
+ *                          qdd(q, qd, tau, g): Cholesky M = L L^T (unrolled, pivots checked); M:
+ *                          customised CRBA (composite rigid bodies); bias: customised recursive
+ *                          Newton-Euler
+ *   B                      8 mul, 2 add, 2 sin/cos
+ *                          B(q), n x n(n-1)/2: closed form
+ *   C                      6 mul, 2 add, 2 sin/cos
+ *                          C(q), n x n: closed form
+ *   regressor              29 mul, 18 add, 6 sin/cos
+ *                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
+ *                          regressor
+ *   base_regressor         19 mul, 14 add, 6 sin/cos
+ *                          Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised
+ *                          Newton-Euler regressor
+ *   base_parameters        11 mul, 4 add, 0 sin/cos
+ *                          beta(p): the base parameters of the chain's parameters: the definitions,
+ *                          with CSE
+ *   floor_base_regressor   19 mul, 14 add, 6 sin/cos
+ *                          Y_b,floor(q, qd, qdd, k, g), n x len(beta_floor): tau = Y_b,floor
+ *                          beta_floor for g along the floor axis: customised Newton-Euler regressor
+ *   floor_base_parameters  11 mul, 4 add, 0 sin/cos
+ *                          beta_floor(p): the base parameters of the chain on the floor: the
+ *                          definitions, with CSE
  *
  * forward_dynamics returns 0, or k > 0 when the k-th Cholesky pivot of M is not positive (M is not
  * positive definite); qdd is then not written.
@@ -362,4 +375,62 @@ void dnetypeA3_base_parameters(const double p[6], double beta[6])
     beta[3] = Lcog2*t2;
     beta[4] = t3;
     beta[5] = Lcog3*t3;
+}
+
+void dnetypeA3_floor_base_regressor(const double q[3], const double qd[3], const double qdd[3], const double k[1], const double g[3], double Yb_floor[18])
+{
+    const double L_1 = k[0];
+    const double c1 = cos(q[0]);
+    const double s1 = sin(q[0]);
+    const double c2 = cos(q[1]);
+    const double s2 = sin(q[1]);
+    const double c3 = cos(q[2]);
+    const double s3 = sin(q[2]);
+    const double t1 = c1*g[1] - s1*g[0];
+    const double t2 = qd[0] + qd[1];
+    const double t3 = qd[0] + qd[2];
+    const double t4 = qdd[0] + qdd[1];
+    const double t5 = qdd[0] + qdd[2];
+    const double t6 = c1*g[0] + s1*g[1] - qd[0]*qd[0]*L_1;
+    const double t7 = t1 + qdd[0]*L_1;
+    const double t8 = c2*t7 - s2*t6;
+    const double t9 = c3*t7 - s3*t6;
+    Yb_floor[0] = t1;
+    Yb_floor[1] = 0.0;
+    Yb_floor[2] = 0.0;
+    Yb_floor[3] = qdd[0];
+    Yb_floor[4] = 0.0;
+    Yb_floor[5] = 0.0;
+    Yb_floor[6] = t8 - L_1*(s2*t2*t2 - c2*t4);
+    Yb_floor[7] = t8;
+    Yb_floor[8] = 0.0;
+    Yb_floor[9] = t4;
+    Yb_floor[10] = t4;
+    Yb_floor[11] = 0.0;
+    Yb_floor[12] = t9 - L_1*(s3*t3*t3 - c3*t5);
+    Yb_floor[13] = 0.0;
+    Yb_floor[14] = t9;
+    Yb_floor[15] = t5;
+    Yb_floor[16] = 0.0;
+    Yb_floor[17] = t5;
+}
+
+void dnetypeA3_floor_base_parameters(const double p[6], double beta_floor[6])
+{
+    const double L_1 = p[0];
+    const double m_1 = p[1];
+    const double Lcog2 = p[2];
+    const double m_2 = p[3];
+    const double Lcog3 = p[4];
+    const double m_3 = p[5];
+    const double t1 = L_1*m_1;
+    const double t2 = Lcog2*m_2;
+    const double t3 = Lcog3*m_3;
+    const double t4 = L_1*L_1;
+    beta_floor[0] = L_1*m_2 + t1 + L_1*m_3;
+    beta_floor[1] = m_3*t4 + L_1*t1 + m_2*t4;
+    beta_floor[2] = t2;
+    beta_floor[3] = Lcog2*t2;
+    beta_floor[4] = t3;
+    beta_floor[5] = Lcog3*t3;
 }

@@ -20,32 +20,45 @@ Standard parameters pi (12), the columns of Y, each link's in its frame about it
 Base parameters beta (6), the columns of Y_b (their definitions: base_parameters, the
   chain's documents and JSON); tau = base_regressor(...) base_parameters(p):
   MX_1R, ZZ_1R, MX_2, ZZ_2, MX_3, ZZ_3
+Base parameters on the floor beta_floor (6), the columns of Y_b,floor: those identifiable when
+gravity is the same vector along y in every sample, g = [0, g_y, 0] (a robot on the floor, where
+the stacked Y_b can be rank-deficient); tau = floor_base_regressor(...) floor_base_parameters(p)
+for such g. A name may stand for another combination than in beta (definitions: the JSON's
+"floor"):
+  MX_1R, ZZ_1R, MX_2, ZZ_2, MX_3, ZZ_3
 
 Operation counts per call (each shared subexpression once), and the method:
-  mass_matrix       14 mul, 10 add, 2 sin/cos
-                    M(q): customised CRBA (composite rigid bodies)
-  gravity           26 mul, 12 add, 6 sin/cos
-                    G_x g_x + G_y g_y + G_z g_z: customised recursive Newton-Euler
-  velocity_terms    21 mul, 4 add, 2 sin/cos
-                    h = B [qd_j qd_k] + C [qd^2]: closed form B [qd_j qd_k] + C [qd^2]
-  inverse_dynamics  39 mul, 23 add, 6 sin/cos
-                    tau(q, qd, qdd, g): customised recursive Newton-Euler
-  forward_dynamics  65 mul, 39 add, 6 sin/cos, 3 div, 3 sqrt
-                    qdd(q, qd, tau, g): Cholesky M = L L^T (unrolled, pivots checked); M:
-                    customised CRBA (composite rigid bodies); bias: customised recursive
-                    Newton-Euler
-  B                 8 mul, 2 add, 2 sin/cos
-                    B(q), n x n(n-1)/2: closed form
-  C                 6 mul, 2 add, 2 sin/cos
-                    C(q), n x n: closed form
-  regressor         29 mul, 18 add, 6 sin/cos
-                    Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler regressor
-  base_regressor    19 mul, 14 add, 6 sin/cos
-                    Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised Newton-Euler
-                    regressor
-  base_parameters   11 mul, 4 add, 0 sin/cos
-                    beta(p): the base parameters of the chain's parameters: the definitions, with
-                    CSE
+  mass_matrix            14 mul, 10 add, 2 sin/cos
+                         M(q): customised CRBA (composite rigid bodies)
+  gravity                26 mul, 12 add, 6 sin/cos
+                         G_x g_x + G_y g_y + G_z g_z: customised recursive Newton-Euler
+  velocity_terms         21 mul, 4 add, 2 sin/cos
+                         h = B [qd_j qd_k] + C [qd^2]: closed form B [qd_j qd_k] + C [qd^2]
+  inverse_dynamics       39 mul, 23 add, 6 sin/cos
+                         tau(q, qd, qdd, g): customised recursive Newton-Euler
+  forward_dynamics       65 mul, 39 add, 6 sin/cos, 3 div, 3 sqrt
+                         qdd(q, qd, tau, g): Cholesky M = L L^T (unrolled, pivots checked); M:
+                         customised CRBA (composite rigid bodies); bias: customised recursive
+                         Newton-Euler
+  B                      8 mul, 2 add, 2 sin/cos
+                         B(q), n x n(n-1)/2: closed form
+  C                      6 mul, 2 add, 2 sin/cos
+                         C(q), n x n: closed form
+  regressor              29 mul, 18 add, 6 sin/cos
+                         Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
+                         regressor
+  base_regressor         19 mul, 14 add, 6 sin/cos
+                         Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised
+                         Newton-Euler regressor
+  base_parameters        11 mul, 4 add, 0 sin/cos
+                         beta(p): the base parameters of the chain's parameters: the definitions,
+                         with CSE
+  floor_base_regressor   19 mul, 14 add, 6 sin/cos
+                         Y_b,floor(q, qd, qdd, k, g), n x len(beta_floor): tau = Y_b,floor
+                         beta_floor for g along the floor axis: customised Newton-Euler regressor
+  floor_base_parameters  11 mul, 4 add, 0 sin/cos
+                         beta_floor(p): the base parameters of the chain on the floor: the
+                         definitions, with CSE
 
 forward_dynamics raises numpy.linalg.LinAlgError when a Cholesky pivot of M is not positive (M is
 not positive definite). p: a sequence in the order above, or a mapping from the names (PARAMETERS).
@@ -61,6 +74,8 @@ PARAMETERS = ('L_1', 'm_1', 'Lcog2', 'm_2', 'Lcog3', 'm_3')
 KINEMATIC = ('L_1',)
 STANDARD_PARAMETERS = ('m_1', 'MX_1', 'YY_1', 'ZZ_1', 'm_2', 'MX_2', 'YY_2', 'ZZ_2', 'm_3', 'MX_3', 'YY_3', 'ZZ_3')
 BASE_PARAMETERS = ('MX_1R', 'ZZ_1R', 'MX_2', 'ZZ_2', 'MX_3', 'ZZ_3')
+FLOOR_AXIS = 'y'
+FLOOR_BASE_PARAMETERS = ('MX_1R', 'ZZ_1R', 'MX_2', 'ZZ_2', 'MX_3', 'ZZ_3')
 
 
 def _vector(x, n, name):
@@ -342,6 +357,45 @@ def base_parameters(p):
     return np.array([L_1*m_2 + t1 + L_1*m_3, m_3*t4 + L_1*t1 + m_2*t4, t2, Lcog2*t2, t3, Lcog3*t3])
 
 
+def floor_base_regressor(q, qd, qdd, k, g):
+    """Y_b,floor with tau = Y_b,floor beta_floor when g lies along FLOOR_AXIS, N x len(FLOOR_BASE_PARAMETERS).
+
+    Operations: 19 mul, 14 add, 6 sin/cos."""
+    q1, q2, q3 = _vector(q, 3, "q")
+    qd1, qd2, qd3 = _vector(qd, 3, "qd")
+    qdd1, qdd2, qdd3 = _vector(qdd, 3, "qdd")
+    (L_1,) = _parameters(k, KINEMATIC, "k")
+    gx, gy, _ = _vector(g, 3, "g")
+    c1 = cos(q1)
+    s1 = sin(q1)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    c3 = cos(q3)
+    s3 = sin(q3)
+    t1 = c1*gy - s1*gx
+    t2 = qd1 + qd2
+    t3 = qd1 + qd3
+    t4 = qdd1 + qdd2
+    t5 = qdd1 + qdd3
+    t6 = c1*gx + s1*gy - qd1*qd1*L_1
+    t7 = t1 + qdd1*L_1
+    t8 = c2*t7 - s2*t6
+    t9 = c3*t7 - s3*t6
+    return np.array([[t1, qdd1, t8 - L_1*(s2*t2*t2 - c2*t4), t4, t9 - L_1*(s3*t3*t3 - c3*t5), t5], [0.0, 0.0, t8, t4, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, t9, t5]])
+
+
+def floor_base_parameters(p):
+    """beta_floor (FLOOR_BASE_PARAMETERS) of the chain's parameters p: the robot on the floor.
+
+    Operations: 11 mul, 4 add, 0 sin/cos."""
+    L_1, m_1, Lcog2, m_2, Lcog3, m_3 = _parameters(p)
+    t1 = L_1*m_1
+    t2 = Lcog2*m_2
+    t3 = Lcog3*m_3
+    t4 = L_1*L_1
+    return np.array([L_1*m_2 + t1 + L_1*m_3, m_3*t4 + L_1*t1 + m_2*t4, t2, Lcog2*t2, t3, Lcog3*t3])
+
+
 def mass_matrix_many(q, p):
     """mass_matrix for S states: q of shape (S, N), one state per row.
 
@@ -556,6 +610,37 @@ def regressor_many(q, qd, qdd, k, g):
 
 def base_regressor_many(q, qd, qdd, k, g):
     """base_regressor for S states: q, qd, qdd of shape (S, N), one state per row, g of shape (S, 3) or 3 numbers.
+
+    Operations per state: 19 mul, 14 add, 6 sin/cos."""
+    _q = _states(q, 3, "q")
+    _count = _q.shape[1]
+    q1, q2, q3 = _q
+    _qd = _states(qd, 3, "qd", _count)
+    qd1, qd2, qd3 = _qd
+    _qdd = _states(qdd, 3, "qdd", _count)
+    qdd1, qdd2, qdd3 = _qdd
+    (L_1,) = _parameters(k, KINEMATIC, "k")
+    gx, gy, _ = _gravity(g, _count)
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t1 = c1*gy - s1*gx
+    t2 = qd1 + qd2
+    t3 = qd1 + qd3
+    t4 = qdd1 + qdd2
+    t5 = qdd1 + qdd3
+    t6 = c1*gx + s1*gy - qd1*qd1*L_1
+    t7 = t1 + qdd1*L_1
+    t8 = c2*t7 - s2*t6
+    t9 = c3*t7 - s3*t6
+    return _stack([t1, qdd1, t8 - L_1*(s2*t2*t2 - c2*t4), t4, t9 - L_1*(s3*t3*t3 - c3*t5), t5, 0.0, 0.0, t8, t4, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t9, t5], _count, (3, 6))
+
+
+def floor_base_regressor_many(q, qd, qdd, k, g):
+    """floor_base_regressor for S states: q, qd, qdd of shape (S, N), one state per row, g of shape (S, 3) or 3 numbers.
 
     Operations per state: 19 mul, 14 add, 6 sin/cos."""
     _q = _states(q, 3, "q")

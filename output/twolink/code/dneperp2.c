@@ -21,34 +21,47 @@
  * Base parameters beta (5), the columns of Y_b (their definitions: base_parameters, the
  *   chain's documents and JSON); tau = base_regressor(...) base_parameters(p):
  *   MX_1R, ZZ_1R, MX_2, YY_2, ZZ_2
+ * Base parameters on the floor beta_floor (4), the columns of Y_b,floor: those identifiable when
+ * gravity is the same vector along z in every sample, g = [0, 0, g_z] (a robot on the floor, where
+ * the stacked Y_b can be rank-deficient); tau = floor_base_regressor(...) floor_base_parameters(p)
+ * for such g. A name may stand for another combination than in beta (definitions: the JSON's
+ * "floor"):
+ *   ZZ_1R, MX_2, YY_2, ZZ_2
  *
  * Operation counts per call (each shared subexpression once), and the method:
- *   mass_matrix       9 mul, 5 add, 2 sin/cos
- *                     M(q): customised CRBA (composite rigid bodies)
- *   gravity           14 mul, 5 add, 4 sin/cos
- *                     G_x g_x + G_y g_y + G_z g_z: customised recursive Newton-Euler
- *   velocity_terms    12 mul, 3 add, 2 sin/cos
- *                     h = B [qd_j qd_k] + C [qd^2]: closed form B [qd_j qd_k] + C [qd^2]
- *   inverse_dynamics  27 mul, 13 add, 4 sin/cos
- *                     tau(q, qd, qdd, g): customised recursive Newton-Euler
- *   forward_dynamics  35 mul, 16 add, 4 sin/cos, 2 div, 2 sqrt
- *                     qdd(q, qd, tau, g): Cholesky M = L L^T (unrolled, pivots checked); M:
- *                     customised CRBA (composite rigid bodies); bias: customised recursive
- *                     Newton-Euler
- *   B                 5 mul, 3 add, 2 sin/cos
- *                     B(q), n x n(n-1)/2: recursive Newton-Euler at unit rates: C(:,i) = h(e_i),
- *                     B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k)
- *   C                 6 mul, 1 add, 2 sin/cos
- *                     C(q), n x n: recursive Newton-Euler at unit rates: C(:,i) = h(e_i), B(:,jk) =
- *                     h(e_j + e_k) - C(:,j) - C(:,k)
- *   regressor         21 mul, 11 add, 4 sin/cos
- *                     Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler regressor
- *   base_regressor    20 mul, 11 add, 4 sin/cos
- *                     Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised Newton-Euler
- *                     regressor
- *   base_parameters   7 mul, 2 add, 0 sin/cos
- *                     beta(p): the base parameters of the chain's parameters: the definitions, with
- *                     CSE
+ *   mass_matrix            9 mul, 5 add, 2 sin/cos
+ *                          M(q): customised CRBA (composite rigid bodies)
+ *   gravity                14 mul, 5 add, 4 sin/cos
+ *                          G_x g_x + G_y g_y + G_z g_z: customised recursive Newton-Euler
+ *   velocity_terms         12 mul, 3 add, 2 sin/cos
+ *                          h = B [qd_j qd_k] + C [qd^2]: closed form B [qd_j qd_k] + C [qd^2]
+ *   inverse_dynamics       27 mul, 13 add, 4 sin/cos
+ *                          tau(q, qd, qdd, g): customised recursive Newton-Euler
+ *   forward_dynamics       35 mul, 16 add, 4 sin/cos, 2 div, 2 sqrt
+ *                          qdd(q, qd, tau, g): Cholesky M = L L^T (unrolled, pivots checked); M:
+ *                          customised CRBA (composite rigid bodies); bias: customised recursive
+ *                          Newton-Euler
+ *   B                      5 mul, 3 add, 2 sin/cos
+ *                          B(q), n x n(n-1)/2: recursive Newton-Euler at unit rates: C(:,i) = h(e_i),
+ *                          B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k)
+ *   C                      6 mul, 1 add, 2 sin/cos
+ *                          C(q), n x n: recursive Newton-Euler at unit rates: C(:,i) = h(e_i),
+ *                          B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k)
+ *   regressor              21 mul, 11 add, 4 sin/cos
+ *                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
+ *                          regressor
+ *   base_regressor         20 mul, 11 add, 4 sin/cos
+ *                          Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised
+ *                          Newton-Euler regressor
+ *   base_parameters        7 mul, 2 add, 0 sin/cos
+ *                          beta(p): the base parameters of the chain's parameters: the definitions,
+ *                          with CSE
+ *   floor_base_regressor   20 mul, 11 add, 4 sin/cos
+ *                          Y_b,floor(q, qd, qdd, k, g), n x len(beta_floor): tau = Y_b,floor
+ *                          beta_floor for g along the floor axis: customised Newton-Euler regressor
+ *   floor_base_parameters  6 mul, 1 add, 0 sin/cos
+ *                          beta_floor(p): the base parameters of the chain on the floor: the
+ *                          definitions, with CSE
  *
  * forward_dynamics returns 0, or k > 0 when the k-th Cholesky pivot of M is not positive (M is not
  * positive definite); qdd is then not written.
@@ -251,4 +264,41 @@ void dneperp2_base_parameters(const double p[5], double beta[5])
     beta[2] = t2;
     beta[3] = t3;
     beta[4] = t3;
+}
+
+void dneperp2_floor_base_regressor(const double q[2], const double qd[2], const double qdd[2], const double k[1], const double g[3], double Yb_floor[8])
+{
+    const double L_1 = k[0];
+    const double c1 = cos(q[0]);
+    const double s1 = sin(q[0]);
+    const double c2 = cos(q[1]);
+    const double s2 = sin(q[1]);
+    const double t1 = s2*qd[0];
+    const double t2 = c2*qd[0];
+    const double t3 = qd[1]*t1;
+    const double t4 = t3 - c2*qdd[0];
+    const double t5 = s2*qd[1]*t2;
+    Yb_floor[0] = qdd[0];
+    Yb_floor[1] = 0.0;
+    Yb_floor[2] = c2*(c1*g[1] - s1*g[0] + qdd[0]*L_1) - (t3 + t4)*L_1;
+    Yb_floor[3] = c2*g[2] - s2*(c1*g[0] + s1*g[1] - qd[0]*qd[0]*L_1);
+    Yb_floor[4] = -(t5 + c2*t4);
+    Yb_floor[5] = t1*t2;
+    Yb_floor[6] = t5 - c2*t3;
+    Yb_floor[7] = qdd[1];
+}
+
+void dneperp2_floor_base_parameters(const double p[5], double beta_floor[4])
+{
+    const double L_1 = p[0];
+    const double Lcog1 = p[1];
+    const double m_1 = p[2];
+    const double Lcog2 = p[3];
+    const double m_2 = p[4];
+    const double t1 = Lcog2*m_2;
+    const double t2 = Lcog2*t1;
+    beta_floor[0] = Lcog1*Lcog1*m_1 + m_2*L_1*L_1;
+    beta_floor[1] = t1;
+    beta_floor[2] = t2;
+    beta_floor[3] = t2;
 }

@@ -21,34 +21,47 @@
  * Base parameters beta (5), the columns of Y_b (their definitions: base_parameters, the
  *   chain's documents and JSON); tau = base_regressor(...) base_parameters(p):
  *   MX_1R, ZZ_1R, MX_2, YY_2, ZZ_2
+ * Base parameters on the floor beta_floor (4), the columns of Y_b,floor: those identifiable when
+ * gravity is the same vector along z in every sample, g = [0, 0, g_z] (a robot on the floor, where
+ * the stacked Y_b can be rank-deficient); tau = floor_base_regressor(...) floor_base_parameters(p)
+ * for such g. A name may stand for another combination than in beta (definitions: the JSON's
+ * "floor"):
+ *   ZZ_1R, MX_2, YY_2, ZZ_2
  *
  * Operation counts per call (each shared subexpression once), and the method:
- *   mass_matrix       9 mul, 5 add, 2 sin/cos
- *                     M(q): customised CRBA (composite rigid bodies)
- *   gravity           14 mul, 5 add, 4 sin/cos
- *                     G_x g_x + G_y g_y + G_z g_z: customised recursive Newton-Euler
- *   velocity_terms    12 mul, 3 add, 2 sin/cos
- *                     h = B [qd_j qd_k] + C [qd^2]: closed form B [qd_j qd_k] + C [qd^2]
- *   inverse_dynamics  27 mul, 13 add, 4 sin/cos
- *                     tau(q, qd, qdd, g): customised recursive Newton-Euler
- *   forward_dynamics  35 mul, 16 add, 4 sin/cos, 2 div, 2 sqrt
- *                     qdd(q, qd, tau, g): Cholesky M = L L^T (unrolled, pivots checked); M:
- *                     customised CRBA (composite rigid bodies); bias: customised recursive
- *                     Newton-Euler
- *   B                 5 mul, 3 add, 2 sin/cos
- *                     B(q), n x n(n-1)/2: recursive Newton-Euler at unit rates: C(:,i) = h(e_i),
- *                     B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k)
- *   C                 6 mul, 1 add, 2 sin/cos
- *                     C(q), n x n: recursive Newton-Euler at unit rates: C(:,i) = h(e_i), B(:,jk) =
- *                     h(e_j + e_k) - C(:,j) - C(:,k)
- *   regressor         21 mul, 11 add, 4 sin/cos
- *                     Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler regressor
- *   base_regressor    20 mul, 11 add, 4 sin/cos
- *                     Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised Newton-Euler
- *                     regressor
- *   base_parameters   7 mul, 2 add, 0 sin/cos
- *                     beta(p): the base parameters of the chain's parameters: the definitions, with
- *                     CSE
+ *   mass_matrix            9 mul, 5 add, 2 sin/cos
+ *                          M(q): customised CRBA (composite rigid bodies)
+ *   gravity                14 mul, 5 add, 4 sin/cos
+ *                          G_x g_x + G_y g_y + G_z g_z: customised recursive Newton-Euler
+ *   velocity_terms         12 mul, 3 add, 2 sin/cos
+ *                          h = B [qd_j qd_k] + C [qd^2]: closed form B [qd_j qd_k] + C [qd^2]
+ *   inverse_dynamics       27 mul, 13 add, 4 sin/cos
+ *                          tau(q, qd, qdd, g): customised recursive Newton-Euler
+ *   forward_dynamics       35 mul, 16 add, 4 sin/cos, 2 div, 2 sqrt
+ *                          qdd(q, qd, tau, g): Cholesky M = L L^T (unrolled, pivots checked); M:
+ *                          customised CRBA (composite rigid bodies); bias: customised recursive
+ *                          Newton-Euler
+ *   B                      5 mul, 3 add, 2 sin/cos
+ *                          B(q), n x n(n-1)/2: recursive Newton-Euler at unit rates: C(:,i) = h(e_i),
+ *                          B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k)
+ *   C                      6 mul, 1 add, 2 sin/cos
+ *                          C(q), n x n: recursive Newton-Euler at unit rates: C(:,i) = h(e_i),
+ *                          B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k)
+ *   regressor              21 mul, 11 add, 4 sin/cos
+ *                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
+ *                          regressor
+ *   base_regressor         20 mul, 11 add, 4 sin/cos
+ *                          Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised
+ *                          Newton-Euler regressor
+ *   base_parameters        7 mul, 2 add, 0 sin/cos
+ *                          beta(p): the base parameters of the chain's parameters: the definitions,
+ *                          with CSE
+ *   floor_base_regressor   20 mul, 11 add, 4 sin/cos
+ *                          Y_b,floor(q, qd, qdd, k, g), n x len(beta_floor): tau = Y_b,floor
+ *                          beta_floor for g along the floor axis: customised Newton-Euler regressor
+ *   floor_base_parameters  6 mul, 1 add, 0 sin/cos
+ *                          beta_floor(p): the base parameters of the chain on the floor: the
+ *                          definitions, with CSE
  *
  * forward_dynamics returns 0, or k > 0 when the k-th Cholesky pivot of M is not positive (M is not
  * positive definite); qdd is then not written.
@@ -62,6 +75,7 @@
 #define DNEPERP2_K 1
 #define DNEPERP2_NPI 8
 #define DNEPERP2_NBETA 5
+#define DNEPERP2_NFLOOR 4
 
 #ifdef __cplusplus
 extern "C" {
@@ -77,6 +91,8 @@ void dneperp2_C(const double q[2], const double p[5], double C[4]);
 void dneperp2_regressor(const double q[2], const double qd[2], const double qdd[2], const double k[1], const double g[3], double Y[16]);
 void dneperp2_base_regressor(const double q[2], const double qd[2], const double qdd[2], const double k[1], const double g[3], double Yb[10]);
 void dneperp2_base_parameters(const double p[5], double beta[5]);
+void dneperp2_floor_base_regressor(const double q[2], const double qd[2], const double qdd[2], const double k[1], const double g[3], double Yb_floor[8]);
+void dneperp2_floor_base_parameters(const double p[5], double beta_floor[4]);
 
 #ifdef __cplusplus
 }

@@ -21,32 +21,45 @@
  * Base parameters beta (5), the columns of Y_b (their definitions: base_parameters, the
  *   chain's documents and JSON); tau = base_regressor(...) base_parameters(p):
  *   MX_1R, ZZ_1R, MX_2, YY_2, ZZ_2
+ * Base parameters on the floor beta_floor (4), the columns of Y_b,floor: those identifiable when
+ * gravity is the same vector along z in every sample, g = [0, 0, g_z] (a robot on the floor, where
+ * the stacked Y_b can be rank-deficient); tau = floor_base_regressor(...) floor_base_parameters(p)
+ * for such g. A name may stand for another combination than in beta (definitions: the JSON's
+ * "floor"):
+ *   ZZ_1R, MX_2, YY_2, ZZ_2
  *
  * Operation counts per call (each shared subexpression once), and the method:
- *   mass_matrix       10 mul, 2 add, 2 sin/cos
- *                     M(q): customised CRBA (composite rigid bodies)
- *   gravity           19 mul, 7 add, 4 sin/cos
- *                     G_x g_x + G_y g_y + G_z g_z: customised recursive Newton-Euler
- *   velocity_terms    15 mul, 3 add, 2 sin/cos
- *                     h = B [qd_j qd_k] + C [qd^2]: closed form B [qd_j qd_k] + C [qd^2]
- *   inverse_dynamics  35 mul, 17 add, 4 sin/cos
- *                     tau(q, qd, qdd, g): customised recursive Newton-Euler
- *   forward_dynamics  46 mul, 17 add, 4 sin/cos, 2 div, 2 sqrt
- *                     qdd(q, qd, tau, g): Cholesky M = L L^T (unrolled, pivots checked); M:
- *                     customised CRBA (composite rigid bodies); bias: closed form B [qd_j qd_k] + C
- *                     [qd^2] + G g
- *   B                 4 mul, 1 add, 2 sin/cos
- *                     B(q), n x n(n-1)/2: closed form
- *   C                 8 mul, 3 add, 2 sin/cos
- *                     C(q), n x n: closed form
- *   regressor         29 mul, 18 add, 4 sin/cos
- *                     Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler regressor
- *   base_regressor    24 mul, 15 add, 4 sin/cos
- *                     Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised Newton-Euler
- *                     regressor
- *   base_parameters   7 mul, 2 add, 0 sin/cos
- *                     beta(p): the base parameters of the chain's parameters: the definitions, with
- *                     CSE
+ *   mass_matrix            10 mul, 2 add, 2 sin/cos
+ *                          M(q): customised CRBA (composite rigid bodies)
+ *   gravity                19 mul, 7 add, 4 sin/cos
+ *                          G_x g_x + G_y g_y + G_z g_z: customised recursive Newton-Euler
+ *   velocity_terms         15 mul, 3 add, 2 sin/cos
+ *                          h = B [qd_j qd_k] + C [qd^2]: closed form B [qd_j qd_k] + C [qd^2]
+ *   inverse_dynamics       35 mul, 17 add, 4 sin/cos
+ *                          tau(q, qd, qdd, g): customised recursive Newton-Euler
+ *   forward_dynamics       46 mul, 17 add, 4 sin/cos, 2 div, 2 sqrt
+ *                          qdd(q, qd, tau, g): Cholesky M = L L^T (unrolled, pivots checked); M:
+ *                          customised CRBA (composite rigid bodies); bias: closed form B [qd_j qd_k]
+ *                          + C [qd^2] + G g
+ *   B                      4 mul, 1 add, 2 sin/cos
+ *                          B(q), n x n(n-1)/2: closed form
+ *   C                      8 mul, 3 add, 2 sin/cos
+ *                          C(q), n x n: closed form
+ *   regressor              29 mul, 18 add, 4 sin/cos
+ *                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
+ *                          regressor
+ *   base_regressor         24 mul, 15 add, 4 sin/cos
+ *                          Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised
+ *                          Newton-Euler regressor
+ *   base_parameters        7 mul, 2 add, 0 sin/cos
+ *                          beta(p): the base parameters of the chain's parameters: the definitions,
+ *                          with CSE
+ *   floor_base_regressor   24 mul, 15 add, 4 sin/cos
+ *                          Y_b,floor(q, qd, qdd, k, g), n x len(beta_floor): tau = Y_b,floor
+ *                          beta_floor for g along the floor axis: customised Newton-Euler regressor
+ *   floor_base_parameters  6 mul, 1 add, 0 sin/cos
+ *                          beta_floor(p): the base parameters of the chain on the floor: the
+ *                          definitions, with CSE
  *
  * forward_dynamics returns 0, or k > 0 when the k-th Cholesky pivot of M is not positive (M is not
  * positive definite); qdd is then not written.
@@ -60,6 +73,7 @@
 #define DNEPERZ2_K 1
 #define DNEPERZ2_NPI 8
 #define DNEPERZ2_NBETA 5
+#define DNEPERZ2_NFLOOR 4
 
 #ifdef __cplusplus
 extern "C" {
@@ -75,6 +89,8 @@ void dneperz2_C(const double q[2], const double p[5], double C[4]);
 void dneperz2_regressor(const double q[2], const double qd[2], const double qdd[2], const double k[1], const double g[3], double Y[16]);
 void dneperz2_base_regressor(const double q[2], const double qd[2], const double qdd[2], const double k[1], const double g[3], double Yb[10]);
 void dneperz2_base_parameters(const double p[5], double beta[5]);
+void dneperz2_floor_base_regressor(const double q[2], const double qd[2], const double qdd[2], const double k[1], const double g[3], double Yb_floor[8]);
+void dneperz2_floor_base_parameters(const double p[5], double beta_floor[4]);
 
 #ifdef __cplusplus
 }

@@ -20,32 +20,45 @@ Standard parameters pi (8), the columns of Y, each link's in its frame about its
 Base parameters beta (5), the columns of Y_b (their definitions: base_parameters, the
   chain's documents and JSON); tau = base_regressor(...) base_parameters(p):
   MX_1R, ZZ_1R, MX_2, YY_2, ZZ_2
+Base parameters on the floor beta_floor (4), the columns of Y_b,floor: those identifiable when
+gravity is the same vector along z in every sample, g = [0, 0, g_z] (a robot on the floor, where
+the stacked Y_b can be rank-deficient); tau = floor_base_regressor(...) floor_base_parameters(p)
+for such g. A name may stand for another combination than in beta (definitions: the JSON's
+"floor"):
+  ZZ_1R, MX_2, YY_2, ZZ_2
 
 Operation counts per call (each shared subexpression once), and the method:
-  mass_matrix       10 mul, 2 add, 2 sin/cos
-                    M(q): customised CRBA (composite rigid bodies)
-  gravity           19 mul, 7 add, 4 sin/cos
-                    G_x g_x + G_y g_y + G_z g_z: customised recursive Newton-Euler
-  velocity_terms    15 mul, 3 add, 2 sin/cos
-                    h = B [qd_j qd_k] + C [qd^2]: closed form B [qd_j qd_k] + C [qd^2]
-  inverse_dynamics  35 mul, 17 add, 4 sin/cos
-                    tau(q, qd, qdd, g): customised recursive Newton-Euler
-  forward_dynamics  46 mul, 17 add, 4 sin/cos, 2 div, 2 sqrt
-                    qdd(q, qd, tau, g): Cholesky M = L L^T (unrolled, pivots checked); M:
-                    customised CRBA (composite rigid bodies); bias: closed form B [qd_j qd_k] + C
-                    [qd^2] + G g
-  B                 4 mul, 1 add, 2 sin/cos
-                    B(q), n x n(n-1)/2: closed form
-  C                 8 mul, 3 add, 2 sin/cos
-                    C(q), n x n: closed form
-  regressor         29 mul, 18 add, 4 sin/cos
-                    Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler regressor
-  base_regressor    24 mul, 15 add, 4 sin/cos
-                    Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised Newton-Euler
-                    regressor
-  base_parameters   7 mul, 2 add, 0 sin/cos
-                    beta(p): the base parameters of the chain's parameters: the definitions, with
-                    CSE
+  mass_matrix            10 mul, 2 add, 2 sin/cos
+                         M(q): customised CRBA (composite rigid bodies)
+  gravity                19 mul, 7 add, 4 sin/cos
+                         G_x g_x + G_y g_y + G_z g_z: customised recursive Newton-Euler
+  velocity_terms         15 mul, 3 add, 2 sin/cos
+                         h = B [qd_j qd_k] + C [qd^2]: closed form B [qd_j qd_k] + C [qd^2]
+  inverse_dynamics       35 mul, 17 add, 4 sin/cos
+                         tau(q, qd, qdd, g): customised recursive Newton-Euler
+  forward_dynamics       46 mul, 17 add, 4 sin/cos, 2 div, 2 sqrt
+                         qdd(q, qd, tau, g): Cholesky M = L L^T (unrolled, pivots checked); M:
+                         customised CRBA (composite rigid bodies); bias: closed form B [qd_j qd_k]
+                         + C [qd^2] + G g
+  B                      4 mul, 1 add, 2 sin/cos
+                         B(q), n x n(n-1)/2: closed form
+  C                      8 mul, 3 add, 2 sin/cos
+                         C(q), n x n: closed form
+  regressor              29 mul, 18 add, 4 sin/cos
+                         Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
+                         regressor
+  base_regressor         24 mul, 15 add, 4 sin/cos
+                         Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised
+                         Newton-Euler regressor
+  base_parameters        7 mul, 2 add, 0 sin/cos
+                         beta(p): the base parameters of the chain's parameters: the definitions,
+                         with CSE
+  floor_base_regressor   24 mul, 15 add, 4 sin/cos
+                         Y_b,floor(q, qd, qdd, k, g), n x len(beta_floor): tau = Y_b,floor
+                         beta_floor for g along the floor axis: customised Newton-Euler regressor
+  floor_base_parameters  6 mul, 1 add, 0 sin/cos
+                         beta_floor(p): the base parameters of the chain on the floor: the
+                         definitions, with CSE
 
 forward_dynamics raises numpy.linalg.LinAlgError when a Cholesky pivot of M is not positive (M is
 not positive definite). p: a sequence in the order above, or a mapping from the names (PARAMETERS).
@@ -61,6 +74,8 @@ PARAMETERS = ('L_1', 'Lcog1', 'm_1', 'Lcog2', 'm_2')
 KINEMATIC = ('L_1',)
 STANDARD_PARAMETERS = ('m_1', 'MX_1', 'YY_1', 'ZZ_1', 'm_2', 'MX_2', 'YY_2', 'ZZ_2')
 BASE_PARAMETERS = ('MX_1R', 'ZZ_1R', 'MX_2', 'YY_2', 'ZZ_2')
+FLOOR_AXIS = 'z'
+FLOOR_BASE_PARAMETERS = ('ZZ_1R', 'MX_2', 'YY_2', 'ZZ_2')
 
 
 def _vector(x, n, name):
@@ -297,6 +312,37 @@ def base_parameters(p):
     return np.array([t1 + L_1*m_2, Lcog1*t1 + m_2*L_1*L_1, t2, t3, t3])
 
 
+def floor_base_regressor(q, qd, qdd, k, g):
+    """Y_b,floor with tau = Y_b,floor beta_floor when g lies along FLOOR_AXIS, N x len(FLOOR_BASE_PARAMETERS).
+
+    Operations: 24 mul, 15 add, 4 sin/cos."""
+    q1, q2 = _vector(q, 2, "q")
+    qd1, qd2 = _vector(qd, 2, "qd")
+    qdd1, qdd2 = _vector(qdd, 2, "qdd")
+    (L_1,) = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = cos(q1)
+    s1 = sin(q1)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    t1 = c2*qd1
+    t2 = s2*qd1
+    t3 = qd2*t1
+    t4 = t1*t2
+    t5 = c2*qd2*t2
+    return np.array([[qdd1, -(s2*(c1*gx + s1*gy - qd1*qd1*L_1) + L_1*(s2*(t2*t2 + qd2*qd2) - c2*(qdd2 - t4))), t5 + s2*(t3 + s2*qdd1), -(t5 - s2*t3)], [0.0, s2*gz + c2*(c1*gy - s1*gx + qdd1*L_1), -t4, qdd2]])
+
+
+def floor_base_parameters(p):
+    """beta_floor (FLOOR_BASE_PARAMETERS) of the chain's parameters p: the robot on the floor.
+
+    Operations: 6 mul, 1 add, 0 sin/cos."""
+    L_1, Lcog1, m_1, Lcog2, m_2 = _parameters(p)
+    t1 = Lcog2*m_2
+    t2 = Lcog2*t1
+    return np.array([Lcog1*Lcog1*m_1 + m_2*L_1*L_1, t1, t2, t2])
+
+
 def mass_matrix_many(q, p):
     """mass_matrix for S states: q of shape (S, N), one state per row.
 
@@ -494,3 +540,28 @@ def base_regressor_many(q, qd, qdd, k, g):
     t5 = t2*t3
     t6 = c2*qd2*t3
     return _stack([t1, qdd1, -(s2*(c1*gx + s1*gy - qd1*qd1*L_1) + L_1*(s2*(t3*t3 + qd2*qd2) - c2*(qdd2 - t5))), t6 + s2*(t4 + s2*qdd1), -(t6 - s2*t4), 0.0, 0.0, s2*gz + c2*(t1 + qdd1*L_1), -t5, qdd2], _count, (2, 5))
+
+
+def floor_base_regressor_many(q, qd, qdd, k, g):
+    """floor_base_regressor for S states: q, qd, qdd of shape (S, N), one state per row, g of shape (S, 3) or 3 numbers.
+
+    Operations per state: 24 mul, 15 add, 4 sin/cos."""
+    _q = _states(q, 2, "q")
+    _count = _q.shape[1]
+    q1, q2 = _q
+    _qd = _states(qd, 2, "qd", _count)
+    qd1, qd2 = _qd
+    _qdd = _states(qdd, 2, "qdd", _count)
+    qdd1, qdd2 = _qdd
+    (L_1,) = _parameters(k, KINEMATIC, "k")
+    gx, gy, gz = _gravity(g, _count)
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = c2*qd1
+    t2 = s2*qd1
+    t3 = qd2*t1
+    t4 = t1*t2
+    t5 = c2*qd2*t2
+    return _stack([qdd1, -(s2*(c1*gx + s1*gy - qd1*qd1*L_1) + L_1*(s2*(t2*t2 + qd2*qd2) - c2*(qdd2 - t4))), t5 + s2*(t3 + s2*qdd1), -(t5 - s2*t3), 0.0, s2*gz + c2*(c1*gy - s1*gx + qdd1*L_1), -t4, qdd2], _count, (2, 4))
