@@ -468,9 +468,21 @@ def diff(
     default=None,
     help="Also estimate joint friction: viscous (Fv_i qd_i), coulomb (Fc_i sign(qd_i)) or viscous,coulomb.",
 )
+@click.option(
+    "--armature",
+    is_flag=True,
+    help="Also estimate each joint's rotor inertia Ia_i (tau_i + Ia_i qdd_i); where it cannot be told from the"
+    " link's inertia (a joint on the base) it regroups into ZZ_iR.",
+)
 @click.option("--json", "as_json", is_flag=True, help="Print the result as JSON, for scripts.")
 def identify(
-    spec_file: Path, data_file: Path, values: tuple[str, ...], gravity: str | None, friction: str | None, as_json: bool
+    spec_file: Path,
+    data_file: Path,
+    values: tuple[str, ...],
+    gravity: str | None,
+    friction: str | None,
+    armature: bool,
+    as_json: bool,
 ) -> None:
     """Estimate a chain's base parameters from measured samples by least squares.
 
@@ -481,12 +493,12 @@ def identify(
     \b
     Example:
       chaindyn identify specs/threelink/dneplanar3.yaml samples.csv --value L_1=0.4 --value L_2=0.3
-      chaindyn identify arm.yaml measured.csv --friction viscous,coulomb
+      chaindyn identify arm.yaml measured.csv --friction viscous,coulomb --armature
     """
     from chaindyn_cli import identify as identification
     from chaindyn_cli.model.spec import load_spec
 
-    result = identification.identify_file(load_spec(spec_file), data_file, values, gravity, friction)
+    result = identification.identify_file(load_spec(spec_file), data_file, values, gravity, friction, armature)
     click.echo(identification.render_json(result) if as_json else identification.render_text(result), nl=False)
 
 

@@ -18,6 +18,11 @@ Joint friction (`--friction viscous,coulomb`): tau_i = (Y_b beta)_i + Fv_i qd_i 
 usual model of a real robot's joints (Khalil and Dombre; SymPyBotics' fv_i, fc_i); each kind adds one
 column per joint to the stacked Y_b and one estimate per joint to the report.
 
+Rotor inertia (`--armature`): a geared drive adds Ia_i qdd_i to tau_i (Ia_i: the rotor's inertia times the
+gear ratio squared). Unlike friction it is inertial and can coincide with a link's: the regressor gets a
+column per joint (regressor(spec, armature=True)) and the exact base-parameter elimination decides, so a
+joint on the base gives ZZ_1R = ZZ_1 + Ia_1 + ... and the report says that Ia_1 is not estimated apart.
+
 With the same gravity in every sample, the base parameters are those for that gravity
 (regressor.base_for_gravity): with the ones for gravity in every direction, the stacked Y_b of a robot on the
 floor is rank-deficient whenever a mass sits on an offset from a vertical first joint.
@@ -37,6 +42,7 @@ import sympy as sp
 
 from chaindyn_cli.engine.regressor import (
     GRAVITY_AXES,
+    BaseParameters,
     Regressor,
     Signal,
     base_for_gravity,
@@ -330,6 +336,8 @@ class Identification:
     regrouped: tuple[sp.Symbol, ...] = ()  # base parameters (gravity in every direction) this gravity regroups
     friction: tuple[str, ...] = ()  # the joint friction estimated with them: viscous, coulomb
     friction_parameters: tuple[sp.Symbol, ...] = ()  # Fv_i, Fc_i: among the estimates (or not excited)
+    armature: bool = False  # each joint's rotor inertia Ia_i was in the model
+    armature_regrouped: tuple[tuple[sp.Symbol, sp.Symbol], ...] = ()  # (Ia_i, the base parameter holding it)
 
 
 def identify(
@@ -338,13 +346,14 @@ def identify(
     values: Sequence[tuple[str, Fraction]] = (),
     gravity: tuple[float, float, float] | None = None,
     friction: Sequence[str] = (),
+    armature: bool = False,
 ) -> Identification:
     """Least squares tau = Y_b beta (+ the friction terms) over the samples, beta the base parameters not
-    fixed by the values."""
+    fixed by the values (with `armature`, of the links and the rotors)."""
     given = dict(spec.values)
     given.update(dict(values))
     chain = replace(spec, values=tuple(sorted(given.items())))
-    reg = regressor(chain)
+    reg = regressor(chain, armature)
     if reg.kinematic:
         names = ", ".join(map(str, reg.kinematic))
         where = spec.source or spec.name
@@ -362,7 +371,7 @@ def identify(
         for beta, k in zip(reg.base.parameters, reg.base.columns):
             if k not in base.columns:
                 (regrouped if columns[k] else silent).append(beta)
-    shown = _shown_definitions(spec, dict(values), base.definitions, exact)
+    shown = _shown_definitions(spec, dict(values), base.definitions, exact, armature)
     stacked = numeric_regressor(reg, {}, base.columns)(samples.q, samples.qd, samples.qdd, g)
     rows = stacked.reshape(len(samples) * reg.numlinks, len(base))
     torque = samples.tau.reshape(-1).copy()
@@ -383,7 +392,7 @@ def identify(
     norms = np.linalg.norm(rows[:, unknown], axis=0) if unknown else np.zeros(0)
     scale = float(norms.max()) if norms.size else 0.0
     excited = [c for c, norm in zip(unknown, norms) if norm > 1e-12 * scale]
-    general = _shown_definitions(spec, dict(values), reg.base.definitions) if silent else {}
+    general = _shown_definitions(spec, dict(values), reg.base.definitions, None, armature) if silent else {}
     not_excited = [Estimate(beta, general[beta], math.nan, None) for beta in silent]
     not_excited += [Estimate(parameters[c], shown[parameters[c]], math.nan, None) for c in unknown if c not in excited]
     matrix = rows[:, excited]
@@ -436,7 +445,22 @@ def identify(
         regrouped=tuple(regrouped),
         friction=tuple(friction),
         friction_parameters=tuple(friction_names),
+        armature=armature,
+        armature_regrouped=_rotors_regrouped(reg, base) if armature else (),
     )
+
+
+def _rotors_regrouped(reg: Regressor, base: BaseParameters) -> tuple[tuple[sp.Symbol, sp.Symbol], ...]:
+    """Each rotor inertia Ia_i that is no base parameter itself, with the base parameter its column went into."""
+    out = []
+    for i in range(reg.numlinks):
+        rotor = symbols.armature(i + 1)
+        if rotor in base.parameters:
+            continue
+        holder = next((b for b in base.parameters if rotor in base.regrouping[b].free_symbols), None)
+        if holder is not None:
+            out.append((rotor, holder))
+    return tuple(out)
 
 
 def _shown_definitions(
@@ -444,11 +468,12 @@ def _shown_definitions(
     values: Mapping[str, Fraction],
     definitions: Mapping[sp.Symbol, sp.Expr],
     gravity: Sequence[Fraction] | None = None,
+    armature: bool = False,
 ) -> dict[sp.Symbol, sp.Expr]:
     """Each base parameter's definition as the spec has it (L_1 m_2 + ..., clearer than the numbers put in),
     wherever that is exactly the definition with the values substituted; else the latter. `gravity`: the
     base parameters are those for that one gravity vector (base_for_gravity)."""
-    general = regressor(spec)
+    general = regressor(spec, armature)
     symbolic = (general.base if gravity is None else base_for_gravity(general, gravity)).definitions
     substitution = {symbols.by_name(name): sp.Rational(v.numerator, v.denominator) for name, v in values.items()}
     shown = {}
@@ -483,6 +508,12 @@ def render_text(result: Identification) -> str:
     if result.friction:
         terms = " + ".join({"viscous": "Fv_i qd_i", "coulomb": "Fc_i sign(qd_i)"}[kind] for kind in result.friction)
         lines.append(f"friction: tau_i = (Y_b beta)_i + {terms}, estimated with the base parameters")
+    if result.armature:
+        line = "rotor inertia: tau_i gains Ia_i qdd_i, Ia_i among the base parameters"
+        if result.armature_regrouped:
+            held = ", ".join(f"{rotor} in {beta}" for rotor, beta in result.armature_regrouped)
+            line += f"; not apart from a link's inertia (regrouped): {held}"
+        lines.append(line)
     if result.known:
         fixed = ", ".join(f"{e.parameter} = {e.value:.10g}" for e in result.known)
         lines.append(f"fixed by the values: {fixed}")
@@ -501,7 +532,10 @@ def render_text(result: Identification) -> str:
 
 
 def _definition_text(e: Estimate, friction: Sequence[sp.Symbol]) -> str:
-    """A base parameter's definition; for a friction coefficient, what it is (its definition is itself)."""
+    """A base parameter's definition; for a friction coefficient or a rotor inertia on its own, what it is
+    (its definition is itself)."""
+    if e.parameter.name.startswith("Ia_") and e.definition == e.parameter:
+        return f"rotor inertia of joint {e.parameter.name[3:]}, reflected to the joint (kg m^2)"
     if e.parameter not in friction:
         return sp.sstr(e.definition)
     kind, joint = e.parameter.name.split("_")
@@ -533,6 +567,8 @@ def render_json(result: Identification) -> str:
         "gravity": list(result.gravity) if result.gravity is not None else None,
         "regrouped": [str(p) for p in result.regrouped],
         "friction": list(result.friction),
+        "armature": result.armature,
+        "armature_regrouped": {str(rotor): str(beta) for rotor, beta in result.armature_regrouped},
     }
     return json.dumps(document, indent=2) + "\n"
 
@@ -543,9 +579,10 @@ def identify_file(
     values: Sequence[str] = (),
     gravity: str | None = None,
     friction: str | None = None,
+    armature: bool = False,
 ) -> Identification:
     """What `chaindyn identify` does: options parsed, data read, least squares solved."""
     pairs = parse_values(values, spec)
     g = parse_gravity(gravity) if gravity is not None else None
     kinds = parse_friction(friction) if friction is not None else ()
-    return identify(spec, read_samples(data, spec.numlinks), pairs, g, kinds)
+    return identify(spec, read_samples(data, spec.numlinks), pairs, g, kinds, armature)

@@ -454,3 +454,94 @@ def test_a_joint_that_does_not_move_leaves_its_friction_unexcited(tmp_path: Path
     assert "Fv_3" in [str(e.parameter) for e in result.not_excited]
     found = {str(e.parameter): e.value for e in result.estimates}
     assert math.isclose(found["Fv_1"], 0.4, rel_tol=1e-6) and math.isclose(found["Fv_2"], 0.25, rel_tol=1e-6)
+
+
+# ---------------------------------------------------------------------------------------------------
+# Rotor inertia (armature)
+# ---------------------------------------------------------------------------------------------------
+
+ROTORS = np.array([0.8, 0.35, 0.12, 0.05, 0.02])
+
+
+def simulate_with_rotors(spec: ChainSpec, values: dict, rotors: np.ndarray, q, qd, qdd, g) -> np.ndarray:
+    """RNEA's torques with Pinocchio's own armature model (the rotor inertia added to M's diagonal)."""
+    chain = build_model(spec, values)
+    armature = np.zeros(chain.model.nv)
+    armature[chain.order] = rotors
+    chain.model.armature = armature
+    chain.data = chain.model.createData()
+    torques = []
+    for k in range(q.shape[0]):
+        chain.model.gravity.linear = -np.asarray(g[k], dtype=float)
+        position, rate, accel = (np.empty(chain.nq) for _ in range(3))
+        position[chain.order], rate[chain.order], accel[chain.order] = q[k], qd[k], qdd[k]
+        torques.append(np.array(pin.rnea(chain.model, chain.data, position, rate, accel))[chain.order])
+    return np.array(torques)
+
+
+@pytest.mark.parametrize(
+    ("name", "regrouped"), [("dneperppar3", {"Ia_1": "ZZ_1R", "Ia_2": "ZZ_2R"}), ("dnetypeA3", {"Ia_1": "ZZ_1R"})]
+)
+def test_rotor_inertia_is_estimated_where_the_links_do_not_hide_it(name: str, regrouped: dict, tmp_path: Path) -> None:
+    """Torques from Pinocchio with armature: --armature gives every base parameter back, the rotor inertias
+    it can tell apart as Ia_i and the others inside the link inertia they regroup into (joint 1 on the base:
+    ZZ_1R = ZZ_1 + Ia_1 + ...; dneperppar3's joint 2, perpendicular to joint 1, too); without it the
+    residuals show what is missing."""
+    spec = load_spec(REPO_ROOT / f"specs/threelink/{name}.yaml")
+    rng = np.random.default_rng(11)
+    values = random_parameters(spec, rng)
+    q, qd, qdd = trajectory(spec.numlinks, rng)
+    g = tilting_gravity(q.shape[0])
+    rotors = ROTORS[: spec.numlinks]
+    tau = simulate_with_rotors(spec, values, rotors, q, qd, qdd, g)
+    path = write_csv(tmp_path / "rotors.csv", spec.numlinks, q, qd, qdd, tau, g)
+    options = [str(spec.source), str(path), *length_options(spec, values)]
+    result = run_json([*options, "--armature"])
+    base = regressor(spec, armature=True).base
+    with_rotors = values | {symbols.armature(i + 1): float(r) for i, r in enumerate(rotors)}
+    truth = {b.name: float(base.definitions[b].xreplace(with_rotors)) for b in base.parameters}
+    estimates = {p["name"]: p["estimate"] for p in result["parameters"]}
+    assert list(estimates) == list(truth)
+    for beta, value in truth.items():
+        assert abs(estimates[beta] - value) <= 1e-8 * max(1.0, abs(value)), beta
+    apart = [f"Ia_{i}" for i in range(1, spec.numlinks + 1) if f"Ia_{i}" not in regrouped]
+    assert [b for b in estimates if b.startswith("Ia_")] == apart
+    for rotor in apart:
+        assert math.isclose(estimates[rotor], rotors[int(rotor[3:]) - 1], rel_tol=1e-8)
+    assert result["armature"] is True and result["armature_regrouped"] == regrouped
+    assert result["residual_rms"] < 1e-9
+    plain = run_json(options)
+    assert plain["armature"] is False and plain["residual_rms"] > 1e-3
+    text = CliRunner().invoke(main, ["identify", *options, "--armature"])
+    assert text.exit_code == 0, text.output
+    held = ", ".join(f"{rotor} in {beta}" for rotor, beta in regrouped.items())
+    assert (
+        f"rotor inertia: tau_i gains Ia_i qdd_i, Ia_i among the base parameters; not apart from a link's inertia"
+        f" (regrouped): {held}" in text.output.splitlines()
+    )
+    (ia3,) = [line for line in text.output.splitlines() if line.split()[:1] == ["Ia_3"]]
+    assert ia3.endswith("rotor inertia of joint 3, reflected to the joint (kg m^2)")
+
+
+def test_rotor_inertia_regroups_exactly_and_agrees_with_pinocchio_in_rank() -> None:
+    """With armature columns the exact elimination still proves Y_b beta = Y pi, and the number of base
+    parameters is the numerical rank of Pinocchio's regressor with a unit column e_i qdd_i per joint."""
+    from test_regressor import numeric_rank, pinocchio_column, pinocchio_regressor, samples
+
+    from chaindyn_cli.engine.regressor import base_residuals
+
+    for spec in (load_spec(REPO_ROOT / "specs/threelink/dneperppar3.yaml"), TREE):
+        reg = regressor(spec, armature=True)
+        assert base_residuals(reg) == [], spec.name
+        rng = np.random.default_rng(3)
+        values = random_parameters(spec, rng)
+        q, qd, qdd, g = samples(spec, rng)
+        theirs, _, chain = pinocchio_regressor(spec, values, q, qd, qdd, g)
+        n, count = spec.numlinks, q.shape[0]
+        links = [pinocchio_column(reg, p, chain) for p in range(len(reg.parameters) - n)]
+        rotors = np.zeros((count, n, n))
+        for i in range(n):
+            rotors[:, i, i] = qdd[:, i]
+        stacked = np.concatenate([theirs[:, :, links], rotors], axis=2).reshape(count * n, -1)
+        assert numeric_rank(stacked) == len(reg.base), spec.name
+        assert len(reg.base) > len(regressor(spec).base), spec.name

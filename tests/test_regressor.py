@@ -293,9 +293,10 @@ def test_dependencies_over_rational_functions_without_constant_pivots() -> None:
 
 
 def test_preference_order_is_khalils() -> None:
-    """YY, MZ and m go last within a link: they are what Khalil's rules regroup into earlier links."""
-    assert PREFERENCE[-3:] == ("YY", "MZ", "m")
-    assert set(PREFERENCE) == set(symbols.STANDARD_NAMES)
+    """YY, MZ and m go last among a link's parameters: they are what Khalil's rules regroup into earlier
+    links; the rotor inertia Ia (identification with armature) after them, so that it regroups into ZZ."""
+    assert PREFERENCE[-4:] == ("YY", "MZ", "m", "Ia")
+    assert set(PREFERENCE) == {*symbols.STANDARD_NAMES, "Ia"}
 
 
 # ---------------------------------------------------------------------------------------------------

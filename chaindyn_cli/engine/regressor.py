@@ -47,7 +47,7 @@ from chaindyn_cli.engine.compact import Compactor, LinearCompactor
 from chaindyn_cli.engine.derivation import Derivation
 from chaindyn_cli.engine.derivation import _mass_matrix_with_constants as group_mass_matrix
 from chaindyn_cli.engine.dynamics import RawDynamics, derive_raw
-from chaindyn_cli.engine.trigpoly import TrigPoly
+from chaindyn_cli.engine.trigpoly import COS, TrigPoly
 from chaindyn_cli.model import symbols
 from chaindyn_cli.model.linkage import Body, Linkage, linkage_from_spec
 from chaindyn_cli.model.spec import ChainSpec
@@ -59,8 +59,10 @@ Key = tuple[int, int, int, tuple[int, ...]]
 #: A column of Y, exactly: key -> polynomial in the kinematic symbols.
 Column = dict[Key, Poly]
 
-#: Within a link, the order in which columns are preferred as base parameters (kept first).
-PREFERENCE: tuple[str, ...] = ("XX", "XY", "XZ", "YZ", "ZZ", "MX", "MY", "YY", "MZ", "m")
+#: Within a link, the order in which columns are preferred as base parameters (kept first); a joint's rotor
+#: inertia Ia (with armature) last, so that where it cannot be told from ZZ (a joint on the base) it regroups
+#: into ZZ_iR.
+PREFERENCE: tuple[str, ...] = ("XX", "XY", "XZ", "YZ", "ZZ", "MX", "MY", "YY", "MZ", "m", "Ia")
 GRAVITY_AXES: tuple[str, ...] = ("x", "y", "z")
 #: Y and Y_b are compacted like every published matrix, separation search included, while Y_b's exact columns
 #: have at most this many terms (the family: up to 148; four-link chains: up to 993; a six-link chain with
@@ -156,7 +158,7 @@ class BaseParameters:
 
     def __reduce__(self) -> tuple[object, tuple[object, ...]]:
         """Pickled as its chain's linkage (and gravity), like Regressor."""
-        return _base_of, (self.regressor.linkage, self.gravity)
+        return _base_of, (self.regressor.linkage, self.gravity, self.regressor.armature)
 
 
 @dataclass(frozen=True, eq=False)
@@ -170,10 +172,11 @@ class Regressor:
     definitions: Mapping[sp.Symbol, sp.Expr]  # pi -> expression in the spec's parameters
     kinematic: tuple[sp.Symbol, ...]  # the parameters Y itself contains
     columns: tuple[Column, ...] = field(repr=False)
+    armature: bool = False  # pi ends with each joint's rotor inertia Ia_i (its column: thetadd_i in row i)
 
     def __reduce__(self) -> tuple[object, tuple[object, ...]]:
         """Pickled as its linkage (the mappings are read-only proxies); rebuilt in milliseconds."""
-        return regressor, (self.linkage,)
+        return regressor, (self.linkage, self.armature)
 
     @cached_property
     def base(self) -> BaseParameters:
@@ -344,17 +347,33 @@ def _linkage_of(source: ChainSpec | Derivation | Linkage) -> Linkage:
     return linkage_from_spec(source)
 
 
-def regressor(source: ChainSpec | Derivation | Linkage) -> Regressor:
-    """Y, pi and the base parameters of a chain (a spec, its derivation, or a linkage); cached."""
-    return _regressor(_linkage_of(source))
+def regressor(source: ChainSpec | Derivation | Linkage, armature: bool = False) -> Regressor:
+    """Y, pi and the base parameters of a chain (a spec, its derivation, or a linkage); cached. With
+    `armature`, pi also holds each joint's rotor inertia Ia_i (identification of a geared robot: tau_i gains
+    Ia_i thetadd_i), after the links' parameters."""
+    return _regressor(_linkage_of(source), armature)
 
 
-def _base_of(linkage: Linkage, gravity: Sequence[Fraction] | None = None) -> BaseParameters:
-    return regressor(linkage).base if gravity is None else base_for_gravity(regressor(linkage), gravity)
+def _base_of(linkage: Linkage, gravity: Sequence[Fraction] | None = None, armature: bool = False) -> BaseParameters:
+    reg = regressor(linkage, armature)
+    return reg.base if gravity is None else base_for_gravity(reg, gravity)
 
 
 @lru_cache(maxsize=256)
-def _regressor(linkage: Linkage) -> Regressor:
+def _regressor(linkage: Linkage, armature: bool = False) -> Regressor:
+    if armature:
+        plain = _regressor(linkage)
+        n = linkage.numlinks
+        rotors = tuple(symbols.armature(i + 1) for i in range(n))
+        zero_mono = (0,) * len(plain.kinematic)
+        columns = tuple({(i, i, COS, (0,) * n): {zero_mono: Fraction(1)}} for i in range(n))  # thetadd_i in row i
+        return replace(
+            plain,
+            parameters=(*plain.parameters, *rotors),
+            definitions=MappingProxyType({**plain.definitions, **{r: r for r in rotors}}),
+            columns=(*plain.columns, *columns),
+            armature=True,
+        )
     parameters, definitions = standard_parameters(linkage)
     standard = standard_linkage(linkage)
     kinematic = standard.parameters[: len(standard.parameters) - len(parameters)]

@@ -159,11 +159,12 @@ _INERTIA_RULE = (
 _QUANTITY_RULE = "a number or a parameter name ([A-Za-z][A-Za-z0-9_]*)"
 _NAME = re.compile(r"[A-Za-z][A-Za-z0-9_]*")
 #: Names a parameter may not take: the angles, rates, gravity, grouped constants, temporaries, functions, and
-#: what the base-parameter section names (the standard and base parameters, masses among them, and Y_b):
+#: what the base-parameter section names (the standard and base parameters, masses among them, and Y_b; the
+#: rotor inertias Ia_i identification can add):
 #: the quantities that take parameter names (offsets, COG coordinates, joint places) are all lengths.
 _RESERVED = re.compile(
     r"(theta|thetad|thetadd)_\d+|[at]_\d+|g_[xyz]|pi|sin|cos|tan|sqrt|E|I|i|j|[cs]\d*"
-    r"|(m|MX|MY|MZ|XX|XY|XZ|YY|YZ|ZZ)_\d+R?|Y_b"
+    r"|(m|MX|MY|MZ|XX|XY|XZ|YY|YZ|ZZ|Ia)_\d+R?|Y_b"
 )
 _LINKS_RULE = "a list with one mapping per link"
 

@@ -72,6 +72,12 @@ def standard(name: str, i: int) -> sp.Symbol:
 
 
 @cache
+def armature(i: int) -> sp.Symbol:
+    """Ia_i: the rotor inertia of joint i's drive reflected to the joint (tau_i gains Ia_i thetadd_i)."""
+    return sp.Symbol(f"Ia_{i}", positive=True)
+
+
+@cache
 def constant(k: int) -> sp.Symbol:
     """Grouped constant a_k."""
     return sp.Symbol(f"a_{k}", positive=True)
@@ -94,6 +100,7 @@ _PATTERNS: tuple[tuple[re.Pattern[str], object], ...] = (
     (re.compile(r"I(xx|xy|xz|yy|yz|zz)(\d+)"), lambda a, i: inertia(a, int(i))),
     (re.compile(r"([xyz])cog(\d+)"), lambda a, i: cog_component(a, int(i))),
     (re.compile(r"(MX|MY|MZ|XX|XY|XZ|YY|YZ|ZZ)_(\d+)"), lambda a, i: standard(a, int(i))),
+    (re.compile(r"Ia_(\d+)"), lambda i: armature(int(i))),
 )
 
 
