@@ -59,6 +59,7 @@ def test_header_counts_are_what_the_printed_code_does(spec, derived) -> None:
     source = render_code(chain, ("c",))[f"{chain.identifier}.c"]
     bodies = _functions(source)
     assert set(bodies) == {r.name for r in chain.routines}
+    width = max(len(r.name) for r in chain.routines)  # the header's name column
     for routine in chain.routines:
         body = bodies[routine.name]
         statements = [line.split("=", 1)[1] for line in body.splitlines() if "=" in line and "if (" not in line]
@@ -72,7 +73,7 @@ def test_header_counts_are_what_the_printed_code_does(spec, derived) -> None:
         }
         c = routine.counts
         assert counted == {"mul": c.mul, "add": c.add, "trig": c.trig, "div": c.div, "sqrt": c.sqrt}, routine.name
-        assert f"{routine.name:<16}  {c.text()}" in source
+        assert f"{routine.name:<{width}}  {c.text()}" in source
 
 
 def test_sin_and_cos_of_each_angle_once_and_no_expression_twice(derived) -> None:
@@ -113,7 +114,7 @@ def test_headers_name_chain_parameters_equation_and_counts(derived) -> None:
     spec = load_spec(REPO_ROOT / "specs/threelink/dneperppar3.yaml")
     chain = build_routines(spec, derived(spec))
     files = render_code(chain)
-    assert len(files) == 2 + 1 + 10 + 9  # C, Python, Octave: a file per routine and one per routine of a state
+    assert len(files) == 2 + 1 + 12 + 10  # C, Python, Octave: a file per routine and one per routine of a state
     order = ", ".join(f"p[{k}] {s.name}" for k, s in enumerate(chain.parameters))
     one_based = ", ".join(f"p({k + 1}) {s.name}" for k, s in enumerate(chain.parameters))
     for file, text in files.items():
