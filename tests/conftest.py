@@ -53,6 +53,22 @@ def spec_files() -> list[Path]:
     return sorted(REPO_ROOT.glob("specs/**/*.yaml"))
 
 
+def rational_chain() -> ChainSpec:
+    """Offsets along perpendicular axes and a COG off the link line: a base parameter rational in the
+    lengths, m_2R = m_2 + m_3 zcog3 / (L_1 + d_2) (found by bench/estimate.py's robot-like sample, which it
+    crashed: the relations of the constants and the generated code took definitions to be polynomials)."""
+    from chaindyn_cli.model.spec import parse_spec
+
+    return parse_spec(
+        "name: rational4\n"
+        "links: [{zero: 90, cog: [0, 0, 0]}, {relation: perpz, offset: d, zero: 180, cog: [0, ycog2, 0]},"
+        " {relation: par, zero: 90, cog: [xcog3, 0, zcog3]},"
+        " {relation: perpz, offset: d, zero: 180, cog: [0, ycog4, zcog4]}]\n"
+        "inertia: full\n",
+        "rational4.yaml",
+    )
+
+
 def pytest_generate_tests(metafunc: pytest.Metafunc) -> None:
     """A test asking for `spec_path` runs once per spec file (skipped while there are none)."""
     if "spec_path" in metafunc.fixturenames:

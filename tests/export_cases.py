@@ -7,7 +7,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
-from conftest import spec_files
+from conftest import rational_chain, spec_files
 from export_harness import State, mixed_chain, random_states, unique
 from pin_engine import random_trees
 
@@ -37,6 +37,7 @@ def cases() -> list[Case]:
         Case(t, True)
         for t in unique(random_trees(seed=TREE_SEED + 1, count=6, max_links=5, inertia="full", extended=True))
     ]
+    features.append(Case(rational_chain(), True))  # a base parameter rational in the lengths
     long = [Case(mixed_chain(n), False) for n in LONG_CHAIN_LINKS]
     return family + trees + features + long
 

@@ -13,6 +13,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 import sympy as sp
+from conftest import rational_chain
 from pin_engine import assert_close, build_model, random_parameters, random_trees
 
 from chaindyn_cli import ChainSpec, LinkSpec, load_spec
@@ -73,6 +74,8 @@ EXTENDED = random_trees(seed=20261214, count=12, max_links=5, inertia="full", ex
     seed=1214, count=4, max_links=4, inertia=1, extended=True
 )
 
+RATIONAL = rational_chain()
+
 CHAINS: list[ChainSpec] = [
     *(load_spec(path) for path in FAMILY),
     *TREES,
@@ -80,6 +83,7 @@ CHAINS: list[ChainSpec] = [
     with_values(TREES[0]),
     *GENERAL,
     *EXTENDED,
+    RATIONAL,
 ]
 IDS = [spec.name for spec in CHAINS]
 
@@ -379,6 +383,30 @@ def test_floor_base_parameters_hold_for_any_gravity_along_the_axis(spec: ChainSp
         dict(floor.definitions),
         floor.gravity,
     )
+
+
+def test_a_base_parameter_rational_in_the_lengths_is_exact_and_relates_the_constants(derived) -> None:
+    """K may hold 1/(L_1 + d_2): Y_b beta = Y pi is still proved exactly, and every grouped constant a_k that
+    is a combination of base parameters equals it with their definitions put in (the relations clear the
+    denominators)."""
+    from chaindyn_cli.engine.regressor import constant_relations
+
+    reg = regressor(RATIONAL)
+    rational = {b for b in reg.base.parameters if sp.fraction(sp.together(reg.base.definitions[b]))[1] != 1}
+    assert {b.name for b in rational} == {"m_2R"}
+    assert sp.simplify(reg.base.definitions[symbols.by_name("m_2R")]) == sp.simplify(
+        symbols.mass(2) + symbols.mass(3) * symbols.by_name("zcog3") / (symbols.length(1) + symbols.offset(2))
+    )
+    assert base_residuals(reg) == []
+    relations = constant_relations(derived(RATIONAL))
+    combined = [r for r in relations if r.expression is not None]
+    assert any(symbols.by_name("m_2R") in r.expression.free_symbols for r in combined)
+    put_in = dict(reg.base.definitions)
+    for relation in combined:
+        assert sp.cancel(relation.expression.xreplace(put_in) - relation.definition) == 0, relation.constant
+    for relation in relations:
+        for beta, ratio in relation.equals:
+            assert sp.cancel(ratio * put_in[beta] - relation.definition) == 0, relation.constant
 
 
 @pytest.mark.parametrize("spec", [load_spec(path) for path in FAMILY] + TREES[:4], ids=lambda s: s.name)

@@ -719,3 +719,23 @@ def test_a_y_b_too_large_to_print_is_named_not_printed(monkeypatch: pytest.Monke
         text = render_chain(d, fmt)
         assert "too large to print usefully" in text and "Y_b(" not in text and "Y_{b}=" not in text
         assert all(f"{b.name} = " in text for b in base.parameters), fmt
+
+
+def test_a_regrouped_mass_is_a_base_parameter_in_the_legend_and_its_fraction_unbracketed(
+    derived: Callable[[ChainSpec], Derivation],
+) -> None:
+    """m_2R (a mass that other parameters regroup into, here with 1/(L_1 + d_2)) is explained as a base
+    parameter, not as "a parameter named in the spec", and its definition writes the lone sum below the bar
+    without brackets."""
+    from conftest import rational_chain
+
+    d = derived(rational_chain())
+    text = render_chain(d, "md")
+    legend = text[text.index("## Notation") : text.index("## M")]
+    regrouped = [b for b in regressor(d).base.parameters if b.name.endswith("R")]
+    assert symbols.by_name("m_2R") in regrouped
+    entry = next(part for part in legend.split("; ") if "($`ZZ_{iR}`$)" in part)  # the base parameters' entry
+    assert f"({len(regrouped)} in all)" in entry and "base parameters $`\\beta`$" in entry
+    assert "named in the spec" not in legend  # where m_2R went before
+    tex = render_chain(d, "tex")
+    assert r"m_{2R} = m_{2}+\frac{MZ_{3}}{L_{1}+d_{2}}" in tex

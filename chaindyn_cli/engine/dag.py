@@ -407,15 +407,19 @@ class SympyConverter:
             return g.sum(self(arg) for arg in expr.args)
         if expr.is_Mul or expr.is_Pow:
             factors: list[int] = []
+            divisors: list[int] = []  # a base parameter's definition may be rational in the lengths
             for factor in sp.Mul.make_args(expr):
                 base, exponent = factor.as_base_exp()
-                if exponent.is_Integer and int(exponent) > 0:
-                    factors.extend([self(base)] * int(exponent))
-                elif factor.is_Rational:
+                if factor.is_Rational:
                     factors.append(self(factor))
+                elif exponent.is_Integer and int(exponent) > 0:
+                    factors.extend([self(base)] * int(exponent))
+                elif exponent.is_Integer and int(exponent) < 0:
+                    divisors.extend([self(base)] * -int(exponent))
                 else:
                     raise ValueError(f"cannot generate code for {factor}")
-            return g.product(factors)
+            product = g.product(factors)
+            return g.div(product, g.product(divisors)) if divisors else product
         if isinstance(expr, (sp.cos, sp.sin)):
             cos, sin = g.trig(self._frequencies(expr.args[0]))
             return cos if isinstance(expr, sp.cos) else sin

@@ -629,27 +629,42 @@ def constant_relations(derivation: Derivation) -> tuple[ConstantRelation, ...]:
         set().union(*(e.free_symbols for e in (*definitions, *(d for _, d in derivation.constants)))) - set(kinematic),
         key=str,
     )
-    # every polynomial once, as exponent dictionaries over (others, kinematic): cheap exact comparisons
+    # every polynomial once, as exponent dictionaries over (others, kinematic): cheap exact comparisons. A
+    # definition may be rational in the kinematic symbols (K's entries are: an offset chain regroups with
+    # 1/(L_1 + d_2)); its numerator stands for it, the denominator (kinematic symbols only) goes with the
+    # coefficient.
     variables = (*others, *kinematic)
-    beta_terms = [_as_dict(definition, variables) for definition in definitions]
+    fractions = [sp.fraction(sp.together(definition)) for definition in definitions]
+    beta_terms = [_as_dict(sp.expand(numerator), variables) for numerator, _ in fractions]
+    denominators = [denominator for _, denominator in fractions]
     vectors: dict[int, dict[tuple[int, ...], Poly]] = {b: _split_vector(beta_terms[b], len(others)) for b in ordered}
     relations = []
     for constant, definition in derivation.constants:
         terms = _as_dict(definition, variables)
-        equals = [(base.parameters[b], ratio) for b in ordered if (ratio := _ratio(terms, beta_terms[b])) is not None]
+        equals = []
+        for b in ordered:
+            scaled = terms if denominators[b] == 1 else _as_dict(sp.expand(definition * denominators[b]), variables)
+            ratio = _ratio(scaled, beta_terms[b])
+            if ratio is not None:
+                equals.append((base.parameters[b], ratio))
         _, found = dependencies({**vectors, -1: _split_vector(terms, len(others))}, [*ordered, -1], len(kinematic))
         expression = None
         if -1 in found:
             scale, numerators = found[-1]
             expression = sp.Add(
                 *(
-                    _coefficient(numerator, scale, kinematic) * base.parameters[b]
+                    _times(_coefficient(numerator, scale, kinematic), denominators[b]) * base.parameters[b]
                     for b, numerator in sorted(numerators.items(), key=lambda item: ordered.index(item[0]))
                     if numerator
                 )
             )
         relations.append(ConstantRelation(constant, definition, tuple(equals), expression))
     return tuple(relations)
+
+
+def _times(coefficient: sp.Expr, denominator: sp.Expr) -> sp.Expr:
+    """coefficient * denominator, cancelled where the denominator is not 1."""
+    return coefficient if denominator == 1 else sp.factor(sp.cancel(coefficient * denominator))
 
 
 def _ratio(a: Poly, b: Poly) -> sp.Rational | None:

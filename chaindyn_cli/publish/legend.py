@@ -116,7 +116,7 @@ KINDS: tuple[Kind, ...] = (
     ),
     Kind(
         "base parameter",
-        re.compile(r"(MX|MY|MZ|XX|XY|XZ|YY|YZ|ZZ)_(\d+)R"),
+        re.compile(r"(m|MX|MY|MZ|XX|XY|XZ|YY|YZ|ZZ)_(\d+)R"),
         r"ZZ_{iR}",
         r"base parameters $\beta$: the combinations of standard parameters that the torques determine, named "
         "after the one whose column of $Y$ they keep, with $R$ when others are regrouped into it",

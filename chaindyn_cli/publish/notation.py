@@ -114,6 +114,11 @@ def shorthand_indices(arg: sp.Basic) -> tuple[int, ...] | None:
     return tuple(sorted(i for i in indices if i is not None))
 
 
+def _lone_sum(factors: Sequence[sp.Expr | str]) -> bool:
+    """Whether a denominator is one sum (a base parameter's 1/(L_1 + d_2)), written without brackets."""
+    return len(factors) == 1 and isinstance(factors[0], sp.Add)
+
+
 def _ordered_factors(expr: sp.Expr) -> list[sp.Expr]:
     """sympy's factor order with bracketed sums last: -s_1 (...) and c_1 (...) as published."""
     factors = _sorted_factors(expr) if isinstance(expr, sp.Mul) else [expr]
@@ -747,7 +752,10 @@ class ChainLatexPrinter(MemoPrinter, PublishedOrder, LatexPrinter):
         num_tex = THIN.join(self._factor(f) if isinstance(f, sp.Basic) else f for f in numer) or "1"
         if not denom:
             return num_tex
-        den_tex = THIN.join(self._factor(f) if isinstance(f, sp.Basic) else f for f in denom)
+        if _lone_sum(denom):  # \frac{..}{L_1 + d_2}: the bar brackets it already
+            den_tex = self._print(denom[0])
+        else:
+            den_tex = THIN.join(self._factor(f) if isinstance(f, sp.Basic) else f for f in denom)
         return rf"\frac{{{num_tex}}}{{{den_tex}}}"
 
     def _mul_parts(self, expr: sp.Mul) -> tuple[list[sp.Expr | str], list[sp.Expr | str]]:
@@ -788,7 +796,8 @@ class ChainLatexPrinter(MemoPrinter, PublishedOrder, LatexPrinter):
             above = self._product_pieces(numer) or ("1",)
             if not denom:
                 return above
-            below = self._product_pieces(denom)  # one piece, measured from both parts' pieces
+            # one piece, measured from both parts' pieces; a lone sum below the bar needs no brackets
+            below = self.pieces(denom[0]) if _lone_sum(denom) else self._product_pieces(denom)
             return (FractionPiece(rf"\frac{{{''.join(above)}}}{{{''.join(below)}}}", above, below),)
         if isinstance(expr, (sp.sin, sp.cos)) and shorthand_indices(expr.args[0]) is None:
             macro = r"\sin" if isinstance(expr, sp.sin) else r"\cos"  # written out, as _print_trig does
