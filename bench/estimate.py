@@ -4,9 +4,13 @@ Each spec is built in a fresh process (PYTHONHASHSEED=0) with `pipeline.build_ch
 `regenerate` do per chain; the wall time and peak RSS are recorded with the estimate's features, and a
 least-squares fit of log(seconds) on the features is printed next to the current constants.
 
-    python bench/estimate.py                 # measure the sample (15-25 minutes on 2 cores), write bench/ESTIMATE.md
-    python bench/estimate.py --report-only   # the table and fit again from bench/estimate-measurements.json
-    python bench/estimate.py --count 10 --out /tmp/estimate.md --measurements /tmp/m.json
+    python bench/estimate.py          # measure the sample (2-6 links, about 2 minutes), write bench/ESTIMATE.md
+    python bench/estimate.py --count 12 --seed 11 --sizes 7,8 --prefix l --out /tmp/large.md \
+        --measurements bench/estimate-measurements-large.json            # 7 and 8 links, mostly trees (3 min)
+    python bench/estimate.py --count 10 --seed 12 --sizes 7,8 --prefix m --branching 0.05 --out /tmp/serial.md \
+        --measurements bench/estimate-measurements-serial.json           # 7 and 8 links, mostly serial (6 min)
+    python bench/estimate.py --report-only --also bench/estimate-measurements-large.json \
+        --also bench/estimate-measurements-serial.json                   # bench/ESTIMATE.md: table and fit of all
 """
 
 from __future__ import annotations
@@ -40,20 +44,56 @@ print(json.dumps({"seconds": seconds, "rss_mib": resource.getrusage(resource.RUS
 """
 
 
-def sample(count: int, seed: int) -> list[str]:
-    """Spec texts: 2 to 6 links (more of the big ones), serial and trees, every relation, cog and inertia option."""
+#: Links per sample spec, drawn uniformly from this tuple (more of the big ones).
+DEFAULT_SIZES = (2, 3, 4, 4, 5, 5, 5, 6, 6, 6)
+
+
+def sample(
+    count: int, seed: int, sizes: tuple[int, ...] = DEFAULT_SIZES, prefix: str = "s", branching: float = 0.25
+) -> list[str]:
+    """Spec texts: serial and trees (a link hangs off an earlier link than the last with probability
+    `branching`), every relation, cog and inertia option; link counts drawn from sizes."""
     rng = random.Random(seed)
     texts = []
     for k in range(count):
-        n = rng.choice((2, 3, 4, 4, 5, 5, 5, 6, 6, 6))
+        n = rng.choice(sizes)
         links = ["{}"]
         for i in range(2, n + 1):
             relation = rng.choice(("par", "perp", "perpz"))
-            parent = rng.randint(1, i - 1) if rng.random() < 0.25 else i - 1
+            parent = rng.randint(1, i - 1) if rng.random() < branching else i - 1
             links.append(f"{{relation: {relation}, parent: {parent}}}")
         cog = rng.choice(("0", "0", "1/2", "1"))
         inertia = rng.choice((0, 1))
-        texts.append(f"name: s{k}\nlinks: [{', '.join(links)}]\ncog: {cog}\ninertia: {inertia}\n")
+        texts.append(f"name: {prefix}{k}\nlinks: [{', '.join(links)}]\ncog: {cog}\ninertia: {inertia}\n")
+    return texts
+
+
+def extended_sample(count: int, seed: int, sizes: tuple[int, ...], prefix: str = "x") -> list[str]:
+    """Spec texts like imported robots': serial chains with offsets along the joint axes, zero angles, COGs
+    anywhere, full inertia, and (half of them) numbers for every parameter, as `chaindyn import` writes."""
+    from chaindyn_cli.model.linkage import linkage_from_spec
+
+    rng = random.Random(seed)
+    texts = []
+    for k in range(count):
+        n = rng.choice(sizes)
+        links = []
+        for i in range(1, n + 1):
+            entries = [] if i == 1 else [f"relation: {rng.choice(('par', 'perp', 'perpz'))}"]
+            if rng.random() < 0.5:
+                entries.append("offset: d")
+            if rng.random() < 0.4:
+                entries.append(f"zero: {rng.choice((90, 180, 270))}")
+            axes = [f"{a}cog{i}" if rng.random() < 0.6 else "0" for a in "xyz"]
+            entries.append(f"cog: [{', '.join(axes)}]")
+            links.append("{" + ", ".join(entries) + "}")
+        text = f"name: {prefix}{k}\nlinks: [{', '.join(links)}]\ninertia: full\n"
+        if rng.random() < 0.5:
+            spec = parse_spec(text, "sample.yaml")
+            names = [p.name for p in linkage_from_spec(spec).parameters]
+            numbers = ", ".join(f"{name}: {rng.uniform(0.01, 2.0):.4g}" for name in names)
+            text += f"values: {{{numbers}}}\n"
+        texts.append(text)
     return texts
 
 
@@ -93,56 +133,104 @@ def main() -> None:
     parser.add_argument("--timeout", type=float, default=600)
     parser.add_argument("--out", type=Path, default=REPO / "bench" / "ESTIMATE.md")
     parser.add_argument("--measurements", type=Path, default=REPO / "bench" / "estimate-measurements.json")
+    parser.add_argument("--sizes", default=",".join(map(str, DEFAULT_SIZES)), help="Links per spec, drawn from these.")
+    parser.add_argument("--branching", type=float, default=0.25, help="Chance that a link starts a branch.")
+    parser.add_argument(
+        "--extended", action="store_true", help="Imported-robot-like specs (offsets, zeros, COG vectors, full inertia)."
+    )
+    parser.add_argument("--prefix", default="s", help="Sample spec names: <prefix>0, <prefix>1, ...")
     parser.add_argument("--report-only", action="store_true", help="Do not measure: report the saved measurements.")
+    parser.add_argument(
+        "--also", type=Path, action="append", default=[], help="Further saved measurements to report and fit with."
+    )
     args = parser.parse_args()
     if args.report_only:
         saved = json.loads(args.measurements.read_text(encoding="utf-8"))
-        args.count, args.seed, measurements = saved["count"], saved["seed"], saved["measurements"]
     else:
-        measurements = []
-        for text in sample(args.count, args.seed):
-            measurements.append(
-                {"spec": text, "measured": measure(text, args.timeout), "date": time.strftime("%Y-%m-%d")}
-            )
+        saved = {
+            "count": args.count,
+            "seed": args.seed,
+            "sizes": args.sizes,
+            "branching": args.branching,
+            "prefix": args.prefix,
+            "extended": args.extended,
+            "machine": _machine(),
+            "measurements": [],
+        }
+        sizes = tuple(int(n) for n in args.sizes.split(","))
+        if args.extended:
+            texts = extended_sample(args.count, args.seed, sizes, args.prefix)
+        else:
+            texts = sample(args.count, args.seed, sizes, args.prefix, args.branching)
+        for text in texts:
+            measured = measure(text, args.timeout)
+            saved["measurements"].append({"spec": text, "measured": measured, "date": time.strftime("%Y-%m-%d")})
             spec = parse_spec(text, "sample.yaml")
-            measured = measurements[-1]["measured"]
             shown = f"{measured['seconds']:8.2f} s" if measured else "  timeout"
             print(f"{spec.name:>4} {budget.describe(spec):<44} {shown}", flush=True)
-        document = {"count": args.count, "seed": args.seed, "machine": _machine(), "measurements": measurements}
-        args.measurements.write_text(json.dumps(document, indent=1) + "\n", encoding="utf-8")
-    results = []
-    for entry in measurements:
-        spec = parse_spec(entry["spec"], "sample.yaml")
-        results.append((spec, entry["spec"], entry["measured"], budget.estimate_seconds(spec)))
-    rows = [(budget.features(s), math.log(m["seconds"])) for s, _, m, _ in results if m and m["seconds"] > 0.05]
-    coefficients = fit(rows)
-    ratios = sorted(e / m["seconds"] for _, _, m, e in results if m and m["seconds"] > 0.05)
-    lines = [
-        "# Time estimate calibration",
+        args.measurements.write_text(json.dumps(saved, indent=1) + "\n", encoding="utf-8")
+    samples = [(args.measurements, saved)]
+    samples += [(path, json.loads(path.read_text(encoding="utf-8"))) for path in args.also]
+    args.out.write_text(report(samples, args.timeout), encoding="utf-8")
+    print(f"wrote {args.out}")
+
+
+def _command(saved: dict) -> str:
+    """The command that measured a saved sample."""
+    words = [f"--count {saved['count']}", f"--seed {saved['seed']}"]
+    if saved.get("sizes", ",".join(map(str, DEFAULT_SIZES))) != ",".join(map(str, DEFAULT_SIZES)):
+        words.append(f"--sizes {saved['sizes']}")
+    if saved.get("branching", 0.25) != 0.25:
+        words.append(f"--branching {saved['branching']}")
+    if saved.get("prefix", "s") != "s":
+        words.append(f"--prefix {saved['prefix']}")
+    if saved.get("extended"):
+        words.append("--extended")
+    return "python bench/estimate.py " + " ".join(words)
+
+
+def report(samples: list[tuple[Path, dict]], timeout: float) -> str:
+    """The table of every sample's measurements with the current estimate, the fit over all of them, and how
+    far the estimate is off."""
+    lines = ["# Time estimate calibration", ""]
+    for path, saved in samples:
+        date = saved["measurements"][0].get("date", "?")
+        lines.append(f"- `{_command(saved)}` on {saved.get('machine', '?')}; measured {date} (`{path.name}`)")
+    lines += [
         "",
-        f"`python bench/estimate.py --count {args.count} --seed {args.seed}` on {_machine()}; measured "
-        f"{measurements[0].get('date', '?')} (`{args.measurements.name}`).",
         "Each spec: `pipeline.build_chain` (derive and render tex, org, md, json) in a fresh process, niced, on a",
         "shared machine (other work ran at the same time: read the times as an upper range).",
         "",
         "| spec | chain | seconds | peak RSS MiB | estimate s |",
         "|---|---|---:|---:|---:|",
     ]
-    for spec, _, measured, estimate in results:
-        seconds = f"{measured['seconds']:.2f}" if measured else f"> {args.timeout:.0f}"
+    results = []
+    for _, saved in samples:
+        for entry in saved["measurements"]:
+            spec = parse_spec(entry["spec"], "sample.yaml")
+            results.append((spec, entry["measured"], budget.estimate_seconds(spec)))
+    for spec, measured, estimate in results:
+        seconds = f"{measured['seconds']:.2f}" if measured else f"> {timeout:.0f}"
         rss = f"{measured['rss_mib']:.0f}" if measured else "-"
         lines.append(f"| {spec.name} | {budget.describe(spec)} | {seconds} | {rss} | {estimate:.2f} |")
-    median = ratios[len(ratios) // 2] if ratios else float("nan")
+    timed = [(s, m, e) for s, m, e in results if m and m["seconds"] > 0.05]
+    coefficients = fit([(budget.features(s), math.log(m["seconds"])) for s, m, _ in timed])
+    lines.append("")
+    for label, chosen in (("all", timed), ("above 1 s", [r for r in timed if r[1]["seconds"] > 1])):
+        ratios = sorted(e / m["seconds"] for _, m, e in chosen)
+        if ratios:
+            median = ratios[len(ratios) // 2]
+            lines.append(
+                f"Estimate / measured, {label} ({len(ratios)} chains): median {median:.2f}, "
+                f"range {ratios[0]:.2f} .. {ratios[-1]:.2f}."
+            )
     lines += [
-        "",
-        f"Estimate / measured: median {median:.2f}, range {ratios[0]:.2f} .. {ratios[-1]:.2f} (chains above 0.05 s).",
         "",
         f"Fit of ln(seconds) on ({', '.join(budget.FEATURE_NAMES)}): " + ", ".join(f"{c:.3f}" for c in coefficients),
         "",
         "Constants in use (budget.COEFFICIENTS): " + ", ".join(f"{c:.3f}" for c in budget.COEFFICIENTS),
     ]
-    args.out.write_text("\n".join(lines) + "\n", encoding="utf-8")
-    print(f"wrote {args.out}")
+    return "\n".join(lines) + "\n"
 
 
 if __name__ == "__main__":

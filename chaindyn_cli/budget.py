@@ -5,8 +5,10 @@ spec's shape: links; the summed length of every link's path from the base (a lin
 joint below it, so a long serial chain costs more than a bushy tree of as many links); the summed number of
 spatial joints (perp, perpz) on those paths (each multiplies the trigonometric terms); inertia; COGs at
 fractions of the links. It only needs to tell seconds from minutes (to say so before a long chain starts)
-and from hours; `bench/ESTIMATE.md` shows how well it does (estimate / measured 0.58 .. 1.55, median 1.04,
-refitted after the engine got faster).
+and from hours; `bench/ESTIMATE.md` shows how well it does over 76 measured chains of 2 to 8 links, serial
+and trees, and robot-like ones with offsets, zero angles, COGs anywhere and full inertia (estimate /
+measured 0.33 .. 2.18, median 1.00). Fitted on up to six links only, it had said "about 5 minutes" for
+an eight-link chain that takes 50 s.
 """
 
 from __future__ import annotations
@@ -21,7 +23,7 @@ from chaindyn_cli.model.spec import ChainSpec
 
 FEATURE_NAMES: tuple[str, ...] = ("1", "links", "path lengths", "spatial joints on paths", "inertia", "cog fractions")
 #: ln(seconds) = COEFFICIENTS . features (bench/estimate.py, bench/ESTIMATE.md)
-COEFFICIENTS: tuple[float, ...] = (-0.937, -0.535, 0.214, 0.167, 0.024, 0.103)
+COEFFICIENTS: tuple[float, ...] = (-0.983, -0.491, 0.173, 0.136, 0.300, -0.105)
 
 #: Chains above this many links are refused unless --max-links or --no-limit says otherwise.
 DEFAULT_MAX_LINKS = 7

@@ -95,16 +95,22 @@ def test_memory_limit_stops_a_derivation_with_a_clear_message(tmp_path: Path, mo
 
 
 def test_estimate_agrees_with_the_committed_measurements() -> None:
-    """bench/estimate-measurements.json: every chain that took more than a second is estimated within 4x."""
+    """bench/estimate-measurements*.json (2 to 8 links, serial and trees): every chain that took more than a
+    second is estimated within 4x."""
     import json
 
-    saved = json.loads((Path(__file__).resolve().parents[1] / "bench" / "estimate-measurements.json").read_text())
+    bench = Path(__file__).resolve().parents[1] / "bench"
+    entries = [
+        entry
+        for path in sorted(bench.glob("estimate-measurements*.json"))
+        for entry in json.loads(path.read_text())["measurements"]
+    ]
     checked = 0
-    for entry in saved["measurements"]:
+    for entry in entries:
         seconds = entry["measured"]["seconds"] if entry["measured"] else None
         if seconds is None or seconds < 1:
             continue
         estimate = budget.estimate_seconds(parse_spec(entry["spec"], "sample.yaml"))
         assert seconds / 4 <= estimate <= seconds * 4, (entry["spec"], seconds, estimate)
         checked += 1
-    assert checked >= 20
+    assert checked >= 30
