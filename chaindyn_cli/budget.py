@@ -7,8 +7,8 @@ spatial joints (perp, perpz) on those paths (each multiplies the trigonometric t
 fractions of the links. It only needs to tell seconds from minutes (to say so before a long chain starts)
 and from hours; `bench/ESTIMATE.md` shows how well it does over 76 measured chains of 2 to 8 links, serial
 and trees, and robot-like ones with offsets, zero angles, COGs anywhere and full inertia (estimate /
-measured 0.33 .. 2.18, median 1.00). Fitted on up to six links only, it had said "about 5 minutes" for
-an eight-link chain that takes 50 s.
+measured 0.33 .. 2.18, median 1.00). Fitted on up to six links only, it had said "about 6 minutes" for
+an eight-link chain that takes 43 s (ESTIMATE.md's l2).
 """
 
 from __future__ import annotations
