@@ -56,7 +56,8 @@ class _Group(click.Group):
 
             written = isinstance(exc, InterruptedAfterWriting)
             done = "the files were written completely" if written else "nothing was written"
-            click.echo(f"\nchaindyn: interrupted; {done}", err=True)
+            after_caret = "\n" if sys.stderr.isatty() else ""  # past the terminal's ^C; no blank line in a log
+            click.echo(f"{after_caret}chaindyn: interrupted; {done}", err=True)
             ctx.exit(EXIT_INTERRUPTED)
 
 

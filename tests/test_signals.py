@@ -101,7 +101,7 @@ def test_ctrl_c_during_regenerate(tmp_path: Path, jobs: str) -> None:
         _, stderr = process.communicate(timeout=10)
         took = time.monotonic() - sent
     assert process.returncode == 130
-    assert stderr == "\nchaindyn: interrupted; nothing was written\n"
+    assert stderr == "chaindyn: interrupted; nothing was written\n"  # one line (no ^C to step past)
     assert took < 2.0, f"{took:.1f} s to stop"
     assert not any(_running(w) for w in workers)
     assert not (tmp_path / "out").exists()
@@ -115,7 +115,7 @@ def test_ctrl_c_during_derive(tmp_path: Path) -> None:
         os.killpg(process.pid, signal.SIGINT)
         _, stderr = process.communicate(timeout=10)
     assert process.returncode == 130
-    assert stderr == "\nchaindyn: interrupted; nothing was written\n"
+    assert stderr == "chaindyn: interrupted; nothing was written\n"  # one line (no ^C to step past)
     assert not any(_running(w) for w in workers)
     assert not (tmp_path / "out").exists()
 
