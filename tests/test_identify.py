@@ -48,9 +48,15 @@ def tilting_gravity(count: int) -> np.ndarray:
     return 9.81 * np.column_stack([np.sin(tilt) * np.cos(turn), np.sin(tilt) * np.sin(turn), np.cos(tilt)])
 
 
-def simulate(spec: ChainSpec, values: dict, q, qd, qdd, g) -> np.ndarray:
-    """Joint torques from Pinocchio's RNEA (the independent engine), gravity g the base's upward acceleration."""
+def simulate(spec: ChainSpec, values: dict, q, qd, qdd, g, rotors: np.ndarray | None = None) -> np.ndarray:
+    """Joint torques from Pinocchio's RNEA (the independent engine), gravity g the base's upward acceleration;
+    `rotors`: each joint's rotor inertia, as Pinocchio's own armature model (added to M's diagonal)."""
     chain = build_model(spec, values)
+    if rotors is not None:
+        armature = np.zeros(chain.model.nv)
+        armature[chain.order] = rotors
+        chain.model.armature = armature
+        chain.data = chain.model.createData()
     torques = []
     for k in range(q.shape[0]):
         chain.model.gravity.linear = -np.asarray(g[k], dtype=float)
@@ -463,22 +469,6 @@ def test_a_joint_that_does_not_move_leaves_its_friction_unexcited(tmp_path: Path
 ROTORS = np.array([0.8, 0.35, 0.12, 0.05, 0.02])
 
 
-def simulate_with_rotors(spec: ChainSpec, values: dict, rotors: np.ndarray, q, qd, qdd, g) -> np.ndarray:
-    """RNEA's torques with Pinocchio's own armature model (the rotor inertia added to M's diagonal)."""
-    chain = build_model(spec, values)
-    armature = np.zeros(chain.model.nv)
-    armature[chain.order] = rotors
-    chain.model.armature = armature
-    chain.data = chain.model.createData()
-    torques = []
-    for k in range(q.shape[0]):
-        chain.model.gravity.linear = -np.asarray(g[k], dtype=float)
-        position, rate, accel = (np.empty(chain.nq) for _ in range(3))
-        position[chain.order], rate[chain.order], accel[chain.order] = q[k], qd[k], qdd[k]
-        torques.append(np.array(pin.rnea(chain.model, chain.data, position, rate, accel))[chain.order])
-    return np.array(torques)
-
-
 @pytest.mark.parametrize(
     ("name", "regrouped"), [("dneperppar3", {"Ia_1": "ZZ_1R", "Ia_2": "ZZ_2R"}), ("dnetypeA3", {"Ia_1": "ZZ_1R"})]
 )
@@ -493,7 +483,7 @@ def test_rotor_inertia_is_estimated_where_the_links_do_not_hide_it(name: str, re
     q, qd, qdd = trajectory(spec.numlinks, rng)
     g = tilting_gravity(q.shape[0])
     rotors = ROTORS[: spec.numlinks]
-    tau = simulate_with_rotors(spec, values, rotors, q, qd, qdd, g)
+    tau = simulate(spec, values, q, qd, qdd, g, rotors)
     path = write_csv(tmp_path / "rotors.csv", spec.numlinks, q, qd, qdd, tau, g)
     options = [str(spec.source), str(path), *length_options(spec, values)]
     result = run_json([*options, "--armature"])
