@@ -32,8 +32,10 @@ RESERVED = frozenset(
         " register restrict return short signed sizeof static struct switch typedef union unsigned void volatile"
         " while end endif endfor endfunction endwhile function global persistent otherwise unwind_protect"
         " elseif until parfor spmd classdef methods properties events".split(),
-        *"q qd qdd tau p k g M G h B C Y Yb beta Yb_floor beta_floor np math sin cos sqrt nan status nargout".split(),
-        *"error zeros float".split(),
+        *(
+            "q qd qdd tau p k g M G h B C Y Yb beta Yb_floor beta_floor"
+            " np math sin cos sqrt nan status nargout error zeros float"
+        ).split(),
     }
 )
 
@@ -242,8 +244,10 @@ def header_lines(
         lines.append(f"  {routine.name:<{width}}  {routine.counts.text()}")
         lines.extend(wrap(f"{ROUTINE_TITLES[routine.name]}: {routine.method}", 100, " " * (width + 4)))
     if not chain.closed_form:
-        lines.append(
-            "  (no closed form derived for this chain: B, C and the base regressors and parameters are not generated)"
+        lines += wrap(
+            "(no closed form derived for this chain: B, C and the base regressors and parameters are not generated)",
+            100,
+            "  ",
         )
     if failure and any(r.name == "forward_dynamics" for r in routines or chain.routines):
         lines += ["", *wrap(failure, 100, "")]
