@@ -721,12 +721,12 @@ def test_a_y_b_too_large_to_print_is_named_not_printed(monkeypatch: pytest.Monke
         assert all(f"{b.name} = " in text for b in base.parameters), fmt
 
 
-def test_a_regrouped_mass_is_a_base_parameter_in_the_legend_and_its_fraction_unbracketed(
+def test_a_regrouped_mass_is_a_base_parameter_in_the_legend_and_its_regrouping_written_plainly(
     derived: Callable[[ChainSpec], Derivation],
 ) -> None:
     """m_2R (a mass that other parameters regroup into, here with 1/(L_1 + d_2)) is explained as a base
-    parameter, not as "a parameter named in the spec", and its definition writes the lone sum below the bar
-    without brackets."""
+    parameter, not as "a parameter named in the spec", its definition writes the lone sum below the bar
+    without brackets, and a group regrouped with -1 reads - YY_3 - YY_4."""
     from conftest import rational_chain
 
     d = derived(rational_chain())
@@ -739,3 +739,5 @@ def test_a_regrouped_mass_is_a_base_parameter_in_the_legend_and_its_fraction_unb
     assert "named in the spec" not in legend  # where m_2R went before
     tex = render_chain(d, "tex")
     assert r"m_{2R} = m_{2}+\frac{MZ_{3}}{L_{1}+d_{2}}" in tex
+    # a regrouping with coefficient -1, which sympy distributes over its group: joined by -, not by +-
+    assert r"XX_{3R} = XX_{3}-YY_{3}-YY_{4}" in tex and "+-" not in tex

@@ -959,8 +959,11 @@ def latex(expr: sp.Basic) -> str:
 
 
 def latex_sum(terms: Sequence[sp.Expr]) -> str:
-    """LaTeX of a sum whose terms are printed in the order given (sympy would reorder them)."""
-    return _LATEX.sum_of(terms)
+    """LaTeX of a sum whose terms are printed in the order given (sympy would reorder them). A term that is a
+    sum itself (sympy distributes -1 (YY_3 + YY_4) into one) gives its terms in the printer's order, so that
+    a negative one is joined by - and not by +-."""
+    flat = [t for term in terms for t in (_LATEX._as_ordered_terms(term) if isinstance(term, sp.Add) else (term,))]
+    return _LATEX.sum_of(flat)
 
 
 def latex_pieces(expr: sp.Basic) -> tuple[str, ...]:
