@@ -467,7 +467,8 @@ def diff(
     "--friction",
     metavar="KINDS",
     default=None,
-    help="Also estimate joint friction: viscous (Fv_i qd_i), coulomb (Fc_i sign(qd_i)) or viscous,coulomb.",
+    help="Also estimate joint friction: viscous (Fv_i qd_i), coulomb (Fc_i sign(qd_i)), offset (Fo_i, a torque"
+    " bias) or several, comma-separated (viscous,coulomb).",
 )
 @click.option(
     "--armature",

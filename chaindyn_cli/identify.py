@@ -15,8 +15,9 @@ the upward acceleration of the base per sample (m/s^2; otherwise --gravity). Bla
 with '#' are skipped.
 
 Joint friction (`--friction viscous,coulomb`): tau_i = (Y_b beta)_i + Fv_i qd_i + Fc_i sign(qd_i), the
-usual model of a real robot's joints (Khalil and Dombre; SymPyBotics' fv_i, fc_i); each kind adds one
-column per joint to the stacked Y_b and one estimate per joint to the report.
+usual model of a real robot's joints (Khalil and Dombre; SymPyBotics' fv_i, fc_i); `offset` adds Fo_i (a
+bias of the measured torque, or the asymmetry of Coulomb friction); each kind adds one column per joint to
+the stacked Y_b and one estimate per joint to the report.
 
 Rotor inertia (`--armature`): a geared drive adds Ia_i qdd_i to tau_i (Ia_i: the rotor's inertia times the
 gear ratio squared). Unlike friction it is inertial and can coincide with a link's: the regressor gets a
@@ -271,29 +272,52 @@ def parse_gravity(text: str) -> tuple[float, float, float]:
     return numbers[0], numbers[1], numbers[2]
 
 
-FRICTION_KINDS = ("viscous", "coulomb")
+@dataclass(frozen=True)
+class FrictionKind:
+    """One kind of joint friction: its coefficient's prefix, its term in tau_i, what it is, its signal."""
+
+    prefix: str
+    term: str
+    meaning: str  # with {joint}
+    signal: Callable[[np.ndarray], np.ndarray]  # from the joint rates qd (samples x n)
+
+
+#: The kinds `--friction` takes, in the order they are reported.
+FRICTION: dict[str, FrictionKind] = {
+    "viscous": FrictionKind("Fv", "Fv_i qd_i", "viscous friction of joint {joint} (N m s/rad)", lambda qd: qd),
+    "coulomb": FrictionKind("Fc", "Fc_i sign(qd_i)", "Coulomb friction of joint {joint} (N m)", np.sign),
+    "offset": FrictionKind(
+        "Fo",
+        "Fo_i",
+        "torque offset of joint {joint} (N m): a bias of the torque measured, or Coulomb friction's asymmetry",
+        np.ones_like,
+    ),
+}
+FRICTION_KINDS = tuple(FRICTION)
 
 
 def parse_friction(text: str) -> tuple[str, ...]:
-    """--friction viscous, coulomb or viscous,coulomb: the joint friction to estimate with the parameters."""
+    """--friction viscous, coulomb, offset or any of them comma-separated: the joint friction to estimate
+    with the parameters."""
     kinds = tuple(part.strip().lower() for part in text.split(",") if part.strip())
     if not kinds or any(kind not in FRICTION_KINDS for kind in kinds) or len(set(kinds)) != len(kinds):
-        raise DataError(f"--friction {text!r}: expected viscous, coulomb or viscous,coulomb")
+        raise DataError(f"--friction {text!r}: expected viscous, coulomb, offset or several, e.g. viscous,coulomb")
     return tuple(kind for kind in FRICTION_KINDS if kind in kinds)
 
 
 def friction_columns(samples: Samples, n: int, kinds: Sequence[str]) -> tuple[np.ndarray, list[sp.Symbol]]:
     """The stacked regressor's friction columns (rows sample-major, as Y_b's) and their parameters: per
-    kind, one column per joint, qd_i (viscous, Fv_i) or sign(qd_i) (Coulomb, Fc_i) in joint i's rows."""
+    kind, one column per joint, its signal in joint i's rows: qd_i (viscous, Fv_i), sign(qd_i) (Coulomb,
+    Fc_i) or 1 (offset, Fo_i)."""
     count = len(samples)
     columns, names = [], []
     for kind in kinds:
-        signal = samples.qd if kind == "viscous" else np.sign(samples.qd)
+        signal = FRICTION[kind].signal(samples.qd)
         for i in range(n):
             column = np.zeros((count, n))
             column[:, i] = signal[:, i]
             columns.append(column.reshape(-1))
-            names.append(sp.Symbol(f"{'Fv' if kind == 'viscous' else 'Fc'}_{i + 1}"))
+            names.append(sp.Symbol(f"{FRICTION[kind].prefix}_{i + 1}"))
     return (np.column_stack(columns) if columns else np.zeros((count * n, 0))), names
 
 
@@ -506,7 +530,7 @@ def render_text(result: Identification) -> str:
     for row in table:
         lines.append("  " + "  ".join(cell.ljust(width) for cell, width in zip(row[:3], widths)) + "  " + row[3])
     if result.friction:
-        terms = " + ".join({"viscous": "Fv_i qd_i", "coulomb": "Fc_i sign(qd_i)"}[kind] for kind in result.friction)
+        terms = " + ".join(FRICTION[kind].term for kind in result.friction)
         lines.append(f"friction: tau_i = (Y_b beta)_i + {terms}, estimated with the base parameters")
     if result.armature:
         line = "rotor inertia: tau_i gains Ia_i qdd_i, Ia_i among the base parameters"
@@ -538,10 +562,9 @@ def _definition_text(e: Estimate, friction: Sequence[sp.Symbol]) -> str:
         return f"rotor inertia of joint {e.parameter.name[3:]}, reflected to the joint (kg m^2)"
     if e.parameter not in friction:
         return sp.sstr(e.definition)
-    kind, joint = e.parameter.name.split("_")
-    if kind == "Fv":
-        return f"viscous friction of joint {joint} (N m s/rad)"
-    return f"Coulomb friction of joint {joint} (N m)"
+    prefix, joint = e.parameter.name.split("_")
+    kind = next(kind for kind in FRICTION.values() if kind.prefix == prefix)
+    return kind.meaning.format(joint=joint)
 
 
 def _entry(e: Estimate) -> dict[str, object]:

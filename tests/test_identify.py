@@ -329,7 +329,11 @@ BAD_OPTIONS = [
         [*LENGTHS, "--gravity", "0,9.81"],
         "--gravity '0,9.81': expected three numbers GX,GY,GZ (m/s^2), e.g. 0,0,9.81",
     ),
-    ("friction", [*LENGTHS, "--friction", "dry"], "--friction 'dry': expected viscous, coulomb or viscous,coulomb"),
+    (
+        "friction",
+        [*LENGTHS, "--friction", "dry"],
+        "--friction 'dry': expected viscous, coulomb, offset or several, e.g. viscous,coulomb",
+    ),
     (
         "gravity twice",
         [*LENGTHS, "--gravity", "0,9.81,0"],
@@ -445,6 +449,43 @@ def test_joint_friction_is_estimated_with_the_base_parameters(tmp_path: Path) ->
     assert "friction: tau_i = (Y_b beta)_i + Fv_i qd_i + Fc_i sign(qd_i), estimated with the base parameters" in lines
     (fc3,) = [line for line in lines if line.split()[:1] == ["Fc_3"]]
     assert math.isclose(float(fc3.split()[1]), 0.2, rel_tol=1e-8) and fc3.endswith("Coulomb friction of joint 3 (N m)")
+
+
+OFFSETS = np.array([0.3, -0.2, 0.05])
+
+
+def test_a_torque_offset_per_joint_is_estimated_with_the_friction(tmp_path: Path) -> None:
+    """A bias on every measured torque (and so Coulomb friction that differs by direction): with
+    --friction viscous,coulomb,offset every base parameter and coefficient comes back; without offset the
+    residuals keep it."""
+    spec = load_spec(REPO_ROOT / "specs/threelink/dneperppar3.yaml")
+    rng = np.random.default_rng(12)
+    values = random_parameters(spec, rng)
+    q, qd, qdd = trajectory(spec.numlinks, rng)
+    g = tilting_gravity(q.shape[0])
+    tau = simulate(spec, values, q, qd, qdd, g) + VISCOUS * qd + COULOMB * np.sign(qd) + OFFSETS
+    path = write_csv(tmp_path / "offsets.csv", spec.numlinks, q, qd, qdd, tau, g)
+    options = [str(spec.source), str(path), *length_options(spec, values)]
+    result = run_json([*options, "--friction", "offset,viscous,coulomb"])
+    truth = true_base(spec, values)
+    for prefix, coefficients in (("Fv", VISCOUS), ("Fc", COULOMB), ("Fo", OFFSETS)):
+        truth |= {f"{prefix}_{i + 1}": float(v) for i, v in enumerate(coefficients)}
+    estimates = {p["name"]: p["estimate"] for p in result["parameters"]}
+    assert list(estimates) == list(truth)
+    for name, value in truth.items():
+        assert abs(estimates[name] - value) <= 1e-8 * max(1.0, abs(value)), name
+    assert result["friction"] == ["viscous", "coulomb", "offset"] and result["residual_rms"] < 1e-9
+    without = run_json([*options, "--friction", "viscous,coulomb"])
+    assert without["residual_rms"] > 0.05
+    text = CliRunner().invoke(main, ["identify", *options, "--friction", "viscous,coulomb,offset"]).output
+    assert (
+        "friction: tau_i = (Y_b beta)_i + Fv_i qd_i + Fc_i sign(qd_i) + Fo_i, estimated with the base parameters"
+        in text
+    )
+    (fo2,) = [line for line in text.splitlines() if line.split()[:1] == ["Fo_2"]]
+    assert fo2.endswith(
+        "torque offset of joint 2 (N m): a bias of the torque measured, or Coulomb friction's asymmetry"
+    )
 
 
 def test_a_joint_that_does_not_move_leaves_its_friction_unexcited(tmp_path: Path) -> None:
