@@ -469,8 +469,8 @@ def identify(
         regrouped=tuple(regrouped),
         friction=tuple(friction),
         friction_parameters=tuple(friction_names),
-        armature=armature,
-        armature_regrouped=_rotors_regrouped(reg, base) if armature else (),
+        armature=armature or bool(spec.armature),
+        armature_regrouped=_rotors_regrouped(reg, base) if armature or spec.armature else (),
     )
 
 

@@ -4,10 +4,10 @@ links with inertia, chains using the spec features the family does not, and long
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
-from conftest import rational_chain, spec_files
+from conftest import REPO_ROOT, rational_chain, spec_files
 from export_harness import State, mixed_chain, random_states, unique
 from pin_engine import random_trees
 
@@ -38,6 +38,8 @@ def cases() -> list[Case]:
         for t in unique(random_trees(seed=TREE_SEED + 1, count=6, max_links=5, inertia="full", extended=True))
     ]
     features.append(Case(rational_chain(), True))  # a base parameter rational in the lengths
+    rotors = replace(load_spec(REPO_ROOT / "specs" / "threelink" / "dneperppar3.yaml"), armature=1)
+    features.append(Case(replace(rotors, name="dneperppar3_rotors"), True))  # armature: 1
     long = [Case(mixed_chain(n), False) for n in LONG_CHAIN_LINKS]
     return family + trees + features + long
 

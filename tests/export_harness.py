@@ -128,8 +128,11 @@ def references(spec: ChainSpec, state: State, with_closed_form: bool) -> dict[st
     }
     rows = np.array(pin.computeJointTorqueRegressor(model, data, q, qd, qdd)).reshape(chain.nq, -1)[chain.order]
     standard = standard_parameters(linkage_from_spec(spec))[0]
+    n = spec.numlinks
+    rotors = np.diag(state.qdd)  # a rotor inertia's column (Pinocchio's regressor has none): e_i qdd_i
+    rows = np.hstack([rows, rotors])
     columns = [
-        10 * int(chain.order[int(i) - 1]) + PINOCCHIO_OFFSET[name]
+        10 * int(chain.order[int(i) - 1]) + PINOCCHIO_OFFSET[name] if name != "Ia" else 10 * n + int(i) - 1
         for name, _, i in (s.name.partition("_") for s in standard)
     ]
     out["regressor"] = rows[:, columns]

@@ -46,8 +46,8 @@ def random_inertia(rng: np.random.Generator) -> np.ndarray:
 
 def random_parameters(spec: ChainSpec, rng: np.random.Generator) -> dict[sp.Symbol, float]:
     """Every parameter of the chain: lengths 0.3..1.5, masses 0.5..3, Lcog inside its link, offsets and COG
-    coordinates -0.5..0.5, valid inertia tensors (diagonal ones 0.01..0.5). The spec's own values: are kept
-    as they are (the models read them from the spec)."""
+    coordinates -0.5..0.5, valid inertia tensors (diagonal ones 0.01..0.5), rotor inertias 0.01..0.3. The
+    spec's own values: are kept as they are (the models read them from the spec)."""
     values: dict[sp.Symbol, float] = {}
     place = {"xx": (0, 0), "xy": (0, 1), "xz": (0, 2), "yy": (1, 1), "yz": (1, 2), "zz": (2, 2)}
     for link in spec.links:
@@ -64,6 +64,8 @@ def random_parameters(spec: ChainSpec, rng: np.random.Generator) -> dict[sp.Symb
             tensor = random_inertia(rng)
             for axis, (r, c) in place.items():
                 values[symbols.inertia(axis, i)] = float(tensor[r, c])
+        if spec.armature:
+            values[symbols.armature(i)] = float(rng.uniform(0.01, 0.3))
     for name in parameter_names(spec):  # offsets, COG coordinates and names of the spec's own
         values.setdefault(symbols.by_name(name), float(rng.uniform(-0.5, 0.5)))
     return values

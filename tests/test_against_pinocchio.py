@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import replace
 from fractions import Fraction
 from pathlib import Path
 
@@ -21,7 +22,7 @@ from pin_engine import (
     random_trees,
 )
 
-from chaindyn_cli import ChainSpec, Derivation, LinkSpec
+from chaindyn_cli import ChainSpec, Derivation, LinkSpec, load_spec
 from chaindyn_cli.model import symbols
 from chaindyn_cli.model.spec import GRAVITY_CHOICES
 
@@ -127,6 +128,36 @@ def test_extended_tree_against_pinocchio(tree: ChainSpec, derived: Derive) -> No
     d = derived(tree)
     check_structure(d)
     check_against_pinocchio(d, seed=sum(map(ord, tree.name)), parameter_sets=2)
+
+
+#: Rotor inertias (armature: 1) on the family, random trees and extended trees, some given as numbers or 0.
+ROTOR_CHAINS = [
+    replace(load_spec(REPO_ROOT / "specs/threelink/dneperppar3.yaml"), armature=1),
+    replace(load_spec(REPO_ROOT / "specs/threelink/dnetypeA3.yaml"), armature=1, inertia=1),
+    *(replace(t, name=f"{t.name}_rotors", armature=1) for t in TREES[:4]),
+    *(
+        replace(t, name=f"{t.name}_rotors", armature=1, values=(*t.values, ("Ia_1", Fraction(0))))
+        for t in EXTENDED_TREES[:4]
+    ),
+]
+
+
+@pytest.mark.parametrize("spec", ROTOR_CHAINS, ids=lambda t: t.name)
+def test_rotor_inertias_against_pinocchios_armature(spec: ChainSpec, derived: Derive) -> None:
+    """armature: 1 puts I_a,i on M's diagonal and nothing anywhere else: against Pinocchio with
+    model.armature set to the same numbers (a rotor given as 0 is none)."""
+    d = derived(spec)
+    check_structure(d)
+    check_against_pinocchio(d, seed=sum(map(ord, spec.name)), parameter_sets=2)
+    rotors = {symbols.armature(i) for i in range(1, spec.numlinks + 1)} - {symbols.by_name(n) for n, _ in spec.values}
+    assert rotors <= set(d.parameters)
+    for name in ("G_x", "G_y", "G_z", "C", "B"):
+        assert not rotors & d.expanded(name).free_symbols, name
+    plain = derived(replace(spec, armature=0, values=tuple(v for v in spec.values if not v[0].startswith("Ia_"))))
+    difference = sp.expand(d.expanded("M") - plain.expanded("M"))
+    assert difference == sp.diag(
+        *(symbols.armature(i) if symbols.armature(i) in rotors else 0 for i in range(1, spec.numlinks + 1))
+    )
 
 
 def test_extended_trees_cover_every_new_option() -> None:

@@ -235,8 +235,8 @@ BAD_SPECS: list[tuple[str, str, str]] = [
     (
         "not-a-mapping",
         "- 1\n",
-        "SPEC:1:1: top level: must be a mapping with keys name, title, links, cog, inertia, gravity, values, "
-        "meta, got a list",
+        "SPEC:1:1: top level: must be a mapping with keys name, title, links, cog, inertia, armature, gravity, "
+        "values, meta, got a list",
     ),
     (
         "no-links",
@@ -290,8 +290,8 @@ BAD_SPECS: list[tuple[str, str, str]] = [
         "unknown-key",
         "name: x\nlinks: [{}]\ninertai: 1\n",
         (
-            "SPEC:3:1: inertai: unknown key, allowed: name, title, links, cog, inertia, gravity, values, meta "
-            "(did you mean 'inertia'?)"
+            "SPEC:3:1: inertai: unknown key, allowed: name, title, links, cog, inertia, armature, gravity, values, "
+            "meta (did you mean 'inertia'?)"
         ),
     ),
     (

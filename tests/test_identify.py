@@ -569,10 +569,38 @@ def test_rotor_inertia_regroups_exactly_and_agrees_with_pinocchio_in_rank() -> N
         q, qd, qdd, g = samples(spec, rng)
         theirs, _, chain = pinocchio_regressor(spec, values, q, qd, qdd, g)
         n, count = spec.numlinks, q.shape[0]
-        links = [pinocchio_column(reg, p, chain) for p in range(len(reg.parameters) - n)]
-        rotors = np.zeros((count, n, n))
-        for i in range(n):
-            rotors[:, i, i] = qdd[:, i]
-        stacked = np.concatenate([theirs[:, :, links], rotors], axis=2).reshape(count * n, -1)
+        columns = []
+        for p, parameter in enumerate(reg.parameters):
+            if parameter.name.startswith("Ia_"):  # e_i qdd_i
+                rotor = np.zeros((count, n))
+                rotor[:, int(parameter.name[3:]) - 1] = qdd[:, int(parameter.name[3:]) - 1]
+                columns.append(rotor)
+            else:
+                columns.append(theirs[:, :, pinocchio_column(reg, p, chain)])
+        stacked = np.stack(columns, axis=2).reshape(count * n, -1)
         assert numeric_rank(stacked) == len(reg.base), spec.name
         assert len(reg.base) > len(regressor(spec).base), spec.name
+
+
+def test_a_spec_with_rotors_identifies_them_without_the_option(tmp_path: Path) -> None:
+    """armature: 1 in the spec: its regressor holds the Ia_i already, so identify estimates them (and says
+    which regroup) with no --armature, and the definitions are the spec's (Ia_3 is itself)."""
+    from dataclasses import replace
+
+    spec = replace(load_spec(REPO_ROOT / "specs/threelink/dneperppar3.yaml"), armature=1)
+    rng = np.random.default_rng(13)
+    values = random_parameters(spec, rng)
+    q, qd, qdd = trajectory(spec.numlinks, rng)
+    g = tilting_gravity(q.shape[0])
+    rotors = np.array([values[symbols.armature(i + 1)] for i in range(spec.numlinks)])
+    tau = simulate(spec, values, q, qd, qdd, g, rotors)
+    path = write_csv(tmp_path / "rotors.csv", spec.numlinks, q, qd, qdd, tau, g)
+    result = identify_file(spec, path, [f"{k}={values[k]!r}" for k in regressor(spec).kinematic])
+    truth = true_base(spec, values)
+    assert "Ia_3" in truth and [str(e.parameter) for e in result.estimates] == list(truth)
+    for e in result.estimates:
+        assert abs(e.value - truth[str(e.parameter)]) <= 1e-8 * max(1.0, abs(truth[str(e.parameter)]))
+    assert result.armature and {str(r): str(b) for r, b in result.armature_regrouped} == {
+        "Ia_1": "ZZ_1R",
+        "Ia_2": "ZZ_2R",
+    }

@@ -302,6 +302,16 @@ def test_bad_input(args: list[str], message: str, tmp_path: Path) -> None:
     assert result.exit_code == 2 and result.stderr == f"chaindyn: error: {message}\n"
 
 
+def test_a_model_with_rotors_is_refused(tmp_path: Path) -> None:
+    spec = tmp_path / "r.yaml"
+    spec.write_text("name: r\nlinks: [{}, {relation: perp}, {relation: par}]\narmature: 1\n")
+    result = run([str(spec)])
+    assert result.exit_code == 2 and result.stderr == (
+        f"chaindyn: error: {spec}: armature: the family's chains have no rotor inertias; reduce the model without"
+        " them (armature: 0), whose links are what the family describes\n"
+    )
+
+
 def test_equations_alone_need_the_family(tmp_path: Path) -> None:
     _, tex = four_link_tex(tmp_path)
     result = run([str(tex)])

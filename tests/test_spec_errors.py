@@ -122,30 +122,30 @@ CASES: list[tuple[str, str, str]] = [
         "top-empty",
         "",
         (
-            "SPEC: top level: must be a mapping with keys name, title, links, cog, inertia, gravity, values, meta, got "
-            "an empty document"
+            "SPEC: top level: must be a mapping with keys name, title, links, cog, inertia, armature, gravity, values, "
+            "meta, got an empty document"
         ),
     ),
     (
         "top-comment-only",
         "# nothing here\n",
         (
-            "SPEC: top level: must be a mapping with keys name, title, links, cog, inertia, gravity, values, meta, got "
-            "an empty document"
+            "SPEC: top level: must be a mapping with keys name, title, links, cog, inertia, armature, gravity, values, "
+            "meta, got an empty document"
         ),
     ),
     (
         "top-list",
         "- name: x\n",
-        "SPEC:1:1: top level: must be a mapping with keys name, title, links, cog, inertia, gravity, values, "
+        "SPEC:1:1: top level: must be a mapping with keys name, title, links, cog, inertia, armature, gravity, values, "
         "meta, got a list",
     ),
     (
         "top-string",
         "dnepar2\n",
         (
-            "SPEC:1:1: top level: must be a mapping with keys name, title, links, cog, inertia, gravity, values, meta, "
-            "got 'dnepar2'"
+            "SPEC:1:1: top level: must be a mapping with keys name, title, links, cog, inertia, armature, gravity, "
+            "values, meta, got 'dnepar2'"
         ),
     ),
     (
@@ -339,6 +339,18 @@ CASES: list[tuple[str, str, str]] = [
         ),
     ),
     (
+        "armature-two",
+        "name: x\narmature: 2\nlinks: [{}, {relation: par}]\n",
+        "SPEC:2:11: armature: must be 0 (no rotors) or 1 (each joint's rotor inertia Ia_i, reflected to the joint),"
+        " got 2",
+    ),
+    (
+        "armature-bool",
+        "name: x\narmature: true\nlinks: [{}, {relation: par}]\n",
+        "SPEC:2:11: armature: must be 0 (no rotors) or 1 (each joint's rotor inertia Ia_i, reflected to the joint),"
+        " got true (a boolean)",
+    ),
+    (
         "inertia-two",
         "name: x\ninertia: 2\nlinks: [{}, {relation: par}]\n",
         (
@@ -399,19 +411,19 @@ CASES: list[tuple[str, str, str]] = [
         "unknown-top-key",
         "name: x\nlinkz: []\nlinks: [{}, {relation: par}]\n",
         (
-            "SPEC:2:1: linkz: unknown key, allowed: name, title, links, cog, inertia, gravity, values, meta (did you "
-            "mean 'links'?)"
+            "SPEC:2:1: linkz: unknown key, allowed: name, title, links, cog, inertia, armature, gravity, values, meta "
+            "(did you mean 'links'?)"
         ),
     ),
     (
         "unknown-top-key-no-hint",
         "name: x\ncolour: red\nlinks: [{}, {relation: par}]\n",
-        "SPEC:2:1: colour: unknown key, allowed: name, title, links, cog, inertia, gravity, values, meta",
+        "SPEC:2:1: colour: unknown key, allowed: name, title, links, cog, inertia, armature, gravity, values, meta",
     ),
     (
         "unknown-top-key-date",
         "name: x\ndate: 21-Mar-2025\nlinks: [{}, {relation: par}]\n",
-        "SPEC:2:1: date: unknown key, allowed: name, title, links, cog, inertia, gravity, values, meta",
+        "SPEC:2:1: date: unknown key, allowed: name, title, links, cog, inertia, armature, gravity, values, meta",
     ),
     (
         "unknown-link-key",
@@ -738,7 +750,7 @@ meta: {mfilename: 3, date: x, datetime: 21-Mar-2025 17:33:00}
 MANY_EXPECTED = [
     "SPEC:1:7: name: must be a file stem matching [A-Za-z0-9][A-Za-z0-9_.-]* without '..', got '../out'",
     "SPEC:2:8: title: must be a non-empty string, got 3",
-    "SPEC:3:1: naem: unknown key, allowed: name, title, links, cog, inertia, gravity, values, meta (did "
+    "SPEC:3:1: naem: unknown key, allowed: name, title, links, cog, inertia, armature, gravity, values, meta (did "
     "you mean 'name'?)",
     "SPEC:5:16: links[1].relation: must be one of par, perp, perpz, got 'pra' (did you mean 'par'?)",
     "SPEC:5:29: links[1].parent: not allowed on link 1 (it sits on the base)",

@@ -268,6 +268,22 @@ def test_exported_urdf_loads_in_pinocchio_and_mujoco_with_our_equations(spec: Ch
     assert np.max(np.abs(full - mine)) < 1e-9  # MuJoCo bounds point masses' inertia at 1e-12
 
 
+def test_export_keeps_rotor_inertias_as_comments_and_still_loads() -> None:
+    """URDF has no field for a rotor's inertia: each joint's is written as a comment beside it (what a reader
+    puts into MuJoCo's armature or Pinocchio's model.armature), and Pinocchio still loads the file."""
+    import pinocchio as pin
+
+    spec = parse_spec(
+        "name: two\nlinks: [{}, {relation: perp}]\narmature: 1\n"
+        "values: {L_1: 0.5, Lcog1: 0.2, m_1: 1, Lcog2: 0.3, m_2: 2, L_2: 0.4, Ia_1: 0.25, Ia_2: 0}\n",
+        "two.yaml",
+    )
+    text = export_urdf(spec)
+    assert text.count("<!-- rotor inertia") == 1  # joint 2's is 0: no rotor
+    assert "<!-- rotor inertia Ia_1 = 0.25: URDF has no field for it" in text
+    assert pin.buildModelFromXML(text).nq == 2
+
+
 def test_export_needs_a_number_for_every_parameter() -> None:
     spec = parse_spec("name: two\nlinks: [{}, {relation: perp}]\nvalues: {L_1: 0.5}\n", "two.yaml")
     with pytest.raises(UrdfError) as caught:

@@ -153,7 +153,8 @@ def build_model(spec: ChainSpec, values: dict[sp.Symbol, float]) -> PinChain:
     Built from the spec's own words, not from chaindyn's linkage: the joint placement is
     SE3(T(relation) Rz(zero), [L_parent, 0, 0] (or at) + T(relation) [0, 0, offset]); a joint with axis -1 is a
     revolute joint about -z (Pinocchio's JointModelRevoluteUnaligned); the body is Pinocchio's Inertia from
-    the mass, the COG and the inertia about the COG. The spec's own values: win over `values`.
+    the mass, the COG and the inertia about the COG; `armature: 1` sets Pinocchio's armature to the Ia_i.
+    The spec's own values: win over `values`.
     """
     pin = _pinocchio()
     values = with_values(spec, values)
@@ -179,6 +180,10 @@ def build_model(spec: ChainSpec, values: dict[sp.Symbol, float]) -> PinChain:
         joint_frame = model.addJointFrame(joint_of[i], -1)
         model.addBodyFrame(f"link{i}", joint_of[i], pin.SE3.Identity(), joint_frame)
     order = np.array([model.joints[joint_of[link.index]].idx_q for link in spec.links])
+    if spec.armature:  # each joint's rotor inertia: Pinocchio's armature (added to M's diagonal)
+        armature = np.zeros(model.nv)
+        armature[order] = [values[symbols.armature(link.index)] for link in spec.links]
+        model.armature = armature
     return PinChain(model, model.createData(), order)
 
 

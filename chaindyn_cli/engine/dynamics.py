@@ -172,6 +172,8 @@ def _mass_matrix(linkage: Linkage, ring: _Ring) -> list[list[TrigPoly]]:
                 if has_inertia:
                     entry = entry + _dot(jw[i][j], j_w[k], ring)
                 mass_matrix[j][k] = mass_matrix[j][k] + entry
+        if body.rotor != 0:  # the drive's rotor turns with joint i alone (its gyroscopic terms left out)
+            mass_matrix[i][i] = mass_matrix[i][i] + ring.quantity(body.rotor)
     for j in range(n):
         for k in range(j):
             mass_matrix[j][k] = mass_matrix[k][j]

@@ -62,6 +62,7 @@ class BodyNodes:
     moment: Vec  # m c
     cog: Vec
     inertia: tuple[int, ...]  # about the COG: xx, xy, xz, yy, yz, zz
+    rotor: int  # the joint's rotor inertia (reflected to it): tau_i gains rotor qdd_i, M_ii gains rotor
 
 
 def centroidal_inertia(body_inertia: tuple[sp.Expr, ...], mass: sp.Expr, cog: tuple[sp.Expr, ...]) -> list[sp.Expr]:
@@ -96,6 +97,7 @@ class ChainGraph:
                     moment=[convert(e) for e in body.moment],
                     cog=[convert(e) for e in body.cog],
                     inertia=tuple(convert(e) for e in centroidal_inertia(body.inertia, body.mass, body.cog)),
+                    rotor=convert(body.rotor),
                 )
             )
         self.children: dict[int, list[int]] = {}
@@ -222,7 +224,7 @@ class ChainGraph:
         tau = [g.zero] * self.n
         for b in reversed(self.bodies):
             f, n = force[b.index], moment[b.index]
-            tau[b.index] = self._signed(b.axis, n[2])
+            tau[b.index] = g.add(self._signed(b.axis, n[2]), g.mul(b.rotor, qdd[b.index]))
             if b.parent >= 0:
                 f_parent = self.to_parent(b, f)
                 n_parent = self._add(self.to_parent(b, n), self._cross(b.translation, f_parent))
@@ -237,7 +239,7 @@ class ChainGraph:
         of it gives its body, about the frame origin (the linkage's bodies are not used, only its frames),
 
             m:  F = a,  N = 0;     h = e_k (MX, MY, MZ):  F = U e_k,  N = e_k x a;
-            J = E_rc (XX .. ZZ):  F = 0,  N = J wd + w x (J w),
+            J = E_rc (XX .. ZZ):  F = 0,  N = J wd + w x (J w);   Ia (a rotor): tau_i = qdd_i alone,
 
         carried to the base through the ancestors (f' = R f, n' = R n + t x f'); tau_j = axis_j n_j.z."""
         g = self.graph
@@ -249,6 +251,9 @@ class ChainGraph:
             self._forward(b, qd, qdd, w, wd, acc)
         out = []
         for index, name in columns:
+            if name == "Ia":  # a rotor's inertia acts on its own joint alone
+                out.append([qdd[index] if k == index else g.zero for k in range(self.n)])
+                continue
             f, n = self._unit_wrench(name, w[index], wd[index], acc[index])
             tau = [g.zero] * self.n
             b = self.bodies[index]
@@ -348,7 +353,7 @@ class ChainGraph:
             h, jj = first[j], tensor[j]
             f = [self._signed(b.axis, g.neg(h[1])), self._signed(b.axis, h[0]), g.zero]
             n = [self._signed(b.axis, jj[_slot(r, 2)]) for r in range(3)]
-            matrix[j][j] = self._signed(b.axis, n[2])
+            matrix[j][j] = g.add(self._signed(b.axis, n[2]), b.rotor)
             child = b
             while child.parent >= 0:
                 f = self.to_parent(child, f)

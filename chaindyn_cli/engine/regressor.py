@@ -47,7 +47,7 @@ from chaindyn_cli.engine.compact import Compactor, LinearCompactor
 from chaindyn_cli.engine.derivation import Derivation
 from chaindyn_cli.engine.derivation import _mass_matrix_with_constants as group_mass_matrix
 from chaindyn_cli.engine.dynamics import RawDynamics, derive_raw
-from chaindyn_cli.engine.trigpoly import COS, TrigPoly
+from chaindyn_cli.engine.trigpoly import TrigPoly
 from chaindyn_cli.model import symbols
 from chaindyn_cli.model.linkage import Body, Linkage, linkage_from_spec
 from chaindyn_cli.model.spec import ChainSpec
@@ -172,7 +172,7 @@ class Regressor:
     definitions: Mapping[sp.Symbol, sp.Expr]  # pi -> expression in the spec's parameters
     kinematic: tuple[sp.Symbol, ...]  # the parameters Y itself contains
     columns: tuple[Column, ...] = field(repr=False)
-    armature: bool = False  # pi ends with each joint's rotor inertia Ia_i (its column: thetadd_i in row i)
+    armature: bool = False  # pi holds every joint's rotor inertia Ia_i (its column: thetadd_i in row i)
 
     def __reduce__(self) -> tuple[object, tuple[object, ...]]:
         """Pickled as its linkage (the mappings are read-only proxies); rebuilt in milliseconds."""
@@ -274,9 +274,12 @@ class Regressor:
 # ---------------------------------------------------------------------------------------------------
 
 
-def standard_parameters(linkage: Linkage) -> tuple[tuple[sp.Symbol, ...], dict[sp.Symbol, sp.Expr]]:
-    """The standard parameters the linkage makes non-zero, per link in STANDARD_NAMES order, and their
-    definitions (the body quantities about the frame origin)."""
+def standard_parameters(
+    linkage: Linkage, armature: bool = False
+) -> tuple[tuple[sp.Symbol, ...], dict[sp.Symbol, sp.Expr]]:
+    """The standard parameters the linkage makes non-zero, per link in STANDARD_NAMES order and then the
+    rotor inertia Ia_i of its joint (where the linkage has one, or every joint's with `armature`), and their
+    definitions (the body quantities about the frame origin; Ia_i the rotor's, or itself)."""
     parameters: list[sp.Symbol] = []
     definitions: dict[sp.Symbol, sp.Expr] = {}
     for body in linkage.bodies:
@@ -286,6 +289,10 @@ def standard_parameters(linkage: Linkage) -> tuple[tuple[sp.Symbol, ...], dict[s
                 sym = symbols.standard(name, body.index)
                 parameters.append(sym)
                 definitions[sym] = value
+        if body.rotor != 0 or armature:
+            rotor = symbols.armature(body.index)
+            parameters.append(rotor)
+            definitions[rotor] = body.rotor if body.rotor != 0 else rotor
     return tuple(parameters), definitions
 
 
@@ -304,10 +311,10 @@ def kinematic_symbols(linkage: Linkage) -> tuple[sp.Symbol, ...]:
     return tuple(ordered + sorted(used - set(ordered), key=str))
 
 
-def standard_linkage(linkage: Linkage) -> Linkage:
-    """The same frames, each body carrying its standard-parameter symbols (zero where the model has zero);
-    its parameters are the kinematic symbols, then pi."""
-    parameters, _ = standard_parameters(linkage)
+def standard_linkage(linkage: Linkage, armature: bool = False) -> Linkage:
+    """The same frames, each body carrying its standard-parameter symbols (zero where the model has zero) and
+    its rotor Ia_i (as standard_parameters); its parameters are the kinematic symbols, then pi."""
+    parameters, _ = standard_parameters(linkage, armature)
     chosen = set(parameters)
     bodies = []
     for body in linkage.bodies:
@@ -315,7 +322,16 @@ def standard_linkage(linkage: Linkage) -> Linkage:
             symbols.standard(name, body.index) if symbols.standard(name, body.index) in chosen else sp.Integer(0)
             for name in symbols.STANDARD_NAMES
         ]
-        bodies.append(replace(body, mass=values[0], moment=tuple(values[1:4]), inertia=tuple(values[4:])))
+        rotor = symbols.armature(body.index)
+        bodies.append(
+            replace(
+                body,
+                mass=values[0],
+                moment=tuple(values[1:4]),
+                inertia=tuple(values[4:]),
+                rotor=rotor if rotor in chosen else sp.Integer(0),
+            )
+        )
     kinematic = kinematic_symbols(linkage)
     assert not set(kinematic) & chosen, "kinematic symbols and standard parameters overlap"
     return Linkage(linkage.name, tuple(bodies), kinematic + parameters)
@@ -348,9 +364,9 @@ def _linkage_of(source: ChainSpec | Derivation | Linkage) -> Linkage:
 
 
 def regressor(source: ChainSpec | Derivation | Linkage, armature: bool = False) -> Regressor:
-    """Y, pi and the base parameters of a chain (a spec, its derivation, or a linkage); cached. With
-    `armature`, pi also holds each joint's rotor inertia Ia_i (identification of a geared robot: tau_i gains
-    Ia_i thetadd_i), after the links' parameters."""
+    """Y, pi and the base parameters of a chain (a spec, its derivation, or a linkage); cached. pi holds the
+    rotor inertias Ia_i the spec models (`armature: 1`); with `armature`, every joint's (identification of a
+    geared robot whose spec models none: tau_i gains Ia_i thetadd_i), each after its link's parameters."""
     return _regressor(_linkage_of(source), armature)
 
 
@@ -361,26 +377,20 @@ def _base_of(linkage: Linkage, gravity: Sequence[Fraction] | None = None, armatu
 
 @lru_cache(maxsize=256)
 def _regressor(linkage: Linkage, armature: bool = False) -> Regressor:
-    if armature:
-        plain = _regressor(linkage)
-        n = linkage.numlinks
-        rotors = tuple(symbols.armature(i + 1) for i in range(n))
-        zero_mono = (0,) * len(plain.kinematic)
-        columns = tuple({(i, i, COS, (0,) * n): {zero_mono: Fraction(1)}} for i in range(n))  # thetadd_i in row i
-        return replace(
-            plain,
-            parameters=(*plain.parameters, *rotors),
-            definitions=MappingProxyType({**plain.definitions, **{r: r for r in rotors}}),
-            columns=(*plain.columns, *columns),
-            armature=True,
-        )
-    parameters, definitions = standard_parameters(linkage)
-    standard = standard_linkage(linkage)
+    parameters, definitions = standard_parameters(linkage, armature)
+    standard = standard_linkage(linkage, armature)
     kinematic = standard.parameters[: len(standard.parameters) - len(parameters)]
     raw = derive_raw(standard)
     columns = _columns(raw, len(kinematic), len(parameters), linkage.numlinks)
     return Regressor(
-        linkage, linkage.name, linkage.numlinks, parameters, MappingProxyType(definitions), kinematic, columns
+        linkage,
+        linkage.name,
+        linkage.numlinks,
+        parameters,
+        MappingProxyType(definitions),
+        kinematic,
+        columns,
+        armature,
     )
 
 

@@ -333,7 +333,8 @@ def _frames_only(linkage: Linkage, kinematic: tuple[sp.Symbol, ...]) -> Linkage:
     """The linkage's frames with no inertia: what the regressor recursion reads (placed by k alone)."""
     zero = sp.Integer(0)
     bodies = tuple(
-        replace(body, mass=zero, moment=(zero,) * 3, inertia=(zero,) * 6, cog=(zero,) * 3) for body in linkage.bodies
+        replace(body, mass=zero, moment=(zero,) * 3, inertia=(zero,) * 6, cog=(zero,) * 3, rotor=zero)
+        for body in linkage.bodies
     )
     return Linkage(linkage.name, bodies, kinematic)
 

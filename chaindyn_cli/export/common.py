@@ -213,6 +213,8 @@ def header_lines(
         for link in spec.links
     )
     options = [f"cog {_number(spec.cog)}", f"inertia {spec.inertia}", f"gravity {spec.gravity}"]
+    if spec.armature:
+        options.insert(2, "armature 1 (rotor inertias Ia_i on M's diagonal)")
     cogs = {link.cog for link in spec.links}
     if cogs != {spec.cog}:
         options.append("cogs " + " ".join(_number(link.cog) for link in spec.links))

@@ -10,7 +10,8 @@ says them the way the physics needs them, once, for every consumer:
   product the engine forms stays an exact trigonometric polynomial; ``axis`` is +1 or -1.
 - Body i, in frame i about the frame's origin: ``mass``, the first moment ``moment`` (= m c) and the inertia
   ``inertia`` (xx, xy, xz, yy, yz, zz). These are linear in the standard inertial parameters, which is what
-  the regressor needs; ``cog`` keeps the COG itself for drawings.
+  the regressor needs; ``cog`` keeps the COG itself for drawings; ``rotor`` is joint i's rotor inertia
+  (``armature: 1``: Ia_i, reflected to the joint; M_ii gains it, as in Pinocchio's armature), else 0.
 
 Quantities are sympy polynomials in the parameter symbols with rational coefficients; a parameter the spec
 gives a number for (``values:``) is already substituted.
@@ -80,6 +81,9 @@ def _rational(value: Scalar) -> sp.Rational:
     return sp.Rational(fraction.numerator, fraction.denominator)
 
 
+_ZERO = sp.Integer(0)
+
+
 @dataclass(frozen=True)
 class Body:
     """Link i: where its frame is, and its inertia in that frame (see the module docstring)."""
@@ -93,6 +97,7 @@ class Body:
     moment: Vector  # first moment of mass about the frame origin, m * cog
     inertia: tuple[sp.Expr, ...]  # about the frame origin: xx, xy, xz, yy, yz, zz
     cog: Vector
+    rotor: sp.Expr = _ZERO  # the rotor inertia of joint i's drive, reflected to the joint (M_ii gains it)
 
     def inertia_matrix(self) -> sp.Matrix:
         full = sp.zeros(3, 3)
@@ -169,6 +174,7 @@ def _body(spec: ChainSpec, link: LinkSpec) -> Body:
         moment=tuple(sp.expand(mass * c) for c in cog),  # type: ignore[arg-type]
         inertia=origin_inertia(mass, cog, _inertia_about_cog(spec, i)),
         cog=cog,
+        rotor=symbols.armature(i) if spec.armature else sp.Integer(0),
     )
 
 
@@ -187,7 +193,7 @@ def linkage_from_spec(spec: ChainSpec) -> Linkage:
         bodies = tuple(_substitute(body, values) for body in bodies)
     used: set[sp.Symbol] = set()
     for body in bodies:
-        for expr in (*body.translation, *body.cog, body.mass, *body.inertia):
+        for expr in (*body.translation, *body.cog, body.mass, *body.inertia, body.rotor):
             used |= sp.sympify(expr).free_symbols
     parameters = tuple(p for p in chain_parameter_order(spec) if p in used)
     return Linkage(spec.name, bodies, parameters)
@@ -202,4 +208,5 @@ def _substitute(body: Body, values: Mapping[sp.Symbol, sp.Expr]) -> Body:
         moment=tuple(sub(e) for e in body.moment),
         inertia=tuple(sub(e) for e in body.inertia),
         cog=tuple(sub(e) for e in body.cog),
+        rotor=sub(body.rotor),
     )

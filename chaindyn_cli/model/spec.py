@@ -81,6 +81,7 @@ class ChainSpec:
     meta: Meta = field(default_factory=Meta)
     source: str | None = None  # where the spec came from, for messages
     values: tuple[tuple[str, Fraction], ...] = ()  # numbers substituted for parameters, by symbol name
+    armature: int = 0  # 1: each joint's drive has a rotor inertia Ia_i, reflected to the joint (tau_i + Ia_i qdd_i)
 
     @property
     def numlinks(self) -> int:
@@ -122,7 +123,7 @@ DIAGONAL_AXES: tuple[str, ...] = ("xx", "yy", "zz")
 
 def parameter_names(spec: ChainSpec) -> tuple[str, ...]:
     """Every parameter a chain's quantities may use, before values are substituted, in the published order:
-    per link L_i, its offset, its COG (Lcog<i> or the coordinates), m_i, its inertias."""
+    per link L_i, its offset, its COG (Lcog<i> or the coordinates), m_i, its inertias, its rotor's Ia_i."""
     names: list[str] = []
     for link in spec.links:
         i = link.index
@@ -137,6 +138,8 @@ def parameter_names(spec: ChainSpec) -> tuple[str, ...]:
             names.append(f"Lcog{i}")
         names.append(f"m_{i}")
         names.extend(f"I{axis}{i}" for axis in spec.inertia_axes)
+        if spec.armature:
+            names.append(f"Ia_{i}")
     return tuple(dict.fromkeys(names))
 
 
@@ -144,7 +147,7 @@ def parameter_names(spec: ChainSpec) -> tuple[str, ...]:
 # Loader
 # ---------------------------------------------------------------------------------------------------
 
-TOP_KEYS: tuple[str, ...] = ("name", "title", "links", "cog", "inertia", "gravity", "values", "meta")
+TOP_KEYS: tuple[str, ...] = ("name", "title", "links", "cog", "inertia", "armature", "gravity", "values", "meta")
 LINK_KEYS: tuple[str, ...] = ("relation", "parent", "cog", "offset", "zero", "axis", "at")
 META_KEYS: tuple[str, ...] = ("mfilename", "outfilename", "datetime", "source", "joints", "corrections")
 
@@ -156,6 +159,7 @@ _COG_VECTOR_RULE = "vector (xcog_i, ycog_i, zcog_i) or a list [x, y, z] of numbe
 _INERTIA_RULE = (
     "0 (point masses), 1 (diagonal inertia Ixx_i, Iyy_i, Izz_i about the COG) or full (also Ixy_i, Ixz_i, Iyz_i)"
 )
+_ARMATURE_RULE = "0 (no rotors) or 1 (each joint's rotor inertia Ia_i, reflected to the joint)"
 _QUANTITY_RULE = "a number or a parameter name ([A-Za-z][A-Za-z0-9_]*)"
 _NAME = re.compile(r"[A-Za-z][A-Za-z0-9_]*")
 #: Names a parameter may not take: the angles, rates, gravity, grouped constants, temporaries, functions, and
@@ -632,6 +636,15 @@ def _parse(text: str, source: str) -> tuple[ChainSpec, _Pos]:
         else:
             problems.add(inertia_node, "inertia", f"must be {_INERTIA_RULE}, got {_describe(inertia_node)}")
 
+    armature = 0
+    if "armature" in entries:
+        armature_node = entries["armature"]
+        given = _int(armature_node, constructor)
+        if given is not None and given in (0, 1):
+            armature = given
+        else:
+            problems.add(armature_node, "armature", f"must be {_ARMATURE_RULE}, got {_describe(armature_node)}")
+
     gravity = "all"
     if "gravity" in entries:
         gravity = _choice(entries["gravity"], "gravity", GRAVITY_CHOICES, problems) or "all"
@@ -646,7 +659,15 @@ def _parse(text: str, source: str) -> tuple[ChainSpec, _Pos]:
     if title is None:
         title = " ".join(link.relation for link in links if link.relation) or name
     spec = ChainSpec(
-        name=name, title=title, links=links, cog=cog, inertia=inertia, gravity=gravity, meta=meta, source=source
+        name=name,
+        title=title,
+        links=links,
+        cog=cog,
+        inertia=inertia,
+        gravity=gravity,
+        meta=meta,
+        source=source,
+        armature=armature,
     )
     if values:
         known = parameter_names(spec)

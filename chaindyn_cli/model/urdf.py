@@ -899,6 +899,14 @@ def export_urdf(spec: object, values: dict[str, Fraction] | None = None) -> str:
             f'    <origin xyz="{xyz}" rpy="{rpy}"/>',
             f'    <axis xyz="0 0 {body.axis}"/>',
             '    <limit lower="-1000000" upper="1000000" effort="1000000" velocity="1000000"/>',
+            *(
+                [
+                    f"    <!-- rotor inertia Ia_{i} = {number(body.rotor)}: URDF has no field for it (MuJoCo's joint"
+                    " armature, Pinocchio's model.armature) -->"
+                ]
+                if body.rotor != 0
+                else []
+            ),
             "  </joint>",
         ]
     lines.append("</robot>")

@@ -81,7 +81,7 @@ def chain_json(derivation: Derivation) -> str:
             {"index": link.index, "parent": link.parent, "relation": link.relation, "cog": str(link.cog)}
             for link in spec.links
         ],
-        "options": {"cog": str(spec.cog), "inertia": spec.inertia, "gravity": spec.gravity},
+        "options": {"cog": str(spec.cog), "inertia": spec.inertia, "armature": spec.armature, "gravity": spec.gravity},
         "parameters": [text(p) for p in derivation.parameters],
         "angles": [text(a) for a in derivation.angles],
         "rates": [f"thetad_{i}" for i in range(1, n + 1)],

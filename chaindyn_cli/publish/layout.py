@@ -675,6 +675,10 @@ def _constants_item(relations: Sequence[ConstantRelation]) -> str:
     return "of the grouped constants of $M$, " + "; ".join(parts)
 
 
+def _has_rotors(base: BaseShown) -> bool:
+    return any(p.name.startswith("Ia_") for p, _ in base.standard)
+
+
 def _base_section(base: BaseShown, temps: _Temporaries) -> Section:
     """Y_b with its temporaries, then each base parameter's definition in the spec's parameters."""
     n, k = base.rows, len(base.parameters)
@@ -683,7 +687,9 @@ def _base_section(base: BaseShown, temps: _Temporaries) -> Section:
         r"$\tau$ is linear in the inertial parameters: $\tau = Y\,\pi = Y_b\,\beta$. The standard parameters "
         r"$\pi$ of link $i$ are taken in frame $i$ about its origin: the mass $m_i$, the first moments $MX_i$, "
         r"$MY_i$, $MZ_i$ ($m_i$ times the COG) and the inertia about the origin $XX_i$, $XY_i$, $XZ_i$, $YY_i$, "
-        r"$YZ_i$, $ZZ_i$, those this chain's model makes non-zero. The base parameters $\beta$ are the "
+        r"$YZ_i$, $ZZ_i$, those this chain's model makes non-zero"
+        + (r", and the rotor inertia $I_{a\,i}$ of joint $i$" if _has_rotors(base) else "")
+        + r". The base parameters $\beta$ are the "
         f"{k} combinations of them that the torques determine (what identification can estimate): each keeps "
         r"one column of $Y$ and is named after its standard parameter, with $R$ when others are regrouped "
         f"into it. $Y_b$ (${n} \\times {k}$) holds those columns, which multiply {names} in this order; it "
@@ -708,7 +714,8 @@ def _base_section(base: BaseShown, temps: _Temporaries) -> Section:
         prelude = (f"Y_b = zeros({n}, {k});",)
     definitions: list[Block] = []
     for beta, definition in zip(base.parameters, base.definitions):
-        definitions += _scalar_blocks(beta, definition, "parameter", temps)
+        if definition != beta:  # a rotor inertia that is a base parameter as it is (I_a3 = I_a3) shows none
+            definitions += _scalar_blocks(beta, definition, "parameter", temps)
     before = (
         "and the base parameters in the spec's parameters" if blocks else "the base parameters in the spec's parameters"
     )

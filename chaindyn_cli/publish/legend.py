@@ -107,6 +107,12 @@ KINDS: tuple[Kind, ...] = (
         "products of inertia of link $i$ about its COG, in frame $i$",
     ),
     Kind(
+        "rotor inertia",
+        re.compile(r"Ia_(\d+)"),
+        r"I_{a\,i}",
+        "rotor inertia of joint $i$'s drive, reflected to the joint (armature: 1)",
+    ),
+    Kind(
         "standard parameter",
         re.compile(r"(MX|MY|MZ|XX|XY|XZ|YY|YZ|ZZ)_(\d+)"),
         r"MX_i, \dots, ZZ_i",
@@ -390,6 +396,13 @@ def _inertia_item(inertia: int | str) -> str:
     return "the full inertia tensor (inertia: full) of link $i$ about its COG, in frame $i$"
 
 
+ARMATURE_ITEM = (
+    r"rotors (armature: 1): the drive of joint $i$ adds $I_{a\,i}\,\ddot{\theta}_i$ to $\tau_i$, so $I_{a\,i}$ "
+    r"is on the diagonal of $M$: the rotor's inertia reflected through its gear, as Pinocchio's armature (the "
+    r"rotors' gyroscopic terms left out)"
+)
+
+
 def _joint_items(spec: ChainSpec) -> list[str]:
     items = []
     for link in spec.links:
@@ -490,7 +503,8 @@ def chain_legend(
             r"(see Base parameters)"
         )
     tree = notation.tree_note(spec) if spec.is_branched else None
-    options = [*_cog_items(spec), _inertia_item(spec.inertia), *_joint_items(spec)]
+    options = [*_cog_items(spec), _inertia_item(spec.inertia), *([ARMATURE_ITEM] if spec.armature else [])]
+    options += _joint_items(spec)
     frames = _short_frame_items([r for r in spec.relations if r], tree)
     if full_in:
         frames.append(f"the full notation is {full_in}")
@@ -560,6 +574,8 @@ def full_legend(
     for spec in specs:
         for item in (*(_cog_general(link.cog, link.cog_vector) for link in spec.links), _inertia_item(spec.inertia)):
             options.setdefault(item, None)
+        if spec.armature:
+            options.setdefault(ARMATURE_ITEM, None)
     frames = _frame_items(relations, None)
     if any(spec.is_branched for spec in specs):
         frames.append("trees (branched chains): every child of a link sits at the end of that link, $[L_i, 0, 0]$")

@@ -85,6 +85,7 @@ _SYMBOL_LATEX: tuple[tuple[re.Pattern[str], str], ...] = (
     (re.compile(r"L_(\d+)"), "L_{{{0}}}"),
     (re.compile(r"m_(\d+)"), "m_{{{0}}}"),
     (re.compile(r"I(xx|xy|xz|yy|yz|zz)(\d+)"), "I_{{{0}{1}}}"),
+    (re.compile(r"Ia_(\d+)"), "I_{{a{0}}}"),  # a joint's rotor inertia
     (re.compile(r"([xyz])cog(\d+)"), "{0}_{{cog{1}}}"),
     (re.compile(r"d_(\d+)"), "d_{{{0}}}"),
     (re.compile(r"a_(\d+)"), "a_{{{0}}}"),

@@ -160,6 +160,7 @@ def _options(spec: ChainSpec) -> list[str]:
     rows: list[tuple[str, str]] = [
         ("cog", _number(spec.cog)),
         ("inertia", str(spec.inertia)),
+        *([("armature", str(spec.armature))] if spec.armature else []),
         ("numlinks", str(spec.numlinks)),
         ("gravity", f"'{spec.gravity}'"),
     ]
@@ -208,6 +209,7 @@ def _header(spec: ChainSpec, datetime: str | None) -> _Header:
         fields.append(("cogs", " ".join(cogs), False))
     fields += [
         ("inertia", str(spec.inertia), False),
+        *([("armature", str(spec.armature), False)] if spec.armature else []),
         ("gravity", spec.gravity, False),
         ("mfilename", mfilename, False),
         ("outfilename", outfilename, False),
