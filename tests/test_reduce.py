@@ -302,14 +302,27 @@ def test_bad_input(args: list[str], message: str, tmp_path: Path) -> None:
     assert result.exit_code == 2 and result.stderr == f"chaindyn: error: {message}\n"
 
 
-def test_a_model_with_rotors_is_refused(tmp_path: Path) -> None:
+def test_rotor_inertias_are_what_the_family_has_no_place_for(tmp_path: Path) -> None:
+    """armature: 1: without --ideal the rotors break the reduction, named with their size; with --ideal they
+    are left out and the rest reduces exactly; a locked joint's rotor stands still and is gone, and a
+    massless link takes its joint's rotor with it."""
     spec = tmp_path / "r.yaml"
-    spec.write_text("name: r\nlinks: [{}, {relation: perp}, {relation: par}]\narmature: 1\n")
-    result = run([str(spec)])
-    assert result.exit_code == 2 and result.stderr == (
-        f"chaindyn: error: {spec}: armature: the family's chains have no rotor inertias; reduce the model without"
-        " them (armature: 0), whose links are what the family describes\n"
-    )
+    spec.write_text("name: r\nlinks: [{}, {relation: perpz}, {relation: par}]\ncog: 0.5\narmature: 1\n")
+    plain = run([str(spec)])
+    assert plain.exit_code == 1, plain.output
+    assert "does not reduce exactly to dneperzpar3" in plain.output
+    for i in (1, 2, 3):
+        assert f"the family has no place for: joint {i}'s drive has a rotor inertia Ia_{i}" in plain.output
+    size = next(line for line in plain.output.splitlines() if line.startswith("  their size: "))
+    assert float(size.split()[2]) > 0
+    ideal = run([str(spec), "--ideal"])
+    assert ideal.exit_code == 0, ideal.output
+    assert "reduces to dneperzpar3" in ideal.output and "M, C, B and G equal exactly" in ideal.output
+    assert "left out by --ideal: joint 3's drive has a rotor inertia Ia_3" in ideal.output
+    locked = run([str(spec), "--lock", "3", "--ideal"])
+    assert locked.exit_code == 0 and "reduces to dneperz2" in locked.output and "Ia_3" not in locked.output
+    light = run([str(spec), "--massless", "3", "--ideal"])
+    assert light.exit_code == 0 and "reduces to dneperz2" in light.output and "Ia_3" not in light.output
 
 
 def test_equations_alone_need_the_family(tmp_path: Path) -> None:

@@ -2,15 +2,17 @@
 chain of the family - under which mapping, and how much of it does the family leave out?
 
 1. **Reduce** (`reduce_linkage`): a locked joint is fixed at its angle and its body merged into its parent's
-   (mass, first moment and inertia combined exactly); a massless link keeps its joint and geometry but no
-   inertia, and a joint that then moves no mass drops out.
+   (mass, first moment and inertia combined exactly; a locked joint's rotor stands still and is dropped); a
+   massless link keeps its joint and geometry but no inertia (nor its joint's rotor), and a joint that then
+   moves no mass drops out.
 2. **Re-frame** (`reframe`), at the model's zero configuration: the family's frame of each joint has z along
    the joint's axis as the family's relation puts it (the joint may turn the other way: an axis flip), x along
    the common normal to its first child's axis (or along that axis where they meet, or toward a parallel
    one), its origin where its parent's link arrives on its axis. That names each joint's relation, the family
    chain the tree is (`model.family`), the map theta_family = sign * theta_model + offset, the family's base
    frame, and the family's parameters (L_2 = 0.425, m_3 = m_3 + m_4, ...). The family has no words for an
-   offset along a joint's axis, a COG off the link line or products of inertia; without ``ideal`` they break
+   offset along a joint's axis, a COG off the link line, products of inertia or a drive's rotor inertia
+   (``armature: 1``); without ``ideal`` they break
    the reduction, with it they are left out, and either way their size is measured.
 3. **Prove** (`prove`): the model, with what ``ideal`` leaves out removed but in its own frames and angles,
    has exactly the family chain's M, C, B and G with the mapping substituted (canonical trigonometric
@@ -128,8 +130,10 @@ def reduce_linkage(linkage: Linkage, locks: Mapping[int, Fraction], massless: Se
     if bad:
         raise ReduceError(f"no joint or link {', '.join(map(str, bad))} in the model (it has 1..{n})")
     bodies = {body.index: body for body in linkage.bodies}
-    for index in massless:
-        bodies[index] = replace(bodies[index], mass=ZERO, moment=(ZERO,) * 3, inertia=(ZERO,) * 6, cog=(ZERO,) * 3)
+    for index in massless:  # the link and its joint's rotor
+        bodies[index] = replace(
+            bodies[index], mass=ZERO, moment=(ZERO,) * 3, inertia=(ZERO,) * 6, cog=(ZERO,) * 3, rotor=ZERO
+        )
     for index in sorted(locks, reverse=True):  # children first: every merge lands in a living parent
         _lock(bodies, index, locks[index])
 
@@ -138,7 +142,8 @@ def reduce_linkage(linkage: Linkage, locks: Mapping[int, Fraction], massless: Se
 
     for index in sorted(bodies, reverse=True):  # a joint whose whole subtree is massless moves nothing
         if index in bodies and all(
-            is_zero(bodies[k].mass) and all(map(is_zero, bodies[k].inertia)) for k in subtree(index)
+            is_zero(bodies[k].mass) and all(map(is_zero, bodies[k].inertia)) and is_zero(bodies[k].rotor)
+            for k in subtree(index)
         ):
             for k in subtree(index):
                 bodies.pop(k)
@@ -153,7 +158,7 @@ def reduce_linkage(linkage: Linkage, locks: Mapping[int, Fraction], massless: Se
 def _parameters_of(bodies: Sequence[Body], order: Sequence[sp.Symbol]) -> tuple[sp.Symbol, ...]:
     used: set[sp.Symbol] = set()
     for body in bodies:
-        for expr in (*body.translation, body.mass, *body.moment, *body.inertia):
+        for expr in (*body.translation, body.mass, *body.moment, *body.inertia, body.rotor):
             used |= sp.sympify(expr).free_symbols
     return tuple(p for p in order if p in used) + tuple(sorted(used - set(order), key=lambda s: s.name))
 
@@ -443,6 +448,8 @@ def family_form(reframed: Reframed) -> FamilyForm:
                 f"link {name(body.index)}'s inertia about its COG has products "
                 + ", ".join(f"I{label} {_text(v)}" for label, v in products)
             )
+        if not is_zero(body.rotor):
+            left_out.append(f"joint {name(body.index)}'s drive has a rotor inertia {_text(body.rotor)}")
         if is_zero(h[1]) and is_zero(h[2]) and not products:
             inertials.append(Inertial(m, h, j))
             continue
@@ -512,6 +519,7 @@ def idealised_model(form: FamilyForm) -> Linkage:
                 mass=q.mass,
                 moment=tuple(sp.expand(v) for v in moment),
                 inertia=_tensor(turn.T * inertia * turn),
+                rotor=ZERO,  # the family has no rotors
             )
         )
     return Linkage(linkage.name, tuple(bodies), linkage.parameters)
@@ -694,6 +702,7 @@ def numeric_instance(reduced: Reduced, seed: int) -> Reduced:
             moment=tuple(sp.sympify(e).xreplace(numbers) for e in b.moment),
             inertia=tuple(sp.sympify(e).xreplace(numbers) for e in b.inertia),
             cog=tuple(sp.sympify(e).xreplace(numbers) for e in b.cog),
+            rotor=sp.sympify(b.rotor).xreplace(numbers),
         )
         for b in reduced.linkage.bodies
     )

@@ -200,11 +200,6 @@ def load_model(path, tip: str | None = None):
         spec = load_spec(path)
     else:
         raise ReduceError(f"{path}: a model is a spec (.yaml) or a URDF (.urdf); equations (.tex) go with --equations")
-    if spec.armature:
-        raise ReduceError(
-            f"{path}: armature: the family's chains have no rotor inertias; reduce the model without them"
-            " (armature: 0), whose links are what the family describes"
-        )
     names = tuple(spec.meta.joints.split()) if spec.meta.joints else tuple(str(k) for k in range(1, spec.numlinks + 1))
     return linkage_from_spec(spec), names, spec
 
