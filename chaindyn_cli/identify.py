@@ -378,6 +378,7 @@ def identify(
     given.update(dict(values))
     chain = replace(spec, values=tuple(sorted(given.items())))
     reg = regressor(chain, armature)
+    rotors = armature or bool(spec.armature)  # the option's, or the spec's own (armature: 1)
     if reg.kinematic:
         names = ", ".join(map(str, reg.kinematic))
         where = spec.source or spec.name
@@ -469,8 +470,8 @@ def identify(
         regrouped=tuple(regrouped),
         friction=tuple(friction),
         friction_parameters=tuple(friction_names),
-        armature=armature or bool(spec.armature),
-        armature_regrouped=_rotors_regrouped(reg, base) if armature or spec.armature else (),
+        armature=rotors,
+        armature_regrouped=_rotors_regrouped(reg, base) if rotors else (),
     )
 
 
@@ -558,8 +559,9 @@ def render_text(result: Identification) -> str:
 def _definition_text(e: Estimate, friction: Sequence[sp.Symbol]) -> str:
     """A base parameter's definition; for a friction coefficient or a rotor inertia on its own, what it is
     (its definition is itself)."""
-    if e.parameter.name.startswith("Ia_") and e.definition == e.parameter:
-        return f"rotor inertia of joint {e.parameter.name[3:]}, reflected to the joint (kg m^2)"
+    joint = symbols.rotor_joint(e.parameter)
+    if joint is not None and e.definition == e.parameter:
+        return f"rotor inertia of joint {joint}, reflected to the joint (kg m^2)"
     if e.parameter not in friction:
         return sp.sstr(e.definition)
     prefix, joint = e.parameter.name.split("_")

@@ -77,6 +77,15 @@ def armature(i: int) -> sp.Symbol:
     return sp.Symbol(f"Ia_{i}", positive=True)
 
 
+def rotor_joint(symbol: sp.Symbol) -> int | None:
+    """The joint whose rotor inertia the symbol is (Ia_3 -> 3), else None."""
+    match = _ARMATURE.fullmatch(symbol.name)
+    return int(match.group(1)) if match else None
+
+
+_ARMATURE = re.compile(r"Ia_(\d+)")
+
+
 @cache
 def constant(k: int) -> sp.Symbol:
     """Grouped constant a_k."""
@@ -100,7 +109,7 @@ _PATTERNS: tuple[tuple[re.Pattern[str], object], ...] = (
     (re.compile(r"I(xx|xy|xz|yy|yz|zz)(\d+)"), lambda a, i: inertia(a, int(i))),
     (re.compile(r"([xyz])cog(\d+)"), lambda a, i: cog_component(a, int(i))),
     (re.compile(r"(MX|MY|MZ|XX|XY|XZ|YY|YZ|ZZ)_(\d+)"), lambda a, i: standard(a, int(i))),
-    (re.compile(r"Ia_(\d+)"), lambda i: armature(int(i))),
+    (_ARMATURE, lambda i: armature(int(i))),
 )
 
 

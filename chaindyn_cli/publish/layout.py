@@ -676,7 +676,7 @@ def _constants_item(relations: Sequence[ConstantRelation]) -> str:
 
 
 def _has_rotors(base: BaseShown) -> bool:
-    return any(p.name.startswith("Ia_") for p, _ in base.standard)
+    return any(symbols.rotor_joint(p) is not None for p, _ in base.standard)
 
 
 def _base_section(base: BaseShown, temps: _Temporaries) -> Section:
