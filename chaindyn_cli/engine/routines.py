@@ -57,6 +57,8 @@ ROUTINE_NAMES: tuple[str, ...] = (
     "floor_base_parameters",
 )
 AXES = ("x", "y", "z")
+#: The arguments that hold one joint state (what a _many routine takes one row per state of).
+STATE_ARRAYS = ("q", "qd", "qdd", "tau")
 
 
 @dataclass(frozen=True)
@@ -81,6 +83,11 @@ class Routine:
         """G, h, tau, qdd and beta are vectors; B, C, Y and Y_b are matrices even with one column."""
         vectors = ("gravity", "velocity_terms", "inverse_dynamics", "forward_dynamics")
         return self.name in (*vectors, "base_parameters", "floor_base_parameters")
+
+    @property
+    def state_arrays(self) -> tuple[str, ...]:
+        """Its arguments that hold a joint state, in order (none: it depends on the parameters alone)."""
+        return tuple(a for a in self.arguments if a in STATE_ARRAYS)
 
     @property
     def parameter_array(self) -> str:

@@ -29,7 +29,7 @@ from __future__ import annotations
 from collections.abc import Callable, Set
 
 from chaindyn_cli.engine import dag
-from chaindyn_cli.engine.routines import ChainRoutines, Routine
+from chaindyn_cli.engine.routines import STATE_ARRAYS, ChainRoutines, Routine
 from chaindyn_cli.export.common import Dialect, Schedule, c_number, header_lines, wrap
 
 FAILURE = (
@@ -38,7 +38,6 @@ FAILURE = (
 )
 
 DIALECT = Dialect(number=c_number, element=lambda array, i: f"{array}({i + 1})", parameter=lambda k: f"p({k + 1})")
-STATE_ARRAYS = ("q", "qd", "qdd", "tau")  # what a _many routine takes one row per state of
 
 
 def _file(chain: ChainRoutines, routine: Routine) -> str:
@@ -49,7 +48,7 @@ def _file(chain: ChainRoutines, routine: Routine) -> str:
         f"% {line}".rstrip()
         for line in header_lines(chain, lambda array, k: f"{array}({k + 1})", [routine], FAILURE.format(name=name))
     ]
-    if any(a in STATE_ARRAYS for a in routine.arguments):
+    if routine.state_arrays:
         lines += ["%", f"% Many states at once (a trajectory, one state per row): {name}_many.m."]
     lines += [f"function {result} = {name}({', '.join(routine.arguments)})", *_parameter_locals(schedule)]
     rows, cols = routine.shape
@@ -110,7 +109,7 @@ def _many_file(chain: ChainRoutines, routine: Routine) -> str:
     lines = [f"% {line}".rstrip() for line in header]
     lines += ["%", *(f"% {line}" for line in wrap(MANY.format(name=single), 100, ""))]
     lines.append(f"function {result} = {name}({', '.join(routine.arguments)})")
-    arrays = [a for a in routine.arguments if a in STATE_ARRAYS]
+    arrays = routine.state_arrays
     lines.append(f"  S = size({arrays[0]}, 1);")
     for a in arrays:
         same = "" if a == arrays[0] else f" || size({a}, 1) ~= S"
@@ -240,6 +239,6 @@ def generate(chain: ChainRoutines) -> dict[str, str]:
     files = {}
     for r in chain.routines:
         files[f"{chain.identifier}_{r.name}.m"] = _file(chain, r)
-        if any(a in STATE_ARRAYS for a in r.arguments):
+        if r.state_arrays:
             files[f"{chain.identifier}_{r.name}_many.m"] = _many_file(chain, r)
     return files

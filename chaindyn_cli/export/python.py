@@ -21,7 +21,7 @@ from __future__ import annotations
 
 from dataclasses import replace
 
-from chaindyn_cli.engine.routines import ChainRoutines, Routine
+from chaindyn_cli.engine.routines import STATE_ARRAYS, ChainRoutines, Routine
 from chaindyn_cli.export.common import Dialect, Schedule, c_number, header_lines
 
 _AXES = ("x", "y", "z")
@@ -38,7 +38,6 @@ FAILURE = (
 
 DIALECT = Dialect(number=c_number, element=_element, parameter=lambda k: f"p[{k}]")
 MANY_DIALECT = replace(DIALECT, function=lambda f: f"np.{f}")  # the same, with NumPy's sin/cos/sqrt on arrays
-STATE_ARRAYS = ("q", "qd", "qdd", "tau")  # what _many takes one row per state of
 
 _HELPERS = '''
 
@@ -124,7 +123,7 @@ def _function(chain: ChainRoutines, routine: Routine, many: bool = False) -> lis
     n = chain.numlinks
     name = f"{routine.name}_many" if many else routine.name
     if many:
-        states = ", ".join(a for a in routine.arguments if a in STATE_ARRAYS)
+        states = ", ".join(routine.state_arrays)
         per_state = ", g of shape (S, 3) or 3 numbers" if "g" in routine.arguments else ""
         doc = [f'    """{routine.name} for S states: {states} of shape (S, N), one state per row{per_state}.', ""]
         doc.append(f'    Operations per state: {routine.counts.text()}."""')
@@ -213,7 +212,7 @@ def generate(chain: ChainRoutines) -> dict[str, str]:
         parts.extend(_function(chain, routine))
         parts.append("")
     for routine in chain.routines:
-        if any(array in STATE_ARRAYS for array in routine.arguments):
+        if routine.state_arrays:
             parts.append("")
             parts.extend(_function(chain, routine, many=True))
             parts.append("")
