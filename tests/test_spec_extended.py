@@ -115,7 +115,7 @@ BAD: list[tuple[str, str, str]] = [
     (
         "at-two-entries",
         "name: x\nlinks: [{}, {relation: par, at: [1, 0]}]\n",
-        "SPEC:2:33: links[2].at: must be a list [x, y, z] in the parent's frame, got a list",
+        "SPEC:2:33: links[2].at: must be a list [x, y, z] in the parent's frame, got a list of 2 items",
     ),
     (
         "zero-not-a-number",
@@ -163,7 +163,8 @@ BAD: list[tuple[str, str, str]] = [
         "name: x\nlinks: [{cog: [1, 2]}]\n",
         (
             "SPEC:2:15: links[1].cog: must be 0 (explicit Lcog_i) or a number f with 0 < f <= 1 (COG at f * L_i), "
-            "or vector (xcog_i, ycog_i, zcog_i) or a list [x, y, z] of numbers and parameter names, got a list"
+            "or vector (xcog_i, ycog_i, zcog_i) or a list [x, y, z] of numbers and parameter names, "
+            "got a list of 2 items"
         ),
     ),
     (

@@ -234,6 +234,14 @@ def _describe(node: Node) -> str:
     return f"{node.value!r} (tagged {tag})"
 
 
+def _describe_sized(node: Node) -> str:
+    """As _describe, with a list's length: where three items are asked for, "got a list" would not say why."""
+    if isinstance(node, SequenceNode) and node.value:
+        count = len(node.value)
+        return f"a list of {count} item{'s' if count != 1 else ''}"
+    return _describe(node)
+
+
 def _quote(value: str) -> str:
     """repr of a value, shortened when long: a message line stays readable whatever the spec holds."""
     if len(value) <= _SHOWN_TEXT:
@@ -339,7 +347,7 @@ def _cog_vector(
     if _is(node, "str") and node.value == "vector":
         return (f"xcog{index}", f"ycog{index}", f"zcog{index}")
     if not isinstance(node, SequenceNode) or len(node.value) != 3:
-        problems.add(node, path, f"must be {_COG_RULE}, or {_COG_VECTOR_RULE}, got {_describe(node)}")
+        problems.add(node, path, f"must be {_COG_RULE}, or {_COG_VECTOR_RULE}, got {_describe_sized(node)}")
         return None
     parts = [_quantity(item, f"{path}[{k + 1}]", constructor, problems) for k, item in enumerate(node.value)]
     return None if any(p is None for p in parts) else (parts[0], parts[1], parts[2])  # type: ignore[return-value]
@@ -503,7 +511,9 @@ def _links(
                 problems.add(at_node, f"{prefix}.at", "not allowed on link 1 (it sits on the base)")
             elif not isinstance(at_node, SequenceNode) or len(at_node.value) != 3:
                 problems.add(
-                    at_node, f"{prefix}.at", f"must be a list [x, y, z] in the parent's frame, got {_describe(at_node)}"
+                    at_node,
+                    f"{prefix}.at",
+                    f"must be a list [x, y, z] in the parent's frame, got {_describe_sized(at_node)}",
                 )
             else:
                 parts = [
