@@ -13,6 +13,7 @@ from pin_engine import random_trees
 
 from chaindyn_cli import ChainSpec, Derivation, load_spec
 from chaindyn_cli.engine.routines import ChainRoutines, build_routines
+from chaindyn_cli.model.spec import parse_spec
 
 TREE_SEED = 20251210
 LONG_CHAIN_LINKS = (6, 12)
@@ -40,6 +41,11 @@ def cases() -> list[Case]:
     features.append(Case(rational_chain(), True))  # a base parameter rational in the lengths
     rotors = replace(load_spec(REPO_ROOT / "specs" / "threelink" / "dneperppar3.yaml"), armature=1)
     features.append(Case(replace(rotors, name="dneperppar3_rotors"), True))  # armature: 1
+    vector = parse_spec(  # cog: vector for every link (code export once failed on it)
+        "name: vector3\nlinks: [{}, {relation: perp, axis: -1}, {relation: par, zero: 90}]\ncog: vector\ninertia: 1\n",
+        "vector3.yaml",
+    )
+    features.append(Case(vector, True))
     long = [Case(mixed_chain(n), False) for n in LONG_CHAIN_LINKS]
     return family + trees + features + long
 

@@ -130,6 +130,33 @@ def test_headers_name_chain_parameters_equation_and_counts(derived) -> None:
     assert str(chain.parameters) == str(derived(spec).parameters)
 
 
+HEADER_SPECS = [
+    (
+        "name: w\nlinks: [{relation: perp, offset: 0.1}, {relation: par, zero: 90, axis: -1, cog: [x, 0.02, 0]},"
+        " {relation: perpz, at: [L_2, 0.1, 0], cog: 1/2}]\ncog: 0\n",
+        "Spec: link 1 on the base (perp to the base's z axis, offset 1/10); link 2 par on link 1 (zero 90 deg, "
+        "axis -1, cog [x, 1/50, 0]); link 3 perpz on link 2 (at [L_2, 1/10, 0], cog 1/2); cog 0, inertia 0, "
+        "gravity all.",
+    ),
+    (
+        "name: v\nlinks: [{}, {relation: par}, {relation: par, cog: [0, 0, zc]}]\ncog: vector\n",
+        "Spec: link 1 on the base; link 2 par on link 1; link 3 par on link 2 (cog [0, 0, zc]); "
+        "cog vector (xcog_i, ycog_i, zcog_i), inertia 0, gravity all.",
+    ),
+]
+
+
+@pytest.mark.parametrize(("text", "spec_line"), HEADER_SPECS, ids=["placed", "vector"])
+def test_the_header_says_how_the_spec_places_every_link(text: str, spec_line: str) -> None:
+    """Code read alone says where q = 0 has turned or shifted frames, and every COG the spec sets."""
+    from chaindyn_cli.model.spec import parse_spec
+
+    chain = build_routines(parse_spec(text, "h.yaml"), None)
+    for file, code in render_code(chain, ("py", "c", "m")).items():
+        comment = " ".join(re.sub(r"^\s*[*%#]?", "", line) for line in code[:3000].splitlines())
+        assert spec_line in " ".join(comment.split()), file
+
+
 def test_generation_is_deterministic_across_processes() -> None:
     script = (
         "import hashlib; from chaindyn_cli import load_spec, derive; from chaindyn_cli.export import generate_code;"
