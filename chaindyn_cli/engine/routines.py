@@ -375,6 +375,11 @@ def _forward_dynamics(
             qdd, pivots = cholesky_solve(g, m, rhs)
             counts = g.count([*qdd, *pivots])
             method = f"Cholesky M = L L^T (unrolled, pivots checked); M: {mass_method}; bias: {bias_method}"
+            if pivots[-1] == g.zero:
+                method += (
+                    f"; M is singular at every q (pivot {len(pivots)} is zero for every q and p: the joint moves"
+                    " no mass or rotor of its own), so it always reports failure"
+                )
             routine = Routine(
                 "forward_dynamics",
                 ("q", "qd", "tau", "p", "g"),
@@ -392,7 +397,10 @@ def _forward_dynamics(
 
 
 def cholesky_solve(g: Graph, m: list[list[int]], b: list[int]) -> tuple[list[int], list[int]]:
-    """x with M x = b, M = L L^T: (x, the pivots d_j = L_jj^2 that must be positive, in order)."""
+    """x with M x = b, M = L L^T: (x, the pivots d_j = L_jj^2 that must be positive, in order).
+
+    A pivot that is zero as an expression means M is singular at every q (a joint that moves no mass and has
+    no rotor): the solve stops there, with x all zero, and the routine always reports failure."""
     n = len(b)
     lower: dict[tuple[int, int], int] = {}
     inverse: list[int] = []
@@ -400,6 +408,8 @@ def cholesky_solve(g: Graph, m: list[list[int]], b: list[int]) -> tuple[list[int
     for j in range(n):
         pivot = g.sub(m[j][j], g.sum(g.mul(lower[j, k], lower[j, k]) for k in range(j)))
         pivots.append(pivot)
+        if pivot == g.zero:
+            return [g.zero] * n, pivots
         inverse.append(g.div(g.one, g.sqrt(pivot)))
         for i in range(j + 1, n):
             dot = g.sum(g.mul(lower[i, k], lower[j, k]) for k in range(j))
