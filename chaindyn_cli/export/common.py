@@ -317,9 +317,22 @@ def _number(value: Fraction) -> str:
 
 
 def _hanging(text: str, width: int) -> list[str]:
-    """text wrapped with its continuation lines indented by two spaces."""
-    first, *rest = wrap(text, width, "  ")
-    return [first.lstrip(), *rest]
+    """text wrapped at its "; " where it can (a link or the options per line), else at spaces, continuation
+    lines indented by two spaces."""
+    lines: list[str] = []
+    line = ""
+    for part in text.split("; "):
+        joined = f"{line}; {part}" if line else part
+        if len(joined) <= width:
+            line = joined
+            continue
+        if line:
+            lines.append(line + ";")
+        words = wrap(part, width, "  ")
+        lines.extend(words[:-1])
+        line = words[-1]
+    lines.append(line)
+    return [lines[0].lstrip(), *("  " + x.lstrip() for x in lines[1:])]
 
 
 def wrap(text: str, width: int, indent: str) -> list[str]:
