@@ -73,6 +73,13 @@ def check_paths(folder: Path, relatives: Sequence[str]) -> None:
     base = _existing_ancestor(folder)
     name_max = _limit(base, "PC_NAME_MAX", 255)
     path_max = _limit(base, "PC_PATH_MAX", 4096)
+    for part in folder.absolute().relative_to(base).parts:  # the folders still to be created
+        size = len(part.encode("utf-8", "surrogateescape"))
+        if size > name_max:
+            raise OutputError(
+                f"{folder}: cannot create the output folder: the name {part[:40]!r}... has {size} bytes; this "
+                f"file system allows {name_max}"
+            )
     problems: list[str] = []
     for relative in relatives:
         target = folder / relative

@@ -373,6 +373,20 @@ def test_output_folder_under_a_file_cannot_be_created(runner: CliRunner, tmp_pat
     assert not (blocker / "sub").exists() and blocker.read_text(encoding="utf-8") == "x"
 
 
+@pytest.mark.parametrize("command", ["derive", "regenerate"])
+def test_an_output_folder_name_too_long_for_the_file_system(runner: CliRunner, tmp_path: Path, command: str) -> None:
+    """A folder name longer than NAME_MAX is one line, not an OSError traceback (it used to be one)."""
+    folder = tmp_path / "sub" / ("a" * 300)
+    arguments = [str(PERPPAR)] if command == "derive" else ["--specs", str(SPECS / "twolink")]
+    result = runner.invoke(main, [command, *arguments, "--out", str(folder)])
+    assert result.exit_code == 2
+    assert result.stderr == (
+        f"chaindyn: error: {folder}: cannot create the output folder: the name {'a' * 40!r}... has 300 bytes; "
+        "this file system allows 255\n"
+    )
+    assert list(tmp_path.iterdir()) == []
+
+
 def test_failure_halfway_through_regenerate_leaves_committed_files_intact(runner: CliRunner, tmp_path: Path) -> None:
     specs, out = tmp_path / "specs", tmp_path / "out"
     shutil.copytree(SPECS / "twolink", specs / "twolink")
