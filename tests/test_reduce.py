@@ -291,14 +291,33 @@ BAD = [
     (["MODEL", "--lock", "2=right"], "--lock '2=right': the angle must be a number of degrees"),
     (["MODEL", "--massless", "2=90"], "--massless '2=90': a link has no angle"),
     (["MODEL", "--lock", "1,2,3"], "nothing is left to move: every joint is locked or carries no mass"),
+    (
+        ["MODEL", "--family", "dneperppar4"],
+        "--family 'dneperppar4': not a family chain of 3 links (did you mean dneperppar3?)",
+    ),
+    (
+        ["MODEL", "--lock", "3", "--family", "nonsense"],
+        "--family 'nonsense': not a family chain of 2 links; they are dnepar2, dneperp2, dneperz2",
+    ),
+    (
+        ["EQUATIONS", "--family", "x4", "--lock", "4"],
+        "--family 'x4': not a family chain of 3 links; they are dneparperp3, dneparperz3, dneperppar3, "
+        "dneperpperp3, dneperpperz3, dneperzpar3, dneperzperp3, dneperzperz3, dneplanar3, dnebrparperp3, "
+        "dnebrparperz3, dnebrperpperp3, dnebrperpperz3, dnebrperzperz3, dnetypeA3",
+    ),
 ]
 
 
-@pytest.mark.parametrize(("args", "message"), BAD, ids=[m.split(":")[0] for _, m in BAD])
+@pytest.mark.parametrize(("args", "message"), BAD, ids=[m.split(":")[0] + f"-{k}" for k, (_, m) in enumerate(BAD)])
 def test_bad_input(args: list[str], message: str, tmp_path: Path) -> None:
     spec = tmp_path / "m.yaml"
     spec.write_text("name: m\nlinks: [{}, {relation: perp}, {relation: par}]\n")
-    result = run([str(spec) if a == "MODEL" else a for a in args])
+    four = tmp_path / "four.yaml"  # EQUATIONS: a four-link chain's published-layout .tex
+    four.write_text("name: four\nlinks: [{}, {relation: perp}, {relation: par}, {relation: par}]\n")
+    if "EQUATIONS" in args:
+        assert CliRunner().invoke(main, ["derive", str(four), "--format", "tex", "--out", str(tmp_path)]).exit_code == 0
+    paths = {"MODEL": str(spec), "EQUATIONS": str(tmp_path / "four.tex")}
+    result = run([paths.get(a, a) for a in args])
     assert result.exit_code == 2 and result.stderr == f"chaindyn: error: {message}\n"
 
 

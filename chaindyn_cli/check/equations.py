@@ -93,6 +93,7 @@ def compare_equations(theirs: Mapping[str, sp.Matrix], ours: Mapping[str, sp.Mat
 
 
 EQUATION_NAMES = ("M", "G_x", "G_y", "G_z", "C", "B")
+MAX_FAMILY_LINKS = 6  # --family names a chain of at most this many links (family(6) is listed in a second)
 
 
 def read_equations(path) -> tuple[dict[str, sp.Matrix], int]:
@@ -102,6 +103,25 @@ def read_equations(path) -> tuple[dict[str, sp.Matrix], int]:
     published = load_published(path)
     matrices = {name: published.expanded(name) for name in EQUATION_NAMES if name in published.matrices}
     return matrices, published.nlinks
+
+
+def family_chain(name: str, links: int) -> family.FamilyChain:
+    """The family chain --family names, for a result of that many links; a clear error if there is none."""
+    import difflib
+
+    chains = family.family(links) if 1 <= links <= MAX_FAMILY_LINKS else []
+    found = next((c for c in chains if c.name == name), None)
+    if found is not None:
+        return found
+    names = [c.name for c in chains]
+    close = difflib.get_close_matches(name, names, n=1)
+    if close:
+        hint = f" (did you mean {close[0]}?)"
+    elif len(names) <= 15:
+        hint = f"; they are {', '.join(names)}" if names else ""
+    else:
+        hint = f"; chaindyn family --links {links} lists them"
+    raise ReduceError(f"--family {name!r}: not a family chain of {links} link{'s' if links != 1 else ''}{hint}")
 
 
 def check_equations(
@@ -115,10 +135,7 @@ def check_equations(
     from chaindyn_cli.model.spec import parse_spec
 
     reduced, keep = reduce_equations(theirs, n, locks, massless)
-    remaining = n - len(locks)
-    chain = next((c for c in family.family(remaining) if c.name == family_name), None) if remaining <= 6 else None
-    if chain is None:
-        raise ReduceError(f"--family {family_name!r}: not a family chain of {remaining} links")
+    chain = family_chain(family_name, n - len(locks))
     inertia = any(s.name.startswith("I") for m in reduced.values() for s in m.free_symbols)
     spec = parse_spec(family.spec_text(chain, "01-Jan-2000 00:00:00"), family_name)
     spec = copy(spec, inertia=1 if inertia else 0)

@@ -17,6 +17,7 @@ from chaindyn_cli.check.equations import (
     check_equations,
     compare_equations,
     expanded_matrices,
+    family_chain,
     read_equations,
     reduce_equations,
 )
@@ -218,6 +219,8 @@ def run(
     locks = parse_joints(lock, names, "--lock", angles=True)
     light = tuple(parse_joints(massless, names, "--massless", angles=False))
     reduced = reduce_linkage(linkage, locks, light)
+    if family_name is not None:
+        family_chain(family_name, reduced.linkage.numlinks)
     verdict = prove(reduced, ideal)
     if family_name is not None and verdict.form.reframed.chain.name != family_name:
         verdict.reduces = False
