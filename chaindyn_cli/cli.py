@@ -609,10 +609,12 @@ def export_command(spec_file: Path, as_urdf: bool, out_file: Path | None, settin
 @main.command("family")
 @click.option("--links", "links", type=click.IntRange(min=1, max=9), required=True, help="Links per chain.")
 @click.option("--out", "out_dir", type=click.Path(path_type=Path), default=None, help="Write the specs here.")
-def family_command(links: int, out_dir: Path | None) -> None:
+@click.option("--force", is_flag=True, help="Replace specs in --out that differ from the family's (your edits).")
+def family_command(links: int, out_dir: Path | None, force: bool) -> None:
     """Every distinct chain of the family's rules with that many links, unbranched and branched.
 
     Without --out, lists them; with it, writes one spec per chain (<name>.yaml) for `chaindyn regenerate`.
+    A spec already there that differs (one you edited) is not replaced without --force.
 
     \b
     Example:
@@ -629,10 +631,19 @@ def family_command(links: int, out_dir: Path | None) -> None:
         from chaindyn_cli import writer
 
         writer.check_writable(out_dir)
-        writer.write_files(out_dir, {f"{chain.name}.yaml": family.spec_text(chain) for chain in chains})
+        files = {f"{chain.name}.yaml": family.spec_text(chain) for chain in chains}
+        writer.check_paths(out_dir, sorted(files))
+        with writer.locked(out_dir):
+            edited = [] if force else writer.differing(out_dir, files)
+            if edited:
+                raise ChaindynError(
+                    "\n".join(f"{p}: differs from the family's spec; not replaced without --force" for p in edited)
+                )
+            written = writer.write_files(out_dir, files)
     where = f" in {out_dir}" if out_dir is not None else ""
     click.echo(
         f"{len(chains)} chains of {links} links{where}: {len(chains) - branched} unbranched, {branched} branched"
+        + (f"; {len(written)} written, {len(chains) - len(written)} unchanged" if out_dir is not None else "")
     )
 
 

@@ -202,6 +202,22 @@ def _deferred_interrupt() -> Iterator[None]:
         raise InterruptedAfterWriting
 
 
+def differing(folder: Path, files: Mapping[str, str]) -> list[Path]:
+    """The files already under folder whose content is not the text a run would write there (for outputs
+    that are someone's inputs, such as specs, which a run must not replace unasked)."""
+    out = []
+    for relative, text in files.items():
+        target = folder / relative
+        try:
+            if target.read_bytes() != text.encode("utf-8"):
+                out.append(target)
+        except FileNotFoundError:
+            continue
+        except OSError as exc:
+            raise OutputError(f"{target}: cannot read: {exc.strerror or exc}") from None
+    return out
+
+
 def write_files(folder: Path, files: Mapping[str, str | bytes]) -> list[Path]:
     """Write every file (relative path -> text, or bytes such as a PDF) under folder; return the paths whose
     content changed.

@@ -111,3 +111,23 @@ def test_cli_family(tmp_path: Path) -> None:
     assert written.exit_code == 0, written.output
     assert len(list((tmp_path / "fourlink").glob("*.yaml"))) == 82
     assert runner.invoke(main, ["family", "--links", "0"]).exit_code == 2
+
+
+def test_family_out_does_not_replace_an_edited_spec_unasked(tmp_path: Path) -> None:
+    """Specs are inputs: one the user edited stays, with one line naming it, unless --force; the rest of the
+    folder is not touched either (all or nothing)."""
+    runner = CliRunner()
+    out = tmp_path / "two"
+    first = runner.invoke(main, ["family", "--links", "2", "--out", str(out)])
+    assert first.output == f"3 chains of 2 links in {out}: 3 unbranched, 0 branched; 3 written, 0 unchanged\n"
+    edited = out / "dneperp2.yaml"
+    edited.write_text(edited.read_text(encoding="utf-8") + "cog: 0.5\n", encoding="utf-8")
+    (out / "dnepar2.yaml").unlink()
+    refused = runner.invoke(main, ["family", "--links", "2", "--out", str(out)])
+    assert refused.exit_code == 2
+    message = f"{edited}: differs from the family's spec; not replaced without --force"
+    assert refused.stderr == f"chaindyn: error: {message}\n"
+    assert edited.read_text(encoding="utf-8").endswith("cog: 0.5\n") and not (out / "dnepar2.yaml").exists()
+    forced = runner.invoke(main, ["family", "--links", "2", "--out", str(out), "--force"])
+    assert forced.exit_code == 0 and forced.output.endswith("; 2 written, 1 unchanged\n")
+    assert "cog: 0.5" not in edited.read_text(encoding="utf-8")
