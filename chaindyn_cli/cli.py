@@ -43,13 +43,18 @@ def _error_text(message: str) -> str:
 
 
 class _Group(click.Group):
-    """Turns ChaindynError into its lines on stderr and exit 2, and Ctrl-C into one line and exit 130."""
+    """Turns ChaindynError and click's usage errors into their lines on stderr and exit 2, and Ctrl-C into one
+    line and exit 130."""
 
     def invoke(self, ctx: click.Context) -> object:
         try:
             return super().invoke(ctx)
         except ChaindynError as exc:
             click.echo(f"chaindyn: error: {_error_text(str(exc))}", err=True)
+            ctx.exit(exc.exit_code)
+        except click.UsageError as exc:  # one line like every other error, not click's three
+            where = exc.ctx.command_path if exc.ctx is not None else "chaindyn"
+            click.echo(f"chaindyn: error: {exc.format_message()} (see {where} --help)", err=True)
             ctx.exit(exc.exit_code)
         except KeyboardInterrupt as exc:
             from chaindyn_cli.writer import InterruptedAfterWriting

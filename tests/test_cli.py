@@ -340,6 +340,29 @@ def test_unknown_format(runner: CliRunner, tmp_path: Path) -> None:
     assert result.stderr == "chaindyn: error: --format: unknown format pdf; allowed: tex, org, md, json, c, py, m\n"
 
 
+USAGE_ERRORS = [
+    (["derive"], "Missing argument 'SPEC...'. (see chaindyn derive --help)"),
+    (
+        ["derive", str(PERPPAR), "--bogus"],
+        "No such option '--bogus'. Did you mean '--out'? (see chaindyn derive --help)",
+    ),
+    (["nosuch"], "No such command 'nosuch'. (see chaindyn --help)"),
+    (
+        ["regenerate", "--jobs", "0"],
+        "Invalid value for '--jobs' / '-j': 0 is not in the range x>=1. (see chaindyn regenerate --help)",
+    ),
+]
+
+
+@pytest.mark.parametrize(("args", "message"), USAGE_ERRORS, ids=[" ".join(a[:1] + a[2:]) for a, _ in USAGE_ERRORS])
+def test_usage_errors_are_one_line_too(runner: CliRunner, args: list[str], message: str) -> None:
+    """click's own errors (missing argument, unknown option or command, a value out of range) read like every
+    other error: one line, exit 2, no Usage/Try block."""
+    result = runner.invoke(main, args, prog_name="chaindyn")
+    assert result.exit_code == 2
+    assert result.stderr == f"chaindyn: error: {message}\n"
+
+
 @pytest.mark.skipif(os.geteuid() == 0, reason="root can write into read-only folders")
 def test_output_folder_not_writable(runner: CliRunner, tmp_path: Path) -> None:
     locked = tmp_path / "locked"
