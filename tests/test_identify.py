@@ -604,3 +604,34 @@ def test_a_spec_with_rotors_identifies_them_without_the_option(tmp_path: Path) -
         "Ia_1": "ZZ_1R",
         "Ia_2": "ZZ_2R",
     }
+
+
+def test_the_readme_example_as_written(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """The README's recipe for samples (the committed generated code) and its identify report: the command
+    prints what the README shows, within the last digits a platform's least squares may change."""
+    readme = (REPO_ROOT / "README.md").read_text(encoding="utf-8")
+    blocks = [b.split("```", 1)[0] for b in readme.split("```python\n")[1:]]
+    (recipe,) = [b for b in blocks if "import dnetypeA3 as chain" in b]
+    command = "    $ chaindyn identify specs/threelink/dnetypeA3.yaml samples.csv --value L_1=0.4\n"
+    shown = readme.split(command, 1)[1].split("\n\n", 1)[0].splitlines()
+    (tmp_path / "output").symlink_to(REPO_ROOT / "output")
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.syspath_prepend(str(REPO_ROOT / "output" / "threelink" / "code"))
+    exec(compile(recipe, "README.md", "exec"), {})
+    spec = str(REPO_ROOT / "specs" / "threelink" / "dnetypeA3.yaml")
+    result = CliRunner().invoke(main, ["identify", spec, "samples.csv", "--value", "L_1=0.4"])
+    assert result.exit_code == 0, result.output
+    _numbers_agree(result.output.splitlines(), [line[4:] for line in shown])
+
+
+def _numbers_agree(printed: list[str], shown: list[str]) -> None:
+    """The same lines, word for word, every number within a relative 1e-6 of the shown one."""
+    assert len(printed) == len(shown)
+    for ours, theirs in zip(printed, shown):
+        a, b = ours.split(), theirs.split()
+        assert len(a) == len(b), (ours, theirs)
+        for x, y in zip(a, b):
+            try:
+                assert math.isclose(float(x.rstrip(";")), float(y.rstrip(";")), rel_tol=1e-6), (ours, theirs)
+            except ValueError:
+                assert x == y, (ours, theirs)
