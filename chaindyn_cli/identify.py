@@ -422,10 +422,17 @@ def identify(
     not_excited += [Estimate(parameters[c], shown[parameters[c]], math.nan, None) for c in unknown if c not in excited]
     matrix = rows[:, excited]
     equations, unknowns = matrix.shape
+    if unknown and not excited:
+        raise DataError(
+            f"{samples.source}: the samples excite none of the {len(unknown)} parameters to estimate (the joints"
+            " stand still, or move where no torque tells them apart)"
+        )
     if equations < unknowns:
         count = len(samples)
         gives = "1 sample gives" if count == 1 else f"{count} samples give"
         what = "base parameters" if not friction_names else "base parameters and friction coefficients"
+        if len(excited) < len(unknown):
+            what += " that it excites" if count == 1 else " that they excite"
         raise DataError(
             f"{samples.source}: {gives} {equations} equations for {unknowns} {what};"
             f" at least {-(-unknowns // reg.numlinks)} samples are needed"
@@ -520,7 +527,7 @@ def render_text(result: Identification) -> str:
     friction = f" and {coefficients} friction coefficients" if coefficients else ""
     lines = [
         f"{result.chain}: {len(result.estimates) - coefficients} base parameters{friction} from {result.samples}"
-        f" samples ({result.equations} equations) in {result.source}",
+        f" sample{'s' if result.samples != 1 else ''} ({result.equations} equations) in {result.source}",
         f"condition number of Y_b: {result.condition_number:.4g}; residual RMS: {result.residual_rms:.3g} N m",
     ]
     table = [("parameter", "estimate", "std. dev.", "definition")]
@@ -530,6 +537,11 @@ def render_text(result: Identification) -> str:
     widths = [max(len(row[c]) for row in table) for c in range(3)]
     for row in table:
         lines.append("  " + "  ".join(cell.ljust(width) for cell, width in zip(row[:3], widths)) + "  " + row[3])
+    if any(e.std is None and not math.isnan(e.value) for e in result.estimates):
+        lines.append(
+            "std. dev. n/a: as many equations as unknowns leave no residual to tell the noise from; more samples"
+            " give them"
+        )
     if result.friction:
         terms = " + ".join(FRICTION[kind].term for kind in result.friction)
         lines.append(f"friction: tau_i = (Y_b beta)_i + {terms}, estimated with the base parameters")

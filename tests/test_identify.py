@@ -219,6 +219,23 @@ def test_fixed_values_leave_only_the_rest_to_estimate(tmp_path: Path) -> None:
         assert abs(p["estimate"] - truth[p["name"]]) <= 1e-8 * max(1.0, abs(truth[p["name"]]))
 
 
+def test_as_many_equations_as_unknowns_says_why_there_are_no_deviations(tmp_path: Path) -> None:
+    """Two samples of a three-joint chain with six base parameters: an exact solve, no residual, so no
+    standard deviations, and the report says why instead of a bare n/a."""
+    spec = load_spec(PLANAR)
+    values, path = experiment(spec, 6, tmp_path)
+    lines = path.read_text(encoding="utf-8").splitlines()
+    path.write_text("\n".join(lines[:3]) + "\n", encoding="utf-8")
+    result = CliRunner().invoke(main, ["identify", str(PLANAR), str(path), *length_options(spec, values)])
+    assert result.exit_code == 0, result.output
+    assert "from 2 samples (6 equations)" in result.output
+    assert result.output.count(" n/a ") == 6
+    assert result.output.endswith(
+        "std. dev. n/a: as many equations as unknowns leave no residual to tell the noise from; more samples"
+        " give them\n"
+    )
+
+
 def test_text_report(tmp_path: Path) -> None:
     """People get a table: one line per base parameter with its estimate and definition."""
     spec = load_spec(PLANAR)
@@ -267,6 +284,17 @@ BAD_DATA = [
         "every problem, true line numbers",
         "# recorded 2025-03-21\n\n" + HEADER + "\n" + ROW + "\n" + "x" + ROW[3:] + "\n\n" + ROW + ",7\n",
         "{f}:5: q1: 'x' is not a number\n{f}:7: 13 fields, the header has 12",
+    ),
+    (  # qd = 0, qdd = (0, 1, 1): joint 1 does not accelerate, ZZ_1R is not excited; four are, too many
+        "too few of those excited",
+        HEADER + "\n" + "0.1,0.2,0.3,0,0,0,0,1,1,0.5,0.5,0.5" + "\n",
+        "{f}: 1 sample gives 3 equations for 4 base parameters that it excites; at least 2 samples are needed",
+    ),
+    (  # standing still with gravity along the planar chain's joint axes: no torque depends on anything
+        "nothing excited",
+        HEADER + "\n" + "0.1,0.2,0.3,0,0,0,0,0,0,0.5,0.5,0.5" + "\n",
+        "{f}: the samples excite none of the 5 parameters to estimate (the joints stand still, or move where no "
+        "torque tells them apart)",
     ),
     (  # gravity along z by default: MX_1R of the planar chain is not excited, 5 are left to estimate
         "too few",
