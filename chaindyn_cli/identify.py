@@ -150,14 +150,19 @@ def column_names(n: int) -> tuple[str, ...]:
     return tuple(f"{prefix}{i}" for prefix in ("q", "qd", "qdd", "tau") for i in range(1, n + 1))
 
 
+#: A column of sample times, as logs have; read past (samples need no order).
+TIME_COLUMNS = ("t", "time", "timestamp")
+
+
 def _columns_rule(n: int) -> str:
-    return f"q1..q{n}, qd1..qd{n}, qdd1..qdd{n}, tau1..tau{n}, and optionally g_x, g_y, g_z"
+    return f"q1..q{n}, qd1..qd{n}, qdd1..qdd{n}, tau1..tau{n}, and optionally g_x, g_y, g_z and a time column t"
 
 
 def parse_samples(text: str, source: str, n: int) -> Samples:
     """Samples of an n-link chain from CSV text; every problem is collected and reported in one DataError."""
     required = column_names(n)
-    allowed = (*required, *GRAVITY_COLUMNS)
+    allowed = (*required, *GRAVITY_COLUMNS, *TIME_COLUMNS)
+    text = text.removeprefix("\ufeff")  # the byte-order mark spreadsheets write at the start of UTF-8
     rows = [
         (number, line)
         for number, line in enumerate(text.splitlines(), start=1)
@@ -189,6 +194,9 @@ def parse_samples(text: str, source: str, n: int) -> Samples:
             continue
         row = []
         for name, field_text in zip(names, fields):
+            if name in TIME_COLUMNS:
+                row.append(math.nan)
+                continue
             try:
                 value = float(field_text)
             except ValueError:
