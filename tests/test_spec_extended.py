@@ -198,6 +198,16 @@ BAD: list[tuple[str, str, str]] = [
             "Lcog2, m_2) (did you mean 'Lcog2'?)"
         ),
     ),
+    (
+        "values-negative-mass-rotor-moment",
+        "name: x\nlinks: [{}, {relation: perp}]\ninertia: 1\narmature: 1\n"
+        "values: {m_1: -2, Ia_2: -1/2, Izz1: -0.1, Lcog1: -0.3}\n",
+        (
+            "SPEC:5:10: values.m_1: must not be negative (a mass), got -2\n"
+            "SPEC:5:19: values.Ia_2: must not be negative (a rotor inertia), got -0.5\n"
+            "SPEC:5:31: values.Izz1: must not be negative (a moment of inertia), got -0.1"
+        ),
+    ),
 ]
 
 

@@ -537,6 +537,24 @@ def _links(
     return tuple(links)
 
 
+#: Parameters no body can have negative: masses, rotor inertias, moments of inertia about an axis.
+_NON_NEGATIVE = (
+    (re.compile(r"m_\d+"), "a mass"),
+    (re.compile(r"Ia_\d+"), "a rotor inertia"),
+    (re.compile(r"I(?:xx|yy|zz)\d+"), "a moment of inertia"),
+)
+
+
+def _negative_rule(key: str, number: Fraction) -> str | None:
+    """Why a value cannot be what it is (a negative mass or moment of inertia), or None."""
+    kind = next((what for pattern, what in _NON_NEGATIVE if pattern.fullmatch(key)), None)
+    return f"must not be negative ({kind}), got {_plain(number)}" if kind and number < 0 else None
+
+
+def _plain(number: Fraction) -> str:
+    return str(number.numerator) if number.denominator == 1 else str(float(number))
+
+
 def _values(node: Node, constructor: SafeConstructor, problems: _Problems) -> list[tuple[str, Fraction, Node]]:
     """values: {parameter name: number}; the names are checked against the chain once the links are known."""
     if not isinstance(node, MappingNode):
@@ -681,13 +699,15 @@ def _parse(text: str, source: str) -> tuple[ChainSpec, _Pos]:
     )
     if values:
         known = parameter_names(spec)
-        for key, _, key_node in values:
+        for key, number, key_node in values:
             if key not in known:
                 problems.add(
                     key_node,
                     f"values.{key}",
                     f"not a parameter of this chain (its parameters: {', '.join(known)}){_suggest(key, known)}",
                 )
+            elif (rule := _negative_rule(key, number)) is not None:
+                problems.add(key_node, f"values.{key}", rule)
         if problems.items:
             raise SpecError("\n".join(problems.lines()))
         spec = replace(spec, values=tuple((key, number) for key, number, _ in values))
