@@ -655,7 +655,12 @@ def family_command(links: int, out_dir: Path | None, force: bool) -> None:
 @main.command("reduce")
 @click.argument("model", metavar="MODEL", type=click.Path(path_type=Path))
 @click.option("--lock", default=None, metavar="JOINTS[=DEG]", help="Joints to lock, e.g. 4,5=90,wrist_3_joint.")
-@click.option("--massless", default=None, metavar="LINKS", help="Links without mass, e.g. 5,6.")
+@click.option(
+    "--massless",
+    default=None,
+    metavar="LINKS",
+    help="Links without mass (by their joint's number or name), e.g. 5,6; bodies locked onto them keep theirs.",
+)
 @click.option("--ideal", is_flag=True, help="Leave out what the family has no place for (offsets along axes, ...).")
 @click.option("--tip", default=None, metavar="LINK", help="For a URDF model: its joints from the root to this link.")
 @click.option("--equations", type=click.Path(path_type=Path), default=None, help="Your equations of MODEL (.tex).")

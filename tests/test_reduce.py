@@ -288,6 +288,8 @@ def test_your_equations_reduce_and_a_doctored_one_is_named(tmp_path: Path) -> No
 
 BAD = [
     (["MODEL", "--lock", "9"], "--lock '9': no such joint (the model's: 1..3)"),
+    (["MODEL", "--massless", "4"], "--massless '4': no such link (named by its joint) (the model's: 1..3)"),
+    (["MODEL", "--equations", "absent.tex"], "absent.tex: cannot read the document: No such file or directory"),
     (["MODEL", "--lock", "2=right"], "--lock '2=right': the angle must be a number of degrees"),
     (["MODEL", "--massless", "2=90"], "--massless '2=90': a link has no angle"),
     (["MODEL", "--lock", "1,2,3"], "nothing is left to move: every joint is locked or carries no mass"),

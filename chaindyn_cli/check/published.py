@@ -96,7 +96,8 @@ def load_published(path: str | Path) -> PublishedDocument:
     try:
         text = path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as exc:
-        raise ChaindynError(f"{path}: cannot read published document: {exc}") from exc
+        reason = f"not UTF-8 text ({exc.reason})" if isinstance(exc, UnicodeDecodeError) else exc.strerror or exc
+        raise ChaindynError(f"{path}: cannot read the document: {reason}") from None
     return parse_published_tex(text, str(path))
 
 

@@ -45,6 +45,12 @@ def _label(report: Report, k: int) -> str:
     return f"joint {k}" if name == str(k) else f"joint {k} ({name})"
 
 
+def _link_label(report: Report, k: int) -> str:
+    """Link k, the one joint k turns (what --massless names)."""
+    name = report.joint_names[k - 1]
+    return f"link {k}" if name == str(k) else f"link {k} (turned by {name})"
+
+
 def _number(value: sp.Expr) -> str:
     value = sp.sympify(value)
     if value.is_number:
@@ -71,7 +77,7 @@ def render_text(report: Report) -> str:
         f"{_label(report, k)} at {_number(sp.Rational(a.numerator, a.denominator))} deg"
         for k, a in sorted(report.locks.items())
     )
-    massless = ", ".join(_label(report, k) for k in report.massless)
+    massless = ", ".join(_link_label(report, k) for k in report.massless)
     lines = [
         f"{report.model}: {len(report.joint_names)} joints; locked: {locked or 'none'}; massless: {massless or 'none'}"
         + ("; ideal" if report.ideal else "")
@@ -171,7 +177,8 @@ def parse_joints(text: str | None, names: Sequence[str], what: str, angles: bool
         index = int(key) if key.isdigit() else (names.index(key) + 1 if key in names else None)
         if index is None or not 1 <= index <= len(names):
             known = ", ".join(names) if any(not n.isdigit() for n in names) else f"1..{len(names)}"
-            problems.append(f"{what} {key!r}: no such joint (the model's: {known})")
+            thing = "link (named by its joint)" if what == "--massless" else "joint"
+            problems.append(f"{what} {key!r}: no such {thing} (the model's: {known})")
             continue
         if angle and not angles:
             problems.append(f"{what} {item!r}: a link has no angle")
