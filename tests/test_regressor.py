@@ -23,6 +23,9 @@ from chaindyn_cli.engine.regressor import (
     base_residuals,
     constant_relations,
     dependencies,
+    floor_gravity,
+    floor_relation,
+    gravity_columns,
     mass_matrix_in_base,
     regressor,
     regressor_residuals,
@@ -383,6 +386,51 @@ def test_floor_base_parameters_hold_for_any_gravity_along_the_axis(spec: ChainSp
         dict(floor.definitions),
         floor.gravity,
     )
+
+
+@pytest.mark.parametrize("spec", CHAINS, ids=IDS)
+def test_the_floor_base_is_the_general_one_less_some_columns_and_regrouped(spec: ChainSpec) -> None:
+    """floor_relation, what the documents say of the robot on the floor: each floor base parameter is, as a
+    combination of pi, exactly its general one plus the general ones said to be regrouped into it; the ones
+    said to drop out have a zero column at that gravity; every general one is accounted for once."""
+    reg = regressor(spec)
+    relation = floor_relation(reg, spec.floor_axis)
+    general, floor = reg.base, reg.floor(spec.floor_axis)
+    row_of = {beta: k for k, beta in enumerate(general.parameters)}
+    said = {beta: (kept, others) for beta, kept, others in relation.regrouped}
+    accounted = list(relation.dropped)
+    assert relation.count == len(floor)
+    for row, beta in enumerate(floor.parameters):
+        own = general.parameters[general.columns.index(floor.columns[row])]
+        kept, others = said.get(beta, (own, ()))
+        assert kept == own
+        combination = general.K[row_of[kept], :] + sum(
+            (c * general.K[row_of[b], :] for c, b in others), sp.zeros(1, len(reg.parameters))
+        )
+        assert all(sp.cancel(e) == 0 for e in combination - floor.K[row, :]), (spec.name, beta)
+        accounted += [kept, *(b for _, b in others)]
+    columns = gravity_columns(reg, floor_gravity(spec.floor_axis))
+    assert all(not columns[general.columns[row_of[beta]]] for beta in relation.dropped)
+    assert sorted(map(str, accounted)) == sorted(map(str, general.parameters))
+
+
+def test_a_shoulder_offset_regroups_the_next_mass_into_zz1_on_the_floor() -> None:
+    """A perpendicular joint d_2 along its axis from a vertical first joint: with gravity turning, m_2 is a
+    base parameter of its own; on the floor it is seen only as inertia about joint 1."""
+    spec = ChainSpec(
+        name="shoulder2",
+        title="shoulder",
+        links=(
+            LinkSpec(index=1, parent=0, relation=None, cog=Fraction(0)),
+            LinkSpec(index=2, parent=1, relation="perp", cog=Fraction(0), offset="d_2"),
+        ),
+    )
+    relation = floor_relation(regressor(spec), "z")
+    L_1, d_2 = symbols.by_name("L_1"), symbols.by_name("d_2")
+    m_2, zz_1, zz_1r = (symbols.by_name(n) for n in ("m_2", "ZZ_1", "ZZ_1R"))
+    assert relation.dropped == (symbols.by_name("MX_1"),)
+    assert relation.regrouped == ((zz_1r, zz_1, ((L_1**2 + d_2**2, m_2),)),)
+    assert relation.count == len(regressor(spec).base) - 2
 
 
 def test_a_base_parameter_rational_in_the_lengths_is_exact_and_relates_the_constants(derived) -> None:

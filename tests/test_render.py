@@ -741,3 +741,37 @@ def test_a_regrouped_mass_is_a_base_parameter_in_the_legend_and_its_regrouping_w
     assert r"m_{2R} = m_{2}+\frac{MZ_{3}}{L_{1}+d_{2}}" in tex
     # a regrouping with coefficient -1, which sympy distributes over its group: joined by -, not by +-
     assert r"XX_{3R} = XX_{3}-YY_{3}-YY_{4}" in tex and "+-" not in tex
+
+
+FLOOR_CASES = [
+    (  # the family: the first moment only a turning gravity shows drops out
+        "specs/threelink/dneperppar3.yaml",
+        "on the floor (gravity along $z$ only, $g_x = g_y = 0$), 7 base parameters remain: $MX_{1R}$ does not "
+        "enter $\\tau$ there (its column of $Y_b$ zero); the floor's $Y_b$ is the columns of $Y_b$ they keep, "
+        "with $g_x = g_y = 0$ (in the JSON and the code: floor\\_base\\_regressor)",
+    ),
+    (  # a planar chain in a vertical plane, gravity along its y: nothing changes
+        "specs/threelink/dnetypeA3.yaml",
+        "on the floor (gravity along $y$ only, $g_x = g_z = 0$), the same 6 base parameters",
+    ),
+    (  # a shoulder offset: the next mass is seen only as inertia about the vertical joint 1
+        "name: shoulder2\nlinks: [{}, {relation: perp, offset: d}]\n",
+        "on the floor (gravity along $z$ only, $g_x = g_y = 0$), 4 base parameters remain: $MX_{1}$ does not "
+        "enter $\\tau$ there (its column of $Y_b$ zero); $m_{2}$ is regrouped into $ZZ_{1R}$, which there stands "
+        "for $ZZ_{1}+m_{2}\\,\\left({L_{1}}^2+{d_{2}}^2\\right)$; the floor's $Y_b$",
+    ),
+]
+
+
+@pytest.mark.parametrize(("source", "line"), FLOOR_CASES, ids=["family", "same", "regrouped"])
+def test_the_base_section_says_what_identification_gets_of_a_robot_on_the_floor(
+    derived: Callable[[ChainSpec], Derivation], source: str, line: str
+) -> None:
+    """The documents' Y_b holds all three gravity components; with gravity in one direction only (a robot
+    standing on the floor, the common case) its stacked columns lose rank, and the section says which base
+    parameters drop out or regroup, as the JSON's "floor" and the generated floor routines have them."""
+    from chaindyn_cli.model.spec import parse_spec
+
+    spec = load_spec(REPO / source) if source.endswith(".yaml") else parse_spec(source, "shoulder2.yaml")
+    tex = render_chain(derived(spec), "tex")
+    assert f"\\item {line}" in tex

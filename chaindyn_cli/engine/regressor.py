@@ -601,12 +601,47 @@ class ConstantRelation:
 
 
 @dataclass(frozen=True)
+class FloorRelation:
+    """How the base parameters of the robot on the floor (gravity along one base axis) stand to the general
+    ones: those whose column of Y_b vanishes there, and each floor one as a general one with others
+    regrouped into it (beta_floor = K_floor pi is such a combination of the rows of K, since the floor's
+    kept columns are among the general ones, with the same order of preference)."""
+
+    axis: str
+    count: int  # how many base parameters the floor has
+    dropped: tuple[sp.Symbol, ...]  # general betas that no longer enter tau
+    regrouped: tuple[tuple[sp.Symbol, sp.Symbol, tuple[tuple[sp.Expr, sp.Symbol], ...]], ...]
+    # (floor beta, the general beta whose column it keeps, ((coefficient, general beta regrouped into it), ...))
+
+
+def floor_relation(reg: Regressor, axis: str) -> FloorRelation:
+    """The floor's base parameters (Regressor.floor) in terms of the general ones."""
+    general, floor = reg.base, reg.floor(axis)
+    where = {column: row for row, column in enumerate(general.columns)}
+    used: set[sp.Symbol] = set()
+    regrouped = []
+    for row, column in enumerate(floor.columns):
+        kept = general.parameters[where[column]]
+        others = tuple(
+            (sp.factor(floor.K[row, c]), general.parameters[i])
+            for i, c in enumerate(general.columns)
+            if c != column and floor.K[row, c] != 0
+        )
+        used.update([kept, *(beta for _, beta in others)])
+        if others:
+            regrouped.append((floor.parameters[row], kept, others))
+    dropped = tuple(beta for beta in general.parameters if beta not in used)
+    return FloorRelation(axis, len(floor), dropped, tuple(regrouped))
+
+
+@dataclass(frozen=True)
 class Identification:
     """What a derived chain's documents, JSON and code show of its identification: the regressor with Y and
-    Y_b compact, and how the grouped constants a_k relate to the base parameters."""
+    Y_b compact, how the grouped constants a_k relate to the base parameters, and what changes on the floor."""
 
     regressor: Regressor
     relations: tuple[ConstantRelation, ...]
+    floor: FloorRelation
 
 
 _LAST_IDENTIFICATION: list[tuple[Derivation, Identification]] = []
@@ -621,7 +656,7 @@ def derive_identification(derivation: Derivation) -> Identification:
     reg = regressor(derivation)
     reg.Y  # noqa: B018 - every column compact, once (the JSON's Y; Y_b's columns are among them)
     reg.base.Y  # noqa: B018
-    found = Identification(reg, constant_relations(derivation))
+    found = Identification(reg, constant_relations(derivation), floor_relation(reg, derivation.spec.floor_axis))
     _LAST_IDENTIFICATION[:] = [(derivation, found)]
     return found
 

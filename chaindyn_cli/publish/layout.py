@@ -22,7 +22,7 @@ from functools import lru_cache
 import sympy as sp
 
 from chaindyn_cli.engine.derivation import Derivation
-from chaindyn_cli.engine.regressor import ConstantRelation, Regressor
+from chaindyn_cli.engine.regressor import ConstantRelation, FloorRelation, Regressor
 from chaindyn_cli.model import symbols
 from chaindyn_cli.publish import notation, texwidth
 from chaindyn_cli.publish.texwidth import MEDIUM_SPACE_PT, joined_width, latex_width
@@ -581,9 +581,12 @@ class BaseShown:
     standard: tuple[tuple[sp.Symbol, sp.Expr], ...]  # pi and each one's definition
     unused: tuple[sp.Symbol, ...]  # standard parameters that do not enter tau
     relations: tuple[ConstantRelation, ...]  # how the grouped constants a_k relate to beta
+    floor: FloorRelation | None = None  # what changes for the robot on the floor
 
     @classmethod
-    def of(cls, reg: Regressor, relations: tuple[ConstantRelation, ...]) -> BaseShown:
+    def of(
+        cls, reg: Regressor, relations: tuple[ConstantRelation, ...], floor: FloorRelation | None = None
+    ) -> BaseShown:
         base = reg.base
         regrouping = []
         for row in range(len(base)):
@@ -604,6 +607,7 @@ class BaseShown:
             standard=tuple((p, reg.definitions[p]) for p in reg.parameters),
             unused=reg.unused,
             relations=relations,
+            floor=floor,
         )
 
     def expressions(self) -> list[sp.Expr]:
@@ -612,6 +616,8 @@ class BaseShown:
         shown += [e for p, definition in self.standard for e in (p, definition)]
         shown += [c * m for _, groups in self.regrouping for c, members in groups for m in members]
         shown += [r.expression for r in self.relations if r.expression is not None]
+        if self.floor is not None:
+            shown += [c * beta for _, _, others in self.floor.regrouped for c, beta in others]
         return shown
 
 
@@ -647,7 +653,36 @@ def _base_items(base: BaseShown) -> list[str]:
         items.append(f"{_math_list(plain)}: standard parameters that are base parameters as they are")
     if base.relations:
         items.append(_constants_item(base.relations))
+    if base.floor is not None:
+        items.append(_floor_item(base.floor, len(base.parameters)))
     return items
+
+
+def _floor_item(floor: FloorRelation, general: int) -> str:
+    """What identification can estimate of a robot on the floor, where gravity keeps one direction: the
+    base parameters above lose those only a turning gravity shows, and may take others in."""
+    zeros = " = ".join(f"g_{a}" for a in "xyz" if a != floor.axis) + " = 0"
+    head = f"on the floor (gravity along ${floor.axis}$ only, ${zeros}$), "
+    if not floor.dropped and not floor.regrouped:
+        return head + f"the same {general} base parameters"
+    parts = []
+    if floor.dropped:
+        one = len(floor.dropped) == 1
+        names = _math_list([_latex(b) for b in floor.dropped])
+        column = "its column" if one else "their columns"
+        parts.append(f"{names} {'does' if one else 'do'} not enter $\\tau$ there ({column} of $Y_b$ zero)")
+    for beta, kept, others in floor.regrouped:
+        taken = _math_list([_latex(b) for _, b in others])
+        combination = notation.latex_sum([kept, *(c * b for c, b in others)])
+        verb = "is" if len(others) == 1 else "are"
+        parts.append(f"{taken} {verb} regrouped into ${_latex(beta)}$, which there stands for ${combination}$")
+    return (
+        head
+        + f"{floor.count} base parameters remain: "
+        + "; ".join(parts)
+        + f"; the floor's $Y_b$ is the columns of $Y_b$ they keep, with ${zeros}$ (in the JSON and the code:"
+        " floor_base_regressor)"
+    )
 
 
 def _constants_item(relations: Sequence[ConstantRelation]) -> str:

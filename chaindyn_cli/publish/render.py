@@ -312,7 +312,7 @@ def _document(derivation: Derivation) -> _Document:
         return _LAST_DOCUMENT[0][1]
     spec = derivation.spec
     identification = derive_identification(derivation)
-    base = layout.BaseShown.of(identification.regressor, identification.relations)
+    base = layout.BaseShown.of(identification.regressor, identification.relations, identification.floor)
     with notation.decimal_numbers(bool(spec.values)):
         laid_out = tuple(layout.sections(derivation, base))
     scene = drawing.scene(spec)
