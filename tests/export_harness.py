@@ -109,8 +109,9 @@ PINOCCHIO_OFFSET = {"m": 0, "MX": 1, "MY": 2, "MZ": 3, "XX": 4, "XY": 5, "YY": 6
 
 def references(spec: ChainSpec, state: State, with_closed_form: bool) -> dict[str, np.ndarray]:
     """What every routine should return at the state, from Pinocchio (crba, computeGeneralizedGravity,
-    nonLinearEffects, rnea, aba; B and C from rnea with unit rates, for every chain; the regressors are the columns of
-    computeJointTorqueRegressor that hold our standard parameters, and of those the base parameters keep).
+    nonLinearEffects, rnea, aba, computeCoriolisMatrix; B and C from rnea with unit rates, for every chain;
+    the regressors are the columns of computeJointTorqueRegressor that hold our standard parameters, and of
+    those the base parameters keep).
     base_parameters: beta from its definitions (engine/regressor.py); the tests check base_regressor times
     it against rnea."""
     import pinocchio as pin
@@ -144,6 +145,7 @@ def references(spec: ChainSpec, state: State, with_closed_form: bool) -> dict[st
             out[f"{prefix}base_parameters"] = np.array(beta)
     model.gravity.linear = np.zeros(3)
     out["velocity_terms"] = back(pin.nonLinearEffects(model, data, q, qd))
+    out["coriolis_matrix"] = np.array(pin.computeCoriolisMatrix(model, data, q, qd))[np.ix_(chain.order, chain.order)]
     matrices = pin_matrices(chain, state.q)
     out["B"], out["C"] = matrices["B"], matrices["C"]
     return out

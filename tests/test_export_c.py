@@ -83,6 +83,8 @@ SIGNATURES = {
     r"const double tau\[{N}\], const double p\[{P}\], const double g\[3\], double qdd\[{N}\]\);",
     "B": r"void {n}_B\(const double q\[{N}\], const double p\[{P}\], double B\[{NB}\]\);",
     "C": r"void {n}_C\(const double q\[{N}\], const double p\[{P}\], double C\[{NN}\]\);",
+    "coriolis_matrix": r"void {n}_coriolis_matrix\(const double q\[{N}\], const double qd\[{N}\], "
+    r"const double p\[{P}\], double Cqd\[{NN}\]\);",
     "regressor": r"void {n}_regressor\(const double q\[{N}\], const double qd\[{N}\], const double qdd\[{N}\], "
     r"const double k\[{K}\], const double g\[3\], double Y\[{NY}\]\);",
     "base_regressor": r"void {n}_base_regressor\(const double q\[{N}\], const double qd\[{N}\], "

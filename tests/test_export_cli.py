@@ -18,7 +18,17 @@ from chaindyn_cli.cli import main
 REPO = Path(__file__).resolve().parents[1]
 SPECS = REPO / "specs"
 PERPPAR = SPECS / "threelink" / "dneperppar3.yaml"
-ROUTINES = ("mass_matrix", "gravity", "velocity_terms", "inverse_dynamics", "forward_dynamics", "B", "C", "regressor")
+ROUTINES = (
+    "mass_matrix",
+    "gravity",
+    "velocity_terms",
+    "inverse_dynamics",
+    "forward_dynamics",
+    "B",
+    "C",
+    "coriolis_matrix",
+    "regressor",
+)
 #: What the closed form adds: the base parameters (the exact regressor is derived like it).
 CLOSED_FORM = ("base_regressor", "base_parameters", "floor_base_regressor", "floor_base_parameters")
 

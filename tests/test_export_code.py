@@ -101,6 +101,7 @@ def test_long_chain_needs_no_closed_form() -> None:
         "forward_dynamics",
         "B",  # at unit rates, from the recursion
         "C",
+        "coriolis_matrix",  # from B and C
         "regressor",  # from the recursion; base_regressor and base_parameters need the exact regressor
     ]
     assert chain.routine("B").method == chain.routine("C").method == UNIT_RATES
@@ -114,7 +115,7 @@ def test_headers_name_chain_parameters_equation_and_counts(derived) -> None:
     spec = load_spec(REPO_ROOT / "specs/threelink/dneperppar3.yaml")
     chain = build_routines(spec, derived(spec))
     files = render_code(chain)
-    assert len(files) == 2 + 1 + 12 + 10  # C, Python, Octave: a file per routine and one per routine of a state
+    assert len(files) == 2 + 1 + 13 + 11  # C, Python, Octave: a file per routine and one per routine of a state
     order = ", ".join(f"p[{k}] {s.name}" for k, s in enumerate(chain.parameters))
     one_based = ", ".join(f"p({k + 1}) {s.name}" for k, s in enumerate(chain.parameters))
     for file, text in files.items():

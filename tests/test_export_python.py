@@ -132,3 +132,21 @@ def test_many_states_with_mismatched_shapes_is_a_clear_error(modules) -> None:
     bad = {name: (-1.0 if name.startswith("m_") else 1.0) for name in module.PARAMETERS}
     with pytest.raises(np.linalg.LinAlgError, match="forward_dynamics_many: the mass matrix is not positive definite"):
         module.forward_dynamics_many([state.q], [state.qd], [state.tau], bad, state.g)
+
+
+@pytest.mark.parametrize("name", [c.name for c in CASES])
+def test_the_coriolis_matrix_is_the_one_controllers_rely_on(modules, name: str) -> None:
+    """coriolis_matrix, by the physics rather than by Pinocchio: C(q, qd) qd is the velocity terms, and
+    dM/dt - 2 C(q, qd) is skew-symmetric (dM/dt from the generated mass_matrix along qd, central differences),
+    which makes passivity-based control work."""
+    item, module, _ = modules[name]
+    for state in item.states[:2]:
+        p = state.p(item.chain)
+        cqd = module.coriolis_matrix(state.q, state.qd, p)
+        assert_close(cqd @ state.qd, module.velocity_terms(state.q, state.qd, p), f"{name}: C(q, qd) qd = h")
+        step = 1e-6
+        m_dot = (
+            module.mass_matrix(state.q + step * state.qd, p) - module.mass_matrix(state.q - step * state.qd, p)
+        ) / (2 * step)
+        skew = m_dot - 2 * cqd
+        assert_close(skew + skew.T, np.zeros_like(skew), f"{name}: dM/dt - 2 C(q, qd) skew", rel=1e-6)

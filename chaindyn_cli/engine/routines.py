@@ -10,7 +10,9 @@ Per routine the cheaper of the available methods is kept (by `OpCount.cost`, cou
   folded away);
 - forward_dynamics: M and the bias tau(q, qd, 0, g) by the cheapest combination, then Cholesky M = L L^T
   unrolled, with a positive-pivot check before each square root;
-- B and C: the closed form (only when the closed form is derived);
+- B and C: the closed form (only when the closed form is derived), or the recursion at unit rates;
+- coriolis_matrix: C(q, qd) of the Christoffel symbols, from B and C (C(q, qd) qd = h, and dM/dt - 2 C(q, qd)
+  skew-symmetric: what passivity-based and adaptive controllers need; Pinocchio's computeCoriolisMatrix);
 - regressor (Y, tau = Y pi, pi the standard parameters of engine/regressor.py) from the joint states, the
   kinematic parameters k (what places the frames: lengths, offsets) and g: the customised Newton-Euler
   regressor (kinematics once, then the wrench of a unit of each parameter carried to the base; cheaper than
@@ -30,6 +32,7 @@ from __future__ import annotations
 import re
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
+from fractions import Fraction
 from itertools import combinations
 
 import sympy as sp
@@ -50,6 +53,7 @@ ROUTINE_NAMES: tuple[str, ...] = (
     "forward_dynamics",
     "B",
     "C",
+    "coriolis_matrix",
     "regressor",
     "base_regressor",
     "base_parameters",
@@ -256,11 +260,36 @@ def _build(
         if n > 1:
             b_candidates.append(("closed form", column_major(closed["B"])))
         c_candidates.append(("closed form", column_major(closed["C"])))
-    if n > 1:
-        add("B", ("q", "p"), "B", (n, n * (n - 1) // 2), best(b_candidates))
-    add("C", ("q", "p"), "C", (n, n), best(c_candidates))
+    b_pick = best(b_candidates) if n > 1 else None
+    c_pick = best(c_candidates)
+    if b_pick is not None:
+        add("B", ("q", "p"), "B", (n, n * (n - 1) // 2), b_pick)
+    add("C", ("q", "p"), "C", (n, n), c_pick)
+    routines.append(_coriolis_matrix(g, b_pick, c_pick, qd, n))
     routines += _regressor_routines(g, linkage, reg, floor, params, qd, qdd, gravity)
     return g, routines
+
+
+def _coriolis_matrix(g: Graph, b_pick: tuple | None, c_pick: tuple, qd: list[int], n: int) -> Routine:
+    """C(q, qd)_ij = sum_k c_ijk qd_k with the Christoffel symbols c_ijk = c_ikj of M: c_ijj is Craig's C_ij and
+    c_ijk (j != k) half of B's entry for the product qd_j qd_k, so the matrix costs a multiply-add per entry
+    and symbol on top of B and C (shared with them in the graph)."""
+    c_method, c_nodes, _ = c_pick
+    column = {pair: k for k, pair in enumerate(combinations(range(n), 2))}
+    half = g.const(Fraction(1, 2))
+
+    def b(i: int, j: int, k: int) -> int:
+        assert b_pick is not None  # only reached with two links or more
+        return b_pick[1][column[min(j, k), max(j, k)] * n + i]
+
+    entries = []
+    for j in range(n):  # column-major
+        for i in range(n):
+            products = g.sum(g.mul(b(i, j, k), qd[k]) for k in range(n) if k != j)
+            entries.append(g.add(g.mul(c_nodes[j * n + i], qd[j]), g.mul(half, products)))
+    methods = f"C: {c_method}" + (f"; B: {b_pick[0]}" if b_pick is not None else "")
+    method = f"Christoffel symbols from B and C, C(q,qd)_ij = C_ij qd_j + sum_(k != j) B_i,jk qd_k / 2 ({methods})"
+    return Routine("coriolis_matrix", ("q", "qd", "p"), "Cqd", (n, n), tuple(entries), method, g.count(entries))
 
 
 #: How B and C come from the recursion: h(q, qd) = B [qd_j qd_k] + C [qd^2] is quadratic in the rates.

@@ -11,6 +11,7 @@ Signatures (N links, P parameters, matrices column-major):
                                  const double p[P], const double g[3], double qdd[N]);
     void <name>_B(const double q[N], const double p[P], double B[N*N*(N-1)/2]);
     void <name>_C(const double q[N], const double p[P], double C[N*N]);
+    void <name>_coriolis_matrix(const double q[N], const double qd[N], const double p[P], double Cqd[N*N]);
     void <name>_regressor(const double q[N], const double qd[N], const double qdd[N], const double k[K],
                           const double g[3], double Y[N*NPI]);
     void <name>_base_regressor(const double q[N], const double qd[N], const double qdd[N], const double k[K],

@@ -186,6 +186,7 @@ ROUTINE_TITLES = {
     "forward_dynamics": "qdd(q, qd, tau, g)",
     "B": "B(q), n x n(n-1)/2",
     "C": "C(q), n x n",
+    "coriolis_matrix": "C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric (Christoffel symbols)",
     "regressor": "Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi",
     "base_regressor": "Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta",
     "base_parameters": "beta(p): the base parameters of the chain's parameters",

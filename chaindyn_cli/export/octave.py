@@ -5,7 +5,7 @@
     h    = <name>_velocity_terms(q, qd, p)
     tau  = <name>_inverse_dynamics(q, qd, qdd, p, g)
     [qdd, status] = <name>_forward_dynamics(q, qd, tau, p, g)
-    B    = <name>_B(q, p);   C = <name>_C(q, p)
+    B    = <name>_B(q, p);   C = <name>_C(q, p);   Cqd = <name>_coriolis_matrix(q, qd, p)
     Y    = <name>_regressor(q, qd, qdd, k, g);   Yb = <name>_base_regressor(q, qd, qdd, k, g)
     beta = <name>_base_parameters(p)
     Ybf  = <name>_floor_base_regressor(q, qd, qdd, k, g);   betaf = <name>_floor_base_parameters(p)

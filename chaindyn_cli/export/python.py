@@ -2,6 +2,7 @@
 
 The module offers `mass_matrix(q, p)`, `gravity(q, p, g)`, `velocity_terms(q, qd, p)`,
 `inverse_dynamics(q, qd, qdd, p, g)`, `forward_dynamics(q, qd, tau, p, g)`, `B(q, p)`, `C(q, p)`,
+`coriolis_matrix(q, qd, p)` (C(q, qd) of the Christoffel symbols: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew),
 `regressor(q, qd, qdd, k, g)`, `base_regressor(q, qd, qdd, k, g)`, `base_parameters(p)`,
 `floor_base_regressor(q, qd, qdd, k, g)`, `floor_base_parameters(p)` and `PARAMETERS` (the parameter names
 in the order of p), `KINEMATIC` (those of k, what the regressors take: the lengths and offsets that place
@@ -100,6 +101,9 @@ _DOCS = {
     "forward_dynamics": "qdd with M qdd = tau - (B [qd_j qd_k] + C [qd^2] + G g), by Cholesky.",
     "B": "The Coriolis matrix B(q), N x N(N-1)/2 (columns: qd_j qd_k, j < k, lexicographic).",
     "C": "The centrifugal matrix C(q), N x N (columns: qd_i^2).",
+    "coriolis_matrix": (
+        "C(q, qd), N x N, of the Christoffel symbols: C(q, qd) qd = velocity_terms, dM/dt - 2 C(q, qd) skew."
+    ),
     "regressor": "Y with tau = Y pi, N x len(STANDARD_PARAMETERS); k in the order of KINEMATIC.",
     "base_regressor": "Y_b with tau = Y_b beta, N x len(BASE_PARAMETERS); k in the order of KINEMATIC.",
     "base_parameters": "beta, the base parameters (BASE_PARAMETERS) of the chain's parameters p.",

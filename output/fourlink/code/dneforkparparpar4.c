@@ -47,6 +47,10 @@
  *                          B(q), n x n(n-1)/2: closed form
  *   C                      23 mul, 13 add, 6 sin/cos
  *                          C(q), n x n: closed form
+ *   coriolis_matrix        68 mul, 34 add, 6 sin/cos
+ *                          C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+ *                          (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+ *                          qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
  *   regressor              62 mul, 39 add, 8 sin/cos
  *                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
  *                          regressor
@@ -437,6 +441,68 @@ void dneforkparparpar4_C(const double q[4], const double p[10], double C[16])
     C[13] = -t9;
     C[14] = 0.0;
     C[15] = 0.0;
+}
+
+void dneforkparparpar4_coriolis_matrix(const double q[4], const double qd[4], const double p[10], double Cqd[16])
+{
+    const double L_1 = p[0];
+    const double L_2 = p[3];
+    const double Lcog2 = p[4];
+    const double m_2 = p[5];
+    const double Lcog3 = p[6];
+    const double m_3 = p[7];
+    const double Lcog4 = p[8];
+    const double m_4 = p[9];
+    const double c2 = cos(q[1]);
+    const double s2 = sin(q[1]);
+    const double c3 = cos(q[2]);
+    const double s3 = sin(q[2]);
+    const double t1 = Lcog3*m_3;
+    const double c4 = cos(q[3]);
+    const double s4 = sin(q[3]);
+    const double t2 = Lcog4*m_4;
+    const double t3 = L_2*m_4;
+    const double t4 = L_2*m_3;
+    const double s24 = s2*c4 + c2*s4;
+    const double s23 = s2*c3 + c2*s3;
+    const double t5 = t2*s24 + s2*(t4 + Lcog2*m_2 + t3) + t1*s23;
+    const double t6 = L_1*t5;
+    const double t7 = L_1*s23 + L_2*s3;
+    const double t8 = t1*t7;
+    const double t9 = L_1*s24 + L_2*s4;
+    const double t10 = t2*t9;
+    const double t11 = Lcog3*t4;
+    const double t12 = s3*t11;
+    const double t13 = Lcog4*t3;
+    const double t14 = s4*t13;
+    const double t15 = t5*2.0*L_1;
+    const double t16 = t7*2.0*t1;
+    const double t17 = t9*2.0*t2;
+    const double t18 = s3*2.0*t11;
+    const double t19 = s4*2.0*t13;
+    const double t20 = qd[2]*t16;
+    const double t21 = qd[3]*t17;
+    const double t22 = 0.5*(qd[2]*t18 + qd[3]*t19);
+    const double t23 = qd[1]*t18;
+    const double t24 = qd[1]*t19;
+    const double t25 = qd[0]*t18;
+    const double t26 = qd[0]*t19;
+    Cqd[0] = -(0.5*(t21 + qd[1]*t15 + t20));
+    Cqd[1] = qd[0]*t6 - t22;
+    Cqd[2] = qd[0]*t8 + 0.5*t23;
+    Cqd[3] = qd[0]*t10 + 0.5*t24;
+    Cqd[4] = -(qd[1]*t6 + 0.5*(qd[0]*t15 + t20 + t21));
+    Cqd[5] = -t22;
+    Cqd[6] = qd[1]*t12 + 0.5*t25;
+    Cqd[7] = qd[1]*t14 + 0.5*t26;
+    Cqd[8] = -(qd[2]*t8 + 0.5*(qd[0]*t16 + qd[1]*t16));
+    Cqd[9] = -(qd[2]*t12 + 0.5*(t23 + t25));
+    Cqd[10] = 0.0;
+    Cqd[11] = 0.0;
+    Cqd[12] = -(qd[3]*t10 + 0.5*(qd[0]*t17 + qd[1]*t17));
+    Cqd[13] = -(qd[3]*t14 + 0.5*(t24 + t26));
+    Cqd[14] = 0.0;
+    Cqd[15] = 0.0;
 }
 
 void dneforkparparpar4_regressor(const double q[4], const double qd[4], const double qdd[4], const double k[2], const double g[3], double Y[64])

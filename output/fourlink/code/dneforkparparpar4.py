@@ -46,6 +46,10 @@ Operation counts per call (each shared subexpression once), and the method:
                          B(q), n x n(n-1)/2: closed form
   C                      23 mul, 13 add, 6 sin/cos
                          C(q), n x n: closed form
+  coriolis_matrix        68 mul, 34 add, 6 sin/cos
+                         C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+                         (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+                         qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
   regressor              62 mul, 39 add, 8 sin/cos
                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
                          regressor
@@ -408,6 +412,50 @@ def C(q, p):
     t8 = s3*Lcog3*t4
     t9 = s4*Lcog4*t3
     return np.array([[0.0, -t5, -t6, -t7], [t5, 0.0, -t8, -t9], [t6, t8, 0.0, 0.0], [t7, t9, 0.0, 0.0]])
+
+
+def coriolis_matrix(q, qd, p):
+    """C(q, qd), N x N, of the Christoffel symbols: C(q, qd) qd = velocity_terms, dM/dt - 2 C(q, qd) skew.
+
+    Operations: 68 mul, 34 add, 6 sin/cos."""
+    _, q2, q3, q4 = _vector(q, 4, "q")
+    qd1, qd2, qd3, qd4 = _vector(qd, 4, "qd")
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    c3 = cos(q3)
+    s3 = sin(q3)
+    t1 = Lcog3*m_3
+    c4 = cos(q4)
+    s4 = sin(q4)
+    t2 = Lcog4*m_4
+    t3 = L_2*m_4
+    t4 = L_2*m_3
+    s24 = s2*c4 + c2*s4
+    s23 = s2*c3 + c2*s3
+    t5 = t2*s24 + s2*(t4 + Lcog2*m_2 + t3) + t1*s23
+    t6 = L_1*t5
+    t7 = L_1*s23 + L_2*s3
+    t8 = t1*t7
+    t9 = L_1*s24 + L_2*s4
+    t10 = t2*t9
+    t11 = Lcog3*t4
+    t12 = s3*t11
+    t13 = Lcog4*t3
+    t14 = s4*t13
+    t15 = t5*2.0*L_1
+    t16 = t7*2.0*t1
+    t17 = t9*2.0*t2
+    t18 = s3*2.0*t11
+    t19 = s4*2.0*t13
+    t20 = qd3*t16
+    t21 = qd4*t17
+    t22 = 0.5*(qd3*t18 + qd4*t19)
+    t23 = qd2*t18
+    t24 = qd2*t19
+    t25 = qd1*t18
+    t26 = qd1*t19
+    return np.array([[-(0.5*(t21 + qd2*t15 + t20)), -(qd2*t6 + 0.5*(qd1*t15 + t20 + t21)), -(qd3*t8 + 0.5*(qd1*t16 + qd2*t16)), -(qd4*t10 + 0.5*(qd1*t17 + qd2*t17))], [qd1*t6 - t22, -t22, -(qd3*t12 + 0.5*(t23 + t25)), -(qd4*t14 + 0.5*(t24 + t26))], [qd1*t8 + 0.5*t23, qd2*t12 + 0.5*t25, 0.0, 0.0], [qd1*t10 + 0.5*t24, qd2*t14 + 0.5*t26, 0.0, 0.0]])
 
 
 def regressor(q, qd, qdd, k, g):
@@ -862,6 +910,53 @@ def C_many(q, p):
     t8 = s3*Lcog3*t4
     t9 = s4*Lcog4*t3
     return _stack([0.0, -t5, -t6, -t7, t5, 0.0, -t8, -t9, t6, t8, 0.0, 0.0, t7, t9, 0.0, 0.0], _count, (4, 4))
+
+
+def coriolis_matrix_many(q, qd, p):
+    """coriolis_matrix for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 68 mul, 34 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t1 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t2 = Lcog4*m_4
+    t3 = L_2*m_4
+    t4 = L_2*m_3
+    s24 = s2*c4 + c2*s4
+    s23 = s2*c3 + c2*s3
+    t5 = t2*s24 + s2*(t4 + Lcog2*m_2 + t3) + t1*s23
+    t6 = L_1*t5
+    t7 = L_1*s23 + L_2*s3
+    t8 = t1*t7
+    t9 = L_1*s24 + L_2*s4
+    t10 = t2*t9
+    t11 = Lcog3*t4
+    t12 = s3*t11
+    t13 = Lcog4*t3
+    t14 = s4*t13
+    t15 = t5*2.0*L_1
+    t16 = t7*2.0*t1
+    t17 = t9*2.0*t2
+    t18 = s3*2.0*t11
+    t19 = s4*2.0*t13
+    t20 = qd3*t16
+    t21 = qd4*t17
+    t22 = 0.5*(qd3*t18 + qd4*t19)
+    t23 = qd2*t18
+    t24 = qd2*t19
+    t25 = qd1*t18
+    t26 = qd1*t19
+    return _stack([-(0.5*(t21 + qd2*t15 + t20)), -(qd2*t6 + 0.5*(qd1*t15 + t20 + t21)), -(qd3*t8 + 0.5*(qd1*t16 + qd2*t16)), -(qd4*t10 + 0.5*(qd1*t17 + qd2*t17)), qd1*t6 - t22, -t22, -(qd3*t12 + 0.5*(t23 + t25)), -(qd4*t14 + 0.5*(t24 + t26)), qd1*t8 + 0.5*t23, qd2*t12 + 0.5*t25, 0.0, 0.0, qd1*t10 + 0.5*t24, qd2*t14 + 0.5*t26, 0.0, 0.0], _count, (4, 4))
 
 
 def regressor_many(q, qd, qdd, k, g):

@@ -47,6 +47,10 @@
  *                          B(q), n x n(n-1)/2: closed form
  *   C                      30 mul, 16 add, 6 sin/cos
  *                          C(q), n x n: closed form
+ *   coriolis_matrix        75 mul, 38 add, 6 sin/cos
+ *                          C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+ *                          (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+ *                          qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
  *   regressor              69 mul, 47 add, 8 sin/cos
  *                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
  *                          regressor
@@ -436,6 +440,71 @@ void dneforkparparperz4_C(const double q[4], const double p[10], double C[16])
     C[13] = -(s4*Lcog4*t4);
     C[14] = 0.0;
     C[15] = 0.0;
+}
+
+void dneforkparparperz4_coriolis_matrix(const double q[4], const double qd[4], const double p[10], double Cqd[16])
+{
+    const double L_1 = p[0];
+    const double L_2 = p[3];
+    const double Lcog2 = p[4];
+    const double m_2 = p[5];
+    const double Lcog3 = p[6];
+    const double m_3 = p[7];
+    const double Lcog4 = p[8];
+    const double m_4 = p[9];
+    const double c2 = cos(q[1]);
+    const double s2 = sin(q[1]);
+    const double c3 = cos(q[2]);
+    const double s3 = sin(q[2]);
+    const double t1 = Lcog3*m_3;
+    const double c4 = cos(q[3]);
+    const double s4 = sin(q[3]);
+    const double t2 = Lcog4*m_4;
+    const double t3 = Lcog4*t2;
+    const double t4 = c4*s4;
+    const double s2x4 = t4 + t4;
+    const double t5 = L_2*m_4;
+    const double t6 = L_2*m_3;
+    const double s23 = s2*c3 + c2*s3;
+    const double t7 = s2*(Lcog2*m_2 + t5 + t6) + t1*s23;
+    const double t8 = Lcog4*L_1*m_4;
+    const double t9 = c2*s4;
+    const double t10 = L_1*t7 + t8*t9;
+    const double t11 = L_1*s23 + L_2*s3;
+    const double t12 = t1*t11;
+    const double t13 = Lcog3*t6;
+    const double t14 = s3*t13;
+    const double t15 = s2x4*0.5*t3;
+    const double t16 = s2*c4;
+    const double t17 = 2.0*t8;
+    const double t18 = 2.0*L_1*t7 + t9*t17;
+    const double t19 = t11*2.0*t1;
+    const double t20 = t3*s2x4;
+    const double t21 = t20 - t16*t17;
+    const double t22 = s3*2.0*t13;
+    const double t23 = qd[2]*t19;
+    const double t24 = qd[3]*t21;
+    const double t25 = 0.5*(qd[2]*t22 - qd[3]*t20);
+    const double t26 = qd[1]*t22;
+    const double t27 = qd[1]*t20;
+    const double t28 = qd[0]*t22;
+    const double t29 = qd[0]*t20;
+    Cqd[0] = 0.5*(t24 - (qd[1]*t18 + t23));
+    Cqd[1] = qd[0]*t10 - t25;
+    Cqd[2] = qd[0]*t12 + 0.5*t26;
+    Cqd[3] = -(qd[0]*(t15 - t8*t16) + 0.5*t27);
+    Cqd[4] = -(qd[1]*t10 + 0.5*(qd[0]*t18 + t23 - t24));
+    Cqd[5] = -t25;
+    Cqd[6] = qd[1]*t14 + 0.5*t28;
+    Cqd[7] = -(qd[1]*t15 + 0.5*t29);
+    Cqd[8] = -(qd[2]*t12 + 0.5*(qd[0]*t19 + qd[1]*t19));
+    Cqd[9] = -(qd[2]*t14 + 0.5*(t26 + t28));
+    Cqd[10] = 0.0;
+    Cqd[11] = 0.0;
+    Cqd[12] = -(qd[3]*t2*s4*(L_2 + L_1*c2) - 0.5*(qd[0]*t21 + qd[1]*t21));
+    Cqd[13] = -(qd[3]*s4*Lcog4*t5 - 0.5*(t27 + t29));
+    Cqd[14] = 0.0;
+    Cqd[15] = 0.0;
 }
 
 void dneforkparparperz4_regressor(const double q[4], const double qd[4], const double qdd[4], const double k[2], const double g[3], double Y[64])

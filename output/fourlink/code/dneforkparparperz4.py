@@ -46,6 +46,10 @@ Operation counts per call (each shared subexpression once), and the method:
                          B(q), n x n(n-1)/2: closed form
   C                      30 mul, 16 add, 6 sin/cos
                          C(q), n x n: closed form
+  coriolis_matrix        75 mul, 38 add, 6 sin/cos
+                         C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+                         (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+                         qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
   regressor              69 mul, 47 add, 8 sin/cos
                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
                          regressor
@@ -407,6 +411,53 @@ def C(q, p):
     t9 = s3*Lcog3*t5
     t10 = (t3 + t3)*0.5*Lcog4*t2
     return np.array([[0.0, -t7, -t8, -(t2*s4*(L_2 + L_1*c2))], [t7, 0.0, -t9, -(s4*Lcog4*t4)], [t8, t9, 0.0, 0.0], [-(t10 - t6*s2*c4), -t10, 0.0, 0.0]])
+
+
+def coriolis_matrix(q, qd, p):
+    """C(q, qd), N x N, of the Christoffel symbols: C(q, qd) qd = velocity_terms, dM/dt - 2 C(q, qd) skew.
+
+    Operations: 75 mul, 38 add, 6 sin/cos."""
+    _, q2, q3, q4 = _vector(q, 4, "q")
+    qd1, qd2, qd3, qd4 = _vector(qd, 4, "qd")
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    c3 = cos(q3)
+    s3 = sin(q3)
+    t1 = Lcog3*m_3
+    c4 = cos(q4)
+    s4 = sin(q4)
+    t2 = Lcog4*m_4
+    t3 = Lcog4*t2
+    t4 = c4*s4
+    s2x4 = t4 + t4
+    t5 = L_2*m_4
+    t6 = L_2*m_3
+    s23 = s2*c3 + c2*s3
+    t7 = s2*(Lcog2*m_2 + t5 + t6) + t1*s23
+    t8 = Lcog4*L_1*m_4
+    t9 = c2*s4
+    t10 = L_1*t7 + t8*t9
+    t11 = L_1*s23 + L_2*s3
+    t12 = t1*t11
+    t13 = Lcog3*t6
+    t14 = s3*t13
+    t15 = s2x4*0.5*t3
+    t16 = s2*c4
+    t17 = 2.0*t8
+    t18 = 2.0*L_1*t7 + t9*t17
+    t19 = t11*2.0*t1
+    t20 = t3*s2x4
+    t21 = t20 - t16*t17
+    t22 = s3*2.0*t13
+    t23 = qd3*t19
+    t24 = qd4*t21
+    t25 = 0.5*(qd3*t22 - qd4*t20)
+    t26 = qd2*t22
+    t27 = qd2*t20
+    t28 = qd1*t22
+    t29 = qd1*t20
+    return np.array([[0.5*(t24 - (qd2*t18 + t23)), -(qd2*t10 + 0.5*(qd1*t18 + t23 - t24)), -(qd3*t12 + 0.5*(qd1*t19 + qd2*t19)), -(qd4*t2*s4*(L_2 + L_1*c2) - 0.5*(qd1*t21 + qd2*t21))], [qd1*t10 - t25, -t25, -(qd3*t14 + 0.5*(t26 + t28)), -(qd4*s4*Lcog4*t5 - 0.5*(t27 + t29))], [qd1*t12 + 0.5*t26, qd2*t14 + 0.5*t28, 0.0, 0.0], [-(qd1*(t15 - t8*t16) + 0.5*t27), -(qd2*t15 + 0.5*t29), 0.0, 0.0]])
 
 
 def regressor(q, qd, qdd, k, g):
@@ -874,6 +925,56 @@ def C_many(q, p):
     t9 = s3*Lcog3*t5
     t10 = (t3 + t3)*0.5*Lcog4*t2
     return _stack([0.0, -t7, -t8, -(t2*s4*(L_2 + L_1*c2)), t7, 0.0, -t9, -(s4*Lcog4*t4), t8, t9, 0.0, 0.0, -(t10 - t6*s2*c4), -t10, 0.0, 0.0], _count, (4, 4))
+
+
+def coriolis_matrix_many(q, qd, p):
+    """coriolis_matrix for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 75 mul, 38 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t1 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t2 = Lcog4*m_4
+    t3 = Lcog4*t2
+    t4 = c4*s4
+    s2x4 = t4 + t4
+    t5 = L_2*m_4
+    t6 = L_2*m_3
+    s23 = s2*c3 + c2*s3
+    t7 = s2*(Lcog2*m_2 + t5 + t6) + t1*s23
+    t8 = Lcog4*L_1*m_4
+    t9 = c2*s4
+    t10 = L_1*t7 + t8*t9
+    t11 = L_1*s23 + L_2*s3
+    t12 = t1*t11
+    t13 = Lcog3*t6
+    t14 = s3*t13
+    t15 = s2x4*0.5*t3
+    t16 = s2*c4
+    t17 = 2.0*t8
+    t18 = 2.0*L_1*t7 + t9*t17
+    t19 = t11*2.0*t1
+    t20 = t3*s2x4
+    t21 = t20 - t16*t17
+    t22 = s3*2.0*t13
+    t23 = qd3*t19
+    t24 = qd4*t21
+    t25 = 0.5*(qd3*t22 - qd4*t20)
+    t26 = qd2*t22
+    t27 = qd2*t20
+    t28 = qd1*t22
+    t29 = qd1*t20
+    return _stack([0.5*(t24 - (qd2*t18 + t23)), -(qd2*t10 + 0.5*(qd1*t18 + t23 - t24)), -(qd3*t12 + 0.5*(qd1*t19 + qd2*t19)), -(qd4*t2*s4*(L_2 + L_1*c2) - 0.5*(qd1*t21 + qd2*t21)), qd1*t10 - t25, -t25, -(qd3*t14 + 0.5*(t26 + t28)), -(qd4*s4*Lcog4*t5 - 0.5*(t27 + t29)), qd1*t12 + 0.5*t26, qd2*t14 + 0.5*t28, 0.0, 0.0, -(qd1*(t15 - t8*t16) + 0.5*t27), -(qd2*t15 + 0.5*t29), 0.0, 0.0], _count, (4, 4))
 
 
 def regressor_many(q, qd, qdd, k, g):

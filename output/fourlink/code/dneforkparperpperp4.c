@@ -47,6 +47,10 @@
  *                          B(q), n x n(n-1)/2: closed form
  *   C                      32 mul, 13 add, 6 sin/cos
  *                          C(q), n x n: closed form
+ *   coriolis_matrix        75 mul, 41 add, 6 sin/cos
+ *                          C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+ *                          (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+ *                          qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
  *   regressor              74 mul, 45 add, 8 sin/cos
  *                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
  *                          regressor
@@ -431,6 +435,69 @@ void dneforkparperpperp4_C(const double q[4], const double p[10], double C[16])
     C[13] = 0.0;
     C[14] = 0.0;
     C[15] = 0.0;
+}
+
+void dneforkparperpperp4_coriolis_matrix(const double q[4], const double qd[4], const double p[10], double Cqd[16])
+{
+    const double L_1 = p[0];
+    const double L_2 = p[3];
+    const double Lcog2 = p[4];
+    const double m_2 = p[5];
+    const double Lcog3 = p[6];
+    const double m_3 = p[7];
+    const double Lcog4 = p[8];
+    const double m_4 = p[9];
+    const double c2 = cos(q[1]);
+    const double s2 = sin(q[1]);
+    const double c3 = cos(q[2]);
+    const double s3 = sin(q[2]);
+    const double t1 = Lcog3*m_3;
+    const double c4 = cos(q[3]);
+    const double s4 = sin(q[3]);
+    const double t2 = Lcog4*m_4;
+    const double t3 = c4*s4;
+    const double t4 = c3*s3;
+    const double t5 = s2*(c3*t1 + c4*t2 + L_2*m_3 + Lcog2*m_2 + L_2*m_4);
+    const double t6 = L_1*t5;
+    const double t7 = Lcog3*L_1*m_3;
+    const double t8 = s2*c3;
+    const double t9 = Lcog4*L_1*m_4;
+    const double t10 = s2*c4;
+    const double t11 = 2.0*L_2;
+    const double t12 = Lcog3*(t4 + t4) + s3*t11;
+    const double t13 = t12*0.5*t1;
+    const double t14 = c2*s3;
+    const double t15 = Lcog4*(t3 + t3) + s4*t11;
+    const double t16 = t15*0.5*t2;
+    const double t17 = c2*s4;
+    const double t18 = 2.0*L_1*t5;
+    const double t19 = t1*(L_1*(t8 - t14) - (t12 + L_1*(t8 + t14)));
+    const double t20 = t2*(L_1*(t10 - t17) - (t15 + L_1*(t10 + t17)));
+    const double t21 = t1*t12;
+    const double t22 = t2*t15;
+    const double t23 = qd[2]*t19;
+    const double t24 = qd[3]*t20;
+    const double t25 = 0.5*(qd[2]*t21 + qd[3]*t22);
+    const double t26 = qd[1]*t21;
+    const double t27 = qd[1]*t22;
+    const double t28 = qd[0]*t21;
+    const double t29 = qd[0]*t22;
+    Cqd[0] = 0.5*(t24 - (qd[1]*t18 - t23));
+    Cqd[1] = qd[0]*t6 - t25;
+    Cqd[2] = qd[0]*(t13 + t7*t14) + 0.5*t26;
+    Cqd[3] = qd[0]*(t16 + t9*t17) + 0.5*t27;
+    Cqd[4] = -(qd[1]*t6 + 0.5*(qd[0]*t18 - (t23 + t24)));
+    Cqd[5] = -t25;
+    Cqd[6] = qd[1]*t13 + 0.5*t28;
+    Cqd[7] = qd[1]*t16 + 0.5*t29;
+    Cqd[8] = -(qd[2]*t7*t8 - 0.5*(qd[0]*t19 + qd[1]*t19));
+    Cqd[9] = -(0.5*(t26 + t28));
+    Cqd[10] = 0.0;
+    Cqd[11] = 0.0;
+    Cqd[12] = -(qd[3]*t9*t10 - 0.5*(qd[0]*t20 + qd[1]*t20));
+    Cqd[13] = -(0.5*(t27 + t29));
+    Cqd[14] = 0.0;
+    Cqd[15] = 0.0;
 }
 
 void dneforkparperpperp4_regressor(const double q[4], const double qd[4], const double qdd[4], const double k[2], const double g[3], double Y[64])

@@ -46,6 +46,10 @@ Operation counts per call (each shared subexpression once), and the method:
                          B(q), n x n(n-1)/2: closed form
   C                      32 mul, 13 add, 6 sin/cos
                          C(q), n x n: closed form
+  coriolis_matrix        75 mul, 41 add, 6 sin/cos
+                         C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+                         (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+                         qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
   regressor              74 mul, 45 add, 8 sin/cos
                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
                          regressor
@@ -402,6 +406,51 @@ def C(q, p):
     t9 = (Lcog3*(t4 + t4) + s3*t8)*0.5*t1
     t10 = (Lcog4*(t3 + t3) + s4*t8)*0.5*t2
     return np.array([[0.0, -t5, -(t6*s2*c3), -(t7*s2*c4)], [t5, 0.0, 0.0, 0.0], [t9 + t6*c2*s3, t9, 0.0, 0.0], [t10 + t7*c2*s4, t10, 0.0, 0.0]])
+
+
+def coriolis_matrix(q, qd, p):
+    """C(q, qd), N x N, of the Christoffel symbols: C(q, qd) qd = velocity_terms, dM/dt - 2 C(q, qd) skew.
+
+    Operations: 75 mul, 41 add, 6 sin/cos."""
+    _, q2, q3, q4 = _vector(q, 4, "q")
+    qd1, qd2, qd3, qd4 = _vector(qd, 4, "qd")
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    c3 = cos(q3)
+    s3 = sin(q3)
+    t1 = Lcog3*m_3
+    c4 = cos(q4)
+    s4 = sin(q4)
+    t2 = Lcog4*m_4
+    t3 = c4*s4
+    t4 = c3*s3
+    t5 = s2*(c3*t1 + c4*t2 + L_2*m_3 + Lcog2*m_2 + L_2*m_4)
+    t6 = L_1*t5
+    t7 = Lcog3*L_1*m_3
+    t8 = s2*c3
+    t9 = Lcog4*L_1*m_4
+    t10 = s2*c4
+    t11 = 2.0*L_2
+    t12 = Lcog3*(t4 + t4) + s3*t11
+    t13 = t12*0.5*t1
+    t14 = c2*s3
+    t15 = Lcog4*(t3 + t3) + s4*t11
+    t16 = t15*0.5*t2
+    t17 = c2*s4
+    t18 = 2.0*L_1*t5
+    t19 = t1*(L_1*(t8 - t14) - (t12 + L_1*(t8 + t14)))
+    t20 = t2*(L_1*(t10 - t17) - (t15 + L_1*(t10 + t17)))
+    t21 = t1*t12
+    t22 = t2*t15
+    t23 = qd3*t19
+    t24 = qd4*t20
+    t25 = 0.5*(qd3*t21 + qd4*t22)
+    t26 = qd2*t21
+    t27 = qd2*t22
+    t28 = qd1*t21
+    t29 = qd1*t22
+    return np.array([[0.5*(t24 - (qd2*t18 - t23)), -(qd2*t6 + 0.5*(qd1*t18 - (t23 + t24))), -(qd3*t7*t8 - 0.5*(qd1*t19 + qd2*t19)), -(qd4*t9*t10 - 0.5*(qd1*t20 + qd2*t20))], [qd1*t6 - t25, -t25, -(0.5*(t26 + t28)), -(0.5*(t27 + t29))], [qd1*(t13 + t7*t14) + 0.5*t26, qd2*t13 + 0.5*t28, 0.0, 0.0], [qd1*(t16 + t9*t17) + 0.5*t27, qd2*t16 + 0.5*t29, 0.0, 0.0]])
 
 
 def regressor(q, qd, qdd, k, g):
@@ -876,6 +925,54 @@ def C_many(q, p):
     t9 = (Lcog3*(t4 + t4) + s3*t8)*0.5*t1
     t10 = (Lcog4*(t3 + t3) + s4*t8)*0.5*t2
     return _stack([0.0, -t5, -(t6*s2*c3), -(t7*s2*c4), t5, 0.0, 0.0, 0.0, t9 + t6*c2*s3, t9, 0.0, 0.0, t10 + t7*c2*s4, t10, 0.0, 0.0], _count, (4, 4))
+
+
+def coriolis_matrix_many(q, qd, p):
+    """coriolis_matrix for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 75 mul, 41 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t1 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t2 = Lcog4*m_4
+    t3 = c4*s4
+    t4 = c3*s3
+    t5 = s2*(c3*t1 + c4*t2 + L_2*m_3 + Lcog2*m_2 + L_2*m_4)
+    t6 = L_1*t5
+    t7 = Lcog3*L_1*m_3
+    t8 = s2*c3
+    t9 = Lcog4*L_1*m_4
+    t10 = s2*c4
+    t11 = 2.0*L_2
+    t12 = Lcog3*(t4 + t4) + s3*t11
+    t13 = t12*0.5*t1
+    t14 = c2*s3
+    t15 = Lcog4*(t3 + t3) + s4*t11
+    t16 = t15*0.5*t2
+    t17 = c2*s4
+    t18 = 2.0*L_1*t5
+    t19 = t1*(L_1*(t8 - t14) - (t12 + L_1*(t8 + t14)))
+    t20 = t2*(L_1*(t10 - t17) - (t15 + L_1*(t10 + t17)))
+    t21 = t1*t12
+    t22 = t2*t15
+    t23 = qd3*t19
+    t24 = qd4*t20
+    t25 = 0.5*(qd3*t21 + qd4*t22)
+    t26 = qd2*t21
+    t27 = qd2*t22
+    t28 = qd1*t21
+    t29 = qd1*t22
+    return _stack([0.5*(t24 - (qd2*t18 - t23)), -(qd2*t6 + 0.5*(qd1*t18 - (t23 + t24))), -(qd3*t7*t8 - 0.5*(qd1*t19 + qd2*t19)), -(qd4*t9*t10 - 0.5*(qd1*t20 + qd2*t20)), qd1*t6 - t25, -t25, -(0.5*(t26 + t28)), -(0.5*(t27 + t29)), qd1*(t13 + t7*t14) + 0.5*t26, qd2*t13 + 0.5*t28, 0.0, 0.0, qd1*(t16 + t9*t17) + 0.5*t27, qd2*t16 + 0.5*t29, 0.0, 0.0], _count, (4, 4))
 
 
 def regressor_many(q, qd, qdd, k, g):

@@ -46,6 +46,10 @@ Operation counts per call (each shared subexpression once), and the method:
                          B(q), n x n(n-1)/2: closed form
   C                      36 mul, 18 add, 6 sin/cos
                          C(q), n x n: closed form
+  coriolis_matrix        81 mul, 40 add, 6 sin/cos
+                         C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+                         (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+                         qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
   regressor              75 mul, 55 add, 8 sin/cos
                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
                          regressor
@@ -405,6 +409,54 @@ def C(q, p):
     t9 = (t5 + t5)*0.5*Lcog3*t1
     t10 = (t3 + t3)*0.5*Lcog4*t2
     return np.array([[0.0, -t8, -(t1*s3*t7), -(t2*s4*t7)], [t8, 0.0, -(s3*Lcog3*t6), -(s4*Lcog4*t4)], [-(t9 - Lcog3*L_1*m_3*s2*c3), -t9, 0.0, 0.0], [-(t10 - Lcog4*L_1*m_4*s2*c4), -t10, 0.0, 0.0]])
+
+
+def coriolis_matrix(q, qd, p):
+    """C(q, qd), N x N, of the Christoffel symbols: C(q, qd) qd = velocity_terms, dM/dt - 2 C(q, qd) skew.
+
+    Operations: 81 mul, 40 add, 6 sin/cos."""
+    _, q2, q3, q4 = _vector(q, 4, "q")
+    qd1, qd2, qd3, qd4 = _vector(qd, 4, "qd")
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    c3 = cos(q3)
+    s3 = sin(q3)
+    t1 = Lcog3*m_3
+    c4 = cos(q4)
+    s4 = sin(q4)
+    t2 = Lcog4*m_4
+    t3 = Lcog3*t1
+    t4 = Lcog4*t2
+    t5 = c4*s4
+    s2x4 = t5 + t5
+    t6 = L_2*m_4
+    t7 = c3*s3
+    s2x3 = t7 + t7
+    t8 = L_2*m_3
+    t9 = c2*(s4*t2 + s3*t1)
+    t10 = L_1*(Lcog2*m_2 + t6 + t8)
+    t11 = L_2 + L_1*c2
+    t12 = L_1*t9 + s2*t10
+    t13 = s2x3*0.5*t3
+    t14 = Lcog3*L_1*m_3
+    t15 = s2*c3
+    t16 = s2x4*0.5*t4
+    t17 = Lcog4*L_1*m_4
+    t18 = s2*c4
+    t19 = t9*2.0*L_1 + s2*2.0*t10
+    t20 = t3*s2x3
+    t21 = t20 - t15*2.0*t14
+    t22 = t4*s2x4
+    t23 = t22 - t18*2.0*t17
+    t24 = qd3*t21
+    t25 = qd4*t23
+    t26 = 0.5*(qd3*t20 + qd4*t22)
+    t27 = qd2*t20
+    t28 = qd2*t22
+    t29 = qd1*t20
+    t30 = qd1*t22
+    return np.array([[0.5*(t25 - (qd2*t19 - t24)), -(qd2*t12 + 0.5*(qd1*t19 - (t24 + t25))), -(qd3*t1*s3*t11 - 0.5*(qd1*t21 + qd2*t21)), -(qd4*t2*s4*t11 - 0.5*(qd1*t23 + qd2*t23))], [qd1*t12 + t26, t26, -(qd3*s3*Lcog3*t8 - 0.5*(t27 + t29)), -(qd4*s4*Lcog4*t6 - 0.5*(t28 + t30))], [-(qd1*(t13 - t14*t15) + 0.5*t27), -(qd2*t13 + 0.5*t29), 0.0, 0.0], [-(qd1*(t16 - t17*t18) + 0.5*t28), -(qd2*t16 + 0.5*t30), 0.0, 0.0]])
 
 
 def regressor(q, qd, qdd, k, g):
@@ -885,6 +937,57 @@ def C_many(q, p):
     t9 = (t5 + t5)*0.5*Lcog3*t1
     t10 = (t3 + t3)*0.5*Lcog4*t2
     return _stack([0.0, -t8, -(t1*s3*t7), -(t2*s4*t7), t8, 0.0, -(s3*Lcog3*t6), -(s4*Lcog4*t4), -(t9 - Lcog3*L_1*m_3*s2*c3), -t9, 0.0, 0.0, -(t10 - Lcog4*L_1*m_4*s2*c4), -t10, 0.0, 0.0], _count, (4, 4))
+
+
+def coriolis_matrix_many(q, qd, p):
+    """coriolis_matrix for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 81 mul, 40 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t1 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t2 = Lcog4*m_4
+    t3 = Lcog3*t1
+    t4 = Lcog4*t2
+    t5 = c4*s4
+    s2x4 = t5 + t5
+    t6 = L_2*m_4
+    t7 = c3*s3
+    s2x3 = t7 + t7
+    t8 = L_2*m_3
+    t9 = c2*(s4*t2 + s3*t1)
+    t10 = L_1*(Lcog2*m_2 + t6 + t8)
+    t11 = L_2 + L_1*c2
+    t12 = L_1*t9 + s2*t10
+    t13 = s2x3*0.5*t3
+    t14 = Lcog3*L_1*m_3
+    t15 = s2*c3
+    t16 = s2x4*0.5*t4
+    t17 = Lcog4*L_1*m_4
+    t18 = s2*c4
+    t19 = t9*2.0*L_1 + s2*2.0*t10
+    t20 = t3*s2x3
+    t21 = t20 - t15*2.0*t14
+    t22 = t4*s2x4
+    t23 = t22 - t18*2.0*t17
+    t24 = qd3*t21
+    t25 = qd4*t23
+    t26 = 0.5*(qd3*t20 + qd4*t22)
+    t27 = qd2*t20
+    t28 = qd2*t22
+    t29 = qd1*t20
+    t30 = qd1*t22
+    return _stack([0.5*(t25 - (qd2*t19 - t24)), -(qd2*t12 + 0.5*(qd1*t19 - (t24 + t25))), -(qd3*t1*s3*t11 - 0.5*(qd1*t21 + qd2*t21)), -(qd4*t2*s4*t11 - 0.5*(qd1*t23 + qd2*t23)), qd1*t12 + t26, t26, -(qd3*s3*Lcog3*t8 - 0.5*(t27 + t29)), -(qd4*s4*Lcog4*t6 - 0.5*(t28 + t30)), -(qd1*(t13 - t14*t15) + 0.5*t27), -(qd2*t13 + 0.5*t29), 0.0, 0.0, -(qd1*(t16 - t17*t18) + 0.5*t28), -(qd2*t16 + 0.5*t30), 0.0, 0.0], _count, (4, 4))
 
 
 def regressor_many(q, qd, qdd, k, g):

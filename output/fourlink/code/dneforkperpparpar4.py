@@ -46,6 +46,10 @@ Operation counts per call (each shared subexpression once), and the method:
                          B(q), n x n(n-1)/2: closed form
   C                      63 mul, 29 add, 6 sin/cos
                          C(q), n x n: closed form
+  coriolis_matrix        104 mul, 46 add, 6 sin/cos
+                         C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+                         (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+                         qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
   regressor              108 mul, 69 add, 8 sin/cos
                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
                          regressor
@@ -447,6 +451,57 @@ def C(q, p):
     t12 = s4*t10
     t13 = 2.0*L_1
     return np.array([[0.0, 0.0, 0.0, 0.0], [s2x24*t10 + s2x23*t9 + s24*Lcog4*L_1*m_4 + s23*Lcog3*L_1*m_3 + s2x22x4*0.5*Lcog4*t3 + s2x22x3*0.5*Lcog3*t2 + s2x2*0.5*(m_4*t7 + Lcog2*t1 + m_3*t7) + s2*L_1*(t5 + t1 + t4), 0.0, -t11, -t12], [(s23*t13 + Lcog3*s2x22x3 + L_2*s3 + L_2*s2x23)*0.5*t2, t11, 0.0, 0.0], [(s24*t13 + Lcog4*s2x22x4 + L_2*s4 + L_2*s2x24)*0.5*t3, t12, 0.0, 0.0]])
+
+
+def coriolis_matrix(q, qd, p):
+    """C(q, qd), N x N, of the Christoffel symbols: C(q, qd) qd = velocity_terms, dM/dt - 2 C(q, qd) skew.
+
+    Operations: 104 mul, 46 add, 6 sin/cos."""
+    _, q2, q3, q4 = _vector(q, 4, "q")
+    qd1, qd2, qd3, qd4 = _vector(qd, 4, "qd")
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    t1 = Lcog2*m_2
+    c3 = cos(q3)
+    s3 = sin(q3)
+    t2 = Lcog3*m_3
+    c4 = cos(q4)
+    s4 = sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog3*t2
+    t5 = Lcog4*t3
+    t6 = L_2*m_4
+    t7 = L_2*m_3
+    t8 = c2*s2
+    s2x2 = t8 + t8
+    t9 = L_2*L_2
+    t10 = m_4*t9 + Lcog2*t1 + m_3*t9
+    t11 = s2*s2 - c2*c2
+    s2x24 = c4*s2x2 - s4*t11
+    s2x23 = c3*s2x2 - s3*t11
+    s2x22x3 = c3*s2x23 - s3*(c3*t11 + s3*s2x2)
+    s2x22x4 = c4*s2x24 - s4*(c4*t11 + s4*s2x2)
+    s24 = s2*c4 + c2*s4
+    s23 = s2*c3 + c2*s3
+    t12 = L_1*(t7 + t1 + t6)
+    t13 = Lcog3*L_1*m_3
+    t14 = Lcog4*L_1*m_4
+    t15 = Lcog3*t7
+    t16 = Lcog4*t6
+    t17 = s3*t15
+    t18 = s4*t16
+    t19 = 2.0*L_1
+    t20 = s23*t19 + Lcog3*s2x22x3 + L_2*s3 + L_2*s2x23
+    t21 = s24*t19 + Lcog4*s2x22x4 + L_2*s4 + L_2*s2x24
+    t22 = 2.0*t15
+    t23 = 2.0*t16
+    t24 = s2x24*t23 + s2x23*t22 + s24*2.0*t14 + s23*2.0*t13 + s2*2.0*t12 + t5*s2x22x4 + s2x2*t10 + t4*s2x22x3
+    t25 = t2*t20
+    t26 = t3*t21
+    t27 = s3*t22
+    t28 = s4*t23
+    return np.array([[-(0.5*(qd4*t26 + qd2*t24 + qd3*t25)), -(0.5*qd1*t24), -(0.5*qd1*t25), -(0.5*qd1*t26)], [qd1*(s2x24*t16 + s2x23*t15 + s24*t14 + s23*t13 + s2x22x4*0.5*t5 + s2x22x3*0.5*t4 + s2x2*0.5*t10 + s2*t12), -(0.5*(qd3*t27 + qd4*t28)), -(qd3*t17 + 0.5*qd2*t27), -(qd4*t18 + 0.5*qd2*t28)], [qd1*t20*0.5*t2, qd2*t17, 0.0, 0.0], [qd1*t21*0.5*t3, qd2*t18, 0.0, 0.0]])
 
 
 def regressor(q, qd, qdd, k, g):
@@ -997,6 +1052,60 @@ def C_many(q, p):
     t12 = s4*t10
     t13 = 2.0*L_1
     return _stack([0.0, 0.0, 0.0, 0.0, s2x24*t10 + s2x23*t9 + s24*Lcog4*L_1*m_4 + s23*Lcog3*L_1*m_3 + s2x22x4*0.5*Lcog4*t3 + s2x22x3*0.5*Lcog3*t2 + s2x2*0.5*(m_4*t7 + Lcog2*t1 + m_3*t7) + s2*L_1*(t5 + t1 + t4), 0.0, -t11, -t12, (s23*t13 + Lcog3*s2x22x3 + L_2*s3 + L_2*s2x23)*0.5*t2, t11, 0.0, 0.0, (s24*t13 + Lcog4*s2x22x4 + L_2*s4 + L_2*s2x24)*0.5*t3, t12, 0.0, 0.0], _count, (4, 4))
+
+
+def coriolis_matrix_many(q, qd, p):
+    """coriolis_matrix for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 104 mul, 46 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog3*t2
+    t5 = Lcog4*t3
+    t6 = L_2*m_4
+    t7 = L_2*m_3
+    t8 = c2*s2
+    s2x2 = t8 + t8
+    t9 = L_2*L_2
+    t10 = m_4*t9 + Lcog2*t1 + m_3*t9
+    t11 = s2*s2 - c2*c2
+    s2x24 = c4*s2x2 - s4*t11
+    s2x23 = c3*s2x2 - s3*t11
+    s2x22x3 = c3*s2x23 - s3*(c3*t11 + s3*s2x2)
+    s2x22x4 = c4*s2x24 - s4*(c4*t11 + s4*s2x2)
+    s24 = s2*c4 + c2*s4
+    s23 = s2*c3 + c2*s3
+    t12 = L_1*(t7 + t1 + t6)
+    t13 = Lcog3*L_1*m_3
+    t14 = Lcog4*L_1*m_4
+    t15 = Lcog3*t7
+    t16 = Lcog4*t6
+    t17 = s3*t15
+    t18 = s4*t16
+    t19 = 2.0*L_1
+    t20 = s23*t19 + Lcog3*s2x22x3 + L_2*s3 + L_2*s2x23
+    t21 = s24*t19 + Lcog4*s2x22x4 + L_2*s4 + L_2*s2x24
+    t22 = 2.0*t15
+    t23 = 2.0*t16
+    t24 = s2x24*t23 + s2x23*t22 + s24*2.0*t14 + s23*2.0*t13 + s2*2.0*t12 + t5*s2x22x4 + s2x2*t10 + t4*s2x22x3
+    t25 = t2*t20
+    t26 = t3*t21
+    t27 = s3*t22
+    t28 = s4*t23
+    return _stack([-(0.5*(qd4*t26 + qd2*t24 + qd3*t25)), -(0.5*qd1*t24), -(0.5*qd1*t25), -(0.5*qd1*t26), qd1*(s2x24*t16 + s2x23*t15 + s24*t14 + s23*t13 + s2x22x4*0.5*t5 + s2x22x3*0.5*t4 + s2x2*0.5*t10 + s2*t12), -(0.5*(qd3*t27 + qd4*t28)), -(qd3*t17 + 0.5*qd2*t27), -(qd4*t18 + 0.5*qd2*t28), qd1*t20*0.5*t2, qd2*t17, 0.0, 0.0, qd1*t21*0.5*t3, qd2*t18, 0.0, 0.0], _count, (4, 4))
 
 
 def regressor_many(q, qd, qdd, k, g):

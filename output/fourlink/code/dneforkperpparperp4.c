@@ -48,6 +48,12 @@
  *   C                      82 mul, 34 add, 6 sin/cos
  *                          C(q), n x n: recursive Newton-Euler at unit rates: C(:,i) = h(e_i),
  *                          B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k)
+ *   coriolis_matrix        198 mul, 94 add, 6 sin/cos
+ *                          C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+ *                          (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+ *                          qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: recursive Newton-Euler at unit
+ *                          rates: C(:,i) = h(e_i), B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k); B:
+ *                          closed form)
  *   regressor              111 mul, 73 add, 8 sin/cos
  *                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
  *                          regressor
@@ -507,6 +513,103 @@ void dneforkperpparperp4_C(const double q[4], const double p[10], double C[16])
     C[13] = 0.0;
     C[14] = 0.0;
     C[15] = 0.0;
+}
+
+void dneforkperpparperp4_coriolis_matrix(const double q[4], const double qd[4], const double p[10], double Cqd[16])
+{
+    const double L_1 = p[0];
+    const double L_2 = p[3];
+    const double Lcog2 = p[4];
+    const double m_2 = p[5];
+    const double Lcog3 = p[6];
+    const double m_3 = p[7];
+    const double Lcog4 = p[8];
+    const double m_4 = p[9];
+    const double c2 = cos(q[1]);
+    const double s2 = sin(q[1]);
+    const double t1 = Lcog2*m_2;
+    const double c3 = cos(q[2]);
+    const double s3 = sin(q[2]);
+    const double t2 = Lcog3*m_3;
+    const double c4 = cos(q[3]);
+    const double s4 = sin(q[3]);
+    const double t3 = Lcog4*m_4;
+    const double t4 = Lcog4*t3;
+    const double t5 = s4*t3;
+    const double t6 = c4*s4;
+    const double s2x4 = t6 + t6;
+    const double t7 = L_2*m_4;
+    const double t8 = L_2*m_3;
+    const double t9 = c2*s2;
+    const double s2x2 = t9 + t9;
+    const double t10 = L_2*L_2;
+    const double t11 = c2*c2;
+    const double t12 = s2*s2 - t11;
+    const double t13 = s2*s4;
+    const double t14 = s2*c4;
+    const double t15 = c2*s4;
+    const double s24 = t14 + t15;
+    const double s2m4 = t14 - t15;
+    const double s2x23 = c3*s2x2 - s3*t12;
+    const double t16 = c4*t12;
+    const double t17 = s4*s2x2;
+    const double t18 = c4*s2x2;
+    const double t19 = s4*t12;
+    const double s2x24 = t18 - t19;
+    const double s2x2m4 = t18 + t19;
+    const double s2x22x3 = c3*s2x23 - s3*(c3*t12 + s3*s2x2);
+    const double c23 = c2*c3 - s2*s3;
+    const double s23 = s2*c3 + c2*s3;
+    const double t20 = c4*c4;
+    const double t21 = s4*s4 - t20;
+    const double t22 = 0.25*t4;
+    const double s2x2m2x4 = c4*s2x2m4 + s4*(t16 - t17);
+    const double s2x22x4 = c4*s2x24 - s4*(t16 + t17);
+    const double t23 = 2.0*L_2;
+    const double t24 = Lcog4*L_1*m_4;
+    const double t25 = Lcog4*t7;
+    const double t26 = L_2*s3;
+    const double t27 = 4.0*L_1;
+    const double t28 = 2.0*Lcog3*t8;
+    const double t29 = s2x23*t28 + s23*2.0*Lcog3*L_1*m_3 + s2x2m4*t25 + s2x24*t25 + s2m4*t24 + s24*t24 + t22*s2x22x4 + t22*s2x2m2x4 + s2*2.0*L_1*(t8 + t1 + t7) + s2x2*0.25*(4.0*m_4*t10 + 4.0*m_3*t10 + 2.0*t4 + 4.0*Lcog2*t1) + Lcog3*t2*s2x22x3;
+    const double t30 = t2*(s23*2.0*L_1 + Lcog3*s2x22x3 + t26 + L_2*s2x23);
+    const double t31 = (s2x24*t23 + s4*4.0*L_2 + s24*t27 + Lcog4*s2x22x4 - (s2x4*2.0*Lcog4 + s2x2m4*t23 + Lcog4*s2x2m2x4 + s2m4*t27))*0.25*t3;
+    const double t32 = t4*s2*(1.0 + t21);
+    const double t33 = t3*s2*(c4*t23 + Lcog4 - Lcog4*t21);
+    const double t34 = s3*t28;
+    const double t35 = t3*(Lcog4*s2x4 + s4*t23);
+    const double t36 = L_1*s2;
+    const double t37 = L_1*c2 + L_2*t11;
+    const double t38 = t36 + L_2*t9;
+    const double t39 = m_3*(c3*t38 + s3*t37) + t2*c23*s23;
+    const double t40 = Lcog3*t39;
+    const double t41 = m_4*s4*t37 - t3*t13*t14;
+    const double t42 = m_4*t38 + t3*c2*t14;
+    const double t43 = Lcog4*t42;
+    const double t44 = Lcog4*t41;
+    const double t45 = s4*(m_4*c4*t37 + t3*(t11 + t13*t13)) - c4*t41;
+    const double t46 = m_3*t26;
+    const double t47 = Lcog3*t46;
+    const double t48 = m_4*L_2*s4 + t3*t6;
+    const double t49 = Lcog4*t48;
+    const double t50 = s4*(m_4*L_2*c4 + t3*t20) - c4*t48;
+    const double t51 = qd[0]*t33;
+    Cqd[0] = -(qd[0]*(s2*s4*t43 + c2*(t44 - L_2*t45) - L_1*t45) + 0.5*(qd[3]*t31 + qd[1]*t29 + qd[2]*t30));
+    Cqd[1] = qd[0]*(Lcog2*(m_2*t36 + t1*t9) + c4*t43 + L_2*t42 + t40 - L_2*(s3*(m_3*(c3*t37 - s3*t38) + t2*c23*c23) - c3*t39)) - 0.5*qd[3]*t33;
+    Cqd[2] = qd[0]*t40;
+    Cqd[3] = qd[0]*t44 + 0.5*qd[1]*t33;
+    Cqd[4] = -(qd[1]*(c2*(t49 - L_2*t50) - L_1*t50) + 0.5*(qd[0]*t29 - qd[3]*t32));
+    Cqd[5] = qd[1]*(t47 - L_2*(s3*(t2 + m_3*L_2*c3) - c3*t46)) - 0.5*(qd[2]*t34 + qd[3]*t35);
+    Cqd[6] = qd[1]*t47;
+    Cqd[7] = qd[1]*t49 + 0.5*t51;
+    Cqd[8] = -(0.5*qd[0]*t30);
+    Cqd[9] = -(qd[2]*L_2*s3*t2 + 0.5*qd[1]*t34);
+    Cqd[10] = 0.0;
+    Cqd[11] = 0.0;
+    Cqd[12] = qd[3]*(L_1*t5 + c2*L_2*t5) - 0.5*(qd[0]*t31 - qd[1]*t32);
+    Cqd[13] = -(0.5*(t51 + qd[1]*t35));
+    Cqd[14] = 0.0;
+    Cqd[15] = 0.0;
 }
 
 void dneforkperpparperp4_regressor(const double q[4], const double qd[4], const double qdd[4], const double k[2], const double g[3], double Y[64])

@@ -47,6 +47,12 @@ Operation counts per call (each shared subexpression once), and the method:
   C                      82 mul, 34 add, 6 sin/cos
                          C(q), n x n: recursive Newton-Euler at unit rates: C(:,i) = h(e_i),
                          B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k)
+  coriolis_matrix        198 mul, 94 add, 6 sin/cos
+                         C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+                         (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+                         qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: recursive Newton-Euler at unit
+                         rates: C(:,i) = h(e_i), B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k); B:
+                         closed form)
   regressor              111 mul, 73 add, 8 sin/cos
                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
                          regressor
@@ -478,6 +484,85 @@ def C(q, p):
     t21 = Lcog4*t20
     t22 = s4*(m_4*L_2*c4 + t2*c4*c4) - c4*t20
     return np.array([[-(s2*s4*t15 + c2*(t16 - L_2*t17) - L_1*t17), -(c2*(t21 - L_2*t22) - L_1*t22), 0.0, L_1*t3 + c2*L_2*t3], [Lcog2*(m_2*t8 + Lcog2*m_2*t4) + c4*t15 + L_2*t14 + t12 - L_2*(s3*(m_3*(c3*t9 - s3*t10) + t1*c23*c23) - c3*t11), t19 - L_2*(s3*(t1 + m_3*L_2*c3) - c3*t18), -(L_2*s3*t1), 0.0], [t12, t19, 0.0, 0.0], [t16, t21, 0.0, 0.0]])
+
+
+def coriolis_matrix(q, qd, p):
+    """C(q, qd), N x N, of the Christoffel symbols: C(q, qd) qd = velocity_terms, dM/dt - 2 C(q, qd) skew.
+
+    Operations: 198 mul, 94 add, 6 sin/cos."""
+    _, q2, q3, q4 = _vector(q, 4, "q")
+    qd1, qd2, qd3, qd4 = _vector(qd, 4, "qd")
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    t1 = Lcog2*m_2
+    c3 = cos(q3)
+    s3 = sin(q3)
+    t2 = Lcog3*m_3
+    c4 = cos(q4)
+    s4 = sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog4*t3
+    t5 = s4*t3
+    t6 = c4*s4
+    s2x4 = t6 + t6
+    t7 = L_2*m_4
+    t8 = L_2*m_3
+    t9 = c2*s2
+    s2x2 = t9 + t9
+    t10 = L_2*L_2
+    t11 = c2*c2
+    t12 = s2*s2 - t11
+    t13 = s2*s4
+    t14 = s2*c4
+    t15 = c2*s4
+    s24 = t14 + t15
+    s2m4 = t14 - t15
+    s2x23 = c3*s2x2 - s3*t12
+    t16 = c4*t12
+    t17 = s4*s2x2
+    t18 = c4*s2x2
+    t19 = s4*t12
+    s2x24 = t18 - t19
+    s2x2m4 = t18 + t19
+    s2x22x3 = c3*s2x23 - s3*(c3*t12 + s3*s2x2)
+    c23 = c2*c3 - s2*s3
+    s23 = s2*c3 + c2*s3
+    t20 = c4*c4
+    t21 = s4*s4 - t20
+    t22 = 0.25*t4
+    s2x2m2x4 = c4*s2x2m4 + s4*(t16 - t17)
+    s2x22x4 = c4*s2x24 - s4*(t16 + t17)
+    t23 = 2.0*L_2
+    t24 = Lcog4*L_1*m_4
+    t25 = Lcog4*t7
+    t26 = L_2*s3
+    t27 = 4.0*L_1
+    t28 = 2.0*Lcog3*t8
+    t29 = s2x23*t28 + s23*2.0*Lcog3*L_1*m_3 + s2x2m4*t25 + s2x24*t25 + s2m4*t24 + s24*t24 + t22*s2x22x4 + t22*s2x2m2x4 + s2*2.0*L_1*(t8 + t1 + t7) + s2x2*0.25*(4.0*m_4*t10 + 4.0*m_3*t10 + 2.0*t4 + 4.0*Lcog2*t1) + Lcog3*t2*s2x22x3
+    t30 = t2*(s23*2.0*L_1 + Lcog3*s2x22x3 + t26 + L_2*s2x23)
+    t31 = (s2x24*t23 + s4*4.0*L_2 + s24*t27 + Lcog4*s2x22x4 - (s2x4*2.0*Lcog4 + s2x2m4*t23 + Lcog4*s2x2m2x4 + s2m4*t27))*0.25*t3
+    t32 = t4*s2*(1.0 + t21)
+    t33 = t3*s2*(c4*t23 + Lcog4 - Lcog4*t21)
+    t34 = s3*t28
+    t35 = t3*(Lcog4*s2x4 + s4*t23)
+    t36 = L_1*s2
+    t37 = L_1*c2 + L_2*t11
+    t38 = t36 + L_2*t9
+    t39 = m_3*(c3*t38 + s3*t37) + t2*c23*s23
+    t40 = Lcog3*t39
+    t41 = m_4*s4*t37 - t3*t13*t14
+    t42 = m_4*t38 + t3*c2*t14
+    t43 = Lcog4*t42
+    t44 = Lcog4*t41
+    t45 = s4*(m_4*c4*t37 + t3*(t11 + t13*t13)) - c4*t41
+    t46 = m_3*t26
+    t47 = Lcog3*t46
+    t48 = m_4*L_2*s4 + t3*t6
+    t49 = Lcog4*t48
+    t50 = s4*(m_4*L_2*c4 + t3*t20) - c4*t48
+    t51 = qd1*t33
+    return np.array([[-(qd1*(s2*s4*t43 + c2*(t44 - L_2*t45) - L_1*t45) + 0.5*(qd4*t31 + qd2*t29 + qd3*t30)), -(qd2*(c2*(t49 - L_2*t50) - L_1*t50) + 0.5*(qd1*t29 - qd4*t32)), -(0.5*qd1*t30), qd4*(L_1*t5 + c2*L_2*t5) - 0.5*(qd1*t31 - qd2*t32)], [qd1*(Lcog2*(m_2*t36 + t1*t9) + c4*t43 + L_2*t42 + t40 - L_2*(s3*(m_3*(c3*t37 - s3*t38) + t2*c23*c23) - c3*t39)) - 0.5*qd4*t33, qd2*(t47 - L_2*(s3*(t2 + m_3*L_2*c3) - c3*t46)) - 0.5*(qd3*t34 + qd4*t35), -(qd3*L_2*s3*t2 + 0.5*qd2*t34), -(0.5*(t51 + qd2*t35))], [qd1*t40, qd2*t47, 0.0, 0.0], [qd1*t44 + 0.5*qd2*t33, qd2*t49 + 0.5*t51, 0.0, 0.0]])
 
 
 def regressor(q, qd, qdd, k, g):
@@ -1058,6 +1143,88 @@ def C_many(q, p):
     t21 = Lcog4*t20
     t22 = s4*(m_4*L_2*c4 + t2*c4*c4) - c4*t20
     return _stack([-(s2*s4*t15 + c2*(t16 - L_2*t17) - L_1*t17), -(c2*(t21 - L_2*t22) - L_1*t22), 0.0, L_1*t3 + c2*L_2*t3, Lcog2*(m_2*t8 + Lcog2*m_2*t4) + c4*t15 + L_2*t14 + t12 - L_2*(s3*(m_3*(c3*t9 - s3*t10) + t1*c23*c23) - c3*t11), t19 - L_2*(s3*(t1 + m_3*L_2*c3) - c3*t18), -(L_2*s3*t1), 0.0, t12, t19, 0.0, 0.0, t16, t21, 0.0, 0.0], _count, (4, 4))
+
+
+def coriolis_matrix_many(q, qd, p):
+    """coriolis_matrix for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 198 mul, 94 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog4*t3
+    t5 = s4*t3
+    t6 = c4*s4
+    s2x4 = t6 + t6
+    t7 = L_2*m_4
+    t8 = L_2*m_3
+    t9 = c2*s2
+    s2x2 = t9 + t9
+    t10 = L_2*L_2
+    t11 = c2*c2
+    t12 = s2*s2 - t11
+    t13 = s2*s4
+    t14 = s2*c4
+    t15 = c2*s4
+    s24 = t14 + t15
+    s2m4 = t14 - t15
+    s2x23 = c3*s2x2 - s3*t12
+    t16 = c4*t12
+    t17 = s4*s2x2
+    t18 = c4*s2x2
+    t19 = s4*t12
+    s2x24 = t18 - t19
+    s2x2m4 = t18 + t19
+    s2x22x3 = c3*s2x23 - s3*(c3*t12 + s3*s2x2)
+    c23 = c2*c3 - s2*s3
+    s23 = s2*c3 + c2*s3
+    t20 = c4*c4
+    t21 = s4*s4 - t20
+    t22 = 0.25*t4
+    s2x2m2x4 = c4*s2x2m4 + s4*(t16 - t17)
+    s2x22x4 = c4*s2x24 - s4*(t16 + t17)
+    t23 = 2.0*L_2
+    t24 = Lcog4*L_1*m_4
+    t25 = Lcog4*t7
+    t26 = L_2*s3
+    t27 = 4.0*L_1
+    t28 = 2.0*Lcog3*t8
+    t29 = s2x23*t28 + s23*2.0*Lcog3*L_1*m_3 + s2x2m4*t25 + s2x24*t25 + s2m4*t24 + s24*t24 + t22*s2x22x4 + t22*s2x2m2x4 + s2*2.0*L_1*(t8 + t1 + t7) + s2x2*0.25*(4.0*m_4*t10 + 4.0*m_3*t10 + 2.0*t4 + 4.0*Lcog2*t1) + Lcog3*t2*s2x22x3
+    t30 = t2*(s23*2.0*L_1 + Lcog3*s2x22x3 + t26 + L_2*s2x23)
+    t31 = (s2x24*t23 + s4*4.0*L_2 + s24*t27 + Lcog4*s2x22x4 - (s2x4*2.0*Lcog4 + s2x2m4*t23 + Lcog4*s2x2m2x4 + s2m4*t27))*0.25*t3
+    t32 = t4*s2*(1.0 + t21)
+    t33 = t3*s2*(c4*t23 + Lcog4 - Lcog4*t21)
+    t34 = s3*t28
+    t35 = t3*(Lcog4*s2x4 + s4*t23)
+    t36 = L_1*s2
+    t37 = L_1*c2 + L_2*t11
+    t38 = t36 + L_2*t9
+    t39 = m_3*(c3*t38 + s3*t37) + t2*c23*s23
+    t40 = Lcog3*t39
+    t41 = m_4*s4*t37 - t3*t13*t14
+    t42 = m_4*t38 + t3*c2*t14
+    t43 = Lcog4*t42
+    t44 = Lcog4*t41
+    t45 = s4*(m_4*c4*t37 + t3*(t11 + t13*t13)) - c4*t41
+    t46 = m_3*t26
+    t47 = Lcog3*t46
+    t48 = m_4*L_2*s4 + t3*t6
+    t49 = Lcog4*t48
+    t50 = s4*(m_4*L_2*c4 + t3*t20) - c4*t48
+    t51 = qd1*t33
+    return _stack([-(qd1*(s2*s4*t43 + c2*(t44 - L_2*t45) - L_1*t45) + 0.5*(qd4*t31 + qd2*t29 + qd3*t30)), -(qd2*(c2*(t49 - L_2*t50) - L_1*t50) + 0.5*(qd1*t29 - qd4*t32)), -(0.5*qd1*t30), qd4*(L_1*t5 + c2*L_2*t5) - 0.5*(qd1*t31 - qd2*t32), qd1*(Lcog2*(m_2*t36 + t1*t9) + c4*t43 + L_2*t42 + t40 - L_2*(s3*(m_3*(c3*t37 - s3*t38) + t2*c23*c23) - c3*t39)) - 0.5*qd4*t33, qd2*(t47 - L_2*(s3*(t2 + m_3*L_2*c3) - c3*t46)) - 0.5*(qd3*t34 + qd4*t35), -(qd3*L_2*s3*t2 + 0.5*qd2*t34), -(0.5*(t51 + qd2*t35)), qd1*t40, qd2*t47, 0.0, 0.0, qd1*t44 + 0.5*qd2*t33, qd2*t49 + 0.5*t51, 0.0, 0.0], _count, (4, 4))
 
 
 def regressor_many(q, qd, qdd, k, g):

@@ -48,6 +48,12 @@
  *   C                      91 mul, 39 add, 6 sin/cos
  *                          C(q), n x n: recursive Newton-Euler at unit rates: C(:,i) = h(e_i),
  *                          B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k)
+ *   coriolis_matrix        202 mul, 97 add, 6 sin/cos
+ *                          C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+ *                          (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+ *                          qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: recursive Newton-Euler at unit
+ *                          rates: C(:,i) = h(e_i), B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k); B:
+ *                          closed form)
  *   regressor              115 mul, 73 add, 8 sin/cos
  *                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
  *                          regressor
@@ -512,6 +518,105 @@ void dneforkperpparperz4_C(const double q[4], const double p[10], double C[16])
     C[13] = -(L_2*s4*t2);
     C[14] = 0.0;
     C[15] = 0.0;
+}
+
+void dneforkperpparperz4_coriolis_matrix(const double q[4], const double qd[4], const double p[10], double Cqd[16])
+{
+    const double L_1 = p[0];
+    const double L_2 = p[3];
+    const double Lcog2 = p[4];
+    const double m_2 = p[5];
+    const double Lcog3 = p[6];
+    const double m_3 = p[7];
+    const double Lcog4 = p[8];
+    const double m_4 = p[9];
+    const double c2 = cos(q[1]);
+    const double s2 = sin(q[1]);
+    const double t1 = Lcog2*m_2;
+    const double c3 = cos(q[2]);
+    const double s3 = sin(q[2]);
+    const double t2 = Lcog3*m_3;
+    const double c4 = cos(q[3]);
+    const double s4 = sin(q[3]);
+    const double t3 = Lcog4*m_4;
+    const double t4 = Lcog4*t3;
+    const double t5 = c4*t3;
+    const double t6 = s4*s4;
+    const double t7 = c4*s4;
+    const double s2x4 = t7 + t7;
+    const double t8 = L_2*m_4;
+    const double t9 = L_2*m_3;
+    const double t10 = s2*s2;
+    const double t11 = c2*s2;
+    const double s2x2 = t11 + t11;
+    const double t12 = L_2*L_2;
+    const double t13 = c2*c2;
+    const double t14 = t10 - t13;
+    const double t15 = c2*c4;
+    const double t16 = s2*c4;
+    const double t17 = c2*s4;
+    const double s24 = t16 + t17;
+    const double s2x23 = c3*s2x2 - s3*t14;
+    const double t18 = c4*t14;
+    const double t19 = s4*s2x2;
+    const double t20 = c4*s2x2;
+    const double t21 = s4*t14;
+    const double s2x24 = t20 - t21;
+    const double s2x22x3 = c3*s2x23 - s3*(c3*t14 + s3*s2x2);
+    const double s2m4 = t16 - t17;
+    const double c23 = c2*c3 - s2*s3;
+    const double s23 = s2*c3 + c2*s3;
+    const double s2x2m4 = t20 + t21;
+    const double t22 = t6 - c4*c4;
+    const double t23 = 0.25*t4;
+    const double s2x2m2x4 = c4*s2x2m4 + s4*(t18 - t19);
+    const double s2x22x4 = c4*s2x24 - s4*(t18 + t19);
+    const double t24 = Lcog4*t8;
+    const double t25 = Lcog4*L_1*m_4;
+    const double t26 = L_2*s3;
+    const double t27 = 2.0*L_2;
+    const double t28 = 4.0*L_1;
+    const double t29 = 2.0*Lcog3*t9;
+    const double t30 = s2x23*t29 + s23*2.0*Lcog3*L_1*m_3 + s2x24*t24 + s24*t25 - (s2x2m4*t24 + s2m4*t25 - (t23*s2x22x4 + t23*s2x2m2x4 + s2*2.0*L_1*(t1 + t8 + t9) + s2x2*0.25*(4.0*m_4*t12 + 4.0*m_3*t12 - (2.0*t4 - 4.0*Lcog2*t1)) + Lcog3*t2*s2x22x3));
+    const double t31 = t2*(s23*2.0*L_1 + Lcog3*s2x22x3 + t26 + L_2*s2x23);
+    const double t32 = (s2m4*t28 + s24*t28 + s2x4*2.0*Lcog4 + s2x2m4*t27 + s2x24*t27 + Lcog4*s2x22x4 - Lcog4*s2x2m2x4)*0.25*t3;
+    const double t33 = t4*c2*(1.0 - t22);
+    const double t34 = t4*c2*(1.0 + t22) + s2*s4*2.0*t24;
+    const double t35 = s3*t29;
+    const double t36 = t4*s2x4;
+    const double t37 = L_1*s2;
+    const double t38 = L_1*c2 + L_2*t13;
+    const double t39 = t37 + L_2*t11;
+    const double t40 = m_3*(c3*t39 + s3*t38) + t2*c23*s23;
+    const double t41 = Lcog3*t40;
+    const double t42 = m_4*s4*t39 - t3*(t10 + t15*t15);
+    const double t43 = m_4*c4*t39 + t3*t15*t17;
+    const double t44 = Lcog4*(m_4*t38 - t3*s2*t17);
+    const double t45 = Lcog4*t43;
+    const double t46 = c4*t42 - s4*t43;
+    const double t47 = m_3*t26;
+    const double t48 = Lcog3*t47;
+    const double t49 = t3*t6;
+    const double t50 = t3*t7;
+    const double t51 = Lcog4*t50;
+    const double t52 = c4*t49 - s4*t50;
+    const double t53 = qd[0]*t34;
+    Cqd[0] = qd[0]*(s2*t45 + c2*(c4*t44 + L_2*t46) + L_1*t46) - 0.5*(qd[3]*t32 + qd[1]*t30 + qd[2]*t31);
+    Cqd[1] = qd[0]*(Lcog2*(m_2*t37 + t1*t11) + s4*t44 + L_2*(s4*t42 + c4*t43) + t41 - L_2*(s3*(m_3*(c3*t38 - s3*t39) + t2*c23*c23) - c3*t40)) - 0.5*qd[3]*t34;
+    Cqd[2] = qd[0]*t41;
+    Cqd[3] = qd[0]*t45 + 0.5*qd[1]*t34;
+    Cqd[4] = -(qd[1]*(s2*t51 - c2*(c4*t24 - L_2*t52) + L_1*t52) + 0.5*(qd[0]*t30 - qd[3]*t33));
+    Cqd[5] = qd[1]*(s4*t24 - L_2*(s4*t49 + c4*t50) + t48 - L_2*(s3*(t2 + m_3*L_2*c3) - c3*t47)) - 0.5*(qd[2]*t35 - qd[3]*t36);
+    Cqd[6] = qd[1]*t48;
+    Cqd[7] = -(qd[1]*t51 - 0.5*t53);
+    Cqd[8] = -(0.5*qd[0]*t31);
+    Cqd[9] = -(qd[2]*L_2*s3*t2 + 0.5*qd[1]*t35);
+    Cqd[10] = 0.0;
+    Cqd[11] = 0.0;
+    Cqd[12] = -(qd[3]*(c2*L_2*t5 + L_1*t5) + 0.5*(qd[0]*t32 - qd[1]*t33));
+    Cqd[13] = -(qd[3]*L_2*s4*t3 + 0.5*(t53 - qd[1]*t36));
+    Cqd[14] = 0.0;
+    Cqd[15] = 0.0;
 }
 
 void dneforkperpparperz4_regressor(const double q[4], const double qd[4], const double qdd[4], const double k[2], const double g[3], double Y[64])

@@ -47,6 +47,12 @@ Operation counts per call (each shared subexpression once), and the method:
   C                      91 mul, 39 add, 6 sin/cos
                          C(q), n x n: recursive Newton-Euler at unit rates: C(:,i) = h(e_i),
                          B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k)
+  coriolis_matrix        202 mul, 97 add, 6 sin/cos
+                         C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+                         (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+                         qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: recursive Newton-Euler at unit
+                         rates: C(:,i) = h(e_i), B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k); B:
+                         closed form)
   regressor              115 mul, 73 add, 8 sin/cos
                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
                          regressor
@@ -483,6 +489,87 @@ def C(q, p):
     t22 = Lcog4*t21
     t23 = c4*t20 - s4*t21
     return np.array([[s2*t16 + c2*(c4*t15 + L_2*t17) + L_1*t17, -(s2*t22 - c2*(c4*t7 - L_2*t23) + L_1*t23), 0.0, -(c2*L_2*t3 + L_1*t3)], [Lcog2*(m_2*t8 + Lcog2*m_2*t4) + s4*t15 + L_2*(s4*t13 + c4*t14) + t12 - L_2*(s3*(m_3*(c3*t9 - s3*t10) + t1*c23*c23) - c3*t11), s4*t7 - L_2*(s4*t20 + c4*t21) + t19 - L_2*(s3*(t1 + m_3*L_2*c3) - c3*t18), -(L_2*s3*t1), -(L_2*s4*t2)], [t12, t19, 0.0, 0.0], [t16, -t22, 0.0, 0.0]])
+
+
+def coriolis_matrix(q, qd, p):
+    """C(q, qd), N x N, of the Christoffel symbols: C(q, qd) qd = velocity_terms, dM/dt - 2 C(q, qd) skew.
+
+    Operations: 202 mul, 97 add, 6 sin/cos."""
+    _, q2, q3, q4 = _vector(q, 4, "q")
+    qd1, qd2, qd3, qd4 = _vector(qd, 4, "qd")
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    t1 = Lcog2*m_2
+    c3 = cos(q3)
+    s3 = sin(q3)
+    t2 = Lcog3*m_3
+    c4 = cos(q4)
+    s4 = sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog4*t3
+    t5 = c4*t3
+    t6 = s4*s4
+    t7 = c4*s4
+    s2x4 = t7 + t7
+    t8 = L_2*m_4
+    t9 = L_2*m_3
+    t10 = s2*s2
+    t11 = c2*s2
+    s2x2 = t11 + t11
+    t12 = L_2*L_2
+    t13 = c2*c2
+    t14 = t10 - t13
+    t15 = c2*c4
+    t16 = s2*c4
+    t17 = c2*s4
+    s24 = t16 + t17
+    s2x23 = c3*s2x2 - s3*t14
+    t18 = c4*t14
+    t19 = s4*s2x2
+    t20 = c4*s2x2
+    t21 = s4*t14
+    s2x24 = t20 - t21
+    s2x22x3 = c3*s2x23 - s3*(c3*t14 + s3*s2x2)
+    s2m4 = t16 - t17
+    c23 = c2*c3 - s2*s3
+    s23 = s2*c3 + c2*s3
+    s2x2m4 = t20 + t21
+    t22 = t6 - c4*c4
+    t23 = 0.25*t4
+    s2x2m2x4 = c4*s2x2m4 + s4*(t18 - t19)
+    s2x22x4 = c4*s2x24 - s4*(t18 + t19)
+    t24 = Lcog4*t8
+    t25 = Lcog4*L_1*m_4
+    t26 = L_2*s3
+    t27 = 2.0*L_2
+    t28 = 4.0*L_1
+    t29 = 2.0*Lcog3*t9
+    t30 = s2x23*t29 + s23*2.0*Lcog3*L_1*m_3 + s2x24*t24 + s24*t25 - (s2x2m4*t24 + s2m4*t25 - (t23*s2x22x4 + t23*s2x2m2x4 + s2*2.0*L_1*(t1 + t8 + t9) + s2x2*0.25*(4.0*m_4*t12 + 4.0*m_3*t12 - (2.0*t4 - 4.0*Lcog2*t1)) + Lcog3*t2*s2x22x3))
+    t31 = t2*(s23*2.0*L_1 + Lcog3*s2x22x3 + t26 + L_2*s2x23)
+    t32 = (s2m4*t28 + s24*t28 + s2x4*2.0*Lcog4 + s2x2m4*t27 + s2x24*t27 + Lcog4*s2x22x4 - Lcog4*s2x2m2x4)*0.25*t3
+    t33 = t4*c2*(1.0 - t22)
+    t34 = t4*c2*(1.0 + t22) + s2*s4*2.0*t24
+    t35 = s3*t29
+    t36 = t4*s2x4
+    t37 = L_1*s2
+    t38 = L_1*c2 + L_2*t13
+    t39 = t37 + L_2*t11
+    t40 = m_3*(c3*t39 + s3*t38) + t2*c23*s23
+    t41 = Lcog3*t40
+    t42 = m_4*s4*t39 - t3*(t10 + t15*t15)
+    t43 = m_4*c4*t39 + t3*t15*t17
+    t44 = Lcog4*(m_4*t38 - t3*s2*t17)
+    t45 = Lcog4*t43
+    t46 = c4*t42 - s4*t43
+    t47 = m_3*t26
+    t48 = Lcog3*t47
+    t49 = t3*t6
+    t50 = t3*t7
+    t51 = Lcog4*t50
+    t52 = c4*t49 - s4*t50
+    t53 = qd1*t34
+    return np.array([[qd1*(s2*t45 + c2*(c4*t44 + L_2*t46) + L_1*t46) - 0.5*(qd4*t32 + qd2*t30 + qd3*t31), -(qd2*(s2*t51 - c2*(c4*t24 - L_2*t52) + L_1*t52) + 0.5*(qd1*t30 - qd4*t33)), -(0.5*qd1*t31), -(qd4*(c2*L_2*t5 + L_1*t5) + 0.5*(qd1*t32 - qd2*t33))], [qd1*(Lcog2*(m_2*t37 + t1*t11) + s4*t44 + L_2*(s4*t42 + c4*t43) + t41 - L_2*(s3*(m_3*(c3*t38 - s3*t39) + t2*c23*c23) - c3*t40)) - 0.5*qd4*t34, qd2*(s4*t24 - L_2*(s4*t49 + c4*t50) + t48 - L_2*(s3*(t2 + m_3*L_2*c3) - c3*t47)) - 0.5*(qd3*t35 - qd4*t36), -(qd3*L_2*s3*t2 + 0.5*qd2*t35), -(qd4*L_2*s4*t3 + 0.5*(t53 - qd2*t36))], [qd1*t41, qd2*t48, 0.0, 0.0], [qd1*t45 + 0.5*qd2*t34, -(qd2*t51 - 0.5*t53), 0.0, 0.0]])
 
 
 def regressor(q, qd, qdd, k, g):
@@ -1075,6 +1162,90 @@ def C_many(q, p):
     t22 = Lcog4*t21
     t23 = c4*t20 - s4*t21
     return _stack([s2*t16 + c2*(c4*t15 + L_2*t17) + L_1*t17, -(s2*t22 - c2*(c4*t7 - L_2*t23) + L_1*t23), 0.0, -(c2*L_2*t3 + L_1*t3), Lcog2*(m_2*t8 + Lcog2*m_2*t4) + s4*t15 + L_2*(s4*t13 + c4*t14) + t12 - L_2*(s3*(m_3*(c3*t9 - s3*t10) + t1*c23*c23) - c3*t11), s4*t7 - L_2*(s4*t20 + c4*t21) + t19 - L_2*(s3*(t1 + m_3*L_2*c3) - c3*t18), -(L_2*s3*t1), -(L_2*s4*t2), t12, t19, 0.0, 0.0, t16, -t22, 0.0, 0.0], _count, (4, 4))
+
+
+def coriolis_matrix_many(q, qd, p):
+    """coriolis_matrix for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 202 mul, 97 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog4*t3
+    t5 = c4*t3
+    t6 = s4*s4
+    t7 = c4*s4
+    s2x4 = t7 + t7
+    t8 = L_2*m_4
+    t9 = L_2*m_3
+    t10 = s2*s2
+    t11 = c2*s2
+    s2x2 = t11 + t11
+    t12 = L_2*L_2
+    t13 = c2*c2
+    t14 = t10 - t13
+    t15 = c2*c4
+    t16 = s2*c4
+    t17 = c2*s4
+    s24 = t16 + t17
+    s2x23 = c3*s2x2 - s3*t14
+    t18 = c4*t14
+    t19 = s4*s2x2
+    t20 = c4*s2x2
+    t21 = s4*t14
+    s2x24 = t20 - t21
+    s2x22x3 = c3*s2x23 - s3*(c3*t14 + s3*s2x2)
+    s2m4 = t16 - t17
+    c23 = c2*c3 - s2*s3
+    s23 = s2*c3 + c2*s3
+    s2x2m4 = t20 + t21
+    t22 = t6 - c4*c4
+    t23 = 0.25*t4
+    s2x2m2x4 = c4*s2x2m4 + s4*(t18 - t19)
+    s2x22x4 = c4*s2x24 - s4*(t18 + t19)
+    t24 = Lcog4*t8
+    t25 = Lcog4*L_1*m_4
+    t26 = L_2*s3
+    t27 = 2.0*L_2
+    t28 = 4.0*L_1
+    t29 = 2.0*Lcog3*t9
+    t30 = s2x23*t29 + s23*2.0*Lcog3*L_1*m_3 + s2x24*t24 + s24*t25 - (s2x2m4*t24 + s2m4*t25 - (t23*s2x22x4 + t23*s2x2m2x4 + s2*2.0*L_1*(t1 + t8 + t9) + s2x2*0.25*(4.0*m_4*t12 + 4.0*m_3*t12 - (2.0*t4 - 4.0*Lcog2*t1)) + Lcog3*t2*s2x22x3))
+    t31 = t2*(s23*2.0*L_1 + Lcog3*s2x22x3 + t26 + L_2*s2x23)
+    t32 = (s2m4*t28 + s24*t28 + s2x4*2.0*Lcog4 + s2x2m4*t27 + s2x24*t27 + Lcog4*s2x22x4 - Lcog4*s2x2m2x4)*0.25*t3
+    t33 = t4*c2*(1.0 - t22)
+    t34 = t4*c2*(1.0 + t22) + s2*s4*2.0*t24
+    t35 = s3*t29
+    t36 = t4*s2x4
+    t37 = L_1*s2
+    t38 = L_1*c2 + L_2*t13
+    t39 = t37 + L_2*t11
+    t40 = m_3*(c3*t39 + s3*t38) + t2*c23*s23
+    t41 = Lcog3*t40
+    t42 = m_4*s4*t39 - t3*(t10 + t15*t15)
+    t43 = m_4*c4*t39 + t3*t15*t17
+    t44 = Lcog4*(m_4*t38 - t3*s2*t17)
+    t45 = Lcog4*t43
+    t46 = c4*t42 - s4*t43
+    t47 = m_3*t26
+    t48 = Lcog3*t47
+    t49 = t3*t6
+    t50 = t3*t7
+    t51 = Lcog4*t50
+    t52 = c4*t49 - s4*t50
+    t53 = qd1*t34
+    return _stack([qd1*(s2*t45 + c2*(c4*t44 + L_2*t46) + L_1*t46) - 0.5*(qd4*t32 + qd2*t30 + qd3*t31), -(qd2*(s2*t51 - c2*(c4*t24 - L_2*t52) + L_1*t52) + 0.5*(qd1*t30 - qd4*t33)), -(0.5*qd1*t31), -(qd4*(c2*L_2*t5 + L_1*t5) + 0.5*(qd1*t32 - qd2*t33)), qd1*(Lcog2*(m_2*t37 + t1*t11) + s4*t44 + L_2*(s4*t42 + c4*t43) + t41 - L_2*(s3*(m_3*(c3*t38 - s3*t39) + t2*c23*c23) - c3*t40)) - 0.5*qd4*t34, qd2*(s4*t24 - L_2*(s4*t49 + c4*t50) + t48 - L_2*(s3*(t2 + m_3*L_2*c3) - c3*t47)) - 0.5*(qd3*t35 - qd4*t36), -(qd3*L_2*s3*t2 + 0.5*qd2*t35), -(qd4*L_2*s4*t3 + 0.5*(t53 - qd2*t36)), qd1*t41, qd2*t48, 0.0, 0.0, qd1*t45 + 0.5*qd2*t34, -(qd2*t51 - 0.5*t53), 0.0, 0.0], _count, (4, 4))
 
 
 def regressor_many(q, qd, qdd, k, g):

@@ -48,6 +48,12 @@
  *   C                      91 mul, 39 add, 6 sin/cos
  *                          C(q), n x n: recursive Newton-Euler at unit rates: C(:,i) = h(e_i),
  *                          B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k)
+ *   coriolis_matrix        234 mul, 124 add, 6 sin/cos
+ *                          C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+ *                          (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+ *                          qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: recursive Newton-Euler at unit
+ *                          rates: C(:,i) = h(e_i), B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k); B:
+ *                          closed form)
  *   regressor              110 mul, 76 add, 8 sin/cos
  *                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
  *                          regressor
@@ -531,6 +537,127 @@ void dneforkperpperpperp4_C(const double q[4], const double p[10], double C[16])
     C[13] = 0.0;
     C[14] = 0.0;
     C[15] = 0.0;
+}
+
+void dneforkperpperpperp4_coriolis_matrix(const double q[4], const double qd[4], const double p[10], double Cqd[16])
+{
+    const double L_1 = p[0];
+    const double L_2 = p[3];
+    const double Lcog2 = p[4];
+    const double m_2 = p[5];
+    const double Lcog3 = p[6];
+    const double m_3 = p[7];
+    const double Lcog4 = p[8];
+    const double m_4 = p[9];
+    const double c2 = cos(q[1]);
+    const double s2 = sin(q[1]);
+    const double t1 = Lcog2*m_2;
+    const double c3 = cos(q[2]);
+    const double s3 = sin(q[2]);
+    const double t2 = Lcog3*m_3;
+    const double c4 = cos(q[3]);
+    const double s4 = sin(q[3]);
+    const double t3 = Lcog4*m_4;
+    const double t4 = Lcog3*t2;
+    const double t5 = Lcog4*t3;
+    const double t6 = s4*t3;
+    const double t7 = c4*s4;
+    const double s2x4 = t7 + t7;
+    const double t8 = L_2*m_4;
+    const double t9 = s3*t2;
+    const double t10 = c3*s3;
+    const double s2x3 = t10 + t10;
+    const double t11 = L_2*m_3;
+    const double t12 = c2*s2;
+    const double s2x2 = t12 + t12;
+    const double t13 = L_2*L_2;
+    const double t14 = c2*c2;
+    const double t15 = s2*s2 - t14;
+    const double t16 = s2*s4;
+    const double t17 = s2*c4;
+    const double t18 = c2*s4;
+    const double s24 = t17 + t18;
+    const double s2m4 = t17 - t18;
+    const double t19 = s2*s3;
+    const double t20 = s2*c3;
+    const double t21 = c2*s3;
+    const double s23 = t20 + t21;
+    const double s2m3 = t20 - t21;
+    const double t22 = c4*t15;
+    const double t23 = s4*s2x2;
+    const double t24 = c4*s2x2;
+    const double t25 = s4*t15;
+    const double s2x24 = t24 - t25;
+    const double s2x2m4 = t24 + t25;
+    const double t26 = c3*t15;
+    const double t27 = s3*s2x2;
+    const double t28 = c3*s2x2;
+    const double t29 = s3*t15;
+    const double s2x23 = t28 - t29;
+    const double s2x2m3 = t28 + t29;
+    const double t30 = c3*c3;
+    const double t31 = s3*s3 - t30;
+    const double t32 = 0.25*t4;
+    const double t33 = c4*c4;
+    const double t34 = s4*s4 - t33;
+    const double t35 = 0.25*t5;
+    const double s2x2m2x3 = c3*s2x2m3 + s3*(t26 - t27);
+    const double s2x22x3 = c3*s2x23 - s3*(t26 + t27);
+    const double s2x2m2x4 = c4*s2x2m4 + s4*(t22 - t23);
+    const double s2x22x4 = c4*s2x24 - s4*(t22 + t23);
+    const double t36 = Lcog3*t11;
+    const double t37 = Lcog4*t8;
+    const double t38 = Lcog3*L_1*m_3;
+    const double t39 = Lcog4*L_1*m_4;
+    const double t40 = 4.0*L_1;
+    const double t41 = 2.0*L_2;
+    const double t42 = 4.0*L_2;
+    const double t43 = s2x2m4*t37 + s2x24*t37 + s2x2m3*t36 + s2x23*t36 + s2m4*t39 + s24*t39 + s2m3*t38 + s23*t38 + t35*s2x22x4 + t35*s2x2m2x4 + t32*s2x22x3 + t32*s2x2m2x3 + s2x2*0.25*(4.0*m_4*t13 + 4.0*m_3*t13 + 4.0*Lcog2*t1 + 2.0*t4 + 2.0*t5) + s2*2.0*L_1*(t11 + t1 + t8);
+    const double t44 = (s2x23*t41 + s3*t42 + s23*t40 + Lcog3*s2x22x3 - (s2x3*2.0*Lcog3 + s2x2m3*t41 + Lcog3*s2x2m2x3 + s2m3*t40))*0.25*t2;
+    const double t45 = (s2x24*t41 + s4*t42 + s24*t40 + Lcog4*s2x22x4 - (s2x4*2.0*Lcog4 + s2x2m4*t41 + Lcog4*s2x2m2x4 + s2m4*t40))*0.25*t3;
+    const double t46 = t4*s2*(1.0 + t31);
+    const double t47 = t5*s2*(1.0 + t34);
+    const double t48 = t2*s2*(c3*t41 + Lcog3 - Lcog3*t31);
+    const double t49 = t3*s2*(c4*t41 + Lcog4 - Lcog4*t34);
+    const double t50 = t2*(Lcog3*s2x3 + s3*t41);
+    const double t51 = t3*(Lcog4*s2x4 + s4*t41);
+    const double t52 = L_1*s2;
+    const double t53 = L_1*c2 + L_2*t14;
+    const double t54 = t52 + L_2*t12;
+    const double t55 = m_3*s3*t53 - t2*t19*t20;
+    const double t56 = m_3*t54 + t2*c2*t20;
+    const double t57 = Lcog3*t56;
+    const double t58 = Lcog3*t55;
+    const double t59 = m_4*s4*t53 - t3*t16*t17;
+    const double t60 = m_4*t54 + t3*c2*t17;
+    const double t61 = Lcog4*t60;
+    const double t62 = Lcog4*t59;
+    const double t63 = s4*(m_4*c4*t53 + t3*(t14 + t16*t16)) - c4*t59;
+    const double t64 = s3*(m_3*c3*t53 + t2*(t14 + t19*t19)) - c3*t55;
+    const double t65 = m_3*L_2*s3 + t2*t10;
+    const double t66 = Lcog3*t65;
+    const double t67 = m_4*L_2*s4 + t3*t7;
+    const double t68 = Lcog4*t67;
+    const double t69 = s4*(m_4*L_2*c4 + t3*t33) - c4*t67;
+    const double t70 = s3*(m_3*L_2*c3 + t2*t30) - c3*t65;
+    const double t71 = qd[0]*t48;
+    const double t72 = qd[0]*t49;
+    Cqd[0] = -(qd[0]*(s2*(s4*t61 + s3*t57) + c2*(t62 - L_2*t63 + t58 - L_2*t64) - L_1*(t63 + t64)) + 0.5*(qd[3]*t45 + qd[1]*t43 + qd[2]*t44));
+    Cqd[1] = qd[0]*(Lcog2*(m_2*t52 + t1*t12) + c4*t61 + L_2*t60 + c3*t57 + L_2*t56) - 0.5*(qd[2]*t48 + qd[3]*t49);
+    Cqd[2] = qd[0]*t58 + 0.5*qd[1]*t48;
+    Cqd[3] = qd[0]*t62 + 0.5*qd[1]*t49;
+    Cqd[4] = -(qd[1]*(c2*(t68 - L_2*t69 + t66 - L_2*t70) - L_1*(t69 + t70)) - 0.5*(qd[3]*t47 - (qd[0]*t43 - qd[2]*t46)));
+    Cqd[5] = -(0.5*(qd[2]*t50 + qd[3]*t51));
+    Cqd[6] = qd[1]*t66 + 0.5*t71;
+    Cqd[7] = qd[1]*t68 + 0.5*t72;
+    Cqd[8] = qd[2]*(c2*L_2*t9 + L_1*t9) - 0.5*(qd[0]*t44 - qd[1]*t46);
+    Cqd[9] = -(0.5*(t71 + qd[1]*t50));
+    Cqd[10] = 0.0;
+    Cqd[11] = 0.0;
+    Cqd[12] = qd[3]*(c2*L_2*t6 + L_1*t6) - 0.5*(qd[0]*t45 - qd[1]*t47);
+    Cqd[13] = -(0.5*(t72 + qd[1]*t51));
+    Cqd[14] = 0.0;
+    Cqd[15] = 0.0;
 }
 
 void dneforkperpperpperp4_regressor(const double q[4], const double qd[4], const double qdd[4], const double k[2], const double g[3], double Y[64])

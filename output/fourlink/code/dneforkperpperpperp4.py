@@ -47,6 +47,12 @@ Operation counts per call (each shared subexpression once), and the method:
   C                      91 mul, 39 add, 6 sin/cos
                          C(q), n x n: recursive Newton-Euler at unit rates: C(:,i) = h(e_i),
                          B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k)
+  coriolis_matrix        234 mul, 124 add, 6 sin/cos
+                         C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+                         (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+                         qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: recursive Newton-Euler at unit
+                         rates: C(:,i) = h(e_i), B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k); B:
+                         closed form)
   regressor              110 mul, 76 add, 8 sin/cos
                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
                          regressor
@@ -502,6 +508,109 @@ def C(q, p):
     t28 = s4*(m_4*L_2*c4 + t2*c4*c4) - c4*t26
     t29 = s3*(m_3*L_2*c3 + t1*c3*c3) - c3*t24
     return np.array([[-(s2*(s4*t20 + s3*t16) + c2*(t21 - L_2*t22 + t17 - L_2*t23) - L_1*(t22 + t23)), -(c2*(t27 - L_2*t28 + t25 - L_2*t29) - L_1*(t28 + t29)), c2*L_2*t4 + L_1*t4, c2*L_2*t3 + L_1*t3], [Lcog2*(m_2*t11 + Lcog2*m_2*t5) + c4*t20 + L_2*t19 + c3*t16 + L_2*t15, 0.0, 0.0, 0.0], [t17, t25, 0.0, 0.0], [t21, t27, 0.0, 0.0]])
+
+
+def coriolis_matrix(q, qd, p):
+    """C(q, qd), N x N, of the Christoffel symbols: C(q, qd) qd = velocity_terms, dM/dt - 2 C(q, qd) skew.
+
+    Operations: 234 mul, 124 add, 6 sin/cos."""
+    _, q2, q3, q4 = _vector(q, 4, "q")
+    qd1, qd2, qd3, qd4 = _vector(qd, 4, "qd")
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    t1 = Lcog2*m_2
+    c3 = cos(q3)
+    s3 = sin(q3)
+    t2 = Lcog3*m_3
+    c4 = cos(q4)
+    s4 = sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog3*t2
+    t5 = Lcog4*t3
+    t6 = s4*t3
+    t7 = c4*s4
+    s2x4 = t7 + t7
+    t8 = L_2*m_4
+    t9 = s3*t2
+    t10 = c3*s3
+    s2x3 = t10 + t10
+    t11 = L_2*m_3
+    t12 = c2*s2
+    s2x2 = t12 + t12
+    t13 = L_2*L_2
+    t14 = c2*c2
+    t15 = s2*s2 - t14
+    t16 = s2*s4
+    t17 = s2*c4
+    t18 = c2*s4
+    s24 = t17 + t18
+    s2m4 = t17 - t18
+    t19 = s2*s3
+    t20 = s2*c3
+    t21 = c2*s3
+    s23 = t20 + t21
+    s2m3 = t20 - t21
+    t22 = c4*t15
+    t23 = s4*s2x2
+    t24 = c4*s2x2
+    t25 = s4*t15
+    s2x24 = t24 - t25
+    s2x2m4 = t24 + t25
+    t26 = c3*t15
+    t27 = s3*s2x2
+    t28 = c3*s2x2
+    t29 = s3*t15
+    s2x23 = t28 - t29
+    s2x2m3 = t28 + t29
+    t30 = c3*c3
+    t31 = s3*s3 - t30
+    t32 = 0.25*t4
+    t33 = c4*c4
+    t34 = s4*s4 - t33
+    t35 = 0.25*t5
+    s2x2m2x3 = c3*s2x2m3 + s3*(t26 - t27)
+    s2x22x3 = c3*s2x23 - s3*(t26 + t27)
+    s2x2m2x4 = c4*s2x2m4 + s4*(t22 - t23)
+    s2x22x4 = c4*s2x24 - s4*(t22 + t23)
+    t36 = Lcog3*t11
+    t37 = Lcog4*t8
+    t38 = Lcog3*L_1*m_3
+    t39 = Lcog4*L_1*m_4
+    t40 = 4.0*L_1
+    t41 = 2.0*L_2
+    t42 = 4.0*L_2
+    t43 = s2x2m4*t37 + s2x24*t37 + s2x2m3*t36 + s2x23*t36 + s2m4*t39 + s24*t39 + s2m3*t38 + s23*t38 + t35*s2x22x4 + t35*s2x2m2x4 + t32*s2x22x3 + t32*s2x2m2x3 + s2x2*0.25*(4.0*m_4*t13 + 4.0*m_3*t13 + 4.0*Lcog2*t1 + 2.0*t4 + 2.0*t5) + s2*2.0*L_1*(t11 + t1 + t8)
+    t44 = (s2x23*t41 + s3*t42 + s23*t40 + Lcog3*s2x22x3 - (s2x3*2.0*Lcog3 + s2x2m3*t41 + Lcog3*s2x2m2x3 + s2m3*t40))*0.25*t2
+    t45 = (s2x24*t41 + s4*t42 + s24*t40 + Lcog4*s2x22x4 - (s2x4*2.0*Lcog4 + s2x2m4*t41 + Lcog4*s2x2m2x4 + s2m4*t40))*0.25*t3
+    t46 = t4*s2*(1.0 + t31)
+    t47 = t5*s2*(1.0 + t34)
+    t48 = t2*s2*(c3*t41 + Lcog3 - Lcog3*t31)
+    t49 = t3*s2*(c4*t41 + Lcog4 - Lcog4*t34)
+    t50 = t2*(Lcog3*s2x3 + s3*t41)
+    t51 = t3*(Lcog4*s2x4 + s4*t41)
+    t52 = L_1*s2
+    t53 = L_1*c2 + L_2*t14
+    t54 = t52 + L_2*t12
+    t55 = m_3*s3*t53 - t2*t19*t20
+    t56 = m_3*t54 + t2*c2*t20
+    t57 = Lcog3*t56
+    t58 = Lcog3*t55
+    t59 = m_4*s4*t53 - t3*t16*t17
+    t60 = m_4*t54 + t3*c2*t17
+    t61 = Lcog4*t60
+    t62 = Lcog4*t59
+    t63 = s4*(m_4*c4*t53 + t3*(t14 + t16*t16)) - c4*t59
+    t64 = s3*(m_3*c3*t53 + t2*(t14 + t19*t19)) - c3*t55
+    t65 = m_3*L_2*s3 + t2*t10
+    t66 = Lcog3*t65
+    t67 = m_4*L_2*s4 + t3*t7
+    t68 = Lcog4*t67
+    t69 = s4*(m_4*L_2*c4 + t3*t33) - c4*t67
+    t70 = s3*(m_3*L_2*c3 + t2*t30) - c3*t65
+    t71 = qd1*t48
+    t72 = qd1*t49
+    return np.array([[-(qd1*(s2*(s4*t61 + s3*t57) + c2*(t62 - L_2*t63 + t58 - L_2*t64) - L_1*(t63 + t64)) + 0.5*(qd4*t45 + qd2*t43 + qd3*t44)), -(qd2*(c2*(t68 - L_2*t69 + t66 - L_2*t70) - L_1*(t69 + t70)) - 0.5*(qd4*t47 - (qd1*t43 - qd3*t46))), qd3*(c2*L_2*t9 + L_1*t9) - 0.5*(qd1*t44 - qd2*t46), qd4*(c2*L_2*t6 + L_1*t6) - 0.5*(qd1*t45 - qd2*t47)], [qd1*(Lcog2*(m_2*t52 + t1*t12) + c4*t61 + L_2*t60 + c3*t57 + L_2*t56) - 0.5*(qd3*t48 + qd4*t49), -(0.5*(qd3*t50 + qd4*t51)), -(0.5*(t71 + qd2*t50)), -(0.5*(t72 + qd2*t51))], [qd1*t58 + 0.5*qd2*t48, qd2*t66 + 0.5*t71, 0.0, 0.0], [qd1*t62 + 0.5*qd2*t49, qd2*t68 + 0.5*t72, 0.0, 0.0]])
 
 
 def regressor(q, qd, qdd, k, g):
@@ -1108,6 +1217,112 @@ def C_many(q, p):
     t28 = s4*(m_4*L_2*c4 + t2*c4*c4) - c4*t26
     t29 = s3*(m_3*L_2*c3 + t1*c3*c3) - c3*t24
     return _stack([-(s2*(s4*t20 + s3*t16) + c2*(t21 - L_2*t22 + t17 - L_2*t23) - L_1*(t22 + t23)), -(c2*(t27 - L_2*t28 + t25 - L_2*t29) - L_1*(t28 + t29)), c2*L_2*t4 + L_1*t4, c2*L_2*t3 + L_1*t3, Lcog2*(m_2*t11 + Lcog2*m_2*t5) + c4*t20 + L_2*t19 + c3*t16 + L_2*t15, 0.0, 0.0, 0.0, t17, t25, 0.0, 0.0, t21, t27, 0.0, 0.0], _count, (4, 4))
+
+
+def coriolis_matrix_many(q, qd, p):
+    """coriolis_matrix for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 234 mul, 124 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog3*t2
+    t5 = Lcog4*t3
+    t6 = s4*t3
+    t7 = c4*s4
+    s2x4 = t7 + t7
+    t8 = L_2*m_4
+    t9 = s3*t2
+    t10 = c3*s3
+    s2x3 = t10 + t10
+    t11 = L_2*m_3
+    t12 = c2*s2
+    s2x2 = t12 + t12
+    t13 = L_2*L_2
+    t14 = c2*c2
+    t15 = s2*s2 - t14
+    t16 = s2*s4
+    t17 = s2*c4
+    t18 = c2*s4
+    s24 = t17 + t18
+    s2m4 = t17 - t18
+    t19 = s2*s3
+    t20 = s2*c3
+    t21 = c2*s3
+    s23 = t20 + t21
+    s2m3 = t20 - t21
+    t22 = c4*t15
+    t23 = s4*s2x2
+    t24 = c4*s2x2
+    t25 = s4*t15
+    s2x24 = t24 - t25
+    s2x2m4 = t24 + t25
+    t26 = c3*t15
+    t27 = s3*s2x2
+    t28 = c3*s2x2
+    t29 = s3*t15
+    s2x23 = t28 - t29
+    s2x2m3 = t28 + t29
+    t30 = c3*c3
+    t31 = s3*s3 - t30
+    t32 = 0.25*t4
+    t33 = c4*c4
+    t34 = s4*s4 - t33
+    t35 = 0.25*t5
+    s2x2m2x3 = c3*s2x2m3 + s3*(t26 - t27)
+    s2x22x3 = c3*s2x23 - s3*(t26 + t27)
+    s2x2m2x4 = c4*s2x2m4 + s4*(t22 - t23)
+    s2x22x4 = c4*s2x24 - s4*(t22 + t23)
+    t36 = Lcog3*t11
+    t37 = Lcog4*t8
+    t38 = Lcog3*L_1*m_3
+    t39 = Lcog4*L_1*m_4
+    t40 = 4.0*L_1
+    t41 = 2.0*L_2
+    t42 = 4.0*L_2
+    t43 = s2x2m4*t37 + s2x24*t37 + s2x2m3*t36 + s2x23*t36 + s2m4*t39 + s24*t39 + s2m3*t38 + s23*t38 + t35*s2x22x4 + t35*s2x2m2x4 + t32*s2x22x3 + t32*s2x2m2x3 + s2x2*0.25*(4.0*m_4*t13 + 4.0*m_3*t13 + 4.0*Lcog2*t1 + 2.0*t4 + 2.0*t5) + s2*2.0*L_1*(t11 + t1 + t8)
+    t44 = (s2x23*t41 + s3*t42 + s23*t40 + Lcog3*s2x22x3 - (s2x3*2.0*Lcog3 + s2x2m3*t41 + Lcog3*s2x2m2x3 + s2m3*t40))*0.25*t2
+    t45 = (s2x24*t41 + s4*t42 + s24*t40 + Lcog4*s2x22x4 - (s2x4*2.0*Lcog4 + s2x2m4*t41 + Lcog4*s2x2m2x4 + s2m4*t40))*0.25*t3
+    t46 = t4*s2*(1.0 + t31)
+    t47 = t5*s2*(1.0 + t34)
+    t48 = t2*s2*(c3*t41 + Lcog3 - Lcog3*t31)
+    t49 = t3*s2*(c4*t41 + Lcog4 - Lcog4*t34)
+    t50 = t2*(Lcog3*s2x3 + s3*t41)
+    t51 = t3*(Lcog4*s2x4 + s4*t41)
+    t52 = L_1*s2
+    t53 = L_1*c2 + L_2*t14
+    t54 = t52 + L_2*t12
+    t55 = m_3*s3*t53 - t2*t19*t20
+    t56 = m_3*t54 + t2*c2*t20
+    t57 = Lcog3*t56
+    t58 = Lcog3*t55
+    t59 = m_4*s4*t53 - t3*t16*t17
+    t60 = m_4*t54 + t3*c2*t17
+    t61 = Lcog4*t60
+    t62 = Lcog4*t59
+    t63 = s4*(m_4*c4*t53 + t3*(t14 + t16*t16)) - c4*t59
+    t64 = s3*(m_3*c3*t53 + t2*(t14 + t19*t19)) - c3*t55
+    t65 = m_3*L_2*s3 + t2*t10
+    t66 = Lcog3*t65
+    t67 = m_4*L_2*s4 + t3*t7
+    t68 = Lcog4*t67
+    t69 = s4*(m_4*L_2*c4 + t3*t33) - c4*t67
+    t70 = s3*(m_3*L_2*c3 + t2*t30) - c3*t65
+    t71 = qd1*t48
+    t72 = qd1*t49
+    return _stack([-(qd1*(s2*(s4*t61 + s3*t57) + c2*(t62 - L_2*t63 + t58 - L_2*t64) - L_1*(t63 + t64)) + 0.5*(qd4*t45 + qd2*t43 + qd3*t44)), -(qd2*(c2*(t68 - L_2*t69 + t66 - L_2*t70) - L_1*(t69 + t70)) - 0.5*(qd4*t47 - (qd1*t43 - qd3*t46))), qd3*(c2*L_2*t9 + L_1*t9) - 0.5*(qd1*t44 - qd2*t46), qd4*(c2*L_2*t6 + L_1*t6) - 0.5*(qd1*t45 - qd2*t47), qd1*(Lcog2*(m_2*t52 + t1*t12) + c4*t61 + L_2*t60 + c3*t57 + L_2*t56) - 0.5*(qd3*t48 + qd4*t49), -(0.5*(qd3*t50 + qd4*t51)), -(0.5*(t71 + qd2*t50)), -(0.5*(t72 + qd2*t51)), qd1*t58 + 0.5*qd2*t48, qd2*t66 + 0.5*t71, 0.0, 0.0, qd1*t62 + 0.5*qd2*t49, qd2*t68 + 0.5*t72, 0.0, 0.0], _count, (4, 4))
 
 
 def regressor_many(q, qd, qdd, k, g):

@@ -47,6 +47,12 @@ Operation counts per call (each shared subexpression once), and the method:
   C                      100 mul, 43 add, 6 sin/cos
                          C(q), n x n: recursive Newton-Euler at unit rates: C(:,i) = h(e_i),
                          B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k)
+  coriolis_matrix        240 mul, 126 add, 6 sin/cos
+                         C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+                         (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+                         qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: recursive Newton-Euler at unit
+                         rates: C(:,i) = h(e_i), B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k); B:
+                         closed form)
   regressor              115 mul, 76 add, 8 sin/cos
                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
                          regressor
@@ -509,6 +515,110 @@ def C(q, p):
     t30 = c4*t27 - s4*t28
     t31 = s3*(m_3*L_2*c3 + t1*c3*c3) - c3*t25
     return np.array([[s2*(t22 - s3*t17) + c2*(c4*t21 + L_2*t23 - (t18 - L_2*t24)) + L_1*(t23 + t24), -(s2*t29 - c2*(c4*t11 - L_2*t30 - (t26 - L_2*t31)) + L_1*(t30 - t31)), c2*L_2*t4 + L_1*t4, -(c2*L_2*t3 + L_1*t3)], [Lcog2*(m_2*t12 + Lcog2*m_2*t5) + s4*t21 + L_2*(s4*t19 + c4*t20) + c3*t17 + L_2*t16, s4*t11 - L_2*(s4*t27 + c4*t28), 0.0, -(L_2*s4*t2)], [t18, t26, 0.0, 0.0], [t22, -t29, 0.0, 0.0]])
+
+
+def coriolis_matrix(q, qd, p):
+    """C(q, qd), N x N, of the Christoffel symbols: C(q, qd) qd = velocity_terms, dM/dt - 2 C(q, qd) skew.
+
+    Operations: 240 mul, 126 add, 6 sin/cos."""
+    _, q2, q3, q4 = _vector(q, 4, "q")
+    qd1, qd2, qd3, qd4 = _vector(qd, 4, "qd")
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    t1 = Lcog2*m_2
+    c3 = cos(q3)
+    s3 = sin(q3)
+    t2 = Lcog3*m_3
+    c4 = cos(q4)
+    s4 = sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog3*t2
+    t5 = Lcog4*t3
+    t6 = c4*t3
+    t7 = s4*s4
+    t8 = c4*s4
+    s2x4 = t8 + t8
+    t9 = L_2*m_4
+    t10 = s3*t2
+    t11 = c3*s3
+    s2x3 = t11 + t11
+    t12 = L_2*m_3
+    t13 = s2*s2
+    t14 = c2*s2
+    s2x2 = t14 + t14
+    t15 = L_2*L_2
+    t16 = c2*c2
+    t17 = t13 - t16
+    t18 = c2*c4
+    t19 = s2*c4
+    t20 = c2*s4
+    s24 = t19 + t20
+    t21 = s2*s3
+    t22 = s2*c3
+    t23 = c2*s3
+    s23 = t22 + t23
+    s2m3 = t22 - t23
+    t24 = c4*t17
+    t25 = s4*s2x2
+    t26 = c4*s2x2
+    t27 = s4*t17
+    s2x24 = t26 - t27
+    t28 = c3*t17
+    t29 = s3*s2x2
+    t30 = c3*s2x2
+    t31 = s3*t17
+    s2x23 = t30 - t31
+    s2x2m3 = t30 + t31
+    s2m4 = t19 - t20
+    s2x2m4 = t26 + t27
+    t32 = c3*c3
+    t33 = s3*s3 - t32
+    t34 = 0.25*t4
+    t35 = t7 - c4*c4
+    t36 = 0.25*t5
+    s2x2m2x3 = c3*s2x2m3 + s3*(t28 - t29)
+    s2x22x3 = c3*s2x23 - s3*(t28 + t29)
+    s2x2m2x4 = c4*s2x2m4 + s4*(t24 - t25)
+    s2x22x4 = c4*s2x24 - s4*(t24 + t25)
+    t37 = 2.0*L_2
+    t38 = Lcog4*t9
+    t39 = Lcog3*L_1*m_3
+    t40 = Lcog4*L_1*m_4
+    t41 = Lcog3*t12
+    t42 = 4.0*L_1
+    t43 = s2x24*t38 + s2x2m3*t41 + s2x23*t41 + s24*t40 + s2m3*t39 + s23*t39 - (s2x2m4*t38 + s2m4*t40 - (t36*s2x22x4 + t36*s2x2m2x4 + t34*s2x22x3 + t34*s2x2m2x3 + s2x2*0.25*(4.0*m_4*t15 + 4.0*m_3*t15 + 4.0*Lcog2*t1 - (2.0*t5 - 2.0*t4)) + s2*2.0*L_1*(t1 + t9 + t12)))
+    t44 = (s2x23*t37 + s3*4.0*L_2 + s23*t42 + Lcog3*s2x22x3 - (s2x3*2.0*Lcog3 + s2x2m3*t37 + Lcog3*s2x2m2x3 + s2m3*t42))*0.25*t2
+    t45 = (s2m4*t42 + s24*t42 + s2x4*2.0*Lcog4 + s2x2m4*t37 + s2x24*t37 + Lcog4*s2x22x4 - Lcog4*s2x2m2x4)*0.25*t3
+    t46 = t4*s2*(1.0 + t33)
+    t47 = t5*c2*(1.0 - t35)
+    t48 = t2*s2*(c3*t37 + Lcog3 - Lcog3*t33)
+    t49 = t5*c2*(1.0 + t35) + s2*s4*2.0*t38
+    t50 = t2*(Lcog3*s2x3 + s3*t37)
+    t51 = t5*s2x4
+    t52 = L_1*s2
+    t53 = L_1*c2 + L_2*t16
+    t54 = t52 + L_2*t14
+    t55 = m_3*s3*t53 - t2*t21*t22
+    t56 = m_3*t54 + t2*c2*t22
+    t57 = Lcog3*t56
+    t58 = Lcog3*t55
+    t59 = m_4*s4*t54 - t3*(t13 + t18*t18)
+    t60 = m_4*c4*t54 + t3*t18*t20
+    t61 = Lcog4*(m_4*t53 - t3*s2*t20)
+    t62 = Lcog4*t60
+    t63 = c4*t59 - s4*t60
+    t64 = s3*(m_3*c3*t53 + t2*(t16 + t21*t21)) - c3*t55
+    t65 = m_3*L_2*s3 + t2*t11
+    t66 = Lcog3*t65
+    t67 = t3*t7
+    t68 = t3*t8
+    t69 = Lcog4*t68
+    t70 = c4*t67 - s4*t68
+    t71 = s3*(m_3*L_2*c3 + t2*t32) - c3*t65
+    t72 = qd1*t48
+    t73 = qd1*t49
+    return np.array([[qd1*(s2*(t62 - s3*t57) + c2*(c4*t61 + L_2*t63 - (t58 - L_2*t64)) + L_1*(t63 + t64)) - 0.5*(qd4*t45 + qd2*t43 + qd3*t44), -(qd2*(s2*t69 - c2*(c4*t38 - L_2*t70 - (t66 - L_2*t71)) + L_1*(t70 - t71)) - 0.5*(qd4*t47 - (qd1*t43 - qd3*t46))), qd3*(c2*L_2*t10 + L_1*t10) - 0.5*(qd1*t44 - qd2*t46), -(qd4*(c2*L_2*t6 + L_1*t6) + 0.5*(qd1*t45 - qd2*t47))], [qd1*(Lcog2*(m_2*t52 + t1*t14) + s4*t61 + L_2*(s4*t59 + c4*t60) + c3*t57 + L_2*t56) - 0.5*(qd3*t48 + qd4*t49), qd2*(s4*t38 - L_2*(s4*t67 + c4*t68)) - 0.5*(qd3*t50 - qd4*t51), -(0.5*(t72 + qd2*t50)), -(qd4*L_2*s4*t3 + 0.5*(t73 - qd2*t51))], [qd1*t58 + 0.5*qd2*t48, qd2*t66 + 0.5*t72, 0.0, 0.0], [qd1*t62 + 0.5*qd2*t49, -(qd2*t69 - 0.5*t73), 0.0, 0.0]])
 
 
 def regressor(q, qd, qdd, k, g):
@@ -1128,6 +1238,113 @@ def C_many(q, p):
     t30 = c4*t27 - s4*t28
     t31 = s3*(m_3*L_2*c3 + t1*c3*c3) - c3*t25
     return _stack([s2*(t22 - s3*t17) + c2*(c4*t21 + L_2*t23 - (t18 - L_2*t24)) + L_1*(t23 + t24), -(s2*t29 - c2*(c4*t11 - L_2*t30 - (t26 - L_2*t31)) + L_1*(t30 - t31)), c2*L_2*t4 + L_1*t4, -(c2*L_2*t3 + L_1*t3), Lcog2*(m_2*t12 + Lcog2*m_2*t5) + s4*t21 + L_2*(s4*t19 + c4*t20) + c3*t17 + L_2*t16, s4*t11 - L_2*(s4*t27 + c4*t28), 0.0, -(L_2*s4*t2), t18, t26, 0.0, 0.0, t22, -t29, 0.0, 0.0], _count, (4, 4))
+
+
+def coriolis_matrix_many(q, qd, p):
+    """coriolis_matrix for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 240 mul, 126 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog3*t2
+    t5 = Lcog4*t3
+    t6 = c4*t3
+    t7 = s4*s4
+    t8 = c4*s4
+    s2x4 = t8 + t8
+    t9 = L_2*m_4
+    t10 = s3*t2
+    t11 = c3*s3
+    s2x3 = t11 + t11
+    t12 = L_2*m_3
+    t13 = s2*s2
+    t14 = c2*s2
+    s2x2 = t14 + t14
+    t15 = L_2*L_2
+    t16 = c2*c2
+    t17 = t13 - t16
+    t18 = c2*c4
+    t19 = s2*c4
+    t20 = c2*s4
+    s24 = t19 + t20
+    t21 = s2*s3
+    t22 = s2*c3
+    t23 = c2*s3
+    s23 = t22 + t23
+    s2m3 = t22 - t23
+    t24 = c4*t17
+    t25 = s4*s2x2
+    t26 = c4*s2x2
+    t27 = s4*t17
+    s2x24 = t26 - t27
+    t28 = c3*t17
+    t29 = s3*s2x2
+    t30 = c3*s2x2
+    t31 = s3*t17
+    s2x23 = t30 - t31
+    s2x2m3 = t30 + t31
+    s2m4 = t19 - t20
+    s2x2m4 = t26 + t27
+    t32 = c3*c3
+    t33 = s3*s3 - t32
+    t34 = 0.25*t4
+    t35 = t7 - c4*c4
+    t36 = 0.25*t5
+    s2x2m2x3 = c3*s2x2m3 + s3*(t28 - t29)
+    s2x22x3 = c3*s2x23 - s3*(t28 + t29)
+    s2x2m2x4 = c4*s2x2m4 + s4*(t24 - t25)
+    s2x22x4 = c4*s2x24 - s4*(t24 + t25)
+    t37 = 2.0*L_2
+    t38 = Lcog4*t9
+    t39 = Lcog3*L_1*m_3
+    t40 = Lcog4*L_1*m_4
+    t41 = Lcog3*t12
+    t42 = 4.0*L_1
+    t43 = s2x24*t38 + s2x2m3*t41 + s2x23*t41 + s24*t40 + s2m3*t39 + s23*t39 - (s2x2m4*t38 + s2m4*t40 - (t36*s2x22x4 + t36*s2x2m2x4 + t34*s2x22x3 + t34*s2x2m2x3 + s2x2*0.25*(4.0*m_4*t15 + 4.0*m_3*t15 + 4.0*Lcog2*t1 - (2.0*t5 - 2.0*t4)) + s2*2.0*L_1*(t1 + t9 + t12)))
+    t44 = (s2x23*t37 + s3*4.0*L_2 + s23*t42 + Lcog3*s2x22x3 - (s2x3*2.0*Lcog3 + s2x2m3*t37 + Lcog3*s2x2m2x3 + s2m3*t42))*0.25*t2
+    t45 = (s2m4*t42 + s24*t42 + s2x4*2.0*Lcog4 + s2x2m4*t37 + s2x24*t37 + Lcog4*s2x22x4 - Lcog4*s2x2m2x4)*0.25*t3
+    t46 = t4*s2*(1.0 + t33)
+    t47 = t5*c2*(1.0 - t35)
+    t48 = t2*s2*(c3*t37 + Lcog3 - Lcog3*t33)
+    t49 = t5*c2*(1.0 + t35) + s2*s4*2.0*t38
+    t50 = t2*(Lcog3*s2x3 + s3*t37)
+    t51 = t5*s2x4
+    t52 = L_1*s2
+    t53 = L_1*c2 + L_2*t16
+    t54 = t52 + L_2*t14
+    t55 = m_3*s3*t53 - t2*t21*t22
+    t56 = m_3*t54 + t2*c2*t22
+    t57 = Lcog3*t56
+    t58 = Lcog3*t55
+    t59 = m_4*s4*t54 - t3*(t13 + t18*t18)
+    t60 = m_4*c4*t54 + t3*t18*t20
+    t61 = Lcog4*(m_4*t53 - t3*s2*t20)
+    t62 = Lcog4*t60
+    t63 = c4*t59 - s4*t60
+    t64 = s3*(m_3*c3*t53 + t2*(t16 + t21*t21)) - c3*t55
+    t65 = m_3*L_2*s3 + t2*t11
+    t66 = Lcog3*t65
+    t67 = t3*t7
+    t68 = t3*t8
+    t69 = Lcog4*t68
+    t70 = c4*t67 - s4*t68
+    t71 = s3*(m_3*L_2*c3 + t2*t32) - c3*t65
+    t72 = qd1*t48
+    t73 = qd1*t49
+    return _stack([qd1*(s2*(t62 - s3*t57) + c2*(c4*t61 + L_2*t63 - (t58 - L_2*t64)) + L_1*(t63 + t64)) - 0.5*(qd4*t45 + qd2*t43 + qd3*t44), -(qd2*(s2*t69 - c2*(c4*t38 - L_2*t70 - (t66 - L_2*t71)) + L_1*(t70 - t71)) - 0.5*(qd4*t47 - (qd1*t43 - qd3*t46))), qd3*(c2*L_2*t10 + L_1*t10) - 0.5*(qd1*t44 - qd2*t46), -(qd4*(c2*L_2*t6 + L_1*t6) + 0.5*(qd1*t45 - qd2*t47)), qd1*(Lcog2*(m_2*t52 + t1*t14) + s4*t61 + L_2*(s4*t59 + c4*t60) + c3*t57 + L_2*t56) - 0.5*(qd3*t48 + qd4*t49), qd2*(s4*t38 - L_2*(s4*t67 + c4*t68)) - 0.5*(qd3*t50 - qd4*t51), -(0.5*(t72 + qd2*t50)), -(qd4*L_2*s4*t3 + 0.5*(t73 - qd2*t51)), qd1*t58 + 0.5*qd2*t48, qd2*t66 + 0.5*t72, 0.0, 0.0, qd1*t62 + 0.5*qd2*t49, -(qd2*t69 - 0.5*t73), 0.0, 0.0], _count, (4, 4))
 
 
 def regressor_many(q, qd, qdd, k, g):

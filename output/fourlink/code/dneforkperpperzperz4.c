@@ -48,6 +48,12 @@
  *   C                      107 mul, 49 add, 6 sin/cos
  *                          C(q), n x n: recursive Newton-Euler at unit rates: C(:,i) = h(e_i),
  *                          B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k)
+ *   coriolis_matrix        243 mul, 130 add, 6 sin/cos
+ *                          C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+ *                          (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+ *                          qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: recursive Newton-Euler at unit
+ *                          rates: C(:,i) = h(e_i), B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k); B:
+ *                          closed form)
  *   regressor              119 mul, 76 add, 8 sin/cos
  *                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
  *                          regressor
@@ -544,6 +550,129 @@ void dneforkperpperzperz4_C(const double q[4], const double p[10], double C[16])
     C[13] = -(L_2*s4*t2);
     C[14] = 0.0;
     C[15] = 0.0;
+}
+
+void dneforkperpperzperz4_coriolis_matrix(const double q[4], const double qd[4], const double p[10], double Cqd[16])
+{
+    const double L_1 = p[0];
+    const double L_2 = p[3];
+    const double Lcog2 = p[4];
+    const double m_2 = p[5];
+    const double Lcog3 = p[6];
+    const double m_3 = p[7];
+    const double Lcog4 = p[8];
+    const double m_4 = p[9];
+    const double c2 = cos(q[1]);
+    const double s2 = sin(q[1]);
+    const double t1 = Lcog2*m_2;
+    const double c3 = cos(q[2]);
+    const double s3 = sin(q[2]);
+    const double t2 = Lcog3*m_3;
+    const double c4 = cos(q[3]);
+    const double s4 = sin(q[3]);
+    const double t3 = Lcog4*m_4;
+    const double t4 = Lcog3*t2;
+    const double t5 = Lcog4*t3;
+    const double t6 = c4*t3;
+    const double t7 = s4*s4;
+    const double t8 = c4*s4;
+    const double s2x4 = t8 + t8;
+    const double t9 = L_2*m_4;
+    const double t10 = c3*t2;
+    const double t11 = s3*s3;
+    const double t12 = c3*s3;
+    const double s2x3 = t12 + t12;
+    const double t13 = L_2*m_3;
+    const double t14 = s2*s2;
+    const double t15 = c2*s2;
+    const double s2x2 = t15 + t15;
+    const double t16 = L_2*L_2;
+    const double t17 = c2*c2;
+    const double t18 = t14 - t17;
+    const double t19 = c2*c4;
+    const double t20 = s2*c4;
+    const double t21 = c2*s4;
+    const double s24 = t20 + t21;
+    const double t22 = c2*c3;
+    const double t23 = s2*c3;
+    const double t24 = c2*s3;
+    const double s23 = t23 + t24;
+    const double t25 = c4*t18;
+    const double t26 = s4*s2x2;
+    const double t27 = c4*s2x2;
+    const double t28 = s4*t18;
+    const double s2x24 = t27 - t28;
+    const double t29 = c3*t18;
+    const double t30 = s3*s2x2;
+    const double t31 = c3*s2x2;
+    const double t32 = s3*t18;
+    const double s2x23 = t31 - t32;
+    const double s2m4 = t20 - t21;
+    const double s2m3 = t23 - t24;
+    const double s2x2m4 = t27 + t28;
+    const double s2x2m3 = t31 + t32;
+    const double t33 = t11 - c3*c3;
+    const double t34 = 0.25*t4;
+    const double t35 = t7 - c4*c4;
+    const double t36 = 0.25*t5;
+    const double s2x2m2x3 = c3*s2x2m3 + s3*(t29 - t30);
+    const double s2x22x3 = c3*s2x23 - s3*(t29 + t30);
+    const double s2x2m2x4 = c4*s2x2m4 + s4*(t25 - t26);
+    const double s2x22x4 = c4*s2x24 - s4*(t25 + t26);
+    const double t37 = Lcog3*L_1*m_3;
+    const double t38 = Lcog4*L_1*m_4;
+    const double t39 = Lcog3*t13;
+    const double t40 = Lcog4*t9;
+    const double t41 = 2.0*L_2;
+    const double t42 = 4.0*L_1;
+    const double t43 = s2x24*t40 + s2x23*t39 + s24*t38 + s23*t37 - (s2x2m4*t40 + s2x2m3*t39 + s2m4*t38 + s2m3*t37 - (t36*s2x22x4 + t36*s2x2m2x4 + t34*s2x22x3 + t34*s2x2m2x3 + s2x2*0.25*(4.0*m_4*t16 + 4.0*m_3*t16 + 4.0*Lcog2*t1 - (2.0*t4 + 2.0*t5)) + s2*2.0*L_1*(t1 + t9 + t13)));
+    const double t44 = (s2m3*t42 + s23*t42 + s2x3*2.0*Lcog3 + s2x2m3*t41 + s2x23*t41 + Lcog3*s2x22x3 - Lcog3*s2x2m2x3)*0.25*t2;
+    const double t45 = (s2m4*t42 + s24*t42 + s2x4*2.0*Lcog4 + s2x2m4*t41 + s2x24*t41 + Lcog4*s2x22x4 - Lcog4*s2x2m2x4)*0.25*t3;
+    const double t46 = t4*c2*(1.0 - t33);
+    const double t47 = t5*c2*(1.0 - t35);
+    const double t48 = t4*c2*(1.0 + t33) + s2*s3*2.0*t39;
+    const double t49 = t5*c2*(1.0 + t35) + s2*s4*2.0*t40;
+    const double t50 = t4*s2x3;
+    const double t51 = t5*s2x4;
+    const double t52 = L_1*s2;
+    const double t53 = L_1*c2 + L_2*t17;
+    const double t54 = t52 + L_2*t15;
+    const double t55 = m_3*s3*t54 - t2*(t14 + t22*t22);
+    const double t56 = m_3*c3*t54 + t2*t22*t24;
+    const double t57 = Lcog3*(m_3*t53 - t2*s2*t24);
+    const double t58 = Lcog3*t56;
+    const double t59 = m_4*s4*t54 - t3*(t14 + t19*t19);
+    const double t60 = m_4*c4*t54 + t3*t19*t21;
+    const double t61 = Lcog4*(m_4*t53 - t3*s2*t21);
+    const double t62 = Lcog4*t60;
+    const double t63 = c4*t59 - s4*t60;
+    const double t64 = c3*t55 - s3*t56;
+    const double t65 = t2*t11;
+    const double t66 = t2*t12;
+    const double t67 = Lcog3*t66;
+    const double t68 = t3*t7;
+    const double t69 = t3*t8;
+    const double t70 = Lcog4*t69;
+    const double t71 = c4*t68 - s4*t69;
+    const double t72 = c3*t65 - s3*t66;
+    const double t73 = qd[0]*t48;
+    const double t74 = qd[0]*t49;
+    Cqd[0] = qd[0]*(s2*(t58 + t62) + c2*(c4*t61 + L_2*t63 + c3*t57 + L_2*t64) + L_1*(t63 + t64)) - 0.5*(qd[3]*t45 + qd[1]*t43 + qd[2]*t44);
+    Cqd[1] = qd[0]*(Lcog2*(m_2*t52 + t1*t15) + s4*t61 + L_2*(s4*t59 + c4*t60) + s3*t57 + L_2*(s3*t55 + c3*t56)) - 0.5*(qd[2]*t48 + qd[3]*t49);
+    Cqd[2] = qd[0]*t58 + 0.5*qd[1]*t48;
+    Cqd[3] = qd[0]*t62 + 0.5*qd[1]*t49;
+    Cqd[4] = -(qd[1]*(s2*(t67 + t70) - c2*(c4*t40 - L_2*t71 + c3*t39 - L_2*t72) + L_1*(t71 + t72)) - 0.5*(qd[3]*t47 - (qd[0]*t43 - qd[2]*t46)));
+    Cqd[5] = qd[1]*(s4*t40 - L_2*(s4*t68 + c4*t69) + s3*t39 - L_2*(s3*t65 + c3*t66)) + 0.5*(qd[2]*t50 + qd[3]*t51);
+    Cqd[6] = -(qd[1]*t67 - 0.5*t73);
+    Cqd[7] = -(qd[1]*t70 - 0.5*t74);
+    Cqd[8] = -(qd[2]*(c2*L_2*t10 + L_1*t10) + 0.5*(qd[0]*t44 - qd[1]*t46));
+    Cqd[9] = -(qd[2]*L_2*s3*t2 + 0.5*(t73 - qd[1]*t50));
+    Cqd[10] = 0.0;
+    Cqd[11] = 0.0;
+    Cqd[12] = -(qd[3]*(c2*L_2*t6 + L_1*t6) + 0.5*(qd[0]*t45 - qd[1]*t47));
+    Cqd[13] = -(qd[3]*L_2*s4*t3 + 0.5*(t74 - qd[1]*t51));
+    Cqd[14] = 0.0;
+    Cqd[15] = 0.0;
 }
 
 void dneforkperpperzperz4_regressor(const double q[4], const double qd[4], const double qdd[4], const double k[2], const double g[3], double Y[64])

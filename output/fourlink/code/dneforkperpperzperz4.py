@@ -47,6 +47,12 @@ Operation counts per call (each shared subexpression once), and the method:
   C                      107 mul, 49 add, 6 sin/cos
                          C(q), n x n: recursive Newton-Euler at unit rates: C(:,i) = h(e_i),
                          B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k)
+  coriolis_matrix        243 mul, 130 add, 6 sin/cos
+                         C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+                         (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+                         qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: recursive Newton-Euler at unit
+                         rates: C(:,i) = h(e_i), B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k); B:
+                         closed form)
   regressor              119 mul, 76 add, 8 sin/cos
                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
                          regressor
@@ -515,6 +521,111 @@ def C(q, p):
     t32 = c4*t29 - s4*t30
     t33 = c3*t26 - s3*t27
     return np.array([[s2*(t19 + t23) + c2*(c4*t22 + L_2*t24 + c3*t18 + L_2*t25) + L_1*(t24 + t25), -(s2*(t28 + t31) - c2*(c4*t12 - L_2*t32 + c3*t11 - L_2*t33) + L_1*(t32 + t33)), -(c2*L_2*t4 + L_1*t4), -(c2*L_2*t3 + L_1*t3)], [Lcog2*(m_2*t13 + Lcog2*m_2*t6) + s4*t22 + L_2*(s4*t20 + c4*t21) + s3*t18 + L_2*(s3*t16 + c3*t17), s4*t12 - L_2*(s4*t29 + c4*t30) + s3*t11 - L_2*(s3*t26 + c3*t27), -(L_2*s3*t1), -(L_2*s4*t2)], [t19, -t28, 0.0, 0.0], [t23, -t31, 0.0, 0.0]])
+
+
+def coriolis_matrix(q, qd, p):
+    """C(q, qd), N x N, of the Christoffel symbols: C(q, qd) qd = velocity_terms, dM/dt - 2 C(q, qd) skew.
+
+    Operations: 243 mul, 130 add, 6 sin/cos."""
+    _, q2, q3, q4 = _vector(q, 4, "q")
+    qd1, qd2, qd3, qd4 = _vector(qd, 4, "qd")
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    t1 = Lcog2*m_2
+    c3 = cos(q3)
+    s3 = sin(q3)
+    t2 = Lcog3*m_3
+    c4 = cos(q4)
+    s4 = sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog3*t2
+    t5 = Lcog4*t3
+    t6 = c4*t3
+    t7 = s4*s4
+    t8 = c4*s4
+    s2x4 = t8 + t8
+    t9 = L_2*m_4
+    t10 = c3*t2
+    t11 = s3*s3
+    t12 = c3*s3
+    s2x3 = t12 + t12
+    t13 = L_2*m_3
+    t14 = s2*s2
+    t15 = c2*s2
+    s2x2 = t15 + t15
+    t16 = L_2*L_2
+    t17 = c2*c2
+    t18 = t14 - t17
+    t19 = c2*c4
+    t20 = s2*c4
+    t21 = c2*s4
+    s24 = t20 + t21
+    t22 = c2*c3
+    t23 = s2*c3
+    t24 = c2*s3
+    s23 = t23 + t24
+    t25 = c4*t18
+    t26 = s4*s2x2
+    t27 = c4*s2x2
+    t28 = s4*t18
+    s2x24 = t27 - t28
+    t29 = c3*t18
+    t30 = s3*s2x2
+    t31 = c3*s2x2
+    t32 = s3*t18
+    s2x23 = t31 - t32
+    s2m4 = t20 - t21
+    s2m3 = t23 - t24
+    s2x2m4 = t27 + t28
+    s2x2m3 = t31 + t32
+    t33 = t11 - c3*c3
+    t34 = 0.25*t4
+    t35 = t7 - c4*c4
+    t36 = 0.25*t5
+    s2x2m2x3 = c3*s2x2m3 + s3*(t29 - t30)
+    s2x22x3 = c3*s2x23 - s3*(t29 + t30)
+    s2x2m2x4 = c4*s2x2m4 + s4*(t25 - t26)
+    s2x22x4 = c4*s2x24 - s4*(t25 + t26)
+    t37 = Lcog3*L_1*m_3
+    t38 = Lcog4*L_1*m_4
+    t39 = Lcog3*t13
+    t40 = Lcog4*t9
+    t41 = 2.0*L_2
+    t42 = 4.0*L_1
+    t43 = s2x24*t40 + s2x23*t39 + s24*t38 + s23*t37 - (s2x2m4*t40 + s2x2m3*t39 + s2m4*t38 + s2m3*t37 - (t36*s2x22x4 + t36*s2x2m2x4 + t34*s2x22x3 + t34*s2x2m2x3 + s2x2*0.25*(4.0*m_4*t16 + 4.0*m_3*t16 + 4.0*Lcog2*t1 - (2.0*t4 + 2.0*t5)) + s2*2.0*L_1*(t1 + t9 + t13)))
+    t44 = (s2m3*t42 + s23*t42 + s2x3*2.0*Lcog3 + s2x2m3*t41 + s2x23*t41 + Lcog3*s2x22x3 - Lcog3*s2x2m2x3)*0.25*t2
+    t45 = (s2m4*t42 + s24*t42 + s2x4*2.0*Lcog4 + s2x2m4*t41 + s2x24*t41 + Lcog4*s2x22x4 - Lcog4*s2x2m2x4)*0.25*t3
+    t46 = t4*c2*(1.0 - t33)
+    t47 = t5*c2*(1.0 - t35)
+    t48 = t4*c2*(1.0 + t33) + s2*s3*2.0*t39
+    t49 = t5*c2*(1.0 + t35) + s2*s4*2.0*t40
+    t50 = t4*s2x3
+    t51 = t5*s2x4
+    t52 = L_1*s2
+    t53 = L_1*c2 + L_2*t17
+    t54 = t52 + L_2*t15
+    t55 = m_3*s3*t54 - t2*(t14 + t22*t22)
+    t56 = m_3*c3*t54 + t2*t22*t24
+    t57 = Lcog3*(m_3*t53 - t2*s2*t24)
+    t58 = Lcog3*t56
+    t59 = m_4*s4*t54 - t3*(t14 + t19*t19)
+    t60 = m_4*c4*t54 + t3*t19*t21
+    t61 = Lcog4*(m_4*t53 - t3*s2*t21)
+    t62 = Lcog4*t60
+    t63 = c4*t59 - s4*t60
+    t64 = c3*t55 - s3*t56
+    t65 = t2*t11
+    t66 = t2*t12
+    t67 = Lcog3*t66
+    t68 = t3*t7
+    t69 = t3*t8
+    t70 = Lcog4*t69
+    t71 = c4*t68 - s4*t69
+    t72 = c3*t65 - s3*t66
+    t73 = qd1*t48
+    t74 = qd1*t49
+    return np.array([[qd1*(s2*(t58 + t62) + c2*(c4*t61 + L_2*t63 + c3*t57 + L_2*t64) + L_1*(t63 + t64)) - 0.5*(qd4*t45 + qd2*t43 + qd3*t44), -(qd2*(s2*(t67 + t70) - c2*(c4*t40 - L_2*t71 + c3*t39 - L_2*t72) + L_1*(t71 + t72)) - 0.5*(qd4*t47 - (qd1*t43 - qd3*t46))), -(qd3*(c2*L_2*t10 + L_1*t10) + 0.5*(qd1*t44 - qd2*t46)), -(qd4*(c2*L_2*t6 + L_1*t6) + 0.5*(qd1*t45 - qd2*t47))], [qd1*(Lcog2*(m_2*t52 + t1*t15) + s4*t61 + L_2*(s4*t59 + c4*t60) + s3*t57 + L_2*(s3*t55 + c3*t56)) - 0.5*(qd3*t48 + qd4*t49), qd2*(s4*t40 - L_2*(s4*t68 + c4*t69) + s3*t39 - L_2*(s3*t65 + c3*t66)) + 0.5*(qd3*t50 + qd4*t51), -(qd3*L_2*s3*t2 + 0.5*(t73 - qd2*t50)), -(qd4*L_2*s4*t3 + 0.5*(t74 - qd2*t51))], [qd1*t58 + 0.5*qd2*t48, -(qd2*t67 - 0.5*t73), 0.0, 0.0], [qd1*t62 + 0.5*qd2*t49, -(qd2*t70 - 0.5*t74), 0.0, 0.0]])
 
 
 def regressor(q, qd, qdd, k, g):
@@ -1147,6 +1258,114 @@ def C_many(q, p):
     t32 = c4*t29 - s4*t30
     t33 = c3*t26 - s3*t27
     return _stack([s2*(t19 + t23) + c2*(c4*t22 + L_2*t24 + c3*t18 + L_2*t25) + L_1*(t24 + t25), -(s2*(t28 + t31) - c2*(c4*t12 - L_2*t32 + c3*t11 - L_2*t33) + L_1*(t32 + t33)), -(c2*L_2*t4 + L_1*t4), -(c2*L_2*t3 + L_1*t3), Lcog2*(m_2*t13 + Lcog2*m_2*t6) + s4*t22 + L_2*(s4*t20 + c4*t21) + s3*t18 + L_2*(s3*t16 + c3*t17), s4*t12 - L_2*(s4*t29 + c4*t30) + s3*t11 - L_2*(s3*t26 + c3*t27), -(L_2*s3*t1), -(L_2*s4*t2), t19, -t28, 0.0, 0.0, t23, -t31, 0.0, 0.0], _count, (4, 4))
+
+
+def coriolis_matrix_many(q, qd, p):
+    """coriolis_matrix for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 243 mul, 130 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog3*t2
+    t5 = Lcog4*t3
+    t6 = c4*t3
+    t7 = s4*s4
+    t8 = c4*s4
+    s2x4 = t8 + t8
+    t9 = L_2*m_4
+    t10 = c3*t2
+    t11 = s3*s3
+    t12 = c3*s3
+    s2x3 = t12 + t12
+    t13 = L_2*m_3
+    t14 = s2*s2
+    t15 = c2*s2
+    s2x2 = t15 + t15
+    t16 = L_2*L_2
+    t17 = c2*c2
+    t18 = t14 - t17
+    t19 = c2*c4
+    t20 = s2*c4
+    t21 = c2*s4
+    s24 = t20 + t21
+    t22 = c2*c3
+    t23 = s2*c3
+    t24 = c2*s3
+    s23 = t23 + t24
+    t25 = c4*t18
+    t26 = s4*s2x2
+    t27 = c4*s2x2
+    t28 = s4*t18
+    s2x24 = t27 - t28
+    t29 = c3*t18
+    t30 = s3*s2x2
+    t31 = c3*s2x2
+    t32 = s3*t18
+    s2x23 = t31 - t32
+    s2m4 = t20 - t21
+    s2m3 = t23 - t24
+    s2x2m4 = t27 + t28
+    s2x2m3 = t31 + t32
+    t33 = t11 - c3*c3
+    t34 = 0.25*t4
+    t35 = t7 - c4*c4
+    t36 = 0.25*t5
+    s2x2m2x3 = c3*s2x2m3 + s3*(t29 - t30)
+    s2x22x3 = c3*s2x23 - s3*(t29 + t30)
+    s2x2m2x4 = c4*s2x2m4 + s4*(t25 - t26)
+    s2x22x4 = c4*s2x24 - s4*(t25 + t26)
+    t37 = Lcog3*L_1*m_3
+    t38 = Lcog4*L_1*m_4
+    t39 = Lcog3*t13
+    t40 = Lcog4*t9
+    t41 = 2.0*L_2
+    t42 = 4.0*L_1
+    t43 = s2x24*t40 + s2x23*t39 + s24*t38 + s23*t37 - (s2x2m4*t40 + s2x2m3*t39 + s2m4*t38 + s2m3*t37 - (t36*s2x22x4 + t36*s2x2m2x4 + t34*s2x22x3 + t34*s2x2m2x3 + s2x2*0.25*(4.0*m_4*t16 + 4.0*m_3*t16 + 4.0*Lcog2*t1 - (2.0*t4 + 2.0*t5)) + s2*2.0*L_1*(t1 + t9 + t13)))
+    t44 = (s2m3*t42 + s23*t42 + s2x3*2.0*Lcog3 + s2x2m3*t41 + s2x23*t41 + Lcog3*s2x22x3 - Lcog3*s2x2m2x3)*0.25*t2
+    t45 = (s2m4*t42 + s24*t42 + s2x4*2.0*Lcog4 + s2x2m4*t41 + s2x24*t41 + Lcog4*s2x22x4 - Lcog4*s2x2m2x4)*0.25*t3
+    t46 = t4*c2*(1.0 - t33)
+    t47 = t5*c2*(1.0 - t35)
+    t48 = t4*c2*(1.0 + t33) + s2*s3*2.0*t39
+    t49 = t5*c2*(1.0 + t35) + s2*s4*2.0*t40
+    t50 = t4*s2x3
+    t51 = t5*s2x4
+    t52 = L_1*s2
+    t53 = L_1*c2 + L_2*t17
+    t54 = t52 + L_2*t15
+    t55 = m_3*s3*t54 - t2*(t14 + t22*t22)
+    t56 = m_3*c3*t54 + t2*t22*t24
+    t57 = Lcog3*(m_3*t53 - t2*s2*t24)
+    t58 = Lcog3*t56
+    t59 = m_4*s4*t54 - t3*(t14 + t19*t19)
+    t60 = m_4*c4*t54 + t3*t19*t21
+    t61 = Lcog4*(m_4*t53 - t3*s2*t21)
+    t62 = Lcog4*t60
+    t63 = c4*t59 - s4*t60
+    t64 = c3*t55 - s3*t56
+    t65 = t2*t11
+    t66 = t2*t12
+    t67 = Lcog3*t66
+    t68 = t3*t7
+    t69 = t3*t8
+    t70 = Lcog4*t69
+    t71 = c4*t68 - s4*t69
+    t72 = c3*t65 - s3*t66
+    t73 = qd1*t48
+    t74 = qd1*t49
+    return _stack([qd1*(s2*(t58 + t62) + c2*(c4*t61 + L_2*t63 + c3*t57 + L_2*t64) + L_1*(t63 + t64)) - 0.5*(qd4*t45 + qd2*t43 + qd3*t44), -(qd2*(s2*(t67 + t70) - c2*(c4*t40 - L_2*t71 + c3*t39 - L_2*t72) + L_1*(t71 + t72)) - 0.5*(qd4*t47 - (qd1*t43 - qd3*t46))), -(qd3*(c2*L_2*t10 + L_1*t10) + 0.5*(qd1*t44 - qd2*t46)), -(qd4*(c2*L_2*t6 + L_1*t6) + 0.5*(qd1*t45 - qd2*t47)), qd1*(Lcog2*(m_2*t52 + t1*t15) + s4*t61 + L_2*(s4*t59 + c4*t60) + s3*t57 + L_2*(s3*t55 + c3*t56)) - 0.5*(qd3*t48 + qd4*t49), qd2*(s4*t40 - L_2*(s4*t68 + c4*t69) + s3*t39 - L_2*(s3*t65 + c3*t66)) + 0.5*(qd3*t50 + qd4*t51), -(qd3*L_2*s3*t2 + 0.5*(t73 - qd2*t50)), -(qd4*L_2*s4*t3 + 0.5*(t74 - qd2*t51)), qd1*t58 + 0.5*qd2*t48, -(qd2*t67 - 0.5*t73), 0.0, 0.0, qd1*t62 + 0.5*qd2*t49, -(qd2*t70 - 0.5*t74), 0.0, 0.0], _count, (4, 4))
 
 
 def regressor_many(q, qd, qdd, k, g):

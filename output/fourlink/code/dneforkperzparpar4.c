@@ -47,6 +47,10 @@
  *                          B(q), n x n(n-1)/2: closed form
  *   C                      62 mul, 30 add, 6 sin/cos
  *                          C(q), n x n: closed form
+ *   coriolis_matrix        108 mul, 48 add, 6 sin/cos
+ *                          C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+ *                          (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+ *                          qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
  *   regressor              129 mul, 89 add, 8 sin/cos
  *                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
  *                          regressor
@@ -491,6 +495,75 @@ void dneforkperzparpar4_C(const double q[4], const double p[10], double C[16])
     C[13] = -t12;
     C[14] = 0.0;
     C[15] = 0.0;
+}
+
+void dneforkperzparpar4_coriolis_matrix(const double q[4], const double qd[4], const double p[10], double Cqd[16])
+{
+    const double L_1 = p[0];
+    const double L_2 = p[3];
+    const double Lcog2 = p[4];
+    const double m_2 = p[5];
+    const double Lcog3 = p[6];
+    const double m_3 = p[7];
+    const double Lcog4 = p[8];
+    const double m_4 = p[9];
+    const double c2 = cos(q[1]);
+    const double s2 = sin(q[1]);
+    const double t1 = Lcog2*m_2;
+    const double c3 = cos(q[2]);
+    const double s3 = sin(q[2]);
+    const double t2 = Lcog3*m_3;
+    const double c4 = cos(q[3]);
+    const double s4 = sin(q[3]);
+    const double t3 = Lcog4*m_4;
+    const double t4 = Lcog3*t2;
+    const double t5 = Lcog4*t3;
+    const double t6 = L_2*m_4;
+    const double t7 = L_2*m_3;
+    const double t8 = c2*s2;
+    const double s2x2 = t8 + t8;
+    const double t9 = L_2*L_2;
+    const double t10 = m_4*t9 + Lcog2*t1 + m_3*t9;
+    const double t11 = s2*s2 - c2*c2;
+    const double s2x24 = c4*s2x2 - s4*t11;
+    const double s2x23 = c3*s2x2 - s3*t11;
+    const double s2x22x3 = c3*s2x23 - s3*(c3*t11 + s3*s2x2);
+    const double s2x22x4 = c4*s2x24 - s4*(c4*t11 + s4*s2x2);
+    const double s24 = s2*c4 + c2*s4;
+    const double s23 = s2*c3 + c2*s3;
+    const double t12 = Lcog3*L_1*m_3;
+    const double t13 = Lcog4*L_1*m_4;
+    const double t14 = Lcog3*t7;
+    const double t15 = Lcog4*t6;
+    const double t16 = s3*t14;
+    const double t17 = s4*t15;
+    const double t18 = L_2*s3 - (L_2*s2x23 + Lcog3*s2x22x3);
+    const double t19 = L_2*s4 - (L_2*s2x24 + Lcog4*s2x22x4);
+    const double t20 = 2.0*t14;
+    const double t21 = 2.0*t15;
+    const double t22 = s2x24*t21 + s2x23*t20 + t5*s2x22x4 + s2x2*t10 + t4*s2x22x3;
+    const double t23 = t2*t18;
+    const double t24 = t3*t19;
+    const double t25 = s23*2.0*t12;
+    const double t26 = s24*2.0*t13;
+    const double t27 = s3*t20;
+    const double t28 = s4*t21;
+    Cqd[0] = -(0.5*(qd[3]*t24 - (qd[1]*t22 - qd[2]*t23)));
+    Cqd[1] = -(qd[0]*(s2x24*t15 + s2x23*t14 + s2x22x4*0.5*t5 + s2x2*0.5*t10 + s2x22x3*0.5*t4));
+    Cqd[2] = qd[0]*t18*0.5*t2;
+    Cqd[3] = qd[0]*t19*0.5*t3;
+    Cqd[4] = -(qd[1]*L_1*(t3*s24 + s2*(t7 + t1 + t6) + t2*s23) + 0.5*(qd[3]*t26 - (qd[0]*t22 - qd[2]*t25)));
+    Cqd[5] = -(0.5*(qd[2]*t27 + qd[3]*t28));
+    Cqd[6] = qd[1]*t16;
+    Cqd[7] = qd[1]*t17;
+    Cqd[8] = -(qd[2]*s23*t12 + 0.5*(qd[0]*t23 + qd[1]*t25));
+    Cqd[9] = -(qd[2]*t16 + 0.5*qd[1]*t27);
+    Cqd[10] = 0.0;
+    Cqd[11] = 0.0;
+    Cqd[12] = -(qd[3]*s24*t13 + 0.5*(qd[0]*t24 + qd[1]*t26));
+    Cqd[13] = -(qd[3]*t17 + 0.5*qd[1]*t28);
+    Cqd[14] = 0.0;
+    Cqd[15] = 0.0;
 }
 
 void dneforkperzparpar4_regressor(const double q[4], const double qd[4], const double qdd[4], const double k[2], const double g[3], double Y[64])

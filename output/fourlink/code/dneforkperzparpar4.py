@@ -46,6 +46,10 @@ Operation counts per call (each shared subexpression once), and the method:
                          B(q), n x n(n-1)/2: closed form
   C                      62 mul, 30 add, 6 sin/cos
                          C(q), n x n: closed form
+  coriolis_matrix        108 mul, 48 add, 6 sin/cos
+                         C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+                         (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+                         qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
   regressor              129 mul, 89 add, 8 sin/cos
                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
                          regressor
@@ -462,6 +466,57 @@ def C(q, p):
     t11 = s3*t9
     t12 = s4*t10
     return np.array([[0.0, -(L_1*(t3*s24 + s2*(t5 + t1 + t4) + t2*s23)), -(s23*Lcog3*L_1*m_3), -(s24*Lcog4*L_1*m_4)], [-(s2x24*t10 + s2x23*t9 + s2x22x4*0.5*Lcog4*t3 + s2x2*0.5*(m_4*t7 + Lcog2*t1 + m_3*t7) + s2x22x3*0.5*Lcog3*t2), 0.0, -t11, -t12], [(L_2*s3 - (L_2*s2x23 + Lcog3*s2x22x3))*0.5*t2, t11, 0.0, 0.0], [(L_2*s4 - (L_2*s2x24 + Lcog4*s2x22x4))*0.5*t3, t12, 0.0, 0.0]])
+
+
+def coriolis_matrix(q, qd, p):
+    """C(q, qd), N x N, of the Christoffel symbols: C(q, qd) qd = velocity_terms, dM/dt - 2 C(q, qd) skew.
+
+    Operations: 108 mul, 48 add, 6 sin/cos."""
+    _, q2, q3, q4 = _vector(q, 4, "q")
+    qd1, qd2, qd3, qd4 = _vector(qd, 4, "qd")
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    t1 = Lcog2*m_2
+    c3 = cos(q3)
+    s3 = sin(q3)
+    t2 = Lcog3*m_3
+    c4 = cos(q4)
+    s4 = sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog3*t2
+    t5 = Lcog4*t3
+    t6 = L_2*m_4
+    t7 = L_2*m_3
+    t8 = c2*s2
+    s2x2 = t8 + t8
+    t9 = L_2*L_2
+    t10 = m_4*t9 + Lcog2*t1 + m_3*t9
+    t11 = s2*s2 - c2*c2
+    s2x24 = c4*s2x2 - s4*t11
+    s2x23 = c3*s2x2 - s3*t11
+    s2x22x3 = c3*s2x23 - s3*(c3*t11 + s3*s2x2)
+    s2x22x4 = c4*s2x24 - s4*(c4*t11 + s4*s2x2)
+    s24 = s2*c4 + c2*s4
+    s23 = s2*c3 + c2*s3
+    t12 = Lcog3*L_1*m_3
+    t13 = Lcog4*L_1*m_4
+    t14 = Lcog3*t7
+    t15 = Lcog4*t6
+    t16 = s3*t14
+    t17 = s4*t15
+    t18 = L_2*s3 - (L_2*s2x23 + Lcog3*s2x22x3)
+    t19 = L_2*s4 - (L_2*s2x24 + Lcog4*s2x22x4)
+    t20 = 2.0*t14
+    t21 = 2.0*t15
+    t22 = s2x24*t21 + s2x23*t20 + t5*s2x22x4 + s2x2*t10 + t4*s2x22x3
+    t23 = t2*t18
+    t24 = t3*t19
+    t25 = s23*2.0*t12
+    t26 = s24*2.0*t13
+    t27 = s3*t20
+    t28 = s4*t21
+    return np.array([[-(0.5*(qd4*t24 - (qd2*t22 - qd3*t23))), -(qd2*L_1*(t3*s24 + s2*(t7 + t1 + t6) + t2*s23) + 0.5*(qd4*t26 - (qd1*t22 - qd3*t25))), -(qd3*s23*t12 + 0.5*(qd1*t23 + qd2*t25)), -(qd4*s24*t13 + 0.5*(qd1*t24 + qd2*t26))], [-(qd1*(s2x24*t15 + s2x23*t14 + s2x22x4*0.5*t5 + s2x2*0.5*t10 + s2x22x3*0.5*t4)), -(0.5*(qd3*t27 + qd4*t28)), -(qd3*t16 + 0.5*qd2*t27), -(qd4*t17 + 0.5*qd2*t28)], [qd1*t18*0.5*t2, qd2*t16, 0.0, 0.0], [qd1*t19*0.5*t3, qd2*t17, 0.0, 0.0]])
 
 
 def regressor(q, qd, qdd, k, g):
@@ -1053,6 +1108,60 @@ def C_many(q, p):
     t11 = s3*t9
     t12 = s4*t10
     return _stack([0.0, -(L_1*(t3*s24 + s2*(t5 + t1 + t4) + t2*s23)), -(s23*Lcog3*L_1*m_3), -(s24*Lcog4*L_1*m_4), -(s2x24*t10 + s2x23*t9 + s2x22x4*0.5*Lcog4*t3 + s2x2*0.5*(m_4*t7 + Lcog2*t1 + m_3*t7) + s2x22x3*0.5*Lcog3*t2), 0.0, -t11, -t12, (L_2*s3 - (L_2*s2x23 + Lcog3*s2x22x3))*0.5*t2, t11, 0.0, 0.0, (L_2*s4 - (L_2*s2x24 + Lcog4*s2x22x4))*0.5*t3, t12, 0.0, 0.0], _count, (4, 4))
+
+
+def coriolis_matrix_many(q, qd, p):
+    """coriolis_matrix for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 108 mul, 48 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog3*t2
+    t5 = Lcog4*t3
+    t6 = L_2*m_4
+    t7 = L_2*m_3
+    t8 = c2*s2
+    s2x2 = t8 + t8
+    t9 = L_2*L_2
+    t10 = m_4*t9 + Lcog2*t1 + m_3*t9
+    t11 = s2*s2 - c2*c2
+    s2x24 = c4*s2x2 - s4*t11
+    s2x23 = c3*s2x2 - s3*t11
+    s2x22x3 = c3*s2x23 - s3*(c3*t11 + s3*s2x2)
+    s2x22x4 = c4*s2x24 - s4*(c4*t11 + s4*s2x2)
+    s24 = s2*c4 + c2*s4
+    s23 = s2*c3 + c2*s3
+    t12 = Lcog3*L_1*m_3
+    t13 = Lcog4*L_1*m_4
+    t14 = Lcog3*t7
+    t15 = Lcog4*t6
+    t16 = s3*t14
+    t17 = s4*t15
+    t18 = L_2*s3 - (L_2*s2x23 + Lcog3*s2x22x3)
+    t19 = L_2*s4 - (L_2*s2x24 + Lcog4*s2x22x4)
+    t20 = 2.0*t14
+    t21 = 2.0*t15
+    t22 = s2x24*t21 + s2x23*t20 + t5*s2x22x4 + s2x2*t10 + t4*s2x22x3
+    t23 = t2*t18
+    t24 = t3*t19
+    t25 = s23*2.0*t12
+    t26 = s24*2.0*t13
+    t27 = s3*t20
+    t28 = s4*t21
+    return _stack([-(0.5*(qd4*t24 - (qd2*t22 - qd3*t23))), -(qd2*L_1*(t3*s24 + s2*(t7 + t1 + t6) + t2*s23) + 0.5*(qd4*t26 - (qd1*t22 - qd3*t25))), -(qd3*s23*t12 + 0.5*(qd1*t23 + qd2*t25)), -(qd4*s24*t13 + 0.5*(qd1*t24 + qd2*t26)), -(qd1*(s2x24*t15 + s2x23*t14 + s2x22x4*0.5*t5 + s2x2*0.5*t10 + s2x22x3*0.5*t4)), -(0.5*(qd3*t27 + qd4*t28)), -(qd3*t16 + 0.5*qd2*t27), -(qd4*t17 + 0.5*qd2*t28), qd1*t18*0.5*t2, qd2*t16, 0.0, 0.0, qd1*t19*0.5*t3, qd2*t17, 0.0, 0.0], _count, (4, 4))
 
 
 def regressor_many(q, qd, qdd, k, g):

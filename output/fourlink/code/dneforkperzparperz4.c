@@ -47,6 +47,10 @@
  *                          B(q), n x n(n-1)/2: closed form
  *   C                      87 mul, 49 add, 6 sin/cos
  *                          C(q), n x n: closed form
+ *   coriolis_matrix        151 mul, 77 add, 6 sin/cos
+ *                          C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+ *                          (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+ *                          qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
  *   regressor              131 mul, 90 add, 8 sin/cos
  *                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
  *                          regressor
@@ -518,6 +522,90 @@ void dneforkperzparperz4_C(const double q[4], const double p[10], double C[16])
     C[13] = -(s4*t19);
     C[14] = 0.0;
     C[15] = 0.0;
+}
+
+void dneforkperzparperz4_coriolis_matrix(const double q[4], const double qd[4], const double p[10], double Cqd[16])
+{
+    const double L_1 = p[0];
+    const double L_2 = p[3];
+    const double Lcog2 = p[4];
+    const double m_2 = p[5];
+    const double Lcog3 = p[6];
+    const double m_3 = p[7];
+    const double Lcog4 = p[8];
+    const double m_4 = p[9];
+    const double c2 = cos(q[1]);
+    const double s2 = sin(q[1]);
+    const double t1 = Lcog2*m_2;
+    const double c3 = cos(q[2]);
+    const double s3 = sin(q[2]);
+    const double t2 = Lcog3*m_3;
+    const double c4 = cos(q[3]);
+    const double s4 = sin(q[3]);
+    const double t3 = Lcog4*m_4;
+    const double t4 = Lcog3*t2;
+    const double t5 = Lcog4*t3;
+    const double t6 = c4*s4;
+    const double s2x4 = t6 + t6;
+    const double t7 = L_2*m_4;
+    const double t8 = L_2*m_3;
+    const double t9 = c2*s2;
+    const double s2x2 = t9 + t9;
+    const double t10 = L_2*L_2;
+    const double t11 = 4.0*m_4*t10 + 4.0*m_3*t10 - (2.0*t5 - 4.0*Lcog2*t1);
+    const double t12 = s2*s2 - c2*c2;
+    const double t13 = c4*t12;
+    const double t14 = s4*s2x2;
+    const double t15 = c4*s2x2;
+    const double t16 = s4*t12;
+    const double s2x2m4 = t15 + t16;
+    const double s2x23 = c3*s2x2 - s3*t12;
+    const double s2x24 = t15 - t16;
+    const double s2x22x3 = c3*s2x23 - s3*(c3*t12 + s3*s2x2);
+    const double s2x2m2x4 = c4*s2x2m4 + s4*(t13 - t14);
+    const double t17 = 0.125*t5;
+    const double s2x22x4 = c4*s2x24 - s4*(t13 + t14);
+    const double t18 = s4*s4 - c4*c4;
+    const double t19 = 0.25*t5;
+    const double t20 = 2.0*L_1;
+    const double t21 = 0.5*t3;
+    const double s23 = s2*c3 + c2*s3;
+    const double t22 = c2*s4;
+    const double t23 = s2*c4;
+    const double t24 = Lcog4*t7;
+    const double t25 = Lcog3*L_1*m_3;
+    const double t26 = 0.5*t24;
+    const double t27 = Lcog3*t8;
+    const double t28 = s3*t27;
+    const double t29 = L_2*s3 - (L_2*s2x23 + Lcog3*s2x22x3);
+    const double t30 = 2.0*L_2;
+    const double t31 = s4*8.0*L_1 + s2x2m4*t30 + s2x24*t30 - (s2x4*2.0*Lcog4 - (Lcog4*s2x22x4 - Lcog4*s2x2m2x4));
+    const double t32 = 2.0*t27;
+    const double t33 = s2x23*t32 - (s2x2m4*t24 - (s2x24*t24 + s2x22x4*t19 + s2x2m2x4*t19 + s2x2*0.25*t11 + t4*s2x22x3));
+    const double t34 = t2*t29;
+    const double t35 = t31*0.25*t3;
+    const double t36 = s23*2.0*t25;
+    const double t37 = t3*s2*(c4*t20 - (Lcog4 - Lcog4*t18));
+    const double t38 = t5*s2*(1.0 + t18) - t22*2.0*t24;
+    const double t39 = s3*t32;
+    const double t40 = t5*s2x4;
+    const double t41 = qd[0]*t38;
+    Cqd[0] = 0.5*(qd[3]*t35 + qd[1]*t33 - qd[2]*t34);
+    Cqd[1] = -(qd[0]*(s2x24*t26 + s2x23*t27 - (s2x2m4*t26 - (t17*s2x22x4 + s2x2m2x4*t17 + s2x2*0.125*t11 + 0.5*t4*s2x22x3))) + 0.5*qd[3]*t38);
+    Cqd[2] = qd[0]*t29*0.5*t2;
+    Cqd[3] = -(qd[0]*t31*0.125*t3 - 0.5*qd[1]*t38);
+    Cqd[4] = -(qd[1]*(s2*(L_1*(c3*t2 + t1 + t7 + t8) - c4*t24) - c2*((Lcog4*s2x4 - s4*t20)*t21 - s3*t25)) + 0.5*(qd[3]*t37 - (qd[0]*t33 - qd[2]*t36)));
+    Cqd[5] = -(0.5*(qd[2]*t39 - qd[3]*t40));
+    Cqd[6] = qd[1]*t28;
+    Cqd[7] = -(qd[1]*s2x4*0.5*t5 - 0.5*t41);
+    Cqd[8] = -(qd[2]*s23*t25 + 0.5*(qd[0]*t34 + qd[1]*t36));
+    Cqd[9] = -(qd[2]*t28 + 0.5*qd[1]*t39);
+    Cqd[10] = 0.0;
+    Cqd[11] = 0.0;
+    Cqd[12] = -(qd[3]*t21*((L_1 + L_2)*(t22 + t23) + (L_1 - L_2)*(t22 - t23)) - 0.5*(qd[0]*t35 - qd[1]*t37));
+    Cqd[13] = -(qd[3]*s4*t24 + 0.5*(t41 - qd[1]*t40));
+    Cqd[14] = 0.0;
+    Cqd[15] = 0.0;
 }
 
 void dneforkperzparperz4_regressor(const double q[4], const double qd[4], const double qdd[4], const double k[2], const double g[3], double Y[64])

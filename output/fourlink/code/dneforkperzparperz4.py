@@ -46,6 +46,10 @@ Operation counts per call (each shared subexpression once), and the method:
                          B(q), n x n(n-1)/2: closed form
   C                      87 mul, 49 add, 6 sin/cos
                          C(q), n x n: closed form
+  coriolis_matrix        151 mul, 77 add, 6 sin/cos
+                         C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+                         (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+                         qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
   regressor              131 mul, 90 add, 8 sin/cos
                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
                          regressor
@@ -489,6 +493,72 @@ def C(q, p):
     t23 = s3*t22
     t24 = 2.0*L_2
     return np.array([[0.0, -(s2*(L_1*(c3*t2 + t1 + t6 + t7) - c4*t19) - c2*((Lcog4*s2x4 - s4*2.0*L_1)*t16 - s3*t20)), -((s2*c3 + c2*s3)*t20), -(t16*((L_1 + L_2)*(t17 + t18) + (L_1 - L_2)*(t17 - t18)))], [-(s2x24*t21 + s2x23*t22 - (s2x2m4*t21 - (t15*s2x22x4 + s2x2m2x4*t15 + s2x2*0.125*(4.0*m_4*t9 + 4.0*m_3*t9 - (2.0*t4 - 4.0*Lcog2*t1)) + 0.5*Lcog3*t2*s2x22x3))), 0.0, -t23, -(s4*t19)], [(L_2*s3 - (L_2*s2x23 + Lcog3*s2x22x3))*0.5*t2, t23, 0.0, 0.0], [-((s4*8.0*L_1 + s2x2m4*t24 + s2x24*t24 - (s2x4*2.0*Lcog4 - (Lcog4*s2x22x4 - Lcog4*s2x2m2x4)))*0.125*t3), -(s2x4*0.5*t4), 0.0, 0.0]])
+
+
+def coriolis_matrix(q, qd, p):
+    """C(q, qd), N x N, of the Christoffel symbols: C(q, qd) qd = velocity_terms, dM/dt - 2 C(q, qd) skew.
+
+    Operations: 151 mul, 77 add, 6 sin/cos."""
+    _, q2, q3, q4 = _vector(q, 4, "q")
+    qd1, qd2, qd3, qd4 = _vector(qd, 4, "qd")
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    t1 = Lcog2*m_2
+    c3 = cos(q3)
+    s3 = sin(q3)
+    t2 = Lcog3*m_3
+    c4 = cos(q4)
+    s4 = sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog3*t2
+    t5 = Lcog4*t3
+    t6 = c4*s4
+    s2x4 = t6 + t6
+    t7 = L_2*m_4
+    t8 = L_2*m_3
+    t9 = c2*s2
+    s2x2 = t9 + t9
+    t10 = L_2*L_2
+    t11 = 4.0*m_4*t10 + 4.0*m_3*t10 - (2.0*t5 - 4.0*Lcog2*t1)
+    t12 = s2*s2 - c2*c2
+    t13 = c4*t12
+    t14 = s4*s2x2
+    t15 = c4*s2x2
+    t16 = s4*t12
+    s2x2m4 = t15 + t16
+    s2x23 = c3*s2x2 - s3*t12
+    s2x24 = t15 - t16
+    s2x22x3 = c3*s2x23 - s3*(c3*t12 + s3*s2x2)
+    s2x2m2x4 = c4*s2x2m4 + s4*(t13 - t14)
+    t17 = 0.125*t5
+    s2x22x4 = c4*s2x24 - s4*(t13 + t14)
+    t18 = s4*s4 - c4*c4
+    t19 = 0.25*t5
+    t20 = 2.0*L_1
+    t21 = 0.5*t3
+    s23 = s2*c3 + c2*s3
+    t22 = c2*s4
+    t23 = s2*c4
+    t24 = Lcog4*t7
+    t25 = Lcog3*L_1*m_3
+    t26 = 0.5*t24
+    t27 = Lcog3*t8
+    t28 = s3*t27
+    t29 = L_2*s3 - (L_2*s2x23 + Lcog3*s2x22x3)
+    t30 = 2.0*L_2
+    t31 = s4*8.0*L_1 + s2x2m4*t30 + s2x24*t30 - (s2x4*2.0*Lcog4 - (Lcog4*s2x22x4 - Lcog4*s2x2m2x4))
+    t32 = 2.0*t27
+    t33 = s2x23*t32 - (s2x2m4*t24 - (s2x24*t24 + s2x22x4*t19 + s2x2m2x4*t19 + s2x2*0.25*t11 + t4*s2x22x3))
+    t34 = t2*t29
+    t35 = t31*0.25*t3
+    t36 = s23*2.0*t25
+    t37 = t3*s2*(c4*t20 - (Lcog4 - Lcog4*t18))
+    t38 = t5*s2*(1.0 + t18) - t22*2.0*t24
+    t39 = s3*t32
+    t40 = t5*s2x4
+    t41 = qd1*t38
+    return np.array([[0.5*(qd4*t35 + qd2*t33 - qd3*t34), -(qd2*(s2*(L_1*(c3*t2 + t1 + t7 + t8) - c4*t24) - c2*((Lcog4*s2x4 - s4*t20)*t21 - s3*t25)) + 0.5*(qd4*t37 - (qd1*t33 - qd3*t36))), -(qd3*s23*t25 + 0.5*(qd1*t34 + qd2*t36)), -(qd4*t21*((L_1 + L_2)*(t22 + t23) + (L_1 - L_2)*(t22 - t23)) - 0.5*(qd1*t35 - qd2*t37))], [-(qd1*(s2x24*t26 + s2x23*t27 - (s2x2m4*t26 - (t17*s2x22x4 + s2x2m2x4*t17 + s2x2*0.125*t11 + 0.5*t4*s2x22x3))) + 0.5*qd4*t38), -(0.5*(qd3*t39 - qd4*t40)), -(qd3*t28 + 0.5*qd2*t39), -(qd4*s4*t24 + 0.5*(t41 - qd2*t40))], [qd1*t29*0.5*t2, qd2*t28, 0.0, 0.0], [-(qd1*t31*0.125*t3 - 0.5*qd2*t38), -(qd2*s2x4*0.5*t5 - 0.5*t41), 0.0, 0.0]])
 
 
 def regressor(q, qd, qdd, k, g):
@@ -1103,6 +1173,75 @@ def C_many(q, p):
     t23 = s3*t22
     t24 = 2.0*L_2
     return _stack([0.0, -(s2*(L_1*(c3*t2 + t1 + t6 + t7) - c4*t19) - c2*((Lcog4*s2x4 - s4*2.0*L_1)*t16 - s3*t20)), -((s2*c3 + c2*s3)*t20), -(t16*((L_1 + L_2)*(t17 + t18) + (L_1 - L_2)*(t17 - t18))), -(s2x24*t21 + s2x23*t22 - (s2x2m4*t21 - (t15*s2x22x4 + s2x2m2x4*t15 + s2x2*0.125*(4.0*m_4*t9 + 4.0*m_3*t9 - (2.0*t4 - 4.0*Lcog2*t1)) + 0.5*Lcog3*t2*s2x22x3))), 0.0, -t23, -(s4*t19), (L_2*s3 - (L_2*s2x23 + Lcog3*s2x22x3))*0.5*t2, t23, 0.0, 0.0, -((s4*8.0*L_1 + s2x2m4*t24 + s2x24*t24 - (s2x4*2.0*Lcog4 - (Lcog4*s2x22x4 - Lcog4*s2x2m2x4)))*0.125*t3), -(s2x4*0.5*t4), 0.0, 0.0], _count, (4, 4))
+
+
+def coriolis_matrix_many(q, qd, p):
+    """coriolis_matrix for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 151 mul, 77 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog3*t2
+    t5 = Lcog4*t3
+    t6 = c4*s4
+    s2x4 = t6 + t6
+    t7 = L_2*m_4
+    t8 = L_2*m_3
+    t9 = c2*s2
+    s2x2 = t9 + t9
+    t10 = L_2*L_2
+    t11 = 4.0*m_4*t10 + 4.0*m_3*t10 - (2.0*t5 - 4.0*Lcog2*t1)
+    t12 = s2*s2 - c2*c2
+    t13 = c4*t12
+    t14 = s4*s2x2
+    t15 = c4*s2x2
+    t16 = s4*t12
+    s2x2m4 = t15 + t16
+    s2x23 = c3*s2x2 - s3*t12
+    s2x24 = t15 - t16
+    s2x22x3 = c3*s2x23 - s3*(c3*t12 + s3*s2x2)
+    s2x2m2x4 = c4*s2x2m4 + s4*(t13 - t14)
+    t17 = 0.125*t5
+    s2x22x4 = c4*s2x24 - s4*(t13 + t14)
+    t18 = s4*s4 - c4*c4
+    t19 = 0.25*t5
+    t20 = 2.0*L_1
+    t21 = 0.5*t3
+    s23 = s2*c3 + c2*s3
+    t22 = c2*s4
+    t23 = s2*c4
+    t24 = Lcog4*t7
+    t25 = Lcog3*L_1*m_3
+    t26 = 0.5*t24
+    t27 = Lcog3*t8
+    t28 = s3*t27
+    t29 = L_2*s3 - (L_2*s2x23 + Lcog3*s2x22x3)
+    t30 = 2.0*L_2
+    t31 = s4*8.0*L_1 + s2x2m4*t30 + s2x24*t30 - (s2x4*2.0*Lcog4 - (Lcog4*s2x22x4 - Lcog4*s2x2m2x4))
+    t32 = 2.0*t27
+    t33 = s2x23*t32 - (s2x2m4*t24 - (s2x24*t24 + s2x22x4*t19 + s2x2m2x4*t19 + s2x2*0.25*t11 + t4*s2x22x3))
+    t34 = t2*t29
+    t35 = t31*0.25*t3
+    t36 = s23*2.0*t25
+    t37 = t3*s2*(c4*t20 - (Lcog4 - Lcog4*t18))
+    t38 = t5*s2*(1.0 + t18) - t22*2.0*t24
+    t39 = s3*t32
+    t40 = t5*s2x4
+    t41 = qd1*t38
+    return _stack([0.5*(qd4*t35 + qd2*t33 - qd3*t34), -(qd2*(s2*(L_1*(c3*t2 + t1 + t7 + t8) - c4*t24) - c2*((Lcog4*s2x4 - s4*t20)*t21 - s3*t25)) + 0.5*(qd4*t37 - (qd1*t33 - qd3*t36))), -(qd3*s23*t25 + 0.5*(qd1*t34 + qd2*t36)), -(qd4*t21*((L_1 + L_2)*(t22 + t23) + (L_1 - L_2)*(t22 - t23)) - 0.5*(qd1*t35 - qd2*t37)), -(qd1*(s2x24*t26 + s2x23*t27 - (s2x2m4*t26 - (t17*s2x22x4 + s2x2m2x4*t17 + s2x2*0.125*t11 + 0.5*t4*s2x22x3))) + 0.5*qd4*t38), -(0.5*(qd3*t39 - qd4*t40)), -(qd3*t28 + 0.5*qd2*t39), -(qd4*s4*t24 + 0.5*(t41 - qd2*t40)), qd1*t29*0.5*t2, qd2*t28, 0.0, 0.0, -(qd1*t31*0.125*t3 - 0.5*qd2*t38), -(qd2*s2x4*0.5*t5 - 0.5*t41), 0.0, 0.0], _count, (4, 4))
 
 
 def regressor_many(q, qd, qdd, k, g):

@@ -46,6 +46,10 @@ Operation counts per call (each shared subexpression once), and the method:
                          B(q), n x n(n-1)/2: closed form
   C                      106 mul, 56 add, 6 sin/cos
                          C(q), n x n: closed form
+  coriolis_matrix        183 mul, 93 add, 6 sin/cos
+                         C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+                         (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+                         qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
   regressor              129 mul, 85 add, 8 sin/cos
                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
                          regressor
@@ -499,6 +503,83 @@ def C(q, p):
     t28 = 2.0*L_2
     t29 = 8.0*L_1
     return np.array([[0.0, -(s2*(s4*t24 + s3*t23 + c4*Lcog4*L_1*m_4 + c3*Lcog3*L_1*m_3 + s2x4*0.5*t5 + L_1*(t9 + t1 + t7) + s2x3*0.5*t4)), t2*s2*(L_2*s3 - L_1*c3), t3*s2*(L_2*s4 - L_1*c4)], [-(s2x2m4*t26 + s2x24*t26 + s2x2m3*t25 + s2x23*t25 + t22*s2x22x4 + s2x2m2x4*t22 + t21*s2x22x3 + s2x2*0.125*(4.0*m_4*t11 + 4.0*m_3*t11 + 4.0*Lcog2*t1 + 2.0*t4 + 2.0*t5) + s2x2m2x3*t21), 0.0, 0.0, 0.0], [-((c3*t29 + s2x3*2.0*Lcog3 + s2x23*t28 - (s2x2m3*t28 + s3*t27 - (Lcog3*s2x22x3 - Lcog3*s2x2m2x3)))*0.125*t2), (Lcog3*s2x3 + s3*t28)*0.5*t2, 0.0, 0.0], [-((c4*t29 + s2x4*2.0*Lcog4 + s2x24*t28 - (s2x2m4*t28 + s4*t27 - (Lcog4*s2x22x4 - Lcog4*s2x2m2x4)))*0.125*t3), (Lcog4*s2x4 + s4*t28)*0.5*t3, 0.0, 0.0]])
+
+
+def coriolis_matrix(q, qd, p):
+    """C(q, qd), N x N, of the Christoffel symbols: C(q, qd) qd = velocity_terms, dM/dt - 2 C(q, qd) skew.
+
+    Operations: 183 mul, 93 add, 6 sin/cos."""
+    _, q2, q3, q4 = _vector(q, 4, "q")
+    qd1, qd2, qd3, qd4 = _vector(qd, 4, "qd")
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    t1 = Lcog2*m_2
+    c3 = cos(q3)
+    s3 = sin(q3)
+    t2 = Lcog3*m_3
+    c4 = cos(q4)
+    s4 = sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog3*t2
+    t5 = Lcog4*t3
+    t6 = c4*s4
+    s2x4 = t6 + t6
+    t7 = L_2*m_4
+    t8 = c3*s3
+    s2x3 = t8 + t8
+    t9 = L_2*m_3
+    t10 = c2*s2
+    s2x2 = t10 + t10
+    t11 = L_2*L_2
+    t12 = 4.0*m_4*t11 + 4.0*m_3*t11 + 4.0*Lcog2*t1 + 2.0*t4 + 2.0*t5
+    t13 = s2*s2 - c2*c2
+    t14 = c4*t13
+    t15 = s4*s2x2
+    t16 = c4*s2x2
+    t17 = s4*t13
+    s2x24 = t16 - t17
+    s2x2m4 = t16 + t17
+    t18 = c3*t13
+    t19 = s3*s2x2
+    t20 = c3*s2x2
+    t21 = s3*t13
+    s2x23 = t20 - t21
+    s2x2m3 = t20 + t21
+    t22 = 0.25*t4
+    t23 = 0.25*t5
+    s2x2m2x3 = c3*s2x2m3 + s3*(t18 - t19)
+    t24 = 0.125*t4
+    s2x22x3 = c3*s2x23 - s3*(t18 + t19)
+    s2x2m2x4 = c4*s2x2m4 + s4*(t14 - t15)
+    t25 = 0.125*t5
+    s2x22x4 = c4*s2x24 - s4*(t14 + t15)
+    t26 = Lcog3*t9
+    t27 = Lcog4*t7
+    t28 = 0.5*t26
+    t29 = 0.5*t27
+    t30 = 4.0*L_2
+    t31 = 2.0*L_2
+    t32 = 8.0*L_1
+    t33 = c3*t32 + s2x3*2.0*Lcog3 + s2x23*t31 - (s2x2m3*t31 + s3*t30 - (Lcog3*s2x22x3 - Lcog3*s2x2m2x3))
+    t34 = Lcog3*s2x3 + s3*t31
+    t35 = c4*t32 + s2x4*2.0*Lcog4 + s2x24*t31 - (s2x2m4*t31 + s4*t30 - (Lcog4*s2x22x4 - Lcog4*s2x2m2x4))
+    t36 = Lcog4*s2x4 + s4*t31
+    t37 = s2x2m4*t27 + s2x24*t27 + s2x2m3*t26 + s2x23*t26 + t23*s2x22x4 + t23*s2x2m2x4 + t22*s2x22x3 + s2x2*0.25*t12 + t22*s2x2m2x3
+    t38 = t33*0.25*t2
+    t39 = t35*0.25*t3
+    t40 = Lcog3*(s3*s3 - c3*c3)
+    t41 = 2.0*L_1
+    t42 = t2*c2*(s3*t41 + Lcog3 + t40)
+    t43 = Lcog4*(s4*s4 - c4*c4)
+    t44 = t3*c2*(s4*t41 + Lcog4 + t43)
+    t45 = t2*c2*(c3*t31 + Lcog3 - t40)
+    t46 = t3*c2*(c4*t31 + Lcog4 - t43)
+    t47 = t2*t34
+    t48 = t3*t36
+    t49 = qd1*t45
+    t50 = qd1*t46
+    return np.array([[0.5*(qd4*t39 + qd2*t37 + qd3*t38), -(qd2*s2*(s4*t27 + s3*t26 + c4*Lcog4*L_1*m_4 + c3*Lcog3*L_1*m_3 + s2x4*0.5*t5 + L_1*(t9 + t1 + t7) + s2x3*0.5*t4) + 0.5*(qd4*t44 - (qd1*t37 - qd3*t42))), qd3*t2*s2*(L_2*s3 - L_1*c3) + 0.5*(qd1*t38 - qd2*t42), qd4*t3*s2*(L_2*s4 - L_1*c4) + 0.5*(qd1*t39 - qd2*t44)], [-(qd1*(s2x2m4*t29 + s2x24*t29 + s2x2m3*t28 + s2x23*t28 + t25*s2x22x4 + s2x2m2x4*t25 + t24*s2x22x3 + s2x2*0.125*t12 + s2x2m2x3*t24) - 0.5*(qd3*t45 + qd4*t46)), -(0.5*(qd3*t47 + qd4*t48)), 0.5*(t49 - qd2*t47), 0.5*(t50 - qd2*t48)], [-(qd1*t33*0.125*t2 + 0.5*qd2*t45), qd2*t34*0.5*t2 - 0.5*t49, 0.0, 0.0], [-(qd1*t35*0.125*t3 + 0.5*qd2*t46), qd2*t36*0.5*t3 - 0.5*t50, 0.0, 0.0]])
 
 
 def regressor(q, qd, qdd, k, g):
@@ -1120,6 +1201,86 @@ def C_many(q, p):
     t28 = 2.0*L_2
     t29 = 8.0*L_1
     return _stack([0.0, -(s2*(s4*t24 + s3*t23 + c4*Lcog4*L_1*m_4 + c3*Lcog3*L_1*m_3 + s2x4*0.5*t5 + L_1*(t9 + t1 + t7) + s2x3*0.5*t4)), t2*s2*(L_2*s3 - L_1*c3), t3*s2*(L_2*s4 - L_1*c4), -(s2x2m4*t26 + s2x24*t26 + s2x2m3*t25 + s2x23*t25 + t22*s2x22x4 + s2x2m2x4*t22 + t21*s2x22x3 + s2x2*0.125*(4.0*m_4*t11 + 4.0*m_3*t11 + 4.0*Lcog2*t1 + 2.0*t4 + 2.0*t5) + s2x2m2x3*t21), 0.0, 0.0, 0.0, -((c3*t29 + s2x3*2.0*Lcog3 + s2x23*t28 - (s2x2m3*t28 + s3*t27 - (Lcog3*s2x22x3 - Lcog3*s2x2m2x3)))*0.125*t2), (Lcog3*s2x3 + s3*t28)*0.5*t2, 0.0, 0.0, -((c4*t29 + s2x4*2.0*Lcog4 + s2x24*t28 - (s2x2m4*t28 + s4*t27 - (Lcog4*s2x22x4 - Lcog4*s2x2m2x4)))*0.125*t3), (Lcog4*s2x4 + s4*t28)*0.5*t3, 0.0, 0.0], _count, (4, 4))
+
+
+def coriolis_matrix_many(q, qd, p):
+    """coriolis_matrix for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 183 mul, 93 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog3*t2
+    t5 = Lcog4*t3
+    t6 = c4*s4
+    s2x4 = t6 + t6
+    t7 = L_2*m_4
+    t8 = c3*s3
+    s2x3 = t8 + t8
+    t9 = L_2*m_3
+    t10 = c2*s2
+    s2x2 = t10 + t10
+    t11 = L_2*L_2
+    t12 = 4.0*m_4*t11 + 4.0*m_3*t11 + 4.0*Lcog2*t1 + 2.0*t4 + 2.0*t5
+    t13 = s2*s2 - c2*c2
+    t14 = c4*t13
+    t15 = s4*s2x2
+    t16 = c4*s2x2
+    t17 = s4*t13
+    s2x24 = t16 - t17
+    s2x2m4 = t16 + t17
+    t18 = c3*t13
+    t19 = s3*s2x2
+    t20 = c3*s2x2
+    t21 = s3*t13
+    s2x23 = t20 - t21
+    s2x2m3 = t20 + t21
+    t22 = 0.25*t4
+    t23 = 0.25*t5
+    s2x2m2x3 = c3*s2x2m3 + s3*(t18 - t19)
+    t24 = 0.125*t4
+    s2x22x3 = c3*s2x23 - s3*(t18 + t19)
+    s2x2m2x4 = c4*s2x2m4 + s4*(t14 - t15)
+    t25 = 0.125*t5
+    s2x22x4 = c4*s2x24 - s4*(t14 + t15)
+    t26 = Lcog3*t9
+    t27 = Lcog4*t7
+    t28 = 0.5*t26
+    t29 = 0.5*t27
+    t30 = 4.0*L_2
+    t31 = 2.0*L_2
+    t32 = 8.0*L_1
+    t33 = c3*t32 + s2x3*2.0*Lcog3 + s2x23*t31 - (s2x2m3*t31 + s3*t30 - (Lcog3*s2x22x3 - Lcog3*s2x2m2x3))
+    t34 = Lcog3*s2x3 + s3*t31
+    t35 = c4*t32 + s2x4*2.0*Lcog4 + s2x24*t31 - (s2x2m4*t31 + s4*t30 - (Lcog4*s2x22x4 - Lcog4*s2x2m2x4))
+    t36 = Lcog4*s2x4 + s4*t31
+    t37 = s2x2m4*t27 + s2x24*t27 + s2x2m3*t26 + s2x23*t26 + t23*s2x22x4 + t23*s2x2m2x4 + t22*s2x22x3 + s2x2*0.25*t12 + t22*s2x2m2x3
+    t38 = t33*0.25*t2
+    t39 = t35*0.25*t3
+    t40 = Lcog3*(s3*s3 - c3*c3)
+    t41 = 2.0*L_1
+    t42 = t2*c2*(s3*t41 + Lcog3 + t40)
+    t43 = Lcog4*(s4*s4 - c4*c4)
+    t44 = t3*c2*(s4*t41 + Lcog4 + t43)
+    t45 = t2*c2*(c3*t31 + Lcog3 - t40)
+    t46 = t3*c2*(c4*t31 + Lcog4 - t43)
+    t47 = t2*t34
+    t48 = t3*t36
+    t49 = qd1*t45
+    t50 = qd1*t46
+    return _stack([0.5*(qd4*t39 + qd2*t37 + qd3*t38), -(qd2*s2*(s4*t27 + s3*t26 + c4*Lcog4*L_1*m_4 + c3*Lcog3*L_1*m_3 + s2x4*0.5*t5 + L_1*(t9 + t1 + t7) + s2x3*0.5*t4) + 0.5*(qd4*t44 - (qd1*t37 - qd3*t42))), qd3*t2*s2*(L_2*s3 - L_1*c3) + 0.5*(qd1*t38 - qd2*t42), qd4*t3*s2*(L_2*s4 - L_1*c4) + 0.5*(qd1*t39 - qd2*t44), -(qd1*(s2x2m4*t29 + s2x24*t29 + s2x2m3*t28 + s2x23*t28 + t25*s2x22x4 + s2x2m2x4*t25 + t24*s2x22x3 + s2x2*0.125*t12 + s2x2m2x3*t24) - 0.5*(qd3*t45 + qd4*t46)), -(0.5*(qd3*t47 + qd4*t48)), 0.5*(t49 - qd2*t47), 0.5*(t50 - qd2*t48), -(qd1*t33*0.125*t2 + 0.5*qd2*t45), qd2*t34*0.5*t2 - 0.5*t49, 0.0, 0.0, -(qd1*t35*0.125*t3 + 0.5*qd2*t46), qd2*t36*0.5*t3 - 0.5*t50, 0.0, 0.0], _count, (4, 4))
 
 
 def regressor_many(q, qd, qdd, k, g):

@@ -47,6 +47,10 @@
  *                          B(q), n x n(n-1)/2: closed form
  *   C                      106 mul, 60 add, 6 sin/cos
  *                          C(q), n x n: closed form
+ *   coriolis_matrix        184 mul, 98 add, 6 sin/cos
+ *                          C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+ *                          (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+ *                          qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
  *   regressor              131 mul, 88 add, 8 sin/cos
  *                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
  *                          regressor
@@ -548,6 +552,102 @@ void dneforkperzperpperz4_C(const double q[4], const double p[10], double C[16])
     C[13] = -(s4*t27);
     C[14] = 0.0;
     C[15] = 0.0;
+}
+
+void dneforkperzperpperz4_coriolis_matrix(const double q[4], const double qd[4], const double p[10], double Cqd[16])
+{
+    const double L_1 = p[0];
+    const double L_2 = p[3];
+    const double Lcog2 = p[4];
+    const double m_2 = p[5];
+    const double Lcog3 = p[6];
+    const double m_3 = p[7];
+    const double Lcog4 = p[8];
+    const double m_4 = p[9];
+    const double c2 = cos(q[1]);
+    const double s2 = sin(q[1]);
+    const double t1 = Lcog2*m_2;
+    const double c3 = cos(q[2]);
+    const double s3 = sin(q[2]);
+    const double t2 = Lcog3*m_3;
+    const double c4 = cos(q[3]);
+    const double s4 = sin(q[3]);
+    const double t3 = Lcog4*m_4;
+    const double t4 = Lcog3*t2;
+    const double t5 = Lcog4*t3;
+    const double t6 = c4*s4;
+    const double s2x4 = t6 + t6;
+    const double t7 = L_2*m_4;
+    const double t8 = c3*s3;
+    const double s2x3 = t8 + t8;
+    const double t9 = L_2*m_3;
+    const double t10 = c2*s2;
+    const double s2x2 = t10 + t10;
+    const double t11 = L_2*L_2;
+    const double t12 = 4.0*m_4*t11 + 4.0*m_3*t11 + 4.0*Lcog2*t1 - (2.0*t5 - 2.0*t4);
+    const double t13 = s2*s2 - c2*c2;
+    const double t14 = c4*t13;
+    const double t15 = s4*s2x2;
+    const double t16 = c4*s2x2;
+    const double t17 = s4*t13;
+    const double s2x2m4 = t16 + t17;
+    const double t18 = c3*t13;
+    const double t19 = s3*s2x2;
+    const double t20 = c3*s2x2;
+    const double t21 = s3*t13;
+    const double s2x23 = t20 - t21;
+    const double s2x2m3 = t20 + t21;
+    const double s2x24 = t16 - t17;
+    const double t22 = 0.25*t4;
+    const double s2x2m2x3 = c3*s2x2m3 + s3*(t18 - t19);
+    const double t23 = 0.125*t4;
+    const double s2x22x3 = c3*s2x23 - s3*(t18 + t19);
+    const double s2x2m2x4 = c4*s2x2m4 + s4*(t14 - t15);
+    const double t24 = 0.125*t5;
+    const double s2x22x4 = c4*s2x24 - s4*(t14 + t15);
+    const double t25 = s4*s4 - c4*c4;
+    const double t26 = 0.25*t5;
+    const double t27 = 2.0*L_1;
+    const double t28 = 0.5*t3;
+    const double t29 = c2*s4;
+    const double t30 = s2*c4;
+    const double t31 = Lcog3*t9;
+    const double t32 = Lcog4*t7;
+    const double t33 = 0.5*t32;
+    const double t34 = 0.5*t31;
+    const double t35 = 2.0*L_2;
+    const double t36 = 8.0*L_1;
+    const double t37 = c3*t36 + s2x3*2.0*Lcog3 + s2x23*t35 - (s2x2m3*t35 + s3*4.0*L_2 - (Lcog3*s2x22x3 - Lcog3*s2x2m2x3));
+    const double t38 = Lcog3*s2x3 + s3*t35;
+    const double t39 = s4*t36 + s2x2m4*t35 + s2x24*t35 - (s2x4*2.0*Lcog4 - (Lcog4*s2x22x4 - Lcog4*s2x2m2x4));
+    const double t40 = s2x2m4*t32 - (s2x24*t32 + s2x2m3*t31 + s2x23*t31 + s2x22x4*t26 + s2x2m2x4*t26 + t22*s2x22x3 + s2x2*0.25*t12 + t22*s2x2m2x3);
+    const double t41 = t37*0.25*t2;
+    const double t42 = t39*0.25*t3;
+    const double t43 = Lcog3*(s3*s3 - c3*c3);
+    const double t44 = t2*c2*(s3*t27 + Lcog3 + t43);
+    const double t45 = t3*s2*(c4*t27 - (Lcog4 - Lcog4*t25));
+    const double t46 = t2*c2*(c3*t35 + Lcog3 - t43);
+    const double t47 = t5*s2*(1.0 + t25) - t29*2.0*t32;
+    const double t48 = t2*t38;
+    const double t49 = t5*s2x4;
+    const double t50 = qd[0]*t46;
+    const double t51 = qd[0]*t47;
+    Cqd[0] = 0.5*(qd[3]*t42 - (qd[1]*t40 - qd[2]*t41));
+    Cqd[1] = -(qd[0]*(s2x24*t33 + s2x2m3*t34 + s2x23*t34 - (s2x2m4*t33 - (t24*s2x22x4 + s2x2m2x4*t24 + t23*s2x22x3 + s2x2*0.125*t12 + s2x2m2x3*t23))) - 0.5*(qd[2]*t46 - qd[3]*t47));
+    Cqd[2] = -(qd[0]*t37*0.125*t2 + 0.5*qd[1]*t46);
+    Cqd[3] = -(qd[0]*t39*0.125*t3 - 0.5*qd[1]*t47);
+    Cqd[4] = qd[1]*(s2*(c4*t32 - (s3*t31 + c3*Lcog3*L_1*m_3 + L_1*(t1 + t7 + t9) + s2x3*0.5*t4)) + t28*c2*(Lcog4*s2x4 - s4*t27)) - 0.5*(qd[3]*t45 + qd[0]*t40 + qd[2]*t44);
+    Cqd[5] = -(0.5*(qd[2]*t48 - qd[3]*t49));
+    Cqd[6] = qd[1]*t38*0.5*t2 - 0.5*t50;
+    Cqd[7] = -(qd[1]*s2x4*0.5*t5 - 0.5*t51);
+    Cqd[8] = qd[2]*t2*s2*(L_2*s3 - L_1*c3) + 0.5*(qd[0]*t41 - qd[1]*t44);
+    Cqd[9] = 0.5*(t50 - qd[1]*t48);
+    Cqd[10] = 0.0;
+    Cqd[11] = 0.0;
+    Cqd[12] = -(qd[3]*t28*((L_1 + L_2)*(t29 + t30) + (L_1 - L_2)*(t29 - t30)) - 0.5*(qd[0]*t42 - qd[1]*t45));
+    Cqd[13] = -(qd[3]*s4*t32 + 0.5*(t51 - qd[1]*t49));
+    Cqd[14] = 0.0;
+    Cqd[15] = 0.0;
 }
 
 void dneforkperzperpperz4_regressor(const double q[4], const double qd[4], const double qdd[4], const double k[2], const double g[3], double Y[64])

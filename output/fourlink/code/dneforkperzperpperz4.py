@@ -46,6 +46,10 @@ Operation counts per call (each shared subexpression once), and the method:
                          B(q), n x n(n-1)/2: closed form
   C                      106 mul, 60 add, 6 sin/cos
                          C(q), n x n: closed form
+  coriolis_matrix        184 mul, 98 add, 6 sin/cos
+                         C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+                         (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+                         qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
   regressor              131 mul, 88 add, 8 sin/cos
                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
                          regressor
@@ -519,6 +523,84 @@ def C(q, p):
     t30 = 2.0*L_2
     t31 = 8.0*L_1
     return np.array([[0.0, s2*(c4*t27 - (s3*t26 + c3*Lcog3*L_1*m_3 + L_1*(t1 + t7 + t9) + s2x3*0.5*t4)) + t23*c2*(Lcog4*s2x4 - s4*2.0*L_1), t2*s2*(L_2*s3 - L_1*c3), -(t23*((L_1 + L_2)*(t24 + t25) + (L_1 - L_2)*(t24 - t25)))], [-(s2x24*t28 + s2x2m3*t29 + s2x23*t29 - (s2x2m4*t28 - (t22*s2x22x4 + s2x2m2x4*t22 + t21*s2x22x3 + s2x2*0.125*(4.0*m_4*t11 + 4.0*m_3*t11 + 4.0*Lcog2*t1 - (2.0*t5 - 2.0*t4)) + s2x2m2x3*t21))), 0.0, 0.0, -(s4*t27)], [-((c3*t31 + s2x3*2.0*Lcog3 + s2x23*t30 - (s2x2m3*t30 + s3*4.0*L_2 - (Lcog3*s2x22x3 - Lcog3*s2x2m2x3)))*0.125*t2), (Lcog3*s2x3 + s3*t30)*0.5*t2, 0.0, 0.0], [-((s4*t31 + s2x2m4*t30 + s2x24*t30 - (s2x4*2.0*Lcog4 - (Lcog4*s2x22x4 - Lcog4*s2x2m2x4)))*0.125*t3), -(s2x4*0.5*t5), 0.0, 0.0]])
+
+
+def coriolis_matrix(q, qd, p):
+    """C(q, qd), N x N, of the Christoffel symbols: C(q, qd) qd = velocity_terms, dM/dt - 2 C(q, qd) skew.
+
+    Operations: 184 mul, 98 add, 6 sin/cos."""
+    _, q2, q3, q4 = _vector(q, 4, "q")
+    qd1, qd2, qd3, qd4 = _vector(qd, 4, "qd")
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    t1 = Lcog2*m_2
+    c3 = cos(q3)
+    s3 = sin(q3)
+    t2 = Lcog3*m_3
+    c4 = cos(q4)
+    s4 = sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog3*t2
+    t5 = Lcog4*t3
+    t6 = c4*s4
+    s2x4 = t6 + t6
+    t7 = L_2*m_4
+    t8 = c3*s3
+    s2x3 = t8 + t8
+    t9 = L_2*m_3
+    t10 = c2*s2
+    s2x2 = t10 + t10
+    t11 = L_2*L_2
+    t12 = 4.0*m_4*t11 + 4.0*m_3*t11 + 4.0*Lcog2*t1 - (2.0*t5 - 2.0*t4)
+    t13 = s2*s2 - c2*c2
+    t14 = c4*t13
+    t15 = s4*s2x2
+    t16 = c4*s2x2
+    t17 = s4*t13
+    s2x2m4 = t16 + t17
+    t18 = c3*t13
+    t19 = s3*s2x2
+    t20 = c3*s2x2
+    t21 = s3*t13
+    s2x23 = t20 - t21
+    s2x2m3 = t20 + t21
+    s2x24 = t16 - t17
+    t22 = 0.25*t4
+    s2x2m2x3 = c3*s2x2m3 + s3*(t18 - t19)
+    t23 = 0.125*t4
+    s2x22x3 = c3*s2x23 - s3*(t18 + t19)
+    s2x2m2x4 = c4*s2x2m4 + s4*(t14 - t15)
+    t24 = 0.125*t5
+    s2x22x4 = c4*s2x24 - s4*(t14 + t15)
+    t25 = s4*s4 - c4*c4
+    t26 = 0.25*t5
+    t27 = 2.0*L_1
+    t28 = 0.5*t3
+    t29 = c2*s4
+    t30 = s2*c4
+    t31 = Lcog3*t9
+    t32 = Lcog4*t7
+    t33 = 0.5*t32
+    t34 = 0.5*t31
+    t35 = 2.0*L_2
+    t36 = 8.0*L_1
+    t37 = c3*t36 + s2x3*2.0*Lcog3 + s2x23*t35 - (s2x2m3*t35 + s3*4.0*L_2 - (Lcog3*s2x22x3 - Lcog3*s2x2m2x3))
+    t38 = Lcog3*s2x3 + s3*t35
+    t39 = s4*t36 + s2x2m4*t35 + s2x24*t35 - (s2x4*2.0*Lcog4 - (Lcog4*s2x22x4 - Lcog4*s2x2m2x4))
+    t40 = s2x2m4*t32 - (s2x24*t32 + s2x2m3*t31 + s2x23*t31 + s2x22x4*t26 + s2x2m2x4*t26 + t22*s2x22x3 + s2x2*0.25*t12 + t22*s2x2m2x3)
+    t41 = t37*0.25*t2
+    t42 = t39*0.25*t3
+    t43 = Lcog3*(s3*s3 - c3*c3)
+    t44 = t2*c2*(s3*t27 + Lcog3 + t43)
+    t45 = t3*s2*(c4*t27 - (Lcog4 - Lcog4*t25))
+    t46 = t2*c2*(c3*t35 + Lcog3 - t43)
+    t47 = t5*s2*(1.0 + t25) - t29*2.0*t32
+    t48 = t2*t38
+    t49 = t5*s2x4
+    t50 = qd1*t46
+    t51 = qd1*t47
+    return np.array([[0.5*(qd4*t42 - (qd2*t40 - qd3*t41)), qd2*(s2*(c4*t32 - (s3*t31 + c3*Lcog3*L_1*m_3 + L_1*(t1 + t7 + t9) + s2x3*0.5*t4)) + t28*c2*(Lcog4*s2x4 - s4*t27)) - 0.5*(qd4*t45 + qd1*t40 + qd3*t44), qd3*t2*s2*(L_2*s3 - L_1*c3) + 0.5*(qd1*t41 - qd2*t44), -(qd4*t28*((L_1 + L_2)*(t29 + t30) + (L_1 - L_2)*(t29 - t30)) - 0.5*(qd1*t42 - qd2*t45))], [-(qd1*(s2x24*t33 + s2x2m3*t34 + s2x23*t34 - (s2x2m4*t33 - (t24*s2x22x4 + s2x2m2x4*t24 + t23*s2x22x3 + s2x2*0.125*t12 + s2x2m2x3*t23))) - 0.5*(qd3*t46 - qd4*t47)), -(0.5*(qd3*t48 - qd4*t49)), 0.5*(t50 - qd2*t48), -(qd4*s4*t32 + 0.5*(t51 - qd2*t49))], [-(qd1*t37*0.125*t2 + 0.5*qd2*t46), qd2*t38*0.5*t2 - 0.5*t50, 0.0, 0.0], [-(qd1*t39*0.125*t3 - 0.5*qd2*t47), -(qd2*s2x4*0.5*t5 - 0.5*t51), 0.0, 0.0]])
 
 
 def regressor(q, qd, qdd, k, g):
@@ -1159,6 +1241,87 @@ def C_many(q, p):
     t30 = 2.0*L_2
     t31 = 8.0*L_1
     return _stack([0.0, s2*(c4*t27 - (s3*t26 + c3*Lcog3*L_1*m_3 + L_1*(t1 + t7 + t9) + s2x3*0.5*t4)) + t23*c2*(Lcog4*s2x4 - s4*2.0*L_1), t2*s2*(L_2*s3 - L_1*c3), -(t23*((L_1 + L_2)*(t24 + t25) + (L_1 - L_2)*(t24 - t25))), -(s2x24*t28 + s2x2m3*t29 + s2x23*t29 - (s2x2m4*t28 - (t22*s2x22x4 + s2x2m2x4*t22 + t21*s2x22x3 + s2x2*0.125*(4.0*m_4*t11 + 4.0*m_3*t11 + 4.0*Lcog2*t1 - (2.0*t5 - 2.0*t4)) + s2x2m2x3*t21))), 0.0, 0.0, -(s4*t27), -((c3*t31 + s2x3*2.0*Lcog3 + s2x23*t30 - (s2x2m3*t30 + s3*4.0*L_2 - (Lcog3*s2x22x3 - Lcog3*s2x2m2x3)))*0.125*t2), (Lcog3*s2x3 + s3*t30)*0.5*t2, 0.0, 0.0, -((s4*t31 + s2x2m4*t30 + s2x24*t30 - (s2x4*2.0*Lcog4 - (Lcog4*s2x22x4 - Lcog4*s2x2m2x4)))*0.125*t3), -(s2x4*0.5*t5), 0.0, 0.0], _count, (4, 4))
+
+
+def coriolis_matrix_many(q, qd, p):
+    """coriolis_matrix for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 184 mul, 98 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog3*t2
+    t5 = Lcog4*t3
+    t6 = c4*s4
+    s2x4 = t6 + t6
+    t7 = L_2*m_4
+    t8 = c3*s3
+    s2x3 = t8 + t8
+    t9 = L_2*m_3
+    t10 = c2*s2
+    s2x2 = t10 + t10
+    t11 = L_2*L_2
+    t12 = 4.0*m_4*t11 + 4.0*m_3*t11 + 4.0*Lcog2*t1 - (2.0*t5 - 2.0*t4)
+    t13 = s2*s2 - c2*c2
+    t14 = c4*t13
+    t15 = s4*s2x2
+    t16 = c4*s2x2
+    t17 = s4*t13
+    s2x2m4 = t16 + t17
+    t18 = c3*t13
+    t19 = s3*s2x2
+    t20 = c3*s2x2
+    t21 = s3*t13
+    s2x23 = t20 - t21
+    s2x2m3 = t20 + t21
+    s2x24 = t16 - t17
+    t22 = 0.25*t4
+    s2x2m2x3 = c3*s2x2m3 + s3*(t18 - t19)
+    t23 = 0.125*t4
+    s2x22x3 = c3*s2x23 - s3*(t18 + t19)
+    s2x2m2x4 = c4*s2x2m4 + s4*(t14 - t15)
+    t24 = 0.125*t5
+    s2x22x4 = c4*s2x24 - s4*(t14 + t15)
+    t25 = s4*s4 - c4*c4
+    t26 = 0.25*t5
+    t27 = 2.0*L_1
+    t28 = 0.5*t3
+    t29 = c2*s4
+    t30 = s2*c4
+    t31 = Lcog3*t9
+    t32 = Lcog4*t7
+    t33 = 0.5*t32
+    t34 = 0.5*t31
+    t35 = 2.0*L_2
+    t36 = 8.0*L_1
+    t37 = c3*t36 + s2x3*2.0*Lcog3 + s2x23*t35 - (s2x2m3*t35 + s3*4.0*L_2 - (Lcog3*s2x22x3 - Lcog3*s2x2m2x3))
+    t38 = Lcog3*s2x3 + s3*t35
+    t39 = s4*t36 + s2x2m4*t35 + s2x24*t35 - (s2x4*2.0*Lcog4 - (Lcog4*s2x22x4 - Lcog4*s2x2m2x4))
+    t40 = s2x2m4*t32 - (s2x24*t32 + s2x2m3*t31 + s2x23*t31 + s2x22x4*t26 + s2x2m2x4*t26 + t22*s2x22x3 + s2x2*0.25*t12 + t22*s2x2m2x3)
+    t41 = t37*0.25*t2
+    t42 = t39*0.25*t3
+    t43 = Lcog3*(s3*s3 - c3*c3)
+    t44 = t2*c2*(s3*t27 + Lcog3 + t43)
+    t45 = t3*s2*(c4*t27 - (Lcog4 - Lcog4*t25))
+    t46 = t2*c2*(c3*t35 + Lcog3 - t43)
+    t47 = t5*s2*(1.0 + t25) - t29*2.0*t32
+    t48 = t2*t38
+    t49 = t5*s2x4
+    t50 = qd1*t46
+    t51 = qd1*t47
+    return _stack([0.5*(qd4*t42 - (qd2*t40 - qd3*t41)), qd2*(s2*(c4*t32 - (s3*t31 + c3*Lcog3*L_1*m_3 + L_1*(t1 + t7 + t9) + s2x3*0.5*t4)) + t28*c2*(Lcog4*s2x4 - s4*t27)) - 0.5*(qd4*t45 + qd1*t40 + qd3*t44), qd3*t2*s2*(L_2*s3 - L_1*c3) + 0.5*(qd1*t41 - qd2*t44), -(qd4*t28*((L_1 + L_2)*(t29 + t30) + (L_1 - L_2)*(t29 - t30)) - 0.5*(qd1*t42 - qd2*t45)), -(qd1*(s2x24*t33 + s2x2m3*t34 + s2x23*t34 - (s2x2m4*t33 - (t24*s2x22x4 + s2x2m2x4*t24 + t23*s2x22x3 + s2x2*0.125*t12 + s2x2m2x3*t23))) - 0.5*(qd3*t46 - qd4*t47)), -(0.5*(qd3*t48 - qd4*t49)), 0.5*(t50 - qd2*t48), -(qd4*s4*t32 + 0.5*(t51 - qd2*t49)), -(qd1*t37*0.125*t2 + 0.5*qd2*t46), qd2*t38*0.5*t2 - 0.5*t50, 0.0, 0.0, -(qd1*t39*0.125*t3 - 0.5*qd2*t47), -(qd2*s2x4*0.5*t5 - 0.5*t51), 0.0, 0.0], _count, (4, 4))
 
 
 def regressor_many(q, qd, qdd, k, g):

@@ -47,6 +47,10 @@
  *                          B(q), n x n(n-1)/2: closed form
  *   C                      102 mul, 63 add, 6 sin/cos
  *                          C(q), n x n: closed form
+ *   coriolis_matrix        183 mul, 101 add, 6 sin/cos
+ *                          C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+ *                          (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+ *                          qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
  *   regressor              130 mul, 91 add, 8 sin/cos
  *                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
  *                          regressor
@@ -553,6 +557,106 @@ void dneforkperzperzperz4_C(const double q[4], const double p[10], double C[16])
     C[13] = -(s4*t28);
     C[14] = 0.0;
     C[15] = 0.0;
+}
+
+void dneforkperzperzperz4_coriolis_matrix(const double q[4], const double qd[4], const double p[10], double Cqd[16])
+{
+    const double L_1 = p[0];
+    const double L_2 = p[3];
+    const double Lcog2 = p[4];
+    const double m_2 = p[5];
+    const double Lcog3 = p[6];
+    const double m_3 = p[7];
+    const double Lcog4 = p[8];
+    const double m_4 = p[9];
+    const double c2 = cos(q[1]);
+    const double s2 = sin(q[1]);
+    const double t1 = Lcog2*m_2;
+    const double c3 = cos(q[2]);
+    const double s3 = sin(q[2]);
+    const double t2 = Lcog3*m_3;
+    const double c4 = cos(q[3]);
+    const double s4 = sin(q[3]);
+    const double t3 = Lcog4*m_4;
+    const double t4 = Lcog3*t2;
+    const double t5 = Lcog4*t3;
+    const double t6 = c4*s4;
+    const double s2x4 = t6 + t6;
+    const double t7 = L_2*m_4;
+    const double t8 = c3*s3;
+    const double s2x3 = t8 + t8;
+    const double t9 = L_2*m_3;
+    const double t10 = c2*s2;
+    const double s2x2 = t10 + t10;
+    const double t11 = L_2*L_2;
+    const double t12 = 4.0*m_4*t11 + 4.0*m_3*t11 + 4.0*Lcog2*t1 - (2.0*t4 + 2.0*t5);
+    const double t13 = s2*s2 - c2*c2;
+    const double t14 = c4*t13;
+    const double t15 = s4*s2x2;
+    const double t16 = c4*s2x2;
+    const double t17 = s4*t13;
+    const double s2x2m4 = t16 + t17;
+    const double t18 = c3*t13;
+    const double t19 = s3*s2x2;
+    const double t20 = c3*s2x2;
+    const double t21 = s3*t13;
+    const double s2x2m3 = t20 + t21;
+    const double s2x24 = t16 - t17;
+    const double s2x23 = t20 - t21;
+    const double s2x2m2x3 = c3*s2x2m3 + s3*(t18 - t19);
+    const double t22 = 0.125*t4;
+    const double s2x22x3 = c3*s2x23 - s3*(t18 + t19);
+    const double s2x2m2x4 = c4*s2x2m4 + s4*(t14 - t15);
+    const double t23 = 0.125*t5;
+    const double s2x22x4 = c4*s2x24 - s4*(t14 + t15);
+    const double t24 = s3*s3 - c3*c3;
+    const double t25 = 0.25*t4;
+    const double t26 = s4*s4 - c4*c4;
+    const double t27 = 0.25*t5;
+    const double t28 = s2x3*0.5*t4;
+    const double t29 = s2x4*0.5*t5;
+    const double t30 = s2*c3;
+    const double t31 = s2*c4;
+    const double t32 = Lcog3*t9;
+    const double t33 = Lcog4*t7;
+    const double t34 = L_1 + L_2;
+    const double t35 = c2*s3;
+    const double t36 = L_1 - L_2;
+    const double t37 = c2*s4;
+    const double t38 = 0.5*t32;
+    const double t39 = 0.5*t33;
+    const double t40 = 2.0*L_2;
+    const double t41 = 8.0*L_1;
+    const double t42 = s3*t41 + s2x2m3*t40 + s2x23*t40 - (s2x3*2.0*Lcog3 - (Lcog3*s2x22x3 - Lcog3*s2x2m2x3));
+    const double t43 = s4*t41 + s2x2m4*t40 + s2x24*t40 - (s2x4*2.0*Lcog4 - (Lcog4*s2x22x4 - Lcog4*s2x2m2x4));
+    const double t44 = s2x2m4*t33 + s2x2m3*t32 - (s2x24*t33 + s2x23*t32 + s2x22x4*t27 + s2x2m2x4*t27 + s2x22x3*t25 + s2x2*0.25*t12 + s2x2m2x3*t25);
+    const double t45 = t42*0.25*t2;
+    const double t46 = t43*0.25*t3;
+    const double t47 = 2.0*L_1;
+    const double t48 = t2*s2*(c3*t47 - (Lcog3 - Lcog3*t24));
+    const double t49 = t3*s2*(c4*t47 - (Lcog4 - Lcog4*t26));
+    const double t50 = t4*s2*(1.0 + t24) - t35*2.0*t32;
+    const double t51 = t5*s2*(1.0 + t26) - t37*2.0*t33;
+    const double t52 = t4*s2x3;
+    const double t53 = t5*s2x4;
+    const double t54 = qd[0]*t50;
+    const double t55 = qd[0]*t51;
+    Cqd[0] = 0.5*(qd[3]*t46 - (qd[1]*t44 - qd[2]*t45));
+    Cqd[1] = -(qd[0]*(s2x24*t39 + s2x23*t38 - (s2x2m4*t39 + s2x2m3*t38 - (t23*s2x22x4 + s2x2m2x4*t23 + t22*s2x22x3 + s2x2*0.125*t12 + s2x2m2x3*t22))) + 0.5*(qd[2]*t50 + qd[3]*t51));
+    Cqd[2] = -(qd[0]*t42*0.125*t2 - 0.5*qd[1]*t50);
+    Cqd[3] = -(qd[0]*t43*0.125*t3 - 0.5*qd[1]*t51);
+    Cqd[4] = qd[1]*(s2*(c4*t33 - (L_1*(t1 + t7 + t9) - c3*t32)) - c2*(s4*Lcog4*L_1*m_4 + s3*Lcog3*L_1*m_3 - (t28 + t29))) - 0.5*(qd[3]*t49 + qd[0]*t44 + qd[2]*t48);
+    Cqd[5] = 0.5*(qd[2]*t52 + qd[3]*t53);
+    Cqd[6] = -(qd[1]*t28 - 0.5*t54);
+    Cqd[7] = -(qd[1]*t29 - 0.5*t55);
+    Cqd[8] = -(qd[2]*(t34*(t30 + t35) - t36*(t30 - t35))*0.5*t2 - 0.5*(qd[0]*t45 - qd[1]*t48));
+    Cqd[9] = -(qd[2]*s3*t32 + 0.5*(t54 - qd[1]*t52));
+    Cqd[10] = 0.0;
+    Cqd[11] = 0.0;
+    Cqd[12] = -(qd[3]*(t34*(t31 + t37) - t36*(t31 - t37))*0.5*t3 - 0.5*(qd[0]*t46 - qd[1]*t49));
+    Cqd[13] = -(qd[3]*s4*t33 + 0.5*(t55 - qd[1]*t53));
+    Cqd[14] = 0.0;
+    Cqd[15] = 0.0;
 }
 
 void dneforkperzperzperz4_regressor(const double q[4], const double qd[4], const double qdd[4], const double k[2], const double g[3], double Y[64])

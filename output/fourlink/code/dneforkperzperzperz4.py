@@ -46,6 +46,10 @@ Operation counts per call (each shared subexpression once), and the method:
                          B(q), n x n(n-1)/2: closed form
   C                      102 mul, 63 add, 6 sin/cos
                          C(q), n x n: closed form
+  coriolis_matrix        183 mul, 101 add, 6 sin/cos
+                         C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+                         (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+                         qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
   regressor              130 mul, 91 add, 8 sin/cos
                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
                          regressor
@@ -524,6 +528,88 @@ def C(q, p):
     t35 = 2.0*L_2
     t36 = 8.0*L_1
     return np.array([[0.0, s2*(c4*t28 - (L_1*(t1 + t7 + t9) - c3*t27)) - c2*(s4*Lcog4*L_1*m_4 + s3*Lcog3*L_1*m_3 - (t23 + t24)), -((t29*(t25 + t30) - t31*(t25 - t30))*0.5*t2), -((t29*(t26 + t32) - t31*(t26 - t32))*0.5*t3)], [-(s2x24*t34 + s2x23*t33 - (s2x2m4*t34 + s2x2m3*t33 - (t22*s2x22x4 + s2x2m2x4*t22 + t21*s2x22x3 + s2x2*0.125*(4.0*m_4*t11 + 4.0*m_3*t11 + 4.0*Lcog2*t1 - (2.0*t4 + 2.0*t5)) + s2x2m2x3*t21))), 0.0, -(s3*t27), -(s4*t28)], [-((s3*t36 + s2x2m3*t35 + s2x23*t35 - (s2x3*2.0*Lcog3 - (Lcog3*s2x22x3 - Lcog3*s2x2m2x3)))*0.125*t2), -t23, 0.0, 0.0], [-((s4*t36 + s2x2m4*t35 + s2x24*t35 - (s2x4*2.0*Lcog4 - (Lcog4*s2x22x4 - Lcog4*s2x2m2x4)))*0.125*t3), -t24, 0.0, 0.0]])
+
+
+def coriolis_matrix(q, qd, p):
+    """C(q, qd), N x N, of the Christoffel symbols: C(q, qd) qd = velocity_terms, dM/dt - 2 C(q, qd) skew.
+
+    Operations: 183 mul, 101 add, 6 sin/cos."""
+    _, q2, q3, q4 = _vector(q, 4, "q")
+    qd1, qd2, qd3, qd4 = _vector(qd, 4, "qd")
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    t1 = Lcog2*m_2
+    c3 = cos(q3)
+    s3 = sin(q3)
+    t2 = Lcog3*m_3
+    c4 = cos(q4)
+    s4 = sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog3*t2
+    t5 = Lcog4*t3
+    t6 = c4*s4
+    s2x4 = t6 + t6
+    t7 = L_2*m_4
+    t8 = c3*s3
+    s2x3 = t8 + t8
+    t9 = L_2*m_3
+    t10 = c2*s2
+    s2x2 = t10 + t10
+    t11 = L_2*L_2
+    t12 = 4.0*m_4*t11 + 4.0*m_3*t11 + 4.0*Lcog2*t1 - (2.0*t4 + 2.0*t5)
+    t13 = s2*s2 - c2*c2
+    t14 = c4*t13
+    t15 = s4*s2x2
+    t16 = c4*s2x2
+    t17 = s4*t13
+    s2x2m4 = t16 + t17
+    t18 = c3*t13
+    t19 = s3*s2x2
+    t20 = c3*s2x2
+    t21 = s3*t13
+    s2x2m3 = t20 + t21
+    s2x24 = t16 - t17
+    s2x23 = t20 - t21
+    s2x2m2x3 = c3*s2x2m3 + s3*(t18 - t19)
+    t22 = 0.125*t4
+    s2x22x3 = c3*s2x23 - s3*(t18 + t19)
+    s2x2m2x4 = c4*s2x2m4 + s4*(t14 - t15)
+    t23 = 0.125*t5
+    s2x22x4 = c4*s2x24 - s4*(t14 + t15)
+    t24 = s3*s3 - c3*c3
+    t25 = 0.25*t4
+    t26 = s4*s4 - c4*c4
+    t27 = 0.25*t5
+    t28 = s2x3*0.5*t4
+    t29 = s2x4*0.5*t5
+    t30 = s2*c3
+    t31 = s2*c4
+    t32 = Lcog3*t9
+    t33 = Lcog4*t7
+    t34 = L_1 + L_2
+    t35 = c2*s3
+    t36 = L_1 - L_2
+    t37 = c2*s4
+    t38 = 0.5*t32
+    t39 = 0.5*t33
+    t40 = 2.0*L_2
+    t41 = 8.0*L_1
+    t42 = s3*t41 + s2x2m3*t40 + s2x23*t40 - (s2x3*2.0*Lcog3 - (Lcog3*s2x22x3 - Lcog3*s2x2m2x3))
+    t43 = s4*t41 + s2x2m4*t40 + s2x24*t40 - (s2x4*2.0*Lcog4 - (Lcog4*s2x22x4 - Lcog4*s2x2m2x4))
+    t44 = s2x2m4*t33 + s2x2m3*t32 - (s2x24*t33 + s2x23*t32 + s2x22x4*t27 + s2x2m2x4*t27 + s2x22x3*t25 + s2x2*0.25*t12 + s2x2m2x3*t25)
+    t45 = t42*0.25*t2
+    t46 = t43*0.25*t3
+    t47 = 2.0*L_1
+    t48 = t2*s2*(c3*t47 - (Lcog3 - Lcog3*t24))
+    t49 = t3*s2*(c4*t47 - (Lcog4 - Lcog4*t26))
+    t50 = t4*s2*(1.0 + t24) - t35*2.0*t32
+    t51 = t5*s2*(1.0 + t26) - t37*2.0*t33
+    t52 = t4*s2x3
+    t53 = t5*s2x4
+    t54 = qd1*t50
+    t55 = qd1*t51
+    return np.array([[0.5*(qd4*t46 - (qd2*t44 - qd3*t45)), qd2*(s2*(c4*t33 - (L_1*(t1 + t7 + t9) - c3*t32)) - c2*(s4*Lcog4*L_1*m_4 + s3*Lcog3*L_1*m_3 - (t28 + t29))) - 0.5*(qd4*t49 + qd1*t44 + qd3*t48), -(qd3*(t34*(t30 + t35) - t36*(t30 - t35))*0.5*t2 - 0.5*(qd1*t45 - qd2*t48)), -(qd4*(t34*(t31 + t37) - t36*(t31 - t37))*0.5*t3 - 0.5*(qd1*t46 - qd2*t49))], [-(qd1*(s2x24*t39 + s2x23*t38 - (s2x2m4*t39 + s2x2m3*t38 - (t23*s2x22x4 + s2x2m2x4*t23 + t22*s2x22x3 + s2x2*0.125*t12 + s2x2m2x3*t22))) + 0.5*(qd3*t50 + qd4*t51)), 0.5*(qd3*t52 + qd4*t53), -(qd3*s3*t32 + 0.5*(t54 - qd2*t52)), -(qd4*s4*t33 + 0.5*(t55 - qd2*t53))], [-(qd1*t42*0.125*t2 - 0.5*qd2*t50), -(qd2*t28 - 0.5*t54), 0.0, 0.0], [-(qd1*t43*0.125*t3 - 0.5*qd2*t51), -(qd2*t29 - 0.5*t55), 0.0, 0.0]])
 
 
 def regressor(q, qd, qdd, k, g):
@@ -1171,6 +1257,91 @@ def C_many(q, p):
     t35 = 2.0*L_2
     t36 = 8.0*L_1
     return _stack([0.0, s2*(c4*t28 - (L_1*(t1 + t7 + t9) - c3*t27)) - c2*(s4*Lcog4*L_1*m_4 + s3*Lcog3*L_1*m_3 - (t23 + t24)), -((t29*(t25 + t30) - t31*(t25 - t30))*0.5*t2), -((t29*(t26 + t32) - t31*(t26 - t32))*0.5*t3), -(s2x24*t34 + s2x23*t33 - (s2x2m4*t34 + s2x2m3*t33 - (t22*s2x22x4 + s2x2m2x4*t22 + t21*s2x22x3 + s2x2*0.125*(4.0*m_4*t11 + 4.0*m_3*t11 + 4.0*Lcog2*t1 - (2.0*t4 + 2.0*t5)) + s2x2m2x3*t21))), 0.0, -(s3*t27), -(s4*t28), -((s3*t36 + s2x2m3*t35 + s2x23*t35 - (s2x3*2.0*Lcog3 - (Lcog3*s2x22x3 - Lcog3*s2x2m2x3)))*0.125*t2), -t23, 0.0, 0.0, -((s4*t36 + s2x2m4*t35 + s2x24*t35 - (s2x4*2.0*Lcog4 - (Lcog4*s2x22x4 - Lcog4*s2x2m2x4)))*0.125*t3), -t24, 0.0, 0.0], _count, (4, 4))
+
+
+def coriolis_matrix_many(q, qd, p):
+    """coriolis_matrix for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 183 mul, 101 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog3*t2
+    t5 = Lcog4*t3
+    t6 = c4*s4
+    s2x4 = t6 + t6
+    t7 = L_2*m_4
+    t8 = c3*s3
+    s2x3 = t8 + t8
+    t9 = L_2*m_3
+    t10 = c2*s2
+    s2x2 = t10 + t10
+    t11 = L_2*L_2
+    t12 = 4.0*m_4*t11 + 4.0*m_3*t11 + 4.0*Lcog2*t1 - (2.0*t4 + 2.0*t5)
+    t13 = s2*s2 - c2*c2
+    t14 = c4*t13
+    t15 = s4*s2x2
+    t16 = c4*s2x2
+    t17 = s4*t13
+    s2x2m4 = t16 + t17
+    t18 = c3*t13
+    t19 = s3*s2x2
+    t20 = c3*s2x2
+    t21 = s3*t13
+    s2x2m3 = t20 + t21
+    s2x24 = t16 - t17
+    s2x23 = t20 - t21
+    s2x2m2x3 = c3*s2x2m3 + s3*(t18 - t19)
+    t22 = 0.125*t4
+    s2x22x3 = c3*s2x23 - s3*(t18 + t19)
+    s2x2m2x4 = c4*s2x2m4 + s4*(t14 - t15)
+    t23 = 0.125*t5
+    s2x22x4 = c4*s2x24 - s4*(t14 + t15)
+    t24 = s3*s3 - c3*c3
+    t25 = 0.25*t4
+    t26 = s4*s4 - c4*c4
+    t27 = 0.25*t5
+    t28 = s2x3*0.5*t4
+    t29 = s2x4*0.5*t5
+    t30 = s2*c3
+    t31 = s2*c4
+    t32 = Lcog3*t9
+    t33 = Lcog4*t7
+    t34 = L_1 + L_2
+    t35 = c2*s3
+    t36 = L_1 - L_2
+    t37 = c2*s4
+    t38 = 0.5*t32
+    t39 = 0.5*t33
+    t40 = 2.0*L_2
+    t41 = 8.0*L_1
+    t42 = s3*t41 + s2x2m3*t40 + s2x23*t40 - (s2x3*2.0*Lcog3 - (Lcog3*s2x22x3 - Lcog3*s2x2m2x3))
+    t43 = s4*t41 + s2x2m4*t40 + s2x24*t40 - (s2x4*2.0*Lcog4 - (Lcog4*s2x22x4 - Lcog4*s2x2m2x4))
+    t44 = s2x2m4*t33 + s2x2m3*t32 - (s2x24*t33 + s2x23*t32 + s2x22x4*t27 + s2x2m2x4*t27 + s2x22x3*t25 + s2x2*0.25*t12 + s2x2m2x3*t25)
+    t45 = t42*0.25*t2
+    t46 = t43*0.25*t3
+    t47 = 2.0*L_1
+    t48 = t2*s2*(c3*t47 - (Lcog3 - Lcog3*t24))
+    t49 = t3*s2*(c4*t47 - (Lcog4 - Lcog4*t26))
+    t50 = t4*s2*(1.0 + t24) - t35*2.0*t32
+    t51 = t5*s2*(1.0 + t26) - t37*2.0*t33
+    t52 = t4*s2x3
+    t53 = t5*s2x4
+    t54 = qd1*t50
+    t55 = qd1*t51
+    return _stack([0.5*(qd4*t46 - (qd2*t44 - qd3*t45)), qd2*(s2*(c4*t33 - (L_1*(t1 + t7 + t9) - c3*t32)) - c2*(s4*Lcog4*L_1*m_4 + s3*Lcog3*L_1*m_3 - (t28 + t29))) - 0.5*(qd4*t49 + qd1*t44 + qd3*t48), -(qd3*(t34*(t30 + t35) - t36*(t30 - t35))*0.5*t2 - 0.5*(qd1*t45 - qd2*t48)), -(qd4*(t34*(t31 + t37) - t36*(t31 - t37))*0.5*t3 - 0.5*(qd1*t46 - qd2*t49)), -(qd1*(s2x24*t39 + s2x23*t38 - (s2x2m4*t39 + s2x2m3*t38 - (t23*s2x22x4 + s2x2m2x4*t23 + t22*s2x22x3 + s2x2*0.125*t12 + s2x2m2x3*t22))) + 0.5*(qd3*t50 + qd4*t51)), 0.5*(qd3*t52 + qd4*t53), -(qd3*s3*t32 + 0.5*(t54 - qd2*t52)), -(qd4*s4*t33 + 0.5*(t55 - qd2*t53)), -(qd1*t42*0.125*t2 - 0.5*qd2*t50), -(qd2*t28 - 0.5*t54), 0.0, 0.0, -(qd1*t43*0.125*t3 - 0.5*qd2*t51), -(qd2*t29 - 0.5*t55), 0.0, 0.0], _count, (4, 4))
 
 
 def regressor_many(q, qd, qdd, k, g):

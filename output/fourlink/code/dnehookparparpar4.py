@@ -46,6 +46,10 @@ Operation counts per call (each shared subexpression once), and the method:
                          B(q), n x n(n-1)/2: closed form
   C                      16 mul, 8 add, 5 sin/cos
                          C(q), n x n: closed form
+  coriolis_matrix        50 mul, 22 add, 5 sin/cos
+                         C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+                         (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+                         qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
   regressor              52 mul, 33 add, 8 sin/cos
                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
                          regressor
@@ -383,6 +387,40 @@ def C(q, p):
     t5 = s4*Lcog4*L_1*m_4
     t6 = s3*Lcog3*t2
     return np.array([[0.0, -t3, -t4, -t5], [t3, 0.0, -t6, 0.0], [t4, t6, 0.0, 0.0], [t5, 0.0, 0.0, 0.0]])
+
+
+def coriolis_matrix(q, qd, p):
+    """C(q, qd), N x N, of the Christoffel symbols: C(q, qd) qd = velocity_terms, dM/dt - 2 C(q, qd) skew.
+
+    Operations: 50 mul, 22 add, 5 sin/cos."""
+    _, q2, q3, q4 = _vector(q, 4, "q")
+    qd1, qd2, qd3, qd4 = _vector(qd, 4, "qd")
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    c3 = cos(q3)
+    s3 = sin(q3)
+    t1 = Lcog3*m_3
+    s4 = sin(q4)
+    t2 = L_2*m_3
+    s23 = s2*c3 + c2*s3
+    t3 = s2*(Lcog2*m_2 + t2) + t1*s23
+    t4 = L_1*t3
+    t5 = L_1*s23 + L_2*s3
+    t6 = t1*t5
+    t7 = Lcog4*L_1*m_4
+    t8 = s4*t7
+    t9 = Lcog3*t2
+    t10 = s3*t9
+    t11 = t3*2.0*L_1
+    t12 = t5*2.0*t1
+    t13 = s4*2.0*t7
+    t14 = s3*2.0*t9
+    t15 = qd3*t12
+    t16 = 0.5*qd3*t14
+    t17 = qd2*t14
+    t18 = qd1*t14
+    return np.array([[-(0.5*(qd4*t13 + qd2*t11 + t15)), -(qd2*t4 + 0.5*(t15 + qd1*t11)), -(qd3*t6 + 0.5*(qd1*t12 + qd2*t12)), -(qd4*t8 + 0.5*qd1*t13)], [qd1*t4 - t16, -t16, -(qd3*t10 + 0.5*(t17 + t18)), 0.0], [qd1*t6 + 0.5*t17, qd2*t10 + 0.5*t18, 0.0, 0.0], [qd1*t8, 0.0, 0.0, 0.0]])
 
 
 def regressor(q, qd, qdd, k, g):
@@ -794,6 +832,43 @@ def C_many(q, p):
     t5 = s4*Lcog4*L_1*m_4
     t6 = s3*Lcog3*t2
     return _stack([0.0, -t3, -t4, -t5, t3, 0.0, -t6, 0.0, t4, t6, 0.0, 0.0, t5, 0.0, 0.0, 0.0], _count, (4, 4))
+
+
+def coriolis_matrix_many(q, qd, p):
+    """coriolis_matrix for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 50 mul, 22 add, 5 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t1 = Lcog3*m_3
+    s4 = np.sin(q4)
+    t2 = L_2*m_3
+    s23 = s2*c3 + c2*s3
+    t3 = s2*(Lcog2*m_2 + t2) + t1*s23
+    t4 = L_1*t3
+    t5 = L_1*s23 + L_2*s3
+    t6 = t1*t5
+    t7 = Lcog4*L_1*m_4
+    t8 = s4*t7
+    t9 = Lcog3*t2
+    t10 = s3*t9
+    t11 = t3*2.0*L_1
+    t12 = t5*2.0*t1
+    t13 = s4*2.0*t7
+    t14 = s3*2.0*t9
+    t15 = qd3*t12
+    t16 = 0.5*qd3*t14
+    t17 = qd2*t14
+    t18 = qd1*t14
+    return _stack([-(0.5*(qd4*t13 + qd2*t11 + t15)), -(qd2*t4 + 0.5*(t15 + qd1*t11)), -(qd3*t6 + 0.5*(qd1*t12 + qd2*t12)), -(qd4*t8 + 0.5*qd1*t13), qd1*t4 - t16, -t16, -(qd3*t10 + 0.5*(t17 + t18)), 0.0, qd1*t6 + 0.5*t17, qd2*t10 + 0.5*t18, 0.0, 0.0, qd1*t8, 0.0, 0.0, 0.0], _count, (4, 4))
 
 
 def regressor_many(q, qd, qdd, k, g):

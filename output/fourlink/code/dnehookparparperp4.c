@@ -47,6 +47,10 @@
  *                          B(q), n x n(n-1)/2: closed form
  *   C                      20 mul, 9 add, 6 sin/cos
  *                          C(q), n x n: closed form
+ *   coriolis_matrix        51 mul, 23 add, 6 sin/cos
+ *                          C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+ *                          (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+ *                          qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
  *   regressor              55 mul, 33 add, 8 sin/cos
  *                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
  *                          regressor
@@ -408,6 +412,61 @@ void dnehookparparperp4_C(const double q[4], const double p[10], double C[16])
     C[13] = 0.0;
     C[14] = 0.0;
     C[15] = 0.0;
+}
+
+void dnehookparparperp4_coriolis_matrix(const double q[4], const double qd[4], const double p[10], double Cqd[16])
+{
+    const double L_1 = p[0];
+    const double L_2 = p[3];
+    const double Lcog2 = p[4];
+    const double m_2 = p[5];
+    const double Lcog3 = p[6];
+    const double m_3 = p[7];
+    const double Lcog4 = p[8];
+    const double m_4 = p[9];
+    const double c2 = cos(q[1]);
+    const double s2 = sin(q[1]);
+    const double c3 = cos(q[2]);
+    const double s3 = sin(q[2]);
+    const double t1 = Lcog3*m_3;
+    const double c4 = cos(q[3]);
+    const double s4 = sin(q[3]);
+    const double t2 = Lcog4*m_4;
+    const double t3 = c4*s4;
+    const double t4 = L_2*m_3;
+    const double s23 = s2*c3 + c2*s3;
+    const double t5 = s2*(Lcog2*m_2 + t4) + t1*s23;
+    const double t6 = L_1*t5;
+    const double t7 = L_1*s23 + L_2*s3;
+    const double t8 = t1*t7;
+    const double t9 = Lcog3*t4;
+    const double t10 = s3*t9;
+    const double t11 = 2.0*L_1;
+    const double t12 = Lcog4*(t3 + t3) + s4*t11;
+    const double t13 = t5*t11;
+    const double t14 = t7*2.0*t1;
+    const double t15 = t2*t12;
+    const double t16 = s3*2.0*t9;
+    const double t17 = qd[2]*t14;
+    const double t18 = 0.5*qd[2]*t16;
+    const double t19 = qd[1]*t16;
+    const double t20 = qd[0]*t16;
+    Cqd[0] = -(0.5*(qd[3]*t15 + qd[1]*t13 + t17));
+    Cqd[1] = qd[0]*t6 - t18;
+    Cqd[2] = qd[0]*t8 + 0.5*t19;
+    Cqd[3] = qd[0]*t12*0.5*t2;
+    Cqd[4] = -(qd[1]*t6 + 0.5*(t17 + qd[0]*t13));
+    Cqd[5] = -t18;
+    Cqd[6] = qd[1]*t10 + 0.5*t20;
+    Cqd[7] = 0.0;
+    Cqd[8] = -(qd[2]*t8 + 0.5*(qd[0]*t14 + qd[1]*t14));
+    Cqd[9] = -(qd[2]*t10 + 0.5*(t19 + t20));
+    Cqd[10] = 0.0;
+    Cqd[11] = 0.0;
+    Cqd[12] = -(0.5*qd[0]*t15);
+    Cqd[13] = 0.0;
+    Cqd[14] = 0.0;
+    Cqd[15] = 0.0;
 }
 
 void dnehookparparperp4_regressor(const double q[4], const double qd[4], const double qdd[4], const double k[2], const double g[3], double Y[64])

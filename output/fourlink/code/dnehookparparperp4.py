@@ -46,6 +46,10 @@ Operation counts per call (each shared subexpression once), and the method:
                          B(q), n x n(n-1)/2: closed form
   C                      20 mul, 9 add, 6 sin/cos
                          C(q), n x n: closed form
+  coriolis_matrix        51 mul, 23 add, 6 sin/cos
+                         C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+                         (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+                         qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
   regressor              55 mul, 33 add, 8 sin/cos
                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
                          regressor
@@ -379,6 +383,43 @@ def C(q, p):
     t5 = t1*(L_1*s23 + L_2*s3)
     t6 = s3*Lcog3*t3
     return np.array([[0.0, -t4, -t5, 0.0], [t4, 0.0, -t6, 0.0], [t5, t6, 0.0, 0.0], [(Lcog4*(t2 + t2) + s4*2.0*L_1)*0.5*Lcog4*m_4, 0.0, 0.0, 0.0]])
+
+
+def coriolis_matrix(q, qd, p):
+    """C(q, qd), N x N, of the Christoffel symbols: C(q, qd) qd = velocity_terms, dM/dt - 2 C(q, qd) skew.
+
+    Operations: 51 mul, 23 add, 6 sin/cos."""
+    _, q2, q3, q4 = _vector(q, 4, "q")
+    qd1, qd2, qd3, qd4 = _vector(qd, 4, "qd")
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    c3 = cos(q3)
+    s3 = sin(q3)
+    t1 = Lcog3*m_3
+    c4 = cos(q4)
+    s4 = sin(q4)
+    t2 = Lcog4*m_4
+    t3 = c4*s4
+    t4 = L_2*m_3
+    s23 = s2*c3 + c2*s3
+    t5 = s2*(Lcog2*m_2 + t4) + t1*s23
+    t6 = L_1*t5
+    t7 = L_1*s23 + L_2*s3
+    t8 = t1*t7
+    t9 = Lcog3*t4
+    t10 = s3*t9
+    t11 = 2.0*L_1
+    t12 = Lcog4*(t3 + t3) + s4*t11
+    t13 = t5*t11
+    t14 = t7*2.0*t1
+    t15 = t2*t12
+    t16 = s3*2.0*t9
+    t17 = qd3*t14
+    t18 = 0.5*qd3*t16
+    t19 = qd2*t16
+    t20 = qd1*t16
+    return np.array([[-(0.5*(qd4*t15 + qd2*t13 + t17)), -(qd2*t6 + 0.5*(t17 + qd1*t13)), -(qd3*t8 + 0.5*(qd1*t14 + qd2*t14)), -(0.5*qd1*t15)], [qd1*t6 - t18, -t18, -(qd3*t10 + 0.5*(t19 + t20)), 0.0], [qd1*t8 + 0.5*t19, qd2*t10 + 0.5*t20, 0.0, 0.0], [qd1*t12*0.5*t2, 0.0, 0.0, 0.0]])
 
 
 def regressor(q, qd, qdd, k, g):
@@ -794,6 +835,46 @@ def C_many(q, p):
     t5 = t1*(L_1*s23 + L_2*s3)
     t6 = s3*Lcog3*t3
     return _stack([0.0, -t4, -t5, 0.0, t4, 0.0, -t6, 0.0, t5, t6, 0.0, 0.0, (Lcog4*(t2 + t2) + s4*2.0*L_1)*0.5*Lcog4*m_4, 0.0, 0.0, 0.0], _count, (4, 4))
+
+
+def coriolis_matrix_many(q, qd, p):
+    """coriolis_matrix for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 51 mul, 23 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t1 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t2 = Lcog4*m_4
+    t3 = c4*s4
+    t4 = L_2*m_3
+    s23 = s2*c3 + c2*s3
+    t5 = s2*(Lcog2*m_2 + t4) + t1*s23
+    t6 = L_1*t5
+    t7 = L_1*s23 + L_2*s3
+    t8 = t1*t7
+    t9 = Lcog3*t4
+    t10 = s3*t9
+    t11 = 2.0*L_1
+    t12 = Lcog4*(t3 + t3) + s4*t11
+    t13 = t5*t11
+    t14 = t7*2.0*t1
+    t15 = t2*t12
+    t16 = s3*2.0*t9
+    t17 = qd3*t14
+    t18 = 0.5*qd3*t16
+    t19 = qd2*t16
+    t20 = qd1*t16
+    return _stack([-(0.5*(qd4*t15 + qd2*t13 + t17)), -(qd2*t6 + 0.5*(t17 + qd1*t13)), -(qd3*t8 + 0.5*(qd1*t14 + qd2*t14)), -(0.5*qd1*t15), qd1*t6 - t18, -t18, -(qd3*t10 + 0.5*(t19 + t20)), 0.0, qd1*t8 + 0.5*t19, qd2*t10 + 0.5*t20, 0.0, 0.0, qd1*t12*0.5*t2, 0.0, 0.0, 0.0], _count, (4, 4))
 
 
 def regressor_many(q, qd, qdd, k, g):

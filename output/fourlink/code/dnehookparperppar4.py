@@ -46,6 +46,10 @@ Operation counts per call (each shared subexpression once), and the method:
                          B(q), n x n(n-1)/2: closed form
   C                      21 mul, 8 add, 5 sin/cos
                          C(q), n x n: closed form
+  coriolis_matrix        54 mul, 26 add, 5 sin/cos
+                         C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+                         (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+                         qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
   regressor              59 mul, 36 add, 8 sin/cos
                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
                          regressor
@@ -376,6 +380,40 @@ def C(q, p):
     t5 = s4*Lcog4*L_1*m_4
     t6 = 0.5*t1*(Lcog3*(t2 + t2) + s3*2.0*L_2)
     return np.array([[0.0, -t3, -(t4*s2*c3), -t5], [t3, 0.0, 0.0, 0.0], [t6 + t4*c2*s3, t6, 0.0, 0.0], [t5, 0.0, 0.0, 0.0]])
+
+
+def coriolis_matrix(q, qd, p):
+    """C(q, qd), N x N, of the Christoffel symbols: C(q, qd) qd = velocity_terms, dM/dt - 2 C(q, qd) skew.
+
+    Operations: 54 mul, 26 add, 5 sin/cos."""
+    _, q2, q3, q4 = _vector(q, 4, "q")
+    qd1, qd2, qd3, qd4 = _vector(qd, 4, "qd")
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    c3 = cos(q3)
+    s3 = sin(q3)
+    t1 = Lcog3*m_3
+    s4 = sin(q4)
+    t2 = c3*s3
+    t3 = s2*(c3*t1 + Lcog2*m_2 + L_2*m_3)
+    t4 = L_1*t3
+    t5 = Lcog3*L_1*m_3
+    t6 = s2*c3
+    t7 = Lcog4*L_1*m_4
+    t8 = s4*t7
+    t9 = Lcog3*(t2 + t2) + s3*2.0*L_2
+    t10 = 0.5*t1*t9
+    t11 = c2*s3
+    t12 = 2.0*L_1*t3
+    t13 = t1*(L_1*(t6 - t11) - (t9 + L_1*(t6 + t11)))
+    t14 = s4*2.0*t7
+    t15 = t1*t9
+    t16 = qd3*t13
+    t17 = 0.5*qd3*t15
+    t18 = qd2*t15
+    t19 = qd1*t15
+    return np.array([[-(0.5*(qd4*t14 + qd2*t12 - t16)), -(qd2*t4 - 0.5*(t16 - qd1*t12)), -(qd3*t5*t6 - 0.5*(qd1*t13 + qd2*t13)), -(qd4*t8 + 0.5*qd1*t14)], [qd1*t4 - t17, -t17, -(0.5*(t18 + t19)), 0.0], [qd1*(t10 + t5*t11) + 0.5*t18, qd2*t10 + 0.5*t19, 0.0, 0.0], [qd1*t8, 0.0, 0.0, 0.0]])
 
 
 def regressor(q, qd, qdd, k, g):
@@ -793,6 +831,43 @@ def C_many(q, p):
     t5 = s4*Lcog4*L_1*m_4
     t6 = 0.5*t1*(Lcog3*(t2 + t2) + s3*2.0*L_2)
     return _stack([0.0, -t3, -(t4*s2*c3), -t5, t3, 0.0, 0.0, 0.0, t6 + t4*c2*s3, t6, 0.0, 0.0, t5, 0.0, 0.0, 0.0], _count, (4, 4))
+
+
+def coriolis_matrix_many(q, qd, p):
+    """coriolis_matrix for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 54 mul, 26 add, 5 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t1 = Lcog3*m_3
+    s4 = np.sin(q4)
+    t2 = c3*s3
+    t3 = s2*(c3*t1 + Lcog2*m_2 + L_2*m_3)
+    t4 = L_1*t3
+    t5 = Lcog3*L_1*m_3
+    t6 = s2*c3
+    t7 = Lcog4*L_1*m_4
+    t8 = s4*t7
+    t9 = Lcog3*(t2 + t2) + s3*2.0*L_2
+    t10 = 0.5*t1*t9
+    t11 = c2*s3
+    t12 = 2.0*L_1*t3
+    t13 = t1*(L_1*(t6 - t11) - (t9 + L_1*(t6 + t11)))
+    t14 = s4*2.0*t7
+    t15 = t1*t9
+    t16 = qd3*t13
+    t17 = 0.5*qd3*t15
+    t18 = qd2*t15
+    t19 = qd1*t15
+    return _stack([-(0.5*(qd4*t14 + qd2*t12 - t16)), -(qd2*t4 - 0.5*(t16 - qd1*t12)), -(qd3*t5*t6 - 0.5*(qd1*t13 + qd2*t13)), -(qd4*t8 + 0.5*qd1*t14), qd1*t4 - t17, -t17, -(0.5*(t18 + t19)), 0.0, qd1*(t10 + t5*t11) + 0.5*t18, qd2*t10 + 0.5*t19, 0.0, 0.0, qd1*t8, 0.0, 0.0, 0.0], _count, (4, 4))
 
 
 def regressor_many(q, qd, qdd, k, g):

@@ -47,6 +47,10 @@
  *                          B(q), n x n(n-1)/2: closed form
  *   C                      25 mul, 9 add, 6 sin/cos
  *                          C(q), n x n: closed form
+ *   coriolis_matrix        55 mul, 27 add, 6 sin/cos
+ *                          C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+ *                          (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+ *                          qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
  *   regressor              62 mul, 36 add, 8 sin/cos
  *                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
  *                          regressor
@@ -88,6 +92,7 @@ void dnehookparperpperp4_inverse_dynamics(const double q[4], const double qd[4],
 int dnehookparperpperp4_forward_dynamics(const double q[4], const double qd[4], const double tau[4], const double p[10], const double g[3], double qdd[4]);
 void dnehookparperpperp4_B(const double q[4], const double p[10], double B[24]);
 void dnehookparperpperp4_C(const double q[4], const double p[10], double C[16]);
+void dnehookparperpperp4_coriolis_matrix(const double q[4], const double qd[4], const double p[10], double Cqd[16]);
 void dnehookparperpperp4_regressor(const double q[4], const double qd[4], const double qdd[4], const double k[2], const double g[3], double Y[64]);
 void dnehookparperpperp4_base_regressor(const double q[4], const double qd[4], const double qdd[4], const double k[2], const double g[3], double Yb[40]);
 void dnehookparperpperp4_base_parameters(const double p[10], double beta[10]);

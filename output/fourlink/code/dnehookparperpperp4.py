@@ -46,6 +46,10 @@ Operation counts per call (each shared subexpression once), and the method:
                          B(q), n x n(n-1)/2: closed form
   C                      25 mul, 9 add, 6 sin/cos
                          C(q), n x n: closed form
+  coriolis_matrix        55 mul, 27 add, 6 sin/cos
+                         C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+                         (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+                         qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
   regressor              62 mul, 36 add, 8 sin/cos
                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
                          regressor
@@ -374,6 +378,43 @@ def C(q, p):
     t5 = Lcog3*L_1*m_3
     t6 = 0.5*t1*(Lcog3*(t3 + t3) + s3*2.0*L_2)
     return np.array([[0.0, -t4, -(t5*s2*c3), 0.0], [t4, 0.0, 0.0, 0.0], [t6 + t5*c2*s3, t6, 0.0, 0.0], [(Lcog4*(t2 + t2) + s4*2.0*L_1)*0.5*Lcog4*m_4, 0.0, 0.0, 0.0]])
+
+
+def coriolis_matrix(q, qd, p):
+    """C(q, qd), N x N, of the Christoffel symbols: C(q, qd) qd = velocity_terms, dM/dt - 2 C(q, qd) skew.
+
+    Operations: 55 mul, 27 add, 6 sin/cos."""
+    _, q2, q3, q4 = _vector(q, 4, "q")
+    qd1, qd2, qd3, qd4 = _vector(qd, 4, "qd")
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    c3 = cos(q3)
+    s3 = sin(q3)
+    t1 = Lcog3*m_3
+    c4 = cos(q4)
+    s4 = sin(q4)
+    t2 = Lcog4*m_4
+    t3 = c4*s4
+    t4 = c3*s3
+    t5 = 2.0*L_1
+    t6 = s2*(c3*t1 + Lcog2*m_2 + L_2*m_3)
+    t7 = L_1*t6
+    t8 = Lcog3*L_1*m_3
+    t9 = s2*c3
+    t10 = Lcog3*(t4 + t4) + s3*2.0*L_2
+    t11 = 0.5*t1*t10
+    t12 = c2*s3
+    t13 = Lcog4*(t3 + t3) + s4*t5
+    t14 = t5*t6
+    t15 = t1*(L_1*(t9 - t12) - (t10 + L_1*(t9 + t12)))
+    t16 = t2*t13
+    t17 = t1*t10
+    t18 = qd3*t15
+    t19 = 0.5*qd3*t17
+    t20 = qd2*t17
+    t21 = qd1*t17
+    return np.array([[-(0.5*(qd4*t16 + qd2*t14 - t18)), -(qd2*t7 - 0.5*(t18 - qd1*t14)), -(qd3*t8*t9 - 0.5*(qd1*t15 + qd2*t15)), -(0.5*qd1*t16)], [qd1*t7 - t19, -t19, -(0.5*(t20 + t21)), 0.0], [qd1*(t11 + t8*t12) + 0.5*t20, qd2*t11 + 0.5*t21, 0.0, 0.0], [qd1*t13*0.5*t2, 0.0, 0.0, 0.0]])
 
 
 def regressor(q, qd, qdd, k, g):
@@ -797,6 +838,46 @@ def C_many(q, p):
     t5 = Lcog3*L_1*m_3
     t6 = 0.5*t1*(Lcog3*(t3 + t3) + s3*2.0*L_2)
     return _stack([0.0, -t4, -(t5*s2*c3), 0.0, t4, 0.0, 0.0, 0.0, t6 + t5*c2*s3, t6, 0.0, 0.0, (Lcog4*(t2 + t2) + s4*2.0*L_1)*0.5*Lcog4*m_4, 0.0, 0.0, 0.0], _count, (4, 4))
+
+
+def coriolis_matrix_many(q, qd, p):
+    """coriolis_matrix for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 55 mul, 27 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t1 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t2 = Lcog4*m_4
+    t3 = c4*s4
+    t4 = c3*s3
+    t5 = 2.0*L_1
+    t6 = s2*(c3*t1 + Lcog2*m_2 + L_2*m_3)
+    t7 = L_1*t6
+    t8 = Lcog3*L_1*m_3
+    t9 = s2*c3
+    t10 = Lcog3*(t4 + t4) + s3*2.0*L_2
+    t11 = 0.5*t1*t10
+    t12 = c2*s3
+    t13 = Lcog4*(t3 + t3) + s4*t5
+    t14 = t5*t6
+    t15 = t1*(L_1*(t9 - t12) - (t10 + L_1*(t9 + t12)))
+    t16 = t2*t13
+    t17 = t1*t10
+    t18 = qd3*t15
+    t19 = 0.5*qd3*t17
+    t20 = qd2*t17
+    t21 = qd1*t17
+    return _stack([-(0.5*(qd4*t16 + qd2*t14 - t18)), -(qd2*t7 - 0.5*(t18 - qd1*t14)), -(qd3*t8*t9 - 0.5*(qd1*t15 + qd2*t15)), -(0.5*qd1*t16), qd1*t7 - t19, -t19, -(0.5*(t20 + t21)), 0.0, qd1*(t11 + t8*t12) + 0.5*t20, qd2*t11 + 0.5*t21, 0.0, 0.0, qd1*t13*0.5*t2, 0.0, 0.0, 0.0], _count, (4, 4))
 
 
 def regressor_many(q, qd, qdd, k, g):

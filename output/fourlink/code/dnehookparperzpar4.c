@@ -47,6 +47,10 @@
  *                          B(q), n x n(n-1)/2: closed form
  *   C                      23 mul, 11 add, 5 sin/cos
  *                          C(q), n x n: closed form
+ *   coriolis_matrix        57 mul, 26 add, 5 sin/cos
+ *                          C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+ *                          (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+ *                          qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
  *   regressor              59 mul, 41 add, 8 sin/cos
  *                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
  *                          regressor
@@ -410,6 +414,61 @@ void dnehookparperzpar4_C(const double q[4], const double p[10], double C[16])
     C[13] = 0.0;
     C[14] = 0.0;
     C[15] = 0.0;
+}
+
+void dnehookparperzpar4_coriolis_matrix(const double q[4], const double qd[4], const double p[10], double Cqd[16])
+{
+    const double L_1 = p[0];
+    const double L_2 = p[3];
+    const double Lcog2 = p[4];
+    const double m_2 = p[5];
+    const double Lcog3 = p[6];
+    const double m_3 = p[7];
+    const double Lcog4 = p[8];
+    const double m_4 = p[9];
+    const double c2 = cos(q[1]);
+    const double s2 = sin(q[1]);
+    const double c3 = cos(q[2]);
+    const double s3 = sin(q[2]);
+    const double t1 = Lcog3*m_3;
+    const double s4 = sin(q[3]);
+    const double t2 = Lcog3*t1;
+    const double t3 = c3*s3;
+    const double s2x3 = t3 + t3;
+    const double t4 = L_2*m_3;
+    const double t5 = L_1*(Lcog2*m_2 + t4);
+    const double t6 = Lcog3*L_1*m_3;
+    const double t7 = c2*s3;
+    const double t8 = s2*t5 + t6*t7;
+    const double t9 = Lcog4*L_1*m_4;
+    const double t10 = s4*t9;
+    const double t11 = s2x3*0.5*t2;
+    const double t12 = s2*c3;
+    const double t13 = 2.0*t6;
+    const double t14 = s2*2.0*t5 + t7*t13;
+    const double t15 = t2*s2x3;
+    const double t16 = t15 - t12*t13;
+    const double t17 = s4*2.0*t9;
+    const double t18 = qd[2]*t16;
+    const double t19 = 0.5*qd[2]*t15;
+    const double t20 = qd[1]*t15;
+    const double t21 = qd[0]*t15;
+    Cqd[0] = -(0.5*(qd[3]*t17 + qd[1]*t14 - t18));
+    Cqd[1] = qd[0]*t8 + t19;
+    Cqd[2] = -(qd[0]*(t11 - t6*t12) + 0.5*t20);
+    Cqd[3] = qd[0]*t10;
+    Cqd[4] = -(qd[1]*t8 - 0.5*(t18 - qd[0]*t14));
+    Cqd[5] = t19;
+    Cqd[6] = -(qd[1]*t11 + 0.5*t21);
+    Cqd[7] = 0.0;
+    Cqd[8] = -(qd[2]*t1*s3*(L_2 + L_1*c2) - 0.5*(qd[0]*t16 + qd[1]*t16));
+    Cqd[9] = -(qd[2]*s3*Lcog3*t4 - 0.5*(t20 + t21));
+    Cqd[10] = 0.0;
+    Cqd[11] = 0.0;
+    Cqd[12] = -(qd[3]*t10 + 0.5*qd[0]*t17);
+    Cqd[13] = 0.0;
+    Cqd[14] = 0.0;
+    Cqd[15] = 0.0;
 }
 
 void dnehookparperzpar4_regressor(const double q[4], const double qd[4], const double qdd[4], const double k[2], const double g[3], double Y[64])

@@ -46,6 +46,10 @@ Operation counts per call (each shared subexpression once), and the method:
                          B(q), n x n(n-1)/2: closed form
   C                      27 mul, 12 add, 6 sin/cos
                          C(q), n x n: closed form
+  coriolis_matrix        59 mul, 27 add, 6 sin/cos
+                         C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+                         (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+                         qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
   regressor              62 mul, 41 add, 8 sin/cos
                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
                          regressor
@@ -374,6 +378,45 @@ def C(q, p):
     t6 = s2*L_1*(Lcog2*m_2 + t4) + t5*c2*s3
     t7 = (t3 + t3)*0.5*Lcog3*t1
     return np.array([[0.0, -t6, -(t1*s3*(L_2 + L_1*c2)), 0.0], [t6, 0.0, -(s3*Lcog3*t4), 0.0], [-(t7 - t5*s2*c3), -t7, 0.0, 0.0], [(Lcog4*(t2 + t2) + s4*2.0*L_1)*0.5*Lcog4*m_4, 0.0, 0.0, 0.0]])
+
+
+def coriolis_matrix(q, qd, p):
+    """C(q, qd), N x N, of the Christoffel symbols: C(q, qd) qd = velocity_terms, dM/dt - 2 C(q, qd) skew.
+
+    Operations: 59 mul, 27 add, 6 sin/cos."""
+    _, q2, q3, q4 = _vector(q, 4, "q")
+    qd1, qd2, qd3, qd4 = _vector(qd, 4, "qd")
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    c3 = cos(q3)
+    s3 = sin(q3)
+    t1 = Lcog3*m_3
+    c4 = cos(q4)
+    s4 = sin(q4)
+    t2 = Lcog4*m_4
+    t3 = Lcog3*t1
+    t4 = c4*s4
+    t5 = c3*s3
+    s2x3 = t5 + t5
+    t6 = L_2*m_3
+    t7 = L_1*(Lcog2*m_2 + t6)
+    t8 = Lcog3*L_1*m_3
+    t9 = c2*s3
+    t10 = s2*t7 + t8*t9
+    t11 = s2x3*0.5*t3
+    t12 = s2*c3
+    t13 = Lcog4*(t4 + t4) + s4*2.0*L_1
+    t14 = 2.0*t8
+    t15 = s2*2.0*t7 + t9*t14
+    t16 = t3*s2x3
+    t17 = t16 - t12*t14
+    t18 = t2*t13
+    t19 = qd3*t17
+    t20 = 0.5*qd3*t16
+    t21 = qd2*t16
+    t22 = qd1*t16
+    return np.array([[-(0.5*(qd4*t18 + qd2*t15 - t19)), -(qd2*t10 - 0.5*(t19 - qd1*t15)), -(qd3*t1*s3*(L_2 + L_1*c2) - 0.5*(qd1*t17 + qd2*t17)), -(0.5*qd1*t18)], [qd1*t10 + t20, t20, -(qd3*s3*Lcog3*t6 - 0.5*(t21 + t22)), 0.0], [-(qd1*(t11 - t8*t12) + 0.5*t21), -(qd2*t11 + 0.5*t22), 0.0, 0.0], [qd1*t13*0.5*t2, 0.0, 0.0, 0.0]])
 
 
 def regressor(q, qd, qdd, k, g):
@@ -798,6 +841,48 @@ def C_many(q, p):
     t6 = s2*L_1*(Lcog2*m_2 + t4) + t5*c2*s3
     t7 = (t3 + t3)*0.5*Lcog3*t1
     return _stack([0.0, -t6, -(t1*s3*(L_2 + L_1*c2)), 0.0, t6, 0.0, -(s3*Lcog3*t4), 0.0, -(t7 - t5*s2*c3), -t7, 0.0, 0.0, (Lcog4*(t2 + t2) + s4*2.0*L_1)*0.5*Lcog4*m_4, 0.0, 0.0, 0.0], _count, (4, 4))
+
+
+def coriolis_matrix_many(q, qd, p):
+    """coriolis_matrix for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 59 mul, 27 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t1 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t2 = Lcog4*m_4
+    t3 = Lcog3*t1
+    t4 = c4*s4
+    t5 = c3*s3
+    s2x3 = t5 + t5
+    t6 = L_2*m_3
+    t7 = L_1*(Lcog2*m_2 + t6)
+    t8 = Lcog3*L_1*m_3
+    t9 = c2*s3
+    t10 = s2*t7 + t8*t9
+    t11 = s2x3*0.5*t3
+    t12 = s2*c3
+    t13 = Lcog4*(t4 + t4) + s4*2.0*L_1
+    t14 = 2.0*t8
+    t15 = s2*2.0*t7 + t9*t14
+    t16 = t3*s2x3
+    t17 = t16 - t12*t14
+    t18 = t2*t13
+    t19 = qd3*t17
+    t20 = 0.5*qd3*t16
+    t21 = qd2*t16
+    t22 = qd1*t16
+    return _stack([-(0.5*(qd4*t18 + qd2*t15 - t19)), -(qd2*t10 - 0.5*(t19 - qd1*t15)), -(qd3*t1*s3*(L_2 + L_1*c2) - 0.5*(qd1*t17 + qd2*t17)), -(0.5*qd1*t18), qd1*t10 + t20, t20, -(qd3*s3*Lcog3*t6 - 0.5*(t21 + t22)), 0.0, -(qd1*(t11 - t8*t12) + 0.5*t21), -(qd2*t11 + 0.5*t22), 0.0, 0.0, qd1*t13*0.5*t2, 0.0, 0.0, 0.0], _count, (4, 4))
 
 
 def regressor_many(q, qd, qdd, k, g):

@@ -46,6 +46,10 @@ Operation counts per call (each shared subexpression once), and the method:
                          B(q), n x n(n-1)/2: closed form
   C                      40 mul, 17 add, 5 sin/cos
                          C(q), n x n: closed form
+  coriolis_matrix        72 mul, 29 add, 5 sin/cos
+                         C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+                         (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+                         qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
   regressor              81 mul, 51 add, 8 sin/cos
                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
                          regressor
@@ -398,6 +402,44 @@ def C(q, p):
     t7 = Lcog3*t3
     t8 = s3*t7
     return np.array([[0.0, 0.0, 0.0, -t6], [s2x23*t7 + s23*Lcog3*L_1*m_3 + s2x22x3*0.5*Lcog3*t2 + s2x2*0.5*(Lcog2*t1 + m_3*L_2*L_2) + s2*L_1*(t1 + t3), 0.0, -t8, 0.0], [(s23*2.0*L_1 + Lcog3*s2x22x3 + L_2*s3 + L_2*s2x23)*0.5*t2, t8, 0.0, 0.0], [t6, 0.0, 0.0, 0.0]])
+
+
+def coriolis_matrix(q, qd, p):
+    """C(q, qd), N x N, of the Christoffel symbols: C(q, qd) qd = velocity_terms, dM/dt - 2 C(q, qd) skew.
+
+    Operations: 72 mul, 29 add, 5 sin/cos."""
+    _, q2, q3, q4 = _vector(q, 4, "q")
+    qd1, qd2, qd3, qd4 = _vector(qd, 4, "qd")
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    t1 = Lcog2*m_2
+    c3 = cos(q3)
+    s3 = sin(q3)
+    t2 = Lcog3*m_3
+    s4 = sin(q4)
+    t3 = Lcog3*t2
+    t4 = L_2*m_3
+    t5 = c2*s2
+    s2x2 = t5 + t5
+    t6 = Lcog2*t1 + m_3*L_2*L_2
+    t7 = s2*s2 - c2*c2
+    s2x23 = c3*s2x2 - s3*t7
+    s2x22x3 = c3*s2x23 - s3*(c3*t7 + s3*s2x2)
+    s23 = s2*c3 + c2*s3
+    t8 = L_1*(t1 + t4)
+    t9 = Lcog4*L_1*m_4
+    t10 = s4*t9
+    t11 = Lcog3*L_1*m_3
+    t12 = Lcog3*t4
+    t13 = s3*t12
+    t14 = s23*2.0*L_1 + Lcog3*s2x22x3 + L_2*s3 + L_2*s2x23
+    t15 = 2.0*t12
+    t16 = s2x23*t15 + s23*2.0*t11 + s2*2.0*t8 + s2x2*t6 + t3*s2x22x3
+    t17 = t2*t14
+    t18 = s4*2.0*t9
+    t19 = s3*t15
+    return np.array([[-(0.5*(qd4*t18 + qd2*t16 + qd3*t17)), -(0.5*qd1*t16), -(0.5*qd1*t17), -(qd4*t10 + 0.5*qd1*t18)], [qd1*(s2x23*t12 + s23*t11 + s2x22x3*0.5*t3 + s2x2*0.5*t6 + s2*t8), -(0.5*qd3*t19), -(qd3*t13 + 0.5*qd2*t19), 0.0], [qd1*t14*0.5*t2, qd2*t13, 0.0, 0.0], [qd1*t10, 0.0, 0.0, 0.0]])
 
 
 def regressor(q, qd, qdd, k, g):
@@ -860,6 +902,47 @@ def C_many(q, p):
     t7 = Lcog3*t3
     t8 = s3*t7
     return _stack([0.0, 0.0, 0.0, -t6, s2x23*t7 + s23*Lcog3*L_1*m_3 + s2x22x3*0.5*Lcog3*t2 + s2x2*0.5*(Lcog2*t1 + m_3*L_2*L_2) + s2*L_1*(t1 + t3), 0.0, -t8, 0.0, (s23*2.0*L_1 + Lcog3*s2x22x3 + L_2*s3 + L_2*s2x23)*0.5*t2, t8, 0.0, 0.0, t6, 0.0, 0.0, 0.0], _count, (4, 4))
+
+
+def coriolis_matrix_many(q, qd, p):
+    """coriolis_matrix for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 72 mul, 29 add, 5 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    s4 = np.sin(q4)
+    t3 = Lcog3*t2
+    t4 = L_2*m_3
+    t5 = c2*s2
+    s2x2 = t5 + t5
+    t6 = Lcog2*t1 + m_3*L_2*L_2
+    t7 = s2*s2 - c2*c2
+    s2x23 = c3*s2x2 - s3*t7
+    s2x22x3 = c3*s2x23 - s3*(c3*t7 + s3*s2x2)
+    s23 = s2*c3 + c2*s3
+    t8 = L_1*(t1 + t4)
+    t9 = Lcog4*L_1*m_4
+    t10 = s4*t9
+    t11 = Lcog3*L_1*m_3
+    t12 = Lcog3*t4
+    t13 = s3*t12
+    t14 = s23*2.0*L_1 + Lcog3*s2x22x3 + L_2*s3 + L_2*s2x23
+    t15 = 2.0*t12
+    t16 = s2x23*t15 + s23*2.0*t11 + s2*2.0*t8 + s2x2*t6 + t3*s2x22x3
+    t17 = t2*t14
+    t18 = s4*2.0*t9
+    t19 = s3*t15
+    return _stack([-(0.5*(qd4*t18 + qd2*t16 + qd3*t17)), -(0.5*qd1*t16), -(0.5*qd1*t17), -(qd4*t10 + 0.5*qd1*t18), qd1*(s2x23*t12 + s23*t11 + s2x22x3*0.5*t3 + s2x2*0.5*t6 + s2*t8), -(0.5*qd3*t19), -(qd3*t13 + 0.5*qd2*t19), 0.0, qd1*t14*0.5*t2, qd2*t13, 0.0, 0.0, qd1*t10, 0.0, 0.0, 0.0], _count, (4, 4))
 
 
 def regressor_many(q, qd, qdd, k, g):

@@ -47,6 +47,10 @@
  *                          B(q), n x n(n-1)/2: closed form
  *   C                      43 mul, 18 add, 6 sin/cos
  *                          C(q), n x n: closed form
+ *   coriolis_matrix        73 mul, 30 add, 6 sin/cos
+ *                          C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+ *                          (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+ *                          qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
  *   regressor              83 mul, 51 add, 8 sin/cos
  *                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
  *                          regressor
@@ -431,6 +435,65 @@ void dnehookperpparperp4_C(const double q[4], const double p[10], double C[16])
     C[13] = 0.0;
     C[14] = 0.0;
     C[15] = 0.0;
+}
+
+void dnehookperpparperp4_coriolis_matrix(const double q[4], const double qd[4], const double p[10], double Cqd[16])
+{
+    const double L_1 = p[0];
+    const double L_2 = p[3];
+    const double Lcog2 = p[4];
+    const double m_2 = p[5];
+    const double Lcog3 = p[6];
+    const double m_3 = p[7];
+    const double Lcog4 = p[8];
+    const double m_4 = p[9];
+    const double c2 = cos(q[1]);
+    const double s2 = sin(q[1]);
+    const double t1 = Lcog2*m_2;
+    const double c3 = cos(q[2]);
+    const double s3 = sin(q[2]);
+    const double t2 = Lcog3*m_3;
+    const double c4 = cos(q[3]);
+    const double s4 = sin(q[3]);
+    const double t3 = Lcog4*m_4;
+    const double t4 = Lcog3*t2;
+    const double t5 = c4*s4;
+    const double t6 = L_2*m_3;
+    const double t7 = c2*s2;
+    const double s2x2 = t7 + t7;
+    const double t8 = Lcog2*t1 + m_3*L_2*L_2;
+    const double t9 = s2*s2 - c2*c2;
+    const double s2x23 = c3*s2x2 - s3*t9;
+    const double s2x22x3 = c3*s2x23 - s3*(c3*t9 + s3*s2x2);
+    const double s23 = s2*c3 + c2*s3;
+    const double t10 = L_1*(t1 + t6);
+    const double t11 = Lcog3*L_1*m_3;
+    const double t12 = Lcog3*t6;
+    const double t13 = s3*t12;
+    const double t14 = 2.0*L_1;
+    const double t15 = s23*t14 + Lcog3*s2x22x3 + L_2*s3 + L_2*s2x23;
+    const double t16 = Lcog4*(t5 + t5) + s4*t14;
+    const double t17 = 2.0*t12;
+    const double t18 = s2x23*t17 + s23*2.0*t11 + s2*2.0*t10 + s2x2*t8 + t4*s2x22x3;
+    const double t19 = t2*t15;
+    const double t20 = t3*t16;
+    const double t21 = s3*t17;
+    Cqd[0] = -(0.5*(qd[3]*t20 + qd[1]*t18 + qd[2]*t19));
+    Cqd[1] = qd[0]*(s2x23*t12 + s23*t11 + s2x22x3*0.5*t4 + s2x2*0.5*t8 + s2*t10);
+    Cqd[2] = qd[0]*t15*0.5*t2;
+    Cqd[3] = qd[0]*t16*0.5*t3;
+    Cqd[4] = -(0.5*qd[0]*t18);
+    Cqd[5] = -(0.5*qd[2]*t21);
+    Cqd[6] = qd[1]*t13;
+    Cqd[7] = 0.0;
+    Cqd[8] = -(0.5*qd[0]*t19);
+    Cqd[9] = -(qd[2]*t13 + 0.5*qd[1]*t21);
+    Cqd[10] = 0.0;
+    Cqd[11] = 0.0;
+    Cqd[12] = -(0.5*qd[0]*t20);
+    Cqd[13] = 0.0;
+    Cqd[14] = 0.0;
+    Cqd[15] = 0.0;
 }
 
 void dnehookperpparperp4_regressor(const double q[4], const double qd[4], const double qdd[4], const double k[2], const double g[3], double Y[64])

@@ -47,6 +47,10 @@
  *                          B(q), n x n(n-1)/2: closed form
  *   C                      66 mul, 32 add, 5 sin/cos
  *                          C(q), n x n: closed form
+ *   coriolis_matrix        119 mul, 64 add, 5 sin/cos
+ *                          C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+ *                          (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+ *                          qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
  *   regressor              81 mul, 54 add, 8 sin/cos
  *                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
  *                          regressor
@@ -472,6 +476,90 @@ void dnehookperpperppar4_C(const double q[4], const double p[10], double C[16])
     C[13] = 0.0;
     C[14] = 0.0;
     C[15] = 0.0;
+}
+
+void dnehookperpperppar4_coriolis_matrix(const double q[4], const double qd[4], const double p[10], double Cqd[16])
+{
+    const double L_1 = p[0];
+    const double L_2 = p[3];
+    const double Lcog2 = p[4];
+    const double m_2 = p[5];
+    const double Lcog3 = p[6];
+    const double m_3 = p[7];
+    const double Lcog4 = p[8];
+    const double m_4 = p[9];
+    const double c2 = cos(q[1]);
+    const double s2 = sin(q[1]);
+    const double t1 = Lcog2*m_2;
+    const double c3 = cos(q[2]);
+    const double s3 = sin(q[2]);
+    const double t2 = Lcog3*m_3;
+    const double s4 = sin(q[3]);
+    const double t3 = Lcog3*t2;
+    const double t4 = c3*s3;
+    const double s2x3 = t4 + t4;
+    const double t5 = L_2*m_3;
+    const double t6 = c2*s2;
+    const double s2x2 = t6 + t6;
+    const double t7 = 4.0*m_3*L_2*L_2 + 2.0*t3 + 4.0*Lcog2*t1;
+    const double t8 = s2*s2 - c2*c2;
+    const double t9 = s2*c3;
+    const double t10 = c2*s3;
+    const double s23 = t9 + t10;
+    const double s2m3 = t9 - t10;
+    const double t11 = c3*t8;
+    const double t12 = s3*s2x2;
+    const double t13 = c3*s2x2;
+    const double t14 = s3*t8;
+    const double s2x23 = t13 - t14;
+    const double s2x2m3 = t13 + t14;
+    const double t15 = L_1*(t1 + t5);
+    const double t16 = s3*s3 - c3*c3;
+    const double t17 = 0.25*t3;
+    const double s2x2m2x3 = c3*s2x2m3 + s3*(t11 - t12);
+    const double t18 = 0.125*t3;
+    const double s2x22x3 = c3*s2x23 - s3*(t11 + t12);
+    const double t19 = 2.0*L_2;
+    const double t20 = Lcog3*s2x3 + s3*t19;
+    const double t21 = 0.5*t2;
+    const double t22 = Lcog4*L_1*m_4;
+    const double t23 = s4*t22;
+    const double t24 = Lcog3*L_1*m_3;
+    const double t25 = 0.5*t24;
+    const double t26 = Lcog3*t5;
+    const double t27 = 0.5*t26;
+    const double t28 = Lcog3*s2x22x3;
+    const double t29 = Lcog3*s2x2m2x3;
+    const double t30 = 4.0*L_1;
+    const double t31 = s2m3*t30;
+    const double t32 = s2x2m3*t19;
+    const double t33 = s2x3*2.0*Lcog3;
+    const double t34 = s2x23*t19;
+    const double t35 = s23*t30;
+    const double t36 = s3*4.0*L_2;
+    const double t37 = s2x2m3*t26 + s2x23*t26 + s2m3*t24 + s23*t24 + t17*s2x22x3 + t17*s2x2m2x3 + s2x2*0.25*t7 + s2*2.0*t15;
+    const double t38 = (t34 + t36 + t35 + t28 - (t33 + t32 + t29 + t31))*0.25*t2;
+    const double t39 = s4*2.0*t22;
+    const double t40 = t3*s2*(1.0 + t16);
+    const double t41 = t2*s2*(c3*t19 + Lcog3 - Lcog3*t16);
+    const double t42 = t2*t20;
+    const double t43 = qd[0]*t41;
+    Cqd[0] = -(0.5*(qd[3]*t39 + qd[1]*t37 + qd[2]*t38));
+    Cqd[1] = qd[0]*(s2x2m3*t27 + s2x23*t27 + s2m3*t25 + s23*t25 + t18*s2x22x3 + s2x2m2x3*t18 + s2x2*0.125*t7 + s2*t15) - 0.5*qd[2]*t41;
+    Cqd[2] = qd[0]*(t36 + t35 + t34 - (t33 + t32 + t31 - (t28 - t29)))*0.125*t2 + 0.5*qd[1]*t41;
+    Cqd[3] = qd[0]*t23;
+    Cqd[4] = -(qd[1]*t21*c2*t20 + 0.5*(qd[0]*t37 - qd[2]*t40));
+    Cqd[5] = -(0.5*qd[2]*t42);
+    Cqd[6] = qd[1]*t20*t21 + 0.5*t43;
+    Cqd[7] = 0.0;
+    Cqd[8] = qd[2]*t2*s3*(L_1 + L_2*c2) - 0.5*(qd[0]*t38 - qd[1]*t40);
+    Cqd[9] = -(0.5*(t43 + qd[1]*t42));
+    Cqd[10] = 0.0;
+    Cqd[11] = 0.0;
+    Cqd[12] = -(qd[3]*t23 + 0.5*qd[0]*t39);
+    Cqd[13] = 0.0;
+    Cqd[14] = 0.0;
+    Cqd[15] = 0.0;
 }
 
 void dnehookperpperppar4_regressor(const double q[4], const double qd[4], const double qdd[4], const double k[2], const double g[3], double Y[64])

@@ -48,6 +48,12 @@
  *   C                      67 mul, 25 add, 6 sin/cos
  *                          C(q), n x n: recursive Newton-Euler at unit rates: C(:,i) = h(e_i),
  *                          B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k)
+ *   coriolis_matrix        156 mul, 73 add, 6 sin/cos
+ *                          C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+ *                          (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+ *                          qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: recursive Newton-Euler at unit
+ *                          rates: C(:,i) = h(e_i), B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k); B:
+ *                          closed form)
  *   regressor              92 mul, 61 add, 8 sin/cos
  *                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
  *                          regressor
@@ -467,6 +473,91 @@ void dnehookperpperpperz4_C(const double q[4], const double p[10], double C[16])
     C[13] = 0.0;
     C[14] = 0.0;
     C[15] = 0.0;
+}
+
+void dnehookperpperpperz4_coriolis_matrix(const double q[4], const double qd[4], const double p[10], double Cqd[16])
+{
+    const double L_1 = p[0];
+    const double L_2 = p[3];
+    const double Lcog2 = p[4];
+    const double m_2 = p[5];
+    const double Lcog3 = p[6];
+    const double m_3 = p[7];
+    const double Lcog4 = p[8];
+    const double m_4 = p[9];
+    const double c2 = cos(q[1]);
+    const double s2 = sin(q[1]);
+    const double t1 = Lcog2*m_2;
+    const double c3 = cos(q[2]);
+    const double s3 = sin(q[2]);
+    const double t2 = Lcog3*m_3;
+    const double c4 = cos(q[3]);
+    const double s4 = sin(q[3]);
+    const double t3 = Lcog4*m_4;
+    const double t4 = Lcog3*t2;
+    const double t5 = c4*s4;
+    const double t6 = s3*t2;
+    const double t7 = c3*s3;
+    const double s2x3 = t7 + t7;
+    const double t8 = L_2*m_3;
+    const double t9 = c2*s2;
+    const double s2x2 = t9 + t9;
+    const double t10 = c2*c2;
+    const double t11 = s2*s2 - t10;
+    const double t12 = s2*s3;
+    const double t13 = s2*c3;
+    const double t14 = c2*s3;
+    const double s23 = t13 + t14;
+    const double s2m3 = t13 - t14;
+    const double t15 = c3*t11;
+    const double t16 = s3*s2x2;
+    const double t17 = c3*s2x2;
+    const double t18 = s3*t11;
+    const double s2x23 = t17 - t18;
+    const double s2x2m3 = t17 + t18;
+    const double t19 = c3*c3;
+    const double t20 = s3*s3 - t19;
+    const double t21 = 0.25*t4;
+    const double s2x2m2x3 = c3*s2x2m3 + s3*(t15 - t16);
+    const double s2x22x3 = c3*s2x23 - s3*(t15 + t16);
+    const double t22 = 2.0*L_2;
+    const double t23 = Lcog3*L_1*m_3;
+    const double t24 = Lcog3*t8;
+    const double t25 = 4.0*L_1;
+    const double t26 = s2x2m3*t24 + s2x23*t24 + s2m3*t23 + s23*t23 + t21*s2x22x3 + t21*s2x2m2x3 + s2x2*0.25*(4.0*m_3*L_2*L_2 + 2.0*t4 + 4.0*Lcog2*t1) + s2*2.0*L_1*(t1 + t8);
+    const double t27 = (s2x23*t22 + s3*4.0*L_2 + s23*t25 + Lcog3*s2x22x3 - (s2x3*2.0*Lcog3 + s2x2m3*t22 + Lcog3*s2x2m2x3 + s2m3*t25))*0.25*t2;
+    const double t28 = Lcog4*t3*(t5 + t5);
+    const double t29 = t4*s2*(1.0 + t20);
+    const double t30 = t2*s2*(c3*t22 + Lcog3 - Lcog3*t20);
+    const double t31 = t2*(Lcog3*s2x3 + s3*t22);
+    const double t32 = L_1*s2;
+    const double t33 = L_1*c2 + L_2*t10;
+    const double t34 = m_3*s3*t33 - t2*t12*t13;
+    const double t35 = m_3*(t32 + L_2*t9) + t2*c2*t13;
+    const double t36 = Lcog3*t35;
+    const double t37 = Lcog3*t34;
+    const double t38 = t3*t5;
+    const double t39 = s3*(m_3*c3*t33 + t2*(t10 + t12*t12)) - c3*t34;
+    const double t40 = m_3*L_2*s3 + t2*t7;
+    const double t41 = Lcog3*t40;
+    const double t42 = s3*(m_3*L_2*c3 + t2*t19) - c3*t40;
+    const double t43 = qd[0]*t30;
+    Cqd[0] = qd[0]*(s4*Lcog4*L_1*m_4 - L_1*(s4*t3*s4*s4 + c4*t38) - (s2*s3*t36 + c2*(t37 - L_2*t39) - L_1*t39)) + 0.5*(qd[3]*t28 - (qd[1]*t26 + qd[2]*t27));
+    Cqd[1] = qd[0]*(Lcog2*(m_2*t32 + t1*t9) + c3*t36 + L_2*t35) - 0.5*qd[2]*t30;
+    Cqd[2] = qd[0]*t37 + 0.5*qd[1]*t30;
+    Cqd[3] = -(qd[0]*Lcog4*t38);
+    Cqd[4] = -(qd[1]*(c2*(t41 - L_2*t42) - L_1*t42) + 0.5*(qd[0]*t26 - qd[2]*t29));
+    Cqd[5] = -(0.5*qd[2]*t31);
+    Cqd[6] = qd[1]*t41 + 0.5*t43;
+    Cqd[7] = 0.0;
+    Cqd[8] = qd[2]*(L_1*t6 + c2*L_2*t6) - 0.5*(qd[0]*t27 - qd[1]*t29);
+    Cqd[9] = -(0.5*(t43 + qd[1]*t31));
+    Cqd[10] = 0.0;
+    Cqd[11] = 0.0;
+    Cqd[12] = -(qd[3]*L_1*s4*t3 - 0.5*qd[0]*t28);
+    Cqd[13] = 0.0;
+    Cqd[14] = 0.0;
+    Cqd[15] = 0.0;
 }
 
 void dnehookperpperpperz4_regressor(const double q[4], const double qd[4], const double qdd[4], const double k[2], const double g[3], double Y[64])

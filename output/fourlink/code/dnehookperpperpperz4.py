@@ -47,6 +47,12 @@ Operation counts per call (each shared subexpression once), and the method:
   C                      67 mul, 25 add, 6 sin/cos
                          C(q), n x n: recursive Newton-Euler at unit rates: C(:,i) = h(e_i),
                          B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k)
+  coriolis_matrix        156 mul, 73 add, 6 sin/cos
+                         C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+                         (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+                         qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: recursive Newton-Euler at unit
+                         rates: C(:,i) = h(e_i), B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k); B:
+                         closed form)
   regressor              92 mul, 61 add, 8 sin/cos
                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
                          regressor
@@ -438,6 +444,73 @@ def C(q, p):
     t17 = Lcog3*t16
     t18 = s3*(m_3*L_2*c3 + t1*c3*c3) - c3*t16
     return np.array([[s4*Lcog4*L_1*m_4 - L_1*(s4*t2*s4*s4 + c4*t14) - (s2*s3*t12 + c2*(t13 - L_2*t15) - L_1*t15), -(c2*(t17 - L_2*t18) - L_1*t18), L_1*t3 + c2*L_2*t3, -(L_1*s4*t2)], [Lcog2*(m_2*t8 + Lcog2*m_2*t4) + c3*t12 + L_2*t11, 0.0, 0.0, 0.0], [t13, t17, 0.0, 0.0], [-(Lcog4*t14), 0.0, 0.0, 0.0]])
+
+
+def coriolis_matrix(q, qd, p):
+    """C(q, qd), N x N, of the Christoffel symbols: C(q, qd) qd = velocity_terms, dM/dt - 2 C(q, qd) skew.
+
+    Operations: 156 mul, 73 add, 6 sin/cos."""
+    _, q2, q3, q4 = _vector(q, 4, "q")
+    qd1, qd2, qd3, qd4 = _vector(qd, 4, "qd")
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    t1 = Lcog2*m_2
+    c3 = cos(q3)
+    s3 = sin(q3)
+    t2 = Lcog3*m_3
+    c4 = cos(q4)
+    s4 = sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog3*t2
+    t5 = c4*s4
+    t6 = s3*t2
+    t7 = c3*s3
+    s2x3 = t7 + t7
+    t8 = L_2*m_3
+    t9 = c2*s2
+    s2x2 = t9 + t9
+    t10 = c2*c2
+    t11 = s2*s2 - t10
+    t12 = s2*s3
+    t13 = s2*c3
+    t14 = c2*s3
+    s23 = t13 + t14
+    s2m3 = t13 - t14
+    t15 = c3*t11
+    t16 = s3*s2x2
+    t17 = c3*s2x2
+    t18 = s3*t11
+    s2x23 = t17 - t18
+    s2x2m3 = t17 + t18
+    t19 = c3*c3
+    t20 = s3*s3 - t19
+    t21 = 0.25*t4
+    s2x2m2x3 = c3*s2x2m3 + s3*(t15 - t16)
+    s2x22x3 = c3*s2x23 - s3*(t15 + t16)
+    t22 = 2.0*L_2
+    t23 = Lcog3*L_1*m_3
+    t24 = Lcog3*t8
+    t25 = 4.0*L_1
+    t26 = s2x2m3*t24 + s2x23*t24 + s2m3*t23 + s23*t23 + t21*s2x22x3 + t21*s2x2m2x3 + s2x2*0.25*(4.0*m_3*L_2*L_2 + 2.0*t4 + 4.0*Lcog2*t1) + s2*2.0*L_1*(t1 + t8)
+    t27 = (s2x23*t22 + s3*4.0*L_2 + s23*t25 + Lcog3*s2x22x3 - (s2x3*2.0*Lcog3 + s2x2m3*t22 + Lcog3*s2x2m2x3 + s2m3*t25))*0.25*t2
+    t28 = Lcog4*t3*(t5 + t5)
+    t29 = t4*s2*(1.0 + t20)
+    t30 = t2*s2*(c3*t22 + Lcog3 - Lcog3*t20)
+    t31 = t2*(Lcog3*s2x3 + s3*t22)
+    t32 = L_1*s2
+    t33 = L_1*c2 + L_2*t10
+    t34 = m_3*s3*t33 - t2*t12*t13
+    t35 = m_3*(t32 + L_2*t9) + t2*c2*t13
+    t36 = Lcog3*t35
+    t37 = Lcog3*t34
+    t38 = t3*t5
+    t39 = s3*(m_3*c3*t33 + t2*(t10 + t12*t12)) - c3*t34
+    t40 = m_3*L_2*s3 + t2*t7
+    t41 = Lcog3*t40
+    t42 = s3*(m_3*L_2*c3 + t2*t19) - c3*t40
+    t43 = qd1*t30
+    return np.array([[qd1*(s4*Lcog4*L_1*m_4 - L_1*(s4*t3*s4*s4 + c4*t38) - (s2*s3*t36 + c2*(t37 - L_2*t39) - L_1*t39)) + 0.5*(qd4*t28 - (qd2*t26 + qd3*t27)), -(qd2*(c2*(t41 - L_2*t42) - L_1*t42) + 0.5*(qd1*t26 - qd3*t29)), qd3*(L_1*t6 + c2*L_2*t6) - 0.5*(qd1*t27 - qd2*t29), -(qd4*L_1*s4*t3 - 0.5*qd1*t28)], [qd1*(Lcog2*(m_2*t32 + t1*t9) + c3*t36 + L_2*t35) - 0.5*qd3*t30, -(0.5*qd3*t31), -(0.5*(t43 + qd2*t31)), 0.0], [qd1*t37 + 0.5*qd2*t30, qd2*t41 + 0.5*t43, 0.0, 0.0], [-(qd1*Lcog4*t38), 0.0, 0.0, 0.0]])
 
 
 def regressor(q, qd, qdd, k, g):
@@ -949,6 +1022,76 @@ def C_many(q, p):
     t17 = Lcog3*t16
     t18 = s3*(m_3*L_2*c3 + t1*c3*c3) - c3*t16
     return _stack([s4*Lcog4*L_1*m_4 - L_1*(s4*t2*s4*s4 + c4*t14) - (s2*s3*t12 + c2*(t13 - L_2*t15) - L_1*t15), -(c2*(t17 - L_2*t18) - L_1*t18), L_1*t3 + c2*L_2*t3, -(L_1*s4*t2), Lcog2*(m_2*t8 + Lcog2*m_2*t4) + c3*t12 + L_2*t11, 0.0, 0.0, 0.0, t13, t17, 0.0, 0.0, -(Lcog4*t14), 0.0, 0.0, 0.0], _count, (4, 4))
+
+
+def coriolis_matrix_many(q, qd, p):
+    """coriolis_matrix for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 156 mul, 73 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog3*t2
+    t5 = c4*s4
+    t6 = s3*t2
+    t7 = c3*s3
+    s2x3 = t7 + t7
+    t8 = L_2*m_3
+    t9 = c2*s2
+    s2x2 = t9 + t9
+    t10 = c2*c2
+    t11 = s2*s2 - t10
+    t12 = s2*s3
+    t13 = s2*c3
+    t14 = c2*s3
+    s23 = t13 + t14
+    s2m3 = t13 - t14
+    t15 = c3*t11
+    t16 = s3*s2x2
+    t17 = c3*s2x2
+    t18 = s3*t11
+    s2x23 = t17 - t18
+    s2x2m3 = t17 + t18
+    t19 = c3*c3
+    t20 = s3*s3 - t19
+    t21 = 0.25*t4
+    s2x2m2x3 = c3*s2x2m3 + s3*(t15 - t16)
+    s2x22x3 = c3*s2x23 - s3*(t15 + t16)
+    t22 = 2.0*L_2
+    t23 = Lcog3*L_1*m_3
+    t24 = Lcog3*t8
+    t25 = 4.0*L_1
+    t26 = s2x2m3*t24 + s2x23*t24 + s2m3*t23 + s23*t23 + t21*s2x22x3 + t21*s2x2m2x3 + s2x2*0.25*(4.0*m_3*L_2*L_2 + 2.0*t4 + 4.0*Lcog2*t1) + s2*2.0*L_1*(t1 + t8)
+    t27 = (s2x23*t22 + s3*4.0*L_2 + s23*t25 + Lcog3*s2x22x3 - (s2x3*2.0*Lcog3 + s2x2m3*t22 + Lcog3*s2x2m2x3 + s2m3*t25))*0.25*t2
+    t28 = Lcog4*t3*(t5 + t5)
+    t29 = t4*s2*(1.0 + t20)
+    t30 = t2*s2*(c3*t22 + Lcog3 - Lcog3*t20)
+    t31 = t2*(Lcog3*s2x3 + s3*t22)
+    t32 = L_1*s2
+    t33 = L_1*c2 + L_2*t10
+    t34 = m_3*s3*t33 - t2*t12*t13
+    t35 = m_3*(t32 + L_2*t9) + t2*c2*t13
+    t36 = Lcog3*t35
+    t37 = Lcog3*t34
+    t38 = t3*t5
+    t39 = s3*(m_3*c3*t33 + t2*(t10 + t12*t12)) - c3*t34
+    t40 = m_3*L_2*s3 + t2*t7
+    t41 = Lcog3*t40
+    t42 = s3*(m_3*L_2*c3 + t2*t19) - c3*t40
+    t43 = qd1*t30
+    return _stack([qd1*(s4*Lcog4*L_1*m_4 - L_1*(s4*t3*s4*s4 + c4*t38) - (s2*s3*t36 + c2*(t37 - L_2*t39) - L_1*t39)) + 0.5*(qd4*t28 - (qd2*t26 + qd3*t27)), -(qd2*(c2*(t41 - L_2*t42) - L_1*t42) + 0.5*(qd1*t26 - qd3*t29)), qd3*(L_1*t6 + c2*L_2*t6) - 0.5*(qd1*t27 - qd2*t29), -(qd4*L_1*s4*t3 - 0.5*qd1*t28), qd1*(Lcog2*(m_2*t32 + t1*t9) + c3*t36 + L_2*t35) - 0.5*qd3*t30, -(0.5*qd3*t31), -(0.5*(t43 + qd2*t31)), 0.0, qd1*t37 + 0.5*qd2*t30, qd2*t41 + 0.5*t43, 0.0, 0.0, -(qd1*Lcog4*t38), 0.0, 0.0, 0.0], _count, (4, 4))
 
 
 def regressor_many(q, qd, qdd, k, g):

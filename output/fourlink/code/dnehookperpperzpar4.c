@@ -47,6 +47,10 @@
  *                          B(q), n x n(n-1)/2: closed form
  *   C                      65 mul, 35 add, 5 sin/cos
  *                          C(q), n x n: closed form
+ *   coriolis_matrix        120 mul, 59 add, 5 sin/cos
+ *                          C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+ *                          (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+ *                          qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
  *   regressor              85 mul, 54 add, 8 sin/cos
  *                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
  *                          regressor
@@ -477,6 +481,82 @@ void dnehookperpperzpar4_C(const double q[4], const double p[10], double C[16])
     C[13] = 0.0;
     C[14] = 0.0;
     C[15] = 0.0;
+}
+
+void dnehookperpperzpar4_coriolis_matrix(const double q[4], const double qd[4], const double p[10], double Cqd[16])
+{
+    const double L_1 = p[0];
+    const double L_2 = p[3];
+    const double Lcog2 = p[4];
+    const double m_2 = p[5];
+    const double Lcog3 = p[6];
+    const double m_3 = p[7];
+    const double Lcog4 = p[8];
+    const double m_4 = p[9];
+    const double c2 = cos(q[1]);
+    const double s2 = sin(q[1]);
+    const double t1 = Lcog2*m_2;
+    const double c3 = cos(q[2]);
+    const double s3 = sin(q[2]);
+    const double t2 = Lcog3*m_3;
+    const double s4 = sin(q[3]);
+    const double t3 = Lcog3*t2;
+    const double t4 = c3*s3;
+    const double s2x3 = t4 + t4;
+    const double t5 = L_2*m_3;
+    const double t6 = c2*s2;
+    const double s2x2 = t6 + t6;
+    const double t7 = 0.5*t3;
+    const double t8 = 4.0*m_3*L_2*L_2 - (2.0*t3 - 4.0*Lcog2*t1);
+    const double t9 = s2*s2 - c2*c2;
+    const double t10 = s2*c3;
+    const double t11 = c2*s3;
+    const double s23 = t10 + t11;
+    const double t12 = c3*t9;
+    const double t13 = s3*s2x2;
+    const double t14 = c3*s2x2;
+    const double t15 = s3*t9;
+    const double s2x23 = t14 - t15;
+    const double s2m3 = t10 - t11;
+    const double t16 = L_1*(t1 + t5);
+    const double s2x2m3 = t14 + t15;
+    const double t17 = s3*s3 - c3*c3;
+    const double t18 = 0.25*t3;
+    const double s2x2m2x3 = c3*s2x2m3 + s3*(t12 - t13);
+    const double t19 = 0.125*t3;
+    const double s2x22x3 = c3*s2x23 - s3*(t12 + t13);
+    const double t20 = Lcog3*t5;
+    const double t21 = Lcog4*L_1*m_4;
+    const double t22 = s4*t21;
+    const double t23 = Lcog3*L_1*m_3;
+    const double t24 = 0.5*t23;
+    const double t25 = 0.5*t20;
+    const double t26 = 2.0*L_2;
+    const double t27 = 4.0*L_1;
+    const double t28 = s2m3*t27 + s23*t27 + s2x3*2.0*Lcog3 + s2x2m3*t26 + s2x23*t26 + Lcog3*s2x22x3 - Lcog3*s2x2m2x3;
+    const double t29 = s2x23*t20 + s23*t23 - (s2x2m3*t20 + s2m3*t23 - (t18*s2x22x3 + t18*s2x2m2x3 + s2x2*0.25*t8 + s2*2.0*t16));
+    const double t30 = t28*0.25*t2;
+    const double t31 = s4*2.0*t21;
+    const double t32 = t3*c2*(1.0 - t17);
+    const double t33 = t3*c2*(1.0 + t17) + s2*s3*2.0*t20;
+    const double t34 = t3*s2x3;
+    const double t35 = qd[0]*t33;
+    Cqd[0] = -(0.5*(qd[3]*t31 + qd[1]*t29 + qd[2]*t30));
+    Cqd[1] = -(qd[0]*(s2x2m3*t25 + s2m3*t24 - (s2x23*t25 + s23*t24 + t19*s2x22x3 + s2x2m2x3*t19 + s2x2*0.125*t8 + s2*t16)) + 0.5*qd[2]*t33);
+    Cqd[2] = qd[0]*t28*0.125*t2 + 0.5*qd[1]*t33;
+    Cqd[3] = qd[0]*t22;
+    Cqd[4] = -(qd[1]*(t7*s2*s2x3 - c2*c3*t20) + 0.5*(qd[0]*t29 - qd[2]*t32));
+    Cqd[5] = 0.5*qd[2]*t34;
+    Cqd[6] = -(qd[1]*s2x3*t7 - 0.5*t35);
+    Cqd[7] = 0.0;
+    Cqd[8] = -(qd[2]*t2*c3*(L_1 + L_2*c2) + 0.5*(qd[0]*t30 - qd[1]*t32));
+    Cqd[9] = -(qd[2]*s3*t20 + 0.5*(t35 - qd[1]*t34));
+    Cqd[10] = 0.0;
+    Cqd[11] = 0.0;
+    Cqd[12] = -(qd[3]*t22 + 0.5*qd[0]*t31);
+    Cqd[13] = 0.0;
+    Cqd[14] = 0.0;
+    Cqd[15] = 0.0;
 }
 
 void dnehookperpperzpar4_regressor(const double q[4], const double qd[4], const double qdd[4], const double k[2], const double g[3], double Y[64])

@@ -46,6 +46,10 @@ Operation counts per call (each shared subexpression once), and the method:
                          B(q), n x n(n-1)/2: closed form
   C                      65 mul, 35 add, 5 sin/cos
                          C(q), n x n: closed form
+  coriolis_matrix        120 mul, 59 add, 5 sin/cos
+                         C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+                         (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+                         qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
   regressor              85 mul, 54 add, 8 sin/cos
                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
                          regressor
@@ -448,6 +452,64 @@ def C(q, p):
     t20 = 2.0*L_2
     t21 = 4.0*L_1
     return np.array([[0.0, -(t7*s2*s2x3 - c2*c3*t16), -(t2*c3*(L_1 + L_2*c2)), -t17], [-(s2x2m3*t19 + s2m3*t18 - (s2x23*t19 + s23*t18 + t15*s2x22x3 + s2x2m2x3*t15 + s2x2*0.125*(4.0*m_3*L_2*L_2 - (2.0*t3 - 4.0*Lcog2*t1)) + s2*L_1*(t1 + t5))), 0.0, -(s3*t16), 0.0], [(s2m3*t21 + s23*t21 + s2x3*2.0*Lcog3 + s2x2m3*t20 + s2x23*t20 + Lcog3*s2x22x3 - Lcog3*s2x2m2x3)*0.125*t2, -(s2x3*t7), 0.0, 0.0], [t17, 0.0, 0.0, 0.0]])
+
+
+def coriolis_matrix(q, qd, p):
+    """C(q, qd), N x N, of the Christoffel symbols: C(q, qd) qd = velocity_terms, dM/dt - 2 C(q, qd) skew.
+
+    Operations: 120 mul, 59 add, 5 sin/cos."""
+    _, q2, q3, q4 = _vector(q, 4, "q")
+    qd1, qd2, qd3, qd4 = _vector(qd, 4, "qd")
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    t1 = Lcog2*m_2
+    c3 = cos(q3)
+    s3 = sin(q3)
+    t2 = Lcog3*m_3
+    s4 = sin(q4)
+    t3 = Lcog3*t2
+    t4 = c3*s3
+    s2x3 = t4 + t4
+    t5 = L_2*m_3
+    t6 = c2*s2
+    s2x2 = t6 + t6
+    t7 = 0.5*t3
+    t8 = 4.0*m_3*L_2*L_2 - (2.0*t3 - 4.0*Lcog2*t1)
+    t9 = s2*s2 - c2*c2
+    t10 = s2*c3
+    t11 = c2*s3
+    s23 = t10 + t11
+    t12 = c3*t9
+    t13 = s3*s2x2
+    t14 = c3*s2x2
+    t15 = s3*t9
+    s2x23 = t14 - t15
+    s2m3 = t10 - t11
+    t16 = L_1*(t1 + t5)
+    s2x2m3 = t14 + t15
+    t17 = s3*s3 - c3*c3
+    t18 = 0.25*t3
+    s2x2m2x3 = c3*s2x2m3 + s3*(t12 - t13)
+    t19 = 0.125*t3
+    s2x22x3 = c3*s2x23 - s3*(t12 + t13)
+    t20 = Lcog3*t5
+    t21 = Lcog4*L_1*m_4
+    t22 = s4*t21
+    t23 = Lcog3*L_1*m_3
+    t24 = 0.5*t23
+    t25 = 0.5*t20
+    t26 = 2.0*L_2
+    t27 = 4.0*L_1
+    t28 = s2m3*t27 + s23*t27 + s2x3*2.0*Lcog3 + s2x2m3*t26 + s2x23*t26 + Lcog3*s2x22x3 - Lcog3*s2x2m2x3
+    t29 = s2x23*t20 + s23*t23 - (s2x2m3*t20 + s2m3*t23 - (t18*s2x22x3 + t18*s2x2m2x3 + s2x2*0.25*t8 + s2*2.0*t16))
+    t30 = t28*0.25*t2
+    t31 = s4*2.0*t21
+    t32 = t3*c2*(1.0 - t17)
+    t33 = t3*c2*(1.0 + t17) + s2*s3*2.0*t20
+    t34 = t3*s2x3
+    t35 = qd1*t33
+    return np.array([[-(0.5*(qd4*t31 + qd2*t29 + qd3*t30)), -(qd2*(t7*s2*s2x3 - c2*c3*t20) + 0.5*(qd1*t29 - qd3*t32)), -(qd3*t2*c3*(L_1 + L_2*c2) + 0.5*(qd1*t30 - qd2*t32)), -(qd4*t22 + 0.5*qd1*t31)], [-(qd1*(s2x2m3*t25 + s2m3*t24 - (s2x23*t25 + s23*t24 + t19*s2x22x3 + s2x2m2x3*t19 + s2x2*0.125*t8 + s2*t16)) + 0.5*qd3*t33), 0.5*qd3*t34, -(qd3*s3*t20 + 0.5*(t35 - qd2*t34)), 0.0], [qd1*t28*0.125*t2 + 0.5*qd2*t33, -(qd2*s2x3*t7 - 0.5*t35), 0.0, 0.0], [qd1*t22, 0.0, 0.0, 0.0]])
 
 
 def regressor(q, qd, qdd, k, g):
@@ -968,6 +1030,67 @@ def C_many(q, p):
     t20 = 2.0*L_2
     t21 = 4.0*L_1
     return _stack([0.0, -(t7*s2*s2x3 - c2*c3*t16), -(t2*c3*(L_1 + L_2*c2)), -t17, -(s2x2m3*t19 + s2m3*t18 - (s2x23*t19 + s23*t18 + t15*s2x22x3 + s2x2m2x3*t15 + s2x2*0.125*(4.0*m_3*L_2*L_2 - (2.0*t3 - 4.0*Lcog2*t1)) + s2*L_1*(t1 + t5))), 0.0, -(s3*t16), 0.0, (s2m3*t21 + s23*t21 + s2x3*2.0*Lcog3 + s2x2m3*t20 + s2x23*t20 + Lcog3*s2x22x3 - Lcog3*s2x2m2x3)*0.125*t2, -(s2x3*t7), 0.0, 0.0, t17, 0.0, 0.0, 0.0], _count, (4, 4))
+
+
+def coriolis_matrix_many(q, qd, p):
+    """coriolis_matrix for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 120 mul, 59 add, 5 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    s4 = np.sin(q4)
+    t3 = Lcog3*t2
+    t4 = c3*s3
+    s2x3 = t4 + t4
+    t5 = L_2*m_3
+    t6 = c2*s2
+    s2x2 = t6 + t6
+    t7 = 0.5*t3
+    t8 = 4.0*m_3*L_2*L_2 - (2.0*t3 - 4.0*Lcog2*t1)
+    t9 = s2*s2 - c2*c2
+    t10 = s2*c3
+    t11 = c2*s3
+    s23 = t10 + t11
+    t12 = c3*t9
+    t13 = s3*s2x2
+    t14 = c3*s2x2
+    t15 = s3*t9
+    s2x23 = t14 - t15
+    s2m3 = t10 - t11
+    t16 = L_1*(t1 + t5)
+    s2x2m3 = t14 + t15
+    t17 = s3*s3 - c3*c3
+    t18 = 0.25*t3
+    s2x2m2x3 = c3*s2x2m3 + s3*(t12 - t13)
+    t19 = 0.125*t3
+    s2x22x3 = c3*s2x23 - s3*(t12 + t13)
+    t20 = Lcog3*t5
+    t21 = Lcog4*L_1*m_4
+    t22 = s4*t21
+    t23 = Lcog3*L_1*m_3
+    t24 = 0.5*t23
+    t25 = 0.5*t20
+    t26 = 2.0*L_2
+    t27 = 4.0*L_1
+    t28 = s2m3*t27 + s23*t27 + s2x3*2.0*Lcog3 + s2x2m3*t26 + s2x23*t26 + Lcog3*s2x22x3 - Lcog3*s2x2m2x3
+    t29 = s2x23*t20 + s23*t23 - (s2x2m3*t20 + s2m3*t23 - (t18*s2x22x3 + t18*s2x2m2x3 + s2x2*0.25*t8 + s2*2.0*t16))
+    t30 = t28*0.25*t2
+    t31 = s4*2.0*t21
+    t32 = t3*c2*(1.0 - t17)
+    t33 = t3*c2*(1.0 + t17) + s2*s3*2.0*t20
+    t34 = t3*s2x3
+    t35 = qd1*t33
+    return _stack([-(0.5*(qd4*t31 + qd2*t29 + qd3*t30)), -(qd2*(t7*s2*s2x3 - c2*c3*t20) + 0.5*(qd1*t29 - qd3*t32)), -(qd3*t2*c3*(L_1 + L_2*c2) + 0.5*(qd1*t30 - qd2*t32)), -(qd4*t22 + 0.5*qd1*t31), -(qd1*(s2x2m3*t25 + s2m3*t24 - (s2x23*t25 + s23*t24 + t19*s2x22x3 + s2x2m2x3*t19 + s2x2*0.125*t8 + s2*t16)) + 0.5*qd3*t33), 0.5*qd3*t34, -(qd3*s3*t20 + 0.5*(t35 - qd2*t34)), 0.0, qd1*t28*0.125*t2 + 0.5*qd2*t33, -(qd2*s2x3*t7 - 0.5*t35), 0.0, 0.0, qd1*t22, 0.0, 0.0, 0.0], _count, (4, 4))
 
 
 def regressor_many(q, qd, qdd, k, g):

@@ -48,6 +48,12 @@
  *   C                      68 mul, 26 add, 6 sin/cos
  *                          C(q), n x n: recursive Newton-Euler at unit rates: C(:,i) = h(e_i),
  *                          B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k)
+ *   coriolis_matrix        154 mul, 73 add, 6 sin/cos
+ *                          C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+ *                          (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+ *                          qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: recursive Newton-Euler at unit
+ *                          rates: C(:,i) = h(e_i), B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k); B:
+ *                          closed form)
  *   regressor              87 mul, 54 add, 8 sin/cos
  *                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
  *                          regressor
@@ -463,6 +469,92 @@ void dnehookperpperzperp4_C(const double q[4], const double p[10], double C[16])
     C[13] = 0.0;
     C[14] = 0.0;
     C[15] = 0.0;
+}
+
+void dnehookperpperzperp4_coriolis_matrix(const double q[4], const double qd[4], const double p[10], double Cqd[16])
+{
+    const double L_1 = p[0];
+    const double L_2 = p[3];
+    const double Lcog2 = p[4];
+    const double m_2 = p[5];
+    const double Lcog3 = p[6];
+    const double m_3 = p[7];
+    const double Lcog4 = p[8];
+    const double m_4 = p[9];
+    const double c2 = cos(q[1]);
+    const double s2 = sin(q[1]);
+    const double t1 = Lcog2*m_2;
+    const double c3 = cos(q[2]);
+    const double s3 = sin(q[2]);
+    const double t2 = Lcog3*m_3;
+    const double c4 = cos(q[3]);
+    const double s4 = sin(q[3]);
+    const double t3 = Lcog4*m_4;
+    const double t4 = Lcog3*t2;
+    const double t5 = c4*s4;
+    const double t6 = c3*t2;
+    const double t7 = s3*s3;
+    const double t8 = c3*s3;
+    const double s2x3 = t8 + t8;
+    const double t9 = L_2*m_3;
+    const double t10 = s2*s2;
+    const double t11 = c2*s2;
+    const double s2x2 = t11 + t11;
+    const double t12 = c2*c2;
+    const double t13 = t10 - t12;
+    const double t14 = c2*c3;
+    const double t15 = s2*c3;
+    const double t16 = c2*s3;
+    const double s23 = t15 + t16;
+    const double t17 = c3*t13;
+    const double t18 = s3*s2x2;
+    const double t19 = c3*s2x2;
+    const double t20 = s3*t13;
+    const double s2x23 = t19 - t20;
+    const double s2m3 = t15 - t16;
+    const double s2x2m3 = t19 + t20;
+    const double t21 = t7 - c3*c3;
+    const double t22 = 0.25*t4;
+    const double s2x2m2x3 = c3*s2x2m3 + s3*(t17 - t18);
+    const double s2x22x3 = c3*s2x23 - s3*(t17 + t18);
+    const double t23 = Lcog3*t9;
+    const double t24 = Lcog3*L_1*m_3;
+    const double t25 = 2.0*L_2;
+    const double t26 = 4.0*L_1;
+    const double t27 = s2x23*t23 + s23*t24 - (s2x2m3*t23 + s2m3*t24 - (t22*s2x22x3 + t22*s2x2m2x3 + s2x2*0.25*(4.0*m_3*L_2*L_2 - (2.0*t4 - 4.0*Lcog2*t1)) + s2*2.0*L_1*(t1 + t9)));
+    const double t28 = (s2m3*t26 + s23*t26 + s2x3*2.0*Lcog3 + s2x2m3*t25 + s2x23*t25 + Lcog3*s2x22x3 - Lcog3*s2x2m2x3)*0.25*t2;
+    const double t29 = t3*(Lcog4*(t5 + t5) + s4*2.0*L_1);
+    const double t30 = t4*c2*(1.0 - t21);
+    const double t31 = t4*c2*(1.0 + t21) + s2*s3*2.0*t23;
+    const double t32 = t4*s2x3;
+    const double t33 = L_1*s2;
+    const double t34 = t33 + L_2*t11;
+    const double t35 = m_3*s3*t34 - t2*(t10 + t14*t14);
+    const double t36 = m_3*c3*t34 + t2*t14*t16;
+    const double t37 = Lcog3*(m_3*(L_1*c2 + L_2*t12) - t2*s2*t16);
+    const double t38 = Lcog3*t36;
+    const double t39 = c3*t35 - s3*t36;
+    const double t40 = t2*t7;
+    const double t41 = t2*t8;
+    const double t42 = Lcog3*t41;
+    const double t43 = c3*t40 - s3*t41;
+    const double t44 = qd[0]*t31;
+    Cqd[0] = qd[0]*(s2*t38 + c2*(c3*t37 + L_2*t39) + L_1*t39) - 0.5*(qd[3]*t29 + qd[1]*t27 + qd[2]*t28);
+    Cqd[1] = qd[0]*(Lcog2*(m_2*t33 + t1*t11) + s3*t37 + L_2*(s3*t35 + c3*t36)) - 0.5*qd[2]*t31;
+    Cqd[2] = qd[0]*t38 + 0.5*qd[1]*t31;
+    Cqd[3] = qd[0]*Lcog4*(m_4*L_1*s4 + t3*t5);
+    Cqd[4] = -(qd[1]*(s2*t42 - c2*(c3*t23 - L_2*t43) + L_1*t43) + 0.5*(qd[0]*t27 - qd[2]*t30));
+    Cqd[5] = qd[1]*(s3*t23 - L_2*(s3*t40 + c3*t41)) + 0.5*qd[2]*t32;
+    Cqd[6] = -(qd[1]*t42 - 0.5*t44);
+    Cqd[7] = 0.0;
+    Cqd[8] = -(qd[2]*(c2*L_2*t6 + L_1*t6) + 0.5*(qd[0]*t28 - qd[1]*t30));
+    Cqd[9] = -(qd[2]*L_2*s3*t2 + 0.5*(t44 - qd[1]*t32));
+    Cqd[10] = 0.0;
+    Cqd[11] = 0.0;
+    Cqd[12] = -(0.5*qd[0]*t29);
+    Cqd[13] = 0.0;
+    Cqd[14] = 0.0;
+    Cqd[15] = 0.0;
 }
 
 void dnehookperpperzperp4_regressor(const double q[4], const double qd[4], const double qdd[4], const double k[2], const double g[3], double Y[64])

@@ -47,6 +47,12 @@ Operation counts per call (each shared subexpression once), and the method:
   C                      76 mul, 30 add, 6 sin/cos
                          C(q), n x n: recursive Newton-Euler at unit rates: C(:,i) = h(e_i),
                          B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k)
+  coriolis_matrix        161 mul, 76 add, 6 sin/cos
+                         C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+                         (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+                         qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: recursive Newton-Euler at unit
+                         rates: C(:,i) = h(e_i), B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k); B:
+                         closed form)
   regressor              96 mul, 61 add, 8 sin/cos
                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
                          regressor
@@ -444,6 +450,75 @@ def C(q, p):
     t18 = Lcog3*t17
     t19 = c3*t16 - s3*t17
     return np.array([[s4*Lcog4*L_1*m_4 - L_1*(s4*t2*s4*s4 + c4*t14) + s2*t13 + c2*(c3*t12 + L_2*t15) + L_1*t15, -(s2*t18 - c2*(c3*t7 - L_2*t19) + L_1*t19), -(c2*L_2*t3 + L_1*t3), -(L_1*s4*t2)], [Lcog2*(m_2*t8 + Lcog2*m_2*t4) + s3*t12 + L_2*(s3*t10 + c3*t11), s3*t7 - L_2*(s3*t16 + c3*t17), -(L_2*s3*t1), 0.0], [t13, -t18, 0.0, 0.0], [-(Lcog4*t14), 0.0, 0.0, 0.0]])
+
+
+def coriolis_matrix(q, qd, p):
+    """C(q, qd), N x N, of the Christoffel symbols: C(q, qd) qd = velocity_terms, dM/dt - 2 C(q, qd) skew.
+
+    Operations: 161 mul, 76 add, 6 sin/cos."""
+    _, q2, q3, q4 = _vector(q, 4, "q")
+    qd1, qd2, qd3, qd4 = _vector(qd, 4, "qd")
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    t1 = Lcog2*m_2
+    c3 = cos(q3)
+    s3 = sin(q3)
+    t2 = Lcog3*m_3
+    c4 = cos(q4)
+    s4 = sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog3*t2
+    t5 = c4*s4
+    t6 = c3*t2
+    t7 = s3*s3
+    t8 = c3*s3
+    s2x3 = t8 + t8
+    t9 = L_2*m_3
+    t10 = s2*s2
+    t11 = c2*s2
+    s2x2 = t11 + t11
+    t12 = c2*c2
+    t13 = t10 - t12
+    t14 = c2*c3
+    t15 = s2*c3
+    t16 = c2*s3
+    s23 = t15 + t16
+    t17 = c3*t13
+    t18 = s3*s2x2
+    t19 = c3*s2x2
+    t20 = s3*t13
+    s2x23 = t19 - t20
+    s2m3 = t15 - t16
+    s2x2m3 = t19 + t20
+    t21 = t7 - c3*c3
+    t22 = 0.25*t4
+    s2x2m2x3 = c3*s2x2m3 + s3*(t17 - t18)
+    s2x22x3 = c3*s2x23 - s3*(t17 + t18)
+    t23 = Lcog3*t9
+    t24 = Lcog3*L_1*m_3
+    t25 = 2.0*L_2
+    t26 = 4.0*L_1
+    t27 = s2x23*t23 + s23*t24 - (s2x2m3*t23 + s2m3*t24 - (t22*s2x22x3 + t22*s2x2m2x3 + s2x2*0.25*(4.0*m_3*L_2*L_2 - (2.0*t4 - 4.0*Lcog2*t1)) + s2*2.0*L_1*(t1 + t9)))
+    t28 = (s2m3*t26 + s23*t26 + s2x3*2.0*Lcog3 + s2x2m3*t25 + s2x23*t25 + Lcog3*s2x22x3 - Lcog3*s2x2m2x3)*0.25*t2
+    t29 = Lcog4*t3*(t5 + t5)
+    t30 = t4*c2*(1.0 - t21)
+    t31 = t4*c2*(1.0 + t21) + s2*s3*2.0*t23
+    t32 = t4*s2x3
+    t33 = L_1*s2
+    t34 = t33 + L_2*t11
+    t35 = m_3*s3*t34 - t2*(t10 + t14*t14)
+    t36 = m_3*c3*t34 + t2*t14*t16
+    t37 = Lcog3*(m_3*(L_1*c2 + L_2*t12) - t2*s2*t16)
+    t38 = Lcog3*t36
+    t39 = t3*t5
+    t40 = c3*t35 - s3*t36
+    t41 = t2*t7
+    t42 = t2*t8
+    t43 = Lcog3*t42
+    t44 = c3*t41 - s3*t42
+    t45 = qd1*t31
+    return np.array([[qd1*(s4*Lcog4*L_1*m_4 - L_1*(s4*t3*s4*s4 + c4*t39) + s2*t38 + c2*(c3*t37 + L_2*t40) + L_1*t40) + 0.5*(qd4*t29 - (qd2*t27 + qd3*t28)), -(qd2*(s2*t43 - c2*(c3*t23 - L_2*t44) + L_1*t44) + 0.5*(qd1*t27 - qd3*t30)), -(qd3*(c2*L_2*t6 + L_1*t6) + 0.5*(qd1*t28 - qd2*t30)), -(qd4*L_1*s4*t3 - 0.5*qd1*t29)], [qd1*(Lcog2*(m_2*t33 + t1*t11) + s3*t37 + L_2*(s3*t35 + c3*t36)) - 0.5*qd3*t31, qd2*(s3*t23 - L_2*(s3*t41 + c3*t42)) + 0.5*qd3*t32, -(qd3*L_2*s3*t2 + 0.5*(t45 - qd2*t32)), 0.0], [qd1*t38 + 0.5*qd2*t31, -(qd2*t43 - 0.5*t45), 0.0, 0.0], [-(qd1*Lcog4*t39), 0.0, 0.0, 0.0]])
 
 
 def regressor(q, qd, qdd, k, g):
@@ -968,6 +1043,78 @@ def C_many(q, p):
     t18 = Lcog3*t17
     t19 = c3*t16 - s3*t17
     return _stack([s4*Lcog4*L_1*m_4 - L_1*(s4*t2*s4*s4 + c4*t14) + s2*t13 + c2*(c3*t12 + L_2*t15) + L_1*t15, -(s2*t18 - c2*(c3*t7 - L_2*t19) + L_1*t19), -(c2*L_2*t3 + L_1*t3), -(L_1*s4*t2), Lcog2*(m_2*t8 + Lcog2*m_2*t4) + s3*t12 + L_2*(s3*t10 + c3*t11), s3*t7 - L_2*(s3*t16 + c3*t17), -(L_2*s3*t1), 0.0, t13, -t18, 0.0, 0.0, -(Lcog4*t14), 0.0, 0.0, 0.0], _count, (4, 4))
+
+
+def coriolis_matrix_many(q, qd, p):
+    """coriolis_matrix for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 161 mul, 76 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog3*t2
+    t5 = c4*s4
+    t6 = c3*t2
+    t7 = s3*s3
+    t8 = c3*s3
+    s2x3 = t8 + t8
+    t9 = L_2*m_3
+    t10 = s2*s2
+    t11 = c2*s2
+    s2x2 = t11 + t11
+    t12 = c2*c2
+    t13 = t10 - t12
+    t14 = c2*c3
+    t15 = s2*c3
+    t16 = c2*s3
+    s23 = t15 + t16
+    t17 = c3*t13
+    t18 = s3*s2x2
+    t19 = c3*s2x2
+    t20 = s3*t13
+    s2x23 = t19 - t20
+    s2m3 = t15 - t16
+    s2x2m3 = t19 + t20
+    t21 = t7 - c3*c3
+    t22 = 0.25*t4
+    s2x2m2x3 = c3*s2x2m3 + s3*(t17 - t18)
+    s2x22x3 = c3*s2x23 - s3*(t17 + t18)
+    t23 = Lcog3*t9
+    t24 = Lcog3*L_1*m_3
+    t25 = 2.0*L_2
+    t26 = 4.0*L_1
+    t27 = s2x23*t23 + s23*t24 - (s2x2m3*t23 + s2m3*t24 - (t22*s2x22x3 + t22*s2x2m2x3 + s2x2*0.25*(4.0*m_3*L_2*L_2 - (2.0*t4 - 4.0*Lcog2*t1)) + s2*2.0*L_1*(t1 + t9)))
+    t28 = (s2m3*t26 + s23*t26 + s2x3*2.0*Lcog3 + s2x2m3*t25 + s2x23*t25 + Lcog3*s2x22x3 - Lcog3*s2x2m2x3)*0.25*t2
+    t29 = Lcog4*t3*(t5 + t5)
+    t30 = t4*c2*(1.0 - t21)
+    t31 = t4*c2*(1.0 + t21) + s2*s3*2.0*t23
+    t32 = t4*s2x3
+    t33 = L_1*s2
+    t34 = t33 + L_2*t11
+    t35 = m_3*s3*t34 - t2*(t10 + t14*t14)
+    t36 = m_3*c3*t34 + t2*t14*t16
+    t37 = Lcog3*(m_3*(L_1*c2 + L_2*t12) - t2*s2*t16)
+    t38 = Lcog3*t36
+    t39 = t3*t5
+    t40 = c3*t35 - s3*t36
+    t41 = t2*t7
+    t42 = t2*t8
+    t43 = Lcog3*t42
+    t44 = c3*t41 - s3*t42
+    t45 = qd1*t31
+    return _stack([qd1*(s4*Lcog4*L_1*m_4 - L_1*(s4*t3*s4*s4 + c4*t39) + s2*t38 + c2*(c3*t37 + L_2*t40) + L_1*t40) + 0.5*(qd4*t29 - (qd2*t27 + qd3*t28)), -(qd2*(s2*t43 - c2*(c3*t23 - L_2*t44) + L_1*t44) + 0.5*(qd1*t27 - qd3*t30)), -(qd3*(c2*L_2*t6 + L_1*t6) + 0.5*(qd1*t28 - qd2*t30)), -(qd4*L_1*s4*t3 - 0.5*qd1*t29), qd1*(Lcog2*(m_2*t33 + t1*t11) + s3*t37 + L_2*(s3*t35 + c3*t36)) - 0.5*qd3*t31, qd2*(s3*t23 - L_2*(s3*t41 + c3*t42)) + 0.5*qd3*t32, -(qd3*L_2*s3*t2 + 0.5*(t45 - qd2*t32)), 0.0, qd1*t38 + 0.5*qd2*t31, -(qd2*t43 - 0.5*t45), 0.0, 0.0, -(qd1*Lcog4*t39), 0.0, 0.0, 0.0], _count, (4, 4))
 
 
 def regressor_many(q, qd, qdd, k, g):

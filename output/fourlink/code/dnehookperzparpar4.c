@@ -47,6 +47,10 @@
  *                          B(q), n x n(n-1)/2: closed form
  *   C                      39 mul, 18 add, 5 sin/cos
  *                          C(q), n x n: closed form
+ *   coriolis_matrix        73 mul, 30 add, 5 sin/cos
+ *                          C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+ *                          (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+ *                          qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
  *   regressor              93 mul, 63 add, 8 sin/cos
  *                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
  *                          regressor
@@ -438,6 +442,62 @@ void dnehookperzparpar4_C(const double q[4], const double p[10], double C[16])
     C[13] = 0.0;
     C[14] = 0.0;
     C[15] = 0.0;
+}
+
+void dnehookperzparpar4_coriolis_matrix(const double q[4], const double qd[4], const double p[10], double Cqd[16])
+{
+    const double L_1 = p[0];
+    const double L_2 = p[3];
+    const double Lcog2 = p[4];
+    const double m_2 = p[5];
+    const double Lcog3 = p[6];
+    const double m_3 = p[7];
+    const double Lcog4 = p[8];
+    const double m_4 = p[9];
+    const double c2 = cos(q[1]);
+    const double s2 = sin(q[1]);
+    const double t1 = Lcog2*m_2;
+    const double c3 = cos(q[2]);
+    const double s3 = sin(q[2]);
+    const double t2 = Lcog3*m_3;
+    const double s4 = sin(q[3]);
+    const double t3 = Lcog3*t2;
+    const double t4 = L_2*m_3;
+    const double t5 = c2*s2;
+    const double s2x2 = t5 + t5;
+    const double t6 = Lcog2*t1 + m_3*L_2*L_2;
+    const double t7 = s2*s2 - c2*c2;
+    const double s2x23 = c3*s2x2 - s3*t7;
+    const double s2x22x3 = c3*s2x23 - s3*(c3*t7 + s3*s2x2);
+    const double s23 = s2*c3 + c2*s3;
+    const double t8 = Lcog3*L_1*m_3;
+    const double t9 = Lcog4*L_1*m_4;
+    const double t10 = s4*t9;
+    const double t11 = Lcog3*t4;
+    const double t12 = s3*t11;
+    const double t13 = L_2*s3 - (L_2*s2x23 + Lcog3*s2x22x3);
+    const double t14 = 2.0*t11;
+    const double t15 = s2x23*t14 + s2x2*t6 + t3*s2x22x3;
+    const double t16 = t2*t13;
+    const double t17 = s4*2.0*t9;
+    const double t18 = s23*2.0*t8;
+    const double t19 = s3*t14;
+    Cqd[0] = -(0.5*(qd[3]*t17 - (qd[1]*t15 - qd[2]*t16)));
+    Cqd[1] = -(qd[0]*(s2x23*t11 + s2x2*0.5*t6 + s2x22x3*0.5*t3));
+    Cqd[2] = qd[0]*t13*0.5*t2;
+    Cqd[3] = qd[0]*t10;
+    Cqd[4] = -(qd[1]*L_1*(s2*(t1 + t4) + t2*s23) - 0.5*(qd[0]*t15 - qd[2]*t18));
+    Cqd[5] = -(0.5*qd[2]*t19);
+    Cqd[6] = qd[1]*t12;
+    Cqd[7] = 0.0;
+    Cqd[8] = -(qd[2]*s23*t8 + 0.5*(qd[0]*t16 + qd[1]*t18));
+    Cqd[9] = -(qd[2]*t12 + 0.5*qd[1]*t19);
+    Cqd[10] = 0.0;
+    Cqd[11] = 0.0;
+    Cqd[12] = -(qd[3]*t10 + 0.5*qd[0]*t17);
+    Cqd[13] = 0.0;
+    Cqd[14] = 0.0;
+    Cqd[15] = 0.0;
 }
 
 void dnehookperzparpar4_regressor(const double q[4], const double qd[4], const double qdd[4], const double k[2], const double g[3], double Y[64])

@@ -46,6 +46,10 @@ Operation counts per call (each shared subexpression once), and the method:
                          B(q), n x n(n-1)/2: closed form
   C                      43 mul, 19 add, 6 sin/cos
                          C(q), n x n: closed form
+  coriolis_matrix        75 mul, 31 add, 6 sin/cos
+                         C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+                         (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+                         qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
   regressor              96 mul, 63 add, 8 sin/cos
                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
                          regressor
@@ -408,6 +412,46 @@ def C(q, p):
     t7 = Lcog3*t4
     t8 = s3*t7
     return np.array([[0.0, -(L_1*(s2*(t1 + t4) + t2*s23)), -(s23*Lcog3*L_1*m_3), 0.0], [-(s2x23*t7 + s2x2*0.5*(Lcog2*t1 + m_3*L_2*L_2) + s2x22x3*0.5*Lcog3*t2), 0.0, -t8, 0.0], [(L_2*s3 - (L_2*s2x23 + Lcog3*s2x22x3))*0.5*t2, t8, 0.0, 0.0], [(Lcog4*(t3 + t3) + s4*2.0*L_1)*0.5*Lcog4*m_4, 0.0, 0.0, 0.0]])
+
+
+def coriolis_matrix(q, qd, p):
+    """C(q, qd), N x N, of the Christoffel symbols: C(q, qd) qd = velocity_terms, dM/dt - 2 C(q, qd) skew.
+
+    Operations: 75 mul, 31 add, 6 sin/cos."""
+    _, q2, q3, q4 = _vector(q, 4, "q")
+    qd1, qd2, qd3, qd4 = _vector(qd, 4, "qd")
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    t1 = Lcog2*m_2
+    c3 = cos(q3)
+    s3 = sin(q3)
+    t2 = Lcog3*m_3
+    c4 = cos(q4)
+    s4 = sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog3*t2
+    t5 = c4*s4
+    t6 = L_2*m_3
+    t7 = c2*s2
+    s2x2 = t7 + t7
+    t8 = Lcog2*t1 + m_3*L_2*L_2
+    t9 = s2*s2 - c2*c2
+    s2x23 = c3*s2x2 - s3*t9
+    s2x22x3 = c3*s2x23 - s3*(c3*t9 + s3*s2x2)
+    s23 = s2*c3 + c2*s3
+    t10 = Lcog3*L_1*m_3
+    t11 = Lcog3*t6
+    t12 = s3*t11
+    t13 = L_2*s3 - (L_2*s2x23 + Lcog3*s2x22x3)
+    t14 = Lcog4*(t5 + t5) + s4*2.0*L_1
+    t15 = 2.0*t11
+    t16 = s2x23*t15 + s2x2*t8 + t4*s2x22x3
+    t17 = t2*t13
+    t18 = t3*t14
+    t19 = s23*2.0*t10
+    t20 = s3*t15
+    return np.array([[-(0.5*(qd4*t18 - (qd2*t16 - qd3*t17))), -(qd2*L_1*(s2*(t1 + t6) + t2*s23) - 0.5*(qd1*t16 - qd3*t19)), -(qd3*s23*t10 + 0.5*(qd1*t17 + qd2*t19)), -(0.5*qd1*t18)], [-(qd1*(s2x23*t11 + s2x2*0.5*t8 + s2x22x3*0.5*t4)), -(0.5*qd3*t20), -(qd3*t12 + 0.5*qd2*t20), 0.0], [qd1*t13*0.5*t2, qd2*t12, 0.0, 0.0], [qd1*t14*0.5*t3, 0.0, 0.0, 0.0]])
 
 
 def regressor(q, qd, qdd, k, g):
@@ -903,6 +947,49 @@ def C_many(q, p):
     t7 = Lcog3*t4
     t8 = s3*t7
     return _stack([0.0, -(L_1*(s2*(t1 + t4) + t2*s23)), -(s23*Lcog3*L_1*m_3), 0.0, -(s2x23*t7 + s2x2*0.5*(Lcog2*t1 + m_3*L_2*L_2) + s2x22x3*0.5*Lcog3*t2), 0.0, -t8, 0.0, (L_2*s3 - (L_2*s2x23 + Lcog3*s2x22x3))*0.5*t2, t8, 0.0, 0.0, (Lcog4*(t3 + t3) + s4*2.0*L_1)*0.5*Lcog4*m_4, 0.0, 0.0, 0.0], _count, (4, 4))
+
+
+def coriolis_matrix_many(q, qd, p):
+    """coriolis_matrix for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 75 mul, 31 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog3*t2
+    t5 = c4*s4
+    t6 = L_2*m_3
+    t7 = c2*s2
+    s2x2 = t7 + t7
+    t8 = Lcog2*t1 + m_3*L_2*L_2
+    t9 = s2*s2 - c2*c2
+    s2x23 = c3*s2x2 - s3*t9
+    s2x22x3 = c3*s2x23 - s3*(c3*t9 + s3*s2x2)
+    s23 = s2*c3 + c2*s3
+    t10 = Lcog3*L_1*m_3
+    t11 = Lcog3*t6
+    t12 = s3*t11
+    t13 = L_2*s3 - (L_2*s2x23 + Lcog3*s2x22x3)
+    t14 = Lcog4*(t5 + t5) + s4*2.0*L_1
+    t15 = 2.0*t11
+    t16 = s2x23*t15 + s2x2*t8 + t4*s2x22x3
+    t17 = t2*t13
+    t18 = t3*t14
+    t19 = s23*2.0*t10
+    t20 = s3*t15
+    return _stack([-(0.5*(qd4*t18 - (qd2*t16 - qd3*t17))), -(qd2*L_1*(s2*(t1 + t6) + t2*s23) - 0.5*(qd1*t16 - qd3*t19)), -(qd3*s23*t10 + 0.5*(qd1*t17 + qd2*t19)), -(0.5*qd1*t18), -(qd1*(s2x23*t11 + s2x2*0.5*t8 + s2x22x3*0.5*t4)), -(0.5*qd3*t20), -(qd3*t12 + 0.5*qd2*t20), 0.0, qd1*t13*0.5*t2, qd2*t12, 0.0, 0.0, qd1*t14*0.5*t3, 0.0, 0.0, 0.0], _count, (4, 4))
 
 
 def regressor_many(q, qd, qdd, k, g):

@@ -47,6 +47,10 @@
  *                          B(q), n x n(n-1)/2: closed form
  *   C                      67 mul, 32 add, 6 sin/cos
  *                          C(q), n x n: closed form
+ *   coriolis_matrix        115 mul, 54 add, 6 sin/cos
+ *                          C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+ *                          (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+ *                          qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
  *   regressor              96 mul, 61 add, 8 sin/cos
  *                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
  *                          regressor
@@ -457,6 +461,77 @@ void dnehookperzperpperp4_C(const double q[4], const double p[10], double C[16])
     C[13] = 0.0;
     C[14] = 0.0;
     C[15] = 0.0;
+}
+
+void dnehookperzperpperp4_coriolis_matrix(const double q[4], const double qd[4], const double p[10], double Cqd[16])
+{
+    const double L_1 = p[0];
+    const double L_2 = p[3];
+    const double Lcog2 = p[4];
+    const double m_2 = p[5];
+    const double Lcog3 = p[6];
+    const double m_3 = p[7];
+    const double Lcog4 = p[8];
+    const double m_4 = p[9];
+    const double c2 = cos(q[1]);
+    const double s2 = sin(q[1]);
+    const double t1 = Lcog2*m_2;
+    const double c3 = cos(q[2]);
+    const double s3 = sin(q[2]);
+    const double t2 = Lcog3*m_3;
+    const double c4 = cos(q[3]);
+    const double s4 = sin(q[3]);
+    const double t3 = Lcog4*m_4;
+    const double t4 = Lcog3*t2;
+    const double t5 = c4*s4;
+    const double t6 = c3*s3;
+    const double s2x3 = t6 + t6;
+    const double t7 = L_2*m_3;
+    const double t8 = c2*s2;
+    const double s2x2 = t8 + t8;
+    const double t9 = 4.0*m_3*L_2*L_2 + 2.0*t4 + 4.0*Lcog2*t1;
+    const double t10 = s2*s2 - c2*c2;
+    const double t11 = c3*t10;
+    const double t12 = s3*s2x2;
+    const double t13 = c3*s2x2;
+    const double t14 = s3*t10;
+    const double s2x23 = t13 - t14;
+    const double s2x2m3 = t13 + t14;
+    const double t15 = 0.25*t4;
+    const double s2x2m2x3 = c3*s2x2m3 + s3*(t11 - t12);
+    const double t16 = 0.125*t4;
+    const double s2x22x3 = c3*s2x23 - s3*(t11 + t12);
+    const double t17 = Lcog3*(s3*s3 - c3*c3);
+    const double t18 = Lcog3*t7;
+    const double t19 = 0.5*t18;
+    const double t20 = 2.0*L_2;
+    const double t21 = c3*8.0*L_1 + s2x3*2.0*Lcog3 + s2x23*t20 - (s2x2m3*t20 + s3*4.0*L_2 - (Lcog3*s2x22x3 - Lcog3*s2x2m2x3));
+    const double t22 = Lcog3*s2x3 + s3*t20;
+    const double t23 = 2.0*L_1;
+    const double t24 = Lcog4*(t5 + t5) + s4*t23;
+    const double t25 = s2x2m3*t18 + s2x23*t18 + t15*s2x22x3 + s2x2*0.25*t9 + t15*s2x2m2x3;
+    const double t26 = t21*0.25*t2;
+    const double t27 = t3*t24;
+    const double t28 = t2*c2*(s3*t23 + Lcog3 + t17);
+    const double t29 = t2*c2*(c3*t20 + Lcog3 - t17);
+    const double t30 = t2*t22;
+    const double t31 = qd[0]*t29;
+    Cqd[0] = -(0.5*(qd[3]*t27 - (qd[1]*t25 + qd[2]*t26)));
+    Cqd[1] = -(qd[0]*(s2x2m3*t19 + s2x23*t19 + t16*s2x22x3 + s2x2*0.125*t9 + s2x2m2x3*t16) - 0.5*qd[2]*t29);
+    Cqd[2] = -(qd[0]*t21*0.125*t2 + 0.5*qd[1]*t29);
+    Cqd[3] = qd[0]*t24*0.5*t3;
+    Cqd[4] = -(qd[1]*s2*(s3*t18 + c3*Lcog3*L_1*m_3 + L_1*(t1 + t7) + s2x3*0.5*t4) - 0.5*(qd[0]*t25 - qd[2]*t28));
+    Cqd[5] = -(0.5*qd[2]*t30);
+    Cqd[6] = qd[1]*0.5*t2*t22 - 0.5*t31;
+    Cqd[7] = 0.0;
+    Cqd[8] = qd[2]*t2*s2*(L_2*s3 - L_1*c3) + 0.5*(qd[0]*t26 - qd[1]*t28);
+    Cqd[9] = 0.5*(t31 - qd[1]*t30);
+    Cqd[10] = 0.0;
+    Cqd[11] = 0.0;
+    Cqd[12] = -(0.5*qd[0]*t27);
+    Cqd[13] = 0.0;
+    Cqd[14] = 0.0;
+    Cqd[15] = 0.0;
 }
 
 void dnehookperzperpperp4_regressor(const double q[4], const double qd[4], const double qdd[4], const double k[2], const double g[3], double Y[64])

@@ -46,6 +46,10 @@ Operation counts per call (each shared subexpression once), and the method:
                          B(q), n x n(n-1)/2: closed form
   C                      67 mul, 32 add, 6 sin/cos
                          C(q), n x n: closed form
+  coriolis_matrix        115 mul, 54 add, 6 sin/cos
+                         C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+                         (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+                         qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
   regressor              96 mul, 61 add, 8 sin/cos
                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
                          regressor
@@ -428,6 +432,59 @@ def C(q, p):
     t15 = 0.5*t14
     t16 = 2.0*L_2
     return np.array([[0.0, -(s2*(s3*t14 + c3*Lcog3*L_1*m_3 + L_1*(t1 + t6) + s2x3*0.5*t3)), t2*s2*(L_2*s3 - L_1*c3), 0.0], [-(s2x2m3*t15 + s2x23*t15 + t13*s2x22x3 + s2x2*0.125*(4.0*m_3*L_2*L_2 + 2.0*t3 + 4.0*Lcog2*t1) + s2x2m2x3*t13), 0.0, 0.0, 0.0], [-((c3*8.0*L_1 + s2x3*2.0*Lcog3 + s2x23*t16 - (s2x2m3*t16 + s3*4.0*L_2 - (Lcog3*s2x22x3 - Lcog3*s2x2m2x3)))*0.125*t2), 0.5*t2*(Lcog3*s2x3 + s3*t16), 0.0, 0.0], [(Lcog4*(t4 + t4) + s4*2.0*L_1)*0.5*Lcog4*m_4, 0.0, 0.0, 0.0]])
+
+
+def coriolis_matrix(q, qd, p):
+    """C(q, qd), N x N, of the Christoffel symbols: C(q, qd) qd = velocity_terms, dM/dt - 2 C(q, qd) skew.
+
+    Operations: 115 mul, 54 add, 6 sin/cos."""
+    _, q2, q3, q4 = _vector(q, 4, "q")
+    qd1, qd2, qd3, qd4 = _vector(qd, 4, "qd")
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    t1 = Lcog2*m_2
+    c3 = cos(q3)
+    s3 = sin(q3)
+    t2 = Lcog3*m_3
+    c4 = cos(q4)
+    s4 = sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog3*t2
+    t5 = c4*s4
+    t6 = c3*s3
+    s2x3 = t6 + t6
+    t7 = L_2*m_3
+    t8 = c2*s2
+    s2x2 = t8 + t8
+    t9 = 4.0*m_3*L_2*L_2 + 2.0*t4 + 4.0*Lcog2*t1
+    t10 = s2*s2 - c2*c2
+    t11 = c3*t10
+    t12 = s3*s2x2
+    t13 = c3*s2x2
+    t14 = s3*t10
+    s2x23 = t13 - t14
+    s2x2m3 = t13 + t14
+    t15 = 0.25*t4
+    s2x2m2x3 = c3*s2x2m3 + s3*(t11 - t12)
+    t16 = 0.125*t4
+    s2x22x3 = c3*s2x23 - s3*(t11 + t12)
+    t17 = Lcog3*(s3*s3 - c3*c3)
+    t18 = Lcog3*t7
+    t19 = 0.5*t18
+    t20 = 2.0*L_2
+    t21 = c3*8.0*L_1 + s2x3*2.0*Lcog3 + s2x23*t20 - (s2x2m3*t20 + s3*4.0*L_2 - (Lcog3*s2x22x3 - Lcog3*s2x2m2x3))
+    t22 = Lcog3*s2x3 + s3*t20
+    t23 = 2.0*L_1
+    t24 = Lcog4*(t5 + t5) + s4*t23
+    t25 = s2x2m3*t18 + s2x23*t18 + t15*s2x22x3 + s2x2*0.25*t9 + t15*s2x2m2x3
+    t26 = t21*0.25*t2
+    t27 = t3*t24
+    t28 = t2*c2*(s3*t23 + Lcog3 + t17)
+    t29 = t2*c2*(c3*t20 + Lcog3 - t17)
+    t30 = t2*t22
+    t31 = qd1*t29
+    return np.array([[-(0.5*(qd4*t27 - (qd2*t25 + qd3*t26))), -(qd2*s2*(s3*t18 + c3*Lcog3*L_1*m_3 + L_1*(t1 + t7) + s2x3*0.5*t4) - 0.5*(qd1*t25 - qd3*t28)), qd3*t2*s2*(L_2*s3 - L_1*c3) + 0.5*(qd1*t26 - qd2*t28), -(0.5*qd1*t27)], [-(qd1*(s2x2m3*t19 + s2x23*t19 + t16*s2x22x3 + s2x2*0.125*t9 + s2x2m2x3*t16) - 0.5*qd3*t29), -(0.5*qd3*t30), 0.5*(t31 - qd2*t30), 0.0], [-(qd1*t21*0.125*t2 + 0.5*qd2*t29), qd2*0.5*t2*t22 - 0.5*t31, 0.0, 0.0], [qd1*t24*0.5*t3, 0.0, 0.0, 0.0]])
 
 
 def regressor(q, qd, qdd, k, g):
@@ -939,6 +996,62 @@ def C_many(q, p):
     t15 = 0.5*t14
     t16 = 2.0*L_2
     return _stack([0.0, -(s2*(s3*t14 + c3*Lcog3*L_1*m_3 + L_1*(t1 + t6) + s2x3*0.5*t3)), t2*s2*(L_2*s3 - L_1*c3), 0.0, -(s2x2m3*t15 + s2x23*t15 + t13*s2x22x3 + s2x2*0.125*(4.0*m_3*L_2*L_2 + 2.0*t3 + 4.0*Lcog2*t1) + s2x2m2x3*t13), 0.0, 0.0, 0.0, -((c3*8.0*L_1 + s2x3*2.0*Lcog3 + s2x23*t16 - (s2x2m3*t16 + s3*4.0*L_2 - (Lcog3*s2x22x3 - Lcog3*s2x2m2x3)))*0.125*t2), 0.5*t2*(Lcog3*s2x3 + s3*t16), 0.0, 0.0, (Lcog4*(t4 + t4) + s4*2.0*L_1)*0.5*Lcog4*m_4, 0.0, 0.0, 0.0], _count, (4, 4))
+
+
+def coriolis_matrix_many(q, qd, p):
+    """coriolis_matrix for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 115 mul, 54 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog3*t2
+    t5 = c4*s4
+    t6 = c3*s3
+    s2x3 = t6 + t6
+    t7 = L_2*m_3
+    t8 = c2*s2
+    s2x2 = t8 + t8
+    t9 = 4.0*m_3*L_2*L_2 + 2.0*t4 + 4.0*Lcog2*t1
+    t10 = s2*s2 - c2*c2
+    t11 = c3*t10
+    t12 = s3*s2x2
+    t13 = c3*s2x2
+    t14 = s3*t10
+    s2x23 = t13 - t14
+    s2x2m3 = t13 + t14
+    t15 = 0.25*t4
+    s2x2m2x3 = c3*s2x2m3 + s3*(t11 - t12)
+    t16 = 0.125*t4
+    s2x22x3 = c3*s2x23 - s3*(t11 + t12)
+    t17 = Lcog3*(s3*s3 - c3*c3)
+    t18 = Lcog3*t7
+    t19 = 0.5*t18
+    t20 = 2.0*L_2
+    t21 = c3*8.0*L_1 + s2x3*2.0*Lcog3 + s2x23*t20 - (s2x2m3*t20 + s3*4.0*L_2 - (Lcog3*s2x22x3 - Lcog3*s2x2m2x3))
+    t22 = Lcog3*s2x3 + s3*t20
+    t23 = 2.0*L_1
+    t24 = Lcog4*(t5 + t5) + s4*t23
+    t25 = s2x2m3*t18 + s2x23*t18 + t15*s2x22x3 + s2x2*0.25*t9 + t15*s2x2m2x3
+    t26 = t21*0.25*t2
+    t27 = t3*t24
+    t28 = t2*c2*(s3*t23 + Lcog3 + t17)
+    t29 = t2*c2*(c3*t20 + Lcog3 - t17)
+    t30 = t2*t22
+    t31 = qd1*t29
+    return _stack([-(0.5*(qd4*t27 - (qd2*t25 + qd3*t26))), -(qd2*s2*(s3*t18 + c3*Lcog3*L_1*m_3 + L_1*(t1 + t7) + s2x3*0.5*t4) - 0.5*(qd1*t25 - qd3*t28)), qd3*t2*s2*(L_2*s3 - L_1*c3) + 0.5*(qd1*t26 - qd2*t28), -(0.5*qd1*t27), -(qd1*(s2x2m3*t19 + s2x23*t19 + t16*s2x22x3 + s2x2*0.125*t9 + s2x2m2x3*t16) - 0.5*qd3*t29), -(0.5*qd3*t30), 0.5*(t31 - qd2*t30), 0.0, -(qd1*t21*0.125*t2 + 0.5*qd2*t29), qd2*0.5*t2*t22 - 0.5*t31, 0.0, 0.0, qd1*t24*0.5*t3, 0.0, 0.0, 0.0], _count, (4, 4))
 
 
 def regressor_many(q, qd, qdd, k, g):

@@ -46,6 +46,10 @@ Operation counts per call (each shared subexpression once), and the method:
                          B(q), n x n(n-1)/2: closed form
   C                      62 mul, 36 add, 5 sin/cos
                          C(q), n x n: closed form
+  coriolis_matrix        114 mul, 58 add, 5 sin/cos
+                         C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+                         (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+                         qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
   regressor              93 mul, 64 add, 8 sin/cos
                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
                          regressor
@@ -443,6 +447,59 @@ def C(q, p):
     t18 = 0.5*t16
     t19 = 2.0*L_2
     return np.array([[0.0, -(s2*(L_1*(t1 + t5) - c3*t16) - t13*c2*(Lcog3*s2x3 - s3*2.0*L_1)), -(t13*((L_1 + L_2)*(t14 + t15) + (L_1 - L_2)*(t14 - t15))), -t17], [-(s2x23*t18 - (s2x2m3*t18 - (t12*s2x22x3 + s2x2*0.125*(4.0*m_3*L_2*L_2 - (2.0*t3 - 4.0*Lcog2*t1)) + s2x2m2x3*t12))), 0.0, -(s3*t16), 0.0], [-((s3*8.0*L_1 + s2x2m3*t19 + s2x23*t19 - (s2x3*2.0*Lcog3 - (Lcog3*s2x22x3 - Lcog3*s2x2m2x3)))*0.125*t2), -(s2x3*0.5*t3), 0.0, 0.0], [t17, 0.0, 0.0, 0.0]])
+
+
+def coriolis_matrix(q, qd, p):
+    """C(q, qd), N x N, of the Christoffel symbols: C(q, qd) qd = velocity_terms, dM/dt - 2 C(q, qd) skew.
+
+    Operations: 114 mul, 58 add, 5 sin/cos."""
+    _, q2, q3, q4 = _vector(q, 4, "q")
+    qd1, qd2, qd3, qd4 = _vector(qd, 4, "qd")
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    t1 = Lcog2*m_2
+    c3 = cos(q3)
+    s3 = sin(q3)
+    t2 = Lcog3*m_3
+    s4 = sin(q4)
+    t3 = Lcog3*t2
+    t4 = c3*s3
+    s2x3 = t4 + t4
+    t5 = L_2*m_3
+    t6 = c2*s2
+    s2x2 = t6 + t6
+    t7 = 4.0*m_3*L_2*L_2 - (2.0*t3 - 4.0*Lcog2*t1)
+    t8 = s2*s2 - c2*c2
+    t9 = c3*t8
+    t10 = s3*s2x2
+    t11 = c3*s2x2
+    t12 = s3*t8
+    s2x2m3 = t11 + t12
+    s2x23 = t11 - t12
+    s2x2m2x3 = c3*s2x2m3 + s3*(t9 - t10)
+    t13 = 0.125*t3
+    s2x22x3 = c3*s2x23 - s3*(t9 + t10)
+    t14 = s3*s3 - c3*c3
+    t15 = 0.25*t3
+    t16 = 2.0*L_1
+    t17 = 0.5*t2
+    t18 = c2*s3
+    t19 = s2*c3
+    t20 = Lcog3*t5
+    t21 = Lcog4*L_1*m_4
+    t22 = s4*t21
+    t23 = 0.5*t20
+    t24 = 2.0*L_2
+    t25 = s3*8.0*L_1 + s2x2m3*t24 + s2x23*t24 - (s2x3*2.0*Lcog3 - (Lcog3*s2x22x3 - Lcog3*s2x2m2x3))
+    t26 = s2x2m3*t20 - (s2x23*t20 + s2x22x3*t15 + s2x2*0.25*t7 + s2x2m2x3*t15)
+    t27 = t25*0.25*t2
+    t28 = s4*2.0*t21
+    t29 = t2*s2*(c3*t16 - (Lcog3 - Lcog3*t14))
+    t30 = t3*s2*(1.0 + t14) - t18*2.0*t20
+    t31 = t3*s2x3
+    t32 = qd1*t30
+    return np.array([[-(0.5*(qd4*t28 + qd2*t26 - qd3*t27)), -(qd2*(s2*(L_1*(t1 + t5) - c3*t20) - t17*c2*(Lcog3*s2x3 - s3*t16)) + 0.5*(qd1*t26 + qd3*t29)), -(qd3*t17*((L_1 + L_2)*(t18 + t19) + (L_1 - L_2)*(t18 - t19)) - 0.5*(qd1*t27 - qd2*t29)), -(qd4*t22 + 0.5*qd1*t28)], [-(qd1*(s2x23*t23 - (s2x2m3*t23 - (t13*s2x22x3 + s2x2*0.125*t7 + s2x2m2x3*t13))) + 0.5*qd3*t30), 0.5*qd3*t31, -(qd3*s3*t20 + 0.5*(t32 - qd2*t31)), 0.0], [-(qd1*t25*0.125*t2 - 0.5*qd2*t30), -(qd2*s2x3*0.5*t3 - 0.5*t32), 0.0, 0.0], [qd1*t22, 0.0, 0.0, 0.0]])
 
 
 def regressor(q, qd, qdd, k, g):
@@ -962,6 +1019,62 @@ def C_many(q, p):
     t18 = 0.5*t16
     t19 = 2.0*L_2
     return _stack([0.0, -(s2*(L_1*(t1 + t5) - c3*t16) - t13*c2*(Lcog3*s2x3 - s3*2.0*L_1)), -(t13*((L_1 + L_2)*(t14 + t15) + (L_1 - L_2)*(t14 - t15))), -t17, -(s2x23*t18 - (s2x2m3*t18 - (t12*s2x22x3 + s2x2*0.125*(4.0*m_3*L_2*L_2 - (2.0*t3 - 4.0*Lcog2*t1)) + s2x2m2x3*t12))), 0.0, -(s3*t16), 0.0, -((s3*8.0*L_1 + s2x2m3*t19 + s2x23*t19 - (s2x3*2.0*Lcog3 - (Lcog3*s2x22x3 - Lcog3*s2x2m2x3)))*0.125*t2), -(s2x3*0.5*t3), 0.0, 0.0, t17, 0.0, 0.0, 0.0], _count, (4, 4))
+
+
+def coriolis_matrix_many(q, qd, p):
+    """coriolis_matrix for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 114 mul, 58 add, 5 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    s4 = np.sin(q4)
+    t3 = Lcog3*t2
+    t4 = c3*s3
+    s2x3 = t4 + t4
+    t5 = L_2*m_3
+    t6 = c2*s2
+    s2x2 = t6 + t6
+    t7 = 4.0*m_3*L_2*L_2 - (2.0*t3 - 4.0*Lcog2*t1)
+    t8 = s2*s2 - c2*c2
+    t9 = c3*t8
+    t10 = s3*s2x2
+    t11 = c3*s2x2
+    t12 = s3*t8
+    s2x2m3 = t11 + t12
+    s2x23 = t11 - t12
+    s2x2m2x3 = c3*s2x2m3 + s3*(t9 - t10)
+    t13 = 0.125*t3
+    s2x22x3 = c3*s2x23 - s3*(t9 + t10)
+    t14 = s3*s3 - c3*c3
+    t15 = 0.25*t3
+    t16 = 2.0*L_1
+    t17 = 0.5*t2
+    t18 = c2*s3
+    t19 = s2*c3
+    t20 = Lcog3*t5
+    t21 = Lcog4*L_1*m_4
+    t22 = s4*t21
+    t23 = 0.5*t20
+    t24 = 2.0*L_2
+    t25 = s3*8.0*L_1 + s2x2m3*t24 + s2x23*t24 - (s2x3*2.0*Lcog3 - (Lcog3*s2x22x3 - Lcog3*s2x2m2x3))
+    t26 = s2x2m3*t20 - (s2x23*t20 + s2x22x3*t15 + s2x2*0.25*t7 + s2x2m2x3*t15)
+    t27 = t25*0.25*t2
+    t28 = s4*2.0*t21
+    t29 = t2*s2*(c3*t16 - (Lcog3 - Lcog3*t14))
+    t30 = t3*s2*(1.0 + t14) - t18*2.0*t20
+    t31 = t3*s2x3
+    t32 = qd1*t30
+    return _stack([-(0.5*(qd4*t28 + qd2*t26 - qd3*t27)), -(qd2*(s2*(L_1*(t1 + t5) - c3*t20) - t17*c2*(Lcog3*s2x3 - s3*t16)) + 0.5*(qd1*t26 + qd3*t29)), -(qd3*t17*((L_1 + L_2)*(t18 + t19) + (L_1 - L_2)*(t18 - t19)) - 0.5*(qd1*t27 - qd2*t29)), -(qd4*t22 + 0.5*qd1*t28), -(qd1*(s2x23*t23 - (s2x2m3*t23 - (t13*s2x22x3 + s2x2*0.125*t7 + s2x2m2x3*t13))) + 0.5*qd3*t30), 0.5*qd3*t31, -(qd3*s3*t20 + 0.5*(t32 - qd2*t31)), 0.0, -(qd1*t25*0.125*t2 - 0.5*qd2*t30), -(qd2*s2x3*0.5*t3 - 0.5*t32), 0.0, 0.0, qd1*t22, 0.0, 0.0, 0.0], _count, (4, 4))
 
 
 def regressor_many(q, qd, qdd, k, g):

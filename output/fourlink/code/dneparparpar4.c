@@ -47,6 +47,10 @@
  *                          B(q), n x n(n-1)/2: closed form
  *   C                      37 mul, 22 add, 6 sin/cos
  *                          C(q), n x n: closed form
+ *   coriolis_matrix        100 mul, 59 add, 6 sin/cos
+ *                          C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+ *                          (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+ *                          qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
  *   regressor              74 mul, 47 add, 8 sin/cos
  *                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
  *                          regressor
@@ -486,6 +490,83 @@ void dneparparpar4_C(const double q[4], const double p[11], double C[16])
     C[13] = -t11;
     C[14] = -t12;
     C[15] = 0.0;
+}
+
+void dneparparpar4_coriolis_matrix(const double q[4], const double qd[4], const double p[11], double Cqd[16])
+{
+    const double L_1 = p[0];
+    const double L_2 = p[3];
+    const double Lcog2 = p[4];
+    const double m_2 = p[5];
+    const double L_3 = p[6];
+    const double Lcog3 = p[7];
+    const double m_3 = p[8];
+    const double Lcog4 = p[9];
+    const double m_4 = p[10];
+    const double c2 = cos(q[1]);
+    const double s2 = sin(q[1]);
+    const double c3 = cos(q[2]);
+    const double s3 = sin(q[2]);
+    const double c4 = cos(q[3]);
+    const double s4 = sin(q[3]);
+    const double t1 = Lcog4*m_4;
+    const double t2 = L_3*m_4;
+    const double s23 = s2*c3 + c2*s3;
+    const double s234 = c4*s23 + s4*(c2*c3 - s2*s3);
+    const double t3 = Lcog3*m_3 + t2;
+    const double t4 = L_1*t3;
+    const double t5 = L_2*m_4;
+    const double s34 = s3*c4 + c3*s4;
+    const double t6 = L_2*t3;
+    const double t7 = t1*s234 + s23*t3 + s2*(t5 + Lcog2*m_2 + L_2*m_3);
+    const double t8 = L_1*t7;
+    const double t9 = Lcog4*L_1*m_4;
+    const double t10 = Lcog4*t5;
+    const double t11 = s34*t10 + s234*t9 + s23*t4 + s3*t6;
+    const double t12 = L_2*s34;
+    const double t13 = L_3*s4;
+    const double t14 = t13 + L_1*s234 + t12;
+    const double t15 = t1*t14;
+    const double t16 = s3*t3 + t1*s34;
+    const double t17 = L_2*t16;
+    const double t18 = t12 + t13;
+    const double t19 = t1*t18;
+    const double t20 = Lcog4*t2;
+    const double t21 = s4*t20;
+    const double t22 = t7*2.0*L_1;
+    const double t23 = s34*2.0*t10 + s234*2.0*t9 + s23*2.0*t4 + s3*2.0*t6;
+    const double t24 = 2.0*t1;
+    const double t25 = t14*t24;
+    const double t26 = t16*2.0*L_2;
+    const double t27 = t18*t24;
+    const double t28 = s4*2.0*t20;
+    const double t29 = qd[2]*t23;
+    const double t30 = qd[3]*t25;
+    const double t31 = qd[3]*t27;
+    const double t32 = 0.5*(qd[2]*t26 + t31);
+    const double t33 = qd[1]*t26;
+    const double t34 = qd[3]*t28;
+    const double t35 = qd[1]*t27;
+    const double t36 = qd[2]*t28;
+    const double t37 = qd[0]*t26;
+    const double t38 = qd[0]*t27;
+    const double t39 = qd[0]*t28 + qd[1]*t28;
+    Cqd[0] = -(0.5*(t30 + qd[1]*t22 + t29));
+    Cqd[1] = qd[0]*t8 - t32;
+    Cqd[2] = qd[0]*t11 + 0.5*(t33 - t34);
+    Cqd[3] = qd[0]*t15 + 0.5*(t35 + t36);
+    Cqd[4] = -(qd[1]*t8 + 0.5*(qd[0]*t22 + t29 + t30));
+    Cqd[5] = -t32;
+    Cqd[6] = qd[1]*t17 - 0.5*(t34 - t37);
+    Cqd[7] = qd[1]*t19 + 0.5*(t36 + t38);
+    Cqd[8] = -(qd[2]*t11 + 0.5*(qd[1]*t23 + t30 + qd[0]*t23));
+    Cqd[9] = -(qd[2]*t17 + 0.5*(t33 + t31 + t37));
+    Cqd[10] = -(0.5*t34);
+    Cqd[11] = qd[2]*t21 + 0.5*t39;
+    Cqd[12] = -(qd[3]*t15 + 0.5*(qd[2]*t25 + qd[0]*t25 + qd[1]*t25));
+    Cqd[13] = -(qd[3]*t19 + 0.5*(qd[2]*t27 + t35 + t38));
+    Cqd[14] = -(qd[3]*t21 + 0.5*(t36 + t39));
+    Cqd[15] = 0.0;
 }
 
 void dneparparpar4_regressor(const double q[4], const double qd[4], const double qdd[4], const double k[3], const double g[3], double Y[64])

@@ -46,6 +46,10 @@ Operation counts per call (each shared subexpression once), and the method:
                          B(q), n x n(n-1)/2: closed form
   C                      37 mul, 22 add, 6 sin/cos
                          C(q), n x n: closed form
+  coriolis_matrix        100 mul, 59 add, 6 sin/cos
+                         C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+                         (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+                         qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
   regressor              74 mul, 47 add, 8 sin/cos
                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
                          regressor
@@ -450,6 +454,64 @@ def C(q, p):
     t11 = t1*(t7 + t8)
     t12 = s4*Lcog4*t2
     return np.array([[0.0, -t5, -t6, -t9], [t5, 0.0, -t10, -t11], [t6, t10, 0.0, -t12], [t9, t11, t12, 0.0]])
+
+
+def coriolis_matrix(q, qd, p):
+    """C(q, qd), N x N, of the Christoffel symbols: C(q, qd) qd = velocity_terms, dM/dt - 2 C(q, qd) skew.
+
+    Operations: 100 mul, 59 add, 6 sin/cos."""
+    _, q2, q3, q4 = _vector(q, 4, "q")
+    qd1, qd2, qd3, qd4 = _vector(qd, 4, "qd")
+    L_1, _, _, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    c3 = cos(q3)
+    s3 = sin(q3)
+    c4 = cos(q4)
+    s4 = sin(q4)
+    t1 = Lcog4*m_4
+    t2 = L_3*m_4
+    s23 = s2*c3 + c2*s3
+    s234 = c4*s23 + s4*(c2*c3 - s2*s3)
+    t3 = Lcog3*m_3 + t2
+    t4 = L_1*t3
+    t5 = L_2*m_4
+    s34 = s3*c4 + c3*s4
+    t6 = L_2*t3
+    t7 = t1*s234 + s23*t3 + s2*(t5 + Lcog2*m_2 + L_2*m_3)
+    t8 = L_1*t7
+    t9 = Lcog4*L_1*m_4
+    t10 = Lcog4*t5
+    t11 = s34*t10 + s234*t9 + s23*t4 + s3*t6
+    t12 = L_2*s34
+    t13 = L_3*s4
+    t14 = t13 + L_1*s234 + t12
+    t15 = t1*t14
+    t16 = s3*t3 + t1*s34
+    t17 = L_2*t16
+    t18 = t12 + t13
+    t19 = t1*t18
+    t20 = Lcog4*t2
+    t21 = s4*t20
+    t22 = t7*2.0*L_1
+    t23 = s34*2.0*t10 + s234*2.0*t9 + s23*2.0*t4 + s3*2.0*t6
+    t24 = 2.0*t1
+    t25 = t14*t24
+    t26 = t16*2.0*L_2
+    t27 = t18*t24
+    t28 = s4*2.0*t20
+    t29 = qd3*t23
+    t30 = qd4*t25
+    t31 = qd4*t27
+    t32 = 0.5*(qd3*t26 + t31)
+    t33 = qd2*t26
+    t34 = qd4*t28
+    t35 = qd2*t27
+    t36 = qd3*t28
+    t37 = qd1*t26
+    t38 = qd1*t27
+    t39 = qd1*t28 + qd2*t28
+    return np.array([[-(0.5*(t30 + qd2*t22 + t29)), -(qd2*t8 + 0.5*(qd1*t22 + t29 + t30)), -(qd3*t11 + 0.5*(qd2*t23 + t30 + qd1*t23)), -(qd4*t15 + 0.5*(qd3*t25 + qd1*t25 + qd2*t25))], [qd1*t8 - t32, -t32, -(qd3*t17 + 0.5*(t33 + t31 + t37)), -(qd4*t19 + 0.5*(qd3*t27 + t35 + t38))], [qd1*t11 + 0.5*(t33 - t34), qd2*t17 - 0.5*(t34 - t37), -(0.5*t34), -(qd4*t21 + 0.5*(t36 + t39))], [qd1*t15 + 0.5*(t35 + t36), qd2*t19 + 0.5*(t36 + t38), qd3*t21 + 0.5*t39, 0.0]])
 
 
 def regressor(q, qd, qdd, k, g):
@@ -960,6 +1022,67 @@ def C_many(q, p):
     t11 = t1*(t7 + t8)
     t12 = s4*Lcog4*t2
     return _stack([0.0, -t5, -t6, -t9, t5, 0.0, -t10, -t11, t6, t10, 0.0, -t12, t9, t11, t12, 0.0], _count, (4, 4))
+
+
+def coriolis_matrix_many(q, qd, p):
+    """coriolis_matrix for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 100 mul, 59 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, _, _, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = Lcog4*m_4
+    t2 = L_3*m_4
+    s23 = s2*c3 + c2*s3
+    s234 = c4*s23 + s4*(c2*c3 - s2*s3)
+    t3 = Lcog3*m_3 + t2
+    t4 = L_1*t3
+    t5 = L_2*m_4
+    s34 = s3*c4 + c3*s4
+    t6 = L_2*t3
+    t7 = t1*s234 + s23*t3 + s2*(t5 + Lcog2*m_2 + L_2*m_3)
+    t8 = L_1*t7
+    t9 = Lcog4*L_1*m_4
+    t10 = Lcog4*t5
+    t11 = s34*t10 + s234*t9 + s23*t4 + s3*t6
+    t12 = L_2*s34
+    t13 = L_3*s4
+    t14 = t13 + L_1*s234 + t12
+    t15 = t1*t14
+    t16 = s3*t3 + t1*s34
+    t17 = L_2*t16
+    t18 = t12 + t13
+    t19 = t1*t18
+    t20 = Lcog4*t2
+    t21 = s4*t20
+    t22 = t7*2.0*L_1
+    t23 = s34*2.0*t10 + s234*2.0*t9 + s23*2.0*t4 + s3*2.0*t6
+    t24 = 2.0*t1
+    t25 = t14*t24
+    t26 = t16*2.0*L_2
+    t27 = t18*t24
+    t28 = s4*2.0*t20
+    t29 = qd3*t23
+    t30 = qd4*t25
+    t31 = qd4*t27
+    t32 = 0.5*(qd3*t26 + t31)
+    t33 = qd2*t26
+    t34 = qd4*t28
+    t35 = qd2*t27
+    t36 = qd3*t28
+    t37 = qd1*t26
+    t38 = qd1*t27
+    t39 = qd1*t28 + qd2*t28
+    return _stack([-(0.5*(t30 + qd2*t22 + t29)), -(qd2*t8 + 0.5*(qd1*t22 + t29 + t30)), -(qd3*t11 + 0.5*(qd2*t23 + t30 + qd1*t23)), -(qd4*t15 + 0.5*(qd3*t25 + qd1*t25 + qd2*t25)), qd1*t8 - t32, -t32, -(qd3*t17 + 0.5*(t33 + t31 + t37)), -(qd4*t19 + 0.5*(qd3*t27 + t35 + t38)), qd1*t11 + 0.5*(t33 - t34), qd2*t17 - 0.5*(t34 - t37), -(0.5*t34), -(qd4*t21 + 0.5*(t36 + t39)), qd1*t15 + 0.5*(t35 + t36), qd2*t19 + 0.5*(t36 + t38), qd3*t21 + 0.5*t39, 0.0], _count, (4, 4))
 
 
 def regressor_many(q, qd, qdd, k, g):

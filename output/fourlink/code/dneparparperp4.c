@@ -47,6 +47,10 @@
  *                          B(q), n x n(n-1)/2: closed form
  *   C                      45 mul, 28 add, 6 sin/cos
  *                          C(q), n x n: closed form
+ *   coriolis_matrix        105 mul, 68 add, 6 sin/cos
+ *                          C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+ *                          (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+ *                          qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
  *   regressor              81 mul, 50 add, 8 sin/cos
  *                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
  *                          regressor
@@ -484,6 +488,86 @@ void dneparparperp4_C(const double q[4], const double p[11], double C[16])
     C[13] = -(t11*t12);
     C[14] = 0.0;
     C[15] = 0.0;
+}
+
+void dneparparperp4_coriolis_matrix(const double q[4], const double qd[4], const double p[11], double Cqd[16])
+{
+    const double L_1 = p[0];
+    const double L_2 = p[3];
+    const double Lcog2 = p[4];
+    const double m_2 = p[5];
+    const double L_3 = p[6];
+    const double Lcog3 = p[7];
+    const double m_3 = p[8];
+    const double Lcog4 = p[9];
+    const double m_4 = p[10];
+    const double c2 = cos(q[1]);
+    const double s2 = sin(q[1]);
+    const double c3 = cos(q[2]);
+    const double s3 = sin(q[2]);
+    const double c4 = cos(q[3]);
+    const double s4 = sin(q[3]);
+    const double t1 = Lcog4*m_4;
+    const double t2 = c4*s4;
+    const double t3 = L_2*m_4;
+    const double t4 = Lcog3*m_3 + L_3*m_4;
+    const double t5 = 0.5*t1;
+    const double s23 = s2*c3 + c2*s3;
+    const double t6 = t4*s23 + s2*(t3 + Lcog2*m_2 + L_2*m_3);
+    const double t7 = Lcog4*L_1*m_4;
+    const double t8 = c4*s23;
+    const double t9 = L_1*t6 + t7*t8;
+    const double t10 = L_1*t4;
+    const double t11 = L_2*t4;
+    const double t12 = c4*(L_1*s23 + L_2*s3);
+    const double t13 = t1*t12;
+    const double t14 = t13 + s23*t10 + s3*t11;
+    const double t15 = s3*(c4*t1 + t4);
+    const double t16 = L_2*t15;
+    const double t17 = Lcog4*t3;
+    const double t18 = s3*c4;
+    const double t19 = s4*(s2*s3 - c2*c3);
+    const double t20 = c3*s4;
+    const double t21 = L_2*(t18 + t20);
+    const double t22 = Lcog4*(t2 + t2);
+    const double t23 = L_2*(t18 - t20);
+    const double t24 = s4*2.0*L_3;
+    const double t25 = t24 - (t23 + L_1*(t8 + t19) - (t22 + L_1*(t8 - t19) + t21));
+    const double t26 = t22 + t24;
+    const double t27 = t5*t26;
+    const double t28 = 2.0*L_1*t6 + t8*2.0*t7;
+    const double t29 = t12*2.0*t1 + s23*2.0*t10 + s3*2.0*t11;
+    const double t30 = t1*t25;
+    const double t31 = 2.0*L_2*t15;
+    const double t32 = t1*(t24 - (t23 - (t21 + t22)));
+    const double t33 = t1*t26;
+    const double t34 = qd[2]*t29;
+    const double t35 = qd[3]*t30;
+    const double t36 = qd[3]*t32;
+    const double t37 = 0.5*(qd[2]*t31 + t36);
+    const double t38 = qd[1]*t31;
+    const double t39 = qd[3]*t33;
+    const double t40 = qd[1]*t32;
+    const double t41 = qd[2]*t33;
+    const double t42 = qd[0]*t31;
+    const double t43 = qd[0]*t32;
+    const double t44 = qd[0]*t33 + qd[1]*t33;
+    Cqd[0] = -(0.5*(t35 + qd[1]*t28 + t34));
+    Cqd[1] = qd[0]*t9 - t37;
+    Cqd[2] = qd[0]*t14 + 0.5*(t38 - t39);
+    Cqd[3] = qd[0]*t5*t25 + 0.5*(t40 + t41);
+    Cqd[4] = -(qd[1]*t9 + 0.5*(qd[0]*t28 + t34 + t35));
+    Cqd[5] = -t37;
+    Cqd[6] = qd[1]*t16 - 0.5*(t39 - t42);
+    Cqd[7] = qd[1]*(t27 + t17*t20) + 0.5*(t41 + t43);
+    Cqd[8] = -(qd[2]*t14 + 0.5*(qd[1]*t29 + t35 + qd[0]*t29));
+    Cqd[9] = -(qd[2]*t16 + 0.5*(t38 + t36 + t42));
+    Cqd[10] = -(0.5*t39);
+    Cqd[11] = qd[2]*t27 + 0.5*t44;
+    Cqd[12] = -(qd[3]*t13 + 0.5*(qd[2]*t30 + qd[0]*t30 + qd[1]*t30));
+    Cqd[13] = -(qd[3]*t17*t18 + 0.5*(qd[2]*t32 + t40 + t43));
+    Cqd[14] = -(0.5*(t41 + t44));
+    Cqd[15] = 0.0;
 }
 
 void dneparparperp4_regressor(const double q[4], const double qd[4], const double qdd[4], const double k[3], const double g[3], double Y[64])

@@ -46,6 +46,10 @@ Operation counts per call (each shared subexpression once), and the method:
                          B(q), n x n(n-1)/2: closed form
   C                      45 mul, 28 add, 6 sin/cos
                          C(q), n x n: closed form
+  coriolis_matrix        105 mul, 68 add, 6 sin/cos
+                         C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+                         (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+                         qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
   regressor              81 mul, 50 add, 8 sin/cos
                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
                          regressor
@@ -448,6 +452,67 @@ def C(q, p):
     t16 = s4*2.0*L_3
     t17 = t5*(t15 + t16)
     return np.array([[0.0, -t7, -t9, -t8], [t7, 0.0, -t10, -(t11*t12)], [t9, t10, 0.0, 0.0], [t5*(t16 - (L_2*(t12 - t14) + L_1*(t6 + t13) - (t15 + L_1*(t6 - t13) + L_2*(t12 + t14)))), t17 + t11*t14, t17, 0.0]])
+
+
+def coriolis_matrix(q, qd, p):
+    """C(q, qd), N x N, of the Christoffel symbols: C(q, qd) qd = velocity_terms, dM/dt - 2 C(q, qd) skew.
+
+    Operations: 105 mul, 68 add, 6 sin/cos."""
+    _, q2, q3, q4 = _vector(q, 4, "q")
+    qd1, qd2, qd3, qd4 = _vector(qd, 4, "qd")
+    L_1, _, _, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    c3 = cos(q3)
+    s3 = sin(q3)
+    c4 = cos(q4)
+    s4 = sin(q4)
+    t1 = Lcog4*m_4
+    t2 = c4*s4
+    t3 = L_2*m_4
+    t4 = Lcog3*m_3 + L_3*m_4
+    t5 = 0.5*t1
+    s23 = s2*c3 + c2*s3
+    t6 = t4*s23 + s2*(t3 + Lcog2*m_2 + L_2*m_3)
+    t7 = Lcog4*L_1*m_4
+    t8 = c4*s23
+    t9 = L_1*t6 + t7*t8
+    t10 = L_1*t4
+    t11 = L_2*t4
+    t12 = c4*(L_1*s23 + L_2*s3)
+    t13 = t1*t12
+    t14 = t13 + s23*t10 + s3*t11
+    t15 = s3*(c4*t1 + t4)
+    t16 = L_2*t15
+    t17 = Lcog4*t3
+    t18 = s3*c4
+    t19 = s4*(s2*s3 - c2*c3)
+    t20 = c3*s4
+    t21 = L_2*(t18 + t20)
+    t22 = Lcog4*(t2 + t2)
+    t23 = L_2*(t18 - t20)
+    t24 = s4*2.0*L_3
+    t25 = t24 - (t23 + L_1*(t8 + t19) - (t22 + L_1*(t8 - t19) + t21))
+    t26 = t22 + t24
+    t27 = t5*t26
+    t28 = 2.0*L_1*t6 + t8*2.0*t7
+    t29 = t12*2.0*t1 + s23*2.0*t10 + s3*2.0*t11
+    t30 = t1*t25
+    t31 = 2.0*L_2*t15
+    t32 = t1*(t24 - (t23 - (t21 + t22)))
+    t33 = t1*t26
+    t34 = qd3*t29
+    t35 = qd4*t30
+    t36 = qd4*t32
+    t37 = 0.5*(qd3*t31 + t36)
+    t38 = qd2*t31
+    t39 = qd4*t33
+    t40 = qd2*t32
+    t41 = qd3*t33
+    t42 = qd1*t31
+    t43 = qd1*t32
+    t44 = qd1*t33 + qd2*t33
+    return np.array([[-(0.5*(t35 + qd2*t28 + t34)), -(qd2*t9 + 0.5*(qd1*t28 + t34 + t35)), -(qd3*t14 + 0.5*(qd2*t29 + t35 + qd1*t29)), -(qd4*t13 + 0.5*(qd3*t30 + qd1*t30 + qd2*t30))], [qd1*t9 - t37, -t37, -(qd3*t16 + 0.5*(t38 + t36 + t42)), -(qd4*t17*t18 + 0.5*(qd3*t32 + t40 + t43))], [qd1*t14 + 0.5*(t38 - t39), qd2*t16 - 0.5*(t39 - t42), -(0.5*t39), -(0.5*(t41 + t44))], [qd1*t5*t25 + 0.5*(t40 + t41), qd2*(t27 + t17*t20) + 0.5*(t41 + t43), qd3*t27 + 0.5*t44, 0.0]])
 
 
 def regressor(q, qd, qdd, k, g):
@@ -969,6 +1034,70 @@ def C_many(q, p):
     t16 = s4*2.0*L_3
     t17 = t5*(t15 + t16)
     return _stack([0.0, -t7, -t9, -t8, t7, 0.0, -t10, -(t11*t12), t9, t10, 0.0, 0.0, t5*(t16 - (L_2*(t12 - t14) + L_1*(t6 + t13) - (t15 + L_1*(t6 - t13) + L_2*(t12 + t14)))), t17 + t11*t14, t17, 0.0], _count, (4, 4))
+
+
+def coriolis_matrix_many(q, qd, p):
+    """coriolis_matrix for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 105 mul, 68 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, _, _, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = Lcog4*m_4
+    t2 = c4*s4
+    t3 = L_2*m_4
+    t4 = Lcog3*m_3 + L_3*m_4
+    t5 = 0.5*t1
+    s23 = s2*c3 + c2*s3
+    t6 = t4*s23 + s2*(t3 + Lcog2*m_2 + L_2*m_3)
+    t7 = Lcog4*L_1*m_4
+    t8 = c4*s23
+    t9 = L_1*t6 + t7*t8
+    t10 = L_1*t4
+    t11 = L_2*t4
+    t12 = c4*(L_1*s23 + L_2*s3)
+    t13 = t1*t12
+    t14 = t13 + s23*t10 + s3*t11
+    t15 = s3*(c4*t1 + t4)
+    t16 = L_2*t15
+    t17 = Lcog4*t3
+    t18 = s3*c4
+    t19 = s4*(s2*s3 - c2*c3)
+    t20 = c3*s4
+    t21 = L_2*(t18 + t20)
+    t22 = Lcog4*(t2 + t2)
+    t23 = L_2*(t18 - t20)
+    t24 = s4*2.0*L_3
+    t25 = t24 - (t23 + L_1*(t8 + t19) - (t22 + L_1*(t8 - t19) + t21))
+    t26 = t22 + t24
+    t27 = t5*t26
+    t28 = 2.0*L_1*t6 + t8*2.0*t7
+    t29 = t12*2.0*t1 + s23*2.0*t10 + s3*2.0*t11
+    t30 = t1*t25
+    t31 = 2.0*L_2*t15
+    t32 = t1*(t24 - (t23 - (t21 + t22)))
+    t33 = t1*t26
+    t34 = qd3*t29
+    t35 = qd4*t30
+    t36 = qd4*t32
+    t37 = 0.5*(qd3*t31 + t36)
+    t38 = qd2*t31
+    t39 = qd4*t33
+    t40 = qd2*t32
+    t41 = qd3*t33
+    t42 = qd1*t31
+    t43 = qd1*t32
+    t44 = qd1*t33 + qd2*t33
+    return _stack([-(0.5*(t35 + qd2*t28 + t34)), -(qd2*t9 + 0.5*(qd1*t28 + t34 + t35)), -(qd3*t14 + 0.5*(qd2*t29 + t35 + qd1*t29)), -(qd4*t13 + 0.5*(qd3*t30 + qd1*t30 + qd2*t30)), qd1*t9 - t37, -t37, -(qd3*t16 + 0.5*(t38 + t36 + t42)), -(qd4*t17*t18 + 0.5*(qd3*t32 + t40 + t43)), qd1*t14 + 0.5*(t38 - t39), qd2*t16 - 0.5*(t39 - t42), -(0.5*t39), -(0.5*(t41 + t44)), qd1*t5*t25 + 0.5*(t40 + t41), qd2*(t27 + t17*t20) + 0.5*(t41 + t43), qd3*t27 + 0.5*t44, 0.0], _count, (4, 4))
 
 
 def regressor_many(q, qd, qdd, k, g):

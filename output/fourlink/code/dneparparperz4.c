@@ -47,6 +47,10 @@
  *                          B(q), n x n(n-1)/2: closed form
  *   C                      48 mul, 33 add, 6 sin/cos
  *                          C(q), n x n: closed form
+ *   coriolis_matrix        112 mul, 73 add, 6 sin/cos
+ *                          C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+ *                          (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+ *                          qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
  *   regressor              81 mul, 57 add, 8 sin/cos
  *                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
  *                          regressor
@@ -492,6 +496,90 @@ void dneparparperz4_C(const double q[4], const double p[11], double C[16])
     C[13] = -(t1*s4*(L_3 + t11));
     C[14] = -(s4*Lcog4*t3);
     C[15] = 0.0;
+}
+
+void dneparparperz4_coriolis_matrix(const double q[4], const double qd[4], const double p[11], double Cqd[16])
+{
+    const double L_1 = p[0];
+    const double L_2 = p[3];
+    const double Lcog2 = p[4];
+    const double m_2 = p[5];
+    const double L_3 = p[6];
+    const double Lcog3 = p[7];
+    const double m_3 = p[8];
+    const double Lcog4 = p[9];
+    const double m_4 = p[10];
+    const double c2 = cos(q[1]);
+    const double s2 = sin(q[1]);
+    const double c3 = cos(q[2]);
+    const double s3 = sin(q[2]);
+    const double c4 = cos(q[3]);
+    const double s4 = sin(q[3]);
+    const double t1 = Lcog4*m_4;
+    const double t2 = Lcog4*t1;
+    const double t3 = c4*s4;
+    const double s2x4 = t3 + t3;
+    const double t4 = L_3*m_4;
+    const double t5 = Lcog3*m_3 + t4;
+    const double c23 = c2*c3 - s2*s3;
+    const double s23 = s2*c3 + c2*s3;
+    const double t6 = c4*s23;
+    const double t7 = s4*c23;
+    const double t8 = s3*c4;
+    const double t9 = c3*s4;
+    const double t10 = L_1*t5;
+    const double t11 = L_2*m_4;
+    const double t12 = L_2*t5;
+    const double t13 = L_1*c23;
+    const double t14 = L_2*c3;
+    const double t15 = t5*s23 + s2*(t11 + Lcog2*m_2 + L_2*m_3);
+    const double t16 = Lcog4*L_1*m_4;
+    const double t17 = L_1*t15 + t7*t16;
+    const double t18 = s3*t12;
+    const double t19 = s4*(t13 + t14);
+    const double t20 = t1*t19 + s23*t10 + t18;
+    const double t21 = Lcog4*t11;
+    const double t22 = t18 + t9*t21;
+    const double t23 = L_2*(t8 + t9);
+    const double t24 = L_2*(t8 - t9);
+    const double t25 = Lcog4*s2x4;
+    const double t26 = t25 - (t24 + t23 + L_1*(t6 + t7) + L_1*(t6 - t7));
+    const double t27 = s2x4*0.5*t2;
+    const double t28 = t15*2.0*L_1 + t7*2.0*t16;
+    const double t29 = s3*2.0*t12;
+    const double t30 = t19*2.0*t1 + s23*2.0*t10 + t29;
+    const double t31 = t1*t26;
+    const double t32 = 2.0*t21;
+    const double t33 = t29 + t9*t32;
+    const double t34 = t2*s2x4;
+    const double t35 = t34 - t8*t32;
+    const double t36 = t1*(t25 - (t23 + t24));
+    const double t37 = qd[2]*t30;
+    const double t38 = qd[3]*t31;
+    const double t39 = qd[3]*t35;
+    const double t40 = 0.5*(qd[2]*t33 - t39);
+    const double t41 = qd[1]*t33;
+    const double t42 = qd[3]*t34;
+    const double t43 = qd[2]*t34;
+    const double t44 = qd[0]*t33;
+    const double t45 = qd[0]*t34;
+    const double t46 = qd[1]*t34;
+    Cqd[0] = 0.5*(t38 - (qd[1]*t28 + t37));
+    Cqd[1] = qd[0]*t17 - t40;
+    Cqd[2] = qd[0]*t20 + 0.5*(t41 + t42);
+    Cqd[3] = -(qd[0]*t26*0.5*t1 + 0.5*(qd[1]*t36 + t43));
+    Cqd[4] = -(qd[1]*t17 + 0.5*(qd[0]*t28 + t37 - t38));
+    Cqd[5] = -t40;
+    Cqd[6] = qd[1]*t22 + 0.5*(t42 + t44);
+    Cqd[7] = -(qd[1]*(t27 - t8*t21) + 0.5*(t43 + qd[0]*t36));
+    Cqd[8] = -(qd[2]*t20 + 0.5*(qd[1]*t30 - (t38 - qd[0]*t30)));
+    Cqd[9] = -(qd[2]*t22 + 0.5*(t41 - (t39 - t44)));
+    Cqd[10] = 0.5*t42;
+    Cqd[11] = -(qd[2]*t27 + 0.5*(t45 + t46));
+    Cqd[12] = -(qd[3]*t1*s4*(t14 + L_3 + t13) - 0.5*(qd[2]*t31 + qd[0]*t31 + qd[1]*t31));
+    Cqd[13] = -(qd[3]*t1*s4*(L_3 + t14) - 0.5*(qd[2]*t35 + qd[0]*t35 + qd[1]*t35));
+    Cqd[14] = -(qd[3]*s4*Lcog4*t4 - 0.5*(t46 + t43 + t45));
+    Cqd[15] = 0.0;
 }
 
 void dneparparperz4_regressor(const double q[4], const double qd[4], const double qdd[4], const double k[3], const double g[3], double Y[64])

@@ -46,6 +46,10 @@ Operation counts per call (each shared subexpression once), and the method:
                          B(q), n x n(n-1)/2: closed form
   C                      48 mul, 33 add, 6 sin/cos
                          C(q), n x n: closed form
+  coriolis_matrix        112 mul, 73 add, 6 sin/cos
+                         C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+                         (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+                         qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
   regressor              81 mul, 57 add, 8 sin/cos
                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
                          regressor
@@ -456,6 +460,71 @@ def C(q, p):
     t16 = t13 + t8*t15
     t17 = s2x4*0.5*Lcog4*t1
     return np.array([[0.0, -t12, -t14, -(t1*s4*(t11 + L_3 + t10))], [t12, 0.0, -t16, -(t1*s4*(L_3 + t11))], [t14, t16, 0.0, -(s4*Lcog4*t3)], [-((Lcog4*s2x4 - (L_2*(t7 - t8) + L_2*(t7 + t8) + L_1*(t5 + t6) + L_1*(t5 - t6)))*0.5*t1), -(t17 - t7*t15), -t17, 0.0]])
+
+
+def coriolis_matrix(q, qd, p):
+    """C(q, qd), N x N, of the Christoffel symbols: C(q, qd) qd = velocity_terms, dM/dt - 2 C(q, qd) skew.
+
+    Operations: 112 mul, 73 add, 6 sin/cos."""
+    _, q2, q3, q4 = _vector(q, 4, "q")
+    qd1, qd2, qd3, qd4 = _vector(qd, 4, "qd")
+    L_1, _, _, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    c3 = cos(q3)
+    s3 = sin(q3)
+    c4 = cos(q4)
+    s4 = sin(q4)
+    t1 = Lcog4*m_4
+    t2 = Lcog4*t1
+    t3 = c4*s4
+    s2x4 = t3 + t3
+    t4 = L_3*m_4
+    t5 = Lcog3*m_3 + t4
+    c23 = c2*c3 - s2*s3
+    s23 = s2*c3 + c2*s3
+    t6 = c4*s23
+    t7 = s4*c23
+    t8 = s3*c4
+    t9 = c3*s4
+    t10 = L_1*t5
+    t11 = L_2*m_4
+    t12 = L_2*t5
+    t13 = L_1*c23
+    t14 = L_2*c3
+    t15 = t5*s23 + s2*(t11 + Lcog2*m_2 + L_2*m_3)
+    t16 = Lcog4*L_1*m_4
+    t17 = L_1*t15 + t7*t16
+    t18 = s3*t12
+    t19 = s4*(t13 + t14)
+    t20 = t1*t19 + s23*t10 + t18
+    t21 = Lcog4*t11
+    t22 = t18 + t9*t21
+    t23 = L_2*(t8 + t9)
+    t24 = L_2*(t8 - t9)
+    t25 = Lcog4*s2x4
+    t26 = t25 - (t24 + t23 + L_1*(t6 + t7) + L_1*(t6 - t7))
+    t27 = s2x4*0.5*t2
+    t28 = t15*2.0*L_1 + t7*2.0*t16
+    t29 = s3*2.0*t12
+    t30 = t19*2.0*t1 + s23*2.0*t10 + t29
+    t31 = t1*t26
+    t32 = 2.0*t21
+    t33 = t29 + t9*t32
+    t34 = t2*s2x4
+    t35 = t34 - t8*t32
+    t36 = t1*(t25 - (t23 + t24))
+    t37 = qd3*t30
+    t38 = qd4*t31
+    t39 = qd4*t35
+    t40 = 0.5*(qd3*t33 - t39)
+    t41 = qd2*t33
+    t42 = qd4*t34
+    t43 = qd3*t34
+    t44 = qd1*t33
+    t45 = qd1*t34
+    t46 = qd2*t34
+    return np.array([[0.5*(t38 - (qd2*t28 + t37)), -(qd2*t17 + 0.5*(qd1*t28 + t37 - t38)), -(qd3*t20 + 0.5*(qd2*t30 - (t38 - qd1*t30))), -(qd4*t1*s4*(t14 + L_3 + t13) - 0.5*(qd3*t31 + qd1*t31 + qd2*t31))], [qd1*t17 - t40, -t40, -(qd3*t22 + 0.5*(t41 - (t39 - t44))), -(qd4*t1*s4*(L_3 + t14) - 0.5*(qd3*t35 + qd1*t35 + qd2*t35))], [qd1*t20 + 0.5*(t41 + t42), qd2*t22 + 0.5*(t42 + t44), 0.5*t42, -(qd4*s4*Lcog4*t4 - 0.5*(t46 + t43 + t45))], [-(qd1*t26*0.5*t1 + 0.5*(qd2*t36 + t43)), -(qd2*(t27 - t8*t21) + 0.5*(t43 + qd1*t36)), -(qd3*t27 + 0.5*(t45 + t46)), 0.0]])
 
 
 def regressor(q, qd, qdd, k, g):
@@ -985,6 +1054,74 @@ def C_many(q, p):
     t16 = t13 + t8*t15
     t17 = s2x4*0.5*Lcog4*t1
     return _stack([0.0, -t12, -t14, -(t1*s4*(t11 + L_3 + t10)), t12, 0.0, -t16, -(t1*s4*(L_3 + t11)), t14, t16, 0.0, -(s4*Lcog4*t3), -((Lcog4*s2x4 - (L_2*(t7 - t8) + L_2*(t7 + t8) + L_1*(t5 + t6) + L_1*(t5 - t6)))*0.5*t1), -(t17 - t7*t15), -t17, 0.0], _count, (4, 4))
+
+
+def coriolis_matrix_many(q, qd, p):
+    """coriolis_matrix for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 112 mul, 73 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, _, _, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = Lcog4*m_4
+    t2 = Lcog4*t1
+    t3 = c4*s4
+    s2x4 = t3 + t3
+    t4 = L_3*m_4
+    t5 = Lcog3*m_3 + t4
+    c23 = c2*c3 - s2*s3
+    s23 = s2*c3 + c2*s3
+    t6 = c4*s23
+    t7 = s4*c23
+    t8 = s3*c4
+    t9 = c3*s4
+    t10 = L_1*t5
+    t11 = L_2*m_4
+    t12 = L_2*t5
+    t13 = L_1*c23
+    t14 = L_2*c3
+    t15 = t5*s23 + s2*(t11 + Lcog2*m_2 + L_2*m_3)
+    t16 = Lcog4*L_1*m_4
+    t17 = L_1*t15 + t7*t16
+    t18 = s3*t12
+    t19 = s4*(t13 + t14)
+    t20 = t1*t19 + s23*t10 + t18
+    t21 = Lcog4*t11
+    t22 = t18 + t9*t21
+    t23 = L_2*(t8 + t9)
+    t24 = L_2*(t8 - t9)
+    t25 = Lcog4*s2x4
+    t26 = t25 - (t24 + t23 + L_1*(t6 + t7) + L_1*(t6 - t7))
+    t27 = s2x4*0.5*t2
+    t28 = t15*2.0*L_1 + t7*2.0*t16
+    t29 = s3*2.0*t12
+    t30 = t19*2.0*t1 + s23*2.0*t10 + t29
+    t31 = t1*t26
+    t32 = 2.0*t21
+    t33 = t29 + t9*t32
+    t34 = t2*s2x4
+    t35 = t34 - t8*t32
+    t36 = t1*(t25 - (t23 + t24))
+    t37 = qd3*t30
+    t38 = qd4*t31
+    t39 = qd4*t35
+    t40 = 0.5*(qd3*t33 - t39)
+    t41 = qd2*t33
+    t42 = qd4*t34
+    t43 = qd3*t34
+    t44 = qd1*t33
+    t45 = qd1*t34
+    t46 = qd2*t34
+    return _stack([0.5*(t38 - (qd2*t28 + t37)), -(qd2*t17 + 0.5*(qd1*t28 + t37 - t38)), -(qd3*t20 + 0.5*(qd2*t30 - (t38 - qd1*t30))), -(qd4*t1*s4*(t14 + L_3 + t13) - 0.5*(qd3*t31 + qd1*t31 + qd2*t31)), qd1*t17 - t40, -t40, -(qd3*t22 + 0.5*(t41 - (t39 - t44))), -(qd4*t1*s4*(L_3 + t14) - 0.5*(qd3*t35 + qd1*t35 + qd2*t35)), qd1*t20 + 0.5*(t41 + t42), qd2*t22 + 0.5*(t42 + t44), 0.5*t42, -(qd4*s4*Lcog4*t4 - 0.5*(t46 + t43 + t45)), -(qd1*t26*0.5*t1 + 0.5*(qd2*t36 + t43)), -(qd2*(t27 - t8*t21) + 0.5*(t43 + qd1*t36)), -(qd3*t27 + 0.5*(t45 + t46)), 0.0], _count, (4, 4))
 
 
 def regressor_many(q, qd, qdd, k, g):

@@ -47,6 +47,10 @@
  *                          B(q), n x n(n-1)/2: closed form
  *   C                      57 mul, 32 add, 6 sin/cos
  *                          C(q), n x n: closed form
+ *   coriolis_matrix        114 mul, 66 add, 6 sin/cos
+ *                          C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+ *                          (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+ *                          qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
  *   regressor              107 mul, 68 add, 8 sin/cos
  *                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
  *                          regressor
@@ -521,6 +525,95 @@ void dneparperppar4_C(const double q[4], const double p[11], double C[16])
     C[13] = 0.0;
     C[14] = -t18;
     C[15] = 0.0;
+}
+
+void dneparperppar4_coriolis_matrix(const double q[4], const double qd[4], const double p[11], double Cqd[16])
+{
+    const double L_1 = p[0];
+    const double L_2 = p[3];
+    const double Lcog2 = p[4];
+    const double m_2 = p[5];
+    const double L_3 = p[6];
+    const double Lcog3 = p[7];
+    const double m_3 = p[8];
+    const double Lcog4 = p[9];
+    const double m_4 = p[10];
+    const double c2 = cos(q[1]);
+    const double s2 = sin(q[1]);
+    const double c3 = cos(q[2]);
+    const double s3 = sin(q[2]);
+    const double t1 = Lcog3*m_3;
+    const double c4 = cos(q[3]);
+    const double s4 = sin(q[3]);
+    const double t2 = Lcog4*m_4;
+    const double t3 = Lcog4*t2;
+    const double t4 = L_3*m_4;
+    const double t5 = c3*s3;
+    const double s2x3 = t5 + t5;
+    const double t6 = s3*s3 - c3*c3;
+    const double s2x34 = c4*s2x3 - s4*t6;
+    const double s2x32x4 = c4*s2x34 - s4*(c4*t6 + s4*s2x3);
+    const double t7 = L_2*m_4;
+    const double c34 = c3*c4 - s3*s4;
+    const double s34 = s3*c4 + c3*s4;
+    const double t8 = t2*c34;
+    const double t9 = t1 + t4;
+    const double t10 = c3*t9;
+    const double t11 = 2.0*L_1;
+    const double t12 = L_2*t9;
+    const double t13 = s2*(t10 + t8 + t7 + Lcog2*m_2 + L_2*m_3);
+    const double t14 = L_1*t13;
+    const double t15 = Lcog4*L_1*m_4;
+    const double t16 = s2*c34;
+    const double t17 = Lcog3*t1 + m_4*L_3*L_3;
+    const double t18 = s2x3*0.5*t17;
+    const double t19 = c2*(t2*s34 + s3*t9);
+    const double t20 = s3*t12;
+    const double t21 = s2x32x4*0.5*t3;
+    const double t22 = Lcog4*t7;
+    const double t23 = s34*t22;
+    const double t24 = Lcog4*t4;
+    const double t25 = s2x34*t24;
+    const double t26 = s4*t24;
+    const double t27 = s34*2.0*L_2 + Lcog4*s2x32x4 + L_3*s4 + L_3*s2x34;
+    const double t28 = 0.5*t2*t27;
+    const double t29 = c2*s34;
+    const double t30 = t11*t13;
+    const double t31 = s3*2.0*t12;
+    const double t32 = s34*2.0*t22;
+    const double t33 = 2.0*t24;
+    const double t34 = s2x34*t33;
+    const double t35 = s2x3*t17 + t3*s2x32x4;
+    const double t36 = t34 + t32 + t31 + t11*t19 + t35;
+    const double t37 = t2*t27;
+    const double t38 = 2.0*t15;
+    const double t39 = t37 + t29*t38;
+    const double t40 = t16*t38;
+    const double t41 = t34 + t32 + t31 + t35;
+    const double t42 = s4*t33;
+    const double t43 = qd[2]*t36;
+    const double t44 = qd[3]*t39;
+    const double t45 = 0.5*(qd[2]*t41 + qd[3]*t37);
+    const double t46 = qd[1]*t41;
+    const double t47 = qd[1]*t37;
+    const double t48 = qd[0]*t41;
+    const double t49 = qd[0]*t37;
+    Cqd[0] = -(0.5*(t44 + qd[1]*t30 + t43));
+    Cqd[1] = qd[0]*t14 - t45;
+    Cqd[2] = qd[0]*(t25 + t23 + t21 + t20 + t18 + L_1*t19) + 0.5*t46;
+    Cqd[3] = qd[0]*(t28 + t15*t29) + 0.5*t47;
+    Cqd[4] = -(qd[1]*t14 + 0.5*(qd[0]*t30 + t43 + t44));
+    Cqd[5] = -t45;
+    Cqd[6] = qd[1]*(t25 + t23 + t21 + t18 + t20) + 0.5*t48;
+    Cqd[7] = qd[1]*t28 + 0.5*t49;
+    Cqd[8] = -(qd[2]*L_1*s2*(t8 + t10) + 0.5*(qd[3]*t40 + qd[0]*t36 + qd[1]*t36));
+    Cqd[9] = -(0.5*(t46 + t48));
+    Cqd[10] = -(0.5*qd[3]*t42);
+    Cqd[11] = qd[2]*t26;
+    Cqd[12] = -(qd[3]*t15*t16 + 0.5*(qd[2]*t40 + qd[0]*t39 + qd[1]*t39));
+    Cqd[13] = -(0.5*(t47 + t49));
+    Cqd[14] = -(qd[3]*t26 + 0.5*qd[2]*t42);
+    Cqd[15] = 0.0;
 }
 
 void dneparperppar4_regressor(const double q[4], const double qd[4], const double qdd[4], const double k[3], const double g[3], double Y[64])

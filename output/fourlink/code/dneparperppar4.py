@@ -46,6 +46,10 @@ Operation counts per call (each shared subexpression once), and the method:
                          B(q), n x n(n-1)/2: closed form
   C                      57 mul, 32 add, 6 sin/cos
                          C(q), n x n: closed form
+  coriolis_matrix        114 mul, 66 add, 6 sin/cos
+                         C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+                         (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+                         qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
   regressor              107 mul, 68 add, 8 sin/cos
                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
                          regressor
@@ -485,6 +489,76 @@ def C(q, p):
     t18 = s4*t16
     t19 = 0.5*t2*(s34*2.0*L_2 + Lcog4*s2x32x4 + L_3*s4 + L_3*s2x34)
     return np.array([[0.0, -t10, -(L_1*s2*(t7 + t9)), -(t11*s2*c34)], [t10, 0.0, 0.0, 0.0], [t17 + t15 + t14 + t13 + t12 + L_1*c2*(t2*s34 + s3*t8), t17 + t15 + t14 + t12 + t13, 0.0, -t18], [t19 + t11*c2*s34, t19, t18, 0.0]])
+
+
+def coriolis_matrix(q, qd, p):
+    """C(q, qd), N x N, of the Christoffel symbols: C(q, qd) qd = velocity_terms, dM/dt - 2 C(q, qd) skew.
+
+    Operations: 114 mul, 66 add, 6 sin/cos."""
+    _, q2, q3, q4 = _vector(q, 4, "q")
+    qd1, qd2, qd3, qd4 = _vector(qd, 4, "qd")
+    L_1, _, _, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    c3 = cos(q3)
+    s3 = sin(q3)
+    t1 = Lcog3*m_3
+    c4 = cos(q4)
+    s4 = sin(q4)
+    t2 = Lcog4*m_4
+    t3 = Lcog4*t2
+    t4 = L_3*m_4
+    t5 = c3*s3
+    s2x3 = t5 + t5
+    t6 = s3*s3 - c3*c3
+    s2x34 = c4*s2x3 - s4*t6
+    s2x32x4 = c4*s2x34 - s4*(c4*t6 + s4*s2x3)
+    t7 = L_2*m_4
+    c34 = c3*c4 - s3*s4
+    s34 = s3*c4 + c3*s4
+    t8 = t2*c34
+    t9 = t1 + t4
+    t10 = c3*t9
+    t11 = 2.0*L_1
+    t12 = L_2*t9
+    t13 = s2*(t10 + t8 + t7 + Lcog2*m_2 + L_2*m_3)
+    t14 = L_1*t13
+    t15 = Lcog4*L_1*m_4
+    t16 = s2*c34
+    t17 = Lcog3*t1 + m_4*L_3*L_3
+    t18 = s2x3*0.5*t17
+    t19 = c2*(t2*s34 + s3*t9)
+    t20 = s3*t12
+    t21 = s2x32x4*0.5*t3
+    t22 = Lcog4*t7
+    t23 = s34*t22
+    t24 = Lcog4*t4
+    t25 = s2x34*t24
+    t26 = s4*t24
+    t27 = s34*2.0*L_2 + Lcog4*s2x32x4 + L_3*s4 + L_3*s2x34
+    t28 = 0.5*t2*t27
+    t29 = c2*s34
+    t30 = t11*t13
+    t31 = s3*2.0*t12
+    t32 = s34*2.0*t22
+    t33 = 2.0*t24
+    t34 = s2x34*t33
+    t35 = s2x3*t17 + t3*s2x32x4
+    t36 = t34 + t32 + t31 + t11*t19 + t35
+    t37 = t2*t27
+    t38 = 2.0*t15
+    t39 = t37 + t29*t38
+    t40 = t16*t38
+    t41 = t34 + t32 + t31 + t35
+    t42 = s4*t33
+    t43 = qd3*t36
+    t44 = qd4*t39
+    t45 = 0.5*(qd3*t41 + qd4*t37)
+    t46 = qd2*t41
+    t47 = qd2*t37
+    t48 = qd1*t41
+    t49 = qd1*t37
+    return np.array([[-(0.5*(t44 + qd2*t30 + t43)), -(qd2*t14 + 0.5*(qd1*t30 + t43 + t44)), -(qd3*L_1*s2*(t8 + t10) + 0.5*(qd4*t40 + qd1*t36 + qd2*t36)), -(qd4*t15*t16 + 0.5*(qd3*t40 + qd1*t39 + qd2*t39))], [qd1*t14 - t45, -t45, -(0.5*(t46 + t48)), -(0.5*(t47 + t49))], [qd1*(t25 + t23 + t21 + t20 + t18 + L_1*t19) + 0.5*t46, qd2*(t25 + t23 + t21 + t18 + t20) + 0.5*t48, -(0.5*qd4*t42), -(qd4*t26 + 0.5*qd3*t42)], [qd1*(t28 + t15*t29) + 0.5*t47, qd2*t28 + 0.5*t49, qd3*t26, 0.0]])
 
 
 def regressor(q, qd, qdd, k, g):
@@ -1084,6 +1158,79 @@ def C_many(q, p):
     t18 = s4*t16
     t19 = 0.5*t2*(s34*2.0*L_2 + Lcog4*s2x32x4 + L_3*s4 + L_3*s2x34)
     return _stack([0.0, -t10, -(L_1*s2*(t7 + t9)), -(t11*s2*c34), t10, 0.0, 0.0, 0.0, t17 + t15 + t14 + t13 + t12 + L_1*c2*(t2*s34 + s3*t8), t17 + t15 + t14 + t12 + t13, 0.0, -t18, t19 + t11*c2*s34, t19, t18, 0.0], _count, (4, 4))
+
+
+def coriolis_matrix_many(q, qd, p):
+    """coriolis_matrix for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 114 mul, 66 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, _, _, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t1 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t2 = Lcog4*m_4
+    t3 = Lcog4*t2
+    t4 = L_3*m_4
+    t5 = c3*s3
+    s2x3 = t5 + t5
+    t6 = s3*s3 - c3*c3
+    s2x34 = c4*s2x3 - s4*t6
+    s2x32x4 = c4*s2x34 - s4*(c4*t6 + s4*s2x3)
+    t7 = L_2*m_4
+    c34 = c3*c4 - s3*s4
+    s34 = s3*c4 + c3*s4
+    t8 = t2*c34
+    t9 = t1 + t4
+    t10 = c3*t9
+    t11 = 2.0*L_1
+    t12 = L_2*t9
+    t13 = s2*(t10 + t8 + t7 + Lcog2*m_2 + L_2*m_3)
+    t14 = L_1*t13
+    t15 = Lcog4*L_1*m_4
+    t16 = s2*c34
+    t17 = Lcog3*t1 + m_4*L_3*L_3
+    t18 = s2x3*0.5*t17
+    t19 = c2*(t2*s34 + s3*t9)
+    t20 = s3*t12
+    t21 = s2x32x4*0.5*t3
+    t22 = Lcog4*t7
+    t23 = s34*t22
+    t24 = Lcog4*t4
+    t25 = s2x34*t24
+    t26 = s4*t24
+    t27 = s34*2.0*L_2 + Lcog4*s2x32x4 + L_3*s4 + L_3*s2x34
+    t28 = 0.5*t2*t27
+    t29 = c2*s34
+    t30 = t11*t13
+    t31 = s3*2.0*t12
+    t32 = s34*2.0*t22
+    t33 = 2.0*t24
+    t34 = s2x34*t33
+    t35 = s2x3*t17 + t3*s2x32x4
+    t36 = t34 + t32 + t31 + t11*t19 + t35
+    t37 = t2*t27
+    t38 = 2.0*t15
+    t39 = t37 + t29*t38
+    t40 = t16*t38
+    t41 = t34 + t32 + t31 + t35
+    t42 = s4*t33
+    t43 = qd3*t36
+    t44 = qd4*t39
+    t45 = 0.5*(qd3*t41 + qd4*t37)
+    t46 = qd2*t41
+    t47 = qd2*t37
+    t48 = qd1*t41
+    t49 = qd1*t37
+    return _stack([-(0.5*(t44 + qd2*t30 + t43)), -(qd2*t14 + 0.5*(qd1*t30 + t43 + t44)), -(qd3*L_1*s2*(t8 + t10) + 0.5*(qd4*t40 + qd1*t36 + qd2*t36)), -(qd4*t15*t16 + 0.5*(qd3*t40 + qd1*t39 + qd2*t39)), qd1*t14 - t45, -t45, -(0.5*(t46 + t48)), -(0.5*(t47 + t49)), qd1*(t25 + t23 + t21 + t20 + t18 + L_1*t19) + 0.5*t46, qd2*(t25 + t23 + t21 + t18 + t20) + 0.5*t48, -(0.5*qd4*t42), -(qd4*t26 + 0.5*qd3*t42), qd1*(t28 + t15*t29) + 0.5*t47, qd2*t28 + 0.5*t49, qd3*t26, 0.0], _count, (4, 4))
 
 
 def regressor_many(q, qd, qdd, k, g):

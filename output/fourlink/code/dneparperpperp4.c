@@ -47,6 +47,10 @@
  *                          B(q), n x n(n-1)/2: closed form
  *   C                      90 mul, 49 add, 6 sin/cos
  *                          C(q), n x n: closed form
+ *   coriolis_matrix        180 mul, 111 add, 6 sin/cos
+ *                          C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+ *                          (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+ *                          qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
  *   regressor              107 mul, 72 add, 8 sin/cos
  *                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
  *                          regressor
@@ -568,6 +572,126 @@ void dneparperpperp4_C(const double q[4], const double p[11], double C[16])
     C[13] = t2*s4*(L_2 + t25);
     C[14] = 0.0;
     C[15] = 0.0;
+}
+
+void dneparperpperp4_coriolis_matrix(const double q[4], const double qd[4], const double p[11], double Cqd[16])
+{
+    const double L_1 = p[0];
+    const double L_2 = p[3];
+    const double Lcog2 = p[4];
+    const double m_2 = p[5];
+    const double L_3 = p[6];
+    const double Lcog3 = p[7];
+    const double m_3 = p[8];
+    const double Lcog4 = p[9];
+    const double m_4 = p[10];
+    const double c2 = cos(q[1]);
+    const double s2 = sin(q[1]);
+    const double c3 = cos(q[2]);
+    const double s3 = sin(q[2]);
+    const double t1 = Lcog3*m_3;
+    const double c4 = cos(q[3]);
+    const double s4 = sin(q[3]);
+    const double t2 = Lcog4*m_4;
+    const double t3 = Lcog4*t2;
+    const double t4 = c4*s4;
+    const double s2x4 = t4 + t4;
+    const double t5 = L_3*m_4;
+    const double t6 = c3*s3;
+    const double s2x3 = t6 + t6;
+    const double t7 = L_2*m_4;
+    const double t8 = L_1*(t7 + Lcog2*m_2 + L_2*m_3);
+    const double t9 = t1 + t5;
+    const double t10 = c4*t2 + t9;
+    const double t11 = 2.0*L_1;
+    const double t12 = c3*t10;
+    const double t13 = s3*s3 - c3*c3;
+    const double t14 = s3*c4;
+    const double t15 = c3*s4;
+    const double s34 = t14 + t15;
+    const double s3m4 = t14 - t15;
+    const double t16 = c4*t13;
+    const double t17 = s4*s2x3;
+    const double t18 = c4*s2x3;
+    const double t19 = s4*t13;
+    const double s2x34 = t18 - t19;
+    const double s2x3m4 = t18 + t19;
+    const double t20 = L_2*t9;
+    const double t21 = s4*s4 - c4*c4;
+    const double t22 = 0.25*t3;
+    const double s2x3m2x4 = c4*s2x3m4 + s4*(t16 - t17);
+    const double t23 = 0.125*t3;
+    const double s2x32x4 = c4*s2x34 - s4*(t16 + t17);
+    const double t24 = s2*s4;
+    const double t25 = 2.0*L_3;
+    const double t26 = Lcog4*s2x4 + s4*t25;
+    const double t27 = 0.5*t2;
+    const double t28 = t26*t27;
+    const double t29 = Lcog4*t21;
+    const double t30 = Lcog4*L_1*m_4;
+    const double t31 = c2*s4;
+    const double t32 = s2*(t8 + L_1*t12) - t30*t31;
+    const double t33 = L_3*c3;
+    const double t34 = 4.0*m_4*L_3*L_3 + 2.0*t3 + 4.0*Lcog3*t1;
+    const double t35 = t10*c2*s3;
+    const double t36 = Lcog4*t7;
+    const double t37 = 0.5*t36;
+    const double t38 = s34*t37;
+    const double t39 = s3m4*t37;
+    const double t40 = Lcog4*t5;
+    const double t41 = 0.5*t40;
+    const double t42 = s2x34*t41;
+    const double t43 = s2x3m4*t41;
+    const double t44 = t23*s2x32x4 + s2x3m2x4*t23 + s2x3*0.125*t34 + s3*t20;
+    const double t45 = Lcog4*s2x32x4;
+    const double t46 = Lcog4*s2x3m2x4;
+    const double t47 = 4.0*L_2;
+    const double t48 = s3m4*t47;
+    const double t49 = s2x3m4*t25;
+    const double t50 = s2x4*2.0*Lcog4;
+    const double t51 = s2x34*t25;
+    const double t52 = s34*t47;
+    const double t53 = s4*4.0*L_3;
+    const double t54 = t53 + t52 + t51 - (t50 + t49 + t48 - (t45 - t46));
+    const double t55 = t54*0.125*t2;
+    const double t56 = s2*c4;
+    const double t57 = 2.0*t30;
+    const double t58 = s2*(2.0*t8 + t11*t12) - t31*t57;
+    const double t59 = s2x3m4*t40 + s2x34*t40 + s3m4*t36 + s34*t36 + t22*s2x32x4 + t22*s2x3m2x4 + s2x3*0.25*t34 + s3*2.0*t20;
+    const double t60 = t11*t35 + t59;
+    const double t61 = 0.25*t2;
+    const double t62 = (t51 + t53 + t52 + t45 - (t50 + t49 + t46 + t48))*t61;
+    const double t63 = t56*t57 - (t62 + t30*c2*(s34 - s3m4));
+    const double t64 = c2*c4;
+    const double t65 = t2*s3*(L_1*(t24 - t64) + L_1*(t24 + t64) + Lcog4 + t29);
+    const double t66 = t3*s3*(1.0 + t21);
+    const double t67 = t2*s3*(c4*t25 + Lcog4 - t29);
+    const double t68 = t2*t26;
+    const double t69 = t54*t61;
+    const double t70 = qd[2]*t60;
+    const double t71 = qd[3]*t63;
+    const double t72 = 0.5*(qd[2]*t59 + qd[3]*t62);
+    const double t73 = qd[1]*t59;
+    const double t74 = qd[3]*t67;
+    const double t75 = qd[2]*t67;
+    const double t76 = qd[0]*t59;
+    const double t77 = qd[0]*t67 + qd[1]*t67;
+    Cqd[0] = 0.5*(t71 - (qd[1]*t58 + t70));
+    Cqd[1] = qd[0]*t32 - t72;
+    Cqd[2] = qd[0]*(t43 + t42 + t39 + t38 + L_1*t35 + t44) + 0.5*(t73 - t74);
+    Cqd[3] = qd[0]*(t30*c3*t31 + t55 - t30*t56) + 0.5*(qd[1]*t69 + t75);
+    Cqd[4] = -(qd[1]*t32 + 0.5*(qd[0]*t58 + t70 - t71));
+    Cqd[5] = -t72;
+    Cqd[6] = qd[1]*(t43 + t42 + t39 + t38 + t44) - 0.5*(t74 - t76);
+    Cqd[7] = qd[1]*t55 + 0.5*(t75 + qd[0]*t69);
+    Cqd[8] = -(qd[2]*c3*(t28 + L_1*s2*t10) - 0.5*(qd[3]*t65 - (qd[0]*t60 + qd[1]*t60)));
+    Cqd[9] = -(qd[2]*t27*c3*t26 - 0.5*(qd[3]*t66 - (t73 + t76)));
+    Cqd[10] = -(0.5*qd[3]*t68);
+    Cqd[11] = qd[2]*t28 + 0.5*t77;
+    Cqd[12] = qd[3]*(t2*s4*(L_2 + L_1*c2 + t33) - t30*c4*s2*c3) + 0.5*(qd[2]*t65 + qd[0]*t63 + qd[1]*t63);
+    Cqd[13] = qd[3]*t2*s4*(L_2 + t33) + 0.5*(qd[2]*t66 - (qd[0]*t62 + qd[1]*t62));
+    Cqd[14] = -(0.5*(t77 + qd[2]*t68));
+    Cqd[15] = 0.0;
 }
 
 void dneparperpperp4_regressor(const double q[4], const double qd[4], const double qdd[4], const double k[3], const double g[3], double Y[64])

@@ -46,6 +46,10 @@ Operation counts per call (each shared subexpression once), and the method:
                          B(q), n x n(n-1)/2: closed form
   C                      90 mul, 49 add, 6 sin/cos
                          C(q), n x n: closed form
+  coriolis_matrix        180 mul, 111 add, 6 sin/cos
+                         C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+                         (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+                         qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
   regressor              107 mul, 72 add, 8 sin/cos
                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
                          regressor
@@ -532,6 +536,107 @@ def C(q, p):
     t33 = 4.0*L_2
     t34 = (s4*4.0*L_3 + s34*t33 + s2x34*t18 - (s2x4*2.0*Lcog4 + s2x3m4*t18 + s3m4*t33 - (Lcog4*s2x32x4 - Lcog4*s2x3m2x4)))*0.125*t2
     return np.array([[0.0, -t24, -(c3*(t21 + L_1*s2*t9)), t2*s4*(L_2 + L_1*c2 + t25) - t22*c4*s2*c3], [t24, 0.0, -(t20*c3*t19), t2*s4*(L_2 + t25)], [t31 + t30 + t28 + t27 + L_1*t9*c2*s3 + t32, t31 + t30 + t28 + t27 + t32, 0.0, 0.0], [t22*c3*t23 + t34 - t22*s2*c4, t34, t21, 0.0]])
+
+
+def coriolis_matrix(q, qd, p):
+    """C(q, qd), N x N, of the Christoffel symbols: C(q, qd) qd = velocity_terms, dM/dt - 2 C(q, qd) skew.
+
+    Operations: 180 mul, 111 add, 6 sin/cos."""
+    _, q2, q3, q4 = _vector(q, 4, "q")
+    qd1, qd2, qd3, qd4 = _vector(qd, 4, "qd")
+    L_1, _, _, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    c3 = cos(q3)
+    s3 = sin(q3)
+    t1 = Lcog3*m_3
+    c4 = cos(q4)
+    s4 = sin(q4)
+    t2 = Lcog4*m_4
+    t3 = Lcog4*t2
+    t4 = c4*s4
+    s2x4 = t4 + t4
+    t5 = L_3*m_4
+    t6 = c3*s3
+    s2x3 = t6 + t6
+    t7 = L_2*m_4
+    t8 = L_1*(t7 + Lcog2*m_2 + L_2*m_3)
+    t9 = t1 + t5
+    t10 = c4*t2 + t9
+    t11 = 2.0*L_1
+    t12 = c3*t10
+    t13 = s3*s3 - c3*c3
+    t14 = s3*c4
+    t15 = c3*s4
+    s34 = t14 + t15
+    s3m4 = t14 - t15
+    t16 = c4*t13
+    t17 = s4*s2x3
+    t18 = c4*s2x3
+    t19 = s4*t13
+    s2x34 = t18 - t19
+    s2x3m4 = t18 + t19
+    t20 = L_2*t9
+    t21 = s4*s4 - c4*c4
+    t22 = 0.25*t3
+    s2x3m2x4 = c4*s2x3m4 + s4*(t16 - t17)
+    t23 = 0.125*t3
+    s2x32x4 = c4*s2x34 - s4*(t16 + t17)
+    t24 = s2*s4
+    t25 = 2.0*L_3
+    t26 = Lcog4*s2x4 + s4*t25
+    t27 = 0.5*t2
+    t28 = t26*t27
+    t29 = Lcog4*t21
+    t30 = Lcog4*L_1*m_4
+    t31 = c2*s4
+    t32 = s2*(t8 + L_1*t12) - t30*t31
+    t33 = L_3*c3
+    t34 = 4.0*m_4*L_3*L_3 + 2.0*t3 + 4.0*Lcog3*t1
+    t35 = t10*c2*s3
+    t36 = Lcog4*t7
+    t37 = 0.5*t36
+    t38 = s34*t37
+    t39 = s3m4*t37
+    t40 = Lcog4*t5
+    t41 = 0.5*t40
+    t42 = s2x34*t41
+    t43 = s2x3m4*t41
+    t44 = t23*s2x32x4 + s2x3m2x4*t23 + s2x3*0.125*t34 + s3*t20
+    t45 = Lcog4*s2x32x4
+    t46 = Lcog4*s2x3m2x4
+    t47 = 4.0*L_2
+    t48 = s3m4*t47
+    t49 = s2x3m4*t25
+    t50 = s2x4*2.0*Lcog4
+    t51 = s2x34*t25
+    t52 = s34*t47
+    t53 = s4*4.0*L_3
+    t54 = t53 + t52 + t51 - (t50 + t49 + t48 - (t45 - t46))
+    t55 = t54*0.125*t2
+    t56 = s2*c4
+    t57 = 2.0*t30
+    t58 = s2*(2.0*t8 + t11*t12) - t31*t57
+    t59 = s2x3m4*t40 + s2x34*t40 + s3m4*t36 + s34*t36 + t22*s2x32x4 + t22*s2x3m2x4 + s2x3*0.25*t34 + s3*2.0*t20
+    t60 = t11*t35 + t59
+    t61 = 0.25*t2
+    t62 = (t51 + t53 + t52 + t45 - (t50 + t49 + t46 + t48))*t61
+    t63 = t56*t57 - (t62 + t30*c2*(s34 - s3m4))
+    t64 = c2*c4
+    t65 = t2*s3*(L_1*(t24 - t64) + L_1*(t24 + t64) + Lcog4 + t29)
+    t66 = t3*s3*(1.0 + t21)
+    t67 = t2*s3*(c4*t25 + Lcog4 - t29)
+    t68 = t2*t26
+    t69 = t54*t61
+    t70 = qd3*t60
+    t71 = qd4*t63
+    t72 = 0.5*(qd3*t59 + qd4*t62)
+    t73 = qd2*t59
+    t74 = qd4*t67
+    t75 = qd3*t67
+    t76 = qd1*t59
+    t77 = qd1*t67 + qd2*t67
+    return np.array([[0.5*(t71 - (qd2*t58 + t70)), -(qd2*t32 + 0.5*(qd1*t58 + t70 - t71)), -(qd3*c3*(t28 + L_1*s2*t10) - 0.5*(qd4*t65 - (qd1*t60 + qd2*t60))), qd4*(t2*s4*(L_2 + L_1*c2 + t33) - t30*c4*s2*c3) + 0.5*(qd3*t65 + qd1*t63 + qd2*t63)], [qd1*t32 - t72, -t72, -(qd3*t27*c3*t26 - 0.5*(qd4*t66 - (t73 + t76))), qd4*t2*s4*(L_2 + t33) + 0.5*(qd3*t66 - (qd1*t62 + qd2*t62))], [qd1*(t43 + t42 + t39 + t38 + L_1*t35 + t44) + 0.5*(t73 - t74), qd2*(t43 + t42 + t39 + t38 + t44) - 0.5*(t74 - t76), -(0.5*qd4*t68), -(0.5*(t77 + qd3*t68))], [qd1*(t30*c3*t31 + t55 - t30*t56) + 0.5*(qd2*t69 + t75), qd2*t55 + 0.5*(t75 + qd1*t69), qd3*t28 + 0.5*t77, 0.0]])
 
 
 def regressor(q, qd, qdd, k, g):
@@ -1178,6 +1283,110 @@ def C_many(q, p):
     t33 = 4.0*L_2
     t34 = (s4*4.0*L_3 + s34*t33 + s2x34*t18 - (s2x4*2.0*Lcog4 + s2x3m4*t18 + s3m4*t33 - (Lcog4*s2x32x4 - Lcog4*s2x3m2x4)))*0.125*t2
     return _stack([0.0, -t24, -(c3*(t21 + L_1*s2*t9)), t2*s4*(L_2 + L_1*c2 + t25) - t22*c4*s2*c3, t24, 0.0, -(t20*c3*t19), t2*s4*(L_2 + t25), t31 + t30 + t28 + t27 + L_1*t9*c2*s3 + t32, t31 + t30 + t28 + t27 + t32, 0.0, 0.0, t22*c3*t23 + t34 - t22*s2*c4, t34, t21, 0.0], _count, (4, 4))
+
+
+def coriolis_matrix_many(q, qd, p):
+    """coriolis_matrix for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 180 mul, 111 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, _, _, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t1 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t2 = Lcog4*m_4
+    t3 = Lcog4*t2
+    t4 = c4*s4
+    s2x4 = t4 + t4
+    t5 = L_3*m_4
+    t6 = c3*s3
+    s2x3 = t6 + t6
+    t7 = L_2*m_4
+    t8 = L_1*(t7 + Lcog2*m_2 + L_2*m_3)
+    t9 = t1 + t5
+    t10 = c4*t2 + t9
+    t11 = 2.0*L_1
+    t12 = c3*t10
+    t13 = s3*s3 - c3*c3
+    t14 = s3*c4
+    t15 = c3*s4
+    s34 = t14 + t15
+    s3m4 = t14 - t15
+    t16 = c4*t13
+    t17 = s4*s2x3
+    t18 = c4*s2x3
+    t19 = s4*t13
+    s2x34 = t18 - t19
+    s2x3m4 = t18 + t19
+    t20 = L_2*t9
+    t21 = s4*s4 - c4*c4
+    t22 = 0.25*t3
+    s2x3m2x4 = c4*s2x3m4 + s4*(t16 - t17)
+    t23 = 0.125*t3
+    s2x32x4 = c4*s2x34 - s4*(t16 + t17)
+    t24 = s2*s4
+    t25 = 2.0*L_3
+    t26 = Lcog4*s2x4 + s4*t25
+    t27 = 0.5*t2
+    t28 = t26*t27
+    t29 = Lcog4*t21
+    t30 = Lcog4*L_1*m_4
+    t31 = c2*s4
+    t32 = s2*(t8 + L_1*t12) - t30*t31
+    t33 = L_3*c3
+    t34 = 4.0*m_4*L_3*L_3 + 2.0*t3 + 4.0*Lcog3*t1
+    t35 = t10*c2*s3
+    t36 = Lcog4*t7
+    t37 = 0.5*t36
+    t38 = s34*t37
+    t39 = s3m4*t37
+    t40 = Lcog4*t5
+    t41 = 0.5*t40
+    t42 = s2x34*t41
+    t43 = s2x3m4*t41
+    t44 = t23*s2x32x4 + s2x3m2x4*t23 + s2x3*0.125*t34 + s3*t20
+    t45 = Lcog4*s2x32x4
+    t46 = Lcog4*s2x3m2x4
+    t47 = 4.0*L_2
+    t48 = s3m4*t47
+    t49 = s2x3m4*t25
+    t50 = s2x4*2.0*Lcog4
+    t51 = s2x34*t25
+    t52 = s34*t47
+    t53 = s4*4.0*L_3
+    t54 = t53 + t52 + t51 - (t50 + t49 + t48 - (t45 - t46))
+    t55 = t54*0.125*t2
+    t56 = s2*c4
+    t57 = 2.0*t30
+    t58 = s2*(2.0*t8 + t11*t12) - t31*t57
+    t59 = s2x3m4*t40 + s2x34*t40 + s3m4*t36 + s34*t36 + t22*s2x32x4 + t22*s2x3m2x4 + s2x3*0.25*t34 + s3*2.0*t20
+    t60 = t11*t35 + t59
+    t61 = 0.25*t2
+    t62 = (t51 + t53 + t52 + t45 - (t50 + t49 + t46 + t48))*t61
+    t63 = t56*t57 - (t62 + t30*c2*(s34 - s3m4))
+    t64 = c2*c4
+    t65 = t2*s3*(L_1*(t24 - t64) + L_1*(t24 + t64) + Lcog4 + t29)
+    t66 = t3*s3*(1.0 + t21)
+    t67 = t2*s3*(c4*t25 + Lcog4 - t29)
+    t68 = t2*t26
+    t69 = t54*t61
+    t70 = qd3*t60
+    t71 = qd4*t63
+    t72 = 0.5*(qd3*t59 + qd4*t62)
+    t73 = qd2*t59
+    t74 = qd4*t67
+    t75 = qd3*t67
+    t76 = qd1*t59
+    t77 = qd1*t67 + qd2*t67
+    return _stack([0.5*(t71 - (qd2*t58 + t70)), -(qd2*t32 + 0.5*(qd1*t58 + t70 - t71)), -(qd3*c3*(t28 + L_1*s2*t10) - 0.5*(qd4*t65 - (qd1*t60 + qd2*t60))), qd4*(t2*s4*(L_2 + L_1*c2 + t33) - t30*c4*s2*c3) + 0.5*(qd3*t65 + qd1*t63 + qd2*t63), qd1*t32 - t72, -t72, -(qd3*t27*c3*t26 - 0.5*(qd4*t66 - (t73 + t76))), qd4*t2*s4*(L_2 + t33) + 0.5*(qd3*t66 - (qd1*t62 + qd2*t62)), qd1*(t43 + t42 + t39 + t38 + L_1*t35 + t44) + 0.5*(t73 - t74), qd2*(t43 + t42 + t39 + t38 + t44) - 0.5*(t74 - t76), -(0.5*qd4*t68), -(0.5*(t77 + qd3*t68)), qd1*(t30*c3*t31 + t55 - t30*t56) + 0.5*(qd2*t69 + t75), qd2*t55 + 0.5*(t75 + qd1*t69), qd3*t28 + 0.5*t77, 0.0], _count, (4, 4))
 
 
 def regressor_many(q, qd, qdd, k, g):

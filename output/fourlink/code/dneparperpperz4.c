@@ -47,6 +47,10 @@
  *                          B(q), n x n(n-1)/2: closed form
  *   C                      90 mul, 60 add, 6 sin/cos
  *                          C(q), n x n: closed form
+ *   coriolis_matrix        183 mul, 126 add, 6 sin/cos
+ *                          C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+ *                          (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+ *                          qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
  *   regressor              107 mul, 69 add, 8 sin/cos
  *                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
  *                          regressor
@@ -578,6 +582,127 @@ void dneparperpperz4_C(const double q[4], const double p[11], double C[16])
     C[13] = -(t2*c4*(L_2 + t21));
     C[14] = -(s4*t25);
     C[15] = 0.0;
+}
+
+void dneparperpperz4_coriolis_matrix(const double q[4], const double qd[4], const double p[11], double Cqd[16])
+{
+    const double L_1 = p[0];
+    const double L_2 = p[3];
+    const double Lcog2 = p[4];
+    const double m_2 = p[5];
+    const double L_3 = p[6];
+    const double Lcog3 = p[7];
+    const double m_3 = p[8];
+    const double Lcog4 = p[9];
+    const double m_4 = p[10];
+    const double c2 = cos(q[1]);
+    const double s2 = sin(q[1]);
+    const double c3 = cos(q[2]);
+    const double s3 = sin(q[2]);
+    const double t1 = Lcog3*m_3;
+    const double c4 = cos(q[3]);
+    const double s4 = sin(q[3]);
+    const double t2 = Lcog4*m_4;
+    const double t3 = Lcog4*t2;
+    const double t4 = c4*s4;
+    const double s2x4 = t4 + t4;
+    const double t5 = L_3*m_4;
+    const double t6 = t1 + t5;
+    const double t7 = c3*s3;
+    const double s2x3 = t7 + t7;
+    const double t8 = 0.5*t3;
+    const double t9 = L_2*m_4;
+    const double t10 = c3*t6 + t9 + Lcog2*m_2 + L_2*m_3;
+    const double t11 = s3*s4;
+    const double t12 = s3*s3 - c3*c3;
+    const double t13 = s3*c4;
+    const double t14 = c3*s4;
+    const double s34 = t13 + t14;
+    const double t15 = c4*t12;
+    const double t16 = s4*s2x3;
+    const double t17 = c4*s2x3;
+    const double t18 = s4*t12;
+    const double s2x34 = t17 - t18;
+    const double s3m4 = t13 - t14;
+    const double t19 = L_2*t6;
+    const double s2x3m4 = t17 + t18;
+    const double t20 = s4*s4 - c4*c4;
+    const double t21 = 0.25*t3;
+    const double s2x3m2x4 = c4*s2x3m4 + s4*(t15 - t16);
+    const double t22 = 0.125*t3;
+    const double s2x32x4 = c4*s2x34 - s4*(t15 + t16);
+    const double t23 = s2*c4;
+    const double t24 = L_1*t6;
+    const double t25 = s2x4*t8;
+    const double t26 = s2*s4;
+    const double t27 = L_3*c3;
+    const double t28 = Lcog4*L_1*m_4;
+    const double t29 = c2*c4;
+    const double t30 = s2*(L_1*t10 - t11*t28) + t28*t29;
+    const double t31 = Lcog4*t5;
+    const double t32 = t26*t28;
+    const double t33 = 4.0*m_4*L_3*L_3 - (2.0*t3 - 4.0*Lcog3*t1);
+    const double t34 = s2x3*0.125*t33;
+    const double t35 = s3*t19;
+    const double t36 = s2x3m2x4*t22;
+    const double t37 = t22*s2x32x4;
+    const double t38 = Lcog4*t9;
+    const double t39 = 0.5*t38;
+    const double t40 = s34*t39;
+    const double t41 = 0.5*t31;
+    const double t42 = s2x34*t41;
+    const double t43 = s3m4*t39;
+    const double t44 = s2x3m4*t41;
+    const double t45 = 2.0*L_3;
+    const double t46 = 4.0*L_2;
+    const double t47 = s3m4*t46 + s34*t46 + s2x4*2.0*Lcog4 + s2x3m4*t45 + s2x34*t45 + Lcog4*s2x32x4 - Lcog4*s2x3m2x4;
+    const double t48 = t47*0.125*t2;
+    const double t49 = s3*t29;
+    const double t50 = 2.0*t28;
+    const double t51 = s2*(t10*2.0*L_1 - t11*t50) + t29*t50;
+    const double t52 = s2x3*0.25*t33;
+    const double t53 = s3*2.0*t19;
+    const double t54 = t21*s2x3m2x4;
+    const double t55 = t21*s2x32x4;
+    const double t56 = s3m4*t38;
+    const double t57 = s2x3m4*t31;
+    const double t58 = s34*t38;
+    const double t59 = s2x34*t31;
+    const double t60 = t59 + t58 - (t57 + t56 - (t55 + t54 + t53 + c2*(s3*2.0*t24 + t14*t50) + t52));
+    const double t61 = t47*0.25*t2;
+    const double t62 = t49*t50 + t61 - t26*t50;
+    const double t63 = c2*s4;
+    const double t64 = t2*c3*(L_1*(t23 - t63) + L_1*(t23 + t63) - (Lcog4 - Lcog4*t20));
+    const double t65 = t55 + t54 + t52 + t53;
+    const double t66 = t59 + t58 - (t57 + t56 - t65);
+    const double t67 = t3*c3*(1.0 - t20);
+    const double t68 = t57 + t56 - (t59 + t58 + t65);
+    const double t69 = t3*c3*(1.0 + t20) + t11*2.0*t31;
+    const double t70 = t3*s2x4;
+    const double t71 = qd[2]*t60;
+    const double t72 = qd[3]*t62;
+    const double t73 = 0.5*(qd[2]*t66 + qd[3]*t61);
+    const double t74 = qd[3]*t69;
+    const double t75 = qd[1]*t61;
+    const double t76 = qd[2]*t69;
+    const double t77 = qd[0]*t61;
+    const double t78 = qd[0]*t69 + qd[1]*t69;
+    Cqd[0] = -(0.5*(t72 + qd[1]*t51 + t71));
+    Cqd[1] = qd[0]*t30 - t73;
+    Cqd[2] = -(qd[0]*(t44 + t43 - (t42 + t40 + t37 + t36 + t35 + c2*(s3*t24 + t14*t28) + t34)) + 0.5*(qd[1]*t68 + t74));
+    Cqd[3] = qd[0]*(t28*t49 - (t32 - t48)) + 0.5*(t75 + t76);
+    Cqd[4] = -(qd[1]*t30 + 0.5*(qd[0]*t51 + t71 + t72));
+    Cqd[5] = -t73;
+    Cqd[6] = -(qd[1]*(t44 + t43 - (t42 + t40 + t37 + t36 + t34 + t35)) + 0.5*(t74 + qd[0]*t68));
+    Cqd[7] = qd[1]*t48 + 0.5*(t76 + t77);
+    Cqd[8] = -(qd[2]*(c3*(s2*t24 - c4*t31) + s3*(t25 - t32)) + 0.5*(qd[3]*t64 + qd[0]*t60 + qd[1]*t60));
+    Cqd[9] = -(qd[2]*(t8*s3*s2x4 - c3*c4*t31) - 0.5*(qd[3]*t67 - (qd[0]*t66 + qd[1]*t66)));
+    Cqd[10] = 0.5*qd[3]*t70;
+    Cqd[11] = -(qd[2]*t25 - 0.5*t78);
+    Cqd[12] = -(qd[3]*(t2*c4*(t27 + L_2 + L_1*c2) - t28*s3*t26) + 0.5*(qd[2]*t64 + qd[0]*t62 + qd[1]*t62));
+    Cqd[13] = -(qd[3]*t2*c4*(L_2 + t27) - 0.5*(qd[2]*t67 - (t75 + t77)));
+    Cqd[14] = -(qd[3]*s4*t31 + 0.5*(t78 - qd[2]*t70));
+    Cqd[15] = 0.0;
 }
 
 void dneparperpperz4_regressor(const double q[4], const double qd[4], const double qdd[4], const double k[3], const double g[3], double Y[64])

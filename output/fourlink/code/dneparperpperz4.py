@@ -46,6 +46,10 @@ Operation counts per call (each shared subexpression once), and the method:
                          B(q), n x n(n-1)/2: closed form
   C                      90 mul, 60 add, 6 sin/cos
                          C(q), n x n: closed form
+  coriolis_matrix        183 mul, 126 add, 6 sin/cos
+                         C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+                         (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+                         qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
   regressor              107 mul, 69 add, 8 sin/cos
                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
                          regressor
@@ -542,6 +546,108 @@ def C(q, p):
     t38 = 4.0*L_2
     t39 = (s3m4*t38 + s34*t38 + s2x4*2.0*Lcog4 + s2x3m4*t37 + s2x34*t37 + Lcog4*s2x32x4 - Lcog4*s2x3m2x4)*0.125*t2
     return np.array([[0.0, -t24, -(c3*(s2*t18 - c4*t25) + s3*(t19 - t26)), -(t2*c4*(t21 + L_2 + L_1*c2) - t22*s3*t20)], [t24, 0.0, -(t8*s3*s2x4 - c3*c4*t25), -(t2*c4*(L_2 + t21))], [-(t36 + t35 - (t34 + t32 + t30 + t29 + t28 + c2*(s3*t18 + t12*t22) + t27)), -(t36 + t35 - (t34 + t32 + t30 + t29 + t27 + t28)), 0.0, -(s4*t25)], [t22*s3*t23 - (t26 - t39), t39, -t19, 0.0]])
+
+
+def coriolis_matrix(q, qd, p):
+    """C(q, qd), N x N, of the Christoffel symbols: C(q, qd) qd = velocity_terms, dM/dt - 2 C(q, qd) skew.
+
+    Operations: 183 mul, 126 add, 6 sin/cos."""
+    _, q2, q3, q4 = _vector(q, 4, "q")
+    qd1, qd2, qd3, qd4 = _vector(qd, 4, "qd")
+    L_1, _, _, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    c3 = cos(q3)
+    s3 = sin(q3)
+    t1 = Lcog3*m_3
+    c4 = cos(q4)
+    s4 = sin(q4)
+    t2 = Lcog4*m_4
+    t3 = Lcog4*t2
+    t4 = c4*s4
+    s2x4 = t4 + t4
+    t5 = L_3*m_4
+    t6 = t1 + t5
+    t7 = c3*s3
+    s2x3 = t7 + t7
+    t8 = 0.5*t3
+    t9 = L_2*m_4
+    t10 = c3*t6 + t9 + Lcog2*m_2 + L_2*m_3
+    t11 = s3*s4
+    t12 = s3*s3 - c3*c3
+    t13 = s3*c4
+    t14 = c3*s4
+    s34 = t13 + t14
+    t15 = c4*t12
+    t16 = s4*s2x3
+    t17 = c4*s2x3
+    t18 = s4*t12
+    s2x34 = t17 - t18
+    s3m4 = t13 - t14
+    t19 = L_2*t6
+    s2x3m4 = t17 + t18
+    t20 = s4*s4 - c4*c4
+    t21 = 0.25*t3
+    s2x3m2x4 = c4*s2x3m4 + s4*(t15 - t16)
+    t22 = 0.125*t3
+    s2x32x4 = c4*s2x34 - s4*(t15 + t16)
+    t23 = s2*c4
+    t24 = L_1*t6
+    t25 = s2x4*t8
+    t26 = s2*s4
+    t27 = L_3*c3
+    t28 = Lcog4*L_1*m_4
+    t29 = c2*c4
+    t30 = s2*(L_1*t10 - t11*t28) + t28*t29
+    t31 = Lcog4*t5
+    t32 = t26*t28
+    t33 = 4.0*m_4*L_3*L_3 - (2.0*t3 - 4.0*Lcog3*t1)
+    t34 = s2x3*0.125*t33
+    t35 = s3*t19
+    t36 = s2x3m2x4*t22
+    t37 = t22*s2x32x4
+    t38 = Lcog4*t9
+    t39 = 0.5*t38
+    t40 = s34*t39
+    t41 = 0.5*t31
+    t42 = s2x34*t41
+    t43 = s3m4*t39
+    t44 = s2x3m4*t41
+    t45 = 2.0*L_3
+    t46 = 4.0*L_2
+    t47 = s3m4*t46 + s34*t46 + s2x4*2.0*Lcog4 + s2x3m4*t45 + s2x34*t45 + Lcog4*s2x32x4 - Lcog4*s2x3m2x4
+    t48 = t47*0.125*t2
+    t49 = s3*t29
+    t50 = 2.0*t28
+    t51 = s2*(t10*2.0*L_1 - t11*t50) + t29*t50
+    t52 = s2x3*0.25*t33
+    t53 = s3*2.0*t19
+    t54 = t21*s2x3m2x4
+    t55 = t21*s2x32x4
+    t56 = s3m4*t38
+    t57 = s2x3m4*t31
+    t58 = s34*t38
+    t59 = s2x34*t31
+    t60 = t59 + t58 - (t57 + t56 - (t55 + t54 + t53 + c2*(s3*2.0*t24 + t14*t50) + t52))
+    t61 = t47*0.25*t2
+    t62 = t49*t50 + t61 - t26*t50
+    t63 = c2*s4
+    t64 = t2*c3*(L_1*(t23 - t63) + L_1*(t23 + t63) - (Lcog4 - Lcog4*t20))
+    t65 = t55 + t54 + t52 + t53
+    t66 = t59 + t58 - (t57 + t56 - t65)
+    t67 = t3*c3*(1.0 - t20)
+    t68 = t57 + t56 - (t59 + t58 + t65)
+    t69 = t3*c3*(1.0 + t20) + t11*2.0*t31
+    t70 = t3*s2x4
+    t71 = qd3*t60
+    t72 = qd4*t62
+    t73 = 0.5*(qd3*t66 + qd4*t61)
+    t74 = qd4*t69
+    t75 = qd2*t61
+    t76 = qd3*t69
+    t77 = qd1*t61
+    t78 = qd1*t69 + qd2*t69
+    return np.array([[-(0.5*(t72 + qd2*t51 + t71)), -(qd2*t30 + 0.5*(qd1*t51 + t71 + t72)), -(qd3*(c3*(s2*t24 - c4*t31) + s3*(t25 - t32)) + 0.5*(qd4*t64 + qd1*t60 + qd2*t60)), -(qd4*(t2*c4*(t27 + L_2 + L_1*c2) - t28*s3*t26) + 0.5*(qd3*t64 + qd1*t62 + qd2*t62))], [qd1*t30 - t73, -t73, -(qd3*(t8*s3*s2x4 - c3*c4*t31) - 0.5*(qd4*t67 - (qd1*t66 + qd2*t66))), -(qd4*t2*c4*(L_2 + t27) - 0.5*(qd3*t67 - (t75 + t77)))], [-(qd1*(t44 + t43 - (t42 + t40 + t37 + t36 + t35 + c2*(s3*t24 + t14*t28) + t34)) + 0.5*(qd2*t68 + t74)), -(qd2*(t44 + t43 - (t42 + t40 + t37 + t36 + t34 + t35)) + 0.5*(t74 + qd1*t68)), 0.5*qd4*t70, -(qd4*s4*t31 + 0.5*(t78 - qd3*t70))], [qd1*(t28*t49 - (t32 - t48)) + 0.5*(t75 + t76), qd2*t48 + 0.5*(t76 + t77), -(qd3*t25 - 0.5*t78), 0.0]])
 
 
 def regressor(q, qd, qdd, k, g):
@@ -1199,6 +1305,111 @@ def C_many(q, p):
     t38 = 4.0*L_2
     t39 = (s3m4*t38 + s34*t38 + s2x4*2.0*Lcog4 + s2x3m4*t37 + s2x34*t37 + Lcog4*s2x32x4 - Lcog4*s2x3m2x4)*0.125*t2
     return _stack([0.0, -t24, -(c3*(s2*t18 - c4*t25) + s3*(t19 - t26)), -(t2*c4*(t21 + L_2 + L_1*c2) - t22*s3*t20), t24, 0.0, -(t8*s3*s2x4 - c3*c4*t25), -(t2*c4*(L_2 + t21)), -(t36 + t35 - (t34 + t32 + t30 + t29 + t28 + c2*(s3*t18 + t12*t22) + t27)), -(t36 + t35 - (t34 + t32 + t30 + t29 + t27 + t28)), 0.0, -(s4*t25), t22*s3*t23 - (t26 - t39), t39, -t19, 0.0], _count, (4, 4))
+
+
+def coriolis_matrix_many(q, qd, p):
+    """coriolis_matrix for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 183 mul, 126 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, _, _, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t1 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t2 = Lcog4*m_4
+    t3 = Lcog4*t2
+    t4 = c4*s4
+    s2x4 = t4 + t4
+    t5 = L_3*m_4
+    t6 = t1 + t5
+    t7 = c3*s3
+    s2x3 = t7 + t7
+    t8 = 0.5*t3
+    t9 = L_2*m_4
+    t10 = c3*t6 + t9 + Lcog2*m_2 + L_2*m_3
+    t11 = s3*s4
+    t12 = s3*s3 - c3*c3
+    t13 = s3*c4
+    t14 = c3*s4
+    s34 = t13 + t14
+    t15 = c4*t12
+    t16 = s4*s2x3
+    t17 = c4*s2x3
+    t18 = s4*t12
+    s2x34 = t17 - t18
+    s3m4 = t13 - t14
+    t19 = L_2*t6
+    s2x3m4 = t17 + t18
+    t20 = s4*s4 - c4*c4
+    t21 = 0.25*t3
+    s2x3m2x4 = c4*s2x3m4 + s4*(t15 - t16)
+    t22 = 0.125*t3
+    s2x32x4 = c4*s2x34 - s4*(t15 + t16)
+    t23 = s2*c4
+    t24 = L_1*t6
+    t25 = s2x4*t8
+    t26 = s2*s4
+    t27 = L_3*c3
+    t28 = Lcog4*L_1*m_4
+    t29 = c2*c4
+    t30 = s2*(L_1*t10 - t11*t28) + t28*t29
+    t31 = Lcog4*t5
+    t32 = t26*t28
+    t33 = 4.0*m_4*L_3*L_3 - (2.0*t3 - 4.0*Lcog3*t1)
+    t34 = s2x3*0.125*t33
+    t35 = s3*t19
+    t36 = s2x3m2x4*t22
+    t37 = t22*s2x32x4
+    t38 = Lcog4*t9
+    t39 = 0.5*t38
+    t40 = s34*t39
+    t41 = 0.5*t31
+    t42 = s2x34*t41
+    t43 = s3m4*t39
+    t44 = s2x3m4*t41
+    t45 = 2.0*L_3
+    t46 = 4.0*L_2
+    t47 = s3m4*t46 + s34*t46 + s2x4*2.0*Lcog4 + s2x3m4*t45 + s2x34*t45 + Lcog4*s2x32x4 - Lcog4*s2x3m2x4
+    t48 = t47*0.125*t2
+    t49 = s3*t29
+    t50 = 2.0*t28
+    t51 = s2*(t10*2.0*L_1 - t11*t50) + t29*t50
+    t52 = s2x3*0.25*t33
+    t53 = s3*2.0*t19
+    t54 = t21*s2x3m2x4
+    t55 = t21*s2x32x4
+    t56 = s3m4*t38
+    t57 = s2x3m4*t31
+    t58 = s34*t38
+    t59 = s2x34*t31
+    t60 = t59 + t58 - (t57 + t56 - (t55 + t54 + t53 + c2*(s3*2.0*t24 + t14*t50) + t52))
+    t61 = t47*0.25*t2
+    t62 = t49*t50 + t61 - t26*t50
+    t63 = c2*s4
+    t64 = t2*c3*(L_1*(t23 - t63) + L_1*(t23 + t63) - (Lcog4 - Lcog4*t20))
+    t65 = t55 + t54 + t52 + t53
+    t66 = t59 + t58 - (t57 + t56 - t65)
+    t67 = t3*c3*(1.0 - t20)
+    t68 = t57 + t56 - (t59 + t58 + t65)
+    t69 = t3*c3*(1.0 + t20) + t11*2.0*t31
+    t70 = t3*s2x4
+    t71 = qd3*t60
+    t72 = qd4*t62
+    t73 = 0.5*(qd3*t66 + qd4*t61)
+    t74 = qd4*t69
+    t75 = qd2*t61
+    t76 = qd3*t69
+    t77 = qd1*t61
+    t78 = qd1*t69 + qd2*t69
+    return _stack([-(0.5*(t72 + qd2*t51 + t71)), -(qd2*t30 + 0.5*(qd1*t51 + t71 + t72)), -(qd3*(c3*(s2*t24 - c4*t31) + s3*(t25 - t32)) + 0.5*(qd4*t64 + qd1*t60 + qd2*t60)), -(qd4*(t2*c4*(t27 + L_2 + L_1*c2) - t28*s3*t26) + 0.5*(qd3*t64 + qd1*t62 + qd2*t62)), qd1*t30 - t73, -t73, -(qd3*(t8*s3*s2x4 - c3*c4*t31) - 0.5*(qd4*t67 - (qd1*t66 + qd2*t66))), -(qd4*t2*c4*(L_2 + t27) - 0.5*(qd3*t67 - (t75 + t77))), -(qd1*(t44 + t43 - (t42 + t40 + t37 + t36 + t35 + c2*(s3*t24 + t14*t28) + t34)) + 0.5*(qd2*t68 + t74)), -(qd2*(t44 + t43 - (t42 + t40 + t37 + t36 + t34 + t35)) + 0.5*(t74 + qd1*t68)), 0.5*qd4*t70, -(qd4*s4*t31 + 0.5*(t78 - qd3*t70)), qd1*(t28*t49 - (t32 - t48)) + 0.5*(t75 + t76), qd2*t48 + 0.5*(t76 + t77), -(qd3*t25 - 0.5*t78), 0.0], _count, (4, 4))
 
 
 def regressor_many(q, qd, qdd, k, g):

@@ -47,6 +47,10 @@
  *                          B(q), n x n(n-1)/2: closed form
  *   C                      54 mul, 32 add, 6 sin/cos
  *                          C(q), n x n: closed form
+ *   coriolis_matrix        115 mul, 65 add, 6 sin/cos
+ *                          C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+ *                          (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+ *                          qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
  *   regressor              107 mul, 77 add, 8 sin/cos
  *                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
  *                          regressor
@@ -524,6 +528,94 @@ void dneparperzpar4_C(const double q[4], const double p[11], double C[16])
     C[13] = -t12;
     C[14] = -t18;
     C[15] = 0.0;
+}
+
+void dneparperzpar4_coriolis_matrix(const double q[4], const double qd[4], const double p[11], double Cqd[16])
+{
+    const double L_1 = p[0];
+    const double L_2 = p[3];
+    const double Lcog2 = p[4];
+    const double m_2 = p[5];
+    const double L_3 = p[6];
+    const double Lcog3 = p[7];
+    const double m_3 = p[8];
+    const double Lcog4 = p[9];
+    const double m_4 = p[10];
+    const double c2 = cos(q[1]);
+    const double s2 = sin(q[1]);
+    const double c3 = cos(q[2]);
+    const double s3 = sin(q[2]);
+    const double t1 = Lcog3*m_3;
+    const double c4 = cos(q[3]);
+    const double s4 = sin(q[3]);
+    const double t2 = Lcog4*m_4;
+    const double t3 = Lcog4*t2;
+    const double t4 = L_3*m_4;
+    const double t5 = c3*s3;
+    const double s2x3 = t5 + t5;
+    const double t6 = s3*s3 - c3*c3;
+    const double s2x34 = c4*s2x3 - s4*t6;
+    const double c34 = c3*c4 - s3*s4;
+    const double s34 = s3*c4 + c3*s4;
+    const double t7 = t1 + t4;
+    const double t8 = t2*s34 + s3*t7;
+    const double t9 = 2.0*L_1;
+    const double t10 = L_2*m_4;
+    const double t11 = L_1*(t10 + Lcog2*m_2 + L_2*m_3);
+    const double s2x32x4 = c4*s2x34 - s4*(c4*t6 + s4*s2x3);
+    const double t12 = c2*t8;
+    const double t13 = L_1*t12;
+    const double t14 = t13 + s2*t11;
+    const double t15 = L_2*t8;
+    const double t16 = Lcog4*t10;
+    const double t17 = s34*t16;
+    const double t18 = Lcog4*L_1*m_4;
+    const double t19 = c2*s34;
+    const double t20 = Lcog3*t1 + m_4*L_3*L_3;
+    const double t21 = s2x3*0.5*t20;
+    const double t22 = s2*(t2*c34 + c3*t7);
+    const double t23 = s2x32x4*0.5*t3;
+    const double t24 = Lcog4*t4;
+    const double t25 = s2x34*t24;
+    const double t26 = s4*t24;
+    const double t27 = L_3*s4 - (L_3*s2x34 + Lcog4*s2x32x4);
+    const double t28 = 0.5*t2*t27;
+    const double t29 = s2*c34;
+    const double t30 = t9*t12 + s2*2.0*t11;
+    const double t31 = 2.0*t24;
+    const double t32 = s2x34*t31;
+    const double t33 = s2x3*t20 + t3*s2x32x4;
+    const double t34 = t32 - (t9*t22 - t33);
+    const double t35 = t2*t27;
+    const double t36 = 2.0*t18;
+    const double t37 = t35 + t29*t36;
+    const double t38 = s34*2.0*t16;
+    const double t39 = t38 + t19*t36;
+    const double t40 = t32 + t33;
+    const double t41 = s4*t31;
+    const double t42 = qd[2]*t34;
+    const double t43 = qd[3]*t37;
+    const double t44 = 0.5*(qd[2]*t40 - qd[3]*t35);
+    const double t45 = qd[1]*t40;
+    const double t46 = qd[1]*t35;
+    const double t47 = qd[0]*t40;
+    const double t48 = qd[0]*t35;
+    Cqd[0] = -(0.5*(t43 + qd[1]*t30 - t42));
+    Cqd[1] = qd[0]*t14 + t44;
+    Cqd[2] = -(qd[0]*(t25 + t23 + t21 - L_1*t22) + 0.5*t45);
+    Cqd[3] = qd[0]*(t28 + t18*t29) + 0.5*t46;
+    Cqd[4] = -(qd[1]*t14 + 0.5*(qd[0]*t30 - (t42 - t43)));
+    Cqd[5] = t44;
+    Cqd[6] = -(qd[1]*(t25 + t21 + t23) + 0.5*t47);
+    Cqd[7] = qd[1]*t28 + 0.5*t48;
+    Cqd[8] = -(qd[2]*(t13 + t15) + 0.5*(qd[3]*t39 - (qd[0]*t34 + qd[1]*t34)));
+    Cqd[9] = -(qd[2]*t15 + 0.5*(qd[3]*t38 - (t45 + t47)));
+    Cqd[10] = -(0.5*qd[3]*t41);
+    Cqd[11] = qd[2]*t26;
+    Cqd[12] = -(qd[3]*(t17 + t18*t19) + 0.5*(qd[2]*t39 + qd[0]*t37 + qd[1]*t37));
+    Cqd[13] = -(qd[3]*t17 + 0.5*(qd[2]*t38 + t46 + t48));
+    Cqd[14] = -(qd[3]*t26 + 0.5*qd[2]*t41);
+    Cqd[15] = 0.0;
 }
 
 void dneparperzpar4_regressor(const double q[4], const double qd[4], const double qdd[4], const double k[3], const double g[3], double Y[64])

@@ -46,6 +46,10 @@ Operation counts per call (each shared subexpression once), and the method:
                          B(q), n x n(n-1)/2: closed form
   C                      54 mul, 32 add, 6 sin/cos
                          C(q), n x n: closed form
+  coriolis_matrix        115 mul, 65 add, 6 sin/cos
+                         C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+                         (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+                         qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
   regressor              107 mul, 77 add, 8 sin/cos
                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
                          regressor
@@ -488,6 +492,75 @@ def C(q, p):
     t18 = s4*t16
     t19 = 0.5*t2*(L_3*s4 - (L_3*s2x34 + Lcog4*s2x32x4))
     return np.array([[0.0, -t10, -(t9 + t11), -(t12 + t13*c2*s34)], [t10, 0.0, -t11, -t12], [-(t17 + t15 + t14 - L_1*s2*(t2*c34 + c3*t6)), -(t17 + t14 + t15), 0.0, -t18], [t19 + t13*s2*c34, t19, t18, 0.0]])
+
+
+def coriolis_matrix(q, qd, p):
+    """C(q, qd), N x N, of the Christoffel symbols: C(q, qd) qd = velocity_terms, dM/dt - 2 C(q, qd) skew.
+
+    Operations: 115 mul, 65 add, 6 sin/cos."""
+    _, q2, q3, q4 = _vector(q, 4, "q")
+    qd1, qd2, qd3, qd4 = _vector(qd, 4, "qd")
+    L_1, _, _, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    c3 = cos(q3)
+    s3 = sin(q3)
+    t1 = Lcog3*m_3
+    c4 = cos(q4)
+    s4 = sin(q4)
+    t2 = Lcog4*m_4
+    t3 = Lcog4*t2
+    t4 = L_3*m_4
+    t5 = c3*s3
+    s2x3 = t5 + t5
+    t6 = s3*s3 - c3*c3
+    s2x34 = c4*s2x3 - s4*t6
+    c34 = c3*c4 - s3*s4
+    s34 = s3*c4 + c3*s4
+    t7 = t1 + t4
+    t8 = t2*s34 + s3*t7
+    t9 = 2.0*L_1
+    t10 = L_2*m_4
+    t11 = L_1*(t10 + Lcog2*m_2 + L_2*m_3)
+    s2x32x4 = c4*s2x34 - s4*(c4*t6 + s4*s2x3)
+    t12 = c2*t8
+    t13 = L_1*t12
+    t14 = t13 + s2*t11
+    t15 = L_2*t8
+    t16 = Lcog4*t10
+    t17 = s34*t16
+    t18 = Lcog4*L_1*m_4
+    t19 = c2*s34
+    t20 = Lcog3*t1 + m_4*L_3*L_3
+    t21 = s2x3*0.5*t20
+    t22 = s2*(t2*c34 + c3*t7)
+    t23 = s2x32x4*0.5*t3
+    t24 = Lcog4*t4
+    t25 = s2x34*t24
+    t26 = s4*t24
+    t27 = L_3*s4 - (L_3*s2x34 + Lcog4*s2x32x4)
+    t28 = 0.5*t2*t27
+    t29 = s2*c34
+    t30 = t9*t12 + s2*2.0*t11
+    t31 = 2.0*t24
+    t32 = s2x34*t31
+    t33 = s2x3*t20 + t3*s2x32x4
+    t34 = t32 - (t9*t22 - t33)
+    t35 = t2*t27
+    t36 = 2.0*t18
+    t37 = t35 + t29*t36
+    t38 = s34*2.0*t16
+    t39 = t38 + t19*t36
+    t40 = t32 + t33
+    t41 = s4*t31
+    t42 = qd3*t34
+    t43 = qd4*t37
+    t44 = 0.5*(qd3*t40 - qd4*t35)
+    t45 = qd2*t40
+    t46 = qd2*t35
+    t47 = qd1*t40
+    t48 = qd1*t35
+    return np.array([[-(0.5*(t43 + qd2*t30 - t42)), -(qd2*t14 + 0.5*(qd1*t30 - (t42 - t43))), -(qd3*(t13 + t15) + 0.5*(qd4*t39 - (qd1*t34 + qd2*t34))), -(qd4*(t17 + t18*t19) + 0.5*(qd3*t39 + qd1*t37 + qd2*t37))], [qd1*t14 + t44, t44, -(qd3*t15 + 0.5*(qd4*t38 - (t45 + t47))), -(qd4*t17 + 0.5*(qd3*t38 + t46 + t48))], [-(qd1*(t25 + t23 + t21 - L_1*t22) + 0.5*t45), -(qd2*(t25 + t21 + t23) + 0.5*t47), -(0.5*qd4*t41), -(qd4*t26 + 0.5*qd3*t41)], [qd1*(t28 + t18*t29) + 0.5*t46, qd2*t28 + 0.5*t48, qd3*t26, 0.0]])
 
 
 def regressor(q, qd, qdd, k, g):
@@ -1101,6 +1174,78 @@ def C_many(q, p):
     t18 = s4*t16
     t19 = 0.5*t2*(L_3*s4 - (L_3*s2x34 + Lcog4*s2x32x4))
     return _stack([0.0, -t10, -(t9 + t11), -(t12 + t13*c2*s34), t10, 0.0, -t11, -t12, -(t17 + t15 + t14 - L_1*s2*(t2*c34 + c3*t6)), -(t17 + t14 + t15), 0.0, -t18, t19 + t13*s2*c34, t19, t18, 0.0], _count, (4, 4))
+
+
+def coriolis_matrix_many(q, qd, p):
+    """coriolis_matrix for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 115 mul, 65 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, _, _, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t1 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t2 = Lcog4*m_4
+    t3 = Lcog4*t2
+    t4 = L_3*m_4
+    t5 = c3*s3
+    s2x3 = t5 + t5
+    t6 = s3*s3 - c3*c3
+    s2x34 = c4*s2x3 - s4*t6
+    c34 = c3*c4 - s3*s4
+    s34 = s3*c4 + c3*s4
+    t7 = t1 + t4
+    t8 = t2*s34 + s3*t7
+    t9 = 2.0*L_1
+    t10 = L_2*m_4
+    t11 = L_1*(t10 + Lcog2*m_2 + L_2*m_3)
+    s2x32x4 = c4*s2x34 - s4*(c4*t6 + s4*s2x3)
+    t12 = c2*t8
+    t13 = L_1*t12
+    t14 = t13 + s2*t11
+    t15 = L_2*t8
+    t16 = Lcog4*t10
+    t17 = s34*t16
+    t18 = Lcog4*L_1*m_4
+    t19 = c2*s34
+    t20 = Lcog3*t1 + m_4*L_3*L_3
+    t21 = s2x3*0.5*t20
+    t22 = s2*(t2*c34 + c3*t7)
+    t23 = s2x32x4*0.5*t3
+    t24 = Lcog4*t4
+    t25 = s2x34*t24
+    t26 = s4*t24
+    t27 = L_3*s4 - (L_3*s2x34 + Lcog4*s2x32x4)
+    t28 = 0.5*t2*t27
+    t29 = s2*c34
+    t30 = t9*t12 + s2*2.0*t11
+    t31 = 2.0*t24
+    t32 = s2x34*t31
+    t33 = s2x3*t20 + t3*s2x32x4
+    t34 = t32 - (t9*t22 - t33)
+    t35 = t2*t27
+    t36 = 2.0*t18
+    t37 = t35 + t29*t36
+    t38 = s34*2.0*t16
+    t39 = t38 + t19*t36
+    t40 = t32 + t33
+    t41 = s4*t31
+    t42 = qd3*t34
+    t43 = qd4*t37
+    t44 = 0.5*(qd3*t40 - qd4*t35)
+    t45 = qd2*t40
+    t46 = qd2*t35
+    t47 = qd1*t40
+    t48 = qd1*t35
+    return _stack([-(0.5*(t43 + qd2*t30 - t42)), -(qd2*t14 + 0.5*(qd1*t30 - (t42 - t43))), -(qd3*(t13 + t15) + 0.5*(qd4*t39 - (qd1*t34 + qd2*t34))), -(qd4*(t17 + t18*t19) + 0.5*(qd3*t39 + qd1*t37 + qd2*t37)), qd1*t14 + t44, t44, -(qd3*t15 + 0.5*(qd4*t38 - (t45 + t47))), -(qd4*t17 + 0.5*(qd3*t38 + t46 + t48)), -(qd1*(t25 + t23 + t21 - L_1*t22) + 0.5*t45), -(qd2*(t25 + t21 + t23) + 0.5*t47), -(0.5*qd4*t41), -(qd4*t26 + 0.5*qd3*t41), qd1*(t28 + t18*t29) + 0.5*t46, qd2*t28 + 0.5*t48, qd3*t26, 0.0], _count, (4, 4))
 
 
 def regressor_many(q, qd, qdd, k, g):

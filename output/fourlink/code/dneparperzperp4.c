@@ -47,6 +47,10 @@
  *                          B(q), n x n(n-1)/2: closed form
  *   C                      89 mul, 51 add, 6 sin/cos
  *                          C(q), n x n: closed form
+ *   coriolis_matrix        171 mul, 100 add, 6 sin/cos
+ *                          C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+ *                          (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+ *                          qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
  *   regressor              107 mul, 73 add, 8 sin/cos
  *                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
  *                          regressor
@@ -541,6 +545,111 @@ void dneparperzperp4_C(const double q[4], const double p[11], double C[16])
     C[13] = t2*s3*(L_3*s4 - L_2*c4);
     C[14] = 0.0;
     C[15] = 0.0;
+}
+
+void dneparperzperp4_coriolis_matrix(const double q[4], const double qd[4], const double p[11], double Cqd[16])
+{
+    const double L_1 = p[0];
+    const double L_2 = p[3];
+    const double Lcog2 = p[4];
+    const double m_2 = p[5];
+    const double L_3 = p[6];
+    const double Lcog3 = p[7];
+    const double m_3 = p[8];
+    const double Lcog4 = p[9];
+    const double m_4 = p[10];
+    const double c2 = cos(q[1]);
+    const double s2 = sin(q[1]);
+    const double c3 = cos(q[2]);
+    const double s3 = sin(q[2]);
+    const double t1 = Lcog3*m_3;
+    const double c4 = cos(q[3]);
+    const double s4 = sin(q[3]);
+    const double t2 = Lcog4*m_4;
+    const double t3 = Lcog4*t2;
+    const double t4 = c4*s4;
+    const double s2x4 = t4 + t4;
+    const double t5 = L_3*m_4;
+    const double t6 = c3*s3;
+    const double s2x3 = t6 + t6;
+    const double t7 = s3*s3 - c3*c3;
+    const double t8 = L_2*m_4;
+    const double t9 = 2.0*L_1;
+    const double t10 = c4*t7;
+    const double t11 = s4*s2x3;
+    const double t12 = c4*s2x3;
+    const double t13 = s4*t7;
+    const double s2x34 = t12 - t13;
+    const double s2x3m4 = t12 + t13;
+    const double t14 = 0.25*t3;
+    const double s2x3m2x4 = c4*s2x3m4 + s4*(t10 - t11);
+    const double t15 = 0.125*t3;
+    const double s2x32x4 = c4*s2x34 - s4*(t10 + t11);
+    const double t16 = t1 + t5;
+    const double t17 = c4*t2 + t16;
+    const double t18 = L_2*t16;
+    const double t19 = c2*t17;
+    const double t20 = s2x4*0.5*t3;
+    const double t21 = c2*s4;
+    const double t22 = s2*c4;
+    const double t23 = Lcog4*(s4*s4 - c4*c4);
+    const double t24 = s2*(s4*t2 + t8 + Lcog2*m_2 + L_2*m_3);
+    const double t25 = s3*t19;
+    const double t26 = L_1*t24 + L_1*t25;
+    const double t27 = c4*Lcog4*t8;
+    const double t28 = Lcog4*t5;
+    const double t29 = s4*t28;
+    const double t30 = 4.0*m_4*L_3*L_3 + 2.0*t3 + 4.0*Lcog3*t1;
+    const double t31 = t17*s2*c3;
+    const double t32 = 0.5*t28;
+    const double t33 = s2x34*t32;
+    const double t34 = s2x3m4*t32;
+    const double t35 = t15*s2x32x4 + s2x3*0.125*t30 + s2x3m2x4*t15;
+    const double t36 = 2.0*L_3;
+    const double t37 = c4*8.0*L_2 + s2x4*2.0*Lcog4 + s2x34*t36 - (s2x3m4*t36 + s4*4.0*L_3 - (Lcog4*s2x32x4 - Lcog4*s2x3m2x4));
+    const double t38 = t37*0.125*t2;
+    const double t39 = Lcog4*L_1*m_4;
+    const double t40 = c2*c4;
+    const double t41 = s4*s2*s3;
+    const double t42 = Lcog4*s2x4 + s4*t36;
+    const double t43 = t9*t24 + t9*t25;
+    const double t44 = s2x3m4*t28 + s2x34*t28 + t14*s2x32x4 + s2x3*0.25*t30 + t14*s2x3m2x4;
+    const double t45 = t9*t31 - t44;
+    const double t46 = t37*0.25*t2;
+    const double t47 = 2.0*t39;
+    const double t48 = t41*t47 + t46 + t40*t47;
+    const double t49 = s4*2.0*L_2;
+    const double t50 = Lcog4 + t23;
+    const double t51 = t2*c3*(t49 + L_1*(t21 - t22) + L_1*(t21 + t22) + t50);
+    const double t52 = t2*c3*(t49 + t50);
+    const double t53 = t2*c3*(c4*t36 + Lcog4 - t23);
+    const double t54 = t2*t42;
+    const double t55 = qd[2]*t45;
+    const double t56 = qd[3]*t48;
+    const double t57 = 0.5*(qd[2]*t44 + qd[3]*t46);
+    const double t58 = qd[1]*t44;
+    const double t59 = qd[3]*t53;
+    const double t60 = qd[1]*t46;
+    const double t61 = qd[2]*t53;
+    const double t62 = qd[0]*t44;
+    const double t63 = qd[0]*t46;
+    const double t64 = qd[0]*t53 + qd[1]*t53;
+    Cqd[0] = 0.5*(t56 - (qd[1]*t43 + t55));
+    Cqd[1] = qd[0]*t26 + t57;
+    Cqd[2] = -(qd[0]*(t34 + t33 - (L_1*t31 - t35)) + 0.5*(t58 - t59));
+    Cqd[3] = -(qd[0]*(t39*t41 + t38 + t39*t40) + 0.5*(t60 + t61));
+    Cqd[4] = -(qd[1]*t26 + 0.5*(qd[0]*t43 + t55 - t56));
+    Cqd[5] = t57;
+    Cqd[6] = -(qd[1]*(t34 + t33 + t35) - 0.5*(t59 - t62));
+    Cqd[7] = -(qd[1]*t38 + 0.5*(t61 + t63));
+    Cqd[8] = -(qd[2]*s3*(t29 + t27 + t20 + t18 + L_1*t19) + 0.5*(qd[3]*t51 + qd[0]*t45 + qd[1]*t45));
+    Cqd[9] = -(qd[2]*s3*(t29 + t27 + t18 + t20) + 0.5*(qd[3]*t52 - (t58 + t62)));
+    Cqd[10] = -(0.5*qd[3]*t54);
+    Cqd[11] = qd[2]*0.5*t2*t42 - 0.5*t64;
+    Cqd[12] = qd[3]*(t2*s4*(L_3*s3 - L_1*s2) - t2*(L_2 + L_1*c2)*s3*c4) - 0.5*(qd[2]*t51 - (qd[0]*t48 + qd[1]*t48));
+    Cqd[13] = qd[3]*t2*s3*(L_3*s4 - L_2*c4) - 0.5*(qd[2]*t52 - (t60 + t63));
+    Cqd[14] = 0.5*(t64 - qd[2]*t54);
+    Cqd[15] = 0.0;
 }
 
 void dneparperzperp4_regressor(const double q[4], const double qd[4], const double qdd[4], const double k[3], const double g[3], double Y[64])

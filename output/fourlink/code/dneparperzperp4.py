@@ -46,6 +46,10 @@ Operation counts per call (each shared subexpression once), and the method:
                          B(q), n x n(n-1)/2: closed form
   C                      89 mul, 51 add, 6 sin/cos
                          C(q), n x n: closed form
+  coriolis_matrix        171 mul, 100 add, 6 sin/cos
+                         C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+                         (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+                         qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
   regressor              107 mul, 73 add, 8 sin/cos
                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
                          regressor
@@ -505,6 +509,92 @@ def C(q, p):
     t28 = (c4*8.0*L_2 + s2x4*2.0*Lcog4 + s2x34*t27 - (s2x3m4*t27 + s4*4.0*L_3 - (Lcog4*s2x32x4 - Lcog4*s2x3m2x4)))*0.125*t2
     t29 = Lcog4*L_1*m_4
     return np.array([[0.0, -t19, -(s3*(t22 + t20 + t18 + t16 + L_1*t17)), t2*s4*(L_3*s3 - L_1*s2) - t2*(L_2 + L_1*c2)*s3*c4], [t19, 0.0, -(s3*(t22 + t20 + t16 + t18)), t2*s3*(L_3*s4 - L_2*c4)], [-(t25 + t24 - (L_1*t15*s2*c3 - t26)), -(t25 + t24 + t26), 0.0, 0.0], [-(t29*s4*s2*s3 + t28 + t29*c2*c4), -t28, 0.5*t2*(Lcog4*s2x4 + s4*t27), 0.0]])
+
+
+def coriolis_matrix(q, qd, p):
+    """C(q, qd), N x N, of the Christoffel symbols: C(q, qd) qd = velocity_terms, dM/dt - 2 C(q, qd) skew.
+
+    Operations: 171 mul, 100 add, 6 sin/cos."""
+    _, q2, q3, q4 = _vector(q, 4, "q")
+    qd1, qd2, qd3, qd4 = _vector(qd, 4, "qd")
+    L_1, _, _, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    c3 = cos(q3)
+    s3 = sin(q3)
+    t1 = Lcog3*m_3
+    c4 = cos(q4)
+    s4 = sin(q4)
+    t2 = Lcog4*m_4
+    t3 = Lcog4*t2
+    t4 = c4*s4
+    s2x4 = t4 + t4
+    t5 = L_3*m_4
+    t6 = c3*s3
+    s2x3 = t6 + t6
+    t7 = s3*s3 - c3*c3
+    t8 = L_2*m_4
+    t9 = 2.0*L_1
+    t10 = c4*t7
+    t11 = s4*s2x3
+    t12 = c4*s2x3
+    t13 = s4*t7
+    s2x34 = t12 - t13
+    s2x3m4 = t12 + t13
+    t14 = 0.25*t3
+    s2x3m2x4 = c4*s2x3m4 + s4*(t10 - t11)
+    t15 = 0.125*t3
+    s2x32x4 = c4*s2x34 - s4*(t10 + t11)
+    t16 = t1 + t5
+    t17 = c4*t2 + t16
+    t18 = L_2*t16
+    t19 = c2*t17
+    t20 = s2x4*0.5*t3
+    t21 = c2*s4
+    t22 = s2*c4
+    t23 = Lcog4*(s4*s4 - c4*c4)
+    t24 = s2*(s4*t2 + t8 + Lcog2*m_2 + L_2*m_3)
+    t25 = s3*t19
+    t26 = L_1*t24 + L_1*t25
+    t27 = c4*Lcog4*t8
+    t28 = Lcog4*t5
+    t29 = s4*t28
+    t30 = 4.0*m_4*L_3*L_3 + 2.0*t3 + 4.0*Lcog3*t1
+    t31 = t17*s2*c3
+    t32 = 0.5*t28
+    t33 = s2x34*t32
+    t34 = s2x3m4*t32
+    t35 = t15*s2x32x4 + s2x3*0.125*t30 + s2x3m2x4*t15
+    t36 = 2.0*L_3
+    t37 = c4*8.0*L_2 + s2x4*2.0*Lcog4 + s2x34*t36 - (s2x3m4*t36 + s4*4.0*L_3 - (Lcog4*s2x32x4 - Lcog4*s2x3m2x4))
+    t38 = t37*0.125*t2
+    t39 = Lcog4*L_1*m_4
+    t40 = c2*c4
+    t41 = s4*s2*s3
+    t42 = Lcog4*s2x4 + s4*t36
+    t43 = t9*t24 + t9*t25
+    t44 = s2x3m4*t28 + s2x34*t28 + t14*s2x32x4 + s2x3*0.25*t30 + t14*s2x3m2x4
+    t45 = t9*t31 - t44
+    t46 = t37*0.25*t2
+    t47 = 2.0*t39
+    t48 = t41*t47 + t46 + t40*t47
+    t49 = s4*2.0*L_2
+    t50 = Lcog4 + t23
+    t51 = t2*c3*(t49 + L_1*(t21 - t22) + L_1*(t21 + t22) + t50)
+    t52 = t2*c3*(t49 + t50)
+    t53 = t2*c3*(c4*t36 + Lcog4 - t23)
+    t54 = t2*t42
+    t55 = qd3*t45
+    t56 = qd4*t48
+    t57 = 0.5*(qd3*t44 + qd4*t46)
+    t58 = qd2*t44
+    t59 = qd4*t53
+    t60 = qd2*t46
+    t61 = qd3*t53
+    t62 = qd1*t44
+    t63 = qd1*t46
+    t64 = qd1*t53 + qd2*t53
+    return np.array([[0.5*(t56 - (qd2*t43 + t55)), -(qd2*t26 + 0.5*(qd1*t43 + t55 - t56)), -(qd3*s3*(t29 + t27 + t20 + t18 + L_1*t19) + 0.5*(qd4*t51 + qd1*t45 + qd2*t45)), qd4*(t2*s4*(L_3*s3 - L_1*s2) - t2*(L_2 + L_1*c2)*s3*c4) - 0.5*(qd3*t51 - (qd1*t48 + qd2*t48))], [qd1*t26 + t57, t57, -(qd3*s3*(t29 + t27 + t18 + t20) + 0.5*(qd4*t52 - (t58 + t62))), qd4*t2*s3*(L_3*s4 - L_2*c4) - 0.5*(qd3*t52 - (t60 + t63))], [-(qd1*(t34 + t33 - (L_1*t31 - t35)) + 0.5*(t58 - t59)), -(qd2*(t34 + t33 + t35) - 0.5*(t59 - t62)), -(0.5*qd4*t54), 0.5*(t64 - qd3*t54)], [-(qd1*(t39*t41 + t38 + t39*t40) + 0.5*(t60 + t61)), -(qd2*t38 + 0.5*(t61 + t63)), qd3*0.5*t2*t42 - 0.5*t64, 0.0]])
 
 
 def regressor(q, qd, qdd, k, g):
@@ -1132,6 +1222,95 @@ def C_many(q, p):
     t28 = (c4*8.0*L_2 + s2x4*2.0*Lcog4 + s2x34*t27 - (s2x3m4*t27 + s4*4.0*L_3 - (Lcog4*s2x32x4 - Lcog4*s2x3m2x4)))*0.125*t2
     t29 = Lcog4*L_1*m_4
     return _stack([0.0, -t19, -(s3*(t22 + t20 + t18 + t16 + L_1*t17)), t2*s4*(L_3*s3 - L_1*s2) - t2*(L_2 + L_1*c2)*s3*c4, t19, 0.0, -(s3*(t22 + t20 + t16 + t18)), t2*s3*(L_3*s4 - L_2*c4), -(t25 + t24 - (L_1*t15*s2*c3 - t26)), -(t25 + t24 + t26), 0.0, 0.0, -(t29*s4*s2*s3 + t28 + t29*c2*c4), -t28, 0.5*t2*(Lcog4*s2x4 + s4*t27), 0.0], _count, (4, 4))
+
+
+def coriolis_matrix_many(q, qd, p):
+    """coriolis_matrix for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 171 mul, 100 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, _, _, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t1 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t2 = Lcog4*m_4
+    t3 = Lcog4*t2
+    t4 = c4*s4
+    s2x4 = t4 + t4
+    t5 = L_3*m_4
+    t6 = c3*s3
+    s2x3 = t6 + t6
+    t7 = s3*s3 - c3*c3
+    t8 = L_2*m_4
+    t9 = 2.0*L_1
+    t10 = c4*t7
+    t11 = s4*s2x3
+    t12 = c4*s2x3
+    t13 = s4*t7
+    s2x34 = t12 - t13
+    s2x3m4 = t12 + t13
+    t14 = 0.25*t3
+    s2x3m2x4 = c4*s2x3m4 + s4*(t10 - t11)
+    t15 = 0.125*t3
+    s2x32x4 = c4*s2x34 - s4*(t10 + t11)
+    t16 = t1 + t5
+    t17 = c4*t2 + t16
+    t18 = L_2*t16
+    t19 = c2*t17
+    t20 = s2x4*0.5*t3
+    t21 = c2*s4
+    t22 = s2*c4
+    t23 = Lcog4*(s4*s4 - c4*c4)
+    t24 = s2*(s4*t2 + t8 + Lcog2*m_2 + L_2*m_3)
+    t25 = s3*t19
+    t26 = L_1*t24 + L_1*t25
+    t27 = c4*Lcog4*t8
+    t28 = Lcog4*t5
+    t29 = s4*t28
+    t30 = 4.0*m_4*L_3*L_3 + 2.0*t3 + 4.0*Lcog3*t1
+    t31 = t17*s2*c3
+    t32 = 0.5*t28
+    t33 = s2x34*t32
+    t34 = s2x3m4*t32
+    t35 = t15*s2x32x4 + s2x3*0.125*t30 + s2x3m2x4*t15
+    t36 = 2.0*L_3
+    t37 = c4*8.0*L_2 + s2x4*2.0*Lcog4 + s2x34*t36 - (s2x3m4*t36 + s4*4.0*L_3 - (Lcog4*s2x32x4 - Lcog4*s2x3m2x4))
+    t38 = t37*0.125*t2
+    t39 = Lcog4*L_1*m_4
+    t40 = c2*c4
+    t41 = s4*s2*s3
+    t42 = Lcog4*s2x4 + s4*t36
+    t43 = t9*t24 + t9*t25
+    t44 = s2x3m4*t28 + s2x34*t28 + t14*s2x32x4 + s2x3*0.25*t30 + t14*s2x3m2x4
+    t45 = t9*t31 - t44
+    t46 = t37*0.25*t2
+    t47 = 2.0*t39
+    t48 = t41*t47 + t46 + t40*t47
+    t49 = s4*2.0*L_2
+    t50 = Lcog4 + t23
+    t51 = t2*c3*(t49 + L_1*(t21 - t22) + L_1*(t21 + t22) + t50)
+    t52 = t2*c3*(t49 + t50)
+    t53 = t2*c3*(c4*t36 + Lcog4 - t23)
+    t54 = t2*t42
+    t55 = qd3*t45
+    t56 = qd4*t48
+    t57 = 0.5*(qd3*t44 + qd4*t46)
+    t58 = qd2*t44
+    t59 = qd4*t53
+    t60 = qd2*t46
+    t61 = qd3*t53
+    t62 = qd1*t44
+    t63 = qd1*t46
+    t64 = qd1*t53 + qd2*t53
+    return _stack([0.5*(t56 - (qd2*t43 + t55)), -(qd2*t26 + 0.5*(qd1*t43 + t55 - t56)), -(qd3*s3*(t29 + t27 + t20 + t18 + L_1*t19) + 0.5*(qd4*t51 + qd1*t45 + qd2*t45)), qd4*(t2*s4*(L_3*s3 - L_1*s2) - t2*(L_2 + L_1*c2)*s3*c4) - 0.5*(qd3*t51 - (qd1*t48 + qd2*t48)), qd1*t26 + t57, t57, -(qd3*s3*(t29 + t27 + t18 + t20) + 0.5*(qd4*t52 - (t58 + t62))), qd4*t2*s3*(L_3*s4 - L_2*c4) - 0.5*(qd3*t52 - (t60 + t63)), -(qd1*(t34 + t33 - (L_1*t31 - t35)) + 0.5*(t58 - t59)), -(qd2*(t34 + t33 + t35) - 0.5*(t59 - t62)), -(0.5*qd4*t54), 0.5*(t64 - qd3*t54), -(qd1*(t39*t41 + t38 + t39*t40) + 0.5*(t60 + t61)), -(qd2*t38 + 0.5*(t61 + t63)), qd3*0.5*t2*t42 - 0.5*t64, 0.0], _count, (4, 4))
 
 
 def regressor_many(q, qd, qdd, k, g):

@@ -47,6 +47,10 @@
  *                          B(q), n x n(n-1)/2: closed form
  *   C                      91 mul, 57 add, 6 sin/cos
  *                          C(q), n x n: closed form
+ *   coriolis_matrix        179 mul, 114 add, 6 sin/cos
+ *                          C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+ *                          (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+ *                          qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
  *   regressor              107 mul, 78 add, 8 sin/cos
  *                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
  *                          regressor
@@ -557,6 +561,114 @@ void dneparperzperz4_C(const double q[4], const double p[11], double C[16])
     C[13] = -(t18*((L_2 + L_3)*(t9 + t19) + (L_2 - L_3)*(t9 - t19)));
     C[14] = -(s4*t23);
     C[15] = 0.0;
+}
+
+void dneparperzperz4_coriolis_matrix(const double q[4], const double qd[4], const double p[11], double Cqd[16])
+{
+    const double L_1 = p[0];
+    const double L_2 = p[3];
+    const double Lcog2 = p[4];
+    const double m_2 = p[5];
+    const double L_3 = p[6];
+    const double Lcog3 = p[7];
+    const double m_3 = p[8];
+    const double Lcog4 = p[9];
+    const double m_4 = p[10];
+    const double c2 = cos(q[1]);
+    const double s2 = sin(q[1]);
+    const double c3 = cos(q[2]);
+    const double s3 = sin(q[2]);
+    const double t1 = Lcog3*m_3;
+    const double c4 = cos(q[3]);
+    const double s4 = sin(q[3]);
+    const double t2 = Lcog4*m_4;
+    const double t3 = Lcog4*t2;
+    const double t4 = c4*s4;
+    const double s2x4 = t4 + t4;
+    const double t5 = L_3*m_4;
+    const double t6 = t1 + t5;
+    const double t7 = c3*s3;
+    const double s2x3 = t7 + t7;
+    const double t8 = L_1*t6;
+    const double t9 = 2.0*t8;
+    const double t10 = c3*s4;
+    const double t11 = s3*s3 - c3*c3;
+    const double t12 = c4*t11;
+    const double t13 = s4*s2x3;
+    const double t14 = c4*s2x3;
+    const double t15 = s4*t11;
+    const double s2x3m4 = t14 + t15;
+    const double s2x34 = t14 - t15;
+    const double s2x3m2x4 = c4*s2x3m4 + s4*(t12 - t13);
+    const double t16 = 0.125*t3;
+    const double s2x32x4 = c4*s2x34 - s4*(t12 + t13);
+    const double t17 = s4*s4 - c4*c4;
+    const double t18 = 0.25*t3;
+    const double t19 = L_2*t6;
+    const double t20 = 2.0*L_2;
+    const double t21 = Lcog4*s2x4 - s4*t20;
+    const double t22 = 0.5*t2;
+    const double t23 = c2*s4;
+    const double t24 = s3*s4;
+    const double t25 = s3*c4;
+    const double t26 = Lcog4*L_1*m_4;
+    const double t27 = s2*(c4*t2 - (L_2*m_4 + Lcog2*m_2 + L_2*m_3));
+    const double t28 = c2*(s3*t8 + t10*t26) - L_1*t27;
+    const double t29 = t23*t26;
+    const double t30 = Lcog4*t5;
+    const double t31 = c4*t30;
+    const double t32 = 4.0*m_4*L_3*L_3 - (2.0*t3 - 4.0*Lcog3*t1);
+    const double t33 = s2x3*0.125*t32;
+    const double t34 = s2x3m2x4*t16;
+    const double t35 = t16*s2x32x4;
+    const double t36 = 0.5*t30;
+    const double t37 = s2x3m4*t36;
+    const double t38 = s2x34*t36;
+    const double t39 = 2.0*L_3;
+    const double t40 = s4*8.0*L_2 + s2x3m4*t39 + s2x34*t39 - (s2x4*2.0*Lcog4 - (Lcog4*s2x32x4 - Lcog4*s2x3m2x4));
+    const double t41 = t40*0.125*t2;
+    const double t42 = s2*c3*c4;
+    const double t43 = 2.0*t26;
+    const double t44 = c2*(s3*t9 + t10*t43) - 2.0*L_1*t27;
+    const double t45 = s2x3*0.25*t32;
+    const double t46 = s2x3m2x4*t18;
+    const double t47 = s2x32x4*t18;
+    const double t48 = s2x34*t30;
+    const double t49 = s2x3m4*t30;
+    const double t50 = t49 - (t48 + t47 + t46 - (s2*(c3*t9 - t24*t43) - t45));
+    const double t51 = t40*0.25*t2;
+    const double t52 = t42*t43 - (t51 + t23*t43);
+    const double t53 = c4*t20 - (Lcog4 - Lcog4*t17);
+    const double t54 = s3*(t2*t53 + t43*c2*c4);
+    const double t55 = t49 - (t48 + t47 + t45 + t46);
+    const double t56 = t2*s3*t53;
+    const double t57 = t48 + t47 + t46 + t45 - t49;
+    const double t58 = t3*s3*(1.0 + t17) - t10*2.0*t30;
+    const double t59 = t3*s2x4;
+    const double t60 = qd[2]*t50;
+    const double t61 = qd[3]*t52;
+    const double t62 = 0.5*(qd[2]*t55 - qd[3]*t51);
+    const double t63 = qd[3]*t58;
+    const double t64 = qd[1]*t51;
+    const double t65 = qd[2]*t58;
+    const double t66 = qd[0]*t51;
+    const double t67 = qd[0]*t58 + qd[1]*t58;
+    Cqd[0] = -(0.5*(t61 + qd[1]*t44 + t60));
+    Cqd[1] = qd[0]*t28 - t62;
+    Cqd[2] = -(qd[0]*(t38 - (t37 - (t35 + t34 - (s2*(c3*t8 - t24*t26) - t33)))) + 0.5*(qd[1]*t57 + t63));
+    Cqd[3] = qd[0]*(t26*t42 - (t29 + t41)) - 0.5*(t64 - t65);
+    Cqd[4] = -(qd[1]*t28 + 0.5*(qd[0]*t44 + t60 + t61));
+    Cqd[5] = -t62;
+    Cqd[6] = -(qd[1]*(t38 - (t37 - (t35 + t33 + t34))) + 0.5*(t63 + qd[0]*t57));
+    Cqd[7] = -(qd[1]*t41 - 0.5*(t65 - t66));
+    Cqd[8] = qd[2]*(c3*(t21*t22 - t29) - s3*(t19 + c2*t8 - t31)) - 0.5*(qd[3]*t54 + qd[0]*t50 + qd[1]*t50);
+    Cqd[9] = -(qd[2]*(s3*(t19 - t31) - t22*c3*t21) + 0.5*(qd[3]*t56 + qd[0]*t55 + qd[1]*t55));
+    Cqd[10] = 0.5*qd[3]*t59;
+    Cqd[11] = -(qd[2]*s2x4*0.5*t3 - 0.5*t67);
+    Cqd[12] = qd[3]*(t2*c4*(L_1*s2 - L_3*s3) - t2*t10*(L_2 + L_1*c2)) - 0.5*(qd[2]*t54 + qd[0]*t52 + qd[1]*t52);
+    Cqd[13] = -(qd[3]*t22*((L_2 + L_3)*(t10 + t25) + (L_2 - L_3)*(t10 - t25)) + 0.5*(qd[2]*t56 - (t64 + t66)));
+    Cqd[14] = -(qd[3]*s4*t30 + 0.5*(t67 - qd[2]*t59));
+    Cqd[15] = 0.0;
 }
 
 void dneparperzperz4_regressor(const double q[4], const double qd[4], const double qdd[4], const double k[3], const double g[3], double Y[64])

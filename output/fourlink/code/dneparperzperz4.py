@@ -46,6 +46,10 @@ Operation counts per call (each shared subexpression once), and the method:
                          B(q), n x n(n-1)/2: closed form
   C                      91 mul, 57 add, 6 sin/cos
                          C(q), n x n: closed form
+  coriolis_matrix        179 mul, 114 add, 6 sin/cos
+                         C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+                         (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+                         qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
   regressor              107 mul, 78 add, 8 sin/cos
                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
                          regressor
@@ -521,6 +525,95 @@ def C(q, p):
     t31 = 2.0*L_3
     t32 = (s4*8.0*L_2 + s2x3m4*t31 + s2x34*t31 - (s2x4*2.0*Lcog4 - (Lcog4*s2x32x4 - Lcog4*s2x3m2x4)))*0.125*t2
     return np.array([[0.0, -t21, c3*(t17*t18 - t22) - s3*(t16 + c2*t8 - t24), t2*c4*(L_1*s2 - L_3*s3) - t2*t9*(L_2 + L_1*c2)], [t21, 0.0, -(s3*(t16 - t24) - t18*c3*t17), -(t18*((L_2 + L_3)*(t9 + t19) + (L_2 - L_3)*(t9 - t19)))], [-(t30 - (t29 - (t27 + t26 - (s2*(c3*t8 - s3*s4*t20) - t25)))), -(t30 - (t29 - (t27 + t25 + t26))), 0.0, -(s4*t23)], [t20*s2*c3*c4 - (t22 + t32), -t32, -(s2x4*0.5*t3), 0.0]])
+
+
+def coriolis_matrix(q, qd, p):
+    """C(q, qd), N x N, of the Christoffel symbols: C(q, qd) qd = velocity_terms, dM/dt - 2 C(q, qd) skew.
+
+    Operations: 179 mul, 114 add, 6 sin/cos."""
+    _, q2, q3, q4 = _vector(q, 4, "q")
+    qd1, qd2, qd3, qd4 = _vector(qd, 4, "qd")
+    L_1, _, _, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    c3 = cos(q3)
+    s3 = sin(q3)
+    t1 = Lcog3*m_3
+    c4 = cos(q4)
+    s4 = sin(q4)
+    t2 = Lcog4*m_4
+    t3 = Lcog4*t2
+    t4 = c4*s4
+    s2x4 = t4 + t4
+    t5 = L_3*m_4
+    t6 = t1 + t5
+    t7 = c3*s3
+    s2x3 = t7 + t7
+    t8 = L_1*t6
+    t9 = 2.0*t8
+    t10 = c3*s4
+    t11 = s3*s3 - c3*c3
+    t12 = c4*t11
+    t13 = s4*s2x3
+    t14 = c4*s2x3
+    t15 = s4*t11
+    s2x3m4 = t14 + t15
+    s2x34 = t14 - t15
+    s2x3m2x4 = c4*s2x3m4 + s4*(t12 - t13)
+    t16 = 0.125*t3
+    s2x32x4 = c4*s2x34 - s4*(t12 + t13)
+    t17 = s4*s4 - c4*c4
+    t18 = 0.25*t3
+    t19 = L_2*t6
+    t20 = 2.0*L_2
+    t21 = Lcog4*s2x4 - s4*t20
+    t22 = 0.5*t2
+    t23 = c2*s4
+    t24 = s3*s4
+    t25 = s3*c4
+    t26 = Lcog4*L_1*m_4
+    t27 = s2*(c4*t2 - (L_2*m_4 + Lcog2*m_2 + L_2*m_3))
+    t28 = c2*(s3*t8 + t10*t26) - L_1*t27
+    t29 = t23*t26
+    t30 = Lcog4*t5
+    t31 = c4*t30
+    t32 = 4.0*m_4*L_3*L_3 - (2.0*t3 - 4.0*Lcog3*t1)
+    t33 = s2x3*0.125*t32
+    t34 = s2x3m2x4*t16
+    t35 = t16*s2x32x4
+    t36 = 0.5*t30
+    t37 = s2x3m4*t36
+    t38 = s2x34*t36
+    t39 = 2.0*L_3
+    t40 = s4*8.0*L_2 + s2x3m4*t39 + s2x34*t39 - (s2x4*2.0*Lcog4 - (Lcog4*s2x32x4 - Lcog4*s2x3m2x4))
+    t41 = t40*0.125*t2
+    t42 = s2*c3*c4
+    t43 = 2.0*t26
+    t44 = c2*(s3*t9 + t10*t43) - 2.0*L_1*t27
+    t45 = s2x3*0.25*t32
+    t46 = s2x3m2x4*t18
+    t47 = s2x32x4*t18
+    t48 = s2x34*t30
+    t49 = s2x3m4*t30
+    t50 = t49 - (t48 + t47 + t46 - (s2*(c3*t9 - t24*t43) - t45))
+    t51 = t40*0.25*t2
+    t52 = t42*t43 - (t51 + t23*t43)
+    t53 = c4*t20 - (Lcog4 - Lcog4*t17)
+    t54 = s3*(t2*t53 + t43*c2*c4)
+    t55 = t49 - (t48 + t47 + t45 + t46)
+    t56 = t2*s3*t53
+    t57 = t48 + t47 + t46 + t45 - t49
+    t58 = t3*s3*(1.0 + t17) - t10*2.0*t30
+    t59 = t3*s2x4
+    t60 = qd3*t50
+    t61 = qd4*t52
+    t62 = 0.5*(qd3*t55 - qd4*t51)
+    t63 = qd4*t58
+    t64 = qd2*t51
+    t65 = qd3*t58
+    t66 = qd1*t51
+    t67 = qd1*t58 + qd2*t58
+    return np.array([[-(0.5*(t61 + qd2*t44 + t60)), -(qd2*t28 + 0.5*(qd1*t44 + t60 + t61)), qd3*(c3*(t21*t22 - t29) - s3*(t19 + c2*t8 - t31)) - 0.5*(qd4*t54 + qd1*t50 + qd2*t50), qd4*(t2*c4*(L_1*s2 - L_3*s3) - t2*t10*(L_2 + L_1*c2)) - 0.5*(qd3*t54 + qd1*t52 + qd2*t52)], [qd1*t28 - t62, -t62, -(qd3*(s3*(t19 - t31) - t22*c3*t21) + 0.5*(qd4*t56 + qd1*t55 + qd2*t55)), -(qd4*t22*((L_2 + L_3)*(t10 + t25) + (L_2 - L_3)*(t10 - t25)) + 0.5*(qd3*t56 - (t64 + t66)))], [-(qd1*(t38 - (t37 - (t35 + t34 - (s2*(c3*t8 - t24*t26) - t33)))) + 0.5*(qd2*t57 + t63)), -(qd2*(t38 - (t37 - (t35 + t33 + t34))) + 0.5*(t63 + qd1*t57)), 0.5*qd4*t59, -(qd4*s4*t30 + 0.5*(t67 - qd3*t59))], [qd1*(t26*t42 - (t29 + t41)) - 0.5*(t64 - t65), -(qd2*t41 - 0.5*(t65 - t66)), -(qd3*s2x4*0.5*t3 - 0.5*t67), 0.0]])
 
 
 def regressor(q, qd, qdd, k, g):
@@ -1165,6 +1258,98 @@ def C_many(q, p):
     t31 = 2.0*L_3
     t32 = (s4*8.0*L_2 + s2x3m4*t31 + s2x34*t31 - (s2x4*2.0*Lcog4 - (Lcog4*s2x32x4 - Lcog4*s2x3m2x4)))*0.125*t2
     return _stack([0.0, -t21, c3*(t17*t18 - t22) - s3*(t16 + c2*t8 - t24), t2*c4*(L_1*s2 - L_3*s3) - t2*t9*(L_2 + L_1*c2), t21, 0.0, -(s3*(t16 - t24) - t18*c3*t17), -(t18*((L_2 + L_3)*(t9 + t19) + (L_2 - L_3)*(t9 - t19))), -(t30 - (t29 - (t27 + t26 - (s2*(c3*t8 - s3*s4*t20) - t25)))), -(t30 - (t29 - (t27 + t25 + t26))), 0.0, -(s4*t23), t20*s2*c3*c4 - (t22 + t32), -t32, -(s2x4*0.5*t3), 0.0], _count, (4, 4))
+
+
+def coriolis_matrix_many(q, qd, p):
+    """coriolis_matrix for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 179 mul, 114 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, _, _, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t1 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t2 = Lcog4*m_4
+    t3 = Lcog4*t2
+    t4 = c4*s4
+    s2x4 = t4 + t4
+    t5 = L_3*m_4
+    t6 = t1 + t5
+    t7 = c3*s3
+    s2x3 = t7 + t7
+    t8 = L_1*t6
+    t9 = 2.0*t8
+    t10 = c3*s4
+    t11 = s3*s3 - c3*c3
+    t12 = c4*t11
+    t13 = s4*s2x3
+    t14 = c4*s2x3
+    t15 = s4*t11
+    s2x3m4 = t14 + t15
+    s2x34 = t14 - t15
+    s2x3m2x4 = c4*s2x3m4 + s4*(t12 - t13)
+    t16 = 0.125*t3
+    s2x32x4 = c4*s2x34 - s4*(t12 + t13)
+    t17 = s4*s4 - c4*c4
+    t18 = 0.25*t3
+    t19 = L_2*t6
+    t20 = 2.0*L_2
+    t21 = Lcog4*s2x4 - s4*t20
+    t22 = 0.5*t2
+    t23 = c2*s4
+    t24 = s3*s4
+    t25 = s3*c4
+    t26 = Lcog4*L_1*m_4
+    t27 = s2*(c4*t2 - (L_2*m_4 + Lcog2*m_2 + L_2*m_3))
+    t28 = c2*(s3*t8 + t10*t26) - L_1*t27
+    t29 = t23*t26
+    t30 = Lcog4*t5
+    t31 = c4*t30
+    t32 = 4.0*m_4*L_3*L_3 - (2.0*t3 - 4.0*Lcog3*t1)
+    t33 = s2x3*0.125*t32
+    t34 = s2x3m2x4*t16
+    t35 = t16*s2x32x4
+    t36 = 0.5*t30
+    t37 = s2x3m4*t36
+    t38 = s2x34*t36
+    t39 = 2.0*L_3
+    t40 = s4*8.0*L_2 + s2x3m4*t39 + s2x34*t39 - (s2x4*2.0*Lcog4 - (Lcog4*s2x32x4 - Lcog4*s2x3m2x4))
+    t41 = t40*0.125*t2
+    t42 = s2*c3*c4
+    t43 = 2.0*t26
+    t44 = c2*(s3*t9 + t10*t43) - 2.0*L_1*t27
+    t45 = s2x3*0.25*t32
+    t46 = s2x3m2x4*t18
+    t47 = s2x32x4*t18
+    t48 = s2x34*t30
+    t49 = s2x3m4*t30
+    t50 = t49 - (t48 + t47 + t46 - (s2*(c3*t9 - t24*t43) - t45))
+    t51 = t40*0.25*t2
+    t52 = t42*t43 - (t51 + t23*t43)
+    t53 = c4*t20 - (Lcog4 - Lcog4*t17)
+    t54 = s3*(t2*t53 + t43*c2*c4)
+    t55 = t49 - (t48 + t47 + t45 + t46)
+    t56 = t2*s3*t53
+    t57 = t48 + t47 + t46 + t45 - t49
+    t58 = t3*s3*(1.0 + t17) - t10*2.0*t30
+    t59 = t3*s2x4
+    t60 = qd3*t50
+    t61 = qd4*t52
+    t62 = 0.5*(qd3*t55 - qd4*t51)
+    t63 = qd4*t58
+    t64 = qd2*t51
+    t65 = qd3*t58
+    t66 = qd1*t51
+    t67 = qd1*t58 + qd2*t58
+    return _stack([-(0.5*(t61 + qd2*t44 + t60)), -(qd2*t28 + 0.5*(qd1*t44 + t60 + t61)), qd3*(c3*(t21*t22 - t29) - s3*(t19 + c2*t8 - t31)) - 0.5*(qd4*t54 + qd1*t50 + qd2*t50), qd4*(t2*c4*(L_1*s2 - L_3*s3) - t2*t10*(L_2 + L_1*c2)) - 0.5*(qd3*t54 + qd1*t52 + qd2*t52), qd1*t28 - t62, -t62, -(qd3*(s3*(t19 - t31) - t22*c3*t21) + 0.5*(qd4*t56 + qd1*t55 + qd2*t55)), -(qd4*t22*((L_2 + L_3)*(t10 + t25) + (L_2 - L_3)*(t10 - t25)) + 0.5*(qd3*t56 - (t64 + t66))), -(qd1*(t38 - (t37 - (t35 + t34 - (s2*(c3*t8 - t24*t26) - t33)))) + 0.5*(qd2*t57 + t63)), -(qd2*(t38 - (t37 - (t35 + t33 + t34))) + 0.5*(t63 + qd1*t57)), 0.5*qd4*t59, -(qd4*s4*t30 + 0.5*(t67 - qd3*t59)), qd1*(t26*t42 - (t29 + t41)) - 0.5*(t64 - t65), -(qd2*t41 - 0.5*(t65 - t66)), -(qd3*s2x4*0.5*t3 - 0.5*t67), 0.0], _count, (4, 4))
 
 
 def regressor_many(q, qd, qdd, k, g):

@@ -47,6 +47,10 @@
  *                          B(q), n x n(n-1)/2: closed form
  *   C                      80 mul, 45 add, 6 sin/cos
  *                          C(q), n x n: closed form
+ *   coriolis_matrix        137 mul, 79 add, 6 sin/cos
+ *                          C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+ *                          (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+ *                          qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
  *   regressor              144 mul, 91 add, 8 sin/cos
  *                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
  *                          regressor
@@ -570,6 +574,101 @@ void dneperpparpar4_C(const double q[4], const double p[11], double C[16])
     C[13] = -t22;
     C[14] = -t25;
     C[15] = 0.0;
+}
+
+void dneperpparpar4_coriolis_matrix(const double q[4], const double qd[4], const double p[11], double Cqd[16])
+{
+    const double L_1 = p[0];
+    const double L_2 = p[3];
+    const double Lcog2 = p[4];
+    const double m_2 = p[5];
+    const double L_3 = p[6];
+    const double Lcog3 = p[7];
+    const double m_3 = p[8];
+    const double Lcog4 = p[9];
+    const double m_4 = p[10];
+    const double c2 = cos(q[1]);
+    const double s2 = sin(q[1]);
+    const double t1 = Lcog2*m_2;
+    const double c3 = cos(q[2]);
+    const double s3 = sin(q[2]);
+    const double t2 = Lcog3*m_3;
+    const double c4 = cos(q[3]);
+    const double s4 = sin(q[3]);
+    const double t3 = Lcog4*m_4;
+    const double t4 = Lcog4*t3;
+    const double t5 = L_3*m_4;
+    const double t6 = c2*s2;
+    const double s2x2 = t6 + t6;
+    const double t7 = L_2*L_2;
+    const double t8 = m_4*t7 + Lcog2*t1 + m_3*t7;
+    const double t9 = s2*s2 - c2*c2;
+    const double t10 = c3*t9 + s3*s2x2;
+    const double s2x23 = c3*s2x2 - s3*t9;
+    const double t11 = c3*t10 + s3*s2x23;
+    const double s2x22x3 = c3*s2x23 - s3*t10;
+    const double s34 = s3*c4 + c3*s4;
+    const double s2x234 = c4*s2x23 - s4*t10;
+    const double t12 = t2 + t5;
+    const double t13 = L_2*t12;
+    const double s2x22x34 = c4*s2x22x3 - s4*t11;
+    const double s2x22x32x4 = c4*s2x22x34 - s4*(c4*t11 + s4*s2x22x3);
+    const double s234 = c2*s34 + s2*(c3*c4 - s3*s4);
+    const double s23 = s2*c3 + c2*s3;
+    const double t14 = L_1*t12;
+    const double t15 = L_2*m_4;
+    const double t16 = L_1*(t15 + t1 + L_2*m_3);
+    const double t17 = Lcog3*t2 + m_4*L_3*L_3;
+    const double t18 = s2x22x3*0.5*t17;
+    const double t19 = s23*t14;
+    const double t20 = s2x23*t13;
+    const double t21 = s2x22x32x4*0.5*t4;
+    const double t22 = Lcog4*L_1*m_4;
+    const double t23 = s234*t22;
+    const double t24 = Lcog4*t15;
+    const double t25 = s2x234*t24;
+    const double t26 = Lcog4*t5;
+    const double t27 = s2x22x34*t26;
+    const double t28 = s3*t12 + t3*s34;
+    const double t29 = L_2*t28;
+    const double t30 = L_2*s34 + L_3*s4;
+    const double t31 = t3*t30;
+    const double t32 = 0.5*t13;
+    const double t33 = 0.5*t24;
+    const double t34 = s4*t26;
+    const double t35 = s234*2.0*L_1 + Lcog4*s2x22x32x4 + L_3*s2x22x34 + t30 + L_2*s2x234;
+    const double t36 = s2x22x3*t17;
+    const double t37 = t4*s2x22x32x4;
+    const double t38 = s23*2.0*t14;
+    const double t39 = s234*2.0*t22;
+    const double t40 = 2.0*t26;
+    const double t41 = s2x22x34*t40;
+    const double t42 = t41 + s2x234*2.0*t24 + t39 + s2x23*2.0*t13 + s2*2.0*t16 + t38 + t37 + t36 + s2x2*t8;
+    const double t43 = t25 + s34*t24 + t20 + s3*t13 + t41 + t39 + t38 + t36 + t37;
+    const double t44 = t3*t35;
+    const double t45 = t28*2.0*L_2;
+    const double t46 = t30*2.0*t3;
+    const double t47 = s4*t40;
+    const double t48 = qd[3]*t46;
+    const double t49 = 0.5*qd[3]*t47;
+    const double t50 = qd[2]*t47;
+    const double t51 = qd[1]*t47;
+    Cqd[0] = -(0.5*(qd[3]*t44 + qd[1]*t42 + qd[2]*t43));
+    Cqd[1] = qd[0]*(t27 + t25 + t23 + t21 + t20 + s2*t16 + t19 + t18 + s2x2*0.5*t8);
+    Cqd[2] = qd[0]*(s2x234*t33 + s34*t33 + s2x23*t32 + s3*t32 + t27 + t23 + t21 + t18 + t19);
+    Cqd[3] = qd[0]*t35*0.5*t3;
+    Cqd[4] = -(0.5*qd[0]*t42);
+    Cqd[5] = -(0.5*(qd[2]*t45 + t48));
+    Cqd[6] = qd[1]*t29 - t49;
+    Cqd[7] = qd[1]*t31 + 0.5*t50;
+    Cqd[8] = -(0.5*qd[0]*t43);
+    Cqd[9] = -(qd[2]*t29 + 0.5*(t48 + qd[1]*t45));
+    Cqd[10] = -t49;
+    Cqd[11] = qd[2]*t34 + 0.5*t51;
+    Cqd[12] = -(0.5*qd[0]*t44);
+    Cqd[13] = -(qd[3]*t31 + 0.5*(qd[1]*t46 + qd[2]*t46));
+    Cqd[14] = -(qd[3]*t34 + 0.5*(t50 + t51));
+    Cqd[15] = 0.0;
 }
 
 void dneperpparpar4_regressor(const double q[4], const double qd[4], const double qdd[4], const double k[3], const double g[3], double Y[64])

@@ -46,6 +46,10 @@ Operation counts per call (each shared subexpression once), and the method:
                          B(q), n x n(n-1)/2: closed form
   C                      80 mul, 45 add, 6 sin/cos
                          C(q), n x n: closed form
+  coriolis_matrix        137 mul, 79 add, 6 sin/cos
+                         C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+                         (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+                         qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
   regressor              144 mul, 91 add, 8 sin/cos
                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
                          regressor
@@ -534,6 +538,82 @@ def C(q, p):
     t24 = 0.5*t17
     t25 = s4*t18
     return np.array([[0.0, 0.0, 0.0, 0.0], [t19 + s2x234*t17 + t16 + t15 + s2x23*t11 + s2*L_1*(t12 + t1 + L_2*m_3) + t14 + t13 + s2x2*0.5*(m_4*t6 + Lcog2*t1 + m_3*t6), 0.0, -t20, -t22], [s2x234*t24 + s34*t24 + s2x23*t23 + s3*t23 + t19 + t16 + t15 + t13 + t14, t20, 0.0, -t25], [(s234*2.0*L_1 + Lcog4*s2x22x32x4 + L_3*s2x22x34 + t21 + L_2*s2x234)*0.5*t3, t22, t25, 0.0]])
+
+
+def coriolis_matrix(q, qd, p):
+    """C(q, qd), N x N, of the Christoffel symbols: C(q, qd) qd = velocity_terms, dM/dt - 2 C(q, qd) skew.
+
+    Operations: 137 mul, 79 add, 6 sin/cos."""
+    _, q2, q3, q4 = _vector(q, 4, "q")
+    qd1, qd2, qd3, qd4 = _vector(qd, 4, "qd")
+    L_1, _, _, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    t1 = Lcog2*m_2
+    c3 = cos(q3)
+    s3 = sin(q3)
+    t2 = Lcog3*m_3
+    c4 = cos(q4)
+    s4 = sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog4*t3
+    t5 = L_3*m_4
+    t6 = c2*s2
+    s2x2 = t6 + t6
+    t7 = L_2*L_2
+    t8 = m_4*t7 + Lcog2*t1 + m_3*t7
+    t9 = s2*s2 - c2*c2
+    t10 = c3*t9 + s3*s2x2
+    s2x23 = c3*s2x2 - s3*t9
+    t11 = c3*t10 + s3*s2x23
+    s2x22x3 = c3*s2x23 - s3*t10
+    s34 = s3*c4 + c3*s4
+    s2x234 = c4*s2x23 - s4*t10
+    t12 = t2 + t5
+    t13 = L_2*t12
+    s2x22x34 = c4*s2x22x3 - s4*t11
+    s2x22x32x4 = c4*s2x22x34 - s4*(c4*t11 + s4*s2x22x3)
+    s234 = c2*s34 + s2*(c3*c4 - s3*s4)
+    s23 = s2*c3 + c2*s3
+    t14 = L_1*t12
+    t15 = L_2*m_4
+    t16 = L_1*(t15 + t1 + L_2*m_3)
+    t17 = Lcog3*t2 + m_4*L_3*L_3
+    t18 = s2x22x3*0.5*t17
+    t19 = s23*t14
+    t20 = s2x23*t13
+    t21 = s2x22x32x4*0.5*t4
+    t22 = Lcog4*L_1*m_4
+    t23 = s234*t22
+    t24 = Lcog4*t15
+    t25 = s2x234*t24
+    t26 = Lcog4*t5
+    t27 = s2x22x34*t26
+    t28 = s3*t12 + t3*s34
+    t29 = L_2*t28
+    t30 = L_2*s34 + L_3*s4
+    t31 = t3*t30
+    t32 = 0.5*t13
+    t33 = 0.5*t24
+    t34 = s4*t26
+    t35 = s234*2.0*L_1 + Lcog4*s2x22x32x4 + L_3*s2x22x34 + t30 + L_2*s2x234
+    t36 = s2x22x3*t17
+    t37 = t4*s2x22x32x4
+    t38 = s23*2.0*t14
+    t39 = s234*2.0*t22
+    t40 = 2.0*t26
+    t41 = s2x22x34*t40
+    t42 = t41 + s2x234*2.0*t24 + t39 + s2x23*2.0*t13 + s2*2.0*t16 + t38 + t37 + t36 + s2x2*t8
+    t43 = t25 + s34*t24 + t20 + s3*t13 + t41 + t39 + t38 + t36 + t37
+    t44 = t3*t35
+    t45 = t28*2.0*L_2
+    t46 = t30*2.0*t3
+    t47 = s4*t40
+    t48 = qd4*t46
+    t49 = 0.5*qd4*t47
+    t50 = qd3*t47
+    t51 = qd2*t47
+    return np.array([[-(0.5*(qd4*t44 + qd2*t42 + qd3*t43)), -(0.5*qd1*t42), -(0.5*qd1*t43), -(0.5*qd1*t44)], [qd1*(t27 + t25 + t23 + t21 + t20 + s2*t16 + t19 + t18 + s2x2*0.5*t8), -(0.5*(qd3*t45 + t48)), -(qd3*t29 + 0.5*(t48 + qd2*t45)), -(qd4*t31 + 0.5*(qd2*t46 + qd3*t46))], [qd1*(s2x234*t33 + s34*t33 + s2x23*t32 + s3*t32 + t27 + t23 + t21 + t18 + t19), qd2*t29 - t49, -t49, -(qd4*t34 + 0.5*(t50 + t51))], [qd1*t35*0.5*t3, qd2*t31 + 0.5*t50, qd3*t34 + 0.5*t51, 0.0]])
 
 
 def regressor(q, qd, qdd, k, g):
@@ -1216,6 +1296,85 @@ def C_many(q, p):
     t24 = 0.5*t17
     t25 = s4*t18
     return _stack([0.0, 0.0, 0.0, 0.0, t19 + s2x234*t17 + t16 + t15 + s2x23*t11 + s2*L_1*(t12 + t1 + L_2*m_3) + t14 + t13 + s2x2*0.5*(m_4*t6 + Lcog2*t1 + m_3*t6), 0.0, -t20, -t22, s2x234*t24 + s34*t24 + s2x23*t23 + s3*t23 + t19 + t16 + t15 + t13 + t14, t20, 0.0, -t25, (s234*2.0*L_1 + Lcog4*s2x22x32x4 + L_3*s2x22x34 + t21 + L_2*s2x234)*0.5*t3, t22, t25, 0.0], _count, (4, 4))
+
+
+def coriolis_matrix_many(q, qd, p):
+    """coriolis_matrix for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 137 mul, 79 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, _, _, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog4*t3
+    t5 = L_3*m_4
+    t6 = c2*s2
+    s2x2 = t6 + t6
+    t7 = L_2*L_2
+    t8 = m_4*t7 + Lcog2*t1 + m_3*t7
+    t9 = s2*s2 - c2*c2
+    t10 = c3*t9 + s3*s2x2
+    s2x23 = c3*s2x2 - s3*t9
+    t11 = c3*t10 + s3*s2x23
+    s2x22x3 = c3*s2x23 - s3*t10
+    s34 = s3*c4 + c3*s4
+    s2x234 = c4*s2x23 - s4*t10
+    t12 = t2 + t5
+    t13 = L_2*t12
+    s2x22x34 = c4*s2x22x3 - s4*t11
+    s2x22x32x4 = c4*s2x22x34 - s4*(c4*t11 + s4*s2x22x3)
+    s234 = c2*s34 + s2*(c3*c4 - s3*s4)
+    s23 = s2*c3 + c2*s3
+    t14 = L_1*t12
+    t15 = L_2*m_4
+    t16 = L_1*(t15 + t1 + L_2*m_3)
+    t17 = Lcog3*t2 + m_4*L_3*L_3
+    t18 = s2x22x3*0.5*t17
+    t19 = s23*t14
+    t20 = s2x23*t13
+    t21 = s2x22x32x4*0.5*t4
+    t22 = Lcog4*L_1*m_4
+    t23 = s234*t22
+    t24 = Lcog4*t15
+    t25 = s2x234*t24
+    t26 = Lcog4*t5
+    t27 = s2x22x34*t26
+    t28 = s3*t12 + t3*s34
+    t29 = L_2*t28
+    t30 = L_2*s34 + L_3*s4
+    t31 = t3*t30
+    t32 = 0.5*t13
+    t33 = 0.5*t24
+    t34 = s4*t26
+    t35 = s234*2.0*L_1 + Lcog4*s2x22x32x4 + L_3*s2x22x34 + t30 + L_2*s2x234
+    t36 = s2x22x3*t17
+    t37 = t4*s2x22x32x4
+    t38 = s23*2.0*t14
+    t39 = s234*2.0*t22
+    t40 = 2.0*t26
+    t41 = s2x22x34*t40
+    t42 = t41 + s2x234*2.0*t24 + t39 + s2x23*2.0*t13 + s2*2.0*t16 + t38 + t37 + t36 + s2x2*t8
+    t43 = t25 + s34*t24 + t20 + s3*t13 + t41 + t39 + t38 + t36 + t37
+    t44 = t3*t35
+    t45 = t28*2.0*L_2
+    t46 = t30*2.0*t3
+    t47 = s4*t40
+    t48 = qd4*t46
+    t49 = 0.5*qd4*t47
+    t50 = qd3*t47
+    t51 = qd2*t47
+    return _stack([-(0.5*(qd4*t44 + qd2*t42 + qd3*t43)), -(0.5*qd1*t42), -(0.5*qd1*t43), -(0.5*qd1*t44), qd1*(t27 + t25 + t23 + t21 + t20 + s2*t16 + t19 + t18 + s2x2*0.5*t8), -(0.5*(qd3*t45 + t48)), -(qd3*t29 + 0.5*(t48 + qd2*t45)), -(qd4*t31 + 0.5*(qd2*t46 + qd3*t46)), qd1*(s2x234*t33 + s34*t33 + s2x23*t32 + s3*t32 + t27 + t23 + t21 + t18 + t19), qd2*t29 - t49, -t49, -(qd4*t34 + 0.5*(t50 + t51)), qd1*t35*0.5*t3, qd2*t31 + 0.5*t50, qd3*t34 + 0.5*t51, 0.0], _count, (4, 4))
 
 
 def regressor_many(q, qd, qdd, k, g):

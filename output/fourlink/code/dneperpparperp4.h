@@ -48,6 +48,12 @@
  *   C                      127 mul, 64 add, 6 sin/cos
  *                          C(q), n x n: recursive Newton-Euler at unit rates: C(:,i) = h(e_i),
  *                          B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k)
+ *   coriolis_matrix        304 mul, 176 add, 6 sin/cos
+ *                          C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+ *                          (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+ *                          qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: recursive Newton-Euler at unit
+ *                          rates: C(:,i) = h(e_i), B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k); B:
+ *                          closed form)
  *   regressor              144 mul, 92 add, 8 sin/cos
  *                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
  *                          regressor
@@ -89,6 +95,7 @@ void dneperpparperp4_inverse_dynamics(const double q[4], const double qd[4], con
 int dneperpparperp4_forward_dynamics(const double q[4], const double qd[4], const double tau[4], const double p[11], const double g[3], double qdd[4]);
 void dneperpparperp4_B(const double q[4], const double p[11], double B[24]);
 void dneperpparperp4_C(const double q[4], const double p[11], double C[16]);
+void dneperpparperp4_coriolis_matrix(const double q[4], const double qd[4], const double p[11], double Cqd[16]);
 void dneperpparperp4_regressor(const double q[4], const double qd[4], const double qdd[4], const double k[3], const double g[3], double Y[64]);
 void dneperpparperp4_base_regressor(const double q[4], const double qd[4], const double qdd[4], const double k[3], const double g[3], double Yb[44]);
 void dneperpparperp4_base_parameters(const double p[11], double beta[11]);

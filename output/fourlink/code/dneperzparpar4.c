@@ -47,6 +47,10 @@
  *                          B(q), n x n(n-1)/2: closed form
  *   C                      79 mul, 48 add, 6 sin/cos
  *                          C(q), n x n: closed form
+ *   coriolis_matrix        142 mul, 83 add, 6 sin/cos
+ *                          C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+ *                          (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+ *                          qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
  *   regressor              164 mul, 110 add, 8 sin/cos
  *                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
  *                          regressor
@@ -589,6 +593,102 @@ void dneperzparpar4_C(const double q[4], const double p[11], double C[16])
     C[13] = -t23;
     C[14] = -t26;
     C[15] = 0.0;
+}
+
+void dneperzparpar4_coriolis_matrix(const double q[4], const double qd[4], const double p[11], double Cqd[16])
+{
+    const double L_1 = p[0];
+    const double L_2 = p[3];
+    const double Lcog2 = p[4];
+    const double m_2 = p[5];
+    const double L_3 = p[6];
+    const double Lcog3 = p[7];
+    const double m_3 = p[8];
+    const double Lcog4 = p[9];
+    const double m_4 = p[10];
+    const double c2 = cos(q[1]);
+    const double s2 = sin(q[1]);
+    const double t1 = Lcog2*m_2;
+    const double c3 = cos(q[2]);
+    const double s3 = sin(q[2]);
+    const double t2 = Lcog3*m_3;
+    const double c4 = cos(q[3]);
+    const double s4 = sin(q[3]);
+    const double t3 = Lcog4*m_4;
+    const double t4 = Lcog4*t3;
+    const double t5 = L_3*m_4;
+    const double t6 = c2*s2;
+    const double s2x2 = t6 + t6;
+    const double t7 = L_2*L_2;
+    const double t8 = m_4*t7 + Lcog2*t1 + m_3*t7;
+    const double t9 = s2*s2 - c2*c2;
+    const double t10 = c3*t9 + s3*s2x2;
+    const double s2x23 = c3*s2x2 - s3*t9;
+    const double t11 = c3*t10 + s3*s2x23;
+    const double s2x22x3 = c3*s2x23 - s3*t10;
+    const double s34 = s3*c4 + c3*s4;
+    const double t12 = t2 + t5;
+    const double t13 = L_2*t12;
+    const double s2x234 = c4*s2x23 - s4*t10;
+    const double s2x22x34 = c4*s2x22x3 - s4*t11;
+    const double s2x22x32x4 = c4*s2x22x34 - s4*(c4*t11 + s4*s2x22x3);
+    const double s234 = c2*s34 + s2*(c3*c4 - s3*s4);
+    const double t14 = L_2*m_4;
+    const double t15 = t12*(s2*c3 + c2*s3);
+    const double t16 = t3*s234;
+    const double t17 = t15 + t16;
+    const double t18 = Lcog4*L_1*m_4;
+    const double t19 = Lcog3*t2 + m_4*L_3*L_3;
+    const double t20 = s2x22x3*0.5*t19;
+    const double t21 = s2x23*t13;
+    const double t22 = s2x22x32x4*0.5*t4;
+    const double t23 = Lcog4*t14;
+    const double t24 = s2x234*t23;
+    const double t25 = Lcog4*t5;
+    const double t26 = s2x22x34*t25;
+    const double t27 = s3*t12 + t3*s34;
+    const double t28 = L_2*t27;
+    const double t29 = L_2*s34;
+    const double t30 = L_3*s4;
+    const double t31 = t29 + t30;
+    const double t32 = t3*t31;
+    const double t33 = 0.5*t13;
+    const double t34 = 0.5*t23;
+    const double t35 = s4*t25;
+    const double t36 = t30 + t29 - (Lcog4*s2x22x32x4 + L_2*s2x234 + L_3*s2x22x34);
+    const double t37 = s2x22x3*t19;
+    const double t38 = t4*s2x22x32x4;
+    const double t39 = 2.0*t25;
+    const double t40 = s2x22x34*t39;
+    const double t41 = t40 + s2x234*2.0*t23 + s2x23*2.0*t13 + t38 + t37 + s2x2*t8;
+    const double t42 = s34*t23 + s3*t13 - (t40 + t38 + t37 + t21 + t24);
+    const double t43 = t3*t36;
+    const double t44 = t17*2.0*L_1;
+    const double t45 = s234*2.0*t18;
+    const double t46 = t27*2.0*L_2;
+    const double t47 = t31*2.0*t3;
+    const double t48 = s4*t39;
+    const double t49 = qd[3]*t45;
+    const double t50 = qd[3]*t47;
+    const double t51 = 0.5*qd[3]*t48;
+    const double t52 = qd[2]*t48;
+    const double t53 = qd[1]*t48;
+    Cqd[0] = -(0.5*(qd[3]*t43 - (qd[1]*t41 - qd[2]*t42)));
+    Cqd[1] = -(qd[0]*(t26 + t24 + t22 + t21 + t20 + s2x2*0.5*t8));
+    Cqd[2] = -(qd[0]*(s2x234*t34 - (s34*t34 - (s2x23*t33 - (s3*t33 - (t26 + t20 + t22))))));
+    Cqd[3] = qd[0]*t36*0.5*t3;
+    Cqd[4] = -(qd[1]*L_1*(t16 + t15 + s2*(t14 + t1 + L_2*m_3)) + 0.5*(t49 - (qd[0]*t41 - qd[2]*t44)));
+    Cqd[5] = -(0.5*(qd[2]*t46 + t50));
+    Cqd[6] = qd[1]*t28 - t51;
+    Cqd[7] = qd[1]*t32 + 0.5*t52;
+    Cqd[8] = -(qd[2]*L_1*t17 + 0.5*(qd[1]*t44 + t49 + qd[0]*t42));
+    Cqd[9] = -(qd[2]*t28 + 0.5*(t50 + qd[1]*t46));
+    Cqd[10] = -t51;
+    Cqd[11] = qd[2]*t35 + 0.5*t53;
+    Cqd[12] = -(qd[3]*s234*t18 + 0.5*(qd[2]*t45 + qd[0]*t43 + qd[1]*t45));
+    Cqd[13] = -(qd[3]*t32 + 0.5*(qd[1]*t47 + qd[2]*t47));
+    Cqd[14] = -(qd[3]*t35 + 0.5*(t52 + t53));
+    Cqd[15] = 0.0;
 }
 
 void dneperzparpar4_regressor(const double q[4], const double qd[4], const double qdd[4], const double k[3], const double g[3], double Y[64])

@@ -46,6 +46,10 @@ Operation counts per call (each shared subexpression once), and the method:
                          B(q), n x n(n-1)/2: closed form
   C                      79 mul, 48 add, 6 sin/cos
                          C(q), n x n: closed form
+  coriolis_matrix        142 mul, 83 add, 6 sin/cos
+                         C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+                         (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+                         qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
   regressor              164 mul, 110 add, 8 sin/cos
                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
                          regressor
@@ -553,6 +557,83 @@ def C(q, p):
     t25 = 0.5*t17
     t26 = s4*t18
     return np.array([[0.0, -(L_1*(t14 + t13 + s2*(t12 + t1 + L_2*m_3))), -(L_1*(t13 + t14)), -(s234*Lcog4*L_1*m_4)], [-(t19 + s2x234*t17 + t16 + s2x23*t11 + t15 + s2x2*0.5*(m_4*t6 + Lcog2*t1 + m_3*t6)), 0.0, -t20, -t23], [-(s2x234*t25 - (s34*t25 - (s2x23*t24 - (s3*t24 - (t19 + t15 + t16))))), t20, 0.0, -t26], [(t22 + t21 - (Lcog4*s2x22x32x4 + L_2*s2x234 + L_3*s2x22x34))*0.5*t3, t23, t26, 0.0]])
+
+
+def coriolis_matrix(q, qd, p):
+    """C(q, qd), N x N, of the Christoffel symbols: C(q, qd) qd = velocity_terms, dM/dt - 2 C(q, qd) skew.
+
+    Operations: 142 mul, 83 add, 6 sin/cos."""
+    _, q2, q3, q4 = _vector(q, 4, "q")
+    qd1, qd2, qd3, qd4 = _vector(qd, 4, "qd")
+    L_1, _, _, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    t1 = Lcog2*m_2
+    c3 = cos(q3)
+    s3 = sin(q3)
+    t2 = Lcog3*m_3
+    c4 = cos(q4)
+    s4 = sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog4*t3
+    t5 = L_3*m_4
+    t6 = c2*s2
+    s2x2 = t6 + t6
+    t7 = L_2*L_2
+    t8 = m_4*t7 + Lcog2*t1 + m_3*t7
+    t9 = s2*s2 - c2*c2
+    t10 = c3*t9 + s3*s2x2
+    s2x23 = c3*s2x2 - s3*t9
+    t11 = c3*t10 + s3*s2x23
+    s2x22x3 = c3*s2x23 - s3*t10
+    s34 = s3*c4 + c3*s4
+    t12 = t2 + t5
+    t13 = L_2*t12
+    s2x234 = c4*s2x23 - s4*t10
+    s2x22x34 = c4*s2x22x3 - s4*t11
+    s2x22x32x4 = c4*s2x22x34 - s4*(c4*t11 + s4*s2x22x3)
+    s234 = c2*s34 + s2*(c3*c4 - s3*s4)
+    t14 = L_2*m_4
+    t15 = t12*(s2*c3 + c2*s3)
+    t16 = t3*s234
+    t17 = t15 + t16
+    t18 = Lcog4*L_1*m_4
+    t19 = Lcog3*t2 + m_4*L_3*L_3
+    t20 = s2x22x3*0.5*t19
+    t21 = s2x23*t13
+    t22 = s2x22x32x4*0.5*t4
+    t23 = Lcog4*t14
+    t24 = s2x234*t23
+    t25 = Lcog4*t5
+    t26 = s2x22x34*t25
+    t27 = s3*t12 + t3*s34
+    t28 = L_2*t27
+    t29 = L_2*s34
+    t30 = L_3*s4
+    t31 = t29 + t30
+    t32 = t3*t31
+    t33 = 0.5*t13
+    t34 = 0.5*t23
+    t35 = s4*t25
+    t36 = t30 + t29 - (Lcog4*s2x22x32x4 + L_2*s2x234 + L_3*s2x22x34)
+    t37 = s2x22x3*t19
+    t38 = t4*s2x22x32x4
+    t39 = 2.0*t25
+    t40 = s2x22x34*t39
+    t41 = t40 + s2x234*2.0*t23 + s2x23*2.0*t13 + t38 + t37 + s2x2*t8
+    t42 = s34*t23 + s3*t13 - (t40 + t38 + t37 + t21 + t24)
+    t43 = t3*t36
+    t44 = t17*2.0*L_1
+    t45 = s234*2.0*t18
+    t46 = t27*2.0*L_2
+    t47 = t31*2.0*t3
+    t48 = s4*t39
+    t49 = qd4*t45
+    t50 = qd4*t47
+    t51 = 0.5*qd4*t48
+    t52 = qd3*t48
+    t53 = qd2*t48
+    return np.array([[-(0.5*(qd4*t43 - (qd2*t41 - qd3*t42))), -(qd2*L_1*(t16 + t15 + s2*(t14 + t1 + L_2*m_3)) + 0.5*(t49 - (qd1*t41 - qd3*t44))), -(qd3*L_1*t17 + 0.5*(qd2*t44 + t49 + qd1*t42)), -(qd4*s234*t18 + 0.5*(qd3*t45 + qd1*t43 + qd2*t45))], [-(qd1*(t26 + t24 + t22 + t21 + t20 + s2x2*0.5*t8)), -(0.5*(qd3*t46 + t50)), -(qd3*t28 + 0.5*(t50 + qd2*t46)), -(qd4*t32 + 0.5*(qd2*t47 + qd3*t47))], [-(qd1*(s2x234*t34 - (s34*t34 - (s2x23*t33 - (s3*t33 - (t26 + t20 + t22)))))), qd2*t28 - t51, -t51, -(qd4*t35 + 0.5*(t52 + t53))], [qd1*t36*0.5*t3, qd2*t32 + 0.5*t52, qd3*t35 + 0.5*t53, 0.0]])
 
 
 def regressor(q, qd, qdd, k, g):
@@ -1276,6 +1357,86 @@ def C_many(q, p):
     t25 = 0.5*t17
     t26 = s4*t18
     return _stack([0.0, -(L_1*(t14 + t13 + s2*(t12 + t1 + L_2*m_3))), -(L_1*(t13 + t14)), -(s234*Lcog4*L_1*m_4), -(t19 + s2x234*t17 + t16 + s2x23*t11 + t15 + s2x2*0.5*(m_4*t6 + Lcog2*t1 + m_3*t6)), 0.0, -t20, -t23, -(s2x234*t25 - (s34*t25 - (s2x23*t24 - (s3*t24 - (t19 + t15 + t16))))), t20, 0.0, -t26, (t22 + t21 - (Lcog4*s2x22x32x4 + L_2*s2x234 + L_3*s2x22x34))*0.5*t3, t23, t26, 0.0], _count, (4, 4))
+
+
+def coriolis_matrix_many(q, qd, p):
+    """coriolis_matrix for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 142 mul, 83 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, _, _, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog4*t3
+    t5 = L_3*m_4
+    t6 = c2*s2
+    s2x2 = t6 + t6
+    t7 = L_2*L_2
+    t8 = m_4*t7 + Lcog2*t1 + m_3*t7
+    t9 = s2*s2 - c2*c2
+    t10 = c3*t9 + s3*s2x2
+    s2x23 = c3*s2x2 - s3*t9
+    t11 = c3*t10 + s3*s2x23
+    s2x22x3 = c3*s2x23 - s3*t10
+    s34 = s3*c4 + c3*s4
+    t12 = t2 + t5
+    t13 = L_2*t12
+    s2x234 = c4*s2x23 - s4*t10
+    s2x22x34 = c4*s2x22x3 - s4*t11
+    s2x22x32x4 = c4*s2x22x34 - s4*(c4*t11 + s4*s2x22x3)
+    s234 = c2*s34 + s2*(c3*c4 - s3*s4)
+    t14 = L_2*m_4
+    t15 = t12*(s2*c3 + c2*s3)
+    t16 = t3*s234
+    t17 = t15 + t16
+    t18 = Lcog4*L_1*m_4
+    t19 = Lcog3*t2 + m_4*L_3*L_3
+    t20 = s2x22x3*0.5*t19
+    t21 = s2x23*t13
+    t22 = s2x22x32x4*0.5*t4
+    t23 = Lcog4*t14
+    t24 = s2x234*t23
+    t25 = Lcog4*t5
+    t26 = s2x22x34*t25
+    t27 = s3*t12 + t3*s34
+    t28 = L_2*t27
+    t29 = L_2*s34
+    t30 = L_3*s4
+    t31 = t29 + t30
+    t32 = t3*t31
+    t33 = 0.5*t13
+    t34 = 0.5*t23
+    t35 = s4*t25
+    t36 = t30 + t29 - (Lcog4*s2x22x32x4 + L_2*s2x234 + L_3*s2x22x34)
+    t37 = s2x22x3*t19
+    t38 = t4*s2x22x32x4
+    t39 = 2.0*t25
+    t40 = s2x22x34*t39
+    t41 = t40 + s2x234*2.0*t23 + s2x23*2.0*t13 + t38 + t37 + s2x2*t8
+    t42 = s34*t23 + s3*t13 - (t40 + t38 + t37 + t21 + t24)
+    t43 = t3*t36
+    t44 = t17*2.0*L_1
+    t45 = s234*2.0*t18
+    t46 = t27*2.0*L_2
+    t47 = t31*2.0*t3
+    t48 = s4*t39
+    t49 = qd4*t45
+    t50 = qd4*t47
+    t51 = 0.5*qd4*t48
+    t52 = qd3*t48
+    t53 = qd2*t48
+    return _stack([-(0.5*(qd4*t43 - (qd2*t41 - qd3*t42))), -(qd2*L_1*(t16 + t15 + s2*(t14 + t1 + L_2*m_3)) + 0.5*(t49 - (qd1*t41 - qd3*t44))), -(qd3*L_1*t17 + 0.5*(qd2*t44 + t49 + qd1*t42)), -(qd4*s234*t18 + 0.5*(qd3*t45 + qd1*t43 + qd2*t45)), -(qd1*(t26 + t24 + t22 + t21 + t20 + s2x2*0.5*t8)), -(0.5*(qd3*t46 + t50)), -(qd3*t28 + 0.5*(t50 + qd2*t46)), -(qd4*t32 + 0.5*(qd2*t47 + qd3*t47)), -(qd1*(s2x234*t34 - (s34*t34 - (s2x23*t33 - (s3*t33 - (t26 + t20 + t22)))))), qd2*t28 - t51, -t51, -(qd4*t35 + 0.5*(t52 + t53)), qd1*t36*0.5*t3, qd2*t32 + 0.5*t52, qd3*t35 + 0.5*t53, 0.0], _count, (4, 4))
 
 
 def regressor_many(q, qd, qdd, k, g):

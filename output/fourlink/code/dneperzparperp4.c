@@ -47,6 +47,10 @@
  *                          B(q), n x n(n-1)/2: closed form
  *   C                      117 mul, 71 add, 6 sin/cos
  *                          C(q), n x n: closed form
+ *   coriolis_matrix        226 mul, 143 add, 6 sin/cos
+ *                          C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+ *                          (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+ *                          qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
  *   regressor              164 mul, 107 add, 8 sin/cos
  *                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
  *                          regressor
@@ -648,6 +652,144 @@ void dneperzparperp4_C(const double q[4], const double p[11], double C[16])
     C[13] = -(t14*t30);
     C[14] = 0.0;
     C[15] = 0.0;
+}
+
+void dneperzparperp4_coriolis_matrix(const double q[4], const double qd[4], const double p[11], double Cqd[16])
+{
+    const double L_1 = p[0];
+    const double L_2 = p[3];
+    const double Lcog2 = p[4];
+    const double m_2 = p[5];
+    const double L_3 = p[6];
+    const double Lcog3 = p[7];
+    const double m_3 = p[8];
+    const double Lcog4 = p[9];
+    const double m_4 = p[10];
+    const double c2 = cos(q[1]);
+    const double s2 = sin(q[1]);
+    const double t1 = Lcog2*m_2;
+    const double c3 = cos(q[2]);
+    const double s3 = sin(q[2]);
+    const double t2 = Lcog3*m_3;
+    const double c4 = cos(q[3]);
+    const double s4 = sin(q[3]);
+    const double t3 = Lcog4*m_4;
+    const double t4 = Lcog4*t3;
+    const double t5 = c4*s4;
+    const double s2x4 = t5 + t5;
+    const double t6 = L_3*m_4;
+    const double t7 = c2*s2;
+    const double s2x2 = t7 + t7;
+    const double t8 = L_2*L_2;
+    const double t9 = 0.5*t4;
+    const double t10 = s2*s2 - c2*c2;
+    const double t11 = c3*t10 + s3*s2x2;
+    const double s2x23 = c3*s2x2 - s3*t10;
+    const double t12 = c3*t11 + s3*s2x23;
+    const double s2x22x3 = c3*s2x23 - s3*t11;
+    const double t13 = 4.0*m_4*t8 + 4.0*Lcog2*t1 + 4.0*m_3*t8;
+    const double t14 = t2 + t6;
+    const double t15 = L_2*t14;
+    const double t16 = s3*c4;
+    const double t17 = c3*s4;
+    const double s34 = t16 + t17;
+    const double s3m4 = t16 - t17;
+    const double t18 = c4*s2x23;
+    const double t19 = s4*t11;
+    const double s2x234 = t18 - t19;
+    const double s2x23m4 = t18 + t19;
+    const double t20 = c4*t12;
+    const double t21 = s4*s2x22x3;
+    const double t22 = c4*s2x22x3;
+    const double t23 = s4*t12;
+    const double s2x22x34 = t22 - t23;
+    const double s2x22x3m4 = t22 + t23;
+    const double t24 = 0.25*t4;
+    const double s2x22x3m2x4 = c4*s2x22x3m4 + s4*(t20 - t21);
+    const double t25 = 0.125*t4;
+    const double s2x22x32x4 = c4*s2x22x34 - s4*(t20 + t21);
+    const double t26 = L_2*m_4;
+    const double t27 = L_1*t14;
+    const double t28 = s2*s3;
+    const double t29 = c2*c3;
+    const double t30 = t28 - t29;
+    const double t31 = c2*s3;
+    const double s23 = s2*c3 + t31;
+    const double t32 = s4*s23;
+    const double t33 = Lcog4*(s4*s4 - c4*c4);
+    const double t34 = 2.0*L_2;
+    const double t35 = c4*s23;
+    const double t36 = c4*t30;
+    const double t37 = s4*t30;
+    const double t38 = Lcog4*L_1*m_4;
+    const double t39 = Lcog4*t6;
+    const double t40 = s4*t39 + c4*t38 + t27 + s2x4*t9;
+    const double t41 = c3*t40;
+    const double t42 = Lcog4*t26;
+    const double t43 = t31*t40;
+    const double t44 = 4.0*m_4*L_3*L_3 + 2.0*t4 + 4.0*Lcog3*t2;
+    const double t45 = s2x22x3*0.125*t44;
+    const double t46 = s2x23*t15;
+    const double t47 = s2x22x3m2x4*t25;
+    const double t48 = t25*s2x22x32x4;
+    const double t49 = 0.5*t42;
+    const double t50 = s2x234*t49;
+    const double t51 = s2x23m4*t49;
+    const double t52 = 0.5*t39;
+    const double t53 = s2x22x34*t52;
+    const double t54 = s2x22x3m4*t52;
+    const double t55 = s3*(c4*t3 + t14);
+    const double t56 = L_2*t55;
+    const double t57 = 0.5*t15;
+    const double t58 = 0.25*t42;
+    const double t59 = 2.0*L_3;
+    const double t60 = c4*8.0*L_1 + s2x4*2.0*Lcog4 + s2x22x34*t59 + s2x234*t34 + s3m4*t34 - (s2x22x3m4*t59 + s2x23m4*t34 + s34*t34 + s4*4.0*L_3 - (Lcog4*s2x22x32x4 - Lcog4*s2x22x3m2x4));
+    const double t61 = Lcog4*s2x4 + s4*t59;
+    const double t62 = 0.5*t3*t61;
+    const double t63 = s2x22x3*0.25*t44;
+    const double t64 = t24*s2x22x3m2x4;
+    const double t65 = t24*s2x22x32x4;
+    const double t66 = s2x22x34*t39;
+    const double t67 = s2x22x3m4*t39;
+    const double t68 = t67 + t66 + s2x23m4*t42 + s2x234*t42 + t65 + t64 + s2x23*2.0*t15 + t63 + s2x2*0.25*t13;
+    const double t69 = s3m4*t49 + s34*t49 + s3*t15 - (t67 + t66 + t65 + t64 + t63 + t51 + t46 + t50);
+    const double t70 = t60*0.25*t3;
+    const double t71 = t32 + t36;
+    const double s234 = t35 - t37;
+    const double c23m4 = t32 - t36;
+    const double s23m4 = t35 + t37;
+    const double t72 = t39*c23m4 + t38*s23m4 + t38*s234 + t39*t71 + t9*(c4*c23m4 + s4*s23m4) + t9*(c4*t71 + s4*s234) + s23*2.0*t27;
+    const double t73 = s4*2.0*L_1 + Lcog4 + t33;
+    const double t74 = t3*t28*t73 - t3*t29*t73;
+    const double t75 = c4*t59 + Lcog4 - t33;
+    const double t76 = t3*t28*t75;
+    const double t77 = c2*(t3*c3*t75 + c4*2.0*t42) - t76;
+    const double t78 = t34*t55;
+    const double t79 = t3*(L_2*s3m4 - (t61 + L_2*s34));
+    const double t80 = t76 - t3*t29*t75;
+    const double t81 = t3*t61;
+    const double t82 = qd[3]*t74;
+    const double t83 = qd[3]*t79;
+    const double t84 = 0.5*qd[3]*t81;
+    const double t85 = qd[0]*t77;
+    const double t86 = qd[2]*t81;
+    const double t87 = qd[0]*t80 + qd[1]*t81;
+    Cqd[0] = 0.5*(qd[3]*t70 + qd[1]*t68 - qd[2]*t69);
+    Cqd[1] = -(qd[0]*(t54 + t53 + t51 + t50 + t48 + t47 + t46 + t45 + s2x2*0.125*t13) - 0.5*qd[3]*t77);
+    Cqd[2] = qd[0]*(s3m4*t58 + s34*t58 - (s2x23m4*t58 + s2x234*t58 + s2x23*t57 - (s3*t57 - (t54 + t53 + t48 + t45 + t47)))) - 0.5*qd[3]*t80;
+    Cqd[3] = -(qd[0]*t60*0.125*t3 + 0.5*(qd[1]*t77 - qd[2]*t80));
+    Cqd[4] = -(qd[1]*(s2*(s4*t42 + L_1*(t26 + t1 + L_2*m_3) + t41) + t43) - 0.5*(t82 + qd[0]*t68 - qd[2]*t72));
+    Cqd[5] = -(0.5*(qd[2]*t78 - t83));
+    Cqd[6] = qd[1]*t56 - t84;
+    Cqd[7] = qd[1]*(t62 + t17*t42) - 0.5*(t85 - t86);
+    Cqd[8] = -(qd[2]*(t43 + s2*t41) + 0.5*(qd[1]*t72 - (t82 - qd[0]*t69)));
+    Cqd[9] = -(qd[2]*t56 - 0.5*(t83 - qd[1]*t78));
+    Cqd[10] = -t84;
+    Cqd[11] = qd[2]*t62 + 0.5*t87;
+    Cqd[12] = qd[3]*(t3*s4*(L_2*s2 + L_3*s23) - t35*t38) + 0.5*(qd[2]*t74 + qd[0]*t70 + qd[1]*t74);
+    Cqd[13] = -(qd[3]*t16*t42 - 0.5*(qd[2]*t79 + t85 + qd[1]*t79));
+    Cqd[14] = -(0.5*(t86 + t87));
+    Cqd[15] = 0.0;
 }
 
 void dneperzparperp4_regressor(const double q[4], const double qd[4], const double qdd[4], const double k[3], const double g[3], double Y[64])

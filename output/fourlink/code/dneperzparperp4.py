@@ -46,6 +46,10 @@ Operation counts per call (each shared subexpression once), and the method:
                          B(q), n x n(n-1)/2: closed form
   C                      117 mul, 71 add, 6 sin/cos
                          C(q), n x n: closed form
+  coriolis_matrix        226 mul, 143 add, 6 sin/cos
+                         C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+                         (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+                         qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
   regressor              164 mul, 107 add, 8 sin/cos
                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
                          regressor
@@ -612,6 +616,125 @@ def C(q, p):
     t42 = 2.0*L_3
     t43 = 0.5*t3*(Lcog4*s2x4 + s4*t42)
     return np.array([[0.0, -(s2*(s4*t30 + L_1*(t23 + t1 + L_2*m_3) + t29) + t31), -(t31 + s2*t29), t3*s4*(L_2*s2 + L_3*s23) - c4*s23*t26], [-(t38 + t37 + s2x23m4*t35 + s2x234*t35 + t34 + t33 + s2x23*t13 + t32 + s2x2*0.125*(4.0*m_4*t8 + 4.0*Lcog2*t1 + 4.0*m_3*t8)), 0.0, -t39, -(t14*t30)], [s3m4*t41 + s34*t41 - (s2x23m4*t41 + s2x234*t41 + s2x23*t40 - (s3*t40 - (t38 + t37 + t34 + t32 + t33))), t39, 0.0, 0.0], [-((c4*8.0*L_1 + s2x4*2.0*Lcog4 + s2x22x34*t42 + s2x234*t25 + s3m4*t25 - (s2x22x3m4*t42 + s2x23m4*t25 + s34*t25 + s4*4.0*L_3 - (Lcog4*s2x22x32x4 - Lcog4*s2x22x3m2x4)))*0.125*t3), t43 + t15*t30, t43, 0.0]])
+
+
+def coriolis_matrix(q, qd, p):
+    """C(q, qd), N x N, of the Christoffel symbols: C(q, qd) qd = velocity_terms, dM/dt - 2 C(q, qd) skew.
+
+    Operations: 226 mul, 143 add, 6 sin/cos."""
+    _, q2, q3, q4 = _vector(q, 4, "q")
+    qd1, qd2, qd3, qd4 = _vector(qd, 4, "qd")
+    L_1, _, _, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    t1 = Lcog2*m_2
+    c3 = cos(q3)
+    s3 = sin(q3)
+    t2 = Lcog3*m_3
+    c4 = cos(q4)
+    s4 = sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog4*t3
+    t5 = c4*s4
+    s2x4 = t5 + t5
+    t6 = L_3*m_4
+    t7 = c2*s2
+    s2x2 = t7 + t7
+    t8 = L_2*L_2
+    t9 = 0.5*t4
+    t10 = s2*s2 - c2*c2
+    t11 = c3*t10 + s3*s2x2
+    s2x23 = c3*s2x2 - s3*t10
+    t12 = c3*t11 + s3*s2x23
+    s2x22x3 = c3*s2x23 - s3*t11
+    t13 = 4.0*m_4*t8 + 4.0*Lcog2*t1 + 4.0*m_3*t8
+    t14 = t2 + t6
+    t15 = L_2*t14
+    t16 = s3*c4
+    t17 = c3*s4
+    s34 = t16 + t17
+    s3m4 = t16 - t17
+    t18 = c4*s2x23
+    t19 = s4*t11
+    s2x234 = t18 - t19
+    s2x23m4 = t18 + t19
+    t20 = c4*t12
+    t21 = s4*s2x22x3
+    t22 = c4*s2x22x3
+    t23 = s4*t12
+    s2x22x34 = t22 - t23
+    s2x22x3m4 = t22 + t23
+    t24 = 0.25*t4
+    s2x22x3m2x4 = c4*s2x22x3m4 + s4*(t20 - t21)
+    t25 = 0.125*t4
+    s2x22x32x4 = c4*s2x22x34 - s4*(t20 + t21)
+    t26 = L_2*m_4
+    t27 = L_1*t14
+    t28 = s2*s3
+    t29 = c2*c3
+    t30 = t28 - t29
+    t31 = c2*s3
+    s23 = s2*c3 + t31
+    t32 = s4*s23
+    t33 = Lcog4*(s4*s4 - c4*c4)
+    t34 = 2.0*L_2
+    t35 = c4*s23
+    t36 = c4*t30
+    t37 = s4*t30
+    t38 = Lcog4*L_1*m_4
+    t39 = Lcog4*t6
+    t40 = s4*t39 + c4*t38 + t27 + s2x4*t9
+    t41 = c3*t40
+    t42 = Lcog4*t26
+    t43 = t31*t40
+    t44 = 4.0*m_4*L_3*L_3 + 2.0*t4 + 4.0*Lcog3*t2
+    t45 = s2x22x3*0.125*t44
+    t46 = s2x23*t15
+    t47 = s2x22x3m2x4*t25
+    t48 = t25*s2x22x32x4
+    t49 = 0.5*t42
+    t50 = s2x234*t49
+    t51 = s2x23m4*t49
+    t52 = 0.5*t39
+    t53 = s2x22x34*t52
+    t54 = s2x22x3m4*t52
+    t55 = s3*(c4*t3 + t14)
+    t56 = L_2*t55
+    t57 = 0.5*t15
+    t58 = 0.25*t42
+    t59 = 2.0*L_3
+    t60 = c4*8.0*L_1 + s2x4*2.0*Lcog4 + s2x22x34*t59 + s2x234*t34 + s3m4*t34 - (s2x22x3m4*t59 + s2x23m4*t34 + s34*t34 + s4*4.0*L_3 - (Lcog4*s2x22x32x4 - Lcog4*s2x22x3m2x4))
+    t61 = Lcog4*s2x4 + s4*t59
+    t62 = 0.5*t3*t61
+    t63 = s2x22x3*0.25*t44
+    t64 = t24*s2x22x3m2x4
+    t65 = t24*s2x22x32x4
+    t66 = s2x22x34*t39
+    t67 = s2x22x3m4*t39
+    t68 = t67 + t66 + s2x23m4*t42 + s2x234*t42 + t65 + t64 + s2x23*2.0*t15 + t63 + s2x2*0.25*t13
+    t69 = s3m4*t49 + s34*t49 + s3*t15 - (t67 + t66 + t65 + t64 + t63 + t51 + t46 + t50)
+    t70 = t60*0.25*t3
+    t71 = t32 + t36
+    s234 = t35 - t37
+    c23m4 = t32 - t36
+    s23m4 = t35 + t37
+    t72 = t39*c23m4 + t38*s23m4 + t38*s234 + t39*t71 + t9*(c4*c23m4 + s4*s23m4) + t9*(c4*t71 + s4*s234) + s23*2.0*t27
+    t73 = s4*2.0*L_1 + Lcog4 + t33
+    t74 = t3*t28*t73 - t3*t29*t73
+    t75 = c4*t59 + Lcog4 - t33
+    t76 = t3*t28*t75
+    t77 = c2*(t3*c3*t75 + c4*2.0*t42) - t76
+    t78 = t34*t55
+    t79 = t3*(L_2*s3m4 - (t61 + L_2*s34))
+    t80 = t76 - t3*t29*t75
+    t81 = t3*t61
+    t82 = qd4*t74
+    t83 = qd4*t79
+    t84 = 0.5*qd4*t81
+    t85 = qd1*t77
+    t86 = qd3*t81
+    t87 = qd1*t80 + qd2*t81
+    return np.array([[0.5*(qd4*t70 + qd2*t68 - qd3*t69), -(qd2*(s2*(s4*t42 + L_1*(t26 + t1 + L_2*m_3) + t41) + t43) - 0.5*(t82 + qd1*t68 - qd3*t72)), -(qd3*(t43 + s2*t41) + 0.5*(qd2*t72 - (t82 - qd1*t69))), qd4*(t3*s4*(L_2*s2 + L_3*s23) - t35*t38) + 0.5*(qd3*t74 + qd1*t70 + qd2*t74)], [-(qd1*(t54 + t53 + t51 + t50 + t48 + t47 + t46 + t45 + s2x2*0.125*t13) - 0.5*qd4*t77), -(0.5*(qd3*t78 - t83)), -(qd3*t56 - 0.5*(t83 - qd2*t78)), -(qd4*t16*t42 - 0.5*(qd3*t79 + t85 + qd2*t79))], [qd1*(s3m4*t58 + s34*t58 - (s2x23m4*t58 + s2x234*t58 + s2x23*t57 - (s3*t57 - (t54 + t53 + t48 + t45 + t47)))) - 0.5*qd4*t80, qd2*t56 - t84, -t84, -(0.5*(t86 + t87))], [-(qd1*t60*0.125*t3 + 0.5*(qd2*t77 - qd3*t80)), qd2*(t62 + t17*t42) - 0.5*(t85 - t86), qd3*t62 + 0.5*t87, 0.0]])
 
 
 def regressor(q, qd, qdd, k, g):
@@ -1391,6 +1514,128 @@ def C_many(q, p):
     t42 = 2.0*L_3
     t43 = 0.5*t3*(Lcog4*s2x4 + s4*t42)
     return _stack([0.0, -(s2*(s4*t30 + L_1*(t23 + t1 + L_2*m_3) + t29) + t31), -(t31 + s2*t29), t3*s4*(L_2*s2 + L_3*s23) - c4*s23*t26, -(t38 + t37 + s2x23m4*t35 + s2x234*t35 + t34 + t33 + s2x23*t13 + t32 + s2x2*0.125*(4.0*m_4*t8 + 4.0*Lcog2*t1 + 4.0*m_3*t8)), 0.0, -t39, -(t14*t30), s3m4*t41 + s34*t41 - (s2x23m4*t41 + s2x234*t41 + s2x23*t40 - (s3*t40 - (t38 + t37 + t34 + t32 + t33))), t39, 0.0, 0.0, -((c4*8.0*L_1 + s2x4*2.0*Lcog4 + s2x22x34*t42 + s2x234*t25 + s3m4*t25 - (s2x22x3m4*t42 + s2x23m4*t25 + s34*t25 + s4*4.0*L_3 - (Lcog4*s2x22x32x4 - Lcog4*s2x22x3m2x4)))*0.125*t3), t43 + t15*t30, t43, 0.0], _count, (4, 4))
+
+
+def coriolis_matrix_many(q, qd, p):
+    """coriolis_matrix for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 226 mul, 143 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, _, _, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog4*t3
+    t5 = c4*s4
+    s2x4 = t5 + t5
+    t6 = L_3*m_4
+    t7 = c2*s2
+    s2x2 = t7 + t7
+    t8 = L_2*L_2
+    t9 = 0.5*t4
+    t10 = s2*s2 - c2*c2
+    t11 = c3*t10 + s3*s2x2
+    s2x23 = c3*s2x2 - s3*t10
+    t12 = c3*t11 + s3*s2x23
+    s2x22x3 = c3*s2x23 - s3*t11
+    t13 = 4.0*m_4*t8 + 4.0*Lcog2*t1 + 4.0*m_3*t8
+    t14 = t2 + t6
+    t15 = L_2*t14
+    t16 = s3*c4
+    t17 = c3*s4
+    s34 = t16 + t17
+    s3m4 = t16 - t17
+    t18 = c4*s2x23
+    t19 = s4*t11
+    s2x234 = t18 - t19
+    s2x23m4 = t18 + t19
+    t20 = c4*t12
+    t21 = s4*s2x22x3
+    t22 = c4*s2x22x3
+    t23 = s4*t12
+    s2x22x34 = t22 - t23
+    s2x22x3m4 = t22 + t23
+    t24 = 0.25*t4
+    s2x22x3m2x4 = c4*s2x22x3m4 + s4*(t20 - t21)
+    t25 = 0.125*t4
+    s2x22x32x4 = c4*s2x22x34 - s4*(t20 + t21)
+    t26 = L_2*m_4
+    t27 = L_1*t14
+    t28 = s2*s3
+    t29 = c2*c3
+    t30 = t28 - t29
+    t31 = c2*s3
+    s23 = s2*c3 + t31
+    t32 = s4*s23
+    t33 = Lcog4*(s4*s4 - c4*c4)
+    t34 = 2.0*L_2
+    t35 = c4*s23
+    t36 = c4*t30
+    t37 = s4*t30
+    t38 = Lcog4*L_1*m_4
+    t39 = Lcog4*t6
+    t40 = s4*t39 + c4*t38 + t27 + s2x4*t9
+    t41 = c3*t40
+    t42 = Lcog4*t26
+    t43 = t31*t40
+    t44 = 4.0*m_4*L_3*L_3 + 2.0*t4 + 4.0*Lcog3*t2
+    t45 = s2x22x3*0.125*t44
+    t46 = s2x23*t15
+    t47 = s2x22x3m2x4*t25
+    t48 = t25*s2x22x32x4
+    t49 = 0.5*t42
+    t50 = s2x234*t49
+    t51 = s2x23m4*t49
+    t52 = 0.5*t39
+    t53 = s2x22x34*t52
+    t54 = s2x22x3m4*t52
+    t55 = s3*(c4*t3 + t14)
+    t56 = L_2*t55
+    t57 = 0.5*t15
+    t58 = 0.25*t42
+    t59 = 2.0*L_3
+    t60 = c4*8.0*L_1 + s2x4*2.0*Lcog4 + s2x22x34*t59 + s2x234*t34 + s3m4*t34 - (s2x22x3m4*t59 + s2x23m4*t34 + s34*t34 + s4*4.0*L_3 - (Lcog4*s2x22x32x4 - Lcog4*s2x22x3m2x4))
+    t61 = Lcog4*s2x4 + s4*t59
+    t62 = 0.5*t3*t61
+    t63 = s2x22x3*0.25*t44
+    t64 = t24*s2x22x3m2x4
+    t65 = t24*s2x22x32x4
+    t66 = s2x22x34*t39
+    t67 = s2x22x3m4*t39
+    t68 = t67 + t66 + s2x23m4*t42 + s2x234*t42 + t65 + t64 + s2x23*2.0*t15 + t63 + s2x2*0.25*t13
+    t69 = s3m4*t49 + s34*t49 + s3*t15 - (t67 + t66 + t65 + t64 + t63 + t51 + t46 + t50)
+    t70 = t60*0.25*t3
+    t71 = t32 + t36
+    s234 = t35 - t37
+    c23m4 = t32 - t36
+    s23m4 = t35 + t37
+    t72 = t39*c23m4 + t38*s23m4 + t38*s234 + t39*t71 + t9*(c4*c23m4 + s4*s23m4) + t9*(c4*t71 + s4*s234) + s23*2.0*t27
+    t73 = s4*2.0*L_1 + Lcog4 + t33
+    t74 = t3*t28*t73 - t3*t29*t73
+    t75 = c4*t59 + Lcog4 - t33
+    t76 = t3*t28*t75
+    t77 = c2*(t3*c3*t75 + c4*2.0*t42) - t76
+    t78 = t34*t55
+    t79 = t3*(L_2*s3m4 - (t61 + L_2*s34))
+    t80 = t76 - t3*t29*t75
+    t81 = t3*t61
+    t82 = qd4*t74
+    t83 = qd4*t79
+    t84 = 0.5*qd4*t81
+    t85 = qd1*t77
+    t86 = qd3*t81
+    t87 = qd1*t80 + qd2*t81
+    return _stack([0.5*(qd4*t70 + qd2*t68 - qd3*t69), -(qd2*(s2*(s4*t42 + L_1*(t26 + t1 + L_2*m_3) + t41) + t43) - 0.5*(t82 + qd1*t68 - qd3*t72)), -(qd3*(t43 + s2*t41) + 0.5*(qd2*t72 - (t82 - qd1*t69))), qd4*(t3*s4*(L_2*s2 + L_3*s23) - t35*t38) + 0.5*(qd3*t74 + qd1*t70 + qd2*t74), -(qd1*(t54 + t53 + t51 + t50 + t48 + t47 + t46 + t45 + s2x2*0.125*t13) - 0.5*qd4*t77), -(0.5*(qd3*t78 - t83)), -(qd3*t56 - 0.5*(t83 - qd2*t78)), -(qd4*t16*t42 - 0.5*(qd3*t79 + t85 + qd2*t79)), qd1*(s3m4*t58 + s34*t58 - (s2x23m4*t58 + s2x234*t58 + s2x23*t57 - (s3*t57 - (t54 + t53 + t48 + t45 + t47)))) - 0.5*qd4*t80, qd2*t56 - t84, -t84, -(0.5*(t86 + t87)), -(qd1*t60*0.125*t3 + 0.5*(qd2*t77 - qd3*t80)), qd2*(t62 + t17*t42) - 0.5*(t85 - t86), qd3*t62 + 0.5*t87, 0.0], _count, (4, 4))
 
 
 def regressor_many(q, qd, qdd, k, g):

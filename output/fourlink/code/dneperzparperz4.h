@@ -47,6 +47,10 @@
  *                          B(q), n x n(n-1)/2: closed form
  *   C                      139 mul, 86 add, 6 sin/cos
  *                          C(q), n x n: closed form
+ *   coriolis_matrix        236 mul, 155 add, 6 sin/cos
+ *                          C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+ *                          (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+ *                          qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
  *   regressor              164 mul, 111 add, 8 sin/cos
  *                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
  *                          regressor
@@ -88,6 +92,7 @@ void dneperzparperz4_inverse_dynamics(const double q[4], const double qd[4], con
 int dneperzparperz4_forward_dynamics(const double q[4], const double qd[4], const double tau[4], const double p[11], const double g[3], double qdd[4]);
 void dneperzparperz4_B(const double q[4], const double p[11], double B[24]);
 void dneperzparperz4_C(const double q[4], const double p[11], double C[16]);
+void dneperzparperz4_coriolis_matrix(const double q[4], const double qd[4], const double p[11], double Cqd[16]);
 void dneperzparperz4_regressor(const double q[4], const double qd[4], const double qdd[4], const double k[3], const double g[3], double Y[64]);
 void dneperzparperz4_base_regressor(const double q[4], const double qd[4], const double qdd[4], const double k[3], const double g[3], double Yb[44]);
 void dneperzparperz4_base_parameters(const double p[11], double beta[11]);

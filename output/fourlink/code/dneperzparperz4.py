@@ -46,6 +46,10 @@ Operation counts per call (each shared subexpression once), and the method:
                          B(q), n x n(n-1)/2: closed form
   C                      139 mul, 86 add, 6 sin/cos
                          C(q), n x n: closed form
+  coriolis_matrix        236 mul, 155 add, 6 sin/cos
+                         C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+                         (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+                         qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
   regressor              164 mul, 111 add, 8 sin/cos
                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
                          regressor
@@ -629,6 +633,132 @@ def C(q, p):
     t46 = 2.0*L_3
     t47 = s2x4*0.5*t4
     return np.array([[0.0, c2*(t26*c3*t25 - s3*t33) + s2*(c4*t34 - (c3*t33 + L_1*(t27 + t1 + L_2*m_3) + t26*s3*t25)), -(s234*0.5*t3*(L_1 - L_3) - (s23m4*0.5*t3*(L_1 + L_3) + t23*(c4*s234 + s4*(t28 - t29)) - (t24*s23 + t23*(c4*s23m4 - s4*(t28 + t29))))), -(t3*c4*(L_2*s2 + L_3*s23) + t31*Lcog4*L_1*m_4)], [-(t41 + s2x234*t38 - (t40 + s2x23m4*t38 - (t37 + t36 + s2x23*t13 + t35 + s2x2*0.125*(4.0*m_4*t9 + 4.0*Lcog2*t1 + 4.0*m_3*t9)))), 0.0, -t42, -(t3*s4*(L_3 + L_2*c3))], [s2x23m4*t44 + s34*t44 - (s2x234*t44 + s3m4*t44 + s2x23*t43 - (s3*t43 - (t41 - (t40 - (t37 + t35 + t36))))), t42, 0.0, -(s4*t32)], [-((s4*8.0*L_1 + s2x22x3m4*t46 + s2x22x34*t46 + s2x23m4*t45 + s2x234*t45 - (s2x4*2.0*Lcog4 + s3m4*t45 + s34*t45 - (Lcog4*s2x22x32x4 - Lcog4*s2x22x3m2x4)))*0.125*t3), -(t47 - t14*t34), -t47, 0.0]])
+
+
+def coriolis_matrix(q, qd, p):
+    """C(q, qd), N x N, of the Christoffel symbols: C(q, qd) qd = velocity_terms, dM/dt - 2 C(q, qd) skew.
+
+    Operations: 236 mul, 155 add, 6 sin/cos."""
+    _, q2, q3, q4 = _vector(q, 4, "q")
+    qd1, qd2, qd3, qd4 = _vector(qd, 4, "qd")
+    L_1, _, _, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    t1 = Lcog2*m_2
+    c3 = cos(q3)
+    s3 = sin(q3)
+    t2 = Lcog3*m_3
+    c4 = cos(q4)
+    s4 = sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog4*t3
+    t5 = c4*s4
+    s2x4 = t5 + t5
+    t6 = L_3*m_4
+    t7 = t2 + t6
+    t8 = c2*s2
+    s2x2 = t8 + t8
+    t9 = L_2*L_2
+    t10 = 0.5*t4
+    t11 = s2*s2 - c2*c2
+    t12 = c3*t11 + s3*s2x2
+    s2x23 = c3*s2x2 - s3*t11
+    t13 = c3*t12 + s3*s2x23
+    s2x22x3 = c3*s2x23 - s3*t12
+    t14 = 4.0*m_4*t9 + 4.0*Lcog2*t1 + 4.0*m_3*t9
+    t15 = L_2*t7
+    t16 = s3*c4
+    t17 = c3*s4
+    s34 = t16 + t17
+    t18 = c4*s2x23
+    t19 = s4*t12
+    s2x23m4 = t18 + t19
+    t20 = c4*t13
+    t21 = s4*s2x22x3
+    t22 = c4*s2x22x3
+    t23 = s4*t13
+    s2x22x3m4 = t22 + t23
+    s3m4 = t16 - t17
+    s2x234 = t18 - t19
+    s2x22x34 = t22 - t23
+    s2x22x3m2x4 = c4*s2x22x3m4 + s4*(t20 - t21)
+    t24 = 0.125*t4
+    s2x22x32x4 = c4*s2x22x34 - s4*(t20 + t21)
+    t25 = 0.25*t4
+    t26 = L_1*t7
+    t27 = 2.0*L_1
+    t28 = Lcog4*s2x4 - s4*t27
+    t29 = 0.5*t3
+    t30 = L_2*m_4
+    c23 = c2*c3 - s2*s3
+    t31 = s2*c3
+    t32 = c2*s3
+    s23 = t31 + t32
+    t33 = c4*c23
+    t34 = s4*s23
+    t35 = c4*s23
+    t36 = s4*c23
+    s234 = t35 + t36
+    t37 = t3*(L_1 - L_3)
+    s23m4 = t35 - t36
+    t38 = t3*(L_1 + L_3)
+    s232x4 = c4*s234 + s4*(t33 - t34)
+    s23m2x4 = c4*s23m4 - s4*(t33 + t34)
+    t39 = 2.0*t15
+    t40 = Lcog4*t6
+    t41 = t26 - c4*t40
+    t42 = Lcog4*t30
+    t43 = 4.0*m_4*L_3*L_3 - (2.0*t4 - 4.0*Lcog3*t2)
+    t44 = s2x22x3*0.125*t43
+    t45 = s2x23*t15
+    t46 = s2x22x3m2x4*t24
+    t47 = t24*s2x22x32x4
+    t48 = 0.5*t42
+    t49 = s2x23m4*t48
+    t50 = 0.5*t40
+    t51 = s2x22x3m4*t50
+    t52 = s2x234*t48
+    t53 = s2x22x34*t50
+    t54 = s3*t15
+    t55 = t54 + t17*t42
+    t56 = 0.5*t15
+    t57 = 0.25*t42
+    t58 = 2.0*L_2
+    t59 = 2.0*Lcog4
+    t60 = 2.0*L_3
+    t61 = s4*8.0*L_1 + s2x22x3m4*t60 + s2x22x34*t60 + s2x23m4*t58 + s2x234*t58 - (s2x4*t59 + s3m4*t58 + s34*t58 - (Lcog4*s2x22x32x4 - Lcog4*s2x22x3m2x4))
+    t62 = s2x4*t10
+    t63 = s2x22x3*0.25*t43
+    t64 = s2x22x3m2x4*t25
+    t65 = s2x22x32x4*t25
+    t66 = s2x22x34*t40
+    t67 = s2x22x3m4*t40
+    t68 = t67 + s2x23m4*t42 - (t66 + s2x234*t42 + t65 + t64 + s2x23*t39 + t63 + s2x2*0.25*t14)
+    t69 = t49 + s34*t48 - (s3m4*t48 - (t67 - (t66 + t65 + t64 + t63 - (t54 - (t45 + t52)))))
+    t70 = t61*0.25*t3
+    t71 = s234*t37 - (s23m4*t38 - (t10*s23m2x4 - (t10*s232x4 - s23*2.0*t26)))
+    t72 = c4*t27 - (Lcog4 - Lcog4*(s4*s4 - c4*c4))
+    t73 = t3*t32*t72 + t3*t31*t72
+    t74 = s2*c4
+    t75 = c2*s4
+    t76 = s23m4*t60
+    t77 = s23*t59
+    t78 = s234*t60
+    t79 = Lcog4*s23m2x4 + Lcog4*s232x4
+    t80 = t29*(t78 + t58*(t74 + t75) - (t77 + t76 + t58*(t74 - t75) - t79))
+    t81 = 2.0*t42
+    t82 = s3*t39 + t17*t81
+    t83 = t4*s2x4
+    t84 = t83 - t16*t81
+    t85 = t29*(t78 - (t77 + t76 - t79))
+    t86 = qd4*t73
+    t87 = qd4*t84
+    t88 = 0.5*qd4*t83
+    t89 = qd1*t80
+    t90 = qd3*t83
+    t91 = qd1*t85
+    t92 = qd2*t83
+    return np.array([[0.5*(qd4*t70 - (qd2*t68 + qd3*t69)), qd2*(c2*(t29*c3*t28 - s3*t41) + s2*(c4*t42 - (c3*t41 + L_1*(t30 + t1 + L_2*m_3) + t29*s3*t28))) - 0.5*(t86 + qd1*t68 + qd3*t71), -(qd3*(s234*0.5*t37 - (s23m4*0.5*t38 + t25*s232x4 - (t26*s23 + t25*s23m2x4))) + 0.5*(qd2*t71 + t86 + qd1*t69)), -(qd4*(t3*c4*(L_2*s2 + L_3*s23) + t36*Lcog4*L_1*m_4) + 0.5*(qd3*t73 - (qd1*t70 - qd2*t73)))], [-(qd1*(t53 + t52 - (t51 + t49 - (t47 + t46 + t45 + t44 + s2x2*0.125*t14))) - 0.5*qd4*t80), -(0.5*(qd3*t82 - t87)), -(qd3*t55 - 0.5*(t87 - qd2*t82)), -(qd4*t3*s4*(L_3 + L_2*c3) - 0.5*(qd3*t84 + t89 + qd2*t84))], [qd1*(s2x23m4*t57 + s34*t57 - (s2x234*t57 + s3m4*t57 + s2x23*t56 - (s3*t56 - (t53 - (t51 - (t47 + t44 + t46)))))) + 0.5*qd4*t85, qd2*t55 + t88, t88, -(qd4*s4*t40 - 0.5*(t92 + t90 + t91))], [-(qd1*t61*0.125*t3 + 0.5*(qd2*t80 + qd3*t85)), -(qd2*(t62 - t16*t42) + 0.5*(t89 + t90)), -(qd3*t62 + 0.5*(t91 + t92)), 0.0]])
 
 
 def regressor(q, qd, qdd, k, g):
@@ -1422,6 +1552,135 @@ def C_many(q, p):
     t46 = 2.0*L_3
     t47 = s2x4*0.5*t4
     return _stack([0.0, c2*(t26*c3*t25 - s3*t33) + s2*(c4*t34 - (c3*t33 + L_1*(t27 + t1 + L_2*m_3) + t26*s3*t25)), -(s234*0.5*t3*(L_1 - L_3) - (s23m4*0.5*t3*(L_1 + L_3) + t23*(c4*s234 + s4*(t28 - t29)) - (t24*s23 + t23*(c4*s23m4 - s4*(t28 + t29))))), -(t3*c4*(L_2*s2 + L_3*s23) + t31*Lcog4*L_1*m_4), -(t41 + s2x234*t38 - (t40 + s2x23m4*t38 - (t37 + t36 + s2x23*t13 + t35 + s2x2*0.125*(4.0*m_4*t9 + 4.0*Lcog2*t1 + 4.0*m_3*t9)))), 0.0, -t42, -(t3*s4*(L_3 + L_2*c3)), s2x23m4*t44 + s34*t44 - (s2x234*t44 + s3m4*t44 + s2x23*t43 - (s3*t43 - (t41 - (t40 - (t37 + t35 + t36))))), t42, 0.0, -(s4*t32), -((s4*8.0*L_1 + s2x22x3m4*t46 + s2x22x34*t46 + s2x23m4*t45 + s2x234*t45 - (s2x4*2.0*Lcog4 + s3m4*t45 + s34*t45 - (Lcog4*s2x22x32x4 - Lcog4*s2x22x3m2x4)))*0.125*t3), -(t47 - t14*t34), -t47, 0.0], _count, (4, 4))
+
+
+def coriolis_matrix_many(q, qd, p):
+    """coriolis_matrix for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 236 mul, 155 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, _, _, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog4*t3
+    t5 = c4*s4
+    s2x4 = t5 + t5
+    t6 = L_3*m_4
+    t7 = t2 + t6
+    t8 = c2*s2
+    s2x2 = t8 + t8
+    t9 = L_2*L_2
+    t10 = 0.5*t4
+    t11 = s2*s2 - c2*c2
+    t12 = c3*t11 + s3*s2x2
+    s2x23 = c3*s2x2 - s3*t11
+    t13 = c3*t12 + s3*s2x23
+    s2x22x3 = c3*s2x23 - s3*t12
+    t14 = 4.0*m_4*t9 + 4.0*Lcog2*t1 + 4.0*m_3*t9
+    t15 = L_2*t7
+    t16 = s3*c4
+    t17 = c3*s4
+    s34 = t16 + t17
+    t18 = c4*s2x23
+    t19 = s4*t12
+    s2x23m4 = t18 + t19
+    t20 = c4*t13
+    t21 = s4*s2x22x3
+    t22 = c4*s2x22x3
+    t23 = s4*t13
+    s2x22x3m4 = t22 + t23
+    s3m4 = t16 - t17
+    s2x234 = t18 - t19
+    s2x22x34 = t22 - t23
+    s2x22x3m2x4 = c4*s2x22x3m4 + s4*(t20 - t21)
+    t24 = 0.125*t4
+    s2x22x32x4 = c4*s2x22x34 - s4*(t20 + t21)
+    t25 = 0.25*t4
+    t26 = L_1*t7
+    t27 = 2.0*L_1
+    t28 = Lcog4*s2x4 - s4*t27
+    t29 = 0.5*t3
+    t30 = L_2*m_4
+    c23 = c2*c3 - s2*s3
+    t31 = s2*c3
+    t32 = c2*s3
+    s23 = t31 + t32
+    t33 = c4*c23
+    t34 = s4*s23
+    t35 = c4*s23
+    t36 = s4*c23
+    s234 = t35 + t36
+    t37 = t3*(L_1 - L_3)
+    s23m4 = t35 - t36
+    t38 = t3*(L_1 + L_3)
+    s232x4 = c4*s234 + s4*(t33 - t34)
+    s23m2x4 = c4*s23m4 - s4*(t33 + t34)
+    t39 = 2.0*t15
+    t40 = Lcog4*t6
+    t41 = t26 - c4*t40
+    t42 = Lcog4*t30
+    t43 = 4.0*m_4*L_3*L_3 - (2.0*t4 - 4.0*Lcog3*t2)
+    t44 = s2x22x3*0.125*t43
+    t45 = s2x23*t15
+    t46 = s2x22x3m2x4*t24
+    t47 = t24*s2x22x32x4
+    t48 = 0.5*t42
+    t49 = s2x23m4*t48
+    t50 = 0.5*t40
+    t51 = s2x22x3m4*t50
+    t52 = s2x234*t48
+    t53 = s2x22x34*t50
+    t54 = s3*t15
+    t55 = t54 + t17*t42
+    t56 = 0.5*t15
+    t57 = 0.25*t42
+    t58 = 2.0*L_2
+    t59 = 2.0*Lcog4
+    t60 = 2.0*L_3
+    t61 = s4*8.0*L_1 + s2x22x3m4*t60 + s2x22x34*t60 + s2x23m4*t58 + s2x234*t58 - (s2x4*t59 + s3m4*t58 + s34*t58 - (Lcog4*s2x22x32x4 - Lcog4*s2x22x3m2x4))
+    t62 = s2x4*t10
+    t63 = s2x22x3*0.25*t43
+    t64 = s2x22x3m2x4*t25
+    t65 = s2x22x32x4*t25
+    t66 = s2x22x34*t40
+    t67 = s2x22x3m4*t40
+    t68 = t67 + s2x23m4*t42 - (t66 + s2x234*t42 + t65 + t64 + s2x23*t39 + t63 + s2x2*0.25*t14)
+    t69 = t49 + s34*t48 - (s3m4*t48 - (t67 - (t66 + t65 + t64 + t63 - (t54 - (t45 + t52)))))
+    t70 = t61*0.25*t3
+    t71 = s234*t37 - (s23m4*t38 - (t10*s23m2x4 - (t10*s232x4 - s23*2.0*t26)))
+    t72 = c4*t27 - (Lcog4 - Lcog4*(s4*s4 - c4*c4))
+    t73 = t3*t32*t72 + t3*t31*t72
+    t74 = s2*c4
+    t75 = c2*s4
+    t76 = s23m4*t60
+    t77 = s23*t59
+    t78 = s234*t60
+    t79 = Lcog4*s23m2x4 + Lcog4*s232x4
+    t80 = t29*(t78 + t58*(t74 + t75) - (t77 + t76 + t58*(t74 - t75) - t79))
+    t81 = 2.0*t42
+    t82 = s3*t39 + t17*t81
+    t83 = t4*s2x4
+    t84 = t83 - t16*t81
+    t85 = t29*(t78 - (t77 + t76 - t79))
+    t86 = qd4*t73
+    t87 = qd4*t84
+    t88 = 0.5*qd4*t83
+    t89 = qd1*t80
+    t90 = qd3*t83
+    t91 = qd1*t85
+    t92 = qd2*t83
+    return _stack([0.5*(qd4*t70 - (qd2*t68 + qd3*t69)), qd2*(c2*(t29*c3*t28 - s3*t41) + s2*(c4*t42 - (c3*t41 + L_1*(t30 + t1 + L_2*m_3) + t29*s3*t28))) - 0.5*(t86 + qd1*t68 + qd3*t71), -(qd3*(s234*0.5*t37 - (s23m4*0.5*t38 + t25*s232x4 - (t26*s23 + t25*s23m2x4))) + 0.5*(qd2*t71 + t86 + qd1*t69)), -(qd4*(t3*c4*(L_2*s2 + L_3*s23) + t36*Lcog4*L_1*m_4) + 0.5*(qd3*t73 - (qd1*t70 - qd2*t73))), -(qd1*(t53 + t52 - (t51 + t49 - (t47 + t46 + t45 + t44 + s2x2*0.125*t14))) - 0.5*qd4*t80), -(0.5*(qd3*t82 - t87)), -(qd3*t55 - 0.5*(t87 - qd2*t82)), -(qd4*t3*s4*(L_3 + L_2*c3) - 0.5*(qd3*t84 + t89 + qd2*t84)), qd1*(s2x23m4*t57 + s34*t57 - (s2x234*t57 + s3m4*t57 + s2x23*t56 - (s3*t56 - (t53 - (t51 - (t47 + t44 + t46)))))) + 0.5*qd4*t85, qd2*t55 + t88, t88, -(qd4*s4*t40 - 0.5*(t92 + t90 + t91)), -(qd1*t61*0.125*t3 + 0.5*(qd2*t80 + qd3*t85)), -(qd2*(t62 - t16*t42) + 0.5*(t89 + t90)), -(qd3*t62 + 0.5*(t91 + t92)), 0.0], _count, (4, 4))
 
 
 def regressor_many(q, qd, qdd, k, g):

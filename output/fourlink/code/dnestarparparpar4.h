@@ -46,6 +46,10 @@
  *                          B(q), n x n(n-1)/2: closed form
  *   C                      9 mul, 3 add, 3 sin/cos
  *                          C(q), n x n: closed form
+ *   coriolis_matrix        31 mul, 9 add, 3 sin/cos
+ *                          C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+ *                          (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+ *                          qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
  *   regressor              40 mul, 25 add, 8 sin/cos
  *                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
  *                          regressor
@@ -87,6 +91,7 @@ void dnestarparparpar4_inverse_dynamics(const double q[4], const double qd[4], c
 int dnestarparparpar4_forward_dynamics(const double q[4], const double qd[4], const double tau[4], const double p[9], const double g[3], double qdd[4]);
 void dnestarparparpar4_B(const double q[4], const double p[9], double B[24]);
 void dnestarparparpar4_C(const double q[4], const double p[9], double C[16]);
+void dnestarparparpar4_coriolis_matrix(const double q[4], const double qd[4], const double p[9], double Cqd[16]);
 void dnestarparparpar4_regressor(const double q[4], const double qd[4], const double qdd[4], const double k[1], const double g[3], double Y[64]);
 void dnestarparparpar4_base_regressor(const double q[4], const double qd[4], const double qdd[4], const double k[1], const double g[3], double Yb[32]);
 void dnestarparparpar4_base_parameters(const double p[9], double beta[8]);

@@ -45,6 +45,10 @@ Operation counts per call (each shared subexpression once), and the method:
                          B(q), n x n(n-1)/2: closed form
   C                      9 mul, 3 add, 3 sin/cos
                          C(q), n x n: closed form
+  coriolis_matrix        31 mul, 9 add, 3 sin/cos
+                         C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+                         (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+                         qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
   regressor              40 mul, 25 add, 8 sin/cos
                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
                          regressor
@@ -328,6 +332,28 @@ def C(q, p):
     t2 = s3*Lcog3*L_1*m_3
     t3 = s4*Lcog4*L_1*m_4
     return np.array([[0.0, -t1, -t2, -t3], [t1, 0.0, 0.0, 0.0], [t2, 0.0, 0.0, 0.0], [t3, 0.0, 0.0, 0.0]])
+
+
+def coriolis_matrix(q, qd, p):
+    """C(q, qd), N x N, of the Christoffel symbols: C(q, qd) qd = velocity_terms, dM/dt - 2 C(q, qd) skew.
+
+    Operations: 31 mul, 9 add, 3 sin/cos."""
+    _, q2, q3, q4 = _vector(q, 4, "q")
+    qd1, qd2, qd3, qd4 = _vector(qd, 4, "qd")
+    L_1, _, _, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    s2 = sin(q2)
+    s3 = sin(q3)
+    s4 = sin(q4)
+    t1 = Lcog2*L_1*m_2
+    t2 = s2*t1
+    t3 = Lcog3*L_1*m_3
+    t4 = s3*t3
+    t5 = Lcog4*L_1*m_4
+    t6 = s4*t5
+    t7 = s2*2.0*t1
+    t8 = s3*2.0*t3
+    t9 = s4*2.0*t5
+    return np.array([[-(0.5*(qd4*t9 + qd2*t7 + qd3*t8)), -(qd2*t2 + 0.5*qd1*t7), -(qd3*t4 + 0.5*qd1*t8), -(qd4*t6 + 0.5*qd1*t9)], [qd1*t2, 0.0, 0.0, 0.0], [qd1*t4, 0.0, 0.0, 0.0], [qd1*t6, 0.0, 0.0, 0.0]])
 
 
 def regressor(q, qd, qdd, k, g):
@@ -667,6 +693,31 @@ def C_many(q, p):
     t2 = s3*Lcog3*L_1*m_3
     t3 = s4*Lcog4*L_1*m_4
     return _stack([0.0, -t1, -t2, -t3, t1, 0.0, 0.0, 0.0, t2, 0.0, 0.0, 0.0, t3, 0.0, 0.0, 0.0], _count, (4, 4))
+
+
+def coriolis_matrix_many(q, qd, p):
+    """coriolis_matrix for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 31 mul, 9 add, 3 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, _, _, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    s2 = np.sin(q2)
+    s3 = np.sin(q3)
+    s4 = np.sin(q4)
+    t1 = Lcog2*L_1*m_2
+    t2 = s2*t1
+    t3 = Lcog3*L_1*m_3
+    t4 = s3*t3
+    t5 = Lcog4*L_1*m_4
+    t6 = s4*t5
+    t7 = s2*2.0*t1
+    t8 = s3*2.0*t3
+    t9 = s4*2.0*t5
+    return _stack([-(0.5*(qd4*t9 + qd2*t7 + qd3*t8)), -(qd2*t2 + 0.5*qd1*t7), -(qd3*t4 + 0.5*qd1*t8), -(qd4*t6 + 0.5*qd1*t9), qd1*t2, 0.0, 0.0, 0.0, qd1*t4, 0.0, 0.0, 0.0, qd1*t6, 0.0, 0.0, 0.0], _count, (4, 4))
 
 
 def regressor_many(q, qd, qdd, k, g):

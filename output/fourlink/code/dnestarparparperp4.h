@@ -46,6 +46,10 @@
  *                          B(q), n x n(n-1)/2: closed form
  *   C                      13 mul, 4 add, 4 sin/cos
  *                          C(q), n x n: closed form
+ *   coriolis_matrix        33 mul, 10 add, 4 sin/cos
+ *                          C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+ *                          (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+ *                          qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
  *   regressor              43 mul, 25 add, 8 sin/cos
  *                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
  *                          regressor
@@ -87,6 +91,7 @@ void dnestarparparperp4_inverse_dynamics(const double q[4], const double qd[4], 
 int dnestarparparperp4_forward_dynamics(const double q[4], const double qd[4], const double tau[4], const double p[9], const double g[3], double qdd[4]);
 void dnestarparparperp4_B(const double q[4], const double p[9], double B[24]);
 void dnestarparparperp4_C(const double q[4], const double p[9], double C[16]);
+void dnestarparparperp4_coriolis_matrix(const double q[4], const double qd[4], const double p[9], double Cqd[16]);
 void dnestarparparperp4_regressor(const double q[4], const double qd[4], const double qdd[4], const double k[1], const double g[3], double Y[64]);
 void dnestarparparperp4_base_regressor(const double q[4], const double qd[4], const double qdd[4], const double k[1], const double g[3], double Yb[36]);
 void dnestarparparperp4_base_parameters(const double p[9], double beta[9]);

@@ -46,6 +46,10 @@
  *                          B(q), n x n(n-1)/2: closed form
  *   C                      18 mul, 6 add, 5 sin/cos
  *                          C(q), n x n: closed form
+ *   coriolis_matrix        37 mul, 11 add, 5 sin/cos
+ *                          C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+ *                          (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+ *                          qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
  *   regressor              54 mul, 32 add, 8 sin/cos
  *                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
  *                          regressor
@@ -353,6 +357,49 @@ void dnestarparperpperz4_C(const double q[4], const double p[9], double C[16])
     C[13] = 0.0;
     C[14] = 0.0;
     C[15] = 0.0;
+}
+
+void dnestarparperpperz4_coriolis_matrix(const double q[4], const double qd[4], const double p[9], double Cqd[16])
+{
+    const double L_1 = p[0];
+    const double Lcog2 = p[3];
+    const double m_2 = p[4];
+    const double Lcog3 = p[5];
+    const double m_3 = p[6];
+    const double Lcog4 = p[7];
+    const double m_4 = p[8];
+    const double s2 = sin(q[1]);
+    const double c3 = cos(q[2]);
+    const double s3 = sin(q[2]);
+    const double t1 = Lcog3*m_3;
+    const double c4 = cos(q[3]);
+    const double s4 = sin(q[3]);
+    const double t2 = Lcog4*Lcog4*m_4;
+    const double t3 = c4*s4;
+    const double s2x4 = t3 + t3;
+    const double t4 = c3*s3;
+    const double t5 = Lcog2*L_1*m_2;
+    const double t6 = s2*t5;
+    const double t7 = Lcog3*(t4 + t4) + s3*2.0*L_1;
+    const double t8 = s2*2.0*t5;
+    const double t9 = t1*t7;
+    const double t10 = t2*s2x4;
+    Cqd[0] = 0.5*(qd[3]*t10 - (qd[1]*t8 + qd[2]*t9));
+    Cqd[1] = qd[0]*t6;
+    Cqd[2] = qd[0]*t7*0.5*t1;
+    Cqd[3] = -(qd[0]*s2x4*0.5*t2);
+    Cqd[4] = -(qd[1]*t6 + 0.5*qd[0]*t8);
+    Cqd[5] = 0.0;
+    Cqd[6] = 0.0;
+    Cqd[7] = 0.0;
+    Cqd[8] = -(0.5*qd[0]*t9);
+    Cqd[9] = 0.0;
+    Cqd[10] = 0.0;
+    Cqd[11] = 0.0;
+    Cqd[12] = -(qd[3]*s4*Lcog4*L_1*m_4 - 0.5*qd[0]*t10);
+    Cqd[13] = 0.0;
+    Cqd[14] = 0.0;
+    Cqd[15] = 0.0;
 }
 
 void dnestarparperpperz4_regressor(const double q[4], const double qd[4], const double qdd[4], const double k[1], const double g[3], double Y[64])

@@ -45,6 +45,10 @@ Operation counts per call (each shared subexpression once), and the method:
                          B(q), n x n(n-1)/2: closed form
   C                      19 mul, 7 add, 5 sin/cos
                          C(q), n x n: closed form
+  coriolis_matrix        39 mul, 12 add, 5 sin/cos
+                         C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+                         (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+                         qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
   regressor              62 mul, 39 add, 8 sin/cos
                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
                          regressor
@@ -338,6 +342,32 @@ def C(q, p):
     t2 = c3*s3
     t3 = s2*Lcog2*L_1*m_2
     return np.array([[0.0, -t3, -(s3*Lcog3*L_1*m_3), -(s4*Lcog4*L_1*m_4)], [t3, 0.0, 0.0, 0.0], [-((t2 + t2)*0.5*Lcog3*Lcog3*m_3), 0.0, 0.0, 0.0], [-((t1 + t1)*0.5*Lcog4*Lcog4*m_4), 0.0, 0.0, 0.0]])
+
+
+def coriolis_matrix(q, qd, p):
+    """C(q, qd), N x N, of the Christoffel symbols: C(q, qd) qd = velocity_terms, dM/dt - 2 C(q, qd) skew.
+
+    Operations: 39 mul, 12 add, 5 sin/cos."""
+    _, q2, q3, q4 = _vector(q, 4, "q")
+    qd1, qd2, qd3, qd4 = _vector(qd, 4, "qd")
+    L_1, _, _, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    s2 = sin(q2)
+    c3 = cos(q3)
+    s3 = sin(q3)
+    c4 = cos(q4)
+    s4 = sin(q4)
+    t1 = Lcog3*Lcog3*m_3
+    t2 = Lcog4*Lcog4*m_4
+    t3 = c4*s4
+    s2x4 = t3 + t3
+    t4 = c3*s3
+    s2x3 = t4 + t4
+    t5 = Lcog2*L_1*m_2
+    t6 = s2*t5
+    t7 = s2*2.0*t5
+    t8 = t1*s2x3
+    t9 = t2*s2x4
+    return np.array([[0.5*(qd4*t9 - (qd2*t7 - qd3*t8)), -(qd2*t6 + 0.5*qd1*t7), -(qd3*s3*Lcog3*L_1*m_3 - 0.5*qd1*t8), -(qd4*s4*Lcog4*L_1*m_4 - 0.5*qd1*t9)], [qd1*t6, 0.0, 0.0, 0.0], [-(qd1*s2x3*0.5*t1), 0.0, 0.0, 0.0], [-(qd1*s2x4*0.5*t2), 0.0, 0.0, 0.0]])
 
 
 def regressor(q, qd, qdd, k, g):
@@ -705,6 +735,35 @@ def C_many(q, p):
     t2 = c3*s3
     t3 = s2*Lcog2*L_1*m_2
     return _stack([0.0, -t3, -(s3*Lcog3*L_1*m_3), -(s4*Lcog4*L_1*m_4), t3, 0.0, 0.0, 0.0, -((t2 + t2)*0.5*Lcog3*Lcog3*m_3), 0.0, 0.0, 0.0, -((t1 + t1)*0.5*Lcog4*Lcog4*m_4), 0.0, 0.0, 0.0], _count, (4, 4))
+
+
+def coriolis_matrix_many(q, qd, p):
+    """coriolis_matrix for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 39 mul, 12 add, 5 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, _, _, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = Lcog3*Lcog3*m_3
+    t2 = Lcog4*Lcog4*m_4
+    t3 = c4*s4
+    s2x4 = t3 + t3
+    t4 = c3*s3
+    s2x3 = t4 + t4
+    t5 = Lcog2*L_1*m_2
+    t6 = s2*t5
+    t7 = s2*2.0*t5
+    t8 = t1*s2x3
+    t9 = t2*s2x4
+    return _stack([0.5*(qd4*t9 - (qd2*t7 - qd3*t8)), -(qd2*t6 + 0.5*qd1*t7), -(qd3*s3*Lcog3*L_1*m_3 - 0.5*qd1*t8), -(qd4*s4*Lcog4*L_1*m_4 - 0.5*qd1*t9), qd1*t6, 0.0, 0.0, 0.0, -(qd1*s2x3*0.5*t1), 0.0, 0.0, 0.0, -(qd1*s2x4*0.5*t2), 0.0, 0.0, 0.0], _count, (4, 4))
 
 
 def regressor_many(q, qd, qdd, k, g):

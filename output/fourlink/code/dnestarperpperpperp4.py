@@ -47,6 +47,13 @@ Operation counts per call (each shared subexpression once), and the method:
   C                      18 mul, 3 add, 6 sin/cos
                          C(q), n x n: recursive Newton-Euler at unit rates: C(:,i) = h(e_i),
                          B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k)
+  coriolis_matrix        43 mul, 15 add, 6 sin/cos
+                         C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+                         (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+                         qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: recursive Newton-Euler at unit
+                         rates: C(:,i) = h(e_i), B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k); B:
+                         recursive Newton-Euler at unit rates: C(:,i) = h(e_i), B(:,jk) = h(e_j +
+                         e_k) - C(:,j) - C(:,k))
   regressor              47 mul, 25 add, 8 sin/cos
                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
                          regressor
@@ -325,6 +332,31 @@ def C(q, p):
     c4 = cos(q4)
     s4 = sin(q4)
     return np.array([[0.0, 0.0, 0.0, 0.0], [Lcog2*(m_2*L_1*s2 + Lcog2*m_2*c2*s2), 0.0, 0.0, 0.0], [Lcog3*(m_3*L_1*s3 + Lcog3*m_3*c3*s3), 0.0, 0.0, 0.0], [Lcog4*(m_4*L_1*s4 + Lcog4*m_4*c4*s4), 0.0, 0.0, 0.0]])
+
+
+def coriolis_matrix(q, qd, p):
+    """C(q, qd), N x N, of the Christoffel symbols: C(q, qd) qd = velocity_terms, dM/dt - 2 C(q, qd) skew.
+
+    Operations: 43 mul, 15 add, 6 sin/cos."""
+    _, q2, q3, q4 = _vector(q, 4, "q")
+    qd1, qd2, qd3, qd4 = _vector(qd, 4, "qd")
+    L_1, _, _, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    t1 = Lcog2*m_2
+    c3 = cos(q3)
+    s3 = sin(q3)
+    t2 = Lcog3*m_3
+    c4 = cos(q4)
+    s4 = sin(q4)
+    t3 = Lcog4*m_4
+    t4 = t1*(s2 + s2)
+    t5 = c2*Lcog2*t4 + L_1*t4
+    t6 = t2*(s3 + s3)
+    t7 = c3*Lcog3*t6 + L_1*t6
+    t8 = t3*(s4 + s4)
+    t9 = c4*Lcog4*t8 + L_1*t8
+    return np.array([[-(0.5*(qd4*t9 + qd2*t5 + qd3*t7)), -(0.5*qd1*t5), -(0.5*qd1*t7), -(0.5*qd1*t9)], [qd1*Lcog2*(m_2*L_1*s2 + t1*c2*s2), 0.0, 0.0, 0.0], [qd1*Lcog3*(m_3*L_1*s3 + t2*c3*s3), 0.0, 0.0, 0.0], [qd1*Lcog4*(m_4*L_1*s4 + t3*c4*s4), 0.0, 0.0, 0.0]])
 
 
 def regressor(q, qd, qdd, k, g):
@@ -684,6 +716,34 @@ def C_many(q, p):
     c4 = np.cos(q4)
     s4 = np.sin(q4)
     return _stack([0.0, 0.0, 0.0, 0.0, Lcog2*(m_2*L_1*s2 + Lcog2*m_2*c2*s2), 0.0, 0.0, 0.0, Lcog3*(m_3*L_1*s3 + Lcog3*m_3*c3*s3), 0.0, 0.0, 0.0, Lcog4*(m_4*L_1*s4 + Lcog4*m_4*c4*s4), 0.0, 0.0, 0.0], _count, (4, 4))
+
+
+def coriolis_matrix_many(q, qd, p):
+    """coriolis_matrix for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 43 mul, 15 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, _, _, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = t1*(s2 + s2)
+    t5 = c2*Lcog2*t4 + L_1*t4
+    t6 = t2*(s3 + s3)
+    t7 = c3*Lcog3*t6 + L_1*t6
+    t8 = t3*(s4 + s4)
+    t9 = c4*Lcog4*t8 + L_1*t8
+    return _stack([-(0.5*(qd4*t9 + qd2*t5 + qd3*t7)), -(0.5*qd1*t5), -(0.5*qd1*t7), -(0.5*qd1*t9), qd1*Lcog2*(m_2*L_1*s2 + t1*c2*s2), 0.0, 0.0, 0.0, qd1*Lcog3*(m_3*L_1*s3 + t2*c3*s3), 0.0, 0.0, 0.0, qd1*Lcog4*(m_4*L_1*s4 + t3*c4*s4), 0.0, 0.0, 0.0], _count, (4, 4))
 
 
 def regressor_many(q, qd, qdd, k, g):

@@ -45,6 +45,10 @@ Operation counts per call (each shared subexpression once), and the method:
                          B(q), n x n(n-1)/2: closed form
   C                      11 mul, 4 add, 3 sin/cos
                          C(q), n x n: closed form
+  coriolis_matrix        25 mul, 8 add, 3 sin/cos
+                         C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+                         (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+                         qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
   regressor              40 mul, 25 add, 6 sin/cos
                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
                          regressor
@@ -295,6 +299,26 @@ def C(q, p):
     t1 = c3*s3
     t2 = s2*Lcog2*L_1*m_2
     return np.array([[0.0, -t2, -(s3*Lcog3*L_1*m_3)], [t2, 0.0, 0.0], [-((t1 + t1)*0.5*Lcog3*Lcog3*m_3), 0.0, 0.0]])
+
+
+def coriolis_matrix(q, qd, p):
+    """C(q, qd), N x N, of the Christoffel symbols: C(q, qd) qd = velocity_terms, dM/dt - 2 C(q, qd) skew.
+
+    Operations: 25 mul, 8 add, 3 sin/cos."""
+    _, q2, q3 = _vector(q, 3, "q")
+    qd1, qd2, qd3 = _vector(qd, 3, "qd")
+    L_1, _, _, Lcog2, m_2, Lcog3, m_3 = _parameters(p)
+    s2 = sin(q2)
+    c3 = cos(q3)
+    s3 = sin(q3)
+    t1 = Lcog3*Lcog3*m_3
+    t2 = c3*s3
+    s2x3 = t2 + t2
+    t3 = Lcog2*L_1*m_2
+    t4 = s2*t3
+    t5 = s2*2.0*t3
+    t6 = t1*s2x3
+    return np.array([[-(0.5*(qd2*t5 - qd3*t6)), -(qd2*t4 + 0.5*qd1*t5), -(qd3*s3*Lcog3*L_1*m_3 - 0.5*qd1*t6)], [qd1*t4, 0.0, 0.0], [-(qd1*s2x3*0.5*t1), 0.0, 0.0]])
 
 
 def regressor(q, qd, qdd, k, g):
@@ -593,6 +617,29 @@ def C_many(q, p):
     t1 = c3*s3
     t2 = s2*Lcog2*L_1*m_2
     return _stack([0.0, -t2, -(s3*Lcog3*L_1*m_3), t2, 0.0, 0.0, -((t1 + t1)*0.5*Lcog3*Lcog3*m_3), 0.0, 0.0], _count, (3, 3))
+
+
+def coriolis_matrix_many(q, qd, p):
+    """coriolis_matrix for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 25 mul, 8 add, 3 sin/cos."""
+    _q = _states(q, 3, "q")
+    _count = _q.shape[1]
+    _, q2, q3 = _q
+    _qd = _states(qd, 3, "qd", _count)
+    qd1, qd2, qd3 = _qd
+    L_1, _, _, Lcog2, m_2, Lcog3, m_3 = _parameters(p)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t1 = Lcog3*Lcog3*m_3
+    t2 = c3*s3
+    s2x3 = t2 + t2
+    t3 = Lcog2*L_1*m_2
+    t4 = s2*t3
+    t5 = s2*2.0*t3
+    t6 = t1*s2x3
+    return _stack([-(0.5*(qd2*t5 - qd3*t6)), -(qd2*t4 + 0.5*qd1*t5), -(qd3*s3*Lcog3*L_1*m_3 - 0.5*qd1*t6), qd1*t4, 0.0, 0.0, -(qd1*s2x3*0.5*t1), 0.0, 0.0], _count, (3, 3))
 
 
 def regressor_many(q, qd, qdd, k, g):

@@ -48,6 +48,13 @@
  *   C                      12 mul, 2 add, 4 sin/cos
  *                          C(q), n x n: recursive Newton-Euler at unit rates: C(:,i) = h(e_i),
  *                          B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k)
+ *   coriolis_matrix        29 mul, 10 add, 4 sin/cos
+ *                          C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+ *                          (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+ *                          qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: recursive Newton-Euler at unit
+ *                          rates: C(:,i) = h(e_i), B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k); B:
+ *                          recursive Newton-Euler at unit rates: C(:,i) = h(e_i), B(:,jk) = h(e_j +
+ *                          e_k) - C(:,j) - C(:,k))
  *   regressor              34 mul, 18 add, 6 sin/cos
  *                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
  *                          regressor
@@ -266,6 +273,34 @@ void dnebrperpperp3_C(const double q[3], const double p[7], double C[9])
     C[6] = 0.0;
     C[7] = 0.0;
     C[8] = 0.0;
+}
+
+void dnebrperpperp3_coriolis_matrix(const double q[3], const double qd[3], const double p[7], double Cqd[9])
+{
+    const double L_1 = p[0];
+    const double Lcog2 = p[3];
+    const double m_2 = p[4];
+    const double Lcog3 = p[5];
+    const double m_3 = p[6];
+    const double c2 = cos(q[1]);
+    const double s2 = sin(q[1]);
+    const double t1 = Lcog2*m_2;
+    const double c3 = cos(q[2]);
+    const double s3 = sin(q[2]);
+    const double t2 = Lcog3*m_3;
+    const double t3 = t1*(s2 + s2);
+    const double t4 = c2*Lcog2*t3 + L_1*t3;
+    const double t5 = t2*(s3 + s3);
+    const double t6 = c3*Lcog3*t5 + L_1*t5;
+    Cqd[0] = -(0.5*(qd[1]*t4 + qd[2]*t6));
+    Cqd[1] = qd[0]*Lcog2*(m_2*L_1*s2 + t1*c2*s2);
+    Cqd[2] = qd[0]*Lcog3*(m_3*L_1*s3 + t2*c3*s3);
+    Cqd[3] = -(0.5*qd[0]*t4);
+    Cqd[4] = 0.0;
+    Cqd[5] = 0.0;
+    Cqd[6] = -(0.5*qd[0]*t6);
+    Cqd[7] = 0.0;
+    Cqd[8] = 0.0;
 }
 
 void dnebrperpperp3_regressor(const double q[3], const double qd[3], const double qdd[3], const double k[1], const double g[3], double Y[36])

@@ -48,6 +48,13 @@
  *   C                      12 mul, 2 add, 4 sin/cos
  *                          C(q), n x n: recursive Newton-Euler at unit rates: C(:,i) = h(e_i),
  *                          B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k)
+ *   coriolis_matrix        29 mul, 10 add, 4 sin/cos
+ *                          C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+ *                          (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+ *                          qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: recursive Newton-Euler at unit
+ *                          rates: C(:,i) = h(e_i), B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k); B:
+ *                          recursive Newton-Euler at unit rates: C(:,i) = h(e_i), B(:,jk) = h(e_j +
+ *                          e_k) - C(:,j) - C(:,k))
  *   regressor              34 mul, 18 add, 6 sin/cos
  *                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
  *                          regressor
@@ -89,6 +96,7 @@ void dnebrperpperp3_inverse_dynamics(const double q[3], const double qd[3], cons
 int dnebrperpperp3_forward_dynamics(const double q[3], const double qd[3], const double tau[3], const double p[7], const double g[3], double qdd[3]);
 void dnebrperpperp3_B(const double q[3], const double p[7], double B[9]);
 void dnebrperpperp3_C(const double q[3], const double p[7], double C[9]);
+void dnebrperpperp3_coriolis_matrix(const double q[3], const double qd[3], const double p[7], double Cqd[9]);
 void dnebrperpperp3_regressor(const double q[3], const double qd[3], const double qdd[3], const double k[1], const double g[3], double Y[36]);
 void dnebrperpperp3_base_regressor(const double q[3], const double qd[3], const double qdd[3], const double k[1], const double g[3], double Yb[24]);
 void dnebrperpperp3_base_parameters(const double p[7], double beta[8]);

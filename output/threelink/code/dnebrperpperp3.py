@@ -47,6 +47,13 @@ Operation counts per call (each shared subexpression once), and the method:
   C                      12 mul, 2 add, 4 sin/cos
                          C(q), n x n: recursive Newton-Euler at unit rates: C(:,i) = h(e_i),
                          B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k)
+  coriolis_matrix        29 mul, 10 add, 4 sin/cos
+                         C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+                         (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+                         qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: recursive Newton-Euler at unit
+                         rates: C(:,i) = h(e_i), B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k); B:
+                         recursive Newton-Euler at unit rates: C(:,i) = h(e_i), B(:,jk) = h(e_j +
+                         e_k) - C(:,j) - C(:,k))
   regressor              34 mul, 18 add, 6 sin/cos
                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
                          regressor
@@ -290,6 +297,26 @@ def C(q, p):
     c3 = cos(q3)
     s3 = sin(q3)
     return np.array([[0.0, 0.0, 0.0], [Lcog2*(m_2*L_1*s2 + Lcog2*m_2*c2*s2), 0.0, 0.0], [Lcog3*(m_3*L_1*s3 + Lcog3*m_3*c3*s3), 0.0, 0.0]])
+
+
+def coriolis_matrix(q, qd, p):
+    """C(q, qd), N x N, of the Christoffel symbols: C(q, qd) qd = velocity_terms, dM/dt - 2 C(q, qd) skew.
+
+    Operations: 29 mul, 10 add, 4 sin/cos."""
+    _, q2, q3 = _vector(q, 3, "q")
+    qd1, qd2, qd3 = _vector(qd, 3, "qd")
+    L_1, _, _, Lcog2, m_2, Lcog3, m_3 = _parameters(p)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    t1 = Lcog2*m_2
+    c3 = cos(q3)
+    s3 = sin(q3)
+    t2 = Lcog3*m_3
+    t3 = t1*(s2 + s2)
+    t4 = c2*Lcog2*t3 + L_1*t3
+    t5 = t2*(s3 + s3)
+    t6 = c3*Lcog3*t5 + L_1*t5
+    return np.array([[-(0.5*(qd2*t4 + qd3*t6)), -(0.5*qd1*t4), -(0.5*qd1*t6)], [qd1*Lcog2*(m_2*L_1*s2 + t1*c2*s2), 0.0, 0.0], [qd1*Lcog3*(m_3*L_1*s3 + t2*c3*s3), 0.0, 0.0]])
 
 
 def regressor(q, qd, qdd, k, g):
@@ -589,6 +616,29 @@ def C_many(q, p):
     c3 = np.cos(q3)
     s3 = np.sin(q3)
     return _stack([0.0, 0.0, 0.0, Lcog2*(m_2*L_1*s2 + Lcog2*m_2*c2*s2), 0.0, 0.0, Lcog3*(m_3*L_1*s3 + Lcog3*m_3*c3*s3), 0.0, 0.0], _count, (3, 3))
+
+
+def coriolis_matrix_many(q, qd, p):
+    """coriolis_matrix for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 29 mul, 10 add, 4 sin/cos."""
+    _q = _states(q, 3, "q")
+    _count = _q.shape[1]
+    _, q2, q3 = _q
+    _qd = _states(qd, 3, "qd", _count)
+    qd1, qd2, qd3 = _qd
+    L_1, _, _, Lcog2, m_2, Lcog3, m_3 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    t3 = t1*(s2 + s2)
+    t4 = c2*Lcog2*t3 + L_1*t3
+    t5 = t2*(s3 + s3)
+    t6 = c3*Lcog3*t5 + L_1*t5
+    return _stack([-(0.5*(qd2*t4 + qd3*t6)), -(0.5*qd1*t4), -(0.5*qd1*t6), qd1*Lcog2*(m_2*L_1*s2 + t1*c2*s2), 0.0, 0.0, qd1*Lcog3*(m_3*L_1*s3 + t2*c3*s3), 0.0, 0.0], _count, (3, 3))
 
 
 def regressor_many(q, qd, qdd, k, g):

@@ -46,6 +46,10 @@
  *                          B(q), n x n(n-1)/2: closed form
  *   C                      15 mul, 5 add, 4 sin/cos
  *                          C(q), n x n: closed form
+ *   coriolis_matrix        27 mul, 9 add, 4 sin/cos
+ *                          C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+ *                          (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+ *                          qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
  *   regressor              43 mul, 25 add, 6 sin/cos
  *                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
  *                          regressor
@@ -270,6 +274,36 @@ void dnebrperpperz3_C(const double q[3], const double p[7], double C[9])
     C[6] = -(s3*Lcog3*L_1*m_3);
     C[7] = 0.0;
     C[8] = 0.0;
+}
+
+void dnebrperpperz3_coriolis_matrix(const double q[3], const double qd[3], const double p[7], double Cqd[9])
+{
+    const double L_1 = p[0];
+    const double Lcog2 = p[3];
+    const double m_2 = p[4];
+    const double Lcog3 = p[5];
+    const double m_3 = p[6];
+    const double c2 = cos(q[1]);
+    const double s2 = sin(q[1]);
+    const double t1 = Lcog2*m_2;
+    const double c3 = cos(q[2]);
+    const double s3 = sin(q[2]);
+    const double t2 = Lcog3*Lcog3*m_3;
+    const double t3 = c3*s3;
+    const double s2x3 = t3 + t3;
+    const double t4 = c2*s2;
+    const double t5 = Lcog2*(t4 + t4) + s2*2.0*L_1;
+    const double t6 = t1*t5;
+    const double t7 = t2*s2x3;
+    Cqd[0] = -(0.5*(qd[1]*t6 - qd[2]*t7));
+    Cqd[1] = qd[0]*t5*0.5*t1;
+    Cqd[2] = -(qd[0]*s2x3*0.5*t2);
+    Cqd[3] = -(0.5*qd[0]*t6);
+    Cqd[4] = 0.0;
+    Cqd[5] = 0.0;
+    Cqd[6] = -(qd[2]*s3*Lcog3*L_1*m_3 - 0.5*qd[0]*t7);
+    Cqd[7] = 0.0;
+    Cqd[8] = 0.0;
 }
 
 void dnebrperpperz3_regressor(const double q[3], const double qd[3], const double qdd[3], const double k[1], const double g[3], double Y[36])

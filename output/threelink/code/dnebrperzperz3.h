@@ -46,6 +46,10 @@
  *                          B(q), n x n(n-1)/2: closed form
  *   C                      16 mul, 6 add, 4 sin/cos
  *                          C(q), n x n: closed form
+ *   coriolis_matrix        29 mul, 9 add, 4 sin/cos
+ *                          C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+ *                          (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+ *                          qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
  *   regressor              51 mul, 32 add, 6 sin/cos
  *                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
  *                          regressor
@@ -87,6 +91,7 @@ void dnebrperzperz3_inverse_dynamics(const double q[3], const double qd[3], cons
 int dnebrperzperz3_forward_dynamics(const double q[3], const double qd[3], const double tau[3], const double p[7], const double g[3], double qdd[3]);
 void dnebrperzperz3_B(const double q[3], const double p[7], double B[9]);
 void dnebrperzperz3_C(const double q[3], const double p[7], double C[9]);
+void dnebrperzperz3_coriolis_matrix(const double q[3], const double qd[3], const double p[7], double Cqd[9]);
 void dnebrperzperz3_regressor(const double q[3], const double qd[3], const double qdd[3], const double k[1], const double g[3], double Y[36]);
 void dnebrperzperz3_base_regressor(const double q[3], const double qd[3], const double qdd[3], const double k[1], const double g[3], double Yb[24]);
 void dnebrperzperz3_base_parameters(const double p[7], double beta[8]);

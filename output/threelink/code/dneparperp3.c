@@ -46,6 +46,10 @@
  *                          B(q), n x n(n-1)/2: closed form
  *   C                      18 mul, 7 add, 4 sin/cos
  *                          C(q), n x n: closed form
+ *   coriolis_matrix        44 mul, 23 add, 4 sin/cos
+ *                          C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+ *                          (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+ *                          qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
  *   regressor              48 mul, 29 add, 6 sin/cos
  *                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
  *                          regressor
@@ -318,6 +322,45 @@ void dneparperp3_C(const double q[3], const double p[8], double C[9])
     C[6] = -(t4*s2*c3);
     C[7] = 0.0;
     C[8] = 0.0;
+}
+
+void dneparperp3_coriolis_matrix(const double q[3], const double qd[3], const double p[8], double Cqd[9])
+{
+    const double L_1 = p[0];
+    const double L_2 = p[3];
+    const double Lcog2 = p[4];
+    const double m_2 = p[5];
+    const double Lcog3 = p[6];
+    const double m_3 = p[7];
+    const double c2 = cos(q[1]);
+    const double s2 = sin(q[1]);
+    const double c3 = cos(q[2]);
+    const double s3 = sin(q[2]);
+    const double t1 = Lcog3*m_3;
+    const double t2 = c3*s3;
+    const double t3 = s2*(c3*t1 + Lcog2*m_2 + L_2*m_3);
+    const double t4 = L_1*t3;
+    const double t5 = Lcog3*L_1*m_3;
+    const double t6 = s2*c3;
+    const double t7 = Lcog3*(t2 + t2) + s3*2.0*L_2;
+    const double t8 = 0.5*t1*t7;
+    const double t9 = c2*s3;
+    const double t10 = 2.0*L_1*t3;
+    const double t11 = t1*(L_1*(t6 - t9) - (t7 + L_1*(t6 + t9)));
+    const double t12 = t1*t7;
+    const double t13 = qd[2]*t11;
+    const double t14 = 0.5*qd[2]*t12;
+    const double t15 = qd[1]*t12;
+    const double t16 = qd[0]*t12;
+    Cqd[0] = -(0.5*(qd[1]*t10 - t13));
+    Cqd[1] = qd[0]*t4 - t14;
+    Cqd[2] = qd[0]*(t8 + t5*t9) + 0.5*t15;
+    Cqd[3] = -(qd[1]*t4 - 0.5*(t13 - qd[0]*t10));
+    Cqd[4] = -t14;
+    Cqd[5] = qd[1]*t8 + 0.5*t16;
+    Cqd[6] = -(qd[2]*t5*t6 - 0.5*(qd[0]*t11 + qd[1]*t11));
+    Cqd[7] = -(0.5*(t15 + t16));
+    Cqd[8] = 0.0;
 }
 
 void dneparperp3_regressor(const double q[3], const double qd[3], const double qdd[3], const double k[2], const double g[3], double Y[36])

@@ -45,6 +45,10 @@ Operation counts per call (each shared subexpression once), and the method:
                          B(q), n x n(n-1)/2: closed form
   C                      18 mul, 7 add, 4 sin/cos
                          C(q), n x n: closed form
+  coriolis_matrix        44 mul, 23 add, 4 sin/cos
+                         C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+                         (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+                         qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
   regressor              48 mul, 29 add, 6 sin/cos
                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
                          regressor
@@ -335,6 +339,36 @@ def C(q, p):
     t4 = Lcog3*L_1*m_3
     t5 = 0.5*t1*(Lcog3*(t2 + t2) + s3*2.0*L_2)
     return np.array([[0.0, -t3, -(t4*s2*c3)], [t3, 0.0, 0.0], [t5 + t4*c2*s3, t5, 0.0]])
+
+
+def coriolis_matrix(q, qd, p):
+    """C(q, qd), N x N, of the Christoffel symbols: C(q, qd) qd = velocity_terms, dM/dt - 2 C(q, qd) skew.
+
+    Operations: 44 mul, 23 add, 4 sin/cos."""
+    _, q2, q3 = _vector(q, 3, "q")
+    qd1, qd2, qd3 = _vector(qd, 3, "qd")
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3 = _parameters(p)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    c3 = cos(q3)
+    s3 = sin(q3)
+    t1 = Lcog3*m_3
+    t2 = c3*s3
+    t3 = s2*(c3*t1 + Lcog2*m_2 + L_2*m_3)
+    t4 = L_1*t3
+    t5 = Lcog3*L_1*m_3
+    t6 = s2*c3
+    t7 = Lcog3*(t2 + t2) + s3*2.0*L_2
+    t8 = 0.5*t1*t7
+    t9 = c2*s3
+    t10 = 2.0*L_1*t3
+    t11 = t1*(L_1*(t6 - t9) - (t7 + L_1*(t6 + t9)))
+    t12 = t1*t7
+    t13 = qd3*t11
+    t14 = 0.5*qd3*t12
+    t15 = qd2*t12
+    t16 = qd1*t12
+    return np.array([[-(0.5*(qd2*t10 - t13)), -(qd2*t4 - 0.5*(t13 - qd1*t10)), -(qd3*t5*t6 - 0.5*(qd1*t11 + qd2*t11))], [qd1*t4 - t14, -t14, -(0.5*(t15 + t16))], [qd1*(t8 + t5*t9) + 0.5*t15, qd2*t8 + 0.5*t16, 0.0]])
 
 
 def regressor(q, qd, qdd, k, g):
@@ -695,6 +729,39 @@ def C_many(q, p):
     t4 = Lcog3*L_1*m_3
     t5 = 0.5*t1*(Lcog3*(t2 + t2) + s3*2.0*L_2)
     return _stack([0.0, -t3, -(t4*s2*c3), t3, 0.0, 0.0, t5 + t4*c2*s3, t5, 0.0], _count, (3, 3))
+
+
+def coriolis_matrix_many(q, qd, p):
+    """coriolis_matrix for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 44 mul, 23 add, 4 sin/cos."""
+    _q = _states(q, 3, "q")
+    _count = _q.shape[1]
+    _, q2, q3 = _q
+    _qd = _states(qd, 3, "qd", _count)
+    qd1, qd2, qd3 = _qd
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t1 = Lcog3*m_3
+    t2 = c3*s3
+    t3 = s2*(c3*t1 + Lcog2*m_2 + L_2*m_3)
+    t4 = L_1*t3
+    t5 = Lcog3*L_1*m_3
+    t6 = s2*c3
+    t7 = Lcog3*(t2 + t2) + s3*2.0*L_2
+    t8 = 0.5*t1*t7
+    t9 = c2*s3
+    t10 = 2.0*L_1*t3
+    t11 = t1*(L_1*(t6 - t9) - (t7 + L_1*(t6 + t9)))
+    t12 = t1*t7
+    t13 = qd3*t11
+    t14 = 0.5*qd3*t12
+    t15 = qd2*t12
+    t16 = qd1*t12
+    return _stack([-(0.5*(qd2*t10 - t13)), -(qd2*t4 - 0.5*(t13 - qd1*t10)), -(qd3*t5*t6 - 0.5*(qd1*t11 + qd2*t11)), qd1*t4 - t14, -t14, -(0.5*(t15 + t16)), qd1*(t8 + t5*t9) + 0.5*t15, qd2*t8 + 0.5*t16, 0.0], _count, (3, 3))
 
 
 def regressor_many(q, qd, qdd, k, g):

@@ -46,6 +46,10 @@
  *                          B(q), n x n(n-1)/2: closed form
  *   C                      20 mul, 10 add, 4 sin/cos
  *                          C(q), n x n: closed form
+ *   coriolis_matrix        47 mul, 23 add, 4 sin/cos
+ *                          C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+ *                          (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+ *                          qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
  *   regressor              48 mul, 34 add, 6 sin/cos
  *                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
  *                          regressor
@@ -319,6 +323,48 @@ void dneparperz3_C(const double q[3], const double p[8], double C[9])
     C[6] = -(t1*s3*(L_2 + L_1*c2));
     C[7] = -(s3*Lcog3*t3);
     C[8] = 0.0;
+}
+
+void dneparperz3_coriolis_matrix(const double q[3], const double qd[3], const double p[8], double Cqd[9])
+{
+    const double L_1 = p[0];
+    const double L_2 = p[3];
+    const double Lcog2 = p[4];
+    const double m_2 = p[5];
+    const double Lcog3 = p[6];
+    const double m_3 = p[7];
+    const double c2 = cos(q[1]);
+    const double s2 = sin(q[1]);
+    const double c3 = cos(q[2]);
+    const double s3 = sin(q[2]);
+    const double t1 = Lcog3*m_3;
+    const double t2 = Lcog3*t1;
+    const double t3 = c3*s3;
+    const double s2x3 = t3 + t3;
+    const double t4 = L_2*m_3;
+    const double t5 = L_1*(Lcog2*m_2 + t4);
+    const double t6 = Lcog3*L_1*m_3;
+    const double t7 = c2*s3;
+    const double t8 = s2*t5 + t6*t7;
+    const double t9 = s2x3*0.5*t2;
+    const double t10 = s2*c3;
+    const double t11 = 2.0*t6;
+    const double t12 = s2*2.0*t5 + t7*t11;
+    const double t13 = t2*s2x3;
+    const double t14 = t13 - t10*t11;
+    const double t15 = qd[2]*t14;
+    const double t16 = 0.5*qd[2]*t13;
+    const double t17 = qd[1]*t13;
+    const double t18 = qd[0]*t13;
+    Cqd[0] = -(0.5*(qd[1]*t12 - t15));
+    Cqd[1] = qd[0]*t8 + t16;
+    Cqd[2] = -(qd[0]*(t9 - t6*t10) + 0.5*t17);
+    Cqd[3] = -(qd[1]*t8 - 0.5*(t15 - qd[0]*t12));
+    Cqd[4] = t16;
+    Cqd[5] = -(qd[1]*t9 + 0.5*t18);
+    Cqd[6] = -(qd[2]*t1*s3*(L_2 + L_1*c2) - 0.5*(qd[0]*t14 + qd[1]*t14));
+    Cqd[7] = -(qd[2]*s3*Lcog3*t4 - 0.5*(t17 + t18));
+    Cqd[8] = 0.0;
 }
 
 void dneparperz3_regressor(const double q[3], const double qd[3], const double qdd[3], const double k[2], const double g[3], double Y[36])

@@ -45,6 +45,10 @@ Operation counts per call (each shared subexpression once), and the method:
                          B(q), n x n(n-1)/2: closed form
   C                      20 mul, 10 add, 4 sin/cos
                          C(q), n x n: closed form
+  coriolis_matrix        47 mul, 23 add, 4 sin/cos
+                         C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+                         (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+                         qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
   regressor              48 mul, 34 add, 6 sin/cos
                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
                          regressor
@@ -336,6 +340,39 @@ def C(q, p):
     t5 = s2*L_1*(Lcog2*m_2 + t3) + t4*c2*s3
     t6 = (t2 + t2)*0.5*Lcog3*t1
     return np.array([[0.0, -t5, -(t1*s3*(L_2 + L_1*c2))], [t5, 0.0, -(s3*Lcog3*t3)], [-(t6 - t4*s2*c3), -t6, 0.0]])
+
+
+def coriolis_matrix(q, qd, p):
+    """C(q, qd), N x N, of the Christoffel symbols: C(q, qd) qd = velocity_terms, dM/dt - 2 C(q, qd) skew.
+
+    Operations: 47 mul, 23 add, 4 sin/cos."""
+    _, q2, q3 = _vector(q, 3, "q")
+    qd1, qd2, qd3 = _vector(qd, 3, "qd")
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3 = _parameters(p)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    c3 = cos(q3)
+    s3 = sin(q3)
+    t1 = Lcog3*m_3
+    t2 = Lcog3*t1
+    t3 = c3*s3
+    s2x3 = t3 + t3
+    t4 = L_2*m_3
+    t5 = L_1*(Lcog2*m_2 + t4)
+    t6 = Lcog3*L_1*m_3
+    t7 = c2*s3
+    t8 = s2*t5 + t6*t7
+    t9 = s2x3*0.5*t2
+    t10 = s2*c3
+    t11 = 2.0*t6
+    t12 = s2*2.0*t5 + t7*t11
+    t13 = t2*s2x3
+    t14 = t13 - t10*t11
+    t15 = qd3*t14
+    t16 = 0.5*qd3*t13
+    t17 = qd2*t13
+    t18 = qd1*t13
+    return np.array([[-(0.5*(qd2*t12 - t15)), -(qd2*t8 - 0.5*(t15 - qd1*t12)), -(qd3*t1*s3*(L_2 + L_1*c2) - 0.5*(qd1*t14 + qd2*t14))], [qd1*t8 + t16, t16, -(qd3*s3*Lcog3*t4 - 0.5*(t17 + t18))], [-(qd1*(t9 - t6*t10) + 0.5*t17), -(qd2*t9 + 0.5*t18), 0.0]])
 
 
 def regressor(q, qd, qdd, k, g):
@@ -698,6 +735,42 @@ def C_many(q, p):
     t5 = s2*L_1*(Lcog2*m_2 + t3) + t4*c2*s3
     t6 = (t2 + t2)*0.5*Lcog3*t1
     return _stack([0.0, -t5, -(t1*s3*(L_2 + L_1*c2)), t5, 0.0, -(s3*Lcog3*t3), -(t6 - t4*s2*c3), -t6, 0.0], _count, (3, 3))
+
+
+def coriolis_matrix_many(q, qd, p):
+    """coriolis_matrix for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 47 mul, 23 add, 4 sin/cos."""
+    _q = _states(q, 3, "q")
+    _count = _q.shape[1]
+    _, q2, q3 = _q
+    _qd = _states(qd, 3, "qd", _count)
+    qd1, qd2, qd3 = _qd
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t1 = Lcog3*m_3
+    t2 = Lcog3*t1
+    t3 = c3*s3
+    s2x3 = t3 + t3
+    t4 = L_2*m_3
+    t5 = L_1*(Lcog2*m_2 + t4)
+    t6 = Lcog3*L_1*m_3
+    t7 = c2*s3
+    t8 = s2*t5 + t6*t7
+    t9 = s2x3*0.5*t2
+    t10 = s2*c3
+    t11 = 2.0*t6
+    t12 = s2*2.0*t5 + t7*t11
+    t13 = t2*s2x3
+    t14 = t13 - t10*t11
+    t15 = qd3*t14
+    t16 = 0.5*qd3*t13
+    t17 = qd2*t13
+    t18 = qd1*t13
+    return _stack([-(0.5*(qd2*t12 - t15)), -(qd2*t8 - 0.5*(t15 - qd1*t12)), -(qd3*t1*s3*(L_2 + L_1*c2) - 0.5*(qd1*t14 + qd2*t14)), qd1*t8 + t16, t16, -(qd3*s3*Lcog3*t4 - 0.5*(t17 + t18)), -(qd1*(t9 - t6*t10) + 0.5*t17), -(qd2*t9 + 0.5*t18), 0.0], _count, (3, 3))
 
 
 def regressor_many(q, qd, qdd, k, g):

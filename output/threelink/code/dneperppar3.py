@@ -45,6 +45,10 @@ Operation counts per call (each shared subexpression once), and the method:
                          B(q), n x n(n-1)/2: closed form
   C                      37 mul, 16 add, 4 sin/cos
                          C(q), n x n: closed form
+  coriolis_matrix        62 mul, 26 add, 4 sin/cos
+                         C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+                         (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+                         qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
   regressor              70 mul, 44 add, 6 sin/cos
                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
                          regressor
@@ -360,6 +364,40 @@ def C(q, p):
     t6 = Lcog3*t3
     t7 = s3*t6
     return np.array([[0.0, 0.0, 0.0], [s2x23*t6 + s23*Lcog3*L_1*m_3 + s2x22x3*0.5*Lcog3*t2 + s2x2*0.5*(Lcog2*t1 + m_3*L_2*L_2) + s2*L_1*(t1 + t3), 0.0, -t7], [(s23*2.0*L_1 + Lcog3*s2x22x3 + L_2*s3 + L_2*s2x23)*0.5*t2, t7, 0.0]])
+
+
+def coriolis_matrix(q, qd, p):
+    """C(q, qd), N x N, of the Christoffel symbols: C(q, qd) qd = velocity_terms, dM/dt - 2 C(q, qd) skew.
+
+    Operations: 62 mul, 26 add, 4 sin/cos."""
+    _, q2, q3 = _vector(q, 3, "q")
+    qd1, qd2, qd3 = _vector(qd, 3, "qd")
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3 = _parameters(p)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    t1 = Lcog2*m_2
+    c3 = cos(q3)
+    s3 = sin(q3)
+    t2 = Lcog3*m_3
+    t3 = Lcog3*t2
+    t4 = L_2*m_3
+    t5 = c2*s2
+    s2x2 = t5 + t5
+    t6 = Lcog2*t1 + m_3*L_2*L_2
+    t7 = s2*s2 - c2*c2
+    s2x23 = c3*s2x2 - s3*t7
+    s2x22x3 = c3*s2x23 - s3*(c3*t7 + s3*s2x2)
+    s23 = s2*c3 + c2*s3
+    t8 = L_1*(t1 + t4)
+    t9 = Lcog3*L_1*m_3
+    t10 = Lcog3*t4
+    t11 = s3*t10
+    t12 = s23*2.0*L_1 + Lcog3*s2x22x3 + L_2*s3 + L_2*s2x23
+    t13 = 2.0*t10
+    t14 = s2x23*t13 + s23*2.0*t9 + s2*2.0*t8 + s2x2*t6 + t3*s2x22x3
+    t15 = t2*t12
+    t16 = s3*t13
+    return np.array([[-(0.5*(qd2*t14 + qd3*t15)), -(0.5*qd1*t14), -(0.5*qd1*t15)], [qd1*(s2x23*t10 + s23*t9 + s2x22x3*0.5*t3 + s2x2*0.5*t6 + s2*t8), -(0.5*qd3*t16), -(qd3*t11 + 0.5*qd2*t16)], [qd1*t12*0.5*t2, qd2*t11, 0.0]])
 
 
 def regressor(q, qd, qdd, k, g):
@@ -768,6 +806,43 @@ def C_many(q, p):
     t6 = Lcog3*t3
     t7 = s3*t6
     return _stack([0.0, 0.0, 0.0, s2x23*t6 + s23*Lcog3*L_1*m_3 + s2x22x3*0.5*Lcog3*t2 + s2x2*0.5*(Lcog2*t1 + m_3*L_2*L_2) + s2*L_1*(t1 + t3), 0.0, -t7, (s23*2.0*L_1 + Lcog3*s2x22x3 + L_2*s3 + L_2*s2x23)*0.5*t2, t7, 0.0], _count, (3, 3))
+
+
+def coriolis_matrix_many(q, qd, p):
+    """coriolis_matrix for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 62 mul, 26 add, 4 sin/cos."""
+    _q = _states(q, 3, "q")
+    _count = _q.shape[1]
+    _, q2, q3 = _q
+    _qd = _states(qd, 3, "qd", _count)
+    qd1, qd2, qd3 = _qd
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    t3 = Lcog3*t2
+    t4 = L_2*m_3
+    t5 = c2*s2
+    s2x2 = t5 + t5
+    t6 = Lcog2*t1 + m_3*L_2*L_2
+    t7 = s2*s2 - c2*c2
+    s2x23 = c3*s2x2 - s3*t7
+    s2x22x3 = c3*s2x23 - s3*(c3*t7 + s3*s2x2)
+    s23 = s2*c3 + c2*s3
+    t8 = L_1*(t1 + t4)
+    t9 = Lcog3*L_1*m_3
+    t10 = Lcog3*t4
+    t11 = s3*t10
+    t12 = s23*2.0*L_1 + Lcog3*s2x22x3 + L_2*s3 + L_2*s2x23
+    t13 = 2.0*t10
+    t14 = s2x23*t13 + s23*2.0*t9 + s2*2.0*t8 + s2x2*t6 + t3*s2x22x3
+    t15 = t2*t12
+    t16 = s3*t13
+    return _stack([-(0.5*(qd2*t14 + qd3*t15)), -(0.5*qd1*t14), -(0.5*qd1*t15), qd1*(s2x23*t10 + s23*t9 + s2x22x3*0.5*t3 + s2x2*0.5*t6 + s2*t8), -(0.5*qd3*t16), -(qd3*t11 + 0.5*qd2*t16), qd1*t12*0.5*t2, qd2*t11, 0.0], _count, (3, 3))
 
 
 def regressor_many(q, qd, qdd, k, g):

@@ -47,6 +47,12 @@
  *   C                      53 mul, 21 add, 4 sin/cos
  *                          C(q), n x n: recursive Newton-Euler at unit rates: C(:,i) = h(e_i),
  *                          B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k)
+ *   coriolis_matrix        135 mul, 66 add, 4 sin/cos
+ *                          C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+ *                          (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+ *                          qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: recursive Newton-Euler at unit
+ *                          rates: C(:,i) = h(e_i), B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k); B:
+ *                          closed form)
  *   regressor              70 mul, 47 add, 6 sin/cos
  *                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
  *                          regressor
@@ -374,6 +380,76 @@ void dneperpperp3_C(const double q[3], const double p[8], double C[9])
     C[6] = L_1*t2 + c2*L_2*t2;
     C[7] = 0.0;
     C[8] = 0.0;
+}
+
+void dneperpperp3_coriolis_matrix(const double q[3], const double qd[3], const double p[8], double Cqd[9])
+{
+    const double L_1 = p[0];
+    const double L_2 = p[3];
+    const double Lcog2 = p[4];
+    const double m_2 = p[5];
+    const double Lcog3 = p[6];
+    const double m_3 = p[7];
+    const double c2 = cos(q[1]);
+    const double s2 = sin(q[1]);
+    const double t1 = Lcog2*m_2;
+    const double c3 = cos(q[2]);
+    const double s3 = sin(q[2]);
+    const double t2 = Lcog3*m_3;
+    const double t3 = Lcog3*t2;
+    const double t4 = s3*t2;
+    const double t5 = c3*s3;
+    const double s2x3 = t5 + t5;
+    const double t6 = L_2*m_3;
+    const double t7 = c2*s2;
+    const double s2x2 = t7 + t7;
+    const double t8 = c2*c2;
+    const double t9 = s2*s2 - t8;
+    const double t10 = s2*s3;
+    const double t11 = s2*c3;
+    const double t12 = c2*s3;
+    const double s23 = t11 + t12;
+    const double s2m3 = t11 - t12;
+    const double t13 = c3*t9;
+    const double t14 = s3*s2x2;
+    const double t15 = c3*s2x2;
+    const double t16 = s3*t9;
+    const double s2x23 = t15 - t16;
+    const double s2x2m3 = t15 + t16;
+    const double t17 = c3*c3;
+    const double t18 = s3*s3 - t17;
+    const double t19 = 0.25*t3;
+    const double s2x2m2x3 = c3*s2x2m3 + s3*(t13 - t14);
+    const double s2x22x3 = c3*s2x23 - s3*(t13 + t14);
+    const double t20 = 2.0*L_2;
+    const double t21 = Lcog3*L_1*m_3;
+    const double t22 = Lcog3*t6;
+    const double t23 = 4.0*L_1;
+    const double t24 = s2x2m3*t22 + s2x23*t22 + s2m3*t21 + s23*t21 + t19*s2x22x3 + t19*s2x2m2x3 + s2x2*0.25*(4.0*m_3*L_2*L_2 + 2.0*t3 + 4.0*Lcog2*t1) + s2*2.0*L_1*(t1 + t6);
+    const double t25 = (s2x23*t20 + s3*4.0*L_2 + s23*t23 + Lcog3*s2x22x3 - (s2x3*2.0*Lcog3 + s2x2m3*t20 + Lcog3*s2x2m2x3 + s2m3*t23))*0.25*t2;
+    const double t26 = t3*s2*(1.0 + t18);
+    const double t27 = t2*s2*(c3*t20 + Lcog3 - Lcog3*t18);
+    const double t28 = t2*(Lcog3*s2x3 + s3*t20);
+    const double t29 = L_1*s2;
+    const double t30 = L_1*c2 + L_2*t8;
+    const double t31 = m_3*s3*t30 - t2*t10*t11;
+    const double t32 = m_3*(t29 + L_2*t7) + t2*c2*t11;
+    const double t33 = Lcog3*t32;
+    const double t34 = Lcog3*t31;
+    const double t35 = s3*(m_3*c3*t30 + t2*(t8 + t10*t10)) - c3*t31;
+    const double t36 = m_3*L_2*s3 + t2*t5;
+    const double t37 = Lcog3*t36;
+    const double t38 = s3*(m_3*L_2*c3 + t2*t17) - c3*t36;
+    const double t39 = qd[0]*t27;
+    Cqd[0] = -(qd[0]*(s2*s3*t33 + c2*(t34 - L_2*t35) - L_1*t35) + 0.5*(qd[1]*t24 + qd[2]*t25));
+    Cqd[1] = qd[0]*(Lcog2*(m_2*t29 + t1*t7) + c3*t33 + L_2*t32) - 0.5*qd[2]*t27;
+    Cqd[2] = qd[0]*t34 + 0.5*qd[1]*t27;
+    Cqd[3] = -(qd[1]*(c2*(t37 - L_2*t38) - L_1*t38) + 0.5*(qd[0]*t24 - qd[2]*t26));
+    Cqd[4] = -(0.5*qd[2]*t28);
+    Cqd[5] = qd[1]*t37 + 0.5*t39;
+    Cqd[6] = qd[2]*(L_1*t4 + c2*L_2*t4) - 0.5*(qd[0]*t25 - qd[1]*t26);
+    Cqd[7] = -(0.5*(t39 + qd[1]*t28));
+    Cqd[8] = 0.0;
 }
 
 void dneperpperp3_regressor(const double q[3], const double qd[3], const double qdd[3], const double k[2], const double g[3], double Y[36])

@@ -46,6 +46,12 @@ Operation counts per call (each shared subexpression once), and the method:
   C                      53 mul, 21 add, 4 sin/cos
                          C(q), n x n: recursive Newton-Euler at unit rates: C(:,i) = h(e_i),
                          B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k)
+  coriolis_matrix        135 mul, 66 add, 4 sin/cos
+                         C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+                         (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+                         qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: recursive Newton-Euler at unit
+                         rates: C(:,i) = h(e_i), B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k); B:
+                         closed form)
   regressor              70 mul, 47 add, 6 sin/cos
                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
                          regressor
@@ -391,6 +397,67 @@ def C(q, p):
     t15 = Lcog3*t14
     t16 = s3*(m_3*L_2*c3 + t1*c3*c3) - c3*t14
     return np.array([[-(s2*s3*t11 + c2*(t12 - L_2*t13) - L_1*t13), -(c2*(t15 - L_2*t16) - L_1*t16), L_1*t2 + c2*L_2*t2], [Lcog2*(m_2*t7 + Lcog2*m_2*t3) + c3*t11 + L_2*t10, 0.0, 0.0], [t12, t15, 0.0]])
+
+
+def coriolis_matrix(q, qd, p):
+    """C(q, qd), N x N, of the Christoffel symbols: C(q, qd) qd = velocity_terms, dM/dt - 2 C(q, qd) skew.
+
+    Operations: 135 mul, 66 add, 4 sin/cos."""
+    _, q2, q3 = _vector(q, 3, "q")
+    qd1, qd2, qd3 = _vector(qd, 3, "qd")
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3 = _parameters(p)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    t1 = Lcog2*m_2
+    c3 = cos(q3)
+    s3 = sin(q3)
+    t2 = Lcog3*m_3
+    t3 = Lcog3*t2
+    t4 = s3*t2
+    t5 = c3*s3
+    s2x3 = t5 + t5
+    t6 = L_2*m_3
+    t7 = c2*s2
+    s2x2 = t7 + t7
+    t8 = c2*c2
+    t9 = s2*s2 - t8
+    t10 = s2*s3
+    t11 = s2*c3
+    t12 = c2*s3
+    s23 = t11 + t12
+    s2m3 = t11 - t12
+    t13 = c3*t9
+    t14 = s3*s2x2
+    t15 = c3*s2x2
+    t16 = s3*t9
+    s2x23 = t15 - t16
+    s2x2m3 = t15 + t16
+    t17 = c3*c3
+    t18 = s3*s3 - t17
+    t19 = 0.25*t3
+    s2x2m2x3 = c3*s2x2m3 + s3*(t13 - t14)
+    s2x22x3 = c3*s2x23 - s3*(t13 + t14)
+    t20 = 2.0*L_2
+    t21 = Lcog3*L_1*m_3
+    t22 = Lcog3*t6
+    t23 = 4.0*L_1
+    t24 = s2x2m3*t22 + s2x23*t22 + s2m3*t21 + s23*t21 + t19*s2x22x3 + t19*s2x2m2x3 + s2x2*0.25*(4.0*m_3*L_2*L_2 + 2.0*t3 + 4.0*Lcog2*t1) + s2*2.0*L_1*(t1 + t6)
+    t25 = (s2x23*t20 + s3*4.0*L_2 + s23*t23 + Lcog3*s2x22x3 - (s2x3*2.0*Lcog3 + s2x2m3*t20 + Lcog3*s2x2m2x3 + s2m3*t23))*0.25*t2
+    t26 = t3*s2*(1.0 + t18)
+    t27 = t2*s2*(c3*t20 + Lcog3 - Lcog3*t18)
+    t28 = t2*(Lcog3*s2x3 + s3*t20)
+    t29 = L_1*s2
+    t30 = L_1*c2 + L_2*t8
+    t31 = m_3*s3*t30 - t2*t10*t11
+    t32 = m_3*(t29 + L_2*t7) + t2*c2*t11
+    t33 = Lcog3*t32
+    t34 = Lcog3*t31
+    t35 = s3*(m_3*c3*t30 + t2*(t8 + t10*t10)) - c3*t31
+    t36 = m_3*L_2*s3 + t2*t5
+    t37 = Lcog3*t36
+    t38 = s3*(m_3*L_2*c3 + t2*t17) - c3*t36
+    t39 = qd1*t27
+    return np.array([[-(qd1*(s2*s3*t33 + c2*(t34 - L_2*t35) - L_1*t35) + 0.5*(qd2*t24 + qd3*t25)), -(qd2*(c2*(t37 - L_2*t38) - L_1*t38) + 0.5*(qd1*t24 - qd3*t26)), qd3*(L_1*t4 + c2*L_2*t4) - 0.5*(qd1*t25 - qd2*t26)], [qd1*(Lcog2*(m_2*t29 + t1*t7) + c3*t33 + L_2*t32) - 0.5*qd3*t27, -(0.5*qd3*t28), -(0.5*(t39 + qd2*t28))], [qd1*t34 + 0.5*qd2*t27, qd2*t37 + 0.5*t39, 0.0]])
 
 
 def regressor(q, qd, qdd, k, g):
@@ -830,6 +897,70 @@ def C_many(q, p):
     t15 = Lcog3*t14
     t16 = s3*(m_3*L_2*c3 + t1*c3*c3) - c3*t14
     return _stack([-(s2*s3*t11 + c2*(t12 - L_2*t13) - L_1*t13), -(c2*(t15 - L_2*t16) - L_1*t16), L_1*t2 + c2*L_2*t2, Lcog2*(m_2*t7 + Lcog2*m_2*t3) + c3*t11 + L_2*t10, 0.0, 0.0, t12, t15, 0.0], _count, (3, 3))
+
+
+def coriolis_matrix_many(q, qd, p):
+    """coriolis_matrix for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 135 mul, 66 add, 4 sin/cos."""
+    _q = _states(q, 3, "q")
+    _count = _q.shape[1]
+    _, q2, q3 = _q
+    _qd = _states(qd, 3, "qd", _count)
+    qd1, qd2, qd3 = _qd
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    t3 = Lcog3*t2
+    t4 = s3*t2
+    t5 = c3*s3
+    s2x3 = t5 + t5
+    t6 = L_2*m_3
+    t7 = c2*s2
+    s2x2 = t7 + t7
+    t8 = c2*c2
+    t9 = s2*s2 - t8
+    t10 = s2*s3
+    t11 = s2*c3
+    t12 = c2*s3
+    s23 = t11 + t12
+    s2m3 = t11 - t12
+    t13 = c3*t9
+    t14 = s3*s2x2
+    t15 = c3*s2x2
+    t16 = s3*t9
+    s2x23 = t15 - t16
+    s2x2m3 = t15 + t16
+    t17 = c3*c3
+    t18 = s3*s3 - t17
+    t19 = 0.25*t3
+    s2x2m2x3 = c3*s2x2m3 + s3*(t13 - t14)
+    s2x22x3 = c3*s2x23 - s3*(t13 + t14)
+    t20 = 2.0*L_2
+    t21 = Lcog3*L_1*m_3
+    t22 = Lcog3*t6
+    t23 = 4.0*L_1
+    t24 = s2x2m3*t22 + s2x23*t22 + s2m3*t21 + s23*t21 + t19*s2x22x3 + t19*s2x2m2x3 + s2x2*0.25*(4.0*m_3*L_2*L_2 + 2.0*t3 + 4.0*Lcog2*t1) + s2*2.0*L_1*(t1 + t6)
+    t25 = (s2x23*t20 + s3*4.0*L_2 + s23*t23 + Lcog3*s2x22x3 - (s2x3*2.0*Lcog3 + s2x2m3*t20 + Lcog3*s2x2m2x3 + s2m3*t23))*0.25*t2
+    t26 = t3*s2*(1.0 + t18)
+    t27 = t2*s2*(c3*t20 + Lcog3 - Lcog3*t18)
+    t28 = t2*(Lcog3*s2x3 + s3*t20)
+    t29 = L_1*s2
+    t30 = L_1*c2 + L_2*t8
+    t31 = m_3*s3*t30 - t2*t10*t11
+    t32 = m_3*(t29 + L_2*t7) + t2*c2*t11
+    t33 = Lcog3*t32
+    t34 = Lcog3*t31
+    t35 = s3*(m_3*c3*t30 + t2*(t8 + t10*t10)) - c3*t31
+    t36 = m_3*L_2*s3 + t2*t5
+    t37 = Lcog3*t36
+    t38 = s3*(m_3*L_2*c3 + t2*t17) - c3*t36
+    t39 = qd1*t27
+    return _stack([-(qd1*(s2*s3*t33 + c2*(t34 - L_2*t35) - L_1*t35) + 0.5*(qd2*t24 + qd3*t25)), -(qd2*(c2*(t37 - L_2*t38) - L_1*t38) + 0.5*(qd1*t24 - qd3*t26)), qd3*(L_1*t4 + c2*L_2*t4) - 0.5*(qd1*t25 - qd2*t26), qd1*(Lcog2*(m_2*t29 + t1*t7) + c3*t33 + L_2*t32) - 0.5*qd3*t27, -(0.5*qd3*t28), -(0.5*(t39 + qd2*t28)), qd1*t34 + 0.5*qd2*t27, qd2*t37 + 0.5*t39, 0.0], _count, (3, 3))
 
 
 def regressor_many(q, qd, qdd, k, g):

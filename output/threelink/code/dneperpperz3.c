@@ -47,6 +47,12 @@
  *   C                      62 mul, 25 add, 4 sin/cos
  *                          C(q), n x n: recursive Newton-Euler at unit rates: C(:,i) = h(e_i),
  *                          B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k)
+ *   coriolis_matrix        140 mul, 68 add, 4 sin/cos
+ *                          C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+ *                          (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+ *                          qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: recursive Newton-Euler at unit
+ *                          rates: C(:,i) = h(e_i), B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k); B:
+ *                          closed form)
  *   regressor              74 mul, 47 add, 6 sin/cos
  *                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
  *                          regressor
@@ -380,6 +386,78 @@ void dneperpperz3_C(const double q[3], const double p[8], double C[9])
     C[6] = -(c2*L_2*t2 + L_1*t2);
     C[7] = -(L_2*s3*t1);
     C[8] = 0.0;
+}
+
+void dneperpperz3_coriolis_matrix(const double q[3], const double qd[3], const double p[8], double Cqd[9])
+{
+    const double L_1 = p[0];
+    const double L_2 = p[3];
+    const double Lcog2 = p[4];
+    const double m_2 = p[5];
+    const double Lcog3 = p[6];
+    const double m_3 = p[7];
+    const double c2 = cos(q[1]);
+    const double s2 = sin(q[1]);
+    const double t1 = Lcog2*m_2;
+    const double c3 = cos(q[2]);
+    const double s3 = sin(q[2]);
+    const double t2 = Lcog3*m_3;
+    const double t3 = Lcog3*t2;
+    const double t4 = c3*t2;
+    const double t5 = s3*s3;
+    const double t6 = c3*s3;
+    const double s2x3 = t6 + t6;
+    const double t7 = L_2*m_3;
+    const double t8 = s2*s2;
+    const double t9 = c2*s2;
+    const double s2x2 = t9 + t9;
+    const double t10 = c2*c2;
+    const double t11 = t8 - t10;
+    const double t12 = c2*c3;
+    const double t13 = s2*c3;
+    const double t14 = c2*s3;
+    const double s23 = t13 + t14;
+    const double t15 = c3*t11;
+    const double t16 = s3*s2x2;
+    const double t17 = c3*s2x2;
+    const double t18 = s3*t11;
+    const double s2x23 = t17 - t18;
+    const double s2m3 = t13 - t14;
+    const double s2x2m3 = t17 + t18;
+    const double t19 = t5 - c3*c3;
+    const double t20 = 0.25*t3;
+    const double s2x2m2x3 = c3*s2x2m3 + s3*(t15 - t16);
+    const double s2x22x3 = c3*s2x23 - s3*(t15 + t16);
+    const double t21 = Lcog3*t7;
+    const double t22 = Lcog3*L_1*m_3;
+    const double t23 = 2.0*L_2;
+    const double t24 = 4.0*L_1;
+    const double t25 = s2x23*t21 + s23*t22 - (s2x2m3*t21 + s2m3*t22 - (t20*s2x22x3 + t20*s2x2m2x3 + s2x2*0.25*(4.0*m_3*L_2*L_2 - (2.0*t3 - 4.0*Lcog2*t1)) + s2*2.0*L_1*(t1 + t7)));
+    const double t26 = (s2m3*t24 + s23*t24 + s2x3*2.0*Lcog3 + s2x2m3*t23 + s2x23*t23 + Lcog3*s2x22x3 - Lcog3*s2x2m2x3)*0.25*t2;
+    const double t27 = t3*c2*(1.0 - t19);
+    const double t28 = t3*c2*(1.0 + t19) + s2*s3*2.0*t21;
+    const double t29 = t3*s2x3;
+    const double t30 = L_1*s2;
+    const double t31 = t30 + L_2*t9;
+    const double t32 = m_3*s3*t31 - t2*(t8 + t12*t12);
+    const double t33 = m_3*c3*t31 + t2*t12*t14;
+    const double t34 = Lcog3*(m_3*(L_1*c2 + L_2*t10) - t2*s2*t14);
+    const double t35 = Lcog3*t33;
+    const double t36 = c3*t32 - s3*t33;
+    const double t37 = t2*t5;
+    const double t38 = t2*t6;
+    const double t39 = Lcog3*t38;
+    const double t40 = c3*t37 - s3*t38;
+    const double t41 = qd[0]*t28;
+    Cqd[0] = qd[0]*(s2*t35 + c2*(c3*t34 + L_2*t36) + L_1*t36) - 0.5*(qd[1]*t25 + qd[2]*t26);
+    Cqd[1] = qd[0]*(Lcog2*(m_2*t30 + t1*t9) + s3*t34 + L_2*(s3*t32 + c3*t33)) - 0.5*qd[2]*t28;
+    Cqd[2] = qd[0]*t35 + 0.5*qd[1]*t28;
+    Cqd[3] = -(qd[1]*(s2*t39 - c2*(c3*t21 - L_2*t40) + L_1*t40) + 0.5*(qd[0]*t25 - qd[2]*t27));
+    Cqd[4] = qd[1]*(s3*t21 - L_2*(s3*t37 + c3*t38)) + 0.5*qd[2]*t29;
+    Cqd[5] = -(qd[1]*t39 - 0.5*t41);
+    Cqd[6] = -(qd[2]*(c2*L_2*t4 + L_1*t4) + 0.5*(qd[0]*t26 - qd[1]*t27));
+    Cqd[7] = -(qd[2]*L_2*s3*t2 + 0.5*(t41 - qd[1]*t29));
+    Cqd[8] = 0.0;
 }
 
 void dneperpperz3_regressor(const double q[3], const double qd[3], const double qdd[3], const double k[2], const double g[3], double Y[36])

@@ -47,6 +47,12 @@
  *   C                      62 mul, 25 add, 4 sin/cos
  *                          C(q), n x n: recursive Newton-Euler at unit rates: C(:,i) = h(e_i),
  *                          B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k)
+ *   coriolis_matrix        140 mul, 68 add, 4 sin/cos
+ *                          C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+ *                          (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+ *                          qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: recursive Newton-Euler at unit
+ *                          rates: C(:,i) = h(e_i), B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k); B:
+ *                          closed form)
  *   regressor              74 mul, 47 add, 6 sin/cos
  *                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
  *                          regressor
@@ -88,6 +94,7 @@ void dneperpperz3_inverse_dynamics(const double q[3], const double qd[3], const 
 int dneperpperz3_forward_dynamics(const double q[3], const double qd[3], const double tau[3], const double p[8], const double g[3], double qdd[3]);
 void dneperpperz3_B(const double q[3], const double p[8], double B[9]);
 void dneperpperz3_C(const double q[3], const double p[8], double C[9]);
+void dneperpperz3_coriolis_matrix(const double q[3], const double qd[3], const double p[8], double Cqd[9]);
 void dneperpperz3_regressor(const double q[3], const double qd[3], const double qdd[3], const double k[2], const double g[3], double Y[36]);
 void dneperpperz3_base_regressor(const double q[3], const double qd[3], const double qdd[3], const double k[2], const double g[3], double Yb[24]);
 void dneperpperz3_base_parameters(const double p[8], double beta[8]);

@@ -46,6 +46,12 @@ Operation counts per call (each shared subexpression once), and the method:
   C                      62 mul, 25 add, 4 sin/cos
                          C(q), n x n: recursive Newton-Euler at unit rates: C(:,i) = h(e_i),
                          B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k)
+  coriolis_matrix        140 mul, 68 add, 4 sin/cos
+                         C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+                         (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+                         qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: recursive Newton-Euler at unit
+                         rates: C(:,i) = h(e_i), B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k); B:
+                         closed form)
   regressor              74 mul, 47 add, 6 sin/cos
                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
                          regressor
@@ -397,6 +403,69 @@ def C(q, p):
     t16 = Lcog3*t15
     t17 = c3*t14 - s3*t15
     return np.array([[s2*t12 + c2*(c3*t11 + L_2*t13) + L_1*t13, -(s2*t16 - c2*(c3*t6 - L_2*t17) + L_1*t17), -(c2*L_2*t2 + L_1*t2)], [Lcog2*(m_2*t7 + Lcog2*m_2*t3) + s3*t11 + L_2*(s3*t9 + c3*t10), s3*t6 - L_2*(s3*t14 + c3*t15), -(L_2*s3*t1)], [t12, -t16, 0.0]])
+
+
+def coriolis_matrix(q, qd, p):
+    """C(q, qd), N x N, of the Christoffel symbols: C(q, qd) qd = velocity_terms, dM/dt - 2 C(q, qd) skew.
+
+    Operations: 140 mul, 68 add, 4 sin/cos."""
+    _, q2, q3 = _vector(q, 3, "q")
+    qd1, qd2, qd3 = _vector(qd, 3, "qd")
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3 = _parameters(p)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    t1 = Lcog2*m_2
+    c3 = cos(q3)
+    s3 = sin(q3)
+    t2 = Lcog3*m_3
+    t3 = Lcog3*t2
+    t4 = c3*t2
+    t5 = s3*s3
+    t6 = c3*s3
+    s2x3 = t6 + t6
+    t7 = L_2*m_3
+    t8 = s2*s2
+    t9 = c2*s2
+    s2x2 = t9 + t9
+    t10 = c2*c2
+    t11 = t8 - t10
+    t12 = c2*c3
+    t13 = s2*c3
+    t14 = c2*s3
+    s23 = t13 + t14
+    t15 = c3*t11
+    t16 = s3*s2x2
+    t17 = c3*s2x2
+    t18 = s3*t11
+    s2x23 = t17 - t18
+    s2m3 = t13 - t14
+    s2x2m3 = t17 + t18
+    t19 = t5 - c3*c3
+    t20 = 0.25*t3
+    s2x2m2x3 = c3*s2x2m3 + s3*(t15 - t16)
+    s2x22x3 = c3*s2x23 - s3*(t15 + t16)
+    t21 = Lcog3*t7
+    t22 = Lcog3*L_1*m_3
+    t23 = 2.0*L_2
+    t24 = 4.0*L_1
+    t25 = s2x23*t21 + s23*t22 - (s2x2m3*t21 + s2m3*t22 - (t20*s2x22x3 + t20*s2x2m2x3 + s2x2*0.25*(4.0*m_3*L_2*L_2 - (2.0*t3 - 4.0*Lcog2*t1)) + s2*2.0*L_1*(t1 + t7)))
+    t26 = (s2m3*t24 + s23*t24 + s2x3*2.0*Lcog3 + s2x2m3*t23 + s2x23*t23 + Lcog3*s2x22x3 - Lcog3*s2x2m2x3)*0.25*t2
+    t27 = t3*c2*(1.0 - t19)
+    t28 = t3*c2*(1.0 + t19) + s2*s3*2.0*t21
+    t29 = t3*s2x3
+    t30 = L_1*s2
+    t31 = t30 + L_2*t9
+    t32 = m_3*s3*t31 - t2*(t8 + t12*t12)
+    t33 = m_3*c3*t31 + t2*t12*t14
+    t34 = Lcog3*(m_3*(L_1*c2 + L_2*t10) - t2*s2*t14)
+    t35 = Lcog3*t33
+    t36 = c3*t32 - s3*t33
+    t37 = t2*t5
+    t38 = t2*t6
+    t39 = Lcog3*t38
+    t40 = c3*t37 - s3*t38
+    t41 = qd1*t28
+    return np.array([[qd1*(s2*t35 + c2*(c3*t34 + L_2*t36) + L_1*t36) - 0.5*(qd2*t25 + qd3*t26), -(qd2*(s2*t39 - c2*(c3*t21 - L_2*t40) + L_1*t40) + 0.5*(qd1*t25 - qd3*t27)), -(qd3*(c2*L_2*t4 + L_1*t4) + 0.5*(qd1*t26 - qd2*t27))], [qd1*(Lcog2*(m_2*t30 + t1*t9) + s3*t34 + L_2*(s3*t32 + c3*t33)) - 0.5*qd3*t28, qd2*(s3*t21 - L_2*(s3*t37 + c3*t38)) + 0.5*qd3*t29, -(qd3*L_2*s3*t2 + 0.5*(t41 - qd2*t29))], [qd1*t35 + 0.5*qd2*t28, -(qd2*t39 - 0.5*t41), 0.0]])
 
 
 def regressor(q, qd, qdd, k, g):
@@ -849,6 +918,72 @@ def C_many(q, p):
     t16 = Lcog3*t15
     t17 = c3*t14 - s3*t15
     return _stack([s2*t12 + c2*(c3*t11 + L_2*t13) + L_1*t13, -(s2*t16 - c2*(c3*t6 - L_2*t17) + L_1*t17), -(c2*L_2*t2 + L_1*t2), Lcog2*(m_2*t7 + Lcog2*m_2*t3) + s3*t11 + L_2*(s3*t9 + c3*t10), s3*t6 - L_2*(s3*t14 + c3*t15), -(L_2*s3*t1), t12, -t16, 0.0], _count, (3, 3))
+
+
+def coriolis_matrix_many(q, qd, p):
+    """coriolis_matrix for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 140 mul, 68 add, 4 sin/cos."""
+    _q = _states(q, 3, "q")
+    _count = _q.shape[1]
+    _, q2, q3 = _q
+    _qd = _states(qd, 3, "qd", _count)
+    qd1, qd2, qd3 = _qd
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    t3 = Lcog3*t2
+    t4 = c3*t2
+    t5 = s3*s3
+    t6 = c3*s3
+    s2x3 = t6 + t6
+    t7 = L_2*m_3
+    t8 = s2*s2
+    t9 = c2*s2
+    s2x2 = t9 + t9
+    t10 = c2*c2
+    t11 = t8 - t10
+    t12 = c2*c3
+    t13 = s2*c3
+    t14 = c2*s3
+    s23 = t13 + t14
+    t15 = c3*t11
+    t16 = s3*s2x2
+    t17 = c3*s2x2
+    t18 = s3*t11
+    s2x23 = t17 - t18
+    s2m3 = t13 - t14
+    s2x2m3 = t17 + t18
+    t19 = t5 - c3*c3
+    t20 = 0.25*t3
+    s2x2m2x3 = c3*s2x2m3 + s3*(t15 - t16)
+    s2x22x3 = c3*s2x23 - s3*(t15 + t16)
+    t21 = Lcog3*t7
+    t22 = Lcog3*L_1*m_3
+    t23 = 2.0*L_2
+    t24 = 4.0*L_1
+    t25 = s2x23*t21 + s23*t22 - (s2x2m3*t21 + s2m3*t22 - (t20*s2x22x3 + t20*s2x2m2x3 + s2x2*0.25*(4.0*m_3*L_2*L_2 - (2.0*t3 - 4.0*Lcog2*t1)) + s2*2.0*L_1*(t1 + t7)))
+    t26 = (s2m3*t24 + s23*t24 + s2x3*2.0*Lcog3 + s2x2m3*t23 + s2x23*t23 + Lcog3*s2x22x3 - Lcog3*s2x2m2x3)*0.25*t2
+    t27 = t3*c2*(1.0 - t19)
+    t28 = t3*c2*(1.0 + t19) + s2*s3*2.0*t21
+    t29 = t3*s2x3
+    t30 = L_1*s2
+    t31 = t30 + L_2*t9
+    t32 = m_3*s3*t31 - t2*(t8 + t12*t12)
+    t33 = m_3*c3*t31 + t2*t12*t14
+    t34 = Lcog3*(m_3*(L_1*c2 + L_2*t10) - t2*s2*t14)
+    t35 = Lcog3*t33
+    t36 = c3*t32 - s3*t33
+    t37 = t2*t5
+    t38 = t2*t6
+    t39 = Lcog3*t38
+    t40 = c3*t37 - s3*t38
+    t41 = qd1*t28
+    return _stack([qd1*(s2*t35 + c2*(c3*t34 + L_2*t36) + L_1*t36) - 0.5*(qd2*t25 + qd3*t26), -(qd2*(s2*t39 - c2*(c3*t21 - L_2*t40) + L_1*t40) + 0.5*(qd1*t25 - qd3*t27)), -(qd3*(c2*L_2*t4 + L_1*t4) + 0.5*(qd1*t26 - qd2*t27)), qd1*(Lcog2*(m_2*t30 + t1*t9) + s3*t34 + L_2*(s3*t32 + c3*t33)) - 0.5*qd3*t28, qd2*(s3*t21 - L_2*(s3*t37 + c3*t38)) + 0.5*qd3*t29, -(qd3*L_2*s3*t2 + 0.5*(t41 - qd2*t29)), qd1*t35 + 0.5*qd2*t28, -(qd2*t39 - 0.5*t41), 0.0], _count, (3, 3))
 
 
 def regressor_many(q, qd, qdd, k, g):

@@ -46,6 +46,10 @@
  *                          B(q), n x n(n-1)/2: closed form
  *   C                      36 mul, 17 add, 4 sin/cos
  *                          C(q), n x n: closed form
+ *   coriolis_matrix        63 mul, 26 add, 4 sin/cos
+ *                          C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+ *                          (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+ *                          qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
  *   regressor              82 mul, 56 add, 6 sin/cos
  *                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
  *                          regressor
@@ -353,6 +357,49 @@ void dneperzpar3_C(const double q[3], const double p[8], double C[9])
     C[6] = -(s23*Lcog3*L_1*m_3);
     C[7] = -t7;
     C[8] = 0.0;
+}
+
+void dneperzpar3_coriolis_matrix(const double q[3], const double qd[3], const double p[8], double Cqd[9])
+{
+    const double L_1 = p[0];
+    const double L_2 = p[3];
+    const double Lcog2 = p[4];
+    const double m_2 = p[5];
+    const double Lcog3 = p[6];
+    const double m_3 = p[7];
+    const double c2 = cos(q[1]);
+    const double s2 = sin(q[1]);
+    const double t1 = Lcog2*m_2;
+    const double c3 = cos(q[2]);
+    const double s3 = sin(q[2]);
+    const double t2 = Lcog3*m_3;
+    const double t3 = Lcog3*t2;
+    const double t4 = L_2*m_3;
+    const double t5 = c2*s2;
+    const double s2x2 = t5 + t5;
+    const double t6 = Lcog2*t1 + m_3*L_2*L_2;
+    const double t7 = s2*s2 - c2*c2;
+    const double s2x23 = c3*s2x2 - s3*t7;
+    const double s2x22x3 = c3*s2x23 - s3*(c3*t7 + s3*s2x2);
+    const double s23 = s2*c3 + c2*s3;
+    const double t8 = Lcog3*L_1*m_3;
+    const double t9 = Lcog3*t4;
+    const double t10 = s3*t9;
+    const double t11 = L_2*s3 - (L_2*s2x23 + Lcog3*s2x22x3);
+    const double t12 = 2.0*t9;
+    const double t13 = s2x23*t12 + s2x2*t6 + t3*s2x22x3;
+    const double t14 = t2*t11;
+    const double t15 = s23*2.0*t8;
+    const double t16 = s3*t12;
+    Cqd[0] = 0.5*(qd[1]*t13 - qd[2]*t14);
+    Cqd[1] = -(qd[0]*(s2x23*t9 + s2x2*0.5*t6 + s2x22x3*0.5*t3));
+    Cqd[2] = qd[0]*t11*0.5*t2;
+    Cqd[3] = -(qd[1]*L_1*(s2*(t1 + t4) + t2*s23) - 0.5*(qd[0]*t13 - qd[2]*t15));
+    Cqd[4] = -(0.5*qd[2]*t16);
+    Cqd[5] = qd[1]*t10;
+    Cqd[6] = -(qd[2]*s23*t8 + 0.5*(qd[0]*t14 + qd[1]*t15));
+    Cqd[7] = -(qd[2]*t10 + 0.5*qd[1]*t16);
+    Cqd[8] = 0.0;
 }
 
 void dneperzpar3_regressor(const double q[3], const double qd[3], const double qdd[3], const double k[2], const double g[3], double Y[36])

@@ -46,6 +46,10 @@
  *                          B(q), n x n(n-1)/2: closed form
  *   C                      60 mul, 30 add, 4 sin/cos
  *                          C(q), n x n: closed form
+ *   coriolis_matrix        104 mul, 49 add, 4 sin/cos
+ *                          C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+ *                          (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+ *                          qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
  *   regressor              82 mul, 54 add, 6 sin/cos
  *                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
  *                          regressor
@@ -367,6 +371,61 @@ void dneperzperp3_C(const double q[3], const double p[8], double C[9])
     C[6] = t2*s2*(L_2*s3 - L_1*c3);
     C[7] = 0.0;
     C[8] = 0.0;
+}
+
+void dneperzperp3_coriolis_matrix(const double q[3], const double qd[3], const double p[8], double Cqd[9])
+{
+    const double L_1 = p[0];
+    const double L_2 = p[3];
+    const double Lcog2 = p[4];
+    const double m_2 = p[5];
+    const double Lcog3 = p[6];
+    const double m_3 = p[7];
+    const double c2 = cos(q[1]);
+    const double s2 = sin(q[1]);
+    const double t1 = Lcog2*m_2;
+    const double c3 = cos(q[2]);
+    const double s3 = sin(q[2]);
+    const double t2 = Lcog3*m_3;
+    const double t3 = Lcog3*t2;
+    const double t4 = c3*s3;
+    const double s2x3 = t4 + t4;
+    const double t5 = L_2*m_3;
+    const double t6 = c2*s2;
+    const double s2x2 = t6 + t6;
+    const double t7 = 4.0*m_3*L_2*L_2 + 2.0*t3 + 4.0*Lcog2*t1;
+    const double t8 = s2*s2 - c2*c2;
+    const double t9 = c3*t8;
+    const double t10 = s3*s2x2;
+    const double t11 = c3*s2x2;
+    const double t12 = s3*t8;
+    const double s2x23 = t11 - t12;
+    const double s2x2m3 = t11 + t12;
+    const double t13 = 0.25*t3;
+    const double s2x2m2x3 = c3*s2x2m3 + s3*(t9 - t10);
+    const double t14 = 0.125*t3;
+    const double s2x22x3 = c3*s2x23 - s3*(t9 + t10);
+    const double t15 = Lcog3*(s3*s3 - c3*c3);
+    const double t16 = Lcog3*t5;
+    const double t17 = 0.5*t16;
+    const double t18 = 2.0*L_2;
+    const double t19 = c3*8.0*L_1 + s2x3*2.0*Lcog3 + s2x23*t18 - (s2x2m3*t18 + s3*4.0*L_2 - (Lcog3*s2x22x3 - Lcog3*s2x2m2x3));
+    const double t20 = Lcog3*s2x3 + s3*t18;
+    const double t21 = s2x2m3*t16 + s2x23*t16 + t13*s2x22x3 + s2x2*0.25*t7 + t13*s2x2m2x3;
+    const double t22 = t19*0.25*t2;
+    const double t23 = t2*c2*(s3*2.0*L_1 + Lcog3 + t15);
+    const double t24 = t2*c2*(c3*t18 + Lcog3 - t15);
+    const double t25 = t2*t20;
+    const double t26 = qd[0]*t24;
+    Cqd[0] = 0.5*(qd[1]*t21 + qd[2]*t22);
+    Cqd[1] = -(qd[0]*(s2x2m3*t17 + s2x23*t17 + t14*s2x22x3 + s2x2*0.125*t7 + s2x2m2x3*t14) - 0.5*qd[2]*t24);
+    Cqd[2] = -(qd[0]*t19*0.125*t2 + 0.5*qd[1]*t24);
+    Cqd[3] = -(qd[1]*s2*(s3*t16 + c3*Lcog3*L_1*m_3 + L_1*(t1 + t5) + s2x3*0.5*t3) - 0.5*(qd[0]*t21 - qd[2]*t23));
+    Cqd[4] = -(0.5*qd[2]*t25);
+    Cqd[5] = qd[1]*0.5*t2*t20 - 0.5*t26;
+    Cqd[6] = qd[2]*t2*s2*(L_2*s3 - L_1*c3) + 0.5*(qd[0]*t22 - qd[1]*t23);
+    Cqd[7] = 0.5*(t26 - qd[1]*t25);
+    Cqd[8] = 0.0;
 }
 
 void dneperzperp3_regressor(const double q[3], const double qd[3], const double qdd[3], const double k[2], const double g[3], double Y[36])

@@ -45,6 +45,10 @@ Operation counts per call (each shared subexpression once), and the method:
                          B(q), n x n(n-1)/2: closed form
   C                      60 mul, 30 add, 4 sin/cos
                          C(q), n x n: closed form
+  coriolis_matrix        104 mul, 49 add, 4 sin/cos
+                         C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+                         (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+                         qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
   regressor              82 mul, 54 add, 6 sin/cos
                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
                          regressor
@@ -384,6 +388,52 @@ def C(q, p):
     t14 = 0.5*t13
     t15 = 2.0*L_2
     return np.array([[0.0, -(s2*(s3*t13 + c3*Lcog3*L_1*m_3 + L_1*(t1 + t5) + s2x3*0.5*t3)), t2*s2*(L_2*s3 - L_1*c3)], [-(s2x2m3*t14 + s2x23*t14 + t12*s2x22x3 + s2x2*0.125*(4.0*m_3*L_2*L_2 + 2.0*t3 + 4.0*Lcog2*t1) + s2x2m2x3*t12), 0.0, 0.0], [-((c3*8.0*L_1 + s2x3*2.0*Lcog3 + s2x23*t15 - (s2x2m3*t15 + s3*4.0*L_2 - (Lcog3*s2x22x3 - Lcog3*s2x2m2x3)))*0.125*t2), 0.5*t2*(Lcog3*s2x3 + s3*t15), 0.0]])
+
+
+def coriolis_matrix(q, qd, p):
+    """C(q, qd), N x N, of the Christoffel symbols: C(q, qd) qd = velocity_terms, dM/dt - 2 C(q, qd) skew.
+
+    Operations: 104 mul, 49 add, 4 sin/cos."""
+    _, q2, q3 = _vector(q, 3, "q")
+    qd1, qd2, qd3 = _vector(qd, 3, "qd")
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3 = _parameters(p)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    t1 = Lcog2*m_2
+    c3 = cos(q3)
+    s3 = sin(q3)
+    t2 = Lcog3*m_3
+    t3 = Lcog3*t2
+    t4 = c3*s3
+    s2x3 = t4 + t4
+    t5 = L_2*m_3
+    t6 = c2*s2
+    s2x2 = t6 + t6
+    t7 = 4.0*m_3*L_2*L_2 + 2.0*t3 + 4.0*Lcog2*t1
+    t8 = s2*s2 - c2*c2
+    t9 = c3*t8
+    t10 = s3*s2x2
+    t11 = c3*s2x2
+    t12 = s3*t8
+    s2x23 = t11 - t12
+    s2x2m3 = t11 + t12
+    t13 = 0.25*t3
+    s2x2m2x3 = c3*s2x2m3 + s3*(t9 - t10)
+    t14 = 0.125*t3
+    s2x22x3 = c3*s2x23 - s3*(t9 + t10)
+    t15 = Lcog3*(s3*s3 - c3*c3)
+    t16 = Lcog3*t5
+    t17 = 0.5*t16
+    t18 = 2.0*L_2
+    t19 = c3*8.0*L_1 + s2x3*2.0*Lcog3 + s2x23*t18 - (s2x2m3*t18 + s3*4.0*L_2 - (Lcog3*s2x22x3 - Lcog3*s2x2m2x3))
+    t20 = Lcog3*s2x3 + s3*t18
+    t21 = s2x2m3*t16 + s2x23*t16 + t13*s2x22x3 + s2x2*0.25*t7 + t13*s2x2m2x3
+    t22 = t19*0.25*t2
+    t23 = t2*c2*(s3*2.0*L_1 + Lcog3 + t15)
+    t24 = t2*c2*(c3*t18 + Lcog3 - t15)
+    t25 = t2*t20
+    t26 = qd1*t24
+    return np.array([[0.5*(qd2*t21 + qd3*t22), -(qd2*s2*(s3*t16 + c3*Lcog3*L_1*m_3 + L_1*(t1 + t5) + s2x3*0.5*t3) - 0.5*(qd1*t21 - qd3*t23)), qd3*t2*s2*(L_2*s3 - L_1*c3) + 0.5*(qd1*t22 - qd2*t23)], [-(qd1*(s2x2m3*t17 + s2x23*t17 + t14*s2x22x3 + s2x2*0.125*t7 + s2x2m2x3*t14) - 0.5*qd3*t24), -(0.5*qd3*t25), 0.5*(t26 - qd2*t25)], [-(qd1*t19*0.125*t2 + 0.5*qd2*t24), qd2*0.5*t2*t20 - 0.5*t26, 0.0]])
 
 
 def regressor(q, qd, qdd, k, g):
@@ -827,6 +877,55 @@ def C_many(q, p):
     t14 = 0.5*t13
     t15 = 2.0*L_2
     return _stack([0.0, -(s2*(s3*t13 + c3*Lcog3*L_1*m_3 + L_1*(t1 + t5) + s2x3*0.5*t3)), t2*s2*(L_2*s3 - L_1*c3), -(s2x2m3*t14 + s2x23*t14 + t12*s2x22x3 + s2x2*0.125*(4.0*m_3*L_2*L_2 + 2.0*t3 + 4.0*Lcog2*t1) + s2x2m2x3*t12), 0.0, 0.0, -((c3*8.0*L_1 + s2x3*2.0*Lcog3 + s2x23*t15 - (s2x2m3*t15 + s3*4.0*L_2 - (Lcog3*s2x22x3 - Lcog3*s2x2m2x3)))*0.125*t2), 0.5*t2*(Lcog3*s2x3 + s3*t15), 0.0], _count, (3, 3))
+
+
+def coriolis_matrix_many(q, qd, p):
+    """coriolis_matrix for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 104 mul, 49 add, 4 sin/cos."""
+    _q = _states(q, 3, "q")
+    _count = _q.shape[1]
+    _, q2, q3 = _q
+    _qd = _states(qd, 3, "qd", _count)
+    qd1, qd2, qd3 = _qd
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    t3 = Lcog3*t2
+    t4 = c3*s3
+    s2x3 = t4 + t4
+    t5 = L_2*m_3
+    t6 = c2*s2
+    s2x2 = t6 + t6
+    t7 = 4.0*m_3*L_2*L_2 + 2.0*t3 + 4.0*Lcog2*t1
+    t8 = s2*s2 - c2*c2
+    t9 = c3*t8
+    t10 = s3*s2x2
+    t11 = c3*s2x2
+    t12 = s3*t8
+    s2x23 = t11 - t12
+    s2x2m3 = t11 + t12
+    t13 = 0.25*t3
+    s2x2m2x3 = c3*s2x2m3 + s3*(t9 - t10)
+    t14 = 0.125*t3
+    s2x22x3 = c3*s2x23 - s3*(t9 + t10)
+    t15 = Lcog3*(s3*s3 - c3*c3)
+    t16 = Lcog3*t5
+    t17 = 0.5*t16
+    t18 = 2.0*L_2
+    t19 = c3*8.0*L_1 + s2x3*2.0*Lcog3 + s2x23*t18 - (s2x2m3*t18 + s3*4.0*L_2 - (Lcog3*s2x22x3 - Lcog3*s2x2m2x3))
+    t20 = Lcog3*s2x3 + s3*t18
+    t21 = s2x2m3*t16 + s2x23*t16 + t13*s2x22x3 + s2x2*0.25*t7 + t13*s2x2m2x3
+    t22 = t19*0.25*t2
+    t23 = t2*c2*(s3*2.0*L_1 + Lcog3 + t15)
+    t24 = t2*c2*(c3*t18 + Lcog3 - t15)
+    t25 = t2*t20
+    t26 = qd1*t24
+    return _stack([0.5*(qd2*t21 + qd3*t22), -(qd2*s2*(s3*t16 + c3*Lcog3*L_1*m_3 + L_1*(t1 + t5) + s2x3*0.5*t3) - 0.5*(qd1*t21 - qd3*t23)), qd3*t2*s2*(L_2*s3 - L_1*c3) + 0.5*(qd1*t22 - qd2*t23), -(qd1*(s2x2m3*t17 + s2x23*t17 + t14*s2x22x3 + s2x2*0.125*t7 + s2x2m2x3*t14) - 0.5*qd3*t24), -(0.5*qd3*t25), 0.5*(t26 - qd2*t25), -(qd1*t19*0.125*t2 + 0.5*qd2*t24), qd2*0.5*t2*t20 - 0.5*t26, 0.0], _count, (3, 3))
 
 
 def regressor_many(q, qd, qdd, k, g):

@@ -46,6 +46,10 @@
  *                          B(q), n x n(n-1)/2: closed form
  *   C                      59 mul, 35 add, 4 sin/cos
  *                          C(q), n x n: closed form
+ *   coriolis_matrix        104 mul, 55 add, 4 sin/cos
+ *                          C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+ *                          (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+ *                          qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
  *   regressor              82 mul, 57 add, 6 sin/cos
  *                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
  *                          regressor
@@ -385,6 +389,64 @@ void dneperzperz3_C(const double q[3], const double p[8], double C[9])
     C[6] = -(t13*((L_1 + L_2)*(t14 + t15) + (L_1 - L_2)*(t14 - t15)));
     C[7] = -(s3*t16);
     C[8] = 0.0;
+}
+
+void dneperzperz3_coriolis_matrix(const double q[3], const double qd[3], const double p[8], double Cqd[9])
+{
+    const double L_1 = p[0];
+    const double L_2 = p[3];
+    const double Lcog2 = p[4];
+    const double m_2 = p[5];
+    const double Lcog3 = p[6];
+    const double m_3 = p[7];
+    const double c2 = cos(q[1]);
+    const double s2 = sin(q[1]);
+    const double t1 = Lcog2*m_2;
+    const double c3 = cos(q[2]);
+    const double s3 = sin(q[2]);
+    const double t2 = Lcog3*m_3;
+    const double t3 = Lcog3*t2;
+    const double t4 = c3*s3;
+    const double s2x3 = t4 + t4;
+    const double t5 = L_2*m_3;
+    const double t6 = c2*s2;
+    const double s2x2 = t6 + t6;
+    const double t7 = 4.0*m_3*L_2*L_2 - (2.0*t3 - 4.0*Lcog2*t1);
+    const double t8 = s2*s2 - c2*c2;
+    const double t9 = c3*t8;
+    const double t10 = s3*s2x2;
+    const double t11 = c3*s2x2;
+    const double t12 = s3*t8;
+    const double s2x2m3 = t11 + t12;
+    const double s2x23 = t11 - t12;
+    const double s2x2m2x3 = c3*s2x2m3 + s3*(t9 - t10);
+    const double t13 = 0.125*t3;
+    const double s2x22x3 = c3*s2x23 - s3*(t9 + t10);
+    const double t14 = s3*s3 - c3*c3;
+    const double t15 = 0.25*t3;
+    const double t16 = 2.0*L_1;
+    const double t17 = 0.5*t2;
+    const double t18 = c2*s3;
+    const double t19 = s2*c3;
+    const double t20 = Lcog3*t5;
+    const double t21 = 0.5*t20;
+    const double t22 = 2.0*L_2;
+    const double t23 = s3*8.0*L_1 + s2x2m3*t22 + s2x23*t22 - (s2x3*2.0*Lcog3 - (Lcog3*s2x22x3 - Lcog3*s2x2m2x3));
+    const double t24 = s2x2m3*t20 - (s2x23*t20 + s2x22x3*t15 + s2x2*0.25*t7 + s2x2m2x3*t15);
+    const double t25 = t23*0.25*t2;
+    const double t26 = t2*s2*(c3*t16 - (Lcog3 - Lcog3*t14));
+    const double t27 = t3*s2*(1.0 + t14) - t18*2.0*t20;
+    const double t28 = t3*s2x3;
+    const double t29 = qd[0]*t27;
+    Cqd[0] = -(0.5*(qd[1]*t24 - qd[2]*t25));
+    Cqd[1] = -(qd[0]*(s2x23*t21 - (s2x2m3*t21 - (t13*s2x22x3 + s2x2*0.125*t7 + s2x2m2x3*t13))) + 0.5*qd[2]*t27);
+    Cqd[2] = -(qd[0]*t23*0.125*t2 - 0.5*qd[1]*t27);
+    Cqd[3] = -(qd[1]*(s2*(L_1*(t1 + t5) - c3*t20) - t17*c2*(Lcog3*s2x3 - s3*t16)) + 0.5*(qd[0]*t24 + qd[2]*t26));
+    Cqd[4] = 0.5*qd[2]*t28;
+    Cqd[5] = -(qd[1]*s2x3*0.5*t3 - 0.5*t29);
+    Cqd[6] = -(qd[2]*t17*((L_1 + L_2)*(t18 + t19) + (L_1 - L_2)*(t18 - t19)) - 0.5*(qd[0]*t25 - qd[1]*t26));
+    Cqd[7] = -(qd[2]*s3*t20 + 0.5*(t29 - qd[1]*t28));
+    Cqd[8] = 0.0;
 }
 
 void dneperzperz3_regressor(const double q[3], const double qd[3], const double qdd[3], const double k[2], const double g[3], double Y[36])

@@ -45,6 +45,10 @@
  *                          B(q), n x n(n-1)/2: closed form
  *   C                      13 mul, 7 add, 4 sin/cos
  *                          C(q), n x n: closed form
+ *   coriolis_matrix        40 mul, 19 add, 4 sin/cos
+ *                          C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+ *                          (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+ *                          qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
  *   regressor              41 mul, 26 add, 6 sin/cos
  *                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
  *                          regressor
@@ -322,6 +326,45 @@ void dneplanar3_C(const double q[3], const double p[8], double C[9])
     C[6] = -t4;
     C[7] = -t5;
     C[8] = 0.0;
+}
+
+void dneplanar3_coriolis_matrix(const double q[3], const double qd[3], const double p[8], double Cqd[9])
+{
+    const double L_1 = p[0];
+    const double L_2 = p[3];
+    const double Lcog2 = p[4];
+    const double m_2 = p[5];
+    const double Lcog3 = p[6];
+    const double m_3 = p[7];
+    const double c2 = cos(q[1]);
+    const double s2 = sin(q[1]);
+    const double c3 = cos(q[2]);
+    const double s3 = sin(q[2]);
+    const double t1 = Lcog3*m_3;
+    const double t2 = L_2*m_3;
+    const double s23 = s2*c3 + c2*s3;
+    const double t3 = s2*(Lcog2*m_2 + t2) + t1*s23;
+    const double t4 = L_1*t3;
+    const double t5 = L_1*s23 + L_2*s3;
+    const double t6 = t1*t5;
+    const double t7 = Lcog3*t2;
+    const double t8 = s3*t7;
+    const double t9 = t3*2.0*L_1;
+    const double t10 = t5*2.0*t1;
+    const double t11 = s3*2.0*t7;
+    const double t12 = qd[2]*t10;
+    const double t13 = 0.5*qd[2]*t11;
+    const double t14 = qd[1]*t11;
+    const double t15 = qd[0]*t11;
+    Cqd[0] = -(0.5*(qd[1]*t9 + t12));
+    Cqd[1] = qd[0]*t4 - t13;
+    Cqd[2] = qd[0]*t6 + 0.5*t14;
+    Cqd[3] = -(qd[1]*t4 + 0.5*(t12 + qd[0]*t9));
+    Cqd[4] = -t13;
+    Cqd[5] = qd[1]*t8 + 0.5*t15;
+    Cqd[6] = -(qd[2]*t6 + 0.5*(qd[0]*t10 + qd[1]*t10));
+    Cqd[7] = -(qd[2]*t8 + 0.5*(t14 + t15));
+    Cqd[8] = 0.0;
 }
 
 void dneplanar3_regressor(const double q[3], const double qd[3], const double qdd[3], const double k[2], const double g[3], double Y[36])

@@ -44,6 +44,10 @@ Operation counts per call (each shared subexpression once), and the method:
                          B(q), n x n(n-1)/2: closed form
   C                      13 mul, 7 add, 4 sin/cos
                          C(q), n x n: closed form
+  coriolis_matrix        40 mul, 19 add, 4 sin/cos
+                         C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+                         (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+                         qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
   regressor              41 mul, 26 add, 6 sin/cos
                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
                          regressor
@@ -339,6 +343,36 @@ def C(q, p):
     t4 = t1*(L_1*s23 + L_2*s3)
     t5 = s3*Lcog3*t2
     return np.array([[0.0, -t3, -t4], [t3, 0.0, -t5], [t4, t5, 0.0]])
+
+
+def coriolis_matrix(q, qd, p):
+    """C(q, qd), N x N, of the Christoffel symbols: C(q, qd) qd = velocity_terms, dM/dt - 2 C(q, qd) skew.
+
+    Operations: 40 mul, 19 add, 4 sin/cos."""
+    _, q2, q3 = _vector(q, 3, "q")
+    qd1, qd2, qd3 = _vector(qd, 3, "qd")
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3 = _parameters(p)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    c3 = cos(q3)
+    s3 = sin(q3)
+    t1 = Lcog3*m_3
+    t2 = L_2*m_3
+    s23 = s2*c3 + c2*s3
+    t3 = s2*(Lcog2*m_2 + t2) + t1*s23
+    t4 = L_1*t3
+    t5 = L_1*s23 + L_2*s3
+    t6 = t1*t5
+    t7 = Lcog3*t2
+    t8 = s3*t7
+    t9 = t3*2.0*L_1
+    t10 = t5*2.0*t1
+    t11 = s3*2.0*t7
+    t12 = qd3*t10
+    t13 = 0.5*qd3*t11
+    t14 = qd2*t11
+    t15 = qd1*t11
+    return np.array([[-(0.5*(qd2*t9 + t12)), -(qd2*t4 + 0.5*(t12 + qd1*t9)), -(qd3*t6 + 0.5*(qd1*t10 + qd2*t10))], [qd1*t4 - t13, -t13, -(qd3*t8 + 0.5*(t14 + t15))], [qd1*t6 + 0.5*t14, qd2*t8 + 0.5*t15, 0.0]])
 
 
 def regressor(q, qd, qdd, k, g):
@@ -691,6 +725,39 @@ def C_many(q, p):
     t4 = t1*(L_1*s23 + L_2*s3)
     t5 = s3*Lcog3*t2
     return _stack([0.0, -t3, -t4, t3, 0.0, -t5, t4, t5, 0.0], _count, (3, 3))
+
+
+def coriolis_matrix_many(q, qd, p):
+    """coriolis_matrix for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 40 mul, 19 add, 4 sin/cos."""
+    _q = _states(q, 3, "q")
+    _count = _q.shape[1]
+    _, q2, q3 = _q
+    _qd = _states(qd, 3, "qd", _count)
+    qd1, qd2, qd3 = _qd
+    L_1, _, _, L_2, Lcog2, m_2, Lcog3, m_3 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t1 = Lcog3*m_3
+    t2 = L_2*m_3
+    s23 = s2*c3 + c2*s3
+    t3 = s2*(Lcog2*m_2 + t2) + t1*s23
+    t4 = L_1*t3
+    t5 = L_1*s23 + L_2*s3
+    t6 = t1*t5
+    t7 = Lcog3*t2
+    t8 = s3*t7
+    t9 = t3*2.0*L_1
+    t10 = t5*2.0*t1
+    t11 = s3*2.0*t7
+    t12 = qd3*t10
+    t13 = 0.5*qd3*t11
+    t14 = qd2*t11
+    t15 = qd1*t11
+    return _stack([-(0.5*(qd2*t9 + t12)), -(qd2*t4 + 0.5*(t12 + qd1*t9)), -(qd3*t6 + 0.5*(qd1*t10 + qd2*t10)), qd1*t4 - t13, -t13, -(qd3*t8 + 0.5*(t14 + t15)), qd1*t6 + 0.5*t14, qd2*t8 + 0.5*t15, 0.0], _count, (3, 3))
 
 
 def regressor_many(q, qd, qdd, k, g):

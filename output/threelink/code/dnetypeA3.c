@@ -46,6 +46,10 @@
  *                          B(q), n x n(n-1)/2: closed form
  *   C                      6 mul, 2 add, 2 sin/cos
  *                          C(q), n x n: closed form
+ *   coriolis_matrix        21 mul, 6 add, 2 sin/cos
+ *                          C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+ *                          (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+ *                          qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
  *   regressor              29 mul, 18 add, 6 sin/cos
  *                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
  *                          regressor
@@ -262,6 +266,32 @@ void dnetypeA3_C(const double q[3], const double p[6], double C[9])
     C[6] = -t2;
     C[7] = 0.0;
     C[8] = 0.0;
+}
+
+void dnetypeA3_coriolis_matrix(const double q[3], const double qd[3], const double p[6], double Cqd[9])
+{
+    const double L_1 = p[0];
+    const double Lcog2 = p[2];
+    const double m_2 = p[3];
+    const double Lcog3 = p[4];
+    const double m_3 = p[5];
+    const double s2 = sin(q[1]);
+    const double s3 = sin(q[2]);
+    const double t1 = L_1*Lcog2*m_2;
+    const double t2 = s2*t1;
+    const double t3 = L_1*Lcog3*m_3;
+    const double t4 = s3*t3;
+    const double t5 = s2*2.0*t1;
+    const double t6 = s3*2.0*t3;
+    Cqd[0] = -(0.5*(qd[1]*t5 + qd[2]*t6));
+    Cqd[1] = qd[0]*t2;
+    Cqd[2] = qd[0]*t4;
+    Cqd[3] = -(qd[1]*t2 + 0.5*qd[0]*t5);
+    Cqd[4] = 0.0;
+    Cqd[5] = 0.0;
+    Cqd[6] = -(qd[2]*t4 + 0.5*qd[0]*t6);
+    Cqd[7] = 0.0;
+    Cqd[8] = 0.0;
 }
 
 void dnetypeA3_regressor(const double q[3], const double qd[3], const double qdd[3], const double k[1], const double g[3], double Y[36])

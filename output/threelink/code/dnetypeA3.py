@@ -45,6 +45,10 @@ Operation counts per call (each shared subexpression once), and the method:
                          B(q), n x n(n-1)/2: closed form
   C                      6 mul, 2 add, 2 sin/cos
                          C(q), n x n: closed form
+  coriolis_matrix        21 mul, 6 add, 2 sin/cos
+                         C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+                         (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+                         qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
   regressor              29 mul, 18 add, 6 sin/cos
                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
                          regressor
@@ -290,6 +294,24 @@ def C(q, p):
     t1 = s2*L_1*Lcog2*m_2
     t2 = s3*L_1*Lcog3*m_3
     return np.array([[0.0, -t1, -t2], [t1, 0.0, 0.0], [t2, 0.0, 0.0]])
+
+
+def coriolis_matrix(q, qd, p):
+    """C(q, qd), N x N, of the Christoffel symbols: C(q, qd) qd = velocity_terms, dM/dt - 2 C(q, qd) skew.
+
+    Operations: 21 mul, 6 add, 2 sin/cos."""
+    _, q2, q3 = _vector(q, 3, "q")
+    qd1, qd2, qd3 = _vector(qd, 3, "qd")
+    L_1, _, Lcog2, m_2, Lcog3, m_3 = _parameters(p)
+    s2 = sin(q2)
+    s3 = sin(q3)
+    t1 = L_1*Lcog2*m_2
+    t2 = s2*t1
+    t3 = L_1*Lcog3*m_3
+    t4 = s3*t3
+    t5 = s2*2.0*t1
+    t6 = s3*2.0*t3
+    return np.array([[-(0.5*(qd2*t5 + qd3*t6)), -(qd2*t2 + 0.5*qd1*t5), -(qd3*t4 + 0.5*qd1*t6)], [qd1*t2, 0.0, 0.0], [qd1*t4, 0.0, 0.0]])
 
 
 def regressor(q, qd, qdd, k, g):
@@ -576,6 +598,27 @@ def C_many(q, p):
     t1 = s2*L_1*Lcog2*m_2
     t2 = s3*L_1*Lcog3*m_3
     return _stack([0.0, -t1, -t2, t1, 0.0, 0.0, t2, 0.0, 0.0], _count, (3, 3))
+
+
+def coriolis_matrix_many(q, qd, p):
+    """coriolis_matrix for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 21 mul, 6 add, 2 sin/cos."""
+    _q = _states(q, 3, "q")
+    _count = _q.shape[1]
+    _, q2, q3 = _q
+    _qd = _states(qd, 3, "qd", _count)
+    qd1, qd2, qd3 = _qd
+    L_1, _, Lcog2, m_2, Lcog3, m_3 = _parameters(p)
+    s2 = np.sin(q2)
+    s3 = np.sin(q3)
+    t1 = L_1*Lcog2*m_2
+    t2 = s2*t1
+    t3 = L_1*Lcog3*m_3
+    t4 = s3*t3
+    t5 = s2*2.0*t1
+    t6 = s3*2.0*t3
+    return _stack([-(0.5*(qd2*t5 + qd3*t6)), -(qd2*t2 + 0.5*qd1*t5), -(qd3*t4 + 0.5*qd1*t6), qd1*t2, 0.0, 0.0, qd1*t4, 0.0, 0.0], _count, (3, 3))
 
 
 def regressor_many(q, qd, qdd, k, g):

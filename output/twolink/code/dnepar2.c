@@ -45,6 +45,10 @@
  *                          B(q), n x n(n-1)/2: closed form
  *   C                      3 mul, 1 add, 1 sin/cos
  *                          C(q), n x n: closed form
+ *   coriolis_matrix        11 mul, 3 add, 1 sin/cos
+ *                          C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+ *                          (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+ *                          qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
  *   regressor              18 mul, 11 add, 4 sin/cos
  *                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
  *                          regressor
@@ -193,6 +197,21 @@ void dnepar2_C(const double q[2], const double p[5], double C[4])
     C[1] = t1;
     C[2] = -t1;
     C[3] = 0.0;
+}
+
+void dnepar2_coriolis_matrix(const double q[2], const double qd[2], const double p[5], double Cqd[4])
+{
+    const double L_1 = p[0];
+    const double Lcog2 = p[3];
+    const double m_2 = p[4];
+    const double s2 = sin(q[1]);
+    const double t1 = Lcog2*L_1*m_2;
+    const double t2 = s2*t1;
+    const double t3 = s2*2.0*t1;
+    Cqd[0] = -(0.5*qd[1]*t3);
+    Cqd[1] = qd[0]*t2;
+    Cqd[2] = -(qd[1]*t2 + 0.5*qd[0]*t3);
+    Cqd[3] = 0.0;
 }
 
 void dnepar2_regressor(const double q[2], const double qd[2], const double qdd[2], const double k[1], const double g[3], double Y[16])

@@ -45,6 +45,10 @@
  *                          B(q), n x n(n-1)/2: closed form
  *   C                      3 mul, 1 add, 1 sin/cos
  *                          C(q), n x n: closed form
+ *   coriolis_matrix        11 mul, 3 add, 1 sin/cos
+ *                          C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+ *                          (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+ *                          qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
  *   regressor              18 mul, 11 add, 4 sin/cos
  *                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
  *                          regressor
@@ -86,6 +90,7 @@ void dnepar2_inverse_dynamics(const double q[2], const double qd[2], const doubl
 int dnepar2_forward_dynamics(const double q[2], const double qd[2], const double tau[2], const double p[5], const double g[3], double qdd[2]);
 void dnepar2_B(const double q[2], const double p[5], double B[2]);
 void dnepar2_C(const double q[2], const double p[5], double C[4]);
+void dnepar2_coriolis_matrix(const double q[2], const double qd[2], const double p[5], double Cqd[4]);
 void dnepar2_regressor(const double q[2], const double qd[2], const double qdd[2], const double k[1], const double g[3], double Y[16]);
 void dnepar2_base_regressor(const double q[2], const double qd[2], const double qdd[2], const double k[1], const double g[3], double Yb[8]);
 void dnepar2_base_parameters(const double p[5], double beta[4]);

@@ -44,6 +44,10 @@ Operation counts per call (each shared subexpression once), and the method:
                          B(q), n x n(n-1)/2: closed form
   C                      3 mul, 1 add, 1 sin/cos
                          C(q), n x n: closed form
+  coriolis_matrix        11 mul, 3 add, 1 sin/cos
+                         C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+                         (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+                         qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
   regressor              18 mul, 11 add, 4 sin/cos
                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
                          regressor
@@ -251,6 +255,20 @@ def C(q, p):
     s2 = sin(q2)
     t1 = s2*Lcog2*L_1*m_2
     return np.array([[0.0, -t1], [t1, 0.0]])
+
+
+def coriolis_matrix(q, qd, p):
+    """C(q, qd), N x N, of the Christoffel symbols: C(q, qd) qd = velocity_terms, dM/dt - 2 C(q, qd) skew.
+
+    Operations: 11 mul, 3 add, 1 sin/cos."""
+    _, q2 = _vector(q, 2, "q")
+    qd1, qd2 = _vector(qd, 2, "qd")
+    L_1, _, _, Lcog2, m_2 = _parameters(p)
+    s2 = sin(q2)
+    t1 = Lcog2*L_1*m_2
+    t2 = s2*t1
+    t3 = s2*2.0*t1
+    return np.array([[-(0.5*qd2*t3), -(qd2*t2 + 0.5*qd1*t3)], [qd1*t2, 0.0]])
 
 
 def regressor(q, qd, qdd, k, g):
@@ -474,6 +492,23 @@ def C_many(q, p):
     s2 = np.sin(q2)
     t1 = s2*Lcog2*L_1*m_2
     return _stack([0.0, -t1, t1, 0.0], _count, (2, 2))
+
+
+def coriolis_matrix_many(q, qd, p):
+    """coriolis_matrix for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 11 mul, 3 add, 1 sin/cos."""
+    _q = _states(q, 2, "q")
+    _count = _q.shape[1]
+    _, q2 = _q
+    _qd = _states(qd, 2, "qd", _count)
+    qd1, qd2 = _qd
+    L_1, _, _, Lcog2, m_2 = _parameters(p)
+    s2 = np.sin(q2)
+    t1 = Lcog2*L_1*m_2
+    t2 = s2*t1
+    t3 = s2*2.0*t1
+    return _stack([-(0.5*qd2*t3), -(qd2*t2 + 0.5*qd1*t3), qd1*t2, 0.0], _count, (2, 2))
 
 
 def regressor_many(q, qd, qdd, k, g):

@@ -47,6 +47,13 @@
  *   C                      6 mul, 1 add, 2 sin/cos
  *                          C(q), n x n: recursive Newton-Euler at unit rates: C(:,i) = h(e_i),
  *                          B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k)
+ *   coriolis_matrix        15 mul, 5 add, 2 sin/cos
+ *                          C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+ *                          (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+ *                          qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: recursive Newton-Euler at unit
+ *                          rates: C(:,i) = h(e_i), B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k); B:
+ *                          recursive Newton-Euler at unit rates: C(:,i) = h(e_i), B(:,jk) = h(e_j +
+ *                          e_k) - C(:,j) - C(:,k))
  *   regressor              21 mul, 11 add, 4 sin/cos
  *                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
  *                          regressor
@@ -190,6 +197,22 @@ void dneperp2_C(const double q[2], const double p[5], double C[4])
     C[1] = Lcog2*(m_2*L_1*s2 + Lcog2*m_2*c2*s2);
     C[2] = 0.0;
     C[3] = 0.0;
+}
+
+void dneperp2_coriolis_matrix(const double q[2], const double qd[2], const double p[5], double Cqd[4])
+{
+    const double L_1 = p[0];
+    const double Lcog2 = p[3];
+    const double m_2 = p[4];
+    const double c2 = cos(q[1]);
+    const double s2 = sin(q[1]);
+    const double t1 = Lcog2*m_2;
+    const double t2 = t1*(s2 + s2);
+    const double t3 = c2*Lcog2*t2 + L_1*t2;
+    Cqd[0] = -(0.5*qd[1]*t3);
+    Cqd[1] = qd[0]*Lcog2*(m_2*L_1*s2 + t1*c2*s2);
+    Cqd[2] = -(0.5*qd[0]*t3);
+    Cqd[3] = 0.0;
 }
 
 void dneperp2_regressor(const double q[2], const double qd[2], const double qdd[2], const double k[1], const double g[3], double Y[16])

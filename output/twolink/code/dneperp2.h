@@ -47,6 +47,13 @@
  *   C                      6 mul, 1 add, 2 sin/cos
  *                          C(q), n x n: recursive Newton-Euler at unit rates: C(:,i) = h(e_i),
  *                          B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k)
+ *   coriolis_matrix        15 mul, 5 add, 2 sin/cos
+ *                          C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+ *                          (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+ *                          qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: recursive Newton-Euler at unit
+ *                          rates: C(:,i) = h(e_i), B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k); B:
+ *                          recursive Newton-Euler at unit rates: C(:,i) = h(e_i), B(:,jk) = h(e_j +
+ *                          e_k) - C(:,j) - C(:,k))
  *   regressor              21 mul, 11 add, 4 sin/cos
  *                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
  *                          regressor
@@ -88,6 +95,7 @@ void dneperp2_inverse_dynamics(const double q[2], const double qd[2], const doub
 int dneperp2_forward_dynamics(const double q[2], const double qd[2], const double tau[2], const double p[5], const double g[3], double qdd[2]);
 void dneperp2_B(const double q[2], const double p[5], double B[2]);
 void dneperp2_C(const double q[2], const double p[5], double C[4]);
+void dneperp2_coriolis_matrix(const double q[2], const double qd[2], const double p[5], double Cqd[4]);
 void dneperp2_regressor(const double q[2], const double qd[2], const double qdd[2], const double k[1], const double g[3], double Y[16]);
 void dneperp2_base_regressor(const double q[2], const double qd[2], const double qdd[2], const double k[1], const double g[3], double Yb[10]);
 void dneperp2_base_parameters(const double p[5], double beta[5]);

@@ -46,6 +46,13 @@ Operation counts per call (each shared subexpression once), and the method:
   C                      6 mul, 1 add, 2 sin/cos
                          C(q), n x n: recursive Newton-Euler at unit rates: C(:,i) = h(e_i),
                          B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k)
+  coriolis_matrix        15 mul, 5 add, 2 sin/cos
+                         C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+                         (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+                         qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: recursive Newton-Euler at unit
+                         rates: C(:,i) = h(e_i), B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k); B:
+                         recursive Newton-Euler at unit rates: C(:,i) = h(e_i), B(:,jk) = h(e_j +
+                         e_k) - C(:,j) - C(:,k))
   regressor              21 mul, 11 add, 4 sin/cos
                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
                          regressor
@@ -248,6 +255,21 @@ def C(q, p):
     c2 = cos(q2)
     s2 = sin(q2)
     return np.array([[0.0, 0.0], [Lcog2*(m_2*L_1*s2 + Lcog2*m_2*c2*s2), 0.0]])
+
+
+def coriolis_matrix(q, qd, p):
+    """C(q, qd), N x N, of the Christoffel symbols: C(q, qd) qd = velocity_terms, dM/dt - 2 C(q, qd) skew.
+
+    Operations: 15 mul, 5 add, 2 sin/cos."""
+    _, q2 = _vector(q, 2, "q")
+    qd1, qd2 = _vector(qd, 2, "qd")
+    L_1, _, _, Lcog2, m_2 = _parameters(p)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    t1 = Lcog2*m_2
+    t2 = t1*(s2 + s2)
+    t3 = c2*Lcog2*t2 + L_1*t2
+    return np.array([[-(0.5*qd2*t3), -(0.5*qd1*t3)], [qd1*Lcog2*(m_2*L_1*s2 + t1*c2*s2), 0.0]])
 
 
 def regressor(q, qd, qdd, k, g):
@@ -473,6 +495,24 @@ def C_many(q, p):
     c2 = np.cos(q2)
     s2 = np.sin(q2)
     return _stack([0.0, 0.0, Lcog2*(m_2*L_1*s2 + Lcog2*m_2*c2*s2), 0.0], _count, (2, 2))
+
+
+def coriolis_matrix_many(q, qd, p):
+    """coriolis_matrix for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 15 mul, 5 add, 2 sin/cos."""
+    _q = _states(q, 2, "q")
+    _count = _q.shape[1]
+    _, q2 = _q
+    _qd = _states(qd, 2, "qd", _count)
+    qd1, qd2 = _qd
+    L_1, _, _, Lcog2, m_2 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    t2 = t1*(s2 + s2)
+    t3 = c2*Lcog2*t2 + L_1*t2
+    return _stack([-(0.5*qd2*t3), -(0.5*qd1*t3), qd1*Lcog2*(m_2*L_1*s2 + t1*c2*s2), 0.0], _count, (2, 2))
 
 
 def regressor_many(q, qd, qdd, k, g):

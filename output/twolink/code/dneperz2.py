@@ -44,6 +44,10 @@ Operation counts per call (each shared subexpression once), and the method:
                          B(q), n x n(n-1)/2: closed form
   C                      8 mul, 3 add, 2 sin/cos
                          C(q), n x n: closed form
+  coriolis_matrix        15 mul, 4 add, 2 sin/cos
+                         C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
+                         (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
+                         qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
   regressor              29 mul, 18 add, 4 sin/cos
                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
                          regressor
@@ -253,6 +257,22 @@ def C(q, p):
     s2 = sin(q2)
     t1 = c2*s2
     return np.array([[0.0, -(s2*Lcog2*L_1*m_2)], [-((t1 + t1)*0.5*Lcog2*Lcog2*m_2), 0.0]])
+
+
+def coriolis_matrix(q, qd, p):
+    """C(q, qd), N x N, of the Christoffel symbols: C(q, qd) qd = velocity_terms, dM/dt - 2 C(q, qd) skew.
+
+    Operations: 15 mul, 4 add, 2 sin/cos."""
+    _, q2 = _vector(q, 2, "q")
+    qd1, qd2 = _vector(qd, 2, "qd")
+    L_1, _, _, Lcog2, m_2 = _parameters(p)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    t1 = Lcog2*Lcog2*m_2
+    t2 = c2*s2
+    s2x2 = t2 + t2
+    t3 = t1*s2x2
+    return np.array([[0.5*qd2*t3, -(qd2*s2*Lcog2*L_1*m_2 - 0.5*qd1*t3)], [-(qd1*s2x2*0.5*t1), 0.0]])
 
 
 def regressor(q, qd, qdd, k, g):
@@ -486,6 +506,25 @@ def C_many(q, p):
     s2 = np.sin(q2)
     t1 = c2*s2
     return _stack([0.0, -(s2*Lcog2*L_1*m_2), -((t1 + t1)*0.5*Lcog2*Lcog2*m_2), 0.0], _count, (2, 2))
+
+
+def coriolis_matrix_many(q, qd, p):
+    """coriolis_matrix for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 15 mul, 4 add, 2 sin/cos."""
+    _q = _states(q, 2, "q")
+    _count = _q.shape[1]
+    _, q2 = _q
+    _qd = _states(qd, 2, "qd", _count)
+    qd1, qd2 = _qd
+    L_1, _, _, Lcog2, m_2 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*Lcog2*m_2
+    t2 = c2*s2
+    s2x2 = t2 + t2
+    t3 = t1*s2x2
+    return _stack([0.5*qd2*t3, -(qd2*s2*Lcog2*L_1*m_2 - 0.5*qd1*t3), -(qd1*s2x2*0.5*t1), 0.0], _count, (2, 2))
 
 
 def regressor_many(q, qd, qdd, k, g):
