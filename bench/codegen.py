@@ -69,6 +69,7 @@ PAIRS = (  # (our routine, Pinocchio's algorithm)
     ("forward_dynamics", "aba"),
     ("gravity", "computeGeneralizedGravity"),
     ("velocity_terms", "nonLinearEffects"),
+    ("coriolis_matrix", "computeCoriolisMatrix"),
     ("regressor", "computeJointTorqueRegressor"),
 )
 ROUTINE_COLUMNS = (
@@ -79,6 +80,7 @@ ROUTINE_COLUMNS = (
     "forward_dynamics",
     "B",
     "C",
+    "coriolis_matrix",
     "regressor",
     "base_regressor",
 )
@@ -90,6 +92,7 @@ SHORT = {
     "forward_dynamics": "qdd",
     "B": "B",
     "C": "C",
+    "coriolis_matrix": "C(q,qd)",
     "regressor": "Y",
     "base_regressor": "Y_b",
 }
@@ -359,11 +362,13 @@ def cxx_case(chain: ChainRoutines, nums: Numbers) -> str:
         " out); return out; };",
         f"  auto g_ours = [&](int k) {{ {name}_gravity(Q + k * N, P, G, out); return out; }};",
         f"  auto h_ours = [&](int k) {{ {name}_velocity_terms(Q + k * N, QD + k * N, P, out); return out; }};",
+        f"  auto cq_ours = [&](int k) {{ {name}_coriolis_matrix(Q + k * N, QD + k * N, P, out); return out; }};",
         "  auto m_pin = [&](int k) { pin::crba(model, data, q[k]); return data.M.data(); };",
         "  auto id_pin = [&](int k) { pin::rnea(model, data, q[k], v[k], a[k]); return data.tau.data(); };",
         "  auto fd_pin = [&](int k) { pin::aba(model, data, q[k], v[k], u[k]); return data.ddq.data(); };",
         "  auto g_pin = [&](int k) { pin::computeGeneralizedGravity(model, data, q[k]); return data.g.data(); };",
         "  auto h_pin = [&](int k) { pin::nonLinearEffects(model0, data0, q[k], v[k]); return data0.nle.data(); };",
+        "  auto cq_pin = [&](int k) { pin::computeCoriolisMatrix(model0, data0, q[k], v[k]); return data0.C.data(); };",
         f"  auto y_ours = [&](int k) {{ {name}_regressor(Q + k * N, QD + k * N, QDD + k * N, KIN, G, y_out);"
         " return y_out; };",
         "  auto y_theirs = [&](int k) {  // all 10 N columns, then ours gathered (a copy of N NPI numbers)",
@@ -377,6 +382,7 @@ def cxx_case(chain: ChainRoutines, nums: Numbers) -> str:
         f'  compare_and_time("{name}", "forward_dynamics", fd_ours, fd_pin, N, K, repeats, inner, false, sink);',
         f'  compare_and_time("{name}", "gravity", g_ours, g_pin, N, K, repeats, inner, false, sink);',
         f'  compare_and_time("{name}", "velocity_terms", h_ours, h_pin, N, K, repeats, inner, false, sink);',
+        f'  compare_and_time("{name}", "coriolis_matrix", cq_ours, cq_pin, N, K, repeats, inner, false, sink, N * N);',
         f'  compare_and_time("{name}", "regressor", y_ours, y_theirs, N, K, repeats, inner, false, sink, N * NPI);',
         f'  if (status) report_status("{name}", status);',
         "}",
@@ -568,6 +574,10 @@ def python_times(chain: ChainRoutines, nums: Numbers, folder: Path, repeats: int
             lambda s: module.velocity_terms(s[0], s[1], p),
             lambda s: pin.nonLinearEffects(model0, data0, s[0], s[1]),
         ),
+        "coriolis_matrix": (
+            lambda s: module.coriolis_matrix(s[0], s[1], p),
+            lambda s: pin.computeCoriolisMatrix(model0, data0, s[0], s[1]),
+        ),
         "regressor": (
             lambda s: module.regressor(s[0], s[1], s[2], kin, g),
             lambda s: pin.computeJointTorqueRegressor(model, data, s[0], s[1], s[2]),
@@ -582,6 +592,7 @@ def python_times(chain: ChainRoutines, nums: Numbers, folder: Path, repeats: int
         "forward_dynamics": lambda: module.forward_dynamics_many(Q, QD, TAU, p, g),
         "gravity": lambda: module.gravity_many(Q, p, g),
         "velocity_terms": lambda: module.velocity_terms_many(Q, QD, p),
+        "coriolis_matrix": lambda: module.coriolis_matrix_many(Q, QD, p),
         "regressor": lambda: module.regressor_many(Q, QD, QDD, kin, g),
     }
     out = {}
