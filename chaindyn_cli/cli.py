@@ -636,9 +636,13 @@ def family_command(links: int, out_dir: Path | None, force: bool) -> None:
         from chaindyn_cli import writer
 
         writer.check_writable(out_dir)
-        files = {f"{chain.name}.yaml": family.spec_text(chain) for chain in chains}
-        writer.check_paths(out_dir, sorted(files))
+        writer.check_paths(out_dir, [f"{chain.name}.yaml" for chain in chains])
         with writer.locked(out_dir):
+            # a spec already there keeps its date stamp: written on another day, it is still the family's
+            files = {
+                f"{chain.name}.yaml": family.spec_text(chain, family.stamp_of(out_dir / f"{chain.name}.yaml"))
+                for chain in chains
+            }
             edited = [] if force else writer.differing(out_dir, files)
             if edited:
                 raise ChaindynError(

@@ -131,3 +131,18 @@ def test_family_out_does_not_replace_an_edited_spec_unasked(tmp_path: Path) -> N
     forced = runner.invoke(main, ["family", "--links", "2", "--out", str(out), "--force"])
     assert forced.exit_code == 0 and forced.output.endswith("; 2 written, 1 unchanged\n")
     assert "cog: 0.5" not in edited.read_text(encoding="utf-8")
+
+
+def test_family_out_another_day_keeps_the_specs_it_wrote(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """The specs carry the day they were written; run again on another day, they are still the family's:
+    unchanged, not refused as edited."""
+    from chaindyn_cli.model import family
+
+    out = tmp_path / "two"
+    monkeypatch.setattr(family, "_today", lambda: "01-Jan-2026 00:00:00")
+    assert CliRunner().invoke(main, ["family", "--links", "2", "--out", str(out)]).exit_code == 0
+    monkeypatch.setattr(family, "_today", lambda: "02-Jan-2026 00:00:00")
+    again = CliRunner().invoke(main, ["family", "--links", "2", "--out", str(out)])
+    assert again.exit_code == 0, again.output
+    assert again.output.endswith("; 0 written, 3 unchanged\n")
+    assert "datetime: 01-Jan-2026 00:00:00" in (out / "dnepar2.yaml").read_text(encoding="utf-8")

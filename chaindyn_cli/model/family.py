@@ -20,9 +20,11 @@ par < perp < perpz, which gives the published names and link orders for two and 
 
 from __future__ import annotations
 
+import re
 import time
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
+from pathlib import Path
 
 RELATIONS: tuple[str, ...] = ("par", "perp", "perpz")
 CODES = {"par": "par", "perp": "perp", "perpz": "perz"}
@@ -205,6 +207,18 @@ def _today() -> str:
     months = ("Jan", "Feb", "Mar", "Apr", "May", "Jun", "Jul", "Aug", "Sep", "Oct", "Nov", "Dec")
     now = time.gmtime()
     return f"{now.tm_mday:02d}-{months[now.tm_mon - 1]}-{now.tm_year} 00:00:00"
+
+
+_STAMP = re.compile(r"^  datetime: (.+)$", re.MULTILINE)
+
+
+def stamp_of(path: Path) -> str | None:
+    """The meta.datetime of a spec file that `spec_text` wrote, or None (no file, or none in it)."""
+    try:
+        found = _STAMP.search(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError):
+        return None
+    return found.group(1).strip() if found else None
 
 
 def spec_text(chain: FamilyChain, datetime: str | None = None) -> str:
