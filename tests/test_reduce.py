@@ -362,3 +362,18 @@ def test_json(tmp_path: Path) -> None:
     assert result.exit_code == 0 and document["reduces"] and document["family"]["name"] == "dneperppar3"
     assert [m["family_joint"] for m in document["mapping"]] == [1, 2, 3] and document["proof"]["exact"]
     assert random_values and symbols  # (used by the helpers above)
+
+
+def test_a_seven_link_model_may_name_its_family_chain(tmp_path: Path) -> None:
+    """--family is checked up front only where the family is listed in a blink (up to six links); a longer
+    model names its chain all the same, and the proof decides (a regression of the up-front check)."""
+    from chaindyn_cli.model import family
+
+    chain = next(c for c in family.family(7) if c.name == "dneparparparparperpperz7")
+    spec = tmp_path / "seven.yaml"
+    spec.write_text(family.spec_text(chain, "01-Jan-2026 00:00:00"))
+    named = run([str(spec), "--family", chain.name])
+    assert named.exit_code == 0, named.output
+    assert f"reduces to {chain.name}" in named.output
+    other = run([str(spec), "--family", "dneparparparparperpperp7"])
+    assert other.exit_code == 1 and "it is dneparparparparperpperz7, not dneparparparparperpperp7" in other.output

@@ -93,7 +93,7 @@ def compare_equations(theirs: Mapping[str, sp.Matrix], ours: Mapping[str, sp.Mat
 
 
 EQUATION_NAMES = ("M", "G_x", "G_y", "G_z", "C", "B")
-MAX_FAMILY_LINKS = 6  # --family names a chain of at most this many links (family(6) is listed in a second)
+MAX_FAMILY_LINKS = 6  # --family is checked up front for at most this many links (family(6) takes 0.1 s, 8: 10 s)
 
 
 def read_equations(path) -> tuple[dict[str, sp.Matrix], int]:
@@ -109,7 +109,12 @@ def family_chain(name: str, links: int) -> family.FamilyChain:
     """The family chain --family names, for a result of that many links; a clear error if there is none."""
     import difflib
 
-    chains = family.family(links) if 1 <= links <= MAX_FAMILY_LINKS else []
+    if links > MAX_FAMILY_LINKS:
+        raise ReduceError(
+            f"--family {name!r}: equations are checked against family chains of at most {MAX_FAMILY_LINKS} links,"
+            f" these reduce to {links}"
+        )
+    chains = family.family(links) if links >= 1 else []
     found = next((c for c in chains if c.name == name), None)
     if found is not None:
         return found

@@ -14,6 +14,7 @@ from pathlib import Path
 import sympy as sp
 
 from chaindyn_cli.check.equations import (
+    MAX_FAMILY_LINKS,
     check_equations,
     compare_equations,
     expanded_matrices,
@@ -226,7 +227,7 @@ def run(
     locks = parse_joints(lock, names, "--lock", angles=True)
     light = tuple(parse_joints(massless, names, "--massless", angles=False))
     reduced = reduce_linkage(linkage, locks, light)
-    if family_name is not None:
+    if family_name is not None and reduced.linkage.numlinks <= MAX_FAMILY_LINKS:  # longer: named after the proof
         family_chain(family_name, reduced.linkage.numlinks)
     verdict = prove(reduced, ideal)
     if family_name is not None and verdict.form.reframed.chain.name != family_name:
