@@ -13,7 +13,7 @@ import sys
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, NoReturn
 
 import click
 
@@ -52,10 +52,12 @@ class _Group(click.Group):
         except ChaindynError as exc:
             click.echo(f"chaindyn: error: {_error_text(str(exc))}", err=True)
             ctx.exit(exc.exit_code)
-        except click.UsageError as exc:  # one line like every other error, not click's three
-            where = exc.ctx.command_path if exc.ctx is not None else "chaindyn"
-            click.echo(f"chaindyn: error: {exc.format_message()} (see {where} --help)", err=True)
-            ctx.exit(exc.exit_code)
+        except click.UsageError as exc:  # an error in a command's arguments
+            if exc.ctx is not None:
+                where = exc.ctx.command_path
+            else:  # the parser's own (an option without its value): the command being parsed
+                where = " ".join(filter(None, (ctx.command_path, ctx.invoked_subcommand)))
+            _usage_error(exc, where)
         except KeyboardInterrupt as exc:
             from chaindyn_cli.writer import InterruptedAfterWriting
 
@@ -64,6 +66,20 @@ class _Group(click.Group):
             after_caret = "\n" if sys.stderr.isatty() else ""  # past the terminal's ^C; no blank line in a log
             click.echo(f"{after_caret}chaindyn: interrupted; {done}", err=True)
             ctx.exit(EXIT_INTERRUPTED)
+
+    def make_context(
+        self, info_name: str | None, args: list[str], parent: click.Context | None = None, **extra: Any
+    ) -> click.Context:
+        try:
+            return super().make_context(info_name, args, parent=parent, **extra)
+        except click.UsageError as exc:  # an error in chaindyn's own options (chaindyn --bogus)
+            _usage_error(exc, info_name or "chaindyn")
+
+
+def _usage_error(exc: click.UsageError, where: str) -> NoReturn:
+    """click's usage errors as one line like every other error, not its Usage/Try/Error block; exit 2."""
+    click.echo(f"chaindyn: error: {exc.format_message().rstrip('.')} (see {where} --help)", err=True)
+    raise click.exceptions.Exit(exc.exit_code)
 
 
 @click.group(cls=_Group, context_settings={"help_option_names": ["-h", "--help"]})

@@ -341,15 +341,17 @@ def test_unknown_format(runner: CliRunner, tmp_path: Path) -> None:
 
 
 USAGE_ERRORS = [
-    (["derive"], "Missing argument 'SPEC...'. (see chaindyn derive --help)"),
+    (["derive"], "Missing argument 'SPEC...' (see chaindyn derive --help)"),
     (
         ["derive", str(PERPPAR), "--bogus"],
         "No such option '--bogus'. Did you mean '--out'? (see chaindyn derive --help)",
     ),
-    (["nosuch"], "No such command 'nosuch'. (see chaindyn --help)"),
+    (["derive", str(PERPPAR), "--format"], "Option '--format' requires an argument (see chaindyn derive --help)"),
+    (["nosuch"], "No such command 'nosuch' (see chaindyn --help)"),
+    (["--bogus"], "No such option '--bogus' (see chaindyn --help)"),
     (
         ["regenerate", "--jobs", "0"],
-        "Invalid value for '--jobs' / '-j': 0 is not in the range x>=1. (see chaindyn regenerate --help)",
+        "Invalid value for '--jobs' / '-j': 0 is not in the range x>=1 (see chaindyn regenerate --help)",
     ),
 ]
 
