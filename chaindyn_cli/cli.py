@@ -612,7 +612,7 @@ def export_command(spec_file: Path, as_urdf: bool, out_file: Path | None, settin
     from fractions import Fraction
 
     from chaindyn_cli.model import urdf
-    from chaindyn_cli.model.spec import load_spec
+    from chaindyn_cli.model.spec import load_spec, negative_value_rule
 
     values: dict[str, Fraction] = {}
     problems = []
@@ -622,6 +622,9 @@ def export_command(spec_file: Path, as_urdf: bool, out_file: Path | None, settin
             values[key.strip()] = Fraction(number.strip())
         except (ValueError, ZeroDivisionError):
             problems.append(f"--set {setting!r}: expected NAME=NUMBER, e.g. L_1=0.425")
+            continue
+        if (rule := negative_value_rule(key.strip(), values[key.strip()])) is not None:
+            problems.append(f"--set {setting!r}: {rule}")
     if problems:
         raise ChaindynError("\n".join(problems))
     _write_or_print(urdf.export_urdf(load_spec(spec_file), values), out_file)

@@ -53,7 +53,7 @@ from chaindyn_cli.engine.regressor import (
 from chaindyn_cli.errors import ChaindynError
 from chaindyn_cli.model import symbols
 from chaindyn_cli.model.linkage import chain_parameter_order
-from chaindyn_cli.model.spec import ChainSpec
+from chaindyn_cli.model.spec import ChainSpec, negative_value_rule
 
 
 class DataError(ChaindynError):
@@ -261,6 +261,8 @@ def parse_values(items: Sequence[str], spec: ChainSpec) -> tuple[tuple[str, Frac
             )
         elif number is None:
             problems.append(f"--value {item!r}: {text.strip()!r} is not a number")
+        elif (rule := negative_value_rule(name, number)) is not None:
+            problems.append(f"--value {item!r}: {rule}")
         else:
             pairs.append((name, number))
     if problems:

@@ -382,6 +382,7 @@ BAD_OPTIONS = [
         [*LENGTHS, "--gravity", "0,9.81,0"],
         "{data}: gravity is given both as columns g_x, g_y, g_z and by --gravity",
     ),
+    ("negative mass", [*LENGTHS, "--value", "m_1=-2"], "--value 'm_1=-2': must not be negative (a mass), got -2"),
 ]
 
 

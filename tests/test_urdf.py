@@ -414,5 +414,10 @@ def test_cli_import_and_export(tmp_path: Path) -> None:
     assert result.stdout.startswith('<?xml version="1.0"?>') and 'type="revolute"' in result.stdout
     result = runner.invoke(main, ["export", str(tmp_path / "r.yaml"), "--urdf", "--set", "L_1=long"])
     assert result.exit_code == 2 and "--set 'L_1=long': expected NAME=NUMBER, e.g. L_1=0.425" in result.stderr
+    result = runner.invoke(main, ["export", str(tmp_path / "r.yaml"), "--urdf", "--set", "m_2=-1"])
+    assert (
+        result.exit_code == 2
+        and result.stderr == "chaindyn: error: --set 'm_2=-1': must not be negative (a mass), got -1\n"
+    )
     result = runner.invoke(main, ["import", str(tmp_path / "missing.urdf")])
     assert result.exit_code == 2 and result.stderr.startswith("chaindyn: error: ") and "Traceback" not in result.output

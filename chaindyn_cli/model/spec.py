@@ -545,8 +545,9 @@ _NON_NEGATIVE = (
 )
 
 
-def _negative_rule(key: str, number: Fraction) -> str | None:
-    """Why a value cannot be what it is (a negative mass or moment of inertia), or None."""
+def negative_value_rule(key: str, number: Fraction) -> str | None:
+    """Why a value cannot be what it is (a negative mass or moment of inertia), or None: for values:, and for
+    numbers given on the command line (identify --value, export --set)."""
     kind = next((what for pattern, what in _NON_NEGATIVE if pattern.fullmatch(key)), None)
     return f"must not be negative ({kind}), got {_plain(number)}" if kind and number < 0 else None
 
@@ -706,7 +707,7 @@ def _parse(text: str, source: str) -> tuple[ChainSpec, _Pos]:
                     f"values.{key}",
                     f"not a parameter of this chain (its parameters: {', '.join(known)}){_suggest(key, known)}",
                 )
-            elif (rule := _negative_rule(key, number)) is not None:
+            elif (rule := negative_value_rule(key, number)) is not None:
                 problems.add(key_node, f"values.{key}", rule)
         if problems.items:
             raise SpecError("\n".join(problems.lines()))
