@@ -135,8 +135,8 @@ HEADER_SPECS = [
     (
         "name: w\nlinks: [{relation: perp, offset: 0.1}, {relation: par, zero: 90, axis: -1, cog: [x, 0.02, 0]},"
         " {relation: perpz, at: [L_2, 0.1, 0], cog: 1/2}]\ncog: 0\n",
-        "Spec: link 1 on the base (perp to the base's z axis, offset 1/10); link 2 par on link 1 (zero 90 deg, "
-        "axis -1, cog [x, 1/50, 0]); link 3 perpz on link 2 (at [L_2, 1/10, 0], cog 1/2); cog 0, inertia 0, "
+        "Spec: link 1 on the base (perp to the base's z axis, offset 0.1); link 2 par on link 1 (zero 90 deg, "
+        "axis -1, cog [x, 0.02, 0]); link 3 perpz on link 2 (at [L_2, 0.1, 0], cog 0.5); cog 0, inertia 0, "
         "gravity all.",
     ),
     (
@@ -156,6 +156,24 @@ def test_the_header_says_how_the_spec_places_every_link(text: str, spec_line: st
     for file, code in render_code(chain, ("py", "c", "m")).items():
         comment = " ".join(re.sub(r"^\s*[*%#]?", "", line) for line in code[:3000].splitlines())
         assert spec_line in " ".join(comment.split()), file
+
+
+def test_the_spec_line_breaks_between_links() -> None:
+    """A robot's Spec: line is long: it breaks after a link's "; ", not inside one (layout, pinned exactly)."""
+    from chaindyn_cli.model.spec import parse_spec
+
+    text = (
+        "name: wrap4\nlinks: [{zero: 90, offset: d}, {relation: perpz, zero: 270, cog: [xc2, 0, 0]},"
+        " {relation: par, offset: d, cog: [xc3, 0, 0]}, {relation: par, zero: 90, offset: d, cog: [0, 0, zc4]}]\n"
+        "inertia: full\n"
+    )
+    code = render_code(build_routines(parse_spec(text, "wrap4.yaml"), None), ("py",))["wrap4.py"]
+    assert code.splitlines()[2:6] == [
+        "Spec: link 1 on the base (zero 90 deg, offset d_1);",
+        "  link 2 perpz on link 1 (zero 270 deg, cog [xc2, 0, 0]);",
+        "  link 3 par on link 2 (offset d_3, cog [xc3, 0, 0]);",
+        "  link 4 par on link 3 (zero 90 deg, offset d_4, cog [0, 0, zc4]); cog 0, inertia full, gravity all.",
+    ]
 
 
 def test_generation_is_deterministic_across_processes() -> None:

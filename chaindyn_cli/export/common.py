@@ -22,7 +22,7 @@ import chaindyn_cli
 from chaindyn_cli.engine import dag
 from chaindyn_cli.engine.dag import Graph
 from chaindyn_cli.engine.routines import ChainRoutines, Routine
-from chaindyn_cli.model.spec import ChainSpec, LinkSpec, Quantity
+from chaindyn_cli.model.spec import ChainSpec, LinkSpec, Quantity, yaml_number
 from chaindyn_cli.publish import notation
 
 #: Names no generated variable may take: keywords of C, Python and Octave, and the names the code uses.
@@ -314,7 +314,8 @@ def _quantity(value: Quantity) -> str:
 
 
 def _number(value: Fraction) -> str:
-    return str(value.numerator) if value.denominator == 1 else str(value)
+    """A spec's number as the spec would write it: a decimal where it terminates (0.123456789), else p/q."""
+    return yaml_number(value)
 
 
 def _hanging(text: str, width: int) -> list[str]:

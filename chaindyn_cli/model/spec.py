@@ -552,6 +552,24 @@ def negative_value_rule(key: str, number: Fraction) -> str | None:
     return f"must not be negative ({kind}), got {_plain(number)}" if kind and number < 0 else None
 
 
+def yaml_number(value: Fraction) -> str:
+    """A number as YAML the spec reads back exactly: a decimal where it terminates, else p/q."""
+    rest = value.denominator
+    for prime in (2, 5):
+        while rest % prime == 0:
+            rest //= prime
+    if rest != 1:
+        return f"{value.numerator}/{value.denominator}"
+    if value.denominator == 1:
+        return str(value.numerator)
+    digits = 1
+    while (value * 10**digits).denominator != 1:
+        digits += 1
+    scaled = abs(value.numerator) * 10**digits // value.denominator
+    whole, fraction = divmod(scaled, 10**digits)
+    return f"{'-' if value < 0 else ''}{whole}.{str(fraction).rjust(digits, '0')}"
+
+
 def _plain(number: Fraction) -> str:
     return str(number.numerator) if number.denominator == 1 else str(float(number))
 

@@ -36,6 +36,7 @@ from pathlib import Path
 from xml.parsers import expat
 
 from chaindyn_cli.errors import ChaindynError
+from chaindyn_cli.model.spec import yaml_number
 
 Number = Fraction | float
 Vec = tuple[Number, Number, Number]
@@ -664,24 +665,6 @@ def import_urdf(
     )
 
 
-def _yaml_number(value: Fraction) -> str:
-    """A number as YAML the spec reads back exactly: a decimal where it terminates, else p/q."""
-    rest = value.denominator
-    for prime in (2, 5):
-        while rest % prime == 0:
-            rest //= prime
-    if rest != 1:
-        return f"{value.numerator}/{value.denominator}"
-    if value.denominator == 1:
-        return str(value.numerator)
-    digits = 1
-    while (value * 10**digits).denominator != 1:
-        digits += 1
-    scaled = abs(value.numerator) * 10**digits // value.denominator
-    whole, fraction = divmod(scaled, 10**digits)
-    return f"{'-' if value < 0 else ''}{whole}.{str(fraction).rjust(digits, '0')}"
-
-
 def _placement(body: _Body, frame: _Frame, parent: _Frame | None, first_child: bool) -> tuple[list[str], dict]:
     """The spec's words for where a joint sits: the family form [L_parent, 0, 0] + d along its own axis where
     it fits (the first child of its parent), else at: [x, y, z] in the parent's frame."""
@@ -709,7 +692,7 @@ def _placement(body: _Body, frame: _Frame, parent: _Frame | None, first_child: b
             keys.append("offset: d")
             values[f"d_{i}"] = along
     else:
-        keys.append("at: [" + ", ".join(_yaml_number(c) for c in t) + "]")
+        keys.append("at: [" + ", ".join(yaml_number(c) for c in t) + "]")
     return keys, values
 
 
@@ -733,7 +716,7 @@ def _spec_lines(
         if body.parent and body.parent != i - 1:
             keys.append(f"parent: {body.parent}")
         if frame.zero:
-            keys.append(f"zero: {_yaml_number(frame.zero)}")
+            keys.append(f"zero: {yaml_number(frame.zero)}")
         if frame.axis_sign == -1:
             keys.append("axis: -1")
         parent = frames[body.parent - 1] if body.parent else None
@@ -774,10 +757,10 @@ def _spec_lines(
     shown = [(k, v) for k, v in ordered if not symbolic or v == 0]
     if shown:
         lines.append("values:")
-        lines += [f"  {k}: {_yaml_number(v)}" for k, v in shown]
+        lines += [f"  {k}: {yaml_number(v)}" for k, v in shown]
     if symbolic:
         lines.append("# the robot's numbers, left out by --symbolic:")
-        lines += [f"#   {k}: {_yaml_number(v)}" for k, v in ordered if v != 0]
+        lines += [f"#   {k}: {yaml_number(v)}" for k, v in ordered if v != 0]
     lines += ["meta:", f"  source: {_quote(Path(urdf.source).name)}", f"  joints: {_quote(joint_names)}"]
     return lines
 
@@ -817,7 +800,7 @@ def _rpy(rotation: Sequence[Sequence[Number]]) -> tuple[float, float, float]:
 def _text(value: float | Fraction) -> str:
     """A number for the URDF: a terminating fraction exactly as a decimal, anything else to 17 digits."""
     if isinstance(value, Fraction):
-        text = _yaml_number(value)
+        text = yaml_number(value)
         if "/" not in text:
             return text
         value = float(value)
