@@ -757,8 +757,8 @@ FLOOR_CASES = [
     (  # a shoulder offset: the next mass is seen only as inertia about the vertical joint 1
         "name: shoulder2\nlinks: [{}, {relation: perp, offset: d}]\n",
         "on the floor (gravity along $z$ only, $g_x = g_y = 0$), 4 base parameters remain: $MX_{1}$ does not "
-        "enter $\\tau$ there (its column of $Y_b$ zero); $m_{2}$ is regrouped into $ZZ_{1R}$, which there stands "
-        "for $ZZ_{1}+m_{2}\\,\\left({L_{1}}^2+{d_{2}}^2\\right)$; the floor's $Y_b$",
+        "enter $\\tau$ there (its column of $Y_b$ zero); $m_{2}$ is regrouped into $ZZ_{1R}$: there it stands for "
+        "$ZZ_{1}+m_{2}\\,\\left({L_{1}}^2+{d_{2}}^2\\right)$ of the base parameters above; the floor's $Y_b$",
     ),
 ]
 

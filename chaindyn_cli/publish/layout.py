@@ -675,7 +675,10 @@ def _floor_item(floor: FloorRelation, general: int) -> str:
         taken = _math_list([_latex(b) for _, b in others])
         combination = notation.latex_sum([kept, *(c * b for c, b in others)])
         verb = "is" if len(others) == 1 else "are"
-        parts.append(f"{taken} {verb} regrouped into ${_latex(beta)}$, which there stands for ${combination}$")
+        parts.append(
+            f"{taken} {verb} regrouped into ${_latex(beta)}$: there it stands for ${combination}$ of the base"
+            " parameters above"
+        )
     return (
         head
         + f"{floor.count} base parameters remain: "
