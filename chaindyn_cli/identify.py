@@ -155,7 +155,10 @@ TIME_COLUMNS = ("t", "time", "timestamp")
 
 
 def _columns_rule(n: int) -> str:
-    return f"q1..q{n}, qd1..qd{n}, qdd1..qdd{n}, tau1..tau{n}, and optionally g_x, g_y, g_z and a time column t"
+    return (
+        f"q1..q{n}, qd1..qd{n}, qdd1..qdd{n}, tau1..tau{n}, and optionally g_x, g_y, g_z and a time column"
+        " (t, time or timestamp)"
+    )
 
 
 def parse_samples(text: str, source: str, n: int) -> Samples:
@@ -172,6 +175,7 @@ def parse_samples(text: str, source: str, n: int) -> Samples:
         raise DataError(f"{source}: no header line (expected the columns {_columns_rule(n)})")
     header_line, header = rows[0]
     names = [name.strip() for name in header.split(",")]
+    names = [name.lower() if name.lower() in TIME_COLUMNS else name for name in names]  # Time, TIMESTAMP
     problems: list[str] = []
     for position, name in enumerate(names):
         if name not in allowed:

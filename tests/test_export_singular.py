@@ -24,9 +24,11 @@ def chain(derived):
 
 def test_the_header_says_forward_dynamics_always_fails(chain) -> None:
     routines, _ = chain
-    for text in render_code(routines, ("py", "c", "m")).values():
-        if "forward_dynamics" in text:
-            assert "M is singular at every q (pivot 2 is zero for every q and p" in " ".join(text.split())
+    files = render_code(routines, ("py", "c", "m"))
+    saying = {
+        file for file, text in files.items() if "M is singular at every q (pivot 2 is zero" in " ".join(text.split())
+    }
+    assert {"still2.h", "still2.py", "still2_forward_dynamics.m", "still2_forward_dynamics_many.m"} <= saying
 
 
 def test_python_raises_for_pivot_2_and_the_rest_agrees_with_pinocchio(chain, tmp_path) -> None:

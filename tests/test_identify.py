@@ -243,9 +243,9 @@ def test_a_spreadsheet_export_with_a_byte_order_mark_and_a_time_column(tmp_path:
     values, path = experiment(spec, 6, tmp_path)
     header, *rows = path.read_text(encoding="utf-8").splitlines()
     logged = tmp_path / "logged.csv"
-    lines = [f"time,{header}", *(f"10:00:{k:02d},{row}" for k, row in enumerate(rows))]
+    lines = [f"Time,{header}", *(f"10:00:{k:02d},{row}" for k, row in enumerate(rows))]
     logged.write_text("\n".join(lines) + "\n", encoding="utf-8-sig")
-    assert logged.read_bytes().startswith(b"\xef\xbb\xbftime,")
+    assert logged.read_bytes().startswith(b"\xef\xbb\xbfTime,")
     options = length_options(spec, values)
     plain, exported = (run_json([str(PLANAR), str(p), *options]) for p in (path, logged))
     assert plain["parameters"] == exported["parameters"] and exported["samples"] == 400
@@ -277,7 +277,7 @@ def test_text_report(tmp_path: Path) -> None:
 
 HEADER = "q1,q2,q3,qd1,qd2,qd3,qdd1,qdd2,qdd3,tau1,tau2,tau3"
 ROW = "0.1,0.2,0.3,0,0,0,1,1,1,0.5,0.5,0.5"
-RULE = "q1..q3, qd1..qd3, qdd1..qdd3, tau1..tau3, and optionally g_x, g_y, g_z and a time column t"
+RULE = "q1..q3, qd1..qd3, qdd1..qdd3, tau1..tau3, and optionally g_x, g_y, g_z and a time column (t, time or timestamp)"
 LENGTHS = ["--value", "L_1=0.5", "--value", "L_2=0.4"]
 
 BAD_DATA = [
