@@ -322,7 +322,9 @@ def scene(spec: ChainSpec) -> Scene:
             )
             path.append(stop3)
         points.extend(project(p) for p in path)
-        label_at = project(_add(frame.origin, x_axis, 0.74 * length))
+        # x_i between the COG (at half the link) and the next joint; a last link has no joint at its end, so
+        # its label goes further out, clear of the COG markers (two coincident branches share one, wider)
+        label_at = project(_add(frame.origin, x_axis, (0.74 if kids else 0.88) * length))
         labels.append((_offset(label_at, (0.0, 0.07)), _symbol("x", i), "south"))
 
         parts, far, near = _cylinder(frame)
