@@ -603,34 +603,24 @@ def test_drawings_parse_render_and_sit_on_the_forward_kinematics(
         assert png.read_bytes().startswith(b"\x89PNG"), path.name
 
 
-#: How wide a label's runs are, in drawing units, at the drawing's font (15 px, 90 px a unit): a character's
-#: advance, generous, so the check errs on the side of finding overlaps.
-_RUN_WIDTH = {"math": 0.6 * 15 / 90, "sub": 0.45 * 15 / 90, "text": 0.4 * 15 / 90}
-
-
-PUBLISHED_SPECS = sorted([*(REPO / "specs" / "twolink").glob("*.yaml"), *(REPO / "specs" / "threelink").glob("*.yaml")])
-
-
-@pytest.mark.parametrize("published", PUBLISHED_SPECS, ids=lambda p: p.stem)
-def test_no_link_label_sits_on_a_centre_of_gravity_marker(published: Path) -> None:
-    """x_i labels (one per link, merged for coincident branches) keep off every COG marker: a label's box,
-    above its anchor point, does not meet a marker's disc (a merged x_2, x_3 once covered the markers of the
-    branched chains). The published family's 18 drawings; the four-link ones fold back on themselves and
-    42 of them still have a merged label over a marker (the closing note's Left)."""
-    scene = drawing.scene(load_spec(published))
-    dots = [p for p in scene.primitives if isinstance(p, drawing.Dot) and p.kind == "cog"]
-    labels = [
-        p for p in scene.primitives if isinstance(p, drawing.Label) and p.runs[0][0] == "x" and p.anchor == "south"
-    ]
-    assert len(labels) >= 1 and dots
-    height = 15 / 90
-    for label in labels:
-        width = sum(len(text) * _RUN_WIDTH[kind] for text, kind in label.runs)
-        left, right = label.at[0] - width / 2, label.at[0] + width / 2
-        bottom, top = label.at[1], label.at[1] + height
-        for dot in dots:
-            near_x = min(max(dot.centre[0], left), right)
-            near_y = min(max(dot.centre[1], bottom), top)
-            apart = math.dist((near_x, near_y), dot.centre)
-            text = "".join(t for t, _ in label.runs)
-            assert apart > dot.radius, f"{published.stem}: label {text} over the COG marker of link {dot.index}"
+def test_no_label_sits_on_a_marker_or_another_label(spec_path: Path) -> None:
+    """Labels keep off the COG and joint markers and off each other (a merged x_2, x_3 once covered the COG
+    markers of the branched chains, and the folded four-link chains stacked theirs): every label's box
+    (drawing.label_box, from its runs and anchor) against every marker's disc and every other box."""
+    scene = drawing.scene(load_spec(spec_path))
+    markers = [p for p in scene.primitives if isinstance(p, drawing.Dot)]
+    labels = [p for p in scene.primitives if isinstance(p, drawing.Label)]
+    assert labels and markers
+    boxes = [drawing.label_box(label) for label in labels]
+    text = lambda label: "".join(t for t, _ in label.runs)
+    for label, box in zip(labels, boxes):
+        for marker in markers:
+            near = (min(max(marker.centre[0], box[0]), box[2]), min(max(marker.centre[1], box[1]), box[3]))
+            assert math.dist(near, marker.centre) > marker.radius, (
+                f"{spec_path.stem}: label {text(label)} over the {marker.kind} marker of link {marker.index}"
+            )
+    for i, a in enumerate(boxes):
+        for j in range(i + 1, len(boxes)):
+            b = boxes[j]
+            apart = a[2] <= b[0] or b[2] <= a[0] or a[3] <= b[1] or b[3] <= a[1]
+            assert apart, f"{spec_path.stem}: labels {text(labels[i])} and {text(labels[j])} overlap"

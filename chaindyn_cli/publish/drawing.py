@@ -19,8 +19,8 @@ element (``data-scale``, ``data-origin``) and marks every joint origin and COG w
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable, Mapping, Sequence
-from dataclasses import dataclass, field
+from collections.abc import Iterable, Iterator, Mapping, Sequence
+from dataclasses import dataclass, field, replace
 
 import sympy as sp
 
@@ -286,6 +286,74 @@ def _merge_labels(labels: list[tuple[Point2, tuple[tuple[str, str], ...], str]])
     return [Label(at, tuple(runs), anchor) for at, runs, anchor in merged]
 
 
+#: A character's advance by kind of run, in drawing units (the font is _FONT_PX; generous, so labels keep
+#: their distance), and a line's height.
+_RUN_ADVANCE = {"math": 0.6 * _FONT_PX / _PIXELS_PER_UNIT, "sub": 0.45 * _FONT_PX / _PIXELS_PER_UNIT}
+_TEXT_ADVANCE = 0.4 * _FONT_PX / _PIXELS_PER_UNIT
+_LINE_HEIGHT = _FONT_PX / _PIXELS_PER_UNIT
+#: How far a joint's cylinder reaches from its origin in the picture, about (radius and half its length).
+_CYLINDER_REACH = 0.19
+#: Where a label may move, in order, when it would cover a marker or another label: up first (labels sit
+#: above what they name), then around, a little further each ring.
+_NUDGES = [(0.0, 0.0)] + [
+    (r * math.cos(math.radians(a)), r * math.sin(math.radians(a)))
+    for r in (0.06, 0.12, 0.18, 0.26)
+    for a in (90, 60, 120, 30, 150, 0, 180, -30, -150, -90)
+]
+
+
+def label_box(label: Label) -> tuple[float, float, float, float]:
+    """(left, bottom, right, top) a label covers, from its runs' width and its anchor."""
+    width = sum(len(text) * _RUN_ADVANCE.get(kind, _TEXT_ADVANCE) for text, kind in label.runs)
+    u, v = label.at
+    if label.anchor == "south":
+        return (u - width / 2, v, u + width / 2, v + _LINE_HEIGHT)
+    if label.anchor == "north":
+        return (u - width / 2, v - _LINE_HEIGHT, u + width / 2, v)
+    if label.anchor == "east":
+        return (u - width, v - _LINE_HEIGHT / 2, u, v + _LINE_HEIGHT / 2)
+    return (u, v - _LINE_HEIGHT / 2, u + width, v + _LINE_HEIGHT / 2)
+
+
+def _meets_disc(box: tuple[float, float, float, float], centre: Point2, radius: float) -> bool:
+    near = (min(max(centre[0], box[0]), box[2]), min(max(centre[1], box[1]), box[3]))
+    return math.dist(near, centre) <= radius
+
+
+def _meets_box(a: tuple[float, float, float, float], b: tuple[float, float, float, float]) -> bool:
+    return a[0] < b[2] and b[0] < a[2] and a[1] < b[3] and b[1] < a[3]
+
+
+def _placed(labels: list[Label], obstacles: Sequence[tuple[Point2, float]]) -> list[Label]:
+    """Each label at the first nudge that covers no obstacle (a disc) and no label placed before it; failing
+    that, the first that keeps off the markers and the labels alone (cylinders may be too close together to
+    miss); failing that too, where it was meant to be."""
+    placed: list[Label] = []
+    markers = [(centre, radius) for centre, radius in obstacles if radius < _CYLINDER_REACH]
+    for label in labels:
+        moved = label
+        for avoid in (obstacles, markers):
+            found = next((m for m in _nudged(label) if _free(label_box(m), avoid, placed)), None)
+            if found is not None:
+                moved = found
+                break
+        placed.append(moved)
+    return placed
+
+
+def _nudged(label: Label) -> Iterator[Label]:
+    for du, dv in _NUDGES:
+        yield replace(label, at=(label.at[0] + du, label.at[1] + dv))
+
+
+Box = tuple[float, float, float, float]
+
+
+def _free(box: Box, discs: Sequence[tuple[Point2, float]], placed: Sequence[Label]) -> bool:
+    """Whether a label's box covers none of the discs and none of the labels placed so far."""
+    return not any(_meets_disc(box, c, r) for c, r in discs) and not any(_meets_box(box, label_box(o)) for o in placed)
+
+
 def _symbol(letter: str, index: int | str) -> tuple[tuple[str, str], ...]:
     return ((letter, "math"), (str(index), "sub"))
 
@@ -369,7 +437,10 @@ def scene(spec: ChainSpec) -> Scene:
         points.append(tip)
 
     items.sort(key=lambda item: item[0])
-    primitives = [primitive for _, primitive in items] + _merge_labels(labels)
+    dots = [primitive for _, primitive in items if isinstance(primitive, Dot)]
+    # what a label must not cover: the markers, and each joint's cylinder (a disc about its origin)
+    obstacles = [(d.centre, d.radius) for d in dots] + [(d.centre, _CYLINDER_REACH) for d in dots if d.kind == "joint"]
+    primitives = [primitive for _, primitive in items] + _placed(_merge_labels(labels), obstacles)
     for label in primitives[len(items) :]:
         points.append((label.at[0] + 0.3, label.at[1] + 0.12))  # room for the text
         points.append((label.at[0] - 0.3, label.at[1] - 0.12))
