@@ -302,7 +302,11 @@ _NUDGES = [(0.0, 0.0)] + [
 ]
 
 
-def label_box(label: Label) -> tuple[float, float, float, float]:
+Box = tuple[float, float, float, float]  # (left, bottom, right, top)
+Disc = tuple[Point2, float]  # (centre, radius)
+
+
+def label_box(label: Label) -> Box:
     """(left, bottom, right, top) a label covers, from its runs' width and its anchor."""
     width = sum(len(text) * _RUN_ADVANCE.get(kind, _TEXT_ADVANCE) for text, kind in label.runs)
     u, v = label.at
@@ -315,24 +319,23 @@ def label_box(label: Label) -> tuple[float, float, float, float]:
     return (u, v - _LINE_HEIGHT / 2, u + width, v + _LINE_HEIGHT / 2)
 
 
-def _meets_disc(box: tuple[float, float, float, float], centre: Point2, radius: float) -> bool:
+def _meets_disc(box: Box, centre: Point2, radius: float) -> bool:
     near = (min(max(centre[0], box[0]), box[2]), min(max(centre[1], box[1]), box[3]))
     return math.dist(near, centre) <= radius
 
 
-def _meets_box(a: tuple[float, float, float, float], b: tuple[float, float, float, float]) -> bool:
+def _meets_box(a: Box, b: Box) -> bool:
     return a[0] < b[2] and b[0] < a[2] and a[1] < b[3] and b[1] < a[3]
 
 
-def _placed(labels: list[Label], obstacles: Sequence[tuple[Point2, float]]) -> list[Label]:
-    """Each label at the first nudge that covers no obstacle (a disc) and no label placed before it; failing
-    that, the first that keeps off the markers and the labels alone (cylinders may be too close together to
-    miss); failing that too, where it was meant to be."""
+def _placed(labels: list[Label], markers: Sequence[Disc], cylinders: Sequence[Disc]) -> list[Label]:
+    """Each label at the first nudge that covers no marker, no cylinder and no label placed before it;
+    failing that, the first that keeps off the markers and the labels alone (cylinders may be too close
+    together to miss); failing that too, where it was meant to be."""
     placed: list[Label] = []
-    markers = [(centre, radius) for centre, radius in obstacles if radius < _CYLINDER_REACH]
     for label in labels:
         moved = label
-        for avoid in (obstacles, markers):
+        for avoid in ([*markers, *cylinders], markers):
             found = next((m for m in _nudged(label) if _free(label_box(m), avoid, placed)), None)
             if found is not None:
                 moved = found
@@ -346,10 +349,7 @@ def _nudged(label: Label) -> Iterator[Label]:
         yield replace(label, at=(label.at[0] + du, label.at[1] + dv))
 
 
-Box = tuple[float, float, float, float]
-
-
-def _free(box: Box, discs: Sequence[tuple[Point2, float]], placed: Sequence[Label]) -> bool:
+def _free(box: Box, discs: Sequence[Disc], placed: Sequence[Label]) -> bool:
     """Whether a label's box covers none of the discs and none of the labels placed so far."""
     return not any(_meets_disc(box, c, r) for c, r in discs) and not any(_meets_box(box, label_box(o)) for o in placed)
 
@@ -438,9 +438,9 @@ def scene(spec: ChainSpec) -> Scene:
 
     items.sort(key=lambda item: item[0])
     dots = [primitive for _, primitive in items if isinstance(primitive, Dot)]
-    # what a label must not cover: the markers, and each joint's cylinder (a disc about its origin)
-    obstacles = [(d.centre, d.radius) for d in dots] + [(d.centre, _CYLINDER_REACH) for d in dots if d.kind == "joint"]
-    primitives = [primitive for _, primitive in items] + _placed(_merge_labels(labels), obstacles)
+    markers = [(d.centre, d.radius) for d in dots]
+    cylinders = [(d.centre, _CYLINDER_REACH) for d in dots if d.kind == "joint"]  # a disc about each joint
+    primitives = [primitive for _, primitive in items] + _placed(_merge_labels(labels), markers, cylinders)
     for label in primitives[len(items) :]:
         points.append((label.at[0] + 0.3, label.at[1] + 0.12))  # room for the text
         points.append((label.at[0] - 0.3, label.at[1] - 0.12))
