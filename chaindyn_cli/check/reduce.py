@@ -131,9 +131,7 @@ def reduce_linkage(linkage: Linkage, locks: Mapping[int, Fraction], massless: Se
         raise ReduceError(f"no joint or link {', '.join(map(str, bad))} in the model (it has 1..{n})")
     bodies = {body.index: body for body in linkage.bodies}
     for index in massless:  # the link and its joint's rotor
-        bodies[index] = replace(
-            bodies[index], mass=ZERO, moment=(ZERO,) * 3, inertia=(ZERO,) * 6, cog=(ZERO,) * 3, rotor=ZERO
-        )
+        bodies[index] = bodies[index].without_inertia()
     for index in sorted(locks, reverse=True):  # children first: every merge lands in a living parent
         _lock(bodies, index, locks[index])
 

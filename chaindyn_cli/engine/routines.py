@@ -31,7 +31,7 @@ from __future__ import annotations
 
 import re
 from collections.abc import Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from fractions import Fraction
 from itertools import combinations
 
@@ -367,12 +367,7 @@ def _regressor_routines(
 
 def _frames_only(linkage: Linkage, kinematic: tuple[sp.Symbol, ...]) -> Linkage:
     """The linkage's frames with no inertia: what the regressor recursion reads (placed by k alone)."""
-    zero = sp.Integer(0)
-    bodies = tuple(
-        replace(body, mass=zero, moment=(zero,) * 3, inertia=(zero,) * 6, cog=(zero,) * 3, rotor=zero)
-        for body in linkage.bodies
-    )
-    return Linkage(linkage.name, bodies, kinematic)
+    return Linkage(linkage.name, tuple(body.without_inertia() for body in linkage.bodies), kinematic)
 
 
 def _closed_forms(

@@ -99,6 +99,10 @@ class Body:
     cog: Vector
     rotor: sp.Expr = _ZERO  # the rotor inertia of joint i's drive, reflected to the joint (M_ii gains it)
 
+    def without_inertia(self) -> Body:
+        """The same frame with no mass, inertia or rotor: a massless link, or a frame the regressor reads."""
+        return replace(self, mass=_ZERO, moment=(_ZERO,) * 3, inertia=(_ZERO,) * 6, cog=(_ZERO,) * 3, rotor=_ZERO)
+
     def inertia_matrix(self) -> sp.Matrix:
         full = sp.zeros(3, 3)
         for value, (r, c) in zip(self.inertia, TENSOR_ENTRIES):
