@@ -155,9 +155,10 @@ TIME_COLUMNS = ("t", "time", "timestamp")
 
 
 def _columns_rule(n: int) -> str:
+    times = ", ".join(TIME_COLUMNS[:-1]) + f" or {TIME_COLUMNS[-1]}"
     return (
-        f"q1..q{n}, qd1..qd{n}, qdd1..qdd{n}, tau1..tau{n}, and optionally g_x, g_y, g_z and a time column"
-        " (t, time or timestamp)"
+        f"q1..q{n}, qd1..qd{n}, qdd1..qdd{n}, tau1..tau{n}, and optionally {', '.join(GRAVITY_COLUMNS)} and a"
+        f" time column ({times})"
     )
 
 

@@ -209,12 +209,12 @@ def header_lines(
     n = chain.numlinks
     pairs = ", ".join(f"qd_{j} qd_{k}" for j in range(1, n + 1) for k in range(j + 1, n + 1)) or "none"
     relations = "; ".join(_link_text(link, spec) for link in spec.links)
-    cog = "vector (xcog_i, ycog_i, zcog_i)" if spec.cog == "vector" else _number(spec.cog)
+    cog = "vector (xcog_i, ycog_i, zcog_i)" if spec.cog == "vector" else yaml_number(spec.cog)
     options = [f"cog {cog}", f"inertia {spec.inertia}", f"gravity {spec.gravity}"]
     if spec.armature:
         options.insert(2, "armature 1 (rotor inertias Ia_i on M's diagonal)")
     if spec.values:
-        options.append("values " + ", ".join(f"{name} = {_number(v)}" for name, v in spec.values))
+        options.append("values " + ", ".join(f"{name} = {yaml_number(v)}" for name, v in spec.values))
     type_text = notation.type_text(spec) or "(one link)"
     lines = [
         f"{spec.name}: {type_text} ({spec.title}), {n} link{'s' if n != 1 else ''}.",
@@ -293,7 +293,7 @@ def _link_text(link: LinkSpec, spec: ChainSpec) -> str:
         if link.relation is not None:
             extras.append(f"{link.relation} to the base's z axis")
     if link.zero:
-        extras.append(f"zero {_number(link.zero)} deg")
+        extras.append(f"zero {yaml_number(link.zero)} deg")
     if link.axis == -1:
         extras.append("axis -1")
     if link.offset is not None:
@@ -305,17 +305,13 @@ def _link_text(link: LinkSpec, spec: ChainSpec) -> str:
         if not (spec.cog == "vector" and link.cog_vector == default_vector):
             extras.append("cog [" + ", ".join(_quantity(q) for q in link.cog_vector) + "]")
     elif link.cog != spec.cog:
-        extras.append(f"cog {_number(link.cog)}")
+        extras.append(f"cog {yaml_number(link.cog)}")
     return text + (f" ({', '.join(extras)})" if extras else "")
 
 
 def _quantity(value: Quantity) -> str:
-    return value if isinstance(value, str) else _number(value)
-
-
-def _number(value: Fraction) -> str:
-    """A spec's number as the spec would write it: a decimal where it terminates (0.123456789), else p/q."""
-    return yaml_number(value)
+    """A spec's number or parameter name as the spec would write it (numbers: yaml_number)."""
+    return value if isinstance(value, str) else yaml_number(value)
 
 
 def _hanging(text: str, width: int) -> list[str]:

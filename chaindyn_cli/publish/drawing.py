@@ -333,9 +333,10 @@ def _placed(labels: list[Label], markers: Sequence[Disc], cylinders: Sequence[Di
     failing that, the first that keeps off the markers and the labels alone (cylinders may be too close
     together to miss); failing that too, where it was meant to be."""
     placed: list[Label] = []
+    everything = [*markers, *cylinders]
     for label in labels:
         moved = label
-        for avoid in ([*markers, *cylinders], markers):
+        for avoid in (everything, markers):
             found = next((m for m in _nudged(label) if _free(label_box(m), avoid, placed)), None)
             if found is not None:
                 moved = found
