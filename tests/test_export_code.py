@@ -163,14 +163,14 @@ def test_the_spec_line_breaks_between_links() -> None:
     from chaindyn_cli.model.spec import parse_spec
 
     text = (
-        "name: wrap4\nlinks: [{zero: 90, offset: d}, {relation: perpz, zero: 270, cog: [xc2, 0, 0]},"
+        "name: wrap4\nlinks: [{zero: 90, offset: d}, {relation: perpz, zero: -90, cog: [xc2, 0, 0]},"
         " {relation: par, offset: d, cog: [xc3, 0, 0]}, {relation: par, zero: 90, offset: d, cog: [0, 0, zc4]}]\n"
         "inertia: full\n"
     )
     code = render_code(build_routines(parse_spec(text, "wrap4.yaml"), None), ("py",))["wrap4.py"]
     assert code.splitlines()[2:6] == [
         "Spec: link 1 on the base (zero 90 deg, offset d_1);",
-        "  link 2 perpz on link 1 (zero 270 deg, cog [xc2, 0, 0]);",
+        "  link 2 perpz on link 1 (zero -90 deg, cog [xc2, 0, 0]);",
         "  link 3 par on link 2 (offset d_3, cog [xc3, 0, 0]);",
         "  link 4 par on link 3 (zero 90 deg, offset d_4, cog [0, 0, zc4]); cog 0, inertia full, gravity all.",
     ]

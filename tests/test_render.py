@@ -775,3 +775,17 @@ def test_the_base_section_says_what_identification_gets_of_a_robot_on_the_floor(
     spec = load_spec(REPO / source) if source.endswith(".yaml") else parse_spec(source, "shoulder2.yaml")
     tex = render_chain(derived(spec), "tex")
     assert f"\\item {line}" in tex
+
+
+@pytest.mark.parametrize(
+    ("zero", "written"),
+    [("12.5", "12.5"), ("270", "-90"), ("-90", "-90"), ("180", "180"), ("-180", "180"), ("1/3", "1/3")],
+)
+def test_a_zero_angle_reads_as_a_reader_writes_it(zero: str, written: str) -> None:
+    """The engine holds a zero angle in [0, 360) as a Fraction; the legend says 12.5 (not 25/2) and -90 (not 270)."""
+    from chaindyn_cli.model.spec import parse_spec
+    from chaindyn_cli.publish.legend import _joint_items
+
+    spec = parse_spec(f"name: z\nlinks: [{{}}, {{relation: perp, zero: {zero}}}]\n", "z.yaml")
+    item = f"frame 2 is turned by a further ${written}^\\circ$ about $z_{{2}}$ at $\\theta_{{2}} = 0$"
+    assert item in _joint_items(spec)

@@ -23,6 +23,7 @@ from chaindyn_cli.check.equations import (
     reduce_equations,
 )
 from chaindyn_cli.check.reduce import ReduceError, Verdict, is_zero, prove, reduce_linkage
+from chaindyn_cli.model.spec import signed_degrees, yaml_number
 
 
 @dataclass
@@ -75,8 +76,7 @@ def render_text(report: Report) -> str:
     rf = v.form.reframed
     chain = rf.chain
     locked = ", ".join(
-        f"{_label(report, k)} at {_number(sp.Rational(a.numerator, a.denominator))} deg"
-        for k, a in sorted(report.locks.items())
+        f"{_label(report, k)} at {yaml_number(signed_degrees(a))} deg" for k, a in sorted(report.locks.items())
     )
     massless = ", ".join(_link_label(report, k) for k in report.massless)
     lines = [
@@ -93,7 +93,8 @@ def render_text(report: Report) -> str:
         model_joint = rf.reduced.joints[k - 1]
         j = rf.order[k - 1]
         sign = "" if f.sign == 1 else "-"
-        offset = "" if not f.offset else f" + {_number(sp.Rational(f.offset.numerator, f.offset.denominator))} deg"
+        turn = signed_degrees(f.offset) if f.offset else 0
+        offset = f" {'+' if turn > 0 else '-'} {yaml_number(abs(turn))} deg" if turn else ""
         flip = " (axis flipped)" if f.sign == -1 else ""
         lines.append(f"  {_label(report, model_joint)} -> family joint {j}: theta_{j} = {sign}theta{offset}{flip}")
     lines.append("  family base frame: " + ", ".join(f"{a} = {_direction(rf.base[:, c])}" for c, a in enumerate("xyz")))
@@ -151,7 +152,7 @@ def render_json(report: Report) -> str:
                 "joint": rf.reduced.joints[k - 1],
                 "family_joint": rf.order[k - 1],
                 "sign": f.sign,
-                "offset_degrees": float(f.offset) if f.offset is not None else None,
+                "offset_degrees": float(signed_degrees(f.offset)) if f.offset is not None else None,
             }
             for k, f in enumerate(rf.frames, start=1)
         ],

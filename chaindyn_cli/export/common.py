@@ -22,7 +22,7 @@ import chaindyn_cli
 from chaindyn_cli.engine import dag
 from chaindyn_cli.engine.dag import Graph
 from chaindyn_cli.engine.routines import ChainRoutines, Routine
-from chaindyn_cli.model.spec import ChainSpec, LinkSpec, Quantity, yaml_number
+from chaindyn_cli.model.spec import ChainSpec, LinkSpec, Quantity, signed_degrees, yaml_number
 from chaindyn_cli.publish import notation
 
 #: Names no generated variable may take: keywords of C, Python and Octave, and the names the code uses.
@@ -293,7 +293,7 @@ def _link_text(link: LinkSpec, spec: ChainSpec) -> str:
         if link.relation is not None:
             extras.append(f"{link.relation} to the base's z axis")
     if link.zero:
-        extras.append(f"zero {yaml_number(link.zero)} deg")
+        extras.append(f"zero {yaml_number(signed_degrees(link.zero))} deg")
     if link.axis == -1:
         extras.append("axis -1")
     if link.offset is not None:

@@ -552,6 +552,11 @@ def negative_value_rule(key: str, number: Fraction) -> str | None:
     return f"must not be negative ({kind}), got {_plain(number)}" if kind and number < 0 else None
 
 
+def signed_degrees(degrees: Fraction) -> Fraction:
+    """An angle the engine holds in [0, 360) as a reader writes it, in (-180, 180]: -90, not 270."""
+    return degrees - 360 if degrees > 180 else degrees
+
+
 def yaml_number(value: Fraction) -> str:
     """A number as YAML the spec reads back exactly: a decimal where it terminates, else p/q."""
     rest = value.denominator

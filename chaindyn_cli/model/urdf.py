@@ -36,7 +36,7 @@ from pathlib import Path
 from xml.parsers import expat
 
 from chaindyn_cli.errors import ChaindynError
-from chaindyn_cli.model.spec import yaml_number
+from chaindyn_cli.model.spec import signed_degrees, yaml_number
 
 Number = Fraction | float
 Vec = tuple[Number, Number, Number]
@@ -716,7 +716,7 @@ def _spec_lines(
         if body.parent and body.parent != i - 1:
             keys.append(f"parent: {body.parent}")
         if frame.zero:
-            keys.append(f"zero: {yaml_number(frame.zero)}")
+            keys.append(f"zero: {yaml_number(signed_degrees(frame.zero))}")
         if frame.axis_sign == -1:
             keys.append("axis: -1")
         parent = frames[body.parent - 1] if body.parent else None

@@ -19,7 +19,7 @@ import sympy as sp
 
 from chaindyn_cli.engine.derivation import Derivation
 from chaindyn_cli.model import symbols
-from chaindyn_cli.model.spec import ChainSpec
+from chaindyn_cli.model.spec import ChainSpec, signed_degrees, yaml_number
 from chaindyn_cli.publish import notation
 from chaindyn_cli.publish.layout import TEXT_LINE_LIMIT
 from chaindyn_cli.publish.texwidth import latex_width
@@ -414,9 +414,8 @@ def _joint_items(spec: ChainSpec) -> list[str]:
             start = "the base origin" if link.parent == 0 else f"the end of link {link.parent}"
             items.append(f"joint {i} sits ${_quantity_latex(link.offset)}$ along its axis from {start}")
         if link.zero:
-            items.append(
-                f"frame {i} is turned by a further ${link.zero}^\\circ$ about $z_{{{i}}}$ at $\\theta_{{{i}}} = 0$"
-            )
+            turn = yaml_number(signed_degrees(link.zero))
+            items.append(f"frame {i} is turned by a further ${turn}^\\circ$ about $z_{{{i}}}$ at $\\theta_{{{i}}} = 0$")
         if link.axis < 0:
             items.append(
                 f"joint {i} turns about $-z_{{{i}}}$: a positive $\\theta_{{{i}}}$ turns it clockwise about $z_{{{i}}}$"
