@@ -328,16 +328,46 @@ def _meets_box(a: Box, b: Box) -> bool:
     return a[0] < b[2] and b[0] < a[2] and a[1] < b[3] and b[1] < a[3]
 
 
-def _placed(labels: list[Label], markers: Sequence[Disc], cylinders: Sequence[Disc]) -> list[Label]:
-    """Each label at the first nudge that covers no marker, no cylinder and no label placed before it;
-    failing that, the first that keeps off the markers and the labels alone (cylinders may be too close
-    together to miss); failing that too, where it was meant to be."""
+def meets_line(box: Box, line: Line) -> bool:
+    """Whether a line (its width included) crosses a box: the segment clipped to the box grown by half the
+    width (Liang-Barsky) is not empty."""
+    grow = line.width / 2
+    (u0, v0), (u1, v1) = line.start, line.end
+    du, dv = u1 - u0, v1 - v0
+    low, high = 0.0, 1.0
+    for step, room in (
+        (-du, u0 - box[0] + grow),
+        (du, box[2] + grow - u0),
+        (-dv, v0 - box[1] + grow),
+        (dv, box[3] + grow - v0),
+    ):
+        if step == 0:
+            if room < 0:
+                return False
+            continue
+        t = room / step
+        if step < 0:
+            low = max(low, t)
+        else:
+            high = min(high, t)
+        if low > high:
+            return False
+    return True
+
+
+def _placed(
+    labels: list[Label], markers: Sequence[Disc], cylinders: Sequence[Disc], lines: Sequence[Line]
+) -> list[Label]:
+    """Each label at the first nudge that covers no marker, no cylinder, no line (links and axis arrows)
+    and no label placed before it; failing that, the first that keeps off the markers, the lines and the
+    labels (cylinders may be too close together to miss), then off the markers and the labels alone;
+    failing all, where it was meant to be."""
     placed: list[Label] = []
     everything = [*markers, *cylinders]
     for label in labels:
         moved = label
-        for avoid in (everything, markers):
-            found = next((m for m in _nudged(label) if _free(label_box(m), avoid, placed)), None)
+        for discs, crossed in ((everything, lines), (markers, lines), (markers, ())):
+            found = next((m for m in _nudged(label) if _free(label_box(m), discs, crossed, placed)), None)
             if found is not None:
                 moved = found
                 break
@@ -350,9 +380,13 @@ def _nudged(label: Label) -> Iterator[Label]:
         yield replace(label, at=(label.at[0] + du, label.at[1] + dv))
 
 
-def _free(box: Box, discs: Sequence[Disc], placed: Sequence[Label]) -> bool:
-    """Whether a label's box covers none of the discs and none of the labels placed so far."""
-    return not any(_meets_disc(box, c, r) for c, r in discs) and not any(_meets_box(box, label_box(o)) for o in placed)
+def _free(box: Box, discs: Sequence[Disc], lines: Sequence[Line], placed: Sequence[Label]) -> bool:
+    """Whether a label's box covers none of the discs, none of the lines and none of the labels placed so far."""
+    return (
+        not any(_meets_disc(box, c, r) for c, r in discs)
+        and not any(meets_line(box, line) for line in lines)
+        and not any(_meets_box(box, label_box(o)) for o in placed)
+    )
 
 
 def _symbol(letter: str, index: int | str) -> tuple[tuple[str, str], ...]:
@@ -441,7 +475,8 @@ def scene(spec: ChainSpec) -> Scene:
     dots = [primitive for _, primitive in items if isinstance(primitive, Dot)]
     markers = [(d.centre, d.radius) for d in dots]
     cylinders = [(d.centre, _CYLINDER_REACH) for d in dots if d.kind == "joint"]  # a disc about each joint
-    primitives = [primitive for _, primitive in items] + _placed(_merge_labels(labels), markers, cylinders)
+    lines = [primitive for _, primitive in items if isinstance(primitive, Line)]
+    primitives = [primitive for _, primitive in items] + _placed(_merge_labels(labels), markers, cylinders, lines)
     for label in primitives[len(items) :]:
         points.append((label.at[0] + 0.3, label.at[1] + 0.12))  # room for the text
         points.append((label.at[0] - 0.3, label.at[1] - 0.12))
