@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import sympy as sp
-from export_harness import mixed_chain
+from export_harness import import_module, mixed_chain
 
 from chaindyn_cli import load_spec
 from chaindyn_cli.engine.dag import Graph
@@ -192,7 +192,7 @@ def test_generation_is_deterministic_across_processes() -> None:
     assert len(digests) == 1
 
 
-def test_a_parameter_the_closed_form_does_not_use_is_set_to_zero_and_left_out_of_p(derived) -> None:
+def test_a_parameter_the_closed_form_does_not_use_is_set_to_zero_and_left_out_of_p(derived, tmp_path: Path) -> None:
     """The family has no such parameter, so pretend the closed form showed that m_1 has no effect: the
     recursions still reach it, and the code must neither take it in p nor use it."""
     spec = load_spec(REPO_ROOT / "specs/twolink/dnepar2.yaml")
@@ -209,6 +209,11 @@ def test_a_parameter_the_closed_form_does_not_use_is_set_to_zero_and_left_out_of
     assert "Not in p (no effect on these equations, set to 0): m_1" in text
     code = text.split('"""', 2)[2].split("\ndef ", 1)[1]  # the functions (m_1 is a standard parameter's name too)
     assert not re.search(r"\bm_1\b", code)  # only the header mentions it
+    (tmp_path / "dnepar2.py").write_text(text, encoding="utf-8")
+    module = import_module(tmp_path / "dnepar2.py")
+    p = {name: 1.0 for name in module.PARAMETERS}
+    assert module.ZEROED == ("m_1",)  # a mapping may name it: it has no effect
+    assert np.array_equal(module.mass_matrix([0.1, 0.2], {**p, "m_1": 5.0}), module.mass_matrix([0.1, 0.2], p))
 
 
 def _compact_base_regressor_cost(spec, derived) -> float:

@@ -3,10 +3,13 @@ routine of every chain compared with Pinocchio; forward_dynamics' status and err
 
 from __future__ import annotations
 
+import subprocess
+from pathlib import Path
+
 import numpy as np
 import pytest
 from export_cases import Prepared, cases, prepare
-from export_harness import assert_base_torque, assert_close, references, run_octave
+from export_harness import assert_base_torque, assert_close, references, require_tool, run_octave
 
 from chaindyn_cli.export import render_code
 
@@ -136,3 +139,45 @@ def test_many_states_at_once_equal_one_call_per_state(octave, name: str) -> None
         if "g" in routine.arguments:  # each state's own g: the one-state calls of states 0 and 1
             own = _per_state(results[f"{key}/many-g"][0], routine, 2)
             _assert_each_state(own, [results[f"{key}/{k}"][0] for k in ("0", "1")], f"{name} own g")
+
+
+def test_an_argument_of_the_wrong_length_is_a_clear_error(tmp_path: Path, derived) -> None:
+    """Octave indexes past a short vector with its own words and reads a leading part of a long one without a
+    word (p passed where k belongs, a regressor of the wrong parameters): every routine checks every length."""
+    from chaindyn_cli.engine.routines import build_routines
+    from chaindyn_cli.model.spec import parse_spec
+
+    text = "name: sized2\nlinks: [{}, {relation: perp, offset: d}]\n"
+    chain = build_routines(parse_spec(text, "sized2.yaml"))
+    for file, code in render_code(chain, ("m",)).items():
+        (tmp_path / file).write_text(code, encoding="utf-8")
+    p, q, g = "ones(1, 6)", "[0.1 0.2]", "[0 0 9.81]"
+    assert [s.name for s in chain.parameters] == ["L_1", "Lcog1", "m_1", "d_2", "Lcog2", "m_2"]
+    assert [s.name for s in chain.kinematic] == ["L_1", "d_2"]
+    cases = {  # call: the message it stops with
+        f"sized2_mass_matrix([0.1 0.2 0.3], {p})": "sized2_mass_matrix: q must have 2 entries, got 3",
+        f"sized2_mass_matrix({q}, ones(1, 7))": "sized2_mass_matrix: p must have 6 entries, got 7",
+        f"sized2_gravity({q}, {p}, [0 9.81])": "sized2_gravity: g must have 3 entries, got 2",
+        f"sized2_regressor({q}, {q}, {q}, {p}, {g})": "sized2_regressor: k must have 2 entries, got 6",
+        f"sized2_inverse_dynamics({q}, [1], {q}, {p}, {g})": "sized2_inverse_dynamics: qd must have 2 entries, got 1",
+        f"sized2_mass_matrix_many([{q}; {q}], ones(1, 5))": "sized2_mass_matrix_many: p must have 6 entries, got 5",
+        f"sized2_regressor_many([{q}; {q}], [{q}; {q}], [{q}; {q}], [1 2 3], {g})": (
+            "sized2_regressor_many: k must have 2 entries, got 3"
+        ),
+    }
+    out = tmp_path / "messages.txt"
+    lines = [f"addpath('{tmp_path}');", f"fid = fopen('{out}', 'w');"]
+    for call in cases:
+        caught = "catch err\n  fprintf(fid, '%s\\n', err.message);\nend"
+        lines.append(f"try\n  {call};\n  fprintf(fid, 'no error\\n');\n{caught}")
+    lines.append("fclose(fid);")
+    (tmp_path / "driver.m").write_text("\n".join(lines) + "\n", encoding="utf-8")
+    octave = require_tool("octave-cli")
+    run = subprocess.run(
+        [octave, "--no-gui", "--norc", "--quiet", "--no-history", str(tmp_path / "driver.m")],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert run.returncode == 0, run.stderr[-2000:]
+    assert out.read_text().splitlines() == list(cases.values())

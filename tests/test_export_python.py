@@ -150,3 +150,57 @@ def test_the_coriolis_matrix_is_the_one_controllers_rely_on(modules, name: str) 
         ) / (2 * step)
         skew = m_dot - 2 * cqd
         assert_close(skew + skew.T, np.zeros_like(skew), f"{name}: dM/dt - 2 C(q, qd) skew", rel=1e-6)
+
+
+@pytest.fixture(scope="module")
+def fixed_module(tmp_path_factory: pytest.TempPathFactory):
+    """A two-link chain whose spec fixes L_1 and m_1 by values: (so they are not in p) with d_2 in k."""
+    from chaindyn_cli.engine.routines import build_routines
+    from chaindyn_cli.model.spec import parse_spec
+
+    text = "name: fixed2\nlinks: [{}, {relation: perp, offset: d}]\nvalues: {L_1: 0.5, m_1: 2}\n"
+    ((file, code),) = render_code(build_routines(parse_spec(text, "fixed2.yaml")), ("py",)).items()
+    path = tmp_path_factory.mktemp("fixed") / file
+    path.write_text(code, encoding="utf-8")
+    return import_module(path)
+
+
+def test_the_fixed_values_and_the_parameters_are_named(fixed_module) -> None:
+    assert fixed_module.VALUES == {"L_1": 0.5, "m_1": 2.0} and fixed_module.ZEROED == ()
+    assert "L_1" not in fixed_module.PARAMETERS and "m_1" not in fixed_module.PARAMETERS
+    assert fixed_module.KINEMATIC == ("d_2",)
+
+
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        ({"m_1": 9.0}, "p: fixed by the spec's values (VALUES; change them there, derive again): m_1"),
+        ({"m_1": 9.0, "L_1": 1.0}, "p: fixed by the spec's values (VALUES; change them there, derive again): m_1, L_1"),
+        ({"mass2": 1.0}, "p: not a parameter of this chain: mass2"),
+        ({"m_2": None, "m2": 1.0}, "p: no value for m_2; not a parameter of this chain: m2"),
+        ({"m_2": None}, "p: no value for m_2"),
+    ],
+)
+def test_a_mapping_with_a_name_it_cannot_use_is_an_error(fixed_module, change: dict, message: str) -> None:
+    """A value silently unused is a wrong answer the user does not see: a name fixed by values:, a misspelt
+    or unknown one, each named (with any missing one) in one message."""
+    p = {name: 1.0 for name in fixed_module.PARAMETERS}
+    p.update({k: v for k, v in change.items() if v is not None})
+    for k in [k for k, v in change.items() if v is None]:
+        del p[k]
+    with pytest.raises(KeyError) as raised:
+        fixed_module.mass_matrix([0.1, 0.2], p)
+    assert raised.value.args == (message,)
+
+
+def test_k_may_be_given_all_of_p(fixed_module) -> None:
+    """The regressors take k; all of p as a mapping holds k and is taken (the rest is not k's to use)."""
+    p = {name: 1.0 + i for i, name in enumerate(fixed_module.PARAMETERS)}
+    q = [0.1, 0.2]
+    whole = fixed_module.regressor(q, q, q, p, [0, 0, 9.81])
+    assert np.array_equal(whole, fixed_module.regressor(q, q, q, {"d_2": p["d_2"]}, [0, 0, 9.81]))
+    with pytest.raises(KeyError) as raised:
+        fixed_module.regressor(q, q, q, {**p, "d2": 1.0}, [0, 0, 9.81])
+    assert raised.value.args == ("k: not a parameter of this chain: d2",)
+    with pytest.raises(ValueError, match=r"^k: expected 1 value, got 2$"):
+        fixed_module.regressor(q, q, q, [1.0, 2.0], [0, 0, 9.81])

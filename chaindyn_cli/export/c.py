@@ -37,6 +37,7 @@ from __future__ import annotations
 from chaindyn_cli.engine.routines import ChainRoutines, Routine
 from chaindyn_cli.export.common import Dialect, Schedule, c_number, header_lines
 
+LAYOUT = "matrices are stored column-major: X[i + N*j] is row i+1, column j+1 of X (M, B, C, Y, Y_b)."
 FAILURE = (
     "forward_dynamics returns 0, or k > 0 when the k-th Cholesky pivot of M is not positive (M is not positive"
     " definite); qdd is then not written."
@@ -68,7 +69,7 @@ def header(chain: ChainRoutines) -> str:
     guard = f"{chain.identifier.upper()}_H"
     prefix = chain.identifier.upper()
     lines = [
-        _comment(header_lines(chain, lambda array, k: f"{array}[{k}]", failure=FAILURE)),
+        _comment(header_lines(chain, lambda array, k: f"{array}[{k}]", LAYOUT, failure=FAILURE)),
         f"#ifndef {guard}",
         f"#define {guard}",
         "",
@@ -118,7 +119,7 @@ def _body(chain: ChainRoutines, routine: Routine) -> list[str]:
 
 def source(chain: ChainRoutines) -> str:
     parts = [
-        _comment(header_lines(chain, lambda array, k: f"{array}[{k}]", failure=FAILURE)),
+        _comment(header_lines(chain, lambda array, k: f"{array}[{k}]", LAYOUT, failure=FAILURE)),
         "#include <math.h>",
         f'#include "{chain.identifier}.h"',
         "",

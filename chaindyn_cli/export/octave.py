@@ -32,6 +32,7 @@ from chaindyn_cli.engine import dag
 from chaindyn_cli.engine.routines import STATE_ARRAYS, ChainRoutines, Routine
 from chaindyn_cli.export.common import Dialect, Schedule, c_number, header_lines, wrap
 
+LAYOUT = "vectors may be rows or columns and come back as columns; matrices are M(i, j), from 1."
 FAILURE = (
     "[qdd, status] = {name}(...): status 0, or k > 0 when the k-th Cholesky pivot of M is not"
     " positive (M is not positive definite), qdd then NaN; with one output it raises an error instead."
@@ -44,13 +45,14 @@ def _file(chain: ChainRoutines, routine: Routine) -> str:
     schedule = Schedule(chain.graph, routine, chain.parameters_of(routine), DIALECT)
     name = f"{chain.identifier}_{routine.name}"
     result = "[qdd, status]" if routine.name == "forward_dynamics" else routine.result
-    lines = [
-        f"% {line}".rstrip()
-        for line in header_lines(chain, lambda array, k: f"{array}({k + 1})", [routine], FAILURE.format(name=name))
-    ]
+    header = header_lines(chain, lambda array, k: f"{array}({k + 1})", LAYOUT, [routine], FAILURE.format(name=name))
+    lines = [f"% {line}".rstrip() for line in header]
     if routine.state_arrays:
         lines += ["%", f"% Many states at once (a trajectory, one state per row): {name}_many.m."]
-    lines += [f"function {result} = {name}({', '.join(routine.arguments)})", *_parameter_locals(schedule)]
+    lines.append(f"function {result} = {name}({', '.join(routine.arguments)})")
+    for array in routine.arguments:
+        lines += _size_check(name, array, _size(chain, array))
+    lines += _parameter_locals(schedule)
     rows, cols = routine.shape
     if routine.guards:
         lines.append("  status = 0;")
@@ -105,7 +107,9 @@ def _many_file(chain: ChainRoutines, routine: Routine) -> str:
     name = f"{single}_many"
     n = chain.numlinks
     result = "[qdd, status]" if routine.name == "forward_dynamics" else routine.result
-    header = header_lines(chain, lambda array, k: f"{array}({k + 1})", [routine], MANY_FAILURE.format(name=name))
+    header = header_lines(
+        chain, lambda array, k: f"{array}({k + 1})", LAYOUT, [routine], MANY_FAILURE.format(name=name)
+    )
     lines = [f"% {line}".rstrip() for line in header]
     lines += ["%", *(f"% {line}" for line in wrap(MANY.format(name=single), 100, ""))]
     lines.append(f"function {result} = {name}({', '.join(routine.arguments)})")
@@ -119,6 +123,9 @@ def _many_file(chain: ChainRoutines, routine: Routine) -> str:
             f"    error('{name}:size', '{name}: {a} must be S x {n}, {rule}'{'' if a == arrays[0] else ', S'});",
             "  end",
         ]
+    for array in ("p", "k"):
+        if array in routine.arguments:
+            lines += _size_check(name, array, _size(chain, array))
     if "g" in routine.arguments:  # g(:, 1) is then g_x of every state, or the one g_x all share
         lines += [
             "  if numel(g) == 3",
@@ -182,6 +189,19 @@ def _many_file(chain: ChainRoutines, routine: Routine) -> str:
         ]
     lines.append("end")
     return "\n".join(lines) + "\n"
+
+
+def _size(chain: ChainRoutines, array: str) -> int:
+    """How many entries an argument of one state has: N for a state vector, 3 for g, P for p, K for k."""
+    return {"p": len(chain.parameters), "k": len(chain.kinematic), "g": 3}.get(array, chain.numlinks)
+
+
+def _size_check(function: str, array: str, size: int) -> list[str]:
+    """An argument of the wrong length stops with its name and both sizes (Octave would index past its end,
+    or quietly use a leading part of a longer vector: a p passed where k belongs)."""
+    entries = "entry" if size == 1 else "entries"
+    message = f"{function}: {array} must have {size} {entries}, got %d"
+    return [f"  if numel({array}) ~= {size}", f"    error('{function}:size', '{message}', numel({array}));", "  end"]
 
 
 def _parameter_locals(schedule: Schedule) -> list[str]:

@@ -6,10 +6,12 @@ The module offers `mass_matrix(q, p)`, `gravity(q, p, g)`, `velocity_terms(q, qd
 `regressor(q, qd, qdd, k, g)`, `base_regressor(q, qd, qdd, k, g)`, `base_parameters(p)`,
 `floor_base_regressor(q, qd, qdd, k, g)`, `floor_base_parameters(p)` and `PARAMETERS` (the parameter names
 in the order of p), `KINEMATIC` (those of k, what the regressors take: the lengths and offsets that place
-the frames), `STANDARD_PARAMETERS` (pi, the columns of Y), `BASE_PARAMETERS` (beta, the columns of Y_b),
-`FLOOR_AXIS` and `FLOOR_BASE_PARAMETERS` (the base parameters when gravity is fixed along that axis). `p`
-and `k` are sequences in that order or mappings from those names. Vectors come back as 1-D arrays, matrices
-as 2-D arrays. forward_dynamics raises numpy.linalg.LinAlgError when a Cholesky pivot of M is not positive.
+the frames), `VALUES` (the numbers the spec fixed, not in p), `ZEROED` (names without effect, not in p),
+`STANDARD_PARAMETERS` (pi, the columns of Y), `BASE_PARAMETERS` (beta, the columns of Y_b), `FLOOR_AXIS`
+and `FLOOR_BASE_PARAMETERS` (the base parameters when gravity is fixed along that axis). `p` and `k` are
+sequences in that order or mappings from those names (a name fixed by VALUES, or unknown, is an error).
+Vectors come back as 1-D arrays, matrices as 2-D arrays. forward_dynamics raises numpy.linalg.LinAlgError
+when a Cholesky pivot of M is not positive.
 
 Each routine that takes a state also comes as `<routine>_many`, the same arithmetic on NumPy arrays: q, qd,
 qdd and tau of shape (S, N), one state per row, p and k shared, g shared (3 numbers) or one per state
@@ -32,6 +34,7 @@ def _element(array: str, i: int) -> str:
     return f"g{_AXES[i]}" if array == "g" else f"{array}{i + 1}"
 
 
+LAYOUT = "vectors are 1-D NumPy arrays, matrices 2-D (M[i, j], from 0)."
 FAILURE = (
     "forward_dynamics raises numpy.linalg.LinAlgError when a Cholesky pivot of M is not positive (M is not"
     " positive definite). p: a sequence in the order above, or a mapping from the names (PARAMETERS)."
@@ -51,17 +54,31 @@ def _vector(x, n, name):
     else:
         values = np.asarray(x, dtype=float).ravel().tolist()
     if len(values) != n:
-        raise ValueError(f"{name}: expected {n} values, got {len(values)}")
+        raise ValueError(f"{name}: expected {n} value{'s' if n != 1 else ''}, got {len(values)}")
     return values
 
 
 def _parameters(p, names=None, label="p"):
-    """p in the order of PARAMETERS (or of names), from a sequence in that order or a mapping from the names."""
+    """p in the order of PARAMETERS (or of names), from a sequence in that order or a mapping from the names.
+    A mapping may hold more than names only where that is harmless: k may be given all of p, and p the names
+    that do not enter the equations (ZEROED); a name fixed by the spec's values (VALUES) or unknown is an error,
+    not a value silently unused."""
     names = PARAMETERS if names is None else names
     if type(p) is not np.ndarray and isinstance(p, Mapping):
+        if len(p) == len(names) and all(name in p for name in names):
+            return [p[name] for name in names]
+        harmless = (PARAMETERS if label == "k" else ()) + ZEROED
         missing = [name for name in names if name not in p]
-        if missing:
-            raise KeyError(f"{label}: no value for {', '.join(missing)}")
+        extra = [key for key in p if key not in names and key not in harmless]
+        problems = [f"no value for {', '.join(missing)}"] if missing else []
+        fixed = [str(key) for key in extra if key in VALUES]
+        unknown = [str(key) for key in extra if key not in VALUES]
+        if fixed:
+            problems.append(f"fixed by the spec's values (VALUES; change them there, derive again): {', '.join(fixed)}")
+        if unknown:
+            problems.append(f"not a parameter of this chain: {', '.join(unknown)}")
+        if problems:
+            raise KeyError(f"{label}: {'; '.join(problems)}")
         return [p[name] for name in names]
     return _vector(p, len(names), label)
 
@@ -99,8 +116,8 @@ _DOCS = {
     "velocity_terms": "B [qd_j qd_k] + C [qd^2]: the centrifugal and Coriolis torques.",
     "inverse_dynamics": "tau = M qdd + B [qd_j qd_k] + C [qd^2] + G g.",
     "forward_dynamics": "qdd with M qdd = tau - (B [qd_j qd_k] + C [qd^2] + G g), by Cholesky.",
-    "B": "The Coriolis matrix B(q), N x N(N-1)/2 (columns: qd_j qd_k, j < k, lexicographic).",
-    "C": "The centrifugal matrix C(q), N x N (columns: qd_i^2).",
+    "B": "Craig's Coriolis matrix B(q), N x N(N-1)/2 (columns: qd_j qd_k, j < k, lexicographic).",
+    "C": "Craig's centrifugal matrix C(q), N x N (columns: qd_i^2); not coriolis_matrix's C(q, qd).",
     "coriolis_matrix": (
         "C(q, qd), N x N, of the Christoffel symbols: C(q, qd) qd = velocity_terms, dM/dt - 2 C(q, qd) skew."
     ),
@@ -194,7 +211,7 @@ def _math_functions(chain: ChainRoutines) -> set[str]:
 
 
 def generate(chain: ChainRoutines) -> dict[str, str]:
-    doc = "\n".join(header_lines(chain, lambda array, k: f"{array}[{k}]", failure=FAILURE))
+    doc = "\n".join(header_lines(chain, lambda array, k: f"{array}[{k}]", LAYOUT, failure=FAILURE))
     parts = [
         f'"""{doc}\n"""\n',
         "from collections.abc import Mapping",
@@ -205,6 +222,8 @@ def generate(chain: ChainRoutines) -> dict[str, str]:
         f"N = {chain.numlinks}",
         f"PARAMETERS = {tuple(s.name for s in chain.parameters)!r}",
         f"KINEMATIC = {tuple(s.name for s in chain.kinematic)!r}",
+        f"VALUES = {{{', '.join(f'{name!r}: {float(v)!r}' for name, v in chain.spec.values)}}}",
+        f"ZEROED = {tuple(s.name for s in chain.zeroed)!r}",
         f"STANDARD_PARAMETERS = {tuple(s.name for s in chain.standard)!r}",
         f"BASE_PARAMETERS = {tuple(s.name for s in chain.base)!r}",
         f"FLOOR_AXIS = {chain.spec.floor_axis!r}",

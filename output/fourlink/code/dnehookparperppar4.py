@@ -6,9 +6,11 @@ Spec: link 1 on the base; link 2 par on link 1; link 3 perp on link 2; link 4 pa
 tau = M(q) qdd + B(q) [qd_j qd_k] + C(q) [qd^2] + G_x g_x + G_y g_y + G_z g_z
   q = [theta_1 .. theta_4] (rad), joint i turning about z of frame i (Craig's convention, as in the
   chain's documents); qd, qdd the joint rates and accelerations;
-  g = [g_x, g_y, g_z] the upward acceleration of the base (gravity along -y: g = [0, 9.81, 0]);
+  g = [g_x, g_y, g_z] the upward acceleration of the base (a robot on the floor, gravity along -z:
+  g = [0, 0, 9.81]);
   [qd_j qd_k]: the products j < k, lexicographic (qd_1 qd_2, qd_1 qd_3, qd_1 qd_4, qd_2 qd_3, qd_2 qd_4, qd_3 qd_4); [qd^2]: the squares;
-  matrices are stored column-major.
+  units: any consistent set, angles in rad (SI: m, kg, kg m^2, s, m/s^2; tau then in N m);
+  vectors are 1-D NumPy arrays, matrices 2-D (M[i, j], from 0).
 
 Parameters p (10), in this order:
   p[0] L_1, p[1] Lcog1, p[2] m_1, p[3] L_2, p[4] Lcog2, p[5] m_2, p[6] Lcog3, p[7] m_3, p[8] Lcog4,
@@ -78,6 +80,8 @@ import numpy as np
 N = 4
 PARAMETERS = ('L_1', 'Lcog1', 'm_1', 'L_2', 'Lcog2', 'm_2', 'Lcog3', 'm_3', 'Lcog4', 'm_4')
 KINEMATIC = ('L_1', 'L_2')
+VALUES = {}
+ZEROED = ()
 STANDARD_PARAMETERS = ('m_1', 'MX_1', 'YY_1', 'ZZ_1', 'm_2', 'MX_2', 'YY_2', 'ZZ_2', 'm_3', 'MX_3', 'YY_3', 'ZZ_3', 'm_4', 'MX_4', 'YY_4', 'ZZ_4')
 BASE_PARAMETERS = ('MX_1R', 'ZZ_1R', 'MX_2R', 'ZZ_2R', 'MX_3', 'YY_3', 'ZZ_3', 'MX_4', 'ZZ_4')
 FLOOR_AXIS = 'z'
@@ -93,17 +97,31 @@ def _vector(x, n, name):
     else:
         values = np.asarray(x, dtype=float).ravel().tolist()
     if len(values) != n:
-        raise ValueError(f"{name}: expected {n} values, got {len(values)}")
+        raise ValueError(f"{name}: expected {n} value{'s' if n != 1 else ''}, got {len(values)}")
     return values
 
 
 def _parameters(p, names=None, label="p"):
-    """p in the order of PARAMETERS (or of names), from a sequence in that order or a mapping from the names."""
+    """p in the order of PARAMETERS (or of names), from a sequence in that order or a mapping from the names.
+    A mapping may hold more than names only where that is harmless: k may be given all of p, and p the names
+    that do not enter the equations (ZEROED); a name fixed by the spec's values (VALUES) or unknown is an error,
+    not a value silently unused."""
     names = PARAMETERS if names is None else names
     if type(p) is not np.ndarray and isinstance(p, Mapping):
+        if len(p) == len(names) and all(name in p for name in names):
+            return [p[name] for name in names]
+        harmless = (PARAMETERS if label == "k" else ()) + ZEROED
         missing = [name for name in names if name not in p]
-        if missing:
-            raise KeyError(f"{label}: no value for {', '.join(missing)}")
+        extra = [key for key in p if key not in names and key not in harmless]
+        problems = [f"no value for {', '.join(missing)}"] if missing else []
+        fixed = [str(key) for key in extra if key in VALUES]
+        unknown = [str(key) for key in extra if key not in VALUES]
+        if fixed:
+            problems.append(f"fixed by the spec's values (VALUES; change them there, derive again): {', '.join(fixed)}")
+        if unknown:
+            problems.append(f"not a parameter of this chain: {', '.join(unknown)}")
+        if problems:
+            raise KeyError(f"{label}: {'; '.join(problems)}")
         return [p[name] for name in names]
     return _vector(p, len(names), label)
 
@@ -341,7 +359,7 @@ def forward_dynamics(q, qd, tau, p, g):
 
 
 def B(q, p):
-    """The Coriolis matrix B(q), N x N(N-1)/2 (columns: qd_j qd_k, j < k, lexicographic).
+    """Craig's Coriolis matrix B(q), N x N(N-1)/2 (columns: qd_j qd_k, j < k, lexicographic).
 
     Operations: 21 mul, 11 add, 5 sin/cos."""
     _, q2, q3, q4 = _vector(q, 4, "q")
@@ -363,7 +381,7 @@ def B(q, p):
 
 
 def C(q, p):
-    """The centrifugal matrix C(q), N x N (columns: qd_i^2).
+    """Craig's centrifugal matrix C(q), N x N (columns: qd_i^2); not coriolis_matrix's C(q, qd).
 
     Operations: 21 mul, 8 add, 5 sin/cos."""
     _, q2, q3, q4 = _vector(q, 4, "q")

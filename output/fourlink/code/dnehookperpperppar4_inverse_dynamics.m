@@ -6,9 +6,11 @@
 % tau = M(q) qdd + B(q) [qd_j qd_k] + C(q) [qd^2] + G_x g_x + G_y g_y + G_z g_z
 %   q = [theta_1 .. theta_4] (rad), joint i turning about z of frame i (Craig's convention, as in the
 %   chain's documents); qd, qdd the joint rates and accelerations;
-%   g = [g_x, g_y, g_z] the upward acceleration of the base (gravity along -y: g = [0, 9.81, 0]);
+%   g = [g_x, g_y, g_z] the upward acceleration of the base (a robot on the floor, gravity along -z:
+%   g = [0, 0, 9.81]);
 %   [qd_j qd_k]: the products j < k, lexicographic (qd_1 qd_2, qd_1 qd_3, qd_1 qd_4, qd_2 qd_3, qd_2 qd_4, qd_3 qd_4); [qd^2]: the squares;
-%   matrices are stored column-major.
+%   units: any consistent set, angles in rad (SI: m, kg, kg m^2, s, m/s^2; tau then in N m);
+%   vectors may be rows or columns and come back as columns; matrices are M(i, j), from 1.
 %
 % Parameters p (10), in this order:
 %   p(1) L_1, p(2) Lcog1, p(3) m_1, p(4) L_2, p(5) Lcog2, p(6) m_2, p(7) Lcog3, p(8) m_3, p(9) Lcog4,
@@ -35,6 +37,21 @@
 %
 % Many states at once (a trajectory, one state per row): dnehookperpperppar4_inverse_dynamics_many.m.
 function tau = dnehookperpperppar4_inverse_dynamics(q, qd, qdd, p, g)
+  if numel(q) ~= 4
+    error('dnehookperpperppar4_inverse_dynamics:size', 'dnehookperpperppar4_inverse_dynamics: q must have 4 entries, got %d', numel(q));
+  end
+  if numel(qd) ~= 4
+    error('dnehookperpperppar4_inverse_dynamics:size', 'dnehookperpperppar4_inverse_dynamics: qd must have 4 entries, got %d', numel(qd));
+  end
+  if numel(qdd) ~= 4
+    error('dnehookperpperppar4_inverse_dynamics:size', 'dnehookperpperppar4_inverse_dynamics: qdd must have 4 entries, got %d', numel(qdd));
+  end
+  if numel(p) ~= 10
+    error('dnehookperpperppar4_inverse_dynamics:size', 'dnehookperpperppar4_inverse_dynamics: p must have 10 entries, got %d', numel(p));
+  end
+  if numel(g) ~= 3
+    error('dnehookperpperppar4_inverse_dynamics:size', 'dnehookperpperppar4_inverse_dynamics: g must have 3 entries, got %d', numel(g));
+  end
   L_1 = p(1);
   Lcog1 = p(2);
   m_1 = p(3);

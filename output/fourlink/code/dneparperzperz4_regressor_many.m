@@ -6,9 +6,11 @@
 % tau = M(q) qdd + B(q) [qd_j qd_k] + C(q) [qd^2] + G_x g_x + G_y g_y + G_z g_z
 %   q = [theta_1 .. theta_4] (rad), joint i turning about z of frame i (Craig's convention, as in the
 %   chain's documents); qd, qdd the joint rates and accelerations;
-%   g = [g_x, g_y, g_z] the upward acceleration of the base (gravity along -y: g = [0, 9.81, 0]);
+%   g = [g_x, g_y, g_z] the upward acceleration of the base (a robot on the floor, gravity along -z:
+%   g = [0, 0, 9.81]);
 %   [qd_j qd_k]: the products j < k, lexicographic (qd_1 qd_2, qd_1 qd_3, qd_1 qd_4, qd_2 qd_3, qd_2 qd_4, qd_3 qd_4); [qd^2]: the squares;
-%   matrices are stored column-major.
+%   units: any consistent set, angles in rad (SI: m, kg, kg m^2, s, m/s^2; tau then in N m);
+%   vectors may be rows or columns and come back as columns; matrices are M(i, j), from 1.
 %
 % Parameters p (11), in this order:
 %   p(1) L_1, p(2) Lcog1, p(3) m_1, p(4) L_2, p(5) Lcog2, p(6) m_2, p(7) L_3, p(8) Lcog3, p(9) m_3,
@@ -47,6 +49,9 @@ function Y = dneparperzperz4_regressor_many(q, qd, qdd, k, g)
   end
   if ndims(qdd) ~= 2 || size(qdd, 2) ~= 4 || size(qdd, 1) ~= S
     error('dneparperzperz4_regressor_many:size', 'dneparperzperz4_regressor_many: qdd must be S x 4, one state per row, S = %d as q', S);
+  end
+  if numel(k) ~= 3
+    error('dneparperzperz4_regressor_many:size', 'dneparperzperz4_regressor_many: k must have 3 entries, got %d', numel(k));
   end
   if numel(g) == 3
     g = reshape(g, 1, 3);

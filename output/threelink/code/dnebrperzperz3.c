@@ -7,9 +7,11 @@
  * tau = M(q) qdd + B(q) [qd_j qd_k] + C(q) [qd^2] + G_x g_x + G_y g_y + G_z g_z
  *   q = [theta_1 .. theta_3] (rad), joint i turning about z of frame i (Craig's convention, as in the
  *   chain's documents); qd, qdd the joint rates and accelerations;
- *   g = [g_x, g_y, g_z] the upward acceleration of the base (gravity along -y: g = [0, 9.81, 0]);
+ *   g = [g_x, g_y, g_z] the upward acceleration of the base (a robot on the floor, gravity along -z:
+ *   g = [0, 0, 9.81]);
  *   [qd_j qd_k]: the products j < k, lexicographic (qd_1 qd_2, qd_1 qd_3, qd_2 qd_3); [qd^2]: the squares;
- *   matrices are stored column-major.
+ *   units: any consistent set, angles in rad (SI: m, kg, kg m^2, s, m/s^2; tau then in N m);
+ *   matrices are stored column-major: X[i + N*j] is row i+1, column j+1 of X (M, B, C, Y, Y_b).
  *
  * Parameters p (7), in this order:
  *   p[0] L_1, p[1] Lcog1, p[2] m_1, p[3] Lcog2, p[4] m_2, p[5] Lcog3, p[6] m_3

@@ -5,9 +5,11 @@
 % tau = M(q) qdd + B(q) [qd_j qd_k] + C(q) [qd^2] + G_x g_x + G_y g_y + G_z g_z
 %   q = [theta_1 .. theta_2] (rad), joint i turning about z of frame i (Craig's convention, as in the
 %   chain's documents); qd, qdd the joint rates and accelerations;
-%   g = [g_x, g_y, g_z] the upward acceleration of the base (gravity along -y: g = [0, 9.81, 0]);
+%   g = [g_x, g_y, g_z] the upward acceleration of the base (a robot on the floor, gravity along -z:
+%   g = [0, 0, 9.81]);
 %   [qd_j qd_k]: the products j < k, lexicographic (qd_1 qd_2); [qd^2]: the squares;
-%   matrices are stored column-major.
+%   units: any consistent set, angles in rad (SI: m, kg, kg m^2, s, m/s^2; tau then in N m);
+%   vectors may be rows or columns and come back as columns; matrices are M(i, j), from 1.
 %
 % Parameters p (5), in this order:
 %   p(1) L_1, p(2) Lcog1, p(3) m_1, p(4) Lcog2, p(5) m_2
@@ -34,6 +36,21 @@
 %
 % Many states at once (a trajectory, one state per row): dneperz2_regressor_many.m.
 function Y = dneperz2_regressor(q, qd, qdd, k, g)
+  if numel(q) ~= 2
+    error('dneperz2_regressor:size', 'dneperz2_regressor: q must have 2 entries, got %d', numel(q));
+  end
+  if numel(qd) ~= 2
+    error('dneperz2_regressor:size', 'dneperz2_regressor: qd must have 2 entries, got %d', numel(qd));
+  end
+  if numel(qdd) ~= 2
+    error('dneperz2_regressor:size', 'dneperz2_regressor: qdd must have 2 entries, got %d', numel(qdd));
+  end
+  if numel(k) ~= 1
+    error('dneperz2_regressor:size', 'dneperz2_regressor: k must have 1 entry, got %d', numel(k));
+  end
+  if numel(g) ~= 3
+    error('dneperz2_regressor:size', 'dneperz2_regressor: g must have 3 entries, got %d', numel(g));
+  end
   L_1 = k(1);
   c1 = cos(q(1));
   s1 = sin(q(1));
