@@ -107,15 +107,19 @@ def random_states(spec: ChainSpec, rng: np.random.Generator, parameter_sets: int
 PINOCCHIO_OFFSET = {"m": 0, "MX": 1, "MY": 2, "MZ": 3, "XX": 4, "XY": 5, "YY": 6, "XZ": 7, "YZ": 8, "ZZ": 9}
 
 
-def references(spec: ChainSpec, state: State, with_closed_form: bool) -> dict[str, np.ndarray]:
+def references(routines: ChainRoutines, state: State) -> dict[str, np.ndarray]:
     """What every routine should return at the state, from Pinocchio (crba, computeGeneralizedGravity,
-    nonLinearEffects, rnea, aba, computeCoriolisMatrix; B and C from rnea with unit rates, for every chain;
-    the regressors are the columns of computeJointTorqueRegressor that hold our standard parameters, and of
-    those the base parameters keep).
+    nonLinearEffects, rnea, aba, computeCoriolisMatrix, computeKineticEnergy, computePotentialEnergy; B and C
+    from rnea with unit rates, for every chain; the regressors are the columns of computeJointTorqueRegressor
+    that hold our standard parameters, and of those the base parameters keep; standard_parameters the same
+    entries of the bodies' toDynamicParameters, and the rotors' inertias).
     base_parameters: beta from its definitions (engine/regressor.py); the tests check base_regressor times
-    it against rnea."""
+    it against rnea. A parameter the code leaves out (ChainRoutines.zeroed: no effect on the equations) is 0
+    in standard_parameters' pi and in V (where it can only add a constant), as the header says: their
+    references are taken from the model with those at 0."""
     import pinocchio as pin
 
+    spec, with_closed_form = routines.spec, routines.closed_form
     chain = build_model(spec, state.values)
     model, data = chain.model, chain.data
     q, qd, qdd, tau = (chain._q(x) for x in (state.q, state.qd, state.qdd, state.tau))
@@ -126,9 +130,10 @@ def references(spec: ChainSpec, state: State, with_closed_form: bool) -> dict[st
         "gravity": back(pin.computeGeneralizedGravity(model, data, q)),
         "inverse_dynamics": back(pin.rnea(model, data, q, qd, qdd)),
         "forward_dynamics": back(pin.aba(model, data, q, qd, tau)),
+        "kinetic_energy": np.float64(pin.computeKineticEnergy(model, data, q, qd)),
     }
     rows = np.array(pin.computeJointTorqueRegressor(model, data, q, qd, qdd)).reshape(chain.nq, -1)[chain.order]
-    standard = standard_parameters(linkage_from_spec(spec))[0]
+    standard, definitions = standard_parameters(linkage_from_spec(spec))
     n = spec.numlinks
     rotors = np.diag(state.qdd)  # a rotor inertia's column (Pinocchio's regressor has none): e_i qdd_i
     rows = np.hstack([rows, rotors])
@@ -137,6 +142,13 @@ def references(spec: ChainSpec, state: State, with_closed_form: bool) -> dict[st
         for name, _, i in (s.name.partition("_") for s in standard)
     ]
     out["regressor"] = rows[:, columns]
+    zeroed = {**state.values, **dict.fromkeys(routines.zeroed, 0)}
+    without = build_model(spec, zeroed) if routines.zeroed else chain
+    without.model.gravity.linear = -state.g
+    out["potential_energy"] = np.float64(pin.computePotentialEnergy(without.model, without.data, q))
+    dynamic = np.concatenate([inertia.toDynamicParameters() for inertia in without.model.inertias[1:]])
+    rotor = lambda sym: float(definitions[sym].xreplace(zeroed))  # Pinocchio's armature is no parameter
+    out["standard_parameters"] = np.array([dynamic[c] if c < 10 * n else rotor(s) for s, c in zip(standard, columns)])
     if with_closed_form:
         reg = regressor(spec)
         for prefix, base in (("", reg.base), ("floor_", reg.floor(spec.floor_axis))):
@@ -206,8 +218,11 @@ def call_c(library: ctypes.CDLL, chain: ChainRoutines, routine_name: str, argume
     function.restype = ctypes.c_int if routine.name == "forward_dynamics" else None
     inputs = [np.ascontiguousarray(arguments[a], dtype=float) for a in routine.arguments]
     inputs = [x if x.size else np.zeros(1) for x in inputs]
-    output = np.full(max(routine.size, 1), np.nan)
     pointer = lambda x: x.ctypes.data_as(ctypes.POINTER(ctypes.c_double))
+    if routine.is_scalar:  # the energies: a return value
+        function.restype = ctypes.c_double
+        return np.float64(function(*(pointer(x) for x in inputs)))
+    output = np.full(max(routine.size, 1), np.nan)
     status = function(*(pointer(x) for x in inputs), pointer(output))
     result = output[: routine.size].reshape(routine.shape, order="F")
     if routine.is_vector:

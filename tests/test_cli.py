@@ -207,11 +207,11 @@ def test_diff_tells_meaning_from_layout(runner: CliRunner, tmp_path: Path) -> No
     assert result.exit_code == 1, result.output
     assert result.output.splitlines() == [
         f"{tex}: timestamp only: 01-Jan-2030 12:34:56 -> 14-Dec-2026 00:00:00 (regenerate rewrites it)",
-        f"differences in {out}: 1 timestamp only (of 95 files); chaindyn regenerate would write them",
+        f"differences in {out}: 1 timestamp only (of 110 files); chaindyn regenerate would write them",
     ]
     result = runner.invoke(main, ["regenerate", *args, "--no-cache"])
     assert result.exit_code == 0, result.output
-    assert result.output.splitlines()[-2:] == [f"wrote {tex}", f"3 chains, 95 files in {out}; 1 changed"]
+    assert result.output.splitlines()[-2:] == [f"wrote {tex}", f"3 chains, 110 files in {out}; 1 changed"]
     assert tex.read_text(encoding="utf-8") == text
     assert runner.invoke(main, ["diff", *args]).exit_code == 0
 
@@ -551,7 +551,7 @@ def test_regenerating_an_undated_spec_twice_is_byte_identical(
     assert b"datetime=21-Mar-2025 17:33:00" in first["mine/mine.tex"]
     result = runner.invoke(main, ["regenerate", *args])  # an hour later
     assert result.exit_code == 0, result.output
-    assert result.output.splitlines()[-1] == f"1 chain, 33 files in {out}; 0 changed"
+    assert result.output.splitlines()[-1] == f"1 chain, 38 files in {out}; 0 changed"
     assert _tree(out) == first
     result = runner.invoke(main, ["diff", *args])  # two hours later
     assert result.exit_code == 0, result.output
@@ -562,7 +562,7 @@ def test_regenerating_an_undated_spec_twice_is_byte_identical(
     clock = iter([1742578380.0 + 3 * 3600, 1742578380.0 + 4 * 3600])
     assert runner.invoke(main, ["diff", *args]).exit_code == 0
     result = runner.invoke(main, ["regenerate", *args])
-    assert result.output.splitlines()[-1] == f"1 chain, 33 files in {out}; 0 changed"
+    assert result.output.splitlines()[-1] == f"1 chain, 38 files in {out}; 0 changed"
     assert _tree(out) == edited
 
 
@@ -582,7 +582,7 @@ def test_a_changed_undated_spec_is_stamped_anew(
     assert result.exit_code == 0, result.output
     # every file changes: the relation is also in the code, the index and the master's title
     lines = result.output.splitlines()
-    assert lines[-1] == f"1 chain, 33 files in {out}; 33 changed"
+    assert lines[-1] == f"1 chain, 38 files in {out}; 38 changed"
     written = sorted(f"wrote {path}" for path in out.rglob("*") if path.is_file())
     assert lines[:-1] == [*written[:SHOWN_FILES], f"... and {len(written) - SHOWN_FILES} more"]
     assert "datetime=21-Mar-2025 17:34:00" in (out / "mine.tex").read_text(encoding="utf-8")
@@ -727,7 +727,7 @@ def test_regenerate_with_nothing_to_do_imports_neither_sympy_nor_the_renderers(t
     assert warm.returncode == 0, warm.stderr
     imported = {line.split("|")[-1].strip().split(".")[0] for line in warm.stderr.splitlines() if "|" in line}
     assert not imported & {"sympy", "jinja2", "pylatexenc", "mpmath"}, sorted(imported)
-    assert warm.stdout.splitlines()[-1] == "3 chains, 95 files in out; 0 changed"
+    assert warm.stdout.splitlines()[-1] == "3 chains, 110 files in out; 0 changed"
 
 
 def test_the_command_line_collects_garbage_less_often_a_library_caller_keeps_its_own(

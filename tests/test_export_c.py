@@ -31,7 +31,7 @@ def test_every_routine_agrees_with_pinocchio(built, name: str) -> None:
     item = prepared[name]
     chain = item.chain
     for k, state in enumerate(item.states):
-        expected = references(chain.spec, state, chain.closed_form)
+        expected = references(chain, state)
         arguments = state.arguments(chain)
         results = {}
         for routine in chain.routines:
@@ -85,6 +85,11 @@ SIGNATURES = {
     "C": r"void {n}_C\(const double q\[{N}\], const double p\[{P}\], double C\[{NN}\]\);",
     "coriolis_matrix": r"void {n}_coriolis_matrix\(const double q\[{N}\], const double qd\[{N}\], "
     r"const double p\[{P}\], double Cqd\[{NN}\]\);",
+    "kinetic_energy": r"double {n}_kinetic_energy\(const double q\[{N}\], const double qd\[{N}\], "
+    r"const double p\[{P}\]\);",
+    "potential_energy": r"double {n}_potential_energy\(const double q\[{N}\], const double p\[{P}\], "
+    r"const double g\[3\]\);",
+    "standard_parameters": r"void {n}_standard_parameters\(const double p\[{P}\], double pi\[{NPI}\]\);",
     "regressor": r"void {n}_regressor\(const double q\[{N}\], const double qd\[{N}\], const double qdd\[{N}\], "
     r"const double k\[{K}\], const double g\[3\], double Y\[{NY}\]\);",
     "base_regressor": r"void {n}_base_regressor\(const double q\[{N}\], const double qd\[{N}\], "
@@ -104,7 +109,7 @@ def test_header_declares_the_documented_signatures(built) -> None:
         header = files[f"{chain.identifier}.h"]
         sizes = {"n": chain.identifier, "N": n, "P": max(len(chain.parameters), 1), "NN": n * n}
         sizes |= {"NB": n * n * (n - 1) // 2, "K": max(len(chain.kinematic), 1), "NY": n * len(chain.standard)}
-        sizes |= {"NYB": n * len(chain.base), "NBETA": len(chain.base)}
+        sizes |= {"NYB": n * len(chain.base), "NBETA": len(chain.base), "NPI": len(chain.standard)}
         sizes |= {"NYF": n * len(chain.floor), "NFLOOR": len(chain.floor)}
         for routine in chain.routines:
             pattern = SIGNATURES[routine.name].format(**sizes)

@@ -27,7 +27,10 @@ ROUTINES = (
     "B",
     "C",
     "coriolis_matrix",
+    "kinetic_energy",
+    "potential_energy",
     "regressor",
+    "standard_parameters",
 )
 #: What the closed form adds: the base parameters (the exact regressor is derived like it).
 CLOSED_FORM = ("base_regressor", "base_parameters", "floor_base_regressor", "floor_base_parameters")
@@ -46,7 +49,7 @@ def test_derive_writes_code_next_to_documents(runner: CliRunner, tmp_path: Path)
     result = runner.invoke(main, ["derive", str(PERPPAR), "--out", str(tmp_path), "--format", "py,c,m,tex"])
     assert result.exit_code == 0, result.output
     octave = [f"dneperppar3_{r}.m" for r in (*ROUTINES, *CLOSED_FORM)]
-    octave += [f"dneperppar3_{r}_many.m" for r in (*ROUTINES, *CLOSED_FORM) if not r.endswith("base_parameters")]
+    octave += [f"dneperppar3_{r}_many.m" for r in (*ROUTINES, *CLOSED_FORM) if not r.endswith("_parameters")]
     assert _files(tmp_path) == sorted(["dneperppar3.py", "dneperppar3.c", "dneperppar3.h", "dneperppar3.tex", *octave])
     module = import_module(tmp_path / "dneperppar3.py")
     assert module.PARAMETERS == tuple(p.name for p in derive(load_spec(PERPPAR)).parameters)
@@ -98,7 +101,9 @@ def test_a_long_chain_gets_code_without_the_closed_form(
     result = runner.invoke(main, ["derive", str(spec), "--format", "c,py,m"])
     assert result.exit_code == 0, result.output
     assert "long12: " in result.output and "12 links; code from the recursions" in result.output
-    octave = sorted(f"long12_{r}{many}.m" for r in ROUTINES for many in ("", "_many"))
+    octave = sorted(
+        f"long12_{r}{many}.m" for r in ROUTINES for many in ("", "_many") if not (r.endswith("_parameters") and many)
+    )
     assert [f for f in _files(tmp_path) if f != "long12.yaml"] == sorted(["long12.c", "long12.h", "long12.py", *octave])
     header = (tmp_path / "long12.h").read_text(encoding="utf-8")
     assert "long12_base" not in header and "long12_B(" in header and "long12_regressor(" in header

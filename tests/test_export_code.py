@@ -62,7 +62,9 @@ def test_header_counts_are_what_the_printed_code_does(spec, derived) -> None:
     width = max(len(r.name) for r in chain.routines)  # the header's name column
     for routine in chain.routines:
         body = bodies[routine.name]
-        statements = [line.split("=", 1)[1] for line in body.splitlines() if "=" in line and "if (" not in line]
+        lines = [line for line in body.splitlines() if "if (" not in line]
+        statements = [line.split("=", 1)[1] for line in lines if "=" in line]
+        statements += [line.split("return", 1)[1] for line in lines if line.strip().startswith("return ")]  # T, V
         code = NUMBER.sub("1", " ".join(statements))
         counted = {
             "mul": code.count("*"),
@@ -102,20 +104,24 @@ def test_long_chain_needs_no_closed_form() -> None:
         "B",  # at unit rates, from the recursion
         "C",
         "coriolis_matrix",  # from B and C
+        "kinetic_energy",
+        "potential_energy",
         "regressor",  # from the recursion; base_regressor and base_parameters need the exact regressor
+        "standard_parameters",
     ]
     assert chain.routine("B").method == chain.routine("C").method == UNIT_RATES
     assert len(chain.standard) == chain.routine("regressor").shape[1] == 5 * 12  # m, MX, XX, YY, ZZ each
     # link 1 turns about the base z axis only: Ixx1 and Iyy1 have no effect, every other parameter has
     expected = [p for p in linkage_from_spec(chain.spec).parameters if p.name not in ("Ixx1", "Iyy1")]
     assert list(chain.parameters) == expected
+    assert [s.name for s in chain.zeroed] == ["Ixx1", "Iyy1"]  # XX_1 and YY_1 of pi read them as 0
 
 
 def test_headers_name_chain_parameters_equation_and_counts(derived) -> None:
     spec = load_spec(REPO_ROOT / "specs/threelink/dneperppar3.yaml")
     chain = build_routines(spec, derived(spec))
     files = render_code(chain)
-    assert len(files) == 2 + 1 + 13 + 11  # C, Python, Octave: a file per routine and one per routine of a state
+    assert len(files) == 2 + 1 + 16 + 13  # C, Python, Octave: a file per routine and one per routine of a state
     order = ", ".join(f"p[{k}] {s.name}" for k, s in enumerate(chain.parameters))
     one_based = ", ".join(f"p({k + 1}) {s.name}" for k, s in enumerate(chain.parameters))
     for file, text in files.items():
@@ -206,7 +212,7 @@ def test_a_parameter_the_closed_form_does_not_use_is_set_to_zero_and_left_out_of
     for routine in chain.routines:
         assert dropped not in chain.graph.inputs((*routine.nodes, *routine.guards), "p"), routine.name
     (text,) = render_code(chain, ("py",)).values()
-    assert "Not in p (no effect on these equations, set to 0): m_1" in text
+    assert "Not in p (no effect on the equations of motion; pi and V read them as 0): m_1" in text
     code = text.split('"""', 2)[2].split("\ndef ", 1)[1]  # the functions (m_1 is a standard parameter's name too)
     assert not re.search(r"\bm_1\b", code)  # only the header mentions it
     (tmp_path / "dnepar2.py").write_text(text, encoding="utf-8")

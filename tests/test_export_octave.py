@@ -73,13 +73,15 @@ def test_every_routine_agrees_with_pinocchio(octave, name: str) -> None:
     item = prepared[name]
     chain = item.chain
     for k, state in enumerate(item.states):
-        expected = references(chain.spec, state, chain.closed_form)
+        expected = references(chain, state)
         found = {}
         for routine in chain.routines:
             outputs = results[f"{name}/{routine.name}/{k}"]
             ours = outputs[0].reshape(routine.shape, order="F")
             if routine.is_vector:
                 ours = ours.reshape(-1)
+            elif routine.is_scalar:
+                ours = ours.reshape(())
             if routine.name == "forward_dynamics":
                 assert outputs[1].tolist() == [0.0], f"{name}: status {outputs[1]} at state {k}"
             assert_close(ours, expected[routine.name], f"{name}_{routine.name}.m at state {k}")

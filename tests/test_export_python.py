@@ -32,7 +32,7 @@ def test_every_routine_agrees_with_pinocchio(modules, name: str) -> None:
     chain = item.chain
     assert module.PARAMETERS == tuple(s.name for s in chain.parameters)
     for k, state in enumerate(item.states):
-        expected = references(chain.spec, state, chain.closed_form)
+        expected = references(chain, state)
         arguments = state.arguments(chain)
         by_name = {
             "p": dict(zip(module.PARAMETERS, arguments["p"].tolist())),
@@ -95,7 +95,7 @@ def test_many_states_at_once_equal_one_call_per_state(modules, name: str) -> Non
     chain = item.chain
     shared = item.states[0].arguments(chain)
     rows = [state.arguments(chain) for state in item.states]
-    expected = references(chain.spec, item.states[0], chain.closed_form)
+    expected = references(chain, item.states[0])
 
     def each_state_alone(routine, per_state: tuple[str, ...]) -> np.ndarray:
         """<routine>_many with the arrays in per_state one row per state (the others shared, state 0's),
@@ -150,6 +150,33 @@ def test_the_coriolis_matrix_is_the_one_controllers_rely_on(modules, name: str) 
         ) / (2 * step)
         skew = m_dot - 2 * cqd
         assert_close(skew + skew.T, np.zeros_like(skew), f"{name}: dM/dt - 2 C(q, qd) skew", rel=1e-6)
+
+
+@pytest.mark.parametrize("name", [c.name for c in CASES])
+def test_the_energies_are_those_of_the_equations_of_motion(modules, name: str) -> None:
+    """By the physics rather than by Pinocchio: G = dV/dq (central differences of potential_energy), and along
+    the motion forward_dynamics makes under tau the energy changes at the power put in,
+    d(T + V)/dt = qd . tau (central differences along the trajectory through the state)."""
+    item, module, _ = modules[name]
+    for state in item.states[:2]:
+        p = state.p(item.chain)
+        q, qd, g = state.q, state.qd, state.g
+        step = 1e-6
+        unit = np.eye(len(q))
+        dv = [
+            (module.potential_energy(q + step * e, p, g) - module.potential_energy(q - step * e, p, g)) / (2 * step)
+            for e in unit
+        ]
+        assert_close(np.array(dv), module.gravity(q, p, g), f"{name}: G = dV/dq", rel=1e-6)
+        qdd = module.forward_dynamics(q, qd, state.tau, p, g)
+        ahead, behind = (
+            module.kinetic_energy(q + t * qd + t * t / 2 * qdd, qd + t * qdd, p)
+            + module.potential_energy(q + t * qd + t * t / 2 * qdd, p, g)
+            for t in (step, -step)
+        )
+        rate, power = (ahead - behind) / (2 * step), float(qd @ state.tau)
+        assert abs(rate - power) <= 1e-5 * max(1.0, abs(power), abs(ahead)), f"{name}: dE/dt {rate} vs {power}"
+        assert module.kinetic_energy(q, qd, p) == pytest.approx(qd @ module.mass_matrix(q, p) @ qd / 2, rel=1e-12)
 
 
 @pytest.fixture(scope="module")

@@ -38,7 +38,7 @@ def test_python_raises_for_pivot_2_and_the_rest_agrees_with_pinocchio(chain, tmp
     module = import_module(tmp_path / file)
     for state in states:
         arguments = state.arguments(routines)
-        expected = references(routines.spec, state, True)
+        expected = references(routines, state)
         for name in COMPARED:
             result = getattr(module, name)(*(arguments[a] for a in routines.routine(name).arguments))
             assert_close(result, expected[name], f"still2.{name} (Python)")
@@ -51,7 +51,7 @@ def test_c_returns_2_and_leaves_qdd_untouched(chain, tmp_path) -> None:
     library = compile_library(render_code(routines, ("c",)), tmp_path, "still2")
     for state in states:
         arguments = state.arguments(routines)
-        expected = references(routines.spec, state, True)
+        expected = references(routines, state)
         for name in COMPARED:
             assert_close(call_c(library, routines, name, arguments), expected[name], f"still2.{name} (C)")
         status, qdd = call_c(library, routines, "forward_dynamics", arguments)

@@ -206,5 +206,5 @@ def test_regenerate_waits_for_another_writer_of_the_same_folder(tmp_path: Path) 
             writer.write_files(out, {"mine.txt": "ours"})
         stdout, _ = process.communicate(timeout=30)
     assert process.returncode == 0
-    assert stdout.splitlines()[-1] == "3 chains, 95 files in out; 95 changed"
+    assert stdout.splitlines()[-1] == "3 chains, 110 files in out; 110 changed"
     assert (out / "mine.txt").read_text(encoding="utf-8") == "ours"

@@ -129,7 +129,8 @@ def _describe_change(relative: str, committed: str, regenerated: str, rng: rando
             lines.append(f"  cannot compare by meaning: {exc}")
         else:
             meaning = compare_matrices(new, old, rng)
-            lines.extend(meaning or ["  layout only: every matrix entry is equal in meaning"])
+            same = "  layout only: every matrix entry's text expression (its % lines) is equal in meaning"
+            lines.extend(meaning or [same])
     changed = [
         line
         for line in difflib.unified_diff(

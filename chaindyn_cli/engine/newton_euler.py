@@ -232,6 +232,22 @@ class ChainGraph:
                 moment[b.parent] = self._add(moment[b.parent], n_parent)
         return tau
 
+    # -- energy --------------------------------------------------------------------------------------
+    def potential_energy(self, gravity: Vec) -> int:
+        """V(q) with G = dV/dq, zero at the base origin: sum_i m_i g.o_i + h_i.g_i, o_i the origin of frame i and
+        g_i the base's upward acceleration g in frame i (both carried out from the base: g.o_i = g.o_p + g_p.t_i)."""
+        g = self.graph
+        up: dict[int, Vec] = {-1: list(gravity)}
+        height: dict[int, int] = {-1: g.zero}  # g.o_i
+        terms = []
+        for b in self.bodies:
+            p = b.parent
+            height[b.index] = g.add(height[p], g.sum(g.mul(x, t) for x, t in zip(up[p], b.translation)))
+            up[b.index] = self.to_child(b, up[p])
+            terms.append(g.mul(b.mass, height[b.index]))
+            terms.extend(g.mul(h, x) for h, x in zip(b.moment, up[b.index]))
+        return g.sum(terms)
+
     # -- regressor -----------------------------------------------------------------------------------
     def regressor_columns(self, qd: Vec, qdd: Vec, gravity: Vec, columns: Sequence[tuple[int, str]]) -> list[Vec]:
         """The columns of Y (tau = Y pi) for standard parameters given as (body index, name in

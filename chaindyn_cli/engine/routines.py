@@ -13,12 +13,14 @@ Per routine the cheaper of the available methods is kept (by `OpCount.cost`, cou
 - B and C: the closed form (only when the closed form is derived), or the recursion at unit rates;
 - coriolis_matrix: C(q, qd) of the Christoffel symbols, from B and C (C(q, qd) qd = h, and dM/dt - 2 C(q, qd)
   skew-symmetric: what passivity-based and adaptive controllers need; Pinocchio's computeCoriolisMatrix);
+- kinetic_energy (qd^T M qd / 2, on the cheaper M) and potential_energy (V with G = dV/dq, from the frame
+  origins and g carried out from the base): for energy-based control and for checking a simulation;
 - regressor (Y, tau = Y pi, pi the standard parameters of engine/regressor.py) from the joint states, the
   kinematic parameters k (what places the frames: lengths, offsets) and g: the customised Newton-Euler
   regressor (kinematics once, then the wrench of a unit of each parameter carried to the base; cheaper than
   any closed form measured, see _regressor_routines);
-- base_regressor (Y_b, tau = Y_b beta): Y's columns of the base parameters; base_parameters: beta from p
-  (the definitions, with CSE);
+- standard_parameters: pi from p (the definitions); base_regressor (Y_b, tau = Y_b beta): Y's columns of the
+  base parameters; base_parameters: beta from p (the definitions, with CSE);
 - floor_base_regressor and floor_base_parameters: the same for a robot on the floor, gravity fixed along
   the spec's floor axis (ChainSpec.floor_axis): fewer columns, each of full rank stacked over such samples
   (Regressor.floor), where the general Y_b is rank-deficient for some arms.
@@ -54,13 +56,19 @@ ROUTINE_NAMES: tuple[str, ...] = (
     "B",
     "C",
     "coriolis_matrix",
+    "kinetic_energy",
+    "potential_energy",
     "regressor",
+    "standard_parameters",
     "base_regressor",
     "base_parameters",
     "floor_base_regressor",
     "floor_base_parameters",
 )
 AXES = ("x", "y", "z")
+#: Routines that can read parameters the equations of motion do not (a COG height on a vertical first joint
+#: is a constant of V; Ixx_1 enters pi, not tau): p stays the equations' parameters, these read the rest as 0.
+NOT_OF_MOTION = ("potential_energy", "standard_parameters")
 #: The arguments that hold one joint state (what a _many routine takes one row per state of).
 STATE_ARRAYS = ("q", "qd", "qdd", "tau")
 
@@ -86,7 +94,12 @@ class Routine:
     def is_vector(self) -> bool:
         """G, h, tau, qdd and beta are vectors; B, C, Y and Y_b are matrices even with one column."""
         vectors = ("gravity", "velocity_terms", "inverse_dynamics", "forward_dynamics")
-        return self.name in (*vectors, "base_parameters", "floor_base_parameters")
+        return self.name in (*vectors, "standard_parameters", "base_parameters", "floor_base_parameters")
+
+    @property
+    def is_scalar(self) -> bool:
+        """The energies are numbers (a C function's return value, a Python float)."""
+        return self.name in ("kinetic_energy", "potential_energy")
 
     @property
     def state_arrays(self) -> tuple[str, ...]:
@@ -153,13 +166,13 @@ def build_routines(spec: ChainSpec, derivation: Derivation | None = None) -> Cha
     floor = reg.floor(spec.floor_axis) if reg is not None else None
     graph, routines = _build(linkage, derivation, zeroed=frozenset(), reg=reg, floor=floor)
     reached = {
-        sym
+        routine.name: set(graph.inputs((*routine.nodes, *routine.guards), "p"))  # type: ignore[misc]
         for routine in routines
-        for sym in graph.inputs((*routine.nodes, *routine.guards), "p")  # type: ignore[misc]
     }
-    parameters = chain_parameters(linkage, derivation, reached)  # type: ignore[arg-type]
-    zeroed = tuple(p for p in linkage.parameters if p in reached and p not in parameters)
-    if zeroed:  # a parameter the closed form shows to have no effect: drop it from the code
+    moving = set().union(*(s for name, s in reached.items() if name not in NOT_OF_MOTION))
+    parameters = chain_parameters(linkage, derivation, moving)  # type: ignore[arg-type]
+    zeroed = tuple(p for p in linkage.parameters if p in set().union(*reached.values()) and p not in parameters)
+    if zeroed:  # a parameter the equations of motion show to have no effect: drop it from the code
         graph, routines = _build(linkage, derivation, zeroed=frozenset(zeroed), reg=reg, floor=floor)
     return ChainRoutines(
         spec=spec,
@@ -266,8 +279,33 @@ def _build(
         add("B", ("q", "p"), "B", (n, n * (n - 1) // 2), b_pick)
     add("C", ("q", "p"), "C", (n, n), c_pick)
     routines.append(_coriolis_matrix(g, b_pick, c_pick, qd, n))
+    routines.append(_kinetic_energy(g, mass, qd, n))
+    potential = (chain.potential_energy(gravity),)
+    method = "sum of m_i g.o_i + h_i.g_i over the links (frame origins o_i and g carried out from the base)"
+    routines.append(Routine("potential_energy", ("q", "p", "g"), "V", (1, 1), potential, method, g.count(potential)))
     routines += _regressor_routines(g, linkage, reg, floor, params, qd, qdd, gravity)
     return g, routines
+
+
+def _kinetic_energy(g: Graph, mass: Sequence[tuple[str, list[list[int]]]], qd: list[int], n: int) -> Routine:
+    """T = qd^T M qd / 2 (rotors included, as M has them), on the cheaper M: sum_i qd_i (M_ii qd_i / 2 +
+    sum_(j > i) M_ij qd_j), the upper triangle once."""
+    half = g.const(Fraction(1, 2))
+    best: tuple[float, Routine] | None = None
+    for mass_method, m in mass:
+        inner = [
+            g.add(g.mul(half, g.mul(m[i][i], qd[i])), g.sum(g.mul(m[i][j], qd[j]) for j in range(i + 1, n)))
+            for i in range(n)
+        ]
+        energy = (g.sum(g.mul(qd[i], inner[i]) for i in range(n)),)
+        counts = g.count(energy)
+        routine = Routine(
+            "kinetic_energy", ("q", "qd", "p"), "T", (1, 1), energy, f"qd^T M qd / 2; M: {mass_method}", counts
+        )
+        if best is None or counts.cost() < best[0]:
+            best = (counts.cost(), routine)
+    assert best is not None
+    return best[1]
 
 
 def _coriolis_matrix(g: Graph, b_pick: tuple | None, c_pick: tuple, qd: list[int], n: int) -> Routine:
@@ -345,10 +383,14 @@ def _regressor_routines(
     arguments = ("q", "qd", "qdd", "k", "g")
     nodes = tuple(node for column in columns for node in column)  # column-major
     routines = [Routine("regressor", arguments, "Y", (n, len(standard)), nodes, method, g.count(nodes))]
+    _, standard_definitions = standard_parameters(linkage)
+    definitions = SympyConverter(g, params, ())
+    pi = tuple(definitions(standard_definitions[s]) for s in standard)
+    method_pi = "the definitions (m_i, m_i times the COG, the inertia about the frame origin), with CSE"
+    routines.append(Routine("standard_parameters", ("p",), "pi", (len(standard), 1), pi, method_pi, g.count(pi)))
     if reg is None:
         return routines
     assert reg.parameters == standard and reg.kinematic == kinematic, "the regressor's pi and k differ"
-    definitions = SympyConverter(g, params, ())
     for prefix, base, suffix in (("", reg.base, ""), ("floor_", floor, "_floor")):
         if base is None:
             continue

@@ -12,8 +12,11 @@ Signatures (N links, P parameters, matrices column-major):
     void <name>_B(const double q[N], const double p[P], double B[N*N*(N-1)/2]);
     void <name>_C(const double q[N], const double p[P], double C[N*N]);
     void <name>_coriolis_matrix(const double q[N], const double qd[N], const double p[P], double Cqd[N*N]);
+    double <name>_kinetic_energy(const double q[N], const double qd[N], const double p[P]);
+    double <name>_potential_energy(const double q[N], const double p[P], const double g[3]);
     void <name>_regressor(const double q[N], const double qd[N], const double qdd[N], const double k[K],
                           const double g[3], double Y[N*NPI]);
+    void <name>_standard_parameters(const double p[P], double pi[NPI]);
     void <name>_base_regressor(const double q[N], const double qd[N], const double qdd[N], const double k[K],
                                const double g[3], double Yb[N*NBETA]);
     void <name>_base_parameters(const double p[P], double beta[NBETA]);
@@ -55,8 +58,9 @@ def _size(chain: ChainRoutines, array: str) -> str:
 
 def signature(chain: ChainRoutines, routine: Routine) -> str:
     args = [f"const double {a}[{_size(chain, a)}]" for a in routine.arguments]
-    args.append(f"double {routine.result}[{routine.size}]")
-    kind = "int" if routine.name == "forward_dynamics" else "void"
+    if not routine.is_scalar:
+        args.append(f"double {routine.result}[{routine.size}]")
+    kind = "int" if routine.name == "forward_dynamics" else "double" if routine.is_scalar else "void"
     return f"{kind} {chain.identifier}_{routine.name}({', '.join(args)})"
 
 
@@ -110,6 +114,9 @@ def _body(chain: ChainRoutines, routine: Routine) -> list[str]:
         lines.append(f"    const double {schedule.names[node]} = {schedule.expression(node)};")
         if node in checks:
             lines.append(f"    if (!({schedule.names[node]} > 0.0)) return {checks[node]};")
+    if routine.is_scalar:
+        (node,) = routine.nodes
+        return [*lines, f"    return {schedule.expression(node, top=False)};"]
     for k, node in enumerate(routine.nodes):
         lines.append(f"    {routine.result}[{k}] = {schedule.expression(node, top=False)};")
     if routine.name == "forward_dynamics":

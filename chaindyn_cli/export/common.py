@@ -187,7 +187,10 @@ ROUTINE_TITLES = {
     "B": "B(q), n x n(n-1)/2",
     "C": "C(q), n x n",
     "coriolis_matrix": "C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric (Christoffel symbols)",
+    "kinetic_energy": "T(q, qd) = qd^T M qd / 2",
+    "potential_energy": "V(q, g), G = dV/dq (zero with every COG at the base origin; parameters not in p as 0)",
     "regressor": "Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi",
+    "standard_parameters": "pi(p): the standard parameters (the columns of Y) of the chain's parameters",
     "base_regressor": "Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta",
     "base_parameters": "beta(p): the base parameters of the chain's parameters",
     "floor_base_regressor": "Y_b,floor(q, qd, qdd, k, g), n x len(beta_floor): tau = Y_b,floor beta_floor for g"
@@ -242,7 +245,8 @@ def header_lines(
         fixed = ", ".join(name for name, _ in spec.values)
         lines += wrap(f"Not in p (fixed by the spec's values:, change them there and derive again): {fixed}", 100, "  ")
     if chain.zeroed:
-        lines.append("  Not in p (no effect on these equations, set to 0): " + ", ".join(s.name for s in chain.zeroed))
+        names = ", ".join(s.name for s in chain.zeroed)
+        lines += wrap(f"Not in p (no effect on the equations of motion; pi and V read them as 0): {names}", 100, "  ")
     lines += _identification_lines(chain, index_style)
     lines += ["", "Operation counts per call (each shared subexpression once), and the method:"]
     width = max(len(r.name) for r in chain.routines)

@@ -6,8 +6,9 @@
     tau  = <name>_inverse_dynamics(q, qd, qdd, p, g)
     [qdd, status] = <name>_forward_dynamics(q, qd, tau, p, g)
     B    = <name>_B(q, p);   C = <name>_C(q, p);   Cqd = <name>_coriolis_matrix(q, qd, p)
+    T    = <name>_kinetic_energy(q, qd, p);   V = <name>_potential_energy(q, p, g)
     Y    = <name>_regressor(q, qd, qdd, k, g);   Yb = <name>_base_regressor(q, qd, qdd, k, g)
-    beta = <name>_base_parameters(p)
+    pi   = <name>_standard_parameters(p);   beta = <name>_base_parameters(p)
     Ybf  = <name>_floor_base_regressor(q, qd, qdd, k, g);   betaf = <name>_floor_base_parameters(p)
 
 Vectors (rows or columns) in the order of the header; results are column vectors and full matrices.
@@ -18,10 +19,10 @@ header's floor axis also tau = Ybf betaf, with fewer columns (the base parameter
 
 Every routine of a state also comes as `<name>_<routine>_many.m`, as Python's `<routine>_many`: q, qd, qdd
 and tau S x N, one state per row (a trajectory as the Robotics Toolbox and a CSV of samples hold it), p and
-k shared, g shared or S x 3; vectors come back S x N, matrices N x N x S (M(:, :, s) is state s's). The
-same statements with element-wise products on columns of S states: in Octave a state then costs a
-fraction of a microsecond, where one call costs tens. The one-state files stay scalar code, for an ODE
-solver's calls.
+k shared, g shared or S x 3; vectors come back S x N (the energies S x 1), matrices N x N x S
+(M(:, :, s) is state s's). The same statements with element-wise products on columns of S states: in
+Octave a state then costs a fraction of a microsecond, where one call costs tens. The one-state files
+stay scalar code, for an ODE solver's calls.
 """
 
 from __future__ import annotations
@@ -72,7 +73,9 @@ def _file(chain: ChainRoutines, routine: Routine) -> str:
 
     lines += _temporaries(routine, schedule, check, frozenset())  # one state: every pivot checked alike
     values = [schedule.expression(node, top=False) for node in routine.nodes]
-    if routine.is_vector:
+    if routine.is_scalar:
+        lines.append(f"  {routine.result} = {values[0]};")
+    elif routine.is_vector:
         lines.append(f"  {routine.result} = [{'; '.join(values)}];")
     else:
         matrix = "; ".join(", ".join(values[j * rows + i] for j in range(cols)) for i in range(rows))
@@ -173,7 +176,7 @@ def _many_file(chain: ChainRoutines, routine: Routine) -> str:
     if not all(node in varying for node in routine.nodes):
         lines.append("  z = zeros(S, 1);")
     values = [_column(chain, schedule, node, node in varying) for node in routine.nodes]
-    if routine.is_vector:
+    if routine.is_vector or routine.is_scalar:  # S x N, or S x 1
         lines.append(f"  {routine.result} = [{', '.join(values)}];")
     else:
         lines.append(f"  {routine.result} = reshape([{', '.join(values)}].', {rows}, {cols}, S);")

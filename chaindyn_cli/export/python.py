@@ -3,7 +3,8 @@
 The module offers `mass_matrix(q, p)`, `gravity(q, p, g)`, `velocity_terms(q, qd, p)`,
 `inverse_dynamics(q, qd, qdd, p, g)`, `forward_dynamics(q, qd, tau, p, g)`, `B(q, p)`, `C(q, p)`,
 `coriolis_matrix(q, qd, p)` (C(q, qd) of the Christoffel symbols: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew),
-`regressor(q, qd, qdd, k, g)`, `base_regressor(q, qd, qdd, k, g)`, `base_parameters(p)`,
+`kinetic_energy(q, qd, p)` and `potential_energy(q, p, g)` (floats), `regressor(q, qd, qdd, k, g)`,
+`standard_parameters(p)`, `base_regressor(q, qd, qdd, k, g)`, `base_parameters(p)`,
 `floor_base_regressor(q, qd, qdd, k, g)`, `floor_base_parameters(p)` and `PARAMETERS` (the parameter names
 in the order of p), `KINEMATIC` (those of k, what the regressors take: the lengths and offsets that place
 the frames), `VALUES` (the numbers the spec fixed, not in p), `ZEROED` (names without effect, not in p),
@@ -121,7 +122,10 @@ _DOCS = {
     "coriolis_matrix": (
         "C(q, qd), N x N, of the Christoffel symbols: C(q, qd) qd = velocity_terms, dM/dt - 2 C(q, qd) skew."
     ),
+    "kinetic_energy": "T = qd^T M qd / 2, the kinetic energy (rotors included).",
+    "potential_energy": "V with G = dV/dq: the potential energy in g (sum of m_i g.c_i, c_i each COG from the base).",
     "regressor": "Y with tau = Y pi, N x len(STANDARD_PARAMETERS); k in the order of KINEMATIC.",
+    "standard_parameters": "pi, the standard parameters (STANDARD_PARAMETERS) of the chain's parameters p.",
     "base_regressor": "Y_b with tau = Y_b beta, N x len(BASE_PARAMETERS); k in the order of KINEMATIC.",
     "base_parameters": "beta, the base parameters (BASE_PARAMETERS) of the chain's parameters p.",
     "floor_base_regressor": (
@@ -194,8 +198,10 @@ def _function(chain: ChainRoutines, routine: Routine, many: bool = False) -> lis
     rows, cols = routine.shape
     if many:
         row_major = [values[j * rows + i] for i in range(rows) for j in range(cols)]
-        shape = f"({rows},)" if routine.is_vector else f"({rows}, {cols})"
+        shape = "()" if routine.is_scalar else f"({rows},)" if routine.is_vector else f"({rows}, {cols})"
         lines.append(f"    return _stack([{', '.join(row_major)}], _count, {shape})")
+    elif routine.is_scalar:
+        lines.append(f"    return float({values[0]})")
     elif routine.is_vector:
         lines.append(f"    return np.array([{', '.join(values)}])")
     else:

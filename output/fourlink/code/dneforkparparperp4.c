@@ -53,9 +53,20 @@
  *                          C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
  *                          (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
  *                          qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
+ *   kinetic_energy         44 mul, 31 add, 6 sin/cos
+ *                          T(q, qd) = qd^T M qd / 2: qd^T M qd / 2; M: customised CRBA (composite
+ *                          rigid bodies)
+ *   potential_energy       25 mul, 13 add, 8 sin/cos
+ *                          V(q, g), G = dV/dq (zero with every COG at the base origin; parameters not
+ *                          in p as 0): sum of m_i g.o_i + h_i.g_i over the links (frame origins o_i
+ *                          and g carried out from the base)
  *   regressor              69 mul, 42 add, 8 sin/cos
  *                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
  *                          regressor
+ *   standard_parameters    8 mul, 0 add, 0 sin/cos
+ *                          pi(p): the standard parameters (the columns of Y) of the chain's
+ *                          parameters: the definitions (m_i, m_i times the COG, the inertia about the
+ *                          frame origin), with CSE
  *   base_regressor         48 mul, 32 add, 8 sin/cos
  *                          Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised
  *                          Newton-Euler regressor
@@ -504,6 +515,68 @@ void dneforkparparperp4_coriolis_matrix(const double q[4], const double qd[4], c
     Cqd[15] = 0.0;
 }
 
+double dneforkparparperp4_kinetic_energy(const double q[4], const double qd[4], const double p[10])
+{
+    const double L_1 = p[0];
+    const double Lcog1 = p[1];
+    const double m_1 = p[2];
+    const double L_2 = p[3];
+    const double Lcog2 = p[4];
+    const double m_2 = p[5];
+    const double Lcog3 = p[6];
+    const double m_3 = p[7];
+    const double Lcog4 = p[8];
+    const double m_4 = p[9];
+    const double c2 = cos(q[1]);
+    const double s2 = sin(q[1]);
+    const double t1 = Lcog2*m_2;
+    const double c3 = cos(q[2]);
+    const double s3 = sin(q[2]);
+    const double t2 = Lcog3*m_3;
+    const double c4 = cos(q[3]);
+    const double s4 = sin(q[3]);
+    const double t3 = Lcog4*m_4;
+    const double t4 = Lcog3*t2;
+    const double t5 = Lcog4*t3;
+    const double t6 = c4*t3;
+    const double t7 = L_2*m_4;
+    const double t8 = c3*t2;
+    const double t9 = L_2*m_3;
+    const double t10 = Lcog2*t1 + t5 - t5*s4*s4 + L_2*(t6 + t6 + t7) + t4 + L_2*(t8 + t8 + t9);
+    const double t11 = s2*s3*t2;
+    const double t12 = c2*(t1 + t6 + t7 + t8 + t9) - t11;
+    const double t13 = t4 + L_2*t8;
+    return qd[3]*0.5*qd[3]*t5 + qd[2]*0.5*qd[2]*t4 + qd[0]*(0.5*qd[0]*(Lcog1*Lcog1*m_1 + t10 + L_1*(t12 + t12 + L_1*(m_3 + m_2 + m_4))) - (qd[3]*L_1*s2*s4*t3 - (qd[1]*(t10 + L_1*t12) + qd[2]*(t13 - L_1*(t11 - c2*t8))))) + qd[1]*(0.5*qd[1]*t10 + qd[2]*t13);
+}
+
+double dneforkparparperp4_potential_energy(const double q[4], const double p[10], const double g[3])
+{
+    const double L_1 = p[0];
+    const double Lcog1 = p[1];
+    const double m_1 = p[2];
+    const double L_2 = p[3];
+    const double Lcog2 = p[4];
+    const double m_2 = p[5];
+    const double Lcog3 = p[6];
+    const double m_3 = p[7];
+    const double Lcog4 = p[8];
+    const double m_4 = p[9];
+    const double c1 = cos(q[0]);
+    const double s1 = sin(q[0]);
+    const double c2 = cos(q[1]);
+    const double s2 = sin(q[1]);
+    const double c3 = cos(q[2]);
+    const double s3 = sin(q[2]);
+    const double c4 = cos(q[3]);
+    const double s4 = sin(q[3]);
+    const double t1 = c1*g[0] + s1*g[1];
+    const double t2 = c1*g[1] - s1*g[0];
+    const double t3 = c2*t1 + s2*t2;
+    const double t4 = L_1*t1;
+    const double t5 = t4 + L_2*t3;
+    return Lcog4*m_4*(c4*t3 + s4*g[2]) + m_4*t5 + Lcog3*m_3*(c3*t3 + s3*(c2*t2 - s2*t1)) + m_3*t5 + Lcog2*m_2*t3 + Lcog1*m_1*t1 + m_2*t4;
+}
+
 void dneforkparparperp4_regressor(const double q[4], const double qd[4], const double qdd[4], const double k[2], const double g[3], double Y[64])
 {
     const double L_1 = k[0];
@@ -611,6 +684,42 @@ void dneforkparparperp4_regressor(const double q[4], const double qd[4], const d
     Y[61] = t31;
     Y[62] = 0.0;
     Y[63] = qdd[3];
+}
+
+void dneforkparparperp4_standard_parameters(const double p[10], double pi[16])
+{
+    const double Lcog1 = p[1];
+    const double m_1 = p[2];
+    const double Lcog2 = p[4];
+    const double m_2 = p[5];
+    const double Lcog3 = p[6];
+    const double m_3 = p[7];
+    const double Lcog4 = p[8];
+    const double m_4 = p[9];
+    const double t1 = Lcog1*m_1;
+    const double t2 = Lcog2*m_2;
+    const double t3 = Lcog3*m_3;
+    const double t4 = Lcog4*m_4;
+    const double t5 = Lcog1*t1;
+    const double t6 = Lcog2*t2;
+    const double t7 = Lcog3*t3;
+    const double t8 = Lcog4*t4;
+    pi[0] = m_1;
+    pi[1] = t1;
+    pi[2] = t5;
+    pi[3] = t5;
+    pi[4] = m_2;
+    pi[5] = t2;
+    pi[6] = t6;
+    pi[7] = t6;
+    pi[8] = m_3;
+    pi[9] = t3;
+    pi[10] = t7;
+    pi[11] = t7;
+    pi[12] = m_4;
+    pi[13] = t4;
+    pi[14] = t8;
+    pi[15] = t8;
 }
 
 void dneforkparparperp4_base_regressor(const double q[4], const double qd[4], const double qdd[4], const double k[2], const double g[3], double Yb[36])

@@ -56,9 +56,20 @@
  *                          qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: recursive Newton-Euler at unit
  *                          rates: C(:,i) = h(e_i), B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k); B:
  *                          closed form)
+ *   kinetic_energy         54 mul, 41 add, 6 sin/cos
+ *                          T(q, qd) = qd^T M qd / 2: qd^T M qd / 2; M: customised CRBA (composite
+ *                          rigid bodies)
+ *   potential_energy       25 mul, 13 add, 8 sin/cos
+ *                          V(q, g), G = dV/dq (zero with every COG at the base origin; parameters not
+ *                          in p as 0): sum of m_i g.o_i + h_i.g_i over the links (frame origins o_i
+ *                          and g carried out from the base)
  *   regressor              111 mul, 73 add, 8 sin/cos
  *                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
  *                          regressor
+ *   standard_parameters    8 mul, 0 add, 0 sin/cos
+ *                          pi(p): the standard parameters (the columns of Y) of the chain's
+ *                          parameters: the definitions (m_i, m_i times the COG, the inertia about the
+ *                          frame origin), with CSE
  *   base_regressor         94 mul, 66 add, 8 sin/cos
  *                          Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised
  *                          Newton-Euler regressor
@@ -98,7 +109,10 @@ int dneforkperpparperp4_forward_dynamics(const double q[4], const double qd[4], 
 void dneforkperpparperp4_B(const double q[4], const double p[10], double B[24]);
 void dneforkperpparperp4_C(const double q[4], const double p[10], double C[16]);
 void dneforkperpparperp4_coriolis_matrix(const double q[4], const double qd[4], const double p[10], double Cqd[16]);
+double dneforkperpparperp4_kinetic_energy(const double q[4], const double qd[4], const double p[10]);
+double dneforkperpparperp4_potential_energy(const double q[4], const double p[10], const double g[3]);
 void dneforkperpparperp4_regressor(const double q[4], const double qd[4], const double qdd[4], const double k[2], const double g[3], double Y[64]);
+void dneforkperpparperp4_standard_parameters(const double p[10], double pi[16]);
 void dneforkperpparperp4_base_regressor(const double q[4], const double qd[4], const double qdd[4], const double k[2], const double g[3], double Yb[44]);
 void dneforkperpparperp4_base_parameters(const double p[10], double beta[11]);
 void dneforkperpparperp4_floor_base_regressor(const double q[4], const double qd[4], const double qdd[4], const double k[2], const double g[3], double Yb_floor[40]);

@@ -55,9 +55,20 @@ Operation counts per call (each shared subexpression once), and the method:
                          qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: recursive Newton-Euler at unit
                          rates: C(:,i) = h(e_i), B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k); B:
                          closed form)
+  kinetic_energy         57 mul, 41 add, 6 sin/cos
+                         T(q, qd) = qd^T M qd / 2: qd^T M qd / 2; M: customised CRBA (composite
+                         rigid bodies)
+  potential_energy       25 mul, 13 add, 8 sin/cos
+                         V(q, g), G = dV/dq (zero with every COG at the base origin; parameters not
+                         in p as 0): sum of m_i g.o_i + h_i.g_i over the links (frame origins o_i
+                         and g carried out from the base)
   regressor              115 mul, 73 add, 8 sin/cos
                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
                          regressor
+  standard_parameters    8 mul, 0 add, 0 sin/cos
+                         pi(p): the standard parameters (the columns of Y) of the chain's
+                         parameters: the definitions (m_i, m_i times the COG, the inertia about the
+                         frame origin), with CSE
   base_regressor         96 mul, 66 add, 8 sin/cos
                          Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised
                          Newton-Euler regressor
@@ -590,6 +601,65 @@ def coriolis_matrix(q, qd, p):
     return np.array([[qd1*(s2*t45 + c2*(c4*t44 + L_2*t46) + L_1*t46) - 0.5*(qd4*t32 + qd2*t30 + qd3*t31), -(qd2*(s2*t51 - c2*(c4*t24 - L_2*t52) + L_1*t52) + 0.5*(qd1*t30 - qd4*t33)), -(0.5*qd1*t31), -(qd4*(c2*L_2*t5 + L_1*t5) + 0.5*(qd1*t32 - qd2*t33))], [qd1*(Lcog2*(m_2*t37 + t1*t11) + s4*t44 + L_2*(s4*t42 + c4*t43) + t41 - L_2*(s3*(m_3*(c3*t38 - s3*t39) + t2*c23*c23) - c3*t40)) - 0.5*qd4*t34, qd2*(s4*t24 - L_2*(s4*t49 + c4*t50) + t48 - L_2*(s3*(t2 + m_3*L_2*c3) - c3*t47)) - 0.5*(qd3*t35 - qd4*t36), -(qd3*L_2*s3*t2 + 0.5*qd2*t35), -(qd4*L_2*s4*t3 + 0.5*(t53 - qd2*t36))], [qd1*t41, qd2*t48, 0.0, 0.0], [qd1*t45 + 0.5*qd2*t34, -(qd2*t51 - 0.5*t53), 0.0, 0.0]])
 
 
+def kinetic_energy(q, qd, p):
+    """T = qd^T M qd / 2, the kinetic energy (rotors included).
+
+    Operations: 57 mul, 41 add, 6 sin/cos."""
+    _, q2, q3, q4 = _vector(q, 4, "q")
+    qd1, qd2, qd3, qd4 = _vector(qd, 4, "qd")
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    t1 = Lcog2*m_2
+    c3 = cos(q3)
+    s3 = sin(q3)
+    t2 = Lcog3*m_3
+    c4 = cos(q4)
+    s4 = sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    t7 = s4*t3
+    t8 = t6*s4*s4
+    t9 = L_2*m_4
+    t10 = L_2*t9
+    t11 = L_2*t7
+    t12 = L_2*c4*t3
+    t13 = c3*t2
+    t14 = s3*t2
+    t15 = t5*s3*s3
+    t16 = L_2*m_3
+    t17 = L_2*(t13 + t13 + t16)
+    t18 = t4 + t6 - t8 + t10 + t5 - t15 + t17
+    t19 = c2*(t1 + t9 + t13 + t16) - s2*(t7 + t14)
+    t20 = c2*s2
+    return float(qd4*0.5*qd4*t6 + qd3*0.5*qd3*t5 + qd1*(0.5*qd1*(Lcog1*Lcog1*m_1 + t18 + s2*s2*(t6 + t15 - t18) - (t11 + t5*c3*s3 + L_2*t14)*(t20 + t20) + L_1*(t19 + t19 + L_1*(m_3 + m_2 + m_4))) + qd2*(s2*t12 + c2*t6*c4*s4) + qd4*(s2*t6 - c2*t11 - L_1*t7)) + qd2*(0.5*qd2*(t4 + t8 + t10 + t5 + t17) + qd3*(t5 + L_2*t13) + qd4*t12))
+
+
+def potential_energy(q, p, g):
+    """V with G = dV/dq: the potential energy in g (sum of m_i g.c_i, c_i each COG from the base).
+
+    Operations: 25 mul, 13 add, 8 sin/cos."""
+    q1, q2, q3, q4 = _vector(q, 4, "q")
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = cos(q1)
+    s1 = sin(q1)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    c3 = cos(q3)
+    s3 = sin(q3)
+    c4 = cos(q4)
+    s4 = sin(q4)
+    t1 = c1*gx + s1*gy
+    t2 = c2*t1 + s2*gz
+    t3 = c2*gz - s2*t1
+    t4 = L_1*t1
+    t5 = t4 + L_2*t2
+    return float(Lcog4*m_4*(c4*(c1*gy - s1*gx) + s4*t3) + m_4*t5 + Lcog3*m_3*(c3*t2 + s3*t3) + m_3*t5 + Lcog2*m_2*t2 + Lcog1*m_1*t1 + m_2*t4)
+
+
 def regressor(q, qd, qdd, k, g):
     """Y with tau = Y pi, N x len(STANDARD_PARAMETERS); k in the order of KINEMATIC.
 
@@ -652,6 +722,22 @@ def regressor(q, qd, qdd, k, g):
     t43 = c4*t19
     t44 = s4*t19
     return np.array([[0.0, t1, 0.0, qdd1, L_1*t30, c2*t30 - t22*L_1, -(t38 + c2*t21), t38 - c2*t5, c2*L_2*t34 + L_1*t34, -(s2*s3*t34 - c2*(c3*t34 - t25*L_2) + t25*L_1), -(s2*(t39 - s3*t23) + c2*(t40 + c3*t23)), s2*(t39 + s3*t11) + c2*(t40 - c3*t11), c2*L_2*t41 + L_1*t41, s2*t37 - c2*(c4*t32 + L_2*t42) - L_1*t42, -(s2*t17 + c2*(t44 - c4*t26)), s2*t27 + c2*(t44 + c4*t18)], [0.0, 0.0, 0.0, 0.0, 0.0, t31, t6, qdd2, L_2*(s3*(c3*t32 + s3*t33) + c3*t35), t35 - L_2*(s3*(t8*t8 + t9*t9) - c3*(t10 + t24)), t10, t24, L_2*(s4*t36 + c4*t37), -(s4*t32 + L_2*(s4*t16 + c4*t28)), t43 + s4*t26, -(t43 - s4*t18)], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t35, t10, t24, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t37, -t17, t27]])
+
+
+def standard_parameters(p):
+    """pi, the standard parameters (STANDARD_PARAMETERS) of the chain's parameters p.
+
+    Operations: 8 mul, 0 add, 0 sin/cos."""
+    _, Lcog1, m_1, _, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    t1 = Lcog1*m_1
+    t2 = Lcog2*m_2
+    t3 = Lcog3*m_3
+    t4 = Lcog4*m_4
+    t5 = Lcog1*t1
+    t6 = Lcog2*t2
+    t7 = Lcog3*t3
+    t8 = Lcog4*t4
+    return np.array([m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8])
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -1264,6 +1350,70 @@ def coriolis_matrix_many(q, qd, p):
     t52 = c4*t49 - s4*t50
     t53 = qd1*t34
     return _stack([qd1*(s2*t45 + c2*(c4*t44 + L_2*t46) + L_1*t46) - 0.5*(qd4*t32 + qd2*t30 + qd3*t31), -(qd2*(s2*t51 - c2*(c4*t24 - L_2*t52) + L_1*t52) + 0.5*(qd1*t30 - qd4*t33)), -(0.5*qd1*t31), -(qd4*(c2*L_2*t5 + L_1*t5) + 0.5*(qd1*t32 - qd2*t33)), qd1*(Lcog2*(m_2*t37 + t1*t11) + s4*t44 + L_2*(s4*t42 + c4*t43) + t41 - L_2*(s3*(m_3*(c3*t38 - s3*t39) + t2*c23*c23) - c3*t40)) - 0.5*qd4*t34, qd2*(s4*t24 - L_2*(s4*t49 + c4*t50) + t48 - L_2*(s3*(t2 + m_3*L_2*c3) - c3*t47)) - 0.5*(qd3*t35 - qd4*t36), -(qd3*L_2*s3*t2 + 0.5*qd2*t35), -(qd4*L_2*s4*t3 + 0.5*(t53 - qd2*t36)), qd1*t41, qd2*t48, 0.0, 0.0, qd1*t45 + 0.5*qd2*t34, -(qd2*t51 - 0.5*t53), 0.0, 0.0], _count, (4, 4))
+
+
+def kinetic_energy_many(q, qd, p):
+    """kinetic_energy for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 57 mul, 41 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    t7 = s4*t3
+    t8 = t6*s4*s4
+    t9 = L_2*m_4
+    t10 = L_2*t9
+    t11 = L_2*t7
+    t12 = L_2*c4*t3
+    t13 = c3*t2
+    t14 = s3*t2
+    t15 = t5*s3*s3
+    t16 = L_2*m_3
+    t17 = L_2*(t13 + t13 + t16)
+    t18 = t4 + t6 - t8 + t10 + t5 - t15 + t17
+    t19 = c2*(t1 + t9 + t13 + t16) - s2*(t7 + t14)
+    t20 = c2*s2
+    return _stack([qd4*0.5*qd4*t6 + qd3*0.5*qd3*t5 + qd1*(0.5*qd1*(Lcog1*Lcog1*m_1 + t18 + s2*s2*(t6 + t15 - t18) - (t11 + t5*c3*s3 + L_2*t14)*(t20 + t20) + L_1*(t19 + t19 + L_1*(m_3 + m_2 + m_4))) + qd2*(s2*t12 + c2*t6*c4*s4) + qd4*(s2*t6 - c2*t11 - L_1*t7)) + qd2*(0.5*qd2*(t4 + t8 + t10 + t5 + t17) + qd3*(t5 + L_2*t13) + qd4*t12)], _count, ())
+
+
+def potential_energy_many(q, p, g):
+    """potential_energy for S states: q of shape (S, N), one state per row, g of shape (S, 3) or 3 numbers.
+
+    Operations per state: 25 mul, 13 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _gravity(g, _count)
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gx + s1*gy
+    t2 = c2*t1 + s2*gz
+    t3 = c2*gz - s2*t1
+    t4 = L_1*t1
+    t5 = t4 + L_2*t2
+    return _stack([Lcog4*m_4*(c4*(c1*gy - s1*gx) + s4*t3) + m_4*t5 + Lcog3*m_3*(c3*t2 + s3*t3) + m_3*t5 + Lcog2*m_2*t2 + Lcog1*m_1*t1 + m_2*t4], _count, ())
 
 
 def regressor_many(q, qd, qdd, k, g):

@@ -55,9 +55,20 @@ Operation counts per call (each shared subexpression once), and the method:
                          qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: recursive Newton-Euler at unit
                          rates: C(:,i) = h(e_i), B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k); B:
                          closed form)
+  kinetic_energy         53 mul, 40 add, 6 sin/cos
+                         T(q, qd) = qd^T M qd / 2: qd^T M qd / 2; M: customised CRBA (composite
+                         rigid bodies)
+  potential_energy       23 mul, 12 add, 8 sin/cos
+                         V(q, g), G = dV/dq (zero with every COG at the base origin; parameters not
+                         in p as 0): sum of m_i g.o_i + h_i.g_i over the links (frame origins o_i
+                         and g carried out from the base)
   regressor              110 mul, 76 add, 8 sin/cos
                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
                          regressor
+  standard_parameters    8 mul, 0 add, 0 sin/cos
+                         pi(p): the standard parameters (the columns of Y) of the chain's
+                         parameters: the definitions (m_i, m_i times the COG, the inertia about the
+                         frame origin), with CSE
   base_regressor         94 mul, 68 add, 8 sin/cos
                          Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised
                          Newton-Euler regressor
@@ -631,6 +642,61 @@ def coriolis_matrix(q, qd, p):
     return np.array([[-(qd1*(s2*(s4*t61 + s3*t57) + c2*(t62 - L_2*t63 + t58 - L_2*t64) - L_1*(t63 + t64)) + 0.5*(qd4*t45 + qd2*t43 + qd3*t44)), -(qd2*(c2*(t68 - L_2*t69 + t66 - L_2*t70) - L_1*(t69 + t70)) - 0.5*(qd4*t47 - (qd1*t43 - qd3*t46))), qd3*(c2*L_2*t9 + L_1*t9) - 0.5*(qd1*t44 - qd2*t46), qd4*(c2*L_2*t6 + L_1*t6) - 0.5*(qd1*t45 - qd2*t47)], [qd1*(Lcog2*(m_2*t52 + t1*t12) + c4*t61 + L_2*t60 + c3*t57 + L_2*t56) - 0.5*(qd3*t48 + qd4*t49), -(0.5*(qd3*t50 + qd4*t51)), -(0.5*(t71 + qd2*t50)), -(0.5*(t72 + qd2*t51))], [qd1*t58 + 0.5*qd2*t48, qd2*t66 + 0.5*t71, 0.0, 0.0], [qd1*t62 + 0.5*qd2*t49, qd2*t68 + 0.5*t72, 0.0, 0.0]])
 
 
+def kinetic_energy(q, qd, p):
+    """T = qd^T M qd / 2, the kinetic energy (rotors included).
+
+    Operations: 53 mul, 40 add, 6 sin/cos."""
+    _, q2, q3, q4 = _vector(q, 4, "q")
+    qd1, qd2, qd3, qd4 = _vector(qd, 4, "qd")
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    t1 = Lcog2*m_2
+    c3 = cos(q3)
+    s3 = sin(q3)
+    t2 = Lcog3*m_3
+    c4 = cos(q4)
+    s4 = sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    t7 = c4*t3
+    t8 = t6*s4*s4
+    t9 = L_2*m_4
+    t10 = L_2*(t7 + t7 + t9)
+    t11 = c3*t2
+    t12 = t5*s3*s3
+    t13 = L_2*m_3
+    t14 = L_2*(t11 + t11 + t13)
+    t15 = t4 + t6 + t10 + t5 + t14
+    t16 = c2*(t1 + t7 + t9 + t11 + t13)
+    return float(qd4*0.5*qd4*t6 + qd3*0.5*qd3*t5 + qd1*(0.5*qd1*(Lcog1*Lcog1*m_1 + t15 + s2*s2*(t8 + t12 - t15) + L_1*(t16 + t16 + L_1*(m_3 + m_2 + m_4))) - (qd4*(c2*(t6 + L_2*t7) + L_1*t7) + qd2*s2*(t6*c4*s4 + L_2*s4*t3 + t5*c3*s3 + L_2*s3*t2) + qd3*(c2*(t5 + L_2*t11) + L_1*t11))) + qd2*0.5*qd2*(t4 + t6 - t8 + t10 + t5 - t12 + t14))
+
+
+def potential_energy(q, p, g):
+    """V with G = dV/dq: the potential energy in g (sum of m_i g.c_i, c_i each COG from the base).
+
+    Operations: 23 mul, 12 add, 8 sin/cos."""
+    q1, q2, q3, q4 = _vector(q, 4, "q")
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = cos(q1)
+    s1 = sin(q1)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    c3 = cos(q3)
+    s3 = sin(q3)
+    c4 = cos(q4)
+    s4 = sin(q4)
+    t1 = c1*gx + s1*gy
+    t2 = c1*gy - s1*gx
+    t3 = c2*t1 + s2*gz
+    t4 = L_1*t1
+    t5 = t4 + L_2*t3
+    return float(Lcog4*m_4*(c4*t3 - s4*t2) + m_4*t5 + Lcog3*m_3*(c3*t3 - s3*t2) + m_3*t5 + Lcog2*m_2*t3 + Lcog1*m_1*t1 + m_2*t4)
+
+
 def regressor(q, qd, qdd, k, g):
     """Y with tau = Y pi, N x len(STANDARD_PARAMETERS); k in the order of KINEMATIC.
 
@@ -692,6 +758,22 @@ def regressor(q, qd, qdd, k, g):
     t42 = c4*t18
     t43 = s4*t18
     return np.array([[0.0, t1, 0.0, qdd1, L_1*t27, c2*t27 - t21*L_1, -(t34 + c2*t20), t34 - c2*t5, -(c2*L_2*t35 + L_1*t35), -(s2*s3*t30 - c2*(t32 + L_2*t37) - L_1*t37), -(s2*(t38 - s3*t22) + c2*t10), s2*(t38 + s3*t11) - c2*t23, -(c2*L_2*t40 + L_1*t40), -(s2*s4*t30 - c2*(t33 + L_2*t41) - L_1*t41), -(s2*(t42 - s4*t24) + c2*t16), s2*(t42 + s4*t17) - c2*t25], [0.0, 0.0, 0.0, 0.0, 0.0, t28, t6, qdd2, t36, c3*t30 - (t11 + t22)*L_2, -(t39 + c3*t22), t39 - c3*t11, t36, c4*t30 - (t17 + t24)*L_2, -(t43 + c4*t24), t43 - c4*t17], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t32, t10, t23, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t33, t16, t25]])
+
+
+def standard_parameters(p):
+    """pi, the standard parameters (STANDARD_PARAMETERS) of the chain's parameters p.
+
+    Operations: 8 mul, 0 add, 0 sin/cos."""
+    _, Lcog1, m_1, _, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    t1 = Lcog1*m_1
+    t2 = Lcog2*m_2
+    t3 = Lcog3*m_3
+    t4 = Lcog4*m_4
+    t5 = Lcog1*t1
+    t6 = Lcog2*t2
+    t7 = Lcog3*t3
+    t8 = Lcog4*t4
+    return np.array([m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8])
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -1341,6 +1423,66 @@ def coriolis_matrix_many(q, qd, p):
     t71 = qd1*t48
     t72 = qd1*t49
     return _stack([-(qd1*(s2*(s4*t61 + s3*t57) + c2*(t62 - L_2*t63 + t58 - L_2*t64) - L_1*(t63 + t64)) + 0.5*(qd4*t45 + qd2*t43 + qd3*t44)), -(qd2*(c2*(t68 - L_2*t69 + t66 - L_2*t70) - L_1*(t69 + t70)) - 0.5*(qd4*t47 - (qd1*t43 - qd3*t46))), qd3*(c2*L_2*t9 + L_1*t9) - 0.5*(qd1*t44 - qd2*t46), qd4*(c2*L_2*t6 + L_1*t6) - 0.5*(qd1*t45 - qd2*t47), qd1*(Lcog2*(m_2*t52 + t1*t12) + c4*t61 + L_2*t60 + c3*t57 + L_2*t56) - 0.5*(qd3*t48 + qd4*t49), -(0.5*(qd3*t50 + qd4*t51)), -(0.5*(t71 + qd2*t50)), -(0.5*(t72 + qd2*t51)), qd1*t58 + 0.5*qd2*t48, qd2*t66 + 0.5*t71, 0.0, 0.0, qd1*t62 + 0.5*qd2*t49, qd2*t68 + 0.5*t72, 0.0, 0.0], _count, (4, 4))
+
+
+def kinetic_energy_many(q, qd, p):
+    """kinetic_energy for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 53 mul, 40 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    t7 = c4*t3
+    t8 = t6*s4*s4
+    t9 = L_2*m_4
+    t10 = L_2*(t7 + t7 + t9)
+    t11 = c3*t2
+    t12 = t5*s3*s3
+    t13 = L_2*m_3
+    t14 = L_2*(t11 + t11 + t13)
+    t15 = t4 + t6 + t10 + t5 + t14
+    t16 = c2*(t1 + t7 + t9 + t11 + t13)
+    return _stack([qd4*0.5*qd4*t6 + qd3*0.5*qd3*t5 + qd1*(0.5*qd1*(Lcog1*Lcog1*m_1 + t15 + s2*s2*(t8 + t12 - t15) + L_1*(t16 + t16 + L_1*(m_3 + m_2 + m_4))) - (qd4*(c2*(t6 + L_2*t7) + L_1*t7) + qd2*s2*(t6*c4*s4 + L_2*s4*t3 + t5*c3*s3 + L_2*s3*t2) + qd3*(c2*(t5 + L_2*t11) + L_1*t11))) + qd2*0.5*qd2*(t4 + t6 - t8 + t10 + t5 - t12 + t14)], _count, ())
+
+
+def potential_energy_many(q, p, g):
+    """potential_energy for S states: q of shape (S, N), one state per row, g of shape (S, 3) or 3 numbers.
+
+    Operations per state: 23 mul, 12 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _gravity(g, _count)
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gx + s1*gy
+    t2 = c1*gy - s1*gx
+    t3 = c2*t1 + s2*gz
+    t4 = L_1*t1
+    t5 = t4 + L_2*t3
+    return _stack([Lcog4*m_4*(c4*t3 - s4*t2) + m_4*t5 + Lcog3*m_3*(c3*t3 - s3*t2) + m_3*t5 + Lcog2*m_2*t3 + Lcog1*m_1*t1 + m_2*t4], _count, ())
 
 
 def regressor_many(q, qd, qdd, k, g):

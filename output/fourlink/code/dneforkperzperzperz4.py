@@ -52,9 +52,20 @@ Operation counts per call (each shared subexpression once), and the method:
                          C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
                          (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
                          qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
+  kinetic_energy         64 mul, 43 add, 6 sin/cos
+                         T(q, qd) = qd^T M qd / 2: qd^T M qd / 2; M: customised CRBA (composite
+                         rigid bodies)
+  potential_energy       25 mul, 14 add, 8 sin/cos
+                         V(q, g), G = dV/dq (zero with every COG at the base origin; parameters not
+                         in p as 0): sum of m_i g.o_i + h_i.g_i over the links (frame origins o_i
+                         and g carried out from the base)
   regressor              130 mul, 91 add, 8 sin/cos
                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
                          regressor
+  standard_parameters    8 mul, 0 add, 0 sin/cos
+                         pi(p): the standard parameters (the columns of Y) of the chain's
+                         parameters: the definitions (m_i, m_i times the COG, the inertia about the
+                         frame origin), with CSE
   base_regressor         104 mul, 75 add, 8 sin/cos
                          Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised
                          Newton-Euler regressor
@@ -630,6 +641,69 @@ def coriolis_matrix(q, qd, p):
     return np.array([[0.5*(qd4*t46 - (qd2*t44 - qd3*t45)), qd2*(s2*(c4*t33 - (L_1*(t1 + t7 + t9) - c3*t32)) - c2*(s4*Lcog4*L_1*m_4 + s3*Lcog3*L_1*m_3 - (t28 + t29))) - 0.5*(qd4*t49 + qd1*t44 + qd3*t48), -(qd3*(t34*(t30 + t35) - t36*(t30 - t35))*0.5*t2 - 0.5*(qd1*t45 - qd2*t48)), -(qd4*(t34*(t31 + t37) - t36*(t31 - t37))*0.5*t3 - 0.5*(qd1*t46 - qd2*t49))], [-(qd1*(s2x24*t39 + s2x23*t38 - (s2x2m4*t39 + s2x2m3*t38 - (t23*s2x22x4 + s2x2m2x4*t23 + t22*s2x22x3 + s2x2*0.125*t12 + s2x2m2x3*t22))) + 0.5*(qd3*t50 + qd4*t51)), 0.5*(qd3*t52 + qd4*t53), -(qd3*s3*t32 + 0.5*(t54 - qd2*t52)), -(qd4*s4*t33 + 0.5*(t55 - qd2*t53))], [-(qd1*t42*0.125*t2 - 0.5*qd2*t50), -(qd2*t28 - 0.5*t54), 0.0, 0.0], [-(qd1*t43*0.125*t3 - 0.5*qd2*t51), -(qd2*t29 - 0.5*t55), 0.0, 0.0]])
 
 
+def kinetic_energy(q, qd, p):
+    """T = qd^T M qd / 2, the kinetic energy (rotors included).
+
+    Operations: 64 mul, 43 add, 6 sin/cos."""
+    _, q2, q3, q4 = _vector(q, 4, "q")
+    qd1, qd2, qd3, qd4 = _vector(qd, 4, "qd")
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    t1 = Lcog2*m_2
+    c3 = cos(q3)
+    s3 = sin(q3)
+    t2 = Lcog3*m_3
+    c4 = cos(q4)
+    s4 = sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    t7 = c4*t3
+    t8 = s4*t3
+    t9 = t6*s4*s4
+    t10 = L_2*m_4
+    t11 = L_2*t10
+    t12 = L_2*t8
+    t13 = L_2*t7
+    t14 = c3*t2
+    t15 = s3*t2
+    t16 = t5*s3*s3
+    t17 = L_2*m_3
+    t18 = L_2*t17
+    t19 = L_2*t15
+    t20 = L_2*t14
+    t21 = t7 + t14
+    t22 = t5 + t6
+    t23 = c2*s2
+    return float(qd4*0.5*qd4*t6 + qd3*0.5*qd3*t5 + qd1*(0.5*qd1*(Lcog1*Lcog1*m_1 + t22 - (s2*s2*(t22 - (t4 + t6 - t9 + t11 + t5 - t16 + t18)) - (t12 + t19)*(t23 + t23)) - L_1*(t21 + t21 - L_1*(m_3 + m_2 + m_4))) - (qd4*(c2*t6 + s2*t12 - L_1*c2*t7) + qd2*(c2*(t13 + t20) - s2*(t6*c4*s4 + t5*c3*s3) - L_1*(c2*(t1 + t10 + t17) - s2*(t8 + t15))) + qd3*(c2*t5 + s2*t19 - L_1*c2*t14))) + qd2*(0.5*qd2*(t4 + t9 + t11 + t16 + t18) + qd3*t20 + qd4*t13))
+
+
+def potential_energy(q, p, g):
+    """V with G = dV/dq: the potential energy in g (sum of m_i g.c_i, c_i each COG from the base).
+
+    Operations: 25 mul, 14 add, 8 sin/cos."""
+    q1, q2, q3, q4 = _vector(q, 4, "q")
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = cos(q1)
+    s1 = sin(q1)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    c3 = cos(q3)
+    s3 = sin(q3)
+    c4 = cos(q4)
+    s4 = sin(q4)
+    t1 = c1*gx + s1*gy
+    t2 = c1*gy - s1*gx
+    t3 = c2*gz - s2*t2
+    t4 = c2*t2 + s2*gz
+    t5 = L_1*t1
+    t6 = t5 - L_2*t3
+    return float(-(Lcog4*m_4*(c4*t1 - s4*t4) - (m_4*t6 - (Lcog3*m_3*(c3*t1 - s3*t4) - (m_3*t6 - (Lcog2*m_2*t3 - (Lcog1*m_1*t1 + m_2*t5)))))))
+
+
 def regressor(q, qd, qdd, k, g):
     """Y with tau = Y pi, N x len(STANDARD_PARAMETERS); k in the order of KINEMATIC.
 
@@ -699,6 +773,22 @@ def regressor(q, qd, qdd, k, g):
     t50 = c4*t21
     t51 = s4*t21
     return np.array([[0.0, t1, 0.0, qdd1, -(L_1*(s2*t33 - c2*t34)), -(s2*t31 + L_1*(s2*t6 - c2*t24)), t42 + s2*t23, -(t42 - s2*t5), -(s2*L_2*(c3*t38 + s3*t39) + L_1*(t44 + c2*t43)), -(c2*t39 - s2*(c3*t35 - L_2*(c3*t11 - s3*t27)) + L_1*(s2*(t13 + t25) + c2*t45)), c2*t12 - s2*(t47 - c3*t25), -(c2*t26 - s2*(t47 + c3*t13)), -(s2*L_2*(c4*t40 + s4*t41) + L_1*(t44 + c2*t48)), -(c2*t41 - s2*(c4*t35 - L_2*(c4*t18 - s4*t30)) + L_1*(s2*(t20 + t28) + c2*t49)), c2*t19 - s2*(t51 - c4*t28), -(c2*t29 - s2*(t51 + c4*t20))], [0.0, 0.0, 0.0, 0.0, 0.0, t34, -t7, qdd2, -(L_2*t43), s3*t35 - L_2*t45, t46 + s3*t25, -(t46 - s3*t13), -(L_2*t48), s4*t35 - L_2*t49, t50 + s4*t28, -(t50 - s4*t20)], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t39, -t12, t26, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t41, -t19, t29]])
+
+
+def standard_parameters(p):
+    """pi, the standard parameters (STANDARD_PARAMETERS) of the chain's parameters p.
+
+    Operations: 8 mul, 0 add, 0 sin/cos."""
+    _, Lcog1, m_1, _, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    t1 = Lcog1*m_1
+    t2 = Lcog2*m_2
+    t3 = Lcog3*m_3
+    t4 = Lcog4*m_4
+    t5 = Lcog1*t1
+    t6 = Lcog2*t2
+    t7 = Lcog3*t3
+    t8 = Lcog4*t4
+    return np.array([m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8])
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -1360,6 +1450,74 @@ def coriolis_matrix_many(q, qd, p):
     t54 = qd1*t50
     t55 = qd1*t51
     return _stack([0.5*(qd4*t46 - (qd2*t44 - qd3*t45)), qd2*(s2*(c4*t33 - (L_1*(t1 + t7 + t9) - c3*t32)) - c2*(s4*Lcog4*L_1*m_4 + s3*Lcog3*L_1*m_3 - (t28 + t29))) - 0.5*(qd4*t49 + qd1*t44 + qd3*t48), -(qd3*(t34*(t30 + t35) - t36*(t30 - t35))*0.5*t2 - 0.5*(qd1*t45 - qd2*t48)), -(qd4*(t34*(t31 + t37) - t36*(t31 - t37))*0.5*t3 - 0.5*(qd1*t46 - qd2*t49)), -(qd1*(s2x24*t39 + s2x23*t38 - (s2x2m4*t39 + s2x2m3*t38 - (t23*s2x22x4 + s2x2m2x4*t23 + t22*s2x22x3 + s2x2*0.125*t12 + s2x2m2x3*t22))) + 0.5*(qd3*t50 + qd4*t51)), 0.5*(qd3*t52 + qd4*t53), -(qd3*s3*t32 + 0.5*(t54 - qd2*t52)), -(qd4*s4*t33 + 0.5*(t55 - qd2*t53)), -(qd1*t42*0.125*t2 - 0.5*qd2*t50), -(qd2*t28 - 0.5*t54), 0.0, 0.0, -(qd1*t43*0.125*t3 - 0.5*qd2*t51), -(qd2*t29 - 0.5*t55), 0.0, 0.0], _count, (4, 4))
+
+
+def kinetic_energy_many(q, qd, p):
+    """kinetic_energy for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 64 mul, 43 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    t7 = c4*t3
+    t8 = s4*t3
+    t9 = t6*s4*s4
+    t10 = L_2*m_4
+    t11 = L_2*t10
+    t12 = L_2*t8
+    t13 = L_2*t7
+    t14 = c3*t2
+    t15 = s3*t2
+    t16 = t5*s3*s3
+    t17 = L_2*m_3
+    t18 = L_2*t17
+    t19 = L_2*t15
+    t20 = L_2*t14
+    t21 = t7 + t14
+    t22 = t5 + t6
+    t23 = c2*s2
+    return _stack([qd4*0.5*qd4*t6 + qd3*0.5*qd3*t5 + qd1*(0.5*qd1*(Lcog1*Lcog1*m_1 + t22 - (s2*s2*(t22 - (t4 + t6 - t9 + t11 + t5 - t16 + t18)) - (t12 + t19)*(t23 + t23)) - L_1*(t21 + t21 - L_1*(m_3 + m_2 + m_4))) - (qd4*(c2*t6 + s2*t12 - L_1*c2*t7) + qd2*(c2*(t13 + t20) - s2*(t6*c4*s4 + t5*c3*s3) - L_1*(c2*(t1 + t10 + t17) - s2*(t8 + t15))) + qd3*(c2*t5 + s2*t19 - L_1*c2*t14))) + qd2*(0.5*qd2*(t4 + t9 + t11 + t16 + t18) + qd3*t20 + qd4*t13)], _count, ())
+
+
+def potential_energy_many(q, p, g):
+    """potential_energy for S states: q of shape (S, N), one state per row, g of shape (S, 3) or 3 numbers.
+
+    Operations per state: 25 mul, 14 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _gravity(g, _count)
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gx + s1*gy
+    t2 = c1*gy - s1*gx
+    t3 = c2*gz - s2*t2
+    t4 = c2*t2 + s2*gz
+    t5 = L_1*t1
+    t6 = t5 - L_2*t3
+    return _stack([-(Lcog4*m_4*(c4*t1 - s4*t4) - (m_4*t6 - (Lcog3*m_3*(c3*t1 - s3*t4) - (m_3*t6 - (Lcog2*m_2*t3 - (Lcog1*m_1*t1 + m_2*t5))))))], _count, ())
 
 
 def regressor_many(q, qd, qdd, k, g):

@@ -53,9 +53,20 @@
  *                          C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
  *                          (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
  *                          qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
+ *   kinetic_energy         42 mul, 23 add, 5 sin/cos
+ *                          T(q, qd) = qd^T M qd / 2: qd^T M qd / 2; M: customised CRBA (composite
+ *                          rigid bodies)
+ *   potential_energy       25 mul, 13 add, 8 sin/cos
+ *                          V(q, g), G = dV/dq (zero with every COG at the base origin; parameters not
+ *                          in p as 0): sum of m_i g.o_i + h_i.g_i over the links (frame origins o_i
+ *                          and g carried out from the base)
  *   regressor              59 mul, 41 add, 8 sin/cos
  *                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
  *                          regressor
+ *   standard_parameters    8 mul, 0 add, 0 sin/cos
+ *                          pi(p): the standard parameters (the columns of Y) of the chain's
+ *                          parameters: the definitions (m_i, m_i times the COG, the inertia about the
+ *                          frame origin), with CSE
  *   base_regressor         43 mul, 32 add, 8 sin/cos
  *                          Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised
  *                          Newton-Euler regressor
@@ -95,7 +106,10 @@ int dnehookparperzpar4_forward_dynamics(const double q[4], const double qd[4], c
 void dnehookparperzpar4_B(const double q[4], const double p[10], double B[24]);
 void dnehookparperzpar4_C(const double q[4], const double p[10], double C[16]);
 void dnehookparperzpar4_coriolis_matrix(const double q[4], const double qd[4], const double p[10], double Cqd[16]);
+double dnehookparperzpar4_kinetic_energy(const double q[4], const double qd[4], const double p[10]);
+double dnehookparperzpar4_potential_energy(const double q[4], const double p[10], const double g[3]);
 void dnehookparperzpar4_regressor(const double q[4], const double qd[4], const double qdd[4], const double k[2], const double g[3], double Y[64]);
+void dnehookparperzpar4_standard_parameters(const double p[10], double pi[16]);
 void dnehookparperzpar4_base_regressor(const double q[4], const double qd[4], const double qdd[4], const double k[2], const double g[3], double Yb[36]);
 void dnehookparperzpar4_base_parameters(const double p[10], double beta[9]);
 void dnehookparperzpar4_floor_base_regressor(const double q[4], const double qd[4], const double qdd[4], const double k[2], const double g[3], double Yb_floor[32]);

@@ -52,9 +52,20 @@ Operation counts per call (each shared subexpression once), and the method:
                          C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
                          (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
                          qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
+  kinetic_energy         49 mul, 32 add, 5 sin/cos
+                         T(q, qd) = qd^T M qd / 2: qd^T M qd / 2; M: customised CRBA (composite
+                         rigid bodies)
+  potential_energy       25 mul, 13 add, 8 sin/cos
+                         V(q, g), G = dV/dq (zero with every COG at the base origin; parameters not
+                         in p as 0): sum of m_i g.o_i + h_i.g_i over the links (frame origins o_i
+                         and g carried out from the base)
   regressor              93 mul, 63 add, 8 sin/cos
                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
                          regressor
+  standard_parameters    8 mul, 0 add, 0 sin/cos
+                         pi(p): the standard parameters (the columns of Y) of the chain's
+                         parameters: the definitions (m_i, m_i times the COG, the inertia about the
+                         frame origin), with CSE
   base_regressor         73 mul, 52 add, 8 sin/cos
                          Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised
                          Newton-Euler regressor
@@ -471,6 +482,57 @@ def coriolis_matrix(q, qd, p):
     return np.array([[-(0.5*(qd4*t17 - (qd2*t15 - qd3*t16))), -(qd2*L_1*(s2*(t1 + t4) + t2*s23) - 0.5*(qd1*t15 - qd3*t18)), -(qd3*s23*t8 + 0.5*(qd1*t16 + qd2*t18)), -(qd4*t10 + 0.5*qd1*t17)], [-(qd1*(s2x23*t11 + s2x2*0.5*t6 + s2x22x3*0.5*t3)), -(0.5*qd3*t19), -(qd3*t12 + 0.5*qd2*t19), 0.0], [qd1*t13*0.5*t2, qd2*t12, 0.0, 0.0], [qd1*t10, 0.0, 0.0, 0.0]])
 
 
+def kinetic_energy(q, qd, p):
+    """T = qd^T M qd / 2, the kinetic energy (rotors included).
+
+    Operations: 49 mul, 32 add, 5 sin/cos."""
+    _, q2, q3, q4 = _vector(q, 4, "q")
+    qd1, qd2, qd3, qd4 = _vector(qd, 4, "qd")
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    t1 = Lcog2*m_2
+    c3 = cos(q3)
+    s3 = sin(q3)
+    t2 = Lcog3*m_3
+    c4 = cos(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    t7 = c4*t3
+    t8 = c3*t2
+    t9 = s3*t2
+    t10 = t5*s3*s3
+    t11 = L_2*m_3
+    t12 = L_2*(t8 + t8 + t11)
+    t13 = s2*t9
+    t14 = c2*s2
+    return float(qd4*0.5*qd4*t6 + qd3*0.5*qd3*t5 + qd1*(0.5*qd1*(Lcog1*Lcog1*m_1 + t6 + L_1*(t7 + t7 + L_1*m_4) + t10 - (s2*s2*(t10 - (t4 + t5 - t10 + t12)) - (t5*c3*s3 + L_2*t9)*(t14 + t14)) + L_1*L_1*(m_2 + m_3)) + qd4*(t6 + L_1*t7) + qd2*L_1*(c2*(t1 + t8 + t11) - t13) - qd3*L_1*(t13 - c2*t8)) + qd2*(0.5*qd2*(t4 + t5 + t12) + qd3*(t5 + L_2*t8)))
+
+
+def potential_energy(q, p, g):
+    """V with G = dV/dq: the potential energy in g (sum of m_i g.c_i, c_i each COG from the base).
+
+    Operations: 25 mul, 13 add, 8 sin/cos."""
+    q1, q2, q3, q4 = _vector(q, 4, "q")
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = cos(q1)
+    s1 = sin(q1)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    c3 = cos(q3)
+    s3 = sin(q3)
+    c4 = cos(q4)
+    s4 = sin(q4)
+    t1 = c1*gx + s1*gy
+    t2 = c1*gy - s1*gx
+    t3 = c2*gz - s2*t2
+    t4 = L_1*t1
+    return float(Lcog4*m_4*(c4*t1 + s4*t2) + m_4*t4 - (Lcog3*m_3*(c3*t3 - s3*(c2*t2 + s2*gz)) - (m_3*(t4 - L_2*t3) - (Lcog2*m_2*t3 - (Lcog1*m_1*t1 + m_2*t4)))))
+
+
 def regressor(q, qd, qdd, k, g):
     """Y with tau = Y pi, N x len(STANDARD_PARAMETERS); k in the order of KINEMATIC.
 
@@ -526,6 +588,22 @@ def regressor(q, qd, qdd, k, g):
     t36 = c3*t15
     t37 = s3*t15
     return np.array([[0.0, t1, 0.0, qdd1, -(L_1*(s2*t25 - c2*t26)), -(s2*t23 + L_1*(s2*t6 - c2*t18)), t33 + s2*t17, -(t33 - s2*t5), -(s2*L_2*t29 + L_1*(s2*(c3*t30 + s3*t31) + c2*t34)), -(c2*s3*t29 + s2*(c3*t29 - (t14 + t19)*L_2) + L_1*(s2*(c3*t11 - s3*t21) + c2*t35)), c2*(t36 + s3*t19) - s2*(t37 - c3*t19), -(c2*(t36 - s3*t14) - s2*(t37 + c3*t14)), L_1*(s4*(c4*t23 + s4*t24) + c4*t32), t32 - L_1*(s4*t16*t16 - c4*t22), 0.0, t22], [0.0, 0.0, 0.0, 0.0, 0.0, t26, -t7, qdd2, -(L_2*t34), t31 - L_2*t35, t13, t20, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t31, t13, t20, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t32, 0.0, t22]])
+
+
+def standard_parameters(p):
+    """pi, the standard parameters (STANDARD_PARAMETERS) of the chain's parameters p.
+
+    Operations: 8 mul, 0 add, 0 sin/cos."""
+    _, Lcog1, m_1, _, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    t1 = Lcog1*m_1
+    t2 = Lcog2*m_2
+    t3 = Lcog3*m_3
+    t4 = Lcog4*m_4
+    t5 = Lcog1*t1
+    t6 = Lcog2*t2
+    t7 = Lcog3*t3
+    t8 = Lcog4*t4
+    return np.array([m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8])
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -998,6 +1076,62 @@ def coriolis_matrix_many(q, qd, p):
     t18 = s23*2.0*t8
     t19 = s3*t14
     return _stack([-(0.5*(qd4*t17 - (qd2*t15 - qd3*t16))), -(qd2*L_1*(s2*(t1 + t4) + t2*s23) - 0.5*(qd1*t15 - qd3*t18)), -(qd3*s23*t8 + 0.5*(qd1*t16 + qd2*t18)), -(qd4*t10 + 0.5*qd1*t17), -(qd1*(s2x23*t11 + s2x2*0.5*t6 + s2x22x3*0.5*t3)), -(0.5*qd3*t19), -(qd3*t12 + 0.5*qd2*t19), 0.0, qd1*t13*0.5*t2, qd2*t12, 0.0, 0.0, qd1*t10, 0.0, 0.0, 0.0], _count, (4, 4))
+
+
+def kinetic_energy_many(q, qd, p):
+    """kinetic_energy for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 49 mul, 32 add, 5 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    t7 = c4*t3
+    t8 = c3*t2
+    t9 = s3*t2
+    t10 = t5*s3*s3
+    t11 = L_2*m_3
+    t12 = L_2*(t8 + t8 + t11)
+    t13 = s2*t9
+    t14 = c2*s2
+    return _stack([qd4*0.5*qd4*t6 + qd3*0.5*qd3*t5 + qd1*(0.5*qd1*(Lcog1*Lcog1*m_1 + t6 + L_1*(t7 + t7 + L_1*m_4) + t10 - (s2*s2*(t10 - (t4 + t5 - t10 + t12)) - (t5*c3*s3 + L_2*t9)*(t14 + t14)) + L_1*L_1*(m_2 + m_3)) + qd4*(t6 + L_1*t7) + qd2*L_1*(c2*(t1 + t8 + t11) - t13) - qd3*L_1*(t13 - c2*t8)) + qd2*(0.5*qd2*(t4 + t5 + t12) + qd3*(t5 + L_2*t8))], _count, ())
+
+
+def potential_energy_many(q, p, g):
+    """potential_energy for S states: q of shape (S, N), one state per row, g of shape (S, 3) or 3 numbers.
+
+    Operations per state: 25 mul, 13 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _gravity(g, _count)
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gx + s1*gy
+    t2 = c1*gy - s1*gx
+    t3 = c2*gz - s2*t2
+    t4 = L_1*t1
+    return _stack([Lcog4*m_4*(c4*t1 + s4*t2) + m_4*t4 - (Lcog3*m_3*(c3*t3 - s3*(c2*t2 + s2*gz)) - (m_3*(t4 - L_2*t3) - (Lcog2*m_2*t3 - (Lcog1*m_1*t1 + m_2*t4))))], _count, ())
 
 
 def regressor_many(q, qd, qdd, k, g):

@@ -53,9 +53,20 @@
  *                          C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
  *                          (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
  *                          qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
+ *   kinetic_energy         51 mul, 40 add, 6 sin/cos
+ *                          T(q, qd) = qd^T M qd / 2: qd^T M qd / 2; M: customised CRBA (composite
+ *                          rigid bodies)
+ *   potential_energy       28 mul, 15 add, 8 sin/cos
+ *                          V(q, g), G = dV/dq (zero with every COG at the base origin; parameters not
+ *                          in p as 0): sum of m_i g.o_i + h_i.g_i over the links (frame origins o_i
+ *                          and g carried out from the base)
  *   regressor              74 mul, 47 add, 8 sin/cos
  *                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
  *                          regressor
+ *   standard_parameters    8 mul, 0 add, 0 sin/cos
+ *                          pi(p): the standard parameters (the columns of Y) of the chain's
+ *                          parameters: the definitions (m_i, m_i times the COG, the inertia about the
+ *                          frame origin), with CSE
  *   base_regressor         48 mul, 34 add, 8 sin/cos
  *                          Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised
  *                          Newton-Euler regressor
@@ -571,6 +582,80 @@ void dneparparpar4_coriolis_matrix(const double q[4], const double qd[4], const 
     Cqd[15] = 0.0;
 }
 
+double dneparparpar4_kinetic_energy(const double q[4], const double qd[4], const double p[11])
+{
+    const double L_1 = p[0];
+    const double Lcog1 = p[1];
+    const double m_1 = p[2];
+    const double L_2 = p[3];
+    const double Lcog2 = p[4];
+    const double m_2 = p[5];
+    const double L_3 = p[6];
+    const double Lcog3 = p[7];
+    const double m_3 = p[8];
+    const double Lcog4 = p[9];
+    const double m_4 = p[10];
+    const double c2 = cos(q[1]);
+    const double s2 = sin(q[1]);
+    const double t1 = Lcog2*m_2;
+    const double c3 = cos(q[2]);
+    const double s3 = sin(q[2]);
+    const double t2 = Lcog3*m_3;
+    const double c4 = cos(q[3]);
+    const double s4 = sin(q[3]);
+    const double t3 = Lcog4*m_4;
+    const double t4 = Lcog4*t3;
+    const double t5 = c4*t3;
+    const double t6 = s4*t3;
+    const double t7 = L_3*m_4;
+    const double t8 = m_3 + m_4;
+    const double t9 = t2 + t5 + t7;
+    const double t10 = Lcog3*t2 + t4 + L_3*(t5 + t5 + t7);
+    const double t11 = s3*t6;
+    const double t12 = c3*t9 - t11;
+    const double t13 = c3*t6;
+    const double t14 = L_2*t8;
+    const double t15 = Lcog2*t1 + t10 + L_2*(t12 + t12 + t14);
+    const double t16 = s2*(s3*t9 + t13);
+    const double t17 = c2*(t1 + t12 + t14) - t16;
+    const double t18 = t10 + L_2*t12;
+    const double t19 = t4 + L_3*t5;
+    const double t20 = t11 - c3*t5;
+    const double t21 = t19 - L_2*t20;
+    return qd[3]*0.5*qd[3]*t4 + qd[2]*(0.5*qd[2]*t10 + qd[3]*t19) + qd[0]*(0.5*qd[0]*(Lcog1*Lcog1*m_1 + t15 + L_1*(t17 + t17 + L_1*(m_2 + t8))) + qd[3]*(t21 - L_1*(s2*(t13 + s3*t5) + c2*t20)) + qd[1]*(t15 + L_1*t17) + qd[2]*(t18 - L_1*(t16 - c2*t12))) + qd[1]*(0.5*qd[1]*t15 + qd[2]*t18 + qd[3]*t21);
+}
+
+double dneparparpar4_potential_energy(const double q[4], const double p[11], const double g[3])
+{
+    const double L_1 = p[0];
+    const double Lcog1 = p[1];
+    const double m_1 = p[2];
+    const double L_2 = p[3];
+    const double Lcog2 = p[4];
+    const double m_2 = p[5];
+    const double L_3 = p[6];
+    const double Lcog3 = p[7];
+    const double m_3 = p[8];
+    const double Lcog4 = p[9];
+    const double m_4 = p[10];
+    const double c1 = cos(q[0]);
+    const double s1 = sin(q[0]);
+    const double c2 = cos(q[1]);
+    const double s2 = sin(q[1]);
+    const double c3 = cos(q[2]);
+    const double s3 = sin(q[2]);
+    const double c4 = cos(q[3]);
+    const double s4 = sin(q[3]);
+    const double t1 = c1*g[0] + s1*g[1];
+    const double t2 = c1*g[1] - s1*g[0];
+    const double t3 = c2*t1 + s2*t2;
+    const double t4 = c2*t2 - s2*t1;
+    const double t5 = c3*t3 + s3*t4;
+    const double t6 = L_1*t1;
+    const double t7 = t6 + L_2*t3;
+    return Lcog4*m_4*(c4*t5 + s4*(c3*t4 - s3*t3)) + m_4*(t7 + L_3*t5) + Lcog3*m_3*t5 + m_3*t7 + Lcog2*m_2*t3 + Lcog1*m_1*t1 + m_2*t6;
+}
+
 void dneparparpar4_regressor(const double q[4], const double qd[4], const double qdd[4], const double k[3], const double g[3], double Y[64])
 {
     const double L_1 = k[0];
@@ -684,6 +769,42 @@ void dneparparpar4_regressor(const double q[4], const double qd[4], const double
     Y[61] = t10;
     Y[62] = t10;
     Y[63] = t10;
+}
+
+void dneparparpar4_standard_parameters(const double p[11], double pi[16])
+{
+    const double Lcog1 = p[1];
+    const double m_1 = p[2];
+    const double Lcog2 = p[4];
+    const double m_2 = p[5];
+    const double Lcog3 = p[7];
+    const double m_3 = p[8];
+    const double Lcog4 = p[9];
+    const double m_4 = p[10];
+    const double t1 = Lcog1*m_1;
+    const double t2 = Lcog2*m_2;
+    const double t3 = Lcog3*m_3;
+    const double t4 = Lcog4*m_4;
+    const double t5 = Lcog1*t1;
+    const double t6 = Lcog2*t2;
+    const double t7 = Lcog3*t3;
+    const double t8 = Lcog4*t4;
+    pi[0] = m_1;
+    pi[1] = t1;
+    pi[2] = t5;
+    pi[3] = t5;
+    pi[4] = m_2;
+    pi[5] = t2;
+    pi[6] = t6;
+    pi[7] = t6;
+    pi[8] = m_3;
+    pi[9] = t3;
+    pi[10] = t7;
+    pi[11] = t7;
+    pi[12] = m_4;
+    pi[13] = t4;
+    pi[14] = t8;
+    pi[15] = t8;
 }
 
 void dneparparpar4_base_regressor(const double q[4], const double qd[4], const double qdd[4], const double k[3], const double g[3], double Yb[32])

@@ -52,9 +52,20 @@ Operation counts per call (each shared subexpression once), and the method:
                          C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
                          (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
                          qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
+  kinetic_energy         63 mul, 42 add, 6 sin/cos
+                         T(q, qd) = qd^T M qd / 2: qd^T M qd / 2; M: customised CRBA (composite
+                         rigid bodies)
+  potential_energy       28 mul, 16 add, 8 sin/cos
+                         V(q, g), G = dV/dq (zero with every COG at the base origin; parameters not
+                         in p as 0): sum of m_i g.o_i + h_i.g_i over the links (frame origins o_i
+                         and g carried out from the base)
   regressor              107 mul, 78 add, 8 sin/cos
                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
                          regressor
+  standard_parameters    8 mul, 0 add, 0 sin/cos
+                         pi(p): the standard parameters (the columns of Y) of the chain's
+                         parameters: the definitions (m_i, m_i times the COG, the inertia about the
+                         frame origin), with CSE
   base_regressor         83 mul, 62 add, 8 sin/cos
                          Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised
                          Newton-Euler regressor
@@ -634,6 +645,69 @@ def coriolis_matrix(q, qd, p):
     return np.array([[-(0.5*(t61 + qd2*t44 + t60)), -(qd2*t28 + 0.5*(qd1*t44 + t60 + t61)), qd3*(c3*(t21*t22 - t29) - s3*(t19 + c2*t8 - t31)) - 0.5*(qd4*t54 + qd1*t50 + qd2*t50), qd4*(t2*c4*(L_1*s2 - L_3*s3) - t2*t10*(L_2 + L_1*c2)) - 0.5*(qd3*t54 + qd1*t52 + qd2*t52)], [qd1*t28 - t62, -t62, -(qd3*(s3*(t19 - t31) - t22*c3*t21) + 0.5*(qd4*t56 + qd1*t55 + qd2*t55)), -(qd4*t22*((L_2 + L_3)*(t10 + t25) + (L_2 - L_3)*(t10 - t25)) + 0.5*(qd3*t56 - (t64 + t66)))], [-(qd1*(t38 - (t37 - (t35 + t34 - (s2*(c3*t8 - t24*t26) - t33)))) + 0.5*(qd2*t57 + t63)), -(qd2*(t38 - (t37 - (t35 + t33 + t34))) + 0.5*(t63 + qd1*t57)), 0.5*qd4*t59, -(qd4*s4*t30 + 0.5*(t67 - qd3*t59))], [qd1*(t26*t42 - (t29 + t41)) - 0.5*(t64 - t65), -(qd2*t41 - 0.5*(t65 - t66)), -(qd3*s2x4*0.5*t3 - 0.5*t67), 0.0]])
 
 
+def kinetic_energy(q, qd, p):
+    """T = qd^T M qd / 2, the kinetic energy (rotors included).
+
+    Operations: 63 mul, 42 add, 6 sin/cos."""
+    _, q2, q3, q4 = _vector(q, 4, "q")
+    qd1, qd2, qd3, qd4 = _vector(qd, 4, "qd")
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    t1 = Lcog2*m_2
+    c3 = cos(q3)
+    s3 = sin(q3)
+    t2 = Lcog3*m_3
+    c4 = cos(q4)
+    s4 = sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog3*t2
+    t5 = Lcog4*t3
+    t6 = c4*t3
+    t7 = s4*t3
+    t8 = t5*s4*s4
+    t9 = L_3*m_4
+    t10 = L_3*t9
+    t11 = L_3*t7
+    t12 = L_3*t6
+    t13 = m_3 + m_4
+    t14 = t2 + t9
+    t15 = c3*t14 - s3*t7
+    t16 = c3*s3
+    t17 = L_2*t13
+    t18 = c3*t12 - s3*t5*c4*s4 - L_2*t15
+    t19 = Lcog2*t1 + t5 - (s3*s3*(t5 - (t4 + t5 - t8 + t10)) - t11*(t16 + t16)) - L_2*(t6 + t6 - t17)
+    t20 = c2*(t1 - (t6 - t17)) - s2*(s3*t14 + c3*t7)
+    t21 = c3*t6
+    t22 = c3*t5 + s3*t11 - L_2*t21
+    return float(qd4*0.5*qd4*t5 + qd3*(0.5*qd3*(t4 + t8 + t10) + qd4*t12) + qd1*(0.5*qd1*(Lcog1*Lcog1*m_1 + t19 + L_1*(t20 + t20 + L_1*(m_2 + t13))) - (qd4*(t22 - L_1*(s2*t7 + c2*t21)) - (qd2*(t19 + L_1*t20) - qd3*(t18 - L_1*c2*t15)))) + qd2*(0.5*qd2*t19 - (qd3*t18 + qd4*t22)))
+
+
+def potential_energy(q, p, g):
+    """V with G = dV/dq: the potential energy in g (sum of m_i g.c_i, c_i each COG from the base).
+
+    Operations: 28 mul, 16 add, 8 sin/cos."""
+    q1, q2, q3, q4 = _vector(q, 4, "q")
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = cos(q1)
+    s1 = sin(q1)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    c3 = cos(q3)
+    s3 = sin(q3)
+    c4 = cos(q4)
+    s4 = sin(q4)
+    t1 = c1*gx + s1*gy
+    t2 = c1*gy - s1*gx
+    t3 = c2*t1 + s2*t2
+    t4 = c2*t2 - s2*t1
+    t5 = c3*gz - s3*t4
+    t6 = L_1*t1
+    t7 = t6 + L_2*t3
+    return float(-(Lcog4*m_4*(c4*t3 - s4*(c3*t4 + s3*gz)) - (m_4*(t7 - L_3*t5) - (Lcog3*m_3*t5 - (m_3*t7 + Lcog2*m_2*t3 + Lcog1*m_1*t1 + m_2*t6)))))
+
+
 def regressor(q, qd, qdd, k, g):
     """Y with tau = Y pi, N x len(STANDARD_PARAMETERS); k in the order of KINEMATIC.
 
@@ -707,6 +781,22 @@ def regressor(q, qd, qdd, k, g):
     t54 = c3*t14 - s3*(t53 - c4*t21)
     t55 = -(c3*t22 - s3*(t53 + c4*t15))
     return np.array([[0.0, t1, 0.0, qdd1, L_1*(s2*t26 + c2*t27), t27 - L_1*(s2*t3 - c2*t17), 0.0, t17, -(t38 - L_1*(s2*t28 - c2*t37)), -(t40 + L_1*(s2*t20 + c2*t39)), t42, t43, -(t47 - L_1*(s2*t44 - c2*t46)), -(t51 - L_1*(s2*t48 - c2*t50)), t54, t55], [0.0, 0.0, 0.0, 0.0, 0.0, t27, 0.0, t17, -t38, -t40, t42, t43, -t47, -t51, t54, t55], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t31, -t9, qdd3, -(L_3*t45), s4*t32 - L_3*t49, t52 + s4*t21, -(t52 - s4*t15)], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t36, -t14, t22]])
+
+
+def standard_parameters(p):
+    """pi, the standard parameters (STANDARD_PARAMETERS) of the chain's parameters p.
+
+    Operations: 8 mul, 0 add, 0 sin/cos."""
+    _, Lcog1, m_1, _, Lcog2, m_2, _, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    t1 = Lcog1*m_1
+    t2 = Lcog2*m_2
+    t3 = Lcog3*m_3
+    t4 = Lcog4*m_4
+    t5 = Lcog1*t1
+    t6 = Lcog2*t2
+    t7 = Lcog3*t3
+    t8 = Lcog4*t4
+    return np.array([m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8])
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -1368,6 +1458,74 @@ def coriolis_matrix_many(q, qd, p):
     t66 = qd1*t51
     t67 = qd1*t58 + qd2*t58
     return _stack([-(0.5*(t61 + qd2*t44 + t60)), -(qd2*t28 + 0.5*(qd1*t44 + t60 + t61)), qd3*(c3*(t21*t22 - t29) - s3*(t19 + c2*t8 - t31)) - 0.5*(qd4*t54 + qd1*t50 + qd2*t50), qd4*(t2*c4*(L_1*s2 - L_3*s3) - t2*t10*(L_2 + L_1*c2)) - 0.5*(qd3*t54 + qd1*t52 + qd2*t52), qd1*t28 - t62, -t62, -(qd3*(s3*(t19 - t31) - t22*c3*t21) + 0.5*(qd4*t56 + qd1*t55 + qd2*t55)), -(qd4*t22*((L_2 + L_3)*(t10 + t25) + (L_2 - L_3)*(t10 - t25)) + 0.5*(qd3*t56 - (t64 + t66))), -(qd1*(t38 - (t37 - (t35 + t34 - (s2*(c3*t8 - t24*t26) - t33)))) + 0.5*(qd2*t57 + t63)), -(qd2*(t38 - (t37 - (t35 + t33 + t34))) + 0.5*(t63 + qd1*t57)), 0.5*qd4*t59, -(qd4*s4*t30 + 0.5*(t67 - qd3*t59)), qd1*(t26*t42 - (t29 + t41)) - 0.5*(t64 - t65), -(qd2*t41 - 0.5*(t65 - t66)), -(qd3*s2x4*0.5*t3 - 0.5*t67), 0.0], _count, (4, 4))
+
+
+def kinetic_energy_many(q, qd, p):
+    """kinetic_energy for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 63 mul, 42 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog3*t2
+    t5 = Lcog4*t3
+    t6 = c4*t3
+    t7 = s4*t3
+    t8 = t5*s4*s4
+    t9 = L_3*m_4
+    t10 = L_3*t9
+    t11 = L_3*t7
+    t12 = L_3*t6
+    t13 = m_3 + m_4
+    t14 = t2 + t9
+    t15 = c3*t14 - s3*t7
+    t16 = c3*s3
+    t17 = L_2*t13
+    t18 = c3*t12 - s3*t5*c4*s4 - L_2*t15
+    t19 = Lcog2*t1 + t5 - (s3*s3*(t5 - (t4 + t5 - t8 + t10)) - t11*(t16 + t16)) - L_2*(t6 + t6 - t17)
+    t20 = c2*(t1 - (t6 - t17)) - s2*(s3*t14 + c3*t7)
+    t21 = c3*t6
+    t22 = c3*t5 + s3*t11 - L_2*t21
+    return _stack([qd4*0.5*qd4*t5 + qd3*(0.5*qd3*(t4 + t8 + t10) + qd4*t12) + qd1*(0.5*qd1*(Lcog1*Lcog1*m_1 + t19 + L_1*(t20 + t20 + L_1*(m_2 + t13))) - (qd4*(t22 - L_1*(s2*t7 + c2*t21)) - (qd2*(t19 + L_1*t20) - qd3*(t18 - L_1*c2*t15)))) + qd2*(0.5*qd2*t19 - (qd3*t18 + qd4*t22))], _count, ())
+
+
+def potential_energy_many(q, p, g):
+    """potential_energy for S states: q of shape (S, N), one state per row, g of shape (S, 3) or 3 numbers.
+
+    Operations per state: 28 mul, 16 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _gravity(g, _count)
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gx + s1*gy
+    t2 = c1*gy - s1*gx
+    t3 = c2*t1 + s2*t2
+    t4 = c2*t2 - s2*t1
+    t5 = c3*gz - s3*t4
+    t6 = L_1*t1
+    t7 = t6 + L_2*t3
+    return _stack([-(Lcog4*m_4*(c4*t3 - s4*(c3*t4 + s3*gz)) - (m_4*(t7 - L_3*t5) - (Lcog3*m_3*t5 - (m_3*t7 + Lcog2*m_2*t3 + Lcog1*m_1*t1 + m_2*t6))))], _count, ())
 
 
 def regressor_many(q, qd, qdd, k, g):

@@ -56,9 +56,20 @@
  *                          qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: recursive Newton-Euler at unit
  *                          rates: C(:,i) = h(e_i), B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k); B:
  *                          closed form)
+ *   kinetic_energy         76 mul, 57 add, 6 sin/cos
+ *                          T(q, qd) = qd^T M qd / 2: qd^T M qd / 2; M: customised CRBA (composite
+ *                          rigid bodies)
+ *   potential_energy       28 mul, 15 add, 8 sin/cos
+ *                          V(q, g), G = dV/dq (zero with every COG at the base origin; parameters not
+ *                          in p as 0): sum of m_i g.o_i + h_i.g_i over the links (frame origins o_i
+ *                          and g carried out from the base)
  *   regressor              144 mul, 94 add, 8 sin/cos
  *                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
  *                          regressor
+ *   standard_parameters    8 mul, 0 add, 0 sin/cos
+ *                          pi(p): the standard parameters (the columns of Y) of the chain's
+ *                          parameters: the definitions (m_i, m_i times the COG, the inertia about the
+ *                          frame origin), with CSE
  *   base_regressor         120 mul, 83 add, 8 sin/cos
  *                          Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised
  *                          Newton-Euler regressor
@@ -831,6 +842,89 @@ void dneperpparperz4_coriolis_matrix(const double q[4], const double qd[4], cons
     Cqd[15] = 0.0;
 }
 
+double dneperpparperz4_kinetic_energy(const double q[4], const double qd[4], const double p[11])
+{
+    const double L_1 = p[0];
+    const double Lcog1 = p[1];
+    const double m_1 = p[2];
+    const double L_2 = p[3];
+    const double Lcog2 = p[4];
+    const double m_2 = p[5];
+    const double L_3 = p[6];
+    const double Lcog3 = p[7];
+    const double m_3 = p[8];
+    const double Lcog4 = p[9];
+    const double m_4 = p[10];
+    const double c2 = cos(q[1]);
+    const double s2 = sin(q[1]);
+    const double t1 = Lcog2*m_2;
+    const double c3 = cos(q[2]);
+    const double s3 = sin(q[2]);
+    const double t2 = Lcog3*m_3;
+    const double c4 = cos(q[3]);
+    const double s4 = sin(q[3]);
+    const double t3 = Lcog4*m_4;
+    const double t4 = Lcog2*t1;
+    const double t5 = Lcog3*t2;
+    const double t6 = Lcog4*t3;
+    const double t7 = c4*t3;
+    const double t8 = s4*t3;
+    const double t9 = t6*s4*s4;
+    const double t10 = t6*c4*s4;
+    const double t11 = L_3*m_4;
+    const double t12 = L_3*t11;
+    const double t13 = L_3*t8;
+    const double t14 = L_3*t7;
+    const double t15 = m_3 + m_4;
+    const double t16 = t2 + t11;
+    const double t17 = t5 + t6 - t9 + t12;
+    const double t18 = t5 + t9 + t12;
+    const double t19 = c3*t16 - s3*t8;
+    const double t20 = s3*t16 + c3*t8;
+    const double t21 = s3*s3;
+    const double t22 = c3*s3;
+    const double t23 = t6 - t17;
+    const double t24 = t21*t23 - t13*(t22 + t22);
+    const double t25 = c3*t14 - s3*t10;
+    const double t26 = L_2*t15;
+    const double t27 = L_2*(t19 + t19 + t26);
+    const double t28 = t4 + t17 + t24 + t27;
+    const double t29 = c2*(t1 + t19 + t26) - s2*t20;
+    const double t30 = c2*s2;
+    const double t31 = c2*(s3*t14 + c3*t10);
+    return qd[3]*0.5*qd[3]*t6 + qd[2]*(0.5*qd[2]*t18 + qd[3]*t14) + qd[0]*(0.5*qd[0]*(Lcog1*Lcog1*m_1 + t28 + s2*s2*(t6 - t24 - t28) + (t22*t23 - t13*(1.0 - (t21 + t21)) - L_2*t20)*(t30 + t30) + L_1*(t29 + t29 + L_1*(m_2 + t15))) + qd[3]*(s2*(c3*t6 + s3*t13) + c2*(s3*t6 - c3*t13 - L_2*t8) - L_1*t8) + qd[1]*(s2*(t25 + L_2*t7) + t31) + qd[2]*(t31 + s2*t25)) + qd[1]*(0.5*qd[1]*(t4 + t18 + t27) + qd[2]*(t18 + L_2*t19) + qd[3]*(t14 + L_2*c3*t7));
+}
+
+double dneperpparperz4_potential_energy(const double q[4], const double p[11], const double g[3])
+{
+    const double L_1 = p[0];
+    const double Lcog1 = p[1];
+    const double m_1 = p[2];
+    const double L_2 = p[3];
+    const double Lcog2 = p[4];
+    const double m_2 = p[5];
+    const double L_3 = p[6];
+    const double Lcog3 = p[7];
+    const double m_3 = p[8];
+    const double Lcog4 = p[9];
+    const double m_4 = p[10];
+    const double c1 = cos(q[0]);
+    const double s1 = sin(q[0]);
+    const double c2 = cos(q[1]);
+    const double s2 = sin(q[1]);
+    const double c3 = cos(q[2]);
+    const double s3 = sin(q[2]);
+    const double c4 = cos(q[3]);
+    const double s4 = sin(q[3]);
+    const double t1 = c1*g[0] + s1*g[1];
+    const double t2 = c2*t1 + s2*g[2];
+    const double t3 = c2*g[2] - s2*t1;
+    const double t4 = c3*t2 + s3*t3;
+    const double t5 = L_1*t1;
+    const double t6 = t5 + L_2*t2;
+    return Lcog4*m_4*(c4*(c1*g[1] - s1*g[0]) + s4*(c3*t3 - s3*t2)) + m_4*(t6 + L_3*t4) + Lcog3*m_3*t4 + m_3*t6 + Lcog2*m_2*t2 + Lcog1*m_1*t1 + m_2*t5;
+}
+
 void dneperpparperz4_regressor(const double q[4], const double qd[4], const double qdd[4], const double k[3], const double g[3], double Y[64])
 {
     const double L_1 = k[0];
@@ -968,6 +1062,42 @@ void dneperpparperz4_regressor(const double q[4], const double qd[4], const doub
     Y[61] = t60;
     Y[62] = t60;
     Y[63] = t29;
+}
+
+void dneperpparperz4_standard_parameters(const double p[11], double pi[16])
+{
+    const double Lcog1 = p[1];
+    const double m_1 = p[2];
+    const double Lcog2 = p[4];
+    const double m_2 = p[5];
+    const double Lcog3 = p[7];
+    const double m_3 = p[8];
+    const double Lcog4 = p[9];
+    const double m_4 = p[10];
+    const double t1 = Lcog1*m_1;
+    const double t2 = Lcog2*m_2;
+    const double t3 = Lcog3*m_3;
+    const double t4 = Lcog4*m_4;
+    const double t5 = Lcog1*t1;
+    const double t6 = Lcog2*t2;
+    const double t7 = Lcog3*t3;
+    const double t8 = Lcog4*t4;
+    pi[0] = m_1;
+    pi[1] = t1;
+    pi[2] = t5;
+    pi[3] = t5;
+    pi[4] = m_2;
+    pi[5] = t2;
+    pi[6] = t6;
+    pi[7] = t6;
+    pi[8] = m_3;
+    pi[9] = t3;
+    pi[10] = t7;
+    pi[11] = t7;
+    pi[12] = m_4;
+    pi[13] = t4;
+    pi[14] = t8;
+    pi[15] = t8;
 }
 
 void dneperpparperz4_base_regressor(const double q[4], const double qd[4], const double qdd[4], const double k[3], const double g[3], double Yb[44])

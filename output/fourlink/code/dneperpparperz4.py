@@ -55,9 +55,20 @@ Operation counts per call (each shared subexpression once), and the method:
                          qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: recursive Newton-Euler at unit
                          rates: C(:,i) = h(e_i), B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k); B:
                          closed form)
+  kinetic_energy         76 mul, 57 add, 6 sin/cos
+                         T(q, qd) = qd^T M qd / 2: qd^T M qd / 2; M: customised CRBA (composite
+                         rigid bodies)
+  potential_energy       28 mul, 15 add, 8 sin/cos
+                         V(q, g), G = dV/dq (zero with every COG at the base origin; parameters not
+                         in p as 0): sum of m_i g.o_i + h_i.g_i over the links (frame origins o_i
+                         and g carried out from the base)
   regressor              144 mul, 94 add, 8 sin/cos
                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
                          regressor
+  standard_parameters    8 mul, 0 add, 0 sin/cos
+                         pi(p): the standard parameters (the columns of Y) of the chain's
+                         parameters: the definitions (m_i, m_i times the COG, the inertia about the
+                         frame origin), with CSE
   base_regressor         120 mul, 83 add, 8 sin/cos
                          Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised
                          Newton-Euler regressor
@@ -792,6 +803,77 @@ def coriolis_matrix(q, qd, p):
     return np.array([[qd1*(s2*(c3*t84 - s3*t87) + c2*(s3*t84 + c3*t87 + L_2*t85) + L_1*t85) - 0.5*(qd4*t59 + qd2*t57 + qd3*t58), qd2*(s2*(c3*t97 - s3*t100) + c2*(s3*t97 + c3*t100 + L_2*t98) + L_1*t98) + 0.5*(t107 - (qd1*t57 - qd3*t61)), -(qd3*(s2*(c3*t102 + s3*t105) + c2*(s3*t102 - c3*t105 + L_2*t103) + L_1*t103) - 0.5*(qd2*t61 + t107 - qd1*t58)), -(qd4*(L_1*t5 - (s2*s3*t10 - c2*(c3*t10 + L_2*t5))) - 0.5*(qd3*t62 - (qd1*t59 - qd2*t62)))], [qd1*(Lcog2*(m_2*t71 + t1*t12) + t88 - L_2*(s3*(m_3*t74 + t2*t76 + t82) - c3*(t78 + t86))) - 0.5*qd4*t65, qd2*(t101 - L_2*(s3*(t2 + m_3*t38 + t91) - c3*(t90 + t99))) - 0.5*(qd3*t67 - t108), qd3*(t106 - L_2*(s3*t11 + c3*t104)) + 0.5*(t108 - qd2*t67), -(qd4*(t9 + L_2*c3*t6) - 0.5*(qd3*t69 - (t110 - qd2*t69)))], [qd1*t88 - 0.5*qd4*t70, qd2*t101 + t109, t109 + qd3*t106, -(qd4*t9 + 0.5*(t112 - (t111 + t113)))], [qd1*t84 + 0.5*(qd2*t65 + qd3*t70), qd2*t97 + 0.5*(t110 - t111), -(qd3*t102 - 0.5*(t112 - t113)), 0.0]])
 
 
+def kinetic_energy(q, qd, p):
+    """T = qd^T M qd / 2, the kinetic energy (rotors included).
+
+    Operations: 76 mul, 57 add, 6 sin/cos."""
+    _, q2, q3, q4 = _vector(q, 4, "q")
+    qd1, qd2, qd3, qd4 = _vector(qd, 4, "qd")
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    t1 = Lcog2*m_2
+    c3 = cos(q3)
+    s3 = sin(q3)
+    t2 = Lcog3*m_3
+    c4 = cos(q4)
+    s4 = sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    t7 = c4*t3
+    t8 = s4*t3
+    t9 = t6*s4*s4
+    t10 = t6*c4*s4
+    t11 = L_3*m_4
+    t12 = L_3*t11
+    t13 = L_3*t8
+    t14 = L_3*t7
+    t15 = m_3 + m_4
+    t16 = t2 + t11
+    t17 = t5 + t6 - t9 + t12
+    t18 = t5 + t9 + t12
+    t19 = c3*t16 - s3*t8
+    t20 = s3*t16 + c3*t8
+    t21 = s3*s3
+    t22 = c3*s3
+    t23 = t6 - t17
+    t24 = t21*t23 - t13*(t22 + t22)
+    t25 = c3*t14 - s3*t10
+    t26 = L_2*t15
+    t27 = L_2*(t19 + t19 + t26)
+    t28 = t4 + t17 + t24 + t27
+    t29 = c2*(t1 + t19 + t26) - s2*t20
+    t30 = c2*s2
+    t31 = c2*(s3*t14 + c3*t10)
+    return float(qd4*0.5*qd4*t6 + qd3*(0.5*qd3*t18 + qd4*t14) + qd1*(0.5*qd1*(Lcog1*Lcog1*m_1 + t28 + s2*s2*(t6 - t24 - t28) + (t22*t23 - t13*(1.0 - (t21 + t21)) - L_2*t20)*(t30 + t30) + L_1*(t29 + t29 + L_1*(m_2 + t15))) + qd4*(s2*(c3*t6 + s3*t13) + c2*(s3*t6 - c3*t13 - L_2*t8) - L_1*t8) + qd2*(s2*(t25 + L_2*t7) + t31) + qd3*(t31 + s2*t25)) + qd2*(0.5*qd2*(t4 + t18 + t27) + qd3*(t18 + L_2*t19) + qd4*(t14 + L_2*c3*t7)))
+
+
+def potential_energy(q, p, g):
+    """V with G = dV/dq: the potential energy in g (sum of m_i g.c_i, c_i each COG from the base).
+
+    Operations: 28 mul, 15 add, 8 sin/cos."""
+    q1, q2, q3, q4 = _vector(q, 4, "q")
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = cos(q1)
+    s1 = sin(q1)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    c3 = cos(q3)
+    s3 = sin(q3)
+    c4 = cos(q4)
+    s4 = sin(q4)
+    t1 = c1*gx + s1*gy
+    t2 = c2*t1 + s2*gz
+    t3 = c2*gz - s2*t1
+    t4 = c3*t2 + s3*t3
+    t5 = L_1*t1
+    t6 = t5 + L_2*t2
+    return float(Lcog4*m_4*(c4*(c1*gy - s1*gx) + s4*(c3*t3 - s3*t2)) + m_4*(t6 + L_3*t4) + Lcog3*m_3*t4 + m_3*t6 + Lcog2*m_2*t2 + Lcog1*m_1*t1 + m_2*t5)
+
+
 def regressor(q, qd, qdd, k, g):
     """Y with tau = Y pi, N x len(STANDARD_PARAMETERS); k in the order of KINEMATIC.
 
@@ -870,6 +952,22 @@ def regressor(q, qd, qdd, k, g):
     t59 = t57 + c4*t19
     t60 = -(t55 - s4*t19)
     return np.array([[0.0, t1, 0.0, qdd1, L_1*t32, c2*t32 - t23*L_1, -(t44 + c2*t22), t44 - c2*t5, c2*L_2*t36 + L_1*t36, -(s2*s3*t36 - c2*(c3*t36 - t27*L_2) + t27*L_1), -(s2*(t45 - s3*t24) + c2*(t46 + c3*t24)), s2*(t45 + s3*t12) + c2*(t46 - c3*t12), -(s2*s3*t49 - c2*(c3*t49 + L_2*t47) - L_1*t47), s2*(c3*t43 + s3*t53) + c2*(s3*t43 - c3*t53 - L_2*t51) - L_1*t51, -(s2*(c3*t18 - s3*t58) + c2*(s3*t18 + c3*t58)), s2*(c3*t29 - s3*t59) + c2*(s3*t29 + c3*t59)], [0.0, 0.0, 0.0, 0.0, 0.0, t33, t6, qdd2, L_2*(s3*t37 + c3*t38), t38 - L_2*(s3*t10 - c3*t26), t11, t25, t50 + L_2*(s3*t39 + c3*t48), -(t54 + L_2*(s3*(t19 + t28) + c3*t52)), t56, t60], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t38, t11, t25, t50, -t54, t56, t60], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t43, -t18, t29]])
+
+
+def standard_parameters(p):
+    """pi, the standard parameters (STANDARD_PARAMETERS) of the chain's parameters p.
+
+    Operations: 8 mul, 0 add, 0 sin/cos."""
+    _, Lcog1, m_1, _, Lcog2, m_2, _, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    t1 = Lcog1*m_1
+    t2 = Lcog2*m_2
+    t3 = Lcog3*m_3
+    t4 = Lcog4*m_4
+    t5 = Lcog1*t1
+    t6 = Lcog2*t2
+    t7 = Lcog3*t3
+    t8 = Lcog4*t4
+    return np.array([m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8])
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -1704,6 +1802,82 @@ def coriolis_matrix_many(q, qd, p):
     t112 = qd1*t70
     t113 = qd2*t68
     return _stack([qd1*(s2*(c3*t84 - s3*t87) + c2*(s3*t84 + c3*t87 + L_2*t85) + L_1*t85) - 0.5*(qd4*t59 + qd2*t57 + qd3*t58), qd2*(s2*(c3*t97 - s3*t100) + c2*(s3*t97 + c3*t100 + L_2*t98) + L_1*t98) + 0.5*(t107 - (qd1*t57 - qd3*t61)), -(qd3*(s2*(c3*t102 + s3*t105) + c2*(s3*t102 - c3*t105 + L_2*t103) + L_1*t103) - 0.5*(qd2*t61 + t107 - qd1*t58)), -(qd4*(L_1*t5 - (s2*s3*t10 - c2*(c3*t10 + L_2*t5))) - 0.5*(qd3*t62 - (qd1*t59 - qd2*t62))), qd1*(Lcog2*(m_2*t71 + t1*t12) + t88 - L_2*(s3*(m_3*t74 + t2*t76 + t82) - c3*(t78 + t86))) - 0.5*qd4*t65, qd2*(t101 - L_2*(s3*(t2 + m_3*t38 + t91) - c3*(t90 + t99))) - 0.5*(qd3*t67 - t108), qd3*(t106 - L_2*(s3*t11 + c3*t104)) + 0.5*(t108 - qd2*t67), -(qd4*(t9 + L_2*c3*t6) - 0.5*(qd3*t69 - (t110 - qd2*t69))), qd1*t88 - 0.5*qd4*t70, qd2*t101 + t109, t109 + qd3*t106, -(qd4*t9 + 0.5*(t112 - (t111 + t113))), qd1*t84 + 0.5*(qd2*t65 + qd3*t70), qd2*t97 + 0.5*(t110 - t111), -(qd3*t102 - 0.5*(t112 - t113)), 0.0], _count, (4, 4))
+
+
+def kinetic_energy_many(q, qd, p):
+    """kinetic_energy for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 76 mul, 57 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    t7 = c4*t3
+    t8 = s4*t3
+    t9 = t6*s4*s4
+    t10 = t6*c4*s4
+    t11 = L_3*m_4
+    t12 = L_3*t11
+    t13 = L_3*t8
+    t14 = L_3*t7
+    t15 = m_3 + m_4
+    t16 = t2 + t11
+    t17 = t5 + t6 - t9 + t12
+    t18 = t5 + t9 + t12
+    t19 = c3*t16 - s3*t8
+    t20 = s3*t16 + c3*t8
+    t21 = s3*s3
+    t22 = c3*s3
+    t23 = t6 - t17
+    t24 = t21*t23 - t13*(t22 + t22)
+    t25 = c3*t14 - s3*t10
+    t26 = L_2*t15
+    t27 = L_2*(t19 + t19 + t26)
+    t28 = t4 + t17 + t24 + t27
+    t29 = c2*(t1 + t19 + t26) - s2*t20
+    t30 = c2*s2
+    t31 = c2*(s3*t14 + c3*t10)
+    return _stack([qd4*0.5*qd4*t6 + qd3*(0.5*qd3*t18 + qd4*t14) + qd1*(0.5*qd1*(Lcog1*Lcog1*m_1 + t28 + s2*s2*(t6 - t24 - t28) + (t22*t23 - t13*(1.0 - (t21 + t21)) - L_2*t20)*(t30 + t30) + L_1*(t29 + t29 + L_1*(m_2 + t15))) + qd4*(s2*(c3*t6 + s3*t13) + c2*(s3*t6 - c3*t13 - L_2*t8) - L_1*t8) + qd2*(s2*(t25 + L_2*t7) + t31) + qd3*(t31 + s2*t25)) + qd2*(0.5*qd2*(t4 + t18 + t27) + qd3*(t18 + L_2*t19) + qd4*(t14 + L_2*c3*t7))], _count, ())
+
+
+def potential_energy_many(q, p, g):
+    """potential_energy for S states: q of shape (S, N), one state per row, g of shape (S, 3) or 3 numbers.
+
+    Operations per state: 28 mul, 15 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _gravity(g, _count)
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gx + s1*gy
+    t2 = c2*t1 + s2*gz
+    t3 = c2*gz - s2*t1
+    t4 = c3*t2 + s3*t3
+    t5 = L_1*t1
+    t6 = t5 + L_2*t2
+    return _stack([Lcog4*m_4*(c4*(c1*gy - s1*gx) + s4*(c3*t3 - s3*t2)) + m_4*(t6 + L_3*t4) + Lcog3*m_3*t4 + m_3*t6 + Lcog2*m_2*t2 + Lcog1*m_1*t1 + m_2*t5], _count, ())
 
 
 def regressor_many(q, qd, qdd, k, g):

@@ -55,9 +55,20 @@ Operation counts per call (each shared subexpression once), and the method:
                          qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: recursive Newton-Euler at unit
                          rates: C(:,i) = h(e_i), B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k); B:
                          closed form)
+  kinetic_energy         69 mul, 50 add, 6 sin/cos
+                         T(q, qd) = qd^T M qd / 2: qd^T M qd / 2; M: customised CRBA (composite
+                         rigid bodies)
+  potential_energy       26 mul, 14 add, 8 sin/cos
+                         V(q, g), G = dV/dq (zero with every COG at the base origin; parameters not
+                         in p as 0): sum of m_i g.o_i + h_i.g_i over the links (frame origins o_i
+                         and g carried out from the base)
   regressor              144 mul, 98 add, 8 sin/cos
                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
                          regressor
+  standard_parameters    8 mul, 0 add, 0 sin/cos
+                         pi(p): the standard parameters (the columns of Y) of the chain's
+                         parameters: the definitions (m_i, m_i times the COG, the inertia about the
+                         frame origin), with CSE
   base_regressor         120 mul, 85 add, 8 sin/cos
                          Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised
                          Newton-Euler regressor
@@ -1029,6 +1040,73 @@ def coriolis_matrix(q, qd, p):
     return np.array([[-(qd1*(s2*(c3*t187 + s3*t188) + c2*(t189 - L_2*t190) - L_1*t190) - 0.5*(qd4*t132 - (qd2*t130 + qd3*t131))), -(qd2*(s2*(c3*t201 - s3*t202) + c2*(t203 - L_2*t204) - L_1*t204) + 0.5*(qd4*t149 + qd1*t130 - qd3*t141)), qd3*(s2*s3*t209 + c2*L_2*t210 + L_1*t210) + 0.5*(qd4*t153 - (qd1*t131 - qd2*t141)), -(qd4*(s2*s3*t9 - c2*L_2*t211 - L_1*t211) - 0.5*(qd3*t153 + qd1*t132 - qd2*t149))], [qd1*(Lcog2*(m_2*t166 + t1*t11) - (s3*t187 - c3*t188 - L_2*(t176 + t186))) + 0.5*(qd3*t154 + qd4*t158), -(qd2*(s3*t201 + c3*t202 - L_2*t200) + 0.5*(qd3*t159 + qd4*t160)), -(qd3*(c3*t209 - L_2*t208) - 0.5*(qd4*t161 + t212 - qd2*t159)), qd4*(L_2*t6 + c3*t9) + 0.5*(qd3*t161 + qd1*t158 - qd2*t160)], [qd1*t189 - 0.5*(qd2*t154 - qd4*t162), qd2*t203 - 0.5*(t212 + qd4*t163), -(0.5*qd4*t164), 0.5*(t213 - qd3*t164)], [-(qd1*t185 - 0.5*(qd2*t165 - qd3*t162)), qd2*t199 + 0.5*(qd1*t165 + qd3*t163), qd3*t207 - 0.5*t213, 0.0]])
 
 
+def kinetic_energy(q, qd, p):
+    """T = qd^T M qd / 2, the kinetic energy (rotors included).
+
+    Operations: 69 mul, 50 add, 6 sin/cos."""
+    _, q2, q3, q4 = _vector(q, 4, "q")
+    qd1, qd2, qd3, qd4 = _vector(qd, 4, "qd")
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    t1 = Lcog2*m_2
+    c3 = cos(q3)
+    s3 = sin(q3)
+    t2 = Lcog3*m_3
+    c4 = cos(q4)
+    s4 = sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    t7 = c4*t3
+    t8 = s4*t3
+    t9 = t6*s4*s4
+    t10 = L_3*m_4
+    t11 = L_3*(t7 + t7 + t10)
+    t12 = t6*c4*s4 + L_3*t8
+    t13 = m_3 + m_4
+    t14 = t2 + t7 + t10
+    t15 = t5 + t6 + t11
+    t16 = t5 + t6 - t9 + t11
+    t17 = c3*t14
+    t18 = t9 - t15
+    t19 = s3*s3*t18
+    t20 = c3*t12
+    t21 = s3*t12
+    t22 = L_2*t13
+    t23 = L_2*(t17 + t17 + t22)
+    t24 = t4 + t16 + t23
+    t25 = c2*(t1 + t17 + t22) + s2*t8
+    t26 = c2*s2
+    t27 = t6 + L_3*t7
+    t28 = s3*t8
+    return float(qd4*0.5*qd4*t6 + qd3*0.5*qd3*t16 + qd1*(0.5*qd1*(Lcog1*Lcog1*m_1 + t24 + s2*s2*(t9 - t19 - t24) + (t20 + L_2*t8)*(t26 + t26) + L_1*(t25 + t25 + L_1*(m_2 + t13))) + qd4*(s2*s3*t27 + c2*L_2*t28 + L_1*t28) + qd2*(s2*(c3*s3*t18 - L_2*s3*t14) + c2*t21) - qd3*(s2*t20 + c2*(t16 + L_2*t17) + L_1*t17)) + qd2*(0.5*qd2*(t4 + t15 + t19 + t23) - (qd3*t21 + qd4*(c3*t27 + L_2*t7))))
+
+
+def potential_energy(q, p, g):
+    """V with G = dV/dq: the potential energy in g (sum of m_i g.c_i, c_i each COG from the base).
+
+    Operations: 26 mul, 14 add, 8 sin/cos."""
+    q1, q2, q3, q4 = _vector(q, 4, "q")
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = cos(q1)
+    s1 = sin(q1)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    c3 = cos(q3)
+    s3 = sin(q3)
+    c4 = cos(q4)
+    s4 = sin(q4)
+    t1 = c1*gx + s1*gy
+    t2 = c2*t1 + s2*gz
+    t3 = c3*t2 - s3*(c1*gy - s1*gx)
+    t4 = L_1*t1
+    t5 = t4 + L_2*t2
+    return float(Lcog4*m_4*(c4*t3 - s4*(c2*gz - s2*t1)) + m_4*(t5 + L_3*t3) + Lcog3*m_3*t3 + m_3*t5 + Lcog2*m_2*t2 + Lcog1*m_1*t1 + m_2*t4)
+
+
 def regressor(q, qd, qdd, k, g):
     """Y with tau = Y pi, N x len(STANDARD_PARAMETERS); k in the order of KINEMATIC.
 
@@ -1111,6 +1189,22 @@ def regressor(q, qd, qdd, k, g):
     t63 = t59 + s4*t19
     t64 = t61 - c4*t19
     return np.array([[0.0, t1, 0.0, qdd1, L_1*t33, c2*t33 - t23*L_1, -(t45 + c2*t22), t45 - c2*t5, -(c2*L_2*t46 + L_1*t46), -(s2*s3*t36 - c2*(t39 + L_2*t47) - L_1*t47), -(s2*(t48 - s3*t24) + c2*t11), s2*(t48 + s3*t12) - c2*t25, s2*s3*t51 + c2*(t52 - L_2*t53) - L_1*t53, s2*(c3*t55 - s3*t56) + c2*(t57 + L_2*t58) + L_1*t58, -(s2*(c3*t60 - s3*t18) - c2*t62), s2*(c3*t63 + s3*t29) - c2*t64], [0.0, 0.0, 0.0, 0.0, 0.0, t34, t6, qdd2, L_2*t36, c3*t36 - t27*L_2, -(t49 + c3*t24), t49 - c3*t12, -(c3*t51 + L_2*t50), s3*t55 + c3*t56 + L_2*t54, -(s3*t60 + c3*t18), s3*t63 - c3*t29], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t39, t11, t25, -t52, -t57, -t62, t64], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t44, t18, t29]])
+
+
+def standard_parameters(p):
+    """pi, the standard parameters (STANDARD_PARAMETERS) of the chain's parameters p.
+
+    Operations: 8 mul, 0 add, 0 sin/cos."""
+    _, Lcog1, m_1, _, Lcog2, m_2, _, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    t1 = Lcog1*m_1
+    t2 = Lcog2*m_2
+    t3 = Lcog3*m_3
+    t4 = Lcog4*m_4
+    t5 = Lcog1*t1
+    t6 = Lcog2*t2
+    t7 = Lcog3*t3
+    t8 = Lcog4*t4
+    return np.array([m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8])
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -2188,6 +2282,78 @@ def coriolis_matrix_many(q, qd, p):
     t212 = qd1*t154
     t213 = qd1*t162 - qd2*t163
     return _stack([-(qd1*(s2*(c3*t187 + s3*t188) + c2*(t189 - L_2*t190) - L_1*t190) - 0.5*(qd4*t132 - (qd2*t130 + qd3*t131))), -(qd2*(s2*(c3*t201 - s3*t202) + c2*(t203 - L_2*t204) - L_1*t204) + 0.5*(qd4*t149 + qd1*t130 - qd3*t141)), qd3*(s2*s3*t209 + c2*L_2*t210 + L_1*t210) + 0.5*(qd4*t153 - (qd1*t131 - qd2*t141)), -(qd4*(s2*s3*t9 - c2*L_2*t211 - L_1*t211) - 0.5*(qd3*t153 + qd1*t132 - qd2*t149)), qd1*(Lcog2*(m_2*t166 + t1*t11) - (s3*t187 - c3*t188 - L_2*(t176 + t186))) + 0.5*(qd3*t154 + qd4*t158), -(qd2*(s3*t201 + c3*t202 - L_2*t200) + 0.5*(qd3*t159 + qd4*t160)), -(qd3*(c3*t209 - L_2*t208) - 0.5*(qd4*t161 + t212 - qd2*t159)), qd4*(L_2*t6 + c3*t9) + 0.5*(qd3*t161 + qd1*t158 - qd2*t160), qd1*t189 - 0.5*(qd2*t154 - qd4*t162), qd2*t203 - 0.5*(t212 + qd4*t163), -(0.5*qd4*t164), 0.5*(t213 - qd3*t164), -(qd1*t185 - 0.5*(qd2*t165 - qd3*t162)), qd2*t199 + 0.5*(qd1*t165 + qd3*t163), qd3*t207 - 0.5*t213, 0.0], _count, (4, 4))
+
+
+def kinetic_energy_many(q, qd, p):
+    """kinetic_energy for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 69 mul, 50 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    t7 = c4*t3
+    t8 = s4*t3
+    t9 = t6*s4*s4
+    t10 = L_3*m_4
+    t11 = L_3*(t7 + t7 + t10)
+    t12 = t6*c4*s4 + L_3*t8
+    t13 = m_3 + m_4
+    t14 = t2 + t7 + t10
+    t15 = t5 + t6 + t11
+    t16 = t5 + t6 - t9 + t11
+    t17 = c3*t14
+    t18 = t9 - t15
+    t19 = s3*s3*t18
+    t20 = c3*t12
+    t21 = s3*t12
+    t22 = L_2*t13
+    t23 = L_2*(t17 + t17 + t22)
+    t24 = t4 + t16 + t23
+    t25 = c2*(t1 + t17 + t22) + s2*t8
+    t26 = c2*s2
+    t27 = t6 + L_3*t7
+    t28 = s3*t8
+    return _stack([qd4*0.5*qd4*t6 + qd3*0.5*qd3*t16 + qd1*(0.5*qd1*(Lcog1*Lcog1*m_1 + t24 + s2*s2*(t9 - t19 - t24) + (t20 + L_2*t8)*(t26 + t26) + L_1*(t25 + t25 + L_1*(m_2 + t13))) + qd4*(s2*s3*t27 + c2*L_2*t28 + L_1*t28) + qd2*(s2*(c3*s3*t18 - L_2*s3*t14) + c2*t21) - qd3*(s2*t20 + c2*(t16 + L_2*t17) + L_1*t17)) + qd2*(0.5*qd2*(t4 + t15 + t19 + t23) - (qd3*t21 + qd4*(c3*t27 + L_2*t7)))], _count, ())
+
+
+def potential_energy_many(q, p, g):
+    """potential_energy for S states: q of shape (S, N), one state per row, g of shape (S, 3) or 3 numbers.
+
+    Operations per state: 26 mul, 14 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _gravity(g, _count)
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gx + s1*gy
+    t2 = c2*t1 + s2*gz
+    t3 = c3*t2 - s3*(c1*gy - s1*gx)
+    t4 = L_1*t1
+    t5 = t4 + L_2*t2
+    return _stack([Lcog4*m_4*(c4*t3 - s4*(c2*gz - s2*t1)) + m_4*(t5 + L_3*t3) + Lcog3*m_3*t3 + m_3*t5 + Lcog2*m_2*t2 + Lcog1*m_1*t1 + m_2*t4], _count, ())
 
 
 def regressor_many(q, qd, qdd, k, g):

@@ -55,9 +55,20 @@ Operation counts per call (each shared subexpression once), and the method:
                          qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: recursive Newton-Euler at unit
                          rates: C(:,i) = h(e_i), B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k); B:
                          closed form)
+  kinetic_energy         78 mul, 58 add, 6 sin/cos
+                         T(q, qd) = qd^T M qd / 2: qd^T M qd / 2; M: customised CRBA (composite
+                         rigid bodies)
+  potential_energy       28 mul, 15 add, 8 sin/cos
+                         V(q, g), G = dV/dq (zero with every COG at the base origin; parameters not
+                         in p as 0): sum of m_i g.o_i + h_i.g_i over the links (frame origins o_i
+                         and g carried out from the base)
   regressor              144 mul, 100 add, 8 sin/cos
                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
                          regressor
+  standard_parameters    8 mul, 0 add, 0 sin/cos
+                         pi(p): the standard parameters (the columns of Y) of the chain's
+                         parameters: the definitions (m_i, m_i times the COG, the inertia about the
+                         frame origin), with CSE
   base_regressor         120 mul, 88 add, 8 sin/cos
                          Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised
                          Newton-Euler regressor
@@ -1020,6 +1031,77 @@ def coriolis_matrix(q, qd, p):
     return np.array([[qd1*(s2*(c3*t182 - s3*t185) - c2*(t186 - L_2*t187) + L_1*t187) + 0.5*(qd4*t137 + qd2*t135 - qd3*t136), qd2*(s2*(c3*t195 - s3*t198) - c2*(t199 - L_2*t200) + L_1*t200) + 0.5*(qd4*t153 + qd1*t135 - qd3*t144), -(qd3*(s2*(c3*t203 + s3*t206) + c2*(t207 - L_2*t208) - L_1*t208) - 0.5*(qd4*t156 - (qd1*t136 + qd2*t144))), qd4*(s2*s3*t12 + c2*(t11 + L_2*t14) + L_1*t14) + 0.5*(qd3*t156 + qd1*t137 + qd2*t153)], [qd1*(Lcog2*(m_2*t164 + t1*t17) + s3*t182 + c3*t185 + L_2*(t173 + t183)) + 0.5*(qd3*t157 - qd4*t158), qd2*(s3*t195 + c3*t198 + L_2*t196) - 0.5*(qd3*t159 + qd4*t160), -(qd3*(s3*t203 - c3*t206 + L_2*t204) - 0.5*(qd4*t161 + t209 - qd2*t159)), -(qd4*(c3*t12 + L_2*t6) - 0.5*(qd3*t161 - (t210 + qd2*t160)))], [qd1*t186 - 0.5*(qd2*t157 + qd4*t162), qd2*t199 - 0.5*(t209 + qd4*t147), qd3*t207 + 0.5*qd4*t163, -(qd4*t11 + 0.5*(t211 - qd3*t163))], [qd1*t182 + 0.5*(qd2*t158 + qd3*t162), qd2*t195 + 0.5*(t210 + qd3*t147), -(qd3*t203 - 0.5*t211), 0.0]])
 
 
+def kinetic_energy(q, qd, p):
+    """T = qd^T M qd / 2, the kinetic energy (rotors included).
+
+    Operations: 78 mul, 58 add, 6 sin/cos."""
+    _, q2, q3, q4 = _vector(q, 4, "q")
+    qd1, qd2, qd3, qd4 = _vector(qd, 4, "qd")
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    t1 = Lcog2*m_2
+    c3 = cos(q3)
+    s3 = sin(q3)
+    t2 = Lcog3*m_3
+    c4 = cos(q4)
+    s4 = sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    t7 = c4*t3
+    t8 = s4*t3
+    t9 = t6*s4*s4
+    t10 = t6*c4*s4
+    t11 = L_3*m_4
+    t12 = L_3*t11
+    t13 = L_3*t8
+    t14 = L_3*t7
+    t15 = m_3 + m_4
+    t16 = t2 + t11
+    t17 = t5 + t6 - t9 + t12
+    t18 = t5 + t9 + t12
+    t19 = c3*t16 - s3*t8
+    t20 = s3*s3
+    t21 = c3*s3
+    t22 = t6 - t17
+    t23 = t20*t22 - t13*(t21 + t21)
+    t24 = c3*t14 - s3*t10
+    t25 = s3*t14 + c3*t10
+    t26 = L_2*t15
+    t27 = L_2*(t19 + t19 + t26)
+    t28 = t4 + t18 + t27
+    t29 = c2*(t1 + t19 + t26) - s2*t7
+    t30 = c2*s2
+    t31 = c3*t7
+    return float(qd4*0.5*qd4*t6 + qd3*(0.5*qd3*t18 + qd4*t14) + qd1*(0.5*qd1*(Lcog1*Lcog1*m_1 + t28 + s2*s2*(t6 - t23 - t28) - (t24 + L_2*t7)*(t30 + t30) + L_1*(t29 + t29 + L_1*(m_2 + t15))) + qd4*(s2*(c3*t6 + s3*t13) - c2*(t14 + L_2*t31) - L_1*t31) + qd2*(s2*(t21*t22 - t13*(1.0 - (t20 + t20)) - L_2*(s3*t16 + c3*t8)) - c2*t25) + qd3*(s2*t24 - c2*(t18 + L_2*t19) - L_1*t19)) + qd2*(0.5*qd2*(t4 + t17 + t23 + t27) + qd3*t25 + qd4*(s3*t6 - c3*t13 - L_2*t8)))
+
+
+def potential_energy(q, p, g):
+    """V with G = dV/dq: the potential energy in g (sum of m_i g.c_i, c_i each COG from the base).
+
+    Operations: 28 mul, 15 add, 8 sin/cos."""
+    q1, q2, q3, q4 = _vector(q, 4, "q")
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = cos(q1)
+    s1 = sin(q1)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    c3 = cos(q3)
+    s3 = sin(q3)
+    c4 = cos(q4)
+    s4 = sin(q4)
+    t1 = c1*gx + s1*gy
+    t2 = c1*gy - s1*gx
+    t3 = c2*t1 + s2*gz
+    t4 = c3*t3 - s3*t2
+    t5 = L_1*t1
+    t6 = t5 + L_2*t3
+    return float(Lcog4*m_4*(c4*(c2*gz - s2*t1) - s4*(c3*t2 + s3*t3)) + m_4*(t6 + L_3*t4) + Lcog3*m_3*t4 + m_3*t6 + Lcog2*m_2*t3 + Lcog1*m_1*t1 + m_2*t5)
+
+
 def regressor(q, qd, qdd, k, g):
     """Y with tau = Y pi, N x len(STANDARD_PARAMETERS); k in the order of KINEMATIC.
 
@@ -1102,6 +1184,22 @@ def regressor(q, qd, qdd, k, g):
     t63 = t59 - s4*t19
     t64 = t61 + c4*t19
     return np.array([[0.0, t1, 0.0, qdd1, L_1*t32, c2*t32 - t23*L_1, -(t44 + c2*t22), t44 - c2*t5, -(c2*L_2*t45 + L_1*t45), -(s2*s3*t35 - c2*(t38 + L_2*t46) - L_1*t46), -(s2*(t47 - s3*t24) + c2*t11), s2*(t47 + s3*t12) - c2*t25, -(s2*s3*t51 + c2*(t52 + L_2*t53) + L_1*t53), -(s2*(c3*t43 - s3*t56) - c2*(t57 + L_2*t58) - L_1*t58), -(s2*(c3*t18 - s3*t62) + c2*t60), s2*(c3*t29 - s3*t64) + c2*t63], [0.0, 0.0, 0.0, 0.0, 0.0, t33, t6, qdd2, L_2*t35, c3*t35 - t27*L_2, -(t48 + c3*t24), t48 - c3*t12, c3*t51 + L_2*t49, -(s3*t43 + c3*t56 + L_2*t54), -(s3*t18 + c3*t62), s3*t29 + c3*t64], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t38, t11, t25, t52, -t57, t60, -t63], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t43, -t18, t29]])
+
+
+def standard_parameters(p):
+    """pi, the standard parameters (STANDARD_PARAMETERS) of the chain's parameters p.
+
+    Operations: 8 mul, 0 add, 0 sin/cos."""
+    _, Lcog1, m_1, _, Lcog2, m_2, _, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    t1 = Lcog1*m_1
+    t2 = Lcog2*m_2
+    t3 = Lcog3*m_3
+    t4 = Lcog4*m_4
+    t5 = Lcog1*t1
+    t6 = Lcog2*t2
+    t7 = Lcog3*t3
+    t8 = Lcog4*t4
+    return np.array([m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8])
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -2168,6 +2266,82 @@ def coriolis_matrix_many(q, qd, p):
     t210 = qd1*t158
     t211 = qd1*t162 + qd2*t147
     return _stack([qd1*(s2*(c3*t182 - s3*t185) - c2*(t186 - L_2*t187) + L_1*t187) + 0.5*(qd4*t137 + qd2*t135 - qd3*t136), qd2*(s2*(c3*t195 - s3*t198) - c2*(t199 - L_2*t200) + L_1*t200) + 0.5*(qd4*t153 + qd1*t135 - qd3*t144), -(qd3*(s2*(c3*t203 + s3*t206) + c2*(t207 - L_2*t208) - L_1*t208) - 0.5*(qd4*t156 - (qd1*t136 + qd2*t144))), qd4*(s2*s3*t12 + c2*(t11 + L_2*t14) + L_1*t14) + 0.5*(qd3*t156 + qd1*t137 + qd2*t153), qd1*(Lcog2*(m_2*t164 + t1*t17) + s3*t182 + c3*t185 + L_2*(t173 + t183)) + 0.5*(qd3*t157 - qd4*t158), qd2*(s3*t195 + c3*t198 + L_2*t196) - 0.5*(qd3*t159 + qd4*t160), -(qd3*(s3*t203 - c3*t206 + L_2*t204) - 0.5*(qd4*t161 + t209 - qd2*t159)), -(qd4*(c3*t12 + L_2*t6) - 0.5*(qd3*t161 - (t210 + qd2*t160))), qd1*t186 - 0.5*(qd2*t157 + qd4*t162), qd2*t199 - 0.5*(t209 + qd4*t147), qd3*t207 + 0.5*qd4*t163, -(qd4*t11 + 0.5*(t211 - qd3*t163)), qd1*t182 + 0.5*(qd2*t158 + qd3*t162), qd2*t195 + 0.5*(t210 + qd3*t147), -(qd3*t203 - 0.5*t211), 0.0], _count, (4, 4))
+
+
+def kinetic_energy_many(q, qd, p):
+    """kinetic_energy for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 78 mul, 58 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    t7 = c4*t3
+    t8 = s4*t3
+    t9 = t6*s4*s4
+    t10 = t6*c4*s4
+    t11 = L_3*m_4
+    t12 = L_3*t11
+    t13 = L_3*t8
+    t14 = L_3*t7
+    t15 = m_3 + m_4
+    t16 = t2 + t11
+    t17 = t5 + t6 - t9 + t12
+    t18 = t5 + t9 + t12
+    t19 = c3*t16 - s3*t8
+    t20 = s3*s3
+    t21 = c3*s3
+    t22 = t6 - t17
+    t23 = t20*t22 - t13*(t21 + t21)
+    t24 = c3*t14 - s3*t10
+    t25 = s3*t14 + c3*t10
+    t26 = L_2*t15
+    t27 = L_2*(t19 + t19 + t26)
+    t28 = t4 + t18 + t27
+    t29 = c2*(t1 + t19 + t26) - s2*t7
+    t30 = c2*s2
+    t31 = c3*t7
+    return _stack([qd4*0.5*qd4*t6 + qd3*(0.5*qd3*t18 + qd4*t14) + qd1*(0.5*qd1*(Lcog1*Lcog1*m_1 + t28 + s2*s2*(t6 - t23 - t28) - (t24 + L_2*t7)*(t30 + t30) + L_1*(t29 + t29 + L_1*(m_2 + t15))) + qd4*(s2*(c3*t6 + s3*t13) - c2*(t14 + L_2*t31) - L_1*t31) + qd2*(s2*(t21*t22 - t13*(1.0 - (t20 + t20)) - L_2*(s3*t16 + c3*t8)) - c2*t25) + qd3*(s2*t24 - c2*(t18 + L_2*t19) - L_1*t19)) + qd2*(0.5*qd2*(t4 + t17 + t23 + t27) + qd3*t25 + qd4*(s3*t6 - c3*t13 - L_2*t8))], _count, ())
+
+
+def potential_energy_many(q, p, g):
+    """potential_energy for S states: q of shape (S, N), one state per row, g of shape (S, 3) or 3 numbers.
+
+    Operations per state: 28 mul, 15 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _gravity(g, _count)
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gx + s1*gy
+    t2 = c1*gy - s1*gx
+    t3 = c2*t1 + s2*gz
+    t4 = c3*t3 - s3*t2
+    t5 = L_1*t1
+    t6 = t5 + L_2*t3
+    return _stack([Lcog4*m_4*(c4*(c2*gz - s2*t1) - s4*(c3*t2 + s3*t3)) + m_4*(t6 + L_3*t4) + Lcog3*m_3*t4 + m_3*t6 + Lcog2*m_2*t3 + Lcog1*m_1*t1 + m_2*t5], _count, ())
 
 
 def regressor_many(q, qd, qdd, k, g):

@@ -55,9 +55,20 @@ Operation counts per call (each shared subexpression once), and the method:
                          qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: recursive Newton-Euler at unit
                          rates: C(:,i) = h(e_i), B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k); B:
                          closed form)
+  kinetic_energy         68 mul, 49 add, 6 sin/cos
+                         T(q, qd) = qd^T M qd / 2: qd^T M qd / 2; M: customised CRBA (composite
+                         rigid bodies)
+  potential_energy       26 mul, 14 add, 8 sin/cos
+                         V(q, g), G = dV/dq (zero with every COG at the base origin; parameters not
+                         in p as 0): sum of m_i g.o_i + h_i.g_i over the links (frame origins o_i
+                         and g carried out from the base)
   regressor              152 mul, 99 add, 8 sin/cos
                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
                          regressor
+  standard_parameters    8 mul, 0 add, 0 sin/cos
+                         pi(p): the standard parameters (the columns of Y) of the chain's
+                         parameters: the definitions (m_i, m_i times the COG, the inertia about the
+                         frame origin), with CSE
   base_regressor         124 mul, 86 add, 8 sin/cos
                          Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised
                          Newton-Euler regressor
@@ -1004,6 +1015,73 @@ def coriolis_matrix(q, qd, p):
     return np.array([[qd1*(s2*t187 - c2*(s3*t183 - c3*t186 - L_2*t188) + L_1*t188) + 0.5*(qd4*t132 - (qd2*t130 + qd3*t131)), -(qd2*(s2*t202 - c2*(s3*t198 + c3*t201 - L_2*t203) + L_1*t203) + 0.5*(qd4*t150 + qd1*t130 - qd3*t142)), -(qd3*(c2*(c3*t207 + L_2*t209) + L_1*t209) - 0.5*(qd4*t153 - (qd1*t131 - qd2*t142))), qd4*(c2*(c3*t9 - L_2*t210) - L_1*t210) + 0.5*(qd3*t153 + qd1*t132 - qd2*t150)], [qd1*(Lcog2*(m_2*t164 + t1*t13) + c3*t183 + s3*t186 + L_2*(s3*t184 + c3*t185)) - 0.5*(qd3*t154 + qd4*t156), -(qd2*(c3*t198 - s3*t201 + L_2*(s3*t199 + c3*t200)) - 0.5*(qd3*t157 + qd4*t158)), -(qd3*(s3*t207 + L_2*s3*t208) + 0.5*(qd4*t159 + t211 - qd2*t157)), qd4*(s3*t9 - L_2*s3*t6) - 0.5*(qd3*t159 + qd1*t156 - qd2*t158)], [qd1*t187 + 0.5*(qd2*t154 - qd4*t160), -(qd2*t202 - 0.5*(t211 + qd4*t161)), -(0.5*qd4*t162), -(0.5*(t212 + qd3*t162))], [-(qd1*t182 - 0.5*(qd2*t163 + qd3*t160)), -(qd2*t197 - 0.5*(qd1*t163 - qd3*t161)), qd3*t206 + 0.5*t212, 0.0]])
 
 
+def kinetic_energy(q, qd, p):
+    """T = qd^T M qd / 2, the kinetic energy (rotors included).
+
+    Operations: 68 mul, 49 add, 6 sin/cos."""
+    _, q2, q3, q4 = _vector(q, 4, "q")
+    qd1, qd2, qd3, qd4 = _vector(qd, 4, "qd")
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    t1 = Lcog2*m_2
+    c3 = cos(q3)
+    s3 = sin(q3)
+    t2 = Lcog3*m_3
+    c4 = cos(q4)
+    s4 = sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    t7 = c4*t3
+    t8 = s4*t3
+    t9 = t6*s4*s4
+    t10 = L_3*m_4
+    t11 = L_3*(t7 + t7 + t10)
+    t12 = t6*c4*s4 + L_3*t8
+    t13 = m_3 + m_4
+    t14 = t2 + t7 + t10
+    t15 = t5 + t6 + t11
+    t16 = t5 + t6 - t9 + t11
+    t17 = s3*t14
+    t18 = t9 - t15
+    t19 = s3*s3*t18
+    t20 = L_2*t13
+    t21 = L_2*(t8 + t8 + t20)
+    t22 = s3*t12 + L_2*t17
+    t23 = c3*t12 + L_2*c3*t14
+    t24 = t4 + t15 + t19 + t21
+    t25 = c2*(t1 + t8 + t20) - s2*t17
+    t26 = c2*s2
+    t27 = t6 + L_3*t7
+    t28 = c3*t8
+    return float(qd4*0.5*qd4*t6 + qd3*0.5*qd3*t16 + qd1*(0.5*qd1*(Lcog1*Lcog1*m_1 + t24 + s2*s2*(t16 - t24) - t22*(t26 + t26) + L_1*(t25 + t25 + L_1*(m_2 + t13))) - (qd4*(c2*(c3*t27 + L_2*t28) + L_1*t28) - (qd2*(s2*t23 - c2*c3*s3*t18) + qd3*(s2*t16 - c2*t22 - L_1*t17)))) + qd2*(0.5*qd2*(t4 + t9 - t19 + t21) + qd3*t23 - qd4*(s3*t27 + L_2*s3*t8)))
+
+
+def potential_energy(q, p, g):
+    """V with G = dV/dq: the potential energy in g (sum of m_i g.c_i, c_i each COG from the base).
+
+    Operations: 26 mul, 14 add, 8 sin/cos."""
+    q1, q2, q3, q4 = _vector(q, 4, "q")
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = cos(q1)
+    s1 = sin(q1)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    c3 = cos(q3)
+    s3 = sin(q3)
+    c4 = cos(q4)
+    s4 = sin(q4)
+    t1 = c1*gx + s1*gy
+    t2 = c2*t1 + s2*gz
+    t3 = c3*(c1*gy - s1*gx) + s3*(c2*gz - s2*t1)
+    t4 = L_1*t1
+    t5 = t4 + L_2*t2
+    return float(Lcog4*m_4*(c4*t3 + s4*t2) + m_4*(t5 + L_3*t3) + Lcog3*m_3*t3 + m_3*t5 + Lcog2*m_2*t2 + Lcog1*m_1*t1 + m_2*t4)
+
+
 def regressor(q, qd, qdd, k, g):
     """Y with tau = Y pi, N x len(STANDARD_PARAMETERS); k in the order of KINEMATIC.
 
@@ -1084,6 +1162,22 @@ def regressor(q, qd, qdd, k, g):
     t61 = t57 - s4*t19
     t62 = t59 + c4*t19
     return np.array([[0.0, t1, 0.0, qdd1, L_1*t31, c2*t31 - t22*L_1, -(t43 + c2*t21), t43 - c2*t5, c2*L_2*t44 + L_1*t44, s2*t37 - c2*(c3*t33 + L_2*t45) - L_1*t45, -(s2*t11 + c2*(t47 - c3*t23)), s2*t24 + c2*(t47 + c3*t12), s2*t50 - c2*(c3*t49 - L_2*t51) + L_1*t51, s2*t55 - c2*(s3*t53 + c3*t54 + L_2*t56) - L_1*t56, -(s2*t60 + c2*(s3*t58 - c3*t18)), s2*t62 + c2*(s3*t61 - c3*t27)], [0.0, 0.0, 0.0, 0.0, 0.0, t32, t6, qdd2, L_2*(s3*t36 + c3*t37), -(s3*t33 + L_2*(s3*t10 + c3*t25)), t46 + s3*t23, -(t46 - s3*t12), -(s3*t49 - L_2*(s3*t48 + c3*t39)), c3*t53 - s3*t54 - L_2*(s3*t52 - c3*t29), c3*t58 + s3*t18, -(c3*t61 + s3*t27)], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t37, -t11, t24, t50, t55, -t60, t62], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t42, -t18, t27]])
+
+
+def standard_parameters(p):
+    """pi, the standard parameters (STANDARD_PARAMETERS) of the chain's parameters p.
+
+    Operations: 8 mul, 0 add, 0 sin/cos."""
+    _, Lcog1, m_1, _, Lcog2, m_2, _, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    t1 = Lcog1*m_1
+    t2 = Lcog2*m_2
+    t3 = Lcog3*m_3
+    t4 = Lcog4*m_4
+    t5 = Lcog1*t1
+    t6 = Lcog2*t2
+    t7 = Lcog3*t3
+    t8 = Lcog4*t4
+    return np.array([m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8])
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -2132,6 +2226,78 @@ def coriolis_matrix_many(q, qd, p):
     t211 = qd1*t154
     t212 = qd1*t160 - qd2*t161
     return _stack([qd1*(s2*t187 - c2*(s3*t183 - c3*t186 - L_2*t188) + L_1*t188) + 0.5*(qd4*t132 - (qd2*t130 + qd3*t131)), -(qd2*(s2*t202 - c2*(s3*t198 + c3*t201 - L_2*t203) + L_1*t203) + 0.5*(qd4*t150 + qd1*t130 - qd3*t142)), -(qd3*(c2*(c3*t207 + L_2*t209) + L_1*t209) - 0.5*(qd4*t153 - (qd1*t131 - qd2*t142))), qd4*(c2*(c3*t9 - L_2*t210) - L_1*t210) + 0.5*(qd3*t153 + qd1*t132 - qd2*t150), qd1*(Lcog2*(m_2*t164 + t1*t13) + c3*t183 + s3*t186 + L_2*(s3*t184 + c3*t185)) - 0.5*(qd3*t154 + qd4*t156), -(qd2*(c3*t198 - s3*t201 + L_2*(s3*t199 + c3*t200)) - 0.5*(qd3*t157 + qd4*t158)), -(qd3*(s3*t207 + L_2*s3*t208) + 0.5*(qd4*t159 + t211 - qd2*t157)), qd4*(s3*t9 - L_2*s3*t6) - 0.5*(qd3*t159 + qd1*t156 - qd2*t158), qd1*t187 + 0.5*(qd2*t154 - qd4*t160), -(qd2*t202 - 0.5*(t211 + qd4*t161)), -(0.5*qd4*t162), -(0.5*(t212 + qd3*t162)), -(qd1*t182 - 0.5*(qd2*t163 + qd3*t160)), -(qd2*t197 - 0.5*(qd1*t163 - qd3*t161)), qd3*t206 + 0.5*t212, 0.0], _count, (4, 4))
+
+
+def kinetic_energy_many(q, qd, p):
+    """kinetic_energy for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 68 mul, 49 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    t7 = c4*t3
+    t8 = s4*t3
+    t9 = t6*s4*s4
+    t10 = L_3*m_4
+    t11 = L_3*(t7 + t7 + t10)
+    t12 = t6*c4*s4 + L_3*t8
+    t13 = m_3 + m_4
+    t14 = t2 + t7 + t10
+    t15 = t5 + t6 + t11
+    t16 = t5 + t6 - t9 + t11
+    t17 = s3*t14
+    t18 = t9 - t15
+    t19 = s3*s3*t18
+    t20 = L_2*t13
+    t21 = L_2*(t8 + t8 + t20)
+    t22 = s3*t12 + L_2*t17
+    t23 = c3*t12 + L_2*c3*t14
+    t24 = t4 + t15 + t19 + t21
+    t25 = c2*(t1 + t8 + t20) - s2*t17
+    t26 = c2*s2
+    t27 = t6 + L_3*t7
+    t28 = c3*t8
+    return _stack([qd4*0.5*qd4*t6 + qd3*0.5*qd3*t16 + qd1*(0.5*qd1*(Lcog1*Lcog1*m_1 + t24 + s2*s2*(t16 - t24) - t22*(t26 + t26) + L_1*(t25 + t25 + L_1*(m_2 + t13))) - (qd4*(c2*(c3*t27 + L_2*t28) + L_1*t28) - (qd2*(s2*t23 - c2*c3*s3*t18) + qd3*(s2*t16 - c2*t22 - L_1*t17)))) + qd2*(0.5*qd2*(t4 + t9 - t19 + t21) + qd3*t23 - qd4*(s3*t27 + L_2*s3*t8))], _count, ())
+
+
+def potential_energy_many(q, p, g):
+    """potential_energy for S states: q of shape (S, N), one state per row, g of shape (S, 3) or 3 numbers.
+
+    Operations per state: 26 mul, 14 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _gravity(g, _count)
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gx + s1*gy
+    t2 = c2*t1 + s2*gz
+    t3 = c3*(c1*gy - s1*gx) + s3*(c2*gz - s2*t1)
+    t4 = L_1*t1
+    t5 = t4 + L_2*t2
+    return _stack([Lcog4*m_4*(c4*t3 + s4*t2) + m_4*(t5 + L_3*t3) + Lcog3*m_3*t3 + m_3*t5 + Lcog2*m_2*t2 + Lcog1*m_1*t1 + m_2*t4], _count, ())
 
 
 def regressor_many(q, qd, qdd, k, g):

@@ -55,9 +55,20 @@ Operation counts per call (each shared subexpression once), and the method:
                          qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: recursive Newton-Euler at unit
                          rates: C(:,i) = h(e_i), B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k); B:
                          closed form)
+  kinetic_energy         78 mul, 57 add, 6 sin/cos
+                         T(q, qd) = qd^T M qd / 2: qd^T M qd / 2; M: customised CRBA (composite
+                         rigid bodies)
+  potential_energy       28 mul, 16 add, 8 sin/cos
+                         V(q, g), G = dV/dq (zero with every COG at the base origin; parameters not
+                         in p as 0): sum of m_i g.o_i + h_i.g_i over the links (frame origins o_i
+                         and g carried out from the base)
   regressor              152 mul, 104 add, 8 sin/cos
                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
                          regressor
+  standard_parameters    8 mul, 0 add, 0 sin/cos
+                         pi(p): the standard parameters (the columns of Y) of the chain's
+                         parameters: the definitions (m_i, m_i times the COG, the inertia about the
+                         frame origin), with CSE
   base_regressor         124 mul, 89 add, 8 sin/cos
                          Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised
                          Newton-Euler regressor
@@ -1002,6 +1013,78 @@ def coriolis_matrix(q, qd, p):
     return np.array([[qd1*(s2*t178 + c2*(s3*t173 + c3*t177 + L_2*t179) + L_1*t179) - 0.5*(qd4*t131 - (qd2*t129 - qd3*t130)), -(qd2*(s2*t191 + c2*(s3*t186 - c3*t190 + L_2*t192) + L_1*t192) + 0.5*(qd4*t145 - (qd1*t129 + qd3*t138))), qd3*(s2*t198 - c2*(s3*t195 - c3*t197 + L_2*t199) - L_1*t199) - 0.5*(qd4*t148 + qd1*t130 - qd2*t138), -(qd4*(s2*t10 + c2*(c3*t11 - L_2*t13) - L_1*t13) + 0.5*(qd3*t148 + qd1*t131 + qd2*t145))], [qd1*(Lcog2*(m_2*t156 + t1*t17) - (c3*t173 - s3*t177 - L_2*(s3*t175 + c3*t176))) - 0.5*(qd3*t149 + qd4*t150), qd2*(c3*t186 + s3*t190 - L_2*(s3*t188 + c3*t189)) - 0.5*(qd3*t151 - qd4*t152), qd3*(c3*t195 + s3*t197 - L_2*(s3*t12 + c3*t196)) - 0.5*(qd4*t153 + t200 + qd2*t151), -(qd4*(s3*t11 + L_2*c3*t6) + 0.5*(qd3*t153 + t201 - qd2*t152))], [qd1*t178 + 0.5*(qd2*t149 + qd4*t154), -(qd2*t191 - 0.5*(t200 - qd4*t141)), qd3*t198 + 0.5*qd4*t155, -(qd4*t10 - 0.5*(t202 + qd3*t155))], [qd1*t173 + 0.5*(qd2*t150 - qd3*t154), -(qd2*t186 - 0.5*(t201 + qd3*t141)), -(qd3*t195 + 0.5*t202), 0.0]])
 
 
+def kinetic_energy(q, qd, p):
+    """T = qd^T M qd / 2, the kinetic energy (rotors included).
+
+    Operations: 78 mul, 57 add, 6 sin/cos."""
+    _, q2, q3, q4 = _vector(q, 4, "q")
+    qd1, qd2, qd3, qd4 = _vector(qd, 4, "qd")
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    t1 = Lcog2*m_2
+    c3 = cos(q3)
+    s3 = sin(q3)
+    t2 = Lcog3*m_3
+    c4 = cos(q4)
+    s4 = sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    t7 = c4*t3
+    t8 = s4*t3
+    t9 = t6*s4*s4
+    t10 = t6*c4*s4
+    t11 = L_3*m_4
+    t12 = L_3*t11
+    t13 = L_3*t8
+    t14 = L_3*t7
+    t15 = m_3 + m_4
+    t16 = t2 + t11
+    t17 = t5 + t6 - t9 + t12
+    t18 = t5 + t9 + t12
+    t19 = s3*t16 + c3*t8
+    t20 = s3*s3
+    t21 = c3*s3
+    t22 = t6 - t17
+    t23 = t20*t22 - t13*(t21 + t21)
+    t24 = L_2*t15
+    t25 = L_2*(t7 + t7 - t24)
+    t26 = s3*t14 + c3*t10 - L_2*t19
+    t27 = c3*t14 - s3*t10 - L_2*(c3*t16 - s3*t8)
+    t28 = t4 + t17 + t23 - t25
+    t29 = c2*(t1 - (t7 - t24)) - s2*t19
+    t30 = c2*s2
+    t31 = s3*t7
+    return float(qd4*0.5*qd4*t6 + qd3*(0.5*qd3*t18 + qd4*t14) + qd1*(0.5*qd1*(Lcog1*Lcog1*m_1 + t28 + s2*s2*(t18 - t28) + t26*(t30 + t30) + L_1*(t29 + t29 + L_1*(m_2 + t15))) + qd4*(s2*t14 + c2*(s3*t6 - c3*t13 - L_2*t31) - L_1*t31) - (qd2*(s2*t27 + c2*(t21*t22 - t13*(1.0 - (t20 + t20)))) - qd3*(s2*t18 + c2*t26 - L_1*t19))) + qd2*(0.5*qd2*(t4 + t6 - t23 - t25) - (qd3*t27 + qd4*(c3*t6 + s3*t13 - L_2*c3*t7))))
+
+
+def potential_energy(q, p, g):
+    """V with G = dV/dq: the potential energy in g (sum of m_i g.c_i, c_i each COG from the base).
+
+    Operations: 28 mul, 16 add, 8 sin/cos."""
+    q1, q2, q3, q4 = _vector(q, 4, "q")
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = cos(q1)
+    s1 = sin(q1)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    c3 = cos(q3)
+    s3 = sin(q3)
+    c4 = cos(q4)
+    s4 = sin(q4)
+    t1 = c1*gx + s1*gy
+    t2 = c1*gy - s1*gx
+    t3 = c2*t1 + s2*gz
+    t4 = c2*gz - s2*t1
+    t5 = c3*t2 + s3*t4
+    t6 = L_1*t1
+    t7 = t6 + L_2*t3
+    return float(-(Lcog4*m_4*(c4*t3 - s4*(c3*t4 - s3*t2)) - (m_4*(t7 + L_3*t5) + Lcog3*m_3*t5 + m_3*t7 + Lcog2*m_2*t3 + Lcog1*m_1*t1 + m_2*t6)))
+
+
 def regressor(q, qd, qdd, k, g):
     """Y with tau = Y pi, N x len(STANDARD_PARAMETERS); k in the order of KINEMATIC.
 
@@ -1081,6 +1164,22 @@ def regressor(q, qd, qdd, k, g):
     t60 = t56 - s4*t19
     t61 = t58 + c4*t19
     return np.array([[0.0, t1, 0.0, qdd1, L_1*t31, c2*t31 - t22*L_1, -(t43 + c2*t21), t43 - c2*t5, c2*L_2*t44 + L_1*t44, s2*t37 - c2*(c3*t33 + L_2*t45) - L_1*t45, -(s2*t11 + c2*(t47 - c3*t23)), s2*t24 + c2*(t47 + c3*t12), -(s2*t50 + c2*(c3*t49 - L_2*t51) - L_1*t51), -(s2*t54 - c2*(s3*t42 - c3*t53 - L_2*t55) + L_1*t55), s2*t57 - c2*(s3*t18 + c3*t59), -(s2*t60 - c2*(s3*t27 + c3*t61))], [0.0, 0.0, 0.0, 0.0, 0.0, t32, t6, qdd2, L_2*(s3*t36 + c3*t37), -(s3*t33 + L_2*(s3*t10 + c3*t25)), t46 + s3*t23, -(t46 - s3*t12), -(s3*t49 - L_2*(s3*t38 - c3*t48)), -(c3*t42 + s3*t53 + L_2*(s3*t29 + c3*t52)), c3*t18 - s3*t59, -(c3*t27 - s3*t61)], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t37, -t11, t24, -t50, -t54, t57, -t60], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t42, -t18, t27]])
+
+
+def standard_parameters(p):
+    """pi, the standard parameters (STANDARD_PARAMETERS) of the chain's parameters p.
+
+    Operations: 8 mul, 0 add, 0 sin/cos."""
+    _, Lcog1, m_1, _, Lcog2, m_2, _, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    t1 = Lcog1*m_1
+    t2 = Lcog2*m_2
+    t3 = Lcog3*m_3
+    t4 = Lcog4*m_4
+    t5 = Lcog1*t1
+    t6 = Lcog2*t2
+    t7 = Lcog3*t3
+    t8 = Lcog4*t4
+    return np.array([m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8])
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -2125,6 +2224,83 @@ def coriolis_matrix_many(q, qd, p):
     t201 = qd1*t150
     t202 = qd1*t154 - qd2*t141
     return _stack([qd1*(s2*t178 + c2*(s3*t173 + c3*t177 + L_2*t179) + L_1*t179) - 0.5*(qd4*t131 - (qd2*t129 - qd3*t130)), -(qd2*(s2*t191 + c2*(s3*t186 - c3*t190 + L_2*t192) + L_1*t192) + 0.5*(qd4*t145 - (qd1*t129 + qd3*t138))), qd3*(s2*t198 - c2*(s3*t195 - c3*t197 + L_2*t199) - L_1*t199) - 0.5*(qd4*t148 + qd1*t130 - qd2*t138), -(qd4*(s2*t10 + c2*(c3*t11 - L_2*t13) - L_1*t13) + 0.5*(qd3*t148 + qd1*t131 + qd2*t145)), qd1*(Lcog2*(m_2*t156 + t1*t17) - (c3*t173 - s3*t177 - L_2*(s3*t175 + c3*t176))) - 0.5*(qd3*t149 + qd4*t150), qd2*(c3*t186 + s3*t190 - L_2*(s3*t188 + c3*t189)) - 0.5*(qd3*t151 - qd4*t152), qd3*(c3*t195 + s3*t197 - L_2*(s3*t12 + c3*t196)) - 0.5*(qd4*t153 + t200 + qd2*t151), -(qd4*(s3*t11 + L_2*c3*t6) + 0.5*(qd3*t153 + t201 - qd2*t152)), qd1*t178 + 0.5*(qd2*t149 + qd4*t154), -(qd2*t191 - 0.5*(t200 - qd4*t141)), qd3*t198 + 0.5*qd4*t155, -(qd4*t10 - 0.5*(t202 + qd3*t155)), qd1*t173 + 0.5*(qd2*t150 - qd3*t154), -(qd2*t186 - 0.5*(t201 + qd3*t141)), -(qd3*t195 + 0.5*t202), 0.0], _count, (4, 4))
+
+
+def kinetic_energy_many(q, qd, p):
+    """kinetic_energy for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 78 mul, 57 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    t7 = c4*t3
+    t8 = s4*t3
+    t9 = t6*s4*s4
+    t10 = t6*c4*s4
+    t11 = L_3*m_4
+    t12 = L_3*t11
+    t13 = L_3*t8
+    t14 = L_3*t7
+    t15 = m_3 + m_4
+    t16 = t2 + t11
+    t17 = t5 + t6 - t9 + t12
+    t18 = t5 + t9 + t12
+    t19 = s3*t16 + c3*t8
+    t20 = s3*s3
+    t21 = c3*s3
+    t22 = t6 - t17
+    t23 = t20*t22 - t13*(t21 + t21)
+    t24 = L_2*t15
+    t25 = L_2*(t7 + t7 - t24)
+    t26 = s3*t14 + c3*t10 - L_2*t19
+    t27 = c3*t14 - s3*t10 - L_2*(c3*t16 - s3*t8)
+    t28 = t4 + t17 + t23 - t25
+    t29 = c2*(t1 - (t7 - t24)) - s2*t19
+    t30 = c2*s2
+    t31 = s3*t7
+    return _stack([qd4*0.5*qd4*t6 + qd3*(0.5*qd3*t18 + qd4*t14) + qd1*(0.5*qd1*(Lcog1*Lcog1*m_1 + t28 + s2*s2*(t18 - t28) + t26*(t30 + t30) + L_1*(t29 + t29 + L_1*(m_2 + t15))) + qd4*(s2*t14 + c2*(s3*t6 - c3*t13 - L_2*t31) - L_1*t31) - (qd2*(s2*t27 + c2*(t21*t22 - t13*(1.0 - (t20 + t20)))) - qd3*(s2*t18 + c2*t26 - L_1*t19))) + qd2*(0.5*qd2*(t4 + t6 - t23 - t25) - (qd3*t27 + qd4*(c3*t6 + s3*t13 - L_2*c3*t7)))], _count, ())
+
+
+def potential_energy_many(q, p, g):
+    """potential_energy for S states: q of shape (S, N), one state per row, g of shape (S, 3) or 3 numbers.
+
+    Operations per state: 28 mul, 16 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _gravity(g, _count)
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gx + s1*gy
+    t2 = c1*gy - s1*gx
+    t3 = c2*t1 + s2*gz
+    t4 = c2*gz - s2*t1
+    t5 = c3*t2 + s3*t4
+    t6 = L_1*t1
+    t7 = t6 + L_2*t3
+    return _stack([-(Lcog4*m_4*(c4*t3 - s4*(c3*t4 - s3*t2)) - (m_4*(t7 + L_3*t5) + Lcog3*m_3*t5 + m_3*t7 + Lcog2*m_2*t3 + Lcog1*m_1*t1 + m_2*t6))], _count, ())
 
 
 def regressor_many(q, qd, qdd, k, g):

@@ -52,9 +52,20 @@ Operation counts per call (each shared subexpression once), and the method:
                          C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
                          (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
                          qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
+  kinetic_energy         67 mul, 54 add, 6 sin/cos
+                         T(q, qd) = qd^T M qd / 2: qd^T M qd / 2; M: customised CRBA (composite
+                         rigid bodies)
+  potential_energy       28 mul, 16 add, 8 sin/cos
+                         V(q, g), G = dV/dq (zero with every COG at the base origin; parameters not
+                         in p as 0): sum of m_i g.o_i + h_i.g_i over the links (frame origins o_i
+                         and g carried out from the base)
   regressor              164 mul, 110 add, 8 sin/cos
                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
                          regressor
+  standard_parameters    8 mul, 0 add, 0 sin/cos
+                         pi(p): the standard parameters (the columns of Y) of the chain's
+                         parameters: the definitions (m_i, m_i times the COG, the inertia about the
+                         frame origin), with CSE
   base_regressor         130 mul, 89 add, 8 sin/cos
                          Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised
                          Newton-Euler regressor
@@ -654,6 +665,78 @@ def coriolis_matrix(q, qd, p):
     return np.array([[-(0.5*(qd4*t43 - (qd2*t41 - qd3*t42))), -(qd2*L_1*(t16 + t15 + s2*(t14 + t1 + L_2*m_3)) + 0.5*(t49 - (qd1*t41 - qd3*t44))), -(qd3*L_1*t17 + 0.5*(qd2*t44 + t49 + qd1*t42)), -(qd4*s234*t18 + 0.5*(qd3*t45 + qd1*t43 + qd2*t45))], [-(qd1*(t26 + t24 + t22 + t21 + t20 + s2x2*0.5*t8)), -(0.5*(qd3*t46 + t50)), -(qd3*t28 + 0.5*(t50 + qd2*t46)), -(qd4*t32 + 0.5*(qd2*t47 + qd3*t47))], [-(qd1*(s2x234*t34 - (s34*t34 - (s2x23*t33 - (s3*t33 - (t26 + t20 + t22)))))), qd2*t28 - t51, -t51, -(qd4*t35 + 0.5*(t52 + t53))], [qd1*t36*0.5*t3, qd2*t32 + 0.5*t52, qd3*t35 + 0.5*t53, 0.0]])
 
 
+def kinetic_energy(q, qd, p):
+    """T = qd^T M qd / 2, the kinetic energy (rotors included).
+
+    Operations: 67 mul, 54 add, 6 sin/cos."""
+    _, q2, q3, q4 = _vector(q, 4, "q")
+    qd1, qd2, qd3, qd4 = _vector(qd, 4, "qd")
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    t1 = Lcog2*m_2
+    c3 = cos(q3)
+    s3 = sin(q3)
+    t2 = Lcog3*m_3
+    c4 = cos(q4)
+    s4 = sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    t7 = c4*t3
+    t8 = s4*t3
+    t9 = t6*s4*s4
+    t10 = L_3*m_4
+    t11 = L_3*(t7 + t7 + t10)
+    t12 = t6*c4*s4 + L_3*t8
+    t13 = m_3 + m_4
+    t14 = t2 + t7 + t10
+    t15 = t5 + t6 - t9 + t11
+    t16 = t5 + t6 + t11
+    t17 = s3*t8
+    t18 = c3*t14 - t17
+    t19 = c3*t8
+    t20 = s3*t14 + t19
+    t21 = s3*s3
+    t22 = c3*s3
+    t23 = t9 - t15
+    t24 = t21*t23 - t12*(t22 + t22)
+    t25 = t9 - t24
+    t26 = L_2*t13
+    t27 = L_2*(t18 + t18 + t26)
+    t28 = s2*t20
+    t29 = c2*s2
+    t30 = t6 + L_3*t7
+    t31 = t17 - c3*t7
+    return float(qd4*0.5*qd4*t6 + qd3*(0.5*qd3*t16 + qd4*t30) + qd1*(0.5*qd1*(Lcog1*Lcog1*m_1 + t25 - (s2*s2*(t25 - (t4 + t15 + t24 + t27)) + (t22*t23 - t12*(1.0 - (t21 + t21)) - L_2*t20)*(t29 + t29)) + L_1*L_1*(m_2 + t13)) - (qd4*L_1*(s2*(t19 + s3*t7) + c2*t31) - (qd2*L_1*(c2*(t1 + t18 + t26) - t28) - qd3*L_1*(t28 - c2*t18)))) + qd2*(0.5*qd2*(t4 + t16 + t27) + qd3*(t16 + L_2*t18) + qd4*(t30 - L_2*t31)))
+
+
+def potential_energy(q, p, g):
+    """V with G = dV/dq: the potential energy in g (sum of m_i g.c_i, c_i each COG from the base).
+
+    Operations: 28 mul, 16 add, 8 sin/cos."""
+    q1, q2, q3, q4 = _vector(q, 4, "q")
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = cos(q1)
+    s1 = sin(q1)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    c3 = cos(q3)
+    s3 = sin(q3)
+    c4 = cos(q4)
+    s4 = sin(q4)
+    t1 = c1*gx + s1*gy
+    t2 = c1*gy - s1*gx
+    t3 = c2*gz - s2*t2
+    t4 = c2*t2 + s2*gz
+    t5 = c3*t3 - s3*t4
+    t6 = L_1*t1
+    t7 = t6 - L_2*t3
+    return float(-(Lcog4*m_4*(c4*t5 - s4*(c3*t4 + s3*t3)) - (m_4*(t7 - L_3*t5) - (Lcog3*m_3*t5 - (m_3*t7 - (Lcog2*m_2*t3 - (Lcog1*m_1*t1 + m_2*t6)))))))
+
+
 def regressor(q, qd, qdd, k, g):
     """Y with tau = Y pi, N x len(STANDARD_PARAMETERS); k in the order of KINEMATIC.
 
@@ -742,6 +825,22 @@ def regressor(q, qd, qdd, k, g):
     t69 = t65 - s4*t22
     t70 = t67 + c4*t22
     return np.array([[0.0, t1, 0.0, qdd1, -(L_1*(s2*t37 - c2*t38)), -(s2*t35 + L_1*(s2*t6 - c2*t26)), t49 + s2*t25, -(t49 - s2*t5), -(s2*L_2*t41 + L_1*(s2*(c3*t42 + s3*t43) + c2*t50)), -(c2*s3*t41 + s2*(c3*t41 - t30*L_2) + L_1*(s2*(c3*t11 - s3*t29) + c2*t51)), c2*(t52 + s3*t27) - s2*(t53 - c3*t27), -(c2*(t52 - s3*t14) - s2*(t53 + c3*t14)), -(c2*s3*t56 + s2*(c3*t56 + L_2*t46) + L_1*(s2*(c3*t54 - s3*t55) + c2*t58)), -(c2*(c3*t61 + s3*t62) - s2*(s3*t61 - c3*t62 + t34*L_2) + L_1*(s2*(c3*t59 - s3*t60) + c2*t64)), c2*(c3*t66 - s3*t68) - s2*(s3*t66 + c3*t68), -(c2*(c3*t69 - s3*t70) - s2*(s3*t69 + c3*t70))], [0.0, 0.0, 0.0, 0.0, 0.0, t38, -t7, qdd2, -(L_2*t50), t43 - L_2*t51, t13, t28, -(t57 + L_2*t58), t63 - L_2*t64, t21, t32], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t43, t13, t28, -t57, t63, t21, t32], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t48, t21, t32]])
+
+
+def standard_parameters(p):
+    """pi, the standard parameters (STANDARD_PARAMETERS) of the chain's parameters p.
+
+    Operations: 8 mul, 0 add, 0 sin/cos."""
+    _, Lcog1, m_1, _, Lcog2, m_2, _, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    t1 = Lcog1*m_1
+    t2 = Lcog2*m_2
+    t3 = Lcog3*m_3
+    t4 = Lcog4*m_4
+    t5 = Lcog1*t1
+    t6 = Lcog2*t2
+    t7 = Lcog3*t3
+    t8 = Lcog4*t4
+    return np.array([m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8])
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -1455,6 +1554,83 @@ def coriolis_matrix_many(q, qd, p):
     t52 = qd3*t48
     t53 = qd2*t48
     return _stack([-(0.5*(qd4*t43 - (qd2*t41 - qd3*t42))), -(qd2*L_1*(t16 + t15 + s2*(t14 + t1 + L_2*m_3)) + 0.5*(t49 - (qd1*t41 - qd3*t44))), -(qd3*L_1*t17 + 0.5*(qd2*t44 + t49 + qd1*t42)), -(qd4*s234*t18 + 0.5*(qd3*t45 + qd1*t43 + qd2*t45)), -(qd1*(t26 + t24 + t22 + t21 + t20 + s2x2*0.5*t8)), -(0.5*(qd3*t46 + t50)), -(qd3*t28 + 0.5*(t50 + qd2*t46)), -(qd4*t32 + 0.5*(qd2*t47 + qd3*t47)), -(qd1*(s2x234*t34 - (s34*t34 - (s2x23*t33 - (s3*t33 - (t26 + t20 + t22)))))), qd2*t28 - t51, -t51, -(qd4*t35 + 0.5*(t52 + t53)), qd1*t36*0.5*t3, qd2*t32 + 0.5*t52, qd3*t35 + 0.5*t53, 0.0], _count, (4, 4))
+
+
+def kinetic_energy_many(q, qd, p):
+    """kinetic_energy for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 67 mul, 54 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    t7 = c4*t3
+    t8 = s4*t3
+    t9 = t6*s4*s4
+    t10 = L_3*m_4
+    t11 = L_3*(t7 + t7 + t10)
+    t12 = t6*c4*s4 + L_3*t8
+    t13 = m_3 + m_4
+    t14 = t2 + t7 + t10
+    t15 = t5 + t6 - t9 + t11
+    t16 = t5 + t6 + t11
+    t17 = s3*t8
+    t18 = c3*t14 - t17
+    t19 = c3*t8
+    t20 = s3*t14 + t19
+    t21 = s3*s3
+    t22 = c3*s3
+    t23 = t9 - t15
+    t24 = t21*t23 - t12*(t22 + t22)
+    t25 = t9 - t24
+    t26 = L_2*t13
+    t27 = L_2*(t18 + t18 + t26)
+    t28 = s2*t20
+    t29 = c2*s2
+    t30 = t6 + L_3*t7
+    t31 = t17 - c3*t7
+    return _stack([qd4*0.5*qd4*t6 + qd3*(0.5*qd3*t16 + qd4*t30) + qd1*(0.5*qd1*(Lcog1*Lcog1*m_1 + t25 - (s2*s2*(t25 - (t4 + t15 + t24 + t27)) + (t22*t23 - t12*(1.0 - (t21 + t21)) - L_2*t20)*(t29 + t29)) + L_1*L_1*(m_2 + t13)) - (qd4*L_1*(s2*(t19 + s3*t7) + c2*t31) - (qd2*L_1*(c2*(t1 + t18 + t26) - t28) - qd3*L_1*(t28 - c2*t18)))) + qd2*(0.5*qd2*(t4 + t16 + t27) + qd3*(t16 + L_2*t18) + qd4*(t30 - L_2*t31))], _count, ())
+
+
+def potential_energy_many(q, p, g):
+    """potential_energy for S states: q of shape (S, N), one state per row, g of shape (S, 3) or 3 numbers.
+
+    Operations per state: 28 mul, 16 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _gravity(g, _count)
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gx + s1*gy
+    t2 = c1*gy - s1*gx
+    t3 = c2*gz - s2*t2
+    t4 = c2*t2 + s2*gz
+    t5 = c3*t3 - s3*t4
+    t6 = L_1*t1
+    t7 = t6 - L_2*t3
+    return _stack([-(Lcog4*m_4*(c4*t5 - s4*(c3*t4 + s3*t3)) - (m_4*(t7 - L_3*t5) - (Lcog3*m_3*t5 - (m_3*t7 - (Lcog2*m_2*t3 - (Lcog1*m_1*t1 + m_2*t6))))))], _count, ())
 
 
 def regressor_many(q, qd, qdd, k, g):

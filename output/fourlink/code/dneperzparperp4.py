@@ -52,9 +52,20 @@ Operation counts per call (each shared subexpression once), and the method:
                          C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
                          (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
                          qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
+  kinetic_energy         73 mul, 53 add, 6 sin/cos
+                         T(q, qd) = qd^T M qd / 2: qd^T M qd / 2; M: customised CRBA (composite
+                         rigid bodies)
+  potential_energy       26 mul, 15 add, 8 sin/cos
+                         V(q, g), G = dV/dq (zero with every COG at the base origin; parameters not
+                         in p as 0): sum of m_i g.o_i + h_i.g_i over the links (frame origins o_i
+                         and g carried out from the base)
   regressor              164 mul, 107 add, 8 sin/cos
                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
                          regressor
+  standard_parameters    8 mul, 0 add, 0 sin/cos
+                         pi(p): the standard parameters (the columns of Y) of the chain's
+                         parameters: the definitions (m_i, m_i times the COG, the inertia about the
+                         frame origin), with CSE
   base_regressor         130 mul, 89 add, 8 sin/cos
                          Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised
                          Newton-Euler regressor
@@ -755,6 +766,75 @@ def coriolis_matrix(q, qd, p):
     return np.array([[0.5*(qd4*t70 + qd2*t68 - qd3*t69), -(qd2*(s2*(s4*t42 + L_1*(t26 + t1 + L_2*m_3) + t41) + t43) - 0.5*(t82 + qd1*t68 - qd3*t72)), -(qd3*(t43 + s2*t41) + 0.5*(qd2*t72 - (t82 - qd1*t69))), qd4*(t3*s4*(L_2*s2 + L_3*s23) - t35*t38) + 0.5*(qd3*t74 + qd1*t70 + qd2*t74)], [-(qd1*(t54 + t53 + t51 + t50 + t48 + t47 + t46 + t45 + s2x2*0.125*t13) - 0.5*qd4*t77), -(0.5*(qd3*t78 - t83)), -(qd3*t56 - 0.5*(t83 - qd2*t78)), -(qd4*t16*t42 - 0.5*(qd3*t79 + t85 + qd2*t79))], [qd1*(s3m4*t58 + s34*t58 - (s2x23m4*t58 + s2x234*t58 + s2x23*t57 - (s3*t57 - (t54 + t53 + t48 + t45 + t47)))) - 0.5*qd4*t80, qd2*t56 - t84, -t84, -(0.5*(t86 + t87))], [-(qd1*t60*0.125*t3 + 0.5*(qd2*t77 - qd3*t80)), qd2*(t62 + t17*t42) - 0.5*(t85 - t86), qd3*t62 + 0.5*t87, 0.0]])
 
 
+def kinetic_energy(q, qd, p):
+    """T = qd^T M qd / 2, the kinetic energy (rotors included).
+
+    Operations: 73 mul, 53 add, 6 sin/cos."""
+    _, q2, q3, q4 = _vector(q, 4, "q")
+    qd1, qd2, qd3, qd4 = _vector(qd, 4, "qd")
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    t1 = Lcog2*m_2
+    c3 = cos(q3)
+    s3 = sin(q3)
+    t2 = Lcog3*m_3
+    c4 = cos(q4)
+    s4 = sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    t7 = c4*t3
+    t8 = s4*t3
+    t9 = t6*s4*s4
+    t10 = L_3*m_4
+    t11 = L_3*(t7 + t7 + t10)
+    t12 = t6*c4*s4 + L_3*t8
+    t13 = m_3 + m_4
+    t14 = t2 + t7 + t10
+    t15 = t5 + t6 + t11
+    t16 = t5 + t6 - t9 + t11
+    t17 = c3*t14
+    t18 = s3*t14
+    t19 = t9 - t15
+    t20 = s3*s3*t19
+    t21 = t9 - t20
+    t22 = c3*t12
+    t23 = L_2*t13
+    t24 = L_2*(t17 + t17 + t23)
+    t25 = s2*t18
+    t26 = c2*s2
+    t27 = s2*s3*t12
+    t28 = t6 + L_3*t7
+    t29 = s3*t8
+    return float(qd4*0.5*qd4*t6 + qd3*0.5*qd3*t16 + qd1*(0.5*qd1*(Lcog1*Lcog1*m_1 + t21 - (s2*s2*(t21 - (t4 + t15 + t20 + t24)) + (c3*s3*t19 - L_2*t18)*(t26 + t26)) + L_1*(t8 + t8 + L_1*(m_2 + t13))) - (qd4*(c2*s3*t28 + s2*(c3*t28 + L_2*t7) + L_1*(s2*c3*t8 + c2*t29)) - (qd2*(c2*(t22 + L_2*t8) - t27 + L_1*(c2*(t1 + t17 + t23) - t25)) - qd3*(t27 - c2*t22 + L_1*(t25 - c2*t17))))) + qd2*(0.5*qd2*(t4 + t16 + t24) + qd3*(t16 + L_2*t17) - qd4*L_2*t29))
+
+
+def potential_energy(q, p, g):
+    """V with G = dV/dq: the potential energy in g (sum of m_i g.c_i, c_i each COG from the base).
+
+    Operations: 26 mul, 15 add, 8 sin/cos."""
+    q1, q2, q3, q4 = _vector(q, 4, "q")
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = cos(q1)
+    s1 = sin(q1)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    c3 = cos(q3)
+    s3 = sin(q3)
+    c4 = cos(q4)
+    s4 = sin(q4)
+    t1 = c1*gx + s1*gy
+    t2 = c1*gy - s1*gx
+    t3 = c2*gz - s2*t2
+    t4 = c3*t3 - s3*(c2*t2 + s2*gz)
+    t5 = L_1*t1
+    t6 = t5 - L_2*t3
+    return float(-(Lcog4*m_4*(c4*t4 - s4*t1) - (m_4*(t6 - L_3*t4) - (Lcog3*m_3*t4 - (m_3*t6 - (Lcog2*m_2*t3 - (Lcog1*m_1*t1 + m_2*t5)))))))
+
+
 def regressor(q, qd, qdd, k, g):
     """Y with tau = Y pi, N x len(STANDARD_PARAMETERS); k in the order of KINEMATIC.
 
@@ -842,6 +922,22 @@ def regressor(q, qd, qdd, k, g):
     t68 = t64 - s4*t21
     t69 = t66 + c4*t21
     return np.array([[0.0, t1, 0.0, qdd1, -(L_1*(s2*t36 - c2*t37)), -(s2*t34 + L_1*(s2*t6 - c2*t25)), t48 + s2*t24, -(t48 - s2*t5), -(s2*L_2*t40 + L_1*(s2*(c3*t41 + s3*t42) + c2*t49)), -(c2*s3*t40 + s2*(c3*t40 - t29*L_2) + L_1*(s2*(c3*t11 - s3*t28) + c2*t50)), c2*(t51 + s3*t26) - s2*(t52 - c3*t26), -(c2*(t51 - s3*t14) - s2*(t52 + c3*t14)), c2*s3*t55 + s2*(c3*t55 + L_2*t54) - L_1*(s2*(c3*t53 + s3*t44) + c2*t57), c2*(c3*t60 - s3*t61) - s2*(s3*t60 + c3*t61 - L_2*t59) - L_1*(s2*(c3*t58 + s3*t33) + c2*t63), c2*(c3*t65 + s3*t20) - s2*(s3*t65 - c3*t20), -(c2*(c3*t68 + s3*t31) - s2*(s3*t68 - c3*t31))], [0.0, 0.0, 0.0, 0.0, 0.0, t37, -t7, qdd2, -(L_2*t49), t42 - L_2*t50, t13, t27, t56 - L_2*t57, t62 - L_2*t63, t67, t69], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t42, t13, t27, t56, t62, t67, t69], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t47, -t20, t31]])
+
+
+def standard_parameters(p):
+    """pi, the standard parameters (STANDARD_PARAMETERS) of the chain's parameters p.
+
+    Operations: 8 mul, 0 add, 0 sin/cos."""
+    _, Lcog1, m_1, _, Lcog2, m_2, _, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    t1 = Lcog1*m_1
+    t2 = Lcog2*m_2
+    t3 = Lcog3*m_3
+    t4 = Lcog4*m_4
+    t5 = Lcog1*t1
+    t6 = Lcog2*t2
+    t7 = Lcog3*t3
+    t8 = Lcog4*t4
+    return np.array([m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8])
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -1654,6 +1750,80 @@ def coriolis_matrix_many(q, qd, p):
     t86 = qd3*t81
     t87 = qd1*t80 + qd2*t81
     return _stack([0.5*(qd4*t70 + qd2*t68 - qd3*t69), -(qd2*(s2*(s4*t42 + L_1*(t26 + t1 + L_2*m_3) + t41) + t43) - 0.5*(t82 + qd1*t68 - qd3*t72)), -(qd3*(t43 + s2*t41) + 0.5*(qd2*t72 - (t82 - qd1*t69))), qd4*(t3*s4*(L_2*s2 + L_3*s23) - t35*t38) + 0.5*(qd3*t74 + qd1*t70 + qd2*t74), -(qd1*(t54 + t53 + t51 + t50 + t48 + t47 + t46 + t45 + s2x2*0.125*t13) - 0.5*qd4*t77), -(0.5*(qd3*t78 - t83)), -(qd3*t56 - 0.5*(t83 - qd2*t78)), -(qd4*t16*t42 - 0.5*(qd3*t79 + t85 + qd2*t79)), qd1*(s3m4*t58 + s34*t58 - (s2x23m4*t58 + s2x234*t58 + s2x23*t57 - (s3*t57 - (t54 + t53 + t48 + t45 + t47)))) - 0.5*qd4*t80, qd2*t56 - t84, -t84, -(0.5*(t86 + t87)), -(qd1*t60*0.125*t3 + 0.5*(qd2*t77 - qd3*t80)), qd2*(t62 + t17*t42) - 0.5*(t85 - t86), qd3*t62 + 0.5*t87, 0.0], _count, (4, 4))
+
+
+def kinetic_energy_many(q, qd, p):
+    """kinetic_energy for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 73 mul, 53 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    t7 = c4*t3
+    t8 = s4*t3
+    t9 = t6*s4*s4
+    t10 = L_3*m_4
+    t11 = L_3*(t7 + t7 + t10)
+    t12 = t6*c4*s4 + L_3*t8
+    t13 = m_3 + m_4
+    t14 = t2 + t7 + t10
+    t15 = t5 + t6 + t11
+    t16 = t5 + t6 - t9 + t11
+    t17 = c3*t14
+    t18 = s3*t14
+    t19 = t9 - t15
+    t20 = s3*s3*t19
+    t21 = t9 - t20
+    t22 = c3*t12
+    t23 = L_2*t13
+    t24 = L_2*(t17 + t17 + t23)
+    t25 = s2*t18
+    t26 = c2*s2
+    t27 = s2*s3*t12
+    t28 = t6 + L_3*t7
+    t29 = s3*t8
+    return _stack([qd4*0.5*qd4*t6 + qd3*0.5*qd3*t16 + qd1*(0.5*qd1*(Lcog1*Lcog1*m_1 + t21 - (s2*s2*(t21 - (t4 + t15 + t20 + t24)) + (c3*s3*t19 - L_2*t18)*(t26 + t26)) + L_1*(t8 + t8 + L_1*(m_2 + t13))) - (qd4*(c2*s3*t28 + s2*(c3*t28 + L_2*t7) + L_1*(s2*c3*t8 + c2*t29)) - (qd2*(c2*(t22 + L_2*t8) - t27 + L_1*(c2*(t1 + t17 + t23) - t25)) - qd3*(t27 - c2*t22 + L_1*(t25 - c2*t17))))) + qd2*(0.5*qd2*(t4 + t16 + t24) + qd3*(t16 + L_2*t17) - qd4*L_2*t29)], _count, ())
+
+
+def potential_energy_many(q, p, g):
+    """potential_energy for S states: q of shape (S, N), one state per row, g of shape (S, 3) or 3 numbers.
+
+    Operations per state: 26 mul, 15 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _gravity(g, _count)
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gx + s1*gy
+    t2 = c1*gy - s1*gx
+    t3 = c2*gz - s2*t2
+    t4 = c3*t3 - s3*(c2*t2 + s2*gz)
+    t5 = L_1*t1
+    t6 = t5 - L_2*t3
+    return _stack([-(Lcog4*m_4*(c4*t4 - s4*t1) - (m_4*(t6 - L_3*t4) - (Lcog3*m_3*t4 - (m_3*t6 - (Lcog2*m_2*t3 - (Lcog1*m_1*t1 + m_2*t5))))))], _count, ())
 
 
 def regressor_many(q, qd, qdd, k, g):

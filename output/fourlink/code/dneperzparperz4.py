@@ -52,9 +52,20 @@ Operation counts per call (each shared subexpression once), and the method:
                          C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
                          (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
                          qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
+  kinetic_energy         82 mul, 61 add, 6 sin/cos
+                         T(q, qd) = qd^T M qd / 2: qd^T M qd / 2; M: customised CRBA (composite
+                         rigid bodies)
+  potential_energy       28 mul, 16 add, 8 sin/cos
+                         V(q, g), G = dV/dq (zero with every COG at the base origin; parameters not
+                         in p as 0): sum of m_i g.o_i + h_i.g_i over the links (frame origins o_i
+                         and g carried out from the base)
   regressor              164 mul, 111 add, 8 sin/cos
                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
                          regressor
+  standard_parameters    8 mul, 0 add, 0 sin/cos
+                         pi(p): the standard parameters (the columns of Y) of the chain's
+                         parameters: the definitions (m_i, m_i times the COG, the inertia about the
+                         frame origin), with CSE
   base_regressor         130 mul, 90 add, 8 sin/cos
                          Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised
                          Newton-Euler regressor
@@ -779,6 +790,79 @@ def coriolis_matrix(q, qd, p):
     return np.array([[0.5*(qd4*t70 - (qd2*t68 + qd3*t69)), qd2*(c2*(t29*c3*t28 - s3*t41) + s2*(c4*t42 - (c3*t41 + L_1*(t30 + t1 + L_2*m_3) + t29*s3*t28))) - 0.5*(t86 + qd1*t68 + qd3*t71), -(qd3*(s234*0.5*t37 - (s23m4*0.5*t38 + t25*s232x4 - (t26*s23 + t25*s23m2x4))) + 0.5*(qd2*t71 + t86 + qd1*t69)), -(qd4*(t3*c4*(L_2*s2 + L_3*s23) + t36*Lcog4*L_1*m_4) + 0.5*(qd3*t73 - (qd1*t70 - qd2*t73)))], [-(qd1*(t53 + t52 - (t51 + t49 - (t47 + t46 + t45 + t44 + s2x2*0.125*t14))) - 0.5*qd4*t80), -(0.5*(qd3*t82 - t87)), -(qd3*t55 - 0.5*(t87 - qd2*t82)), -(qd4*t3*s4*(L_3 + L_2*c3) - 0.5*(qd3*t84 + t89 + qd2*t84))], [qd1*(s2x23m4*t57 + s34*t57 - (s2x234*t57 + s3m4*t57 + s2x23*t56 - (s3*t56 - (t53 - (t51 - (t47 + t44 + t46)))))) + 0.5*qd4*t85, qd2*t55 + t88, t88, -(qd4*s4*t40 - 0.5*(t92 + t90 + t91))], [-(qd1*t61*0.125*t3 + 0.5*(qd2*t80 + qd3*t85)), -(qd2*(t62 - t16*t42) + 0.5*(t89 + t90)), -(qd3*t62 + 0.5*(t91 + t92)), 0.0]])
 
 
+def kinetic_energy(q, qd, p):
+    """T = qd^T M qd / 2, the kinetic energy (rotors included).
+
+    Operations: 82 mul, 61 add, 6 sin/cos."""
+    _, q2, q3, q4 = _vector(q, 4, "q")
+    qd1, qd2, qd3, qd4 = _vector(qd, 4, "qd")
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    t1 = Lcog2*m_2
+    c3 = cos(q3)
+    s3 = sin(q3)
+    t2 = Lcog3*m_3
+    c4 = cos(q4)
+    s4 = sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    t7 = c4*t3
+    t8 = s4*t3
+    t9 = t6*s4*s4
+    t10 = t6*c4*s4
+    t11 = L_3*m_4
+    t12 = L_3*t11
+    t13 = L_3*t8
+    t14 = L_3*t7
+    t15 = m_3 + m_4
+    t16 = t2 + t11
+    t17 = t5 + t6 - t9 + t12
+    t18 = t5 + t9 + t12
+    t19 = c3*t16 - s3*t8
+    t20 = s3*t16 + c3*t8
+    t21 = s3*s3
+    t22 = c3*s3
+    t23 = t6 - t17
+    t24 = t21*t23 - t13*(t22 + t22)
+    t25 = t6 - t24
+    t26 = c3*t14 - s3*t10
+    t27 = L_2*t15
+    t28 = L_2*(t19 + t19 + t27)
+    t29 = s2*t20
+    t30 = c2*s2
+    t31 = s2*(s3*t14 + c3*t10)
+    t32 = c3*t7
+    return float(qd4*0.5*qd4*t6 + qd3*(0.5*qd3*t18 + qd4*t14) + qd1*(0.5*qd1*(Lcog1*Lcog1*m_1 + t25 - (s2*s2*(t25 - (t4 + t17 + t24 + t28)) + (t22*t23 - t13*(1.0 - (t21 + t21)) - L_2*t20)*(t30 + t30)) - L_1*(t7 + t7 - L_1*(m_2 + t15))) - (qd4*(c2*(c3*t6 + s3*t13) - s2*(s3*t6 - c3*t13 - L_2*t8) + L_1*(s2*s3*t7 - c2*t32)) + qd2*(c2*(t26 + L_2*t7) - t31 - L_1*(c2*(t1 + t19 + t27) - t29)) - qd3*(t31 - c2*t26 - L_1*(t29 - c2*t19)))) + qd2*(0.5*qd2*(t4 + t18 + t28) + qd3*(t18 + L_2*t19) + qd4*(t14 + L_2*t32)))
+
+
+def potential_energy(q, p, g):
+    """V with G = dV/dq: the potential energy in g (sum of m_i g.c_i, c_i each COG from the base).
+
+    Operations: 28 mul, 16 add, 8 sin/cos."""
+    q1, q2, q3, q4 = _vector(q, 4, "q")
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = cos(q1)
+    s1 = sin(q1)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    c3 = cos(q3)
+    s3 = sin(q3)
+    c4 = cos(q4)
+    s4 = sin(q4)
+    t1 = c1*gx + s1*gy
+    t2 = c1*gy - s1*gx
+    t3 = c2*gz - s2*t2
+    t4 = c2*t2 + s2*gz
+    t5 = c3*t3 - s3*t4
+    t6 = L_1*t1
+    t7 = t6 - L_2*t3
+    return float(-(Lcog4*m_4*(c4*t1 - s4*(c3*t4 + s3*t3)) - (m_4*(t7 - L_3*t5) - (Lcog3*m_3*t5 - (m_3*t7 - (Lcog2*m_2*t3 - (Lcog1*m_1*t1 + m_2*t6)))))))
+
+
 def regressor(q, qd, qdd, k, g):
     """Y with tau = Y pi, N x len(STANDARD_PARAMETERS); k in the order of KINEMATIC.
 
@@ -865,6 +949,22 @@ def regressor(q, qd, qdd, k, g):
     t67 = t65 + c4*t21
     t68 = -(t63 - s4*t21)
     return np.array([[0.0, t1, 0.0, qdd1, -(L_1*(s2*t36 - c2*t37)), -(s2*t34 + L_1*(s2*t6 - c2*t25)), t48 + s2*t24, -(t48 - s2*t5), -(s2*L_2*t40 + L_1*(s2*(c3*t41 + s3*t42) + c2*t49)), -(c2*s3*t40 + s2*(c3*t40 - t29*L_2) + L_1*(s2*(c3*t11 - s3*t28) + c2*t50)), c2*(t51 + s3*t26) - s2*(t52 - c3*t26), -(c2*(t51 - s3*t14) - s2*(t52 + c3*t14)), -(c2*s3*t55 + s2*(c3*t55 + L_2*t53) + L_1*(s2*(c3*t43 - s3*t54) + c2*t57)), -(c2*(c3*t47 - s3*t60) - s2*(s3*t47 + c3*t60 - L_2*t58) + L_1*(s2*(c3*t33 - s3*t59) + c2*t62)), c2*(c3*t20 - s3*t66) - s2*(s3*t20 + c3*t66), -(c2*(c3*t31 - s3*t67) - s2*(s3*t31 + c3*t67))], [0.0, 0.0, 0.0, 0.0, 0.0, t37, -t7, qdd2, -(L_2*t49), t42 - L_2*t50, t13, t27, -(t56 + L_2*t57), t61 - L_2*t62, t64, t68], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t42, t13, t27, -t56, t61, t64, t68], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t47, -t20, t31]])
+
+
+def standard_parameters(p):
+    """pi, the standard parameters (STANDARD_PARAMETERS) of the chain's parameters p.
+
+    Operations: 8 mul, 0 add, 0 sin/cos."""
+    _, Lcog1, m_1, _, Lcog2, m_2, _, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    t1 = Lcog1*m_1
+    t2 = Lcog2*m_2
+    t3 = Lcog3*m_3
+    t4 = Lcog4*m_4
+    t5 = Lcog1*t1
+    t6 = Lcog2*t2
+    t7 = Lcog3*t3
+    t8 = Lcog4*t4
+    return np.array([m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8])
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -1699,6 +1799,84 @@ def coriolis_matrix_many(q, qd, p):
     t91 = qd1*t85
     t92 = qd2*t83
     return _stack([0.5*(qd4*t70 - (qd2*t68 + qd3*t69)), qd2*(c2*(t29*c3*t28 - s3*t41) + s2*(c4*t42 - (c3*t41 + L_1*(t30 + t1 + L_2*m_3) + t29*s3*t28))) - 0.5*(t86 + qd1*t68 + qd3*t71), -(qd3*(s234*0.5*t37 - (s23m4*0.5*t38 + t25*s232x4 - (t26*s23 + t25*s23m2x4))) + 0.5*(qd2*t71 + t86 + qd1*t69)), -(qd4*(t3*c4*(L_2*s2 + L_3*s23) + t36*Lcog4*L_1*m_4) + 0.5*(qd3*t73 - (qd1*t70 - qd2*t73))), -(qd1*(t53 + t52 - (t51 + t49 - (t47 + t46 + t45 + t44 + s2x2*0.125*t14))) - 0.5*qd4*t80), -(0.5*(qd3*t82 - t87)), -(qd3*t55 - 0.5*(t87 - qd2*t82)), -(qd4*t3*s4*(L_3 + L_2*c3) - 0.5*(qd3*t84 + t89 + qd2*t84)), qd1*(s2x23m4*t57 + s34*t57 - (s2x234*t57 + s3m4*t57 + s2x23*t56 - (s3*t56 - (t53 - (t51 - (t47 + t44 + t46)))))) + 0.5*qd4*t85, qd2*t55 + t88, t88, -(qd4*s4*t40 - 0.5*(t92 + t90 + t91)), -(qd1*t61*0.125*t3 + 0.5*(qd2*t80 + qd3*t85)), -(qd2*(t62 - t16*t42) + 0.5*(t89 + t90)), -(qd3*t62 + 0.5*(t91 + t92)), 0.0], _count, (4, 4))
+
+
+def kinetic_energy_many(q, qd, p):
+    """kinetic_energy for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 82 mul, 61 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    t7 = c4*t3
+    t8 = s4*t3
+    t9 = t6*s4*s4
+    t10 = t6*c4*s4
+    t11 = L_3*m_4
+    t12 = L_3*t11
+    t13 = L_3*t8
+    t14 = L_3*t7
+    t15 = m_3 + m_4
+    t16 = t2 + t11
+    t17 = t5 + t6 - t9 + t12
+    t18 = t5 + t9 + t12
+    t19 = c3*t16 - s3*t8
+    t20 = s3*t16 + c3*t8
+    t21 = s3*s3
+    t22 = c3*s3
+    t23 = t6 - t17
+    t24 = t21*t23 - t13*(t22 + t22)
+    t25 = t6 - t24
+    t26 = c3*t14 - s3*t10
+    t27 = L_2*t15
+    t28 = L_2*(t19 + t19 + t27)
+    t29 = s2*t20
+    t30 = c2*s2
+    t31 = s2*(s3*t14 + c3*t10)
+    t32 = c3*t7
+    return _stack([qd4*0.5*qd4*t6 + qd3*(0.5*qd3*t18 + qd4*t14) + qd1*(0.5*qd1*(Lcog1*Lcog1*m_1 + t25 - (s2*s2*(t25 - (t4 + t17 + t24 + t28)) + (t22*t23 - t13*(1.0 - (t21 + t21)) - L_2*t20)*(t30 + t30)) - L_1*(t7 + t7 - L_1*(m_2 + t15))) - (qd4*(c2*(c3*t6 + s3*t13) - s2*(s3*t6 - c3*t13 - L_2*t8) + L_1*(s2*s3*t7 - c2*t32)) + qd2*(c2*(t26 + L_2*t7) - t31 - L_1*(c2*(t1 + t19 + t27) - t29)) - qd3*(t31 - c2*t26 - L_1*(t29 - c2*t19)))) + qd2*(0.5*qd2*(t4 + t18 + t28) + qd3*(t18 + L_2*t19) + qd4*(t14 + L_2*t32))], _count, ())
+
+
+def potential_energy_many(q, p, g):
+    """potential_energy for S states: q of shape (S, N), one state per row, g of shape (S, 3) or 3 numbers.
+
+    Operations per state: 28 mul, 16 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _gravity(g, _count)
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gx + s1*gy
+    t2 = c1*gy - s1*gx
+    t3 = c2*gz - s2*t2
+    t4 = c2*t2 + s2*gz
+    t5 = c3*t3 - s3*t4
+    t6 = L_1*t1
+    t7 = t6 - L_2*t3
+    return _stack([-(Lcog4*m_4*(c4*t1 - s4*(c3*t4 + s3*t3)) - (m_4*(t7 - L_3*t5) - (Lcog3*m_3*t5 - (m_3*t7 - (Lcog2*m_2*t3 - (Lcog1*m_1*t1 + m_2*t6))))))], _count, ())
 
 
 def regressor_many(q, qd, qdd, k, g):

@@ -55,9 +55,20 @@ Operation counts per call (each shared subexpression once), and the method:
                          qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: recursive Newton-Euler at unit
                          rates: C(:,i) = h(e_i), B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k); B:
                          closed form)
+  kinetic_energy         64 mul, 52 add, 6 sin/cos
+                         T(q, qd) = qd^T M qd / 2: qd^T M qd / 2; M: customised CRBA (composite
+                         rigid bodies)
+  potential_energy       26 mul, 15 add, 8 sin/cos
+                         V(q, g), G = dV/dq (zero with every COG at the base origin; parameters not
+                         in p as 0): sum of m_i g.o_i + h_i.g_i over the links (frame origins o_i
+                         and g carried out from the base)
   regressor              164 mul, 107 add, 8 sin/cos
                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
                          regressor
+  standard_parameters    8 mul, 0 add, 0 sin/cos
+                         pi(p): the standard parameters (the columns of Y) of the chain's
+                         parameters: the definitions (m_i, m_i times the COG, the inertia about the
+                         frame origin), with CSE
   base_regressor         130 mul, 90 add, 8 sin/cos
                          Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised
                          Newton-Euler regressor
@@ -806,6 +817,73 @@ def coriolis_matrix(q, qd, p):
     return np.array([[-(qd1*(c2*(c3*t101 + s3*t105) - s2*(Lcog2*L_1*m_2 + t106 + L_2*(s3*t102 + c3*t103)) + L_1*(s2*(t1*t11 + c3*t102 - s3*t103) + c2*(t79 + t104))) - 0.5*(qd4*t58 + qd2*t55 + qd3*t57)), -(qd2*(s2*(t118 - L_2*(s3*t116 - c3*t117)) + L_1*s2*(t1 + c3*t116 + s3*t117)) + 0.5*(qd4*t67 - (qd1*t55 - qd3*t64))), -(qd3*(s2*(t123 - L_2*(s3*t124 + c3*t122)) + L_1*s2*(c3*t124 - s3*t122)) + 0.5*(qd4*t68 - (qd1*t57 - qd2*t64))), qd4*(s2*(t9 + L_2*(c3*t7 + s3*t6)) + L_1*s2*(s3*t7 - c3*t6)) - 0.5*(qd3*t68 - (qd1*t58 - qd2*t67))], [-(qd1*(Lcog2*t79 - (s3*t101 - c3*t105 - L_2*t104)) + 0.5*(qd3*t70 - qd4*t71)), -(0.5*(qd3*t72 + qd4*t73)), -(0.5*(t125 + qd2*t72)), 0.5*(t126 - qd2*t73)], [-(qd1*t106 - 0.5*(qd2*t70 + qd4*t75)), qd2*t118 + 0.5*t125, qd3*t123 - 0.5*qd4*t76, -(qd4*t9 - 0.5*(qd1*t75 - qd3*t76))], [-(qd1*t99 + 0.5*(qd2*t71 + qd3*t78)), qd2*t114 - 0.5*t126, qd3*t121 - 0.5*qd1*t78, 0.0]])
 
 
+def kinetic_energy(q, qd, p):
+    """T = qd^T M qd / 2, the kinetic energy (rotors included).
+
+    Operations: 64 mul, 52 add, 6 sin/cos."""
+    _, q2, q3, q4 = _vector(q, 4, "q")
+    qd1, qd2, qd3, qd4 = _vector(qd, 4, "qd")
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    t1 = Lcog2*m_2
+    c3 = cos(q3)
+    s3 = sin(q3)
+    t2 = Lcog3*m_3
+    c4 = cos(q4)
+    s4 = sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    t7 = c4*t3
+    t8 = s4*t3
+    t9 = t6*s4*s4
+    t10 = L_3*m_4
+    t11 = L_3*(t7 + t7 + t10)
+    t12 = t6*c4*s4 + L_3*t8
+    t13 = m_3 + m_4
+    t14 = t2 + t7 + t10
+    t15 = t5 + t6 - t9 + t11
+    t16 = t5 + t6 + t11
+    t17 = s3*t8
+    t18 = c3*t14 - t17
+    t19 = c3*t8
+    t20 = s3*t14 + t19
+    t21 = s3*s3
+    t22 = c3*s3
+    t23 = t9 - t15
+    t24 = t21*t23 - t12*(t22 + t22)
+    t25 = t9 - t24
+    t26 = L_2*t13
+    t27 = L_2*(t18 + t18 + t26)
+    t28 = t6 + L_3*t7
+    return float(qd4*0.5*qd4*t6 + qd3*(0.5*qd3*t16 + qd4*t28) + qd1*(0.5*qd1*(Lcog1*Lcog1*m_1 + t25 - s2*s2*(t25 - (t4 + t16 + t27)) + L_1*(t20 + t20 + L_1*(m_2 + t13))) - (qd4*(s2*(t28 - L_2*(t17 - c3*t7)) + L_1*s2*(t19 + s3*t7)) + qd2*(c2*(t22*t23 - t12*(1.0 - (t21 + t21)) - L_2*t20) - L_1*c2*(t1 + t18 + t26)) + qd3*(s2*(t16 + L_2*t18) + L_1*s2*t20))) + qd2*0.5*qd2*(t4 + t15 + t24 + t27))
+
+
+def potential_energy(q, p, g):
+    """V with G = dV/dq: the potential energy in g (sum of m_i g.c_i, c_i each COG from the base).
+
+    Operations: 26 mul, 15 add, 8 sin/cos."""
+    q1, q2, q3, q4 = _vector(q, 4, "q")
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = cos(q1)
+    s1 = sin(q1)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    c3 = cos(q3)
+    s3 = sin(q3)
+    c4 = cos(q4)
+    s4 = sin(q4)
+    t1 = c1*gx + s1*gy
+    t2 = c2*gz - s2*(c1*gy - s1*gx)
+    t3 = c3*t2 - s3*t1
+    t4 = L_1*t1
+    t5 = t4 - L_2*t2
+    return float(-(Lcog4*m_4*(c4*t3 - s4*(c3*t1 + s3*t2)) - (m_4*(t5 - L_3*t3) - (Lcog3*m_3*t3 - (m_3*t5 - (Lcog2*m_2*t2 - (Lcog1*m_1*t1 + m_2*t4)))))))
+
+
 def regressor(q, qd, qdd, k, g):
     """Y with tau = Y pi, N x len(STANDARD_PARAMETERS); k in the order of KINEMATIC.
 
@@ -889,6 +967,22 @@ def regressor(q, qd, qdd, k, g):
     t64 = t60 - s4*t21
     t65 = t62 + c4*t21
     return np.array([[0.0, t1, 0.0, qdd1, -(L_1*(s2*t36 - c2*t37)), -(s2*t34 + L_1*(s2*t6 - c2*t25)), t48 + s2*t24, -(t48 - s2*t5), s2*L_2*(s3*t41 - c3*t42) - L_1*(s2*(c3*t41 + s3*t42) - c2*t39), c2*s3*t39 - s2*(t42 - L_2*(s3*t11 + c3*t28)) - L_1*(s2*(c3*t11 - s3*t28) - c2*t29), c2*(t49 + s3*t26) + s2*t12, -(c2*(t49 - s3*t13) + s2*t27), c2*s3*t53 + s2*(t54 + L_2*(s3*t51 + c3*t52)) - L_1*(s2*(c3*t51 - s3*t52) - c2*t45), c2*(c3*t57 + s3*t58) - s2*(t59 - L_2*(s3*t55 + c3*t56)) - L_1*(s2*(c3*t55 - s3*t56) - c2*t33), c2*(c3*t61 - s3*t63) + s2*t19, -(c2*(c3*t64 - s3*t65) + s2*t31)], [0.0, 0.0, 0.0, 0.0, 0.0, t37, -t7, qdd2, L_2*t39, c3*t39 + t29*L_2, -(t50 - c3*t26), t50 + c3*t13, c3*t53 + L_2*t45, -(s3*t57 - c3*t58 - t33*L_2), -(s3*t61 + c3*t63), s3*t64 + c3*t65], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t42, -t12, t27, -t54, t59, t20, t31], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t47, t20, t31]])
+
+
+def standard_parameters(p):
+    """pi, the standard parameters (STANDARD_PARAMETERS) of the chain's parameters p.
+
+    Operations: 8 mul, 0 add, 0 sin/cos."""
+    _, Lcog1, m_1, _, Lcog2, m_2, _, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    t1 = Lcog1*m_1
+    t2 = Lcog2*m_2
+    t3 = Lcog3*m_3
+    t4 = Lcog4*m_4
+    t5 = Lcog1*t1
+    t6 = Lcog2*t2
+    t7 = Lcog3*t3
+    t8 = Lcog4*t4
+    return np.array([m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8])
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -1745,6 +1839,78 @@ def coriolis_matrix_many(q, qd, p):
     t125 = qd1*t70
     t126 = qd1*t71
     return _stack([-(qd1*(c2*(c3*t101 + s3*t105) - s2*(Lcog2*L_1*m_2 + t106 + L_2*(s3*t102 + c3*t103)) + L_1*(s2*(t1*t11 + c3*t102 - s3*t103) + c2*(t79 + t104))) - 0.5*(qd4*t58 + qd2*t55 + qd3*t57)), -(qd2*(s2*(t118 - L_2*(s3*t116 - c3*t117)) + L_1*s2*(t1 + c3*t116 + s3*t117)) + 0.5*(qd4*t67 - (qd1*t55 - qd3*t64))), -(qd3*(s2*(t123 - L_2*(s3*t124 + c3*t122)) + L_1*s2*(c3*t124 - s3*t122)) + 0.5*(qd4*t68 - (qd1*t57 - qd2*t64))), qd4*(s2*(t9 + L_2*(c3*t7 + s3*t6)) + L_1*s2*(s3*t7 - c3*t6)) - 0.5*(qd3*t68 - (qd1*t58 - qd2*t67)), -(qd1*(Lcog2*t79 - (s3*t101 - c3*t105 - L_2*t104)) + 0.5*(qd3*t70 - qd4*t71)), -(0.5*(qd3*t72 + qd4*t73)), -(0.5*(t125 + qd2*t72)), 0.5*(t126 - qd2*t73), -(qd1*t106 - 0.5*(qd2*t70 + qd4*t75)), qd2*t118 + 0.5*t125, qd3*t123 - 0.5*qd4*t76, -(qd4*t9 - 0.5*(qd1*t75 - qd3*t76)), -(qd1*t99 + 0.5*(qd2*t71 + qd3*t78)), qd2*t114 - 0.5*t126, qd3*t121 - 0.5*qd1*t78, 0.0], _count, (4, 4))
+
+
+def kinetic_energy_many(q, qd, p):
+    """kinetic_energy for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 64 mul, 52 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    t7 = c4*t3
+    t8 = s4*t3
+    t9 = t6*s4*s4
+    t10 = L_3*m_4
+    t11 = L_3*(t7 + t7 + t10)
+    t12 = t6*c4*s4 + L_3*t8
+    t13 = m_3 + m_4
+    t14 = t2 + t7 + t10
+    t15 = t5 + t6 - t9 + t11
+    t16 = t5 + t6 + t11
+    t17 = s3*t8
+    t18 = c3*t14 - t17
+    t19 = c3*t8
+    t20 = s3*t14 + t19
+    t21 = s3*s3
+    t22 = c3*s3
+    t23 = t9 - t15
+    t24 = t21*t23 - t12*(t22 + t22)
+    t25 = t9 - t24
+    t26 = L_2*t13
+    t27 = L_2*(t18 + t18 + t26)
+    t28 = t6 + L_3*t7
+    return _stack([qd4*0.5*qd4*t6 + qd3*(0.5*qd3*t16 + qd4*t28) + qd1*(0.5*qd1*(Lcog1*Lcog1*m_1 + t25 - s2*s2*(t25 - (t4 + t16 + t27)) + L_1*(t20 + t20 + L_1*(m_2 + t13))) - (qd4*(s2*(t28 - L_2*(t17 - c3*t7)) + L_1*s2*(t19 + s3*t7)) + qd2*(c2*(t22*t23 - t12*(1.0 - (t21 + t21)) - L_2*t20) - L_1*c2*(t1 + t18 + t26)) + qd3*(s2*(t16 + L_2*t18) + L_1*s2*t20))) + qd2*0.5*qd2*(t4 + t15 + t24 + t27)], _count, ())
+
+
+def potential_energy_many(q, p, g):
+    """potential_energy for S states: q of shape (S, N), one state per row, g of shape (S, 3) or 3 numbers.
+
+    Operations per state: 26 mul, 15 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _gravity(g, _count)
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gx + s1*gy
+    t2 = c2*gz - s2*(c1*gy - s1*gx)
+    t3 = c3*t2 - s3*t1
+    t4 = L_1*t1
+    t5 = t4 - L_2*t2
+    return _stack([-(Lcog4*m_4*(c4*t3 - s4*(c3*t1 + s3*t2)) - (m_4*(t5 - L_3*t3) - (Lcog3*m_3*t3 - (m_3*t5 - (Lcog2*m_2*t2 - (Lcog1*m_1*t1 + m_2*t4))))))], _count, ())
 
 
 def regressor_many(q, qd, qdd, k, g):

@@ -55,9 +55,20 @@ Operation counts per call (each shared subexpression once), and the method:
                          qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: recursive Newton-Euler at unit
                          rates: C(:,i) = h(e_i), B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k); B:
                          closed form)
+  kinetic_energy         83 mul, 60 add, 6 sin/cos
+                         T(q, qd) = qd^T M qd / 2: qd^T M qd / 2; M: customised CRBA (composite
+                         rigid bodies)
+  potential_energy       28 mul, 15 add, 8 sin/cos
+                         V(q, g), G = dV/dq (zero with every COG at the base origin; parameters not
+                         in p as 0): sum of m_i g.o_i + h_i.g_i over the links (frame origins o_i
+                         and g carried out from the base)
   regressor              164 mul, 107 add, 8 sin/cos
                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
                          regressor
+  standard_parameters    8 mul, 0 add, 0 sin/cos
+                         pi(p): the standard parameters (the columns of Y) of the chain's
+                         parameters: the definitions (m_i, m_i times the COG, the inertia about the
+                         frame origin), with CSE
   base_regressor         130 mul, 91 add, 8 sin/cos
                          Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised
                          Newton-Euler regressor
@@ -982,6 +993,76 @@ def coriolis_matrix(q, qd, p):
     return np.array([[qd1*(c2*(c3*t164 - s3*t170) + s2*(Lcog2*L_1*m_2 + t171 + L_2*(s3*t167 + c3*t168)) - L_1*(s2*(t1*t16 + c3*t167 - s3*t168) + c2*(t145 + t169))) + 0.5*(qd4*t113 + qd2*t111 - qd3*t112), -(qd2*(c2*(c3*t179 - s3*t182) + s2*(t185 - L_2*(s3*t183 - c3*t184)) + L_1*(s2*(t1 + c3*t183 + s3*t184) - c2*t180)) - 0.5*(qd4*t133 + qd1*t111 - qd3*t120)), qd3*(c2*(c3*t188 + s3*t191) - s2*(t192 - L_2*(s3*t13 + c3*t190)) - L_1*(s2*(c3*t13 - s3*t190) + c2*t189)) - 0.5*(qd4*t137 + qd1*t112 + qd2*t120), -(qd4*(c2*s3*t12 - s2*(t11 + L_2*c3*t7) + L_1*(c2*t6 - s2*s3*t7)) + 0.5*(qd3*t137 - (qd1*t113 + qd2*t133)))], [-(qd1*(Lcog2*t145 + s3*t164 + c3*t170 + L_2*t169) + 0.5*(qd3*t138 - qd4*t139)), qd2*(s3*t179 + c3*t182 + L_2*t180) - 0.5*(qd3*t140 + qd4*t141), -(qd3*(s3*t188 - c3*t191 + L_2*t189) - 0.5*(qd4*t142 - (t193 + qd2*t140))), -(qd4*(c3*t12 + L_2*t6) - 0.5*(qd3*t142 + t194 - qd2*t141))], [-(qd1*t171 - 0.5*(qd2*t138 - qd4*t143)), qd2*t185 + 0.5*(t193 - qd4*t144), qd3*t192 + 0.5*qd4*t134, -(qd4*t11 + 0.5*(t195 - qd3*t134))], [-(qd1*t164 + 0.5*(qd2*t139 - qd3*t143)), qd2*t179 - 0.5*(t194 - qd3*t144), -(qd3*t188 - 0.5*t195), 0.0]])
 
 
+def kinetic_energy(q, qd, p):
+    """T = qd^T M qd / 2, the kinetic energy (rotors included).
+
+    Operations: 83 mul, 60 add, 6 sin/cos."""
+    _, q2, q3, q4 = _vector(q, 4, "q")
+    qd1, qd2, qd3, qd4 = _vector(qd, 4, "qd")
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    t1 = Lcog2*m_2
+    c3 = cos(q3)
+    s3 = sin(q3)
+    t2 = Lcog3*m_3
+    c4 = cos(q4)
+    s4 = sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    t7 = c4*t3
+    t8 = s4*t3
+    t9 = t6*s4*s4
+    t10 = t6*c4*s4
+    t11 = L_3*m_4
+    t12 = L_3*t11
+    t13 = L_3*t8
+    t14 = L_3*t7
+    t15 = m_3 + m_4
+    t16 = t2 + t11
+    t17 = t5 + t6 - t9 + t12
+    t18 = t5 + t9 + t12
+    t19 = c3*t16 - s3*t8
+    t20 = s3*t16 + c3*t8
+    t21 = s3*s3
+    t22 = c3*s3
+    t23 = t6 - t17
+    t24 = t21*t23 - t13*(t22 + t22)
+    t25 = t6 - t24
+    t26 = c3*t14 - s3*t10
+    t27 = s3*t14 + c3*t10
+    t28 = L_2*t15
+    t29 = L_2*(t19 + t19 + t28)
+    t30 = c2*s2
+    return float(qd4*0.5*qd4*t6 + qd3*(0.5*qd3*t18 + qd4*t14) + qd1*(0.5*qd1*(Lcog1*Lcog1*m_1 + t25 - (s2*s2*(t25 - (t4 + t18 + t29)) - (t26 + L_2*t7)*(t30 + t30)) + L_1*(t20 + t20 + L_1*(m_2 + t15))) - (qd4*(c2*(c3*t6 + s3*t13) + s2*(t14 + L_2*c3*t7) + L_1*(s2*s3*t7 + c2*t8)) + qd2*(c2*(t22*t23 - t13*(1.0 - (t21 + t21)) - L_2*t20) + s2*t27 - L_1*(c2*(t1 + t19 + t28) - s2*t7)) + qd3*(c2*t26 + s2*(t18 + L_2*t19) + L_1*s2*t20))) + qd2*(0.5*qd2*(t4 + t17 + t24 + t29) + qd3*t27 + qd4*(s3*t6 - c3*t13 - L_2*t8)))
+
+
+def potential_energy(q, p, g):
+    """V with G = dV/dq: the potential energy in g (sum of m_i g.c_i, c_i each COG from the base).
+
+    Operations: 28 mul, 15 add, 8 sin/cos."""
+    q1, q2, q3, q4 = _vector(q, 4, "q")
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = cos(q1)
+    s1 = sin(q1)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    c3 = cos(q3)
+    s3 = sin(q3)
+    c4 = cos(q4)
+    s4 = sin(q4)
+    t1 = c1*gx + s1*gy
+    t2 = c1*gy - s1*gx
+    t3 = c2*gz - s2*t2
+    t4 = c3*t3 - s3*t1
+    t5 = L_1*t1
+    t6 = t5 - L_2*t3
+    return float(Lcog4*m_4*(c4*(c2*t2 + s2*gz) + s4*(c3*t1 + s3*t3)) + m_4*(t6 - L_3*t4) - (Lcog3*m_3*t4 - (m_3*t6 - (Lcog2*m_2*t3 - (Lcog1*m_1*t1 + m_2*t5)))))
+
+
 def regressor(q, qd, qdd, k, g):
     """Y with tau = Y pi, N x len(STANDARD_PARAMETERS); k in the order of KINEMATIC.
 
@@ -1063,6 +1144,22 @@ def regressor(q, qd, qdd, k, g):
     t62 = t58 - s4*t20
     t63 = t60 + c4*t20
     return np.array([[0.0, t1, 0.0, qdd1, -(L_1*(s2*t35 - c2*t36)), -(s2*t33 + L_1*(s2*t6 - c2*t24)), t47 + s2*t23, -(t47 - s2*t5), s2*L_2*(s3*t40 - c3*t41) - L_1*(s2*(c3*t40 + s3*t41) - c2*t38), c2*s3*t38 - s2*(t41 - L_2*(s3*t11 + c3*t27)) - L_1*(s2*(c3*t11 - s3*t27) - c2*t28), c2*(t48 + s3*t25) + s2*t12, -(c2*(t48 - s3*t13) + s2*t26), c2*s3*t52 - s2*(t53 - L_2*(s3*t42 - c3*t51)) - L_1*(s2*(c3*t42 + s3*t51) - c2*t50), -(c2*(c3*t46 - s3*t56) + s2*(t57 - L_2*(s3*t32 + c3*t55)) + L_1*(s2*(c3*t32 - s3*t55) + c2*t54)), c2*(c3*t19 - s3*t61) - s2*t59, -(c2*(c3*t30 - s3*t63) - s2*t62)], [0.0, 0.0, 0.0, 0.0, 0.0, t36, -t7, qdd2, L_2*t38, c3*t38 + t28*L_2, -(t49 - c3*t25), t49 + c3*t13, c3*t52 + L_2*t50, s3*t46 + c3*t56 - L_2*t54, -(s3*t19 + c3*t61), s3*t30 + c3*t63], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t41, -t12, t26, t53, t57, t59, -t62], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t46, -t19, t30]])
+
+
+def standard_parameters(p):
+    """pi, the standard parameters (STANDARD_PARAMETERS) of the chain's parameters p.
+
+    Operations: 8 mul, 0 add, 0 sin/cos."""
+    _, Lcog1, m_1, _, Lcog2, m_2, _, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    t1 = Lcog1*m_1
+    t2 = Lcog2*m_2
+    t3 = Lcog3*m_3
+    t4 = Lcog4*m_4
+    t5 = Lcog1*t1
+    t6 = Lcog2*t2
+    t7 = Lcog3*t3
+    t8 = Lcog4*t4
+    return np.array([m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8])
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -2091,6 +2188,81 @@ def coriolis_matrix_many(q, qd, p):
     t194 = qd1*t139
     t195 = qd1*t143 + qd2*t144
     return _stack([qd1*(c2*(c3*t164 - s3*t170) + s2*(Lcog2*L_1*m_2 + t171 + L_2*(s3*t167 + c3*t168)) - L_1*(s2*(t1*t16 + c3*t167 - s3*t168) + c2*(t145 + t169))) + 0.5*(qd4*t113 + qd2*t111 - qd3*t112), -(qd2*(c2*(c3*t179 - s3*t182) + s2*(t185 - L_2*(s3*t183 - c3*t184)) + L_1*(s2*(t1 + c3*t183 + s3*t184) - c2*t180)) - 0.5*(qd4*t133 + qd1*t111 - qd3*t120)), qd3*(c2*(c3*t188 + s3*t191) - s2*(t192 - L_2*(s3*t13 + c3*t190)) - L_1*(s2*(c3*t13 - s3*t190) + c2*t189)) - 0.5*(qd4*t137 + qd1*t112 + qd2*t120), -(qd4*(c2*s3*t12 - s2*(t11 + L_2*c3*t7) + L_1*(c2*t6 - s2*s3*t7)) + 0.5*(qd3*t137 - (qd1*t113 + qd2*t133))), -(qd1*(Lcog2*t145 + s3*t164 + c3*t170 + L_2*t169) + 0.5*(qd3*t138 - qd4*t139)), qd2*(s3*t179 + c3*t182 + L_2*t180) - 0.5*(qd3*t140 + qd4*t141), -(qd3*(s3*t188 - c3*t191 + L_2*t189) - 0.5*(qd4*t142 - (t193 + qd2*t140))), -(qd4*(c3*t12 + L_2*t6) - 0.5*(qd3*t142 + t194 - qd2*t141)), -(qd1*t171 - 0.5*(qd2*t138 - qd4*t143)), qd2*t185 + 0.5*(t193 - qd4*t144), qd3*t192 + 0.5*qd4*t134, -(qd4*t11 + 0.5*(t195 - qd3*t134)), -(qd1*t164 + 0.5*(qd2*t139 - qd3*t143)), qd2*t179 - 0.5*(t194 - qd3*t144), -(qd3*t188 - 0.5*t195), 0.0], _count, (4, 4))
+
+
+def kinetic_energy_many(q, qd, p):
+    """kinetic_energy for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 83 mul, 60 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    t7 = c4*t3
+    t8 = s4*t3
+    t9 = t6*s4*s4
+    t10 = t6*c4*s4
+    t11 = L_3*m_4
+    t12 = L_3*t11
+    t13 = L_3*t8
+    t14 = L_3*t7
+    t15 = m_3 + m_4
+    t16 = t2 + t11
+    t17 = t5 + t6 - t9 + t12
+    t18 = t5 + t9 + t12
+    t19 = c3*t16 - s3*t8
+    t20 = s3*t16 + c3*t8
+    t21 = s3*s3
+    t22 = c3*s3
+    t23 = t6 - t17
+    t24 = t21*t23 - t13*(t22 + t22)
+    t25 = t6 - t24
+    t26 = c3*t14 - s3*t10
+    t27 = s3*t14 + c3*t10
+    t28 = L_2*t15
+    t29 = L_2*(t19 + t19 + t28)
+    t30 = c2*s2
+    return _stack([qd4*0.5*qd4*t6 + qd3*(0.5*qd3*t18 + qd4*t14) + qd1*(0.5*qd1*(Lcog1*Lcog1*m_1 + t25 - (s2*s2*(t25 - (t4 + t18 + t29)) - (t26 + L_2*t7)*(t30 + t30)) + L_1*(t20 + t20 + L_1*(m_2 + t15))) - (qd4*(c2*(c3*t6 + s3*t13) + s2*(t14 + L_2*c3*t7) + L_1*(s2*s3*t7 + c2*t8)) + qd2*(c2*(t22*t23 - t13*(1.0 - (t21 + t21)) - L_2*t20) + s2*t27 - L_1*(c2*(t1 + t19 + t28) - s2*t7)) + qd3*(c2*t26 + s2*(t18 + L_2*t19) + L_1*s2*t20))) + qd2*(0.5*qd2*(t4 + t17 + t24 + t29) + qd3*t27 + qd4*(s3*t6 - c3*t13 - L_2*t8))], _count, ())
+
+
+def potential_energy_many(q, p, g):
+    """potential_energy for S states: q of shape (S, N), one state per row, g of shape (S, 3) or 3 numbers.
+
+    Operations per state: 28 mul, 15 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _gravity(g, _count)
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gx + s1*gy
+    t2 = c1*gy - s1*gx
+    t3 = c2*gz - s2*t2
+    t4 = c3*t3 - s3*t1
+    t5 = L_1*t1
+    t6 = t5 - L_2*t3
+    return _stack([Lcog4*m_4*(c4*(c2*t2 + s2*gz) + s4*(c3*t1 + s3*t3)) + m_4*(t6 - L_3*t4) - (Lcog3*m_3*t4 - (m_3*t6 - (Lcog2*m_2*t3 - (Lcog1*m_1*t1 + m_2*t5))))], _count, ())
 
 
 def regressor_many(q, qd, qdd, k, g):

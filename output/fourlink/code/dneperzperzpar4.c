@@ -56,9 +56,20 @@
  *                          qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: recursive Newton-Euler at unit
  *                          rates: C(:,i) = h(e_i), B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k); B:
  *                          closed form)
+ *   kinetic_energy         73 mul, 54 add, 6 sin/cos
+ *                          T(q, qd) = qd^T M qd / 2: qd^T M qd / 2; M: customised CRBA (composite
+ *                          rigid bodies)
+ *   potential_energy       28 mul, 16 add, 8 sin/cos
+ *                          V(q, g), G = dV/dq (zero with every COG at the base origin; parameters not
+ *                          in p as 0): sum of m_i g.o_i + h_i.g_i over the links (frame origins o_i
+ *                          and g carried out from the base)
  *   regressor              164 mul, 110 add, 8 sin/cos
  *                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
  *                          regressor
+ *   standard_parameters    8 mul, 0 add, 0 sin/cos
+ *                          pi(p): the standard parameters (the columns of Y) of the chain's
+ *                          parameters: the definitions (m_i, m_i times the COG, the inertia about the
+ *                          frame origin), with CSE
  *   base_regressor         130 mul, 91 add, 8 sin/cos
  *                          Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised
  *                          Newton-Euler regressor
@@ -865,6 +876,90 @@ void dneperzperzpar4_coriolis_matrix(const double q[4], const double qd[4], cons
     Cqd[15] = 0.0;
 }
 
+double dneperzperzpar4_kinetic_energy(const double q[4], const double qd[4], const double p[11])
+{
+    const double L_1 = p[0];
+    const double Lcog1 = p[1];
+    const double m_1 = p[2];
+    const double L_2 = p[3];
+    const double Lcog2 = p[4];
+    const double m_2 = p[5];
+    const double L_3 = p[6];
+    const double Lcog3 = p[7];
+    const double m_3 = p[8];
+    const double Lcog4 = p[9];
+    const double m_4 = p[10];
+    const double c2 = cos(q[1]);
+    const double s2 = sin(q[1]);
+    const double t1 = Lcog2*m_2;
+    const double c3 = cos(q[2]);
+    const double s3 = sin(q[2]);
+    const double t2 = Lcog3*m_3;
+    const double c4 = cos(q[3]);
+    const double s4 = sin(q[3]);
+    const double t3 = Lcog4*m_4;
+    const double t4 = Lcog2*t1;
+    const double t5 = Lcog3*t2;
+    const double t6 = Lcog4*t3;
+    const double t7 = c4*t3;
+    const double t8 = s4*t3;
+    const double t9 = t6*s4*s4;
+    const double t10 = L_3*m_4;
+    const double t11 = L_3*(t7 + t7 + t10);
+    const double t12 = t6*c4*s4 + L_3*t8;
+    const double t13 = m_3 + m_4;
+    const double t14 = t2 + t7 + t10;
+    const double t15 = t5 + t6 - t9 + t11;
+    const double t16 = t5 + t6 + t11;
+    const double t17 = s3*t8;
+    const double t18 = c3*t14 - t17;
+    const double t19 = c3*t8;
+    const double t20 = s3*t14 + t19;
+    const double t21 = s3*s3;
+    const double t22 = c3*s3;
+    const double t23 = t9 - t15;
+    const double t24 = t21*t23 - t12*(t22 + t22);
+    const double t25 = L_2*t13;
+    const double t26 = L_2*t25;
+    const double t27 = L_2*t20;
+    const double t28 = L_2*t18;
+    const double t29 = c2*s2;
+    const double t30 = t6 + L_3*t7;
+    const double t31 = t17 - c3*t7;
+    return qd[3]*0.5*qd[3]*t6 + qd[2]*(0.5*qd[2]*t16 + qd[3]*t30) + qd[0]*(0.5*qd[0]*(Lcog1*Lcog1*m_1 + t16 - (s2*s2*(t16 - (t4 + t15 + t24 + t26)) - t27*(t29 + t29)) - L_1*(t18 + t18 - L_1*(m_2 + t13))) - (qd[3]*(c2*t30 + s2*L_2*(t19 + s3*t7) + L_1*c2*t31) + qd[1]*(c2*t28 + s2*(t22*t23 - t12*(1.0 - (t21 + t21))) - L_1*(c2*(t1 + t25) - s2*t20)) + qd[2]*(c2*t16 + s2*t27 - L_1*c2*t18))) + qd[1]*(0.5*qd[1]*(t4 + t9 - t24 + t26) + qd[2]*t28 - qd[3]*L_2*t31);
+}
+
+double dneperzperzpar4_potential_energy(const double q[4], const double p[11], const double g[3])
+{
+    const double L_1 = p[0];
+    const double Lcog1 = p[1];
+    const double m_1 = p[2];
+    const double L_2 = p[3];
+    const double Lcog2 = p[4];
+    const double m_2 = p[5];
+    const double L_3 = p[6];
+    const double Lcog3 = p[7];
+    const double m_3 = p[8];
+    const double Lcog4 = p[9];
+    const double m_4 = p[10];
+    const double c1 = cos(q[0]);
+    const double s1 = sin(q[0]);
+    const double c2 = cos(q[1]);
+    const double s2 = sin(q[1]);
+    const double c3 = cos(q[2]);
+    const double s3 = sin(q[2]);
+    const double c4 = cos(q[3]);
+    const double s4 = sin(q[3]);
+    const double t1 = c1*g[0] + s1*g[1];
+    const double t2 = c1*g[1] - s1*g[0];
+    const double t3 = c2*g[2] - s2*t2;
+    const double t4 = c2*t2 + s2*g[2];
+    const double t5 = c3*t1 - s3*t4;
+    const double t6 = L_1*t1;
+    const double t7 = t6 - L_2*t3;
+    return -(Lcog4*m_4*(c4*t5 - s4*(c3*t4 + s3*t1)) - (m_4*(t7 - L_3*t5) - (Lcog3*m_3*t5 - (m_3*t7 - (Lcog2*m_2*t3 - (Lcog1*m_1*t1 + m_2*t6))))));
+}
+
 void dneperzperzpar4_regressor(const double q[4], const double qd[4], const double qdd[4], const double k[3], const double g[3], double Y[64])
 {
     const double L_1 = k[0];
@@ -1010,6 +1105,42 @@ void dneperzperzpar4_regressor(const double q[4], const double qd[4], const doub
     Y[61] = -(c3*t67 - s3*t68);
     Y[62] = t30;
     Y[63] = t30;
+}
+
+void dneperzperzpar4_standard_parameters(const double p[11], double pi[16])
+{
+    const double Lcog1 = p[1];
+    const double m_1 = p[2];
+    const double Lcog2 = p[4];
+    const double m_2 = p[5];
+    const double Lcog3 = p[7];
+    const double m_3 = p[8];
+    const double Lcog4 = p[9];
+    const double m_4 = p[10];
+    const double t1 = Lcog1*m_1;
+    const double t2 = Lcog2*m_2;
+    const double t3 = Lcog3*m_3;
+    const double t4 = Lcog4*m_4;
+    const double t5 = Lcog1*t1;
+    const double t6 = Lcog2*t2;
+    const double t7 = Lcog3*t3;
+    const double t8 = Lcog4*t4;
+    pi[0] = m_1;
+    pi[1] = t1;
+    pi[2] = t5;
+    pi[3] = t5;
+    pi[4] = m_2;
+    pi[5] = t2;
+    pi[6] = t6;
+    pi[7] = t6;
+    pi[8] = m_3;
+    pi[9] = t3;
+    pi[10] = t7;
+    pi[11] = t7;
+    pi[12] = m_4;
+    pi[13] = t4;
+    pi[14] = t8;
+    pi[15] = t8;
 }
 
 void dneperzperzpar4_base_regressor(const double q[4], const double qd[4], const double qdd[4], const double k[3], const double g[3], double Yb[44])

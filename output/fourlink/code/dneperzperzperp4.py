@@ -55,9 +55,20 @@ Operation counts per call (each shared subexpression once), and the method:
                          qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: recursive Newton-Euler at unit
                          rates: C(:,i) = h(e_i), B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k); B:
                          closed form)
+  kinetic_energy         72 mul, 51 add, 6 sin/cos
+                         T(q, qd) = qd^T M qd / 2: qd^T M qd / 2; M: customised CRBA (composite
+                         rigid bodies)
+  potential_energy       26 mul, 15 add, 8 sin/cos
+                         V(q, g), G = dV/dq (zero with every COG at the base origin; parameters not
+                         in p as 0): sum of m_i g.o_i + h_i.g_i over the links (frame origins o_i
+                         and g carried out from the base)
   regressor              164 mul, 112 add, 8 sin/cos
                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
                          regressor
+  standard_parameters    8 mul, 0 add, 0 sin/cos
+                         pi(p): the standard parameters (the columns of Y) of the chain's
+                         parameters: the definitions (m_i, m_i times the COG, the inertia about the
+                         frame origin), with CSE
   base_regressor         130 mul, 93 add, 8 sin/cos
                          Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised
                          Newton-Euler regressor
@@ -991,6 +1002,73 @@ def coriolis_matrix(q, qd, p):
     return np.array([[qd1*(c2*t178 + s2*(Lcog2*L_1*m_2 + s3*t174 + c3*t177 + L_2*(c3*t175 + s3*t176)) - L_1*(s2*(t1*t13 + t163 - t173) + c2*(t153 - t179))) - 0.5*(qd4*t122 - (qd2*t120 - qd3*t121)), qd2*(c2*t192 + s2*(s3*t188 + c3*t191 - L_2*(c3*t189 - s3*t190)) - L_1*(s2*(t1 + t84 + t187) + c2*t193)) - 0.5*(qd4*t141 - (qd1*t120 + qd3*t131)), -(qd3*(s2*(c3*t198 + L_2*c3*t199) + L_1*(s2*t197 + c2*t200)) + 0.5*(qd4*t143 + qd1*t121 - qd2*t131)), qd4*(s2*(c3*t10 - L_2*c3*t6) - L_1*(s2*t7 + c2*t201)) - 0.5*(qd3*t143 + qd1*t122 + qd2*t141)], [-(qd1*(Lcog2*t153 + c3*t174 - s3*t177 - L_2*t179) + 0.5*(qd3*t144 + qd4*t146)), -(qd2*(c3*t188 - s3*t191 + L_2*t193) - 0.5*(qd3*t147 + qd4*t148)), -(qd3*(s3*t198 + L_2*t200) + 0.5*(qd4*t149 + t202 - qd2*t147)), qd4*(s3*t10 - L_2*t201) - 0.5*(qd3*t149 + qd1*t146 - qd2*t148)], [-(qd1*t178 - 0.5*(qd2*t144 + qd4*t150)), -(qd2*t192 - 0.5*(t202 + qd4*t133)), -(0.5*qd4*t151), 0.5*(t203 - qd3*t151)], [-(qd1*t172 + 0.5*(qd2*t152 + qd3*t150)), -(qd2*t186 + 0.5*(qd1*t152 + qd3*t133)), qd3*t196 - 0.5*t203, 0.0]])
 
 
+def kinetic_energy(q, qd, p):
+    """T = qd^T M qd / 2, the kinetic energy (rotors included).
+
+    Operations: 72 mul, 51 add, 6 sin/cos."""
+    _, q2, q3, q4 = _vector(q, 4, "q")
+    qd1, qd2, qd3, qd4 = _vector(qd, 4, "qd")
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    t1 = Lcog2*m_2
+    c3 = cos(q3)
+    s3 = sin(q3)
+    t2 = Lcog3*m_3
+    c4 = cos(q4)
+    s4 = sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    t7 = c4*t3
+    t8 = s4*t3
+    t9 = t6*s4*s4
+    t10 = L_3*m_4
+    t11 = L_3*(t7 + t7 + t10)
+    t12 = t6*c4*s4 + L_3*t8
+    t13 = m_3 + m_4
+    t14 = t2 + t7 + t10
+    t15 = t5 + t6 + t11
+    t16 = t5 + t6 - t9 + t11
+    t17 = c3*t14
+    t18 = s3*t14
+    t19 = t9 - t15
+    t20 = s3*s3*t19
+    t21 = L_2*t13
+    t22 = L_2*(t8 + t8 + t21)
+    t23 = s3*t12 + L_2*t18
+    t24 = c3*t12 + L_2*t17
+    t25 = c2*s2
+    t26 = t6 + L_3*t7
+    t27 = s3*t8
+    return float(qd4*0.5*qd4*t6 + qd3*0.5*qd3*t16 + qd1*(0.5*qd1*(Lcog1*Lcog1*m_1 + t16 - (s2*s2*(t16 - (t4 + t15 + t20 + t22)) - t23*(t25 + t25)) - L_1*(t17 + t17 - L_1*(m_2 + t13))) - (qd4*(s2*(c3*t26 + L_2*c3*t8) - L_1*(s2*t7 - c2*t27)) + qd2*(c2*t24 + s2*c3*s3*t19 - L_1*(c2*(t1 + t8 + t21) - s2*t18)) + qd3*(c2*t16 + s2*t23 - L_1*c2*t17))) + qd2*(0.5*qd2*(t4 + t9 - t20 + t22) + qd3*t24 - qd4*(s3*t26 + L_2*t27)))
+
+
+def potential_energy(q, p, g):
+    """V with G = dV/dq: the potential energy in g (sum of m_i g.c_i, c_i each COG from the base).
+
+    Operations: 26 mul, 15 add, 8 sin/cos."""
+    q1, q2, q3, q4 = _vector(q, 4, "q")
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = cos(q1)
+    s1 = sin(q1)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    c3 = cos(q3)
+    s3 = sin(q3)
+    c4 = cos(q4)
+    s4 = sin(q4)
+    t1 = c1*gx + s1*gy
+    t2 = c1*gy - s1*gx
+    t3 = c2*gz - s2*t2
+    t4 = c3*t1 - s3*(c2*t2 + s2*gz)
+    t5 = L_1*t1
+    t6 = t5 - L_2*t3
+    return float(-(Lcog4*m_4*(c4*t4 + s4*t3) - (m_4*(t6 - L_3*t4) - (Lcog3*m_3*t4 - (m_3*t6 - (Lcog2*m_2*t3 - (Lcog1*m_1*t1 + m_2*t5)))))))
+
+
 def regressor(q, qd, qdd, k, g):
     """Y with tau = Y pi, N x len(STANDARD_PARAMETERS); k in the order of KINEMATIC.
 
@@ -1076,6 +1154,22 @@ def regressor(q, qd, qdd, k, g):
     t66 = t62 - s4*t20
     t67 = t64 + c4*t20
     return np.array([[0.0, t1, 0.0, qdd1, -(L_1*(s2*t34 - c2*t35)), -(s2*t32 + L_1*(s2*t6 - c2*t23)), t46 + s2*t22, -(t46 - s2*t5), -(s2*L_2*(c3*t39 + s3*t40) + L_1*(s2*t36 + c2*t47)), -(c2*t40 - s2*(c3*t36 - L_2*(c3*t11 - s3*t26)) + L_1*(s2*t27 + c2*t48)), c2*t12 - s2*(t50 - c3*t24), -(c2*t25 - s2*(t50 + c3*t13)), -(c2*t54 - s2*(c3*t53 - L_2*(c3*t51 + s3*t42)) + L_1*(s2*t52 + c2*t55)), -(c2*t60 + s2*(s3*t58 - c3*t59 + L_2*(c3*t56 + s3*t31)) + L_1*(s2*t57 + c2*t61)), c2*t65 - s2*(s3*t63 - c3*t19), -(c2*t67 - s2*(s3*t66 - c3*t29))], [0.0, 0.0, 0.0, 0.0, 0.0, t35, -t7, qdd2, -(L_2*t47), s3*t36 - L_2*t48, t49 + s3*t24, -(t49 - s3*t13), s3*t53 - L_2*t55, c3*t58 + s3*t59 - L_2*t61, c3*t63 + s3*t19, -(c3*t66 + s3*t29)], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t40, -t12, t25, t54, t60, -t65, t67], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t45, -t19, t29]])
+
+
+def standard_parameters(p):
+    """pi, the standard parameters (STANDARD_PARAMETERS) of the chain's parameters p.
+
+    Operations: 8 mul, 0 add, 0 sin/cos."""
+    _, Lcog1, m_1, _, Lcog2, m_2, _, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    t1 = Lcog1*m_1
+    t2 = Lcog2*m_2
+    t3 = Lcog3*m_3
+    t4 = Lcog4*m_4
+    t5 = Lcog1*t1
+    t6 = Lcog2*t2
+    t7 = Lcog3*t3
+    t8 = Lcog4*t4
+    return np.array([m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8])
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -2117,6 +2211,78 @@ def coriolis_matrix_many(q, qd, p):
     t202 = qd1*t144
     t203 = qd1*t150 + qd2*t133
     return _stack([qd1*(c2*t178 + s2*(Lcog2*L_1*m_2 + s3*t174 + c3*t177 + L_2*(c3*t175 + s3*t176)) - L_1*(s2*(t1*t13 + t163 - t173) + c2*(t153 - t179))) - 0.5*(qd4*t122 - (qd2*t120 - qd3*t121)), qd2*(c2*t192 + s2*(s3*t188 + c3*t191 - L_2*(c3*t189 - s3*t190)) - L_1*(s2*(t1 + t84 + t187) + c2*t193)) - 0.5*(qd4*t141 - (qd1*t120 + qd3*t131)), -(qd3*(s2*(c3*t198 + L_2*c3*t199) + L_1*(s2*t197 + c2*t200)) + 0.5*(qd4*t143 + qd1*t121 - qd2*t131)), qd4*(s2*(c3*t10 - L_2*c3*t6) - L_1*(s2*t7 + c2*t201)) - 0.5*(qd3*t143 + qd1*t122 + qd2*t141), -(qd1*(Lcog2*t153 + c3*t174 - s3*t177 - L_2*t179) + 0.5*(qd3*t144 + qd4*t146)), -(qd2*(c3*t188 - s3*t191 + L_2*t193) - 0.5*(qd3*t147 + qd4*t148)), -(qd3*(s3*t198 + L_2*t200) + 0.5*(qd4*t149 + t202 - qd2*t147)), qd4*(s3*t10 - L_2*t201) - 0.5*(qd3*t149 + qd1*t146 - qd2*t148), -(qd1*t178 - 0.5*(qd2*t144 + qd4*t150)), -(qd2*t192 - 0.5*(t202 + qd4*t133)), -(0.5*qd4*t151), 0.5*(t203 - qd3*t151), -(qd1*t172 + 0.5*(qd2*t152 + qd3*t150)), -(qd2*t186 + 0.5*(qd1*t152 + qd3*t133)), qd3*t196 - 0.5*t203, 0.0], _count, (4, 4))
+
+
+def kinetic_energy_many(q, qd, p):
+    """kinetic_energy for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 72 mul, 51 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    t7 = c4*t3
+    t8 = s4*t3
+    t9 = t6*s4*s4
+    t10 = L_3*m_4
+    t11 = L_3*(t7 + t7 + t10)
+    t12 = t6*c4*s4 + L_3*t8
+    t13 = m_3 + m_4
+    t14 = t2 + t7 + t10
+    t15 = t5 + t6 + t11
+    t16 = t5 + t6 - t9 + t11
+    t17 = c3*t14
+    t18 = s3*t14
+    t19 = t9 - t15
+    t20 = s3*s3*t19
+    t21 = L_2*t13
+    t22 = L_2*(t8 + t8 + t21)
+    t23 = s3*t12 + L_2*t18
+    t24 = c3*t12 + L_2*t17
+    t25 = c2*s2
+    t26 = t6 + L_3*t7
+    t27 = s3*t8
+    return _stack([qd4*0.5*qd4*t6 + qd3*0.5*qd3*t16 + qd1*(0.5*qd1*(Lcog1*Lcog1*m_1 + t16 - (s2*s2*(t16 - (t4 + t15 + t20 + t22)) - t23*(t25 + t25)) - L_1*(t17 + t17 - L_1*(m_2 + t13))) - (qd4*(s2*(c3*t26 + L_2*c3*t8) - L_1*(s2*t7 - c2*t27)) + qd2*(c2*t24 + s2*c3*s3*t19 - L_1*(c2*(t1 + t8 + t21) - s2*t18)) + qd3*(c2*t16 + s2*t23 - L_1*c2*t17))) + qd2*(0.5*qd2*(t4 + t9 - t20 + t22) + qd3*t24 - qd4*(s3*t26 + L_2*t27))], _count, ())
+
+
+def potential_energy_many(q, p, g):
+    """potential_energy for S states: q of shape (S, N), one state per row, g of shape (S, 3) or 3 numbers.
+
+    Operations per state: 26 mul, 15 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _gravity(g, _count)
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gx + s1*gy
+    t2 = c1*gy - s1*gx
+    t3 = c2*gz - s2*t2
+    t4 = c3*t1 - s3*(c2*t2 + s2*gz)
+    t5 = L_1*t1
+    t6 = t5 - L_2*t3
+    return _stack([-(Lcog4*m_4*(c4*t4 + s4*t3) - (m_4*(t6 - L_3*t4) - (Lcog3*m_3*t4 - (m_3*t6 - (Lcog2*m_2*t3 - (Lcog1*m_1*t1 + m_2*t5))))))], _count, ())
 
 
 def regressor_many(q, qd, qdd, k, g):

@@ -55,9 +55,20 @@ Operation counts per call (each shared subexpression once), and the method:
                          qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: recursive Newton-Euler at unit
                          rates: C(:,i) = h(e_i), B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k); B:
                          closed form)
+  kinetic_energy         82 mul, 59 add, 6 sin/cos
+                         T(q, qd) = qd^T M qd / 2: qd^T M qd / 2; M: customised CRBA (composite
+                         rigid bodies)
+  potential_energy       28 mul, 15 add, 8 sin/cos
+                         V(q, g), G = dV/dq (zero with every COG at the base origin; parameters not
+                         in p as 0): sum of m_i g.o_i + h_i.g_i over the links (frame origins o_i
+                         and g carried out from the base)
   regressor              164 mul, 112 add, 8 sin/cos
                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
                          regressor
+  standard_parameters    8 mul, 0 add, 0 sin/cos
+                         pi(p): the standard parameters (the columns of Y) of the chain's
+                         parameters: the definitions (m_i, m_i times the COG, the inertia about the
+                         frame origin), with CSE
   base_regressor         130 mul, 93 add, 8 sin/cos
                          Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised
                          Newton-Euler regressor
@@ -994,6 +1005,77 @@ def coriolis_matrix(q, qd, p):
     return np.array([[qd1*(c2*t170 + s2*(Lcog2*L_1*m_2 - (s3*t164 - c3*t169 - L_2*(c3*t167 + s3*t168))) - L_1*(s2*(t1*t17 + t155 + t165) + c2*(t145 - t171))) + 0.5*(qd4*t116 + qd2*t114 - qd3*t115), qd2*(c2*t184 - s2*(s3*t178 - c3*t183 + L_2*(c3*t181 - s3*t182)) - L_1*(s2*(t1 + t77 + t179) + c2*t185)) - 0.5*(qd4*t134 - (qd1*t114 + qd3*t123)), -(qd3*(c2*t192 + s2*(s3*t188 - c3*t191 + L_2*(c3*t13 - s3*t190)) - L_1*(s2*t189 - c2*t193)) + 0.5*(qd4*t136 + qd1*t115 - qd2*t123)), qd4*(c2*t11 - s2*(c3*t12 - L_2*s3*t7) + L_1*(s2*t6 - c2*t14)) - 0.5*(qd3*t136 - (qd1*t116 - qd2*t134))], [-(qd1*(Lcog2*t145 - (c3*t164 + s3*t169 + L_2*t171)) - 0.5*(qd3*t137 - qd4*t138)), qd2*(c3*t178 + s3*t183 - L_2*t185) - 0.5*(qd3*t139 - qd4*t140), qd3*(c3*t188 + s3*t191 - L_2*t193) - 0.5*(qd4*t141 - (t194 - qd2*t139)), -(qd4*(s3*t12 + L_2*t14) + 0.5*(qd3*t141 + t195 - qd2*t140))], [-(qd1*t170 + 0.5*(qd2*t137 + qd4*t142)), -(qd2*t184 + 0.5*(t194 + qd4*t143)), qd3*t192 + 0.5*qd4*t144, -(qd4*t11 + 0.5*(t196 - qd3*t144))], [-(qd1*t164 - 0.5*(qd2*t138 + qd3*t142)), -(qd2*t178 - 0.5*(t195 + qd3*t143)), -(qd3*t188 - 0.5*t196), 0.0]])
 
 
+def kinetic_energy(q, qd, p):
+    """T = qd^T M qd / 2, the kinetic energy (rotors included).
+
+    Operations: 82 mul, 59 add, 6 sin/cos."""
+    _, q2, q3, q4 = _vector(q, 4, "q")
+    qd1, qd2, qd3, qd4 = _vector(qd, 4, "qd")
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    t1 = Lcog2*m_2
+    c3 = cos(q3)
+    s3 = sin(q3)
+    t2 = Lcog3*m_3
+    c4 = cos(q4)
+    s4 = sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    t7 = c4*t3
+    t8 = s4*t3
+    t9 = t6*s4*s4
+    t10 = t6*c4*s4
+    t11 = L_3*m_4
+    t12 = L_3*t11
+    t13 = L_3*t8
+    t14 = L_3*t7
+    t15 = m_3 + m_4
+    t16 = t2 + t11
+    t17 = t5 + t6 - t9 + t12
+    t18 = t5 + t9 + t12
+    t19 = c3*t16 - s3*t8
+    t20 = s3*t16 + c3*t8
+    t21 = s3*s3
+    t22 = c3*s3
+    t23 = t6 - t17
+    t24 = t21*t23 - t13*(t22 + t22)
+    t25 = L_2*t15
+    t26 = L_2*(t7 + t7 - t25)
+    t27 = s3*t14 + c3*t10 - L_2*t20
+    t28 = c3*t14 - s3*t10 - L_2*t19
+    t29 = c2*s2
+    t30 = c3*t7
+    return float(qd4*0.5*qd4*t6 + qd3*(0.5*qd3*t18 + qd4*t14) + qd1*(0.5*qd1*(Lcog1*Lcog1*m_1 + t18 - (s2*s2*(t18 - (t4 + t17 + t24 - t26)) + t27*(t29 + t29)) - L_1*(t19 + t19 - L_1*(m_2 + t15))) - (qd4*(c2*t14 - s2*(s3*t6 - c3*t13 - L_2*s3*t7) - L_1*(s2*t8 + c2*t30)) - (qd2*(c2*t28 - s2*(t22*t23 - t13*(1.0 - (t21 + t21))) + L_1*(c2*(t1 - (t7 - t25)) - s2*t20)) - qd3*(c2*t18 - s2*t27 - L_1*c2*t19)))) + qd2*(0.5*qd2*(t4 + t6 - t24 - t26) - (qd3*t28 + qd4*(c3*t6 + s3*t13 - L_2*t30))))
+
+
+def potential_energy(q, p, g):
+    """V with G = dV/dq: the potential energy in g (sum of m_i g.c_i, c_i each COG from the base).
+
+    Operations: 28 mul, 15 add, 8 sin/cos."""
+    q1, q2, q3, q4 = _vector(q, 4, "q")
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = cos(q1)
+    s1 = sin(q1)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    c3 = cos(q3)
+    s3 = sin(q3)
+    c4 = cos(q4)
+    s4 = sin(q4)
+    t1 = c1*gx + s1*gy
+    t2 = c1*gy - s1*gx
+    t3 = c2*gz - s2*t2
+    t4 = c2*t2 + s2*gz
+    t5 = c3*t1 - s3*t4
+    t6 = L_1*t1
+    t7 = t6 - L_2*t3
+    return float(Lcog4*m_4*(c4*t3 + s4*(c3*t4 + s3*t1)) + m_4*(t7 - L_3*t5) - (Lcog3*m_3*t5 - (m_3*t7 - (Lcog2*m_2*t3 - (Lcog1*m_1*t1 + m_2*t6)))))
+
+
 def regressor(q, qd, qdd, k, g):
     """Y with tau = Y pi, N x len(STANDARD_PARAMETERS); k in the order of KINEMATIC.
 
@@ -1078,6 +1160,22 @@ def regressor(q, qd, qdd, k, g):
     t65 = t61 - s4*t20
     t66 = t63 + c4*t20
     return np.array([[0.0, t1, 0.0, qdd1, -(L_1*(s2*t34 - c2*t35)), -(s2*t32 + L_1*(s2*t6 - c2*t23)), t46 + s2*t22, -(t46 - s2*t5), -(s2*L_2*(c3*t39 + s3*t40) + L_1*(s2*t36 + c2*t47)), -(c2*t40 - s2*(c3*t36 - L_2*(c3*t11 - s3*t26)) + L_1*(s2*t27 + c2*t48)), c2*t12 - s2*(t50 - c3*t24), -(c2*t25 - s2*(t50 + c3*t13)), -(c2*t54 - s2*(c3*t53 - L_2*(c3*t41 + s3*t52)) + L_1*(s2*t51 + c2*t55)), -(c2*t59 - s2*(s3*t45 + c3*t58 - L_2*(c3*t31 - s3*t57)) - L_1*(s2*t56 - c2*t60)), -(c2*t62 + s2*(s3*t19 + c3*t64)), c2*t65 + s2*(s3*t29 + c3*t66)], [0.0, 0.0, 0.0, 0.0, 0.0, t35, -t7, qdd2, -(L_2*t47), s3*t36 - L_2*t48, t49 + s3*t24, -(t49 - s3*t13), s3*t53 - L_2*t55, -(c3*t45 - s3*t58 + L_2*t60), c3*t19 - s3*t64, -(c3*t29 - s3*t66)], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t40, -t12, t25, t54, t59, t62, -t65], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t45, -t19, t29]])
+
+
+def standard_parameters(p):
+    """pi, the standard parameters (STANDARD_PARAMETERS) of the chain's parameters p.
+
+    Operations: 8 mul, 0 add, 0 sin/cos."""
+    _, Lcog1, m_1, _, Lcog2, m_2, _, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    t1 = Lcog1*m_1
+    t2 = Lcog2*m_2
+    t3 = Lcog3*m_3
+    t4 = Lcog4*m_4
+    t5 = Lcog1*t1
+    t6 = Lcog2*t2
+    t7 = Lcog3*t3
+    t8 = Lcog4*t4
+    return np.array([m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8])
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -2120,6 +2218,82 @@ def coriolis_matrix_many(q, qd, p):
     t195 = qd1*t138
     t196 = qd1*t142 + qd2*t143
     return _stack([qd1*(c2*t170 + s2*(Lcog2*L_1*m_2 - (s3*t164 - c3*t169 - L_2*(c3*t167 + s3*t168))) - L_1*(s2*(t1*t17 + t155 + t165) + c2*(t145 - t171))) + 0.5*(qd4*t116 + qd2*t114 - qd3*t115), qd2*(c2*t184 - s2*(s3*t178 - c3*t183 + L_2*(c3*t181 - s3*t182)) - L_1*(s2*(t1 + t77 + t179) + c2*t185)) - 0.5*(qd4*t134 - (qd1*t114 + qd3*t123)), -(qd3*(c2*t192 + s2*(s3*t188 - c3*t191 + L_2*(c3*t13 - s3*t190)) - L_1*(s2*t189 - c2*t193)) + 0.5*(qd4*t136 + qd1*t115 - qd2*t123)), qd4*(c2*t11 - s2*(c3*t12 - L_2*s3*t7) + L_1*(s2*t6 - c2*t14)) - 0.5*(qd3*t136 - (qd1*t116 - qd2*t134)), -(qd1*(Lcog2*t145 - (c3*t164 + s3*t169 + L_2*t171)) - 0.5*(qd3*t137 - qd4*t138)), qd2*(c3*t178 + s3*t183 - L_2*t185) - 0.5*(qd3*t139 - qd4*t140), qd3*(c3*t188 + s3*t191 - L_2*t193) - 0.5*(qd4*t141 - (t194 - qd2*t139)), -(qd4*(s3*t12 + L_2*t14) + 0.5*(qd3*t141 + t195 - qd2*t140)), -(qd1*t170 + 0.5*(qd2*t137 + qd4*t142)), -(qd2*t184 + 0.5*(t194 + qd4*t143)), qd3*t192 + 0.5*qd4*t144, -(qd4*t11 + 0.5*(t196 - qd3*t144)), -(qd1*t164 - 0.5*(qd2*t138 + qd3*t142)), -(qd2*t178 - 0.5*(t195 + qd3*t143)), -(qd3*t188 - 0.5*t196), 0.0], _count, (4, 4))
+
+
+def kinetic_energy_many(q, qd, p):
+    """kinetic_energy for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 82 mul, 59 add, 6 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    _, q2, q3, q4 = _q
+    _qd = _states(qd, 4, "qd", _count)
+    qd1, qd2, qd3, qd4 = _qd
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t3 = Lcog4*m_4
+    t4 = Lcog2*t1
+    t5 = Lcog3*t2
+    t6 = Lcog4*t3
+    t7 = c4*t3
+    t8 = s4*t3
+    t9 = t6*s4*s4
+    t10 = t6*c4*s4
+    t11 = L_3*m_4
+    t12 = L_3*t11
+    t13 = L_3*t8
+    t14 = L_3*t7
+    t15 = m_3 + m_4
+    t16 = t2 + t11
+    t17 = t5 + t6 - t9 + t12
+    t18 = t5 + t9 + t12
+    t19 = c3*t16 - s3*t8
+    t20 = s3*t16 + c3*t8
+    t21 = s3*s3
+    t22 = c3*s3
+    t23 = t6 - t17
+    t24 = t21*t23 - t13*(t22 + t22)
+    t25 = L_2*t15
+    t26 = L_2*(t7 + t7 - t25)
+    t27 = s3*t14 + c3*t10 - L_2*t20
+    t28 = c3*t14 - s3*t10 - L_2*t19
+    t29 = c2*s2
+    t30 = c3*t7
+    return _stack([qd4*0.5*qd4*t6 + qd3*(0.5*qd3*t18 + qd4*t14) + qd1*(0.5*qd1*(Lcog1*Lcog1*m_1 + t18 - (s2*s2*(t18 - (t4 + t17 + t24 - t26)) + t27*(t29 + t29)) - L_1*(t19 + t19 - L_1*(m_2 + t15))) - (qd4*(c2*t14 - s2*(s3*t6 - c3*t13 - L_2*s3*t7) - L_1*(s2*t8 + c2*t30)) - (qd2*(c2*t28 - s2*(t22*t23 - t13*(1.0 - (t21 + t21))) + L_1*(c2*(t1 - (t7 - t25)) - s2*t20)) - qd3*(c2*t18 - s2*t27 - L_1*c2*t19)))) + qd2*(0.5*qd2*(t4 + t6 - t24 - t26) - (qd3*t28 + qd4*(c3*t6 + s3*t13 - L_2*t30)))], _count, ())
+
+
+def potential_energy_many(q, p, g):
+    """potential_energy for S states: q of shape (S, N), one state per row, g of shape (S, 3) or 3 numbers.
+
+    Operations per state: 28 mul, 15 add, 8 sin/cos."""
+    _q = _states(q, 4, "q")
+    _count = _q.shape[1]
+    q1, q2, q3, q4 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    gx, gy, gz = _gravity(g, _count)
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    c4 = np.cos(q4)
+    s4 = np.sin(q4)
+    t1 = c1*gx + s1*gy
+    t2 = c1*gy - s1*gx
+    t3 = c2*gz - s2*t2
+    t4 = c2*t2 + s2*gz
+    t5 = c3*t1 - s3*t4
+    t6 = L_1*t1
+    t7 = t6 - L_2*t3
+    return _stack([Lcog4*m_4*(c4*t3 + s4*(c3*t4 + s3*t1)) + m_4*(t7 - L_3*t5) - (Lcog3*m_3*t5 - (m_3*t7 - (Lcog2*m_2*t3 - (Lcog1*m_1*t1 + m_2*t6))))], _count, ())
 
 
 def regressor_many(q, qd, qdd, k, g):

@@ -52,9 +52,20 @@
  *                          C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
  *                          (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
  *                          qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
+ *   kinetic_energy         35 mul, 21 add, 3 sin/cos
+ *                          T(q, qd) = qd^T M qd / 2: qd^T M qd / 2; M: customised CRBA (composite
+ *                          rigid bodies)
+ *   potential_energy       22 mul, 11 add, 8 sin/cos
+ *                          V(q, g), G = dV/dq (zero with every COG at the base origin; parameters not
+ *                          in p as 0): sum of m_i g.o_i + h_i.g_i over the links (frame origins o_i
+ *                          and g carried out from the base)
  *   regressor              40 mul, 25 add, 8 sin/cos
  *                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
  *                          regressor
+ *   standard_parameters    8 mul, 0 add, 0 sin/cos
+ *                          pi(p): the standard parameters (the columns of Y) of the chain's
+ *                          parameters: the definitions (m_i, m_i times the COG, the inertia about the
+ *                          frame origin), with CSE
  *   base_regressor         25 mul, 19 add, 8 sin/cos
  *                          Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised
  *                          Newton-Euler regressor
@@ -94,7 +105,10 @@ int dnestarparparpar4_forward_dynamics(const double q[4], const double qd[4], co
 void dnestarparparpar4_B(const double q[4], const double p[9], double B[24]);
 void dnestarparparpar4_C(const double q[4], const double p[9], double C[16]);
 void dnestarparparpar4_coriolis_matrix(const double q[4], const double qd[4], const double p[9], double Cqd[16]);
+double dnestarparparpar4_kinetic_energy(const double q[4], const double qd[4], const double p[9]);
+double dnestarparparpar4_potential_energy(const double q[4], const double p[9], const double g[3]);
 void dnestarparparpar4_regressor(const double q[4], const double qd[4], const double qdd[4], const double k[1], const double g[3], double Y[64]);
+void dnestarparparpar4_standard_parameters(const double p[9], double pi[16]);
 void dnestarparparpar4_base_regressor(const double q[4], const double qd[4], const double qdd[4], const double k[1], const double g[3], double Yb[32]);
 void dnestarparparpar4_base_parameters(const double p[9], double beta[8]);
 void dnestarparparpar4_floor_base_regressor(const double q[4], const double qd[4], const double qdd[4], const double k[1], const double g[3], double Yb_floor[28]);

@@ -57,9 +57,20 @@
  *                          rates: C(:,i) = h(e_i), B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k); B:
  *                          recursive Newton-Euler at unit rates: C(:,i) = h(e_i), B(:,jk) = h(e_j +
  *                          e_k) - C(:,j) - C(:,k))
+ *   kinetic_energy         25 mul, 12 add, 4 sin/cos
+ *                          T(q, qd) = qd^T M qd / 2: qd^T M qd / 2; M: customised CRBA (composite
+ *                          rigid bodies)
+ *   potential_energy       15 mul, 7 add, 6 sin/cos
+ *                          V(q, g), G = dV/dq (zero with every COG at the base origin; parameters not
+ *                          in p as 0): sum of m_i g.o_i + h_i.g_i over the links (frame origins o_i
+ *                          and g carried out from the base)
  *   regressor              34 mul, 18 add, 6 sin/cos
  *                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
  *                          regressor
+ *   standard_parameters    6 mul, 0 add, 0 sin/cos
+ *                          pi(p): the standard parameters (the columns of Y) of the chain's
+ *                          parameters: the definitions (m_i, m_i times the COG, the inertia about the
+ *                          frame origin), with CSE
  *   base_regressor         33 mul, 18 add, 6 sin/cos
  *                          Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised
  *                          Newton-Euler regressor
@@ -99,7 +110,10 @@ int dnebrperpperp3_forward_dynamics(const double q[3], const double qd[3], const
 void dnebrperpperp3_B(const double q[3], const double p[7], double B[9]);
 void dnebrperpperp3_C(const double q[3], const double p[7], double C[9]);
 void dnebrperpperp3_coriolis_matrix(const double q[3], const double qd[3], const double p[7], double Cqd[9]);
+double dnebrperpperp3_kinetic_energy(const double q[3], const double qd[3], const double p[7]);
+double dnebrperpperp3_potential_energy(const double q[3], const double p[7], const double g[3]);
 void dnebrperpperp3_regressor(const double q[3], const double qd[3], const double qdd[3], const double k[1], const double g[3], double Y[36]);
+void dnebrperpperp3_standard_parameters(const double p[7], double pi[12]);
 void dnebrperpperp3_base_regressor(const double q[3], const double qd[3], const double qdd[3], const double k[1], const double g[3], double Yb[24]);
 void dnebrperpperp3_base_parameters(const double p[7], double beta[8]);
 void dnebrperpperp3_floor_base_regressor(const double q[3], const double qd[3], const double qdd[3], const double k[1], const double g[3], double Yb_floor[21]);

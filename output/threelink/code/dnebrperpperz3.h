@@ -52,9 +52,20 @@
  *                          C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
  *                          (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
  *                          qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
+ *   kinetic_energy         27 mul, 10 add, 4 sin/cos
+ *                          T(q, qd) = qd^T M qd / 2: qd^T M qd / 2; M: customised CRBA (composite
+ *                          rigid bodies)
+ *   potential_energy       17 mul, 9 add, 6 sin/cos
+ *                          V(q, g), G = dV/dq (zero with every COG at the base origin; parameters not
+ *                          in p as 0): sum of m_i g.o_i + h_i.g_i over the links (frame origins o_i
+ *                          and g carried out from the base)
  *   regressor              43 mul, 25 add, 6 sin/cos
  *                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
  *                          regressor
+ *   standard_parameters    6 mul, 0 add, 0 sin/cos
+ *                          pi(p): the standard parameters (the columns of Y) of the chain's
+ *                          parameters: the definitions (m_i, m_i times the COG, the inertia about the
+ *                          frame origin), with CSE
  *   base_regressor         37 mul, 22 add, 6 sin/cos
  *                          Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised
  *                          Newton-Euler regressor
@@ -94,7 +105,10 @@ int dnebrperpperz3_forward_dynamics(const double q[3], const double qd[3], const
 void dnebrperpperz3_B(const double q[3], const double p[7], double B[9]);
 void dnebrperpperz3_C(const double q[3], const double p[7], double C[9]);
 void dnebrperpperz3_coriolis_matrix(const double q[3], const double qd[3], const double p[7], double Cqd[9]);
+double dnebrperpperz3_kinetic_energy(const double q[3], const double qd[3], const double p[7]);
+double dnebrperpperz3_potential_energy(const double q[3], const double p[7], const double g[3]);
 void dnebrperpperz3_regressor(const double q[3], const double qd[3], const double qdd[3], const double k[1], const double g[3], double Y[36]);
+void dnebrperpperz3_standard_parameters(const double p[7], double pi[12]);
 void dnebrperpperz3_base_regressor(const double q[3], const double qd[3], const double qdd[3], const double k[1], const double g[3], double Yb[24]);
 void dnebrperpperz3_base_parameters(const double p[7], double beta[8]);
 void dnebrperpperz3_floor_base_regressor(const double q[3], const double qd[3], const double qdd[3], const double k[1], const double g[3], double Yb_floor[21]);

@@ -54,9 +54,20 @@ Operation counts per call (each shared subexpression once), and the method:
                          qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: recursive Newton-Euler at unit
                          rates: C(:,i) = h(e_i), B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k); B:
                          closed form)
+  kinetic_energy         41 mul, 24 add, 4 sin/cos
+                         T(q, qd) = qd^T M qd / 2: qd^T M qd / 2; M: customised CRBA (composite
+                         rigid bodies)
+  potential_energy       20 mul, 10 add, 6 sin/cos
+                         V(q, g), G = dV/dq (zero with every COG at the base origin; parameters not
+                         in p as 0): sum of m_i g.o_i + h_i.g_i over the links (frame origins o_i
+                         and g carried out from the base)
   regressor              74 mul, 47 add, 6 sin/cos
                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
                          regressor
+  standard_parameters    6 mul, 0 add, 0 sin/cos
+                         pi(p): the standard parameters (the columns of Y) of the chain's
+                         parameters: the definitions (m_i, m_i times the COG, the inertia about the
+                         frame origin), with CSE
   base_regressor         63 mul, 43 add, 6 sin/cos
                          Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised
                          Newton-Euler regressor
@@ -486,6 +497,52 @@ def coriolis_matrix(q, qd, p):
     return np.array([[qd1*(s2*t35 + c2*(c3*t34 + L_2*t36) + L_1*t36) - 0.5*(qd2*t25 + qd3*t26), -(qd2*(s2*t39 - c2*(c3*t21 - L_2*t40) + L_1*t40) + 0.5*(qd1*t25 - qd3*t27)), -(qd3*(c2*L_2*t4 + L_1*t4) + 0.5*(qd1*t26 - qd2*t27))], [qd1*(Lcog2*(m_2*t30 + t1*t9) + s3*t34 + L_2*(s3*t32 + c3*t33)) - 0.5*qd3*t28, qd2*(s3*t21 - L_2*(s3*t37 + c3*t38)) + 0.5*qd3*t29, -(qd3*L_2*s3*t2 + 0.5*(t41 - qd2*t29))], [qd1*t35 + 0.5*qd2*t28, -(qd2*t39 - 0.5*t41), 0.0]])
 
 
+def kinetic_energy(q, qd, p):
+    """T = qd^T M qd / 2, the kinetic energy (rotors included).
+
+    Operations: 41 mul, 24 add, 4 sin/cos."""
+    _, q2, q3 = _vector(q, 3, "q")
+    qd1, qd2, qd3 = _vector(qd, 3, "qd")
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3 = _parameters(p)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    t1 = Lcog2*m_2
+    c3 = cos(q3)
+    s3 = sin(q3)
+    t2 = Lcog3*m_3
+    t3 = Lcog2*t1
+    t4 = Lcog3*t2
+    t5 = s3*t2
+    t6 = t4*s3*s3
+    t7 = L_2*m_3
+    t8 = L_2*t7
+    t9 = L_2*t5
+    t10 = L_2*c3*t2
+    t11 = t3 + t4 - t6 + t8
+    t12 = c2*(t1 + t7) - s2*t5
+    t13 = c2*s2
+    return float(qd3*0.5*qd3*t4 + qd1*(0.5*qd1*(Lcog1*Lcog1*m_1 + t11 + s2*s2*(t4 - t11) - t9*(t13 + t13) + L_1*(t12 + t12 + L_1*(m_2 + m_3))) + qd2*(s2*t10 + c2*t4*c3*s3) + qd3*(s2*t4 - c2*t9 - L_1*t5)) + qd2*(0.5*qd2*(t3 + t6 + t8) + qd3*t10))
+
+
+def potential_energy(q, p, g):
+    """V with G = dV/dq: the potential energy in g (sum of m_i g.c_i, c_i each COG from the base).
+
+    Operations: 20 mul, 10 add, 6 sin/cos."""
+    q1, q2, q3 = _vector(q, 3, "q")
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = cos(q1)
+    s1 = sin(q1)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    c3 = cos(q3)
+    s3 = sin(q3)
+    t1 = c1*gx + s1*gy
+    t2 = c2*t1 + s2*gz
+    t3 = L_1*t1
+    return float(Lcog3*m_3*(c3*(c1*gy - s1*gx) + s3*(c2*gz - s2*t1)) + m_3*(t3 + L_2*t2) + Lcog2*m_2*t2 + Lcog1*m_1*t1 + m_2*t3)
+
+
 def regressor(q, qd, qdd, k, g):
     """Y with tau = Y pi, N x len(STANDARD_PARAMETERS); k in the order of KINEMATIC.
 
@@ -533,6 +590,20 @@ def regressor(q, qd, qdd, k, g):
     t30 = c3*t13
     t31 = s3*t13
     return np.array([[0.0, t1, 0.0, qdd1, L_1*t20, c2*t20 - t15*L_1, -(t27 + c2*t14), t27 - c2*t5, c2*L_2*t28 + L_1*t28, s2*t26 - c2*(c3*t22 + L_2*t29) - L_1*t29, -(s2*t11 + c2*(t31 - c3*t16)), s2*t17 + c2*(t31 + c3*t12)], [0.0, 0.0, 0.0, 0.0, 0.0, t21, t6, qdd2, L_2*(s3*t25 + c3*t26), -(s3*t22 + L_2*(s3*t10 + c3*t18)), t30 + s3*t16, -(t30 - s3*t12)], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t26, -t11, t17]])
+
+
+def standard_parameters(p):
+    """pi, the standard parameters (STANDARD_PARAMETERS) of the chain's parameters p.
+
+    Operations: 6 mul, 0 add, 0 sin/cos."""
+    _, Lcog1, m_1, _, Lcog2, m_2, Lcog3, m_3 = _parameters(p)
+    t1 = Lcog1*m_1
+    t2 = Lcog2*m_2
+    t3 = Lcog3*m_3
+    t4 = Lcog1*t1
+    t5 = Lcog2*t2
+    t6 = Lcog3*t3
+    return np.array([m_1, t1, t4, t4, m_2, t2, t5, t5, m_3, t3, t6, t6])
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -1002,6 +1073,57 @@ def coriolis_matrix_many(q, qd, p):
     t40 = c3*t37 - s3*t38
     t41 = qd1*t28
     return _stack([qd1*(s2*t35 + c2*(c3*t34 + L_2*t36) + L_1*t36) - 0.5*(qd2*t25 + qd3*t26), -(qd2*(s2*t39 - c2*(c3*t21 - L_2*t40) + L_1*t40) + 0.5*(qd1*t25 - qd3*t27)), -(qd3*(c2*L_2*t4 + L_1*t4) + 0.5*(qd1*t26 - qd2*t27)), qd1*(Lcog2*(m_2*t30 + t1*t9) + s3*t34 + L_2*(s3*t32 + c3*t33)) - 0.5*qd3*t28, qd2*(s3*t21 - L_2*(s3*t37 + c3*t38)) + 0.5*qd3*t29, -(qd3*L_2*s3*t2 + 0.5*(t41 - qd2*t29)), qd1*t35 + 0.5*qd2*t28, -(qd2*t39 - 0.5*t41), 0.0], _count, (3, 3))
+
+
+def kinetic_energy_many(q, qd, p):
+    """kinetic_energy for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 41 mul, 24 add, 4 sin/cos."""
+    _q = _states(q, 3, "q")
+    _count = _q.shape[1]
+    _, q2, q3 = _q
+    _qd = _states(qd, 3, "qd", _count)
+    qd1, qd2, qd3 = _qd
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    t3 = Lcog2*t1
+    t4 = Lcog3*t2
+    t5 = s3*t2
+    t6 = t4*s3*s3
+    t7 = L_2*m_3
+    t8 = L_2*t7
+    t9 = L_2*t5
+    t10 = L_2*c3*t2
+    t11 = t3 + t4 - t6 + t8
+    t12 = c2*(t1 + t7) - s2*t5
+    t13 = c2*s2
+    return _stack([qd3*0.5*qd3*t4 + qd1*(0.5*qd1*(Lcog1*Lcog1*m_1 + t11 + s2*s2*(t4 - t11) - t9*(t13 + t13) + L_1*(t12 + t12 + L_1*(m_2 + m_3))) + qd2*(s2*t10 + c2*t4*c3*s3) + qd3*(s2*t4 - c2*t9 - L_1*t5)) + qd2*(0.5*qd2*(t3 + t6 + t8) + qd3*t10)], _count, ())
+
+
+def potential_energy_many(q, p, g):
+    """potential_energy for S states: q of shape (S, N), one state per row, g of shape (S, 3) or 3 numbers.
+
+    Operations per state: 20 mul, 10 add, 6 sin/cos."""
+    _q = _states(q, 3, "q")
+    _count = _q.shape[1]
+    q1, q2, q3 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3 = _parameters(p)
+    gx, gy, gz = _gravity(g, _count)
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t1 = c1*gx + s1*gy
+    t2 = c2*t1 + s2*gz
+    t3 = L_1*t1
+    return _stack([Lcog3*m_3*(c3*(c1*gy - s1*gx) + s3*(c2*gz - s2*t1)) + m_3*(t3 + L_2*t2) + Lcog2*m_2*t2 + Lcog1*m_1*t1 + m_2*t3], _count, ())
 
 
 def regressor_many(q, qd, qdd, k, g):

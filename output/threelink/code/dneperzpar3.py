@@ -51,9 +51,20 @@ Operation counts per call (each shared subexpression once), and the method:
                          C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
                          (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
                          qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
+  kinetic_energy         39 mul, 25 add, 4 sin/cos
+                         T(q, qd) = qd^T M qd / 2: qd^T M qd / 2; M: customised CRBA (composite
+                         rigid bodies)
+  potential_energy       20 mul, 11 add, 6 sin/cos
+                         V(q, g), G = dV/dq (zero with every COG at the base origin; parameters not
+                         in p as 0): sum of m_i g.o_i + h_i.g_i over the links (frame origins o_i
+                         and g carried out from the base)
   regressor              82 mul, 56 add, 6 sin/cos
                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
                          regressor
+  standard_parameters    6 mul, 0 add, 0 sin/cos
+                         pi(p): the standard parameters (the columns of Y) of the chain's
+                         parameters: the definitions (m_i, m_i times the COG, the inertia about the
+                         frame origin), with CSE
   base_regressor         67 mul, 47 add, 6 sin/cos
                          Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised
                          Newton-Euler regressor
@@ -428,6 +439,51 @@ def coriolis_matrix(q, qd, p):
     return np.array([[0.5*(qd2*t13 - qd3*t14), -(qd2*L_1*(s2*(t1 + t4) + t2*s23) - 0.5*(qd1*t13 - qd3*t15)), -(qd3*s23*t8 + 0.5*(qd1*t14 + qd2*t15))], [-(qd1*(s2x23*t9 + s2x2*0.5*t6 + s2x22x3*0.5*t3)), -(0.5*qd3*t16), -(qd3*t10 + 0.5*qd2*t16)], [qd1*t11*0.5*t2, qd2*t10, 0.0]])
 
 
+def kinetic_energy(q, qd, p):
+    """T = qd^T M qd / 2, the kinetic energy (rotors included).
+
+    Operations: 39 mul, 25 add, 4 sin/cos."""
+    _, q2, q3 = _vector(q, 3, "q")
+    qd1, qd2, qd3 = _vector(qd, 3, "qd")
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3 = _parameters(p)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    t1 = Lcog2*m_2
+    c3 = cos(q3)
+    s3 = sin(q3)
+    t2 = Lcog3*m_3
+    t3 = Lcog2*t1
+    t4 = Lcog3*t2
+    t5 = c3*t2
+    t6 = s3*t2
+    t7 = t4*s3*s3
+    t8 = L_2*m_3
+    t9 = L_2*(t5 + t5 + t8)
+    t10 = s2*t6
+    t11 = c2*s2
+    return float(qd3*0.5*qd3*t4 + qd1*(0.5*qd1*(Lcog1*Lcog1*m_1 + t7 - (s2*s2*(t7 - (t3 + t4 - t7 + t9)) - (t4*c3*s3 + L_2*t6)*(t11 + t11)) + L_1*L_1*(m_2 + m_3)) + qd2*L_1*(c2*(t1 + t5 + t8) - t10) - qd3*L_1*(t10 - c2*t5)) + qd2*(0.5*qd2*(t3 + t4 + t9) + qd3*(t4 + L_2*t5)))
+
+
+def potential_energy(q, p, g):
+    """V with G = dV/dq: the potential energy in g (sum of m_i g.c_i, c_i each COG from the base).
+
+    Operations: 20 mul, 11 add, 6 sin/cos."""
+    q1, q2, q3 = _vector(q, 3, "q")
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3 = _parameters(p)
+    gx, gy, gz = _vector(g, 3, "g")
+    c1 = cos(q1)
+    s1 = sin(q1)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    c3 = cos(q3)
+    s3 = sin(q3)
+    t1 = c1*gx + s1*gy
+    t2 = c1*gy - s1*gx
+    t3 = c2*gz - s2*t2
+    t4 = L_1*t1
+    return float(-(Lcog3*m_3*(c3*t3 - s3*(c2*t2 + s2*gz)) - (m_3*(t4 - L_2*t3) - (Lcog2*m_2*t3 - (Lcog1*m_1*t1 + m_2*t4)))))
+
+
 def regressor(q, qd, qdd, k, g):
     """Y with tau = Y pi, N x len(STANDARD_PARAMETERS); k in the order of KINEMATIC.
 
@@ -478,6 +534,20 @@ def regressor(q, qd, qdd, k, g):
     t33 = c3*t15
     t34 = s3*t15
     return np.array([[0.0, t1, 0.0, qdd1, -(L_1*(s2*t23 - c2*t24)), -(s2*t21 + L_1*(s2*t6 - c2*t17)), t30 + s2*t16, -(t30 - s2*t5), -(s2*L_2*t27 + L_1*(s2*(c3*t28 + s3*t29) + c2*t31)), -(c2*s3*t27 + s2*(c3*t27 - (t14 + t18)*L_2) + L_1*(s2*(c3*t11 - s3*t20) + c2*t32)), c2*(t33 + s3*t18) - s2*(t34 - c3*t18), -(c2*(t33 - s3*t14) - s2*(t34 + c3*t14))], [0.0, 0.0, 0.0, 0.0, 0.0, t24, -t7, qdd2, -(L_2*t31), t29 - L_2*t32, t13, t19], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t29, t13, t19]])
+
+
+def standard_parameters(p):
+    """pi, the standard parameters (STANDARD_PARAMETERS) of the chain's parameters p.
+
+    Operations: 6 mul, 0 add, 0 sin/cos."""
+    _, Lcog1, m_1, _, Lcog2, m_2, Lcog3, m_3 = _parameters(p)
+    t1 = Lcog1*m_1
+    t2 = Lcog2*m_2
+    t3 = Lcog3*m_3
+    t4 = Lcog1*t1
+    t5 = Lcog2*t2
+    t6 = Lcog3*t3
+    return np.array([m_1, t1, t4, t4, m_2, t2, t5, t5, m_3, t3, t6, t6])
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -896,6 +966,56 @@ def coriolis_matrix_many(q, qd, p):
     t15 = s23*2.0*t8
     t16 = s3*t12
     return _stack([0.5*(qd2*t13 - qd3*t14), -(qd2*L_1*(s2*(t1 + t4) + t2*s23) - 0.5*(qd1*t13 - qd3*t15)), -(qd3*s23*t8 + 0.5*(qd1*t14 + qd2*t15)), -(qd1*(s2x23*t9 + s2x2*0.5*t6 + s2x22x3*0.5*t3)), -(0.5*qd3*t16), -(qd3*t10 + 0.5*qd2*t16), qd1*t11*0.5*t2, qd2*t10, 0.0], _count, (3, 3))
+
+
+def kinetic_energy_many(q, qd, p):
+    """kinetic_energy for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 39 mul, 25 add, 4 sin/cos."""
+    _q = _states(q, 3, "q")
+    _count = _q.shape[1]
+    _, q2, q3 = _q
+    _qd = _states(qd, 3, "qd", _count)
+    qd1, qd2, qd3 = _qd
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3 = _parameters(p)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = Lcog2*m_2
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t2 = Lcog3*m_3
+    t3 = Lcog2*t1
+    t4 = Lcog3*t2
+    t5 = c3*t2
+    t6 = s3*t2
+    t7 = t4*s3*s3
+    t8 = L_2*m_3
+    t9 = L_2*(t5 + t5 + t8)
+    t10 = s2*t6
+    t11 = c2*s2
+    return _stack([qd3*0.5*qd3*t4 + qd1*(0.5*qd1*(Lcog1*Lcog1*m_1 + t7 - (s2*s2*(t7 - (t3 + t4 - t7 + t9)) - (t4*c3*s3 + L_2*t6)*(t11 + t11)) + L_1*L_1*(m_2 + m_3)) + qd2*L_1*(c2*(t1 + t5 + t8) - t10) - qd3*L_1*(t10 - c2*t5)) + qd2*(0.5*qd2*(t3 + t4 + t9) + qd3*(t4 + L_2*t5))], _count, ())
+
+
+def potential_energy_many(q, p, g):
+    """potential_energy for S states: q of shape (S, N), one state per row, g of shape (S, 3) or 3 numbers.
+
+    Operations per state: 20 mul, 11 add, 6 sin/cos."""
+    _q = _states(q, 3, "q")
+    _count = _q.shape[1]
+    q1, q2, q3 = _q
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3 = _parameters(p)
+    gx, gy, gz = _gravity(g, _count)
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    c3 = np.cos(q3)
+    s3 = np.sin(q3)
+    t1 = c1*gx + s1*gy
+    t2 = c1*gy - s1*gx
+    t3 = c2*gz - s2*t2
+    t4 = L_1*t1
+    return _stack([-(Lcog3*m_3*(c3*t3 - s3*(c2*t2 + s2*gz)) - (m_3*(t4 - L_2*t3) - (Lcog2*m_2*t3 - (Lcog1*m_1*t1 + m_2*t4))))], _count, ())
 
 
 def regressor_many(q, qd, qdd, k, g):

@@ -52,9 +52,20 @@
  *                          C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
  *                          (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
  *                          qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
+ *   kinetic_energy         25 mul, 14 add, 2 sin/cos
+ *                          T(q, qd) = qd^T M qd / 2: qd^T M qd / 2; M: customised CRBA (composite
+ *                          rigid bodies)
+ *   potential_energy       17 mul, 8 add, 6 sin/cos
+ *                          V(q, g), G = dV/dq (zero with every COG at the base origin; parameters not
+ *                          in p as 0): sum of m_i g.o_i + h_i.g_i over the links (frame origins o_i
+ *                          and g carried out from the base)
  *   regressor              29 mul, 18 add, 6 sin/cos
  *                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
  *                          regressor
+ *   standard_parameters    6 mul, 0 add, 0 sin/cos
+ *                          pi(p): the standard parameters (the columns of Y) of the chain's
+ *                          parameters: the definitions (m_i, m_i times the COG, the inertia about the
+ *                          frame origin), with CSE
  *   base_regressor         19 mul, 14 add, 6 sin/cos
  *                          Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised
  *                          Newton-Euler regressor
@@ -296,6 +307,45 @@ void dnetypeA3_coriolis_matrix(const double q[3], const double qd[3], const doub
     Cqd[8] = 0.0;
 }
 
+double dnetypeA3_kinetic_energy(const double q[3], const double qd[3], const double p[6])
+{
+    const double L_1 = p[0];
+    const double m_1 = p[1];
+    const double Lcog2 = p[2];
+    const double m_2 = p[3];
+    const double Lcog3 = p[4];
+    const double m_3 = p[5];
+    const double c2 = cos(q[1]);
+    const double t1 = Lcog2*m_2;
+    const double c3 = cos(q[2]);
+    const double t2 = Lcog3*m_3;
+    const double t3 = Lcog2*t1;
+    const double t4 = Lcog3*t2;
+    const double t5 = c3*t2;
+    const double t6 = c2*t1;
+    return qd[2]*0.5*qd[2]*t4 + qd[0]*(0.5*qd[0]*(L_1*L_1*m_1 + t4 + L_1*(t5 + t5 + L_1*m_3) + t3 + L_1*(t6 + t6 + L_1*m_2)) + qd[1]*(t3 + L_1*t6) + qd[2]*(t4 + L_1*t5)) + qd[1]*0.5*qd[1]*t3;
+}
+
+double dnetypeA3_potential_energy(const double q[3], const double p[6], const double g[3])
+{
+    const double L_1 = p[0];
+    const double m_1 = p[1];
+    const double Lcog2 = p[2];
+    const double m_2 = p[3];
+    const double Lcog3 = p[4];
+    const double m_3 = p[5];
+    const double c1 = cos(q[0]);
+    const double s1 = sin(q[0]);
+    const double c2 = cos(q[1]);
+    const double s2 = sin(q[1]);
+    const double c3 = cos(q[2]);
+    const double s3 = sin(q[2]);
+    const double t1 = c1*g[0] + s1*g[1];
+    const double t2 = c1*g[1] - s1*g[0];
+    const double t3 = L_1*t1;
+    return Lcog3*m_3*(c3*t1 + s3*t2) + m_3*t3 + Lcog2*m_2*(c2*t1 + s2*t2) + L_1*m_1*t1 + m_2*t3;
+}
+
 void dnetypeA3_regressor(const double q[3], const double qd[3], const double qdd[3], const double k[1], const double g[3], double Y[36])
 {
     const double L_1 = k[0];
@@ -350,6 +400,34 @@ void dnetypeA3_regressor(const double q[3], const double qd[3], const double qdd
     Y[33] = t5;
     Y[34] = 0.0;
     Y[35] = t5;
+}
+
+void dnetypeA3_standard_parameters(const double p[6], double pi[12])
+{
+    const double L_1 = p[0];
+    const double m_1 = p[1];
+    const double Lcog2 = p[2];
+    const double m_2 = p[3];
+    const double Lcog3 = p[4];
+    const double m_3 = p[5];
+    const double t1 = L_1*m_1;
+    const double t2 = Lcog2*m_2;
+    const double t3 = Lcog3*m_3;
+    const double t4 = L_1*t1;
+    const double t5 = Lcog2*t2;
+    const double t6 = Lcog3*t3;
+    pi[0] = m_1;
+    pi[1] = t1;
+    pi[2] = t4;
+    pi[3] = t4;
+    pi[4] = m_2;
+    pi[5] = t2;
+    pi[6] = t5;
+    pi[7] = t5;
+    pi[8] = m_3;
+    pi[9] = t3;
+    pi[10] = t6;
+    pi[11] = t6;
 }
 
 void dnetypeA3_base_regressor(const double q[3], const double qd[3], const double qdd[3], const double k[1], const double g[3], double Yb[18])

@@ -52,9 +52,20 @@
  *                          C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
  *                          (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
  *                          qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
+ *   kinetic_energy         25 mul, 14 add, 2 sin/cos
+ *                          T(q, qd) = qd^T M qd / 2: qd^T M qd / 2; M: customised CRBA (composite
+ *                          rigid bodies)
+ *   potential_energy       17 mul, 8 add, 6 sin/cos
+ *                          V(q, g), G = dV/dq (zero with every COG at the base origin; parameters not
+ *                          in p as 0): sum of m_i g.o_i + h_i.g_i over the links (frame origins o_i
+ *                          and g carried out from the base)
  *   regressor              29 mul, 18 add, 6 sin/cos
  *                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
  *                          regressor
+ *   standard_parameters    6 mul, 0 add, 0 sin/cos
+ *                          pi(p): the standard parameters (the columns of Y) of the chain's
+ *                          parameters: the definitions (m_i, m_i times the COG, the inertia about the
+ *                          frame origin), with CSE
  *   base_regressor         19 mul, 14 add, 6 sin/cos
  *                          Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised
  *                          Newton-Euler regressor
@@ -94,7 +105,10 @@ int dnetypeA3_forward_dynamics(const double q[3], const double qd[3], const doub
 void dnetypeA3_B(const double q[3], const double p[6], double B[9]);
 void dnetypeA3_C(const double q[3], const double p[6], double C[9]);
 void dnetypeA3_coriolis_matrix(const double q[3], const double qd[3], const double p[6], double Cqd[9]);
+double dnetypeA3_kinetic_energy(const double q[3], const double qd[3], const double p[6]);
+double dnetypeA3_potential_energy(const double q[3], const double p[6], const double g[3]);
 void dnetypeA3_regressor(const double q[3], const double qd[3], const double qdd[3], const double k[1], const double g[3], double Y[36]);
+void dnetypeA3_standard_parameters(const double p[6], double pi[12]);
 void dnetypeA3_base_regressor(const double q[3], const double qd[3], const double qdd[3], const double k[1], const double g[3], double Yb[18]);
 void dnetypeA3_base_parameters(const double p[6], double beta[6]);
 void dnetypeA3_floor_base_regressor(const double q[3], const double qd[3], const double qdd[3], const double k[1], const double g[3], double Yb_floor[18]);

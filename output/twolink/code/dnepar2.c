@@ -51,9 +51,20 @@
  *                          C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
  *                          (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
  *                          qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
+ *   kinetic_energy         15 mul, 7 add, 1 sin/cos
+ *                          T(q, qd) = qd^T M qd / 2: qd^T M qd / 2; M: customised CRBA (composite
+ *                          rigid bodies)
+ *   potential_energy       12 mul, 5 add, 4 sin/cos
+ *                          V(q, g), G = dV/dq (zero with every COG at the base origin; parameters not
+ *                          in p as 0): sum of m_i g.o_i + h_i.g_i over the links (frame origins o_i
+ *                          and g carried out from the base)
  *   regressor              18 mul, 11 add, 4 sin/cos
  *                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
  *                          regressor
+ *   standard_parameters    4 mul, 0 add, 0 sin/cos
+ *                          pi(p): the standard parameters (the columns of Y) of the chain's
+ *                          parameters: the definitions (m_i, m_i times the COG, the inertia about the
+ *                          frame origin), with CSE
  *   base_regressor         13 mul, 9 add, 4 sin/cos
  *                          Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised
  *                          Newton-Euler regressor
@@ -216,6 +227,35 @@ void dnepar2_coriolis_matrix(const double q[2], const double qd[2], const double
     Cqd[3] = 0.0;
 }
 
+double dnepar2_kinetic_energy(const double q[2], const double qd[2], const double p[5])
+{
+    const double L_1 = p[0];
+    const double Lcog1 = p[1];
+    const double m_1 = p[2];
+    const double Lcog2 = p[3];
+    const double m_2 = p[4];
+    const double c2 = cos(q[1]);
+    const double t1 = Lcog2*m_2;
+    const double t2 = Lcog2*t1;
+    const double t3 = c2*t1;
+    return qd[0]*(0.5*qd[0]*(Lcog1*Lcog1*m_1 + t2 + L_1*(t3 + t3 + L_1*m_2)) + qd[1]*(t2 + L_1*t3)) + qd[1]*0.5*qd[1]*t2;
+}
+
+double dnepar2_potential_energy(const double q[2], const double p[5], const double g[3])
+{
+    const double L_1 = p[0];
+    const double Lcog1 = p[1];
+    const double m_1 = p[2];
+    const double Lcog2 = p[3];
+    const double m_2 = p[4];
+    const double c1 = cos(q[0]);
+    const double s1 = sin(q[0]);
+    const double c2 = cos(q[1]);
+    const double s2 = sin(q[1]);
+    const double t1 = c1*g[0] + s1*g[1];
+    return Lcog2*m_2*(c2*t1 + s2*(c1*g[1] - s1*g[0])) + Lcog1*m_1*t1 + m_2*L_1*t1;
+}
+
 void dnepar2_regressor(const double q[2], const double qd[2], const double qdd[2], const double k[1], const double g[3], double Y[16])
 {
     const double L_1 = k[0];
@@ -245,6 +285,26 @@ void dnepar2_regressor(const double q[2], const double qd[2], const double qdd[2
     Y[13] = 0.0;
     Y[14] = t3;
     Y[15] = t3;
+}
+
+void dnepar2_standard_parameters(const double p[5], double pi[8])
+{
+    const double Lcog1 = p[1];
+    const double m_1 = p[2];
+    const double Lcog2 = p[3];
+    const double m_2 = p[4];
+    const double t1 = Lcog1*m_1;
+    const double t2 = Lcog2*m_2;
+    const double t3 = Lcog1*t1;
+    const double t4 = Lcog2*t2;
+    pi[0] = m_1;
+    pi[1] = t1;
+    pi[2] = t3;
+    pi[3] = t3;
+    pi[4] = m_2;
+    pi[5] = t2;
+    pi[6] = t4;
+    pi[7] = t4;
 }
 
 void dnepar2_base_regressor(const double q[2], const double qd[2], const double qdd[2], const double k[1], const double g[3], double Yb[8])

@@ -51,9 +51,20 @@
  *                          C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
  *                          (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
  *                          qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
+ *   kinetic_energy         15 mul, 7 add, 1 sin/cos
+ *                          T(q, qd) = qd^T M qd / 2: qd^T M qd / 2; M: customised CRBA (composite
+ *                          rigid bodies)
+ *   potential_energy       12 mul, 5 add, 4 sin/cos
+ *                          V(q, g), G = dV/dq (zero with every COG at the base origin; parameters not
+ *                          in p as 0): sum of m_i g.o_i + h_i.g_i over the links (frame origins o_i
+ *                          and g carried out from the base)
  *   regressor              18 mul, 11 add, 4 sin/cos
  *                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
  *                          regressor
+ *   standard_parameters    4 mul, 0 add, 0 sin/cos
+ *                          pi(p): the standard parameters (the columns of Y) of the chain's
+ *                          parameters: the definitions (m_i, m_i times the COG, the inertia about the
+ *                          frame origin), with CSE
  *   base_regressor         13 mul, 9 add, 4 sin/cos
  *                          Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised
  *                          Newton-Euler regressor
@@ -93,7 +104,10 @@ int dnepar2_forward_dynamics(const double q[2], const double qd[2], const double
 void dnepar2_B(const double q[2], const double p[5], double B[2]);
 void dnepar2_C(const double q[2], const double p[5], double C[4]);
 void dnepar2_coriolis_matrix(const double q[2], const double qd[2], const double p[5], double Cqd[4]);
+double dnepar2_kinetic_energy(const double q[2], const double qd[2], const double p[5]);
+double dnepar2_potential_energy(const double q[2], const double p[5], const double g[3]);
 void dnepar2_regressor(const double q[2], const double qd[2], const double qdd[2], const double k[1], const double g[3], double Y[16]);
+void dnepar2_standard_parameters(const double p[5], double pi[8]);
 void dnepar2_base_regressor(const double q[2], const double qd[2], const double qdd[2], const double k[1], const double g[3], double Yb[8]);
 void dnepar2_base_parameters(const double p[5], double beta[4]);
 void dnepar2_floor_base_regressor(const double q[2], const double qd[2], const double qdd[2], const double k[1], const double g[3], double Yb_floor[6]);

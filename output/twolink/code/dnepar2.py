@@ -50,9 +50,20 @@ Operation counts per call (each shared subexpression once), and the method:
                          C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
                          (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
                          qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
+  kinetic_energy         15 mul, 7 add, 1 sin/cos
+                         T(q, qd) = qd^T M qd / 2: qd^T M qd / 2; M: customised CRBA (composite
+                         rigid bodies)
+  potential_energy       12 mul, 5 add, 4 sin/cos
+                         V(q, g), G = dV/dq (zero with every COG at the base origin; parameters not
+                         in p as 0): sum of m_i g.o_i + h_i.g_i over the links (frame origins o_i
+                         and g carried out from the base)
   regressor              18 mul, 11 add, 4 sin/cos
                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
                          regressor
+  standard_parameters    4 mul, 0 add, 0 sin/cos
+                         pi(p): the standard parameters (the columns of Y) of the chain's
+                         parameters: the definitions (m_i, m_i times the COG, the inertia about the
+                         frame origin), with CSE
   base_regressor         13 mul, 9 add, 4 sin/cos
                          Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised
                          Newton-Euler regressor
@@ -289,6 +300,35 @@ def coriolis_matrix(q, qd, p):
     return np.array([[-(0.5*qd2*t3), -(qd2*t2 + 0.5*qd1*t3)], [qd1*t2, 0.0]])
 
 
+def kinetic_energy(q, qd, p):
+    """T = qd^T M qd / 2, the kinetic energy (rotors included).
+
+    Operations: 15 mul, 7 add, 1 sin/cos."""
+    _, q2 = _vector(q, 2, "q")
+    qd1, qd2 = _vector(qd, 2, "qd")
+    L_1, Lcog1, m_1, Lcog2, m_2 = _parameters(p)
+    c2 = cos(q2)
+    t1 = Lcog2*m_2
+    t2 = Lcog2*t1
+    t3 = c2*t1
+    return float(qd1*(0.5*qd1*(Lcog1*Lcog1*m_1 + t2 + L_1*(t3 + t3 + L_1*m_2)) + qd2*(t2 + L_1*t3)) + qd2*0.5*qd2*t2)
+
+
+def potential_energy(q, p, g):
+    """V with G = dV/dq: the potential energy in g (sum of m_i g.c_i, c_i each COG from the base).
+
+    Operations: 12 mul, 5 add, 4 sin/cos."""
+    q1, q2 = _vector(q, 2, "q")
+    L_1, Lcog1, m_1, Lcog2, m_2 = _parameters(p)
+    gx, gy, _ = _vector(g, 3, "g")
+    c1 = cos(q1)
+    s1 = sin(q1)
+    c2 = cos(q2)
+    s2 = sin(q2)
+    t1 = c1*gx + s1*gy
+    return float(Lcog2*m_2*(c2*t1 + s2*(c1*gy - s1*gx)) + Lcog1*m_1*t1 + m_2*L_1*t1)
+
+
 def regressor(q, qd, qdd, k, g):
     """Y with tau = Y pi, N x len(STANDARD_PARAMETERS); k in the order of KINEMATIC.
 
@@ -309,6 +349,18 @@ def regressor(q, qd, qdd, k, g):
     t5 = t1 + qdd1*L_1
     t6 = c2*t5 - s2*t4
     return np.array([[0.0, t1, 0.0, qdd1, L_1*(s2*(c2*t4 + s2*t5) + c2*t6), t6 - L_1*(s2*t2*t2 - c2*t3), 0.0, t3], [0.0, 0.0, 0.0, 0.0, 0.0, t6, 0.0, t3]])
+
+
+def standard_parameters(p):
+    """pi, the standard parameters (STANDARD_PARAMETERS) of the chain's parameters p.
+
+    Operations: 4 mul, 0 add, 0 sin/cos."""
+    _, Lcog1, m_1, Lcog2, m_2 = _parameters(p)
+    t1 = Lcog1*m_1
+    t2 = Lcog2*m_2
+    t3 = Lcog1*t1
+    t4 = Lcog2*t2
+    return np.array([m_1, t1, t3, t3, m_2, t2, t4, t4])
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -527,6 +579,40 @@ def coriolis_matrix_many(q, qd, p):
     t2 = s2*t1
     t3 = s2*2.0*t1
     return _stack([-(0.5*qd2*t3), -(qd2*t2 + 0.5*qd1*t3), qd1*t2, 0.0], _count, (2, 2))
+
+
+def kinetic_energy_many(q, qd, p):
+    """kinetic_energy for S states: q, qd of shape (S, N), one state per row.
+
+    Operations per state: 15 mul, 7 add, 1 sin/cos."""
+    _q = _states(q, 2, "q")
+    _count = _q.shape[1]
+    _, q2 = _q
+    _qd = _states(qd, 2, "qd", _count)
+    qd1, qd2 = _qd
+    L_1, Lcog1, m_1, Lcog2, m_2 = _parameters(p)
+    c2 = np.cos(q2)
+    t1 = Lcog2*m_2
+    t2 = Lcog2*t1
+    t3 = c2*t1
+    return _stack([qd1*(0.5*qd1*(Lcog1*Lcog1*m_1 + t2 + L_1*(t3 + t3 + L_1*m_2)) + qd2*(t2 + L_1*t3)) + qd2*0.5*qd2*t2], _count, ())
+
+
+def potential_energy_many(q, p, g):
+    """potential_energy for S states: q of shape (S, N), one state per row, g of shape (S, 3) or 3 numbers.
+
+    Operations per state: 12 mul, 5 add, 4 sin/cos."""
+    _q = _states(q, 2, "q")
+    _count = _q.shape[1]
+    q1, q2 = _q
+    L_1, Lcog1, m_1, Lcog2, m_2 = _parameters(p)
+    gx, gy, _ = _gravity(g, _count)
+    c1 = np.cos(q1)
+    s1 = np.sin(q1)
+    c2 = np.cos(q2)
+    s2 = np.sin(q2)
+    t1 = c1*gx + s1*gy
+    return _stack([Lcog2*m_2*(c2*t1 + s2*(c1*gy - s1*gx)) + Lcog1*m_1*t1 + m_2*L_1*t1], _count, ())
 
 
 def regressor_many(q, qd, qdd, k, g):

@@ -56,9 +56,20 @@
  *                          rates: C(:,i) = h(e_i), B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k); B:
  *                          recursive Newton-Euler at unit rates: C(:,i) = h(e_i), B(:,jk) = h(e_j +
  *                          e_k) - C(:,j) - C(:,k))
+ *   kinetic_energy         15 mul, 6 add, 2 sin/cos
+ *                          T(q, qd) = qd^T M qd / 2: qd^T M qd / 2; M: customised CRBA (composite
+ *                          rigid bodies)
+ *   potential_energy       10 mul, 4 add, 4 sin/cos
+ *                          V(q, g), G = dV/dq (zero with every COG at the base origin; parameters not
+ *                          in p as 0): sum of m_i g.o_i + h_i.g_i over the links (frame origins o_i
+ *                          and g carried out from the base)
  *   regressor              21 mul, 11 add, 4 sin/cos
  *                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
  *                          regressor
+ *   standard_parameters    4 mul, 0 add, 0 sin/cos
+ *                          pi(p): the standard parameters (the columns of Y) of the chain's
+ *                          parameters: the definitions (m_i, m_i times the COG, the inertia about the
+ *                          frame origin), with CSE
  *   base_regressor         20 mul, 11 add, 4 sin/cos
  *                          Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta: customised
  *                          Newton-Euler regressor
@@ -98,7 +109,10 @@ int dneperp2_forward_dynamics(const double q[2], const double qd[2], const doubl
 void dneperp2_B(const double q[2], const double p[5], double B[2]);
 void dneperp2_C(const double q[2], const double p[5], double C[4]);
 void dneperp2_coriolis_matrix(const double q[2], const double qd[2], const double p[5], double Cqd[4]);
+double dneperp2_kinetic_energy(const double q[2], const double qd[2], const double p[5]);
+double dneperp2_potential_energy(const double q[2], const double p[5], const double g[3]);
 void dneperp2_regressor(const double q[2], const double qd[2], const double qdd[2], const double k[1], const double g[3], double Y[16]);
+void dneperp2_standard_parameters(const double p[5], double pi[8]);
 void dneperp2_base_regressor(const double q[2], const double qd[2], const double qdd[2], const double k[1], const double g[3], double Yb[10]);
 void dneperp2_base_parameters(const double p[5], double beta[5]);
 void dneperp2_floor_base_regressor(const double q[2], const double qd[2], const double qdd[2], const double k[1], const double g[3], double Yb_floor[8]);
