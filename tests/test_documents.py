@@ -607,7 +607,7 @@ def test_no_label_sits_on_a_marker_a_line_or_another_label(spec_path: Path) -> N
     """Labels keep off the COG and joint markers, the links and axis arrows, and each other (a merged x_2, x_3
     once covered the COG markers of the branched chains, the folded four-link chains stacked theirs, and
     dneperpperz3's x_3 sat on its upright link 3): every label's box (drawing.label_box, from its runs and
-    anchor) against every marker's disc, 200 points along every line and every other box."""
+    anchor) against every marker's disc, 200 points along every line (and its width) and every other box."""
     scene = drawing.scene(load_spec(spec_path))
     markers = [p for p in scene.primitives if isinstance(p, drawing.Dot)]
     lines = [p for p in scene.primitives if isinstance(p, drawing.Line)]
@@ -621,10 +621,11 @@ def test_no_label_sits_on_a_marker_a_line_or_another_label(spec_path: Path) -> N
             assert math.dist(near, marker.centre) > marker.radius, (
                 f"{spec_path.stem}: label {text(label)} over the {marker.kind} marker of link {marker.index}"
             )
-        for line in lines:
+        for line in lines:  # its drawn width too: a point within half of it of the box touches the label
             (u0, v0), (u1, v1) = line.start, line.end
             along = ((u0 + k / 200 * (u1 - u0), v0 + k / 200 * (v1 - v0)) for k in range(201))
-            assert not any(box[0] < u < box[2] and box[1] < v < box[3] for u, v in along), (
+            w = line.width / 2
+            assert not any(box[0] - w < u < box[2] + w and box[1] - w < v < box[3] + w for u, v in along), (
                 f"{spec_path.stem}: label {text(label)} on the {line.kind} line of link {line.index}"
             )
     for i, a in enumerate(boxes):

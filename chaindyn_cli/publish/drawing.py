@@ -297,7 +297,7 @@ _CYLINDER_REACH = 0.19
 #: above what they name), then around, a little further each ring.
 _NUDGES = [(0.0, 0.0)] + [
     (r * math.cos(math.radians(a)), r * math.sin(math.radians(a)))
-    for r in (0.06, 0.12, 0.18, 0.26)
+    for r in (0.06, 0.12, 0.18, 0.26, 0.34)
     for a in (90, 60, 120, 30, 150, 0, 180, -30, -150, -90)
 ]
 
