@@ -5,6 +5,7 @@ massive links merge as the physics says (checked against Pinocchio's reduced mod
 
 from __future__ import annotations
 
+import json
 import math
 from dataclasses import replace
 from fractions import Fraction
@@ -248,6 +249,20 @@ def test_real_arms_with_the_wrist_locked(relative: str, lock: str, chain: str) -
     ideal = run([str(path), "--lock", lock, "--ideal"])
     assert ideal.exit_code == 0, ideal.output
     assert f"reduces to {chain} " in ideal.output and "largest relative difference at random states" in ideal.output
+
+
+def test_angles_read_as_written_in_the_mapping_and_the_locks() -> None:
+    """The UR5's shoulder turns by -90 deg from the family's zero (not 270), in the text and the JSON; a lock
+    at 270 or -90 reads -90, one at -200 reads 160: angles in (-180, 180]."""
+    path = robot("ur_description/urdf/ur5_robot.urdf")
+    text = run([str(path), "--lock", "wrist_1_joint=270,wrist_2_joint=-200,wrist_3_joint", "--ideal"]).output
+    assert "joint 4 (wrist_1_joint) at -90 deg, joint 5 (wrist_2_joint) at 160 deg, joint 6" in text, text
+    plain = run([str(path), "--lock", "4,5,6", "--ideal"])
+    assert "joint 2 (shoulder_lift_joint) -> family joint 2: theta_2 = theta - 90 deg\n" in plain.output
+    assert "joint 1 (shoulder_pan_joint) -> family joint 1: theta_1 = theta + 90 deg\n" in plain.output
+    report = json.loads(run([str(path), "--lock", "4,5,6", "--ideal", "--json"]).output)
+    offsets = [joint["offset_degrees"] for joint in report["mapping"]]
+    assert offsets[:2] == [90.0, -90.0], offsets
 
 
 def four_link_tex(tmp_path: Path) -> tuple[Path, Path]:

@@ -184,7 +184,8 @@ def test_first_three_joints_symbolic_agree_with_pinocchio(case: str, relative: s
 def test_ur5_structure_as_the_issue_describes_it() -> None:
     """Joint 2 sits 0.13585 m along its own axis from joint 1's (they meet: perpz); joint 3 0.425 m along the
     arm (L_2) and -0.1197 m along its own axis (d_3)."""
-    spec = parse_spec(import_urdf(ROBOTS / "ur_description/urdf/ur5_robot.urdf").text, "ur5")
+    text = import_urdf(ROBOTS / "ur_description/urdf/ur5_robot.urdf").text
+    spec = parse_spec(text, "ur5")
     values = dict(spec.values)
     assert spec.relations == (None, "perpz", "par", "par", "perpz", "perpz")
     assert (values["L_1"], values["L_2"], values["d_3"]) == (
@@ -193,6 +194,9 @@ def test_ur5_structure_as_the_issue_describes_it() -> None:
         Fraction("-0.1197"),
     )
     assert spec.meta.source == "ur5_robot.urdf" and spec.meta.joints.split()[0] == "shoulder_pan_joint"
+    # the zero angles as a reader writes them, in (-180, 180]: the shoulder's -90, not 270
+    zeros = [line.split("zero: ")[1].split(",")[0] for line in text.splitlines() if "zero: " in line]
+    assert zeros == ["90", "-90", "90", "180"], zeros
 
 
 @needs_robots
