@@ -12,13 +12,15 @@ What it measures:
   of the mixed chains with 4, 5 and 6 links (inertia on), next to the general recursive Newton-Euler cost
   150n-48 multiplications, 131n-48 additions; the time to generate the code (C, Python, Octave).
 - Long chains without the closed form: n = 3 .. 12, generation time and op counts.
-- C against Pinocchio's C++ in ONE compiled harness (same run, same random states and parameters, the
-  calls interleaved): mass_matrix vs crba, inverse_dynamics vs rnea, forward_dynamics vs aba, gravity vs
-  computeGeneralizedGravity, velocity_terms vs nonLinearEffects (zero gravity), ns per call (median of the
-  repeats), for each three-link chain and the 6-link mixed chain with inertia. The harness first checks that
-  both give the same numbers. Pinocchio is compiled from the `pin` wheel's headers (cmeel.prefix, with the
-  compile definitions of its CMake config) with the same -O3 as the generated C, so that its templates are
-  inlined for the harness (faster than calling the wheel's instantiated library, measured here).
+- C against Pinocchio's C++ in ONE compiled harness (same run, same random states and parameters, the calls
+  interleaved): every pair of PAIRS (mass_matrix vs crba, inverse_dynamics vs rnea, forward_dynamics vs aba,
+  gravity vs computeGeneralizedGravity, velocity_terms vs nonLinearEffects at zero gravity, coriolis_matrix
+  vs computeCoriolisMatrix, the energies vs computeKineticEnergy and computePotentialEnergy, regressor vs
+  computeJointTorqueRegressor), ns per call (median of the repeats), for each three-link chain and the
+  6-link mixed chain with inertia. The harness first checks that both give the same numbers. Pinocchio is
+  compiled from the `pin` wheel's headers (cmeel.prefix, with the compile definitions of its CMake config)
+  with the same -O3 as the generated C, so that its templates are inlined for the harness (faster than
+  calling the wheel's instantiated library, measured here).
 - The generated Python routine per call against Pinocchio's Python bindings, same states.
 """
 
@@ -70,6 +72,8 @@ PAIRS = (  # (our routine, Pinocchio's algorithm)
     ("gravity", "computeGeneralizedGravity"),
     ("velocity_terms", "nonLinearEffects"),
     ("coriolis_matrix", "computeCoriolisMatrix"),
+    ("kinetic_energy", "computeKineticEnergy"),
+    ("potential_energy", "computePotentialEnergy"),
     ("regressor", "computeJointTorqueRegressor"),
 )
 ROUTINE_COLUMNS = (
@@ -81,6 +85,8 @@ ROUTINE_COLUMNS = (
     "B",
     "C",
     "coriolis_matrix",
+    "kinetic_energy",
+    "potential_energy",
     "regressor",
     "base_regressor",
 )
@@ -93,6 +99,8 @@ SHORT = {
     "B": "B",
     "C": "C",
     "coriolis_matrix": "C(q,qd)",
+    "kinetic_energy": "T",
+    "potential_energy": "V",
     "regressor": "Y",
     "base_regressor": "Y_b",
 }
@@ -352,6 +360,7 @@ def cxx_case(chain: ChainRoutines, nums: Numbers) -> str:
         "    u.push_back(Eigen::Map<const Eigen::VectorXd>(TAU + k * N, N));",
         "  }",
         f"  double out[{max(size('mass_matrix'), n)}], y_out[{size('regressor')}], y_pin[{size('regressor')}];",
+        "  double e_pin[1];",
         "  volatile double sink = 0.0;",
         "  int status = 0;",
         "  // ours and theirs, as lambdas over state k, returning where the result is",
@@ -363,12 +372,16 @@ def cxx_case(chain: ChainRoutines, nums: Numbers) -> str:
         f"  auto g_ours = [&](int k) {{ {name}_gravity(Q + k * N, P, G, out); return out; }};",
         f"  auto h_ours = [&](int k) {{ {name}_velocity_terms(Q + k * N, QD + k * N, P, out); return out; }};",
         f"  auto cq_ours = [&](int k) {{ {name}_coriolis_matrix(Q + k * N, QD + k * N, P, out); return out; }};",
+        f"  auto t_ours = [&](int k) {{ out[0] = {name}_kinetic_energy(Q + k * N, QD + k * N, P); return out; }};",
+        f"  auto v_ours = [&](int k) {{ out[0] = {name}_potential_energy(Q + k * N, P, G); return out; }};",
         "  auto m_pin = [&](int k) { pin::crba(model, data, q[k]); return data.M.data(); };",
         "  auto id_pin = [&](int k) { pin::rnea(model, data, q[k], v[k], a[k]); return data.tau.data(); };",
         "  auto fd_pin = [&](int k) { pin::aba(model, data, q[k], v[k], u[k]); return data.ddq.data(); };",
         "  auto g_pin = [&](int k) { pin::computeGeneralizedGravity(model, data, q[k]); return data.g.data(); };",
         "  auto h_pin = [&](int k) { pin::nonLinearEffects(model0, data0, q[k], v[k]); return data0.nle.data(); };",
         "  auto cq_pin = [&](int k) { pin::computeCoriolisMatrix(model0, data0, q[k], v[k]); return data0.C.data(); };",
+        "  auto t_pin = [&](int k) { e_pin[0] = pin::computeKineticEnergy(model, data, q[k], v[k]); return e_pin; };",
+        "  auto v_pin = [&](int k) { e_pin[0] = pin::computePotentialEnergy(model, data, q[k]); return e_pin; };",
         f"  auto y_ours = [&](int k) {{ {name}_regressor(Q + k * N, QD + k * N, QDD + k * N, KIN, G, y_out);"
         " return y_out; };",
         "  auto y_theirs = [&](int k) {  // all 10 N columns, then ours gathered (a copy of N NPI numbers)",
@@ -383,6 +396,8 @@ def cxx_case(chain: ChainRoutines, nums: Numbers) -> str:
         f'  compare_and_time("{name}", "gravity", g_ours, g_pin, N, K, repeats, inner, false, sink);',
         f'  compare_and_time("{name}", "velocity_terms", h_ours, h_pin, N, K, repeats, inner, false, sink);',
         f'  compare_and_time("{name}", "coriolis_matrix", cq_ours, cq_pin, N, K, repeats, inner, false, sink, N * N);',
+        f'  compare_and_time("{name}", "kinetic_energy", t_ours, t_pin, N, K, repeats, inner, false, sink, 1);',
+        f'  compare_and_time("{name}", "potential_energy", v_ours, v_pin, N, K, repeats, inner, false, sink, 1);',
         f'  compare_and_time("{name}", "regressor", y_ours, y_theirs, N, K, repeats, inner, false, sink, N * NPI);',
         f'  if (status) report_status("{name}", status);',
         "}",
@@ -396,6 +411,7 @@ CXX_PRELUDE = r"""
 #include <pinocchio/algorithm/rnea.hpp>
 #include <pinocchio/algorithm/aba.hpp>
 #include <pinocchio/algorithm/regressor.hpp>
+#include <pinocchio/algorithm/energy.hpp>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -578,6 +594,14 @@ def python_times(chain: ChainRoutines, nums: Numbers, folder: Path, repeats: int
             lambda s: module.coriolis_matrix(s[0], s[1], p),
             lambda s: pin.computeCoriolisMatrix(model0, data0, s[0], s[1]),
         ),
+        "kinetic_energy": (
+            lambda s: module.kinetic_energy(s[0], s[1], p),
+            lambda s: pin.computeKineticEnergy(model, data, s[0], s[1]),
+        ),
+        "potential_energy": (
+            lambda s: module.potential_energy(s[0], p, g),
+            lambda s: pin.computePotentialEnergy(model, data, s[0]),
+        ),
         "regressor": (
             lambda s: module.regressor(s[0], s[1], s[2], kin, g),
             lambda s: pin.computeJointTorqueRegressor(model, data, s[0], s[1], s[2]),
@@ -593,6 +617,8 @@ def python_times(chain: ChainRoutines, nums: Numbers, folder: Path, repeats: int
         "gravity": lambda: module.gravity_many(Q, p, g),
         "velocity_terms": lambda: module.velocity_terms_many(Q, QD, p),
         "coriolis_matrix": lambda: module.coriolis_matrix_many(Q, QD, p),
+        "kinetic_energy": lambda: module.kinetic_energy_many(Q, QD, p),
+        "potential_energy": lambda: module.potential_energy_many(Q, p, g),
         "regressor": lambda: module.regressor_many(Q, QD, QDD, kin, g),
     }
     out = {}

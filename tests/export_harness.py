@@ -166,8 +166,10 @@ def references(routines: ChainRoutines, state: State) -> dict[str, np.ndarray]:
 def assert_base_torque(
     results: dict[str, np.ndarray], expected: dict[str, np.ndarray], what: str, state: State
 ) -> None:
-    """Y_b beta, both from the generated code, is RNEA's tau (when the chain has the base routines); and with
-    gravity along the floor axis, so is Y_b,floor beta_floor."""
+    """Y pi and Y_b beta, each from the generated code, are RNEA's tau (Y_b where the chain has the base
+    routines); and with gravity along the floor axis, so is Y_b,floor beta_floor."""
+    torque = results["regressor"] @ results["standard_parameters"]
+    assert_close(torque, expected["inverse_dynamics"], f"{what}: regressor times standard_parameters")
     if "base_regressor" in results:
         torque = results["base_regressor"] @ results["base_parameters"]
         assert_close(torque, expected["inverse_dynamics"], f"{what}: base_regressor times base_parameters")

@@ -218,8 +218,16 @@ def test_a_parameter_the_closed_form_does_not_use_is_set_to_zero_and_left_out_of
     (tmp_path / "dnepar2.py").write_text(text, encoding="utf-8")
     module = import_module(tmp_path / "dnepar2.py")
     p = {name: 1.0 for name in module.PARAMETERS}
-    assert module.ZEROED == ("m_1",)  # a mapping may name it: it has no effect
+    assert module.ZEROED == ("m_1",)  # a mapping may name it where it has no effect
     assert np.array_equal(module.mass_matrix([0.1, 0.2], {**p, "m_1": 5.0}), module.mass_matrix([0.1, 0.2], p))
+    for where, call in (  # not where it would count: pi and V read it as 0
+        ("standard_parameters", lambda: module.standard_parameters({**p, "m_1": 5.0})),
+        ("potential_energy", lambda: module.potential_energy([0.1, 0.2], {**p, "m_1": 5.0}, [0, 0, 9.81])),
+    ):
+        with pytest.raises(KeyError) as raised:
+            call()
+        message = "p: no effect on the equations of motion (ZEROED; pi and V read them as 0): m_1"
+        assert raised.value.args == (message,), where
 
 
 def _compact_base_regressor_cost(spec, derived) -> float:

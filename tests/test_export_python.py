@@ -220,6 +220,38 @@ def test_a_mapping_with_a_name_it_cannot_use_is_an_error(fixed_module, change: d
     assert raised.value.args == (message,)
 
 
+def test_p_may_be_a_record_or_anything_with_keys(fixed_module) -> None:
+    """A NumPy record and a keyed object (a pandas Series has keys()) are read by name, not by position."""
+
+    class Keyed:  # what pandas.Series offers a reader: keys(), len, in, [name]
+        def __init__(self, data: dict) -> None:
+            self.data = data
+
+        def keys(self):
+            return self.data.keys()
+
+        def __len__(self) -> int:
+            return len(self.data)
+
+        def __contains__(self, name: object) -> bool:
+            return name in self.data
+
+        def __getitem__(self, name: str) -> float:
+            return self.data[name]
+
+    names = fixed_module.PARAMETERS
+    p = {name: 1.0 + i for i, name in enumerate(names)}
+    backwards = dict(reversed(list(p.items())))  # another order: read by position it would be wrong
+    record = np.array(tuple(backwards.values()), dtype=[(name, float) for name in backwards])[()]
+    q = [0.1, 0.2]
+    expected = fixed_module.mass_matrix(q, p)
+    assert np.array_equal(fixed_module.mass_matrix(q, Keyed(backwards)), expected)
+    assert np.array_equal(fixed_module.mass_matrix(q, record), expected)
+    with pytest.raises(KeyError) as raised:
+        fixed_module.mass_matrix(q, Keyed({**backwards, "mass2": 1.0}))
+    assert raised.value.args == ("p: not a parameter of this chain: mass2",)
+
+
 def test_k_may_be_given_all_of_p(fixed_module) -> None:
     """The regressors take k; all of p as a mapping holds k and is taken (the rest is not k's to use)."""
     p = {name: 1.0 + i for i, name in enumerate(fixed_module.PARAMETERS)}

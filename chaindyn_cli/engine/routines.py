@@ -92,7 +92,7 @@ class Routine:
 
     @property
     def is_vector(self) -> bool:
-        """G, h, tau, qdd and beta are vectors; B, C, Y and Y_b are matrices even with one column."""
+        """G, h, tau, qdd, pi and beta are vectors; B, C, Y and Y_b are matrices even with one column."""
         vectors = ("gravity", "velocity_terms", "inverse_dynamics", "forward_dynamics")
         return self.name in (*vectors, "standard_parameters", "base_parameters", "floor_base_parameters")
 
@@ -171,7 +171,8 @@ def build_routines(spec: ChainSpec, derivation: Derivation | None = None) -> Cha
     }
     moving = set().union(*(s for name, s in reached.items() if name not in NOT_OF_MOTION))
     parameters = chain_parameters(linkage, derivation, moving)  # type: ignore[arg-type]
-    zeroed = tuple(p for p in linkage.parameters if p in set().union(*reached.values()) and p not in parameters)
+    read = set().union(*reached.values())
+    zeroed = tuple(p for p in linkage.parameters if p in read and p not in parameters)
     if zeroed:  # a parameter the equations of motion show to have no effect: drop it from the code
         graph, routines = _build(linkage, derivation, zeroed=frozenset(zeroed), reg=reg, floor=floor)
     return ChainRoutines(
@@ -288,20 +289,19 @@ def _build(
 
 
 def _kinetic_energy(g: Graph, mass: Sequence[tuple[str, list[list[int]]]], qd: list[int], n: int) -> Routine:
-    """T = qd^T M qd / 2 (rotors included, as M has them), on the cheaper M: sum_i qd_i (M_ii qd_i / 2 +
-    sum_(j > i) M_ij qd_j), the upper triangle once."""
+    """T = qd^T M qd / 2 (rotors included, as M has them), on the cheaper M: the upper triangle once,
+    (sum_i qd_i (M_ii qd_i + 2 sum_(j > i) M_ij qd_j)) / 2, one multiplication by a half."""
     half = g.const(Fraction(1, 2))
     best: tuple[float, Routine] | None = None
     for mass_method, m in mass:
-        inner = [
-            g.add(g.mul(half, g.mul(m[i][i], qd[i])), g.sum(g.mul(m[i][j], qd[j]) for j in range(i + 1, n)))
-            for i in range(n)
-        ]
-        energy = (g.sum(g.mul(qd[i], inner[i]) for i in range(n)),)
+        inner = []
+        for i in range(n):
+            off = g.sum(g.mul(m[i][j], qd[j]) for j in range(i + 1, n))
+            inner.append(g.add(g.mul(m[i][i], qd[i]), g.add(off, off)))
+        energy = (g.mul(half, g.sum(g.mul(qd[i], inner[i]) for i in range(n))),)
         counts = g.count(energy)
-        routine = Routine(
-            "kinetic_energy", ("q", "qd", "p"), "T", (1, 1), energy, f"qd^T M qd / 2; M: {mass_method}", counts
-        )
+        method = f"the quadratic form of M, its upper triangle once; M: {mass_method}"
+        routine = Routine("kinetic_energy", ("q", "qd", "p"), "T", (1, 1), energy, method, counts)
         if best is None or counts.cost() < best[0]:
             best = (counts.cost(), routine)
     assert best is not None

@@ -40,7 +40,7 @@ from __future__ import annotations
 from chaindyn_cli.engine.routines import ChainRoutines, Routine
 from chaindyn_cli.export.common import Dialect, Schedule, c_number, header_lines
 
-LAYOUT = "matrices are stored column-major: X[i + N*j] is row i+1, column j+1 of X (M, B, C, Y, Y_b)."
+LAYOUT = "matrices are stored column-major: X[i + N*j] is row i+1, column j+1 of every N-row matrix X."
 FAILURE = (
     "forward_dynamics returns 0, or k > 0 when the k-th Cholesky pivot of M is not positive (M is not positive"
     " definite); qdd is then not written."

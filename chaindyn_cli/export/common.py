@@ -188,7 +188,7 @@ ROUTINE_TITLES = {
     "C": "C(q), n x n",
     "coriolis_matrix": "C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric (Christoffel symbols)",
     "kinetic_energy": "T(q, qd) = qd^T M qd / 2",
-    "potential_energy": "V(q, g), G = dV/dq (zero with every COG at the base origin; parameters not in p as 0)",
+    "potential_energy": "V(q, g), G = dV/dq (zero with every COG at the base origin; the no-effect names as 0)",
     "regressor": "Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi",
     "standard_parameters": "pi(p): the standard parameters (the columns of Y) of the chain's parameters",
     "base_regressor": "Y_b(q, qd, qdd, k, g), n x len(beta): tau = Y_b beta",

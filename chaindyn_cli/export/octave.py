@@ -34,6 +34,7 @@ from chaindyn_cli.engine.routines import STATE_ARRAYS, ChainRoutines, Routine
 from chaindyn_cli.export.common import Dialect, Schedule, c_number, header_lines, wrap
 
 LAYOUT = "vectors may be rows or columns and come back as columns; matrices are M(i, j), from 1."
+MANY_LAYOUT = "states are rows: vectors come back S x N, the energies S x 1, matrices N x N x S (M(i, j, s))."
 FAILURE = (
     "[qdd, status] = {name}(...): status 0, or k > 0 when the k-th Cholesky pivot of M is not"
     " positive (M is not positive definite), qdd then NaN; with one output it raises an error instead."
@@ -86,8 +87,8 @@ def _file(chain: ChainRoutines, routine: Routine) -> str:
 
 MANY = (
     "This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are"
-    " shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x S"
-    " (Y and Y_b: N x len x S), each state's as {name}.m gives it."
+    " shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, the energies S x 1,"
+    " matrices N x N x S (Y and Y_b: N x len x S), each state's as {name}.m gives it."
 )
 MANY_FAILURE = (
     "[qdd, status] = {name}(...): status S x 1, per state 0, or k > 0 when the k-th Cholesky pivot of its M"
@@ -111,7 +112,7 @@ def _many_file(chain: ChainRoutines, routine: Routine) -> str:
     n = chain.numlinks
     result = "[qdd, status]" if routine.name == "forward_dynamics" else routine.result
     header = header_lines(
-        chain, lambda array, k: f"{array}({k + 1})", LAYOUT, [routine], MANY_FAILURE.format(name=name)
+        chain, lambda array, k: f"{array}({k + 1})", MANY_LAYOUT, [routine], MANY_FAILURE.format(name=name)
     )
     lines = [f"% {line}".rstrip() for line in header]
     lines += ["%", *(f"% {line}" for line in wrap(MANY.format(name=single), 100, ""))]

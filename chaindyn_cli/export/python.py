@@ -25,7 +25,7 @@ from __future__ import annotations
 
 from dataclasses import replace
 
-from chaindyn_cli.engine.routines import STATE_ARRAYS, ChainRoutines, Routine
+from chaindyn_cli.engine.routines import NOT_OF_MOTION, STATE_ARRAYS, ChainRoutines, Routine
 from chaindyn_cli.export.common import Dialect, Schedule, c_number, header_lines
 
 _AXES = ("x", "y", "z")
@@ -59,25 +59,31 @@ def _vector(x, n, name):
     return values
 
 
-def _parameters(p, names=None, label="p"):
-    """p in the order of PARAMETERS (or of names), from a sequence in that order or a mapping from the names.
-    A mapping may hold more than names only where that is harmless: k may be given all of p, and p the names
-    that do not enter the equations (ZEROED); a name fixed by the spec's values (VALUES) or unknown is an error,
-    not a value silently unused."""
+def _parameters(p, names=None, label="p", harmless=None):
+    """p in the order of PARAMETERS (or of names), from a sequence in that order or a mapping from the names
+    (anything with keys(): a dict, a pandas Series; or a NumPy record). A mapping may hold more than names
+    only where that is harmless (by default the ZEROED names, which have no effect on the equations of
+    motion; k may be given all of p); a name fixed by the spec's values (VALUES), unknown, or ZEROED where
+    it would count (pi and V read those as 0) is an error, not a value silently unused."""
     names = PARAMETERS if names is None else names
-    if type(p) is not np.ndarray and isinstance(p, Mapping):
+    if type(p) is np.void or (type(p) is np.ndarray and p.dtype.names):
+        p = {name: p[name] for name in p.dtype.names}
+    if type(p) is not np.ndarray and (isinstance(p, Mapping) or hasattr(p, "keys")):
         if len(p) == len(names) and all(name in p for name in names):
             return [p[name] for name in names]
-        harmless = (PARAMETERS if label == "k" else ()) + ZEROED
+        harmless = ZEROED if harmless is None else harmless
         missing = [name for name in names if name not in p]
-        extra = [key for key in p if key not in names and key not in harmless]
+        extra = [str(key) for key in p.keys() if key not in names and key not in harmless]
         problems = [f"no value for {', '.join(missing)}"] if missing else []
-        fixed = [str(key) for key in extra if key in VALUES]
-        unknown = [str(key) for key in extra if key not in VALUES]
-        if fixed:
-            problems.append(f"fixed by the spec's values (VALUES; change them there, derive again): {', '.join(fixed)}")
-        if unknown:
-            problems.append(f"not a parameter of this chain: {', '.join(unknown)}")
+        fixed = "fixed by the spec's values (VALUES; change them there, derive again)"
+        zeroed = "no effect on the equations of motion (ZEROED; pi and V read them as 0)"
+        for kind, these in (
+            (fixed, [k for k in extra if k in VALUES]),
+            (zeroed, [k for k in extra if k in ZEROED]),
+            ("not a parameter of this chain", [k for k in extra if k not in VALUES and k not in ZEROED]),
+        ):
+            if these:
+                problems.append(f"{kind}: {', '.join(these)}")
         if problems:
             raise KeyError(f"{label}: {'; '.join(problems)}")
         return [p[name] for name in names]
@@ -161,10 +167,10 @@ def _function(chain: ChainRoutines, routine: Routine, many: bool = False) -> lis
     for array in routine.arguments:  # every argument is checked; values the routine does not need become _
         if array == "p":
             names = [schedule.parameter_names[s] if s in used else "_" for s in chain.parameters]
-            source = "_parameters(p)"
+            source = "_parameters(p, harmless=())" if routine.name in NOT_OF_MOTION else "_parameters(p)"
         elif array == "k":
             names = [schedule.parameter_names[s] if s in used else "_" for s in chain.kinematic]
-            source = '_parameters(k, KINEMATIC, "k")'
+            source = '_parameters(k, KINEMATIC, "k", PARAMETERS + ZEROED)'
         else:
             size = 3 if array == "g" else n
             names = [_element(array, i) if (array, i) in used_elements else "_" for i in range(size)]

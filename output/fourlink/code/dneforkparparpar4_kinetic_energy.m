@@ -32,9 +32,9 @@
 %   ZZ_1R, MX_2R, ZZ_2R, MX_3, ZZ_3, MX_4, ZZ_4
 %
 % Operation counts per call (each shared subexpression once), and the method:
-%   kinetic_energy         46 mul, 35 add, 6 sin/cos
-%                          T(q, qd) = qd^T M qd / 2: qd^T M qd / 2; M: customised CRBA (composite
-%                          rigid bodies)
+%   kinetic_energy         43 mul, 37 add, 6 sin/cos
+%                          T(q, qd) = qd^T M qd / 2: the quadratic form of M, its upper triangle
+%                          once; M: customised CRBA (composite rigid bodies)
 %
 % Many states at once (a trajectory, one state per row): dneforkparparpar4_kinetic_energy_many.m.
 function T = dneforkparparpar4_kinetic_energy(q, qd, p)
@@ -78,5 +78,7 @@ function T = dneforkparparpar4_kinetic_energy(q, qd, p)
   t13 = c2*(t1 + t6 + t8 + t9 + t11) - s2*(t7 + t10);
   t14 = t4 + L_2*t9;
   t15 = t5 + L_2*t6;
-  T = qd(4)*0.5*qd(4)*t5 + qd(3)*0.5*qd(3)*t4 + qd(1)*(0.5*qd(1)*(Lcog1*Lcog1*m_1 + t12 + L_1*(t13 + t13 + L_1*(m_3 + m_2 + m_4))) + qd(4)*(t15 - L_1*(s2*t7 - c2*t6)) + qd(2)*(t12 + L_1*t13) + qd(3)*(t14 - L_1*(s2*t10 - c2*t9))) + qd(2)*(0.5*qd(2)*t12 + qd(3)*t14 + qd(4)*t15);
+  t16 = qd(4)*(t15 - L_1*(s2*t7 - c2*t6)) + qd(2)*(t12 + L_1*t13) + qd(3)*(t14 - L_1*(s2*t10 - c2*t9));
+  t17 = qd(3)*t14 + qd(4)*t15;
+  T = 0.5*(qd(4)*qd(4)*t5 + qd(3)*qd(3)*t4 + qd(1)*(qd(1)*(Lcog1*Lcog1*m_1 + t12 + L_1*(t13 + t13 + L_1*(m_3 + m_2 + m_4))) + t16 + t16) + qd(2)*(qd(2)*t12 + t17 + t17));
 end

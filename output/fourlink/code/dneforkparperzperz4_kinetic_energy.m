@@ -32,9 +32,9 @@
 %   ZZ_1R, MX_2R, ZZ_2R, MX_3, YY_3, ZZ_3, MX_4, YY_4, ZZ_4
 %
 % Operation counts per call (each shared subexpression once), and the method:
-%   kinetic_energy         48 mul, 25 add, 6 sin/cos
-%                          T(q, qd) = qd^T M qd / 2: qd^T M qd / 2; M: customised CRBA (composite
-%                          rigid bodies)
+%   kinetic_energy         45 mul, 27 add, 6 sin/cos
+%                          T(q, qd) = qd^T M qd / 2: the quadratic form of M, its upper triangle
+%                          once; M: customised CRBA (composite rigid bodies)
 %
 % Many states at once (a trajectory, one state per row): dneforkparperzperz4_kinetic_energy_many.m.
 function T = dneforkparperzperz4_kinetic_energy(q, qd, p)
@@ -76,5 +76,7 @@ function T = dneforkparperzperz4_kinetic_energy(q, qd, p)
   t11 = L_2*t9;
   t12 = Lcog2*t1 + t5*s4*s4 + L_2*t7 + t4*s3*s3 + L_2*t10;
   t13 = c2*(t1 + t7 + t10) - s2*(s4*t3 + s3*t2);
-  T = qd(4)*0.5*qd(4)*t5 + qd(3)*0.5*qd(3)*t4 + qd(1)*(0.5*qd(1)*(Lcog1*Lcog1*m_1 + t12 + L_1*(t13 + t13 + L_1*(m_3 + m_2 + m_4))) + qd(4)*(t8 + L_1*c2*t6) + qd(2)*(t12 + L_1*t13) + qd(3)*(t11 + L_1*c2*t9)) + qd(2)*(0.5*qd(2)*t12 + qd(3)*t11 + qd(4)*t8);
+  t14 = qd(4)*(t8 + L_1*c2*t6) + qd(2)*(t12 + L_1*t13) + qd(3)*(t11 + L_1*c2*t9);
+  t15 = qd(3)*t11 + qd(4)*t8;
+  T = 0.5*(qd(4)*qd(4)*t5 + qd(3)*qd(3)*t4 + qd(1)*(qd(1)*(Lcog1*Lcog1*m_1 + t12 + L_1*(t13 + t13 + L_1*(m_3 + m_2 + m_4))) + t14 + t14) + qd(2)*(qd(2)*t12 + t15 + t15));
 end

@@ -32,9 +32,9 @@
 %   ZZ_1R, MX_2R, YY_2R, ZZ_2R, MX_3, YY_3, ZZ_3, MX_4, YY_4, ZZ_4
 %
 % Operation counts per call (each shared subexpression once), and the method:
-%   kinetic_energy         50 mul, 41 add, 6 sin/cos
-%                          T(q, qd) = qd^T M qd / 2: qd^T M qd / 2; M: customised CRBA (composite
-%                          rigid bodies)
+%   kinetic_energy         47 mul, 42 add, 6 sin/cos
+%                          T(q, qd) = qd^T M qd / 2: the quadratic form of M, its upper triangle
+%                          once; M: customised CRBA (composite rigid bodies)
 %
 % Many states at once (a trajectory, one state per row): dneforkperpparpar4_kinetic_energy_many.m.
 function T = dneforkperpparpar4_kinetic_energy(q, qd, p)
@@ -82,5 +82,6 @@ function T = dneforkperpparpar4_kinetic_energy(q, qd, p)
   t17 = t4 + t6 - t9 + t11 + t5 - t14 + t16;
   t18 = c2*(t1 + t7 + t10 + t12 + t15) - s2*(t8 + t13);
   t19 = c2*s2;
-  T = qd(4)*0.5*qd(4)*t6 + qd(3)*0.5*qd(3)*t5 + qd(1)*0.5*qd(1)*(Lcog1*Lcog1*m_1 + t17 + s2*s2*(t9 + t14 - t17) - (t6*c4*s4 + L_2*t8 + t5*c3*s3 + L_2*t13)*(t19 + t19) + L_1*(t18 + t18 + L_1*(m_3 + m_2 + m_4))) + qd(2)*(0.5*qd(2)*(t4 + t6 + t11 + t5 + t16) + qd(3)*(t5 + L_2*t12) + qd(4)*(t6 + L_2*t7));
+  t20 = qd(3)*(t5 + L_2*t12) + qd(4)*(t6 + L_2*t7);
+  T = 0.5*(qd(4)*qd(4)*t6 + qd(3)*qd(3)*t5 + qd(1)*qd(1)*(Lcog1*Lcog1*m_1 + t17 + s2*s2*(t9 + t14 - t17) - (t6*c4*s4 + L_2*t8 + t5*c3*s3 + L_2*t13)*(t19 + t19) + L_1*(t18 + t18 + L_1*(m_3 + m_2 + m_4))) + qd(2)*(qd(2)*(t4 + t6 + t11 + t5 + t16) + t20 + t20));
 end

@@ -55,12 +55,12 @@ Operation counts per call (each shared subexpression once), and the method:
                          qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: recursive Newton-Euler at unit
                          rates: C(:,i) = h(e_i), B(:,jk) = h(e_j + e_k) - C(:,j) - C(:,k); B:
                          closed form)
-  kinetic_energy         54 mul, 41 add, 6 sin/cos
-                         T(q, qd) = qd^T M qd / 2: qd^T M qd / 2; M: customised CRBA (composite
-                         rigid bodies)
+  kinetic_energy         51 mul, 43 add, 6 sin/cos
+                         T(q, qd) = qd^T M qd / 2: the quadratic form of M, its upper triangle
+                         once; M: customised CRBA (composite rigid bodies)
   potential_energy       25 mul, 13 add, 8 sin/cos
-                         V(q, g), G = dV/dq (zero with every COG at the base origin; parameters not
-                         in p as 0): sum of m_i g.o_i + h_i.g_i over the links (frame origins o_i
+                         V(q, g), G = dV/dq (zero with every COG at the base origin; the no-effect
+                         names as 0): sum of m_i g.o_i + h_i.g_i over the links (frame origins o_i
                          and g carried out from the base)
   regressor              111 mul, 73 add, 8 sin/cos
                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
@@ -115,25 +115,31 @@ def _vector(x, n, name):
     return values
 
 
-def _parameters(p, names=None, label="p"):
-    """p in the order of PARAMETERS (or of names), from a sequence in that order or a mapping from the names.
-    A mapping may hold more than names only where that is harmless: k may be given all of p, and p the names
-    that do not enter the equations (ZEROED); a name fixed by the spec's values (VALUES) or unknown is an error,
-    not a value silently unused."""
+def _parameters(p, names=None, label="p", harmless=None):
+    """p in the order of PARAMETERS (or of names), from a sequence in that order or a mapping from the names
+    (anything with keys(): a dict, a pandas Series; or a NumPy record). A mapping may hold more than names
+    only where that is harmless (by default the ZEROED names, which have no effect on the equations of
+    motion; k may be given all of p); a name fixed by the spec's values (VALUES), unknown, or ZEROED where
+    it would count (pi and V read those as 0) is an error, not a value silently unused."""
     names = PARAMETERS if names is None else names
-    if type(p) is not np.ndarray and isinstance(p, Mapping):
+    if type(p) is np.void or (type(p) is np.ndarray and p.dtype.names):
+        p = {name: p[name] for name in p.dtype.names}
+    if type(p) is not np.ndarray and (isinstance(p, Mapping) or hasattr(p, "keys")):
         if len(p) == len(names) and all(name in p for name in names):
             return [p[name] for name in names]
-        harmless = (PARAMETERS if label == "k" else ()) + ZEROED
+        harmless = ZEROED if harmless is None else harmless
         missing = [name for name in names if name not in p]
-        extra = [key for key in p if key not in names and key not in harmless]
+        extra = [str(key) for key in p.keys() if key not in names and key not in harmless]
         problems = [f"no value for {', '.join(missing)}"] if missing else []
-        fixed = [str(key) for key in extra if key in VALUES]
-        unknown = [str(key) for key in extra if key not in VALUES]
-        if fixed:
-            problems.append(f"fixed by the spec's values (VALUES; change them there, derive again): {', '.join(fixed)}")
-        if unknown:
-            problems.append(f"not a parameter of this chain: {', '.join(unknown)}")
+        fixed = "fixed by the spec's values (VALUES; change them there, derive again)"
+        zeroed = "no effect on the equations of motion (ZEROED; pi and V read them as 0)"
+        for kind, these in (
+            (fixed, [k for k in extra if k in VALUES]),
+            (zeroed, [k for k in extra if k in ZEROED]),
+            ("not a parameter of this chain", [k for k in extra if k not in VALUES and k not in ZEROED]),
+        ):
+            if these:
+                problems.append(f"{kind}: {', '.join(these)}")
         if problems:
             raise KeyError(f"{label}: {'; '.join(problems)}")
         return [p[name] for name in names]
@@ -597,7 +603,7 @@ def coriolis_matrix(q, qd, p):
 def kinetic_energy(q, qd, p):
     """T = qd^T M qd / 2, the kinetic energy (rotors included).
 
-    Operations: 54 mul, 41 add, 6 sin/cos."""
+    Operations: 51 mul, 43 add, 6 sin/cos."""
     _, q2, q3, q4 = _vector(q, 4, "q")
     qd1, qd2, qd3, qd4 = _vector(qd, 4, "qd")
     L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
@@ -625,7 +631,9 @@ def kinetic_energy(q, qd, p):
     t16 = t4 + t6 + t10 + t5 - t13 + t15
     t17 = c2*(t1 + t7 + t9 + t11 + t14) - s2*t12
     t18 = c2*s2
-    return float(qd4*0.5*qd4*t6 + qd3*0.5*qd3*t5 + qd1*(0.5*qd1*(Lcog1*Lcog1*m_1 + t16 + s2*s2*(t8 + t13 - t16) - (t5*c3*s3 + L_2*t12)*(t18 + t18) + L_1*(t17 + t17 + L_1*(m_3 + m_2 + m_4))) - (qd2*s2*(t6*c4*s4 + L_2*s4*t3) + qd4*(c2*(t6 + L_2*t7) + L_1*t7))) + qd2*(0.5*qd2*(t4 + t6 - t8 + t10 + t5 + t15) + qd3*(t5 + L_2*t11)))
+    t19 = qd2*s2*(t6*c4*s4 + L_2*s4*t3) + qd4*(c2*(t6 + L_2*t7) + L_1*t7)
+    t20 = qd3*(t5 + L_2*t11)
+    return float(0.5*(qd4*qd4*t6 + qd3*qd3*t5 + qd1*(qd1*(Lcog1*Lcog1*m_1 + t16 + s2*s2*(t8 + t13 - t16) - (t5*c3*s3 + L_2*t12)*(t18 + t18) + L_1*(t17 + t17 + L_1*(m_3 + m_2 + m_4))) - (t19 + t19)) + qd2*(qd2*(t4 + t6 - t8 + t10 + t5 + t15) + t20 + t20)))
 
 
 def potential_energy(q, p, g):
@@ -633,7 +641,7 @@ def potential_energy(q, p, g):
 
     Operations: 25 mul, 13 add, 8 sin/cos."""
     q1, q2, q3, q4 = _vector(q, 4, "q")
-    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p, harmless=())
     gx, gy, gz = _vector(g, 3, "g")
     c1 = cos(q1)
     s1 = sin(q1)
@@ -657,7 +665,7 @@ def regressor(q, qd, qdd, k, g):
     q1, q2, q3, q4 = _vector(q, 4, "q")
     qd1, qd2, qd3, qd4 = _vector(qd, 4, "qd")
     qdd1, qdd2, qdd3, qdd4 = _vector(qdd, 4, "qdd")
-    L_1, L_2 = _parameters(k, KINEMATIC, "k")
+    L_1, L_2 = _parameters(k, KINEMATIC, "k", PARAMETERS + ZEROED)
     gx, gy, gz = _vector(g, 3, "g")
     c1 = cos(q1)
     s1 = sin(q1)
@@ -715,7 +723,7 @@ def standard_parameters(p):
     """pi, the standard parameters (STANDARD_PARAMETERS) of the chain's parameters p.
 
     Operations: 8 mul, 0 add, 0 sin/cos."""
-    _, Lcog1, m_1, _, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    _, Lcog1, m_1, _, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p, harmless=())
     t1 = Lcog1*m_1
     t2 = Lcog2*m_2
     t3 = Lcog3*m_3
@@ -734,7 +742,7 @@ def base_regressor(q, qd, qdd, k, g):
     q1, q2, q3, q4 = _vector(q, 4, "q")
     qd1, qd2, qd3, qd4 = _vector(qd, 4, "qd")
     qdd1, qdd2, qdd3, qdd4 = _vector(qdd, 4, "qdd")
-    L_1, L_2 = _parameters(k, KINEMATIC, "k")
+    L_1, L_2 = _parameters(k, KINEMATIC, "k", PARAMETERS + ZEROED)
     gx, gy, gz = _vector(g, 3, "g")
     c1 = cos(q1)
     s1 = sin(q1)
@@ -811,7 +819,7 @@ def floor_base_regressor(q, qd, qdd, k, g):
     q1, q2, q3, q4 = _vector(q, 4, "q")
     qd1, qd2, qd3, qd4 = _vector(qd, 4, "qd")
     qdd1, qdd2, qdd3, qdd4 = _vector(qdd, 4, "qdd")
-    L_1, L_2 = _parameters(k, KINEMATIC, "k")
+    L_1, L_2 = _parameters(k, KINEMATIC, "k", PARAMETERS + ZEROED)
     gx, gy, gz = _vector(g, 3, "g")
     c1 = cos(q1)
     s1 = sin(q1)
@@ -1331,7 +1339,7 @@ def coriolis_matrix_many(q, qd, p):
 def kinetic_energy_many(q, qd, p):
     """kinetic_energy for S states: q, qd of shape (S, N), one state per row.
 
-    Operations per state: 54 mul, 41 add, 6 sin/cos."""
+    Operations per state: 51 mul, 43 add, 6 sin/cos."""
     _q = _states(q, 4, "q")
     _count = _q.shape[1]
     _, q2, q3, q4 = _q
@@ -1362,7 +1370,9 @@ def kinetic_energy_many(q, qd, p):
     t16 = t4 + t6 + t10 + t5 - t13 + t15
     t17 = c2*(t1 + t7 + t9 + t11 + t14) - s2*t12
     t18 = c2*s2
-    return _stack([qd4*0.5*qd4*t6 + qd3*0.5*qd3*t5 + qd1*(0.5*qd1*(Lcog1*Lcog1*m_1 + t16 + s2*s2*(t8 + t13 - t16) - (t5*c3*s3 + L_2*t12)*(t18 + t18) + L_1*(t17 + t17 + L_1*(m_3 + m_2 + m_4))) - (qd2*s2*(t6*c4*s4 + L_2*s4*t3) + qd4*(c2*(t6 + L_2*t7) + L_1*t7))) + qd2*(0.5*qd2*(t4 + t6 - t8 + t10 + t5 + t15) + qd3*(t5 + L_2*t11))], _count, ())
+    t19 = qd2*s2*(t6*c4*s4 + L_2*s4*t3) + qd4*(c2*(t6 + L_2*t7) + L_1*t7)
+    t20 = qd3*(t5 + L_2*t11)
+    return _stack([0.5*(qd4*qd4*t6 + qd3*qd3*t5 + qd1*(qd1*(Lcog1*Lcog1*m_1 + t16 + s2*s2*(t8 + t13 - t16) - (t5*c3*s3 + L_2*t12)*(t18 + t18) + L_1*(t17 + t17 + L_1*(m_3 + m_2 + m_4))) - (t19 + t19)) + qd2*(qd2*(t4 + t6 - t8 + t10 + t5 + t15) + t20 + t20))], _count, ())
 
 
 def potential_energy_many(q, p, g):
@@ -1372,7 +1382,7 @@ def potential_energy_many(q, p, g):
     _q = _states(q, 4, "q")
     _count = _q.shape[1]
     q1, q2, q3, q4 = _q
-    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
+    L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p, harmless=())
     gx, gy, gz = _gravity(g, _count)
     c1 = np.cos(q1)
     s1 = np.sin(q1)
@@ -1400,7 +1410,7 @@ def regressor_many(q, qd, qdd, k, g):
     qd1, qd2, qd3, qd4 = _qd
     _qdd = _states(qdd, 4, "qdd", _count)
     qdd1, qdd2, qdd3, qdd4 = _qdd
-    L_1, L_2 = _parameters(k, KINEMATIC, "k")
+    L_1, L_2 = _parameters(k, KINEMATIC, "k", PARAMETERS + ZEROED)
     gx, gy, gz = _gravity(g, _count)
     c1 = np.cos(q1)
     s1 = np.sin(q1)
@@ -1465,7 +1475,7 @@ def base_regressor_many(q, qd, qdd, k, g):
     qd1, qd2, qd3, qd4 = _qd
     _qdd = _states(qdd, 4, "qdd", _count)
     qdd1, qdd2, qdd3, qdd4 = _qdd
-    L_1, L_2 = _parameters(k, KINEMATIC, "k")
+    L_1, L_2 = _parameters(k, KINEMATIC, "k", PARAMETERS + ZEROED)
     gx, gy, gz = _gravity(g, _count)
     c1 = np.cos(q1)
     s1 = np.sin(q1)
@@ -1529,7 +1539,7 @@ def floor_base_regressor_many(q, qd, qdd, k, g):
     qd1, qd2, qd3, qd4 = _qd
     _qdd = _states(qdd, 4, "qdd", _count)
     qdd1, qdd2, qdd3, qdd4 = _qdd
-    L_1, L_2 = _parameters(k, KINEMATIC, "k")
+    L_1, L_2 = _parameters(k, KINEMATIC, "k", PARAMETERS + ZEROED)
     gx, gy, gz = _gravity(g, _count)
     c1 = np.cos(q1)
     s1 = np.sin(q1)

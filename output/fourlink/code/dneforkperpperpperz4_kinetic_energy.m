@@ -32,9 +32,9 @@
 %   ZZ_1R, MX_2R, YY_2R, ZZ_2R, MX_3, YY_3, ZZ_3, MX_4, YY_4, ZZ_4
 %
 % Operation counts per call (each shared subexpression once), and the method:
-%   kinetic_energy         59 mul, 41 add, 6 sin/cos
-%                          T(q, qd) = qd^T M qd / 2: qd^T M qd / 2; M: customised CRBA (composite
-%                          rigid bodies)
+%   kinetic_energy         56 mul, 43 add, 6 sin/cos
+%                          T(q, qd) = qd^T M qd / 2: the quadratic form of M, its upper triangle
+%                          once; M: customised CRBA (composite rigid bodies)
 %
 % Many states at once (a trajectory, one state per row): dneforkperpperpperz4_kinetic_energy_many.m.
 function T = dneforkperpperpperz4_kinetic_energy(q, qd, p)
@@ -82,5 +82,7 @@ function T = dneforkperpperpperz4_kinetic_energy(q, qd, p)
   t17 = t4 + t6 - t8 + t10 + t5 + t16;
   t18 = c2*(t1 + t9 + t13 + t15) - s2*t7;
   t19 = c2*s2;
-  T = qd(4)*0.5*qd(4)*t6 + qd(3)*0.5*qd(3)*t5 + qd(1)*(0.5*qd(1)*(Lcog1*Lcog1*m_1 + t17 + s2*s2*(t6 + t14 - t17) - t11*(t19 + t19) + L_1*(t18 + t18 + L_1*(m_3 + m_2 + m_4))) + qd(4)*(s2*t6 - c2*t11 - L_1*t7) + qd(2)*(s2*(t12 - (t5*c3*s3 + L_2*s3*t2)) + c2*t6*c4*s4) - qd(3)*(c2*(t5 + L_2*t13) + L_1*t13)) + qd(2)*(0.5*qd(2)*(t4 + t8 + t10 + t5 - t14 + t16) + qd(4)*t12);
+  t20 = qd(4)*(s2*t6 - c2*t11 - L_1*t7) + qd(2)*(s2*(t12 - (t5*c3*s3 + L_2*s3*t2)) + c2*t6*c4*s4) - qd(3)*(c2*(t5 + L_2*t13) + L_1*t13);
+  t21 = qd(4)*t12;
+  T = 0.5*(qd(4)*qd(4)*t6 + qd(3)*qd(3)*t5 + qd(1)*(qd(1)*(Lcog1*Lcog1*m_1 + t17 + s2*s2*(t6 + t14 - t17) - t11*(t19 + t19) + L_1*(t18 + t18 + L_1*(m_3 + m_2 + m_4))) + t20 + t20) + qd(2)*(qd(2)*(t4 + t8 + t10 + t5 - t14 + t16) + t21 + t21));
 end

@@ -32,9 +32,9 @@
 %   ZZ_1R, MX_2R, YY_2R, ZZ_2R, MX_3, YY_3, ZZ_3, MX_4, YY_4, ZZ_4
 %
 % Operation counts per call (each shared subexpression once), and the method:
-%   kinetic_energy         63 mul, 44 add, 6 sin/cos
-%                          T(q, qd) = qd^T M qd / 2: qd^T M qd / 2; M: customised CRBA (composite
-%                          rigid bodies)
+%   kinetic_energy         60 mul, 46 add, 6 sin/cos
+%                          T(q, qd) = qd^T M qd / 2: the quadratic form of M, its upper triangle
+%                          once; M: customised CRBA (composite rigid bodies)
 %
 % Many states at once (a trajectory, one state per row): dneforkperzparperz4_kinetic_energy_many.m.
 function T = dneforkperzparperz4_kinetic_energy(q, qd, p)
@@ -83,5 +83,7 @@ function T = dneforkperzparperz4_kinetic_energy(q, qd, p)
   t18 = L_2*(t14 + t14 + t17);
   t19 = t6 + t16;
   t20 = c2*s2;
-  T = qd(4)*0.5*qd(4)*t6 + qd(3)*0.5*qd(3)*t5 + qd(1)*(0.5*qd(1)*(Lcog1*Lcog1*m_1 + t19 - (s2*s2*(t19 - (t4 + t6 - t9 + t11 + t5 - t16 + t18)) - (t12 + t5*c3*s3 + L_2*t15)*(t20 + t20)) - L_1*(t7 + t7 - L_1*(m_3 + m_2 + m_4))) - (qd(4)*(c2*t6 + s2*t12 - L_1*c2*t7) + qd(2)*(c2*t13 - s2*t6*c4*s4 - L_1*(c2*(t1 + t10 + t14 + t17) - s2*(t8 + t15))) + qd(3)*L_1*(s2*t15 - c2*t14))) + qd(2)*(0.5*qd(2)*(t4 + t9 + t11 + t5 + t18) + qd(3)*(t5 + L_2*t14) + qd(4)*t13);
+  t21 = qd(4)*(c2*t6 + s2*t12 - L_1*c2*t7) + qd(2)*(c2*t13 - s2*t6*c4*s4 - L_1*(c2*(t1 + t10 + t14 + t17) - s2*(t8 + t15))) + qd(3)*L_1*(s2*t15 - c2*t14);
+  t22 = qd(3)*(t5 + L_2*t14) + qd(4)*t13;
+  T = 0.5*(qd(4)*qd(4)*t6 + qd(3)*qd(3)*t5 + qd(1)*(qd(1)*(Lcog1*Lcog1*m_1 + t19 - (s2*s2*(t19 - (t4 + t6 - t9 + t11 + t5 - t16 + t18)) - (t12 + t5*c3*s3 + L_2*t15)*(t20 + t20)) - L_1*(t7 + t7 - L_1*(m_3 + m_2 + m_4))) - (t21 + t21)) + qd(2)*(qd(2)*(t4 + t9 + t11 + t5 + t18) + t22 + t22));
 end

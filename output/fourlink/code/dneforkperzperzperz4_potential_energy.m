@@ -33,8 +33,8 @@
 %
 % Operation counts per call (each shared subexpression once), and the method:
 %   potential_energy       25 mul, 14 add, 8 sin/cos
-%                          V(q, g), G = dV/dq (zero with every COG at the base origin; parameters not
-%                          in p as 0): sum of m_i g.o_i + h_i.g_i over the links (frame origins o_i
+%                          V(q, g), G = dV/dq (zero with every COG at the base origin; the no-effect
+%                          names as 0): sum of m_i g.o_i + h_i.g_i over the links (frame origins o_i
 %                          and g carried out from the base)
 %
 % Many states at once (a trajectory, one state per row): dneforkperzperzperz4_potential_energy_many.m.

@@ -32,9 +32,9 @@
 %   ZZ_1R, MX_2R, ZZ_2R, MX_3, YY_3, ZZ_3, MX_4, YY_4, ZZ_4
 %
 % Operation counts per call (each shared subexpression once), and the method:
-%   kinetic_energy         41 mul, 21 add, 6 sin/cos
-%                          T(q, qd) = qd^T M qd / 2: qd^T M qd / 2; M: customised CRBA (composite
-%                          rigid bodies)
+%   kinetic_energy         38 mul, 22 add, 6 sin/cos
+%                          T(q, qd) = qd^T M qd / 2: the quadratic form of M, its upper triangle
+%                          once; M: customised CRBA (composite rigid bodies)
 %
 % Many states at once (a trajectory, one state per row): dnehookparperpperz4_kinetic_energy_many.m.
 function T = dnehookparperpperz4_kinetic_energy(q, qd, p)
@@ -72,5 +72,6 @@ function T = dnehookparperpperz4_kinetic_energy(q, qd, p)
   t7 = L_2*m_3;
   t8 = Lcog2*t1 + t4 - t4*s3*s3 + L_2*(t6 + t6 + t7);
   t9 = c2*(t1 + t6 + t7);
-  T = qd(4)*0.5*qd(4)*t5 + qd(3)*0.5*qd(3)*t4 + qd(1)*(0.5*qd(1)*(Lcog1*Lcog1*m_1 + t5*s4*s4 + L_1*L_1*m_4 + t8 + L_1*(t9 + t9 + L_1*(m_2 + m_3))) + qd(4)*L_1*c4*t3 + qd(2)*(t8 + L_1*t9) - qd(3)*L_1*s2*s3*t2) + qd(2)*0.5*qd(2)*t8;
+  t10 = qd(4)*L_1*c4*t3 + qd(2)*(t8 + L_1*t9) - qd(3)*L_1*s2*s3*t2;
+  T = 0.5*(qd(4)*qd(4)*t5 + qd(3)*qd(3)*t4 + qd(1)*(qd(1)*(Lcog1*Lcog1*m_1 + t5*s4*s4 + L_1*L_1*m_4 + t8 + L_1*(t9 + t9 + L_1*(m_2 + m_3))) + t10 + t10) + qd(2)*qd(2)*t8);
 end

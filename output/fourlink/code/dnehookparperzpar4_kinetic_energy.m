@@ -32,9 +32,9 @@
 %   ZZ_1R, MX_2R, ZZ_2R, MX_3, YY_3, ZZ_3, MX_4, ZZ_4
 %
 % Operation counts per call (each shared subexpression once), and the method:
-%   kinetic_energy         42 mul, 23 add, 5 sin/cos
-%                          T(q, qd) = qd^T M qd / 2: qd^T M qd / 2; M: customised CRBA (composite
-%                          rigid bodies)
+%   kinetic_energy         39 mul, 25 add, 5 sin/cos
+%                          T(q, qd) = qd^T M qd / 2: the quadratic form of M, its upper triangle
+%                          once; M: customised CRBA (composite rigid bodies)
 %
 % Many states at once (a trajectory, one state per row): dnehookparperzpar4_kinetic_energy_many.m.
 function T = dnehookparperzpar4_kinetic_energy(q, qd, p)
@@ -73,5 +73,7 @@ function T = dnehookparperzpar4_kinetic_energy(q, qd, p)
   t9 = L_2*t7;
   t10 = Lcog2*t1 + t4*s3*s3 + L_2*t8;
   t11 = c2*(t1 + t8) - s2*s3*t2;
-  T = qd(4)*0.5*qd(4)*t5 + qd(3)*0.5*qd(3)*t4 + qd(1)*(0.5*qd(1)*(Lcog1*Lcog1*m_1 + t5 + L_1*(t6 + t6 + L_1*m_4) + t10 + L_1*(t11 + t11 + L_1*(m_2 + m_3))) + qd(4)*(t5 + L_1*t6) + qd(2)*(t10 + L_1*t11) + qd(3)*(t9 + L_1*c2*t7)) + qd(2)*(0.5*qd(2)*t10 + qd(3)*t9);
+  t12 = qd(4)*(t5 + L_1*t6) + qd(2)*(t10 + L_1*t11) + qd(3)*(t9 + L_1*c2*t7);
+  t13 = qd(3)*t9;
+  T = 0.5*(qd(4)*qd(4)*t5 + qd(3)*qd(3)*t4 + qd(1)*(qd(1)*(Lcog1*Lcog1*m_1 + t5 + L_1*(t6 + t6 + L_1*m_4) + t10 + L_1*(t11 + t11 + L_1*(m_2 + m_3))) + t12 + t12) + qd(2)*(qd(2)*t10 + t13 + t13));
 end

@@ -32,9 +32,9 @@
 %   ZZ_1R, MX_2R, ZZ_2R, MX_3, YY_3, ZZ_3, MX_4, YY_4, ZZ_4
 %
 % Operation counts per call (each shared subexpression once), and the method:
-%   kinetic_energy         44 mul, 20 add, 6 sin/cos
-%                          T(q, qd) = qd^T M qd / 2: qd^T M qd / 2; M: customised CRBA (composite
-%                          rigid bodies)
+%   kinetic_energy         41 mul, 22 add, 6 sin/cos
+%                          T(q, qd) = qd^T M qd / 2: the quadratic form of M, its upper triangle
+%                          once; M: customised CRBA (composite rigid bodies)
 %
 % Many states at once (a trajectory, one state per row): dnehookparperzperz4_kinetic_energy_many.m.
 function T = dnehookparperzperz4_kinetic_energy(q, qd, p)
@@ -73,5 +73,7 @@ function T = dnehookparperzperz4_kinetic_energy(q, qd, p)
   t8 = L_2*t6;
   t9 = Lcog2*t1 + t4*s3*s3 + L_2*t7;
   t10 = c2*(t1 + t7) - s2*s3*t2;
-  T = qd(4)*0.5*qd(4)*t5 + qd(3)*0.5*qd(3)*t4 + qd(1)*(0.5*qd(1)*(Lcog1*Lcog1*m_1 + t5*s4*s4 + L_1*L_1*m_4 + t9 + L_1*(t10 + t10 + L_1*(m_2 + m_3))) + qd(4)*L_1*c4*t3 + qd(2)*(t9 + L_1*t10) + qd(3)*(t8 + L_1*c2*t6)) + qd(2)*(0.5*qd(2)*t9 + qd(3)*t8);
+  t11 = qd(4)*L_1*c4*t3 + qd(2)*(t9 + L_1*t10) + qd(3)*(t8 + L_1*c2*t6);
+  t12 = qd(3)*t8;
+  T = 0.5*(qd(4)*qd(4)*t5 + qd(3)*qd(3)*t4 + qd(1)*(qd(1)*(Lcog1*Lcog1*m_1 + t5*s4*s4 + L_1*L_1*m_4 + t9 + L_1*(t10 + t10 + L_1*(m_2 + m_3))) + t11 + t11) + qd(2)*(qd(2)*t9 + t12 + t12));
 end

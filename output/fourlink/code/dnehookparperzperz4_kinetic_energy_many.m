@@ -10,7 +10,7 @@
 %   g = [0, 0, 9.81]);
 %   [qd_j qd_k]: the products j < k, lexicographic (qd_1 qd_2, qd_1 qd_3, qd_1 qd_4, qd_2 qd_3, qd_2 qd_4, qd_3 qd_4); [qd^2]: the squares;
 %   units: any consistent set, angles in rad (SI: m, kg, kg m^2, s, m/s^2; tau then in N m);
-%   vectors may be rows or columns and come back as columns; matrices are M(i, j), from 1.
+%   states are rows: vectors come back S x N, the energies S x 1, matrices N x N x S (M(i, j, s)).
 %
 % Parameters p (10), in this order:
 %   p(1) L_1, p(2) Lcog1, p(3) m_1, p(4) L_2, p(5) Lcog2, p(6) m_2, p(7) Lcog3, p(8) m_3, p(9) Lcog4,
@@ -32,13 +32,14 @@
 %   ZZ_1R, MX_2R, ZZ_2R, MX_3, YY_3, ZZ_3, MX_4, YY_4, ZZ_4
 %
 % Operation counts per call (each shared subexpression once), and the method:
-%   kinetic_energy         44 mul, 20 add, 6 sin/cos
-%                          T(q, qd) = qd^T M qd / 2: qd^T M qd / 2; M: customised CRBA (composite
-%                          rigid bodies)
+%   kinetic_energy         41 mul, 22 add, 6 sin/cos
+%                          T(q, qd) = qd^T M qd / 2: the quadratic form of M, its upper triangle
+%                          once; M: customised CRBA (composite rigid bodies)
 %
 % This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
-% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
-% S (Y and Y_b: N x len x S), each state's as dnehookparperzperz4_kinetic_energy.m gives it.
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, the energies S x
+% 1, matrices N x N x S (Y and Y_b: N x len x S), each state's as
+% dnehookparperzperz4_kinetic_energy.m gives it.
 function T = dnehookparperzperz4_kinetic_energy_many(q, qd, p)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4
@@ -76,5 +77,7 @@ function T = dnehookparperzperz4_kinetic_energy_many(q, qd, p)
   t8 = L_2.*t6;
   t9 = Lcog2.*t1 + t4.*s3.*s3 + L_2.*t7;
   t10 = c2.*(t1 + t7) - s2.*s3.*t2;
-  T = [qd(:,4).*0.5.*qd(:,4).*t5 + qd(:,3).*0.5.*qd(:,3).*t4 + qd(:,1).*(0.5.*qd(:,1).*(Lcog1.*Lcog1.*m_1 + t5.*s4.*s4 + L_1.*L_1.*m_4 + t9 + L_1.*(t10 + t10 + L_1.*(m_2 + m_3))) + qd(:,4).*L_1.*c4.*t3 + qd(:,2).*(t9 + L_1.*t10) + qd(:,3).*(t8 + L_1.*c2.*t6)) + qd(:,2).*(0.5.*qd(:,2).*t9 + qd(:,3).*t8)];
+  t11 = qd(:,4).*L_1.*c4.*t3 + qd(:,2).*(t9 + L_1.*t10) + qd(:,3).*(t8 + L_1.*c2.*t6);
+  t12 = qd(:,3).*t8;
+  T = [0.5.*(qd(:,4).*qd(:,4).*t5 + qd(:,3).*qd(:,3).*t4 + qd(:,1).*(qd(:,1).*(Lcog1.*Lcog1.*m_1 + t5.*s4.*s4 + L_1.*L_1.*m_4 + t9 + L_1.*(t10 + t10 + L_1.*(m_2 + m_3))) + t11 + t11) + qd(:,2).*(qd(:,2).*t9 + t12 + t12))];
 end

@@ -10,7 +10,7 @@
 %   g = [0, 0, 9.81]);
 %   [qd_j qd_k]: the products j < k, lexicographic (qd_1 qd_2, qd_1 qd_3, qd_1 qd_4, qd_2 qd_3, qd_2 qd_4, qd_3 qd_4); [qd^2]: the squares;
 %   units: any consistent set, angles in rad (SI: m, kg, kg m^2, s, m/s^2; tau then in N m);
-%   vectors may be rows or columns and come back as columns; matrices are M(i, j), from 1.
+%   states are rows: vectors come back S x N, the energies S x 1, matrices N x N x S (M(i, j, s)).
 %
 % Parameters p (10), in this order:
 %   p(1) L_1, p(2) Lcog1, p(3) m_1, p(4) L_2, p(5) Lcog2, p(6) m_2, p(7) Lcog3, p(8) m_3, p(9) Lcog4,
@@ -32,13 +32,14 @@
 %   ZZ_1R, MX_2R, YY_2R, ZZ_2R, MX_3, YY_3, ZZ_3, MX_4, ZZ_4
 %
 % Operation counts per call (each shared subexpression once), and the method:
-%   kinetic_energy         44 mul, 31 add, 5 sin/cos
-%                          T(q, qd) = qd^T M qd / 2: qd^T M qd / 2; M: customised CRBA (composite
-%                          rigid bodies)
+%   kinetic_energy         41 mul, 33 add, 5 sin/cos
+%                          T(q, qd) = qd^T M qd / 2: the quadratic form of M, its upper triangle
+%                          once; M: customised CRBA (composite rigid bodies)
 %
 % This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
-% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
-% S (Y and Y_b: N x len x S), each state's as dnehookperpparpar4_kinetic_energy.m gives it.
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, the energies S x
+% 1, matrices N x N x S (Y and Y_b: N x len x S), each state's as dnehookperpparpar4_kinetic_energy.m
+% gives it.
 function T = dnehookperpparpar4_kinetic_energy_many(q, qd, p)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4
@@ -80,5 +81,7 @@ function T = dnehookperpparpar4_kinetic_energy_many(q, qd, p)
   t13 = t4 + t5 - t10 + t12;
   t14 = c2.*(t1 + t8 + t11) - s2.*t9;
   t15 = c2.*s2;
-  T = [qd(:,4).*0.5.*qd(:,4).*t6 + qd(:,3).*0.5.*qd(:,3).*t5 + qd(:,1).*(0.5.*qd(:,1).*(Lcog1.*Lcog1.*m_1 + t6 + L_1.*(t7 + t7 + L_1.*m_4) + t13 + s2.*s2.*(t10 - t13) - (t5.*c3.*s3 + L_2.*t9).*(t15 + t15) + L_1.*(t14 + t14 + L_1.*(m_2 + m_3))) + qd(:,4).*(t6 + L_1.*t7)) + qd(:,2).*(0.5.*qd(:,2).*(t4 + t5 + t12) + qd(:,3).*(t5 + L_2.*t8))];
+  t16 = qd(:,4).*(t6 + L_1.*t7);
+  t17 = qd(:,3).*(t5 + L_2.*t8);
+  T = [0.5.*(qd(:,4).*qd(:,4).*t6 + qd(:,3).*qd(:,3).*t5 + qd(:,1).*(qd(:,1).*(Lcog1.*Lcog1.*m_1 + t6 + L_1.*(t7 + t7 + L_1.*m_4) + t13 + s2.*s2.*(t10 - t13) - (t5.*c3.*s3 + L_2.*t9).*(t15 + t15) + L_1.*(t14 + t14 + L_1.*(m_2 + m_3))) + t16 + t16) + qd(:,2).*(qd(:,2).*(t4 + t5 + t12) + t17 + t17))];
 end

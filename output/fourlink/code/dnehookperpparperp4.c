@@ -11,7 +11,7 @@
  *   g = [0, 0, 9.81]);
  *   [qd_j qd_k]: the products j < k, lexicographic (qd_1 qd_2, qd_1 qd_3, qd_1 qd_4, qd_2 qd_3, qd_2 qd_4, qd_3 qd_4); [qd^2]: the squares;
  *   units: any consistent set, angles in rad (SI: m, kg, kg m^2, s, m/s^2; tau then in N m);
- *   matrices are stored column-major: X[i + N*j] is row i+1, column j+1 of X (M, B, C, Y, Y_b).
+ *   matrices are stored column-major: X[i + N*j] is row i+1, column j+1 of every N-row matrix X.
  *
  * Parameters p (10), in this order:
  *   p[0] L_1, p[1] Lcog1, p[2] m_1, p[3] L_2, p[4] Lcog2, p[5] m_2, p[6] Lcog3, p[7] m_3, p[8] Lcog4,
@@ -53,12 +53,12 @@
  *                          C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
  *                          (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
  *                          qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
- *   kinetic_energy         44 mul, 30 add, 6 sin/cos
- *                          T(q, qd) = qd^T M qd / 2: qd^T M qd / 2; M: customised CRBA (composite
- *                          rigid bodies)
+ *   kinetic_energy         41 mul, 31 add, 6 sin/cos
+ *                          T(q, qd) = qd^T M qd / 2: the quadratic form of M, its upper triangle
+ *                          once; M: customised CRBA (composite rigid bodies)
  *   potential_energy       23 mul, 12 add, 8 sin/cos
- *                          V(q, g), G = dV/dq (zero with every COG at the base origin; parameters not
- *                          in p as 0): sum of m_i g.o_i + h_i.g_i over the links (frame origins o_i
+ *                          V(q, g), G = dV/dq (zero with every COG at the base origin; the no-effect
+ *                          names as 0): sum of m_i g.o_i + h_i.g_i over the links (frame origins o_i
  *                          and g carried out from the base)
  *   regressor              83 mul, 51 add, 8 sin/cos
  *                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
@@ -542,7 +542,8 @@ double dnehookperpparperp4_kinetic_energy(const double q[4], const double qd[4],
     const double t13 = t4 + t5 - t10 + t12;
     const double t14 = c2*(t1 + t8 + t11) - s2*t9;
     const double t15 = c2*s2;
-    return qd[3]*0.5*qd[3]*t6 + qd[2]*0.5*qd[2]*t5 + qd[0]*0.5*qd[0]*(Lcog1*Lcog1*m_1 + t6 - t6*s4*s4 + L_1*(t7 + t7 + L_1*m_4) + t13 + s2*s2*(t10 - t13) - (t5*c3*s3 + L_2*t9)*(t15 + t15) + L_1*(t14 + t14 + L_1*(m_2 + m_3))) + qd[1]*(0.5*qd[1]*(t4 + t5 + t12) + qd[2]*(t5 + L_2*t8));
+    const double t16 = qd[2]*(t5 + L_2*t8);
+    return 0.5*(qd[3]*qd[3]*t6 + qd[2]*qd[2]*t5 + qd[0]*qd[0]*(Lcog1*Lcog1*m_1 + t6 - t6*s4*s4 + L_1*(t7 + t7 + L_1*m_4) + t13 + s2*s2*(t10 - t13) - (t5*c3*s3 + L_2*t9)*(t15 + t15) + L_1*(t14 + t14 + L_1*(m_2 + m_3))) + qd[1]*(qd[1]*(t4 + t5 + t12) + t16 + t16));
 }
 
 double dnehookperpparperp4_potential_energy(const double q[4], const double p[10], const double g[3])

@@ -32,9 +32,9 @@
 %   ZZ_1R, MX_2R, YY_2R, ZZ_2R, MX_3, YY_3, ZZ_3, MX_4, YY_4, ZZ_4
 %
 % Operation counts per call (each shared subexpression once), and the method:
-%   kinetic_energy         51 mul, 29 add, 6 sin/cos
-%                          T(q, qd) = qd^T M qd / 2: qd^T M qd / 2; M: customised CRBA (composite
-%                          rigid bodies)
+%   kinetic_energy         48 mul, 31 add, 6 sin/cos
+%                          T(q, qd) = qd^T M qd / 2: the quadratic form of M, its upper triangle
+%                          once; M: customised CRBA (composite rigid bodies)
 %
 % Many states at once (a trajectory, one state per row): dnehookperzparperz4_kinetic_energy_many.m.
 function T = dnehookperzparperz4_kinetic_energy(q, qd, p)
@@ -76,5 +76,7 @@ function T = dnehookperzparperz4_kinetic_energy(q, qd, p)
   t11 = L_2*(t7 + t7 + t10);
   t12 = s2*t8;
   t13 = c2*s2;
-  T = qd(4)*0.5*qd(4)*t6 + qd(3)*0.5*qd(3)*t5 + qd(1)*(0.5*qd(1)*(Lcog1*Lcog1*m_1 + t6*s4*s4 + L_1*L_1*m_4 + t9 - (s2*s2*(t9 - (t4 + t5 - t9 + t11)) - (t5*c3*s3 + L_2*t8)*(t13 + t13)) + L_1*L_1*(m_2 + m_3)) + qd(4)*L_1*c4*t3 + qd(2)*L_1*(c2*(t1 + t7 + t10) - t12) - qd(3)*L_1*(t12 - c2*t7)) + qd(2)*(0.5*qd(2)*(t4 + t5 + t11) + qd(3)*(t5 + L_2*t7));
+  t14 = qd(4)*L_1*c4*t3 + qd(2)*L_1*(c2*(t1 + t7 + t10) - t12) - qd(3)*L_1*(t12 - c2*t7);
+  t15 = qd(3)*(t5 + L_2*t7);
+  T = 0.5*(qd(4)*qd(4)*t6 + qd(3)*qd(3)*t5 + qd(1)*(qd(1)*(Lcog1*Lcog1*m_1 + t6*s4*s4 + L_1*L_1*m_4 + t9 - (s2*s2*(t9 - (t4 + t5 - t9 + t11)) - (t5*c3*s3 + L_2*t8)*(t13 + t13)) + L_1*L_1*(m_2 + m_3)) + t14 + t14) + qd(2)*(qd(2)*(t4 + t5 + t11) + t15 + t15));
 end

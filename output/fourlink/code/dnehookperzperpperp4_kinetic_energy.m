@@ -32,9 +32,9 @@
 %   ZZ_1R, MX_2R, YY_2R, ZZ_2R, MX_3, YY_3, ZZ_3, MX_4, YY_4, ZZ_4
 %
 % Operation counts per call (each shared subexpression once), and the method:
-%   kinetic_energy         47 mul, 30 add, 6 sin/cos
-%                          T(q, qd) = qd^T M qd / 2: qd^T M qd / 2; M: customised CRBA (composite
-%                          rigid bodies)
+%   kinetic_energy         44 mul, 31 add, 6 sin/cos
+%                          T(q, qd) = qd^T M qd / 2: the quadratic form of M, its upper triangle
+%                          once; M: customised CRBA (composite rigid bodies)
 %
 % Many states at once (a trajectory, one state per row): dnehookperzperpperp4_kinetic_energy_many.m.
 function T = dnehookperzperpperp4_kinetic_energy(q, qd, p)
@@ -75,5 +75,6 @@ function T = dnehookperzperpperp4_kinetic_energy(q, qd, p)
   t10 = t5*s3*s3;
   t11 = L_2*m_3;
   t12 = L_2*(t8 + t8 + t11);
-  T = qd(4)*0.5*qd(4)*t6 + qd(3)*0.5*qd(3)*t5 + qd(1)*(0.5*qd(1)*(Lcog1*Lcog1*m_1 + t6 - t6*s4*s4 + L_1*(t7 + t7 + L_1*m_4) + t10 - s2*s2*(t10 - (t4 + t5 + t12)) + L_1*(t9 + t9 + L_1*(m_2 + m_3))) + qd(2)*(c2*(t5*c3*s3 + L_2*t9) + L_1*c2*(t1 + t8 + t11)) - qd(3)*(s2*(t5 + L_2*t8) + L_1*s2*t9)) + qd(2)*0.5*qd(2)*(t4 + t5 - t10 + t12);
+  t13 = qd(2)*(c2*(t5*c3*s3 + L_2*t9) + L_1*c2*(t1 + t8 + t11)) - qd(3)*(s2*(t5 + L_2*t8) + L_1*s2*t9);
+  T = 0.5*(qd(4)*qd(4)*t6 + qd(3)*qd(3)*t5 + qd(1)*(qd(1)*(Lcog1*Lcog1*m_1 + t6 - t6*s4*s4 + L_1*(t7 + t7 + L_1*m_4) + t10 - s2*s2*(t10 - (t4 + t5 + t12)) + L_1*(t9 + t9 + L_1*(m_2 + m_3))) + t13 + t13) + qd(2)*qd(2)*(t4 + t5 - t10 + t12));
 end

@@ -32,9 +32,9 @@
 %   ZZ_1R, MX_2R, YY_2R, ZZ_2R, MX_3, YY_3, ZZ_3, MX_4, YY_4, ZZ_4
 %
 % Operation counts per call (each shared subexpression once), and the method:
-%   kinetic_energy         49 mul, 28 add, 6 sin/cos
-%                          T(q, qd) = qd^T M qd / 2: qd^T M qd / 2; M: customised CRBA (composite
-%                          rigid bodies)
+%   kinetic_energy         46 mul, 29 add, 6 sin/cos
+%                          T(q, qd) = qd^T M qd / 2: the quadratic form of M, its upper triangle
+%                          once; M: customised CRBA (composite rigid bodies)
 %
 % Many states at once (a trajectory, one state per row): dnehookperzperpperz4_kinetic_energy_many.m.
 function T = dnehookperzperpperz4_kinetic_energy(q, qd, p)
@@ -74,5 +74,6 @@ function T = dnehookperzperpperz4_kinetic_energy(q, qd, p)
   t9 = t5*s3*s3;
   t10 = L_2*m_3;
   t11 = L_2*(t7 + t7 + t10);
-  T = qd(4)*0.5*qd(4)*t6 + qd(3)*0.5*qd(3)*t5 + qd(1)*(0.5*qd(1)*(Lcog1*Lcog1*m_1 + t6*s4*s4 + L_1*L_1*m_4 + t9 - s2*s2*(t9 - (t4 + t5 + t11)) + L_1*(t8 + t8 + L_1*(m_2 + m_3))) + qd(4)*L_1*c4*t3 + qd(2)*(c2*(t5*c3*s3 + L_2*t8) + L_1*c2*(t1 + t7 + t10)) - qd(3)*(s2*(t5 + L_2*t7) + L_1*s2*t8)) + qd(2)*0.5*qd(2)*(t4 + t5 - t9 + t11);
+  t12 = qd(4)*L_1*c4*t3 + qd(2)*(c2*(t5*c3*s3 + L_2*t8) + L_1*c2*(t1 + t7 + t10)) - qd(3)*(s2*(t5 + L_2*t7) + L_1*s2*t8);
+  T = 0.5*(qd(4)*qd(4)*t6 + qd(3)*qd(3)*t5 + qd(1)*(qd(1)*(Lcog1*Lcog1*m_1 + t6*s4*s4 + L_1*L_1*m_4 + t9 - s2*s2*(t9 - (t4 + t5 + t11)) + L_1*(t8 + t8 + L_1*(m_2 + m_3))) + t12 + t12) + qd(2)*qd(2)*(t4 + t5 - t9 + t11));
 end

@@ -32,9 +32,9 @@
 %   ZZ_1R, MX_2R, YY_2R, ZZ_2R, MX_3, YY_3, ZZ_3, MX_4, ZZ_4
 %
 % Operation counts per call (each shared subexpression once), and the method:
-%   kinetic_energy         53 mul, 32 add, 5 sin/cos
-%                          T(q, qd) = qd^T M qd / 2: qd^T M qd / 2; M: customised CRBA (composite
-%                          rigid bodies)
+%   kinetic_energy         50 mul, 34 add, 5 sin/cos
+%                          T(q, qd) = qd^T M qd / 2: the quadratic form of M, its upper triangle
+%                          once; M: customised CRBA (composite rigid bodies)
 %
 % Many states at once (a trajectory, one state per row): dnehookperzperzpar4_kinetic_energy_many.m.
 function T = dnehookperzperzpar4_kinetic_energy(q, qd, p)
@@ -77,5 +77,7 @@ function T = dnehookperzperzpar4_kinetic_energy(q, qd, p)
   t13 = L_2*t9;
   t14 = L_2*t8;
   t15 = c2*s2;
-  T = qd(4)*0.5*qd(4)*t6 + qd(3)*0.5*qd(3)*t5 + qd(1)*(0.5*qd(1)*(Lcog1*Lcog1*m_1 + t6 + L_1*(t7 + t7 + L_1*m_4) + t5 - (s2*s2*(t5 - (t4 + t5 - t10 + t12)) - t13*(t15 + t15)) - L_1*(t8 + t8 - L_1*(m_2 + m_3))) + qd(4)*(t6 + L_1*t7) - (qd(2)*(c2*t14 - s2*t5*c3*s3 - L_1*(c2*(t1 + t11) - s2*t9)) + qd(3)*(c2*t5 + s2*t13 - L_1*c2*t8))) + qd(2)*(0.5*qd(2)*(t4 + t10 + t12) + qd(3)*t14);
+  t16 = qd(4)*(t6 + L_1*t7) - (qd(2)*(c2*t14 - s2*t5*c3*s3 - L_1*(c2*(t1 + t11) - s2*t9)) + qd(3)*(c2*t5 + s2*t13 - L_1*c2*t8));
+  t17 = qd(3)*t14;
+  T = 0.5*(qd(4)*qd(4)*t6 + qd(3)*qd(3)*t5 + qd(1)*(qd(1)*(Lcog1*Lcog1*m_1 + t6 + L_1*(t7 + t7 + L_1*m_4) + t5 - (s2*s2*(t5 - (t4 + t5 - t10 + t12)) - t13*(t15 + t15)) - L_1*(t8 + t8 - L_1*(m_2 + m_3))) + t16 + t16) + qd(2)*(qd(2)*(t4 + t10 + t12) + t17 + t17));
 end

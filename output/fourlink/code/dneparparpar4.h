@@ -11,7 +11,7 @@
  *   g = [0, 0, 9.81]);
  *   [qd_j qd_k]: the products j < k, lexicographic (qd_1 qd_2, qd_1 qd_3, qd_1 qd_4, qd_2 qd_3, qd_2 qd_4, qd_3 qd_4); [qd^2]: the squares;
  *   units: any consistent set, angles in rad (SI: m, kg, kg m^2, s, m/s^2; tau then in N m);
- *   matrices are stored column-major: X[i + N*j] is row i+1, column j+1 of X (M, B, C, Y, Y_b).
+ *   matrices are stored column-major: X[i + N*j] is row i+1, column j+1 of every N-row matrix X.
  *
  * Parameters p (11), in this order:
  *   p[0] L_1, p[1] Lcog1, p[2] m_1, p[3] L_2, p[4] Lcog2, p[5] m_2, p[6] L_3, p[7] Lcog3, p[8] m_3,
@@ -53,12 +53,12 @@
  *                          C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
  *                          (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
  *                          qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
- *   kinetic_energy         51 mul, 40 add, 6 sin/cos
- *                          T(q, qd) = qd^T M qd / 2: qd^T M qd / 2; M: customised CRBA (composite
- *                          rigid bodies)
+ *   kinetic_energy         48 mul, 43 add, 6 sin/cos
+ *                          T(q, qd) = qd^T M qd / 2: the quadratic form of M, its upper triangle
+ *                          once; M: customised CRBA (composite rigid bodies)
  *   potential_energy       28 mul, 15 add, 8 sin/cos
- *                          V(q, g), G = dV/dq (zero with every COG at the base origin; parameters not
- *                          in p as 0): sum of m_i g.o_i + h_i.g_i over the links (frame origins o_i
+ *                          V(q, g), G = dV/dq (zero with every COG at the base origin; the no-effect
+ *                          names as 0): sum of m_i g.o_i + h_i.g_i over the links (frame origins o_i
  *                          and g carried out from the base)
  *   regressor              74 mul, 47 add, 8 sin/cos
  *                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler

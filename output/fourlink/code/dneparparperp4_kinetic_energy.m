@@ -32,9 +32,9 @@
 %   ZZ_1R, MX_2R, ZZ_2R, MX_3R, ZZ_3R, MX_4, YY_4, ZZ_4
 %
 % Operation counts per call (each shared subexpression once), and the method:
-%   kinetic_energy         49 mul, 34 add, 6 sin/cos
-%                          T(q, qd) = qd^T M qd / 2: qd^T M qd / 2; M: customised CRBA (composite
-%                          rigid bodies)
+%   kinetic_energy         46 mul, 36 add, 6 sin/cos
+%                          T(q, qd) = qd^T M qd / 2: the quadratic form of M, its upper triangle
+%                          once; M: customised CRBA (composite rigid bodies)
 %
 % Many states at once (a trajectory, one state per row): dneparparperp4_kinetic_energy_many.m.
 function T = dneparparperp4_kinetic_energy(q, qd, p)
@@ -82,5 +82,7 @@ function T = dneparparperp4_kinetic_energy(q, qd, p)
   t16 = t10 + L_2*t11;
   t17 = s3*t6;
   t18 = L_2*t17;
-  T = qd(4)*0.5*qd(4)*t4 + qd(3)*0.5*qd(3)*t10 + qd(1)*(0.5*qd(1)*(Lcog1*Lcog1*m_1 + t13 + L_1*(t15 + t15 + L_1*(m_2 + t8))) - (qd(4)*(t18 + L_1*(s2*c3*t6 + c2*t17)) - (qd(2)*(t13 + L_1*t15) + qd(3)*(t16 - L_1*(t14 - c2*t11))))) + qd(2)*(0.5*qd(2)*t13 + qd(3)*t16 - qd(4)*t18);
+  t19 = qd(4)*(t18 + L_1*(s2*c3*t6 + c2*t17)) - (qd(2)*(t13 + L_1*t15) + qd(3)*(t16 - L_1*(t14 - c2*t11)));
+  t20 = qd(3)*t16 - qd(4)*t18;
+  T = 0.5*(qd(4)*qd(4)*t4 + qd(3)*qd(3)*t10 + qd(1)*(qd(1)*(Lcog1*Lcog1*m_1 + t13 + L_1*(t15 + t15 + L_1*(m_2 + t8))) - (t19 + t19)) + qd(2)*(qd(2)*t13 + t20 + t20));
 end

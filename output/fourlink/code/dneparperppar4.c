@@ -11,7 +11,7 @@
  *   g = [0, 0, 9.81]);
  *   [qd_j qd_k]: the products j < k, lexicographic (qd_1 qd_2, qd_1 qd_3, qd_1 qd_4, qd_2 qd_3, qd_2 qd_4, qd_3 qd_4); [qd^2]: the squares;
  *   units: any consistent set, angles in rad (SI: m, kg, kg m^2, s, m/s^2; tau then in N m);
- *   matrices are stored column-major: X[i + N*j] is row i+1, column j+1 of X (M, B, C, Y, Y_b).
+ *   matrices are stored column-major: X[i + N*j] is row i+1, column j+1 of every N-row matrix X.
  *
  * Parameters p (11), in this order:
  *   p[0] L_1, p[1] Lcog1, p[2] m_1, p[3] L_2, p[4] Lcog2, p[5] m_2, p[6] L_3, p[7] Lcog3, p[8] m_3,
@@ -53,12 +53,12 @@
  *                          C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
  *                          (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
  *                          qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
- *   kinetic_energy         53 mul, 38 add, 6 sin/cos
- *                          T(q, qd) = qd^T M qd / 2: qd^T M qd / 2; M: customised CRBA (composite
- *                          rigid bodies)
+ *   kinetic_energy         50 mul, 40 add, 6 sin/cos
+ *                          T(q, qd) = qd^T M qd / 2: the quadratic form of M, its upper triangle
+ *                          once; M: customised CRBA (composite rigid bodies)
  *   potential_energy       26 mul, 14 add, 8 sin/cos
- *                          V(q, g), G = dV/dq (zero with every COG at the base origin; parameters not
- *                          in p as 0): sum of m_i g.o_i + h_i.g_i over the links (frame origins o_i
+ *                          V(q, g), G = dV/dq (zero with every COG at the base origin; the no-effect
+ *                          names as 0): sum of m_i g.o_i + h_i.g_i over the links (frame origins o_i
  *                          and g carried out from the base)
  *   regressor              107 mul, 68 add, 8 sin/cos
  *                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
@@ -667,7 +667,9 @@ double dneparperppar4_kinetic_energy(const double q[4], const double qd[4], cons
     const double t17 = L_2*t11;
     const double t18 = Lcog2*t1 + t13 + s3*s3*(t8 - t13) - (t5*c4*s4 + L_3*t7)*(t16 + t16) + L_2*(t14 + t14 + t17);
     const double t19 = c2*(t1 + t14 + t17);
-    return qd[3]*0.5*qd[3]*t5 + qd[2]*(0.5*qd[2]*(t4 + t5 + t10) + qd[3]*(t5 + L_3*t6)) + qd[0]*(0.5*qd[0]*(Lcog1*Lcog1*m_1 + t18 + L_1*(t19 + t19 + L_1*(m_2 + t11))) - (qd[3]*L_1*s2*(t15 + s3*t6) - (qd[1]*(t18 + L_1*t19) - qd[2]*L_1*s2*(s3*t12 + t15)))) + qd[1]*0.5*qd[1]*t18;
+    const double t20 = qd[3]*L_1*s2*(t15 + s3*t6) - (qd[1]*(t18 + L_1*t19) - qd[2]*L_1*s2*(s3*t12 + t15));
+    const double t21 = qd[3]*(t5 + L_3*t6);
+    return 0.5*(qd[3]*qd[3]*t5 + qd[2]*(qd[2]*(t4 + t5 + t10) + t21 + t21) + qd[0]*(qd[0]*(Lcog1*Lcog1*m_1 + t18 + L_1*(t19 + t19 + L_1*(m_2 + t11))) - (t20 + t20)) + qd[1]*qd[1]*t18);
 }
 
 double dneparperppar4_potential_energy(const double q[4], const double p[11], const double g[3])

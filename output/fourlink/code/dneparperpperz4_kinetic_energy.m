@@ -32,9 +32,9 @@
 %   ZZ_1R, MX_2R, ZZ_2R, MX_3R, YY_3R, ZZ_3R, MX_4, YY_4, ZZ_4
 %
 % Operation counts per call (each shared subexpression once), and the method:
-%   kinetic_energy         62 mul, 41 add, 6 sin/cos
-%                          T(q, qd) = qd^T M qd / 2: qd^T M qd / 2; M: customised CRBA (composite
-%                          rigid bodies)
+%   kinetic_energy         59 mul, 44 add, 6 sin/cos
+%                          T(q, qd) = qd^T M qd / 2: the quadratic form of M, its upper triangle
+%                          once; M: customised CRBA (composite rigid bodies)
 %
 % Many states at once (a trajectory, one state per row): dneparperpperz4_kinetic_energy_many.m.
 function T = dneparperpperz4_kinetic_energy(q, qd, p)
@@ -86,5 +86,8 @@ function T = dneparperpperz4_kinetic_energy(q, qd, p)
   t20 = Lcog2*t1 + t15 + s3*s3*(t5 - t15) - t11*(t17 + t17) + L_2*(t16 + t16 + t19);
   t21 = c2*(t1 + t16 + t19) - s2*t6;
   t22 = s3*t5 - c3*t11 - L_2*t7;
-  T = qd(4)*0.5*qd(4)*t5 + qd(3)*(0.5*qd(3)*(t4 + t8 + t10) + qd(4)*t12) + qd(1)*(0.5*qd(1)*(Lcog1*Lcog1*m_1 + t20 + L_1*(t21 + t21 + L_1*(m_2 + t13))) + qd(4)*(t22 - L_1*(s2*s3*t6 + c2*t7)) + qd(2)*(t20 + L_1*t21) + qd(3)*(t18 - L_1*s2*(s3*t14 + c3*t7))) + qd(2)*(0.5*qd(2)*t20 + qd(3)*t18 + qd(4)*t22);
+  t23 = qd(4)*(t22 - L_1*(s2*s3*t6 + c2*t7)) + qd(2)*(t20 + L_1*t21) + qd(3)*(t18 - L_1*s2*(s3*t14 + c3*t7));
+  t24 = qd(3)*t18 + qd(4)*t22;
+  t25 = qd(4)*t12;
+  T = 0.5*(qd(4)*qd(4)*t5 + qd(3)*(qd(3)*(t4 + t8 + t10) + t25 + t25) + qd(1)*(qd(1)*(Lcog1*Lcog1*m_1 + t20 + L_1*(t21 + t21 + L_1*(m_2 + t13))) + t23 + t23) + qd(2)*(qd(2)*t20 + t24 + t24));
 end

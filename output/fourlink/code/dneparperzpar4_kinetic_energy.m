@@ -32,9 +32,9 @@
 %   ZZ_1R, MX_2R, ZZ_2R, MX_3R, YY_3R, ZZ_3R, MX_4, YY_4, ZZ_4
 %
 % Operation counts per call (each shared subexpression once), and the method:
-%   kinetic_energy         58 mul, 40 add, 6 sin/cos
-%                          T(q, qd) = qd^T M qd / 2: qd^T M qd / 2; M: customised CRBA (composite
-%                          rigid bodies)
+%   kinetic_energy         55 mul, 43 add, 6 sin/cos
+%                          T(q, qd) = qd^T M qd / 2: the quadratic form of M, its upper triangle
+%                          once; M: customised CRBA (composite rigid bodies)
 %
 % Many states at once (a trajectory, one state per row): dneparperzpar4_kinetic_energy_many.m.
 function T = dneparperzpar4_kinetic_energy(q, qd, p)
@@ -85,5 +85,8 @@ function T = dneparperzpar4_kinetic_energy(q, qd, p)
   t19 = c2*(t1 + t16) - s2*(s3*t12 + c3*t7);
   t20 = t13 - c3*t6;
   t21 = L_2*t20;
-  T = qd(4)*0.5*qd(4)*t5 + qd(3)*(0.5*qd(3)*(t4 + t5 + t10) + qd(4)*(t5 + L_3*t6)) + qd(1)*(0.5*qd(1)*(Lcog1*Lcog1*m_1 + t18 + L_1*(t19 + t19 + L_1*(m_2 + t11))) - (qd(4)*(t21 + L_1*c2*t20) - (qd(2)*(t18 + L_1*t19) + qd(3)*(t17 + L_1*c2*t14)))) + qd(2)*(0.5*qd(2)*t18 + qd(3)*t17 - qd(4)*t21);
+  t22 = qd(4)*(t21 + L_1*c2*t20) - (qd(2)*(t18 + L_1*t19) + qd(3)*(t17 + L_1*c2*t14));
+  t23 = qd(3)*t17 - qd(4)*t21;
+  t24 = qd(4)*(t5 + L_3*t6);
+  T = 0.5*(qd(4)*qd(4)*t5 + qd(3)*(qd(3)*(t4 + t5 + t10) + t24 + t24) + qd(1)*(qd(1)*(Lcog1*Lcog1*m_1 + t18 + L_1*(t19 + t19 + L_1*(m_2 + t11))) - (t22 + t22)) + qd(2)*(qd(2)*t18 + t23 + t23));
 end

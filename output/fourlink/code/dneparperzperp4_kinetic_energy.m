@@ -32,9 +32,9 @@
 %   ZZ_1R, MX_2R, ZZ_2R, MX_3R, YY_3R, ZZ_3R, MX_4, YY_4, ZZ_4
 %
 % Operation counts per call (each shared subexpression once), and the method:
-%   kinetic_energy         56 mul, 40 add, 6 sin/cos
-%                          T(q, qd) = qd^T M qd / 2: qd^T M qd / 2; M: customised CRBA (composite
-%                          rigid bodies)
+%   kinetic_energy         53 mul, 42 add, 6 sin/cos
+%                          T(q, qd) = qd^T M qd / 2: the quadratic form of M, its upper triangle
+%                          once; M: customised CRBA (composite rigid bodies)
 %
 % Many states at once (a trajectory, one state per row): dneparperzperp4_kinetic_energy_many.m.
 function T = dneparperzperp4_kinetic_energy(q, qd, p)
@@ -83,5 +83,7 @@ function T = dneparperzperp4_kinetic_energy(q, qd, p)
   t17 = c2*(t1 + t7 + t14) - s2*s3*t12;
   t18 = s3*t7;
   t19 = s3*(t5 + L_3*t6) + L_2*t18;
-  T = qd(4)*0.5*qd(4)*t5 + qd(3)*0.5*qd(3)*(t4 + t5 - t8 + t10) + qd(1)*(0.5*qd(1)*(Lcog1*Lcog1*m_1 + t16 + L_1*(t17 + t17 + L_1*(m_2 + t11))) - (qd(4)*(t19 - L_1*(s2*t6 - c2*t18)) - (qd(2)*(t16 + L_1*t17) + qd(3)*(t15 + L_1*c2*t13)))) + qd(2)*(0.5*qd(2)*t16 + qd(3)*t15 - qd(4)*t19);
+  t20 = qd(4)*(t19 - L_1*(s2*t6 - c2*t18)) - (qd(2)*(t16 + L_1*t17) + qd(3)*(t15 + L_1*c2*t13));
+  t21 = qd(3)*t15 - qd(4)*t19;
+  T = 0.5*(qd(4)*qd(4)*t5 + qd(3)*qd(3)*(t4 + t5 - t8 + t10) + qd(1)*(qd(1)*(Lcog1*Lcog1*m_1 + t16 + L_1*(t17 + t17 + L_1*(m_2 + t11))) - (t20 + t20)) + qd(2)*(qd(2)*t16 + t21 + t21));
 end

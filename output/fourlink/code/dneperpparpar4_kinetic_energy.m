@@ -32,9 +32,9 @@
 %   ZZ_1R, MX_2R, YY_2R, ZZ_2R, MX_3R, YY_3R, ZZ_3R, MX_4, YY_4, ZZ_4
 %
 % Operation counts per call (each shared subexpression once), and the method:
-%   kinetic_energy         57 mul, 50 add, 6 sin/cos
-%                          T(q, qd) = qd^T M qd / 2: qd^T M qd / 2; M: customised CRBA (composite
-%                          rigid bodies)
+%   kinetic_energy         54 mul, 52 add, 6 sin/cos
+%                          T(q, qd) = qd^T M qd / 2: the quadratic form of M, its upper triangle
+%                          once; M: customised CRBA (composite rigid bodies)
 %
 % Many states at once (a trajectory, one state per row): dneperpparpar4_kinetic_energy_many.m.
 function T = dneperpparpar4_kinetic_energy(q, qd, p)
@@ -93,5 +93,7 @@ function T = dneperpparpar4_kinetic_energy(q, qd, p)
   t27 = c2*(t1 + t18 + t24) - s2*t19;
   t28 = c2*s2;
   t29 = t6 + L_3*t7;
-  T = qd(4)*0.5*qd(4)*t6 + qd(3)*(0.5*qd(3)*t16 + qd(4)*t29) + qd(1)*0.5*qd(1)*(Lcog1*Lcog1*m_1 + t26 + s2*s2*(t9 - t23 - t26) + (t21*t22 - t12*(1.0 - (t20 + t20)) - L_2*t19)*(t28 + t28) + L_1*(t27 + t27 + L_1*(m_2 + t13))) + qd(2)*(0.5*qd(2)*(t4 + t16 + t25) + qd(3)*(t16 + L_2*t18) + qd(4)*(t29 - L_2*(t17 - c3*t7)));
+  t30 = qd(3)*(t16 + L_2*t18) + qd(4)*(t29 - L_2*(t17 - c3*t7));
+  t31 = qd(4)*t29;
+  T = 0.5*(qd(4)*qd(4)*t6 + qd(3)*(qd(3)*t16 + t31 + t31) + qd(1)*qd(1)*(Lcog1*Lcog1*m_1 + t26 + s2*s2*(t9 - t23 - t26) + (t21*t22 - t12*(1.0 - (t20 + t20)) - L_2*t19)*(t28 + t28) + L_1*(t27 + t27 + L_1*(m_2 + t13))) + qd(2)*(qd(2)*(t4 + t16 + t25) + t30 + t30));
 end

@@ -32,9 +32,9 @@
 %   ZZ_1R, MX_2R, YY_2R, ZZ_2R, MX_3R, YY_3R, ZZ_3R, MX_4, YY_4, ZZ_4
 %
 % Operation counts per call (each shared subexpression once), and the method:
-%   kinetic_energy         60 mul, 50 add, 6 sin/cos
-%                          T(q, qd) = qd^T M qd / 2: qd^T M qd / 2; M: customised CRBA (composite
-%                          rigid bodies)
+%   kinetic_energy         57 mul, 52 add, 6 sin/cos
+%                          T(q, qd) = qd^T M qd / 2: the quadratic form of M, its upper triangle
+%                          once; M: customised CRBA (composite rigid bodies)
 %
 % Many states at once (a trajectory, one state per row): dneperpperppar4_kinetic_energy_many.m.
 function T = dneperpperppar4_kinetic_energy(q, qd, p)
@@ -92,5 +92,7 @@ function T = dneperpperppar4_kinetic_energy(q, qd, p)
   t26 = c2*(t1 + t18 + t23);
   t27 = t6 + L_3*t7;
   t28 = t17 - c3*t7;
-  T = qd(4)*0.5*qd(4)*t6 + qd(3)*(0.5*qd(3)*t16 + qd(4)*t27) + qd(1)*(0.5*qd(1)*(Lcog1*Lcog1*m_1 + t25 + s2*s2*(t9 - t22 - t25) + L_1*(t26 + t26 + L_1*(m_2 + t13))) - (qd(4)*(c2*(t27 - L_2*t28) - L_1*t28) - (qd(2)*s2*(t20*t21 - t12*(1.0 - (t19 + t19)) - L_2*(s3*t14 + c3*t8)) - qd(3)*(c2*(t16 + L_2*t18) + L_1*t18)))) + qd(2)*0.5*qd(2)*(t4 + t15 + t22 + t24);
+  t29 = qd(4)*(c2*(t27 - L_2*t28) - L_1*t28) - (qd(2)*s2*(t20*t21 - t12*(1.0 - (t19 + t19)) - L_2*(s3*t14 + c3*t8)) - qd(3)*(c2*(t16 + L_2*t18) + L_1*t18));
+  t30 = qd(4)*t27;
+  T = 0.5*(qd(4)*qd(4)*t6 + qd(3)*(qd(3)*t16 + t30 + t30) + qd(1)*(qd(1)*(Lcog1*Lcog1*m_1 + t25 + s2*s2*(t9 - t22 - t25) + L_1*(t26 + t26 + L_1*(m_2 + t13))) - (t29 + t29)) + qd(2)*qd(2)*(t4 + t15 + t22 + t24));
 end

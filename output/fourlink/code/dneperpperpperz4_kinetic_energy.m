@@ -32,9 +32,9 @@
 %   ZZ_1R, MX_2R, YY_2R, ZZ_2R, MX_3R, YY_3R, ZZ_3R, MX_4, YY_4, ZZ_4
 %
 % Operation counts per call (each shared subexpression once), and the method:
-%   kinetic_energy         78 mul, 58 add, 6 sin/cos
-%                          T(q, qd) = qd^T M qd / 2: qd^T M qd / 2; M: customised CRBA (composite
-%                          rigid bodies)
+%   kinetic_energy         75 mul, 61 add, 6 sin/cos
+%                          T(q, qd) = qd^T M qd / 2: the quadratic form of M, its upper triangle
+%                          once; M: customised CRBA (composite rigid bodies)
 %
 % Many states at once (a trajectory, one state per row): dneperpperpperz4_kinetic_energy_many.m.
 function T = dneperpperpperz4_kinetic_energy(q, qd, p)
@@ -95,5 +95,8 @@ function T = dneperpperpperz4_kinetic_energy(q, qd, p)
   t29 = c2*(t1 + t19 + t26) - s2*t7;
   t30 = c2*s2;
   t31 = c3*t7;
-  T = qd(4)*0.5*qd(4)*t6 + qd(3)*(0.5*qd(3)*t18 + qd(4)*t14) + qd(1)*(0.5*qd(1)*(Lcog1*Lcog1*m_1 + t28 + s2*s2*(t6 - t23 - t28) - (t24 + L_2*t7)*(t30 + t30) + L_1*(t29 + t29 + L_1*(m_2 + t15))) + qd(4)*(s2*(c3*t6 + s3*t13) - c2*(t14 + L_2*t31) - L_1*t31) + qd(2)*(s2*(t21*t22 - t13*(1.0 - (t20 + t20)) - L_2*(s3*t16 + c3*t8)) - c2*t25) + qd(3)*(s2*t24 - c2*(t18 + L_2*t19) - L_1*t19)) + qd(2)*(0.5*qd(2)*(t4 + t17 + t23 + t27) + qd(3)*t25 + qd(4)*(s3*t6 - c3*t13 - L_2*t8));
+  t32 = qd(4)*(s2*(c3*t6 + s3*t13) - c2*(t14 + L_2*t31) - L_1*t31) + qd(2)*(s2*(t21*t22 - t13*(1.0 - (t20 + t20)) - L_2*(s3*t16 + c3*t8)) - c2*t25) + qd(3)*(s2*t24 - c2*(t18 + L_2*t19) - L_1*t19);
+  t33 = qd(3)*t25 + qd(4)*(s3*t6 - c3*t13 - L_2*t8);
+  t34 = qd(4)*t14;
+  T = 0.5*(qd(4)*qd(4)*t6 + qd(3)*(qd(3)*t18 + t34 + t34) + qd(1)*(qd(1)*(Lcog1*Lcog1*m_1 + t28 + s2*s2*(t6 - t23 - t28) - (t24 + L_2*t7)*(t30 + t30) + L_1*(t29 + t29 + L_1*(m_2 + t15))) + t32 + t32) + qd(2)*(qd(2)*(t4 + t17 + t23 + t27) + t33 + t33));
 end

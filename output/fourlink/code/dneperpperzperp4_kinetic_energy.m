@@ -32,9 +32,9 @@
 %   ZZ_1R, MX_2R, YY_2R, ZZ_2R, MX_3R, YY_3R, ZZ_3R, MX_4, YY_4, ZZ_4
 %
 % Operation counts per call (each shared subexpression once), and the method:
-%   kinetic_energy         68 mul, 49 add, 6 sin/cos
-%                          T(q, qd) = qd^T M qd / 2: qd^T M qd / 2; M: customised CRBA (composite
-%                          rigid bodies)
+%   kinetic_energy         65 mul, 51 add, 6 sin/cos
+%                          T(q, qd) = qd^T M qd / 2: the quadratic form of M, its upper triangle
+%                          once; M: customised CRBA (composite rigid bodies)
 %
 % Many states at once (a trajectory, one state per row): dneperpperzperp4_kinetic_energy_many.m.
 function T = dneperpperzperp4_kinetic_energy(q, qd, p)
@@ -92,5 +92,7 @@ function T = dneperpperzperp4_kinetic_energy(q, qd, p)
   t26 = c2*s2;
   t27 = t6 + L_3*t7;
   t28 = c3*t8;
-  T = qd(4)*0.5*qd(4)*t6 + qd(3)*0.5*qd(3)*t16 + qd(1)*(0.5*qd(1)*(Lcog1*Lcog1*m_1 + t24 + s2*s2*(t16 - t24) - t22*(t26 + t26) + L_1*(t25 + t25 + L_1*(m_2 + t13))) - (qd(4)*(c2*(c3*t27 + L_2*t28) + L_1*t28) - (qd(2)*(s2*t23 - c2*c3*s3*t18) + qd(3)*(s2*t16 - c2*t22 - L_1*t17)))) + qd(2)*(0.5*qd(2)*(t4 + t9 - t19 + t21) + qd(3)*t23 - qd(4)*(s3*t27 + L_2*s3*t8));
+  t29 = qd(4)*(c2*(c3*t27 + L_2*t28) + L_1*t28) - (qd(2)*(s2*t23 - c2*c3*s3*t18) + qd(3)*(s2*t16 - c2*t22 - L_1*t17));
+  t30 = qd(3)*t23 - qd(4)*(s3*t27 + L_2*s3*t8);
+  T = 0.5*(qd(4)*qd(4)*t6 + qd(3)*qd(3)*t16 + qd(1)*(qd(1)*(Lcog1*Lcog1*m_1 + t24 + s2*s2*(t16 - t24) - t22*(t26 + t26) + L_1*(t25 + t25 + L_1*(m_2 + t13))) - (t29 + t29)) + qd(2)*(qd(2)*(t4 + t9 - t19 + t21) + t30 + t30));
 end

@@ -10,7 +10,7 @@
 %   g = [0, 0, 9.81]);
 %   [qd_j qd_k]: the products j < k, lexicographic (qd_1 qd_2, qd_1 qd_3, qd_1 qd_4, qd_2 qd_3, qd_2 qd_4, qd_3 qd_4); [qd^2]: the squares;
 %   units: any consistent set, angles in rad (SI: m, kg, kg m^2, s, m/s^2; tau then in N m);
-%   vectors may be rows or columns and come back as columns; matrices are M(i, j), from 1.
+%   states are rows: vectors come back S x N, the energies S x 1, matrices N x N x S (M(i, j, s)).
 %
 % Parameters p (11), in this order:
 %   p(1) L_1, p(2) Lcog1, p(3) m_1, p(4) L_2, p(5) Lcog2, p(6) m_2, p(7) L_3, p(8) Lcog3, p(9) m_3,
@@ -42,8 +42,9 @@
 % then NaN; with one output it raises an error instead.
 %
 % This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
-% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
-% S (Y and Y_b: N x len x S), each state's as dneperpperzperz4_forward_dynamics.m gives it.
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, the energies S x
+% 1, matrices N x N x S (Y and Y_b: N x len x S), each state's as dneperpperzperz4_forward_dynamics.m
+% gives it.
 function [qdd, status] = dneperpperzperz4_forward_dynamics_many(q, qd, tau, p, g)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4

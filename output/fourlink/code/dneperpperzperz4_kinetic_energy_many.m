@@ -10,7 +10,7 @@
 %   g = [0, 0, 9.81]);
 %   [qd_j qd_k]: the products j < k, lexicographic (qd_1 qd_2, qd_1 qd_3, qd_1 qd_4, qd_2 qd_3, qd_2 qd_4, qd_3 qd_4); [qd^2]: the squares;
 %   units: any consistent set, angles in rad (SI: m, kg, kg m^2, s, m/s^2; tau then in N m);
-%   vectors may be rows or columns and come back as columns; matrices are M(i, j), from 1.
+%   states are rows: vectors come back S x N, the energies S x 1, matrices N x N x S (M(i, j, s)).
 %
 % Parameters p (11), in this order:
 %   p(1) L_1, p(2) Lcog1, p(3) m_1, p(4) L_2, p(5) Lcog2, p(6) m_2, p(7) L_3, p(8) Lcog3, p(9) m_3,
@@ -32,13 +32,14 @@
 %   ZZ_1R, MX_2R, YY_2R, ZZ_2R, MX_3R, YY_3R, ZZ_3R, MX_4, YY_4, ZZ_4
 %
 % Operation counts per call (each shared subexpression once), and the method:
-%   kinetic_energy         78 mul, 57 add, 6 sin/cos
-%                          T(q, qd) = qd^T M qd / 2: qd^T M qd / 2; M: customised CRBA (composite
-%                          rigid bodies)
+%   kinetic_energy         75 mul, 60 add, 6 sin/cos
+%                          T(q, qd) = qd^T M qd / 2: the quadratic form of M, its upper triangle
+%                          once; M: customised CRBA (composite rigid bodies)
 %
 % This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
-% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
-% S (Y and Y_b: N x len x S), each state's as dneperpperzperz4_kinetic_energy.m gives it.
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, the energies S x
+% 1, matrices N x N x S (Y and Y_b: N x len x S), each state's as dneperpperzperz4_kinetic_energy.m
+% gives it.
 function T = dneperpperzperz4_kinetic_energy_many(q, qd, p)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4
@@ -98,5 +99,8 @@ function T = dneperpperzperz4_kinetic_energy_many(q, qd, p)
   t29 = c2.*(t1 - (t7 - t24)) - s2.*t19;
   t30 = c2.*s2;
   t31 = s3.*t7;
-  T = [qd(:,4).*0.5.*qd(:,4).*t6 + qd(:,3).*(0.5.*qd(:,3).*t18 + qd(:,4).*t14) + qd(:,1).*(0.5.*qd(:,1).*(Lcog1.*Lcog1.*m_1 + t28 + s2.*s2.*(t18 - t28) + t26.*(t30 + t30) + L_1.*(t29 + t29 + L_1.*(m_2 + t15))) + qd(:,4).*(s2.*t14 + c2.*(s3.*t6 - c3.*t13 - L_2.*t31) - L_1.*t31) - (qd(:,2).*(s2.*t27 + c2.*(t21.*t22 - t13.*(1.0 - (t20 + t20)))) - qd(:,3).*(s2.*t18 + c2.*t26 - L_1.*t19))) + qd(:,2).*(0.5.*qd(:,2).*(t4 + t6 - t23 - t25) - (qd(:,3).*t27 + qd(:,4).*(c3.*t6 + s3.*t13 - L_2.*c3.*t7)))];
+  t32 = qd(:,4).*(s2.*t14 + c2.*(s3.*t6 - c3.*t13 - L_2.*t31) - L_1.*t31) - (qd(:,2).*(s2.*t27 + c2.*(t21.*t22 - t13.*(1.0 - (t20 + t20)))) - qd(:,3).*(s2.*t18 + c2.*t26 - L_1.*t19));
+  t33 = qd(:,3).*t27 + qd(:,4).*(c3.*t6 + s3.*t13 - L_2.*c3.*t7);
+  t34 = qd(:,4).*t14;
+  T = [0.5.*(qd(:,4).*qd(:,4).*t6 + qd(:,3).*(qd(:,3).*t18 + t34 + t34) + qd(:,1).*(qd(:,1).*(Lcog1.*Lcog1.*m_1 + t28 + s2.*s2.*(t18 - t28) + t26.*(t30 + t30) + L_1.*(t29 + t29 + L_1.*(m_2 + t15))) + t32 + t32) + qd(:,2).*(qd(:,2).*(t4 + t6 - t23 - t25) - (t33 + t33)))];
 end

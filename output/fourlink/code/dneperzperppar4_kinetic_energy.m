@@ -32,9 +32,9 @@
 %   ZZ_1R, MX_2R, YY_2R, ZZ_2R, MX_3R, YY_3R, ZZ_3R, MX_4, YY_4, ZZ_4
 %
 % Operation counts per call (each shared subexpression once), and the method:
-%   kinetic_energy         64 mul, 52 add, 6 sin/cos
-%                          T(q, qd) = qd^T M qd / 2: qd^T M qd / 2; M: customised CRBA (composite
-%                          rigid bodies)
+%   kinetic_energy         61 mul, 54 add, 6 sin/cos
+%                          T(q, qd) = qd^T M qd / 2: the quadratic form of M, its upper triangle
+%                          once; M: customised CRBA (composite rigid bodies)
 %
 % Many states at once (a trajectory, one state per row): dneperzperppar4_kinetic_energy_many.m.
 function T = dneperzperppar4_kinetic_energy(q, qd, p)
@@ -92,5 +92,7 @@ function T = dneperzperppar4_kinetic_energy(q, qd, p)
   t26 = L_2*t13;
   t27 = L_2*(t18 + t18 + t26);
   t28 = t6 + L_3*t7;
-  T = qd(4)*0.5*qd(4)*t6 + qd(3)*(0.5*qd(3)*t16 + qd(4)*t28) + qd(1)*(0.5*qd(1)*(Lcog1*Lcog1*m_1 + t25 - s2*s2*(t25 - (t4 + t16 + t27)) + L_1*(t20 + t20 + L_1*(m_2 + t13))) - (qd(4)*(s2*(t28 - L_2*(t17 - c3*t7)) + L_1*s2*(t19 + s3*t7)) + qd(2)*(c2*(t22*t23 - t12*(1.0 - (t21 + t21)) - L_2*t20) - L_1*c2*(t1 + t18 + t26)) + qd(3)*(s2*(t16 + L_2*t18) + L_1*s2*t20))) + qd(2)*0.5*qd(2)*(t4 + t15 + t24 + t27);
+  t29 = qd(4)*(s2*(t28 - L_2*(t17 - c3*t7)) + L_1*s2*(t19 + s3*t7)) + qd(2)*(c2*(t22*t23 - t12*(1.0 - (t21 + t21)) - L_2*t20) - L_1*c2*(t1 + t18 + t26)) + qd(3)*(s2*(t16 + L_2*t18) + L_1*s2*t20);
+  t30 = qd(4)*t28;
+  T = 0.5*(qd(4)*qd(4)*t6 + qd(3)*(qd(3)*t16 + t30 + t30) + qd(1)*(qd(1)*(Lcog1*Lcog1*m_1 + t25 - s2*s2*(t25 - (t4 + t16 + t27)) + L_1*(t20 + t20 + L_1*(m_2 + t13))) - (t29 + t29)) + qd(2)*qd(2)*(t4 + t15 + t24 + t27));
 end

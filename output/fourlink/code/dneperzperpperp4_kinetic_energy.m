@@ -32,9 +32,9 @@
 %   ZZ_1R, MX_2R, YY_2R, ZZ_2R, MX_3R, YY_3R, ZZ_3R, MX_4, YY_4, ZZ_4
 %
 % Operation counts per call (each shared subexpression once), and the method:
-%   kinetic_energy         74 mul, 52 add, 6 sin/cos
-%                          T(q, qd) = qd^T M qd / 2: qd^T M qd / 2; M: customised CRBA (composite
-%                          rigid bodies)
+%   kinetic_energy         71 mul, 54 add, 6 sin/cos
+%                          T(q, qd) = qd^T M qd / 2: the quadratic form of M, its upper triangle
+%                          once; M: customised CRBA (composite rigid bodies)
 %
 % Many states at once (a trajectory, one state per row): dneperzperpperp4_kinetic_energy_many.m.
 function T = dneperzperpperp4_kinetic_energy(q, qd, p)
@@ -91,5 +91,7 @@ function T = dneperzperpperp4_kinetic_energy(q, qd, p)
   t25 = L_2*(t17 + t17 + t24);
   t26 = c2*s2;
   t27 = t6 + L_3*t7;
-  T = qd(4)*0.5*qd(4)*t6 + qd(3)*0.5*qd(3)*t16 + qd(1)*(0.5*qd(1)*(Lcog1*Lcog1*m_1 + t21 - (s2*s2*(t21 - (t4 + t16 + t25)) + (t22 + L_2*t8)*(t26 + t26)) + L_1*(t18 + t18 + L_1*(m_2 + t13))) - (qd(4)*(c2*s3*t27 - s2*L_2*s3*t8 + L_1*(s2*c3*t8 + c2*t7)) + qd(2)*(c2*(c3*s3*t19 - L_2*t18) - s2*t23 - L_1*(c2*(t1 + t17 + t24) + s2*t8)) - qd(3)*(c2*t22 - s2*(t16 + L_2*t17) - L_1*s2*t18))) + qd(2)*(0.5*qd(2)*(t4 + t15 + t20 + t25) - (qd(3)*t23 + qd(4)*(c3*t27 + L_2*t7)));
+  t28 = qd(4)*(c2*s3*t27 - s2*L_2*s3*t8 + L_1*(s2*c3*t8 + c2*t7)) + qd(2)*(c2*(c3*s3*t19 - L_2*t18) - s2*t23 - L_1*(c2*(t1 + t17 + t24) + s2*t8)) - qd(3)*(c2*t22 - s2*(t16 + L_2*t17) - L_1*s2*t18);
+  t29 = qd(3)*t23 + qd(4)*(c3*t27 + L_2*t7);
+  T = 0.5*(qd(4)*qd(4)*t6 + qd(3)*qd(3)*t16 + qd(1)*(qd(1)*(Lcog1*Lcog1*m_1 + t21 - (s2*s2*(t21 - (t4 + t16 + t25)) + (t22 + L_2*t8)*(t26 + t26)) + L_1*(t18 + t18 + L_1*(m_2 + t13))) - (t28 + t28)) + qd(2)*(qd(2)*(t4 + t15 + t20 + t25) - (t29 + t29)));
 end

@@ -32,9 +32,9 @@
 %   ZZ_1R, MX_2R, YY_2R, ZZ_2R, MX_3R, YY_3R, ZZ_3R, MX_4, YY_4, ZZ_4
 %
 % Operation counts per call (each shared subexpression once), and the method:
-%   kinetic_energy         83 mul, 60 add, 6 sin/cos
-%                          T(q, qd) = qd^T M qd / 2: qd^T M qd / 2; M: customised CRBA (composite
-%                          rigid bodies)
+%   kinetic_energy         80 mul, 63 add, 6 sin/cos
+%                          T(q, qd) = qd^T M qd / 2: the quadratic form of M, its upper triangle
+%                          once; M: customised CRBA (composite rigid bodies)
 %
 % Many states at once (a trajectory, one state per row): dneperzperpperz4_kinetic_energy_many.m.
 function T = dneperzperpperz4_kinetic_energy(q, qd, p)
@@ -94,5 +94,8 @@ function T = dneperzperpperz4_kinetic_energy(q, qd, p)
   t28 = L_2*t15;
   t29 = L_2*(t19 + t19 + t28);
   t30 = c2*s2;
-  T = qd(4)*0.5*qd(4)*t6 + qd(3)*(0.5*qd(3)*t18 + qd(4)*t14) + qd(1)*(0.5*qd(1)*(Lcog1*Lcog1*m_1 + t25 - (s2*s2*(t25 - (t4 + t18 + t29)) - (t26 + L_2*t7)*(t30 + t30)) + L_1*(t20 + t20 + L_1*(m_2 + t15))) - (qd(4)*(c2*(c3*t6 + s3*t13) + s2*(t14 + L_2*c3*t7) + L_1*(s2*s3*t7 + c2*t8)) + qd(2)*(c2*(t22*t23 - t13*(1.0 - (t21 + t21)) - L_2*t20) + s2*t27 - L_1*(c2*(t1 + t19 + t28) - s2*t7)) + qd(3)*(c2*t26 + s2*(t18 + L_2*t19) + L_1*s2*t20))) + qd(2)*(0.5*qd(2)*(t4 + t17 + t24 + t29) + qd(3)*t27 + qd(4)*(s3*t6 - c3*t13 - L_2*t8));
+  t31 = qd(4)*(c2*(c3*t6 + s3*t13) + s2*(t14 + L_2*c3*t7) + L_1*(s2*s3*t7 + c2*t8)) + qd(2)*(c2*(t22*t23 - t13*(1.0 - (t21 + t21)) - L_2*t20) + s2*t27 - L_1*(c2*(t1 + t19 + t28) - s2*t7)) + qd(3)*(c2*t26 + s2*(t18 + L_2*t19) + L_1*s2*t20);
+  t32 = qd(3)*t27 + qd(4)*(s3*t6 - c3*t13 - L_2*t8);
+  t33 = qd(4)*t14;
+  T = 0.5*(qd(4)*qd(4)*t6 + qd(3)*(qd(3)*t18 + t33 + t33) + qd(1)*(qd(1)*(Lcog1*Lcog1*m_1 + t25 - (s2*s2*(t25 - (t4 + t18 + t29)) - (t26 + L_2*t7)*(t30 + t30)) + L_1*(t20 + t20 + L_1*(m_2 + t15))) - (t31 + t31)) + qd(2)*(qd(2)*(t4 + t17 + t24 + t29) + t32 + t32));
 end

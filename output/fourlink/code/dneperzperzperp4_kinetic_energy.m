@@ -32,9 +32,9 @@
 %   ZZ_1R, MX_2R, YY_2R, ZZ_2R, MX_3R, YY_3R, ZZ_3R, MX_4, YY_4, ZZ_4
 %
 % Operation counts per call (each shared subexpression once), and the method:
-%   kinetic_energy         72 mul, 51 add, 6 sin/cos
-%                          T(q, qd) = qd^T M qd / 2: qd^T M qd / 2; M: customised CRBA (composite
-%                          rigid bodies)
+%   kinetic_energy         69 mul, 53 add, 6 sin/cos
+%                          T(q, qd) = qd^T M qd / 2: the quadratic form of M, its upper triangle
+%                          once; M: customised CRBA (composite rigid bodies)
 %
 % Many states at once (a trajectory, one state per row): dneperzperzperp4_kinetic_energy_many.m.
 function T = dneperzperzperp4_kinetic_energy(q, qd, p)
@@ -91,5 +91,7 @@ function T = dneperzperzperp4_kinetic_energy(q, qd, p)
   t25 = c2*s2;
   t26 = t6 + L_3*t7;
   t27 = s3*t8;
-  T = qd(4)*0.5*qd(4)*t6 + qd(3)*0.5*qd(3)*t16 + qd(1)*(0.5*qd(1)*(Lcog1*Lcog1*m_1 + t16 - (s2*s2*(t16 - (t4 + t15 + t20 + t22)) - t23*(t25 + t25)) - L_1*(t17 + t17 - L_1*(m_2 + t13))) - (qd(4)*(s2*(c3*t26 + L_2*c3*t8) - L_1*(s2*t7 - c2*t27)) + qd(2)*(c2*t24 + s2*c3*s3*t19 - L_1*(c2*(t1 + t8 + t21) - s2*t18)) + qd(3)*(c2*t16 + s2*t23 - L_1*c2*t17))) + qd(2)*(0.5*qd(2)*(t4 + t9 - t20 + t22) + qd(3)*t24 - qd(4)*(s3*t26 + L_2*t27));
+  t28 = qd(4)*(s2*(c3*t26 + L_2*c3*t8) - L_1*(s2*t7 - c2*t27)) + qd(2)*(c2*t24 + s2*c3*s3*t19 - L_1*(c2*(t1 + t8 + t21) - s2*t18)) + qd(3)*(c2*t16 + s2*t23 - L_1*c2*t17);
+  t29 = qd(3)*t24 - qd(4)*(s3*t26 + L_2*t27);
+  T = 0.5*(qd(4)*qd(4)*t6 + qd(3)*qd(3)*t16 + qd(1)*(qd(1)*(Lcog1*Lcog1*m_1 + t16 - (s2*s2*(t16 - (t4 + t15 + t20 + t22)) - t23*(t25 + t25)) - L_1*(t17 + t17 - L_1*(m_2 + t13))) - (t28 + t28)) + qd(2)*(qd(2)*(t4 + t9 - t20 + t22) + t29 + t29));
 end

@@ -32,9 +32,9 @@
 %   ZZ_1R, MX_2R, YY_2R, ZZ_2R, MX_3R, YY_3R, ZZ_3R, MX_4, YY_4, ZZ_4
 %
 % Operation counts per call (each shared subexpression once), and the method:
-%   kinetic_energy         82 mul, 59 add, 6 sin/cos
-%                          T(q, qd) = qd^T M qd / 2: qd^T M qd / 2; M: customised CRBA (composite
-%                          rigid bodies)
+%   kinetic_energy         79 mul, 62 add, 6 sin/cos
+%                          T(q, qd) = qd^T M qd / 2: the quadratic form of M, its upper triangle
+%                          once; M: customised CRBA (composite rigid bodies)
 %
 % Many states at once (a trajectory, one state per row): dneperzperzperz4_kinetic_energy_many.m.
 function T = dneperzperzperz4_kinetic_energy(q, qd, p)
@@ -94,5 +94,8 @@ function T = dneperzperzperz4_kinetic_energy(q, qd, p)
   t28 = c3*t14 - s3*t10 - L_2*t19;
   t29 = c2*s2;
   t30 = c3*t7;
-  T = qd(4)*0.5*qd(4)*t6 + qd(3)*(0.5*qd(3)*t18 + qd(4)*t14) + qd(1)*(0.5*qd(1)*(Lcog1*Lcog1*m_1 + t18 - (s2*s2*(t18 - (t4 + t17 + t24 - t26)) + t27*(t29 + t29)) - L_1*(t19 + t19 - L_1*(m_2 + t15))) - (qd(4)*(c2*t14 - s2*(s3*t6 - c3*t13 - L_2*s3*t7) - L_1*(s2*t8 + c2*t30)) - (qd(2)*(c2*t28 - s2*(t22*t23 - t13*(1.0 - (t21 + t21))) + L_1*(c2*(t1 - (t7 - t25)) - s2*t20)) - qd(3)*(c2*t18 - s2*t27 - L_1*c2*t19)))) + qd(2)*(0.5*qd(2)*(t4 + t6 - t24 - t26) - (qd(3)*t28 + qd(4)*(c3*t6 + s3*t13 - L_2*t30)));
+  t31 = qd(4)*(c2*t14 - s2*(s3*t6 - c3*t13 - L_2*s3*t7) - L_1*(s2*t8 + c2*t30)) - (qd(2)*(c2*t28 - s2*(t22*t23 - t13*(1.0 - (t21 + t21))) + L_1*(c2*(t1 - (t7 - t25)) - s2*t20)) - qd(3)*(c2*t18 - s2*t27 - L_1*c2*t19));
+  t32 = qd(3)*t28 + qd(4)*(c3*t6 + s3*t13 - L_2*t30);
+  t33 = qd(4)*t14;
+  T = 0.5*(qd(4)*qd(4)*t6 + qd(3)*(qd(3)*t18 + t33 + t33) + qd(1)*(qd(1)*(Lcog1*Lcog1*m_1 + t18 - (s2*s2*(t18 - (t4 + t17 + t24 - t26)) + t27*(t29 + t29)) - L_1*(t19 + t19 - L_1*(m_2 + t15))) - (t31 + t31)) + qd(2)*(qd(2)*(t4 + t6 - t24 - t26) - (t32 + t32)));
 end

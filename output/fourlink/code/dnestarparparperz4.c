@@ -11,7 +11,7 @@
  *   g = [0, 0, 9.81]);
  *   [qd_j qd_k]: the products j < k, lexicographic (qd_1 qd_2, qd_1 qd_3, qd_1 qd_4, qd_2 qd_3, qd_2 qd_4, qd_3 qd_4); [qd^2]: the squares;
  *   units: any consistent set, angles in rad (SI: m, kg, kg m^2, s, m/s^2; tau then in N m);
- *   matrices are stored column-major: X[i + N*j] is row i+1, column j+1 of X (M, B, C, Y, Y_b).
+ *   matrices are stored column-major: X[i + N*j] is row i+1, column j+1 of every N-row matrix X.
  *
  * Parameters p (9), in this order:
  *   p[0] L_1, p[1] Lcog1, p[2] m_1, p[3] Lcog2, p[4] m_2, p[5] Lcog3, p[6] m_3, p[7] Lcog4, p[8] m_4
@@ -52,12 +52,12 @@
  *                          C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
  *                          (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
  *                          qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
- *   kinetic_energy         37 mul, 18 add, 4 sin/cos
- *                          T(q, qd) = qd^T M qd / 2: qd^T M qd / 2; M: customised CRBA (composite
- *                          rigid bodies)
+ *   kinetic_energy         34 mul, 19 add, 4 sin/cos
+ *                          T(q, qd) = qd^T M qd / 2: the quadratic form of M, its upper triangle
+ *                          once; M: customised CRBA (composite rigid bodies)
  *   potential_energy       22 mul, 12 add, 8 sin/cos
- *                          V(q, g), G = dV/dq (zero with every COG at the base origin; parameters not
- *                          in p as 0): sum of m_i g.o_i + h_i.g_i over the links (frame origins o_i
+ *                          V(q, g), G = dV/dq (zero with every COG at the base origin; the no-effect
+ *                          names as 0): sum of m_i g.o_i + h_i.g_i over the links (frame origins o_i
  *                          and g carried out from the base)
  *   regressor              51 mul, 32 add, 8 sin/cos
  *                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
@@ -438,7 +438,8 @@ double dnestarparparperz4_kinetic_energy(const double q[4], const double qd[4], 
     const double t6 = Lcog4*t3;
     const double t7 = c3*t2;
     const double t8 = c2*t1;
-    return qd[3]*0.5*qd[3]*t6 + qd[2]*0.5*qd[2]*t5 + qd[0]*(0.5*qd[0]*(Lcog1*Lcog1*m_1 + t6*s4*s4 + L_1*L_1*m_4 + t5 + L_1*(t7 + t7 + L_1*m_3) + t4 + L_1*(t8 + t8 + L_1*m_2)) + qd[3]*L_1*c4*t3 + qd[1]*(t4 + L_1*t8) + qd[2]*(t5 + L_1*t7)) + qd[1]*0.5*qd[1]*t4;
+    const double t9 = qd[3]*L_1*c4*t3 + qd[1]*(t4 + L_1*t8) + qd[2]*(t5 + L_1*t7);
+    return 0.5*(qd[3]*qd[3]*t6 + qd[2]*qd[2]*t5 + qd[0]*(qd[0]*(Lcog1*Lcog1*m_1 + t6*s4*s4 + L_1*L_1*m_4 + t5 + L_1*(t7 + t7 + L_1*m_3) + t4 + L_1*(t8 + t8 + L_1*m_2)) + t9 + t9) + qd[1]*qd[1]*t4);
 }
 
 double dnestarparparperz4_potential_energy(const double q[4], const double p[9], const double g[3])

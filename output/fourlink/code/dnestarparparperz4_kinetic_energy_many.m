@@ -10,7 +10,7 @@
 %   g = [0, 0, 9.81]);
 %   [qd_j qd_k]: the products j < k, lexicographic (qd_1 qd_2, qd_1 qd_3, qd_1 qd_4, qd_2 qd_3, qd_2 qd_4, qd_3 qd_4); [qd^2]: the squares;
 %   units: any consistent set, angles in rad (SI: m, kg, kg m^2, s, m/s^2; tau then in N m);
-%   vectors may be rows or columns and come back as columns; matrices are M(i, j), from 1.
+%   states are rows: vectors come back S x N, the energies S x 1, matrices N x N x S (M(i, j, s)).
 %
 % Parameters p (9), in this order:
 %   p(1) L_1, p(2) Lcog1, p(3) m_1, p(4) Lcog2, p(5) m_2, p(6) Lcog3, p(7) m_3, p(8) Lcog4, p(9) m_4
@@ -31,13 +31,14 @@
 %   ZZ_1R, MX_2, ZZ_2, MX_3, ZZ_3, MX_4, YY_4, ZZ_4
 %
 % Operation counts per call (each shared subexpression once), and the method:
-%   kinetic_energy         37 mul, 18 add, 4 sin/cos
-%                          T(q, qd) = qd^T M qd / 2: qd^T M qd / 2; M: customised CRBA (composite
-%                          rigid bodies)
+%   kinetic_energy         34 mul, 19 add, 4 sin/cos
+%                          T(q, qd) = qd^T M qd / 2: the quadratic form of M, its upper triangle
+%                          once; M: customised CRBA (composite rigid bodies)
 %
 % This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
-% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
-% S (Y and Y_b: N x len x S), each state's as dnestarparparperz4_kinetic_energy.m gives it.
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, the energies S x
+% 1, matrices N x N x S (Y and Y_b: N x len x S), each state's as dnestarparparperz4_kinetic_energy.m
+% gives it.
 function T = dnestarparparperz4_kinetic_energy_many(q, qd, p)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 4
@@ -70,5 +71,6 @@ function T = dnestarparparperz4_kinetic_energy_many(q, qd, p)
   t6 = Lcog4.*t3;
   t7 = c3.*t2;
   t8 = c2.*t1;
-  T = [qd(:,4).*0.5.*qd(:,4).*t6 + qd(:,3).*0.5.*qd(:,3).*t5 + qd(:,1).*(0.5.*qd(:,1).*(Lcog1.*Lcog1.*m_1 + t6.*s4.*s4 + L_1.*L_1.*m_4 + t5 + L_1.*(t7 + t7 + L_1.*m_3) + t4 + L_1.*(t8 + t8 + L_1.*m_2)) + qd(:,4).*L_1.*c4.*t3 + qd(:,2).*(t4 + L_1.*t8) + qd(:,3).*(t5 + L_1.*t7)) + qd(:,2).*0.5.*qd(:,2).*t4];
+  t9 = qd(:,4).*L_1.*c4.*t3 + qd(:,2).*(t4 + L_1.*t8) + qd(:,3).*(t5 + L_1.*t7);
+  T = [0.5.*(qd(:,4).*qd(:,4).*t6 + qd(:,3).*qd(:,3).*t5 + qd(:,1).*(qd(:,1).*(Lcog1.*Lcog1.*m_1 + t6.*s4.*s4 + L_1.*L_1.*m_4 + t5 + L_1.*(t7 + t7 + L_1.*m_3) + t4 + L_1.*(t8 + t8 + L_1.*m_2)) + t9 + t9) + qd(:,2).*qd(:,2).*t4)];
 end

@@ -31,9 +31,9 @@
 %   ZZ_1R, MX_2, YY_2, ZZ_2, MX_3, YY_3, ZZ_3, MX_4, YY_4, ZZ_4
 %
 % Operation counts per call (each shared subexpression once), and the method:
-%   kinetic_energy         35 mul, 18 add, 6 sin/cos
-%                          T(q, qd) = qd^T M qd / 2: qd^T M qd / 2; M: customised CRBA (composite
-%                          rigid bodies)
+%   kinetic_energy         32 mul, 18 add, 6 sin/cos
+%                          T(q, qd) = qd^T M qd / 2: the quadratic form of M, its upper triangle
+%                          once; M: customised CRBA (composite rigid bodies)
 %
 % Many states at once (a trajectory, one state per row): dnestarperpperpperp4_kinetic_energy_many.m.
 function T = dnestarperpperpperp4_kinetic_energy(q, qd, p)
@@ -70,5 +70,5 @@ function T = dnestarperpperpperp4_kinetic_energy(q, qd, p)
   t7 = c4*t3;
   t8 = c3*t2;
   t9 = c2*t1;
-  T = qd(4)*0.5*qd(4)*t6 + qd(3)*0.5*qd(3)*t5 + qd(1)*0.5*qd(1)*(Lcog1*Lcog1*m_1 + t6 - t6*s4*s4 + L_1*(t7 + t7 + L_1*m_4) + t5 - t5*s3*s3 + L_1*(t8 + t8 + L_1*m_3) + t4 - t4*s2*s2 + L_1*(t9 + t9 + L_1*m_2)) + qd(2)*0.5*qd(2)*t4;
+  T = 0.5*(qd(4)*qd(4)*t6 + qd(3)*qd(3)*t5 + qd(1)*qd(1)*(Lcog1*Lcog1*m_1 + t6 - t6*s4*s4 + L_1*(t7 + t7 + L_1*m_4) + t5 - t5*s3*s3 + L_1*(t8 + t8 + L_1*m_3) + t4 - t4*s2*s2 + L_1*(t9 + t9 + L_1*m_2)) + qd(2)*qd(2)*t4);
 end

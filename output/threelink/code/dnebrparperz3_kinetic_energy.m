@@ -31,9 +31,9 @@
 %   ZZ_1R, MX_2, ZZ_2, MX_3, YY_3, ZZ_3
 %
 % Operation counts per call (each shared subexpression once), and the method:
-%   kinetic_energy         27 mul, 11 add, 3 sin/cos
-%                          T(q, qd) = qd^T M qd / 2: qd^T M qd / 2; M: customised CRBA (composite
-%                          rigid bodies)
+%   kinetic_energy         25 mul, 12 add, 3 sin/cos
+%                          T(q, qd) = qd^T M qd / 2: the quadratic form of M, its upper triangle
+%                          once; M: customised CRBA (composite rigid bodies)
 %
 % Many states at once (a trajectory, one state per row): dnebrparperz3_kinetic_energy_many.m.
 function T = dnebrparperz3_kinetic_energy(q, qd, p)
@@ -61,5 +61,6 @@ function T = dnebrparperz3_kinetic_energy(q, qd, p)
   t3 = Lcog2*t1;
   t4 = Lcog3*t2;
   t5 = c2*t1;
-  T = qd(3)*0.5*qd(3)*t4 + qd(1)*(0.5*qd(1)*(Lcog1*Lcog1*m_1 + t4*s3*s3 + L_1*L_1*m_3 + t3 + L_1*(t5 + t5 + L_1*m_2)) + qd(2)*(t3 + L_1*t5) + qd(3)*L_1*c3*t2) + qd(2)*0.5*qd(2)*t3;
+  t6 = qd(2)*(t3 + L_1*t5) + qd(3)*L_1*c3*t2;
+  T = 0.5*(qd(3)*qd(3)*t4 + qd(1)*(qd(1)*(Lcog1*Lcog1*m_1 + t4*s3*s3 + L_1*L_1*m_3 + t3 + L_1*(t5 + t5 + L_1*m_2)) + t6 + t6) + qd(2)*qd(2)*t3);
 end

@@ -31,9 +31,9 @@
 %   ZZ_1R, MX_2R, ZZ_2R, MX_3, YY_3, ZZ_3
 %
 % Operation counts per call (each shared subexpression once), and the method:
-%   kinetic_energy         29 mul, 17 add, 4 sin/cos
-%                          T(q, qd) = qd^T M qd / 2: qd^T M qd / 2; M: customised CRBA (composite
-%                          rigid bodies)
+%   kinetic_energy         27 mul, 18 add, 4 sin/cos
+%                          T(q, qd) = qd^T M qd / 2: the quadratic form of M, its upper triangle
+%                          once; M: customised CRBA (composite rigid bodies)
 %
 % Many states at once (a trajectory, one state per row): dneparperp3_kinetic_energy_many.m.
 function T = dneparperp3_kinetic_energy(q, qd, p)
@@ -65,5 +65,6 @@ function T = dneparperp3_kinetic_energy(q, qd, p)
   t5 = L_2*m_3;
   t6 = Lcog2*t1 + t3 - t3*s3*s3 + L_2*(t4 + t4 + t5);
   t7 = c2*(t1 + t4 + t5);
-  T = qd(3)*0.5*qd(3)*t3 + qd(1)*(0.5*qd(1)*(Lcog1*Lcog1*m_1 + t6 + L_1*(t7 + t7 + L_1*(m_2 + m_3))) + qd(2)*(t6 + L_1*t7) - qd(3)*L_1*s2*s3*t2) + qd(2)*0.5*qd(2)*t6;
+  t8 = qd(2)*(t6 + L_1*t7) - qd(3)*L_1*s2*s3*t2;
+  T = 0.5*(qd(3)*qd(3)*t3 + qd(1)*(qd(1)*(Lcog1*Lcog1*m_1 + t6 + L_1*(t7 + t7 + L_1*(m_2 + m_3))) + t8 + t8) + qd(2)*qd(2)*t6);
 end

@@ -31,9 +31,9 @@
 %   ZZ_1R, MX_2R, ZZ_2R, MX_3, YY_3, ZZ_3
 %
 % Operation counts per call (each shared subexpression once), and the method:
-%   kinetic_energy         32 mul, 16 add, 4 sin/cos
-%                          T(q, qd) = qd^T M qd / 2: qd^T M qd / 2; M: customised CRBA (composite
-%                          rigid bodies)
+%   kinetic_energy         30 mul, 18 add, 4 sin/cos
+%                          T(q, qd) = qd^T M qd / 2: the quadratic form of M, its upper triangle
+%                          once; M: customised CRBA (composite rigid bodies)
 %
 % Many states at once (a trajectory, one state per row): dneparperz3_kinetic_energy_many.m.
 function T = dneparperz3_kinetic_energy(q, qd, p)
@@ -66,5 +66,7 @@ function T = dneparperz3_kinetic_energy(q, qd, p)
   t6 = L_2*t4;
   t7 = Lcog2*t1 + t3*s3*s3 + L_2*t5;
   t8 = c2*(t1 + t5) - s2*s3*t2;
-  T = qd(3)*0.5*qd(3)*t3 + qd(1)*(0.5*qd(1)*(Lcog1*Lcog1*m_1 + t7 + L_1*(t8 + t8 + L_1*(m_2 + m_3))) + qd(2)*(t7 + L_1*t8) + qd(3)*(t6 + L_1*c2*t4)) + qd(2)*(0.5*qd(2)*t7 + qd(3)*t6);
+  t9 = qd(2)*(t7 + L_1*t8) + qd(3)*(t6 + L_1*c2*t4);
+  t10 = qd(3)*t6;
+  T = 0.5*(qd(3)*qd(3)*t3 + qd(1)*(qd(1)*(Lcog1*Lcog1*m_1 + t7 + L_1*(t8 + t8 + L_1*(m_2 + m_3))) + t9 + t9) + qd(2)*(qd(2)*t7 + t10 + t10));
 end

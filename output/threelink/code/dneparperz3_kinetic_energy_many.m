@@ -10,7 +10,7 @@
 %   g = [0, 0, 9.81]);
 %   [qd_j qd_k]: the products j < k, lexicographic (qd_1 qd_2, qd_1 qd_3, qd_2 qd_3); [qd^2]: the squares;
 %   units: any consistent set, angles in rad (SI: m, kg, kg m^2, s, m/s^2; tau then in N m);
-%   vectors may be rows or columns and come back as columns; matrices are M(i, j), from 1.
+%   states are rows: vectors come back S x N, the energies S x 1, matrices N x N x S (M(i, j, s)).
 %
 % Parameters p (8), in this order:
 %   p(1) L_1, p(2) Lcog1, p(3) m_1, p(4) L_2, p(5) Lcog2, p(6) m_2, p(7) Lcog3, p(8) m_3
@@ -31,13 +31,14 @@
 %   ZZ_1R, MX_2R, ZZ_2R, MX_3, YY_3, ZZ_3
 %
 % Operation counts per call (each shared subexpression once), and the method:
-%   kinetic_energy         32 mul, 16 add, 4 sin/cos
-%                          T(q, qd) = qd^T M qd / 2: qd^T M qd / 2; M: customised CRBA (composite
-%                          rigid bodies)
+%   kinetic_energy         30 mul, 18 add, 4 sin/cos
+%                          T(q, qd) = qd^T M qd / 2: the quadratic form of M, its upper triangle
+%                          once; M: customised CRBA (composite rigid bodies)
 %
 % This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
-% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
-% S (Y and Y_b: N x len x S), each state's as dneparperz3_kinetic_energy.m gives it.
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, the energies S x
+% 1, matrices N x N x S (Y and Y_b: N x len x S), each state's as dneparperz3_kinetic_energy.m gives
+% it.
 function T = dneparperz3_kinetic_energy_many(q, qd, p)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 3
@@ -69,5 +70,7 @@ function T = dneparperz3_kinetic_energy_many(q, qd, p)
   t6 = L_2.*t4;
   t7 = Lcog2.*t1 + t3.*s3.*s3 + L_2.*t5;
   t8 = c2.*(t1 + t5) - s2.*s3.*t2;
-  T = [qd(:,3).*0.5.*qd(:,3).*t3 + qd(:,1).*(0.5.*qd(:,1).*(Lcog1.*Lcog1.*m_1 + t7 + L_1.*(t8 + t8 + L_1.*(m_2 + m_3))) + qd(:,2).*(t7 + L_1.*t8) + qd(:,3).*(t6 + L_1.*c2.*t4)) + qd(:,2).*(0.5.*qd(:,2).*t7 + qd(:,3).*t6)];
+  t9 = qd(:,2).*(t7 + L_1.*t8) + qd(:,3).*(t6 + L_1.*c2.*t4);
+  t10 = qd(:,3).*t6;
+  T = [0.5.*(qd(:,3).*qd(:,3).*t3 + qd(:,1).*(qd(:,1).*(Lcog1.*Lcog1.*m_1 + t7 + L_1.*(t8 + t8 + L_1.*(m_2 + m_3))) + t9 + t9) + qd(:,2).*(qd(:,2).*t7 + t10 + t10))];
 end

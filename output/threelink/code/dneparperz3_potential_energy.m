@@ -32,8 +32,8 @@
 %
 % Operation counts per call (each shared subexpression once), and the method:
 %   potential_energy       20 mul, 11 add, 6 sin/cos
-%                          V(q, g), G = dV/dq (zero with every COG at the base origin; parameters not
-%                          in p as 0): sum of m_i g.o_i + h_i.g_i over the links (frame origins o_i
+%                          V(q, g), G = dV/dq (zero with every COG at the base origin; the no-effect
+%                          names as 0): sum of m_i g.o_i + h_i.g_i over the links (frame origins o_i
 %                          and g carried out from the base)
 %
 % Many states at once (a trajectory, one state per row): dneparperz3_potential_energy_many.m.

@@ -31,9 +31,9 @@
 %   ZZ_1R, MX_2R, YY_2R, ZZ_2R, MX_3, YY_3, ZZ_3
 %
 % Operation counts per call (each shared subexpression once), and the method:
-%   kinetic_energy         41 mul, 24 add, 4 sin/cos
-%                          T(q, qd) = qd^T M qd / 2: qd^T M qd / 2; M: customised CRBA (composite
-%                          rigid bodies)
+%   kinetic_energy         39 mul, 26 add, 4 sin/cos
+%                          T(q, qd) = qd^T M qd / 2: the quadratic form of M, its upper triangle
+%                          once; M: customised CRBA (composite rigid bodies)
 %
 % Many states at once (a trajectory, one state per row): dneperpperz3_kinetic_energy_many.m.
 function T = dneperpperz3_kinetic_energy(q, qd, p)
@@ -71,5 +71,7 @@ function T = dneperpperz3_kinetic_energy(q, qd, p)
   t11 = t3 + t4 - t6 + t8;
   t12 = c2*(t1 + t7) - s2*t5;
   t13 = c2*s2;
-  T = qd(3)*0.5*qd(3)*t4 + qd(1)*(0.5*qd(1)*(Lcog1*Lcog1*m_1 + t11 + s2*s2*(t4 - t11) - t9*(t13 + t13) + L_1*(t12 + t12 + L_1*(m_2 + m_3))) + qd(2)*(s2*t10 + c2*t4*c3*s3) + qd(3)*(s2*t4 - c2*t9 - L_1*t5)) + qd(2)*(0.5*qd(2)*(t3 + t6 + t8) + qd(3)*t10);
+  t14 = qd(2)*(s2*t10 + c2*t4*c3*s3) + qd(3)*(s2*t4 - c2*t9 - L_1*t5);
+  t15 = qd(3)*t10;
+  T = 0.5*(qd(3)*qd(3)*t4 + qd(1)*(qd(1)*(Lcog1*Lcog1*m_1 + t11 + s2*s2*(t4 - t11) - t9*(t13 + t13) + L_1*(t12 + t12 + L_1*(m_2 + m_3))) + t14 + t14) + qd(2)*(qd(2)*(t3 + t6 + t8) + t15 + t15));
 end

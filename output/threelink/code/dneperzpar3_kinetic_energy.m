@@ -31,9 +31,9 @@
 %   ZZ_1R, MX_2R, YY_2R, ZZ_2R, MX_3, YY_3, ZZ_3
 %
 % Operation counts per call (each shared subexpression once), and the method:
-%   kinetic_energy         39 mul, 25 add, 4 sin/cos
-%                          T(q, qd) = qd^T M qd / 2: qd^T M qd / 2; M: customised CRBA (composite
-%                          rigid bodies)
+%   kinetic_energy         37 mul, 27 add, 4 sin/cos
+%                          T(q, qd) = qd^T M qd / 2: the quadratic form of M, its upper triangle
+%                          once; M: customised CRBA (composite rigid bodies)
 %
 % Many states at once (a trajectory, one state per row): dneperzpar3_kinetic_energy_many.m.
 function T = dneperzpar3_kinetic_energy(q, qd, p)
@@ -69,5 +69,7 @@ function T = dneperzpar3_kinetic_energy(q, qd, p)
   t9 = L_2*(t5 + t5 + t8);
   t10 = s2*t6;
   t11 = c2*s2;
-  T = qd(3)*0.5*qd(3)*t4 + qd(1)*(0.5*qd(1)*(Lcog1*Lcog1*m_1 + t7 - (s2*s2*(t7 - (t3 + t4 - t7 + t9)) - (t4*c3*s3 + L_2*t6)*(t11 + t11)) + L_1*L_1*(m_2 + m_3)) + qd(2)*L_1*(c2*(t1 + t5 + t8) - t10) - qd(3)*L_1*(t10 - c2*t5)) + qd(2)*(0.5*qd(2)*(t3 + t4 + t9) + qd(3)*(t4 + L_2*t5));
+  t12 = qd(2)*L_1*(c2*(t1 + t5 + t8) - t10) - qd(3)*L_1*(t10 - c2*t5);
+  t13 = qd(3)*(t4 + L_2*t5);
+  T = 0.5*(qd(3)*qd(3)*t4 + qd(1)*(qd(1)*(Lcog1*Lcog1*m_1 + t7 - (s2*s2*(t7 - (t3 + t4 - t7 + t9)) - (t4*c3*s3 + L_2*t6)*(t11 + t11)) + L_1*L_1*(m_2 + m_3)) + t12 + t12) + qd(2)*(qd(2)*(t3 + t4 + t9) + t13 + t13));
 end

@@ -31,9 +31,9 @@
 %   ZZ_1R, MX_2R, YY_2R, ZZ_2R, MX_3, YY_3, ZZ_3
 %
 % Operation counts per call (each shared subexpression once), and the method:
-%   kinetic_energy         37 mul, 24 add, 4 sin/cos
-%                          T(q, qd) = qd^T M qd / 2: qd^T M qd / 2; M: customised CRBA (composite
-%                          rigid bodies)
+%   kinetic_energy         35 mul, 25 add, 4 sin/cos
+%                          T(q, qd) = qd^T M qd / 2: the quadratic form of M, its upper triangle
+%                          once; M: customised CRBA (composite rigid bodies)
 %
 % Many states at once (a trajectory, one state per row): dneperzperp3_kinetic_energy_many.m.
 function T = dneperzperp3_kinetic_energy(q, qd, p)
@@ -67,5 +67,6 @@ function T = dneperzperp3_kinetic_energy(q, qd, p)
   t7 = t4*s3*s3;
   t8 = L_2*m_3;
   t9 = L_2*(t5 + t5 + t8);
-  T = qd(3)*0.5*qd(3)*t4 + qd(1)*(0.5*qd(1)*(Lcog1*Lcog1*m_1 + t7 - s2*s2*(t7 - (t3 + t4 + t9)) + L_1*(t6 + t6 + L_1*(m_2 + m_3))) + qd(2)*(c2*(t4*c3*s3 + L_2*t6) + L_1*c2*(t1 + t5 + t8)) - qd(3)*(s2*(t4 + L_2*t5) + L_1*s2*t6)) + qd(2)*0.5*qd(2)*(t3 + t4 - t7 + t9);
+  t10 = qd(2)*(c2*(t4*c3*s3 + L_2*t6) + L_1*c2*(t1 + t5 + t8)) - qd(3)*(s2*(t4 + L_2*t5) + L_1*s2*t6);
+  T = 0.5*(qd(3)*qd(3)*t4 + qd(1)*(qd(1)*(Lcog1*Lcog1*m_1 + t7 - s2*s2*(t7 - (t3 + t4 + t9)) + L_1*(t6 + t6 + L_1*(m_2 + m_3))) + t10 + t10) + qd(2)*qd(2)*(t3 + t4 - t7 + t9));
 end

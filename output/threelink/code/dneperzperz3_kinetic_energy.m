@@ -31,9 +31,9 @@
 %   ZZ_1R, MX_2R, YY_2R, ZZ_2R, MX_3, YY_3, ZZ_3
 %
 % Operation counts per call (each shared subexpression once), and the method:
-%   kinetic_energy         43 mul, 25 add, 4 sin/cos
-%                          T(q, qd) = qd^T M qd / 2: qd^T M qd / 2; M: customised CRBA (composite
-%                          rigid bodies)
+%   kinetic_energy         41 mul, 27 add, 4 sin/cos
+%                          T(q, qd) = qd^T M qd / 2: the quadratic form of M, its upper triangle
+%                          once; M: customised CRBA (composite rigid bodies)
 %
 % Many states at once (a trajectory, one state per row): dneperzperz3_kinetic_energy_many.m.
 function T = dneperzperz3_kinetic_energy(q, qd, p)
@@ -70,5 +70,7 @@ function T = dneperzperz3_kinetic_energy(q, qd, p)
   t10 = L_2*t6;
   t11 = L_2*t5;
   t12 = c2*s2;
-  T = qd(3)*0.5*qd(3)*t4 + qd(1)*(0.5*qd(1)*(Lcog1*Lcog1*m_1 + t4 - (s2*s2*(t4 - (t3 + t4 - t7 + t9)) - t10*(t12 + t12)) - L_1*(t5 + t5 - L_1*(m_2 + m_3))) - (qd(2)*(c2*t11 - s2*t4*c3*s3 - L_1*(c2*(t1 + t8) - s2*t6)) + qd(3)*(c2*t4 + s2*t10 - L_1*c2*t5))) + qd(2)*(0.5*qd(2)*(t3 + t7 + t9) + qd(3)*t11);
+  t13 = qd(2)*(c2*t11 - s2*t4*c3*s3 - L_1*(c2*(t1 + t8) - s2*t6)) + qd(3)*(c2*t4 + s2*t10 - L_1*c2*t5);
+  t14 = qd(3)*t11;
+  T = 0.5*(qd(3)*qd(3)*t4 + qd(1)*(qd(1)*(Lcog1*Lcog1*m_1 + t4 - (s2*s2*(t4 - (t3 + t4 - t7 + t9)) - t10*(t12 + t12)) - L_1*(t5 + t5 - L_1*(m_2 + m_3))) - (t13 + t13)) + qd(2)*(qd(2)*(t3 + t7 + t9) + t14 + t14));
 end

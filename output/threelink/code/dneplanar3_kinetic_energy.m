@@ -30,9 +30,9 @@
 %   ZZ_1R, MX_2R, ZZ_2R, MX_3, ZZ_3
 %
 % Operation counts per call (each shared subexpression once), and the method:
-%   kinetic_energy         30 mul, 21 add, 4 sin/cos
-%                          T(q, qd) = qd^T M qd / 2: qd^T M qd / 2; M: customised CRBA (composite
-%                          rigid bodies)
+%   kinetic_energy         28 mul, 23 add, 4 sin/cos
+%                          T(q, qd) = qd^T M qd / 2: the quadratic form of M, its upper triangle
+%                          once; M: customised CRBA (composite rigid bodies)
 %
 % Many states at once (a trajectory, one state per row): dneplanar3_kinetic_energy_many.m.
 function T = dneplanar3_kinetic_energy(q, qd, p)
@@ -66,5 +66,7 @@ function T = dneplanar3_kinetic_energy(q, qd, p)
   t7 = s2*s3*t2;
   t8 = c2*(t1 + t4 + t5) - t7;
   t9 = t3 + L_2*t4;
-  T = qd(3)*0.5*qd(3)*t3 + qd(1)*(0.5*qd(1)*(Lcog1*Lcog1*m_1 + t6 + L_1*(t8 + t8 + L_1*(m_2 + m_3))) + qd(2)*(t6 + L_1*t8) + qd(3)*(t9 - L_1*(t7 - c2*t4))) + qd(2)*(0.5*qd(2)*t6 + qd(3)*t9);
+  t10 = qd(2)*(t6 + L_1*t8) + qd(3)*(t9 - L_1*(t7 - c2*t4));
+  t11 = qd(3)*t9;
+  T = 0.5*(qd(3)*qd(3)*t3 + qd(1)*(qd(1)*(Lcog1*Lcog1*m_1 + t6 + L_1*(t8 + t8 + L_1*(m_2 + m_3))) + t10 + t10) + qd(2)*(qd(2)*t6 + t11 + t11));
 end

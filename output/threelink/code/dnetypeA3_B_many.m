@@ -10,7 +10,7 @@
 %   g = [0, 9.81, 0]);
 %   [qd_j qd_k]: the products j < k, lexicographic (qd_1 qd_2, qd_1 qd_3, qd_2 qd_3); [qd^2]: the squares;
 %   units: any consistent set, angles in rad (SI: m, kg, kg m^2, s, m/s^2; tau then in N m);
-%   vectors may be rows or columns and come back as columns; matrices are M(i, j), from 1.
+%   states are rows: vectors come back S x N, the energies S x 1, matrices N x N x S (M(i, j, s)).
 %
 % Parameters p (6), in this order:
 %   p(1) L_1, p(2) m_1, p(3) Lcog2, p(4) m_2, p(5) Lcog3, p(6) m_3
@@ -35,8 +35,8 @@
 %                          B(q), n x n(n-1)/2: closed form
 %
 % This is the routine for many states: q, qd, qdd and tau are S x N, one state per row; p and k are
-% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, matrices N x N x
-% S (Y and Y_b: N x len x S), each state's as dnetypeA3_B.m gives it.
+% shared, g is shared (3 numbers) or S x 3, one per state. Vectors come back S x N, the energies S x
+% 1, matrices N x N x S (Y and Y_b: N x len x S), each state's as dnetypeA3_B.m gives it.
 function B = dnetypeA3_B_many(q, p)
   S = size(q, 1);
   if ndims(q) ~= 2 || size(q, 2) ~= 3

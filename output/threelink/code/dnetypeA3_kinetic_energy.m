@@ -31,9 +31,9 @@
 %   MX_1R, ZZ_1R, MX_2, ZZ_2, MX_3, ZZ_3
 %
 % Operation counts per call (each shared subexpression once), and the method:
-%   kinetic_energy         25 mul, 14 add, 2 sin/cos
-%                          T(q, qd) = qd^T M qd / 2: qd^T M qd / 2; M: customised CRBA (composite
-%                          rigid bodies)
+%   kinetic_energy         23 mul, 15 add, 2 sin/cos
+%                          T(q, qd) = qd^T M qd / 2: the quadratic form of M, its upper triangle
+%                          once; M: customised CRBA (composite rigid bodies)
 %
 % Many states at once (a trajectory, one state per row): dnetypeA3_kinetic_energy_many.m.
 function T = dnetypeA3_kinetic_energy(q, qd, p)
@@ -60,5 +60,6 @@ function T = dnetypeA3_kinetic_energy(q, qd, p)
   t4 = Lcog3*t2;
   t5 = c3*t2;
   t6 = c2*t1;
-  T = qd(3)*0.5*qd(3)*t4 + qd(1)*(0.5*qd(1)*(L_1*L_1*m_1 + t4 + L_1*(t5 + t5 + L_1*m_3) + t3 + L_1*(t6 + t6 + L_1*m_2)) + qd(2)*(t3 + L_1*t6) + qd(3)*(t4 + L_1*t5)) + qd(2)*0.5*qd(2)*t3;
+  t7 = qd(2)*(t3 + L_1*t6) + qd(3)*(t4 + L_1*t5);
+  T = 0.5*(qd(3)*qd(3)*t4 + qd(1)*(qd(1)*(L_1*L_1*m_1 + t4 + L_1*(t5 + t5 + L_1*m_3) + t3 + L_1*(t6 + t6 + L_1*m_2)) + t7 + t7) + qd(2)*qd(2)*t3);
 end

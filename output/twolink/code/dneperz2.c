@@ -10,7 +10,7 @@
  *   g = [0, 0, 9.81]);
  *   [qd_j qd_k]: the products j < k, lexicographic (qd_1 qd_2); [qd^2]: the squares;
  *   units: any consistent set, angles in rad (SI: m, kg, kg m^2, s, m/s^2; tau then in N m);
- *   matrices are stored column-major: X[i + N*j] is row i+1, column j+1 of X (M, B, C, Y, Y_b).
+ *   matrices are stored column-major: X[i + N*j] is row i+1, column j+1 of every N-row matrix X.
  *
  * Parameters p (5), in this order:
  *   p[0] L_1, p[1] Lcog1, p[2] m_1, p[3] Lcog2, p[4] m_2
@@ -51,12 +51,12 @@
  *                          C(q, qd), n x n: C(q, qd) qd = h, dM/dt - 2 C(q, qd) skew-symmetric
  *                          (Christoffel symbols): Christoffel symbols from B and C, C(q,qd)_ij = C_ij
  *                          qd_j + sum_(k != j) B_i,jk qd_k / 2 (C: closed form; B: closed form)
- *   kinetic_energy         17 mul, 4 add, 2 sin/cos
- *                          T(q, qd) = qd^T M qd / 2: qd^T M qd / 2; M: customised CRBA (composite
- *                          rigid bodies)
+ *   kinetic_energy         16 mul, 5 add, 2 sin/cos
+ *                          T(q, qd) = qd^T M qd / 2: the quadratic form of M, its upper triangle
+ *                          once; M: customised CRBA (composite rigid bodies)
  *   potential_energy       12 mul, 6 add, 4 sin/cos
- *                          V(q, g), G = dV/dq (zero with every COG at the base origin; parameters not
- *                          in p as 0): sum of m_i g.o_i + h_i.g_i over the links (frame origins o_i
+ *                          V(q, g), G = dV/dq (zero with every COG at the base origin; the no-effect
+ *                          names as 0): sum of m_i g.o_i + h_i.g_i over the links (frame origins o_i
  *                          and g carried out from the base)
  *   regressor              29 mul, 18 add, 4 sin/cos
  *                          Y(q, qd, qdd, k, g), n x len(pi): tau = Y pi: customised Newton-Euler
@@ -241,7 +241,8 @@ double dneperz2_kinetic_energy(const double q[2], const double qd[2], const doub
     const double s2 = sin(q[1]);
     const double t1 = Lcog2*m_2;
     const double t2 = Lcog2*t1;
-    return qd[0]*(0.5*qd[0]*(Lcog1*Lcog1*m_1 + t2*s2*s2 + L_1*L_1*m_2) + qd[1]*L_1*c2*t1) + qd[1]*0.5*qd[1]*t2;
+    const double t3 = qd[1]*L_1*c2*t1;
+    return 0.5*(qd[0]*(qd[0]*(Lcog1*Lcog1*m_1 + t2*s2*s2 + L_1*L_1*m_2) + t3 + t3) + qd[1]*qd[1]*t2);
 }
 
 double dneperz2_potential_energy(const double q[2], const double p[5], const double g[3])

@@ -30,9 +30,9 @@
 %   ZZ_1R, MX_2, YY_2, ZZ_2
 %
 % Operation counts per call (each shared subexpression once), and the method:
-%   kinetic_energy         17 mul, 4 add, 2 sin/cos
-%                          T(q, qd) = qd^T M qd / 2: qd^T M qd / 2; M: customised CRBA (composite
-%                          rigid bodies)
+%   kinetic_energy         16 mul, 5 add, 2 sin/cos
+%                          T(q, qd) = qd^T M qd / 2: the quadratic form of M, its upper triangle
+%                          once; M: customised CRBA (composite rigid bodies)
 %
 % Many states at once (a trajectory, one state per row): dneperz2_kinetic_energy_many.m.
 function T = dneperz2_kinetic_energy(q, qd, p)
@@ -54,5 +54,6 @@ function T = dneperz2_kinetic_energy(q, qd, p)
   s2 = sin(q(2));
   t1 = Lcog2*m_2;
   t2 = Lcog2*t1;
-  T = qd(1)*(0.5*qd(1)*(Lcog1*Lcog1*m_1 + t2*s2*s2 + L_1*L_1*m_2) + qd(2)*L_1*c2*t1) + qd(2)*0.5*qd(2)*t2;
+  t3 = qd(2)*L_1*c2*t1;
+  T = 0.5*(qd(1)*(qd(1)*(Lcog1*Lcog1*m_1 + t2*s2*s2 + L_1*L_1*m_2) + t3 + t3) + qd(2)*qd(2)*t2);
 end
