@@ -547,6 +547,11 @@ def _write_or_print(text: str, out_file: Path | None) -> None:
 @click.option("--name", default=None, help="The chain's name and title [default: the robot's name].")
 @click.option("--symbolic", is_flag=True, help="Leave the robot's numbers out (as a comment); zeros stay.")
 @click.option(
+    "--symbolic-inertia",
+    is_flag=True,
+    help="Leave only the masses, COGs and inertias out: what `chaindyn identify` estimates.",
+)
+@click.option(
     "--tolerance",
     type=click.FloatRange(min=0, max=0.1),
     default=1e-4,
@@ -560,6 +565,7 @@ def import_command(
     out_file: Path | None,
     name: str | None,
     symbolic: bool,
+    symbolic_inertia: bool,
     tolerance: float,
 ) -> None:
     """Read a URDF robot into a chain spec (theta_i are the URDF joint positions; gravity along its root axes).
@@ -572,18 +578,29 @@ def import_command(
     Example:
       chaindyn import ur5_robot.urdf -o ur5.yaml
       chaindyn import so101.urdf --joints shoulder_pan,shoulder_lift,elbow_flex --symbolic -o so101_3.yaml
+      chaindyn import ur5_robot.urdf --tip wrist_1_link --symbolic-inertia -o ur5_identify.yaml
     """
     from chaindyn_cli.model import urdf
 
     if joints is not None and tip is not None:
         raise click.UsageError("give --joints or --tip, not both")
+    if symbolic and symbolic_inertia:
+        raise click.UsageError("give --symbolic or --symbolic-inertia, not both")
     names = [j.strip() for j in joints.split(",") if j.strip()] if joints is not None else None
-    imported = urdf.import_urdf(urdf_file, joints=names, tip=tip, name=name, symbolic=symbolic, tolerance=tolerance)
+    imported = urdf.import_urdf(
+        urdf_file,
+        joints=names,
+        tip=tip,
+        name=name,
+        symbolic=symbolic,
+        tolerance=tolerance,
+        symbolic_inertia=symbolic_inertia,
+    )
     _write_or_print(imported.text, out_file)
     pattern = " ".join(imported.relations[1:]) or "one joint"
     click.echo(
         f"{urdf_file.name}: {len(imported.joints)} joints ({', '.join(imported.joints)}); relations {pattern}; "
-        f"locked {len(imported.locked)}" + (f"; wrote {out_file}" if out_file else ""),
+        f"{len(imported.locked)} fixed or locked joints merged" + (f"; wrote {out_file}" if out_file else ""),
         err=True,
     )
     if imported.snapped:

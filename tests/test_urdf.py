@@ -404,13 +404,36 @@ def test_bad_urdf_gives_one_clear_line_per_problem(
     assert str(caught.value) == expected.replace("URDF:", f"{path}:")
 
 
+@needs_robots
+def test_import_for_identification_keeps_the_geometry_and_leaves_the_inertia() -> None:
+    """--symbolic-inertia: the lengths and offsets stay numbers (identify needs them), the masses, COGs and
+    inertias become the parameters to estimate (their numbers kept as a comment); zeros stay."""
+    path = ROBOTS / "ur_description/urdf/ur5_robot.urdf"
+    joints = ["shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint"]
+    spec = parse_spec(import_urdf(path, joints=joints, symbolic_inertia=True).text, "ur5")
+    values = {name: value for name, value in spec.values}
+    assert {name for name in values if value_is_geometry(name)} == {"L_1", "d_1", "L_2", "d_3"}
+    assert all(values[name] == 0 for name in values if not value_is_geometry(name))  # Ixy1, ... of the file
+    everything = dict(parse_spec(import_urdf(path, joints=joints).text, "ur5").values)
+    assert {k: v for k, v in everything.items() if value_is_geometry(k)} == {
+        k: v for k, v in values.items() if value_is_geometry(k)
+    }
+    assert everything["m_2"] == Fraction("8.393") and "m_2" not in values
+    result = CliRunner().invoke(main, ["import", str(path), "--symbolic", "--symbolic-inertia"])
+    assert result.exit_code == 2 and "give --symbolic or --symbolic-inertia, not both" in result.stderr
+
+
+def value_is_geometry(name: str) -> bool:
+    return name.startswith(("L_", "d_"))
+
+
 def test_cli_import_and_export(tmp_path: Path) -> None:
     urdf = tmp_path / "r.urdf"
     urdf.write_text(robot(joint("j1", "base", "a"), joint("j2", "a", "b", axis="0 1 0")))
     runner = CliRunner()
     result = runner.invoke(main, ["import", str(urdf), "-o", str(tmp_path / "r.yaml")])
     assert result.exit_code == 0, result.output
-    assert "r.urdf: 2 joints (j1, j2); relations perp; locked 0" in result.stderr
+    assert "r.urdf: 2 joints (j1, j2); relations perp; 0 fixed or locked joints merged" in result.stderr
     spec = (tmp_path / "r.yaml").read_text()
     assert "name: r\n" in spec and "m_2: 1\n" in spec
     result = runner.invoke(main, ["export", str(tmp_path / "r.yaml"), "--urdf"])

@@ -652,13 +652,17 @@ def import_urdf(
     name: str | None = None,
     symbolic: bool = False,
     tolerance: float = DEFAULT_TOLERANCE,
+    symbolic_inertia: bool = False,
 ) -> ImportedChain:
-    """A spec (YAML text) of the robot's moving joints; see the module docstring."""
+    """A spec (YAML text) of the robot's moving joints; see the module docstring. `symbolic` leaves every
+    number out of values: (as a comment), `symbolic_inertia` the masses, COGs and inertias only: what
+    `chaindyn identify` estimates, the geometry it needs staying numbers."""
     urdf = read_urdf(path, tolerance)
     moving = select_joints(urdf, joints, tip)
     bodies, locked = _bodies(urdf, moving)
     frames = _frames(urdf, bodies, tolerance)
-    lines = _spec_lines(urdf, bodies, frames, _poses(urdf), locked, name, symbolic, tolerance)
+    left_out = INERTIAL_PREFIXES if symbolic_inertia else () if not symbolic else ("",)
+    lines = _spec_lines(urdf, bodies, frames, _poses(urdf), locked, name, left_out, tolerance)
     relations = tuple(f.relation for f in frames)
     return ImportedChain(
         "\n".join(lines) + "\n", tuple(b.joint.name for b in bodies), tuple(locked), relations, urdf.snapped
@@ -703,7 +707,7 @@ def _spec_lines(
     poses: dict[str, tuple[Vec, Mat]],
     locked: Sequence[str],
     name: str | None,
-    symbolic: bool,
+    left_out: tuple[str, ...],
     tolerance: float,
 ) -> list[str]:
     values: dict[str, Fraction] = {}
@@ -754,15 +758,21 @@ def _spec_lines(
         )
     lines += [f"name: {_stem(title)}", f"title: {_quote(title)}", "links:", *link_lines, "inertia: full"]
     ordered = sorted(values.items(), key=lambda kv: _value_rank(kv[0]))
-    shown = [(k, v) for k, v in ordered if not symbolic or v == 0]
+    hidden = [(k, v) for k, v in ordered if v != 0 and k.startswith(left_out)]
+    shown = [(k, v) for k, v in ordered if (k, v) not in hidden]
     if shown:
         lines.append("values:")
         lines += [f"  {k}: {yaml_number(v)}" for k, v in shown]
-    if symbolic:
-        lines.append("# the robot's numbers, left out by --symbolic:")
-        lines += [f"#   {k}: {yaml_number(v)}" for k, v in ordered if v != 0]
+    if hidden:
+        option = "--symbolic" if left_out == ("",) else "--symbolic-inertia"
+        lines.append(f"# the robot's numbers, left out by {option}:")
+        lines += [f"#   {k}: {yaml_number(v)}" for k, v in hidden]
     lines += ["meta:", f"  source: {_quote(Path(urdf.source).name)}", f"  joints: {_quote(joint_names)}"]
     return lines
+
+
+#: The names of the inertial parameters in an imported spec (what identification estimates).
+INERTIAL_PREFIXES = ("xcog", "ycog", "zcog", "m_", "I")
 
 
 def _value_rank(name: str) -> tuple[int, int, str]:
