@@ -176,6 +176,11 @@ def parse_samples(text: str, source: str, n: int) -> Samples:
         raise DataError(f"{source}: no header line (expected the columns {_columns_rule(n)})")
     header_line, header = rows[0]
     names = [name.strip() for name in header.split(",")]
+    if all(_is_number(name) for name in names):
+        raise DataError(
+            f"{source}:{header_line}: numbers where the header belongs (the first line names the columns:"
+            f" {_columns_rule(n)})"
+        )
     names = [name.lower() if name.lower() in TIME_COLUMNS else name for name in names]  # Time, TIMESTAMP
     problems: list[str] = []
     for position, name in enumerate(names):
@@ -223,6 +228,14 @@ def parse_samples(text: str, source: str, n: int) -> Samples:
     stack = lambda prefix: np.column_stack([column[f"{prefix}{i}"] for i in range(1, n + 1)])
     gravity = np.column_stack([column[name] for name in GRAVITY_COLUMNS]) if gravity_given else None
     return Samples(source, stack("q"), stack("qd"), stack("qdd"), stack("tau"), gravity)
+
+
+def _is_number(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
 
 
 def read_samples(path: str | Path, n: int) -> Samples:
@@ -377,6 +390,11 @@ class Identification:
     friction_parameters: tuple[sp.Symbol, ...] = ()  # Fv_i, Fc_i: among the estimates (or not excited)
     armature: bool = False  # each joint's rotor inertia Ia_i was in the model
     armature_regrouped: tuple[tuple[sp.Symbol, sp.Symbol], ...] = ()  # (Ia_i, the base parameter holding it)
+    silent: tuple[Estimate, ...] = ()  # base parameters no sample can excite at this one gravity (the floor's)
+
+
+#: Above this condition number of the stacked Y_b the report warns: noise is amplified that much.
+ILL_CONDITIONED = 1e6
 
 
 def identify(
@@ -433,11 +451,17 @@ def identify(
     scale = float(norms.max()) if norms.size else 0.0
     excited = [c for c, norm in zip(unknown, norms) if norm > 1e-12 * scale]
     general = _shown_definitions(spec, dict(values), reg.base.definitions, None, armature) if silent else {}
-    not_excited = [Estimate(beta, general[beta], math.nan, None) for beta in silent]
-    not_excited += [Estimate(parameters[c], shown[parameters[c]], math.nan, None) for c in unknown if c not in excited]
+    absent = [Estimate(beta, general[beta], math.nan, None) for beta in silent]
+    not_excited = [Estimate(parameters[c], shown[parameters[c]], math.nan, None) for c in unknown if c not in excited]
     matrix = rows[:, excited]
     equations, unknowns = matrix.shape
-    if unknown and not excited:
+    if not unknown:
+        where = spec.source or spec.name
+        raise DataError(
+            f"{where}: nothing to estimate: the values fix every base parameter (an imported robot's spec has all"
+            " its numbers; `chaindyn import --symbolic-inertia` leaves the masses, COGs and inertias to estimate)"
+        )
+    if not excited:
         raise DataError(
             f"{samples.source}: the samples excite none of the {len(unknown)} parameters to estimate (the joints"
             " stand still, or move where no torque tells them apart)"
@@ -494,6 +518,7 @@ def identify(
         friction_parameters=tuple(friction_names),
         armature=rotors,
         armature_regrouped=_rotors_regrouped(reg, base) if rotors else (),
+        silent=tuple(absent),
     )
 
 
@@ -572,6 +597,18 @@ def render_text(result: Identification) -> str:
     if result.not_excited:
         names = ", ".join(str(e.parameter) for e in result.not_excited)
         lines.append(f"not excited by these samples (not estimated): {names}")
+    if result.silent:
+        names = ", ".join(str(e.parameter) for e in result.silent)
+        g = ", ".join(f"{w:g}" for w in result.gravity or ())
+        lines.append(
+            f"enter no torque with gravity ({g}) in every sample, whatever the motion (not estimated): {names}"
+        )
+    if result.condition_number > ILL_CONDITIONED:
+        lines.append(
+            f"warning: Y_b is ill-conditioned ({result.condition_number:.3g} > {ILL_CONDITIONED:g}): the samples"
+            " hardly tell some parameters apart and their estimates are unreliable (see the std. dev.); move every"
+            " joint more, faster"
+        )
     if result.regrouped:
         names = ", ".join(str(p) for p in result.regrouped)
         g = ", ".join(f"{w:g}" for w in result.gravity or ())
@@ -616,6 +653,8 @@ def render_json(result: Identification) -> str:
             {"name": str(e.parameter), "value": e.value, "definition": sp.sstr(e.definition)} for e in result.known
         ],
         "not_excited": [{"name": str(e.parameter), "definition": sp.sstr(e.definition)} for e in result.not_excited],
+        "silent": [{"name": str(e.parameter), "definition": sp.sstr(e.definition)} for e in result.silent],
+        "ill_conditioned": result.condition_number > ILL_CONDITIONED,
         "gravity": list(result.gravity) if result.gravity is not None else None,
         "regrouped": [str(p) for p in result.regrouped],
         "friction": list(result.friction),

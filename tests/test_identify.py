@@ -150,7 +150,14 @@ def test_constant_gravity_leaves_gravity_only_parameters_unexcited(tmp_path: Pat
     spec = load_spec(REPO_ROOT / "specs/threelink/dneperppar3.yaml")
     values, path = experiment(spec, 4, tmp_path, gravity=np.array([0.0, 0.0, 9.81]))
     result = run_json([str(spec.source), str(path), *length_options(spec, values)])
-    assert [p["name"] for p in result["not_excited"]] == ["MX_1R"]
+    assert [p["name"] for p in result["silent"]] == ["MX_1R"] and result["not_excited"] == []
+    assert not result["ill_conditioned"]
+    text = CliRunner().invoke(main, ["identify", str(spec.source), str(path), *length_options(spec, values)]).output
+    assert (
+        "enter no torque with gravity (0, 0, 9.81) in every sample, whatever the motion (not estimated): MX_1R\n"
+        in text
+    )
+    assert "not excited by these samples" not in text  # a still joint's words, not the floor's
     truth = true_base(spec, values)
     for p in result["parameters"]:
         assert abs(p["estimate"] - truth[p["name"]]) <= 1e-8 * max(1.0, abs(truth[p["name"]]))
@@ -311,12 +318,55 @@ BAD_DATA = [
         "{f}: the samples excite none of the 5 parameters to estimate (the joints stand still, or move where no "
         "torque tells them apart)",
     ),
+    (
+        "no header",
+        ROW + "\n" + ROW + "\n",
+        "{f}:1: numbers where the header belongs (the first line names the columns: q1..q3, qd1..qd3, qdd1..qdd3,"
+        " tau1..tau3, and optionally g_x, g_y, g_z and a time column (t, time or timestamp))",
+    ),
     (  # gravity along z by default: MX_1R of the planar chain is not excited, 5 are left to estimate
         "too few",
         HEADER + "\n" + ROW + "\n",
         "{f}: 1 sample gives 3 equations for 5 base parameters; at least 2 samples are needed",
     ),
 ]
+
+
+def test_a_spec_whose_values_fix_every_parameter_is_refused(tmp_path: Path) -> None:
+    """An imported robot's spec has all its numbers: nothing to estimate is an error with the way out, not a
+    report of 0 base parameters and exit 0."""
+    spec = tmp_path / "fixed.yaml"
+    spec.write_text(
+        "name: fixed\nlinks: [{}, {relation: par}, {relation: par}]\nvalues: {"
+        + ", ".join(f"{name}: 0.5" for name in ("L_1", "Lcog1", "m_1", "L_2", "Lcog2", "m_2", "Lcog3", "m_3"))
+        + "}\n"
+    )
+    data = tmp_path / "data.csv"
+    data.write_text(HEADER + "\n" + ROW + "\n")
+    result = CliRunner().invoke(main, ["identify", str(spec), str(data)])
+    assert result.exit_code == 2, result.output
+    assert result.stderr == (
+        f"chaindyn: error: {spec}: nothing to estimate: the values fix every base parameter (an imported robot's"
+        " spec has all its numbers; `chaindyn import --symbolic-inertia` leaves the masses, COGs and inertias to"
+        " estimate)\n"
+    )
+
+
+def test_samples_that_hardly_move_a_joint_are_flagged(tmp_path: Path) -> None:
+    """Joint 1 moving a millionth of the others' amplitude: the estimate comes out, with a warning that it is
+    unreliable, in the text and the JSON."""
+    spec = load_spec(PLANAR)
+    rng = np.random.default_rng(5)
+    values = random_parameters(spec, rng)
+    q, qd, qdd = trajectory(3, rng)
+    q[:, 0], qd[:, 0], qdd[:, 0] = 0.3 + 1e-6 * q[:, 0], 1e-6 * qd[:, 0], 1e-6 * qdd[:, 0]
+    g = np.tile([0.0, 9.81, 0.0], (q.shape[0], 1))
+    tau = simulate(spec, values, q, qd, qdd, g)
+    path = write_csv(tmp_path / "still.csv", 3, q, qd, qdd, tau, g)
+    result = run_json([str(PLANAR), str(path), *length_options(spec, values)])
+    assert result["ill_conditioned"] and result["condition_number"] > 1e6
+    text = CliRunner().invoke(main, ["identify", str(PLANAR), str(path), *length_options(spec, values)]).output
+    assert "warning: Y_b is ill-conditioned (" in text and "move every joint more, faster" in text
 
 
 @pytest.mark.parametrize(("case", "text", "message"), BAD_DATA, ids=[c[0] for c in BAD_DATA])
