@@ -661,7 +661,7 @@ def import_urdf(
     moving = select_joints(urdf, joints, tip)
     bodies, locked = _bodies(urdf, moving)
     frames = _frames(urdf, bodies, tolerance)
-    left_out = INERTIAL_PREFIXES if symbolic_inertia else () if not symbolic else ("",)
+    left_out = ("",) if symbolic else INERTIAL_PREFIXES if symbolic_inertia else ()  # "": every name begins so
     lines = _spec_lines(urdf, bodies, frames, _poses(urdf), locked, name, left_out, tolerance)
     relations = tuple(f.relation for f in frames)
     return ImportedChain(
