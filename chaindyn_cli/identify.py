@@ -412,10 +412,12 @@ def identify(
     chain = replace(spec, values=tuple(sorted(given.items())))
     reg = regressor(chain, armature)
     rotors = armature or bool(spec.armature)  # the option's, or the spec's own (armature: 1)
-    if reg.kinematic:
-        names = ", ".join(map(str, reg.kinematic))
+    unused = _kinematic_not_in_y(reg)  # d_1, a shift along the base's z axis: no torque depends on it
+    needed = [k for k in reg.kinematic if k not in unused]
+    if needed:
+        names = ", ".join(map(str, needed))
         where = spec.source or spec.name
-        hint = f"--value {reg.kinematic[0]}=0.5, or values: in the spec"
+        hint = f"--value {needed[0]}=0.5, or values: in the spec"
         raise DataError(f"{where}: identification needs numbers for {names} (give {hint})")
     if samples.gravity is not None and gravity is not None:
         raise DataError(f"{samples.source}: gravity is given both as columns g_x, g_y, g_z and by --gravity")
@@ -430,7 +432,7 @@ def identify(
             if k not in base.columns:
                 (regrouped if columns[k] else silent).append(beta)
     shown = _shown_definitions(spec, dict(values), base.definitions, exact, armature)
-    stacked = numeric_regressor(reg, {}, base.columns)(samples.q, samples.qd, samples.qdd, g)
+    stacked = numeric_regressor(reg, dict.fromkeys(unused, 0.0), base.columns)(samples.q, samples.qd, samples.qdd, g)
     rows = stacked.reshape(len(samples) * reg.numlinks, len(base))
     torque = samples.tau.reshape(-1).copy()
     known, unknown = [], []
@@ -520,6 +522,12 @@ def identify(
         armature_regrouped=_rotors_regrouped(reg, base) if rotors else (),
         silent=tuple(absent),
     )
+
+
+def _kinematic_not_in_y(reg: Regressor) -> set[sp.Symbol]:
+    """The kinematic symbols no entry of Y contains (Y's polynomials have exponent 0 for them everywhere)."""
+    used = {k for column in reg.columns for poly in column.values() for mono in poly for k, e in enumerate(mono) if e}
+    return {symbol for k, symbol in enumerate(reg.kinematic) if k not in used}
 
 
 def _rotors_regrouped(reg: Regressor, base: BaseParameters) -> tuple[tuple[sp.Symbol, sp.Symbol], ...]:

@@ -332,6 +332,24 @@ BAD_DATA = [
 ]
 
 
+def test_a_length_no_torque_depends_on_needs_no_number(tmp_path: Path) -> None:
+    """d_1 shifts the whole arm along the base's z axis, which no torque sees: identify asks for L_1 and L_2
+    only, and the estimates are the truth (the samples made with some d_1)."""
+    spec_path = tmp_path / "shifted.yaml"
+    spec_path.write_text("name: shifted\nlinks: [{offset: d}, {relation: perp}, {relation: par}]\n")
+    spec = load_spec(spec_path)
+    assert [str(k) for k in regressor(spec).kinematic] == ["L_1", "d_1", "L_2"]
+    values, path = experiment(spec, 7, tmp_path)
+    asked = CliRunner().invoke(main, ["identify", str(spec_path), str(path)])
+    assert asked.exit_code == 2 and "identification needs numbers for L_1, L_2 (give" in asked.stderr
+    lengths = [option for k in ("L_1", "L_2") for option in ("--value", f"{k}={values[symbols.by_name(k)]!r}")]
+    result = run_json([str(spec_path), str(path), *lengths])
+    truth = true_base(spec, values)
+    assert [p["name"] for p in result["parameters"]] == list(truth)
+    for p in result["parameters"]:
+        assert abs(p["estimate"] - truth[p["name"]]) <= 1e-8 * max(1.0, abs(truth[p["name"]])), p
+
+
 def test_a_spec_whose_values_fix_every_parameter_is_refused(tmp_path: Path) -> None:
     """An imported robot's spec has all its numbers: nothing to estimate is an error with the way out, not a
     report of 0 base parameters and exit 0."""
