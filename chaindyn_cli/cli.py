@@ -497,6 +497,12 @@ def diff(
     help="Also estimate each joint's rotor inertia Ia_i (tau_i + Ia_i qdd_i); where it cannot be told from the"
     " link's inertia (a joint on the base) it regroups into ZZ_iR.",
 )
+@click.option(
+    "--weighted",
+    is_flag=True,
+    help="Weighted least squares: each joint's equations by 1 / its residual deviation (joints measured with"
+    " different noise).",
+)
 @click.option("--json", "as_json", is_flag=True, help="Print the result as JSON, for scripts.")
 def identify(
     spec_file: Path,
@@ -505,6 +511,7 @@ def identify(
     gravity: str | None,
     friction: str | None,
     armature: bool,
+    weighted: bool,
     as_json: bool,
 ) -> None:
     """Estimate a chain's base parameters from measured samples by least squares.
@@ -521,7 +528,9 @@ def identify(
     from chaindyn_cli import identify as identification
     from chaindyn_cli.model.spec import load_spec
 
-    result = identification.identify_file(load_spec(spec_file), data_file, values, gravity, friction, armature)
+    result = identification.identify_file(
+        load_spec(spec_file), data_file, values, gravity, friction, armature, weighted
+    )
     click.echo(identification.render_json(result) if as_json else identification.render_text(result), nl=False)
 
 

@@ -391,6 +391,8 @@ class Identification:
     armature: bool = False  # each joint's rotor inertia Ia_i was in the model
     armature_regrouped: tuple[tuple[sp.Symbol, sp.Symbol], ...] = ()  # (Ia_i, the base parameter holding it)
     silent: tuple[Estimate, ...] = ()  # base parameters no sample can excite at this one gravity (the floor's)
+    joint_rms: tuple[float, ...] = ()  # the residual RMS of each joint's torque
+    weighted: bool = False  # each joint's equations weighted by 1 / its residual deviation (two passes)
 
 
 #: Above this condition number of the stacked Y_b the report warns: noise is amplified that much.
@@ -404,9 +406,12 @@ def identify(
     gravity: tuple[float, float, float] | None = None,
     friction: Sequence[str] = (),
     armature: bool = False,
+    weighted: bool = False,
 ) -> Identification:
     """Least squares tau = Y_b beta (+ the friction terms) over the samples, beta the base parameters not
-    fixed by the values (with `armature`, of the links and the rotors)."""
+    fixed by the values (with `armature`, of the links and the rotors). `weighted`: then again with each
+    joint's equations divided by that joint's residual deviation (joints measured with different noise, as
+    Gautier's weighted least squares), the deviations from the weighted residuals."""
     given = dict(spec.values)
     given.update(dict(values))
     chain = replace(spec, values=tuple(sorted(given.items())))
@@ -478,30 +483,33 @@ def identify(
             f"{samples.source}: {gives} {equations} equations for {unknowns} {what};"
             f" at least {-(-unknowns // reg.numlinks)} samples are needed"
         )
-    estimates: list[Estimate] = []
-    condition = 1.0
-    residual = torque
-    if unknowns:
-        u, s, vt = np.linalg.svd(matrix, full_matrices=False)
-        condition = float(s[0] / s[-1]) if s[-1] > 0 else math.inf
-        rank = int(np.sum(s > s[0] * max(matrix.shape) * np.finfo(float).eps))
-        if rank < unknowns:
-            weakest = vt[-1]
-            involved = [str(parameters[excited[k]]) for k in np.argsort(-np.abs(weakest)) if abs(weakest[k]) > 0.1]
-            raise DataError(
-                f"{samples.source}: the samples do not determine every base parameter: Y_b ({equations} x {unknowns})"
-                f" has numerical rank {rank} (condition number {condition:.3g}); the least determined combination"
-                f" involves {', '.join(involved)}: use samples that move every joint more"
-            )
-        solution = vt.T @ ((u.T @ torque) / s)
+    n = reg.numlinks
+    u, s, vt = np.linalg.svd(matrix, full_matrices=False)
+    condition = float(s[0] / s[-1]) if s[-1] > 0 else math.inf
+    rank = int(np.sum(s > s[0] * max(matrix.shape) * np.finfo(float).eps))
+    if rank < unknowns:
+        weakest = vt[-1]
+        involved = [str(parameters[excited[k]]) for k in np.argsort(-np.abs(weakest)) if abs(weakest[k]) > 0.1]
+        raise DataError(
+            f"{samples.source}: the samples do not determine every base parameter: Y_b ({equations} x {unknowns})"
+            f" has numerical rank {rank} (condition number {condition:.3g}); the least determined combination"
+            f" involves {', '.join(involved)}: use samples that move every joint more"
+        )
+    freedom = equations - unknowns
+    solution, spread = _least_squares(u, s, vt, torque, freedom)
+    residual = torque - matrix @ solution
+    deviations = _joint_deviations(residual, n, freedom / equations) if weighted and freedom else []
+    # exact data (a residual at rounding level) leaves nothing to weigh by
+    applied = bool(deviations) and min(deviations) > 1e-12 * float(np.max(np.abs(torque), initial=0.0))
+    if applied:  # rows are sample-major: joint i of sample k is row k n + i
+        weights = np.tile(1.0 / np.array(deviations), len(samples))
+        u, s, vt = np.linalg.svd(matrix * weights[:, None], full_matrices=False)
+        solution, spread = _least_squares(u, s, vt, torque * weights, freedom)
         residual = torque - matrix @ solution
-        freedom = equations - unknowns
-        variance = float(residual @ residual) / freedom if freedom else math.nan
-        spread = np.sqrt(variance * np.sum((vt.T / s) ** 2, axis=1)) if freedom else [None] * unknowns
-        for k, column in enumerate(excited):
-            beta = parameters[column]
-            std = None if spread[k] is None else float(spread[k])
-            estimates.append(Estimate(beta, shown[beta], float(solution[k]), std))
+    estimates = [
+        Estimate(parameters[column], shown[parameters[column]], float(solution[k]), spread[k])
+        for k, column in enumerate(excited)
+    ]
     rms = float(np.sqrt(np.mean(residual**2))) if residual.size else 0.0
     return Identification(
         chain=spec.name,
@@ -521,7 +529,27 @@ def identify(
         armature=rotors,
         armature_regrouped=_rotors_regrouped(reg, base) if rotors else (),
         silent=tuple(absent),
+        joint_rms=tuple(float(np.sqrt(np.mean(r**2))) for r in residual.reshape(-1, n).T),
+        weighted=applied,
     )
+
+
+def _least_squares(
+    u: np.ndarray, s: np.ndarray, vt: np.ndarray, torque: np.ndarray, freedom: int
+) -> tuple[np.ndarray, list[float | None]]:
+    """The solution of the least squares whose matrix has the SVD u s vt, and each unknown's standard
+    deviation sigma^2 (A^T A)^-1 (sigma^2 the residual variance; None with no residual degree of freedom)."""
+    solution = vt.T @ ((u.T @ torque) / s)
+    if not freedom:
+        return solution, [None] * len(s)
+    fitted = u @ (u.T @ torque)
+    variance = float((torque - fitted) @ (torque - fitted)) / freedom
+    return solution, [float(x) for x in np.sqrt(variance * np.sum((vt.T / s) ** 2, axis=1))]
+
+
+def _joint_deviations(residual: np.ndarray, n: int, share: float) -> list[float]:
+    """Each joint's residual deviation, its degrees of freedom the same share of its equations as overall."""
+    return [float(np.sqrt(r @ r / (share * len(r)))) for r in residual.reshape(-1, n).T]
 
 
 def _kinematic_not_in_y(reg: Regressor) -> set[sp.Symbol]:
@@ -611,6 +639,9 @@ def render_text(result: Identification) -> str:
         lines.append(
             f"enter no torque with gravity ({g}) in every sample, whatever the motion (not estimated): {names}"
         )
+    if result.weighted:
+        rms = ", ".join(f"{x:.3g}" for x in result.joint_rms)
+        lines.append(f"weighted least squares: each joint's equations by 1 / its residual deviation (RMS {rms} N m)")
     if result.condition_number > ILL_CONDITIONED:
         lines.append(
             f"warning: Y_b is ill-conditioned ({result.condition_number:.3g} > {ILL_CONDITIONED:g}): the samples"
@@ -655,6 +686,8 @@ def render_json(result: Identification) -> str:
         "equations": result.equations,
         "condition_number": result.condition_number if math.isfinite(result.condition_number) else None,
         "residual_rms": result.residual_rms,
+        "residual_rms_per_joint": list(result.joint_rms),
+        "weighted": result.weighted,
         "values": {name: float(value) for name, value in result.values},
         "parameters": [_entry(e) for e in result.estimates],
         "fixed": [
@@ -679,9 +712,10 @@ def identify_file(
     gravity: str | None = None,
     friction: str | None = None,
     armature: bool = False,
+    weighted: bool = False,
 ) -> Identification:
     """What `chaindyn identify` does: options parsed, data read, least squares solved."""
     pairs = parse_values(values, spec)
     g = parse_gravity(gravity) if gravity is not None else None
     kinds = parse_friction(friction) if friction is not None else ()
-    return identify(spec, read_samples(data, spec.numlinks), pairs, g, kinds, armature)
+    return identify(spec, read_samples(data, spec.numlinks), pairs, g, kinds, armature, weighted)

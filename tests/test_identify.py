@@ -370,6 +370,32 @@ def test_a_spec_whose_values_fix_every_parameter_is_refused(tmp_path: Path) -> N
     )
 
 
+def test_weighted_least_squares_for_joints_measured_with_different_noise(tmp_path: Path) -> None:
+    """Joint 2's torque 30x noisier than the others': --weighted finds each joint's noise in its residuals,
+    weighs its equations by it, and its estimates are an order of magnitude closer, with deviations that
+    still cover the truth; plain least squares pools one noise level (and says so by not weighting)."""
+    spec = load_spec(PLANAR)
+    rng = np.random.default_rng(0)
+    values = random_parameters(spec, rng)
+    q, qd, qdd = trajectory(3, rng)
+    g = np.tile([0.0, 9.81, 0.0], (q.shape[0], 1))
+    noise = np.array([0.01, 0.3, 0.02])
+    tau = simulate(spec, values, q, qd, qdd, g) + rng.normal(0.0, 1.0, q.shape) * noise
+    path = write_csv(tmp_path / "noisy.csv", 3, q, qd, qdd, tau, g)
+    options = [str(PLANAR), str(path), *length_options(spec, values)]
+    plain, weighted = run_json(options), run_json([*options, "--weighted"])
+    assert not plain["weighted"] and weighted["weighted"]
+    np.testing.assert_allclose(weighted["residual_rms_per_joint"], noise, rtol=0.2)
+    truth = true_base(spec, values)
+    error = lambda result: sum(abs(p["estimate"] - truth[p["name"]]) for p in result["parameters"])
+    assert error(weighted) < error(plain) / 5
+    assert all(abs(p["estimate"] - truth[p["name"]]) < 4 * p["std"] for p in weighted["parameters"])
+    text = CliRunner().invoke(main, ["identify", *options, "--weighted"]).output
+    assert "weighted least squares: each joint's equations by 1 / its residual deviation (RMS 0.00976, 0.292," in text
+    exact = write_csv(tmp_path / "exact.csv", 3, q, qd, qdd, simulate(spec, values, q, qd, qdd, g), g)
+    assert not run_json([str(PLANAR), str(exact), *length_options(spec, values), "--weighted"])["weighted"]
+
+
 def test_samples_that_hardly_move_a_joint_are_flagged(tmp_path: Path) -> None:
     """Joint 1 moving a millionth of the others' amplitude: the estimate comes out, with a warning that it is
     unreliable, in the text and the JSON."""
