@@ -76,7 +76,7 @@ def render_text(report: Report) -> str:
     rf = v.form.reframed
     chain = rf.chain
     locked = ", ".join(
-        f"{_label(report, k)} at {yaml_number(signed_degrees(a % 360))} deg" for k, a in sorted(report.locks.items())
+        f"{_label(report, k)} at {yaml_number(signed_degrees(a))} deg" for k, a in sorted(report.locks.items())
     )
     massless = ", ".join(_link_label(report, k) for k in report.massless)
     lines = [

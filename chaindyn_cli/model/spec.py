@@ -553,8 +553,10 @@ def negative_value_rule(key: str, number: Fraction) -> str | None:
 
 
 def signed_degrees(degrees: Fraction) -> Fraction:
-    """An angle the engine holds in [0, 360) as a reader writes it, in (-180, 180]: -90, not 270."""
-    return degrees - 360 if degrees > 180 else degrees
+    """An angle as a reader writes it, in (-180, 180]: -90, not 270 (the engine holds them in [0, 360); a lock
+    may be given as -200, which is 160)."""
+    turn = degrees % 360
+    return turn - 360 if turn > 180 else turn
 
 
 def yaml_number(value: Fraction) -> str:
