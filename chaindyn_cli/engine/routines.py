@@ -280,32 +280,28 @@ def _build(
         add("B", ("q", "p"), "B", (n, n * (n - 1) // 2), b_pick)
     add("C", ("q", "p"), "C", (n, n), c_pick)
     routines.append(_coriolis_matrix(g, b_pick, c_pick, qd, n))
-    routines.append(_kinetic_energy(g, mass, qd, n))
-    potential = (chain.potential_energy(gravity),)
-    method = "sum of m_i g.o_i + h_i.g_i over the links (frame origins o_i and g carried out from the base)"
-    routines.append(Routine("potential_energy", ("q", "p", "g"), "V", (1, 1), potential, method, g.count(potential)))
+    add("kinetic_energy", ("q", "qd", "p"), "T", (1, 1), best(_kinetic_energies(g, mass, qd, n)))
+    potential = "sum of m_i g.o_i + h_i.g_i over the links (frame origins o_i and g carried out from the base)"
+    add("potential_energy", ("q", "p", "g"), "V", (1, 1), best([(potential, (chain.potential_energy(gravity),))]))
     routines += _regressor_routines(g, linkage, reg, floor, params, qd, qdd, gravity)
     return g, routines
 
 
-def _kinetic_energy(g: Graph, mass: Sequence[tuple[str, list[list[int]]]], qd: list[int], n: int) -> Routine:
-    """T = qd^T M qd / 2 (rotors included, as M has them), on the cheaper M: the upper triangle once,
-    (sum_i qd_i (M_ii qd_i + 2 sum_(j > i) M_ij qd_j)) / 2, one multiplication by a half."""
+def _kinetic_energies(
+    g: Graph, mass: Sequence[tuple[str, list[list[int]]]], qd: list[int], n: int
+) -> list[tuple[str, tuple[int]]]:
+    """T = qd^T M qd / 2 (rotors included, as M has them) on each candidate M, for the cheapest to be kept: the
+    upper triangle once, (sum_i qd_i (M_ii qd_i + 2 sum_(j > i) M_ij qd_j)) / 2, one multiplication by a half."""
     half = g.const(Fraction(1, 2))
-    best: tuple[float, Routine] | None = None
+    candidates = []
     for mass_method, m in mass:
         inner = []
         for i in range(n):
             off = g.sum(g.mul(m[i][j], qd[j]) for j in range(i + 1, n))
             inner.append(g.add(g.mul(m[i][i], qd[i]), g.add(off, off)))
-        energy = (g.mul(half, g.sum(g.mul(qd[i], inner[i]) for i in range(n))),)
-        counts = g.count(energy)
-        method = f"the quadratic form of M, its upper triangle once; M: {mass_method}"
-        routine = Routine("kinetic_energy", ("q", "qd", "p"), "T", (1, 1), energy, method, counts)
-        if best is None or counts.cost() < best[0]:
-            best = (counts.cost(), routine)
-    assert best is not None
-    return best[1]
+        energy = g.mul(half, g.sum(g.mul(qd[i], inner[i]) for i in range(n)))
+        candidates.append((f"the quadratic form of M, its upper triangle once; M: {mass_method}", (energy,)))
+    return candidates
 
 
 def _coriolis_matrix(g: Graph, b_pick: tuple | None, c_pick: tuple, qd: list[int], n: int) -> Routine:
