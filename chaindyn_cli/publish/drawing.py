@@ -363,15 +363,17 @@ def _placed(
     labels (cylinders may be too close together to miss), then off the markers and the labels alone;
     failing all, where it was meant to be."""
     placed: list[Label] = []
+    taken: list[Box] = []  # the boxes of the labels placed so far
     everything = [*markers, *cylinders]
     for label in labels:
         moved = label
         for discs, crossed in ((everything, lines), (markers, lines), (markers, ())):
-            found = next((m for m in _nudged(label) if _free(label_box(m), discs, crossed, placed)), None)
+            found = next((m for m in _nudged(label) if _free(label_box(m), discs, crossed, taken)), None)
             if found is not None:
                 moved = found
                 break
         placed.append(moved)
+        taken.append(label_box(moved))
     return placed
 
 
@@ -380,12 +382,12 @@ def _nudged(label: Label) -> Iterator[Label]:
         yield replace(label, at=(label.at[0] + du, label.at[1] + dv))
 
 
-def _free(box: Box, discs: Sequence[Disc], lines: Sequence[Line], placed: Sequence[Label]) -> bool:
-    """Whether a label's box covers none of the discs, none of the lines and none of the labels placed so far."""
+def _free(box: Box, discs: Sequence[Disc], lines: Sequence[Line], taken: Sequence[Box]) -> bool:
+    """Whether a label's box covers none of the discs, none of the lines and none of the boxes taken so far."""
     return (
         not any(_meets_disc(box, c, r) for c, r in discs)
         and not any(meets_line(box, line) for line in lines)
-        and not any(_meets_box(box, label_box(o)) for o in placed)
+        and not any(_meets_box(box, other) for other in taken)
     )
 
 
