@@ -394,6 +394,10 @@ class Identification:
     joint_rms: tuple[float, ...] = ()  # the residual RMS of each joint's torque
     weighted: bool = False  # each joint's equations weighted by 1 / its residual deviation (two passes)
 
+    @property
+    def ill_conditioned(self) -> bool:
+        return self.condition_number > ILL_CONDITIONED
+
 
 #: Above this condition number of the stacked Y_b the report warns: noise is amplified that much.
 ILL_CONDITIONED = 1e6
@@ -498,7 +502,10 @@ def identify(
     freedom = equations - unknowns
     solution, spread = _least_squares(u, s, vt, torque, freedom)
     residual = torque - matrix @ solution
-    deviations = _joint_deviations(residual, n, freedom / equations) if weighted and freedom else []
+    # each joint's deviation: its degrees of freedom the same share of its equations as overall
+    deviations = (
+        [rms / math.sqrt(freedom / equations) for rms in _joint_rms(residual, n)] if weighted and freedom else []
+    )
     # exact data (a residual at rounding level) leaves nothing to weigh by
     applied = bool(deviations) and min(deviations) > 1e-12 * float(np.max(np.abs(torque), initial=0.0))
     if applied:  # rows are sample-major: joint i of sample k is row k n + i
@@ -529,7 +536,7 @@ def identify(
         armature=rotors,
         armature_regrouped=_rotors_regrouped(reg, base) if rotors else (),
         silent=tuple(absent),
-        joint_rms=tuple(float(np.sqrt(np.mean(r**2))) for r in residual.reshape(-1, n).T),
+        joint_rms=_joint_rms(residual, n),
         weighted=applied,
     )
 
@@ -547,9 +554,9 @@ def _least_squares(
     return solution, [float(x) for x in np.sqrt(variance * np.sum((vt.T / s) ** 2, axis=1))]
 
 
-def _joint_deviations(residual: np.ndarray, n: int, share: float) -> list[float]:
-    """Each joint's residual deviation, its degrees of freedom the same share of its equations as overall."""
-    return [float(np.sqrt(r @ r / (share * len(r)))) for r in residual.reshape(-1, n).T]
+def _joint_rms(residual: np.ndarray, n: int) -> tuple[float, ...]:
+    """The RMS of each joint's residuals (the rows are sample-major: joint i of sample k is row k n + i)."""
+    return tuple(float(np.sqrt(np.mean(r**2))) for r in residual.reshape(-1, n).T)
 
 
 def _kinematic_not_in_y(reg: Regressor) -> set[sp.Symbol]:
@@ -633,16 +640,16 @@ def render_text(result: Identification) -> str:
     if result.not_excited:
         names = ", ".join(str(e.parameter) for e in result.not_excited)
         lines.append(f"not excited by these samples (not estimated): {names}")
+    g = ", ".join(f"{w:g}" for w in result.gravity or ())
     if result.silent:
         names = ", ".join(str(e.parameter) for e in result.silent)
-        g = ", ".join(f"{w:g}" for w in result.gravity or ())
         lines.append(
             f"enter no torque with gravity ({g}) in every sample, whatever the motion (not estimated): {names}"
         )
     if result.weighted:
         rms = ", ".join(f"{x:.3g}" for x in result.joint_rms)
         lines.append(f"weighted least squares: each joint's equations by 1 / its residual deviation (RMS {rms} N m)")
-    if result.condition_number > ILL_CONDITIONED:
+    if result.ill_conditioned:
         lines.append(
             f"warning: Y_b is ill-conditioned ({result.condition_number:.3g} > {ILL_CONDITIONED:g}): the samples"
             " hardly tell some parameters apart and their estimates are unreliable (see the std. dev.); move every"
@@ -650,7 +657,6 @@ def render_text(result: Identification) -> str:
         )
     if result.regrouped:
         names = ", ".join(str(p) for p in result.regrouped)
-        g = ", ".join(f"{w:g}" for w in result.gravity or ())
         them = "them" if len(result.regrouped) > 1 else "it"
         lines.append(
             f"regrouped into the others, gravity being ({g}) in every sample: {names}"
@@ -695,7 +701,7 @@ def render_json(result: Identification) -> str:
         ],
         "not_excited": [{"name": str(e.parameter), "definition": sp.sstr(e.definition)} for e in result.not_excited],
         "silent": [{"name": str(e.parameter), "definition": sp.sstr(e.definition)} for e in result.silent],
-        "ill_conditioned": result.condition_number > ILL_CONDITIONED,
+        "ill_conditioned": result.ill_conditioned,
         "gravity": list(result.gravity) if result.gravity is not None else None,
         "regrouped": [str(p) for p in result.regrouped],
         "friction": list(result.friction),
