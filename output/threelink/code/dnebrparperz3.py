@@ -82,7 +82,6 @@ forward_dynamics raises numpy.linalg.LinAlgError when a Cholesky pivot of M is n
 not positive definite). p: a sequence in the order above, or a mapping from the names (PARAMETERS).
 """
 
-from collections.abc import Mapping
 from math import cos, sin, sqrt
 
 import numpy as np
@@ -111,7 +110,7 @@ def _vector(x, n, name):
     return values
 
 
-def _parameters(p, names=None, label="p", harmless=None):
+def _parameters(p, names=None, label="p", harmless=ZEROED):
     """p in the order of PARAMETERS (or of names), from a sequence in that order or a mapping from the names
     (anything with keys(): a dict, a pandas Series; or a NumPy record). A mapping may hold more than names
     only where that is harmless (by default the ZEROED names, which have no effect on the equations of
@@ -120,10 +119,9 @@ def _parameters(p, names=None, label="p", harmless=None):
     names = PARAMETERS if names is None else names
     if type(p) is np.void or (type(p) is np.ndarray and p.dtype.names):
         p = {name: p[name] for name in p.dtype.names}
-    if type(p) is not np.ndarray and (isinstance(p, Mapping) or hasattr(p, "keys")):
+    if type(p) is not np.ndarray and hasattr(p, "keys"):  # a dict, any Mapping, a pandas Series
         if len(p) == len(names) and all(name in p for name in names):
             return [p[name] for name in names]
-        harmless = ZEROED if harmless is None else harmless
         missing = [name for name in names if name not in p]
         extra = [str(key) for key in p.keys() if key not in names and key not in harmless]
         problems = [f"no value for {', '.join(missing)}"] if missing else []
