@@ -299,12 +299,9 @@ def _link_text(link: LinkSpec, spec: ChainSpec) -> str:
     """How the spec places link i, in its own words: relation and parent, then whatever it sets beyond the
     family's defaults (a zero angle, a turned axis, an offset, a place, a COG of its own), so that code read
     alone says when q = 0 has turned frames."""
-    text = f"link {link.index} {link.relation} on link {link.parent}"
-    extras = []
-    if link.parent == 0:
-        text = f"link {link.index} on the base"
-        if link.relation is not None:
-            extras.append(f"{link.relation} to the base's z axis")
+    on_base = link.parent == 0
+    text = f"link {link.index} on the base" if on_base else f"link {link.index} {link.relation} on link {link.parent}"
+    extras = [f"{link.relation} to the base's z axis"] if on_base and link.relation is not None else []
     if link.zero:
         extras.append(f"zero {yaml_number(signed_degrees(link.zero))} deg")
     if link.axis == -1:
