@@ -503,6 +503,12 @@ def diff(
     help="Weighted least squares: each joint's equations by 1 / its residual deviation (joints measured with"
     " different noise).",
 )
+@click.option(
+    "--ignore-columns",
+    metavar="NAMES",
+    default=None,
+    help="Columns of DATA.csv to read past, comma-separated (a log's motor currents: current1,current2).",
+)
 @click.option("--json", "as_json", is_flag=True, help="Print the result as JSON, for scripts.")
 def identify(
     spec_file: Path,
@@ -512,6 +518,7 @@ def identify(
     friction: str | None,
     armature: bool,
     weighted: bool,
+    ignore_columns: str | None,
     as_json: bool,
 ) -> None:
     """Estimate a chain's base parameters from measured samples by least squares.
@@ -529,7 +536,7 @@ def identify(
     from chaindyn_cli.model.spec import load_spec
 
     result = identification.identify_file(
-        load_spec(spec_file), data_file, values, gravity, friction, armature, weighted
+        load_spec(spec_file), data_file, values, gravity, friction, armature, weighted, ignore_columns
     )
     click.echo(identification.render_json(result) if as_json else identification.render_text(result), nl=False)
 

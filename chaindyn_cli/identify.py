@@ -11,8 +11,9 @@ The data file (CSV, comma-separated, one header line):
     q1,...,qn, qd1,...,qdn, qdd1,...,qddn, tau1,...,taun  [, g_x, g_y, g_z]
 
 in any order: joint angles (rad), rates (rad/s), accelerations (rad/s^2), joint torques (N m), and optionally
-the upward acceleration of the base per sample (m/s^2; otherwise --gravity). Blank lines and lines starting
-with '#' are skipped.
+the upward acceleration of the base per sample (m/s^2; otherwise --gravity). A time column and the columns
+--ignore-columns names are read past; any other is an error. Blank lines and lines starting with '#' are
+skipped.
 
 Joint friction (`--friction viscous,coulomb`): tau_i = (Y_b beta)_i + Fv_i qd_i + Fc_i sign(qd_i), the
 usual model of a real robot's joints (Khalil and Dombre; SymPyBotics' fv_i, fc_i); `offset` adds Fo_i (a
@@ -162,8 +163,10 @@ def _columns_rule(n: int) -> str:
     )
 
 
-def parse_samples(text: str, source: str, n: int) -> Samples:
-    """Samples of an n-link chain from CSV text; every problem is collected and reported in one DataError."""
+def parse_samples(text: str, source: str, n: int, ignored: Sequence[str] = ()) -> Samples:
+    """Samples of an n-link chain from CSV text; every problem is collected and reported in one DataError.
+    ignored: columns a log carries besides ours (a motor current), read past like a time column; each must be
+    in the header and none of ours, so a typo in a column we need is not skipped silently."""
     required = column_names(n)
     allowed = (*required, *GRAVITY_COLUMNS, *TIME_COLUMNS)
     text = text.removeprefix("\ufeff")  # the byte-order mark spreadsheets write at the start of UTF-8
@@ -183,9 +186,20 @@ def parse_samples(text: str, source: str, n: int) -> Samples:
         )
     names = [name.lower() if name.lower() in TIME_COLUMNS else name for name in names]  # Time, TIMESTAMP
     problems: list[str] = []
+    for name in dict.fromkeys(ignored):
+        if name in allowed:
+            problems.append(f"--ignore-columns {name!r}: chaindyn reads that column; it cannot be ignored")
+        elif name not in names:
+            problems.append(f"{source}:{header_line}: no column {name!r} to ignore (--ignore-columns)")
     for position, name in enumerate(names):
-        if name not in allowed:
-            problems.append(f"{source}:{header_line}: unknown column {name!r} (expected {_columns_rule(n)})")
+        if name in ignored:
+            if name in names[:position]:
+                problems.append(f"{source}:{header_line}: column {name!r} given twice")
+        elif name not in allowed:
+            problems.append(
+                f"{source}:{header_line}: unknown column {name!r} (expected {_columns_rule(n)};"
+                " --ignore-columns reads past others)"
+            )
         elif name in names[:position]:
             problems.append(f"{source}:{header_line}: column {name!r} given twice")
     missing = [name for name in required if name not in names]
@@ -204,7 +218,7 @@ def parse_samples(text: str, source: str, n: int) -> Samples:
             continue
         row = []
         for name, field_text in zip(names, fields):
-            if name in TIME_COLUMNS:
+            if name in TIME_COLUMNS or name in ignored:
                 row.append(math.nan)
                 continue
             try:
@@ -238,7 +252,7 @@ def _is_number(text: str) -> bool:
     return True
 
 
-def read_samples(path: str | Path, n: int) -> Samples:
+def read_samples(path: str | Path, n: int, ignored: Sequence[str] = ()) -> Samples:
     """Read a data file (UTF-8 CSV); a file that cannot be read is a DataError naming it."""
     try:
         text = Path(path).read_text(encoding="utf-8")
@@ -246,7 +260,7 @@ def read_samples(path: str | Path, n: int) -> Samples:
         raise DataError(f"{path}: cannot read data file: not UTF-8 text ({exc.reason} at byte {exc.start})") from None
     except OSError as exc:
         raise DataError(f"{path}: cannot read data file: {exc.strerror or exc}") from None
-    return parse_samples(text, str(path), n)
+    return parse_samples(text, str(path), n, ignored)
 
 
 # ---------------------------------------------------------------------------------------------------
@@ -322,6 +336,14 @@ FRICTION: dict[str, FrictionKind] = {
     ),
 }
 FRICTION_KINDS = tuple(FRICTION)
+
+
+def parse_column_list(text: str) -> tuple[str, ...]:
+    """--ignore-columns current1,current2: the names, each once."""
+    names = tuple(dict.fromkeys(part.strip() for part in text.split(",") if part.strip()))
+    if not names:
+        raise DataError(f"--ignore-columns {text!r}: expected column names, comma-separated (current1,current2)")
+    return names
 
 
 def parse_friction(text: str) -> tuple[str, ...]:
@@ -719,9 +741,12 @@ def identify_file(
     friction: str | None = None,
     armature: bool = False,
     weighted: bool = False,
+    ignored_columns: str | None = None,
 ) -> Identification:
     """What `chaindyn identify` does: options parsed, data read, least squares solved."""
     pairs = parse_values(values, spec)
     g = parse_gravity(gravity) if gravity is not None else None
     kinds = parse_friction(friction) if friction is not None else ()
-    return identify(spec, read_samples(data, spec.numlinks), pairs, g, kinds, armature, weighted)
+    ignored = parse_column_list(ignored_columns) if ignored_columns is not None else ()
+    samples = read_samples(data, spec.numlinks, ignored)
+    return identify(spec, samples, pairs, g, kinds, armature, weighted)

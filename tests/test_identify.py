@@ -258,6 +258,20 @@ def test_a_spreadsheet_export_with_a_byte_order_mark_and_a_time_column(tmp_path:
     assert plain["parameters"] == exported["parameters"] and exported["samples"] == 400
 
 
+def test_a_log_with_columns_of_its_own(tmp_path: Path) -> None:
+    """A logger's motor currents beside the torques: --ignore-columns reads past them (whatever they hold),
+    and the estimates are those of the plain file."""
+    spec = load_spec(PLANAR)
+    values, path = experiment(spec, 6, tmp_path)
+    header, *rows = path.read_text(encoding="utf-8").splitlines()
+    logged = tmp_path / "logged.csv"
+    logged.write_text("\n".join([f"current1,{header},mode", *(f"{k * 0.1},{row},run" for k, row in enumerate(rows))]))
+    options = length_options(spec, values)
+    plain = run_json([str(PLANAR), str(path), *options])
+    read_past = run_json([str(PLANAR), str(logged), *options, "--ignore-columns", "mode, current1"])
+    assert read_past["parameters"] == plain["parameters"] and read_past["samples"] == plain["samples"]
+
+
 def test_text_report(tmp_path: Path) -> None:
     """People get a table: one line per base parameter with its estimate and definition."""
     spec = load_spec(PLANAR)
@@ -291,7 +305,11 @@ BAD_DATA = [
     ("empty", "", "{f}: no header line (expected the columns " + RULE + ")"),
     ("comments only", "# nothing\n\n", "{f}: no header line (expected the columns " + RULE + ")"),
     ("header only", HEADER + "\n", "{f}: no samples (only a header line)"),
-    ("unknown column", HEADER + ",speed\n" + ROW + ",1\n", "{f}:1: unknown column 'speed' (expected " + RULE + ")"),
+    (
+        "unknown column",
+        HEADER + ",speed\n" + ROW + ",1\n",
+        "{f}:1: unknown column 'speed' (expected " + RULE + "; --ignore-columns reads past others)",
+    ),
     ("twice", HEADER + ",q1\n" + ROW + ",0\n", "{f}:1: column 'q1' given twice"),
     ("missing", HEADER.replace(",tau3", "") + "\n", "{f}:1: missing columns tau3"),
     ("part of gravity", HEADER + ",g_x\n", "{f}:1: missing columns g_y, g_z"),
@@ -477,6 +495,21 @@ BAD_OPTIONS = [
         "{data}: gravity is given both as columns g_x, g_y, g_z and by --gravity",
     ),
     ("negative mass", [*LENGTHS, "--value", "m_1=-2"], "--value 'm_1=-2': must not be negative (a mass), got -2"),
+    (
+        "ignoring a column we read",
+        [*LENGTHS, "--ignore-columns", "tau2"],
+        "--ignore-columns 'tau2': chaindyn reads that column; it cannot be ignored",
+    ),
+    (
+        "ignoring a column not there",
+        [*LENGTHS, "--ignore-columns", "current1"],
+        "{data}:1: no column 'current1' to ignore (--ignore-columns)",
+    ),
+    (
+        "ignoring nothing",
+        [*LENGTHS, "--ignore-columns", " , "],
+        "--ignore-columns ' , ': expected column names, comma-separated (current1,current2)",
+    ),
 ]
 
 
