@@ -69,3 +69,73 @@ def test_octave_gives_status_2(chain, tmp_path) -> None:
     qdd, status = results["fd"]
     assert status.tolist() == [2.0]
     assert np.isnan(qdd).all()
+
+
+# -- a chain without mass ----------------------------------------------------------------------------------
+MASSLESS = "name: massless2\nlinks: [{}, {relation: par}]\nvalues: {m_1: 0, m_2: 0}\n"
+EMPTY = ("standard_parameters", "base_parameters", "floor_base_parameters")  # and their regressors
+
+
+@pytest.fixture(scope="module")
+def massless(derived):
+    spec = parse_spec(MASSLESS, "massless2.yaml")
+    return build_routines(spec, derived(spec)), random_states(spec, np.random.default_rng(3))
+
+
+def _regressor_of(name: str) -> str:
+    return name.replace("parameters", "regressor").replace("standard_", "")
+
+
+def test_a_massless_chain_has_no_parameters_and_its_code_still_compiles_and_runs(massless, tmp_path) -> None:
+    """Every mass fixed at 0: pi, beta and beta_floor are empty, their regressors N x 0. C has no arrays
+    of size 0, so it takes [1] and writes nothing; Python and Octave give the empty shapes; the rest (all
+    zero, as Pinocchio's) agrees."""
+    routines, states = massless
+    assert all(routines.routine(name).size == 0 for name in EMPTY)
+    files = render_code(routines, ("py", "c", "m"))
+    library = compile_library({f: t for f, t in files.items() if f.endswith((".c", ".h"))}, tmp_path, "massless2")
+    module = import_module(write(tmp_path, files, "massless2.py"))
+    arguments = states[0].arguments(routines)
+    expected = references(routines, states[0])
+    for name in (*COMPARED, "B", "C", "kinetic_energy", "potential_energy"):
+        routine = routines.routine(name)
+        inputs = [arguments[a] for a in routine.arguments]
+        assert_close(call_c(library, routines, name, arguments), expected[name], f"massless2.{name} (C)")
+        assert_close(getattr(module, name)(*inputs), expected[name], f"massless2.{name} (Python)")
+    for name in EMPTY:
+        for routine in (routines.routine(name), routines.routine(_regressor_of(name))):
+            assert call_c(library, routines, routine.name, arguments).size == 0
+            inputs = [arguments[a] for a in routine.arguments]
+            assert getattr(module, routine.name)(*inputs).shape == ((2, 0) if "regressor" in routine.name else (0,))
+    q = np.tile(arguments["q"], (4, 1))
+    assert module.base_regressor_many(q, q, q, arguments["k"], arguments["g"]).shape == (4, 2, 0)
+    for file in (f for f in files if f.endswith(".m")):
+        write(tmp_path, files, file)
+    wrappers = {f"shape_{name}": (f"{name}(p)", [arguments["p"]]) for name in EMPTY} | {
+        "shape_base_regressor": (
+            "base_regressor(q, qd, qdd, k, g)",
+            [arguments[a] for a in ("q", "qd", "qdd", "k", "g")],
+        ),
+        "shape_base_regressor_many": (
+            "base_regressor_many(q, qd, qdd, k, g)",
+            [np.tile(arguments[a], (3, 1)) for a in ("q", "qd", "qdd")] + [arguments["k"], arguments["g"]],
+        ),
+    }
+    calls = []
+    for wrapper, (call, inputs) in wrappers.items():
+        names = call[call.index("(") + 1 : -1]
+        (tmp_path / f"{wrapper}.m").write_text(f"function s = {wrapper}({names})\n  s = size(massless2_{call});\nend\n")
+        calls.append((wrapper, wrapper, inputs, 1))
+    shapes = {key: value[0].tolist() for key, value in run_octave(tmp_path, calls).items()}
+    assert shapes == {
+        "shape_standard_parameters": [0.0, 1.0],
+        "shape_base_parameters": [0.0, 1.0],
+        "shape_floor_base_parameters": [0.0, 1.0],
+        "shape_base_regressor": [2.0, 0.0],
+        "shape_base_regressor_many": [2.0, 0.0, 3.0],
+    }
+
+
+def write(folder, files: dict[str, str], name: str):
+    (folder / name).write_text(files[name], encoding="utf-8")
+    return folder / name

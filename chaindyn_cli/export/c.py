@@ -59,7 +59,7 @@ def _size(chain: ChainRoutines, array: str) -> str:
 def signature(chain: ChainRoutines, routine: Routine) -> str:
     args = [f"const double {a}[{_size(chain, a)}]" for a in routine.arguments]
     if not routine.is_scalar:
-        args.append(f"double {routine.result}[{routine.size}]")
+        args.append(f"double {routine.result}[{max(routine.size, 1)}]")  # C has no arrays of size 0
     kind = "int" if routine.name == "forward_dynamics" else "double" if routine.is_scalar else "void"
     return f"{kind} {chain.identifier}_{routine.name}({', '.join(args)})"
 
@@ -117,6 +117,8 @@ def _body(chain: ChainRoutines, routine: Routine) -> list[str]:
     if routine.is_scalar:
         (node,) = routine.nodes
         return [*lines, f"    return {schedule.expression(node, top=False)};"]
+    if not routine.nodes:  # nothing to write (a massless chain has no base parameters)
+        lines.append(f"    (void){routine.result};")
     for k, node in enumerate(routine.nodes):
         lines.append(f"    {routine.result}[{k}] = {schedule.expression(node, top=False)};")
     if routine.name == "forward_dynamics":

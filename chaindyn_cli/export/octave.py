@@ -76,6 +76,8 @@ def _file(chain: ChainRoutines, routine: Routine) -> str:
     values = [schedule.expression(node, top=False) for node in routine.nodes]
     if routine.is_scalar:
         lines.append(f"  {routine.result} = {values[0]};")
+    elif not values:  # no entries (a massless chain has no base parameters): still a column, or N x 0
+        lines.append(f"  {routine.result} = zeros({rows}, {cols});")
     elif routine.is_vector:
         lines.append(f"  {routine.result} = [{'; '.join(values)}];")
     else:
@@ -177,7 +179,10 @@ def _many_file(chain: ChainRoutines, routine: Routine) -> str:
     if not all(node in varying for node in routine.nodes):
         lines.append("  z = zeros(S, 1);")
     values = [_column(chain, schedule, node, node in varying) for node in routine.nodes]
-    if routine.is_vector or routine.is_scalar:  # S x N, or S x 1
+    if not values:  # no entries: S x 0, or N x 0 x S
+        shape = f"S, {rows}" if routine.is_vector else f"{rows}, {cols}, S"
+        lines.append(f"  {routine.result} = zeros({shape});")
+    elif routine.is_vector or routine.is_scalar:  # S x N, or S x 1
         lines.append(f"  {routine.result} = [{', '.join(values)}];")
     else:
         lines.append(f"  {routine.result} = reshape([{', '.join(values)}].', {rows}, {cols}, S);")
