@@ -66,6 +66,8 @@ def _parameters(p, names=None, label="p", harmless=ZEROED):
     motion; k may be given all of p); a name fixed by the spec's values (VALUES), unknown, or ZEROED where
     it would count (pi and V read those as 0) is an error, not a value silently unused."""
     names = PARAMETERS if names is None else names
+    if type(p) in (list, tuple) or (type(p) is np.ndarray and p.dtype.names is None):  # the common case first
+        return _vector(p, len(names), label)
     if type(p) is np.void or (type(p) is np.ndarray and p.dtype.names):
         p = {name: p[name] for name in p.dtype.names}
     if type(p) is not np.ndarray and hasattr(p, "keys"):  # a dict, any Mapping, a pandas Series
@@ -207,11 +209,13 @@ def _function(chain: ChainRoutines, routine: Routine, many: bool = False) -> lis
         lines.append(f"    return _stack([{', '.join(row_major)}], _count, {shape})")
     elif routine.is_scalar:
         lines.append(f"    return float({values[0]})")
-    elif routine.is_vector:
-        lines.append(f"    return np.array([{', '.join(values)}])")
-    else:
-        matrix = ", ".join("[" + ", ".join(values[j * rows + i] for j in range(cols)) + "]" for i in range(rows))
-        lines.append(f"    return np.array([{matrix}])")
+    elif not values:  # no columns (every base parameter fixed by the spec's values)
+        lines.append(f"    return np.zeros({rows if routine.is_vector else (rows, cols)})")
+    elif routine.is_vector:  # a flat tuple: NumPy builds an array from it faster than from a list
+        lines.append(f"    return np.array(({', '.join(values)},))")
+    else:  # row-major and reshaped: a third faster than from nested lists
+        row_major = ", ".join(values[j * rows + i] for i in range(rows) for j in range(cols))
+        lines.append(f"    return np.array(({row_major},)).reshape({rows}, {cols})")
     return lines
 
 

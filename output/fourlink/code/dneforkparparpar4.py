@@ -118,6 +118,8 @@ def _parameters(p, names=None, label="p", harmless=ZEROED):
     motion; k may be given all of p); a name fixed by the spec's values (VALUES), unknown, or ZEROED where
     it would count (pi and V read those as 0) is an error, not a value silently unused."""
     names = PARAMETERS if names is None else names
+    if type(p) in (list, tuple) or (type(p) is np.ndarray and p.dtype.names is None):  # the common case first
+        return _vector(p, len(names), label)
     if type(p) is np.void or (type(p) is np.ndarray and p.dtype.names):
         p = {name: p[name] for name in p.dtype.names}
     if type(p) is not np.ndarray and hasattr(p, "keys"):  # a dict, any Mapping, a pandas Series
@@ -198,7 +200,7 @@ def mass_matrix(q, p):
     t16 = t15 - L_1*(s2*t10 - c2*t9)
     t17 = t5 + L_2*t6
     t18 = t17 - L_1*(s2*t7 - c2*t6)
-    return np.array([[Lcog1*Lcog1*m_1 + t12 + L_1*(t13 + t13 + L_1*(m_3 + m_2 + m_4)), t14, t16, t18], [t14, t12, t15, t17], [t16, t15, t4, 0.0], [t18, t17, 0.0, t5]])
+    return np.array((Lcog1*Lcog1*m_1 + t12 + L_1*(t13 + t13 + L_1*(m_3 + m_2 + m_4)), t14, t16, t18, t14, t12, t15, t17, t16, t15, t4, 0.0, t18, t17, 0.0, t5,)).reshape(4, 4)
 
 
 def gravity(q, p, g):
@@ -230,7 +232,7 @@ def gravity(q, p, g):
     t12 = s4*t9 + c4*t10
     t13 = s3*t6 + c3*t7
     t14 = Lcog2*t5 + t11 + L_2*t12 + t8 + L_2*t13
-    return np.array([Lcog1*m_1*t2 + t14 + L_1*(s2*(m_2*t3 + c4*t9 - s4*t10 + c3*t6 - s3*t7) + c2*(t5 + t12 + t13)), t14, t8, t11])
+    return np.array((Lcog1*m_1*t2 + t14 + L_1*(s2*(m_2*t3 + c4*t9 - s4*t10 + c3*t6 - s3*t7) + c2*(t5 + t12 + t13)), t14, t8, t11,))
 
 
 def velocity_terms(q, qd, p):
@@ -264,7 +266,7 @@ def velocity_terms(q, qd, p):
     t16 = s4*t14 - c4*t13
     t17 = s3*t10 - c3*t9
     t18 = Lcog2*t5 + t15 - L_2*t16 + t11 - L_2*t17
-    return np.array([t18 - L_1*(s2*(m_2*t2 + Lcog2*m_2*t6 + c4*t14 + s4*t13 + c3*t10 + s3*t9) - c2*(t5 - t16 - t17)), t18, t11, t15])
+    return np.array((t18 - L_1*(s2*(m_2*t2 + Lcog2*m_2*t6 + c4*t14 + s4*t13 + c3*t10 + s3*t9) - c2*(t5 - t16 - t17)), t18, t11, t15,))
 
 
 def inverse_dynamics(q, qd, qdd, p, g):
@@ -309,7 +311,7 @@ def inverse_dynamics(q, qd, qdd, p, g):
     t23 = s4*t20 - c4*t21
     t24 = s3*t17 - c3*t18
     t25 = Lcog2*t14 + t22 - L_2*t23 + t19 - L_2*t24
-    return np.array([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + t25 - L_1*(s2*(t1*t6 - m_2*t11 + c4*t20 + s4*t21 + c3*t17 + s3*t18) - c2*(t14 - t23 - t24)), t25, t19, t22])
+    return np.array((Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + t25 - L_1*(s2*(t1*t6 - m_2*t11 + c4*t20 + s4*t21 + c3*t17 + s3*t18) - c2*(t14 - t23 - t24)), t25, t19, t22,))
 
 
 def forward_dynamics(q, qd, tau, p, g):
@@ -391,7 +393,7 @@ def forward_dynamics(q, qd, tau, p, g):
     t52 = t48*t48*(tau4 - t32 + t46*t51 - (t39*t49 + t43*t50))
     t53 = t45*(t51 + t46*t52)
     t54 = t41*(t50 - (t42*t53 + t43*t52))
-    return np.array([t36*(t49 - (t39*t52 + t37*t54 + t38*t53)), t54, t53, t52])
+    return np.array((t36*(t49 - (t39*t52 + t37*t54 + t38*t53)), t54, t53, t52,))
 
 
 def B(q, p):
@@ -418,7 +420,7 @@ def B(q, p):
     t8 = -t7
     t9 = s4*2.0*Lcog4*t3
     t10 = -t9
-    return np.array([[-((t2*s24 + s2*(t4 + Lcog2*m_2 + t3) + t1*s23)*2.0*L_1), t5, t6, t5, t6, 0.0], [0.0, t8, t10, t8, t10, 0.0], [t7, 0.0, 0.0, 0.0, 0.0, 0.0], [t9, 0.0, 0.0, 0.0, 0.0, 0.0]])
+    return np.array((-((t2*s24 + s2*(t4 + Lcog2*m_2 + t3) + t1*s23)*2.0*L_1), t5, t6, t5, t6, 0.0, 0.0, t8, t10, t8, t10, 0.0, t7, 0.0, 0.0, 0.0, 0.0, 0.0, t9, 0.0, 0.0, 0.0, 0.0, 0.0,)).reshape(4, 6)
 
 
 def C(q, p):
@@ -444,7 +446,7 @@ def C(q, p):
     t7 = t2*(L_1*s24 + L_2*s4)
     t8 = s3*Lcog3*t4
     t9 = s4*Lcog4*t3
-    return np.array([[0.0, -t5, -t6, -t7], [t5, 0.0, -t8, -t9], [t6, t8, 0.0, 0.0], [t7, t9, 0.0, 0.0]])
+    return np.array((0.0, -t5, -t6, -t7, t5, 0.0, -t8, -t9, t6, t8, 0.0, 0.0, t7, t9, 0.0, 0.0,)).reshape(4, 4)
 
 
 def coriolis_matrix(q, qd, p):
@@ -488,7 +490,7 @@ def coriolis_matrix(q, qd, p):
     t24 = qd2*t19
     t25 = qd1*t18
     t26 = qd1*t19
-    return np.array([[-(0.5*(t21 + qd2*t15 + t20)), -(qd2*t6 + 0.5*(qd1*t15 + t20 + t21)), -(qd3*t8 + 0.5*(qd1*t16 + qd2*t16)), -(qd4*t10 + 0.5*(qd1*t17 + qd2*t17))], [qd1*t6 - t22, -t22, -(qd3*t12 + 0.5*(t23 + t25)), -(qd4*t14 + 0.5*(t24 + t26))], [qd1*t8 + 0.5*t23, qd2*t12 + 0.5*t25, 0.0, 0.0], [qd1*t10 + 0.5*t24, qd2*t14 + 0.5*t26, 0.0, 0.0]])
+    return np.array((-(0.5*(t21 + qd2*t15 + t20)), -(qd2*t6 + 0.5*(qd1*t15 + t20 + t21)), -(qd3*t8 + 0.5*(qd1*t16 + qd2*t16)), -(qd4*t10 + 0.5*(qd1*t17 + qd2*t17)), qd1*t6 - t22, -t22, -(qd3*t12 + 0.5*(t23 + t25)), -(qd4*t14 + 0.5*(t24 + t26)), qd1*t8 + 0.5*t23, qd2*t12 + 0.5*t25, 0.0, 0.0, qd1*t10 + 0.5*t24, qd2*t14 + 0.5*t26, 0.0, 0.0,)).reshape(4, 4)
 
 
 def kinetic_energy(q, qd, p):
@@ -593,7 +595,7 @@ def regressor(q, qd, qdd, k, g):
     t26 = L_2*t25
     t27 = s4*t7 - c4*t10
     t28 = t20 - L_2*t27
-    return np.array([[0.0, t1, 0.0, qdd1, L_1*(s2*t13 + c2*t14), t14 - L_1*(s2*t3 - c2*t8), 0.0, t8, t22 + L_1*(s2*(c3*t17 - s3*t18) + c2*t21), t24 - L_1*(s2*(c3*t5 + s3*t9) + c2*t23), 0.0, t9, t26 + L_1*(s2*(c4*t19 - s4*t20) + c2*t25), t28 - L_1*(s2*(c4*t7 + s4*t10) + c2*t27), 0.0, t10], [0.0, 0.0, 0.0, 0.0, 0.0, t14, 0.0, t8, t22, t24, 0.0, t9, t26, t28, 0.0, t10], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t18, 0.0, t9, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t20, 0.0, t10]])
+    return np.array((0.0, t1, 0.0, qdd1, L_1*(s2*t13 + c2*t14), t14 - L_1*(s2*t3 - c2*t8), 0.0, t8, t22 + L_1*(s2*(c3*t17 - s3*t18) + c2*t21), t24 - L_1*(s2*(c3*t5 + s3*t9) + c2*t23), 0.0, t9, t26 + L_1*(s2*(c4*t19 - s4*t20) + c2*t25), t28 - L_1*(s2*(c4*t7 + s4*t10) + c2*t27), 0.0, t10, 0.0, 0.0, 0.0, 0.0, 0.0, t14, 0.0, t8, t22, t24, 0.0, t9, t26, t28, 0.0, t10, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t18, 0.0, t9, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t20, 0.0, t10,)).reshape(4, 16)
 
 
 def standard_parameters(p):
@@ -609,7 +611,7 @@ def standard_parameters(p):
     t6 = Lcog2*t2
     t7 = Lcog3*t3
     t8 = Lcog4*t4
-    return np.array([m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8])
+    return np.array((m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8,))
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -650,7 +652,7 @@ def base_regressor(q, qd, qdd, k, g):
     t19 = t16 - L_2*t18
     t20 = s4*t7 - c4*t10
     t21 = t17 - L_2*t20
-    return np.array([[t1, qdd1, t13 - L_1*(s2*t3 - c2*t8), t8, t19 - L_1*(s2*(c3*t5 + s3*t9) + c2*t18), t9, t21 - L_1*(s2*(c4*t7 + s4*t10) + c2*t20), t10], [0.0, 0.0, t13, t8, t19, t9, t21, t10], [0.0, 0.0, 0.0, 0.0, t16, t9, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t17, t10]])
+    return np.array((t1, qdd1, t13 - L_1*(s2*t3 - c2*t8), t8, t19 - L_1*(s2*(c3*t5 + s3*t9) + c2*t18), t9, t21 - L_1*(s2*(c4*t7 + s4*t10) + c2*t20), t10, 0.0, 0.0, t13, t8, t19, t9, t21, t10, 0.0, 0.0, 0.0, 0.0, t16, t9, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t17, t10,)).reshape(4, 8)
 
 
 def base_parameters(p):
@@ -664,7 +666,7 @@ def base_parameters(p):
     t4 = Lcog4*m_4
     t5 = L_2*L_2
     t6 = L_1*L_1
-    return np.array([L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t6 + m_3*t6 + Lcog1*t1 + m_2*t6, L_2*m_3 + t2 + L_2*m_4, m_4*t5 + Lcog2*t2 + m_3*t5, t3, Lcog3*t3, t4, Lcog4*t4])
+    return np.array((L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t6 + m_3*t6 + Lcog1*t1 + m_2*t6, L_2*m_3 + t2 + L_2*m_4, m_4*t5 + Lcog2*t2 + m_3*t5, t3, Lcog3*t3, t4, Lcog4*t4,))
 
 
 def floor_base_regressor(q, qd, qdd, k, g):
@@ -704,7 +706,7 @@ def floor_base_regressor(q, qd, qdd, k, g):
     t18 = t15 - L_2*t17
     t19 = s4*t6 - c4*t9
     t20 = t16 - L_2*t19
-    return np.array([[qdd1, t12 - L_1*(s2*t2 - c2*t7), t7, t18 - L_1*(s2*(c3*t4 + s3*t8) + c2*t17), t8, t20 - L_1*(s2*(c4*t6 + s4*t9) + c2*t19), t9], [0.0, t12, t7, t18, t8, t20, t9], [0.0, 0.0, 0.0, t15, t8, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, t16, t9]])
+    return np.array((qdd1, t12 - L_1*(s2*t2 - c2*t7), t7, t18 - L_1*(s2*(c3*t4 + s3*t8) + c2*t17), t8, t20 - L_1*(s2*(c4*t6 + s4*t9) + c2*t19), t9, 0.0, t12, t7, t18, t8, t20, t9, 0.0, 0.0, 0.0, t15, t8, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t16, t9,)).reshape(4, 7)
 
 
 def floor_base_parameters(p):
@@ -717,7 +719,7 @@ def floor_base_parameters(p):
     t3 = Lcog4*m_4
     t4 = L_2*L_2
     t5 = L_1*L_1
-    return np.array([m_4*t5 + m_3*t5 + Lcog1*Lcog1*m_1 + m_2*t5, L_2*m_3 + t1 + L_2*m_4, m_4*t4 + Lcog2*t1 + m_3*t4, t2, Lcog3*t2, t3, Lcog4*t3])
+    return np.array((m_4*t5 + m_3*t5 + Lcog1*Lcog1*m_1 + m_2*t5, L_2*m_3 + t1 + L_2*m_4, m_4*t4 + Lcog2*t1 + m_3*t4, t2, Lcog3*t2, t3, Lcog4*t3,))
 
 
 def mass_matrix_many(q, p):

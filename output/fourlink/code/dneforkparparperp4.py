@@ -118,6 +118,8 @@ def _parameters(p, names=None, label="p", harmless=ZEROED):
     motion; k may be given all of p); a name fixed by the spec's values (VALUES), unknown, or ZEROED where
     it would count (pi and V read those as 0) is an error, not a value silently unused."""
     names = PARAMETERS if names is None else names
+    if type(p) in (list, tuple) or (type(p) is np.ndarray and p.dtype.names is None):  # the common case first
+        return _vector(p, len(names), label)
     if type(p) is np.void or (type(p) is np.ndarray and p.dtype.names):
         p = {name: p[name] for name in p.dtype.names}
     if type(p) is not np.ndarray and hasattr(p, "keys"):  # a dict, any Mapping, a pandas Series
@@ -196,7 +198,7 @@ def mass_matrix(q, p):
     t14 = t4 + L_2*t8
     t15 = t14 - L_1*(t11 - c2*t8)
     t16 = -(L_1*s2*s4*t3)
-    return np.array([[Lcog1*Lcog1*m_1 + t10 + L_1*(t12 + t12 + L_1*(m_3 + m_2 + m_4)), t13, t15, t16], [t13, t10, t14, 0.0], [t15, t14, t4, 0.0], [t16, 0.0, 0.0, t5]])
+    return np.array((Lcog1*Lcog1*m_1 + t10 + L_1*(t12 + t12 + L_1*(m_3 + m_2 + m_4)), t13, t15, t16, t13, t10, t14, 0.0, t15, t14, t4, 0.0, t16, 0.0, 0.0, t5,)).reshape(4, 4)
 
 
 def gravity(q, p, g):
@@ -226,7 +228,7 @@ def gravity(q, p, g):
     t10 = m_4*t4
     t11 = s3*t6 + c3*t7
     t12 = Lcog2*t5 + c4*Lcog4*t10 + L_2*t10 + t8 + L_2*t11
-    return np.array([Lcog1*m_1*t2 + t12 + L_1*(s2*(m_2*t3 + c4*m_4*(c4*t3 + s4*gz) - s4*t9 + c3*t6 - s3*t7) + c2*(t5 + t10 + t11)), t12, t8, Lcog4*t9])
+    return np.array((Lcog1*m_1*t2 + t12 + L_1*(s2*(m_2*t3 + c4*m_4*(c4*t3 + s4*gz) - s4*t9 + c3*t6 - s3*t7) + c2*(t5 + t10 + t11)), t12, t8, Lcog4*t9,))
 
 
 def velocity_terms(q, qd, p):
@@ -261,7 +263,7 @@ def velocity_terms(q, qd, p):
     t17 = m_4*t4 - t1*(t15 + t15)
     t18 = s3*t11 - c3*t10
     t19 = Lcog2*t6 + c4*Lcog4*t17 + L_2*t17 + t12 - L_2*t18
-    return np.array([t19 - L_1*(s2*(m_2*t3 + Lcog2*m_2*t7 + c4*(m_4*c4*t8 + t1*(t14*t14 + qd4*qd4)) + s4*t16 + c3*t11 + s3*t10) - c2*(t6 + t17 - t18)), t19, t12, Lcog4*t16])
+    return np.array((t19 - L_1*(s2*(m_2*t3 + Lcog2*m_2*t7 + c4*(m_4*c4*t8 + t1*(t14*t14 + qd4*qd4)) + s4*t16 + c3*t11 + s3*t10) - c2*(t6 + t17 - t18)), t19, t12, Lcog4*t16,))
 
 
 def inverse_dynamics(q, qd, qdd, p, g):
@@ -306,7 +308,7 @@ def inverse_dynamics(q, qd, qdd, p, g):
     t23 = m_4*t18 - t3*(t10 + t10 - c4*t15)
     t24 = s3*t19 - c3*t20
     t25 = Lcog2*t16 + c4*Lcog4*t23 + L_2*t23 + t21 - L_2*t24
-    return np.array([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + t25 - L_1*(s2*(t1*t6 - m_2*t13 + c4*(t3*(t9*t9 + qd4*qd4) - m_4*(s4*gz - c4*t17)) + s4*t22 + c3*t19 + s3*t20) - c2*(t16 + t23 - t24)), t25, t21, Lcog4*t22])
+    return np.array((Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + t25 - L_1*(s2*(t1*t6 - m_2*t13 + c4*(t3*(t9*t9 + qd4*qd4) - m_4*(s4*gz - c4*t17)) + s4*t22 + c3*t19 + s3*t20) - c2*(t16 + t23 - t24)), t25, t21, Lcog4*t22,))
 
 
 def forward_dynamics(q, qd, tau, p, g):
@@ -386,7 +388,7 @@ def forward_dynamics(q, qd, tau, p, g):
     t50 = t46*t46*(tau4 - Lcog4*t30 - (t44*t49 - (t37*t47 - t41*t48)))
     t51 = t43*(t49 - t44*t50)
     t52 = t39*(t48 - (t40*t51 + t41*t50))
-    return np.array([t34*(t47 + t37*t50 - (t35*t52 + t36*t51)), t52, t51, t50])
+    return np.array((t34*(t47 + t37*t50 - (t35*t52 + t36*t51)), t52, t51, t50,))
 
 
 def B(q, p):
@@ -415,7 +417,7 @@ def B(q, p):
     t11 = -t10
     t12 = t2*t6
     t13 = -t12
-    return np.array([[-(2.0*L_1*(s2*(t4 + Lcog2*m_2 + L_2*m_4) + t1*s23) + t5*2.0*Lcog4*L_1*m_4), t8, t9, t8, t9, 0.0], [0.0, t11, t13, t11, t13, 0.0], [t10, 0.0, 0.0, 0.0, 0.0, 0.0], [t12, 0.0, 0.0, 0.0, 0.0, 0.0]])
+    return np.array((-(2.0*L_1*(s2*(t4 + Lcog2*m_2 + L_2*m_4) + t1*s23) + t5*2.0*Lcog4*L_1*m_4), t8, t9, t8, t9, 0.0, 0.0, t11, t13, t11, t13, 0.0, t10, 0.0, 0.0, 0.0, 0.0, 0.0, t12, 0.0, 0.0, 0.0, 0.0, 0.0,)).reshape(4, 6)
 
 
 def C(q, p):
@@ -440,7 +442,7 @@ def C(q, p):
     t7 = t1*(L_1*s23 + L_2*s3)
     t8 = s3*Lcog3*t3
     t9 = 0.5*Lcog4*m_4*(Lcog4*(t2 + t2) + s4*2.0*L_2)
-    return np.array([[0.0, -t6, -t7, -t5], [t6, 0.0, -t8, 0.0], [t7, t8, 0.0, 0.0], [t9 + t4*c2*s4, t9, 0.0, 0.0]])
+    return np.array((0.0, -t6, -t7, -t5, t6, 0.0, -t8, 0.0, t7, t8, 0.0, 0.0, t9 + t4*c2*s4, t9, 0.0, 0.0,)).reshape(4, 4)
 
 
 def coriolis_matrix(q, qd, p):
@@ -485,7 +487,7 @@ def coriolis_matrix(q, qd, p):
     t26 = qd2*t21
     t27 = qd1*t20
     t28 = qd1*t21
-    return np.array([[0.5*(t23 - (qd2*t17 + t22)), -(qd2*t9 + 0.5*(qd1*t17 + t22 - t23)), -(qd3*t11 + 0.5*(qd1*t18 + qd2*t18)), -(qd4*t8 - 0.5*(qd1*t19 + qd2*t19))], [qd1*t9 - t24, -t24, -(qd3*t13 + 0.5*(t25 + t27)), -(0.5*(t26 + t28))], [qd1*t11 + 0.5*t25, qd2*t13 + 0.5*t27, 0.0, 0.0], [qd1*(t15 + t6*t16) + 0.5*t26, qd2*t15 + 0.5*t28, 0.0, 0.0]])
+    return np.array((0.5*(t23 - (qd2*t17 + t22)), -(qd2*t9 + 0.5*(qd1*t17 + t22 - t23)), -(qd3*t11 + 0.5*(qd1*t18 + qd2*t18)), -(qd4*t8 - 0.5*(qd1*t19 + qd2*t19)), qd1*t9 - t24, -t24, -(qd3*t13 + 0.5*(t25 + t27)), -(0.5*(t26 + t28)), qd1*t11 + 0.5*t25, qd2*t13 + 0.5*t27, 0.0, 0.0, qd1*(t15 + t6*t16) + 0.5*t26, qd2*t15 + 0.5*t28, 0.0, 0.0,)).reshape(4, 4)
 
 
 def kinetic_energy(q, qd, p):
@@ -590,7 +592,7 @@ def regressor(q, qd, qdd, k, g):
     t29 = s4*qd4*t7
     t30 = -(t29 + c4*t12)
     t31 = t29 - c4*t8
-    return np.array([[0.0, t1, 0.0, qdd1, L_1*(s2*t16 + c2*t17), t17 - L_1*(s2*t3 - c2*t10), 0.0, t10, t24 + L_1*(s2*(c3*t20 - s3*t21) + c2*t23), t26 - L_1*(s2*(c3*t5 + s3*t11) + c2*t25), 0.0, t11, t27 + L_1*(s2*(c4*(s4*gz + c4*t18) - s4*t22) + c2*t19), t28 - L_1*(s2*(c4*(t7*t7 + qd4*qd4) + s4*(qdd4 + t9)) + c2*t13), t30, t31], [0.0, 0.0, 0.0, 0.0, 0.0, t17, 0.0, t10, t24, t26, 0.0, t11, t27, t28, t30, t31], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t21, 0.0, t11, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t22, t9, qdd4]])
+    return np.array((0.0, t1, 0.0, qdd1, L_1*(s2*t16 + c2*t17), t17 - L_1*(s2*t3 - c2*t10), 0.0, t10, t24 + L_1*(s2*(c3*t20 - s3*t21) + c2*t23), t26 - L_1*(s2*(c3*t5 + s3*t11) + c2*t25), 0.0, t11, t27 + L_1*(s2*(c4*(s4*gz + c4*t18) - s4*t22) + c2*t19), t28 - L_1*(s2*(c4*(t7*t7 + qd4*qd4) + s4*(qdd4 + t9)) + c2*t13), t30, t31, 0.0, 0.0, 0.0, 0.0, 0.0, t17, 0.0, t10, t24, t26, 0.0, t11, t27, t28, t30, t31, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t21, 0.0, t11, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t22, t9, qdd4,)).reshape(4, 16)
 
 
 def standard_parameters(p):
@@ -606,7 +608,7 @@ def standard_parameters(p):
     t6 = Lcog2*t2
     t7 = Lcog3*t3
     t8 = Lcog4*t4
-    return np.array([m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8])
+    return np.array((m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8,))
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -651,7 +653,7 @@ def base_regressor(q, qd, qdd, k, g):
     t23 = s4*qd4*t7
     t24 = -(t23 + c4*t12)
     t25 = t23 - c4*t8
-    return np.array([[t1, qdd1, t16 - L_1*(s2*t3 - c2*t10), t10, t21 - L_1*(s2*(c3*t5 + s3*t11) + c2*t20), t11, t22 - L_1*(s2*(c4*(t7*t7 + qd4*qd4) + s4*(qdd4 + t9)) + c2*t13), t24, t25], [0.0, 0.0, t16, t10, t21, t11, t22, t24, t25], [0.0, 0.0, 0.0, 0.0, t19, t11, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c4*gz - s4*t17, t9, qdd4]])
+    return np.array((t1, qdd1, t16 - L_1*(s2*t3 - c2*t10), t10, t21 - L_1*(s2*(c3*t5 + s3*t11) + c2*t20), t11, t22 - L_1*(s2*(c4*(t7*t7 + qd4*qd4) + s4*(qdd4 + t9)) + c2*t13), t24, t25, 0.0, 0.0, t16, t10, t21, t11, t22, t24, t25, 0.0, 0.0, 0.0, 0.0, t19, t11, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c4*gz - s4*t17, t9, qdd4,)).reshape(4, 9)
 
 
 def base_parameters(p):
@@ -666,7 +668,7 @@ def base_parameters(p):
     t5 = Lcog4*t4
     t6 = L_2*L_2
     t7 = L_1*L_1
-    return np.array([L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t7 + m_3*t7 + Lcog1*t1 + m_2*t7, L_2*m_3 + t2 + L_2*m_4, m_4*t6 + Lcog2*t2 + m_3*t6, t3, Lcog3*t3, t4, t5, t5])
+    return np.array((L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t7 + m_3*t7 + Lcog1*t1 + m_2*t7, L_2*m_3 + t2 + L_2*m_4, m_4*t6 + Lcog2*t2 + m_3*t6, t3, Lcog3*t3, t4, t5, t5,))
 
 
 def floor_base_regressor(q, qd, qdd, k, g):
@@ -710,7 +712,7 @@ def floor_base_regressor(q, qd, qdd, k, g):
     t22 = s4*qd4*t6
     t23 = -(t22 + c4*t11)
     t24 = t22 - c4*t7
-    return np.array([[qdd1, t15 - L_1*(s2*t2 - c2*t9), t9, t20 - L_1*(s2*(c3*t4 + s3*t10) + c2*t19), t10, t21 - L_1*(s2*(c4*(t6*t6 + qd4*qd4) + s4*(qdd4 + t8)) + c2*t12), t23, t24], [0.0, t15, t9, t20, t10, t21, t23, t24], [0.0, 0.0, 0.0, t18, t10, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, c4*gz - s4*t16, t8, qdd4]])
+    return np.array((qdd1, t15 - L_1*(s2*t2 - c2*t9), t9, t20 - L_1*(s2*(c3*t4 + s3*t10) + c2*t19), t10, t21 - L_1*(s2*(c4*(t6*t6 + qd4*qd4) + s4*(qdd4 + t8)) + c2*t12), t23, t24, 0.0, t15, t9, t20, t10, t21, t23, t24, 0.0, 0.0, 0.0, t18, t10, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c4*gz - s4*t16, t8, qdd4,)).reshape(4, 8)
 
 
 def floor_base_parameters(p):
@@ -724,7 +726,7 @@ def floor_base_parameters(p):
     t4 = Lcog4*t3
     t5 = L_2*L_2
     t6 = L_1*L_1
-    return np.array([m_4*t6 + m_3*t6 + Lcog1*Lcog1*m_1 + m_2*t6, L_2*m_3 + t1 + L_2*m_4, m_4*t5 + Lcog2*t1 + m_3*t5, t2, Lcog3*t2, t3, t4, t4])
+    return np.array((m_4*t6 + m_3*t6 + Lcog1*Lcog1*m_1 + m_2*t6, L_2*m_3 + t1 + L_2*m_4, m_4*t5 + Lcog2*t1 + m_3*t5, t2, Lcog3*t2, t3, t4, t4,))
 
 
 def mass_matrix_many(q, p):

@@ -118,6 +118,8 @@ def _parameters(p, names=None, label="p", harmless=ZEROED):
     motion; k may be given all of p); a name fixed by the spec's values (VALUES), unknown, or ZEROED where
     it would count (pi and V read those as 0) is an error, not a value silently unused."""
     names = PARAMETERS if names is None else names
+    if type(p) in (list, tuple) or (type(p) is np.ndarray and p.dtype.names is None):  # the common case first
+        return _vector(p, len(names), label)
     if type(p) is np.void or (type(p) is np.ndarray and p.dtype.names):
         p = {name: p[name] for name in p.dtype.names}
     if type(p) is not np.ndarray and hasattr(p, "keys"):  # a dict, any Mapping, a pandas Series
@@ -197,7 +199,7 @@ def mass_matrix(q, p):
     t15 = t4 + L_2*t9
     t16 = t15 - L_1*(s2*t10 - c2*t9)
     t17 = t8 + L_1*c2*t6
-    return np.array([[Lcog1*Lcog1*m_1 + t12 + L_1*(t13 + t13 + L_1*(m_3 + m_2 + m_4)), t14, t16, t17], [t14, t12, t15, t8], [t16, t15, t4, 0.0], [t17, t8, 0.0, t5]])
+    return np.array((Lcog1*Lcog1*m_1 + t12 + L_1*(t13 + t13 + L_1*(m_3 + m_2 + m_4)), t14, t16, t17, t14, t12, t15, t8, t16, t15, t4, 0.0, t17, t8, 0.0, t5,)).reshape(4, 4)
 
 
 def gravity(q, p, g):
@@ -228,7 +230,7 @@ def gravity(q, p, g):
     t11 = s4*m_4*(c4*gz - s4*t4) - c4*t9
     t12 = s3*t6 + c3*t7
     t13 = Lcog2*t5 - (s4*Lcog4*t10 + L_2*t11) + t8 + L_2*t12
-    return np.array([Lcog1*m_1*t2 + t13 + L_1*(s2*(m_2*t3 + t10 + c3*t6 - s3*t7) + c2*(t5 - t11 + t12)), t13, t8, Lcog4*t9])
+    return np.array((Lcog1*m_1*t2 + t13 + L_1*(s2*(m_2*t3 + t10 + c3*t6 - s3*t7) + c2*(t5 - t11 + t12)), t13, t8, Lcog4*t9,))
 
 
 def velocity_terms(q, qd, p):
@@ -264,7 +266,7 @@ def velocity_terms(q, qd, p):
     t18 = s4*(m_4*s4*t4 - t1*(t14*t14 + qd4*qd4)) + c4*t16
     t19 = s3*t11 - c3*t10
     t20 = Lcog2*t6 + s4*Lcog4*t17 + L_2*t18 + t12 - L_2*t19
-    return np.array([t20 - L_1*(s2*(m_2*t3 + Lcog2*m_2*t7 + t17 + c3*t11 + s3*t10) - c2*(t6 + t18 - t19)), t20, t12, Lcog4*t16])
+    return np.array((t20 - L_1*(s2*(m_2*t3 + Lcog2*m_2*t7 + t17 + c3*t11 + s3*t10) - c2*(t6 + t18 - t19)), t20, t12, Lcog4*t16,))
 
 
 def inverse_dynamics(q, qd, qdd, p, g):
@@ -310,7 +312,7 @@ def inverse_dynamics(q, qd, qdd, p, g):
     t24 = s4*(t3*(t9*t9 + qd4*qd4) + m_4*(c4*gz - s4*t18)) - c4*t22
     t25 = s3*t19 - c3*t20
     t26 = Lcog2*t16 + s4*Lcog4*t23 - L_2*t24 + t21 - L_2*t25
-    return np.array([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + t26 - L_1*(s2*(t1*t6 - m_2*t13 + t23 + c3*t19 + s3*t20) - c2*(t16 - t24 - t25)), t26, t21, Lcog4*t22])
+    return np.array((Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + t26 - L_1*(s2*(t1*t6 - m_2*t13 + t23 + c3*t19 + s3*t20) - c2*(t16 - t24 - t25)), t26, t21, Lcog4*t22,))
 
 
 def forward_dynamics(q, qd, tau, p, g):
@@ -392,7 +394,7 @@ def forward_dynamics(q, qd, tau, p, g):
     t52 = t48*t48*(tau4 + Lcog4*t31 + t46*t51 - (t39*t49 + t43*t50))
     t53 = t45*(t51 + t46*t52)
     t54 = t41*(t50 - (t42*t53 + t43*t52))
-    return np.array([t36*(t49 - (t39*t52 + t37*t54 + t38*t53)), t54, t53, t52])
+    return np.array((t36*(t49 - (t39*t52 + t37*t54 + t38*t53)), t54, t53, t52,))
 
 
 def B(q, p):
@@ -417,7 +419,7 @@ def B(q, p):
     t7 = t6 - s2*c4*t4
     t8 = s3*2.0*Lcog3*t3
     t9 = -t8
-    return np.array([[-(2.0*L_1*(s2*(Lcog2*m_2 + L_2*m_4 + t3) + t1*s23) + c2*s4*t4), t5, t7, t5, t7, 0.0], [0.0, t9, t6, t9, t6, 0.0], [t8, 0.0, 0.0, 0.0, 0.0, 0.0], [-t6, 0.0, 0.0, 0.0, 0.0, 0.0]])
+    return np.array((-(2.0*L_1*(s2*(Lcog2*m_2 + L_2*m_4 + t3) + t1*s23) + c2*s4*t4), t5, t7, t5, t7, 0.0, 0.0, t9, t6, t9, t6, 0.0, t8, 0.0, 0.0, 0.0, 0.0, 0.0, -t6, 0.0, 0.0, 0.0, 0.0, 0.0,)).reshape(4, 6)
 
 
 def C(q, p):
@@ -443,7 +445,7 @@ def C(q, p):
     t8 = t1*(L_1*s23 + L_2*s3)
     t9 = s3*Lcog3*t5
     t10 = (t3 + t3)*0.5*Lcog4*t2
-    return np.array([[0.0, -t7, -t8, -(t2*s4*(L_2 + L_1*c2))], [t7, 0.0, -t9, -(s4*Lcog4*t4)], [t8, t9, 0.0, 0.0], [-(t10 - t6*s2*c4), -t10, 0.0, 0.0]])
+    return np.array((0.0, -t7, -t8, -(t2*s4*(L_2 + L_1*c2)), t7, 0.0, -t9, -(s4*Lcog4*t4), t8, t9, 0.0, 0.0, -(t10 - t6*s2*c4), -t10, 0.0, 0.0,)).reshape(4, 4)
 
 
 def coriolis_matrix(q, qd, p):
@@ -490,7 +492,7 @@ def coriolis_matrix(q, qd, p):
     t27 = qd2*t20
     t28 = qd1*t22
     t29 = qd1*t20
-    return np.array([[0.5*(t24 - (qd2*t18 + t23)), -(qd2*t10 + 0.5*(qd1*t18 + t23 - t24)), -(qd3*t12 + 0.5*(qd1*t19 + qd2*t19)), -(qd4*t2*s4*(L_2 + L_1*c2) - 0.5*(qd1*t21 + qd2*t21))], [qd1*t10 - t25, -t25, -(qd3*t14 + 0.5*(t26 + t28)), -(qd4*s4*Lcog4*t5 - 0.5*(t27 + t29))], [qd1*t12 + 0.5*t26, qd2*t14 + 0.5*t28, 0.0, 0.0], [-(qd1*(t15 - t8*t16) + 0.5*t27), -(qd2*t15 + 0.5*t29), 0.0, 0.0]])
+    return np.array((0.5*(t24 - (qd2*t18 + t23)), -(qd2*t10 + 0.5*(qd1*t18 + t23 - t24)), -(qd3*t12 + 0.5*(qd1*t19 + qd2*t19)), -(qd4*t2*s4*(L_2 + L_1*c2) - 0.5*(qd1*t21 + qd2*t21)), qd1*t10 - t25, -t25, -(qd3*t14 + 0.5*(t26 + t28)), -(qd4*s4*Lcog4*t5 - 0.5*(t27 + t29)), qd1*t12 + 0.5*t26, qd2*t14 + 0.5*t28, 0.0, 0.0, -(qd1*(t15 - t8*t16) + 0.5*t27), -(qd2*t15 + 0.5*t29), 0.0, 0.0,)).reshape(4, 4)
 
 
 def kinetic_energy(q, qd, p):
@@ -598,7 +600,7 @@ def regressor(q, qd, qdd, k, g):
     t30 = c4*qd4*t7
     t31 = t30 + s4*t12
     t32 = -(t30 - s4*t8)
-    return np.array([[0.0, t1, 0.0, qdd1, L_1*(s2*t15 + c2*t16), t16 - L_1*(s2*t3 - c2*t10), 0.0, t10, t23 + L_1*(s2*(c3*t19 - s3*t20) + c2*t22), t25 - L_1*(s2*(c3*t5 + s3*t11) + c2*t24), 0.0, t11, -(t27 - L_1*(s2*t17 - c2*t26)), -(t29 + L_1*(s2*(t8 + t12) + c2*t28)), t31, t32], [0.0, 0.0, 0.0, 0.0, 0.0, t16, 0.0, t10, t23, t25, 0.0, t11, -t27, -t29, t31, t32], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t20, 0.0, t11, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t21, -t9, qdd4]])
+    return np.array((0.0, t1, 0.0, qdd1, L_1*(s2*t15 + c2*t16), t16 - L_1*(s2*t3 - c2*t10), 0.0, t10, t23 + L_1*(s2*(c3*t19 - s3*t20) + c2*t22), t25 - L_1*(s2*(c3*t5 + s3*t11) + c2*t24), 0.0, t11, -(t27 - L_1*(s2*t17 - c2*t26)), -(t29 + L_1*(s2*(t8 + t12) + c2*t28)), t31, t32, 0.0, 0.0, 0.0, 0.0, 0.0, t16, 0.0, t10, t23, t25, 0.0, t11, -t27, -t29, t31, t32, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t20, 0.0, t11, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t21, -t9, qdd4,)).reshape(4, 16)
 
 
 def standard_parameters(p):
@@ -614,7 +616,7 @@ def standard_parameters(p):
     t6 = Lcog2*t2
     t7 = Lcog3*t3
     t8 = Lcog4*t4
-    return np.array([m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8])
+    return np.array((m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8,))
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -659,7 +661,7 @@ def base_regressor(q, qd, qdd, k, g):
     t23 = c4*qd4*t7
     t24 = t23 + s4*t12
     t25 = -(t23 - s4*t8)
-    return np.array([[t1, qdd1, t15 - L_1*(s2*t3 - c2*t10), t10, t20 - L_1*(s2*(c3*t5 + s3*t11) + c2*t19), t11, -(t22 + L_1*(s2*(t8 + t12) + c2*t21)), t24, t25], [0.0, 0.0, t15, t10, t20, t11, -t22, t24, t25], [0.0, 0.0, 0.0, 0.0, t18, t11, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, s4*gz + c4*t17, -t9, qdd4]])
+    return np.array((t1, qdd1, t15 - L_1*(s2*t3 - c2*t10), t10, t20 - L_1*(s2*(c3*t5 + s3*t11) + c2*t19), t11, -(t22 + L_1*(s2*(t8 + t12) + c2*t21)), t24, t25, 0.0, 0.0, t15, t10, t20, t11, -t22, t24, t25, 0.0, 0.0, 0.0, 0.0, t18, t11, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, s4*gz + c4*t17, -t9, qdd4,)).reshape(4, 9)
 
 
 def base_parameters(p):
@@ -674,7 +676,7 @@ def base_parameters(p):
     t5 = Lcog4*t4
     t6 = L_2*L_2
     t7 = L_1*L_1
-    return np.array([L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t7 + m_3*t7 + Lcog1*t1 + m_2*t7, t2 + L_2*m_4 + L_2*m_3, m_4*t6 + Lcog2*t2 + m_3*t6, t3, Lcog3*t3, t4, t5, t5])
+    return np.array((L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t7 + m_3*t7 + Lcog1*t1 + m_2*t7, t2 + L_2*m_4 + L_2*m_3, m_4*t6 + Lcog2*t2 + m_3*t6, t3, Lcog3*t3, t4, t5, t5,))
 
 
 def floor_base_regressor(q, qd, qdd, k, g):
@@ -718,7 +720,7 @@ def floor_base_regressor(q, qd, qdd, k, g):
     t22 = c4*qd4*t6
     t23 = t22 + s4*t11
     t24 = -(t22 - s4*t7)
-    return np.array([[qdd1, t14 - L_1*(s2*t2 - c2*t9), t9, t19 - L_1*(s2*(c3*t4 + s3*t10) + c2*t18), t10, -(t21 + L_1*(s2*(t7 + t11) + c2*t20)), t23, t24], [0.0, t14, t9, t19, t10, -t21, t23, t24], [0.0, 0.0, 0.0, t17, t10, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, s4*gz + c4*t16, -t8, qdd4]])
+    return np.array((qdd1, t14 - L_1*(s2*t2 - c2*t9), t9, t19 - L_1*(s2*(c3*t4 + s3*t10) + c2*t18), t10, -(t21 + L_1*(s2*(t7 + t11) + c2*t20)), t23, t24, 0.0, t14, t9, t19, t10, -t21, t23, t24, 0.0, 0.0, 0.0, t17, t10, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, s4*gz + c4*t16, -t8, qdd4,)).reshape(4, 8)
 
 
 def floor_base_parameters(p):
@@ -732,7 +734,7 @@ def floor_base_parameters(p):
     t4 = Lcog4*t3
     t5 = L_2*L_2
     t6 = L_1*L_1
-    return np.array([m_4*t6 + m_3*t6 + Lcog1*Lcog1*m_1 + m_2*t6, t1 + L_2*m_4 + L_2*m_3, m_4*t5 + Lcog2*t1 + m_3*t5, t2, Lcog3*t2, t3, t4, t4])
+    return np.array((m_4*t6 + m_3*t6 + Lcog1*Lcog1*m_1 + m_2*t6, t1 + L_2*m_4 + L_2*m_3, m_4*t5 + Lcog2*t1 + m_3*t5, t2, Lcog3*t2, t3, t4, t4,))
 
 
 def mass_matrix_many(q, p):

@@ -118,6 +118,8 @@ def _parameters(p, names=None, label="p", harmless=ZEROED):
     motion; k may be given all of p); a name fixed by the spec's values (VALUES), unknown, or ZEROED where
     it would count (pi and V read those as 0) is an error, not a value silently unused."""
     names = PARAMETERS if names is None else names
+    if type(p) in (list, tuple) or (type(p) is np.ndarray and p.dtype.names is None):  # the common case first
+        return _vector(p, len(names), label)
     if type(p) is np.void or (type(p) is np.ndarray and p.dtype.names):
         p = {name: p[name] for name in p.dtype.names}
     if type(p) is not np.ndarray and hasattr(p, "keys"):  # a dict, any Mapping, a pandas Series
@@ -194,7 +196,7 @@ def mass_matrix(q, p):
     t12 = t10 + L_1*t11
     t13 = -(L_1*s2*s3*t2)
     t14 = -(L_1*s2*s4*t3)
-    return np.array([[Lcog1*Lcog1*m_1 + t10 + L_1*(t11 + t11 + L_1*(m_3 + m_2 + m_4)), t12, t13, t14], [t12, t10, 0.0, 0.0], [t13, 0.0, t4, 0.0], [t14, 0.0, 0.0, t5]])
+    return np.array((Lcog1*Lcog1*m_1 + t10 + L_1*(t11 + t11 + L_1*(m_3 + m_2 + m_4)), t12, t13, t14, t12, t10, 0.0, 0.0, t13, 0.0, t4, 0.0, t14, 0.0, 0.0, t5,)).reshape(4, 4)
 
 
 def gravity(q, p, g):
@@ -222,7 +224,7 @@ def gravity(q, p, g):
     t8 = m_4*(c4*gz - s4*t3)
     t9 = m_4*t4
     t10 = Lcog2*t5 + c4*Lcog4*t9 + L_2*t9 + c3*Lcog3*t7 + L_2*t7
-    return np.array([Lcog1*m_1*t2 + t10 + L_1*(s2*(m_2*t3 + c4*m_4*(c4*t3 + s4*gz) - s4*t8 + c3*m_3*(c3*t3 + s3*gz) - s3*t6) + c2*(t7 + t5 + t9)), t10, Lcog3*t6, Lcog4*t8])
+    return np.array((Lcog1*m_1*t2 + t10 + L_1*(s2*(m_2*t3 + c4*m_4*(c4*t3 + s4*gz) - s4*t8 + c3*m_3*(c3*t3 + s3*gz) - s3*t6) + c2*(t7 + t5 + t9)), t10, Lcog3*t6, Lcog4*t8,))
 
 
 def velocity_terms(q, qd, p):
@@ -258,7 +260,7 @@ def velocity_terms(q, qd, p):
     t18 = m_4*s4*t9 + t2*t15*t16
     t19 = m_4*t5 - t2*(t17 + t17)
     t20 = Lcog2*t7 + c4*Lcog4*t19 + L_2*t19 + c3*Lcog3*t14 + L_2*t14
-    return np.array([t20 - L_1*(s2*(m_2*t4 + Lcog2*m_2*t8 + c4*(m_4*c4*t9 + t2*(t16*t16 + qd4*qd4)) + s4*t18 + c3*(m_3*c3*t9 + t1*(t11*t11 + qd3*qd3)) + s3*t13) - c2*(t14 + t7 + t19)), t20, Lcog3*t13, Lcog4*t18])
+    return np.array((t20 - L_1*(s2*(m_2*t4 + Lcog2*m_2*t8 + c4*(m_4*c4*t9 + t2*(t16*t16 + qd4*qd4)) + s4*t18 + c3*(m_3*c3*t9 + t1*(t11*t11 + qd3*qd3)) + s3*t13) - c2*(t14 + t7 + t19)), t20, Lcog3*t13, Lcog4*t18,))
 
 
 def inverse_dynamics(q, qd, qdd, p, g):
@@ -303,7 +305,7 @@ def inverse_dynamics(q, qd, qdd, p, g):
     t23 = m_4*(c4*gz + s4*t19) + t3*(qdd4 + t10*t11)
     t24 = m_4*t20 - t3*(t12 + t12 - c4*t17)
     t25 = Lcog2*t18 + c4*Lcog4*t24 + L_2*t24 + c3*Lcog3*t22 + L_2*t22
-    return np.array([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + t25 - L_1*(s2*(t1*t6 - m_2*t15 + c4*(t3*(t11*t11 + qd4*qd4) - m_4*(s4*gz - c4*t19)) + s4*t23 + c3*(t2*(t8*t8 + qd3*qd3) - m_3*(s3*gz - c3*t19)) + s3*t21) - c2*(t22 + t18 + t24)), t25, Lcog3*t21, Lcog4*t23])
+    return np.array((Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + t25 - L_1*(s2*(t1*t6 - m_2*t15 + c4*(t3*(t11*t11 + qd4*qd4) - m_4*(s4*gz - c4*t19)) + s4*t23 + c3*(t2*(t8*t8 + qd3*qd3) - m_3*(s3*gz - c3*t19)) + s3*t21) - c2*(t22 + t18 + t24)), t25, Lcog3*t21, Lcog4*t23,))
 
 
 def forward_dynamics(q, qd, tau, p, g):
@@ -381,7 +383,7 @@ def forward_dynamics(q, qd, tau, p, g):
     t48 = t44*t44*(tau4 - Lcog4*t29 + t42*t47 + t35*t45 - t39*t46)
     t49 = t41*(t47 + t42*t48)
     t50 = t37*(t46 - (t38*t49 + t39*t48))
-    return np.array([t32*(t45 + t35*t48 - (t33*t50 - t34*t49)), t50, t49, t48])
+    return np.array((t32*(t45 + t35*t48 - (t33*t50 - t34*t49)), t50, t49, t48,))
 
 
 def B(q, p):
@@ -413,7 +415,7 @@ def B(q, p):
     t15 = -t14
     t16 = t2*t10
     t17 = -t16
-    return np.array([[-(2.0*L_1*s2*(c3*t1 + c4*t2 + L_2*m_3 + Lcog2*m_2 + L_2*m_4)), t12, t13, t12, t13, 0.0], [0.0, t15, t17, t15, t17, 0.0], [t14, 0.0, 0.0, 0.0, 0.0, 0.0], [t16, 0.0, 0.0, 0.0, 0.0, 0.0]])
+    return np.array((-(2.0*L_1*s2*(c3*t1 + c4*t2 + L_2*m_3 + Lcog2*m_2 + L_2*m_4)), t12, t13, t12, t13, 0.0, 0.0, t15, t17, t15, t17, 0.0, t14, 0.0, 0.0, 0.0, 0.0, 0.0, t16, 0.0, 0.0, 0.0, 0.0, 0.0,)).reshape(4, 6)
 
 
 def C(q, p):
@@ -438,7 +440,7 @@ def C(q, p):
     t8 = 2.0*L_2
     t9 = (Lcog3*(t4 + t4) + s3*t8)*0.5*t1
     t10 = (Lcog4*(t3 + t3) + s4*t8)*0.5*t2
-    return np.array([[0.0, -t5, -(t6*s2*c3), -(t7*s2*c4)], [t5, 0.0, 0.0, 0.0], [t9 + t6*c2*s3, t9, 0.0, 0.0], [t10 + t7*c2*s4, t10, 0.0, 0.0]])
+    return np.array((0.0, -t5, -(t6*s2*c3), -(t7*s2*c4), t5, 0.0, 0.0, 0.0, t9 + t6*c2*s3, t9, 0.0, 0.0, t10 + t7*c2*s4, t10, 0.0, 0.0,)).reshape(4, 4)
 
 
 def coriolis_matrix(q, qd, p):
@@ -483,7 +485,7 @@ def coriolis_matrix(q, qd, p):
     t27 = qd2*t22
     t28 = qd1*t21
     t29 = qd1*t22
-    return np.array([[0.5*(t24 - (qd2*t18 - t23)), -(qd2*t6 + 0.5*(qd1*t18 - (t23 + t24))), -(qd3*t7*t8 - 0.5*(qd1*t19 + qd2*t19)), -(qd4*t9*t10 - 0.5*(qd1*t20 + qd2*t20))], [qd1*t6 - t25, -t25, -(0.5*(t26 + t28)), -(0.5*(t27 + t29))], [qd1*(t13 + t7*t14) + 0.5*t26, qd2*t13 + 0.5*t28, 0.0, 0.0], [qd1*(t16 + t9*t17) + 0.5*t27, qd2*t16 + 0.5*t29, 0.0, 0.0]])
+    return np.array((0.5*(t24 - (qd2*t18 - t23)), -(qd2*t6 + 0.5*(qd1*t18 - (t23 + t24))), -(qd3*t7*t8 - 0.5*(qd1*t19 + qd2*t19)), -(qd4*t9*t10 - 0.5*(qd1*t20 + qd2*t20)), qd1*t6 - t25, -t25, -(0.5*(t26 + t28)), -(0.5*(t27 + t29)), qd1*(t13 + t7*t14) + 0.5*t26, qd2*t13 + 0.5*t28, 0.0, 0.0, qd1*(t16 + t9*t17) + 0.5*t27, qd2*t16 + 0.5*t29, 0.0, 0.0,)).reshape(4, 4)
 
 
 def kinetic_energy(q, qd, p):
@@ -587,7 +589,7 @@ def regressor(q, qd, qdd, k, g):
     t32 = s4*qd4*t9
     t33 = -(t32 + c4*t15)
     t34 = t32 - c4*t10
-    return np.array([[0.0, t1, 0.0, qdd1, L_1*(s2*t19 + c2*t20), t20 - L_1*(s2*t3 - c2*t12), 0.0, t12, t25 + L_1*(s2*(c3*(s3*gz + c3*t21) - s3*t23) + t26), t27 - L_1*(s2*(c3*(t5*t5 + qd3*qd3) + s3*(qdd3 + t7)) + c2*t14), t29, t30, t25 + L_1*(t26 + s2*(c4*(s4*gz + c4*t21) - s4*t24)), t31 - L_1*(s2*(c4*(t9*t9 + qd4*qd4) + s4*(qdd4 + t11)) + c2*t16), t33, t34], [0.0, 0.0, 0.0, 0.0, 0.0, t20, 0.0, t12, t25, t27, t29, t30, t25, t31, t33, t34], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t23, t7, qdd3, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t24, t11, qdd4]])
+    return np.array((0.0, t1, 0.0, qdd1, L_1*(s2*t19 + c2*t20), t20 - L_1*(s2*t3 - c2*t12), 0.0, t12, t25 + L_1*(s2*(c3*(s3*gz + c3*t21) - s3*t23) + t26), t27 - L_1*(s2*(c3*(t5*t5 + qd3*qd3) + s3*(qdd3 + t7)) + c2*t14), t29, t30, t25 + L_1*(t26 + s2*(c4*(s4*gz + c4*t21) - s4*t24)), t31 - L_1*(s2*(c4*(t9*t9 + qd4*qd4) + s4*(qdd4 + t11)) + c2*t16), t33, t34, 0.0, 0.0, 0.0, 0.0, 0.0, t20, 0.0, t12, t25, t27, t29, t30, t25, t31, t33, t34, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t23, t7, qdd3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t24, t11, qdd4,)).reshape(4, 16)
 
 
 def standard_parameters(p):
@@ -603,7 +605,7 @@ def standard_parameters(p):
     t6 = Lcog2*t2
     t7 = Lcog3*t3
     t8 = Lcog4*t4
-    return np.array([m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8])
+    return np.array((m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8,))
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -652,7 +654,7 @@ def base_regressor(q, qd, qdd, k, g):
     t27 = s4*qd4*t9
     t28 = -(t27 + c4*t15)
     t29 = t27 - c4*t10
-    return np.array([[t1, qdd1, t19 - L_1*(s2*t3 - c2*t12), t12, t22 - L_1*(s2*(c3*(t5*t5 + qd3*qd3) + s3*(qdd3 + t7)) + c2*t14), t24, t25, t26 - L_1*(s2*(c4*(t9*t9 + qd4*qd4) + s4*(qdd4 + t11)) + c2*t16), t28, t29], [0.0, 0.0, t19, t12, t22, t24, t25, t26, t28, t29], [0.0, 0.0, 0.0, 0.0, c3*gz - s3*t20, t7, qdd3, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c4*gz - s4*t20, t11, qdd4]])
+    return np.array((t1, qdd1, t19 - L_1*(s2*t3 - c2*t12), t12, t22 - L_1*(s2*(c3*(t5*t5 + qd3*qd3) + s3*(qdd3 + t7)) + c2*t14), t24, t25, t26 - L_1*(s2*(c4*(t9*t9 + qd4*qd4) + s4*(qdd4 + t11)) + c2*t16), t28, t29, 0.0, 0.0, t19, t12, t22, t24, t25, t26, t28, t29, 0.0, 0.0, 0.0, 0.0, c3*gz - s3*t20, t7, qdd3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c4*gz - s4*t20, t11, qdd4,)).reshape(4, 10)
 
 
 def base_parameters(p):
@@ -668,7 +670,7 @@ def base_parameters(p):
     t6 = Lcog4*t4
     t7 = L_2*L_2
     t8 = L_1*L_1
-    return np.array([L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t8 + m_3*t8 + Lcog1*t1 + m_2*t8, L_2*m_3 + t2 + L_2*m_4, m_4*t7 + Lcog2*t2 + m_3*t7, t3, t5, t5, t4, t6, t6])
+    return np.array((L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t8 + m_3*t8 + Lcog1*t1 + m_2*t8, L_2*m_3 + t2 + L_2*m_4, m_4*t7 + Lcog2*t2 + m_3*t7, t3, t5, t5, t4, t6, t6,))
 
 
 def floor_base_regressor(q, qd, qdd, k, g):
@@ -716,7 +718,7 @@ def floor_base_regressor(q, qd, qdd, k, g):
     t26 = s4*qd4*t8
     t27 = -(t26 + c4*t14)
     t28 = t26 - c4*t9
-    return np.array([[qdd1, t18 - L_1*(s2*t2 - c2*t11), t11, t21 - L_1*(s2*(c3*(t4*t4 + qd3*qd3) + s3*(qdd3 + t6)) + c2*t13), t23, t24, t25 - L_1*(s2*(c4*(t8*t8 + qd4*qd4) + s4*(qdd4 + t10)) + c2*t15), t27, t28], [0.0, t18, t11, t21, t23, t24, t25, t27, t28], [0.0, 0.0, 0.0, c3*gz - s3*t19, t6, qdd3, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c4*gz - s4*t19, t10, qdd4]])
+    return np.array((qdd1, t18 - L_1*(s2*t2 - c2*t11), t11, t21 - L_1*(s2*(c3*(t4*t4 + qd3*qd3) + s3*(qdd3 + t6)) + c2*t13), t23, t24, t25 - L_1*(s2*(c4*(t8*t8 + qd4*qd4) + s4*(qdd4 + t10)) + c2*t15), t27, t28, 0.0, t18, t11, t21, t23, t24, t25, t27, t28, 0.0, 0.0, 0.0, c3*gz - s3*t19, t6, qdd3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c4*gz - s4*t19, t10, qdd4,)).reshape(4, 9)
 
 
 def floor_base_parameters(p):
@@ -731,7 +733,7 @@ def floor_base_parameters(p):
     t5 = Lcog4*t3
     t6 = L_2*L_2
     t7 = L_1*L_1
-    return np.array([m_4*t7 + m_3*t7 + Lcog1*Lcog1*m_1 + m_2*t7, L_2*m_3 + t1 + L_2*m_4, m_4*t6 + Lcog2*t1 + m_3*t6, t2, t4, t4, t3, t5, t5])
+    return np.array((m_4*t7 + m_3*t7 + Lcog1*Lcog1*m_1 + m_2*t7, L_2*m_3 + t1 + L_2*m_4, m_4*t6 + Lcog2*t1 + m_3*t6, t2, t4, t4, t3, t5, t5,))
 
 
 def mass_matrix_many(q, p):

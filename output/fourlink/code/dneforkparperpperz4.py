@@ -118,6 +118,8 @@ def _parameters(p, names=None, label="p", harmless=ZEROED):
     motion; k may be given all of p); a name fixed by the spec's values (VALUES), unknown, or ZEROED where
     it would count (pi and V read those as 0) is an error, not a value silently unused."""
     names = PARAMETERS if names is None else names
+    if type(p) in (list, tuple) or (type(p) is np.ndarray and p.dtype.names is None):  # the common case first
+        return _vector(p, len(names), label)
     if type(p) is np.void or (type(p) is np.ndarray and p.dtype.names):
         p = {name: p[name] for name in p.dtype.names}
     if type(p) is not np.ndarray and hasattr(p, "keys"):  # a dict, any Mapping, a pandas Series
@@ -195,7 +197,7 @@ def mass_matrix(q, p):
     t13 = t11 + L_1*t12
     t14 = -(L_1*s2*s3*t2)
     t15 = t8 + L_1*c2*t6
-    return np.array([[Lcog1*Lcog1*m_1 + t11 + L_1*(t12 + t12 + L_1*(m_3 + m_2 + m_4)), t13, t14, t15], [t13, t11, 0.0, t8], [t14, 0.0, t4, 0.0], [t15, t8, 0.0, t5]])
+    return np.array((Lcog1*Lcog1*m_1 + t11 + L_1*(t12 + t12 + L_1*(m_3 + m_2 + m_4)), t13, t14, t15, t13, t11, 0.0, t8, t14, 0.0, t4, 0.0, t15, t8, 0.0, t5,)).reshape(4, 4)
 
 
 def gravity(q, p, g):
@@ -224,7 +226,7 @@ def gravity(q, p, g):
     t9 = m_4*t3
     t10 = s4*m_4*(c4*gz - s4*t4) - c4*t8
     t11 = Lcog2*t5 - (s4*Lcog4*t9 + L_2*t10) + c3*Lcog3*t7 + L_2*t7
-    return np.array([Lcog1*m_1*t2 + t11 + L_1*(s2*(m_2*t3 + t9 + c3*m_3*(c3*t3 + s3*gz) - s3*t6) + c2*(t7 + t5 - t10)), t11, Lcog3*t6, Lcog4*t8])
+    return np.array((Lcog1*m_1*t2 + t11 + L_1*(s2*(m_2*t3 + t9 + c3*m_3*(c3*t3 + s3*gz) - s3*t6) + c2*(t7 + t5 - t10)), t11, Lcog3*t6, Lcog4*t8,))
 
 
 def velocity_terms(q, qd, p):
@@ -261,7 +263,7 @@ def velocity_terms(q, qd, p):
     t19 = m_4*t9 + t2*(t17 + t17)
     t20 = s4*(m_4*s4*t5 - t2*(t16*t16 + qd4*qd4)) + c4*t18
     t21 = Lcog2*t7 + s4*Lcog4*t19 + L_2*t20 + c3*Lcog3*t14 + L_2*t14
-    return np.array([t21 - L_1*(s2*(m_2*t4 + Lcog2*m_2*t8 + t19 + c3*(m_3*c3*t9 + t1*(t11*t11 + qd3*qd3)) + s3*t13) - c2*(t14 + t7 + t20)), t21, Lcog3*t13, Lcog4*t18])
+    return np.array((t21 - L_1*(s2*(m_2*t4 + Lcog2*m_2*t8 + t19 + c3*(m_3*c3*t9 + t1*(t11*t11 + qd3*qd3)) + s3*t13) - c2*(t14 + t7 + t20)), t21, Lcog3*t13, Lcog4*t18,))
 
 
 def inverse_dynamics(q, qd, qdd, p, g):
@@ -307,7 +309,7 @@ def inverse_dynamics(q, qd, qdd, p, g):
     t24 = m_4*t19 + t3*(t12 + t12 + s4*t17)
     t25 = s4*(t3*(t11*t11 + qd4*qd4) + m_4*(c4*gz - s4*t20)) - c4*t23
     t26 = Lcog2*t18 + s4*Lcog4*t24 - L_2*t25 + c3*Lcog3*t22 + L_2*t22
-    return np.array([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + t26 - L_1*(s2*(t1*t6 - m_2*t15 + t24 + c3*(t2*(t8*t8 + qd3*qd3) - m_3*(s3*gz - c3*t19)) + s3*t21) - c2*(t22 + t18 - t25)), t26, Lcog3*t21, Lcog4*t23])
+    return np.array((Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + t26 - L_1*(s2*(t1*t6 - m_2*t15 + t24 + c3*(t2*(t8*t8 + qd3*qd3) - m_3*(s3*gz - c3*t19)) + s3*t21) - c2*(t22 + t18 - t25)), t26, Lcog3*t21, Lcog4*t23,))
 
 
 def forward_dynamics(q, qd, tau, p, g):
@@ -387,7 +389,7 @@ def forward_dynamics(q, qd, tau, p, g):
     t50 = t46*t46*(tau4 + Lcog4*t30 - (t44*t49 + t37*t47 + t41*t48))
     t51 = t43*(t49 - t44*t50)
     t52 = t39*(t48 - (t40*t51 + t41*t50))
-    return np.array([t34*(t47 - (t37*t50 + t35*t52 - t36*t51)), t52, t51, t50])
+    return np.array((t34*(t47 - (t37*t50 + t35*t52 - t36*t51)), t52, t51, t50,))
 
 
 def B(q, p):
@@ -414,7 +416,7 @@ def B(q, p):
     t10 = t9 - s2*c4*t7
     t11 = t1*t5
     t12 = -t11
-    return np.array([[-(2.0*L_1*s2*(c3*t1 + Lcog2*m_2 + L_2*m_4 + L_2*m_3) + c2*s4*t7), t8, t10, t8, t10, 0.0], [0.0, t12, t9, t12, t9, 0.0], [t11, 0.0, 0.0, 0.0, 0.0, 0.0], [-t9, 0.0, 0.0, 0.0, 0.0, 0.0]])
+    return np.array((-(2.0*L_1*s2*(c3*t1 + Lcog2*m_2 + L_2*m_4 + L_2*m_3) + c2*s4*t7), t8, t10, t8, t10, 0.0, 0.0, t12, t9, t12, t9, 0.0, t11, 0.0, 0.0, 0.0, 0.0, 0.0, -t9, 0.0, 0.0, 0.0, 0.0, 0.0,)).reshape(4, 6)
 
 
 def C(q, p):
@@ -439,7 +441,7 @@ def C(q, p):
     t8 = Lcog3*L_1*m_3
     t9 = (Lcog3*(t5 + t5) + s3*2.0*L_2)*0.5*t1
     t10 = (t3 + t3)*0.5*Lcog4*t2
-    return np.array([[0.0, -t7, -(t8*s2*c3), -(t2*s4*(L_2 + L_1*c2))], [t7, 0.0, 0.0, -(s4*Lcog4*t4)], [t9 + t8*c2*s3, t9, 0.0, 0.0], [-(t10 - t6*s2*c4), -t10, 0.0, 0.0]])
+    return np.array((0.0, -t7, -(t8*s2*c3), -(t2*s4*(L_2 + L_1*c2)), t7, 0.0, 0.0, -(s4*Lcog4*t4), t9 + t8*c2*s3, t9, 0.0, 0.0, -(t10 - t6*s2*c4), -t10, 0.0, 0.0,)).reshape(4, 4)
 
 
 def coriolis_matrix(q, qd, p):
@@ -486,7 +488,7 @@ def coriolis_matrix(q, qd, p):
     t28 = qd2*t21
     t29 = qd1*t23
     t30 = qd1*t21
-    return np.array([[0.5*(t25 - (qd2*t19 - t24)), -(qd2*t10 + 0.5*(qd1*t19 - (t24 + t25))), -(qd3*t11*t12 - 0.5*(qd1*t20 + qd2*t20)), -(qd4*t2*s4*(L_2 + L_1*c2) - 0.5*(qd1*t22 + qd2*t22))], [qd1*t10 - t26, -t26, -(0.5*(t27 + t29)), -(qd4*s4*Lcog4*t5 - 0.5*(t28 + t30))], [qd1*(t14 + t11*t15) + 0.5*t27, qd2*t14 + 0.5*t29, 0.0, 0.0], [-(qd1*(t16 - t8*t17) + 0.5*t28), -(qd2*t16 + 0.5*t30), 0.0, 0.0]])
+    return np.array((0.5*(t25 - (qd2*t19 - t24)), -(qd2*t10 + 0.5*(qd1*t19 - (t24 + t25))), -(qd3*t11*t12 - 0.5*(qd1*t20 + qd2*t20)), -(qd4*t2*s4*(L_2 + L_1*c2) - 0.5*(qd1*t22 + qd2*t22)), qd1*t10 - t26, -t26, -(0.5*(t27 + t29)), -(qd4*s4*Lcog4*t5 - 0.5*(t28 + t30)), qd1*(t14 + t11*t15) + 0.5*t27, qd2*t14 + 0.5*t29, 0.0, 0.0, -(qd1*(t16 - t8*t17) + 0.5*t28), -(qd2*t16 + 0.5*t30), 0.0, 0.0,)).reshape(4, 4)
 
 
 def kinetic_energy(q, qd, p):
@@ -594,7 +596,7 @@ def regressor(q, qd, qdd, k, g):
     t33 = c4*qd4*t9
     t34 = t33 + s4*t15
     t35 = -(t33 - s4*t10)
-    return np.array([[0.0, t1, 0.0, qdd1, L_1*(s2*t18 + c2*t19), t19 - L_1*(s2*t3 - c2*t12), 0.0, t12, t24 + L_1*(s2*(c3*(s3*gz + c3*t20) - s3*t22) + c2*t21), t25 - L_1*(s2*(c3*(t5*t5 + qd3*qd3) + s3*(qdd3 + t7)) + c2*t14), t27, t28, -(t30 - L_1*(s2*t20 - c2*t29)), -(t32 + L_1*(s2*(t10 + t15) + c2*t31)), t34, t35], [0.0, 0.0, 0.0, 0.0, 0.0, t19, 0.0, t12, t24, t25, t27, t28, -t30, -t32, t34, t35], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t22, t7, qdd3, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t23, -t11, qdd4]])
+    return np.array((0.0, t1, 0.0, qdd1, L_1*(s2*t18 + c2*t19), t19 - L_1*(s2*t3 - c2*t12), 0.0, t12, t24 + L_1*(s2*(c3*(s3*gz + c3*t20) - s3*t22) + c2*t21), t25 - L_1*(s2*(c3*(t5*t5 + qd3*qd3) + s3*(qdd3 + t7)) + c2*t14), t27, t28, -(t30 - L_1*(s2*t20 - c2*t29)), -(t32 + L_1*(s2*(t10 + t15) + c2*t31)), t34, t35, 0.0, 0.0, 0.0, 0.0, 0.0, t19, 0.0, t12, t24, t25, t27, t28, -t30, -t32, t34, t35, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t22, t7, qdd3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t23, -t11, qdd4,)).reshape(4, 16)
 
 
 def standard_parameters(p):
@@ -610,7 +612,7 @@ def standard_parameters(p):
     t6 = Lcog2*t2
     t7 = Lcog3*t3
     t8 = Lcog4*t4
-    return np.array([m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8])
+    return np.array((m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8,))
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -659,7 +661,7 @@ def base_regressor(q, qd, qdd, k, g):
     t27 = c4*qd4*t9
     t28 = t27 + s4*t15
     t29 = -(t27 - s4*t10)
-    return np.array([[t1, qdd1, t18 - L_1*(s2*t3 - c2*t12), t12, t21 - L_1*(s2*(c3*(t5*t5 + qd3*qd3) + s3*(qdd3 + t7)) + c2*t14), t23, t24, -(t26 + L_1*(s2*(t10 + t15) + c2*t25)), t28, t29], [0.0, 0.0, t18, t12, t21, t23, t24, -t26, t28, t29], [0.0, 0.0, 0.0, 0.0, c3*gz - s3*t19, t7, qdd3, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, s4*gz + c4*t20, -t11, qdd4]])
+    return np.array((t1, qdd1, t18 - L_1*(s2*t3 - c2*t12), t12, t21 - L_1*(s2*(c3*(t5*t5 + qd3*qd3) + s3*(qdd3 + t7)) + c2*t14), t23, t24, -(t26 + L_1*(s2*(t10 + t15) + c2*t25)), t28, t29, 0.0, 0.0, t18, t12, t21, t23, t24, -t26, t28, t29, 0.0, 0.0, 0.0, 0.0, c3*gz - s3*t19, t7, qdd3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, s4*gz + c4*t20, -t11, qdd4,)).reshape(4, 10)
 
 
 def base_parameters(p):
@@ -675,7 +677,7 @@ def base_parameters(p):
     t6 = Lcog4*t4
     t7 = L_2*L_2
     t8 = L_1*L_1
-    return np.array([L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t8 + m_3*t8 + Lcog1*t1 + m_2*t8, t2 + L_2*m_4 + L_2*m_3, m_4*t7 + Lcog2*t2 + m_3*t7, t3, t5, t5, t4, t6, t6])
+    return np.array((L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t8 + m_3*t8 + Lcog1*t1 + m_2*t8, t2 + L_2*m_4 + L_2*m_3, m_4*t7 + Lcog2*t2 + m_3*t7, t3, t5, t5, t4, t6, t6,))
 
 
 def floor_base_regressor(q, qd, qdd, k, g):
@@ -723,7 +725,7 @@ def floor_base_regressor(q, qd, qdd, k, g):
     t26 = c4*qd4*t8
     t27 = t26 + s4*t14
     t28 = -(t26 - s4*t9)
-    return np.array([[qdd1, t17 - L_1*(s2*t2 - c2*t11), t11, t20 - L_1*(s2*(c3*(t4*t4 + qd3*qd3) + s3*(qdd3 + t6)) + c2*t13), t22, t23, -(t25 + L_1*(s2*(t9 + t14) + c2*t24)), t27, t28], [0.0, t17, t11, t20, t22, t23, -t25, t27, t28], [0.0, 0.0, 0.0, c3*gz - s3*t18, t6, qdd3, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, s4*gz + c4*t19, -t10, qdd4]])
+    return np.array((qdd1, t17 - L_1*(s2*t2 - c2*t11), t11, t20 - L_1*(s2*(c3*(t4*t4 + qd3*qd3) + s3*(qdd3 + t6)) + c2*t13), t22, t23, -(t25 + L_1*(s2*(t9 + t14) + c2*t24)), t27, t28, 0.0, t17, t11, t20, t22, t23, -t25, t27, t28, 0.0, 0.0, 0.0, c3*gz - s3*t18, t6, qdd3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, s4*gz + c4*t19, -t10, qdd4,)).reshape(4, 9)
 
 
 def floor_base_parameters(p):
@@ -738,7 +740,7 @@ def floor_base_parameters(p):
     t5 = Lcog4*t3
     t6 = L_2*L_2
     t7 = L_1*L_1
-    return np.array([m_4*t7 + m_3*t7 + Lcog1*Lcog1*m_1 + m_2*t7, t1 + L_2*m_4 + L_2*m_3, m_4*t6 + Lcog2*t1 + m_3*t6, t2, t4, t4, t3, t5, t5])
+    return np.array((m_4*t7 + m_3*t7 + Lcog1*Lcog1*m_1 + m_2*t7, t1 + L_2*m_4 + L_2*m_3, m_4*t6 + Lcog2*t1 + m_3*t6, t2, t4, t4, t3, t5, t5,))
 
 
 def mass_matrix_many(q, p):

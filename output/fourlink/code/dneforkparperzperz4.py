@@ -118,6 +118,8 @@ def _parameters(p, names=None, label="p", harmless=ZEROED):
     motion; k may be given all of p); a name fixed by the spec's values (VALUES), unknown, or ZEROED where
     it would count (pi and V read those as 0) is an error, not a value silently unused."""
     names = PARAMETERS if names is None else names
+    if type(p) in (list, tuple) or (type(p) is np.ndarray and p.dtype.names is None):  # the common case first
+        return _vector(p, len(names), label)
     if type(p) is np.void or (type(p) is np.ndarray and p.dtype.names):
         p = {name: p[name] for name in p.dtype.names}
     if type(p) is not np.ndarray and hasattr(p, "keys"):  # a dict, any Mapping, a pandas Series
@@ -196,7 +198,7 @@ def mass_matrix(q, p):
     t14 = t12 + L_1*t13
     t15 = t11 + L_1*c2*t9
     t16 = t8 + L_1*c2*t6
-    return np.array([[Lcog1*Lcog1*m_1 + t12 + L_1*(t13 + t13 + L_1*(m_3 + m_2 + m_4)), t14, t15, t16], [t14, t12, t11, t8], [t15, t11, t4, 0.0], [t16, t8, 0.0, t5]])
+    return np.array((Lcog1*Lcog1*m_1 + t12 + L_1*(t13 + t13 + L_1*(m_3 + m_2 + m_4)), t14, t15, t16, t14, t12, t11, t8, t15, t11, t4, 0.0, t16, t8, 0.0, t5,)).reshape(4, 4)
 
 
 def gravity(q, p, g):
@@ -226,7 +228,7 @@ def gravity(q, p, g):
     t10 = s4*m_4*(c4*gz - s4*t4) - c4*t8
     t11 = s3*m_3*(c3*gz - s3*t4) - c3*t6
     t12 = Lcog2*t5 - (s4*Lcog4*t9 + L_2*t10) - (s3*Lcog3*t7 + L_2*t11)
-    return np.array([Lcog1*m_1*t2 + t12 + L_1*(s2*(t7 + m_2*t3 + t9) + c2*(t5 - t10 - t11)), t12, Lcog3*t6, Lcog4*t8])
+    return np.array((Lcog1*m_1*t2 + t12 + L_1*(s2*(t7 + m_2*t3 + t9) + c2*(t5 - t10 - t11)), t12, Lcog3*t6, Lcog4*t8,))
 
 
 def velocity_terms(q, qd, p):
@@ -264,7 +266,7 @@ def velocity_terms(q, qd, p):
     t20 = s4*(m_4*s4*t5 - t2*(t16*t16 + qd4*qd4)) + c4*t18
     t21 = s3*(m_3*s3*t5 - t1*(t11*t11 + qd3*qd3)) + c3*t13
     t22 = Lcog2*t7 + s4*Lcog4*t19 + L_2*t20 + s3*Lcog3*t14 + L_2*t21
-    return np.array([t22 - L_1*(s2*(t14 + m_2*t4 + Lcog2*m_2*t8 + t19) - c2*(t7 + t20 + t21)), t22, Lcog3*t13, Lcog4*t18])
+    return np.array((t22 - L_1*(s2*(t14 + m_2*t4 + Lcog2*m_2*t8 + t19) - c2*(t7 + t20 + t21)), t22, Lcog3*t13, Lcog4*t18,))
 
 
 def inverse_dynamics(q, qd, qdd, p, g):
@@ -311,7 +313,7 @@ def inverse_dynamics(q, qd, qdd, p, g):
     t25 = s4*(t3*(t11*t11 + qd4*qd4) + m_4*(c4*gz - s4*t20)) - c4*t23
     t26 = s3*(t2*(t8*t8 + qd3*qd3) + m_3*(c3*gz - s3*t20)) - c3*t21
     t27 = Lcog2*t18 + s4*Lcog4*t24 - L_2*t25 + s3*Lcog3*t22 - L_2*t26
-    return np.array([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + t27 - L_1*(s2*(t22 + t1*t6 - m_2*t15 + t24) - c2*(t18 - t25 - t26)), t27, Lcog3*t21, Lcog4*t23])
+    return np.array((Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + t27 - L_1*(s2*(t22 + t1*t6 - m_2*t15 + t24) - c2*(t18 - t25 - t26)), t27, Lcog3*t21, Lcog4*t23,))
 
 
 def forward_dynamics(q, qd, tau, p, g):
@@ -393,7 +395,7 @@ def forward_dynamics(q, qd, tau, p, g):
     t52 = t48*t48*(tau4 + Lcog4*t31 + t46*t51 - (t39*t49 + t43*t50))
     t53 = t45*(t51 + t46*t52)
     t54 = t41*(t50 - (t42*t53 + t43*t52))
-    return np.array([t36*(t49 - (t39*t52 + t37*t54 + t38*t53)), t54, t53, t52])
+    return np.array((t36*(t49 - (t39*t52 + t37*t54 + t38*t53)), t54, t53, t52,))
 
 
 def B(q, p):
@@ -416,7 +418,7 @@ def B(q, p):
     t6 = t5 - s2*c3*2.0*Lcog3*L_1*m_3
     t7 = Lcog4*t2*(t3 + t3)
     t8 = t7 - s2*c4*2.0*Lcog4*L_1*m_4
-    return np.array([[-(c2*(s4*t2 + s3*t1)*2.0*L_1 + s2*2.0*L_1*(Lcog2*m_2 + L_2*m_4 + L_2*m_3)), t6, t8, t6, t8, 0.0], [0.0, t5, t7, t5, t7, 0.0], [-t5, 0.0, 0.0, 0.0, 0.0, 0.0], [-t7, 0.0, 0.0, 0.0, 0.0, 0.0]])
+    return np.array((-(c2*(s4*t2 + s3*t1)*2.0*L_1 + s2*2.0*L_1*(Lcog2*m_2 + L_2*m_4 + L_2*m_3)), t6, t8, t6, t8, 0.0, 0.0, t5, t7, t5, t7, 0.0, -t5, 0.0, 0.0, 0.0, 0.0, 0.0, -t7, 0.0, 0.0, 0.0, 0.0, 0.0,)).reshape(4, 6)
 
 
 def C(q, p):
@@ -441,7 +443,7 @@ def C(q, p):
     t8 = L_1*c2*(s4*t2 + s3*t1) + s2*L_1*(Lcog2*m_2 + t4 + t6)
     t9 = (t5 + t5)*0.5*Lcog3*t1
     t10 = (t3 + t3)*0.5*Lcog4*t2
-    return np.array([[0.0, -t8, -(t1*s3*t7), -(t2*s4*t7)], [t8, 0.0, -(s3*Lcog3*t6), -(s4*Lcog4*t4)], [-(t9 - Lcog3*L_1*m_3*s2*c3), -t9, 0.0, 0.0], [-(t10 - Lcog4*L_1*m_4*s2*c4), -t10, 0.0, 0.0]])
+    return np.array((0.0, -t8, -(t1*s3*t7), -(t2*s4*t7), t8, 0.0, -(s3*Lcog3*t6), -(s4*Lcog4*t4), -(t9 - Lcog3*L_1*m_3*s2*c3), -t9, 0.0, 0.0, -(t10 - Lcog4*L_1*m_4*s2*c4), -t10, 0.0, 0.0,)).reshape(4, 4)
 
 
 def coriolis_matrix(q, qd, p):
@@ -489,7 +491,7 @@ def coriolis_matrix(q, qd, p):
     t28 = qd2*t22
     t29 = qd1*t20
     t30 = qd1*t22
-    return np.array([[0.5*(t25 - (qd2*t19 - t24)), -(qd2*t12 + 0.5*(qd1*t19 - (t24 + t25))), -(qd3*t1*s3*t11 - 0.5*(qd1*t21 + qd2*t21)), -(qd4*t2*s4*t11 - 0.5*(qd1*t23 + qd2*t23))], [qd1*t12 + t26, t26, -(qd3*s3*Lcog3*t8 - 0.5*(t27 + t29)), -(qd4*s4*Lcog4*t6 - 0.5*(t28 + t30))], [-(qd1*(t13 - t14*t15) + 0.5*t27), -(qd2*t13 + 0.5*t29), 0.0, 0.0], [-(qd1*(t16 - t17*t18) + 0.5*t28), -(qd2*t16 + 0.5*t30), 0.0, 0.0]])
+    return np.array((0.5*(t25 - (qd2*t19 - t24)), -(qd2*t12 + 0.5*(qd1*t19 - (t24 + t25))), -(qd3*t1*s3*t11 - 0.5*(qd1*t21 + qd2*t21)), -(qd4*t2*s4*t11 - 0.5*(qd1*t23 + qd2*t23)), qd1*t12 + t26, t26, -(qd3*s3*Lcog3*t8 - 0.5*(t27 + t29)), -(qd4*s4*Lcog4*t6 - 0.5*(t28 + t30)), -(qd1*(t13 - t14*t15) + 0.5*t27), -(qd2*t13 + 0.5*t29), 0.0, 0.0, -(qd1*(t16 - t17*t18) + 0.5*t28), -(qd2*t16 + 0.5*t30), 0.0, 0.0,)).reshape(4, 4)
 
 
 def kinetic_energy(q, qd, p):
@@ -601,7 +603,7 @@ def regressor(q, qd, qdd, k, g):
     t35 = c4*qd4*t9
     t36 = t35 + s4*t14
     t37 = -(t35 - s4*t10)
-    return np.array([[0.0, t1, 0.0, qdd1, L_1*(s2*t17 + c2*t18), t18 - L_1*(s2*t3 - c2*t12), 0.0, t12, -(t24 - L_1*(t25 - c2*t23)), -(t27 + L_1*(s2*(t6 + t13) + c2*t26)), t29, t30, -(t32 - L_1*(t25 - c2*t31)), -(t34 + L_1*(s2*(t10 + t14) + c2*t33)), t36, t37], [0.0, 0.0, 0.0, 0.0, 0.0, t18, 0.0, t12, -t24, -t27, t29, t30, -t32, -t34, t36, t37], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t21, -t7, qdd3, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t22, -t11, qdd4]])
+    return np.array((0.0, t1, 0.0, qdd1, L_1*(s2*t17 + c2*t18), t18 - L_1*(s2*t3 - c2*t12), 0.0, t12, -(t24 - L_1*(t25 - c2*t23)), -(t27 + L_1*(s2*(t6 + t13) + c2*t26)), t29, t30, -(t32 - L_1*(t25 - c2*t31)), -(t34 + L_1*(s2*(t10 + t14) + c2*t33)), t36, t37, 0.0, 0.0, 0.0, 0.0, 0.0, t18, 0.0, t12, -t24, -t27, t29, t30, -t32, -t34, t36, t37, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t21, -t7, qdd3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t22, -t11, qdd4,)).reshape(4, 16)
 
 
 def standard_parameters(p):
@@ -617,7 +619,7 @@ def standard_parameters(p):
     t6 = Lcog2*t2
     t7 = Lcog3*t3
     t8 = Lcog4*t4
-    return np.array([m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8])
+    return np.array((m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8,))
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -666,7 +668,7 @@ def base_regressor(q, qd, qdd, k, g):
     t27 = c4*qd4*t9
     t28 = t27 + s4*t14
     t29 = -(t27 - s4*t10)
-    return np.array([[t1, qdd1, t17 - L_1*(s2*t3 - c2*t12), t12, -(t21 + L_1*(s2*(t6 + t13) + c2*t20)), t23, t24, -(t26 + L_1*(s2*(t10 + t14) + c2*t25)), t28, t29], [0.0, 0.0, t17, t12, -t21, t23, t24, -t26, t28, t29], [0.0, 0.0, 0.0, 0.0, s3*gz + c3*t19, -t7, qdd3, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, s4*gz + c4*t19, -t11, qdd4]])
+    return np.array((t1, qdd1, t17 - L_1*(s2*t3 - c2*t12), t12, -(t21 + L_1*(s2*(t6 + t13) + c2*t20)), t23, t24, -(t26 + L_1*(s2*(t10 + t14) + c2*t25)), t28, t29, 0.0, 0.0, t17, t12, -t21, t23, t24, -t26, t28, t29, 0.0, 0.0, 0.0, 0.0, s3*gz + c3*t19, -t7, qdd3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, s4*gz + c4*t19, -t11, qdd4,)).reshape(4, 10)
 
 
 def base_parameters(p):
@@ -682,7 +684,7 @@ def base_parameters(p):
     t6 = Lcog4*t4
     t7 = L_2*L_2
     t8 = L_1*L_1
-    return np.array([L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t8 + m_3*t8 + Lcog1*t1 + m_2*t8, t2 + L_2*m_4 + L_2*m_3, m_4*t7 + Lcog2*t2 + m_3*t7, t3, t5, t5, t4, t6, t6])
+    return np.array((L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t8 + m_3*t8 + Lcog1*t1 + m_2*t8, t2 + L_2*m_4 + L_2*m_3, m_4*t7 + Lcog2*t2 + m_3*t7, t3, t5, t5, t4, t6, t6,))
 
 
 def floor_base_regressor(q, qd, qdd, k, g):
@@ -730,7 +732,7 @@ def floor_base_regressor(q, qd, qdd, k, g):
     t26 = c4*qd4*t8
     t27 = t26 + s4*t13
     t28 = -(t26 - s4*t9)
-    return np.array([[qdd1, t16 - L_1*(s2*t2 - c2*t11), t11, -(t20 + L_1*(s2*(t5 + t12) + c2*t19)), t22, t23, -(t25 + L_1*(s2*(t9 + t13) + c2*t24)), t27, t28], [0.0, t16, t11, -t20, t22, t23, -t25, t27, t28], [0.0, 0.0, 0.0, s3*gz + c3*t18, -t6, qdd3, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, s4*gz + c4*t18, -t10, qdd4]])
+    return np.array((qdd1, t16 - L_1*(s2*t2 - c2*t11), t11, -(t20 + L_1*(s2*(t5 + t12) + c2*t19)), t22, t23, -(t25 + L_1*(s2*(t9 + t13) + c2*t24)), t27, t28, 0.0, t16, t11, -t20, t22, t23, -t25, t27, t28, 0.0, 0.0, 0.0, s3*gz + c3*t18, -t6, qdd3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, s4*gz + c4*t18, -t10, qdd4,)).reshape(4, 9)
 
 
 def floor_base_parameters(p):
@@ -745,7 +747,7 @@ def floor_base_parameters(p):
     t5 = Lcog4*t3
     t6 = L_2*L_2
     t7 = L_1*L_1
-    return np.array([m_4*t7 + m_3*t7 + Lcog1*Lcog1*m_1 + m_2*t7, t1 + L_2*m_4 + L_2*m_3, m_4*t6 + Lcog2*t1 + m_3*t6, t2, t4, t4, t3, t5, t5])
+    return np.array((m_4*t7 + m_3*t7 + Lcog1*Lcog1*m_1 + m_2*t7, t1 + L_2*m_4 + L_2*m_3, m_4*t6 + Lcog2*t1 + m_3*t6, t2, t4, t4, t3, t5, t5,))
 
 
 def mass_matrix_many(q, p):

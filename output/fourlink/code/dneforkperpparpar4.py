@@ -118,6 +118,8 @@ def _parameters(p, names=None, label="p", harmless=ZEROED):
     motion; k may be given all of p); a name fixed by the spec's values (VALUES), unknown, or ZEROED where
     it would count (pi and V read those as 0) is an error, not a value silently unused."""
     names = PARAMETERS if names is None else names
+    if type(p) in (list, tuple) or (type(p) is np.ndarray and p.dtype.names is None):  # the common case first
+        return _vector(p, len(names), label)
     if type(p) is np.void or (type(p) is np.ndarray and p.dtype.names):
         p = {name: p[name] for name in p.dtype.names}
     if type(p) is not np.ndarray and hasattr(p, "keys"):  # a dict, any Mapping, a pandas Series
@@ -201,7 +203,7 @@ def mass_matrix(q, p):
     t19 = c2*s2
     t20 = t5 + L_2*t12
     t21 = t6 + L_2*t7
-    return np.array([[Lcog1*Lcog1*m_1 + t17 + s2*s2*(t9 + t14 - t17) - (t6*c4*s4 + L_2*t8 + t5*c3*s3 + L_2*t13)*(t19 + t19) + L_1*(t18 + t18 + L_1*(m_3 + m_2 + m_4)), 0.0, 0.0, 0.0], [0.0, t4 + t6 + t11 + t5 + t16, t20, t21], [0.0, t20, t5, 0.0], [0.0, t21, 0.0, t6]])
+    return np.array((Lcog1*Lcog1*m_1 + t17 + s2*s2*(t9 + t14 - t17) - (t6*c4*s4 + L_2*t8 + t5*c3*s3 + L_2*t13)*(t19 + t19) + L_1*(t18 + t18 + L_1*(m_3 + m_2 + m_4)), 0.0, 0.0, 0.0, 0.0, t4 + t6 + t11 + t5 + t16, t20, t21, 0.0, t20, t5, 0.0, 0.0, t21, 0.0, t6,)).reshape(4, 4)
 
 
 def gravity(q, p, g):
@@ -229,7 +231,7 @@ def gravity(q, p, g):
     t6 = t2*(c2*c4 - s2*s4)
     t7 = t6 + t5 + t4 + L_1*m_4 + L_1*m_3 + Lcog1*m_1 + L_1*m_2
     t8 = t2*s24 + s2*t3 + t1*s23
-    return np.array([-(gx*s1*t7 - gy*c1*t7), gz*(t6 + t4 + t5) - (gx*c1*t8 + gy*s1*t8), gz*t5 - (gx*t1*c1*s23 + gy*t1*s1*s23), gz*t6 - (gx*t2*c1*s24 + gy*t2*s1*s24)])
+    return np.array((-(gx*s1*t7 - gy*c1*t7), gz*(t6 + t4 + t5) - (gx*c1*t8 + gy*s1*t8), gz*t5 - (gx*t1*c1*s23 + gy*t1*s1*s23), gz*t6 - (gx*t2*c1*s24 + gy*t2*s1*s24),))
 
 
 def velocity_terms(q, qd, p):
@@ -274,7 +276,7 @@ def velocity_terms(q, qd, p):
     t27 = m_4*t13 + t3*(c4*t9 + s4*t8 + qd4*t23 + t23*t25)
     t28 = Lcog4*t27
     t29 = Lcog4*t26
-    return np.array([s2*(s4*t28 + s3*t21) - c2*(Lcog2*t12 + c4*t28 + L_2*t27 + c3*t21 + L_2*t20) - L_1*(t20 + t12 + t27), Lcog2*(m_2*t5 + t1*t10) + t29 - L_2*(s4*(m_4*(c4*t14 - s4*t15) + t3*(t24*t24 + t25*t25)) - c4*t26) + t22 - L_2*(s3*(m_3*(c3*t14 - s3*t15) + t2*(t17*t17 + t18*t18)) - c3*t19), t22, t29])
+    return np.array((s2*(s4*t28 + s3*t21) - c2*(Lcog2*t12 + c4*t28 + L_2*t27 + c3*t21 + L_2*t20) - L_1*(t20 + t12 + t27), Lcog2*(m_2*t5 + t1*t10) + t29 - L_2*(s4*(m_4*(c4*t14 - s4*t15) + t3*(t24*t24 + t25*t25)) - c4*t26) + t22 - L_2*(s3*(m_3*(c3*t14 - s3*t15) + t2*(t17*t17 + t18*t18)) - c3*t19), t22, t29,))
 
 
 def inverse_dynamics(q, qd, qdd, p, g):
@@ -326,7 +328,7 @@ def inverse_dynamics(q, qd, qdd, p, g):
     t30 = m_4*t24 - t3*(t11*t13 + qd4*t11 + c4*t18 + s4*t17)
     t31 = Lcog4*t30
     t32 = Lcog4*t29
-    return np.array([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) - (s2*(s4*t31 + s3*t27) - c2*(Lcog2*t21 + c4*t31 + L_2*t30 + c3*t27 + L_2*t26) - L_1*(t26 + t21 + t30)), Lcog2*(m_2*t16 + t1*t19) + t32 - L_2*(s4*(t3*(t12*t12 + t13*t13) + m_4*(c4*t22 - s4*t23)) - c4*t29) + t28 - L_2*(s3*(t2*(t9*t9 + t10*t10) + m_3*(c3*t22 - s3*t23)) - c3*t25), t28, t32])
+    return np.array((Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) - (s2*(s4*t31 + s3*t27) - c2*(Lcog2*t21 + c4*t31 + L_2*t30 + c3*t27 + L_2*t26) - L_1*(t26 + t21 + t30)), Lcog2*(m_2*t16 + t1*t19) + t32 - L_2*(s4*(t3*(t12*t12 + t13*t13) + m_4*(c4*t22 - s4*t23)) - c4*t29) + t28 - L_2*(s3*(t2*(t9*t9 + t10*t10) + m_3*(c3*t22 - s3*t23)) - c3*t25), t28, t32,))
 
 
 def forward_dynamics(q, qd, tau, p, g):
@@ -415,7 +417,7 @@ def forward_dynamics(q, qd, tau, p, g):
     t59 = t54*(tau3 - t44 - t51*t58)
     t60 = t57*t57*(tau4 - t48 - (t52*t58 - t55*t59))
     t61 = t54*(t59 + t55*t60)
-    return np.array([t49*(tau1 - (Lcog1*m_1*t22 + s2*(s4*t47 + s3*t43) + c2*(Lcog2*t38 - (c4*t47 + L_2*t46) - (c3*t43 + L_2*t42)) - L_1*(t42 - (t38 - t46))))*t49, t50*(t58 - (t51*t61 + t52*t60)), t61, t60])
+    return np.array((t49*(tau1 - (Lcog1*m_1*t22 + s2*(s4*t47 + s3*t43) + c2*(Lcog2*t38 - (c4*t47 + L_2*t46) - (c3*t43 + L_2*t42)) - L_1*(t42 - (t38 - t46))))*t49, t50*(t58 - (t51*t61 + t52*t60)), t61, t60,))
 
 
 def B(q, p):
@@ -448,7 +450,7 @@ def B(q, p):
     t9 = 2.0*L_1
     t10 = 2.0*Lcog3*t5
     t11 = 2.0*Lcog4*t4
-    return np.array([[-(s2x24*t11 + s2x23*t10 + s24*2.0*Lcog4*L_1*m_4 + s23*2.0*Lcog3*L_1*m_3 + s2*2.0*L_1*(t5 + t1 + t4) + Lcog4*t3*s2x22x4 + s2x2*(m_4*t7 + Lcog2*t1 + m_3*t7) + Lcog3*t2*s2x22x3), -(t2*(s23*t9 + Lcog3*s2x22x3 + L_2*s3 + L_2*s2x23)), -(t3*(s24*t9 + Lcog4*s2x22x4 + L_2*s4 + L_2*s2x24)), 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, -(s3*t10), -(s4*t11), 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]])
+    return np.array((-(s2x24*t11 + s2x23*t10 + s24*2.0*Lcog4*L_1*m_4 + s23*2.0*Lcog3*L_1*m_3 + s2*2.0*L_1*(t5 + t1 + t4) + Lcog4*t3*s2x22x4 + s2x2*(m_4*t7 + Lcog2*t1 + m_3*t7) + Lcog3*t2*s2x22x3), -(t2*(s23*t9 + Lcog3*s2x22x3 + L_2*s3 + L_2*s2x23)), -(t3*(s24*t9 + Lcog4*s2x22x4 + L_2*s4 + L_2*s2x24)), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -(s3*t10), -(s4*t11), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,)).reshape(4, 6)
 
 
 def C(q, p):
@@ -483,7 +485,7 @@ def C(q, p):
     t11 = s3*t9
     t12 = s4*t10
     t13 = 2.0*L_1
-    return np.array([[0.0, 0.0, 0.0, 0.0], [s2x24*t10 + s2x23*t9 + s24*Lcog4*L_1*m_4 + s23*Lcog3*L_1*m_3 + s2x22x4*0.5*Lcog4*t3 + s2x22x3*0.5*Lcog3*t2 + s2x2*0.5*(m_4*t7 + Lcog2*t1 + m_3*t7) + s2*L_1*(t5 + t1 + t4), 0.0, -t11, -t12], [(s23*t13 + Lcog3*s2x22x3 + L_2*s3 + L_2*s2x23)*0.5*t2, t11, 0.0, 0.0], [(s24*t13 + Lcog4*s2x22x4 + L_2*s4 + L_2*s2x24)*0.5*t3, t12, 0.0, 0.0]])
+    return np.array((0.0, 0.0, 0.0, 0.0, s2x24*t10 + s2x23*t9 + s24*Lcog4*L_1*m_4 + s23*Lcog3*L_1*m_3 + s2x22x4*0.5*Lcog4*t3 + s2x22x3*0.5*Lcog3*t2 + s2x2*0.5*(m_4*t7 + Lcog2*t1 + m_3*t7) + s2*L_1*(t5 + t1 + t4), 0.0, -t11, -t12, (s23*t13 + Lcog3*s2x22x3 + L_2*s3 + L_2*s2x23)*0.5*t2, t11, 0.0, 0.0, (s24*t13 + Lcog4*s2x22x4 + L_2*s4 + L_2*s2x24)*0.5*t3, t12, 0.0, 0.0,)).reshape(4, 4)
 
 
 def coriolis_matrix(q, qd, p):
@@ -534,7 +536,7 @@ def coriolis_matrix(q, qd, p):
     t26 = t3*t21
     t27 = s3*t22
     t28 = s4*t23
-    return np.array([[-(0.5*(qd4*t26 + qd2*t24 + qd3*t25)), -(0.5*qd1*t24), -(0.5*qd1*t25), -(0.5*qd1*t26)], [qd1*(s2x24*t16 + s2x23*t15 + s24*t14 + s23*t13 + s2x22x4*0.5*t5 + s2x22x3*0.5*t4 + s2x2*0.5*t10 + s2*t12), -(0.5*(qd3*t27 + qd4*t28)), -(qd3*t17 + 0.5*qd2*t27), -(qd4*t18 + 0.5*qd2*t28)], [qd1*t20*0.5*t2, qd2*t17, 0.0, 0.0], [qd1*t21*0.5*t3, qd2*t18, 0.0, 0.0]])
+    return np.array((-(0.5*(qd4*t26 + qd2*t24 + qd3*t25)), -(0.5*qd1*t24), -(0.5*qd1*t25), -(0.5*qd1*t26), qd1*(s2x24*t16 + s2x23*t15 + s24*t14 + s23*t13 + s2x22x4*0.5*t5 + s2x22x3*0.5*t4 + s2x2*0.5*t10 + s2*t12), -(0.5*(qd3*t27 + qd4*t28)), -(qd3*t17 + 0.5*qd2*t27), -(qd4*t18 + 0.5*qd2*t28), qd1*t20*0.5*t2, qd2*t17, 0.0, 0.0, qd1*t21*0.5*t3, qd2*t18, 0.0, 0.0,)).reshape(4, 4)
 
 
 def kinetic_energy(q, qd, p):
@@ -654,7 +656,7 @@ def regressor(q, qd, qdd, k, g):
     t39 = s3*t12
     t40 = c4*t18
     t41 = s4*t18
-    return np.array([[0.0, t1, 0.0, qdd1, L_1*t29, c2*t29 - t21*L_1, -(t36 + c2*t20), t36 - c2*t5, t37, -(s2*s3*t33 - c2*(c3*t33 - t24*L_2) + t24*L_1), -(s2*(t38 - s3*t22) + c2*(t39 + c3*t22)), s2*(t38 + s3*t11) + c2*(t39 - c3*t11), t37, -(s2*s4*t33 - c2*(c4*t33 - t27*L_2) + t27*L_1), -(s2*(t40 - s4*t25) + c2*(t41 + c4*t25)), s2*(t40 + s4*t17) + c2*(t41 - c4*t17)], [0.0, 0.0, 0.0, 0.0, 0.0, t30, t6, qdd2, L_2*(s3*(c3*t31 + s3*t32) + c3*t34), t34 - L_2*(s3*(t8*t8 + t9*t9) - c3*(t10 + t23)), t10, t23, L_2*(s4*(c4*t31 + s4*t32) + c4*t35), t35 - L_2*(s4*(t14*t14 + t15*t15) - c4*(t16 + t26)), t16, t26], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t34, t10, t23, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t35, t16, t26]])
+    return np.array((0.0, t1, 0.0, qdd1, L_1*t29, c2*t29 - t21*L_1, -(t36 + c2*t20), t36 - c2*t5, t37, -(s2*s3*t33 - c2*(c3*t33 - t24*L_2) + t24*L_1), -(s2*(t38 - s3*t22) + c2*(t39 + c3*t22)), s2*(t38 + s3*t11) + c2*(t39 - c3*t11), t37, -(s2*s4*t33 - c2*(c4*t33 - t27*L_2) + t27*L_1), -(s2*(t40 - s4*t25) + c2*(t41 + c4*t25)), s2*(t40 + s4*t17) + c2*(t41 - c4*t17), 0.0, 0.0, 0.0, 0.0, 0.0, t30, t6, qdd2, L_2*(s3*(c3*t31 + s3*t32) + c3*t34), t34 - L_2*(s3*(t8*t8 + t9*t9) - c3*(t10 + t23)), t10, t23, L_2*(s4*(c4*t31 + s4*t32) + c4*t35), t35 - L_2*(s4*(t14*t14 + t15*t15) - c4*(t16 + t26)), t16, t26, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t34, t10, t23, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t35, t16, t26,)).reshape(4, 16)
 
 
 def standard_parameters(p):
@@ -670,7 +672,7 @@ def standard_parameters(p):
     t6 = Lcog2*t2
     t7 = Lcog3*t3
     t8 = Lcog4*t4
-    return np.array([m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8])
+    return np.array((m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8,))
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -730,7 +732,7 @@ def base_regressor(q, qd, qdd, k, g):
     t38 = s3*t12
     t39 = c4*t18
     t40 = s4*t18
-    return np.array([[t1, qdd1, c2*t29 - t21*L_1, -(t36 + c2*t20), t36 - c2*t5, -(s2*s3*t33 - c2*(c3*t33 - t24*L_2) + t24*L_1), -(s2*(t37 - s3*t22) + c2*(t38 + c3*t22)), s2*(t37 + s3*t11) + c2*(t38 - c3*t11), -(s2*s4*t33 - c2*(c4*t33 - t27*L_2) + t27*L_1), -(s2*(t39 - s4*t25) + c2*(t40 + c4*t25)), s2*(t39 + s4*t17) + c2*(t40 - c4*t17)], [0.0, 0.0, t30, t6, qdd2, t34 - L_2*(s3*(t8*t8 + t9*t9) - c3*(t10 + t23)), t10, t23, t35 - L_2*(s4*(t14*t14 + t15*t15) - c4*(t16 + t26)), t16, t26], [0.0, 0.0, 0.0, 0.0, 0.0, t34, t10, t23, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t35, t16, t26]])
+    return np.array((t1, qdd1, c2*t29 - t21*L_1, -(t36 + c2*t20), t36 - c2*t5, -(s2*s3*t33 - c2*(c3*t33 - t24*L_2) + t24*L_1), -(s2*(t37 - s3*t22) + c2*(t38 + c3*t22)), s2*(t37 + s3*t11) + c2*(t38 - c3*t11), -(s2*s4*t33 - c2*(c4*t33 - t27*L_2) + t27*L_1), -(s2*(t39 - s4*t25) + c2*(t40 + c4*t25)), s2*(t39 + s4*t17) + c2*(t40 - c4*t17), 0.0, 0.0, t30, t6, qdd2, t34 - L_2*(s3*(t8*t8 + t9*t9) - c3*(t10 + t23)), t10, t23, t35 - L_2*(s4*(t14*t14 + t15*t15) - c4*(t16 + t26)), t16, t26, 0.0, 0.0, 0.0, 0.0, 0.0, t34, t10, t23, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t35, t16, t26,)).reshape(4, 11)
 
 
 def base_parameters(p):
@@ -747,7 +749,7 @@ def base_parameters(p):
     t7 = L_2*L_2
     t8 = L_1*L_1
     t9 = m_4*t7 + Lcog2*t2 + m_3*t7
-    return np.array([L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t8 + m_3*t8 + Lcog1*t1 + m_2*t8, L_2*m_3 + t2 + L_2*m_4, t9, t9, t3, t5, t5, t4, t6, t6])
+    return np.array((L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t8 + m_3*t8 + Lcog1*t1 + m_2*t8, L_2*m_3 + t2 + L_2*m_4, t9, t9, t3, t5, t5, t4, t6, t6,))
 
 
 def floor_base_regressor(q, qd, qdd, k, g):
@@ -806,7 +808,7 @@ def floor_base_regressor(q, qd, qdd, k, g):
     t37 = s3*t11
     t38 = c4*t17
     t39 = s4*t17
-    return np.array([[qdd1, c2*t28 - t20*L_1, -(t35 + c2*t19), t35 - c2*t4, -(s2*s3*t32 - c2*(c3*t32 - t23*L_2) + t23*L_1), -(s2*(t36 - s3*t21) + c2*(t37 + c3*t21)), s2*(t36 + s3*t10) + c2*(t37 - c3*t10), -(s2*s4*t32 - c2*(c4*t32 - t26*L_2) + t26*L_1), -(s2*(t38 - s4*t24) + c2*(t39 + c4*t24)), s2*(t38 + s4*t16) + c2*(t39 - c4*t16)], [0.0, t29, t5, qdd2, t33 - L_2*(s3*(t7*t7 + t8*t8) - c3*(t9 + t22)), t9, t22, t34 - L_2*(s4*(t13*t13 + t14*t14) - c4*(t15 + t25)), t15, t25], [0.0, 0.0, 0.0, 0.0, t33, t9, t22, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t34, t15, t25]])
+    return np.array((qdd1, c2*t28 - t20*L_1, -(t35 + c2*t19), t35 - c2*t4, -(s2*s3*t32 - c2*(c3*t32 - t23*L_2) + t23*L_1), -(s2*(t36 - s3*t21) + c2*(t37 + c3*t21)), s2*(t36 + s3*t10) + c2*(t37 - c3*t10), -(s2*s4*t32 - c2*(c4*t32 - t26*L_2) + t26*L_1), -(s2*(t38 - s4*t24) + c2*(t39 + c4*t24)), s2*(t38 + s4*t16) + c2*(t39 - c4*t16), 0.0, t29, t5, qdd2, t33 - L_2*(s3*(t7*t7 + t8*t8) - c3*(t9 + t22)), t9, t22, t34 - L_2*(s4*(t13*t13 + t14*t14) - c4*(t15 + t25)), t15, t25, 0.0, 0.0, 0.0, 0.0, t33, t9, t22, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t34, t15, t25,)).reshape(4, 10)
 
 
 def floor_base_parameters(p):
@@ -822,7 +824,7 @@ def floor_base_parameters(p):
     t6 = L_2*L_2
     t7 = L_1*L_1
     t8 = m_4*t6 + Lcog2*t1 + m_3*t6
-    return np.array([m_4*t7 + m_3*t7 + Lcog1*Lcog1*m_1 + m_2*t7, L_2*m_3 + t1 + L_2*m_4, t8, t8, t2, t4, t4, t3, t5, t5])
+    return np.array((m_4*t7 + m_3*t7 + Lcog1*Lcog1*m_1 + m_2*t7, L_2*m_3 + t1 + L_2*m_4, t8, t8, t2, t4, t4, t3, t5, t5,))
 
 
 def mass_matrix_many(q, p):

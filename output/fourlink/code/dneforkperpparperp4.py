@@ -121,6 +121,8 @@ def _parameters(p, names=None, label="p", harmless=ZEROED):
     motion; k may be given all of p); a name fixed by the spec's values (VALUES), unknown, or ZEROED where
     it would count (pi and V read those as 0) is an error, not a value silently unused."""
     names = PARAMETERS if names is None else names
+    if type(p) in (list, tuple) or (type(p) is np.ndarray and p.dtype.names is None):  # the common case first
+        return _vector(p, len(names), label)
     if type(p) is np.void or (type(p) is np.ndarray and p.dtype.names):
         p = {name: p[name] for name in p.dtype.names}
     if type(p) is not np.ndarray and hasattr(p, "keys"):  # a dict, any Mapping, a pandas Series
@@ -204,7 +206,7 @@ def mass_matrix(q, p):
     t19 = -(s2*(t6*c4*s4 + L_2*s4*t3))
     t20 = t5 + L_2*t11
     t21 = -(c2*(t6 + L_2*t7) + L_1*t7)
-    return np.array([[Lcog1*Lcog1*m_1 + t16 + s2*s2*(t8 + t13 - t16) - (t5*c3*s3 + L_2*t12)*(t18 + t18) + L_1*(t17 + t17 + L_1*(m_3 + m_2 + m_4)), t19, 0.0, t21], [t19, t4 + t6 - t8 + t10 + t5 + t15, t20, 0.0], [0.0, t20, t5, 0.0], [t21, 0.0, 0.0, t6]])
+    return np.array((Lcog1*Lcog1*m_1 + t16 + s2*s2*(t8 + t13 - t16) - (t5*c3*s3 + L_2*t12)*(t18 + t18) + L_1*(t17 + t17 + L_1*(m_3 + m_2 + m_4)), t19, 0.0, t21, t19, t4 + t6 - t8 + t10 + t5 + t15, t20, 0.0, 0.0, t20, t5, 0.0, t21, 0.0, 0.0, t6,)).reshape(4, 4)
 
 
 def gravity(q, p, g):
@@ -236,7 +238,7 @@ def gravity(q, p, g):
     t12 = Lcog4*t11
     t13 = Lcog4*t10
     t14 = s4*m_4*(c4*t3 - s4*t2) - c4*t10
-    return np.array([Lcog1*m_1*t2 - (s2*(s4*t12 + s3*t8) - c2*(Lcog2*t5 + t13 - L_2*t14 + c3*t8 + L_2*t7) - L_1*(t7 + t5 - t14)), Lcog2*m_2*t4 + c4*t12 + L_2*t11 + t9 + L_2*(s3*m_3*(c3*t3 + s3*t4) + c3*t6), t9, -t13])
+    return np.array((Lcog1*m_1*t2 - (s2*(s4*t12 + s3*t8) - c2*(Lcog2*t5 + t13 - L_2*t14 + c3*t8 + L_2*t7) - L_1*(t7 + t5 - t14)), Lcog2*m_2*t4 + c4*t12 + L_2*t11 + t9 + L_2*(s3*m_3*(c3*t3 + s3*t4) + c3*t6), t9, -t13,))
 
 
 def velocity_terms(q, qd, p):
@@ -282,7 +284,7 @@ def velocity_terms(q, qd, p):
     t28 = Lcog4*t27
     t29 = Lcog4*t26
     t30 = s4*(m_4*(c4*t14 - s4*t13) + t3*(t24*t24 + t25*t25)) - c4*t26
-    return np.array([-(s2*(s4*t28 - s3*t21) + c2*(Lcog2*t12 + t29 - L_2*t30 + c3*t21 + L_2*t20) + L_1*(t20 + t12 - t30)), Lcog2*(m_2*t5 + t1*t10) + c4*t28 + L_2*t27 + t22 - L_2*(s3*(m_3*(c3*t14 - s3*t15) + t2*(t17*t17 + t18*t18)) - c3*t19), t22, t29])
+    return np.array((-(s2*(s4*t28 - s3*t21) + c2*(Lcog2*t12 + t29 - L_2*t30 + c3*t21 + L_2*t20) + L_1*(t20 + t12 - t30)), Lcog2*(m_2*t5 + t1*t10) + c4*t28 + L_2*t27 + t22 - L_2*(s3*(m_3*(c3*t14 - s3*t15) + t2*(t17*t17 + t18*t18)) - c3*t19), t22, t29,))
 
 
 def inverse_dynamics(q, qd, qdd, p, g):
@@ -335,7 +337,7 @@ def inverse_dynamics(q, qd, qdd, p, g):
     t31 = Lcog4*t30
     t32 = Lcog4*t29
     t33 = s4*(t3*(t12*t12 + t13*t13) + m_4*(c4*t22 + s4*t24)) + c4*t29
-    return np.array([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) - (s2*(s4*t31 + s3*t27) - c2*(Lcog2*t21 + t32 + L_2*t33 + c3*t27 + L_2*t26) - L_1*(t26 + t21 + t33)), Lcog2*(m_2*t16 + t1*t19) + c4*t31 + L_2*t30 + t28 - L_2*(s3*(t2*(t9*t9 + t10*t10) + m_3*(c3*t22 - s3*t23)) - c3*t25), t28, -t32])
+    return np.array((Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) - (s2*(s4*t31 + s3*t27) - c2*(Lcog2*t21 + t32 + L_2*t33 + c3*t27 + L_2*t26) - L_1*(t26 + t21 + t33)), Lcog2*(m_2*t16 + t1*t19) + c4*t31 + L_2*t30 + t28 - L_2*(s3*(t2*(t9*t9 + t10*t10) + m_3*(c3*t22 - s3*t23)) - c3*t25), t28, -t32,))
 
 
 def forward_dynamics(q, qd, tau, p, g):
@@ -428,7 +430,7 @@ def forward_dynamics(q, qd, tau, p, g):
     t63 = t59*t59*(tau4 - t46 - (t57*t62 - (t50*t60 + t54*t61)))
     t64 = t56*(t62 - t57*t63)
     t65 = t52*(t61 - (t53*t64 - t54*t63))
-    return np.array([t48*(t60 + t49*t65 + t50*t63), t65, t64, t63])
+    return np.array((t48*(t60 + t49*t65 + t50*t63), t65, t64, t63,))
 
 
 def B(q, p):
@@ -478,7 +480,7 @@ def B(q, p):
     t22 = 4.0*L_1
     t23 = 2.0*Lcog3*t7
     t24 = t3*s2*(c4*t19 + Lcog4 - Lcog4*t17)
-    return np.array([[-(s2x23*t23 + s23*2.0*Lcog3*L_1*m_3 + s2x2m4*t21 + s2x24*t21 + s2m4*t20 + s24*t20 + t18*s2x22x4 + t18*s2x2m2x4 + s2*2.0*L_1*(t7 + t1 + t6) + s2x2*0.25*(4.0*m_4*t9 + 4.0*m_3*t9 + 2.0*t4 + 4.0*Lcog2*t1) + Lcog3*t2*s2x22x3), -(t2*(s23*2.0*L_1 + Lcog3*s2x22x3 + L_2*s3 + L_2*s2x23)), -((s2x24*t19 + s4*4.0*L_2 + s24*t22 + Lcog4*s2x22x4 - (s2x4*2.0*Lcog4 + s2x2m4*t19 + Lcog4*s2x2m2x4 + s2m4*t22))*0.25*t3), 0.0, t4*s2*(1.0 + t17), 0.0], [0.0, 0.0, -t24, -(s3*t23), -(t3*(Lcog4*s2x4 + s4*t19)), 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0], [t24, 0.0, 0.0, 0.0, 0.0, 0.0]])
+    return np.array((-(s2x23*t23 + s23*2.0*Lcog3*L_1*m_3 + s2x2m4*t21 + s2x24*t21 + s2m4*t20 + s24*t20 + t18*s2x22x4 + t18*s2x2m2x4 + s2*2.0*L_1*(t7 + t1 + t6) + s2x2*0.25*(4.0*m_4*t9 + 4.0*m_3*t9 + 2.0*t4 + 4.0*Lcog2*t1) + Lcog3*t2*s2x22x3), -(t2*(s23*2.0*L_1 + Lcog3*s2x22x3 + L_2*s3 + L_2*s2x23)), -((s2x24*t19 + s4*4.0*L_2 + s24*t22 + Lcog4*s2x22x4 - (s2x4*2.0*Lcog4 + s2x2m4*t19 + Lcog4*s2x2m2x4 + s2m4*t22))*0.25*t3), 0.0, t4*s2*(1.0 + t17), 0.0, 0.0, 0.0, -t24, -(s3*t23), -(t3*(Lcog4*s2x4 + s4*t19)), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t24, 0.0, 0.0, 0.0, 0.0, 0.0,)).reshape(4, 6)
 
 
 def C(q, p):
@@ -516,7 +518,7 @@ def C(q, p):
     t20 = m_4*L_2*s4 + t2*c4*s4
     t21 = Lcog4*t20
     t22 = s4*(m_4*L_2*c4 + t2*c4*c4) - c4*t20
-    return np.array([[-(s2*s4*t15 + c2*(t16 - L_2*t17) - L_1*t17), -(c2*(t21 - L_2*t22) - L_1*t22), 0.0, L_1*t3 + c2*L_2*t3], [Lcog2*(m_2*t8 + Lcog2*m_2*t4) + c4*t15 + L_2*t14 + t12 - L_2*(s3*(m_3*(c3*t9 - s3*t10) + t1*c23*c23) - c3*t11), t19 - L_2*(s3*(t1 + m_3*L_2*c3) - c3*t18), -(L_2*s3*t1), 0.0], [t12, t19, 0.0, 0.0], [t16, t21, 0.0, 0.0]])
+    return np.array((-(s2*s4*t15 + c2*(t16 - L_2*t17) - L_1*t17), -(c2*(t21 - L_2*t22) - L_1*t22), 0.0, L_1*t3 + c2*L_2*t3, Lcog2*(m_2*t8 + Lcog2*m_2*t4) + c4*t15 + L_2*t14 + t12 - L_2*(s3*(m_3*(c3*t9 - s3*t10) + t1*c23*c23) - c3*t11), t19 - L_2*(s3*(t1 + m_3*L_2*c3) - c3*t18), -(L_2*s3*t1), 0.0, t12, t19, 0.0, 0.0, t16, t21, 0.0, 0.0,)).reshape(4, 4)
 
 
 def coriolis_matrix(q, qd, p):
@@ -595,7 +597,7 @@ def coriolis_matrix(q, qd, p):
     t49 = Lcog4*t48
     t50 = s4*(m_4*L_2*c4 + t3*t20) - c4*t48
     t51 = qd1*t33
-    return np.array([[-(qd1*(s2*s4*t43 + c2*(t44 - L_2*t45) - L_1*t45) + 0.5*(qd4*t31 + qd2*t29 + qd3*t30)), -(qd2*(c2*(t49 - L_2*t50) - L_1*t50) + 0.5*(qd1*t29 - qd4*t32)), -(0.5*qd1*t30), qd4*(L_1*t5 + c2*L_2*t5) - 0.5*(qd1*t31 - qd2*t32)], [qd1*(Lcog2*(m_2*t36 + t1*t9) + c4*t43 + L_2*t42 + t40 - L_2*(s3*(m_3*(c3*t37 - s3*t38) + t2*c23*c23) - c3*t39)) - 0.5*qd4*t33, qd2*(t47 - L_2*(s3*(t2 + m_3*L_2*c3) - c3*t46)) - 0.5*(qd3*t34 + qd4*t35), -(qd3*L_2*s3*t2 + 0.5*qd2*t34), -(0.5*(t51 + qd2*t35))], [qd1*t40, qd2*t47, 0.0, 0.0], [qd1*t44 + 0.5*qd2*t33, qd2*t49 + 0.5*t51, 0.0, 0.0]])
+    return np.array((-(qd1*(s2*s4*t43 + c2*(t44 - L_2*t45) - L_1*t45) + 0.5*(qd4*t31 + qd2*t29 + qd3*t30)), -(qd2*(c2*(t49 - L_2*t50) - L_1*t50) + 0.5*(qd1*t29 - qd4*t32)), -(0.5*qd1*t30), qd4*(L_1*t5 + c2*L_2*t5) - 0.5*(qd1*t31 - qd2*t32), qd1*(Lcog2*(m_2*t36 + t1*t9) + c4*t43 + L_2*t42 + t40 - L_2*(s3*(m_3*(c3*t37 - s3*t38) + t2*c23*c23) - c3*t39)) - 0.5*qd4*t33, qd2*(t47 - L_2*(s3*(t2 + m_3*L_2*c3) - c3*t46)) - 0.5*(qd3*t34 + qd4*t35), -(qd3*L_2*s3*t2 + 0.5*qd2*t34), -(0.5*(t51 + qd2*t35)), qd1*t40, qd2*t47, 0.0, 0.0, qd1*t44 + 0.5*qd2*t33, qd2*t49 + 0.5*t51, 0.0, 0.0,)).reshape(4, 4)
 
 
 def kinetic_energy(q, qd, p):
@@ -714,7 +716,7 @@ def regressor(q, qd, qdd, k, g):
     t39 = s4*(t14*t14 + t15*t15) - c4*(t16 + t26)
     t40 = c4*t18
     t41 = s4*t18
-    return np.array([[0.0, t1, 0.0, qdd1, L_1*t28, c2*t28 - t21*L_1, -(t35 + c2*t20), t35 - c2*t5, c2*L_2*t32 + L_1*t32, -(s2*s3*t32 - c2*(c3*t32 - t24*L_2) + t24*L_1), -(s2*(t36 - s3*t22) + c2*(t37 + c3*t22)), s2*(t36 + s3*t11) + c2*(t37 - c3*t11), -(c2*L_2*t38 + L_1*t38), -(s2*s4*t31 - c2*(t34 + L_2*t39) - L_1*t39), -(s2*(t40 - s4*t25) + c2*t16), s2*(t40 + s4*t17) - c2*t26], [0.0, 0.0, 0.0, 0.0, 0.0, t29, t6, qdd2, L_2*(s3*(c3*t30 + s3*t31) + c3*t33), t33 - L_2*(s3*(t8*t8 + t9*t9) - c3*(t10 + t23)), t10, t23, L_2*t31, c4*t31 - (t17 + t25)*L_2, -(t41 + c4*t25), t41 - c4*t17], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t33, t10, t23, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t34, t16, t26]])
+    return np.array((0.0, t1, 0.0, qdd1, L_1*t28, c2*t28 - t21*L_1, -(t35 + c2*t20), t35 - c2*t5, c2*L_2*t32 + L_1*t32, -(s2*s3*t32 - c2*(c3*t32 - t24*L_2) + t24*L_1), -(s2*(t36 - s3*t22) + c2*(t37 + c3*t22)), s2*(t36 + s3*t11) + c2*(t37 - c3*t11), -(c2*L_2*t38 + L_1*t38), -(s2*s4*t31 - c2*(t34 + L_2*t39) - L_1*t39), -(s2*(t40 - s4*t25) + c2*t16), s2*(t40 + s4*t17) - c2*t26, 0.0, 0.0, 0.0, 0.0, 0.0, t29, t6, qdd2, L_2*(s3*(c3*t30 + s3*t31) + c3*t33), t33 - L_2*(s3*(t8*t8 + t9*t9) - c3*(t10 + t23)), t10, t23, L_2*t31, c4*t31 - (t17 + t25)*L_2, -(t41 + c4*t25), t41 - c4*t17, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t33, t10, t23, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t34, t16, t26,)).reshape(4, 16)
 
 
 def standard_parameters(p):
@@ -730,7 +732,7 @@ def standard_parameters(p):
     t6 = Lcog2*t2
     t7 = Lcog3*t3
     t8 = Lcog4*t4
-    return np.array([m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8])
+    return np.array((m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8,))
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -790,7 +792,7 @@ def base_regressor(q, qd, qdd, k, g):
     t38 = s4*(t14*t14 + t15*t15) - c4*(t16 + t26)
     t39 = c4*t18
     t40 = s4*t18
-    return np.array([[t1, qdd1, c2*t28 - t21*L_1, -(t35 + c2*t20), t35 - c2*t5, -(s2*s3*t32 - c2*(c3*t32 - t24*L_2) + t24*L_1), -(s2*(t36 - s3*t22) + c2*(t37 + c3*t22)), s2*(t36 + s3*t11) + c2*(t37 - c3*t11), -(s2*s4*t31 - c2*(t34 + L_2*t38) - L_1*t38), -(s2*(t39 - s4*t25) + c2*t16), s2*(t39 + s4*t17) - c2*t26], [0.0, 0.0, t29, t6, qdd2, t33 - L_2*(s3*(t8*t8 + t9*t9) - c3*(t10 + t23)), t10, t23, c4*t31 - (t17 + t25)*L_2, -(t40 + c4*t25), t40 - c4*t17], [0.0, 0.0, 0.0, 0.0, 0.0, t33, t10, t23, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t34, t16, t26]])
+    return np.array((t1, qdd1, c2*t28 - t21*L_1, -(t35 + c2*t20), t35 - c2*t5, -(s2*s3*t32 - c2*(c3*t32 - t24*L_2) + t24*L_1), -(s2*(t36 - s3*t22) + c2*(t37 + c3*t22)), s2*(t36 + s3*t11) + c2*(t37 - c3*t11), -(s2*s4*t31 - c2*(t34 + L_2*t38) - L_1*t38), -(s2*(t39 - s4*t25) + c2*t16), s2*(t39 + s4*t17) - c2*t26, 0.0, 0.0, t29, t6, qdd2, t33 - L_2*(s3*(t8*t8 + t9*t9) - c3*(t10 + t23)), t10, t23, c4*t31 - (t17 + t25)*L_2, -(t40 + c4*t25), t40 - c4*t17, 0.0, 0.0, 0.0, 0.0, 0.0, t33, t10, t23, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t34, t16, t26,)).reshape(4, 11)
 
 
 def base_parameters(p):
@@ -807,7 +809,7 @@ def base_parameters(p):
     t7 = L_1*L_1
     t8 = L_2*L_2
     t9 = m_4*t8 + Lcog2*t2 + m_3*t8
-    return np.array([L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t7 + m_3*t7 + Lcog1*t1 + m_2*t7, L_2*m_3 + t2 + L_2*m_4, t9, t9, t3, t5, t5, t4, t6, t6])
+    return np.array((L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t7 + m_3*t7 + Lcog1*t1 + m_2*t7, L_2*m_3 + t2 + L_2*m_4, t9, t9, t3, t5, t5, t4, t6, t6,))
 
 
 def floor_base_regressor(q, qd, qdd, k, g):
@@ -866,7 +868,7 @@ def floor_base_regressor(q, qd, qdd, k, g):
     t37 = s4*(t13*t13 + t14*t14) - c4*(t15 + t25)
     t38 = c4*t17
     t39 = s4*t17
-    return np.array([[qdd1, c2*t27 - t20*L_1, -(t34 + c2*t19), t34 - c2*t4, -(s2*s3*t31 - c2*(c3*t31 - t23*L_2) + t23*L_1), -(s2*(t35 - s3*t21) + c2*(t36 + c3*t21)), s2*(t35 + s3*t10) + c2*(t36 - c3*t10), -(s2*s4*t30 - c2*(t33 + L_2*t37) - L_1*t37), -(s2*(t38 - s4*t24) + c2*t15), s2*(t38 + s4*t16) - c2*t25], [0.0, t28, t5, qdd2, t32 - L_2*(s3*(t7*t7 + t8*t8) - c3*(t9 + t22)), t9, t22, c4*t30 - (t16 + t24)*L_2, -(t39 + c4*t24), t39 - c4*t16], [0.0, 0.0, 0.0, 0.0, t32, t9, t22, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t33, t15, t25]])
+    return np.array((qdd1, c2*t27 - t20*L_1, -(t34 + c2*t19), t34 - c2*t4, -(s2*s3*t31 - c2*(c3*t31 - t23*L_2) + t23*L_1), -(s2*(t35 - s3*t21) + c2*(t36 + c3*t21)), s2*(t35 + s3*t10) + c2*(t36 - c3*t10), -(s2*s4*t30 - c2*(t33 + L_2*t37) - L_1*t37), -(s2*(t38 - s4*t24) + c2*t15), s2*(t38 + s4*t16) - c2*t25, 0.0, t28, t5, qdd2, t32 - L_2*(s3*(t7*t7 + t8*t8) - c3*(t9 + t22)), t9, t22, c4*t30 - (t16 + t24)*L_2, -(t39 + c4*t24), t39 - c4*t16, 0.0, 0.0, 0.0, 0.0, t32, t9, t22, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t33, t15, t25,)).reshape(4, 10)
 
 
 def floor_base_parameters(p):
@@ -882,7 +884,7 @@ def floor_base_parameters(p):
     t6 = L_1*L_1
     t7 = L_2*L_2
     t8 = m_4*t7 + Lcog2*t1 + m_3*t7
-    return np.array([m_4*t6 + m_3*t6 + Lcog1*Lcog1*m_1 + m_2*t6, L_2*m_3 + t1 + L_2*m_4, t8, t8, t2, t4, t4, t3, t5, t5])
+    return np.array((m_4*t6 + m_3*t6 + Lcog1*Lcog1*m_1 + m_2*t6, L_2*m_3 + t1 + L_2*m_4, t8, t8, t2, t4, t4, t3, t5, t5,))
 
 
 def mass_matrix_many(q, p):

@@ -121,6 +121,8 @@ def _parameters(p, names=None, label="p", harmless=ZEROED):
     motion; k may be given all of p); a name fixed by the spec's values (VALUES), unknown, or ZEROED where
     it would count (pi and V read those as 0) is an error, not a value silently unused."""
     names = PARAMETERS if names is None else names
+    if type(p) in (list, tuple) or (type(p) is np.ndarray and p.dtype.names is None):  # the common case first
+        return _vector(p, len(names), label)
     if type(p) is np.void or (type(p) is np.ndarray and p.dtype.names):
         p = {name: p[name] for name in p.dtype.names}
     if type(p) is not np.ndarray and hasattr(p, "keys"):  # a dict, any Mapping, a pandas Series
@@ -206,7 +208,7 @@ def mass_matrix(q, p):
     t21 = s2*t12 + c2*t6*c4*s4
     t22 = t5 + L_2*t13
     t23 = s2*t6 - c2*t11 - L_1*t7
-    return np.array([[Lcog1*Lcog1*m_1 + t18 + s2*s2*(t6 + t15 - t18) - (t11 + t5*c3*s3 + L_2*t14)*(t20 + t20) + L_1*(t19 + t19 + L_1*(m_3 + m_2 + m_4)), t21, 0.0, t23], [t21, t4 + t8 + t10 + t5 + t17, t22, t12], [0.0, t22, t5, 0.0], [t23, t12, 0.0, t6]])
+    return np.array((Lcog1*Lcog1*m_1 + t18 + s2*s2*(t6 + t15 - t18) - (t11 + t5*c3*s3 + L_2*t14)*(t20 + t20) + L_1*(t19 + t19 + L_1*(m_3 + m_2 + m_4)), t21, 0.0, t23, t21, t4 + t8 + t10 + t5 + t17, t22, t12, 0.0, t22, t5, 0.0, t23, t12, 0.0, t6,)).reshape(4, 4)
 
 
 def gravity(q, p, g):
@@ -238,7 +240,7 @@ def gravity(q, p, g):
     t12 = Lcog4*m_4*t3
     t13 = Lcog4*t11
     t14 = c4*t10 - s4*t11
-    return np.array([Lcog1*m_1*t2 + s2*(t13 - s3*t8) + c2*(Lcog2*t5 - (c4*t12 - L_2*t14) + c3*t8 + L_2*t7) + L_1*(t7 + t5 + t14), Lcog2*m_2*t4 - (s4*t12 - L_2*(s4*t10 + c4*t11)) + t9 + L_2*(s3*m_3*(c3*t3 + s3*t4) + c3*t6), t9, t13])
+    return np.array((Lcog1*m_1*t2 + s2*(t13 - s3*t8) + c2*(Lcog2*t5 - (c4*t12 - L_2*t14) + c3*t8 + L_2*t7) + L_1*(t7 + t5 + t14), Lcog2*m_2*t4 - (s4*t12 - L_2*(s4*t10 + c4*t11)) + t9 + L_2*(s3*m_3*(c3*t3 + s3*t4) + c3*t6), t9, t13,))
 
 
 def velocity_terms(q, qd, p):
@@ -284,7 +286,7 @@ def velocity_terms(q, qd, p):
     t28 = Lcog4*(m_4*t14 - t3*(c4*t9 - qd4*t23 - t23*t25))
     t29 = Lcog4*t27
     t30 = c4*t26 + s4*t27
-    return np.array([s2*(t29 + s3*t21) - c2*(Lcog2*t12 - (c4*t28 - L_2*t30) + c3*t21 + L_2*t20) - L_1*(t20 + t12 + t30), Lcog2*(m_2*t5 + t1*t10) + s4*t28 - L_2*(s4*t26 - c4*t27) + t22 - L_2*(s3*(m_3*(c3*t14 - s3*t15) + t2*(t17*t17 + t18*t18)) - c3*t19), t22, t29])
+    return np.array((s2*(t29 + s3*t21) - c2*(Lcog2*t12 - (c4*t28 - L_2*t30) + c3*t21 + L_2*t20) - L_1*(t20 + t12 + t30), Lcog2*(m_2*t5 + t1*t10) + s4*t28 - L_2*(s4*t26 - c4*t27) + t22 - L_2*(s3*(m_3*(c3*t14 - s3*t15) + t2*(t17*t17 + t18*t18)) - c3*t19), t22, t29,))
 
 
 def inverse_dynamics(q, qd, qdd, p, g):
@@ -337,7 +339,7 @@ def inverse_dynamics(q, qd, qdd, p, g):
     t31 = Lcog4*(m_4*t22 + t3*(t11*t13 + qd4*t11 - (c4*t18 - s4*qdd2)))
     t32 = Lcog4*t30
     t33 = c4*t29 + s4*t30
-    return np.array([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + s2*(t32 - s3*t27) + c2*(Lcog2*t21 + c4*t31 - L_2*t33 + c3*t27 + L_2*t26) + L_1*(t26 + t21 - t33), Lcog2*(m_2*t16 + t1*t19) + s4*t31 - L_2*(s4*t29 - c4*t30) + t28 - L_2*(s3*(t2*(t9*t9 + t10*t10) + m_3*(c3*t22 - s3*t23)) - c3*t25), t28, t32])
+    return np.array((Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + s2*(t32 - s3*t27) + c2*(Lcog2*t21 + c4*t31 - L_2*t33 + c3*t27 + L_2*t26) + L_1*(t26 + t21 - t33), Lcog2*(m_2*t16 + t1*t19) + s4*t31 - L_2*(s4*t29 - c4*t30) + t28 - L_2*(s3*(t2*(t9*t9 + t10*t10) + m_3*(c3*t22 - s3*t23)) - c3*t25), t28, t32,))
 
 
 def forward_dynamics(q, qd, tau, p, g):
@@ -432,7 +434,7 @@ def forward_dynamics(q, qd, tau, p, g):
     t65 = t61*t61*(tau4 - t48 + t59*t64 - (t52*t62 + t56*t63))
     t66 = t58*(t64 + t59*t65)
     t67 = t54*(t63 - (t55*t66 + t56*t65))
-    return np.array([t50*(t62 - (t51*t67 + t52*t65)), t67, t66, t65])
+    return np.array((t50*(t62 - (t51*t67 + t52*t65)), t67, t66, t65,))
 
 
 def B(q, p):
@@ -482,7 +484,7 @@ def B(q, p):
     t22 = 4.0*L_1
     t23 = 2.0*Lcog3*t7
     t24 = t4*c2*(1.0 + t17) + s2*s4*2.0*t19
-    return np.array([[-(s2x23*t23 + s23*2.0*Lcog3*L_1*m_3 + s2x24*t19 + s24*t20 - (s2x2m4*t19 + s2m4*t20 - (t18*s2x22x4 + t18*s2x2m2x4 + s2*2.0*L_1*(t1 + t6 + t7) + s2x2*0.25*(4.0*m_4*t9 + 4.0*m_3*t9 - (2.0*t4 - 4.0*Lcog2*t1)) + Lcog3*t2*s2x22x3))), -(t2*(s23*2.0*L_1 + Lcog3*s2x22x3 + L_2*s3 + L_2*s2x23)), -((s2m4*t22 + s24*t22 + s2x4*2.0*Lcog4 + s2x2m4*t21 + s2x24*t21 + Lcog4*s2x22x4 - Lcog4*s2x2m2x4)*0.25*t3), 0.0, t4*c2*(1.0 - t17), 0.0], [0.0, 0.0, -t24, -(s3*t23), t4*s2x4, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0], [t24, 0.0, 0.0, 0.0, 0.0, 0.0]])
+    return np.array((-(s2x23*t23 + s23*2.0*Lcog3*L_1*m_3 + s2x24*t19 + s24*t20 - (s2x2m4*t19 + s2m4*t20 - (t18*s2x22x4 + t18*s2x2m2x4 + s2*2.0*L_1*(t1 + t6 + t7) + s2x2*0.25*(4.0*m_4*t9 + 4.0*m_3*t9 - (2.0*t4 - 4.0*Lcog2*t1)) + Lcog3*t2*s2x22x3))), -(t2*(s23*2.0*L_1 + Lcog3*s2x22x3 + L_2*s3 + L_2*s2x23)), -((s2m4*t22 + s24*t22 + s2x4*2.0*Lcog4 + s2x2m4*t21 + s2x24*t21 + Lcog4*s2x22x4 - Lcog4*s2x2m2x4)*0.25*t3), 0.0, t4*c2*(1.0 - t17), 0.0, 0.0, 0.0, -t24, -(s3*t23), t4*s2x4, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t24, 0.0, 0.0, 0.0, 0.0, 0.0,)).reshape(4, 6)
 
 
 def C(q, p):
@@ -521,7 +523,7 @@ def C(q, p):
     t21 = t2*c4*s4
     t22 = Lcog4*t21
     t23 = c4*t20 - s4*t21
-    return np.array([[s2*t16 + c2*(c4*t15 + L_2*t17) + L_1*t17, -(s2*t22 - c2*(c4*t7 - L_2*t23) + L_1*t23), 0.0, -(c2*L_2*t3 + L_1*t3)], [Lcog2*(m_2*t8 + Lcog2*m_2*t4) + s4*t15 + L_2*(s4*t13 + c4*t14) + t12 - L_2*(s3*(m_3*(c3*t9 - s3*t10) + t1*c23*c23) - c3*t11), s4*t7 - L_2*(s4*t20 + c4*t21) + t19 - L_2*(s3*(t1 + m_3*L_2*c3) - c3*t18), -(L_2*s3*t1), -(L_2*s4*t2)], [t12, t19, 0.0, 0.0], [t16, -t22, 0.0, 0.0]])
+    return np.array((s2*t16 + c2*(c4*t15 + L_2*t17) + L_1*t17, -(s2*t22 - c2*(c4*t7 - L_2*t23) + L_1*t23), 0.0, -(c2*L_2*t3 + L_1*t3), Lcog2*(m_2*t8 + Lcog2*m_2*t4) + s4*t15 + L_2*(s4*t13 + c4*t14) + t12 - L_2*(s3*(m_3*(c3*t9 - s3*t10) + t1*c23*c23) - c3*t11), s4*t7 - L_2*(s4*t20 + c4*t21) + t19 - L_2*(s3*(t1 + m_3*L_2*c3) - c3*t18), -(L_2*s3*t1), -(L_2*s4*t2), t12, t19, 0.0, 0.0, t16, -t22, 0.0, 0.0,)).reshape(4, 4)
 
 
 def coriolis_matrix(q, qd, p):
@@ -602,7 +604,7 @@ def coriolis_matrix(q, qd, p):
     t51 = Lcog4*t50
     t52 = c4*t49 - s4*t50
     t53 = qd1*t34
-    return np.array([[qd1*(s2*t45 + c2*(c4*t44 + L_2*t46) + L_1*t46) - 0.5*(qd4*t32 + qd2*t30 + qd3*t31), -(qd2*(s2*t51 - c2*(c4*t24 - L_2*t52) + L_1*t52) + 0.5*(qd1*t30 - qd4*t33)), -(0.5*qd1*t31), -(qd4*(c2*L_2*t5 + L_1*t5) + 0.5*(qd1*t32 - qd2*t33))], [qd1*(Lcog2*(m_2*t37 + t1*t11) + s4*t44 + L_2*(s4*t42 + c4*t43) + t41 - L_2*(s3*(m_3*(c3*t38 - s3*t39) + t2*c23*c23) - c3*t40)) - 0.5*qd4*t34, qd2*(s4*t24 - L_2*(s4*t49 + c4*t50) + t48 - L_2*(s3*(t2 + m_3*L_2*c3) - c3*t47)) - 0.5*(qd3*t35 - qd4*t36), -(qd3*L_2*s3*t2 + 0.5*qd2*t35), -(qd4*L_2*s4*t3 + 0.5*(t53 - qd2*t36))], [qd1*t41, qd2*t48, 0.0, 0.0], [qd1*t45 + 0.5*qd2*t34, -(qd2*t51 - 0.5*t53), 0.0, 0.0]])
+    return np.array((qd1*(s2*t45 + c2*(c4*t44 + L_2*t46) + L_1*t46) - 0.5*(qd4*t32 + qd2*t30 + qd3*t31), -(qd2*(s2*t51 - c2*(c4*t24 - L_2*t52) + L_1*t52) + 0.5*(qd1*t30 - qd4*t33)), -(0.5*qd1*t31), -(qd4*(c2*L_2*t5 + L_1*t5) + 0.5*(qd1*t32 - qd2*t33)), qd1*(Lcog2*(m_2*t37 + t1*t11) + s4*t44 + L_2*(s4*t42 + c4*t43) + t41 - L_2*(s3*(m_3*(c3*t38 - s3*t39) + t2*c23*c23) - c3*t40)) - 0.5*qd4*t34, qd2*(s4*t24 - L_2*(s4*t49 + c4*t50) + t48 - L_2*(s3*(t2 + m_3*L_2*c3) - c3*t47)) - 0.5*(qd3*t35 - qd4*t36), -(qd3*L_2*s3*t2 + 0.5*qd2*t35), -(qd4*L_2*s4*t3 + 0.5*(t53 - qd2*t36)), qd1*t41, qd2*t48, 0.0, 0.0, qd1*t45 + 0.5*qd2*t34, -(qd2*t51 - 0.5*t53), 0.0, 0.0,)).reshape(4, 4)
 
 
 def kinetic_energy(q, qd, p):
@@ -727,7 +729,7 @@ def regressor(q, qd, qdd, k, g):
     t42 = c4*t16 - s4*t28
     t43 = c4*t19
     t44 = s4*t19
-    return np.array([[0.0, t1, 0.0, qdd1, L_1*t30, c2*t30 - t22*L_1, -(t38 + c2*t21), t38 - c2*t5, c2*L_2*t34 + L_1*t34, -(s2*s3*t34 - c2*(c3*t34 - t25*L_2) + t25*L_1), -(s2*(t39 - s3*t23) + c2*(t40 + c3*t23)), s2*(t39 + s3*t11) + c2*(t40 - c3*t11), c2*L_2*t41 + L_1*t41, s2*t37 - c2*(c4*t32 + L_2*t42) - L_1*t42, -(s2*t17 + c2*(t44 - c4*t26)), s2*t27 + c2*(t44 + c4*t18)], [0.0, 0.0, 0.0, 0.0, 0.0, t31, t6, qdd2, L_2*(s3*(c3*t32 + s3*t33) + c3*t35), t35 - L_2*(s3*(t8*t8 + t9*t9) - c3*(t10 + t24)), t10, t24, L_2*(s4*t36 + c4*t37), -(s4*t32 + L_2*(s4*t16 + c4*t28)), t43 + s4*t26, -(t43 - s4*t18)], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t35, t10, t24, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t37, -t17, t27]])
+    return np.array((0.0, t1, 0.0, qdd1, L_1*t30, c2*t30 - t22*L_1, -(t38 + c2*t21), t38 - c2*t5, c2*L_2*t34 + L_1*t34, -(s2*s3*t34 - c2*(c3*t34 - t25*L_2) + t25*L_1), -(s2*(t39 - s3*t23) + c2*(t40 + c3*t23)), s2*(t39 + s3*t11) + c2*(t40 - c3*t11), c2*L_2*t41 + L_1*t41, s2*t37 - c2*(c4*t32 + L_2*t42) - L_1*t42, -(s2*t17 + c2*(t44 - c4*t26)), s2*t27 + c2*(t44 + c4*t18), 0.0, 0.0, 0.0, 0.0, 0.0, t31, t6, qdd2, L_2*(s3*(c3*t32 + s3*t33) + c3*t35), t35 - L_2*(s3*(t8*t8 + t9*t9) - c3*(t10 + t24)), t10, t24, L_2*(s4*t36 + c4*t37), -(s4*t32 + L_2*(s4*t16 + c4*t28)), t43 + s4*t26, -(t43 - s4*t18), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t35, t10, t24, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t37, -t17, t27,)).reshape(4, 16)
 
 
 def standard_parameters(p):
@@ -743,7 +745,7 @@ def standard_parameters(p):
     t6 = Lcog2*t2
     t7 = Lcog3*t3
     t8 = Lcog4*t4
-    return np.array([m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8])
+    return np.array((m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8,))
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -805,7 +807,7 @@ def base_regressor(q, qd, qdd, k, g):
     t40 = c4*t16 - s4*t28
     t41 = c4*t19
     t42 = s4*t19
-    return np.array([[t1, qdd1, c2*t30 - t22*L_1, -(t37 + c2*t21), t37 - c2*t5, -(s2*s3*t34 - c2*(c3*t34 - t25*L_2) + t25*L_1), -(s2*(t38 - s3*t23) + c2*(t39 + c3*t23)), s2*(t38 + s3*t11) + c2*(t39 - c3*t11), s2*t36 - c2*(c4*t32 + L_2*t40) - L_1*t40, -(s2*t17 + c2*(t42 - c4*t26)), s2*t27 + c2*(t42 + c4*t18)], [0.0, 0.0, t31, t6, qdd2, t35 - L_2*(s3*(t8*t8 + t9*t9) - c3*(t10 + t24)), t10, t24, -(s4*t32 + L_2*(s4*t16 + c4*t28)), t41 + s4*t26, -(t41 - s4*t18)], [0.0, 0.0, 0.0, 0.0, 0.0, t35, t10, t24, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t36, -t17, t27]])
+    return np.array((t1, qdd1, c2*t30 - t22*L_1, -(t37 + c2*t21), t37 - c2*t5, -(s2*s3*t34 - c2*(c3*t34 - t25*L_2) + t25*L_1), -(s2*(t38 - s3*t23) + c2*(t39 + c3*t23)), s2*(t38 + s3*t11) + c2*(t39 - c3*t11), s2*t36 - c2*(c4*t32 + L_2*t40) - L_1*t40, -(s2*t17 + c2*(t42 - c4*t26)), s2*t27 + c2*(t42 + c4*t18), 0.0, 0.0, t31, t6, qdd2, t35 - L_2*(s3*(t8*t8 + t9*t9) - c3*(t10 + t24)), t10, t24, -(s4*t32 + L_2*(s4*t16 + c4*t28)), t41 + s4*t26, -(t41 - s4*t18), 0.0, 0.0, 0.0, 0.0, 0.0, t35, t10, t24, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t36, -t17, t27,)).reshape(4, 11)
 
 
 def base_parameters(p):
@@ -822,7 +824,7 @@ def base_parameters(p):
     t7 = L_1*L_1
     t8 = L_2*L_2
     t9 = m_4*t8 + Lcog2*t2 + m_3*t8
-    return np.array([L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t7 + m_3*t7 + Lcog1*t1 + m_2*t7, t2 + L_2*m_4 + L_2*m_3, t9, t9, t3, t5, t5, t4, t6, t6])
+    return np.array((L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t7 + m_3*t7 + Lcog1*t1 + m_2*t7, t2 + L_2*m_4 + L_2*m_3, t9, t9, t3, t5, t5, t4, t6, t6,))
 
 
 def floor_base_regressor(q, qd, qdd, k, g):
@@ -883,7 +885,7 @@ def floor_base_regressor(q, qd, qdd, k, g):
     t39 = c4*t15 - s4*t27
     t40 = c4*t18
     t41 = s4*t18
-    return np.array([[qdd1, c2*t29 - t21*L_1, -(t36 + c2*t20), t36 - c2*t4, -(s2*s3*t33 - c2*(c3*t33 - t24*L_2) + t24*L_1), -(s2*(t37 - s3*t22) + c2*(t38 + c3*t22)), s2*(t37 + s3*t10) + c2*(t38 - c3*t10), s2*t35 - c2*(c4*t31 + L_2*t39) - L_1*t39, -(s2*t16 + c2*(t41 - c4*t25)), s2*t26 + c2*(t41 + c4*t17)], [0.0, t30, t5, qdd2, t34 - L_2*(s3*(t7*t7 + t8*t8) - c3*(t9 + t23)), t9, t23, -(s4*t31 + L_2*(s4*t15 + c4*t27)), t40 + s4*t25, -(t40 - s4*t17)], [0.0, 0.0, 0.0, 0.0, t34, t9, t23, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t35, -t16, t26]])
+    return np.array((qdd1, c2*t29 - t21*L_1, -(t36 + c2*t20), t36 - c2*t4, -(s2*s3*t33 - c2*(c3*t33 - t24*L_2) + t24*L_1), -(s2*(t37 - s3*t22) + c2*(t38 + c3*t22)), s2*(t37 + s3*t10) + c2*(t38 - c3*t10), s2*t35 - c2*(c4*t31 + L_2*t39) - L_1*t39, -(s2*t16 + c2*(t41 - c4*t25)), s2*t26 + c2*(t41 + c4*t17), 0.0, t30, t5, qdd2, t34 - L_2*(s3*(t7*t7 + t8*t8) - c3*(t9 + t23)), t9, t23, -(s4*t31 + L_2*(s4*t15 + c4*t27)), t40 + s4*t25, -(t40 - s4*t17), 0.0, 0.0, 0.0, 0.0, t34, t9, t23, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t35, -t16, t26,)).reshape(4, 10)
 
 
 def floor_base_parameters(p):
@@ -899,7 +901,7 @@ def floor_base_parameters(p):
     t6 = L_1*L_1
     t7 = L_2*L_2
     t8 = m_4*t7 + Lcog2*t1 + m_3*t7
-    return np.array([m_4*t6 + m_3*t6 + Lcog1*Lcog1*m_1 + m_2*t6, t1 + L_2*m_4 + L_2*m_3, t8, t8, t2, t4, t4, t3, t5, t5])
+    return np.array((m_4*t6 + m_3*t6 + Lcog1*Lcog1*m_1 + m_2*t6, t1 + L_2*m_4 + L_2*m_3, t8, t8, t2, t4, t4, t3, t5, t5,))
 
 
 def mass_matrix_many(q, p):

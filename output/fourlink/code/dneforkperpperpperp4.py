@@ -121,6 +121,8 @@ def _parameters(p, names=None, label="p", harmless=ZEROED):
     motion; k may be given all of p); a name fixed by the spec's values (VALUES), unknown, or ZEROED where
     it would count (pi and V read those as 0) is an error, not a value silently unused."""
     names = PARAMETERS if names is None else names
+    if type(p) in (list, tuple) or (type(p) is np.ndarray and p.dtype.names is None):  # the common case first
+        return _vector(p, len(names), label)
     if type(p) is np.void or (type(p) is np.ndarray and p.dtype.names):
         p = {name: p[name] for name in p.dtype.names}
     if type(p) is not np.ndarray and hasattr(p, "keys"):  # a dict, any Mapping, a pandas Series
@@ -202,7 +204,7 @@ def mass_matrix(q, p):
     t17 = -(s2*(t6*c4*s4 + L_2*s4*t3 + t5*c3*s3 + L_2*s3*t2))
     t18 = -(c2*(t5 + L_2*t11) + L_1*t11)
     t19 = -(c2*(t6 + L_2*t7) + L_1*t7)
-    return np.array([[Lcog1*Lcog1*m_1 + t15 + s2*s2*(t8 + t12 - t15) + L_1*(t16 + t16 + L_1*(m_3 + m_2 + m_4)), t17, t18, t19], [t17, t4 + t6 - t8 + t10 + t5 - t12 + t14, 0.0, 0.0], [t18, 0.0, t5, 0.0], [t19, 0.0, 0.0, t6]])
+    return np.array((Lcog1*Lcog1*m_1 + t15 + s2*s2*(t8 + t12 - t15) + L_1*(t16 + t16 + L_1*(m_3 + m_2 + m_4)), t17, t18, t19, t17, t4 + t6 - t8 + t10 + t5 - t12 + t14, 0.0, 0.0, t18, 0.0, t5, 0.0, t19, 0.0, 0.0, t6,)).reshape(4, 4)
 
 
 def gravity(q, p, g):
@@ -235,7 +237,7 @@ def gravity(q, p, g):
     t13 = Lcog4*t10
     t14 = s4*m_4*(c4*t3 - s4*t2) - c4*t10
     t15 = s3*m_3*(c3*t3 - s3*t2) - c3*t6
-    return np.array([Lcog1*m_1*t2 - (s2*(s4*t12 + s3*t8) - c2*(Lcog2*t5 + t13 - L_2*t14 + t9 - L_2*t15) - L_1*(t5 - t14 - t15)), Lcog2*m_2*t4 + c4*t12 + L_2*t11 + c3*t8 + L_2*t7, -t9, -t13])
+    return np.array((Lcog1*m_1*t2 - (s2*(s4*t12 + s3*t8) - c2*(Lcog2*t5 + t13 - L_2*t14 + t9 - L_2*t15) - L_1*(t5 - t14 - t15)), Lcog2*m_2*t4 + c4*t12 + L_2*t11 + c3*t8 + L_2*t7, -t9, -t13,))
 
 
 def velocity_terms(q, qd, p):
@@ -282,7 +284,7 @@ def velocity_terms(q, qd, p):
     t29 = Lcog4*t26
     t30 = s4*(m_4*(c4*t14 - s4*t13) + t3*(t24*t24 + t25*t25)) - c4*t26
     t31 = s3*(m_3*(c3*t14 - s3*t13) + t2*(t17*t17 + t18*t18)) - c3*t19
-    return np.array([-(s2*(s4*t28 + s3*t21) + c2*(Lcog2*t12 + t29 - L_2*t30 + t22 - L_2*t31) + L_1*(t12 - t30 - t31)), Lcog2*(m_2*t5 + t1*t10) + c4*t28 + L_2*t27 + c3*t21 + L_2*t20, t22, t29])
+    return np.array((-(s2*(s4*t28 + s3*t21) + c2*(Lcog2*t12 + t29 - L_2*t30 + t22 - L_2*t31) + L_1*(t12 - t30 - t31)), Lcog2*(m_2*t5 + t1*t10) + c4*t28 + L_2*t27 + c3*t21 + L_2*t20, t22, t29,))
 
 
 def inverse_dynamics(q, qd, qdd, p, g):
@@ -336,7 +338,7 @@ def inverse_dynamics(q, qd, qdd, p, g):
     t32 = Lcog4*t29
     t33 = s4*(t3*(t12*t12 + t13*t13) + m_4*(c4*t22 + s4*t24)) + c4*t29
     t34 = s3*(t2*(t9*t9 + t10*t10) + m_3*(c3*t22 + s3*t24)) + c3*t25
-    return np.array([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) - (s2*(s4*t31 + s3*t27) - c2*(Lcog2*t21 + t32 + L_2*t33 + t28 + L_2*t34) - L_1*(t21 + t33 + t34)), Lcog2*(m_2*t16 + t1*t19) + c4*t31 + L_2*t30 + c3*t27 + L_2*t26, -t28, -t32])
+    return np.array((Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) - (s2*(s4*t31 + s3*t27) - c2*(Lcog2*t21 + t32 + L_2*t33 + t28 + L_2*t34) - L_1*(t21 + t33 + t34)), Lcog2*(m_2*t16 + t1*t19) + c4*t31 + L_2*t30 + c3*t27 + L_2*t26, -t28, -t32,))
 
 
 def forward_dynamics(q, qd, tau, p, g):
@@ -429,7 +431,7 @@ def forward_dynamics(q, qd, tau, p, g):
     t63 = t59*t59*(tau4 - t44 + t57*t62 + t50*t60 + t54*t61)
     t64 = t56*(t62 + t57*t63)
     t65 = t52*(t61 + t53*t64 + t54*t63)
-    return np.array([t47*(t60 + t50*t63 + t48*t65 + t49*t64), t65, t64, t63])
+    return np.array((t47*(t60 + t50*t63 + t48*t65 + t49*t64), t65, t64, t63,))
 
 
 def B(q, p):
@@ -496,7 +498,7 @@ def B(q, p):
     t35 = 4.0*L_2
     t36 = t2*s2*(c3*t34 + Lcog3 - Lcog3*t25)
     t37 = t3*s2*(c4*t34 + Lcog4 - Lcog4*t27)
-    return np.array([[-(s2x2m4*t30 + s2x24*t30 + s2x2m3*t29 + s2x23*t29 + s2m4*t32 + s24*t32 + s2m3*t31 + s23*t31 + t28*s2x22x4 + t28*s2x2m2x4 + t26*s2x22x3 + t26*s2x2m2x3 + s2x2*0.25*(4.0*m_4*t11 + 4.0*m_3*t11 + 4.0*Lcog2*t1 + 2.0*t4 + 2.0*t5) + s2*2.0*L_1*(t9 + t1 + t7)), -((s2x23*t34 + s3*t35 + s23*t33 + Lcog3*s2x22x3 - (s2x3*2.0*Lcog3 + s2x2m3*t34 + Lcog3*s2x2m2x3 + s2m3*t33))*0.25*t2), -((s2x24*t34 + s4*t35 + s24*t33 + Lcog4*s2x22x4 - (s2x4*2.0*Lcog4 + s2x2m4*t34 + Lcog4*s2x2m2x4 + s2m4*t33))*0.25*t3), t4*s2*(1.0 + t25), t5*s2*(1.0 + t27), 0.0], [0.0, -t36, -t37, -(t2*(Lcog3*s2x3 + s3*t34)), -(t3*(Lcog4*s2x4 + s4*t34)), 0.0], [t36, 0.0, 0.0, 0.0, 0.0, 0.0], [t37, 0.0, 0.0, 0.0, 0.0, 0.0]])
+    return np.array((-(s2x2m4*t30 + s2x24*t30 + s2x2m3*t29 + s2x23*t29 + s2m4*t32 + s24*t32 + s2m3*t31 + s23*t31 + t28*s2x22x4 + t28*s2x2m2x4 + t26*s2x22x3 + t26*s2x2m2x3 + s2x2*0.25*(4.0*m_4*t11 + 4.0*m_3*t11 + 4.0*Lcog2*t1 + 2.0*t4 + 2.0*t5) + s2*2.0*L_1*(t9 + t1 + t7)), -((s2x23*t34 + s3*t35 + s23*t33 + Lcog3*s2x22x3 - (s2x3*2.0*Lcog3 + s2x2m3*t34 + Lcog3*s2x2m2x3 + s2m3*t33))*0.25*t2), -((s2x24*t34 + s4*t35 + s24*t33 + Lcog4*s2x22x4 - (s2x4*2.0*Lcog4 + s2x2m4*t34 + Lcog4*s2x2m2x4 + s2m4*t33))*0.25*t3), t4*s2*(1.0 + t25), t5*s2*(1.0 + t27), 0.0, 0.0, -t36, -t37, -(t2*(Lcog3*s2x3 + s3*t34)), -(t3*(Lcog4*s2x4 + s4*t34)), 0.0, t36, 0.0, 0.0, 0.0, 0.0, 0.0, t37, 0.0, 0.0, 0.0, 0.0, 0.0,)).reshape(4, 6)
 
 
 def C(q, p):
@@ -540,7 +542,7 @@ def C(q, p):
     t27 = Lcog4*t26
     t28 = s4*(m_4*L_2*c4 + t2*c4*c4) - c4*t26
     t29 = s3*(m_3*L_2*c3 + t1*c3*c3) - c3*t24
-    return np.array([[-(s2*(s4*t20 + s3*t16) + c2*(t21 - L_2*t22 + t17 - L_2*t23) - L_1*(t22 + t23)), -(c2*(t27 - L_2*t28 + t25 - L_2*t29) - L_1*(t28 + t29)), c2*L_2*t4 + L_1*t4, c2*L_2*t3 + L_1*t3], [Lcog2*(m_2*t11 + Lcog2*m_2*t5) + c4*t20 + L_2*t19 + c3*t16 + L_2*t15, 0.0, 0.0, 0.0], [t17, t25, 0.0, 0.0], [t21, t27, 0.0, 0.0]])
+    return np.array((-(s2*(s4*t20 + s3*t16) + c2*(t21 - L_2*t22 + t17 - L_2*t23) - L_1*(t22 + t23)), -(c2*(t27 - L_2*t28 + t25 - L_2*t29) - L_1*(t28 + t29)), c2*L_2*t4 + L_1*t4, c2*L_2*t3 + L_1*t3, Lcog2*(m_2*t11 + Lcog2*m_2*t5) + c4*t20 + L_2*t19 + c3*t16 + L_2*t15, 0.0, 0.0, 0.0, t17, t25, 0.0, 0.0, t21, t27, 0.0, 0.0,)).reshape(4, 4)
 
 
 def coriolis_matrix(q, qd, p):
@@ -643,7 +645,7 @@ def coriolis_matrix(q, qd, p):
     t70 = s3*(m_3*L_2*c3 + t2*t30) - c3*t65
     t71 = qd1*t48
     t72 = qd1*t49
-    return np.array([[-(qd1*(s2*(s4*t61 + s3*t57) + c2*(t62 - L_2*t63 + t58 - L_2*t64) - L_1*(t63 + t64)) + 0.5*(qd4*t45 + qd2*t43 + qd3*t44)), -(qd2*(c2*(t68 - L_2*t69 + t66 - L_2*t70) - L_1*(t69 + t70)) - 0.5*(qd4*t47 - (qd1*t43 - qd3*t46))), qd3*(c2*L_2*t9 + L_1*t9) - 0.5*(qd1*t44 - qd2*t46), qd4*(c2*L_2*t6 + L_1*t6) - 0.5*(qd1*t45 - qd2*t47)], [qd1*(Lcog2*(m_2*t52 + t1*t12) + c4*t61 + L_2*t60 + c3*t57 + L_2*t56) - 0.5*(qd3*t48 + qd4*t49), -(0.5*(qd3*t50 + qd4*t51)), -(0.5*(t71 + qd2*t50)), -(0.5*(t72 + qd2*t51))], [qd1*t58 + 0.5*qd2*t48, qd2*t66 + 0.5*t71, 0.0, 0.0], [qd1*t62 + 0.5*qd2*t49, qd2*t68 + 0.5*t72, 0.0, 0.0]])
+    return np.array((-(qd1*(s2*(s4*t61 + s3*t57) + c2*(t62 - L_2*t63 + t58 - L_2*t64) - L_1*(t63 + t64)) + 0.5*(qd4*t45 + qd2*t43 + qd3*t44)), -(qd2*(c2*(t68 - L_2*t69 + t66 - L_2*t70) - L_1*(t69 + t70)) - 0.5*(qd4*t47 - (qd1*t43 - qd3*t46))), qd3*(c2*L_2*t9 + L_1*t9) - 0.5*(qd1*t44 - qd2*t46), qd4*(c2*L_2*t6 + L_1*t6) - 0.5*(qd1*t45 - qd2*t47), qd1*(Lcog2*(m_2*t52 + t1*t12) + c4*t61 + L_2*t60 + c3*t57 + L_2*t56) - 0.5*(qd3*t48 + qd4*t49), -(0.5*(qd3*t50 + qd4*t51)), -(0.5*(t71 + qd2*t50)), -(0.5*(t72 + qd2*t51)), qd1*t58 + 0.5*qd2*t48, qd2*t66 + 0.5*t71, 0.0, 0.0, qd1*t62 + 0.5*qd2*t49, qd2*t68 + 0.5*t72, 0.0, 0.0,)).reshape(4, 4)
 
 
 def kinetic_energy(q, qd, p):
@@ -762,7 +764,7 @@ def regressor(q, qd, qdd, k, g):
     t41 = s4*(t14*t14 + t15*t15) - c4*(t16 + t25)
     t42 = c4*t18
     t43 = s4*t18
-    return np.array([[0.0, t1, 0.0, qdd1, L_1*t27, c2*t27 - t21*L_1, -(t34 + c2*t20), t34 - c2*t5, -(c2*L_2*t35 + L_1*t35), -(s2*s3*t30 - c2*(t32 + L_2*t37) - L_1*t37), -(s2*(t38 - s3*t22) + c2*t10), s2*(t38 + s3*t11) - c2*t23, -(c2*L_2*t40 + L_1*t40), -(s2*s4*t30 - c2*(t33 + L_2*t41) - L_1*t41), -(s2*(t42 - s4*t24) + c2*t16), s2*(t42 + s4*t17) - c2*t25], [0.0, 0.0, 0.0, 0.0, 0.0, t28, t6, qdd2, t36, c3*t30 - (t11 + t22)*L_2, -(t39 + c3*t22), t39 - c3*t11, t36, c4*t30 - (t17 + t24)*L_2, -(t43 + c4*t24), t43 - c4*t17], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t32, t10, t23, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t33, t16, t25]])
+    return np.array((0.0, t1, 0.0, qdd1, L_1*t27, c2*t27 - t21*L_1, -(t34 + c2*t20), t34 - c2*t5, -(c2*L_2*t35 + L_1*t35), -(s2*s3*t30 - c2*(t32 + L_2*t37) - L_1*t37), -(s2*(t38 - s3*t22) + c2*t10), s2*(t38 + s3*t11) - c2*t23, -(c2*L_2*t40 + L_1*t40), -(s2*s4*t30 - c2*(t33 + L_2*t41) - L_1*t41), -(s2*(t42 - s4*t24) + c2*t16), s2*(t42 + s4*t17) - c2*t25, 0.0, 0.0, 0.0, 0.0, 0.0, t28, t6, qdd2, t36, c3*t30 - (t11 + t22)*L_2, -(t39 + c3*t22), t39 - c3*t11, t36, c4*t30 - (t17 + t24)*L_2, -(t43 + c4*t24), t43 - c4*t17, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t32, t10, t23, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t33, t16, t25,)).reshape(4, 16)
 
 
 def standard_parameters(p):
@@ -778,7 +780,7 @@ def standard_parameters(p):
     t6 = Lcog2*t2
     t7 = Lcog3*t3
     t8 = Lcog4*t4
-    return np.array([m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8])
+    return np.array((m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8,))
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -838,7 +840,7 @@ def base_regressor(q, qd, qdd, k, g):
     t38 = s4*(t14*t14 + t15*t15) - c4*(t16 + t25)
     t39 = c4*t18
     t40 = s4*t18
-    return np.array([[t1, qdd1, c2*t27 - t21*L_1, -(t34 + c2*t20), t34 - c2*t5, -(s2*s3*t30 - c2*(t32 + L_2*t35) - L_1*t35), -(s2*(t36 - s3*t22) + c2*t10), s2*(t36 + s3*t11) - c2*t23, -(s2*s4*t30 - c2*(t33 + L_2*t38) - L_1*t38), -(s2*(t39 - s4*t24) + c2*t16), s2*(t39 + s4*t17) - c2*t25], [0.0, 0.0, t28, t6, qdd2, c3*t30 - (t11 + t22)*L_2, -(t37 + c3*t22), t37 - c3*t11, c4*t30 - (t17 + t24)*L_2, -(t40 + c4*t24), t40 - c4*t17], [0.0, 0.0, 0.0, 0.0, 0.0, -t32, t10, t23, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t33, t16, t25]])
+    return np.array((t1, qdd1, c2*t27 - t21*L_1, -(t34 + c2*t20), t34 - c2*t5, -(s2*s3*t30 - c2*(t32 + L_2*t35) - L_1*t35), -(s2*(t36 - s3*t22) + c2*t10), s2*(t36 + s3*t11) - c2*t23, -(s2*s4*t30 - c2*(t33 + L_2*t38) - L_1*t38), -(s2*(t39 - s4*t24) + c2*t16), s2*(t39 + s4*t17) - c2*t25, 0.0, 0.0, t28, t6, qdd2, c3*t30 - (t11 + t22)*L_2, -(t37 + c3*t22), t37 - c3*t11, c4*t30 - (t17 + t24)*L_2, -(t40 + c4*t24), t40 - c4*t17, 0.0, 0.0, 0.0, 0.0, 0.0, -t32, t10, t23, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t33, t16, t25,)).reshape(4, 11)
 
 
 def base_parameters(p):
@@ -855,7 +857,7 @@ def base_parameters(p):
     t7 = L_1*L_1
     t8 = L_2*L_2
     t9 = m_4*t8 + Lcog2*t2 + m_3*t8
-    return np.array([L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t7 + m_3*t7 + Lcog1*t1 + m_2*t7, L_2*m_3 + t2 + L_2*m_4, t9, t9, t3, t5, t5, t4, t6, t6])
+    return np.array((L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t7 + m_3*t7 + Lcog1*t1 + m_2*t7, L_2*m_3 + t2 + L_2*m_4, t9, t9, t3, t5, t5, t4, t6, t6,))
 
 
 def floor_base_regressor(q, qd, qdd, k, g):
@@ -914,7 +916,7 @@ def floor_base_regressor(q, qd, qdd, k, g):
     t37 = s4*(t13*t13 + t14*t14) - c4*(t15 + t24)
     t38 = c4*t17
     t39 = s4*t17
-    return np.array([[qdd1, c2*t26 - t20*L_1, -(t33 + c2*t19), t33 - c2*t4, -(s2*s3*t29 - c2*(t31 + L_2*t34) - L_1*t34), -(s2*(t35 - s3*t21) + c2*t9), s2*(t35 + s3*t10) - c2*t22, -(s2*s4*t29 - c2*(t32 + L_2*t37) - L_1*t37), -(s2*(t38 - s4*t23) + c2*t15), s2*(t38 + s4*t16) - c2*t24], [0.0, t27, t5, qdd2, c3*t29 - (t10 + t21)*L_2, -(t36 + c3*t21), t36 - c3*t10, c4*t29 - (t16 + t23)*L_2, -(t39 + c4*t23), t39 - c4*t16], [0.0, 0.0, 0.0, 0.0, -t31, t9, t22, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t32, t15, t24]])
+    return np.array((qdd1, c2*t26 - t20*L_1, -(t33 + c2*t19), t33 - c2*t4, -(s2*s3*t29 - c2*(t31 + L_2*t34) - L_1*t34), -(s2*(t35 - s3*t21) + c2*t9), s2*(t35 + s3*t10) - c2*t22, -(s2*s4*t29 - c2*(t32 + L_2*t37) - L_1*t37), -(s2*(t38 - s4*t23) + c2*t15), s2*(t38 + s4*t16) - c2*t24, 0.0, t27, t5, qdd2, c3*t29 - (t10 + t21)*L_2, -(t36 + c3*t21), t36 - c3*t10, c4*t29 - (t16 + t23)*L_2, -(t39 + c4*t23), t39 - c4*t16, 0.0, 0.0, 0.0, 0.0, -t31, t9, t22, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t32, t15, t24,)).reshape(4, 10)
 
 
 def floor_base_parameters(p):
@@ -930,7 +932,7 @@ def floor_base_parameters(p):
     t6 = L_1*L_1
     t7 = L_2*L_2
     t8 = m_4*t7 + Lcog2*t1 + m_3*t7
-    return np.array([m_4*t6 + m_3*t6 + Lcog1*Lcog1*m_1 + m_2*t6, L_2*m_3 + t1 + L_2*m_4, t8, t8, t2, t4, t4, t3, t5, t5])
+    return np.array((m_4*t6 + m_3*t6 + Lcog1*Lcog1*m_1 + m_2*t6, L_2*m_3 + t1 + L_2*m_4, t8, t8, t2, t4, t4, t3, t5, t5,))
 
 
 def mass_matrix_many(q, p):

@@ -121,6 +121,8 @@ def _parameters(p, names=None, label="p", harmless=ZEROED):
     motion; k may be given all of p); a name fixed by the spec's values (VALUES), unknown, or ZEROED where
     it would count (pi and V read those as 0) is an error, not a value silently unused."""
     names = PARAMETERS if names is None else names
+    if type(p) in (list, tuple) or (type(p) is np.ndarray and p.dtype.names is None):  # the common case first
+        return _vector(p, len(names), label)
     if type(p) is np.void or (type(p) is np.ndarray and p.dtype.names):
         p = {name: p[name] for name in p.dtype.names}
     if type(p) is not np.ndarray and hasattr(p, "keys"):  # a dict, any Mapping, a pandas Series
@@ -205,7 +207,7 @@ def mass_matrix(q, p):
     t20 = s2*(t12 - (t5*c3*s3 + L_2*s3*t2)) + c2*t6*c4*s4
     t21 = -(c2*(t5 + L_2*t13) + L_1*t13)
     t22 = s2*t6 - c2*t11 - L_1*t7
-    return np.array([[Lcog1*Lcog1*m_1 + t17 + s2*s2*(t6 + t14 - t17) - t11*(t19 + t19) + L_1*(t18 + t18 + L_1*(m_3 + m_2 + m_4)), t20, t21, t22], [t20, t4 + t8 + t10 + t5 - t14 + t16, 0.0, t12], [t21, 0.0, t5, 0.0], [t22, t12, 0.0, t6]])
+    return np.array((Lcog1*Lcog1*m_1 + t17 + s2*s2*(t6 + t14 - t17) - t11*(t19 + t19) + L_1*(t18 + t18 + L_1*(m_3 + m_2 + m_4)), t20, t21, t22, t20, t4 + t8 + t10 + t5 - t14 + t16, 0.0, t12, t21, 0.0, t5, 0.0, t22, t12, 0.0, t6,)).reshape(4, 4)
 
 
 def gravity(q, p, g):
@@ -238,7 +240,7 @@ def gravity(q, p, g):
     t13 = Lcog4*t11
     t14 = c4*t10 - s4*t11
     t15 = s3*m_3*(c3*t3 - s3*t2) - c3*t6
-    return np.array([Lcog1*m_1*t2 + s2*(t13 - s3*t8) + c2*(Lcog2*t5 - (c4*t12 - L_2*t14) + t9 - L_2*t15) + L_1*(t5 + t14 - t15), Lcog2*m_2*t4 - (s4*t12 - L_2*(s4*t10 + c4*t11)) + c3*t8 + L_2*t7, -t9, t13])
+    return np.array((Lcog1*m_1*t2 + s2*(t13 - s3*t8) + c2*(Lcog2*t5 - (c4*t12 - L_2*t14) + t9 - L_2*t15) + L_1*(t5 + t14 - t15), Lcog2*m_2*t4 - (s4*t12 - L_2*(s4*t10 + c4*t11)) + c3*t8 + L_2*t7, -t9, t13,))
 
 
 def velocity_terms(q, qd, p):
@@ -285,7 +287,7 @@ def velocity_terms(q, qd, p):
     t29 = Lcog4*t27
     t30 = c4*t26 + s4*t27
     t31 = s3*(m_3*(c3*t14 - s3*t13) + t2*(t17*t17 + t18*t18)) - c3*t19
-    return np.array([s2*(t29 - s3*t21) - c2*(Lcog2*t12 - (c4*t28 - L_2*t30) + t22 - L_2*t31) - L_1*(t12 + t30 - t31), Lcog2*(m_2*t5 + t1*t10) + s4*t28 - L_2*(s4*t26 - c4*t27) + c3*t21 + L_2*t20, t22, t29])
+    return np.array((s2*(t29 - s3*t21) - c2*(Lcog2*t12 - (c4*t28 - L_2*t30) + t22 - L_2*t31) - L_1*(t12 + t30 - t31), Lcog2*(m_2*t5 + t1*t10) + s4*t28 - L_2*(s4*t26 - c4*t27) + c3*t21 + L_2*t20, t22, t29,))
 
 
 def inverse_dynamics(q, qd, qdd, p, g):
@@ -339,7 +341,7 @@ def inverse_dynamics(q, qd, qdd, p, g):
     t32 = Lcog4*t30
     t33 = c4*t29 + s4*t30
     t34 = s3*(t2*(t9*t9 + t10*t10) + m_3*(c3*t22 + s3*t24)) + c3*t25
-    return np.array([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + s2*(t32 - s3*t27) + c2*(Lcog2*t21 + c4*t31 - L_2*t33 + t28 + L_2*t34) + L_1*(t21 - t33 + t34), Lcog2*(m_2*t16 + t1*t19) + s4*t31 - L_2*(s4*t29 - c4*t30) + c3*t27 + L_2*t26, -t28, t32])
+    return np.array((Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + s2*(t32 - s3*t27) + c2*(Lcog2*t21 + c4*t31 - L_2*t33 + t28 + L_2*t34) + L_1*(t21 - t33 + t34), Lcog2*(m_2*t16 + t1*t19) + s4*t31 - L_2*(s4*t29 - c4*t30) + c3*t27 + L_2*t26, -t28, t32,))
 
 
 def forward_dynamics(q, qd, tau, p, g):
@@ -435,7 +437,7 @@ def forward_dynamics(q, qd, tau, p, g):
     t66 = t62*t62*(tau4 - t47 - (t60*t65 + t53*t63 + t57*t64))
     t67 = t59*(t65 - t60*t66)
     t68 = t55*(t64 - (t56*t67 + t57*t66))
-    return np.array([t50*(t63 - (t53*t66 + t51*t68 - t52*t67)), t68, t67, t66])
+    return np.array((t50*(t63 - (t53*t66 + t51*t68 - t52*t67)), t68, t67, t66,))
 
 
 def B(q, p):
@@ -501,7 +503,7 @@ def B(q, p):
     t34 = 4.0*L_1
     t35 = t2*s2*(c3*t29 + Lcog3 - Lcog3*t25)
     t36 = t5*c2*(1.0 + t27) + s2*s4*2.0*t30
-    return np.array([[-(s2x24*t30 + s2x2m3*t33 + s2x23*t33 + s24*t32 + s2m3*t31 + s23*t31 - (s2x2m4*t30 + s2m4*t32 - (t28*s2x22x4 + t28*s2x2m2x4 + t26*s2x22x3 + t26*s2x2m2x3 + s2x2*0.25*(4.0*m_4*t11 + 4.0*m_3*t11 + 4.0*Lcog2*t1 - (2.0*t5 - 2.0*t4)) + s2*2.0*L_1*(t1 + t7 + t9)))), -((s2x23*t29 + s3*4.0*L_2 + s23*t34 + Lcog3*s2x22x3 - (s2x3*2.0*Lcog3 + s2x2m3*t29 + Lcog3*s2x2m2x3 + s2m3*t34))*0.25*t2), -((s2m4*t34 + s24*t34 + s2x4*2.0*Lcog4 + s2x2m4*t29 + s2x24*t29 + Lcog4*s2x22x4 - Lcog4*s2x2m2x4)*0.25*t3), t4*s2*(1.0 + t25), t5*c2*(1.0 - t27), 0.0], [0.0, -t35, -t36, -(t2*(Lcog3*s2x3 + s3*t29)), t5*s2x4, 0.0], [t35, 0.0, 0.0, 0.0, 0.0, 0.0], [t36, 0.0, 0.0, 0.0, 0.0, 0.0]])
+    return np.array((-(s2x24*t30 + s2x2m3*t33 + s2x23*t33 + s24*t32 + s2m3*t31 + s23*t31 - (s2x2m4*t30 + s2m4*t32 - (t28*s2x22x4 + t28*s2x2m2x4 + t26*s2x22x3 + t26*s2x2m2x3 + s2x2*0.25*(4.0*m_4*t11 + 4.0*m_3*t11 + 4.0*Lcog2*t1 - (2.0*t5 - 2.0*t4)) + s2*2.0*L_1*(t1 + t7 + t9)))), -((s2x23*t29 + s3*4.0*L_2 + s23*t34 + Lcog3*s2x22x3 - (s2x3*2.0*Lcog3 + s2x2m3*t29 + Lcog3*s2x2m2x3 + s2m3*t34))*0.25*t2), -((s2m4*t34 + s24*t34 + s2x4*2.0*Lcog4 + s2x2m4*t29 + s2x24*t29 + Lcog4*s2x22x4 - Lcog4*s2x2m2x4)*0.25*t3), t4*s2*(1.0 + t25), t5*c2*(1.0 - t27), 0.0, 0.0, -t35, -t36, -(t2*(Lcog3*s2x3 + s3*t29)), t5*s2x4, 0.0, t35, 0.0, 0.0, 0.0, 0.0, 0.0, t36, 0.0, 0.0, 0.0, 0.0, 0.0,)).reshape(4, 6)
 
 
 def C(q, p):
@@ -547,7 +549,7 @@ def C(q, p):
     t29 = Lcog4*t28
     t30 = c4*t27 - s4*t28
     t31 = s3*(m_3*L_2*c3 + t1*c3*c3) - c3*t25
-    return np.array([[s2*(t22 - s3*t17) + c2*(c4*t21 + L_2*t23 - (t18 - L_2*t24)) + L_1*(t23 + t24), -(s2*t29 - c2*(c4*t11 - L_2*t30 - (t26 - L_2*t31)) + L_1*(t30 - t31)), c2*L_2*t4 + L_1*t4, -(c2*L_2*t3 + L_1*t3)], [Lcog2*(m_2*t12 + Lcog2*m_2*t5) + s4*t21 + L_2*(s4*t19 + c4*t20) + c3*t17 + L_2*t16, s4*t11 - L_2*(s4*t27 + c4*t28), 0.0, -(L_2*s4*t2)], [t18, t26, 0.0, 0.0], [t22, -t29, 0.0, 0.0]])
+    return np.array((s2*(t22 - s3*t17) + c2*(c4*t21 + L_2*t23 - (t18 - L_2*t24)) + L_1*(t23 + t24), -(s2*t29 - c2*(c4*t11 - L_2*t30 - (t26 - L_2*t31)) + L_1*(t30 - t31)), c2*L_2*t4 + L_1*t4, -(c2*L_2*t3 + L_1*t3), Lcog2*(m_2*t12 + Lcog2*m_2*t5) + s4*t21 + L_2*(s4*t19 + c4*t20) + c3*t17 + L_2*t16, s4*t11 - L_2*(s4*t27 + c4*t28), 0.0, -(L_2*s4*t2), t18, t26, 0.0, 0.0, t22, -t29, 0.0, 0.0,)).reshape(4, 4)
 
 
 def coriolis_matrix(q, qd, p):
@@ -651,7 +653,7 @@ def coriolis_matrix(q, qd, p):
     t71 = s3*(m_3*L_2*c3 + t2*t32) - c3*t65
     t72 = qd1*t48
     t73 = qd1*t49
-    return np.array([[qd1*(s2*(t62 - s3*t57) + c2*(c4*t61 + L_2*t63 - (t58 - L_2*t64)) + L_1*(t63 + t64)) - 0.5*(qd4*t45 + qd2*t43 + qd3*t44), -(qd2*(s2*t69 - c2*(c4*t38 - L_2*t70 - (t66 - L_2*t71)) + L_1*(t70 - t71)) - 0.5*(qd4*t47 - (qd1*t43 - qd3*t46))), qd3*(c2*L_2*t10 + L_1*t10) - 0.5*(qd1*t44 - qd2*t46), -(qd4*(c2*L_2*t6 + L_1*t6) + 0.5*(qd1*t45 - qd2*t47))], [qd1*(Lcog2*(m_2*t52 + t1*t14) + s4*t61 + L_2*(s4*t59 + c4*t60) + c3*t57 + L_2*t56) - 0.5*(qd3*t48 + qd4*t49), qd2*(s4*t38 - L_2*(s4*t67 + c4*t68)) - 0.5*(qd3*t50 - qd4*t51), -(0.5*(t72 + qd2*t50)), -(qd4*L_2*s4*t3 + 0.5*(t73 - qd2*t51))], [qd1*t58 + 0.5*qd2*t48, qd2*t66 + 0.5*t72, 0.0, 0.0], [qd1*t62 + 0.5*qd2*t49, -(qd2*t69 - 0.5*t73), 0.0, 0.0]])
+    return np.array((qd1*(s2*(t62 - s3*t57) + c2*(c4*t61 + L_2*t63 - (t58 - L_2*t64)) + L_1*(t63 + t64)) - 0.5*(qd4*t45 + qd2*t43 + qd3*t44), -(qd2*(s2*t69 - c2*(c4*t38 - L_2*t70 - (t66 - L_2*t71)) + L_1*(t70 - t71)) - 0.5*(qd4*t47 - (qd1*t43 - qd3*t46))), qd3*(c2*L_2*t10 + L_1*t10) - 0.5*(qd1*t44 - qd2*t46), -(qd4*(c2*L_2*t6 + L_1*t6) + 0.5*(qd1*t45 - qd2*t47)), qd1*(Lcog2*(m_2*t52 + t1*t14) + s4*t61 + L_2*(s4*t59 + c4*t60) + c3*t57 + L_2*t56) - 0.5*(qd3*t48 + qd4*t49), qd2*(s4*t38 - L_2*(s4*t67 + c4*t68)) - 0.5*(qd3*t50 - qd4*t51), -(0.5*(t72 + qd2*t50)), -(qd4*L_2*s4*t3 + 0.5*(t73 - qd2*t51)), qd1*t58 + 0.5*qd2*t48, qd2*t66 + 0.5*t72, 0.0, 0.0, qd1*t62 + 0.5*qd2*t49, -(qd2*t69 - 0.5*t73), 0.0, 0.0,)).reshape(4, 4)
 
 
 def kinetic_energy(q, qd, p):
@@ -776,7 +778,7 @@ def regressor(q, qd, qdd, k, g):
     t43 = c4*t16 - s4*t27
     t44 = c4*t19
     t45 = s4*t19
-    return np.array([[0.0, t1, 0.0, qdd1, L_1*t29, c2*t29 - t22*L_1, -(t37 + c2*t21), t37 - c2*t5, -(c2*L_2*t38 + L_1*t38), -(s2*s3*t32 - c2*(t34 + L_2*t39) - L_1*t39), -(s2*(t40 - s3*t23) + c2*t10), s2*(t40 + s3*t11) - c2*t24, c2*L_2*t42 + L_1*t42, s2*t36 - c2*(c4*t31 + L_2*t43) - L_1*t43, -(s2*t17 + c2*(t45 - c4*t25)), s2*t26 + c2*(t45 + c4*t18)], [0.0, 0.0, 0.0, 0.0, 0.0, t30, t6, qdd2, L_2*t32, c3*t32 - (t11 + t23)*L_2, -(t41 + c3*t23), t41 - c3*t11, L_2*(s4*t35 + c4*t36), -(s4*t31 + L_2*(s4*t16 + c4*t27)), t44 + s4*t25, -(t44 - s4*t18)], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t34, t10, t24, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t36, -t17, t26]])
+    return np.array((0.0, t1, 0.0, qdd1, L_1*t29, c2*t29 - t22*L_1, -(t37 + c2*t21), t37 - c2*t5, -(c2*L_2*t38 + L_1*t38), -(s2*s3*t32 - c2*(t34 + L_2*t39) - L_1*t39), -(s2*(t40 - s3*t23) + c2*t10), s2*(t40 + s3*t11) - c2*t24, c2*L_2*t42 + L_1*t42, s2*t36 - c2*(c4*t31 + L_2*t43) - L_1*t43, -(s2*t17 + c2*(t45 - c4*t25)), s2*t26 + c2*(t45 + c4*t18), 0.0, 0.0, 0.0, 0.0, 0.0, t30, t6, qdd2, L_2*t32, c3*t32 - (t11 + t23)*L_2, -(t41 + c3*t23), t41 - c3*t11, L_2*(s4*t35 + c4*t36), -(s4*t31 + L_2*(s4*t16 + c4*t27)), t44 + s4*t25, -(t44 - s4*t18), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t34, t10, t24, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t36, -t17, t26,)).reshape(4, 16)
 
 
 def standard_parameters(p):
@@ -792,7 +794,7 @@ def standard_parameters(p):
     t6 = Lcog2*t2
     t7 = Lcog3*t3
     t8 = Lcog4*t4
-    return np.array([m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8])
+    return np.array((m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8,))
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -854,7 +856,7 @@ def base_regressor(q, qd, qdd, k, g):
     t40 = c4*t16 - s4*t27
     t41 = c4*t19
     t42 = s4*t19
-    return np.array([[t1, qdd1, c2*t29 - t22*L_1, -(t36 + c2*t21), t36 - c2*t5, -(s2*s3*t32 - c2*(t34 + L_2*t37) - L_1*t37), -(s2*(t38 - s3*t23) + c2*t10), s2*(t38 + s3*t11) - c2*t24, s2*t35 - c2*(c4*t31 + L_2*t40) - L_1*t40, -(s2*t17 + c2*(t42 - c4*t25)), s2*t26 + c2*(t42 + c4*t18)], [0.0, 0.0, t30, t6, qdd2, c3*t32 - (t11 + t23)*L_2, -(t39 + c3*t23), t39 - c3*t11, -(s4*t31 + L_2*(s4*t16 + c4*t27)), t41 + s4*t25, -(t41 - s4*t18)], [0.0, 0.0, 0.0, 0.0, 0.0, -t34, t10, t24, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t35, -t17, t26]])
+    return np.array((t1, qdd1, c2*t29 - t22*L_1, -(t36 + c2*t21), t36 - c2*t5, -(s2*s3*t32 - c2*(t34 + L_2*t37) - L_1*t37), -(s2*(t38 - s3*t23) + c2*t10), s2*(t38 + s3*t11) - c2*t24, s2*t35 - c2*(c4*t31 + L_2*t40) - L_1*t40, -(s2*t17 + c2*(t42 - c4*t25)), s2*t26 + c2*(t42 + c4*t18), 0.0, 0.0, t30, t6, qdd2, c3*t32 - (t11 + t23)*L_2, -(t39 + c3*t23), t39 - c3*t11, -(s4*t31 + L_2*(s4*t16 + c4*t27)), t41 + s4*t25, -(t41 - s4*t18), 0.0, 0.0, 0.0, 0.0, 0.0, -t34, t10, t24, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t35, -t17, t26,)).reshape(4, 11)
 
 
 def base_parameters(p):
@@ -871,7 +873,7 @@ def base_parameters(p):
     t7 = L_1*L_1
     t8 = L_2*L_2
     t9 = m_4*t8 + Lcog2*t2 + m_3*t8
-    return np.array([L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t7 + m_3*t7 + Lcog1*t1 + m_2*t7, t2 + L_2*m_4 + L_2*m_3, t9, t9, t3, t5, t5, t4, t6, t6])
+    return np.array((L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t7 + m_3*t7 + Lcog1*t1 + m_2*t7, t2 + L_2*m_4 + L_2*m_3, t9, t9, t3, t5, t5, t4, t6, t6,))
 
 
 def floor_base_regressor(q, qd, qdd, k, g):
@@ -932,7 +934,7 @@ def floor_base_regressor(q, qd, qdd, k, g):
     t39 = c4*t15 - s4*t26
     t40 = c4*t18
     t41 = s4*t18
-    return np.array([[qdd1, c2*t28 - t21*L_1, -(t35 + c2*t20), t35 - c2*t4, -(s2*s3*t31 - c2*(t33 + L_2*t36) - L_1*t36), -(s2*(t37 - s3*t22) + c2*t9), s2*(t37 + s3*t10) - c2*t23, s2*t34 - c2*(c4*t30 + L_2*t39) - L_1*t39, -(s2*t16 + c2*(t41 - c4*t24)), s2*t25 + c2*(t41 + c4*t17)], [0.0, t29, t5, qdd2, c3*t31 - (t10 + t22)*L_2, -(t38 + c3*t22), t38 - c3*t10, -(s4*t30 + L_2*(s4*t15 + c4*t26)), t40 + s4*t24, -(t40 - s4*t17)], [0.0, 0.0, 0.0, 0.0, -t33, t9, t23, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t34, -t16, t25]])
+    return np.array((qdd1, c2*t28 - t21*L_1, -(t35 + c2*t20), t35 - c2*t4, -(s2*s3*t31 - c2*(t33 + L_2*t36) - L_1*t36), -(s2*(t37 - s3*t22) + c2*t9), s2*(t37 + s3*t10) - c2*t23, s2*t34 - c2*(c4*t30 + L_2*t39) - L_1*t39, -(s2*t16 + c2*(t41 - c4*t24)), s2*t25 + c2*(t41 + c4*t17), 0.0, t29, t5, qdd2, c3*t31 - (t10 + t22)*L_2, -(t38 + c3*t22), t38 - c3*t10, -(s4*t30 + L_2*(s4*t15 + c4*t26)), t40 + s4*t24, -(t40 - s4*t17), 0.0, 0.0, 0.0, 0.0, -t33, t9, t23, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t34, -t16, t25,)).reshape(4, 10)
 
 
 def floor_base_parameters(p):
@@ -948,7 +950,7 @@ def floor_base_parameters(p):
     t6 = L_1*L_1
     t7 = L_2*L_2
     t8 = m_4*t7 + Lcog2*t1 + m_3*t7
-    return np.array([m_4*t6 + m_3*t6 + Lcog1*Lcog1*m_1 + m_2*t6, t1 + L_2*m_4 + L_2*m_3, t8, t8, t2, t4, t4, t3, t5, t5])
+    return np.array((m_4*t6 + m_3*t6 + Lcog1*Lcog1*m_1 + m_2*t6, t1 + L_2*m_4 + L_2*m_3, t8, t8, t2, t4, t4, t3, t5, t5,))
 
 
 def mass_matrix_many(q, p):

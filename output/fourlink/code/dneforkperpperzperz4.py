@@ -121,6 +121,8 @@ def _parameters(p, names=None, label="p", harmless=ZEROED):
     motion; k may be given all of p); a name fixed by the spec's values (VALUES), unknown, or ZEROED where
     it would count (pi and V read those as 0) is an error, not a value silently unused."""
     names = PARAMETERS if names is None else names
+    if type(p) in (list, tuple) or (type(p) is np.ndarray and p.dtype.names is None):  # the common case first
+        return _vector(p, len(names), label)
     if type(p) is np.void or (type(p) is np.ndarray and p.dtype.names):
         p = {name: p[name] for name in p.dtype.names}
     if type(p) is not np.ndarray and hasattr(p, "keys"):  # a dict, any Mapping, a pandas Series
@@ -207,7 +209,7 @@ def mass_matrix(q, p):
     t22 = s2*(t12 + t18) + c2*(t6*c4*s4 + t5*c3*s3)
     t23 = s2*t5 - c2*t17 - L_1*t13
     t24 = s2*t6 - c2*t11 - L_1*t7
-    return np.array([[Lcog1*Lcog1*m_1 + t19 + s2*s2*(t5 + t6 - t19) - (t11 + t17)*(t21 + t21) + L_1*(t20 + t20 + L_1*(m_3 + m_2 + m_4)), t22, t23, t24], [t22, t4 + t8 + t10 + t14 + t16, t18, t12], [t23, t18, t5, 0.0], [t24, t12, 0.0, t6]])
+    return np.array((Lcog1*Lcog1*m_1 + t19 + s2*s2*(t5 + t6 - t19) - (t11 + t17)*(t21 + t21) + L_1*(t20 + t20 + L_1*(m_3 + m_2 + m_4)), t22, t23, t24, t22, t4 + t8 + t10 + t14 + t16, t18, t12, t23, t18, t5, 0.0, t24, t12, 0.0, t6,)).reshape(4, 4)
 
 
 def gravity(q, p, g):
@@ -240,7 +242,7 @@ def gravity(q, p, g):
     t13 = Lcog4*t11
     t14 = c4*t10 - s4*t11
     t15 = c3*t6 - s3*t7
-    return np.array([Lcog1*m_1*t2 + s2*(t9 + t13) + c2*(Lcog2*t5 - (c4*t12 - L_2*t14) - (c3*t8 - L_2*t15)) + L_1*(t5 + t14 + t15), Lcog2*m_2*t4 - (s4*t12 - L_2*(s4*t10 + c4*t11)) - (s3*t8 - L_2*(s3*t6 + c3*t7)), t9, t13])
+    return np.array((Lcog1*m_1*t2 + s2*(t9 + t13) + c2*(Lcog2*t5 - (c4*t12 - L_2*t14) - (c3*t8 - L_2*t15)) + L_1*(t5 + t14 + t15), Lcog2*m_2*t4 - (s4*t12 - L_2*(s4*t10 + c4*t11)) - (s3*t8 - L_2*(s3*t6 + c3*t7)), t9, t13,))
 
 
 def velocity_terms(q, qd, p):
@@ -287,7 +289,7 @@ def velocity_terms(q, qd, p):
     t29 = Lcog4*t27
     t30 = c4*t26 + s4*t27
     t31 = c3*t19 + s3*t20
-    return np.array([s2*(t22 + t29) - c2*(Lcog2*t12 - (c4*t28 - L_2*t30) - (c3*t21 - L_2*t31)) - L_1*(t12 + t30 + t31), Lcog2*(m_2*t5 + t1*t10) + s4*t28 - L_2*(s4*t26 - c4*t27) + s3*t21 - L_2*(s3*t19 - c3*t20), t22, t29])
+    return np.array((s2*(t22 + t29) - c2*(Lcog2*t12 - (c4*t28 - L_2*t30) - (c3*t21 - L_2*t31)) - L_1*(t12 + t30 + t31), Lcog2*(m_2*t5 + t1*t10) + s4*t28 - L_2*(s4*t26 - c4*t27) + s3*t21 - L_2*(s3*t19 - c3*t20), t22, t29,))
 
 
 def inverse_dynamics(q, qd, qdd, p, g):
@@ -341,7 +343,7 @@ def inverse_dynamics(q, qd, qdd, p, g):
     t32 = Lcog4*t30
     t33 = c4*t29 + s4*t30
     t34 = c3*t25 + s3*t26
-    return np.array([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + s2*(t28 + t32) + c2*(Lcog2*t21 + c4*t31 - L_2*t33 + c3*t27 - L_2*t34) + L_1*(t21 - t33 - t34), Lcog2*(m_2*t16 + t1*t19) + s4*t31 - L_2*(s4*t29 - c4*t30) + s3*t27 - L_2*(s3*t25 - c3*t26), t28, t32])
+    return np.array((Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + s2*(t28 + t32) + c2*(Lcog2*t21 + c4*t31 - L_2*t33 + c3*t27 - L_2*t34) + L_1*(t21 - t33 - t34), Lcog2*(m_2*t16 + t1*t19) + s4*t31 - L_2*(s4*t29 - c4*t30) + s3*t27 - L_2*(s3*t25 - c3*t26), t28, t32,))
 
 
 def forward_dynamics(q, qd, tau, p, g):
@@ -439,7 +441,7 @@ def forward_dynamics(q, qd, tau, p, g):
     t68 = t64*t64*(tau4 - t49 + t62*t67 - (t55*t65 + t59*t66))
     t69 = t61*(t67 + t62*t68)
     t70 = t57*(t66 - (t58*t69 + t59*t68))
-    return np.array([t52*(t65 - (t55*t68 + t53*t70 + t54*t69)), t70, t69, t68])
+    return np.array((t52*(t65 - (t55*t68 + t53*t70 + t54*t69)), t70, t69, t68,))
 
 
 def B(q, p):
@@ -505,7 +507,7 @@ def B(q, p):
     t34 = 4.0*L_1
     t35 = t4*c2*(1.0 + t25) + s2*s3*2.0*t31
     t36 = t5*c2*(1.0 + t27) + s2*s4*2.0*t32
-    return np.array([[-(s2x24*t32 + s2x23*t31 + s24*t30 + s23*t29 - (s2x2m4*t32 + s2x2m3*t31 + s2m4*t30 + s2m3*t29 - (t28*s2x22x4 + t28*s2x2m2x4 + t26*s2x22x3 + t26*s2x2m2x3 + s2x2*0.25*(4.0*m_4*t11 + 4.0*m_3*t11 + 4.0*Lcog2*t1 - (2.0*t4 + 2.0*t5)) + s2*2.0*L_1*(t1 + t7 + t9)))), -((s2m3*t34 + s23*t34 + s2x3*2.0*Lcog3 + s2x2m3*t33 + s2x23*t33 + Lcog3*s2x22x3 - Lcog3*s2x2m2x3)*0.25*t2), -((s2m4*t34 + s24*t34 + s2x4*2.0*Lcog4 + s2x2m4*t33 + s2x24*t33 + Lcog4*s2x22x4 - Lcog4*s2x2m2x4)*0.25*t3), t4*c2*(1.0 - t25), t5*c2*(1.0 - t27), 0.0], [0.0, -t35, -t36, t4*s2x3, t5*s2x4, 0.0], [t35, 0.0, 0.0, 0.0, 0.0, 0.0], [t36, 0.0, 0.0, 0.0, 0.0, 0.0]])
+    return np.array((-(s2x24*t32 + s2x23*t31 + s24*t30 + s23*t29 - (s2x2m4*t32 + s2x2m3*t31 + s2m4*t30 + s2m3*t29 - (t28*s2x22x4 + t28*s2x2m2x4 + t26*s2x22x3 + t26*s2x2m2x3 + s2x2*0.25*(4.0*m_4*t11 + 4.0*m_3*t11 + 4.0*Lcog2*t1 - (2.0*t4 + 2.0*t5)) + s2*2.0*L_1*(t1 + t7 + t9)))), -((s2m3*t34 + s23*t34 + s2x3*2.0*Lcog3 + s2x2m3*t33 + s2x23*t33 + Lcog3*s2x22x3 - Lcog3*s2x2m2x3)*0.25*t2), -((s2m4*t34 + s24*t34 + s2x4*2.0*Lcog4 + s2x2m4*t33 + s2x24*t33 + Lcog4*s2x22x4 - Lcog4*s2x2m2x4)*0.25*t3), t4*c2*(1.0 - t25), t5*c2*(1.0 - t27), 0.0, 0.0, -t35, -t36, t4*s2x3, t5*s2x4, 0.0, t35, 0.0, 0.0, 0.0, 0.0, 0.0, t36, 0.0, 0.0, 0.0, 0.0, 0.0,)).reshape(4, 6)
 
 
 def C(q, p):
@@ -553,7 +555,7 @@ def C(q, p):
     t31 = Lcog4*t30
     t32 = c4*t29 - s4*t30
     t33 = c3*t26 - s3*t27
-    return np.array([[s2*(t19 + t23) + c2*(c4*t22 + L_2*t24 + c3*t18 + L_2*t25) + L_1*(t24 + t25), -(s2*(t28 + t31) - c2*(c4*t12 - L_2*t32 + c3*t11 - L_2*t33) + L_1*(t32 + t33)), -(c2*L_2*t4 + L_1*t4), -(c2*L_2*t3 + L_1*t3)], [Lcog2*(m_2*t13 + Lcog2*m_2*t6) + s4*t22 + L_2*(s4*t20 + c4*t21) + s3*t18 + L_2*(s3*t16 + c3*t17), s4*t12 - L_2*(s4*t29 + c4*t30) + s3*t11 - L_2*(s3*t26 + c3*t27), -(L_2*s3*t1), -(L_2*s4*t2)], [t19, -t28, 0.0, 0.0], [t23, -t31, 0.0, 0.0]])
+    return np.array((s2*(t19 + t23) + c2*(c4*t22 + L_2*t24 + c3*t18 + L_2*t25) + L_1*(t24 + t25), -(s2*(t28 + t31) - c2*(c4*t12 - L_2*t32 + c3*t11 - L_2*t33) + L_1*(t32 + t33)), -(c2*L_2*t4 + L_1*t4), -(c2*L_2*t3 + L_1*t3), Lcog2*(m_2*t13 + Lcog2*m_2*t6) + s4*t22 + L_2*(s4*t20 + c4*t21) + s3*t18 + L_2*(s3*t16 + c3*t17), s4*t12 - L_2*(s4*t29 + c4*t30) + s3*t11 - L_2*(s3*t26 + c3*t27), -(L_2*s3*t1), -(L_2*s4*t2), t19, -t28, 0.0, 0.0, t23, -t31, 0.0, 0.0,)).reshape(4, 4)
 
 
 def coriolis_matrix(q, qd, p):
@@ -658,7 +660,7 @@ def coriolis_matrix(q, qd, p):
     t72 = c3*t65 - s3*t66
     t73 = qd1*t48
     t74 = qd1*t49
-    return np.array([[qd1*(s2*(t58 + t62) + c2*(c4*t61 + L_2*t63 + c3*t57 + L_2*t64) + L_1*(t63 + t64)) - 0.5*(qd4*t45 + qd2*t43 + qd3*t44), -(qd2*(s2*(t67 + t70) - c2*(c4*t40 - L_2*t71 + c3*t39 - L_2*t72) + L_1*(t71 + t72)) - 0.5*(qd4*t47 - (qd1*t43 - qd3*t46))), -(qd3*(c2*L_2*t10 + L_1*t10) + 0.5*(qd1*t44 - qd2*t46)), -(qd4*(c2*L_2*t6 + L_1*t6) + 0.5*(qd1*t45 - qd2*t47))], [qd1*(Lcog2*(m_2*t52 + t1*t15) + s4*t61 + L_2*(s4*t59 + c4*t60) + s3*t57 + L_2*(s3*t55 + c3*t56)) - 0.5*(qd3*t48 + qd4*t49), qd2*(s4*t40 - L_2*(s4*t68 + c4*t69) + s3*t39 - L_2*(s3*t65 + c3*t66)) + 0.5*(qd3*t50 + qd4*t51), -(qd3*L_2*s3*t2 + 0.5*(t73 - qd2*t50)), -(qd4*L_2*s4*t3 + 0.5*(t74 - qd2*t51))], [qd1*t58 + 0.5*qd2*t48, -(qd2*t67 - 0.5*t73), 0.0, 0.0], [qd1*t62 + 0.5*qd2*t49, -(qd2*t70 - 0.5*t74), 0.0, 0.0]])
+    return np.array((qd1*(s2*(t58 + t62) + c2*(c4*t61 + L_2*t63 + c3*t57 + L_2*t64) + L_1*(t63 + t64)) - 0.5*(qd4*t45 + qd2*t43 + qd3*t44), -(qd2*(s2*(t67 + t70) - c2*(c4*t40 - L_2*t71 + c3*t39 - L_2*t72) + L_1*(t71 + t72)) - 0.5*(qd4*t47 - (qd1*t43 - qd3*t46))), -(qd3*(c2*L_2*t10 + L_1*t10) + 0.5*(qd1*t44 - qd2*t46)), -(qd4*(c2*L_2*t6 + L_1*t6) + 0.5*(qd1*t45 - qd2*t47)), qd1*(Lcog2*(m_2*t52 + t1*t15) + s4*t61 + L_2*(s4*t59 + c4*t60) + s3*t57 + L_2*(s3*t55 + c3*t56)) - 0.5*(qd3*t48 + qd4*t49), qd2*(s4*t40 - L_2*(s4*t68 + c4*t69) + s3*t39 - L_2*(s3*t65 + c3*t66)) + 0.5*(qd3*t50 + qd4*t51), -(qd3*L_2*s3*t2 + 0.5*(t73 - qd2*t50)), -(qd4*L_2*s4*t3 + 0.5*(t74 - qd2*t51)), qd1*t58 + 0.5*qd2*t48, -(qd2*t67 - 0.5*t73), 0.0, 0.0, qd1*t62 + 0.5*qd2*t49, -(qd2*t70 - 0.5*t74), 0.0, 0.0,)).reshape(4, 4)
 
 
 def kinetic_energy(q, qd, p):
@@ -789,7 +791,7 @@ def regressor(q, qd, qdd, k, g):
     t46 = c4*t17 - s4*t29
     t47 = c4*t20
     t48 = s4*t20
-    return np.array([[0.0, t1, 0.0, qdd1, L_1*t31, c2*t31 - t23*L_1, -(t40 + c2*t22), t40 - c2*t5, c2*L_2*t41 + L_1*t41, s2*t37 - c2*(c3*t33 + L_2*t42) - L_1*t42, -(s2*t11 + c2*(t44 - c3*t24)), s2*t25 + c2*(t44 + c3*t12), c2*L_2*t45 + L_1*t45, s2*t39 - c2*(c4*t33 + L_2*t46) - L_1*t46, -(s2*t18 + c2*(t48 - c4*t27)), s2*t28 + c2*(t48 + c4*t19)], [0.0, 0.0, 0.0, 0.0, 0.0, t32, t6, qdd2, L_2*(s3*t36 + c3*t37), -(s3*t33 + L_2*(s3*t10 + c3*t26)), t43 + s3*t24, -(t43 - s3*t12), L_2*(s4*t38 + c4*t39), -(s4*t33 + L_2*(s4*t17 + c4*t29)), t47 + s4*t27, -(t47 - s4*t19)], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t37, -t11, t25, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t39, -t18, t28]])
+    return np.array((0.0, t1, 0.0, qdd1, L_1*t31, c2*t31 - t23*L_1, -(t40 + c2*t22), t40 - c2*t5, c2*L_2*t41 + L_1*t41, s2*t37 - c2*(c3*t33 + L_2*t42) - L_1*t42, -(s2*t11 + c2*(t44 - c3*t24)), s2*t25 + c2*(t44 + c3*t12), c2*L_2*t45 + L_1*t45, s2*t39 - c2*(c4*t33 + L_2*t46) - L_1*t46, -(s2*t18 + c2*(t48 - c4*t27)), s2*t28 + c2*(t48 + c4*t19), 0.0, 0.0, 0.0, 0.0, 0.0, t32, t6, qdd2, L_2*(s3*t36 + c3*t37), -(s3*t33 + L_2*(s3*t10 + c3*t26)), t43 + s3*t24, -(t43 - s3*t12), L_2*(s4*t38 + c4*t39), -(s4*t33 + L_2*(s4*t17 + c4*t29)), t47 + s4*t27, -(t47 - s4*t19), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t37, -t11, t25, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t39, -t18, t28,)).reshape(4, 16)
 
 
 def standard_parameters(p):
@@ -805,7 +807,7 @@ def standard_parameters(p):
     t6 = Lcog2*t2
     t7 = Lcog3*t3
     t8 = Lcog4*t4
-    return np.array([m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8])
+    return np.array((m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8,))
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -869,7 +871,7 @@ def base_regressor(q, qd, qdd, k, g):
     t42 = c4*t17 - s4*t29
     t43 = c4*t20
     t44 = s4*t20
-    return np.array([[t1, qdd1, c2*t31 - t23*L_1, -(t38 + c2*t22), t38 - c2*t5, s2*t36 - c2*(c3*t33 + L_2*t39) - L_1*t39, -(s2*t11 + c2*(t41 - c3*t24)), s2*t25 + c2*(t41 + c3*t12), s2*t37 - c2*(c4*t33 + L_2*t42) - L_1*t42, -(s2*t18 + c2*(t44 - c4*t27)), s2*t28 + c2*(t44 + c4*t19)], [0.0, 0.0, t32, t6, qdd2, -(s3*t33 + L_2*(s3*t10 + c3*t26)), t40 + s3*t24, -(t40 - s3*t12), -(s4*t33 + L_2*(s4*t17 + c4*t29)), t43 + s4*t27, -(t43 - s4*t19)], [0.0, 0.0, 0.0, 0.0, 0.0, t36, -t11, t25, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t37, -t18, t28]])
+    return np.array((t1, qdd1, c2*t31 - t23*L_1, -(t38 + c2*t22), t38 - c2*t5, s2*t36 - c2*(c3*t33 + L_2*t39) - L_1*t39, -(s2*t11 + c2*(t41 - c3*t24)), s2*t25 + c2*(t41 + c3*t12), s2*t37 - c2*(c4*t33 + L_2*t42) - L_1*t42, -(s2*t18 + c2*(t44 - c4*t27)), s2*t28 + c2*(t44 + c4*t19), 0.0, 0.0, t32, t6, qdd2, -(s3*t33 + L_2*(s3*t10 + c3*t26)), t40 + s3*t24, -(t40 - s3*t12), -(s4*t33 + L_2*(s4*t17 + c4*t29)), t43 + s4*t27, -(t43 - s4*t19), 0.0, 0.0, 0.0, 0.0, 0.0, t36, -t11, t25, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t37, -t18, t28,)).reshape(4, 11)
 
 
 def base_parameters(p):
@@ -886,7 +888,7 @@ def base_parameters(p):
     t7 = L_1*L_1
     t8 = L_2*L_2
     t9 = m_4*t8 + Lcog2*t2 + m_3*t8
-    return np.array([L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t7 + m_3*t7 + Lcog1*t1 + m_2*t7, t2 + L_2*m_4 + L_2*m_3, t9, t9, t3, t5, t5, t4, t6, t6])
+    return np.array((L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t7 + m_3*t7 + Lcog1*t1 + m_2*t7, t2 + L_2*m_4 + L_2*m_3, t9, t9, t3, t5, t5, t4, t6, t6,))
 
 
 def floor_base_regressor(q, qd, qdd, k, g):
@@ -949,7 +951,7 @@ def floor_base_regressor(q, qd, qdd, k, g):
     t41 = c4*t16 - s4*t28
     t42 = c4*t19
     t43 = s4*t19
-    return np.array([[qdd1, c2*t30 - t22*L_1, -(t37 + c2*t21), t37 - c2*t4, s2*t35 - c2*(c3*t32 + L_2*t38) - L_1*t38, -(s2*t10 + c2*(t40 - c3*t23)), s2*t24 + c2*(t40 + c3*t11), s2*t36 - c2*(c4*t32 + L_2*t41) - L_1*t41, -(s2*t17 + c2*(t43 - c4*t26)), s2*t27 + c2*(t43 + c4*t18)], [0.0, t31, t5, qdd2, -(s3*t32 + L_2*(s3*t9 + c3*t25)), t39 + s3*t23, -(t39 - s3*t11), -(s4*t32 + L_2*(s4*t16 + c4*t28)), t42 + s4*t26, -(t42 - s4*t18)], [0.0, 0.0, 0.0, 0.0, t35, -t10, t24, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t36, -t17, t27]])
+    return np.array((qdd1, c2*t30 - t22*L_1, -(t37 + c2*t21), t37 - c2*t4, s2*t35 - c2*(c3*t32 + L_2*t38) - L_1*t38, -(s2*t10 + c2*(t40 - c3*t23)), s2*t24 + c2*(t40 + c3*t11), s2*t36 - c2*(c4*t32 + L_2*t41) - L_1*t41, -(s2*t17 + c2*(t43 - c4*t26)), s2*t27 + c2*(t43 + c4*t18), 0.0, t31, t5, qdd2, -(s3*t32 + L_2*(s3*t9 + c3*t25)), t39 + s3*t23, -(t39 - s3*t11), -(s4*t32 + L_2*(s4*t16 + c4*t28)), t42 + s4*t26, -(t42 - s4*t18), 0.0, 0.0, 0.0, 0.0, t35, -t10, t24, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t36, -t17, t27,)).reshape(4, 10)
 
 
 def floor_base_parameters(p):
@@ -965,7 +967,7 @@ def floor_base_parameters(p):
     t6 = L_1*L_1
     t7 = L_2*L_2
     t8 = m_4*t7 + Lcog2*t1 + m_3*t7
-    return np.array([m_4*t6 + m_3*t6 + Lcog1*Lcog1*m_1 + m_2*t6, t1 + L_2*m_4 + L_2*m_3, t8, t8, t2, t4, t4, t3, t5, t5])
+    return np.array((m_4*t6 + m_3*t6 + Lcog1*Lcog1*m_1 + m_2*t6, t1 + L_2*m_4 + L_2*m_3, t8, t8, t2, t4, t4, t3, t5, t5,))
 
 
 def mass_matrix_many(q, p):

@@ -118,6 +118,8 @@ def _parameters(p, names=None, label="p", harmless=ZEROED):
     motion; k may be given all of p); a name fixed by the spec's values (VALUES), unknown, or ZEROED where
     it would count (pi and V read those as 0) is an error, not a value silently unused."""
     names = PARAMETERS if names is None else names
+    if type(p) in (list, tuple) or (type(p) is np.ndarray and p.dtype.names is None):  # the common case first
+        return _vector(p, len(names), label)
     if type(p) is np.void or (type(p) is np.ndarray and p.dtype.names):
         p = {name: p[name] for name in p.dtype.names}
     if type(p) is not np.ndarray and hasattr(p, "keys"):  # a dict, any Mapping, a pandas Series
@@ -203,7 +205,7 @@ def mass_matrix(q, p):
     t21 = -(L_1*(s2*t13 - c2*t12))
     t22 = t6 + L_2*t7
     t23 = -(L_1*(s2*t8 - c2*t7))
-    return np.array([[Lcog1*Lcog1*m_1 + t17 - (s2*s2*(t17 - (t4 + t6 - t9 + t11 + t5 - t14 + t16)) - (t6*c4*s4 + L_2*t8 + t5*c3*s3 + L_2*t13)*(t18 + t18)) + L_1*L_1*(m_3 + m_2 + m_4), t19, t21, t23], [t19, t4 + t6 + t11 + t5 + t16, t20, t22], [t21, t20, t5, 0.0], [t23, t22, 0.0, t6]])
+    return np.array((Lcog1*Lcog1*m_1 + t17 - (s2*s2*(t17 - (t4 + t6 - t9 + t11 + t5 - t14 + t16)) - (t6*c4*s4 + L_2*t8 + t5*c3*s3 + L_2*t13)*(t18 + t18)) + L_1*L_1*(m_3 + m_2 + m_4), t19, t21, t23, t19, t4 + t6 + t11 + t5 + t16, t20, t22, t21, t20, t5, 0.0, t23, t22, 0.0, t6,)).reshape(4, 4)
 
 
 def gravity(q, p, g):
@@ -231,7 +233,7 @@ def gravity(q, p, g):
     t6 = t2*(s2*c4 + c2*s4)
     t7 = t6 + s2*t3 + t5
     t8 = L_1*m_4 + L_1*m_3 + Lcog1*m_1 + L_1*m_2
-    return np.array([-(gx*(c1*t7 + s1*t8) - gy*(c1*t8 - s1*t7)), gz*t7 - (gx*s1*t4 - gy*c1*t4), gz*t5 - (gx*t1*s1*c23 - gy*t1*c1*c23), gz*t6 - (gx*t2*s1*c24 - gy*t2*c1*c24)])
+    return np.array((-(gx*(c1*t7 + s1*t8) - gy*(c1*t8 - s1*t7)), gz*t7 - (gx*s1*t4 - gy*c1*t4), gz*t5 - (gx*t1*s1*c23 - gy*t1*c1*c23), gz*t6 - (gx*t2*s1*c24 - gy*t2*c1*c24),))
 
 
 def velocity_terms(q, qd, p):
@@ -280,7 +282,7 @@ def velocity_terms(q, qd, p):
     t31 = Lcog4*t28
     t32 = s4*t27 + c4*t28
     t33 = s3*t19 + c3*t20
-    return np.array([c2*(s4*t30 + s3*t22) + s2*(Lcog2*(m_2*t4 + t1*t11) + c4*t30 + L_2*t29 + c3*t22 + L_2*t21) - L_1*(s2*(t1*t9 + c4*t27 - s4*t28 + c3*t19 - s3*t20) + c2*(t12 + t32 + t33)), -(Lcog2*t12 + t31 + L_2*t32 + t23 + L_2*t33), -t23, -t31])
+    return np.array((c2*(s4*t30 + s3*t22) + s2*(Lcog2*(m_2*t4 + t1*t11) + c4*t30 + L_2*t29 + c3*t22 + L_2*t21) - L_1*(s2*(t1*t9 + c4*t27 - s4*t28 + c3*t19 - s3*t20) + c2*(t12 + t32 + t33)), -(Lcog2*t12 + t31 + L_2*t32 + t23 + L_2*t33), -t23, -t31,))
 
 
 def inverse_dynamics(q, qd, qdd, p, g):
@@ -338,7 +340,7 @@ def inverse_dynamics(q, qd, qdd, p, g):
     t36 = Lcog4*t33
     t37 = s4*t32 - c4*t33
     t38 = s3*t27 - c3*t28
-    return np.array([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) - (c2*(s4*t35 + s3*t30) + s2*(Lcog2*(m_2*t15 - t1*t22) + c4*t35 + L_2*t34 + c3*t30 + L_2*t29) + L_1*(s2*(t1*t8 + m_2*t17 + c4*t32 + s4*t33 + c3*t27 + s3*t28) - c2*(t23 - t37 - t38))), Lcog2*t23 + t36 - L_2*t37 + t31 - L_2*t38, t31, t36])
+    return np.array((Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) - (c2*(s4*t35 + s3*t30) + s2*(Lcog2*(m_2*t15 - t1*t22) + c4*t35 + L_2*t34 + c3*t30 + L_2*t29) + L_1*(s2*(t1*t8 + m_2*t17 + c4*t32 + s4*t33 + c3*t27 + s3*t28) - c2*(t23 - t37 - t38))), Lcog2*t23 + t36 - L_2*t37 + t31 - L_2*t38, t31, t36,))
 
 
 def forward_dynamics(q, qd, tau, p, g):
@@ -437,7 +439,7 @@ def forward_dynamics(q, qd, tau, p, g):
     t69 = t65*t65*(tau4 + t50 + t63*t68 + t56*t66 - t60*t67)
     t70 = t62*(t68 + t63*t69)
     t71 = t58*(t67 - (t59*t70 + t60*t69))
-    return np.array([t53*(t66 + t56*t69 - (t54*t71 - t55*t70)), t71, t70, t69])
+    return np.array((t53*(t66 + t56*t69 - (t54*t71 - t55*t70)), t71, t70, t69,))
 
 
 def B(q, p):
@@ -464,7 +466,7 @@ def B(q, p):
     s2x22x4 = c4*s2x24 - s4*(c4*t5 + s4*s2x2)
     t6 = 2.0*Lcog3*L_2*m_3
     t7 = 2.0*Lcog4*L_2*m_4
-    return np.array([[s2x24*t7 + s2x23*t6 + Lcog4*t2*s2x22x4 + s2x2*(m_4*t4 + Lcog2*Lcog2*m_2 + m_3*t4) + Lcog3*t1*s2x22x3, -(t1*(L_2*s3 - (L_2*s2x23 + Lcog3*s2x22x3))), -(t2*(L_2*s4 - (L_2*s2x24 + Lcog4*s2x22x4))), -((s2*c3 + c2*s3)*2.0*Lcog3*L_1*m_3), -((s2*c4 + c2*s4)*2.0*Lcog4*L_1*m_4), 0.0], [0.0, 0.0, 0.0, -(s3*t6), -(s4*t7), 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]])
+    return np.array((s2x24*t7 + s2x23*t6 + Lcog4*t2*s2x22x4 + s2x2*(m_4*t4 + Lcog2*Lcog2*m_2 + m_3*t4) + Lcog3*t1*s2x22x3, -(t1*(L_2*s3 - (L_2*s2x23 + Lcog3*s2x22x3))), -(t2*(L_2*s4 - (L_2*s2x24 + Lcog4*s2x22x4))), -((s2*c3 + c2*s3)*2.0*Lcog3*L_1*m_3), -((s2*c4 + c2*s4)*2.0*Lcog4*L_1*m_4), 0.0, 0.0, 0.0, 0.0, -(s3*t6), -(s4*t7), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,)).reshape(4, 6)
 
 
 def C(q, p):
@@ -498,7 +500,7 @@ def C(q, p):
     t10 = Lcog4*t4
     t11 = s3*t9
     t12 = s4*t10
-    return np.array([[0.0, -(L_1*(t3*s24 + s2*(t5 + t1 + t4) + t2*s23)), -(s23*Lcog3*L_1*m_3), -(s24*Lcog4*L_1*m_4)], [-(s2x24*t10 + s2x23*t9 + s2x22x4*0.5*Lcog4*t3 + s2x2*0.5*(m_4*t7 + Lcog2*t1 + m_3*t7) + s2x22x3*0.5*Lcog3*t2), 0.0, -t11, -t12], [(L_2*s3 - (L_2*s2x23 + Lcog3*s2x22x3))*0.5*t2, t11, 0.0, 0.0], [(L_2*s4 - (L_2*s2x24 + Lcog4*s2x22x4))*0.5*t3, t12, 0.0, 0.0]])
+    return np.array((0.0, -(L_1*(t3*s24 + s2*(t5 + t1 + t4) + t2*s23)), -(s23*Lcog3*L_1*m_3), -(s24*Lcog4*L_1*m_4), -(s2x24*t10 + s2x23*t9 + s2x22x4*0.5*Lcog4*t3 + s2x2*0.5*(m_4*t7 + Lcog2*t1 + m_3*t7) + s2x22x3*0.5*Lcog3*t2), 0.0, -t11, -t12, (L_2*s3 - (L_2*s2x23 + Lcog3*s2x22x3))*0.5*t2, t11, 0.0, 0.0, (L_2*s4 - (L_2*s2x24 + Lcog4*s2x22x4))*0.5*t3, t12, 0.0, 0.0,)).reshape(4, 4)
 
 
 def coriolis_matrix(q, qd, p):
@@ -549,7 +551,7 @@ def coriolis_matrix(q, qd, p):
     t26 = s24*2.0*t13
     t27 = s3*t20
     t28 = s4*t21
-    return np.array([[-(0.5*(qd4*t24 - (qd2*t22 - qd3*t23))), -(qd2*L_1*(t3*s24 + s2*(t7 + t1 + t6) + t2*s23) + 0.5*(qd4*t26 - (qd1*t22 - qd3*t25))), -(qd3*s23*t12 + 0.5*(qd1*t23 + qd2*t25)), -(qd4*s24*t13 + 0.5*(qd1*t24 + qd2*t26))], [-(qd1*(s2x24*t15 + s2x23*t14 + s2x22x4*0.5*t5 + s2x2*0.5*t10 + s2x22x3*0.5*t4)), -(0.5*(qd3*t27 + qd4*t28)), -(qd3*t16 + 0.5*qd2*t27), -(qd4*t17 + 0.5*qd2*t28)], [qd1*t18*0.5*t2, qd2*t16, 0.0, 0.0], [qd1*t19*0.5*t3, qd2*t17, 0.0, 0.0]])
+    return np.array((-(0.5*(qd4*t24 - (qd2*t22 - qd3*t23))), -(qd2*L_1*(t3*s24 + s2*(t7 + t1 + t6) + t2*s23) + 0.5*(qd4*t26 - (qd1*t22 - qd3*t25))), -(qd3*s23*t12 + 0.5*(qd1*t23 + qd2*t25)), -(qd4*s24*t13 + 0.5*(qd1*t24 + qd2*t26)), -(qd1*(s2x24*t15 + s2x23*t14 + s2x22x4*0.5*t5 + s2x2*0.5*t10 + s2x22x3*0.5*t4)), -(0.5*(qd3*t27 + qd4*t28)), -(qd3*t16 + 0.5*qd2*t27), -(qd4*t17 + 0.5*qd2*t28), qd1*t18*0.5*t2, qd2*t16, 0.0, 0.0, qd1*t19*0.5*t3, qd2*t17, 0.0, 0.0,)).reshape(4, 4)
 
 
 def kinetic_energy(q, qd, p):
@@ -682,7 +684,7 @@ def regressor(q, qd, qdd, k, g):
     t51 = s4*t19 + c4*t32
     t52 = c4*t23
     t53 = s4*t23
-    return np.array([[0.0, t1, 0.0, qdd1, -(L_1*(s2*t35 - c2*t36)), -(s2*t33 + L_1*(s2*t6 - c2*t26)), t44 + s2*t25, -(t44 - s2*t5), -(t46 + L_1*(s2*(c3*t40 + s3*t41) + c2*t45)), -(c2*s3*t39 + s2*(c3*t39 - (t14 + t27)*L_2) + L_1*(s2*(c3*t11 - s3*t29) + c2*t47)), c2*(t48 + s3*t27) - s2*(t49 - c3*t27), -(c2*(t48 - s3*t14) - s2*(t49 + c3*t14)), -(t46 + L_1*(s2*(c4*t42 + s4*t43) + c2*t50)), -(c2*s4*t39 + s2*(c4*t39 - (t22 + t30)*L_2) + L_1*(s2*(c4*t19 - s4*t32) + c2*t51)), c2*(t52 + s4*t30) - s2*(t53 - c4*t30), -(c2*(t52 - s4*t22) - s2*(t53 + c4*t22))], [0.0, 0.0, 0.0, 0.0, 0.0, t36, -t7, qdd2, -(L_2*t45), t41 - L_2*t47, t13, t28, -(L_2*t50), t43 - L_2*t51, t21, t31], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t41, t13, t28, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t43, t21, t31]])
+    return np.array((0.0, t1, 0.0, qdd1, -(L_1*(s2*t35 - c2*t36)), -(s2*t33 + L_1*(s2*t6 - c2*t26)), t44 + s2*t25, -(t44 - s2*t5), -(t46 + L_1*(s2*(c3*t40 + s3*t41) + c2*t45)), -(c2*s3*t39 + s2*(c3*t39 - (t14 + t27)*L_2) + L_1*(s2*(c3*t11 - s3*t29) + c2*t47)), c2*(t48 + s3*t27) - s2*(t49 - c3*t27), -(c2*(t48 - s3*t14) - s2*(t49 + c3*t14)), -(t46 + L_1*(s2*(c4*t42 + s4*t43) + c2*t50)), -(c2*s4*t39 + s2*(c4*t39 - (t22 + t30)*L_2) + L_1*(s2*(c4*t19 - s4*t32) + c2*t51)), c2*(t52 + s4*t30) - s2*(t53 - c4*t30), -(c2*(t52 - s4*t22) - s2*(t53 + c4*t22)), 0.0, 0.0, 0.0, 0.0, 0.0, t36, -t7, qdd2, -(L_2*t45), t41 - L_2*t47, t13, t28, -(L_2*t50), t43 - L_2*t51, t21, t31, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t41, t13, t28, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t43, t21, t31,)).reshape(4, 16)
 
 
 def standard_parameters(p):
@@ -698,7 +700,7 @@ def standard_parameters(p):
     t6 = Lcog2*t2
     t7 = Lcog3*t3
     t8 = Lcog4*t4
-    return np.array([m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8])
+    return np.array((m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8,))
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -765,7 +767,7 @@ def base_regressor(q, qd, qdd, k, g):
     t45 = s4*t19 + c4*t32
     t46 = c4*t23
     t47 = s4*t23
-    return np.array([[t1, qdd1, -(s2*t33 + L_1*(s2*t6 - c2*t26)), t41 + s2*t25, -(t41 - s2*t5), -(c2*s3*t38 + s2*(c3*t38 - (t14 + t27)*L_2) + L_1*(s2*(c3*t11 - s3*t29) + c2*t42)), c2*(t43 + s3*t27) - s2*(t44 - c3*t27), -(c2*(t43 - s3*t14) - s2*(t44 + c3*t14)), -(c2*s4*t38 + s2*(c4*t38 - (t22 + t30)*L_2) + L_1*(s2*(c4*t19 - s4*t32) + c2*t45)), c2*(t46 + s4*t30) - s2*(t47 - c4*t30), -(c2*(t46 - s4*t22) - s2*(t47 + c4*t22))], [0.0, 0.0, t35, -t7, qdd2, t39 - L_2*t42, t13, t28, t40 - L_2*t45, t21, t31], [0.0, 0.0, 0.0, 0.0, 0.0, t39, t13, t28, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t40, t21, t31]])
+    return np.array((t1, qdd1, -(s2*t33 + L_1*(s2*t6 - c2*t26)), t41 + s2*t25, -(t41 - s2*t5), -(c2*s3*t38 + s2*(c3*t38 - (t14 + t27)*L_2) + L_1*(s2*(c3*t11 - s3*t29) + c2*t42)), c2*(t43 + s3*t27) - s2*(t44 - c3*t27), -(c2*(t43 - s3*t14) - s2*(t44 + c3*t14)), -(c2*s4*t38 + s2*(c4*t38 - (t22 + t30)*L_2) + L_1*(s2*(c4*t19 - s4*t32) + c2*t45)), c2*(t46 + s4*t30) - s2*(t47 - c4*t30), -(c2*(t46 - s4*t22) - s2*(t47 + c4*t22)), 0.0, 0.0, t35, -t7, qdd2, t39 - L_2*t42, t13, t28, t40 - L_2*t45, t21, t31, 0.0, 0.0, 0.0, 0.0, 0.0, t39, t13, t28, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t40, t21, t31,)).reshape(4, 11)
 
 
 def base_parameters(p):
@@ -782,7 +784,7 @@ def base_parameters(p):
     t7 = L_2*L_2
     t8 = L_1*L_1
     t9 = m_4*t7 + Lcog2*t2 + m_3*t7
-    return np.array([L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t8 + m_3*t8 + Lcog1*t1 + m_2*t8, L_2*m_3 + t2 + L_2*m_4, t9, t9, t3, t5, t5, t4, t6, t6])
+    return np.array((L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t8 + m_3*t8 + Lcog1*t1 + m_2*t8, L_2*m_3 + t2 + L_2*m_4, t9, t9, t3, t5, t5, t4, t6, t6,))
 
 
 def floor_base_regressor(q, qd, qdd, k, g):
@@ -848,7 +850,7 @@ def floor_base_regressor(q, qd, qdd, k, g):
     t44 = s4*t18 + c4*t31
     t45 = c4*t22
     t46 = s4*t22
-    return np.array([[qdd1, -(s2*t32 + L_1*(s2*t5 - c2*t25)), t40 + s2*t24, -(t40 - s2*t4), -(c2*s3*t37 + s2*(c3*t37 - (t13 + t26)*L_2) + L_1*(s2*(c3*t10 - s3*t28) + c2*t41)), c2*(t42 + s3*t26) - s2*(t43 - c3*t26), -(c2*(t42 - s3*t13) - s2*(t43 + c3*t13)), -(c2*s4*t37 + s2*(c4*t37 - (t21 + t29)*L_2) + L_1*(s2*(c4*t18 - s4*t31) + c2*t44)), c2*(t45 + s4*t29) - s2*(t46 - c4*t29), -(c2*(t45 - s4*t21) - s2*(t46 + c4*t21))], [0.0, t34, -t6, qdd2, t38 - L_2*t41, t12, t27, t39 - L_2*t44, t20, t30], [0.0, 0.0, 0.0, 0.0, t38, t12, t27, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t39, t20, t30]])
+    return np.array((qdd1, -(s2*t32 + L_1*(s2*t5 - c2*t25)), t40 + s2*t24, -(t40 - s2*t4), -(c2*s3*t37 + s2*(c3*t37 - (t13 + t26)*L_2) + L_1*(s2*(c3*t10 - s3*t28) + c2*t41)), c2*(t42 + s3*t26) - s2*(t43 - c3*t26), -(c2*(t42 - s3*t13) - s2*(t43 + c3*t13)), -(c2*s4*t37 + s2*(c4*t37 - (t21 + t29)*L_2) + L_1*(s2*(c4*t18 - s4*t31) + c2*t44)), c2*(t45 + s4*t29) - s2*(t46 - c4*t29), -(c2*(t45 - s4*t21) - s2*(t46 + c4*t21)), 0.0, t34, -t6, qdd2, t38 - L_2*t41, t12, t27, t39 - L_2*t44, t20, t30, 0.0, 0.0, 0.0, 0.0, t38, t12, t27, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t39, t20, t30,)).reshape(4, 10)
 
 
 def floor_base_parameters(p):
@@ -864,7 +866,7 @@ def floor_base_parameters(p):
     t6 = L_2*L_2
     t7 = L_1*L_1
     t8 = m_4*t6 + Lcog2*t1 + m_3*t6
-    return np.array([m_4*t7 + m_3*t7 + Lcog1*Lcog1*m_1 + m_2*t7, L_2*m_3 + t1 + L_2*m_4, t8, t8, t2, t4, t4, t3, t5, t5])
+    return np.array((m_4*t7 + m_3*t7 + Lcog1*Lcog1*m_1 + m_2*t7, L_2*m_3 + t1 + L_2*m_4, t8, t8, t2, t4, t4, t3, t5, t5,))
 
 
 def mass_matrix_many(q, p):

@@ -118,6 +118,8 @@ def _parameters(p, names=None, label="p", harmless=ZEROED):
     motion; k may be given all of p); a name fixed by the spec's values (VALUES), unknown, or ZEROED where
     it would count (pi and V read those as 0) is an error, not a value silently unused."""
     names = PARAMETERS if names is None else names
+    if type(p) in (list, tuple) or (type(p) is np.ndarray and p.dtype.names is None):  # the common case first
+        return _vector(p, len(names), label)
     if type(p) is np.void or (type(p) is np.ndarray and p.dtype.names):
         p = {name: p[name] for name in p.dtype.names}
     if type(p) is not np.ndarray and hasattr(p, "keys"):  # a dict, any Mapping, a pandas Series
@@ -203,7 +205,7 @@ def mass_matrix(q, p):
     t21 = t5 + L_2*t12
     t22 = -(L_1*(t18 - c2*t12))
     t23 = -(s2*(t6 + L_2*t7) + L_1*s2*t8)
-    return np.array([[Lcog1*Lcog1*m_1 + t17 - (s2*s2*(t17 - (t4 + t6 + t11 + t5 - t14 + t16)) - (t5*c3*s3 + L_2*t13)*(t19 + t19)) + L_1*(t8 + t8 + L_1*(m_3 + m_2 + m_4)), t20, t22, t23], [t20, t4 + t6 - t9 + t11 + t5 + t16, t21, 0.0], [t22, t21, t5, 0.0], [t23, 0.0, 0.0, t6]])
+    return np.array((Lcog1*Lcog1*m_1 + t17 - (s2*s2*(t17 - (t4 + t6 + t11 + t5 - t14 + t16)) - (t5*c3*s3 + L_2*t13)*(t19 + t19)) + L_1*(t8 + t8 + L_1*(m_3 + m_2 + m_4)), t20, t22, t23, t20, t4 + t6 - t9 + t11 + t5 + t16, t21, 0.0, t22, t21, t5, 0.0, t23, 0.0, 0.0, t6,)).reshape(4, 4)
 
 
 def gravity(q, p, g):
@@ -229,7 +231,7 @@ def gravity(q, p, g):
     t6 = t2*s2*c4 + s2*t3 + t5
     t7 = s4*t2 + L_1*m_4 + L_1*m_3 + Lcog1*m_1 + L_1*m_2
     t8 = t2*c2*c4 + c2*t3 - t1*t4
-    return np.array([-(gx*(c1*t6 + s1*t7) - gy*(c1*t7 - s1*t6)), gz*t6 - (gx*s1*t8 - gy*c1*t8), gz*t5 + gx*t1*s1*t4 - gy*t1*c1*t4, gz*t2*c2*s4 + gx*(t2*c1*c4 + t2*s4*s1*s2) + gy*(t2*s1*c4 - t2*s4*c1*s2)])
+    return np.array((-(gx*(c1*t6 + s1*t7) - gy*(c1*t7 - s1*t6)), gz*t6 - (gx*s1*t8 - gy*c1*t8), gz*t5 + gx*t1*s1*t4 - gy*t1*c1*t4, gz*t2*c2*s4 + gx*(t2*c1*c4 + t2*s4*s1*s2) + gy*(t2*s1*c4 - t2*s4*c1*s2),))
 
 
 def velocity_terms(q, qd, p):
@@ -277,7 +279,7 @@ def velocity_terms(q, qd, p):
     t30 = Lcog4*t29
     t31 = Lcog4*t28
     t32 = s3*t19 + c3*t20
-    return np.array([-(c2*(s4*t30 - s3*t22) - s2*(Lcog2*(m_2*t4 + t1*t11) + t31 + L_2*(s4*t27 + c4*t28) + c3*t22 + L_2*t21) + L_1*(s2*(t1*t9 + c4*t27 - s4*t28 + c3*t19 - s3*t20) + c2*(t12 + t29 + t32))), -(Lcog2*t12 + c4*t30 + L_2*t29 + t23 + L_2*t32), -t23, -t31])
+    return np.array((-(c2*(s4*t30 - s3*t22) - s2*(Lcog2*(m_2*t4 + t1*t11) + t31 + L_2*(s4*t27 + c4*t28) + c3*t22 + L_2*t21) + L_1*(s2*(t1*t9 + c4*t27 - s4*t28 + c3*t19 - s3*t20) + c2*(t12 + t29 + t32))), -(Lcog2*t12 + c4*t30 + L_2*t29 + t23 + L_2*t32), -t23, -t31,))
 
 
 def inverse_dynamics(q, qd, qdd, p, g):
@@ -334,7 +336,7 @@ def inverse_dynamics(q, qd, qdd, p, g):
     t35 = Lcog4*t34
     t36 = Lcog4*t33
     t37 = s3*t27 - c3*t28
-    return np.array([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + c2*(s4*t35 - s3*t30) - s2*(Lcog2*(m_2*t15 - t1*t22) + t36 - L_2*(s4*t32 - c4*t33) + c3*t30 + L_2*t29) - L_1*(s2*(t1*t8 + m_2*t17 + c4*t32 + s4*t33 + c3*t27 + s3*t28) - c2*(t23 + t34 - t37)), Lcog2*t23 + c4*t35 + L_2*t34 + t31 - L_2*t37, t31, t36])
+    return np.array((Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + c2*(s4*t35 - s3*t30) - s2*(Lcog2*(m_2*t15 - t1*t22) + t36 - L_2*(s4*t32 - c4*t33) + c3*t30 + L_2*t29) - L_1*(s2*(t1*t8 + m_2*t17 + c4*t32 + s4*t33 + c3*t27 + s3*t28) - c2*(t23 + t34 - t37)), Lcog2*t23 + c4*t35 + L_2*t34 + t31 - L_2*t37, t31, t36,))
 
 
 def forward_dynamics(q, qd, tau, p, g):
@@ -433,7 +435,7 @@ def forward_dynamics(q, qd, tau, p, g):
     t69 = t65*t65*(tau4 + t51 + t63*t68 + t56*t66 - t60*t67)
     t70 = t62*(t68 + t63*t69)
     t71 = t58*(t67 - (t59*t70 + t60*t69))
-    return np.array([t53*(t66 + t56*t69 - (t54*t71 - t55*t70)), t71, t70, t69])
+    return np.array((t53*(t66 + t56*t69 - (t54*t71 - t55*t70)), t71, t70, t69,))
 
 
 def B(q, p):
@@ -473,7 +475,7 @@ def B(q, p):
     t15 = 2.0*L_2
     t16 = 2.0*Lcog3*L_2*m_3
     t17 = t2*c2*(c4*t15 + Lcog4 - t13)
-    return np.array([[s2x23*t16 + s2x2m4*t14 + s2x24*t14 + t12*s2x22x4 + t12*s2x2m2x4 + s2x2*0.25*(4.0*m_4*t6 + 4.0*m_3*t6 + 2.0*t3 + 4.0*Lcog2*Lcog2*m_2) + Lcog3*t1*s2x22x3, -(t1*(L_2*s3 - (L_2*s2x23 + Lcog3*s2x22x3))), (c4*8.0*L_1 + s2x4*2.0*Lcog4 + s2x24*t15 - (s2x2m4*t15 + s4*4.0*L_2 - (Lcog4*s2x22x4 - Lcog4*s2x2m2x4)))*0.25*t2, -((s2*c3 + c2*s3)*2.0*Lcog3*L_1*m_3), -(t2*c2*(s4*2.0*L_1 + Lcog4 + t13)), 0.0], [0.0, 0.0, t17, -(s3*t16), -(t2*(Lcog4*s2x4 + s4*t15)), 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0], [-t17, 0.0, 0.0, 0.0, 0.0, 0.0]])
+    return np.array((s2x23*t16 + s2x2m4*t14 + s2x24*t14 + t12*s2x22x4 + t12*s2x2m2x4 + s2x2*0.25*(4.0*m_4*t6 + 4.0*m_3*t6 + 2.0*t3 + 4.0*Lcog2*Lcog2*m_2) + Lcog3*t1*s2x22x3, -(t1*(L_2*s3 - (L_2*s2x23 + Lcog3*s2x22x3))), (c4*8.0*L_1 + s2x4*2.0*Lcog4 + s2x24*t15 - (s2x2m4*t15 + s4*4.0*L_2 - (Lcog4*s2x22x4 - Lcog4*s2x2m2x4)))*0.25*t2, -((s2*c3 + c2*s3)*2.0*Lcog3*L_1*m_3), -(t2*c2*(s4*2.0*L_1 + Lcog4 + t13)), 0.0, 0.0, 0.0, t17, -(s3*t16), -(t2*(Lcog4*s2x4 + s4*t15)), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t17, 0.0, 0.0, 0.0, 0.0, 0.0,)).reshape(4, 6)
 
 
 def C(q, p):
@@ -518,7 +520,7 @@ def C(q, p):
     t20 = 0.5*t18
     t21 = s3*t19
     t22 = 2.0*L_2
-    return np.array([[0.0, -(s2*(s4*t18 + c4*Lcog4*L_1*m_4 + c3*t17 + L_1*(t7 + t1 + t6) + s2x4*0.5*t4) + t16*t17), -((s2*c3 + t16)*t17), t3*s2*(L_2*s4 - L_1*c4)], [-(s2x2m4*t20 + s2x24*t20 + s2x23*t19 + t15*s2x22x4 + s2x2m2x4*t15 + s2x2*0.125*(4.0*m_4*t9 + 4.0*m_3*t9 + 2.0*t4 + 4.0*Lcog2*t1) + 0.5*Lcog3*t2*s2x22x3), 0.0, -t21, 0.0], [(L_2*s3 - (L_2*s2x23 + Lcog3*s2x22x3))*0.5*t2, t21, 0.0, 0.0], [-((c4*8.0*L_1 + s2x4*2.0*Lcog4 + s2x24*t22 - (s2x2m4*t22 + s4*4.0*L_2 - (Lcog4*s2x22x4 - Lcog4*s2x2m2x4)))*0.125*t3), 0.5*t3*(Lcog4*s2x4 + s4*t22), 0.0, 0.0]])
+    return np.array((0.0, -(s2*(s4*t18 + c4*Lcog4*L_1*m_4 + c3*t17 + L_1*(t7 + t1 + t6) + s2x4*0.5*t4) + t16*t17), -((s2*c3 + t16)*t17), t3*s2*(L_2*s4 - L_1*c4), -(s2x2m4*t20 + s2x24*t20 + s2x23*t19 + t15*s2x22x4 + s2x2m2x4*t15 + s2x2*0.125*(4.0*m_4*t9 + 4.0*m_3*t9 + 2.0*t4 + 4.0*Lcog2*t1) + 0.5*Lcog3*t2*s2x22x3), 0.0, -t21, 0.0, (L_2*s3 - (L_2*s2x23 + Lcog3*s2x22x3))*0.5*t2, t21, 0.0, 0.0, -((c4*8.0*L_1 + s2x4*2.0*Lcog4 + s2x24*t22 - (s2x2m4*t22 + s4*4.0*L_2 - (Lcog4*s2x22x4 - Lcog4*s2x2m2x4)))*0.125*t3), 0.5*t3*(Lcog4*s2x4 + s4*t22), 0.0, 0.0,)).reshape(4, 4)
 
 
 def coriolis_matrix(q, qd, p):
@@ -582,7 +584,7 @@ def coriolis_matrix(q, qd, p):
     t37 = s3*t30
     t38 = t3*t29
     t39 = qd1*t36
-    return np.array([[0.5*(qd4*t33 + qd2*t31 - qd3*t32), -(qd2*(s2*(s4*t22 + c4*Lcog4*L_1*m_4 + c3*t21 + L_1*(t8 + t1 + t7) + s2x4*0.5*t5) + t19*t21) + 0.5*(qd4*t35 - (qd1*t31 - qd3*t34))), -(qd3*s23*t21 + 0.5*(qd1*t32 + qd2*t34)), qd4*t3*s2*(L_2*s4 - L_1*c4) + 0.5*(qd1*t33 - qd2*t35)], [-(qd1*(s2x2m4*t24 + s2x24*t24 + s2x23*t23 + t18*s2x22x4 + s2x2m2x4*t18 + s2x2*0.125*t11 + 0.5*t4*s2x22x3) - 0.5*qd4*t36), -(0.5*(qd3*t37 + qd4*t38)), -(qd3*t25 + 0.5*qd2*t37), 0.5*(t39 - qd2*t38)], [qd1*t26*0.5*t2, qd2*t25, 0.0, 0.0], [-(qd1*t28*0.125*t3 + 0.5*qd2*t36), qd2*0.5*t3*t29 - 0.5*t39, 0.0, 0.0]])
+    return np.array((0.5*(qd4*t33 + qd2*t31 - qd3*t32), -(qd2*(s2*(s4*t22 + c4*Lcog4*L_1*m_4 + c3*t21 + L_1*(t8 + t1 + t7) + s2x4*0.5*t5) + t19*t21) + 0.5*(qd4*t35 - (qd1*t31 - qd3*t34))), -(qd3*s23*t21 + 0.5*(qd1*t32 + qd2*t34)), qd4*t3*s2*(L_2*s4 - L_1*c4) + 0.5*(qd1*t33 - qd2*t35), -(qd1*(s2x2m4*t24 + s2x24*t24 + s2x23*t23 + t18*s2x22x4 + s2x2m2x4*t18 + s2x2*0.125*t11 + 0.5*t4*s2x22x3) - 0.5*qd4*t36), -(0.5*(qd3*t37 + qd4*t38)), -(qd3*t25 + 0.5*qd2*t37), 0.5*(t39 - qd2*t38), qd1*t26*0.5*t2, qd2*t25, 0.0, 0.0, -(qd1*t28*0.125*t3 + 0.5*qd2*t36), qd2*0.5*t3*t29 - 0.5*t39, 0.0, 0.0,)).reshape(4, 4)
 
 
 def kinetic_energy(q, qd, p):
@@ -712,7 +714,7 @@ def regressor(q, qd, qdd, k, g):
     t48 = s3*t15
     t49 = c4*t22
     t50 = s4*t22
-    return np.array([[0.0, t1, 0.0, qdd1, -(L_1*(s2*t35 - c2*t36)), -(s2*t33 + L_1*(s2*t6 - c2*t25)), t44 + s2*t24, -(t44 - s2*t5), -(s2*L_2*t39 + L_1*(s2*(c3*t40 + s3*t41) + c2*t45)), -(c2*s3*t39 + s2*(c3*t39 - (t14 + t26)*L_2) + L_1*(s2*(c3*t11 - s3*t28) + c2*t46)), c2*(t47 + s3*t26) - s2*(t48 - c3*t26), -(c2*(t47 - s3*t14) - s2*(t48 + c3*t14)), s2*L_2*(s4*t42 - c4*t43) - L_1*(s2*(c4*t42 + s4*t43) - c2*t38), c2*s4*t38 - s2*(t43 - L_2*(s4*t19 + c4*t31)) - L_1*(s2*(c4*t19 - s4*t31) - c2*t32), c2*(t49 + s4*t29) + s2*t20, -(c2*(t49 - s4*t21) + s2*t30)], [0.0, 0.0, 0.0, 0.0, 0.0, t36, -t7, qdd2, -(L_2*t45), t41 - L_2*t46, t13, t27, L_2*t38, c4*t38 + t32*L_2, -(t50 - c4*t29), t50 + c4*t21], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t41, t13, t27, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t43, -t20, t30]])
+    return np.array((0.0, t1, 0.0, qdd1, -(L_1*(s2*t35 - c2*t36)), -(s2*t33 + L_1*(s2*t6 - c2*t25)), t44 + s2*t24, -(t44 - s2*t5), -(s2*L_2*t39 + L_1*(s2*(c3*t40 + s3*t41) + c2*t45)), -(c2*s3*t39 + s2*(c3*t39 - (t14 + t26)*L_2) + L_1*(s2*(c3*t11 - s3*t28) + c2*t46)), c2*(t47 + s3*t26) - s2*(t48 - c3*t26), -(c2*(t47 - s3*t14) - s2*(t48 + c3*t14)), s2*L_2*(s4*t42 - c4*t43) - L_1*(s2*(c4*t42 + s4*t43) - c2*t38), c2*s4*t38 - s2*(t43 - L_2*(s4*t19 + c4*t31)) - L_1*(s2*(c4*t19 - s4*t31) - c2*t32), c2*(t49 + s4*t29) + s2*t20, -(c2*(t49 - s4*t21) + s2*t30), 0.0, 0.0, 0.0, 0.0, 0.0, t36, -t7, qdd2, -(L_2*t45), t41 - L_2*t46, t13, t27, L_2*t38, c4*t38 + t32*L_2, -(t50 - c4*t29), t50 + c4*t21, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t41, t13, t27, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t43, -t20, t30,)).reshape(4, 16)
 
 
 def standard_parameters(p):
@@ -728,7 +730,7 @@ def standard_parameters(p):
     t6 = Lcog2*t2
     t7 = Lcog3*t3
     t8 = Lcog4*t4
-    return np.array([m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8])
+    return np.array((m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8,))
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -794,7 +796,7 @@ def base_regressor(q, qd, qdd, k, g):
     t44 = s3*t15
     t45 = c4*t22
     t46 = s4*t22
-    return np.array([[t1, qdd1, -(s2*t33 + L_1*(s2*t6 - c2*t25)), t41 + s2*t24, -(t41 - s2*t5), -(c2*s3*t38 + s2*(c3*t38 - (t14 + t26)*L_2) + L_1*(s2*(c3*t11 - s3*t28) + c2*t42)), c2*(t43 + s3*t26) - s2*(t44 - c3*t26), -(c2*(t43 - s3*t14) - s2*(t44 + c3*t14)), c2*s4*t37 - s2*(t40 - L_2*(s4*t19 + c4*t31)) - L_1*(s2*(c4*t19 - s4*t31) - c2*t32), c2*(t45 + s4*t29) + s2*t20, -(c2*(t45 - s4*t21) + s2*t30)], [0.0, 0.0, t35, -t7, qdd2, t39 - L_2*t42, t13, t27, c4*t37 + t32*L_2, -(t46 - c4*t29), t46 + c4*t21], [0.0, 0.0, 0.0, 0.0, 0.0, t39, t13, t27, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t40, -t20, t30]])
+    return np.array((t1, qdd1, -(s2*t33 + L_1*(s2*t6 - c2*t25)), t41 + s2*t24, -(t41 - s2*t5), -(c2*s3*t38 + s2*(c3*t38 - (t14 + t26)*L_2) + L_1*(s2*(c3*t11 - s3*t28) + c2*t42)), c2*(t43 + s3*t26) - s2*(t44 - c3*t26), -(c2*(t43 - s3*t14) - s2*(t44 + c3*t14)), c2*s4*t37 - s2*(t40 - L_2*(s4*t19 + c4*t31)) - L_1*(s2*(c4*t19 - s4*t31) - c2*t32), c2*(t45 + s4*t29) + s2*t20, -(c2*(t45 - s4*t21) + s2*t30), 0.0, 0.0, t35, -t7, qdd2, t39 - L_2*t42, t13, t27, c4*t37 + t32*L_2, -(t46 - c4*t29), t46 + c4*t21, 0.0, 0.0, 0.0, 0.0, 0.0, t39, t13, t27, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t40, -t20, t30,)).reshape(4, 11)
 
 
 def base_parameters(p):
@@ -811,7 +813,7 @@ def base_parameters(p):
     t7 = L_1*L_1
     t8 = L_2*L_2
     t9 = m_4*t8 + Lcog2*t2 + m_3*t8
-    return np.array([L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t7 + m_3*t7 + Lcog1*t1 + m_2*t7, L_2*m_3 + t2 + L_2*m_4, t9, t9, t3, t5, t5, t4, t6, t6])
+    return np.array((L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t7 + m_3*t7 + Lcog1*t1 + m_2*t7, L_2*m_3 + t2 + L_2*m_4, t9, t9, t3, t5, t5, t4, t6, t6,))
 
 
 def floor_base_regressor(q, qd, qdd, k, g):
@@ -876,7 +878,7 @@ def floor_base_regressor(q, qd, qdd, k, g):
     t43 = s3*t14
     t44 = c4*t21
     t45 = s4*t21
-    return np.array([[qdd1, -(s2*t32 + L_1*(s2*t5 - c2*t24)), t40 + s2*t23, -(t40 - s2*t4), -(c2*s3*t37 + s2*(c3*t37 - (t13 + t25)*L_2) + L_1*(s2*(c3*t10 - s3*t27) + c2*t41)), c2*(t42 + s3*t25) - s2*(t43 - c3*t25), -(c2*(t42 - s3*t13) - s2*(t43 + c3*t13)), c2*s4*t36 - s2*(t39 - L_2*(s4*t18 + c4*t30)) - L_1*(s2*(c4*t18 - s4*t30) - c2*t31), c2*(t44 + s4*t28) + s2*t19, -(c2*(t44 - s4*t20) + s2*t29)], [0.0, t34, -t6, qdd2, t38 - L_2*t41, t12, t26, c4*t36 + t31*L_2, -(t45 - c4*t28), t45 + c4*t20], [0.0, 0.0, 0.0, 0.0, t38, t12, t26, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t39, -t19, t29]])
+    return np.array((qdd1, -(s2*t32 + L_1*(s2*t5 - c2*t24)), t40 + s2*t23, -(t40 - s2*t4), -(c2*s3*t37 + s2*(c3*t37 - (t13 + t25)*L_2) + L_1*(s2*(c3*t10 - s3*t27) + c2*t41)), c2*(t42 + s3*t25) - s2*(t43 - c3*t25), -(c2*(t42 - s3*t13) - s2*(t43 + c3*t13)), c2*s4*t36 - s2*(t39 - L_2*(s4*t18 + c4*t30)) - L_1*(s2*(c4*t18 - s4*t30) - c2*t31), c2*(t44 + s4*t28) + s2*t19, -(c2*(t44 - s4*t20) + s2*t29), 0.0, t34, -t6, qdd2, t38 - L_2*t41, t12, t26, c4*t36 + t31*L_2, -(t45 - c4*t28), t45 + c4*t20, 0.0, 0.0, 0.0, 0.0, t38, t12, t26, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t39, -t19, t29,)).reshape(4, 10)
 
 
 def floor_base_parameters(p):
@@ -892,7 +894,7 @@ def floor_base_parameters(p):
     t6 = L_1*L_1
     t7 = L_2*L_2
     t8 = m_4*t7 + Lcog2*t1 + m_3*t7
-    return np.array([m_4*t6 + m_3*t6 + Lcog1*Lcog1*m_1 + m_2*t6, L_2*m_3 + t1 + L_2*m_4, t8, t8, t2, t4, t4, t3, t5, t5])
+    return np.array((m_4*t6 + m_3*t6 + Lcog1*Lcog1*m_1 + m_2*t6, L_2*m_3 + t1 + L_2*m_4, t8, t8, t2, t4, t4, t3, t5, t5,))
 
 
 def mass_matrix_many(q, p):

@@ -118,6 +118,8 @@ def _parameters(p, names=None, label="p", harmless=ZEROED):
     motion; k may be given all of p); a name fixed by the spec's values (VALUES), unknown, or ZEROED where
     it would count (pi and V read those as 0) is an error, not a value silently unused."""
     names = PARAMETERS if names is None else names
+    if type(p) in (list, tuple) or (type(p) is np.ndarray and p.dtype.names is None):  # the common case first
+        return _vector(p, len(names), label)
     if type(p) is np.void or (type(p) is np.ndarray and p.dtype.names):
         p = {name: p[name] for name in p.dtype.names}
     if type(p) is not np.ndarray and hasattr(p, "keys"):  # a dict, any Mapping, a pandas Series
@@ -204,7 +206,7 @@ def mass_matrix(q, p):
     t22 = t5 + L_2*t14
     t23 = -(L_1*(s2*t15 - c2*t14))
     t24 = -(c2*t6 + s2*t12 - L_1*c2*t7)
-    return np.array([[Lcog1*Lcog1*m_1 + t19 - (s2*s2*(t19 - (t4 + t6 - t9 + t11 + t5 - t16 + t18)) - (t12 + t5*c3*s3 + L_2*t15)*(t20 + t20)) - L_1*(t7 + t7 - L_1*(m_3 + m_2 + m_4)), t21, t23, t24], [t21, t4 + t9 + t11 + t5 + t18, t22, t13], [t23, t22, t5, 0.0], [t24, t13, 0.0, t6]])
+    return np.array((Lcog1*Lcog1*m_1 + t19 - (s2*s2*(t19 - (t4 + t6 - t9 + t11 + t5 - t16 + t18)) - (t12 + t5*c3*s3 + L_2*t15)*(t20 + t20)) - L_1*(t7 + t7 - L_1*(m_3 + m_2 + m_4)), t21, t23, t24, t21, t4 + t9 + t11 + t5 + t18, t22, t13, t23, t22, t5, 0.0, t24, t13, 0.0, t6,)).reshape(4, 4)
 
 
 def gravity(q, p, g):
@@ -230,7 +232,7 @@ def gravity(q, p, g):
     t5 = t2*c2*s4 + s2*t3 + t4
     t6 = c4*t2 - (L_1*m_4 + L_1*m_3 + Lcog1*m_1 + L_1*m_2)
     t7 = t2*s2*s4 - (c2*t3 + t1*c23)
-    return np.array([-(gx*(c1*t5 - s1*t6) + gy*(c1*t6 + s1*t5)), gz*t5 + gx*s1*t7 - gy*c1*t7, gz*t4 - (gx*t1*s1*c23 - gy*t1*c1*c23), gz*t2*s2*c4 + gx*(t2*c1*s4 - t2*c4*s1*c2) + gy*(t2*s1*s4 + t2*c4*c1*c2)])
+    return np.array((-(gx*(c1*t5 - s1*t6) + gy*(c1*t6 + s1*t5)), gz*t5 + gx*s1*t7 - gy*c1*t7, gz*t4 - (gx*t1*s1*c23 - gy*t1*c1*c23), gz*t2*s2*c4 + gx*(t2*c1*s4 - t2*c4*s1*c2) + gy*(t2*s1*s4 + t2*c4*c1*c2),))
 
 
 def velocity_terms(q, qd, p):
@@ -279,7 +281,7 @@ def velocity_terms(q, qd, p):
     t31 = Lcog4*t28
     t32 = s4*t27 - c4*t28
     t33 = s3*t19 + c3*t20
-    return np.array([c2*(t31 + s3*t22) + s2*(Lcog2*(m_2*t4 + t1*t11) + c4*t30 + L_2*(c4*t27 + s4*t28) + c3*t22 + L_2*t21) - L_1*(s2*(t1*t9 + t29 + c3*t19 - s3*t20) + c2*(t12 - t32 + t33)), -(Lcog2*t12 - (s4*t30 + L_2*t32) + t23 + L_2*t33), -t23, -t31])
+    return np.array((c2*(t31 + s3*t22) + s2*(Lcog2*(m_2*t4 + t1*t11) + c4*t30 + L_2*(c4*t27 + s4*t28) + c3*t22 + L_2*t21) - L_1*(s2*(t1*t9 + t29 + c3*t19 - s3*t20) + c2*(t12 - t32 + t33)), -(Lcog2*t12 - (s4*t30 + L_2*t32) + t23 + L_2*t33), -t23, -t31,))
 
 
 def inverse_dynamics(q, qd, qdd, p, g):
@@ -337,7 +339,7 @@ def inverse_dynamics(q, qd, qdd, p, g):
     t36 = Lcog4*t33
     t37 = s4*t32 - c4*t33
     t38 = s3*t27 - c3*t28
-    return np.array([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) - (c2*(t36 + s3*t30) + s2*(Lcog2*(m_2*t15 - t1*t22) - (c4*t35 - L_2*(c4*t32 + s4*t33)) + c3*t30 + L_2*t29) + L_1*(s2*(t1*t8 + m_2*t17 + t34 + c3*t27 + s3*t28) - c2*(t23 - t37 - t38))), Lcog2*t23 + s4*t35 - L_2*t37 + t31 - L_2*t38, t31, t36])
+    return np.array((Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) - (c2*(t36 + s3*t30) + s2*(Lcog2*(m_2*t15 - t1*t22) - (c4*t35 - L_2*(c4*t32 + s4*t33)) + c3*t30 + L_2*t29) + L_1*(s2*(t1*t8 + m_2*t17 + t34 + c3*t27 + s3*t28) - c2*(t23 - t37 - t38))), Lcog2*t23 + s4*t35 - L_2*t37 + t31 - L_2*t38, t31, t36,))
 
 
 def forward_dynamics(q, qd, tau, p, g):
@@ -438,7 +440,7 @@ def forward_dynamics(q, qd, tau, p, g):
     t71 = t67*t67*(tau4 - t52 + t65*t70 + t58*t68 - t62*t69)
     t72 = t64*(t70 + t65*t71)
     t73 = t60*(t69 - (t61*t72 + t62*t71))
-    return np.array([t55*(t68 + t58*t71 + t56*t73 + t57*t72), t73, t72, t71])
+    return np.array((t55*(t68 + t58*t71 + t56*t73 + t57*t72), t73, t72, t71,))
 
 
 def B(q, p):
@@ -478,7 +480,7 @@ def B(q, p):
     t15 = 2.0*L_2
     t16 = 2.0*Lcog3*L_2*m_3
     t17 = t3*s2*(1.0 + t12) - c2*s4*2.0*t14
-    return np.array([[s2x23*t16 - (s2x2m4*t14 - (s2x24*t14 + s2x22x4*t13 + s2x2m2x4*t13 + s2x2*0.25*(4.0*m_4*t6 + 4.0*m_3*t6 - (2.0*t3 - 4.0*Lcog2*Lcog2*m_2)) + Lcog3*t1*s2x22x3)), -(t1*(L_2*s3 - (L_2*s2x23 + Lcog3*s2x22x3))), (s4*8.0*L_1 + s2x2m4*t15 + s2x24*t15 - (s2x4*2.0*Lcog4 - (Lcog4*s2x22x4 - Lcog4*s2x2m2x4)))*0.25*t2, -((s2*c3 + c2*s3)*2.0*Lcog3*L_1*m_3), -(t2*s2*(c4*2.0*L_1 - (Lcog4 - Lcog4*t12))), 0.0], [0.0, 0.0, -t17, -(s3*t16), t3*s2x4, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0], [t17, 0.0, 0.0, 0.0, 0.0, 0.0]])
+    return np.array((s2x23*t16 - (s2x2m4*t14 - (s2x24*t14 + s2x22x4*t13 + s2x2m2x4*t13 + s2x2*0.25*(4.0*m_4*t6 + 4.0*m_3*t6 - (2.0*t3 - 4.0*Lcog2*Lcog2*m_2)) + Lcog3*t1*s2x22x3)), -(t1*(L_2*s3 - (L_2*s2x23 + Lcog3*s2x22x3))), (s4*8.0*L_1 + s2x2m4*t15 + s2x24*t15 - (s2x4*2.0*Lcog4 - (Lcog4*s2x22x4 - Lcog4*s2x2m2x4)))*0.25*t2, -((s2*c3 + c2*s3)*2.0*Lcog3*L_1*m_3), -(t2*s2*(c4*2.0*L_1 - (Lcog4 - Lcog4*t12))), 0.0, 0.0, 0.0, -t17, -(s3*t16), t3*s2x4, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t17, 0.0, 0.0, 0.0, 0.0, 0.0,)).reshape(4, 6)
 
 
 def C(q, p):
@@ -525,7 +527,7 @@ def C(q, p):
     t22 = Lcog3*t7
     t23 = s3*t22
     t24 = 2.0*L_2
-    return np.array([[0.0, -(s2*(L_1*(c3*t2 + t1 + t6 + t7) - c4*t19) - c2*((Lcog4*s2x4 - s4*2.0*L_1)*t16 - s3*t20)), -((s2*c3 + c2*s3)*t20), -(t16*((L_1 + L_2)*(t17 + t18) + (L_1 - L_2)*(t17 - t18)))], [-(s2x24*t21 + s2x23*t22 - (s2x2m4*t21 - (t15*s2x22x4 + s2x2m2x4*t15 + s2x2*0.125*(4.0*m_4*t9 + 4.0*m_3*t9 - (2.0*t4 - 4.0*Lcog2*t1)) + 0.5*Lcog3*t2*s2x22x3))), 0.0, -t23, -(s4*t19)], [(L_2*s3 - (L_2*s2x23 + Lcog3*s2x22x3))*0.5*t2, t23, 0.0, 0.0], [-((s4*8.0*L_1 + s2x2m4*t24 + s2x24*t24 - (s2x4*2.0*Lcog4 - (Lcog4*s2x22x4 - Lcog4*s2x2m2x4)))*0.125*t3), -(s2x4*0.5*t4), 0.0, 0.0]])
+    return np.array((0.0, -(s2*(L_1*(c3*t2 + t1 + t6 + t7) - c4*t19) - c2*((Lcog4*s2x4 - s4*2.0*L_1)*t16 - s3*t20)), -((s2*c3 + c2*s3)*t20), -(t16*((L_1 + L_2)*(t17 + t18) + (L_1 - L_2)*(t17 - t18))), -(s2x24*t21 + s2x23*t22 - (s2x2m4*t21 - (t15*s2x22x4 + s2x2m2x4*t15 + s2x2*0.125*(4.0*m_4*t9 + 4.0*m_3*t9 - (2.0*t4 - 4.0*Lcog2*t1)) + 0.5*Lcog3*t2*s2x22x3))), 0.0, -t23, -(s4*t19), (L_2*s3 - (L_2*s2x23 + Lcog3*s2x22x3))*0.5*t2, t23, 0.0, 0.0, -((s4*8.0*L_1 + s2x2m4*t24 + s2x24*t24 - (s2x4*2.0*Lcog4 - (Lcog4*s2x22x4 - Lcog4*s2x2m2x4)))*0.125*t3), -(s2x4*0.5*t4), 0.0, 0.0,)).reshape(4, 4)
 
 
 def coriolis_matrix(q, qd, p):
@@ -591,7 +593,7 @@ def coriolis_matrix(q, qd, p):
     t39 = s3*t32
     t40 = t5*s2x4
     t41 = qd1*t38
-    return np.array([[0.5*(qd4*t35 + qd2*t33 - qd3*t34), -(qd2*(s2*(L_1*(c3*t2 + t1 + t7 + t8) - c4*t24) - c2*((Lcog4*s2x4 - s4*t20)*t21 - s3*t25)) + 0.5*(qd4*t37 - (qd1*t33 - qd3*t36))), -(qd3*s23*t25 + 0.5*(qd1*t34 + qd2*t36)), -(qd4*t21*((L_1 + L_2)*(t22 + t23) + (L_1 - L_2)*(t22 - t23)) - 0.5*(qd1*t35 - qd2*t37))], [-(qd1*(s2x24*t26 + s2x23*t27 - (s2x2m4*t26 - (t17*s2x22x4 + s2x2m2x4*t17 + s2x2*0.125*t11 + 0.5*t4*s2x22x3))) + 0.5*qd4*t38), -(0.5*(qd3*t39 - qd4*t40)), -(qd3*t28 + 0.5*qd2*t39), -(qd4*s4*t24 + 0.5*(t41 - qd2*t40))], [qd1*t29*0.5*t2, qd2*t28, 0.0, 0.0], [-(qd1*t31*0.125*t3 - 0.5*qd2*t38), -(qd2*s2x4*0.5*t5 - 0.5*t41), 0.0, 0.0]])
+    return np.array((0.5*(qd4*t35 + qd2*t33 - qd3*t34), -(qd2*(s2*(L_1*(c3*t2 + t1 + t7 + t8) - c4*t24) - c2*((Lcog4*s2x4 - s4*t20)*t21 - s3*t25)) + 0.5*(qd4*t37 - (qd1*t33 - qd3*t36))), -(qd3*s23*t25 + 0.5*(qd1*t34 + qd2*t36)), -(qd4*t21*((L_1 + L_2)*(t22 + t23) + (L_1 - L_2)*(t22 - t23)) - 0.5*(qd1*t35 - qd2*t37)), -(qd1*(s2x24*t26 + s2x23*t27 - (s2x2m4*t26 - (t17*s2x22x4 + s2x2m2x4*t17 + s2x2*0.125*t11 + 0.5*t4*s2x22x3))) + 0.5*qd4*t38), -(0.5*(qd3*t39 - qd4*t40)), -(qd3*t28 + 0.5*qd2*t39), -(qd4*s4*t24 + 0.5*(t41 - qd2*t40)), qd1*t29*0.5*t2, qd2*t28, 0.0, 0.0, -(qd1*t31*0.125*t3 - 0.5*qd2*t38), -(qd2*s2x4*0.5*t5 - 0.5*t41), 0.0, 0.0,)).reshape(4, 4)
 
 
 def kinetic_energy(q, qd, p):
@@ -724,7 +726,7 @@ def regressor(q, qd, qdd, k, g):
     t49 = s4*t19 + c4*t31
     t50 = c4*t22
     t51 = s4*t22
-    return np.array([[0.0, t1, 0.0, qdd1, -(L_1*(s2*t34 - c2*t35)), -(s2*t32 + L_1*(s2*t6 - c2*t25)), t43 + s2*t24, -(t43 - s2*t5), -(s2*L_2*t38 + L_1*(s2*(c3*t39 + s3*t40) + c2*t44)), -(c2*s3*t38 + s2*(c3*t38 - (t14 + t26)*L_2) + L_1*(s2*(c3*t11 - s3*t28) + c2*t45)), c2*(t46 + s3*t26) - s2*(t47 - c3*t26), -(c2*(t46 - s3*t14) - s2*(t47 + c3*t14)), -(s2*L_2*(c4*t41 + s4*t42) + L_1*(s2*t36 + c2*t48)), -(c2*t42 - s2*(c4*t36 - L_2*(c4*t19 - s4*t31)) + L_1*(s2*(t21 + t29) + c2*t49)), c2*t20 - s2*(t51 - c4*t29), -(c2*t30 - s2*(t51 + c4*t21))], [0.0, 0.0, 0.0, 0.0, 0.0, t35, -t7, qdd2, -(L_2*t44), t40 - L_2*t45, t13, t27, -(L_2*t48), s4*t36 - L_2*t49, t50 + s4*t29, -(t50 - s4*t21)], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t40, t13, t27, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t42, -t20, t30]])
+    return np.array((0.0, t1, 0.0, qdd1, -(L_1*(s2*t34 - c2*t35)), -(s2*t32 + L_1*(s2*t6 - c2*t25)), t43 + s2*t24, -(t43 - s2*t5), -(s2*L_2*t38 + L_1*(s2*(c3*t39 + s3*t40) + c2*t44)), -(c2*s3*t38 + s2*(c3*t38 - (t14 + t26)*L_2) + L_1*(s2*(c3*t11 - s3*t28) + c2*t45)), c2*(t46 + s3*t26) - s2*(t47 - c3*t26), -(c2*(t46 - s3*t14) - s2*(t47 + c3*t14)), -(s2*L_2*(c4*t41 + s4*t42) + L_1*(s2*t36 + c2*t48)), -(c2*t42 - s2*(c4*t36 - L_2*(c4*t19 - s4*t31)) + L_1*(s2*(t21 + t29) + c2*t49)), c2*t20 - s2*(t51 - c4*t29), -(c2*t30 - s2*(t51 + c4*t21)), 0.0, 0.0, 0.0, 0.0, 0.0, t35, -t7, qdd2, -(L_2*t44), t40 - L_2*t45, t13, t27, -(L_2*t48), s4*t36 - L_2*t49, t50 + s4*t29, -(t50 - s4*t21), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t40, t13, t27, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t42, -t20, t30,)).reshape(4, 16)
 
 
 def standard_parameters(p):
@@ -740,7 +742,7 @@ def standard_parameters(p):
     t6 = Lcog2*t2
     t7 = Lcog3*t3
     t8 = Lcog4*t4
-    return np.array([m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8])
+    return np.array((m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8,))
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -806,7 +808,7 @@ def base_regressor(q, qd, qdd, k, g):
     t44 = s4*t19 + c4*t31
     t45 = c4*t22
     t46 = s4*t22
-    return np.array([[t1, qdd1, -(s2*t32 + L_1*(s2*t6 - c2*t25)), t40 + s2*t24, -(t40 - s2*t5), -(c2*s3*t37 + s2*(c3*t37 - (t14 + t26)*L_2) + L_1*(s2*(c3*t11 - s3*t28) + c2*t41)), c2*(t42 + s3*t26) - s2*(t43 - c3*t26), -(c2*(t42 - s3*t14) - s2*(t43 + c3*t14)), -(c2*t39 - s2*(c4*t35 - L_2*(c4*t19 - s4*t31)) + L_1*(s2*(t21 + t29) + c2*t44)), c2*t20 - s2*(t46 - c4*t29), -(c2*t30 - s2*(t46 + c4*t21))], [0.0, 0.0, t34, -t7, qdd2, t38 - L_2*t41, t13, t27, s4*t35 - L_2*t44, t45 + s4*t29, -(t45 - s4*t21)], [0.0, 0.0, 0.0, 0.0, 0.0, t38, t13, t27, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t39, -t20, t30]])
+    return np.array((t1, qdd1, -(s2*t32 + L_1*(s2*t6 - c2*t25)), t40 + s2*t24, -(t40 - s2*t5), -(c2*s3*t37 + s2*(c3*t37 - (t14 + t26)*L_2) + L_1*(s2*(c3*t11 - s3*t28) + c2*t41)), c2*(t42 + s3*t26) - s2*(t43 - c3*t26), -(c2*(t42 - s3*t14) - s2*(t43 + c3*t14)), -(c2*t39 - s2*(c4*t35 - L_2*(c4*t19 - s4*t31)) + L_1*(s2*(t21 + t29) + c2*t44)), c2*t20 - s2*(t46 - c4*t29), -(c2*t30 - s2*(t46 + c4*t21)), 0.0, 0.0, t34, -t7, qdd2, t38 - L_2*t41, t13, t27, s4*t35 - L_2*t44, t45 + s4*t29, -(t45 - s4*t21), 0.0, 0.0, 0.0, 0.0, 0.0, t38, t13, t27, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t39, -t20, t30,)).reshape(4, 11)
 
 
 def base_parameters(p):
@@ -823,7 +825,7 @@ def base_parameters(p):
     t7 = L_1*L_1
     t8 = L_2*L_2
     t9 = m_4*t8 + Lcog2*t2 + m_3*t8
-    return np.array([L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t7 + m_3*t7 + Lcog1*t1 + m_2*t7, t2 + L_2*m_4 + L_2*m_3, t9, t9, t3, t5, t5, t4, t6, t6])
+    return np.array((L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t7 + m_3*t7 + Lcog1*t1 + m_2*t7, t2 + L_2*m_4 + L_2*m_3, t9, t9, t3, t5, t5, t4, t6, t6,))
 
 
 def floor_base_regressor(q, qd, qdd, k, g):
@@ -888,7 +890,7 @@ def floor_base_regressor(q, qd, qdd, k, g):
     t43 = s4*t18 + c4*t30
     t44 = c4*t21
     t45 = s4*t21
-    return np.array([[qdd1, -(s2*t31 + L_1*(s2*t5 - c2*t24)), t39 + s2*t23, -(t39 - s2*t4), -(c2*s3*t36 + s2*(c3*t36 - (t13 + t25)*L_2) + L_1*(s2*(c3*t10 - s3*t27) + c2*t40)), c2*(t41 + s3*t25) - s2*(t42 - c3*t25), -(c2*(t41 - s3*t13) - s2*(t42 + c3*t13)), -(c2*t38 - s2*(c4*t34 - L_2*(c4*t18 - s4*t30)) + L_1*(s2*(t20 + t28) + c2*t43)), c2*t19 - s2*(t45 - c4*t28), -(c2*t29 - s2*(t45 + c4*t20))], [0.0, t33, -t6, qdd2, t37 - L_2*t40, t12, t26, s4*t34 - L_2*t43, t44 + s4*t28, -(t44 - s4*t20)], [0.0, 0.0, 0.0, 0.0, t37, t12, t26, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t38, -t19, t29]])
+    return np.array((qdd1, -(s2*t31 + L_1*(s2*t5 - c2*t24)), t39 + s2*t23, -(t39 - s2*t4), -(c2*s3*t36 + s2*(c3*t36 - (t13 + t25)*L_2) + L_1*(s2*(c3*t10 - s3*t27) + c2*t40)), c2*(t41 + s3*t25) - s2*(t42 - c3*t25), -(c2*(t41 - s3*t13) - s2*(t42 + c3*t13)), -(c2*t38 - s2*(c4*t34 - L_2*(c4*t18 - s4*t30)) + L_1*(s2*(t20 + t28) + c2*t43)), c2*t19 - s2*(t45 - c4*t28), -(c2*t29 - s2*(t45 + c4*t20)), 0.0, t33, -t6, qdd2, t37 - L_2*t40, t12, t26, s4*t34 - L_2*t43, t44 + s4*t28, -(t44 - s4*t20), 0.0, 0.0, 0.0, 0.0, t37, t12, t26, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t38, -t19, t29,)).reshape(4, 10)
 
 
 def floor_base_parameters(p):
@@ -904,7 +906,7 @@ def floor_base_parameters(p):
     t6 = L_1*L_1
     t7 = L_2*L_2
     t8 = m_4*t7 + Lcog2*t1 + m_3*t7
-    return np.array([m_4*t6 + m_3*t6 + Lcog1*Lcog1*m_1 + m_2*t6, t1 + L_2*m_4 + L_2*m_3, t8, t8, t2, t4, t4, t3, t5, t5])
+    return np.array((m_4*t6 + m_3*t6 + Lcog1*Lcog1*m_1 + m_2*t6, t1 + L_2*m_4 + L_2*m_3, t8, t8, t2, t4, t4, t3, t5, t5,))
 
 
 def mass_matrix_many(q, p):

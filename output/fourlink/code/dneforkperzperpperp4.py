@@ -118,6 +118,8 @@ def _parameters(p, names=None, label="p", harmless=ZEROED):
     motion; k may be given all of p); a name fixed by the spec's values (VALUES), unknown, or ZEROED where
     it would count (pi and V read those as 0) is an error, not a value silently unused."""
     names = PARAMETERS if names is None else names
+    if type(p) in (list, tuple) or (type(p) is np.ndarray and p.dtype.names is None):  # the common case first
+        return _vector(p, len(names), label)
     if type(p) is np.void or (type(p) is np.ndarray and p.dtype.names):
         p = {name: p[name] for name in p.dtype.names}
     if type(p) is not np.ndarray and hasattr(p, "keys"):  # a dict, any Mapping, a pandas Series
@@ -201,7 +203,7 @@ def mass_matrix(q, p):
     t19 = c2*(t6*c4*s4 + L_2*t8 + t5*c3*s3 + L_2*t13) + L_1*c2*(t1 + t7 + t10 + t12 + t15)
     t20 = -(s2*(t5 + L_2*t12) + L_1*s2*t13)
     t21 = -(s2*(t6 + L_2*t7) + L_1*s2*t8)
-    return np.array([[Lcog1*Lcog1*m_1 + t18 - s2*s2*(t18 - (t4 + t6 + t11 + t5 + t16)) + L_1*(t17 + t17 + L_1*(m_3 + m_2 + m_4)), t19, t20, t21], [t19, t4 + t6 - t9 + t11 + t5 - t14 + t16, 0.0, 0.0], [t20, 0.0, t5, 0.0], [t21, 0.0, 0.0, t6]])
+    return np.array((Lcog1*Lcog1*m_1 + t18 - s2*s2*(t18 - (t4 + t6 + t11 + t5 + t16)) + L_1*(t17 + t17 + L_1*(m_3 + m_2 + m_4)), t19, t20, t21, t19, t4 + t6 - t9 + t11 + t5 - t14 + t16, 0.0, 0.0, t20, 0.0, t5, 0.0, t21, 0.0, 0.0, t6,)).reshape(4, 4)
 
 
 def gravity(q, p, g):
@@ -225,7 +227,7 @@ def gravity(q, p, g):
     t4 = c3*t1 + c4*t2 + L_2*m_3 + Lcog2*m_2 + L_2*m_4
     t5 = c1*s2
     t6 = s1*s2
-    return np.array([-(gx*(s1*t3 + t4*t5) - gy*(c1*t3 - t4*t6)), gz*s2*t4 - (gx*t4*s1*c2 - gy*t4*c1*c2), gz*t1*c2*s3 + gx*(t1*c1*c3 + t1*s3*t6) + gy*(t1*s1*c3 - t1*s3*t5), gz*t2*c2*s4 + gx*(t2*c1*c4 + t2*s4*t6) + gy*(t2*s1*c4 - t2*s4*t5)])
+    return np.array((-(gx*(s1*t3 + t4*t5) - gy*(c1*t3 - t4*t6)), gz*s2*t4 - (gx*t4*s1*c2 - gy*t4*c1*c2), gz*t1*c2*s3 + gx*(t1*c1*c3 + t1*s3*t6) + gy*(t1*s1*c3 - t1*s3*t5), gz*t2*c2*s4 + gx*(t2*c1*c4 + t2*s4*t6) + gy*(t2*s1*c4 - t2*s4*t5),))
 
 
 def velocity_terms(q, qd, p):
@@ -272,7 +274,7 @@ def velocity_terms(q, qd, p):
     t29 = m_4*t14 + t3*(s4*t7 - qd4*t24 - t24*t26)
     t30 = Lcog4*t29
     t31 = Lcog4*t28
-    return np.array([-(c2*(s4*t30 + s3*t22) - s2*(Lcog2*(m_2*t4 + t1*t11) + t31 + L_2*(s4*t27 + c4*t28) + t23 + L_2*(s3*t19 + c3*t20)) + L_1*(s2*(t1*t9 + c4*t27 - s4*t28 + c3*t19 - s3*t20) + c2*(t21 + t12 + t29))), -(Lcog2*t12 + c4*t30 + L_2*t29 + c3*t22 + L_2*t21), -t23, -t31])
+    return np.array((-(c2*(s4*t30 + s3*t22) - s2*(Lcog2*(m_2*t4 + t1*t11) + t31 + L_2*(s4*t27 + c4*t28) + t23 + L_2*(s3*t19 + c3*t20)) + L_1*(s2*(t1*t9 + c4*t27 - s4*t28 + c3*t19 - s3*t20) + c2*(t21 + t12 + t29))), -(Lcog2*t12 + c4*t30 + L_2*t29 + c3*t22 + L_2*t21), -t23, -t31,))
 
 
 def inverse_dynamics(q, qd, qdd, p, g):
@@ -328,7 +330,7 @@ def inverse_dynamics(q, qd, qdd, p, g):
     t34 = m_4*t25 + t3*(t12*t14 + qd4*t12 + c4*qdd2 - s4*t19)
     t35 = Lcog4*t34
     t36 = Lcog4*t33
-    return np.array([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + c2*(s4*t35 + s3*t30) - s2*(Lcog2*(m_2*t15 - t1*t22) + t36 - L_2*(s4*t32 - c4*t33) + t31 - L_2*(s3*t27 - c3*t28)) - L_1*(s2*(t1*t8 + m_2*t17 + c4*t32 + s4*t33 + c3*t27 + s3*t28) - c2*(t29 + t23 + t34)), Lcog2*t23 + c4*t35 + L_2*t34 + c3*t30 + L_2*t29, t31, t36])
+    return np.array((Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + c2*(s4*t35 + s3*t30) - s2*(Lcog2*(m_2*t15 - t1*t22) + t36 - L_2*(s4*t32 - c4*t33) + t31 - L_2*(s3*t27 - c3*t28)) - L_1*(s2*(t1*t8 + m_2*t17 + c4*t32 + s4*t33 + c3*t27 + s3*t28) - c2*(t29 + t23 + t34)), Lcog2*t23 + c4*t35 + L_2*t34 + c3*t30 + L_2*t29, t31, t36,))
 
 
 def forward_dynamics(q, qd, tau, p, g):
@@ -425,7 +427,7 @@ def forward_dynamics(q, qd, tau, p, g):
     t67 = t63*t63*(tau4 + t50 + t61*t66 + t54*t64 - t58*t65)
     t68 = t60*(t66 + t61*t67)
     t69 = t56*(t65 - (t57*t68 + t58*t67))
-    return np.array([t51*(t64 + t54*t67 - (t52*t69 - t53*t68)), t69, t68, t67])
+    return np.array((t51*(t64 + t54*t67 - (t52*t69 - t53*t68)), t69, t68, t67,))
 
 
 def B(q, p):
@@ -480,7 +482,7 @@ def B(q, p):
     t27 = Lcog4*(s4*s4 - c4*c4)
     t28 = t1*c2*(c3*t23 + Lcog3 - t25)
     t29 = t2*c2*(c4*t23 + Lcog4 - t27)
-    return np.array([[s2x2m4*t21 + s2x24*t21 + s2x2m3*t20 + s2x23*t20 + t19*s2x22x4 + t19*s2x2m2x4 + t18*s2x22x3 + s2x2*0.25*(4.0*m_4*t8 + 4.0*m_3*t8 + 4.0*Lcog2*Lcog2*m_2 + 2.0*t3 + 2.0*t4) + t18*s2x2m2x3, (c3*t24 + s2x3*2.0*Lcog3 + s2x23*t23 - (s2x2m3*t23 + s3*t22 - (Lcog3*s2x22x3 - Lcog3*s2x2m2x3)))*0.25*t1, (c4*t24 + s2x4*2.0*Lcog4 + s2x24*t23 - (s2x2m4*t23 + s4*t22 - (Lcog4*s2x22x4 - Lcog4*s2x2m2x4)))*0.25*t2, -(t1*c2*(s3*t26 + Lcog3 + t25)), -(t2*c2*(s4*t26 + Lcog4 + t27)), 0.0], [0.0, t28, t29, -(t1*(Lcog3*s2x3 + s3*t23)), -(t2*(Lcog4*s2x4 + s4*t23)), 0.0], [-t28, 0.0, 0.0, 0.0, 0.0, 0.0], [-t29, 0.0, 0.0, 0.0, 0.0, 0.0]])
+    return np.array((s2x2m4*t21 + s2x24*t21 + s2x2m3*t20 + s2x23*t20 + t19*s2x22x4 + t19*s2x2m2x4 + t18*s2x22x3 + s2x2*0.25*(4.0*m_4*t8 + 4.0*m_3*t8 + 4.0*Lcog2*Lcog2*m_2 + 2.0*t3 + 2.0*t4) + t18*s2x2m2x3, (c3*t24 + s2x3*2.0*Lcog3 + s2x23*t23 - (s2x2m3*t23 + s3*t22 - (Lcog3*s2x22x3 - Lcog3*s2x2m2x3)))*0.25*t1, (c4*t24 + s2x4*2.0*Lcog4 + s2x24*t23 - (s2x2m4*t23 + s4*t22 - (Lcog4*s2x22x4 - Lcog4*s2x2m2x4)))*0.25*t2, -(t1*c2*(s3*t26 + Lcog3 + t25)), -(t2*c2*(s4*t26 + Lcog4 + t27)), 0.0, 0.0, t28, t29, -(t1*(Lcog3*s2x3 + s3*t23)), -(t2*(Lcog4*s2x4 + s4*t23)), 0.0, -t28, 0.0, 0.0, 0.0, 0.0, 0.0, -t29, 0.0, 0.0, 0.0, 0.0, 0.0,)).reshape(4, 6)
 
 
 def C(q, p):
@@ -535,7 +537,7 @@ def C(q, p):
     t27 = 4.0*L_2
     t28 = 2.0*L_2
     t29 = 8.0*L_1
-    return np.array([[0.0, -(s2*(s4*t24 + s3*t23 + c4*Lcog4*L_1*m_4 + c3*Lcog3*L_1*m_3 + s2x4*0.5*t5 + L_1*(t9 + t1 + t7) + s2x3*0.5*t4)), t2*s2*(L_2*s3 - L_1*c3), t3*s2*(L_2*s4 - L_1*c4)], [-(s2x2m4*t26 + s2x24*t26 + s2x2m3*t25 + s2x23*t25 + t22*s2x22x4 + s2x2m2x4*t22 + t21*s2x22x3 + s2x2*0.125*(4.0*m_4*t11 + 4.0*m_3*t11 + 4.0*Lcog2*t1 + 2.0*t4 + 2.0*t5) + s2x2m2x3*t21), 0.0, 0.0, 0.0], [-((c3*t29 + s2x3*2.0*Lcog3 + s2x23*t28 - (s2x2m3*t28 + s3*t27 - (Lcog3*s2x22x3 - Lcog3*s2x2m2x3)))*0.125*t2), (Lcog3*s2x3 + s3*t28)*0.5*t2, 0.0, 0.0], [-((c4*t29 + s2x4*2.0*Lcog4 + s2x24*t28 - (s2x2m4*t28 + s4*t27 - (Lcog4*s2x22x4 - Lcog4*s2x2m2x4)))*0.125*t3), (Lcog4*s2x4 + s4*t28)*0.5*t3, 0.0, 0.0]])
+    return np.array((0.0, -(s2*(s4*t24 + s3*t23 + c4*Lcog4*L_1*m_4 + c3*Lcog3*L_1*m_3 + s2x4*0.5*t5 + L_1*(t9 + t1 + t7) + s2x3*0.5*t4)), t2*s2*(L_2*s3 - L_1*c3), t3*s2*(L_2*s4 - L_1*c4), -(s2x2m4*t26 + s2x24*t26 + s2x2m3*t25 + s2x23*t25 + t22*s2x22x4 + s2x2m2x4*t22 + t21*s2x22x3 + s2x2*0.125*(4.0*m_4*t11 + 4.0*m_3*t11 + 4.0*Lcog2*t1 + 2.0*t4 + 2.0*t5) + s2x2m2x3*t21), 0.0, 0.0, 0.0, -((c3*t29 + s2x3*2.0*Lcog3 + s2x23*t28 - (s2x2m3*t28 + s3*t27 - (Lcog3*s2x22x3 - Lcog3*s2x2m2x3)))*0.125*t2), (Lcog3*s2x3 + s3*t28)*0.5*t2, 0.0, 0.0, -((c4*t29 + s2x4*2.0*Lcog4 + s2x24*t28 - (s2x2m4*t28 + s4*t27 - (Lcog4*s2x22x4 - Lcog4*s2x2m2x4)))*0.125*t3), (Lcog4*s2x4 + s4*t28)*0.5*t3, 0.0, 0.0,)).reshape(4, 4)
 
 
 def coriolis_matrix(q, qd, p):
@@ -612,7 +614,7 @@ def coriolis_matrix(q, qd, p):
     t48 = t3*t36
     t49 = qd1*t45
     t50 = qd1*t46
-    return np.array([[0.5*(qd4*t39 + qd2*t37 + qd3*t38), -(qd2*s2*(s4*t27 + s3*t26 + c4*Lcog4*L_1*m_4 + c3*Lcog3*L_1*m_3 + s2x4*0.5*t5 + L_1*(t9 + t1 + t7) + s2x3*0.5*t4) + 0.5*(qd4*t44 - (qd1*t37 - qd3*t42))), qd3*t2*s2*(L_2*s3 - L_1*c3) + 0.5*(qd1*t38 - qd2*t42), qd4*t3*s2*(L_2*s4 - L_1*c4) + 0.5*(qd1*t39 - qd2*t44)], [-(qd1*(s2x2m4*t29 + s2x24*t29 + s2x2m3*t28 + s2x23*t28 + t25*s2x22x4 + s2x2m2x4*t25 + t24*s2x22x3 + s2x2*0.125*t12 + s2x2m2x3*t24) - 0.5*(qd3*t45 + qd4*t46)), -(0.5*(qd3*t47 + qd4*t48)), 0.5*(t49 - qd2*t47), 0.5*(t50 - qd2*t48)], [-(qd1*t33*0.125*t2 + 0.5*qd2*t45), qd2*t34*0.5*t2 - 0.5*t49, 0.0, 0.0], [-(qd1*t35*0.125*t3 + 0.5*qd2*t46), qd2*t36*0.5*t3 - 0.5*t50, 0.0, 0.0]])
+    return np.array((0.5*(qd4*t39 + qd2*t37 + qd3*t38), -(qd2*s2*(s4*t27 + s3*t26 + c4*Lcog4*L_1*m_4 + c3*Lcog3*L_1*m_3 + s2x4*0.5*t5 + L_1*(t9 + t1 + t7) + s2x3*0.5*t4) + 0.5*(qd4*t44 - (qd1*t37 - qd3*t42))), qd3*t2*s2*(L_2*s3 - L_1*c3) + 0.5*(qd1*t38 - qd2*t42), qd4*t3*s2*(L_2*s4 - L_1*c4) + 0.5*(qd1*t39 - qd2*t44), -(qd1*(s2x2m4*t29 + s2x24*t29 + s2x2m3*t28 + s2x23*t28 + t25*s2x22x4 + s2x2m2x4*t25 + t24*s2x22x3 + s2x2*0.125*t12 + s2x2m2x3*t24) - 0.5*(qd3*t45 + qd4*t46)), -(0.5*(qd3*t47 + qd4*t48)), 0.5*(t49 - qd2*t47), 0.5*(t50 - qd2*t48), -(qd1*t33*0.125*t2 + 0.5*qd2*t45), qd2*t34*0.5*t2 - 0.5*t49, 0.0, 0.0, -(qd1*t35*0.125*t3 + 0.5*qd2*t46), qd2*t36*0.5*t3 - 0.5*t50, 0.0, 0.0,)).reshape(4, 4)
 
 
 def kinetic_energy(q, qd, p):
@@ -739,7 +741,7 @@ def regressor(q, qd, qdd, k, g):
     t48 = s3*t14
     t49 = c4*t21
     t50 = s4*t21
-    return np.array([[0.0, t1, 0.0, qdd1, -(L_1*(s2*t35 - c2*t36)), -(s2*t33 + L_1*(s2*t6 - c2*t24)), t44 + s2*t23, -(t44 - s2*t5), s2*L_2*(s3*t40 - c3*t41) - L_1*(s2*(c3*t40 + s3*t41) - t46), c2*s3*t38 - s2*(t41 - L_2*(s3*t11 + c3*t27)) - L_1*(s2*(c3*t11 - s3*t27) - c2*t28), c2*(t47 + s3*t25) + s2*t12, -(c2*(t47 - s3*t13) + s2*t26), s2*L_2*(s4*t42 - c4*t43) + L_1*(t46 - s2*(c4*t42 + s4*t43)), c2*s4*t38 - s2*(t43 - L_2*(s4*t18 + c4*t31)) - L_1*(s2*(c4*t18 - s4*t31) - c2*t32), c2*(t49 + s4*t29) + s2*t19, -(c2*(t49 - s4*t20) + s2*t30)], [0.0, 0.0, 0.0, 0.0, 0.0, t36, -t7, qdd2, t45, c3*t38 + t28*L_2, -(t48 - c3*t25), t48 + c3*t13, t45, c4*t38 + t32*L_2, -(t50 - c4*t29), t50 + c4*t20], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t41, -t12, t26, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t43, -t19, t30]])
+    return np.array((0.0, t1, 0.0, qdd1, -(L_1*(s2*t35 - c2*t36)), -(s2*t33 + L_1*(s2*t6 - c2*t24)), t44 + s2*t23, -(t44 - s2*t5), s2*L_2*(s3*t40 - c3*t41) - L_1*(s2*(c3*t40 + s3*t41) - t46), c2*s3*t38 - s2*(t41 - L_2*(s3*t11 + c3*t27)) - L_1*(s2*(c3*t11 - s3*t27) - c2*t28), c2*(t47 + s3*t25) + s2*t12, -(c2*(t47 - s3*t13) + s2*t26), s2*L_2*(s4*t42 - c4*t43) + L_1*(t46 - s2*(c4*t42 + s4*t43)), c2*s4*t38 - s2*(t43 - L_2*(s4*t18 + c4*t31)) - L_1*(s2*(c4*t18 - s4*t31) - c2*t32), c2*(t49 + s4*t29) + s2*t19, -(c2*(t49 - s4*t20) + s2*t30), 0.0, 0.0, 0.0, 0.0, 0.0, t36, -t7, qdd2, t45, c3*t38 + t28*L_2, -(t48 - c3*t25), t48 + c3*t13, t45, c4*t38 + t32*L_2, -(t50 - c4*t29), t50 + c4*t20, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t41, -t12, t26, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t43, -t19, t30,)).reshape(4, 16)
 
 
 def standard_parameters(p):
@@ -755,7 +757,7 @@ def standard_parameters(p):
     t6 = Lcog2*t2
     t7 = Lcog3*t3
     t8 = Lcog4*t4
-    return np.array([m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8])
+    return np.array((m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8,))
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -820,7 +822,7 @@ def base_regressor(q, qd, qdd, k, g):
     t43 = s3*t14
     t44 = c4*t21
     t45 = s4*t21
-    return np.array([[t1, qdd1, -(s2*t33 + L_1*(s2*t6 - c2*t24)), t41 + s2*t23, -(t41 - s2*t5), c2*s3*t37 - s2*(t39 - L_2*(s3*t11 + c3*t27)) - L_1*(s2*(c3*t11 - s3*t27) - c2*t28), c2*(t42 + s3*t25) + s2*t12, -(c2*(t42 - s3*t13) + s2*t26), c2*s4*t37 - s2*(t40 - L_2*(s4*t18 + c4*t31)) - L_1*(s2*(c4*t18 - s4*t31) - c2*t32), c2*(t44 + s4*t29) + s2*t19, -(c2*(t44 - s4*t20) + s2*t30)], [0.0, 0.0, t35, -t7, qdd2, c3*t37 + t28*L_2, -(t43 - c3*t25), t43 + c3*t13, c4*t37 + t32*L_2, -(t45 - c4*t29), t45 + c4*t20], [0.0, 0.0, 0.0, 0.0, 0.0, t39, -t12, t26, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t40, -t19, t30]])
+    return np.array((t1, qdd1, -(s2*t33 + L_1*(s2*t6 - c2*t24)), t41 + s2*t23, -(t41 - s2*t5), c2*s3*t37 - s2*(t39 - L_2*(s3*t11 + c3*t27)) - L_1*(s2*(c3*t11 - s3*t27) - c2*t28), c2*(t42 + s3*t25) + s2*t12, -(c2*(t42 - s3*t13) + s2*t26), c2*s4*t37 - s2*(t40 - L_2*(s4*t18 + c4*t31)) - L_1*(s2*(c4*t18 - s4*t31) - c2*t32), c2*(t44 + s4*t29) + s2*t19, -(c2*(t44 - s4*t20) + s2*t30), 0.0, 0.0, t35, -t7, qdd2, c3*t37 + t28*L_2, -(t43 - c3*t25), t43 + c3*t13, c4*t37 + t32*L_2, -(t45 - c4*t29), t45 + c4*t20, 0.0, 0.0, 0.0, 0.0, 0.0, t39, -t12, t26, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t40, -t19, t30,)).reshape(4, 11)
 
 
 def base_parameters(p):
@@ -837,7 +839,7 @@ def base_parameters(p):
     t7 = L_1*L_1
     t8 = L_2*L_2
     t9 = m_4*t8 + Lcog2*t2 + m_3*t8
-    return np.array([L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t7 + m_3*t7 + Lcog1*t1 + m_2*t7, L_2*m_3 + t2 + L_2*m_4, t9, t9, t3, t5, t5, t4, t6, t6])
+    return np.array((L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t7 + m_3*t7 + Lcog1*t1 + m_2*t7, L_2*m_3 + t2 + L_2*m_4, t9, t9, t3, t5, t5, t4, t6, t6,))
 
 
 def floor_base_regressor(q, qd, qdd, k, g):
@@ -901,7 +903,7 @@ def floor_base_regressor(q, qd, qdd, k, g):
     t42 = s3*t13
     t43 = c4*t20
     t44 = s4*t20
-    return np.array([[qdd1, -(s2*t32 + L_1*(s2*t5 - c2*t23)), t40 + s2*t22, -(t40 - s2*t4), c2*s3*t36 - s2*(t38 - L_2*(s3*t10 + c3*t26)) - L_1*(s2*(c3*t10 - s3*t26) - c2*t27), c2*(t41 + s3*t24) + s2*t11, -(c2*(t41 - s3*t12) + s2*t25), c2*s4*t36 - s2*(t39 - L_2*(s4*t17 + c4*t30)) - L_1*(s2*(c4*t17 - s4*t30) - c2*t31), c2*(t43 + s4*t28) + s2*t18, -(c2*(t43 - s4*t19) + s2*t29)], [0.0, t34, -t6, qdd2, c3*t36 + t27*L_2, -(t42 - c3*t24), t42 + c3*t12, c4*t36 + t31*L_2, -(t44 - c4*t28), t44 + c4*t19], [0.0, 0.0, 0.0, 0.0, t38, -t11, t25, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t39, -t18, t29]])
+    return np.array((qdd1, -(s2*t32 + L_1*(s2*t5 - c2*t23)), t40 + s2*t22, -(t40 - s2*t4), c2*s3*t36 - s2*(t38 - L_2*(s3*t10 + c3*t26)) - L_1*(s2*(c3*t10 - s3*t26) - c2*t27), c2*(t41 + s3*t24) + s2*t11, -(c2*(t41 - s3*t12) + s2*t25), c2*s4*t36 - s2*(t39 - L_2*(s4*t17 + c4*t30)) - L_1*(s2*(c4*t17 - s4*t30) - c2*t31), c2*(t43 + s4*t28) + s2*t18, -(c2*(t43 - s4*t19) + s2*t29), 0.0, t34, -t6, qdd2, c3*t36 + t27*L_2, -(t42 - c3*t24), t42 + c3*t12, c4*t36 + t31*L_2, -(t44 - c4*t28), t44 + c4*t19, 0.0, 0.0, 0.0, 0.0, t38, -t11, t25, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t39, -t18, t29,)).reshape(4, 10)
 
 
 def floor_base_parameters(p):
@@ -917,7 +919,7 @@ def floor_base_parameters(p):
     t6 = L_1*L_1
     t7 = L_2*L_2
     t8 = m_4*t7 + Lcog2*t1 + m_3*t7
-    return np.array([m_4*t6 + m_3*t6 + Lcog1*Lcog1*m_1 + m_2*t6, L_2*m_3 + t1 + L_2*m_4, t8, t8, t2, t4, t4, t3, t5, t5])
+    return np.array((m_4*t6 + m_3*t6 + Lcog1*Lcog1*m_1 + m_2*t6, L_2*m_3 + t1 + L_2*m_4, t8, t8, t2, t4, t4, t3, t5, t5,))
 
 
 def mass_matrix_many(q, p):

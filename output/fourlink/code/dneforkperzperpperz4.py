@@ -118,6 +118,8 @@ def _parameters(p, names=None, label="p", harmless=ZEROED):
     motion; k may be given all of p); a name fixed by the spec's values (VALUES), unknown, or ZEROED where
     it would count (pi and V read those as 0) is an error, not a value silently unused."""
     names = PARAMETERS if names is None else names
+    if type(p) in (list, tuple) or (type(p) is np.ndarray and p.dtype.names is None):  # the common case first
+        return _vector(p, len(names), label)
     if type(p) is np.void or (type(p) is np.ndarray and p.dtype.names):
         p = {name: p[name] for name in p.dtype.names}
     if type(p) is not np.ndarray and hasattr(p, "keys"):  # a dict, any Mapping, a pandas Series
@@ -204,7 +206,7 @@ def mass_matrix(q, p):
     t22 = -(c2*(t13 - (t5*c3*s3 + L_2*t15)) - s2*t6*c4*s4 - L_1*(c2*(t1 + t10 + t14 + t17) - s2*t8))
     t23 = -(s2*(t5 + L_2*t14) + L_1*s2*t15)
     t24 = -(c2*t6 + s2*t12 - L_1*c2*t7)
-    return np.array([[Lcog1*Lcog1*m_1 + t20 - (s2*s2*(t20 - (t4 + t6 - t9 + t11 + t5 + t18)) - t12*(t21 + t21)) - L_1*(t19 + t19 - L_1*(m_3 + m_2 + m_4)), t22, t23, t24], [t22, t4 + t9 + t11 + t5 - t16 + t18, 0.0, t13], [t23, 0.0, t5, 0.0], [t24, t13, 0.0, t6]])
+    return np.array((Lcog1*Lcog1*m_1 + t20 - (s2*s2*(t20 - (t4 + t6 - t9 + t11 + t5 + t18)) - t12*(t21 + t21)) - L_1*(t19 + t19 - L_1*(m_3 + m_2 + m_4)), t22, t23, t24, t22, t4 + t9 + t11 + t5 - t16 + t18, 0.0, t13, t23, 0.0, t5, 0.0, t24, t13, 0.0, t6,)).reshape(4, 4)
 
 
 def gravity(q, p, g):
@@ -238,7 +240,7 @@ def gravity(q, p, g):
     t14 = Lcog4*t13
     t15 = Lcog4*t12
     t16 = s4*t11 - c4*t12
-    return np.array([Lcog1*m_1*t2 - (c2*(t15 - s3*t9) + s2*(Lcog2*m_2*t1 - (c4*t14 - L_2*(c4*t11 + s4*t12)) + t10 - L_2*(s3*t6 - c3*t7)) + L_1*(s2*(m_2*t3 + t13 + c3*t6 + s3*t7) - c2*(t8 + t5 - t16))), Lcog2*t5 + s4*t14 - L_2*t16 + c3*t9 + L_2*t8, t10, t15])
+    return np.array((Lcog1*m_1*t2 - (c2*(t15 - s3*t9) + s2*(Lcog2*m_2*t1 - (c4*t14 - L_2*(c4*t11 + s4*t12)) + t10 - L_2*(s3*t6 - c3*t7)) + L_1*(s2*(m_2*t3 + t13 + c3*t6 + s3*t7) - c2*(t8 + t5 - t16))), Lcog2*t5 + s4*t14 - L_2*t16 + c3*t9 + L_2*t8, t10, t15,))
 
 
 def velocity_terms(q, qd, p):
@@ -286,7 +288,7 @@ def velocity_terms(q, qd, p):
     t30 = Lcog4*t29
     t31 = Lcog4*t28
     t32 = s4*t27 - c4*t28
-    return np.array([c2*(t31 - s3*t22) + s2*(Lcog2*(m_2*t4 + t1*t11) + c4*t30 + L_2*(c4*t27 + s4*t28) + t23 + L_2*(s3*t19 + c3*t20)) - L_1*(s2*(t1*t9 + t29 + c3*t19 - s3*t20) + c2*(t21 + t12 - t32)), -(Lcog2*t12 - (s4*t30 + L_2*t32) + c3*t22 + L_2*t21), -t23, -t31])
+    return np.array((c2*(t31 - s3*t22) + s2*(Lcog2*(m_2*t4 + t1*t11) + c4*t30 + L_2*(c4*t27 + s4*t28) + t23 + L_2*(s3*t19 + c3*t20)) - L_1*(s2*(t1*t9 + t29 + c3*t19 - s3*t20) + c2*(t21 + t12 - t32)), -(Lcog2*t12 - (s4*t30 + L_2*t32) + c3*t22 + L_2*t21), -t23, -t31,))
 
 
 def inverse_dynamics(q, qd, qdd, p, g):
@@ -343,7 +345,7 @@ def inverse_dynamics(q, qd, qdd, p, g):
     t35 = Lcog4*t34
     t36 = Lcog4*t33
     t37 = s4*t32 - c4*t33
-    return np.array([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) - (c2*(t36 - s3*t30) + s2*(Lcog2*(m_2*t15 - t1*t22) - (c4*t35 - L_2*(c4*t32 + s4*t33)) + t31 - L_2*(s3*t27 - c3*t28)) + L_1*(s2*(t1*t8 + m_2*t17 + t34 + c3*t27 + s3*t28) - c2*(t29 + t23 - t37))), Lcog2*t23 + s4*t35 - L_2*t37 + c3*t30 + L_2*t29, t31, t36])
+    return np.array((Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) - (c2*(t36 - s3*t30) + s2*(Lcog2*(m_2*t15 - t1*t22) - (c4*t35 - L_2*(c4*t32 + s4*t33)) + t31 - L_2*(s3*t27 - c3*t28)) + L_1*(s2*(t1*t8 + m_2*t17 + t34 + c3*t27 + s3*t28) - c2*(t29 + t23 - t37))), Lcog2*t23 + s4*t35 - L_2*t37 + c3*t30 + L_2*t29, t31, t36,))
 
 
 def forward_dynamics(q, qd, tau, p, g):
@@ -444,7 +446,7 @@ def forward_dynamics(q, qd, tau, p, g):
     t71 = t67*t67*(tau4 - t53 + t65*t70 + t58*t68 - t62*t69)
     t72 = t64*(t70 + t65*t71)
     t73 = t60*(t69 + t61*t72 - t62*t71)
-    return np.array([t55*(t68 + t58*t71 + t56*t73 + t57*t72), t73, t72, t71])
+    return np.array((t55*(t68 + t58*t71 + t56*t73 + t57*t72), t73, t72, t71,))
 
 
 def B(q, p):
@@ -498,7 +500,7 @@ def B(q, p):
     t26 = Lcog3*(s3*s3 - c3*c3)
     t27 = t1*c2*(c3*t24 + Lcog3 - t26)
     t28 = t4*s2*(1.0 + t19) - c2*s4*2.0*t23
-    return np.array([[-(s2x2m4*t23 - (s2x24*t23 + s2x2m3*t22 + s2x23*t22 + s2x22x4*t20 + s2x2m2x4*t20 + t18*s2x22x3 + s2x2*0.25*(4.0*m_4*t8 + 4.0*m_3*t8 + 4.0*Lcog2*Lcog2*m_2 - (2.0*t4 - 2.0*t3)) + t18*s2x2m2x3)), (c3*t25 + s2x3*2.0*Lcog3 + s2x23*t24 - (s2x2m3*t24 + s3*4.0*L_2 - (Lcog3*s2x22x3 - Lcog3*s2x2m2x3)))*0.25*t1, (s4*t25 + s2x2m4*t24 + s2x24*t24 - (s2x4*2.0*Lcog4 - (Lcog4*s2x22x4 - Lcog4*s2x2m2x4)))*0.25*t2, -(t1*c2*(s3*t21 + Lcog3 + t26)), -(t2*s2*(c4*t21 - (Lcog4 - Lcog4*t19))), 0.0], [0.0, t27, -t28, -(t1*(Lcog3*s2x3 + s3*t24)), t4*s2x4, 0.0], [-t27, 0.0, 0.0, 0.0, 0.0, 0.0], [t28, 0.0, 0.0, 0.0, 0.0, 0.0]])
+    return np.array((-(s2x2m4*t23 - (s2x24*t23 + s2x2m3*t22 + s2x23*t22 + s2x22x4*t20 + s2x2m2x4*t20 + t18*s2x22x3 + s2x2*0.25*(4.0*m_4*t8 + 4.0*m_3*t8 + 4.0*Lcog2*Lcog2*m_2 - (2.0*t4 - 2.0*t3)) + t18*s2x2m2x3)), (c3*t25 + s2x3*2.0*Lcog3 + s2x23*t24 - (s2x2m3*t24 + s3*4.0*L_2 - (Lcog3*s2x22x3 - Lcog3*s2x2m2x3)))*0.25*t1, (s4*t25 + s2x2m4*t24 + s2x24*t24 - (s2x4*2.0*Lcog4 - (Lcog4*s2x22x4 - Lcog4*s2x2m2x4)))*0.25*t2, -(t1*c2*(s3*t21 + Lcog3 + t26)), -(t2*s2*(c4*t21 - (Lcog4 - Lcog4*t19))), 0.0, 0.0, t27, -t28, -(t1*(Lcog3*s2x3 + s3*t24)), t4*s2x4, 0.0, -t27, 0.0, 0.0, 0.0, 0.0, 0.0, t28, 0.0, 0.0, 0.0, 0.0, 0.0,)).reshape(4, 6)
 
 
 def C(q, p):
@@ -555,7 +557,7 @@ def C(q, p):
     t29 = 0.5*t26
     t30 = 2.0*L_2
     t31 = 8.0*L_1
-    return np.array([[0.0, s2*(c4*t27 - (s3*t26 + c3*Lcog3*L_1*m_3 + L_1*(t1 + t7 + t9) + s2x3*0.5*t4)) + t23*c2*(Lcog4*s2x4 - s4*2.0*L_1), t2*s2*(L_2*s3 - L_1*c3), -(t23*((L_1 + L_2)*(t24 + t25) + (L_1 - L_2)*(t24 - t25)))], [-(s2x24*t28 + s2x2m3*t29 + s2x23*t29 - (s2x2m4*t28 - (t22*s2x22x4 + s2x2m2x4*t22 + t21*s2x22x3 + s2x2*0.125*(4.0*m_4*t11 + 4.0*m_3*t11 + 4.0*Lcog2*t1 - (2.0*t5 - 2.0*t4)) + s2x2m2x3*t21))), 0.0, 0.0, -(s4*t27)], [-((c3*t31 + s2x3*2.0*Lcog3 + s2x23*t30 - (s2x2m3*t30 + s3*4.0*L_2 - (Lcog3*s2x22x3 - Lcog3*s2x2m2x3)))*0.125*t2), (Lcog3*s2x3 + s3*t30)*0.5*t2, 0.0, 0.0], [-((s4*t31 + s2x2m4*t30 + s2x24*t30 - (s2x4*2.0*Lcog4 - (Lcog4*s2x22x4 - Lcog4*s2x2m2x4)))*0.125*t3), -(s2x4*0.5*t5), 0.0, 0.0]])
+    return np.array((0.0, s2*(c4*t27 - (s3*t26 + c3*Lcog3*L_1*m_3 + L_1*(t1 + t7 + t9) + s2x3*0.5*t4)) + t23*c2*(Lcog4*s2x4 - s4*2.0*L_1), t2*s2*(L_2*s3 - L_1*c3), -(t23*((L_1 + L_2)*(t24 + t25) + (L_1 - L_2)*(t24 - t25))), -(s2x24*t28 + s2x2m3*t29 + s2x23*t29 - (s2x2m4*t28 - (t22*s2x22x4 + s2x2m2x4*t22 + t21*s2x22x3 + s2x2*0.125*(4.0*m_4*t11 + 4.0*m_3*t11 + 4.0*Lcog2*t1 - (2.0*t5 - 2.0*t4)) + s2x2m2x3*t21))), 0.0, 0.0, -(s4*t27), -((c3*t31 + s2x3*2.0*Lcog3 + s2x23*t30 - (s2x2m3*t30 + s3*4.0*L_2 - (Lcog3*s2x22x3 - Lcog3*s2x2m2x3)))*0.125*t2), (Lcog3*s2x3 + s3*t30)*0.5*t2, 0.0, 0.0, -((s4*t31 + s2x2m4*t30 + s2x24*t30 - (s2x4*2.0*Lcog4 - (Lcog4*s2x22x4 - Lcog4*s2x2m2x4)))*0.125*t3), -(s2x4*0.5*t5), 0.0, 0.0,)).reshape(4, 4)
 
 
 def coriolis_matrix(q, qd, p):
@@ -633,7 +635,7 @@ def coriolis_matrix(q, qd, p):
     t49 = t5*s2x4
     t50 = qd1*t46
     t51 = qd1*t47
-    return np.array([[0.5*(qd4*t42 - (qd2*t40 - qd3*t41)), qd2*(s2*(c4*t32 - (s3*t31 + c3*Lcog3*L_1*m_3 + L_1*(t1 + t7 + t9) + s2x3*0.5*t4)) + t28*c2*(Lcog4*s2x4 - s4*t27)) - 0.5*(qd4*t45 + qd1*t40 + qd3*t44), qd3*t2*s2*(L_2*s3 - L_1*c3) + 0.5*(qd1*t41 - qd2*t44), -(qd4*t28*((L_1 + L_2)*(t29 + t30) + (L_1 - L_2)*(t29 - t30)) - 0.5*(qd1*t42 - qd2*t45))], [-(qd1*(s2x24*t33 + s2x2m3*t34 + s2x23*t34 - (s2x2m4*t33 - (t24*s2x22x4 + s2x2m2x4*t24 + t23*s2x22x3 + s2x2*0.125*t12 + s2x2m2x3*t23))) - 0.5*(qd3*t46 - qd4*t47)), -(0.5*(qd3*t48 - qd4*t49)), 0.5*(t50 - qd2*t48), -(qd4*s4*t32 + 0.5*(t51 - qd2*t49))], [-(qd1*t37*0.125*t2 + 0.5*qd2*t46), qd2*t38*0.5*t2 - 0.5*t50, 0.0, 0.0], [-(qd1*t39*0.125*t3 - 0.5*qd2*t47), -(qd2*s2x4*0.5*t5 - 0.5*t51), 0.0, 0.0]])
+    return np.array((0.5*(qd4*t42 - (qd2*t40 - qd3*t41)), qd2*(s2*(c4*t32 - (s3*t31 + c3*Lcog3*L_1*m_3 + L_1*(t1 + t7 + t9) + s2x3*0.5*t4)) + t28*c2*(Lcog4*s2x4 - s4*t27)) - 0.5*(qd4*t45 + qd1*t40 + qd3*t44), qd3*t2*s2*(L_2*s3 - L_1*c3) + 0.5*(qd1*t41 - qd2*t44), -(qd4*t28*((L_1 + L_2)*(t29 + t30) + (L_1 - L_2)*(t29 - t30)) - 0.5*(qd1*t42 - qd2*t45)), -(qd1*(s2x24*t33 + s2x2m3*t34 + s2x23*t34 - (s2x2m4*t33 - (t24*s2x22x4 + s2x2m2x4*t24 + t23*s2x22x3 + s2x2*0.125*t12 + s2x2m2x3*t23))) - 0.5*(qd3*t46 - qd4*t47)), -(0.5*(qd3*t48 - qd4*t49)), 0.5*(t50 - qd2*t48), -(qd4*s4*t32 + 0.5*(t51 - qd2*t49)), -(qd1*t37*0.125*t2 + 0.5*qd2*t46), qd2*t38*0.5*t2 - 0.5*t50, 0.0, 0.0, -(qd1*t39*0.125*t3 - 0.5*qd2*t47), -(qd2*s2x4*0.5*t5 - 0.5*t51), 0.0, 0.0,)).reshape(4, 4)
 
 
 def kinetic_energy(q, qd, p):
@@ -764,7 +766,7 @@ def regressor(q, qd, qdd, k, g):
     t47 = s4*t18 + c4*t31
     t48 = c4*t21
     t49 = s4*t21
-    return np.array([[0.0, t1, 0.0, qdd1, -(L_1*(s2*t34 - c2*t35)), -(s2*t32 + L_1*(s2*t6 - c2*t24)), t43 + s2*t23, -(t43 - s2*t5), s2*L_2*(s3*t39 - c3*t40) - L_1*(s2*(c3*t39 + s3*t40) - c2*t37), c2*s3*t37 - s2*(t40 - L_2*(s3*t11 + c3*t27)) - L_1*(s2*(c3*t11 - s3*t27) - c2*t28), c2*(t44 + s3*t25) + s2*t12, -(c2*(t44 - s3*t13) + s2*t26), -(s2*L_2*(c4*t41 + s4*t42) + L_1*(s2*t36 + c2*t46)), -(c2*t42 - s2*(c4*t36 - L_2*(c4*t18 - s4*t31)) + L_1*(s2*(t20 + t29) + c2*t47)), c2*t19 - s2*(t49 - c4*t29), -(c2*t30 - s2*(t49 + c4*t20))], [0.0, 0.0, 0.0, 0.0, 0.0, t35, -t7, qdd2, L_2*t37, c3*t37 + t28*L_2, -(t45 - c3*t25), t45 + c3*t13, -(L_2*t46), s4*t36 - L_2*t47, t48 + s4*t29, -(t48 - s4*t20)], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t40, -t12, t26, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t42, -t19, t30]])
+    return np.array((0.0, t1, 0.0, qdd1, -(L_1*(s2*t34 - c2*t35)), -(s2*t32 + L_1*(s2*t6 - c2*t24)), t43 + s2*t23, -(t43 - s2*t5), s2*L_2*(s3*t39 - c3*t40) - L_1*(s2*(c3*t39 + s3*t40) - c2*t37), c2*s3*t37 - s2*(t40 - L_2*(s3*t11 + c3*t27)) - L_1*(s2*(c3*t11 - s3*t27) - c2*t28), c2*(t44 + s3*t25) + s2*t12, -(c2*(t44 - s3*t13) + s2*t26), -(s2*L_2*(c4*t41 + s4*t42) + L_1*(s2*t36 + c2*t46)), -(c2*t42 - s2*(c4*t36 - L_2*(c4*t18 - s4*t31)) + L_1*(s2*(t20 + t29) + c2*t47)), c2*t19 - s2*(t49 - c4*t29), -(c2*t30 - s2*(t49 + c4*t20)), 0.0, 0.0, 0.0, 0.0, 0.0, t35, -t7, qdd2, L_2*t37, c3*t37 + t28*L_2, -(t45 - c3*t25), t45 + c3*t13, -(L_2*t46), s4*t36 - L_2*t47, t48 + s4*t29, -(t48 - s4*t20), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t40, -t12, t26, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t42, -t19, t30,)).reshape(4, 16)
 
 
 def standard_parameters(p):
@@ -780,7 +782,7 @@ def standard_parameters(p):
     t6 = Lcog2*t2
     t7 = Lcog3*t3
     t8 = Lcog4*t4
-    return np.array([m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8])
+    return np.array((m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8,))
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -845,7 +847,7 @@ def base_regressor(q, qd, qdd, k, g):
     t43 = s4*t18 + c4*t31
     t44 = c4*t21
     t45 = s4*t21
-    return np.array([[t1, qdd1, -(s2*t32 + L_1*(s2*t6 - c2*t24)), t40 + s2*t23, -(t40 - s2*t5), c2*s3*t36 - s2*(t38 - L_2*(s3*t11 + c3*t27)) - L_1*(s2*(c3*t11 - s3*t27) - c2*t28), c2*(t41 + s3*t25) + s2*t12, -(c2*(t41 - s3*t13) + s2*t26), -(c2*t39 - s2*(c4*t35 - L_2*(c4*t18 - s4*t31)) + L_1*(s2*(t20 + t29) + c2*t43)), c2*t19 - s2*(t45 - c4*t29), -(c2*t30 - s2*(t45 + c4*t20))], [0.0, 0.0, t34, -t7, qdd2, c3*t36 + t28*L_2, -(t42 - c3*t25), t42 + c3*t13, s4*t35 - L_2*t43, t44 + s4*t29, -(t44 - s4*t20)], [0.0, 0.0, 0.0, 0.0, 0.0, t38, -t12, t26, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t39, -t19, t30]])
+    return np.array((t1, qdd1, -(s2*t32 + L_1*(s2*t6 - c2*t24)), t40 + s2*t23, -(t40 - s2*t5), c2*s3*t36 - s2*(t38 - L_2*(s3*t11 + c3*t27)) - L_1*(s2*(c3*t11 - s3*t27) - c2*t28), c2*(t41 + s3*t25) + s2*t12, -(c2*(t41 - s3*t13) + s2*t26), -(c2*t39 - s2*(c4*t35 - L_2*(c4*t18 - s4*t31)) + L_1*(s2*(t20 + t29) + c2*t43)), c2*t19 - s2*(t45 - c4*t29), -(c2*t30 - s2*(t45 + c4*t20)), 0.0, 0.0, t34, -t7, qdd2, c3*t36 + t28*L_2, -(t42 - c3*t25), t42 + c3*t13, s4*t35 - L_2*t43, t44 + s4*t29, -(t44 - s4*t20), 0.0, 0.0, 0.0, 0.0, 0.0, t38, -t12, t26, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t39, -t19, t30,)).reshape(4, 11)
 
 
 def base_parameters(p):
@@ -862,7 +864,7 @@ def base_parameters(p):
     t7 = L_1*L_1
     t8 = L_2*L_2
     t9 = m_4*t8 + Lcog2*t2 + m_3*t8
-    return np.array([L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t7 + m_3*t7 + Lcog1*t1 + m_2*t7, t2 + L_2*m_4 + L_2*m_3, t9, t9, t3, t5, t5, t4, t6, t6])
+    return np.array((L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t7 + m_3*t7 + Lcog1*t1 + m_2*t7, t2 + L_2*m_4 + L_2*m_3, t9, t9, t3, t5, t5, t4, t6, t6,))
 
 
 def floor_base_regressor(q, qd, qdd, k, g):
@@ -926,7 +928,7 @@ def floor_base_regressor(q, qd, qdd, k, g):
     t42 = s4*t17 + c4*t30
     t43 = c4*t20
     t44 = s4*t20
-    return np.array([[qdd1, -(s2*t31 + L_1*(s2*t5 - c2*t23)), t39 + s2*t22, -(t39 - s2*t4), c2*s3*t35 - s2*(t37 - L_2*(s3*t10 + c3*t26)) - L_1*(s2*(c3*t10 - s3*t26) - c2*t27), c2*(t40 + s3*t24) + s2*t11, -(c2*(t40 - s3*t12) + s2*t25), -(c2*t38 - s2*(c4*t34 - L_2*(c4*t17 - s4*t30)) + L_1*(s2*(t19 + t28) + c2*t42)), c2*t18 - s2*(t44 - c4*t28), -(c2*t29 - s2*(t44 + c4*t19))], [0.0, t33, -t6, qdd2, c3*t35 + t27*L_2, -(t41 - c3*t24), t41 + c3*t12, s4*t34 - L_2*t42, t43 + s4*t28, -(t43 - s4*t19)], [0.0, 0.0, 0.0, 0.0, t37, -t11, t25, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t38, -t18, t29]])
+    return np.array((qdd1, -(s2*t31 + L_1*(s2*t5 - c2*t23)), t39 + s2*t22, -(t39 - s2*t4), c2*s3*t35 - s2*(t37 - L_2*(s3*t10 + c3*t26)) - L_1*(s2*(c3*t10 - s3*t26) - c2*t27), c2*(t40 + s3*t24) + s2*t11, -(c2*(t40 - s3*t12) + s2*t25), -(c2*t38 - s2*(c4*t34 - L_2*(c4*t17 - s4*t30)) + L_1*(s2*(t19 + t28) + c2*t42)), c2*t18 - s2*(t44 - c4*t28), -(c2*t29 - s2*(t44 + c4*t19)), 0.0, t33, -t6, qdd2, c3*t35 + t27*L_2, -(t41 - c3*t24), t41 + c3*t12, s4*t34 - L_2*t42, t43 + s4*t28, -(t43 - s4*t19), 0.0, 0.0, 0.0, 0.0, t37, -t11, t25, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t38, -t18, t29,)).reshape(4, 10)
 
 
 def floor_base_parameters(p):
@@ -942,7 +944,7 @@ def floor_base_parameters(p):
     t6 = L_1*L_1
     t7 = L_2*L_2
     t8 = m_4*t7 + Lcog2*t1 + m_3*t7
-    return np.array([m_4*t6 + m_3*t6 + Lcog1*Lcog1*m_1 + m_2*t6, t1 + L_2*m_4 + L_2*m_3, t8, t8, t2, t4, t4, t3, t5, t5])
+    return np.array((m_4*t6 + m_3*t6 + Lcog1*Lcog1*m_1 + m_2*t6, t1 + L_2*m_4 + L_2*m_3, t8, t8, t2, t4, t4, t3, t5, t5,))
 
 
 def mass_matrix_many(q, p):

@@ -118,6 +118,8 @@ def _parameters(p, names=None, label="p", harmless=ZEROED):
     motion; k may be given all of p); a name fixed by the spec's values (VALUES), unknown, or ZEROED where
     it would count (pi and V read those as 0) is an error, not a value silently unused."""
     names = PARAMETERS if names is None else names
+    if type(p) in (list, tuple) or (type(p) is np.ndarray and p.dtype.names is None):  # the common case first
+        return _vector(p, len(names), label)
     if type(p) is np.void or (type(p) is np.ndarray and p.dtype.names):
         p = {name: p[name] for name in p.dtype.names}
     if type(p) is not np.ndarray and hasattr(p, "keys"):  # a dict, any Mapping, a pandas Series
@@ -206,7 +208,7 @@ def mass_matrix(q, p):
     t24 = -(c2*(t13 + t20) - s2*(t6*c4*s4 + t5*c3*s3) - L_1*(c2*(t1 + t10 + t17) - s2*(t8 + t15)))
     t25 = -(c2*t5 + s2*t19 - L_1*c2*t14)
     t26 = -(c2*t6 + s2*t12 - L_1*c2*t7)
-    return np.array([[Lcog1*Lcog1*m_1 + t22 - (s2*s2*(t22 - (t4 + t6 - t9 + t11 + t5 - t16 + t18)) - (t12 + t19)*(t23 + t23)) - L_1*(t21 + t21 - L_1*(m_3 + m_2 + m_4)), t24, t25, t26], [t24, t4 + t9 + t11 + t16 + t18, t20, t13], [t25, t20, t5, 0.0], [t26, t13, 0.0, t6]])
+    return np.array((Lcog1*Lcog1*m_1 + t22 - (s2*s2*(t22 - (t4 + t6 - t9 + t11 + t5 - t16 + t18)) - (t12 + t19)*(t23 + t23)) - L_1*(t21 + t21 - L_1*(m_3 + m_2 + m_4)), t24, t25, t26, t24, t4 + t9 + t11 + t16 + t18, t20, t13, t25, t20, t5, 0.0, t26, t13, 0.0, t6,)).reshape(4, 4)
 
 
 def gravity(q, p, g):
@@ -233,7 +235,7 @@ def gravity(q, p, g):
     t7 = c3*t1 + c4*t2 - (L_1*m_4 + L_1*m_3 + Lcog1*m_1 + L_1*m_2)
     t8 = s1*c2
     t9 = c1*c2
-    return np.array([-(gx*(c1*t6 - s1*t7) + gy*(c1*t7 + s1*t6)), gz*t6 - (gx*s1*t5 - gy*c1*t5), gz*t1*s2*c3 + gx*(t1*c1*s3 - t1*c3*t8) + gy*(t1*s1*s3 + t1*c3*t9), gz*t2*s2*c4 + gx*(t2*c1*s4 - t2*c4*t8) + gy*(t2*s1*s4 + t2*c4*t9)])
+    return np.array((-(gx*(c1*t6 - s1*t7) + gy*(c1*t7 + s1*t6)), gz*t6 - (gx*s1*t5 - gy*c1*t5), gz*t1*s2*c3 + gx*(t1*c1*s3 - t1*c3*t8) + gy*(t1*s1*s3 + t1*c3*t9), gz*t2*s2*c4 + gx*(t2*c1*s4 - t2*c4*t8) + gy*(t2*s1*s4 + t2*c4*t9),))
 
 
 def velocity_terms(q, qd, p):
@@ -282,7 +284,7 @@ def velocity_terms(q, qd, p):
     t31 = Lcog4*t28
     t32 = s4*t27 - c4*t28
     t33 = s3*t19 - c3*t20
-    return np.array([c2*(t23 + t31) + s2*(Lcog2*(m_2*t4 + t1*t11) + c4*t30 + L_2*(c4*t27 + s4*t28) + c3*t22 + L_2*(c3*t19 + s3*t20)) - L_1*(s2*(t21 + t1*t9 + t29) + c2*(t12 - t32 - t33)), -(Lcog2*t12 - (s4*t30 + L_2*t32) - (s3*t22 + L_2*t33)), -t23, -t31])
+    return np.array((c2*(t23 + t31) + s2*(Lcog2*(m_2*t4 + t1*t11) + c4*t30 + L_2*(c4*t27 + s4*t28) + c3*t22 + L_2*(c3*t19 + s3*t20)) - L_1*(s2*(t21 + t1*t9 + t29) + c2*(t12 - t32 - t33)), -(Lcog2*t12 - (s4*t30 + L_2*t32) - (s3*t22 + L_2*t33)), -t23, -t31,))
 
 
 def inverse_dynamics(q, qd, qdd, p, g):
@@ -340,7 +342,7 @@ def inverse_dynamics(q, qd, qdd, p, g):
     t36 = Lcog4*t33
     t37 = s4*t32 - c4*t33
     t38 = s3*t27 - c3*t28
-    return np.array([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) - (c2*(t31 + t36) + s2*(Lcog2*(m_2*t15 - t1*t22) - (c4*t35 - L_2*(c4*t32 + s4*t33)) - (c3*t30 - L_2*(c3*t27 + s3*t28))) + L_1*(s2*(t29 + t1*t8 + m_2*t17 + t34) - c2*(t23 - t37 - t38))), Lcog2*t23 + s4*t35 - L_2*t37 + s3*t30 - L_2*t38, t31, t36])
+    return np.array((Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) - (c2*(t31 + t36) + s2*(Lcog2*(m_2*t15 - t1*t22) - (c4*t35 - L_2*(c4*t32 + s4*t33)) - (c3*t30 - L_2*(c3*t27 + s3*t28))) + L_1*(s2*(t29 + t1*t8 + m_2*t17 + t34) - c2*(t23 - t37 - t38))), Lcog2*t23 + s4*t35 - L_2*t37 + s3*t30 - L_2*t38, t31, t36,))
 
 
 def forward_dynamics(q, qd, tau, p, g):
@@ -444,7 +446,7 @@ def forward_dynamics(q, qd, tau, p, g):
     t74 = t70*t70*(tau4 - t55 + t68*t73 + t61*t71 - t65*t72)
     t75 = t67*(t73 + t68*t74)
     t76 = t63*(t72 - (t64*t75 + t65*t74))
-    return np.array([t58*(t71 + t61*t74 + t59*t76 + t60*t75), t76, t75, t74])
+    return np.array((t58*(t71 + t61*t74 + t59*t76 + t60*t75), t76, t75, t74,))
 
 
 def B(q, p):
@@ -498,7 +500,7 @@ def B(q, p):
     t26 = 2.0*L_1
     t27 = t3*s2*(1.0 + t18) - c2*s3*2.0*t22
     t28 = t4*s2*(1.0 + t20) - c2*s4*2.0*t23
-    return np.array([[-(s2x2m4*t23 + s2x2m3*t22 - (s2x24*t23 + s2x23*t22 + s2x22x4*t21 + s2x2m2x4*t21 + s2x22x3*t19 + s2x2*0.25*(4.0*m_4*t8 + 4.0*m_3*t8 + 4.0*Lcog2*Lcog2*m_2 - (2.0*t3 + 2.0*t4)) + s2x2m2x3*t19)), (s3*t25 + s2x2m3*t24 + s2x23*t24 - (s2x3*2.0*Lcog3 - (Lcog3*s2x22x3 - Lcog3*s2x2m2x3)))*0.25*t1, (s4*t25 + s2x2m4*t24 + s2x24*t24 - (s2x4*2.0*Lcog4 - (Lcog4*s2x22x4 - Lcog4*s2x2m2x4)))*0.25*t2, -(t1*s2*(c3*t26 - (Lcog3 - Lcog3*t18))), -(t2*s2*(c4*t26 - (Lcog4 - Lcog4*t20))), 0.0], [0.0, -t27, -t28, t3*s2x3, t4*s2x4, 0.0], [t27, 0.0, 0.0, 0.0, 0.0, 0.0], [t28, 0.0, 0.0, 0.0, 0.0, 0.0]])
+    return np.array((-(s2x2m4*t23 + s2x2m3*t22 - (s2x24*t23 + s2x23*t22 + s2x22x4*t21 + s2x2m2x4*t21 + s2x22x3*t19 + s2x2*0.25*(4.0*m_4*t8 + 4.0*m_3*t8 + 4.0*Lcog2*Lcog2*m_2 - (2.0*t3 + 2.0*t4)) + s2x2m2x3*t19)), (s3*t25 + s2x2m3*t24 + s2x23*t24 - (s2x3*2.0*Lcog3 - (Lcog3*s2x22x3 - Lcog3*s2x2m2x3)))*0.25*t1, (s4*t25 + s2x2m4*t24 + s2x24*t24 - (s2x4*2.0*Lcog4 - (Lcog4*s2x22x4 - Lcog4*s2x2m2x4)))*0.25*t2, -(t1*s2*(c3*t26 - (Lcog3 - Lcog3*t18))), -(t2*s2*(c4*t26 - (Lcog4 - Lcog4*t20))), 0.0, 0.0, -t27, -t28, t3*s2x3, t4*s2x4, 0.0, t27, 0.0, 0.0, 0.0, 0.0, 0.0, t28, 0.0, 0.0, 0.0, 0.0, 0.0,)).reshape(4, 6)
 
 
 def C(q, p):
@@ -560,7 +562,7 @@ def C(q, p):
     t34 = 0.5*t28
     t35 = 2.0*L_2
     t36 = 8.0*L_1
-    return np.array([[0.0, s2*(c4*t28 - (L_1*(t1 + t7 + t9) - c3*t27)) - c2*(s4*Lcog4*L_1*m_4 + s3*Lcog3*L_1*m_3 - (t23 + t24)), -((t29*(t25 + t30) - t31*(t25 - t30))*0.5*t2), -((t29*(t26 + t32) - t31*(t26 - t32))*0.5*t3)], [-(s2x24*t34 + s2x23*t33 - (s2x2m4*t34 + s2x2m3*t33 - (t22*s2x22x4 + s2x2m2x4*t22 + t21*s2x22x3 + s2x2*0.125*(4.0*m_4*t11 + 4.0*m_3*t11 + 4.0*Lcog2*t1 - (2.0*t4 + 2.0*t5)) + s2x2m2x3*t21))), 0.0, -(s3*t27), -(s4*t28)], [-((s3*t36 + s2x2m3*t35 + s2x23*t35 - (s2x3*2.0*Lcog3 - (Lcog3*s2x22x3 - Lcog3*s2x2m2x3)))*0.125*t2), -t23, 0.0, 0.0], [-((s4*t36 + s2x2m4*t35 + s2x24*t35 - (s2x4*2.0*Lcog4 - (Lcog4*s2x22x4 - Lcog4*s2x2m2x4)))*0.125*t3), -t24, 0.0, 0.0]])
+    return np.array((0.0, s2*(c4*t28 - (L_1*(t1 + t7 + t9) - c3*t27)) - c2*(s4*Lcog4*L_1*m_4 + s3*Lcog3*L_1*m_3 - (t23 + t24)), -((t29*(t25 + t30) - t31*(t25 - t30))*0.5*t2), -((t29*(t26 + t32) - t31*(t26 - t32))*0.5*t3), -(s2x24*t34 + s2x23*t33 - (s2x2m4*t34 + s2x2m3*t33 - (t22*s2x22x4 + s2x2m2x4*t22 + t21*s2x22x3 + s2x2*0.125*(4.0*m_4*t11 + 4.0*m_3*t11 + 4.0*Lcog2*t1 - (2.0*t4 + 2.0*t5)) + s2x2m2x3*t21))), 0.0, -(s3*t27), -(s4*t28), -((s3*t36 + s2x2m3*t35 + s2x23*t35 - (s2x3*2.0*Lcog3 - (Lcog3*s2x22x3 - Lcog3*s2x2m2x3)))*0.125*t2), -t23, 0.0, 0.0, -((s4*t36 + s2x2m4*t35 + s2x24*t35 - (s2x4*2.0*Lcog4 - (Lcog4*s2x22x4 - Lcog4*s2x2m2x4)))*0.125*t3), -t24, 0.0, 0.0,)).reshape(4, 4)
 
 
 def coriolis_matrix(q, qd, p):
@@ -642,7 +644,7 @@ def coriolis_matrix(q, qd, p):
     t53 = t5*s2x4
     t54 = qd1*t50
     t55 = qd1*t51
-    return np.array([[0.5*(qd4*t46 - (qd2*t44 - qd3*t45)), qd2*(s2*(c4*t33 - (L_1*(t1 + t7 + t9) - c3*t32)) - c2*(s4*Lcog4*L_1*m_4 + s3*Lcog3*L_1*m_3 - (t28 + t29))) - 0.5*(qd4*t49 + qd1*t44 + qd3*t48), -(qd3*(t34*(t30 + t35) - t36*(t30 - t35))*0.5*t2 - 0.5*(qd1*t45 - qd2*t48)), -(qd4*(t34*(t31 + t37) - t36*(t31 - t37))*0.5*t3 - 0.5*(qd1*t46 - qd2*t49))], [-(qd1*(s2x24*t39 + s2x23*t38 - (s2x2m4*t39 + s2x2m3*t38 - (t23*s2x22x4 + s2x2m2x4*t23 + t22*s2x22x3 + s2x2*0.125*t12 + s2x2m2x3*t22))) + 0.5*(qd3*t50 + qd4*t51)), 0.5*(qd3*t52 + qd4*t53), -(qd3*s3*t32 + 0.5*(t54 - qd2*t52)), -(qd4*s4*t33 + 0.5*(t55 - qd2*t53))], [-(qd1*t42*0.125*t2 - 0.5*qd2*t50), -(qd2*t28 - 0.5*t54), 0.0, 0.0], [-(qd1*t43*0.125*t3 - 0.5*qd2*t51), -(qd2*t29 - 0.5*t55), 0.0, 0.0]])
+    return np.array((0.5*(qd4*t46 - (qd2*t44 - qd3*t45)), qd2*(s2*(c4*t33 - (L_1*(t1 + t7 + t9) - c3*t32)) - c2*(s4*Lcog4*L_1*m_4 + s3*Lcog3*L_1*m_3 - (t28 + t29))) - 0.5*(qd4*t49 + qd1*t44 + qd3*t48), -(qd3*(t34*(t30 + t35) - t36*(t30 - t35))*0.5*t2 - 0.5*(qd1*t45 - qd2*t48)), -(qd4*(t34*(t31 + t37) - t36*(t31 - t37))*0.5*t3 - 0.5*(qd1*t46 - qd2*t49)), -(qd1*(s2x24*t39 + s2x23*t38 - (s2x2m4*t39 + s2x2m3*t38 - (t23*s2x22x4 + s2x2m2x4*t23 + t22*s2x22x3 + s2x2*0.125*t12 + s2x2m2x3*t22))) + 0.5*(qd3*t50 + qd4*t51)), 0.5*(qd3*t52 + qd4*t53), -(qd3*s3*t32 + 0.5*(t54 - qd2*t52)), -(qd4*s4*t33 + 0.5*(t55 - qd2*t53)), -(qd1*t42*0.125*t2 - 0.5*qd2*t50), -(qd2*t28 - 0.5*t54), 0.0, 0.0, -(qd1*t43*0.125*t3 - 0.5*qd2*t51), -(qd2*t29 - 0.5*t55), 0.0, 0.0,)).reshape(4, 4)
 
 
 def kinetic_energy(q, qd, p):
@@ -778,7 +780,7 @@ def regressor(q, qd, qdd, k, g):
     t49 = s4*t18 + c4*t30
     t50 = c4*t21
     t51 = s4*t21
-    return np.array([[0.0, t1, 0.0, qdd1, -(L_1*(s2*t33 - c2*t34)), -(s2*t31 + L_1*(s2*t6 - c2*t24)), t42 + s2*t23, -(t42 - s2*t5), -(s2*L_2*(c3*t38 + s3*t39) + L_1*(t44 + c2*t43)), -(c2*t39 - s2*(c3*t35 - L_2*(c3*t11 - s3*t27)) + L_1*(s2*(t13 + t25) + c2*t45)), c2*t12 - s2*(t47 - c3*t25), -(c2*t26 - s2*(t47 + c3*t13)), -(s2*L_2*(c4*t40 + s4*t41) + L_1*(t44 + c2*t48)), -(c2*t41 - s2*(c4*t35 - L_2*(c4*t18 - s4*t30)) + L_1*(s2*(t20 + t28) + c2*t49)), c2*t19 - s2*(t51 - c4*t28), -(c2*t29 - s2*(t51 + c4*t20))], [0.0, 0.0, 0.0, 0.0, 0.0, t34, -t7, qdd2, -(L_2*t43), s3*t35 - L_2*t45, t46 + s3*t25, -(t46 - s3*t13), -(L_2*t48), s4*t35 - L_2*t49, t50 + s4*t28, -(t50 - s4*t20)], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t39, -t12, t26, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t41, -t19, t29]])
+    return np.array((0.0, t1, 0.0, qdd1, -(L_1*(s2*t33 - c2*t34)), -(s2*t31 + L_1*(s2*t6 - c2*t24)), t42 + s2*t23, -(t42 - s2*t5), -(s2*L_2*(c3*t38 + s3*t39) + L_1*(t44 + c2*t43)), -(c2*t39 - s2*(c3*t35 - L_2*(c3*t11 - s3*t27)) + L_1*(s2*(t13 + t25) + c2*t45)), c2*t12 - s2*(t47 - c3*t25), -(c2*t26 - s2*(t47 + c3*t13)), -(s2*L_2*(c4*t40 + s4*t41) + L_1*(t44 + c2*t48)), -(c2*t41 - s2*(c4*t35 - L_2*(c4*t18 - s4*t30)) + L_1*(s2*(t20 + t28) + c2*t49)), c2*t19 - s2*(t51 - c4*t28), -(c2*t29 - s2*(t51 + c4*t20)), 0.0, 0.0, 0.0, 0.0, 0.0, t34, -t7, qdd2, -(L_2*t43), s3*t35 - L_2*t45, t46 + s3*t25, -(t46 - s3*t13), -(L_2*t48), s4*t35 - L_2*t49, t50 + s4*t28, -(t50 - s4*t20), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t39, -t12, t26, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t41, -t19, t29,)).reshape(4, 16)
 
 
 def standard_parameters(p):
@@ -794,7 +796,7 @@ def standard_parameters(p):
     t6 = Lcog2*t2
     t7 = Lcog3*t3
     t8 = Lcog4*t4
-    return np.array([m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8])
+    return np.array((m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8,))
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -859,7 +861,7 @@ def base_regressor(q, qd, qdd, k, g):
     t43 = s4*t18 + c4*t30
     t44 = c4*t21
     t45 = s4*t21
-    return np.array([[t1, qdd1, -(s2*t31 + L_1*(s2*t6 - c2*t24)), t39 + s2*t23, -(t39 - s2*t5), -(c2*t37 - s2*(c3*t34 - L_2*(c3*t11 - s3*t27)) + L_1*(s2*(t13 + t25) + c2*t40)), c2*t12 - s2*(t42 - c3*t25), -(c2*t26 - s2*(t42 + c3*t13)), -(c2*t38 - s2*(c4*t34 - L_2*(c4*t18 - s4*t30)) + L_1*(s2*(t20 + t28) + c2*t43)), c2*t19 - s2*(t45 - c4*t28), -(c2*t29 - s2*(t45 + c4*t20))], [0.0, 0.0, t33, -t7, qdd2, s3*t34 - L_2*t40, t41 + s3*t25, -(t41 - s3*t13), s4*t34 - L_2*t43, t44 + s4*t28, -(t44 - s4*t20)], [0.0, 0.0, 0.0, 0.0, 0.0, t37, -t12, t26, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t38, -t19, t29]])
+    return np.array((t1, qdd1, -(s2*t31 + L_1*(s2*t6 - c2*t24)), t39 + s2*t23, -(t39 - s2*t5), -(c2*t37 - s2*(c3*t34 - L_2*(c3*t11 - s3*t27)) + L_1*(s2*(t13 + t25) + c2*t40)), c2*t12 - s2*(t42 - c3*t25), -(c2*t26 - s2*(t42 + c3*t13)), -(c2*t38 - s2*(c4*t34 - L_2*(c4*t18 - s4*t30)) + L_1*(s2*(t20 + t28) + c2*t43)), c2*t19 - s2*(t45 - c4*t28), -(c2*t29 - s2*(t45 + c4*t20)), 0.0, 0.0, t33, -t7, qdd2, s3*t34 - L_2*t40, t41 + s3*t25, -(t41 - s3*t13), s4*t34 - L_2*t43, t44 + s4*t28, -(t44 - s4*t20), 0.0, 0.0, 0.0, 0.0, 0.0, t37, -t12, t26, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t38, -t19, t29,)).reshape(4, 11)
 
 
 def base_parameters(p):
@@ -876,7 +878,7 @@ def base_parameters(p):
     t7 = L_1*L_1
     t8 = L_2*L_2
     t9 = m_4*t8 + Lcog2*t2 + m_3*t8
-    return np.array([L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t7 + m_3*t7 + Lcog1*t1 + m_2*t7, t2 + L_2*m_4 + L_2*m_3, t9, t9, t3, t5, t5, t4, t6, t6])
+    return np.array((L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t7 + m_3*t7 + Lcog1*t1 + m_2*t7, t2 + L_2*m_4 + L_2*m_3, t9, t9, t3, t5, t5, t4, t6, t6,))
 
 
 def floor_base_regressor(q, qd, qdd, k, g):
@@ -940,7 +942,7 @@ def floor_base_regressor(q, qd, qdd, k, g):
     t42 = s4*t17 + c4*t29
     t43 = c4*t20
     t44 = s4*t20
-    return np.array([[qdd1, -(s2*t30 + L_1*(s2*t5 - c2*t23)), t38 + s2*t22, -(t38 - s2*t4), -(c2*t36 - s2*(c3*t33 - L_2*(c3*t10 - s3*t26)) + L_1*(s2*(t12 + t24) + c2*t39)), c2*t11 - s2*(t41 - c3*t24), -(c2*t25 - s2*(t41 + c3*t12)), -(c2*t37 - s2*(c4*t33 - L_2*(c4*t17 - s4*t29)) + L_1*(s2*(t19 + t27) + c2*t42)), c2*t18 - s2*(t44 - c4*t27), -(c2*t28 - s2*(t44 + c4*t19))], [0.0, t32, -t6, qdd2, s3*t33 - L_2*t39, t40 + s3*t24, -(t40 - s3*t12), s4*t33 - L_2*t42, t43 + s4*t27, -(t43 - s4*t19)], [0.0, 0.0, 0.0, 0.0, t36, -t11, t25, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t37, -t18, t28]])
+    return np.array((qdd1, -(s2*t30 + L_1*(s2*t5 - c2*t23)), t38 + s2*t22, -(t38 - s2*t4), -(c2*t36 - s2*(c3*t33 - L_2*(c3*t10 - s3*t26)) + L_1*(s2*(t12 + t24) + c2*t39)), c2*t11 - s2*(t41 - c3*t24), -(c2*t25 - s2*(t41 + c3*t12)), -(c2*t37 - s2*(c4*t33 - L_2*(c4*t17 - s4*t29)) + L_1*(s2*(t19 + t27) + c2*t42)), c2*t18 - s2*(t44 - c4*t27), -(c2*t28 - s2*(t44 + c4*t19)), 0.0, t32, -t6, qdd2, s3*t33 - L_2*t39, t40 + s3*t24, -(t40 - s3*t12), s4*t33 - L_2*t42, t43 + s4*t27, -(t43 - s4*t19), 0.0, 0.0, 0.0, 0.0, t36, -t11, t25, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t37, -t18, t28,)).reshape(4, 10)
 
 
 def floor_base_parameters(p):
@@ -956,7 +958,7 @@ def floor_base_parameters(p):
     t6 = L_1*L_1
     t7 = L_2*L_2
     t8 = m_4*t7 + Lcog2*t1 + m_3*t7
-    return np.array([m_4*t6 + m_3*t6 + Lcog1*Lcog1*m_1 + m_2*t6, t1 + L_2*m_4 + L_2*m_3, t8, t8, t2, t4, t4, t3, t5, t5])
+    return np.array((m_4*t6 + m_3*t6 + Lcog1*Lcog1*m_1 + m_2*t6, t1 + L_2*m_4 + L_2*m_3, t8, t8, t2, t4, t4, t3, t5, t5,))
 
 
 def mass_matrix_many(q, p):

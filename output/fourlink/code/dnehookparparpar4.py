@@ -118,6 +118,8 @@ def _parameters(p, names=None, label="p", harmless=ZEROED):
     motion; k may be given all of p); a name fixed by the spec's values (VALUES), unknown, or ZEROED where
     it would count (pi and V read those as 0) is an error, not a value silently unused."""
     names = PARAMETERS if names is None else names
+    if type(p) in (list, tuple) or (type(p) is np.ndarray and p.dtype.names is None):  # the common case first
+        return _vector(p, len(names), label)
     if type(p) is np.void or (type(p) is np.ndarray and p.dtype.names):
         p = {name: p[name] for name in p.dtype.names}
     if type(p) is not np.ndarray and hasattr(p, "keys"):  # a dict, any Mapping, a pandas Series
@@ -194,7 +196,7 @@ def mass_matrix(q, p):
     t13 = t4 + L_2*t7
     t14 = t13 - L_1*(t10 - c2*t7)
     t15 = t5 + L_1*t6
-    return np.array([[Lcog1*Lcog1*m_1 + t5 + L_1*(t6 + t6 + L_1*m_4) + t9 + L_1*(t11 + t11 + L_1*(m_2 + m_3)), t12, t14, t15], [t12, t9, t13, 0.0], [t14, t13, t4, 0.0], [t15, 0.0, 0.0, t5]])
+    return np.array((Lcog1*Lcog1*m_1 + t5 + L_1*(t6 + t6 + L_1*m_4) + t9 + L_1*(t11 + t11 + L_1*(m_2 + m_3)), t12, t14, t15, t12, t9, t13, 0.0, t14, t13, t4, 0.0, t15, 0.0, 0.0, t5,)).reshape(4, 4)
 
 
 def gravity(q, p, g):
@@ -224,7 +226,7 @@ def gravity(q, p, g):
     t10 = Lcog4*t9
     t11 = s3*t6 + c3*t7
     t12 = Lcog2*t5 + t8 + L_2*t11
-    return np.array([Lcog1*m_1*t2 + t10 + L_1*(s4*m_4*(c4*t1 + s4*t2) + c4*t9) + t12 + L_1*(s2*(m_2*t3 + c3*t6 - s3*t7) + c2*(t5 + t11)), t12, t8, t10])
+    return np.array((Lcog1*m_1*t2 + t10 + L_1*(s4*m_4*(c4*t1 + s4*t2) + c4*t9) + t12 + L_1*(s2*(m_2*t3 + c3*t6 - s3*t7) + c2*(t5 + t11)), t12, t8, t10,))
 
 
 def velocity_terms(q, qd, p):
@@ -258,7 +260,7 @@ def velocity_terms(q, qd, p):
     t16 = qd2*qd3
     t17 = qd2*qd2
     t18 = qd3*qd3
-    return np.array([-(t9*qd4*qd4 + t7*t18 + t5*t17 + t12*t16 + s4*2.0*t8*qd1*qd4 + t4*2.0*L_1*t14 + t12*t15), -(t11*t18 - (t3*t5 - (t13*t15 + t13*t16))), t11*t17 + t13*t14 + t3*t7, t3*t9])
+    return np.array((-(t9*qd4*qd4 + t7*t18 + t5*t17 + t12*t16 + s4*2.0*t8*qd1*qd4 + t4*2.0*L_1*t14 + t12*t15), -(t11*t18 - (t3*t5 - (t13*t15 + t13*t16))), t11*t17 + t13*t14 + t3*t7, t3*t9,))
 
 
 def inverse_dynamics(q, qd, qdd, p, g):
@@ -301,7 +303,7 @@ def inverse_dynamics(q, qd, qdd, p, g):
     t21 = Lcog4*t20
     t22 = s3*t17 - c3*t18
     t23 = Lcog2*t14 + t19 - L_2*t22
-    return np.array([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + t21 - L_1*(s4*(t3*t8*t8 - m_4*(c4*t9 + s4*t10)) - c4*t20) + t23 - L_1*(s2*(t1*t6 - m_2*t11 + c3*t17 + s3*t18) - c2*(t14 - t22)), t23, t19, t21])
+    return np.array((Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + t21 - L_1*(s4*(t3*t8*t8 - m_4*(c4*t9 + s4*t10)) - c4*t20) + t23 - L_1*(s2*(t1*t6 - m_2*t11 + c3*t17 + s3*t18) - c2*(t14 - t22)), t23, t19, t21,))
 
 
 def forward_dynamics(q, qd, tau, p, g):
@@ -378,7 +380,7 @@ def forward_dynamics(q, qd, tau, p, g):
     t47 = t43*t43*(tau4 - t28 + t41*t46 - (t34*t44 - t38*t45))
     t48 = t40*(t46 + t41*t47)
     t49 = t36*(t45 - (t37*t48 - t38*t47))
-    return np.array([t31*(t44 - (t34*t47 + t32*t49 + t33*t48)), t49, t48, t47])
+    return np.array((t31*(t44 - (t34*t47 + t32*t49 + t33*t48)), t49, t48, t47,))
 
 
 def B(q, p):
@@ -398,7 +400,7 @@ def B(q, p):
     t3 = -((L_1*s23 + L_2*s3)*2.0*t1)
     t4 = s3*2.0*Lcog3*t2
     t5 = -t4
-    return np.array([[-((s2*(Lcog2*m_2 + t2) + t1*s23)*2.0*L_1), t3, -(s4*2.0*Lcog4*L_1*m_4), t3, 0.0, 0.0], [0.0, t5, 0.0, t5, 0.0, 0.0], [t4, 0.0, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]])
+    return np.array((-((s2*(Lcog2*m_2 + t2) + t1*s23)*2.0*L_1), t3, -(s4*2.0*Lcog4*L_1*m_4), t3, 0.0, 0.0, 0.0, t5, 0.0, t5, 0.0, 0.0, t4, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,)).reshape(4, 6)
 
 
 def C(q, p):
@@ -419,7 +421,7 @@ def C(q, p):
     t4 = t1*(L_1*s23 + L_2*s3)
     t5 = s4*Lcog4*L_1*m_4
     t6 = s3*Lcog3*t2
-    return np.array([[0.0, -t3, -t4, -t5], [t3, 0.0, -t6, 0.0], [t4, t6, 0.0, 0.0], [t5, 0.0, 0.0, 0.0]])
+    return np.array((0.0, -t3, -t4, -t5, t3, 0.0, -t6, 0.0, t4, t6, 0.0, 0.0, t5, 0.0, 0.0, 0.0,)).reshape(4, 4)
 
 
 def coriolis_matrix(q, qd, p):
@@ -453,7 +455,7 @@ def coriolis_matrix(q, qd, p):
     t16 = 0.5*qd3*t14
     t17 = qd2*t14
     t18 = qd1*t14
-    return np.array([[-(0.5*(qd4*t13 + qd2*t11 + t15)), -(qd2*t4 + 0.5*(t15 + qd1*t11)), -(qd3*t6 + 0.5*(qd1*t12 + qd2*t12)), -(qd4*t8 + 0.5*qd1*t13)], [qd1*t4 - t16, -t16, -(qd3*t10 + 0.5*(t17 + t18)), 0.0], [qd1*t6 + 0.5*t17, qd2*t10 + 0.5*t18, 0.0, 0.0], [qd1*t8, 0.0, 0.0, 0.0]])
+    return np.array((-(0.5*(qd4*t13 + qd2*t11 + t15)), -(qd2*t4 + 0.5*(t15 + qd1*t11)), -(qd3*t6 + 0.5*(qd1*t12 + qd2*t12)), -(qd4*t8 + 0.5*qd1*t13), qd1*t4 - t16, -t16, -(qd3*t10 + 0.5*(t17 + t18)), 0.0, qd1*t6 + 0.5*t17, qd2*t10 + 0.5*t18, 0.0, 0.0, qd1*t8, 0.0, 0.0, 0.0,)).reshape(4, 4)
 
 
 def kinetic_energy(q, qd, p):
@@ -546,7 +548,7 @@ def regressor(q, qd, qdd, k, g):
     t20 = L_2*t19
     t21 = s3*t5 - c3*t8
     t22 = t17 - L_2*t21
-    return np.array([[0.0, t1, 0.0, qdd1, L_1*(s2*t12 + c2*t13), t13 - L_1*(s2*t3 - c2*t7), 0.0, t7, t20 + L_1*(s2*(c3*t16 - s3*t17) + c2*t19), t22 - L_1*(s2*(c3*t5 + s3*t8) + c2*t21), 0.0, t8, L_1*(s4*(c4*t10 + s4*t11) + c4*t18), t18 - L_1*(s4*t6*t6 - c4*t9), 0.0, t9], [0.0, 0.0, 0.0, 0.0, 0.0, t13, 0.0, t7, t20, t22, 0.0, t8, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t17, 0.0, t8, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t18, 0.0, t9]])
+    return np.array((0.0, t1, 0.0, qdd1, L_1*(s2*t12 + c2*t13), t13 - L_1*(s2*t3 - c2*t7), 0.0, t7, t20 + L_1*(s2*(c3*t16 - s3*t17) + c2*t19), t22 - L_1*(s2*(c3*t5 + s3*t8) + c2*t21), 0.0, t8, L_1*(s4*(c4*t10 + s4*t11) + c4*t18), t18 - L_1*(s4*t6*t6 - c4*t9), 0.0, t9, 0.0, 0.0, 0.0, 0.0, 0.0, t13, 0.0, t7, t20, t22, 0.0, t8, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t17, 0.0, t8, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t18, 0.0, t9,)).reshape(4, 16)
 
 
 def standard_parameters(p):
@@ -562,7 +564,7 @@ def standard_parameters(p):
     t6 = Lcog2*t2
     t7 = Lcog3*t3
     t8 = Lcog4*t4
-    return np.array([m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8])
+    return np.array((m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8,))
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -598,7 +600,7 @@ def base_regressor(q, qd, qdd, k, g):
     t14 = c4*t11 - s4*t10
     t15 = s3*t5 - c3*t8
     t16 = t13 - L_2*t15
-    return np.array([[t1, qdd1, t12 - L_1*(s2*t3 - c2*t7), t7, t16 - L_1*(s2*(c3*t5 + s3*t8) + c2*t15), t8, t14 - L_1*(s4*t6*t6 - c4*t9), t9], [0.0, 0.0, t12, t7, t16, t8, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, t13, t8, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t14, t9]])
+    return np.array((t1, qdd1, t12 - L_1*(s2*t3 - c2*t7), t7, t16 - L_1*(s2*(c3*t5 + s3*t8) + c2*t15), t8, t14 - L_1*(s4*t6*t6 - c4*t9), t9, 0.0, 0.0, t12, t7, t16, t8, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t13, t8, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t14, t9,)).reshape(4, 8)
 
 
 def base_parameters(p):
@@ -611,7 +613,7 @@ def base_parameters(p):
     t3 = Lcog3*m_3
     t4 = Lcog4*m_4
     t5 = L_1*L_1
-    return np.array([L_1*m_3 + L_1*m_2 + t1 + L_1*m_4, m_4*t5 + m_3*t5 + Lcog1*t1 + m_2*t5, t2 + L_2*m_3, Lcog2*t2 + m_3*L_2*L_2, t3, Lcog3*t3, t4, Lcog4*t4])
+    return np.array((L_1*m_3 + L_1*m_2 + t1 + L_1*m_4, m_4*t5 + m_3*t5 + Lcog1*t1 + m_2*t5, t2 + L_2*m_3, Lcog2*t2 + m_3*L_2*L_2, t3, Lcog3*t3, t4, Lcog4*t4,))
 
 
 def floor_base_regressor(q, qd, qdd, k, g):
@@ -646,7 +648,7 @@ def floor_base_regressor(q, qd, qdd, k, g):
     t13 = c4*t10 - s4*t9
     t14 = s3*t4 - c3*t7
     t15 = t12 - L_2*t14
-    return np.array([[qdd1, t11 - L_1*(s2*t2 - c2*t6), t6, t15 - L_1*(s2*(c3*t4 + s3*t7) + c2*t14), t7, t13 - L_1*(s4*t5*t5 - c4*t8), t8], [0.0, t11, t6, t15, t7, 0.0, 0.0], [0.0, 0.0, 0.0, t12, t7, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, t13, t8]])
+    return np.array((qdd1, t11 - L_1*(s2*t2 - c2*t6), t6, t15 - L_1*(s2*(c3*t4 + s3*t7) + c2*t14), t7, t13 - L_1*(s4*t5*t5 - c4*t8), t8, 0.0, t11, t6, t15, t7, 0.0, 0.0, 0.0, 0.0, 0.0, t12, t7, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t13, t8,)).reshape(4, 7)
 
 
 def floor_base_parameters(p):
@@ -658,7 +660,7 @@ def floor_base_parameters(p):
     t2 = Lcog3*m_3
     t3 = Lcog4*m_4
     t4 = L_1*L_1
-    return np.array([m_4*t4 + m_3*t4 + Lcog1*Lcog1*m_1 + m_2*t4, t1 + L_2*m_3, Lcog2*t1 + m_3*L_2*L_2, t2, Lcog3*t2, t3, Lcog4*t3])
+    return np.array((m_4*t4 + m_3*t4 + Lcog1*Lcog1*m_1 + m_2*t4, t1 + L_2*m_3, Lcog2*t1 + m_3*L_2*L_2, t2, Lcog3*t2, t3, Lcog4*t3,))
 
 
 def mass_matrix_many(q, p):

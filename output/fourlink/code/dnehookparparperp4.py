@@ -118,6 +118,8 @@ def _parameters(p, names=None, label="p", harmless=ZEROED):
     motion; k may be given all of p); a name fixed by the spec's values (VALUES), unknown, or ZEROED where
     it would count (pi and V read those as 0) is an error, not a value silently unused."""
     names = PARAMETERS if names is None else names
+    if type(p) in (list, tuple) or (type(p) is np.ndarray and p.dtype.names is None):  # the common case first
+        return _vector(p, len(names), label)
     if type(p) is np.void or (type(p) is np.ndarray and p.dtype.names):
         p = {name: p[name] for name in p.dtype.names}
     if type(p) is not np.ndarray and hasattr(p, "keys"):  # a dict, any Mapping, a pandas Series
@@ -194,7 +196,7 @@ def mass_matrix(q, p):
     t12 = t9 + L_1*t11
     t13 = t4 + L_2*t7
     t14 = t13 - L_1*(t10 - c2*t7)
-    return np.array([[Lcog1*Lcog1*m_1 + t5 - t5*s4*s4 + L_1*(t6 + t6 + L_1*m_4) + t9 + L_1*(t11 + t11 + L_1*(m_2 + m_3)), t12, t14, 0.0], [t12, t9, t13, 0.0], [t14, t13, t4, 0.0], [0.0, 0.0, 0.0, t5]])
+    return np.array((Lcog1*Lcog1*m_1 + t5 - t5*s4*s4 + L_1*(t6 + t6 + L_1*m_4) + t9 + L_1*(t11 + t11 + L_1*(m_2 + m_3)), t12, t14, 0.0, t12, t9, t13, 0.0, t14, t13, t4, 0.0, 0.0, 0.0, 0.0, t5,)).reshape(4, 4)
 
 
 def gravity(q, p, g):
@@ -223,7 +225,7 @@ def gravity(q, p, g):
     t9 = m_4*t2
     t10 = s3*t6 + c3*t7
     t11 = Lcog2*t5 + t8 + L_2*t10
-    return np.array([Lcog1*m_1*t2 + c4*Lcog4*t9 + L_1*t9 + t11 + L_1*(s2*(m_2*t3 + c3*t6 - s3*t7) + c2*(t5 + t10)), t11, t8, Lcog4*m_4*(c4*gz - s4*t1)])
+    return np.array((Lcog1*m_1*t2 + c4*Lcog4*t9 + L_1*t9 + t11 + L_1*(s2*(m_2*t3 + c3*t6 - s3*t7) + c2*(t5 + t10)), t11, t8, Lcog4*m_4*(c4*gz - s4*t1),))
 
 
 def velocity_terms(q, qd, p):
@@ -256,7 +258,7 @@ def velocity_terms(q, qd, p):
     t15 = t1*(t14 + t14)
     t16 = s3*t11 - c3*t10
     t17 = Lcog2*t6 + t12 - L_2*t16
-    return np.array([-(c4*Lcog4*t15 + L_1*t15 - (t17 - L_1*(s2*(m_2*t3 + Lcog2*m_2*t7 + c3*t11 + s3*t10) - c2*(t6 - t16)))), t17, t12, Lcog4*(m_4*s4*t2 + t1*t13*c4*qd1)])
+    return np.array((-(c4*Lcog4*t15 + L_1*t15 - (t17 - L_1*(s2*(m_2*t3 + Lcog2*m_2*t7 + c3*t11 + s3*t10) - c2*(t6 - t16)))), t17, t12, Lcog4*(m_4*s4*t2 + t1*t13*c4*qd1),))
 
 
 def inverse_dynamics(q, qd, qdd, p, g):
@@ -299,7 +301,7 @@ def inverse_dynamics(q, qd, qdd, p, g):
     t21 = m_4*t11 - t3*(t9 + t9 - c4*qdd1)
     t22 = s3*t18 - c3*t19
     t23 = Lcog2*t15 + t20 - L_2*t22
-    return np.array([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + c4*Lcog4*t21 + L_1*t21 + t23 - L_1*(s2*(t1*t6 - m_2*t12 + c3*t18 + s3*t19) - c2*(t15 - t22)), t23, t20, Lcog4*(m_4*(c4*gz - s4*t10) + t3*(qdd4 + t8*c4*qd1))])
+    return np.array((Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + c4*Lcog4*t21 + L_1*t21 + t23 - L_1*(s2*(t1*t6 - m_2*t12 + c3*t18 + s3*t19) - c2*(t15 - t22)), t23, t20, Lcog4*(m_4*(c4*gz - s4*t10) + t3*(qdd4 + t8*c4*qd1)),))
 
 
 def forward_dynamics(q, qd, tau, p, g):
@@ -370,7 +372,7 @@ def forward_dynamics(q, qd, tau, p, g):
     t41 = t35*(tau2 - t30 - t32*t40)
     t42 = t38*t38*(tau3 - t27 - (t33*t40 + t36*t41))
     t43 = t35*(t41 - t36*t42)
-    return np.array([t31*(t40 - (t32*t43 + t33*t42)), t43, t42, t39*(tau4 - Lcog4*(t3*t18*c4*qd1 + m_4*(c4*gz - s4*t20)))*t39])
+    return np.array((t31*(t40 - (t32*t43 + t33*t42)), t43, t42, t39*(tau4 - Lcog4*(t3*t18*c4*qd1 + m_4*(c4*gz - s4*t20)))*t39,))
 
 
 def B(q, p):
@@ -393,7 +395,7 @@ def B(q, p):
     t5 = -((L_1*s23 + L_2*s3)*2.0*t1)
     t6 = s3*2.0*Lcog3*t3
     t7 = -t6
-    return np.array([[-((s2*(Lcog2*m_2 + t3) + t1*s23)*t4), t5, -(Lcog4*m_4*(Lcog4*(t2 + t2) + s4*t4)), t5, 0.0, 0.0], [0.0, t7, 0.0, t7, 0.0, 0.0], [t6, 0.0, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]])
+    return np.array((-((s2*(Lcog2*m_2 + t3) + t1*s23)*t4), t5, -(Lcog4*m_4*(Lcog4*(t2 + t2) + s4*t4)), t5, 0.0, 0.0, 0.0, t7, 0.0, t7, 0.0, 0.0, t6, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,)).reshape(4, 6)
 
 
 def C(q, p):
@@ -415,7 +417,7 @@ def C(q, p):
     t4 = L_1*(s2*(Lcog2*m_2 + t3) + t1*s23)
     t5 = t1*(L_1*s23 + L_2*s3)
     t6 = s3*Lcog3*t3
-    return np.array([[0.0, -t4, -t5, 0.0], [t4, 0.0, -t6, 0.0], [t5, t6, 0.0, 0.0], [(Lcog4*(t2 + t2) + s4*2.0*L_1)*0.5*Lcog4*m_4, 0.0, 0.0, 0.0]])
+    return np.array((0.0, -t4, -t5, 0.0, t4, 0.0, -t6, 0.0, t5, t6, 0.0, 0.0, (Lcog4*(t2 + t2) + s4*2.0*L_1)*0.5*Lcog4*m_4, 0.0, 0.0, 0.0,)).reshape(4, 4)
 
 
 def coriolis_matrix(q, qd, p):
@@ -452,7 +454,7 @@ def coriolis_matrix(q, qd, p):
     t18 = 0.5*qd3*t16
     t19 = qd2*t16
     t20 = qd1*t16
-    return np.array([[-(0.5*(qd4*t15 + qd2*t13 + t17)), -(qd2*t6 + 0.5*(t17 + qd1*t13)), -(qd3*t8 + 0.5*(qd1*t14 + qd2*t14)), -(0.5*qd1*t15)], [qd1*t6 - t18, -t18, -(qd3*t10 + 0.5*(t19 + t20)), 0.0], [qd1*t8 + 0.5*t19, qd2*t10 + 0.5*t20, 0.0, 0.0], [qd1*t12*0.5*t2, 0.0, 0.0, 0.0]])
+    return np.array((-(0.5*(qd4*t15 + qd2*t13 + t17)), -(qd2*t6 + 0.5*(t17 + qd1*t13)), -(qd3*t8 + 0.5*(qd1*t14 + qd2*t14)), -(0.5*qd1*t15), qd1*t6 - t18, -t18, -(qd3*t10 + 0.5*(t19 + t20)), 0.0, qd1*t8 + 0.5*t19, qd2*t10 + 0.5*t20, 0.0, 0.0, qd1*t12*0.5*t2, 0.0, 0.0, 0.0,)).reshape(4, 4)
 
 
 def kinetic_energy(q, qd, p):
@@ -548,7 +550,7 @@ def regressor(q, qd, qdd, k, g):
     t22 = s3*t5 - c3*t10
     t23 = t19 - L_2*t22
     t24 = s4*qd4*t7
-    return np.array([[0.0, t1, 0.0, qdd1, L_1*(s2*t14 + c2*t15), t15 - L_1*(s2*t3 - c2*t9), 0.0, t9, t21 + L_1*(s2*(c3*t18 - s3*t19) + c2*t20), t23 - L_1*(s2*(c3*t5 + s3*t10) + c2*t22), 0.0, t10, L_1*t13, c4*t13 - (t8 + t11)*L_1, -(t24 + c4*t11), t24 - c4*t8], [0.0, 0.0, 0.0, 0.0, 0.0, t15, 0.0, t9, t21, t23, 0.0, t10, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t19, 0.0, t10, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c4*gz - s4*t12, t6*t7, qdd4]])
+    return np.array((0.0, t1, 0.0, qdd1, L_1*(s2*t14 + c2*t15), t15 - L_1*(s2*t3 - c2*t9), 0.0, t9, t21 + L_1*(s2*(c3*t18 - s3*t19) + c2*t20), t23 - L_1*(s2*(c3*t5 + s3*t10) + c2*t22), 0.0, t10, L_1*t13, c4*t13 - (t8 + t11)*L_1, -(t24 + c4*t11), t24 - c4*t8, 0.0, 0.0, 0.0, 0.0, 0.0, t15, 0.0, t9, t21, t23, 0.0, t10, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t19, 0.0, t10, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c4*gz - s4*t12, t6*t7, qdd4,)).reshape(4, 16)
 
 
 def standard_parameters(p):
@@ -564,7 +566,7 @@ def standard_parameters(p):
     t6 = Lcog2*t2
     t7 = Lcog3*t3
     t8 = Lcog4*t4
-    return np.array([m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8])
+    return np.array((m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8,))
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -602,7 +604,7 @@ def base_regressor(q, qd, qdd, k, g):
     t16 = s3*t5 - c3*t10
     t17 = t15 - L_2*t16
     t18 = s4*qd4*t7
-    return np.array([[t1, qdd1, t14 - L_1*(s2*t3 - c2*t9), t9, t17 - L_1*(s2*(c3*t5 + s3*t10) + c2*t16), t10, c4*t13 - (t8 + t11)*L_1, -(t18 + c4*t11), t18 - c4*t8], [0.0, 0.0, t14, t9, t17, t10, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, t15, t10, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c4*gz - s4*t12, t6*t7, qdd4]])
+    return np.array((t1, qdd1, t14 - L_1*(s2*t3 - c2*t9), t9, t17 - L_1*(s2*(c3*t5 + s3*t10) + c2*t16), t10, c4*t13 - (t8 + t11)*L_1, -(t18 + c4*t11), t18 - c4*t8, 0.0, 0.0, t14, t9, t17, t10, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t15, t10, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c4*gz - s4*t12, t6*t7, qdd4,)).reshape(4, 9)
 
 
 def base_parameters(p):
@@ -616,7 +618,7 @@ def base_parameters(p):
     t4 = Lcog4*m_4
     t5 = Lcog4*t4
     t6 = L_1*L_1
-    return np.array([L_1*m_3 + L_1*m_2 + t1 + L_1*m_4, m_4*t6 + m_3*t6 + Lcog1*t1 + m_2*t6, t2 + L_2*m_3, Lcog2*t2 + m_3*L_2*L_2, t3, Lcog3*t3, t4, t5, t5])
+    return np.array((L_1*m_3 + L_1*m_2 + t1 + L_1*m_4, m_4*t6 + m_3*t6 + Lcog1*t1 + m_2*t6, t2 + L_2*m_3, Lcog2*t2 + m_3*L_2*L_2, t3, Lcog3*t3, t4, t5, t5,))
 
 
 def floor_base_regressor(q, qd, qdd, k, g):
@@ -653,7 +655,7 @@ def floor_base_regressor(q, qd, qdd, k, g):
     t15 = s3*t4 - c3*t9
     t16 = t14 - L_2*t15
     t17 = s4*qd4*t6
-    return np.array([[qdd1, t13 - L_1*(s2*t2 - c2*t8), t8, t16 - L_1*(s2*(c3*t4 + s3*t9) + c2*t15), t9, c4*t12 - (t7 + t10)*L_1, -(t17 + c4*t10), t17 - c4*t7], [0.0, t13, t8, t16, t9, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, t14, t9, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, c4*gz - s4*t11, t5*t6, qdd4]])
+    return np.array((qdd1, t13 - L_1*(s2*t2 - c2*t8), t8, t16 - L_1*(s2*(c3*t4 + s3*t9) + c2*t15), t9, c4*t12 - (t7 + t10)*L_1, -(t17 + c4*t10), t17 - c4*t7, 0.0, t13, t8, t16, t9, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t14, t9, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c4*gz - s4*t11, t5*t6, qdd4,)).reshape(4, 8)
 
 
 def floor_base_parameters(p):
@@ -666,7 +668,7 @@ def floor_base_parameters(p):
     t3 = Lcog4*m_4
     t4 = Lcog4*t3
     t5 = L_1*L_1
-    return np.array([m_4*t5 + m_3*t5 + Lcog1*Lcog1*m_1 + m_2*t5, t1 + L_2*m_3, Lcog2*t1 + m_3*L_2*L_2, t2, Lcog3*t2, t3, t4, t4])
+    return np.array((m_4*t5 + m_3*t5 + Lcog1*Lcog1*m_1 + m_2*t5, t1 + L_2*m_3, Lcog2*t1 + m_3*L_2*L_2, t2, Lcog3*t2, t3, t4, t4,))
 
 
 def mass_matrix_many(q, p):

@@ -118,6 +118,8 @@ def _parameters(p, names=None, label="p", harmless=ZEROED):
     motion; k may be given all of p); a name fixed by the spec's values (VALUES), unknown, or ZEROED where
     it would count (pi and V read those as 0) is an error, not a value silently unused."""
     names = PARAMETERS if names is None else names
+    if type(p) in (list, tuple) or (type(p) is np.ndarray and p.dtype.names is None):  # the common case first
+        return _vector(p, len(names), label)
     if type(p) is np.void or (type(p) is np.ndarray and p.dtype.names):
         p = {name: p[name] for name in p.dtype.names}
     if type(p) is not np.ndarray and hasattr(p, "keys"):  # a dict, any Mapping, a pandas Series
@@ -194,7 +196,7 @@ def mass_matrix(q, p):
     t12 = t9 + L_1*t11
     t13 = t4 + L_2*t7
     t14 = t13 - L_1*(t10 - c2*t7)
-    return np.array([[Lcog1*Lcog1*m_1 + t5*s4*s4 + L_1*L_1*m_4 + t9 + L_1*(t11 + t11 + L_1*(m_2 + m_3)), t12, t14, t6], [t12, t9, t13, 0.0], [t14, t13, t4, 0.0], [t6, 0.0, 0.0, t5]])
+    return np.array((Lcog1*Lcog1*m_1 + t5*s4*s4 + L_1*L_1*m_4 + t9 + L_1*(t11 + t11 + L_1*(m_2 + m_3)), t12, t14, t6, t12, t9, t13, 0.0, t14, t13, t4, 0.0, t6, 0.0, 0.0, t5,)).reshape(4, 4)
 
 
 def gravity(q, p, g):
@@ -223,7 +225,7 @@ def gravity(q, p, g):
     t9 = m_4*(c4*t2 + s4*gz)
     t10 = s3*t6 + c3*t7
     t11 = Lcog2*t5 + t8 + L_2*t10
-    return np.array([Lcog1*m_1*t2 - (s4*Lcog4*m_4*t1 + L_1*(s4*m_4*(c4*gz - s4*t2) - c4*t9)) + t11 + L_1*(s2*(m_2*t3 + c3*t6 - s3*t7) + c2*(t5 + t10)), t11, t8, Lcog4*t9])
+    return np.array((Lcog1*m_1*t2 - (s4*Lcog4*m_4*t1 + L_1*(s4*m_4*(c4*gz - s4*t2) - c4*t9)) + t11 + L_1*(s2*(m_2*t3 + c3*t6 - s3*t7) + c2*(t5 + t10)), t11, t8, Lcog4*t9,))
 
 
 def velocity_terms(q, qd, p):
@@ -257,7 +259,7 @@ def velocity_terms(q, qd, p):
     t16 = t1*t13*t14
     t17 = s3*t11 - c3*t10
     t18 = Lcog2*t6 + t12 - L_2*t17
-    return np.array([s4*Lcog4*(m_4*t2 + t1*(t15 + t15)) - L_1*(s4*t1*(t14*t14 + qd4*qd4) + c4*t16) + t18 - L_1*(s2*(m_2*t3 + Lcog2*m_2*t7 + c3*t11 + s3*t10) - c2*(t6 - t17)), t18, t12, -(Lcog4*t16)])
+    return np.array((s4*Lcog4*(m_4*t2 + t1*(t15 + t15)) - L_1*(s4*t1*(t14*t14 + qd4*qd4) + c4*t16) + t18 - L_1*(s2*(m_2*t3 + Lcog2*m_2*t7 + c3*t11 + s3*t10) - c2*(t6 - t17)), t18, t12, -(Lcog4*t16),))
 
 
 def inverse_dynamics(q, qd, qdd, p, g):
@@ -301,7 +303,7 @@ def inverse_dynamics(q, qd, qdd, p, g):
     t22 = m_4*(s4*gz + c4*t12) + t3*(qdd4 - t8*t9)
     t23 = s3*t19 - c3*t20
     t24 = Lcog2*t16 + t21 - L_2*t23
-    return np.array([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) - (s4*Lcog4*(m_4*t11 - t3*(t10 + t10 + s4*qdd1)) + L_1*(s4*(t3*(t9*t9 + qd4*qd4) + m_4*(c4*gz - s4*t12)) - c4*t22)) + t24 - L_1*(s2*(t1*t6 - m_2*t13 + c3*t19 + s3*t20) - c2*(t16 - t23)), t24, t21, Lcog4*t22])
+    return np.array((Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) - (s4*Lcog4*(m_4*t11 - t3*(t10 + t10 + s4*qdd1)) + L_1*(s4*(t3*(t9*t9 + qd4*qd4) + m_4*(c4*gz - s4*t12)) - c4*t22)) + t24 - L_1*(s2*(t1*t6 - m_2*t13 + c3*t19 + s3*t20) - c2*(t16 - t23)), t24, t21, Lcog4*t22,))
 
 
 def forward_dynamics(q, qd, tau, p, g):
@@ -378,7 +380,7 @@ def forward_dynamics(q, qd, tau, p, g):
     t47 = t43*t43*(tau4 - Lcog4*t28 + t41*t46 - (t34*t44 - t38*t45))
     t48 = t40*(t46 + t41*t47)
     t49 = t36*(t45 - (t37*t48 - t38*t47))
-    return np.array([t31*(t44 - (t34*t47 + t32*t49 + t33*t48)), t49, t48, t47])
+    return np.array((t31*(t44 - (t34*t47 + t32*t49 + t33*t48)), t49, t48, t47,))
 
 
 def B(q, p):
@@ -400,7 +402,7 @@ def B(q, p):
     t4 = -((L_1*s23 + L_2*s3)*2.0*t1)
     t5 = s3*2.0*Lcog3*t3
     t6 = -t5
-    return np.array([[-((s2*(Lcog2*m_2 + t3) + t1*s23)*2.0*L_1), t4, Lcog4*Lcog4*m_4*(t2 + t2), t4, 0.0, 0.0], [0.0, t6, 0.0, t6, 0.0, 0.0], [t5, 0.0, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]])
+    return np.array((-((s2*(Lcog2*m_2 + t3) + t1*s23)*2.0*L_1), t4, Lcog4*Lcog4*m_4*(t2 + t2), t4, 0.0, 0.0, 0.0, t6, 0.0, t6, 0.0, 0.0, t5, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,)).reshape(4, 6)
 
 
 def C(q, p):
@@ -422,7 +424,7 @@ def C(q, p):
     t4 = L_1*(s2*(Lcog2*m_2 + t3) + t1*s23)
     t5 = t1*(L_1*s23 + L_2*s3)
     t6 = s3*Lcog3*t3
-    return np.array([[0.0, -t4, -t5, -(s4*Lcog4*L_1*m_4)], [t4, 0.0, -t6, 0.0], [t5, t6, 0.0, 0.0], [-((t2 + t2)*0.5*Lcog4*Lcog4*m_4), 0.0, 0.0, 0.0]])
+    return np.array((0.0, -t4, -t5, -(s4*Lcog4*L_1*m_4), t4, 0.0, -t6, 0.0, t5, t6, 0.0, 0.0, -((t2 + t2)*0.5*Lcog4*Lcog4*m_4), 0.0, 0.0, 0.0,)).reshape(4, 4)
 
 
 def coriolis_matrix(q, qd, p):
@@ -458,7 +460,7 @@ def coriolis_matrix(q, qd, p):
     t16 = 0.5*qd3*t14
     t17 = qd2*t14
     t18 = qd1*t14
-    return np.array([[0.5*(qd4*t13 - (qd2*t11 + t15)), -(qd2*t6 + 0.5*(t15 + qd1*t11)), -(qd3*t8 + 0.5*(qd1*t12 + qd2*t12)), -(qd4*s4*Lcog4*L_1*m_4 - 0.5*qd1*t13)], [qd1*t6 - t16, -t16, -(qd3*t10 + 0.5*(t17 + t18)), 0.0], [qd1*t8 + 0.5*t17, qd2*t10 + 0.5*t18, 0.0, 0.0], [-(qd1*s2x4*0.5*t2), 0.0, 0.0, 0.0]])
+    return np.array((0.5*(qd4*t13 - (qd2*t11 + t15)), -(qd2*t6 + 0.5*(t15 + qd1*t11)), -(qd3*t8 + 0.5*(qd1*t12 + qd2*t12)), -(qd4*s4*Lcog4*L_1*m_4 - 0.5*qd1*t13), qd1*t6 - t16, -t16, -(qd3*t10 + 0.5*(t17 + t18)), 0.0, qd1*t8 + 0.5*t17, qd2*t10 + 0.5*t18, 0.0, 0.0, -(qd1*s2x4*0.5*t2), 0.0, 0.0, 0.0,)).reshape(4, 4)
 
 
 def kinetic_energy(q, qd, p):
@@ -554,7 +556,7 @@ def regressor(q, qd, qdd, k, g):
     t23 = s3*t5 - c3*t11
     t24 = t19 - L_2*t23
     t25 = c4*qd4*t7
-    return np.array([[0.0, t1, 0.0, qdd1, L_1*(s2*t14 + c2*t15), t15 - L_1*(s2*t3 - c2*t10), 0.0, t10, t22 + L_1*(s2*(c3*t18 - s3*t19) + c2*t21), t24 - L_1*(s2*(c3*t5 + s3*t11) + c2*t23), 0.0, t11, -(L_1*(s4*(c4*gz - s4*t13) - c4*t20)), -(s4*t12 + L_1*(s4*(t7*t7 + qd4*qd4) - c4*(qdd4 - t9))), t25 + s4*(t8 + s4*qdd1), -(t25 - s4*t8)], [0.0, 0.0, 0.0, 0.0, 0.0, t15, 0.0, t10, t22, t24, 0.0, t11, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t19, 0.0, t11, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t20, -t9, qdd4]])
+    return np.array((0.0, t1, 0.0, qdd1, L_1*(s2*t14 + c2*t15), t15 - L_1*(s2*t3 - c2*t10), 0.0, t10, t22 + L_1*(s2*(c3*t18 - s3*t19) + c2*t21), t24 - L_1*(s2*(c3*t5 + s3*t11) + c2*t23), 0.0, t11, -(L_1*(s4*(c4*gz - s4*t13) - c4*t20)), -(s4*t12 + L_1*(s4*(t7*t7 + qd4*qd4) - c4*(qdd4 - t9))), t25 + s4*(t8 + s4*qdd1), -(t25 - s4*t8), 0.0, 0.0, 0.0, 0.0, 0.0, t15, 0.0, t10, t22, t24, 0.0, t11, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t19, 0.0, t11, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t20, -t9, qdd4,)).reshape(4, 16)
 
 
 def standard_parameters(p):
@@ -570,7 +572,7 @@ def standard_parameters(p):
     t6 = Lcog2*t2
     t7 = Lcog3*t3
     t8 = Lcog4*t4
-    return np.array([m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8])
+    return np.array((m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8,))
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -608,7 +610,7 @@ def base_regressor(q, qd, qdd, k, g):
     t16 = s3*t5 - c3*t11
     t17 = t15 - L_2*t16
     t18 = c4*qd4*t7
-    return np.array([[t1, qdd1, t14 - L_1*(s2*t3 - c2*t10), t10, t17 - L_1*(s2*(c3*t5 + s3*t11) + c2*t16), t11, -(s4*t12 + L_1*(s4*(t7*t7 + qd4*qd4) - c4*(qdd4 - t9))), t18 + s4*(t8 + s4*qdd1), -(t18 - s4*t8)], [0.0, 0.0, t14, t10, t17, t11, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, t15, t11, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, s4*gz + c4*t13, -t9, qdd4]])
+    return np.array((t1, qdd1, t14 - L_1*(s2*t3 - c2*t10), t10, t17 - L_1*(s2*(c3*t5 + s3*t11) + c2*t16), t11, -(s4*t12 + L_1*(s4*(t7*t7 + qd4*qd4) - c4*(qdd4 - t9))), t18 + s4*(t8 + s4*qdd1), -(t18 - s4*t8), 0.0, 0.0, t14, t10, t17, t11, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t15, t11, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, s4*gz + c4*t13, -t9, qdd4,)).reshape(4, 9)
 
 
 def base_parameters(p):
@@ -622,7 +624,7 @@ def base_parameters(p):
     t4 = Lcog4*m_4
     t5 = Lcog4*t4
     t6 = L_1*L_1
-    return np.array([L_1*m_3 + t1 + L_1*m_4 + L_1*m_2, m_4*t6 + m_3*t6 + Lcog1*t1 + m_2*t6, t2 + L_2*m_3, Lcog2*t2 + m_3*L_2*L_2, t3, Lcog3*t3, t4, t5, t5])
+    return np.array((L_1*m_3 + t1 + L_1*m_4 + L_1*m_2, m_4*t6 + m_3*t6 + Lcog1*t1 + m_2*t6, t2 + L_2*m_3, Lcog2*t2 + m_3*L_2*L_2, t3, Lcog3*t3, t4, t5, t5,))
 
 
 def floor_base_regressor(q, qd, qdd, k, g):
@@ -659,7 +661,7 @@ def floor_base_regressor(q, qd, qdd, k, g):
     t15 = s3*t4 - c3*t10
     t16 = t14 - L_2*t15
     t17 = c4*qd4*t6
-    return np.array([[qdd1, t13 - L_1*(s2*t2 - c2*t9), t9, t16 - L_1*(s2*(c3*t4 + s3*t10) + c2*t15), t10, -(s4*t11 + L_1*(s4*(t6*t6 + qd4*qd4) - c4*(qdd4 - t8))), t17 + s4*(t7 + s4*qdd1), -(t17 - s4*t7)], [0.0, t13, t9, t16, t10, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, t14, t10, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, s4*gz + c4*t12, -t8, qdd4]])
+    return np.array((qdd1, t13 - L_1*(s2*t2 - c2*t9), t9, t16 - L_1*(s2*(c3*t4 + s3*t10) + c2*t15), t10, -(s4*t11 + L_1*(s4*(t6*t6 + qd4*qd4) - c4*(qdd4 - t8))), t17 + s4*(t7 + s4*qdd1), -(t17 - s4*t7), 0.0, t13, t9, t16, t10, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t14, t10, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, s4*gz + c4*t12, -t8, qdd4,)).reshape(4, 8)
 
 
 def floor_base_parameters(p):
@@ -672,7 +674,7 @@ def floor_base_parameters(p):
     t3 = Lcog4*m_4
     t4 = Lcog4*t3
     t5 = L_1*L_1
-    return np.array([m_4*t5 + m_3*t5 + Lcog1*Lcog1*m_1 + m_2*t5, t1 + L_2*m_3, Lcog2*t1 + m_3*L_2*L_2, t2, Lcog3*t2, t3, t4, t4])
+    return np.array((m_4*t5 + m_3*t5 + Lcog1*Lcog1*m_1 + m_2*t5, t1 + L_2*m_3, Lcog2*t1 + m_3*L_2*L_2, t2, Lcog3*t2, t3, t4, t4,))
 
 
 def mass_matrix_many(q, p):

@@ -118,6 +118,8 @@ def _parameters(p, names=None, label="p", harmless=ZEROED):
     motion; k may be given all of p); a name fixed by the spec's values (VALUES), unknown, or ZEROED where
     it would count (pi and V read those as 0) is an error, not a value silently unused."""
     names = PARAMETERS if names is None else names
+    if type(p) in (list, tuple) or (type(p) is np.ndarray and p.dtype.names is None):  # the common case first
+        return _vector(p, len(names), label)
     if type(p) is np.void or (type(p) is np.ndarray and p.dtype.names):
         p = {name: p[name] for name in p.dtype.names}
     if type(p) is not np.ndarray and hasattr(p, "keys"):  # a dict, any Mapping, a pandas Series
@@ -192,7 +194,7 @@ def mass_matrix(q, p):
     t11 = t9 + L_1*t10
     t12 = -(L_1*s2*s3*t2)
     t13 = t5 + L_1*t6
-    return np.array([[Lcog1*Lcog1*m_1 + t5 + L_1*(t6 + t6 + L_1*m_4) + t9 + L_1*(t10 + t10 + L_1*(m_2 + m_3)), t11, t12, t13], [t11, t9, 0.0, 0.0], [t12, 0.0, t4, 0.0], [t13, 0.0, 0.0, t5]])
+    return np.array((Lcog1*Lcog1*m_1 + t5 + L_1*(t6 + t6 + L_1*m_4) + t9 + L_1*(t10 + t10 + L_1*(m_2 + m_3)), t11, t12, t13, t11, t9, 0.0, 0.0, t12, 0.0, t4, 0.0, t13, 0.0, 0.0, t5,)).reshape(4, 4)
 
 
 def gravity(q, p, g):
@@ -220,7 +222,7 @@ def gravity(q, p, g):
     t8 = m_4*(c4*t2 - s4*t1)
     t9 = Lcog4*t8
     t10 = Lcog2*t5 + c3*Lcog3*t7 + L_2*t7
-    return np.array([Lcog1*m_1*t2 + t9 + L_1*(s4*m_4*(c4*t1 + s4*t2) + c4*t8) + t10 + L_1*(s2*(m_2*t3 + c3*m_3*(c3*t3 + s3*gz) - s3*t6) + c2*(t5 + t7)), t10, Lcog3*t6, t9])
+    return np.array((Lcog1*m_1*t2 + t9 + L_1*(s4*m_4*(c4*t1 + s4*t2) + c4*t8) + t10 + L_1*(s2*(m_2*t3 + c3*m_3*(c3*t3 + s3*gz) - s3*t6) + c2*(t5 + t7)), t10, Lcog3*t6, t9,))
 
 
 def velocity_terms(q, qd, p):
@@ -253,7 +255,7 @@ def velocity_terms(q, qd, p):
     t16 = qd1*qd3
     t17 = qd2*qd3
     t18 = qd2*qd2
-    return np.array([-(t9*qd4*qd4 + qd3*qd3*t6*t7 + t5*t18 - (t13*t17 - (s4*2.0*t8*qd1*qd4 + 2.0*L_1*t4*t15 - t13*t16))), t3*t5 - (t14*t16 + t14*t17), t11*t18 + t14*t15 + t3*(t11 + t6*t12), t3*t9])
+    return np.array((-(t9*qd4*qd4 + qd3*qd3*t6*t7 + t5*t18 - (t13*t17 - (s4*2.0*t8*qd1*qd4 + 2.0*L_1*t4*t15 - t13*t16))), t3*t5 - (t14*t16 + t14*t17), t11*t18 + t14*t15 + t3*(t11 + t6*t12), t3*t9,))
 
 
 def inverse_dynamics(q, qd, qdd, p, g):
@@ -295,7 +297,7 @@ def inverse_dynamics(q, qd, qdd, p, g):
     t20 = m_4*(c4*t12 - s4*t11) + t3*(qdd1 + qdd4)
     t21 = Lcog4*t20
     t22 = Lcog2*t16 + c3*Lcog3*t19 + L_2*t19
-    return np.array([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + t21 - L_1*(s4*(t3*t10*t10 - m_4*(c4*t11 + s4*t12)) - c4*t20) + t22 - L_1*(s2*(t1*t6 - m_2*t13 + c3*(t2*(t8*t8 + qd3*qd3) - m_3*(s3*gz - c3*t17)) + s3*t18) - c2*(t16 + t19)), t22, Lcog3*t18, t21])
+    return np.array((Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + t21 - L_1*(s4*(t3*t10*t10 - m_4*(c4*t11 + s4*t12)) - c4*t20) + t22 - L_1*(s2*(t1*t6 - m_2*t13 + c3*(t2*(t8*t8 + qd3*qd3) - m_3*(s3*gz - c3*t17)) + s3*t18) - c2*(t16 + t19)), t22, Lcog3*t18, t21,))
 
 
 def forward_dynamics(q, qd, tau, p, g):
@@ -370,7 +372,7 @@ def forward_dynamics(q, qd, tau, p, g):
     t45 = t41*t41*(tau4 - t27 - (t39*t44 + t32*t42 - t36*t43))
     t46 = t38*(t44 - t39*t45)
     t47 = t34*(t43 - (t35*t46 - t36*t45))
-    return np.array([t29*(t42 - (t32*t45 + t30*t47 - t31*t46)), t47, t46, t45])
+    return np.array((t29*(t42 - (t32*t45 + t30*t47 - t31*t46)), t47, t46, t45,))
 
 
 def B(q, p):
@@ -392,7 +394,7 @@ def B(q, p):
     t6 = t1*(L_1*(t3 - t5) - (t4 + L_1*(t3 + t5)))
     t7 = t1*t4
     t8 = -t7
-    return np.array([[-(2.0*L_1*s2*(c3*t1 + Lcog2*m_2 + L_2*m_3)), t6, -(s4*2.0*Lcog4*L_1*m_4), t6, 0.0, 0.0], [0.0, t8, 0.0, t8, 0.0, 0.0], [t7, 0.0, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]])
+    return np.array((-(2.0*L_1*s2*(c3*t1 + Lcog2*m_2 + L_2*m_3)), t6, -(s4*2.0*Lcog4*L_1*m_4), t6, 0.0, 0.0, 0.0, t8, 0.0, t8, 0.0, 0.0, t7, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,)).reshape(4, 6)
 
 
 def C(q, p):
@@ -412,7 +414,7 @@ def C(q, p):
     t4 = Lcog3*L_1*m_3
     t5 = s4*Lcog4*L_1*m_4
     t6 = 0.5*t1*(Lcog3*(t2 + t2) + s3*2.0*L_2)
-    return np.array([[0.0, -t3, -(t4*s2*c3), -t5], [t3, 0.0, 0.0, 0.0], [t6 + t4*c2*s3, t6, 0.0, 0.0], [t5, 0.0, 0.0, 0.0]])
+    return np.array((0.0, -t3, -(t4*s2*c3), -t5, t3, 0.0, 0.0, 0.0, t6 + t4*c2*s3, t6, 0.0, 0.0, t5, 0.0, 0.0, 0.0,)).reshape(4, 4)
 
 
 def coriolis_matrix(q, qd, p):
@@ -446,7 +448,7 @@ def coriolis_matrix(q, qd, p):
     t17 = 0.5*qd3*t15
     t18 = qd2*t15
     t19 = qd1*t15
-    return np.array([[-(0.5*(qd4*t14 + qd2*t12 - t16)), -(qd2*t4 - 0.5*(t16 - qd1*t12)), -(qd3*t5*t6 - 0.5*(qd1*t13 + qd2*t13)), -(qd4*t8 + 0.5*qd1*t14)], [qd1*t4 - t17, -t17, -(0.5*(t18 + t19)), 0.0], [qd1*(t10 + t5*t11) + 0.5*t18, qd2*t10 + 0.5*t19, 0.0, 0.0], [qd1*t8, 0.0, 0.0, 0.0]])
+    return np.array((-(0.5*(qd4*t14 + qd2*t12 - t16)), -(qd2*t4 - 0.5*(t16 - qd1*t12)), -(qd3*t5*t6 - 0.5*(qd1*t13 + qd2*t13)), -(qd4*t8 + 0.5*qd1*t14), qd1*t4 - t17, -t17, -(0.5*(t18 + t19)), 0.0, qd1*(t10 + t5*t11) + 0.5*t18, qd2*t10 + 0.5*t19, 0.0, 0.0, qd1*t8, 0.0, 0.0, 0.0,)).reshape(4, 4)
 
 
 def kinetic_energy(q, qd, p):
@@ -539,7 +541,7 @@ def regressor(q, qd, qdd, k, g):
     t23 = s3*qd3*t5
     t24 = -(t23 + c3*t10)
     t25 = t23 - c3*t6
-    return np.array([[0.0, t1, 0.0, qdd1, L_1*(s2*t15 + c2*t16), t16 - L_1*(s2*t3 - c2*t9), 0.0, t9, t21 + L_1*(s2*(c3*(s3*gz + c3*t17) - s3*t19) + c2*t18), t22 - L_1*(s2*(c3*(t5*t5 + qd3*qd3) + s3*(qdd3 + t7)) + c2*t11), t24, t25, L_1*(s4*(c4*t13 + s4*t14) + c4*t20), t20 - L_1*(s4*t8*t8 - c4*t12), 0.0, t12], [0.0, 0.0, 0.0, 0.0, 0.0, t16, 0.0, t9, t21, t22, t24, t25, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t19, t7, qdd3, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t20, 0.0, t12]])
+    return np.array((0.0, t1, 0.0, qdd1, L_1*(s2*t15 + c2*t16), t16 - L_1*(s2*t3 - c2*t9), 0.0, t9, t21 + L_1*(s2*(c3*(s3*gz + c3*t17) - s3*t19) + c2*t18), t22 - L_1*(s2*(c3*(t5*t5 + qd3*qd3) + s3*(qdd3 + t7)) + c2*t11), t24, t25, L_1*(s4*(c4*t13 + s4*t14) + c4*t20), t20 - L_1*(s4*t8*t8 - c4*t12), 0.0, t12, 0.0, 0.0, 0.0, 0.0, 0.0, t16, 0.0, t9, t21, t22, t24, t25, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t19, t7, qdd3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t20, 0.0, t12,)).reshape(4, 16)
 
 
 def standard_parameters(p):
@@ -555,7 +557,7 @@ def standard_parameters(p):
     t6 = Lcog2*t2
     t7 = Lcog3*t3
     t8 = Lcog4*t4
-    return np.array([m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8])
+    return np.array((m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8,))
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -595,7 +597,7 @@ def base_regressor(q, qd, qdd, k, g):
     t18 = s3*qd3*t5
     t19 = -(t18 + c3*t10)
     t20 = t18 - c3*t6
-    return np.array([[t1, qdd1, t15 - L_1*(s2*t3 - c2*t9), t9, t17 - L_1*(s2*(c3*(t5*t5 + qd3*qd3) + s3*(qdd3 + t7)) + c2*t11), t19, t20, t16 - L_1*(s4*t8*t8 - c4*t12), t12], [0.0, 0.0, t15, t9, t17, t19, t20, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, c3*gz - s3*(c2*t13 + s2*t14 - t3*L_2), t7, qdd3, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t16, t12]])
+    return np.array((t1, qdd1, t15 - L_1*(s2*t3 - c2*t9), t9, t17 - L_1*(s2*(c3*(t5*t5 + qd3*qd3) + s3*(qdd3 + t7)) + c2*t11), t19, t20, t16 - L_1*(s4*t8*t8 - c4*t12), t12, 0.0, 0.0, t15, t9, t17, t19, t20, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c3*gz - s3*(c2*t13 + s2*t14 - t3*L_2), t7, qdd3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t16, t12,)).reshape(4, 9)
 
 
 def base_parameters(p):
@@ -609,7 +611,7 @@ def base_parameters(p):
     t4 = Lcog4*m_4
     t5 = Lcog3*t3
     t6 = L_1*L_1
-    return np.array([L_1*m_3 + L_1*m_2 + t1 + L_1*m_4, m_4*t6 + m_3*t6 + Lcog1*t1 + m_2*t6, t2 + L_2*m_3, Lcog2*t2 + m_3*L_2*L_2, t3, t5, t5, t4, Lcog4*t4])
+    return np.array((L_1*m_3 + L_1*m_2 + t1 + L_1*m_4, m_4*t6 + m_3*t6 + Lcog1*t1 + m_2*t6, t2 + L_2*m_3, Lcog2*t2 + m_3*L_2*L_2, t3, t5, t5, t4, Lcog4*t4,))
 
 
 def floor_base_regressor(q, qd, qdd, k, g):
@@ -648,7 +650,7 @@ def floor_base_regressor(q, qd, qdd, k, g):
     t17 = s3*qd3*t4
     t18 = -(t17 + c3*t9)
     t19 = t17 - c3*t5
-    return np.array([[qdd1, t14 - L_1*(s2*t2 - c2*t8), t8, t16 - L_1*(s2*(c3*(t4*t4 + qd3*qd3) + s3*(qdd3 + t6)) + c2*t10), t18, t19, t15 - L_1*(s4*t7*t7 - c4*t11), t11], [0.0, t14, t8, t16, t18, t19, 0.0, 0.0], [0.0, 0.0, 0.0, c3*gz - s3*(c2*t12 + s2*t13 - t2*L_2), t6, qdd3, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t15, t11]])
+    return np.array((qdd1, t14 - L_1*(s2*t2 - c2*t8), t8, t16 - L_1*(s2*(c3*(t4*t4 + qd3*qd3) + s3*(qdd3 + t6)) + c2*t10), t18, t19, t15 - L_1*(s4*t7*t7 - c4*t11), t11, 0.0, t14, t8, t16, t18, t19, 0.0, 0.0, 0.0, 0.0, 0.0, c3*gz - s3*(c2*t12 + s2*t13 - t2*L_2), t6, qdd3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t15, t11,)).reshape(4, 8)
 
 
 def floor_base_parameters(p):
@@ -661,7 +663,7 @@ def floor_base_parameters(p):
     t3 = Lcog4*m_4
     t4 = Lcog3*t2
     t5 = L_1*L_1
-    return np.array([m_4*t5 + m_3*t5 + Lcog1*Lcog1*m_1 + m_2*t5, t1 + L_2*m_3, Lcog2*t1 + m_3*L_2*L_2, t2, t4, t4, t3, Lcog4*t3])
+    return np.array((m_4*t5 + m_3*t5 + Lcog1*Lcog1*m_1 + m_2*t5, t1 + L_2*m_3, Lcog2*t1 + m_3*L_2*L_2, t2, t4, t4, t3, Lcog4*t3,))
 
 
 def mass_matrix_many(q, p):

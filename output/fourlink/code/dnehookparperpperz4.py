@@ -118,6 +118,8 @@ def _parameters(p, names=None, label="p", harmless=ZEROED):
     motion; k may be given all of p); a name fixed by the spec's values (VALUES), unknown, or ZEROED where
     it would count (pi and V read those as 0) is an error, not a value silently unused."""
     names = PARAMETERS if names is None else names
+    if type(p) in (list, tuple) or (type(p) is np.ndarray and p.dtype.names is None):  # the common case first
+        return _vector(p, len(names), label)
     if type(p) is np.void or (type(p) is np.ndarray and p.dtype.names):
         p = {name: p[name] for name in p.dtype.names}
     if type(p) is not np.ndarray and hasattr(p, "keys"):  # a dict, any Mapping, a pandas Series
@@ -192,7 +194,7 @@ def mass_matrix(q, p):
     t10 = c2*(t1 + t7 + t8)
     t11 = t9 + L_1*t10
     t12 = -(L_1*s2*s3*t2)
-    return np.array([[Lcog1*Lcog1*m_1 + t5*s4*s4 + L_1*L_1*m_4 + t9 + L_1*(t10 + t10 + L_1*(m_2 + m_3)), t11, t12, t6], [t11, t9, 0.0, 0.0], [t12, 0.0, t4, 0.0], [t6, 0.0, 0.0, t5]])
+    return np.array((Lcog1*Lcog1*m_1 + t5*s4*s4 + L_1*L_1*m_4 + t9 + L_1*(t10 + t10 + L_1*(m_2 + m_3)), t11, t12, t6, t11, t9, 0.0, 0.0, t12, 0.0, t4, 0.0, t6, 0.0, 0.0, t5,)).reshape(4, 4)
 
 
 def gravity(q, p, g):
@@ -219,7 +221,7 @@ def gravity(q, p, g):
     t7 = m_3*t4
     t8 = m_4*(c4*t2 + s4*gz)
     t9 = Lcog2*t5 + c3*Lcog3*t7 + L_2*t7
-    return np.array([Lcog1*m_1*t2 - (s4*Lcog4*m_4*t1 + L_1*(s4*m_4*(c4*gz - s4*t2) - c4*t8)) + t9 + L_1*(s2*(m_2*t3 + c3*m_3*(c3*t3 + s3*gz) - s3*t6) + c2*(t5 + t7)), t9, Lcog3*t6, Lcog4*t8])
+    return np.array((Lcog1*m_1*t2 - (s4*Lcog4*m_4*t1 + L_1*(s4*m_4*(c4*gz - s4*t2) - c4*t8)) + t9 + L_1*(s2*(m_2*t3 + c3*m_3*(c3*t3 + s3*gz) - s3*t6) + c2*(t5 + t7)), t9, Lcog3*t6, Lcog4*t8,))
 
 
 def velocity_terms(q, qd, p):
@@ -254,7 +256,7 @@ def velocity_terms(q, qd, p):
     t17 = qd4*t15
     t18 = t2*t15*t16
     t19 = Lcog2*t7 + c3*Lcog3*t14 + L_2*t14
-    return np.array([s4*Lcog4*(m_4*t3 + t2*(t17 + t17)) - L_1*(s4*t2*(t16*t16 + qd4*qd4) + c4*t18) + t19 - L_1*(s2*(m_2*t4 + Lcog2*m_2*t8 + c3*(m_3*c3*t9 + t1*(t11*t11 + qd3*qd3)) + s3*t13) - c2*(t7 + t14)), t19, Lcog3*t13, -(Lcog4*t18)])
+    return np.array((s4*Lcog4*(m_4*t3 + t2*(t17 + t17)) - L_1*(s4*t2*(t16*t16 + qd4*qd4) + c4*t18) + t19 - L_1*(s2*(m_2*t4 + Lcog2*m_2*t8 + c3*(m_3*c3*t9 + t1*(t11*t11 + qd3*qd3)) + s3*t13) - c2*(t7 + t14)), t19, Lcog3*t13, -(Lcog4*t18),))
 
 
 def inverse_dynamics(q, qd, qdd, p, g):
@@ -297,7 +299,7 @@ def inverse_dynamics(q, qd, qdd, p, g):
     t21 = m_3*(t16 + L_2*t17) - t2*(t9 + t9 - c3*t17)
     t22 = m_4*(s4*gz + c4*t14) + t3*(qdd4 - t10*t11)
     t23 = Lcog2*t18 + c3*Lcog3*t21 + L_2*t21
-    return np.array([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) - (s4*Lcog4*(m_4*t13 - t3*(t12 + t12 + s4*qdd1)) + L_1*(s4*(t3*(t11*t11 + qd4*qd4) + m_4*(c4*gz - s4*t14)) - c4*t22)) + t23 - L_1*(s2*(t1*t6 - m_2*t15 + c3*(t2*(t8*t8 + qd3*qd3) - m_3*(s3*gz - c3*t19)) + s3*t20) - c2*(t18 + t21)), t23, Lcog3*t20, Lcog4*t22])
+    return np.array((Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) - (s4*Lcog4*(m_4*t13 - t3*(t12 + t12 + s4*qdd1)) + L_1*(s4*(t3*(t11*t11 + qd4*qd4) + m_4*(c4*gz - s4*t14)) - c4*t22)) + t23 - L_1*(s2*(t1*t6 - m_2*t15 + c3*(t2*(t8*t8 + qd3*qd3) - m_3*(s3*gz - c3*t19)) + s3*t20) - c2*(t18 + t21)), t23, Lcog3*t20, Lcog4*t22,))
 
 
 def forward_dynamics(q, qd, tau, p, g):
@@ -372,7 +374,7 @@ def forward_dynamics(q, qd, tau, p, g):
     t45 = t41*t41*(tau4 - Lcog4*t27 - (t39*t44 + t32*t42 - t36*t43))
     t46 = t38*(t44 - t39*t45)
     t47 = t34*(t43 - (t35*t46 - t36*t45))
-    return np.array([t29*(t42 - (t32*t45 + t30*t47 - t31*t46)), t47, t46, t45])
+    return np.array((t29*(t42 - (t32*t45 + t30*t47 - t31*t46)), t47, t46, t45,))
 
 
 def B(q, p):
@@ -396,7 +398,7 @@ def B(q, p):
     t7 = t1*(L_1*(t4 - t6) - (t5 + L_1*(t4 + t6)))
     t8 = t1*t5
     t9 = -t8
-    return np.array([[-(2.0*L_1*s2*(c3*t1 + Lcog2*m_2 + L_2*m_3)), t7, Lcog4*Lcog4*m_4*(t2 + t2), t7, 0.0, 0.0], [0.0, t9, 0.0, t9, 0.0, 0.0], [t8, 0.0, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]])
+    return np.array((-(2.0*L_1*s2*(c3*t1 + Lcog2*m_2 + L_2*m_3)), t7, Lcog4*Lcog4*m_4*(t2 + t2), t7, 0.0, 0.0, 0.0, t9, 0.0, t9, 0.0, 0.0, t8, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,)).reshape(4, 6)
 
 
 def C(q, p):
@@ -417,7 +419,7 @@ def C(q, p):
     t4 = L_1*s2*(c3*t1 + Lcog2*m_2 + L_2*m_3)
     t5 = Lcog3*L_1*m_3
     t6 = 0.5*t1*(Lcog3*(t3 + t3) + s3*2.0*L_2)
-    return np.array([[0.0, -t4, -(t5*s2*c3), -(s4*Lcog4*L_1*m_4)], [t4, 0.0, 0.0, 0.0], [t6 + t5*c2*s3, t6, 0.0, 0.0], [-((t2 + t2)*0.5*Lcog4*Lcog4*m_4), 0.0, 0.0, 0.0]])
+    return np.array((0.0, -t4, -(t5*s2*c3), -(s4*Lcog4*L_1*m_4), t4, 0.0, 0.0, 0.0, t6 + t5*c2*s3, t6, 0.0, 0.0, -((t2 + t2)*0.5*Lcog4*Lcog4*m_4), 0.0, 0.0, 0.0,)).reshape(4, 4)
 
 
 def coriolis_matrix(q, qd, p):
@@ -453,7 +455,7 @@ def coriolis_matrix(q, qd, p):
     t17 = 0.5*qd3*t15
     t18 = qd2*t15
     t19 = qd1*t15
-    return np.array([[0.5*(qd4*t14 - (qd2*t12 - t16)), -(qd2*t6 - 0.5*(t16 - qd1*t12)), -(qd3*t7*t8 - 0.5*(qd1*t13 + qd2*t13)), -(qd4*s4*Lcog4*L_1*m_4 - 0.5*qd1*t14)], [qd1*t6 - t17, -t17, -(0.5*(t18 + t19)), 0.0], [qd1*(t10 + t7*t11) + 0.5*t18, qd2*t10 + 0.5*t19, 0.0, 0.0], [-(qd1*s2x4*0.5*t2), 0.0, 0.0, 0.0]])
+    return np.array((0.5*(qd4*t14 - (qd2*t12 - t16)), -(qd2*t6 - 0.5*(t16 - qd1*t12)), -(qd3*t7*t8 - 0.5*(qd1*t13 + qd2*t13)), -(qd4*s4*Lcog4*L_1*m_4 - 0.5*qd1*t14), qd1*t6 - t17, -t17, -(0.5*(t18 + t19)), 0.0, qd1*(t10 + t7*t11) + 0.5*t18, qd2*t10 + 0.5*t19, 0.0, 0.0, -(qd1*s2x4*0.5*t2), 0.0, 0.0, 0.0,)).reshape(4, 4)
 
 
 def kinetic_energy(q, qd, p):
@@ -549,7 +551,7 @@ def regressor(q, qd, qdd, k, g):
     t26 = -(t25 + c3*t13)
     t27 = t25 - c3*t6
     t28 = c4*qd4*t9
-    return np.array([[0.0, t1, 0.0, qdd1, L_1*(s2*t17 + c2*t18), t18 - L_1*(s2*t3 - c2*t12), 0.0, t12, t23 + L_1*(s2*(c3*(s3*gz + c3*t19) - s3*t21) + c2*t20), t24 - L_1*(s2*(c3*(t5*t5 + qd3*qd3) + s3*(qdd3 + t7)) + c2*t14), t26, t27, -(L_1*(s4*(c4*gz - s4*t16) - c4*t22)), -(s4*t15 + L_1*(s4*(t9*t9 + qd4*qd4) - c4*(qdd4 - t11))), t28 + s4*(t10 + s4*qdd1), -(t28 - s4*t10)], [0.0, 0.0, 0.0, 0.0, 0.0, t18, 0.0, t12, t23, t24, t26, t27, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t21, t7, qdd3, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t22, -t11, qdd4]])
+    return np.array((0.0, t1, 0.0, qdd1, L_1*(s2*t17 + c2*t18), t18 - L_1*(s2*t3 - c2*t12), 0.0, t12, t23 + L_1*(s2*(c3*(s3*gz + c3*t19) - s3*t21) + c2*t20), t24 - L_1*(s2*(c3*(t5*t5 + qd3*qd3) + s3*(qdd3 + t7)) + c2*t14), t26, t27, -(L_1*(s4*(c4*gz - s4*t16) - c4*t22)), -(s4*t15 + L_1*(s4*(t9*t9 + qd4*qd4) - c4*(qdd4 - t11))), t28 + s4*(t10 + s4*qdd1), -(t28 - s4*t10), 0.0, 0.0, 0.0, 0.0, 0.0, t18, 0.0, t12, t23, t24, t26, t27, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t21, t7, qdd3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t22, -t11, qdd4,)).reshape(4, 16)
 
 
 def standard_parameters(p):
@@ -565,7 +567,7 @@ def standard_parameters(p):
     t6 = Lcog2*t2
     t7 = Lcog3*t3
     t8 = Lcog4*t4
-    return np.array([m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8])
+    return np.array((m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8,))
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -607,7 +609,7 @@ def base_regressor(q, qd, qdd, k, g):
     t20 = -(t19 + c3*t13)
     t21 = t19 - c3*t6
     t22 = c4*qd4*t9
-    return np.array([[t1, qdd1, t17 - L_1*(s2*t3 - c2*t12), t12, t18 - L_1*(s2*(c3*(t5*t5 + qd3*qd3) + s3*(qdd3 + t7)) + c2*t14), t20, t21, -(s4*t15 + L_1*(s4*(t9*t9 + qd4*qd4) - c4*(qdd4 - t11))), t22 + s4*(t10 + s4*qdd1), -(t22 - s4*t10)], [0.0, 0.0, t17, t12, t18, t20, t21, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, c3*gz - s3*(c2*t15 + s2*t16 - t3*L_2), t7, qdd3, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, s4*gz + c4*t16, -t11, qdd4]])
+    return np.array((t1, qdd1, t17 - L_1*(s2*t3 - c2*t12), t12, t18 - L_1*(s2*(c3*(t5*t5 + qd3*qd3) + s3*(qdd3 + t7)) + c2*t14), t20, t21, -(s4*t15 + L_1*(s4*(t9*t9 + qd4*qd4) - c4*(qdd4 - t11))), t22 + s4*(t10 + s4*qdd1), -(t22 - s4*t10), 0.0, 0.0, t17, t12, t18, t20, t21, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c3*gz - s3*(c2*t15 + s2*t16 - t3*L_2), t7, qdd3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, s4*gz + c4*t16, -t11, qdd4,)).reshape(4, 10)
 
 
 def base_parameters(p):
@@ -622,7 +624,7 @@ def base_parameters(p):
     t5 = Lcog3*t3
     t6 = Lcog4*t4
     t7 = L_1*L_1
-    return np.array([L_1*m_3 + t1 + L_1*m_4 + L_1*m_2, m_4*t7 + m_3*t7 + Lcog1*t1 + m_2*t7, t2 + L_2*m_3, Lcog2*t2 + m_3*L_2*L_2, t3, t5, t5, t4, t6, t6])
+    return np.array((L_1*m_3 + t1 + L_1*m_4 + L_1*m_2, m_4*t7 + m_3*t7 + Lcog1*t1 + m_2*t7, t2 + L_2*m_3, Lcog2*t2 + m_3*L_2*L_2, t3, t5, t5, t4, t6, t6,))
 
 
 def floor_base_regressor(q, qd, qdd, k, g):
@@ -663,7 +665,7 @@ def floor_base_regressor(q, qd, qdd, k, g):
     t19 = -(t18 + c3*t12)
     t20 = t18 - c3*t5
     t21 = c4*qd4*t8
-    return np.array([[qdd1, t16 - L_1*(s2*t2 - c2*t11), t11, t17 - L_1*(s2*(c3*(t4*t4 + qd3*qd3) + s3*(qdd3 + t6)) + c2*t13), t19, t20, -(s4*t14 + L_1*(s4*(t8*t8 + qd4*qd4) - c4*(qdd4 - t10))), t21 + s4*(t9 + s4*qdd1), -(t21 - s4*t9)], [0.0, t16, t11, t17, t19, t20, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, c3*gz - s3*(c2*t14 + s2*t15 - t2*L_2), t6, qdd3, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, s4*gz + c4*t15, -t10, qdd4]])
+    return np.array((qdd1, t16 - L_1*(s2*t2 - c2*t11), t11, t17 - L_1*(s2*(c3*(t4*t4 + qd3*qd3) + s3*(qdd3 + t6)) + c2*t13), t19, t20, -(s4*t14 + L_1*(s4*(t8*t8 + qd4*qd4) - c4*(qdd4 - t10))), t21 + s4*(t9 + s4*qdd1), -(t21 - s4*t9), 0.0, t16, t11, t17, t19, t20, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c3*gz - s3*(c2*t14 + s2*t15 - t2*L_2), t6, qdd3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, s4*gz + c4*t15, -t10, qdd4,)).reshape(4, 9)
 
 
 def floor_base_parameters(p):
@@ -677,7 +679,7 @@ def floor_base_parameters(p):
     t4 = Lcog3*t2
     t5 = Lcog4*t3
     t6 = L_1*L_1
-    return np.array([m_4*t6 + m_3*t6 + Lcog1*Lcog1*m_1 + m_2*t6, t1 + L_2*m_3, Lcog2*t1 + m_3*L_2*L_2, t2, t4, t4, t3, t5, t5])
+    return np.array((m_4*t6 + m_3*t6 + Lcog1*Lcog1*m_1 + m_2*t6, t1 + L_2*m_3, Lcog2*t1 + m_3*L_2*L_2, t2, t4, t4, t3, t5, t5,))
 
 
 def mass_matrix_many(q, p):

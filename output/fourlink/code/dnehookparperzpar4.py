@@ -118,6 +118,8 @@ def _parameters(p, names=None, label="p", harmless=ZEROED):
     motion; k may be given all of p); a name fixed by the spec's values (VALUES), unknown, or ZEROED where
     it would count (pi and V read those as 0) is an error, not a value silently unused."""
     names = PARAMETERS if names is None else names
+    if type(p) in (list, tuple) or (type(p) is np.ndarray and p.dtype.names is None):  # the common case first
+        return _vector(p, len(names), label)
     if type(p) is np.void or (type(p) is np.ndarray and p.dtype.names):
         p = {name: p[name] for name in p.dtype.names}
     if type(p) is not np.ndarray and hasattr(p, "keys"):  # a dict, any Mapping, a pandas Series
@@ -193,7 +195,7 @@ def mass_matrix(q, p):
     t12 = t10 + L_1*t11
     t13 = t9 + L_1*c2*t7
     t14 = t5 + L_1*t6
-    return np.array([[Lcog1*Lcog1*m_1 + t5 + L_1*(t6 + t6 + L_1*m_4) + t10 + L_1*(t11 + t11 + L_1*(m_2 + m_3)), t12, t13, t14], [t12, t10, t9, 0.0], [t13, t9, t4, 0.0], [t14, 0.0, 0.0, t5]])
+    return np.array((Lcog1*Lcog1*m_1 + t5 + L_1*(t6 + t6 + L_1*m_4) + t10 + L_1*(t11 + t11 + L_1*(m_2 + m_3)), t12, t13, t14, t12, t10, t9, 0.0, t13, t9, t4, 0.0, t14, 0.0, 0.0, t5,)).reshape(4, 4)
 
 
 def gravity(q, p, g):
@@ -222,7 +224,7 @@ def gravity(q, p, g):
     t9 = Lcog4*t8
     t10 = s3*m_3*(c3*gz - s3*t4) - c3*t6
     t11 = Lcog2*t5 - (s3*Lcog3*t7 + L_2*t10)
-    return np.array([Lcog1*m_1*t2 + t9 + L_1*(s4*m_4*(c4*t1 + s4*t2) + c4*t8) + t11 + L_1*(s2*(m_2*t3 + t7) + c2*(t5 - t10)), t11, Lcog3*t6, t9])
+    return np.array((Lcog1*m_1*t2 + t9 + L_1*(s4*m_4*(c4*t1 + s4*t2) + c4*t8) + t11 + L_1*(s2*(m_2*t3 + t7) + c2*(t5 - t10)), t11, Lcog3*t6, t9,))
 
 
 def velocity_terms(q, qd, p):
@@ -259,7 +261,7 @@ def velocity_terms(q, qd, p):
     t19 = qd1*qd3
     t20 = qd2*qd3
     t21 = qd2*qd2
-    return np.array([-(t12*qd4*qd4 + t6*t1*s3*(L_2 + L_1*c2) + t10*t21 - (t17*t20 - (s4*2.0*t11*qd1*qd4 + (s2*2.0*t7 + t9*t15)*t18 - t17*t19))), -(t6*s3*Lcog3*t4 - (t5*t10 + t16*t19 + t16*t20)), -(t13*t21 + t16*t18 + t5*(t13 - t8*t14)), t5*t12])
+    return np.array((-(t12*qd4*qd4 + t6*t1*s3*(L_2 + L_1*c2) + t10*t21 - (t17*t20 - (s4*2.0*t11*qd1*qd4 + (s2*2.0*t7 + t9*t15)*t18 - t17*t19))), -(t6*s3*Lcog3*t4 - (t5*t10 + t16*t19 + t16*t20)), -(t13*t21 + t16*t18 + t5*(t13 - t8*t14)), t5*t12,))
 
 
 def inverse_dynamics(q, qd, qdd, p, g):
@@ -302,7 +304,7 @@ def inverse_dynamics(q, qd, qdd, p, g):
     t21 = Lcog4*t20
     t22 = s3*(t2*(t8*t8 + qd3*qd3) + m_3*(c3*gz - s3*t17)) - c3*t18
     t23 = Lcog2*t16 + s3*Lcog3*t19 - L_2*t22
-    return np.array([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + t21 - L_1*(s4*(t3*t10*t10 - m_4*(c4*t11 + s4*t12)) - c4*t20) + t23 - L_1*(s2*(t1*t6 - m_2*t13 + t19) - c2*(t16 - t22)), t23, Lcog3*t18, t21])
+    return np.array((Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + t21 - L_1*(s4*(t3*t10*t10 - m_4*(c4*t11 + s4*t12)) - c4*t20) + t23 - L_1*(s2*(t1*t6 - m_2*t13 + t19) - c2*(t16 - t22)), t23, Lcog3*t18, t21,))
 
 
 def forward_dynamics(q, qd, tau, p, g):
@@ -378,7 +380,7 @@ def forward_dynamics(q, qd, tau, p, g):
     t46 = t42*t42*(tau4 - t27 + t40*t45 - (t33*t43 - t37*t44))
     t47 = t39*(t45 + t40*t46)
     t48 = t35*(t44 - (t36*t47 - t37*t46))
-    return np.array([t30*(t43 - (t33*t46 + t31*t48 + t32*t47)), t48, t47, t46])
+    return np.array((t30*(t43 - (t33*t46 + t31*t48 + t32*t47)), t48, t47, t46,))
 
 
 def B(q, p):
@@ -396,7 +398,7 @@ def B(q, p):
     t2 = 2.0*Lcog3*L_1*m_3
     t3 = Lcog3*Lcog3*m_3*(t1 + t1)
     t4 = t3 - s2*c3*t2
-    return np.array([[-(s2*2.0*L_1*(Lcog2*m_2 + L_2*m_3) + c2*s3*t2), t4, -(s4*2.0*Lcog4*L_1*m_4), t4, 0.0, 0.0], [0.0, t3, 0.0, t3, 0.0, 0.0], [-t3, 0.0, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]])
+    return np.array((-(s2*2.0*L_1*(Lcog2*m_2 + L_2*m_3) + c2*s3*t2), t4, -(s4*2.0*Lcog4*L_1*m_4), t4, 0.0, 0.0, 0.0, t3, 0.0, t3, 0.0, 0.0, -t3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,)).reshape(4, 6)
 
 
 def C(q, p):
@@ -417,7 +419,7 @@ def C(q, p):
     t5 = s2*L_1*(Lcog2*m_2 + t3) + t4*c2*s3
     t6 = s4*Lcog4*L_1*m_4
     t7 = (t2 + t2)*0.5*Lcog3*t1
-    return np.array([[0.0, -t5, -(t1*s3*(L_2 + L_1*c2)), -t6], [t5, 0.0, -(s3*Lcog3*t3), 0.0], [-(t7 - t4*s2*c3), -t7, 0.0, 0.0], [t6, 0.0, 0.0, 0.0]])
+    return np.array((0.0, -t5, -(t1*s3*(L_2 + L_1*c2)), -t6, t5, 0.0, -(s3*Lcog3*t3), 0.0, -(t7 - t4*s2*c3), -t7, 0.0, 0.0, t6, 0.0, 0.0, 0.0,)).reshape(4, 4)
 
 
 def coriolis_matrix(q, qd, p):
@@ -454,7 +456,7 @@ def coriolis_matrix(q, qd, p):
     t19 = 0.5*qd3*t15
     t20 = qd2*t15
     t21 = qd1*t15
-    return np.array([[-(0.5*(qd4*t17 + qd2*t14 - t18)), -(qd2*t8 - 0.5*(t18 - qd1*t14)), -(qd3*t1*s3*(L_2 + L_1*c2) - 0.5*(qd1*t16 + qd2*t16)), -(qd4*t10 + 0.5*qd1*t17)], [qd1*t8 + t19, t19, -(qd3*s3*Lcog3*t4 - 0.5*(t20 + t21)), 0.0], [-(qd1*(t11 - t6*t12) + 0.5*t20), -(qd2*t11 + 0.5*t21), 0.0, 0.0], [qd1*t10, 0.0, 0.0, 0.0]])
+    return np.array((-(0.5*(qd4*t17 + qd2*t14 - t18)), -(qd2*t8 - 0.5*(t18 - qd1*t14)), -(qd3*t1*s3*(L_2 + L_1*c2) - 0.5*(qd1*t16 + qd2*t16)), -(qd4*t10 + 0.5*qd1*t17), qd1*t8 + t19, t19, -(qd3*s3*Lcog3*t4 - 0.5*(t20 + t21)), 0.0, -(qd1*(t11 - t6*t12) + 0.5*t20), -(qd2*t11 + 0.5*t21), 0.0, 0.0, qd1*t10, 0.0, 0.0, 0.0,)).reshape(4, 4)
 
 
 def kinetic_energy(q, qd, p):
@@ -550,7 +552,7 @@ def regressor(q, qd, qdd, k, g):
     t24 = c3*qd3*t5
     t25 = t24 + s3*t10
     t26 = -(t24 - s3*t6)
-    return np.array([[0.0, t1, 0.0, qdd1, L_1*(s2*t14 + c2*t15), t15 - L_1*(s2*t3 - c2*t9), 0.0, t9, -(t21 - L_1*(s2*t16 - c2*t20)), -(t23 + L_1*(s2*(t6 + t10) + c2*t22)), t25, t26, L_1*(s4*(c4*t12 + s4*t13) + c4*t19), t19 - L_1*(s4*t8*t8 - c4*t11), 0.0, t11], [0.0, 0.0, 0.0, 0.0, 0.0, t15, 0.0, t9, -t21, -t23, t25, t26, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t18, -t7, qdd3, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t19, 0.0, t11]])
+    return np.array((0.0, t1, 0.0, qdd1, L_1*(s2*t14 + c2*t15), t15 - L_1*(s2*t3 - c2*t9), 0.0, t9, -(t21 - L_1*(s2*t16 - c2*t20)), -(t23 + L_1*(s2*(t6 + t10) + c2*t22)), t25, t26, L_1*(s4*(c4*t12 + s4*t13) + c4*t19), t19 - L_1*(s4*t8*t8 - c4*t11), 0.0, t11, 0.0, 0.0, 0.0, 0.0, 0.0, t15, 0.0, t9, -t21, -t23, t25, t26, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t18, -t7, qdd3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t19, 0.0, t11,)).reshape(4, 16)
 
 
 def standard_parameters(p):
@@ -566,7 +568,7 @@ def standard_parameters(p):
     t6 = Lcog2*t2
     t7 = Lcog3*t3
     t8 = Lcog4*t4
-    return np.array([m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8])
+    return np.array((m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8,))
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -606,7 +608,7 @@ def base_regressor(q, qd, qdd, k, g):
     t18 = c3*qd3*t5
     t19 = t18 + s3*t10
     t20 = -(t18 - s3*t6)
-    return np.array([[t1, qdd1, t14 - L_1*(s2*t3 - c2*t9), t9, -(t17 + L_1*(s2*(t6 + t10) + c2*t16)), t19, t20, t15 - L_1*(s4*t8*t8 - c4*t11), t11], [0.0, 0.0, t14, t9, -t17, t19, t20, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, s3*gz + c3*(t14 + t9*L_2), -t7, qdd3, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t15, t11]])
+    return np.array((t1, qdd1, t14 - L_1*(s2*t3 - c2*t9), t9, -(t17 + L_1*(s2*(t6 + t10) + c2*t16)), t19, t20, t15 - L_1*(s4*t8*t8 - c4*t11), t11, 0.0, 0.0, t14, t9, -t17, t19, t20, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, s3*gz + c3*(t14 + t9*L_2), -t7, qdd3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t15, t11,)).reshape(4, 9)
 
 
 def base_parameters(p):
@@ -620,7 +622,7 @@ def base_parameters(p):
     t4 = Lcog4*m_4
     t5 = Lcog3*t3
     t6 = L_1*L_1
-    return np.array([L_1*m_3 + L_1*m_2 + t1 + L_1*m_4, m_4*t6 + m_3*t6 + Lcog1*t1 + m_2*t6, t2 + L_2*m_3, Lcog2*t2 + m_3*L_2*L_2, t3, t5, t5, t4, Lcog4*t4])
+    return np.array((L_1*m_3 + L_1*m_2 + t1 + L_1*m_4, m_4*t6 + m_3*t6 + Lcog1*t1 + m_2*t6, t2 + L_2*m_3, Lcog2*t2 + m_3*L_2*L_2, t3, t5, t5, t4, Lcog4*t4,))
 
 
 def floor_base_regressor(q, qd, qdd, k, g):
@@ -659,7 +661,7 @@ def floor_base_regressor(q, qd, qdd, k, g):
     t17 = c3*qd3*t4
     t18 = t17 + s3*t9
     t19 = -(t17 - s3*t5)
-    return np.array([[qdd1, t13 - L_1*(s2*t2 - c2*t8), t8, -(t16 + L_1*(s2*(t5 + t9) + c2*t15)), t18, t19, t14 - L_1*(s4*t7*t7 - c4*t10), t10], [0.0, t13, t8, -t16, t18, t19, 0.0, 0.0], [0.0, 0.0, 0.0, s3*gz + c3*(t13 + t8*L_2), -t6, qdd3, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t14, t10]])
+    return np.array((qdd1, t13 - L_1*(s2*t2 - c2*t8), t8, -(t16 + L_1*(s2*(t5 + t9) + c2*t15)), t18, t19, t14 - L_1*(s4*t7*t7 - c4*t10), t10, 0.0, t13, t8, -t16, t18, t19, 0.0, 0.0, 0.0, 0.0, 0.0, s3*gz + c3*(t13 + t8*L_2), -t6, qdd3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t14, t10,)).reshape(4, 8)
 
 
 def floor_base_parameters(p):
@@ -672,7 +674,7 @@ def floor_base_parameters(p):
     t3 = Lcog4*m_4
     t4 = Lcog3*t2
     t5 = L_1*L_1
-    return np.array([m_4*t5 + m_3*t5 + Lcog1*Lcog1*m_1 + m_2*t5, t1 + L_2*m_3, Lcog2*t1 + m_3*L_2*L_2, t2, t4, t4, t3, Lcog4*t3])
+    return np.array((m_4*t5 + m_3*t5 + Lcog1*Lcog1*m_1 + m_2*t5, t1 + L_2*m_3, Lcog2*t1 + m_3*L_2*L_2, t2, t4, t4, t3, Lcog4*t3,))
 
 
 def mass_matrix_many(q, p):

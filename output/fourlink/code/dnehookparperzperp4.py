@@ -118,6 +118,8 @@ def _parameters(p, names=None, label="p", harmless=ZEROED):
     motion; k may be given all of p); a name fixed by the spec's values (VALUES), unknown, or ZEROED where
     it would count (pi and V read those as 0) is an error, not a value silently unused."""
     names = PARAMETERS if names is None else names
+    if type(p) in (list, tuple) or (type(p) is np.ndarray and p.dtype.names is None):  # the common case first
+        return _vector(p, len(names), label)
     if type(p) is np.void or (type(p) is np.ndarray and p.dtype.names):
         p = {name: p[name] for name in p.dtype.names}
     if type(p) is not np.ndarray and hasattr(p, "keys"):  # a dict, any Mapping, a pandas Series
@@ -193,7 +195,7 @@ def mass_matrix(q, p):
     t11 = c2*(t1 + t8) - s2*s3*t2
     t12 = t10 + L_1*t11
     t13 = t9 + L_1*c2*t7
-    return np.array([[Lcog1*Lcog1*m_1 + t5 - t5*s4*s4 + L_1*(t6 + t6 + L_1*m_4) + t10 + L_1*(t11 + t11 + L_1*(m_2 + m_3)), t12, t13, 0.0], [t12, t10, t9, 0.0], [t13, t9, t4, 0.0], [0.0, 0.0, 0.0, t5]])
+    return np.array((Lcog1*Lcog1*m_1 + t5 - t5*s4*s4 + L_1*(t6 + t6 + L_1*m_4) + t10 + L_1*(t11 + t11 + L_1*(m_2 + m_3)), t12, t13, 0.0, t12, t10, t9, 0.0, t13, t9, t4, 0.0, 0.0, 0.0, 0.0, t5,)).reshape(4, 4)
 
 
 def gravity(q, p, g):
@@ -221,7 +223,7 @@ def gravity(q, p, g):
     t8 = m_4*t2
     t9 = s3*m_3*(c3*gz - s3*t4) - c3*t6
     t10 = Lcog2*t5 - (s3*Lcog3*t7 + L_2*t9)
-    return np.array([Lcog1*m_1*t2 + c4*Lcog4*t8 + L_1*t8 + t10 + L_1*(s2*(m_2*t3 + t7) + c2*(t5 - t9)), t10, Lcog3*t6, Lcog4*m_4*(c4*gz - s4*t1)])
+    return np.array((Lcog1*m_1*t2 + c4*Lcog4*t8 + L_1*t8 + t10 + L_1*(s2*(m_2*t3 + t7) + c2*(t5 - t9)), t10, Lcog3*t6, Lcog4*m_4*(c4*gz - s4*t1),))
 
 
 def velocity_terms(q, qd, p):
@@ -255,7 +257,7 @@ def velocity_terms(q, qd, p):
     t16 = t2*(t15 + t15)
     t17 = s3*(m_3*s3*t5 - t1*(t10*t10 + qd3*qd3)) + c3*t12
     t18 = Lcog2*t7 + s3*Lcog3*t13 + L_2*t17
-    return np.array([-(c4*Lcog4*t16 + L_1*t16 - (t18 - L_1*(s2*(m_2*t4 + Lcog2*m_2*t8 + t13) - c2*(t7 + t17)))), t18, Lcog3*t12, Lcog4*(m_4*s4*t3 + t2*t14*c4*qd1)])
+    return np.array((-(c4*Lcog4*t16 + L_1*t16 - (t18 - L_1*(s2*(m_2*t4 + Lcog2*m_2*t8 + t13) - c2*(t7 + t17)))), t18, Lcog3*t12, Lcog4*(m_4*s4*t3 + t2*t14*c4*qd1),))
 
 
 def inverse_dynamics(q, qd, qdd, p, g):
@@ -298,7 +300,7 @@ def inverse_dynamics(q, qd, qdd, p, g):
     t21 = m_4*t13 - t3*(t11 + t11 - c4*qdd1)
     t22 = s3*(t2*(t8*t8 + qd3*qd3) + m_3*(c3*gz - s3*t18)) - c3*t19
     t23 = Lcog2*t17 + s3*Lcog3*t20 - L_2*t22
-    return np.array([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + c4*Lcog4*t21 + L_1*t21 + t23 - L_1*(s2*(t1*t6 - m_2*t14 + t20) - c2*(t17 - t22)), t23, Lcog3*t19, Lcog4*(m_4*(c4*gz - s4*t12) + t3*(qdd4 + t10*c4*qd1))])
+    return np.array((Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + c4*Lcog4*t21 + L_1*t21 + t23 - L_1*(s2*(t1*t6 - m_2*t14 + t20) - c2*(t17 - t22)), t23, Lcog3*t19, Lcog4*(m_4*(c4*gz - s4*t12) + t3*(qdd4 + t10*c4*qd1)),))
 
 
 def forward_dynamics(q, qd, tau, p, g):
@@ -368,7 +370,7 @@ def forward_dynamics(q, qd, tau, p, g):
     t40 = t34*(tau2 - t29 - t31*t39)
     t41 = t37*t37*(tau3 + Lcog3*t25 - (t32*t39 + t35*t40))
     t42 = t34*(t40 - t35*t41)
-    return np.array([t30*(t39 - (t31*t42 + t32*t41)), t42, t41, t38*(tau4 - Lcog4*(t3*t19*c4*qd1 + m_4*(c4*gz - s4*t21)))*t38])
+    return np.array((t30*(t39 - (t31*t42 + t32*t41)), t42, t41, t38*(tau4 - Lcog4*(t3*t19*c4*qd1 + m_4*(c4*gz - s4*t21)))*t38,))
 
 
 def B(q, p):
@@ -388,7 +390,7 @@ def B(q, p):
     t3 = 2.0*Lcog3*L_1*m_3
     t4 = Lcog3*Lcog3*m_3*(t2 + t2)
     t5 = t4 - s2*c3*t3
-    return np.array([[-(s2*2.0*L_1*(Lcog2*m_2 + L_2*m_3) + c2*s3*t3), t5, -(Lcog4*m_4*(Lcog4*(t1 + t1) + s4*2.0*L_1)), t5, 0.0, 0.0], [0.0, t4, 0.0, t4, 0.0, 0.0], [-t4, 0.0, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]])
+    return np.array((-(s2*2.0*L_1*(Lcog2*m_2 + L_2*m_3) + c2*s3*t3), t5, -(Lcog4*m_4*(Lcog4*(t1 + t1) + s4*2.0*L_1)), t5, 0.0, 0.0, 0.0, t4, 0.0, t4, 0.0, 0.0, -t4, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,)).reshape(4, 6)
 
 
 def C(q, p):
@@ -410,7 +412,7 @@ def C(q, p):
     t5 = Lcog3*L_1*m_3
     t6 = s2*L_1*(Lcog2*m_2 + t4) + t5*c2*s3
     t7 = (t3 + t3)*0.5*Lcog3*t1
-    return np.array([[0.0, -t6, -(t1*s3*(L_2 + L_1*c2)), 0.0], [t6, 0.0, -(s3*Lcog3*t4), 0.0], [-(t7 - t5*s2*c3), -t7, 0.0, 0.0], [(Lcog4*(t2 + t2) + s4*2.0*L_1)*0.5*Lcog4*m_4, 0.0, 0.0, 0.0]])
+    return np.array((0.0, -t6, -(t1*s3*(L_2 + L_1*c2)), 0.0, t6, 0.0, -(s3*Lcog3*t4), 0.0, -(t7 - t5*s2*c3), -t7, 0.0, 0.0, (Lcog4*(t2 + t2) + s4*2.0*L_1)*0.5*Lcog4*m_4, 0.0, 0.0, 0.0,)).reshape(4, 4)
 
 
 def coriolis_matrix(q, qd, p):
@@ -449,7 +451,7 @@ def coriolis_matrix(q, qd, p):
     t20 = 0.5*qd3*t16
     t21 = qd2*t16
     t22 = qd1*t16
-    return np.array([[-(0.5*(qd4*t18 + qd2*t15 - t19)), -(qd2*t10 - 0.5*(t19 - qd1*t15)), -(qd3*t1*s3*(L_2 + L_1*c2) - 0.5*(qd1*t17 + qd2*t17)), -(0.5*qd1*t18)], [qd1*t10 + t20, t20, -(qd3*s3*Lcog3*t6 - 0.5*(t21 + t22)), 0.0], [-(qd1*(t11 - t8*t12) + 0.5*t21), -(qd2*t11 + 0.5*t22), 0.0, 0.0], [qd1*t13*0.5*t2, 0.0, 0.0, 0.0]])
+    return np.array((-(0.5*(qd4*t18 + qd2*t15 - t19)), -(qd2*t10 - 0.5*(t19 - qd1*t15)), -(qd3*t1*s3*(L_2 + L_1*c2) - 0.5*(qd1*t17 + qd2*t17)), -(0.5*qd1*t18), qd1*t10 + t20, t20, -(qd3*s3*Lcog3*t6 - 0.5*(t21 + t22)), 0.0, -(qd1*(t11 - t8*t12) + 0.5*t21), -(qd2*t11 + 0.5*t22), 0.0, 0.0, qd1*t13*0.5*t2, 0.0, 0.0, 0.0,)).reshape(4, 4)
 
 
 def kinetic_energy(q, qd, p):
@@ -548,7 +550,7 @@ def regressor(q, qd, qdd, k, g):
     t26 = t25 + s3*t12
     t27 = -(t25 - s3*t6)
     t28 = s4*qd4*t9
-    return np.array([[0.0, t1, 0.0, qdd1, L_1*(s2*t16 + c2*t17), t17 - L_1*(s2*t3 - c2*t11), 0.0, t11, -(t22 - L_1*(s2*t18 - c2*t21)), -(t24 + L_1*(s2*(t6 + t12) + c2*t23)), t26, t27, L_1*t15, c4*t15 - (t10 + t13)*L_1, -(t28 + c4*t13), t28 - c4*t10], [0.0, 0.0, 0.0, 0.0, 0.0, t17, 0.0, t11, -t22, -t24, t26, t27, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t20, -t7, qdd3, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c4*gz - s4*t14, t8*t9, qdd4]])
+    return np.array((0.0, t1, 0.0, qdd1, L_1*(s2*t16 + c2*t17), t17 - L_1*(s2*t3 - c2*t11), 0.0, t11, -(t22 - L_1*(s2*t18 - c2*t21)), -(t24 + L_1*(s2*(t6 + t12) + c2*t23)), t26, t27, L_1*t15, c4*t15 - (t10 + t13)*L_1, -(t28 + c4*t13), t28 - c4*t10, 0.0, 0.0, 0.0, 0.0, 0.0, t17, 0.0, t11, -t22, -t24, t26, t27, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t20, -t7, qdd3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c4*gz - s4*t14, t8*t9, qdd4,)).reshape(4, 16)
 
 
 def standard_parameters(p):
@@ -564,7 +566,7 @@ def standard_parameters(p):
     t6 = Lcog2*t2
     t7 = Lcog3*t3
     t8 = Lcog4*t4
-    return np.array([m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8])
+    return np.array((m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8,))
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -606,7 +608,7 @@ def base_regressor(q, qd, qdd, k, g):
     t20 = t19 + s3*t12
     t21 = -(t19 - s3*t6)
     t22 = s4*qd4*t9
-    return np.array([[t1, qdd1, t16 - L_1*(s2*t3 - c2*t11), t11, -(t18 + L_1*(s2*(t6 + t12) + c2*t17)), t20, t21, c4*t15 - (t10 + t13)*L_1, -(t22 + c4*t13), t22 - c4*t10], [0.0, 0.0, t16, t11, -t18, t20, t21, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, s3*gz + c3*(t16 + t11*L_2), -t7, qdd3, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c4*gz - s4*t14, t8*t9, qdd4]])
+    return np.array((t1, qdd1, t16 - L_1*(s2*t3 - c2*t11), t11, -(t18 + L_1*(s2*(t6 + t12) + c2*t17)), t20, t21, c4*t15 - (t10 + t13)*L_1, -(t22 + c4*t13), t22 - c4*t10, 0.0, 0.0, t16, t11, -t18, t20, t21, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, s3*gz + c3*(t16 + t11*L_2), -t7, qdd3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c4*gz - s4*t14, t8*t9, qdd4,)).reshape(4, 10)
 
 
 def base_parameters(p):
@@ -621,7 +623,7 @@ def base_parameters(p):
     t5 = Lcog3*t3
     t6 = Lcog4*t4
     t7 = L_1*L_1
-    return np.array([L_1*m_3 + L_1*m_2 + t1 + L_1*m_4, m_4*t7 + m_3*t7 + Lcog1*t1 + m_2*t7, t2 + L_2*m_3, Lcog2*t2 + m_3*L_2*L_2, t3, t5, t5, t4, t6, t6])
+    return np.array((L_1*m_3 + L_1*m_2 + t1 + L_1*m_4, m_4*t7 + m_3*t7 + Lcog1*t1 + m_2*t7, t2 + L_2*m_3, Lcog2*t2 + m_3*L_2*L_2, t3, t5, t5, t4, t6, t6,))
 
 
 def floor_base_regressor(q, qd, qdd, k, g):
@@ -662,7 +664,7 @@ def floor_base_regressor(q, qd, qdd, k, g):
     t19 = t18 + s3*t11
     t20 = -(t18 - s3*t5)
     t21 = s4*qd4*t8
-    return np.array([[qdd1, t15 - L_1*(s2*t2 - c2*t10), t10, -(t17 + L_1*(s2*(t5 + t11) + c2*t16)), t19, t20, c4*t14 - (t9 + t12)*L_1, -(t21 + c4*t12), t21 - c4*t9], [0.0, t15, t10, -t17, t19, t20, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, s3*gz + c3*(t15 + t10*L_2), -t6, qdd3, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c4*gz - s4*t13, t7*t8, qdd4]])
+    return np.array((qdd1, t15 - L_1*(s2*t2 - c2*t10), t10, -(t17 + L_1*(s2*(t5 + t11) + c2*t16)), t19, t20, c4*t14 - (t9 + t12)*L_1, -(t21 + c4*t12), t21 - c4*t9, 0.0, t15, t10, -t17, t19, t20, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, s3*gz + c3*(t15 + t10*L_2), -t6, qdd3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c4*gz - s4*t13, t7*t8, qdd4,)).reshape(4, 9)
 
 
 def floor_base_parameters(p):
@@ -676,7 +678,7 @@ def floor_base_parameters(p):
     t4 = Lcog3*t2
     t5 = Lcog4*t3
     t6 = L_1*L_1
-    return np.array([m_4*t6 + m_3*t6 + Lcog1*Lcog1*m_1 + m_2*t6, t1 + L_2*m_3, Lcog2*t1 + m_3*L_2*L_2, t2, t4, t4, t3, t5, t5])
+    return np.array((m_4*t6 + m_3*t6 + Lcog1*Lcog1*m_1 + m_2*t6, t1 + L_2*m_3, Lcog2*t1 + m_3*L_2*L_2, t2, t4, t4, t3, t5, t5,))
 
 
 def mass_matrix_many(q, p):

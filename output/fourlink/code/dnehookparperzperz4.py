@@ -118,6 +118,8 @@ def _parameters(p, names=None, label="p", harmless=ZEROED):
     motion; k may be given all of p); a name fixed by the spec's values (VALUES), unknown, or ZEROED where
     it would count (pi and V read those as 0) is an error, not a value silently unused."""
     names = PARAMETERS if names is None else names
+    if type(p) in (list, tuple) or (type(p) is np.ndarray and p.dtype.names is None):  # the common case first
+        return _vector(p, len(names), label)
     if type(p) is np.void or (type(p) is np.ndarray and p.dtype.names):
         p = {name: p[name] for name in p.dtype.names}
     if type(p) is not np.ndarray and hasattr(p, "keys"):  # a dict, any Mapping, a pandas Series
@@ -193,7 +195,7 @@ def mass_matrix(q, p):
     t11 = c2*(t1 + t8) - s2*s3*t2
     t12 = t10 + L_1*t11
     t13 = t9 + L_1*c2*t7
-    return np.array([[Lcog1*Lcog1*m_1 + t5*s4*s4 + L_1*L_1*m_4 + t10 + L_1*(t11 + t11 + L_1*(m_2 + m_3)), t12, t13, t6], [t12, t10, t9, 0.0], [t13, t9, t4, 0.0], [t6, 0.0, 0.0, t5]])
+    return np.array((Lcog1*Lcog1*m_1 + t5*s4*s4 + L_1*L_1*m_4 + t10 + L_1*(t11 + t11 + L_1*(m_2 + m_3)), t12, t13, t6, t12, t10, t9, 0.0, t13, t9, t4, 0.0, t6, 0.0, 0.0, t5,)).reshape(4, 4)
 
 
 def gravity(q, p, g):
@@ -221,7 +223,7 @@ def gravity(q, p, g):
     t8 = m_4*(c4*t2 + s4*gz)
     t9 = s3*m_3*(c3*gz - s3*t4) - c3*t6
     t10 = Lcog2*t5 - (s3*Lcog3*t7 + L_2*t9)
-    return np.array([Lcog1*m_1*t2 - (s4*Lcog4*m_4*t1 + L_1*(s4*m_4*(c4*gz - s4*t2) - c4*t8)) + t10 + L_1*(s2*(m_2*t3 + t7) + c2*(t5 - t9)), t10, Lcog3*t6, Lcog4*t8])
+    return np.array((Lcog1*m_1*t2 - (s4*Lcog4*m_4*t1 + L_1*(s4*m_4*(c4*gz - s4*t2) - c4*t8)) + t10 + L_1*(s2*(m_2*t3 + t7) + c2*(t5 - t9)), t10, Lcog3*t6, Lcog4*t8,))
 
 
 def velocity_terms(q, qd, p):
@@ -256,7 +258,7 @@ def velocity_terms(q, qd, p):
     t17 = t2*t14*t15
     t18 = s3*(m_3*s3*t5 - t1*(t10*t10 + qd3*qd3)) + c3*t12
     t19 = Lcog2*t7 + s3*Lcog3*t13 + L_2*t18
-    return np.array([s4*Lcog4*(m_4*t3 + t2*(t16 + t16)) - L_1*(s4*t2*(t15*t15 + qd4*qd4) + c4*t17) + t19 - L_1*(s2*(m_2*t4 + Lcog2*m_2*t8 + t13) - c2*(t7 + t18)), t19, Lcog3*t12, -(Lcog4*t17)])
+    return np.array((s4*Lcog4*(m_4*t3 + t2*(t16 + t16)) - L_1*(s4*t2*(t15*t15 + qd4*qd4) + c4*t17) + t19 - L_1*(s2*(m_2*t4 + Lcog2*m_2*t8 + t13) - c2*(t7 + t18)), t19, Lcog3*t12, -(Lcog4*t17),))
 
 
 def inverse_dynamics(q, qd, qdd, p, g):
@@ -300,7 +302,7 @@ def inverse_dynamics(q, qd, qdd, p, g):
     t22 = m_4*(s4*gz + c4*t14) + t3*(qdd4 - t10*t11)
     t23 = s3*(t2*(t8*t8 + qd3*qd3) + m_3*(c3*gz - s3*t19)) - c3*t20
     t24 = Lcog2*t18 + s3*Lcog3*t21 - L_2*t23
-    return np.array([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) - (s4*Lcog4*(m_4*t13 - t3*(t12 + t12 + s4*qdd1)) + L_1*(s4*(t3*(t11*t11 + qd4*qd4) + m_4*(c4*gz - s4*t14)) - c4*t22)) + t24 - L_1*(s2*(t1*t6 - m_2*t15 + t21) - c2*(t18 - t23)), t24, Lcog3*t20, Lcog4*t22])
+    return np.array((Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) - (s4*Lcog4*(m_4*t13 - t3*(t12 + t12 + s4*qdd1)) + L_1*(s4*(t3*(t11*t11 + qd4*qd4) + m_4*(c4*gz - s4*t14)) - c4*t22)) + t24 - L_1*(s2*(t1*t6 - m_2*t15 + t21) - c2*(t18 - t23)), t24, Lcog3*t20, Lcog4*t22,))
 
 
 def forward_dynamics(q, qd, tau, p, g):
@@ -376,7 +378,7 @@ def forward_dynamics(q, qd, tau, p, g):
     t46 = t42*t42*(tau4 - Lcog4*t27 + t40*t45 - (t33*t43 - t37*t44))
     t47 = t39*(t45 + t40*t46)
     t48 = t35*(t44 - (t36*t47 - t37*t46))
-    return np.array([t30*(t43 - (t33*t46 + t31*t48 + t32*t47)), t48, t47, t46])
+    return np.array((t30*(t43 - (t33*t46 + t31*t48 + t32*t47)), t48, t47, t46,))
 
 
 def B(q, p):
@@ -396,7 +398,7 @@ def B(q, p):
     t3 = 2.0*Lcog3*L_1*m_3
     t4 = Lcog3*Lcog3*m_3*(t2 + t2)
     t5 = t4 - s2*c3*t3
-    return np.array([[-(s2*2.0*L_1*(Lcog2*m_2 + L_2*m_3) + c2*s3*t3), t5, Lcog4*Lcog4*m_4*(t1 + t1), t5, 0.0, 0.0], [0.0, t4, 0.0, t4, 0.0, 0.0], [-t4, 0.0, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]])
+    return np.array((-(s2*2.0*L_1*(Lcog2*m_2 + L_2*m_3) + c2*s3*t3), t5, Lcog4*Lcog4*m_4*(t1 + t1), t5, 0.0, 0.0, 0.0, t4, 0.0, t4, 0.0, 0.0, -t4, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,)).reshape(4, 6)
 
 
 def C(q, p):
@@ -418,7 +420,7 @@ def C(q, p):
     t5 = Lcog3*L_1*m_3
     t6 = s2*L_1*(Lcog2*m_2 + t4) + t5*c2*s3
     t7 = (t3 + t3)*0.5*Lcog3*t1
-    return np.array([[0.0, -t6, -(t1*s3*(L_2 + L_1*c2)), -(s4*Lcog4*L_1*m_4)], [t6, 0.0, -(s3*Lcog3*t4), 0.0], [-(t7 - t5*s2*c3), -t7, 0.0, 0.0], [-((t2 + t2)*0.5*Lcog4*Lcog4*m_4), 0.0, 0.0, 0.0]])
+    return np.array((0.0, -t6, -(t1*s3*(L_2 + L_1*c2)), -(s4*Lcog4*L_1*m_4), t6, 0.0, -(s3*Lcog3*t4), 0.0, -(t7 - t5*s2*c3), -t7, 0.0, 0.0, -((t2 + t2)*0.5*Lcog4*Lcog4*m_4), 0.0, 0.0, 0.0,)).reshape(4, 4)
 
 
 def coriolis_matrix(q, qd, p):
@@ -457,7 +459,7 @@ def coriolis_matrix(q, qd, p):
     t19 = 0.5*qd3*t15
     t20 = qd2*t15
     t21 = qd1*t15
-    return np.array([[0.5*(qd4*t17 - (qd2*t14 - t18)), -(qd2*t10 - 0.5*(t18 - qd1*t14)), -(qd3*t1*s3*(L_2 + L_1*c2) - 0.5*(qd1*t16 + qd2*t16)), -(qd4*s4*Lcog4*L_1*m_4 - 0.5*qd1*t17)], [qd1*t10 + t19, t19, -(qd3*s3*Lcog3*t6 - 0.5*(t20 + t21)), 0.0], [-(qd1*(t11 - t8*t12) + 0.5*t20), -(qd2*t11 + 0.5*t21), 0.0, 0.0], [-(qd1*s2x4*0.5*t3), 0.0, 0.0, 0.0]])
+    return np.array((0.5*(qd4*t17 - (qd2*t14 - t18)), -(qd2*t10 - 0.5*(t18 - qd1*t14)), -(qd3*t1*s3*(L_2 + L_1*c2) - 0.5*(qd1*t16 + qd2*t16)), -(qd4*s4*Lcog4*L_1*m_4 - 0.5*qd1*t17), qd1*t10 + t19, t19, -(qd3*s3*Lcog3*t6 - 0.5*(t20 + t21)), 0.0, -(qd1*(t11 - t8*t12) + 0.5*t20), -(qd2*t11 + 0.5*t21), 0.0, 0.0, -(qd1*s2x4*0.5*t3), 0.0, 0.0, 0.0,)).reshape(4, 4)
 
 
 def kinetic_energy(q, qd, p):
@@ -556,7 +558,7 @@ def regressor(q, qd, qdd, k, g):
     t27 = t26 + s3*t13
     t28 = -(t26 - s3*t6)
     t29 = c4*qd4*t9
-    return np.array([[0.0, t1, 0.0, qdd1, L_1*(s2*t16 + c2*t17), t17 - L_1*(s2*t3 - c2*t12), 0.0, t12, -(t23 - L_1*(s2*t18 - c2*t22)), -(t25 + L_1*(s2*(t6 + t13) + c2*t24)), t27, t28, -(L_1*(s4*(c4*gz - s4*t15) - c4*t21)), -(s4*t14 + L_1*(s4*(t9*t9 + qd4*qd4) - c4*(qdd4 - t11))), t29 + s4*(t10 + s4*qdd1), -(t29 - s4*t10)], [0.0, 0.0, 0.0, 0.0, 0.0, t17, 0.0, t12, -t23, -t25, t27, t28, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t20, -t7, qdd3, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t21, -t11, qdd4]])
+    return np.array((0.0, t1, 0.0, qdd1, L_1*(s2*t16 + c2*t17), t17 - L_1*(s2*t3 - c2*t12), 0.0, t12, -(t23 - L_1*(s2*t18 - c2*t22)), -(t25 + L_1*(s2*(t6 + t13) + c2*t24)), t27, t28, -(L_1*(s4*(c4*gz - s4*t15) - c4*t21)), -(s4*t14 + L_1*(s4*(t9*t9 + qd4*qd4) - c4*(qdd4 - t11))), t29 + s4*(t10 + s4*qdd1), -(t29 - s4*t10), 0.0, 0.0, 0.0, 0.0, 0.0, t17, 0.0, t12, -t23, -t25, t27, t28, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t20, -t7, qdd3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t21, -t11, qdd4,)).reshape(4, 16)
 
 
 def standard_parameters(p):
@@ -572,7 +574,7 @@ def standard_parameters(p):
     t6 = Lcog2*t2
     t7 = Lcog3*t3
     t8 = Lcog4*t4
-    return np.array([m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8])
+    return np.array((m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8,))
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -614,7 +616,7 @@ def base_regressor(q, qd, qdd, k, g):
     t20 = t19 + s3*t13
     t21 = -(t19 - s3*t6)
     t22 = c4*qd4*t9
-    return np.array([[t1, qdd1, t16 - L_1*(s2*t3 - c2*t12), t12, -(t18 + L_1*(s2*(t6 + t13) + c2*t17)), t20, t21, -(s4*t14 + L_1*(s4*(t9*t9 + qd4*qd4) - c4*(qdd4 - t11))), t22 + s4*(t10 + s4*qdd1), -(t22 - s4*t10)], [0.0, 0.0, t16, t12, -t18, t20, t21, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, s3*gz + c3*(t16 + t12*L_2), -t7, qdd3, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, s4*gz + c4*t15, -t11, qdd4]])
+    return np.array((t1, qdd1, t16 - L_1*(s2*t3 - c2*t12), t12, -(t18 + L_1*(s2*(t6 + t13) + c2*t17)), t20, t21, -(s4*t14 + L_1*(s4*(t9*t9 + qd4*qd4) - c4*(qdd4 - t11))), t22 + s4*(t10 + s4*qdd1), -(t22 - s4*t10), 0.0, 0.0, t16, t12, -t18, t20, t21, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, s3*gz + c3*(t16 + t12*L_2), -t7, qdd3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, s4*gz + c4*t15, -t11, qdd4,)).reshape(4, 10)
 
 
 def base_parameters(p):
@@ -629,7 +631,7 @@ def base_parameters(p):
     t5 = Lcog3*t3
     t6 = Lcog4*t4
     t7 = L_1*L_1
-    return np.array([L_1*m_3 + t1 + L_1*m_4 + L_1*m_2, m_4*t7 + m_3*t7 + Lcog1*t1 + m_2*t7, t2 + L_2*m_3, Lcog2*t2 + m_3*L_2*L_2, t3, t5, t5, t4, t6, t6])
+    return np.array((L_1*m_3 + t1 + L_1*m_4 + L_1*m_2, m_4*t7 + m_3*t7 + Lcog1*t1 + m_2*t7, t2 + L_2*m_3, Lcog2*t2 + m_3*L_2*L_2, t3, t5, t5, t4, t6, t6,))
 
 
 def floor_base_regressor(q, qd, qdd, k, g):
@@ -670,7 +672,7 @@ def floor_base_regressor(q, qd, qdd, k, g):
     t19 = t18 + s3*t12
     t20 = -(t18 - s3*t5)
     t21 = c4*qd4*t8
-    return np.array([[qdd1, t15 - L_1*(s2*t2 - c2*t11), t11, -(t17 + L_1*(s2*(t5 + t12) + c2*t16)), t19, t20, -(s4*t13 + L_1*(s4*(t8*t8 + qd4*qd4) - c4*(qdd4 - t10))), t21 + s4*(t9 + s4*qdd1), -(t21 - s4*t9)], [0.0, t15, t11, -t17, t19, t20, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, s3*gz + c3*(t15 + t11*L_2), -t6, qdd3, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, s4*gz + c4*t14, -t10, qdd4]])
+    return np.array((qdd1, t15 - L_1*(s2*t2 - c2*t11), t11, -(t17 + L_1*(s2*(t5 + t12) + c2*t16)), t19, t20, -(s4*t13 + L_1*(s4*(t8*t8 + qd4*qd4) - c4*(qdd4 - t10))), t21 + s4*(t9 + s4*qdd1), -(t21 - s4*t9), 0.0, t15, t11, -t17, t19, t20, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, s3*gz + c3*(t15 + t11*L_2), -t6, qdd3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, s4*gz + c4*t14, -t10, qdd4,)).reshape(4, 9)
 
 
 def floor_base_parameters(p):
@@ -684,7 +686,7 @@ def floor_base_parameters(p):
     t4 = Lcog3*t2
     t5 = Lcog4*t3
     t6 = L_1*L_1
-    return np.array([m_4*t6 + m_3*t6 + Lcog1*Lcog1*m_1 + m_2*t6, t1 + L_2*m_3, Lcog2*t1 + m_3*L_2*L_2, t2, t4, t4, t3, t5, t5])
+    return np.array((m_4*t6 + m_3*t6 + Lcog1*Lcog1*m_1 + m_2*t6, t1 + L_2*m_3, Lcog2*t1 + m_3*L_2*L_2, t2, t4, t4, t3, t5, t5,))
 
 
 def mass_matrix_many(q, p):

@@ -118,6 +118,8 @@ def _parameters(p, names=None, label="p", harmless=ZEROED):
     motion; k may be given all of p); a name fixed by the spec's values (VALUES), unknown, or ZEROED where
     it would count (pi and V read those as 0) is an error, not a value silently unused."""
     names = PARAMETERS if names is None else names
+    if type(p) in (list, tuple) or (type(p) is np.ndarray and p.dtype.names is None):  # the common case first
+        return _vector(p, len(names), label)
     if type(p) is np.void or (type(p) is np.ndarray and p.dtype.names):
         p = {name: p[name] for name in p.dtype.names}
     if type(p) is not np.ndarray and hasattr(p, "keys"):  # a dict, any Mapping, a pandas Series
@@ -196,7 +198,7 @@ def mass_matrix(q, p):
     t15 = c2*s2
     t16 = t5 + L_2*t8
     t17 = t6 + L_1*t7
-    return np.array([[Lcog1*Lcog1*m_1 + t6 + L_1*(t7 + t7 + L_1*m_4) + t13 + s2*s2*(t10 - t13) - (t5*c3*s3 + L_2*t9)*(t15 + t15) + L_1*(t14 + t14 + L_1*(m_2 + m_3)), 0.0, 0.0, t17], [0.0, t4 + t5 + t12, t16, 0.0], [0.0, t16, t5, 0.0], [t17, 0.0, 0.0, t6]])
+    return np.array((Lcog1*Lcog1*m_1 + t6 + L_1*(t7 + t7 + L_1*m_4) + t13 + s2*s2*(t10 - t13) - (t5*c3*s3 + L_2*t9)*(t15 + t15) + L_1*(t14 + t14 + L_1*(m_2 + m_3)), 0.0, 0.0, t17, 0.0, t4 + t5 + t12, t16, 0.0, 0.0, t16, t5, 0.0, t17, 0.0, 0.0, t6,)).reshape(4, 4)
 
 
 def gravity(q, p, g):
@@ -225,7 +227,7 @@ def gravity(q, p, g):
     t9 = Lcog3*t6
     t10 = m_4*(c4*t2 - s4*t1)
     t11 = Lcog4*t10
-    return np.array([Lcog1*m_1*t2 + t11 + L_1*(s4*m_4*(c4*t1 + s4*t2) + c4*t10) - (s2*s3*t8 - c2*(Lcog2*t5 + c3*t8 + L_2*t7) - L_1*(t5 + t7)), Lcog2*m_2*t4 + t9 + L_2*(s3*m_3*(c3*t3 + s3*t4) + c3*t6), t9, t11])
+    return np.array((Lcog1*m_1*t2 + t11 + L_1*(s4*m_4*(c4*t1 + s4*t2) + c4*t10) - (s2*s3*t8 - c2*(Lcog2*t5 + c3*t8 + L_2*t7) - L_1*(t5 + t7)), Lcog2*m_2*t4 + t9 + L_2*(s3*m_3*(c3*t3 + s3*t4) + c3*t6), t9, t11,))
 
 
 def velocity_terms(q, qd, p):
@@ -260,7 +262,7 @@ def velocity_terms(q, qd, p):
     t14 = s3*t13
     t15 = s23*2.0*L_1 + Lcog3*s2x22x3 + L_2*s3 + L_2*s2x23
     t16 = 2.0*t13
-    return np.array([-(t11*qd4*qd4 + s4*2.0*t10*qd1*qd4 + (s2x23*t16 + s23*2.0*t12 + s2*2.0*t9 + s2x2*t7 + t3*s2x22x3)*qd1*qd2 + t2*t15*qd1*qd3), -(t14*qd3*qd3 + s3*t16*qd2*qd3 - t6*(s2x23*t13 + s23*t12 + s2x22x3*0.5*t3 + s2x2*0.5*t7 + s2*t9)), t6*t15*0.5*t2 + qd2*qd2*t14, t6*t11])
+    return np.array((-(t11*qd4*qd4 + s4*2.0*t10*qd1*qd4 + (s2x23*t16 + s23*2.0*t12 + s2*2.0*t9 + s2x2*t7 + t3*s2x22x3)*qd1*qd2 + t2*t15*qd1*qd3), -(t14*qd3*qd3 + s3*t16*qd2*qd3 - t6*(s2x23*t13 + s23*t12 + s2x22x3*0.5*t3 + s2x2*0.5*t7 + s2*t9)), t6*t15*0.5*t2 + qd2*qd2*t14, t6*t11,))
 
 
 def inverse_dynamics(q, qd, qdd, p, g):
@@ -306,7 +308,7 @@ def inverse_dynamics(q, qd, qdd, p, g):
     t24 = Lcog3*t21
     t25 = m_4*(c4*t13 - s4*t12) + t3*(qdd1 + qdd4)
     t26 = Lcog4*t25
-    return np.array([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + t26 - L_1*(s4*(t3*t11*t11 - m_4*(c4*t12 + s4*t13)) - c4*t25) - (s2*s3*t23 - c2*(Lcog2*t18 + c3*t23 + L_2*t22) - L_1*(t18 + t22)), Lcog2*(m_2*t14 + t1*t16) + t24 - L_2*(s3*(t2*(t9*t9 + t10*t10) + m_3*(c3*t19 - s3*t20)) - c3*t21), t24, t26])
+    return np.array((Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + t26 - L_1*(s4*(t3*t11*t11 - m_4*(c4*t12 + s4*t13)) - c4*t25) - (s2*s3*t23 - c2*(Lcog2*t18 + c3*t23 + L_2*t22) - L_1*(t18 + t22)), Lcog2*(m_2*t14 + t1*t16) + t24 - L_2*(s3*(t2*(t9*t9 + t10*t10) + m_3*(c3*t19 - s3*t20)) - c3*t21), t24, t26,))
 
 
 def forward_dynamics(q, qd, tau, p, g):
@@ -384,7 +386,7 @@ def forward_dynamics(q, qd, tau, p, g):
     t48 = (tau2 - (Lcog2*(t1*t22 + m_2*t29) + t36 - L_2*(s3*(t2*(t25*t25 + t26*t26) + m_3*(c3*t30 - s3*t32)) - c3*t33)))*t41
     t49 = t46*t46*(tau4 - t38 - t40*t47)
     t50 = t44*t44*(tau3 - t36 - t42*t48)
-    return np.array([t39*(t47 - t40*t49), t41*(t48 - t42*t50), t50, t49])
+    return np.array((t39*(t47 - t40*t49), t41*(t48 - t42*t50), t50, t49,))
 
 
 def B(q, p):
@@ -408,7 +410,7 @@ def B(q, p):
     s2x22x3 = c3*s2x23 - s3*(c3*t5 + s3*s2x2)
     s23 = s2*c3 + c2*s3
     t6 = 2.0*Lcog3*t3
-    return np.array([[-(s2x23*t6 + s23*2.0*Lcog3*L_1*m_3 + s2*2.0*L_1*(t1 + t3) + s2x2*(Lcog2*t1 + m_3*L_2*L_2) + Lcog3*t2*s2x22x3), -(t2*(s23*2.0*L_1 + Lcog3*s2x22x3 + L_2*s3 + L_2*s2x23)), -(s4*2.0*Lcog4*L_1*m_4), 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, -(s3*t6), 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]])
+    return np.array((-(s2x23*t6 + s23*2.0*Lcog3*L_1*m_3 + s2*2.0*L_1*(t1 + t3) + s2x2*(Lcog2*t1 + m_3*L_2*L_2) + Lcog3*t2*s2x22x3), -(t2*(s23*2.0*L_1 + Lcog3*s2x22x3 + L_2*s3 + L_2*s2x23)), -(s4*2.0*Lcog4*L_1*m_4), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -(s3*t6), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,)).reshape(4, 6)
 
 
 def C(q, p):
@@ -434,7 +436,7 @@ def C(q, p):
     t6 = s4*Lcog4*L_1*m_4
     t7 = Lcog3*t3
     t8 = s3*t7
-    return np.array([[0.0, 0.0, 0.0, -t6], [s2x23*t7 + s23*Lcog3*L_1*m_3 + s2x22x3*0.5*Lcog3*t2 + s2x2*0.5*(Lcog2*t1 + m_3*L_2*L_2) + s2*L_1*(t1 + t3), 0.0, -t8, 0.0], [(s23*2.0*L_1 + Lcog3*s2x22x3 + L_2*s3 + L_2*s2x23)*0.5*t2, t8, 0.0, 0.0], [t6, 0.0, 0.0, 0.0]])
+    return np.array((0.0, 0.0, 0.0, -t6, s2x23*t7 + s23*Lcog3*L_1*m_3 + s2x22x3*0.5*Lcog3*t2 + s2x2*0.5*(Lcog2*t1 + m_3*L_2*L_2) + s2*L_1*(t1 + t3), 0.0, -t8, 0.0, (s23*2.0*L_1 + Lcog3*s2x22x3 + L_2*s3 + L_2*s2x23)*0.5*t2, t8, 0.0, 0.0, t6, 0.0, 0.0, 0.0,)).reshape(4, 4)
 
 
 def coriolis_matrix(q, qd, p):
@@ -472,7 +474,7 @@ def coriolis_matrix(q, qd, p):
     t17 = t2*t14
     t18 = s4*2.0*t9
     t19 = s3*t15
-    return np.array([[-(0.5*(qd4*t18 + qd2*t16 + qd3*t17)), -(0.5*qd1*t16), -(0.5*qd1*t17), -(qd4*t10 + 0.5*qd1*t18)], [qd1*(s2x23*t12 + s23*t11 + s2x22x3*0.5*t3 + s2x2*0.5*t6 + s2*t8), -(0.5*qd3*t19), -(qd3*t13 + 0.5*qd2*t19), 0.0], [qd1*t14*0.5*t2, qd2*t13, 0.0, 0.0], [qd1*t10, 0.0, 0.0, 0.0]])
+    return np.array((-(0.5*(qd4*t18 + qd2*t16 + qd3*t17)), -(0.5*qd1*t16), -(0.5*qd1*t17), -(qd4*t10 + 0.5*qd1*t18), qd1*(s2x23*t12 + s23*t11 + s2x22x3*0.5*t3 + s2x2*0.5*t6 + s2*t8), -(0.5*qd3*t19), -(qd3*t13 + 0.5*qd2*t19), 0.0, qd1*t14*0.5*t2, qd2*t13, 0.0, 0.0, qd1*t10, 0.0, 0.0, 0.0,)).reshape(4, 4)
 
 
 def kinetic_energy(q, qd, p):
@@ -575,7 +577,7 @@ def regressor(q, qd, qdd, k, g):
     t28 = s2*t4
     t29 = c3*t12
     t30 = s3*t12
-    return np.array([[0.0, t1, 0.0, qdd1, L_1*t21, c2*t21 - t15*L_1, -(t28 + c2*t14), t28 - c2*t5, c2*L_2*t25 + L_1*t25, -(s2*s3*t25 - c2*(c3*t25 - t18*L_2) + t18*L_1), -(s2*(t29 - s3*t16) + c2*(t30 + c3*t16)), s2*(t29 + s3*t11) + c2*(t30 - c3*t11), L_1*(s4*(c4*t20 + s4*t21) + c4*t27), t27 - L_1*(s4*t13*t13 - c4*t19), 0.0, t19], [0.0, 0.0, 0.0, 0.0, 0.0, t22, t6, qdd2, L_2*(s3*(c3*t23 + s3*t24) + c3*t26), t26 - L_2*(s3*(t8*t8 + t9*t9) - c3*(t10 + t17)), t10, t17, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t26, t10, t17, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t27, 0.0, t19]])
+    return np.array((0.0, t1, 0.0, qdd1, L_1*t21, c2*t21 - t15*L_1, -(t28 + c2*t14), t28 - c2*t5, c2*L_2*t25 + L_1*t25, -(s2*s3*t25 - c2*(c3*t25 - t18*L_2) + t18*L_1), -(s2*(t29 - s3*t16) + c2*(t30 + c3*t16)), s2*(t29 + s3*t11) + c2*(t30 - c3*t11), L_1*(s4*(c4*t20 + s4*t21) + c4*t27), t27 - L_1*(s4*t13*t13 - c4*t19), 0.0, t19, 0.0, 0.0, 0.0, 0.0, 0.0, t22, t6, qdd2, L_2*(s3*(c3*t23 + s3*t24) + c3*t26), t26 - L_2*(s3*(t8*t8 + t9*t9) - c3*(t10 + t17)), t10, t17, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t26, t10, t17, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t27, 0.0, t19,)).reshape(4, 16)
 
 
 def standard_parameters(p):
@@ -591,7 +593,7 @@ def standard_parameters(p):
     t6 = Lcog2*t2
     t7 = Lcog3*t3
     t8 = Lcog4*t4
-    return np.array([m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8])
+    return np.array((m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8,))
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -639,7 +641,7 @@ def base_regressor(q, qd, qdd, k, g):
     t26 = s2*t4
     t27 = c3*t12
     t28 = s3*t12
-    return np.array([[t1, qdd1, c2*t21 - t15*L_1, -(t26 + c2*t14), t26 - c2*t5, -(s2*s3*t23 - c2*(c3*t23 - t18*L_2) + t18*L_1), -(s2*(t27 - s3*t16) + c2*(t28 + c3*t16)), s2*(t27 + s3*t11) + c2*(t28 - c3*t11), t25 - L_1*(s4*t13*t13 - c4*t19), t19], [0.0, 0.0, t22, t6, qdd2, t24 - L_2*(s3*(t8*t8 + t9*t9) - c3*(t10 + t17)), t10, t17, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, t24, t10, t17, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t25, t19]])
+    return np.array((t1, qdd1, c2*t21 - t15*L_1, -(t26 + c2*t14), t26 - c2*t5, -(s2*s3*t23 - c2*(c3*t23 - t18*L_2) + t18*L_1), -(s2*(t27 - s3*t16) + c2*(t28 + c3*t16)), s2*(t27 + s3*t11) + c2*(t28 - c3*t11), t25 - L_1*(s4*t13*t13 - c4*t19), t19, 0.0, 0.0, t22, t6, qdd2, t24 - L_2*(s3*(t8*t8 + t9*t9) - c3*(t10 + t17)), t10, t17, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t24, t10, t17, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t25, t19,)).reshape(4, 10)
 
 
 def base_parameters(p):
@@ -654,7 +656,7 @@ def base_parameters(p):
     t5 = Lcog3*t3
     t6 = L_1*L_1
     t7 = Lcog2*t2 + m_3*L_2*L_2
-    return np.array([L_1*m_3 + L_1*m_2 + t1 + L_1*m_4, m_4*t6 + m_3*t6 + Lcog1*t1 + m_2*t6, t2 + L_2*m_3, t7, t7, t3, t5, t5, t4, Lcog4*t4])
+    return np.array((L_1*m_3 + L_1*m_2 + t1 + L_1*m_4, m_4*t6 + m_3*t6 + Lcog1*t1 + m_2*t6, t2 + L_2*m_3, t7, t7, t3, t5, t5, t4, Lcog4*t4,))
 
 
 def floor_base_regressor(q, qd, qdd, k, g):
@@ -701,7 +703,7 @@ def floor_base_regressor(q, qd, qdd, k, g):
     t25 = s2*t3
     t26 = c3*t11
     t27 = s3*t11
-    return np.array([[qdd1, c2*t20 - t14*L_1, -(t25 + c2*t13), t25 - c2*t4, -(s2*s3*t22 - c2*(c3*t22 - t17*L_2) + t17*L_1), -(s2*(t26 - s3*t15) + c2*(t27 + c3*t15)), s2*(t26 + s3*t10) + c2*(t27 - c3*t10), t24 - L_1*(s4*t12*t12 - c4*t18), t18], [0.0, t21, t5, qdd2, t23 - L_2*(s3*(t7*t7 + t8*t8) - c3*(t9 + t16)), t9, t16, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, t23, t9, t16, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t24, t18]])
+    return np.array((qdd1, c2*t20 - t14*L_1, -(t25 + c2*t13), t25 - c2*t4, -(s2*s3*t22 - c2*(c3*t22 - t17*L_2) + t17*L_1), -(s2*(t26 - s3*t15) + c2*(t27 + c3*t15)), s2*(t26 + s3*t10) + c2*(t27 - c3*t10), t24 - L_1*(s4*t12*t12 - c4*t18), t18, 0.0, t21, t5, qdd2, t23 - L_2*(s3*(t7*t7 + t8*t8) - c3*(t9 + t16)), t9, t16, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t23, t9, t16, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t24, t18,)).reshape(4, 9)
 
 
 def floor_base_parameters(p):
@@ -715,7 +717,7 @@ def floor_base_parameters(p):
     t4 = Lcog3*t2
     t5 = L_1*L_1
     t6 = Lcog2*t1 + m_3*L_2*L_2
-    return np.array([m_4*t5 + m_3*t5 + Lcog1*Lcog1*m_1 + m_2*t5, t1 + L_2*m_3, t6, t6, t2, t4, t4, t3, Lcog4*t3])
+    return np.array((m_4*t5 + m_3*t5 + Lcog1*Lcog1*m_1 + m_2*t5, t1 + L_2*m_3, t6, t6, t2, t4, t4, t3, Lcog4*t3,))
 
 
 def mass_matrix_many(q, p):

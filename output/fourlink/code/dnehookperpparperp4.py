@@ -118,6 +118,8 @@ def _parameters(p, names=None, label="p", harmless=ZEROED):
     motion; k may be given all of p); a name fixed by the spec's values (VALUES), unknown, or ZEROED where
     it would count (pi and V read those as 0) is an error, not a value silently unused."""
     names = PARAMETERS if names is None else names
+    if type(p) in (list, tuple) or (type(p) is np.ndarray and p.dtype.names is None):  # the common case first
+        return _vector(p, len(names), label)
     if type(p) is np.void or (type(p) is np.ndarray and p.dtype.names):
         p = {name: p[name] for name in p.dtype.names}
     if type(p) is not np.ndarray and hasattr(p, "keys"):  # a dict, any Mapping, a pandas Series
@@ -196,7 +198,7 @@ def mass_matrix(q, p):
     t14 = c2*(t1 + t8 + t11) - s2*t9
     t15 = c2*s2
     t16 = t5 + L_2*t8
-    return np.array([[Lcog1*Lcog1*m_1 + t6 - t6*s4*s4 + L_1*(t7 + t7 + L_1*m_4) + t13 + s2*s2*(t10 - t13) - (t5*c3*s3 + L_2*t9)*(t15 + t15) + L_1*(t14 + t14 + L_1*(m_2 + m_3)), 0.0, 0.0, 0.0], [0.0, t4 + t5 + t12, t16, 0.0], [0.0, t16, t5, 0.0], [0.0, 0.0, 0.0, t6]])
+    return np.array((Lcog1*Lcog1*m_1 + t6 - t6*s4*s4 + L_1*(t7 + t7 + L_1*m_4) + t13 + s2*s2*(t10 - t13) - (t5*c3*s3 + L_2*t9)*(t15 + t15) + L_1*(t14 + t14 + L_1*(m_2 + m_3)), 0.0, 0.0, 0.0, 0.0, t4 + t5 + t12, t16, 0.0, 0.0, t16, t5, 0.0, 0.0, 0.0, 0.0, t6,)).reshape(4, 4)
 
 
 def gravity(q, p, g):
@@ -224,7 +226,7 @@ def gravity(q, p, g):
     t8 = Lcog3*t7
     t9 = Lcog3*t6
     t10 = m_4*t2
-    return np.array([Lcog1*m_1*t2 + c4*Lcog4*t10 + L_1*t10 - (s2*s3*t8 - c2*(Lcog2*t5 + c3*t8 + L_2*t7) - L_1*(t5 + t7)), Lcog2*m_2*t4 + t9 + L_2*(s3*m_3*(c3*t3 + s3*t4) + c3*t6), t9, Lcog4*m_4*(c4*gz - s4*t1)])
+    return np.array((Lcog1*m_1*t2 + c4*Lcog4*t10 + L_1*t10 - (s2*s3*t8 - c2*(Lcog2*t5 + c3*t8 + L_2*t7) - L_1*(t5 + t7)), Lcog2*m_2*t4 + t9 + L_2*(s3*m_3*(c3*t3 + s3*t4) + c3*t6), t9, Lcog4*m_4*(c4*gz - s4*t1),))
 
 
 def velocity_terms(q, qd, p):
@@ -263,7 +265,7 @@ def velocity_terms(q, qd, p):
     t21 = s4*qd1
     t22 = qd4*t21
     t23 = t3*(t22 + t22)
-    return np.array([-(c4*Lcog4*t23 + L_1*t23 - (s2*s3*t19 - c2*(Lcog2*t11 + c3*t19 + L_2*t18) - L_1*(t11 + t18))), Lcog2*(m_2*t5 + t1*t9) + t20 - L_2*(s3*(m_3*(c3*t12 - s3*t13) + t2*(t15*t15 + t16*t16)) - c3*t17), t20, Lcog4*(m_4*s4*t4 + t3*t21*c4*qd1)])
+    return np.array((-(c4*Lcog4*t23 + L_1*t23 - (s2*s3*t19 - c2*(Lcog2*t11 + c3*t19 + L_2*t18) - L_1*(t11 + t18))), Lcog2*(m_2*t5 + t1*t9) + t20 - L_2*(s3*(m_3*(c3*t12 - s3*t13) + t2*(t15*t15 + t16*t16)) - c3*t17), t20, Lcog4*(m_4*s4*t4 + t3*t21*c4*qd1),))
 
 
 def inverse_dynamics(q, qd, qdd, p, g):
@@ -309,7 +311,7 @@ def inverse_dynamics(q, qd, qdd, p, g):
     t24 = Lcog3*t23
     t25 = Lcog3*t22
     t26 = m_4*t14 - t3*(t12 + t12 - c4*qdd1)
-    return np.array([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + c4*Lcog4*t26 + L_1*t26 - (s2*s3*t24 - c2*(Lcog2*t19 + c3*t24 + L_2*t23) - L_1*(t19 + t23)), Lcog2*(m_2*t15 + t1*t17) + t25 - L_2*(s3*(t2*(t9*t9 + t10*t10) + m_3*(c3*t20 - s3*t21)) - c3*t22), t25, Lcog4*(m_4*(c4*gz - s4*t13) + t3*(qdd4 + t11*c4*qd1))])
+    return np.array((Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + c4*Lcog4*t26 + L_1*t26 - (s2*s3*t24 - c2*(Lcog2*t19 + c3*t24 + L_2*t23) - L_1*(t19 + t23)), Lcog2*(m_2*t15 + t1*t17) + t25 - L_2*(s3*(t2*(t9*t9 + t10*t10) + m_3*(c3*t20 - s3*t21)) - c3*t22), t25, Lcog4*(m_4*(c4*gz - s4*t13) + t3*(qdd4 + t11*c4*qd1)),))
 
 
 def forward_dynamics(q, qd, tau, p, g):
@@ -383,7 +385,7 @@ def forward_dynamics(q, qd, tau, p, g):
     t44 = 1.0/sqrt(t6)
     t45 = (tau2 - (Lcog2*(t1*t22 + m_2*t30) + t37 - L_2*(s3*(t2*(t25*t25 + t26*t26) + m_3*(c3*t31 - s3*t33)) - c3*t34)))*t40
     t46 = t43*t43*(tau3 - t37 - t41*t45)
-    return np.array([t39*(tau1 - (Lcog1*m_1*t18 + c4*Lcog4*t38 + L_1*t38 + s2*s3*t36 + c2*(Lcog2*t32 - (c3*t36 + L_2*t35)) + L_1*(t32 - t35)))*t39, t40*(t45 - t41*t46), t46, t44*(tau4 - Lcog4*(t3*t27*c4*qd1 + m_4*(c4*gz - s4*t29)))*t44])
+    return np.array((t39*(tau1 - (Lcog1*m_1*t18 + c4*Lcog4*t38 + L_1*t38 + s2*s3*t36 + c2*(Lcog2*t32 - (c3*t36 + L_2*t35)) + L_1*(t32 - t35)))*t39, t40*(t45 - t41*t46), t46, t44*(tau4 - Lcog4*(t3*t27*c4*qd1 + m_4*(c4*gz - s4*t29)))*t44,))
 
 
 def B(q, p):
@@ -410,7 +412,7 @@ def B(q, p):
     s23 = s2*c3 + c2*s3
     t7 = 2.0*L_1
     t8 = 2.0*Lcog3*t4
-    return np.array([[-(s2x23*t8 + s23*2.0*Lcog3*L_1*m_3 + s2*2.0*L_1*(t1 + t4) + s2x2*(Lcog2*t1 + m_3*L_2*L_2) + Lcog3*t2*s2x22x3), -(t2*(s23*t7 + Lcog3*s2x22x3 + L_2*s3 + L_2*s2x23)), -(Lcog4*m_4*(Lcog4*(t3 + t3) + s4*t7)), 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, -(s3*t8), 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]])
+    return np.array((-(s2x23*t8 + s23*2.0*Lcog3*L_1*m_3 + s2*2.0*L_1*(t1 + t4) + s2x2*(Lcog2*t1 + m_3*L_2*L_2) + Lcog3*t2*s2x22x3), -(t2*(s23*t7 + Lcog3*s2x22x3 + L_2*s3 + L_2*s2x23)), -(Lcog4*m_4*(Lcog4*(t3 + t3) + s4*t7)), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -(s3*t8), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,)).reshape(4, 6)
 
 
 def C(q, p):
@@ -438,7 +440,7 @@ def C(q, p):
     t7 = Lcog3*t4
     t8 = s3*t7
     t9 = 2.0*L_1
-    return np.array([[0.0, 0.0, 0.0, 0.0], [s2x23*t7 + s23*Lcog3*L_1*m_3 + s2x22x3*0.5*Lcog3*t2 + s2x2*0.5*(Lcog2*t1 + m_3*L_2*L_2) + s2*L_1*(t1 + t4), 0.0, -t8, 0.0], [(s23*t9 + Lcog3*s2x22x3 + L_2*s3 + L_2*s2x23)*0.5*t2, t8, 0.0, 0.0], [(Lcog4*(t3 + t3) + s4*t9)*0.5*Lcog4*m_4, 0.0, 0.0, 0.0]])
+    return np.array((0.0, 0.0, 0.0, 0.0, s2x23*t7 + s23*Lcog3*L_1*m_3 + s2x22x3*0.5*Lcog3*t2 + s2x2*0.5*(Lcog2*t1 + m_3*L_2*L_2) + s2*L_1*(t1 + t4), 0.0, -t8, 0.0, (s23*t9 + Lcog3*s2x22x3 + L_2*s3 + L_2*s2x23)*0.5*t2, t8, 0.0, 0.0, (Lcog4*(t3 + t3) + s4*t9)*0.5*Lcog4*m_4, 0.0, 0.0, 0.0,)).reshape(4, 4)
 
 
 def coriolis_matrix(q, qd, p):
@@ -479,7 +481,7 @@ def coriolis_matrix(q, qd, p):
     t19 = t2*t15
     t20 = t3*t16
     t21 = s3*t17
-    return np.array([[-(0.5*(qd4*t20 + qd2*t18 + qd3*t19)), -(0.5*qd1*t18), -(0.5*qd1*t19), -(0.5*qd1*t20)], [qd1*(s2x23*t12 + s23*t11 + s2x22x3*0.5*t4 + s2x2*0.5*t8 + s2*t10), -(0.5*qd3*t21), -(qd3*t13 + 0.5*qd2*t21), 0.0], [qd1*t15*0.5*t2, qd2*t13, 0.0, 0.0], [qd1*t16*0.5*t3, 0.0, 0.0, 0.0]])
+    return np.array((-(0.5*(qd4*t20 + qd2*t18 + qd3*t19)), -(0.5*qd1*t18), -(0.5*qd1*t19), -(0.5*qd1*t20), qd1*(s2x23*t12 + s23*t11 + s2x22x3*0.5*t4 + s2x2*0.5*t8 + s2*t10), -(0.5*qd3*t21), -(qd3*t13 + 0.5*qd2*t21), 0.0, qd1*t15*0.5*t2, qd2*t13, 0.0, 0.0, qd1*t16*0.5*t3, 0.0, 0.0, 0.0,)).reshape(4, 4)
 
 
 def kinetic_energy(q, qd, p):
@@ -585,7 +587,7 @@ def regressor(q, qd, qdd, k, g):
     t31 = c3*t12
     t32 = s3*t12
     t33 = s4*qd4*t14
-    return np.array([[0.0, t1, 0.0, qdd1, t29, c2*t23 - t17*L_1, -(t30 + c2*t16), t30 - c2*t5, c2*L_2*t27 + L_1*t27, -(s2*s3*t27 - c2*(c3*t27 - t20*L_2) + t20*L_1), -(s2*(t31 - s3*t18) + c2*(t32 + c3*t18)), s2*(t31 + s3*t11) + c2*(t32 - c3*t11), t29, c4*t23 - (t15 + t21)*L_1, -(t33 + c4*t21), t33 - c4*t15], [0.0, 0.0, 0.0, 0.0, 0.0, t24, t6, qdd2, L_2*(s3*(c3*t25 + s3*t26) + c3*t28), t28 - L_2*(s3*(t8*t8 + t9*t9) - c3*(t10 + t19)), t10, t19, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t28, t10, t19, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c4*gz - s4*t22, t13*t14, qdd4]])
+    return np.array((0.0, t1, 0.0, qdd1, t29, c2*t23 - t17*L_1, -(t30 + c2*t16), t30 - c2*t5, c2*L_2*t27 + L_1*t27, -(s2*s3*t27 - c2*(c3*t27 - t20*L_2) + t20*L_1), -(s2*(t31 - s3*t18) + c2*(t32 + c3*t18)), s2*(t31 + s3*t11) + c2*(t32 - c3*t11), t29, c4*t23 - (t15 + t21)*L_1, -(t33 + c4*t21), t33 - c4*t15, 0.0, 0.0, 0.0, 0.0, 0.0, t24, t6, qdd2, L_2*(s3*(c3*t25 + s3*t26) + c3*t28), t28 - L_2*(s3*(t8*t8 + t9*t9) - c3*(t10 + t19)), t10, t19, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t28, t10, t19, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c4*gz - s4*t22, t13*t14, qdd4,)).reshape(4, 16)
 
 
 def standard_parameters(p):
@@ -601,7 +603,7 @@ def standard_parameters(p):
     t6 = Lcog2*t2
     t7 = Lcog3*t3
     t8 = Lcog4*t4
-    return np.array([m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8])
+    return np.array((m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8,))
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -651,7 +653,7 @@ def base_regressor(q, qd, qdd, k, g):
     t28 = c3*t12
     t29 = s3*t12
     t30 = s4*qd4*t14
-    return np.array([[t1, qdd1, c2*t23 - t17*L_1, -(t27 + c2*t16), t27 - c2*t5, -(s2*s3*t25 - c2*(c3*t25 - t20*L_2) + t20*L_1), -(s2*(t28 - s3*t18) + c2*(t29 + c3*t18)), s2*(t28 + s3*t11) + c2*(t29 - c3*t11), c4*t23 - (t15 + t21)*L_1, -(t30 + c4*t21), t30 - c4*t15], [0.0, 0.0, t24, t6, qdd2, t26 - L_2*(s3*(t8*t8 + t9*t9) - c3*(t10 + t19)), t10, t19, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, t26, t10, t19, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c4*gz - s4*t22, t13*t14, qdd4]])
+    return np.array((t1, qdd1, c2*t23 - t17*L_1, -(t27 + c2*t16), t27 - c2*t5, -(s2*s3*t25 - c2*(c3*t25 - t20*L_2) + t20*L_1), -(s2*(t28 - s3*t18) + c2*(t29 + c3*t18)), s2*(t28 + s3*t11) + c2*(t29 - c3*t11), c4*t23 - (t15 + t21)*L_1, -(t30 + c4*t21), t30 - c4*t15, 0.0, 0.0, t24, t6, qdd2, t26 - L_2*(s3*(t8*t8 + t9*t9) - c3*(t10 + t19)), t10, t19, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t26, t10, t19, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c4*gz - s4*t22, t13*t14, qdd4,)).reshape(4, 11)
 
 
 def base_parameters(p):
@@ -667,7 +669,7 @@ def base_parameters(p):
     t6 = Lcog4*t4
     t7 = L_1*L_1
     t8 = Lcog2*t2 + m_3*L_2*L_2
-    return np.array([L_1*m_3 + L_1*m_2 + t1 + L_1*m_4, m_4*t7 + m_3*t7 + Lcog1*t1 + m_2*t7, t2 + L_2*m_3, t8, t8, t3, t5, t5, t4, t6, t6])
+    return np.array((L_1*m_3 + L_1*m_2 + t1 + L_1*m_4, m_4*t7 + m_3*t7 + Lcog1*t1 + m_2*t7, t2 + L_2*m_3, t8, t8, t3, t5, t5, t4, t6, t6,))
 
 
 def floor_base_regressor(q, qd, qdd, k, g):
@@ -716,7 +718,7 @@ def floor_base_regressor(q, qd, qdd, k, g):
     t27 = c3*t11
     t28 = s3*t11
     t29 = s4*qd4*t13
-    return np.array([[qdd1, c2*t22 - t16*L_1, -(t26 + c2*t15), t26 - c2*t4, -(s2*s3*t24 - c2*(c3*t24 - t19*L_2) + t19*L_1), -(s2*(t27 - s3*t17) + c2*(t28 + c3*t17)), s2*(t27 + s3*t10) + c2*(t28 - c3*t10), c4*t22 - (t14 + t20)*L_1, -(t29 + c4*t20), t29 - c4*t14], [0.0, t23, t5, qdd2, t25 - L_2*(s3*(t7*t7 + t8*t8) - c3*(t9 + t18)), t9, t18, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, t25, t9, t18, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c4*gz - s4*t21, t12*t13, qdd4]])
+    return np.array((qdd1, c2*t22 - t16*L_1, -(t26 + c2*t15), t26 - c2*t4, -(s2*s3*t24 - c2*(c3*t24 - t19*L_2) + t19*L_1), -(s2*(t27 - s3*t17) + c2*(t28 + c3*t17)), s2*(t27 + s3*t10) + c2*(t28 - c3*t10), c4*t22 - (t14 + t20)*L_1, -(t29 + c4*t20), t29 - c4*t14, 0.0, t23, t5, qdd2, t25 - L_2*(s3*(t7*t7 + t8*t8) - c3*(t9 + t18)), t9, t18, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t25, t9, t18, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c4*gz - s4*t21, t12*t13, qdd4,)).reshape(4, 10)
 
 
 def floor_base_parameters(p):
@@ -731,7 +733,7 @@ def floor_base_parameters(p):
     t5 = Lcog4*t3
     t6 = L_1*L_1
     t7 = Lcog2*t1 + m_3*L_2*L_2
-    return np.array([m_4*t6 + m_3*t6 + Lcog1*Lcog1*m_1 + m_2*t6, t1 + L_2*m_3, t7, t7, t2, t4, t4, t3, t5, t5])
+    return np.array((m_4*t6 + m_3*t6 + Lcog1*Lcog1*m_1 + m_2*t6, t1 + L_2*m_3, t7, t7, t2, t4, t4, t3, t5, t5,))
 
 
 def mass_matrix_many(q, p):

@@ -118,6 +118,8 @@ def _parameters(p, names=None, label="p", harmless=ZEROED):
     motion; k may be given all of p); a name fixed by the spec's values (VALUES), unknown, or ZEROED where
     it would count (pi and V read those as 0) is an error, not a value silently unused."""
     names = PARAMETERS if names is None else names
+    if type(p) in (list, tuple) or (type(p) is np.ndarray and p.dtype.names is None):  # the common case first
+        return _vector(p, len(names), label)
     if type(p) is np.void or (type(p) is np.ndarray and p.dtype.names):
         p = {name: p[name] for name in p.dtype.names}
     if type(p) is not np.ndarray and hasattr(p, "keys"):  # a dict, any Mapping, a pandas Series
@@ -196,7 +198,7 @@ def mass_matrix(q, p):
     t14 = c2*(t1 + t8 + t11) - s2*t9
     t15 = c2*s2
     t16 = t5 + L_2*t8
-    return np.array([[Lcog1*Lcog1*m_1 + t6*s4*s4 + L_1*L_1*m_4 + t13 + s2*s2*(t10 - t13) - (t5*c3*s3 + L_2*t9)*(t15 + t15) + L_1*(t14 + t14 + L_1*(m_2 + m_3)), 0.0, 0.0, t7], [0.0, t4 + t5 + t12, t16, 0.0], [0.0, t16, t5, 0.0], [t7, 0.0, 0.0, t6]])
+    return np.array((Lcog1*Lcog1*m_1 + t6*s4*s4 + L_1*L_1*m_4 + t13 + s2*s2*(t10 - t13) - (t5*c3*s3 + L_2*t9)*(t15 + t15) + L_1*(t14 + t14 + L_1*(m_2 + m_3)), 0.0, 0.0, t7, 0.0, t4 + t5 + t12, t16, 0.0, 0.0, t16, t5, 0.0, t7, 0.0, 0.0, t6,)).reshape(4, 4)
 
 
 def gravity(q, p, g):
@@ -222,7 +224,7 @@ def gravity(q, p, g):
     t5 = t1*(c2*c3 - s2*s3)
     t6 = t5 + t4 + L_1*m_3 + Lcog1*m_1 + L_1*m_4 + L_1*m_2
     t7 = s2*t3 + t1*s23
-    return np.array([-(gx*(s1*t6 + t2*c1*s4) - gy*(c1*t6 - t2*s1*s4)), gz*(t4 + t5) - (gx*c1*t7 + gy*s1*t7), gz*t5 - (gx*t1*c1*s23 + gy*t1*s1*s23), gz*s4*t2 - (gx*t2*s1*c4 - gy*t2*c1*c4)])
+    return np.array((-(gx*(s1*t6 + t2*c1*s4) - gy*(c1*t6 - t2*s1*s4)), gz*(t4 + t5) - (gx*c1*t7 + gy*s1*t7), gz*t5 - (gx*t1*c1*s23 + gy*t1*s1*s23), gz*s4*t2 - (gx*t2*s1*c4 - gy*t2*c1*c4),))
 
 
 def velocity_terms(q, qd, p):
@@ -262,7 +264,7 @@ def velocity_terms(q, qd, p):
     t22 = s4*qd1
     t23 = qd4*t21
     t24 = t3*t21*t22
-    return np.array([s4*Lcog4*(m_4*t4 + t3*(t23 + t23)) - L_1*(s4*t3*(t22*t22 + qd4*qd4) + c4*t24) + s2*s3*t19 - c2*(Lcog2*t11 + c3*t19 + L_2*t18) - L_1*(t11 + t18), Lcog2*(m_2*t5 + t1*t9) + t20 - L_2*(s3*(m_3*(c3*t12 - s3*t13) + t2*(t15*t15 + t16*t16)) - c3*t17), t20, -(Lcog4*t24)])
+    return np.array((s4*Lcog4*(m_4*t4 + t3*(t23 + t23)) - L_1*(s4*t3*(t22*t22 + qd4*qd4) + c4*t24) + s2*s3*t19 - c2*(Lcog2*t11 + c3*t19 + L_2*t18) - L_1*(t11 + t18), Lcog2*(m_2*t5 + t1*t9) + t20 - L_2*(s3*(m_3*(c3*t12 - s3*t13) + t2*(t15*t15 + t16*t16)) - c3*t17), t20, -(Lcog4*t24),))
 
 
 def inverse_dynamics(q, qd, qdd, p, g):
@@ -309,7 +311,7 @@ def inverse_dynamics(q, qd, qdd, p, g):
     t25 = Lcog3*t24
     t26 = Lcog3*t23
     t27 = m_4*(s4*gz + c4*t15) + t3*(qdd4 - t11*t12)
-    return np.array([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) - (s4*Lcog4*(m_4*t14 - t3*(t13 + t13 + s4*qdd1)) + L_1*(s4*(t3*(t12*t12 + qd4*qd4) + m_4*(c4*gz - s4*t15)) - c4*t27)) - (s2*s3*t25 - c2*(Lcog2*t20 + c3*t25 + L_2*t24) - L_1*(t20 + t24)), Lcog2*(m_2*t16 + t1*t18) + t26 - L_2*(s3*(t2*(t9*t9 + t10*t10) + m_3*(c3*t21 - s3*t22)) - c3*t23), t26, Lcog4*t27])
+    return np.array((Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) - (s4*Lcog4*(m_4*t14 - t3*(t13 + t13 + s4*qdd1)) + L_1*(s4*(t3*(t12*t12 + qd4*qd4) + m_4*(c4*gz - s4*t15)) - c4*t27)) - (s2*s3*t25 - c2*(Lcog2*t20 + c3*t25 + L_2*t24) - L_1*(t20 + t24)), Lcog2*(m_2*t16 + t1*t18) + t26 - L_2*(s3*(t2*(t9*t9 + t10*t10) + m_3*(c3*t21 - s3*t22)) - c3*t23), t26, Lcog4*t27,))
 
 
 def forward_dynamics(q, qd, tau, p, g):
@@ -387,7 +389,7 @@ def forward_dynamics(q, qd, tau, p, g):
     t48 = (tau2 - (Lcog2*(t1*t21 + m_2*t30) + t37 - L_2*(s3*(t2*(t24*t24 + t25*t25) + m_3*(c3*t31 - s3*t33)) - c3*t34)))*t41
     t49 = t46*t46*(tau4 - Lcog4*t38 - t40*t47)
     t50 = t44*t44*(tau3 - t37 - t42*t48)
-    return np.array([t39*(t47 - t40*t49), t41*(t48 - t42*t50), t50, t49])
+    return np.array((t39*(t47 - t40*t49), t41*(t48 - t42*t50), t50, t49,))
 
 
 def B(q, p):
@@ -413,7 +415,7 @@ def B(q, p):
     s2x22x3 = c3*s2x23 - s3*(c3*t6 + s3*s2x2)
     s23 = s2*c3 + c2*s3
     t7 = 2.0*Lcog3*t4
-    return np.array([[-(s2x23*t7 + s23*2.0*Lcog3*L_1*m_3 + s2*2.0*L_1*(t1 + t4) + s2x2*(Lcog2*t1 + m_3*L_2*L_2) + Lcog3*t2*s2x22x3), -(t2*(s23*2.0*L_1 + Lcog3*s2x22x3 + L_2*s3 + L_2*s2x23)), Lcog4*Lcog4*m_4*(t3 + t3), 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, -(s3*t7), 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]])
+    return np.array((-(s2x23*t7 + s23*2.0*Lcog3*L_1*m_3 + s2*2.0*L_1*(t1 + t4) + s2x2*(Lcog2*t1 + m_3*L_2*L_2) + Lcog3*t2*s2x22x3), -(t2*(s23*2.0*L_1 + Lcog3*s2x22x3 + L_2*s3 + L_2*s2x23)), Lcog4*Lcog4*m_4*(t3 + t3), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -(s3*t7), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,)).reshape(4, 6)
 
 
 def C(q, p):
@@ -440,7 +442,7 @@ def C(q, p):
     s23 = s2*c3 + c2*s3
     t7 = Lcog3*t4
     t8 = s3*t7
-    return np.array([[0.0, 0.0, 0.0, -(s4*Lcog4*L_1*m_4)], [s2x23*t7 + s23*Lcog3*L_1*m_3 + s2x22x3*0.5*Lcog3*t2 + s2x2*0.5*(Lcog2*t1 + m_3*L_2*L_2) + s2*L_1*(t1 + t4), 0.0, -t8, 0.0], [(s23*2.0*L_1 + Lcog3*s2x22x3 + L_2*s3 + L_2*s2x23)*0.5*t2, t8, 0.0, 0.0], [-((t3 + t3)*0.5*Lcog4*Lcog4*m_4), 0.0, 0.0, 0.0]])
+    return np.array((0.0, 0.0, 0.0, -(s4*Lcog4*L_1*m_4), s2x23*t7 + s23*Lcog3*L_1*m_3 + s2x22x3*0.5*Lcog3*t2 + s2x2*0.5*(Lcog2*t1 + m_3*L_2*L_2) + s2*L_1*(t1 + t4), 0.0, -t8, 0.0, (s23*2.0*L_1 + Lcog3*s2x22x3 + L_2*s3 + L_2*s2x23)*0.5*t2, t8, 0.0, 0.0, -((t3 + t3)*0.5*Lcog4*Lcog4*m_4), 0.0, 0.0, 0.0,)).reshape(4, 4)
 
 
 def coriolis_matrix(q, qd, p):
@@ -480,7 +482,7 @@ def coriolis_matrix(q, qd, p):
     t17 = t2*t14
     t18 = t4*s2x4
     t19 = s3*t15
-    return np.array([[0.5*(qd4*t18 - (qd2*t16 + qd3*t17)), -(0.5*qd1*t16), -(0.5*qd1*t17), -(qd4*s4*Lcog4*L_1*m_4 - 0.5*qd1*t18)], [qd1*(s2x23*t12 + s23*t11 + s2x22x3*0.5*t3 + s2x2*0.5*t8 + s2*t10), -(0.5*qd3*t19), -(qd3*t13 + 0.5*qd2*t19), 0.0], [qd1*t14*0.5*t2, qd2*t13, 0.0, 0.0], [-(qd1*s2x4*0.5*t4), 0.0, 0.0, 0.0]])
+    return np.array((0.5*(qd4*t18 - (qd2*t16 + qd3*t17)), -(0.5*qd1*t16), -(0.5*qd1*t17), -(qd4*s4*Lcog4*L_1*m_4 - 0.5*qd1*t18), qd1*(s2x23*t12 + s23*t11 + s2x22x3*0.5*t3 + s2x2*0.5*t8 + s2*t10), -(0.5*qd3*t19), -(qd3*t13 + 0.5*qd2*t19), 0.0, qd1*t14*0.5*t2, qd2*t13, 0.0, 0.0, -(qd1*s2x4*0.5*t4), 0.0, 0.0, 0.0,)).reshape(4, 4)
 
 
 def kinetic_energy(q, qd, p):
@@ -586,7 +588,7 @@ def regressor(q, qd, qdd, k, g):
     t31 = c3*t12
     t32 = s3*t12
     t33 = c4*qd4*t14
-    return np.array([[0.0, t1, 0.0, qdd1, L_1*t23, c2*t23 - t18*L_1, -(t30 + c2*t17), t30 - c2*t5, c2*L_2*t27 + L_1*t27, -(s2*s3*t27 - c2*(c3*t27 - t21*L_2) + t21*L_1), -(s2*(t31 - s3*t19) + c2*(t32 + c3*t19)), s2*(t31 + s3*t11) + c2*(t32 - c3*t11), -(L_1*(s4*(c4*gz - s4*t23) - c4*t29)), -(s4*t22 + L_1*(s4*(t14*t14 + qd4*qd4) - c4*(qdd4 - t16))), t33 + s4*(t15 + s4*qdd1), -(t33 - s4*t15)], [0.0, 0.0, 0.0, 0.0, 0.0, t24, t6, qdd2, L_2*(s3*(c3*t25 + s3*t26) + c3*t28), t28 - L_2*(s3*(t8*t8 + t9*t9) - c3*(t10 + t20)), t10, t20, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t28, t10, t20, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t29, -t16, qdd4]])
+    return np.array((0.0, t1, 0.0, qdd1, L_1*t23, c2*t23 - t18*L_1, -(t30 + c2*t17), t30 - c2*t5, c2*L_2*t27 + L_1*t27, -(s2*s3*t27 - c2*(c3*t27 - t21*L_2) + t21*L_1), -(s2*(t31 - s3*t19) + c2*(t32 + c3*t19)), s2*(t31 + s3*t11) + c2*(t32 - c3*t11), -(L_1*(s4*(c4*gz - s4*t23) - c4*t29)), -(s4*t22 + L_1*(s4*(t14*t14 + qd4*qd4) - c4*(qdd4 - t16))), t33 + s4*(t15 + s4*qdd1), -(t33 - s4*t15), 0.0, 0.0, 0.0, 0.0, 0.0, t24, t6, qdd2, L_2*(s3*(c3*t25 + s3*t26) + c3*t28), t28 - L_2*(s3*(t8*t8 + t9*t9) - c3*(t10 + t20)), t10, t20, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t28, t10, t20, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t29, -t16, qdd4,)).reshape(4, 16)
 
 
 def standard_parameters(p):
@@ -602,7 +604,7 @@ def standard_parameters(p):
     t6 = Lcog2*t2
     t7 = Lcog3*t3
     t8 = Lcog4*t4
-    return np.array([m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8])
+    return np.array((m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8,))
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -652,7 +654,7 @@ def base_regressor(q, qd, qdd, k, g):
     t28 = c3*t12
     t29 = s3*t12
     t30 = c4*qd4*t14
-    return np.array([[t1, qdd1, c2*t23 - t18*L_1, -(t27 + c2*t17), t27 - c2*t5, -(s2*s3*t25 - c2*(c3*t25 - t21*L_2) + t21*L_1), -(s2*(t28 - s3*t19) + c2*(t29 + c3*t19)), s2*(t28 + s3*t11) + c2*(t29 - c3*t11), -(s4*t22 + L_1*(s4*(t14*t14 + qd4*qd4) - c4*(qdd4 - t16))), t30 + s4*(t15 + s4*qdd1), -(t30 - s4*t15)], [0.0, 0.0, t24, t6, qdd2, t26 - L_2*(s3*(t8*t8 + t9*t9) - c3*(t10 + t20)), t10, t20, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, t26, t10, t20, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, s4*gz + c4*t23, -t16, qdd4]])
+    return np.array((t1, qdd1, c2*t23 - t18*L_1, -(t27 + c2*t17), t27 - c2*t5, -(s2*s3*t25 - c2*(c3*t25 - t21*L_2) + t21*L_1), -(s2*(t28 - s3*t19) + c2*(t29 + c3*t19)), s2*(t28 + s3*t11) + c2*(t29 - c3*t11), -(s4*t22 + L_1*(s4*(t14*t14 + qd4*qd4) - c4*(qdd4 - t16))), t30 + s4*(t15 + s4*qdd1), -(t30 - s4*t15), 0.0, 0.0, t24, t6, qdd2, t26 - L_2*(s3*(t8*t8 + t9*t9) - c3*(t10 + t20)), t10, t20, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t26, t10, t20, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, s4*gz + c4*t23, -t16, qdd4,)).reshape(4, 11)
 
 
 def base_parameters(p):
@@ -668,7 +670,7 @@ def base_parameters(p):
     t6 = Lcog4*t4
     t7 = L_1*L_1
     t8 = Lcog2*t2 + m_3*L_2*L_2
-    return np.array([L_1*m_3 + t1 + L_1*m_4 + L_1*m_2, m_4*t7 + m_3*t7 + Lcog1*t1 + m_2*t7, t2 + L_2*m_3, t8, t8, t3, t5, t5, t4, t6, t6])
+    return np.array((L_1*m_3 + t1 + L_1*m_4 + L_1*m_2, m_4*t7 + m_3*t7 + Lcog1*t1 + m_2*t7, t2 + L_2*m_3, t8, t8, t3, t5, t5, t4, t6, t6,))
 
 
 def floor_base_regressor(q, qd, qdd, k, g):
@@ -717,7 +719,7 @@ def floor_base_regressor(q, qd, qdd, k, g):
     t27 = c3*t11
     t28 = s3*t11
     t29 = c4*qd4*t13
-    return np.array([[qdd1, c2*t22 - t17*L_1, -(t26 + c2*t16), t26 - c2*t4, -(s2*s3*t24 - c2*(c3*t24 - t20*L_2) + t20*L_1), -(s2*(t27 - s3*t18) + c2*(t28 + c3*t18)), s2*(t27 + s3*t10) + c2*(t28 - c3*t10), -(s4*t21 + L_1*(s4*(t13*t13 + qd4*qd4) - c4*(qdd4 - t15))), t29 + s4*(t14 + s4*qdd1), -(t29 - s4*t14)], [0.0, t23, t5, qdd2, t25 - L_2*(s3*(t7*t7 + t8*t8) - c3*(t9 + t19)), t9, t19, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, t25, t9, t19, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, s4*gz + c4*t22, -t15, qdd4]])
+    return np.array((qdd1, c2*t22 - t17*L_1, -(t26 + c2*t16), t26 - c2*t4, -(s2*s3*t24 - c2*(c3*t24 - t20*L_2) + t20*L_1), -(s2*(t27 - s3*t18) + c2*(t28 + c3*t18)), s2*(t27 + s3*t10) + c2*(t28 - c3*t10), -(s4*t21 + L_1*(s4*(t13*t13 + qd4*qd4) - c4*(qdd4 - t15))), t29 + s4*(t14 + s4*qdd1), -(t29 - s4*t14), 0.0, t23, t5, qdd2, t25 - L_2*(s3*(t7*t7 + t8*t8) - c3*(t9 + t19)), t9, t19, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t25, t9, t19, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, s4*gz + c4*t22, -t15, qdd4,)).reshape(4, 10)
 
 
 def floor_base_parameters(p):
@@ -732,7 +734,7 @@ def floor_base_parameters(p):
     t5 = Lcog4*t3
     t6 = L_1*L_1
     t7 = Lcog2*t1 + m_3*L_2*L_2
-    return np.array([m_4*t6 + m_3*t6 + Lcog1*Lcog1*m_1 + m_2*t6, t1 + L_2*m_3, t7, t7, t2, t4, t4, t3, t5, t5])
+    return np.array((m_4*t6 + m_3*t6 + Lcog1*Lcog1*m_1 + m_2*t6, t1 + L_2*m_3, t7, t7, t2, t4, t4, t3, t5, t5,))
 
 
 def mass_matrix_many(q, p):

@@ -118,6 +118,8 @@ def _parameters(p, names=None, label="p", harmless=ZEROED):
     motion; k may be given all of p); a name fixed by the spec's values (VALUES), unknown, or ZEROED where
     it would count (pi and V read those as 0) is an error, not a value silently unused."""
     names = PARAMETERS if names is None else names
+    if type(p) in (list, tuple) or (type(p) is np.ndarray and p.dtype.names is None):  # the common case first
+        return _vector(p, len(names), label)
     if type(p) is np.void or (type(p) is np.ndarray and p.dtype.names):
         p = {name: p[name] for name in p.dtype.names}
     if type(p) is not np.ndarray and hasattr(p, "keys"):  # a dict, any Mapping, a pandas Series
@@ -195,7 +197,7 @@ def mass_matrix(q, p):
     t14 = -(s2*(t5*c3*s3 + L_2*s3*t2))
     t15 = -(c2*(t5 + L_2*t8) + L_1*t8)
     t16 = t6 + L_1*t7
-    return np.array([[Lcog1*Lcog1*m_1 + t6 + L_1*(t7 + t7 + L_1*m_4) + t12 + s2*s2*(t9 - t12) + L_1*(t13 + t13 + L_1*(m_2 + m_3)), t14, t15, t16], [t14, t4 + t5 - t9 + t11, 0.0, 0.0], [t15, 0.0, t5, 0.0], [t16, 0.0, 0.0, t6]])
+    return np.array((Lcog1*Lcog1*m_1 + t6 + L_1*(t7 + t7 + L_1*m_4) + t12 + s2*s2*(t9 - t12) + L_1*(t13 + t13 + L_1*(m_2 + m_3)), t14, t15, t16, t14, t4 + t5 - t9 + t11, 0.0, 0.0, t15, 0.0, t5, 0.0, t16, 0.0, 0.0, t6,)).reshape(4, 4)
 
 
 def gravity(q, p, g):
@@ -225,7 +227,7 @@ def gravity(q, p, g):
     t10 = m_4*(c4*t2 - s4*t1)
     t11 = Lcog4*t10
     t12 = s3*m_3*(c3*t3 - s3*t2) - c3*t6
-    return np.array([Lcog1*m_1*t2 + t11 + L_1*(s4*m_4*(c4*t1 + s4*t2) + c4*t10) - (s2*s3*t8 - c2*(Lcog2*t5 + t9 - L_2*t12) - L_1*(t5 - t12)), Lcog2*m_2*t4 + c3*t8 + L_2*t7, -t9, t11])
+    return np.array((Lcog1*m_1*t2 + t11 + L_1*(s4*m_4*(c4*t1 + s4*t2) + c4*t10) - (s2*s3*t8 - c2*(Lcog2*t5 + t9 - L_2*t12) - L_1*(t5 - t12)), Lcog2*m_2*t4 + c3*t8 + L_2*t7, -t9, t11,))
 
 
 def velocity_terms(q, qd, p):
@@ -264,7 +266,7 @@ def velocity_terms(q, qd, p):
     t21 = m_4*s4*t3
     t22 = Lcog4*t21
     t23 = s3*(m_3*(c3*t12 - s3*t11) + t2*(t14*t14 + t15*t15)) - c3*t16
-    return np.array([t22 - L_1*(s4*(m_4*c4*t3 + Lcog4*m_4*t20*t20) - c4*t21) - (s2*s3*t18 + c2*(Lcog2*t10 + t19 - L_2*t23) + L_1*(t10 - t23)), Lcog2*(m_2*t4 + t1*t8) + c3*t18 + L_2*t17, t19, t22])
+    return np.array((t22 - L_1*(s4*(m_4*c4*t3 + Lcog4*m_4*t20*t20) - c4*t21) - (s2*s3*t18 + c2*(Lcog2*t10 + t19 - L_2*t23) + L_1*(t10 - t23)), Lcog2*(m_2*t4 + t1*t8) + c3*t18 + L_2*t17, t19, t22,))
 
 
 def inverse_dynamics(q, qd, qdd, p, g):
@@ -311,7 +313,7 @@ def inverse_dynamics(q, qd, qdd, p, g):
     t25 = m_4*(c4*t13 - s4*t12) + t3*(qdd1 + qdd4)
     t26 = Lcog4*t25
     t27 = s3*(t2*(t9*t9 + t10*t10) + m_3*(c3*t19 + s3*t20)) + c3*t21
-    return np.array([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + t26 - L_1*(s4*(t3*t11*t11 - m_4*(c4*t12 + s4*t13)) - c4*t25) - (s2*s3*t23 - c2*(Lcog2*t18 + t24 + L_2*t27) - L_1*(t18 + t27)), Lcog2*(m_2*t14 + t1*t16) + c3*t23 + L_2*t22, -t24, t26])
+    return np.array((Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + t26 - L_1*(s4*(t3*t11*t11 - m_4*(c4*t12 + s4*t13)) - c4*t25) - (s2*s3*t23 - c2*(Lcog2*t18 + t24 + L_2*t27) - L_1*(t18 + t27)), Lcog2*(m_2*t14 + t1*t16) + c3*t23 + L_2*t22, -t24, t26,))
 
 
 def forward_dynamics(q, qd, tau, p, g):
@@ -394,7 +396,7 @@ def forward_dynamics(q, qd, tau, p, g):
     t53 = t49*t49*(tau4 - t35 - (t47*t52 + t40*t50 + t44*t51))
     t54 = t46*(t52 - t47*t53)
     t55 = t42*(t51 + t43*t54 - t44*t53)
-    return np.array([t37*(t50 - (t40*t53 - (t38*t55 + t39*t54))), t55, t54, t53])
+    return np.array((t37*(t50 - (t40*t53 - (t38*t55 + t39*t54))), t55, t54, t53,))
 
 
 def B(q, p):
@@ -436,7 +438,7 @@ def B(q, p):
     t18 = Lcog3*t5
     t19 = 4.0*L_1
     t20 = t2*s2*(c3*t16 + Lcog3 - Lcog3*t14)
-    return np.array([[-(s2x2m3*t18 + s2x23*t18 + s2m3*t17 + s23*t17 + t15*s2x22x3 + t15*s2x2m2x3 + s2x2*0.25*(4.0*m_3*L_2*L_2 + 2.0*t3 + 4.0*Lcog2*t1) + s2*2.0*L_1*(t1 + t5)), -((s2x23*t16 + s3*4.0*L_2 + s23*t19 + Lcog3*s2x22x3 - (s2x3*2.0*Lcog3 + s2x2m3*t16 + Lcog3*s2x2m2x3 + s2m3*t19))*0.25*t2), -(s4*2.0*Lcog4*L_1*m_4), t3*s2*(1.0 + t14), 0.0, 0.0], [0.0, -t20, 0.0, -(t2*(Lcog3*s2x3 + s3*t16)), 0.0, 0.0], [t20, 0.0, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]])
+    return np.array((-(s2x2m3*t18 + s2x23*t18 + s2m3*t17 + s23*t17 + t15*s2x22x3 + t15*s2x2m2x3 + s2x2*0.25*(4.0*m_3*L_2*L_2 + 2.0*t3 + 4.0*Lcog2*t1) + s2*2.0*L_1*(t1 + t5)), -((s2x23*t16 + s3*4.0*L_2 + s23*t19 + Lcog3*s2x22x3 - (s2x3*2.0*Lcog3 + s2x2m3*t16 + Lcog3*s2x2m2x3 + s2m3*t19))*0.25*t2), -(s4*2.0*Lcog4*L_1*m_4), t3*s2*(1.0 + t14), 0.0, 0.0, 0.0, -t20, 0.0, -(t2*(Lcog3*s2x3 + s3*t16)), 0.0, 0.0, t20, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,)).reshape(4, 6)
 
 
 def C(q, p):
@@ -479,7 +481,7 @@ def C(q, p):
     t19 = 0.5*Lcog3*L_1*m_3
     t20 = 0.5*Lcog3*t5
     t21 = 4.0*L_1
-    return np.array([[0.0, -(t17*c2*t16), t2*s3*(L_1 + L_2*c2), -t18], [s2x2m3*t20 + s2x23*t20 + s2m3*t19 + s23*t19 + t14*s2x22x3 + s2x2m2x3*t14 + s2x2*0.125*(4.0*m_3*L_2*L_2 + 2.0*t3 + 4.0*Lcog2*t1) + s2*L_1*(t1 + t5), 0.0, 0.0, 0.0], [(s3*4.0*L_2 + s23*t21 + s2x23*t15 - (s2x3*2.0*Lcog3 + s2x2m3*t15 + s2m3*t21 - (Lcog3*s2x22x3 - Lcog3*s2x2m2x3)))*0.125*t2, t16*t17, 0.0, 0.0], [t18, 0.0, 0.0, 0.0]])
+    return np.array((0.0, -(t17*c2*t16), t2*s3*(L_1 + L_2*c2), -t18, s2x2m3*t20 + s2x23*t20 + s2m3*t19 + s23*t19 + t14*s2x22x3 + s2x2m2x3*t14 + s2x2*0.125*(4.0*m_3*L_2*L_2 + 2.0*t3 + 4.0*Lcog2*t1) + s2*L_1*(t1 + t5), 0.0, 0.0, 0.0, (s3*4.0*L_2 + s23*t21 + s2x23*t15 - (s2x3*2.0*Lcog3 + s2x2m3*t15 + s2m3*t21 - (Lcog3*s2x22x3 - Lcog3*s2x2m2x3)))*0.125*t2, t16*t17, 0.0, 0.0, t18, 0.0, 0.0, 0.0,)).reshape(4, 4)
 
 
 def coriolis_matrix(q, qd, p):
@@ -545,7 +547,7 @@ def coriolis_matrix(q, qd, p):
     t41 = t2*s2*(c3*t19 + Lcog3 - Lcog3*t16)
     t42 = t2*t20
     t43 = qd1*t41
-    return np.array([[-(0.5*(qd4*t39 + qd2*t37 + qd3*t38)), -(qd2*t21*c2*t20 + 0.5*(qd1*t37 - qd3*t40)), qd3*t2*s3*(L_1 + L_2*c2) - 0.5*(qd1*t38 - qd2*t40), -(qd4*t23 + 0.5*qd1*t39)], [qd1*(s2x2m3*t27 + s2x23*t27 + s2m3*t25 + s23*t25 + t18*s2x22x3 + s2x2m2x3*t18 + s2x2*0.125*t7 + s2*t15) - 0.5*qd3*t41, -(0.5*qd3*t42), -(0.5*(t43 + qd2*t42)), 0.0], [qd1*(t36 + t35 + t34 - (t33 + t32 + t31 - (t28 - t29)))*0.125*t2 + 0.5*qd2*t41, qd2*t20*t21 + 0.5*t43, 0.0, 0.0], [qd1*t23, 0.0, 0.0, 0.0]])
+    return np.array((-(0.5*(qd4*t39 + qd2*t37 + qd3*t38)), -(qd2*t21*c2*t20 + 0.5*(qd1*t37 - qd3*t40)), qd3*t2*s3*(L_1 + L_2*c2) - 0.5*(qd1*t38 - qd2*t40), -(qd4*t23 + 0.5*qd1*t39), qd1*(s2x2m3*t27 + s2x23*t27 + s2m3*t25 + s23*t25 + t18*s2x22x3 + s2x2m2x3*t18 + s2x2*0.125*t7 + s2*t15) - 0.5*qd3*t41, -(0.5*qd3*t42), -(0.5*(t43 + qd2*t42)), 0.0, qd1*(t36 + t35 + t34 - (t33 + t32 + t31 - (t28 - t29)))*0.125*t2 + 0.5*qd2*t41, qd2*t20*t21 + 0.5*t43, 0.0, 0.0, qd1*t23, 0.0, 0.0, 0.0,)).reshape(4, 4)
 
 
 def kinetic_energy(q, qd, p):
@@ -647,7 +649,7 @@ def regressor(q, qd, qdd, k, g):
     t29 = s3*(t8*t8 + t9*t9) - c3*(t10 + t17)
     t30 = c3*t12
     t31 = s3*t12
-    return np.array([[0.0, t1, 0.0, qdd1, L_1*t20, c2*t20 - t15*L_1, -(t27 + c2*t14), t27 - c2*t5, -(c2*L_2*t28 + L_1*t28), -(s2*s3*t23 - c2*(t25 + L_2*t29) - L_1*t29), -(s2*(t30 - s3*t16) + c2*t10), s2*(t30 + s3*t11) - c2*t17, L_1*(s4*(c4*t19 + s4*t20) + c4*t26), t26 - L_1*(s4*t13*t13 - c4*t18), 0.0, t18], [0.0, 0.0, 0.0, 0.0, 0.0, t21, t6, qdd2, L_2*t23, c3*t23 - (t11 + t16)*L_2, -(t31 + c3*t16), t31 - c3*t11, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t25, t10, t17, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t26, 0.0, t18]])
+    return np.array((0.0, t1, 0.0, qdd1, L_1*t20, c2*t20 - t15*L_1, -(t27 + c2*t14), t27 - c2*t5, -(c2*L_2*t28 + L_1*t28), -(s2*s3*t23 - c2*(t25 + L_2*t29) - L_1*t29), -(s2*(t30 - s3*t16) + c2*t10), s2*(t30 + s3*t11) - c2*t17, L_1*(s4*(c4*t19 + s4*t20) + c4*t26), t26 - L_1*(s4*t13*t13 - c4*t18), 0.0, t18, 0.0, 0.0, 0.0, 0.0, 0.0, t21, t6, qdd2, L_2*t23, c3*t23 - (t11 + t16)*L_2, -(t31 + c3*t16), t31 - c3*t11, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t25, t10, t17, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t26, 0.0, t18,)).reshape(4, 16)
 
 
 def standard_parameters(p):
@@ -663,7 +665,7 @@ def standard_parameters(p):
     t6 = Lcog2*t2
     t7 = Lcog3*t3
     t8 = Lcog4*t4
-    return np.array([m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8])
+    return np.array((m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8,))
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -711,7 +713,7 @@ def base_regressor(q, qd, qdd, k, g):
     t26 = s3*(t8*t8 + t9*t9) - c3*(t10 + t17)
     t27 = c3*t12
     t28 = s3*t12
-    return np.array([[t1, qdd1, c2*t20 - t15*L_1, -(t25 + c2*t14), t25 - c2*t5, -(s2*s3*t22 - c2*(t23 + L_2*t26) - L_1*t26), -(s2*(t27 - s3*t16) + c2*t10), s2*(t27 + s3*t11) - c2*t17, t24 - L_1*(s4*t13*t13 - c4*t18), t18], [0.0, 0.0, t21, t6, qdd2, c3*t22 - (t11 + t16)*L_2, -(t28 + c3*t16), t28 - c3*t11, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, -t23, t10, t17, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t24, t18]])
+    return np.array((t1, qdd1, c2*t20 - t15*L_1, -(t25 + c2*t14), t25 - c2*t5, -(s2*s3*t22 - c2*(t23 + L_2*t26) - L_1*t26), -(s2*(t27 - s3*t16) + c2*t10), s2*(t27 + s3*t11) - c2*t17, t24 - L_1*(s4*t13*t13 - c4*t18), t18, 0.0, 0.0, t21, t6, qdd2, c3*t22 - (t11 + t16)*L_2, -(t28 + c3*t16), t28 - c3*t11, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t23, t10, t17, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t24, t18,)).reshape(4, 10)
 
 
 def base_parameters(p):
@@ -726,7 +728,7 @@ def base_parameters(p):
     t5 = Lcog3*t3
     t6 = L_1*L_1
     t7 = Lcog2*t2 + m_3*L_2*L_2
-    return np.array([L_1*m_3 + L_1*m_2 + t1 + L_1*m_4, m_4*t6 + m_3*t6 + Lcog1*t1 + m_2*t6, t2 + L_2*m_3, t7, t7, t3, t5, t5, t4, Lcog4*t4])
+    return np.array((L_1*m_3 + L_1*m_2 + t1 + L_1*m_4, m_4*t6 + m_3*t6 + Lcog1*t1 + m_2*t6, t2 + L_2*m_3, t7, t7, t3, t5, t5, t4, Lcog4*t4,))
 
 
 def floor_base_regressor(q, qd, qdd, k, g):
@@ -773,7 +775,7 @@ def floor_base_regressor(q, qd, qdd, k, g):
     t25 = s3*(t7*t7 + t8*t8) - c3*(t9 + t16)
     t26 = c3*t11
     t27 = s3*t11
-    return np.array([[qdd1, c2*t19 - t14*L_1, -(t24 + c2*t13), t24 - c2*t4, -(s2*s3*t21 - c2*(t22 + L_2*t25) - L_1*t25), -(s2*(t26 - s3*t15) + c2*t9), s2*(t26 + s3*t10) - c2*t16, t23 - L_1*(s4*t12*t12 - c4*t17), t17], [0.0, t20, t5, qdd2, c3*t21 - (t10 + t15)*L_2, -(t27 + c3*t15), t27 - c3*t10, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, -t22, t9, t16, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t23, t17]])
+    return np.array((qdd1, c2*t19 - t14*L_1, -(t24 + c2*t13), t24 - c2*t4, -(s2*s3*t21 - c2*(t22 + L_2*t25) - L_1*t25), -(s2*(t26 - s3*t15) + c2*t9), s2*(t26 + s3*t10) - c2*t16, t23 - L_1*(s4*t12*t12 - c4*t17), t17, 0.0, t20, t5, qdd2, c3*t21 - (t10 + t15)*L_2, -(t27 + c3*t15), t27 - c3*t10, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t22, t9, t16, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t23, t17,)).reshape(4, 9)
 
 
 def floor_base_parameters(p):
@@ -787,7 +789,7 @@ def floor_base_parameters(p):
     t4 = Lcog3*t2
     t5 = L_1*L_1
     t6 = Lcog2*t1 + m_3*L_2*L_2
-    return np.array([m_4*t5 + m_3*t5 + Lcog1*Lcog1*m_1 + m_2*t5, t1 + L_2*m_3, t6, t6, t2, t4, t4, t3, Lcog4*t3])
+    return np.array((m_4*t5 + m_3*t5 + Lcog1*Lcog1*m_1 + m_2*t5, t1 + L_2*m_3, t6, t6, t2, t4, t4, t3, Lcog4*t3,))
 
 
 def mass_matrix_many(q, p):

@@ -121,6 +121,8 @@ def _parameters(p, names=None, label="p", harmless=ZEROED):
     motion; k may be given all of p); a name fixed by the spec's values (VALUES), unknown, or ZEROED where
     it would count (pi and V read those as 0) is an error, not a value silently unused."""
     names = PARAMETERS if names is None else names
+    if type(p) in (list, tuple) or (type(p) is np.ndarray and p.dtype.names is None):  # the common case first
+        return _vector(p, len(names), label)
     if type(p) is np.void or (type(p) is np.ndarray and p.dtype.names):
         p = {name: p[name] for name in p.dtype.names}
     if type(p) is not np.ndarray and hasattr(p, "keys"):  # a dict, any Mapping, a pandas Series
@@ -198,7 +200,7 @@ def mass_matrix(q, p):
     t13 = c2*(t1 + t8 + t10)
     t14 = -(s2*(t5*c3*s3 + L_2*s3*t2))
     t15 = -(c2*(t5 + L_2*t8) + L_1*t8)
-    return np.array([[Lcog1*Lcog1*m_1 + t6 - t6*s4*s4 + L_1*(t7 + t7 + L_1*m_4) + t12 + s2*s2*(t9 - t12) + L_1*(t13 + t13 + L_1*(m_2 + m_3)), t14, t15, 0.0], [t14, t4 + t5 - t9 + t11, 0.0, 0.0], [t15, 0.0, t5, 0.0], [0.0, 0.0, 0.0, t6]])
+    return np.array((Lcog1*Lcog1*m_1 + t6 - t6*s4*s4 + L_1*(t7 + t7 + L_1*m_4) + t12 + s2*s2*(t9 - t12) + L_1*(t13 + t13 + L_1*(m_2 + m_3)), t14, t15, 0.0, t14, t4 + t5 - t9 + t11, 0.0, 0.0, t15, 0.0, t5, 0.0, 0.0, 0.0, 0.0, t6,)).reshape(4, 4)
 
 
 def gravity(q, p, g):
@@ -227,7 +229,7 @@ def gravity(q, p, g):
     t9 = Lcog3*t6
     t10 = m_4*t2
     t11 = s3*m_3*(c3*t3 - s3*t2) - c3*t6
-    return np.array([Lcog1*m_1*t2 + c4*Lcog4*t10 + L_1*t10 - (s2*s3*t8 - c2*(Lcog2*t5 + t9 - L_2*t11) - L_1*(t5 - t11)), Lcog2*m_2*t4 + c3*t8 + L_2*t7, -t9, Lcog4*m_4*(c4*gz - s4*t1)])
+    return np.array((Lcog1*m_1*t2 + c4*Lcog4*t10 + L_1*t10 - (s2*s3*t8 - c2*(Lcog2*t5 + t9 - L_2*t11) - L_1*(t5 - t11)), Lcog2*m_2*t4 + c3*t8 + L_2*t7, -t9, Lcog4*m_4*(c4*gz - s4*t1),))
 
 
 def velocity_terms(q, qd, p):
@@ -267,7 +269,7 @@ def velocity_terms(q, qd, p):
     t22 = qd4*t21
     t23 = t3*(t22 + t22)
     t24 = s3*(m_3*(c3*t13 - s3*t12) + t2*(t15*t15 + t16*t16)) - c3*t17
-    return np.array([-(c4*Lcog4*t23 + L_1*t23 + s2*s3*t19 + c2*(Lcog2*t11 + t20 - L_2*t24) + L_1*(t11 - t24)), Lcog2*(m_2*t5 + t1*t9) + c3*t19 + L_2*t18, t20, Lcog4*(m_4*s4*t4 + t3*t21*c4*qd1)])
+    return np.array((-(c4*Lcog4*t23 + L_1*t23 + s2*s3*t19 + c2*(Lcog2*t11 + t20 - L_2*t24) + L_1*(t11 - t24)), Lcog2*(m_2*t5 + t1*t9) + c3*t19 + L_2*t18, t20, Lcog4*(m_4*s4*t4 + t3*t21*c4*qd1),))
 
 
 def inverse_dynamics(q, qd, qdd, p, g):
@@ -314,7 +316,7 @@ def inverse_dynamics(q, qd, qdd, p, g):
     t25 = Lcog3*t22
     t26 = m_4*t14 - t3*(t12 + t12 - c4*qdd1)
     t27 = s3*(t2*(t9*t9 + t10*t10) + m_3*(c3*t20 + s3*t21)) + c3*t22
-    return np.array([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + c4*Lcog4*t26 + L_1*t26 - (s2*s3*t24 - c2*(Lcog2*t19 + t25 + L_2*t27) - L_1*(t19 + t27)), Lcog2*(m_2*t15 + t1*t17) + c3*t24 + L_2*t23, -t25, Lcog4*(m_4*(c4*gz - s4*t13) + t3*(qdd4 + t11*c4*qd1))])
+    return np.array((Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + c4*Lcog4*t26 + L_1*t26 - (s2*s3*t24 - c2*(Lcog2*t19 + t25 + L_2*t27) - L_1*(t19 + t27)), Lcog2*(m_2*t15 + t1*t17) + c3*t24 + L_2*t23, -t25, Lcog4*(m_4*(c4*gz - s4*t13) + t3*(qdd4 + t11*c4*qd1)),))
 
 
 def forward_dynamics(q, qd, tau, p, g):
@@ -391,7 +393,7 @@ def forward_dynamics(q, qd, tau, p, g):
     t47 = t41*(tau2 - (Lcog2*(t1*t19 + m_2*t27) - (c3*t33 + L_2*t32)) + t38*t46)
     t48 = t44*t44*(tau3 - t34 + t39*t46 + t42*t47)
     t49 = t41*(t47 + t42*t48)
-    return np.array([t37*(t46 + t38*t49 + t39*t48), t49, t48, t45*(tau4 - Lcog4*(t3*t24*c4*qd1 + m_4*(c4*gz - s4*t26)))*t45])
+    return np.array((t37*(t46 + t38*t49 + t39*t48), t49, t48, t45*(tau4 - Lcog4*(t3*t24*c4*qd1 + m_4*(c4*gz - s4*t26)))*t45,))
 
 
 def B(q, p):
@@ -435,7 +437,7 @@ def B(q, p):
     t19 = Lcog3*t6
     t20 = 4.0*L_1
     t21 = t2*s2*(c3*t17 + Lcog3 - Lcog3*t15)
-    return np.array([[-(s2x2m3*t19 + s2x23*t19 + s2m3*t18 + s23*t18 + t16*s2x22x3 + t16*s2x2m2x3 + s2x2*0.25*(4.0*m_3*L_2*L_2 + 2.0*t3 + 4.0*Lcog2*t1) + s2*2.0*L_1*(t1 + t6)), -((s2x23*t17 + s3*4.0*L_2 + s23*t20 + Lcog3*s2x22x3 - (s2x3*2.0*Lcog3 + s2x2m3*t17 + Lcog3*s2x2m2x3 + s2m3*t20))*0.25*t2), -(Lcog4*m_4*(Lcog4*(t4 + t4) + s4*2.0*L_1)), t3*s2*(1.0 + t15), 0.0, 0.0], [0.0, -t21, 0.0, -(t2*(Lcog3*s2x3 + s3*t17)), 0.0, 0.0], [t21, 0.0, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]])
+    return np.array((-(s2x2m3*t19 + s2x23*t19 + s2m3*t18 + s23*t18 + t16*s2x22x3 + t16*s2x2m2x3 + s2x2*0.25*(4.0*m_3*L_2*L_2 + 2.0*t3 + 4.0*Lcog2*t1) + s2*2.0*L_1*(t1 + t6)), -((s2x23*t17 + s3*4.0*L_2 + s23*t20 + Lcog3*s2x22x3 - (s2x3*2.0*Lcog3 + s2x2m3*t17 + Lcog3*s2x2m2x3 + s2m3*t20))*0.25*t2), -(Lcog4*m_4*(Lcog4*(t4 + t4) + s4*2.0*L_1)), t3*s2*(1.0 + t15), 0.0, 0.0, 0.0, -t21, 0.0, -(t2*(Lcog3*s2x3 + s3*t17)), 0.0, 0.0, t21, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,)).reshape(4, 6)
 
 
 def C(q, p):
@@ -466,7 +468,7 @@ def C(q, p):
     t14 = m_3*L_2*s3 + t1*c3*s3
     t15 = Lcog3*t14
     t16 = s3*(m_3*L_2*c3 + t1*c3*c3) - c3*t14
-    return np.array([[-(s2*s3*t11 + c2*(t12 - L_2*t13) - L_1*t13), -(c2*(t15 - L_2*t16) - L_1*t16), L_1*t2 + c2*L_2*t2, 0.0], [Lcog2*(m_2*t7 + Lcog2*m_2*t3) + c3*t11 + L_2*t10, 0.0, 0.0, 0.0], [t12, t15, 0.0, 0.0], [Lcog4*(m_4*L_1*s4 + Lcog4*m_4*c4*s4), 0.0, 0.0, 0.0]])
+    return np.array((-(s2*s3*t11 + c2*(t12 - L_2*t13) - L_1*t13), -(c2*(t15 - L_2*t16) - L_1*t16), L_1*t2 + c2*L_2*t2, 0.0, Lcog2*(m_2*t7 + Lcog2*m_2*t3) + c3*t11 + L_2*t10, 0.0, 0.0, 0.0, t12, t15, 0.0, 0.0, Lcog4*(m_4*L_1*s4 + Lcog4*m_4*c4*s4), 0.0, 0.0, 0.0,)).reshape(4, 4)
 
 
 def coriolis_matrix(q, qd, p):
@@ -532,7 +534,7 @@ def coriolis_matrix(q, qd, p):
     t40 = Lcog3*t39
     t41 = s3*(m_3*L_2*c3 + t2*t19) - c3*t39
     t42 = qd1*t30
-    return np.array([[-(qd1*(s2*s3*t36 + c2*(t37 - L_2*t38) - L_1*t38) + 0.5*(qd4*t28 + qd2*t26 + qd3*t27)), -(qd2*(c2*(t40 - L_2*t41) - L_1*t41) + 0.5*(qd1*t26 - qd3*t29)), qd3*(L_1*t6 + c2*L_2*t6) - 0.5*(qd1*t27 - qd2*t29), -(0.5*qd1*t28)], [qd1*(Lcog2*(m_2*t32 + t1*t9) + c3*t36 + L_2*t35) - 0.5*qd3*t30, -(0.5*qd3*t31), -(0.5*(t42 + qd2*t31)), 0.0], [qd1*t37 + 0.5*qd2*t30, qd2*t40 + 0.5*t42, 0.0, 0.0], [qd1*Lcog4*(m_4*L_1*s4 + t3*t5), 0.0, 0.0, 0.0]])
+    return np.array((-(qd1*(s2*s3*t36 + c2*(t37 - L_2*t38) - L_1*t38) + 0.5*(qd4*t28 + qd2*t26 + qd3*t27)), -(qd2*(c2*(t40 - L_2*t41) - L_1*t41) + 0.5*(qd1*t26 - qd3*t29)), qd3*(L_1*t6 + c2*L_2*t6) - 0.5*(qd1*t27 - qd2*t29), -(0.5*qd1*t28), qd1*(Lcog2*(m_2*t32 + t1*t9) + c3*t36 + L_2*t35) - 0.5*qd3*t30, -(0.5*qd3*t31), -(0.5*(t42 + qd2*t31)), 0.0, qd1*t37 + 0.5*qd2*t30, qd2*t40 + 0.5*t42, 0.0, 0.0, qd1*Lcog4*(m_4*L_1*s4 + t3*t5), 0.0, 0.0, 0.0,)).reshape(4, 4)
 
 
 def kinetic_energy(q, qd, p):
@@ -637,7 +639,7 @@ def regressor(q, qd, qdd, k, g):
     t32 = c3*t12
     t33 = s3*t12
     t34 = s4*qd4*t14
-    return np.array([[0.0, t1, 0.0, qdd1, t28, c2*t22 - t17*L_1, -(t29 + c2*t16), t29 - c2*t5, -(c2*L_2*t30 + L_1*t30), -(s2*s3*t25 - c2*(t27 + L_2*t31) - L_1*t31), -(s2*(t32 - s3*t18) + c2*t10), s2*(t32 + s3*t11) - c2*t19, t28, c4*t22 - (t15 + t20)*L_1, -(t34 + c4*t20), t34 - c4*t15], [0.0, 0.0, 0.0, 0.0, 0.0, t23, t6, qdd2, L_2*t25, c3*t25 - (t11 + t18)*L_2, -(t33 + c3*t18), t33 - c3*t11, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t27, t10, t19, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c4*gz - s4*t21, t13*t14, qdd4]])
+    return np.array((0.0, t1, 0.0, qdd1, t28, c2*t22 - t17*L_1, -(t29 + c2*t16), t29 - c2*t5, -(c2*L_2*t30 + L_1*t30), -(s2*s3*t25 - c2*(t27 + L_2*t31) - L_1*t31), -(s2*(t32 - s3*t18) + c2*t10), s2*(t32 + s3*t11) - c2*t19, t28, c4*t22 - (t15 + t20)*L_1, -(t34 + c4*t20), t34 - c4*t15, 0.0, 0.0, 0.0, 0.0, 0.0, t23, t6, qdd2, L_2*t25, c3*t25 - (t11 + t18)*L_2, -(t33 + c3*t18), t33 - c3*t11, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t27, t10, t19, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c4*gz - s4*t21, t13*t14, qdd4,)).reshape(4, 16)
 
 
 def standard_parameters(p):
@@ -653,7 +655,7 @@ def standard_parameters(p):
     t6 = Lcog2*t2
     t7 = Lcog3*t3
     t8 = Lcog4*t4
-    return np.array([m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8])
+    return np.array((m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8,))
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -703,7 +705,7 @@ def base_regressor(q, qd, qdd, k, g):
     t28 = c3*t12
     t29 = s3*t12
     t30 = s4*qd4*t14
-    return np.array([[t1, qdd1, c2*t22 - t17*L_1, -(t26 + c2*t16), t26 - c2*t5, -(s2*s3*t24 - c2*(t25 + L_2*t27) - L_1*t27), -(s2*(t28 - s3*t18) + c2*t10), s2*(t28 + s3*t11) - c2*t19, c4*t22 - (t15 + t20)*L_1, -(t30 + c4*t20), t30 - c4*t15], [0.0, 0.0, t23, t6, qdd2, c3*t24 - (t11 + t18)*L_2, -(t29 + c3*t18), t29 - c3*t11, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, -t25, t10, t19, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c4*gz - s4*t21, t13*t14, qdd4]])
+    return np.array((t1, qdd1, c2*t22 - t17*L_1, -(t26 + c2*t16), t26 - c2*t5, -(s2*s3*t24 - c2*(t25 + L_2*t27) - L_1*t27), -(s2*(t28 - s3*t18) + c2*t10), s2*(t28 + s3*t11) - c2*t19, c4*t22 - (t15 + t20)*L_1, -(t30 + c4*t20), t30 - c4*t15, 0.0, 0.0, t23, t6, qdd2, c3*t24 - (t11 + t18)*L_2, -(t29 + c3*t18), t29 - c3*t11, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t25, t10, t19, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c4*gz - s4*t21, t13*t14, qdd4,)).reshape(4, 11)
 
 
 def base_parameters(p):
@@ -719,7 +721,7 @@ def base_parameters(p):
     t6 = Lcog4*t4
     t7 = L_1*L_1
     t8 = Lcog2*t2 + m_3*L_2*L_2
-    return np.array([L_1*m_3 + L_1*m_2 + t1 + L_1*m_4, m_4*t7 + m_3*t7 + Lcog1*t1 + m_2*t7, t2 + L_2*m_3, t8, t8, t3, t5, t5, t4, t6, t6])
+    return np.array((L_1*m_3 + L_1*m_2 + t1 + L_1*m_4, m_4*t7 + m_3*t7 + Lcog1*t1 + m_2*t7, t2 + L_2*m_3, t8, t8, t3, t5, t5, t4, t6, t6,))
 
 
 def floor_base_regressor(q, qd, qdd, k, g):
@@ -768,7 +770,7 @@ def floor_base_regressor(q, qd, qdd, k, g):
     t27 = c3*t11
     t28 = s3*t11
     t29 = s4*qd4*t13
-    return np.array([[qdd1, c2*t21 - t16*L_1, -(t25 + c2*t15), t25 - c2*t4, -(s2*s3*t23 - c2*(t24 + L_2*t26) - L_1*t26), -(s2*(t27 - s3*t17) + c2*t9), s2*(t27 + s3*t10) - c2*t18, c4*t21 - (t14 + t19)*L_1, -(t29 + c4*t19), t29 - c4*t14], [0.0, t22, t5, qdd2, c3*t23 - (t10 + t17)*L_2, -(t28 + c3*t17), t28 - c3*t10, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, -t24, t9, t18, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c4*gz - s4*t20, t12*t13, qdd4]])
+    return np.array((qdd1, c2*t21 - t16*L_1, -(t25 + c2*t15), t25 - c2*t4, -(s2*s3*t23 - c2*(t24 + L_2*t26) - L_1*t26), -(s2*(t27 - s3*t17) + c2*t9), s2*(t27 + s3*t10) - c2*t18, c4*t21 - (t14 + t19)*L_1, -(t29 + c4*t19), t29 - c4*t14, 0.0, t22, t5, qdd2, c3*t23 - (t10 + t17)*L_2, -(t28 + c3*t17), t28 - c3*t10, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t24, t9, t18, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c4*gz - s4*t20, t12*t13, qdd4,)).reshape(4, 10)
 
 
 def floor_base_parameters(p):
@@ -783,7 +785,7 @@ def floor_base_parameters(p):
     t5 = Lcog4*t3
     t6 = L_1*L_1
     t7 = Lcog2*t1 + m_3*L_2*L_2
-    return np.array([m_4*t6 + m_3*t6 + Lcog1*Lcog1*m_1 + m_2*t6, t1 + L_2*m_3, t7, t7, t2, t4, t4, t3, t5, t5])
+    return np.array((m_4*t6 + m_3*t6 + Lcog1*Lcog1*m_1 + m_2*t6, t1 + L_2*m_3, t7, t7, t2, t4, t4, t3, t5, t5,))
 
 
 def mass_matrix_many(q, p):

@@ -118,6 +118,8 @@ def _parameters(p, names=None, label="p", harmless=ZEROED):
     motion; k may be given all of p); a name fixed by the spec's values (VALUES), unknown, or ZEROED where
     it would count (pi and V read those as 0) is an error, not a value silently unused."""
     names = PARAMETERS if names is None else names
+    if type(p) in (list, tuple) or (type(p) is np.ndarray and p.dtype.names is None):  # the common case first
+        return _vector(p, len(names), label)
     if type(p) is np.void or (type(p) is np.ndarray and p.dtype.names):
         p = {name: p[name] for name in p.dtype.names}
     if type(p) is not np.ndarray and hasattr(p, "keys"):  # a dict, any Mapping, a pandas Series
@@ -198,7 +200,7 @@ def mass_matrix(q, p):
     t17 = s2*t13 + c2*t5*c3*s3
     t18 = s2*t5 - c2*t12 - L_1*t8
     t19 = t6 + L_1*t7
-    return np.array([[Lcog1*Lcog1*m_1 + t6 + L_1*(t7 + t7 + L_1*m_4) + t14 + s2*s2*(t5 - t14) - t12*(t16 + t16) + L_1*(t15 + t15 + L_1*(m_2 + m_3)), t17, t18, t19], [t17, t4 + t9 + t11, t13, 0.0], [t18, t13, t5, 0.0], [t19, 0.0, 0.0, t6]])
+    return np.array((Lcog1*Lcog1*m_1 + t6 + L_1*(t7 + t7 + L_1*m_4) + t14 + s2*s2*(t5 - t14) - t12*(t16 + t16) + L_1*(t15 + t15 + L_1*(m_2 + m_3)), t17, t18, t19, t17, t4 + t9 + t11, t13, 0.0, t18, t13, t5, 0.0, t19, 0.0, 0.0, t6,)).reshape(4, 4)
 
 
 def gravity(q, p, g):
@@ -227,7 +229,7 @@ def gravity(q, p, g):
     t9 = m_4*(c4*t2 - s4*t1)
     t10 = Lcog4*t9
     t11 = c3*t5 - s3*t6
-    return np.array([Lcog1*m_1*t2 + t10 + L_1*(s4*m_4*(c4*t1 + s4*t2) + c4*t9) + s2*t8 + c2*(Lcog2*t4 - (c3*t7 - L_2*t11)) + L_1*(t4 + t11), Lcog2*m_2*t3 - (s3*t7 - L_2*(s3*t5 + c3*t6)), t8, t10])
+    return np.array((Lcog1*m_1*t2 + t10 + L_1*(s4*m_4*(c4*t1 + s4*t2) + c4*t9) + s2*t8 + c2*(Lcog2*t4 - (c3*t7 - L_2*t11)) + L_1*(t4 + t11), Lcog2*m_2*t3 - (s3*t7 - L_2*(s3*t5 + c3*t6)), t8, t10,))
 
 
 def velocity_terms(q, qd, p):
@@ -266,7 +268,7 @@ def velocity_terms(q, qd, p):
     t21 = m_4*s4*t3
     t22 = Lcog4*t21
     t23 = c3*t16 + s3*t17
-    return np.array([t22 - L_1*(s4*(m_4*c4*t3 + Lcog4*m_4*t20*t20) - c4*t21) + s2*t19 - c2*(Lcog2*t10 - (c3*t18 - L_2*t23)) - L_1*(t10 + t23), Lcog2*(m_2*t4 + t1*t8) + s3*t18 - L_2*(s3*t16 - c3*t17), t19, t22])
+    return np.array((t22 - L_1*(s4*(m_4*c4*t3 + Lcog4*m_4*t20*t20) - c4*t21) + s2*t19 - c2*(Lcog2*t10 - (c3*t18 - L_2*t23)) - L_1*(t10 + t23), Lcog2*(m_2*t4 + t1*t8) + s3*t18 - L_2*(s3*t16 - c3*t17), t19, t22,))
 
 
 def inverse_dynamics(q, qd, qdd, p, g):
@@ -313,7 +315,7 @@ def inverse_dynamics(q, qd, qdd, p, g):
     t25 = m_4*(c4*t13 - s4*t12) + t3*(qdd1 + qdd4)
     t26 = Lcog4*t25
     t27 = c3*t21 + s3*t22
-    return np.array([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + t26 - L_1*(s4*(t3*t11*t11 - m_4*(c4*t12 + s4*t13)) - c4*t25) + s2*t24 + c2*(Lcog2*t18 + c3*t23 - L_2*t27) + L_1*(t18 - t27), Lcog2*(m_2*t14 + t1*t16) + s3*t23 - L_2*(s3*t21 - c3*t22), t24, t26])
+    return np.array((Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + t26 - L_1*(s4*(t3*t11*t11 - m_4*(c4*t12 + s4*t13)) - c4*t25) + s2*t24 + c2*(Lcog2*t18 + c3*t23 - L_2*t27) + L_1*(t18 - t27), Lcog2*(m_2*t14 + t1*t16) + s3*t23 - L_2*(s3*t21 - c3*t22), t24, t26,))
 
 
 def forward_dynamics(q, qd, tau, p, g):
@@ -399,7 +401,7 @@ def forward_dynamics(q, qd, tau, p, g):
     t56 = t52*t52*(tau4 - t38 + t50*t55 - (t43*t53 - t47*t54))
     t57 = t49*(t55 + t50*t56)
     t58 = t45*(t54 - (t46*t57 - t47*t56))
-    return np.array([t40*(t53 - (t43*t56 + t41*t58 + t42*t57)), t58, t57, t56])
+    return np.array((t40*(t53 - (t43*t56 + t41*t58 + t42*t57)), t58, t57, t56,))
 
 
 def B(q, p):
@@ -441,7 +443,7 @@ def B(q, p):
     t18 = 2.0*L_2
     t19 = 4.0*L_1
     t20 = t3*c2*(1.0 + t14) + s2*s3*2.0*t16
-    return np.array([[-(s2x23*t16 + s23*t17 - (s2x2m3*t16 + s2m3*t17 - (t15*s2x22x3 + t15*s2x2m2x3 + s2x2*0.25*(4.0*m_3*L_2*L_2 - (2.0*t3 - 4.0*Lcog2*t1)) + s2*2.0*L_1*(t1 + t5)))), -((s2m3*t19 + s23*t19 + s2x3*2.0*Lcog3 + s2x2m3*t18 + s2x23*t18 + Lcog3*s2x22x3 - Lcog3*s2x2m2x3)*0.25*t2), -(s4*2.0*Lcog4*L_1*m_4), t3*c2*(1.0 - t14), 0.0, 0.0], [0.0, -t20, 0.0, t3*s2x3, 0.0, 0.0], [t20, 0.0, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]])
+    return np.array((-(s2x23*t16 + s23*t17 - (s2x2m3*t16 + s2m3*t17 - (t15*s2x22x3 + t15*s2x2m2x3 + s2x2*0.25*(4.0*m_3*L_2*L_2 - (2.0*t3 - 4.0*Lcog2*t1)) + s2*2.0*L_1*(t1 + t5)))), -((s2m3*t19 + s23*t19 + s2x3*2.0*Lcog3 + s2x2m3*t18 + s2x23*t18 + Lcog3*s2x22x3 - Lcog3*s2x2m2x3)*0.25*t2), -(s4*2.0*Lcog4*L_1*m_4), t3*c2*(1.0 - t14), 0.0, 0.0, 0.0, -t20, 0.0, t3*s2x3, 0.0, 0.0, t20, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,)).reshape(4, 6)
 
 
 def C(q, p):
@@ -484,7 +486,7 @@ def C(q, p):
     t19 = 0.5*t16
     t20 = 2.0*L_2
     t21 = 4.0*L_1
-    return np.array([[0.0, -(t7*s2*s2x3 - c2*c3*t16), -(t2*c3*(L_1 + L_2*c2)), -t17], [-(s2x2m3*t19 + s2m3*t18 - (s2x23*t19 + s23*t18 + t15*s2x22x3 + s2x2m2x3*t15 + s2x2*0.125*(4.0*m_3*L_2*L_2 - (2.0*t3 - 4.0*Lcog2*t1)) + s2*L_1*(t1 + t5))), 0.0, -(s3*t16), 0.0], [(s2m3*t21 + s23*t21 + s2x3*2.0*Lcog3 + s2x2m3*t20 + s2x23*t20 + Lcog3*s2x22x3 - Lcog3*s2x2m2x3)*0.125*t2, -(s2x3*t7), 0.0, 0.0], [t17, 0.0, 0.0, 0.0]])
+    return np.array((0.0, -(t7*s2*s2x3 - c2*c3*t16), -(t2*c3*(L_1 + L_2*c2)), -t17, -(s2x2m3*t19 + s2m3*t18 - (s2x23*t19 + s23*t18 + t15*s2x22x3 + s2x2m2x3*t15 + s2x2*0.125*(4.0*m_3*L_2*L_2 - (2.0*t3 - 4.0*Lcog2*t1)) + s2*L_1*(t1 + t5))), 0.0, -(s3*t16), 0.0, (s2m3*t21 + s23*t21 + s2x3*2.0*Lcog3 + s2x2m3*t20 + s2x23*t20 + Lcog3*s2x22x3 - Lcog3*s2x2m2x3)*0.125*t2, -(s2x3*t7), 0.0, 0.0, t17, 0.0, 0.0, 0.0,)).reshape(4, 4)
 
 
 def coriolis_matrix(q, qd, p):
@@ -542,7 +544,7 @@ def coriolis_matrix(q, qd, p):
     t33 = t3*c2*(1.0 + t17) + s2*s3*2.0*t20
     t34 = t3*s2x3
     t35 = qd1*t33
-    return np.array([[-(0.5*(qd4*t31 + qd2*t29 + qd3*t30)), -(qd2*(t7*s2*s2x3 - c2*c3*t20) + 0.5*(qd1*t29 - qd3*t32)), -(qd3*t2*c3*(L_1 + L_2*c2) + 0.5*(qd1*t30 - qd2*t32)), -(qd4*t22 + 0.5*qd1*t31)], [-(qd1*(s2x2m3*t25 + s2m3*t24 - (s2x23*t25 + s23*t24 + t19*s2x22x3 + s2x2m2x3*t19 + s2x2*0.125*t8 + s2*t16)) + 0.5*qd3*t33), 0.5*qd3*t34, -(qd3*s3*t20 + 0.5*(t35 - qd2*t34)), 0.0], [qd1*t28*0.125*t2 + 0.5*qd2*t33, -(qd2*s2x3*t7 - 0.5*t35), 0.0, 0.0], [qd1*t22, 0.0, 0.0, 0.0]])
+    return np.array((-(0.5*(qd4*t31 + qd2*t29 + qd3*t30)), -(qd2*(t7*s2*s2x3 - c2*c3*t20) + 0.5*(qd1*t29 - qd3*t32)), -(qd3*t2*c3*(L_1 + L_2*c2) + 0.5*(qd1*t30 - qd2*t32)), -(qd4*t22 + 0.5*qd1*t31), -(qd1*(s2x2m3*t25 + s2m3*t24 - (s2x23*t25 + s23*t24 + t19*s2x22x3 + s2x2m2x3*t19 + s2x2*0.125*t8 + s2*t16)) + 0.5*qd3*t33), 0.5*qd3*t34, -(qd3*s3*t20 + 0.5*(t35 - qd2*t34)), 0.0, qd1*t28*0.125*t2 + 0.5*qd2*t33, -(qd2*s2x3*t7 - 0.5*t35), 0.0, 0.0, qd1*t22, 0.0, 0.0, 0.0,)).reshape(4, 4)
 
 
 def kinetic_energy(q, qd, p):
@@ -651,7 +653,7 @@ def regressor(q, qd, qdd, k, g):
     t32 = c3*t10 - s3*t19
     t33 = c3*t13
     t34 = s3*t13
-    return np.array([[0.0, t1, 0.0, qdd1, L_1*t22, c2*t22 - t16*L_1, -(t30 + c2*t15), t30 - c2*t5, c2*L_2*t31 + L_1*t31, s2*t28 - c2*(c3*t24 + L_2*t32) - L_1*t32, -(s2*t11 + c2*(t34 - c3*t17)), s2*t18 + c2*(t34 + c3*t12), L_1*(s4*(c4*t21 + s4*t22) + c4*t29), t29 - L_1*(s4*t14*t14 - c4*t20), 0.0, t20], [0.0, 0.0, 0.0, 0.0, 0.0, t23, t6, qdd2, L_2*(s3*t27 + c3*t28), -(s3*t24 + L_2*(s3*t10 + c3*t19)), t33 + s3*t17, -(t33 - s3*t12), 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t28, -t11, t18, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t29, 0.0, t20]])
+    return np.array((0.0, t1, 0.0, qdd1, L_1*t22, c2*t22 - t16*L_1, -(t30 + c2*t15), t30 - c2*t5, c2*L_2*t31 + L_1*t31, s2*t28 - c2*(c3*t24 + L_2*t32) - L_1*t32, -(s2*t11 + c2*(t34 - c3*t17)), s2*t18 + c2*(t34 + c3*t12), L_1*(s4*(c4*t21 + s4*t22) + c4*t29), t29 - L_1*(s4*t14*t14 - c4*t20), 0.0, t20, 0.0, 0.0, 0.0, 0.0, 0.0, t23, t6, qdd2, L_2*(s3*t27 + c3*t28), -(s3*t24 + L_2*(s3*t10 + c3*t19)), t33 + s3*t17, -(t33 - s3*t12), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t28, -t11, t18, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t29, 0.0, t20,)).reshape(4, 16)
 
 
 def standard_parameters(p):
@@ -667,7 +669,7 @@ def standard_parameters(p):
     t6 = Lcog2*t2
     t7 = Lcog3*t3
     t8 = Lcog4*t4
-    return np.array([m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8])
+    return np.array((m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8,))
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -717,7 +719,7 @@ def base_regressor(q, qd, qdd, k, g):
     t28 = c3*t10 - s3*t19
     t29 = c3*t13
     t30 = s3*t13
-    return np.array([[t1, qdd1, c2*t22 - t16*L_1, -(t27 + c2*t15), t27 - c2*t5, s2*t25 - c2*(c3*t24 + L_2*t28) - L_1*t28, -(s2*t11 + c2*(t30 - c3*t17)), s2*t18 + c2*(t30 + c3*t12), t26 - L_1*(s4*t14*t14 - c4*t20), t20], [0.0, 0.0, t23, t6, qdd2, -(s3*t24 + L_2*(s3*t10 + c3*t19)), t29 + s3*t17, -(t29 - s3*t12), 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, t25, -t11, t18, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t26, t20]])
+    return np.array((t1, qdd1, c2*t22 - t16*L_1, -(t27 + c2*t15), t27 - c2*t5, s2*t25 - c2*(c3*t24 + L_2*t28) - L_1*t28, -(s2*t11 + c2*(t30 - c3*t17)), s2*t18 + c2*(t30 + c3*t12), t26 - L_1*(s4*t14*t14 - c4*t20), t20, 0.0, 0.0, t23, t6, qdd2, -(s3*t24 + L_2*(s3*t10 + c3*t19)), t29 + s3*t17, -(t29 - s3*t12), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t25, -t11, t18, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t26, t20,)).reshape(4, 10)
 
 
 def base_parameters(p):
@@ -732,7 +734,7 @@ def base_parameters(p):
     t5 = Lcog3*t3
     t6 = L_1*L_1
     t7 = Lcog2*t2 + m_3*L_2*L_2
-    return np.array([L_1*m_3 + L_1*m_2 + t1 + L_1*m_4, m_4*t6 + m_3*t6 + Lcog1*t1 + m_2*t6, t2 + L_2*m_3, t7, t7, t3, t5, t5, t4, Lcog4*t4])
+    return np.array((L_1*m_3 + L_1*m_2 + t1 + L_1*m_4, m_4*t6 + m_3*t6 + Lcog1*t1 + m_2*t6, t2 + L_2*m_3, t7, t7, t3, t5, t5, t4, Lcog4*t4,))
 
 
 def floor_base_regressor(q, qd, qdd, k, g):
@@ -781,7 +783,7 @@ def floor_base_regressor(q, qd, qdd, k, g):
     t27 = c3*t9 - s3*t18
     t28 = c3*t12
     t29 = s3*t12
-    return np.array([[qdd1, c2*t21 - t15*L_1, -(t26 + c2*t14), t26 - c2*t4, s2*t24 - c2*(c3*t23 + L_2*t27) - L_1*t27, -(s2*t10 + c2*(t29 - c3*t16)), s2*t17 + c2*(t29 + c3*t11), t25 - L_1*(s4*t13*t13 - c4*t19), t19], [0.0, t22, t5, qdd2, -(s3*t23 + L_2*(s3*t9 + c3*t18)), t28 + s3*t16, -(t28 - s3*t11), 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, t24, -t10, t17, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t25, t19]])
+    return np.array((qdd1, c2*t21 - t15*L_1, -(t26 + c2*t14), t26 - c2*t4, s2*t24 - c2*(c3*t23 + L_2*t27) - L_1*t27, -(s2*t10 + c2*(t29 - c3*t16)), s2*t17 + c2*(t29 + c3*t11), t25 - L_1*(s4*t13*t13 - c4*t19), t19, 0.0, t22, t5, qdd2, -(s3*t23 + L_2*(s3*t9 + c3*t18)), t28 + s3*t16, -(t28 - s3*t11), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t24, -t10, t17, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t25, t19,)).reshape(4, 9)
 
 
 def floor_base_parameters(p):
@@ -795,7 +797,7 @@ def floor_base_parameters(p):
     t4 = Lcog3*t2
     t5 = L_1*L_1
     t6 = Lcog2*t1 + m_3*L_2*L_2
-    return np.array([m_4*t5 + m_3*t5 + Lcog1*Lcog1*m_1 + m_2*t5, t1 + L_2*m_3, t6, t6, t2, t4, t4, t3, Lcog4*t3])
+    return np.array((m_4*t5 + m_3*t5 + Lcog1*Lcog1*m_1 + m_2*t5, t1 + L_2*m_3, t6, t6, t2, t4, t4, t3, Lcog4*t3,))
 
 
 def mass_matrix_many(q, p):

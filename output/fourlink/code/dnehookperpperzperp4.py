@@ -121,6 +121,8 @@ def _parameters(p, names=None, label="p", harmless=ZEROED):
     motion; k may be given all of p); a name fixed by the spec's values (VALUES), unknown, or ZEROED where
     it would count (pi and V read those as 0) is an error, not a value silently unused."""
     names = PARAMETERS if names is None else names
+    if type(p) in (list, tuple) or (type(p) is np.ndarray and p.dtype.names is None):  # the common case first
+        return _vector(p, len(names), label)
     if type(p) is np.void or (type(p) is np.ndarray and p.dtype.names):
         p = {name: p[name] for name in p.dtype.names}
     if type(p) is not np.ndarray and hasattr(p, "keys"):  # a dict, any Mapping, a pandas Series
@@ -201,7 +203,7 @@ def mass_matrix(q, p):
     t16 = c2*s2
     t17 = s2*t13 + c2*t5*c3*s3
     t18 = s2*t5 - c2*t12 - L_1*t8
-    return np.array([[Lcog1*Lcog1*m_1 + t6 - t6*s4*s4 + L_1*(t7 + t7 + L_1*m_4) + t14 + s2*s2*(t5 - t14) - t12*(t16 + t16) + L_1*(t15 + t15 + L_1*(m_2 + m_3)), t17, t18, 0.0], [t17, t4 + t9 + t11, t13, 0.0], [t18, t13, t5, 0.0], [0.0, 0.0, 0.0, t6]])
+    return np.array((Lcog1*Lcog1*m_1 + t6 - t6*s4*s4 + L_1*(t7 + t7 + L_1*m_4) + t14 + s2*s2*(t5 - t14) - t12*(t16 + t16) + L_1*(t15 + t15 + L_1*(m_2 + m_3)), t17, t18, 0.0, t17, t4 + t9 + t11, t13, 0.0, t18, t13, t5, 0.0, 0.0, 0.0, 0.0, t6,)).reshape(4, 4)
 
 
 def gravity(q, p, g):
@@ -229,7 +231,7 @@ def gravity(q, p, g):
     t8 = Lcog3*t6
     t9 = m_4*t2
     t10 = c3*t5 - s3*t6
-    return np.array([Lcog1*m_1*t2 + c4*Lcog4*t9 + L_1*t9 + s2*t8 + c2*(Lcog2*t4 - (c3*t7 - L_2*t10)) + L_1*(t4 + t10), Lcog2*m_2*t3 - (s3*t7 - L_2*(s3*t5 + c3*t6)), t8, Lcog4*m_4*(c4*gz - s4*t1)])
+    return np.array((Lcog1*m_1*t2 + c4*Lcog4*t9 + L_1*t9 + s2*t8 + c2*(Lcog2*t4 - (c3*t7 - L_2*t10)) + L_1*(t4 + t10), Lcog2*m_2*t3 - (s3*t7 - L_2*(s3*t5 + c3*t6)), t8, Lcog4*m_4*(c4*gz - s4*t1),))
 
 
 def velocity_terms(q, qd, p):
@@ -269,7 +271,7 @@ def velocity_terms(q, qd, p):
     t22 = qd4*t21
     t23 = t3*(t22 + t22)
     t24 = c3*t17 + s3*t18
-    return np.array([-(c4*Lcog4*t23 + L_1*t23 - (s2*t20 - c2*(Lcog2*t11 - (c3*t19 - L_2*t24)) - L_1*(t11 + t24))), Lcog2*(m_2*t5 + t1*t9) + s3*t19 - L_2*(s3*t17 - c3*t18), t20, Lcog4*(m_4*s4*t4 + t3*t21*c4*qd1)])
+    return np.array((-(c4*Lcog4*t23 + L_1*t23 - (s2*t20 - c2*(Lcog2*t11 - (c3*t19 - L_2*t24)) - L_1*(t11 + t24))), Lcog2*(m_2*t5 + t1*t9) + s3*t19 - L_2*(s3*t17 - c3*t18), t20, Lcog4*(m_4*s4*t4 + t3*t21*c4*qd1),))
 
 
 def inverse_dynamics(q, qd, qdd, p, g):
@@ -316,7 +318,7 @@ def inverse_dynamics(q, qd, qdd, p, g):
     t25 = Lcog3*t23
     t26 = m_4*t14 - t3*(t12 + t12 - c4*qdd1)
     t27 = c3*t22 + s3*t23
-    return np.array([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + c4*Lcog4*t26 + L_1*t26 + s2*t25 + c2*(Lcog2*t19 + c3*t24 - L_2*t27) + L_1*(t19 - t27), Lcog2*(m_2*t15 + t1*t17) + s3*t24 - L_2*(s3*t22 - c3*t23), t25, Lcog4*(m_4*(c4*gz - s4*t13) + t3*(qdd4 + t11*c4*qd1))])
+    return np.array((Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + c4*Lcog4*t26 + L_1*t26 + s2*t25 + c2*(Lcog2*t19 + c3*t24 - L_2*t27) + L_1*(t19 - t27), Lcog2*(m_2*t15 + t1*t17) + s3*t24 - L_2*(s3*t22 - c3*t23), t25, Lcog4*(m_4*(c4*gz - s4*t13) + t3*(qdd4 + t11*c4*qd1)),))
 
 
 def forward_dynamics(q, qd, tau, p, g):
@@ -396,7 +398,7 @@ def forward_dynamics(q, qd, tau, p, g):
     t50 = t44*(tau2 - (Lcog2*(t1*t22 + m_2*t30) - (s3*t36 + L_2*(s3*t34 - c3*t35))) - t41*t49)
     t51 = t47*t47*(tau3 - t37 - (t42*t49 + t45*t50))
     t52 = t44*(t50 - t45*t51)
-    return np.array([t40*(t49 - (t41*t52 + t42*t51)), t52, t51, t48*(tau4 - Lcog4*(t3*t27*c4*qd1 + m_4*(c4*gz - s4*t29)))*t48])
+    return np.array((t40*(t49 - (t41*t52 + t42*t51)), t52, t51, t48*(tau4 - Lcog4*(t3*t27*c4*qd1 + m_4*(c4*gz - s4*t29)))*t48,))
 
 
 def B(q, p):
@@ -440,7 +442,7 @@ def B(q, p):
     t19 = 2.0*L_2
     t20 = 4.0*L_1
     t21 = t3*c2*(1.0 + t15) + s2*s3*2.0*t17
-    return np.array([[-(s2x23*t17 + s23*t18 - (s2x2m3*t17 + s2m3*t18 - (t16*s2x22x3 + t16*s2x2m2x3 + s2x2*0.25*(4.0*m_3*L_2*L_2 - (2.0*t3 - 4.0*Lcog2*t1)) + s2*2.0*L_1*(t1 + t6)))), -((s2m3*t20 + s23*t20 + s2x3*2.0*Lcog3 + s2x2m3*t19 + s2x23*t19 + Lcog3*s2x22x3 - Lcog3*s2x2m2x3)*0.25*t2), -(Lcog4*m_4*(Lcog4*(t4 + t4) + s4*2.0*L_1)), t3*c2*(1.0 - t15), 0.0, 0.0], [0.0, -t21, 0.0, t3*s2x3, 0.0, 0.0], [t21, 0.0, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]])
+    return np.array((-(s2x23*t17 + s23*t18 - (s2x2m3*t17 + s2m3*t18 - (t16*s2x22x3 + t16*s2x2m2x3 + s2x2*0.25*(4.0*m_3*L_2*L_2 - (2.0*t3 - 4.0*Lcog2*t1)) + s2*2.0*L_1*(t1 + t6)))), -((s2m3*t20 + s23*t20 + s2x3*2.0*Lcog3 + s2x2m3*t19 + s2x23*t19 + Lcog3*s2x22x3 - Lcog3*s2x2m2x3)*0.25*t2), -(Lcog4*m_4*(Lcog4*(t4 + t4) + s4*2.0*L_1)), t3*c2*(1.0 - t15), 0.0, 0.0, 0.0, -t21, 0.0, t3*s2x3, 0.0, 0.0, t21, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,)).reshape(4, 6)
 
 
 def C(q, p):
@@ -472,7 +474,7 @@ def C(q, p):
     t15 = t1*c3*s3
     t16 = Lcog3*t15
     t17 = c3*t14 - s3*t15
-    return np.array([[s2*t12 + c2*(c3*t11 + L_2*t13) + L_1*t13, -(s2*t16 - c2*(c3*t6 - L_2*t17) + L_1*t17), -(c2*L_2*t2 + L_1*t2), 0.0], [Lcog2*(m_2*t7 + Lcog2*m_2*t3) + s3*t11 + L_2*(s3*t9 + c3*t10), s3*t6 - L_2*(s3*t14 + c3*t15), -(L_2*s3*t1), 0.0], [t12, -t16, 0.0, 0.0], [Lcog4*(m_4*L_1*s4 + Lcog4*m_4*c4*s4), 0.0, 0.0, 0.0]])
+    return np.array((s2*t12 + c2*(c3*t11 + L_2*t13) + L_1*t13, -(s2*t16 - c2*(c3*t6 - L_2*t17) + L_1*t17), -(c2*L_2*t2 + L_1*t2), 0.0, Lcog2*(m_2*t7 + Lcog2*m_2*t3) + s3*t11 + L_2*(s3*t9 + c3*t10), s3*t6 - L_2*(s3*t14 + c3*t15), -(L_2*s3*t1), 0.0, t12, -t16, 0.0, 0.0, Lcog4*(m_4*L_1*s4 + Lcog4*m_4*c4*s4), 0.0, 0.0, 0.0,)).reshape(4, 4)
 
 
 def coriolis_matrix(q, qd, p):
@@ -540,7 +542,7 @@ def coriolis_matrix(q, qd, p):
     t42 = Lcog3*t41
     t43 = c3*t40 - s3*t41
     t44 = qd1*t31
-    return np.array([[qd1*(s2*t38 + c2*(c3*t37 + L_2*t39) + L_1*t39) - 0.5*(qd4*t29 + qd2*t27 + qd3*t28), -(qd2*(s2*t42 - c2*(c3*t23 - L_2*t43) + L_1*t43) + 0.5*(qd1*t27 - qd3*t30)), -(qd3*(c2*L_2*t6 + L_1*t6) + 0.5*(qd1*t28 - qd2*t30)), -(0.5*qd1*t29)], [qd1*(Lcog2*(m_2*t33 + t1*t11) + s3*t37 + L_2*(s3*t35 + c3*t36)) - 0.5*qd3*t31, qd2*(s3*t23 - L_2*(s3*t40 + c3*t41)) + 0.5*qd3*t32, -(qd3*L_2*s3*t2 + 0.5*(t44 - qd2*t32)), 0.0], [qd1*t38 + 0.5*qd2*t31, -(qd2*t42 - 0.5*t44), 0.0, 0.0], [qd1*Lcog4*(m_4*L_1*s4 + t3*t5), 0.0, 0.0, 0.0]])
+    return np.array((qd1*(s2*t38 + c2*(c3*t37 + L_2*t39) + L_1*t39) - 0.5*(qd4*t29 + qd2*t27 + qd3*t28), -(qd2*(s2*t42 - c2*(c3*t23 - L_2*t43) + L_1*t43) + 0.5*(qd1*t27 - qd3*t30)), -(qd3*(c2*L_2*t6 + L_1*t6) + 0.5*(qd1*t28 - qd2*t30)), -(0.5*qd1*t29), qd1*(Lcog2*(m_2*t33 + t1*t11) + s3*t37 + L_2*(s3*t35 + c3*t36)) - 0.5*qd3*t31, qd2*(s3*t23 - L_2*(s3*t40 + c3*t41)) + 0.5*qd3*t32, -(qd3*L_2*s3*t2 + 0.5*(t44 - qd2*t32)), 0.0, qd1*t38 + 0.5*qd2*t31, -(qd2*t42 - 0.5*t44), 0.0, 0.0, qd1*Lcog4*(m_4*L_1*s4 + t3*t5), 0.0, 0.0, 0.0,)).reshape(4, 4)
 
 
 def kinetic_energy(q, qd, p):
@@ -652,7 +654,7 @@ def regressor(q, qd, qdd, k, g):
     t35 = c3*t13
     t36 = s3*t13
     t37 = s4*qd4*t15
-    return np.array([[0.0, t1, 0.0, qdd1, t31, c2*t24 - t18*L_1, -(t32 + c2*t17), t32 - c2*t5, c2*L_2*t33 + L_1*t33, s2*t30 - c2*(c3*t26 + L_2*t34) - L_1*t34, -(s2*t11 + c2*(t36 - c3*t19)), s2*t20 + c2*(t36 + c3*t12), t31, c4*t24 - (t16 + t22)*L_1, -(t37 + c4*t22), t37 - c4*t16], [0.0, 0.0, 0.0, 0.0, 0.0, t25, t6, qdd2, L_2*(s3*t29 + c3*t30), -(s3*t26 + L_2*(s3*t10 + c3*t21)), t35 + s3*t19, -(t35 - s3*t12), 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t30, -t11, t20, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c4*gz - s4*t23, t14*t15, qdd4]])
+    return np.array((0.0, t1, 0.0, qdd1, t31, c2*t24 - t18*L_1, -(t32 + c2*t17), t32 - c2*t5, c2*L_2*t33 + L_1*t33, s2*t30 - c2*(c3*t26 + L_2*t34) - L_1*t34, -(s2*t11 + c2*(t36 - c3*t19)), s2*t20 + c2*(t36 + c3*t12), t31, c4*t24 - (t16 + t22)*L_1, -(t37 + c4*t22), t37 - c4*t16, 0.0, 0.0, 0.0, 0.0, 0.0, t25, t6, qdd2, L_2*(s3*t29 + c3*t30), -(s3*t26 + L_2*(s3*t10 + c3*t21)), t35 + s3*t19, -(t35 - s3*t12), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t30, -t11, t20, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c4*gz - s4*t23, t14*t15, qdd4,)).reshape(4, 16)
 
 
 def standard_parameters(p):
@@ -668,7 +670,7 @@ def standard_parameters(p):
     t6 = Lcog2*t2
     t7 = Lcog3*t3
     t8 = Lcog4*t4
-    return np.array([m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8])
+    return np.array((m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8,))
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -720,7 +722,7 @@ def base_regressor(q, qd, qdd, k, g):
     t30 = c3*t13
     t31 = s3*t13
     t32 = s4*qd4*t15
-    return np.array([[t1, qdd1, c2*t24 - t18*L_1, -(t28 + c2*t17), t28 - c2*t5, s2*t27 - c2*(c3*t26 + L_2*t29) - L_1*t29, -(s2*t11 + c2*(t31 - c3*t19)), s2*t20 + c2*(t31 + c3*t12), c4*t24 - (t16 + t22)*L_1, -(t32 + c4*t22), t32 - c4*t16], [0.0, 0.0, t25, t6, qdd2, -(s3*t26 + L_2*(s3*t10 + c3*t21)), t30 + s3*t19, -(t30 - s3*t12), 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, t27, -t11, t20, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c4*gz - s4*t23, t14*t15, qdd4]])
+    return np.array((t1, qdd1, c2*t24 - t18*L_1, -(t28 + c2*t17), t28 - c2*t5, s2*t27 - c2*(c3*t26 + L_2*t29) - L_1*t29, -(s2*t11 + c2*(t31 - c3*t19)), s2*t20 + c2*(t31 + c3*t12), c4*t24 - (t16 + t22)*L_1, -(t32 + c4*t22), t32 - c4*t16, 0.0, 0.0, t25, t6, qdd2, -(s3*t26 + L_2*(s3*t10 + c3*t21)), t30 + s3*t19, -(t30 - s3*t12), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t27, -t11, t20, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c4*gz - s4*t23, t14*t15, qdd4,)).reshape(4, 11)
 
 
 def base_parameters(p):
@@ -736,7 +738,7 @@ def base_parameters(p):
     t6 = Lcog4*t4
     t7 = L_1*L_1
     t8 = Lcog2*t2 + m_3*L_2*L_2
-    return np.array([L_1*m_3 + L_1*m_2 + t1 + L_1*m_4, m_4*t7 + m_3*t7 + Lcog1*t1 + m_2*t7, t2 + L_2*m_3, t8, t8, t3, t5, t5, t4, t6, t6])
+    return np.array((L_1*m_3 + L_1*m_2 + t1 + L_1*m_4, m_4*t7 + m_3*t7 + Lcog1*t1 + m_2*t7, t2 + L_2*m_3, t8, t8, t3, t5, t5, t4, t6, t6,))
 
 
 def floor_base_regressor(q, qd, qdd, k, g):
@@ -787,7 +789,7 @@ def floor_base_regressor(q, qd, qdd, k, g):
     t29 = c3*t12
     t30 = s3*t12
     t31 = s4*qd4*t14
-    return np.array([[qdd1, c2*t23 - t17*L_1, -(t27 + c2*t16), t27 - c2*t4, s2*t26 - c2*(c3*t25 + L_2*t28) - L_1*t28, -(s2*t10 + c2*(t30 - c3*t18)), s2*t19 + c2*(t30 + c3*t11), c4*t23 - (t15 + t21)*L_1, -(t31 + c4*t21), t31 - c4*t15], [0.0, t24, t5, qdd2, -(s3*t25 + L_2*(s3*t9 + c3*t20)), t29 + s3*t18, -(t29 - s3*t11), 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, t26, -t10, t19, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c4*gz - s4*t22, t13*t14, qdd4]])
+    return np.array((qdd1, c2*t23 - t17*L_1, -(t27 + c2*t16), t27 - c2*t4, s2*t26 - c2*(c3*t25 + L_2*t28) - L_1*t28, -(s2*t10 + c2*(t30 - c3*t18)), s2*t19 + c2*(t30 + c3*t11), c4*t23 - (t15 + t21)*L_1, -(t31 + c4*t21), t31 - c4*t15, 0.0, t24, t5, qdd2, -(s3*t25 + L_2*(s3*t9 + c3*t20)), t29 + s3*t18, -(t29 - s3*t11), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t26, -t10, t19, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c4*gz - s4*t22, t13*t14, qdd4,)).reshape(4, 10)
 
 
 def floor_base_parameters(p):
@@ -802,7 +804,7 @@ def floor_base_parameters(p):
     t5 = Lcog4*t3
     t6 = L_1*L_1
     t7 = Lcog2*t1 + m_3*L_2*L_2
-    return np.array([m_4*t6 + m_3*t6 + Lcog1*Lcog1*m_1 + m_2*t6, t1 + L_2*m_3, t7, t7, t2, t4, t4, t3, t5, t5])
+    return np.array((m_4*t6 + m_3*t6 + Lcog1*Lcog1*m_1 + m_2*t6, t1 + L_2*m_3, t7, t7, t2, t4, t4, t3, t5, t5,))
 
 
 def mass_matrix_many(q, p):

@@ -121,6 +121,8 @@ def _parameters(p, names=None, label="p", harmless=ZEROED):
     motion; k may be given all of p); a name fixed by the spec's values (VALUES), unknown, or ZEROED where
     it would count (pi and V read those as 0) is an error, not a value silently unused."""
     names = PARAMETERS if names is None else names
+    if type(p) in (list, tuple) or (type(p) is np.ndarray and p.dtype.names is None):  # the common case first
+        return _vector(p, len(names), label)
     if type(p) is np.void or (type(p) is np.ndarray and p.dtype.names):
         p = {name: p[name] for name in p.dtype.names}
     if type(p) is not np.ndarray and hasattr(p, "keys"):  # a dict, any Mapping, a pandas Series
@@ -201,7 +203,7 @@ def mass_matrix(q, p):
     t16 = c2*s2
     t17 = s2*t13 + c2*t5*c3*s3
     t18 = s2*t5 - c2*t12 - L_1*t8
-    return np.array([[Lcog1*Lcog1*m_1 + t6*s4*s4 + L_1*L_1*m_4 + t14 + s2*s2*(t5 - t14) - t12*(t16 + t16) + L_1*(t15 + t15 + L_1*(m_2 + m_3)), t17, t18, t7], [t17, t4 + t9 + t11, t13, 0.0], [t18, t13, t5, 0.0], [t7, 0.0, 0.0, t6]])
+    return np.array((Lcog1*Lcog1*m_1 + t6*s4*s4 + L_1*L_1*m_4 + t14 + s2*s2*(t5 - t14) - t12*(t16 + t16) + L_1*(t15 + t15 + L_1*(m_2 + m_3)), t17, t18, t7, t17, t4 + t9 + t11, t13, 0.0, t18, t13, t5, 0.0, t7, 0.0, 0.0, t6,)).reshape(4, 4)
 
 
 def gravity(q, p, g):
@@ -229,7 +231,7 @@ def gravity(q, p, g):
     t8 = Lcog3*t6
     t9 = m_4*(c4*t2 + s4*gz)
     t10 = c3*t5 - s3*t6
-    return np.array([Lcog1*m_1*t2 - (s4*Lcog4*m_4*t1 + L_1*(s4*m_4*(c4*gz - s4*t2) - c4*t9)) + s2*t8 + c2*(Lcog2*t4 - (c3*t7 - L_2*t10)) + L_1*(t4 + t10), Lcog2*m_2*t3 - (s3*t7 - L_2*(s3*t5 + c3*t6)), t8, Lcog4*t9])
+    return np.array((Lcog1*m_1*t2 - (s4*Lcog4*m_4*t1 + L_1*(s4*m_4*(c4*gz - s4*t2) - c4*t9)) + s2*t8 + c2*(Lcog2*t4 - (c3*t7 - L_2*t10)) + L_1*(t4 + t10), Lcog2*m_2*t3 - (s3*t7 - L_2*(s3*t5 + c3*t6)), t8, Lcog4*t9,))
 
 
 def velocity_terms(q, qd, p):
@@ -270,7 +272,7 @@ def velocity_terms(q, qd, p):
     t23 = qd4*t21
     t24 = t3*t21*t22
     t25 = c3*t17 + s3*t18
-    return np.array([s4*Lcog4*(m_4*t4 + t3*(t23 + t23)) - L_1*(s4*t3*(t22*t22 + qd4*qd4) + c4*t24) + s2*t20 - c2*(Lcog2*t11 - (c3*t19 - L_2*t25)) - L_1*(t11 + t25), Lcog2*(m_2*t5 + t1*t9) + s3*t19 - L_2*(s3*t17 - c3*t18), t20, -(Lcog4*t24)])
+    return np.array((s4*Lcog4*(m_4*t4 + t3*(t23 + t23)) - L_1*(s4*t3*(t22*t22 + qd4*qd4) + c4*t24) + s2*t20 - c2*(Lcog2*t11 - (c3*t19 - L_2*t25)) - L_1*(t11 + t25), Lcog2*(m_2*t5 + t1*t9) + s3*t19 - L_2*(s3*t17 - c3*t18), t20, -(Lcog4*t24),))
 
 
 def inverse_dynamics(q, qd, qdd, p, g):
@@ -318,7 +320,7 @@ def inverse_dynamics(q, qd, qdd, p, g):
     t26 = Lcog3*t24
     t27 = m_4*(s4*gz + c4*t15) + t3*(qdd4 - t11*t12)
     t28 = c3*t23 + s3*t24
-    return np.array([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) - (s4*Lcog4*(m_4*t14 - t3*(t13 + t13 + s4*qdd1)) + L_1*(s4*(t3*(t12*t12 + qd4*qd4) + m_4*(c4*gz - s4*t15)) - c4*t27)) + s2*t26 + c2*(Lcog2*t20 + c3*t25 - L_2*t28) + L_1*(t20 - t28), Lcog2*(m_2*t16 + t1*t18) + s3*t25 - L_2*(s3*t23 - c3*t24), t26, Lcog4*t27])
+    return np.array((Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) - (s4*Lcog4*(m_4*t14 - t3*(t13 + t13 + s4*qdd1)) + L_1*(s4*(t3*(t12*t12 + qd4*qd4) + m_4*(c4*gz - s4*t15)) - c4*t27)) + s2*t26 + c2*(Lcog2*t20 + c3*t25 - L_2*t28) + L_1*(t20 - t28), Lcog2*(m_2*t16 + t1*t18) + s3*t25 - L_2*(s3*t23 - c3*t24), t26, Lcog4*t27,))
 
 
 def forward_dynamics(q, qd, tau, p, g):
@@ -404,7 +406,7 @@ def forward_dynamics(q, qd, tau, p, g):
     t56 = t52*t52*(tau4 - Lcog4*t38 + t50*t55 - (t43*t53 - t47*t54))
     t57 = t49*(t55 + t50*t56)
     t58 = t45*(t54 - (t46*t57 - t47*t56))
-    return np.array([t40*(t53 - (t43*t56 + t41*t58 + t42*t57)), t58, t57, t56])
+    return np.array((t40*(t53 - (t43*t56 + t41*t58 + t42*t57)), t58, t57, t56,))
 
 
 def B(q, p):
@@ -448,7 +450,7 @@ def B(q, p):
     t19 = 2.0*L_2
     t20 = 4.0*L_1
     t21 = t3*c2*(1.0 + t15) + s2*s3*2.0*t17
-    return np.array([[-(s2x23*t17 + s23*t18 - (s2x2m3*t17 + s2m3*t18 - (t16*s2x22x3 + t16*s2x2m2x3 + s2x2*0.25*(4.0*m_3*L_2*L_2 - (2.0*t3 - 4.0*Lcog2*t1)) + s2*2.0*L_1*(t1 + t6)))), -((s2m3*t20 + s23*t20 + s2x3*2.0*Lcog3 + s2x2m3*t19 + s2x23*t19 + Lcog3*s2x22x3 - Lcog3*s2x2m2x3)*0.25*t2), Lcog4*Lcog4*m_4*(t4 + t4), t3*c2*(1.0 - t15), 0.0, 0.0], [0.0, -t21, 0.0, t3*s2x3, 0.0, 0.0], [t21, 0.0, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]])
+    return np.array((-(s2x23*t17 + s23*t18 - (s2x2m3*t17 + s2m3*t18 - (t16*s2x22x3 + t16*s2x2m2x3 + s2x2*0.25*(4.0*m_3*L_2*L_2 - (2.0*t3 - 4.0*Lcog2*t1)) + s2*2.0*L_1*(t1 + t6)))), -((s2m3*t20 + s23*t20 + s2x3*2.0*Lcog3 + s2x2m3*t19 + s2x23*t19 + Lcog3*s2x22x3 - Lcog3*s2x2m2x3)*0.25*t2), Lcog4*Lcog4*m_4*(t4 + t4), t3*c2*(1.0 - t15), 0.0, 0.0, 0.0, -t21, 0.0, t3*s2x3, 0.0, 0.0, t21, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,)).reshape(4, 6)
 
 
 def C(q, p):
@@ -482,7 +484,7 @@ def C(q, p):
     t17 = t1*c3*s3
     t18 = Lcog3*t17
     t19 = c3*t16 - s3*t17
-    return np.array([[s4*Lcog4*L_1*m_4 - L_1*(s4*t2*s4*s4 + c4*t14) + s2*t13 + c2*(c3*t12 + L_2*t15) + L_1*t15, -(s2*t18 - c2*(c3*t7 - L_2*t19) + L_1*t19), -(c2*L_2*t3 + L_1*t3), -(L_1*s4*t2)], [Lcog2*(m_2*t8 + Lcog2*m_2*t4) + s3*t12 + L_2*(s3*t10 + c3*t11), s3*t7 - L_2*(s3*t16 + c3*t17), -(L_2*s3*t1), 0.0], [t13, -t18, 0.0, 0.0], [-(Lcog4*t14), 0.0, 0.0, 0.0]])
+    return np.array((s4*Lcog4*L_1*m_4 - L_1*(s4*t2*s4*s4 + c4*t14) + s2*t13 + c2*(c3*t12 + L_2*t15) + L_1*t15, -(s2*t18 - c2*(c3*t7 - L_2*t19) + L_1*t19), -(c2*L_2*t3 + L_1*t3), -(L_1*s4*t2), Lcog2*(m_2*t8 + Lcog2*m_2*t4) + s3*t12 + L_2*(s3*t10 + c3*t11), s3*t7 - L_2*(s3*t16 + c3*t17), -(L_2*s3*t1), 0.0, t13, -t18, 0.0, 0.0, -(Lcog4*t14), 0.0, 0.0, 0.0,)).reshape(4, 4)
 
 
 def coriolis_matrix(q, qd, p):
@@ -551,7 +553,7 @@ def coriolis_matrix(q, qd, p):
     t43 = Lcog3*t42
     t44 = c3*t41 - s3*t42
     t45 = qd1*t31
-    return np.array([[qd1*(s4*Lcog4*L_1*m_4 - L_1*(s4*t3*s4*s4 + c4*t39) + s2*t38 + c2*(c3*t37 + L_2*t40) + L_1*t40) + 0.5*(qd4*t29 - (qd2*t27 + qd3*t28)), -(qd2*(s2*t43 - c2*(c3*t23 - L_2*t44) + L_1*t44) + 0.5*(qd1*t27 - qd3*t30)), -(qd3*(c2*L_2*t6 + L_1*t6) + 0.5*(qd1*t28 - qd2*t30)), -(qd4*L_1*s4*t3 - 0.5*qd1*t29)], [qd1*(Lcog2*(m_2*t33 + t1*t11) + s3*t37 + L_2*(s3*t35 + c3*t36)) - 0.5*qd3*t31, qd2*(s3*t23 - L_2*(s3*t41 + c3*t42)) + 0.5*qd3*t32, -(qd3*L_2*s3*t2 + 0.5*(t45 - qd2*t32)), 0.0], [qd1*t38 + 0.5*qd2*t31, -(qd2*t43 - 0.5*t45), 0.0, 0.0], [-(qd1*Lcog4*t39), 0.0, 0.0, 0.0]])
+    return np.array((qd1*(s4*Lcog4*L_1*m_4 - L_1*(s4*t3*s4*s4 + c4*t39) + s2*t38 + c2*(c3*t37 + L_2*t40) + L_1*t40) + 0.5*(qd4*t29 - (qd2*t27 + qd3*t28)), -(qd2*(s2*t43 - c2*(c3*t23 - L_2*t44) + L_1*t44) + 0.5*(qd1*t27 - qd3*t30)), -(qd3*(c2*L_2*t6 + L_1*t6) + 0.5*(qd1*t28 - qd2*t30)), -(qd4*L_1*s4*t3 - 0.5*qd1*t29), qd1*(Lcog2*(m_2*t33 + t1*t11) + s3*t37 + L_2*(s3*t35 + c3*t36)) - 0.5*qd3*t31, qd2*(s3*t23 - L_2*(s3*t41 + c3*t42)) + 0.5*qd3*t32, -(qd3*L_2*s3*t2 + 0.5*(t45 - qd2*t32)), 0.0, qd1*t38 + 0.5*qd2*t31, -(qd2*t43 - 0.5*t45), 0.0, 0.0, -(qd1*Lcog4*t39), 0.0, 0.0, 0.0,)).reshape(4, 4)
 
 
 def kinetic_energy(q, qd, p):
@@ -663,7 +665,7 @@ def regressor(q, qd, qdd, k, g):
     t35 = c3*t13
     t36 = s3*t13
     t37 = c4*qd4*t15
-    return np.array([[0.0, t1, 0.0, qdd1, L_1*t24, c2*t24 - t19*L_1, -(t32 + c2*t18), t32 - c2*t5, c2*L_2*t33 + L_1*t33, s2*t30 - c2*(c3*t26 + L_2*t34) - L_1*t34, -(s2*t11 + c2*(t36 - c3*t20)), s2*t21 + c2*(t36 + c3*t12), -(L_1*(s4*(c4*gz - s4*t24) - c4*t31)), -(s4*t23 + L_1*(s4*(t15*t15 + qd4*qd4) - c4*(qdd4 - t17))), t37 + s4*(t16 + s4*qdd1), -(t37 - s4*t16)], [0.0, 0.0, 0.0, 0.0, 0.0, t25, t6, qdd2, L_2*(s3*t29 + c3*t30), -(s3*t26 + L_2*(s3*t10 + c3*t22)), t35 + s3*t20, -(t35 - s3*t12), 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t30, -t11, t21, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t31, -t17, qdd4]])
+    return np.array((0.0, t1, 0.0, qdd1, L_1*t24, c2*t24 - t19*L_1, -(t32 + c2*t18), t32 - c2*t5, c2*L_2*t33 + L_1*t33, s2*t30 - c2*(c3*t26 + L_2*t34) - L_1*t34, -(s2*t11 + c2*(t36 - c3*t20)), s2*t21 + c2*(t36 + c3*t12), -(L_1*(s4*(c4*gz - s4*t24) - c4*t31)), -(s4*t23 + L_1*(s4*(t15*t15 + qd4*qd4) - c4*(qdd4 - t17))), t37 + s4*(t16 + s4*qdd1), -(t37 - s4*t16), 0.0, 0.0, 0.0, 0.0, 0.0, t25, t6, qdd2, L_2*(s3*t29 + c3*t30), -(s3*t26 + L_2*(s3*t10 + c3*t22)), t35 + s3*t20, -(t35 - s3*t12), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t30, -t11, t21, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t31, -t17, qdd4,)).reshape(4, 16)
 
 
 def standard_parameters(p):
@@ -679,7 +681,7 @@ def standard_parameters(p):
     t6 = Lcog2*t2
     t7 = Lcog3*t3
     t8 = Lcog4*t4
-    return np.array([m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8])
+    return np.array((m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8,))
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -731,7 +733,7 @@ def base_regressor(q, qd, qdd, k, g):
     t30 = c3*t13
     t31 = s3*t13
     t32 = c4*qd4*t15
-    return np.array([[t1, qdd1, c2*t24 - t19*L_1, -(t28 + c2*t18), t28 - c2*t5, s2*t27 - c2*(c3*t26 + L_2*t29) - L_1*t29, -(s2*t11 + c2*(t31 - c3*t20)), s2*t21 + c2*(t31 + c3*t12), -(s4*t23 + L_1*(s4*(t15*t15 + qd4*qd4) - c4*(qdd4 - t17))), t32 + s4*(t16 + s4*qdd1), -(t32 - s4*t16)], [0.0, 0.0, t25, t6, qdd2, -(s3*t26 + L_2*(s3*t10 + c3*t22)), t30 + s3*t20, -(t30 - s3*t12), 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, t27, -t11, t21, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, s4*gz + c4*t24, -t17, qdd4]])
+    return np.array((t1, qdd1, c2*t24 - t19*L_1, -(t28 + c2*t18), t28 - c2*t5, s2*t27 - c2*(c3*t26 + L_2*t29) - L_1*t29, -(s2*t11 + c2*(t31 - c3*t20)), s2*t21 + c2*(t31 + c3*t12), -(s4*t23 + L_1*(s4*(t15*t15 + qd4*qd4) - c4*(qdd4 - t17))), t32 + s4*(t16 + s4*qdd1), -(t32 - s4*t16), 0.0, 0.0, t25, t6, qdd2, -(s3*t26 + L_2*(s3*t10 + c3*t22)), t30 + s3*t20, -(t30 - s3*t12), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t27, -t11, t21, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, s4*gz + c4*t24, -t17, qdd4,)).reshape(4, 11)
 
 
 def base_parameters(p):
@@ -747,7 +749,7 @@ def base_parameters(p):
     t6 = Lcog4*t4
     t7 = L_1*L_1
     t8 = Lcog2*t2 + m_3*L_2*L_2
-    return np.array([L_1*m_3 + t1 + L_1*m_4 + L_1*m_2, m_4*t7 + m_3*t7 + Lcog1*t1 + m_2*t7, t2 + L_2*m_3, t8, t8, t3, t5, t5, t4, t6, t6])
+    return np.array((L_1*m_3 + t1 + L_1*m_4 + L_1*m_2, m_4*t7 + m_3*t7 + Lcog1*t1 + m_2*t7, t2 + L_2*m_3, t8, t8, t3, t5, t5, t4, t6, t6,))
 
 
 def floor_base_regressor(q, qd, qdd, k, g):
@@ -798,7 +800,7 @@ def floor_base_regressor(q, qd, qdd, k, g):
     t29 = c3*t12
     t30 = s3*t12
     t31 = c4*qd4*t14
-    return np.array([[qdd1, c2*t23 - t18*L_1, -(t27 + c2*t17), t27 - c2*t4, s2*t26 - c2*(c3*t25 + L_2*t28) - L_1*t28, -(s2*t10 + c2*(t30 - c3*t19)), s2*t20 + c2*(t30 + c3*t11), -(s4*t22 + L_1*(s4*(t14*t14 + qd4*qd4) - c4*(qdd4 - t16))), t31 + s4*(t15 + s4*qdd1), -(t31 - s4*t15)], [0.0, t24, t5, qdd2, -(s3*t25 + L_2*(s3*t9 + c3*t21)), t29 + s3*t19, -(t29 - s3*t11), 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, t26, -t10, t20, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, s4*gz + c4*t23, -t16, qdd4]])
+    return np.array((qdd1, c2*t23 - t18*L_1, -(t27 + c2*t17), t27 - c2*t4, s2*t26 - c2*(c3*t25 + L_2*t28) - L_1*t28, -(s2*t10 + c2*(t30 - c3*t19)), s2*t20 + c2*(t30 + c3*t11), -(s4*t22 + L_1*(s4*(t14*t14 + qd4*qd4) - c4*(qdd4 - t16))), t31 + s4*(t15 + s4*qdd1), -(t31 - s4*t15), 0.0, t24, t5, qdd2, -(s3*t25 + L_2*(s3*t9 + c3*t21)), t29 + s3*t19, -(t29 - s3*t11), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t26, -t10, t20, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, s4*gz + c4*t23, -t16, qdd4,)).reshape(4, 10)
 
 
 def floor_base_parameters(p):
@@ -813,7 +815,7 @@ def floor_base_parameters(p):
     t5 = Lcog4*t3
     t6 = L_1*L_1
     t7 = Lcog2*t1 + m_3*L_2*L_2
-    return np.array([m_4*t6 + m_3*t6 + Lcog1*Lcog1*m_1 + m_2*t6, t1 + L_2*m_3, t7, t7, t2, t4, t4, t3, t5, t5])
+    return np.array((m_4*t6 + m_3*t6 + Lcog1*Lcog1*m_1 + m_2*t6, t1 + L_2*m_3, t7, t7, t2, t4, t4, t3, t5, t5,))
 
 
 def mass_matrix_many(q, p):

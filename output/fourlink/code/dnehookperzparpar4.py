@@ -118,6 +118,8 @@ def _parameters(p, names=None, label="p", harmless=ZEROED):
     motion; k may be given all of p); a name fixed by the spec's values (VALUES), unknown, or ZEROED where
     it would count (pi and V read those as 0) is an error, not a value silently unused."""
     names = PARAMETERS if names is None else names
+    if type(p) in (list, tuple) or (type(p) is np.ndarray and p.dtype.names is None):  # the common case first
+        return _vector(p, len(names), label)
     if type(p) is np.void or (type(p) is np.ndarray and p.dtype.names):
         p = {name: p[name] for name in p.dtype.names}
     if type(p) is not np.ndarray and hasattr(p, "keys"):  # a dict, any Mapping, a pandas Series
@@ -197,7 +199,7 @@ def mass_matrix(q, p):
     t16 = t5 + L_2*t8
     t17 = -(L_1*(t13 - c2*t8))
     t18 = t6 + L_1*t7
-    return np.array([[Lcog1*Lcog1*m_1 + t6 + L_1*(t7 + t7 + L_1*m_4) + t10 - (s2*s2*(t10 - (t4 + t5 - t10 + t12)) - (t5*c3*s3 + L_2*t9)*(t14 + t14)) + L_1*L_1*(m_2 + m_3), t15, t17, t18], [t15, t4 + t5 + t12, t16, 0.0], [t17, t16, t5, 0.0], [t18, 0.0, 0.0, t6]])
+    return np.array((Lcog1*Lcog1*m_1 + t6 + L_1*(t7 + t7 + L_1*m_4) + t10 - (s2*s2*(t10 - (t4 + t5 - t10 + t12)) - (t5*c3*s3 + L_2*t9)*(t14 + t14)) + L_1*L_1*(m_2 + m_3), t15, t17, t18, t15, t4 + t5 + t12, t16, 0.0, t17, t16, t5, 0.0, t18, 0.0, 0.0, t6,)).reshape(4, 4)
 
 
 def gravity(q, p, g):
@@ -224,7 +226,7 @@ def gravity(q, p, g):
     t6 = t1*(s2*c3 + c2*s3)
     t7 = t6 + s4*t2 + t5
     t8 = c4*t2 + L_1*m_3 + L_1*m_2 + Lcog1*m_1 + L_1*m_4
-    return np.array([-(gx*(c1*t7 + s1*t8) - gy*(c1*t8 - s1*t7)), gz*(t5 + t6) - (gx*s1*t4 - gy*c1*t4), gz*t6 - (gx*t1*s1*c23 - gy*t1*c1*c23), -(gx*t2*(s1*c4 + c1*s4) - gy*t2*(c1*c4 - s1*s4))])
+    return np.array((-(gx*(c1*t7 + s1*t8) - gy*(c1*t8 - s1*t7)), gz*(t5 + t6) - (gx*s1*t4 - gy*c1*t4), gz*t6 - (gx*t1*s1*c23 - gy*t1*c1*c23), -(gx*t2*(s1*c4 + c1*s4) - gy*t2*(c1*c4 - s1*s4)),))
 
 
 def velocity_terms(q, qd, p):
@@ -261,7 +263,7 @@ def velocity_terms(q, qd, p):
     t16 = 2.0*t13
     t17 = qd2*qd3
     t18 = qd3*qd3
-    return np.array([-(t12*qd4*qd4 + s23*t10*t18 + t7*L_1*(s2*(t1 + t4) + t2*s23) + s23*2.0*t10*t17 + s4*2.0*t11*qd1*qd4 - ((s2x23*t16 + s2x2*t8 + t3*s2x22x3)*qd1*qd2 - t2*t15*qd1*qd3)), -(t14*t18 + s3*t16*t17 + t6*(s2x23*t13 + s2x2*0.5*t8 + s2x22x3*0.5*t3)), t6*t15*0.5*t2 + t7*t14, t6*t12])
+    return np.array((-(t12*qd4*qd4 + s23*t10*t18 + t7*L_1*(s2*(t1 + t4) + t2*s23) + s23*2.0*t10*t17 + s4*2.0*t11*qd1*qd4 - ((s2x23*t16 + s2x2*t8 + t3*s2x22x3)*qd1*qd2 - t2*t15*qd1*qd3)), -(t14*t18 + s3*t16*t17 + t6*(s2x23*t13 + s2x2*0.5*t8 + s2x22x3*0.5*t3)), t6*t15*0.5*t2 + t7*t14, t6*t12,))
 
 
 def inverse_dynamics(q, qd, qdd, p, g):
@@ -311,7 +313,7 @@ def inverse_dynamics(q, qd, qdd, p, g):
     t28 = m_4*(c4*t14 - s4*t13) + t3*(qdd1 + qdd4)
     t29 = Lcog4*t28
     t30 = s3*t23 - c3*t24
-    return np.array([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + t29 - L_1*(s4*(t3*t12*t12 - m_4*(c4*t13 + s4*t14)) - c4*t28) - (c2*s3*t26 + s2*(Lcog2*(m_2*t13 - t1*t19) + c3*t26 + L_2*t25) + L_1*(s2*(t1*t8 + m_2*t15 + c3*t23 + s3*t24) - c2*(t20 - t30))), Lcog2*t20 + t27 - L_2*t30, t27, t29])
+    return np.array((Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + t29 - L_1*(s4*(t3*t12*t12 - m_4*(c4*t13 + s4*t14)) - c4*t28) - (c2*s3*t26 + s2*(Lcog2*(m_2*t13 - t1*t19) + c3*t26 + L_2*t25) + L_1*(s2*(t1*t8 + m_2*t15 + c3*t23 + s3*t24) - c2*(t20 - t30))), Lcog2*t20 + t27 - L_2*t30, t27, t29,))
 
 
 def forward_dynamics(q, qd, tau, p, g):
@@ -398,7 +400,7 @@ def forward_dynamics(q, qd, tau, p, g):
     t57 = t53*t53*(tau4 - t39 - (t51*t56 + t44*t54 - t48*t55))
     t58 = t50*(t56 - t51*t57)
     t59 = t46*(t55 - (t47*t58 - t48*t57))
-    return np.array([t41*(t54 - (t44*t57 + t42*t59 - t43*t58)), t59, t58, t57])
+    return np.array((t41*(t54 - (t44*t57 + t42*t59 - t43*t58)), t59, t58, t57,))
 
 
 def B(q, p):
@@ -419,7 +421,7 @@ def B(q, p):
     s2x23 = c3*s2x2 - s3*t3
     s2x22x3 = c3*s2x23 - s3*(c3*t3 + s3*s2x2)
     t4 = 2.0*Lcog3*L_2*m_3
-    return np.array([[s2x23*t4 + s2x2*(Lcog2*Lcog2*m_2 + m_3*L_2*L_2) + Lcog3*t1*s2x22x3, -(t1*(L_2*s3 - (L_2*s2x23 + Lcog3*s2x22x3))), -(s4*2.0*Lcog4*L_1*m_4), -((s2*c3 + c2*s3)*2.0*Lcog3*L_1*m_3), 0.0, 0.0], [0.0, 0.0, 0.0, -(s3*t4), 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]])
+    return np.array((s2x23*t4 + s2x2*(Lcog2*Lcog2*m_2 + m_3*L_2*L_2) + Lcog3*t1*s2x22x3, -(t1*(L_2*s3 - (L_2*s2x23 + Lcog3*s2x22x3))), -(s4*2.0*Lcog4*L_1*m_4), -((s2*c3 + c2*s3)*2.0*Lcog3*L_1*m_3), 0.0, 0.0, 0.0, 0.0, 0.0, -(s3*t4), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,)).reshape(4, 6)
 
 
 def C(q, p):
@@ -445,7 +447,7 @@ def C(q, p):
     t6 = s4*Lcog4*L_1*m_4
     t7 = Lcog3*t3
     t8 = s3*t7
-    return np.array([[0.0, -(L_1*(s2*(t1 + t3) + t2*s23)), -(s23*Lcog3*L_1*m_3), -t6], [-(s2x23*t7 + s2x2*0.5*(Lcog2*t1 + m_3*L_2*L_2) + s2x22x3*0.5*Lcog3*t2), 0.0, -t8, 0.0], [(L_2*s3 - (L_2*s2x23 + Lcog3*s2x22x3))*0.5*t2, t8, 0.0, 0.0], [t6, 0.0, 0.0, 0.0]])
+    return np.array((0.0, -(L_1*(s2*(t1 + t3) + t2*s23)), -(s23*Lcog3*L_1*m_3), -t6, -(s2x23*t7 + s2x2*0.5*(Lcog2*t1 + m_3*L_2*L_2) + s2x22x3*0.5*Lcog3*t2), 0.0, -t8, 0.0, (L_2*s3 - (L_2*s2x23 + Lcog3*s2x22x3))*0.5*t2, t8, 0.0, 0.0, t6, 0.0, 0.0, 0.0,)).reshape(4, 4)
 
 
 def coriolis_matrix(q, qd, p):
@@ -483,7 +485,7 @@ def coriolis_matrix(q, qd, p):
     t17 = s4*2.0*t9
     t18 = s23*2.0*t8
     t19 = s3*t14
-    return np.array([[-(0.5*(qd4*t17 - (qd2*t15 - qd3*t16))), -(qd2*L_1*(s2*(t1 + t4) + t2*s23) - 0.5*(qd1*t15 - qd3*t18)), -(qd3*s23*t8 + 0.5*(qd1*t16 + qd2*t18)), -(qd4*t10 + 0.5*qd1*t17)], [-(qd1*(s2x23*t11 + s2x2*0.5*t6 + s2x22x3*0.5*t3)), -(0.5*qd3*t19), -(qd3*t12 + 0.5*qd2*t19), 0.0], [qd1*t13*0.5*t2, qd2*t12, 0.0, 0.0], [qd1*t10, 0.0, 0.0, 0.0]])
+    return np.array((-(0.5*(qd4*t17 - (qd2*t15 - qd3*t16))), -(qd2*L_1*(s2*(t1 + t4) + t2*s23) - 0.5*(qd1*t15 - qd3*t18)), -(qd3*s23*t8 + 0.5*(qd1*t16 + qd2*t18)), -(qd4*t10 + 0.5*qd1*t17), -(qd1*(s2x23*t11 + s2x2*0.5*t6 + s2x22x3*0.5*t3)), -(0.5*qd3*t19), -(qd3*t12 + 0.5*qd2*t19), 0.0, qd1*t13*0.5*t2, qd2*t12, 0.0, 0.0, qd1*t10, 0.0, 0.0, 0.0,)).reshape(4, 4)
 
 
 def kinetic_energy(q, qd, p):
@@ -593,7 +595,7 @@ def regressor(q, qd, qdd, k, g):
     t35 = s3*t11 + c3*t21
     t36 = c3*t15
     t37 = s3*t15
-    return np.array([[0.0, t1, 0.0, qdd1, -(L_1*(s2*t25 - c2*t26)), -(s2*t23 + L_1*(s2*t6 - c2*t18)), t33 + s2*t17, -(t33 - s2*t5), -(s2*L_2*t29 + L_1*(s2*(c3*t30 + s3*t31) + c2*t34)), -(c2*s3*t29 + s2*(c3*t29 - (t14 + t19)*L_2) + L_1*(s2*(c3*t11 - s3*t21) + c2*t35)), c2*(t36 + s3*t19) - s2*(t37 - c3*t19), -(c2*(t36 - s3*t14) - s2*(t37 + c3*t14)), L_1*(s4*(c4*t23 + s4*t24) + c4*t32), t32 - L_1*(s4*t16*t16 - c4*t22), 0.0, t22], [0.0, 0.0, 0.0, 0.0, 0.0, t26, -t7, qdd2, -(L_2*t34), t31 - L_2*t35, t13, t20, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t31, t13, t20, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t32, 0.0, t22]])
+    return np.array((0.0, t1, 0.0, qdd1, -(L_1*(s2*t25 - c2*t26)), -(s2*t23 + L_1*(s2*t6 - c2*t18)), t33 + s2*t17, -(t33 - s2*t5), -(s2*L_2*t29 + L_1*(s2*(c3*t30 + s3*t31) + c2*t34)), -(c2*s3*t29 + s2*(c3*t29 - (t14 + t19)*L_2) + L_1*(s2*(c3*t11 - s3*t21) + c2*t35)), c2*(t36 + s3*t19) - s2*(t37 - c3*t19), -(c2*(t36 - s3*t14) - s2*(t37 + c3*t14)), L_1*(s4*(c4*t23 + s4*t24) + c4*t32), t32 - L_1*(s4*t16*t16 - c4*t22), 0.0, t22, 0.0, 0.0, 0.0, 0.0, 0.0, t26, -t7, qdd2, -(L_2*t34), t31 - L_2*t35, t13, t20, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t31, t13, t20, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t32, 0.0, t22,)).reshape(4, 16)
 
 
 def standard_parameters(p):
@@ -609,7 +611,7 @@ def standard_parameters(p):
     t6 = Lcog2*t2
     t7 = Lcog3*t3
     t8 = Lcog4*t4
-    return np.array([m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8])
+    return np.array((m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8,))
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -661,7 +663,7 @@ def base_regressor(q, qd, qdd, k, g):
     t30 = s3*t11 + c3*t21
     t31 = c3*t15
     t32 = s3*t15
-    return np.array([[t1, qdd1, -(s2*t23 + L_1*(s2*t6 - c2*t18)), t29 + s2*t17, -(t29 - s2*t5), -(c2*s3*t26 + s2*(c3*t26 - (t14 + t19)*L_2) + L_1*(s2*(c3*t11 - s3*t21) + c2*t30)), c2*(t31 + s3*t19) - s2*(t32 - c3*t19), -(c2*(t31 - s3*t14) - s2*(t32 + c3*t14)), t28 - L_1*(s4*t16*t16 - c4*t22), t22], [0.0, 0.0, t25, -t7, qdd2, t27 - L_2*t30, t13, t20, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, t27, t13, t20, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t28, t22]])
+    return np.array((t1, qdd1, -(s2*t23 + L_1*(s2*t6 - c2*t18)), t29 + s2*t17, -(t29 - s2*t5), -(c2*s3*t26 + s2*(c3*t26 - (t14 + t19)*L_2) + L_1*(s2*(c3*t11 - s3*t21) + c2*t30)), c2*(t31 + s3*t19) - s2*(t32 - c3*t19), -(c2*(t31 - s3*t14) - s2*(t32 + c3*t14)), t28 - L_1*(s4*t16*t16 - c4*t22), t22, 0.0, 0.0, t25, -t7, qdd2, t27 - L_2*t30, t13, t20, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t27, t13, t20, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t28, t22,)).reshape(4, 10)
 
 
 def base_parameters(p):
@@ -676,7 +678,7 @@ def base_parameters(p):
     t5 = Lcog3*t3
     t6 = L_1*L_1
     t7 = Lcog2*t2 + m_3*L_2*L_2
-    return np.array([L_1*m_3 + L_1*m_2 + t1 + L_1*m_4, m_4*t6 + m_3*t6 + Lcog1*t1 + m_2*t6, t2 + L_2*m_3, t7, t7, t3, t5, t5, t4, Lcog4*t4])
+    return np.array((L_1*m_3 + L_1*m_2 + t1 + L_1*m_4, m_4*t6 + m_3*t6 + Lcog1*t1 + m_2*t6, t2 + L_2*m_3, t7, t7, t3, t5, t5, t4, Lcog4*t4,))
 
 
 def floor_base_regressor(q, qd, qdd, k, g):
@@ -727,7 +729,7 @@ def floor_base_regressor(q, qd, qdd, k, g):
     t29 = s3*t10 + c3*t20
     t30 = c3*t14
     t31 = s3*t14
-    return np.array([[qdd1, -(s2*t22 + L_1*(s2*t5 - c2*t17)), t28 + s2*t16, -(t28 - s2*t4), -(c2*s3*t25 + s2*(c3*t25 - (t13 + t18)*L_2) + L_1*(s2*(c3*t10 - s3*t20) + c2*t29)), c2*(t30 + s3*t18) - s2*(t31 - c3*t18), -(c2*(t30 - s3*t13) - s2*(t31 + c3*t13)), t27 - L_1*(s4*t15*t15 - c4*t21), t21], [0.0, t24, -t6, qdd2, t26 - L_2*t29, t12, t19, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, t26, t12, t19, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t27, t21]])
+    return np.array((qdd1, -(s2*t22 + L_1*(s2*t5 - c2*t17)), t28 + s2*t16, -(t28 - s2*t4), -(c2*s3*t25 + s2*(c3*t25 - (t13 + t18)*L_2) + L_1*(s2*(c3*t10 - s3*t20) + c2*t29)), c2*(t30 + s3*t18) - s2*(t31 - c3*t18), -(c2*(t30 - s3*t13) - s2*(t31 + c3*t13)), t27 - L_1*(s4*t15*t15 - c4*t21), t21, 0.0, t24, -t6, qdd2, t26 - L_2*t29, t12, t19, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t26, t12, t19, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t27, t21,)).reshape(4, 9)
 
 
 def floor_base_parameters(p):
@@ -741,7 +743,7 @@ def floor_base_parameters(p):
     t4 = Lcog3*t2
     t5 = L_1*L_1
     t6 = Lcog2*t1 + m_3*L_2*L_2
-    return np.array([m_4*t5 + m_3*t5 + Lcog1*Lcog1*m_1 + m_2*t5, t1 + L_2*m_3, t6, t6, t2, t4, t4, t3, Lcog4*t3])
+    return np.array((m_4*t5 + m_3*t5 + Lcog1*Lcog1*m_1 + m_2*t5, t1 + L_2*m_3, t6, t6, t2, t4, t4, t3, Lcog4*t3,))
 
 
 def mass_matrix_many(q, p):

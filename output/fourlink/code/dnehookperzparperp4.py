@@ -118,6 +118,8 @@ def _parameters(p, names=None, label="p", harmless=ZEROED):
     motion; k may be given all of p); a name fixed by the spec's values (VALUES), unknown, or ZEROED where
     it would count (pi and V read those as 0) is an error, not a value silently unused."""
     names = PARAMETERS if names is None else names
+    if type(p) in (list, tuple) or (type(p) is np.ndarray and p.dtype.names is None):  # the common case first
+        return _vector(p, len(names), label)
     if type(p) is np.void or (type(p) is np.ndarray and p.dtype.names):
         p = {name: p[name] for name in p.dtype.names}
     if type(p) is not np.ndarray and hasattr(p, "keys"):  # a dict, any Mapping, a pandas Series
@@ -197,7 +199,7 @@ def mass_matrix(q, p):
     t15 = L_1*(c2*(t1 + t8 + t11) - t13)
     t16 = t5 + L_2*t8
     t17 = -(L_1*(t13 - c2*t8))
-    return np.array([[Lcog1*Lcog1*m_1 + t6 - t6*s4*s4 + L_1*(t7 + t7 + L_1*m_4) + t10 - (s2*s2*(t10 - (t4 + t5 - t10 + t12)) - (t5*c3*s3 + L_2*t9)*(t14 + t14)) + L_1*L_1*(m_2 + m_3), t15, t17, 0.0], [t15, t4 + t5 + t12, t16, 0.0], [t17, t16, t5, 0.0], [0.0, 0.0, 0.0, t6]])
+    return np.array((Lcog1*Lcog1*m_1 + t6 - t6*s4*s4 + L_1*(t7 + t7 + L_1*m_4) + t10 - (s2*s2*(t10 - (t4 + t5 - t10 + t12)) - (t5*c3*s3 + L_2*t9)*(t14 + t14)) + L_1*L_1*(m_2 + m_3), t15, t17, 0.0, t15, t4 + t5 + t12, t16, 0.0, t17, t16, t5, 0.0, 0.0, 0.0, 0.0, t6,)).reshape(4, 4)
 
 
 def gravity(q, p, g):
@@ -224,7 +226,7 @@ def gravity(q, p, g):
     t6 = t1*(s2*c3 + c2*s3)
     t7 = s2*t4 + t6
     t8 = t3 + L_1*m_3 + L_1*m_2 + Lcog1*m_1 + L_1*m_4
-    return np.array([-(gx*(c1*t7 + s1*t8) - gy*(c1*t8 - s1*t7)), gz*t7 - (gx*s1*t5 - gy*c1*t5), gz*t6 - (gx*t1*s1*c23 - gy*t1*c1*c23), gz*t3 - (gx*t2*c1*s4 + gy*t2*s1*s4)])
+    return np.array((-(gx*(c1*t7 + s1*t8) - gy*(c1*t8 - s1*t7)), gz*t7 - (gx*s1*t5 - gy*c1*t5), gz*t6 - (gx*t1*s1*c23 - gy*t1*c1*c23), gz*t3 - (gx*t2*c1*s4 + gy*t2*s1*s4),))
 
 
 def velocity_terms(q, qd, p):
@@ -263,7 +265,7 @@ def velocity_terms(q, qd, p):
     t17 = 2.0*t13
     t18 = qd2*qd3
     t19 = qd3*qd3
-    return np.array([-(s23*t12*t19 + t9*L_1*(s2*(t1 + t6) + t2*s23) + s23*2.0*t12*t18 + t3*t16*qd1*qd4 - ((s2x23*t17 + s2x2*t10 + t4*s2x22x3)*qd1*qd2 - t2*t15*qd1*qd3)), -(t14*t19 + s3*t17*t18 + t8*(s2x23*t13 + s2x2*0.5*t10 + s2x22x3*0.5*t4)), t8*t15*0.5*t2 + t9*t14, t8*t16*0.5*t3])
+    return np.array((-(s23*t12*t19 + t9*L_1*(s2*(t1 + t6) + t2*s23) + s23*2.0*t12*t18 + t3*t16*qd1*qd4 - ((s2x23*t17 + s2x2*t10 + t4*s2x22x3)*qd1*qd2 - t2*t15*qd1*qd3)), -(t14*t19 + s3*t17*t18 + t8*(s2x23*t13 + s2x2*0.5*t10 + s2x22x3*0.5*t4)), t8*t15*0.5*t2 + t9*t14, t8*t16*0.5*t3,))
 
 
 def inverse_dynamics(q, qd, qdd, p, g):
@@ -313,7 +315,7 @@ def inverse_dynamics(q, qd, qdd, p, g):
     t28 = Lcog3*t25
     t29 = m_4*t15 - t3*(t13 + t13 - c4*qdd1)
     t30 = s3*t24 - c3*t25
-    return np.array([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + c4*Lcog4*t29 + L_1*t29 - (c2*s3*t27 + s2*(Lcog2*(m_2*t14 - t1*t20) + c3*t27 + L_2*t26) + L_1*(s2*(t1*t8 + m_2*t16 + c3*t24 + s3*t25) - c2*(t21 - t30))), Lcog2*t21 + t28 - L_2*t30, t28, Lcog4*(m_4*(c4*gz - s4*t14) + t3*(qdd4 + t12*c4*qd1))])
+    return np.array((Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + c4*Lcog4*t29 + L_1*t29 - (c2*s3*t27 + s2*(Lcog2*(m_2*t14 - t1*t20) + c3*t27 + L_2*t26) + L_1*(s2*(t1*t8 + m_2*t16 + c3*t24 + s3*t25) - c2*(t21 - t30))), Lcog2*t21 + t28 - L_2*t30, t28, Lcog4*(m_4*(c4*gz - s4*t14) + t3*(qdd4 + t12*c4*qd1)),))
 
 
 def forward_dynamics(q, qd, tau, p, g):
@@ -394,7 +396,7 @@ def forward_dynamics(q, qd, tau, p, g):
     t51 = t45*(tau2 - (Lcog2*t31 - (t38 + L_2*t40)) - t42*t50)
     t52 = t48*t48*(tau3 + t38 + t43*t50 - t46*t51)
     t53 = t45*(t51 - t46*t52)
-    return np.array([t41*(t50 - (t42*t53 - t43*t52)), t53, t52, t49*(tau4 - Lcog4*(t3*t28*c4*qd1 + m_4*(c4*gz - s4*t30)))*t49])
+    return np.array((t41*(t50 - (t42*t53 - t43*t52)), t53, t52, t49*(tau4 - Lcog4*(t3*t28*c4*qd1 + m_4*(c4*gz - s4*t30)))*t49,))
 
 
 def B(q, p):
@@ -417,7 +419,7 @@ def B(q, p):
     s2x23 = c3*s2x2 - s3*t4
     s2x22x3 = c3*s2x23 - s3*(c3*t4 + s3*s2x2)
     t5 = 2.0*Lcog3*L_2*m_3
-    return np.array([[s2x23*t5 + s2x2*(Lcog2*Lcog2*m_2 + m_3*L_2*L_2) + Lcog3*t1*s2x22x3, -(t1*(L_2*s3 - (L_2*s2x23 + Lcog3*s2x22x3))), -(Lcog4*m_4*(Lcog4*(t2 + t2) + s4*2.0*L_1)), -((s2*c3 + c2*s3)*2.0*Lcog3*L_1*m_3), 0.0, 0.0], [0.0, 0.0, 0.0, -(s3*t5), 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]])
+    return np.array((s2x23*t5 + s2x2*(Lcog2*Lcog2*m_2 + m_3*L_2*L_2) + Lcog3*t1*s2x22x3, -(t1*(L_2*s3 - (L_2*s2x23 + Lcog3*s2x22x3))), -(Lcog4*m_4*(Lcog4*(t2 + t2) + s4*2.0*L_1)), -((s2*c3 + c2*s3)*2.0*Lcog3*L_1*m_3), 0.0, 0.0, 0.0, 0.0, 0.0, -(s3*t5), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,)).reshape(4, 6)
 
 
 def C(q, p):
@@ -444,7 +446,7 @@ def C(q, p):
     s23 = s2*c3 + c2*s3
     t7 = Lcog3*t4
     t8 = s3*t7
-    return np.array([[0.0, -(L_1*(s2*(t1 + t4) + t2*s23)), -(s23*Lcog3*L_1*m_3), 0.0], [-(s2x23*t7 + s2x2*0.5*(Lcog2*t1 + m_3*L_2*L_2) + s2x22x3*0.5*Lcog3*t2), 0.0, -t8, 0.0], [(L_2*s3 - (L_2*s2x23 + Lcog3*s2x22x3))*0.5*t2, t8, 0.0, 0.0], [(Lcog4*(t3 + t3) + s4*2.0*L_1)*0.5*Lcog4*m_4, 0.0, 0.0, 0.0]])
+    return np.array((0.0, -(L_1*(s2*(t1 + t4) + t2*s23)), -(s23*Lcog3*L_1*m_3), 0.0, -(s2x23*t7 + s2x2*0.5*(Lcog2*t1 + m_3*L_2*L_2) + s2x22x3*0.5*Lcog3*t2), 0.0, -t8, 0.0, (L_2*s3 - (L_2*s2x23 + Lcog3*s2x22x3))*0.5*t2, t8, 0.0, 0.0, (Lcog4*(t3 + t3) + s4*2.0*L_1)*0.5*Lcog4*m_4, 0.0, 0.0, 0.0,)).reshape(4, 4)
 
 
 def coriolis_matrix(q, qd, p):
@@ -484,7 +486,7 @@ def coriolis_matrix(q, qd, p):
     t18 = t3*t14
     t19 = s23*2.0*t10
     t20 = s3*t15
-    return np.array([[-(0.5*(qd4*t18 - (qd2*t16 - qd3*t17))), -(qd2*L_1*(s2*(t1 + t6) + t2*s23) - 0.5*(qd1*t16 - qd3*t19)), -(qd3*s23*t10 + 0.5*(qd1*t17 + qd2*t19)), -(0.5*qd1*t18)], [-(qd1*(s2x23*t11 + s2x2*0.5*t8 + s2x22x3*0.5*t4)), -(0.5*qd3*t20), -(qd3*t12 + 0.5*qd2*t20), 0.0], [qd1*t13*0.5*t2, qd2*t12, 0.0, 0.0], [qd1*t14*0.5*t3, 0.0, 0.0, 0.0]])
+    return np.array((-(0.5*(qd4*t18 - (qd2*t16 - qd3*t17))), -(qd2*L_1*(s2*(t1 + t6) + t2*s23) - 0.5*(qd1*t16 - qd3*t19)), -(qd3*s23*t10 + 0.5*(qd1*t17 + qd2*t19)), -(0.5*qd1*t18), -(qd1*(s2x23*t11 + s2x2*0.5*t8 + s2x22x3*0.5*t4)), -(0.5*qd3*t20), -(qd3*t12 + 0.5*qd2*t20), 0.0, qd1*t13*0.5*t2, qd2*t12, 0.0, 0.0, qd1*t14*0.5*t3, 0.0, 0.0, 0.0,)).reshape(4, 4)
 
 
 def kinetic_energy(q, qd, p):
@@ -597,7 +599,7 @@ def regressor(q, qd, qdd, k, g):
     t37 = c3*t15
     t38 = s3*t15
     t39 = s4*qd4*t17
-    return np.array([[0.0, t1, 0.0, qdd1, -(L_1*(s2*t27 - c2*t28)), -(s2*t25 + L_1*(s2*t6 - c2*t20)), t34 + s2*t19, -(t34 - s2*t5), -(s2*L_2*t31 + L_1*(s2*(c3*t32 + s3*t33) + c2*t35)), -(c2*s3*t31 + s2*(c3*t31 - (t14 + t21)*L_2) + L_1*(s2*(c3*t11 - s3*t23) + c2*t36)), c2*(t37 + s3*t21) - s2*(t38 - c3*t21), -(c2*(t37 - s3*t14) - s2*(t38 + c3*t14)), L_1*t26, c4*t26 - (t18 + t24)*L_1, -(t39 + c4*t24), t39 - c4*t18], [0.0, 0.0, 0.0, 0.0, 0.0, t28, -t7, qdd2, -(L_2*t35), t33 - L_2*t36, t13, t22, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t33, t13, t22, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c4*gz - s4*t25, t16*t17, qdd4]])
+    return np.array((0.0, t1, 0.0, qdd1, -(L_1*(s2*t27 - c2*t28)), -(s2*t25 + L_1*(s2*t6 - c2*t20)), t34 + s2*t19, -(t34 - s2*t5), -(s2*L_2*t31 + L_1*(s2*(c3*t32 + s3*t33) + c2*t35)), -(c2*s3*t31 + s2*(c3*t31 - (t14 + t21)*L_2) + L_1*(s2*(c3*t11 - s3*t23) + c2*t36)), c2*(t37 + s3*t21) - s2*(t38 - c3*t21), -(c2*(t37 - s3*t14) - s2*(t38 + c3*t14)), L_1*t26, c4*t26 - (t18 + t24)*L_1, -(t39 + c4*t24), t39 - c4*t18, 0.0, 0.0, 0.0, 0.0, 0.0, t28, -t7, qdd2, -(L_2*t35), t33 - L_2*t36, t13, t22, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t33, t13, t22, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c4*gz - s4*t25, t16*t17, qdd4,)).reshape(4, 16)
 
 
 def standard_parameters(p):
@@ -613,7 +615,7 @@ def standard_parameters(p):
     t6 = Lcog2*t2
     t7 = Lcog3*t3
     t8 = Lcog4*t4
-    return np.array([m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8])
+    return np.array((m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8,))
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -667,7 +669,7 @@ def base_regressor(q, qd, qdd, k, g):
     t32 = c3*t15
     t33 = s3*t15
     t34 = s4*qd4*t17
-    return np.array([[t1, qdd1, -(s2*t25 + L_1*(s2*t6 - c2*t20)), t30 + s2*t19, -(t30 - s2*t5), -(c2*s3*t28 + s2*(c3*t28 - (t14 + t21)*L_2) + L_1*(s2*(c3*t11 - s3*t23) + c2*t31)), c2*(t32 + s3*t21) - s2*(t33 - c3*t21), -(c2*(t32 - s3*t14) - s2*(t33 + c3*t14)), c4*t26 - (t18 + t24)*L_1, -(t34 + c4*t24), t34 - c4*t18], [0.0, 0.0, t27, -t7, qdd2, t29 - L_2*t31, t13, t22, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, t29, t13, t22, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c4*gz - s4*t25, t16*t17, qdd4]])
+    return np.array((t1, qdd1, -(s2*t25 + L_1*(s2*t6 - c2*t20)), t30 + s2*t19, -(t30 - s2*t5), -(c2*s3*t28 + s2*(c3*t28 - (t14 + t21)*L_2) + L_1*(s2*(c3*t11 - s3*t23) + c2*t31)), c2*(t32 + s3*t21) - s2*(t33 - c3*t21), -(c2*(t32 - s3*t14) - s2*(t33 + c3*t14)), c4*t26 - (t18 + t24)*L_1, -(t34 + c4*t24), t34 - c4*t18, 0.0, 0.0, t27, -t7, qdd2, t29 - L_2*t31, t13, t22, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t29, t13, t22, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c4*gz - s4*t25, t16*t17, qdd4,)).reshape(4, 11)
 
 
 def base_parameters(p):
@@ -683,7 +685,7 @@ def base_parameters(p):
     t6 = Lcog4*t4
     t7 = L_1*L_1
     t8 = Lcog2*t2 + m_3*L_2*L_2
-    return np.array([L_1*m_3 + L_1*m_2 + t1 + L_1*m_4, m_4*t7 + m_3*t7 + Lcog1*t1 + m_2*t7, t2 + L_2*m_3, t8, t8, t3, t5, t5, t4, t6, t6])
+    return np.array((L_1*m_3 + L_1*m_2 + t1 + L_1*m_4, m_4*t7 + m_3*t7 + Lcog1*t1 + m_2*t7, t2 + L_2*m_3, t8, t8, t3, t5, t5, t4, t6, t6,))
 
 
 def floor_base_regressor(q, qd, qdd, k, g):
@@ -736,7 +738,7 @@ def floor_base_regressor(q, qd, qdd, k, g):
     t31 = c3*t14
     t32 = s3*t14
     t33 = s4*qd4*t16
-    return np.array([[qdd1, -(s2*t24 + L_1*(s2*t5 - c2*t19)), t29 + s2*t18, -(t29 - s2*t4), -(c2*s3*t27 + s2*(c3*t27 - (t13 + t20)*L_2) + L_1*(s2*(c3*t10 - s3*t22) + c2*t30)), c2*(t31 + s3*t20) - s2*(t32 - c3*t20), -(c2*(t31 - s3*t13) - s2*(t32 + c3*t13)), c4*t25 - (t17 + t23)*L_1, -(t33 + c4*t23), t33 - c4*t17], [0.0, t26, -t6, qdd2, t28 - L_2*t30, t12, t21, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, t28, t12, t21, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c4*gz - s4*t24, t15*t16, qdd4]])
+    return np.array((qdd1, -(s2*t24 + L_1*(s2*t5 - c2*t19)), t29 + s2*t18, -(t29 - s2*t4), -(c2*s3*t27 + s2*(c3*t27 - (t13 + t20)*L_2) + L_1*(s2*(c3*t10 - s3*t22) + c2*t30)), c2*(t31 + s3*t20) - s2*(t32 - c3*t20), -(c2*(t31 - s3*t13) - s2*(t32 + c3*t13)), c4*t25 - (t17 + t23)*L_1, -(t33 + c4*t23), t33 - c4*t17, 0.0, t26, -t6, qdd2, t28 - L_2*t30, t12, t21, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t28, t12, t21, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c4*gz - s4*t24, t15*t16, qdd4,)).reshape(4, 10)
 
 
 def floor_base_parameters(p):
@@ -751,7 +753,7 @@ def floor_base_parameters(p):
     t5 = Lcog4*t3
     t6 = L_1*L_1
     t7 = Lcog2*t1 + m_3*L_2*L_2
-    return np.array([m_4*t6 + m_3*t6 + Lcog1*Lcog1*m_1 + m_2*t6, t1 + L_2*m_3, t7, t7, t2, t4, t4, t3, t5, t5])
+    return np.array((m_4*t6 + m_3*t6 + Lcog1*Lcog1*m_1 + m_2*t6, t1 + L_2*m_3, t7, t7, t2, t4, t4, t3, t5, t5,))
 
 
 def mass_matrix_many(q, p):

@@ -118,6 +118,8 @@ def _parameters(p, names=None, label="p", harmless=ZEROED):
     motion; k may be given all of p); a name fixed by the spec's values (VALUES), unknown, or ZEROED where
     it would count (pi and V read those as 0) is an error, not a value silently unused."""
     names = PARAMETERS if names is None else names
+    if type(p) in (list, tuple) or (type(p) is np.ndarray and p.dtype.names is None):  # the common case first
+        return _vector(p, len(names), label)
     if type(p) is np.void or (type(p) is np.ndarray and p.dtype.names):
         p = {name: p[name] for name in p.dtype.names}
     if type(p) is not np.ndarray and hasattr(p, "keys"):  # a dict, any Mapping, a pandas Series
@@ -197,7 +199,7 @@ def mass_matrix(q, p):
     t15 = L_1*(c2*(t1 + t8 + t11) - t13)
     t16 = t5 + L_2*t8
     t17 = -(L_1*(t13 - c2*t8))
-    return np.array([[Lcog1*Lcog1*m_1 + t6*s4*s4 + L_1*L_1*m_4 + t10 - (s2*s2*(t10 - (t4 + t5 - t10 + t12)) - (t5*c3*s3 + L_2*t9)*(t14 + t14)) + L_1*L_1*(m_2 + m_3), t15, t17, t7], [t15, t4 + t5 + t12, t16, 0.0], [t17, t16, t5, 0.0], [t7, 0.0, 0.0, t6]])
+    return np.array((Lcog1*Lcog1*m_1 + t6*s4*s4 + L_1*L_1*m_4 + t10 - (s2*s2*(t10 - (t4 + t5 - t10 + t12)) - (t5*c3*s3 + L_2*t9)*(t14 + t14)) + L_1*L_1*(m_2 + m_3), t15, t17, t7, t15, t4 + t5 + t12, t16, 0.0, t17, t16, t5, 0.0, t7, 0.0, 0.0, t6,)).reshape(4, 4)
 
 
 def gravity(q, p, g):
@@ -225,7 +227,7 @@ def gravity(q, p, g):
     t7 = t1*(s2*c3 + c2*s3)
     t8 = t7 + t3 + t6
     t9 = L_1*m_3 + Lcog1*m_1 + L_1*m_4 + L_1*m_2
-    return np.array([-(gx*(c1*t8 + s1*t9) - gy*(c1*t9 - s1*t8)), gz*(t6 + t7) - (gx*s1*t5 - gy*c1*t5), gz*t7 - (gx*t1*s1*c23 - gy*t1*c1*c23), gz*t3 - (gx*t2*s1*c4 - gy*t2*c1*c4)])
+    return np.array((-(gx*(c1*t8 + s1*t9) - gy*(c1*t9 - s1*t8)), gz*(t6 + t7) - (gx*s1*t5 - gy*c1*t5), gz*t7 - (gx*t1*s1*c23 - gy*t1*c1*c23), gz*t3 - (gx*t2*s1*c4 - gy*t2*c1*c4),))
 
 
 def velocity_terms(q, qd, p):
@@ -264,7 +266,7 @@ def velocity_terms(q, qd, p):
     t16 = 2.0*t13
     t17 = qd2*qd3
     t18 = qd3*qd3
-    return np.array([-(qd4*qd4*s4*Lcog4*L_1*m_4 + s23*t12*t18 + t9*L_1*(s2*(t1 + t6) + t2*s23) + s23*2.0*t12*t17 - (t4*s2x4*qd1*qd4 + (s2x23*t16 + s2x2*t10 + t3*s2x22x3)*qd1*qd2 - t2*t15*qd1*qd3)), -(t14*t18 + s3*t16*t17 + t8*(s2x23*t13 + s2x2*0.5*t10 + s2x22x3*0.5*t3)), t8*t15*0.5*t2 + t9*t14, -(t8*s2x4*0.5*t4)])
+    return np.array((-(qd4*qd4*s4*Lcog4*L_1*m_4 + s23*t12*t18 + t9*L_1*(s2*(t1 + t6) + t2*s23) + s23*2.0*t12*t17 - (t4*s2x4*qd1*qd4 + (s2x23*t16 + s2x2*t10 + t3*s2x22x3)*qd1*qd2 - t2*t15*qd1*qd3)), -(t14*t18 + s3*t16*t17 + t8*(s2x23*t13 + s2x2*0.5*t10 + s2x22x3*0.5*t3)), t8*t15*0.5*t2 + t9*t14, -(t8*s2x4*0.5*t4),))
 
 
 def inverse_dynamics(q, qd, qdd, p, g):
@@ -315,7 +317,7 @@ def inverse_dynamics(q, qd, qdd, p, g):
     t29 = Lcog3*t26
     t30 = m_4*(s4*gz + c4*t16) + t3*(qdd4 - t12*t13)
     t31 = s3*t25 - c3*t26
-    return np.array([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) - (s4*Lcog4*(m_4*t15 - t3*(t14 + t14 + s4*qdd1)) + L_1*(s4*(t3*(t13*t13 + qd4*qd4) + m_4*(c4*gz - s4*t16)) - c4*t30)) - (c2*s3*t28 + s2*(Lcog2*(m_2*t15 - t1*t21) + c3*t28 + L_2*t27) + L_1*(s2*(t1*t8 + m_2*t17 + c3*t25 + s3*t26) - c2*(t22 - t31))), Lcog2*t22 + t29 - L_2*t31, t29, Lcog4*t30])
+    return np.array((Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) - (s4*Lcog4*(m_4*t15 - t3*(t14 + t14 + s4*qdd1)) + L_1*(s4*(t3*(t13*t13 + qd4*qd4) + m_4*(c4*gz - s4*t16)) - c4*t30)) - (c2*s3*t28 + s2*(Lcog2*(m_2*t15 - t1*t21) + c3*t28 + L_2*t27) + L_1*(s2*(t1*t8 + m_2*t17 + c3*t25 + s3*t26) - c2*(t22 - t31))), Lcog2*t22 + t29 - L_2*t31, t29, Lcog4*t30,))
 
 
 def forward_dynamics(q, qd, tau, p, g):
@@ -402,7 +404,7 @@ def forward_dynamics(q, qd, tau, p, g):
     t57 = t53*t53*(tau4 - Lcog4*t39 - (t51*t56 + t44*t54 - t48*t55))
     t58 = t50*(t56 - t51*t57)
     t59 = t46*(t55 - (t47*t58 - t48*t57))
-    return np.array([t41*(t54 - (t44*t57 + t42*t59 - t43*t58)), t59, t58, t57])
+    return np.array((t41*(t54 - (t44*t57 + t42*t59 - t43*t58)), t59, t58, t57,))
 
 
 def B(q, p):
@@ -425,7 +427,7 @@ def B(q, p):
     s2x23 = c3*s2x2 - s3*t4
     s2x22x3 = c3*s2x23 - s3*(c3*t4 + s3*s2x2)
     t5 = 2.0*Lcog3*L_2*m_3
-    return np.array([[s2x23*t5 + s2x2*(Lcog2*Lcog2*m_2 + m_3*L_2*L_2) + Lcog3*t1*s2x22x3, -(t1*(L_2*s3 - (L_2*s2x23 + Lcog3*s2x22x3))), Lcog4*Lcog4*m_4*(t2 + t2), -((s2*c3 + c2*s3)*2.0*Lcog3*L_1*m_3), 0.0, 0.0], [0.0, 0.0, 0.0, -(s3*t5), 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]])
+    return np.array((s2x23*t5 + s2x2*(Lcog2*Lcog2*m_2 + m_3*L_2*L_2) + Lcog3*t1*s2x22x3, -(t1*(L_2*s3 - (L_2*s2x23 + Lcog3*s2x22x3))), Lcog4*Lcog4*m_4*(t2 + t2), -((s2*c3 + c2*s3)*2.0*Lcog3*L_1*m_3), 0.0, 0.0, 0.0, 0.0, 0.0, -(s3*t5), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,)).reshape(4, 6)
 
 
 def C(q, p):
@@ -452,7 +454,7 @@ def C(q, p):
     s23 = s2*c3 + c2*s3
     t7 = Lcog3*t4
     t8 = s3*t7
-    return np.array([[0.0, -(L_1*(s2*(t1 + t4) + t2*s23)), -(s23*Lcog3*L_1*m_3), -(s4*Lcog4*L_1*m_4)], [-(s2x23*t7 + s2x2*0.5*(Lcog2*t1 + m_3*L_2*L_2) + s2x22x3*0.5*Lcog3*t2), 0.0, -t8, 0.0], [(L_2*s3 - (L_2*s2x23 + Lcog3*s2x22x3))*0.5*t2, t8, 0.0, 0.0], [-((t3 + t3)*0.5*Lcog4*Lcog4*m_4), 0.0, 0.0, 0.0]])
+    return np.array((0.0, -(L_1*(s2*(t1 + t4) + t2*s23)), -(s23*Lcog3*L_1*m_3), -(s4*Lcog4*L_1*m_4), -(s2x23*t7 + s2x2*0.5*(Lcog2*t1 + m_3*L_2*L_2) + s2x22x3*0.5*Lcog3*t2), 0.0, -t8, 0.0, (L_2*s3 - (L_2*s2x23 + Lcog3*s2x22x3))*0.5*t2, t8, 0.0, 0.0, -((t3 + t3)*0.5*Lcog4*Lcog4*m_4), 0.0, 0.0, 0.0,)).reshape(4, 4)
 
 
 def coriolis_matrix(q, qd, p):
@@ -492,7 +494,7 @@ def coriolis_matrix(q, qd, p):
     t17 = t4*s2x4
     t18 = s23*2.0*t10
     t19 = s3*t14
-    return np.array([[0.5*(qd4*t17 + qd2*t15 - qd3*t16), -(qd2*L_1*(s2*(t1 + t6) + t2*s23) - 0.5*(qd1*t15 - qd3*t18)), -(qd3*s23*t10 + 0.5*(qd1*t16 + qd2*t18)), -(qd4*s4*Lcog4*L_1*m_4 - 0.5*qd1*t17)], [-(qd1*(s2x23*t11 + s2x2*0.5*t8 + s2x22x3*0.5*t3)), -(0.5*qd3*t19), -(qd3*t12 + 0.5*qd2*t19), 0.0], [qd1*t13*0.5*t2, qd2*t12, 0.0, 0.0], [-(qd1*s2x4*0.5*t4), 0.0, 0.0, 0.0]])
+    return np.array((0.5*(qd4*t17 + qd2*t15 - qd3*t16), -(qd2*L_1*(s2*(t1 + t6) + t2*s23) - 0.5*(qd1*t15 - qd3*t18)), -(qd3*s23*t10 + 0.5*(qd1*t16 + qd2*t18)), -(qd4*s4*Lcog4*L_1*m_4 - 0.5*qd1*t17), -(qd1*(s2x23*t11 + s2x2*0.5*t8 + s2x22x3*0.5*t3)), -(0.5*qd3*t19), -(qd3*t12 + 0.5*qd2*t19), 0.0, qd1*t13*0.5*t2, qd2*t12, 0.0, 0.0, -(qd1*s2x4*0.5*t4), 0.0, 0.0, 0.0,)).reshape(4, 4)
 
 
 def kinetic_energy(q, qd, p):
@@ -605,7 +607,7 @@ def regressor(q, qd, qdd, k, g):
     t38 = c3*t15
     t39 = s3*t15
     t40 = c4*qd4*t17
-    return np.array([[0.0, t1, 0.0, qdd1, -(L_1*(s2*t27 - c2*t28)), -(s2*t25 + L_1*(s2*t6 - c2*t21)), t35 + s2*t20, -(t35 - s2*t5), -(s2*L_2*t31 + L_1*(s2*(c3*t32 + s3*t33) + c2*t36)), -(c2*s3*t31 + s2*(c3*t31 - (t14 + t22)*L_2) + L_1*(s2*(c3*t11 - s3*t24) + c2*t37)), c2*(t38 + s3*t22) - s2*(t39 - c3*t22), -(c2*(t38 - s3*t14) - s2*(t39 + c3*t14)), -(L_1*(s4*(c4*gz - s4*t26) - c4*t34)), -(s4*t25 + L_1*(s4*(t17*t17 + qd4*qd4) - c4*(qdd4 - t19))), t40 + s4*(t18 + s4*qdd1), -(t40 - s4*t18)], [0.0, 0.0, 0.0, 0.0, 0.0, t28, -t7, qdd2, -(L_2*t36), t33 - L_2*t37, t13, t23, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t33, t13, t23, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t34, -t19, qdd4]])
+    return np.array((0.0, t1, 0.0, qdd1, -(L_1*(s2*t27 - c2*t28)), -(s2*t25 + L_1*(s2*t6 - c2*t21)), t35 + s2*t20, -(t35 - s2*t5), -(s2*L_2*t31 + L_1*(s2*(c3*t32 + s3*t33) + c2*t36)), -(c2*s3*t31 + s2*(c3*t31 - (t14 + t22)*L_2) + L_1*(s2*(c3*t11 - s3*t24) + c2*t37)), c2*(t38 + s3*t22) - s2*(t39 - c3*t22), -(c2*(t38 - s3*t14) - s2*(t39 + c3*t14)), -(L_1*(s4*(c4*gz - s4*t26) - c4*t34)), -(s4*t25 + L_1*(s4*(t17*t17 + qd4*qd4) - c4*(qdd4 - t19))), t40 + s4*(t18 + s4*qdd1), -(t40 - s4*t18), 0.0, 0.0, 0.0, 0.0, 0.0, t28, -t7, qdd2, -(L_2*t36), t33 - L_2*t37, t13, t23, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t33, t13, t23, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t34, -t19, qdd4,)).reshape(4, 16)
 
 
 def standard_parameters(p):
@@ -621,7 +623,7 @@ def standard_parameters(p):
     t6 = Lcog2*t2
     t7 = Lcog3*t3
     t8 = Lcog4*t4
-    return np.array([m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8])
+    return np.array((m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8,))
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -675,7 +677,7 @@ def base_regressor(q, qd, qdd, k, g):
     t32 = c3*t15
     t33 = s3*t15
     t34 = c4*qd4*t17
-    return np.array([[t1, qdd1, -(s2*t25 + L_1*(s2*t6 - c2*t21)), t30 + s2*t20, -(t30 - s2*t5), -(c2*s3*t28 + s2*(c3*t28 - (t14 + t22)*L_2) + L_1*(s2*(c3*t11 - s3*t24) + c2*t31)), c2*(t32 + s3*t22) - s2*(t33 - c3*t22), -(c2*(t32 - s3*t14) - s2*(t33 + c3*t14)), -(s4*t25 + L_1*(s4*(t17*t17 + qd4*qd4) - c4*(qdd4 - t19))), t34 + s4*(t18 + s4*qdd1), -(t34 - s4*t18)], [0.0, 0.0, t27, -t7, qdd2, t29 - L_2*t31, t13, t23, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, t29, t13, t23, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, s4*gz + c4*t26, -t19, qdd4]])
+    return np.array((t1, qdd1, -(s2*t25 + L_1*(s2*t6 - c2*t21)), t30 + s2*t20, -(t30 - s2*t5), -(c2*s3*t28 + s2*(c3*t28 - (t14 + t22)*L_2) + L_1*(s2*(c3*t11 - s3*t24) + c2*t31)), c2*(t32 + s3*t22) - s2*(t33 - c3*t22), -(c2*(t32 - s3*t14) - s2*(t33 + c3*t14)), -(s4*t25 + L_1*(s4*(t17*t17 + qd4*qd4) - c4*(qdd4 - t19))), t34 + s4*(t18 + s4*qdd1), -(t34 - s4*t18), 0.0, 0.0, t27, -t7, qdd2, t29 - L_2*t31, t13, t23, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t29, t13, t23, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, s4*gz + c4*t26, -t19, qdd4,)).reshape(4, 11)
 
 
 def base_parameters(p):
@@ -691,7 +693,7 @@ def base_parameters(p):
     t6 = Lcog4*t4
     t7 = L_1*L_1
     t8 = Lcog2*t2 + m_3*L_2*L_2
-    return np.array([L_1*m_3 + t1 + L_1*m_4 + L_1*m_2, m_4*t7 + m_3*t7 + Lcog1*t1 + m_2*t7, t2 + L_2*m_3, t8, t8, t3, t5, t5, t4, t6, t6])
+    return np.array((L_1*m_3 + t1 + L_1*m_4 + L_1*m_2, m_4*t7 + m_3*t7 + Lcog1*t1 + m_2*t7, t2 + L_2*m_3, t8, t8, t3, t5, t5, t4, t6, t6,))
 
 
 def floor_base_regressor(q, qd, qdd, k, g):
@@ -744,7 +746,7 @@ def floor_base_regressor(q, qd, qdd, k, g):
     t31 = c3*t14
     t32 = s3*t14
     t33 = c4*qd4*t16
-    return np.array([[qdd1, -(s2*t24 + L_1*(s2*t5 - c2*t20)), t29 + s2*t19, -(t29 - s2*t4), -(c2*s3*t27 + s2*(c3*t27 - (t13 + t21)*L_2) + L_1*(s2*(c3*t10 - s3*t23) + c2*t30)), c2*(t31 + s3*t21) - s2*(t32 - c3*t21), -(c2*(t31 - s3*t13) - s2*(t32 + c3*t13)), -(s4*t24 + L_1*(s4*(t16*t16 + qd4*qd4) - c4*(qdd4 - t18))), t33 + s4*(t17 + s4*qdd1), -(t33 - s4*t17)], [0.0, t26, -t6, qdd2, t28 - L_2*t30, t12, t22, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, t28, t12, t22, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, s4*gz + c4*t25, -t18, qdd4]])
+    return np.array((qdd1, -(s2*t24 + L_1*(s2*t5 - c2*t20)), t29 + s2*t19, -(t29 - s2*t4), -(c2*s3*t27 + s2*(c3*t27 - (t13 + t21)*L_2) + L_1*(s2*(c3*t10 - s3*t23) + c2*t30)), c2*(t31 + s3*t21) - s2*(t32 - c3*t21), -(c2*(t31 - s3*t13) - s2*(t32 + c3*t13)), -(s4*t24 + L_1*(s4*(t16*t16 + qd4*qd4) - c4*(qdd4 - t18))), t33 + s4*(t17 + s4*qdd1), -(t33 - s4*t17), 0.0, t26, -t6, qdd2, t28 - L_2*t30, t12, t22, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t28, t12, t22, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, s4*gz + c4*t25, -t18, qdd4,)).reshape(4, 10)
 
 
 def floor_base_parameters(p):
@@ -759,7 +761,7 @@ def floor_base_parameters(p):
     t5 = Lcog4*t3
     t6 = L_1*L_1
     t7 = Lcog2*t1 + m_3*L_2*L_2
-    return np.array([m_4*t6 + m_3*t6 + Lcog1*Lcog1*m_1 + m_2*t6, t1 + L_2*m_3, t7, t7, t2, t4, t4, t3, t5, t5])
+    return np.array((m_4*t6 + m_3*t6 + Lcog1*Lcog1*m_1 + m_2*t6, t1 + L_2*m_3, t7, t7, t2, t4, t4, t3, t5, t5,))
 
 
 def mass_matrix_many(q, p):

@@ -118,6 +118,8 @@ def _parameters(p, names=None, label="p", harmless=ZEROED):
     motion; k may be given all of p); a name fixed by the spec's values (VALUES), unknown, or ZEROED where
     it would count (pi and V read those as 0) is an error, not a value silently unused."""
     names = PARAMETERS if names is None else names
+    if type(p) in (list, tuple) or (type(p) is np.ndarray and p.dtype.names is None):  # the common case first
+        return _vector(p, len(names), label)
     if type(p) is np.void or (type(p) is np.ndarray and p.dtype.names):
         p = {name: p[name] for name in p.dtype.names}
     if type(p) is not np.ndarray and hasattr(p, "keys"):  # a dict, any Mapping, a pandas Series
@@ -194,7 +196,7 @@ def mass_matrix(q, p):
     t13 = c2*(t5*c3*s3 + L_2*t9) + L_1*c2*(t1 + t8 + t11)
     t14 = -(s2*(t5 + L_2*t8) + L_1*s2*t9)
     t15 = t6 + L_1*t7
-    return np.array([[Lcog1*Lcog1*m_1 + t6 + L_1*(t7 + t7 + L_1*m_4) + t10 - s2*s2*(t10 - (t4 + t5 + t12)) + L_1*(t9 + t9 + L_1*(m_2 + m_3)), t13, t14, t15], [t13, t4 + t5 - t10 + t12, 0.0, 0.0], [t14, 0.0, t5, 0.0], [t15, 0.0, 0.0, t6]])
+    return np.array((Lcog1*Lcog1*m_1 + t6 + L_1*(t7 + t7 + L_1*m_4) + t10 - s2*s2*(t10 - (t4 + t5 + t12)) + L_1*(t9 + t9 + L_1*(m_2 + m_3)), t13, t14, t15, t13, t4 + t5 - t10 + t12, 0.0, 0.0, t14, 0.0, t5, 0.0, t15, 0.0, 0.0, t6,)).reshape(4, 4)
 
 
 def gravity(q, p, g):
@@ -224,7 +226,7 @@ def gravity(q, p, g):
     t10 = Lcog3*t7
     t11 = m_4*(c4*t2 - s4*t1)
     t12 = Lcog4*t11
-    return np.array([Lcog1*m_1*t2 + t12 + L_1*(s4*m_4*(c4*t1 + s4*t2) + c4*t11) + c2*s3*t9 - s2*(Lcog2*m_2*t1 + t10 - L_2*(s3*t6 - c3*t7)) - L_1*(s2*(m_2*t3 + c3*t6 + s3*t7) - c2*(t5 + t8)), Lcog2*t5 + c3*t9 + L_2*t8, t10, t12])
+    return np.array((Lcog1*m_1*t2 + t12 + L_1*(s4*m_4*(c4*t1 + s4*t2) + c4*t11) + c2*s3*t9 - s2*(Lcog2*m_2*t1 + t10 - L_2*(s3*t6 - c3*t7)) - L_1*(s2*(m_2*t3 + c3*t6 + s3*t7) - c2*(t5 + t8)), Lcog2*t5 + c3*t9 + L_2*t8, t10, t12,))
 
 
 def velocity_terms(q, qd, p):
@@ -263,7 +265,7 @@ def velocity_terms(q, qd, p):
     t21 = qd1 + qd4
     t22 = m_4*s4*t3
     t23 = Lcog4*t22
-    return np.array([t23 - L_1*(s4*(m_4*c4*t3 + Lcog4*m_4*t21*t21) - c4*t22) - (c2*s3*t19 - s2*(Lcog2*(m_2*t3 + t1*t9) + t20 + L_2*(s3*t16 + c3*t17)) + L_1*(s2*(t1*t7 + c3*t16 - s3*t17) + c2*(t10 + t18))), -(Lcog2*t10 + c3*t19 + L_2*t18), -t20, t23])
+    return np.array((t23 - L_1*(s4*(m_4*c4*t3 + Lcog4*m_4*t21*t21) - c4*t22) - (c2*s3*t19 - s2*(Lcog2*(m_2*t3 + t1*t9) + t20 + L_2*(s3*t16 + c3*t17)) + L_1*(s2*(t1*t7 + c3*t16 - s3*t17) + c2*(t10 + t18))), -(Lcog2*t10 + c3*t19 + L_2*t18), -t20, t23,))
 
 
 def inverse_dynamics(q, qd, qdd, p, g):
@@ -312,7 +314,7 @@ def inverse_dynamics(q, qd, qdd, p, g):
     t27 = Lcog3*t24
     t28 = m_4*(c4*t14 - s4*t13) + t3*(qdd1 + qdd4)
     t29 = Lcog4*t28
-    return np.array([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + t29 - L_1*(s4*(t3*t12*t12 - m_4*(c4*t13 + s4*t14)) - c4*t28) + c2*s3*t26 - s2*(Lcog2*(m_2*t13 - t1*t19) + t27 - L_2*(s3*t23 - c3*t24)) - L_1*(s2*(t1*t8 + m_2*t15 + c3*t23 + s3*t24) - c2*(t20 + t25)), Lcog2*t20 + c3*t26 + L_2*t25, t27, t29])
+    return np.array((Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + t29 - L_1*(s4*(t3*t12*t12 - m_4*(c4*t13 + s4*t14)) - c4*t28) + c2*s3*t26 - s2*(Lcog2*(m_2*t13 - t1*t19) + t27 - L_2*(s3*t23 - c3*t24)) - L_1*(s2*(t1*t8 + m_2*t15 + c3*t23 + s3*t24) - c2*(t20 + t25)), Lcog2*t20 + c3*t26 + L_2*t25, t27, t29,))
 
 
 def forward_dynamics(q, qd, tau, p, g):
@@ -396,7 +398,7 @@ def forward_dynamics(q, qd, tau, p, g):
     t54 = t50*t50*(tau4 - t37 - (t48*t53 + t41*t51 - t45*t52))
     t55 = t47*(t53 - t48*t54)
     t56 = t43*(t52 - (t44*t55 - t45*t54))
-    return np.array([t38*(t51 - (t41*t54 + t39*t56 - t40*t55)), t56, t55, t54])
+    return np.array((t38*(t51 - (t41*t54 + t39*t56 - t40*t55)), t56, t55, t54,))
 
 
 def B(q, p):
@@ -430,7 +432,7 @@ def B(q, p):
     t12 = Lcog3*L_2*m_3
     t13 = 2.0*L_2
     t14 = t1*c2*(c3*t13 + Lcog3 - t11)
-    return np.array([[s2x2m3*t12 + s2x23*t12 + t10*s2x22x3 + s2x2*0.25*(4.0*m_3*L_2*L_2 + 2.0*t2 + 4.0*Lcog2*Lcog2*m_2) + t10*s2x2m2x3, (c3*8.0*L_1 + s2x3*2.0*Lcog3 + s2x23*t13 - (s2x2m3*t13 + s3*4.0*L_2 - (Lcog3*s2x22x3 - Lcog3*s2x2m2x3)))*0.25*t1, -(s4*2.0*Lcog4*L_1*m_4), -(t1*c2*(s3*2.0*L_1 + Lcog3 + t11)), 0.0, 0.0], [0.0, t14, 0.0, -(t1*(Lcog3*s2x3 + s3*t13)), 0.0, 0.0], [-t14, 0.0, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]])
+    return np.array((s2x2m3*t12 + s2x23*t12 + t10*s2x22x3 + s2x2*0.25*(4.0*m_3*L_2*L_2 + 2.0*t2 + 4.0*Lcog2*Lcog2*m_2) + t10*s2x2m2x3, (c3*8.0*L_1 + s2x3*2.0*Lcog3 + s2x23*t13 - (s2x2m3*t13 + s3*4.0*L_2 - (Lcog3*s2x22x3 - Lcog3*s2x2m2x3)))*0.25*t1, -(s4*2.0*Lcog4*L_1*m_4), -(t1*c2*(s3*2.0*L_1 + Lcog3 + t11)), 0.0, 0.0, 0.0, t14, 0.0, -(t1*(Lcog3*s2x3 + s3*t13)), 0.0, 0.0, -t14, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,)).reshape(4, 6)
 
 
 def C(q, p):
@@ -466,7 +468,7 @@ def C(q, p):
     t14 = s4*Lcog4*L_1*m_4
     t15 = 0.5*t13
     t16 = 2.0*L_2
-    return np.array([[0.0, -(s2*(s3*t13 + c3*Lcog3*L_1*m_3 + L_1*(t1 + t5) + s2x3*0.5*t3)), t2*s2*(L_2*s3 - L_1*c3), -t14], [-(s2x2m3*t15 + s2x23*t15 + t12*s2x22x3 + s2x2*0.125*(4.0*m_3*L_2*L_2 + 2.0*t3 + 4.0*Lcog2*t1) + s2x2m2x3*t12), 0.0, 0.0, 0.0], [-((c3*8.0*L_1 + s2x3*2.0*Lcog3 + s2x23*t16 - (s2x2m3*t16 + s3*4.0*L_2 - (Lcog3*s2x22x3 - Lcog3*s2x2m2x3)))*0.125*t2), 0.5*t2*(Lcog3*s2x3 + s3*t16), 0.0, 0.0], [t14, 0.0, 0.0, 0.0]])
+    return np.array((0.0, -(s2*(s3*t13 + c3*Lcog3*L_1*m_3 + L_1*(t1 + t5) + s2x3*0.5*t3)), t2*s2*(L_2*s3 - L_1*c3), -t14, -(s2x2m3*t15 + s2x23*t15 + t12*s2x22x3 + s2x2*0.125*(4.0*m_3*L_2*L_2 + 2.0*t3 + 4.0*Lcog2*t1) + s2x2m2x3*t12), 0.0, 0.0, 0.0, -((c3*8.0*L_1 + s2x3*2.0*Lcog3 + s2x23*t16 - (s2x2m3*t16 + s3*4.0*L_2 - (Lcog3*s2x22x3 - Lcog3*s2x2m2x3)))*0.125*t2), 0.5*t2*(Lcog3*s2x3 + s3*t16), 0.0, 0.0, t14, 0.0, 0.0, 0.0,)).reshape(4, 4)
 
 
 def coriolis_matrix(q, qd, p):
@@ -516,7 +518,7 @@ def coriolis_matrix(q, qd, p):
     t27 = t2*c2*(c3*t20 + Lcog3 - t15)
     t28 = t2*t22
     t29 = qd1*t27
-    return np.array([[-(0.5*(qd4*t25 - (qd2*t23 + qd3*t24))), -(qd2*s2*(s3*t16 + c3*Lcog3*L_1*m_3 + L_1*(t1 + t5) + s2x3*0.5*t3) - 0.5*(qd1*t23 - qd3*t26)), qd3*t2*s2*(L_2*s3 - L_1*c3) + 0.5*(qd1*t24 - qd2*t26), -(qd4*t18 + 0.5*qd1*t25)], [-(qd1*(s2x2m3*t19 + s2x23*t19 + t14*s2x22x3 + s2x2*0.125*t7 + s2x2m2x3*t14) - 0.5*qd3*t27), -(0.5*qd3*t28), 0.5*(t29 - qd2*t28), 0.0], [-(qd1*t21*0.125*t2 + 0.5*qd2*t27), qd2*0.5*t2*t22 - 0.5*t29, 0.0, 0.0], [qd1*t18, 0.0, 0.0, 0.0]])
+    return np.array((-(0.5*(qd4*t25 - (qd2*t23 + qd3*t24))), -(qd2*s2*(s3*t16 + c3*Lcog3*L_1*m_3 + L_1*(t1 + t5) + s2x3*0.5*t3) - 0.5*(qd1*t23 - qd3*t26)), qd3*t2*s2*(L_2*s3 - L_1*c3) + 0.5*(qd1*t24 - qd2*t26), -(qd4*t18 + 0.5*qd1*t25), -(qd1*(s2x2m3*t19 + s2x23*t19 + t14*s2x22x3 + s2x2*0.125*t7 + s2x2m2x3*t14) - 0.5*qd3*t27), -(0.5*qd3*t28), 0.5*(t29 - qd2*t28), 0.0, -(qd1*t21*0.125*t2 + 0.5*qd2*t27), qd2*0.5*t2*t22 - 0.5*t29, 0.0, 0.0, qd1*t18, 0.0, 0.0, 0.0,)).reshape(4, 4)
 
 
 def kinetic_energy(q, qd, p):
@@ -621,7 +623,7 @@ def regressor(q, qd, qdd, k, g):
     t33 = c2*t4
     t34 = c3*t14
     t35 = s3*t14
-    return np.array([[0.0, t1, 0.0, qdd1, -(L_1*(s2*t25 - c2*t26)), -(s2*t23 + L_1*(s2*t6 - c2*t17)), t33 + s2*t16, -(t33 - s2*t5), s2*L_2*(s3*t30 - c3*t31) - L_1*(s2*(c3*t30 + s3*t31) - c2*t28), c2*s3*t28 - s2*(t31 - L_2*(s3*t11 + c3*t20)) - L_1*(s2*(c3*t11 - s3*t20) - c2*t21), c2*(t34 + s3*t18) + s2*t12, -(c2*(t34 - s3*t13) + s2*t19), L_1*(s4*(c4*t23 + s4*t24) + c4*t32), t32 - L_1*(s4*t15*t15 - c4*t22), 0.0, t22], [0.0, 0.0, 0.0, 0.0, 0.0, t26, -t7, qdd2, L_2*t28, c3*t28 + t21*L_2, -(t35 - c3*t18), t35 + c3*t13, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t31, -t12, t19, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t32, 0.0, t22]])
+    return np.array((0.0, t1, 0.0, qdd1, -(L_1*(s2*t25 - c2*t26)), -(s2*t23 + L_1*(s2*t6 - c2*t17)), t33 + s2*t16, -(t33 - s2*t5), s2*L_2*(s3*t30 - c3*t31) - L_1*(s2*(c3*t30 + s3*t31) - c2*t28), c2*s3*t28 - s2*(t31 - L_2*(s3*t11 + c3*t20)) - L_1*(s2*(c3*t11 - s3*t20) - c2*t21), c2*(t34 + s3*t18) + s2*t12, -(c2*(t34 - s3*t13) + s2*t19), L_1*(s4*(c4*t23 + s4*t24) + c4*t32), t32 - L_1*(s4*t15*t15 - c4*t22), 0.0, t22, 0.0, 0.0, 0.0, 0.0, 0.0, t26, -t7, qdd2, L_2*t28, c3*t28 + t21*L_2, -(t35 - c3*t18), t35 + c3*t13, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t31, -t12, t19, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t32, 0.0, t22,)).reshape(4, 16)
 
 
 def standard_parameters(p):
@@ -637,7 +639,7 @@ def standard_parameters(p):
     t6 = Lcog2*t2
     t7 = Lcog3*t3
     t8 = Lcog4*t4
-    return np.array([m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8])
+    return np.array((m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8,))
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -688,7 +690,7 @@ def base_regressor(q, qd, qdd, k, g):
     t29 = c2*t4
     t30 = c3*t14
     t31 = s3*t14
-    return np.array([[t1, qdd1, -(s2*t23 + L_1*(s2*t6 - c2*t17)), t29 + s2*t16, -(t29 - s2*t5), c2*s3*t26 - s2*(t27 - L_2*(s3*t11 + c3*t20)) - L_1*(s2*(c3*t11 - s3*t20) - c2*t21), c2*(t30 + s3*t18) + s2*t12, -(c2*(t30 - s3*t13) + s2*t19), t28 - L_1*(s4*t15*t15 - c4*t22), t22], [0.0, 0.0, t25, -t7, qdd2, c3*t26 + t21*L_2, -(t31 - c3*t18), t31 + c3*t13, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, t27, -t12, t19, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t28, t22]])
+    return np.array((t1, qdd1, -(s2*t23 + L_1*(s2*t6 - c2*t17)), t29 + s2*t16, -(t29 - s2*t5), c2*s3*t26 - s2*(t27 - L_2*(s3*t11 + c3*t20)) - L_1*(s2*(c3*t11 - s3*t20) - c2*t21), c2*(t30 + s3*t18) + s2*t12, -(c2*(t30 - s3*t13) + s2*t19), t28 - L_1*(s4*t15*t15 - c4*t22), t22, 0.0, 0.0, t25, -t7, qdd2, c3*t26 + t21*L_2, -(t31 - c3*t18), t31 + c3*t13, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t27, -t12, t19, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t28, t22,)).reshape(4, 10)
 
 
 def base_parameters(p):
@@ -703,7 +705,7 @@ def base_parameters(p):
     t5 = Lcog3*t3
     t6 = L_1*L_1
     t7 = Lcog2*t2 + m_3*L_2*L_2
-    return np.array([L_1*m_3 + L_1*m_2 + t1 + L_1*m_4, m_4*t6 + m_3*t6 + Lcog1*t1 + m_2*t6, t2 + L_2*m_3, t7, t7, t3, t5, t5, t4, Lcog4*t4])
+    return np.array((L_1*m_3 + L_1*m_2 + t1 + L_1*m_4, m_4*t6 + m_3*t6 + Lcog1*t1 + m_2*t6, t2 + L_2*m_3, t7, t7, t3, t5, t5, t4, Lcog4*t4,))
 
 
 def floor_base_regressor(q, qd, qdd, k, g):
@@ -753,7 +755,7 @@ def floor_base_regressor(q, qd, qdd, k, g):
     t28 = c2*t3
     t29 = c3*t13
     t30 = s3*t13
-    return np.array([[qdd1, -(s2*t22 + L_1*(s2*t5 - c2*t16)), t28 + s2*t15, -(t28 - s2*t4), c2*s3*t25 - s2*(t26 - L_2*(s3*t10 + c3*t19)) - L_1*(s2*(c3*t10 - s3*t19) - c2*t20), c2*(t29 + s3*t17) + s2*t11, -(c2*(t29 - s3*t12) + s2*t18), t27 - L_1*(s4*t14*t14 - c4*t21), t21], [0.0, t24, -t6, qdd2, c3*t25 + t20*L_2, -(t30 - c3*t17), t30 + c3*t12, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, t26, -t11, t18, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t27, t21]])
+    return np.array((qdd1, -(s2*t22 + L_1*(s2*t5 - c2*t16)), t28 + s2*t15, -(t28 - s2*t4), c2*s3*t25 - s2*(t26 - L_2*(s3*t10 + c3*t19)) - L_1*(s2*(c3*t10 - s3*t19) - c2*t20), c2*(t29 + s3*t17) + s2*t11, -(c2*(t29 - s3*t12) + s2*t18), t27 - L_1*(s4*t14*t14 - c4*t21), t21, 0.0, t24, -t6, qdd2, c3*t25 + t20*L_2, -(t30 - c3*t17), t30 + c3*t12, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t26, -t11, t18, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t27, t21,)).reshape(4, 9)
 
 
 def floor_base_parameters(p):
@@ -767,7 +769,7 @@ def floor_base_parameters(p):
     t4 = Lcog3*t2
     t5 = L_1*L_1
     t6 = Lcog2*t1 + m_3*L_2*L_2
-    return np.array([m_4*t5 + m_3*t5 + Lcog1*Lcog1*m_1 + m_2*t5, t1 + L_2*m_3, t6, t6, t2, t4, t4, t3, Lcog4*t3])
+    return np.array((m_4*t5 + m_3*t5 + Lcog1*Lcog1*m_1 + m_2*t5, t1 + L_2*m_3, t6, t6, t2, t4, t4, t3, Lcog4*t3,))
 
 
 def mass_matrix_many(q, p):

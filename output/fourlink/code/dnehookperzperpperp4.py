@@ -118,6 +118,8 @@ def _parameters(p, names=None, label="p", harmless=ZEROED):
     motion; k may be given all of p); a name fixed by the spec's values (VALUES), unknown, or ZEROED where
     it would count (pi and V read those as 0) is an error, not a value silently unused."""
     names = PARAMETERS if names is None else names
+    if type(p) in (list, tuple) or (type(p) is np.ndarray and p.dtype.names is None):  # the common case first
+        return _vector(p, len(names), label)
     if type(p) is np.void or (type(p) is np.ndarray and p.dtype.names):
         p = {name: p[name] for name in p.dtype.names}
     if type(p) is not np.ndarray and hasattr(p, "keys"):  # a dict, any Mapping, a pandas Series
@@ -194,7 +196,7 @@ def mass_matrix(q, p):
     t12 = L_2*(t8 + t8 + t11)
     t13 = c2*(t5*c3*s3 + L_2*t9) + L_1*c2*(t1 + t8 + t11)
     t14 = -(s2*(t5 + L_2*t8) + L_1*s2*t9)
-    return np.array([[Lcog1*Lcog1*m_1 + t6 - t6*s4*s4 + L_1*(t7 + t7 + L_1*m_4) + t10 - s2*s2*(t10 - (t4 + t5 + t12)) + L_1*(t9 + t9 + L_1*(m_2 + m_3)), t13, t14, 0.0], [t13, t4 + t5 - t10 + t12, 0.0, 0.0], [t14, 0.0, t5, 0.0], [0.0, 0.0, 0.0, t6]])
+    return np.array((Lcog1*Lcog1*m_1 + t6 - t6*s4*s4 + L_1*(t7 + t7 + L_1*m_4) + t10 - s2*s2*(t10 - (t4 + t5 + t12)) + L_1*(t9 + t9 + L_1*(m_2 + m_3)), t13, t14, 0.0, t13, t4 + t5 - t10 + t12, 0.0, 0.0, t14, 0.0, t5, 0.0, 0.0, 0.0, 0.0, t6,)).reshape(4, 4)
 
 
 def gravity(q, p, g):
@@ -223,7 +225,7 @@ def gravity(q, p, g):
     t9 = Lcog3*t8
     t10 = Lcog3*t7
     t11 = m_4*t2
-    return np.array([Lcog1*m_1*t2 + c4*Lcog4*t11 + L_1*t11 + c2*s3*t9 - s2*(Lcog2*m_2*t1 + t10 - L_2*(s3*t6 - c3*t7)) - L_1*(s2*(m_2*t3 + c3*t6 + s3*t7) - c2*(t5 + t8)), Lcog2*t5 + c3*t9 + L_2*t8, t10, Lcog4*m_4*(c4*gz - s4*t1)])
+    return np.array((Lcog1*m_1*t2 + c4*Lcog4*t11 + L_1*t11 + c2*s3*t9 - s2*(Lcog2*m_2*t1 + t10 - L_2*(s3*t6 - c3*t7)) - L_1*(s2*(m_2*t3 + c3*t6 + s3*t7) - c2*(t5 + t8)), Lcog2*t5 + c3*t9 + L_2*t8, t10, Lcog4*m_4*(c4*gz - s4*t1),))
 
 
 def velocity_terms(q, qd, p):
@@ -263,7 +265,7 @@ def velocity_terms(q, qd, p):
     t22 = s4*qd1
     t23 = qd4*t22
     t24 = t3*(t23 + t23)
-    return np.array([-(c4*Lcog4*t24 + L_1*t24 + c2*s3*t20 - s2*(Lcog2*(m_2*t4 + t1*t10) + t21 + L_2*(s3*t17 + c3*t18)) + L_1*(s2*(t1*t8 + c3*t17 - s3*t18) + c2*(t11 + t19))), -(Lcog2*t11 + c3*t20 + L_2*t19), -t21, Lcog4*(m_4*s4*t4 + t3*t22*c4*qd1)])
+    return np.array((-(c4*Lcog4*t24 + L_1*t24 + c2*s3*t20 - s2*(Lcog2*(m_2*t4 + t1*t10) + t21 + L_2*(s3*t17 + c3*t18)) + L_1*(s2*(t1*t8 + c3*t17 - s3*t18) + c2*(t11 + t19))), -(Lcog2*t11 + c3*t20 + L_2*t19), -t21, Lcog4*(m_4*s4*t4 + t3*t22*c4*qd1),))
 
 
 def inverse_dynamics(q, qd, qdd, p, g):
@@ -312,7 +314,7 @@ def inverse_dynamics(q, qd, qdd, p, g):
     t27 = Lcog3*t26
     t28 = Lcog3*t25
     t29 = m_4*t15 - t3*(t13 + t13 - c4*qdd1)
-    return np.array([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + c4*Lcog4*t29 + L_1*t29 + c2*s3*t27 - s2*(Lcog2*(m_2*t14 - t1*t20) + t28 - L_2*(s3*t24 - c3*t25)) - L_1*(s2*(t1*t8 + m_2*t16 + c3*t24 + s3*t25) - c2*(t21 + t26)), Lcog2*t21 + c3*t27 + L_2*t26, t28, Lcog4*(m_4*(c4*gz - s4*t14) + t3*(qdd4 + t12*c4*qd1))])
+    return np.array((Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + c4*Lcog4*t29 + L_1*t29 + c2*s3*t27 - s2*(Lcog2*(m_2*t14 - t1*t20) + t28 - L_2*(s3*t24 - c3*t25)) - L_1*(s2*(t1*t8 + m_2*t16 + c3*t24 + s3*t25) - c2*(t21 + t26)), Lcog2*t21 + c3*t27 + L_2*t26, t28, Lcog4*(m_4*(c4*gz - s4*t14) + t3*(qdd4 + t12*c4*qd1)),))
 
 
 def forward_dynamics(q, qd, tau, p, g):
@@ -390,7 +392,7 @@ def forward_dynamics(q, qd, tau, p, g):
     t48 = t42*(tau2 - (Lcog2*t29 - (c3*t35 + L_2*t34)) - t39*t47)
     t49 = t45*t45*(tau3 + t36 + t40*t47 - t43*t48)
     t50 = t42*(t48 - t43*t49)
-    return np.array([t38*(t47 - (t39*t50 - t40*t49)), t50, t49, t46*(tau4 - Lcog4*(t3*t26*c4*qd1 + m_4*(c4*gz - s4*t28)))*t46])
+    return np.array((t38*(t47 - (t39*t50 - t40*t49)), t50, t49, t46*(tau4 - Lcog4*(t3*t26*c4*qd1 + m_4*(c4*gz - s4*t28)))*t46,))
 
 
 def B(q, p):
@@ -427,7 +429,7 @@ def B(q, p):
     t14 = 2.0*L_2
     t15 = 2.0*L_1
     t16 = t1*c2*(c3*t14 + Lcog3 - t12)
-    return np.array([[s2x2m3*t13 + s2x23*t13 + t11*s2x22x3 + s2x2*0.25*(4.0*m_3*L_2*L_2 + 2.0*t2 + 4.0*Lcog2*Lcog2*m_2) + t11*s2x2m2x3, (c3*8.0*L_1 + s2x3*2.0*Lcog3 + s2x23*t14 - (s2x2m3*t14 + s3*4.0*L_2 - (Lcog3*s2x22x3 - Lcog3*s2x2m2x3)))*0.25*t1, -(Lcog4*m_4*(Lcog4*(t3 + t3) + s4*t15)), -(t1*c2*(s3*t15 + Lcog3 + t12)), 0.0, 0.0], [0.0, t16, 0.0, -(t1*(Lcog3*s2x3 + s3*t14)), 0.0, 0.0], [-t16, 0.0, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]])
+    return np.array((s2x2m3*t13 + s2x23*t13 + t11*s2x22x3 + s2x2*0.25*(4.0*m_3*L_2*L_2 + 2.0*t2 + 4.0*Lcog2*Lcog2*m_2) + t11*s2x2m2x3, (c3*8.0*L_1 + s2x3*2.0*Lcog3 + s2x23*t14 - (s2x2m3*t14 + s3*4.0*L_2 - (Lcog3*s2x22x3 - Lcog3*s2x2m2x3)))*0.25*t1, -(Lcog4*m_4*(Lcog4*(t3 + t3) + s4*t15)), -(t1*c2*(s3*t15 + Lcog3 + t12)), 0.0, 0.0, 0.0, t16, 0.0, -(t1*(Lcog3*s2x3 + s3*t14)), 0.0, 0.0, -t16, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,)).reshape(4, 6)
 
 
 def C(q, p):
@@ -464,7 +466,7 @@ def C(q, p):
     t14 = Lcog3*t6
     t15 = 0.5*t14
     t16 = 2.0*L_2
-    return np.array([[0.0, -(s2*(s3*t14 + c3*Lcog3*L_1*m_3 + L_1*(t1 + t6) + s2x3*0.5*t3)), t2*s2*(L_2*s3 - L_1*c3), 0.0], [-(s2x2m3*t15 + s2x23*t15 + t13*s2x22x3 + s2x2*0.125*(4.0*m_3*L_2*L_2 + 2.0*t3 + 4.0*Lcog2*t1) + s2x2m2x3*t13), 0.0, 0.0, 0.0], [-((c3*8.0*L_1 + s2x3*2.0*Lcog3 + s2x23*t16 - (s2x2m3*t16 + s3*4.0*L_2 - (Lcog3*s2x22x3 - Lcog3*s2x2m2x3)))*0.125*t2), 0.5*t2*(Lcog3*s2x3 + s3*t16), 0.0, 0.0], [(Lcog4*(t4 + t4) + s4*2.0*L_1)*0.5*Lcog4*m_4, 0.0, 0.0, 0.0]])
+    return np.array((0.0, -(s2*(s3*t14 + c3*Lcog3*L_1*m_3 + L_1*(t1 + t6) + s2x3*0.5*t3)), t2*s2*(L_2*s3 - L_1*c3), 0.0, -(s2x2m3*t15 + s2x23*t15 + t13*s2x22x3 + s2x2*0.125*(4.0*m_3*L_2*L_2 + 2.0*t3 + 4.0*Lcog2*t1) + s2x2m2x3*t13), 0.0, 0.0, 0.0, -((c3*8.0*L_1 + s2x3*2.0*Lcog3 + s2x23*t16 - (s2x2m3*t16 + s3*4.0*L_2 - (Lcog3*s2x22x3 - Lcog3*s2x2m2x3)))*0.125*t2), 0.5*t2*(Lcog3*s2x3 + s3*t16), 0.0, 0.0, (Lcog4*(t4 + t4) + s4*2.0*L_1)*0.5*Lcog4*m_4, 0.0, 0.0, 0.0,)).reshape(4, 4)
 
 
 def coriolis_matrix(q, qd, p):
@@ -517,7 +519,7 @@ def coriolis_matrix(q, qd, p):
     t29 = t2*c2*(c3*t20 + Lcog3 - t17)
     t30 = t2*t22
     t31 = qd1*t29
-    return np.array([[-(0.5*(qd4*t27 - (qd2*t25 + qd3*t26))), -(qd2*s2*(s3*t18 + c3*Lcog3*L_1*m_3 + L_1*(t1 + t7) + s2x3*0.5*t4) - 0.5*(qd1*t25 - qd3*t28)), qd3*t2*s2*(L_2*s3 - L_1*c3) + 0.5*(qd1*t26 - qd2*t28), -(0.5*qd1*t27)], [-(qd1*(s2x2m3*t19 + s2x23*t19 + t16*s2x22x3 + s2x2*0.125*t9 + s2x2m2x3*t16) - 0.5*qd3*t29), -(0.5*qd3*t30), 0.5*(t31 - qd2*t30), 0.0], [-(qd1*t21*0.125*t2 + 0.5*qd2*t29), qd2*0.5*t2*t22 - 0.5*t31, 0.0, 0.0], [qd1*t24*0.5*t3, 0.0, 0.0, 0.0]])
+    return np.array((-(0.5*(qd4*t27 - (qd2*t25 + qd3*t26))), -(qd2*s2*(s3*t18 + c3*Lcog3*L_1*m_3 + L_1*(t1 + t7) + s2x3*0.5*t4) - 0.5*(qd1*t25 - qd3*t28)), qd3*t2*s2*(L_2*s3 - L_1*c3) + 0.5*(qd1*t26 - qd2*t28), -(0.5*qd1*t27), -(qd1*(s2x2m3*t19 + s2x23*t19 + t16*s2x22x3 + s2x2*0.125*t9 + s2x2m2x3*t16) - 0.5*qd3*t29), -(0.5*qd3*t30), 0.5*(t31 - qd2*t30), 0.0, -(qd1*t21*0.125*t2 + 0.5*qd2*t29), qd2*0.5*t2*t22 - 0.5*t31, 0.0, 0.0, qd1*t24*0.5*t3, 0.0, 0.0, 0.0,)).reshape(4, 4)
 
 
 def kinetic_energy(q, qd, p):
@@ -624,7 +626,7 @@ def regressor(q, qd, qdd, k, g):
     t35 = c3*t14
     t36 = s3*t14
     t37 = s4*qd4*t16
-    return np.array([[0.0, t1, 0.0, qdd1, -(L_1*(s2*t27 - c2*t28)), -(s2*t25 + L_1*(s2*t6 - c2*t19)), t34 + s2*t18, -(t34 - s2*t5), s2*L_2*(s3*t32 - c3*t33) - L_1*(s2*(c3*t32 + s3*t33) - c2*t30), c2*s3*t30 - s2*(t33 - L_2*(s3*t11 + c3*t22)) - L_1*(s2*(c3*t11 - s3*t22) - c2*t23), c2*(t35 + s3*t20) + s2*t12, -(c2*(t35 - s3*t13) + s2*t21), L_1*t26, c4*t26 - (t17 + t24)*L_1, -(t37 + c4*t24), t37 - c4*t17], [0.0, 0.0, 0.0, 0.0, 0.0, t28, -t7, qdd2, L_2*t30, c3*t30 + t23*L_2, -(t36 - c3*t20), t36 + c3*t13, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t33, -t12, t21, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c4*gz - s4*t25, t15*t16, qdd4]])
+    return np.array((0.0, t1, 0.0, qdd1, -(L_1*(s2*t27 - c2*t28)), -(s2*t25 + L_1*(s2*t6 - c2*t19)), t34 + s2*t18, -(t34 - s2*t5), s2*L_2*(s3*t32 - c3*t33) - L_1*(s2*(c3*t32 + s3*t33) - c2*t30), c2*s3*t30 - s2*(t33 - L_2*(s3*t11 + c3*t22)) - L_1*(s2*(c3*t11 - s3*t22) - c2*t23), c2*(t35 + s3*t20) + s2*t12, -(c2*(t35 - s3*t13) + s2*t21), L_1*t26, c4*t26 - (t17 + t24)*L_1, -(t37 + c4*t24), t37 - c4*t17, 0.0, 0.0, 0.0, 0.0, 0.0, t28, -t7, qdd2, L_2*t30, c3*t30 + t23*L_2, -(t36 - c3*t20), t36 + c3*t13, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t33, -t12, t21, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c4*gz - s4*t25, t15*t16, qdd4,)).reshape(4, 16)
 
 
 def standard_parameters(p):
@@ -640,7 +642,7 @@ def standard_parameters(p):
     t6 = Lcog2*t2
     t7 = Lcog3*t3
     t8 = Lcog4*t4
-    return np.array([m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8])
+    return np.array((m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8,))
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -693,7 +695,7 @@ def base_regressor(q, qd, qdd, k, g):
     t31 = c3*t14
     t32 = s3*t14
     t33 = s4*qd4*t16
-    return np.array([[t1, qdd1, -(s2*t25 + L_1*(s2*t6 - c2*t19)), t30 + s2*t18, -(t30 - s2*t5), c2*s3*t28 - s2*(t29 - L_2*(s3*t11 + c3*t22)) - L_1*(s2*(c3*t11 - s3*t22) - c2*t23), c2*(t31 + s3*t20) + s2*t12, -(c2*(t31 - s3*t13) + s2*t21), c4*t26 - (t17 + t24)*L_1, -(t33 + c4*t24), t33 - c4*t17], [0.0, 0.0, t27, -t7, qdd2, c3*t28 + t23*L_2, -(t32 - c3*t20), t32 + c3*t13, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, t29, -t12, t21, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c4*gz - s4*t25, t15*t16, qdd4]])
+    return np.array((t1, qdd1, -(s2*t25 + L_1*(s2*t6 - c2*t19)), t30 + s2*t18, -(t30 - s2*t5), c2*s3*t28 - s2*(t29 - L_2*(s3*t11 + c3*t22)) - L_1*(s2*(c3*t11 - s3*t22) - c2*t23), c2*(t31 + s3*t20) + s2*t12, -(c2*(t31 - s3*t13) + s2*t21), c4*t26 - (t17 + t24)*L_1, -(t33 + c4*t24), t33 - c4*t17, 0.0, 0.0, t27, -t7, qdd2, c3*t28 + t23*L_2, -(t32 - c3*t20), t32 + c3*t13, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t29, -t12, t21, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c4*gz - s4*t25, t15*t16, qdd4,)).reshape(4, 11)
 
 
 def base_parameters(p):
@@ -709,7 +711,7 @@ def base_parameters(p):
     t6 = Lcog4*t4
     t7 = L_1*L_1
     t8 = Lcog2*t2 + m_3*L_2*L_2
-    return np.array([L_1*m_3 + L_1*m_2 + t1 + L_1*m_4, m_4*t7 + m_3*t7 + Lcog1*t1 + m_2*t7, t2 + L_2*m_3, t8, t8, t3, t5, t5, t4, t6, t6])
+    return np.array((L_1*m_3 + L_1*m_2 + t1 + L_1*m_4, m_4*t7 + m_3*t7 + Lcog1*t1 + m_2*t7, t2 + L_2*m_3, t8, t8, t3, t5, t5, t4, t6, t6,))
 
 
 def floor_base_regressor(q, qd, qdd, k, g):
@@ -761,7 +763,7 @@ def floor_base_regressor(q, qd, qdd, k, g):
     t30 = c3*t13
     t31 = s3*t13
     t32 = s4*qd4*t15
-    return np.array([[qdd1, -(s2*t24 + L_1*(s2*t5 - c2*t18)), t29 + s2*t17, -(t29 - s2*t4), c2*s3*t27 - s2*(t28 - L_2*(s3*t10 + c3*t21)) - L_1*(s2*(c3*t10 - s3*t21) - c2*t22), c2*(t30 + s3*t19) + s2*t11, -(c2*(t30 - s3*t12) + s2*t20), c4*t25 - (t16 + t23)*L_1, -(t32 + c4*t23), t32 - c4*t16], [0.0, t26, -t6, qdd2, c3*t27 + t22*L_2, -(t31 - c3*t19), t31 + c3*t12, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, t28, -t11, t20, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c4*gz - s4*t24, t14*t15, qdd4]])
+    return np.array((qdd1, -(s2*t24 + L_1*(s2*t5 - c2*t18)), t29 + s2*t17, -(t29 - s2*t4), c2*s3*t27 - s2*(t28 - L_2*(s3*t10 + c3*t21)) - L_1*(s2*(c3*t10 - s3*t21) - c2*t22), c2*(t30 + s3*t19) + s2*t11, -(c2*(t30 - s3*t12) + s2*t20), c4*t25 - (t16 + t23)*L_1, -(t32 + c4*t23), t32 - c4*t16, 0.0, t26, -t6, qdd2, c3*t27 + t22*L_2, -(t31 - c3*t19), t31 + c3*t12, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t28, -t11, t20, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c4*gz - s4*t24, t14*t15, qdd4,)).reshape(4, 10)
 
 
 def floor_base_parameters(p):
@@ -776,7 +778,7 @@ def floor_base_parameters(p):
     t5 = Lcog4*t3
     t6 = L_1*L_1
     t7 = Lcog2*t1 + m_3*L_2*L_2
-    return np.array([m_4*t6 + m_3*t6 + Lcog1*Lcog1*m_1 + m_2*t6, t1 + L_2*m_3, t7, t7, t2, t4, t4, t3, t5, t5])
+    return np.array((m_4*t6 + m_3*t6 + Lcog1*Lcog1*m_1 + m_2*t6, t1 + L_2*m_3, t7, t7, t2, t4, t4, t3, t5, t5,))
 
 
 def mass_matrix_many(q, p):

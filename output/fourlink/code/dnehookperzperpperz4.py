@@ -118,6 +118,8 @@ def _parameters(p, names=None, label="p", harmless=ZEROED):
     motion; k may be given all of p); a name fixed by the spec's values (VALUES), unknown, or ZEROED where
     it would count (pi and V read those as 0) is an error, not a value silently unused."""
     names = PARAMETERS if names is None else names
+    if type(p) in (list, tuple) or (type(p) is np.ndarray and p.dtype.names is None):  # the common case first
+        return _vector(p, len(names), label)
     if type(p) is np.void or (type(p) is np.ndarray and p.dtype.names):
         p = {name: p[name] for name in p.dtype.names}
     if type(p) is not np.ndarray and hasattr(p, "keys"):  # a dict, any Mapping, a pandas Series
@@ -194,7 +196,7 @@ def mass_matrix(q, p):
     t12 = L_2*(t8 + t8 + t11)
     t13 = c2*(t5*c3*s3 + L_2*t9) + L_1*c2*(t1 + t8 + t11)
     t14 = -(s2*(t5 + L_2*t8) + L_1*s2*t9)
-    return np.array([[Lcog1*Lcog1*m_1 + t6*s4*s4 + L_1*L_1*m_4 + t10 - s2*s2*(t10 - (t4 + t5 + t12)) + L_1*(t9 + t9 + L_1*(m_2 + m_3)), t13, t14, t7], [t13, t4 + t5 - t10 + t12, 0.0, 0.0], [t14, 0.0, t5, 0.0], [t7, 0.0, 0.0, t6]])
+    return np.array((Lcog1*Lcog1*m_1 + t6*s4*s4 + L_1*L_1*m_4 + t10 - s2*s2*(t10 - (t4 + t5 + t12)) + L_1*(t9 + t9 + L_1*(m_2 + m_3)), t13, t14, t7, t13, t4 + t5 - t10 + t12, 0.0, 0.0, t14, 0.0, t5, 0.0, t7, 0.0, 0.0, t6,)).reshape(4, 4)
 
 
 def gravity(q, p, g):
@@ -219,7 +221,7 @@ def gravity(q, p, g):
     t5 = s2*t4
     t6 = t3 + t5
     t7 = s3*t1 + L_1*m_3 + Lcog1*m_1 + L_1*m_4 + L_1*m_2
-    return np.array([-(gx*(c1*t6 + s1*t7) - gy*(c1*t7 - s1*t6)), gz*t5 - (gx*t4*s1*c2 - gy*t4*c1*c2), gz*t1*c2*s3 + gx*(t1*c1*c3 + t1*s3*s1*s2) + gy*(t1*s1*c3 - t1*s3*c1*s2), gz*t3 - (gx*t2*s1*c4 - gy*t2*c1*c4)])
+    return np.array((-(gx*(c1*t6 + s1*t7) - gy*(c1*t7 - s1*t6)), gz*t5 - (gx*t4*s1*c2 - gy*t4*c1*c2), gz*t1*c2*s3 + gx*(t1*c1*c3 + t1*s3*s1*s2) + gy*(t1*s1*c3 - t1*s3*c1*s2), gz*t3 - (gx*t2*s1*c4 - gy*t2*c1*c4),))
 
 
 def velocity_terms(q, qd, p):
@@ -260,7 +262,7 @@ def velocity_terms(q, qd, p):
     t23 = s4*qd1
     t24 = qd4*t22
     t25 = t3*t22*t23
-    return np.array([s4*Lcog4*(m_4*t4 + t3*(t24 + t24)) - L_1*(s4*t3*(t23*t23 + qd4*qd4) + c4*t25) - (c2*s3*t20 - s2*(Lcog2*(m_2*t4 + t1*t10) + t21 + L_2*(s3*t17 + c3*t18)) + L_1*(s2*(t1*t8 + c3*t17 - s3*t18) + c2*(t11 + t19))), -(Lcog2*t11 + c3*t20 + L_2*t19), -t21, -(Lcog4*t25)])
+    return np.array((s4*Lcog4*(m_4*t4 + t3*(t24 + t24)) - L_1*(s4*t3*(t23*t23 + qd4*qd4) + c4*t25) - (c2*s3*t20 - s2*(Lcog2*(m_2*t4 + t1*t10) + t21 + L_2*(s3*t17 + c3*t18)) + L_1*(s2*(t1*t8 + c3*t17 - s3*t18) + c2*(t11 + t19))), -(Lcog2*t11 + c3*t20 + L_2*t19), -t21, -(Lcog4*t25),))
 
 
 def inverse_dynamics(q, qd, qdd, p, g):
@@ -310,7 +312,7 @@ def inverse_dynamics(q, qd, qdd, p, g):
     t28 = Lcog3*t27
     t29 = Lcog3*t26
     t30 = m_4*(s4*gz + c4*t16) + t3*(qdd4 - t12*t13)
-    return np.array([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) - (s4*Lcog4*(m_4*t15 - t3*(t14 + t14 + s4*qdd1)) + L_1*(s4*(t3*(t13*t13 + qd4*qd4) + m_4*(c4*gz - s4*t16)) - c4*t30)) + c2*s3*t28 - s2*(Lcog2*(m_2*t15 - t1*t21) + t29 - L_2*(s3*t25 - c3*t26)) - L_1*(s2*(t1*t8 + m_2*t17 + c3*t25 + s3*t26) - c2*(t22 + t27)), Lcog2*t22 + c3*t28 + L_2*t27, t29, Lcog4*t30])
+    return np.array((Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) - (s4*Lcog4*(m_4*t15 - t3*(t14 + t14 + s4*qdd1)) + L_1*(s4*(t3*(t13*t13 + qd4*qd4) + m_4*(c4*gz - s4*t16)) - c4*t30)) + c2*s3*t28 - s2*(Lcog2*(m_2*t15 - t1*t21) + t29 - L_2*(s3*t25 - c3*t26)) - L_1*(s2*(t1*t8 + m_2*t17 + c3*t25 + s3*t26) - c2*(t22 + t27)), Lcog2*t22 + c3*t28 + L_2*t27, t29, Lcog4*t30,))
 
 
 def forward_dynamics(q, qd, tau, p, g):
@@ -394,7 +396,7 @@ def forward_dynamics(q, qd, tau, p, g):
     t54 = t50*t50*(tau4 - Lcog4*t37 - (t48*t53 + t41*t51 - t45*t52))
     t55 = t47*(t53 - t48*t54)
     t56 = t43*(t52 - (t44*t55 - t45*t54))
-    return np.array([t38*(t51 - (t41*t54 + t39*t56 - t40*t55)), t56, t55, t54])
+    return np.array((t38*(t51 - (t41*t54 + t39*t56 - t40*t55)), t56, t55, t54,))
 
 
 def B(q, p):
@@ -430,7 +432,7 @@ def B(q, p):
     t13 = Lcog3*L_2*m_3
     t14 = 2.0*L_2
     t15 = t1*c2*(c3*t14 + Lcog3 - t12)
-    return np.array([[s2x2m3*t13 + s2x23*t13 + t11*s2x22x3 + s2x2*0.25*(4.0*m_3*L_2*L_2 + 2.0*t2 + 4.0*Lcog2*Lcog2*m_2) + t11*s2x2m2x3, (c3*8.0*L_1 + s2x3*2.0*Lcog3 + s2x23*t14 - (s2x2m3*t14 + s3*4.0*L_2 - (Lcog3*s2x22x3 - Lcog3*s2x2m2x3)))*0.25*t1, Lcog4*Lcog4*m_4*(t3 + t3), -(t1*c2*(s3*2.0*L_1 + Lcog3 + t12)), 0.0, 0.0], [0.0, t15, 0.0, -(t1*(Lcog3*s2x3 + s3*t14)), 0.0, 0.0], [-t15, 0.0, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]])
+    return np.array((s2x2m3*t13 + s2x23*t13 + t11*s2x22x3 + s2x2*0.25*(4.0*m_3*L_2*L_2 + 2.0*t2 + 4.0*Lcog2*Lcog2*m_2) + t11*s2x2m2x3, (c3*8.0*L_1 + s2x3*2.0*Lcog3 + s2x23*t14 - (s2x2m3*t14 + s3*4.0*L_2 - (Lcog3*s2x22x3 - Lcog3*s2x2m2x3)))*0.25*t1, Lcog4*Lcog4*m_4*(t3 + t3), -(t1*c2*(s3*2.0*L_1 + Lcog3 + t12)), 0.0, 0.0, 0.0, t15, 0.0, -(t1*(Lcog3*s2x3 + s3*t14)), 0.0, 0.0, -t15, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,)).reshape(4, 6)
 
 
 def C(q, p):
@@ -467,7 +469,7 @@ def C(q, p):
     t14 = Lcog3*t6
     t15 = 0.5*t14
     t16 = 2.0*L_2
-    return np.array([[0.0, -(s2*(s3*t14 + c3*Lcog3*L_1*m_3 + L_1*(t1 + t6) + s2x3*0.5*t3)), t2*s2*(L_2*s3 - L_1*c3), -(s4*Lcog4*L_1*m_4)], [-(s2x2m3*t15 + s2x23*t15 + t13*s2x22x3 + s2x2*0.125*(4.0*m_3*L_2*L_2 + 2.0*t3 + 4.0*Lcog2*t1) + s2x2m2x3*t13), 0.0, 0.0, 0.0], [-((c3*8.0*L_1 + s2x3*2.0*Lcog3 + s2x23*t16 - (s2x2m3*t16 + s3*4.0*L_2 - (Lcog3*s2x22x3 - Lcog3*s2x2m2x3)))*0.125*t2), 0.5*t2*(Lcog3*s2x3 + s3*t16), 0.0, 0.0], [-((t4 + t4)*0.5*Lcog4*Lcog4*m_4), 0.0, 0.0, 0.0]])
+    return np.array((0.0, -(s2*(s3*t14 + c3*Lcog3*L_1*m_3 + L_1*(t1 + t6) + s2x3*0.5*t3)), t2*s2*(L_2*s3 - L_1*c3), -(s4*Lcog4*L_1*m_4), -(s2x2m3*t15 + s2x23*t15 + t13*s2x22x3 + s2x2*0.125*(4.0*m_3*L_2*L_2 + 2.0*t3 + 4.0*Lcog2*t1) + s2x2m2x3*t13), 0.0, 0.0, 0.0, -((c3*8.0*L_1 + s2x3*2.0*Lcog3 + s2x23*t16 - (s2x2m3*t16 + s3*4.0*L_2 - (Lcog3*s2x22x3 - Lcog3*s2x2m2x3)))*0.125*t2), 0.5*t2*(Lcog3*s2x3 + s3*t16), 0.0, 0.0, -((t4 + t4)*0.5*Lcog4*Lcog4*m_4), 0.0, 0.0, 0.0,)).reshape(4, 4)
 
 
 def coriolis_matrix(q, qd, p):
@@ -519,7 +521,7 @@ def coriolis_matrix(q, qd, p):
     t27 = t2*c2*(c3*t20 + Lcog3 - t17)
     t28 = t2*t22
     t29 = qd1*t27
-    return np.array([[0.5*(qd4*t25 + qd2*t23 + qd3*t24), -(qd2*s2*(s3*t18 + c3*Lcog3*L_1*m_3 + L_1*(t1 + t7) + s2x3*0.5*t3) - 0.5*(qd1*t23 - qd3*t26)), qd3*t2*s2*(L_2*s3 - L_1*c3) + 0.5*(qd1*t24 - qd2*t26), -(qd4*s4*Lcog4*L_1*m_4 - 0.5*qd1*t25)], [-(qd1*(s2x2m3*t19 + s2x23*t19 + t16*s2x22x3 + s2x2*0.125*t9 + s2x2m2x3*t16) - 0.5*qd3*t27), -(0.5*qd3*t28), 0.5*(t29 - qd2*t28), 0.0], [-(qd1*t21*0.125*t2 + 0.5*qd2*t27), qd2*0.5*t2*t22 - 0.5*t29, 0.0, 0.0], [-(qd1*s2x4*0.5*t4), 0.0, 0.0, 0.0]])
+    return np.array((0.5*(qd4*t25 + qd2*t23 + qd3*t24), -(qd2*s2*(s3*t18 + c3*Lcog3*L_1*m_3 + L_1*(t1 + t7) + s2x3*0.5*t3) - 0.5*(qd1*t23 - qd3*t26)), qd3*t2*s2*(L_2*s3 - L_1*c3) + 0.5*(qd1*t24 - qd2*t26), -(qd4*s4*Lcog4*L_1*m_4 - 0.5*qd1*t25), -(qd1*(s2x2m3*t19 + s2x23*t19 + t16*s2x22x3 + s2x2*0.125*t9 + s2x2m2x3*t16) - 0.5*qd3*t27), -(0.5*qd3*t28), 0.5*(t29 - qd2*t28), 0.0, -(qd1*t21*0.125*t2 + 0.5*qd2*t27), qd2*0.5*t2*t22 - 0.5*t29, 0.0, 0.0, -(qd1*s2x4*0.5*t4), 0.0, 0.0, 0.0,)).reshape(4, 4)
 
 
 def kinetic_energy(q, qd, p):
@@ -627,7 +629,7 @@ def regressor(q, qd, qdd, k, g):
     t36 = c3*t14
     t37 = s3*t14
     t38 = c4*qd4*t16
-    return np.array([[0.0, t1, 0.0, qdd1, -(L_1*(s2*t27 - c2*t28)), -(s2*t25 + L_1*(s2*t6 - c2*t20)), t35 + s2*t19, -(t35 - s2*t5), s2*L_2*(s3*t32 - c3*t33) - L_1*(s2*(c3*t32 + s3*t33) - c2*t30), c2*s3*t30 - s2*(t33 - L_2*(s3*t11 + c3*t23)) - L_1*(s2*(c3*t11 - s3*t23) - c2*t24), c2*(t36 + s3*t21) + s2*t12, -(c2*(t36 - s3*t13) + s2*t22), -(L_1*(s4*(c4*gz - s4*t26) - c4*t34)), -(s4*t25 + L_1*(s4*(t16*t16 + qd4*qd4) - c4*(qdd4 - t18))), t38 + s4*(t17 + s4*qdd1), -(t38 - s4*t17)], [0.0, 0.0, 0.0, 0.0, 0.0, t28, -t7, qdd2, L_2*t30, c3*t30 + t24*L_2, -(t37 - c3*t21), t37 + c3*t13, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t33, -t12, t22, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t34, -t18, qdd4]])
+    return np.array((0.0, t1, 0.0, qdd1, -(L_1*(s2*t27 - c2*t28)), -(s2*t25 + L_1*(s2*t6 - c2*t20)), t35 + s2*t19, -(t35 - s2*t5), s2*L_2*(s3*t32 - c3*t33) - L_1*(s2*(c3*t32 + s3*t33) - c2*t30), c2*s3*t30 - s2*(t33 - L_2*(s3*t11 + c3*t23)) - L_1*(s2*(c3*t11 - s3*t23) - c2*t24), c2*(t36 + s3*t21) + s2*t12, -(c2*(t36 - s3*t13) + s2*t22), -(L_1*(s4*(c4*gz - s4*t26) - c4*t34)), -(s4*t25 + L_1*(s4*(t16*t16 + qd4*qd4) - c4*(qdd4 - t18))), t38 + s4*(t17 + s4*qdd1), -(t38 - s4*t17), 0.0, 0.0, 0.0, 0.0, 0.0, t28, -t7, qdd2, L_2*t30, c3*t30 + t24*L_2, -(t37 - c3*t21), t37 + c3*t13, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t33, -t12, t22, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t34, -t18, qdd4,)).reshape(4, 16)
 
 
 def standard_parameters(p):
@@ -643,7 +645,7 @@ def standard_parameters(p):
     t6 = Lcog2*t2
     t7 = Lcog3*t3
     t8 = Lcog4*t4
-    return np.array([m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8])
+    return np.array((m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8,))
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -696,7 +698,7 @@ def base_regressor(q, qd, qdd, k, g):
     t31 = c3*t14
     t32 = s3*t14
     t33 = c4*qd4*t16
-    return np.array([[t1, qdd1, -(s2*t25 + L_1*(s2*t6 - c2*t20)), t30 + s2*t19, -(t30 - s2*t5), c2*s3*t28 - s2*(t29 - L_2*(s3*t11 + c3*t23)) - L_1*(s2*(c3*t11 - s3*t23) - c2*t24), c2*(t31 + s3*t21) + s2*t12, -(c2*(t31 - s3*t13) + s2*t22), -(s4*t25 + L_1*(s4*(t16*t16 + qd4*qd4) - c4*(qdd4 - t18))), t33 + s4*(t17 + s4*qdd1), -(t33 - s4*t17)], [0.0, 0.0, t27, -t7, qdd2, c3*t28 + t24*L_2, -(t32 - c3*t21), t32 + c3*t13, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, t29, -t12, t22, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, s4*gz + c4*t26, -t18, qdd4]])
+    return np.array((t1, qdd1, -(s2*t25 + L_1*(s2*t6 - c2*t20)), t30 + s2*t19, -(t30 - s2*t5), c2*s3*t28 - s2*(t29 - L_2*(s3*t11 + c3*t23)) - L_1*(s2*(c3*t11 - s3*t23) - c2*t24), c2*(t31 + s3*t21) + s2*t12, -(c2*(t31 - s3*t13) + s2*t22), -(s4*t25 + L_1*(s4*(t16*t16 + qd4*qd4) - c4*(qdd4 - t18))), t33 + s4*(t17 + s4*qdd1), -(t33 - s4*t17), 0.0, 0.0, t27, -t7, qdd2, c3*t28 + t24*L_2, -(t32 - c3*t21), t32 + c3*t13, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t29, -t12, t22, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, s4*gz + c4*t26, -t18, qdd4,)).reshape(4, 11)
 
 
 def base_parameters(p):
@@ -712,7 +714,7 @@ def base_parameters(p):
     t6 = Lcog4*t4
     t7 = L_1*L_1
     t8 = Lcog2*t2 + m_3*L_2*L_2
-    return np.array([L_1*m_3 + t1 + L_1*m_4 + L_1*m_2, m_4*t7 + m_3*t7 + Lcog1*t1 + m_2*t7, t2 + L_2*m_3, t8, t8, t3, t5, t5, t4, t6, t6])
+    return np.array((L_1*m_3 + t1 + L_1*m_4 + L_1*m_2, m_4*t7 + m_3*t7 + Lcog1*t1 + m_2*t7, t2 + L_2*m_3, t8, t8, t3, t5, t5, t4, t6, t6,))
 
 
 def floor_base_regressor(q, qd, qdd, k, g):
@@ -764,7 +766,7 @@ def floor_base_regressor(q, qd, qdd, k, g):
     t30 = c3*t13
     t31 = s3*t13
     t32 = c4*qd4*t15
-    return np.array([[qdd1, -(s2*t24 + L_1*(s2*t5 - c2*t19)), t29 + s2*t18, -(t29 - s2*t4), c2*s3*t27 - s2*(t28 - L_2*(s3*t10 + c3*t22)) - L_1*(s2*(c3*t10 - s3*t22) - c2*t23), c2*(t30 + s3*t20) + s2*t11, -(c2*(t30 - s3*t12) + s2*t21), -(s4*t24 + L_1*(s4*(t15*t15 + qd4*qd4) - c4*(qdd4 - t17))), t32 + s4*(t16 + s4*qdd1), -(t32 - s4*t16)], [0.0, t26, -t6, qdd2, c3*t27 + t23*L_2, -(t31 - c3*t20), t31 + c3*t12, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, t28, -t11, t21, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, s4*gz + c4*t25, -t17, qdd4]])
+    return np.array((qdd1, -(s2*t24 + L_1*(s2*t5 - c2*t19)), t29 + s2*t18, -(t29 - s2*t4), c2*s3*t27 - s2*(t28 - L_2*(s3*t10 + c3*t22)) - L_1*(s2*(c3*t10 - s3*t22) - c2*t23), c2*(t30 + s3*t20) + s2*t11, -(c2*(t30 - s3*t12) + s2*t21), -(s4*t24 + L_1*(s4*(t15*t15 + qd4*qd4) - c4*(qdd4 - t17))), t32 + s4*(t16 + s4*qdd1), -(t32 - s4*t16), 0.0, t26, -t6, qdd2, c3*t27 + t23*L_2, -(t31 - c3*t20), t31 + c3*t12, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t28, -t11, t21, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, s4*gz + c4*t25, -t17, qdd4,)).reshape(4, 10)
 
 
 def floor_base_parameters(p):
@@ -779,7 +781,7 @@ def floor_base_parameters(p):
     t5 = Lcog4*t3
     t6 = L_1*L_1
     t7 = Lcog2*t1 + m_3*L_2*L_2
-    return np.array([m_4*t6 + m_3*t6 + Lcog1*Lcog1*m_1 + m_2*t6, t1 + L_2*m_3, t7, t7, t2, t4, t4, t3, t5, t5])
+    return np.array((m_4*t6 + m_3*t6 + Lcog1*Lcog1*m_1 + m_2*t6, t1 + L_2*m_3, t7, t7, t2, t4, t4, t3, t5, t5,))
 
 
 def mass_matrix_many(q, p):

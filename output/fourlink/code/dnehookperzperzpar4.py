@@ -118,6 +118,8 @@ def _parameters(p, names=None, label="p", harmless=ZEROED):
     motion; k may be given all of p); a name fixed by the spec's values (VALUES), unknown, or ZEROED where
     it would count (pi and V read those as 0) is an error, not a value silently unused."""
     names = PARAMETERS if names is None else names
+    if type(p) in (list, tuple) or (type(p) is np.ndarray and p.dtype.names is None):  # the common case first
+        return _vector(p, len(names), label)
     if type(p) is np.void or (type(p) is np.ndarray and p.dtype.names):
         p = {name: p[name] for name in p.dtype.names}
     if type(p) is not np.ndarray and hasattr(p, "keys"):  # a dict, any Mapping, a pandas Series
@@ -197,7 +199,7 @@ def mass_matrix(q, p):
     t16 = -(c2*t14 - s2*t5*c3*s3 - L_1*(c2*(t1 + t11) - s2*t9))
     t17 = -(c2*t5 + s2*t13 - L_1*c2*t8)
     t18 = t6 + L_1*t7
-    return np.array([[Lcog1*Lcog1*m_1 + t6 + L_1*(t7 + t7 + L_1*m_4) + t5 - (s2*s2*(t5 - (t4 + t5 - t10 + t12)) - t13*(t15 + t15)) - L_1*(t8 + t8 - L_1*(m_2 + m_3)), t16, t17, t18], [t16, t4 + t10 + t12, t14, 0.0], [t17, t14, t5, 0.0], [t18, 0.0, 0.0, t6]])
+    return np.array((Lcog1*Lcog1*m_1 + t6 + L_1*(t7 + t7 + L_1*m_4) + t5 - (s2*s2*(t5 - (t4 + t5 - t10 + t12)) - t13*(t15 + t15)) - L_1*(t8 + t8 - L_1*(m_2 + m_3)), t16, t17, t18, t16, t4 + t10 + t12, t14, 0.0, t17, t14, t5, 0.0, t18, 0.0, 0.0, t6,)).reshape(4, 4)
 
 
 def gravity(q, p, g):
@@ -228,7 +230,7 @@ def gravity(q, p, g):
     t11 = m_4*(c4*t2 - s4*t1)
     t12 = Lcog4*t11
     t13 = s3*t6 - c3*t7
-    return np.array([Lcog1*m_1*t2 + t12 + L_1*(s4*m_4*(c4*t1 + s4*t2) + c4*t11) - (c2*t10 + s2*(Lcog2*m_2*t1 - (c3*t9 - L_2*(c3*t6 + s3*t7))) + L_1*(s2*(m_2*t3 + t8) - c2*(t5 - t13))), Lcog2*t5 + s3*t9 - L_2*t13, t10, t12])
+    return np.array((Lcog1*m_1*t2 + t12 + L_1*(s4*m_4*(c4*t1 + s4*t2) + c4*t11) - (c2*t10 + s2*(Lcog2*m_2*t1 - (c3*t9 - L_2*(c3*t6 + s3*t7))) + L_1*(s2*(m_2*t3 + t8) - c2*(t5 - t13))), Lcog2*t5 + s3*t9 - L_2*t13, t10, t12,))
 
 
 def velocity_terms(q, qd, p):
@@ -268,7 +270,7 @@ def velocity_terms(q, qd, p):
     t22 = m_4*s4*t3
     t23 = Lcog4*t22
     t24 = s3*t16 - c3*t17
-    return np.array([t23 - L_1*(s4*(m_4*c4*t3 + Lcog4*m_4*t21*t21) - c4*t22) + c2*t20 + s2*(Lcog2*(m_2*t3 + t1*t9) + c3*t19 + L_2*(c3*t16 + s3*t17)) - L_1*(s2*(t1*t7 + t18) + c2*(t10 - t24)), -(Lcog2*t10 - (s3*t19 + L_2*t24)), -t20, t23])
+    return np.array((t23 - L_1*(s4*(m_4*c4*t3 + Lcog4*m_4*t21*t21) - c4*t22) + c2*t20 + s2*(Lcog2*(m_2*t3 + t1*t9) + c3*t19 + L_2*(c3*t16 + s3*t17)) - L_1*(s2*(t1*t7 + t18) + c2*(t10 - t24)), -(Lcog2*t10 - (s3*t19 + L_2*t24)), -t20, t23,))
 
 
 def inverse_dynamics(q, qd, qdd, p, g):
@@ -318,7 +320,7 @@ def inverse_dynamics(q, qd, qdd, p, g):
     t28 = m_4*(c4*t14 - s4*t13) + t3*(qdd1 + qdd4)
     t29 = Lcog4*t28
     t30 = s3*t23 - c3*t24
-    return np.array([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + t29 - L_1*(s4*(t3*t12*t12 - m_4*(c4*t13 + s4*t14)) - c4*t28) - (c2*t27 + s2*(Lcog2*(m_2*t13 - t1*t19) - (c3*t26 - L_2*(c3*t23 + s3*t24))) + L_1*(s2*(t1*t8 + m_2*t15 + t25) - c2*(t20 - t30))), Lcog2*t20 + s3*t26 - L_2*t30, t27, t29])
+    return np.array((Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + t29 - L_1*(s4*(t3*t12*t12 - m_4*(c4*t13 + s4*t14)) - c4*t28) - (c2*t27 + s2*(Lcog2*(m_2*t13 - t1*t19) - (c3*t26 - L_2*(c3*t23 + s3*t24))) + L_1*(s2*(t1*t8 + m_2*t15 + t25) - c2*(t20 - t30))), Lcog2*t20 + s3*t26 - L_2*t30, t27, t29,))
 
 
 def forward_dynamics(q, qd, tau, p, g):
@@ -406,7 +408,7 @@ def forward_dynamics(q, qd, tau, p, g):
     t58 = t54*t54*(tau4 - t40 - (t52*t57 + t45*t55 + t49*t56))
     t59 = t51*(t57 - t52*t58)
     t60 = t47*(t56 - (t48*t59 + t49*t58))
-    return np.array([t42*(t55 - (t45*t58 - (t43*t60 + t44*t59))), t60, t59, t58])
+    return np.array((t42*(t55 - (t45*t58 - (t43*t60 + t44*t59))), t60, t59, t58,))
 
 
 def B(q, p):
@@ -440,7 +442,7 @@ def B(q, p):
     t12 = Lcog3*L_2*m_3
     t13 = 2.0*L_2
     t14 = t2*s2*(1.0 + t10) - c2*s3*2.0*t12
-    return np.array([[-(s2x2m3*t12 - (s2x23*t12 + s2x22x3*t11 + s2x2*0.25*(4.0*m_3*L_2*L_2 - (2.0*t2 - 4.0*Lcog2*Lcog2*m_2)) + s2x2m2x3*t11)), (s3*8.0*L_1 + s2x2m3*t13 + s2x23*t13 - (s2x3*2.0*Lcog3 - (Lcog3*s2x22x3 - Lcog3*s2x2m2x3)))*0.25*t1, -(s4*2.0*Lcog4*L_1*m_4), -(t1*s2*(c3*2.0*L_1 - (Lcog3 - Lcog3*t10))), 0.0, 0.0], [0.0, -t14, 0.0, t2*s2x3, 0.0, 0.0], [t14, 0.0, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]])
+    return np.array((-(s2x2m3*t12 - (s2x23*t12 + s2x22x3*t11 + s2x2*0.25*(4.0*m_3*L_2*L_2 - (2.0*t2 - 4.0*Lcog2*Lcog2*m_2)) + s2x2m2x3*t11)), (s3*8.0*L_1 + s2x2m3*t13 + s2x23*t13 - (s2x3*2.0*Lcog3 - (Lcog3*s2x22x3 - Lcog3*s2x2m2x3)))*0.25*t1, -(s4*2.0*Lcog4*L_1*m_4), -(t1*s2*(c3*2.0*L_1 - (Lcog3 - Lcog3*t10))), 0.0, 0.0, 0.0, -t14, 0.0, t2*s2x3, 0.0, 0.0, t14, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,)).reshape(4, 6)
 
 
 def C(q, p):
@@ -479,7 +481,7 @@ def C(q, p):
     t17 = s4*Lcog4*L_1*m_4
     t18 = 0.5*t16
     t19 = 2.0*L_2
-    return np.array([[0.0, -(s2*(L_1*(t1 + t5) - c3*t16) - t13*c2*(Lcog3*s2x3 - s3*2.0*L_1)), -(t13*((L_1 + L_2)*(t14 + t15) + (L_1 - L_2)*(t14 - t15))), -t17], [-(s2x23*t18 - (s2x2m3*t18 - (t12*s2x22x3 + s2x2*0.125*(4.0*m_3*L_2*L_2 - (2.0*t3 - 4.0*Lcog2*t1)) + s2x2m2x3*t12))), 0.0, -(s3*t16), 0.0], [-((s3*8.0*L_1 + s2x2m3*t19 + s2x23*t19 - (s2x3*2.0*Lcog3 - (Lcog3*s2x22x3 - Lcog3*s2x2m2x3)))*0.125*t2), -(s2x3*0.5*t3), 0.0, 0.0], [t17, 0.0, 0.0, 0.0]])
+    return np.array((0.0, -(s2*(L_1*(t1 + t5) - c3*t16) - t13*c2*(Lcog3*s2x3 - s3*2.0*L_1)), -(t13*((L_1 + L_2)*(t14 + t15) + (L_1 - L_2)*(t14 - t15))), -t17, -(s2x23*t18 - (s2x2m3*t18 - (t12*s2x22x3 + s2x2*0.125*(4.0*m_3*L_2*L_2 - (2.0*t3 - 4.0*Lcog2*t1)) + s2x2m2x3*t12))), 0.0, -(s3*t16), 0.0, -((s3*8.0*L_1 + s2x2m3*t19 + s2x23*t19 - (s2x3*2.0*Lcog3 - (Lcog3*s2x22x3 - Lcog3*s2x2m2x3)))*0.125*t2), -(s2x3*0.5*t3), 0.0, 0.0, t17, 0.0, 0.0, 0.0,)).reshape(4, 4)
 
 
 def coriolis_matrix(q, qd, p):
@@ -532,7 +534,7 @@ def coriolis_matrix(q, qd, p):
     t30 = t3*s2*(1.0 + t14) - t18*2.0*t20
     t31 = t3*s2x3
     t32 = qd1*t30
-    return np.array([[-(0.5*(qd4*t28 + qd2*t26 - qd3*t27)), -(qd2*(s2*(L_1*(t1 + t5) - c3*t20) - t17*c2*(Lcog3*s2x3 - s3*t16)) + 0.5*(qd1*t26 + qd3*t29)), -(qd3*t17*((L_1 + L_2)*(t18 + t19) + (L_1 - L_2)*(t18 - t19)) - 0.5*(qd1*t27 - qd2*t29)), -(qd4*t22 + 0.5*qd1*t28)], [-(qd1*(s2x23*t23 - (s2x2m3*t23 - (t13*s2x22x3 + s2x2*0.125*t7 + s2x2m2x3*t13))) + 0.5*qd3*t30), 0.5*qd3*t31, -(qd3*s3*t20 + 0.5*(t32 - qd2*t31)), 0.0], [-(qd1*t25*0.125*t2 - 0.5*qd2*t30), -(qd2*s2x3*0.5*t3 - 0.5*t32), 0.0, 0.0], [qd1*t22, 0.0, 0.0, 0.0]])
+    return np.array((-(0.5*(qd4*t28 + qd2*t26 - qd3*t27)), -(qd2*(s2*(L_1*(t1 + t5) - c3*t20) - t17*c2*(Lcog3*s2x3 - s3*t16)) + 0.5*(qd1*t26 + qd3*t29)), -(qd3*t17*((L_1 + L_2)*(t18 + t19) + (L_1 - L_2)*(t18 - t19)) - 0.5*(qd1*t27 - qd2*t29)), -(qd4*t22 + 0.5*qd1*t28), -(qd1*(s2x23*t23 - (s2x2m3*t23 - (t13*s2x22x3 + s2x2*0.125*t7 + s2x2m2x3*t13))) + 0.5*qd3*t30), 0.5*qd3*t31, -(qd3*s3*t20 + 0.5*(t32 - qd2*t31)), 0.0, -(qd1*t25*0.125*t2 - 0.5*qd2*t30), -(qd2*s2x3*0.5*t3 - 0.5*t32), 0.0, 0.0, qd1*t22, 0.0, 0.0, 0.0,)).reshape(4, 4)
 
 
 def kinetic_energy(q, qd, p):
@@ -642,7 +644,7 @@ def regressor(q, qd, qdd, k, g):
     t34 = s3*t11 + c3*t20
     t35 = c3*t14
     t36 = s3*t14
-    return np.array([[0.0, t1, 0.0, qdd1, -(L_1*(s2*t24 - c2*t25)), -(s2*t22 + L_1*(s2*t6 - c2*t17)), t32 + s2*t16, -(t32 - s2*t5), -(s2*L_2*(c3*t29 + s3*t30) + L_1*(s2*t26 + c2*t33)), -(c2*t30 - s2*(c3*t26 - L_2*(c3*t11 - s3*t20)) + L_1*(s2*(t13 + t18) + c2*t34)), c2*t12 - s2*(t36 - c3*t18), -(c2*t19 - s2*(t36 + c3*t13)), L_1*(s4*(c4*t22 + s4*t23) + c4*t31), t31 - L_1*(s4*t15*t15 - c4*t21), 0.0, t21], [0.0, 0.0, 0.0, 0.0, 0.0, t25, -t7, qdd2, -(L_2*t33), s3*t26 - L_2*t34, t35 + s3*t18, -(t35 - s3*t13), 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t30, -t12, t19, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t31, 0.0, t21]])
+    return np.array((0.0, t1, 0.0, qdd1, -(L_1*(s2*t24 - c2*t25)), -(s2*t22 + L_1*(s2*t6 - c2*t17)), t32 + s2*t16, -(t32 - s2*t5), -(s2*L_2*(c3*t29 + s3*t30) + L_1*(s2*t26 + c2*t33)), -(c2*t30 - s2*(c3*t26 - L_2*(c3*t11 - s3*t20)) + L_1*(s2*(t13 + t18) + c2*t34)), c2*t12 - s2*(t36 - c3*t18), -(c2*t19 - s2*(t36 + c3*t13)), L_1*(s4*(c4*t22 + s4*t23) + c4*t31), t31 - L_1*(s4*t15*t15 - c4*t21), 0.0, t21, 0.0, 0.0, 0.0, 0.0, 0.0, t25, -t7, qdd2, -(L_2*t33), s3*t26 - L_2*t34, t35 + s3*t18, -(t35 - s3*t13), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t30, -t12, t19, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t31, 0.0, t21,)).reshape(4, 16)
 
 
 def standard_parameters(p):
@@ -658,7 +660,7 @@ def standard_parameters(p):
     t6 = Lcog2*t2
     t7 = Lcog3*t3
     t8 = Lcog4*t4
-    return np.array([m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8])
+    return np.array((m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8,))
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -709,7 +711,7 @@ def base_regressor(q, qd, qdd, k, g):
     t29 = s3*t11 + c3*t20
     t30 = c3*t14
     t31 = s3*t14
-    return np.array([[t1, qdd1, -(s2*t22 + L_1*(s2*t6 - c2*t17)), t28 + s2*t16, -(t28 - s2*t5), -(c2*t26 - s2*(c3*t25 - L_2*(c3*t11 - s3*t20)) + L_1*(s2*(t13 + t18) + c2*t29)), c2*t12 - s2*(t31 - c3*t18), -(c2*t19 - s2*(t31 + c3*t13)), t27 - L_1*(s4*t15*t15 - c4*t21), t21], [0.0, 0.0, t24, -t7, qdd2, s3*t25 - L_2*t29, t30 + s3*t18, -(t30 - s3*t13), 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, t26, -t12, t19, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t27, t21]])
+    return np.array((t1, qdd1, -(s2*t22 + L_1*(s2*t6 - c2*t17)), t28 + s2*t16, -(t28 - s2*t5), -(c2*t26 - s2*(c3*t25 - L_2*(c3*t11 - s3*t20)) + L_1*(s2*(t13 + t18) + c2*t29)), c2*t12 - s2*(t31 - c3*t18), -(c2*t19 - s2*(t31 + c3*t13)), t27 - L_1*(s4*t15*t15 - c4*t21), t21, 0.0, 0.0, t24, -t7, qdd2, s3*t25 - L_2*t29, t30 + s3*t18, -(t30 - s3*t13), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t26, -t12, t19, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t27, t21,)).reshape(4, 10)
 
 
 def base_parameters(p):
@@ -724,7 +726,7 @@ def base_parameters(p):
     t5 = Lcog3*t3
     t6 = L_1*L_1
     t7 = Lcog2*t2 + m_3*L_2*L_2
-    return np.array([L_1*m_3 + L_1*m_2 + t1 + L_1*m_4, m_4*t6 + m_3*t6 + Lcog1*t1 + m_2*t6, t2 + L_2*m_3, t7, t7, t3, t5, t5, t4, Lcog4*t4])
+    return np.array((L_1*m_3 + L_1*m_2 + t1 + L_1*m_4, m_4*t6 + m_3*t6 + Lcog1*t1 + m_2*t6, t2 + L_2*m_3, t7, t7, t3, t5, t5, t4, Lcog4*t4,))
 
 
 def floor_base_regressor(q, qd, qdd, k, g):
@@ -774,7 +776,7 @@ def floor_base_regressor(q, qd, qdd, k, g):
     t28 = s3*t10 + c3*t19
     t29 = c3*t13
     t30 = s3*t13
-    return np.array([[qdd1, -(s2*t21 + L_1*(s2*t5 - c2*t16)), t27 + s2*t15, -(t27 - s2*t4), -(c2*t25 - s2*(c3*t24 - L_2*(c3*t10 - s3*t19)) + L_1*(s2*(t12 + t17) + c2*t28)), c2*t11 - s2*(t30 - c3*t17), -(c2*t18 - s2*(t30 + c3*t12)), t26 - L_1*(s4*t14*t14 - c4*t20), t20], [0.0, t23, -t6, qdd2, s3*t24 - L_2*t28, t29 + s3*t17, -(t29 - s3*t12), 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, t25, -t11, t18, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t26, t20]])
+    return np.array((qdd1, -(s2*t21 + L_1*(s2*t5 - c2*t16)), t27 + s2*t15, -(t27 - s2*t4), -(c2*t25 - s2*(c3*t24 - L_2*(c3*t10 - s3*t19)) + L_1*(s2*(t12 + t17) + c2*t28)), c2*t11 - s2*(t30 - c3*t17), -(c2*t18 - s2*(t30 + c3*t12)), t26 - L_1*(s4*t14*t14 - c4*t20), t20, 0.0, t23, -t6, qdd2, s3*t24 - L_2*t28, t29 + s3*t17, -(t29 - s3*t12), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t25, -t11, t18, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t26, t20,)).reshape(4, 9)
 
 
 def floor_base_parameters(p):
@@ -788,7 +790,7 @@ def floor_base_parameters(p):
     t4 = Lcog3*t2
     t5 = L_1*L_1
     t6 = Lcog2*t1 + m_3*L_2*L_2
-    return np.array([m_4*t5 + m_3*t5 + Lcog1*Lcog1*m_1 + m_2*t5, t1 + L_2*m_3, t6, t6, t2, t4, t4, t3, Lcog4*t3])
+    return np.array((m_4*t5 + m_3*t5 + Lcog1*Lcog1*m_1 + m_2*t5, t1 + L_2*m_3, t6, t6, t2, t4, t4, t3, Lcog4*t3,))
 
 
 def mass_matrix_many(q, p):

@@ -118,6 +118,8 @@ def _parameters(p, names=None, label="p", harmless=ZEROED):
     motion; k may be given all of p); a name fixed by the spec's values (VALUES), unknown, or ZEROED where
     it would count (pi and V read those as 0) is an error, not a value silently unused."""
     names = PARAMETERS if names is None else names
+    if type(p) in (list, tuple) or (type(p) is np.ndarray and p.dtype.names is None):  # the common case first
+        return _vector(p, len(names), label)
     if type(p) is np.void or (type(p) is np.ndarray and p.dtype.names):
         p = {name: p[name] for name in p.dtype.names}
     if type(p) is not np.ndarray and hasattr(p, "keys"):  # a dict, any Mapping, a pandas Series
@@ -197,7 +199,7 @@ def mass_matrix(q, p):
     t15 = c2*s2
     t16 = -(c2*t14 - s2*t5*c3*s3 - L_1*(c2*(t1 + t11) - s2*t9))
     t17 = -(c2*t5 + s2*t13 - L_1*c2*t8)
-    return np.array([[Lcog1*Lcog1*m_1 + t6 - t6*s4*s4 + L_1*(t7 + t7 + L_1*m_4) + t5 - (s2*s2*(t5 - (t4 + t5 - t10 + t12)) - t13*(t15 + t15)) - L_1*(t8 + t8 - L_1*(m_2 + m_3)), t16, t17, 0.0], [t16, t4 + t10 + t12, t14, 0.0], [t17, t14, t5, 0.0], [0.0, 0.0, 0.0, t6]])
+    return np.array((Lcog1*Lcog1*m_1 + t6 - t6*s4*s4 + L_1*(t7 + t7 + L_1*m_4) + t5 - (s2*s2*(t5 - (t4 + t5 - t10 + t12)) - t13*(t15 + t15)) - L_1*(t8 + t8 - L_1*(m_2 + m_3)), t16, t17, 0.0, t16, t4 + t10 + t12, t14, 0.0, t17, t14, t5, 0.0, 0.0, 0.0, 0.0, t6,)).reshape(4, 4)
 
 
 def gravity(q, p, g):
@@ -227,7 +229,7 @@ def gravity(q, p, g):
     t10 = Lcog3*t7
     t11 = m_4*t2
     t12 = s3*t6 - c3*t7
-    return np.array([Lcog1*m_1*t2 + c4*Lcog4*t11 + L_1*t11 - (c2*t10 + s2*(Lcog2*m_2*t1 - (c3*t9 - L_2*(c3*t6 + s3*t7))) + L_1*(s2*(m_2*t3 + t8) - c2*(t5 - t12))), Lcog2*t5 + s3*t9 - L_2*t12, t10, Lcog4*m_4*(c4*gz - s4*t1)])
+    return np.array((Lcog1*m_1*t2 + c4*Lcog4*t11 + L_1*t11 - (c2*t10 + s2*(Lcog2*m_2*t1 - (c3*t9 - L_2*(c3*t6 + s3*t7))) + L_1*(s2*(m_2*t3 + t8) - c2*(t5 - t12))), Lcog2*t5 + s3*t9 - L_2*t12, t10, Lcog4*m_4*(c4*gz - s4*t1),))
 
 
 def velocity_terms(q, qd, p):
@@ -268,7 +270,7 @@ def velocity_terms(q, qd, p):
     t23 = qd4*t22
     t24 = t3*(t23 + t23)
     t25 = s3*t17 - c3*t18
-    return np.array([-(c4*Lcog4*t24 + L_1*t24 - (c2*t21 + s2*(Lcog2*(m_2*t4 + t1*t10) + c3*t20 + L_2*(c3*t17 + s3*t18)) - L_1*(s2*(t1*t8 + t19) + c2*(t11 - t25)))), -(Lcog2*t11 - (s3*t20 + L_2*t25)), -t21, Lcog4*(m_4*s4*t4 + t3*t22*c4*qd1)])
+    return np.array((-(c4*Lcog4*t24 + L_1*t24 - (c2*t21 + s2*(Lcog2*(m_2*t4 + t1*t10) + c3*t20 + L_2*(c3*t17 + s3*t18)) - L_1*(s2*(t1*t8 + t19) + c2*(t11 - t25)))), -(Lcog2*t11 - (s3*t20 + L_2*t25)), -t21, Lcog4*(m_4*s4*t4 + t3*t22*c4*qd1),))
 
 
 def inverse_dynamics(q, qd, qdd, p, g):
@@ -318,7 +320,7 @@ def inverse_dynamics(q, qd, qdd, p, g):
     t28 = Lcog3*t25
     t29 = m_4*t15 - t3*(t13 + t13 - c4*qdd1)
     t30 = s3*t24 - c3*t25
-    return np.array([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + c4*Lcog4*t29 + L_1*t29 - (c2*t28 + s2*(Lcog2*(m_2*t14 - t1*t20) - (c3*t27 - L_2*(c3*t24 + s3*t25))) + L_1*(s2*(t1*t8 + m_2*t16 + t26) - c2*(t21 - t30))), Lcog2*t21 + s3*t27 - L_2*t30, t28, Lcog4*(m_4*(c4*gz - s4*t14) + t3*(qdd4 + t12*c4*qd1))])
+    return np.array((Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + c4*Lcog4*t29 + L_1*t29 - (c2*t28 + s2*(Lcog2*(m_2*t14 - t1*t20) - (c3*t27 - L_2*(c3*t24 + s3*t25))) + L_1*(s2*(t1*t8 + m_2*t16 + t26) - c2*(t21 - t30))), Lcog2*t21 + s3*t27 - L_2*t30, t28, Lcog4*(m_4*(c4*gz - s4*t14) + t3*(qdd4 + t12*c4*qd1)),))
 
 
 def forward_dynamics(q, qd, tau, p, g):
@@ -400,7 +402,7 @@ def forward_dynamics(q, qd, tau, p, g):
     t52 = t46*(tau2 - (Lcog2*t32 + s3*t38 - L_2*t41) + t43*t51)
     t53 = t49*t49*(tau3 - t39 + t44*t51 - t47*t52)
     t54 = t46*(t52 - t47*t53)
-    return np.array([t42*(t51 + t43*t54 + t44*t53), t54, t53, t50*(tau4 - Lcog4*(t3*t29*c4*qd1 + m_4*(c4*gz - s4*t31)))*t50])
+    return np.array((t42*(t51 + t43*t54 + t44*t53), t54, t53, t50*(tau4 - Lcog4*(t3*t29*c4*qd1 + m_4*(c4*gz - s4*t31)))*t50,))
 
 
 def B(q, p):
@@ -437,7 +439,7 @@ def B(q, p):
     t14 = Lcog3*L_2*m_3
     t15 = 2.0*L_2
     t16 = t2*s2*(1.0 + t11) - c2*s3*2.0*t14
-    return np.array([[-(s2x2m3*t14 - (s2x23*t14 + s2x22x3*t12 + s2x2*0.25*(4.0*m_3*L_2*L_2 - (2.0*t2 - 4.0*Lcog2*Lcog2*m_2)) + s2x2m2x3*t12)), (s3*8.0*L_1 + s2x2m3*t15 + s2x23*t15 - (s2x3*2.0*Lcog3 - (Lcog3*s2x22x3 - Lcog3*s2x2m2x3)))*0.25*t1, -(Lcog4*m_4*(Lcog4*(t3 + t3) + s4*t13)), -(t1*s2*(c3*t13 - (Lcog3 - Lcog3*t11))), 0.0, 0.0], [0.0, -t16, 0.0, t2*s2x3, 0.0, 0.0], [t16, 0.0, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]])
+    return np.array((-(s2x2m3*t14 - (s2x23*t14 + s2x22x3*t12 + s2x2*0.25*(4.0*m_3*L_2*L_2 - (2.0*t2 - 4.0*Lcog2*Lcog2*m_2)) + s2x2m2x3*t12)), (s3*8.0*L_1 + s2x2m3*t15 + s2x23*t15 - (s2x3*2.0*Lcog3 - (Lcog3*s2x22x3 - Lcog3*s2x2m2x3)))*0.25*t1, -(Lcog4*m_4*(Lcog4*(t3 + t3) + s4*t13)), -(t1*s2*(c3*t13 - (Lcog3 - Lcog3*t11))), 0.0, 0.0, 0.0, -t16, 0.0, t2*s2x3, 0.0, 0.0, t16, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,)).reshape(4, 6)
 
 
 def C(q, p):
@@ -478,7 +480,7 @@ def C(q, p):
     t18 = Lcog3*t6
     t19 = 0.5*t18
     t20 = 2.0*L_2
-    return np.array([[0.0, -(s2*(L_1*(t1 + t6) - c3*t18) - t15*c2*(Lcog3*s2x3 - s3*t14)), -(t15*((L_1 + L_2)*(t16 + t17) + (L_1 - L_2)*(t16 - t17))), 0.0], [-(s2x23*t19 - (s2x2m3*t19 - (t13*s2x22x3 + s2x2*0.125*(4.0*m_3*L_2*L_2 - (2.0*t3 - 4.0*Lcog2*t1)) + s2x2m2x3*t13))), 0.0, -(s3*t18), 0.0], [-((s3*8.0*L_1 + s2x2m3*t20 + s2x23*t20 - (s2x3*2.0*Lcog3 - (Lcog3*s2x22x3 - Lcog3*s2x2m2x3)))*0.125*t2), -(s2x3*0.5*t3), 0.0, 0.0], [(Lcog4*(t4 + t4) + s4*t14)*0.5*Lcog4*m_4, 0.0, 0.0, 0.0]])
+    return np.array((0.0, -(s2*(L_1*(t1 + t6) - c3*t18) - t15*c2*(Lcog3*s2x3 - s3*t14)), -(t15*((L_1 + L_2)*(t16 + t17) + (L_1 - L_2)*(t16 - t17))), 0.0, -(s2x23*t19 - (s2x2m3*t19 - (t13*s2x22x3 + s2x2*0.125*(4.0*m_3*L_2*L_2 - (2.0*t3 - 4.0*Lcog2*t1)) + s2x2m2x3*t13))), 0.0, -(s3*t18), 0.0, -((s3*8.0*L_1 + s2x2m3*t20 + s2x23*t20 - (s2x3*2.0*Lcog3 - (Lcog3*s2x22x3 - Lcog3*s2x2m2x3)))*0.125*t2), -(s2x3*0.5*t3), 0.0, 0.0, (Lcog4*(t4 + t4) + s4*t14)*0.5*Lcog4*m_4, 0.0, 0.0, 0.0,)).reshape(4, 4)
 
 
 def coriolis_matrix(q, qd, p):
@@ -533,7 +535,7 @@ def coriolis_matrix(q, qd, p):
     t31 = t4*s2*(1.0 + t16) - t20*2.0*t22
     t32 = t4*s2x3
     t33 = qd1*t31
-    return np.array([[-(0.5*(qd4*t29 + qd2*t27 - qd3*t28)), -(qd2*(s2*(L_1*(t1 + t7) - c3*t22) - t19*c2*(Lcog3*s2x3 - s3*t18)) + 0.5*(qd1*t27 + qd3*t30)), -(qd3*t19*((L_1 + L_2)*(t20 + t21) + (L_1 - L_2)*(t20 - t21)) - 0.5*(qd1*t28 - qd2*t30)), -(0.5*qd1*t29)], [-(qd1*(s2x23*t23 - (s2x2m3*t23 - (t15*s2x22x3 + s2x2*0.125*t9 + s2x2m2x3*t15))) + 0.5*qd3*t31), 0.5*qd3*t32, -(qd3*s3*t22 + 0.5*(t33 - qd2*t32)), 0.0], [-(qd1*t25*0.125*t2 - 0.5*qd2*t31), -(qd2*s2x3*0.5*t4 - 0.5*t33), 0.0, 0.0], [qd1*t26*0.5*t3, 0.0, 0.0, 0.0]])
+    return np.array((-(0.5*(qd4*t29 + qd2*t27 - qd3*t28)), -(qd2*(s2*(L_1*(t1 + t7) - c3*t22) - t19*c2*(Lcog3*s2x3 - s3*t18)) + 0.5*(qd1*t27 + qd3*t30)), -(qd3*t19*((L_1 + L_2)*(t20 + t21) + (L_1 - L_2)*(t20 - t21)) - 0.5*(qd1*t28 - qd2*t30)), -(0.5*qd1*t29), -(qd1*(s2x23*t23 - (s2x2m3*t23 - (t15*s2x22x3 + s2x2*0.125*t9 + s2x2m2x3*t15))) + 0.5*qd3*t31), 0.5*qd3*t32, -(qd3*s3*t22 + 0.5*(t33 - qd2*t32)), 0.0, -(qd1*t25*0.125*t2 - 0.5*qd2*t31), -(qd2*s2x3*0.5*t4 - 0.5*t33), 0.0, 0.0, qd1*t26*0.5*t3, 0.0, 0.0, 0.0,)).reshape(4, 4)
 
 
 def kinetic_energy(q, qd, p):
@@ -646,7 +648,7 @@ def regressor(q, qd, qdd, k, g):
     t36 = c3*t14
     t37 = s3*t14
     t38 = s4*qd4*t16
-    return np.array([[0.0, t1, 0.0, qdd1, -(L_1*(s2*t26 - c2*t27)), -(s2*t24 + L_1*(s2*t6 - c2*t19)), t33 + s2*t18, -(t33 - s2*t5), -(s2*L_2*(c3*t31 + s3*t32) + L_1*(s2*t28 + c2*t34)), -(c2*t32 - s2*(c3*t28 - L_2*(c3*t11 - s3*t22)) + L_1*(s2*(t13 + t20) + c2*t35)), c2*t12 - s2*(t37 - c3*t20), -(c2*t21 - s2*(t37 + c3*t13)), L_1*t25, c4*t25 - (t17 + t23)*L_1, -(t38 + c4*t23), t38 - c4*t17], [0.0, 0.0, 0.0, 0.0, 0.0, t27, -t7, qdd2, -(L_2*t34), s3*t28 - L_2*t35, t36 + s3*t20, -(t36 - s3*t13), 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t32, -t12, t21, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c4*gz - s4*t24, t15*t16, qdd4]])
+    return np.array((0.0, t1, 0.0, qdd1, -(L_1*(s2*t26 - c2*t27)), -(s2*t24 + L_1*(s2*t6 - c2*t19)), t33 + s2*t18, -(t33 - s2*t5), -(s2*L_2*(c3*t31 + s3*t32) + L_1*(s2*t28 + c2*t34)), -(c2*t32 - s2*(c3*t28 - L_2*(c3*t11 - s3*t22)) + L_1*(s2*(t13 + t20) + c2*t35)), c2*t12 - s2*(t37 - c3*t20), -(c2*t21 - s2*(t37 + c3*t13)), L_1*t25, c4*t25 - (t17 + t23)*L_1, -(t38 + c4*t23), t38 - c4*t17, 0.0, 0.0, 0.0, 0.0, 0.0, t27, -t7, qdd2, -(L_2*t34), s3*t28 - L_2*t35, t36 + s3*t20, -(t36 - s3*t13), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t32, -t12, t21, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c4*gz - s4*t24, t15*t16, qdd4,)).reshape(4, 16)
 
 
 def standard_parameters(p):
@@ -662,7 +664,7 @@ def standard_parameters(p):
     t6 = Lcog2*t2
     t7 = Lcog3*t3
     t8 = Lcog4*t4
-    return np.array([m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8])
+    return np.array((m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8,))
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -715,7 +717,7 @@ def base_regressor(q, qd, qdd, k, g):
     t31 = c3*t14
     t32 = s3*t14
     t33 = s4*qd4*t16
-    return np.array([[t1, qdd1, -(s2*t24 + L_1*(s2*t6 - c2*t19)), t29 + s2*t18, -(t29 - s2*t5), -(c2*t28 - s2*(c3*t27 - L_2*(c3*t11 - s3*t22)) + L_1*(s2*(t13 + t20) + c2*t30)), c2*t12 - s2*(t32 - c3*t20), -(c2*t21 - s2*(t32 + c3*t13)), c4*t25 - (t17 + t23)*L_1, -(t33 + c4*t23), t33 - c4*t17], [0.0, 0.0, t26, -t7, qdd2, s3*t27 - L_2*t30, t31 + s3*t20, -(t31 - s3*t13), 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, t28, -t12, t21, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c4*gz - s4*t24, t15*t16, qdd4]])
+    return np.array((t1, qdd1, -(s2*t24 + L_1*(s2*t6 - c2*t19)), t29 + s2*t18, -(t29 - s2*t5), -(c2*t28 - s2*(c3*t27 - L_2*(c3*t11 - s3*t22)) + L_1*(s2*(t13 + t20) + c2*t30)), c2*t12 - s2*(t32 - c3*t20), -(c2*t21 - s2*(t32 + c3*t13)), c4*t25 - (t17 + t23)*L_1, -(t33 + c4*t23), t33 - c4*t17, 0.0, 0.0, t26, -t7, qdd2, s3*t27 - L_2*t30, t31 + s3*t20, -(t31 - s3*t13), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t28, -t12, t21, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c4*gz - s4*t24, t15*t16, qdd4,)).reshape(4, 11)
 
 
 def base_parameters(p):
@@ -731,7 +733,7 @@ def base_parameters(p):
     t6 = Lcog4*t4
     t7 = L_1*L_1
     t8 = Lcog2*t2 + m_3*L_2*L_2
-    return np.array([L_1*m_3 + L_1*m_2 + t1 + L_1*m_4, m_4*t7 + m_3*t7 + Lcog1*t1 + m_2*t7, t2 + L_2*m_3, t8, t8, t3, t5, t5, t4, t6, t6])
+    return np.array((L_1*m_3 + L_1*m_2 + t1 + L_1*m_4, m_4*t7 + m_3*t7 + Lcog1*t1 + m_2*t7, t2 + L_2*m_3, t8, t8, t3, t5, t5, t4, t6, t6,))
 
 
 def floor_base_regressor(q, qd, qdd, k, g):
@@ -783,7 +785,7 @@ def floor_base_regressor(q, qd, qdd, k, g):
     t30 = c3*t13
     t31 = s3*t13
     t32 = s4*qd4*t15
-    return np.array([[qdd1, -(s2*t23 + L_1*(s2*t5 - c2*t18)), t28 + s2*t17, -(t28 - s2*t4), -(c2*t27 - s2*(c3*t26 - L_2*(c3*t10 - s3*t21)) + L_1*(s2*(t12 + t19) + c2*t29)), c2*t11 - s2*(t31 - c3*t19), -(c2*t20 - s2*(t31 + c3*t12)), c4*t24 - (t16 + t22)*L_1, -(t32 + c4*t22), t32 - c4*t16], [0.0, t25, -t6, qdd2, s3*t26 - L_2*t29, t30 + s3*t19, -(t30 - s3*t12), 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, t27, -t11, t20, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c4*gz - s4*t23, t14*t15, qdd4]])
+    return np.array((qdd1, -(s2*t23 + L_1*(s2*t5 - c2*t18)), t28 + s2*t17, -(t28 - s2*t4), -(c2*t27 - s2*(c3*t26 - L_2*(c3*t10 - s3*t21)) + L_1*(s2*(t12 + t19) + c2*t29)), c2*t11 - s2*(t31 - c3*t19), -(c2*t20 - s2*(t31 + c3*t12)), c4*t24 - (t16 + t22)*L_1, -(t32 + c4*t22), t32 - c4*t16, 0.0, t25, -t6, qdd2, s3*t26 - L_2*t29, t30 + s3*t19, -(t30 - s3*t12), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t27, -t11, t20, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c4*gz - s4*t23, t14*t15, qdd4,)).reshape(4, 10)
 
 
 def floor_base_parameters(p):
@@ -798,7 +800,7 @@ def floor_base_parameters(p):
     t5 = Lcog4*t3
     t6 = L_1*L_1
     t7 = Lcog2*t1 + m_3*L_2*L_2
-    return np.array([m_4*t6 + m_3*t6 + Lcog1*Lcog1*m_1 + m_2*t6, t1 + L_2*m_3, t7, t7, t2, t4, t4, t3, t5, t5])
+    return np.array((m_4*t6 + m_3*t6 + Lcog1*Lcog1*m_1 + m_2*t6, t1 + L_2*m_3, t7, t7, t2, t4, t4, t3, t5, t5,))
 
 
 def mass_matrix_many(q, p):

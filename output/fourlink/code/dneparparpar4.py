@@ -118,6 +118,8 @@ def _parameters(p, names=None, label="p", harmless=ZEROED):
     motion; k may be given all of p); a name fixed by the spec's values (VALUES), unknown, or ZEROED where
     it would count (pi and V read those as 0) is an error, not a value silently unused."""
     names = PARAMETERS if names is None else names
+    if type(p) in (list, tuple) or (type(p) is np.ndarray and p.dtype.names is None):  # the common case first
+        return _vector(p, len(names), label)
     if type(p) is np.void or (type(p) is np.ndarray and p.dtype.names):
         p = {name: p[name] for name in p.dtype.names}
     if type(p) is not np.ndarray and hasattr(p, "keys"):  # a dict, any Mapping, a pandas Series
@@ -204,7 +206,7 @@ def mass_matrix(q, p):
     t22 = t11 - c3*t5
     t23 = t21 - L_2*t22
     t24 = t23 - L_1*(s2*(t13 + s3*t5) + c2*t22)
-    return np.array([[Lcog1*Lcog1*m_1 + t15 + L_1*(t17 + t17 + L_1*(m_2 + t8)), t18, t20, t24], [t18, t15, t19, t23], [t20, t19, t10, t21], [t24, t23, t21, t4]])
+    return np.array((Lcog1*Lcog1*m_1 + t15 + L_1*(t17 + t17 + L_1*(m_2 + t8)), t18, t20, t24, t18, t15, t19, t23, t20, t19, t10, t21, t24, t23, t21, t4,)).reshape(4, 4)
 
 
 def gravity(q, p, g):
@@ -239,7 +241,7 @@ def gravity(q, p, g):
     t15 = Lcog3*t8 + t11 + L_3*t12
     t16 = s3*t13 + c3*t14
     t17 = Lcog2*t5 + t15 + L_2*t16
-    return np.array([Lcog1*m_1*t2 + t17 + L_1*(s2*(m_2*t3 + c3*t13 - s3*t14) + c2*(t5 + t16)), t17, t15, t11])
+    return np.array((Lcog1*m_1*t2 + t17 + L_1*(s2*(m_2*t3 + c3*t13 - s3*t14) + c2*(t5 + t16)), t17, t15, t11,))
 
 
 def velocity_terms(q, qd, p):
@@ -278,7 +280,7 @@ def velocity_terms(q, qd, p):
     t21 = Lcog3*t11 + t17 - L_3*t18
     t22 = s3*t19 - c3*t20
     t23 = Lcog2*t5 + t21 - L_2*t22
-    return np.array([t23 - L_1*(s2*(m_2*t2 + Lcog2*m_2*t6 + c3*t19 + s3*t20) - c2*(t5 - t22)), t23, t21, t17])
+    return np.array((t23 - L_1*(s2*(m_2*t2 + Lcog2*m_2*t6 + c3*t19 + s3*t20) - c2*(t5 - t22)), t23, t21, t17,))
 
 
 def inverse_dynamics(q, qd, qdd, p, g):
@@ -330,7 +332,7 @@ def inverse_dynamics(q, qd, qdd, p, g):
     t30 = Lcog3*t21 + t26 - L_3*t27
     t31 = s3*t28 - c3*t29
     t32 = Lcog2*t15 + t30 - L_2*t31
-    return np.array([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + t32 - L_1*(s2*(t1*t6 - m_2*t12 + c3*t28 + s3*t29) - c2*(t15 - t31)), t32, t30, t26])
+    return np.array((Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + t32 - L_1*(s2*(t1*t6 - m_2*t12 + c3*t28 + s3*t29) - c2*(t15 - t31)), t32, t30, t26,))
 
 
 def forward_dynamics(q, qd, tau, p, g):
@@ -423,7 +425,7 @@ def forward_dynamics(q, qd, tau, p, g):
     t63 = t59*t59*(tau4 - t40 - (t57*t62 + t50*t60 + t54*t61))
     t64 = t56*(t62 - t57*t63)
     t65 = t52*(t61 - (t53*t64 + t54*t63))
-    return np.array([t47*(t60 - (t50*t63 + t48*t65 + t49*t64)), t65, t64, t63])
+    return np.array((t47*(t60 - (t50*t63 + t48*t65 + t49*t64)), t65, t64, t63,))
 
 
 def B(q, p):
@@ -456,7 +458,7 @@ def B(q, p):
     t13 = -t12
     t14 = s4*2.0*Lcog4*t2
     t15 = -t14
-    return np.array([[-((t1*s234 + s23*t3 + s2*(t4 + Lcog2*m_2 + L_2*m_3))*2.0*L_1), t7, t9, t7, t9, t9], [0.0, t11, t13, t11, t13, t13], [t10, 0.0, t15, 0.0, t15, t15], [t12, t14, 0.0, t14, 0.0, 0.0]])
+    return np.array((-((t1*s234 + s23*t3 + s2*(t4 + Lcog2*m_2 + L_2*m_3))*2.0*L_1), t7, t9, t7, t9, t9, 0.0, t11, t13, t11, t13, t13, t10, 0.0, t15, 0.0, t15, t15, t12, t14, 0.0, t14, 0.0, 0.0,)).reshape(4, 6)
 
 
 def C(q, p):
@@ -486,7 +488,7 @@ def C(q, p):
     t10 = L_2*(s3*t3 + t1*s34)
     t11 = t1*(t7 + t8)
     t12 = s4*Lcog4*t2
-    return np.array([[0.0, -t5, -t6, -t9], [t5, 0.0, -t10, -t11], [t6, t10, 0.0, -t12], [t9, t11, t12, 0.0]])
+    return np.array((0.0, -t5, -t6, -t9, t5, 0.0, -t10, -t11, t6, t10, 0.0, -t12, t9, t11, t12, 0.0,)).reshape(4, 4)
 
 
 def coriolis_matrix(q, qd, p):
@@ -544,7 +546,7 @@ def coriolis_matrix(q, qd, p):
     t37 = qd1*t26
     t38 = qd1*t27
     t39 = qd1*t28 + qd2*t28
-    return np.array([[-(0.5*(t30 + qd2*t22 + t29)), -(qd2*t8 + 0.5*(qd1*t22 + t29 + t30)), -(qd3*t11 + 0.5*(qd2*t23 + t30 + qd1*t23)), -(qd4*t15 + 0.5*(qd3*t25 + qd1*t25 + qd2*t25))], [qd1*t8 - t32, -t32, -(qd3*t17 + 0.5*(t33 + t31 + t37)), -(qd4*t19 + 0.5*(qd3*t27 + t35 + t38))], [qd1*t11 + 0.5*(t33 - t34), qd2*t17 - 0.5*(t34 - t37), -(0.5*t34), -(qd4*t21 + 0.5*(t36 + t39))], [qd1*t15 + 0.5*(t35 + t36), qd2*t19 + 0.5*(t36 + t38), qd3*t21 + 0.5*t39, 0.0]])
+    return np.array((-(0.5*(t30 + qd2*t22 + t29)), -(qd2*t8 + 0.5*(qd1*t22 + t29 + t30)), -(qd3*t11 + 0.5*(qd2*t23 + t30 + qd1*t23)), -(qd4*t15 + 0.5*(qd3*t25 + qd1*t25 + qd2*t25)), qd1*t8 - t32, -t32, -(qd3*t17 + 0.5*(t33 + t31 + t37)), -(qd4*t19 + 0.5*(qd3*t27 + t35 + t38)), qd1*t11 + 0.5*(t33 - t34), qd2*t17 - 0.5*(t34 - t37), -(0.5*t34), -(qd4*t21 + 0.5*(t36 + t39)), qd1*t15 + 0.5*(t35 + t36), qd2*t19 + 0.5*(t36 + t38), qd3*t21 + 0.5*t39, 0.0,)).reshape(4, 4)
 
 
 def kinetic_energy(q, qd, p):
@@ -665,7 +667,7 @@ def regressor(q, qd, qdd, k, g):
     t34 = t22 - L_3*t33
     t35 = s3*t32 + c3*t33
     t36 = t34 - L_2*t35
-    return np.array([[0.0, t1, 0.0, qdd1, L_1*(s2*t13 + c2*t14), t14 - L_1*(s2*t3 - c2*t8), 0.0, t8, t24 + L_1*(s2*(c3*t17 - s3*t18) + c2*t23), t26 - L_1*(s2*(c3*t5 + s3*t9) + c2*t25), 0.0, t9, t31 + L_1*(s2*(c3*t27 - s3*t28) + c2*t30), t36 - L_1*(s2*(c3*t32 - s3*t33) + c2*t35), 0.0, t10], [0.0, 0.0, 0.0, 0.0, 0.0, t14, 0.0, t8, t24, t26, 0.0, t9, t31, t36, 0.0, t10], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t18, 0.0, t9, t29, t34, 0.0, t10], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t22, 0.0, t10]])
+    return np.array((0.0, t1, 0.0, qdd1, L_1*(s2*t13 + c2*t14), t14 - L_1*(s2*t3 - c2*t8), 0.0, t8, t24 + L_1*(s2*(c3*t17 - s3*t18) + c2*t23), t26 - L_1*(s2*(c3*t5 + s3*t9) + c2*t25), 0.0, t9, t31 + L_1*(s2*(c3*t27 - s3*t28) + c2*t30), t36 - L_1*(s2*(c3*t32 - s3*t33) + c2*t35), 0.0, t10, 0.0, 0.0, 0.0, 0.0, 0.0, t14, 0.0, t8, t24, t26, 0.0, t9, t31, t36, 0.0, t10, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t18, 0.0, t9, t29, t34, 0.0, t10, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t22, 0.0, t10,)).reshape(4, 16)
 
 
 def standard_parameters(p):
@@ -681,7 +683,7 @@ def standard_parameters(p):
     t6 = Lcog2*t2
     t7 = Lcog3*t3
     t8 = Lcog4*t4
-    return np.array([m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8])
+    return np.array((m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8,))
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -725,7 +727,7 @@ def base_regressor(q, qd, qdd, k, g):
     t22 = t17 - L_3*t21
     t23 = s3*t20 + c3*t21
     t24 = t22 - L_2*t23
-    return np.array([[t1, qdd1, t13 - L_1*(s2*t3 - c2*t8), t8, t19 - L_1*(s2*(c3*t5 + s3*t9) + c2*t18), t9, t24 - L_1*(s2*(c3*t20 - s3*t21) + c2*t23), t10], [0.0, 0.0, t13, t8, t19, t9, t24, t10], [0.0, 0.0, 0.0, 0.0, t16, t9, t22, t10], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t17, t10]])
+    return np.array((t1, qdd1, t13 - L_1*(s2*t3 - c2*t8), t8, t19 - L_1*(s2*(c3*t5 + s3*t9) + c2*t18), t9, t24 - L_1*(s2*(c3*t20 - s3*t21) + c2*t23), t10, 0.0, 0.0, t13, t8, t19, t9, t24, t10, 0.0, 0.0, 0.0, 0.0, t16, t9, t22, t10, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t17, t10,)).reshape(4, 8)
 
 
 def base_parameters(p):
@@ -739,7 +741,7 @@ def base_parameters(p):
     t4 = Lcog4*m_4
     t5 = L_1*L_1
     t6 = L_2*L_2
-    return np.array([L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t5 + m_3*t5 + Lcog1*t1 + m_2*t5, L_2*m_4 + t2 + L_2*m_3, m_4*t6 + Lcog2*t2 + m_3*t6, t3 + L_3*m_4, Lcog3*t3 + m_4*L_3*L_3, t4, Lcog4*t4])
+    return np.array((L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t5 + m_3*t5 + Lcog1*t1 + m_2*t5, L_2*m_4 + t2 + L_2*m_3, m_4*t6 + Lcog2*t2 + m_3*t6, t3 + L_3*m_4, Lcog3*t3 + m_4*L_3*L_3, t4, Lcog4*t4,))
 
 
 def floor_base_regressor(q, qd, qdd, k, g):
@@ -782,7 +784,7 @@ def floor_base_regressor(q, qd, qdd, k, g):
     t21 = t16 - L_3*t20
     t22 = s3*t19 + c3*t20
     t23 = t21 - L_2*t22
-    return np.array([[qdd1, t12 - L_1*(s2*t2 - c2*t7), t7, t18 - L_1*(s2*(c3*t4 + s3*t8) + c2*t17), t8, t23 - L_1*(s2*(c3*t19 - s3*t20) + c2*t22), t9], [0.0, t12, t7, t18, t8, t23, t9], [0.0, 0.0, 0.0, t15, t8, t21, t9], [0.0, 0.0, 0.0, 0.0, 0.0, t16, t9]])
+    return np.array((qdd1, t12 - L_1*(s2*t2 - c2*t7), t7, t18 - L_1*(s2*(c3*t4 + s3*t8) + c2*t17), t8, t23 - L_1*(s2*(c3*t19 - s3*t20) + c2*t22), t9, 0.0, t12, t7, t18, t8, t23, t9, 0.0, 0.0, 0.0, t15, t8, t21, t9, 0.0, 0.0, 0.0, 0.0, 0.0, t16, t9,)).reshape(4, 7)
 
 
 def floor_base_parameters(p):
@@ -795,7 +797,7 @@ def floor_base_parameters(p):
     t3 = Lcog4*m_4
     t4 = L_1*L_1
     t5 = L_2*L_2
-    return np.array([m_4*t4 + m_3*t4 + Lcog1*Lcog1*m_1 + m_2*t4, L_2*m_4 + t1 + L_2*m_3, m_4*t5 + Lcog2*t1 + m_3*t5, t2 + L_3*m_4, Lcog3*t2 + m_4*L_3*L_3, t3, Lcog4*t3])
+    return np.array((m_4*t4 + m_3*t4 + Lcog1*Lcog1*m_1 + m_2*t4, L_2*m_4 + t1 + L_2*m_3, m_4*t5 + Lcog2*t1 + m_3*t5, t2 + L_3*m_4, Lcog3*t2 + m_4*L_3*L_3, t3, Lcog4*t3,))
 
 
 def mass_matrix_many(q, p):

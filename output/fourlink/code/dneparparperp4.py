@@ -118,6 +118,8 @@ def _parameters(p, names=None, label="p", harmless=ZEROED):
     motion; k may be given all of p); a name fixed by the spec's values (VALUES), unknown, or ZEROED where
     it would count (pi and V read those as 0) is an error, not a value silently unused."""
     names = PARAMETERS if names is None else names
+    if type(p) in (list, tuple) or (type(p) is np.ndarray and p.dtype.names is None):  # the common case first
+        return _vector(p, len(names), label)
     if type(p) is np.void or (type(p) is np.ndarray and p.dtype.names):
         p = {name: p[name] for name in p.dtype.names}
     if type(p) is not np.ndarray and hasattr(p, "keys"):  # a dict, any Mapping, a pandas Series
@@ -202,7 +204,7 @@ def mass_matrix(q, p):
     t20 = L_2*t19
     t21 = -t20
     t22 = -(t20 + L_1*(s2*c3*t6 + c2*t19))
-    return np.array([[Lcog1*Lcog1*m_1 + t13 + L_1*(t15 + t15 + L_1*(m_2 + t8)), t16, t18, t22], [t16, t13, t17, t21], [t18, t17, t10, 0.0], [t22, t21, 0.0, t4]])
+    return np.array((Lcog1*Lcog1*m_1 + t13 + L_1*(t15 + t15 + L_1*(m_2 + t8)), t16, t18, t22, t16, t13, t17, t21, t18, t17, t10, 0.0, t22, t21, 0.0, t4,)).reshape(4, 4)
 
 
 def gravity(q, p, g):
@@ -235,7 +237,7 @@ def gravity(q, p, g):
     t13 = Lcog3*t8 + c4*Lcog4*t10 + L_3*t10
     t14 = s3*t11 + c3*t12
     t15 = Lcog2*t5 + t13 + L_2*t14
-    return np.array([Lcog1*m_1*t2 + t15 + L_1*(s2*(m_2*t3 + c3*t11 - s3*t12) + c2*(t5 + t14)), t15, t13, Lcog4*t9])
+    return np.array((Lcog1*m_1*t2 + t15 + L_1*(s2*(m_2*t3 + c3*t11 - s3*t12) + c2*(t5 + t14)), t15, t13, Lcog4*t9,))
 
 
 def velocity_terms(q, qd, p):
@@ -275,7 +277,7 @@ def velocity_terms(q, qd, p):
     t22 = Lcog3*t12 + c4*Lcog4*t19 + L_3*t19
     t23 = s3*t20 - c3*t21
     t24 = Lcog2*t6 + t22 - L_2*t23
-    return np.array([t24 - L_1*(s2*(m_2*t3 + Lcog2*m_2*t7 + c3*t20 + s3*t21) - c2*(t6 - t23)), t24, t22, Lcog4*t18])
+    return np.array((t24 - L_1*(s2*(m_2*t3 + Lcog2*m_2*t7 + c3*t20 + s3*t21) - c2*(t6 - t23)), t24, t22, Lcog4*t18,))
 
 
 def inverse_dynamics(q, qd, qdd, p, g):
@@ -326,7 +328,7 @@ def inverse_dynamics(q, qd, qdd, p, g):
     t29 = Lcog3*t23 + c4*Lcog4*t26 + L_3*t26
     t30 = s3*t27 - c3*t28
     t31 = Lcog2*t17 + t29 - L_2*t30
-    return np.array([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + t31 - L_1*(s2*(t1*t6 - m_2*t14 + c3*t27 + s3*t28) - c2*(t17 - t30)), t31, t29, Lcog4*t25])
+    return np.array((Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + t31 - L_1*(s2*(t1*t6 - m_2*t14 + c3*t27 + s3*t28) - c2*(t17 - t30)), t31, t29, Lcog4*t25,))
 
 
 def forward_dynamics(q, qd, tau, p, g):
@@ -416,7 +418,7 @@ def forward_dynamics(q, qd, tau, p, g):
     t60 = t56*t56*(tau4 - Lcog4*t37 - (t54*t59 - (t47*t57 + t51*t58)))
     t61 = t53*(t59 - t54*t60)
     t62 = t49*(t58 - (t50*t61 - t51*t60))
-    return np.array([t44*(t57 + t47*t60 - (t45*t62 + t46*t61)), t62, t61, t60])
+    return np.array((t44*(t57 + t47*t60 - (t45*t62 + t46*t61)), t62, t61, t60,))
 
 
 def B(q, p):
@@ -451,7 +453,7 @@ def B(q, p):
     t17 = -t16
     t18 = t1*(t9 + t11)
     t19 = -t18
-    return np.array([[-(2.0*L_1*(t3*s23 + s2*(L_2*m_4 + Lcog2*m_2 + L_2*m_3)) + t4*2.0*Lcog4*L_1*m_4), t12, t13, t12, t13, t13], [0.0, t15, t17, t15, t17, t17], [t14, 0.0, t19, 0.0, t19, t19], [t16, t18, 0.0, t18, 0.0, 0.0]])
+    return np.array((-(2.0*L_1*(t3*s23 + s2*(L_2*m_4 + Lcog2*m_2 + L_2*m_3)) + t4*2.0*Lcog4*L_1*m_4), t12, t13, t12, t13, t13, 0.0, t15, t17, t15, t17, t17, t14, 0.0, t19, 0.0, t19, t19, t16, t18, 0.0, t18, 0.0, 0.0,)).reshape(4, 6)
 
 
 def C(q, p):
@@ -484,7 +486,7 @@ def C(q, p):
     t15 = Lcog4*(t2 + t2)
     t16 = s4*2.0*L_3
     t17 = t5*(t15 + t16)
-    return np.array([[0.0, -t7, -t9, -t8], [t7, 0.0, -t10, -(t11*t12)], [t9, t10, 0.0, 0.0], [t5*(t16 - (L_2*(t12 - t14) + L_1*(t6 + t13) - (t15 + L_1*(t6 - t13) + L_2*(t12 + t14)))), t17 + t11*t14, t17, 0.0]])
+    return np.array((0.0, -t7, -t9, -t8, t7, 0.0, -t10, -(t11*t12), t9, t10, 0.0, 0.0, t5*(t16 - (L_2*(t12 - t14) + L_1*(t6 + t13) - (t15 + L_1*(t6 - t13) + L_2*(t12 + t14)))), t17 + t11*t14, t17, 0.0,)).reshape(4, 4)
 
 
 def coriolis_matrix(q, qd, p):
@@ -545,7 +547,7 @@ def coriolis_matrix(q, qd, p):
     t42 = qd1*t31
     t43 = qd1*t32
     t44 = qd1*t33 + qd2*t33
-    return np.array([[-(0.5*(t35 + qd2*t28 + t34)), -(qd2*t9 + 0.5*(qd1*t28 + t34 + t35)), -(qd3*t14 + 0.5*(qd2*t29 + t35 + qd1*t29)), -(qd4*t13 + 0.5*(qd3*t30 + qd1*t30 + qd2*t30))], [qd1*t9 - t37, -t37, -(qd3*t16 + 0.5*(t38 + t36 + t42)), -(qd4*t17*t18 + 0.5*(qd3*t32 + t40 + t43))], [qd1*t14 + 0.5*(t38 - t39), qd2*t16 - 0.5*(t39 - t42), -(0.5*t39), -(0.5*(t41 + t44))], [qd1*t5*t25 + 0.5*(t40 + t41), qd2*(t27 + t17*t20) + 0.5*(t41 + t43), qd3*t27 + 0.5*t44, 0.0]])
+    return np.array((-(0.5*(t35 + qd2*t28 + t34)), -(qd2*t9 + 0.5*(qd1*t28 + t34 + t35)), -(qd3*t14 + 0.5*(qd2*t29 + t35 + qd1*t29)), -(qd4*t13 + 0.5*(qd3*t30 + qd1*t30 + qd2*t30)), qd1*t9 - t37, -t37, -(qd3*t16 + 0.5*(t38 + t36 + t42)), -(qd4*t17*t18 + 0.5*(qd3*t32 + t40 + t43)), qd1*t14 + 0.5*(t38 - t39), qd2*t16 - 0.5*(t39 - t42), -(0.5*t39), -(0.5*(t41 + t44)), qd1*t5*t25 + 0.5*(t40 + t41), qd2*(t27 + t17*t20) + 0.5*(t41 + t43), qd3*t27 + 0.5*t44, 0.0,)).reshape(4, 4)
 
 
 def kinetic_energy(q, qd, p):
@@ -664,7 +666,7 @@ def regressor(q, qd, qdd, k, g):
     t37 = s4*qd4*t7
     t38 = -(t37 + c4*t12)
     t39 = t37 - c4*t8
-    return np.array([[0.0, t1, 0.0, qdd1, L_1*(s2*t16 + c2*t17), t17 - L_1*(s2*t3 - c2*t10), 0.0, t10, t26 + L_1*(s2*(c3*t20 - s3*t21) + c2*t25), t28 - L_1*(s2*(c3*t5 + s3*t11) + c2*t27), 0.0, t11, t32 + L_1*(s2*(c3*t29 - s3*t23) + c2*t31), t36 - L_1*(s2*(c3*t33 - s3*t13) + c2*t35), t38, t39], [0.0, 0.0, 0.0, 0.0, 0.0, t17, 0.0, t10, t26, t28, 0.0, t11, t32, t36, t38, t39], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t21, 0.0, t11, t30, t34, t38, t39], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t24, t9, qdd4]])
+    return np.array((0.0, t1, 0.0, qdd1, L_1*(s2*t16 + c2*t17), t17 - L_1*(s2*t3 - c2*t10), 0.0, t10, t26 + L_1*(s2*(c3*t20 - s3*t21) + c2*t25), t28 - L_1*(s2*(c3*t5 + s3*t11) + c2*t27), 0.0, t11, t32 + L_1*(s2*(c3*t29 - s3*t23) + c2*t31), t36 - L_1*(s2*(c3*t33 - s3*t13) + c2*t35), t38, t39, 0.0, 0.0, 0.0, 0.0, 0.0, t17, 0.0, t10, t26, t28, 0.0, t11, t32, t36, t38, t39, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t21, 0.0, t11, t30, t34, t38, t39, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t24, t9, qdd4,)).reshape(4, 16)
 
 
 def standard_parameters(p):
@@ -680,7 +682,7 @@ def standard_parameters(p):
     t6 = Lcog2*t2
     t7 = Lcog3*t3
     t8 = Lcog4*t4
-    return np.array([m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8])
+    return np.array((m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8,))
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -728,7 +730,7 @@ def base_regressor(q, qd, qdd, k, g):
     t26 = s4*qd4*t7
     t27 = -(t26 + c4*t12)
     t28 = t26 - c4*t8
-    return np.array([[t1, qdd1, t16 - L_1*(s2*t3 - c2*t10), t10, t21 - L_1*(s2*(c3*t5 + s3*t11) + c2*t20), t11, t25 - L_1*(s2*(c3*t22 - s3*t13) + c2*t24), t27, t28], [0.0, 0.0, t16, t10, t21, t11, t25, t27, t28], [0.0, 0.0, 0.0, 0.0, t19, t11, t23, t27, t28], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c4*gz - s4*(c3*t17 + s3*t18 - t5*L_3), t9, qdd4]])
+    return np.array((t1, qdd1, t16 - L_1*(s2*t3 - c2*t10), t10, t21 - L_1*(s2*(c3*t5 + s3*t11) + c2*t20), t11, t25 - L_1*(s2*(c3*t22 - s3*t13) + c2*t24), t27, t28, 0.0, 0.0, t16, t10, t21, t11, t25, t27, t28, 0.0, 0.0, 0.0, 0.0, t19, t11, t23, t27, t28, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c4*gz - s4*(c3*t17 + s3*t18 - t5*L_3), t9, qdd4,)).reshape(4, 9)
 
 
 def base_parameters(p):
@@ -743,7 +745,7 @@ def base_parameters(p):
     t5 = Lcog4*t4
     t6 = L_1*L_1
     t7 = L_2*L_2
-    return np.array([L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t6 + m_3*t6 + Lcog1*t1 + m_2*t6, L_2*m_4 + t2 + L_2*m_3, m_4*t7 + Lcog2*t2 + m_3*t7, t3 + L_3*m_4, Lcog3*t3 + m_4*L_3*L_3, t4, t5, t5])
+    return np.array((L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t6 + m_3*t6 + Lcog1*t1 + m_2*t6, L_2*m_4 + t2 + L_2*m_3, m_4*t7 + Lcog2*t2 + m_3*t7, t3 + L_3*m_4, Lcog3*t3 + m_4*L_3*L_3, t4, t5, t5,))
 
 
 def floor_base_regressor(q, qd, qdd, k, g):
@@ -790,7 +792,7 @@ def floor_base_regressor(q, qd, qdd, k, g):
     t25 = s4*qd4*t6
     t26 = -(t25 + c4*t11)
     t27 = t25 - c4*t7
-    return np.array([[qdd1, t15 - L_1*(s2*t2 - c2*t9), t9, t20 - L_1*(s2*(c3*t4 + s3*t10) + c2*t19), t10, t24 - L_1*(s2*(c3*t21 - s3*t12) + c2*t23), t26, t27], [0.0, t15, t9, t20, t10, t24, t26, t27], [0.0, 0.0, 0.0, t18, t10, t22, t26, t27], [0.0, 0.0, 0.0, 0.0, 0.0, c4*gz - s4*(c3*t16 + s3*t17 - t4*L_3), t8, qdd4]])
+    return np.array((qdd1, t15 - L_1*(s2*t2 - c2*t9), t9, t20 - L_1*(s2*(c3*t4 + s3*t10) + c2*t19), t10, t24 - L_1*(s2*(c3*t21 - s3*t12) + c2*t23), t26, t27, 0.0, t15, t9, t20, t10, t24, t26, t27, 0.0, 0.0, 0.0, t18, t10, t22, t26, t27, 0.0, 0.0, 0.0, 0.0, 0.0, c4*gz - s4*(c3*t16 + s3*t17 - t4*L_3), t8, qdd4,)).reshape(4, 8)
 
 
 def floor_base_parameters(p):
@@ -804,7 +806,7 @@ def floor_base_parameters(p):
     t4 = Lcog4*t3
     t5 = L_1*L_1
     t6 = L_2*L_2
-    return np.array([m_4*t5 + m_3*t5 + Lcog1*Lcog1*m_1 + m_2*t5, L_2*m_4 + t1 + L_2*m_3, m_4*t6 + Lcog2*t1 + m_3*t6, t2 + L_3*m_4, Lcog3*t2 + m_4*L_3*L_3, t3, t4, t4])
+    return np.array((m_4*t5 + m_3*t5 + Lcog1*Lcog1*m_1 + m_2*t5, L_2*m_4 + t1 + L_2*m_3, m_4*t6 + Lcog2*t1 + m_3*t6, t2 + L_3*m_4, Lcog3*t2 + m_4*L_3*L_3, t3, t4, t4,))
 
 
 def mass_matrix_many(q, p):

@@ -118,6 +118,8 @@ def _parameters(p, names=None, label="p", harmless=ZEROED):
     motion; k may be given all of p); a name fixed by the spec's values (VALUES), unknown, or ZEROED where
     it would count (pi and V read those as 0) is an error, not a value silently unused."""
     names = PARAMETERS if names is None else names
+    if type(p) in (list, tuple) or (type(p) is np.ndarray and p.dtype.names is None):  # the common case first
+        return _vector(p, len(names), label)
     if type(p) is np.void or (type(p) is np.ndarray and p.dtype.names):
         p = {name: p[name] for name in p.dtype.names}
     if type(p) is not np.ndarray and hasattr(p, "keys"):  # a dict, any Mapping, a pandas Series
@@ -202,7 +204,7 @@ def mass_matrix(q, p):
     t20 = c3*t5
     t21 = t8 + L_2*t20
     t22 = t21 - L_1*(s2*s3*t5 - c2*t20)
-    return np.array([[Lcog1*Lcog1*m_1 + t14 + L_1*(t16 + t16 + L_1*(m_2 + t9)), t17, t19, t22], [t17, t14, t18, t21], [t19, t18, t11, t8], [t22, t21, t8, t4]])
+    return np.array((Lcog1*Lcog1*m_1 + t14 + L_1*(t16 + t16 + L_1*(m_2 + t9)), t17, t19, t22, t17, t14, t18, t21, t19, t18, t11, t8, t22, t21, t8, t4,)).reshape(4, 4)
 
 
 def gravity(q, p, g):
@@ -236,7 +238,7 @@ def gravity(q, p, g):
     t14 = Lcog3*t8 - (s4*Lcog4*t10 + L_3*t11)
     t15 = s3*t12 + c3*t13
     t16 = Lcog2*t5 + t14 + L_2*t15
-    return np.array([Lcog1*m_1*t2 + t16 + L_1*(s2*(m_2*t3 + c3*t12 - s3*t13) + c2*(t5 + t15)), t16, t14, Lcog4*t9])
+    return np.array((Lcog1*m_1*t2 + t16 + L_1*(s2*(m_2*t3 + c3*t12 - s3*t13) + c2*(t5 + t15)), t16, t14, Lcog4*t9,))
 
 
 def velocity_terms(q, qd, p):
@@ -276,7 +278,7 @@ def velocity_terms(q, qd, p):
     t22 = Lcog3*t12 + s4*Lcog4*t18 + L_3*t19
     t23 = s3*t20 - c3*t21
     t24 = Lcog2*t6 + t22 - L_2*t23
-    return np.array([t24 - L_1*(s2*(m_2*t3 + Lcog2*m_2*t7 + c3*t20 + s3*t21) - c2*(t6 - t23)), t24, t22, Lcog4*t17])
+    return np.array((t24 - L_1*(s2*(m_2*t3 + Lcog2*m_2*t7 + c3*t20 + s3*t21) - c2*(t6 - t23)), t24, t22, Lcog4*t17,))
 
 
 def inverse_dynamics(q, qd, qdd, p, g):
@@ -328,7 +330,7 @@ def inverse_dynamics(q, qd, qdd, p, g):
     t30 = Lcog3*t23 + s4*Lcog4*t26 - L_3*t27
     t31 = s3*t28 - c3*t29
     t32 = Lcog2*t17 + t30 - L_2*t31
-    return np.array([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + t32 - L_1*(s2*(t1*t6 - m_2*t14 + c3*t28 + s3*t29) - c2*(t17 - t31)), t32, t30, Lcog4*t25])
+    return np.array((Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + t32 - L_1*(s2*(t1*t6 - m_2*t14 + c3*t28 + s3*t29) - c2*(t17 - t31)), t32, t30, Lcog4*t25,))
 
 
 def forward_dynamics(q, qd, tau, p, g):
@@ -419,7 +421,7 @@ def forward_dynamics(q, qd, tau, p, g):
     t61 = t57*t57*(tau4 + Lcog4*t37 - (t55*t60 + t48*t58 + t52*t59))
     t62 = t54*(t60 - t55*t61)
     t63 = t50*(t59 - (t51*t62 + t52*t61))
-    return np.array([t45*(t58 - (t48*t61 + t46*t63 + t47*t62)), t63, t62, t61])
+    return np.array((t45*(t58 - (t48*t61 + t46*t63 + t47*t62)), t63, t62, t61,))
 
 
 def B(q, p):
@@ -457,7 +459,7 @@ def B(q, p):
     t18 = Lcog4*t1*s2x4
     t19 = t18 - t6*t15
     t20 = -t18
-    return np.array([[-((t3*s23 + s2*(t8 + Lcog2*m_2 + L_2*m_3))*2.0*L_1 + t5*2.0*Lcog4*L_1*m_4), t13, t14, t13, t14, t14], [0.0, t17, t19, t17, t19, t19], [t16, 0.0, t18, 0.0, t18, t18], [-(t1*(t11 - (t9 + t10))), t20, 0.0, t20, 0.0, 0.0]])
+    return np.array((-((t3*s23 + s2*(t8 + Lcog2*m_2 + L_2*m_3))*2.0*L_1 + t5*2.0*Lcog4*L_1*m_4), t13, t14, t13, t14, t14, 0.0, t17, t19, t17, t19, t19, t16, 0.0, t18, 0.0, t18, t18, -(t1*(t11 - (t9 + t10))), t20, 0.0, t20, 0.0, 0.0,)).reshape(4, 6)
 
 
 def C(q, p):
@@ -492,7 +494,7 @@ def C(q, p):
     t15 = Lcog4*t9
     t16 = t13 + t8*t15
     t17 = s2x4*0.5*Lcog4*t1
-    return np.array([[0.0, -t12, -t14, -(t1*s4*(t11 + L_3 + t10))], [t12, 0.0, -t16, -(t1*s4*(L_3 + t11))], [t14, t16, 0.0, -(s4*Lcog4*t3)], [-((Lcog4*s2x4 - (L_2*(t7 - t8) + L_2*(t7 + t8) + L_1*(t5 + t6) + L_1*(t5 - t6)))*0.5*t1), -(t17 - t7*t15), -t17, 0.0]])
+    return np.array((0.0, -t12, -t14, -(t1*s4*(t11 + L_3 + t10)), t12, 0.0, -t16, -(t1*s4*(L_3 + t11)), t14, t16, 0.0, -(s4*Lcog4*t3), -((Lcog4*s2x4 - (L_2*(t7 - t8) + L_2*(t7 + t8) + L_1*(t5 + t6) + L_1*(t5 - t6)))*0.5*t1), -(t17 - t7*t15), -t17, 0.0,)).reshape(4, 4)
 
 
 def coriolis_matrix(q, qd, p):
@@ -557,7 +559,7 @@ def coriolis_matrix(q, qd, p):
     t44 = qd1*t33
     t45 = qd1*t34
     t46 = qd2*t34
-    return np.array([[0.5*(t38 - (qd2*t28 + t37)), -(qd2*t17 + 0.5*(qd1*t28 + t37 - t38)), -(qd3*t20 + 0.5*(qd2*t30 - (t38 - qd1*t30))), -(qd4*t1*s4*(t14 + L_3 + t13) - 0.5*(qd3*t31 + qd1*t31 + qd2*t31))], [qd1*t17 - t40, -t40, -(qd3*t22 + 0.5*(t41 - (t39 - t44))), -(qd4*t1*s4*(L_3 + t14) - 0.5*(qd3*t35 + qd1*t35 + qd2*t35))], [qd1*t20 + 0.5*(t41 + t42), qd2*t22 + 0.5*(t42 + t44), 0.5*t42, -(qd4*s4*Lcog4*t4 - 0.5*(t46 + t43 + t45))], [-(qd1*t26*0.5*t1 + 0.5*(qd2*t36 + t43)), -(qd2*(t27 - t8*t21) + 0.5*(t43 + qd1*t36)), -(qd3*t27 + 0.5*(t45 + t46)), 0.0]])
+    return np.array((0.5*(t38 - (qd2*t28 + t37)), -(qd2*t17 + 0.5*(qd1*t28 + t37 - t38)), -(qd3*t20 + 0.5*(qd2*t30 - (t38 - qd1*t30))), -(qd4*t1*s4*(t14 + L_3 + t13) - 0.5*(qd3*t31 + qd1*t31 + qd2*t31)), qd1*t17 - t40, -t40, -(qd3*t22 + 0.5*(t41 - (t39 - t44))), -(qd4*t1*s4*(L_3 + t14) - 0.5*(qd3*t35 + qd1*t35 + qd2*t35)), qd1*t20 + 0.5*(t41 + t42), qd2*t22 + 0.5*(t42 + t44), 0.5*t42, -(qd4*s4*Lcog4*t4 - 0.5*(t46 + t43 + t45)), -(qd1*t26*0.5*t1 + 0.5*(qd2*t36 + t43)), -(qd2*(t27 - t8*t21) + 0.5*(t43 + qd1*t36)), -(qd3*t27 + 0.5*(t45 + t46)), 0.0,)).reshape(4, 4)
 
 
 def kinetic_energy(q, qd, p):
@@ -679,7 +681,7 @@ def regressor(q, qd, qdd, k, g):
     t37 = c4*qd4*t7
     t38 = t37 + s4*t12
     t39 = -(t37 - s4*t8)
-    return np.array([[0.0, t1, 0.0, qdd1, L_1*(s2*t16 + c2*t17), t17 - L_1*(s2*t3 - c2*t10), 0.0, t10, t26 + L_1*(s2*(c3*t20 - s3*t21) + c2*t25), t28 - L_1*(s2*(c3*t5 + s3*t11) + c2*t27), 0.0, t11, -(t32 - L_1*(s2*(c3*t22 + s3*t29) + c2*t31)), -(t36 + L_1*(s2*(c3*t13 - s3*t33) + c2*t35)), t38, t39], [0.0, 0.0, 0.0, 0.0, 0.0, t17, 0.0, t10, t26, t28, 0.0, t11, -t32, -t36, t38, t39], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t21, 0.0, t11, -t30, -t34, t38, t39], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t24, -t9, qdd4]])
+    return np.array((0.0, t1, 0.0, qdd1, L_1*(s2*t16 + c2*t17), t17 - L_1*(s2*t3 - c2*t10), 0.0, t10, t26 + L_1*(s2*(c3*t20 - s3*t21) + c2*t25), t28 - L_1*(s2*(c3*t5 + s3*t11) + c2*t27), 0.0, t11, -(t32 - L_1*(s2*(c3*t22 + s3*t29) + c2*t31)), -(t36 + L_1*(s2*(c3*t13 - s3*t33) + c2*t35)), t38, t39, 0.0, 0.0, 0.0, 0.0, 0.0, t17, 0.0, t10, t26, t28, 0.0, t11, -t32, -t36, t38, t39, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t21, 0.0, t11, -t30, -t34, t38, t39, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t24, -t9, qdd4,)).reshape(4, 16)
 
 
 def standard_parameters(p):
@@ -695,7 +697,7 @@ def standard_parameters(p):
     t6 = Lcog2*t2
     t7 = Lcog3*t3
     t8 = Lcog4*t4
-    return np.array([m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8])
+    return np.array((m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8,))
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -743,7 +745,7 @@ def base_regressor(q, qd, qdd, k, g):
     t26 = c4*qd4*t7
     t27 = t26 + s4*t12
     t28 = -(t26 - s4*t8)
-    return np.array([[t1, qdd1, t16 - L_1*(s2*t3 - c2*t10), t10, t21 - L_1*(s2*(c3*t5 + s3*t11) + c2*t20), t11, -(t25 + L_1*(s2*(c3*t13 - s3*t22) + c2*t24)), t27, t28], [0.0, 0.0, t16, t10, t21, t11, -t25, t27, t28], [0.0, 0.0, 0.0, 0.0, t19, t11, -t23, t27, t28], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, s4*gz + c4*(t19 + t11*L_3), -t9, qdd4]])
+    return np.array((t1, qdd1, t16 - L_1*(s2*t3 - c2*t10), t10, t21 - L_1*(s2*(c3*t5 + s3*t11) + c2*t20), t11, -(t25 + L_1*(s2*(c3*t13 - s3*t22) + c2*t24)), t27, t28, 0.0, 0.0, t16, t10, t21, t11, -t25, t27, t28, 0.0, 0.0, 0.0, 0.0, t19, t11, -t23, t27, t28, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, s4*gz + c4*(t19 + t11*L_3), -t9, qdd4,)).reshape(4, 9)
 
 
 def base_parameters(p):
@@ -758,7 +760,7 @@ def base_parameters(p):
     t5 = Lcog4*t4
     t6 = L_1*L_1
     t7 = L_2*L_2
-    return np.array([L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t6 + m_3*t6 + Lcog1*t1 + m_2*t6, L_2*m_4 + t2 + L_2*m_3, m_4*t7 + Lcog2*t2 + m_3*t7, t3 + L_3*m_4, Lcog3*t3 + m_4*L_3*L_3, t4, t5, t5])
+    return np.array((L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t6 + m_3*t6 + Lcog1*t1 + m_2*t6, L_2*m_4 + t2 + L_2*m_3, m_4*t7 + Lcog2*t2 + m_3*t7, t3 + L_3*m_4, Lcog3*t3 + m_4*L_3*L_3, t4, t5, t5,))
 
 
 def floor_base_regressor(q, qd, qdd, k, g):
@@ -805,7 +807,7 @@ def floor_base_regressor(q, qd, qdd, k, g):
     t25 = c4*qd4*t6
     t26 = t25 + s4*t11
     t27 = -(t25 - s4*t7)
-    return np.array([[qdd1, t15 - L_1*(s2*t2 - c2*t9), t9, t20 - L_1*(s2*(c3*t4 + s3*t10) + c2*t19), t10, -(t24 + L_1*(s2*(c3*t12 - s3*t21) + c2*t23)), t26, t27], [0.0, t15, t9, t20, t10, -t24, t26, t27], [0.0, 0.0, 0.0, t18, t10, -t22, t26, t27], [0.0, 0.0, 0.0, 0.0, 0.0, s4*gz + c4*(t18 + t10*L_3), -t8, qdd4]])
+    return np.array((qdd1, t15 - L_1*(s2*t2 - c2*t9), t9, t20 - L_1*(s2*(c3*t4 + s3*t10) + c2*t19), t10, -(t24 + L_1*(s2*(c3*t12 - s3*t21) + c2*t23)), t26, t27, 0.0, t15, t9, t20, t10, -t24, t26, t27, 0.0, 0.0, 0.0, t18, t10, -t22, t26, t27, 0.0, 0.0, 0.0, 0.0, 0.0, s4*gz + c4*(t18 + t10*L_3), -t8, qdd4,)).reshape(4, 8)
 
 
 def floor_base_parameters(p):
@@ -819,7 +821,7 @@ def floor_base_parameters(p):
     t4 = Lcog4*t3
     t5 = L_1*L_1
     t6 = L_2*L_2
-    return np.array([m_4*t5 + m_3*t5 + Lcog1*Lcog1*m_1 + m_2*t5, L_2*m_4 + t1 + L_2*m_3, m_4*t6 + Lcog2*t1 + m_3*t6, t2 + L_3*m_4, Lcog3*t2 + m_4*L_3*L_3, t3, t4, t4])
+    return np.array((m_4*t5 + m_3*t5 + Lcog1*Lcog1*m_1 + m_2*t5, L_2*m_4 + t1 + L_2*m_3, m_4*t6 + Lcog2*t1 + m_3*t6, t2 + L_3*m_4, Lcog3*t2 + m_4*L_3*L_3, t3, t4, t4,))
 
 
 def mass_matrix_many(q, p):

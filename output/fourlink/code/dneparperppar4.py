@@ -118,6 +118,8 @@ def _parameters(p, names=None, label="p", harmless=ZEROED):
     motion; k may be given all of p); a name fixed by the spec's values (VALUES), unknown, or ZEROED where
     it would count (pi and V read those as 0) is an error, not a value silently unused."""
     names = PARAMETERS if names is None else names
+    if type(p) in (list, tuple) or (type(p) is np.ndarray and p.dtype.names is None):  # the common case first
+        return _vector(p, len(names), label)
     if type(p) is np.void or (type(p) is np.ndarray and p.dtype.names):
         p = {name: p[name] for name in p.dtype.names}
     if type(p) is not np.ndarray and hasattr(p, "keys"):  # a dict, any Mapping, a pandas Series
@@ -203,7 +205,7 @@ def mass_matrix(q, p):
     t21 = -(L_1*s2*(s3*t12 + t15))
     t22 = t5 + L_3*t6
     t23 = -(L_1*s2*(t15 + s3*t6))
-    return np.array([[Lcog1*Lcog1*m_1 + t18 + L_1*(t19 + t19 + L_1*(m_2 + t11)), t20, t21, t23], [t20, t18, 0.0, 0.0], [t21, 0.0, t4 + t5 + t10, t22], [t23, 0.0, t22, t5]])
+    return np.array((Lcog1*Lcog1*m_1 + t18 + L_1*(t19 + t19 + L_1*(m_2 + t11)), t20, t21, t23, t20, t18, 0.0, 0.0, t21, 0.0, t4 + t5 + t10, t22, t23, 0.0, t22, t5,)).reshape(4, 4)
 
 
 def gravity(q, p, g):
@@ -238,7 +240,7 @@ def gravity(q, p, g):
     t15 = s4*t10 + c4*t11
     t16 = t9 + t12
     t17 = Lcog2*t5 - (s3*s4*t13 - c3*(Lcog3*t9 + c4*t13 + L_3*t12) - L_2*t16)
-    return np.array([Lcog1*m_1*t2 + t17 + L_1*(s2*(m_2*t3 + c3*(m_3*t6 + c4*t10 - s4*t11) - s3*(t8 + t15)) + c2*(t5 + t16)), t17, Lcog3*t8 + t14 + L_3*t15, t14])
+    return np.array((Lcog1*m_1*t2 + t17 + L_1*(s2*(m_2*t3 + c3*(m_3*t6 + c4*t10 - s4*t11) - s3*(t8 + t15)) + c2*(t5 + t16)), t17, Lcog3*t8 + t14 + L_3*t15, t14,))
 
 
 def velocity_terms(q, qd, p):
@@ -286,7 +288,7 @@ def velocity_terms(q, qd, p):
     t30 = s4*t25 - c4*t26
     t31 = t19 + t27
     t32 = Lcog2*t7 - (s3*s4*t28 - c3*(Lcog3*t19 + c4*t28 + L_3*t27) - L_2*t31)
-    return np.array([t32 - L_1*(s2*(m_2*t4 + Lcog2*m_2*t8 + c3*(m_3*t10 + t1*t15 + c4*t25 + s4*t26) + s3*(t18 - t30)) - c2*(t7 + t31)), t32, Lcog3*t18 + t29 - L_3*t30, t29])
+    return np.array((t32 - L_1*(s2*(m_2*t4 + Lcog2*m_2*t8 + c3*(m_3*t10 + t1*t15 + c4*t25 + s4*t26) + s3*(t18 - t30)) - c2*(t7 + t31)), t32, Lcog3*t18 + t29 - L_3*t30, t29,))
 
 
 def inverse_dynamics(q, qd, qdd, p, g):
@@ -344,7 +346,7 @@ def inverse_dynamics(q, qd, qdd, p, g):
     t36 = s4*t31 - c4*t32
     t37 = t28 + t33
     t38 = Lcog2*t19 - (s3*s4*t34 - c3*(Lcog3*t28 + c4*t34 + L_3*t33) - L_2*t37)
-    return np.array([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + t38 - L_1*(s2*(t1*t6 - m_2*t16 + c3*(t2*t10 - m_3*t22 + c4*t31 + s4*t32) + s3*(t27 - t36)) - c2*(t19 + t37)), t38, Lcog3*t27 + t35 - L_3*t36, t35])
+    return np.array((Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + t38 - L_1*(s2*(t1*t6 - m_2*t16 + c3*(t2*t10 - m_3*t22 + c4*t31 + s4*t32) + s3*(t27 - t36)) - c2*(t19 + t37)), t38, Lcog3*t27 + t35 - L_3*t36, t35,))
 
 
 def forward_dynamics(q, qd, tau, p, g):
@@ -442,7 +444,7 @@ def forward_dynamics(q, qd, tau, p, g):
     t68 = t64*t64*(tau4 - t48 - (t62*t67 - (t55*t65 - t59*t66)))
     t69 = t61*(t67 - t62*t68)
     t70 = t57*(t66 - (t58*t69 + t59*t68))
-    return np.array([t52*(t65 + t55*t68 - (t53*t70 - t54*t69)), t70, t69, t68])
+    return np.array((t52*(t65 + t55*t68 - (t53*t70 - t54*t69)), t70, t69, t68,))
 
 
 def B(q, p):
@@ -482,7 +484,7 @@ def B(q, p):
     t18 = -(t15 + c2*s34*t17)
     t19 = t12 + t10 + t9 + t13
     t20 = -t19
-    return np.array([[-(t8*s2*(c3*t7 + t2*c34 + t6 + Lcog2*m_2 + L_2*m_3)), t14, t18, t14, t18, -(s2*c34*t17)], [0.0, t20, t16, t20, t16, 0.0], [t19, 0.0, 0.0, 0.0, 0.0, -(s4*t11)], [t15, 0.0, 0.0, 0.0, 0.0, 0.0]])
+    return np.array((-(t8*s2*(c3*t7 + t2*c34 + t6 + Lcog2*m_2 + L_2*m_3)), t14, t18, t14, t18, -(s2*c34*t17), 0.0, t20, t16, t20, t16, 0.0, t19, 0.0, 0.0, 0.0, 0.0, -(s4*t11), t15, 0.0, 0.0, 0.0, 0.0, 0.0,)).reshape(4, 6)
 
 
 def C(q, p):
@@ -521,7 +523,7 @@ def C(q, p):
     t17 = s2x34*t16
     t18 = s4*t16
     t19 = 0.5*t2*(s34*2.0*L_2 + Lcog4*s2x32x4 + L_3*s4 + L_3*s2x34)
-    return np.array([[0.0, -t10, -(L_1*s2*(t7 + t9)), -(t11*s2*c34)], [t10, 0.0, 0.0, 0.0], [t17 + t15 + t14 + t13 + t12 + L_1*c2*(t2*s34 + s3*t8), t17 + t15 + t14 + t12 + t13, 0.0, -t18], [t19 + t11*c2*s34, t19, t18, 0.0]])
+    return np.array((0.0, -t10, -(L_1*s2*(t7 + t9)), -(t11*s2*c34), t10, 0.0, 0.0, 0.0, t17 + t15 + t14 + t13 + t12 + L_1*c2*(t2*s34 + s3*t8), t17 + t15 + t14 + t12 + t13, 0.0, -t18, t19 + t11*c2*s34, t19, t18, 0.0,)).reshape(4, 4)
 
 
 def coriolis_matrix(q, qd, p):
@@ -591,7 +593,7 @@ def coriolis_matrix(q, qd, p):
     t47 = qd2*t37
     t48 = qd1*t41
     t49 = qd1*t37
-    return np.array([[-(0.5*(t44 + qd2*t30 + t43)), -(qd2*t14 + 0.5*(qd1*t30 + t43 + t44)), -(qd3*L_1*s2*(t8 + t10) + 0.5*(qd4*t40 + qd1*t36 + qd2*t36)), -(qd4*t15*t16 + 0.5*(qd3*t40 + qd1*t39 + qd2*t39))], [qd1*t14 - t45, -t45, -(0.5*(t46 + t48)), -(0.5*(t47 + t49))], [qd1*(t25 + t23 + t21 + t20 + t18 + L_1*t19) + 0.5*t46, qd2*(t25 + t23 + t21 + t18 + t20) + 0.5*t48, -(0.5*qd4*t42), -(qd4*t26 + 0.5*qd3*t42)], [qd1*(t28 + t15*t29) + 0.5*t47, qd2*t28 + 0.5*t49, qd3*t26, 0.0]])
+    return np.array((-(0.5*(t44 + qd2*t30 + t43)), -(qd2*t14 + 0.5*(qd1*t30 + t43 + t44)), -(qd3*L_1*s2*(t8 + t10) + 0.5*(qd4*t40 + qd1*t36 + qd2*t36)), -(qd4*t15*t16 + 0.5*(qd3*t40 + qd1*t39 + qd2*t39)), qd1*t14 - t45, -t45, -(0.5*(t46 + t48)), -(0.5*(t47 + t49)), qd1*(t25 + t23 + t21 + t20 + t18 + L_1*t19) + 0.5*t46, qd2*(t25 + t23 + t21 + t18 + t20) + 0.5*t48, -(0.5*qd4*t42), -(qd4*t26 + 0.5*qd3*t42), qd1*(t28 + t15*t29) + 0.5*t47, qd2*t28 + 0.5*t49, qd3*t26, 0.0,)).reshape(4, 4)
 
 
 def kinetic_energy(q, qd, p):
@@ -721,7 +723,7 @@ def regressor(q, qd, qdd, k, g):
     t48 = s4*t16
     t49 = -(s3*(t47 - s4*t21) + c3*(t48 + c4*t21))
     t50 = s3*(t47 + s4*t15) + c3*(t48 - c4*t15)
-    return np.array([[0.0, t1, 0.0, qdd1, L_1*(s2*t27 + c2*t28), t28 - L_1*(s2*t3 - c2*t17), 0.0, t17, t38 + L_1*(s2*(c3*t31 - s3*t32) + c2*t30), t39 - L_1*(s2*(c3*t8 + s3*t19) + c2*t20), t41, t42, t44 + L_1*(s2*(c3*(c4*t36 - s4*t37) - s3*t43) + c2*t35), -(t46 + L_1*(s2*(c3*(c4*t13 + s4*t23) - s3*t45) + c2*t24)), t49, t50], [0.0, 0.0, 0.0, 0.0, 0.0, t28, 0.0, t17, t38, t39, t41, t42, t44, -t46, t49, t50], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t32, t9, qdd3, L_3*t43, t37 - L_3*t45, t14, t22], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t37, t14, t22]])
+    return np.array((0.0, t1, 0.0, qdd1, L_1*(s2*t27 + c2*t28), t28 - L_1*(s2*t3 - c2*t17), 0.0, t17, t38 + L_1*(s2*(c3*t31 - s3*t32) + c2*t30), t39 - L_1*(s2*(c3*t8 + s3*t19) + c2*t20), t41, t42, t44 + L_1*(s2*(c3*(c4*t36 - s4*t37) - s3*t43) + c2*t35), -(t46 + L_1*(s2*(c3*(c4*t13 + s4*t23) - s3*t45) + c2*t24)), t49, t50, 0.0, 0.0, 0.0, 0.0, 0.0, t28, 0.0, t17, t38, t39, t41, t42, t44, -t46, t49, t50, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t32, t9, qdd3, L_3*t43, t37 - L_3*t45, t14, t22, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t37, t14, t22,)).reshape(4, 16)
 
 
 def standard_parameters(p):
@@ -737,7 +739,7 @@ def standard_parameters(p):
     t6 = Lcog2*t2
     t7 = Lcog3*t3
     t8 = Lcog4*t4
-    return np.array([m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8])
+    return np.array((m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8,))
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -799,7 +801,7 @@ def base_regressor(q, qd, qdd, k, g):
     t40 = s4*t16
     t41 = -(s3*(t39 - s4*t21) + c3*(t40 + c4*t21))
     t42 = s3*(t39 + s4*t15) + c3*(t40 - c4*t15)
-    return np.array([[t1, qdd1, t27 - L_1*(s2*t3 - c2*t17), t17, t33 - L_1*(s2*(c3*t8 + s3*t19) + c2*t20), t35, t36, -(t38 + L_1*(s2*(c3*(c4*t13 + s4*t23) - s3*t37) + c2*t24)), t41, t42], [0.0, 0.0, t27, t17, t33, t35, t36, -t38, t41, t42], [0.0, 0.0, 0.0, 0.0, t30, t9, qdd3, t32 - L_3*t37, t14, t22], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t32, t14, t22]])
+    return np.array((t1, qdd1, t27 - L_1*(s2*t3 - c2*t17), t17, t33 - L_1*(s2*(c3*t8 + s3*t19) + c2*t20), t35, t36, -(t38 + L_1*(s2*(c3*(c4*t13 + s4*t23) - s3*t37) + c2*t24)), t41, t42, 0.0, 0.0, t27, t17, t33, t35, t36, -t38, t41, t42, 0.0, 0.0, 0.0, 0.0, t30, t9, qdd3, t32 - L_3*t37, t14, t22, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t32, t14, t22,)).reshape(4, 10)
 
 
 def base_parameters(p):
@@ -815,7 +817,7 @@ def base_parameters(p):
     t6 = L_1*L_1
     t7 = L_2*L_2
     t8 = Lcog3*t3 + m_4*L_3*L_3
-    return np.array([L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t6 + m_3*t6 + Lcog1*t1 + m_2*t6, L_2*m_4 + t2 + L_2*m_3, m_4*t7 + Lcog2*t2 + m_3*t7, t3 + L_3*m_4, t8, t8, t4, t5, t5])
+    return np.array((L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t6 + m_3*t6 + Lcog1*t1 + m_2*t6, L_2*m_4 + t2 + L_2*m_3, m_4*t7 + Lcog2*t2 + m_3*t7, t3 + L_3*m_4, t8, t8, t4, t5, t5,))
 
 
 def floor_base_regressor(q, qd, qdd, k, g):
@@ -876,7 +878,7 @@ def floor_base_regressor(q, qd, qdd, k, g):
     t39 = s4*t15
     t40 = -(s3*(t38 - s4*t20) + c3*(t39 + c4*t20))
     t41 = s3*(t38 + s4*t14) + c3*(t39 - c4*t14)
-    return np.array([[qdd1, t26 - L_1*(s2*t2 - c2*t16), t16, t32 - L_1*(s2*(c3*t7 + s3*t18) + c2*t19), t34, t35, -(t37 + L_1*(s2*(c3*(c4*t12 + s4*t22) - s3*t36) + c2*t23)), t40, t41], [0.0, t26, t16, t32, t34, t35, -t37, t40, t41], [0.0, 0.0, 0.0, t29, t8, qdd3, t31 - L_3*t36, t13, t21], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t31, t13, t21]])
+    return np.array((qdd1, t26 - L_1*(s2*t2 - c2*t16), t16, t32 - L_1*(s2*(c3*t7 + s3*t18) + c2*t19), t34, t35, -(t37 + L_1*(s2*(c3*(c4*t12 + s4*t22) - s3*t36) + c2*t23)), t40, t41, 0.0, t26, t16, t32, t34, t35, -t37, t40, t41, 0.0, 0.0, 0.0, t29, t8, qdd3, t31 - L_3*t36, t13, t21, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t31, t13, t21,)).reshape(4, 9)
 
 
 def floor_base_parameters(p):
@@ -891,7 +893,7 @@ def floor_base_parameters(p):
     t5 = L_1*L_1
     t6 = L_2*L_2
     t7 = Lcog3*t2 + m_4*L_3*L_3
-    return np.array([m_4*t5 + m_3*t5 + Lcog1*Lcog1*m_1 + m_2*t5, L_2*m_4 + t1 + L_2*m_3, m_4*t6 + Lcog2*t1 + m_3*t6, t2 + L_3*m_4, t7, t7, t3, t4, t4])
+    return np.array((m_4*t5 + m_3*t5 + Lcog1*Lcog1*m_1 + m_2*t5, L_2*m_4 + t1 + L_2*m_3, m_4*t6 + Lcog2*t1 + m_3*t6, t2 + L_3*m_4, t7, t7, t3, t4, t4,))
 
 
 def mass_matrix_many(q, p):

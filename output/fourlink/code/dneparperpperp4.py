@@ -118,6 +118,8 @@ def _parameters(p, names=None, label="p", harmless=ZEROED):
     motion; k may be given all of p); a name fixed by the spec's values (VALUES), unknown, or ZEROED where
     it would count (pi and V read those as 0) is an error, not a value silently unused."""
     names = PARAMETERS if names is None else names
+    if type(p) in (list, tuple) or (type(p) is np.ndarray and p.dtype.names is None):  # the common case first
+        return _vector(p, len(names), label)
     if type(p) is np.void or (type(p) is np.ndarray and p.dtype.names):
         p = {name: p[name] for name in p.dtype.names}
     if type(p) is not np.ndarray and hasattr(p, "keys"):  # a dict, any Mapping, a pandas Series
@@ -204,7 +206,7 @@ def mass_matrix(q, p):
     t22 = c3*(t5 + L_3*t6) + L_2*t6
     t23 = -t22
     t24 = -(t22 + L_1*(s2*c3*t7 + c2*t6))
-    return np.array([[Lcog1*Lcog1*m_1 + t18 + L_1*(t19 + t19 + L_1*(m_2 + t11)), t20, t21, t24], [t20, t18, t16, t23], [t21, t16, t4 + t5 - t8 + t10, 0.0], [t24, t23, 0.0, t5]])
+    return np.array((Lcog1*Lcog1*m_1 + t18 + L_1*(t19 + t19 + L_1*(m_2 + t11)), t20, t21, t24, t20, t18, t16, t23, t21, t16, t4 + t5 - t8 + t10, 0.0, t24, t23, 0.0, t5,)).reshape(4, 4)
 
 
 def gravity(q, p, g):
@@ -239,7 +241,7 @@ def gravity(q, p, g):
     t15 = s4*t10 - c4*t11
     t16 = t9 - t15
     t17 = Lcog2*t5 - (s3*s4*t13 - c3*(Lcog3*t9 + t14 - L_3*t15) - L_2*t16)
-    return np.array([Lcog1*m_1*t2 + t17 + L_1*(s2*(m_2*t3 + c3*(m_3*t6 + c4*t10 + s4*t11) - s3*(t8 + t12)) + c2*(t5 + t16)), t17, Lcog3*t8 + c4*t13 + L_3*t12, -t14])
+    return np.array((Lcog1*m_1*t2 + t17 + L_1*(s2*(m_2*t3 + c3*(m_3*t6 + c4*t10 + s4*t11) - s3*(t8 + t12)) + c2*(t5 + t16)), t17, Lcog3*t8 + c4*t13 + L_3*t12, -t14,))
 
 
 def velocity_terms(q, qd, p):
@@ -287,7 +289,7 @@ def velocity_terms(q, qd, p):
     t30 = s4*t25 + c4*t26
     t31 = t19 + t30
     t32 = Lcog2*t7 - (s3*s4*t28 - c3*(Lcog3*t19 + t29 + L_3*t30) - L_2*t31)
-    return np.array([t32 - L_1*(s2*(m_2*t4 + Lcog2*m_2*t8 + c3*(m_3*t10 + t1*t15 + c4*t25 - s4*t26) + s3*(t18 + t27)) - c2*(t7 + t31)), t32, Lcog3*t18 + c4*t28 + L_3*t27, -t29])
+    return np.array((t32 - L_1*(s2*(m_2*t4 + Lcog2*m_2*t8 + c3*(m_3*t10 + t1*t15 + c4*t25 - s4*t26) + s3*(t18 + t27)) - c2*(t7 + t31)), t32, Lcog3*t18 + c4*t28 + L_3*t27, -t29,))
 
 
 def inverse_dynamics(q, qd, qdd, p, g):
@@ -345,7 +347,7 @@ def inverse_dynamics(q, qd, qdd, p, g):
     t36 = s4*t31 + c4*t32
     t37 = t28 + t36
     t38 = Lcog2*t19 - (s3*s4*t34 - c3*(Lcog3*t28 + t35 + L_3*t36) - L_2*t37)
-    return np.array([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + t38 - L_1*(s2*(t1*t6 - m_2*t16 + c3*(t2*t10 - m_3*t22 + c4*t31 - s4*t32) + s3*(t27 + t33)) - c2*(t19 + t37)), t38, Lcog3*t27 + c4*t34 + L_3*t33, -t35])
+    return np.array((Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + t38 - L_1*(s2*(t1*t6 - m_2*t16 + c3*(t2*t10 - m_3*t22 + c4*t31 - s4*t32) + s3*(t27 + t33)) - c2*(t19 + t37)), t38, Lcog3*t27 + c4*t34 + L_3*t33, -t35,))
 
 
 def forward_dynamics(q, qd, tau, p, g):
@@ -443,7 +445,7 @@ def forward_dynamics(q, qd, tau, p, g):
     t68 = t64*t64*(tau4 - t48 + t62*t67 + t55*t65 + t59*t66)
     t69 = t61*(t67 + t62*t68)
     t70 = t57*(t66 + t58*t69 + t59*t68)
-    return np.array([t52*(t65 + t55*t68 - (t53*t70 - t54*t69)), t70, t69, t68])
+    return np.array((t52*(t65 + t55*t68 - (t53*t70 - t54*t69)), t70, t69, t68,))
 
 
 def B(q, p):
@@ -511,7 +513,7 @@ def B(q, p):
     t43 = c2*c4
     t44 = t2*s3*(c4*t21 + Lcog4 - t22)
     t45 = -t44
-    return np.array([[-(s2*(2.0*L_1*(t7 + Lcog2*m_2 + L_2*m_3) + t10*c3*t9) - c2*s4*t35), t38, t42, t38, t42, t2*s3*(L_1*(t20 - t43) + L_1*(t20 + t43) + Lcog4 + t22)], [0.0, t37, t41, t37, t41, t3*s3*(1.0 + t18)], [t36, 0.0, t45, 0.0, t45, -(t2*(Lcog4*s2x4 + s4*t21))], [(t34 + t33 + t32 - (t31 + t30 + t29 - (t26 - t27)))*t39, t44, 0.0, t44, 0.0, 0.0]])
+    return np.array((-(s2*(2.0*L_1*(t7 + Lcog2*m_2 + L_2*m_3) + t10*c3*t9) - c2*s4*t35), t38, t42, t38, t42, t2*s3*(L_1*(t20 - t43) + L_1*(t20 + t43) + Lcog4 + t22), 0.0, t37, t41, t37, t41, t3*s3*(1.0 + t18), t36, 0.0, t45, 0.0, t45, -(t2*(Lcog4*s2x4 + s4*t21)), (t34 + t33 + t32 - (t31 + t30 + t29 - (t26 - t27)))*t39, t44, 0.0, t44, 0.0, 0.0,)).reshape(4, 6)
 
 
 def C(q, p):
@@ -568,7 +570,7 @@ def C(q, p):
     t32 = t17*s2x32x4 + s2x3m2x4*t17 + s2x3*0.125*(4.0*m_4*L_3*L_3 + 2.0*t3 + 4.0*Lcog3*t1) + s3*L_2*t8
     t33 = 4.0*L_2
     t34 = (s4*4.0*L_3 + s34*t33 + s2x34*t18 - (s2x4*2.0*Lcog4 + s2x3m4*t18 + s3m4*t33 - (Lcog4*s2x32x4 - Lcog4*s2x3m2x4)))*0.125*t2
-    return np.array([[0.0, -t24, -(c3*(t21 + L_1*s2*t9)), t2*s4*(L_2 + L_1*c2 + t25) - t22*c4*s2*c3], [t24, 0.0, -(t20*c3*t19), t2*s4*(L_2 + t25)], [t31 + t30 + t28 + t27 + L_1*t9*c2*s3 + t32, t31 + t30 + t28 + t27 + t32, 0.0, 0.0], [t22*c3*t23 + t34 - t22*s2*c4, t34, t21, 0.0]])
+    return np.array((0.0, -t24, -(c3*(t21 + L_1*s2*t9)), t2*s4*(L_2 + L_1*c2 + t25) - t22*c4*s2*c3, t24, 0.0, -(t20*c3*t19), t2*s4*(L_2 + t25), t31 + t30 + t28 + t27 + L_1*t9*c2*s3 + t32, t31 + t30 + t28 + t27 + t32, 0.0, 0.0, t22*c3*t23 + t34 - t22*s2*c4, t34, t21, 0.0,)).reshape(4, 4)
 
 
 def coriolis_matrix(q, qd, p):
@@ -669,7 +671,7 @@ def coriolis_matrix(q, qd, p):
     t75 = qd3*t67
     t76 = qd1*t59
     t77 = qd1*t67 + qd2*t67
-    return np.array([[0.5*(t71 - (qd2*t58 + t70)), -(qd2*t32 + 0.5*(qd1*t58 + t70 - t71)), -(qd3*c3*(t28 + L_1*s2*t10) - 0.5*(qd4*t65 - (qd1*t60 + qd2*t60))), qd4*(t2*s4*(L_2 + L_1*c2 + t33) - t30*c4*s2*c3) + 0.5*(qd3*t65 + qd1*t63 + qd2*t63)], [qd1*t32 - t72, -t72, -(qd3*t27*c3*t26 - 0.5*(qd4*t66 - (t73 + t76))), qd4*t2*s4*(L_2 + t33) + 0.5*(qd3*t66 - (qd1*t62 + qd2*t62))], [qd1*(t43 + t42 + t39 + t38 + L_1*t35 + t44) + 0.5*(t73 - t74), qd2*(t43 + t42 + t39 + t38 + t44) - 0.5*(t74 - t76), -(0.5*qd4*t68), -(0.5*(t77 + qd3*t68))], [qd1*(t30*c3*t31 + t55 - t30*t56) + 0.5*(qd2*t69 + t75), qd2*t55 + 0.5*(t75 + qd1*t69), qd3*t28 + 0.5*t77, 0.0]])
+    return np.array((0.5*(t71 - (qd2*t58 + t70)), -(qd2*t32 + 0.5*(qd1*t58 + t70 - t71)), -(qd3*c3*(t28 + L_1*s2*t10) - 0.5*(qd4*t65 - (qd1*t60 + qd2*t60))), qd4*(t2*s4*(L_2 + L_1*c2 + t33) - t30*c4*s2*c3) + 0.5*(qd3*t65 + qd1*t63 + qd2*t63), qd1*t32 - t72, -t72, -(qd3*t27*c3*t26 - 0.5*(qd4*t66 - (t73 + t76))), qd4*t2*s4*(L_2 + t33) + 0.5*(qd3*t66 - (qd1*t62 + qd2*t62)), qd1*(t43 + t42 + t39 + t38 + L_1*t35 + t44) + 0.5*(t73 - t74), qd2*(t43 + t42 + t39 + t38 + t44) - 0.5*(t74 - t76), -(0.5*qd4*t68), -(0.5*(t77 + qd3*t68)), qd1*(t30*c3*t31 + t55 - t30*t56) + 0.5*(qd2*t69 + t75), qd2*t55 + 0.5*(t75 + qd1*t69), qd3*t28 + 0.5*t77, 0.0,)).reshape(4, 4)
 
 
 def kinetic_energy(q, qd, p):
@@ -800,7 +802,7 @@ def regressor(q, qd, qdd, k, g):
     t48 = s4*t16
     t49 = -(s3*(t47 - s4*t21) + c3*t14)
     t50 = s3*(t47 + s4*t15) - c3*t22
-    return np.array([[0.0, t1, 0.0, qdd1, L_1*(s2*t27 + c2*t28), t28 - L_1*(s2*t3 - c2*t17), 0.0, t17, t38 + L_1*(s2*(c3*t31 - s3*t32) + c2*t30), t39 - L_1*(s2*(c3*t8 + s3*t19) + c2*t20), t41, t42, -(t44 - L_1*(s2*(c3*(c4*t36 + s4*t37) - s3*t34) - c2*t43)), -(t46 + L_1*(s2*(c3*(c4*t13 + s4*t23) - s3*t24) - c2*t45)), t49, t50], [0.0, 0.0, 0.0, 0.0, 0.0, t28, 0.0, t17, t38, t39, t41, t42, -t44, -t46, t49, t50], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t32, t9, qdd3, L_3*t34, c4*t34 - t24*L_3, -(t48 + c4*t21), t48 - c4*t15], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t37, t14, t22]])
+    return np.array((0.0, t1, 0.0, qdd1, L_1*(s2*t27 + c2*t28), t28 - L_1*(s2*t3 - c2*t17), 0.0, t17, t38 + L_1*(s2*(c3*t31 - s3*t32) + c2*t30), t39 - L_1*(s2*(c3*t8 + s3*t19) + c2*t20), t41, t42, -(t44 - L_1*(s2*(c3*(c4*t36 + s4*t37) - s3*t34) - c2*t43)), -(t46 + L_1*(s2*(c3*(c4*t13 + s4*t23) - s3*t24) - c2*t45)), t49, t50, 0.0, 0.0, 0.0, 0.0, 0.0, t28, 0.0, t17, t38, t39, t41, t42, -t44, -t46, t49, t50, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t32, t9, qdd3, L_3*t34, c4*t34 - t24*L_3, -(t48 + c4*t21), t48 - c4*t15, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t37, t14, t22,)).reshape(4, 16)
 
 
 def standard_parameters(p):
@@ -816,7 +818,7 @@ def standard_parameters(p):
     t6 = Lcog2*t2
     t7 = Lcog3*t3
     t8 = Lcog4*t4
-    return np.array([m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8])
+    return np.array((m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8,))
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -878,7 +880,7 @@ def base_regressor(q, qd, qdd, k, g):
     t40 = s4*t16
     t41 = -(s3*(t39 - s4*t21) + c3*t14)
     t42 = s3*(t39 + s4*t15) - c3*t22
-    return np.array([[t1, qdd1, t27 - L_1*(s2*t3 - c2*t17), t17, t33 - L_1*(s2*(c3*t8 + s3*t19) + c2*t20), t35, t36, -(t38 + L_1*(s2*(c3*(c4*t13 + s4*t23) - s3*t24) - c2*t37)), t41, t42], [0.0, 0.0, t27, t17, t33, t35, t36, -t38, t41, t42], [0.0, 0.0, 0.0, 0.0, t30, t9, qdd3, c4*t31 - t24*L_3, -(t40 + c4*t21), t40 - c4*t15], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t32, t14, t22]])
+    return np.array((t1, qdd1, t27 - L_1*(s2*t3 - c2*t17), t17, t33 - L_1*(s2*(c3*t8 + s3*t19) + c2*t20), t35, t36, -(t38 + L_1*(s2*(c3*(c4*t13 + s4*t23) - s3*t24) - c2*t37)), t41, t42, 0.0, 0.0, t27, t17, t33, t35, t36, -t38, t41, t42, 0.0, 0.0, 0.0, 0.0, t30, t9, qdd3, c4*t31 - t24*L_3, -(t40 + c4*t21), t40 - c4*t15, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t32, t14, t22,)).reshape(4, 10)
 
 
 def base_parameters(p):
@@ -894,7 +896,7 @@ def base_parameters(p):
     t6 = L_2*L_2
     t7 = L_1*L_1
     t8 = Lcog3*t3 + m_4*L_3*L_3
-    return np.array([L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t7 + m_3*t7 + Lcog1*t1 + m_2*t7, L_2*m_4 + t2 + L_2*m_3, m_4*t6 + Lcog2*t2 + m_3*t6, t3 + L_3*m_4, t8, t8, t4, t5, t5])
+    return np.array((L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t7 + m_3*t7 + Lcog1*t1 + m_2*t7, L_2*m_4 + t2 + L_2*m_3, m_4*t6 + Lcog2*t2 + m_3*t6, t3 + L_3*m_4, t8, t8, t4, t5, t5,))
 
 
 def floor_base_regressor(q, qd, qdd, k, g):
@@ -955,7 +957,7 @@ def floor_base_regressor(q, qd, qdd, k, g):
     t39 = s4*t15
     t40 = -(s3*(t38 - s4*t20) + c3*t13)
     t41 = s3*(t38 + s4*t14) - c3*t21
-    return np.array([[qdd1, t26 - L_1*(s2*t2 - c2*t16), t16, t32 - L_1*(s2*(c3*t7 + s3*t18) + c2*t19), t34, t35, -(t37 + L_1*(s2*(c3*(c4*t12 + s4*t22) - s3*t23) - c2*t36)), t40, t41], [0.0, t26, t16, t32, t34, t35, -t37, t40, t41], [0.0, 0.0, 0.0, t29, t8, qdd3, c4*t30 - t23*L_3, -(t39 + c4*t20), t39 - c4*t14], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t31, t13, t21]])
+    return np.array((qdd1, t26 - L_1*(s2*t2 - c2*t16), t16, t32 - L_1*(s2*(c3*t7 + s3*t18) + c2*t19), t34, t35, -(t37 + L_1*(s2*(c3*(c4*t12 + s4*t22) - s3*t23) - c2*t36)), t40, t41, 0.0, t26, t16, t32, t34, t35, -t37, t40, t41, 0.0, 0.0, 0.0, t29, t8, qdd3, c4*t30 - t23*L_3, -(t39 + c4*t20), t39 - c4*t14, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t31, t13, t21,)).reshape(4, 9)
 
 
 def floor_base_parameters(p):
@@ -970,7 +972,7 @@ def floor_base_parameters(p):
     t5 = L_2*L_2
     t6 = L_1*L_1
     t7 = Lcog3*t2 + m_4*L_3*L_3
-    return np.array([m_4*t6 + m_3*t6 + Lcog1*Lcog1*m_1 + m_2*t6, L_2*m_4 + t1 + L_2*m_3, m_4*t5 + Lcog2*t1 + m_3*t5, t2 + L_3*m_4, t7, t7, t3, t4, t4])
+    return np.array((m_4*t6 + m_3*t6 + Lcog1*Lcog1*m_1 + m_2*t6, L_2*m_4 + t1 + L_2*m_3, m_4*t5 + Lcog2*t1 + m_3*t5, t2 + L_3*m_4, t7, t7, t3, t4, t4,))
 
 
 def mass_matrix_many(q, p):

@@ -118,6 +118,8 @@ def _parameters(p, names=None, label="p", harmless=ZEROED):
     motion; k may be given all of p); a name fixed by the spec's values (VALUES), unknown, or ZEROED where
     it would count (pi and V read those as 0) is an error, not a value silently unused."""
     names = PARAMETERS if names is None else names
+    if type(p) in (list, tuple) or (type(p) is np.ndarray and p.dtype.names is None):  # the common case first
+        return _vector(p, len(names), label)
     if type(p) is np.void or (type(p) is np.ndarray and p.dtype.names):
         p = {name: p[name] for name in p.dtype.names}
     if type(p) is not np.ndarray and hasattr(p, "keys"):  # a dict, any Mapping, a pandas Series
@@ -205,7 +207,7 @@ def mass_matrix(q, p):
     t23 = t18 - L_1*s2*(s3*t14 + c3*t7)
     t24 = s3*t5 - c3*t11 - L_2*t7
     t25 = t24 - L_1*(s2*s3*t6 + c2*t7)
-    return np.array([[Lcog1*Lcog1*m_1 + t20 + L_1*(t21 + t21 + L_1*(m_2 + t13)), t22, t23, t25], [t22, t20, t18, t24], [t23, t18, t4 + t8 + t10, t12], [t25, t24, t12, t5]])
+    return np.array((Lcog1*Lcog1*m_1 + t20 + L_1*(t21 + t21 + L_1*(m_2 + t13)), t22, t23, t25, t22, t20, t18, t24, t23, t18, t4 + t8 + t10, t12, t25, t24, t12, t5,)).reshape(4, 4)
 
 
 def gravity(q, p, g):
@@ -241,7 +243,7 @@ def gravity(q, p, g):
     t16 = s4*t10 + c4*t11
     t17 = t9 + t15
     t18 = Lcog2*t5 + s3*t14 + c3*(Lcog3*t9 - (c4*t13 - L_3*t15)) + L_2*t17
-    return np.array([Lcog1*m_1*t2 + t18 + L_1*(s2*(m_2*t3 + c3*(m_3*t6 + t12) - s3*(t8 + t16)) + c2*(t5 + t17)), t18, Lcog3*t8 - (s4*t13 - L_3*t16), t14])
+    return np.array((Lcog1*m_1*t2 + t18 + L_1*(s2*(m_2*t3 + c3*(m_3*t6 + t12) - s3*(t8 + t16)) + c2*(t5 + t17)), t18, Lcog3*t8 - (s4*t13 - L_3*t16), t14,))
 
 
 def velocity_terms(q, qd, p):
@@ -290,7 +292,7 @@ def velocity_terms(q, qd, p):
     t31 = s4*t25 + c4*t26
     t32 = t19 + t30
     t33 = Lcog2*t7 + s3*t29 + c3*(Lcog3*t19 + c4*t28 + L_3*t30) + L_2*t32
-    return np.array([t33 - L_1*(s2*(m_2*t4 + Lcog2*m_2*t8 + c3*(m_3*t10 + t1*t15 + t27) + s3*(t18 + t31)) - c2*(t7 + t32)), t33, Lcog3*t18 + s4*t28 + L_3*t31, t29])
+    return np.array((t33 - L_1*(s2*(m_2*t4 + Lcog2*m_2*t8 + c3*(m_3*t10 + t1*t15 + t27) + s3*(t18 + t31)) - c2*(t7 + t32)), t33, Lcog3*t18 + s4*t28 + L_3*t31, t29,))
 
 
 def inverse_dynamics(q, qd, qdd, p, g):
@@ -349,7 +351,7 @@ def inverse_dynamics(q, qd, qdd, p, g):
     t37 = s4*t31 - c4*t32
     t38 = t28 - t36
     t39 = Lcog2*t19 + s3*t35 + c3*(Lcog3*t28 + c4*t34 - L_3*t36) + L_2*t38
-    return np.array([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + t39 - L_1*(s2*(t1*t6 - m_2*t16 + c3*(t2*t10 - m_3*t22 + t33) + s3*(t27 - t37)) - c2*(t19 + t38)), t39, Lcog3*t27 + s4*t34 - L_3*t37, t35])
+    return np.array((Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + t39 - L_1*(s2*(t1*t6 - m_2*t16 + c3*(t2*t10 - m_3*t22 + t33) + s3*(t27 - t37)) - c2*(t19 + t38)), t39, Lcog3*t27 + s4*t34 - L_3*t37, t35,))
 
 
 def forward_dynamics(q, qd, tau, p, g):
@@ -451,7 +453,7 @@ def forward_dynamics(q, qd, tau, p, g):
     t72 = t68*t68*(tau4 - t51 - (t66*t71 + t59*t69 + t63*t70))
     t73 = t65*(t71 - t66*t72)
     t74 = t61*(t70 - (t62*t73 + t63*t72))
-    return np.array([t56*(t69 - (t59*t72 + t57*t74 + t58*t73)), t74, t73, t72])
+    return np.array((t56*(t69 - (t59*t72 + t57*t74 + t58*t73)), t74, t73, t72,))
 
 
 def B(q, p):
@@ -516,7 +518,7 @@ def B(q, p):
     t40 = -(t33 + t32 - (t31 + t30 - t39))
     t41 = t3*c3*(1.0 + t17) + t9*2.0*t21
     t42 = -t41
-    return np.array([[-(s2*((c3*t6 + t8 + Lcog2*m_2 + L_2*m_3)*2.0*L_1 - t9*t25) + t20*t25), t34, t37, t34, t37, -(t2*c3*(L_1*(t19 - t38) + L_1*(t19 + t38) - (Lcog4 - Lcog4*t17)))], [0.0, t40, t36, t40, t36, t3*c3*(1.0 - t17)], [-(t31 + t30 - (t33 + t32 + t39)), 0.0, t42, 0.0, t42, t3*s2x4], [t35, t41, 0.0, t41, 0.0, 0.0]])
+    return np.array((-(s2*((c3*t6 + t8 + Lcog2*m_2 + L_2*m_3)*2.0*L_1 - t9*t25) + t20*t25), t34, t37, t34, t37, -(t2*c3*(L_1*(t19 - t38) + L_1*(t19 + t38) - (Lcog4 - Lcog4*t17))), 0.0, t40, t36, t40, t36, t3*c3*(1.0 - t17), -(t31 + t30 - (t33 + t32 + t39)), 0.0, t42, 0.0, t42, t3*s2x4, t35, t41, 0.0, t41, 0.0, 0.0,)).reshape(4, 6)
 
 
 def C(q, p):
@@ -578,7 +580,7 @@ def C(q, p):
     t37 = 2.0*L_3
     t38 = 4.0*L_2
     t39 = (s3m4*t38 + s34*t38 + s2x4*2.0*Lcog4 + s2x3m4*t37 + s2x34*t37 + Lcog4*s2x32x4 - Lcog4*s2x3m2x4)*0.125*t2
-    return np.array([[0.0, -t24, -(c3*(s2*t18 - c4*t25) + s3*(t19 - t26)), -(t2*c4*(t21 + L_2 + L_1*c2) - t22*s3*t20)], [t24, 0.0, -(t8*s3*s2x4 - c3*c4*t25), -(t2*c4*(L_2 + t21))], [-(t36 + t35 - (t34 + t32 + t30 + t29 + t28 + c2*(s3*t18 + t12*t22) + t27)), -(t36 + t35 - (t34 + t32 + t30 + t29 + t27 + t28)), 0.0, -(s4*t25)], [t22*s3*t23 - (t26 - t39), t39, -t19, 0.0]])
+    return np.array((0.0, -t24, -(c3*(s2*t18 - c4*t25) + s3*(t19 - t26)), -(t2*c4*(t21 + L_2 + L_1*c2) - t22*s3*t20), t24, 0.0, -(t8*s3*s2x4 - c3*c4*t25), -(t2*c4*(L_2 + t21)), -(t36 + t35 - (t34 + t32 + t30 + t29 + t28 + c2*(s3*t18 + t12*t22) + t27)), -(t36 + t35 - (t34 + t32 + t30 + t29 + t27 + t28)), 0.0, -(s4*t25), t22*s3*t23 - (t26 - t39), t39, -t19, 0.0,)).reshape(4, 4)
 
 
 def coriolis_matrix(q, qd, p):
@@ -680,7 +682,7 @@ def coriolis_matrix(q, qd, p):
     t76 = qd3*t69
     t77 = qd1*t61
     t78 = qd1*t69 + qd2*t69
-    return np.array([[-(0.5*(t72 + qd2*t51 + t71)), -(qd2*t30 + 0.5*(qd1*t51 + t71 + t72)), -(qd3*(c3*(s2*t24 - c4*t31) + s3*(t25 - t32)) + 0.5*(qd4*t64 + qd1*t60 + qd2*t60)), -(qd4*(t2*c4*(t27 + L_2 + L_1*c2) - t28*s3*t26) + 0.5*(qd3*t64 + qd1*t62 + qd2*t62))], [qd1*t30 - t73, -t73, -(qd3*(t8*s3*s2x4 - c3*c4*t31) - 0.5*(qd4*t67 - (qd1*t66 + qd2*t66))), -(qd4*t2*c4*(L_2 + t27) - 0.5*(qd3*t67 - (t75 + t77)))], [-(qd1*(t44 + t43 - (t42 + t40 + t37 + t36 + t35 + c2*(s3*t24 + t14*t28) + t34)) + 0.5*(qd2*t68 + t74)), -(qd2*(t44 + t43 - (t42 + t40 + t37 + t36 + t34 + t35)) + 0.5*(t74 + qd1*t68)), 0.5*qd4*t70, -(qd4*s4*t31 + 0.5*(t78 - qd3*t70))], [qd1*(t28*t49 - (t32 - t48)) + 0.5*(t75 + t76), qd2*t48 + 0.5*(t76 + t77), -(qd3*t25 - 0.5*t78), 0.0]])
+    return np.array((-(0.5*(t72 + qd2*t51 + t71)), -(qd2*t30 + 0.5*(qd1*t51 + t71 + t72)), -(qd3*(c3*(s2*t24 - c4*t31) + s3*(t25 - t32)) + 0.5*(qd4*t64 + qd1*t60 + qd2*t60)), -(qd4*(t2*c4*(t27 + L_2 + L_1*c2) - t28*s3*t26) + 0.5*(qd3*t64 + qd1*t62 + qd2*t62)), qd1*t30 - t73, -t73, -(qd3*(t8*s3*s2x4 - c3*c4*t31) - 0.5*(qd4*t67 - (qd1*t66 + qd2*t66))), -(qd4*t2*c4*(L_2 + t27) - 0.5*(qd3*t67 - (t75 + t77))), -(qd1*(t44 + t43 - (t42 + t40 + t37 + t36 + t35 + c2*(s3*t24 + t14*t28) + t34)) + 0.5*(qd2*t68 + t74)), -(qd2*(t44 + t43 - (t42 + t40 + t37 + t36 + t34 + t35)) + 0.5*(t74 + qd1*t68)), 0.5*qd4*t70, -(qd4*s4*t31 + 0.5*(t78 - qd3*t70)), qd1*(t28*t49 - (t32 - t48)) + 0.5*(t75 + t76), qd2*t48 + 0.5*(t76 + t77), -(qd3*t25 - 0.5*t78), 0.0,)).reshape(4, 4)
 
 
 def kinetic_energy(q, qd, p):
@@ -816,7 +818,7 @@ def regressor(q, qd, qdd, k, g):
     t49 = s4*t16
     t50 = -(s3*t14 + c3*(t49 - c4*t21))
     t51 = s3*t22 + c3*(t49 + c4*t15)
-    return np.array([[0.0, t1, 0.0, qdd1, L_1*(s2*t26 + c2*t27), t27 - L_1*(s2*t3 - c2*t17), 0.0, t17, t37 + L_1*(s2*(c3*t30 - s3*t31) + c2*t29), t38 - L_1*(s2*(c3*t8 + s3*t19) + c2*t20), t40, t41, t44 + L_1*(s2*(c3*t32 - s3*t43) + c2*t42), t47 - L_1*(s2*(c3*(t15 + t21) - s3*t46) + c2*t45), t50, t51], [0.0, 0.0, 0.0, 0.0, 0.0, t27, 0.0, t17, t37, t38, t40, t41, t44, t47, t50, t51], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t31, t9, qdd3, L_3*t43, -(s4*t32 + L_3*t46), t48 + s4*t21, -(t48 - s4*t15)], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t36, -t14, t22]])
+    return np.array((0.0, t1, 0.0, qdd1, L_1*(s2*t26 + c2*t27), t27 - L_1*(s2*t3 - c2*t17), 0.0, t17, t37 + L_1*(s2*(c3*t30 - s3*t31) + c2*t29), t38 - L_1*(s2*(c3*t8 + s3*t19) + c2*t20), t40, t41, t44 + L_1*(s2*(c3*t32 - s3*t43) + c2*t42), t47 - L_1*(s2*(c3*(t15 + t21) - s3*t46) + c2*t45), t50, t51, 0.0, 0.0, 0.0, 0.0, 0.0, t27, 0.0, t17, t37, t38, t40, t41, t44, t47, t50, t51, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t31, t9, qdd3, L_3*t43, -(s4*t32 + L_3*t46), t48 + s4*t21, -(t48 - s4*t15), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t36, -t14, t22,)).reshape(4, 16)
 
 
 def standard_parameters(p):
@@ -832,7 +834,7 @@ def standard_parameters(p):
     t6 = Lcog2*t2
     t7 = Lcog3*t3
     t8 = Lcog4*t4
-    return np.array([m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8])
+    return np.array((m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8,))
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -894,7 +896,7 @@ def base_regressor(q, qd, qdd, k, g):
     t40 = s4*t16
     t41 = -(s3*t14 + c3*(t40 - c4*t21))
     t42 = s3*t22 + c3*(t40 + c4*t15)
-    return np.array([[t1, qdd1, t26 - L_1*(s2*t3 - c2*t17), t17, t32 - L_1*(s2*(c3*t8 + s3*t19) + c2*t20), t34, t35, t38 - L_1*(s2*(c3*(t15 + t21) - s3*t37) + c2*t36), t41, t42], [0.0, 0.0, t26, t17, t32, t34, t35, t38, t41, t42], [0.0, 0.0, 0.0, 0.0, t29, t9, qdd3, -(s4*t30 + L_3*t37), t39 + s4*t21, -(t39 - s4*t15)], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t31, -t14, t22]])
+    return np.array((t1, qdd1, t26 - L_1*(s2*t3 - c2*t17), t17, t32 - L_1*(s2*(c3*t8 + s3*t19) + c2*t20), t34, t35, t38 - L_1*(s2*(c3*(t15 + t21) - s3*t37) + c2*t36), t41, t42, 0.0, 0.0, t26, t17, t32, t34, t35, t38, t41, t42, 0.0, 0.0, 0.0, 0.0, t29, t9, qdd3, -(s4*t30 + L_3*t37), t39 + s4*t21, -(t39 - s4*t15), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t31, -t14, t22,)).reshape(4, 10)
 
 
 def base_parameters(p):
@@ -910,7 +912,7 @@ def base_parameters(p):
     t6 = L_2*L_2
     t7 = L_1*L_1
     t8 = Lcog3*t3 + m_4*L_3*L_3
-    return np.array([L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t7 + m_3*t7 + Lcog1*t1 + m_2*t7, L_2*m_4 + t2 + L_2*m_3, m_4*t6 + Lcog2*t2 + m_3*t6, t3 + L_3*m_4, t8, t8, t4, t5, t5])
+    return np.array((L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t7 + m_3*t7 + Lcog1*t1 + m_2*t7, L_2*m_4 + t2 + L_2*m_3, m_4*t6 + Lcog2*t2 + m_3*t6, t3 + L_3*m_4, t8, t8, t4, t5, t5,))
 
 
 def floor_base_regressor(q, qd, qdd, k, g):
@@ -971,7 +973,7 @@ def floor_base_regressor(q, qd, qdd, k, g):
     t39 = s4*t15
     t40 = -(s3*t13 + c3*(t39 - c4*t20))
     t41 = s3*t21 + c3*(t39 + c4*t14)
-    return np.array([[qdd1, t25 - L_1*(s2*t2 - c2*t16), t16, t31 - L_1*(s2*(c3*t7 + s3*t18) + c2*t19), t33, t34, t37 - L_1*(s2*(c3*(t14 + t20) - s3*t36) + c2*t35), t40, t41], [0.0, t25, t16, t31, t33, t34, t37, t40, t41], [0.0, 0.0, 0.0, t28, t8, qdd3, -(s4*t29 + L_3*t36), t38 + s4*t20, -(t38 - s4*t14)], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t30, -t13, t21]])
+    return np.array((qdd1, t25 - L_1*(s2*t2 - c2*t16), t16, t31 - L_1*(s2*(c3*t7 + s3*t18) + c2*t19), t33, t34, t37 - L_1*(s2*(c3*(t14 + t20) - s3*t36) + c2*t35), t40, t41, 0.0, t25, t16, t31, t33, t34, t37, t40, t41, 0.0, 0.0, 0.0, t28, t8, qdd3, -(s4*t29 + L_3*t36), t38 + s4*t20, -(t38 - s4*t14), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t30, -t13, t21,)).reshape(4, 9)
 
 
 def floor_base_parameters(p):
@@ -986,7 +988,7 @@ def floor_base_parameters(p):
     t5 = L_2*L_2
     t6 = L_1*L_1
     t7 = Lcog3*t2 + m_4*L_3*L_3
-    return np.array([m_4*t6 + m_3*t6 + Lcog1*Lcog1*m_1 + m_2*t6, L_2*m_4 + t1 + L_2*m_3, m_4*t5 + Lcog2*t1 + m_3*t5, t2 + L_3*m_4, t7, t7, t3, t4, t4])
+    return np.array((m_4*t6 + m_3*t6 + Lcog1*Lcog1*m_1 + m_2*t6, L_2*m_4 + t1 + L_2*m_3, m_4*t5 + Lcog2*t1 + m_3*t5, t2 + L_3*m_4, t7, t7, t3, t4, t4,))
 
 
 def mass_matrix_many(q, p):

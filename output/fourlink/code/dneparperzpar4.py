@@ -118,6 +118,8 @@ def _parameters(p, names=None, label="p", harmless=ZEROED):
     motion; k may be given all of p); a name fixed by the spec's values (VALUES), unknown, or ZEROED where
     it would count (pi and V read those as 0) is an error, not a value silently unused."""
     names = PARAMETERS if names is None else names
+    if type(p) in (list, tuple) or (type(p) is np.ndarray and p.dtype.names is None):  # the common case first
+        return _vector(p, len(names), label)
     if type(p) is np.void or (type(p) is np.ndarray and p.dtype.names):
         p = {name: p[name] for name in p.dtype.names}
     if type(p) is not np.ndarray and hasattr(p, "keys"):  # a dict, any Mapping, a pandas Series
@@ -206,7 +208,7 @@ def mass_matrix(q, p):
     t24 = L_2*t23
     t25 = -t24
     t26 = -(t24 + L_1*c2*t23)
-    return np.array([[Lcog1*Lcog1*m_1 + t18 + L_1*(t19 + t19 + L_1*(m_2 + t11)), t20, t21, t26], [t20, t18, t17, t25], [t21, t17, t4 + t5 + t10, t22], [t26, t25, t22, t5]])
+    return np.array((Lcog1*Lcog1*m_1 + t18 + L_1*(t19 + t19 + L_1*(m_2 + t11)), t20, t21, t26, t20, t18, t17, t25, t21, t17, t4 + t5 + t10, t22, t26, t25, t22, t5,)).reshape(4, 4)
 
 
 def gravity(q, p, g):
@@ -241,7 +243,7 @@ def gravity(q, p, g):
     t15 = s4*t10 - c4*t11
     t16 = s3*(m_3*t6 + c4*t10 + s4*t11) - c3*(t8 - t15)
     t17 = Lcog2*t5 - (c3*s4*t13 + s3*(Lcog3*t9 + c4*t13 + L_3*t12) + L_2*t16)
-    return np.array([Lcog1*m_1*t2 + t17 + L_1*(s2*(m_2*t3 + t9 + t12) + c2*(t5 - t16)), t17, Lcog3*t8 + t14 - L_3*t15, t14])
+    return np.array((Lcog1*m_1*t2 + t17 + L_1*(s2*(m_2*t3 + t9 + t12) + c2*(t5 - t16)), t17, Lcog3*t8 + t14 - L_3*t15, t14,))
 
 
 def velocity_terms(q, qd, p):
@@ -289,7 +291,7 @@ def velocity_terms(q, qd, p):
     t30 = s4*t25 + c4*t26
     t31 = s3*(m_3*t10 - t1*t15 + c4*t25 - s4*t26) + c3*(t18 + t30)
     t32 = Lcog2*t7 + c3*s4*t28 + s3*(Lcog3*t19 + c4*t28 + L_3*t27) + L_2*t31
-    return np.array([t32 - L_1*(s2*(m_2*t4 + Lcog2*m_2*t8 + t19 + t27) - c2*(t7 + t31)), t32, Lcog3*t18 + t29 + L_3*t30, t29])
+    return np.array((t32 - L_1*(s2*(m_2*t4 + Lcog2*m_2*t8 + t19 + t27) - c2*(t7 + t31)), t32, Lcog3*t18 + t29 + L_3*t30, t29,))
 
 
 def inverse_dynamics(q, qd, qdd, p, g):
@@ -347,7 +349,7 @@ def inverse_dynamics(q, qd, qdd, p, g):
     t36 = s4*t31 - c4*t32
     t37 = s3*(t2*t10 + m_3*t22 + c4*t31 + s4*t32) - c3*(t27 - t36)
     t38 = Lcog2*t19 + c3*s4*t34 + s3*(Lcog3*t28 + c4*t34 + L_3*t33) - L_2*t37
-    return np.array([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + t38 - L_1*(s2*(t1*t6 - m_2*t16 + t28 + t33) - c2*(t19 - t37)), t38, Lcog3*t27 + t35 - L_3*t36, t35])
+    return np.array((Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + t38 - L_1*(s2*(t1*t6 - m_2*t16 + t28 + t33) - c2*(t19 - t37)), t38, Lcog3*t27 + t35 - L_3*t36, t35,))
 
 
 def forward_dynamics(q, qd, tau, p, g):
@@ -447,7 +449,7 @@ def forward_dynamics(q, qd, tau, p, g):
     t70 = t66*t66*(tau4 + t50 - (t64*t69 - (t57*t67 + t61*t68)))
     t71 = t63*(t69 - t64*t70)
     t72 = t59*(t68 - (t60*t71 - t61*t70))
-    return np.array([t54*(t67 + t57*t70 - (t55*t72 + t56*t71)), t72, t71, t70])
+    return np.array((t54*(t67 + t57*t70 - (t55*t72 + t56*t71)), t72, t71, t70,))
 
 
 def B(q, p):
@@ -485,7 +487,7 @@ def B(q, p):
     t16 = -(t13 + s2*c34*t15)
     t17 = s34*2.0*Lcog4*t8
     t18 = t10 + t11
-    return np.array([[-(t7*c2*(t2*s34 + s3*t6) + s2*2.0*L_1*(t8 + Lcog2*m_2 + L_2*m_3)), t12, t16, t12, t16, -(t17 + c2*s34*t15)], [0.0, t18, t14, t18, t14, -t17], [-t18, 0.0, 0.0, 0.0, 0.0, -(s4*t9)], [t13, 0.0, 0.0, 0.0, 0.0, 0.0]])
+    return np.array((-(t7*c2*(t2*s34 + s3*t6) + s2*2.0*L_1*(t8 + Lcog2*m_2 + L_2*m_3)), t12, t16, t12, t16, -(t17 + c2*s34*t15), 0.0, t18, t14, t18, t14, -t17, -t18, 0.0, 0.0, 0.0, 0.0, -(s4*t9), t13, 0.0, 0.0, 0.0, 0.0, 0.0,)).reshape(4, 6)
 
 
 def C(q, p):
@@ -524,7 +526,7 @@ def C(q, p):
     t17 = s2x34*t16
     t18 = s4*t16
     t19 = 0.5*t2*(L_3*s4 - (L_3*s2x34 + Lcog4*s2x32x4))
-    return np.array([[0.0, -t10, -(t9 + t11), -(t12 + t13*c2*s34)], [t10, 0.0, -t11, -t12], [-(t17 + t15 + t14 - L_1*s2*(t2*c34 + c3*t6)), -(t17 + t14 + t15), 0.0, -t18], [t19 + t13*s2*c34, t19, t18, 0.0]])
+    return np.array((0.0, -t10, -(t9 + t11), -(t12 + t13*c2*s34), t10, 0.0, -t11, -t12, -(t17 + t15 + t14 - L_1*s2*(t2*c34 + c3*t6)), -(t17 + t14 + t15), 0.0, -t18, t19 + t13*s2*c34, t19, t18, 0.0,)).reshape(4, 4)
 
 
 def coriolis_matrix(q, qd, p):
@@ -593,7 +595,7 @@ def coriolis_matrix(q, qd, p):
     t46 = qd2*t35
     t47 = qd1*t40
     t48 = qd1*t35
-    return np.array([[-(0.5*(t43 + qd2*t30 - t42)), -(qd2*t14 + 0.5*(qd1*t30 - (t42 - t43))), -(qd3*(t13 + t15) + 0.5*(qd4*t39 - (qd1*t34 + qd2*t34))), -(qd4*(t17 + t18*t19) + 0.5*(qd3*t39 + qd1*t37 + qd2*t37))], [qd1*t14 + t44, t44, -(qd3*t15 + 0.5*(qd4*t38 - (t45 + t47))), -(qd4*t17 + 0.5*(qd3*t38 + t46 + t48))], [-(qd1*(t25 + t23 + t21 - L_1*t22) + 0.5*t45), -(qd2*(t25 + t21 + t23) + 0.5*t47), -(0.5*qd4*t41), -(qd4*t26 + 0.5*qd3*t41)], [qd1*(t28 + t18*t29) + 0.5*t46, qd2*t28 + 0.5*t48, qd3*t26, 0.0]])
+    return np.array((-(0.5*(t43 + qd2*t30 - t42)), -(qd2*t14 + 0.5*(qd1*t30 - (t42 - t43))), -(qd3*(t13 + t15) + 0.5*(qd4*t39 - (qd1*t34 + qd2*t34))), -(qd4*(t17 + t18*t19) + 0.5*(qd3*t39 + qd1*t37 + qd2*t37)), qd1*t14 + t44, t44, -(qd3*t15 + 0.5*(qd4*t38 - (t45 + t47))), -(qd4*t17 + 0.5*(qd3*t38 + t46 + t48)), -(qd1*(t25 + t23 + t21 - L_1*t22) + 0.5*t45), -(qd2*(t25 + t21 + t23) + 0.5*t47), -(0.5*qd4*t41), -(qd4*t26 + 0.5*qd3*t41), qd1*(t28 + t18*t29) + 0.5*t46, qd2*t28 + 0.5*t48, qd3*t26, 0.0,)).reshape(4, 4)
 
 
 def kinetic_energy(q, qd, p):
@@ -733,7 +735,7 @@ def regressor(q, qd, qdd, k, g):
     t53 = s4*t17
     t54 = c3*(t52 + s4*t22) - s3*(t53 - c4*t22)
     t55 = -(c3*(t52 - s4*t16) - s3*(t53 + c4*t16))
-    return np.array([[0.0, t1, 0.0, qdd1, L_1*(s2*t28 + c2*t29), t29 - L_1*(s2*t3 - c2*t18), 0.0, t18, -(t40 - L_1*(s2*t30 - c2*t39)), -(t42 + L_1*(s2*t21 + c2*t41)), t44, t45, -(t48 - L_1*(s2*t36 - c2*t47)), -(t51 + L_1*(s2*t25 + c2*t50)), t54, t55], [0.0, 0.0, 0.0, 0.0, 0.0, t29, 0.0, t18, -t40, -t42, t44, t45, -t48, -t51, t54, t55], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t33, -t9, qdd3, -(L_3*t46), t38 - L_3*t49, t15, t23], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t38, t15, t23]])
+    return np.array((0.0, t1, 0.0, qdd1, L_1*(s2*t28 + c2*t29), t29 - L_1*(s2*t3 - c2*t18), 0.0, t18, -(t40 - L_1*(s2*t30 - c2*t39)), -(t42 + L_1*(s2*t21 + c2*t41)), t44, t45, -(t48 - L_1*(s2*t36 - c2*t47)), -(t51 + L_1*(s2*t25 + c2*t50)), t54, t55, 0.0, 0.0, 0.0, 0.0, 0.0, t29, 0.0, t18, -t40, -t42, t44, t45, -t48, -t51, t54, t55, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t33, -t9, qdd3, -(L_3*t46), t38 - L_3*t49, t15, t23, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t38, t15, t23,)).reshape(4, 16)
 
 
 def standard_parameters(p):
@@ -749,7 +751,7 @@ def standard_parameters(p):
     t6 = Lcog2*t2
     t7 = Lcog3*t3
     t8 = Lcog4*t4
-    return np.array([m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8])
+    return np.array((m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8,))
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -814,7 +816,7 @@ def base_regressor(q, qd, qdd, k, g):
     t43 = s4*t17
     t44 = c3*(t42 + s4*t22) - s3*(t43 - c4*t22)
     t45 = -(c3*(t42 - s4*t16) - s3*(t43 + c4*t16))
-    return np.array([[t1, qdd1, t28 - L_1*(s2*t3 - c2*t18), t18, -(t35 + L_1*(s2*t21 + c2*t34)), t37, t38, -(t41 + L_1*(s2*t25 + c2*t40)), t44, t45], [0.0, 0.0, t28, t18, -t35, t37, t38, -t41, t44, t45], [0.0, 0.0, 0.0, 0.0, t31, -t9, qdd3, t33 - L_3*t39, t15, t23], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t33, t15, t23]])
+    return np.array((t1, qdd1, t28 - L_1*(s2*t3 - c2*t18), t18, -(t35 + L_1*(s2*t21 + c2*t34)), t37, t38, -(t41 + L_1*(s2*t25 + c2*t40)), t44, t45, 0.0, 0.0, t28, t18, -t35, t37, t38, -t41, t44, t45, 0.0, 0.0, 0.0, 0.0, t31, -t9, qdd3, t33 - L_3*t39, t15, t23, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t33, t15, t23,)).reshape(4, 10)
 
 
 def base_parameters(p):
@@ -830,7 +832,7 @@ def base_parameters(p):
     t6 = L_1*L_1
     t7 = L_2*L_2
     t8 = Lcog3*t3 + m_4*L_3*L_3
-    return np.array([L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t6 + m_3*t6 + Lcog1*t1 + m_2*t6, L_2*m_4 + t2 + L_2*m_3, m_4*t7 + Lcog2*t2 + m_3*t7, t3 + L_3*m_4, t8, t8, t4, t5, t5])
+    return np.array((L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t6 + m_3*t6 + Lcog1*t1 + m_2*t6, L_2*m_4 + t2 + L_2*m_3, m_4*t7 + Lcog2*t2 + m_3*t7, t3 + L_3*m_4, t8, t8, t4, t5, t5,))
 
 
 def floor_base_regressor(q, qd, qdd, k, g):
@@ -894,7 +896,7 @@ def floor_base_regressor(q, qd, qdd, k, g):
     t42 = s4*t16
     t43 = c3*(t41 + s4*t21) - s3*(t42 - c4*t21)
     t44 = -(c3*(t41 - s4*t15) - s3*(t42 + c4*t15))
-    return np.array([[qdd1, t27 - L_1*(s2*t2 - c2*t17), t17, -(t34 + L_1*(s2*t20 + c2*t33)), t36, t37, -(t40 + L_1*(s2*t24 + c2*t39)), t43, t44], [0.0, t27, t17, -t34, t36, t37, -t40, t43, t44], [0.0, 0.0, 0.0, t30, -t8, qdd3, t32 - L_3*t38, t14, t22], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t32, t14, t22]])
+    return np.array((qdd1, t27 - L_1*(s2*t2 - c2*t17), t17, -(t34 + L_1*(s2*t20 + c2*t33)), t36, t37, -(t40 + L_1*(s2*t24 + c2*t39)), t43, t44, 0.0, t27, t17, -t34, t36, t37, -t40, t43, t44, 0.0, 0.0, 0.0, t30, -t8, qdd3, t32 - L_3*t38, t14, t22, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t32, t14, t22,)).reshape(4, 9)
 
 
 def floor_base_parameters(p):
@@ -909,7 +911,7 @@ def floor_base_parameters(p):
     t5 = L_1*L_1
     t6 = L_2*L_2
     t7 = Lcog3*t2 + m_4*L_3*L_3
-    return np.array([m_4*t5 + m_3*t5 + Lcog1*Lcog1*m_1 + m_2*t5, L_2*m_4 + t1 + L_2*m_3, m_4*t6 + Lcog2*t1 + m_3*t6, t2 + L_3*m_4, t7, t7, t3, t4, t4])
+    return np.array((m_4*t5 + m_3*t5 + Lcog1*Lcog1*m_1 + m_2*t5, L_2*m_4 + t1 + L_2*m_3, m_4*t6 + Lcog2*t1 + m_3*t6, t2 + L_3*m_4, t7, t7, t3, t4, t4,))
 
 
 def mass_matrix_many(q, p):

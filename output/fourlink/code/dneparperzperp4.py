@@ -118,6 +118,8 @@ def _parameters(p, names=None, label="p", harmless=ZEROED):
     motion; k may be given all of p); a name fixed by the spec's values (VALUES), unknown, or ZEROED where
     it would count (pi and V read those as 0) is an error, not a value silently unused."""
     names = PARAMETERS if names is None else names
+    if type(p) in (list, tuple) or (type(p) is np.ndarray and p.dtype.names is None):  # the common case first
+        return _vector(p, len(names), label)
     if type(p) is np.void or (type(p) is np.ndarray and p.dtype.names):
         p = {name: p[name] for name in p.dtype.names}
     if type(p) is not np.ndarray and hasattr(p, "keys"):  # a dict, any Mapping, a pandas Series
@@ -203,7 +205,7 @@ def mass_matrix(q, p):
     t21 = s3*(t5 + L_3*t6) + L_2*t20
     t22 = -t21
     t23 = -(t21 - L_1*(s2*t6 - c2*t20))
-    return np.array([[Lcog1*Lcog1*m_1 + t16 + L_1*(t17 + t17 + L_1*(m_2 + t11)), t18, t19, t23], [t18, t16, t15, t22], [t19, t15, t4 + t5 - t8 + t10, 0.0], [t23, t22, 0.0, t5]])
+    return np.array((Lcog1*Lcog1*m_1 + t16 + L_1*(t17 + t17 + L_1*(m_2 + t11)), t18, t19, t23, t18, t16, t15, t22, t19, t15, t4 + t5 - t8 + t10, 0.0, t23, t22, 0.0, t5,)).reshape(4, 4)
 
 
 def gravity(q, p, g):
@@ -238,7 +240,7 @@ def gravity(q, p, g):
     t15 = s4*t10 - c4*t11
     t16 = s3*(m_3*t6 + c4*t10 + s4*t11) - c3*(t8 + t12)
     t17 = Lcog2*t5 + c3*s4*t13 - s3*(Lcog3*t9 + t14 - L_3*t15) - L_2*t16
-    return np.array([Lcog1*m_1*t2 + t17 + L_1*(s2*(m_2*t3 + t9 - t15) + c2*(t5 - t16)), t17, Lcog3*t8 + c4*t13 + L_3*t12, t14])
+    return np.array((Lcog1*m_1*t2 + t17 + L_1*(s2*(m_2*t3 + t9 - t15) + c2*(t5 - t16)), t17, Lcog3*t8 + c4*t13 + L_3*t12, t14,))
 
 
 def velocity_terms(q, qd, p):
@@ -286,7 +288,7 @@ def velocity_terms(q, qd, p):
     t30 = s4*t25 - c4*t26
     t31 = s3*(m_3*t10 - t1*t15 + c4*t25 + s4*t26) + c3*(t18 + t27)
     t32 = Lcog2*t7 + c3*s4*t28 + s3*(Lcog3*t19 + t29 - L_3*t30) + L_2*t31
-    return np.array([t32 - L_1*(s2*(m_2*t4 + Lcog2*m_2*t8 + t19 - t30) - c2*(t7 + t31)), t32, Lcog3*t18 + c4*t28 + L_3*t27, -t29])
+    return np.array((t32 - L_1*(s2*(m_2*t4 + Lcog2*m_2*t8 + t19 - t30) - c2*(t7 + t31)), t32, Lcog3*t18 + c4*t28 + L_3*t27, -t29,))
 
 
 def inverse_dynamics(q, qd, qdd, p, g):
@@ -344,7 +346,7 @@ def inverse_dynamics(q, qd, qdd, p, g):
     t36 = s4*t31 + c4*t32
     t37 = s3*(t2*t10 + m_3*t22 + c4*t31 - s4*t32) - c3*(t27 + t33)
     t38 = Lcog2*t19 + c3*s4*t34 + s3*(Lcog3*t28 + t35 + L_3*t36) - L_2*t37
-    return np.array([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + t38 - L_1*(s2*(t1*t6 - m_2*t16 + t28 + t36) - c2*(t19 - t37)), t38, Lcog3*t27 + c4*t34 + L_3*t33, -t35])
+    return np.array((Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + t38 - L_1*(s2*(t1*t6 - m_2*t16 + t28 + t36) - c2*(t19 - t37)), t38, Lcog3*t27 + c4*t34 + L_3*t33, -t35,))
 
 
 def forward_dynamics(q, qd, tau, p, g):
@@ -442,7 +444,7 @@ def forward_dynamics(q, qd, tau, p, g):
     t68 = t64*t64*(tau4 + t48 - (t62*t67 - (t55*t65 + t59*t66)))
     t69 = t61*(t67 - t62*t68)
     t70 = t57*(t66 - (t58*t69 - t59*t68))
-    return np.array([t52*(t65 + t55*t68 - (t53*t70 + t54*t69)), t70, t69, t68])
+    return np.array((t52*(t65 + t55*t68 - (t53*t70 + t54*t69)), t70, t69, t68,))
 
 
 def B(q, p):
@@ -491,7 +493,7 @@ def B(q, p):
     t26 = Lcog4 + t17
     t27 = t2*c3*(c4*t19 + Lcog4 - t17)
     t28 = -t27
-    return np.array([[-(t8*s2*(s4*t2 + L_2*m_4 + Lcog2*m_2 + L_2*m_3) + t8*s3*c2*t14), t21, t24, t21, t24, -(t2*c3*(t25 + L_1*(t15 - t16) + L_1*(t15 + t16) + t26))], [0.0, t20, t22, t20, t22, -(t2*c3*(t25 + t26))], [-t20, 0.0, t27, 0.0, t27, -(t2*(Lcog4*s2x4 + s4*t19))], [-t22, t28, 0.0, t28, 0.0, 0.0]])
+    return np.array((-(t8*s2*(s4*t2 + L_2*m_4 + Lcog2*m_2 + L_2*m_3) + t8*s3*c2*t14), t21, t24, t21, t24, -(t2*c3*(t25 + L_1*(t15 - t16) + L_1*(t15 + t16) + t26)), 0.0, t20, t22, t20, t22, -(t2*c3*(t25 + t26)), -t20, 0.0, t27, 0.0, t27, -(t2*(Lcog4*s2x4 + s4*t19)), -t22, t28, 0.0, t28, 0.0, 0.0,)).reshape(4, 6)
 
 
 def C(q, p):
@@ -541,7 +543,7 @@ def C(q, p):
     t27 = 2.0*L_3
     t28 = (c4*8.0*L_2 + s2x4*2.0*Lcog4 + s2x34*t27 - (s2x3m4*t27 + s4*4.0*L_3 - (Lcog4*s2x32x4 - Lcog4*s2x3m2x4)))*0.125*t2
     t29 = Lcog4*L_1*m_4
-    return np.array([[0.0, -t19, -(s3*(t22 + t20 + t18 + t16 + L_1*t17)), t2*s4*(L_3*s3 - L_1*s2) - t2*(L_2 + L_1*c2)*s3*c4], [t19, 0.0, -(s3*(t22 + t20 + t16 + t18)), t2*s3*(L_3*s4 - L_2*c4)], [-(t25 + t24 - (L_1*t15*s2*c3 - t26)), -(t25 + t24 + t26), 0.0, 0.0], [-(t29*s4*s2*s3 + t28 + t29*c2*c4), -t28, 0.5*t2*(Lcog4*s2x4 + s4*t27), 0.0]])
+    return np.array((0.0, -t19, -(s3*(t22 + t20 + t18 + t16 + L_1*t17)), t2*s4*(L_3*s3 - L_1*s2) - t2*(L_2 + L_1*c2)*s3*c4, t19, 0.0, -(s3*(t22 + t20 + t16 + t18)), t2*s3*(L_3*s4 - L_2*c4), -(t25 + t24 - (L_1*t15*s2*c3 - t26)), -(t25 + t24 + t26), 0.0, 0.0, -(t29*s4*s2*s3 + t28 + t29*c2*c4), -t28, 0.5*t2*(Lcog4*s2x4 + s4*t27), 0.0,)).reshape(4, 4)
 
 
 def coriolis_matrix(q, qd, p):
@@ -627,7 +629,7 @@ def coriolis_matrix(q, qd, p):
     t62 = qd1*t44
     t63 = qd1*t46
     t64 = qd1*t53 + qd2*t53
-    return np.array([[0.5*(t56 - (qd2*t43 + t55)), -(qd2*t26 + 0.5*(qd1*t43 + t55 - t56)), -(qd3*s3*(t29 + t27 + t20 + t18 + L_1*t19) + 0.5*(qd4*t51 + qd1*t45 + qd2*t45)), qd4*(t2*s4*(L_3*s3 - L_1*s2) - t2*(L_2 + L_1*c2)*s3*c4) - 0.5*(qd3*t51 - (qd1*t48 + qd2*t48))], [qd1*t26 + t57, t57, -(qd3*s3*(t29 + t27 + t18 + t20) + 0.5*(qd4*t52 - (t58 + t62))), qd4*t2*s3*(L_3*s4 - L_2*c4) - 0.5*(qd3*t52 - (t60 + t63))], [-(qd1*(t34 + t33 - (L_1*t31 - t35)) + 0.5*(t58 - t59)), -(qd2*(t34 + t33 + t35) - 0.5*(t59 - t62)), -(0.5*qd4*t54), 0.5*(t64 - qd3*t54)], [-(qd1*(t39*t41 + t38 + t39*t40) + 0.5*(t60 + t61)), -(qd2*t38 + 0.5*(t61 + t63)), qd3*0.5*t2*t42 - 0.5*t64, 0.0]])
+    return np.array((0.5*(t56 - (qd2*t43 + t55)), -(qd2*t26 + 0.5*(qd1*t43 + t55 - t56)), -(qd3*s3*(t29 + t27 + t20 + t18 + L_1*t19) + 0.5*(qd4*t51 + qd1*t45 + qd2*t45)), qd4*(t2*s4*(L_3*s3 - L_1*s2) - t2*(L_2 + L_1*c2)*s3*c4) - 0.5*(qd3*t51 - (qd1*t48 + qd2*t48)), qd1*t26 + t57, t57, -(qd3*s3*(t29 + t27 + t18 + t20) + 0.5*(qd4*t52 - (t58 + t62))), qd4*t2*s3*(L_3*s4 - L_2*c4) - 0.5*(qd3*t52 - (t60 + t63)), -(qd1*(t34 + t33 - (L_1*t31 - t35)) + 0.5*(t58 - t59)), -(qd2*(t34 + t33 + t35) - 0.5*(t59 - t62)), -(0.5*qd4*t54), 0.5*(t64 - qd3*t54), -(qd1*(t39*t41 + t38 + t39*t40) + 0.5*(t60 + t61)), -(qd2*t38 + 0.5*(t61 + t63)), qd3*0.5*t2*t42 - 0.5*t64, 0.0,)).reshape(4, 4)
 
 
 def kinetic_energy(q, qd, p):
@@ -762,7 +764,7 @@ def regressor(q, qd, qdd, k, g):
     t52 = s4*t16
     t53 = c3*(t51 + s4*t21) + s3*t14
     t54 = -(c3*(t51 - s4*t15) + s3*t22)
-    return np.array([[0.0, t1, 0.0, qdd1, L_1*(s2*t27 + c2*t28), t28 - L_1*(s2*t3 - c2*t17), 0.0, t17, -(t39 - L_1*(s2*t29 - c2*t38)), -(t41 + L_1*(s2*t20 + c2*t40)), t43, t44, t47 - L_1*(s2*t45 + c2*t46), t50 - L_1*(s2*t48 + c2*t49), t53, t54], [0.0, 0.0, 0.0, 0.0, 0.0, t28, 0.0, t17, -t39, -t41, t43, t44, t47, t50, t53, t54], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t32, -t9, qdd3, L_3*t34, c4*t34 + t24*L_3, -(t52 - c4*t21), t52 + c4*t15], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t37, -t14, t22]])
+    return np.array((0.0, t1, 0.0, qdd1, L_1*(s2*t27 + c2*t28), t28 - L_1*(s2*t3 - c2*t17), 0.0, t17, -(t39 - L_1*(s2*t29 - c2*t38)), -(t41 + L_1*(s2*t20 + c2*t40)), t43, t44, t47 - L_1*(s2*t45 + c2*t46), t50 - L_1*(s2*t48 + c2*t49), t53, t54, 0.0, 0.0, 0.0, 0.0, 0.0, t28, 0.0, t17, -t39, -t41, t43, t44, t47, t50, t53, t54, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t32, -t9, qdd3, L_3*t34, c4*t34 + t24*L_3, -(t52 - c4*t21), t52 + c4*t15, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t37, -t14, t22,)).reshape(4, 16)
 
 
 def standard_parameters(p):
@@ -778,7 +780,7 @@ def standard_parameters(p):
     t6 = Lcog2*t2
     t7 = Lcog3*t3
     t8 = Lcog4*t4
-    return np.array([m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8])
+    return np.array((m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8,))
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -842,7 +844,7 @@ def base_regressor(q, qd, qdd, k, g):
     t42 = s4*t16
     t43 = c3*(t41 + s4*t21) + s3*t14
     t44 = -(c3*(t41 - s4*t15) + s3*t22)
-    return np.array([[t1, qdd1, t27 - L_1*(s2*t3 - c2*t17), t17, -(t34 + L_1*(s2*t20 + c2*t33)), t36, t37, t40 - L_1*(s2*t38 + c2*t39), t43, t44], [0.0, 0.0, t27, t17, -t34, t36, t37, t40, t43, t44], [0.0, 0.0, 0.0, 0.0, t30, -t9, qdd3, c4*t31 + t24*L_3, -(t42 - c4*t21), t42 + c4*t15], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t32, -t14, t22]])
+    return np.array((t1, qdd1, t27 - L_1*(s2*t3 - c2*t17), t17, -(t34 + L_1*(s2*t20 + c2*t33)), t36, t37, t40 - L_1*(s2*t38 + c2*t39), t43, t44, 0.0, 0.0, t27, t17, -t34, t36, t37, t40, t43, t44, 0.0, 0.0, 0.0, 0.0, t30, -t9, qdd3, c4*t31 + t24*L_3, -(t42 - c4*t21), t42 + c4*t15, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t32, -t14, t22,)).reshape(4, 10)
 
 
 def base_parameters(p):
@@ -858,7 +860,7 @@ def base_parameters(p):
     t6 = L_2*L_2
     t7 = L_1*L_1
     t8 = Lcog3*t3 + m_4*L_3*L_3
-    return np.array([L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t7 + m_3*t7 + Lcog1*t1 + m_2*t7, L_2*m_4 + t2 + L_2*m_3, m_4*t6 + Lcog2*t2 + m_3*t6, t3 + L_3*m_4, t8, t8, t4, t5, t5])
+    return np.array((L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t7 + m_3*t7 + Lcog1*t1 + m_2*t7, L_2*m_4 + t2 + L_2*m_3, m_4*t6 + Lcog2*t2 + m_3*t6, t3 + L_3*m_4, t8, t8, t4, t5, t5,))
 
 
 def floor_base_regressor(q, qd, qdd, k, g):
@@ -921,7 +923,7 @@ def floor_base_regressor(q, qd, qdd, k, g):
     t41 = s4*t15
     t42 = c3*(t40 + s4*t20) + s3*t13
     t43 = -(c3*(t40 - s4*t14) + s3*t21)
-    return np.array([[qdd1, t26 - L_1*(s2*t2 - c2*t16), t16, -(t33 + L_1*(s2*t19 + c2*t32)), t35, t36, t39 - L_1*(s2*t37 + c2*t38), t42, t43], [0.0, t26, t16, -t33, t35, t36, t39, t42, t43], [0.0, 0.0, 0.0, t29, -t8, qdd3, c4*t30 + t23*L_3, -(t41 - c4*t20), t41 + c4*t14], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t31, -t13, t21]])
+    return np.array((qdd1, t26 - L_1*(s2*t2 - c2*t16), t16, -(t33 + L_1*(s2*t19 + c2*t32)), t35, t36, t39 - L_1*(s2*t37 + c2*t38), t42, t43, 0.0, t26, t16, -t33, t35, t36, t39, t42, t43, 0.0, 0.0, 0.0, t29, -t8, qdd3, c4*t30 + t23*L_3, -(t41 - c4*t20), t41 + c4*t14, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t31, -t13, t21,)).reshape(4, 9)
 
 
 def floor_base_parameters(p):
@@ -936,7 +938,7 @@ def floor_base_parameters(p):
     t5 = L_2*L_2
     t6 = L_1*L_1
     t7 = Lcog3*t2 + m_4*L_3*L_3
-    return np.array([m_4*t6 + m_3*t6 + Lcog1*Lcog1*m_1 + m_2*t6, L_2*m_4 + t1 + L_2*m_3, m_4*t5 + Lcog2*t1 + m_3*t5, t2 + L_3*m_4, t7, t7, t3, t4, t4])
+    return np.array((m_4*t6 + m_3*t6 + Lcog1*Lcog1*m_1 + m_2*t6, L_2*m_4 + t1 + L_2*m_3, m_4*t5 + Lcog2*t1 + m_3*t5, t2 + L_3*m_4, t7, t7, t3, t4, t4,))
 
 
 def mass_matrix_many(q, p):

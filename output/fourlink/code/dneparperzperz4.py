@@ -118,6 +118,8 @@ def _parameters(p, names=None, label="p", harmless=ZEROED):
     motion; k may be given all of p); a name fixed by the spec's values (VALUES), unknown, or ZEROED where
     it would count (pi and V read those as 0) is an error, not a value silently unused."""
     names = PARAMETERS if names is None else names
+    if type(p) in (list, tuple) or (type(p) is np.ndarray and p.dtype.names is None):  # the common case first
+        return _vector(p, len(names), label)
     if type(p) is np.void or (type(p) is np.ndarray and p.dtype.names):
         p = {name: p[name] for name in p.dtype.names}
     if type(p) is not np.ndarray and hasattr(p, "keys"):  # a dict, any Mapping, a pandas Series
@@ -207,7 +209,7 @@ def mass_matrix(q, p):
     t25 = c3*t5 + s3*t11 - L_2*t24
     t26 = -t25
     t27 = -(t25 - L_1*(s2*t7 + c2*t24))
-    return np.array([[Lcog1*Lcog1*m_1 + t20 + L_1*(t21 + t21 + L_1*(m_2 + t13)), t22, t23, t27], [t22, t20, t19, t26], [t23, t19, t4 + t8 + t10, t12], [t27, t26, t12, t5]])
+    return np.array((Lcog1*Lcog1*m_1 + t20 + L_1*(t21 + t21 + L_1*(m_2 + t13)), t22, t23, t27, t22, t20, t19, t26, t23, t19, t4 + t8 + t10, t12, t27, t26, t12, t5,)).reshape(4, 4)
 
 
 def gravity(q, p, g):
@@ -243,7 +245,7 @@ def gravity(q, p, g):
     t16 = s4*t10 - c4*t11
     t17 = s3*(m_3*t6 + t12) - c3*(t8 - t16)
     t18 = Lcog2*t5 - (c3*t14 + s3*(Lcog3*t9 - (c4*t13 - L_3*t15)) + L_2*t17)
-    return np.array([Lcog1*m_1*t2 + t18 + L_1*(s2*(m_2*t3 + t9 + t15) + c2*(t5 - t17)), t18, Lcog3*t8 + s4*t13 - L_3*t16, t14])
+    return np.array((Lcog1*m_1*t2 + t18 + L_1*(s2*(m_2*t3 + t9 + t15) + c2*(t5 - t17)), t18, Lcog3*t8 + s4*t13 - L_3*t16, t14,))
 
 
 def velocity_terms(q, qd, p):
@@ -292,7 +294,7 @@ def velocity_terms(q, qd, p):
     t31 = s4*t25 + c4*t26
     t32 = s3*(m_3*t10 - t1*t15 + t27) + c3*(t18 + t31)
     t33 = Lcog2*t7 - (c3*t29 - s3*(Lcog3*t19 - (c4*t28 - L_3*t30)) - L_2*t32)
-    return np.array([t33 - L_1*(s2*(m_2*t4 + Lcog2*m_2*t8 + t19 + t30) - c2*(t7 + t32)), t33, Lcog3*t18 - (s4*t28 - L_3*t31), t29])
+    return np.array((t33 - L_1*(s2*(m_2*t4 + Lcog2*m_2*t8 + t19 + t30) - c2*(t7 + t32)), t33, Lcog3*t18 - (s4*t28 - L_3*t31), t29,))
 
 
 def inverse_dynamics(q, qd, qdd, p, g):
@@ -351,7 +353,7 @@ def inverse_dynamics(q, qd, qdd, p, g):
     t37 = s4*t31 - c4*t32
     t38 = s3*(t2*t10 + m_3*t22 + t33) - c3*(t27 - t37)
     t39 = Lcog2*t19 - (c3*t35 - s3*(Lcog3*t28 + c4*t34 - L_3*t36) + L_2*t38)
-    return np.array([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + t39 - L_1*(s2*(t1*t6 - m_2*t16 + t28 - t36) - c2*(t19 - t38)), t39, Lcog3*t27 + s4*t34 - L_3*t37, t35])
+    return np.array((Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + t39 - L_1*(s2*(t1*t6 - m_2*t16 + t28 - t36) - c2*(t19 - t38)), t39, Lcog3*t27 + s4*t34 - L_3*t37, t35,))
 
 
 def forward_dynamics(q, qd, tau, p, g):
@@ -453,7 +455,7 @@ def forward_dynamics(q, qd, tau, p, g):
     t72 = t68*t68*(tau4 - t51 - (t66*t71 - (t59*t69 + t63*t70)))
     t73 = t65*(t71 - t66*t72)
     t74 = t61*(t70 + t62*t73 + t63*t72)
-    return np.array([t56*(t69 + t59*t72 - (t57*t74 - t58*t73)), t74, t73, t72])
+    return np.array((t56*(t69 + t59*t72 - (t57*t74 - t58*t73)), t74, t73, t72,))
 
 
 def B(q, p):
@@ -504,7 +506,7 @@ def B(q, p):
     t28 = -(t23 - (t22 + t21 + t19 + t20))
     t29 = t3*s3*(1.0 + t14) - t8*2.0*t16
     t30 = -t29
-    return np.array([[-(c2*(s3*t7 + t8*t18) - 2.0*L_1*s2*(c4*t2 - (L_2*m_4 + Lcog2*m_2 + L_2*m_3))), t24, t26, t24, t26, -(s3*(t2*t27 + t18*c2*c4))], [0.0, t28, t25, t28, t25, -(t2*s3*t27)], [-(t22 + t21 + t20 + t19 - t23), 0.0, t30, 0.0, t30, t3*s2x4], [-t25, t29, 0.0, t29, 0.0, 0.0]])
+    return np.array((-(c2*(s3*t7 + t8*t18) - 2.0*L_1*s2*(c4*t2 - (L_2*m_4 + Lcog2*m_2 + L_2*m_3))), t24, t26, t24, t26, -(s3*(t2*t27 + t18*c2*c4)), 0.0, t28, t25, t28, t25, -(t2*s3*t27), -(t22 + t21 + t20 + t19 - t23), 0.0, t30, 0.0, t30, t3*s2x4, -t25, t29, 0.0, t29, 0.0, 0.0,)).reshape(4, 6)
 
 
 def C(q, p):
@@ -557,7 +559,7 @@ def C(q, p):
     t30 = s2x34*t28
     t31 = 2.0*L_3
     t32 = (s4*8.0*L_2 + s2x3m4*t31 + s2x34*t31 - (s2x4*2.0*Lcog4 - (Lcog4*s2x32x4 - Lcog4*s2x3m2x4)))*0.125*t2
-    return np.array([[0.0, -t21, c3*(t17*t18 - t22) - s3*(t16 + c2*t8 - t24), t2*c4*(L_1*s2 - L_3*s3) - t2*t9*(L_2 + L_1*c2)], [t21, 0.0, -(s3*(t16 - t24) - t18*c3*t17), -(t18*((L_2 + L_3)*(t9 + t19) + (L_2 - L_3)*(t9 - t19)))], [-(t30 - (t29 - (t27 + t26 - (s2*(c3*t8 - s3*s4*t20) - t25)))), -(t30 - (t29 - (t27 + t25 + t26))), 0.0, -(s4*t23)], [t20*s2*c3*c4 - (t22 + t32), -t32, -(s2x4*0.5*t3), 0.0]])
+    return np.array((0.0, -t21, c3*(t17*t18 - t22) - s3*(t16 + c2*t8 - t24), t2*c4*(L_1*s2 - L_3*s3) - t2*t9*(L_2 + L_1*c2), t21, 0.0, -(s3*(t16 - t24) - t18*c3*t17), -(t18*((L_2 + L_3)*(t9 + t19) + (L_2 - L_3)*(t9 - t19))), -(t30 - (t29 - (t27 + t26 - (s2*(c3*t8 - s3*s4*t20) - t25)))), -(t30 - (t29 - (t27 + t25 + t26))), 0.0, -(s4*t23), t20*s2*c3*c4 - (t22 + t32), -t32, -(s2x4*0.5*t3), 0.0,)).reshape(4, 4)
 
 
 def coriolis_matrix(q, qd, p):
@@ -646,7 +648,7 @@ def coriolis_matrix(q, qd, p):
     t65 = qd3*t58
     t66 = qd1*t51
     t67 = qd1*t58 + qd2*t58
-    return np.array([[-(0.5*(t61 + qd2*t44 + t60)), -(qd2*t28 + 0.5*(qd1*t44 + t60 + t61)), qd3*(c3*(t21*t22 - t29) - s3*(t19 + c2*t8 - t31)) - 0.5*(qd4*t54 + qd1*t50 + qd2*t50), qd4*(t2*c4*(L_1*s2 - L_3*s3) - t2*t10*(L_2 + L_1*c2)) - 0.5*(qd3*t54 + qd1*t52 + qd2*t52)], [qd1*t28 - t62, -t62, -(qd3*(s3*(t19 - t31) - t22*c3*t21) + 0.5*(qd4*t56 + qd1*t55 + qd2*t55)), -(qd4*t22*((L_2 + L_3)*(t10 + t25) + (L_2 - L_3)*(t10 - t25)) + 0.5*(qd3*t56 - (t64 + t66)))], [-(qd1*(t38 - (t37 - (t35 + t34 - (s2*(c3*t8 - t24*t26) - t33)))) + 0.5*(qd2*t57 + t63)), -(qd2*(t38 - (t37 - (t35 + t33 + t34))) + 0.5*(t63 + qd1*t57)), 0.5*qd4*t59, -(qd4*s4*t30 + 0.5*(t67 - qd3*t59))], [qd1*(t26*t42 - (t29 + t41)) - 0.5*(t64 - t65), -(qd2*t41 - 0.5*(t65 - t66)), -(qd3*s2x4*0.5*t3 - 0.5*t67), 0.0]])
+    return np.array((-(0.5*(t61 + qd2*t44 + t60)), -(qd2*t28 + 0.5*(qd1*t44 + t60 + t61)), qd3*(c3*(t21*t22 - t29) - s3*(t19 + c2*t8 - t31)) - 0.5*(qd4*t54 + qd1*t50 + qd2*t50), qd4*(t2*c4*(L_1*s2 - L_3*s3) - t2*t10*(L_2 + L_1*c2)) - 0.5*(qd3*t54 + qd1*t52 + qd2*t52), qd1*t28 - t62, -t62, -(qd3*(s3*(t19 - t31) - t22*c3*t21) + 0.5*(qd4*t56 + qd1*t55 + qd2*t55)), -(qd4*t22*((L_2 + L_3)*(t10 + t25) + (L_2 - L_3)*(t10 - t25)) + 0.5*(qd3*t56 - (t64 + t66))), -(qd1*(t38 - (t37 - (t35 + t34 - (s2*(c3*t8 - t24*t26) - t33)))) + 0.5*(qd2*t57 + t63)), -(qd2*(t38 - (t37 - (t35 + t33 + t34))) + 0.5*(t63 + qd1*t57)), 0.5*qd4*t59, -(qd4*s4*t30 + 0.5*(t67 - qd3*t59)), qd1*(t26*t42 - (t29 + t41)) - 0.5*(t64 - t65), -(qd2*t41 - 0.5*(t65 - t66)), -(qd3*s2x4*0.5*t3 - 0.5*t67), 0.0,)).reshape(4, 4)
 
 
 def kinetic_energy(q, qd, p):
@@ -787,7 +789,7 @@ def regressor(q, qd, qdd, k, g):
     t53 = s4*t16
     t54 = c3*t14 - s3*(t53 - c4*t21)
     t55 = -(c3*t22 - s3*(t53 + c4*t15))
-    return np.array([[0.0, t1, 0.0, qdd1, L_1*(s2*t26 + c2*t27), t27 - L_1*(s2*t3 - c2*t17), 0.0, t17, -(t38 - L_1*(s2*t28 - c2*t37)), -(t40 + L_1*(s2*t20 + c2*t39)), t42, t43, -(t47 - L_1*(s2*t44 - c2*t46)), -(t51 - L_1*(s2*t48 - c2*t50)), t54, t55], [0.0, 0.0, 0.0, 0.0, 0.0, t27, 0.0, t17, -t38, -t40, t42, t43, -t47, -t51, t54, t55], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t31, -t9, qdd3, -(L_3*t45), s4*t32 - L_3*t49, t52 + s4*t21, -(t52 - s4*t15)], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t36, -t14, t22]])
+    return np.array((0.0, t1, 0.0, qdd1, L_1*(s2*t26 + c2*t27), t27 - L_1*(s2*t3 - c2*t17), 0.0, t17, -(t38 - L_1*(s2*t28 - c2*t37)), -(t40 + L_1*(s2*t20 + c2*t39)), t42, t43, -(t47 - L_1*(s2*t44 - c2*t46)), -(t51 - L_1*(s2*t48 - c2*t50)), t54, t55, 0.0, 0.0, 0.0, 0.0, 0.0, t27, 0.0, t17, -t38, -t40, t42, t43, -t47, -t51, t54, t55, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t31, -t9, qdd3, -(L_3*t45), s4*t32 - L_3*t49, t52 + s4*t21, -(t52 - s4*t15), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t36, -t14, t22,)).reshape(4, 16)
 
 
 def standard_parameters(p):
@@ -803,7 +805,7 @@ def standard_parameters(p):
     t6 = Lcog2*t2
     t7 = Lcog3*t3
     t8 = Lcog4*t4
-    return np.array([m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8])
+    return np.array((m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8,))
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -867,7 +869,7 @@ def base_regressor(q, qd, qdd, k, g):
     t42 = s4*t16
     t43 = c3*t14 - s3*(t42 - c4*t21)
     t44 = -(c3*t22 - s3*(t42 + c4*t15))
-    return np.array([[t1, qdd1, t26 - L_1*(s2*t3 - c2*t17), t17, -(t33 + L_1*(s2*t20 + c2*t32)), t35, t36, -(t40 - L_1*(s2*t37 - c2*t39)), t43, t44], [0.0, 0.0, t26, t17, -t33, t35, t36, -t40, t43, t44], [0.0, 0.0, 0.0, 0.0, t29, -t9, qdd3, s4*t30 - L_3*t38, t41 + s4*t21, -(t41 - s4*t15)], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t31, -t14, t22]])
+    return np.array((t1, qdd1, t26 - L_1*(s2*t3 - c2*t17), t17, -(t33 + L_1*(s2*t20 + c2*t32)), t35, t36, -(t40 - L_1*(s2*t37 - c2*t39)), t43, t44, 0.0, 0.0, t26, t17, -t33, t35, t36, -t40, t43, t44, 0.0, 0.0, 0.0, 0.0, t29, -t9, qdd3, s4*t30 - L_3*t38, t41 + s4*t21, -(t41 - s4*t15), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t31, -t14, t22,)).reshape(4, 10)
 
 
 def base_parameters(p):
@@ -883,7 +885,7 @@ def base_parameters(p):
     t6 = L_2*L_2
     t7 = L_1*L_1
     t8 = Lcog3*t3 + m_4*L_3*L_3
-    return np.array([L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t7 + m_3*t7 + Lcog1*t1 + m_2*t7, L_2*m_4 + t2 + L_2*m_3, m_4*t6 + Lcog2*t2 + m_3*t6, t3 + L_3*m_4, t8, t8, t4, t5, t5])
+    return np.array((L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t7 + m_3*t7 + Lcog1*t1 + m_2*t7, L_2*m_4 + t2 + L_2*m_3, m_4*t6 + Lcog2*t2 + m_3*t6, t3 + L_3*m_4, t8, t8, t4, t5, t5,))
 
 
 def floor_base_regressor(q, qd, qdd, k, g):
@@ -946,7 +948,7 @@ def floor_base_regressor(q, qd, qdd, k, g):
     t41 = s4*t15
     t42 = c3*t13 - s3*(t41 - c4*t20)
     t43 = -(c3*t21 - s3*(t41 + c4*t14))
-    return np.array([[qdd1, t25 - L_1*(s2*t2 - c2*t16), t16, -(t32 + L_1*(s2*t19 + c2*t31)), t34, t35, -(t39 - L_1*(s2*t36 - c2*t38)), t42, t43], [0.0, t25, t16, -t32, t34, t35, -t39, t42, t43], [0.0, 0.0, 0.0, t28, -t8, qdd3, s4*t29 - L_3*t37, t40 + s4*t20, -(t40 - s4*t14)], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t30, -t13, t21]])
+    return np.array((qdd1, t25 - L_1*(s2*t2 - c2*t16), t16, -(t32 + L_1*(s2*t19 + c2*t31)), t34, t35, -(t39 - L_1*(s2*t36 - c2*t38)), t42, t43, 0.0, t25, t16, -t32, t34, t35, -t39, t42, t43, 0.0, 0.0, 0.0, t28, -t8, qdd3, s4*t29 - L_3*t37, t40 + s4*t20, -(t40 - s4*t14), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t30, -t13, t21,)).reshape(4, 9)
 
 
 def floor_base_parameters(p):
@@ -961,7 +963,7 @@ def floor_base_parameters(p):
     t5 = L_2*L_2
     t6 = L_1*L_1
     t7 = Lcog3*t2 + m_4*L_3*L_3
-    return np.array([m_4*t6 + m_3*t6 + Lcog1*Lcog1*m_1 + m_2*t6, L_2*m_4 + t1 + L_2*m_3, m_4*t5 + Lcog2*t1 + m_3*t5, t2 + L_3*m_4, t7, t7, t3, t4, t4])
+    return np.array((m_4*t6 + m_3*t6 + Lcog1*Lcog1*m_1 + m_2*t6, L_2*m_4 + t1 + L_2*m_3, m_4*t5 + Lcog2*t1 + m_3*t5, t2 + L_3*m_4, t7, t7, t3, t4, t4,))
 
 
 def mass_matrix_many(q, p):

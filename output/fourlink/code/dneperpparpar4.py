@@ -118,6 +118,8 @@ def _parameters(p, names=None, label="p", harmless=ZEROED):
     motion; k may be given all of p); a name fixed by the spec's values (VALUES), unknown, or ZEROED where
     it would count (pi and V read those as 0) is an error, not a value silently unused."""
     names = PARAMETERS if names is None else names
+    if type(p) in (list, tuple) or (type(p) is np.ndarray and p.dtype.names is None):  # the common case first
+        return _vector(p, len(names), label)
     if type(p) is np.void or (type(p) is np.ndarray and p.dtype.names):
         p = {name: p[name] for name in p.dtype.names}
     if type(p) is not np.ndarray and hasattr(p, "keys"):  # a dict, any Mapping, a pandas Series
@@ -211,7 +213,7 @@ def mass_matrix(q, p):
     t29 = t16 + L_2*t18
     t30 = t6 + L_3*t7
     t31 = t30 - L_2*(t17 - c3*t7)
-    return np.array([[Lcog1*Lcog1*m_1 + t26 + s2*s2*(t9 - t23 - t26) + (t21*t22 - t12*(1.0 - (t20 + t20)) - L_2*t19)*(t28 + t28) + L_1*(t27 + t27 + L_1*(m_2 + t13)), 0.0, 0.0, 0.0], [0.0, t4 + t16 + t25, t29, t31], [0.0, t29, t16, t30], [0.0, t31, t30, t6]])
+    return np.array((Lcog1*Lcog1*m_1 + t26 + s2*s2*(t9 - t23 - t26) + (t21*t22 - t12*(1.0 - (t20 + t20)) - L_2*t19)*(t28 + t28) + L_1*(t27 + t27 + L_1*(m_2 + t13)), 0.0, 0.0, 0.0, 0.0, t4 + t16 + t25, t29, t31, 0.0, t29, t16, t30, 0.0, t31, t30, t6,)).reshape(4, 4)
 
 
 def gravity(q, p, g):
@@ -243,7 +245,7 @@ def gravity(q, p, g):
     t9 = t1*s234
     t10 = t9 + t8 + s2*t3
     t11 = t8 + t9
-    return np.array([-(gx*s1*t7 - gy*c1*t7), gz*(t6 + t4 + t5) - (gx*c1*t10 + gy*s1*t10), gz*(t4 + t6) - (gx*c1*t11 + gy*s1*t11), gz*t6 - (gx*t1*c1*s234 + gy*t1*s1*s234)])
+    return np.array((-(gx*s1*t7 - gy*c1*t7), gz*(t6 + t4 + t5) - (gx*c1*t10 + gy*s1*t10), gz*(t4 + t6) - (gx*c1*t11 + gy*s1*t11), gz*t6 - (gx*t1*c1*s234 + gy*t1*s1*s234),))
 
 
 def velocity_terms(q, qd, p):
@@ -300,7 +302,7 @@ def velocity_terms(q, qd, p):
     t39 = t26 + t34
     t40 = Lcog3*t26 + c4*t35 + L_3*t34
     t41 = Lcog3*t25 + t36 - L_3*t37
-    return np.array([s2*(c3*t38 + s3*t40) - c2*(Lcog2*t12 - (s3*t38 - c3*t40 - L_2*t39)) - L_1*(t12 + t39), Lcog2*(m_2*t5 + t1*t10) + t41 - L_2*(s3*(m_3*t16 + t2*t22 + c4*t32 + s4*t33) - c3*(t25 - t37)), t41, t36])
+    return np.array((s2*(c3*t38 + s3*t40) - c2*(Lcog2*t12 - (s3*t38 - c3*t40 - L_2*t39)) - L_1*(t12 + t39), Lcog2*(m_2*t5 + t1*t10) + t41 - L_2*(s3*(m_3*t16 + t2*t22 + c4*t32 + s4*t33) - c3*(t25 - t37)), t41, t36,))
 
 
 def inverse_dynamics(q, qd, qdd, p, g):
@@ -365,7 +367,7 @@ def inverse_dynamics(q, qd, qdd, p, g):
     t43 = t33 + t38
     t44 = Lcog3*t33 + c4*t39 + L_3*t38
     t45 = Lcog3*t32 + t40 - L_3*t41
-    return np.array([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) - (s2*(c3*t42 + s3*t44) - c2*(Lcog2*t22 - (s3*t42 - c3*t44 - L_2*t43)) - L_1*(t22 + t43)), Lcog2*(m_2*t17 + t1*t20) + t45 - L_2*(s3*(t2*t11 + m_3*t26 + c4*t36 + s4*t37) - c3*(t32 - t41)), t45, t40])
+    return np.array((Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) - (s2*(c3*t42 + s3*t44) - c2*(Lcog2*t22 - (s3*t42 - c3*t44 - L_2*t43)) - L_1*(t22 + t43)), Lcog2*(m_2*t17 + t1*t20) + t45 - L_2*(s3*(t2*t11 + m_3*t26 + c4*t36 + s4*t37) - c3*(t32 - t41)), t45, t40,))
 
 
 def forward_dynamics(q, qd, tau, p, g):
@@ -476,7 +478,7 @@ def forward_dynamics(q, qd, tau, p, g):
     t81 = t76*(tau3 - t70 - t73*t80)
     t82 = t79*t79*(tau4 - t65 - (t74*t80 + t77*t81))
     t83 = t76*(t81 - t77*t82)
-    return np.array([t71*(tau1 - (Lcog1*m_1*t32 + s2*(c3*t67 + s3*t69) + c2*(Lcog2*t52 + s3*t67 - c3*t69 - L_2*t68) + L_1*(t52 - t68)))*t71, t72*(t80 - (t73*t83 + t74*t82)), t83, t82])
+    return np.array((t71*(tau1 - (Lcog1*m_1*t32 + s2*(c3*t67 + s3*t69) + c2*(Lcog2*t52 + s3*t67 - c3*t69 - L_2*t68) + L_1*(t52 - t68)))*t71, t72*(t80 - (t73*t83 + t74*t82)), t83, t82,))
 
 
 def B(q, p):
@@ -522,7 +524,7 @@ def B(q, p):
     t21 = -(t14*2.0*t3)
     t22 = s4*t19
     t23 = -t22
-    return np.array([[-(t20 + s2x234*2.0*t13 + t18 + s2x23*2.0*t11 + s2*2.0*L_1*(t12 + t1 + L_2*m_3) + t17 + t16 + t15 + s2x2*(m_4*t6 + Lcog2*t1 + m_3*t6)), -(s2x234*t13 + s34*t13 + s2x23*t11 + s3*t11 + t20 + t18 + t17 + t15 + t16), -(t3*(s234*2.0*L_1 + Lcog4*s2x22x32x4 + L_3*s2x22x34 + t14 + L_2*s2x234)), 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, -((s3*t10 + t3*s34)*2.0*L_2), t21, t21], [0.0, 0.0, 0.0, 0.0, t23, t23], [0.0, 0.0, 0.0, t22, 0.0, 0.0]])
+    return np.array((-(t20 + s2x234*2.0*t13 + t18 + s2x23*2.0*t11 + s2*2.0*L_1*(t12 + t1 + L_2*m_3) + t17 + t16 + t15 + s2x2*(m_4*t6 + Lcog2*t1 + m_3*t6)), -(s2x234*t13 + s34*t13 + s2x23*t11 + s3*t11 + t20 + t18 + t17 + t15 + t16), -(t3*(s234*2.0*L_1 + Lcog4*s2x22x32x4 + L_3*s2x22x34 + t14 + L_2*s2x234)), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -((s3*t10 + t3*s34)*2.0*L_2), t21, t21, 0.0, 0.0, 0.0, 0.0, t23, t23, 0.0, 0.0, 0.0, t22, 0.0, 0.0,)).reshape(4, 6)
 
 
 def C(q, p):
@@ -570,7 +572,7 @@ def C(q, p):
     t23 = 0.5*t11
     t24 = 0.5*t17
     t25 = s4*t18
-    return np.array([[0.0, 0.0, 0.0, 0.0], [t19 + s2x234*t17 + t16 + t15 + s2x23*t11 + s2*L_1*(t12 + t1 + L_2*m_3) + t14 + t13 + s2x2*0.5*(m_4*t6 + Lcog2*t1 + m_3*t6), 0.0, -t20, -t22], [s2x234*t24 + s34*t24 + s2x23*t23 + s3*t23 + t19 + t16 + t15 + t13 + t14, t20, 0.0, -t25], [(s234*2.0*L_1 + Lcog4*s2x22x32x4 + L_3*s2x22x34 + t21 + L_2*s2x234)*0.5*t3, t22, t25, 0.0]])
+    return np.array((0.0, 0.0, 0.0, 0.0, t19 + s2x234*t17 + t16 + t15 + s2x23*t11 + s2*L_1*(t12 + t1 + L_2*m_3) + t14 + t13 + s2x2*0.5*(m_4*t6 + Lcog2*t1 + m_3*t6), 0.0, -t20, -t22, s2x234*t24 + s34*t24 + s2x23*t23 + s3*t23 + t19 + t16 + t15 + t13 + t14, t20, 0.0, -t25, (s234*2.0*L_1 + Lcog4*s2x22x32x4 + L_3*s2x22x34 + t21 + L_2*s2x234)*0.5*t3, t22, t25, 0.0,)).reshape(4, 4)
 
 
 def coriolis_matrix(q, qd, p):
@@ -646,7 +648,7 @@ def coriolis_matrix(q, qd, p):
     t49 = 0.5*qd4*t47
     t50 = qd3*t47
     t51 = qd2*t47
-    return np.array([[-(0.5*(qd4*t44 + qd2*t42 + qd3*t43)), -(0.5*qd1*t42), -(0.5*qd1*t43), -(0.5*qd1*t44)], [qd1*(t27 + t25 + t23 + t21 + t20 + s2*t16 + t19 + t18 + s2x2*0.5*t8), -(0.5*(qd3*t45 + t48)), -(qd3*t29 + 0.5*(t48 + qd2*t45)), -(qd4*t31 + 0.5*(qd2*t46 + qd3*t46))], [qd1*(s2x234*t33 + s34*t33 + s2x23*t32 + s3*t32 + t27 + t23 + t21 + t18 + t19), qd2*t29 - t49, -t49, -(qd4*t34 + 0.5*(t50 + t51))], [qd1*t35*0.5*t3, qd2*t31 + 0.5*t50, qd3*t34 + 0.5*t51, 0.0]])
+    return np.array((-(0.5*(qd4*t44 + qd2*t42 + qd3*t43)), -(0.5*qd1*t42), -(0.5*qd1*t43), -(0.5*qd1*t44), qd1*(t27 + t25 + t23 + t21 + t20 + s2*t16 + t19 + t18 + s2x2*0.5*t8), -(0.5*(qd3*t45 + t48)), -(qd3*t29 + 0.5*(t48 + qd2*t45)), -(qd4*t31 + 0.5*(qd2*t46 + qd3*t46)), qd1*(s2x234*t33 + s34*t33 + s2x23*t32 + s3*t32 + t27 + t23 + t21 + t18 + t19), qd2*t29 - t49, -t49, -(qd4*t34 + 0.5*(t50 + t51)), qd1*t35*0.5*t3, qd2*t31 + 0.5*t50, qd3*t34 + 0.5*t51, 0.0,)).reshape(4, 4)
 
 
 def kinetic_energy(q, qd, p):
@@ -797,7 +799,7 @@ def regressor(q, qd, qdd, k, g):
     t58 = t57 + c4*t28
     t59 = t55 + s4*t19
     t60 = t57 - c4*t19
-    return np.array([[0.0, t1, 0.0, qdd1, L_1*t33, c2*t33 - t23*L_1, -(t45 + c2*t22), t45 - c2*t5, c2*L_2*t37 + L_1*t37, -(s2*s3*t37 - c2*(c3*t37 - t27*L_2) + t27*L_1), -(s2*(t46 - s3*t24) + c2*(t47 + c3*t24)), s2*(t46 + s3*t12) + c2*(t47 - c3*t12), -(s2*s3*t49 - c2*(c3*t49 + L_2*t42) - L_1*t42), -(s2*(c3*t52 + s3*t53) + c2*(s3*t52 - c3*t53 + t31*L_2) + t31*L_1), -(s2*(c3*t56 - s3*t58) + c2*(s3*t56 + c3*t58)), s2*(c3*t59 - s3*t60) + c2*(s3*t59 + c3*t60)], [0.0, 0.0, 0.0, 0.0, 0.0, t34, t6, qdd2, L_2*(s3*t38 + c3*t39), t39 - L_2*(s3*t10 - c3*t26), t11, t25, t50 + L_2*(s3*(c4*t43 - s4*t44) + c3*t48), t54 - L_2*(s3*(c4*t17 + s4*t30) + c3*t51), t18, t29], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t39, t11, t25, t50, t54, t18, t29], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t44, t18, t29]])
+    return np.array((0.0, t1, 0.0, qdd1, L_1*t33, c2*t33 - t23*L_1, -(t45 + c2*t22), t45 - c2*t5, c2*L_2*t37 + L_1*t37, -(s2*s3*t37 - c2*(c3*t37 - t27*L_2) + t27*L_1), -(s2*(t46 - s3*t24) + c2*(t47 + c3*t24)), s2*(t46 + s3*t12) + c2*(t47 - c3*t12), -(s2*s3*t49 - c2*(c3*t49 + L_2*t42) - L_1*t42), -(s2*(c3*t52 + s3*t53) + c2*(s3*t52 - c3*t53 + t31*L_2) + t31*L_1), -(s2*(c3*t56 - s3*t58) + c2*(s3*t56 + c3*t58)), s2*(c3*t59 - s3*t60) + c2*(s3*t59 + c3*t60), 0.0, 0.0, 0.0, 0.0, 0.0, t34, t6, qdd2, L_2*(s3*t38 + c3*t39), t39 - L_2*(s3*t10 - c3*t26), t11, t25, t50 + L_2*(s3*(c4*t43 - s4*t44) + c3*t48), t54 - L_2*(s3*(c4*t17 + s4*t30) + c3*t51), t18, t29, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t39, t11, t25, t50, t54, t18, t29, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t44, t18, t29,)).reshape(4, 16)
 
 
 def standard_parameters(p):
@@ -813,7 +815,7 @@ def standard_parameters(p):
     t6 = Lcog2*t2
     t7 = Lcog3*t3
     t8 = Lcog4*t4
-    return np.array([m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8])
+    return np.array((m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8,))
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -886,7 +888,7 @@ def base_regressor(q, qd, qdd, k, g):
     t51 = t50 + c4*t28
     t52 = t48 + s4*t19
     t53 = t50 - c4*t19
-    return np.array([[t1, qdd1, c2*t33 - t23*L_1, -(t41 + c2*t22), t41 - c2*t5, -(s2*s3*t37 - c2*(c3*t37 - t27*L_2) + t27*L_1), -(s2*(t42 - s3*t24) + c2*(t43 + c3*t24)), s2*(t42 + s3*t12) + c2*(t43 - c3*t12), -(s2*(c3*t45 + s3*t46) + c2*(s3*t45 - c3*t46 + t31*L_2) + t31*L_1), -(s2*(c3*t49 - s3*t51) + c2*(s3*t49 + c3*t51)), s2*(c3*t52 - s3*t53) + c2*(s3*t52 + c3*t53)], [0.0, 0.0, t34, t6, qdd2, t38 - L_2*(s3*t10 - c3*t26), t11, t25, t47 - L_2*(s3*(c4*t17 + s4*t30) + c3*t44), t18, t29], [0.0, 0.0, 0.0, 0.0, 0.0, t38, t11, t25, t47, t18, t29], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t40, t18, t29]])
+    return np.array((t1, qdd1, c2*t33 - t23*L_1, -(t41 + c2*t22), t41 - c2*t5, -(s2*s3*t37 - c2*(c3*t37 - t27*L_2) + t27*L_1), -(s2*(t42 - s3*t24) + c2*(t43 + c3*t24)), s2*(t42 + s3*t12) + c2*(t43 - c3*t12), -(s2*(c3*t45 + s3*t46) + c2*(s3*t45 - c3*t46 + t31*L_2) + t31*L_1), -(s2*(c3*t49 - s3*t51) + c2*(s3*t49 + c3*t51)), s2*(c3*t52 - s3*t53) + c2*(s3*t52 + c3*t53), 0.0, 0.0, t34, t6, qdd2, t38 - L_2*(s3*t10 - c3*t26), t11, t25, t47 - L_2*(s3*(c4*t17 + s4*t30) + c3*t44), t18, t29, 0.0, 0.0, 0.0, 0.0, 0.0, t38, t11, t25, t47, t18, t29, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t40, t18, t29,)).reshape(4, 11)
 
 
 def base_parameters(p):
@@ -903,7 +905,7 @@ def base_parameters(p):
     t7 = L_2*L_2
     t8 = m_4*t7 + Lcog2*t2 + m_3*t7
     t9 = Lcog3*t3 + m_4*L_3*L_3
-    return np.array([L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t6 + m_3*t6 + Lcog1*t1 + m_2*t6, L_2*m_4 + t2 + L_2*m_3, t8, t8, t3 + L_3*m_4, t9, t9, t4, t5, t5])
+    return np.array((L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t6 + m_3*t6 + Lcog1*t1 + m_2*t6, L_2*m_4 + t2 + L_2*m_3, t8, t8, t3 + L_3*m_4, t9, t9, t4, t5, t5,))
 
 
 def floor_base_regressor(q, qd, qdd, k, g):
@@ -975,7 +977,7 @@ def floor_base_regressor(q, qd, qdd, k, g):
     t50 = t49 + c4*t27
     t51 = t47 + s4*t18
     t52 = t49 - c4*t18
-    return np.array([[qdd1, c2*t32 - t22*L_1, -(t40 + c2*t21), t40 - c2*t4, -(s2*s3*t36 - c2*(c3*t36 - t26*L_2) + t26*L_1), -(s2*(t41 - s3*t23) + c2*(t42 + c3*t23)), s2*(t41 + s3*t11) + c2*(t42 - c3*t11), -(s2*(c3*t44 + s3*t45) + c2*(s3*t44 - c3*t45 + t30*L_2) + t30*L_1), -(s2*(c3*t48 - s3*t50) + c2*(s3*t48 + c3*t50)), s2*(c3*t51 - s3*t52) + c2*(s3*t51 + c3*t52)], [0.0, t33, t5, qdd2, t37 - L_2*(s3*t9 - c3*t25), t10, t24, t46 - L_2*(s3*(c4*t16 + s4*t29) + c3*t43), t17, t28], [0.0, 0.0, 0.0, 0.0, t37, t10, t24, t46, t17, t28], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t39, t17, t28]])
+    return np.array((qdd1, c2*t32 - t22*L_1, -(t40 + c2*t21), t40 - c2*t4, -(s2*s3*t36 - c2*(c3*t36 - t26*L_2) + t26*L_1), -(s2*(t41 - s3*t23) + c2*(t42 + c3*t23)), s2*(t41 + s3*t11) + c2*(t42 - c3*t11), -(s2*(c3*t44 + s3*t45) + c2*(s3*t44 - c3*t45 + t30*L_2) + t30*L_1), -(s2*(c3*t48 - s3*t50) + c2*(s3*t48 + c3*t50)), s2*(c3*t51 - s3*t52) + c2*(s3*t51 + c3*t52), 0.0, t33, t5, qdd2, t37 - L_2*(s3*t9 - c3*t25), t10, t24, t46 - L_2*(s3*(c4*t16 + s4*t29) + c3*t43), t17, t28, 0.0, 0.0, 0.0, 0.0, t37, t10, t24, t46, t17, t28, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t39, t17, t28,)).reshape(4, 10)
 
 
 def floor_base_parameters(p):
@@ -991,7 +993,7 @@ def floor_base_parameters(p):
     t6 = L_2*L_2
     t7 = m_4*t6 + Lcog2*t1 + m_3*t6
     t8 = Lcog3*t2 + m_4*L_3*L_3
-    return np.array([m_4*t5 + m_3*t5 + Lcog1*Lcog1*m_1 + m_2*t5, L_2*m_4 + t1 + L_2*m_3, t7, t7, t2 + L_3*m_4, t8, t8, t3, t4, t4])
+    return np.array((m_4*t5 + m_3*t5 + Lcog1*Lcog1*m_1 + m_2*t5, L_2*m_4 + t1 + L_2*m_3, t7, t7, t2 + L_3*m_4, t8, t8, t3, t4, t4,))
 
 
 def mass_matrix_many(q, p):

@@ -121,6 +121,8 @@ def _parameters(p, names=None, label="p", harmless=ZEROED):
     motion; k may be given all of p); a name fixed by the spec's values (VALUES), unknown, or ZEROED where
     it would count (pi and V read those as 0) is an error, not a value silently unused."""
     names = PARAMETERS if names is None else names
+    if type(p) in (list, tuple) or (type(p) is np.ndarray and p.dtype.names is None):  # the common case first
+        return _vector(p, len(names), label)
     if type(p) is np.void or (type(p) is np.ndarray and p.dtype.names):
         p = {name: p[name] for name in p.dtype.names}
     if type(p) is not np.ndarray and hasattr(p, "keys"):  # a dict, any Mapping, a pandas Series
@@ -216,7 +218,7 @@ def mass_matrix(q, p):
     t31 = t6 + L_3*t7
     t32 = -(L_2*s3*t8)
     t33 = s2*s3*t31 - c2*(c3*t31 + L_2*t7) - L_1*t7
-    return np.array([[Lcog1*Lcog1*m_1 + t24 + s2*s2*(t9 - t20 - t24) + (c3*s3*t19 - L_2*t18)*(t26 + t26) + L_1*(t25 + t25 + L_1*(m_2 + t13)), t28, t30, t33], [t28, t4 + t16 + t23, t29, t32], [t30, t29, t16, 0.0], [t33, t32, 0.0, t6]])
+    return np.array((Lcog1*Lcog1*m_1 + t24 + s2*s2*(t9 - t20 - t24) + (c3*s3*t19 - L_2*t18)*(t26 + t26) + L_1*(t25 + t25 + L_1*(m_2 + t13)), t28, t30, t33, t28, t4 + t16 + t23, t29, t32, t30, t29, t16, 0.0, t33, t32, 0.0, t6,)).reshape(4, 4)
 
 
 def gravity(q, p, g):
@@ -253,7 +255,7 @@ def gravity(q, p, g):
     t17 = t9 - t15
     t18 = Lcog3*t9 + t14 - L_3*t15
     t19 = Lcog3*t8 + c4*t13 + L_3*t12
-    return np.array([Lcog1*m_1*t2 - (s2*(c3*t16 + s3*t18) - c2*(Lcog2*t5 - (s3*t16 - c3*t18 - L_2*t17)) - L_1*(t5 + t17)), Lcog2*m_2*t4 + t19 + L_2*(s3*(m_3*t6 + c4*t10 + s4*t11) + c3*(t8 + t12)), t19, -t14])
+    return np.array((Lcog1*m_1*t2 - (s2*(c3*t16 + s3*t18) - c2*(Lcog2*t5 - (s3*t16 - c3*t18 - L_2*t17)) - L_1*(t5 + t17)), Lcog2*m_2*t4 + t19 + L_2*(s3*(m_3*t6 + c4*t10 + s4*t11) + c3*(t8 + t12)), t19, -t14,))
 
 
 def velocity_terms(q, qd, p):
@@ -310,7 +312,7 @@ def velocity_terms(q, qd, p):
     t39 = t26 - t37
     t40 = Lcog3*t26 + t36 - L_3*t37
     t41 = Lcog3*t25 + c4*t35 + L_3*t34
-    return np.array([-(s2*(c3*t38 - s3*t40) + c2*(Lcog2*t12 + s3*t38 + c3*t40 + L_2*t39) + L_1*(t12 + t39)), Lcog2*(m_2*t5 + t1*t10) + t41 - L_2*(s3*(m_3*t16 + t2*t22 + c4*t32 + s4*t33) - c3*(t25 + t34)), t41, t36])
+    return np.array((-(s2*(c3*t38 - s3*t40) + c2*(Lcog2*t12 + s3*t38 + c3*t40 + L_2*t39) + L_1*(t12 + t39)), Lcog2*(m_2*t5 + t1*t10) + t41 - L_2*(s3*(m_3*t16 + t2*t22 + c4*t32 + s4*t33) - c3*(t25 + t34)), t41, t36,))
 
 
 def inverse_dynamics(q, qd, qdd, p, g):
@@ -375,7 +377,7 @@ def inverse_dynamics(q, qd, qdd, p, g):
     t43 = t33 + t41
     t44 = Lcog3*t33 + t40 + L_3*t41
     t45 = Lcog3*t32 + c4*t39 + L_3*t38
-    return np.array([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) - (s2*(c3*t42 + s3*t44) - c2*(Lcog2*t22 - (s3*t42 - c3*t44 - L_2*t43)) - L_1*(t22 + t43)), Lcog2*(m_2*t17 + t1*t20) + t45 - L_2*(s3*(t2*t11 + m_3*t26 + c4*t36 - s4*t37) - c3*(t32 + t38)), t45, -t40])
+    return np.array((Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) - (s2*(c3*t42 + s3*t44) - c2*(Lcog2*t22 - (s3*t42 - c3*t44 - L_2*t43)) - L_1*(t22 + t43)), Lcog2*(m_2*t17 + t1*t20) + t45 - L_2*(s3*(t2*t11 + m_3*t26 + c4*t36 - s4*t37) - c3*(t32 + t38)), t45, -t40,))
 
 
 def forward_dynamics(q, qd, tau, p, g):
@@ -490,7 +492,7 @@ def forward_dynamics(q, qd, tau, p, g):
     t85 = t81*t81*(tau4 - t63 - (t79*t84 + t72*t82 - t76*t83))
     t86 = t78*(t84 - t79*t85)
     t87 = t74*(t83 - (t75*t86 - t76*t85))
-    return np.array([t69*(t82 - (t72*t85 - (t70*t87 + t71*t86))), t87, t86, t85])
+    return np.array((t69*(t82 - (t72*t85 - (t70*t87 + t71*t86))), t87, t86, t85,))
 
 
 def B(q, p):
@@ -576,7 +578,7 @@ def B(q, p):
     t51 = t48 + t3*s2*t47
     t52 = t3*t30
     t53 = -t52
-    return np.array([[-(t44 + t43 + s2x23m4*t32 + s2x234*t32 + t42 + t41 + t40 + t39 + s2x23*2.0*t18 + s2*2.0*L_1*(t27 + t1 + L_2*m_3) + t38 + t37 + s2x2*0.25*(4.0*m_4*t8 + 4.0*Lcog2*t1 + 4.0*m_3*t8)), -(s2x23m4*t34 + s2x234*t34 + s3m4*t34 + s34*t34 + s2x23*t18 + s3*t18 + t44 + t43 + t42 + t41 + t40 + t39 + t37 + t38), -(0.25*t3*(s2x22x34*t29 + s2x234*t31 + s34*t31 + s4*4.0*L_3 + s234*t36 + Lcog4*s2x22x32x4 - (s2x4*2.0*Lcog4 + s2x22x3m4*t29 + s2x23m4*t31 + s3m4*t31 + Lcog4*s2x22x3m2x4 + s23m4*t36))), 0.5*t3*(s23m4*t29 - (s234*t29 - (Lcog4*s23m2x4 - Lcog4*s232x4))), t45, t45], [0.0, 0.0, -t49, -(t31*s3*(c4*t3 + t17)), t50, t50], [0.0, 0.0, -t51, 0.0, t53, t53], [t49, t51, 0.0, t52, 0.0, 0.0]])
+    return np.array((-(t44 + t43 + s2x23m4*t32 + s2x234*t32 + t42 + t41 + t40 + t39 + s2x23*2.0*t18 + s2*2.0*L_1*(t27 + t1 + L_2*m_3) + t38 + t37 + s2x2*0.25*(4.0*m_4*t8 + 4.0*Lcog2*t1 + 4.0*m_3*t8)), -(s2x23m4*t34 + s2x234*t34 + s3m4*t34 + s34*t34 + s2x23*t18 + s3*t18 + t44 + t43 + t42 + t41 + t40 + t39 + t37 + t38), -(0.25*t3*(s2x22x34*t29 + s2x234*t31 + s34*t31 + s4*4.0*L_3 + s234*t36 + Lcog4*s2x22x32x4 - (s2x4*2.0*Lcog4 + s2x22x3m4*t29 + s2x23m4*t31 + s3m4*t31 + Lcog4*s2x22x3m2x4 + s23m4*t36))), 0.5*t3*(s23m4*t29 - (s234*t29 - (Lcog4*s23m2x4 - Lcog4*s232x4))), t45, t45, 0.0, 0.0, -t49, -(t31*s3*(c4*t3 + t17)), t50, t50, 0.0, 0.0, -t51, 0.0, t53, t53, t49, t51, 0.0, t52, 0.0, 0.0,)).reshape(4, 6)
 
 
 def C(q, p):
@@ -638,7 +640,7 @@ def C(q, p):
     t43 = Lcog4*t42
     t44 = s4*t41 - c4*t42
     t45 = t43 - L_3*t44
-    return np.array([[-(s2*(c3*t23 - s3*t24) + c2*(s3*t23 + c3*t24 - L_2*t22) - L_1*t22), -(s2*(c3*t38 - s3*t39) + c2*(s3*t38 + c3*t39 - L_2*t37) - L_1*t37), s2*s3*t45 - c2*(c3*t45 - L_2*t44) + L_1*t44, L_1*t3 - (s2*s3*t4 - c2*(L_2*t3 + c3*t4))], [Lcog2*(m_2*t8 + Lcog2*m_2*t5) + t25 - L_2*(s3*(m_3*t11 + t1*t13 + c4*t17 + s4*t18) - c3*(t15 + t19)), t40 - L_2*(s3*(t1 + m_3*t26 + c4*t33 + s4*t34) - c3*(t28 + t30)), -(L_2*s3*(t1 + c4*t41 + s4*t42)), -(L_2*s3*c4*t2)], [t25, t40, 0.0, 0.0], [t21, t36, t43, 0.0]])
+    return np.array((-(s2*(c3*t23 - s3*t24) + c2*(s3*t23 + c3*t24 - L_2*t22) - L_1*t22), -(s2*(c3*t38 - s3*t39) + c2*(s3*t38 + c3*t39 - L_2*t37) - L_1*t37), s2*s3*t45 - c2*(c3*t45 - L_2*t44) + L_1*t44, L_1*t3 - (s2*s3*t4 - c2*(L_2*t3 + c3*t4)), Lcog2*(m_2*t8 + Lcog2*m_2*t5) + t25 - L_2*(s3*(m_3*t11 + t1*t13 + c4*t17 + s4*t18) - c3*(t15 + t19)), t40 - L_2*(s3*(t1 + m_3*t26 + c4*t33 + s4*t34) - c3*(t28 + t30)), -(L_2*s3*(t1 + c4*t41 + s4*t42)), -(L_2*s3*c4*t2), t25, t40, 0.0, 0.0, t21, t36, t43, 0.0,)).reshape(4, 4)
 
 
 def coriolis_matrix(q, qd, p):
@@ -778,7 +780,7 @@ def coriolis_matrix(q, qd, p):
     t104 = qd1*t58
     t105 = qd3*t62
     t106 = qd1*t61 + qd2*t62
-    return np.array([[-(qd1*(s2*(c3*t78 - s3*t79) + c2*(s3*t78 + c3*t79 - L_2*t77) - L_1*t77) + 0.5*(qd4*t52 + qd2*t50 + qd3*t51)), -(qd2*(s2*(c3*t93 - s3*t94) + c2*(s3*t93 + c3*t94 - L_2*t92) - L_1*t92) - 0.5*(t101 - (qd1*t50 - qd3*t53))), qd3*(s2*s3*t100 - c2*(c3*t100 - L_2*t99) + L_1*t99) + 0.5*(qd2*t53 + t101 - qd1*t51), qd4*(L_1*t6 - (s2*s3*t9 - c2*(L_2*t6 + c3*t9))) + 0.5*(qd3*t54 - (qd1*t52 - qd2*t54))], [qd1*(Lcog2*(m_2*t63 + t1*t10) + t80 - L_2*(s3*(m_3*t66 + t2*t68 + c4*t72 + s4*t73) - c3*(t70 + t74))) - 0.5*qd4*t58, qd2*(t95 - L_2*(s3*(t2 + m_3*t81 + c4*t88 + s4*t89) - c3*(t83 + t85))) - 0.5*(qd3*t59 - t102), -(qd3*L_2*s3*(t2 + c4*t96 + s4*t97) - 0.5*(t102 - qd2*t59)), -(qd4*L_2*s3*t5 - 0.5*(qd3*t60 - (t104 - qd2*t60)))], [qd1*t80 - 0.5*qd4*t61, qd2*t95 - t103, -t103, -(0.5*(t105 + t106))], [qd1*t76 + 0.5*(qd2*t58 + qd3*t61), qd2*t91 + 0.5*(t104 + t105), qd3*t98 + 0.5*t106, 0.0]])
+    return np.array((-(qd1*(s2*(c3*t78 - s3*t79) + c2*(s3*t78 + c3*t79 - L_2*t77) - L_1*t77) + 0.5*(qd4*t52 + qd2*t50 + qd3*t51)), -(qd2*(s2*(c3*t93 - s3*t94) + c2*(s3*t93 + c3*t94 - L_2*t92) - L_1*t92) - 0.5*(t101 - (qd1*t50 - qd3*t53))), qd3*(s2*s3*t100 - c2*(c3*t100 - L_2*t99) + L_1*t99) + 0.5*(qd2*t53 + t101 - qd1*t51), qd4*(L_1*t6 - (s2*s3*t9 - c2*(L_2*t6 + c3*t9))) + 0.5*(qd3*t54 - (qd1*t52 - qd2*t54)), qd1*(Lcog2*(m_2*t63 + t1*t10) + t80 - L_2*(s3*(m_3*t66 + t2*t68 + c4*t72 + s4*t73) - c3*(t70 + t74))) - 0.5*qd4*t58, qd2*(t95 - L_2*(s3*(t2 + m_3*t81 + c4*t88 + s4*t89) - c3*(t83 + t85))) - 0.5*(qd3*t59 - t102), -(qd3*L_2*s3*(t2 + c4*t96 + s4*t97) - 0.5*(t102 - qd2*t59)), -(qd4*L_2*s3*t5 - 0.5*(qd3*t60 - (t104 - qd2*t60))), qd1*t80 - 0.5*qd4*t61, qd2*t95 - t103, -t103, -(0.5*(t105 + t106)), qd1*t76 + 0.5*(qd2*t58 + qd3*t61), qd2*t91 + 0.5*(t104 + t105), qd3*t98 + 0.5*t106, 0.0,)).reshape(4, 4)
 
 
 def kinetic_energy(q, qd, p):
@@ -927,7 +929,7 @@ def regressor(q, qd, qdd, k, g):
     t58 = -(t57 + c4*t28)
     t59 = t55 + s4*t19
     t60 = t57 - c4*t19
-    return np.array([[0.0, t1, 0.0, qdd1, L_1*t33, c2*t33 - t23*L_1, -(t45 + c2*t22), t45 - c2*t5, c2*L_2*t37 + L_1*t37, -(s2*s3*t37 - c2*(c3*t37 - t27*L_2) + t27*L_1), -(s2*(t46 - s3*t24) + c2*(t47 + c3*t24)), s2*(t46 + s3*t12) + c2*(t47 - c3*t12), s2*s3*t49 - c2*(c3*t49 + L_2*t48) - L_1*t48, -(s2*(c3*t52 + s3*t53) + c2*(s3*t52 - c3*t53 - L_2*t51) - L_1*t51), -(s2*(c3*t56 - s3*t18) + c2*(s3*t56 + c3*t18)), s2*(c3*t59 + s3*t29) + c2*(s3*t59 - c3*t29)], [0.0, 0.0, 0.0, 0.0, 0.0, t34, t6, qdd2, L_2*(s3*t38 + c3*t39), t39 - L_2*(s3*t10 - c3*t26), t11, t25, t50 + L_2*(s3*(c4*t43 + s4*t44) + c3*t41), t54 - L_2*(s3*(c4*t17 + s4*t30) + c3*t31), t58, t60], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t39, t11, t25, t50, t54, t58, t60], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t44, t18, t29]])
+    return np.array((0.0, t1, 0.0, qdd1, L_1*t33, c2*t33 - t23*L_1, -(t45 + c2*t22), t45 - c2*t5, c2*L_2*t37 + L_1*t37, -(s2*s3*t37 - c2*(c3*t37 - t27*L_2) + t27*L_1), -(s2*(t46 - s3*t24) + c2*(t47 + c3*t24)), s2*(t46 + s3*t12) + c2*(t47 - c3*t12), s2*s3*t49 - c2*(c3*t49 + L_2*t48) - L_1*t48, -(s2*(c3*t52 + s3*t53) + c2*(s3*t52 - c3*t53 - L_2*t51) - L_1*t51), -(s2*(c3*t56 - s3*t18) + c2*(s3*t56 + c3*t18)), s2*(c3*t59 + s3*t29) + c2*(s3*t59 - c3*t29), 0.0, 0.0, 0.0, 0.0, 0.0, t34, t6, qdd2, L_2*(s3*t38 + c3*t39), t39 - L_2*(s3*t10 - c3*t26), t11, t25, t50 + L_2*(s3*(c4*t43 + s4*t44) + c3*t41), t54 - L_2*(s3*(c4*t17 + s4*t30) + c3*t31), t58, t60, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t39, t11, t25, t50, t54, t58, t60, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t44, t18, t29,)).reshape(4, 16)
 
 
 def standard_parameters(p):
@@ -943,7 +945,7 @@ def standard_parameters(p):
     t6 = Lcog2*t2
     t7 = Lcog3*t3
     t8 = Lcog4*t4
-    return np.array([m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8])
+    return np.array((m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8,))
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -1016,7 +1018,7 @@ def base_regressor(q, qd, qdd, k, g):
     t51 = -(t50 + c4*t28)
     t52 = t48 + s4*t19
     t53 = t50 - c4*t19
-    return np.array([[t1, qdd1, c2*t33 - t23*L_1, -(t41 + c2*t22), t41 - c2*t5, -(s2*s3*t37 - c2*(c3*t37 - t27*L_2) + t27*L_1), -(s2*(t42 - s3*t24) + c2*(t43 + c3*t24)), s2*(t42 + s3*t12) + c2*(t43 - c3*t12), -(s2*(c3*t45 + s3*t46) + c2*(s3*t45 - c3*t46 - L_2*t44) - L_1*t44), -(s2*(c3*t49 - s3*t18) + c2*(s3*t49 + c3*t18)), s2*(c3*t52 + s3*t29) + c2*(s3*t52 - c3*t29)], [0.0, 0.0, t34, t6, qdd2, t38 - L_2*(s3*t10 - c3*t26), t11, t25, t47 - L_2*(s3*(c4*t17 + s4*t30) + c3*t31), t51, t53], [0.0, 0.0, 0.0, 0.0, 0.0, t38, t11, t25, t47, t51, t53], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t40, t18, t29]])
+    return np.array((t1, qdd1, c2*t33 - t23*L_1, -(t41 + c2*t22), t41 - c2*t5, -(s2*s3*t37 - c2*(c3*t37 - t27*L_2) + t27*L_1), -(s2*(t42 - s3*t24) + c2*(t43 + c3*t24)), s2*(t42 + s3*t12) + c2*(t43 - c3*t12), -(s2*(c3*t45 + s3*t46) + c2*(s3*t45 - c3*t46 - L_2*t44) - L_1*t44), -(s2*(c3*t49 - s3*t18) + c2*(s3*t49 + c3*t18)), s2*(c3*t52 + s3*t29) + c2*(s3*t52 - c3*t29), 0.0, 0.0, t34, t6, qdd2, t38 - L_2*(s3*t10 - c3*t26), t11, t25, t47 - L_2*(s3*(c4*t17 + s4*t30) + c3*t31), t51, t53, 0.0, 0.0, 0.0, 0.0, 0.0, t38, t11, t25, t47, t51, t53, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t40, t18, t29,)).reshape(4, 11)
 
 
 def base_parameters(p):
@@ -1033,7 +1035,7 @@ def base_parameters(p):
     t7 = L_2*L_2
     t8 = m_4*t7 + Lcog2*t2 + m_3*t7
     t9 = Lcog3*t3 + m_4*L_3*L_3
-    return np.array([L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t6 + m_3*t6 + Lcog1*t1 + m_2*t6, L_2*m_4 + t2 + L_2*m_3, t8, t8, t3 + L_3*m_4, t9, t9, t4, t5, t5])
+    return np.array((L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t6 + m_3*t6 + Lcog1*t1 + m_2*t6, L_2*m_4 + t2 + L_2*m_3, t8, t8, t3 + L_3*m_4, t9, t9, t4, t5, t5,))
 
 
 def floor_base_regressor(q, qd, qdd, k, g):
@@ -1105,7 +1107,7 @@ def floor_base_regressor(q, qd, qdd, k, g):
     t50 = -(t49 + c4*t27)
     t51 = t47 + s4*t18
     t52 = t49 - c4*t18
-    return np.array([[qdd1, c2*t32 - t22*L_1, -(t40 + c2*t21), t40 - c2*t4, -(s2*s3*t36 - c2*(c3*t36 - t26*L_2) + t26*L_1), -(s2*(t41 - s3*t23) + c2*(t42 + c3*t23)), s2*(t41 + s3*t11) + c2*(t42 - c3*t11), -(s2*(c3*t44 + s3*t45) + c2*(s3*t44 - c3*t45 - L_2*t43) - L_1*t43), -(s2*(c3*t48 - s3*t17) + c2*(s3*t48 + c3*t17)), s2*(c3*t51 + s3*t28) + c2*(s3*t51 - c3*t28)], [0.0, t33, t5, qdd2, t37 - L_2*(s3*t9 - c3*t25), t10, t24, t46 - L_2*(s3*(c4*t16 + s4*t29) + c3*t30), t50, t52], [0.0, 0.0, 0.0, 0.0, t37, t10, t24, t46, t50, t52], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t39, t17, t28]])
+    return np.array((qdd1, c2*t32 - t22*L_1, -(t40 + c2*t21), t40 - c2*t4, -(s2*s3*t36 - c2*(c3*t36 - t26*L_2) + t26*L_1), -(s2*(t41 - s3*t23) + c2*(t42 + c3*t23)), s2*(t41 + s3*t11) + c2*(t42 - c3*t11), -(s2*(c3*t44 + s3*t45) + c2*(s3*t44 - c3*t45 - L_2*t43) - L_1*t43), -(s2*(c3*t48 - s3*t17) + c2*(s3*t48 + c3*t17)), s2*(c3*t51 + s3*t28) + c2*(s3*t51 - c3*t28), 0.0, t33, t5, qdd2, t37 - L_2*(s3*t9 - c3*t25), t10, t24, t46 - L_2*(s3*(c4*t16 + s4*t29) + c3*t30), t50, t52, 0.0, 0.0, 0.0, 0.0, t37, t10, t24, t46, t50, t52, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t39, t17, t28,)).reshape(4, 10)
 
 
 def floor_base_parameters(p):
@@ -1121,7 +1123,7 @@ def floor_base_parameters(p):
     t6 = L_2*L_2
     t7 = m_4*t6 + Lcog2*t1 + m_3*t6
     t8 = Lcog3*t2 + m_4*L_3*L_3
-    return np.array([m_4*t5 + m_3*t5 + Lcog1*Lcog1*m_1 + m_2*t5, L_2*m_4 + t1 + L_2*m_3, t7, t7, t2 + L_3*m_4, t8, t8, t3, t4, t4])
+    return np.array((m_4*t5 + m_3*t5 + Lcog1*Lcog1*m_1 + m_2*t5, L_2*m_4 + t1 + L_2*m_3, t7, t7, t2 + L_3*m_4, t8, t8, t3, t4, t4,))
 
 
 def mass_matrix_many(q, p):

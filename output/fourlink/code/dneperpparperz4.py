@@ -121,6 +121,8 @@ def _parameters(p, names=None, label="p", harmless=ZEROED):
     motion; k may be given all of p); a name fixed by the spec's values (VALUES), unknown, or ZEROED where
     it would count (pi and V read those as 0) is an error, not a value silently unused."""
     names = PARAMETERS if names is None else names
+    if type(p) in (list, tuple) or (type(p) is np.ndarray and p.dtype.names is None):  # the common case first
+        return _vector(p, len(names), label)
     if type(p) is np.void or (type(p) is np.ndarray and p.dtype.names):
         p = {name: p[name] for name in p.dtype.names}
     if type(p) is not np.ndarray and hasattr(p, "keys"):  # a dict, any Mapping, a pandas Series
@@ -219,7 +221,7 @@ def mass_matrix(q, p):
     t34 = t31 + s2*t25
     t35 = t14 + L_2*c3*t7
     t36 = s2*(c3*t6 + s3*t13) + c2*(s3*t6 - c3*t13 - L_2*t8) - L_1*t8
-    return np.array([[Lcog1*Lcog1*m_1 + t28 + s2*s2*(t6 - t24 - t28) + (t22*t23 - t13*(1.0 - (t21 + t21)) - L_2*t20)*(t30 + t30) + L_1*(t29 + t29 + L_1*(m_2 + t15)), t32, t34, t36], [t32, t4 + t18 + t27, t33, t35], [t34, t33, t18, t14], [t36, t35, t14, t6]])
+    return np.array((Lcog1*Lcog1*m_1 + t28 + s2*s2*(t6 - t24 - t28) + (t22*t23 - t13*(1.0 - (t21 + t21)) - L_2*t20)*(t30 + t30) + L_1*(t29 + t29 + L_1*(m_2 + t15)), t32, t34, t36, t32, t4 + t18 + t27, t33, t35, t34, t33, t18, t14, t36, t35, t14, t6,)).reshape(4, 4)
 
 
 def gravity(q, p, g):
@@ -256,7 +258,7 @@ def gravity(q, p, g):
     t17 = t9 + t15
     t18 = Lcog3*t9 - (c4*t13 - L_3*t15)
     t19 = Lcog3*t8 - (s4*t13 - L_3*t16)
-    return np.array([Lcog1*m_1*t2 + s2*(c3*t14 - s3*t18) + c2*(Lcog2*t5 + s3*t14 + c3*t18 + L_2*t17) + L_1*(t5 + t17), Lcog2*m_2*t4 + t19 + L_2*(s3*(m_3*t6 + t12) + c3*(t8 + t16)), t19, t14])
+    return np.array((Lcog1*m_1*t2 + s2*(c3*t14 - s3*t18) + c2*(Lcog2*t5 + s3*t14 + c3*t18 + L_2*t17) + L_1*(t5 + t17), Lcog2*m_2*t4 + t19 + L_2*(s3*(m_3*t6 + t12) + c3*(t8 + t16)), t19, t14,))
 
 
 def velocity_terms(q, qd, p):
@@ -313,7 +315,7 @@ def velocity_terms(q, qd, p):
     t39 = t26 + t37
     t40 = Lcog3*t26 - (c4*t35 - L_3*t37)
     t41 = Lcog3*t25 + s4*t35 - L_3*t38
-    return np.array([s2*(c3*t36 + s3*t40) - c2*(Lcog2*t12 - (s3*t36 - c3*t40 - L_2*t39)) - L_1*(t12 + t39), Lcog2*(m_2*t5 + t1*t10) + t41 - L_2*(s3*(m_3*t16 + t2*t22 + t34) - c3*(t25 - t38)), t41, t36])
+    return np.array((s2*(c3*t36 + s3*t40) - c2*(Lcog2*t12 - (s3*t36 - c3*t40 - L_2*t39)) - L_1*(t12 + t39), Lcog2*(m_2*t5 + t1*t10) + t41 - L_2*(s3*(m_3*t16 + t2*t22 + t34) - c3*(t25 - t38)), t41, t36,))
 
 
 def inverse_dynamics(q, qd, qdd, p, g):
@@ -378,7 +380,7 @@ def inverse_dynamics(q, qd, qdd, p, g):
     t43 = t33 - t41
     t44 = Lcog3*t33 + c4*t39 - L_3*t41
     t45 = Lcog3*t32 + s4*t39 - L_3*t42
-    return np.array([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + s2*(c3*t40 - s3*t44) + c2*(Lcog2*t22 + s3*t40 + c3*t44 + L_2*t43) + L_1*(t22 + t43), Lcog2*(m_2*t17 + t1*t20) + t45 - L_2*(s3*(t2*t11 + m_3*t26 + t38) - c3*(t32 - t42)), t45, t40])
+    return np.array((Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + s2*(c3*t40 - s3*t44) + c2*(Lcog2*t22 + s3*t40 + c3*t44 + L_2*t43) + L_1*(t22 + t43), Lcog2*(m_2*t17 + t1*t20) + t45 - L_2*(s3*(t2*t11 + m_3*t26 + t38) - c3*(t32 - t42)), t45, t40,))
 
 
 def forward_dynamics(q, qd, tau, p, g):
@@ -496,7 +498,7 @@ def forward_dynamics(q, qd, tau, p, g):
     t88 = t84*t84*(tau4 - t66 - (t82*t87 + t75*t85 + t79*t86))
     t89 = t81*(t87 - t82*t88)
     t90 = t77*(t86 - (t78*t89 + t79*t88))
-    return np.array([t72*(t85 - (t75*t88 + t73*t90 + t74*t89)), t90, t89, t88])
+    return np.array((t72*(t85 - (t75*t88 + t73*t90 + t74*t89)), t90, t89, t88,))
 
 
 def B(q, p):
@@ -590,7 +592,7 @@ def B(q, p):
     t57 = t4*s2x4
     t58 = t57 - t18*t56
     t59 = t51*(t53 + t36 - (t35 + t54))
-    return np.array([[-(t50 + s2x234*t38 + t49 - (t48 + s2x23m4*t38 + t47 - (t46 + t45 + s2x23*t32 + s2*2.0*L_1*(t26 + t1 + L_2*m_3) + t44 + t43 + s2x2*0.25*(4.0*m_4*t9 + 4.0*Lcog2*t1 + 4.0*m_3*t9)))), -(s2x234*t39 + s34*t39 - (s3m4*t39 - (s2x23*t17 + t50 + t49 - (t48 + t47 - (t46 + t45 + t44 + t43 - (s2x23m4*t39 - s3*t17)))))), -(0.25*t3*(s23m4*t42 + s234*t42 + s2x4*t41 + s2x22x3m4*t31 + s2x22x34*t31 + s2x23m4*t30 + s2x234*t30 + s3m4*t30 + s34*t30 + Lcog4*s2x22x32x4 - Lcog4*s2x22x3m2x4)), (t36 + t35 + t33 - t34)*t51, t52, t52], [0.0, 0.0, -t55, -(s3*t32 + t19*t56), t58, t58], [0.0, 0.0, -t59, 0.0, t57, t57], [t55, t59, 0.0, -t57, 0.0, 0.0]])
+    return np.array((-(t50 + s2x234*t38 + t49 - (t48 + s2x23m4*t38 + t47 - (t46 + t45 + s2x23*t32 + s2*2.0*L_1*(t26 + t1 + L_2*m_3) + t44 + t43 + s2x2*0.25*(4.0*m_4*t9 + 4.0*Lcog2*t1 + 4.0*m_3*t9)))), -(s2x234*t39 + s34*t39 - (s3m4*t39 - (s2x23*t17 + t50 + t49 - (t48 + t47 - (t46 + t45 + t44 + t43 - (s2x23m4*t39 - s3*t17)))))), -(0.25*t3*(s23m4*t42 + s234*t42 + s2x4*t41 + s2x22x3m4*t31 + s2x22x34*t31 + s2x23m4*t30 + s2x234*t30 + s3m4*t30 + s34*t30 + Lcog4*s2x22x32x4 - Lcog4*s2x22x3m2x4)), (t36 + t35 + t33 - t34)*t51, t52, t52, 0.0, 0.0, -t55, -(s3*t32 + t19*t56), t58, t58, 0.0, 0.0, -t59, 0.0, t57, t57, t55, t59, 0.0, -t57, 0.0, 0.0,)).reshape(4, 6)
 
 
 def C(q, p):
@@ -655,7 +657,7 @@ def C(q, p):
     t46 = s4*t34 + c4*t35
     t47 = c4*t12 - L_3*t45
     t48 = s4*t12 - L_3*t46
-    return np.array([[s2*(c3*t26 - s3*t29) + c2*(s3*t26 + c3*t29 + L_2*t27) + L_1*t27, s2*(c3*t39 - s3*t42) + c2*(s3*t39 + c3*t42 + L_2*t40) + L_1*t40, -(s2*(c3*t44 + s3*t47) + c2*(s3*t44 - c3*t47 + L_2*t45) + L_1*t45), -(L_1*t3 - (s2*s3*t7 - c2*(c3*t7 + L_2*t3)))], [Lcog2*(m_2*t13 + Lcog2*m_2*t8) + t30 - L_2*(s3*(m_3*t16 + t1*t18 + t24) - c3*(t20 + t28)), t43 - L_2*(s3*(t1 + m_3*t11 + t33) - c3*(t32 + t41)), t48 - L_2*(s3*(t1 + t5) + c3*t46), -(t6 + L_2*c3*t4)], [t30, t43, t48, -t6], [t26, t39, -t44, 0.0]])
+    return np.array((s2*(c3*t26 - s3*t29) + c2*(s3*t26 + c3*t29 + L_2*t27) + L_1*t27, s2*(c3*t39 - s3*t42) + c2*(s3*t39 + c3*t42 + L_2*t40) + L_1*t40, -(s2*(c3*t44 + s3*t47) + c2*(s3*t44 - c3*t47 + L_2*t45) + L_1*t45), -(L_1*t3 - (s2*s3*t7 - c2*(c3*t7 + L_2*t3))), Lcog2*(m_2*t13 + Lcog2*m_2*t8) + t30 - L_2*(s3*(m_3*t16 + t1*t18 + t24) - c3*(t20 + t28)), t43 - L_2*(s3*(t1 + m_3*t11 + t33) - c3*(t32 + t41)), t48 - L_2*(s3*(t1 + t5) + c3*t46), -(t6 + L_2*c3*t4), t30, t43, t48, -t6, t26, t39, -t44, 0.0,)).reshape(4, 4)
 
 
 def coriolis_matrix(q, qd, p):
@@ -804,7 +806,7 @@ def coriolis_matrix(q, qd, p):
     t111 = qd3*t68
     t112 = qd1*t70
     t113 = qd2*t68
-    return np.array([[qd1*(s2*(c3*t84 - s3*t87) + c2*(s3*t84 + c3*t87 + L_2*t85) + L_1*t85) - 0.5*(qd4*t59 + qd2*t57 + qd3*t58), qd2*(s2*(c3*t97 - s3*t100) + c2*(s3*t97 + c3*t100 + L_2*t98) + L_1*t98) + 0.5*(t107 - (qd1*t57 - qd3*t61)), -(qd3*(s2*(c3*t102 + s3*t105) + c2*(s3*t102 - c3*t105 + L_2*t103) + L_1*t103) - 0.5*(qd2*t61 + t107 - qd1*t58)), -(qd4*(L_1*t5 - (s2*s3*t10 - c2*(c3*t10 + L_2*t5))) - 0.5*(qd3*t62 - (qd1*t59 - qd2*t62)))], [qd1*(Lcog2*(m_2*t71 + t1*t12) + t88 - L_2*(s3*(m_3*t74 + t2*t76 + t82) - c3*(t78 + t86))) - 0.5*qd4*t65, qd2*(t101 - L_2*(s3*(t2 + m_3*t38 + t91) - c3*(t90 + t99))) - 0.5*(qd3*t67 - t108), qd3*(t106 - L_2*(s3*t11 + c3*t104)) + 0.5*(t108 - qd2*t67), -(qd4*(t9 + L_2*c3*t6) - 0.5*(qd3*t69 - (t110 - qd2*t69)))], [qd1*t88 - 0.5*qd4*t70, qd2*t101 + t109, t109 + qd3*t106, -(qd4*t9 + 0.5*(t112 - (t111 + t113)))], [qd1*t84 + 0.5*(qd2*t65 + qd3*t70), qd2*t97 + 0.5*(t110 - t111), -(qd3*t102 - 0.5*(t112 - t113)), 0.0]])
+    return np.array((qd1*(s2*(c3*t84 - s3*t87) + c2*(s3*t84 + c3*t87 + L_2*t85) + L_1*t85) - 0.5*(qd4*t59 + qd2*t57 + qd3*t58), qd2*(s2*(c3*t97 - s3*t100) + c2*(s3*t97 + c3*t100 + L_2*t98) + L_1*t98) + 0.5*(t107 - (qd1*t57 - qd3*t61)), -(qd3*(s2*(c3*t102 + s3*t105) + c2*(s3*t102 - c3*t105 + L_2*t103) + L_1*t103) - 0.5*(qd2*t61 + t107 - qd1*t58)), -(qd4*(L_1*t5 - (s2*s3*t10 - c2*(c3*t10 + L_2*t5))) - 0.5*(qd3*t62 - (qd1*t59 - qd2*t62))), qd1*(Lcog2*(m_2*t71 + t1*t12) + t88 - L_2*(s3*(m_3*t74 + t2*t76 + t82) - c3*(t78 + t86))) - 0.5*qd4*t65, qd2*(t101 - L_2*(s3*(t2 + m_3*t38 + t91) - c3*(t90 + t99))) - 0.5*(qd3*t67 - t108), qd3*(t106 - L_2*(s3*t11 + c3*t104)) + 0.5*(t108 - qd2*t67), -(qd4*(t9 + L_2*c3*t6) - 0.5*(qd3*t69 - (t110 - qd2*t69))), qd1*t88 - 0.5*qd4*t70, qd2*t101 + t109, t109 + qd3*t106, -(qd4*t9 + 0.5*(t112 - (t111 + t113))), qd1*t84 + 0.5*(qd2*t65 + qd3*t70), qd2*t97 + 0.5*(t110 - t111), -(qd3*t102 - 0.5*(t112 - t113)), 0.0,)).reshape(4, 4)
 
 
 def kinetic_energy(q, qd, p):
@@ -958,7 +960,7 @@ def regressor(q, qd, qdd, k, g):
     t58 = t57 - c4*t28
     t59 = t57 + c4*t19
     t60 = -(t55 - s4*t19)
-    return np.array([[0.0, t1, 0.0, qdd1, L_1*t32, c2*t32 - t23*L_1, -(t44 + c2*t22), t44 - c2*t5, c2*L_2*t36 + L_1*t36, -(s2*s3*t36 - c2*(c3*t36 - t27*L_2) + t27*L_1), -(s2*(t45 - s3*t24) + c2*(t46 + c3*t24)), s2*(t45 + s3*t12) + c2*(t46 - c3*t12), -(s2*s3*t49 - c2*(c3*t49 + L_2*t47) - L_1*t47), s2*(c3*t43 + s3*t53) + c2*(s3*t43 - c3*t53 - L_2*t51) - L_1*t51, -(s2*(c3*t18 - s3*t58) + c2*(s3*t18 + c3*t58)), s2*(c3*t29 - s3*t59) + c2*(s3*t29 + c3*t59)], [0.0, 0.0, 0.0, 0.0, 0.0, t33, t6, qdd2, L_2*(s3*t37 + c3*t38), t38 - L_2*(s3*t10 - c3*t26), t11, t25, t50 + L_2*(s3*t39 + c3*t48), -(t54 + L_2*(s3*(t19 + t28) + c3*t52)), t56, t60], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t38, t11, t25, t50, -t54, t56, t60], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t43, -t18, t29]])
+    return np.array((0.0, t1, 0.0, qdd1, L_1*t32, c2*t32 - t23*L_1, -(t44 + c2*t22), t44 - c2*t5, c2*L_2*t36 + L_1*t36, -(s2*s3*t36 - c2*(c3*t36 - t27*L_2) + t27*L_1), -(s2*(t45 - s3*t24) + c2*(t46 + c3*t24)), s2*(t45 + s3*t12) + c2*(t46 - c3*t12), -(s2*s3*t49 - c2*(c3*t49 + L_2*t47) - L_1*t47), s2*(c3*t43 + s3*t53) + c2*(s3*t43 - c3*t53 - L_2*t51) - L_1*t51, -(s2*(c3*t18 - s3*t58) + c2*(s3*t18 + c3*t58)), s2*(c3*t29 - s3*t59) + c2*(s3*t29 + c3*t59), 0.0, 0.0, 0.0, 0.0, 0.0, t33, t6, qdd2, L_2*(s3*t37 + c3*t38), t38 - L_2*(s3*t10 - c3*t26), t11, t25, t50 + L_2*(s3*t39 + c3*t48), -(t54 + L_2*(s3*(t19 + t28) + c3*t52)), t56, t60, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t38, t11, t25, t50, -t54, t56, t60, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t43, -t18, t29,)).reshape(4, 16)
 
 
 def standard_parameters(p):
@@ -974,7 +976,7 @@ def standard_parameters(p):
     t6 = Lcog2*t2
     t7 = Lcog3*t3
     t8 = Lcog4*t4
-    return np.array([m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8])
+    return np.array((m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8,))
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -1046,7 +1048,7 @@ def base_regressor(q, qd, qdd, k, g):
     t50 = t49 - c4*t28
     t51 = t49 + c4*t19
     t52 = -(t47 - s4*t19)
-    return np.array([[t1, qdd1, c2*t32 - t23*L_1, -(t40 + c2*t22), t40 - c2*t5, -(s2*s3*t36 - c2*(c3*t36 - t27*L_2) + t27*L_1), -(s2*(t41 - s3*t24) + c2*(t42 + c3*t24)), s2*(t41 + s3*t12) + c2*(t42 - c3*t12), s2*(c3*t39 + s3*t45) + c2*(s3*t39 - c3*t45 - L_2*t43) - L_1*t43, -(s2*(c3*t18 - s3*t50) + c2*(s3*t18 + c3*t50)), s2*(c3*t29 - s3*t51) + c2*(s3*t29 + c3*t51)], [0.0, 0.0, t33, t6, qdd2, t37 - L_2*(s3*t10 - c3*t26), t11, t25, -(t46 + L_2*(s3*(t19 + t28) + c3*t44)), t48, t52], [0.0, 0.0, 0.0, 0.0, 0.0, t37, t11, t25, -t46, t48, t52], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t39, -t18, t29]])
+    return np.array((t1, qdd1, c2*t32 - t23*L_1, -(t40 + c2*t22), t40 - c2*t5, -(s2*s3*t36 - c2*(c3*t36 - t27*L_2) + t27*L_1), -(s2*(t41 - s3*t24) + c2*(t42 + c3*t24)), s2*(t41 + s3*t12) + c2*(t42 - c3*t12), s2*(c3*t39 + s3*t45) + c2*(s3*t39 - c3*t45 - L_2*t43) - L_1*t43, -(s2*(c3*t18 - s3*t50) + c2*(s3*t18 + c3*t50)), s2*(c3*t29 - s3*t51) + c2*(s3*t29 + c3*t51), 0.0, 0.0, t33, t6, qdd2, t37 - L_2*(s3*t10 - c3*t26), t11, t25, -(t46 + L_2*(s3*(t19 + t28) + c3*t44)), t48, t52, 0.0, 0.0, 0.0, 0.0, 0.0, t37, t11, t25, -t46, t48, t52, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t39, -t18, t29,)).reshape(4, 11)
 
 
 def base_parameters(p):
@@ -1063,7 +1065,7 @@ def base_parameters(p):
     t7 = L_2*L_2
     t8 = m_4*t7 + Lcog2*t2 + m_3*t7
     t9 = Lcog3*t3 + m_4*L_3*L_3
-    return np.array([L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t6 + m_3*t6 + Lcog1*t1 + m_2*t6, L_2*m_4 + t2 + L_2*m_3, t8, t8, t3 + L_3*m_4, t9, t9, t4, t5, t5])
+    return np.array((L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t6 + m_3*t6 + Lcog1*t1 + m_2*t6, L_2*m_4 + t2 + L_2*m_3, t8, t8, t3 + L_3*m_4, t9, t9, t4, t5, t5,))
 
 
 def floor_base_regressor(q, qd, qdd, k, g):
@@ -1134,7 +1136,7 @@ def floor_base_regressor(q, qd, qdd, k, g):
     t49 = t48 - c4*t27
     t50 = t48 + c4*t18
     t51 = -(t46 - s4*t18)
-    return np.array([[qdd1, c2*t31 - t22*L_1, -(t39 + c2*t21), t39 - c2*t4, -(s2*s3*t35 - c2*(c3*t35 - t26*L_2) + t26*L_1), -(s2*(t40 - s3*t23) + c2*(t41 + c3*t23)), s2*(t40 + s3*t11) + c2*(t41 - c3*t11), s2*(c3*t38 + s3*t44) + c2*(s3*t38 - c3*t44 - L_2*t42) - L_1*t42, -(s2*(c3*t17 - s3*t49) + c2*(s3*t17 + c3*t49)), s2*(c3*t28 - s3*t50) + c2*(s3*t28 + c3*t50)], [0.0, t32, t5, qdd2, t36 - L_2*(s3*t9 - c3*t25), t10, t24, -(t45 + L_2*(s3*(t18 + t27) + c3*t43)), t47, t51], [0.0, 0.0, 0.0, 0.0, t36, t10, t24, -t45, t47, t51], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t38, -t17, t28]])
+    return np.array((qdd1, c2*t31 - t22*L_1, -(t39 + c2*t21), t39 - c2*t4, -(s2*s3*t35 - c2*(c3*t35 - t26*L_2) + t26*L_1), -(s2*(t40 - s3*t23) + c2*(t41 + c3*t23)), s2*(t40 + s3*t11) + c2*(t41 - c3*t11), s2*(c3*t38 + s3*t44) + c2*(s3*t38 - c3*t44 - L_2*t42) - L_1*t42, -(s2*(c3*t17 - s3*t49) + c2*(s3*t17 + c3*t49)), s2*(c3*t28 - s3*t50) + c2*(s3*t28 + c3*t50), 0.0, t32, t5, qdd2, t36 - L_2*(s3*t9 - c3*t25), t10, t24, -(t45 + L_2*(s3*(t18 + t27) + c3*t43)), t47, t51, 0.0, 0.0, 0.0, 0.0, t36, t10, t24, -t45, t47, t51, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t38, -t17, t28,)).reshape(4, 10)
 
 
 def floor_base_parameters(p):
@@ -1150,7 +1152,7 @@ def floor_base_parameters(p):
     t6 = L_2*L_2
     t7 = m_4*t6 + Lcog2*t1 + m_3*t6
     t8 = Lcog3*t2 + m_4*L_3*L_3
-    return np.array([m_4*t5 + m_3*t5 + Lcog1*Lcog1*m_1 + m_2*t5, L_2*m_4 + t1 + L_2*m_3, t7, t7, t2 + L_3*m_4, t8, t8, t3, t4, t4])
+    return np.array((m_4*t5 + m_3*t5 + Lcog1*Lcog1*m_1 + m_2*t5, L_2*m_4 + t1 + L_2*m_3, t7, t7, t2 + L_3*m_4, t8, t8, t3, t4, t4,))
 
 
 def mass_matrix_many(q, p):

@@ -121,6 +121,8 @@ def _parameters(p, names=None, label="p", harmless=ZEROED):
     motion; k may be given all of p); a name fixed by the spec's values (VALUES), unknown, or ZEROED where
     it would count (pi and V read those as 0) is an error, not a value silently unused."""
     names = PARAMETERS if names is None else names
+    if type(p) in (list, tuple) or (type(p) is np.ndarray and p.dtype.names is None):  # the common case first
+        return _vector(p, len(names), label)
     if type(p) is np.void or (type(p) is np.ndarray and p.dtype.names):
         p = {name: p[name] for name in p.dtype.names}
     if type(p) is not np.ndarray and hasattr(p, "keys"):  # a dict, any Mapping, a pandas Series
@@ -214,7 +216,7 @@ def mass_matrix(q, p):
     t29 = t6 + L_3*t7
     t30 = t17 - c3*t7
     t31 = -(c2*(t29 - L_2*t30) - L_1*t30)
-    return np.array([[Lcog1*Lcog1*m_1 + t25 + s2*s2*(t9 - t22 - t25) + L_1*(t26 + t26 + L_1*(m_2 + t13)), t27, t28, t31], [t27, t4 + t15 + t22 + t24, 0.0, 0.0], [t28, 0.0, t16, t29], [t31, 0.0, t29, t6]])
+    return np.array((Lcog1*Lcog1*m_1 + t25 + s2*s2*(t9 - t22 - t25) + L_1*(t26 + t26 + L_1*(m_2 + t13)), t27, t28, t31, t27, t4 + t15 + t22 + t24, 0.0, 0.0, t28, 0.0, t16, t29, t31, 0.0, t29, t6,)).reshape(4, 4)
 
 
 def gravity(q, p, g):
@@ -251,7 +253,7 @@ def gravity(q, p, g):
     t17 = Lcog3*t9 + c4*t13 + L_3*t12
     t18 = Lcog3*t8 + t14 - L_3*t15
     t19 = s3*(m_3*t6 + c4*t10 + s4*t11) - c3*(t8 - t15)
-    return np.array([Lcog1*m_1*t2 - (s2*(c3*t16 + s3*t17) - c2*(Lcog2*t5 + t18 - L_2*t19) - L_1*(t5 - t19)), Lcog2*m_2*t4 - (s3*t16 - c3*t17 - L_2*(t9 + t12)), -t18, -t14])
+    return np.array((Lcog1*m_1*t2 - (s2*(c3*t16 + s3*t17) - c2*(Lcog2*t5 + t18 - L_2*t19) - L_1*(t5 - t19)), Lcog2*m_2*t4 - (s3*t16 - c3*t17 - L_2*(t9 + t12)), -t18, -t14,))
 
 
 def velocity_terms(q, qd, p):
@@ -308,7 +310,7 @@ def velocity_terms(q, qd, p):
     t39 = Lcog3*t26 + c4*t35 + L_3*t34
     t40 = Lcog3*t25 + t36 - L_3*t37
     t41 = s3*(m_3*t16 + t2*t22 + c4*t32 + s4*t33) - c3*(t25 - t37)
-    return np.array([-(s2*(c3*t38 + s3*t39) + c2*(Lcog2*t12 + t40 - L_2*t41) + L_1*(t12 - t41)), Lcog2*(m_2*t5 + t1*t10) - (s3*t38 - c3*t39 - L_2*(t26 + t34)), t40, t36])
+    return np.array((-(s2*(c3*t38 + s3*t39) + c2*(Lcog2*t12 + t40 - L_2*t41) + L_1*(t12 - t41)), Lcog2*(m_2*t5 + t1*t10) - (s3*t38 - c3*t39 - L_2*(t26 + t34)), t40, t36,))
 
 
 def inverse_dynamics(q, qd, qdd, p, g):
@@ -373,7 +375,7 @@ def inverse_dynamics(q, qd, qdd, p, g):
     t43 = Lcog3*t33 + c4*t39 + L_3*t38
     t44 = Lcog3*t32 + t40 + L_3*t41
     t45 = s3*(t2*t11 + m_3*t26 + c4*t36 - s4*t37) + c3*(t32 + t41)
-    return np.array([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) - (s2*(c3*t42 + s3*t43) - c2*(Lcog2*t22 + t44 + L_2*t45) - L_1*(t22 + t45)), Lcog2*(m_2*t17 + t1*t20) - (s3*t42 - c3*t43 - L_2*(t33 + t38)), -t44, -t40])
+    return np.array((Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) - (s2*(c3*t42 + s3*t43) - c2*(Lcog2*t22 + t44 + L_2*t45) - L_1*(t22 + t45)), Lcog2*(m_2*t17 + t1*t20) - (s3*t42 - c3*t43 - L_2*(t33 + t38)), -t44, -t40,))
 
 
 def forward_dynamics(q, qd, tau, p, g):
@@ -488,7 +490,7 @@ def forward_dynamics(q, qd, tau, p, g):
     t85 = t81*t81*(tau4 - t63 - (t79*t84 - (t72*t82 - t76*t83)))
     t86 = t78*(t84 - t79*t85)
     t87 = t74*(t83 - (t75*t86 + t76*t85))
-    return np.array([t69*(t82 + t72*t85 - (t70*t87 - t71*t86)), t87, t86, t85])
+    return np.array((t69*(t82 + t72*t85 - (t70*t87 - t71*t86)), t87, t86, t85,))
 
 
 def B(q, p):
@@ -596,7 +598,7 @@ def B(q, p):
     t69 = t3*s2*(c34*t47 - (t66 - (t38 - t65)))
     t70 = c2*s4
     t71 = s2*c4
-    return np.array([[-(t59 + s2x2m4*t46 + s2x24*t46 + s2x234*t40 + t58 + t57 + s2x2m3m4*t40 + t56 + t55 + t54 + s2*2.0*L_1*(t31 + t1 + L_2*m_3) + s2x2m3*t29 + s2x23*t29 + t53 + t52 + s2x2*0.25*(t44 + 4.0*m_4*t11 + 4.0*m_3*t11 + 4.0*Lcog2*t1 + t21 + 2.0*t5) + t50 + t51), -(s2x234*t45 + s34*t40 + s2x23*t30 + s3*t29 - (s2x3*0.25*(t21 + t44) - (t59 + t58 - (t57 + t56 + t55 - (t54 - (t53 - (t52 + t51 - (t50 + s2x2m3m4*t45 + s2x2m3*t30 + s2x32x4*0.5*t5 + s2x34*t41)))))))), -((s2x234*t47 + s34*4.0*L_2 + s234*t48 + s4*6.0*L_3 + Lcog4*s2x22x32x4 + L_3*s2x22x34 + L_3*s2x24 - (s2m3m4*t48 + s2x2m3m4*t47 + s2x32x4*2.0*Lcog4 + s2x34*2.0*L_3 + L_3*s2x2m4 + L_3*s2x2m2x3m4 + Lcog4*s2x2m2x3m2x4))*0.25*t3), s2*(t64 + t63 + t61 + t10 + t60), t3*s2*(t66 + t38 + t65), s34*2.0*t42 + c2*(L_2*s34 + t43)*2.0*t3], [0.0, t68, -t69, -(s2x34*t62 + s34*t67 + s3*t37 + s2x3*t39 + t5*s2x32x4), -(t3*(s34*t47 + Lcog4*s2x32x4 + t43 + L_3*s2x34)), 0.0], [-t68, 0.0, t62*t70, 0.0, 0.0, -(s4*t62)], [t69, -(t41*(t70 + t71 + t70 - t71)), 0.0, 0.0, 0.0, 0.0]])
+    return np.array((-(t59 + s2x2m4*t46 + s2x24*t46 + s2x234*t40 + t58 + t57 + s2x2m3m4*t40 + t56 + t55 + t54 + s2*2.0*L_1*(t31 + t1 + L_2*m_3) + s2x2m3*t29 + s2x23*t29 + t53 + t52 + s2x2*0.25*(t44 + 4.0*m_4*t11 + 4.0*m_3*t11 + 4.0*Lcog2*t1 + t21 + 2.0*t5) + t50 + t51), -(s2x234*t45 + s34*t40 + s2x23*t30 + s3*t29 - (s2x3*0.25*(t21 + t44) - (t59 + t58 - (t57 + t56 + t55 - (t54 - (t53 - (t52 + t51 - (t50 + s2x2m3m4*t45 + s2x2m3*t30 + s2x32x4*0.5*t5 + s2x34*t41)))))))), -((s2x234*t47 + s34*4.0*L_2 + s234*t48 + s4*6.0*L_3 + Lcog4*s2x22x32x4 + L_3*s2x22x34 + L_3*s2x24 - (s2m3m4*t48 + s2x2m3m4*t47 + s2x32x4*2.0*Lcog4 + s2x34*2.0*L_3 + L_3*s2x2m4 + L_3*s2x2m2x3m4 + Lcog4*s2x2m2x3m2x4))*0.25*t3), s2*(t64 + t63 + t61 + t10 + t60), t3*s2*(t66 + t38 + t65), s34*2.0*t42 + c2*(L_2*s34 + t43)*2.0*t3, 0.0, t68, -t69, -(s2x34*t62 + s34*t67 + s3*t37 + s2x3*t39 + t5*s2x32x4), -(t3*(s34*t47 + Lcog4*s2x32x4 + t43 + L_3*s2x34)), 0.0, -t68, 0.0, t62*t70, 0.0, 0.0, -(s4*t62), t69, -(t41*(t70 + t71 + t70 - t71)), 0.0, 0.0, 0.0, 0.0,)).reshape(4, 6)
 
 
 def C(q, p):
@@ -664,7 +666,7 @@ def C(q, p):
     t50 = s4*t48 - c4*t47
     t51 = t49 - L_3*t50
     t52 = s3*(t1 + c4*t48 + s4*t47) + c3*t50
-    return np.array([[-(s2*(c3*t32 + s3*t33) + c2*(t34 - L_2*t35) - L_1*t35), -(c2*(t45 - L_2*t46) - L_1*t46), -(c2*(t51 - L_2*t52) - L_1*t52), c2*(t4 + L_2*t7) + L_1*t7], [Lcog2*(m_2*t12 + Lcog2*m_2*t6) - (s3*t32 - c3*t33 - L_2*(t21 + t28)), 0.0, 0.0, 0.0], [t34, t45, t51, -t4], [t30, t43, t49, 0.0]])
+    return np.array((-(s2*(c3*t32 + s3*t33) + c2*(t34 - L_2*t35) - L_1*t35), -(c2*(t45 - L_2*t46) - L_1*t46), -(c2*(t51 - L_2*t52) - L_1*t52), c2*(t4 + L_2*t7) + L_1*t7, Lcog2*(m_2*t12 + Lcog2*m_2*t6) - (s3*t32 - c3*t33 - L_2*(t21 + t28)), 0.0, 0.0, 0.0, t34, t45, t51, -t4, t30, t43, t49, 0.0,)).reshape(4, 4)
 
 
 def coriolis_matrix(q, qd, p):
@@ -833,7 +835,7 @@ def coriolis_matrix(q, qd, p):
     t129 = s3*(t2 + c4*t125 + s4*t124) + c3*t127
     t130 = qd1*t80
     t131 = qd1*t81
-    return np.array([[-(qd1*(s2*(c3*t109 + s3*t110) + c2*(t111 - L_2*t112) - L_1*t112) + 0.5*(qd4*t68 + qd2*t66 + qd3*t67)), -(qd2*(c2*(t122 - L_2*t123) - L_1*t123) - 0.5*(qd4*t77 - (qd1*t66 - qd3*t74))), -(qd3*(c2*(t128 - L_2*t129) - L_1*t129) - 0.5*(qd4*t78 - (qd1*t67 - qd2*t74))), qd4*(c2*(t8 + L_2*t11) + L_1*t11) + 0.5*(qd3*t78 - (qd1*t68 - qd2*t77))], [qd1*(Lcog2*(m_2*t89 + t1*t10) - (s3*t109 - c3*t110 - L_2*(t98 + t105))) + 0.5*(qd3*t80 - qd4*t81), -(0.5*(qd3*t82 + qd4*t83)), 0.5*(t130 - qd2*t82), -(0.5*(t131 + qd2*t83))], [qd1*t111 - 0.5*(qd2*t80 - qd4*t85), qd2*t122 - 0.5*t130, qd3*t128 - 0.5*qd4*t86, -(qd4*t8 - 0.5*(qd1*t85 - qd3*t86))], [qd1*t107 + 0.5*(qd2*t81 - qd3*t88), qd2*t120 + 0.5*t131, qd3*t126 - 0.5*qd1*t88, 0.0]])
+    return np.array((-(qd1*(s2*(c3*t109 + s3*t110) + c2*(t111 - L_2*t112) - L_1*t112) + 0.5*(qd4*t68 + qd2*t66 + qd3*t67)), -(qd2*(c2*(t122 - L_2*t123) - L_1*t123) - 0.5*(qd4*t77 - (qd1*t66 - qd3*t74))), -(qd3*(c2*(t128 - L_2*t129) - L_1*t129) - 0.5*(qd4*t78 - (qd1*t67 - qd2*t74))), qd4*(c2*(t8 + L_2*t11) + L_1*t11) + 0.5*(qd3*t78 - (qd1*t68 - qd2*t77)), qd1*(Lcog2*(m_2*t89 + t1*t10) - (s3*t109 - c3*t110 - L_2*(t98 + t105))) + 0.5*(qd3*t80 - qd4*t81), -(0.5*(qd3*t82 + qd4*t83)), 0.5*(t130 - qd2*t82), -(0.5*(t131 + qd2*t83)), qd1*t111 - 0.5*(qd2*t80 - qd4*t85), qd2*t122 - 0.5*t130, qd3*t128 - 0.5*qd4*t86, -(qd4*t8 - 0.5*(qd1*t85 - qd3*t86)), qd1*t107 + 0.5*(qd2*t81 - qd3*t88), qd2*t120 + 0.5*t131, qd3*t126 - 0.5*qd1*t88, 0.0,)).reshape(4, 4)
 
 
 def kinetic_energy(q, qd, p):
@@ -987,7 +989,7 @@ def regressor(q, qd, qdd, k, g):
     t62 = t61 + c4*t28
     t63 = t59 + s4*t19
     t64 = t61 - c4*t19
-    return np.array([[0.0, t1, 0.0, qdd1, L_1*t33, c2*t33 - t23*L_1, -(t45 + c2*t22), t45 - c2*t5, -(c2*L_2*t46 + L_1*t46), -(s2*s3*t36 - c2*(t39 + L_2*t47) - L_1*t47), -(s2*(t48 - s3*t24) + c2*t11), s2*(t48 + s3*t12) - c2*t25, -(s2*s3*t51 + c2*(t52 + L_2*t53) + L_1*t53), -(s2*(c3*t55 + s3*t56) - c2*(t57 + L_2*t58) - L_1*t58), -(s2*(c3*t60 - s3*t62) + c2*t18), s2*(c3*t63 - s3*t64) - c2*t29], [0.0, 0.0, 0.0, 0.0, 0.0, t34, t6, qdd2, L_2*t36, c3*t36 - t27*L_2, -(t49 + c3*t24), t49 - c3*t12, c3*t51 + L_2*t42, -(s3*t55 - c3*t56 + t31*L_2), -(s3*t60 + c3*t62), s3*t63 + c3*t64], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t39, t11, t25, t52, -t57, t18, t29], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t44, t18, t29]])
+    return np.array((0.0, t1, 0.0, qdd1, L_1*t33, c2*t33 - t23*L_1, -(t45 + c2*t22), t45 - c2*t5, -(c2*L_2*t46 + L_1*t46), -(s2*s3*t36 - c2*(t39 + L_2*t47) - L_1*t47), -(s2*(t48 - s3*t24) + c2*t11), s2*(t48 + s3*t12) - c2*t25, -(s2*s3*t51 + c2*(t52 + L_2*t53) + L_1*t53), -(s2*(c3*t55 + s3*t56) - c2*(t57 + L_2*t58) - L_1*t58), -(s2*(c3*t60 - s3*t62) + c2*t18), s2*(c3*t63 - s3*t64) - c2*t29, 0.0, 0.0, 0.0, 0.0, 0.0, t34, t6, qdd2, L_2*t36, c3*t36 - t27*L_2, -(t49 + c3*t24), t49 - c3*t12, c3*t51 + L_2*t42, -(s3*t55 - c3*t56 + t31*L_2), -(s3*t60 + c3*t62), s3*t63 + c3*t64, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t39, t11, t25, t52, -t57, t18, t29, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t44, t18, t29,)).reshape(4, 16)
 
 
 def standard_parameters(p):
@@ -1003,7 +1005,7 @@ def standard_parameters(p):
     t6 = Lcog2*t2
     t7 = Lcog3*t3
     t8 = Lcog4*t4
-    return np.array([m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8])
+    return np.array((m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8,))
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -1078,7 +1080,7 @@ def base_regressor(q, qd, qdd, k, g):
     t53 = t52 + c4*t28
     t54 = t50 + s4*t19
     t55 = t52 - c4*t19
-    return np.array([[t1, qdd1, c2*t33 - t23*L_1, -(t41 + c2*t22), t41 - c2*t5, -(s2*s3*t36 - c2*(t38 + L_2*t42) - L_1*t42), -(s2*(t43 - s3*t24) + c2*t11), s2*(t43 + s3*t12) - c2*t25, -(s2*(c3*t46 + s3*t47) - c2*(t48 + L_2*t49) - L_1*t49), -(s2*(c3*t51 - s3*t53) + c2*t18), s2*(c3*t54 - s3*t55) - c2*t29], [0.0, 0.0, t34, t6, qdd2, c3*t36 - t27*L_2, -(t44 + c3*t24), t44 - c3*t12, -(s3*t46 - c3*t47 + t31*L_2), -(s3*t51 + c3*t53), s3*t54 + c3*t55], [0.0, 0.0, 0.0, 0.0, 0.0, -t38, t11, t25, -t48, t18, t29], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t40, t18, t29]])
+    return np.array((t1, qdd1, c2*t33 - t23*L_1, -(t41 + c2*t22), t41 - c2*t5, -(s2*s3*t36 - c2*(t38 + L_2*t42) - L_1*t42), -(s2*(t43 - s3*t24) + c2*t11), s2*(t43 + s3*t12) - c2*t25, -(s2*(c3*t46 + s3*t47) - c2*(t48 + L_2*t49) - L_1*t49), -(s2*(c3*t51 - s3*t53) + c2*t18), s2*(c3*t54 - s3*t55) - c2*t29, 0.0, 0.0, t34, t6, qdd2, c3*t36 - t27*L_2, -(t44 + c3*t24), t44 - c3*t12, -(s3*t46 - c3*t47 + t31*L_2), -(s3*t51 + c3*t53), s3*t54 + c3*t55, 0.0, 0.0, 0.0, 0.0, 0.0, -t38, t11, t25, -t48, t18, t29, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t40, t18, t29,)).reshape(4, 11)
 
 
 def base_parameters(p):
@@ -1095,7 +1097,7 @@ def base_parameters(p):
     t7 = L_2*L_2
     t8 = m_4*t7 + Lcog2*t2 + m_3*t7
     t9 = Lcog3*t3 + m_4*L_3*L_3
-    return np.array([L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t6 + m_3*t6 + Lcog1*t1 + m_2*t6, L_2*m_4 + t2 + L_2*m_3, t8, t8, t3 + L_3*m_4, t9, t9, t4, t5, t5])
+    return np.array((L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t6 + m_3*t6 + Lcog1*t1 + m_2*t6, L_2*m_4 + t2 + L_2*m_3, t8, t8, t3 + L_3*m_4, t9, t9, t4, t5, t5,))
 
 
 def floor_base_regressor(q, qd, qdd, k, g):
@@ -1169,7 +1171,7 @@ def floor_base_regressor(q, qd, qdd, k, g):
     t52 = t51 + c4*t27
     t53 = t49 + s4*t18
     t54 = t51 - c4*t18
-    return np.array([[qdd1, c2*t32 - t22*L_1, -(t40 + c2*t21), t40 - c2*t4, -(s2*s3*t35 - c2*(t37 + L_2*t41) - L_1*t41), -(s2*(t42 - s3*t23) + c2*t10), s2*(t42 + s3*t11) - c2*t24, -(s2*(c3*t45 + s3*t46) - c2*(t47 + L_2*t48) - L_1*t48), -(s2*(c3*t50 - s3*t52) + c2*t17), s2*(c3*t53 - s3*t54) - c2*t28], [0.0, t33, t5, qdd2, c3*t35 - t26*L_2, -(t43 + c3*t23), t43 - c3*t11, -(s3*t45 - c3*t46 + t30*L_2), -(s3*t50 + c3*t52), s3*t53 + c3*t54], [0.0, 0.0, 0.0, 0.0, -t37, t10, t24, -t47, t17, t28], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t39, t17, t28]])
+    return np.array((qdd1, c2*t32 - t22*L_1, -(t40 + c2*t21), t40 - c2*t4, -(s2*s3*t35 - c2*(t37 + L_2*t41) - L_1*t41), -(s2*(t42 - s3*t23) + c2*t10), s2*(t42 + s3*t11) - c2*t24, -(s2*(c3*t45 + s3*t46) - c2*(t47 + L_2*t48) - L_1*t48), -(s2*(c3*t50 - s3*t52) + c2*t17), s2*(c3*t53 - s3*t54) - c2*t28, 0.0, t33, t5, qdd2, c3*t35 - t26*L_2, -(t43 + c3*t23), t43 - c3*t11, -(s3*t45 - c3*t46 + t30*L_2), -(s3*t50 + c3*t52), s3*t53 + c3*t54, 0.0, 0.0, 0.0, 0.0, -t37, t10, t24, -t47, t17, t28, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t39, t17, t28,)).reshape(4, 10)
 
 
 def floor_base_parameters(p):
@@ -1185,7 +1187,7 @@ def floor_base_parameters(p):
     t6 = L_2*L_2
     t7 = m_4*t6 + Lcog2*t1 + m_3*t6
     t8 = Lcog3*t2 + m_4*L_3*L_3
-    return np.array([m_4*t5 + m_3*t5 + Lcog1*Lcog1*m_1 + m_2*t5, L_2*m_4 + t1 + L_2*m_3, t7, t7, t2 + L_3*m_4, t8, t8, t3, t4, t4])
+    return np.array((m_4*t5 + m_3*t5 + Lcog1*Lcog1*m_1 + m_2*t5, L_2*m_4 + t1 + L_2*m_3, t7, t7, t2 + L_3*m_4, t8, t8, t3, t4, t4,))
 
 
 def mass_matrix_many(q, p):

@@ -121,6 +121,8 @@ def _parameters(p, names=None, label="p", harmless=ZEROED):
     motion; k may be given all of p); a name fixed by the spec's values (VALUES), unknown, or ZEROED where
     it would count (pi and V read those as 0) is an error, not a value silently unused."""
     names = PARAMETERS if names is None else names
+    if type(p) in (list, tuple) or (type(p) is np.ndarray and p.dtype.names is None):  # the common case first
+        return _vector(p, len(names), label)
     if type(p) is np.void or (type(p) is np.ndarray and p.dtype.names):
         p = {name: p[name] for name in p.dtype.names}
     if type(p) is not np.ndarray and hasattr(p, "keys"):  # a dict, any Mapping, a pandas Series
@@ -216,7 +218,7 @@ def mass_matrix(q, p):
     t31 = s3*t8
     t32 = -(c3*t30 + L_2*t7)
     t33 = s2*s3*t30 + c2*L_2*t31 + L_1*t31
-    return np.array([[Lcog1*Lcog1*m_1 + t25 + s2*s2*(t9 - t19 - t25) + (t20 + L_2*t8)*(t27 + t27) + L_1*(t26 + t26 + L_1*(m_2 + t13)), t28, t29, t33], [t28, t4 + t15 + t19 + t24, t22, t32], [t29, t22, t16, 0.0], [t33, t32, 0.0, t6]])
+    return np.array((Lcog1*Lcog1*m_1 + t25 + s2*s2*(t9 - t19 - t25) + (t20 + L_2*t8)*(t27 + t27) + L_1*(t26 + t26 + L_1*(m_2 + t13)), t28, t29, t33, t28, t4 + t15 + t19 + t24, t22, t32, t29, t22, t16, 0.0, t33, t32, 0.0, t6,)).reshape(4, 4)
 
 
 def gravity(q, p, g):
@@ -253,7 +255,7 @@ def gravity(q, p, g):
     t17 = Lcog3*t9 + t14 - L_3*t15
     t18 = Lcog3*t8 + c4*t13 + L_3*t12
     t19 = s3*(m_3*t6 + c4*t10 + s4*t11) - c3*(t8 + t12)
-    return np.array([Lcog1*m_1*t2 + s2*(c3*t16 - s3*t17) + c2*(Lcog2*t5 + t18 - L_2*t19) + L_1*(t5 - t19), Lcog2*m_2*t4 + s3*t16 + c3*t17 + L_2*(t9 - t15), -t18, -t14])
+    return np.array((Lcog1*m_1*t2 + s2*(c3*t16 - s3*t17) + c2*(Lcog2*t5 + t18 - L_2*t19) + L_1*(t5 - t19), Lcog2*m_2*t4 + s3*t16 + c3*t17 + L_2*(t9 - t15), -t18, -t14,))
 
 
 def velocity_terms(q, qd, p):
@@ -310,7 +312,7 @@ def velocity_terms(q, qd, p):
     t39 = Lcog3*t26 + t36 + L_3*t37
     t40 = Lcog3*t25 + c4*t35 + L_3*t34
     t41 = s3*(m_3*t16 + t2*t22 + c4*t32 - s4*t33) - c3*(t25 + t34)
-    return np.array([-(s2*(c3*t38 + s3*t39) + c2*(Lcog2*t12 + t40 - L_2*t41) + L_1*(t12 - t41)), Lcog2*(m_2*t5 + t1*t10) - (s3*t38 - c3*t39 - L_2*(t26 + t37)), t40, -t36])
+    return np.array((-(s2*(c3*t38 + s3*t39) + c2*(Lcog2*t12 + t40 - L_2*t41) + L_1*(t12 - t41)), Lcog2*(m_2*t5 + t1*t10) - (s3*t38 - c3*t39 - L_2*(t26 + t37)), t40, -t36,))
 
 
 def inverse_dynamics(q, qd, qdd, p, g):
@@ -375,7 +377,7 @@ def inverse_dynamics(q, qd, qdd, p, g):
     t43 = Lcog3*t33 + t40 + L_3*t41
     t44 = Lcog3*t32 + c4*t39 + L_3*t38
     t45 = s3*(t2*t11 + m_3*t26 + c4*t36 - s4*t37) + c3*(t32 + t38)
-    return np.array([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + s2*(c3*t42 - s3*t43) + c2*(Lcog2*t22 + t44 + L_2*t45) + L_1*(t22 + t45), Lcog2*(m_2*t17 + t1*t20) + s3*t42 + c3*t43 + L_2*(t33 + t41), -t44, -t40])
+    return np.array((Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + s2*(c3*t42 - s3*t43) + c2*(Lcog2*t22 + t44 + L_2*t45) + L_1*(t22 + t45), Lcog2*(m_2*t17 + t1*t20) + s3*t42 + c3*t43 + L_2*(t33 + t41), -t44, -t40,))
 
 
 def forward_dynamics(q, qd, tau, p, g):
@@ -490,7 +492,7 @@ def forward_dynamics(q, qd, tau, p, g):
     t85 = t81*t81*(tau4 - t63 - (t79*t84 + t72*t82 - t76*t83))
     t86 = t78*(t84 - t79*t85)
     t87 = t74*(t83 + t75*t86 + t76*t85)
-    return np.array([t69*(t82 - (t72*t85 + t70*t87 - t71*t86)), t87, t86, t85])
+    return np.array((t69*(t82 - (t72*t85 + t70*t87 - t71*t86)), t87, t86, t85,))
 
 
 def B(q, p):
@@ -696,7 +698,7 @@ def B(q, p):
     t146 = t5*t33*t140
     t147 = t142 - t3*t32*t139
     t148 = t3*s3*t139
-    return np.array([[-(t124 + t123 + t122 + t121 + s2x2m4*0.5*t3*(L_3 + t68) + s2x24*0.5*t3*(L_3 - t68) + s2x2m34*t120 + s2x234*t120 + s2x23m4*t116 + t119 + t118 + t117 + s2m4*t94 + s2x2m3m4*t116 + t115 - (s24*t94 - (t114 - (s2x2m32x4*t85 + s2x232x4*t85 - (s2x2m3m2x4*t85 + t113 + t112 + t111 + s2x23m2x4*t85 + s2x22x4*t110 + s2x2m2x4*t110 + s2*2.0*L_1*(t45 + t1 + L_2*m_3) + s2x2m3*t35 + s2x23*t35 + t109 + t108 + s2x2*0.0625*(t93 + 16.0*m_4*t10 + 16.0*m_3*t10 + 16.0*Lcog2*t1 + t13 - t14) + t107 + s2x22x3*t106))))), -(s2x234*t67 + t65*s2x23m4 + s3m4*t90 + s34*t90 + t56*s2x23m2x4 + s2x23*t44 + s3*t35 - (s2x3*0.0625*(t93 + t13 + t14) - (s2x22x3*0.0625*(t16 + t17 + t87) - (t124 - (t123 + t122 - (t121 + t119 - (t118 + t117 - (t115 + t114 - (t113 + t112 - (t111 + t109 - (t108 - (t107 + s2x2m34*t67 + s2x2m3m4*t65 - (t56*s2x2m32x4 - (s2x232x4*t56 + t56*s2x2m3m2x4 + s2x2m3*t44 + s2x3m4*t92 + s2x34*t92 + t56*s2x3m2x4 + t56*s2x32x4)))))))))))))), (s2m4*t105 + s24*t105 + s3m4*t99 + s23m4*t101 + s2x2m2x4*t102 + s2x2m32x4*t103 + s2x232x4*t103 + s2x23m2x4*t103 + s2x34*t86 + s2x32x4*t104 + s2x22x3m4*t82 - (s2x3m2x4*t104 + s2x22x34*t82 + s2x2m2x34*t82 - (s2x2m2x3m4*t82 + s2x2m3m2x4*t103 - (s2x4*t103 + s2x3m4*t86 + s2x22x4*t102 + s34*t99 - (s2m3m4*t101 - (s2m34*t101 + s234*t101 + s4*24.0*L_3 - (s2x2m3m4*t100 - (Lcog4*s2x22x32x4 + Lcog4*s2x2m2x32x4 - (Lcog4*s2x2m2x3m2x4 + s2x2m4*(t86 + t99) + s2x23m4*t100 - (s2x24*(t86 - t99) - (s2x2m34*t98 + Lcog4*s2x22x3m2x4 + s2x234*t98)))))))))))*0.0625*t3, s2*(t131 + t130 + t129 + t128 + t127 + t126 + t132), -(t138*s2*t137 - t3*t33*t139), c3*(t28*2.0*t89 + t5*s2*t140 + s4*2.0*t94) + t142], [0.0, t143, t138*s2*(t145 - (t137 + t144)) - t146, -(s2x3m4*t91 + s2x34*t91 + s3m4*t89 + s34*t89 + s2x32x4*t85 + s2x3m2x4*t85 + s2x3*t125 + s3*t84), -(t138*(s2x34*t82 + s4*t86 + s34*t97 + Lcog4*s2x32x4 - (s2x4*t104 + s2x3m4*t82 + Lcog4*s2x3m2x4 + s3m4*t97))), t5*s3*t140], [-t143, 0.0, t147, 0.0, -t148, -(t3*t83)], [t146 - t138*s2*(t135 + t145 + t134 - (t144 + t133 + t136)), -t147, 0.0, t148, 0.0, 0.0]])
+    return np.array((-(t124 + t123 + t122 + t121 + s2x2m4*0.5*t3*(L_3 + t68) + s2x24*0.5*t3*(L_3 - t68) + s2x2m34*t120 + s2x234*t120 + s2x23m4*t116 + t119 + t118 + t117 + s2m4*t94 + s2x2m3m4*t116 + t115 - (s24*t94 - (t114 - (s2x2m32x4*t85 + s2x232x4*t85 - (s2x2m3m2x4*t85 + t113 + t112 + t111 + s2x23m2x4*t85 + s2x22x4*t110 + s2x2m2x4*t110 + s2*2.0*L_1*(t45 + t1 + L_2*m_3) + s2x2m3*t35 + s2x23*t35 + t109 + t108 + s2x2*0.0625*(t93 + 16.0*m_4*t10 + 16.0*m_3*t10 + 16.0*Lcog2*t1 + t13 - t14) + t107 + s2x22x3*t106))))), -(s2x234*t67 + t65*s2x23m4 + s3m4*t90 + s34*t90 + t56*s2x23m2x4 + s2x23*t44 + s3*t35 - (s2x3*0.0625*(t93 + t13 + t14) - (s2x22x3*0.0625*(t16 + t17 + t87) - (t124 - (t123 + t122 - (t121 + t119 - (t118 + t117 - (t115 + t114 - (t113 + t112 - (t111 + t109 - (t108 - (t107 + s2x2m34*t67 + s2x2m3m4*t65 - (t56*s2x2m32x4 - (s2x232x4*t56 + t56*s2x2m3m2x4 + s2x2m3*t44 + s2x3m4*t92 + s2x34*t92 + t56*s2x3m2x4 + t56*s2x32x4)))))))))))))), (s2m4*t105 + s24*t105 + s3m4*t99 + s23m4*t101 + s2x2m2x4*t102 + s2x2m32x4*t103 + s2x232x4*t103 + s2x23m2x4*t103 + s2x34*t86 + s2x32x4*t104 + s2x22x3m4*t82 - (s2x3m2x4*t104 + s2x22x34*t82 + s2x2m2x34*t82 - (s2x2m2x3m4*t82 + s2x2m3m2x4*t103 - (s2x4*t103 + s2x3m4*t86 + s2x22x4*t102 + s34*t99 - (s2m3m4*t101 - (s2m34*t101 + s234*t101 + s4*24.0*L_3 - (s2x2m3m4*t100 - (Lcog4*s2x22x32x4 + Lcog4*s2x2m2x32x4 - (Lcog4*s2x2m2x3m2x4 + s2x2m4*(t86 + t99) + s2x23m4*t100 - (s2x24*(t86 - t99) - (s2x2m34*t98 + Lcog4*s2x22x3m2x4 + s2x234*t98)))))))))))*0.0625*t3, s2*(t131 + t130 + t129 + t128 + t127 + t126 + t132), -(t138*s2*t137 - t3*t33*t139), c3*(t28*2.0*t89 + t5*s2*t140 + s4*2.0*t94) + t142, 0.0, t143, t138*s2*(t145 - (t137 + t144)) - t146, -(s2x3m4*t91 + s2x34*t91 + s3m4*t89 + s34*t89 + s2x32x4*t85 + s2x3m2x4*t85 + s2x3*t125 + s3*t84), -(t138*(s2x34*t82 + s4*t86 + s34*t97 + Lcog4*s2x32x4 - (s2x4*t104 + s2x3m4*t82 + Lcog4*s2x3m2x4 + s3m4*t97))), t5*s3*t140, -t143, 0.0, t147, 0.0, -t148, -(t3*t83), t146 - t138*s2*(t135 + t145 + t134 - (t144 + t133 + t136)), -t147, 0.0, t148, 0.0, 0.0,)).reshape(4, 6)
 
 
 def C(q, p):
@@ -769,7 +771,7 @@ def C(q, p):
     t56 = t54 - L_3*t55
     t57 = s3*(t1 + c4*t52 + s4*t53)
     t58 = s3*c4*t2
-    return np.array([[-(s2*(c3*t34 + s3*t35) + c2*(t36 - L_2*t37) - L_1*t37), -(s2*(c3*t48 - s3*t49) + c2*(t50 - L_2*t51) - L_1*t51), s2*s3*t56 + c2*L_2*t57 + L_1*t57, -(s2*s3*t4 - c2*L_2*t58 - L_1*t58)], [Lcog2*(m_2*t13 + Lcog2*m_2*t6) - (s3*t34 - c3*t35 - L_2*(t23 + t33)), -(s3*t48 + c3*t49 - L_2*t47), -(c3*t56 - L_2*t55), L_2*t3 + c3*t4], [t36, t50, 0.0, 0.0], [-t32, t46, t54, 0.0]])
+    return np.array((-(s2*(c3*t34 + s3*t35) + c2*(t36 - L_2*t37) - L_1*t37), -(s2*(c3*t48 - s3*t49) + c2*(t50 - L_2*t51) - L_1*t51), s2*s3*t56 + c2*L_2*t57 + L_1*t57, -(s2*s3*t4 - c2*L_2*t58 - L_1*t58), Lcog2*(m_2*t13 + Lcog2*m_2*t6) - (s3*t34 - c3*t35 - L_2*(t23 + t33)), -(s3*t48 + c3*t49 - L_2*t47), -(c3*t56 - L_2*t55), L_2*t3 + c3*t4, t36, t50, 0.0, 0.0, -t32, t46, t54, 0.0,)).reshape(4, 4)
 
 
 def coriolis_matrix(q, qd, p):
@@ -1041,7 +1043,7 @@ def coriolis_matrix(q, qd, p):
     t211 = s3*c4*t3
     t212 = qd1*t154
     t213 = qd1*t162 - qd2*t163
-    return np.array([[-(qd1*(s2*(c3*t187 + s3*t188) + c2*(t189 - L_2*t190) - L_1*t190) - 0.5*(qd4*t132 - (qd2*t130 + qd3*t131))), -(qd2*(s2*(c3*t201 - s3*t202) + c2*(t203 - L_2*t204) - L_1*t204) + 0.5*(qd4*t149 + qd1*t130 - qd3*t141)), qd3*(s2*s3*t209 + c2*L_2*t210 + L_1*t210) + 0.5*(qd4*t153 - (qd1*t131 - qd2*t141)), -(qd4*(s2*s3*t9 - c2*L_2*t211 - L_1*t211) - 0.5*(qd3*t153 + qd1*t132 - qd2*t149))], [qd1*(Lcog2*(m_2*t166 + t1*t11) - (s3*t187 - c3*t188 - L_2*(t176 + t186))) + 0.5*(qd3*t154 + qd4*t158), -(qd2*(s3*t201 + c3*t202 - L_2*t200) + 0.5*(qd3*t159 + qd4*t160)), -(qd3*(c3*t209 - L_2*t208) - 0.5*(qd4*t161 + t212 - qd2*t159)), qd4*(L_2*t6 + c3*t9) + 0.5*(qd3*t161 + qd1*t158 - qd2*t160)], [qd1*t189 - 0.5*(qd2*t154 - qd4*t162), qd2*t203 - 0.5*(t212 + qd4*t163), -(0.5*qd4*t164), 0.5*(t213 - qd3*t164)], [-(qd1*t185 - 0.5*(qd2*t165 - qd3*t162)), qd2*t199 + 0.5*(qd1*t165 + qd3*t163), qd3*t207 - 0.5*t213, 0.0]])
+    return np.array((-(qd1*(s2*(c3*t187 + s3*t188) + c2*(t189 - L_2*t190) - L_1*t190) - 0.5*(qd4*t132 - (qd2*t130 + qd3*t131))), -(qd2*(s2*(c3*t201 - s3*t202) + c2*(t203 - L_2*t204) - L_1*t204) + 0.5*(qd4*t149 + qd1*t130 - qd3*t141)), qd3*(s2*s3*t209 + c2*L_2*t210 + L_1*t210) + 0.5*(qd4*t153 - (qd1*t131 - qd2*t141)), -(qd4*(s2*s3*t9 - c2*L_2*t211 - L_1*t211) - 0.5*(qd3*t153 + qd1*t132 - qd2*t149)), qd1*(Lcog2*(m_2*t166 + t1*t11) - (s3*t187 - c3*t188 - L_2*(t176 + t186))) + 0.5*(qd3*t154 + qd4*t158), -(qd2*(s3*t201 + c3*t202 - L_2*t200) + 0.5*(qd3*t159 + qd4*t160)), -(qd3*(c3*t209 - L_2*t208) - 0.5*(qd4*t161 + t212 - qd2*t159)), qd4*(L_2*t6 + c3*t9) + 0.5*(qd3*t161 + qd1*t158 - qd2*t160), qd1*t189 - 0.5*(qd2*t154 - qd4*t162), qd2*t203 - 0.5*(t212 + qd4*t163), -(0.5*qd4*t164), 0.5*(t213 - qd3*t164), -(qd1*t185 - 0.5*(qd2*t165 - qd3*t162)), qd2*t199 + 0.5*(qd1*t165 + qd3*t163), qd3*t207 - 0.5*t213, 0.0,)).reshape(4, 4)
 
 
 def kinetic_energy(q, qd, p):
@@ -1194,7 +1196,7 @@ def regressor(q, qd, qdd, k, g):
     t62 = t61 + c4*t28
     t63 = t59 + s4*t19
     t64 = t61 - c4*t19
-    return np.array([[0.0, t1, 0.0, qdd1, L_1*t33, c2*t33 - t23*L_1, -(t45 + c2*t22), t45 - c2*t5, -(c2*L_2*t46 + L_1*t46), -(s2*s3*t36 - c2*(t39 + L_2*t47) - L_1*t47), -(s2*(t48 - s3*t24) + c2*t11), s2*(t48 + s3*t12) - c2*t25, s2*s3*t51 + c2*(t52 - L_2*t53) - L_1*t53, s2*(c3*t55 - s3*t56) + c2*(t57 + L_2*t58) + L_1*t58, -(s2*(c3*t60 - s3*t18) - c2*t62), s2*(c3*t63 + s3*t29) - c2*t64], [0.0, 0.0, 0.0, 0.0, 0.0, t34, t6, qdd2, L_2*t36, c3*t36 - t27*L_2, -(t49 + c3*t24), t49 - c3*t12, -(c3*t51 + L_2*t50), s3*t55 + c3*t56 + L_2*t54, -(s3*t60 + c3*t18), s3*t63 - c3*t29], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t39, t11, t25, -t52, -t57, -t62, t64], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t44, t18, t29]])
+    return np.array((0.0, t1, 0.0, qdd1, L_1*t33, c2*t33 - t23*L_1, -(t45 + c2*t22), t45 - c2*t5, -(c2*L_2*t46 + L_1*t46), -(s2*s3*t36 - c2*(t39 + L_2*t47) - L_1*t47), -(s2*(t48 - s3*t24) + c2*t11), s2*(t48 + s3*t12) - c2*t25, s2*s3*t51 + c2*(t52 - L_2*t53) - L_1*t53, s2*(c3*t55 - s3*t56) + c2*(t57 + L_2*t58) + L_1*t58, -(s2*(c3*t60 - s3*t18) - c2*t62), s2*(c3*t63 + s3*t29) - c2*t64, 0.0, 0.0, 0.0, 0.0, 0.0, t34, t6, qdd2, L_2*t36, c3*t36 - t27*L_2, -(t49 + c3*t24), t49 - c3*t12, -(c3*t51 + L_2*t50), s3*t55 + c3*t56 + L_2*t54, -(s3*t60 + c3*t18), s3*t63 - c3*t29, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t39, t11, t25, -t52, -t57, -t62, t64, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t44, t18, t29,)).reshape(4, 16)
 
 
 def standard_parameters(p):
@@ -1210,7 +1212,7 @@ def standard_parameters(p):
     t6 = Lcog2*t2
     t7 = Lcog3*t3
     t8 = Lcog4*t4
-    return np.array([m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8])
+    return np.array((m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8,))
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -1285,7 +1287,7 @@ def base_regressor(q, qd, qdd, k, g):
     t53 = t52 + c4*t28
     t54 = t50 + s4*t19
     t55 = t52 - c4*t19
-    return np.array([[t1, qdd1, c2*t33 - t23*L_1, -(t41 + c2*t22), t41 - c2*t5, -(s2*s3*t36 - c2*(t38 + L_2*t42) - L_1*t42), -(s2*(t43 - s3*t24) + c2*t11), s2*(t43 + s3*t12) - c2*t25, s2*(c3*t46 - s3*t47) + c2*(t48 + L_2*t49) + L_1*t49, -(s2*(c3*t51 - s3*t18) - c2*t53), s2*(c3*t54 + s3*t29) - c2*t55], [0.0, 0.0, t34, t6, qdd2, c3*t36 - t27*L_2, -(t44 + c3*t24), t44 - c3*t12, s3*t46 + c3*t47 + L_2*t45, -(s3*t51 + c3*t18), s3*t54 - c3*t29], [0.0, 0.0, 0.0, 0.0, 0.0, -t38, t11, t25, -t48, -t53, t55], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t40, t18, t29]])
+    return np.array((t1, qdd1, c2*t33 - t23*L_1, -(t41 + c2*t22), t41 - c2*t5, -(s2*s3*t36 - c2*(t38 + L_2*t42) - L_1*t42), -(s2*(t43 - s3*t24) + c2*t11), s2*(t43 + s3*t12) - c2*t25, s2*(c3*t46 - s3*t47) + c2*(t48 + L_2*t49) + L_1*t49, -(s2*(c3*t51 - s3*t18) - c2*t53), s2*(c3*t54 + s3*t29) - c2*t55, 0.0, 0.0, t34, t6, qdd2, c3*t36 - t27*L_2, -(t44 + c3*t24), t44 - c3*t12, s3*t46 + c3*t47 + L_2*t45, -(s3*t51 + c3*t18), s3*t54 - c3*t29, 0.0, 0.0, 0.0, 0.0, 0.0, -t38, t11, t25, -t48, -t53, t55, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t40, t18, t29,)).reshape(4, 11)
 
 
 def base_parameters(p):
@@ -1302,7 +1304,7 @@ def base_parameters(p):
     t7 = L_2*L_2
     t8 = m_4*t7 + Lcog2*t2 + m_3*t7
     t9 = Lcog3*t3 + m_4*L_3*L_3
-    return np.array([L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t6 + m_3*t6 + Lcog1*t1 + m_2*t6, L_2*m_4 + t2 + L_2*m_3, t8, t8, t3 + L_3*m_4, t9, t9, t4, t5, t5])
+    return np.array((L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t6 + m_3*t6 + Lcog1*t1 + m_2*t6, L_2*m_4 + t2 + L_2*m_3, t8, t8, t3 + L_3*m_4, t9, t9, t4, t5, t5,))
 
 
 def floor_base_regressor(q, qd, qdd, k, g):
@@ -1376,7 +1378,7 @@ def floor_base_regressor(q, qd, qdd, k, g):
     t52 = t51 + c4*t27
     t53 = t49 + s4*t18
     t54 = t51 - c4*t18
-    return np.array([[qdd1, c2*t32 - t22*L_1, -(t40 + c2*t21), t40 - c2*t4, -(s2*s3*t35 - c2*(t37 + L_2*t41) - L_1*t41), -(s2*(t42 - s3*t23) + c2*t10), s2*(t42 + s3*t11) - c2*t24, s2*(c3*t45 - s3*t46) + c2*(t47 + L_2*t48) + L_1*t48, -(s2*(c3*t50 - s3*t17) - c2*t52), s2*(c3*t53 + s3*t28) - c2*t54], [0.0, t33, t5, qdd2, c3*t35 - t26*L_2, -(t43 + c3*t23), t43 - c3*t11, s3*t45 + c3*t46 + L_2*t44, -(s3*t50 + c3*t17), s3*t53 - c3*t28], [0.0, 0.0, 0.0, 0.0, -t37, t10, t24, -t47, -t52, t54], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t39, t17, t28]])
+    return np.array((qdd1, c2*t32 - t22*L_1, -(t40 + c2*t21), t40 - c2*t4, -(s2*s3*t35 - c2*(t37 + L_2*t41) - L_1*t41), -(s2*(t42 - s3*t23) + c2*t10), s2*(t42 + s3*t11) - c2*t24, s2*(c3*t45 - s3*t46) + c2*(t47 + L_2*t48) + L_1*t48, -(s2*(c3*t50 - s3*t17) - c2*t52), s2*(c3*t53 + s3*t28) - c2*t54, 0.0, t33, t5, qdd2, c3*t35 - t26*L_2, -(t43 + c3*t23), t43 - c3*t11, s3*t45 + c3*t46 + L_2*t44, -(s3*t50 + c3*t17), s3*t53 - c3*t28, 0.0, 0.0, 0.0, 0.0, -t37, t10, t24, -t47, -t52, t54, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t39, t17, t28,)).reshape(4, 10)
 
 
 def floor_base_parameters(p):
@@ -1392,7 +1394,7 @@ def floor_base_parameters(p):
     t6 = L_2*L_2
     t7 = m_4*t6 + Lcog2*t1 + m_3*t6
     t8 = Lcog3*t2 + m_4*L_3*L_3
-    return np.array([m_4*t5 + m_3*t5 + Lcog1*Lcog1*m_1 + m_2*t5, L_2*m_4 + t1 + L_2*m_3, t7, t7, t2 + L_3*m_4, t8, t8, t3, t4, t4])
+    return np.array((m_4*t5 + m_3*t5 + Lcog1*Lcog1*m_1 + m_2*t5, L_2*m_4 + t1 + L_2*m_3, t7, t7, t2 + L_3*m_4, t8, t8, t3, t4, t4,))
 
 
 def mass_matrix_many(q, p):

@@ -121,6 +121,8 @@ def _parameters(p, names=None, label="p", harmless=ZEROED):
     motion; k may be given all of p); a name fixed by the spec's values (VALUES), unknown, or ZEROED where
     it would count (pi and V read those as 0) is an error, not a value silently unused."""
     names = PARAMETERS if names is None else names
+    if type(p) in (list, tuple) or (type(p) is np.ndarray and p.dtype.names is None):  # the common case first
+        return _vector(p, len(names), label)
     if type(p) is np.void or (type(p) is np.ndarray and p.dtype.names):
         p = {name: p[name] for name in p.dtype.names}
     if type(p) is not np.ndarray and hasattr(p, "keys"):  # a dict, any Mapping, a pandas Series
@@ -218,7 +220,7 @@ def mass_matrix(q, p):
     t33 = c3*t7
     t34 = s3*t6 - c3*t13 - L_2*t8
     t35 = s2*(c3*t6 + s3*t13) - c2*(t14 + L_2*t33) - L_1*t33
-    return np.array([[Lcog1*Lcog1*m_1 + t28 + s2*s2*(t6 - t23 - t28) - (t24 + L_2*t7)*(t30 + t30) + L_1*(t29 + t29 + L_1*(m_2 + t15)), t31, t32, t35], [t31, t4 + t17 + t23 + t27, t25, t34], [t32, t25, t18, t14], [t35, t34, t14, t6]])
+    return np.array((Lcog1*Lcog1*m_1 + t28 + s2*s2*(t6 - t23 - t28) - (t24 + L_2*t7)*(t30 + t30) + L_1*(t29 + t29 + L_1*(m_2 + t15)), t31, t32, t35, t31, t4 + t17 + t23 + t27, t25, t34, t32, t25, t18, t14, t35, t34, t14, t6,)).reshape(4, 4)
 
 
 def gravity(q, p, g):
@@ -255,7 +257,7 @@ def gravity(q, p, g):
     t17 = Lcog3*t9 - (c4*t13 - L_3*t15)
     t18 = Lcog3*t8 + s4*t13 - L_3*t16
     t19 = s3*(m_3*t6 + t12) - c3*(t8 - t16)
-    return np.array([Lcog1*m_1*t2 - (s2*(c3*t14 + s3*t17) - c2*(Lcog2*t5 + t18 - L_2*t19) - L_1*(t5 - t19)), Lcog2*m_2*t4 - (s3*t14 - c3*t17 - L_2*(t9 + t15)), -t18, -t14])
+    return np.array((Lcog1*m_1*t2 - (s2*(c3*t14 + s3*t17) - c2*(Lcog2*t5 + t18 - L_2*t19) - L_1*(t5 - t19)), Lcog2*m_2*t4 - (s3*t14 - c3*t17 - L_2*(t9 + t15)), -t18, -t14,))
 
 
 def velocity_terms(q, qd, p):
@@ -312,7 +314,7 @@ def velocity_terms(q, qd, p):
     t39 = Lcog3*t26 + c4*t35 + L_3*t37
     t40 = Lcog3*t25 + s4*t35 + L_3*t38
     t41 = s3*(m_3*t16 + t2*t22 + t34) - c3*(t25 + t38)
-    return np.array([s2*(c3*t36 - s3*t39) - c2*(Lcog2*t12 + t40 - L_2*t41) - L_1*(t12 - t41), Lcog2*(m_2*t5 + t1*t10) + s3*t36 + c3*t39 + L_2*(t26 + t37), t40, t36])
+    return np.array((s2*(c3*t36 - s3*t39) - c2*(Lcog2*t12 + t40 - L_2*t41) - L_1*(t12 - t41), Lcog2*(m_2*t5 + t1*t10) + s3*t36 + c3*t39 + L_2*(t26 + t37), t40, t36,))
 
 
 def inverse_dynamics(q, qd, qdd, p, g):
@@ -377,7 +379,7 @@ def inverse_dynamics(q, qd, qdd, p, g):
     t43 = Lcog3*t33 + c4*t39 - L_3*t41
     t44 = Lcog3*t32 - (s4*t39 - L_3*t42)
     t45 = s3*(t2*t11 + m_3*t26 + t38) + c3*(t32 + t42)
-    return np.array([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) - (s2*(c3*t40 + s3*t43) - c2*(Lcog2*t22 + t44 + L_2*t45) - L_1*(t22 + t45)), Lcog2*(m_2*t17 + t1*t20) - (s3*t40 - c3*t43 - L_2*(t33 - t41)), -t44, -t40])
+    return np.array((Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) - (s2*(c3*t40 + s3*t43) - c2*(Lcog2*t22 + t44 + L_2*t45) - L_1*(t22 + t45)), Lcog2*(m_2*t17 + t1*t20) - (s3*t40 - c3*t43 - L_2*(t33 - t41)), -t44, -t40,))
 
 
 def forward_dynamics(q, qd, tau, p, g):
@@ -495,7 +497,7 @@ def forward_dynamics(q, qd, tau, p, g):
     t88 = t84*t84*(tau4 - t66 - (t82*t87 + t75*t85 + t79*t86))
     t89 = t81*(t87 - t82*t88)
     t90 = t77*(t86 - (t78*t89 + t79*t88))
-    return np.array([t72*(t85 - (t75*t88 + t73*t90 + t74*t89)), t90, t89, t88])
+    return np.array((t72*(t85 - (t75*t88 + t73*t90 + t74*t89)), t90, t89, t88,))
 
 
 def B(q, p):
@@ -690,7 +692,7 @@ def B(q, p):
     t141 = c2*(t5*s3*s2x4 - t35*t132) + s2*(c3m4*t89 - (c34*t89 + t130 - (t129 + t128 + t127 + t126 - (c3*t85 + t14 + t84))))
     t142 = t138*s2*(c3m4*t102 + c34*t102 - (t136 + t135 - (t134 - t137))) + t5*t25*t139
     t143 = t140 - s2*(t5*s3*t131 - t38*t132)
-    return np.array([[t124 + t123 - (t122 + t121 - (t56*t91 + t51*t91 + t64*t91 + t80*t91 - (s2x234*t90 + t120 - (t45*t89 + t48*t89 - (c2m4*t92 + c24*t92 - (s2x2m34*t90 + s2x23m4*t90 - (s2x2m3m4*t90 + t119 - (t118 + t117 + s2x22x4*t116 + s2x2m2x4*t116 - (t115 + t83*t86 + t82*t86 + t114 + t113 + t112 - (t75*t86 + t81*t86 - (s2*2.0*L_1*(t42 + t1 + L_2*m_3) + s2x2m3*t30 + s2x23*t30 + t111 + t110 + s2x2*0.0625*(t93 + 16.0*m_4*t11 + 16.0*m_3*t11 + 16.0*Lcog2*t1 + t94) + t108 + t109))))))))))), -(t123 + s2x234*t96 + s34*t90 + t118 + t74*t82 + s2x23*t39 + s3*t30 - (s2x3*0.0625*(t93 + t94) + t124 + t122 - (t121 + t120 - (t119 + t117 + t115 - (t114 + t113 - (t112 + t111 - (t110 + t109 - (t108 - (t56*t97 - (t51*t97 + t64*t97 - (t80*t97 + s2x2m34*t96 - (s2x23m4*t96 + s2x2m3m4*t96 + t74*t75 - (t74*t81 - (t74*t83 + s2x2m3*t39 - (s2x3m4*t91 - (s3m4*t90 + s2x34*t91 + t74*s2x3m2x4 + t74*s2x32x4)))))))))))))))), (c2m4*t98 - (t45*t100 - (s2m34*t99 + s2x22x4*t101 + s2x4*t104 - (t83*t104 + t81*t104 - (s2x3m4*t103 + s2x34*t103 - (t51*t103 + t80*t103 - (s2x2m34*t102 + s2x32x4*t106 + s2x2m2x34*t105 - (s2x3m2x4*t106 + s2x22x3m4*t105 + s2x22x34*t105 - (s2x2m2x3m4*t105 + t75*t104 + t82*t104 + t56*t103 + t64*t103 - (s2x23m4*t102 + s2x234*t102 - (s2x2m3m4*t102 - (s2x2m2x4*t101 + s3m4*t100 + s34*t100 - (t48*t100 + s2m3m4*t99 - (s23m4*t99 + s234*t99 + c24*t98 + Lcog4*s2x22x32x4 + Lcog4*s2x2m2x32x4 - (Lcog4*s2x22x3m2x4 + Lcog4*s2x2m2x3m2x4)))))))))))))))*0.0625*t3, -(s2*(t130 - (t129 + t128 + t127 + t84 + t14 + t126))), c2*t133 + t138*s2*(t136 + t135 + t134 + t137), s3*(t40*2.0*t89 - (t5*s2*t139 - c4*2.0*t92)) - t140], [0.0, t141, -t142, -(s2x34*t87 + s34*t89 - (s2x3m4*t87 + s3m4*t89 - (s2x32x4*t86 + s2x3m2x4*t86 + s2x3*t125 + s3*t85))), -((s3m4*t102 + s34*t102 + s2x4*t106 + s2x3m4*t105 + s2x34*t105 + Lcog4*s2x32x4 - Lcog4*s2x3m2x4)*t138), t5*c3*t139], [-t141, 0.0, -t143, 0.0, -t133, t5*s2x4], [t142, t143, 0.0, t133, 0.0, 0.0]])
+    return np.array((t124 + t123 - (t122 + t121 - (t56*t91 + t51*t91 + t64*t91 + t80*t91 - (s2x234*t90 + t120 - (t45*t89 + t48*t89 - (c2m4*t92 + c24*t92 - (s2x2m34*t90 + s2x23m4*t90 - (s2x2m3m4*t90 + t119 - (t118 + t117 + s2x22x4*t116 + s2x2m2x4*t116 - (t115 + t83*t86 + t82*t86 + t114 + t113 + t112 - (t75*t86 + t81*t86 - (s2*2.0*L_1*(t42 + t1 + L_2*m_3) + s2x2m3*t30 + s2x23*t30 + t111 + t110 + s2x2*0.0625*(t93 + 16.0*m_4*t11 + 16.0*m_3*t11 + 16.0*Lcog2*t1 + t94) + t108 + t109))))))))))), -(t123 + s2x234*t96 + s34*t90 + t118 + t74*t82 + s2x23*t39 + s3*t30 - (s2x3*0.0625*(t93 + t94) + t124 + t122 - (t121 + t120 - (t119 + t117 + t115 - (t114 + t113 - (t112 + t111 - (t110 + t109 - (t108 - (t56*t97 - (t51*t97 + t64*t97 - (t80*t97 + s2x2m34*t96 - (s2x23m4*t96 + s2x2m3m4*t96 + t74*t75 - (t74*t81 - (t74*t83 + s2x2m3*t39 - (s2x3m4*t91 - (s3m4*t90 + s2x34*t91 + t74*s2x3m2x4 + t74*s2x32x4)))))))))))))))), (c2m4*t98 - (t45*t100 - (s2m34*t99 + s2x22x4*t101 + s2x4*t104 - (t83*t104 + t81*t104 - (s2x3m4*t103 + s2x34*t103 - (t51*t103 + t80*t103 - (s2x2m34*t102 + s2x32x4*t106 + s2x2m2x34*t105 - (s2x3m2x4*t106 + s2x22x3m4*t105 + s2x22x34*t105 - (s2x2m2x3m4*t105 + t75*t104 + t82*t104 + t56*t103 + t64*t103 - (s2x23m4*t102 + s2x234*t102 - (s2x2m3m4*t102 - (s2x2m2x4*t101 + s3m4*t100 + s34*t100 - (t48*t100 + s2m3m4*t99 - (s23m4*t99 + s234*t99 + c24*t98 + Lcog4*s2x22x32x4 + Lcog4*s2x2m2x32x4 - (Lcog4*s2x22x3m2x4 + Lcog4*s2x2m2x3m2x4)))))))))))))))*0.0625*t3, -(s2*(t130 - (t129 + t128 + t127 + t84 + t14 + t126))), c2*t133 + t138*s2*(t136 + t135 + t134 + t137), s3*(t40*2.0*t89 - (t5*s2*t139 - c4*2.0*t92)) - t140, 0.0, t141, -t142, -(s2x34*t87 + s34*t89 - (s2x3m4*t87 + s3m4*t89 - (s2x32x4*t86 + s2x3m2x4*t86 + s2x3*t125 + s3*t85))), -((s3m4*t102 + s34*t102 + s2x4*t106 + s2x3m4*t105 + s2x34*t105 + Lcog4*s2x32x4 - Lcog4*s2x3m2x4)*t138), t5*c3*t139, -t141, 0.0, -t143, 0.0, -t133, t5*s2x4, t142, t143, 0.0, t133, 0.0, 0.0,)).reshape(4, 6)
 
 
 def C(q, p):
@@ -768,7 +770,7 @@ def C(q, p):
     t61 = c4*t18 - L_3*t59
     t62 = s4*t18 - L_3*t60
     t63 = s3*(t1 + t5) + c3*t60
-    return np.array([[s2*(c3*t37 - s3*t40) - c2*(t41 - L_2*t42) + L_1*t42, s2*(c3*t50 - s3*t53) - c2*(t54 - L_2*t55) + L_1*t55, -(s2*(c3*t58 + s3*t61) + c2*(t62 - L_2*t63) - L_1*t63), s2*s3*t7 + c2*(t6 + L_2*t8) + L_1*t8], [Lcog2*(m_2*t19 + Lcog2*m_2*t10) + s3*t37 + c3*t40 + L_2*(t28 + t38), s3*t50 + c3*t53 + L_2*t51, -(s3*t58 - c3*t61 + L_2*t59), -(c3*t7 + L_2*t3)], [t41, t54, t62, -t6], [t37, t50, -t58, 0.0]])
+    return np.array((s2*(c3*t37 - s3*t40) - c2*(t41 - L_2*t42) + L_1*t42, s2*(c3*t50 - s3*t53) - c2*(t54 - L_2*t55) + L_1*t55, -(s2*(c3*t58 + s3*t61) + c2*(t62 - L_2*t63) - L_1*t63), s2*s3*t7 + c2*(t6 + L_2*t8) + L_1*t8, Lcog2*(m_2*t19 + Lcog2*m_2*t10) + s3*t37 + c3*t40 + L_2*(t28 + t38), s3*t50 + c3*t53 + L_2*t51, -(s3*t58 - c3*t61 + L_2*t59), -(c3*t7 + L_2*t3), t41, t54, t62, -t6, t37, t50, -t58, 0.0,)).reshape(4, 4)
 
 
 def coriolis_matrix(q, qd, p):
@@ -1032,7 +1034,7 @@ def coriolis_matrix(q, qd, p):
     t209 = qd1*t157
     t210 = qd1*t158
     t211 = qd1*t162 + qd2*t147
-    return np.array([[qd1*(s2*(c3*t182 - s3*t185) - c2*(t186 - L_2*t187) + L_1*t187) + 0.5*(qd4*t137 + qd2*t135 - qd3*t136), qd2*(s2*(c3*t195 - s3*t198) - c2*(t199 - L_2*t200) + L_1*t200) + 0.5*(qd4*t153 + qd1*t135 - qd3*t144), -(qd3*(s2*(c3*t203 + s3*t206) + c2*(t207 - L_2*t208) - L_1*t208) - 0.5*(qd4*t156 - (qd1*t136 + qd2*t144))), qd4*(s2*s3*t12 + c2*(t11 + L_2*t14) + L_1*t14) + 0.5*(qd3*t156 + qd1*t137 + qd2*t153)], [qd1*(Lcog2*(m_2*t164 + t1*t17) + s3*t182 + c3*t185 + L_2*(t173 + t183)) + 0.5*(qd3*t157 - qd4*t158), qd2*(s3*t195 + c3*t198 + L_2*t196) - 0.5*(qd3*t159 + qd4*t160), -(qd3*(s3*t203 - c3*t206 + L_2*t204) - 0.5*(qd4*t161 + t209 - qd2*t159)), -(qd4*(c3*t12 + L_2*t6) - 0.5*(qd3*t161 - (t210 + qd2*t160)))], [qd1*t186 - 0.5*(qd2*t157 + qd4*t162), qd2*t199 - 0.5*(t209 + qd4*t147), qd3*t207 + 0.5*qd4*t163, -(qd4*t11 + 0.5*(t211 - qd3*t163))], [qd1*t182 + 0.5*(qd2*t158 + qd3*t162), qd2*t195 + 0.5*(t210 + qd3*t147), -(qd3*t203 - 0.5*t211), 0.0]])
+    return np.array((qd1*(s2*(c3*t182 - s3*t185) - c2*(t186 - L_2*t187) + L_1*t187) + 0.5*(qd4*t137 + qd2*t135 - qd3*t136), qd2*(s2*(c3*t195 - s3*t198) - c2*(t199 - L_2*t200) + L_1*t200) + 0.5*(qd4*t153 + qd1*t135 - qd3*t144), -(qd3*(s2*(c3*t203 + s3*t206) + c2*(t207 - L_2*t208) - L_1*t208) - 0.5*(qd4*t156 - (qd1*t136 + qd2*t144))), qd4*(s2*s3*t12 + c2*(t11 + L_2*t14) + L_1*t14) + 0.5*(qd3*t156 + qd1*t137 + qd2*t153), qd1*(Lcog2*(m_2*t164 + t1*t17) + s3*t182 + c3*t185 + L_2*(t173 + t183)) + 0.5*(qd3*t157 - qd4*t158), qd2*(s3*t195 + c3*t198 + L_2*t196) - 0.5*(qd3*t159 + qd4*t160), -(qd3*(s3*t203 - c3*t206 + L_2*t204) - 0.5*(qd4*t161 + t209 - qd2*t159)), -(qd4*(c3*t12 + L_2*t6) - 0.5*(qd3*t161 - (t210 + qd2*t160))), qd1*t186 - 0.5*(qd2*t157 + qd4*t162), qd2*t199 - 0.5*(t209 + qd4*t147), qd3*t207 + 0.5*qd4*t163, -(qd4*t11 + 0.5*(t211 - qd3*t163)), qd1*t182 + 0.5*(qd2*t158 + qd3*t162), qd2*t195 + 0.5*(t210 + qd3*t147), -(qd3*t203 - 0.5*t211), 0.0,)).reshape(4, 4)
 
 
 def kinetic_energy(q, qd, p):
@@ -1190,7 +1192,7 @@ def regressor(q, qd, qdd, k, g):
     t62 = t61 - c4*t28
     t63 = t59 - s4*t19
     t64 = t61 + c4*t19
-    return np.array([[0.0, t1, 0.0, qdd1, L_1*t32, c2*t32 - t23*L_1, -(t44 + c2*t22), t44 - c2*t5, -(c2*L_2*t45 + L_1*t45), -(s2*s3*t35 - c2*(t38 + L_2*t46) - L_1*t46), -(s2*(t47 - s3*t24) + c2*t11), s2*(t47 + s3*t12) - c2*t25, -(s2*s3*t51 + c2*(t52 + L_2*t53) + L_1*t53), -(s2*(c3*t43 - s3*t56) - c2*(t57 + L_2*t58) - L_1*t58), -(s2*(c3*t18 - s3*t62) + c2*t60), s2*(c3*t29 - s3*t64) + c2*t63], [0.0, 0.0, 0.0, 0.0, 0.0, t33, t6, qdd2, L_2*t35, c3*t35 - t27*L_2, -(t48 + c3*t24), t48 - c3*t12, c3*t51 + L_2*t49, -(s3*t43 + c3*t56 + L_2*t54), -(s3*t18 + c3*t62), s3*t29 + c3*t64], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t38, t11, t25, t52, -t57, t60, -t63], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t43, -t18, t29]])
+    return np.array((0.0, t1, 0.0, qdd1, L_1*t32, c2*t32 - t23*L_1, -(t44 + c2*t22), t44 - c2*t5, -(c2*L_2*t45 + L_1*t45), -(s2*s3*t35 - c2*(t38 + L_2*t46) - L_1*t46), -(s2*(t47 - s3*t24) + c2*t11), s2*(t47 + s3*t12) - c2*t25, -(s2*s3*t51 + c2*(t52 + L_2*t53) + L_1*t53), -(s2*(c3*t43 - s3*t56) - c2*(t57 + L_2*t58) - L_1*t58), -(s2*(c3*t18 - s3*t62) + c2*t60), s2*(c3*t29 - s3*t64) + c2*t63, 0.0, 0.0, 0.0, 0.0, 0.0, t33, t6, qdd2, L_2*t35, c3*t35 - t27*L_2, -(t48 + c3*t24), t48 - c3*t12, c3*t51 + L_2*t49, -(s3*t43 + c3*t56 + L_2*t54), -(s3*t18 + c3*t62), s3*t29 + c3*t64, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t38, t11, t25, t52, -t57, t60, -t63, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t43, -t18, t29,)).reshape(4, 16)
 
 
 def standard_parameters(p):
@@ -1206,7 +1208,7 @@ def standard_parameters(p):
     t6 = Lcog2*t2
     t7 = Lcog3*t3
     t8 = Lcog4*t4
-    return np.array([m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8])
+    return np.array((m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8,))
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -1280,7 +1282,7 @@ def base_regressor(q, qd, qdd, k, g):
     t52 = t51 - c4*t28
     t53 = t49 - s4*t19
     t54 = t51 + c4*t19
-    return np.array([[t1, qdd1, c2*t32 - t23*L_1, -(t40 + c2*t22), t40 - c2*t5, -(s2*s3*t35 - c2*(t37 + L_2*t41) - L_1*t41), -(s2*(t42 - s3*t24) + c2*t11), s2*(t42 + s3*t12) - c2*t25, -(s2*(c3*t39 - s3*t46) - c2*(t47 + L_2*t48) - L_1*t48), -(s2*(c3*t18 - s3*t52) + c2*t50), s2*(c3*t29 - s3*t54) + c2*t53], [0.0, 0.0, t33, t6, qdd2, c3*t35 - t27*L_2, -(t43 + c3*t24), t43 - c3*t12, -(s3*t39 + c3*t46 + L_2*t44), -(s3*t18 + c3*t52), s3*t29 + c3*t54], [0.0, 0.0, 0.0, 0.0, 0.0, -t37, t11, t25, -t47, t50, -t53], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t39, -t18, t29]])
+    return np.array((t1, qdd1, c2*t32 - t23*L_1, -(t40 + c2*t22), t40 - c2*t5, -(s2*s3*t35 - c2*(t37 + L_2*t41) - L_1*t41), -(s2*(t42 - s3*t24) + c2*t11), s2*(t42 + s3*t12) - c2*t25, -(s2*(c3*t39 - s3*t46) - c2*(t47 + L_2*t48) - L_1*t48), -(s2*(c3*t18 - s3*t52) + c2*t50), s2*(c3*t29 - s3*t54) + c2*t53, 0.0, 0.0, t33, t6, qdd2, c3*t35 - t27*L_2, -(t43 + c3*t24), t43 - c3*t12, -(s3*t39 + c3*t46 + L_2*t44), -(s3*t18 + c3*t52), s3*t29 + c3*t54, 0.0, 0.0, 0.0, 0.0, 0.0, -t37, t11, t25, -t47, t50, -t53, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t39, -t18, t29,)).reshape(4, 11)
 
 
 def base_parameters(p):
@@ -1297,7 +1299,7 @@ def base_parameters(p):
     t7 = L_2*L_2
     t8 = m_4*t7 + Lcog2*t2 + m_3*t7
     t9 = Lcog3*t3 + m_4*L_3*L_3
-    return np.array([L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t6 + m_3*t6 + Lcog1*t1 + m_2*t6, L_2*m_4 + t2 + L_2*m_3, t8, t8, t3 + L_3*m_4, t9, t9, t4, t5, t5])
+    return np.array((L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t6 + m_3*t6 + Lcog1*t1 + m_2*t6, L_2*m_4 + t2 + L_2*m_3, t8, t8, t3 + L_3*m_4, t9, t9, t4, t5, t5,))
 
 
 def floor_base_regressor(q, qd, qdd, k, g):
@@ -1370,7 +1372,7 @@ def floor_base_regressor(q, qd, qdd, k, g):
     t51 = t50 - c4*t27
     t52 = t48 - s4*t18
     t53 = t50 + c4*t18
-    return np.array([[qdd1, c2*t31 - t22*L_1, -(t39 + c2*t21), t39 - c2*t4, -(s2*s3*t34 - c2*(t36 + L_2*t40) - L_1*t40), -(s2*(t41 - s3*t23) + c2*t10), s2*(t41 + s3*t11) - c2*t24, -(s2*(c3*t38 - s3*t45) - c2*(t46 + L_2*t47) - L_1*t47), -(s2*(c3*t17 - s3*t51) + c2*t49), s2*(c3*t28 - s3*t53) + c2*t52], [0.0, t32, t5, qdd2, c3*t34 - t26*L_2, -(t42 + c3*t23), t42 - c3*t11, -(s3*t38 + c3*t45 + L_2*t43), -(s3*t17 + c3*t51), s3*t28 + c3*t53], [0.0, 0.0, 0.0, 0.0, -t36, t10, t24, -t46, t49, -t52], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t38, -t17, t28]])
+    return np.array((qdd1, c2*t31 - t22*L_1, -(t39 + c2*t21), t39 - c2*t4, -(s2*s3*t34 - c2*(t36 + L_2*t40) - L_1*t40), -(s2*(t41 - s3*t23) + c2*t10), s2*(t41 + s3*t11) - c2*t24, -(s2*(c3*t38 - s3*t45) - c2*(t46 + L_2*t47) - L_1*t47), -(s2*(c3*t17 - s3*t51) + c2*t49), s2*(c3*t28 - s3*t53) + c2*t52, 0.0, t32, t5, qdd2, c3*t34 - t26*L_2, -(t42 + c3*t23), t42 - c3*t11, -(s3*t38 + c3*t45 + L_2*t43), -(s3*t17 + c3*t51), s3*t28 + c3*t53, 0.0, 0.0, 0.0, 0.0, -t36, t10, t24, -t46, t49, -t52, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t38, -t17, t28,)).reshape(4, 10)
 
 
 def floor_base_parameters(p):
@@ -1386,7 +1388,7 @@ def floor_base_parameters(p):
     t6 = L_2*L_2
     t7 = m_4*t6 + Lcog2*t1 + m_3*t6
     t8 = Lcog3*t2 + m_4*L_3*L_3
-    return np.array([m_4*t5 + m_3*t5 + Lcog1*Lcog1*m_1 + m_2*t5, L_2*m_4 + t1 + L_2*m_3, t7, t7, t2 + L_3*m_4, t8, t8, t3, t4, t4])
+    return np.array((m_4*t5 + m_3*t5 + Lcog1*Lcog1*m_1 + m_2*t5, L_2*m_4 + t1 + L_2*m_3, t7, t7, t2 + L_3*m_4, t8, t8, t3, t4, t4,))
 
 
 def mass_matrix_many(q, p):

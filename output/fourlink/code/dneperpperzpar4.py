@@ -121,6 +121,8 @@ def _parameters(p, names=None, label="p", harmless=ZEROED):
     motion; k may be given all of p); a name fixed by the spec's values (VALUES), unknown, or ZEROED where
     it would count (pi and V read those as 0) is an error, not a value silently unused."""
     names = PARAMETERS if names is None else names
+    if type(p) in (list, tuple) or (type(p) is np.ndarray and p.dtype.names is None):  # the common case first
+        return _vector(p, len(names), label)
     if type(p) is np.void or (type(p) is np.ndarray and p.dtype.names):
         p = {name: p[name] for name in p.dtype.names}
     if type(p) is not np.ndarray and hasattr(p, "keys"):  # a dict, any Mapping, a pandas Series
@@ -219,7 +221,7 @@ def mass_matrix(q, p):
     t34 = t18 + s3*t7
     t35 = -(L_2*(t17 - c3*t7))
     t36 = s2*t33 - c2*L_2*t34 - L_1*t34
-    return np.array([[Lcog1*Lcog1*m_1 + t28 + s2*s2*(t16 - t28) - t26*(t30 + t30) + L_1*(t29 + t29 + L_1*(m_2 + t13)), t31, t32, t36], [t31, t4 + t9 - t23 + t25, t27, t35], [t32, t27, t16, t33], [t36, t35, t33, t6]])
+    return np.array((Lcog1*Lcog1*m_1 + t28 + s2*s2*(t16 - t28) - t26*(t30 + t30) + L_1*(t29 + t29 + L_1*(m_2 + t13)), t31, t32, t36, t31, t4 + t9 - t23 + t25, t27, t35, t32, t27, t16, t33, t36, t35, t33, t6,)).reshape(4, 4)
 
 
 def gravity(q, p, g):
@@ -257,7 +259,7 @@ def gravity(q, p, g):
     t18 = Lcog3*m_3*t3 + c4*t12 + L_3*t11
     t19 = Lcog3*t8 + t13 + L_3*t14
     t20 = c3*t16 - s3*t17
-    return np.array([Lcog1*m_1*t2 + s2*t19 + c2*(Lcog2*t5 + s3*t15 - c3*t18 + L_2*t20) + L_1*(t5 + t20), Lcog2*m_2*t4 - (c3*t15 + s3*t18 - L_2*(s3*t16 + c3*t17)), t19, t13])
+    return np.array((Lcog1*m_1*t2 + s2*t19 + c2*(Lcog2*t5 + s3*t15 - c3*t18 + L_2*t20) + L_1*(t5 + t20), Lcog2*m_2*t4 - (c3*t15 + s3*t18 - L_2*(s3*t16 + c3*t17)), t19, t13,))
 
 
 def velocity_terms(q, qd, p):
@@ -315,7 +317,7 @@ def velocity_terms(q, qd, p):
     t40 = Lcog3*(m_3*t14 - t2*t24) + c4*t34 + L_3*t33
     t41 = Lcog3*t25 + t35 - L_3*t36
     t42 = c3*t38 + s3*t39
-    return np.array([s2*t41 - c2*(Lcog2*t12 + s3*t37 - c3*t40 + L_2*t42) - L_1*(t12 + t42), Lcog2*(m_2*t5 + t1*t10) + c3*t37 + s3*t40 - L_2*(s3*t38 - c3*t39), t41, t35])
+    return np.array((s2*t41 - c2*(Lcog2*t12 + s3*t37 - c3*t40 + L_2*t42) - L_1*(t12 + t42), Lcog2*(m_2*t5 + t1*t10) + c3*t37 + s3*t40 - L_2*(s3*t38 - c3*t39), t41, t35,))
 
 
 def inverse_dynamics(q, qd, qdd, p, g):
@@ -380,7 +382,7 @@ def inverse_dynamics(q, qd, qdd, p, g):
     t43 = Lcog3*(m_3*t22 + t2*t30) + c4*t37 + L_3*t36
     t44 = Lcog3*t31 + t38 - L_3*t39
     t45 = c3*t41 + s3*t42
-    return np.array([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + s2*t44 + c2*(Lcog2*t21 - (s3*t40 - c3*t43 + L_2*t45)) + L_1*(t21 - t45), Lcog2*(m_2*t17 + t1*t19) + c3*t40 + s3*t43 - L_2*(s3*t41 - c3*t42), t44, t38])
+    return np.array((Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + s2*t44 + c2*(Lcog2*t21 - (s3*t40 - c3*t43 + L_2*t45)) + L_1*(t21 - t45), Lcog2*(m_2*t17 + t1*t19) + c3*t40 + s3*t43 - L_2*(s3*t41 - c3*t42), t44, t38,))
 
 
 def forward_dynamics(q, qd, tau, p, g):
@@ -500,7 +502,7 @@ def forward_dynamics(q, qd, tau, p, g):
     t90 = t86*t86*(tau4 - t66 - (t84*t89 + t77*t87 - t81*t88))
     t91 = t83*(t89 - t84*t90)
     t92 = t79*(t88 - (t80*t91 - t81*t90))
-    return np.array([t74*(t87 - (t77*t90 + t75*t92 + t76*t91)), t92, t91, t90])
+    return np.array((t74*(t87 - (t77*t90 + t75*t92 + t76*t91)), t92, t91, t90,))
 
 
 def B(q, p):
@@ -608,7 +610,7 @@ def B(q, p):
     t69 = c2*(t64 + t63 + t61 + t10 + t60) + s2*(t3*s34 + s3*t27)*t48
     t70 = t67*s2*s34
     t71 = c2*c4
-    return np.array([[-(t59 + s2x234*t42 - (s2x2m3m4*t42 + t58 - (t57 + t56 - (s2x2m4*t46 + s2x24*t46 - (t55 + t54 + s2*2.0*L_1*(t32 + t1 + L_2*m_3) + s2x23*t29 + t53 - (s2x2m3*t29 + t52 + s2x2*0.25*(t44 - (4.0*m_4*t11 + 4.0*m_3*t11 + 4.0*Lcog2*t1 - (t21 + 2.0*t5))) - (t50 + t51))))))), -(s2x234*t45 + t58 + s2x23*t30 + t52 + s2x3*0.25*(t21 + t44) + t59 + t57 - (t56 + t55 - (t54 + t53 + t51 - (t50 - (s2x34*t40 + s2x32x4*0.5*t5 + s2x2m3*t30 + s2x2m3m4*t45))))), -((s4*6.0*L_3 + s234*t47 + s2x32x4*2.0*Lcog4 + s2x34*2.0*L_3 + s2x234*t48 + s2x2m3m4*t48 + s2m3m4*t47 - (L_3*s2x24 - (Lcog4*s2x22x32x4 - (Lcog4*s2x2m2x3m2x4 - (L_3*s2x22x34 + L_3*s2x2m4 - L_3*s2x2m2x3m4)))))*0.25*t3), -(c2*(t64 - (t63 - (t61 - (t10 - t60))))), -(t3*c2*(t66 - (t38 - t65))), -(t68 + c34*2.0*t41 + c2*c34*t67)], [0.0, -t69, -(t3*c2*(t37 + t66 + Lcog4 + t65) + t70), s2x34*t62 + s2x3*t39 + t5*s2x32x4, -(t3*(L_3*s4 - (L_3*s2x34 + Lcog4*s2x32x4))), -(s34*t67)], [t69, 0.0, -(t40*(t43 + t71 + t43 - t71)), 0.0, 0.0, -(s4*t62)], [t70 + t3*c2*(t66 + t38 + t65), t68, 0.0, 0.0, 0.0, 0.0]])
+    return np.array((-(t59 + s2x234*t42 - (s2x2m3m4*t42 + t58 - (t57 + t56 - (s2x2m4*t46 + s2x24*t46 - (t55 + t54 + s2*2.0*L_1*(t32 + t1 + L_2*m_3) + s2x23*t29 + t53 - (s2x2m3*t29 + t52 + s2x2*0.25*(t44 - (4.0*m_4*t11 + 4.0*m_3*t11 + 4.0*Lcog2*t1 - (t21 + 2.0*t5))) - (t50 + t51))))))), -(s2x234*t45 + t58 + s2x23*t30 + t52 + s2x3*0.25*(t21 + t44) + t59 + t57 - (t56 + t55 - (t54 + t53 + t51 - (t50 - (s2x34*t40 + s2x32x4*0.5*t5 + s2x2m3*t30 + s2x2m3m4*t45))))), -((s4*6.0*L_3 + s234*t47 + s2x32x4*2.0*Lcog4 + s2x34*2.0*L_3 + s2x234*t48 + s2x2m3m4*t48 + s2m3m4*t47 - (L_3*s2x24 - (Lcog4*s2x22x32x4 - (Lcog4*s2x2m2x3m2x4 - (L_3*s2x22x34 + L_3*s2x2m4 - L_3*s2x2m2x3m4)))))*0.25*t3), -(c2*(t64 - (t63 - (t61 - (t10 - t60))))), -(t3*c2*(t66 - (t38 - t65))), -(t68 + c34*2.0*t41 + c2*c34*t67), 0.0, -t69, -(t3*c2*(t37 + t66 + Lcog4 + t65) + t70), s2x34*t62 + s2x3*t39 + t5*s2x32x4, -(t3*(L_3*s4 - (L_3*s2x34 + Lcog4*s2x32x4))), -(s34*t67), t69, 0.0, -(t40*(t43 + t71 + t43 - t71)), 0.0, 0.0, -(s4*t62), t70 + t3*c2*(t66 + t38 + t65), t68, 0.0, 0.0, 0.0, 0.0,)).reshape(4, 6)
 
 
 def C(q, p):
@@ -683,7 +685,7 @@ def C(q, p):
     t57 = t55 - L_3*t56
     t58 = t1 + c4*t54 + s4*t53
     t59 = c3*t58 - s3*t56
-    return np.array([[s2*t38 - c2*(s3*t34 - c3*t37 - L_2*t39) + L_1*t39, -(s2*t51 + c2*(s3*t47 - c3*t50 + L_2*t52) + L_1*t52), s2*t57 - c2*L_2*t59 - L_1*t59, -(s2*t5 - c2*L_2*t10 - L_1*t10)], [Lcog2*(m_2*t15 + Lcog2*m_2*t9) + c3*t34 + s3*t37 + L_2*(s3*t35 + c3*t36), c3*t47 + s3*t50 - L_2*(s3*t48 + c3*t49), -(L_2*(s3*t58 + c3*t56)), -(L_2*(c3*t4 + s3*t3))], [t38, -t51, t57, -t5], [t32, -t45, t55, 0.0]])
+    return np.array((s2*t38 - c2*(s3*t34 - c3*t37 - L_2*t39) + L_1*t39, -(s2*t51 + c2*(s3*t47 - c3*t50 + L_2*t52) + L_1*t52), s2*t57 - c2*L_2*t59 - L_1*t59, -(s2*t5 - c2*L_2*t10 - L_1*t10), Lcog2*(m_2*t15 + Lcog2*m_2*t9) + c3*t34 + s3*t37 + L_2*(s3*t35 + c3*t36), c3*t47 + s3*t50 - L_2*(s3*t48 + c3*t49), -(L_2*(s3*t58 + c3*t56)), -(L_2*(c3*t4 + s3*t3)), t38, -t51, t57, -t5, t32, -t45, t55, 0.0,)).reshape(4, 4)
 
 
 def coriolis_matrix(q, qd, p):
@@ -860,7 +862,7 @@ def coriolis_matrix(q, qd, p):
     t137 = t2 + c4*t133 + s4*t132
     t138 = c3*t137 - s3*t135
     t139 = qd1*t84
-    return np.array([[qd1*(s2*t117 - c2*(s3*t113 - c3*t116 - L_2*t118) + L_1*t118) - 0.5*(qd4*t71 + qd2*t69 + qd3*t70), -(qd2*(s2*t130 + c2*(s3*t126 - c3*t129 + L_2*t131) + L_1*t131) + 0.5*(qd4*t80 + qd1*t69 + qd3*t77)), qd3*(s2*t136 - c2*L_2*t138 - L_1*t138) - 0.5*(qd4*t83 + qd1*t70 + qd2*t77), -(qd4*(s2*t9 - c2*L_2*t14 - L_1*t14) + 0.5*(qd3*t83 + qd1*t71 + qd2*t80))], [qd1*(Lcog2*(m_2*t94 + t1*t13) + c3*t113 + s3*t116 + L_2*(s3*t114 + c3*t115)) - 0.5*(qd3*t84 + qd4*t86), qd2*(c3*t126 + s3*t129 - L_2*(s3*t127 + c3*t128)) + 0.5*(qd3*t87 - qd4*t88), -(qd3*L_2*(s3*t137 + c3*t135) + 0.5*(qd4*t89 + t139 - qd2*t87)), -(qd4*L_2*(c3*t7 + s3*t6) + 0.5*(qd3*t89 + qd1*t86 + qd2*t88))], [qd1*t117 + 0.5*(qd2*t84 - qd4*t91), -(qd2*t130 - 0.5*t139), qd3*t136 - 0.5*qd4*t92, -(qd4*t9 + 0.5*(qd1*t91 + qd3*t92))], [qd1*t111 + 0.5*(qd2*t93 + qd3*t82), -(qd2*t124 - 0.5*qd1*t93), qd3*t134 + 0.5*qd1*t82, 0.0]])
+    return np.array((qd1*(s2*t117 - c2*(s3*t113 - c3*t116 - L_2*t118) + L_1*t118) - 0.5*(qd4*t71 + qd2*t69 + qd3*t70), -(qd2*(s2*t130 + c2*(s3*t126 - c3*t129 + L_2*t131) + L_1*t131) + 0.5*(qd4*t80 + qd1*t69 + qd3*t77)), qd3*(s2*t136 - c2*L_2*t138 - L_1*t138) - 0.5*(qd4*t83 + qd1*t70 + qd2*t77), -(qd4*(s2*t9 - c2*L_2*t14 - L_1*t14) + 0.5*(qd3*t83 + qd1*t71 + qd2*t80)), qd1*(Lcog2*(m_2*t94 + t1*t13) + c3*t113 + s3*t116 + L_2*(s3*t114 + c3*t115)) - 0.5*(qd3*t84 + qd4*t86), qd2*(c3*t126 + s3*t129 - L_2*(s3*t127 + c3*t128)) + 0.5*(qd3*t87 - qd4*t88), -(qd3*L_2*(s3*t137 + c3*t135) + 0.5*(qd4*t89 + t139 - qd2*t87)), -(qd4*L_2*(c3*t7 + s3*t6) + 0.5*(qd3*t89 + qd1*t86 + qd2*t88)), qd1*t117 + 0.5*(qd2*t84 - qd4*t91), -(qd2*t130 - 0.5*t139), qd3*t136 - 0.5*qd4*t92, -(qd4*t9 + 0.5*(qd1*t91 + qd3*t92)), qd1*t111 + 0.5*(qd2*t93 + qd3*t82), -(qd2*t124 - 0.5*qd1*t93), qd3*t134 + 0.5*qd1*t82, 0.0,)).reshape(4, 4)
 
 
 def kinetic_energy(q, qd, p):
@@ -1020,7 +1022,7 @@ def regressor(q, qd, qdd, k, g):
     t62 = t61 - c4*t27
     t63 = t59 - s4*t20
     t64 = t61 + c4*t20
-    return np.array([[0.0, t1, 0.0, qdd1, L_1*t31, c2*t31 - t23*L_1, -(t43 + c2*t22), t43 - c2*t5, c2*L_2*t44 + L_1*t44, s2*t37 - c2*(c3*t33 + L_2*t45) - L_1*t45, -(s2*t11 + c2*(t47 - c3*t24)), s2*t25 + c2*(t47 + c3*t12), s2*t51 - c2*(c3*t50 - L_2*t52) + L_1*t52, s2*t57 + c2*(s3*t55 - c3*t56 - L_2*t58) - L_1*t58, -(s2*t18 + c2*(s3*t60 + c3*t62)), s2*t28 + c2*(s3*t63 + c3*t64)], [0.0, 0.0, 0.0, 0.0, 0.0, t32, t6, qdd2, L_2*(s3*t36 + c3*t37), -(s3*t33 + L_2*(s3*t10 + c3*t26)), t46 + s3*t24, -(t46 - s3*t12), -(s3*t50 - L_2*(s3*t48 + c3*t49)), -(c3*t55 + s3*t56 + L_2*(s3*t53 + c3*t54)), c3*t60 - s3*t62, -(c3*t63 - s3*t64)], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t37, -t11, t25, t51, t57, t19, t28], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t42, t19, t28]])
+    return np.array((0.0, t1, 0.0, qdd1, L_1*t31, c2*t31 - t23*L_1, -(t43 + c2*t22), t43 - c2*t5, c2*L_2*t44 + L_1*t44, s2*t37 - c2*(c3*t33 + L_2*t45) - L_1*t45, -(s2*t11 + c2*(t47 - c3*t24)), s2*t25 + c2*(t47 + c3*t12), s2*t51 - c2*(c3*t50 - L_2*t52) + L_1*t52, s2*t57 + c2*(s3*t55 - c3*t56 - L_2*t58) - L_1*t58, -(s2*t18 + c2*(s3*t60 + c3*t62)), s2*t28 + c2*(s3*t63 + c3*t64), 0.0, 0.0, 0.0, 0.0, 0.0, t32, t6, qdd2, L_2*(s3*t36 + c3*t37), -(s3*t33 + L_2*(s3*t10 + c3*t26)), t46 + s3*t24, -(t46 - s3*t12), -(s3*t50 - L_2*(s3*t48 + c3*t49)), -(c3*t55 + s3*t56 + L_2*(s3*t53 + c3*t54)), c3*t60 - s3*t62, -(c3*t63 - s3*t64), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t37, -t11, t25, t51, t57, t19, t28, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t42, t19, t28,)).reshape(4, 16)
 
 
 def standard_parameters(p):
@@ -1036,7 +1038,7 @@ def standard_parameters(p):
     t6 = Lcog2*t2
     t7 = Lcog3*t3
     t8 = Lcog4*t4
-    return np.array([m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8])
+    return np.array((m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8,))
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -1110,7 +1112,7 @@ def base_regressor(q, qd, qdd, k, g):
     t52 = t51 - c4*t27
     t53 = t49 - s4*t20
     t54 = t51 + c4*t20
-    return np.array([[t1, qdd1, c2*t31 - t23*L_1, -(t39 + c2*t22), t39 - c2*t5, s2*t36 - c2*(c3*t33 + L_2*t40) - L_1*t40, -(s2*t11 + c2*(t42 - c3*t24)), s2*t25 + c2*(t42 + c3*t12), s2*t47 + c2*(s3*t45 - c3*t46 - L_2*t48) - L_1*t48, -(s2*t18 + c2*(s3*t50 + c3*t52)), s2*t28 + c2*(s3*t53 + c3*t54)], [0.0, 0.0, t32, t6, qdd2, -(s3*t33 + L_2*(s3*t10 + c3*t26)), t41 + s3*t24, -(t41 - s3*t12), -(c3*t45 + s3*t46 + L_2*(s3*t43 + c3*t44)), c3*t50 - s3*t52, -(c3*t53 - s3*t54)], [0.0, 0.0, 0.0, 0.0, 0.0, t36, -t11, t25, t47, t19, t28], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t38, t19, t28]])
+    return np.array((t1, qdd1, c2*t31 - t23*L_1, -(t39 + c2*t22), t39 - c2*t5, s2*t36 - c2*(c3*t33 + L_2*t40) - L_1*t40, -(s2*t11 + c2*(t42 - c3*t24)), s2*t25 + c2*(t42 + c3*t12), s2*t47 + c2*(s3*t45 - c3*t46 - L_2*t48) - L_1*t48, -(s2*t18 + c2*(s3*t50 + c3*t52)), s2*t28 + c2*(s3*t53 + c3*t54), 0.0, 0.0, t32, t6, qdd2, -(s3*t33 + L_2*(s3*t10 + c3*t26)), t41 + s3*t24, -(t41 - s3*t12), -(c3*t45 + s3*t46 + L_2*(s3*t43 + c3*t44)), c3*t50 - s3*t52, -(c3*t53 - s3*t54), 0.0, 0.0, 0.0, 0.0, 0.0, t36, -t11, t25, t47, t19, t28, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t38, t19, t28,)).reshape(4, 11)
 
 
 def base_parameters(p):
@@ -1127,7 +1129,7 @@ def base_parameters(p):
     t7 = L_2*L_2
     t8 = m_4*t7 + Lcog2*t2 + m_3*t7
     t9 = Lcog3*t3 + m_4*L_3*L_3
-    return np.array([L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t6 + m_3*t6 + Lcog1*t1 + m_2*t6, L_2*m_4 + t2 + L_2*m_3, t8, t8, t3 + L_3*m_4, t9, t9, t4, t5, t5])
+    return np.array((L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t6 + m_3*t6 + Lcog1*t1 + m_2*t6, L_2*m_4 + t2 + L_2*m_3, t8, t8, t3 + L_3*m_4, t9, t9, t4, t5, t5,))
 
 
 def floor_base_regressor(q, qd, qdd, k, g):
@@ -1200,7 +1202,7 @@ def floor_base_regressor(q, qd, qdd, k, g):
     t51 = t50 - c4*t26
     t52 = t48 - s4*t19
     t53 = t50 + c4*t19
-    return np.array([[qdd1, c2*t30 - t22*L_1, -(t38 + c2*t21), t38 - c2*t4, s2*t35 - c2*(c3*t32 + L_2*t39) - L_1*t39, -(s2*t10 + c2*(t41 - c3*t23)), s2*t24 + c2*(t41 + c3*t11), s2*t46 + c2*(s3*t44 - c3*t45 - L_2*t47) - L_1*t47, -(s2*t17 + c2*(s3*t49 + c3*t51)), s2*t27 + c2*(s3*t52 + c3*t53)], [0.0, t31, t5, qdd2, -(s3*t32 + L_2*(s3*t9 + c3*t25)), t40 + s3*t23, -(t40 - s3*t11), -(c3*t44 + s3*t45 + L_2*(s3*t42 + c3*t43)), c3*t49 - s3*t51, -(c3*t52 - s3*t53)], [0.0, 0.0, 0.0, 0.0, t35, -t10, t24, t46, t18, t27], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t37, t18, t27]])
+    return np.array((qdd1, c2*t30 - t22*L_1, -(t38 + c2*t21), t38 - c2*t4, s2*t35 - c2*(c3*t32 + L_2*t39) - L_1*t39, -(s2*t10 + c2*(t41 - c3*t23)), s2*t24 + c2*(t41 + c3*t11), s2*t46 + c2*(s3*t44 - c3*t45 - L_2*t47) - L_1*t47, -(s2*t17 + c2*(s3*t49 + c3*t51)), s2*t27 + c2*(s3*t52 + c3*t53), 0.0, t31, t5, qdd2, -(s3*t32 + L_2*(s3*t9 + c3*t25)), t40 + s3*t23, -(t40 - s3*t11), -(c3*t44 + s3*t45 + L_2*(s3*t42 + c3*t43)), c3*t49 - s3*t51, -(c3*t52 - s3*t53), 0.0, 0.0, 0.0, 0.0, t35, -t10, t24, t46, t18, t27, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t37, t18, t27,)).reshape(4, 10)
 
 
 def floor_base_parameters(p):
@@ -1216,7 +1218,7 @@ def floor_base_parameters(p):
     t6 = L_2*L_2
     t7 = m_4*t6 + Lcog2*t1 + m_3*t6
     t8 = Lcog3*t2 + m_4*L_3*L_3
-    return np.array([m_4*t5 + m_3*t5 + Lcog1*Lcog1*m_1 + m_2*t5, L_2*m_4 + t1 + L_2*m_3, t7, t7, t2 + L_3*m_4, t8, t8, t3, t4, t4])
+    return np.array((m_4*t5 + m_3*t5 + Lcog1*Lcog1*m_1 + m_2*t5, L_2*m_4 + t1 + L_2*m_3, t7, t7, t2 + L_3*m_4, t8, t8, t3, t4, t4,))
 
 
 def mass_matrix_many(q, p):

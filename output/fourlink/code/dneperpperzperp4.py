@@ -121,6 +121,8 @@ def _parameters(p, names=None, label="p", harmless=ZEROED):
     motion; k may be given all of p); a name fixed by the spec's values (VALUES), unknown, or ZEROED where
     it would count (pi and V read those as 0) is an error, not a value silently unused."""
     names = PARAMETERS if names is None else names
+    if type(p) in (list, tuple) or (type(p) is np.ndarray and p.dtype.names is None):  # the common case first
+        return _vector(p, len(names), label)
     if type(p) is np.void or (type(p) is np.ndarray and p.dtype.names):
         p = {name: p[name] for name in p.dtype.names}
     if type(p) is not np.ndarray and hasattr(p, "keys"):  # a dict, any Mapping, a pandas Series
@@ -215,7 +217,7 @@ def mass_matrix(q, p):
     t30 = c3*t8
     t31 = -(s3*t29 + L_2*s3*t8)
     t32 = -(c2*(c3*t29 + L_2*t30) + L_1*t30)
-    return np.array([[Lcog1*Lcog1*m_1 + t24 + s2*s2*(t16 - t24) - t22*(t26 + t26) + L_1*(t25 + t25 + L_1*(m_2 + t13)), t27, t28, t32], [t27, t4 + t9 - t19 + t21, t23, t31], [t28, t23, t16, 0.0], [t32, t31, 0.0, t6]])
+    return np.array((Lcog1*Lcog1*m_1 + t24 + s2*s2*(t16 - t24) - t22*(t26 + t26) + L_1*(t25 + t25 + L_1*(m_2 + t13)), t27, t28, t32, t27, t4 + t9 - t19 + t21, t23, t31, t28, t23, t16, 0.0, t32, t31, 0.0, t6,)).reshape(4, 4)
 
 
 def gravity(q, p, g):
@@ -252,7 +254,7 @@ def gravity(q, p, g):
     t17 = Lcog3*m_3*t3 + t13 + L_3*(s4*t9 + c4*t10)
     t18 = Lcog3*t8 + c4*t12 + L_3*t11
     t19 = c3*t15 - s3*t16
-    return np.array([Lcog1*m_1*t2 + s2*t18 + c2*(Lcog2*t5 - (s3*t14 + c3*t17 - L_2*t19)) + L_1*(t5 + t19), Lcog2*m_2*t4 + c3*t14 - s3*t17 + L_2*(s3*t15 + c3*t16), t18, t13])
+    return np.array((Lcog1*m_1*t2 + s2*t18 + c2*(Lcog2*t5 - (s3*t14 + c3*t17 - L_2*t19)) + L_1*(t5 + t19), Lcog2*m_2*t4 + c3*t14 - s3*t17 + L_2*(s3*t15 + c3*t16), t18, t13,))
 
 
 def velocity_terms(q, qd, p):
@@ -309,7 +311,7 @@ def velocity_terms(q, qd, p):
     t39 = Lcog3*(m_3*t14 - t2*t24) + t35 + L_3*(s4*t31 + c4*t32)
     t40 = Lcog3*t25 + c4*t34 + L_3*t33
     t41 = c3*t37 + s3*t38
-    return np.array([s2*t40 - c2*(Lcog2*t12 + s3*t36 - c3*t39 + L_2*t41) - L_1*(t12 + t41), Lcog2*(m_2*t5 + t1*t10) + c3*t36 + s3*t39 - L_2*(s3*t37 - c3*t38), t40, -t35])
+    return np.array((s2*t40 - c2*(Lcog2*t12 + s3*t36 - c3*t39 + L_2*t41) - L_1*(t12 + t41), Lcog2*(m_2*t5 + t1*t10) + c3*t36 + s3*t39 - L_2*(s3*t37 - c3*t38), t40, -t35,))
 
 
 def inverse_dynamics(q, qd, qdd, p, g):
@@ -373,7 +375,7 @@ def inverse_dynamics(q, qd, qdd, p, g):
     t42 = Lcog3*(m_3*t22 + t2*t30) + t38 + L_3*(s4*t34 + c4*t35)
     t43 = Lcog3*t31 + c4*t37 + L_3*t36
     t44 = c3*t40 + s3*t41
-    return np.array([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + s2*t43 + c2*(Lcog2*t21 - (s3*t39 - c3*t42 + L_2*t44)) + L_1*(t21 - t44), Lcog2*(m_2*t17 + t1*t19) + c3*t39 + s3*t42 - L_2*(s3*t40 - c3*t41), t43, -t38])
+    return np.array((Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + s2*t43 + c2*(Lcog2*t21 - (s3*t39 - c3*t42 + L_2*t44)) + L_1*(t21 - t44), Lcog2*(m_2*t17 + t1*t19) + c3*t39 + s3*t42 - L_2*(s3*t40 - c3*t41), t43, -t38,))
 
 
 def forward_dynamics(q, qd, tau, p, g):
@@ -488,7 +490,7 @@ def forward_dynamics(q, qd, tau, p, g):
     t85 = t81*t81*(tau4 - t62 - (t79*t84 - (t72*t82 + t76*t83)))
     t86 = t78*(t84 - t79*t85)
     t87 = t74*(t83 - (t75*t86 - t76*t85))
-    return np.array([t69*(t82 + t72*t85 - (t70*t87 + t71*t86)), t87, t86, t85])
+    return np.array((t69*(t82 + t72*t85 - (t70*t87 + t71*t86)), t87, t86, t85,))
 
 
 def B(q, p):
@@ -682,7 +684,7 @@ def B(q, p):
     t142 = t3*t32*t139
     t143 = t140 + t3*t33*t138
     t144 = t3*c3*t138
-    return np.array([[-(t122 + t121 + t120 + t119 - (t53*t89 + t56*t89 - (s2x23m4*t94 + s2x234*t94 - (s2x2m3m4*t94 + t118 - (t117 + t116 - (t45*t90 - (c2m4*t91 - (s2x2m4*t89 + s2x24*t89 - (t63*t89 + t50*t89 - (s2x2m34*t94 + t115 - (t39*t90 - (c24*t91 + s2x22x4*t114 + s2x2m2x4*t114 - (t113 + t79*t83 + t59*t83 + t112 + t111 + t110 - (t62*t83 + t61*t83 - (s2*2.0*L_1*(t44 + t1 + L_2*m_3) + s2x23*t42 + t109 - (s2x2m3*t42 + t108 + s2x2*0.0625*(t92 - (16.0*m_4*t10 + 16.0*m_3*t10 + 16.0*Lcog2*t1 + t24 - t25)) - (s2x2m2x3*t106 + t107))))))))))))))))), -(t63*t96 + s2x23m4*t95 + s2x234*t95 + t115 + t118 + t60*t79 + s2x23*t43 + t108 + s2x3*0.0625*(t92 + t24 + t25) - (s2x2m2x3*0.0625*(t13 + t14 + t86) + t122 - (t121 + t120 - (t119 - (t117 + t116 - (t113 - (t112 + t111 - (t110 - (t109 + t107 + s2x3m4*t89 + s2x34*t89 + t60*s2x32x4 + t60*s2x3m2x4 + t53*t96 - (t56*t96 - (s2x2m3m4*t95 - (t50*t96 - (s2x2m34*t95 + t60*t62 - (t60*t61 - (s2x2m3*t43 - t59*t60))))))))))))))), (c4*16.0*L_2 + c2m4*t104 + c24*t104 - (t45*t103 + t39*t103 + s2m3m4*t97 - (s2m34*t97 + s23m4*t97 + s2x22x4*t98 - (t79*t100 + t61*t100 - (s2x3m4*t85 + s2x24*t85 - (t56*t85 + t63*t85 - (s2x2m34*t99 + s2x23m4*t99 - (s2x2m3m4*t99 - (s2x3m2x4*t102 + s2x22x3m4*t101 - (s2x32x4*t102 + s2x22x34*t101 + s2x2m2x34*t101 - (s2x2m2x3m4*t101 - (s2x4*t100 - (t62*t100 + t59*t100 - (s2x2m4*t85 + s2x34*t85 - (t53*t85 + t50*t85 - (s2x234*t99 + s2x2m2x4*t98 + s234*t97 + s4*24.0*L_3 + Lcog4*s2x22x32x4 + Lcog4*s2x2m2x32x4 - (Lcog4*s2x22x3m2x4 + Lcog4*s2x2m2x3m2x4)))))))))))))))))*0.0625*t3, c2*(t130 - (t128 + t127 + t126 + t125 + t124 - t131)), -(t137 - t3*t32*t138), s3*(t3*c2*t139 + s4*2.0*t91) - t140], [0.0, -t141, -(t137 + t142), s2x3m4*t88 + s2x34*t88 + s2x32x4*t83 + s2x3*t123 + s2x3m2x4*t83, (c4*t103 + s2x4*t102 + s2x34*t101 - (s2x3m4*t101 + s4*t85 - (Lcog4*s2x32x4 - Lcog4*s2x3m2x4)))*t136, -(t3*c3*t139)], [t141, 0.0, -t143, 0.0, t144, -(t3*t105)], [t142 - t136*c2*(t134 + t133 - (t132 + t135)), t143, 0.0, -t144, 0.0, 0.0]])
+    return np.array((-(t122 + t121 + t120 + t119 - (t53*t89 + t56*t89 - (s2x23m4*t94 + s2x234*t94 - (s2x2m3m4*t94 + t118 - (t117 + t116 - (t45*t90 - (c2m4*t91 - (s2x2m4*t89 + s2x24*t89 - (t63*t89 + t50*t89 - (s2x2m34*t94 + t115 - (t39*t90 - (c24*t91 + s2x22x4*t114 + s2x2m2x4*t114 - (t113 + t79*t83 + t59*t83 + t112 + t111 + t110 - (t62*t83 + t61*t83 - (s2*2.0*L_1*(t44 + t1 + L_2*m_3) + s2x23*t42 + t109 - (s2x2m3*t42 + t108 + s2x2*0.0625*(t92 - (16.0*m_4*t10 + 16.0*m_3*t10 + 16.0*Lcog2*t1 + t24 - t25)) - (s2x2m2x3*t106 + t107))))))))))))))))), -(t63*t96 + s2x23m4*t95 + s2x234*t95 + t115 + t118 + t60*t79 + s2x23*t43 + t108 + s2x3*0.0625*(t92 + t24 + t25) - (s2x2m2x3*0.0625*(t13 + t14 + t86) + t122 - (t121 + t120 - (t119 - (t117 + t116 - (t113 - (t112 + t111 - (t110 - (t109 + t107 + s2x3m4*t89 + s2x34*t89 + t60*s2x32x4 + t60*s2x3m2x4 + t53*t96 - (t56*t96 - (s2x2m3m4*t95 - (t50*t96 - (s2x2m34*t95 + t60*t62 - (t60*t61 - (s2x2m3*t43 - t59*t60))))))))))))))), (c4*16.0*L_2 + c2m4*t104 + c24*t104 - (t45*t103 + t39*t103 + s2m3m4*t97 - (s2m34*t97 + s23m4*t97 + s2x22x4*t98 - (t79*t100 + t61*t100 - (s2x3m4*t85 + s2x24*t85 - (t56*t85 + t63*t85 - (s2x2m34*t99 + s2x23m4*t99 - (s2x2m3m4*t99 - (s2x3m2x4*t102 + s2x22x3m4*t101 - (s2x32x4*t102 + s2x22x34*t101 + s2x2m2x34*t101 - (s2x2m2x3m4*t101 - (s2x4*t100 - (t62*t100 + t59*t100 - (s2x2m4*t85 + s2x34*t85 - (t53*t85 + t50*t85 - (s2x234*t99 + s2x2m2x4*t98 + s234*t97 + s4*24.0*L_3 + Lcog4*s2x22x32x4 + Lcog4*s2x2m2x32x4 - (Lcog4*s2x22x3m2x4 + Lcog4*s2x2m2x3m2x4)))))))))))))))))*0.0625*t3, c2*(t130 - (t128 + t127 + t126 + t125 + t124 - t131)), -(t137 - t3*t32*t138), s3*(t3*c2*t139 + s4*2.0*t91) - t140, 0.0, -t141, -(t137 + t142), s2x3m4*t88 + s2x34*t88 + s2x32x4*t83 + s2x3*t123 + s2x3m2x4*t83, (c4*t103 + s2x4*t102 + s2x34*t101 - (s2x3m4*t101 + s4*t85 - (Lcog4*s2x32x4 - Lcog4*s2x3m2x4)))*t136, -(t3*c3*t139), t141, 0.0, -t143, 0.0, t144, -(t3*t105), t142 - t136*c2*(t134 + t133 - (t132 + t135)), t143, 0.0, -t144, 0.0, 0.0,)).reshape(4, 6)
 
 
 def C(q, p):
@@ -753,7 +755,7 @@ def C(q, p):
     t54 = t1 + c4*t50 + s4*t51
     t55 = c3*t54
     t56 = c3*t3
-    return np.array([[s2*t33 - c2*(s3*t29 - c3*t32 - L_2*t34) + L_1*t34, -(s2*t48 - c2*(s3*t44 + c3*t47 - L_2*t49) + L_1*t49), -(c2*(c3*t53 + L_2*t55) + L_1*t55), c2*(c3*t4 - L_2*t56) - L_1*t56], [Lcog2*(m_2*t10 + Lcog2*m_2*t7) + c3*t29 + s3*t32 + L_2*(s3*t30 + c3*t31), -(c3*t44 - s3*t47 + L_2*(s3*t45 + c3*t46)), -(s3*t53 + L_2*s3*t54), s3*t4 - L_2*s3*t3], [t33, -t48, 0.0, 0.0], [-t28, -t43, t52, 0.0]])
+    return np.array((s2*t33 - c2*(s3*t29 - c3*t32 - L_2*t34) + L_1*t34, -(s2*t48 - c2*(s3*t44 + c3*t47 - L_2*t49) + L_1*t49), -(c2*(c3*t53 + L_2*t55) + L_1*t55), c2*(c3*t4 - L_2*t56) - L_1*t56, Lcog2*(m_2*t10 + Lcog2*m_2*t7) + c3*t29 + s3*t32 + L_2*(s3*t30 + c3*t31), -(c3*t44 - s3*t47 + L_2*(s3*t45 + c3*t46)), -(s3*t53 + L_2*s3*t54), s3*t4 - L_2*s3*t3, t33, -t48, 0.0, 0.0, -t28, -t43, t52, 0.0,)).reshape(4, 4)
 
 
 def coriolis_matrix(q, qd, p):
@@ -1016,7 +1018,7 @@ def coriolis_matrix(q, qd, p):
     t210 = c3*t6
     t211 = qd1*t154
     t212 = qd1*t160 - qd2*t161
-    return np.array([[qd1*(s2*t187 - c2*(s3*t183 - c3*t186 - L_2*t188) + L_1*t188) + 0.5*(qd4*t132 - (qd2*t130 + qd3*t131)), -(qd2*(s2*t202 - c2*(s3*t198 + c3*t201 - L_2*t203) + L_1*t203) + 0.5*(qd4*t150 + qd1*t130 - qd3*t142)), -(qd3*(c2*(c3*t207 + L_2*t209) + L_1*t209) - 0.5*(qd4*t153 - (qd1*t131 - qd2*t142))), qd4*(c2*(c3*t9 - L_2*t210) - L_1*t210) + 0.5*(qd3*t153 + qd1*t132 - qd2*t150)], [qd1*(Lcog2*(m_2*t164 + t1*t13) + c3*t183 + s3*t186 + L_2*(s3*t184 + c3*t185)) - 0.5*(qd3*t154 + qd4*t156), -(qd2*(c3*t198 - s3*t201 + L_2*(s3*t199 + c3*t200)) - 0.5*(qd3*t157 + qd4*t158)), -(qd3*(s3*t207 + L_2*s3*t208) + 0.5*(qd4*t159 + t211 - qd2*t157)), qd4*(s3*t9 - L_2*s3*t6) - 0.5*(qd3*t159 + qd1*t156 - qd2*t158)], [qd1*t187 + 0.5*(qd2*t154 - qd4*t160), -(qd2*t202 - 0.5*(t211 + qd4*t161)), -(0.5*qd4*t162), -(0.5*(t212 + qd3*t162))], [-(qd1*t182 - 0.5*(qd2*t163 + qd3*t160)), -(qd2*t197 - 0.5*(qd1*t163 - qd3*t161)), qd3*t206 + 0.5*t212, 0.0]])
+    return np.array((qd1*(s2*t187 - c2*(s3*t183 - c3*t186 - L_2*t188) + L_1*t188) + 0.5*(qd4*t132 - (qd2*t130 + qd3*t131)), -(qd2*(s2*t202 - c2*(s3*t198 + c3*t201 - L_2*t203) + L_1*t203) + 0.5*(qd4*t150 + qd1*t130 - qd3*t142)), -(qd3*(c2*(c3*t207 + L_2*t209) + L_1*t209) - 0.5*(qd4*t153 - (qd1*t131 - qd2*t142))), qd4*(c2*(c3*t9 - L_2*t210) - L_1*t210) + 0.5*(qd3*t153 + qd1*t132 - qd2*t150), qd1*(Lcog2*(m_2*t164 + t1*t13) + c3*t183 + s3*t186 + L_2*(s3*t184 + c3*t185)) - 0.5*(qd3*t154 + qd4*t156), -(qd2*(c3*t198 - s3*t201 + L_2*(s3*t199 + c3*t200)) - 0.5*(qd3*t157 + qd4*t158)), -(qd3*(s3*t207 + L_2*s3*t208) + 0.5*(qd4*t159 + t211 - qd2*t157)), qd4*(s3*t9 - L_2*s3*t6) - 0.5*(qd3*t159 + qd1*t156 - qd2*t158), qd1*t187 + 0.5*(qd2*t154 - qd4*t160), -(qd2*t202 - 0.5*(t211 + qd4*t161)), -(0.5*qd4*t162), -(0.5*(t212 + qd3*t162)), -(qd1*t182 - 0.5*(qd2*t163 + qd3*t160)), -(qd2*t197 - 0.5*(qd1*t163 - qd3*t161)), qd3*t206 + 0.5*t212, 0.0,)).reshape(4, 4)
 
 
 def kinetic_energy(q, qd, p):
@@ -1167,7 +1169,7 @@ def regressor(q, qd, qdd, k, g):
     t60 = t59 - c4*t26
     t61 = t57 - s4*t19
     t62 = t59 + c4*t19
-    return np.array([[0.0, t1, 0.0, qdd1, L_1*t31, c2*t31 - t22*L_1, -(t43 + c2*t21), t43 - c2*t5, c2*L_2*t44 + L_1*t44, s2*t37 - c2*(c3*t33 + L_2*t45) - L_1*t45, -(s2*t11 + c2*(t47 - c3*t23)), s2*t24 + c2*(t47 + c3*t12), s2*t50 - c2*(c3*t49 - L_2*t51) + L_1*t51, s2*t55 - c2*(s3*t53 + c3*t54 + L_2*t56) - L_1*t56, -(s2*t60 + c2*(s3*t58 - c3*t18)), s2*t62 + c2*(s3*t61 - c3*t27)], [0.0, 0.0, 0.0, 0.0, 0.0, t32, t6, qdd2, L_2*(s3*t36 + c3*t37), -(s3*t33 + L_2*(s3*t10 + c3*t25)), t46 + s3*t23, -(t46 - s3*t12), -(s3*t49 - L_2*(s3*t48 + c3*t39)), c3*t53 - s3*t54 - L_2*(s3*t52 - c3*t29), c3*t58 + s3*t18, -(c3*t61 + s3*t27)], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t37, -t11, t24, t50, t55, -t60, t62], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t42, -t18, t27]])
+    return np.array((0.0, t1, 0.0, qdd1, L_1*t31, c2*t31 - t22*L_1, -(t43 + c2*t21), t43 - c2*t5, c2*L_2*t44 + L_1*t44, s2*t37 - c2*(c3*t33 + L_2*t45) - L_1*t45, -(s2*t11 + c2*(t47 - c3*t23)), s2*t24 + c2*(t47 + c3*t12), s2*t50 - c2*(c3*t49 - L_2*t51) + L_1*t51, s2*t55 - c2*(s3*t53 + c3*t54 + L_2*t56) - L_1*t56, -(s2*t60 + c2*(s3*t58 - c3*t18)), s2*t62 + c2*(s3*t61 - c3*t27), 0.0, 0.0, 0.0, 0.0, 0.0, t32, t6, qdd2, L_2*(s3*t36 + c3*t37), -(s3*t33 + L_2*(s3*t10 + c3*t25)), t46 + s3*t23, -(t46 - s3*t12), -(s3*t49 - L_2*(s3*t48 + c3*t39)), c3*t53 - s3*t54 - L_2*(s3*t52 - c3*t29), c3*t58 + s3*t18, -(c3*t61 + s3*t27), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t37, -t11, t24, t50, t55, -t60, t62, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t42, -t18, t27,)).reshape(4, 16)
 
 
 def standard_parameters(p):
@@ -1183,7 +1185,7 @@ def standard_parameters(p):
     t6 = Lcog2*t2
     t7 = Lcog3*t3
     t8 = Lcog4*t4
-    return np.array([m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8])
+    return np.array((m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8,))
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -1256,7 +1258,7 @@ def base_regressor(q, qd, qdd, k, g):
     t51 = t50 - c4*t26
     t52 = t48 - s4*t19
     t53 = t50 + c4*t19
-    return np.array([[t1, qdd1, c2*t31 - t22*L_1, -(t39 + c2*t21), t39 - c2*t5, s2*t36 - c2*(c3*t33 + L_2*t40) - L_1*t40, -(s2*t11 + c2*(t42 - c3*t23)), s2*t24 + c2*(t42 + c3*t12), s2*t46 - c2*(s3*t44 + c3*t45 + L_2*t47) - L_1*t47, -(s2*t51 + c2*(s3*t49 - c3*t18)), s2*t53 + c2*(s3*t52 - c3*t27)], [0.0, 0.0, t32, t6, qdd2, -(s3*t33 + L_2*(s3*t10 + c3*t25)), t41 + s3*t23, -(t41 - s3*t12), c3*t44 - s3*t45 - L_2*(s3*t43 - c3*t29), c3*t49 + s3*t18, -(c3*t52 + s3*t27)], [0.0, 0.0, 0.0, 0.0, 0.0, t36, -t11, t24, t46, -t51, t53], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t38, -t18, t27]])
+    return np.array((t1, qdd1, c2*t31 - t22*L_1, -(t39 + c2*t21), t39 - c2*t5, s2*t36 - c2*(c3*t33 + L_2*t40) - L_1*t40, -(s2*t11 + c2*(t42 - c3*t23)), s2*t24 + c2*(t42 + c3*t12), s2*t46 - c2*(s3*t44 + c3*t45 + L_2*t47) - L_1*t47, -(s2*t51 + c2*(s3*t49 - c3*t18)), s2*t53 + c2*(s3*t52 - c3*t27), 0.0, 0.0, t32, t6, qdd2, -(s3*t33 + L_2*(s3*t10 + c3*t25)), t41 + s3*t23, -(t41 - s3*t12), c3*t44 - s3*t45 - L_2*(s3*t43 - c3*t29), c3*t49 + s3*t18, -(c3*t52 + s3*t27), 0.0, 0.0, 0.0, 0.0, 0.0, t36, -t11, t24, t46, -t51, t53, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t38, -t18, t27,)).reshape(4, 11)
 
 
 def base_parameters(p):
@@ -1273,7 +1275,7 @@ def base_parameters(p):
     t7 = L_2*L_2
     t8 = m_4*t7 + Lcog2*t2 + m_3*t7
     t9 = Lcog3*t3 + m_4*L_3*L_3
-    return np.array([L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t6 + m_3*t6 + Lcog1*t1 + m_2*t6, L_2*m_4 + t2 + L_2*m_3, t8, t8, t3 + L_3*m_4, t9, t9, t4, t5, t5])
+    return np.array((L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t6 + m_3*t6 + Lcog1*t1 + m_2*t6, L_2*m_4 + t2 + L_2*m_3, t8, t8, t3 + L_3*m_4, t9, t9, t4, t5, t5,))
 
 
 def floor_base_regressor(q, qd, qdd, k, g):
@@ -1345,7 +1347,7 @@ def floor_base_regressor(q, qd, qdd, k, g):
     t50 = t49 - c4*t25
     t51 = t47 - s4*t18
     t52 = t49 + c4*t18
-    return np.array([[qdd1, c2*t30 - t21*L_1, -(t38 + c2*t20), t38 - c2*t4, s2*t35 - c2*(c3*t32 + L_2*t39) - L_1*t39, -(s2*t10 + c2*(t41 - c3*t22)), s2*t23 + c2*(t41 + c3*t11), s2*t45 - c2*(s3*t43 + c3*t44 + L_2*t46) - L_1*t46, -(s2*t50 + c2*(s3*t48 - c3*t17)), s2*t52 + c2*(s3*t51 - c3*t26)], [0.0, t31, t5, qdd2, -(s3*t32 + L_2*(s3*t9 + c3*t24)), t40 + s3*t22, -(t40 - s3*t11), c3*t43 - s3*t44 - L_2*(s3*t42 - c3*t28), c3*t48 + s3*t17, -(c3*t51 + s3*t26)], [0.0, 0.0, 0.0, 0.0, t35, -t10, t23, t45, -t50, t52], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t37, -t17, t26]])
+    return np.array((qdd1, c2*t30 - t21*L_1, -(t38 + c2*t20), t38 - c2*t4, s2*t35 - c2*(c3*t32 + L_2*t39) - L_1*t39, -(s2*t10 + c2*(t41 - c3*t22)), s2*t23 + c2*(t41 + c3*t11), s2*t45 - c2*(s3*t43 + c3*t44 + L_2*t46) - L_1*t46, -(s2*t50 + c2*(s3*t48 - c3*t17)), s2*t52 + c2*(s3*t51 - c3*t26), 0.0, t31, t5, qdd2, -(s3*t32 + L_2*(s3*t9 + c3*t24)), t40 + s3*t22, -(t40 - s3*t11), c3*t43 - s3*t44 - L_2*(s3*t42 - c3*t28), c3*t48 + s3*t17, -(c3*t51 + s3*t26), 0.0, 0.0, 0.0, 0.0, t35, -t10, t23, t45, -t50, t52, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t37, -t17, t26,)).reshape(4, 10)
 
 
 def floor_base_parameters(p):
@@ -1361,7 +1363,7 @@ def floor_base_parameters(p):
     t6 = L_2*L_2
     t7 = m_4*t6 + Lcog2*t1 + m_3*t6
     t8 = Lcog3*t2 + m_4*L_3*L_3
-    return np.array([m_4*t5 + m_3*t5 + Lcog1*Lcog1*m_1 + m_2*t5, L_2*m_4 + t1 + L_2*m_3, t7, t7, t2 + L_3*m_4, t8, t8, t3, t4, t4])
+    return np.array((m_4*t5 + m_3*t5 + Lcog1*Lcog1*m_1 + m_2*t5, L_2*m_4 + t1 + L_2*m_3, t7, t7, t2 + L_3*m_4, t8, t8, t3, t4, t4,))
 
 
 def mass_matrix_many(q, p):

@@ -121,6 +121,8 @@ def _parameters(p, names=None, label="p", harmless=ZEROED):
     motion; k may be given all of p); a name fixed by the spec's values (VALUES), unknown, or ZEROED where
     it would count (pi and V read those as 0) is an error, not a value silently unused."""
     names = PARAMETERS if names is None else names
+    if type(p) in (list, tuple) or (type(p) is np.ndarray and p.dtype.names is None):  # the common case first
+        return _vector(p, len(names), label)
     if type(p) is np.void or (type(p) is np.ndarray and p.dtype.names):
         p = {name: p[name] for name in p.dtype.names}
     if type(p) is not np.ndarray and hasattr(p, "keys"):  # a dict, any Mapping, a pandas Series
@@ -219,7 +221,7 @@ def mass_matrix(q, p):
     t34 = s3*t7
     t35 = -(c3*t6 + s3*t13 - L_2*c3*t7)
     t36 = s2*t14 + c2*(s3*t6 - c3*t13 - L_2*t34) - L_1*t34
-    return np.array([[Lcog1*Lcog1*m_1 + t29 + s2*s2*(t18 - t29) + t26*(t31 + t31) + L_1*(t30 + t30 + L_1*(m_2 + t15)), t32, t33, t36], [t32, t4 + t6 - t23 - t25, t28, t35], [t33, t28, t18, t14], [t36, t35, t14, t6]])
+    return np.array((Lcog1*Lcog1*m_1 + t29 + s2*s2*(t18 - t29) + t26*(t31 + t31) + L_1*(t30 + t30 + L_1*(m_2 + t15)), t32, t33, t36, t32, t4 + t6 - t23 - t25, t28, t35, t33, t28, t18, t14, t36, t35, t14, t6,)).reshape(4, 4)
 
 
 def gravity(q, p, g):
@@ -256,7 +258,7 @@ def gravity(q, p, g):
     t17 = Lcog3*m_3*t3 + c4*t12 + L_3*(c4*t9 + s4*t10)
     t18 = Lcog3*t8 - (s4*t12 + L_3*t14)
     t19 = c3*t15 - s3*t16
-    return np.array([Lcog1*m_1*t2 + s2*t18 + c2*(Lcog2*t5 + s3*t13 - c3*t17 + L_2*t19) + L_1*(t5 + t19), Lcog2*m_2*t4 - (c3*t13 + s3*t17 - L_2*(s3*t15 + c3*t16)), t18, t13])
+    return np.array((Lcog1*m_1*t2 + s2*t18 + c2*(Lcog2*t5 + s3*t13 - c3*t17 + L_2*t19) + L_1*(t5 + t19), Lcog2*m_2*t4 - (c3*t13 + s3*t17 - L_2*(s3*t15 + c3*t16)), t18, t13,))
 
 
 def velocity_terms(q, qd, p):
@@ -313,7 +315,7 @@ def velocity_terms(q, qd, p):
     t39 = Lcog3*(m_3*t14 - t2*t24) + c4*t34 + L_3*(c4*t31 - s4*t32)
     t40 = Lcog3*t25 + s4*t34 + L_3*t36
     t41 = c3*t37 + s3*t38
-    return np.array([s2*t40 - c2*(Lcog2*t12 - (s3*t35 + c3*t39 - L_2*t41)) - L_1*(t12 + t41), Lcog2*(m_2*t5 + t1*t10) - (c3*t35 - s3*t39 + L_2*(s3*t37 - c3*t38)), t40, t35])
+    return np.array((s2*t40 - c2*(Lcog2*t12 - (s3*t35 + c3*t39 - L_2*t41)) - L_1*(t12 + t41), Lcog2*(m_2*t5 + t1*t10) - (c3*t35 - s3*t39 + L_2*(s3*t37 - c3*t38)), t40, t35,))
 
 
 def inverse_dynamics(q, qd, qdd, p, g):
@@ -377,7 +379,7 @@ def inverse_dynamics(q, qd, qdd, p, g):
     t42 = Lcog3*(m_3*t22 + t2*t30) + c4*t37 - L_3*(c4*t34 + s4*t35)
     t43 = Lcog3*t31 + s4*t37 - L_3*t39
     t44 = c3*t40 + s3*t41
-    return np.array([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + s2*t43 + c2*(Lcog2*t21 + s3*t38 + c3*t42 - L_2*t44) + L_1*(t21 - t44), Lcog2*(m_2*t17 + t1*t19) - (c3*t38 - s3*t42 + L_2*(s3*t40 - c3*t41)), t43, t38])
+    return np.array((Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + s2*t43 + c2*(Lcog2*t21 + s3*t38 + c3*t42 - L_2*t44) + L_1*(t21 - t44), Lcog2*(m_2*t17 + t1*t19) - (c3*t38 - s3*t42 + L_2*(s3*t40 - c3*t41)), t43, t38,))
 
 
 def forward_dynamics(q, qd, tau, p, g):
@@ -495,7 +497,7 @@ def forward_dynamics(q, qd, tau, p, g):
     t88 = t84*t84*(tau4 + t65 - (t82*t87 + t75*t85 - t79*t86))
     t89 = t81*(t87 - t82*t88)
     t90 = t77*(t86 + t78*t89 + t79*t88)
-    return np.array([t72*(t85 - (t75*t88 - (t73*t90 - t74*t89))), t90, t89, t88])
+    return np.array((t72*(t85 - (t75*t88 - (t73*t90 - t74*t89))), t90, t89, t88,))
 
 
 def B(q, p):
@@ -682,7 +684,7 @@ def B(q, p):
     t131 = s2*(s3*(2.0*t34 - c4*t124) - t3*c3*(Lcog4*s2x4 - s4*t74)) + c2*(t75 - (t122 - (t121 + t120 + t119 + t14 + t118)))
     t132 = t128*c2*(t126 + t127) + t3*t26*t129
     t133 = t130 - c2*(t5*c3*t123 + s3*s4*t124)
-    return np.array([[t116 + t115 - (t114 + t113 + s2x234*t109 + s2x2m34*t108 - (t112 - (t111 + t110 - (s2x2m3m4*t109 + s2x23m4*t108 + t107 + s2x2m4*t84 + s2x24*t84 + s2m4*t80 + s24*t80 - (t106 - (s2x2m32x4*t76 + s2x232x4*t76 - (s2x2m3m2x4*t76 + t105 + t104 + t103 + s2x23m2x4*t76 + s2x22x4*t102 + s2x2m2x4*t102 + s2*2.0*L_1*(t38 + t1 + L_2*m_3) + s2x23*t34 + t101 - (s2x2m3*t34 + t100 + s2x2*0.0625*(t81 - (16.0*m_4*t11 + 16.0*m_3*t11 + 16.0*Lcog2*t1 + t82)) - (t98 + t99))))))))), -(s2x234*t70 + t115 + t112 + t63*s2x23m2x4 + s2x23*t35 + t100 + s2x3*0.0625*(t81 - t82) - (t116 + t114 - (t113 - (t111 - (t110 - (t107 + t106 - (t105 + t104 - (t103 - (t101 + t99 - (t98 - (s2x34*t79 + t63*s2x32x4 + t63*s2x3m2x4 - (t53*s2x2m34 - (t70*s2x2m3m4 - (s2x23m4*t53 - (t63*s2x2m32x4 - (t63*s2x232x4 + t63*s2x2m3m2x4 + s2x3m4*t79 - s2x2m3*t35)))))))))))))))), -((s2m4*t90 + s2x2m4*t92 + s2m34*t91 + s23m4*t91 + s234*t91 + s2x22x4*t93 - (s2x2m3m2x4*t94 - (s2x3m4*t86 + s2x34*t86 + s2x32x4*t96 + s2x22x3m4*t95 + s2x22x34*t95 - (s2x2m2x3m4*t95 + s2x3m2x4*t96 + s2x2m2x34*t95 + s2x2m32x4*t94 + s2x232x4*t94 + s2x23m2x4*t94 + s2x4*t94 + s2x2m2x4*t93 + s2x24*t92 - (s2m3m4*t91 - (s4*16.0*L_2 + s24*t90 + s2x2m3m4*t88 + Lcog4*s2x22x3m2x4 - (s2x2m34*t89 + s2x23m4*t89 - (s2x234*t88 - (Lcog4*s2x22x32x4 - (Lcog4*s2x2m2x3m2x4 - Lcog4*s2x2m2x32x4))))))))))*0.0625*t3), c2*(t122 - (t121 + t120 + t119 - (t14 + t75 - t118))), -(s2*t125 - t128*c2*(t126 - t127)), -(c3*(t3*c2*t129 + c4*2.0*t80) - t130)], [0.0, -t131, -t132, -(s2x3m4*t77 - (s2x34*t77 + s2x32x4*t76 + s2x3*t117 + s2x3m2x4*t76)), (s4*t92 + s2x3m4*t95 + s2x34*t95 - (s2x4*t96 - (Lcog4*s2x32x4 - Lcog4*s2x3m2x4)))*t128, -(t3*s3*t129)], [t131, 0.0, t133, 0.0, -t125, t5*s2x4], [t132, -t133, 0.0, t125, 0.0, 0.0]])
+    return np.array((t116 + t115 - (t114 + t113 + s2x234*t109 + s2x2m34*t108 - (t112 - (t111 + t110 - (s2x2m3m4*t109 + s2x23m4*t108 + t107 + s2x2m4*t84 + s2x24*t84 + s2m4*t80 + s24*t80 - (t106 - (s2x2m32x4*t76 + s2x232x4*t76 - (s2x2m3m2x4*t76 + t105 + t104 + t103 + s2x23m2x4*t76 + s2x22x4*t102 + s2x2m2x4*t102 + s2*2.0*L_1*(t38 + t1 + L_2*m_3) + s2x23*t34 + t101 - (s2x2m3*t34 + t100 + s2x2*0.0625*(t81 - (16.0*m_4*t11 + 16.0*m_3*t11 + 16.0*Lcog2*t1 + t82)) - (t98 + t99))))))))), -(s2x234*t70 + t115 + t112 + t63*s2x23m2x4 + s2x23*t35 + t100 + s2x3*0.0625*(t81 - t82) - (t116 + t114 - (t113 - (t111 - (t110 - (t107 + t106 - (t105 + t104 - (t103 - (t101 + t99 - (t98 - (s2x34*t79 + t63*s2x32x4 + t63*s2x3m2x4 - (t53*s2x2m34 - (t70*s2x2m3m4 - (s2x23m4*t53 - (t63*s2x2m32x4 - (t63*s2x232x4 + t63*s2x2m3m2x4 + s2x3m4*t79 - s2x2m3*t35)))))))))))))))), -((s2m4*t90 + s2x2m4*t92 + s2m34*t91 + s23m4*t91 + s234*t91 + s2x22x4*t93 - (s2x2m3m2x4*t94 - (s2x3m4*t86 + s2x34*t86 + s2x32x4*t96 + s2x22x3m4*t95 + s2x22x34*t95 - (s2x2m2x3m4*t95 + s2x3m2x4*t96 + s2x2m2x34*t95 + s2x2m32x4*t94 + s2x232x4*t94 + s2x23m2x4*t94 + s2x4*t94 + s2x2m2x4*t93 + s2x24*t92 - (s2m3m4*t91 - (s4*16.0*L_2 + s24*t90 + s2x2m3m4*t88 + Lcog4*s2x22x3m2x4 - (s2x2m34*t89 + s2x23m4*t89 - (s2x234*t88 - (Lcog4*s2x22x32x4 - (Lcog4*s2x2m2x3m2x4 - Lcog4*s2x2m2x32x4))))))))))*0.0625*t3), c2*(t122 - (t121 + t120 + t119 - (t14 + t75 - t118))), -(s2*t125 - t128*c2*(t126 - t127)), -(c3*(t3*c2*t129 + c4*2.0*t80) - t130), 0.0, -t131, -t132, -(s2x3m4*t77 - (s2x34*t77 + s2x32x4*t76 + s2x3*t117 + s2x3m2x4*t76)), (s4*t92 + s2x3m4*t95 + s2x34*t95 - (s2x4*t96 - (Lcog4*s2x32x4 - Lcog4*s2x3m2x4)))*t128, -(t3*s3*t129), t131, 0.0, t133, 0.0, -t125, t5*s2x4, t132, -t133, 0.0, t125, 0.0, 0.0,)).reshape(4, 6)
 
 
 def C(q, p):
@@ -757,7 +759,7 @@ def C(q, p):
     t58 = c4*t16 - L_3*(c4*t54 - s4*t55)
     t59 = s4*t16 - L_3*t57
     t60 = c3*t7 - s3*t57
-    return np.array([[s2*t39 + c2*(s3*t34 + c3*t38 + L_2*t40) + L_1*t40, -(s2*t52 + c2*(s3*t47 - c3*t51 + L_2*t53) + L_1*t53), s2*t59 - c2*(s3*t56 - c3*t58 + L_2*t60) - L_1*t60, -(s2*t5 + c2*(c3*t6 - L_2*t8) - L_1*t8)], [Lcog2*(m_2*t17 + Lcog2*m_2*t11) - (c3*t34 - s3*t38 - L_2*(s3*t36 + c3*t37)), c3*t47 + s3*t51 - L_2*(s3*t49 + c3*t50), c3*t56 + s3*t58 - L_2*(s3*t7 + c3*t57), -(s3*t6 + L_2*c3*t3)], [t39, -t52, t59, -t5], [t34, -t47, -t56, 0.0]])
+    return np.array((s2*t39 + c2*(s3*t34 + c3*t38 + L_2*t40) + L_1*t40, -(s2*t52 + c2*(s3*t47 - c3*t51 + L_2*t53) + L_1*t53), s2*t59 - c2*(s3*t56 - c3*t58 + L_2*t60) - L_1*t60, -(s2*t5 + c2*(c3*t6 - L_2*t8) - L_1*t8), Lcog2*(m_2*t17 + Lcog2*m_2*t11) - (c3*t34 - s3*t38 - L_2*(s3*t36 + c3*t37)), c3*t47 + s3*t51 - L_2*(s3*t49 + c3*t50), c3*t56 + s3*t58 - L_2*(s3*t7 + c3*t57), -(s3*t6 + L_2*c3*t3), t39, -t52, t59, -t5, t34, -t47, -t56, 0.0,)).reshape(4, 4)
 
 
 def coriolis_matrix(q, qd, p):
@@ -1014,7 +1016,7 @@ def coriolis_matrix(q, qd, p):
     t200 = qd1*t149
     t201 = qd1*t150
     t202 = qd1*t154 - qd2*t141
-    return np.array([[qd1*(s2*t178 + c2*(s3*t173 + c3*t177 + L_2*t179) + L_1*t179) - 0.5*(qd4*t131 - (qd2*t129 - qd3*t130)), -(qd2*(s2*t191 + c2*(s3*t186 - c3*t190 + L_2*t192) + L_1*t192) + 0.5*(qd4*t145 - (qd1*t129 + qd3*t138))), qd3*(s2*t198 - c2*(s3*t195 - c3*t197 + L_2*t199) - L_1*t199) - 0.5*(qd4*t148 + qd1*t130 - qd2*t138), -(qd4*(s2*t10 + c2*(c3*t11 - L_2*t13) - L_1*t13) + 0.5*(qd3*t148 + qd1*t131 + qd2*t145))], [qd1*(Lcog2*(m_2*t156 + t1*t17) - (c3*t173 - s3*t177 - L_2*(s3*t175 + c3*t176))) - 0.5*(qd3*t149 + qd4*t150), qd2*(c3*t186 + s3*t190 - L_2*(s3*t188 + c3*t189)) - 0.5*(qd3*t151 - qd4*t152), qd3*(c3*t195 + s3*t197 - L_2*(s3*t12 + c3*t196)) - 0.5*(qd4*t153 + t200 + qd2*t151), -(qd4*(s3*t11 + L_2*c3*t6) + 0.5*(qd3*t153 + t201 - qd2*t152))], [qd1*t178 + 0.5*(qd2*t149 + qd4*t154), -(qd2*t191 - 0.5*(t200 - qd4*t141)), qd3*t198 + 0.5*qd4*t155, -(qd4*t10 - 0.5*(t202 + qd3*t155))], [qd1*t173 + 0.5*(qd2*t150 - qd3*t154), -(qd2*t186 - 0.5*(t201 + qd3*t141)), -(qd3*t195 + 0.5*t202), 0.0]])
+    return np.array((qd1*(s2*t178 + c2*(s3*t173 + c3*t177 + L_2*t179) + L_1*t179) - 0.5*(qd4*t131 - (qd2*t129 - qd3*t130)), -(qd2*(s2*t191 + c2*(s3*t186 - c3*t190 + L_2*t192) + L_1*t192) + 0.5*(qd4*t145 - (qd1*t129 + qd3*t138))), qd3*(s2*t198 - c2*(s3*t195 - c3*t197 + L_2*t199) - L_1*t199) - 0.5*(qd4*t148 + qd1*t130 - qd2*t138), -(qd4*(s2*t10 + c2*(c3*t11 - L_2*t13) - L_1*t13) + 0.5*(qd3*t148 + qd1*t131 + qd2*t145)), qd1*(Lcog2*(m_2*t156 + t1*t17) - (c3*t173 - s3*t177 - L_2*(s3*t175 + c3*t176))) - 0.5*(qd3*t149 + qd4*t150), qd2*(c3*t186 + s3*t190 - L_2*(s3*t188 + c3*t189)) - 0.5*(qd3*t151 - qd4*t152), qd3*(c3*t195 + s3*t197 - L_2*(s3*t12 + c3*t196)) - 0.5*(qd4*t153 + t200 + qd2*t151), -(qd4*(s3*t11 + L_2*c3*t6) + 0.5*(qd3*t153 + t201 - qd2*t152)), qd1*t178 + 0.5*(qd2*t149 + qd4*t154), -(qd2*t191 - 0.5*(t200 - qd4*t141)), qd3*t198 + 0.5*qd4*t155, -(qd4*t10 - 0.5*(t202 + qd3*t155)), qd1*t173 + 0.5*(qd2*t150 - qd3*t154), -(qd2*t186 - 0.5*(t201 + qd3*t141)), -(qd3*t195 + 0.5*t202), 0.0,)).reshape(4, 4)
 
 
 def kinetic_energy(q, qd, p):
@@ -1170,7 +1172,7 @@ def regressor(q, qd, qdd, k, g):
     t59 = t58 - c4*t26
     t60 = t56 - s4*t19
     t61 = t58 + c4*t19
-    return np.array([[0.0, t1, 0.0, qdd1, L_1*t31, c2*t31 - t22*L_1, -(t43 + c2*t21), t43 - c2*t5, c2*L_2*t44 + L_1*t44, s2*t37 - c2*(c3*t33 + L_2*t45) - L_1*t45, -(s2*t11 + c2*(t47 - c3*t23)), s2*t24 + c2*(t47 + c3*t12), -(s2*t50 + c2*(c3*t49 - L_2*t51) - L_1*t51), -(s2*t54 - c2*(s3*t42 - c3*t53 - L_2*t55) + L_1*t55), s2*t57 - c2*(s3*t18 + c3*t59), -(s2*t60 - c2*(s3*t27 + c3*t61))], [0.0, 0.0, 0.0, 0.0, 0.0, t32, t6, qdd2, L_2*(s3*t36 + c3*t37), -(s3*t33 + L_2*(s3*t10 + c3*t25)), t46 + s3*t23, -(t46 - s3*t12), -(s3*t49 - L_2*(s3*t38 - c3*t48)), -(c3*t42 + s3*t53 + L_2*(s3*t29 + c3*t52)), c3*t18 - s3*t59, -(c3*t27 - s3*t61)], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t37, -t11, t24, -t50, -t54, t57, -t60], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t42, -t18, t27]])
+    return np.array((0.0, t1, 0.0, qdd1, L_1*t31, c2*t31 - t22*L_1, -(t43 + c2*t21), t43 - c2*t5, c2*L_2*t44 + L_1*t44, s2*t37 - c2*(c3*t33 + L_2*t45) - L_1*t45, -(s2*t11 + c2*(t47 - c3*t23)), s2*t24 + c2*(t47 + c3*t12), -(s2*t50 + c2*(c3*t49 - L_2*t51) - L_1*t51), -(s2*t54 - c2*(s3*t42 - c3*t53 - L_2*t55) + L_1*t55), s2*t57 - c2*(s3*t18 + c3*t59), -(s2*t60 - c2*(s3*t27 + c3*t61)), 0.0, 0.0, 0.0, 0.0, 0.0, t32, t6, qdd2, L_2*(s3*t36 + c3*t37), -(s3*t33 + L_2*(s3*t10 + c3*t25)), t46 + s3*t23, -(t46 - s3*t12), -(s3*t49 - L_2*(s3*t38 - c3*t48)), -(c3*t42 + s3*t53 + L_2*(s3*t29 + c3*t52)), c3*t18 - s3*t59, -(c3*t27 - s3*t61), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t37, -t11, t24, -t50, -t54, t57, -t60, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t42, -t18, t27,)).reshape(4, 16)
 
 
 def standard_parameters(p):
@@ -1186,7 +1188,7 @@ def standard_parameters(p):
     t6 = Lcog2*t2
     t7 = Lcog3*t3
     t8 = Lcog4*t4
-    return np.array([m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8])
+    return np.array((m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8,))
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -1258,7 +1260,7 @@ def base_regressor(q, qd, qdd, k, g):
     t50 = t49 - c4*t26
     t51 = t47 - s4*t19
     t52 = t49 + c4*t19
-    return np.array([[t1, qdd1, c2*t31 - t22*L_1, -(t39 + c2*t21), t39 - c2*t5, s2*t36 - c2*(c3*t33 + L_2*t40) - L_1*t40, -(s2*t11 + c2*(t42 - c3*t23)), s2*t24 + c2*(t42 + c3*t12), -(s2*t45 - c2*(s3*t38 - c3*t44 - L_2*t46) + L_1*t46), s2*t48 - c2*(s3*t18 + c3*t50), -(s2*t51 - c2*(s3*t27 + c3*t52))], [0.0, 0.0, t32, t6, qdd2, -(s3*t33 + L_2*(s3*t10 + c3*t25)), t41 + s3*t23, -(t41 - s3*t12), -(c3*t38 + s3*t44 + L_2*(s3*t29 + c3*t43)), c3*t18 - s3*t50, -(c3*t27 - s3*t52)], [0.0, 0.0, 0.0, 0.0, 0.0, t36, -t11, t24, -t45, t48, -t51], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t38, -t18, t27]])
+    return np.array((t1, qdd1, c2*t31 - t22*L_1, -(t39 + c2*t21), t39 - c2*t5, s2*t36 - c2*(c3*t33 + L_2*t40) - L_1*t40, -(s2*t11 + c2*(t42 - c3*t23)), s2*t24 + c2*(t42 + c3*t12), -(s2*t45 - c2*(s3*t38 - c3*t44 - L_2*t46) + L_1*t46), s2*t48 - c2*(s3*t18 + c3*t50), -(s2*t51 - c2*(s3*t27 + c3*t52)), 0.0, 0.0, t32, t6, qdd2, -(s3*t33 + L_2*(s3*t10 + c3*t25)), t41 + s3*t23, -(t41 - s3*t12), -(c3*t38 + s3*t44 + L_2*(s3*t29 + c3*t43)), c3*t18 - s3*t50, -(c3*t27 - s3*t52), 0.0, 0.0, 0.0, 0.0, 0.0, t36, -t11, t24, -t45, t48, -t51, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t38, -t18, t27,)).reshape(4, 11)
 
 
 def base_parameters(p):
@@ -1275,7 +1277,7 @@ def base_parameters(p):
     t7 = L_2*L_2
     t8 = m_4*t7 + Lcog2*t2 + m_3*t7
     t9 = Lcog3*t3 + m_4*L_3*L_3
-    return np.array([L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t6 + m_3*t6 + Lcog1*t1 + m_2*t6, L_2*m_4 + t2 + L_2*m_3, t8, t8, t3 + L_3*m_4, t9, t9, t4, t5, t5])
+    return np.array((L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t6 + m_3*t6 + Lcog1*t1 + m_2*t6, L_2*m_4 + t2 + L_2*m_3, t8, t8, t3 + L_3*m_4, t9, t9, t4, t5, t5,))
 
 
 def floor_base_regressor(q, qd, qdd, k, g):
@@ -1346,7 +1348,7 @@ def floor_base_regressor(q, qd, qdd, k, g):
     t49 = t48 - c4*t25
     t50 = t46 - s4*t18
     t51 = t48 + c4*t18
-    return np.array([[qdd1, c2*t30 - t21*L_1, -(t38 + c2*t20), t38 - c2*t4, s2*t35 - c2*(c3*t32 + L_2*t39) - L_1*t39, -(s2*t10 + c2*(t41 - c3*t22)), s2*t23 + c2*(t41 + c3*t11), -(s2*t44 - c2*(s3*t37 - c3*t43 - L_2*t45) + L_1*t45), s2*t47 - c2*(s3*t17 + c3*t49), -(s2*t50 - c2*(s3*t26 + c3*t51))], [0.0, t31, t5, qdd2, -(s3*t32 + L_2*(s3*t9 + c3*t24)), t40 + s3*t22, -(t40 - s3*t11), -(c3*t37 + s3*t43 + L_2*(s3*t28 + c3*t42)), c3*t17 - s3*t49, -(c3*t26 - s3*t51)], [0.0, 0.0, 0.0, 0.0, t35, -t10, t23, -t44, t47, -t50], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t37, -t17, t26]])
+    return np.array((qdd1, c2*t30 - t21*L_1, -(t38 + c2*t20), t38 - c2*t4, s2*t35 - c2*(c3*t32 + L_2*t39) - L_1*t39, -(s2*t10 + c2*(t41 - c3*t22)), s2*t23 + c2*(t41 + c3*t11), -(s2*t44 - c2*(s3*t37 - c3*t43 - L_2*t45) + L_1*t45), s2*t47 - c2*(s3*t17 + c3*t49), -(s2*t50 - c2*(s3*t26 + c3*t51)), 0.0, t31, t5, qdd2, -(s3*t32 + L_2*(s3*t9 + c3*t24)), t40 + s3*t22, -(t40 - s3*t11), -(c3*t37 + s3*t43 + L_2*(s3*t28 + c3*t42)), c3*t17 - s3*t49, -(c3*t26 - s3*t51), 0.0, 0.0, 0.0, 0.0, t35, -t10, t23, -t44, t47, -t50, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t37, -t17, t26,)).reshape(4, 10)
 
 
 def floor_base_parameters(p):
@@ -1362,7 +1364,7 @@ def floor_base_parameters(p):
     t6 = L_2*L_2
     t7 = m_4*t6 + Lcog2*t1 + m_3*t6
     t8 = Lcog3*t2 + m_4*L_3*L_3
-    return np.array([m_4*t5 + m_3*t5 + Lcog1*Lcog1*m_1 + m_2*t5, L_2*m_4 + t1 + L_2*m_3, t7, t7, t2 + L_3*m_4, t8, t8, t3, t4, t4])
+    return np.array((m_4*t5 + m_3*t5 + Lcog1*Lcog1*m_1 + m_2*t5, L_2*m_4 + t1 + L_2*m_3, t7, t7, t2 + L_3*m_4, t8, t8, t3, t4, t4,))
 
 
 def mass_matrix_many(q, p):

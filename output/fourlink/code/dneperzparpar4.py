@@ -118,6 +118,8 @@ def _parameters(p, names=None, label="p", harmless=ZEROED):
     motion; k may be given all of p); a name fixed by the spec's values (VALUES), unknown, or ZEROED where
     it would count (pi and V read those as 0) is an error, not a value silently unused."""
     names = PARAMETERS if names is None else names
+    if type(p) in (list, tuple) or (type(p) is np.ndarray and p.dtype.names is None):  # the common case first
+        return _vector(p, len(names), label)
     if type(p) is np.void or (type(p) is np.ndarray and p.dtype.names):
         p = {name: p[name] for name in p.dtype.names}
     if type(p) is not np.ndarray and hasattr(p, "keys"):  # a dict, any Mapping, a pandas Series
@@ -216,7 +218,7 @@ def mass_matrix(q, p):
     t34 = t17 - c3*t7
     t35 = t33 - L_2*t34
     t36 = -(L_1*(s2*(t19 + s3*t7) + c2*t34))
-    return np.array([[Lcog1*Lcog1*m_1 + t25 - (s2*s2*(t25 - (t4 + t15 + t24 + t27)) + (t22*t23 - t12*(1.0 - (t21 + t21)) - L_2*t20)*(t29 + t29)) + L_1*L_1*(m_2 + t13), t30, t32, t36], [t30, t4 + t16 + t27, t31, t35], [t32, t31, t16, t33], [t36, t35, t33, t6]])
+    return np.array((Lcog1*Lcog1*m_1 + t25 - (s2*s2*(t25 - (t4 + t15 + t24 + t27)) + (t22*t23 - t12*(1.0 - (t21 + t21)) - L_2*t20)*(t29 + t29)) + L_1*L_1*(m_2 + t13), t30, t32, t36, t30, t4 + t16 + t27, t31, t35, t32, t31, t16, t33, t36, t35, t33, t6,)).reshape(4, 4)
 
 
 def gravity(q, p, g):
@@ -246,7 +248,7 @@ def gravity(q, p, g):
     t7 = t1*(c2*s34 + s2*c34)
     t8 = t7 + t6 + s2*t3
     t9 = L_1*m_4 + L_1*m_3 + Lcog1*m_1 + L_1*m_2
-    return np.array([-(gx*(c1*t8 + s1*t9) - gy*(c1*t9 - s1*t8)), gz*t8 - (gx*s1*t5 - gy*c1*t5), gz*(t6 + t7) - (gx*s1*t4 - gy*c1*t4), gz*t7 - (gx*t1*s1*c234 - gy*t1*c1*c234)])
+    return np.array((-(gx*(c1*t8 + s1*t9) - gy*(c1*t9 - s1*t8)), gz*t8 - (gx*s1*t5 - gy*c1*t5), gz*(t6 + t7) - (gx*s1*t4 - gy*c1*t4), gz*t7 - (gx*t1*s1*c234 - gy*t1*c1*c234),))
 
 
 def velocity_terms(q, qd, p):
@@ -305,7 +307,7 @@ def velocity_terms(q, qd, p):
     t41 = Lcog3*t26 + c4*t35 + L_3*t34
     t42 = Lcog3*t25 + t36 + L_3*t37
     t43 = s3*t39 + c3*t40
-    return np.array([c2*(c3*t38 + s3*t41) + s2*(Lcog2*(m_2*t4 + t1*t11) - (s3*t38 - c3*t41 - L_2*(t26 + t34))) - L_1*(s2*(t1*t9 + c3*t39 - s3*t40) + c2*(t12 + t43)), -(Lcog2*t12 + t42 + L_2*t43), -t42, -t36])
+    return np.array((c2*(c3*t38 + s3*t41) + s2*(Lcog2*(m_2*t4 + t1*t11) - (s3*t38 - c3*t41 - L_2*(t26 + t34))) - L_1*(s2*(t1*t9 + c3*t39 - s3*t40) + c2*(t12 + t43)), -(Lcog2*t12 + t42 + L_2*t43), -t42, -t36,))
 
 
 def inverse_dynamics(q, qd, qdd, p, g):
@@ -374,7 +376,7 @@ def inverse_dynamics(q, qd, qdd, p, g):
     t47 = Lcog3*t35 + c4*t41 + L_3*t40
     t48 = Lcog3*t34 + t42 - L_3*t43
     t49 = s3*t45 - c3*t46
-    return np.array([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) - (c2*(c3*t44 + s3*t47) + s2*(Lcog2*(m_2*t16 - t1*t23) - (s3*t44 - c3*t47 - L_2*(t35 + t40))) + L_1*(s2*(t1*t8 + m_2*t18 + c3*t45 + s3*t46) - c2*(t24 - t49))), Lcog2*t24 + t48 - L_2*t49, t48, t42])
+    return np.array((Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) - (c2*(c3*t44 + s3*t47) + s2*(Lcog2*(m_2*t16 - t1*t23) - (s3*t44 - c3*t47 - L_2*(t35 + t40))) + L_1*(s2*(t1*t8 + m_2*t18 + c3*t45 + s3*t46) - c2*(t24 - t49))), Lcog2*t24 + t48 - L_2*t49, t48, t42,))
 
 
 def forward_dynamics(q, qd, tau, p, g):
@@ -496,7 +498,7 @@ def forward_dynamics(q, qd, tau, p, g):
     t92 = t88*t88*(tau4 + t68 - (t86*t91 - (t79*t89 - t83*t90)))
     t93 = t85*(t91 - t86*t92)
     t94 = t81*(t90 - (t82*t93 + t83*t92))
-    return np.array([t76*(t89 + t79*t92 - (t77*t94 - t78*t93)), t94, t93, t92])
+    return np.array((t76*(t89 + t79*t92 - (t77*t94 - t78*t93)), t94, t93, t92,))
 
 
 def B(q, p):
@@ -540,7 +542,7 @@ def B(q, p):
     t19 = -((t12 + t13)*2.0*t2)
     t20 = s4*t16
     t21 = -t20
-    return np.array([[t17 + s2x234*2.0*t11 + s2x23*2.0*t10 + t15 + t14 + s2x2*(m_4*t5 + Lcog2*Lcog2*m_2 + m_3*t5), -(s34*t11 + s3*t10 - (t17 + t15 + t14 + s2x23*t10 + s2x234*t11)), -(t2*(t13 + t12 - (Lcog4*s2x22x32x4 + L_2*s2x234 + L_3*s2x22x34))), -((t9*(s2*c3 + c2*s3) + t2*s234)*2.0*L_1), t18, t18], [0.0, 0.0, 0.0, -((s3*t9 + t2*s34)*2.0*L_2), t19, t19], [0.0, 0.0, 0.0, 0.0, t21, t21], [0.0, 0.0, 0.0, t20, 0.0, 0.0]])
+    return np.array((t17 + s2x234*2.0*t11 + s2x23*2.0*t10 + t15 + t14 + s2x2*(m_4*t5 + Lcog2*Lcog2*m_2 + m_3*t5), -(s34*t11 + s3*t10 - (t17 + t15 + t14 + s2x23*t10 + s2x234*t11)), -(t2*(t13 + t12 - (Lcog4*s2x22x32x4 + L_2*s2x234 + L_3*s2x22x34))), -((t9*(s2*c3 + c2*s3) + t2*s234)*2.0*L_1), t18, t18, 0.0, 0.0, 0.0, -((s3*t9 + t2*s34)*2.0*L_2), t19, t19, 0.0, 0.0, 0.0, 0.0, t21, t21, 0.0, 0.0, 0.0, t20, 0.0, 0.0,)).reshape(4, 6)
 
 
 def C(q, p):
@@ -589,7 +591,7 @@ def C(q, p):
     t24 = 0.5*t11
     t25 = 0.5*t17
     t26 = s4*t18
-    return np.array([[0.0, -(L_1*(t14 + t13 + s2*(t12 + t1 + L_2*m_3))), -(L_1*(t13 + t14)), -(s234*Lcog4*L_1*m_4)], [-(t19 + s2x234*t17 + t16 + s2x23*t11 + t15 + s2x2*0.5*(m_4*t6 + Lcog2*t1 + m_3*t6)), 0.0, -t20, -t23], [-(s2x234*t25 - (s34*t25 - (s2x23*t24 - (s3*t24 - (t19 + t15 + t16))))), t20, 0.0, -t26], [(t22 + t21 - (Lcog4*s2x22x32x4 + L_2*s2x234 + L_3*s2x22x34))*0.5*t3, t23, t26, 0.0]])
+    return np.array((0.0, -(L_1*(t14 + t13 + s2*(t12 + t1 + L_2*m_3))), -(L_1*(t13 + t14)), -(s234*Lcog4*L_1*m_4), -(t19 + s2x234*t17 + t16 + s2x23*t11 + t15 + s2x2*0.5*(m_4*t6 + Lcog2*t1 + m_3*t6)), 0.0, -t20, -t23, -(s2x234*t25 - (s34*t25 - (s2x23*t24 - (s3*t24 - (t19 + t15 + t16))))), t20, 0.0, -t26, (t22 + t21 - (Lcog4*s2x22x32x4 + L_2*s2x234 + L_3*s2x22x34))*0.5*t3, t23, t26, 0.0,)).reshape(4, 4)
 
 
 def coriolis_matrix(q, qd, p):
@@ -666,7 +668,7 @@ def coriolis_matrix(q, qd, p):
     t51 = 0.5*qd4*t48
     t52 = qd3*t48
     t53 = qd2*t48
-    return np.array([[-(0.5*(qd4*t43 - (qd2*t41 - qd3*t42))), -(qd2*L_1*(t16 + t15 + s2*(t14 + t1 + L_2*m_3)) + 0.5*(t49 - (qd1*t41 - qd3*t44))), -(qd3*L_1*t17 + 0.5*(qd2*t44 + t49 + qd1*t42)), -(qd4*s234*t18 + 0.5*(qd3*t45 + qd1*t43 + qd2*t45))], [-(qd1*(t26 + t24 + t22 + t21 + t20 + s2x2*0.5*t8)), -(0.5*(qd3*t46 + t50)), -(qd3*t28 + 0.5*(t50 + qd2*t46)), -(qd4*t32 + 0.5*(qd2*t47 + qd3*t47))], [-(qd1*(s2x234*t34 - (s34*t34 - (s2x23*t33 - (s3*t33 - (t26 + t20 + t22)))))), qd2*t28 - t51, -t51, -(qd4*t35 + 0.5*(t52 + t53))], [qd1*t36*0.5*t3, qd2*t32 + 0.5*t52, qd3*t35 + 0.5*t53, 0.0]])
+    return np.array((-(0.5*(qd4*t43 - (qd2*t41 - qd3*t42))), -(qd2*L_1*(t16 + t15 + s2*(t14 + t1 + L_2*m_3)) + 0.5*(t49 - (qd1*t41 - qd3*t44))), -(qd3*L_1*t17 + 0.5*(qd2*t44 + t49 + qd1*t42)), -(qd4*s234*t18 + 0.5*(qd3*t45 + qd1*t43 + qd2*t45)), -(qd1*(t26 + t24 + t22 + t21 + t20 + s2x2*0.5*t8)), -(0.5*(qd3*t46 + t50)), -(qd3*t28 + 0.5*(t50 + qd2*t46)), -(qd4*t32 + 0.5*(qd2*t47 + qd3*t47)), -(qd1*(s2x234*t34 - (s34*t34 - (s2x23*t33 - (s3*t33 - (t26 + t20 + t22)))))), qd2*t28 - t51, -t51, -(qd4*t35 + 0.5*(t52 + t53)), qd1*t36*0.5*t3, qd2*t32 + 0.5*t52, qd3*t35 + 0.5*t53, 0.0,)).reshape(4, 4)
 
 
 def kinetic_energy(q, qd, p):
@@ -831,7 +833,7 @@ def regressor(q, qd, qdd, k, g):
     t68 = t67 - c4*t31
     t69 = t65 - s4*t22
     t70 = t67 + c4*t22
-    return np.array([[0.0, t1, 0.0, qdd1, -(L_1*(s2*t37 - c2*t38)), -(s2*t35 + L_1*(s2*t6 - c2*t26)), t49 + s2*t25, -(t49 - s2*t5), -(s2*L_2*t41 + L_1*(s2*(c3*t42 + s3*t43) + c2*t50)), -(c2*s3*t41 + s2*(c3*t41 - t30*L_2) + L_1*(s2*(c3*t11 - s3*t29) + c2*t51)), c2*(t52 + s3*t27) - s2*(t53 - c3*t27), -(c2*(t52 - s3*t14) - s2*(t53 + c3*t14)), -(c2*s3*t56 + s2*(c3*t56 + L_2*t46) + L_1*(s2*(c3*t54 - s3*t55) + c2*t58)), -(c2*(c3*t61 + s3*t62) - s2*(s3*t61 - c3*t62 + t34*L_2) + L_1*(s2*(c3*t59 - s3*t60) + c2*t64)), c2*(c3*t66 - s3*t68) - s2*(s3*t66 + c3*t68), -(c2*(c3*t69 - s3*t70) - s2*(s3*t69 + c3*t70))], [0.0, 0.0, 0.0, 0.0, 0.0, t38, -t7, qdd2, -(L_2*t50), t43 - L_2*t51, t13, t28, -(t57 + L_2*t58), t63 - L_2*t64, t21, t32], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t43, t13, t28, -t57, t63, t21, t32], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t48, t21, t32]])
+    return np.array((0.0, t1, 0.0, qdd1, -(L_1*(s2*t37 - c2*t38)), -(s2*t35 + L_1*(s2*t6 - c2*t26)), t49 + s2*t25, -(t49 - s2*t5), -(s2*L_2*t41 + L_1*(s2*(c3*t42 + s3*t43) + c2*t50)), -(c2*s3*t41 + s2*(c3*t41 - t30*L_2) + L_1*(s2*(c3*t11 - s3*t29) + c2*t51)), c2*(t52 + s3*t27) - s2*(t53 - c3*t27), -(c2*(t52 - s3*t14) - s2*(t53 + c3*t14)), -(c2*s3*t56 + s2*(c3*t56 + L_2*t46) + L_1*(s2*(c3*t54 - s3*t55) + c2*t58)), -(c2*(c3*t61 + s3*t62) - s2*(s3*t61 - c3*t62 + t34*L_2) + L_1*(s2*(c3*t59 - s3*t60) + c2*t64)), c2*(c3*t66 - s3*t68) - s2*(s3*t66 + c3*t68), -(c2*(c3*t69 - s3*t70) - s2*(s3*t69 + c3*t70)), 0.0, 0.0, 0.0, 0.0, 0.0, t38, -t7, qdd2, -(L_2*t50), t43 - L_2*t51, t13, t28, -(t57 + L_2*t58), t63 - L_2*t64, t21, t32, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t43, t13, t28, -t57, t63, t21, t32, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t48, t21, t32,)).reshape(4, 16)
 
 
 def standard_parameters(p):
@@ -847,7 +849,7 @@ def standard_parameters(p):
     t6 = Lcog2*t2
     t7 = Lcog3*t3
     t8 = Lcog4*t4
-    return np.array([m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8])
+    return np.array((m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8,))
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -926,7 +928,7 @@ def base_regressor(q, qd, qdd, k, g):
     t57 = t56 - c4*t31
     t58 = t54 - s4*t22
     t59 = t56 + c4*t22
-    return np.array([[t1, qdd1, -(s2*t35 + L_1*(s2*t6 - c2*t26)), t44 + s2*t25, -(t44 - s2*t5), -(c2*s3*t40 + s2*(c3*t40 - t30*L_2) + L_1*(s2*(c3*t11 - s3*t29) + c2*t45)), c2*(t46 + s3*t27) - s2*(t47 - c3*t27), -(c2*(t46 - s3*t14) - s2*(t47 + c3*t14)), -(c2*(c3*t50 + s3*t51) - s2*(s3*t50 - c3*t51 + t34*L_2) + L_1*(s2*(c3*t48 - s3*t49) + c2*t53)), c2*(c3*t55 - s3*t57) - s2*(s3*t55 + c3*t57), -(c2*(c3*t58 - s3*t59) - s2*(s3*t58 + c3*t59))], [0.0, 0.0, t37, -t7, qdd2, t41 - L_2*t45, t13, t28, t52 - L_2*t53, t21, t32], [0.0, 0.0, 0.0, 0.0, 0.0, t41, t13, t28, t52, t21, t32], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t43, t21, t32]])
+    return np.array((t1, qdd1, -(s2*t35 + L_1*(s2*t6 - c2*t26)), t44 + s2*t25, -(t44 - s2*t5), -(c2*s3*t40 + s2*(c3*t40 - t30*L_2) + L_1*(s2*(c3*t11 - s3*t29) + c2*t45)), c2*(t46 + s3*t27) - s2*(t47 - c3*t27), -(c2*(t46 - s3*t14) - s2*(t47 + c3*t14)), -(c2*(c3*t50 + s3*t51) - s2*(s3*t50 - c3*t51 + t34*L_2) + L_1*(s2*(c3*t48 - s3*t49) + c2*t53)), c2*(c3*t55 - s3*t57) - s2*(s3*t55 + c3*t57), -(c2*(c3*t58 - s3*t59) - s2*(s3*t58 + c3*t59)), 0.0, 0.0, t37, -t7, qdd2, t41 - L_2*t45, t13, t28, t52 - L_2*t53, t21, t32, 0.0, 0.0, 0.0, 0.0, 0.0, t41, t13, t28, t52, t21, t32, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t43, t21, t32,)).reshape(4, 11)
 
 
 def base_parameters(p):
@@ -943,7 +945,7 @@ def base_parameters(p):
     t7 = L_2*L_2
     t8 = m_4*t7 + Lcog2*t2 + m_3*t7
     t9 = Lcog3*t3 + m_4*L_3*L_3
-    return np.array([L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t6 + m_3*t6 + Lcog1*t1 + m_2*t6, L_2*m_4 + t2 + L_2*m_3, t8, t8, t3 + L_3*m_4, t9, t9, t4, t5, t5])
+    return np.array((L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t6 + m_3*t6 + Lcog1*t1 + m_2*t6, L_2*m_4 + t2 + L_2*m_3, t8, t8, t3 + L_3*m_4, t9, t9, t4, t5, t5,))
 
 
 def floor_base_regressor(q, qd, qdd, k, g):
@@ -1021,7 +1023,7 @@ def floor_base_regressor(q, qd, qdd, k, g):
     t56 = t55 - c4*t30
     t57 = t53 - s4*t21
     t58 = t55 + c4*t21
-    return np.array([[qdd1, -(s2*t34 + L_1*(s2*t5 - c2*t25)), t43 + s2*t24, -(t43 - s2*t4), -(c2*s3*t39 + s2*(c3*t39 - t29*L_2) + L_1*(s2*(c3*t10 - s3*t28) + c2*t44)), c2*(t45 + s3*t26) - s2*(t46 - c3*t26), -(c2*(t45 - s3*t13) - s2*(t46 + c3*t13)), -(c2*(c3*t49 + s3*t50) - s2*(s3*t49 - c3*t50 + t33*L_2) + L_1*(s2*(c3*t47 - s3*t48) + c2*t52)), c2*(c3*t54 - s3*t56) - s2*(s3*t54 + c3*t56), -(c2*(c3*t57 - s3*t58) - s2*(s3*t57 + c3*t58))], [0.0, t36, -t6, qdd2, t40 - L_2*t44, t12, t27, t51 - L_2*t52, t20, t31], [0.0, 0.0, 0.0, 0.0, t40, t12, t27, t51, t20, t31], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t42, t20, t31]])
+    return np.array((qdd1, -(s2*t34 + L_1*(s2*t5 - c2*t25)), t43 + s2*t24, -(t43 - s2*t4), -(c2*s3*t39 + s2*(c3*t39 - t29*L_2) + L_1*(s2*(c3*t10 - s3*t28) + c2*t44)), c2*(t45 + s3*t26) - s2*(t46 - c3*t26), -(c2*(t45 - s3*t13) - s2*(t46 + c3*t13)), -(c2*(c3*t49 + s3*t50) - s2*(s3*t49 - c3*t50 + t33*L_2) + L_1*(s2*(c3*t47 - s3*t48) + c2*t52)), c2*(c3*t54 - s3*t56) - s2*(s3*t54 + c3*t56), -(c2*(c3*t57 - s3*t58) - s2*(s3*t57 + c3*t58)), 0.0, t36, -t6, qdd2, t40 - L_2*t44, t12, t27, t51 - L_2*t52, t20, t31, 0.0, 0.0, 0.0, 0.0, t40, t12, t27, t51, t20, t31, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t42, t20, t31,)).reshape(4, 10)
 
 
 def floor_base_parameters(p):
@@ -1037,7 +1039,7 @@ def floor_base_parameters(p):
     t6 = L_2*L_2
     t7 = m_4*t6 + Lcog2*t1 + m_3*t6
     t8 = Lcog3*t2 + m_4*L_3*L_3
-    return np.array([m_4*t5 + m_3*t5 + Lcog1*Lcog1*m_1 + m_2*t5, L_2*m_4 + t1 + L_2*m_3, t7, t7, t2 + L_3*m_4, t8, t8, t3, t4, t4])
+    return np.array((m_4*t5 + m_3*t5 + Lcog1*Lcog1*m_1 + m_2*t5, L_2*m_4 + t1 + L_2*m_3, t7, t7, t2 + L_3*m_4, t8, t8, t3, t4, t4,))
 
 
 def mass_matrix_many(q, p):

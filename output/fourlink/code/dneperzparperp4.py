@@ -118,6 +118,8 @@ def _parameters(p, names=None, label="p", harmless=ZEROED):
     motion; k may be given all of p); a name fixed by the spec's values (VALUES), unknown, or ZEROED where
     it would count (pi and V read those as 0) is an error, not a value silently unused."""
     names = PARAMETERS if names is None else names
+    if type(p) in (list, tuple) or (type(p) is np.ndarray and p.dtype.names is None):  # the common case first
+        return _vector(p, len(names), label)
     if type(p) is np.void or (type(p) is np.ndarray and p.dtype.names):
         p = {name: p[name] for name in p.dtype.names}
     if type(p) is not np.ndarray and hasattr(p, "keys"):  # a dict, any Mapping, a pandas Series
@@ -214,7 +216,7 @@ def mass_matrix(q, p):
     t32 = s3*t8
     t33 = -(L_2*t32)
     t34 = -(c2*s3*t31 + s2*(c3*t31 + L_2*t7) + L_1*(s2*c3*t8 + c2*t32))
-    return np.array([[Lcog1*Lcog1*m_1 + t21 - (s2*s2*(t21 - (t4 + t15 + t20 + t24)) + (c3*s3*t19 - L_2*t18)*(t26 + t26)) + L_1*(t8 + t8 + L_1*(m_2 + t13)), t28, t30, t34], [t28, t4 + t16 + t24, t29, t33], [t30, t29, t16, 0.0], [t34, t33, 0.0, t6]])
+    return np.array((Lcog1*Lcog1*m_1 + t21 - (s2*s2*(t21 - (t4 + t15 + t20 + t24)) + (c3*s3*t19 - L_2*t18)*(t26 + t26)) + L_1*(t8 + t8 + L_1*(m_2 + t13)), t28, t30, t34, t28, t4 + t16 + t24, t29, t33, t30, t29, t16, 0.0, t34, t33, 0.0, t6,)).reshape(4, 4)
 
 
 def gravity(q, p, g):
@@ -246,7 +248,7 @@ def gravity(q, p, g):
     t11 = t1*c4*t4
     t12 = t11 + t10 - c2*t3
     t13 = t10 + t11
-    return np.array([-(gx*(c1*t8 + s1*t9) - gy*(c1*t9 - s1*t8)), gz*t8 + gx*s1*t12 - gy*c1*t12, gz*(t6 + t7) + gx*s1*t13 - gy*c1*t13, -(gz*t1*s4*t4 - (gx*(t1*c1*c4 + t1*s1*t5) + gy*(t1*s1*c4 - t1*c1*t5)))])
+    return np.array((-(gx*(c1*t8 + s1*t9) - gy*(c1*t9 - s1*t8)), gz*t8 + gx*s1*t12 - gy*c1*t12, gz*(t6 + t7) + gx*s1*t13 - gy*c1*t13, -(gz*t1*s4*t4 - (gx*(t1*c1*c4 + t1*s1*t5) + gy*(t1*s1*c4 - t1*c1*t5))),))
 
 
 def velocity_terms(q, qd, p):
@@ -305,7 +307,7 @@ def velocity_terms(q, qd, p):
     t41 = Lcog3*t26 + t36 + L_3*t37
     t42 = Lcog3*t25 + c4*t35 + L_3*t34
     t43 = s3*t39 + c3*t40
-    return np.array([-(c2*(c3*t38 - s3*t41) - s2*(Lcog2*(m_2*t4 + t1*t11) + s3*t38 + c3*t41 + L_2*(t26 + t37)) + L_1*(s2*(t1*t9 + c3*t39 - s3*t40) + c2*(t12 + t43))), -(Lcog2*t12 + t42 + L_2*t43), -t42, -t36])
+    return np.array((-(c2*(c3*t38 - s3*t41) - s2*(Lcog2*(m_2*t4 + t1*t11) + s3*t38 + c3*t41 + L_2*(t26 + t37)) + L_1*(s2*(t1*t9 + c3*t39 - s3*t40) + c2*(t12 + t43))), -(Lcog2*t12 + t42 + L_2*t43), -t42, -t36,))
 
 
 def inverse_dynamics(q, qd, qdd, p, g):
@@ -374,7 +376,7 @@ def inverse_dynamics(q, qd, qdd, p, g):
     t47 = Lcog3*t35 + t42 - L_3*t43
     t48 = Lcog3*t34 + c4*t41 + L_3*t40
     t49 = s3*t45 - c3*t46
-    return np.array([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + c2*(c3*t44 - s3*t47) - s2*(Lcog2*(m_2*t16 - t1*t23) + s3*t44 + c3*t47 + L_2*(t35 - t43)) - L_1*(s2*(t1*t8 + m_2*t18 + c3*t45 + s3*t46) - c2*(t24 - t49)), Lcog2*t24 + t48 - L_2*t49, t48, t42])
+    return np.array((Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + c2*(c3*t44 - s3*t47) - s2*(Lcog2*(m_2*t16 - t1*t23) + s3*t44 + c3*t47 + L_2*(t35 - t43)) - L_1*(s2*(t1*t8 + m_2*t18 + c3*t45 + s3*t46) - c2*(t24 - t49)), Lcog2*t24 + t48 - L_2*t49, t48, t42,))
 
 
 def forward_dynamics(q, qd, tau, p, g):
@@ -494,7 +496,7 @@ def forward_dynamics(q, qd, tau, p, g):
     t90 = t86*t86*(tau4 + t66 + t84*t89 + t77*t87 + t81*t88)
     t91 = t83*(t89 + t84*t90)
     t92 = t79*(t88 - (t80*t91 - t81*t90))
-    return np.array([t74*(t87 + t77*t90 - (t75*t92 - t76*t91)), t92, t91, t90])
+    return np.array((t74*(t87 + t77*t90 - (t75*t92 - t76*t91)), t92, t91, t90,))
 
 
 def B(q, p):
@@ -577,7 +579,7 @@ def B(q, p):
     t50 = t47 - t2*t24*t46
     t51 = t2*t37
     t52 = -t51
-    return np.array([[t42 + t41 + s2x23m4*t34 + s2x234*t34 + t40 + t39 + s2x23*2.0*t13 + t38 + s2x2*0.25*(4.0*m_4*t7 + 4.0*Lcog2*Lcog2*m_2 + 4.0*m_3*t7), -(s3m4*t35 + s34*t35 + s3*t13 - (t42 + t41 + t40 + t39 + t38 + s2x23m4*t35 + s2x23*t13 + s2x234*t35)), (c4*8.0*L_1 + s2x4*2.0*Lcog4 + s2x22x34*t36 + s2x234*t28 + s3m4*t28 - (s2x22x3m4*t36 + s2x23m4*t28 + s34*t28 + s4*4.0*L_3 - (Lcog4*s2x22x32x4 - Lcog4*s2x22x3m2x4)))*0.25*t2, -(t33*c23m4 + t32*s23m4 + t32*s234 + t33*t43 + t8*(c4*c23m4 + s4*s23m4) + t8*(c4*t43 + s4*s234) + s23*2.0*L_1*t12), t45, t45], [0.0, 0.0, t48, -(t28*s3*(c4*t2 + t12)), t49, t49], [0.0, 0.0, -t50, 0.0, t52, t52], [-t48, t50, 0.0, t51, 0.0, 0.0]])
+    return np.array((t42 + t41 + s2x23m4*t34 + s2x234*t34 + t40 + t39 + s2x23*2.0*t13 + t38 + s2x2*0.25*(4.0*m_4*t7 + 4.0*Lcog2*Lcog2*m_2 + 4.0*m_3*t7), -(s3m4*t35 + s34*t35 + s3*t13 - (t42 + t41 + t40 + t39 + t38 + s2x23m4*t35 + s2x23*t13 + s2x234*t35)), (c4*8.0*L_1 + s2x4*2.0*Lcog4 + s2x22x34*t36 + s2x234*t28 + s3m4*t28 - (s2x22x3m4*t36 + s2x23m4*t28 + s34*t28 + s4*4.0*L_3 - (Lcog4*s2x22x32x4 - Lcog4*s2x22x3m2x4)))*0.25*t2, -(t33*c23m4 + t32*s23m4 + t32*s234 + t33*t43 + t8*(c4*c23m4 + s4*s23m4) + t8*(c4*t43 + s4*s234) + s23*2.0*L_1*t12), t45, t45, 0.0, 0.0, t48, -(t28*s3*(c4*t2 + t12)), t49, t49, 0.0, 0.0, -t50, 0.0, t52, t52, -t48, t50, 0.0, t51, 0.0, 0.0,)).reshape(4, 6)
 
 
 def C(q, p):
@@ -648,7 +650,7 @@ def C(q, p):
     t41 = 0.25*t30
     t42 = 2.0*L_3
     t43 = 0.5*t3*(Lcog4*s2x4 + s4*t42)
-    return np.array([[0.0, -(s2*(s4*t30 + L_1*(t23 + t1 + L_2*m_3) + t29) + t31), -(t31 + s2*t29), t3*s4*(L_2*s2 + L_3*s23) - c4*s23*t26], [-(t38 + t37 + s2x23m4*t35 + s2x234*t35 + t34 + t33 + s2x23*t13 + t32 + s2x2*0.125*(4.0*m_4*t8 + 4.0*Lcog2*t1 + 4.0*m_3*t8)), 0.0, -t39, -(t14*t30)], [s3m4*t41 + s34*t41 - (s2x23m4*t41 + s2x234*t41 + s2x23*t40 - (s3*t40 - (t38 + t37 + t34 + t32 + t33))), t39, 0.0, 0.0], [-((c4*8.0*L_1 + s2x4*2.0*Lcog4 + s2x22x34*t42 + s2x234*t25 + s3m4*t25 - (s2x22x3m4*t42 + s2x23m4*t25 + s34*t25 + s4*4.0*L_3 - (Lcog4*s2x22x32x4 - Lcog4*s2x22x3m2x4)))*0.125*t3), t43 + t15*t30, t43, 0.0]])
+    return np.array((0.0, -(s2*(s4*t30 + L_1*(t23 + t1 + L_2*m_3) + t29) + t31), -(t31 + s2*t29), t3*s4*(L_2*s2 + L_3*s23) - c4*s23*t26, -(t38 + t37 + s2x23m4*t35 + s2x234*t35 + t34 + t33 + s2x23*t13 + t32 + s2x2*0.125*(4.0*m_4*t8 + 4.0*Lcog2*t1 + 4.0*m_3*t8)), 0.0, -t39, -(t14*t30), s3m4*t41 + s34*t41 - (s2x23m4*t41 + s2x234*t41 + s2x23*t40 - (s3*t40 - (t38 + t37 + t34 + t32 + t33))), t39, 0.0, 0.0, -((c4*8.0*L_1 + s2x4*2.0*Lcog4 + s2x22x34*t42 + s2x234*t25 + s3m4*t25 - (s2x22x3m4*t42 + s2x23m4*t25 + s34*t25 + s4*4.0*L_3 - (Lcog4*s2x22x32x4 - Lcog4*s2x22x3m2x4)))*0.125*t3), t43 + t15*t30, t43, 0.0,)).reshape(4, 4)
 
 
 def coriolis_matrix(q, qd, p):
@@ -767,7 +769,7 @@ def coriolis_matrix(q, qd, p):
     t85 = qd1*t77
     t86 = qd3*t81
     t87 = qd1*t80 + qd2*t81
-    return np.array([[0.5*(qd4*t70 + qd2*t68 - qd3*t69), -(qd2*(s2*(s4*t42 + L_1*(t26 + t1 + L_2*m_3) + t41) + t43) - 0.5*(t82 + qd1*t68 - qd3*t72)), -(qd3*(t43 + s2*t41) + 0.5*(qd2*t72 - (t82 - qd1*t69))), qd4*(t3*s4*(L_2*s2 + L_3*s23) - t35*t38) + 0.5*(qd3*t74 + qd1*t70 + qd2*t74)], [-(qd1*(t54 + t53 + t51 + t50 + t48 + t47 + t46 + t45 + s2x2*0.125*t13) - 0.5*qd4*t77), -(0.5*(qd3*t78 - t83)), -(qd3*t56 - 0.5*(t83 - qd2*t78)), -(qd4*t16*t42 - 0.5*(qd3*t79 + t85 + qd2*t79))], [qd1*(s3m4*t58 + s34*t58 - (s2x23m4*t58 + s2x234*t58 + s2x23*t57 - (s3*t57 - (t54 + t53 + t48 + t45 + t47)))) - 0.5*qd4*t80, qd2*t56 - t84, -t84, -(0.5*(t86 + t87))], [-(qd1*t60*0.125*t3 + 0.5*(qd2*t77 - qd3*t80)), qd2*(t62 + t17*t42) - 0.5*(t85 - t86), qd3*t62 + 0.5*t87, 0.0]])
+    return np.array((0.5*(qd4*t70 + qd2*t68 - qd3*t69), -(qd2*(s2*(s4*t42 + L_1*(t26 + t1 + L_2*m_3) + t41) + t43) - 0.5*(t82 + qd1*t68 - qd3*t72)), -(qd3*(t43 + s2*t41) + 0.5*(qd2*t72 - (t82 - qd1*t69))), qd4*(t3*s4*(L_2*s2 + L_3*s23) - t35*t38) + 0.5*(qd3*t74 + qd1*t70 + qd2*t74), -(qd1*(t54 + t53 + t51 + t50 + t48 + t47 + t46 + t45 + s2x2*0.125*t13) - 0.5*qd4*t77), -(0.5*(qd3*t78 - t83)), -(qd3*t56 - 0.5*(t83 - qd2*t78)), -(qd4*t16*t42 - 0.5*(qd3*t79 + t85 + qd2*t79)), qd1*(s3m4*t58 + s34*t58 - (s2x23m4*t58 + s2x234*t58 + s2x23*t57 - (s3*t57 - (t54 + t53 + t48 + t45 + t47)))) - 0.5*qd4*t80, qd2*t56 - t84, -t84, -(0.5*(t86 + t87)), -(qd1*t60*0.125*t3 + 0.5*(qd2*t77 - qd3*t80)), qd2*(t62 + t17*t42) - 0.5*(t85 - t86), qd3*t62 + 0.5*t87, 0.0,)).reshape(4, 4)
 
 
 def kinetic_energy(q, qd, p):
@@ -927,7 +929,7 @@ def regressor(q, qd, qdd, k, g):
     t67 = -(t66 - c4*t30)
     t68 = t64 - s4*t21
     t69 = t66 + c4*t21
-    return np.array([[0.0, t1, 0.0, qdd1, -(L_1*(s2*t36 - c2*t37)), -(s2*t34 + L_1*(s2*t6 - c2*t25)), t48 + s2*t24, -(t48 - s2*t5), -(s2*L_2*t40 + L_1*(s2*(c3*t41 + s3*t42) + c2*t49)), -(c2*s3*t40 + s2*(c3*t40 - t29*L_2) + L_1*(s2*(c3*t11 - s3*t28) + c2*t50)), c2*(t51 + s3*t26) - s2*(t52 - c3*t26), -(c2*(t51 - s3*t14) - s2*(t52 + c3*t14)), c2*s3*t55 + s2*(c3*t55 + L_2*t54) - L_1*(s2*(c3*t53 + s3*t44) + c2*t57), c2*(c3*t60 - s3*t61) - s2*(s3*t60 + c3*t61 - L_2*t59) - L_1*(s2*(c3*t58 + s3*t33) + c2*t63), c2*(c3*t65 + s3*t20) - s2*(s3*t65 - c3*t20), -(c2*(c3*t68 + s3*t31) - s2*(s3*t68 - c3*t31))], [0.0, 0.0, 0.0, 0.0, 0.0, t37, -t7, qdd2, -(L_2*t49), t42 - L_2*t50, t13, t27, t56 - L_2*t57, t62 - L_2*t63, t67, t69], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t42, t13, t27, t56, t62, t67, t69], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t47, -t20, t31]])
+    return np.array((0.0, t1, 0.0, qdd1, -(L_1*(s2*t36 - c2*t37)), -(s2*t34 + L_1*(s2*t6 - c2*t25)), t48 + s2*t24, -(t48 - s2*t5), -(s2*L_2*t40 + L_1*(s2*(c3*t41 + s3*t42) + c2*t49)), -(c2*s3*t40 + s2*(c3*t40 - t29*L_2) + L_1*(s2*(c3*t11 - s3*t28) + c2*t50)), c2*(t51 + s3*t26) - s2*(t52 - c3*t26), -(c2*(t51 - s3*t14) - s2*(t52 + c3*t14)), c2*s3*t55 + s2*(c3*t55 + L_2*t54) - L_1*(s2*(c3*t53 + s3*t44) + c2*t57), c2*(c3*t60 - s3*t61) - s2*(s3*t60 + c3*t61 - L_2*t59) - L_1*(s2*(c3*t58 + s3*t33) + c2*t63), c2*(c3*t65 + s3*t20) - s2*(s3*t65 - c3*t20), -(c2*(c3*t68 + s3*t31) - s2*(s3*t68 - c3*t31)), 0.0, 0.0, 0.0, 0.0, 0.0, t37, -t7, qdd2, -(L_2*t49), t42 - L_2*t50, t13, t27, t56 - L_2*t57, t62 - L_2*t63, t67, t69, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t42, t13, t27, t56, t62, t67, t69, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t47, -t20, t31,)).reshape(4, 16)
 
 
 def standard_parameters(p):
@@ -943,7 +945,7 @@ def standard_parameters(p):
     t6 = Lcog2*t2
     t7 = Lcog3*t3
     t8 = Lcog4*t4
-    return np.array([m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8])
+    return np.array((m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8,))
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -1021,7 +1023,7 @@ def base_regressor(q, qd, qdd, k, g):
     t56 = -(t55 - c4*t30)
     t57 = t53 - s4*t21
     t58 = t55 + c4*t21
-    return np.array([[t1, qdd1, -(s2*t34 + L_1*(s2*t6 - c2*t25)), t43 + s2*t24, -(t43 - s2*t5), -(c2*s3*t39 + s2*(c3*t39 - t29*L_2) + L_1*(s2*(c3*t11 - s3*t28) + c2*t44)), c2*(t45 + s3*t26) - s2*(t46 - c3*t26), -(c2*(t45 - s3*t14) - s2*(t46 + c3*t14)), c2*(c3*t49 - s3*t50) - s2*(s3*t49 + c3*t50 - L_2*t48) - L_1*(s2*(c3*t47 + s3*t33) + c2*t52), c2*(c3*t54 + s3*t20) - s2*(s3*t54 - c3*t20), -(c2*(c3*t57 + s3*t31) - s2*(s3*t57 - c3*t31))], [0.0, 0.0, t36, -t7, qdd2, t40 - L_2*t44, t13, t27, t51 - L_2*t52, t56, t58], [0.0, 0.0, 0.0, 0.0, 0.0, t40, t13, t27, t51, t56, t58], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t42, -t20, t31]])
+    return np.array((t1, qdd1, -(s2*t34 + L_1*(s2*t6 - c2*t25)), t43 + s2*t24, -(t43 - s2*t5), -(c2*s3*t39 + s2*(c3*t39 - t29*L_2) + L_1*(s2*(c3*t11 - s3*t28) + c2*t44)), c2*(t45 + s3*t26) - s2*(t46 - c3*t26), -(c2*(t45 - s3*t14) - s2*(t46 + c3*t14)), c2*(c3*t49 - s3*t50) - s2*(s3*t49 + c3*t50 - L_2*t48) - L_1*(s2*(c3*t47 + s3*t33) + c2*t52), c2*(c3*t54 + s3*t20) - s2*(s3*t54 - c3*t20), -(c2*(c3*t57 + s3*t31) - s2*(s3*t57 - c3*t31)), 0.0, 0.0, t36, -t7, qdd2, t40 - L_2*t44, t13, t27, t51 - L_2*t52, t56, t58, 0.0, 0.0, 0.0, 0.0, 0.0, t40, t13, t27, t51, t56, t58, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t42, -t20, t31,)).reshape(4, 11)
 
 
 def base_parameters(p):
@@ -1038,7 +1040,7 @@ def base_parameters(p):
     t7 = L_2*L_2
     t8 = m_4*t7 + Lcog2*t2 + m_3*t7
     t9 = Lcog3*t3 + m_4*L_3*L_3
-    return np.array([L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t6 + m_3*t6 + Lcog1*t1 + m_2*t6, L_2*m_4 + t2 + L_2*m_3, t8, t8, t3 + L_3*m_4, t9, t9, t4, t5, t5])
+    return np.array((L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t6 + m_3*t6 + Lcog1*t1 + m_2*t6, L_2*m_4 + t2 + L_2*m_3, t8, t8, t3 + L_3*m_4, t9, t9, t4, t5, t5,))
 
 
 def floor_base_regressor(q, qd, qdd, k, g):
@@ -1115,7 +1117,7 @@ def floor_base_regressor(q, qd, qdd, k, g):
     t55 = -(t54 - c4*t29)
     t56 = t52 - s4*t20
     t57 = t54 + c4*t20
-    return np.array([[qdd1, -(s2*t33 + L_1*(s2*t5 - c2*t24)), t42 + s2*t23, -(t42 - s2*t4), -(c2*s3*t38 + s2*(c3*t38 - t28*L_2) + L_1*(s2*(c3*t10 - s3*t27) + c2*t43)), c2*(t44 + s3*t25) - s2*(t45 - c3*t25), -(c2*(t44 - s3*t13) - s2*(t45 + c3*t13)), c2*(c3*t48 - s3*t49) - s2*(s3*t48 + c3*t49 - L_2*t47) - L_1*(s2*(c3*t46 + s3*t32) + c2*t51), c2*(c3*t53 + s3*t19) - s2*(s3*t53 - c3*t19), -(c2*(c3*t56 + s3*t30) - s2*(s3*t56 - c3*t30))], [0.0, t35, -t6, qdd2, t39 - L_2*t43, t12, t26, t50 - L_2*t51, t55, t57], [0.0, 0.0, 0.0, 0.0, t39, t12, t26, t50, t55, t57], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t41, -t19, t30]])
+    return np.array((qdd1, -(s2*t33 + L_1*(s2*t5 - c2*t24)), t42 + s2*t23, -(t42 - s2*t4), -(c2*s3*t38 + s2*(c3*t38 - t28*L_2) + L_1*(s2*(c3*t10 - s3*t27) + c2*t43)), c2*(t44 + s3*t25) - s2*(t45 - c3*t25), -(c2*(t44 - s3*t13) - s2*(t45 + c3*t13)), c2*(c3*t48 - s3*t49) - s2*(s3*t48 + c3*t49 - L_2*t47) - L_1*(s2*(c3*t46 + s3*t32) + c2*t51), c2*(c3*t53 + s3*t19) - s2*(s3*t53 - c3*t19), -(c2*(c3*t56 + s3*t30) - s2*(s3*t56 - c3*t30)), 0.0, t35, -t6, qdd2, t39 - L_2*t43, t12, t26, t50 - L_2*t51, t55, t57, 0.0, 0.0, 0.0, 0.0, t39, t12, t26, t50, t55, t57, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t41, -t19, t30,)).reshape(4, 10)
 
 
 def floor_base_parameters(p):
@@ -1131,7 +1133,7 @@ def floor_base_parameters(p):
     t6 = L_2*L_2
     t7 = m_4*t6 + Lcog2*t1 + m_3*t6
     t8 = Lcog3*t2 + m_4*L_3*L_3
-    return np.array([m_4*t5 + m_3*t5 + Lcog1*Lcog1*m_1 + m_2*t5, L_2*m_4 + t1 + L_2*m_3, t7, t7, t2 + L_3*m_4, t8, t8, t3, t4, t4])
+    return np.array((m_4*t5 + m_3*t5 + Lcog1*Lcog1*m_1 + m_2*t5, L_2*m_4 + t1 + L_2*m_3, t7, t7, t2 + L_3*m_4, t8, t8, t3, t4, t4,))
 
 
 def mass_matrix_many(q, p):

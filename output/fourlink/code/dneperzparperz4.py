@@ -118,6 +118,8 @@ def _parameters(p, names=None, label="p", harmless=ZEROED):
     motion; k may be given all of p); a name fixed by the spec's values (VALUES), unknown, or ZEROED where
     it would count (pi and V read those as 0) is an error, not a value silently unused."""
     names = PARAMETERS if names is None else names
+    if type(p) in (list, tuple) or (type(p) is np.ndarray and p.dtype.names is None):  # the common case first
+        return _vector(p, len(names), label)
     if type(p) is np.void or (type(p) is np.ndarray and p.dtype.names):
         p = {name: p[name] for name in p.dtype.names}
     if type(p) is not np.ndarray and hasattr(p, "keys"):  # a dict, any Mapping, a pandas Series
@@ -217,7 +219,7 @@ def mass_matrix(q, p):
     t35 = c3*t7
     t36 = t14 + L_2*t35
     t37 = -(c2*(c3*t6 + s3*t13) - s2*(s3*t6 - c3*t13 - L_2*t8) + L_1*(s2*s3*t7 - c2*t35))
-    return np.array([[Lcog1*Lcog1*m_1 + t25 - (s2*s2*(t25 - (t4 + t17 + t24 + t28)) + (t22*t23 - t13*(1.0 - (t21 + t21)) - L_2*t20)*(t30 + t30)) - L_1*(t7 + t7 - L_1*(m_2 + t15)), t32, t34, t37], [t32, t4 + t18 + t28, t33, t36], [t34, t33, t18, t14], [t37, t36, t14, t6]])
+    return np.array((Lcog1*Lcog1*m_1 + t25 - (s2*s2*(t25 - (t4 + t17 + t24 + t28)) + (t22*t23 - t13*(1.0 - (t21 + t21)) - L_2*t20)*(t30 + t30)) - L_1*(t7 + t7 - L_1*(m_2 + t15)), t32, t34, t37, t32, t4 + t18 + t28, t33, t36, t34, t33, t18, t14, t37, t36, t14, t6,)).reshape(4, 4)
 
 
 def gravity(q, p, g):
@@ -249,7 +251,7 @@ def gravity(q, p, g):
     t10 = t1*s4*s23
     t11 = t10 - (t9 + c2*t3)
     t12 = t9 - t10
-    return np.array([-(gx*(c1*t7 - s1*t8) + gy*(c1*t8 + s1*t7)), gz*t7 + gx*s1*t11 - gy*c1*t11, gz*(t5 + t6) - (gx*s1*t12 - gy*c1*t12), gz*t1*c4*s23 + gx*(t1*c1*s4 - t1*s1*t4) + gy*(t1*s1*s4 + t1*c1*t4)])
+    return np.array((-(gx*(c1*t7 - s1*t8) + gy*(c1*t8 + s1*t7)), gz*t7 + gx*s1*t11 - gy*c1*t11, gz*(t5 + t6) - (gx*s1*t12 - gy*c1*t12), gz*t1*c4*s23 + gx*(t1*c1*s4 - t1*s1*t4) + gy*(t1*s1*s4 + t1*c1*t4),))
 
 
 def velocity_terms(q, qd, p):
@@ -308,7 +310,7 @@ def velocity_terms(q, qd, p):
     t41 = Lcog3*t26 + c4*t35 + L_3*t37
     t42 = Lcog3*t25 - (s4*t35 + L_3*t38)
     t43 = s3*t39 + c3*t40
-    return np.array([c2*(c3*t36 + s3*t41) + s2*(Lcog2*(m_2*t4 + t1*t11) - (s3*t36 - c3*t41 - L_2*(t26 + t37))) - L_1*(s2*(t1*t9 + c3*t39 - s3*t40) + c2*(t12 + t43)), -(Lcog2*t12 + t42 + L_2*t43), -t42, -t36])
+    return np.array((c2*(c3*t36 + s3*t41) + s2*(Lcog2*(m_2*t4 + t1*t11) - (s3*t36 - c3*t41 - L_2*(t26 + t37))) - L_1*(s2*(t1*t9 + c3*t39 - s3*t40) + c2*(t12 + t43)), -(Lcog2*t12 + t42 + L_2*t43), -t42, -t36,))
 
 
 def inverse_dynamics(q, qd, qdd, p, g):
@@ -377,7 +379,7 @@ def inverse_dynamics(q, qd, qdd, p, g):
     t47 = Lcog3*t35 - (c4*t41 - L_3*t43)
     t48 = Lcog3*t34 + s4*t41 - L_3*t44
     t49 = s3*t45 - c3*t46
-    return np.array([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) - (c2*(c3*t42 + s3*t47) + s2*(Lcog2*(m_2*t16 - t1*t23) - (s3*t42 - c3*t47 - L_2*(t35 + t43))) + L_1*(s2*(t1*t8 + m_2*t18 + c3*t45 + s3*t46) - c2*(t24 - t49))), Lcog2*t24 + t48 - L_2*t49, t48, t42])
+    return np.array((Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) - (c2*(c3*t42 + s3*t47) + s2*(Lcog2*(m_2*t16 - t1*t23) - (s3*t42 - c3*t47 - L_2*(t35 + t43))) + L_1*(s2*(t1*t8 + m_2*t18 + c3*t45 + s3*t46) - c2*(t24 - t49))), Lcog2*t24 + t48 - L_2*t49, t48, t42,))
 
 
 def forward_dynamics(q, qd, tau, p, g):
@@ -500,7 +502,7 @@ def forward_dynamics(q, qd, tau, p, g):
     t93 = t89*t89*(tau4 - t69 - (t87*t92 - (t80*t90 - t84*t91)))
     t94 = t86*(t92 - t87*t93)
     t95 = t82*(t91 - (t83*t94 + t84*t93))
-    return np.array([t77*(t90 + t80*t93 + t78*t95 - t79*t94), t95, t94, t93])
+    return np.array((t77*(t90 + t80*t93 + t78*t95 - t79*t94), t95, t94, t93,))
 
 
 def B(q, p):
@@ -587,7 +589,7 @@ def B(q, p):
     t52 = t3*s2x4
     t53 = t52 - t14*t51
     t54 = t23*(t48 - (t47 + t46 - t49))
-    return np.array([[-(t41 + s2x23m4*t32 - (t40 + s2x234*t32 + t39 + t38 + s2x23*t30 + t37 + s2x2*0.25*(4.0*m_4*t8 + 4.0*Lcog2*Lcog2*m_2 + 4.0*m_3*t8))), -(s2x23m4*t33 + s34*t33 - (s3m4*t33 - (t41 - (t40 + t39 + t38 + t37 - (s3*t13 - (s2x23*t13 + s2x234*t33)))))), (s4*8.0*L_1 + s2x22x3m4*t36 + s2x22x34*t36 + s2x23m4*t34 + s2x234*t34 - (s2x4*t35 + s3m4*t34 + s34*t34 - (Lcog4*s2x22x32x4 - Lcog4*s2x22x3m2x4)))*0.25*t2, -(s234*t2*(L_1 - L_3) - (s23m4*t2*(L_1 + L_3) - (t9*s23m2x4 - (t9*s232x4 - s23*2.0*L_1*t6)))), t43, t43], [0.0, 0.0, t50, -(s3*t30 + t15*t51), t53, t53], [0.0, 0.0, t54, 0.0, t52, t52], [-t50, -t54, 0.0, -t52, 0.0, 0.0]])
+    return np.array((-(t41 + s2x23m4*t32 - (t40 + s2x234*t32 + t39 + t38 + s2x23*t30 + t37 + s2x2*0.25*(4.0*m_4*t8 + 4.0*Lcog2*Lcog2*m_2 + 4.0*m_3*t8))), -(s2x23m4*t33 + s34*t33 - (s3m4*t33 - (t41 - (t40 + t39 + t38 + t37 - (s3*t13 - (s2x23*t13 + s2x234*t33)))))), (s4*8.0*L_1 + s2x22x3m4*t36 + s2x22x34*t36 + s2x23m4*t34 + s2x234*t34 - (s2x4*t35 + s3m4*t34 + s34*t34 - (Lcog4*s2x22x32x4 - Lcog4*s2x22x3m2x4)))*0.25*t2, -(s234*t2*(L_1 - L_3) - (s23m4*t2*(L_1 + L_3) - (t9*s23m2x4 - (t9*s232x4 - s23*2.0*L_1*t6)))), t43, t43, 0.0, 0.0, t50, -(s3*t30 + t15*t51), t53, t53, 0.0, 0.0, t54, 0.0, t52, t52, -t50, -t54, 0.0, -t52, 0.0, 0.0,)).reshape(4, 6)
 
 
 def C(q, p):
@@ -665,7 +667,7 @@ def C(q, p):
     t45 = 2.0*L_2
     t46 = 2.0*L_3
     t47 = s2x4*0.5*t4
-    return np.array([[0.0, c2*(t26*c3*t25 - s3*t33) + s2*(c4*t34 - (c3*t33 + L_1*(t27 + t1 + L_2*m_3) + t26*s3*t25)), -(s234*0.5*t3*(L_1 - L_3) - (s23m4*0.5*t3*(L_1 + L_3) + t23*(c4*s234 + s4*(t28 - t29)) - (t24*s23 + t23*(c4*s23m4 - s4*(t28 + t29))))), -(t3*c4*(L_2*s2 + L_3*s23) + t31*Lcog4*L_1*m_4)], [-(t41 + s2x234*t38 - (t40 + s2x23m4*t38 - (t37 + t36 + s2x23*t13 + t35 + s2x2*0.125*(4.0*m_4*t9 + 4.0*Lcog2*t1 + 4.0*m_3*t9)))), 0.0, -t42, -(t3*s4*(L_3 + L_2*c3))], [s2x23m4*t44 + s34*t44 - (s2x234*t44 + s3m4*t44 + s2x23*t43 - (s3*t43 - (t41 - (t40 - (t37 + t35 + t36))))), t42, 0.0, -(s4*t32)], [-((s4*8.0*L_1 + s2x22x3m4*t46 + s2x22x34*t46 + s2x23m4*t45 + s2x234*t45 - (s2x4*2.0*Lcog4 + s3m4*t45 + s34*t45 - (Lcog4*s2x22x32x4 - Lcog4*s2x22x3m2x4)))*0.125*t3), -(t47 - t14*t34), -t47, 0.0]])
+    return np.array((0.0, c2*(t26*c3*t25 - s3*t33) + s2*(c4*t34 - (c3*t33 + L_1*(t27 + t1 + L_2*m_3) + t26*s3*t25)), -(s234*0.5*t3*(L_1 - L_3) - (s23m4*0.5*t3*(L_1 + L_3) + t23*(c4*s234 + s4*(t28 - t29)) - (t24*s23 + t23*(c4*s23m4 - s4*(t28 + t29))))), -(t3*c4*(L_2*s2 + L_3*s23) + t31*Lcog4*L_1*m_4), -(t41 + s2x234*t38 - (t40 + s2x23m4*t38 - (t37 + t36 + s2x23*t13 + t35 + s2x2*0.125*(4.0*m_4*t9 + 4.0*Lcog2*t1 + 4.0*m_3*t9)))), 0.0, -t42, -(t3*s4*(L_3 + L_2*c3)), s2x23m4*t44 + s34*t44 - (s2x234*t44 + s3m4*t44 + s2x23*t43 - (s3*t43 - (t41 - (t40 - (t37 + t35 + t36))))), t42, 0.0, -(s4*t32), -((s4*8.0*L_1 + s2x22x3m4*t46 + s2x22x34*t46 + s2x23m4*t45 + s2x234*t45 - (s2x4*2.0*Lcog4 + s3m4*t45 + s34*t45 - (Lcog4*s2x22x32x4 - Lcog4*s2x22x3m2x4)))*0.125*t3), -(t47 - t14*t34), -t47, 0.0,)).reshape(4, 4)
 
 
 def coriolis_matrix(q, qd, p):
@@ -791,7 +793,7 @@ def coriolis_matrix(q, qd, p):
     t90 = qd3*t83
     t91 = qd1*t85
     t92 = qd2*t83
-    return np.array([[0.5*(qd4*t70 - (qd2*t68 + qd3*t69)), qd2*(c2*(t29*c3*t28 - s3*t41) + s2*(c4*t42 - (c3*t41 + L_1*(t30 + t1 + L_2*m_3) + t29*s3*t28))) - 0.5*(t86 + qd1*t68 + qd3*t71), -(qd3*(s234*0.5*t37 - (s23m4*0.5*t38 + t25*s232x4 - (t26*s23 + t25*s23m2x4))) + 0.5*(qd2*t71 + t86 + qd1*t69)), -(qd4*(t3*c4*(L_2*s2 + L_3*s23) + t36*Lcog4*L_1*m_4) + 0.5*(qd3*t73 - (qd1*t70 - qd2*t73)))], [-(qd1*(t53 + t52 - (t51 + t49 - (t47 + t46 + t45 + t44 + s2x2*0.125*t14))) - 0.5*qd4*t80), -(0.5*(qd3*t82 - t87)), -(qd3*t55 - 0.5*(t87 - qd2*t82)), -(qd4*t3*s4*(L_3 + L_2*c3) - 0.5*(qd3*t84 + t89 + qd2*t84))], [qd1*(s2x23m4*t57 + s34*t57 - (s2x234*t57 + s3m4*t57 + s2x23*t56 - (s3*t56 - (t53 - (t51 - (t47 + t44 + t46)))))) + 0.5*qd4*t85, qd2*t55 + t88, t88, -(qd4*s4*t40 - 0.5*(t92 + t90 + t91))], [-(qd1*t61*0.125*t3 + 0.5*(qd2*t80 + qd3*t85)), -(qd2*(t62 - t16*t42) + 0.5*(t89 + t90)), -(qd3*t62 + 0.5*(t91 + t92)), 0.0]])
+    return np.array((0.5*(qd4*t70 - (qd2*t68 + qd3*t69)), qd2*(c2*(t29*c3*t28 - s3*t41) + s2*(c4*t42 - (c3*t41 + L_1*(t30 + t1 + L_2*m_3) + t29*s3*t28))) - 0.5*(t86 + qd1*t68 + qd3*t71), -(qd3*(s234*0.5*t37 - (s23m4*0.5*t38 + t25*s232x4 - (t26*s23 + t25*s23m2x4))) + 0.5*(qd2*t71 + t86 + qd1*t69)), -(qd4*(t3*c4*(L_2*s2 + L_3*s23) + t36*Lcog4*L_1*m_4) + 0.5*(qd3*t73 - (qd1*t70 - qd2*t73))), -(qd1*(t53 + t52 - (t51 + t49 - (t47 + t46 + t45 + t44 + s2x2*0.125*t14))) - 0.5*qd4*t80), -(0.5*(qd3*t82 - t87)), -(qd3*t55 - 0.5*(t87 - qd2*t82)), -(qd4*t3*s4*(L_3 + L_2*c3) - 0.5*(qd3*t84 + t89 + qd2*t84)), qd1*(s2x23m4*t57 + s34*t57 - (s2x234*t57 + s3m4*t57 + s2x23*t56 - (s3*t56 - (t53 - (t51 - (t47 + t44 + t46)))))) + 0.5*qd4*t85, qd2*t55 + t88, t88, -(qd4*s4*t40 - 0.5*(t92 + t90 + t91)), -(qd1*t61*0.125*t3 + 0.5*(qd2*t80 + qd3*t85)), -(qd2*(t62 - t16*t42) + 0.5*(t89 + t90)), -(qd3*t62 + 0.5*(t91 + t92)), 0.0,)).reshape(4, 4)
 
 
 def kinetic_energy(q, qd, p):
@@ -955,7 +957,7 @@ def regressor(q, qd, qdd, k, g):
     t66 = t65 - c4*t30
     t67 = t65 + c4*t21
     t68 = -(t63 - s4*t21)
-    return np.array([[0.0, t1, 0.0, qdd1, -(L_1*(s2*t36 - c2*t37)), -(s2*t34 + L_1*(s2*t6 - c2*t25)), t48 + s2*t24, -(t48 - s2*t5), -(s2*L_2*t40 + L_1*(s2*(c3*t41 + s3*t42) + c2*t49)), -(c2*s3*t40 + s2*(c3*t40 - t29*L_2) + L_1*(s2*(c3*t11 - s3*t28) + c2*t50)), c2*(t51 + s3*t26) - s2*(t52 - c3*t26), -(c2*(t51 - s3*t14) - s2*(t52 + c3*t14)), -(c2*s3*t55 + s2*(c3*t55 + L_2*t53) + L_1*(s2*(c3*t43 - s3*t54) + c2*t57)), -(c2*(c3*t47 - s3*t60) - s2*(s3*t47 + c3*t60 - L_2*t58) + L_1*(s2*(c3*t33 - s3*t59) + c2*t62)), c2*(c3*t20 - s3*t66) - s2*(s3*t20 + c3*t66), -(c2*(c3*t31 - s3*t67) - s2*(s3*t31 + c3*t67))], [0.0, 0.0, 0.0, 0.0, 0.0, t37, -t7, qdd2, -(L_2*t49), t42 - L_2*t50, t13, t27, -(t56 + L_2*t57), t61 - L_2*t62, t64, t68], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t42, t13, t27, -t56, t61, t64, t68], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t47, -t20, t31]])
+    return np.array((0.0, t1, 0.0, qdd1, -(L_1*(s2*t36 - c2*t37)), -(s2*t34 + L_1*(s2*t6 - c2*t25)), t48 + s2*t24, -(t48 - s2*t5), -(s2*L_2*t40 + L_1*(s2*(c3*t41 + s3*t42) + c2*t49)), -(c2*s3*t40 + s2*(c3*t40 - t29*L_2) + L_1*(s2*(c3*t11 - s3*t28) + c2*t50)), c2*(t51 + s3*t26) - s2*(t52 - c3*t26), -(c2*(t51 - s3*t14) - s2*(t52 + c3*t14)), -(c2*s3*t55 + s2*(c3*t55 + L_2*t53) + L_1*(s2*(c3*t43 - s3*t54) + c2*t57)), -(c2*(c3*t47 - s3*t60) - s2*(s3*t47 + c3*t60 - L_2*t58) + L_1*(s2*(c3*t33 - s3*t59) + c2*t62)), c2*(c3*t20 - s3*t66) - s2*(s3*t20 + c3*t66), -(c2*(c3*t31 - s3*t67) - s2*(s3*t31 + c3*t67)), 0.0, 0.0, 0.0, 0.0, 0.0, t37, -t7, qdd2, -(L_2*t49), t42 - L_2*t50, t13, t27, -(t56 + L_2*t57), t61 - L_2*t62, t64, t68, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t42, t13, t27, -t56, t61, t64, t68, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t47, -t20, t31,)).reshape(4, 16)
 
 
 def standard_parameters(p):
@@ -971,7 +973,7 @@ def standard_parameters(p):
     t6 = Lcog2*t2
     t7 = Lcog3*t3
     t8 = Lcog4*t4
-    return np.array([m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8])
+    return np.array((m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8,))
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -1048,7 +1050,7 @@ def base_regressor(q, qd, qdd, k, g):
     t55 = t54 - c4*t30
     t56 = t54 + c4*t21
     t57 = -(t52 - s4*t21)
-    return np.array([[t1, qdd1, -(s2*t34 + L_1*(s2*t6 - c2*t25)), t43 + s2*t24, -(t43 - s2*t5), -(c2*s3*t39 + s2*(c3*t39 - t29*L_2) + L_1*(s2*(c3*t11 - s3*t28) + c2*t44)), c2*(t45 + s3*t26) - s2*(t46 - c3*t26), -(c2*(t45 - s3*t14) - s2*(t46 + c3*t14)), -(c2*(c3*t42 - s3*t49) - s2*(s3*t42 + c3*t49 - L_2*t47) + L_1*(s2*(c3*t33 - s3*t48) + c2*t51)), c2*(c3*t20 - s3*t55) - s2*(s3*t20 + c3*t55), -(c2*(c3*t31 - s3*t56) - s2*(s3*t31 + c3*t56))], [0.0, 0.0, t36, -t7, qdd2, t40 - L_2*t44, t13, t27, t50 - L_2*t51, t53, t57], [0.0, 0.0, 0.0, 0.0, 0.0, t40, t13, t27, t50, t53, t57], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t42, -t20, t31]])
+    return np.array((t1, qdd1, -(s2*t34 + L_1*(s2*t6 - c2*t25)), t43 + s2*t24, -(t43 - s2*t5), -(c2*s3*t39 + s2*(c3*t39 - t29*L_2) + L_1*(s2*(c3*t11 - s3*t28) + c2*t44)), c2*(t45 + s3*t26) - s2*(t46 - c3*t26), -(c2*(t45 - s3*t14) - s2*(t46 + c3*t14)), -(c2*(c3*t42 - s3*t49) - s2*(s3*t42 + c3*t49 - L_2*t47) + L_1*(s2*(c3*t33 - s3*t48) + c2*t51)), c2*(c3*t20 - s3*t55) - s2*(s3*t20 + c3*t55), -(c2*(c3*t31 - s3*t56) - s2*(s3*t31 + c3*t56)), 0.0, 0.0, t36, -t7, qdd2, t40 - L_2*t44, t13, t27, t50 - L_2*t51, t53, t57, 0.0, 0.0, 0.0, 0.0, 0.0, t40, t13, t27, t50, t53, t57, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t42, -t20, t31,)).reshape(4, 11)
 
 
 def base_parameters(p):
@@ -1065,7 +1067,7 @@ def base_parameters(p):
     t7 = L_2*L_2
     t8 = m_4*t7 + Lcog2*t2 + m_3*t7
     t9 = Lcog3*t3 + m_4*L_3*L_3
-    return np.array([L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t6 + m_3*t6 + Lcog1*t1 + m_2*t6, L_2*m_4 + t2 + L_2*m_3, t8, t8, t3 + L_3*m_4, t9, t9, t4, t5, t5])
+    return np.array((L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t6 + m_3*t6 + Lcog1*t1 + m_2*t6, L_2*m_4 + t2 + L_2*m_3, t8, t8, t3 + L_3*m_4, t9, t9, t4, t5, t5,))
 
 
 def floor_base_regressor(q, qd, qdd, k, g):
@@ -1141,7 +1143,7 @@ def floor_base_regressor(q, qd, qdd, k, g):
     t54 = t53 - c4*t29
     t55 = t53 + c4*t20
     t56 = -(t51 - s4*t20)
-    return np.array([[qdd1, -(s2*t33 + L_1*(s2*t5 - c2*t24)), t42 + s2*t23, -(t42 - s2*t4), -(c2*s3*t38 + s2*(c3*t38 - t28*L_2) + L_1*(s2*(c3*t10 - s3*t27) + c2*t43)), c2*(t44 + s3*t25) - s2*(t45 - c3*t25), -(c2*(t44 - s3*t13) - s2*(t45 + c3*t13)), -(c2*(c3*t41 - s3*t48) - s2*(s3*t41 + c3*t48 - L_2*t46) + L_1*(s2*(c3*t32 - s3*t47) + c2*t50)), c2*(c3*t19 - s3*t54) - s2*(s3*t19 + c3*t54), -(c2*(c3*t30 - s3*t55) - s2*(s3*t30 + c3*t55))], [0.0, t35, -t6, qdd2, t39 - L_2*t43, t12, t26, t49 - L_2*t50, t52, t56], [0.0, 0.0, 0.0, 0.0, t39, t12, t26, t49, t52, t56], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t41, -t19, t30]])
+    return np.array((qdd1, -(s2*t33 + L_1*(s2*t5 - c2*t24)), t42 + s2*t23, -(t42 - s2*t4), -(c2*s3*t38 + s2*(c3*t38 - t28*L_2) + L_1*(s2*(c3*t10 - s3*t27) + c2*t43)), c2*(t44 + s3*t25) - s2*(t45 - c3*t25), -(c2*(t44 - s3*t13) - s2*(t45 + c3*t13)), -(c2*(c3*t41 - s3*t48) - s2*(s3*t41 + c3*t48 - L_2*t46) + L_1*(s2*(c3*t32 - s3*t47) + c2*t50)), c2*(c3*t19 - s3*t54) - s2*(s3*t19 + c3*t54), -(c2*(c3*t30 - s3*t55) - s2*(s3*t30 + c3*t55)), 0.0, t35, -t6, qdd2, t39 - L_2*t43, t12, t26, t49 - L_2*t50, t52, t56, 0.0, 0.0, 0.0, 0.0, t39, t12, t26, t49, t52, t56, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t41, -t19, t30,)).reshape(4, 10)
 
 
 def floor_base_parameters(p):
@@ -1157,7 +1159,7 @@ def floor_base_parameters(p):
     t6 = L_2*L_2
     t7 = m_4*t6 + Lcog2*t1 + m_3*t6
     t8 = Lcog3*t2 + m_4*L_3*L_3
-    return np.array([m_4*t5 + m_3*t5 + Lcog1*Lcog1*m_1 + m_2*t5, L_2*m_4 + t1 + L_2*m_3, t7, t7, t2 + L_3*m_4, t8, t8, t3, t4, t4])
+    return np.array((m_4*t5 + m_3*t5 + Lcog1*Lcog1*m_1 + m_2*t5, L_2*m_4 + t1 + L_2*m_3, t7, t7, t2 + L_3*m_4, t8, t8, t3, t4, t4,))
 
 
 def mass_matrix_many(q, p):

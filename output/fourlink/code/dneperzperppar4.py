@@ -121,6 +121,8 @@ def _parameters(p, names=None, label="p", harmless=ZEROED):
     motion; k may be given all of p); a name fixed by the spec's values (VALUES), unknown, or ZEROED where
     it would count (pi and V read those as 0) is an error, not a value silently unused."""
     names = PARAMETERS if names is None else names
+    if type(p) in (list, tuple) or (type(p) is np.ndarray and p.dtype.names is None):  # the common case first
+        return _vector(p, len(names), label)
     if type(p) is np.void or (type(p) is np.ndarray and p.dtype.names):
         p = {name: p[name] for name in p.dtype.names}
     if type(p) is not np.ndarray and hasattr(p, "keys"):  # a dict, any Mapping, a pandas Series
@@ -214,7 +216,7 @@ def mass_matrix(q, p):
     t29 = -(s2*(t16 + L_2*t18) + L_1*s2*t20)
     t30 = t6 + L_3*t7
     t31 = -(s2*(t30 - L_2*(t17 - c3*t7)) + L_1*s2*(t19 + s3*t7))
-    return np.array([[Lcog1*Lcog1*m_1 + t25 - s2*s2*(t25 - (t4 + t16 + t27)) + L_1*(t20 + t20 + L_1*(m_2 + t13)), t28, t29, t31], [t28, t4 + t15 + t24 + t27, 0.0, 0.0], [t29, 0.0, t16, t30], [t31, 0.0, t30, t6]])
+    return np.array((Lcog1*Lcog1*m_1 + t25 - s2*s2*(t25 - (t4 + t16 + t27)) + L_1*(t20 + t20 + L_1*(m_2 + t13)), t28, t29, t31, t28, t4 + t15 + t24 + t27, 0.0, 0.0, t29, 0.0, t16, t30, t31, 0.0, t30, t6,)).reshape(4, 4)
 
 
 def gravity(q, p, g):
@@ -246,7 +248,7 @@ def gravity(q, p, g):
     t10 = t6 + t7
     t11 = t3 + t4
     t12 = s1*s2
-    return np.array([-(gx*(s1*t5 + t8*t9) - gy*(c1*t5 - t8*t12)), gz*s2*t8 - (gx*t8*s1*c2 - gy*t8*c1*c2), gz*c2*t11 + gx*(c1*t10 + t11*t12) + gy*(s1*t10 - t9*t11), gz*t1*c2*s34 + gx*(t1*c1*c34 + t1*s34*t12) + gy*(t1*s1*c34 - t1*s34*t9)])
+    return np.array((-(gx*(s1*t5 + t8*t9) - gy*(c1*t5 - t8*t12)), gz*s2*t8 - (gx*t8*s1*c2 - gy*t8*c1*c2), gz*c2*t11 + gx*(c1*t10 + t11*t12) + gy*(s1*t10 - t9*t11), gz*t1*c2*s34 + gx*(t1*c1*c34 + t1*s34*t12) + gy*(t1*s1*c34 - t1*s34*t9),))
 
 
 def velocity_terms(q, qd, p):
@@ -305,7 +307,7 @@ def velocity_terms(q, qd, p):
     t41 = t26 + t34
     t42 = Lcog3*t26 + c4*t35 + L_3*t34
     t43 = Lcog3*t25 + t36 + L_3*t37
-    return np.array([-(c2*(c3*t38 + s3*t42) - s2*(Lcog2*(m_2*t4 + t1*t11) + t43 + L_2*(s3*t39 + c3*t40)) + L_1*(s2*(t1*t9 + c3*t39 - s3*t40) + c2*(t12 + t41))), -(Lcog2*t12 - (s3*t38 - c3*t42 - L_2*t41)), -t43, -t36])
+    return np.array((-(c2*(c3*t38 + s3*t42) - s2*(Lcog2*(m_2*t4 + t1*t11) + t43 + L_2*(s3*t39 + c3*t40)) + L_1*(s2*(t1*t9 + c3*t39 - s3*t40) + c2*(t12 + t41))), -(Lcog2*t12 - (s3*t38 - c3*t42 - L_2*t41)), -t43, -t36,))
 
 
 def inverse_dynamics(q, qd, qdd, p, g):
@@ -374,7 +376,7 @@ def inverse_dynamics(q, qd, qdd, p, g):
     t47 = t35 + t40
     t48 = Lcog3*t35 + c4*t41 + L_3*t40
     t49 = Lcog3*t34 + t42 - L_3*t43
-    return np.array([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + c2*(c3*t44 + s3*t48) - s2*(Lcog2*(m_2*t16 - t1*t23) + t49 - L_2*(s3*t45 - c3*t46)) - L_1*(s2*(t1*t8 + m_2*t18 + c3*t45 + s3*t46) - c2*(t24 + t47)), Lcog2*t24 - (s3*t44 - c3*t48 - L_2*t47), t49, t42])
+    return np.array((Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + c2*(c3*t44 + s3*t48) - s2*(Lcog2*(m_2*t16 - t1*t23) + t49 - L_2*(s3*t45 - c3*t46)) - L_1*(s2*(t1*t8 + m_2*t18 + c3*t45 + s3*t46) - c2*(t24 + t47)), Lcog2*t24 - (s3*t44 - c3*t48 - L_2*t47), t49, t42,))
 
 
 def forward_dynamics(q, qd, tau, p, g):
@@ -493,7 +495,7 @@ def forward_dynamics(q, qd, tau, p, g):
     t89 = t85*t85*(tau4 + t65 - (t83*t88 - (t76*t86 + t80*t87)))
     t90 = t82*(t88 - t83*t89)
     t91 = t78*(t87 + t79*t90 + t80*t89)
-    return np.array([t73*(t86 + t76*t89 + t74*t91 + t75*t90), t91, t90, t89])
+    return np.array((t73*(t86 + t76*t89 + t74*t91 + t75*t90), t91, t90, t89,))
 
 
 def B(q, p):
@@ -586,7 +588,7 @@ def B(q, p):
     t58 = t2*c2*(c34*t40 - (t55 - (t32 - t54)))
     t59 = s2*s4
     t60 = c2*c4
-    return np.array([[t47 + s2x2m3m4*t34 + t46 + s2x2m4*t39 + s2x24*t39 + s2x234*t34 + t45 + t44 + s2x2m3*t23 + s2x23*t23 + s2x2*0.25*(t37 + 4.0*m_4*t10 + 4.0*m_3*t10 + 4.0*Lcog2*Lcog2*m_2 + t20 + 2.0*t4) + t42 + t43, c34*t48 - (t47 + t44 - (c3*t24 + s2x3*0.25*(t20 + t37) - (t42 - (t46 + t45 + t43 + s2x234*t38 - (s2x2m3m4*t38 + s2x2m3*t25 - (s2x23*t25 - (s34*t34 + s3*t23 - (s2x32x4*0.5*t4 + s2x34*t35)))))))), (c34*8.0*L_1 + s2x32x4*2.0*Lcog4 + s2x34*2.0*L_3 + s2x234*t40 - (s2x2m3m4*t40 + s34*4.0*L_2 + s4*6.0*L_3 + L_3*s2x2m4 - (Lcog4*s2x22x32x4 - (Lcog4*s2x2m2x3m2x4 - (L_3*s2x22x34 + L_3*s2x24 - L_3*s2x2m2x3m4)))))*0.25*t2, -(c2*(t53 + s34*t48 + t52 + t50 + t49 + t9 + s3*t24)), -(t2*c2*(s34*2.0*L_1 + t55 + t32 + t54)), -(s2*(L_1*c34 - (L_2*s34 + t36))*2.0*t2)], [0.0, -t57, t58, -(s2x34*t51 + s34*t56 + s3*t31 + s2x3*t33 + t4*s2x32x4), -(t2*(s34*t40 + Lcog4*s2x32x4 + t36 + L_3*s2x34)), 0.0], [t57, 0.0, t51*t59, 0.0, 0.0, -(s4*t51)], [-t58, -(t35*(t59 + t60 + t59 - t60)), 0.0, 0.0, 0.0, 0.0]])
+    return np.array((t47 + s2x2m3m4*t34 + t46 + s2x2m4*t39 + s2x24*t39 + s2x234*t34 + t45 + t44 + s2x2m3*t23 + s2x23*t23 + s2x2*0.25*(t37 + 4.0*m_4*t10 + 4.0*m_3*t10 + 4.0*Lcog2*Lcog2*m_2 + t20 + 2.0*t4) + t42 + t43, c34*t48 - (t47 + t44 - (c3*t24 + s2x3*0.25*(t20 + t37) - (t42 - (t46 + t45 + t43 + s2x234*t38 - (s2x2m3m4*t38 + s2x2m3*t25 - (s2x23*t25 - (s34*t34 + s3*t23 - (s2x32x4*0.5*t4 + s2x34*t35)))))))), (c34*8.0*L_1 + s2x32x4*2.0*Lcog4 + s2x34*2.0*L_3 + s2x234*t40 - (s2x2m3m4*t40 + s34*4.0*L_2 + s4*6.0*L_3 + L_3*s2x2m4 - (Lcog4*s2x22x32x4 - (Lcog4*s2x2m2x3m2x4 - (L_3*s2x22x34 + L_3*s2x24 - L_3*s2x2m2x3m4)))))*0.25*t2, -(c2*(t53 + s34*t48 + t52 + t50 + t49 + t9 + s3*t24)), -(t2*c2*(s34*2.0*L_1 + t55 + t32 + t54)), -(s2*(L_1*c34 - (L_2*s34 + t36))*2.0*t2), 0.0, -t57, t58, -(s2x34*t51 + s34*t56 + s3*t31 + s2x3*t33 + t4*s2x32x4), -(t2*(s34*t40 + Lcog4*s2x32x4 + t36 + L_3*s2x34)), 0.0, t57, 0.0, t51*t59, 0.0, 0.0, -(s4*t51), -t58, -(t35*(t59 + t60 + t59 - t60)), 0.0, 0.0, 0.0, 0.0,)).reshape(4, 6)
 
 
 def C(q, p):
@@ -658,7 +660,7 @@ def C(q, p):
     t54 = s4*t52 - c4*t51
     t55 = t53 - L_3*t54
     t56 = t2 + c4*t52 + s4*t51
-    return np.array([[-(c2*(c3*t33 + s3*t37) - s2*(Lcog2*L_1*m_2 + t38 + L_2*(s3*t34 + c3*t35)) + L_1*(s2*(t1*t8 + c3*t34 - s3*t35) + c2*(t11 + t36))), -(s2*(t50 - L_2*(s3*t48 - c3*t49)) + L_1*s2*(t1 + c3*t48 + s3*t49)), -(s2*(t55 - L_2*(s3*t56 + c3*t54)) + L_1*s2*(c3*t56 - s3*t54)), s2*(t6 + L_2*(c3*t5 + s3*t4)) + L_1*s2*(s3*t5 - c3*t4)], [-(Lcog2*t11 - (s3*t33 - c3*t37 - L_2*t36)), 0.0, 0.0, 0.0], [-t38, t50, t55, -t6], [-t31, t46, t53, 0.0]])
+    return np.array((-(c2*(c3*t33 + s3*t37) - s2*(Lcog2*L_1*m_2 + t38 + L_2*(s3*t34 + c3*t35)) + L_1*(s2*(t1*t8 + c3*t34 - s3*t35) + c2*(t11 + t36))), -(s2*(t50 - L_2*(s3*t48 - c3*t49)) + L_1*s2*(t1 + c3*t48 + s3*t49)), -(s2*(t55 - L_2*(s3*t56 + c3*t54)) + L_1*s2*(c3*t56 - s3*t54)), s2*(t6 + L_2*(c3*t5 + s3*t4)) + L_1*s2*(s3*t5 - c3*t4), -(Lcog2*t11 - (s3*t33 - c3*t37 - L_2*t36)), 0.0, 0.0, 0.0, -t38, t50, t55, -t6, -t31, t46, t53, 0.0,)).reshape(4, 4)
 
 
 def coriolis_matrix(q, qd, p):
@@ -818,7 +820,7 @@ def coriolis_matrix(q, qd, p):
     t124 = t2 + c4*t120 + s4*t119
     t125 = qd1*t70
     t126 = qd1*t71
-    return np.array([[-(qd1*(c2*(c3*t101 + s3*t105) - s2*(Lcog2*L_1*m_2 + t106 + L_2*(s3*t102 + c3*t103)) + L_1*(s2*(t1*t11 + c3*t102 - s3*t103) + c2*(t79 + t104))) - 0.5*(qd4*t58 + qd2*t55 + qd3*t57)), -(qd2*(s2*(t118 - L_2*(s3*t116 - c3*t117)) + L_1*s2*(t1 + c3*t116 + s3*t117)) + 0.5*(qd4*t67 - (qd1*t55 - qd3*t64))), -(qd3*(s2*(t123 - L_2*(s3*t124 + c3*t122)) + L_1*s2*(c3*t124 - s3*t122)) + 0.5*(qd4*t68 - (qd1*t57 - qd2*t64))), qd4*(s2*(t9 + L_2*(c3*t7 + s3*t6)) + L_1*s2*(s3*t7 - c3*t6)) - 0.5*(qd3*t68 - (qd1*t58 - qd2*t67))], [-(qd1*(Lcog2*t79 - (s3*t101 - c3*t105 - L_2*t104)) + 0.5*(qd3*t70 - qd4*t71)), -(0.5*(qd3*t72 + qd4*t73)), -(0.5*(t125 + qd2*t72)), 0.5*(t126 - qd2*t73)], [-(qd1*t106 - 0.5*(qd2*t70 + qd4*t75)), qd2*t118 + 0.5*t125, qd3*t123 - 0.5*qd4*t76, -(qd4*t9 - 0.5*(qd1*t75 - qd3*t76))], [-(qd1*t99 + 0.5*(qd2*t71 + qd3*t78)), qd2*t114 - 0.5*t126, qd3*t121 - 0.5*qd1*t78, 0.0]])
+    return np.array((-(qd1*(c2*(c3*t101 + s3*t105) - s2*(Lcog2*L_1*m_2 + t106 + L_2*(s3*t102 + c3*t103)) + L_1*(s2*(t1*t11 + c3*t102 - s3*t103) + c2*(t79 + t104))) - 0.5*(qd4*t58 + qd2*t55 + qd3*t57)), -(qd2*(s2*(t118 - L_2*(s3*t116 - c3*t117)) + L_1*s2*(t1 + c3*t116 + s3*t117)) + 0.5*(qd4*t67 - (qd1*t55 - qd3*t64))), -(qd3*(s2*(t123 - L_2*(s3*t124 + c3*t122)) + L_1*s2*(c3*t124 - s3*t122)) + 0.5*(qd4*t68 - (qd1*t57 - qd2*t64))), qd4*(s2*(t9 + L_2*(c3*t7 + s3*t6)) + L_1*s2*(s3*t7 - c3*t6)) - 0.5*(qd3*t68 - (qd1*t58 - qd2*t67)), -(qd1*(Lcog2*t79 - (s3*t101 - c3*t105 - L_2*t104)) + 0.5*(qd3*t70 - qd4*t71)), -(0.5*(qd3*t72 + qd4*t73)), -(0.5*(t125 + qd2*t72)), 0.5*(t126 - qd2*t73), -(qd1*t106 - 0.5*(qd2*t70 + qd4*t75)), qd2*t118 + 0.5*t125, qd3*t123 - 0.5*qd4*t76, -(qd4*t9 - 0.5*(qd1*t75 - qd3*t76)), -(qd1*t99 + 0.5*(qd2*t71 + qd3*t78)), qd2*t114 - 0.5*t126, qd3*t121 - 0.5*qd1*t78, 0.0,)).reshape(4, 4)
 
 
 def kinetic_energy(q, qd, p):
@@ -972,7 +974,7 @@ def regressor(q, qd, qdd, k, g):
     t63 = t62 - c4*t30
     t64 = t60 - s4*t21
     t65 = t62 + c4*t21
-    return np.array([[0.0, t1, 0.0, qdd1, -(L_1*(s2*t36 - c2*t37)), -(s2*t34 + L_1*(s2*t6 - c2*t25)), t48 + s2*t24, -(t48 - s2*t5), s2*L_2*(s3*t41 - c3*t42) - L_1*(s2*(c3*t41 + s3*t42) - c2*t39), c2*s3*t39 - s2*(t42 - L_2*(s3*t11 + c3*t28)) - L_1*(s2*(c3*t11 - s3*t28) - c2*t29), c2*(t49 + s3*t26) + s2*t12, -(c2*(t49 - s3*t13) + s2*t27), c2*s3*t53 + s2*(t54 + L_2*(s3*t51 + c3*t52)) - L_1*(s2*(c3*t51 - s3*t52) - c2*t45), c2*(c3*t57 + s3*t58) - s2*(t59 - L_2*(s3*t55 + c3*t56)) - L_1*(s2*(c3*t55 - s3*t56) - c2*t33), c2*(c3*t61 - s3*t63) + s2*t19, -(c2*(c3*t64 - s3*t65) + s2*t31)], [0.0, 0.0, 0.0, 0.0, 0.0, t37, -t7, qdd2, L_2*t39, c3*t39 + t29*L_2, -(t50 - c3*t26), t50 + c3*t13, c3*t53 + L_2*t45, -(s3*t57 - c3*t58 - t33*L_2), -(s3*t61 + c3*t63), s3*t64 + c3*t65], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t42, -t12, t27, -t54, t59, t20, t31], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t47, t20, t31]])
+    return np.array((0.0, t1, 0.0, qdd1, -(L_1*(s2*t36 - c2*t37)), -(s2*t34 + L_1*(s2*t6 - c2*t25)), t48 + s2*t24, -(t48 - s2*t5), s2*L_2*(s3*t41 - c3*t42) - L_1*(s2*(c3*t41 + s3*t42) - c2*t39), c2*s3*t39 - s2*(t42 - L_2*(s3*t11 + c3*t28)) - L_1*(s2*(c3*t11 - s3*t28) - c2*t29), c2*(t49 + s3*t26) + s2*t12, -(c2*(t49 - s3*t13) + s2*t27), c2*s3*t53 + s2*(t54 + L_2*(s3*t51 + c3*t52)) - L_1*(s2*(c3*t51 - s3*t52) - c2*t45), c2*(c3*t57 + s3*t58) - s2*(t59 - L_2*(s3*t55 + c3*t56)) - L_1*(s2*(c3*t55 - s3*t56) - c2*t33), c2*(c3*t61 - s3*t63) + s2*t19, -(c2*(c3*t64 - s3*t65) + s2*t31), 0.0, 0.0, 0.0, 0.0, 0.0, t37, -t7, qdd2, L_2*t39, c3*t39 + t29*L_2, -(t50 - c3*t26), t50 + c3*t13, c3*t53 + L_2*t45, -(s3*t57 - c3*t58 - t33*L_2), -(s3*t61 + c3*t63), s3*t64 + c3*t65, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t42, -t12, t27, -t54, t59, t20, t31, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t47, t20, t31,)).reshape(4, 16)
 
 
 def standard_parameters(p):
@@ -988,7 +990,7 @@ def standard_parameters(p):
     t6 = Lcog2*t2
     t7 = Lcog3*t3
     t8 = Lcog4*t4
-    return np.array([m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8])
+    return np.array((m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8,))
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -1064,7 +1066,7 @@ def base_regressor(q, qd, qdd, k, g):
     t54 = t53 - c4*t30
     t55 = t51 - s4*t21
     t56 = t53 + c4*t21
-    return np.array([[t1, qdd1, -(s2*t34 + L_1*(s2*t6 - c2*t25)), t43 + s2*t24, -(t43 - s2*t5), c2*s3*t38 - s2*(t40 - L_2*(s3*t11 + c3*t28)) - L_1*(s2*(c3*t11 - s3*t28) - c2*t29), c2*(t44 + s3*t26) + s2*t12, -(c2*(t44 - s3*t13) + s2*t27), c2*(c3*t48 + s3*t49) - s2*(t50 - L_2*(s3*t46 + c3*t47)) - L_1*(s2*(c3*t46 - s3*t47) - c2*t33), c2*(c3*t52 - s3*t54) + s2*t19, -(c2*(c3*t55 - s3*t56) + s2*t31)], [0.0, 0.0, t36, -t7, qdd2, c3*t38 + t29*L_2, -(t45 - c3*t26), t45 + c3*t13, -(s3*t48 - c3*t49 - t33*L_2), -(s3*t52 + c3*t54), s3*t55 + c3*t56], [0.0, 0.0, 0.0, 0.0, 0.0, t40, -t12, t27, t50, t20, t31], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t42, t20, t31]])
+    return np.array((t1, qdd1, -(s2*t34 + L_1*(s2*t6 - c2*t25)), t43 + s2*t24, -(t43 - s2*t5), c2*s3*t38 - s2*(t40 - L_2*(s3*t11 + c3*t28)) - L_1*(s2*(c3*t11 - s3*t28) - c2*t29), c2*(t44 + s3*t26) + s2*t12, -(c2*(t44 - s3*t13) + s2*t27), c2*(c3*t48 + s3*t49) - s2*(t50 - L_2*(s3*t46 + c3*t47)) - L_1*(s2*(c3*t46 - s3*t47) - c2*t33), c2*(c3*t52 - s3*t54) + s2*t19, -(c2*(c3*t55 - s3*t56) + s2*t31), 0.0, 0.0, t36, -t7, qdd2, c3*t38 + t29*L_2, -(t45 - c3*t26), t45 + c3*t13, -(s3*t48 - c3*t49 - t33*L_2), -(s3*t52 + c3*t54), s3*t55 + c3*t56, 0.0, 0.0, 0.0, 0.0, 0.0, t40, -t12, t27, t50, t20, t31, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t42, t20, t31,)).reshape(4, 11)
 
 
 def base_parameters(p):
@@ -1081,7 +1083,7 @@ def base_parameters(p):
     t7 = L_2*L_2
     t8 = m_4*t7 + Lcog2*t2 + m_3*t7
     t9 = Lcog3*t3 + m_4*L_3*L_3
-    return np.array([L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t6 + m_3*t6 + Lcog1*t1 + m_2*t6, L_2*m_4 + t2 + L_2*m_3, t8, t8, t3 + L_3*m_4, t9, t9, t4, t5, t5])
+    return np.array((L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t6 + m_3*t6 + Lcog1*t1 + m_2*t6, L_2*m_4 + t2 + L_2*m_3, t8, t8, t3 + L_3*m_4, t9, t9, t4, t5, t5,))
 
 
 def floor_base_regressor(q, qd, qdd, k, g):
@@ -1156,7 +1158,7 @@ def floor_base_regressor(q, qd, qdd, k, g):
     t53 = t52 - c4*t29
     t54 = t50 - s4*t20
     t55 = t52 + c4*t20
-    return np.array([[qdd1, -(s2*t33 + L_1*(s2*t5 - c2*t24)), t42 + s2*t23, -(t42 - s2*t4), c2*s3*t37 - s2*(t39 - L_2*(s3*t10 + c3*t27)) - L_1*(s2*(c3*t10 - s3*t27) - c2*t28), c2*(t43 + s3*t25) + s2*t11, -(c2*(t43 - s3*t12) + s2*t26), c2*(c3*t47 + s3*t48) - s2*(t49 - L_2*(s3*t45 + c3*t46)) - L_1*(s2*(c3*t45 - s3*t46) - c2*t32), c2*(c3*t51 - s3*t53) + s2*t18, -(c2*(c3*t54 - s3*t55) + s2*t30)], [0.0, t35, -t6, qdd2, c3*t37 + t28*L_2, -(t44 - c3*t25), t44 + c3*t12, -(s3*t47 - c3*t48 - t32*L_2), -(s3*t51 + c3*t53), s3*t54 + c3*t55], [0.0, 0.0, 0.0, 0.0, t39, -t11, t26, t49, t19, t30], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t41, t19, t30]])
+    return np.array((qdd1, -(s2*t33 + L_1*(s2*t5 - c2*t24)), t42 + s2*t23, -(t42 - s2*t4), c2*s3*t37 - s2*(t39 - L_2*(s3*t10 + c3*t27)) - L_1*(s2*(c3*t10 - s3*t27) - c2*t28), c2*(t43 + s3*t25) + s2*t11, -(c2*(t43 - s3*t12) + s2*t26), c2*(c3*t47 + s3*t48) - s2*(t49 - L_2*(s3*t45 + c3*t46)) - L_1*(s2*(c3*t45 - s3*t46) - c2*t32), c2*(c3*t51 - s3*t53) + s2*t18, -(c2*(c3*t54 - s3*t55) + s2*t30), 0.0, t35, -t6, qdd2, c3*t37 + t28*L_2, -(t44 - c3*t25), t44 + c3*t12, -(s3*t47 - c3*t48 - t32*L_2), -(s3*t51 + c3*t53), s3*t54 + c3*t55, 0.0, 0.0, 0.0, 0.0, t39, -t11, t26, t49, t19, t30, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t41, t19, t30,)).reshape(4, 10)
 
 
 def floor_base_parameters(p):
@@ -1172,7 +1174,7 @@ def floor_base_parameters(p):
     t6 = L_2*L_2
     t7 = m_4*t6 + Lcog2*t1 + m_3*t6
     t8 = Lcog3*t2 + m_4*L_3*L_3
-    return np.array([m_4*t5 + m_3*t5 + Lcog1*Lcog1*m_1 + m_2*t5, L_2*m_4 + t1 + L_2*m_3, t7, t7, t2 + L_3*m_4, t8, t8, t3, t4, t4])
+    return np.array((m_4*t5 + m_3*t5 + Lcog1*Lcog1*m_1 + m_2*t5, L_2*m_4 + t1 + L_2*m_3, t7, t7, t2 + L_3*m_4, t8, t8, t3, t4, t4,))
 
 
 def mass_matrix_many(q, p):

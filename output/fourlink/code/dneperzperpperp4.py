@@ -121,6 +121,8 @@ def _parameters(p, names=None, label="p", harmless=ZEROED):
     motion; k may be given all of p); a name fixed by the spec's values (VALUES), unknown, or ZEROED where
     it would count (pi and V read those as 0) is an error, not a value silently unused."""
     names = PARAMETERS if names is None else names
+    if type(p) in (list, tuple) or (type(p) is np.ndarray and p.dtype.names is None):  # the common case first
+        return _vector(p, len(names), label)
     if type(p) is np.void or (type(p) is np.ndarray and p.dtype.names):
         p = {name: p[name] for name in p.dtype.names}
     if type(p) is not np.ndarray and hasattr(p, "keys"):  # a dict, any Mapping, a pandas Series
@@ -215,7 +217,7 @@ def mass_matrix(q, p):
     t30 = t6 + L_3*t7
     t31 = -(c3*t30 + L_2*t7)
     t32 = -(c2*s3*t30 - s2*L_2*s3*t8 + L_1*(s2*c3*t8 + c2*t7))
-    return np.array([[Lcog1*Lcog1*m_1 + t21 - (s2*s2*(t21 - (t4 + t16 + t26)) + (t22 + L_2*t8)*(t27 + t27)) + L_1*(t18 + t18 + L_1*(m_2 + t13)), t28, t29, t32], [t28, t4 + t15 + t20 + t26, t24, t31], [t29, t24, t16, 0.0], [t32, t31, 0.0, t6]])
+    return np.array((Lcog1*Lcog1*m_1 + t21 - (s2*s2*(t21 - (t4 + t16 + t26)) + (t22 + L_2*t8)*(t27 + t27)) + L_1*(t18 + t18 + L_1*(m_2 + t13)), t28, t29, t32, t28, t4 + t15 + t20 + t26, t24, t31, t29, t24, t16, 0.0, t32, t31, 0.0, t6,)).reshape(4, 4)
 
 
 def gravity(q, p, g):
@@ -254,7 +256,7 @@ def gravity(q, p, g):
     t19 = t9 + t15
     t20 = Lcog3*t9 + t14 + L_3*t15
     t21 = Lcog3*t8 + c4*t13 + L_3*t12
-    return np.array([Lcog1*m_1*t2 + c2*(c3*t16 + s3*t20) - s2*(Lcog2*m_2*t1 + t21 - L_2*(s3*t17 - c3*t18)) - L_1*(s2*(m_2*t3 + c3*t17 + s3*t18) - c2*(t5 + t19)), Lcog2*t5 - (s3*t16 - c3*t20 - L_2*t19), t21, -t14])
+    return np.array((Lcog1*m_1*t2 + c2*(c3*t16 + s3*t20) - s2*(Lcog2*m_2*t1 + t21 - L_2*(s3*t17 - c3*t18)) - L_1*(s2*(m_2*t3 + c3*t17 + s3*t18) - c2*(t5 + t19)), Lcog2*t5 - (s3*t16 - c3*t20 - L_2*t19), t21, -t14,))
 
 
 def velocity_terms(q, qd, p):
@@ -313,7 +315,7 @@ def velocity_terms(q, qd, p):
     t41 = t26 - t37
     t42 = Lcog3*t26 + t36 - L_3*t37
     t43 = Lcog3*t25 + c4*t35 + L_3*t34
-    return np.array([-(c2*(c3*t38 + s3*t42) - s2*(Lcog2*(m_2*t4 + t1*t11) + t43 + L_2*(s3*t39 + c3*t40)) + L_1*(s2*(t1*t9 + c3*t39 - s3*t40) + c2*(t12 + t41))), -(Lcog2*t12 - (s3*t38 - c3*t42 - L_2*t41)), -t43, t36])
+    return np.array((-(c2*(c3*t38 + s3*t42) - s2*(Lcog2*(m_2*t4 + t1*t11) + t43 + L_2*(s3*t39 + c3*t40)) + L_1*(s2*(t1*t9 + c3*t39 - s3*t40) + c2*(t12 + t41))), -(Lcog2*t12 - (s3*t38 - c3*t42 - L_2*t41)), -t43, t36,))
 
 
 def inverse_dynamics(q, qd, qdd, p, g):
@@ -382,7 +384,7 @@ def inverse_dynamics(q, qd, qdd, p, g):
     t47 = t35 + t43
     t48 = Lcog3*t35 + t42 + L_3*t43
     t49 = Lcog3*t34 + c4*t41 + L_3*t40
-    return np.array([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + c2*(c3*t44 + s3*t48) - s2*(Lcog2*(m_2*t16 - t1*t23) + t49 - L_2*(s3*t45 - c3*t46)) - L_1*(s2*(t1*t8 + m_2*t18 + c3*t45 + s3*t46) - c2*(t24 + t47)), Lcog2*t24 - (s3*t44 - c3*t48 - L_2*t47), t49, -t42])
+    return np.array((Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + c2*(c3*t44 + s3*t48) - s2*(Lcog2*(m_2*t16 - t1*t23) + t49 - L_2*(s3*t45 - c3*t46)) - L_1*(s2*(t1*t8 + m_2*t18 + c3*t45 + s3*t46) - c2*(t24 + t47)), Lcog2*t24 - (s3*t44 - c3*t48 - L_2*t47), t49, -t42,))
 
 
 def forward_dynamics(q, qd, tau, p, g):
@@ -500,7 +502,7 @@ def forward_dynamics(q, qd, tau, p, g):
     t88 = t84*t84*(tau4 - t64 - (t82*t87 - (t75*t85 + t79*t86)))
     t89 = t81*(t87 - t82*t88)
     t90 = t77*(t86 + t78*t89 + t79*t88)
-    return np.array([t72*(t85 + t75*t88 + t73*t90 - t74*t89), t90, t89, t88])
+    return np.array((t72*(t85 + t75*t88 + t73*t90 - t74*t89), t90, t89, t88,))
 
 
 def B(q, p):
@@ -679,7 +681,7 @@ def B(q, p):
     t127 = c34*t88
     t128 = t4*t123*s2*s3
     t129 = t2*s2*t72 + t2*t74*t114
-    return np.array([[t108 + t107 + t106 + t105 + s2x2m3m4*t103 + s2x2m4*0.5*t2*(L_3 + t57) + s2x24*0.5*t2*(L_3 - t57) + s2x2m34*t104 + s2x234*t104 + s2x23m4*t103 + s2x22x4*t102 + s2x2m2x4*t102 + t101 + t100 + t99 + s2x23m2x4*t76 + t98 - (s2x2m32x4*t76 + s2x232x4*t76 - (s2x2m3m2x4*t76 + s2x2m3*t32 + s2x23*t32 + s2x2*0.0625*(t85 + 16.0*m_4*t9 + 16.0*m_3*t9 + 16.0*Lcog2*Lcog2*m_2 - (t24 - t25)) + s2x2m2x3*t96 + t97)), -(t105 + t106 + s3m4*t82 + s34*t82 - (c3m4*t78 + c34*t78 - (t98 + t99 + t66*s2x232x4 - (c3*t33 - (s3*t32 - (s2x3*0.0625*(t85 + t24 + t25) - (s2x2m2x3*0.0625*t86 - (t108 + t107 + t101 + t100 + t97 - (s2x2m3m4*t50 + t56*s2x2m34 - (s2x234*t56 + t50*s2x23m4 + t66*s2x2m32x4 - (s2x2m3m2x4*t66 - (t66*s2x23m2x4 - (s2x2m3*t38 - (s2x23*t38 + s2x3m4*t84 + s2x34*t84 + t66*s2x3m2x4 + t66*s2x32x4)))))))))))))), -((s4*24.0*L_3 + c3m4*t92 + s34*t90 + s2x2m2x4*t93 + s2x2m32x4*t94 + s2x232x4*t94 + s2x23m2x4*t94 + s2x4*t94 + s2x3m4*t77 + s2x3m2x4*t95 + s2x22x3m4*t71 - (s2x32x4*t95 + s2x22x34*t71 + s2x2m2x34*t71 - (s2x2m2x3m4*t71 + s2x2m3m2x4*t94 - (s2x34*t77 + s2x22x4*t93 + s3m4*t90 + c34*t92 - (s2x2m3m4*t91 - (Lcog4*s2x22x32x4 + Lcog4*s2x2m2x32x4 - (Lcog4*s2x2m2x3m2x4 + s2x2m4*(t77 + t90) + s2x23m4*t91 - (s2x24*(t77 - t90) - (s2x2m34*t89 + Lcog4*s2x22x3m2x4 + s2x234*t89)))))))))*0.0625*t2), -(c2*(t113 + t112 + t111 + s3m4*t78 + s34*t78 + t110 + t109 + t26*0.25*t86 - (t73 - (t12 + s3*t33)))), s2*(t115 + c4*2.0*t78) + t122*c2*(s3m4*t118 - (t120 - (t119 - (s34*t118 + t121)))), -(t2*s2*(L_2*s3m4 + L_1*c34 - (L_2*s34 + t72 + L_1*c3m4)) + t4*t74*t123)], [0.0, -t125, t122*c2*(t127 - (t126 + t120 - (t119 - t121))) - t128, -(s2x3m4*t83 + s2x34*t83 + s3m4*t81 + s34*t81 + s2x32x4*t76 + s2x3m2x4*t76 + s2x3*t124 + s3*t75), -(t122*(s2x34*t71 + s4*t77 + s34*t88 + Lcog4*s2x32x4 - (s2x4*t95 + s2x3m4*t71 + Lcog4*s2x3m2x4 + s3m4*t88))), t4*s3*t123], [t125, 0.0, t129, 0.0, -t115, -(t2*t72)], [t128 - t122*c2*(t119 + t127 + t117 - (t126 + t116 + t120)), -t129, 0.0, t115, 0.0, 0.0]])
+    return np.array((t108 + t107 + t106 + t105 + s2x2m3m4*t103 + s2x2m4*0.5*t2*(L_3 + t57) + s2x24*0.5*t2*(L_3 - t57) + s2x2m34*t104 + s2x234*t104 + s2x23m4*t103 + s2x22x4*t102 + s2x2m2x4*t102 + t101 + t100 + t99 + s2x23m2x4*t76 + t98 - (s2x2m32x4*t76 + s2x232x4*t76 - (s2x2m3m2x4*t76 + s2x2m3*t32 + s2x23*t32 + s2x2*0.0625*(t85 + 16.0*m_4*t9 + 16.0*m_3*t9 + 16.0*Lcog2*Lcog2*m_2 - (t24 - t25)) + s2x2m2x3*t96 + t97)), -(t105 + t106 + s3m4*t82 + s34*t82 - (c3m4*t78 + c34*t78 - (t98 + t99 + t66*s2x232x4 - (c3*t33 - (s3*t32 - (s2x3*0.0625*(t85 + t24 + t25) - (s2x2m2x3*0.0625*t86 - (t108 + t107 + t101 + t100 + t97 - (s2x2m3m4*t50 + t56*s2x2m34 - (s2x234*t56 + t50*s2x23m4 + t66*s2x2m32x4 - (s2x2m3m2x4*t66 - (t66*s2x23m2x4 - (s2x2m3*t38 - (s2x23*t38 + s2x3m4*t84 + s2x34*t84 + t66*s2x3m2x4 + t66*s2x32x4)))))))))))))), -((s4*24.0*L_3 + c3m4*t92 + s34*t90 + s2x2m2x4*t93 + s2x2m32x4*t94 + s2x232x4*t94 + s2x23m2x4*t94 + s2x4*t94 + s2x3m4*t77 + s2x3m2x4*t95 + s2x22x3m4*t71 - (s2x32x4*t95 + s2x22x34*t71 + s2x2m2x34*t71 - (s2x2m2x3m4*t71 + s2x2m3m2x4*t94 - (s2x34*t77 + s2x22x4*t93 + s3m4*t90 + c34*t92 - (s2x2m3m4*t91 - (Lcog4*s2x22x32x4 + Lcog4*s2x2m2x32x4 - (Lcog4*s2x2m2x3m2x4 + s2x2m4*(t77 + t90) + s2x23m4*t91 - (s2x24*(t77 - t90) - (s2x2m34*t89 + Lcog4*s2x22x3m2x4 + s2x234*t89)))))))))*0.0625*t2), -(c2*(t113 + t112 + t111 + s3m4*t78 + s34*t78 + t110 + t109 + t26*0.25*t86 - (t73 - (t12 + s3*t33)))), s2*(t115 + c4*2.0*t78) + t122*c2*(s3m4*t118 - (t120 - (t119 - (s34*t118 + t121)))), -(t2*s2*(L_2*s3m4 + L_1*c34 - (L_2*s34 + t72 + L_1*c3m4)) + t4*t74*t123), 0.0, -t125, t122*c2*(t127 - (t126 + t120 - (t119 - t121))) - t128, -(s2x3m4*t83 + s2x34*t83 + s3m4*t81 + s34*t81 + s2x32x4*t76 + s2x3m2x4*t76 + s2x3*t124 + s3*t75), -(t122*(s2x34*t71 + s4*t77 + s34*t88 + Lcog4*s2x32x4 - (s2x4*t95 + s2x3m4*t71 + Lcog4*s2x3m2x4 + s3m4*t88))), t4*s3*t123, t125, 0.0, t129, 0.0, -t115, -(t2*t72), t128 - t122*c2*(t119 + t127 + t117 - (t126 + t116 + t120)), -t129, 0.0, t115, 0.0, 0.0,)).reshape(4, 6)
 
 
 def C(q, p):
@@ -756,7 +758,7 @@ def C(q, p):
     t60 = s4*t57 - c4*t58
     t61 = t59 - L_3*t60
     t62 = t2 + c4*t57 + s4*t58
-    return np.array([[-(c2*(c3*t37 + s3*t41) - s2*(Lcog2*L_1*m_2 + t42 + L_2*(s3*t38 + c3*t39)) + L_1*(s2*(t1*t8 + c3*t38 - s3*t39) + c2*(t15 + t40))), c2*(c3*t52 - s3*t53) - s2*(t56 - L_2*(s3*t54 - c3*t55)) - L_1*(s2*(t1 + c3*t54 + s3*t55) - c2*t51), -(c2*s3*t61 - s2*L_2*s3*t62 + L_1*(s2*c3*t62 - c2*t60)), c2*s3*t6 + s2*L_2*s3*t4 + L_1*(c2*t5 - s2*c3*t4)], [-(Lcog2*t15 - (s3*t37 - c3*t41 - L_2*t40)), -(s3*t52 + c3*t53 - L_2*t51), -(c3*t61 - L_2*t60), L_2*t5 + c3*t6], [-t42, t56, 0.0, 0.0], [t35, t50, t59, 0.0]])
+    return np.array((-(c2*(c3*t37 + s3*t41) - s2*(Lcog2*L_1*m_2 + t42 + L_2*(s3*t38 + c3*t39)) + L_1*(s2*(t1*t8 + c3*t38 - s3*t39) + c2*(t15 + t40))), c2*(c3*t52 - s3*t53) - s2*(t56 - L_2*(s3*t54 - c3*t55)) - L_1*(s2*(t1 + c3*t54 + s3*t55) - c2*t51), -(c2*s3*t61 - s2*L_2*s3*t62 + L_1*(s2*c3*t62 - c2*t60)), c2*s3*t6 + s2*L_2*s3*t4 + L_1*(c2*t5 - s2*c3*t4), -(Lcog2*t15 - (s3*t37 - c3*t41 - L_2*t40)), -(s3*t52 + c3*t53 - L_2*t51), -(c3*t61 - L_2*t60), L_2*t5 + c3*t6, -t42, t56, 0.0, 0.0, t35, t50, t59, 0.0,)).reshape(4, 4)
 
 
 def coriolis_matrix(q, qd, p):
@@ -1006,7 +1008,7 @@ def coriolis_matrix(q, qd, p):
     t197 = t2 + c4*t192 + s4*t193
     t198 = qd1*t139
     t199 = qd1*t147 - qd2*t127
-    return np.array([[-(qd1*(c2*(c3*t172 + s3*t176) - s2*(Lcog2*L_1*m_2 + t177 + L_2*(s3*t173 + c3*t174)) + L_1*(s2*(t1*t12 + c3*t173 - s3*t174) + c2*(t150 + t175))) + 0.5*(qd4*t119 - (qd2*t117 - qd3*t118))), qd2*(c2*(c3*t187 - s3*t188) - s2*(t191 - L_2*(s3*t189 - c3*t190)) - L_1*(s2*(t1 + c3*t189 + s3*t190) - c2*t186)) + 0.5*(qd4*t135 + qd1*t117 - qd3*t125), -(qd3*(c2*s3*t196 - s2*L_2*s3*t197 + L_1*(s2*c3*t197 - c2*t195)) + 0.5*(qd4*t137 + qd1*t118 + qd2*t125)), qd4*(c2*s3*t10 + s2*L_2*s3*t6 + L_1*(c2*t7 - s2*c3*t6)) - 0.5*(qd3*t137 + qd1*t119 - qd2*t135)], [-(qd1*(Lcog2*t150 - (s3*t172 - c3*t176 - L_2*t175)) + 0.5*(qd3*t139 - qd4*t143)), -(qd2*(s3*t187 + c3*t188 - L_2*t186) + 0.5*(qd3*t144 + qd4*t145)), -(qd3*(c3*t196 - L_2*t195) - 0.5*(qd4*t146 - (t198 + qd2*t144))), qd4*(L_2*t7 + c3*t10) + 0.5*(qd3*t146 + qd1*t143 - qd2*t145)], [-(qd1*t177 - 0.5*(qd2*t139 + qd4*t147)), qd2*t191 + 0.5*(t198 - qd4*t127), -(0.5*qd4*t148), 0.5*(t199 - qd3*t148)], [qd1*t170 + 0.5*(qd2*t149 - qd3*t147), qd2*t185 + 0.5*(qd1*t149 + qd3*t127), qd3*t194 - 0.5*t199, 0.0]])
+    return np.array((-(qd1*(c2*(c3*t172 + s3*t176) - s2*(Lcog2*L_1*m_2 + t177 + L_2*(s3*t173 + c3*t174)) + L_1*(s2*(t1*t12 + c3*t173 - s3*t174) + c2*(t150 + t175))) + 0.5*(qd4*t119 - (qd2*t117 - qd3*t118))), qd2*(c2*(c3*t187 - s3*t188) - s2*(t191 - L_2*(s3*t189 - c3*t190)) - L_1*(s2*(t1 + c3*t189 + s3*t190) - c2*t186)) + 0.5*(qd4*t135 + qd1*t117 - qd3*t125), -(qd3*(c2*s3*t196 - s2*L_2*s3*t197 + L_1*(s2*c3*t197 - c2*t195)) + 0.5*(qd4*t137 + qd1*t118 + qd2*t125)), qd4*(c2*s3*t10 + s2*L_2*s3*t6 + L_1*(c2*t7 - s2*c3*t6)) - 0.5*(qd3*t137 + qd1*t119 - qd2*t135), -(qd1*(Lcog2*t150 - (s3*t172 - c3*t176 - L_2*t175)) + 0.5*(qd3*t139 - qd4*t143)), -(qd2*(s3*t187 + c3*t188 - L_2*t186) + 0.5*(qd3*t144 + qd4*t145)), -(qd3*(c3*t196 - L_2*t195) - 0.5*(qd4*t146 - (t198 + qd2*t144))), qd4*(L_2*t7 + c3*t10) + 0.5*(qd3*t146 + qd1*t143 - qd2*t145), -(qd1*t177 - 0.5*(qd2*t139 + qd4*t147)), qd2*t191 + 0.5*(t198 - qd4*t127), -(0.5*qd4*t148), 0.5*(t199 - qd3*t148), qd1*t170 + 0.5*(qd2*t149 - qd3*t147), qd2*t185 + 0.5*(qd1*t149 + qd3*t127), qd3*t194 - 0.5*t199, 0.0,)).reshape(4, 4)
 
 
 def kinetic_energy(q, qd, p):
@@ -1159,7 +1161,7 @@ def regressor(q, qd, qdd, k, g):
     t62 = t61 - c4*t29
     t63 = t59 - s4*t20
     t64 = t61 + c4*t20
-    return np.array([[0.0, t1, 0.0, qdd1, -(L_1*(s2*t35 - c2*t36)), -(s2*t33 + L_1*(s2*t6 - c2*t24)), t47 + s2*t23, -(t47 - s2*t5), s2*L_2*(s3*t40 - c3*t41) - L_1*(s2*(c3*t40 + s3*t41) - c2*t38), c2*s3*t38 - s2*(t41 - L_2*(s3*t11 + c3*t27)) - L_1*(s2*(c3*t11 - s3*t27) - c2*t28), c2*(t48 + s3*t25) + s2*t12, -(c2*(t48 - s3*t13) + s2*t26), c2*s3*t52 - s2*(t53 - L_2*(s3*t50 - c3*t43)) - L_1*(s2*(c3*t50 + s3*t43) - c2*t51), c2*(c3*t56 + s3*t57) - s2*(t58 - L_2*(s3*t54 - c3*t32)) - L_1*(s2*(c3*t54 + s3*t32) - c2*t55), c2*(c3*t60 + s3*t19) + s2*t62, -(c2*(c3*t63 + s3*t30) + s2*t64)], [0.0, 0.0, 0.0, 0.0, 0.0, t36, -t7, qdd2, L_2*t38, c3*t38 + t28*L_2, -(t49 - c3*t25), t49 + c3*t13, c3*t52 + L_2*t51, -(s3*t56 - c3*t57 - L_2*t55), -(s3*t60 - c3*t19), s3*t63 - c3*t30], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t41, -t12, t26, t53, t58, -t62, t64], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t46, -t19, t30]])
+    return np.array((0.0, t1, 0.0, qdd1, -(L_1*(s2*t35 - c2*t36)), -(s2*t33 + L_1*(s2*t6 - c2*t24)), t47 + s2*t23, -(t47 - s2*t5), s2*L_2*(s3*t40 - c3*t41) - L_1*(s2*(c3*t40 + s3*t41) - c2*t38), c2*s3*t38 - s2*(t41 - L_2*(s3*t11 + c3*t27)) - L_1*(s2*(c3*t11 - s3*t27) - c2*t28), c2*(t48 + s3*t25) + s2*t12, -(c2*(t48 - s3*t13) + s2*t26), c2*s3*t52 - s2*(t53 - L_2*(s3*t50 - c3*t43)) - L_1*(s2*(c3*t50 + s3*t43) - c2*t51), c2*(c3*t56 + s3*t57) - s2*(t58 - L_2*(s3*t54 - c3*t32)) - L_1*(s2*(c3*t54 + s3*t32) - c2*t55), c2*(c3*t60 + s3*t19) + s2*t62, -(c2*(c3*t63 + s3*t30) + s2*t64), 0.0, 0.0, 0.0, 0.0, 0.0, t36, -t7, qdd2, L_2*t38, c3*t38 + t28*L_2, -(t49 - c3*t25), t49 + c3*t13, c3*t52 + L_2*t51, -(s3*t56 - c3*t57 - L_2*t55), -(s3*t60 - c3*t19), s3*t63 - c3*t30, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t41, -t12, t26, t53, t58, -t62, t64, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t46, -t19, t30,)).reshape(4, 16)
 
 
 def standard_parameters(p):
@@ -1175,7 +1177,7 @@ def standard_parameters(p):
     t6 = Lcog2*t2
     t7 = Lcog3*t3
     t8 = Lcog4*t4
-    return np.array([m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8])
+    return np.array((m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8,))
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -1250,7 +1252,7 @@ def base_regressor(q, qd, qdd, k, g):
     t53 = t52 - c4*t29
     t54 = t50 - s4*t20
     t55 = t52 + c4*t20
-    return np.array([[t1, qdd1, -(s2*t33 + L_1*(s2*t6 - c2*t24)), t42 + s2*t23, -(t42 - s2*t5), c2*s3*t37 - s2*(t39 - L_2*(s3*t11 + c3*t27)) - L_1*(s2*(c3*t11 - s3*t27) - c2*t28), c2*(t43 + s3*t25) + s2*t12, -(c2*(t43 - s3*t13) + s2*t26), c2*(c3*t47 + s3*t48) - s2*(t49 - L_2*(s3*t45 - c3*t32)) - L_1*(s2*(c3*t45 + s3*t32) - c2*t46), c2*(c3*t51 + s3*t19) + s2*t53, -(c2*(c3*t54 + s3*t30) + s2*t55)], [0.0, 0.0, t35, -t7, qdd2, c3*t37 + t28*L_2, -(t44 - c3*t25), t44 + c3*t13, -(s3*t47 - c3*t48 - L_2*t46), -(s3*t51 - c3*t19), s3*t54 - c3*t30], [0.0, 0.0, 0.0, 0.0, 0.0, t39, -t12, t26, t49, -t53, t55], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t41, -t19, t30]])
+    return np.array((t1, qdd1, -(s2*t33 + L_1*(s2*t6 - c2*t24)), t42 + s2*t23, -(t42 - s2*t5), c2*s3*t37 - s2*(t39 - L_2*(s3*t11 + c3*t27)) - L_1*(s2*(c3*t11 - s3*t27) - c2*t28), c2*(t43 + s3*t25) + s2*t12, -(c2*(t43 - s3*t13) + s2*t26), c2*(c3*t47 + s3*t48) - s2*(t49 - L_2*(s3*t45 - c3*t32)) - L_1*(s2*(c3*t45 + s3*t32) - c2*t46), c2*(c3*t51 + s3*t19) + s2*t53, -(c2*(c3*t54 + s3*t30) + s2*t55), 0.0, 0.0, t35, -t7, qdd2, c3*t37 + t28*L_2, -(t44 - c3*t25), t44 + c3*t13, -(s3*t47 - c3*t48 - L_2*t46), -(s3*t51 - c3*t19), s3*t54 - c3*t30, 0.0, 0.0, 0.0, 0.0, 0.0, t39, -t12, t26, t49, -t53, t55, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t41, -t19, t30,)).reshape(4, 11)
 
 
 def base_parameters(p):
@@ -1267,7 +1269,7 @@ def base_parameters(p):
     t7 = L_2*L_2
     t8 = m_4*t7 + Lcog2*t2 + m_3*t7
     t9 = Lcog3*t3 + m_4*L_3*L_3
-    return np.array([L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t6 + m_3*t6 + Lcog1*t1 + m_2*t6, L_2*m_4 + t2 + L_2*m_3, t8, t8, t3 + L_3*m_4, t9, t9, t4, t5, t5])
+    return np.array((L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t6 + m_3*t6 + Lcog1*t1 + m_2*t6, L_2*m_4 + t2 + L_2*m_3, t8, t8, t3 + L_3*m_4, t9, t9, t4, t5, t5,))
 
 
 def floor_base_regressor(q, qd, qdd, k, g):
@@ -1341,7 +1343,7 @@ def floor_base_regressor(q, qd, qdd, k, g):
     t52 = t51 - c4*t28
     t53 = t49 - s4*t19
     t54 = t51 + c4*t19
-    return np.array([[qdd1, -(s2*t32 + L_1*(s2*t5 - c2*t23)), t41 + s2*t22, -(t41 - s2*t4), c2*s3*t36 - s2*(t38 - L_2*(s3*t10 + c3*t26)) - L_1*(s2*(c3*t10 - s3*t26) - c2*t27), c2*(t42 + s3*t24) + s2*t11, -(c2*(t42 - s3*t12) + s2*t25), c2*(c3*t46 + s3*t47) - s2*(t48 - L_2*(s3*t44 - c3*t31)) - L_1*(s2*(c3*t44 + s3*t31) - c2*t45), c2*(c3*t50 + s3*t18) + s2*t52, -(c2*(c3*t53 + s3*t29) + s2*t54)], [0.0, t34, -t6, qdd2, c3*t36 + t27*L_2, -(t43 - c3*t24), t43 + c3*t12, -(s3*t46 - c3*t47 - L_2*t45), -(s3*t50 - c3*t18), s3*t53 - c3*t29], [0.0, 0.0, 0.0, 0.0, t38, -t11, t25, t48, -t52, t54], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t40, -t18, t29]])
+    return np.array((qdd1, -(s2*t32 + L_1*(s2*t5 - c2*t23)), t41 + s2*t22, -(t41 - s2*t4), c2*s3*t36 - s2*(t38 - L_2*(s3*t10 + c3*t26)) - L_1*(s2*(c3*t10 - s3*t26) - c2*t27), c2*(t42 + s3*t24) + s2*t11, -(c2*(t42 - s3*t12) + s2*t25), c2*(c3*t46 + s3*t47) - s2*(t48 - L_2*(s3*t44 - c3*t31)) - L_1*(s2*(c3*t44 + s3*t31) - c2*t45), c2*(c3*t50 + s3*t18) + s2*t52, -(c2*(c3*t53 + s3*t29) + s2*t54), 0.0, t34, -t6, qdd2, c3*t36 + t27*L_2, -(t43 - c3*t24), t43 + c3*t12, -(s3*t46 - c3*t47 - L_2*t45), -(s3*t50 - c3*t18), s3*t53 - c3*t29, 0.0, 0.0, 0.0, 0.0, t38, -t11, t25, t48, -t52, t54, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t40, -t18, t29,)).reshape(4, 10)
 
 
 def floor_base_parameters(p):
@@ -1357,7 +1359,7 @@ def floor_base_parameters(p):
     t6 = L_2*L_2
     t7 = m_4*t6 + Lcog2*t1 + m_3*t6
     t8 = Lcog3*t2 + m_4*L_3*L_3
-    return np.array([m_4*t5 + m_3*t5 + Lcog1*Lcog1*m_1 + m_2*t5, L_2*m_4 + t1 + L_2*m_3, t7, t7, t2 + L_3*m_4, t8, t8, t3, t4, t4])
+    return np.array((m_4*t5 + m_3*t5 + Lcog1*Lcog1*m_1 + m_2*t5, L_2*m_4 + t1 + L_2*m_3, t7, t7, t2 + L_3*m_4, t8, t8, t3, t4, t4,))
 
 
 def mass_matrix_many(q, p):

@@ -121,6 +121,8 @@ def _parameters(p, names=None, label="p", harmless=ZEROED):
     motion; k may be given all of p); a name fixed by the spec's values (VALUES), unknown, or ZEROED where
     it would count (pi and V read those as 0) is an error, not a value silently unused."""
     names = PARAMETERS if names is None else names
+    if type(p) in (list, tuple) or (type(p) is np.ndarray and p.dtype.names is None):  # the common case first
+        return _vector(p, len(names), label)
     if type(p) is np.void or (type(p) is np.ndarray and p.dtype.names):
         p = {name: p[name] for name in p.dtype.names}
     if type(p) is not np.ndarray and hasattr(p, "keys"):  # a dict, any Mapping, a pandas Series
@@ -217,7 +219,7 @@ def mass_matrix(q, p):
     t32 = -(c2*t26 + s2*(t18 + L_2*t19) + L_1*s2*t20)
     t33 = s3*t6 - c3*t13 - L_2*t8
     t34 = -(c2*(c3*t6 + s3*t13) + s2*(t14 + L_2*c3*t7) + L_1*(s2*s3*t7 + c2*t8))
-    return np.array([[Lcog1*Lcog1*m_1 + t25 - (s2*s2*(t25 - (t4 + t18 + t29)) - (t26 + L_2*t7)*(t30 + t30)) + L_1*(t20 + t20 + L_1*(m_2 + t15)), t31, t32, t34], [t31, t4 + t17 + t24 + t29, t27, t33], [t32, t27, t18, t14], [t34, t33, t14, t6]])
+    return np.array((Lcog1*Lcog1*m_1 + t25 - (s2*s2*(t25 - (t4 + t18 + t29)) - (t26 + L_2*t7)*(t30 + t30)) + L_1*(t20 + t20 + L_1*(m_2 + t15)), t31, t32, t34, t31, t4 + t17 + t24 + t29, t27, t33, t32, t27, t18, t14, t34, t33, t14, t6,)).reshape(4, 4)
 
 
 def gravity(q, p, g):
@@ -256,7 +258,7 @@ def gravity(q, p, g):
     t19 = t9 + t15
     t20 = Lcog3*t9 + c4*t13 + L_3*t15
     t21 = Lcog3*t8 + s4*t13 + L_3*t16
-    return np.array([Lcog1*m_1*t2 - (c2*(c3*t14 - s3*t20) + s2*(Lcog2*m_2*t1 + t21 - L_2*(s3*t17 - c3*t18)) + L_1*(s2*(m_2*t3 + c3*t17 + s3*t18) - c2*(t5 + t19))), Lcog2*t5 + s3*t14 + c3*t20 + L_2*t19, t21, t14])
+    return np.array((Lcog1*m_1*t2 - (c2*(c3*t14 - s3*t20) + s2*(Lcog2*m_2*t1 + t21 - L_2*(s3*t17 - c3*t18)) + L_1*(s2*(m_2*t3 + c3*t17 + s3*t18) - c2*(t5 + t19))), Lcog2*t5 + s3*t14 + c3*t20 + L_2*t19, t21, t14,))
 
 
 def velocity_terms(q, qd, p):
@@ -315,7 +317,7 @@ def velocity_terms(q, qd, p):
     t41 = t26 + t37
     t42 = Lcog3*t26 - (c4*t35 - L_3*t37)
     t43 = Lcog3*t25 - (s4*t35 - L_3*t38)
-    return np.array([c2*(c3*t36 - s3*t42) + s2*(Lcog2*(m_2*t4 + t1*t11) + t43 + L_2*(s3*t39 + c3*t40)) - L_1*(s2*(t1*t9 + c3*t39 - s3*t40) + c2*(t12 + t41)), -(Lcog2*t12 + s3*t36 + c3*t42 + L_2*t41), -t43, -t36])
+    return np.array((c2*(c3*t36 - s3*t42) + s2*(Lcog2*(m_2*t4 + t1*t11) + t43 + L_2*(s3*t39 + c3*t40)) - L_1*(s2*(t1*t9 + c3*t39 - s3*t40) + c2*(t12 + t41)), -(Lcog2*t12 + s3*t36 + c3*t42 + L_2*t41), -t43, -t36,))
 
 
 def inverse_dynamics(q, qd, qdd, p, g):
@@ -384,7 +386,7 @@ def inverse_dynamics(q, qd, qdd, p, g):
     t47 = t35 - t43
     t48 = Lcog3*t35 + c4*t41 - L_3*t43
     t49 = Lcog3*t34 + s4*t41 - L_3*t44
-    return np.array([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) - (c2*(c3*t42 - s3*t48) + s2*(Lcog2*(m_2*t16 - t1*t23) + t49 - L_2*(s3*t45 - c3*t46)) + L_1*(s2*(t1*t8 + m_2*t18 + c3*t45 + s3*t46) - c2*(t24 + t47))), Lcog2*t24 + s3*t42 + c3*t48 + L_2*t47, t49, t42])
+    return np.array((Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) - (c2*(c3*t42 - s3*t48) + s2*(Lcog2*(m_2*t16 - t1*t23) + t49 - L_2*(s3*t45 - c3*t46)) + L_1*(s2*(t1*t8 + m_2*t18 + c3*t45 + s3*t46) - c2*(t24 + t47))), Lcog2*t24 + s3*t42 + c3*t48 + L_2*t47, t49, t42,))
 
 
 def forward_dynamics(q, qd, tau, p, g):
@@ -505,7 +507,7 @@ def forward_dynamics(q, qd, tau, p, g):
     t91 = t87*t87*(tau4 - t67 - (t85*t90 - (t78*t88 - t82*t89)))
     t92 = t84*(t90 - t85*t91)
     t93 = t80*(t89 - (t81*t92 + t82*t91))
-    return np.array([t75*(t88 + t78*t91 + t76*t93 + t77*t92), t93, t92, t91])
+    return np.array((t75*(t88 + t78*t91 + t76*t93 + t77*t92), t93, t92, t91,))
 
 
 def B(q, p):
@@ -673,7 +675,7 @@ def B(q, p):
     t122 = t118*c2*(c3m4*t83 + c34*t83 - (t115 + t114 + t113 - (t112 + t117))) - t4*t120*s2*c3
     t123 = c2*(t4*s3*t107 - t27*t110) + t4*s2*s2x4
     t124 = t108 + t111
-    return np.array([[t100 - (t99 + t98 - (t97 - (s2x2m34*t75 + s2x23m4*t75 - (s2x2m3m4*t75 - (t61*t76 + t59*t76 + t44*t76 + t39*t76 - (s2x234*t75 - (t34*t74 + t31*t74 - (t96 + t95 + t94 - (t67*t70 + t58*t70 - (t93 + t62*t70 + t60*t70 - (s2x22x4*t92 + s2x2m2x4*t92 - (s2x2m3*t28 + s2x23*t28 + s2x2*0.0625*(t77 + 16.0*m_4*t10 + 16.0*m_3*t10 + 16.0*Lcog2*Lcog2*m_2 - t78) + t90 + t91)))))))))))), -(t97 + t59*t80 + t44*t80 + s2x23m4*t79 + s34*t75 + c3m4*t71 - (c34*t71 - (t93 + t57*t67 + t94 - (c3*t35 - (s3*t28 - (s2x3*0.0625*(t77 - t78) - (t90 - (t100 - (t99 - (t98 + t96 + t95 + t91 + s2x2m34*t79 - (s2x2m3m4*t79 - (t61*t80 + t39*t80 + s2x234*t79 - (t57*t62 - (t57*t60 + t57*t58 - (s2x2m3*t36 - (s2x23*t36 - (s2x3m4*t76 - (s3m4*t75 + s2x34*t76 + t57*s2x3m2x4 + t57*s2x32x4)))))))))))))))))), (c3m4*t88 + c34*t88 - (t31*t81 - (s2x2m2x4*t82 + s2x4*t85 - (t67*t85 + t60*t85 - (s2x3m4*t84 + s2x34*t84 - (t61*t84 + t44*t84 - (s2x23m4*t83 + s2x234*t83 - (s2x2m3m4*t83 - (s2x32x4*t87 + s2x22x3m4*t86 + s2x22x34*t86 - (s2x2m2x3m4*t86 + s2x3m2x4*t87 + s2x2m2x34*t86 - (t62*t85 + t58*t85 + t59*t84 + t39*t84 - (s2x2m34*t83 + s2x22x4*t82 + s3m4*t81 + s34*t81 - (t34*t81 - (Lcog4*s2x22x3m2x4 - (Lcog4*s2x22x32x4 - (Lcog4*s2x2m2x3m2x4 - Lcog4*s2x2m2x32x4))))))))))))))))*0.0625*t2, -(c2*(t106 - (s3m4*t71 + t105 - (s34*t71 + t104 + t103 + t102 + t68 + t13 + s3*t35)))), s2*(t111 + t108 + s4*t109) - t118*c2*(t117 + s3m4*t116 + s34*t116 + t115 + t114 - (t112 - t113)), -(s2*(t24*t109 + t119 - t26*2.0*t74) - t4*t120*c2*s3)], [0.0, -t121, t122, -(s2x34*t72 + s34*t74 - (s2x3m4*t72 + s3m4*t74 - (s2x32x4*t70 + s2x3m2x4*t70 + s2x3*t101 + s3*t69))), -((s3m4*t83 + s34*t83 + s2x4*t87 + s2x3m4*t86 + s2x34*t86 + Lcog4*s2x32x4 - Lcog4*s2x3m2x4)*t118), t4*c3*t120], [t121, 0.0, -t123, 0.0, -t124, t119], [-t122, t123, 0.0, t124, 0.0, 0.0]])
+    return np.array((t100 - (t99 + t98 - (t97 - (s2x2m34*t75 + s2x23m4*t75 - (s2x2m3m4*t75 - (t61*t76 + t59*t76 + t44*t76 + t39*t76 - (s2x234*t75 - (t34*t74 + t31*t74 - (t96 + t95 + t94 - (t67*t70 + t58*t70 - (t93 + t62*t70 + t60*t70 - (s2x22x4*t92 + s2x2m2x4*t92 - (s2x2m3*t28 + s2x23*t28 + s2x2*0.0625*(t77 + 16.0*m_4*t10 + 16.0*m_3*t10 + 16.0*Lcog2*Lcog2*m_2 - t78) + t90 + t91)))))))))))), -(t97 + t59*t80 + t44*t80 + s2x23m4*t79 + s34*t75 + c3m4*t71 - (c34*t71 - (t93 + t57*t67 + t94 - (c3*t35 - (s3*t28 - (s2x3*0.0625*(t77 - t78) - (t90 - (t100 - (t99 - (t98 + t96 + t95 + t91 + s2x2m34*t79 - (s2x2m3m4*t79 - (t61*t80 + t39*t80 + s2x234*t79 - (t57*t62 - (t57*t60 + t57*t58 - (s2x2m3*t36 - (s2x23*t36 - (s2x3m4*t76 - (s3m4*t75 + s2x34*t76 + t57*s2x3m2x4 + t57*s2x32x4)))))))))))))))))), (c3m4*t88 + c34*t88 - (t31*t81 - (s2x2m2x4*t82 + s2x4*t85 - (t67*t85 + t60*t85 - (s2x3m4*t84 + s2x34*t84 - (t61*t84 + t44*t84 - (s2x23m4*t83 + s2x234*t83 - (s2x2m3m4*t83 - (s2x32x4*t87 + s2x22x3m4*t86 + s2x22x34*t86 - (s2x2m2x3m4*t86 + s2x3m2x4*t87 + s2x2m2x34*t86 - (t62*t85 + t58*t85 + t59*t84 + t39*t84 - (s2x2m34*t83 + s2x22x4*t82 + s3m4*t81 + s34*t81 - (t34*t81 - (Lcog4*s2x22x3m2x4 - (Lcog4*s2x22x32x4 - (Lcog4*s2x2m2x3m2x4 - Lcog4*s2x2m2x32x4))))))))))))))))*0.0625*t2, -(c2*(t106 - (s3m4*t71 + t105 - (s34*t71 + t104 + t103 + t102 + t68 + t13 + s3*t35)))), s2*(t111 + t108 + s4*t109) - t118*c2*(t117 + s3m4*t116 + s34*t116 + t115 + t114 - (t112 - t113)), -(s2*(t24*t109 + t119 - t26*2.0*t74) - t4*t120*c2*s3), 0.0, -t121, t122, -(s2x34*t72 + s34*t74 - (s2x3m4*t72 + s3m4*t74 - (s2x32x4*t70 + s2x3m2x4*t70 + s2x3*t101 + s3*t69))), -((s3m4*t83 + s34*t83 + s2x4*t87 + s2x3m4*t86 + s2x34*t86 + Lcog4*s2x32x4 - Lcog4*s2x3m2x4)*t118), t4*c3*t120, t121, 0.0, -t123, 0.0, -t124, t119, -t122, t123, 0.0, t124, 0.0, 0.0,)).reshape(4, 6)
 
 
 def C(q, p):
@@ -754,7 +756,7 @@ def C(q, p):
     t64 = s4*t60 + c4*t61
     t65 = c4*t17 - L_3*t63
     t66 = s4*t17 - L_3*t64
-    return np.array([[c2*(c3*t38 - s3*t44) + s2*(Lcog2*L_1*m_2 + t45 + L_2*(s3*t41 + c3*t42)) - L_1*(s2*(t1*t11 + c3*t41 - s3*t42) + c2*(t19 + t43)), -(c2*(c3*t53 - s3*t56) + s2*(t59 - L_2*(s3*t57 - c3*t58)) + L_1*(s2*(t1 + c3*t57 + s3*t58) - c2*t54)), c2*(c3*t62 + s3*t65) - s2*(t66 - L_2*(s3*t9 + c3*t64)) - L_1*(s2*(c3*t9 - s3*t64) + c2*t63), -(c2*s3*t8 - s2*(t7 + L_2*c3*t5) + L_1*(c2*t4 - s2*s3*t5))], [-(Lcog2*t19 + s3*t38 + c3*t44 + L_2*t43), s3*t53 + c3*t56 + L_2*t54, -(s3*t62 - c3*t65 + L_2*t63), -(c3*t8 + L_2*t4)], [-t45, t59, t66, -t7], [-t38, t53, -t62, 0.0]])
+    return np.array((c2*(c3*t38 - s3*t44) + s2*(Lcog2*L_1*m_2 + t45 + L_2*(s3*t41 + c3*t42)) - L_1*(s2*(t1*t11 + c3*t41 - s3*t42) + c2*(t19 + t43)), -(c2*(c3*t53 - s3*t56) + s2*(t59 - L_2*(s3*t57 - c3*t58)) + L_1*(s2*(t1 + c3*t57 + s3*t58) - c2*t54)), c2*(c3*t62 + s3*t65) - s2*(t66 - L_2*(s3*t9 + c3*t64)) - L_1*(s2*(c3*t9 - s3*t64) + c2*t63), -(c2*s3*t8 - s2*(t7 + L_2*c3*t5) + L_1*(c2*t4 - s2*s3*t5)), -(Lcog2*t19 + s3*t38 + c3*t44 + L_2*t43), s3*t53 + c3*t56 + L_2*t54, -(s3*t62 - c3*t65 + L_2*t63), -(c3*t8 + L_2*t4), -t45, t59, t66, -t7, -t38, t53, -t62, 0.0,)).reshape(4, 4)
 
 
 def coriolis_matrix(q, qd, p):
@@ -994,7 +996,7 @@ def coriolis_matrix(q, qd, p):
     t193 = qd1*t138
     t194 = qd1*t139
     t195 = qd1*t143 + qd2*t144
-    return np.array([[qd1*(c2*(c3*t164 - s3*t170) + s2*(Lcog2*L_1*m_2 + t171 + L_2*(s3*t167 + c3*t168)) - L_1*(s2*(t1*t16 + c3*t167 - s3*t168) + c2*(t145 + t169))) + 0.5*(qd4*t113 + qd2*t111 - qd3*t112), -(qd2*(c2*(c3*t179 - s3*t182) + s2*(t185 - L_2*(s3*t183 - c3*t184)) + L_1*(s2*(t1 + c3*t183 + s3*t184) - c2*t180)) - 0.5*(qd4*t133 + qd1*t111 - qd3*t120)), qd3*(c2*(c3*t188 + s3*t191) - s2*(t192 - L_2*(s3*t13 + c3*t190)) - L_1*(s2*(c3*t13 - s3*t190) + c2*t189)) - 0.5*(qd4*t137 + qd1*t112 + qd2*t120), -(qd4*(c2*s3*t12 - s2*(t11 + L_2*c3*t7) + L_1*(c2*t6 - s2*s3*t7)) + 0.5*(qd3*t137 - (qd1*t113 + qd2*t133)))], [-(qd1*(Lcog2*t145 + s3*t164 + c3*t170 + L_2*t169) + 0.5*(qd3*t138 - qd4*t139)), qd2*(s3*t179 + c3*t182 + L_2*t180) - 0.5*(qd3*t140 + qd4*t141), -(qd3*(s3*t188 - c3*t191 + L_2*t189) - 0.5*(qd4*t142 - (t193 + qd2*t140))), -(qd4*(c3*t12 + L_2*t6) - 0.5*(qd3*t142 + t194 - qd2*t141))], [-(qd1*t171 - 0.5*(qd2*t138 - qd4*t143)), qd2*t185 + 0.5*(t193 - qd4*t144), qd3*t192 + 0.5*qd4*t134, -(qd4*t11 + 0.5*(t195 - qd3*t134))], [-(qd1*t164 + 0.5*(qd2*t139 - qd3*t143)), qd2*t179 - 0.5*(t194 - qd3*t144), -(qd3*t188 - 0.5*t195), 0.0]])
+    return np.array((qd1*(c2*(c3*t164 - s3*t170) + s2*(Lcog2*L_1*m_2 + t171 + L_2*(s3*t167 + c3*t168)) - L_1*(s2*(t1*t16 + c3*t167 - s3*t168) + c2*(t145 + t169))) + 0.5*(qd4*t113 + qd2*t111 - qd3*t112), -(qd2*(c2*(c3*t179 - s3*t182) + s2*(t185 - L_2*(s3*t183 - c3*t184)) + L_1*(s2*(t1 + c3*t183 + s3*t184) - c2*t180)) - 0.5*(qd4*t133 + qd1*t111 - qd3*t120)), qd3*(c2*(c3*t188 + s3*t191) - s2*(t192 - L_2*(s3*t13 + c3*t190)) - L_1*(s2*(c3*t13 - s3*t190) + c2*t189)) - 0.5*(qd4*t137 + qd1*t112 + qd2*t120), -(qd4*(c2*s3*t12 - s2*(t11 + L_2*c3*t7) + L_1*(c2*t6 - s2*s3*t7)) + 0.5*(qd3*t137 - (qd1*t113 + qd2*t133))), -(qd1*(Lcog2*t145 + s3*t164 + c3*t170 + L_2*t169) + 0.5*(qd3*t138 - qd4*t139)), qd2*(s3*t179 + c3*t182 + L_2*t180) - 0.5*(qd3*t140 + qd4*t141), -(qd3*(s3*t188 - c3*t191 + L_2*t189) - 0.5*(qd4*t142 - (t193 + qd2*t140))), -(qd4*(c3*t12 + L_2*t6) - 0.5*(qd3*t142 + t194 - qd2*t141)), -(qd1*t171 - 0.5*(qd2*t138 - qd4*t143)), qd2*t185 + 0.5*(t193 - qd4*t144), qd3*t192 + 0.5*qd4*t134, -(qd4*t11 + 0.5*(t195 - qd3*t134)), -(qd1*t164 + 0.5*(qd2*t139 - qd3*t143)), qd2*t179 - 0.5*(t194 - qd3*t144), -(qd3*t188 - 0.5*t195), 0.0,)).reshape(4, 4)
 
 
 def kinetic_energy(q, qd, p):
@@ -1150,7 +1152,7 @@ def regressor(q, qd, qdd, k, g):
     t61 = t60 - c4*t29
     t62 = t58 - s4*t20
     t63 = t60 + c4*t20
-    return np.array([[0.0, t1, 0.0, qdd1, -(L_1*(s2*t35 - c2*t36)), -(s2*t33 + L_1*(s2*t6 - c2*t24)), t47 + s2*t23, -(t47 - s2*t5), s2*L_2*(s3*t40 - c3*t41) - L_1*(s2*(c3*t40 + s3*t41) - c2*t38), c2*s3*t38 - s2*(t41 - L_2*(s3*t11 + c3*t27)) - L_1*(s2*(c3*t11 - s3*t27) - c2*t28), c2*(t48 + s3*t25) + s2*t12, -(c2*(t48 - s3*t13) + s2*t26), c2*s3*t52 - s2*(t53 - L_2*(s3*t42 - c3*t51)) - L_1*(s2*(c3*t42 + s3*t51) - c2*t50), -(c2*(c3*t46 - s3*t56) + s2*(t57 - L_2*(s3*t32 + c3*t55)) + L_1*(s2*(c3*t32 - s3*t55) + c2*t54)), c2*(c3*t19 - s3*t61) - s2*t59, -(c2*(c3*t30 - s3*t63) - s2*t62)], [0.0, 0.0, 0.0, 0.0, 0.0, t36, -t7, qdd2, L_2*t38, c3*t38 + t28*L_2, -(t49 - c3*t25), t49 + c3*t13, c3*t52 + L_2*t50, s3*t46 + c3*t56 - L_2*t54, -(s3*t19 + c3*t61), s3*t30 + c3*t63], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t41, -t12, t26, t53, t57, t59, -t62], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t46, -t19, t30]])
+    return np.array((0.0, t1, 0.0, qdd1, -(L_1*(s2*t35 - c2*t36)), -(s2*t33 + L_1*(s2*t6 - c2*t24)), t47 + s2*t23, -(t47 - s2*t5), s2*L_2*(s3*t40 - c3*t41) - L_1*(s2*(c3*t40 + s3*t41) - c2*t38), c2*s3*t38 - s2*(t41 - L_2*(s3*t11 + c3*t27)) - L_1*(s2*(c3*t11 - s3*t27) - c2*t28), c2*(t48 + s3*t25) + s2*t12, -(c2*(t48 - s3*t13) + s2*t26), c2*s3*t52 - s2*(t53 - L_2*(s3*t42 - c3*t51)) - L_1*(s2*(c3*t42 + s3*t51) - c2*t50), -(c2*(c3*t46 - s3*t56) + s2*(t57 - L_2*(s3*t32 + c3*t55)) + L_1*(s2*(c3*t32 - s3*t55) + c2*t54)), c2*(c3*t19 - s3*t61) - s2*t59, -(c2*(c3*t30 - s3*t63) - s2*t62), 0.0, 0.0, 0.0, 0.0, 0.0, t36, -t7, qdd2, L_2*t38, c3*t38 + t28*L_2, -(t49 - c3*t25), t49 + c3*t13, c3*t52 + L_2*t50, s3*t46 + c3*t56 - L_2*t54, -(s3*t19 + c3*t61), s3*t30 + c3*t63, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t41, -t12, t26, t53, t57, t59, -t62, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t46, -t19, t30,)).reshape(4, 16)
 
 
 def standard_parameters(p):
@@ -1166,7 +1168,7 @@ def standard_parameters(p):
     t6 = Lcog2*t2
     t7 = Lcog3*t3
     t8 = Lcog4*t4
-    return np.array([m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8])
+    return np.array((m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8,))
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -1240,7 +1242,7 @@ def base_regressor(q, qd, qdd, k, g):
     t52 = t51 - c4*t29
     t53 = t49 - s4*t20
     t54 = t51 + c4*t20
-    return np.array([[t1, qdd1, -(s2*t33 + L_1*(s2*t6 - c2*t24)), t42 + s2*t23, -(t42 - s2*t5), c2*s3*t37 - s2*(t39 - L_2*(s3*t11 + c3*t27)) - L_1*(s2*(c3*t11 - s3*t27) - c2*t28), c2*(t43 + s3*t25) + s2*t12, -(c2*(t43 - s3*t13) + s2*t26), -(c2*(c3*t41 - s3*t47) + s2*(t48 - L_2*(s3*t32 + c3*t46)) + L_1*(s2*(c3*t32 - s3*t46) + c2*t45)), c2*(c3*t19 - s3*t52) - s2*t50, -(c2*(c3*t30 - s3*t54) - s2*t53)], [0.0, 0.0, t35, -t7, qdd2, c3*t37 + t28*L_2, -(t44 - c3*t25), t44 + c3*t13, s3*t41 + c3*t47 - L_2*t45, -(s3*t19 + c3*t52), s3*t30 + c3*t54], [0.0, 0.0, 0.0, 0.0, 0.0, t39, -t12, t26, t48, t50, -t53], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t41, -t19, t30]])
+    return np.array((t1, qdd1, -(s2*t33 + L_1*(s2*t6 - c2*t24)), t42 + s2*t23, -(t42 - s2*t5), c2*s3*t37 - s2*(t39 - L_2*(s3*t11 + c3*t27)) - L_1*(s2*(c3*t11 - s3*t27) - c2*t28), c2*(t43 + s3*t25) + s2*t12, -(c2*(t43 - s3*t13) + s2*t26), -(c2*(c3*t41 - s3*t47) + s2*(t48 - L_2*(s3*t32 + c3*t46)) + L_1*(s2*(c3*t32 - s3*t46) + c2*t45)), c2*(c3*t19 - s3*t52) - s2*t50, -(c2*(c3*t30 - s3*t54) - s2*t53), 0.0, 0.0, t35, -t7, qdd2, c3*t37 + t28*L_2, -(t44 - c3*t25), t44 + c3*t13, s3*t41 + c3*t47 - L_2*t45, -(s3*t19 + c3*t52), s3*t30 + c3*t54, 0.0, 0.0, 0.0, 0.0, 0.0, t39, -t12, t26, t48, t50, -t53, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t41, -t19, t30,)).reshape(4, 11)
 
 
 def base_parameters(p):
@@ -1257,7 +1259,7 @@ def base_parameters(p):
     t7 = L_2*L_2
     t8 = m_4*t7 + Lcog2*t2 + m_3*t7
     t9 = Lcog3*t3 + m_4*L_3*L_3
-    return np.array([L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t6 + m_3*t6 + Lcog1*t1 + m_2*t6, L_2*m_4 + t2 + L_2*m_3, t8, t8, t3 + L_3*m_4, t9, t9, t4, t5, t5])
+    return np.array((L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t6 + m_3*t6 + Lcog1*t1 + m_2*t6, L_2*m_4 + t2 + L_2*m_3, t8, t8, t3 + L_3*m_4, t9, t9, t4, t5, t5,))
 
 
 def floor_base_regressor(q, qd, qdd, k, g):
@@ -1330,7 +1332,7 @@ def floor_base_regressor(q, qd, qdd, k, g):
     t51 = t50 - c4*t28
     t52 = t48 - s4*t19
     t53 = t50 + c4*t19
-    return np.array([[qdd1, -(s2*t32 + L_1*(s2*t5 - c2*t23)), t41 + s2*t22, -(t41 - s2*t4), c2*s3*t36 - s2*(t38 - L_2*(s3*t10 + c3*t26)) - L_1*(s2*(c3*t10 - s3*t26) - c2*t27), c2*(t42 + s3*t24) + s2*t11, -(c2*(t42 - s3*t12) + s2*t25), -(c2*(c3*t40 - s3*t46) + s2*(t47 - L_2*(s3*t31 + c3*t45)) + L_1*(s2*(c3*t31 - s3*t45) + c2*t44)), c2*(c3*t18 - s3*t51) - s2*t49, -(c2*(c3*t29 - s3*t53) - s2*t52)], [0.0, t34, -t6, qdd2, c3*t36 + t27*L_2, -(t43 - c3*t24), t43 + c3*t12, s3*t40 + c3*t46 - L_2*t44, -(s3*t18 + c3*t51), s3*t29 + c3*t53], [0.0, 0.0, 0.0, 0.0, t38, -t11, t25, t47, t49, -t52], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t40, -t18, t29]])
+    return np.array((qdd1, -(s2*t32 + L_1*(s2*t5 - c2*t23)), t41 + s2*t22, -(t41 - s2*t4), c2*s3*t36 - s2*(t38 - L_2*(s3*t10 + c3*t26)) - L_1*(s2*(c3*t10 - s3*t26) - c2*t27), c2*(t42 + s3*t24) + s2*t11, -(c2*(t42 - s3*t12) + s2*t25), -(c2*(c3*t40 - s3*t46) + s2*(t47 - L_2*(s3*t31 + c3*t45)) + L_1*(s2*(c3*t31 - s3*t45) + c2*t44)), c2*(c3*t18 - s3*t51) - s2*t49, -(c2*(c3*t29 - s3*t53) - s2*t52), 0.0, t34, -t6, qdd2, c3*t36 + t27*L_2, -(t43 - c3*t24), t43 + c3*t12, s3*t40 + c3*t46 - L_2*t44, -(s3*t18 + c3*t51), s3*t29 + c3*t53, 0.0, 0.0, 0.0, 0.0, t38, -t11, t25, t47, t49, -t52, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t40, -t18, t29,)).reshape(4, 10)
 
 
 def floor_base_parameters(p):
@@ -1346,7 +1348,7 @@ def floor_base_parameters(p):
     t6 = L_2*L_2
     t7 = m_4*t6 + Lcog2*t1 + m_3*t6
     t8 = Lcog3*t2 + m_4*L_3*L_3
-    return np.array([m_4*t5 + m_3*t5 + Lcog1*Lcog1*m_1 + m_2*t5, L_2*m_4 + t1 + L_2*m_3, t7, t7, t2 + L_3*m_4, t8, t8, t3, t4, t4])
+    return np.array((m_4*t5 + m_3*t5 + Lcog1*Lcog1*m_1 + m_2*t5, L_2*m_4 + t1 + L_2*m_3, t7, t7, t2 + L_3*m_4, t8, t8, t3, t4, t4,))
 
 
 def mass_matrix_many(q, p):

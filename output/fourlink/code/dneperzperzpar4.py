@@ -121,6 +121,8 @@ def _parameters(p, names=None, label="p", harmless=ZEROED):
     motion; k may be given all of p); a name fixed by the spec's values (VALUES), unknown, or ZEROED where
     it would count (pi and V read those as 0) is an error, not a value silently unused."""
     names = PARAMETERS if names is None else names
+    if type(p) in (list, tuple) or (type(p) is np.ndarray and p.dtype.names is None):  # the common case first
+        return _vector(p, len(names), label)
     if type(p) is np.void or (type(p) is np.ndarray and p.dtype.names):
         p = {name: p[name] for name in p.dtype.names}
     if type(p) is not np.ndarray and hasattr(p, "keys"):  # a dict, any Mapping, a pandas Series
@@ -218,7 +220,7 @@ def mass_matrix(q, p):
     t33 = t17 - c3*t7
     t34 = -(L_2*t33)
     t35 = -(c2*t32 + s2*L_2*(t19 + s3*t7) + L_1*c2*t33)
-    return np.array([[Lcog1*Lcog1*m_1 + t16 - (s2*s2*(t16 - (t4 + t15 + t24 + t26)) - t27*(t29 + t29)) - L_1*(t18 + t18 - L_1*(m_2 + t13)), t30, t31, t35], [t30, t4 + t9 - t24 + t26, t28, t34], [t31, t28, t16, t32], [t35, t34, t32, t6]])
+    return np.array((Lcog1*Lcog1*m_1 + t16 - (s2*s2*(t16 - (t4 + t15 + t24 + t26)) - t27*(t29 + t29)) - L_1*(t18 + t18 - L_1*(m_2 + t13)), t30, t31, t35, t30, t4 + t9 - t24 + t26, t28, t34, t31, t28, t16, t32, t35, t34, t32, t6,)).reshape(4, 4)
 
 
 def gravity(q, p, g):
@@ -250,7 +252,7 @@ def gravity(q, p, g):
     t10 = s2*t4 - c2*t3
     t11 = s1*c2
     t12 = c1*c2
-    return np.array([-(gx*(c1*t8 - s1*t9) + gy*(c1*t9 + s1*t8)), gz*t8 + gx*s1*t10 - gy*c1*t10, gz*s2*t7 + gx*(c1*t4 - t7*t11) + gy*(s1*t4 + t7*t12), gz*t1*s2*c34 + gx*(t1*c1*s34 - t1*c34*t11) + gy*(t1*s1*s34 + t1*c34*t12)])
+    return np.array((-(gx*(c1*t8 - s1*t9) + gy*(c1*t9 + s1*t8)), gz*t8 + gx*s1*t10 - gy*c1*t10, gz*s2*t7 + gx*(c1*t4 - t7*t11) + gy*(s1*t4 + t7*t12), gz*t1*s2*c34 + gx*(t1*c1*s34 - t1*c34*t11) + gy*(t1*s1*s34 + t1*c34*t12),))
 
 
 def velocity_terms(q, qd, p):
@@ -309,7 +311,7 @@ def velocity_terms(q, qd, p):
     t41 = Lcog3*t26 + c4*t35 + L_3*t34
     t42 = Lcog3*t25 + t36 - L_3*t37
     t43 = s3*t39 - c3*t40
-    return np.array([c2*t42 + s2*(Lcog2*(m_2*t4 + t1*t11) - (s3*t38 - c3*t41 - L_2*(c3*t39 + s3*t40))) - L_1*(s2*(t1*t9 + t26 + t34) + c2*(t12 - t43)), -(Lcog2*t12 - (c3*t38 + s3*t41 + L_2*t43)), -t42, -t36])
+    return np.array((c2*t42 + s2*(Lcog2*(m_2*t4 + t1*t11) - (s3*t38 - c3*t41 - L_2*(c3*t39 + s3*t40))) - L_1*(s2*(t1*t9 + t26 + t34) + c2*(t12 - t43)), -(Lcog2*t12 - (c3*t38 + s3*t41 + L_2*t43)), -t42, -t36,))
 
 
 def inverse_dynamics(q, qd, qdd, p, g):
@@ -377,7 +379,7 @@ def inverse_dynamics(q, qd, qdd, p, g):
     t46 = Lcog3*t34 + c4*t40 + L_3*t39
     t47 = Lcog3*t33 + t41 - L_3*t42
     t48 = s3*t44 - c3*t45
-    return np.array([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) - (c2*t47 + s2*(Lcog2*(m_2*t16 - t1*t22) + s3*t43 - c3*t46 + L_2*(c3*t44 + s3*t45)) + L_1*(s2*(t1*t8 + m_2*t18 + t34 + t39) - c2*(t23 - t48))), Lcog2*t23 + c3*t43 + s3*t46 - L_2*t48, t47, t41])
+    return np.array((Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) - (c2*t47 + s2*(Lcog2*(m_2*t16 - t1*t22) + s3*t43 - c3*t46 + L_2*(c3*t44 + s3*t45)) + L_1*(s2*(t1*t8 + m_2*t18 + t34 + t39) - c2*(t23 - t48))), Lcog2*t23 + c3*t43 + s3*t46 - L_2*t48, t47, t41,))
 
 
 def forward_dynamics(q, qd, tau, p, g):
@@ -499,7 +501,7 @@ def forward_dynamics(q, qd, tau, p, g):
     t92 = t88*t88*(tau4 - t68 - (t86*t91 - (t79*t89 + t83*t90)))
     t93 = t85*(t91 - t86*t92)
     t94 = t81*(t90 - (t82*t93 - t83*t92))
-    return np.array([t76*(t89 + t79*t92 + t77*t94 + t78*t93), t94, t93, t92])
+    return np.array((t76*(t89 + t79*t92 + t77*t94 + t78*t93), t94, t93, t92,))
 
 
 def B(q, p):
@@ -592,7 +594,7 @@ def B(q, p):
     t58 = t56*c2*s34
     t59 = c2*s4
     t60 = s2*c4
-    return np.array([[t47 - (s2x2m4*t39 + s2x24*t39 - (t46 + s2x234*t33 - (s2x2m3m4*t33 - (t45 + t44 - (s2x2m3*t23 - (s2x23*t23 - (s2x2*0.25*(t37 - (4.0*m_4*t10 + 4.0*m_3*t10 + 4.0*Lcog2*Lcog2*m_2 - (t20 + 2.0*t4))) - (t42 + t43)))))))), s34*t48 - (t47 + t44 - (s3*t26 - (s2x3*0.25*(t20 + t37) + t42 - (t46 + t45 + t43 - (s2x34*t35 + s2x32x4*0.5*t4 - (s2x234*t38 + s2x2m3m4*t38 + s2x2m3*t24 + s2x23*t24)))))), -((s2x32x4*2.0*Lcog4 + s2x34*2.0*L_3 + s4*6.0*L_3 + L_3*s2x24 + Lcog4*s2x2m2x3m2x4 + L_3*s2x2m2x3m4 - (s2x2m3m4*t40 + s2x234*t40 + s34*8.0*L_1 + Lcog4*s2x22x32x4 + L_3*s2x2m4 + L_3*s2x22x34))*0.25*t2), -(s2*(t53 - (t52 - (c34*t48 + t50 + t49 - (t9 - c3*t26))))), -(t2*s2*(c34*2.0*L_1 + t55 - (t32 - t54))), c2*(t36 - L_1*s34)*2.0*t2 - s2*c34*t56], [0.0, -t57, -(t2*s2*(t31 + t55 + Lcog4 + t54) - t58), s2x34*t51 + s2x3*t34 + t4*s2x32x4, -(t2*(t36 - (L_3*s2x34 + Lcog4*s2x32x4))), -(s34*t56)], [t57, 0.0, t51*t59, 0.0, 0.0, -(s4*t51)], [-(t58 - t2*s2*(t55 + t32 + t54)), -(t35*(t59 + t60 + t59 - t60)), 0.0, 0.0, 0.0, 0.0]])
+    return np.array((t47 - (s2x2m4*t39 + s2x24*t39 - (t46 + s2x234*t33 - (s2x2m3m4*t33 - (t45 + t44 - (s2x2m3*t23 - (s2x23*t23 - (s2x2*0.25*(t37 - (4.0*m_4*t10 + 4.0*m_3*t10 + 4.0*Lcog2*Lcog2*m_2 - (t20 + 2.0*t4))) - (t42 + t43)))))))), s34*t48 - (t47 + t44 - (s3*t26 - (s2x3*0.25*(t20 + t37) + t42 - (t46 + t45 + t43 - (s2x34*t35 + s2x32x4*0.5*t4 - (s2x234*t38 + s2x2m3m4*t38 + s2x2m3*t24 + s2x23*t24)))))), -((s2x32x4*2.0*Lcog4 + s2x34*2.0*L_3 + s4*6.0*L_3 + L_3*s2x24 + Lcog4*s2x2m2x3m2x4 + L_3*s2x2m2x3m4 - (s2x2m3m4*t40 + s2x234*t40 + s34*8.0*L_1 + Lcog4*s2x22x32x4 + L_3*s2x2m4 + L_3*s2x22x34))*0.25*t2), -(s2*(t53 - (t52 - (c34*t48 + t50 + t49 - (t9 - c3*t26))))), -(t2*s2*(c34*2.0*L_1 + t55 - (t32 - t54))), c2*(t36 - L_1*s34)*2.0*t2 - s2*c34*t56, 0.0, -t57, -(t2*s2*(t31 + t55 + Lcog4 + t54) - t58), s2x34*t51 + s2x3*t34 + t4*s2x32x4, -(t2*(t36 - (L_3*s2x34 + Lcog4*s2x32x4))), -(s34*t56), t57, 0.0, t51*t59, 0.0, 0.0, -(s4*t51), -(t58 - t2*s2*(t55 + t32 + t54)), -(t35*(t59 + t60 + t59 - t60)), 0.0, 0.0, 0.0, 0.0,)).reshape(4, 6)
 
 
 def C(q, p):
@@ -671,7 +673,7 @@ def C(q, p):
     t61 = t59 - L_3*t60
     t62 = t2 + c4*t58 + s4*t57
     t63 = s3*t62 + c3*t60
-    return np.array([[c2*t42 + s2*(Lcog2*L_1*m_2 - (s3*t38 - c3*t41 - L_2*(c3*t39 + s3*t40))) - L_1*(s2*(t1*t9 + t27 + t34) + c2*(t16 - t43)), c2*t55 - s2*(s3*t51 - c3*t54 + L_2*(c3*t52 - s3*t53)) - L_1*(s2*(t1 + t13 + t14) + c2*t56), -(c2*t61 + s2*L_2*(c3*t62 - s3*t60) + L_1*c2*t63), c2*t6 + s2*L_2*(s3*t5 - c3*t4) - L_1*c2*t11], [-(Lcog2*t16 - (c3*t38 + s3*t41 + L_2*t43)), c3*t51 + s3*t54 - L_2*t56, -(L_2*t63), -(L_2*t11)], [-t42, -t55, t61, -t6], [-t36, -t49, t59, 0.0]])
+    return np.array((c2*t42 + s2*(Lcog2*L_1*m_2 - (s3*t38 - c3*t41 - L_2*(c3*t39 + s3*t40))) - L_1*(s2*(t1*t9 + t27 + t34) + c2*(t16 - t43)), c2*t55 - s2*(s3*t51 - c3*t54 + L_2*(c3*t52 - s3*t53)) - L_1*(s2*(t1 + t13 + t14) + c2*t56), -(c2*t61 + s2*L_2*(c3*t62 - s3*t60) + L_1*c2*t63), c2*t6 + s2*L_2*(s3*t5 - c3*t4) - L_1*c2*t11, -(Lcog2*t16 - (c3*t38 + s3*t41 + L_2*t43)), c3*t51 + s3*t54 - L_2*t56, -(L_2*t63), -(L_2*t11), -t42, -t55, t61, -t6, -t36, -t49, t59, 0.0,)).reshape(4, 4)
 
 
 def coriolis_matrix(q, qd, p):
@@ -838,7 +840,7 @@ def coriolis_matrix(q, qd, p):
     t131 = t2 + c4*t127 + s4*t126
     t132 = s3*t131 + c3*t129
     t133 = qd1*t73
-    return np.array([[qd1*(c2*t111 + s2*(Lcog2*L_1*m_2 - (s3*t107 - c3*t110 - L_2*(c3*t108 + s3*t109))) - L_1*(s2*(t1*t12 + t96 + t103) + c2*(t85 - t112))) - 0.5*(qd4*t61 - (qd2*t58 + qd3*t60)), qd2*(c2*t124 - s2*(s3*t120 - c3*t123 + L_2*(c3*t121 - s3*t122)) - L_1*(s2*(t1 + t39 + t40) + c2*t125)) - 0.5*(qd4*t70 - (qd1*t58 - qd3*t67)), -(qd3*(c2*t130 + s2*L_2*(c3*t131 - s3*t129) + L_1*c2*t132) - 0.5*(qd4*t72 + qd1*t60 - qd2*t67)), qd4*(c2*t9 + s2*L_2*(s3*t7 - c3*t6) - L_1*c2*t14) + 0.5*(qd3*t72 - (qd1*t61 + qd2*t70))], [-(qd1*(Lcog2*t85 - (c3*t107 + s3*t110 + L_2*t112)) + 0.5*(qd3*t73 + qd4*t75)), qd2*(c3*t120 + s3*t123 - L_2*t125) + 0.5*(qd3*t76 - qd4*t77), -(qd3*L_2*t132 + 0.5*(qd4*t78 + t133 - qd2*t76)), -(qd4*L_2*t14 + 0.5*(qd3*t78 + qd1*t75 + qd2*t77))], [-(qd1*t111 - 0.5*(qd2*t73 + qd4*t80)), -(qd2*t124 - 0.5*t133), qd3*t130 - 0.5*qd4*t81, -(qd4*t9 - 0.5*(qd1*t80 - qd3*t81))], [-(qd1*t105 + 0.5*(qd2*t82 + qd3*t84)), -(qd2*t118 + 0.5*qd1*t82), qd3*t128 - 0.5*qd1*t84, 0.0]])
+    return np.array((qd1*(c2*t111 + s2*(Lcog2*L_1*m_2 - (s3*t107 - c3*t110 - L_2*(c3*t108 + s3*t109))) - L_1*(s2*(t1*t12 + t96 + t103) + c2*(t85 - t112))) - 0.5*(qd4*t61 - (qd2*t58 + qd3*t60)), qd2*(c2*t124 - s2*(s3*t120 - c3*t123 + L_2*(c3*t121 - s3*t122)) - L_1*(s2*(t1 + t39 + t40) + c2*t125)) - 0.5*(qd4*t70 - (qd1*t58 - qd3*t67)), -(qd3*(c2*t130 + s2*L_2*(c3*t131 - s3*t129) + L_1*c2*t132) - 0.5*(qd4*t72 + qd1*t60 - qd2*t67)), qd4*(c2*t9 + s2*L_2*(s3*t7 - c3*t6) - L_1*c2*t14) + 0.5*(qd3*t72 - (qd1*t61 + qd2*t70)), -(qd1*(Lcog2*t85 - (c3*t107 + s3*t110 + L_2*t112)) + 0.5*(qd3*t73 + qd4*t75)), qd2*(c3*t120 + s3*t123 - L_2*t125) + 0.5*(qd3*t76 - qd4*t77), -(qd3*L_2*t132 + 0.5*(qd4*t78 + t133 - qd2*t76)), -(qd4*L_2*t14 + 0.5*(qd3*t78 + qd1*t75 + qd2*t77)), -(qd1*t111 - 0.5*(qd2*t73 + qd4*t80)), -(qd2*t124 - 0.5*t133), qd3*t130 - 0.5*qd4*t81, -(qd4*t9 - 0.5*(qd1*t80 - qd3*t81)), -(qd1*t105 + 0.5*(qd2*t82 + qd3*t84)), -(qd2*t118 + 0.5*qd1*t82), qd3*t128 - 0.5*qd1*t84, 0.0,)).reshape(4, 4)
 
 
 def kinetic_energy(q, qd, p):
@@ -1001,7 +1003,7 @@ def regressor(q, qd, qdd, k, g):
     t66 = t65 - c4*t29
     t67 = t63 - s4*t21
     t68 = t65 + c4*t21
-    return np.array([[0.0, t1, 0.0, qdd1, -(L_1*(s2*t35 - c2*t36)), -(s2*t33 + L_1*(s2*t6 - c2*t24)), t47 + s2*t23, -(t47 - s2*t5), -(s2*L_2*(c3*t40 + s3*t41) + L_1*(s2*t37 + c2*t48)), -(c2*t41 - s2*(c3*t37 - L_2*(c3*t11 - s3*t27)) + L_1*(s2*t28 + c2*t49)), c2*t12 - s2*(t51 - c3*t25), -(c2*t26 - s2*(t51 + c3*t13)), c2*t55 + s2*(c3*t54 - L_2*(c3*t52 - s3*t53)) - L_1*(s2*t44 + c2*t56), -(c2*t61 + s2*(s3*t59 - c3*t60 + L_2*(c3*t57 - s3*t58)) + L_1*(s2*t32 + c2*t62)), c2*t19 - s2*(s3*t64 + c3*t66), -(c2*t30 - s2*(s3*t67 + c3*t68))], [0.0, 0.0, 0.0, 0.0, 0.0, t36, -t7, qdd2, -(L_2*t48), s3*t37 - L_2*t49, t50 + s3*t25, -(t50 - s3*t13), s3*t54 - L_2*t56, c3*t59 + s3*t60 - L_2*t62, c3*t64 - s3*t66, -(c3*t67 - s3*t68)], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t41, -t12, t26, -t55, t61, t20, t30], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t46, t20, t30]])
+    return np.array((0.0, t1, 0.0, qdd1, -(L_1*(s2*t35 - c2*t36)), -(s2*t33 + L_1*(s2*t6 - c2*t24)), t47 + s2*t23, -(t47 - s2*t5), -(s2*L_2*(c3*t40 + s3*t41) + L_1*(s2*t37 + c2*t48)), -(c2*t41 - s2*(c3*t37 - L_2*(c3*t11 - s3*t27)) + L_1*(s2*t28 + c2*t49)), c2*t12 - s2*(t51 - c3*t25), -(c2*t26 - s2*(t51 + c3*t13)), c2*t55 + s2*(c3*t54 - L_2*(c3*t52 - s3*t53)) - L_1*(s2*t44 + c2*t56), -(c2*t61 + s2*(s3*t59 - c3*t60 + L_2*(c3*t57 - s3*t58)) + L_1*(s2*t32 + c2*t62)), c2*t19 - s2*(s3*t64 + c3*t66), -(c2*t30 - s2*(s3*t67 + c3*t68)), 0.0, 0.0, 0.0, 0.0, 0.0, t36, -t7, qdd2, -(L_2*t48), s3*t37 - L_2*t49, t50 + s3*t25, -(t50 - s3*t13), s3*t54 - L_2*t56, c3*t59 + s3*t60 - L_2*t62, c3*t64 - s3*t66, -(c3*t67 - s3*t68), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t41, -t12, t26, -t55, t61, t20, t30, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t46, t20, t30,)).reshape(4, 16)
 
 
 def standard_parameters(p):
@@ -1017,7 +1019,7 @@ def standard_parameters(p):
     t6 = Lcog2*t2
     t7 = Lcog3*t3
     t8 = Lcog4*t4
-    return np.array([m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8])
+    return np.array((m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8,))
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -1094,7 +1096,7 @@ def base_regressor(q, qd, qdd, k, g):
     t55 = t54 - c4*t29
     t56 = t52 - s4*t21
     t57 = t54 + c4*t21
-    return np.array([[t1, qdd1, -(s2*t33 + L_1*(s2*t6 - c2*t24)), t42 + s2*t23, -(t42 - s2*t5), -(c2*t39 - s2*(c3*t36 - L_2*(c3*t11 - s3*t27)) + L_1*(s2*t28 + c2*t43)), c2*t12 - s2*(t45 - c3*t25), -(c2*t26 - s2*(t45 + c3*t13)), -(c2*t50 + s2*(s3*t48 - c3*t49 + L_2*(c3*t46 - s3*t47)) + L_1*(s2*t32 + c2*t51)), c2*t19 - s2*(s3*t53 + c3*t55), -(c2*t30 - s2*(s3*t56 + c3*t57))], [0.0, 0.0, t35, -t7, qdd2, s3*t36 - L_2*t43, t44 + s3*t25, -(t44 - s3*t13), c3*t48 + s3*t49 - L_2*t51, c3*t53 - s3*t55, -(c3*t56 - s3*t57)], [0.0, 0.0, 0.0, 0.0, 0.0, t39, -t12, t26, t50, t20, t30], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t41, t20, t30]])
+    return np.array((t1, qdd1, -(s2*t33 + L_1*(s2*t6 - c2*t24)), t42 + s2*t23, -(t42 - s2*t5), -(c2*t39 - s2*(c3*t36 - L_2*(c3*t11 - s3*t27)) + L_1*(s2*t28 + c2*t43)), c2*t12 - s2*(t45 - c3*t25), -(c2*t26 - s2*(t45 + c3*t13)), -(c2*t50 + s2*(s3*t48 - c3*t49 + L_2*(c3*t46 - s3*t47)) + L_1*(s2*t32 + c2*t51)), c2*t19 - s2*(s3*t53 + c3*t55), -(c2*t30 - s2*(s3*t56 + c3*t57)), 0.0, 0.0, t35, -t7, qdd2, s3*t36 - L_2*t43, t44 + s3*t25, -(t44 - s3*t13), c3*t48 + s3*t49 - L_2*t51, c3*t53 - s3*t55, -(c3*t56 - s3*t57), 0.0, 0.0, 0.0, 0.0, 0.0, t39, -t12, t26, t50, t20, t30, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t41, t20, t30,)).reshape(4, 11)
 
 
 def base_parameters(p):
@@ -1111,7 +1113,7 @@ def base_parameters(p):
     t7 = L_2*L_2
     t8 = m_4*t7 + Lcog2*t2 + m_3*t7
     t9 = Lcog3*t3 + m_4*L_3*L_3
-    return np.array([L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t6 + m_3*t6 + Lcog1*t1 + m_2*t6, L_2*m_4 + t2 + L_2*m_3, t8, t8, t3 + L_3*m_4, t9, t9, t4, t5, t5])
+    return np.array((L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t6 + m_3*t6 + Lcog1*t1 + m_2*t6, L_2*m_4 + t2 + L_2*m_3, t8, t8, t3 + L_3*m_4, t9, t9, t4, t5, t5,))
 
 
 def floor_base_regressor(q, qd, qdd, k, g):
@@ -1187,7 +1189,7 @@ def floor_base_regressor(q, qd, qdd, k, g):
     t54 = t53 - c4*t28
     t55 = t51 - s4*t20
     t56 = t53 + c4*t20
-    return np.array([[qdd1, -(s2*t32 + L_1*(s2*t5 - c2*t23)), t41 + s2*t22, -(t41 - s2*t4), -(c2*t38 - s2*(c3*t35 - L_2*(c3*t10 - s3*t26)) + L_1*(s2*t27 + c2*t42)), c2*t11 - s2*(t44 - c3*t24), -(c2*t25 - s2*(t44 + c3*t12)), -(c2*t49 + s2*(s3*t47 - c3*t48 + L_2*(c3*t45 - s3*t46)) + L_1*(s2*t31 + c2*t50)), c2*t18 - s2*(s3*t52 + c3*t54), -(c2*t29 - s2*(s3*t55 + c3*t56))], [0.0, t34, -t6, qdd2, s3*t35 - L_2*t42, t43 + s3*t24, -(t43 - s3*t12), c3*t47 + s3*t48 - L_2*t50, c3*t52 - s3*t54, -(c3*t55 - s3*t56)], [0.0, 0.0, 0.0, 0.0, t38, -t11, t25, t49, t19, t29], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t40, t19, t29]])
+    return np.array((qdd1, -(s2*t32 + L_1*(s2*t5 - c2*t23)), t41 + s2*t22, -(t41 - s2*t4), -(c2*t38 - s2*(c3*t35 - L_2*(c3*t10 - s3*t26)) + L_1*(s2*t27 + c2*t42)), c2*t11 - s2*(t44 - c3*t24), -(c2*t25 - s2*(t44 + c3*t12)), -(c2*t49 + s2*(s3*t47 - c3*t48 + L_2*(c3*t45 - s3*t46)) + L_1*(s2*t31 + c2*t50)), c2*t18 - s2*(s3*t52 + c3*t54), -(c2*t29 - s2*(s3*t55 + c3*t56)), 0.0, t34, -t6, qdd2, s3*t35 - L_2*t42, t43 + s3*t24, -(t43 - s3*t12), c3*t47 + s3*t48 - L_2*t50, c3*t52 - s3*t54, -(c3*t55 - s3*t56), 0.0, 0.0, 0.0, 0.0, t38, -t11, t25, t49, t19, t29, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t40, t19, t29,)).reshape(4, 10)
 
 
 def floor_base_parameters(p):
@@ -1203,7 +1205,7 @@ def floor_base_parameters(p):
     t6 = L_2*L_2
     t7 = m_4*t6 + Lcog2*t1 + m_3*t6
     t8 = Lcog3*t2 + m_4*L_3*L_3
-    return np.array([m_4*t5 + m_3*t5 + Lcog1*Lcog1*m_1 + m_2*t5, L_2*m_4 + t1 + L_2*m_3, t7, t7, t2 + L_3*m_4, t8, t8, t3, t4, t4])
+    return np.array((m_4*t5 + m_3*t5 + Lcog1*Lcog1*m_1 + m_2*t5, L_2*m_4 + t1 + L_2*m_3, t7, t7, t2 + L_3*m_4, t8, t8, t3, t4, t4,))
 
 
 def mass_matrix_many(q, p):

@@ -121,6 +121,8 @@ def _parameters(p, names=None, label="p", harmless=ZEROED):
     motion; k may be given all of p); a name fixed by the spec's values (VALUES), unknown, or ZEROED where
     it would count (pi and V read those as 0) is an error, not a value silently unused."""
     names = PARAMETERS if names is None else names
+    if type(p) in (list, tuple) or (type(p) is np.ndarray and p.dtype.names is None):  # the common case first
+        return _vector(p, len(names), label)
     if type(p) is np.void or (type(p) is np.ndarray and p.dtype.names):
         p = {name: p[name] for name in p.dtype.names}
     if type(p) is not np.ndarray and hasattr(p, "keys"):  # a dict, any Mapping, a pandas Series
@@ -214,7 +216,7 @@ def mass_matrix(q, p):
     t29 = s3*t8
     t30 = -(s3*t28 + L_2*t29)
     t31 = -(s2*(c3*t28 + L_2*c3*t8) - L_1*(s2*t7 - c2*t29))
-    return np.array([[Lcog1*Lcog1*m_1 + t16 - (s2*s2*(t16 - (t4 + t15 + t20 + t22)) - t23*(t25 + t25)) - L_1*(t17 + t17 - L_1*(m_2 + t13)), t26, t27, t31], [t26, t4 + t9 - t20 + t22, t24, t30], [t27, t24, t16, 0.0], [t31, t30, 0.0, t6]])
+    return np.array((Lcog1*Lcog1*m_1 + t16 - (s2*s2*(t16 - (t4 + t15 + t20 + t22)) - t23*(t25 + t25)) - L_1*(t17 + t17 - L_1*(m_2 + t13)), t26, t27, t31, t26, t4 + t9 - t20 + t22, t24, t30, t27, t24, t16, 0.0, t31, t30, 0.0, t6,)).reshape(4, 4)
 
 
 def gravity(q, p, g):
@@ -253,7 +255,7 @@ def gravity(q, p, g):
     t19 = Lcog3*t9 + t14 + L_3*t15
     t20 = Lcog3*t8 + c4*t13 + L_3*t12
     t21 = s3*t17 - c3*t18
-    return np.array([Lcog1*m_1*t2 - (c2*t20 + s2*(Lcog2*m_2*t1 + s3*t16 - c3*t19 + L_2*(c3*t17 + s3*t18)) + L_1*(s2*(m_2*t3 + t9 + t15) - c2*(t5 - t21))), Lcog2*t5 + c3*t16 + s3*t19 - L_2*t21, t20, -t14])
+    return np.array((Lcog1*m_1*t2 - (c2*t20 + s2*(Lcog2*m_2*t1 + s3*t16 - c3*t19 + L_2*(c3*t17 + s3*t18)) + L_1*(s2*(m_2*t3 + t9 + t15) - c2*(t5 - t21))), Lcog2*t5 + c3*t16 + s3*t19 - L_2*t21, t20, -t14,))
 
 
 def velocity_terms(q, qd, p):
@@ -312,7 +314,7 @@ def velocity_terms(q, qd, p):
     t41 = Lcog3*t26 + t36 - L_3*t37
     t42 = Lcog3*t25 + c4*t35 + L_3*t34
     t43 = s3*t39 - c3*t40
-    return np.array([c2*t42 + s2*(Lcog2*(m_2*t4 + t1*t11) + s3*t38 + c3*t41 + L_2*(c3*t39 + s3*t40)) - L_1*(s2*(t1*t9 + t26 - t37) + c2*(t12 - t43)), -(Lcog2*t12 + c3*t38 - s3*t41 - L_2*t43), -t42, -t36])
+    return np.array((c2*t42 + s2*(Lcog2*(m_2*t4 + t1*t11) + s3*t38 + c3*t41 + L_2*(c3*t39 + s3*t40)) - L_1*(s2*(t1*t9 + t26 - t37) + c2*(t12 - t43)), -(Lcog2*t12 + c3*t38 - s3*t41 - L_2*t43), -t42, -t36,))
 
 
 def inverse_dynamics(q, qd, qdd, p, g):
@@ -380,7 +382,7 @@ def inverse_dynamics(q, qd, qdd, p, g):
     t46 = Lcog3*t34 + t41 + L_3*t42
     t47 = Lcog3*t33 + c4*t40 + L_3*t39
     t48 = s3*t44 - c3*t45
-    return np.array([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) - (c2*t47 + s2*(Lcog2*(m_2*t16 - t1*t22) + s3*t43 - c3*t46 + L_2*(c3*t44 + s3*t45)) + L_1*(s2*(t1*t8 + m_2*t18 + t34 + t42) - c2*(t23 - t48))), Lcog2*t23 + c3*t43 + s3*t46 - L_2*t48, t47, -t41])
+    return np.array((Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) - (c2*t47 + s2*(Lcog2*(m_2*t16 - t1*t22) + s3*t43 - c3*t46 + L_2*(c3*t44 + s3*t45)) + L_1*(s2*(t1*t8 + m_2*t18 + t34 + t42) - c2*(t23 - t48))), Lcog2*t23 + c3*t43 + s3*t46 - L_2*t48, t47, -t41,))
 
 
 def forward_dynamics(q, qd, tau, p, g):
@@ -498,7 +500,7 @@ def forward_dynamics(q, qd, tau, p, g):
     t88 = t84*t84*(tau4 + t64 + t82*t87 + t75*t85 + t79*t86)
     t89 = t81*(t87 + t82*t88)
     t90 = t77*(t86 - (t78*t89 - t79*t88))
-    return np.array([t72*(t85 + t75*t88 + t73*t90 + t74*t89), t90, t89, t88])
+    return np.array((t72*(t85 + t75*t88 + t73*t90 + t74*t89), t90, t89, t88,))
 
 
 def B(q, p):
@@ -674,7 +676,7 @@ def B(q, p):
     t128 = s2*(t117 + t115 + t114 + t113 + t112 + t111 + t12 - t76) - c2*s3*(s4*t116 + c4*2.0*t81 + 2.0*t33 + t4*s2x4)
     t129 = t2*c2*c3*t127
     t130 = t2*c2*t98 - t2*t77*t118
-    return np.array([[t109 + t108 + t107 + t106 - (s2x2m4*t85 + s2x24*t85 - (t43*t85 + t59*t85 - (s2x2m34*t88 - (t40*t81 - (t62*t85 + t46*t85 - (s2x23m4*t88 + s2x234*t88 - (s2x2m3m4*t88 + t29*t81 - (t105 + t104 + t103 - (t72*t78 + t71*t78 - (t102 + t55*t78 + t70*t78 - (s2x22x4*t101 + s2x2m2x4*t101 + s2x2m3*t33 - (s2x23*t33 - (s2x2*0.0625*(t87 - (16.0*m_4*t9 + 16.0*m_3*t9 + 16.0*Lcog2*Lcog2*m_2 - (t13 - t14))) - (s2x2m2x3*t99 + t100)))))))))))))), -(t106 + t46*t90 + t107 - (s3m4*t86 + s34*t86 - (t102 + t56*t71 + t103 - (s3*t39 - (s2x2m2x3*0.0625*(t16 + t17 + t83) + s2x3*0.0625*(t87 + t13 + t14) - (t109 + t108 + t105 + t104 + t100 - (s2x3m4*t85 + s2x34*t85 + t56*s2x32x4 + t56*s2x3m2x4 - (t43*t90 - (t59*t90 - (s2x2m34*t89 + t62*t90 + s2x23m4*t89 + s2x234*t89 + s2x2m3m4*t89 + t55*t56 - (t56*t70 - (t56*t72 + s2x2m3*t34 + s2x23*t34)))))))))))), -((s4*24.0*L_3 + s3m4*t91 - (t29*t97 + t40*t97 - (s2x22x4*t92 + s2x4*t94 - (t55*t94 + t71*t94 - (s2x34*t80 + s2x24*t80 - (t46*t80 + t43*t80 - (s2x2m34*t93 + s2x23m4*t93 - (s2x2m3m4*t93 - (s2x32x4*t96 + s2x22x3m4*t95 - (s2x3m2x4*t96 + s2x22x34*t95 + s2x2m2x34*t95 - (s2x2m2x3m4*t95 + t72*t94 + t70*t94 - (s2x3m4*t80 + s2x2m4*t80 - (t62*t80 + t59*t80 - (s2x234*t93 + s2x2m2x4*t92 + c4*16.0*L_2 + s34*t91 + Lcog4*s2x22x32x4 + Lcog4*s2x2m2x32x4 - (Lcog4*s2x22x3m2x4 + Lcog4*s2x2m2x3m2x4)))))))))))))))*0.0625*t2), s2*(t117 - (c3m4*t86 + c34*t86 + t115 + t114 + t113 + t112 + t111 + t76 - (t12 - c3*t39))), -(c2*(t119 - c4*2.0*t86) - t126*s2*(c3m4*t122 - (t124 - (t123 - (c34*t122 + t125))))), -(t2*c2*(L_1*s34 - (t98 + L_1*s3m4)) - t2*t77*t127)], [0.0, -t128, -(t126*s2*(t124 - (t123 - t125)) - t129), s2x3m4*t82 + s2x34*t82 + s2x32x4*t78 + s2x3*t110 + s2x3m2x4*t78, (c4*t97 + s2x4*t96 + s2x34*t95 - (s2x3m4*t95 + s4*t80 - (Lcog4*s2x32x4 - Lcog4*s2x3m2x4)))*t126, -(t2*c3*t127)], [t128, 0.0, t130, 0.0, t119, -(t2*t98)], [-(t129 + t126*s2*(t123 + t121 - (t120 + t124))), -t130, 0.0, -t119, 0.0, 0.0]])
+    return np.array((t109 + t108 + t107 + t106 - (s2x2m4*t85 + s2x24*t85 - (t43*t85 + t59*t85 - (s2x2m34*t88 - (t40*t81 - (t62*t85 + t46*t85 - (s2x23m4*t88 + s2x234*t88 - (s2x2m3m4*t88 + t29*t81 - (t105 + t104 + t103 - (t72*t78 + t71*t78 - (t102 + t55*t78 + t70*t78 - (s2x22x4*t101 + s2x2m2x4*t101 + s2x2m3*t33 - (s2x23*t33 - (s2x2*0.0625*(t87 - (16.0*m_4*t9 + 16.0*m_3*t9 + 16.0*Lcog2*Lcog2*m_2 - (t13 - t14))) - (s2x2m2x3*t99 + t100)))))))))))))), -(t106 + t46*t90 + t107 - (s3m4*t86 + s34*t86 - (t102 + t56*t71 + t103 - (s3*t39 - (s2x2m2x3*0.0625*(t16 + t17 + t83) + s2x3*0.0625*(t87 + t13 + t14) - (t109 + t108 + t105 + t104 + t100 - (s2x3m4*t85 + s2x34*t85 + t56*s2x32x4 + t56*s2x3m2x4 - (t43*t90 - (t59*t90 - (s2x2m34*t89 + t62*t90 + s2x23m4*t89 + s2x234*t89 + s2x2m3m4*t89 + t55*t56 - (t56*t70 - (t56*t72 + s2x2m3*t34 + s2x23*t34)))))))))))), -((s4*24.0*L_3 + s3m4*t91 - (t29*t97 + t40*t97 - (s2x22x4*t92 + s2x4*t94 - (t55*t94 + t71*t94 - (s2x34*t80 + s2x24*t80 - (t46*t80 + t43*t80 - (s2x2m34*t93 + s2x23m4*t93 - (s2x2m3m4*t93 - (s2x32x4*t96 + s2x22x3m4*t95 - (s2x3m2x4*t96 + s2x22x34*t95 + s2x2m2x34*t95 - (s2x2m2x3m4*t95 + t72*t94 + t70*t94 - (s2x3m4*t80 + s2x2m4*t80 - (t62*t80 + t59*t80 - (s2x234*t93 + s2x2m2x4*t92 + c4*16.0*L_2 + s34*t91 + Lcog4*s2x22x32x4 + Lcog4*s2x2m2x32x4 - (Lcog4*s2x22x3m2x4 + Lcog4*s2x2m2x3m2x4)))))))))))))))*0.0625*t2), s2*(t117 - (c3m4*t86 + c34*t86 + t115 + t114 + t113 + t112 + t111 + t76 - (t12 - c3*t39))), -(c2*(t119 - c4*2.0*t86) - t126*s2*(c3m4*t122 - (t124 - (t123 - (c34*t122 + t125))))), -(t2*c2*(L_1*s34 - (t98 + L_1*s3m4)) - t2*t77*t127), 0.0, -t128, -(t126*s2*(t124 - (t123 - t125)) - t129), s2x3m4*t82 + s2x34*t82 + s2x32x4*t78 + s2x3*t110 + s2x3m2x4*t78, (c4*t97 + s2x4*t96 + s2x34*t95 - (s2x3m4*t95 + s4*t80 - (Lcog4*s2x32x4 - Lcog4*s2x3m2x4)))*t126, -(t2*c3*t127), t128, 0.0, t130, 0.0, t119, -(t2*t98), -(t129 + t126*s2*(t123 + t121 - (t120 + t124))), -t130, 0.0, -t119, 0.0, 0.0,)).reshape(4, 6)
 
 
 def C(q, p):
@@ -753,7 +755,7 @@ def C(q, p):
     t62 = t2 + c4*t57 + s4*t58
     t63 = s3*t62
     t64 = s3*t4
-    return np.array([[c2*t41 + s2*(Lcog2*L_1*m_2 + s3*t37 + c3*t40 + L_2*(c3*t38 + s3*t39)) - L_1*(s2*(t1*t9 + t26 - t36) + c2*(t16 - t42)), c2*t55 + s2*(s3*t51 + c3*t54 - L_2*(c3*t52 - s3*t53)) - L_1*(s2*(t1 + t13 + t50) + c2*t56), -(s2*(c3*t61 + L_2*c3*t62) + L_1*(s2*t60 + c2*t63)), s2*(c3*t6 - L_2*c3*t4) - L_1*(s2*t5 + c2*t64)], [-(Lcog2*t16 + c3*t37 - s3*t40 - L_2*t42), -(c3*t51 - s3*t54 + L_2*t56), -(s3*t61 + L_2*t63), s3*t6 - L_2*t64], [-t41, -t55, 0.0, 0.0], [-t35, -t49, t59, 0.0]])
+    return np.array((c2*t41 + s2*(Lcog2*L_1*m_2 + s3*t37 + c3*t40 + L_2*(c3*t38 + s3*t39)) - L_1*(s2*(t1*t9 + t26 - t36) + c2*(t16 - t42)), c2*t55 + s2*(s3*t51 + c3*t54 - L_2*(c3*t52 - s3*t53)) - L_1*(s2*(t1 + t13 + t50) + c2*t56), -(s2*(c3*t61 + L_2*c3*t62) + L_1*(s2*t60 + c2*t63)), s2*(c3*t6 - L_2*c3*t4) - L_1*(s2*t5 + c2*t64), -(Lcog2*t16 + c3*t37 - s3*t40 - L_2*t42), -(c3*t51 - s3*t54 + L_2*t56), -(s3*t61 + L_2*t63), s3*t6 - L_2*t64, -t41, -t55, 0.0, 0.0, -t35, -t49, t59, 0.0,)).reshape(4, 4)
 
 
 def coriolis_matrix(q, qd, p):
@@ -1003,7 +1005,7 @@ def coriolis_matrix(q, qd, p):
     t201 = s3*t6
     t202 = qd1*t144
     t203 = qd1*t150 + qd2*t133
-    return np.array([[qd1*(c2*t178 + s2*(Lcog2*L_1*m_2 + s3*t174 + c3*t177 + L_2*(c3*t175 + s3*t176)) - L_1*(s2*(t1*t13 + t163 - t173) + c2*(t153 - t179))) - 0.5*(qd4*t122 - (qd2*t120 - qd3*t121)), qd2*(c2*t192 + s2*(s3*t188 + c3*t191 - L_2*(c3*t189 - s3*t190)) - L_1*(s2*(t1 + t84 + t187) + c2*t193)) - 0.5*(qd4*t141 - (qd1*t120 + qd3*t131)), -(qd3*(s2*(c3*t198 + L_2*c3*t199) + L_1*(s2*t197 + c2*t200)) + 0.5*(qd4*t143 + qd1*t121 - qd2*t131)), qd4*(s2*(c3*t10 - L_2*c3*t6) - L_1*(s2*t7 + c2*t201)) - 0.5*(qd3*t143 + qd1*t122 + qd2*t141)], [-(qd1*(Lcog2*t153 + c3*t174 - s3*t177 - L_2*t179) + 0.5*(qd3*t144 + qd4*t146)), -(qd2*(c3*t188 - s3*t191 + L_2*t193) - 0.5*(qd3*t147 + qd4*t148)), -(qd3*(s3*t198 + L_2*t200) + 0.5*(qd4*t149 + t202 - qd2*t147)), qd4*(s3*t10 - L_2*t201) - 0.5*(qd3*t149 + qd1*t146 - qd2*t148)], [-(qd1*t178 - 0.5*(qd2*t144 + qd4*t150)), -(qd2*t192 - 0.5*(t202 + qd4*t133)), -(0.5*qd4*t151), 0.5*(t203 - qd3*t151)], [-(qd1*t172 + 0.5*(qd2*t152 + qd3*t150)), -(qd2*t186 + 0.5*(qd1*t152 + qd3*t133)), qd3*t196 - 0.5*t203, 0.0]])
+    return np.array((qd1*(c2*t178 + s2*(Lcog2*L_1*m_2 + s3*t174 + c3*t177 + L_2*(c3*t175 + s3*t176)) - L_1*(s2*(t1*t13 + t163 - t173) + c2*(t153 - t179))) - 0.5*(qd4*t122 - (qd2*t120 - qd3*t121)), qd2*(c2*t192 + s2*(s3*t188 + c3*t191 - L_2*(c3*t189 - s3*t190)) - L_1*(s2*(t1 + t84 + t187) + c2*t193)) - 0.5*(qd4*t141 - (qd1*t120 + qd3*t131)), -(qd3*(s2*(c3*t198 + L_2*c3*t199) + L_1*(s2*t197 + c2*t200)) + 0.5*(qd4*t143 + qd1*t121 - qd2*t131)), qd4*(s2*(c3*t10 - L_2*c3*t6) - L_1*(s2*t7 + c2*t201)) - 0.5*(qd3*t143 + qd1*t122 + qd2*t141), -(qd1*(Lcog2*t153 + c3*t174 - s3*t177 - L_2*t179) + 0.5*(qd3*t144 + qd4*t146)), -(qd2*(c3*t188 - s3*t191 + L_2*t193) - 0.5*(qd3*t147 + qd4*t148)), -(qd3*(s3*t198 + L_2*t200) + 0.5*(qd4*t149 + t202 - qd2*t147)), qd4*(s3*t10 - L_2*t201) - 0.5*(qd3*t149 + qd1*t146 - qd2*t148), -(qd1*t178 - 0.5*(qd2*t144 + qd4*t150)), -(qd2*t192 - 0.5*(t202 + qd4*t133)), -(0.5*qd4*t151), 0.5*(t203 - qd3*t151), -(qd1*t172 + 0.5*(qd2*t152 + qd3*t150)), -(qd2*t186 + 0.5*(qd1*t152 + qd3*t133)), qd3*t196 - 0.5*t203, 0.0,)).reshape(4, 4)
 
 
 def kinetic_energy(q, qd, p):
@@ -1159,7 +1161,7 @@ def regressor(q, qd, qdd, k, g):
     t65 = t64 - c4*t28
     t66 = t62 - s4*t20
     t67 = t64 + c4*t20
-    return np.array([[0.0, t1, 0.0, qdd1, -(L_1*(s2*t34 - c2*t35)), -(s2*t32 + L_1*(s2*t6 - c2*t23)), t46 + s2*t22, -(t46 - s2*t5), -(s2*L_2*(c3*t39 + s3*t40) + L_1*(s2*t36 + c2*t47)), -(c2*t40 - s2*(c3*t36 - L_2*(c3*t11 - s3*t26)) + L_1*(s2*t27 + c2*t48)), c2*t12 - s2*(t50 - c3*t24), -(c2*t25 - s2*(t50 + c3*t13)), -(c2*t54 - s2*(c3*t53 - L_2*(c3*t51 + s3*t42)) + L_1*(s2*t52 + c2*t55)), -(c2*t60 + s2*(s3*t58 - c3*t59 + L_2*(c3*t56 + s3*t31)) + L_1*(s2*t57 + c2*t61)), c2*t65 - s2*(s3*t63 - c3*t19), -(c2*t67 - s2*(s3*t66 - c3*t29))], [0.0, 0.0, 0.0, 0.0, 0.0, t35, -t7, qdd2, -(L_2*t47), s3*t36 - L_2*t48, t49 + s3*t24, -(t49 - s3*t13), s3*t53 - L_2*t55, c3*t58 + s3*t59 - L_2*t61, c3*t63 + s3*t19, -(c3*t66 + s3*t29)], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t40, -t12, t25, t54, t60, -t65, t67], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t45, -t19, t29]])
+    return np.array((0.0, t1, 0.0, qdd1, -(L_1*(s2*t34 - c2*t35)), -(s2*t32 + L_1*(s2*t6 - c2*t23)), t46 + s2*t22, -(t46 - s2*t5), -(s2*L_2*(c3*t39 + s3*t40) + L_1*(s2*t36 + c2*t47)), -(c2*t40 - s2*(c3*t36 - L_2*(c3*t11 - s3*t26)) + L_1*(s2*t27 + c2*t48)), c2*t12 - s2*(t50 - c3*t24), -(c2*t25 - s2*(t50 + c3*t13)), -(c2*t54 - s2*(c3*t53 - L_2*(c3*t51 + s3*t42)) + L_1*(s2*t52 + c2*t55)), -(c2*t60 + s2*(s3*t58 - c3*t59 + L_2*(c3*t56 + s3*t31)) + L_1*(s2*t57 + c2*t61)), c2*t65 - s2*(s3*t63 - c3*t19), -(c2*t67 - s2*(s3*t66 - c3*t29)), 0.0, 0.0, 0.0, 0.0, 0.0, t35, -t7, qdd2, -(L_2*t47), s3*t36 - L_2*t48, t49 + s3*t24, -(t49 - s3*t13), s3*t53 - L_2*t55, c3*t58 + s3*t59 - L_2*t61, c3*t63 + s3*t19, -(c3*t66 + s3*t29), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t40, -t12, t25, t54, t60, -t65, t67, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t45, -t19, t29,)).reshape(4, 16)
 
 
 def standard_parameters(p):
@@ -1175,7 +1177,7 @@ def standard_parameters(p):
     t6 = Lcog2*t2
     t7 = Lcog3*t3
     t8 = Lcog4*t4
-    return np.array([m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8])
+    return np.array((m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8,))
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -1251,7 +1253,7 @@ def base_regressor(q, qd, qdd, k, g):
     t54 = t53 - c4*t28
     t55 = t51 - s4*t20
     t56 = t53 + c4*t20
-    return np.array([[t1, qdd1, -(s2*t32 + L_1*(s2*t6 - c2*t23)), t41 + s2*t22, -(t41 - s2*t5), -(c2*t38 - s2*(c3*t35 - L_2*(c3*t11 - s3*t26)) + L_1*(s2*t27 + c2*t42)), c2*t12 - s2*(t44 - c3*t24), -(c2*t25 - s2*(t44 + c3*t13)), -(c2*t49 + s2*(s3*t47 - c3*t48 + L_2*(c3*t45 + s3*t31)) + L_1*(s2*t46 + c2*t50)), c2*t54 - s2*(s3*t52 - c3*t19), -(c2*t56 - s2*(s3*t55 - c3*t29))], [0.0, 0.0, t34, -t7, qdd2, s3*t35 - L_2*t42, t43 + s3*t24, -(t43 - s3*t13), c3*t47 + s3*t48 - L_2*t50, c3*t52 + s3*t19, -(c3*t55 + s3*t29)], [0.0, 0.0, 0.0, 0.0, 0.0, t38, -t12, t25, t49, -t54, t56], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t40, -t19, t29]])
+    return np.array((t1, qdd1, -(s2*t32 + L_1*(s2*t6 - c2*t23)), t41 + s2*t22, -(t41 - s2*t5), -(c2*t38 - s2*(c3*t35 - L_2*(c3*t11 - s3*t26)) + L_1*(s2*t27 + c2*t42)), c2*t12 - s2*(t44 - c3*t24), -(c2*t25 - s2*(t44 + c3*t13)), -(c2*t49 + s2*(s3*t47 - c3*t48 + L_2*(c3*t45 + s3*t31)) + L_1*(s2*t46 + c2*t50)), c2*t54 - s2*(s3*t52 - c3*t19), -(c2*t56 - s2*(s3*t55 - c3*t29)), 0.0, 0.0, t34, -t7, qdd2, s3*t35 - L_2*t42, t43 + s3*t24, -(t43 - s3*t13), c3*t47 + s3*t48 - L_2*t50, c3*t52 + s3*t19, -(c3*t55 + s3*t29), 0.0, 0.0, 0.0, 0.0, 0.0, t38, -t12, t25, t49, -t54, t56, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t40, -t19, t29,)).reshape(4, 11)
 
 
 def base_parameters(p):
@@ -1268,7 +1270,7 @@ def base_parameters(p):
     t7 = L_2*L_2
     t8 = m_4*t7 + Lcog2*t2 + m_3*t7
     t9 = Lcog3*t3 + m_4*L_3*L_3
-    return np.array([L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t6 + m_3*t6 + Lcog1*t1 + m_2*t6, L_2*m_4 + t2 + L_2*m_3, t8, t8, t3 + L_3*m_4, t9, t9, t4, t5, t5])
+    return np.array((L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t6 + m_3*t6 + Lcog1*t1 + m_2*t6, L_2*m_4 + t2 + L_2*m_3, t8, t8, t3 + L_3*m_4, t9, t9, t4, t5, t5,))
 
 
 def floor_base_regressor(q, qd, qdd, k, g):
@@ -1343,7 +1345,7 @@ def floor_base_regressor(q, qd, qdd, k, g):
     t53 = t52 - c4*t27
     t54 = t50 - s4*t19
     t55 = t52 + c4*t19
-    return np.array([[qdd1, -(s2*t31 + L_1*(s2*t5 - c2*t22)), t40 + s2*t21, -(t40 - s2*t4), -(c2*t37 - s2*(c3*t34 - L_2*(c3*t10 - s3*t25)) + L_1*(s2*t26 + c2*t41)), c2*t11 - s2*(t43 - c3*t23), -(c2*t24 - s2*(t43 + c3*t12)), -(c2*t48 + s2*(s3*t46 - c3*t47 + L_2*(c3*t44 + s3*t30)) + L_1*(s2*t45 + c2*t49)), c2*t53 - s2*(s3*t51 - c3*t18), -(c2*t55 - s2*(s3*t54 - c3*t28))], [0.0, t33, -t6, qdd2, s3*t34 - L_2*t41, t42 + s3*t23, -(t42 - s3*t12), c3*t46 + s3*t47 - L_2*t49, c3*t51 + s3*t18, -(c3*t54 + s3*t28)], [0.0, 0.0, 0.0, 0.0, t37, -t11, t24, t48, -t53, t55], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t39, -t18, t28]])
+    return np.array((qdd1, -(s2*t31 + L_1*(s2*t5 - c2*t22)), t40 + s2*t21, -(t40 - s2*t4), -(c2*t37 - s2*(c3*t34 - L_2*(c3*t10 - s3*t25)) + L_1*(s2*t26 + c2*t41)), c2*t11 - s2*(t43 - c3*t23), -(c2*t24 - s2*(t43 + c3*t12)), -(c2*t48 + s2*(s3*t46 - c3*t47 + L_2*(c3*t44 + s3*t30)) + L_1*(s2*t45 + c2*t49)), c2*t53 - s2*(s3*t51 - c3*t18), -(c2*t55 - s2*(s3*t54 - c3*t28)), 0.0, t33, -t6, qdd2, s3*t34 - L_2*t41, t42 + s3*t23, -(t42 - s3*t12), c3*t46 + s3*t47 - L_2*t49, c3*t51 + s3*t18, -(c3*t54 + s3*t28), 0.0, 0.0, 0.0, 0.0, t37, -t11, t24, t48, -t53, t55, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t39, -t18, t28,)).reshape(4, 10)
 
 
 def floor_base_parameters(p):
@@ -1359,7 +1361,7 @@ def floor_base_parameters(p):
     t6 = L_2*L_2
     t7 = m_4*t6 + Lcog2*t1 + m_3*t6
     t8 = Lcog3*t2 + m_4*L_3*L_3
-    return np.array([m_4*t5 + m_3*t5 + Lcog1*Lcog1*m_1 + m_2*t5, L_2*m_4 + t1 + L_2*m_3, t7, t7, t2 + L_3*m_4, t8, t8, t3, t4, t4])
+    return np.array((m_4*t5 + m_3*t5 + Lcog1*Lcog1*m_1 + m_2*t5, L_2*m_4 + t1 + L_2*m_3, t7, t7, t2 + L_3*m_4, t8, t8, t3, t4, t4,))
 
 
 def mass_matrix_many(q, p):

@@ -121,6 +121,8 @@ def _parameters(p, names=None, label="p", harmless=ZEROED):
     motion; k may be given all of p); a name fixed by the spec's values (VALUES), unknown, or ZEROED where
     it would count (pi and V read those as 0) is an error, not a value silently unused."""
     names = PARAMETERS if names is None else names
+    if type(p) in (list, tuple) or (type(p) is np.ndarray and p.dtype.names is None):  # the common case first
+        return _vector(p, len(names), label)
     if type(p) is np.void or (type(p) is np.ndarray and p.dtype.names):
         p = {name: p[name] for name in p.dtype.names}
     if type(p) is not np.ndarray and hasattr(p, "keys"):  # a dict, any Mapping, a pandas Series
@@ -218,7 +220,7 @@ def mass_matrix(q, p):
     t33 = c3*t7
     t34 = -(c3*t6 + s3*t13 - L_2*t33)
     t35 = -(c2*t14 - s2*(s3*t6 - c3*t13 - L_2*s3*t7) - L_1*(s2*t8 + c2*t33))
-    return np.array([[Lcog1*Lcog1*m_1 + t18 - (s2*s2*(t18 - (t4 + t17 + t24 - t26)) + t27*(t30 + t30)) - L_1*(t19 + t19 - L_1*(m_2 + t15)), t31, t32, t35], [t31, t4 + t6 - t24 - t26, t29, t34], [t32, t29, t18, t14], [t35, t34, t14, t6]])
+    return np.array((Lcog1*Lcog1*m_1 + t18 - (s2*s2*(t18 - (t4 + t17 + t24 - t26)) + t27*(t30 + t30)) - L_1*(t19 + t19 - L_1*(m_2 + t15)), t31, t32, t35, t31, t4 + t6 - t24 - t26, t29, t34, t32, t29, t18, t14, t35, t34, t14, t6,)).reshape(4, 4)
 
 
 def gravity(q, p, g):
@@ -257,7 +259,7 @@ def gravity(q, p, g):
     t19 = Lcog3*t9 + c4*t13 + L_3*t15
     t20 = Lcog3*t8 + s4*t13 + L_3*t16
     t21 = s3*t17 - c3*t18
-    return np.array([Lcog1*m_1*t2 - (c2*t20 + s2*(Lcog2*m_2*t1 - (s3*t14 + c3*t19 - L_2*(c3*t17 + s3*t18))) + L_1*(s2*(m_2*t3 + t9 + t15) - c2*(t5 - t21))), Lcog2*t5 - (c3*t14 - s3*t19 + L_2*t21), t20, t14])
+    return np.array((Lcog1*m_1*t2 - (c2*t20 + s2*(Lcog2*m_2*t1 - (s3*t14 + c3*t19 - L_2*(c3*t17 + s3*t18))) + L_1*(s2*(m_2*t3 + t9 + t15) - c2*(t5 - t21))), Lcog2*t5 - (c3*t14 - s3*t19 + L_2*t21), t20, t14,))
 
 
 def velocity_terms(q, qd, p):
@@ -316,7 +318,7 @@ def velocity_terms(q, qd, p):
     t41 = Lcog3*t26 - (c4*t35 - L_3*t37)
     t42 = Lcog3*t25 + s4*t35 - L_3*t38
     t43 = s3*t39 - c3*t40
-    return np.array([c2*t42 + s2*(Lcog2*(m_2*t4 + t1*t11) - (s3*t36 - c3*t41 - L_2*(c3*t39 + s3*t40))) - L_1*(s2*(t1*t9 + t26 + t37) + c2*(t12 - t43)), -(Lcog2*t12 - (c3*t36 + s3*t41 + L_2*t43)), -t42, -t36])
+    return np.array((c2*t42 + s2*(Lcog2*(m_2*t4 + t1*t11) - (s3*t36 - c3*t41 - L_2*(c3*t39 + s3*t40))) - L_1*(s2*(t1*t9 + t26 + t37) + c2*(t12 - t43)), -(Lcog2*t12 - (c3*t36 + s3*t41 + L_2*t43)), -t42, -t36,))
 
 
 def inverse_dynamics(q, qd, qdd, p, g):
@@ -384,7 +386,7 @@ def inverse_dynamics(q, qd, qdd, p, g):
     t46 = Lcog3*t34 + c4*t40 - L_3*t42
     t47 = Lcog3*t33 + s4*t40 - L_3*t43
     t48 = s3*t44 - c3*t45
-    return np.array([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) - (c2*t47 + s2*(Lcog2*(m_2*t16 - t1*t22) - (s3*t41 + c3*t46 - L_2*(c3*t44 + s3*t45))) + L_1*(s2*(t1*t8 + m_2*t18 + t34 - t42) - c2*(t23 - t48))), Lcog2*t23 - (c3*t41 - s3*t46 + L_2*t48), t47, t41])
+    return np.array((Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) - (c2*t47 + s2*(Lcog2*(m_2*t16 - t1*t22) - (s3*t41 + c3*t46 - L_2*(c3*t44 + s3*t45))) + L_1*(s2*(t1*t8 + m_2*t18 + t34 - t42) - c2*(t23 - t48))), Lcog2*t23 - (c3*t41 - s3*t46 + L_2*t48), t47, t41,))
 
 
 def forward_dynamics(q, qd, tau, p, g):
@@ -505,7 +507,7 @@ def forward_dynamics(q, qd, tau, p, g):
     t91 = t87*t87*(tau4 - t67 - (t85*t90 - (t78*t88 + t82*t89)))
     t92 = t84*(t90 - t85*t91)
     t93 = t80*(t89 + t81*t92 + t82*t91)
-    return np.array([t75*(t88 + t78*t91 - (t76*t93 - t77*t92)), t93, t92, t91])
+    return np.array((t75*(t88 + t78*t91 - (t76*t93 - t77*t92)), t93, t92, t91,))
 
 
 def B(q, p):
@@ -676,7 +678,7 @@ def B(q, p):
     t119 = t116*s2*(t114 + t113 + t112 + t115) - t2*t117*c2*s3
     t120 = s2*(t4*c3*t107 + t27*t109) + t4*c2*s2x4
     t121 = t108 - t110
-    return np.array([[t100 - (t99 + t98 - (t97 - (s2x2m3m4*t96 + s2x23m4*t95 + s2x2m4*t74 + s2x24*t74 - (s2x234*t96 + s2x2m34*t95 + s2x22x4*t94 + s2x2m2x4*t94 + t93 + t92 + t91 + s2x23m2x4*t69 + t90 - (s2x2m32x4*t69 + s2x232x4*t69 - (s2x2m3m2x4*t69 - (s2x2m3*t35 - (s2x23*t35 - (s2x2*0.0625*(t75 - (16.0*m_4*t10 + 16.0*m_3*t10 + 16.0*Lcog2*Lcog2*m_2 - (t14 - t15))) - (t88 + t89)))))))))), -(t97 + t49*s2x23m4 + s3m4*t71 - (s34*t71 - (t90 + t91 + t61*s2x232x4 - (s3*t37 - (t88 - (s2x3*0.0625*(t15 - (t14 + t75)) + t100 - (t99 - (t98 + t93 + t92 + t89 - (s2x34*t73 + t61*s2x32x4 + t61*s2x3m2x4 - (t53*s2x2m3m4 + s2x234*t53 - (s2x2m34*t49 - (t61*s2x2m32x4 - (t61*s2x2m3m2x4 - (t61*s2x23m2x4 + s2x23*t36 + s2x3m4*t73 + s2x2m3*t36)))))))))))))), (s4*16.0*L_2 + s3m4*t86 + s34*t86 + s2x2m4*t81 + s2x22x4*t82 - (s2x2m3m2x4*t83 - (s2x4*t83 + s2x3m2x4*t85 + s2x22x3m4*t84 + s2x22x34*t84 - (s2x2m2x3m4*t84 + s2x32x4*t85 + s2x2m2x34*t84 + s2x2m32x4*t83 + s2x232x4*t83 + s2x23m2x4*t83 + s2x3m4*t77 + s2x34*t77 + s2x2m2x4*t82 + s2x24*t81 + s2x2m3m4*t79 + Lcog4*s2x22x3m2x4 - (s2x2m34*t80 + s2x23m4*t80 - (s2x234*t79 - (Lcog4*s2x22x32x4 - (Lcog4*s2x2m2x3m2x4 - Lcog4*s2x2m2x32x4))))))))*0.0625*t2, s2*(t106 - (c34*t71 + t105 - (c3m4*t71 - (t104 + t103 + t102 - (t68 + t13 - c3*t37))))), -(c2*(t110 - (t108 + s4*2.0*t71)) - t116*s2*(t114 - (t113 + t112 + c3m4*t111 + c34*t111 + t115))), -(t2*c2*(L_1*s3m4 + t66 + L_1*s34) + t2*s2*c3*t117)], [0.0, t118, -t119, -(s2x3m4*t72 - (s2x34*t72 + s2x32x4*t69 + s2x3*t101 + s2x3m2x4*t69)), (s4*t81 + s2x3m4*t84 + s2x34*t84 - (s2x4*t85 - (Lcog4*s2x32x4 - Lcog4*s2x3m2x4)))*t116, -(t2*s3*t117)], [-t118, 0.0, -t120, 0.0, -t121, t4*s2x4], [t119, t120, 0.0, t121, 0.0, 0.0]])
+    return np.array((t100 - (t99 + t98 - (t97 - (s2x2m3m4*t96 + s2x23m4*t95 + s2x2m4*t74 + s2x24*t74 - (s2x234*t96 + s2x2m34*t95 + s2x22x4*t94 + s2x2m2x4*t94 + t93 + t92 + t91 + s2x23m2x4*t69 + t90 - (s2x2m32x4*t69 + s2x232x4*t69 - (s2x2m3m2x4*t69 - (s2x2m3*t35 - (s2x23*t35 - (s2x2*0.0625*(t75 - (16.0*m_4*t10 + 16.0*m_3*t10 + 16.0*Lcog2*Lcog2*m_2 - (t14 - t15))) - (t88 + t89)))))))))), -(t97 + t49*s2x23m4 + s3m4*t71 - (s34*t71 - (t90 + t91 + t61*s2x232x4 - (s3*t37 - (t88 - (s2x3*0.0625*(t15 - (t14 + t75)) + t100 - (t99 - (t98 + t93 + t92 + t89 - (s2x34*t73 + t61*s2x32x4 + t61*s2x3m2x4 - (t53*s2x2m3m4 + s2x234*t53 - (s2x2m34*t49 - (t61*s2x2m32x4 - (t61*s2x2m3m2x4 - (t61*s2x23m2x4 + s2x23*t36 + s2x3m4*t73 + s2x2m3*t36)))))))))))))), (s4*16.0*L_2 + s3m4*t86 + s34*t86 + s2x2m4*t81 + s2x22x4*t82 - (s2x2m3m2x4*t83 - (s2x4*t83 + s2x3m2x4*t85 + s2x22x3m4*t84 + s2x22x34*t84 - (s2x2m2x3m4*t84 + s2x32x4*t85 + s2x2m2x34*t84 + s2x2m32x4*t83 + s2x232x4*t83 + s2x23m2x4*t83 + s2x3m4*t77 + s2x34*t77 + s2x2m2x4*t82 + s2x24*t81 + s2x2m3m4*t79 + Lcog4*s2x22x3m2x4 - (s2x2m34*t80 + s2x23m4*t80 - (s2x234*t79 - (Lcog4*s2x22x32x4 - (Lcog4*s2x2m2x3m2x4 - Lcog4*s2x2m2x32x4))))))))*0.0625*t2, s2*(t106 - (c34*t71 + t105 - (c3m4*t71 - (t104 + t103 + t102 - (t68 + t13 - c3*t37))))), -(c2*(t110 - (t108 + s4*2.0*t71)) - t116*s2*(t114 - (t113 + t112 + c3m4*t111 + c34*t111 + t115))), -(t2*c2*(L_1*s3m4 + t66 + L_1*s34) + t2*s2*c3*t117), 0.0, t118, -t119, -(s2x3m4*t72 - (s2x34*t72 + s2x32x4*t69 + s2x3*t101 + s2x3m2x4*t69)), (s4*t81 + s2x3m4*t84 + s2x34*t84 - (s2x4*t85 - (Lcog4*s2x32x4 - Lcog4*s2x3m2x4)))*t116, -(t2*s3*t117), -t118, 0.0, -t120, 0.0, -t121, t4*s2x4, t119, t120, 0.0, t121, 0.0, 0.0,)).reshape(4, 6)
 
 
 def C(q, p):
@@ -759,7 +761,7 @@ def C(q, p):
     t66 = c4*t19 - L_3*t64
     t67 = s4*t19 - L_3*t65
     t68 = s3*t9 + c3*t65
-    return np.array([[c2*t45 + s2*(Lcog2*L_1*m_2 - (s3*t39 - c3*t44 - L_2*(c3*t42 + s3*t43))) - L_1*(s2*(t1*t13 + t30 + t40) + c2*(t20 - t46)), c2*t59 - s2*(s3*t53 - c3*t58 + L_2*(c3*t56 - s3*t57)) - L_1*(s2*(t1 + t17 + t54) + c2*t60), -(c2*t67 + s2*(s3*t63 - c3*t66 + L_2*(c3*t9 - s3*t65)) - L_1*(s2*t64 - c2*t68)), c2*t7 - s2*(c3*t8 - L_2*s3*t5) + L_1*(s2*t4 - c2*t10)], [-(Lcog2*t20 - (c3*t39 + s3*t44 + L_2*t46)), c3*t53 + s3*t58 - L_2*t60, c3*t63 + s3*t66 - L_2*t68, -(s3*t8 + L_2*t10)], [-t45, -t59, t67, -t7], [-t39, -t53, -t63, 0.0]])
+    return np.array((c2*t45 + s2*(Lcog2*L_1*m_2 - (s3*t39 - c3*t44 - L_2*(c3*t42 + s3*t43))) - L_1*(s2*(t1*t13 + t30 + t40) + c2*(t20 - t46)), c2*t59 - s2*(s3*t53 - c3*t58 + L_2*(c3*t56 - s3*t57)) - L_1*(s2*(t1 + t17 + t54) + c2*t60), -(c2*t67 + s2*(s3*t63 - c3*t66 + L_2*(c3*t9 - s3*t65)) - L_1*(s2*t64 - c2*t68)), c2*t7 - s2*(c3*t8 - L_2*s3*t5) + L_1*(s2*t4 - c2*t10), -(Lcog2*t20 - (c3*t39 + s3*t44 + L_2*t46)), c3*t53 + s3*t58 - L_2*t60, c3*t63 + s3*t66 - L_2*t68, -(s3*t8 + L_2*t10), -t45, -t59, t67, -t7, -t39, -t53, -t63, 0.0,)).reshape(4, 4)
 
 
 def coriolis_matrix(q, qd, p):
@@ -1006,7 +1008,7 @@ def coriolis_matrix(q, qd, p):
     t194 = qd1*t137
     t195 = qd1*t138
     t196 = qd1*t142 + qd2*t143
-    return np.array([[qd1*(c2*t170 + s2*(Lcog2*L_1*m_2 - (s3*t164 - c3*t169 - L_2*(c3*t167 + s3*t168))) - L_1*(s2*(t1*t17 + t155 + t165) + c2*(t145 - t171))) + 0.5*(qd4*t116 + qd2*t114 - qd3*t115), qd2*(c2*t184 - s2*(s3*t178 - c3*t183 + L_2*(c3*t181 - s3*t182)) - L_1*(s2*(t1 + t77 + t179) + c2*t185)) - 0.5*(qd4*t134 - (qd1*t114 + qd3*t123)), -(qd3*(c2*t192 + s2*(s3*t188 - c3*t191 + L_2*(c3*t13 - s3*t190)) - L_1*(s2*t189 - c2*t193)) + 0.5*(qd4*t136 + qd1*t115 - qd2*t123)), qd4*(c2*t11 - s2*(c3*t12 - L_2*s3*t7) + L_1*(s2*t6 - c2*t14)) - 0.5*(qd3*t136 - (qd1*t116 - qd2*t134))], [-(qd1*(Lcog2*t145 - (c3*t164 + s3*t169 + L_2*t171)) - 0.5*(qd3*t137 - qd4*t138)), qd2*(c3*t178 + s3*t183 - L_2*t185) - 0.5*(qd3*t139 - qd4*t140), qd3*(c3*t188 + s3*t191 - L_2*t193) - 0.5*(qd4*t141 - (t194 - qd2*t139)), -(qd4*(s3*t12 + L_2*t14) + 0.5*(qd3*t141 + t195 - qd2*t140))], [-(qd1*t170 + 0.5*(qd2*t137 + qd4*t142)), -(qd2*t184 + 0.5*(t194 + qd4*t143)), qd3*t192 + 0.5*qd4*t144, -(qd4*t11 + 0.5*(t196 - qd3*t144))], [-(qd1*t164 - 0.5*(qd2*t138 + qd3*t142)), -(qd2*t178 - 0.5*(t195 + qd3*t143)), -(qd3*t188 - 0.5*t196), 0.0]])
+    return np.array((qd1*(c2*t170 + s2*(Lcog2*L_1*m_2 - (s3*t164 - c3*t169 - L_2*(c3*t167 + s3*t168))) - L_1*(s2*(t1*t17 + t155 + t165) + c2*(t145 - t171))) + 0.5*(qd4*t116 + qd2*t114 - qd3*t115), qd2*(c2*t184 - s2*(s3*t178 - c3*t183 + L_2*(c3*t181 - s3*t182)) - L_1*(s2*(t1 + t77 + t179) + c2*t185)) - 0.5*(qd4*t134 - (qd1*t114 + qd3*t123)), -(qd3*(c2*t192 + s2*(s3*t188 - c3*t191 + L_2*(c3*t13 - s3*t190)) - L_1*(s2*t189 - c2*t193)) + 0.5*(qd4*t136 + qd1*t115 - qd2*t123)), qd4*(c2*t11 - s2*(c3*t12 - L_2*s3*t7) + L_1*(s2*t6 - c2*t14)) - 0.5*(qd3*t136 - (qd1*t116 - qd2*t134)), -(qd1*(Lcog2*t145 - (c3*t164 + s3*t169 + L_2*t171)) - 0.5*(qd3*t137 - qd4*t138)), qd2*(c3*t178 + s3*t183 - L_2*t185) - 0.5*(qd3*t139 - qd4*t140), qd3*(c3*t188 + s3*t191 - L_2*t193) - 0.5*(qd4*t141 - (t194 - qd2*t139)), -(qd4*(s3*t12 + L_2*t14) + 0.5*(qd3*t141 + t195 - qd2*t140)), -(qd1*t170 + 0.5*(qd2*t137 + qd4*t142)), -(qd2*t184 + 0.5*(t194 + qd4*t143)), qd3*t192 + 0.5*qd4*t144, -(qd4*t11 + 0.5*(t196 - qd3*t144)), -(qd1*t164 - 0.5*(qd2*t138 + qd3*t142)), -(qd2*t178 - 0.5*(t195 + qd3*t143)), -(qd3*t188 - 0.5*t196), 0.0,)).reshape(4, 4)
 
 
 def kinetic_energy(q, qd, p):
@@ -1166,7 +1168,7 @@ def regressor(q, qd, qdd, k, g):
     t64 = t63 - c4*t28
     t65 = t61 - s4*t20
     t66 = t63 + c4*t20
-    return np.array([[0.0, t1, 0.0, qdd1, -(L_1*(s2*t34 - c2*t35)), -(s2*t32 + L_1*(s2*t6 - c2*t23)), t46 + s2*t22, -(t46 - s2*t5), -(s2*L_2*(c3*t39 + s3*t40) + L_1*(s2*t36 + c2*t47)), -(c2*t40 - s2*(c3*t36 - L_2*(c3*t11 - s3*t26)) + L_1*(s2*t27 + c2*t48)), c2*t12 - s2*(t50 - c3*t24), -(c2*t25 - s2*(t50 + c3*t13)), -(c2*t54 - s2*(c3*t53 - L_2*(c3*t41 + s3*t52)) + L_1*(s2*t51 + c2*t55)), -(c2*t59 - s2*(s3*t45 + c3*t58 - L_2*(c3*t31 - s3*t57)) - L_1*(s2*t56 - c2*t60)), -(c2*t62 + s2*(s3*t19 + c3*t64)), c2*t65 + s2*(s3*t29 + c3*t66)], [0.0, 0.0, 0.0, 0.0, 0.0, t35, -t7, qdd2, -(L_2*t47), s3*t36 - L_2*t48, t49 + s3*t24, -(t49 - s3*t13), s3*t53 - L_2*t55, -(c3*t45 - s3*t58 + L_2*t60), c3*t19 - s3*t64, -(c3*t29 - s3*t66)], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t40, -t12, t25, t54, t59, t62, -t65], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t45, -t19, t29]])
+    return np.array((0.0, t1, 0.0, qdd1, -(L_1*(s2*t34 - c2*t35)), -(s2*t32 + L_1*(s2*t6 - c2*t23)), t46 + s2*t22, -(t46 - s2*t5), -(s2*L_2*(c3*t39 + s3*t40) + L_1*(s2*t36 + c2*t47)), -(c2*t40 - s2*(c3*t36 - L_2*(c3*t11 - s3*t26)) + L_1*(s2*t27 + c2*t48)), c2*t12 - s2*(t50 - c3*t24), -(c2*t25 - s2*(t50 + c3*t13)), -(c2*t54 - s2*(c3*t53 - L_2*(c3*t41 + s3*t52)) + L_1*(s2*t51 + c2*t55)), -(c2*t59 - s2*(s3*t45 + c3*t58 - L_2*(c3*t31 - s3*t57)) - L_1*(s2*t56 - c2*t60)), -(c2*t62 + s2*(s3*t19 + c3*t64)), c2*t65 + s2*(s3*t29 + c3*t66), 0.0, 0.0, 0.0, 0.0, 0.0, t35, -t7, qdd2, -(L_2*t47), s3*t36 - L_2*t48, t49 + s3*t24, -(t49 - s3*t13), s3*t53 - L_2*t55, -(c3*t45 - s3*t58 + L_2*t60), c3*t19 - s3*t64, -(c3*t29 - s3*t66), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t40, -t12, t25, t54, t59, t62, -t65, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t45, -t19, t29,)).reshape(4, 16)
 
 
 def standard_parameters(p):
@@ -1182,7 +1184,7 @@ def standard_parameters(p):
     t6 = Lcog2*t2
     t7 = Lcog3*t3
     t8 = Lcog4*t4
-    return np.array([m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8])
+    return np.array((m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8,))
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -1257,7 +1259,7 @@ def base_regressor(q, qd, qdd, k, g):
     t53 = t52 - c4*t28
     t54 = t50 - s4*t20
     t55 = t52 + c4*t20
-    return np.array([[t1, qdd1, -(s2*t32 + L_1*(s2*t6 - c2*t23)), t41 + s2*t22, -(t41 - s2*t5), -(c2*t38 - s2*(c3*t35 - L_2*(c3*t11 - s3*t26)) + L_1*(s2*t27 + c2*t42)), c2*t12 - s2*(t44 - c3*t24), -(c2*t25 - s2*(t44 + c3*t13)), -(c2*t48 - s2*(s3*t40 + c3*t47 - L_2*(c3*t31 - s3*t46)) - L_1*(s2*t45 - c2*t49)), -(c2*t51 + s2*(s3*t19 + c3*t53)), c2*t54 + s2*(s3*t29 + c3*t55)], [0.0, 0.0, t34, -t7, qdd2, s3*t35 - L_2*t42, t43 + s3*t24, -(t43 - s3*t13), -(c3*t40 - s3*t47 + L_2*t49), c3*t19 - s3*t53, -(c3*t29 - s3*t55)], [0.0, 0.0, 0.0, 0.0, 0.0, t38, -t12, t25, t48, t51, -t54], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t40, -t19, t29]])
+    return np.array((t1, qdd1, -(s2*t32 + L_1*(s2*t6 - c2*t23)), t41 + s2*t22, -(t41 - s2*t5), -(c2*t38 - s2*(c3*t35 - L_2*(c3*t11 - s3*t26)) + L_1*(s2*t27 + c2*t42)), c2*t12 - s2*(t44 - c3*t24), -(c2*t25 - s2*(t44 + c3*t13)), -(c2*t48 - s2*(s3*t40 + c3*t47 - L_2*(c3*t31 - s3*t46)) - L_1*(s2*t45 - c2*t49)), -(c2*t51 + s2*(s3*t19 + c3*t53)), c2*t54 + s2*(s3*t29 + c3*t55), 0.0, 0.0, t34, -t7, qdd2, s3*t35 - L_2*t42, t43 + s3*t24, -(t43 - s3*t13), -(c3*t40 - s3*t47 + L_2*t49), c3*t19 - s3*t53, -(c3*t29 - s3*t55), 0.0, 0.0, 0.0, 0.0, 0.0, t38, -t12, t25, t48, t51, -t54, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t40, -t19, t29,)).reshape(4, 11)
 
 
 def base_parameters(p):
@@ -1274,7 +1276,7 @@ def base_parameters(p):
     t7 = L_2*L_2
     t8 = m_4*t7 + Lcog2*t2 + m_3*t7
     t9 = Lcog3*t3 + m_4*L_3*L_3
-    return np.array([L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t6 + m_3*t6 + Lcog1*t1 + m_2*t6, L_2*m_4 + t2 + L_2*m_3, t8, t8, t3 + L_3*m_4, t9, t9, t4, t5, t5])
+    return np.array((L_1*m_4 + L_1*m_3 + t1 + L_1*m_2, m_4*t6 + m_3*t6 + Lcog1*t1 + m_2*t6, L_2*m_4 + t2 + L_2*m_3, t8, t8, t3 + L_3*m_4, t9, t9, t4, t5, t5,))
 
 
 def floor_base_regressor(q, qd, qdd, k, g):
@@ -1348,7 +1350,7 @@ def floor_base_regressor(q, qd, qdd, k, g):
     t52 = t51 - c4*t27
     t53 = t49 - s4*t19
     t54 = t51 + c4*t19
-    return np.array([[qdd1, -(s2*t31 + L_1*(s2*t5 - c2*t22)), t40 + s2*t21, -(t40 - s2*t4), -(c2*t37 - s2*(c3*t34 - L_2*(c3*t10 - s3*t25)) + L_1*(s2*t26 + c2*t41)), c2*t11 - s2*(t43 - c3*t23), -(c2*t24 - s2*(t43 + c3*t12)), -(c2*t47 - s2*(s3*t39 + c3*t46 - L_2*(c3*t30 - s3*t45)) - L_1*(s2*t44 - c2*t48)), -(c2*t50 + s2*(s3*t18 + c3*t52)), c2*t53 + s2*(s3*t28 + c3*t54)], [0.0, t33, -t6, qdd2, s3*t34 - L_2*t41, t42 + s3*t23, -(t42 - s3*t12), -(c3*t39 - s3*t46 + L_2*t48), c3*t18 - s3*t52, -(c3*t28 - s3*t54)], [0.0, 0.0, 0.0, 0.0, t37, -t11, t24, t47, t50, -t53], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t39, -t18, t28]])
+    return np.array((qdd1, -(s2*t31 + L_1*(s2*t5 - c2*t22)), t40 + s2*t21, -(t40 - s2*t4), -(c2*t37 - s2*(c3*t34 - L_2*(c3*t10 - s3*t25)) + L_1*(s2*t26 + c2*t41)), c2*t11 - s2*(t43 - c3*t23), -(c2*t24 - s2*(t43 + c3*t12)), -(c2*t47 - s2*(s3*t39 + c3*t46 - L_2*(c3*t30 - s3*t45)) - L_1*(s2*t44 - c2*t48)), -(c2*t50 + s2*(s3*t18 + c3*t52)), c2*t53 + s2*(s3*t28 + c3*t54), 0.0, t33, -t6, qdd2, s3*t34 - L_2*t41, t42 + s3*t23, -(t42 - s3*t12), -(c3*t39 - s3*t46 + L_2*t48), c3*t18 - s3*t52, -(c3*t28 - s3*t54), 0.0, 0.0, 0.0, 0.0, t37, -t11, t24, t47, t50, -t53, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t39, -t18, t28,)).reshape(4, 10)
 
 
 def floor_base_parameters(p):
@@ -1364,7 +1366,7 @@ def floor_base_parameters(p):
     t6 = L_2*L_2
     t7 = m_4*t6 + Lcog2*t1 + m_3*t6
     t8 = Lcog3*t2 + m_4*L_3*L_3
-    return np.array([m_4*t5 + m_3*t5 + Lcog1*Lcog1*m_1 + m_2*t5, L_2*m_4 + t1 + L_2*m_3, t7, t7, t2 + L_3*m_4, t8, t8, t3, t4, t4])
+    return np.array((m_4*t5 + m_3*t5 + Lcog1*Lcog1*m_1 + m_2*t5, L_2*m_4 + t1 + L_2*m_3, t7, t7, t2 + L_3*m_4, t8, t8, t3, t4, t4,))
 
 
 def mass_matrix_many(q, p):

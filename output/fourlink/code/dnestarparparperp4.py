@@ -117,6 +117,8 @@ def _parameters(p, names=None, label="p", harmless=ZEROED):
     motion; k may be given all of p); a name fixed by the spec's values (VALUES), unknown, or ZEROED where
     it would count (pi and V read those as 0) is an error, not a value silently unused."""
     names = PARAMETERS if names is None else names
+    if type(p) in (list, tuple) or (type(p) is np.ndarray and p.dtype.names is None):  # the common case first
+        return _vector(p, len(names), label)
     if type(p) is np.void or (type(p) is np.ndarray and p.dtype.names):
         p = {name: p[name] for name in p.dtype.names}
     if type(p) is not np.ndarray and hasattr(p, "keys"):  # a dict, any Mapping, a pandas Series
@@ -188,7 +190,7 @@ def mass_matrix(q, p):
     t9 = c2*t1
     t10 = t4 + L_1*t9
     t11 = t5 + L_1*t8
-    return np.array([[Lcog1*Lcog1*m_1 + t6 - t6*s4*s4 + L_1*(t7 + t7 + L_1*m_4) + t5 + L_1*(t8 + t8 + L_1*m_3) + t4 + L_1*(t9 + t9 + L_1*m_2), t10, t11, 0.0], [t10, t4, 0.0, 0.0], [t11, 0.0, t5, 0.0], [0.0, 0.0, 0.0, t6]])
+    return np.array((Lcog1*Lcog1*m_1 + t6 - t6*s4*s4 + L_1*(t7 + t7 + L_1*m_4) + t5 + L_1*(t8 + t8 + L_1*m_3) + t4 + L_1*(t9 + t9 + L_1*m_2), t10, t11, 0.0, t10, t4, 0.0, 0.0, t11, 0.0, t5, 0.0, 0.0, 0.0, 0.0, t6,)).reshape(4, 4)
 
 
 def gravity(q, p, g):
@@ -213,7 +215,7 @@ def gravity(q, p, g):
     t5 = m_3*(c3*t2 - s3*t1)
     t6 = Lcog3*t5
     t7 = m_4*t2
-    return np.array([Lcog1*m_1*t2 + c4*Lcog4*t7 + L_1*t7 + t6 + L_1*(s3*m_3*(c3*t1 + s3*t2) + c3*t5) + t4 + L_1*(s2*m_2*(c2*t1 + s2*t2) + c2*t3), t4, t6, Lcog4*m_4*(c4*gz - s4*t1)])
+    return np.array((Lcog1*m_1*t2 + c4*Lcog4*t7 + L_1*t7 + t6 + L_1*(s3*m_3*(c3*t1 + s3*t2) + c3*t5) + t4 + L_1*(s2*m_2*(c2*t1 + s2*t2) + c2*t3), t4, t6, Lcog4*m_4*(c4*gz - s4*t1),))
 
 
 def velocity_terms(q, qd, p):
@@ -235,7 +237,7 @@ def velocity_terms(q, qd, p):
     t6 = Lcog3*L_1*m_3
     t7 = s3*t6
     t8 = Lcog4*(t2 + t2) + s4*2.0*L_1
-    return np.array([-(t7*qd3*qd3 + t5*qd2*qd2 + t1*t8*qd1*qd4 + s2*2.0*t4*qd1*qd2 + s3*2.0*t6*qd1*qd3), t3*t5, t3*t7, t3*0.5*t1*t8])
+    return np.array((-(t7*qd3*qd3 + t5*qd2*qd2 + t1*t8*qd1*qd4 + s2*2.0*t4*qd1*qd2 + s3*2.0*t6*qd1*qd3), t3*t5, t3*t7, t3*0.5*t1*t8,))
 
 
 def inverse_dynamics(q, qd, qdd, p, g):
@@ -270,7 +272,7 @@ def inverse_dynamics(q, qd, qdd, p, g):
     t13 = m_3*(c3*t10 - s3*t9) + t2*(qdd1 + qdd3)
     t14 = Lcog3*t13
     t15 = m_4*t10 - t3*(t8 + t8 - c4*qdd1)
-    return np.array([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + c4*Lcog4*t15 + L_1*t15 + t14 - L_1*(s3*(t2*t6*t6 - m_3*(c3*t9 + s3*t10)) - c3*t13) + t12 - L_1*(s2*(t1*t5*t5 - m_2*(c2*t9 + s2*t10)) - c2*t11), t12, t14, Lcog4*(m_4*(c4*gz - s4*t9) + t3*(qdd4 + t7*c4*qd1))])
+    return np.array((Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) + c4*Lcog4*t15 + L_1*t15 + t14 - L_1*(s3*(t2*t6*t6 - m_3*(c3*t9 + s3*t10)) - c3*t13) + t12 - L_1*(s2*(t1*t5*t5 - m_2*(c2*t9 + s2*t10)) - c2*t11), t12, t14, Lcog4*(m_4*(c4*gz - s4*t9) + t3*(qdd4 + t7*c4*qd1)),))
 
 
 def forward_dynamics(q, qd, tau, p, g):
@@ -332,7 +334,7 @@ def forward_dynamics(q, qd, tau, p, g):
     t32 = t26*(tau2 - t18 - t23*t31)
     t33 = t29*t29*(tau3 - t20 - (t24*t31 - t27*t32))
     t34 = t26*(t32 + t27*t33)
-    return np.array([t22*(t31 - (t23*t34 + t24*t33)), t34, t33, t30*(tau4 - Lcog4*(t3*t14*c4*qd1 + m_4*(c4*gz - s4*t16)))*t30])
+    return np.array((t22*(t31 - (t23*t34 + t24*t33)), t34, t33, t30*(tau4 - Lcog4*(t3*t14*c4*qd1 + m_4*(c4*gz - s4*t16)))*t30,))
 
 
 def B(q, p):
@@ -346,7 +348,7 @@ def B(q, p):
     c4 = cos(q4)
     s4 = sin(q4)
     t1 = c4*s4
-    return np.array([[-(s2*2.0*Lcog2*L_1*m_2), -(s3*2.0*Lcog3*L_1*m_3), -(Lcog4*m_4*(Lcog4*(t1 + t1) + s4*2.0*L_1)), 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]])
+    return np.array((-(s2*2.0*Lcog2*L_1*m_2), -(s3*2.0*Lcog3*L_1*m_3), -(Lcog4*m_4*(Lcog4*(t1 + t1) + s4*2.0*L_1)), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,)).reshape(4, 6)
 
 
 def C(q, p):
@@ -362,7 +364,7 @@ def C(q, p):
     t1 = c4*s4
     t2 = s2*Lcog2*L_1*m_2
     t3 = s3*Lcog3*L_1*m_3
-    return np.array([[0.0, -t2, -t3, 0.0], [t2, 0.0, 0.0, 0.0], [t3, 0.0, 0.0, 0.0], [0.5*Lcog4*m_4*(Lcog4*(t1 + t1) + s4*2.0*L_1), 0.0, 0.0, 0.0]])
+    return np.array((0.0, -t2, -t3, 0.0, t2, 0.0, 0.0, 0.0, t3, 0.0, 0.0, 0.0, 0.5*Lcog4*m_4*(Lcog4*(t1 + t1) + s4*2.0*L_1), 0.0, 0.0, 0.0,)).reshape(4, 4)
 
 
 def coriolis_matrix(q, qd, p):
@@ -386,7 +388,7 @@ def coriolis_matrix(q, qd, p):
     t8 = s2*2.0*t3
     t9 = s3*2.0*t5
     t10 = t1*t7
-    return np.array([[-(0.5*(qd4*t10 + qd2*t8 + qd3*t9)), -(qd2*t4 + 0.5*qd1*t8), -(qd3*t6 + 0.5*qd1*t9), -(0.5*qd1*t10)], [qd1*t4, 0.0, 0.0, 0.0], [qd1*t6, 0.0, 0.0, 0.0], [qd1*0.5*t1*t7, 0.0, 0.0, 0.0]])
+    return np.array((-(0.5*(qd4*t10 + qd2*t8 + qd3*t9)), -(qd2*t4 + 0.5*qd1*t8), -(qd3*t6 + 0.5*qd1*t9), -(0.5*qd1*t10), qd1*t4, 0.0, 0.0, 0.0, qd1*t6, 0.0, 0.0, 0.0, qd1*0.5*t1*t7, 0.0, 0.0, 0.0,)).reshape(4, 4)
 
 
 def kinetic_energy(q, qd, p):
@@ -465,7 +467,7 @@ def regressor(q, qd, qdd, k, g):
     t12 = c2*t11 - s2*t10
     t13 = c3*t11 - s3*t10
     t14 = s4*qd4*t5
-    return np.array([[0.0, t1, 0.0, qdd1, L_1*(s2*(c2*t10 + s2*t11) + c2*t12), t12 - L_1*(s2*t2*t2 - c2*t7), 0.0, t7, L_1*(s3*(c3*t10 + s3*t11) + c3*t13), t13 - L_1*(s3*t3*t3 - c3*t8), 0.0, t8, L_1*t11, c4*t11 - (t6 + t9)*L_1, -(t14 + c4*t9), t14 - c4*t6], [0.0, 0.0, 0.0, 0.0, 0.0, t12, 0.0, t7, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t13, 0.0, t8, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c4*gz - s4*t10, t4*t5, qdd4]])
+    return np.array((0.0, t1, 0.0, qdd1, L_1*(s2*(c2*t10 + s2*t11) + c2*t12), t12 - L_1*(s2*t2*t2 - c2*t7), 0.0, t7, L_1*(s3*(c3*t10 + s3*t11) + c3*t13), t13 - L_1*(s3*t3*t3 - c3*t8), 0.0, t8, L_1*t11, c4*t11 - (t6 + t9)*L_1, -(t14 + c4*t9), t14 - c4*t6, 0.0, 0.0, 0.0, 0.0, 0.0, t12, 0.0, t7, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t13, 0.0, t8, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c4*gz - s4*t10, t4*t5, qdd4,)).reshape(4, 16)
 
 
 def standard_parameters(p):
@@ -481,7 +483,7 @@ def standard_parameters(p):
     t6 = Lcog2*t2
     t7 = Lcog3*t3
     t8 = Lcog4*t4
-    return np.array([m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8])
+    return np.array((m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8,))
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -515,7 +517,7 @@ def base_regressor(q, qd, qdd, k, g):
     t12 = c2*t11 - s2*t10
     t13 = c3*t11 - s3*t10
     t14 = s4*qd4*t5
-    return np.array([[t1, qdd1, t12 - L_1*(s2*t2*t2 - c2*t7), t7, t13 - L_1*(s3*t3*t3 - c3*t8), t8, c4*t11 - (t6 + t9)*L_1, -(t14 + c4*t9), t14 - c4*t6], [0.0, 0.0, t12, t7, 0.0, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, t13, t8, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c4*gz - s4*t10, t4*t5, qdd4]])
+    return np.array((t1, qdd1, t12 - L_1*(s2*t2*t2 - c2*t7), t7, t13 - L_1*(s3*t3*t3 - c3*t8), t8, c4*t11 - (t6 + t9)*L_1, -(t14 + c4*t9), t14 - c4*t6, 0.0, 0.0, t12, t7, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t13, t8, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c4*gz - s4*t10, t4*t5, qdd4,)).reshape(4, 9)
 
 
 def base_parameters(p):
@@ -529,7 +531,7 @@ def base_parameters(p):
     t4 = Lcog4*m_4
     t5 = Lcog4*t4
     t6 = L_1*L_1
-    return np.array([L_1*m_2 + L_1*m_3 + t1 + L_1*m_4, m_4*t6 + m_3*t6 + Lcog1*t1 + m_2*t6, t2, Lcog2*t2, t3, Lcog3*t3, t4, t5, t5])
+    return np.array((L_1*m_2 + L_1*m_3 + t1 + L_1*m_4, m_4*t6 + m_3*t6 + Lcog1*t1 + m_2*t6, t2, Lcog2*t2, t3, Lcog3*t3, t4, t5, t5,))
 
 
 def floor_base_regressor(q, qd, qdd, k, g):
@@ -562,7 +564,7 @@ def floor_base_regressor(q, qd, qdd, k, g):
     t11 = c2*t10 - s2*t9
     t12 = c3*t10 - s3*t9
     t13 = s4*qd4*t4
-    return np.array([[qdd1, t11 - L_1*(s2*t1*t1 - c2*t6), t6, t12 - L_1*(s3*t2*t2 - c3*t7), t7, c4*t10 - (t5 + t8)*L_1, -(t13 + c4*t8), t13 - c4*t5], [0.0, t11, t6, 0.0, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, t12, t7, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, c4*gz - s4*t9, t3*t4, qdd4]])
+    return np.array((qdd1, t11 - L_1*(s2*t1*t1 - c2*t6), t6, t12 - L_1*(s3*t2*t2 - c3*t7), t7, c4*t10 - (t5 + t8)*L_1, -(t13 + c4*t8), t13 - c4*t5, 0.0, t11, t6, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t12, t7, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c4*gz - s4*t9, t3*t4, qdd4,)).reshape(4, 8)
 
 
 def floor_base_parameters(p):
@@ -575,7 +577,7 @@ def floor_base_parameters(p):
     t3 = Lcog4*m_4
     t4 = Lcog4*t3
     t5 = L_1*L_1
-    return np.array([m_4*t5 + m_3*t5 + Lcog1*Lcog1*m_1 + m_2*t5, t1, Lcog2*t1, t2, Lcog3*t2, t3, t4, t4])
+    return np.array((m_4*t5 + m_3*t5 + Lcog1*Lcog1*m_1 + m_2*t5, t1, Lcog2*t1, t2, Lcog3*t2, t3, t4, t4,))
 
 
 def mass_matrix_many(q, p):

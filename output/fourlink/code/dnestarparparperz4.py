@@ -117,6 +117,8 @@ def _parameters(p, names=None, label="p", harmless=ZEROED):
     motion; k may be given all of p); a name fixed by the spec's values (VALUES), unknown, or ZEROED where
     it would count (pi and V read those as 0) is an error, not a value silently unused."""
     names = PARAMETERS if names is None else names
+    if type(p) in (list, tuple) or (type(p) is np.ndarray and p.dtype.names is None):  # the common case first
+        return _vector(p, len(names), label)
     if type(p) is np.void or (type(p) is np.ndarray and p.dtype.names):
         p = {name: p[name] for name in p.dtype.names}
     if type(p) is not np.ndarray and hasattr(p, "keys"):  # a dict, any Mapping, a pandas Series
@@ -188,7 +190,7 @@ def mass_matrix(q, p):
     t9 = c2*t1
     t10 = t4 + L_1*t9
     t11 = t5 + L_1*t8
-    return np.array([[Lcog1*Lcog1*m_1 + t6*s4*s4 + L_1*L_1*m_4 + t5 + L_1*(t8 + t8 + L_1*m_3) + t4 + L_1*(t9 + t9 + L_1*m_2), t10, t11, t7], [t10, t4, 0.0, 0.0], [t11, 0.0, t5, 0.0], [t7, 0.0, 0.0, t6]])
+    return np.array((Lcog1*Lcog1*m_1 + t6*s4*s4 + L_1*L_1*m_4 + t5 + L_1*(t8 + t8 + L_1*m_3) + t4 + L_1*(t9 + t9 + L_1*m_2), t10, t11, t7, t10, t4, 0.0, 0.0, t11, 0.0, t5, 0.0, t7, 0.0, 0.0, t6,)).reshape(4, 4)
 
 
 def gravity(q, p, g):
@@ -213,7 +215,7 @@ def gravity(q, p, g):
     t5 = m_3*(c3*t2 - s3*t1)
     t6 = Lcog3*t5
     t7 = m_4*(c4*t2 + s4*gz)
-    return np.array([Lcog1*m_1*t2 - (s4*Lcog4*m_4*t1 + L_1*(s4*m_4*(c4*gz - s4*t2) - c4*t7)) + t6 + L_1*(s3*m_3*(c3*t1 + s3*t2) + c3*t5) + t4 + L_1*(s2*m_2*(c2*t1 + s2*t2) + c2*t3), t4, t6, Lcog4*t7])
+    return np.array((Lcog1*m_1*t2 - (s4*Lcog4*m_4*t1 + L_1*(s4*m_4*(c4*gz - s4*t2) - c4*t7)) + t6 + L_1*(s3*m_3*(c3*t1 + s3*t2) + c3*t5) + t4 + L_1*(s2*m_2*(c2*t1 + s2*t2) + c2*t3), t4, t6, Lcog4*t7,))
 
 
 def velocity_terms(q, qd, p):
@@ -235,7 +237,7 @@ def velocity_terms(q, qd, p):
     t5 = s2*t4
     t6 = Lcog3*L_1*m_3
     t7 = s3*t6
-    return np.array([-(qd4*qd4*s4*Lcog4*L_1*m_4 + t7*qd3*qd3 + t5*qd2*qd2 - (t1*s2x4*qd1*qd4 - (s2*2.0*t4*qd1*qd2 + s3*2.0*t6*qd1*qd3))), t3*t5, t3*t7, -(t3*s2x4*0.5*t1)])
+    return np.array((-(qd4*qd4*s4*Lcog4*L_1*m_4 + t7*qd3*qd3 + t5*qd2*qd2 - (t1*s2x4*qd1*qd4 - (s2*2.0*t4*qd1*qd2 + s3*2.0*t6*qd1*qd3))), t3*t5, t3*t7, -(t3*s2x4*0.5*t1),))
 
 
 def inverse_dynamics(q, qd, qdd, p, g):
@@ -271,7 +273,7 @@ def inverse_dynamics(q, qd, qdd, p, g):
     t14 = m_3*(c3*t11 - s3*t10) + t2*(qdd1 + qdd3)
     t15 = Lcog3*t14
     t16 = m_4*(s4*gz + c4*t11) + t3*(qdd4 - t7*t8)
-    return np.array([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) - (s4*Lcog4*(m_4*t10 - t3*(t9 + t9 + s4*qdd1)) + L_1*(s4*(t3*(t8*t8 + qd4*qd4) + m_4*(c4*gz - s4*t11)) - c4*t16)) + t15 - L_1*(s3*(t2*t6*t6 - m_3*(c3*t10 + s3*t11)) - c3*t14) + t13 - L_1*(s2*(t1*t5*t5 - m_2*(c2*t10 + s2*t11)) - c2*t12), t13, t15, Lcog4*t16])
+    return np.array((Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) - (s4*Lcog4*(m_4*t10 - t3*(t9 + t9 + s4*qdd1)) + L_1*(s4*(t3*(t8*t8 + qd4*qd4) + m_4*(c4*gz - s4*t11)) - c4*t16)) + t15 - L_1*(s3*(t2*t6*t6 - m_3*(c3*t10 + s3*t11)) - c3*t14) + t13 - L_1*(s2*(t1*t5*t5 - m_2*(c2*t10 + s2*t11)) - c2*t12), t13, t15, Lcog4*t16,))
 
 
 def forward_dynamics(q, qd, tau, p, g):
@@ -339,7 +341,7 @@ def forward_dynamics(q, qd, tau, p, g):
     t38 = t34*t34*(tau4 - Lcog4*t21 + t32*t37 - (t25*t35 - t29*t36))
     t39 = t31*(t37 + t32*t38)
     t40 = t27*(t36 + t28*t39 + t29*t38)
-    return np.array([t22*(t35 - (t25*t38 + t23*t40 + t24*t39)), t40, t39, t38])
+    return np.array((t22*(t35 - (t25*t38 + t23*t40 + t24*t39)), t40, t39, t38,))
 
 
 def B(q, p):
@@ -353,7 +355,7 @@ def B(q, p):
     c4 = cos(q4)
     s4 = sin(q4)
     t1 = c4*s4
-    return np.array([[-(s2*2.0*Lcog2*L_1*m_2), -(s3*2.0*Lcog3*L_1*m_3), Lcog4*Lcog4*m_4*(t1 + t1), 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]])
+    return np.array((-(s2*2.0*Lcog2*L_1*m_2), -(s3*2.0*Lcog3*L_1*m_3), Lcog4*Lcog4*m_4*(t1 + t1), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,)).reshape(4, 6)
 
 
 def C(q, p):
@@ -369,7 +371,7 @@ def C(q, p):
     t1 = c4*s4
     t2 = s2*Lcog2*L_1*m_2
     t3 = s3*Lcog3*L_1*m_3
-    return np.array([[0.0, -t2, -t3, -(s4*Lcog4*L_1*m_4)], [t2, 0.0, 0.0, 0.0], [t3, 0.0, 0.0, 0.0], [-((t1 + t1)*0.5*Lcog4*Lcog4*m_4), 0.0, 0.0, 0.0]])
+    return np.array((0.0, -t2, -t3, -(s4*Lcog4*L_1*m_4), t2, 0.0, 0.0, 0.0, t3, 0.0, 0.0, 0.0, -((t1 + t1)*0.5*Lcog4*Lcog4*m_4), 0.0, 0.0, 0.0,)).reshape(4, 4)
 
 
 def coriolis_matrix(q, qd, p):
@@ -393,7 +395,7 @@ def coriolis_matrix(q, qd, p):
     t7 = s2*2.0*t3
     t8 = s3*2.0*t5
     t9 = t1*s2x4
-    return np.array([[0.5*(qd4*t9 - (qd2*t7 + qd3*t8)), -(qd2*t4 + 0.5*qd1*t7), -(qd3*t6 + 0.5*qd1*t8), -(qd4*s4*Lcog4*L_1*m_4 - 0.5*qd1*t9)], [qd1*t4, 0.0, 0.0, 0.0], [qd1*t6, 0.0, 0.0, 0.0], [-(qd1*s2x4*0.5*t1), 0.0, 0.0, 0.0]])
+    return np.array((0.5*(qd4*t9 - (qd2*t7 + qd3*t8)), -(qd2*t4 + 0.5*qd1*t7), -(qd3*t6 + 0.5*qd1*t8), -(qd4*s4*Lcog4*L_1*m_4 - 0.5*qd1*t9), qd1*t4, 0.0, 0.0, 0.0, qd1*t6, 0.0, 0.0, 0.0, -(qd1*s2x4*0.5*t1), 0.0, 0.0, 0.0,)).reshape(4, 4)
 
 
 def kinetic_energy(q, qd, p):
@@ -472,7 +474,7 @@ def regressor(q, qd, qdd, k, g):
     t13 = c3*t11 - s3*t10
     t14 = s4*gz + c4*t11
     t15 = c4*qd4*t5
-    return np.array([[0.0, t1, 0.0, qdd1, L_1*(s2*(c2*t10 + s2*t11) + c2*t12), t12 - L_1*(s2*t2*t2 - c2*t8), 0.0, t8, L_1*(s3*(c3*t10 + s3*t11) + c3*t13), t13 - L_1*(s3*t3*t3 - c3*t9), 0.0, t9, -(L_1*(s4*(c4*gz - s4*t11) - c4*t14)), -(s4*t10 + L_1*(s4*(t5*t5 + qd4*qd4) - c4*(qdd4 - t7))), t15 + s4*(t6 + s4*qdd1), -(t15 - s4*t6)], [0.0, 0.0, 0.0, 0.0, 0.0, t12, 0.0, t8, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t13, 0.0, t9, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t14, -t7, qdd4]])
+    return np.array((0.0, t1, 0.0, qdd1, L_1*(s2*(c2*t10 + s2*t11) + c2*t12), t12 - L_1*(s2*t2*t2 - c2*t8), 0.0, t8, L_1*(s3*(c3*t10 + s3*t11) + c3*t13), t13 - L_1*(s3*t3*t3 - c3*t9), 0.0, t9, -(L_1*(s4*(c4*gz - s4*t11) - c4*t14)), -(s4*t10 + L_1*(s4*(t5*t5 + qd4*qd4) - c4*(qdd4 - t7))), t15 + s4*(t6 + s4*qdd1), -(t15 - s4*t6), 0.0, 0.0, 0.0, 0.0, 0.0, t12, 0.0, t8, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t13, 0.0, t9, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t14, -t7, qdd4,)).reshape(4, 16)
 
 
 def standard_parameters(p):
@@ -488,7 +490,7 @@ def standard_parameters(p):
     t6 = Lcog2*t2
     t7 = Lcog3*t3
     t8 = Lcog4*t4
-    return np.array([m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8])
+    return np.array((m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8,))
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -522,7 +524,7 @@ def base_regressor(q, qd, qdd, k, g):
     t12 = c2*t11 - s2*t10
     t13 = c3*t11 - s3*t10
     t14 = c4*qd4*t5
-    return np.array([[t1, qdd1, t12 - L_1*(s2*t2*t2 - c2*t8), t8, t13 - L_1*(s3*t3*t3 - c3*t9), t9, -(s4*t10 + L_1*(s4*(t5*t5 + qd4*qd4) - c4*(qdd4 - t7))), t14 + s4*(t6 + s4*qdd1), -(t14 - s4*t6)], [0.0, 0.0, t12, t8, 0.0, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, t13, t9, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, s4*gz + c4*t11, -t7, qdd4]])
+    return np.array((t1, qdd1, t12 - L_1*(s2*t2*t2 - c2*t8), t8, t13 - L_1*(s3*t3*t3 - c3*t9), t9, -(s4*t10 + L_1*(s4*(t5*t5 + qd4*qd4) - c4*(qdd4 - t7))), t14 + s4*(t6 + s4*qdd1), -(t14 - s4*t6), 0.0, 0.0, t12, t8, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t13, t9, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, s4*gz + c4*t11, -t7, qdd4,)).reshape(4, 9)
 
 
 def base_parameters(p):
@@ -536,7 +538,7 @@ def base_parameters(p):
     t4 = Lcog4*m_4
     t5 = Lcog4*t4
     t6 = L_1*L_1
-    return np.array([L_1*m_2 + t1 + L_1*m_4 + L_1*m_3, m_4*t6 + m_3*t6 + Lcog1*t1 + m_2*t6, t2, Lcog2*t2, t3, Lcog3*t3, t4, t5, t5])
+    return np.array((L_1*m_2 + t1 + L_1*m_4 + L_1*m_3, m_4*t6 + m_3*t6 + Lcog1*t1 + m_2*t6, t2, Lcog2*t2, t3, Lcog3*t3, t4, t5, t5,))
 
 
 def floor_base_regressor(q, qd, qdd, k, g):
@@ -569,7 +571,7 @@ def floor_base_regressor(q, qd, qdd, k, g):
     t11 = c2*t10 - s2*t9
     t12 = c3*t10 - s3*t9
     t13 = c4*qd4*t4
-    return np.array([[qdd1, t11 - L_1*(s2*t1*t1 - c2*t7), t7, t12 - L_1*(s3*t2*t2 - c3*t8), t8, -(s4*t9 + L_1*(s4*(t4*t4 + qd4*qd4) - c4*(qdd4 - t6))), t13 + s4*(t5 + s4*qdd1), -(t13 - s4*t5)], [0.0, t11, t7, 0.0, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, t12, t8, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, s4*gz + c4*t10, -t6, qdd4]])
+    return np.array((qdd1, t11 - L_1*(s2*t1*t1 - c2*t7), t7, t12 - L_1*(s3*t2*t2 - c3*t8), t8, -(s4*t9 + L_1*(s4*(t4*t4 + qd4*qd4) - c4*(qdd4 - t6))), t13 + s4*(t5 + s4*qdd1), -(t13 - s4*t5), 0.0, t11, t7, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t12, t8, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, s4*gz + c4*t10, -t6, qdd4,)).reshape(4, 8)
 
 
 def floor_base_parameters(p):
@@ -582,7 +584,7 @@ def floor_base_parameters(p):
     t3 = Lcog4*m_4
     t4 = Lcog4*t3
     t5 = L_1*L_1
-    return np.array([m_4*t5 + m_3*t5 + Lcog1*Lcog1*m_1 + m_2*t5, t1, Lcog2*t1, t2, Lcog3*t2, t3, t4, t4])
+    return np.array((m_4*t5 + m_3*t5 + Lcog1*Lcog1*m_1 + m_2*t5, t1, Lcog2*t1, t2, Lcog3*t2, t3, t4, t4,))
 
 
 def mass_matrix_many(q, p):

@@ -117,6 +117,8 @@ def _parameters(p, names=None, label="p", harmless=ZEROED):
     motion; k may be given all of p); a name fixed by the spec's values (VALUES), unknown, or ZEROED where
     it would count (pi and V read those as 0) is an error, not a value silently unused."""
     names = PARAMETERS if names is None else names
+    if type(p) in (list, tuple) or (type(p) is np.ndarray and p.dtype.names is None):  # the common case first
+        return _vector(p, len(names), label)
     if type(p) is np.void or (type(p) is np.ndarray and p.dtype.names):
         p = {name: p[name] for name in p.dtype.names}
     if type(p) is not np.ndarray and hasattr(p, "keys"):  # a dict, any Mapping, a pandas Series
@@ -188,7 +190,7 @@ def mass_matrix(q, p):
     t8 = c3*t2
     t9 = c2*t1
     t10 = t4 + L_1*t9
-    return np.array([[Lcog1*Lcog1*m_1 + t6*s4*s4 + L_1*L_1*m_4 + t5 - t5*s3*s3 + L_1*(t8 + t8 + L_1*m_3) + t4 + L_1*(t9 + t9 + L_1*m_2), t10, 0.0, t7], [t10, t4, 0.0, 0.0], [0.0, 0.0, t5, 0.0], [t7, 0.0, 0.0, t6]])
+    return np.array((Lcog1*Lcog1*m_1 + t6*s4*s4 + L_1*L_1*m_4 + t5 - t5*s3*s3 + L_1*(t8 + t8 + L_1*m_3) + t4 + L_1*(t9 + t9 + L_1*m_2), t10, 0.0, t7, t10, t4, 0.0, 0.0, 0.0, 0.0, t5, 0.0, t7, 0.0, 0.0, t6,)).reshape(4, 4)
 
 
 def gravity(q, p, g):
@@ -212,7 +214,7 @@ def gravity(q, p, g):
     t4 = Lcog2*t3
     t5 = m_3*t2
     t6 = m_4*(c4*t2 + s4*gz)
-    return np.array([Lcog1*m_1*t2 - (s4*Lcog4*m_4*t1 + L_1*(s4*m_4*(c4*gz - s4*t2) - c4*t6)) + c3*Lcog3*t5 + L_1*t5 + t4 + L_1*(s2*m_2*(c2*t1 + s2*t2) + c2*t3), t4, Lcog3*m_3*(c3*gz - s3*t1), Lcog4*t6])
+    return np.array((Lcog1*m_1*t2 - (s4*Lcog4*m_4*t1 + L_1*(s4*m_4*(c4*gz - s4*t2) - c4*t6)) + c3*Lcog3*t5 + L_1*t5 + t4 + L_1*(s2*m_2*(c2*t1 + s2*t2) + c2*t3), t4, Lcog3*m_3*(c3*gz - s3*t1), Lcog4*t6,))
 
 
 def velocity_terms(q, qd, p):
@@ -236,7 +238,7 @@ def velocity_terms(q, qd, p):
     t6 = Lcog2*L_1*m_2
     t7 = s2*t6
     t8 = Lcog3*(t4 + t4) + s3*2.0*L_1
-    return np.array([-(qd4*qd4*s4*Lcog4*L_1*m_4 + t7*qd2*qd2 - (t2*s2x4*qd1*qd4 - (s2*2.0*t6*qd1*qd2 + t1*t8*qd1*qd3))), t5*t7, t5*t8*0.5*t1, -(t5*s2x4*0.5*t2)])
+    return np.array((-(qd4*qd4*s4*Lcog4*L_1*m_4 + t7*qd2*qd2 - (t2*s2x4*qd1*qd4 - (s2*2.0*t6*qd1*qd2 + t1*t8*qd1*qd3))), t5*t7, t5*t8*0.5*t1, -(t5*s2x4*0.5*t2),))
 
 
 def inverse_dynamics(q, qd, qdd, p, g):
@@ -272,7 +274,7 @@ def inverse_dynamics(q, qd, qdd, p, g):
     t14 = Lcog2*t13
     t15 = m_3*t12 - t2*(t7 + t7 - c3*qdd1)
     t16 = m_4*(s4*gz + c4*t12) + t3*(qdd4 - t8*t9)
-    return np.array([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) - (s4*Lcog4*(m_4*t11 - t3*(t10 + t10 + s4*qdd1)) + L_1*(s4*(t3*(t9*t9 + qd4*qd4) + m_4*(c4*gz - s4*t12)) - c4*t16)) + c3*Lcog3*t15 + L_1*t15 + t14 - L_1*(s2*(t1*t5*t5 - m_2*(c2*t11 + s2*t12)) - c2*t13), t14, Lcog3*(m_3*(c3*gz - s3*t11) + t2*(qdd3 + t6*c3*qd1)), Lcog4*t16])
+    return np.array((Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) - (s4*Lcog4*(m_4*t11 - t3*(t10 + t10 + s4*qdd1)) + L_1*(s4*(t3*(t9*t9 + qd4*qd4) + m_4*(c4*gz - s4*t12)) - c4*t16)) + c3*Lcog3*t15 + L_1*t15 + t14 - L_1*(s2*(t1*t5*t5 - m_2*(c2*t11 + s2*t12)) - c2*t13), t14, Lcog3*(m_3*(c3*gz - s3*t11) + t2*(qdd3 + t6*c3*qd1)), Lcog4*t16,))
 
 
 def forward_dynamics(q, qd, tau, p, g):
@@ -334,7 +336,7 @@ def forward_dynamics(q, qd, tau, p, g):
     t32 = t26*(tau2 - t19 - t23*t31)
     t33 = t30*t30*(tau4 - Lcog4*t21 - (t24*t31 - t27*t32))
     t34 = t26*(t32 + t27*t33)
-    return np.array([t22*(t31 - (t23*t34 + t24*t33)), t34, t28*(tau3 - Lcog3*(t2*t12*c3*qd1 + m_3*(c3*gz - s3*t17)))*t28, t33])
+    return np.array((t22*(t31 - (t23*t34 + t24*t33)), t34, t28*(tau3 - Lcog3*(t2*t12*c3*qd1 + m_3*(c3*gz - s3*t17)))*t28, t33,))
 
 
 def B(q, p):
@@ -350,7 +352,7 @@ def B(q, p):
     s4 = sin(q4)
     t1 = c4*s4
     t2 = c3*s3
-    return np.array([[-(s2*2.0*Lcog2*L_1*m_2), -(Lcog3*m_3*(Lcog3*(t2 + t2) + s3*2.0*L_1)), Lcog4*Lcog4*m_4*(t1 + t1), 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]])
+    return np.array((-(s2*2.0*Lcog2*L_1*m_2), -(Lcog3*m_3*(Lcog3*(t2 + t2) + s3*2.0*L_1)), Lcog4*Lcog4*m_4*(t1 + t1), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,)).reshape(4, 6)
 
 
 def C(q, p):
@@ -367,7 +369,7 @@ def C(q, p):
     t1 = c4*s4
     t2 = c3*s3
     t3 = s2*Lcog2*L_1*m_2
-    return np.array([[0.0, -t3, 0.0, -(s4*Lcog4*L_1*m_4)], [t3, 0.0, 0.0, 0.0], [(Lcog3*(t2 + t2) + s3*2.0*L_1)*0.5*Lcog3*m_3, 0.0, 0.0, 0.0], [-((t1 + t1)*0.5*Lcog4*Lcog4*m_4), 0.0, 0.0, 0.0]])
+    return np.array((0.0, -t3, 0.0, -(s4*Lcog4*L_1*m_4), t3, 0.0, 0.0, 0.0, (Lcog3*(t2 + t2) + s3*2.0*L_1)*0.5*Lcog3*m_3, 0.0, 0.0, 0.0, -((t1 + t1)*0.5*Lcog4*Lcog4*m_4), 0.0, 0.0, 0.0,)).reshape(4, 4)
 
 
 def coriolis_matrix(q, qd, p):
@@ -393,7 +395,7 @@ def coriolis_matrix(q, qd, p):
     t8 = s2*2.0*t5
     t9 = t1*t7
     t10 = t2*s2x4
-    return np.array([[0.5*(qd4*t10 - (qd2*t8 + qd3*t9)), -(qd2*t6 + 0.5*qd1*t8), -(0.5*qd1*t9), -(qd4*s4*Lcog4*L_1*m_4 - 0.5*qd1*t10)], [qd1*t6, 0.0, 0.0, 0.0], [qd1*t7*0.5*t1, 0.0, 0.0, 0.0], [-(qd1*s2x4*0.5*t2), 0.0, 0.0, 0.0]])
+    return np.array((0.5*(qd4*t10 - (qd2*t8 + qd3*t9)), -(qd2*t6 + 0.5*qd1*t8), -(0.5*qd1*t9), -(qd4*s4*Lcog4*L_1*m_4 - 0.5*qd1*t10), qd1*t6, 0.0, 0.0, 0.0, qd1*t7*0.5*t1, 0.0, 0.0, 0.0, -(qd1*s2x4*0.5*t2), 0.0, 0.0, 0.0,)).reshape(4, 4)
 
 
 def kinetic_energy(q, qd, p):
@@ -475,7 +477,7 @@ def regressor(q, qd, qdd, k, g):
     t15 = s4*gz + c4*t13
     t16 = s3*qd3*t4
     t17 = c4*qd4*t7
-    return np.array([[0.0, t1, 0.0, qdd1, L_1*(s2*(c2*t12 + s2*t13) + c2*t14), t14 - L_1*(s2*t2*t2 - c2*t10), 0.0, t10, L_1*t13, c3*t13 - (t5 + t11)*L_1, -(t16 + c3*t11), t16 - c3*t5, -(L_1*(s4*(c4*gz - s4*t13) - c4*t15)), -(s4*t12 + L_1*(s4*(t7*t7 + qd4*qd4) - c4*(qdd4 - t9))), t17 + s4*(t8 + s4*qdd1), -(t17 - s4*t8)], [0.0, 0.0, 0.0, 0.0, 0.0, t14, 0.0, t10, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c3*gz - s3*t12, t3*t4, qdd3, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t15, -t9, qdd4]])
+    return np.array((0.0, t1, 0.0, qdd1, L_1*(s2*(c2*t12 + s2*t13) + c2*t14), t14 - L_1*(s2*t2*t2 - c2*t10), 0.0, t10, L_1*t13, c3*t13 - (t5 + t11)*L_1, -(t16 + c3*t11), t16 - c3*t5, -(L_1*(s4*(c4*gz - s4*t13) - c4*t15)), -(s4*t12 + L_1*(s4*(t7*t7 + qd4*qd4) - c4*(qdd4 - t9))), t17 + s4*(t8 + s4*qdd1), -(t17 - s4*t8), 0.0, 0.0, 0.0, 0.0, 0.0, t14, 0.0, t10, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c3*gz - s3*t12, t3*t4, qdd3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t15, -t9, qdd4,)).reshape(4, 16)
 
 
 def standard_parameters(p):
@@ -491,7 +493,7 @@ def standard_parameters(p):
     t6 = Lcog2*t2
     t7 = Lcog3*t3
     t8 = Lcog4*t4
-    return np.array([m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8])
+    return np.array((m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8,))
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -527,7 +529,7 @@ def base_regressor(q, qd, qdd, k, g):
     t14 = c2*t13 - s2*t12
     t15 = s3*qd3*t4
     t16 = c4*qd4*t7
-    return np.array([[t1, qdd1, t14 - L_1*(s2*t2*t2 - c2*t10), t10, c3*t13 - (t5 + t11)*L_1, -(t15 + c3*t11), t15 - c3*t5, -(s4*t12 + L_1*(s4*(t7*t7 + qd4*qd4) - c4*(qdd4 - t9))), t16 + s4*(t8 + s4*qdd1), -(t16 - s4*t8)], [0.0, 0.0, t14, t10, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, c3*gz - s3*t12, t3*t4, qdd3, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, s4*gz + c4*t13, -t9, qdd4]])
+    return np.array((t1, qdd1, t14 - L_1*(s2*t2*t2 - c2*t10), t10, c3*t13 - (t5 + t11)*L_1, -(t15 + c3*t11), t15 - c3*t5, -(s4*t12 + L_1*(s4*(t7*t7 + qd4*qd4) - c4*(qdd4 - t9))), t16 + s4*(t8 + s4*qdd1), -(t16 - s4*t8), 0.0, 0.0, t14, t10, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c3*gz - s3*t12, t3*t4, qdd3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, s4*gz + c4*t13, -t9, qdd4,)).reshape(4, 10)
 
 
 def base_parameters(p):
@@ -542,7 +544,7 @@ def base_parameters(p):
     t5 = Lcog3*t3
     t6 = Lcog4*t4
     t7 = L_1*L_1
-    return np.array([L_1*m_2 + t1 + L_1*m_4 + L_1*m_3, m_4*t7 + m_3*t7 + Lcog1*t1 + m_2*t7, t2, Lcog2*t2, t3, t5, t5, t4, t6, t6])
+    return np.array((L_1*m_2 + t1 + L_1*m_4 + L_1*m_3, m_4*t7 + m_3*t7 + Lcog1*t1 + m_2*t7, t2, Lcog2*t2, t3, t5, t5, t4, t6, t6,))
 
 
 def floor_base_regressor(q, qd, qdd, k, g):
@@ -577,7 +579,7 @@ def floor_base_regressor(q, qd, qdd, k, g):
     t13 = c2*t12 - s2*t11
     t14 = s3*qd3*t3
     t15 = c4*qd4*t6
-    return np.array([[qdd1, t13 - L_1*(s2*t1*t1 - c2*t9), t9, c3*t12 - (t4 + t10)*L_1, -(t14 + c3*t10), t14 - c3*t4, -(s4*t11 + L_1*(s4*(t6*t6 + qd4*qd4) - c4*(qdd4 - t8))), t15 + s4*(t7 + s4*qdd1), -(t15 - s4*t7)], [0.0, t13, t9, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, c3*gz - s3*t11, t2*t3, qdd3, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, s4*gz + c4*t12, -t8, qdd4]])
+    return np.array((qdd1, t13 - L_1*(s2*t1*t1 - c2*t9), t9, c3*t12 - (t4 + t10)*L_1, -(t14 + c3*t10), t14 - c3*t4, -(s4*t11 + L_1*(s4*(t6*t6 + qd4*qd4) - c4*(qdd4 - t8))), t15 + s4*(t7 + s4*qdd1), -(t15 - s4*t7), 0.0, t13, t9, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c3*gz - s3*t11, t2*t3, qdd3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, s4*gz + c4*t12, -t8, qdd4,)).reshape(4, 9)
 
 
 def floor_base_parameters(p):
@@ -591,7 +593,7 @@ def floor_base_parameters(p):
     t4 = Lcog3*t2
     t5 = Lcog4*t3
     t6 = L_1*L_1
-    return np.array([m_4*t6 + m_3*t6 + Lcog1*Lcog1*m_1 + m_2*t6, t1, Lcog2*t1, t2, t4, t4, t3, t5, t5])
+    return np.array((m_4*t6 + m_3*t6 + Lcog1*Lcog1*m_1 + m_2*t6, t1, Lcog2*t1, t2, t4, t4, t3, t5, t5,))
 
 
 def mass_matrix_many(q, p):

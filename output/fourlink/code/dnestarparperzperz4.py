@@ -117,6 +117,8 @@ def _parameters(p, names=None, label="p", harmless=ZEROED):
     motion; k may be given all of p); a name fixed by the spec's values (VALUES), unknown, or ZEROED where
     it would count (pi and V read those as 0) is an error, not a value silently unused."""
     names = PARAMETERS if names is None else names
+    if type(p) in (list, tuple) or (type(p) is np.ndarray and p.dtype.names is None):  # the common case first
+        return _vector(p, len(names), label)
     if type(p) is np.void or (type(p) is np.ndarray and p.dtype.names):
         p = {name: p[name] for name in p.dtype.names}
     if type(p) is not np.ndarray and hasattr(p, "keys"):  # a dict, any Mapping, a pandas Series
@@ -188,7 +190,7 @@ def mass_matrix(q, p):
     t8 = L_1*c3*t2
     t9 = c2*t1
     t10 = t4 + L_1*t9
-    return np.array([[Lcog1*Lcog1*m_1 + t6*s4*s4 + L_1*L_1*m_4 + t5*s3*s3 + L_1*L_1*m_3 + t4 + L_1*(t9 + t9 + L_1*m_2), t10, t8, t7], [t10, t4, 0.0, 0.0], [t8, 0.0, t5, 0.0], [t7, 0.0, 0.0, t6]])
+    return np.array((Lcog1*Lcog1*m_1 + t6*s4*s4 + L_1*L_1*m_4 + t5*s3*s3 + L_1*L_1*m_3 + t4 + L_1*(t9 + t9 + L_1*m_2), t10, t8, t7, t10, t4, 0.0, 0.0, t8, 0.0, t5, 0.0, t7, 0.0, 0.0, t6,)).reshape(4, 4)
 
 
 def gravity(q, p, g):
@@ -212,7 +214,7 @@ def gravity(q, p, g):
     t4 = Lcog2*t3
     t5 = m_3*(c3*t2 + s3*gz)
     t6 = m_4*(c4*t2 + s4*gz)
-    return np.array([Lcog1*m_1*t2 - (s4*Lcog4*m_4*t1 + L_1*(s4*m_4*(c4*gz - s4*t2) - c4*t6)) - (s3*Lcog3*m_3*t1 + L_1*(s3*m_3*(c3*gz - s3*t2) - c3*t5)) + t4 + L_1*(s2*m_2*(c2*t1 + s2*t2) + c2*t3), t4, Lcog3*t5, Lcog4*t6])
+    return np.array((Lcog1*m_1*t2 - (s4*Lcog4*m_4*t1 + L_1*(s4*m_4*(c4*gz - s4*t2) - c4*t6)) - (s3*Lcog3*m_3*t1 + L_1*(s3*m_3*(c3*gz - s3*t2) - c3*t5)) + t4 + L_1*(s2*m_2*(c2*t1 + s2*t2) + c2*t3), t4, Lcog3*t5, Lcog4*t6,))
 
 
 def velocity_terms(q, qd, p):
@@ -236,7 +238,7 @@ def velocity_terms(q, qd, p):
     t5 = qd1*qd1
     t6 = Lcog2*L_1*m_2
     t7 = s2*t6
-    return np.array([-(qd4*qd4*s4*Lcog4*L_1*m_4 + qd3*qd3*s3*Lcog3*L_1*m_3 + t7*qd2*qd2 - (t2*s2x4*qd1*qd4 - (s2*2.0*t6*qd1*qd2 - t1*s2x3*qd1*qd3))), t5*t7, -(t5*s2x3*0.5*t1), -(t5*s2x4*0.5*t2)])
+    return np.array((-(qd4*qd4*s4*Lcog4*L_1*m_4 + qd3*qd3*s3*Lcog3*L_1*m_3 + t7*qd2*qd2 - (t2*s2x4*qd1*qd4 - (s2*2.0*t6*qd1*qd2 - t1*s2x3*qd1*qd3))), t5*t7, -(t5*s2x3*0.5*t1), -(t5*s2x4*0.5*t2),))
 
 
 def inverse_dynamics(q, qd, qdd, p, g):
@@ -273,7 +275,7 @@ def inverse_dynamics(q, qd, qdd, p, g):
     t15 = Lcog2*t14
     t16 = m_3*(s3*gz + c3*t13) + t2*(qdd3 - t6*t7)
     t17 = m_4*(s4*gz + c4*t13) + t3*(qdd4 - t9*t10)
-    return np.array([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) - (s4*Lcog4*(m_4*t12 - t3*(t11 + t11 + s4*qdd1)) + L_1*(s4*(t3*(t10*t10 + qd4*qd4) + m_4*(c4*gz - s4*t13)) - c4*t17)) - (s3*Lcog3*(m_3*t12 - t2*(t8 + t8 + s3*qdd1)) + L_1*(s3*(t2*(t7*t7 + qd3*qd3) + m_3*(c3*gz - s3*t13)) - c3*t16)) + t15 - L_1*(s2*(t1*t5*t5 - m_2*(c2*t12 + s2*t13)) - c2*t14), t15, Lcog3*t16, Lcog4*t17])
+    return np.array((Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) - (s4*Lcog4*(m_4*t12 - t3*(t11 + t11 + s4*qdd1)) + L_1*(s4*(t3*(t10*t10 + qd4*qd4) + m_4*(c4*gz - s4*t13)) - c4*t17)) - (s3*Lcog3*(m_3*t12 - t2*(t8 + t8 + s3*qdd1)) + L_1*(s3*(t2*(t7*t7 + qd3*qd3) + m_3*(c3*gz - s3*t13)) - c3*t16)) + t15 - L_1*(s2*(t1*t5*t5 - m_2*(c2*t12 + s2*t13)) - c2*t14), t15, Lcog3*t16, Lcog4*t17,))
 
 
 def forward_dynamics(q, qd, tau, p, g):
@@ -341,7 +343,7 @@ def forward_dynamics(q, qd, tau, p, g):
     t38 = t34*t34*(tau4 - Lcog4*t21 + t32*t37 - (t25*t35 - t29*t36))
     t39 = t31*(t37 + t32*t38)
     t40 = t27*(t36 + t28*t39 + t29*t38)
-    return np.array([t22*(t35 - (t25*t38 + t23*t40 + t24*t39)), t40, t39, t38])
+    return np.array((t22*(t35 - (t25*t38 + t23*t40 + t24*t39)), t40, t39, t38,))
 
 
 def B(q, p):
@@ -357,7 +359,7 @@ def B(q, p):
     s4 = sin(q4)
     t1 = c4*s4
     t2 = c3*s3
-    return np.array([[-(s2*2.0*Lcog2*L_1*m_2), Lcog3*Lcog3*m_3*(t2 + t2), Lcog4*Lcog4*m_4*(t1 + t1), 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]])
+    return np.array((-(s2*2.0*Lcog2*L_1*m_2), Lcog3*Lcog3*m_3*(t2 + t2), Lcog4*Lcog4*m_4*(t1 + t1), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,)).reshape(4, 6)
 
 
 def C(q, p):
@@ -374,7 +376,7 @@ def C(q, p):
     t1 = c4*s4
     t2 = c3*s3
     t3 = s2*Lcog2*L_1*m_2
-    return np.array([[0.0, -t3, -(s3*Lcog3*L_1*m_3), -(s4*Lcog4*L_1*m_4)], [t3, 0.0, 0.0, 0.0], [-((t2 + t2)*0.5*Lcog3*Lcog3*m_3), 0.0, 0.0, 0.0], [-((t1 + t1)*0.5*Lcog4*Lcog4*m_4), 0.0, 0.0, 0.0]])
+    return np.array((0.0, -t3, -(s3*Lcog3*L_1*m_3), -(s4*Lcog4*L_1*m_4), t3, 0.0, 0.0, 0.0, -((t2 + t2)*0.5*Lcog3*Lcog3*m_3), 0.0, 0.0, 0.0, -((t1 + t1)*0.5*Lcog4*Lcog4*m_4), 0.0, 0.0, 0.0,)).reshape(4, 4)
 
 
 def coriolis_matrix(q, qd, p):
@@ -400,7 +402,7 @@ def coriolis_matrix(q, qd, p):
     t7 = s2*2.0*t5
     t8 = t1*s2x3
     t9 = t2*s2x4
-    return np.array([[0.5*(qd4*t9 - (qd2*t7 - qd3*t8)), -(qd2*t6 + 0.5*qd1*t7), -(qd3*s3*Lcog3*L_1*m_3 - 0.5*qd1*t8), -(qd4*s4*Lcog4*L_1*m_4 - 0.5*qd1*t9)], [qd1*t6, 0.0, 0.0, 0.0], [-(qd1*s2x3*0.5*t1), 0.0, 0.0, 0.0], [-(qd1*s2x4*0.5*t2), 0.0, 0.0, 0.0]])
+    return np.array((0.5*(qd4*t9 - (qd2*t7 - qd3*t8)), -(qd2*t6 + 0.5*qd1*t7), -(qd3*s3*Lcog3*L_1*m_3 - 0.5*qd1*t8), -(qd4*s4*Lcog4*L_1*m_4 - 0.5*qd1*t9), qd1*t6, 0.0, 0.0, 0.0, -(qd1*s2x3*0.5*t1), 0.0, 0.0, 0.0, -(qd1*s2x4*0.5*t2), 0.0, 0.0, 0.0,)).reshape(4, 4)
 
 
 def kinetic_energy(q, qd, p):
@@ -482,7 +484,7 @@ def regressor(q, qd, qdd, k, g):
     t16 = s4*gz + c4*t13
     t17 = c3*qd3*t4
     t18 = c4*qd4*t8
-    return np.array([[0.0, t1, 0.0, qdd1, L_1*(s2*(c2*t12 + s2*t13) + c2*t14), t14 - L_1*(s2*t2*t2 - c2*t11), 0.0, t11, -(L_1*(s3*(c3*gz - s3*t13) - c3*t15)), -(s3*t12 + L_1*(s3*(t4*t4 + qd3*qd3) - c3*(qdd3 - t6))), t17 + s3*(t5 + s3*qdd1), -(t17 - s3*t5), -(L_1*(s4*(c4*gz - s4*t13) - c4*t16)), -(s4*t12 + L_1*(s4*(t8*t8 + qd4*qd4) - c4*(qdd4 - t10))), t18 + s4*(t9 + s4*qdd1), -(t18 - s4*t9)], [0.0, 0.0, 0.0, 0.0, 0.0, t14, 0.0, t11, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t15, -t6, qdd3, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t16, -t10, qdd4]])
+    return np.array((0.0, t1, 0.0, qdd1, L_1*(s2*(c2*t12 + s2*t13) + c2*t14), t14 - L_1*(s2*t2*t2 - c2*t11), 0.0, t11, -(L_1*(s3*(c3*gz - s3*t13) - c3*t15)), -(s3*t12 + L_1*(s3*(t4*t4 + qd3*qd3) - c3*(qdd3 - t6))), t17 + s3*(t5 + s3*qdd1), -(t17 - s3*t5), -(L_1*(s4*(c4*gz - s4*t13) - c4*t16)), -(s4*t12 + L_1*(s4*(t8*t8 + qd4*qd4) - c4*(qdd4 - t10))), t18 + s4*(t9 + s4*qdd1), -(t18 - s4*t9), 0.0, 0.0, 0.0, 0.0, 0.0, t14, 0.0, t11, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t15, -t6, qdd3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t16, -t10, qdd4,)).reshape(4, 16)
 
 
 def standard_parameters(p):
@@ -498,7 +500,7 @@ def standard_parameters(p):
     t6 = Lcog2*t2
     t7 = Lcog3*t3
     t8 = Lcog4*t4
-    return np.array([m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8])
+    return np.array((m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8,))
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -534,7 +536,7 @@ def base_regressor(q, qd, qdd, k, g):
     t14 = c2*t13 - s2*t12
     t15 = c3*qd3*t4
     t16 = c4*qd4*t8
-    return np.array([[t1, qdd1, t14 - L_1*(s2*t2*t2 - c2*t11), t11, -(s3*t12 + L_1*(s3*(t4*t4 + qd3*qd3) - c3*(qdd3 - t6))), t15 + s3*(t5 + s3*qdd1), -(t15 - s3*t5), -(s4*t12 + L_1*(s4*(t8*t8 + qd4*qd4) - c4*(qdd4 - t10))), t16 + s4*(t9 + s4*qdd1), -(t16 - s4*t9)], [0.0, 0.0, t14, t11, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, s3*gz + c3*t13, -t6, qdd3, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, s4*gz + c4*t13, -t10, qdd4]])
+    return np.array((t1, qdd1, t14 - L_1*(s2*t2*t2 - c2*t11), t11, -(s3*t12 + L_1*(s3*(t4*t4 + qd3*qd3) - c3*(qdd3 - t6))), t15 + s3*(t5 + s3*qdd1), -(t15 - s3*t5), -(s4*t12 + L_1*(s4*(t8*t8 + qd4*qd4) - c4*(qdd4 - t10))), t16 + s4*(t9 + s4*qdd1), -(t16 - s4*t9), 0.0, 0.0, t14, t11, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, s3*gz + c3*t13, -t6, qdd3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, s4*gz + c4*t13, -t10, qdd4,)).reshape(4, 10)
 
 
 def base_parameters(p):
@@ -549,7 +551,7 @@ def base_parameters(p):
     t5 = Lcog3*t3
     t6 = Lcog4*t4
     t7 = L_1*L_1
-    return np.array([t1 + L_1*m_4 + L_1*m_3 + L_1*m_2, m_4*t7 + m_3*t7 + Lcog1*t1 + m_2*t7, t2, Lcog2*t2, t3, t5, t5, t4, t6, t6])
+    return np.array((t1 + L_1*m_4 + L_1*m_3 + L_1*m_2, m_4*t7 + m_3*t7 + Lcog1*t1 + m_2*t7, t2, Lcog2*t2, t3, t5, t5, t4, t6, t6,))
 
 
 def floor_base_regressor(q, qd, qdd, k, g):
@@ -584,7 +586,7 @@ def floor_base_regressor(q, qd, qdd, k, g):
     t13 = c2*t12 - s2*t11
     t14 = c3*qd3*t3
     t15 = c4*qd4*t7
-    return np.array([[qdd1, t13 - L_1*(s2*t1*t1 - c2*t10), t10, -(s3*t11 + L_1*(s3*(t3*t3 + qd3*qd3) - c3*(qdd3 - t5))), t14 + s3*(t4 + s3*qdd1), -(t14 - s3*t4), -(s4*t11 + L_1*(s4*(t7*t7 + qd4*qd4) - c4*(qdd4 - t9))), t15 + s4*(t8 + s4*qdd1), -(t15 - s4*t8)], [0.0, t13, t10, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, s3*gz + c3*t12, -t5, qdd3, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, s4*gz + c4*t12, -t9, qdd4]])
+    return np.array((qdd1, t13 - L_1*(s2*t1*t1 - c2*t10), t10, -(s3*t11 + L_1*(s3*(t3*t3 + qd3*qd3) - c3*(qdd3 - t5))), t14 + s3*(t4 + s3*qdd1), -(t14 - s3*t4), -(s4*t11 + L_1*(s4*(t7*t7 + qd4*qd4) - c4*(qdd4 - t9))), t15 + s4*(t8 + s4*qdd1), -(t15 - s4*t8), 0.0, t13, t10, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, s3*gz + c3*t12, -t5, qdd3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, s4*gz + c4*t12, -t9, qdd4,)).reshape(4, 9)
 
 
 def floor_base_parameters(p):
@@ -598,7 +600,7 @@ def floor_base_parameters(p):
     t4 = Lcog3*t2
     t5 = Lcog4*t3
     t6 = L_1*L_1
-    return np.array([m_4*t6 + m_3*t6 + Lcog1*Lcog1*m_1 + m_2*t6, t1, Lcog2*t1, t2, t4, t4, t3, t5, t5])
+    return np.array((m_4*t6 + m_3*t6 + Lcog1*Lcog1*m_1 + m_2*t6, t1, Lcog2*t1, t2, t4, t4, t3, t5, t5,))
 
 
 def mass_matrix_many(q, p):

@@ -117,6 +117,8 @@ def _parameters(p, names=None, label="p", harmless=ZEROED):
     motion; k may be given all of p); a name fixed by the spec's values (VALUES), unknown, or ZEROED where
     it would count (pi and V read those as 0) is an error, not a value silently unused."""
     names = PARAMETERS if names is None else names
+    if type(p) in (list, tuple) or (type(p) is np.ndarray and p.dtype.names is None):  # the common case first
+        return _vector(p, len(names), label)
     if type(p) is np.void or (type(p) is np.ndarray and p.dtype.names):
         p = {name: p[name] for name in p.dtype.names}
     if type(p) is not np.ndarray and hasattr(p, "keys"):  # a dict, any Mapping, a pandas Series
@@ -188,7 +190,7 @@ def mass_matrix(q, p):
     t7 = L_1*c4*t3
     t8 = L_1*c3*t2
     t9 = L_1*c2*t1
-    return np.array([[Lcog1*Lcog1*m_1 + t6*s4*s4 + L_1*L_1*m_4 + t5*s3*s3 + L_1*L_1*m_3 + t4*s2*s2 + L_1*L_1*m_2, t9, t8, t7], [t9, t4, 0.0, 0.0], [t8, 0.0, t5, 0.0], [t7, 0.0, 0.0, t6]])
+    return np.array((Lcog1*Lcog1*m_1 + t6*s4*s4 + L_1*L_1*m_4 + t5*s3*s3 + L_1*L_1*m_3 + t4*s2*s2 + L_1*L_1*m_2, t9, t8, t7, t9, t4, 0.0, 0.0, t8, 0.0, t5, 0.0, t7, 0.0, 0.0, t6,)).reshape(4, 4)
 
 
 def gravity(q, p, g):
@@ -214,7 +216,7 @@ def gravity(q, p, g):
     t6 = s2*t1
     t7 = Lcog1*m_1 + L_1*m_4 + L_1*m_3 + L_1*m_2
     t8 = t4 + t5 + t6
-    return np.array([-(gx*(c1*t8 + s1*t7) - gy*(c1*t7 - s1*t8)), gz*t6 - (gx*t1*s1*c2 - gy*t1*c1*c2), gz*t5 - (gx*t2*s1*c3 - gy*t2*c1*c3), gz*t4 - (gx*t3*s1*c4 - gy*t3*c1*c4)])
+    return np.array((-(gx*(c1*t8 + s1*t7) - gy*(c1*t7 - s1*t8)), gz*t6 - (gx*t1*s1*c2 - gy*t1*c1*c2), gz*t5 - (gx*t2*s1*c3 - gy*t2*c1*c3), gz*t4 - (gx*t3*s1*c4 - gy*t3*c1*c4),))
 
 
 def velocity_terms(q, qd, p):
@@ -240,7 +242,7 @@ def velocity_terms(q, qd, p):
     t6 = c2*s2
     s2x2 = t6 + t6
     t7 = qd1*qd1
-    return np.array([-(qd4*qd4*s4*Lcog4*L_1*m_4 + qd3*qd3*s3*Lcog3*L_1*m_3 + qd2*qd2*s2*Lcog2*L_1*m_2 - (t3*s2x4*qd1*qd4 + t1*s2x2*qd1*qd2 + t2*s2x3*qd1*qd3)), -(t7*s2x2*0.5*t1), -(t7*s2x3*0.5*t2), -(t7*s2x4*0.5*t3)])
+    return np.array((-(qd4*qd4*s4*Lcog4*L_1*m_4 + qd3*qd3*s3*Lcog3*L_1*m_3 + qd2*qd2*s2*Lcog2*L_1*m_2 - (t3*s2x4*qd1*qd4 + t1*s2x2*qd1*qd2 + t2*s2x3*qd1*qd3)), -(t7*s2x2*0.5*t1), -(t7*s2x3*0.5*t2), -(t7*s2x4*0.5*t3),))
 
 
 def inverse_dynamics(q, qd, qdd, p, g):
@@ -278,7 +280,7 @@ def inverse_dynamics(q, qd, qdd, p, g):
     t16 = m_2*(s2*gz + c2*t15) + t1*(qdd2 - t5*t6)
     t17 = m_3*(s3*gz + c3*t15) + t2*(qdd3 - t8*t9)
     t18 = m_4*(s4*gz + c4*t15) + t3*(qdd4 - t11*t12)
-    return np.array([Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) - (s4*Lcog4*(m_4*t14 - t3*(t13 + t13 + s4*qdd1)) + L_1*(s4*(t3*(t12*t12 + qd4*qd4) + m_4*(c4*gz - s4*t15)) - c4*t18)) - (s3*Lcog3*(m_3*t14 - t2*(t10 + t10 + s3*qdd1)) + L_1*(s3*(t2*(t9*t9 + qd3*qd3) + m_3*(c3*gz - s3*t15)) - c3*t17)) - (s2*Lcog2*(m_2*t14 - t1*(t7 + t7 + s2*qdd1)) + L_1*(s2*(t1*(t6*t6 + qd2*qd2) + m_2*(c2*gz - s2*t15)) - c2*t16)), Lcog2*t16, Lcog3*t17, Lcog4*t18])
+    return np.array((Lcog1*(m_1*t4 + Lcog1*m_1*qdd1) - (s4*Lcog4*(m_4*t14 - t3*(t13 + t13 + s4*qdd1)) + L_1*(s4*(t3*(t12*t12 + qd4*qd4) + m_4*(c4*gz - s4*t15)) - c4*t18)) - (s3*Lcog3*(m_3*t14 - t2*(t10 + t10 + s3*qdd1)) + L_1*(s3*(t2*(t9*t9 + qd3*qd3) + m_3*(c3*gz - s3*t15)) - c3*t17)) - (s2*Lcog2*(m_2*t14 - t1*(t7 + t7 + s2*qdd1)) + L_1*(s2*(t1*(t6*t6 + qd2*qd2) + m_2*(c2*gz - s2*t15)) - c2*t16)), Lcog2*t16, Lcog3*t17, Lcog4*t18,))
 
 
 def forward_dynamics(q, qd, tau, p, g):
@@ -348,7 +350,7 @@ def forward_dynamics(q, qd, tau, p, g):
     t37 = t33*t33*(tau4 - (gz*t8 - (gx*t4*s1*c4 - gy*t4*c1*c4) - t20*s2x4*0.5*t7) + t31*t36 - (t24*t34 - t28*t35))
     t38 = t30*(t36 + t31*t37)
     t39 = t26*(t35 + t27*t38 + t28*t37)
-    return np.array([t21*(t34 - (t24*t37 + t22*t39 + t23*t38)), t39, t38, t37])
+    return np.array((t21*(t34 - (t24*t37 + t22*t39 + t23*t38)), t39, t38, t37,))
 
 
 def B(q, p):
@@ -366,7 +368,7 @@ def B(q, p):
     t1 = c4*s4
     t2 = c3*s3
     t3 = c2*s2
-    return np.array([[Lcog2*Lcog2*m_2*(t3 + t3), Lcog3*Lcog3*m_3*(t2 + t2), Lcog4*Lcog4*m_4*(t1 + t1), 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]])
+    return np.array((Lcog2*Lcog2*m_2*(t3 + t3), Lcog3*Lcog3*m_3*(t2 + t2), Lcog4*Lcog4*m_4*(t1 + t1), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,)).reshape(4, 6)
 
 
 def C(q, p):
@@ -384,7 +386,7 @@ def C(q, p):
     t1 = c4*s4
     t2 = c3*s3
     t3 = c2*s2
-    return np.array([[0.0, -(s2*Lcog2*L_1*m_2), -(s3*Lcog3*L_1*m_3), -(s4*Lcog4*L_1*m_4)], [-((t3 + t3)*0.5*Lcog2*Lcog2*m_2), 0.0, 0.0, 0.0], [-((t2 + t2)*0.5*Lcog3*Lcog3*m_3), 0.0, 0.0, 0.0], [-((t1 + t1)*0.5*Lcog4*Lcog4*m_4), 0.0, 0.0, 0.0]])
+    return np.array((0.0, -(s2*Lcog2*L_1*m_2), -(s3*Lcog3*L_1*m_3), -(s4*Lcog4*L_1*m_4), -((t3 + t3)*0.5*Lcog2*Lcog2*m_2), 0.0, 0.0, 0.0, -((t2 + t2)*0.5*Lcog3*Lcog3*m_3), 0.0, 0.0, 0.0, -((t1 + t1)*0.5*Lcog4*Lcog4*m_4), 0.0, 0.0, 0.0,)).reshape(4, 4)
 
 
 def coriolis_matrix(q, qd, p):
@@ -412,7 +414,7 @@ def coriolis_matrix(q, qd, p):
     t7 = t1*s2x2
     t8 = t2*s2x3
     t9 = t3*s2x4
-    return np.array([[0.5*(qd4*t9 + qd2*t7 + qd3*t8), -(qd2*s2*Lcog2*L_1*m_2 - 0.5*qd1*t7), -(qd3*s3*Lcog3*L_1*m_3 - 0.5*qd1*t8), -(qd4*s4*Lcog4*L_1*m_4 - 0.5*qd1*t9)], [-(qd1*s2x2*0.5*t1), 0.0, 0.0, 0.0], [-(qd1*s2x3*0.5*t2), 0.0, 0.0, 0.0], [-(qd1*s2x4*0.5*t3), 0.0, 0.0, 0.0]])
+    return np.array((0.5*(qd4*t9 + qd2*t7 + qd3*t8), -(qd2*s2*Lcog2*L_1*m_2 - 0.5*qd1*t7), -(qd3*s3*Lcog3*L_1*m_3 - 0.5*qd1*t8), -(qd4*s4*Lcog4*L_1*m_4 - 0.5*qd1*t9), -(qd1*s2x2*0.5*t1), 0.0, 0.0, 0.0, -(qd1*s2x3*0.5*t2), 0.0, 0.0, 0.0, -(qd1*s2x4*0.5*t3), 0.0, 0.0, 0.0,)).reshape(4, 4)
 
 
 def kinetic_energy(q, qd, p):
@@ -497,7 +499,7 @@ def regressor(q, qd, qdd, k, g):
     t19 = c2*qd2*t3
     t20 = c3*qd3*t7
     t21 = c4*qd4*t11
-    return np.array([[0.0, t1, 0.0, qdd1, -(L_1*(s2*(c2*gz - s2*t15) - c2*t16)), -(s2*t14 + L_1*(s2*(t3*t3 + qd2*qd2) - c2*(qdd2 - t5))), t19 + s2*(t4 + s2*qdd1), -(t19 - s2*t4), -(L_1*(s3*(c3*gz - s3*t15) - c3*t17)), -(s3*t14 + L_1*(s3*(t7*t7 + qd3*qd3) - c3*(qdd3 - t9))), t20 + s3*(t8 + s3*qdd1), -(t20 - s3*t8), -(L_1*(s4*(c4*gz - s4*t15) - c4*t18)), -(s4*t14 + L_1*(s4*(t11*t11 + qd4*qd4) - c4*(qdd4 - t13))), t21 + s4*(t12 + s4*qdd1), -(t21 - s4*t12)], [0.0, 0.0, 0.0, 0.0, 0.0, t16, -t5, qdd2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t17, -t9, qdd3, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t18, -t13, qdd4]])
+    return np.array((0.0, t1, 0.0, qdd1, -(L_1*(s2*(c2*gz - s2*t15) - c2*t16)), -(s2*t14 + L_1*(s2*(t3*t3 + qd2*qd2) - c2*(qdd2 - t5))), t19 + s2*(t4 + s2*qdd1), -(t19 - s2*t4), -(L_1*(s3*(c3*gz - s3*t15) - c3*t17)), -(s3*t14 + L_1*(s3*(t7*t7 + qd3*qd3) - c3*(qdd3 - t9))), t20 + s3*(t8 + s3*qdd1), -(t20 - s3*t8), -(L_1*(s4*(c4*gz - s4*t15) - c4*t18)), -(s4*t14 + L_1*(s4*(t11*t11 + qd4*qd4) - c4*(qdd4 - t13))), t21 + s4*(t12 + s4*qdd1), -(t21 - s4*t12), 0.0, 0.0, 0.0, 0.0, 0.0, t16, -t5, qdd2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t17, -t9, qdd3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t18, -t13, qdd4,)).reshape(4, 16)
 
 
 def standard_parameters(p):
@@ -513,7 +515,7 @@ def standard_parameters(p):
     t6 = Lcog2*t2
     t7 = Lcog3*t3
     t8 = Lcog4*t4
-    return np.array([m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8])
+    return np.array((m_1, t1, t5, t5, m_2, t2, t6, t6, m_3, t3, t7, t7, m_4, t4, t8, t8,))
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -551,7 +553,7 @@ def base_regressor(q, qd, qdd, k, g):
     t16 = c2*qd2*t3
     t17 = c3*qd3*t7
     t18 = c4*qd4*t11
-    return np.array([[t1, qdd1, -(s2*t14 + L_1*(s2*(t3*t3 + qd2*qd2) - c2*(qdd2 - t5))), t16 + s2*(t4 + s2*qdd1), -(t16 - s2*t4), -(s3*t14 + L_1*(s3*(t7*t7 + qd3*qd3) - c3*(qdd3 - t9))), t17 + s3*(t8 + s3*qdd1), -(t17 - s3*t8), -(s4*t14 + L_1*(s4*(t11*t11 + qd4*qd4) - c4*(qdd4 - t13))), t18 + s4*(t12 + s4*qdd1), -(t18 - s4*t12)], [0.0, 0.0, s2*gz + c2*t15, -t5, qdd2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, s3*gz + c3*t15, -t9, qdd3, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, s4*gz + c4*t15, -t13, qdd4]])
+    return np.array((t1, qdd1, -(s2*t14 + L_1*(s2*(t3*t3 + qd2*qd2) - c2*(qdd2 - t5))), t16 + s2*(t4 + s2*qdd1), -(t16 - s2*t4), -(s3*t14 + L_1*(s3*(t7*t7 + qd3*qd3) - c3*(qdd3 - t9))), t17 + s3*(t8 + s3*qdd1), -(t17 - s3*t8), -(s4*t14 + L_1*(s4*(t11*t11 + qd4*qd4) - c4*(qdd4 - t13))), t18 + s4*(t12 + s4*qdd1), -(t18 - s4*t12), 0.0, 0.0, s2*gz + c2*t15, -t5, qdd2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, s3*gz + c3*t15, -t9, qdd3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, s4*gz + c4*t15, -t13, qdd4,)).reshape(4, 11)
 
 
 def base_parameters(p):
@@ -567,7 +569,7 @@ def base_parameters(p):
     t6 = Lcog3*t3
     t7 = Lcog4*t4
     t8 = L_1*L_1
-    return np.array([t1 + L_1*m_4 + L_1*m_3 + L_1*m_2, m_4*t8 + m_3*t8 + Lcog1*t1 + m_2*t8, t2, t5, t5, t3, t6, t6, t4, t7, t7])
+    return np.array((t1 + L_1*m_4 + L_1*m_3 + L_1*m_2, m_4*t8 + m_3*t8 + Lcog1*t1 + m_2*t8, t2, t5, t5, t3, t6, t6, t4, t7, t7,))
 
 
 def floor_base_regressor(q, qd, qdd, k, g):
@@ -604,7 +606,7 @@ def floor_base_regressor(q, qd, qdd, k, g):
     t15 = c2*qd2*t2
     t16 = c3*qd3*t6
     t17 = c4*qd4*t10
-    return np.array([[qdd1, -(s2*t13 + L_1*(s2*(t2*t2 + qd2*qd2) - c2*(qdd2 - t4))), t15 + s2*(t3 + s2*qdd1), -(t15 - s2*t3), -(s3*t13 + L_1*(s3*(t6*t6 + qd3*qd3) - c3*(qdd3 - t8))), t16 + s3*(t7 + s3*qdd1), -(t16 - s3*t7), -(s4*t13 + L_1*(s4*(t10*t10 + qd4*qd4) - c4*(qdd4 - t12))), t17 + s4*(t11 + s4*qdd1), -(t17 - s4*t11)], [0.0, s2*gz + c2*t14, -t4, qdd2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, s3*gz + c3*t14, -t8, qdd3, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, s4*gz + c4*t14, -t12, qdd4]])
+    return np.array((qdd1, -(s2*t13 + L_1*(s2*(t2*t2 + qd2*qd2) - c2*(qdd2 - t4))), t15 + s2*(t3 + s2*qdd1), -(t15 - s2*t3), -(s3*t13 + L_1*(s3*(t6*t6 + qd3*qd3) - c3*(qdd3 - t8))), t16 + s3*(t7 + s3*qdd1), -(t16 - s3*t7), -(s4*t13 + L_1*(s4*(t10*t10 + qd4*qd4) - c4*(qdd4 - t12))), t17 + s4*(t11 + s4*qdd1), -(t17 - s4*t11), 0.0, s2*gz + c2*t14, -t4, qdd2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, s3*gz + c3*t14, -t8, qdd3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, s4*gz + c4*t14, -t12, qdd4,)).reshape(4, 10)
 
 
 def floor_base_parameters(p):
@@ -619,7 +621,7 @@ def floor_base_parameters(p):
     t5 = Lcog3*t2
     t6 = Lcog4*t3
     t7 = L_1*L_1
-    return np.array([m_4*t7 + m_3*t7 + Lcog1*Lcog1*m_1 + m_2*t7, t1, t4, t4, t2, t5, t5, t3, t6, t6])
+    return np.array((m_4*t7 + m_3*t7 + Lcog1*Lcog1*m_1 + m_2*t7, t1, t4, t4, t2, t5, t5, t3, t6, t6,))
 
 
 def mass_matrix_many(q, p):

@@ -117,6 +117,8 @@ def _parameters(p, names=None, label="p", harmless=ZEROED):
     motion; k may be given all of p); a name fixed by the spec's values (VALUES), unknown, or ZEROED where
     it would count (pi and V read those as 0) is an error, not a value silently unused."""
     names = PARAMETERS if names is None else names
+    if type(p) in (list, tuple) or (type(p) is np.ndarray and p.dtype.names is None):  # the common case first
+        return _vector(p, len(names), label)
     if type(p) is np.void or (type(p) is np.ndarray and p.dtype.names):
         p = {name: p[name] for name in p.dtype.names}
     if type(p) is not np.ndarray and hasattr(p, "keys"):  # a dict, any Mapping, a pandas Series
@@ -183,7 +185,7 @@ def mass_matrix(q, p):
     t5 = c3*t2
     t6 = c2*t1
     t7 = t3 + L_1*t6
-    return np.array([[Lcog1*Lcog1*m_1 + t4 - t4*s3*s3 + L_1*(t5 + t5 + L_1*m_3) + t3 + L_1*(t6 + t6 + L_1*m_2), t7, 0.0], [t7, t3, 0.0], [0.0, 0.0, t4]])
+    return np.array((Lcog1*Lcog1*m_1 + t4 - t4*s3*s3 + L_1*(t5 + t5 + L_1*m_3) + t3 + L_1*(t6 + t6 + L_1*m_2), t7, 0.0, t7, t3, 0.0, 0.0, 0.0, t4,)).reshape(3, 3)
 
 
 def gravity(q, p, g):
@@ -204,7 +206,7 @@ def gravity(q, p, g):
     t3 = m_2*(c2*t2 - s2*t1)
     t4 = Lcog2*t3
     t5 = m_3*t2
-    return np.array([Lcog1*m_1*t2 + c3*Lcog3*t5 + L_1*t5 + t4 + L_1*(s2*m_2*(c2*t1 + s2*t2) + c2*t3), t4, Lcog3*m_3*(c3*gz - s3*t1)])
+    return np.array((Lcog1*m_1*t2 + c3*Lcog3*t5 + L_1*t5 + t4 + L_1*(s2*m_2*(c2*t1 + s2*t2) + c2*t3), t4, Lcog3*m_3*(c3*gz - s3*t1),))
 
 
 def velocity_terms(q, qd, p):
@@ -223,7 +225,7 @@ def velocity_terms(q, qd, p):
     t4 = Lcog2*L_1*m_2
     t5 = s2*t4
     t6 = Lcog3*(t2 + t2) + s3*2.0*L_1
-    return np.array([-(t5*qd2*qd2 + s2*2.0*t4*qd1*qd2 + t1*t6*qd1*qd3), t3*t5, t3*0.5*t1*t6])
+    return np.array((-(t5*qd2*qd2 + s2*2.0*t4*qd1*qd2 + t1*t6*qd1*qd3), t3*t5, t3*0.5*t1*t6,))
 
 
 def inverse_dynamics(q, qd, qdd, p, g):
@@ -252,7 +254,7 @@ def inverse_dynamics(q, qd, qdd, p, g):
     t9 = m_2*(c2*t8 - s2*t7) + t1*(qdd1 + qdd2)
     t10 = Lcog2*t9
     t11 = m_3*t8 - t2*(t6 + t6 - c3*qdd1)
-    return np.array([Lcog1*(m_1*t3 + Lcog1*m_1*qdd1) + c3*Lcog3*t11 + L_1*t11 + t10 - L_1*(s2*(t1*t4*t4 - m_2*(c2*t7 + s2*t8)) - c2*t9), t10, Lcog3*(m_3*(c3*gz - s3*t7) + t2*(qdd3 + t5*c3*qd1))])
+    return np.array((Lcog1*(m_1*t3 + Lcog1*m_1*qdd1) + c3*Lcog3*t11 + L_1*t11 + t10 - L_1*(s2*(t1*t4*t4 - m_2*(c2*t7 + s2*t8)) - c2*t9), t10, Lcog3*(m_3*(c3*gz - s3*t7) + t2*(qdd3 + t5*c3*qd1)),))
 
 
 def forward_dynamics(q, qd, tau, p, g):
@@ -298,7 +300,7 @@ def forward_dynamics(q, qd, tau, p, g):
     t20 = 1.0/sqrt(t4)
     t21 = (tau1 - (Lcog1*m_1*t8 + c3*Lcog3*t15 + L_1*t15 + t14 - L_1*(s2*(t1*t9*t9 - m_2*(s2*t8 + c2*t12)) - c2*t13)))*t16
     t22 = t19*t19*(tau2 - t14 - t17*t21)
-    return np.array([t16*(t21 - t17*t22), t22, t20*(tau3 - Lcog3*(t2*t10*c3*qd1 + m_3*(c3*gz - s3*t12)))*t20])
+    return np.array((t16*(t21 - t17*t22), t22, t20*(tau3 - Lcog3*(t2*t10*c3*qd1 + m_3*(c3*gz - s3*t12)))*t20,))
 
 
 def B(q, p):
@@ -311,7 +313,7 @@ def B(q, p):
     c3 = cos(q3)
     s3 = sin(q3)
     t1 = c3*s3
-    return np.array([[-(s2*2.0*Lcog2*L_1*m_2), -(Lcog3*m_3*(Lcog3*(t1 + t1) + s3*2.0*L_1)), 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]])
+    return np.array((-(s2*2.0*Lcog2*L_1*m_2), -(Lcog3*m_3*(Lcog3*(t1 + t1) + s3*2.0*L_1)), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,)).reshape(3, 3)
 
 
 def C(q, p):
@@ -325,7 +327,7 @@ def C(q, p):
     s3 = sin(q3)
     t1 = c3*s3
     t2 = s2*Lcog2*L_1*m_2
-    return np.array([[0.0, -t2, 0.0], [t2, 0.0, 0.0], [0.5*Lcog3*m_3*(Lcog3*(t1 + t1) + s3*2.0*L_1), 0.0, 0.0]])
+    return np.array((0.0, -t2, 0.0, t2, 0.0, 0.0, 0.5*Lcog3*m_3*(Lcog3*(t1 + t1) + s3*2.0*L_1), 0.0, 0.0,)).reshape(3, 3)
 
 
 def coriolis_matrix(q, qd, p):
@@ -345,7 +347,7 @@ def coriolis_matrix(q, qd, p):
     t5 = Lcog3*(t2 + t2) + s3*2.0*L_1
     t6 = s2*2.0*t3
     t7 = t1*t5
-    return np.array([[-(0.5*(qd2*t6 + qd3*t7)), -(qd2*t4 + 0.5*qd1*t6), -(0.5*qd1*t7)], [qd1*t4, 0.0, 0.0], [qd1*0.5*t1*t5, 0.0, 0.0]])
+    return np.array((-(0.5*(qd2*t6 + qd3*t7)), -(qd2*t4 + 0.5*qd1*t6), -(0.5*qd1*t7), qd1*t4, 0.0, 0.0, qd1*0.5*t1*t5, 0.0, 0.0,)).reshape(3, 3)
 
 
 def kinetic_energy(q, qd, p):
@@ -412,7 +414,7 @@ def regressor(q, qd, qdd, k, g):
     t9 = t1 + qdd1*L_1
     t10 = c2*t9 - s2*t8
     t11 = s3*qd3*t4
-    return np.array([[0.0, t1, 0.0, qdd1, L_1*(s2*(c2*t8 + s2*t9) + c2*t10), t10 - L_1*(s2*t2*t2 - c2*t6), 0.0, t6, L_1*t9, c3*t9 - (t5 + t7)*L_1, -(t11 + c3*t7), t11 - c3*t5], [0.0, 0.0, 0.0, 0.0, 0.0, t10, 0.0, t6, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c3*gz - s3*t8, t3*t4, qdd3]])
+    return np.array((0.0, t1, 0.0, qdd1, L_1*(s2*(c2*t8 + s2*t9) + c2*t10), t10 - L_1*(s2*t2*t2 - c2*t6), 0.0, t6, L_1*t9, c3*t9 - (t5 + t7)*L_1, -(t11 + c3*t7), t11 - c3*t5, 0.0, 0.0, 0.0, 0.0, 0.0, t10, 0.0, t6, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c3*gz - s3*t8, t3*t4, qdd3,)).reshape(3, 12)
 
 
 def standard_parameters(p):
@@ -426,7 +428,7 @@ def standard_parameters(p):
     t4 = Lcog1*t1
     t5 = Lcog2*t2
     t6 = Lcog3*t3
-    return np.array([m_1, t1, t4, t4, m_2, t2, t5, t5, m_3, t3, t6, t6])
+    return np.array((m_1, t1, t4, t4, m_2, t2, t5, t5, m_3, t3, t6, t6,))
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -455,7 +457,7 @@ def base_regressor(q, qd, qdd, k, g):
     t9 = t1 + qdd1*L_1
     t10 = c2*t9 - s2*t8
     t11 = s3*qd3*t4
-    return np.array([[t1, qdd1, t10 - L_1*(s2*t2*t2 - c2*t6), t6, c3*t9 - (t5 + t7)*L_1, -(t11 + c3*t7), t11 - c3*t5], [0.0, 0.0, t10, t6, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, c3*gz - s3*t8, t3*t4, qdd3]])
+    return np.array((t1, qdd1, t10 - L_1*(s2*t2*t2 - c2*t6), t6, c3*t9 - (t5 + t7)*L_1, -(t11 + c3*t7), t11 - c3*t5, 0.0, 0.0, t10, t6, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c3*gz - s3*t8, t3*t4, qdd3,)).reshape(3, 7)
 
 
 def base_parameters(p):
@@ -468,7 +470,7 @@ def base_parameters(p):
     t3 = Lcog3*m_3
     t4 = Lcog3*t3
     t5 = L_1*L_1
-    return np.array([L_1*m_2 + t1 + L_1*m_3, m_3*t5 + Lcog1*t1 + m_2*t5, t2, Lcog2*t2, t3, t4, t4])
+    return np.array((L_1*m_2 + t1 + L_1*m_3, m_3*t5 + Lcog1*t1 + m_2*t5, t2, Lcog2*t2, t3, t4, t4,))
 
 
 def floor_base_regressor(q, qd, qdd, k, g):
@@ -496,7 +498,7 @@ def floor_base_regressor(q, qd, qdd, k, g):
     t8 = c1*gy - s1*gx + qdd1*L_1
     t9 = c2*t8 - s2*t7
     t10 = s3*qd3*t3
-    return np.array([[qdd1, t9 - L_1*(s2*t1*t1 - c2*t5), t5, c3*t8 - (t4 + t6)*L_1, -(t10 + c3*t6), t10 - c3*t4], [0.0, t9, t5, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, c3*gz - s3*t7, t2*t3, qdd3]])
+    return np.array((qdd1, t9 - L_1*(s2*t1*t1 - c2*t5), t5, c3*t8 - (t4 + t6)*L_1, -(t10 + c3*t6), t10 - c3*t4, 0.0, t9, t5, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c3*gz - s3*t7, t2*t3, qdd3,)).reshape(3, 6)
 
 
 def floor_base_parameters(p):
@@ -508,7 +510,7 @@ def floor_base_parameters(p):
     t2 = Lcog3*m_3
     t3 = Lcog3*t2
     t4 = L_1*L_1
-    return np.array([m_3*t4 + Lcog1*Lcog1*m_1 + m_2*t4, t1, Lcog2*t1, t2, t3, t3])
+    return np.array((m_3*t4 + Lcog1*Lcog1*m_1 + m_2*t4, t1, Lcog2*t1, t2, t3, t3,))
 
 
 def mass_matrix_many(q, p):

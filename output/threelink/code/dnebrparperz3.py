@@ -117,6 +117,8 @@ def _parameters(p, names=None, label="p", harmless=ZEROED):
     motion; k may be given all of p); a name fixed by the spec's values (VALUES), unknown, or ZEROED where
     it would count (pi and V read those as 0) is an error, not a value silently unused."""
     names = PARAMETERS if names is None else names
+    if type(p) in (list, tuple) or (type(p) is np.ndarray and p.dtype.names is None):  # the common case first
+        return _vector(p, len(names), label)
     if type(p) is np.void or (type(p) is np.ndarray and p.dtype.names):
         p = {name: p[name] for name in p.dtype.names}
     if type(p) is not np.ndarray and hasattr(p, "keys"):  # a dict, any Mapping, a pandas Series
@@ -183,7 +185,7 @@ def mass_matrix(q, p):
     t5 = L_1*c3*t2
     t6 = c2*t1
     t7 = t3 + L_1*t6
-    return np.array([[Lcog1*Lcog1*m_1 + t4*s3*s3 + L_1*L_1*m_3 + t3 + L_1*(t6 + t6 + L_1*m_2), t7, t5], [t7, t3, 0.0], [t5, 0.0, t4]])
+    return np.array((Lcog1*Lcog1*m_1 + t4*s3*s3 + L_1*L_1*m_3 + t3 + L_1*(t6 + t6 + L_1*m_2), t7, t5, t7, t3, 0.0, t5, 0.0, t4,)).reshape(3, 3)
 
 
 def gravity(q, p, g):
@@ -204,7 +206,7 @@ def gravity(q, p, g):
     t3 = m_2*(c2*t2 - s2*t1)
     t4 = Lcog2*t3
     t5 = m_3*(c3*t2 + s3*gz)
-    return np.array([Lcog1*m_1*t2 - (s3*Lcog3*m_3*t1 + L_1*(s3*m_3*(c3*gz - s3*t2) - c3*t5)) + t4 + L_1*(s2*m_2*(c2*t1 + s2*t2) + c2*t3), t4, Lcog3*t5])
+    return np.array((Lcog1*m_1*t2 - (s3*Lcog3*m_3*t1 + L_1*(s3*m_3*(c3*gz - s3*t2) - c3*t5)) + t4 + L_1*(s2*m_2*(c2*t1 + s2*t2) + c2*t3), t4, Lcog3*t5,))
 
 
 def velocity_terms(q, qd, p):
@@ -223,7 +225,7 @@ def velocity_terms(q, qd, p):
     t3 = qd1*qd1
     t4 = Lcog2*L_1*m_2
     t5 = s2*t4
-    return np.array([-(qd3*qd3*s3*Lcog3*L_1*m_3 + t5*qd2*qd2 + s2*2.0*t4*qd1*qd2 - t1*s2x3*qd1*qd3), t3*t5, -(t3*s2x3*0.5*t1)])
+    return np.array((-(qd3*qd3*s3*Lcog3*L_1*m_3 + t5*qd2*qd2 + s2*2.0*t4*qd1*qd2 - t1*s2x3*qd1*qd3), t3*t5, -(t3*s2x3*0.5*t1),))
 
 
 def inverse_dynamics(q, qd, qdd, p, g):
@@ -253,7 +255,7 @@ def inverse_dynamics(q, qd, qdd, p, g):
     t10 = m_2*(c2*t9 - s2*t8) + t1*(qdd1 + qdd2)
     t11 = Lcog2*t10
     t12 = m_3*(s3*gz + c3*t9) + t2*(qdd3 - t5*t6)
-    return np.array([Lcog1*(m_1*t3 + Lcog1*m_1*qdd1) - (s3*Lcog3*(m_3*t8 - t2*(t7 + t7 + s3*qdd1)) + L_1*(s3*(t2*(t6*t6 + qd3*qd3) + m_3*(c3*gz - s3*t9)) - c3*t12)) + t11 - L_1*(s2*(t1*t4*t4 - m_2*(c2*t8 + s2*t9)) - c2*t10), t11, Lcog3*t12])
+    return np.array((Lcog1*(m_1*t3 + Lcog1*m_1*qdd1) - (s3*Lcog3*(m_3*t8 - t2*(t7 + t7 + s3*qdd1)) + L_1*(s3*(t2*(t6*t6 + qd3*qd3) + m_3*(c3*gz - s3*t9)) - c3*t12)) + t11 - L_1*(s2*(t1*t4*t4 - m_2*(c2*t8 + s2*t9)) - c2*t10), t11, Lcog3*t12,))
 
 
 def forward_dynamics(q, qd, tau, p, g):
@@ -304,7 +306,7 @@ def forward_dynamics(q, qd, tau, p, g):
     t25 = t20*(tau2 - t14 - t17*t24)
     t26 = t23*t23*(tau3 - Lcog3*t15 - (t18*t24 - t21*t25))
     t27 = t20*(t25 + t21*t26)
-    return np.array([t16*(t24 - (t17*t27 + t18*t26)), t27, t26])
+    return np.array((t16*(t24 - (t17*t27 + t18*t26)), t27, t26,))
 
 
 def B(q, p):
@@ -317,7 +319,7 @@ def B(q, p):
     c3 = cos(q3)
     s3 = sin(q3)
     t1 = c3*s3
-    return np.array([[-(s2*2.0*Lcog2*L_1*m_2), Lcog3*Lcog3*m_3*(t1 + t1), 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]])
+    return np.array((-(s2*2.0*Lcog2*L_1*m_2), Lcog3*Lcog3*m_3*(t1 + t1), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,)).reshape(3, 3)
 
 
 def C(q, p):
@@ -331,7 +333,7 @@ def C(q, p):
     s3 = sin(q3)
     t1 = c3*s3
     t2 = s2*Lcog2*L_1*m_2
-    return np.array([[0.0, -t2, -(s3*Lcog3*L_1*m_3)], [t2, 0.0, 0.0], [-((t1 + t1)*0.5*Lcog3*Lcog3*m_3), 0.0, 0.0]])
+    return np.array((0.0, -t2, -(s3*Lcog3*L_1*m_3), t2, 0.0, 0.0, -((t1 + t1)*0.5*Lcog3*Lcog3*m_3), 0.0, 0.0,)).reshape(3, 3)
 
 
 def coriolis_matrix(q, qd, p):
@@ -351,7 +353,7 @@ def coriolis_matrix(q, qd, p):
     t4 = s2*t3
     t5 = s2*2.0*t3
     t6 = t1*s2x3
-    return np.array([[-(0.5*(qd2*t5 - qd3*t6)), -(qd2*t4 + 0.5*qd1*t5), -(qd3*s3*Lcog3*L_1*m_3 - 0.5*qd1*t6)], [qd1*t4, 0.0, 0.0], [-(qd1*s2x3*0.5*t1), 0.0, 0.0]])
+    return np.array((-(0.5*(qd2*t5 - qd3*t6)), -(qd2*t4 + 0.5*qd1*t5), -(qd3*s3*Lcog3*L_1*m_3 - 0.5*qd1*t6), qd1*t4, 0.0, 0.0, -(qd1*s2x3*0.5*t1), 0.0, 0.0,)).reshape(3, 3)
 
 
 def kinetic_energy(q, qd, p):
@@ -419,7 +421,7 @@ def regressor(q, qd, qdd, k, g):
     t10 = c2*t9 - s2*t8
     t11 = s3*gz + c3*t9
     t12 = c3*qd3*t4
-    return np.array([[0.0, t1, 0.0, qdd1, L_1*(s2*(c2*t8 + s2*t9) + c2*t10), t10 - L_1*(s2*t2*t2 - c2*t7), 0.0, t7, -(L_1*(s3*(c3*gz - s3*t9) - c3*t11)), -(s3*t8 + L_1*(s3*(t4*t4 + qd3*qd3) - c3*(qdd3 - t6))), t12 + s3*(t5 + s3*qdd1), -(t12 - s3*t5)], [0.0, 0.0, 0.0, 0.0, 0.0, t10, 0.0, t7, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t11, -t6, qdd3]])
+    return np.array((0.0, t1, 0.0, qdd1, L_1*(s2*(c2*t8 + s2*t9) + c2*t10), t10 - L_1*(s2*t2*t2 - c2*t7), 0.0, t7, -(L_1*(s3*(c3*gz - s3*t9) - c3*t11)), -(s3*t8 + L_1*(s3*(t4*t4 + qd3*qd3) - c3*(qdd3 - t6))), t12 + s3*(t5 + s3*qdd1), -(t12 - s3*t5), 0.0, 0.0, 0.0, 0.0, 0.0, t10, 0.0, t7, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t11, -t6, qdd3,)).reshape(3, 12)
 
 
 def standard_parameters(p):
@@ -433,7 +435,7 @@ def standard_parameters(p):
     t4 = Lcog1*t1
     t5 = Lcog2*t2
     t6 = Lcog3*t3
-    return np.array([m_1, t1, t4, t4, m_2, t2, t5, t5, m_3, t3, t6, t6])
+    return np.array((m_1, t1, t4, t4, m_2, t2, t5, t5, m_3, t3, t6, t6,))
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -462,7 +464,7 @@ def base_regressor(q, qd, qdd, k, g):
     t9 = t1 + qdd1*L_1
     t10 = c2*t9 - s2*t8
     t11 = c3*qd3*t4
-    return np.array([[t1, qdd1, t10 - L_1*(s2*t2*t2 - c2*t7), t7, -(s3*t8 + L_1*(s3*(t4*t4 + qd3*qd3) - c3*(qdd3 - t6))), t11 + s3*(t5 + s3*qdd1), -(t11 - s3*t5)], [0.0, 0.0, t10, t7, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, s3*gz + c3*t9, -t6, qdd3]])
+    return np.array((t1, qdd1, t10 - L_1*(s2*t2*t2 - c2*t7), t7, -(s3*t8 + L_1*(s3*(t4*t4 + qd3*qd3) - c3*(qdd3 - t6))), t11 + s3*(t5 + s3*qdd1), -(t11 - s3*t5), 0.0, 0.0, t10, t7, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, s3*gz + c3*t9, -t6, qdd3,)).reshape(3, 7)
 
 
 def base_parameters(p):
@@ -475,7 +477,7 @@ def base_parameters(p):
     t3 = Lcog3*m_3
     t4 = Lcog3*t3
     t5 = L_1*L_1
-    return np.array([t1 + L_1*m_3 + L_1*m_2, m_3*t5 + Lcog1*t1 + m_2*t5, t2, Lcog2*t2, t3, t4, t4])
+    return np.array((t1 + L_1*m_3 + L_1*m_2, m_3*t5 + Lcog1*t1 + m_2*t5, t2, Lcog2*t2, t3, t4, t4,))
 
 
 def floor_base_regressor(q, qd, qdd, k, g):
@@ -503,7 +505,7 @@ def floor_base_regressor(q, qd, qdd, k, g):
     t8 = c1*gy - s1*gx + qdd1*L_1
     t9 = c2*t8 - s2*t7
     t10 = c3*qd3*t3
-    return np.array([[qdd1, t9 - L_1*(s2*t1*t1 - c2*t6), t6, -(s3*t7 + L_1*(s3*(t3*t3 + qd3*qd3) - c3*(qdd3 - t5))), t10 + s3*(t4 + s3*qdd1), -(t10 - s3*t4)], [0.0, t9, t6, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, s3*gz + c3*t8, -t5, qdd3]])
+    return np.array((qdd1, t9 - L_1*(s2*t1*t1 - c2*t6), t6, -(s3*t7 + L_1*(s3*(t3*t3 + qd3*qd3) - c3*(qdd3 - t5))), t10 + s3*(t4 + s3*qdd1), -(t10 - s3*t4), 0.0, t9, t6, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, s3*gz + c3*t8, -t5, qdd3,)).reshape(3, 6)
 
 
 def floor_base_parameters(p):
@@ -515,7 +517,7 @@ def floor_base_parameters(p):
     t2 = Lcog3*m_3
     t3 = Lcog3*t2
     t4 = L_1*L_1
-    return np.array([m_3*t4 + Lcog1*Lcog1*m_1 + m_2*t4, t1, Lcog2*t1, t2, t3, t3])
+    return np.array((m_3*t4 + Lcog1*Lcog1*m_1 + m_2*t4, t1, Lcog2*t1, t2, t3, t3,))
 
 
 def mass_matrix_many(q, p):

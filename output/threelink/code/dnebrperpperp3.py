@@ -122,6 +122,8 @@ def _parameters(p, names=None, label="p", harmless=ZEROED):
     motion; k may be given all of p); a name fixed by the spec's values (VALUES), unknown, or ZEROED where
     it would count (pi and V read those as 0) is an error, not a value silently unused."""
     names = PARAMETERS if names is None else names
+    if type(p) in (list, tuple) or (type(p) is np.ndarray and p.dtype.names is None):  # the common case first
+        return _vector(p, len(names), label)
     if type(p) is np.void or (type(p) is np.ndarray and p.dtype.names):
         p = {name: p[name] for name in p.dtype.names}
     if type(p) is not np.ndarray and hasattr(p, "keys"):  # a dict, any Mapping, a pandas Series
@@ -188,7 +190,7 @@ def mass_matrix(q, p):
     t4 = Lcog3*t2
     t5 = c3*t2
     t6 = c2*t1
-    return np.array([[Lcog1*Lcog1*m_1 + t4 - t4*s3*s3 + L_1*(t5 + t5 + L_1*m_3) + t3 - t3*s2*s2 + L_1*(t6 + t6 + L_1*m_2), 0.0, 0.0], [0.0, t3, 0.0], [0.0, 0.0, t4]])
+    return np.array((Lcog1*Lcog1*m_1 + t4 - t4*s3*s3 + L_1*(t5 + t5 + L_1*m_3) + t3 - t3*s2*s2 + L_1*(t6 + t6 + L_1*m_2), 0.0, 0.0, 0.0, t3, 0.0, 0.0, 0.0, t4,)).reshape(3, 3)
 
 
 def gravity(q, p, g):
@@ -208,7 +210,7 @@ def gravity(q, p, g):
     t2 = c1*gy - s1*gx
     t3 = m_2*t2
     t4 = m_3*t2
-    return np.array([Lcog1*m_1*t2 + c3*Lcog3*t4 + L_1*t4 + c2*Lcog2*t3 + L_1*t3, Lcog2*m_2*(c2*gz - s2*t1), Lcog3*m_3*(c3*gz - s3*t1)])
+    return np.array((Lcog1*m_1*t2 + c3*Lcog3*t4 + L_1*t4 + c2*Lcog2*t3 + L_1*t3, Lcog2*m_2*(c2*gz - s2*t1), Lcog3*m_3*(c3*gz - s3*t1),))
 
 
 def velocity_terms(q, qd, p):
@@ -230,7 +232,7 @@ def velocity_terms(q, qd, p):
     t6 = 2.0*L_1
     t7 = Lcog2*(t4 + t4) + s2*t6
     t8 = Lcog3*(t3 + t3) + s3*t6
-    return np.array([-(t1*t7*qd1*qd2 + t2*t8*qd1*qd3), t5*t7*0.5*t1, t5*t8*0.5*t2])
+    return np.array((-(t1*t7*qd1*qd2 + t2*t8*qd1*qd3), t5*t7*0.5*t1, t5*t8*0.5*t2,))
 
 
 def inverse_dynamics(q, qd, qdd, p, g):
@@ -259,7 +261,7 @@ def inverse_dynamics(q, qd, qdd, p, g):
     t9 = t3 + L_1*qdd1
     t10 = m_2*t9 - t1*(t5 + t5 - c2*qdd1)
     t11 = m_3*t9 - t2*(t7 + t7 - c3*qdd1)
-    return np.array([Lcog1*(m_1*t3 + Lcog1*m_1*qdd1) + c3*Lcog3*t11 + L_1*t11 + c2*Lcog2*t10 + L_1*t10, Lcog2*(m_2*(c2*gz - s2*t8) + t1*(qdd2 + t4*c2*qd1)), Lcog3*(m_3*(c3*gz - s3*t8) + t2*(qdd3 + t6*c3*qd1))])
+    return np.array((Lcog1*(m_1*t3 + Lcog1*m_1*qdd1) + c3*Lcog3*t11 + L_1*t11 + c2*Lcog2*t10 + L_1*t10, Lcog2*(m_2*(c2*gz - s2*t8) + t1*(qdd2 + t4*c2*qd1)), Lcog3*(m_3*(c3*gz - s3*t8) + t2*(qdd3 + t6*c3*qd1)),))
 
 
 def forward_dynamics(q, qd, tau, p, g):
@@ -301,7 +303,7 @@ def forward_dynamics(q, qd, tau, p, g):
     t16 = 1.0/sqrt(t7)
     t17 = 1.0/sqrt(t3)
     t18 = 1.0/sqrt(t4)
-    return np.array([t16*(tau1 - (Lcog1*m_1*t8 + c3*Lcog3*t15 + L_1*t15 + c2*Lcog2*t14 + L_1*t14))*t16, t17*(tau2 - Lcog2*(t1*t9*c2*qd1 + m_2*(c2*gz - s2*t13)))*t17, t18*(tau3 - Lcog3*(t2*t11*c3*qd1 + m_3*(c3*gz - s3*t13)))*t18])
+    return np.array((t16*(tau1 - (Lcog1*m_1*t8 + c3*Lcog3*t15 + L_1*t15 + c2*Lcog2*t14 + L_1*t14))*t16, t17*(tau2 - Lcog2*(t1*t9*c2*qd1 + m_2*(c2*gz - s2*t13)))*t17, t18*(tau3 - Lcog3*(t2*t11*c3*qd1 + m_3*(c3*gz - s3*t13)))*t18,))
 
 
 def B(q, p):
@@ -316,7 +318,7 @@ def B(q, p):
     s3 = sin(q3)
     t1 = Lcog2*m_2*(s2 + s2)
     t2 = Lcog3*m_3*(s3 + s3)
-    return np.array([[-(c2*Lcog2*t1 + L_1*t1), -(c3*Lcog3*t2 + L_1*t2), 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]])
+    return np.array((-(c2*Lcog2*t1 + L_1*t1), -(c3*Lcog3*t2 + L_1*t2), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,)).reshape(3, 3)
 
 
 def C(q, p):
@@ -329,7 +331,7 @@ def C(q, p):
     s2 = sin(q2)
     c3 = cos(q3)
     s3 = sin(q3)
-    return np.array([[0.0, 0.0, 0.0], [Lcog2*(m_2*L_1*s2 + Lcog2*m_2*c2*s2), 0.0, 0.0], [Lcog3*(m_3*L_1*s3 + Lcog3*m_3*c3*s3), 0.0, 0.0]])
+    return np.array((0.0, 0.0, 0.0, Lcog2*(m_2*L_1*s2 + Lcog2*m_2*c2*s2), 0.0, 0.0, Lcog3*(m_3*L_1*s3 + Lcog3*m_3*c3*s3), 0.0, 0.0,)).reshape(3, 3)
 
 
 def coriolis_matrix(q, qd, p):
@@ -349,7 +351,7 @@ def coriolis_matrix(q, qd, p):
     t4 = c2*Lcog2*t3 + L_1*t3
     t5 = t2*(s3 + s3)
     t6 = c3*Lcog3*t5 + L_1*t5
-    return np.array([[-(0.5*(qd2*t4 + qd3*t6)), -(0.5*qd1*t4), -(0.5*qd1*t6)], [qd1*Lcog2*(m_2*L_1*s2 + t1*c2*s2), 0.0, 0.0], [qd1*Lcog3*(m_3*L_1*s3 + t2*c3*s3), 0.0, 0.0]])
+    return np.array((-(0.5*(qd2*t4 + qd3*t6)), -(0.5*qd1*t4), -(0.5*qd1*t6), qd1*Lcog2*(m_2*L_1*s2 + t1*c2*s2), 0.0, 0.0, qd1*Lcog3*(m_3*L_1*s3 + t2*c3*s3), 0.0, 0.0,)).reshape(3, 3)
 
 
 def kinetic_energy(q, qd, p):
@@ -419,7 +421,7 @@ def regressor(q, qd, qdd, k, g):
     t12 = L_1*t11
     t13 = s2*qd2*t3
     t14 = s3*qd3*t6
-    return np.array([[0.0, t1, 0.0, qdd1, t12, c2*t11 - (t4 + t8)*L_1, -(t13 + c2*t8), t13 - c2*t4, t12, c3*t11 - (t7 + t9)*L_1, -(t14 + c3*t9), t14 - c3*t7], [0.0, 0.0, 0.0, 0.0, 0.0, c2*gz - s2*t10, t2*t3, qdd2, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c3*gz - s3*t10, t5*t6, qdd3]])
+    return np.array((0.0, t1, 0.0, qdd1, t12, c2*t11 - (t4 + t8)*L_1, -(t13 + c2*t8), t13 - c2*t4, t12, c3*t11 - (t7 + t9)*L_1, -(t14 + c3*t9), t14 - c3*t7, 0.0, 0.0, 0.0, 0.0, 0.0, c2*gz - s2*t10, t2*t3, qdd2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c3*gz - s3*t10, t5*t6, qdd3,)).reshape(3, 12)
 
 
 def standard_parameters(p):
@@ -433,7 +435,7 @@ def standard_parameters(p):
     t4 = Lcog1*t1
     t5 = Lcog2*t2
     t6 = Lcog3*t3
-    return np.array([m_1, t1, t4, t4, m_2, t2, t5, t5, m_3, t3, t6, t6])
+    return np.array((m_1, t1, t4, t4, m_2, t2, t5, t5, m_3, t3, t6, t6,))
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -464,7 +466,7 @@ def base_regressor(q, qd, qdd, k, g):
     t11 = t1 + qdd1*L_1
     t12 = s2*qd2*t3
     t13 = s3*qd3*t6
-    return np.array([[t1, qdd1, c2*t11 - (t4 + t8)*L_1, -(t12 + c2*t8), t12 - c2*t4, c3*t11 - (t7 + t9)*L_1, -(t13 + c3*t9), t13 - c3*t7], [0.0, 0.0, c2*gz - s2*t10, t2*t3, qdd2, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, c3*gz - s3*t10, t5*t6, qdd3]])
+    return np.array((t1, qdd1, c2*t11 - (t4 + t8)*L_1, -(t12 + c2*t8), t12 - c2*t4, c3*t11 - (t7 + t9)*L_1, -(t13 + c3*t9), t13 - c3*t7, 0.0, 0.0, c2*gz - s2*t10, t2*t3, qdd2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c3*gz - s3*t10, t5*t6, qdd3,)).reshape(3, 8)
 
 
 def base_parameters(p):
@@ -478,7 +480,7 @@ def base_parameters(p):
     t4 = Lcog2*t2
     t5 = Lcog3*t3
     t6 = L_1*L_1
-    return np.array([L_1*m_2 + t1 + L_1*m_3, m_3*t6 + Lcog1*t1 + m_2*t6, t2, t4, t4, t3, t5, t5])
+    return np.array((L_1*m_2 + t1 + L_1*m_3, m_3*t6 + Lcog1*t1 + m_2*t6, t2, t4, t4, t3, t5, t5,))
 
 
 def floor_base_regressor(q, qd, qdd, k, g):
@@ -508,7 +510,7 @@ def floor_base_regressor(q, qd, qdd, k, g):
     t10 = c1*gy - s1*gx + qdd1*L_1
     t11 = s2*qd2*t2
     t12 = s3*qd3*t5
-    return np.array([[qdd1, c2*t10 - (t3 + t7)*L_1, -(t11 + c2*t7), t11 - c2*t3, c3*t10 - (t6 + t8)*L_1, -(t12 + c3*t8), t12 - c3*t6], [0.0, c2*gz - s2*t9, t1*t2, qdd2, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, c3*gz - s3*t9, t4*t5, qdd3]])
+    return np.array((qdd1, c2*t10 - (t3 + t7)*L_1, -(t11 + c2*t7), t11 - c2*t3, c3*t10 - (t6 + t8)*L_1, -(t12 + c3*t8), t12 - c3*t6, 0.0, c2*gz - s2*t9, t1*t2, qdd2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c3*gz - s3*t9, t4*t5, qdd3,)).reshape(3, 7)
 
 
 def floor_base_parameters(p):
@@ -521,7 +523,7 @@ def floor_base_parameters(p):
     t3 = Lcog2*t1
     t4 = Lcog3*t2
     t5 = L_1*L_1
-    return np.array([m_3*t5 + Lcog1*Lcog1*m_1 + m_2*t5, t1, t3, t3, t2, t4, t4])
+    return np.array((m_3*t5 + Lcog1*Lcog1*m_1 + m_2*t5, t1, t3, t3, t2, t4, t4,))
 
 
 def mass_matrix_many(q, p):

@@ -117,6 +117,8 @@ def _parameters(p, names=None, label="p", harmless=ZEROED):
     motion; k may be given all of p); a name fixed by the spec's values (VALUES), unknown, or ZEROED where
     it would count (pi and V read those as 0) is an error, not a value silently unused."""
     names = PARAMETERS if names is None else names
+    if type(p) in (list, tuple) or (type(p) is np.ndarray and p.dtype.names is None):  # the common case first
+        return _vector(p, len(names), label)
     if type(p) is np.void or (type(p) is np.ndarray and p.dtype.names):
         p = {name: p[name] for name in p.dtype.names}
     if type(p) is not np.ndarray and hasattr(p, "keys"):  # a dict, any Mapping, a pandas Series
@@ -183,7 +185,7 @@ def mass_matrix(q, p):
     t4 = Lcog3*t2
     t5 = L_1*c3*t2
     t6 = L_1*c2*t1
-    return np.array([[Lcog1*Lcog1*m_1 + t4*s3*s3 + L_1*L_1*m_3 + t3*s2*s2 + L_1*L_1*m_2, t6, t5], [t6, t3, 0.0], [t5, 0.0, t4]])
+    return np.array((Lcog1*Lcog1*m_1 + t4*s3*s3 + L_1*L_1*m_3 + t3*s2*s2 + L_1*L_1*m_2, t6, t5, t6, t3, 0.0, t5, 0.0, t4,)).reshape(3, 3)
 
 
 def gravity(q, p, g):
@@ -205,7 +207,7 @@ def gravity(q, p, g):
     t4 = s2*t1
     t5 = Lcog1*m_1 + L_1*m_3 + L_1*m_2
     t6 = t3 + t4
-    return np.array([-(gx*(c1*t6 + s1*t5) - gy*(c1*t5 - s1*t6)), gz*t4 - (gx*t1*s1*c2 - gy*t1*c1*c2), gz*t3 - (gx*t2*s1*c3 - gy*t2*c1*c3)])
+    return np.array((-(gx*(c1*t6 + s1*t5) - gy*(c1*t5 - s1*t6)), gz*t4 - (gx*t1*s1*c2 - gy*t1*c1*c2), gz*t3 - (gx*t2*s1*c3 - gy*t2*c1*c3),))
 
 
 def velocity_terms(q, qd, p):
@@ -226,7 +228,7 @@ def velocity_terms(q, qd, p):
     t4 = c2*s2
     s2x2 = t4 + t4
     t5 = qd1*qd1
-    return np.array([-(qd3*qd3*s3*Lcog3*L_1*m_3 + qd2*qd2*s2*Lcog2*L_1*m_2 - (t1*s2x2*qd1*qd2 + t2*s2x3*qd1*qd3)), -(t5*s2x2*0.5*t1), -(t5*s2x3*0.5*t2)])
+    return np.array((-(qd3*qd3*s3*Lcog3*L_1*m_3 + qd2*qd2*s2*Lcog2*L_1*m_2 - (t1*s2x2*qd1*qd2 + t2*s2x3*qd1*qd3)), -(t5*s2x2*0.5*t1), -(t5*s2x3*0.5*t2),))
 
 
 def inverse_dynamics(q, qd, qdd, p, g):
@@ -257,7 +259,7 @@ def inverse_dynamics(q, qd, qdd, p, g):
     t11 = t3 + L_1*qdd1
     t12 = m_2*(s2*gz + c2*t11) + t1*(qdd2 - t4*t5)
     t13 = m_3*(s3*gz + c3*t11) + t2*(qdd3 - t7*t8)
-    return np.array([Lcog1*(m_1*t3 + Lcog1*m_1*qdd1) - (s3*Lcog3*(m_3*t10 - t2*(t9 + t9 + s3*qdd1)) + L_1*(s3*(t2*(t8*t8 + qd3*qd3) + m_3*(c3*gz - s3*t11)) - c3*t13)) - (s2*Lcog2*(m_2*t10 - t1*(t6 + t6 + s2*qdd1)) + L_1*(s2*(t1*(t5*t5 + qd2*qd2) + m_2*(c2*gz - s2*t11)) - c2*t12)), Lcog2*t12, Lcog3*t13])
+    return np.array((Lcog1*(m_1*t3 + Lcog1*m_1*qdd1) - (s3*Lcog3*(m_3*t10 - t2*(t9 + t9 + s3*qdd1)) + L_1*(s3*(t2*(t8*t8 + qd3*qd3) + m_3*(c3*gz - s3*t11)) - c3*t13)) - (s2*Lcog2*(m_2*t10 - t1*(t6 + t6 + s2*qdd1)) + L_1*(s2*(t1*(t5*t5 + qd2*qd2) + m_2*(c2*gz - s2*t11)) - c2*t12)), Lcog2*t12, Lcog3*t13,))
 
 
 def forward_dynamics(q, qd, tau, p, g):
@@ -310,7 +312,7 @@ def forward_dynamics(q, qd, tau, p, g):
     t25 = t20*(tau2 - (gz*t9 - (gx*t2*s1*c2 - gy*t2*c1*c2) - t15*s2x2*0.5*t4) - t17*t24)
     t26 = t23*t23*(tau3 - (gz*t6 - (gx*t3*s1*c3 - gy*t3*c1*c3) - t15*s2x3*0.5*t5) - (t18*t24 - t21*t25))
     t27 = t20*(t25 + t21*t26)
-    return np.array([t16*(t24 - (t17*t27 + t18*t26)), t27, t26])
+    return np.array((t16*(t24 - (t17*t27 + t18*t26)), t27, t26,))
 
 
 def B(q, p):
@@ -325,7 +327,7 @@ def B(q, p):
     s3 = sin(q3)
     t1 = c3*s3
     t2 = c2*s2
-    return np.array([[Lcog2*Lcog2*m_2*(t2 + t2), Lcog3*Lcog3*m_3*(t1 + t1), 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]])
+    return np.array((Lcog2*Lcog2*m_2*(t2 + t2), Lcog3*Lcog3*m_3*(t1 + t1), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,)).reshape(3, 3)
 
 
 def C(q, p):
@@ -340,7 +342,7 @@ def C(q, p):
     s3 = sin(q3)
     t1 = c3*s3
     t2 = c2*s2
-    return np.array([[0.0, -(s2*Lcog2*L_1*m_2), -(s3*Lcog3*L_1*m_3)], [-((t2 + t2)*0.5*Lcog2*Lcog2*m_2), 0.0, 0.0], [-((t1 + t1)*0.5*Lcog3*Lcog3*m_3), 0.0, 0.0]])
+    return np.array((0.0, -(s2*Lcog2*L_1*m_2), -(s3*Lcog3*L_1*m_3), -((t2 + t2)*0.5*Lcog2*Lcog2*m_2), 0.0, 0.0, -((t1 + t1)*0.5*Lcog3*Lcog3*m_3), 0.0, 0.0,)).reshape(3, 3)
 
 
 def coriolis_matrix(q, qd, p):
@@ -362,7 +364,7 @@ def coriolis_matrix(q, qd, p):
     s2x2 = t4 + t4
     t5 = t1*s2x2
     t6 = t2*s2x3
-    return np.array([[0.5*(qd2*t5 + qd3*t6), -(qd2*s2*Lcog2*L_1*m_2 - 0.5*qd1*t5), -(qd3*s3*Lcog3*L_1*m_3 - 0.5*qd1*t6)], [-(qd1*s2x2*0.5*t1), 0.0, 0.0], [-(qd1*s2x3*0.5*t2), 0.0, 0.0]])
+    return np.array((0.5*(qd2*t5 + qd3*t6), -(qd2*s2*Lcog2*L_1*m_2 - 0.5*qd1*t5), -(qd3*s3*Lcog3*L_1*m_3 - 0.5*qd1*t6), -(qd1*s2x2*0.5*t1), 0.0, 0.0, -(qd1*s2x3*0.5*t2), 0.0, 0.0,)).reshape(3, 3)
 
 
 def kinetic_energy(q, qd, p):
@@ -433,7 +435,7 @@ def regressor(q, qd, qdd, k, g):
     t13 = s3*gz + c3*t11
     t14 = c2*qd2*t3
     t15 = c3*qd3*t7
-    return np.array([[0.0, t1, 0.0, qdd1, -(L_1*(s2*(c2*gz - s2*t11) - c2*t12)), -(s2*t10 + L_1*(s2*(t3*t3 + qd2*qd2) - c2*(qdd2 - t5))), t14 + s2*(t4 + s2*qdd1), -(t14 - s2*t4), -(L_1*(s3*(c3*gz - s3*t11) - c3*t13)), -(s3*t10 + L_1*(s3*(t7*t7 + qd3*qd3) - c3*(qdd3 - t9))), t15 + s3*(t8 + s3*qdd1), -(t15 - s3*t8)], [0.0, 0.0, 0.0, 0.0, 0.0, t12, -t5, qdd2, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t13, -t9, qdd3]])
+    return np.array((0.0, t1, 0.0, qdd1, -(L_1*(s2*(c2*gz - s2*t11) - c2*t12)), -(s2*t10 + L_1*(s2*(t3*t3 + qd2*qd2) - c2*(qdd2 - t5))), t14 + s2*(t4 + s2*qdd1), -(t14 - s2*t4), -(L_1*(s3*(c3*gz - s3*t11) - c3*t13)), -(s3*t10 + L_1*(s3*(t7*t7 + qd3*qd3) - c3*(qdd3 - t9))), t15 + s3*(t8 + s3*qdd1), -(t15 - s3*t8), 0.0, 0.0, 0.0, 0.0, 0.0, t12, -t5, qdd2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t13, -t9, qdd3,)).reshape(3, 12)
 
 
 def standard_parameters(p):
@@ -447,7 +449,7 @@ def standard_parameters(p):
     t4 = Lcog1*t1
     t5 = Lcog2*t2
     t6 = Lcog3*t3
-    return np.array([m_1, t1, t4, t4, m_2, t2, t5, t5, m_3, t3, t6, t6])
+    return np.array((m_1, t1, t4, t4, m_2, t2, t5, t5, m_3, t3, t6, t6,))
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -478,7 +480,7 @@ def base_regressor(q, qd, qdd, k, g):
     t11 = t1 + qdd1*L_1
     t12 = c2*qd2*t3
     t13 = c3*qd3*t7
-    return np.array([[t1, qdd1, -(s2*t10 + L_1*(s2*(t3*t3 + qd2*qd2) - c2*(qdd2 - t5))), t12 + s2*(t4 + s2*qdd1), -(t12 - s2*t4), -(s3*t10 + L_1*(s3*(t7*t7 + qd3*qd3) - c3*(qdd3 - t9))), t13 + s3*(t8 + s3*qdd1), -(t13 - s3*t8)], [0.0, 0.0, s2*gz + c2*t11, -t5, qdd2, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, s3*gz + c3*t11, -t9, qdd3]])
+    return np.array((t1, qdd1, -(s2*t10 + L_1*(s2*(t3*t3 + qd2*qd2) - c2*(qdd2 - t5))), t12 + s2*(t4 + s2*qdd1), -(t12 - s2*t4), -(s3*t10 + L_1*(s3*(t7*t7 + qd3*qd3) - c3*(qdd3 - t9))), t13 + s3*(t8 + s3*qdd1), -(t13 - s3*t8), 0.0, 0.0, s2*gz + c2*t11, -t5, qdd2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, s3*gz + c3*t11, -t9, qdd3,)).reshape(3, 8)
 
 
 def base_parameters(p):
@@ -492,7 +494,7 @@ def base_parameters(p):
     t4 = Lcog2*t2
     t5 = Lcog3*t3
     t6 = L_1*L_1
-    return np.array([t1 + L_1*m_3 + L_1*m_2, m_3*t6 + Lcog1*t1 + m_2*t6, t2, t4, t4, t3, t5, t5])
+    return np.array((t1 + L_1*m_3 + L_1*m_2, m_3*t6 + Lcog1*t1 + m_2*t6, t2, t4, t4, t3, t5, t5,))
 
 
 def floor_base_regressor(q, qd, qdd, k, g):
@@ -522,7 +524,7 @@ def floor_base_regressor(q, qd, qdd, k, g):
     t10 = c1*gy - s1*gx + qdd1*L_1
     t11 = c2*qd2*t2
     t12 = c3*qd3*t6
-    return np.array([[qdd1, -(s2*t9 + L_1*(s2*(t2*t2 + qd2*qd2) - c2*(qdd2 - t4))), t11 + s2*(t3 + s2*qdd1), -(t11 - s2*t3), -(s3*t9 + L_1*(s3*(t6*t6 + qd3*qd3) - c3*(qdd3 - t8))), t12 + s3*(t7 + s3*qdd1), -(t12 - s3*t7)], [0.0, s2*gz + c2*t10, -t4, qdd2, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, s3*gz + c3*t10, -t8, qdd3]])
+    return np.array((qdd1, -(s2*t9 + L_1*(s2*(t2*t2 + qd2*qd2) - c2*(qdd2 - t4))), t11 + s2*(t3 + s2*qdd1), -(t11 - s2*t3), -(s3*t9 + L_1*(s3*(t6*t6 + qd3*qd3) - c3*(qdd3 - t8))), t12 + s3*(t7 + s3*qdd1), -(t12 - s3*t7), 0.0, s2*gz + c2*t10, -t4, qdd2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, s3*gz + c3*t10, -t8, qdd3,)).reshape(3, 7)
 
 
 def floor_base_parameters(p):
@@ -535,7 +537,7 @@ def floor_base_parameters(p):
     t3 = Lcog2*t1
     t4 = Lcog3*t2
     t5 = L_1*L_1
-    return np.array([m_3*t5 + Lcog1*Lcog1*m_1 + m_2*t5, t1, t3, t3, t2, t4, t4])
+    return np.array((m_3*t5 + Lcog1*Lcog1*m_1 + m_2*t5, t1, t3, t3, t2, t4, t4,))
 
 
 def mass_matrix_many(q, p):

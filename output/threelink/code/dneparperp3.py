@@ -117,6 +117,8 @@ def _parameters(p, names=None, label="p", harmless=ZEROED):
     motion; k may be given all of p); a name fixed by the spec's values (VALUES), unknown, or ZEROED where
     it would count (pi and V read those as 0) is an error, not a value silently unused."""
     names = PARAMETERS if names is None else names
+    if type(p) in (list, tuple) or (type(p) is np.ndarray and p.dtype.names is None):  # the common case first
+        return _vector(p, len(names), label)
     if type(p) is np.void or (type(p) is np.ndarray and p.dtype.names):
         p = {name: p[name] for name in p.dtype.names}
     if type(p) is not np.ndarray and hasattr(p, "keys"):  # a dict, any Mapping, a pandas Series
@@ -186,7 +188,7 @@ def mass_matrix(q, p):
     t7 = c2*(t1 + t4 + t5)
     t8 = t6 + L_1*t7
     t9 = -(L_1*s2*s3*t2)
-    return np.array([[Lcog1*Lcog1*m_1 + t6 + L_1*(t7 + t7 + L_1*(m_2 + m_3)), t8, t9], [t8, t6, 0.0], [t9, 0.0, t3]])
+    return np.array((Lcog1*Lcog1*m_1 + t6 + L_1*(t7 + t7 + L_1*(m_2 + m_3)), t8, t9, t8, t6, 0.0, t9, 0.0, t3,)).reshape(3, 3)
 
 
 def gravity(q, p, g):
@@ -210,7 +212,7 @@ def gravity(q, p, g):
     t6 = m_3*(c3*gz - s3*t3)
     t7 = m_3*t4
     t8 = Lcog2*t5 + c3*Lcog3*t7 + L_2*t7
-    return np.array([Lcog1*m_1*t2 + t8 + L_1*(s2*(m_2*t3 + c3*m_3*(c3*t3 + s3*gz) - s3*t6) + c2*(t5 + t7)), t8, Lcog3*t6])
+    return np.array((Lcog1*m_1*t2 + t8 + L_1*(s2*(m_2*t3 + c3*m_3*(c3*t3 + s3*gz) - s3*t6) + c2*(t5 + t7)), t8, Lcog3*t6,))
 
 
 def velocity_terms(q, qd, p):
@@ -238,7 +240,7 @@ def velocity_terms(q, qd, p):
     t12 = m_3*s3*t8 + t1*t9*t10
     t13 = m_3*t4 - t1*(t11 + t11)
     t14 = Lcog2*t6 + c3*Lcog3*t13 + L_2*t13
-    return np.array([t14 - L_1*(s2*(m_2*t3 + Lcog2*m_2*t7 + c3*(m_3*c3*t8 + t1*(t10*t10 + qd3*qd3)) + s3*t12) - c2*(t6 + t13)), t14, Lcog3*t12])
+    return np.array((t14 - L_1*(s2*(m_2*t3 + Lcog2*m_2*t7 + c3*(m_3*c3*t8 + t1*(t10*t10 + qd3*qd3)) + s3*t12) - c2*(t6 + t13)), t14, Lcog3*t12,))
 
 
 def inverse_dynamics(q, qd, qdd, p, g):
@@ -274,7 +276,7 @@ def inverse_dynamics(q, qd, qdd, p, g):
     t16 = m_3*(c3*gz + s3*t15) + t2*(qdd3 + t6*t7)
     t17 = m_3*(t12 + L_2*t13) - t2*(t8 + t8 - c3*t13)
     t18 = Lcog2*t14 + c3*Lcog3*t17 + L_2*t17
-    return np.array([Lcog1*(m_1*t3 + Lcog1*m_1*qdd1) + t18 - L_1*(s2*(t1*t5 - m_2*t11 + c3*(t2*(t7*t7 + qd3*qd3) - m_3*(s3*gz - c3*t15)) + s3*t16) - c2*(t14 + t17)), t18, Lcog3*t16])
+    return np.array((Lcog1*(m_1*t3 + Lcog1*m_1*qdd1) + t18 - L_1*(s2*(t1*t5 - m_2*t11 + c3*(t2*(t7*t7 + qd3*qd3) - m_3*(s3*gz - c3*t15)) + s3*t16) - c2*(t14 + t17)), t18, Lcog3*t16,))
 
 
 def forward_dynamics(q, qd, tau, p, g):
@@ -332,7 +334,7 @@ def forward_dynamics(q, qd, tau, p, g):
     t32 = t27*(tau2 - t22 - t24*t31)
     t33 = t30*t30*(tau3 - Lcog3*t20 + t25*t31 - t28*t32)
     t34 = t27*(t32 - t28*t33)
-    return np.array([t23*(t31 - (t24*t34 - t25*t33)), t34, t33])
+    return np.array((t23*(t31 - (t24*t34 - t25*t33)), t34, t33,))
 
 
 def B(q, p):
@@ -353,7 +355,7 @@ def B(q, p):
     t6 = t1*(L_1*(t3 - t5) - (t4 + L_1*(t3 + t5)))
     t7 = t1*t4
     t8 = -t7
-    return np.array([[-(2.0*L_1*s2*(c3*t1 + Lcog2*m_2 + L_2*m_3)), t6, t6], [0.0, t8, t8], [t7, 0.0, 0.0]])
+    return np.array((-(2.0*L_1*s2*(c3*t1 + Lcog2*m_2 + L_2*m_3)), t6, t6, 0.0, t8, t8, t7, 0.0, 0.0,)).reshape(3, 3)
 
 
 def C(q, p):
@@ -371,7 +373,7 @@ def C(q, p):
     t3 = L_1*s2*(c3*t1 + Lcog2*m_2 + L_2*m_3)
     t4 = Lcog3*L_1*m_3
     t5 = 0.5*t1*(Lcog3*(t2 + t2) + s3*2.0*L_2)
-    return np.array([[0.0, -t3, -(t4*s2*c3)], [t3, 0.0, 0.0], [t5 + t4*c2*s3, t5, 0.0]])
+    return np.array((0.0, -t3, -(t4*s2*c3), t3, 0.0, 0.0, t5 + t4*c2*s3, t5, 0.0,)).reshape(3, 3)
 
 
 def coriolis_matrix(q, qd, p):
@@ -401,7 +403,7 @@ def coriolis_matrix(q, qd, p):
     t14 = 0.5*qd3*t12
     t15 = qd2*t12
     t16 = qd1*t12
-    return np.array([[-(0.5*(qd2*t10 - t13)), -(qd2*t4 - 0.5*(t13 - qd1*t10)), -(qd3*t5*t6 - 0.5*(qd1*t11 + qd2*t11))], [qd1*t4 - t14, -t14, -(0.5*(t15 + t16))], [qd1*(t8 + t5*t9) + 0.5*t15, qd2*t8 + 0.5*t16, 0.0]])
+    return np.array((-(0.5*(qd2*t10 - t13)), -(qd2*t4 - 0.5*(t13 - qd1*t10)), -(qd3*t5*t6 - 0.5*(qd1*t11 + qd2*t11)), qd1*t4 - t14, -t14, -(0.5*(t15 + t16)), qd1*(t8 + t5*t9) + 0.5*t15, qd2*t8 + 0.5*t16, 0.0,)).reshape(3, 3)
 
 
 def kinetic_energy(q, qd, p):
@@ -482,7 +484,7 @@ def regressor(q, qd, qdd, k, g):
     t20 = s3*qd3*t5
     t21 = -(t20 + c3*t9)
     t22 = t20 - c3*t6
-    return np.array([[0.0, t1, 0.0, qdd1, L_1*(s2*t13 + c2*t14), t14 - L_1*(s2*t3 - c2*t8), 0.0, t8, t18 + L_1*(s2*(c3*(s3*gz + c3*t15) - s3*t17) + c2*t16), t19 - L_1*(s2*(c3*(t5*t5 + qd3*qd3) + s3*(qdd3 + t7)) + c2*t10), t21, t22], [0.0, 0.0, 0.0, 0.0, 0.0, t14, 0.0, t8, t18, t19, t21, t22], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t17, t7, qdd3]])
+    return np.array((0.0, t1, 0.0, qdd1, L_1*(s2*t13 + c2*t14), t14 - L_1*(s2*t3 - c2*t8), 0.0, t8, t18 + L_1*(s2*(c3*(s3*gz + c3*t15) - s3*t17) + c2*t16), t19 - L_1*(s2*(c3*(t5*t5 + qd3*qd3) + s3*(qdd3 + t7)) + c2*t10), t21, t22, 0.0, 0.0, 0.0, 0.0, 0.0, t14, 0.0, t8, t18, t19, t21, t22, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t17, t7, qdd3,)).reshape(3, 12)
 
 
 def standard_parameters(p):
@@ -496,7 +498,7 @@ def standard_parameters(p):
     t4 = Lcog1*t1
     t5 = Lcog2*t2
     t6 = Lcog3*t3
-    return np.array([m_1, t1, t4, t4, m_2, t2, t5, t5, m_3, t3, t6, t6])
+    return np.array((m_1, t1, t4, t4, m_2, t2, t5, t5, m_3, t3, t6, t6,))
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -531,7 +533,7 @@ def base_regressor(q, qd, qdd, k, g):
     t15 = s3*qd3*t5
     t16 = -(t15 + c3*t9)
     t17 = t15 - c3*t6
-    return np.array([[t1, qdd1, t13 - L_1*(s2*t3 - c2*t8), t8, t14 - L_1*(s2*(c3*(t5*t5 + qd3*qd3) + s3*(qdd3 + t7)) + c2*t10), t16, t17], [0.0, 0.0, t13, t8, t14, t16, t17], [0.0, 0.0, 0.0, 0.0, c3*gz - s3*(c2*t11 + s2*t12 - t3*L_2), t7, qdd3]])
+    return np.array((t1, qdd1, t13 - L_1*(s2*t3 - c2*t8), t8, t14 - L_1*(s2*(c3*(t5*t5 + qd3*qd3) + s3*(qdd3 + t7)) + c2*t10), t16, t17, 0.0, 0.0, t13, t8, t14, t16, t17, 0.0, 0.0, 0.0, 0.0, c3*gz - s3*(c2*t11 + s2*t12 - t3*L_2), t7, qdd3,)).reshape(3, 7)
 
 
 def base_parameters(p):
@@ -544,7 +546,7 @@ def base_parameters(p):
     t3 = Lcog3*m_3
     t4 = Lcog3*t3
     t5 = L_1*L_1
-    return np.array([L_1*m_3 + t1 + L_1*m_2, m_3*t5 + Lcog1*t1 + m_2*t5, t2 + L_2*m_3, Lcog2*t2 + m_3*L_2*L_2, t3, t4, t4])
+    return np.array((L_1*m_3 + t1 + L_1*m_2, m_3*t5 + Lcog1*t1 + m_2*t5, t2 + L_2*m_3, Lcog2*t2 + m_3*L_2*L_2, t3, t4, t4,))
 
 
 def floor_base_regressor(q, qd, qdd, k, g):
@@ -578,7 +580,7 @@ def floor_base_regressor(q, qd, qdd, k, g):
     t14 = s3*qd3*t4
     t15 = -(t14 + c3*t8)
     t16 = t14 - c3*t5
-    return np.array([[qdd1, t12 - L_1*(s2*t2 - c2*t7), t7, t13 - L_1*(s2*(c3*(t4*t4 + qd3*qd3) + s3*(qdd3 + t6)) + c2*t9), t15, t16], [0.0, t12, t7, t13, t15, t16], [0.0, 0.0, 0.0, c3*gz - s3*(c2*t10 + s2*t11 - t2*L_2), t6, qdd3]])
+    return np.array((qdd1, t12 - L_1*(s2*t2 - c2*t7), t7, t13 - L_1*(s2*(c3*(t4*t4 + qd3*qd3) + s3*(qdd3 + t6)) + c2*t9), t15, t16, 0.0, t12, t7, t13, t15, t16, 0.0, 0.0, 0.0, c3*gz - s3*(c2*t10 + s2*t11 - t2*L_2), t6, qdd3,)).reshape(3, 6)
 
 
 def floor_base_parameters(p):
@@ -590,7 +592,7 @@ def floor_base_parameters(p):
     t2 = Lcog3*m_3
     t3 = Lcog3*t2
     t4 = L_1*L_1
-    return np.array([m_3*t4 + Lcog1*Lcog1*m_1 + m_2*t4, t1 + L_2*m_3, Lcog2*t1 + m_3*L_2*L_2, t2, t3, t3])
+    return np.array((m_3*t4 + Lcog1*Lcog1*m_1 + m_2*t4, t1 + L_2*m_3, Lcog2*t1 + m_3*L_2*L_2, t2, t3, t3,))
 
 
 def mass_matrix_many(q, p):

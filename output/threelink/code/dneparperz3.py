@@ -117,6 +117,8 @@ def _parameters(p, names=None, label="p", harmless=ZEROED):
     motion; k may be given all of p); a name fixed by the spec's values (VALUES), unknown, or ZEROED where
     it would count (pi and V read those as 0) is an error, not a value silently unused."""
     names = PARAMETERS if names is None else names
+    if type(p) in (list, tuple) or (type(p) is np.ndarray and p.dtype.names is None):  # the common case first
+        return _vector(p, len(names), label)
     if type(p) is np.void or (type(p) is np.ndarray and p.dtype.names):
         p = {name: p[name] for name in p.dtype.names}
     if type(p) is not np.ndarray and hasattr(p, "keys"):  # a dict, any Mapping, a pandas Series
@@ -187,7 +189,7 @@ def mass_matrix(q, p):
     t8 = c2*(t1 + t5) - s2*s3*t2
     t9 = t7 + L_1*t8
     t10 = t6 + L_1*c2*t4
-    return np.array([[Lcog1*Lcog1*m_1 + t7 + L_1*(t8 + t8 + L_1*(m_2 + m_3)), t9, t10], [t9, t7, t6], [t10, t6, t3]])
+    return np.array((Lcog1*Lcog1*m_1 + t7 + L_1*(t8 + t8 + L_1*(m_2 + m_3)), t9, t10, t9, t7, t6, t10, t6, t3,)).reshape(3, 3)
 
 
 def gravity(q, p, g):
@@ -212,7 +214,7 @@ def gravity(q, p, g):
     t7 = m_3*t3
     t8 = s3*m_3*(c3*gz - s3*t4) - c3*t6
     t9 = Lcog2*t5 - (s3*Lcog3*t7 + L_2*t8)
-    return np.array([Lcog1*m_1*t2 + t9 + L_1*(s2*(m_2*t3 + t7) + c2*(t5 - t8)), t9, Lcog3*t6])
+    return np.array((Lcog1*m_1*t2 + t9 + L_1*(s2*(m_2*t3 + t7) + c2*(t5 - t8)), t9, Lcog3*t6,))
 
 
 def velocity_terms(q, qd, p):
@@ -240,7 +242,7 @@ def velocity_terms(q, qd, p):
     t12 = m_3*(t3 + L_2*t7) + t1*(t10 + t10)
     t13 = s3*(m_3*s3*t4 - t1*(t9*t9 + qd3*qd3)) + c3*t11
     t14 = Lcog2*t6 + s3*Lcog3*t12 + L_2*t13
-    return np.array([t14 - L_1*(s2*(m_2*t3 + Lcog2*m_2*t7 + t12) - c2*(t6 + t13)), t14, Lcog3*t11])
+    return np.array((t14 - L_1*(s2*(m_2*t3 + Lcog2*m_2*t7 + t12) - c2*(t6 + t13)), t14, Lcog3*t11,))
 
 
 def inverse_dynamics(q, qd, qdd, p, g):
@@ -277,7 +279,7 @@ def inverse_dynamics(q, qd, qdd, p, g):
     t17 = m_3*(L_2*t5 - t11) + t2*(t8 + t8 + s3*t13)
     t18 = s3*(t2*(t7*t7 + qd3*qd3) + m_3*(c3*gz - s3*t15)) - c3*t16
     t19 = Lcog2*t14 + s3*Lcog3*t17 - L_2*t18
-    return np.array([Lcog1*(m_1*t3 + Lcog1*m_1*qdd1) + t19 - L_1*(s2*(t1*t5 - m_2*t11 + t17) - c2*(t14 - t18)), t19, Lcog3*t16])
+    return np.array((Lcog1*(m_1*t3 + Lcog1*m_1*qdd1) + t19 - L_1*(s2*(t1*t5 - m_2*t11 + t17) - c2*(t14 - t18)), t19, Lcog3*t16,))
 
 
 def forward_dynamics(q, qd, tau, p, g):
@@ -336,7 +338,7 @@ def forward_dynamics(q, qd, tau, p, g):
     t33 = t28*(tau2 - t23 - t25*t32)
     t34 = t31*t31*(tau3 + Lcog3*t20 - (t26*t32 + t29*t33))
     t35 = t28*(t33 - t29*t34)
-    return np.array([t24*(t32 - (t25*t35 + t26*t34)), t35, t34])
+    return np.array((t24*(t32 - (t25*t35 + t26*t34)), t35, t34,))
 
 
 def B(q, p):
@@ -353,7 +355,7 @@ def B(q, p):
     t2 = 2.0*Lcog3*L_1*m_3
     t3 = Lcog3*Lcog3*m_3*(t1 + t1)
     t4 = t3 - s2*c3*t2
-    return np.array([[-(s2*2.0*L_1*(Lcog2*m_2 + L_2*m_3) + c2*s3*t2), t4, t4], [0.0, t3, t3], [-t3, 0.0, 0.0]])
+    return np.array((-(s2*2.0*L_1*(Lcog2*m_2 + L_2*m_3) + c2*s3*t2), t4, t4, 0.0, t3, t3, -t3, 0.0, 0.0,)).reshape(3, 3)
 
 
 def C(q, p):
@@ -372,7 +374,7 @@ def C(q, p):
     t4 = Lcog3*L_1*m_3
     t5 = s2*L_1*(Lcog2*m_2 + t3) + t4*c2*s3
     t6 = (t2 + t2)*0.5*Lcog3*t1
-    return np.array([[0.0, -t5, -(t1*s3*(L_2 + L_1*c2))], [t5, 0.0, -(s3*Lcog3*t3)], [-(t6 - t4*s2*c3), -t6, 0.0]])
+    return np.array((0.0, -t5, -(t1*s3*(L_2 + L_1*c2)), t5, 0.0, -(s3*Lcog3*t3), -(t6 - t4*s2*c3), -t6, 0.0,)).reshape(3, 3)
 
 
 def coriolis_matrix(q, qd, p):
@@ -405,7 +407,7 @@ def coriolis_matrix(q, qd, p):
     t16 = 0.5*qd3*t13
     t17 = qd2*t13
     t18 = qd1*t13
-    return np.array([[-(0.5*(qd2*t12 - t15)), -(qd2*t8 - 0.5*(t15 - qd1*t12)), -(qd3*t1*s3*(L_2 + L_1*c2) - 0.5*(qd1*t14 + qd2*t14))], [qd1*t8 + t16, t16, -(qd3*s3*Lcog3*t4 - 0.5*(t17 + t18))], [-(qd1*(t9 - t6*t10) + 0.5*t17), -(qd2*t9 + 0.5*t18), 0.0]])
+    return np.array((-(0.5*(qd2*t12 - t15)), -(qd2*t8 - 0.5*(t15 - qd1*t12)), -(qd3*t1*s3*(L_2 + L_1*c2) - 0.5*(qd1*t14 + qd2*t14)), qd1*t8 + t16, t16, -(qd3*s3*Lcog3*t4 - 0.5*(t17 + t18)), -(qd1*(t9 - t6*t10) + 0.5*t17), -(qd2*t9 + 0.5*t18), 0.0,)).reshape(3, 3)
 
 
 def kinetic_energy(q, qd, p):
@@ -490,7 +492,7 @@ def regressor(q, qd, qdd, k, g):
     t21 = c3*qd3*t5
     t22 = t21 + s3*t9
     t23 = -(t21 - s3*t6)
-    return np.array([[0.0, t1, 0.0, qdd1, L_1*(s2*t12 + c2*t13), t13 - L_1*(s2*t3 - c2*t8), 0.0, t8, -(t18 - L_1*(s2*t14 - c2*t17)), -(t20 + L_1*(s2*(t6 + t9) + c2*t19)), t22, t23], [0.0, 0.0, 0.0, 0.0, 0.0, t13, 0.0, t8, -t18, -t20, t22, t23], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t16, -t7, qdd3]])
+    return np.array((0.0, t1, 0.0, qdd1, L_1*(s2*t12 + c2*t13), t13 - L_1*(s2*t3 - c2*t8), 0.0, t8, -(t18 - L_1*(s2*t14 - c2*t17)), -(t20 + L_1*(s2*(t6 + t9) + c2*t19)), t22, t23, 0.0, 0.0, 0.0, 0.0, 0.0, t13, 0.0, t8, -t18, -t20, t22, t23, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t16, -t7, qdd3,)).reshape(3, 12)
 
 
 def standard_parameters(p):
@@ -504,7 +506,7 @@ def standard_parameters(p):
     t4 = Lcog1*t1
     t5 = Lcog2*t2
     t6 = Lcog3*t3
-    return np.array([m_1, t1, t4, t4, m_2, t2, t5, t5, m_3, t3, t6, t6])
+    return np.array((m_1, t1, t4, t4, m_2, t2, t5, t5, m_3, t3, t6, t6,))
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -539,7 +541,7 @@ def base_regressor(q, qd, qdd, k, g):
     t15 = c3*qd3*t5
     t16 = t15 + s3*t9
     t17 = -(t15 - s3*t6)
-    return np.array([[t1, qdd1, t12 - L_1*(s2*t3 - c2*t8), t8, -(t14 + L_1*(s2*(t6 + t9) + c2*t13)), t16, t17], [0.0, 0.0, t12, t8, -t14, t16, t17], [0.0, 0.0, 0.0, 0.0, s3*gz + c3*(t12 + t8*L_2), -t7, qdd3]])
+    return np.array((t1, qdd1, t12 - L_1*(s2*t3 - c2*t8), t8, -(t14 + L_1*(s2*(t6 + t9) + c2*t13)), t16, t17, 0.0, 0.0, t12, t8, -t14, t16, t17, 0.0, 0.0, 0.0, 0.0, s3*gz + c3*(t12 + t8*L_2), -t7, qdd3,)).reshape(3, 7)
 
 
 def base_parameters(p):
@@ -552,7 +554,7 @@ def base_parameters(p):
     t3 = Lcog3*m_3
     t4 = Lcog3*t3
     t5 = L_1*L_1
-    return np.array([L_1*m_3 + t1 + L_1*m_2, m_3*t5 + Lcog1*t1 + m_2*t5, t2 + L_2*m_3, Lcog2*t2 + m_3*L_2*L_2, t3, t4, t4])
+    return np.array((L_1*m_3 + t1 + L_1*m_2, m_3*t5 + Lcog1*t1 + m_2*t5, t2 + L_2*m_3, Lcog2*t2 + m_3*L_2*L_2, t3, t4, t4,))
 
 
 def floor_base_regressor(q, qd, qdd, k, g):
@@ -586,7 +588,7 @@ def floor_base_regressor(q, qd, qdd, k, g):
     t14 = c3*qd3*t4
     t15 = t14 + s3*t8
     t16 = -(t14 - s3*t5)
-    return np.array([[qdd1, t11 - L_1*(s2*t2 - c2*t7), t7, -(t13 + L_1*(s2*(t5 + t8) + c2*t12)), t15, t16], [0.0, t11, t7, -t13, t15, t16], [0.0, 0.0, 0.0, s3*gz + c3*(t11 + t7*L_2), -t6, qdd3]])
+    return np.array((qdd1, t11 - L_1*(s2*t2 - c2*t7), t7, -(t13 + L_1*(s2*(t5 + t8) + c2*t12)), t15, t16, 0.0, t11, t7, -t13, t15, t16, 0.0, 0.0, 0.0, s3*gz + c3*(t11 + t7*L_2), -t6, qdd3,)).reshape(3, 6)
 
 
 def floor_base_parameters(p):
@@ -598,7 +600,7 @@ def floor_base_parameters(p):
     t2 = Lcog3*m_3
     t3 = Lcog3*t2
     t4 = L_1*L_1
-    return np.array([m_3*t4 + Lcog1*Lcog1*m_1 + m_2*t4, t1 + L_2*m_3, Lcog2*t1 + m_3*L_2*L_2, t2, t3, t3])
+    return np.array((m_3*t4 + Lcog1*Lcog1*m_1 + m_2*t4, t1 + L_2*m_3, Lcog2*t1 + m_3*L_2*L_2, t2, t3, t3,))
 
 
 def mass_matrix_many(q, p):

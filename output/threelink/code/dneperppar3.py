@@ -117,6 +117,8 @@ def _parameters(p, names=None, label="p", harmless=ZEROED):
     motion; k may be given all of p); a name fixed by the spec's values (VALUES), unknown, or ZEROED where
     it would count (pi and V read those as 0) is an error, not a value silently unused."""
     names = PARAMETERS if names is None else names
+    if type(p) in (list, tuple) or (type(p) is np.ndarray and p.dtype.names is None):  # the common case first
+        return _vector(p, len(names), label)
     if type(p) is np.void or (type(p) is np.ndarray and p.dtype.names):
         p = {name: p[name] for name in p.dtype.names}
     if type(p) is not np.ndarray and hasattr(p, "keys"):  # a dict, any Mapping, a pandas Series
@@ -190,7 +192,7 @@ def mass_matrix(q, p):
     t11 = c2*(t1 + t5 + t8) - s2*t6
     t12 = c2*s2
     t13 = t4 + L_2*t5
-    return np.array([[Lcog1*Lcog1*m_1 + t10 + s2*s2*(t7 - t10) - (t4*c3*s3 + L_2*t6)*(t12 + t12) + L_1*(t11 + t11 + L_1*(m_2 + m_3)), 0.0, 0.0], [0.0, t3 + t4 + t9, t13], [0.0, t13, t4]])
+    return np.array((Lcog1*Lcog1*m_1 + t10 + s2*s2*(t7 - t10) - (t4*c3*s3 + L_2*t6)*(t12 + t12) + L_1*(t11 + t11 + L_1*(m_2 + m_3)), 0.0, 0.0, 0.0, t3 + t4 + t9, t13, 0.0, t13, t4,)).reshape(3, 3)
 
 
 def gravity(q, p, g):
@@ -213,7 +215,7 @@ def gravity(q, p, g):
     t4 = t1*(c2*c3 - s2*s3)
     t5 = t4 + t3 + L_1*m_3 + Lcog1*m_1 + L_1*m_2
     t6 = s2*t2 + t1*s23
-    return np.array([-(gx*s1*t5 - gy*c1*t5), gz*(t3 + t4) - (gx*c1*t6 + gy*s1*t6), gz*t4 - (gx*t1*c1*s23 + gy*t1*s1*s23)])
+    return np.array((-(gx*s1*t5 - gy*c1*t5), gz*(t3 + t4) - (gx*c1*t6 + gy*s1*t6), gz*t4 - (gx*t1*c1*s23 + gy*t1*s1*s23),))
 
 
 def velocity_terms(q, qd, p):
@@ -246,7 +248,7 @@ def velocity_terms(q, qd, p):
     t17 = m_3*L_2*t9 + t2*(c3*t7 + s3*qd2*t6 + qd3*t13 + t13*t15)
     t18 = Lcog3*t17
     t19 = Lcog3*t16
-    return np.array([s2*s3*t18 - c2*(Lcog2*t10 + c3*t18 + L_2*t17) - L_1*(t10 + t17), Lcog2*(m_2*t4 + t1*t8) + t19 - L_2*(s3*(m_3*(c3*t11 - s3*t12) + t2*(t14*t14 + t15*t15)) - c3*t16), t19])
+    return np.array((s2*s3*t18 - c2*(Lcog2*t10 + c3*t18 + L_2*t17) - L_1*(t10 + t17), Lcog2*(m_2*t4 + t1*t8) + t19 - L_2*(s3*(m_3*(c3*t11 - s3*t12) + t2*(t14*t14 + t15*t15)) - c3*t16), t19,))
 
 
 def inverse_dynamics(q, qd, qdd, p, g):
@@ -286,7 +288,7 @@ def inverse_dynamics(q, qd, qdd, p, g):
     t20 = m_3*(t11 - L_2*t15) - t2*(t7*t9 + qd3*t7 + c3*t13 + s3*(qd2*t5 + s2*qdd1))
     t21 = Lcog3*t20
     t22 = Lcog3*t19
-    return np.array([Lcog1*(m_1*t3 + Lcog1*m_1*qdd1) - (s2*s3*t21 - c2*(Lcog2*t16 + c3*t21 + L_2*t20) - L_1*(t16 + t20)), Lcog2*(m_2*t12 + t1*t14) + t22 - L_2*(s3*(t2*(t8*t8 + t9*t9) + m_3*(c3*t17 - s3*t18)) - c3*t19), t22])
+    return np.array((Lcog1*(m_1*t3 + Lcog1*m_1*qdd1) - (s2*s3*t21 - c2*(Lcog2*t16 + c3*t21 + L_2*t20) - L_1*(t16 + t20)), Lcog2*(m_2*t12 + t1*t14) + t22 - L_2*(s3*(t2*(t8*t8 + t9*t9) + m_3*(c3*t17 - s3*t18)) - c3*t19), t22,))
 
 
 def forward_dynamics(q, qd, tau, p, g):
@@ -349,7 +351,7 @@ def forward_dynamics(q, qd, tau, p, g):
     t37 = 1.0/sqrt(t36)
     t38 = (tau2 - (Lcog2*(t1*t19 + m_2*t25) + t32 - L_2*(s3*(t2*(t22*t22 + t23*t23) + m_3*(c3*t26 - s3*t28)) - c3*t29)))*t34
     t39 = t37*t37*(tau3 - t32 - t35*t38)
-    return np.array([t33*(tau1 - (Lcog1*m_1*t15 + s2*s3*t31 + c2*(Lcog2*t27 - (c3*t31 + L_2*t30)) + L_1*(t27 - t30)))*t33, t34*(t38 - t35*t39), t39])
+    return np.array((t33*(tau1 - (Lcog1*m_1*t15 + s2*s3*t31 + c2*(Lcog2*t27 - (c3*t31 + L_2*t30)) + L_1*(t27 - t30)))*t33, t34*(t38 - t35*t39), t39,))
 
 
 def B(q, p):
@@ -372,7 +374,7 @@ def B(q, p):
     s2x22x3 = c3*s2x23 - s3*(c3*t5 + s3*s2x2)
     s23 = s2*c3 + c2*s3
     t6 = 2.0*Lcog3*t3
-    return np.array([[-(s2x23*t6 + s23*2.0*Lcog3*L_1*m_3 + s2*2.0*L_1*(t1 + t3) + s2x2*(Lcog2*t1 + m_3*L_2*L_2) + Lcog3*t2*s2x22x3), -(t2*(s23*2.0*L_1 + Lcog3*s2x22x3 + L_2*s3 + L_2*s2x23)), 0.0], [0.0, 0.0, -(s3*t6)], [0.0, 0.0, 0.0]])
+    return np.array((-(s2x23*t6 + s23*2.0*Lcog3*L_1*m_3 + s2*2.0*L_1*(t1 + t3) + s2x2*(Lcog2*t1 + m_3*L_2*L_2) + Lcog3*t2*s2x22x3), -(t2*(s23*2.0*L_1 + Lcog3*s2x22x3 + L_2*s3 + L_2*s2x23)), 0.0, 0.0, 0.0, -(s3*t6), 0.0, 0.0, 0.0,)).reshape(3, 3)
 
 
 def C(q, p):
@@ -396,7 +398,7 @@ def C(q, p):
     s23 = s2*c3 + c2*s3
     t6 = Lcog3*t3
     t7 = s3*t6
-    return np.array([[0.0, 0.0, 0.0], [s2x23*t6 + s23*Lcog3*L_1*m_3 + s2x22x3*0.5*Lcog3*t2 + s2x2*0.5*(Lcog2*t1 + m_3*L_2*L_2) + s2*L_1*(t1 + t3), 0.0, -t7], [(s23*2.0*L_1 + Lcog3*s2x22x3 + L_2*s3 + L_2*s2x23)*0.5*t2, t7, 0.0]])
+    return np.array((0.0, 0.0, 0.0, s2x23*t6 + s23*Lcog3*L_1*m_3 + s2x22x3*0.5*Lcog3*t2 + s2x2*0.5*(Lcog2*t1 + m_3*L_2*L_2) + s2*L_1*(t1 + t3), 0.0, -t7, (s23*2.0*L_1 + Lcog3*s2x22x3 + L_2*s3 + L_2*s2x23)*0.5*t2, t7, 0.0,)).reshape(3, 3)
 
 
 def coriolis_matrix(q, qd, p):
@@ -430,7 +432,7 @@ def coriolis_matrix(q, qd, p):
     t14 = s2x23*t13 + s23*2.0*t9 + s2*2.0*t8 + s2x2*t6 + t3*s2x22x3
     t15 = t2*t12
     t16 = s3*t13
-    return np.array([[-(0.5*(qd2*t14 + qd3*t15)), -(0.5*qd1*t14), -(0.5*qd1*t15)], [qd1*(s2x23*t10 + s23*t9 + s2x22x3*0.5*t3 + s2x2*0.5*t6 + s2*t8), -(0.5*qd3*t16), -(qd3*t11 + 0.5*qd2*t16)], [qd1*t12*0.5*t2, qd2*t11, 0.0]])
+    return np.array((-(0.5*(qd2*t14 + qd3*t15)), -(0.5*qd1*t14), -(0.5*qd1*t15), qd1*(s2x23*t10 + s23*t9 + s2x22x3*0.5*t3 + s2x2*0.5*t6 + s2*t8), -(0.5*qd3*t16), -(qd3*t11 + 0.5*qd2*t16), qd1*t12*0.5*t2, qd2*t11, 0.0,)).reshape(3, 3)
 
 
 def kinetic_energy(q, qd, p):
@@ -521,7 +523,7 @@ def regressor(q, qd, qdd, k, g):
     t25 = s2*t4
     t26 = c3*t12
     t27 = s3*t12
-    return np.array([[0.0, t1, 0.0, qdd1, L_1*t19, c2*t19 - t14*L_1, -(t25 + c2*t13), t25 - c2*t5, c2*L_2*t23 + L_1*t23, -(s2*s3*t23 - c2*(c3*t23 - t17*L_2) + t17*L_1), -(s2*(t26 - s3*t15) + c2*(t27 + c3*t15)), s2*(t26 + s3*t11) + c2*(t27 - c3*t11)], [0.0, 0.0, 0.0, 0.0, 0.0, t20, t6, qdd2, L_2*(s3*(c3*t21 + s3*t22) + c3*t24), t24 - L_2*(s3*(t8*t8 + t9*t9) - c3*(t10 + t16)), t10, t16], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t24, t10, t16]])
+    return np.array((0.0, t1, 0.0, qdd1, L_1*t19, c2*t19 - t14*L_1, -(t25 + c2*t13), t25 - c2*t5, c2*L_2*t23 + L_1*t23, -(s2*s3*t23 - c2*(c3*t23 - t17*L_2) + t17*L_1), -(s2*(t26 - s3*t15) + c2*(t27 + c3*t15)), s2*(t26 + s3*t11) + c2*(t27 - c3*t11), 0.0, 0.0, 0.0, 0.0, 0.0, t20, t6, qdd2, L_2*(s3*(c3*t21 + s3*t22) + c3*t24), t24 - L_2*(s3*(t8*t8 + t9*t9) - c3*(t10 + t16)), t10, t16, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t24, t10, t16,)).reshape(3, 12)
 
 
 def standard_parameters(p):
@@ -535,7 +537,7 @@ def standard_parameters(p):
     t4 = Lcog1*t1
     t5 = Lcog2*t2
     t6 = Lcog3*t3
-    return np.array([m_1, t1, t4, t4, m_2, t2, t5, t5, m_3, t3, t6, t6])
+    return np.array((m_1, t1, t4, t4, m_2, t2, t5, t5, m_3, t3, t6, t6,))
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -578,7 +580,7 @@ def base_regressor(q, qd, qdd, k, g):
     t23 = s2*t4
     t24 = c3*t12
     t25 = s3*t12
-    return np.array([[t1, qdd1, c2*t19 - t14*L_1, -(t23 + c2*t13), t23 - c2*t5, -(s2*s3*t21 - c2*(c3*t21 - t17*L_2) + t17*L_1), -(s2*(t24 - s3*t15) + c2*(t25 + c3*t15)), s2*(t24 + s3*t11) + c2*(t25 - c3*t11)], [0.0, 0.0, t20, t6, qdd2, t22 - L_2*(s3*(t8*t8 + t9*t9) - c3*(t10 + t16)), t10, t16], [0.0, 0.0, 0.0, 0.0, 0.0, t22, t10, t16]])
+    return np.array((t1, qdd1, c2*t19 - t14*L_1, -(t23 + c2*t13), t23 - c2*t5, -(s2*s3*t21 - c2*(c3*t21 - t17*L_2) + t17*L_1), -(s2*(t24 - s3*t15) + c2*(t25 + c3*t15)), s2*(t24 + s3*t11) + c2*(t25 - c3*t11), 0.0, 0.0, t20, t6, qdd2, t22 - L_2*(s3*(t8*t8 + t9*t9) - c3*(t10 + t16)), t10, t16, 0.0, 0.0, 0.0, 0.0, 0.0, t22, t10, t16,)).reshape(3, 8)
 
 
 def base_parameters(p):
@@ -592,7 +594,7 @@ def base_parameters(p):
     t4 = Lcog3*t3
     t5 = L_1*L_1
     t6 = Lcog2*t2 + m_3*L_2*L_2
-    return np.array([L_1*m_3 + t1 + L_1*m_2, m_3*t5 + Lcog1*t1 + m_2*t5, t2 + L_2*m_3, t6, t6, t3, t4, t4])
+    return np.array((L_1*m_3 + t1 + L_1*m_2, m_3*t5 + Lcog1*t1 + m_2*t5, t2 + L_2*m_3, t6, t6, t3, t4, t4,))
 
 
 def floor_base_regressor(q, qd, qdd, k, g):
@@ -634,7 +636,7 @@ def floor_base_regressor(q, qd, qdd, k, g):
     t22 = s2*t3
     t23 = c3*t11
     t24 = s3*t11
-    return np.array([[qdd1, c2*t18 - t13*L_1, -(t22 + c2*t12), t22 - c2*t4, -(s2*s3*t20 - c2*(c3*t20 - t16*L_2) + t16*L_1), -(s2*(t23 - s3*t14) + c2*(t24 + c3*t14)), s2*(t23 + s3*t10) + c2*(t24 - c3*t10)], [0.0, t19, t5, qdd2, t21 - L_2*(s3*(t7*t7 + t8*t8) - c3*(t9 + t15)), t9, t15], [0.0, 0.0, 0.0, 0.0, t21, t9, t15]])
+    return np.array((qdd1, c2*t18 - t13*L_1, -(t22 + c2*t12), t22 - c2*t4, -(s2*s3*t20 - c2*(c3*t20 - t16*L_2) + t16*L_1), -(s2*(t23 - s3*t14) + c2*(t24 + c3*t14)), s2*(t23 + s3*t10) + c2*(t24 - c3*t10), 0.0, t19, t5, qdd2, t21 - L_2*(s3*(t7*t7 + t8*t8) - c3*(t9 + t15)), t9, t15, 0.0, 0.0, 0.0, 0.0, t21, t9, t15,)).reshape(3, 7)
 
 
 def floor_base_parameters(p):
@@ -647,7 +649,7 @@ def floor_base_parameters(p):
     t3 = Lcog3*t2
     t4 = L_1*L_1
     t5 = Lcog2*t1 + m_3*L_2*L_2
-    return np.array([m_3*t4 + Lcog1*Lcog1*m_1 + m_2*t4, t1 + L_2*m_3, t5, t5, t2, t3, t3])
+    return np.array((m_3*t4 + Lcog1*Lcog1*m_1 + m_2*t4, t1 + L_2*m_3, t5, t5, t2, t3, t3,))
 
 
 def mass_matrix_many(q, p):

@@ -120,6 +120,8 @@ def _parameters(p, names=None, label="p", harmless=ZEROED):
     motion; k may be given all of p); a name fixed by the spec's values (VALUES), unknown, or ZEROED where
     it would count (pi and V read those as 0) is an error, not a value silently unused."""
     names = PARAMETERS if names is None else names
+    if type(p) in (list, tuple) or (type(p) is np.ndarray and p.dtype.names is None):  # the common case first
+        return _vector(p, len(names), label)
     if type(p) is np.void or (type(p) is np.ndarray and p.dtype.names):
         p = {name: p[name] for name in p.dtype.names}
     if type(p) is not np.ndarray and hasattr(p, "keys"):  # a dict, any Mapping, a pandas Series
@@ -192,7 +194,7 @@ def mass_matrix(q, p):
     t10 = c2*(t1 + t5 + t7)
     t11 = -(s2*(t4*c3*s3 + L_2*s3*t2))
     t12 = -(c2*(t4 + L_2*t5) + L_1*t5)
-    return np.array([[Lcog1*Lcog1*m_1 + t9 + s2*s2*(t6 - t9) + L_1*(t10 + t10 + L_1*(m_2 + m_3)), t11, t12], [t11, t3 + t4 - t6 + t8, 0.0], [t12, 0.0, t4]])
+    return np.array((Lcog1*Lcog1*m_1 + t9 + s2*s2*(t6 - t9) + L_1*(t10 + t10 + L_1*(m_2 + m_3)), t11, t12, t11, t3 + t4 - t6 + t8, 0.0, t12, 0.0, t4,)).reshape(3, 3)
 
 
 def gravity(q, p, g):
@@ -218,7 +220,7 @@ def gravity(q, p, g):
     t8 = Lcog3*t7
     t9 = Lcog3*t6
     t10 = s3*m_3*(c3*t3 - s3*t2) - c3*t6
-    return np.array([Lcog1*m_1*t2 - (s2*s3*t8 - c2*(Lcog2*t5 + t9 - L_2*t10) - L_1*(t5 - t10)), Lcog2*m_2*t4 + c3*t8 + L_2*t7, -t9])
+    return np.array((Lcog1*m_1*t2 - (s2*s3*t8 - c2*(Lcog2*t5 + t9 - L_2*t10) - L_1*(t5 - t10)), Lcog2*m_2*t4 + c3*t8 + L_2*t7, -t9,))
 
 
 def velocity_terms(q, qd, p):
@@ -252,7 +254,7 @@ def velocity_terms(q, qd, p):
     t18 = Lcog3*t17
     t19 = Lcog3*t16
     t20 = s3*(m_3*(c3*t12 - s3*t11) + t2*(t14*t14 + t15*t15)) - c3*t16
-    return np.array([-(s2*s3*t18 + c2*(Lcog2*t10 + t19 - L_2*t20) + L_1*(t10 - t20)), Lcog2*(m_2*t4 + t1*t8) + c3*t18 + L_2*t17, t19])
+    return np.array((-(s2*s3*t18 + c2*(Lcog2*t10 + t19 - L_2*t20) + L_1*(t10 - t20)), Lcog2*(m_2*t4 + t1*t8) + c3*t18 + L_2*t17, t19,))
 
 
 def inverse_dynamics(q, qd, qdd, p, g):
@@ -293,7 +295,7 @@ def inverse_dynamics(q, qd, qdd, p, g):
     t21 = Lcog3*t20
     t22 = Lcog3*t19
     t23 = s3*(t2*(t8*t8 + t9*t9) + m_3*(c3*t17 + s3*t18)) + c3*t19
-    return np.array([Lcog1*(m_1*t3 + Lcog1*m_1*qdd1) - (s2*s3*t21 - c2*(Lcog2*t16 + t22 + L_2*t23) - L_1*(t16 + t23)), Lcog2*(m_2*t12 + t1*t14) + c3*t21 + L_2*t20, -t22])
+    return np.array((Lcog1*(m_1*t3 + Lcog1*m_1*qdd1) - (s2*s3*t21 - c2*(Lcog2*t16 + t22 + L_2*t23) - L_1*(t16 + t23)), Lcog2*(m_2*t12 + t1*t14) + c3*t21 + L_2*t20, -t22,))
 
 
 def forward_dynamics(q, qd, tau, p, g):
@@ -359,7 +361,7 @@ def forward_dynamics(q, qd, tau, p, g):
     t40 = t35*(tau2 - (Lcog2*(t1*t16 + m_2*t22) - (c3*t28 + L_2*t27)) + t32*t39)
     t41 = t38*t38*(tau3 - t29 + t33*t39 + t36*t40)
     t42 = t35*(t40 + t36*t41)
-    return np.array([t31*(t39 + t32*t42 + t33*t41), t42, t41])
+    return np.array((t31*(t39 + t32*t42 + t33*t41), t42, t41,))
 
 
 def B(q, p):
@@ -400,7 +402,7 @@ def B(q, p):
     t18 = Lcog3*t5
     t19 = 4.0*L_1
     t20 = t2*s2*(c3*t16 + Lcog3 - Lcog3*t14)
-    return np.array([[-(s2x2m3*t18 + s2x23*t18 + s2m3*t17 + s23*t17 + t15*s2x22x3 + t15*s2x2m2x3 + s2x2*0.25*(4.0*m_3*L_2*L_2 + 2.0*t3 + 4.0*Lcog2*t1) + s2*2.0*L_1*(t1 + t5)), -((s2x23*t16 + s3*4.0*L_2 + s23*t19 + Lcog3*s2x22x3 - (s2x3*2.0*Lcog3 + s2x2m3*t16 + Lcog3*s2x2m2x3 + s2m3*t19))*0.25*t2), t3*s2*(1.0 + t14)], [0.0, -t20, -(t2*(Lcog3*s2x3 + s3*t16))], [t20, 0.0, 0.0]])
+    return np.array((-(s2x2m3*t18 + s2x23*t18 + s2m3*t17 + s23*t17 + t15*s2x22x3 + t15*s2x2m2x3 + s2x2*0.25*(4.0*m_3*L_2*L_2 + 2.0*t3 + 4.0*Lcog2*t1) + s2*2.0*L_1*(t1 + t5)), -((s2x23*t16 + s3*4.0*L_2 + s23*t19 + Lcog3*s2x22x3 - (s2x3*2.0*Lcog3 + s2x2m3*t16 + Lcog3*s2x2m2x3 + s2m3*t19))*0.25*t2), t3*s2*(1.0 + t14), 0.0, -t20, -(t2*(Lcog3*s2x3 + s3*t16)), t20, 0.0, 0.0,)).reshape(3, 3)
 
 
 def C(q, p):
@@ -429,7 +431,7 @@ def C(q, p):
     t14 = m_3*L_2*s3 + t1*c3*s3
     t15 = Lcog3*t14
     t16 = s3*(m_3*L_2*c3 + t1*c3*c3) - c3*t14
-    return np.array([[-(s2*s3*t11 + c2*(t12 - L_2*t13) - L_1*t13), -(c2*(t15 - L_2*t16) - L_1*t16), L_1*t2 + c2*L_2*t2], [Lcog2*(m_2*t7 + Lcog2*m_2*t3) + c3*t11 + L_2*t10, 0.0, 0.0], [t12, t15, 0.0]])
+    return np.array((-(s2*s3*t11 + c2*(t12 - L_2*t13) - L_1*t13), -(c2*(t15 - L_2*t16) - L_1*t16), L_1*t2 + c2*L_2*t2, Lcog2*(m_2*t7 + Lcog2*m_2*t3) + c3*t11 + L_2*t10, 0.0, 0.0, t12, t15, 0.0,)).reshape(3, 3)
 
 
 def coriolis_matrix(q, qd, p):
@@ -490,7 +492,7 @@ def coriolis_matrix(q, qd, p):
     t37 = Lcog3*t36
     t38 = s3*(m_3*L_2*c3 + t2*t17) - c3*t36
     t39 = qd1*t27
-    return np.array([[-(qd1*(s2*s3*t33 + c2*(t34 - L_2*t35) - L_1*t35) + 0.5*(qd2*t24 + qd3*t25)), -(qd2*(c2*(t37 - L_2*t38) - L_1*t38) + 0.5*(qd1*t24 - qd3*t26)), qd3*(L_1*t4 + c2*L_2*t4) - 0.5*(qd1*t25 - qd2*t26)], [qd1*(Lcog2*(m_2*t29 + t1*t7) + c3*t33 + L_2*t32) - 0.5*qd3*t27, -(0.5*qd3*t28), -(0.5*(t39 + qd2*t28))], [qd1*t34 + 0.5*qd2*t27, qd2*t37 + 0.5*t39, 0.0]])
+    return np.array((-(qd1*(s2*s3*t33 + c2*(t34 - L_2*t35) - L_1*t35) + 0.5*(qd2*t24 + qd3*t25)), -(qd2*(c2*(t37 - L_2*t38) - L_1*t38) + 0.5*(qd1*t24 - qd3*t26)), qd3*(L_1*t4 + c2*L_2*t4) - 0.5*(qd1*t25 - qd2*t26), qd1*(Lcog2*(m_2*t29 + t1*t7) + c3*t33 + L_2*t32) - 0.5*qd3*t27, -(0.5*qd3*t28), -(0.5*(t39 + qd2*t28)), qd1*t34 + 0.5*qd2*t27, qd2*t37 + 0.5*t39, 0.0,)).reshape(3, 3)
 
 
 def kinetic_energy(q, qd, p):
@@ -580,7 +582,7 @@ def regressor(q, qd, qdd, k, g):
     t26 = s3*(t8*t8 + t9*t9) - c3*(t10 + t16)
     t27 = c3*t12
     t28 = s3*t12
-    return np.array([[0.0, t1, 0.0, qdd1, L_1*t18, c2*t18 - t14*L_1, -(t24 + c2*t13), t24 - c2*t5, -(c2*L_2*t25 + L_1*t25), -(s2*s3*t21 - c2*(t23 + L_2*t26) - L_1*t26), -(s2*(t27 - s3*t15) + c2*t10), s2*(t27 + s3*t11) - c2*t16], [0.0, 0.0, 0.0, 0.0, 0.0, t19, t6, qdd2, L_2*t21, c3*t21 - (t11 + t15)*L_2, -(t28 + c3*t15), t28 - c3*t11], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t23, t10, t16]])
+    return np.array((0.0, t1, 0.0, qdd1, L_1*t18, c2*t18 - t14*L_1, -(t24 + c2*t13), t24 - c2*t5, -(c2*L_2*t25 + L_1*t25), -(s2*s3*t21 - c2*(t23 + L_2*t26) - L_1*t26), -(s2*(t27 - s3*t15) + c2*t10), s2*(t27 + s3*t11) - c2*t16, 0.0, 0.0, 0.0, 0.0, 0.0, t19, t6, qdd2, L_2*t21, c3*t21 - (t11 + t15)*L_2, -(t28 + c3*t15), t28 - c3*t11, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -t23, t10, t16,)).reshape(3, 12)
 
 
 def standard_parameters(p):
@@ -594,7 +596,7 @@ def standard_parameters(p):
     t4 = Lcog1*t1
     t5 = Lcog2*t2
     t6 = Lcog3*t3
-    return np.array([m_1, t1, t4, t4, m_2, t2, t5, t5, m_3, t3, t6, t6])
+    return np.array((m_1, t1, t4, t4, m_2, t2, t5, t5, m_3, t3, t6, t6,))
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -637,7 +639,7 @@ def base_regressor(q, qd, qdd, k, g):
     t23 = s3*(t8*t8 + t9*t9) - c3*(t10 + t16)
     t24 = c3*t12
     t25 = s3*t12
-    return np.array([[t1, qdd1, c2*t18 - t14*L_1, -(t22 + c2*t13), t22 - c2*t5, -(s2*s3*t20 - c2*(t21 + L_2*t23) - L_1*t23), -(s2*(t24 - s3*t15) + c2*t10), s2*(t24 + s3*t11) - c2*t16], [0.0, 0.0, t19, t6, qdd2, c3*t20 - (t11 + t15)*L_2, -(t25 + c3*t15), t25 - c3*t11], [0.0, 0.0, 0.0, 0.0, 0.0, -t21, t10, t16]])
+    return np.array((t1, qdd1, c2*t18 - t14*L_1, -(t22 + c2*t13), t22 - c2*t5, -(s2*s3*t20 - c2*(t21 + L_2*t23) - L_1*t23), -(s2*(t24 - s3*t15) + c2*t10), s2*(t24 + s3*t11) - c2*t16, 0.0, 0.0, t19, t6, qdd2, c3*t20 - (t11 + t15)*L_2, -(t25 + c3*t15), t25 - c3*t11, 0.0, 0.0, 0.0, 0.0, 0.0, -t21, t10, t16,)).reshape(3, 8)
 
 
 def base_parameters(p):
@@ -651,7 +653,7 @@ def base_parameters(p):
     t4 = Lcog3*t3
     t5 = L_1*L_1
     t6 = Lcog2*t2 + m_3*L_2*L_2
-    return np.array([L_1*m_3 + t1 + L_1*m_2, m_3*t5 + Lcog1*t1 + m_2*t5, t2 + L_2*m_3, t6, t6, t3, t4, t4])
+    return np.array((L_1*m_3 + t1 + L_1*m_2, m_3*t5 + Lcog1*t1 + m_2*t5, t2 + L_2*m_3, t6, t6, t3, t4, t4,))
 
 
 def floor_base_regressor(q, qd, qdd, k, g):
@@ -693,7 +695,7 @@ def floor_base_regressor(q, qd, qdd, k, g):
     t22 = s3*(t7*t7 + t8*t8) - c3*(t9 + t15)
     t23 = c3*t11
     t24 = s3*t11
-    return np.array([[qdd1, c2*t17 - t13*L_1, -(t21 + c2*t12), t21 - c2*t4, -(s2*s3*t19 - c2*(t20 + L_2*t22) - L_1*t22), -(s2*(t23 - s3*t14) + c2*t9), s2*(t23 + s3*t10) - c2*t15], [0.0, t18, t5, qdd2, c3*t19 - (t10 + t14)*L_2, -(t24 + c3*t14), t24 - c3*t10], [0.0, 0.0, 0.0, 0.0, -t20, t9, t15]])
+    return np.array((qdd1, c2*t17 - t13*L_1, -(t21 + c2*t12), t21 - c2*t4, -(s2*s3*t19 - c2*(t20 + L_2*t22) - L_1*t22), -(s2*(t23 - s3*t14) + c2*t9), s2*(t23 + s3*t10) - c2*t15, 0.0, t18, t5, qdd2, c3*t19 - (t10 + t14)*L_2, -(t24 + c3*t14), t24 - c3*t10, 0.0, 0.0, 0.0, 0.0, -t20, t9, t15,)).reshape(3, 7)
 
 
 def floor_base_parameters(p):
@@ -706,7 +708,7 @@ def floor_base_parameters(p):
     t3 = Lcog3*t2
     t4 = L_1*L_1
     t5 = Lcog2*t1 + m_3*L_2*L_2
-    return np.array([m_3*t4 + Lcog1*Lcog1*m_1 + m_2*t4, t1 + L_2*m_3, t5, t5, t2, t3, t3])
+    return np.array((m_3*t4 + Lcog1*Lcog1*m_1 + m_2*t4, t1 + L_2*m_3, t5, t5, t2, t3, t3,))
 
 
 def mass_matrix_many(q, p):

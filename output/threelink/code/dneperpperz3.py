@@ -120,6 +120,8 @@ def _parameters(p, names=None, label="p", harmless=ZEROED):
     motion; k may be given all of p); a name fixed by the spec's values (VALUES), unknown, or ZEROED where
     it would count (pi and V read those as 0) is an error, not a value silently unused."""
     names = PARAMETERS if names is None else names
+    if type(p) in (list, tuple) or (type(p) is np.ndarray and p.dtype.names is None):  # the common case first
+        return _vector(p, len(names), label)
     if type(p) is np.void or (type(p) is np.ndarray and p.dtype.names):
         p = {name: p[name] for name in p.dtype.names}
     if type(p) is not np.ndarray and hasattr(p, "keys"):  # a dict, any Mapping, a pandas Series
@@ -195,7 +197,7 @@ def mass_matrix(q, p):
     t13 = c2*s2
     t14 = s2*t10 + c2*t4*c3*s3
     t15 = s2*t4 - c2*t9 - L_1*t5
-    return np.array([[Lcog1*Lcog1*m_1 + t11 + s2*s2*(t4 - t11) - t9*(t13 + t13) + L_1*(t12 + t12 + L_1*(m_2 + m_3)), t14, t15], [t14, t3 + t6 + t8, t10], [t15, t10, t4]])
+    return np.array((Lcog1*Lcog1*m_1 + t11 + s2*s2*(t4 - t11) - t9*(t13 + t13) + L_1*(t12 + t12 + L_1*(m_2 + m_3)), t14, t15, t14, t3 + t6 + t8, t10, t15, t10, t4,)).reshape(3, 3)
 
 
 def gravity(q, p, g):
@@ -220,7 +222,7 @@ def gravity(q, p, g):
     t7 = Lcog3*m_3*(c2*t1 + s2*gz)
     t8 = Lcog3*t6
     t9 = c3*t5 - s3*t6
-    return np.array([Lcog1*m_1*t2 + s2*t8 + c2*(Lcog2*t4 - (c3*t7 - L_2*t9)) + L_1*(t4 + t9), Lcog2*m_2*t3 - (s3*t7 - L_2*(s3*t5 + c3*t6)), t8])
+    return np.array((Lcog1*m_1*t2 + s2*t8 + c2*(Lcog2*t4 - (c3*t7 - L_2*t9)) + L_1*(t4 + t9), Lcog2*m_2*t3 - (s3*t7 - L_2*(s3*t5 + c3*t6)), t8,))
 
 
 def velocity_terms(q, qd, p):
@@ -254,7 +256,7 @@ def velocity_terms(q, qd, p):
     t18 = Lcog3*(m_3*(c2*t3 + L_2*(t6*t6 + qd2*qd2)) - t2*(c3*t7 - qd3*t13 - t13*t15))
     t19 = Lcog3*t17
     t20 = c3*t16 + s3*t17
-    return np.array([s2*t19 - c2*(Lcog2*t10 - (c3*t18 - L_2*t20)) - L_1*(t10 + t20), Lcog2*(m_2*t4 + t1*t8) + s3*t18 - L_2*(s3*t16 - c3*t17), t19])
+    return np.array((s2*t19 - c2*(Lcog2*t10 - (c3*t18 - L_2*t20)) - L_1*(t10 + t20), Lcog2*(m_2*t4 + t1*t8) + s3*t18 - L_2*(s3*t16 - c3*t17), t19,))
 
 
 def inverse_dynamics(q, qd, qdd, p, g):
@@ -295,7 +297,7 @@ def inverse_dynamics(q, qd, qdd, p, g):
     t21 = Lcog3*(m_3*(L_2*(t5*t5 + qd2*qd2) - (s2*gz + c2*t10)) + t2*(t7*t9 + qd3*t7 - (c3*t13 - s3*qdd2)))
     t22 = Lcog3*t20
     t23 = c3*t19 + s3*t20
-    return np.array([Lcog1*(m_1*t3 + Lcog1*m_1*qdd1) + s2*t22 + c2*(Lcog2*t16 + c3*t21 - L_2*t23) + L_1*(t16 - t23), Lcog2*(m_2*t12 + t1*t14) + s3*t21 - L_2*(s3*t19 - c3*t20), t22])
+    return np.array((Lcog1*(m_1*t3 + Lcog1*m_1*qdd1) + s2*t22 + c2*(Lcog2*t16 + c3*t21 - L_2*t23) + L_1*(t16 - t23), Lcog2*(m_2*t12 + t1*t14) + s3*t21 - L_2*(s3*t19 - c3*t20), t22,))
 
 
 def forward_dynamics(q, qd, tau, p, g):
@@ -364,7 +366,7 @@ def forward_dynamics(q, qd, tau, p, g):
     t43 = t38*(tau2 - (Lcog2*(t1*t19 + m_2*t25) - (s3*t31 + L_2*(s3*t29 - c3*t30))) - t35*t42)
     t44 = t41*t41*(tau3 - t32 - (t36*t42 + t39*t43))
     t45 = t38*(t43 - t39*t44)
-    return np.array([t34*(t42 - (t35*t45 + t36*t44)), t45, t44])
+    return np.array((t34*(t42 - (t35*t45 + t36*t44)), t45, t44,))
 
 
 def B(q, p):
@@ -405,7 +407,7 @@ def B(q, p):
     t18 = 2.0*L_2
     t19 = 4.0*L_1
     t20 = t3*c2*(1.0 + t14) + s2*s3*2.0*t16
-    return np.array([[-(s2x23*t16 + s23*t17 - (s2x2m3*t16 + s2m3*t17 - (t15*s2x22x3 + t15*s2x2m2x3 + s2x2*0.25*(4.0*m_3*L_2*L_2 - (2.0*t3 - 4.0*Lcog2*t1)) + s2*2.0*L_1*(t1 + t5)))), -((s2m3*t19 + s23*t19 + s2x3*2.0*Lcog3 + s2x2m3*t18 + s2x23*t18 + Lcog3*s2x22x3 - Lcog3*s2x2m2x3)*0.25*t2), t3*c2*(1.0 - t14)], [0.0, -t20, t3*s2x3], [t20, 0.0, 0.0]])
+    return np.array((-(s2x23*t16 + s23*t17 - (s2x2m3*t16 + s2m3*t17 - (t15*s2x22x3 + t15*s2x2m2x3 + s2x2*0.25*(4.0*m_3*L_2*L_2 - (2.0*t3 - 4.0*Lcog2*t1)) + s2*2.0*L_1*(t1 + t5)))), -((s2m3*t19 + s23*t19 + s2x3*2.0*Lcog3 + s2x2m3*t18 + s2x23*t18 + Lcog3*s2x22x3 - Lcog3*s2x2m2x3)*0.25*t2), t3*c2*(1.0 - t14), 0.0, -t20, t3*s2x3, t20, 0.0, 0.0,)).reshape(3, 3)
 
 
 def C(q, p):
@@ -435,7 +437,7 @@ def C(q, p):
     t15 = t1*c3*s3
     t16 = Lcog3*t15
     t17 = c3*t14 - s3*t15
-    return np.array([[s2*t12 + c2*(c3*t11 + L_2*t13) + L_1*t13, -(s2*t16 - c2*(c3*t6 - L_2*t17) + L_1*t17), -(c2*L_2*t2 + L_1*t2)], [Lcog2*(m_2*t7 + Lcog2*m_2*t3) + s3*t11 + L_2*(s3*t9 + c3*t10), s3*t6 - L_2*(s3*t14 + c3*t15), -(L_2*s3*t1)], [t12, -t16, 0.0]])
+    return np.array((s2*t12 + c2*(c3*t11 + L_2*t13) + L_1*t13, -(s2*t16 - c2*(c3*t6 - L_2*t17) + L_1*t17), -(c2*L_2*t2 + L_1*t2), Lcog2*(m_2*t7 + Lcog2*m_2*t3) + s3*t11 + L_2*(s3*t9 + c3*t10), s3*t6 - L_2*(s3*t14 + c3*t15), -(L_2*s3*t1), t12, -t16, 0.0,)).reshape(3, 3)
 
 
 def coriolis_matrix(q, qd, p):
@@ -498,7 +500,7 @@ def coriolis_matrix(q, qd, p):
     t39 = Lcog3*t38
     t40 = c3*t37 - s3*t38
     t41 = qd1*t28
-    return np.array([[qd1*(s2*t35 + c2*(c3*t34 + L_2*t36) + L_1*t36) - 0.5*(qd2*t25 + qd3*t26), -(qd2*(s2*t39 - c2*(c3*t21 - L_2*t40) + L_1*t40) + 0.5*(qd1*t25 - qd3*t27)), -(qd3*(c2*L_2*t4 + L_1*t4) + 0.5*(qd1*t26 - qd2*t27))], [qd1*(Lcog2*(m_2*t30 + t1*t9) + s3*t34 + L_2*(s3*t32 + c3*t33)) - 0.5*qd3*t28, qd2*(s3*t21 - L_2*(s3*t37 + c3*t38)) + 0.5*qd3*t29, -(qd3*L_2*s3*t2 + 0.5*(t41 - qd2*t29))], [qd1*t35 + 0.5*qd2*t28, -(qd2*t39 - 0.5*t41), 0.0]])
+    return np.array((qd1*(s2*t35 + c2*(c3*t34 + L_2*t36) + L_1*t36) - 0.5*(qd2*t25 + qd3*t26), -(qd2*(s2*t39 - c2*(c3*t21 - L_2*t40) + L_1*t40) + 0.5*(qd1*t25 - qd3*t27)), -(qd3*(c2*L_2*t4 + L_1*t4) + 0.5*(qd1*t26 - qd2*t27)), qd1*(Lcog2*(m_2*t30 + t1*t9) + s3*t34 + L_2*(s3*t32 + c3*t33)) - 0.5*qd3*t28, qd2*(s3*t21 - L_2*(s3*t37 + c3*t38)) + 0.5*qd3*t29, -(qd3*L_2*s3*t2 + 0.5*(t41 - qd2*t29)), qd1*t35 + 0.5*qd2*t28, -(qd2*t39 - 0.5*t41), 0.0,)).reshape(3, 3)
 
 
 def kinetic_energy(q, qd, p):
@@ -595,7 +597,7 @@ def regressor(q, qd, qdd, k, g):
     t29 = c3*t10 - s3*t18
     t30 = c3*t13
     t31 = s3*t13
-    return np.array([[0.0, t1, 0.0, qdd1, L_1*t20, c2*t20 - t15*L_1, -(t27 + c2*t14), t27 - c2*t5, c2*L_2*t28 + L_1*t28, s2*t26 - c2*(c3*t22 + L_2*t29) - L_1*t29, -(s2*t11 + c2*(t31 - c3*t16)), s2*t17 + c2*(t31 + c3*t12)], [0.0, 0.0, 0.0, 0.0, 0.0, t21, t6, qdd2, L_2*(s3*t25 + c3*t26), -(s3*t22 + L_2*(s3*t10 + c3*t18)), t30 + s3*t16, -(t30 - s3*t12)], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t26, -t11, t17]])
+    return np.array((0.0, t1, 0.0, qdd1, L_1*t20, c2*t20 - t15*L_1, -(t27 + c2*t14), t27 - c2*t5, c2*L_2*t28 + L_1*t28, s2*t26 - c2*(c3*t22 + L_2*t29) - L_1*t29, -(s2*t11 + c2*(t31 - c3*t16)), s2*t17 + c2*(t31 + c3*t12), 0.0, 0.0, 0.0, 0.0, 0.0, t21, t6, qdd2, L_2*(s3*t25 + c3*t26), -(s3*t22 + L_2*(s3*t10 + c3*t18)), t30 + s3*t16, -(t30 - s3*t12), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t26, -t11, t17,)).reshape(3, 12)
 
 
 def standard_parameters(p):
@@ -609,7 +611,7 @@ def standard_parameters(p):
     t4 = Lcog1*t1
     t5 = Lcog2*t2
     t6 = Lcog3*t3
-    return np.array([m_1, t1, t4, t4, m_2, t2, t5, t5, m_3, t3, t6, t6])
+    return np.array((m_1, t1, t4, t4, m_2, t2, t5, t5, m_3, t3, t6, t6,))
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -654,7 +656,7 @@ def base_regressor(q, qd, qdd, k, g):
     t25 = c3*t10 - s3*t18
     t26 = c3*t13
     t27 = s3*t13
-    return np.array([[t1, qdd1, c2*t20 - t15*L_1, -(t24 + c2*t14), t24 - c2*t5, s2*t23 - c2*(c3*t22 + L_2*t25) - L_1*t25, -(s2*t11 + c2*(t27 - c3*t16)), s2*t17 + c2*(t27 + c3*t12)], [0.0, 0.0, t21, t6, qdd2, -(s3*t22 + L_2*(s3*t10 + c3*t18)), t26 + s3*t16, -(t26 - s3*t12)], [0.0, 0.0, 0.0, 0.0, 0.0, t23, -t11, t17]])
+    return np.array((t1, qdd1, c2*t20 - t15*L_1, -(t24 + c2*t14), t24 - c2*t5, s2*t23 - c2*(c3*t22 + L_2*t25) - L_1*t25, -(s2*t11 + c2*(t27 - c3*t16)), s2*t17 + c2*(t27 + c3*t12), 0.0, 0.0, t21, t6, qdd2, -(s3*t22 + L_2*(s3*t10 + c3*t18)), t26 + s3*t16, -(t26 - s3*t12), 0.0, 0.0, 0.0, 0.0, 0.0, t23, -t11, t17,)).reshape(3, 8)
 
 
 def base_parameters(p):
@@ -668,7 +670,7 @@ def base_parameters(p):
     t4 = Lcog3*t3
     t5 = L_1*L_1
     t6 = Lcog2*t2 + m_3*L_2*L_2
-    return np.array([L_1*m_3 + t1 + L_1*m_2, m_3*t5 + Lcog1*t1 + m_2*t5, t2 + L_2*m_3, t6, t6, t3, t4, t4])
+    return np.array((L_1*m_3 + t1 + L_1*m_2, m_3*t5 + Lcog1*t1 + m_2*t5, t2 + L_2*m_3, t6, t6, t3, t4, t4,))
 
 
 def floor_base_regressor(q, qd, qdd, k, g):
@@ -712,7 +714,7 @@ def floor_base_regressor(q, qd, qdd, k, g):
     t24 = c3*t9 - s3*t17
     t25 = c3*t12
     t26 = s3*t12
-    return np.array([[qdd1, c2*t19 - t14*L_1, -(t23 + c2*t13), t23 - c2*t4, s2*t22 - c2*(c3*t21 + L_2*t24) - L_1*t24, -(s2*t10 + c2*(t26 - c3*t15)), s2*t16 + c2*(t26 + c3*t11)], [0.0, t20, t5, qdd2, -(s3*t21 + L_2*(s3*t9 + c3*t17)), t25 + s3*t15, -(t25 - s3*t11)], [0.0, 0.0, 0.0, 0.0, t22, -t10, t16]])
+    return np.array((qdd1, c2*t19 - t14*L_1, -(t23 + c2*t13), t23 - c2*t4, s2*t22 - c2*(c3*t21 + L_2*t24) - L_1*t24, -(s2*t10 + c2*(t26 - c3*t15)), s2*t16 + c2*(t26 + c3*t11), 0.0, t20, t5, qdd2, -(s3*t21 + L_2*(s3*t9 + c3*t17)), t25 + s3*t15, -(t25 - s3*t11), 0.0, 0.0, 0.0, 0.0, t22, -t10, t16,)).reshape(3, 7)
 
 
 def floor_base_parameters(p):
@@ -725,7 +727,7 @@ def floor_base_parameters(p):
     t3 = Lcog3*t2
     t4 = L_1*L_1
     t5 = Lcog2*t1 + m_3*L_2*L_2
-    return np.array([m_3*t4 + Lcog1*Lcog1*m_1 + m_2*t4, t1 + L_2*m_3, t5, t5, t2, t3, t3])
+    return np.array((m_3*t4 + Lcog1*Lcog1*m_1 + m_2*t4, t1 + L_2*m_3, t5, t5, t2, t3, t3,))
 
 
 def mass_matrix_many(q, p):

@@ -117,6 +117,8 @@ def _parameters(p, names=None, label="p", harmless=ZEROED):
     motion; k may be given all of p); a name fixed by the spec's values (VALUES), unknown, or ZEROED where
     it would count (pi and V read those as 0) is an error, not a value silently unused."""
     names = PARAMETERS if names is None else names
+    if type(p) in (list, tuple) or (type(p) is np.ndarray and p.dtype.names is None):  # the common case first
+        return _vector(p, len(names), label)
     if type(p) is np.void or (type(p) is np.ndarray and p.dtype.names):
         p = {name: p[name] for name in p.dtype.names}
     if type(p) is not np.ndarray and hasattr(p, "keys"):  # a dict, any Mapping, a pandas Series
@@ -191,7 +193,7 @@ def mass_matrix(q, p):
     t12 = L_1*(c2*(t1 + t5 + t8) - t10)
     t13 = t4 + L_2*t5
     t14 = -(L_1*(t10 - c2*t5))
-    return np.array([[Lcog1*Lcog1*m_1 + t7 - (s2*s2*(t7 - (t3 + t4 - t7 + t9)) - (t4*c3*s3 + L_2*t6)*(t11 + t11)) + L_1*L_1*(m_2 + m_3), t12, t14], [t12, t3 + t4 + t9, t13], [t14, t13, t4]])
+    return np.array((Lcog1*Lcog1*m_1 + t7 - (s2*s2*(t7 - (t3 + t4 - t7 + t9)) - (t4*c3*s3 + L_2*t6)*(t11 + t11)) + L_1*L_1*(m_2 + m_3), t12, t14, t12, t3 + t4 + t9, t13, t14, t13, t4,)).reshape(3, 3)
 
 
 def gravity(q, p, g):
@@ -214,7 +216,7 @@ def gravity(q, p, g):
     t4 = t1*(s2*c3 + c2*s3)
     t5 = s2*t2 + t4
     t6 = L_1*m_3 + Lcog1*m_1 + L_1*m_2
-    return np.array([-(gx*(c1*t5 + s1*t6) - gy*(c1*t6 - s1*t5)), gz*t5 - (gx*s1*t3 - gy*c1*t3), gz*t4 - (gx*t1*s1*c23 - gy*t1*c1*c23)])
+    return np.array((-(gx*(c1*t5 + s1*t6) - gy*(c1*t6 - s1*t5)), gz*t5 - (gx*s1*t3 - gy*c1*t3), gz*t4 - (gx*t1*s1*c23 - gy*t1*c1*c23),))
 
 
 def velocity_terms(q, qd, p):
@@ -248,7 +250,7 @@ def velocity_terms(q, qd, p):
     t14 = 2.0*t11
     t15 = qd2*qd3
     t16 = qd3*qd3
-    return np.array([-(s23*t10*t16 + t7*L_1*(s2*(t1 + t4) + t2*s23) + s23*2.0*t10*t15 - ((s2x23*t14 + s2x2*t8 + t3*s2x22x3)*qd1*qd2 - t2*t13*qd1*qd3)), -(t12*t16 + s3*t14*t15 + t6*(s2x23*t11 + s2x2*0.5*t8 + s2x22x3*0.5*t3)), t6*t13*0.5*t2 + t7*t12])
+    return np.array((-(s23*t10*t16 + t7*L_1*(s2*(t1 + t4) + t2*s23) + s23*2.0*t10*t15 - ((s2x23*t14 + s2x2*t8 + t3*s2x22x3)*qd1*qd2 - t2*t13*qd1*qd3)), -(t12*t16 + s3*t14*t15 + t6*(s2x23*t11 + s2x2*0.5*t8 + s2x22x3*0.5*t3)), t6*t13*0.5*t2 + t7*t12,))
 
 
 def inverse_dynamics(q, qd, qdd, p, g):
@@ -292,7 +294,7 @@ def inverse_dynamics(q, qd, qdd, p, g):
     t24 = Lcog3*t23
     t25 = Lcog3*t22
     t26 = s3*t21 - c3*t22
-    return np.array([Lcog1*(m_1*t3 + Lcog1*m_1*qdd1) - (c2*s3*t24 + s2*(Lcog2*(m_2*t11 - t1*t17) + c3*t24 + L_2*t23) + L_1*(s2*(t1*t7 + m_2*t13 + c3*t21 + s3*t22) - c2*(t18 - t26))), Lcog2*t18 + t25 - L_2*t26, t25])
+    return np.array((Lcog1*(m_1*t3 + Lcog1*m_1*qdd1) - (c2*s3*t24 + s2*(Lcog2*(m_2*t11 - t1*t17) + c3*t24 + L_2*t23) + L_1*(s2*(t1*t7 + m_2*t13 + c3*t21 + s3*t22) - c2*(t18 - t26))), Lcog2*t18 + t25 - L_2*t26, t25,))
 
 
 def forward_dynamics(q, qd, tau, p, g):
@@ -362,7 +364,7 @@ def forward_dynamics(q, qd, tau, p, g):
     t44 = t39*(tau2 - (Lcog2*t26 - (t33 + L_2*t34)) - t36*t43)
     t45 = t42*t42*(tau3 + t33 + t37*t43 - t40*t44)
     t46 = t39*(t44 - t40*t45)
-    return np.array([t35*(t43 - (t36*t46 - t37*t45)), t46, t45])
+    return np.array((t35*(t43 - (t36*t46 - t37*t45)), t46, t45,))
 
 
 def B(q, p):
@@ -382,7 +384,7 @@ def B(q, p):
     s2x23 = c3*s2x2 - s3*t3
     s2x22x3 = c3*s2x23 - s3*(c3*t3 + s3*s2x2)
     t4 = 2.0*Lcog3*L_2*m_3
-    return np.array([[s2x23*t4 + s2x2*(Lcog2*Lcog2*m_2 + m_3*L_2*L_2) + Lcog3*t1*s2x22x3, -(t1*(L_2*s3 - (L_2*s2x23 + Lcog3*s2x22x3))), -((s2*c3 + c2*s3)*2.0*Lcog3*L_1*m_3)], [0.0, 0.0, -(s3*t4)], [0.0, 0.0, 0.0]])
+    return np.array((s2x23*t4 + s2x2*(Lcog2*Lcog2*m_2 + m_3*L_2*L_2) + Lcog3*t1*s2x22x3, -(t1*(L_2*s3 - (L_2*s2x23 + Lcog3*s2x22x3))), -((s2*c3 + c2*s3)*2.0*Lcog3*L_1*m_3), 0.0, 0.0, -(s3*t4), 0.0, 0.0, 0.0,)).reshape(3, 3)
 
 
 def C(q, p):
@@ -406,7 +408,7 @@ def C(q, p):
     s23 = s2*c3 + c2*s3
     t6 = Lcog3*t3
     t7 = s3*t6
-    return np.array([[0.0, -(L_1*(s2*(t1 + t3) + t2*s23)), -(s23*Lcog3*L_1*m_3)], [-(s2x23*t6 + s2x2*0.5*(Lcog2*t1 + m_3*L_2*L_2) + s2x22x3*0.5*Lcog3*t2), 0.0, -t7], [(L_2*s3 - (L_2*s2x23 + Lcog3*s2x22x3))*0.5*t2, t7, 0.0]])
+    return np.array((0.0, -(L_1*(s2*(t1 + t3) + t2*s23)), -(s23*Lcog3*L_1*m_3), -(s2x23*t6 + s2x2*0.5*(Lcog2*t1 + m_3*L_2*L_2) + s2x22x3*0.5*Lcog3*t2), 0.0, -t7, (L_2*s3 - (L_2*s2x23 + Lcog3*s2x22x3))*0.5*t2, t7, 0.0,)).reshape(3, 3)
 
 
 def coriolis_matrix(q, qd, p):
@@ -440,7 +442,7 @@ def coriolis_matrix(q, qd, p):
     t14 = t2*t11
     t15 = s23*2.0*t8
     t16 = s3*t12
-    return np.array([[0.5*(qd2*t13 - qd3*t14), -(qd2*L_1*(s2*(t1 + t4) + t2*s23) - 0.5*(qd1*t13 - qd3*t15)), -(qd3*s23*t8 + 0.5*(qd1*t14 + qd2*t15))], [-(qd1*(s2x23*t9 + s2x2*0.5*t6 + s2x22x3*0.5*t3)), -(0.5*qd3*t16), -(qd3*t10 + 0.5*qd2*t16)], [qd1*t11*0.5*t2, qd2*t10, 0.0]])
+    return np.array((0.5*(qd2*t13 - qd3*t14), -(qd2*L_1*(s2*(t1 + t4) + t2*s23) - 0.5*(qd1*t13 - qd3*t15)), -(qd3*s23*t8 + 0.5*(qd1*t14 + qd2*t15)), -(qd1*(s2x23*t9 + s2x2*0.5*t6 + s2x22x3*0.5*t3)), -(0.5*qd3*t16), -(qd3*t10 + 0.5*qd2*t16), qd1*t11*0.5*t2, qd2*t10, 0.0,)).reshape(3, 3)
 
 
 def kinetic_energy(q, qd, p):
@@ -539,7 +541,7 @@ def regressor(q, qd, qdd, k, g):
     t32 = s3*t11 + c3*t20
     t33 = c3*t15
     t34 = s3*t15
-    return np.array([[0.0, t1, 0.0, qdd1, -(L_1*(s2*t23 - c2*t24)), -(s2*t21 + L_1*(s2*t6 - c2*t17)), t30 + s2*t16, -(t30 - s2*t5), -(s2*L_2*t27 + L_1*(s2*(c3*t28 + s3*t29) + c2*t31)), -(c2*s3*t27 + s2*(c3*t27 - (t14 + t18)*L_2) + L_1*(s2*(c3*t11 - s3*t20) + c2*t32)), c2*(t33 + s3*t18) - s2*(t34 - c3*t18), -(c2*(t33 - s3*t14) - s2*(t34 + c3*t14))], [0.0, 0.0, 0.0, 0.0, 0.0, t24, -t7, qdd2, -(L_2*t31), t29 - L_2*t32, t13, t19], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t29, t13, t19]])
+    return np.array((0.0, t1, 0.0, qdd1, -(L_1*(s2*t23 - c2*t24)), -(s2*t21 + L_1*(s2*t6 - c2*t17)), t30 + s2*t16, -(t30 - s2*t5), -(s2*L_2*t27 + L_1*(s2*(c3*t28 + s3*t29) + c2*t31)), -(c2*s3*t27 + s2*(c3*t27 - (t14 + t18)*L_2) + L_1*(s2*(c3*t11 - s3*t20) + c2*t32)), c2*(t33 + s3*t18) - s2*(t34 - c3*t18), -(c2*(t33 - s3*t14) - s2*(t34 + c3*t14)), 0.0, 0.0, 0.0, 0.0, 0.0, t24, -t7, qdd2, -(L_2*t31), t29 - L_2*t32, t13, t19, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t29, t13, t19,)).reshape(3, 12)
 
 
 def standard_parameters(p):
@@ -553,7 +555,7 @@ def standard_parameters(p):
     t4 = Lcog1*t1
     t5 = Lcog2*t2
     t6 = Lcog3*t3
-    return np.array([m_1, t1, t4, t4, m_2, t2, t5, t5, m_3, t3, t6, t6])
+    return np.array((m_1, t1, t4, t4, m_2, t2, t5, t5, m_3, t3, t6, t6,))
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -600,7 +602,7 @@ def base_regressor(q, qd, qdd, k, g):
     t27 = s3*t11 + c3*t20
     t28 = c3*t15
     t29 = s3*t15
-    return np.array([[t1, qdd1, -(s2*t21 + L_1*(s2*t6 - c2*t17)), t26 + s2*t16, -(t26 - s2*t5), -(c2*s3*t24 + s2*(c3*t24 - (t14 + t18)*L_2) + L_1*(s2*(c3*t11 - s3*t20) + c2*t27)), c2*(t28 + s3*t18) - s2*(t29 - c3*t18), -(c2*(t28 - s3*t14) - s2*(t29 + c3*t14))], [0.0, 0.0, t23, -t7, qdd2, t25 - L_2*t27, t13, t19], [0.0, 0.0, 0.0, 0.0, 0.0, t25, t13, t19]])
+    return np.array((t1, qdd1, -(s2*t21 + L_1*(s2*t6 - c2*t17)), t26 + s2*t16, -(t26 - s2*t5), -(c2*s3*t24 + s2*(c3*t24 - (t14 + t18)*L_2) + L_1*(s2*(c3*t11 - s3*t20) + c2*t27)), c2*(t28 + s3*t18) - s2*(t29 - c3*t18), -(c2*(t28 - s3*t14) - s2*(t29 + c3*t14)), 0.0, 0.0, t23, -t7, qdd2, t25 - L_2*t27, t13, t19, 0.0, 0.0, 0.0, 0.0, 0.0, t25, t13, t19,)).reshape(3, 8)
 
 
 def base_parameters(p):
@@ -614,7 +616,7 @@ def base_parameters(p):
     t4 = Lcog3*t3
     t5 = L_1*L_1
     t6 = Lcog2*t2 + m_3*L_2*L_2
-    return np.array([L_1*m_3 + t1 + L_1*m_2, m_3*t5 + Lcog1*t1 + m_2*t5, t2 + L_2*m_3, t6, t6, t3, t4, t4])
+    return np.array((L_1*m_3 + t1 + L_1*m_2, m_3*t5 + Lcog1*t1 + m_2*t5, t2 + L_2*m_3, t6, t6, t3, t4, t4,))
 
 
 def floor_base_regressor(q, qd, qdd, k, g):
@@ -660,7 +662,7 @@ def floor_base_regressor(q, qd, qdd, k, g):
     t26 = s3*t10 + c3*t19
     t27 = c3*t14
     t28 = s3*t14
-    return np.array([[qdd1, -(s2*t20 + L_1*(s2*t5 - c2*t16)), t25 + s2*t15, -(t25 - s2*t4), -(c2*s3*t23 + s2*(c3*t23 - (t13 + t17)*L_2) + L_1*(s2*(c3*t10 - s3*t19) + c2*t26)), c2*(t27 + s3*t17) - s2*(t28 - c3*t17), -(c2*(t27 - s3*t13) - s2*(t28 + c3*t13))], [0.0, t22, -t6, qdd2, t24 - L_2*t26, t12, t18], [0.0, 0.0, 0.0, 0.0, t24, t12, t18]])
+    return np.array((qdd1, -(s2*t20 + L_1*(s2*t5 - c2*t16)), t25 + s2*t15, -(t25 - s2*t4), -(c2*s3*t23 + s2*(c3*t23 - (t13 + t17)*L_2) + L_1*(s2*(c3*t10 - s3*t19) + c2*t26)), c2*(t27 + s3*t17) - s2*(t28 - c3*t17), -(c2*(t27 - s3*t13) - s2*(t28 + c3*t13)), 0.0, t22, -t6, qdd2, t24 - L_2*t26, t12, t18, 0.0, 0.0, 0.0, 0.0, t24, t12, t18,)).reshape(3, 7)
 
 
 def floor_base_parameters(p):
@@ -673,7 +675,7 @@ def floor_base_parameters(p):
     t3 = Lcog3*t2
     t4 = L_1*L_1
     t5 = Lcog2*t1 + m_3*L_2*L_2
-    return np.array([m_3*t4 + Lcog1*Lcog1*m_1 + m_2*t4, t1 + L_2*m_3, t5, t5, t2, t3, t3])
+    return np.array((m_3*t4 + Lcog1*Lcog1*m_1 + m_2*t4, t1 + L_2*m_3, t5, t5, t2, t3, t3,))
 
 
 def mass_matrix_many(q, p):

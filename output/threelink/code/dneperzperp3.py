@@ -117,6 +117,8 @@ def _parameters(p, names=None, label="p", harmless=ZEROED):
     motion; k may be given all of p); a name fixed by the spec's values (VALUES), unknown, or ZEROED where
     it would count (pi and V read those as 0) is an error, not a value silently unused."""
     names = PARAMETERS if names is None else names
+    if type(p) in (list, tuple) or (type(p) is np.ndarray and p.dtype.names is None):  # the common case first
+        return _vector(p, len(names), label)
     if type(p) is np.void or (type(p) is np.ndarray and p.dtype.names):
         p = {name: p[name] for name in p.dtype.names}
     if type(p) is not np.ndarray and hasattr(p, "keys"):  # a dict, any Mapping, a pandas Series
@@ -188,7 +190,7 @@ def mass_matrix(q, p):
     t9 = L_2*(t5 + t5 + t8)
     t10 = c2*(t4*c3*s3 + L_2*t6) + L_1*c2*(t1 + t5 + t8)
     t11 = -(s2*(t4 + L_2*t5) + L_1*s2*t6)
-    return np.array([[Lcog1*Lcog1*m_1 + t7 - s2*s2*(t7 - (t3 + t4 + t9)) + L_1*(t6 + t6 + L_1*(m_2 + m_3)), t10, t11], [t10, t3 + t4 - t7 + t9, 0.0], [t11, 0.0, t4]])
+    return np.array((Lcog1*Lcog1*m_1 + t7 - s2*s2*(t7 - (t3 + t4 + t9)) + L_1*(t6 + t6 + L_1*(m_2 + m_3)), t10, t11, t10, t3 + t4 - t7 + t9, 0.0, t11, 0.0, t4,)).reshape(3, 3)
 
 
 def gravity(q, p, g):
@@ -209,7 +211,7 @@ def gravity(q, p, g):
     t3 = c3*t1 + Lcog2*m_2 + L_2*m_3
     t4 = c1*s2
     t5 = s1*s2
-    return np.array([-(gx*(s1*t2 + t3*t4) - gy*(c1*t2 - t3*t5)), gz*s2*t3 - (gx*t3*s1*c2 - gy*t3*c1*c2), gz*t1*c2*s3 + gx*(t1*c1*c3 + t1*s3*t5) + gy*(t1*s1*c3 - t1*s3*t4)])
+    return np.array((-(gx*(s1*t2 + t3*t4) - gy*(c1*t2 - t3*t5)), gz*s2*t3 - (gx*t3*s1*c2 - gy*t3*c1*c2), gz*t1*c2*s3 + gx*(t1*c1*c3 + t1*s3*t5) + gy*(t1*s1*c3 - t1*s3*t4),))
 
 
 def velocity_terms(q, qd, p):
@@ -243,7 +245,7 @@ def velocity_terms(q, qd, p):
     t18 = m_3*L_2*t8 + t2*(s3*qd2*t5 - qd3*t13 - t13*t15)
     t19 = Lcog3*t18
     t20 = Lcog3*t17
-    return np.array([-(c2*s3*t19 - s2*(Lcog2*(m_2*t3 + t1*t9) + t20 + L_2*(s3*t16 + c3*t17)) + L_1*(s2*(t1*t7 + c3*t16 - s3*t17) + c2*(t10 + t18))), -(Lcog2*t10 + c3*t19 + L_2*t18), -t20])
+    return np.array((-(c2*s3*t19 - s2*(Lcog2*(m_2*t3 + t1*t9) + t20 + L_2*(s3*t16 + c3*t17)) + L_1*(s2*(t1*t7 + c3*t16 - s3*t17) + c2*(t10 + t18))), -(Lcog2*t10 + c3*t19 + L_2*t18), -t20,))
 
 
 def inverse_dynamics(q, qd, qdd, p, g):
@@ -286,7 +288,7 @@ def inverse_dynamics(q, qd, qdd, p, g):
     t23 = m_3*(t14 + L_2*t16) + t2*(t8*t10 + qd3*t8 + c3*qdd2 - s3*(qd2*t5 - c2*qdd1))
     t24 = Lcog3*t23
     t25 = Lcog3*t22
-    return np.array([Lcog1*(m_1*t3 + Lcog1*m_1*qdd1) + c2*s3*t24 - s2*(Lcog2*(m_2*t11 - t1*t17) + t25 - L_2*(s3*t21 - c3*t22)) - L_1*(s2*(t1*t7 + m_2*t13 + c3*t21 + s3*t22) - c2*(t18 + t23)), Lcog2*t18 + c3*t24 + L_2*t23, t25])
+    return np.array((Lcog1*(m_1*t3 + Lcog1*m_1*qdd1) + c2*s3*t24 - s2*(Lcog2*(m_2*t11 - t1*t17) + t25 - L_2*(s3*t21 - c3*t22)) - L_1*(s2*(t1*t7 + m_2*t13 + c3*t21 + s3*t22) - c2*(t18 + t23)), Lcog2*t18 + c3*t24 + L_2*t23, t25,))
 
 
 def forward_dynamics(q, qd, tau, p, g):
@@ -353,7 +355,7 @@ def forward_dynamics(q, qd, tau, p, g):
     t41 = t36*(tau2 - (Lcog2*t24 - (c3*t30 + L_2*t29)) - t33*t40)
     t42 = t39*t39*(tau3 + t31 + t34*t40 - t37*t41)
     t43 = t36*(t41 - t37*t42)
-    return np.array([t32*(t40 - (t33*t43 - t34*t42)), t43, t42])
+    return np.array((t32*(t40 - (t33*t43 - t34*t42)), t43, t42,))
 
 
 def B(q, p):
@@ -386,7 +388,7 @@ def B(q, p):
     t12 = Lcog3*L_2*m_3
     t13 = 2.0*L_2
     t14 = t1*c2*(c3*t13 + Lcog3 - t11)
-    return np.array([[s2x2m3*t12 + s2x23*t12 + t10*s2x22x3 + s2x2*0.25*(4.0*m_3*L_2*L_2 + 2.0*t2 + 4.0*Lcog2*Lcog2*m_2) + t10*s2x2m2x3, (c3*8.0*L_1 + s2x3*2.0*Lcog3 + s2x23*t13 - (s2x2m3*t13 + s3*4.0*L_2 - (Lcog3*s2x22x3 - Lcog3*s2x2m2x3)))*0.25*t1, -(t1*c2*(s3*2.0*L_1 + Lcog3 + t11))], [0.0, t14, -(t1*(Lcog3*s2x3 + s3*t13))], [-t14, 0.0, 0.0]])
+    return np.array((s2x2m3*t12 + s2x23*t12 + t10*s2x22x3 + s2x2*0.25*(4.0*m_3*L_2*L_2 + 2.0*t2 + 4.0*Lcog2*Lcog2*m_2) + t10*s2x2m2x3, (c3*8.0*L_1 + s2x3*2.0*Lcog3 + s2x23*t13 - (s2x2m3*t13 + s3*4.0*L_2 - (Lcog3*s2x22x3 - Lcog3*s2x2m2x3)))*0.25*t1, -(t1*c2*(s3*2.0*L_1 + Lcog3 + t11)), 0.0, t14, -(t1*(Lcog3*s2x3 + s3*t13)), -t14, 0.0, 0.0,)).reshape(3, 3)
 
 
 def C(q, p):
@@ -420,7 +422,7 @@ def C(q, p):
     t13 = Lcog3*t5
     t14 = 0.5*t13
     t15 = 2.0*L_2
-    return np.array([[0.0, -(s2*(s3*t13 + c3*Lcog3*L_1*m_3 + L_1*(t1 + t5) + s2x3*0.5*t3)), t2*s2*(L_2*s3 - L_1*c3)], [-(s2x2m3*t14 + s2x23*t14 + t12*s2x22x3 + s2x2*0.125*(4.0*m_3*L_2*L_2 + 2.0*t3 + 4.0*Lcog2*t1) + s2x2m2x3*t12), 0.0, 0.0], [-((c3*8.0*L_1 + s2x3*2.0*Lcog3 + s2x23*t15 - (s2x2m3*t15 + s3*4.0*L_2 - (Lcog3*s2x22x3 - Lcog3*s2x2m2x3)))*0.125*t2), 0.5*t2*(Lcog3*s2x3 + s3*t15), 0.0]])
+    return np.array((0.0, -(s2*(s3*t13 + c3*Lcog3*L_1*m_3 + L_1*(t1 + t5) + s2x3*0.5*t3)), t2*s2*(L_2*s3 - L_1*c3), -(s2x2m3*t14 + s2x23*t14 + t12*s2x22x3 + s2x2*0.125*(4.0*m_3*L_2*L_2 + 2.0*t3 + 4.0*Lcog2*t1) + s2x2m2x3*t12), 0.0, 0.0, -((c3*8.0*L_1 + s2x3*2.0*Lcog3 + s2x23*t15 - (s2x2m3*t15 + s3*4.0*L_2 - (Lcog3*s2x22x3 - Lcog3*s2x2m2x3)))*0.125*t2), 0.5*t2*(Lcog3*s2x3 + s3*t15), 0.0,)).reshape(3, 3)
 
 
 def coriolis_matrix(q, qd, p):
@@ -466,7 +468,7 @@ def coriolis_matrix(q, qd, p):
     t24 = t2*c2*(c3*t18 + Lcog3 - t15)
     t25 = t2*t20
     t26 = qd1*t24
-    return np.array([[0.5*(qd2*t21 + qd3*t22), -(qd2*s2*(s3*t16 + c3*Lcog3*L_1*m_3 + L_1*(t1 + t5) + s2x3*0.5*t3) - 0.5*(qd1*t21 - qd3*t23)), qd3*t2*s2*(L_2*s3 - L_1*c3) + 0.5*(qd1*t22 - qd2*t23)], [-(qd1*(s2x2m3*t17 + s2x23*t17 + t14*s2x22x3 + s2x2*0.125*t7 + s2x2m2x3*t14) - 0.5*qd3*t24), -(0.5*qd3*t25), 0.5*(t26 - qd2*t25)], [-(qd1*t19*0.125*t2 + 0.5*qd2*t24), qd2*0.5*t2*t20 - 0.5*t26, 0.0]])
+    return np.array((0.5*(qd2*t21 + qd3*t22), -(qd2*s2*(s3*t16 + c3*Lcog3*L_1*m_3 + L_1*(t1 + t5) + s2x3*0.5*t3) - 0.5*(qd1*t21 - qd3*t23)), qd3*t2*s2*(L_2*s3 - L_1*c3) + 0.5*(qd1*t22 - qd2*t23), -(qd1*(s2x2m3*t17 + s2x23*t17 + t14*s2x22x3 + s2x2*0.125*t7 + s2x2m2x3*t14) - 0.5*qd3*t24), -(0.5*qd3*t25), 0.5*(t26 - qd2*t25), -(qd1*t19*0.125*t2 + 0.5*qd2*t24), qd2*0.5*t2*t20 - 0.5*t26, 0.0,)).reshape(3, 3)
 
 
 def kinetic_energy(q, qd, p):
@@ -559,7 +561,7 @@ def regressor(q, qd, qdd, k, g):
     t30 = c2*t4
     t31 = c3*t14
     t32 = s3*t14
-    return np.array([[0.0, t1, 0.0, qdd1, -(L_1*(s2*t23 - c2*t24)), -(s2*t21 + L_1*(s2*t6 - c2*t16)), t30 + s2*t15, -(t30 - s2*t5), s2*L_2*(s3*t28 - c3*t29) - L_1*(s2*(c3*t28 + s3*t29) - c2*t26), c2*s3*t26 - s2*(t29 - L_2*(s3*t11 + c3*t19)) - L_1*(s2*(c3*t11 - s3*t19) - c2*t20), c2*(t31 + s3*t17) + s2*t12, -(c2*(t31 - s3*t13) + s2*t18)], [0.0, 0.0, 0.0, 0.0, 0.0, t24, -t7, qdd2, L_2*t26, c3*t26 + t20*L_2, -(t32 - c3*t17), t32 + c3*t13], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t29, -t12, t18]])
+    return np.array((0.0, t1, 0.0, qdd1, -(L_1*(s2*t23 - c2*t24)), -(s2*t21 + L_1*(s2*t6 - c2*t16)), t30 + s2*t15, -(t30 - s2*t5), s2*L_2*(s3*t28 - c3*t29) - L_1*(s2*(c3*t28 + s3*t29) - c2*t26), c2*s3*t26 - s2*(t29 - L_2*(s3*t11 + c3*t19)) - L_1*(s2*(c3*t11 - s3*t19) - c2*t20), c2*(t31 + s3*t17) + s2*t12, -(c2*(t31 - s3*t13) + s2*t18), 0.0, 0.0, 0.0, 0.0, 0.0, t24, -t7, qdd2, L_2*t26, c3*t26 + t20*L_2, -(t32 - c3*t17), t32 + c3*t13, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t29, -t12, t18,)).reshape(3, 12)
 
 
 def standard_parameters(p):
@@ -573,7 +575,7 @@ def standard_parameters(p):
     t4 = Lcog1*t1
     t5 = Lcog2*t2
     t6 = Lcog3*t3
-    return np.array([m_1, t1, t4, t4, m_2, t2, t5, t5, m_3, t3, t6, t6])
+    return np.array((m_1, t1, t4, t4, m_2, t2, t5, t5, m_3, t3, t6, t6,))
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -619,7 +621,7 @@ def base_regressor(q, qd, qdd, k, g):
     t26 = c2*t4
     t27 = c3*t14
     t28 = s3*t14
-    return np.array([[t1, qdd1, -(s2*t21 + L_1*(s2*t6 - c2*t16)), t26 + s2*t15, -(t26 - s2*t5), c2*s3*t24 - s2*(t25 - L_2*(s3*t11 + c3*t19)) - L_1*(s2*(c3*t11 - s3*t19) - c2*t20), c2*(t27 + s3*t17) + s2*t12, -(c2*(t27 - s3*t13) + s2*t18)], [0.0, 0.0, t23, -t7, qdd2, c3*t24 + t20*L_2, -(t28 - c3*t17), t28 + c3*t13], [0.0, 0.0, 0.0, 0.0, 0.0, t25, -t12, t18]])
+    return np.array((t1, qdd1, -(s2*t21 + L_1*(s2*t6 - c2*t16)), t26 + s2*t15, -(t26 - s2*t5), c2*s3*t24 - s2*(t25 - L_2*(s3*t11 + c3*t19)) - L_1*(s2*(c3*t11 - s3*t19) - c2*t20), c2*(t27 + s3*t17) + s2*t12, -(c2*(t27 - s3*t13) + s2*t18), 0.0, 0.0, t23, -t7, qdd2, c3*t24 + t20*L_2, -(t28 - c3*t17), t28 + c3*t13, 0.0, 0.0, 0.0, 0.0, 0.0, t25, -t12, t18,)).reshape(3, 8)
 
 
 def base_parameters(p):
@@ -633,7 +635,7 @@ def base_parameters(p):
     t4 = Lcog3*t3
     t5 = L_1*L_1
     t6 = Lcog2*t2 + m_3*L_2*L_2
-    return np.array([L_1*m_3 + t1 + L_1*m_2, m_3*t5 + Lcog1*t1 + m_2*t5, t2 + L_2*m_3, t6, t6, t3, t4, t4])
+    return np.array((L_1*m_3 + t1 + L_1*m_2, m_3*t5 + Lcog1*t1 + m_2*t5, t2 + L_2*m_3, t6, t6, t3, t4, t4,))
 
 
 def floor_base_regressor(q, qd, qdd, k, g):
@@ -678,7 +680,7 @@ def floor_base_regressor(q, qd, qdd, k, g):
     t25 = c2*t3
     t26 = c3*t13
     t27 = s3*t13
-    return np.array([[qdd1, -(s2*t20 + L_1*(s2*t5 - c2*t15)), t25 + s2*t14, -(t25 - s2*t4), c2*s3*t23 - s2*(t24 - L_2*(s3*t10 + c3*t18)) - L_1*(s2*(c3*t10 - s3*t18) - c2*t19), c2*(t26 + s3*t16) + s2*t11, -(c2*(t26 - s3*t12) + s2*t17)], [0.0, t22, -t6, qdd2, c3*t23 + t19*L_2, -(t27 - c3*t16), t27 + c3*t12], [0.0, 0.0, 0.0, 0.0, t24, -t11, t17]])
+    return np.array((qdd1, -(s2*t20 + L_1*(s2*t5 - c2*t15)), t25 + s2*t14, -(t25 - s2*t4), c2*s3*t23 - s2*(t24 - L_2*(s3*t10 + c3*t18)) - L_1*(s2*(c3*t10 - s3*t18) - c2*t19), c2*(t26 + s3*t16) + s2*t11, -(c2*(t26 - s3*t12) + s2*t17), 0.0, t22, -t6, qdd2, c3*t23 + t19*L_2, -(t27 - c3*t16), t27 + c3*t12, 0.0, 0.0, 0.0, 0.0, t24, -t11, t17,)).reshape(3, 7)
 
 
 def floor_base_parameters(p):
@@ -691,7 +693,7 @@ def floor_base_parameters(p):
     t3 = Lcog3*t2
     t4 = L_1*L_1
     t5 = Lcog2*t1 + m_3*L_2*L_2
-    return np.array([m_3*t4 + Lcog1*Lcog1*m_1 + m_2*t4, t1 + L_2*m_3, t5, t5, t2, t3, t3])
+    return np.array((m_3*t4 + Lcog1*Lcog1*m_1 + m_2*t4, t1 + L_2*m_3, t5, t5, t2, t3, t3,))
 
 
 def mass_matrix_many(q, p):

@@ -117,6 +117,8 @@ def _parameters(p, names=None, label="p", harmless=ZEROED):
     motion; k may be given all of p); a name fixed by the spec's values (VALUES), unknown, or ZEROED where
     it would count (pi and V read those as 0) is an error, not a value silently unused."""
     names = PARAMETERS if names is None else names
+    if type(p) in (list, tuple) or (type(p) is np.ndarray and p.dtype.names is None):  # the common case first
+        return _vector(p, len(names), label)
     if type(p) is np.void or (type(p) is np.ndarray and p.dtype.names):
         p = {name: p[name] for name in p.dtype.names}
     if type(p) is not np.ndarray and hasattr(p, "keys"):  # a dict, any Mapping, a pandas Series
@@ -191,7 +193,7 @@ def mass_matrix(q, p):
     t12 = c2*s2
     t13 = -(c2*t11 - s2*t4*c3*s3 - L_1*(c2*(t1 + t8) - s2*t6))
     t14 = -(c2*t4 + s2*t10 - L_1*c2*t5)
-    return np.array([[Lcog1*Lcog1*m_1 + t4 - (s2*s2*(t4 - (t3 + t4 - t7 + t9)) - t10*(t12 + t12)) - L_1*(t5 + t5 - L_1*(m_2 + m_3)), t13, t14], [t13, t3 + t7 + t9, t11], [t14, t11, t4]])
+    return np.array((Lcog1*Lcog1*m_1 + t4 - (s2*s2*(t4 - (t3 + t4 - t7 + t9)) - t10*(t12 + t12)) - L_1*(t5 + t5 - L_1*(m_2 + m_3)), t13, t14, t13, t3 + t7 + t9, t11, t14, t11, t4,)).reshape(3, 3)
 
 
 def gravity(q, p, g):
@@ -218,7 +220,7 @@ def gravity(q, p, g):
     t9 = Lcog3*t8
     t10 = Lcog3*t7
     t11 = s3*t6 - c3*t7
-    return np.array([Lcog1*m_1*t2 - (c2*t10 + s2*(Lcog2*m_2*t1 - (c3*t9 - L_2*(c3*t6 + s3*t7))) + L_1*(s2*(m_2*t3 + t8) - c2*(t5 - t11))), Lcog2*t5 + s3*t9 - L_2*t11, t10])
+    return np.array((Lcog1*m_1*t2 - (c2*t10 + s2*(Lcog2*m_2*t1 - (c3*t9 - L_2*(c3*t6 + s3*t7))) + L_1*(s2*(m_2*t3 + t8) - c2*(t5 - t11))), Lcog2*t5 + s3*t9 - L_2*t11, t10,))
 
 
 def velocity_terms(q, qd, p):
@@ -253,7 +255,7 @@ def velocity_terms(q, qd, p):
     t19 = Lcog3*t18
     t20 = Lcog3*t17
     t21 = s3*t16 - c3*t17
-    return np.array([c2*t20 + s2*(Lcog2*(m_2*t3 + t1*t9) + c3*t19 + L_2*(c3*t16 + s3*t17)) - L_1*(s2*(t1*t7 + t18) + c2*(t10 - t21)), -(Lcog2*t10 - (s3*t19 + L_2*t21)), -t20])
+    return np.array((c2*t20 + s2*(Lcog2*(m_2*t3 + t1*t9) + c3*t19 + L_2*(c3*t16 + s3*t17)) - L_1*(s2*(t1*t7 + t18) + c2*(t10 - t21)), -(Lcog2*t10 - (s3*t19 + L_2*t21)), -t20,))
 
 
 def inverse_dynamics(q, qd, qdd, p, g):
@@ -297,7 +299,7 @@ def inverse_dynamics(q, qd, qdd, p, g):
     t24 = Lcog3*t23
     t25 = Lcog3*t22
     t26 = s3*t21 - c3*t22
-    return np.array([Lcog1*(m_1*t3 + Lcog1*m_1*qdd1) - (c2*t25 + s2*(Lcog2*(m_2*t11 - t1*t17) - (c3*t24 - L_2*(c3*t21 + s3*t22))) + L_1*(s2*(t1*t7 + m_2*t13 + t23) - c2*(t18 - t26))), Lcog2*t18 + s3*t24 - L_2*t26, t25])
+    return np.array((Lcog1*(m_1*t3 + Lcog1*m_1*qdd1) - (c2*t25 + s2*(Lcog2*(m_2*t11 - t1*t17) - (c3*t24 - L_2*(c3*t21 + s3*t22))) + L_1*(s2*(t1*t7 + m_2*t13 + t23) - c2*(t18 - t26))), Lcog2*t18 + s3*t24 - L_2*t26, t25,))
 
 
 def forward_dynamics(q, qd, tau, p, g):
@@ -368,7 +370,7 @@ def forward_dynamics(q, qd, tau, p, g):
     t45 = t40*(tau2 - (Lcog2*t27 + s3*t33 - L_2*t35) + t37*t44)
     t46 = t43*t43*(tau3 - t34 + t38*t44 - t41*t45)
     t47 = t40*(t45 - t41*t46)
-    return np.array([t36*(t44 + t37*t47 + t38*t46), t47, t46])
+    return np.array((t36*(t44 + t37*t47 + t38*t46), t47, t46,))
 
 
 def B(q, p):
@@ -401,7 +403,7 @@ def B(q, p):
     t12 = Lcog3*L_2*m_3
     t13 = 2.0*L_2
     t14 = t2*s2*(1.0 + t10) - c2*s3*2.0*t12
-    return np.array([[-(s2x2m3*t12 - (s2x23*t12 + s2x22x3*t11 + s2x2*0.25*(4.0*m_3*L_2*L_2 - (2.0*t2 - 4.0*Lcog2*Lcog2*m_2)) + s2x2m2x3*t11)), (s3*8.0*L_1 + s2x2m3*t13 + s2x23*t13 - (s2x3*2.0*Lcog3 - (Lcog3*s2x22x3 - Lcog3*s2x2m2x3)))*0.25*t1, -(t1*s2*(c3*2.0*L_1 - (Lcog3 - Lcog3*t10)))], [0.0, -t14, t2*s2x3], [t14, 0.0, 0.0]])
+    return np.array((-(s2x2m3*t12 - (s2x23*t12 + s2x22x3*t11 + s2x2*0.25*(4.0*m_3*L_2*L_2 - (2.0*t2 - 4.0*Lcog2*Lcog2*m_2)) + s2x2m2x3*t11)), (s3*8.0*L_1 + s2x2m3*t13 + s2x23*t13 - (s2x3*2.0*Lcog3 - (Lcog3*s2x22x3 - Lcog3*s2x2m2x3)))*0.25*t1, -(t1*s2*(c3*2.0*L_1 - (Lcog3 - Lcog3*t10))), 0.0, -t14, t2*s2x3, t14, 0.0, 0.0,)).reshape(3, 3)
 
 
 def C(q, p):
@@ -438,7 +440,7 @@ def C(q, p):
     t16 = Lcog3*t5
     t17 = 0.5*t16
     t18 = 2.0*L_2
-    return np.array([[0.0, -(s2*(L_1*(t1 + t5) - c3*t16) - t13*c2*(Lcog3*s2x3 - s3*2.0*L_1)), -(t13*((L_1 + L_2)*(t14 + t15) + (L_1 - L_2)*(t14 - t15)))], [-(s2x23*t17 - (s2x2m3*t17 - (t12*s2x22x3 + s2x2*0.125*(4.0*m_3*L_2*L_2 - (2.0*t3 - 4.0*Lcog2*t1)) + s2x2m2x3*t12))), 0.0, -(s3*t16)], [-((s3*8.0*L_1 + s2x2m3*t18 + s2x23*t18 - (s2x3*2.0*Lcog3 - (Lcog3*s2x22x3 - Lcog3*s2x2m2x3)))*0.125*t2), -(s2x3*0.5*t3), 0.0]])
+    return np.array((0.0, -(s2*(L_1*(t1 + t5) - c3*t16) - t13*c2*(Lcog3*s2x3 - s3*2.0*L_1)), -(t13*((L_1 + L_2)*(t14 + t15) + (L_1 - L_2)*(t14 - t15))), -(s2x23*t17 - (s2x2m3*t17 - (t12*s2x22x3 + s2x2*0.125*(4.0*m_3*L_2*L_2 - (2.0*t3 - 4.0*Lcog2*t1)) + s2x2m2x3*t12))), 0.0, -(s3*t16), -((s3*8.0*L_1 + s2x2m3*t18 + s2x23*t18 - (s2x3*2.0*Lcog3 - (Lcog3*s2x22x3 - Lcog3*s2x2m2x3)))*0.125*t2), -(s2x3*0.5*t3), 0.0,)).reshape(3, 3)
 
 
 def coriolis_matrix(q, qd, p):
@@ -487,7 +489,7 @@ def coriolis_matrix(q, qd, p):
     t27 = t3*s2*(1.0 + t14) - t18*2.0*t20
     t28 = t3*s2x3
     t29 = qd1*t27
-    return np.array([[-(0.5*(qd2*t24 - qd3*t25)), -(qd2*(s2*(L_1*(t1 + t5) - c3*t20) - t17*c2*(Lcog3*s2x3 - s3*t16)) + 0.5*(qd1*t24 + qd3*t26)), -(qd3*t17*((L_1 + L_2)*(t18 + t19) + (L_1 - L_2)*(t18 - t19)) - 0.5*(qd1*t25 - qd2*t26))], [-(qd1*(s2x23*t21 - (s2x2m3*t21 - (t13*s2x22x3 + s2x2*0.125*t7 + s2x2m2x3*t13))) + 0.5*qd3*t27), 0.5*qd3*t28, -(qd3*s3*t20 + 0.5*(t29 - qd2*t28))], [-(qd1*t23*0.125*t2 - 0.5*qd2*t27), -(qd2*s2x3*0.5*t3 - 0.5*t29), 0.0]])
+    return np.array((-(0.5*(qd2*t24 - qd3*t25)), -(qd2*(s2*(L_1*(t1 + t5) - c3*t20) - t17*c2*(Lcog3*s2x3 - s3*t16)) + 0.5*(qd1*t24 + qd3*t26)), -(qd3*t17*((L_1 + L_2)*(t18 + t19) + (L_1 - L_2)*(t18 - t19)) - 0.5*(qd1*t25 - qd2*t26)), -(qd1*(s2x23*t21 - (s2x2m3*t21 - (t13*s2x22x3 + s2x2*0.125*t7 + s2x2m2x3*t13))) + 0.5*qd3*t27), 0.5*qd3*t28, -(qd3*s3*t20 + 0.5*(t29 - qd2*t28)), -(qd1*t23*0.125*t2 - 0.5*qd2*t27), -(qd2*s2x3*0.5*t3 - 0.5*t29), 0.0,)).reshape(3, 3)
 
 
 def kinetic_energy(q, qd, p):
@@ -586,7 +588,7 @@ def regressor(q, qd, qdd, k, g):
     t31 = s3*t11 + c3*t19
     t32 = c3*t14
     t33 = s3*t14
-    return np.array([[0.0, t1, 0.0, qdd1, -(L_1*(s2*t22 - c2*t23)), -(s2*t20 + L_1*(s2*t6 - c2*t16)), t29 + s2*t15, -(t29 - s2*t5), -(s2*L_2*(c3*t27 + s3*t28) + L_1*(s2*t24 + c2*t30)), -(c2*t28 - s2*(c3*t24 - L_2*(c3*t11 - s3*t19)) + L_1*(s2*(t13 + t17) + c2*t31)), c2*t12 - s2*(t33 - c3*t17), -(c2*t18 - s2*(t33 + c3*t13))], [0.0, 0.0, 0.0, 0.0, 0.0, t23, -t7, qdd2, -(L_2*t30), s3*t24 - L_2*t31, t32 + s3*t17, -(t32 - s3*t13)], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t28, -t12, t18]])
+    return np.array((0.0, t1, 0.0, qdd1, -(L_1*(s2*t22 - c2*t23)), -(s2*t20 + L_1*(s2*t6 - c2*t16)), t29 + s2*t15, -(t29 - s2*t5), -(s2*L_2*(c3*t27 + s3*t28) + L_1*(s2*t24 + c2*t30)), -(c2*t28 - s2*(c3*t24 - L_2*(c3*t11 - s3*t19)) + L_1*(s2*(t13 + t17) + c2*t31)), c2*t12 - s2*(t33 - c3*t17), -(c2*t18 - s2*(t33 + c3*t13)), 0.0, 0.0, 0.0, 0.0, 0.0, t23, -t7, qdd2, -(L_2*t30), s3*t24 - L_2*t31, t32 + s3*t17, -(t32 - s3*t13), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t28, -t12, t18,)).reshape(3, 12)
 
 
 def standard_parameters(p):
@@ -600,7 +602,7 @@ def standard_parameters(p):
     t4 = Lcog1*t1
     t5 = Lcog2*t2
     t6 = Lcog3*t3
-    return np.array([m_1, t1, t4, t4, m_2, t2, t5, t5, m_3, t3, t6, t6])
+    return np.array((m_1, t1, t4, t4, m_2, t2, t5, t5, m_3, t3, t6, t6,))
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -646,7 +648,7 @@ def base_regressor(q, qd, qdd, k, g):
     t26 = s3*t11 + c3*t19
     t27 = c3*t14
     t28 = s3*t14
-    return np.array([[t1, qdd1, -(s2*t20 + L_1*(s2*t6 - c2*t16)), t25 + s2*t15, -(t25 - s2*t5), -(c2*t24 - s2*(c3*t23 - L_2*(c3*t11 - s3*t19)) + L_1*(s2*(t13 + t17) + c2*t26)), c2*t12 - s2*(t28 - c3*t17), -(c2*t18 - s2*(t28 + c3*t13))], [0.0, 0.0, t22, -t7, qdd2, s3*t23 - L_2*t26, t27 + s3*t17, -(t27 - s3*t13)], [0.0, 0.0, 0.0, 0.0, 0.0, t24, -t12, t18]])
+    return np.array((t1, qdd1, -(s2*t20 + L_1*(s2*t6 - c2*t16)), t25 + s2*t15, -(t25 - s2*t5), -(c2*t24 - s2*(c3*t23 - L_2*(c3*t11 - s3*t19)) + L_1*(s2*(t13 + t17) + c2*t26)), c2*t12 - s2*(t28 - c3*t17), -(c2*t18 - s2*(t28 + c3*t13)), 0.0, 0.0, t22, -t7, qdd2, s3*t23 - L_2*t26, t27 + s3*t17, -(t27 - s3*t13), 0.0, 0.0, 0.0, 0.0, 0.0, t24, -t12, t18,)).reshape(3, 8)
 
 
 def base_parameters(p):
@@ -660,7 +662,7 @@ def base_parameters(p):
     t4 = Lcog3*t3
     t5 = L_1*L_1
     t6 = Lcog2*t2 + m_3*L_2*L_2
-    return np.array([L_1*m_3 + t1 + L_1*m_2, m_3*t5 + Lcog1*t1 + m_2*t5, t2 + L_2*m_3, t6, t6, t3, t4, t4])
+    return np.array((L_1*m_3 + t1 + L_1*m_2, m_3*t5 + Lcog1*t1 + m_2*t5, t2 + L_2*m_3, t6, t6, t3, t4, t4,))
 
 
 def floor_base_regressor(q, qd, qdd, k, g):
@@ -705,7 +707,7 @@ def floor_base_regressor(q, qd, qdd, k, g):
     t25 = s3*t10 + c3*t18
     t26 = c3*t13
     t27 = s3*t13
-    return np.array([[qdd1, -(s2*t19 + L_1*(s2*t5 - c2*t15)), t24 + s2*t14, -(t24 - s2*t4), -(c2*t23 - s2*(c3*t22 - L_2*(c3*t10 - s3*t18)) + L_1*(s2*(t12 + t16) + c2*t25)), c2*t11 - s2*(t27 - c3*t16), -(c2*t17 - s2*(t27 + c3*t12))], [0.0, t21, -t6, qdd2, s3*t22 - L_2*t25, t26 + s3*t16, -(t26 - s3*t12)], [0.0, 0.0, 0.0, 0.0, t23, -t11, t17]])
+    return np.array((qdd1, -(s2*t19 + L_1*(s2*t5 - c2*t15)), t24 + s2*t14, -(t24 - s2*t4), -(c2*t23 - s2*(c3*t22 - L_2*(c3*t10 - s3*t18)) + L_1*(s2*(t12 + t16) + c2*t25)), c2*t11 - s2*(t27 - c3*t16), -(c2*t17 - s2*(t27 + c3*t12)), 0.0, t21, -t6, qdd2, s3*t22 - L_2*t25, t26 + s3*t16, -(t26 - s3*t12), 0.0, 0.0, 0.0, 0.0, t23, -t11, t17,)).reshape(3, 7)
 
 
 def floor_base_parameters(p):
@@ -718,7 +720,7 @@ def floor_base_parameters(p):
     t3 = Lcog3*t2
     t4 = L_1*L_1
     t5 = Lcog2*t1 + m_3*L_2*L_2
-    return np.array([m_3*t4 + Lcog1*Lcog1*m_1 + m_2*t4, t1 + L_2*m_3, t5, t5, t2, t3, t3])
+    return np.array((m_3*t4 + Lcog1*Lcog1*m_1 + m_2*t4, t1 + L_2*m_3, t5, t5, t2, t3, t3,))
 
 
 def mass_matrix_many(q, p):

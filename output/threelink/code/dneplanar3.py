@@ -116,6 +116,8 @@ def _parameters(p, names=None, label="p", harmless=ZEROED):
     motion; k may be given all of p); a name fixed by the spec's values (VALUES), unknown, or ZEROED where
     it would count (pi and V read those as 0) is an error, not a value silently unused."""
     names = PARAMETERS if names is None else names
+    if type(p) in (list, tuple) or (type(p) is np.ndarray and p.dtype.names is None):  # the common case first
+        return _vector(p, len(names), label)
     if type(p) is np.void or (type(p) is np.ndarray and p.dtype.names):
         p = {name: p[name] for name in p.dtype.names}
     if type(p) is not np.ndarray and hasattr(p, "keys"):  # a dict, any Mapping, a pandas Series
@@ -187,7 +189,7 @@ def mass_matrix(q, p):
     t9 = t6 + L_1*t8
     t10 = t3 + L_2*t4
     t11 = t10 - L_1*(t7 - c2*t4)
-    return np.array([[Lcog1*Lcog1*m_1 + t6 + L_1*(t8 + t8 + L_1*(m_2 + m_3)), t9, t11], [t9, t6, t10], [t11, t10, t3]])
+    return np.array((Lcog1*Lcog1*m_1 + t6 + L_1*(t8 + t8 + L_1*(m_2 + m_3)), t9, t11, t9, t6, t10, t11, t10, t3,)).reshape(3, 3)
 
 
 def gravity(q, p, g):
@@ -213,7 +215,7 @@ def gravity(q, p, g):
     t8 = Lcog3*t7
     t9 = s3*t6 + c3*t7
     t10 = Lcog2*t5 + t8 + L_2*t9
-    return np.array([Lcog1*m_1*t2 + t10 + L_1*(s2*(m_2*t3 + c3*t6 - s3*t7) + c2*(t5 + t9)), t10, t8])
+    return np.array((Lcog1*m_1*t2 + t10 + L_1*(s2*(m_2*t3 + c3*t6 - s3*t7) + c2*(t5 + t9)), t10, t8,))
 
 
 def velocity_terms(q, qd, p):
@@ -240,7 +242,7 @@ def velocity_terms(q, qd, p):
     t11 = Lcog3*t9
     t12 = s3*t10 - c3*t9
     t13 = Lcog2*t5 + t11 - L_2*t12
-    return np.array([t13 - L_1*(s2*(m_2*t2 + Lcog2*m_2*t6 + c3*t10 + s3*t9) - c2*(t5 - t12)), t13, t11])
+    return np.array((t13 - L_1*(s2*(m_2*t2 + Lcog2*m_2*t6 + c3*t10 + s3*t9) - c2*(t5 - t12)), t13, t11,))
 
 
 def inverse_dynamics(q, qd, qdd, p, g):
@@ -277,7 +279,7 @@ def inverse_dynamics(q, qd, qdd, p, g):
     t17 = Lcog3*t16
     t18 = s3*t15 - c3*t16
     t19 = Lcog2*t12 + t17 - L_2*t18
-    return np.array([Lcog1*(m_1*t3 + Lcog1*m_1*qdd1) + t19 - L_1*(s2*(t1*t5 - m_2*t9 + c3*t15 + s3*t16) - c2*(t12 - t18)), t19, t17])
+    return np.array((Lcog1*(m_1*t3 + Lcog1*m_1*qdd1) + t19 - L_1*(s2*(t1*t5 - m_2*t9 + c3*t15 + s3*t16) - c2*(t12 - t18)), t19, t17,))
 
 
 def forward_dynamics(q, qd, tau, p, g):
@@ -337,7 +339,7 @@ def forward_dynamics(q, qd, tau, p, g):
     t34 = t29*(tau2 - t24 - t26*t33)
     t35 = t32*t32*(tau3 - t22 - (t27*t33 + t30*t34))
     t36 = t29*(t34 - t30*t35)
-    return np.array([t25*(t33 - (t26*t36 + t27*t35)), t36, t35])
+    return np.array((t25*(t33 - (t26*t36 + t27*t35)), t36, t35,))
 
 
 def B(q, p):
@@ -356,7 +358,7 @@ def B(q, p):
     t3 = -((L_1*s23 + L_2*s3)*2.0*t1)
     t4 = s3*2.0*Lcog3*t2
     t5 = -t4
-    return np.array([[-((s2*(Lcog2*m_2 + t2) + t1*s23)*2.0*L_1), t3, t3], [0.0, t5, t5], [t4, 0.0, 0.0]])
+    return np.array((-((s2*(Lcog2*m_2 + t2) + t1*s23)*2.0*L_1), t3, t3, 0.0, t5, t5, t4, 0.0, 0.0,)).reshape(3, 3)
 
 
 def C(q, p):
@@ -375,7 +377,7 @@ def C(q, p):
     t3 = L_1*(s2*(Lcog2*m_2 + t2) + t1*s23)
     t4 = t1*(L_1*s23 + L_2*s3)
     t5 = s3*Lcog3*t2
-    return np.array([[0.0, -t3, -t4], [t3, 0.0, -t5], [t4, t5, 0.0]])
+    return np.array((0.0, -t3, -t4, t3, 0.0, -t5, t4, t5, 0.0,)).reshape(3, 3)
 
 
 def coriolis_matrix(q, qd, p):
@@ -405,7 +407,7 @@ def coriolis_matrix(q, qd, p):
     t13 = 0.5*qd3*t11
     t14 = qd2*t11
     t15 = qd1*t11
-    return np.array([[-(0.5*(qd2*t9 + t12)), -(qd2*t4 + 0.5*(t12 + qd1*t9)), -(qd3*t6 + 0.5*(qd1*t10 + qd2*t10))], [qd1*t4 - t13, -t13, -(qd3*t8 + 0.5*(t14 + t15))], [qd1*t6 + 0.5*t14, qd2*t8 + 0.5*t15, 0.0]])
+    return np.array((-(0.5*(qd2*t9 + t12)), -(qd2*t4 + 0.5*(t12 + qd1*t9)), -(qd3*t6 + 0.5*(qd1*t10 + qd2*t10)), qd1*t4 - t13, -t13, -(qd3*t8 + 0.5*(t14 + t15)), qd1*t6 + 0.5*t14, qd2*t8 + 0.5*t15, 0.0,)).reshape(3, 3)
 
 
 def kinetic_energy(q, qd, p):
@@ -487,7 +489,7 @@ def regressor(q, qd, qdd, k, g):
     t17 = L_2*t16
     t18 = s3*t5 - c3*t7
     t19 = t15 - L_2*t18
-    return np.array([[0.0, t1, 0.0, qdd1, L_1*(s2*t10 + c2*t11), t11 - L_1*(s2*t3 - c2*t6), 0.0, t6, t17 + L_1*(s2*(c3*t14 - s3*t15) + c2*t16), t19 - L_1*(s2*(c3*t5 + s3*t7) + c2*t18), 0.0, t7], [0.0, 0.0, 0.0, 0.0, 0.0, t11, 0.0, t6, t17, t19, 0.0, t7], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t15, 0.0, t7]])
+    return np.array((0.0, t1, 0.0, qdd1, L_1*(s2*t10 + c2*t11), t11 - L_1*(s2*t3 - c2*t6), 0.0, t6, t17 + L_1*(s2*(c3*t14 - s3*t15) + c2*t16), t19 - L_1*(s2*(c3*t5 + s3*t7) + c2*t18), 0.0, t7, 0.0, 0.0, 0.0, 0.0, 0.0, t11, 0.0, t6, t17, t19, 0.0, t7, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t15, 0.0, t7,)).reshape(3, 12)
 
 
 def standard_parameters(p):
@@ -501,7 +503,7 @@ def standard_parameters(p):
     t4 = Lcog1*t1
     t5 = Lcog2*t2
     t6 = Lcog3*t3
-    return np.array([m_1, t1, t4, t4, m_2, t2, t5, t5, m_3, t3, t6, t6])
+    return np.array((m_1, t1, t4, t4, m_2, t2, t5, t5, m_3, t3, t6, t6,))
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -532,7 +534,7 @@ def base_regressor(q, qd, qdd, k, g):
     t11 = c3*(t10 + t6*L_2) - s3*(c2*t8 + s2*t9 - t3*L_2)
     t12 = s3*t5 - c3*t7
     t13 = t11 - L_2*t12
-    return np.array([[t1, qdd1, t10 - L_1*(s2*t3 - c2*t6), t6, t13 - L_1*(s2*(c3*t5 + s3*t7) + c2*t12), t7], [0.0, 0.0, t10, t6, t13, t7], [0.0, 0.0, 0.0, 0.0, t11, t7]])
+    return np.array((t1, qdd1, t10 - L_1*(s2*t3 - c2*t6), t6, t13 - L_1*(s2*(c3*t5 + s3*t7) + c2*t12), t7, 0.0, 0.0, t10, t6, t13, t7, 0.0, 0.0, 0.0, 0.0, t11, t7,)).reshape(3, 6)
 
 
 def base_parameters(p):
@@ -544,7 +546,7 @@ def base_parameters(p):
     t2 = Lcog2*m_2
     t3 = Lcog3*m_3
     t4 = L_1*L_1
-    return np.array([L_1*m_3 + t1 + L_1*m_2, m_3*t4 + Lcog1*t1 + m_2*t4, t2 + L_2*m_3, Lcog2*t2 + m_3*L_2*L_2, t3, Lcog3*t3])
+    return np.array((L_1*m_3 + t1 + L_1*m_2, m_3*t4 + Lcog1*t1 + m_2*t4, t2 + L_2*m_3, Lcog2*t2 + m_3*L_2*L_2, t3, Lcog3*t3,))
 
 
 def floor_base_regressor(q, qd, qdd, k, g):
@@ -574,7 +576,7 @@ def floor_base_regressor(q, qd, qdd, k, g):
     t10 = c3*(t9 + t5*L_2) - s3*(c2*t7 + s2*t8 - t2*L_2)
     t11 = s3*t4 - c3*t6
     t12 = t10 - L_2*t11
-    return np.array([[qdd1, t9 - L_1*(s2*t2 - c2*t5), t5, t12 - L_1*(s2*(c3*t4 + s3*t6) + c2*t11), t6], [0.0, t9, t5, t12, t6], [0.0, 0.0, 0.0, t10, t6]])
+    return np.array((qdd1, t9 - L_1*(s2*t2 - c2*t5), t5, t12 - L_1*(s2*(c3*t4 + s3*t6) + c2*t11), t6, 0.0, t9, t5, t12, t6, 0.0, 0.0, 0.0, t10, t6,)).reshape(3, 5)
 
 
 def floor_base_parameters(p):
@@ -585,7 +587,7 @@ def floor_base_parameters(p):
     t1 = Lcog2*m_2
     t2 = Lcog3*m_3
     t3 = L_1*L_1
-    return np.array([m_3*t3 + Lcog1*Lcog1*m_1 + m_2*t3, t1 + L_2*m_3, Lcog2*t1 + m_3*L_2*L_2, t2, Lcog3*t2])
+    return np.array((m_3*t3 + Lcog1*Lcog1*m_1 + m_2*t3, t1 + L_2*m_3, Lcog2*t1 + m_3*L_2*L_2, t2, Lcog3*t2,))
 
 
 def mass_matrix_many(q, p):

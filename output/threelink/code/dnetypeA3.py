@@ -117,6 +117,8 @@ def _parameters(p, names=None, label="p", harmless=ZEROED):
     motion; k may be given all of p); a name fixed by the spec's values (VALUES), unknown, or ZEROED where
     it would count (pi and V read those as 0) is an error, not a value silently unused."""
     names = PARAMETERS if names is None else names
+    if type(p) in (list, tuple) or (type(p) is np.ndarray and p.dtype.names is None):  # the common case first
+        return _vector(p, len(names), label)
     if type(p) is np.void or (type(p) is np.ndarray and p.dtype.names):
         p = {name: p[name] for name in p.dtype.names}
     if type(p) is not np.ndarray and hasattr(p, "keys"):  # a dict, any Mapping, a pandas Series
@@ -183,7 +185,7 @@ def mass_matrix(q, p):
     t6 = c2*t1
     t7 = t3 + L_1*t6
     t8 = t4 + L_1*t5
-    return np.array([[L_1*L_1*m_1 + t4 + L_1*(t5 + t5 + L_1*m_3) + t3 + L_1*(t6 + t6 + L_1*m_2), t7, t8], [t7, t3, 0.0], [t8, 0.0, t4]])
+    return np.array((L_1*L_1*m_1 + t4 + L_1*(t5 + t5 + L_1*m_3) + t3 + L_1*(t6 + t6 + L_1*m_2), t7, t8, t7, t3, 0.0, t8, 0.0, t4,)).reshape(3, 3)
 
 
 def gravity(q, p, g):
@@ -205,7 +207,7 @@ def gravity(q, p, g):
     t4 = Lcog2*t3
     t5 = m_3*(c3*t2 - s3*t1)
     t6 = Lcog3*t5
-    return np.array([L_1*m_1*t2 + t6 + L_1*(s3*m_3*(c3*t1 + s3*t2) + c3*t5) + t4 + L_1*(s2*m_2*(c2*t1 + s2*t2) + c2*t3), t4, t6])
+    return np.array((L_1*m_1*t2 + t6 + L_1*(s3*m_3*(c3*t1 + s3*t2) + c3*t5) + t4 + L_1*(s2*m_2*(c2*t1 + s2*t2) + c2*t3), t4, t6,))
 
 
 def velocity_terms(q, qd, p):
@@ -222,7 +224,7 @@ def velocity_terms(q, qd, p):
     t3 = s2*t2
     t4 = L_1*Lcog3*m_3
     t5 = s3*t4
-    return np.array([-(t5*qd3*qd3 + t3*qd2*qd2 + s2*2.0*t2*qd1*qd2 + s3*2.0*t4*qd1*qd3), t1*t3, t1*t5])
+    return np.array((-(t5*qd3*qd3 + t3*qd2*qd2 + s2*2.0*t2*qd1*qd2 + s3*2.0*t4*qd1*qd3), t1*t3, t1*t5,))
 
 
 def inverse_dynamics(q, qd, qdd, p, g):
@@ -251,7 +253,7 @@ def inverse_dynamics(q, qd, qdd, p, g):
     t9 = Lcog2*t8
     t10 = m_3*(c3*t7 - s3*t6) + t2*(qdd1 + qdd3)
     t11 = Lcog3*t10
-    return np.array([L_1*(m_1*t3 + L_1*m_1*qdd1) + t11 - L_1*(s3*(t2*t5*t5 - m_3*(c3*t6 + s3*t7)) - c3*t10) + t9 - L_1*(s2*(t1*t4*t4 - m_2*(c2*t6 + s2*t7)) - c2*t8), t9, t11])
+    return np.array((L_1*(m_1*t3 + L_1*m_1*qdd1) + t11 - L_1*(s3*(t2*t5*t5 - m_3*(c3*t6 + s3*t7)) - c3*t10) + t9 - L_1*(s2*(t1*t4*t4 - m_2*(c2*t6 + s2*t7)) - c2*t8), t9, t11,))
 
 
 def forward_dynamics(q, qd, tau, p, g):
@@ -302,7 +304,7 @@ def forward_dynamics(q, qd, tau, p, g):
     t25 = t20*(tau2 - t13 - t17*t24)
     t26 = t23*t23*(tau3 - t15 - (t18*t24 - t21*t25))
     t27 = t20*(t25 + t21*t26)
-    return np.array([t16*(t24 - (t17*t27 + t18*t26)), t27, t26])
+    return np.array((t16*(t24 - (t17*t27 + t18*t26)), t27, t26,))
 
 
 def B(q, p):
@@ -313,7 +315,7 @@ def B(q, p):
     L_1, _, Lcog2, m_2, Lcog3, m_3 = _parameters(p)
     s2 = sin(q2)
     s3 = sin(q3)
-    return np.array([[-(s2*2.0*L_1*Lcog2*m_2), -(s3*2.0*L_1*Lcog3*m_3), 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]])
+    return np.array((-(s2*2.0*L_1*Lcog2*m_2), -(s3*2.0*L_1*Lcog3*m_3), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,)).reshape(3, 3)
 
 
 def C(q, p):
@@ -326,7 +328,7 @@ def C(q, p):
     s3 = sin(q3)
     t1 = s2*L_1*Lcog2*m_2
     t2 = s3*L_1*Lcog3*m_3
-    return np.array([[0.0, -t1, -t2], [t1, 0.0, 0.0], [t2, 0.0, 0.0]])
+    return np.array((0.0, -t1, -t2, t1, 0.0, 0.0, t2, 0.0, 0.0,)).reshape(3, 3)
 
 
 def coriolis_matrix(q, qd, p):
@@ -344,7 +346,7 @@ def coriolis_matrix(q, qd, p):
     t4 = s3*t3
     t5 = s2*2.0*t1
     t6 = s3*2.0*t3
-    return np.array([[-(0.5*(qd2*t5 + qd3*t6)), -(qd2*t2 + 0.5*qd1*t5), -(qd3*t4 + 0.5*qd1*t6)], [qd1*t2, 0.0, 0.0], [qd1*t4, 0.0, 0.0]])
+    return np.array((-(0.5*(qd2*t5 + qd3*t6)), -(qd2*t2 + 0.5*qd1*t5), -(qd3*t4 + 0.5*qd1*t6), qd1*t2, 0.0, 0.0, qd1*t4, 0.0, 0.0,)).reshape(3, 3)
 
 
 def kinetic_energy(q, qd, p):
@@ -409,7 +411,7 @@ def regressor(q, qd, qdd, k, g):
     t7 = t1 + qdd1*L_1
     t8 = c2*t7 - s2*t6
     t9 = c3*t7 - s3*t6
-    return np.array([[0.0, t1, 0.0, qdd1, L_1*(s2*(c2*t6 + s2*t7) + c2*t8), t8 - L_1*(s2*t2*t2 - c2*t4), 0.0, t4, L_1*(s3*(c3*t6 + s3*t7) + c3*t9), t9 - L_1*(s3*t3*t3 - c3*t5), 0.0, t5], [0.0, 0.0, 0.0, 0.0, 0.0, t8, 0.0, t4, 0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t9, 0.0, t5]])
+    return np.array((0.0, t1, 0.0, qdd1, L_1*(s2*(c2*t6 + s2*t7) + c2*t8), t8 - L_1*(s2*t2*t2 - c2*t4), 0.0, t4, L_1*(s3*(c3*t6 + s3*t7) + c3*t9), t9 - L_1*(s3*t3*t3 - c3*t5), 0.0, t5, 0.0, 0.0, 0.0, 0.0, 0.0, t8, 0.0, t4, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t9, 0.0, t5,)).reshape(3, 12)
 
 
 def standard_parameters(p):
@@ -423,7 +425,7 @@ def standard_parameters(p):
     t4 = L_1*t1
     t5 = Lcog2*t2
     t6 = Lcog3*t3
-    return np.array([m_1, t1, t4, t4, m_2, t2, t5, t5, m_3, t3, t6, t6])
+    return np.array((m_1, t1, t4, t4, m_2, t2, t5, t5, m_3, t3, t6, t6,))
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -450,7 +452,7 @@ def base_regressor(q, qd, qdd, k, g):
     t7 = t1 + qdd1*L_1
     t8 = c2*t7 - s2*t6
     t9 = c3*t7 - s3*t6
-    return np.array([[t1, qdd1, t8 - L_1*(s2*t2*t2 - c2*t4), t4, t9 - L_1*(s3*t3*t3 - c3*t5), t5], [0.0, 0.0, t8, t4, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, t9, t5]])
+    return np.array((t1, qdd1, t8 - L_1*(s2*t2*t2 - c2*t4), t4, t9 - L_1*(s3*t3*t3 - c3*t5), t5, 0.0, 0.0, t8, t4, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t9, t5,)).reshape(3, 6)
 
 
 def base_parameters(p):
@@ -462,7 +464,7 @@ def base_parameters(p):
     t2 = Lcog2*m_2
     t3 = Lcog3*m_3
     t4 = L_1*L_1
-    return np.array([L_1*m_2 + t1 + L_1*m_3, m_3*t4 + L_1*t1 + m_2*t4, t2, Lcog2*t2, t3, Lcog3*t3])
+    return np.array((L_1*m_2 + t1 + L_1*m_3, m_3*t4 + L_1*t1 + m_2*t4, t2, Lcog2*t2, t3, Lcog3*t3,))
 
 
 def floor_base_regressor(q, qd, qdd, k, g):
@@ -489,7 +491,7 @@ def floor_base_regressor(q, qd, qdd, k, g):
     t7 = t1 + qdd1*L_1
     t8 = c2*t7 - s2*t6
     t9 = c3*t7 - s3*t6
-    return np.array([[t1, qdd1, t8 - L_1*(s2*t2*t2 - c2*t4), t4, t9 - L_1*(s3*t3*t3 - c3*t5), t5], [0.0, 0.0, t8, t4, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0, t9, t5]])
+    return np.array((t1, qdd1, t8 - L_1*(s2*t2*t2 - c2*t4), t4, t9 - L_1*(s3*t3*t3 - c3*t5), t5, 0.0, 0.0, t8, t4, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t9, t5,)).reshape(3, 6)
 
 
 def floor_base_parameters(p):
@@ -501,7 +503,7 @@ def floor_base_parameters(p):
     t2 = Lcog2*m_2
     t3 = Lcog3*m_3
     t4 = L_1*L_1
-    return np.array([L_1*m_2 + t1 + L_1*m_3, m_3*t4 + L_1*t1 + m_2*t4, t2, Lcog2*t2, t3, Lcog3*t3])
+    return np.array((L_1*m_2 + t1 + L_1*m_3, m_3*t4 + L_1*t1 + m_2*t4, t2, Lcog2*t2, t3, Lcog3*t3,))
 
 
 def mass_matrix_many(q, p):

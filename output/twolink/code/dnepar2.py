@@ -116,6 +116,8 @@ def _parameters(p, names=None, label="p", harmless=ZEROED):
     motion; k may be given all of p); a name fixed by the spec's values (VALUES), unknown, or ZEROED where
     it would count (pi and V read those as 0) is an error, not a value silently unused."""
     names = PARAMETERS if names is None else names
+    if type(p) in (list, tuple) or (type(p) is np.ndarray and p.dtype.names is None):  # the common case first
+        return _vector(p, len(names), label)
     if type(p) is np.void or (type(p) is np.ndarray and p.dtype.names):
         p = {name: p[name] for name in p.dtype.names}
     if type(p) is not np.ndarray and hasattr(p, "keys"):  # a dict, any Mapping, a pandas Series
@@ -177,7 +179,7 @@ def mass_matrix(q, p):
     t2 = Lcog2*t1
     t3 = c2*t1
     t4 = t2 + L_1*t3
-    return np.array([[Lcog1*Lcog1*m_1 + t2 + L_1*(t3 + t3 + L_1*m_2), t4], [t4, t2]])
+    return np.array((Lcog1*Lcog1*m_1 + t2 + L_1*(t3 + t3 + L_1*m_2), t4, t4, t2,)).reshape(2, 2)
 
 
 def gravity(q, p, g):
@@ -195,7 +197,7 @@ def gravity(q, p, g):
     t2 = c1*gy - s1*gx
     t3 = m_2*(c2*t2 - s2*t1)
     t4 = Lcog2*t3
-    return np.array([Lcog1*m_1*t2 + t4 + L_1*(s2*m_2*(c2*t1 + s2*t2) + c2*t3), t4])
+    return np.array((Lcog1*m_1*t2 + t4 + L_1*(s2*m_2*(c2*t1 + s2*t2) + c2*t3), t4,))
 
 
 def velocity_terms(q, qd, p):
@@ -208,7 +210,7 @@ def velocity_terms(q, qd, p):
     s2 = sin(q2)
     t1 = Lcog2*L_1*m_2
     t2 = s2*t1
-    return np.array([-(s2*2.0*t1*qd1*qd2 + t2*qd2*qd2), qd1*qd1*t2])
+    return np.array((-(s2*2.0*t1*qd1*qd2 + t2*qd2*qd2), qd1*qd1*t2,))
 
 
 def inverse_dynamics(q, qd, qdd, p, g):
@@ -231,7 +233,7 @@ def inverse_dynamics(q, qd, qdd, p, g):
     t5 = t2 + L_1*qdd1
     t6 = m_2*(c2*t5 - s2*t4) + t1*(qdd1 + qdd2)
     t7 = Lcog2*t6
-    return np.array([Lcog1*(m_1*t2 + Lcog1*m_1*qdd1) + t7 - L_1*(s2*(t1*t3*t3 - m_2*(c2*t4 + s2*t5)) - c2*t6), t7])
+    return np.array((Lcog1*(m_1*t2 + Lcog1*m_1*qdd1) + t7 - L_1*(s2*(t1*t3*t3 - m_2*(c2*t4 + s2*t5)) - c2*t6), t7,))
 
 
 def forward_dynamics(q, qd, tau, p, g):
@@ -266,7 +268,7 @@ def forward_dynamics(q, qd, tau, p, g):
     t13 = 1.0/sqrt(t12)
     t14 = (tau1 - (Lcog1*m_1*t5 + t9 - L_1*(s2*(t1*t6*t6 - m_2*(s2*t5 + c2*t7)) - c2*t8)))*t10
     t15 = t13*t13*(tau2 - t9 - t11*t14)
-    return np.array([t10*(t14 - t11*t15), t15])
+    return np.array((t10*(t14 - t11*t15), t15,))
 
 
 def B(q, p):
@@ -276,7 +278,7 @@ def B(q, p):
     _, q2 = _vector(q, 2, "q")
     L_1, _, _, Lcog2, m_2 = _parameters(p)
     s2 = sin(q2)
-    return np.array([[-(s2*2.0*Lcog2*L_1*m_2)], [0.0]])
+    return np.array((-(s2*2.0*Lcog2*L_1*m_2), 0.0,)).reshape(2, 1)
 
 
 def C(q, p):
@@ -287,7 +289,7 @@ def C(q, p):
     L_1, _, _, Lcog2, m_2 = _parameters(p)
     s2 = sin(q2)
     t1 = s2*Lcog2*L_1*m_2
-    return np.array([[0.0, -t1], [t1, 0.0]])
+    return np.array((0.0, -t1, t1, 0.0,)).reshape(2, 2)
 
 
 def coriolis_matrix(q, qd, p):
@@ -301,7 +303,7 @@ def coriolis_matrix(q, qd, p):
     t1 = Lcog2*L_1*m_2
     t2 = s2*t1
     t3 = s2*2.0*t1
-    return np.array([[-(0.5*qd2*t3), -(qd2*t2 + 0.5*qd1*t3)], [qd1*t2, 0.0]])
+    return np.array((-(0.5*qd2*t3), -(qd2*t2 + 0.5*qd1*t3), qd1*t2, 0.0,)).reshape(2, 2)
 
 
 def kinetic_energy(q, qd, p):
@@ -353,7 +355,7 @@ def regressor(q, qd, qdd, k, g):
     t4 = c1*gx + s1*gy - qd1*qd1*L_1
     t5 = t1 + qdd1*L_1
     t6 = c2*t5 - s2*t4
-    return np.array([[0.0, t1, 0.0, qdd1, L_1*(s2*(c2*t4 + s2*t5) + c2*t6), t6 - L_1*(s2*t2*t2 - c2*t3), 0.0, t3], [0.0, 0.0, 0.0, 0.0, 0.0, t6, 0.0, t3]])
+    return np.array((0.0, t1, 0.0, qdd1, L_1*(s2*(c2*t4 + s2*t5) + c2*t6), t6 - L_1*(s2*t2*t2 - c2*t3), 0.0, t3, 0.0, 0.0, 0.0, 0.0, 0.0, t6, 0.0, t3,)).reshape(2, 8)
 
 
 def standard_parameters(p):
@@ -365,7 +367,7 @@ def standard_parameters(p):
     t2 = Lcog2*m_2
     t3 = Lcog1*t1
     t4 = Lcog2*t2
-    return np.array([m_1, t1, t3, t3, m_2, t2, t4, t4])
+    return np.array((m_1, t1, t3, t3, m_2, t2, t4, t4,))
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -385,7 +387,7 @@ def base_regressor(q, qd, qdd, k, g):
     t2 = qd1 + qd2
     t3 = qdd1 + qdd2
     t4 = c2*(t1 + qdd1*L_1) - s2*(c1*gx + s1*gy - qd1*qd1*L_1)
-    return np.array([[t1, qdd1, t4 - L_1*(s2*t2*t2 - c2*t3), t3], [0.0, 0.0, t4, t3]])
+    return np.array((t1, qdd1, t4 - L_1*(s2*t2*t2 - c2*t3), t3, 0.0, 0.0, t4, t3,)).reshape(2, 4)
 
 
 def base_parameters(p):
@@ -395,7 +397,7 @@ def base_parameters(p):
     L_1, Lcog1, m_1, Lcog2, m_2 = _parameters(p)
     t1 = Lcog1*m_1
     t2 = Lcog2*m_2
-    return np.array([t1 + L_1*m_2, Lcog1*t1 + m_2*L_1*L_1, t2, Lcog2*t2])
+    return np.array((t1 + L_1*m_2, Lcog1*t1 + m_2*L_1*L_1, t2, Lcog2*t2,))
 
 
 def floor_base_regressor(q, qd, qdd, k, g):
@@ -414,7 +416,7 @@ def floor_base_regressor(q, qd, qdd, k, g):
     t1 = qd1 + qd2
     t2 = qdd1 + qdd2
     t3 = c2*(c1*gy - s1*gx + qdd1*L_1) - s2*(c1*gx + s1*gy - qd1*qd1*L_1)
-    return np.array([[qdd1, t3 - L_1*(s2*t1*t1 - c2*t2), t2], [0.0, t3, t2]])
+    return np.array((qdd1, t3 - L_1*(s2*t1*t1 - c2*t2), t2, 0.0, t3, t2,)).reshape(2, 3)
 
 
 def floor_base_parameters(p):
@@ -423,7 +425,7 @@ def floor_base_parameters(p):
     Operations: 6 mul, 1 add, 0 sin/cos."""
     L_1, Lcog1, m_1, Lcog2, m_2 = _parameters(p)
     t1 = Lcog2*m_2
-    return np.array([Lcog1*Lcog1*m_1 + m_2*L_1*L_1, t1, Lcog2*t1])
+    return np.array((Lcog1*Lcog1*m_1 + m_2*L_1*L_1, t1, Lcog2*t1,))
 
 
 def mass_matrix_many(q, p):

@@ -121,6 +121,8 @@ def _parameters(p, names=None, label="p", harmless=ZEROED):
     motion; k may be given all of p); a name fixed by the spec's values (VALUES), unknown, or ZEROED where
     it would count (pi and V read those as 0) is an error, not a value silently unused."""
     names = PARAMETERS if names is None else names
+    if type(p) in (list, tuple) or (type(p) is np.ndarray and p.dtype.names is None):  # the common case first
+        return _vector(p, len(names), label)
     if type(p) is np.void or (type(p) is np.ndarray and p.dtype.names):
         p = {name: p[name] for name in p.dtype.names}
     if type(p) is not np.ndarray and hasattr(p, "keys"):  # a dict, any Mapping, a pandas Series
@@ -182,7 +184,7 @@ def mass_matrix(q, p):
     t1 = Lcog2*m_2
     t2 = Lcog2*t1
     t3 = c2*t1
-    return np.array([[Lcog1*Lcog1*m_1 + t2 - t2*s2*s2 + L_1*(t3 + t3 + L_1*m_2), 0.0], [0.0, t2]])
+    return np.array((Lcog1*Lcog1*m_1 + t2 - t2*s2*s2 + L_1*(t3 + t3 + L_1*m_2), 0.0, 0.0, t2,)).reshape(2, 2)
 
 
 def gravity(q, p, g):
@@ -198,7 +200,7 @@ def gravity(q, p, g):
     s2 = sin(q2)
     t1 = c1*gy - s1*gx
     t2 = m_2*t1
-    return np.array([Lcog1*m_1*t1 + c2*Lcog2*t2 + L_1*t2, Lcog2*m_2*(c2*gz - s2*(c1*gx + s1*gy))])
+    return np.array((Lcog1*m_1*t1 + c2*Lcog2*t2 + L_1*t2, Lcog2*m_2*(c2*gz - s2*(c1*gx + s1*gy)),))
 
 
 def velocity_terms(q, qd, p):
@@ -213,7 +215,7 @@ def velocity_terms(q, qd, p):
     t1 = Lcog2*m_2
     t2 = c2*s2
     t3 = Lcog2*(t2 + t2) + s2*2.0*L_1
-    return np.array([-(t1*t3*qd1*qd2), qd1*qd1*0.5*t1*t3])
+    return np.array((-(t1*t3*qd1*qd2), qd1*qd1*0.5*t1*t3,))
 
 
 def inverse_dynamics(q, qd, qdd, p, g):
@@ -234,7 +236,7 @@ def inverse_dynamics(q, qd, qdd, p, g):
     t3 = s2*qd1
     t4 = qd2*t3
     t5 = m_2*(t2 + L_1*qdd1) - t1*(t4 + t4 - c2*qdd1)
-    return np.array([Lcog1*(m_1*t2 + Lcog1*m_1*qdd1) + c2*Lcog2*t5 + L_1*t5, Lcog2*(m_2*(c2*gz - s2*(c1*gx + s1*gy - L_1*qd1*qd1)) + t1*(qdd2 + t3*c2*qd1))])
+    return np.array((Lcog1*(m_1*t2 + Lcog1*m_1*qdd1) + c2*Lcog2*t5 + L_1*t5, Lcog2*(m_2*(c2*gz - s2*(c1*gx + s1*gy - L_1*qd1*qd1)) + t1*(qdd2 + t3*c2*qd1)),))
 
 
 def forward_dynamics(q, qd, tau, p, g):
@@ -264,7 +266,7 @@ def forward_dynamics(q, qd, tau, p, g):
     t8 = m_2*t5 - t1*(t7 + t7)
     t9 = 1.0/sqrt(t4)
     t10 = 1.0/sqrt(t2)
-    return np.array([t9*(tau1 - (Lcog1*m_1*t5 + c2*Lcog2*t8 + L_1*t8))*t9, t10*(tau2 - Lcog2*(t1*t6*c2*qd1 + m_2*(c2*gz - s2*(c1*gx + s1*gy - L_1*qd1*qd1))))*t10])
+    return np.array((t9*(tau1 - (Lcog1*m_1*t5 + c2*Lcog2*t8 + L_1*t8))*t9, t10*(tau2 - Lcog2*(t1*t6*c2*qd1 + m_2*(c2*gz - s2*(c1*gx + s1*gy - L_1*qd1*qd1))))*t10,))
 
 
 def B(q, p):
@@ -276,7 +278,7 @@ def B(q, p):
     c2 = cos(q2)
     s2 = sin(q2)
     t1 = Lcog2*m_2*(s2 + s2)
-    return np.array([[-(c2*Lcog2*t1 + L_1*t1)], [0.0]])
+    return np.array((-(c2*Lcog2*t1 + L_1*t1), 0.0,)).reshape(2, 1)
 
 
 def C(q, p):
@@ -287,7 +289,7 @@ def C(q, p):
     L_1, _, _, Lcog2, m_2 = _parameters(p)
     c2 = cos(q2)
     s2 = sin(q2)
-    return np.array([[0.0, 0.0], [Lcog2*(m_2*L_1*s2 + Lcog2*m_2*c2*s2), 0.0]])
+    return np.array((0.0, 0.0, Lcog2*(m_2*L_1*s2 + Lcog2*m_2*c2*s2), 0.0,)).reshape(2, 2)
 
 
 def coriolis_matrix(q, qd, p):
@@ -302,7 +304,7 @@ def coriolis_matrix(q, qd, p):
     t1 = Lcog2*m_2
     t2 = t1*(s2 + s2)
     t3 = c2*Lcog2*t2 + L_1*t2
-    return np.array([[-(0.5*qd2*t3), -(0.5*qd1*t3)], [qd1*Lcog2*(m_2*L_1*s2 + t1*c2*s2), 0.0]])
+    return np.array((-(0.5*qd2*t3), -(0.5*qd1*t3), qd1*Lcog2*(m_2*L_1*s2 + t1*c2*s2), 0.0,)).reshape(2, 2)
 
 
 def kinetic_energy(q, qd, p):
@@ -355,7 +357,7 @@ def regressor(q, qd, qdd, k, g):
     t5 = t4 - c2*qdd1
     t6 = t1 + qdd1*L_1
     t7 = s2*qd2*t3
-    return np.array([[0.0, t1, 0.0, qdd1, L_1*t6, c2*t6 - (t4 + t5)*L_1, -(t7 + c2*t5), t7 - c2*t4], [0.0, 0.0, 0.0, 0.0, 0.0, c2*gz - s2*(c1*gx + s1*gy - qd1*qd1*L_1), t2*t3, qdd2]])
+    return np.array((0.0, t1, 0.0, qdd1, L_1*t6, c2*t6 - (t4 + t5)*L_1, -(t7 + c2*t5), t7 - c2*t4, 0.0, 0.0, 0.0, 0.0, 0.0, c2*gz - s2*(c1*gx + s1*gy - qd1*qd1*L_1), t2*t3, qdd2,)).reshape(2, 8)
 
 
 def standard_parameters(p):
@@ -367,7 +369,7 @@ def standard_parameters(p):
     t2 = Lcog2*m_2
     t3 = Lcog1*t1
     t4 = Lcog2*t2
-    return np.array([m_1, t1, t3, t3, m_2, t2, t4, t4])
+    return np.array((m_1, t1, t3, t3, m_2, t2, t4, t4,))
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -389,7 +391,7 @@ def base_regressor(q, qd, qdd, k, g):
     t4 = qd2*t2
     t5 = t4 - c2*qdd1
     t6 = s2*qd2*t3
-    return np.array([[t1, qdd1, c2*(t1 + qdd1*L_1) - (t4 + t5)*L_1, -(t6 + c2*t5), t6 - c2*t4], [0.0, 0.0, c2*gz - s2*(c1*gx + s1*gy - qd1*qd1*L_1), t2*t3, qdd2]])
+    return np.array((t1, qdd1, c2*(t1 + qdd1*L_1) - (t4 + t5)*L_1, -(t6 + c2*t5), t6 - c2*t4, 0.0, 0.0, c2*gz - s2*(c1*gx + s1*gy - qd1*qd1*L_1), t2*t3, qdd2,)).reshape(2, 5)
 
 
 def base_parameters(p):
@@ -400,7 +402,7 @@ def base_parameters(p):
     t1 = Lcog1*m_1
     t2 = Lcog2*m_2
     t3 = Lcog2*t2
-    return np.array([t1 + L_1*m_2, Lcog1*t1 + m_2*L_1*L_1, t2, t3, t3])
+    return np.array((t1 + L_1*m_2, Lcog1*t1 + m_2*L_1*L_1, t2, t3, t3,))
 
 
 def floor_base_regressor(q, qd, qdd, k, g):
@@ -421,7 +423,7 @@ def floor_base_regressor(q, qd, qdd, k, g):
     t3 = qd2*t1
     t4 = t3 - c2*qdd1
     t5 = s2*qd2*t2
-    return np.array([[qdd1, c2*(c1*gy - s1*gx + qdd1*L_1) - (t3 + t4)*L_1, -(t5 + c2*t4), t5 - c2*t3], [0.0, c2*gz - s2*(c1*gx + s1*gy - qd1*qd1*L_1), t1*t2, qdd2]])
+    return np.array((qdd1, c2*(c1*gy - s1*gx + qdd1*L_1) - (t3 + t4)*L_1, -(t5 + c2*t4), t5 - c2*t3, 0.0, c2*gz - s2*(c1*gx + s1*gy - qd1*qd1*L_1), t1*t2, qdd2,)).reshape(2, 4)
 
 
 def floor_base_parameters(p):
@@ -431,7 +433,7 @@ def floor_base_parameters(p):
     L_1, Lcog1, m_1, Lcog2, m_2 = _parameters(p)
     t1 = Lcog2*m_2
     t2 = Lcog2*t1
-    return np.array([Lcog1*Lcog1*m_1 + m_2*L_1*L_1, t1, t2, t2])
+    return np.array((Lcog1*Lcog1*m_1 + m_2*L_1*L_1, t1, t2, t2,))
 
 
 def mass_matrix_many(q, p):

@@ -116,6 +116,8 @@ def _parameters(p, names=None, label="p", harmless=ZEROED):
     motion; k may be given all of p); a name fixed by the spec's values (VALUES), unknown, or ZEROED where
     it would count (pi and V read those as 0) is an error, not a value silently unused."""
     names = PARAMETERS if names is None else names
+    if type(p) in (list, tuple) or (type(p) is np.ndarray and p.dtype.names is None):  # the common case first
+        return _vector(p, len(names), label)
     if type(p) is np.void or (type(p) is np.ndarray and p.dtype.names):
         p = {name: p[name] for name in p.dtype.names}
     if type(p) is not np.ndarray and hasattr(p, "keys"):  # a dict, any Mapping, a pandas Series
@@ -177,7 +179,7 @@ def mass_matrix(q, p):
     t1 = Lcog2*m_2
     t2 = Lcog2*t1
     t3 = L_1*c2*t1
-    return np.array([[Lcog1*Lcog1*m_1 + t2*s2*s2 + L_1*L_1*m_2, t3], [t3, t2]])
+    return np.array((Lcog1*Lcog1*m_1 + t2*s2*s2 + L_1*L_1*m_2, t3, t3, t2,)).reshape(2, 2)
 
 
 def gravity(q, p, g):
@@ -193,7 +195,7 @@ def gravity(q, p, g):
     s2 = sin(q2)
     t1 = c1*gy - s1*gx
     t2 = m_2*(c2*t1 + s2*gz)
-    return np.array([Lcog1*m_1*t1 - (s2*Lcog2*m_2*(c1*gx + s1*gy) + L_1*(s2*m_2*(c2*gz - s2*t1) - c2*t2)), Lcog2*t2])
+    return np.array((Lcog1*m_1*t1 - (s2*Lcog2*m_2*(c1*gx + s1*gy) + L_1*(s2*m_2*(c2*gz - s2*t1) - c2*t2)), Lcog2*t2,))
 
 
 def velocity_terms(q, qd, p):
@@ -208,7 +210,7 @@ def velocity_terms(q, qd, p):
     t1 = Lcog2*Lcog2*m_2
     t2 = c2*s2
     s2x2 = t2 + t2
-    return np.array([t1*s2x2*qd1*qd2 - qd2*qd2*s2*Lcog2*L_1*m_2, -(qd1*qd1*s2x2*0.5*t1)])
+    return np.array((t1*s2x2*qd1*qd2 - qd2*qd2*s2*Lcog2*L_1*m_2, -(qd1*qd1*s2x2*0.5*t1),))
 
 
 def inverse_dynamics(q, qd, qdd, p, g):
@@ -231,7 +233,7 @@ def inverse_dynamics(q, qd, qdd, p, g):
     t5 = qd2*t3
     t6 = t2 + L_1*qdd1
     t7 = m_2*(s2*gz + c2*t6) + t1*(qdd2 - t3*t4)
-    return np.array([Lcog1*(m_1*t2 + Lcog1*m_1*qdd1) - (s2*Lcog2*(m_2*(c1*gx + s1*gy - L_1*qd1*qd1) - t1*(t5 + t5 + s2*qdd1)) + L_1*(s2*(t1*(t4*t4 + qd2*qd2) + m_2*(c2*gz - s2*t6)) - c2*t7)), Lcog2*t7])
+    return np.array((Lcog1*(m_1*t2 + Lcog1*m_1*qdd1) - (s2*Lcog2*(m_2*(c1*gx + s1*gy - L_1*qd1*qd1) - t1*(t5 + t5 + s2*qdd1)) + L_1*(s2*(t1*(t4*t4 + qd2*qd2) + m_2*(c2*gz - s2*t6)) - c2*t7)), Lcog2*t7,))
 
 
 def forward_dynamics(q, qd, tau, p, g):
@@ -265,7 +267,7 @@ def forward_dynamics(q, qd, tau, p, g):
     t11 = 1.0/sqrt(t10)
     t12 = t8*(tau1 + gx*(s1*t6 + t2*c1*s2) - gy*(c1*t6 - t2*s1*s2) - (t3*s2x2*qd1*qd2 - qd2*qd2*s2*Lcog2*t5))
     t13 = t11*t11*(tau2 - (gz*s2*t2 - (gx*t2*s1*c2 - gy*t2*c1*c2) - qd1*qd1*s2x2*0.5*t3) - t9*t12)
-    return np.array([t8*(t12 - t9*t13), t13])
+    return np.array((t8*(t12 - t9*t13), t13,))
 
 
 def B(q, p):
@@ -277,7 +279,7 @@ def B(q, p):
     c2 = cos(q2)
     s2 = sin(q2)
     t1 = c2*s2
-    return np.array([[Lcog2*Lcog2*m_2*(t1 + t1)], [0.0]])
+    return np.array((Lcog2*Lcog2*m_2*(t1 + t1), 0.0,)).reshape(2, 1)
 
 
 def C(q, p):
@@ -289,7 +291,7 @@ def C(q, p):
     c2 = cos(q2)
     s2 = sin(q2)
     t1 = c2*s2
-    return np.array([[0.0, -(s2*Lcog2*L_1*m_2)], [-((t1 + t1)*0.5*Lcog2*Lcog2*m_2), 0.0]])
+    return np.array((0.0, -(s2*Lcog2*L_1*m_2), -((t1 + t1)*0.5*Lcog2*Lcog2*m_2), 0.0,)).reshape(2, 2)
 
 
 def coriolis_matrix(q, qd, p):
@@ -305,7 +307,7 @@ def coriolis_matrix(q, qd, p):
     t2 = c2*s2
     s2x2 = t2 + t2
     t3 = t1*s2x2
-    return np.array([[0.5*qd2*t3, -(qd2*s2*Lcog2*L_1*m_2 - 0.5*qd1*t3)], [-(qd1*s2x2*0.5*t1), 0.0]])
+    return np.array((0.5*qd2*t3, -(qd2*s2*Lcog2*L_1*m_2 - 0.5*qd1*t3), -(qd1*s2x2*0.5*t1), 0.0,)).reshape(2, 2)
 
 
 def kinetic_energy(q, qd, p):
@@ -359,7 +361,7 @@ def regressor(q, qd, qdd, k, g):
     t6 = t1 + qdd1*L_1
     t7 = s2*gz + c2*t6
     t8 = c2*qd2*t3
-    return np.array([[0.0, t1, 0.0, qdd1, -(L_1*(s2*(c2*gz - s2*t6) - c2*t7)), -(s2*(c1*gx + s1*gy - qd1*qd1*L_1) + L_1*(s2*(t3*t3 + qd2*qd2) - c2*(qdd2 - t5))), t8 + s2*(t4 + s2*qdd1), -(t8 - s2*t4)], [0.0, 0.0, 0.0, 0.0, 0.0, t7, -t5, qdd2]])
+    return np.array((0.0, t1, 0.0, qdd1, -(L_1*(s2*(c2*gz - s2*t6) - c2*t7)), -(s2*(c1*gx + s1*gy - qd1*qd1*L_1) + L_1*(s2*(t3*t3 + qd2*qd2) - c2*(qdd2 - t5))), t8 + s2*(t4 + s2*qdd1), -(t8 - s2*t4), 0.0, 0.0, 0.0, 0.0, 0.0, t7, -t5, qdd2,)).reshape(2, 8)
 
 
 def standard_parameters(p):
@@ -371,7 +373,7 @@ def standard_parameters(p):
     t2 = Lcog2*m_2
     t3 = Lcog1*t1
     t4 = Lcog2*t2
-    return np.array([m_1, t1, t3, t3, m_2, t2, t4, t4])
+    return np.array((m_1, t1, t3, t3, m_2, t2, t4, t4,))
 
 
 def base_regressor(q, qd, qdd, k, g):
@@ -393,7 +395,7 @@ def base_regressor(q, qd, qdd, k, g):
     t4 = qd2*t2
     t5 = t2*t3
     t6 = c2*qd2*t3
-    return np.array([[t1, qdd1, -(s2*(c1*gx + s1*gy - qd1*qd1*L_1) + L_1*(s2*(t3*t3 + qd2*qd2) - c2*(qdd2 - t5))), t6 + s2*(t4 + s2*qdd1), -(t6 - s2*t4)], [0.0, 0.0, s2*gz + c2*(t1 + qdd1*L_1), -t5, qdd2]])
+    return np.array((t1, qdd1, -(s2*(c1*gx + s1*gy - qd1*qd1*L_1) + L_1*(s2*(t3*t3 + qd2*qd2) - c2*(qdd2 - t5))), t6 + s2*(t4 + s2*qdd1), -(t6 - s2*t4), 0.0, 0.0, s2*gz + c2*(t1 + qdd1*L_1), -t5, qdd2,)).reshape(2, 5)
 
 
 def base_parameters(p):
@@ -404,7 +406,7 @@ def base_parameters(p):
     t1 = Lcog1*m_1
     t2 = Lcog2*m_2
     t3 = Lcog2*t2
-    return np.array([t1 + L_1*m_2, Lcog1*t1 + m_2*L_1*L_1, t2, t3, t3])
+    return np.array((t1 + L_1*m_2, Lcog1*t1 + m_2*L_1*L_1, t2, t3, t3,))
 
 
 def floor_base_regressor(q, qd, qdd, k, g):
@@ -425,7 +427,7 @@ def floor_base_regressor(q, qd, qdd, k, g):
     t3 = qd2*t1
     t4 = t1*t2
     t5 = c2*qd2*t2
-    return np.array([[qdd1, -(s2*(c1*gx + s1*gy - qd1*qd1*L_1) + L_1*(s2*(t2*t2 + qd2*qd2) - c2*(qdd2 - t4))), t5 + s2*(t3 + s2*qdd1), -(t5 - s2*t3)], [0.0, s2*gz + c2*(c1*gy - s1*gx + qdd1*L_1), -t4, qdd2]])
+    return np.array((qdd1, -(s2*(c1*gx + s1*gy - qd1*qd1*L_1) + L_1*(s2*(t2*t2 + qd2*qd2) - c2*(qdd2 - t4))), t5 + s2*(t3 + s2*qdd1), -(t5 - s2*t3), 0.0, s2*gz + c2*(c1*gy - s1*gx + qdd1*L_1), -t4, qdd2,)).reshape(2, 4)
 
 
 def floor_base_parameters(p):
@@ -435,7 +437,7 @@ def floor_base_parameters(p):
     L_1, Lcog1, m_1, Lcog2, m_2 = _parameters(p)
     t1 = Lcog2*m_2
     t2 = Lcog2*t1
-    return np.array([Lcog1*Lcog1*m_1 + m_2*L_1*L_1, t1, t2, t2])
+    return np.array((Lcog1*Lcog1*m_1 + m_2*L_1*L_1, t1, t2, t2,))
 
 
 def mass_matrix_many(q, p):
