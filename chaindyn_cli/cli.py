@@ -114,7 +114,8 @@ def _limit_options(command: Callable[..., None]) -> Callable[..., None]:
         type=click.IntRange(min=1),
         default=DEFAULT_MAX_LINKS,
         show_default=True,
-        help="Refuse chains with more links (each link multiplies time and memory by 4-7).",
+        help="Refuse chains with more links where the closed form is needed (every format but code alone; each"
+        " link multiplies its time and memory by 4-7).",
     )(command)
 
 
@@ -312,7 +313,10 @@ def derive(
     for output in outputs:
         spec, d = output.spec, output.derivation
         if d is None:
-            sizes = f"code from the recursions (no closed form beyond {pipeline.CLOSED_FORM_MAX_LINKS} links)"
+            sizes = (
+                f"code from the recursions (no closed form beyond {pipeline.CLOSED_FORM_MAX_LINKS} links for code"
+                " alone, so no base regressors or parameters: add json to --format for them)"
+            )
         else:
             sizes = ", ".join(f"{name} {d.matrices[name].rows}x{d.matrices[name].cols}" for name in d.published)
         click.echo(f"{spec.name}: {notation.type_text(spec)}  {spec.numlinks} links; {sizes}")

@@ -255,7 +255,9 @@ def header_lines(
         lines.extend(wrap(f"{ROUTINE_TITLES[routine.name]}: {routine.method}", 100, " " * (width + 4)))
     if not chain.closed_form:
         lines += wrap(
-            "(no closed form derived for this chain: B, C and the base regressors and parameters are not generated)",
+            "(no closed form derived for this chain: B and C come from the recursion; the base regressors and"
+            " parameters need the exact regressor the closed form is derived with and are not generated: derive"
+            " with a document format too, e.g. --format py,json, to get them)",
             100,
             "  ",
         )
