@@ -365,6 +365,24 @@ BAD_URDFS = [
         "URDF:6: joint 'j2': its axis is at 30 deg to the axis of joint 'j1'; chaindyn is exact only for axes "
         "parallel or perpendicular to the one before (and the first along a root axis)",
     ),
+    (  # j3 parallel to j2: wrong only through the frame j2 could not be given, so not reported
+        "skewed-axis-and-one-below-it",
+        robot(
+            joint("j1", "base", "a"),
+            joint("j2", "a", "b", axis="0 0.5 0.8660254037844386"),
+            joint("j3", "b", "c", axis="0 0.5 0.8660254037844386"),
+        ),
+        {},
+        "URDF:7: joint 'j2': its axis is at 30 deg to the axis of joint 'j1'; chaindyn is exact only for axes "
+        "parallel or perpendicular to the one before (and the first along a root axis)",
+    ),
+    (
+        "axis-a-little-off-beyond-the-tolerance",
+        robot(joint("j1", "base", "a"), joint("j2", "a", "b", axis="0.00001 0 1")),
+        {"tolerance": 1e-6},
+        "URDF:6: joint 'j2': its axis misses a multiple of 90 deg to the axis of joint 'j1' by 1e-05 rad, more"
+        " than --tolerance 1e-06 (raise it to read the angle as that multiple)",
+    ),
     (
         "two-limbs-on-the-base",
         robot(joint("j1", "base", "a"), joint("j2", "base", "b"), joint("j3", "b", "c")),
@@ -402,6 +420,17 @@ def test_bad_urdf_gives_one_clear_line_per_problem(
     with pytest.raises(UrdfError) as caught:
         import_urdf(path, **options)
     assert str(caught.value) == expected.replace("URDF:", f"{path}:")
+
+
+def test_pi_over_2_written_to_its_last_digit_is_exact_whatever_the_tolerance(tmp_path: Path) -> None:
+    """rpy 1.57079632679 (4.9e-12 rad short of pi/2, as the UR5's file writes it) is the file meaning pi/2:
+    read so even with --tolerance 0, which governs rounding (1.5708), not the file's last digit."""
+    turned = joint("j2", "a", "b").replace('rpy="0 0 0"', 'rpy="1.57079632679 0 0"')
+    path = tmp_path / "r.urdf"
+    path.write_text(robot(joint("j1", "base", "a"), turned))
+    exact = import_urdf(path, tolerance=0)
+    assert exact.relations == ("par", "perp") and not exact.snapped
+    assert exact.text == import_urdf(path).text
 
 
 @needs_robots

@@ -45,6 +45,9 @@ Mat = tuple[Vec, Vec, Vec]
 MOVING_TYPES = ("revolute", "continuous")
 TYPES = ("revolute", "continuous", "prismatic", "fixed", "floating", "planar")
 DEFAULT_TOLERANCE = 1e-4  # radians: 1.5708 for pi/2 is 3.7e-6 off
+#: Radians within which an angle is the file writing pi/2 to its last digit (1.57079632679), not rounding it:
+#: read as meant whatever --tolerance says (even 0), and not counted as snapped.
+WRITTEN_EXACTLY = 1e-9
 DIGITS = 12  # decimal places kept of numbers that come out of non-right-angle rotations
 
 
@@ -169,7 +172,7 @@ class _Reader:
         quarter = round(angle / (math.pi / 2))
         error = abs(angle - quarter * math.pi / 2)
         if error <= self.tolerance:
-            if error > 1e-9:  # closer than that is the file writing pi/2 to its last digit, not rounding it
+            if error > WRITTEN_EXACTLY:
                 self.snapped.append((where, error))
             return {0: (Fraction(1), Fraction(0)), 1: (Fraction(0), Fraction(1)), 2: (Fraction(-1), Fraction(0)),
                     3: (Fraction(0), Fraction(-1))}[quarter % 4]  # fmt: skip
@@ -179,6 +182,7 @@ class _Reader:
 def read_urdf(path: str | Path, tolerance: float = DEFAULT_TOLERANCE) -> Urdf:
     """Parse a URDF file; every problem is reported at once, each with the file and line."""
     source = str(path)
+    tolerance = max(tolerance, WRITTEN_EXACTLY)
     try:
         text = Path(path).read_bytes()
     except OSError as exc:
@@ -568,6 +572,7 @@ def _frames(urdf: Urdf, bodies: Sequence[_Body], tolerance: float) -> list[_Fram
         children.setdefault(body.parent, []).append(body)
     frames: list[_Frame] = []
     problems: list[str] = []
+    skewed: set[int] = set()  # joints reported, and those whose frame only they put wrong
     for body in bodies:
         parent = frames[body.parent - 1].rotation if body.parent else E
         local = apply(transpose(parent), body.axis)
@@ -578,7 +583,9 @@ def _frames(urdf: Urdf, bodies: Sequence[_Body], tolerance: float) -> list[_Fram
         ]
         error, relation, sign = min(fits)
         if error > tolerance:
-            problems.append(_misaligned(urdf, body, bodies, local))
+            skewed.add(body.index)
+            if body.parent not in skewed or not _quarter_to_parent(body, bodies):
+                problems.append(_misaligned(urdf, body, bodies, error, tolerance))
             frames.append(_Frame(parent, body.point, 1, "par", Fraction(0)))
             continue
         base = matmul(parent, RELATION_T[relation])  # the frame at zero angle offset; z along the axis
@@ -595,7 +602,21 @@ def _frames(urdf: Urdf, bodies: Sequence[_Body], tolerance: float) -> list[_Fram
     return frames
 
 
-def _misaligned(urdf: Urdf, body: _Body, bodies: Sequence[_Body], local: Vec) -> str:
+def _quarter_to_parent(body: _Body, bodies: Sequence[_Body]) -> bool:
+    """Whether the joint's axis is parallel or perpendicular to its parent's (to 1e-3 deg): below a skewed
+    joint such a joint is wrong only through the frame its parent could not be given, so it is not reported."""
+    to_parent = angle_between(body.axis, bodies[body.parent - 1].axis)
+    return min(to_parent, abs(90 - to_parent), 180 - to_parent) < 1e-3
+
+
+def _misaligned(urdf: Urdf, body: _Body, bodies: Sequence[_Body], error: float, tolerance: float) -> str:
+    if error < 1e-3:  # a quarter turn missed by little: the tolerance decides, so say so
+        of = f"the axis of joint {bodies[body.parent - 1].joint.name!r}" if body.parent else "the root axes"
+        return (
+            f"{urdf.source}:{body.joint.line}: joint {body.joint.name!r}: its axis misses a multiple of 90 deg to"
+            f" {of} by {error:.2g} rad, more than --tolerance {tolerance:g} (raise it to read the angle as that"
+            " multiple)"
+        )
     if body.parent:
         parent = bodies[body.parent - 1]
         to_parent = angle_between(body.axis, parent.axis)
@@ -657,6 +678,7 @@ def import_urdf(
     """A spec (YAML text) of the robot's moving joints; see the module docstring. `symbolic` leaves every
     number out of values: (as a comment), `symbolic_inertia` the masses, COGs and inertias only: what
     `chaindyn identify` estimates, the geometry it needs staying numbers."""
+    tolerance = max(tolerance, WRITTEN_EXACTLY)
     urdf = read_urdf(path, tolerance)
     moving = select_joints(urdf, joints, tip)
     bodies, locked = _bodies(urdf, moving)
