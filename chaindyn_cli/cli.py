@@ -275,7 +275,9 @@ def derive(
     _preflight(
         lambda: budget.check_links(closed_form, None if no_limit else max_links),
         lambda: writer.check_writable(folder),
-        lambda: writer.check_paths(folder, pipeline.planned_files(chain_jobs, chosen, documents=False)),
+        lambda: writer.check_paths(
+            folder, pipeline.planned_files(chain_jobs, chosen, documents=False), inputs=list(spec_files)
+        ),
     )
     outputs = _build(
         chain_jobs,
@@ -388,11 +390,14 @@ def regenerate(
 
     stamps = pipeline.Stamps.now()
     chain_jobs = pipeline.collect_jobs(specs_dir)
-    planned = pipeline.planned_files(chain_jobs, pipeline.REGENERATE_FORMATS, documents=True)
     _preflight(
         lambda: budget.check_links([job.spec for job in chain_jobs], None if no_limit else max_links),
         lambda: writer.check_writable(out_dir),
-        lambda: writer.check_paths(out_dir, planned),
+        lambda: writer.check_paths(
+            out_dir,
+            pipeline.planned_files(chain_jobs, pipeline.REGENERATE_FORMATS, documents=True),
+            inputs=[job.spec_path for job in chain_jobs],
+        ),
     )
     files = _document_set(chain_jobs, stamps, jobs, _open_cache(no_cache, cache_dir), no_limit, quiet, True)
     writer.check_paths(out_dir, sorted(files))  # the code files' names are known now
@@ -457,7 +462,11 @@ def diff(
 
     stamps = pipeline.Stamps.now()
     chain_jobs = pipeline.collect_jobs(specs_dir)
-    budget.check_links([job.spec for job in chain_jobs], None if no_limit else max_links)
+    checks = [lambda: budget.check_links([job.spec for job in chain_jobs], None if no_limit else max_links)]
+    if reference_dir is None:
+        checks.append(lambda: _check_compared_folder(out_dir))
+        checks.append(lambda: pipeline.planned_files(chain_jobs, pipeline.REGENERATE_FORMATS, documents=True))
+    _preflight(*checks)
     if reference_dir is not None:
         specs = {job.spec.name: job.spec for job in chain_jobs}
         report, differs = compare.compare_reference(specs, specs_dir, reference_dir, seed=seed)
@@ -545,8 +554,15 @@ def identify(
     click.echo(identification.render_json(result) if as_json else identification.render_text(result), nl=False)
 
 
-def _write_or_print(text: str, out_file: Path | None) -> None:
-    """The text to a file (atomically, through the writer) or, without -o, to standard output."""
+def _check_compared_folder(out_dir: Path) -> None:
+    """diff reads the document set from out_dir: a file there is a mistake, not a set of missing files."""
+    if out_dir.exists() and not out_dir.is_dir():
+        raise ChaindynError(f"{out_dir}: the output path exists and is not a folder")
+
+
+def _write_or_print(text: str, out_file: Path | None, source: Path) -> None:
+    """The text to a file (atomically, through the writer) or, without -o, to standard output; never over
+    the file it was made from."""
     if out_file is None:
         click.echo(text, nl=False)
         return
@@ -554,6 +570,7 @@ def _write_or_print(text: str, out_file: Path | None) -> None:
 
     folder = out_file.parent if str(out_file.parent) else Path(".")
     writer.check_writable(folder)
+    writer.check_paths(folder, [out_file.name], inputs=[source])
     writer.write_files(folder, {out_file.name: text})
 
 
@@ -616,7 +633,7 @@ def import_command(
         tolerance=tolerance,
         symbolic_inertia=symbolic_inertia,
     )
-    _write_or_print(imported.text, out_file)
+    _write_or_print(imported.text, out_file, urdf_file)
     pattern = " ".join(imported.relations[1:]) or "one joint"
     click.echo(
         f"{urdf_file.name}: {len(imported.joints)} joints ({', '.join(imported.joints)}); relations {pattern}; "
@@ -664,7 +681,7 @@ def export_command(spec_file: Path, as_urdf: bool, out_file: Path | None, settin
             problems.append(f"--set {setting!r}: {rule}")
     if problems:
         raise ChaindynError("\n".join(problems))
-    _write_or_print(urdf.export_urdf(load_spec(spec_file), values), out_file)
+    _write_or_print(urdf.export_urdf(load_spec(spec_file), values), out_file, spec_file)
 
 
 @main.command("family")

@@ -33,7 +33,7 @@ from typing import TYPE_CHECKING, Any
 from chaindyn_cli import budget
 from chaindyn_cli.cache import Cache, derivation_data, derivation_from
 from chaindyn_cli.errors import ChaindynError
-from chaindyn_cli.export import CODE_FORMATS, CODE_SUFFIXES
+from chaindyn_cli.export import CODE_FORMATS, CODE_SUFFIXES, code_file_names
 from chaindyn_cli.model import dates
 from chaindyn_cli.model.spec import ChainSpec, find_specs, load_specs
 
@@ -512,9 +512,32 @@ def jobs_for(specs: Sequence[ChainSpec]) -> list[ChainJob]:
 
 
 def planned_files(jobs: Sequence[ChainJob], formats: Sequence[str], *, documents: bool) -> list[str]:
-    """The relative paths a run will write that are known before any derivation (to check them first): the
-    documents; the names of code files depend on the routines a chain gets (checked before writing)."""
-    paths = [_join(job.group, name) for job in jobs for name in document_names(job.spec, formats)]
+    """The relative paths a run will write, known before any derivation (to check them first): every chain's
+    documents and code (with documents=True, the document set's layout: code in <group>/code/, and each
+    group's master document and index). Two chains that would write one file - `a`'s base_regressor and
+    `a_base`'s regressor are both a_base_regressor.m - are an error, not one silently lost."""
+    code = [f for f in formats if f in CODE_FORMATS]
+    owners: dict[str, list[ChainJob]] = {}
+    for job in jobs:
+        names = document_names(job.spec, formats)
+        if code:
+            spec = job.spec
+            code_names = code_file_names(spec.name, spec.numlinks, needs_closed_form(spec, formats), code)
+            names += [f"code/{name}" for name in code_names] if documents else code_names
+        for name in names:
+            owners.setdefault(_join(job.group, name), []).append(job)
+    clashes: dict[tuple[str, str], list[str]] = {}
+    for path, writers in owners.items():
+        for other in writers[1:]:
+            clashes.setdefault((str(writers[0].spec_path), str(other.spec_path)), []).append(Path(path).name)
+    if clashes:
+        raise ChaindynError(
+            "\n".join(
+                f"{first} and {second}: both chains would write {', '.join(sorted(names))}: rename one"
+                for (first, second), names in clashes.items()
+            )
+        )
+    paths = list(owners)
     if documents:
         for group in dict.fromkeys(job.group for job in jobs):
             paths += [_join(group, master_name(group)), _join(group, "README.md")]

@@ -67,9 +67,11 @@ def _limit(folder: Path, name: str, default: int) -> int:
     return default
 
 
-def check_paths(folder: Path, relatives: Sequence[str]) -> None:
+def check_paths(folder: Path, relatives: Sequence[str], inputs: Sequence[Path] = ()) -> None:
     """Every problem with the paths a run will write, at once, before anything is written: names too long
-    for the file system, paths too long, a folder where a file goes or a file where a folder goes."""
+    for the file system, paths too long, a folder where a file goes or a file where a folder goes, and a
+    file the run reads (a spec, a URDF) that it would replace."""
+    read = [path for path in inputs if path.is_file()]
     base = _existing_ancestor(folder)
     name_max = _limit(base, "PC_NAME_MAX", 255)
     path_max = _limit(base, "PC_PATH_MAX", 4096)
@@ -95,6 +97,9 @@ def check_paths(folder: Path, relatives: Sequence[str]) -> None:
             continue
         if target.is_dir():
             problems.append(f"{target}: cannot write: a folder is in the way")
+            continue
+        if target.is_file() and any(os.path.samefile(target, path) for path in read):
+            problems.append(f"{target}: cannot write: it is an input of this run, which would be lost")
             continue
         parent = folder
         for part in Path(relative).parts[:-1]:

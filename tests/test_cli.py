@@ -398,6 +398,69 @@ def test_output_folder_under_a_file_cannot_be_created(runner: CliRunner, tmp_pat
     assert not (blocker / "sub").exists() and blocker.read_text(encoding="utf-8") == "x"
 
 
+TWO_LINKS = (
+    "name: {name}\nlinks: [{{}}, {{relation: perp}}]\nvalues: {{L_1: 0.5, Lcog1: 0.2, m_1: 1, Lcog2: 0.3, m_2: 2}}\n"
+)
+
+
+def _inputs_kept(runner: CliRunner, tmp_path: Path, args: list[str], spec: Path, message: str) -> None:
+    before = spec.read_bytes()
+    result = runner.invoke(main, args)
+    assert result.exit_code == 2, result.output
+    assert result.stderr == f"chaindyn: error: {message}\n"
+    assert spec.read_bytes() == before
+
+
+def test_a_run_never_writes_over_its_own_input(runner: CliRunner, tmp_path: Path) -> None:
+    """A spec named like a document (a.md) derived into its own folder, import -o onto the URDF it reads,
+    export -o onto its spec: each is refused before any work, and the input is untouched."""
+    spec = tmp_path / "a.md"
+    spec.write_text(TWO_LINKS.format(name="a"), encoding="utf-8")
+    lost = "cannot write: it is an input of this run, which would be lost"
+    _inputs_kept(
+        runner, tmp_path, ["derive", str(spec), "--format", "md", "--out", str(tmp_path)], spec, f"{spec}: {lost}"
+    )
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.md"]
+    yaml_spec = tmp_path / "a.yaml"
+    yaml_spec.write_text(TWO_LINKS.format(name="a"), encoding="utf-8")
+    export = ["export", str(yaml_spec), "--urdf", "-o", str(yaml_spec)]
+    _inputs_kept(runner, tmp_path, export, yaml_spec, f"{yaml_spec}: {lost}")
+    urdf = tmp_path / "a.urdf"
+    assert runner.invoke(main, ["export", str(yaml_spec), "--urdf", "-o", str(urdf)]).exit_code == 0
+    _inputs_kept(runner, tmp_path, ["import", str(urdf), "-o", str(urdf)], urdf, f"{urdf}: {lost}")
+
+
+@pytest.mark.parametrize("command", ["derive", "regenerate", "diff"])
+def test_two_chains_that_would_write_one_file_are_refused(runner: CliRunner, tmp_path: Path, command: str) -> None:
+    """Chain a's base_regressor and chain a_base's regressor are both a_base_regressor.m: before any
+    derivation, one line naming both specs and the files, and nothing written (diff: no verdict)."""
+    group = tmp_path / "specs" / "g"
+    group.mkdir(parents=True)
+    for name in ("a", "a_base"):
+        (group / f"{name}.yaml").write_text(TWO_LINKS.format(name=name), encoding="utf-8")
+    out = tmp_path / "out"
+    if command == "derive":
+        args = ["derive", str(group / "a.yaml"), str(group / "a_base.yaml"), "--format", "m", "--out", str(out)]
+    else:
+        args = [command, "--specs", str(tmp_path / "specs"), "--out", str(out)]
+    result = runner.invoke(main, args)
+    assert result.exit_code == 2, result.output
+    assert result.stderr == (
+        f"chaindyn: error: {group / 'a.yaml'} and {group / 'a_base.yaml'}: both chains would write"
+        " a_base_regressor.m, a_base_regressor_many.m: rename one\n"
+    )
+    assert not out.exists()
+
+
+def test_diff_against_a_file_is_bad_input(runner: CliRunner, tmp_path: Path) -> None:
+    """--out naming a file: exit 2 with one line, not exit 1 with every document 'missing'."""
+    target = tmp_path / "f"
+    target.write_text("x", encoding="utf-8")
+    result = runner.invoke(main, ["diff", "--specs", str(SPECS / "twolink"), "--out", str(target)])
+    assert result.exit_code == 2
+    assert result.stderr == f"chaindyn: error: {target}: the output path exists and is not a folder\n"
+
+
 @pytest.mark.parametrize("command", ["derive", "regenerate"])
 def test_an_output_folder_name_too_long_for_the_file_system(runner: CliRunner, tmp_path: Path, command: str) -> None:
     """A folder name longer than NAME_MAX is one line, not an OSError traceback (it used to be one)."""

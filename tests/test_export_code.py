@@ -19,10 +19,11 @@ from export_harness import import_module, mixed_chain
 from chaindyn_cli import load_spec
 from chaindyn_cli.engine.dag import Graph
 from chaindyn_cli.engine.routines import UNIT_RATES, Routine, build_routines
+from chaindyn_cli.export import code_file_names, render_code
 from chaindyn_cli.export import python as python_export
-from chaindyn_cli.export import render_code
 from chaindyn_cli.export.common import MAX_INLINE_DEPTH, Schedule
 from chaindyn_cli.model.linkage import linkage_from_spec
+from chaindyn_cli.model.spec import parse_spec
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
 NUMBER = re.compile(r"(?<![\w.])\d+\.?\d*(?:e[+-]?\d+)?")
@@ -283,3 +284,19 @@ def test_a_sum_thousands_of_terms_deep_prints_in_statements_no_deeper_than_the_b
     exec(compile("\n".join(statements), "deep", "exec"), scope)
     expected = -sum(p[k % 40] * (math.sin(q[k % 3]) if k % 2 else math.cos(q[k % 3])) for k in range(4000))
     assert scope["y"] == pytest.approx(expected, rel=1e-12)
+
+
+@pytest.mark.parametrize(
+    "text",
+    ["name: one-link\nlinks: [{}]\n", "name: 2perp\nlinks: [{}, {relation: perp}]\n", None],
+    ids=["one link, no B", "two links, a name that is no identifier", "six links, code alone"],
+)
+def test_the_code_files_are_known_before_deriving(text: str | None, derived) -> None:
+    """code_file_names (what the writer checks, and what tells two chains' files apart, before any work) is
+    exactly what render_code writes: B only with two links, the base routines only with the closed form."""
+    spec = mixed_chain(6) if text is None else parse_spec(text, "spec.yaml")
+    closed_form = spec.numlinks <= 5
+    routines = build_routines(spec, derived(spec) if closed_form else None)
+    for formats in (("c", "py", "m"), ("m",), ("py",)):
+        expected = sorted(render_code(routines, formats))
+        assert sorted(code_file_names(spec.name, spec.numlinks, closed_form, formats)) == expected, formats

@@ -31,7 +31,6 @@ base parameters (which need the exact regressor, derived like the closed form) a
 
 from __future__ import annotations
 
-import re
 from collections.abc import Sequence
 from dataclasses import dataclass
 from fractions import Fraction
@@ -41,30 +40,13 @@ import sympy as sp
 
 from chaindyn_cli.engine.dag import Graph, OpCount, SympyConverter
 from chaindyn_cli.engine.derivation import Derivation
+from chaindyn_cli.engine.names import identifier
 from chaindyn_cli.engine.newton_euler import ChainGraph
 from chaindyn_cli.engine.regressor import BaseParameters, Regressor, kinematic_symbols, regressor, standard_parameters
 from chaindyn_cli.model import symbols
 from chaindyn_cli.model.linkage import Linkage, linkage_from_spec
 from chaindyn_cli.model.spec import ChainSpec
 
-ROUTINE_NAMES: tuple[str, ...] = (
-    "mass_matrix",
-    "gravity",
-    "velocity_terms",
-    "inverse_dynamics",
-    "forward_dynamics",
-    "B",
-    "C",
-    "coriolis_matrix",
-    "kinetic_energy",
-    "potential_energy",
-    "regressor",
-    "standard_parameters",
-    "base_regressor",
-    "base_parameters",
-    "floor_base_regressor",
-    "floor_base_parameters",
-)
 AXES = ("x", "y", "z")
 #: Routines that can read parameters the equations of motion do not (a COG height on a vertical first joint
 #: is a constant of V; Ixx_1 enters pi, not tau): p stays the equations' parameters, these read the rest as 0.
@@ -138,12 +120,6 @@ class ChainRoutines:
     def parameters_of(self, routine: Routine) -> tuple[sp.Symbol, ...]:
         """The symbols of the parameter vector the routine takes, in order (k or p)."""
         return self.kinematic if routine.parameter_array == "k" else self.parameters
-
-
-def identifier(name: str) -> str:
-    """A C / Python / Octave identifier from a spec name (letters, digits, '_'; never a leading digit)."""
-    text = re.sub(r"\W", "_", name, flags=re.ASCII)
-    return text if text[:1].isalpha() else f"chain_{text}"
 
 
 def chain_parameters(

@@ -14,6 +14,22 @@ CODE_FORMATS: tuple[str, ...] = ("c", "py", "m")
 CODE_SUFFIXES: tuple[str, ...] = (".c", ".h", ".py", ".m")
 
 
+def code_file_names(name: str, numlinks: int, closed_form: bool, formats: Sequence[str]) -> list[str]:
+    """The files render_code writes for a chain, known before it is derived (the writer checks them first,
+    and two chains must not write the same one)."""
+    from chaindyn_cli.engine.names import OF_PARAMETERS_ONLY, identifier, routine_names
+
+    stem = identifier(name)
+    names = [f"{stem}.h", f"{stem}.c"] if "c" in formats else []
+    names += [f"{stem}.py"] if "py" in formats else []
+    if "m" in formats:
+        for routine in routine_names(numlinks, closed_form):
+            names.append(f"{stem}_{routine}.m")
+            if routine not in OF_PARAMETERS_ONLY:
+                names.append(f"{stem}_{routine}_many.m")
+    return names
+
+
 def generate_code(
     spec: ChainSpec, derivation: Derivation | None = None, formats: Sequence[str] = CODE_FORMATS
 ) -> dict[str, str]:

@@ -1,0 +1,50 @@
+"""The names of a chain's routines and its code identifier, without sympy: what the pipeline needs to know
+which files a run will write (and whether two chains would write the same one) before deriving anything."""
+
+from __future__ import annotations
+
+import re
+
+ROUTINE_NAMES: tuple[str, ...] = (
+    "mass_matrix",
+    "gravity",
+    "velocity_terms",
+    "inverse_dynamics",
+    "forward_dynamics",
+    "B",
+    "C",
+    "coriolis_matrix",
+    "kinetic_energy",
+    "potential_energy",
+    "regressor",
+    "standard_parameters",
+    "base_regressor",
+    "base_parameters",
+    "floor_base_regressor",
+    "floor_base_parameters",
+)
+#: Routines of the parameters alone: no state, so no <routine>_many.
+OF_PARAMETERS_ONLY: tuple[str, ...] = ("standard_parameters", "base_parameters", "floor_base_parameters")
+#: Routines that need the exact regressor, derived with the closed form.
+WITH_CLOSED_FORM_ONLY: tuple[str, ...] = (
+    "base_regressor",
+    "base_parameters",
+    "floor_base_regressor",
+    "floor_base_parameters",
+)
+
+
+def identifier(name: str) -> str:
+    """A C / Python / Octave identifier from a spec name (letters, digits, '_'; never a leading digit)."""
+    text = re.sub(r"\W", "_", name, flags=re.ASCII)
+    return text if text[:1].isalpha() else f"chain_{text}"
+
+
+def routine_names(numlinks: int, closed_form: bool) -> tuple[str, ...]:
+    """The routines a chain gets, in order: B only with two links or more (one link has no products of
+    rates), the base parameters only with the closed form."""
+    return tuple(
+        name
+        for name in ROUTINE_NAMES
+        if not (name == "B" and numlinks < 2) and (closed_form or name not in WITH_CLOSED_FORM_ONLY)
+    )
