@@ -666,18 +666,18 @@ def export_command(spec_file: Path, as_urdf: bool, out_file: Path | None, settin
     from fractions import Fraction
 
     from chaindyn_cli.model import urdf
-    from chaindyn_cli.model.spec import load_spec, negative_value_rule
+    from chaindyn_cli.model.spec import exact_number, load_spec, value_rule
 
     values: dict[str, Fraction] = {}
     problems = []
     for setting in settings:
         key, _, number = setting.partition("=")
-        try:
-            values[key.strip()] = Fraction(number.strip())
-        except (ValueError, ZeroDivisionError):
+        exact = exact_number(number)
+        if exact is None:
             problems.append(f"--set {setting!r}: expected NAME=NUMBER, e.g. L_1=0.425")
             continue
-        if (rule := negative_value_rule(key.strip(), values[key.strip()])) is not None:
+        values[key.strip()] = exact
+        if (rule := value_rule(key.strip(), values[key.strip()])) is not None:
             problems.append(f"--set {setting!r}: {rule}")
     if problems:
         raise ChaindynError("\n".join(problems))

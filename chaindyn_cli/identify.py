@@ -54,7 +54,7 @@ from chaindyn_cli.engine.regressor import (
 from chaindyn_cli.errors import ChaindynError
 from chaindyn_cli.model import symbols
 from chaindyn_cli.model.linkage import chain_parameter_order
-from chaindyn_cli.model.spec import ChainSpec, negative_value_rule
+from chaindyn_cli.model.spec import ChainSpec, exact_number, value_rule
 
 
 class DataError(ChaindynError):
@@ -151,6 +151,10 @@ def column_names(n: int) -> tuple[str, ...]:
     return tuple(f"{prefix}{i}" for prefix in ("q", "qd", "qdd", "tau") for i in range(1, n + 1))
 
 
+#: The largest size of a measured number: no joint angle, rate, acceleration or torque comes near it, and
+#: the regressor's products of them (qd_j qd_k, times a length) stay within a double.
+LARGEST_SAMPLE = 1e50
+
 #: A column of sample times, as logs have; read past (samples need no order).
 TIME_COLUMNS = ("t", "time", "timestamp")
 
@@ -222,12 +226,16 @@ def parse_samples(text: str, source: str, n: int, ignored: Sequence[str] = ()) -
                 row.append(math.nan)
                 continue
             try:
-                value = float(field_text)
+                value = math.nan if "_" in field_text else float(field_text)  # 1_000 is Python's, not a CSV's
             except ValueError:
+                value = math.nan
+            if math.isnan(value) and field_text.strip().lower() != "nan":
                 problems.append(f"{source}:{number}: {name}: {field_text!r} is not a number")
                 continue
             if not math.isfinite(value):
                 problems.append(f"{source}:{number}: {name}: {field_text!r} is not a finite number")
+            elif abs(value) > LARGEST_SAMPLE:
+                problems.append(f"{source}:{number}: {name}: {field_text!r} is out of range (at most 1e50 in size)")
             row.append(value)
         values.append(row)
     if problems:
@@ -268,15 +276,6 @@ def read_samples(path: str | Path, n: int, ignored: Sequence[str] = ()) -> Sampl
 # ---------------------------------------------------------------------------------------------------
 
 
-def _number(text: str) -> Fraction | None:
-    """An exact decimal or fraction (0.25, 1e-3, 1/4), or None."""
-    try:
-        value = Fraction(text.strip())
-    except (ValueError, ZeroDivisionError):
-        return None
-    return value
-
-
 def parse_values(items: Sequence[str], spec: ChainSpec) -> tuple[tuple[str, Fraction], ...]:
     """--value NAME=NUMBER options as (name, exact number) pairs; names must be parameters of the chain."""
     known = [sym.name for sym in chain_parameter_order(spec)]
@@ -284,7 +283,7 @@ def parse_values(items: Sequence[str], spec: ChainSpec) -> tuple[tuple[str, Frac
     for item in items:
         name, equals, text = item.partition("=")
         name = name.strip()
-        number = _number(text) if equals else None
+        number = exact_number(text) if equals else None
         if not equals or not name:
             problems.append(f"--value {item!r}: expected NAME=NUMBER, e.g. L_1=0.5")
         elif name not in known:
@@ -293,8 +292,10 @@ def parse_values(items: Sequence[str], spec: ChainSpec) -> tuple[tuple[str, Frac
             )
         elif number is None:
             problems.append(f"--value {item!r}: {text.strip()!r} is not a number")
-        elif (rule := negative_value_rule(name, number)) is not None:
+        elif (rule := value_rule(name, number)) is not None:
             problems.append(f"--value {item!r}: {rule}")
+        elif any(given == name for given, _ in pairs):
+            problems.append(f"--value {item!r}: {name} is given twice")
         else:
             pairs.append((name, number))
     if problems:

@@ -452,6 +452,25 @@ def test_two_chains_that_would_write_one_file_are_refused(runner: CliRunner, tmp
     assert not out.exists()
 
 
+@pytest.mark.parametrize(
+    ("setting", "problem"),
+    [
+        ("L_1=1e400", "must be at most 1e50 in size (the equations' products would overflow), got 1e+400"),
+        ("L_1=1_0", None),  # Python's digit separator: Fraction('1_0') is 10
+    ],
+)
+def test_export_set_takes_numbers_a_urdf_can_hold(
+    runner: CliRunner, tmp_path: Path, setting: str, problem: str | None
+) -> None:
+    spec = tmp_path / "a.yaml"
+    spec.write_text(TWO_LINKS.format(name="a"), encoding="utf-8")
+    result = runner.invoke(main, ["export", str(spec), "--urdf", "--set", setting])
+    expected = (
+        f"--set {setting!r}: {problem}" if problem else f"--set {setting!r}: expected NAME=NUMBER, e.g. L_1=0.425"
+    )
+    assert result.exit_code == 2 and result.stderr == f"chaindyn: error: {expected}\n"
+
+
 def test_diff_against_a_file_is_bad_input(runner: CliRunner, tmp_path: Path) -> None:
     """--out naming a file: exit 2 with one line, not exit 1 with every document 'missing'."""
     target = tmp_path / "f"

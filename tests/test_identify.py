@@ -321,6 +321,12 @@ BAD_DATA = [
     ),
     ("nan", HEADER + "\n" + ROW.replace("0.1,", "nan,", 1) + "\n", "{f}:2: q1: 'nan' is not a finite number"),
     (
+        "huge",
+        HEADER + "\n" + ROW.replace("0.1,", "1e200,", 1) + "\n",
+        "{f}:2: q1: '1e200' is out of range (at most 1e50 in size)",
+    ),
+    ("digit separators", HEADER + "\n" + ROW.replace("0.1,", "1_0,", 1) + "\n", "{f}:2: q1: '1_0' is not a number"),
+    (
         "every problem, true line numbers",
         "# recorded 2025-03-21\n\n" + HEADER + "\n" + ROW + "\n" + "x" + ROW[3:] + "\n\n" + ROW + ",7\n",
         "{f}:5: q1: 'x' is not a number\n{f}:7: 13 fields, the header has 12",
@@ -495,6 +501,13 @@ BAD_OPTIONS = [
         "{data}: gravity is given both as columns g_x, g_y, g_z and by --gravity",
     ),
     ("negative mass", [*LENGTHS, "--value", "m_1=-2"], "--value 'm_1=-2': must not be negative (a mass), got -2"),
+    (
+        "out of range",
+        [*LENGTHS, "--value", "m_1=1e400"],
+        "--value 'm_1=1e400': must be at most 1e50 in size (the equations' products would overflow), got 1e+400",
+    ),
+    ("digit separators", [*LENGTHS, "--value", "m_1=0_4"], "--value 'm_1=0_4': '0_4' is not a number"),
+    ("twice", [*LENGTHS, "--value", "L_1=0.6"], "--value 'L_1=0.6': L_1 is given twice"),
     (
         "ignoring a column we read",
         [*LENGTHS, "--ignore-columns", "tau2"],

@@ -688,6 +688,19 @@ CASES: list[tuple[str, str, str]] = [
         "name: x\nlinks: [{}, {relation: par}]\n? [a, b]\n: 1\n",
         "SPEC:3:3: top level keys: must be plain strings, got a list",
     ),
+    (  # the products the equations form (L^2 m) would overflow a double: a traceback in the renderer before
+        "values-too-large",
+        "name: x\nlinks: [{}, {relation: par}]\nvalues: {L_1: 1.0e+160, m_1: -2.5e+51}\n",
+        "SPEC:3:10: values.L_1: must be at most 1e50 in size (the equations' products would overflow), got 1e+160\n"
+        "SPEC:3:25: values.m_1: must be at most 1e50 in size (the equations' products would overflow), got -2.5e+51",
+    ),
+    (
+        "geometry-too-large",
+        "name: x\nlinks: [{offset: 1.0e+160}, {relation: par, at: [0, 2.0e+99, 0]}]\n",
+        "SPEC:2:18: links[1].offset: must be at most 1e50 in size (the equations' products would overflow), got"
+        " 1e+160\n"
+        "SPEC:2:53: links[2].at[2]: must be at most 1e50 in size (the equations' products would overflow), got 2e+99",
+    ),
     (
         "unknown-tag",
         "name: !stem x\nlinks: [{}, {relation: par}]\n",

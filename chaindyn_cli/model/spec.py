@@ -19,6 +19,7 @@ import math
 import re
 from collections.abc import Iterable
 from dataclasses import dataclass, field, replace
+from decimal import Context, Decimal
 from fractions import Fraction
 from pathlib import Path
 
@@ -332,6 +333,9 @@ def _quantity(node: Node, path: str, constructor: SafeConstructor, problems: _Pr
     """A length-like value: an exact number or a parameter name."""
     number = _number(node, constructor)
     if number is not None:
+        if abs(number) > LARGEST_VALUE:
+            problems.add(node, path, _too_large(number))
+            return None
         return number
     if _is(node, "str") and _NAME.fullmatch(node.value) and not _RESERVED.fullmatch(node.value):
         return str(node.value)
@@ -545,9 +549,35 @@ _NON_NEGATIVE = (
 )
 
 
-def negative_value_rule(key: str, number: Fraction) -> str | None:
-    """Why a value cannot be what it is (a negative mass or moment of inertia), or None: for values:, and for
-    numbers given on the command line (identify --value, export --set)."""
+#: The largest size of a value: far beyond any physical quantity in any units (a robot's inertia in g mm^2
+#: is about 1e10), and small enough that the products the equations form (L^2 m, I L^2) stay within a double.
+LARGEST_VALUE = Fraction(10) ** 50
+
+
+def _too_large(number: Fraction) -> str:
+    """The problem with a value past LARGEST_VALUE; Decimal writes 1e+400, which a float cannot hold."""
+    size = Context(prec=3).divide(Decimal(number.numerator), Decimal(number.denominator))
+    written = format(size.normalize(), "g")
+    return f"must be at most 1e50 in size (the equations' products would overflow), got {written}"
+
+
+def exact_number(text: str) -> Fraction | None:
+    """A number given as text (--value, --set): an exact decimal or fraction (0.25, 1e-3, 1/4), or None.
+    Python's digit separators are not numbers here: Fraction('0_4') is 4, not what anyone typing it meant."""
+    if "_" in text:
+        return None
+    try:
+        return Fraction(text.strip())
+    except (ValueError, ZeroDivisionError):
+        return None
+
+
+def value_rule(key: str, number: Fraction) -> str | None:
+    """Why a value cannot be what it is (a negative mass or moment of inertia, or a size no double product
+    survives), or None: for values:, and for numbers given on the command line (identify --value, export
+    --set)."""
+    if abs(number) > LARGEST_VALUE:
+        return _too_large(number)
     kind = next((what for pattern, what in _NON_NEGATIVE if pattern.fullmatch(key)), None)
     return f"must not be negative ({kind}), got {_plain(number)}" if kind and number < 0 else None
 
@@ -732,7 +762,7 @@ def _parse(text: str, source: str) -> tuple[ChainSpec, _Pos]:
                     f"values.{key}",
                     f"not a parameter of this chain (its parameters: {', '.join(known)}){_suggest(key, known)}",
                 )
-            elif (rule := negative_value_rule(key, number)) is not None:
+            elif (rule := value_rule(key, number)) is not None:
                 problems.add(key_node, f"values.{key}", rule)
         if problems.items:
             raise SpecError("\n".join(problems.lines()))
