@@ -202,6 +202,8 @@ def _document_set(
 def _open_cache(no_cache: bool, cache_dir: Path | None) -> Cache | None:
     if no_cache:
         return None
+    if cache_dir is not None and cache_dir.exists() and not cache_dir.is_dir():
+        raise ChaindynError(f"--cache {str(cache_dir)!r}: is not a folder (give a folder, or --no-cache)")
     from chaindyn_cli import cache
 
     return cache.Cache.open(cache_dir or cache.default_cache_dir())
@@ -700,6 +702,8 @@ def family_command(links: int, out_dir: Path | None, force: bool) -> None:
     """
     from chaindyn_cli.model import family
 
+    if force and out_dir is None:
+        raise ChaindynError("--force replaces specs in the folder --out names; without --out nothing is written")
     chains = family.family(links)
     branched = sum(chain.is_branched for chain in chains)
     if out_dir is None:

@@ -471,6 +471,22 @@ def test_export_set_takes_numbers_a_urdf_can_hold(
     assert result.exit_code == 2 and result.stderr == f"chaindyn: error: {expected}\n"
 
 
+def test_options_that_would_be_ignored_are_errors(runner: CliRunner, tmp_path: Path) -> None:
+    """--force without --out (nothing to replace) and --cache naming a file (caching silently off) say so."""
+    result = runner.invoke(main, ["family", "--links", "2", "--force"])
+    assert result.exit_code == 2 and result.stderr == (
+        "chaindyn: error: --force replaces specs in the folder --out names; without --out nothing is written\n"
+    )
+    cache = tmp_path / "cache"
+    cache.write_text("x", encoding="utf-8")
+    out = tmp_path / "out"
+    result = runner.invoke(
+        main, ["regenerate", "--specs", str(SPECS / "twolink"), "--out", str(out), "--cache", str(cache)]
+    )
+    assert result.exit_code == 2 and not out.exists()
+    assert result.stderr == f"chaindyn: error: --cache {str(cache)!r}: is not a folder (give a folder, or --no-cache)\n"
+
+
 def test_diff_against_a_file_is_bad_input(runner: CliRunner, tmp_path: Path) -> None:
     """--out naming a file: exit 2 with one line, not exit 1 with every document 'missing'."""
     target = tmp_path / "f"
