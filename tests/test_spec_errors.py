@@ -6,6 +6,7 @@ the path of the temporary file the text is written to.
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import pytest
@@ -868,6 +869,19 @@ def test_find_specs_file_instead_of_folder(tmp_path: Path) -> None:
     with pytest.raises(SpecError) as info:
         find_specs(path)
     assert str(info.value) == f"{path}: not a folder"
+
+
+def test_find_specs_names_what_it_cannot_read(tmp_path: Path) -> None:
+    """A dangling link or a FIFO named like a spec was skipped without a word; the run then left a chain out."""
+    (tmp_path / "a.yaml").write_text(GOOD.format(name="a"), encoding="utf-8")
+    (tmp_path / "b.yaml").symlink_to(tmp_path / "gone.yaml")
+    os.mkfifo(tmp_path / "c.yml")
+    with pytest.raises(SpecError) as info:
+        find_specs(tmp_path)
+    assert str(info.value) == (
+        f"{tmp_path / 'b.yaml'}: cannot read: it is a link to nothing\n{tmp_path / 'c.yml'}: cannot read: not a"
+        " regular file"
+    )
 
 
 @settings(max_examples=300, deadline=None)

@@ -924,4 +924,9 @@ def find_specs(folder: str | Path) -> list[Path]:
         raise SpecError(f"{folder}: spec folder not found")
     if not base.is_dir():
         raise SpecError(f"{folder}: not a folder")
-    return sorted(path for path in base.glob("**/*") if path.suffix in SPEC_SUFFIXES and path.is_file())
+    found = sorted(path for path in base.glob("**/*") if path.suffix in SPEC_SUFFIXES and not path.is_dir())
+    broken = [path for path in found if not path.is_file()]  # a dangling link, a FIFO: not to be skipped quietly
+    if broken:
+        what = lambda path: "it is a link to nothing" if path.is_symlink() else "not a regular file"
+        raise SpecError("\n".join(f"{path}: cannot read: {what(path)}" for path in broken))
+    return found
