@@ -32,6 +32,7 @@ floor is rank-deficient whenever a mass sits on an offset from a vertical first 
 
 from __future__ import annotations
 
+import csv
 import json
 import math
 from collections.abc import Callable, Mapping, Sequence
@@ -182,7 +183,9 @@ def parse_samples(text: str, source: str, n: int, ignored: Sequence[str] = ()) -
     if not rows:
         raise DataError(f"{source}: no header line (expected the columns {_columns_rule(n)})")
     header_line, header = rows[0]
-    names = [name.strip() for name in header.split(",")]
+    names = _fields(header)
+    if len(names) == 1 and header.count(";") >= len(required) - 1:
+        raise DataError(f"{source}:{header_line}: the columns are separated by ';'; chaindyn reads commas (CSV)")
     if all(_is_number(name) for name in names):
         raise DataError(
             f"{source}:{header_line}: numbers where the header belongs (the first line names the columns:"
@@ -216,7 +219,7 @@ def parse_samples(text: str, source: str, n: int, ignored: Sequence[str] = ()) -
         raise DataError("\n".join(problems))
     values: list[list[float]] = []
     for number, line in rows[1:]:
-        fields = [field.strip() for field in line.split(",")]
+        fields = _fields(line)
         if len(fields) != len(names):
             problems.append(f"{source}:{number}: {len(fields)} fields, the header has {len(names)}")
             continue
@@ -250,6 +253,11 @@ def parse_samples(text: str, source: str, n: int, ignored: Sequence[str] = ()) -
     stack = lambda prefix: np.column_stack([column[f"{prefix}{i}"] for i in range(1, n + 1)])
     gravity = np.column_stack([column[name] for name in GRAVITY_COLUMNS]) if gravity_given else None
     return Samples(source, stack("q"), stack("qd"), stack("qdd"), stack("tau"), gravity)
+
+
+def _fields(line: str) -> list[str]:
+    """One CSV line's fields, stripped; quoted as spreadsheets write them ("q1","q2") or not."""
+    return [field.strip() for field in next(csv.reader([line]), [""])]
 
 
 def _is_number(text: str) -> bool:

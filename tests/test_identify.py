@@ -259,13 +259,16 @@ def test_a_spreadsheet_export_with_a_byte_order_mark_and_a_time_column(tmp_path:
 
 
 def test_a_log_with_columns_of_its_own(tmp_path: Path) -> None:
-    """A logger's motor currents beside the torques: --ignore-columns reads past them (whatever they hold),
-    and the estimates are those of the plain file."""
+    """A logger's motor currents beside the torques: --ignore-columns reads past them (whatever they hold,
+    a quoted comma too), and the estimates are those of the plain file; a quoted header reads as one."""
     spec = load_spec(PLANAR)
     values, path = experiment(spec, 6, tmp_path)
     header, *rows = path.read_text(encoding="utf-8").splitlines()
     logged = tmp_path / "logged.csv"
-    logged.write_text("\n".join([f"current1,{header},mode", *(f"{k * 0.1},{row},run" for k, row in enumerate(rows))]))
+    quoted = ",".join(f'"{name}"' for name in header.split(","))  # as spreadsheets write a header
+    logged.write_text(
+        "\n".join([f"current1,{quoted},mode", *(f'{k * 0.1},{row},"run, fast"' for k, row in enumerate(rows))])
+    )
     options = length_options(spec, values)
     plain = run_json([str(PLANAR), str(path), *options])
     read_past = run_json([str(PLANAR), str(logged), *options, "--ignore-columns", "mode, current1"])
@@ -326,6 +329,11 @@ BAD_DATA = [
         "{f}:2: q1: '1e200' is out of range (at most 1e50 in size)",
     ),
     ("digit separators", HEADER + "\n" + ROW.replace("0.1,", "1_0,", 1) + "\n", "{f}:2: q1: '1_0' is not a number"),
+    (
+        "semicolons",
+        HEADER.replace(",", ";") + "\n" + ROW.replace(",", ";") + "\n",
+        "{f}:1: the columns are separated by ';'; chaindyn reads commas (CSV)",
+    ),
     (
         "every problem, true line numbers",
         "# recorded 2025-03-21\n\n" + HEADER + "\n" + ROW + "\n" + "x" + ROW[3:] + "\n\n" + ROW + ",7\n",
