@@ -408,6 +408,43 @@ BAD_URDFS = [
         {"joints": ["j1", "f"]},
         "URDF:6: joint 'f' is fixed: chaindyn models revolute joints only",
     ),
+    (
+        "link-with-two-parents",
+        robot(joint("j1", "base", "a"), joint("j2", "a", "b"), joint("j3", "b", "a")),
+        {},
+        "URDF:7: joint 'j3': link 'a' is already the child of joint 'j1' (a URDF is a tree: each link has one"
+        " parent joint)",
+    ),
+    (
+        "joint-on-its-own-link",
+        robot(joint("j1", "base", "a"), joint("jx", "a", "a")),
+        {},
+        "URDF:5: joint 'jx': its parent and child are both link 'a'",
+    ),
+    (  # one root, one parent each, and still a loop: b and c hang from each other, apart from the root
+        "loop-apart-from-the-root",
+        robot(joint("j1", "base", "a"), joint("j2", "b", "c"), joint("j3", "c", "b")),
+        {"tip": "c"},
+        "URDF:7: joints 'j2', 'j3' form a loop the root link 'base' does not reach (a URDF is a tree)",
+    ),
+    (
+        "huge-coordinate",
+        robot(joint("j1", "base", "a"), joint("j2", "a", "b").replace('xyz="0.1 0 0"', 'xyz="1e300 0 0"')),
+        {},
+        "URDF:6: <origin xyz='1e300 0 0'>: 1e300 is beyond +-1e12 (no robot's length, mass or inertia is)",
+    ),
+    (
+        "huge-angle",
+        robot(joint("j1", "base", "a"), joint("j2", "a", "b").replace('rpy="0 0 0"', 'rpy="0 1e300 0"')),
+        {},
+        "URDF:6: <origin rpy='0 1e300 0'>: 1e300 is an angle beyond +-1e6 rad",
+    ),
+    (  # one cause, one line: not also 'axis 0 0 0' for the stand-in of the numbers it could not read
+        "axis-of-two-numbers",
+        robot(joint("j1", "base", "a", axis="0 1")),
+        {},
+        "URDF:4: <axis xyz='0 1'>: expected 3 numbers",
+    ),
 ]
 
 

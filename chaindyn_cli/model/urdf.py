@@ -49,6 +49,14 @@ DEFAULT_TOLERANCE = 1e-4  # radians: 1.5708 for pi/2 is 3.7e-6 off
 #: read as meant whatever --tolerance says (even 0), and not counted as snapped.
 WRITTEN_EXACTLY = 1e-9
 DIGITS = 12  # decimal places kept of numbers that come out of non-right-angle rotations
+#: The largest magnitude of a number in a URDF (metres, kilograms, kg m^2): a trillion metres is beyond the
+#: solar system and no robot weighs a trillion kilograms, so a bigger number is a typo or a fuzzer's; and
+#: below it, the products the merge and the frames form (inertia times length squared, ...) stay far inside
+#: a float's range (1e308), where 1e300 overflowed.
+MAX_MAGNITUDE = 1e12
+#: The largest angle in an rpy= (radians): beyond it a float no longer tells one quarter turn from the next
+#: (1e16 rad has a spacing of 2 rad), so such an angle would be snapped to an arbitrary multiple of 90 deg.
+MAX_ANGLE = 1e6
 
 
 class UrdfError(ChaindynError):
@@ -94,12 +102,21 @@ class Urdf:
     joints: dict[str, Joint]  # in file order
     root: str
     snapped: tuple[tuple[str, float], ...] = ()  # (where, how far an angle was from its multiple of 90 deg)
+    line: int = 1  # of the <robot> element, for messages about the robot's name
+    _children: dict[str, list[Joint]] = field(default_factory=dict, init=False, repr=False, compare=False)
+    _parent: dict[str, Joint] = field(default_factory=dict, init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        """Index the joints by link once: a scan per call made a 5000-link chain's walks quadratic."""
+        for joint in self.joints.values():
+            self._children.setdefault(joint.parent, []).append(joint)
+            self._parent.setdefault(joint.child, joint)
 
     def children(self, link: str) -> list[Joint]:
-        return [j for j in self.joints.values() if j.parent == link]
+        return list(self._children.get(link, ()))
 
     def joint_to(self, link: str) -> Joint | None:
-        return next((j for j in self.joints.values() if j.child == link), None)
+        return self._parent.get(link)
 
 
 def _parse_xml(data: bytes, source: str) -> tuple[ET.Element, dict[int, int]]:
@@ -132,6 +149,9 @@ class _Reader:
     def line(self, element: ET.Element) -> int:
         return self.lines.get(id(element), 0)
 
+    def fail_at(self, line: int, problem: str) -> None:
+        self.problems.append(f"{self.source}:{line}: {problem}")
+
     def fail(self, element: ET.Element | None, problem: str) -> None:
         where = f"{self.source}:{self.line(element)}" if element is not None else self.source
         self.problems.append(f"{where}: {problem}")
@@ -148,6 +168,12 @@ class _Reader:
             values = ()
         if len(values) != count:
             self.fail(element, f"<{element.tag} {attribute}={text!r}>: expected {count} numbers")
+            return (Fraction(0),) * count
+        angle = attribute == "rpy"
+        huge = [part for part, value in zip(parts, values) if abs(value) > (MAX_ANGLE if angle else MAX_MAGNITUDE)]
+        if huge:
+            what = "an angle beyond +-1e6 rad" if angle else "beyond +-1e12 (no robot's length, mass or inertia is)"
+            self.fail(element, f"<{element.tag} {attribute}={text!r}>: {huge[0]} is {what}")
             return (Fraction(0),) * count
         return values
 
@@ -182,6 +208,8 @@ class _Reader:
 def read_urdf(path: str | Path, tolerance: float = DEFAULT_TOLERANCE) -> Urdf:
     """Parse a URDF file; every problem is reported at once, each with the file and line."""
     source = str(path)
+    if math.isnan(tolerance) or tolerance < 0:
+        raise UrdfError(f"{source}: --tolerance must be a number of radians >= 0, got {tolerance}")
     tolerance = max(tolerance, WRITTEN_EXACTLY)
     try:
         text = Path(path).read_bytes()
@@ -202,20 +230,67 @@ def read_urdf(path: str | Path, tolerance: float = DEFAULT_TOLERANCE) -> Urdf:
             reader.fail(element, f"link {name!r} is defined twice")
         links[name] = Link(name, _inertial(reader, element, name), reader.line(element))
     joints: dict[str, Joint] = {}
+    parent_of: dict[str, Joint] = {}  # link -> the joint it is the child of
     for element in root.findall("joint"):
         joint = _joint(reader, element, links, joints)
-        if joint is not None:
-            joints[joint.name] = joint
-    children = {j.child for j in joints.values()}
-    roots = [name for name in links if name not in children]
+        if joint is None:
+            continue
+        if joint.parent == joint.child:
+            reader.fail(element, f"joint {joint.name!r}: its parent and child are both link {joint.child!r}")
+        elif joint.child in parent_of:
+            reader.fail(
+                element,
+                f"joint {joint.name!r}: link {joint.child!r} is already the child of joint "
+                f"{parent_of[joint.child].name!r} (a URDF is a tree: each link has one parent joint)",
+            )
+        else:
+            parent_of[joint.child] = joint
+        joints[joint.name] = joint
+    roots = [name for name in links if name not in parent_of]
     if not reader.problems and not links:
         reader.fail(root, "no <link> elements: the robot is empty")
     elif not reader.problems and len(roots) != 1:
         found = ", ".join(roots) or "none (the joints form a loop)"
         reader.fail(root, f"a URDF is a tree with one root link; roots found: {found}")
+    elif not reader.problems:
+        _report_loops(reader, roots[0], links, joints.values())
     if reader.problems:
         raise UrdfError("\n".join(reader.problems))
-    return Urdf(root.get("name", Path(path).stem), source, links, joints, roots[0], tuple(reader.snapped))
+    return Urdf(
+        root.get("name", Path(path).stem), source, links, joints, roots[0], tuple(reader.snapped), reader.line(root)
+    )
+
+
+def _report_loops(reader: _Reader, root: str, links: dict[str, Link], joints: Iterable[Joint]) -> None:
+    """One line per loop of joints the root does not reach: with one parent per link and one root, every link
+    the walk from the root misses lies on a loop, and a walk up from it (--tip) would never end."""
+    kids: dict[str, list[Joint]] = {}
+    up: dict[str, Joint] = {}
+    for joint in joints:
+        kids.setdefault(joint.parent, []).append(joint)
+        up[joint.child] = joint
+    reached = {root}
+    stack = [root]
+    while stack:
+        for joint in kids.get(stack.pop(), ()):
+            if joint.child not in reached:
+                reached.add(joint.child)
+                stack.append(joint.child)
+    for name in links:
+        if name in reached:
+            continue
+        path: list[str] = []
+        link = name
+        while link not in reached:  # up from here until a link seen before: on this walk, it closes a loop
+            reached.add(link)
+            path.append(link)
+            link = up[link].parent
+        if link in path:  # else this walk ran into a loop reported already
+            cycle = sorted((up[each] for each in path[path.index(link) :]), key=lambda j: j.line)
+            names = ", ".join(repr(j.name) for j in cycle)
+            reader.fail_at(
+                cycle[0].line, f"joints {names} form a loop the root link {root!r} does not reach (a URDF is a tree)"
+            )
 
 
 def _inertial(reader: _Reader, link: ET.Element, name: str) -> Inertial | None:
@@ -261,9 +336,12 @@ def _joint(reader: _Reader, element: ET.Element, links: dict[str, Link], known: 
     axis_element = element.find("axis")
     axis = (Fraction(1), Fraction(0), Fraction(0))
     if axis_element is not None:
+        before = len(reader.problems)
         given = reader.numbers(axis_element, "xyz", 3, "1 0 0")
         norm = math.sqrt(sum(float(a) ** 2 for a in given))
-        if norm == 0 and kind in MOVING_TYPES:
+        if len(reader.problems) > before:  # reported as written; its stand-in zeros are no second problem
+            pass
+        elif norm == 0 and kind in MOVING_TYPES:
             reader.fail(axis_element, f"joint {name!r}: axis 0 0 0")
         elif norm:
             axis = _unit(given)
@@ -475,19 +553,20 @@ def _bodies(urdf: Urdf, moving: Sequence[Joint]) -> tuple[list[_Body], list[str]
     bodies: list[_Body] = []
     locked: list[str] = []
 
-    def visit(link: str, body: int) -> None:
+    # Depth first, parents first, siblings in file order, with a stack of its own: a recursion would stop at
+    # Python's limit (a 2000-joint chain did).
+    stack = [(joint, 0) for joint in reversed(urdf.children(urdf.root))]
+    while stack:
+        joint, body = stack.pop()
+        if joint.name in moving_names:
+            p, r = poses[joint.child]
+            bodies.append(_Body(joint, body, p, apply(r, joint.axis), index=len(bodies) + 1))
+            body = len(bodies)
+        else:
+            locked.append(joint.name)
         if body:
-            bodies[body - 1].links.append(link)
-        for joint in urdf.children(link):
-            if joint.name in moving_names:
-                p, r = poses[joint.child]
-                bodies.append(_Body(joint, body, p, apply(r, joint.axis), index=len(bodies) + 1))
-                visit(joint.child, len(bodies))
-            else:
-                locked.append(joint.name)
-                visit(joint.child, body)
-
-    visit(urdf.root, 0)
+            bodies[body - 1].links.append(joint.child)
+        stack += [(kid, body) for kid in reversed(urdf.children(joint.child))]
     on_base = [b for b in bodies if b.parent == 0]
     if len(on_base) > 1:  # the spec's rule: link 1 alone sits on the base; other limbs are other chains
         raise UrdfError("\n".join(_several_on_base(urdf, on_base)))
