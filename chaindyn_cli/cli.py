@@ -8,6 +8,7 @@ dates, output paths) runs before the first derivation, and nothing is written be
 
 from __future__ import annotations
 
+import math
 import os
 import sys
 from collections.abc import Callable, Iterator, Sequence
@@ -576,6 +577,13 @@ def _write_or_print(text: str, out_file: Path | None, source: Path) -> None:
     writer.write_files(folder, {out_file.name: text})
 
 
+def _a_number(value: float) -> float:
+    """The value, refused if it is nan: click's FloatRange lets nan through (every comparison with it is false)."""
+    if math.isnan(value):
+        raise click.BadParameter("nan is not a number of radians (give one in 0..0.1, e.g. 1e-4)")
+    return value
+
+
 @main.command("import")
 @click.argument("urdf_file", metavar="ROBOT.urdf", type=click.Path(path_type=Path))
 @click.option("--joints", default=None, metavar="NAMES", help="Comma-separated joints to keep moving; the rest lock.")
@@ -593,6 +601,7 @@ def _write_or_print(text: str, out_file: Path | None, source: Path) -> None:
 @click.option(
     "--tolerance",
     type=click.FloatRange(min=0, max=0.1),
+    callback=lambda _ctx, _param, value: _a_number(value),
     default=1e-4,
     show_default=True,
     help="Radians within which an angle of the file counts as a multiple of 90 degrees.",
@@ -634,6 +643,7 @@ def import_command(
         symbolic=symbolic,
         tolerance=tolerance,
         symbolic_inertia=symbolic_inertia,
+        out=out_file,
     )
     _write_or_print(imported.text, out_file, urdf_file)
     pattern = " ".join(imported.relations[1:]) or "one joint"

@@ -439,11 +439,69 @@ BAD_URDFS = [
         {},
         "URDF:6: <origin rpy='0 1e300 0'>: 1e300 is an angle beyond +-1e6 rad",
     ),
+    (
+        "negative-inertia",
+        robot(joint("j1", "base", "a")).replace('ixx="1"', 'ixx="-0.01"', 2),
+        {},
+        "URDF:2: link 'base': negative moment of inertia ixx=-0.01\nURDF:3: link 'a': negative moment of inertia"
+        " ixx=-0.01",
+    ),
+    (
+        "negative-mass",
+        robot(joint("j1", "base", "a")).replace('value="1"', 'value="-0.5"', 1),
+        {},
+        "URDF:2: link 'base': negative mass -0.5",
+    ),
     (  # one cause, one line: not also 'axis 0 0 0' for the stand-in of the numbers it could not read
         "axis-of-two-numbers",
         robot(joint("j1", "base", "a", axis="0 1")),
         {},
         "URDF:4: <axis xyz='0 1'>: expected 3 numbers",
+    ),
+    (
+        "joints-none",
+        robot(joint("j1", "base", "a")),
+        {"joints": []},
+        "URDF: --joints: no joint names given (name the joints to keep, with commas)",
+    ),
+    (
+        "joints-twice",
+        robot(joint("j1", "base", "a"), joint("j2", "a", "b")),
+        {"joints": ["j1", "j2", "j1"]},
+        "URDF: --joints: 'j1' named more than once",
+    ),
+    (
+        "name-reserved",
+        robot(joint("j1", "base", "a")),
+        {"name": "dynamics"},
+        "URDF: --name 'dynamics': 'dynamics' is reserved for the master document of the folder (dynamics.tex);"
+        " choose another name",
+    ),
+    (
+        "name-a-path",
+        robot(joint("j1", "base", "a")),
+        {"name": "../x"},
+        "URDF: --name '../x': must be a file stem matching [A-Za-z0-9][A-Za-z0-9_.-]* without '..', got '../x'",
+    ),
+    (
+        "name-too-long",
+        robot(joint("j1", "base", "a")),
+        {"name": "a" * 300},
+        "URDF: --name 'aaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaa...': must be at most 100 characters, got 300",
+    ),
+    (
+        "robot-named-readme",
+        robot(joint("j1", "base", "a")).replace('<robot name="r">', '<robot name="README">'),
+        {},
+        "URDF:1: the robot's name 'README' as the chain's name 'README' is reserved for the index of the folder"
+        " (README.md); choose another name (give one with --name)",
+    ),
+    (
+        "more-joints-than-a-chain-holds",
+        robot(*(joint(f"j{k}", f"l{k - 1}" if k > 1 else "base", f"l{k}") for k in range(1, 1002))),
+        {},
+        "URDF: 1001 revolute joints to model, more than a chain may have (1000): name the joints to keep with"
+        " --joints, or end the chain sooner with --tip",
     ),
 ]
 
@@ -457,6 +515,39 @@ def test_bad_urdf_gives_one_clear_line_per_problem(
     with pytest.raises(UrdfError) as caught:
         import_urdf(path, **options)
     assert str(caught.value) == expected.replace("URDF:", f"{path}:")
+
+
+def test_a_chain_deeper_than_pythons_recursion_limit_imports(tmp_path: Path) -> None:
+    """5000 links, one joint in ten revolute: the walks down the tree keep their own stack, so depth does not
+    matter; the 500 joints' names do not fit a header field, so meta: leaves them out and the spec loads."""
+    joints = [
+        joint(f"j{k}", f"l{k - 1}" if k > 1 else "base", f"l{k}", kind="revolute" if k % 10 == 0 else "fixed")
+        for k in range(1, 5001)
+    ]
+    path = tmp_path / "r.urdf"
+    path.write_text(robot(*joints))
+    imported = import_urdf(path)
+    assert len(imported.joints) == 500 and len(imported.locked) == 4500
+    assert parse_spec(imported.text, "r").numlinks == 500
+
+
+def test_import_refuses_bad_options_and_writes_nothing(tmp_path: Path) -> None:
+    """--tolerance nan (click's FloatRange lets it through), and a --name the chain's own loader would refuse:
+    exit 2, one line, no spec file."""
+    urdf = tmp_path / "r.urdf"
+    urdf.write_text(robot(joint("j1", "base", "a")))
+    out = tmp_path / "r.yaml"
+    runner = CliRunner()
+    cases = [
+        (["--tolerance", "nan"], "Invalid value for '--tolerance': nan is not a number of radians (give one in"),
+        (["--name", "README"], f"{urdf}: --name 'README': 'README' is reserved for the index of the folder"),
+        (["--joints", ","], f"{urdf}: --joints: no joint names given"),
+    ]
+    for options, expected in cases:
+        result = runner.invoke(main, ["import", str(urdf), "-o", str(out), *options])
+        assert result.exit_code == 2, result.output
+        assert expected in result.stderr and result.stderr.count("\n") == 1 and "Traceback" not in result.output
+        assert not out.exists()
 
 
 def test_pi_over_2_written_to_its_last_digit_is_exact_whatever_the_tolerance(tmp_path: Path) -> None:

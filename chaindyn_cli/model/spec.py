@@ -651,6 +651,16 @@ def _reserved(name: str, source: str) -> str | None:
     return None
 
 
+def name_problem(name: str, source: str = "") -> str | None:
+    """Why a chain name cannot be one (too long, not a file stem, reserved), or None: the rule name: follows,
+    for names given elsewhere (import --name) to be refused up front rather than rewritten."""
+    if len(name) > MAX_NAME_LENGTH:
+        return f"must be at most {MAX_NAME_LENGTH} characters, got {len(name)}"
+    if not _STEM.fullmatch(name) or ".." in name:
+        return f"must be {_STEM_RULE}, got {_quote(name)}"
+    return _reserved(name, source)
+
+
 def _parse(text: str, source: str) -> tuple[ChainSpec, _Pos]:
     """Parse and validate; also return where the name was given, for cross-file messages."""
     problems = _Problems(source)

@@ -29,14 +29,15 @@ from __future__ import annotations
 import math
 import re
 import xml.etree.ElementTree as ET
+from collections import Counter
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from fractions import Fraction
 from pathlib import Path
 from xml.parsers import expat
 
-from chaindyn_cli.errors import ChaindynError
-from chaindyn_cli.model.spec import signed_degrees, yaml_number
+from chaindyn_cli.errors import ChaindynError, SpecError
+from chaindyn_cli.model.spec import MAX_LINKS, MAX_META_LENGTH, name_problem, parse_spec, signed_degrees, yaml_number
 
 Number = Fraction | float
 Vec = tuple[Number, Number, Number]
@@ -304,10 +305,15 @@ def _inertial(reader: _Reader, link: ET.Element, name: str) -> Inertial | None:
     if inertia_element is not None:
         for key in entries:
             entries[key] = reader.numbers(inertia_element, key, 1, "0")[0]
+        for key in ("ixx", "iyy", "izz"):  # a moment of inertia, like a mass, is never negative
+            if entries[key] < 0:
+                reader.fail(
+                    inertia_element, f"link {name!r}: negative moment of inertia {key}={inertia_element.get(key)}"
+                )
     xx, xy, xz, yy, yz, zz = entries.values()
     tensor: Mat = ((xx, xy, xz), (xy, yy, yz), (xz, yz, zz))
     if mass < 0:
-        reader.fail(mass_element, f"link {name!r}: negative mass {mass}")
+        reader.fail(mass_element, f"link {name!r}: negative mass {mass_element.get('value')}")
     return Inertial(mass, reader.origin(element, f"link {name} inertial"), tensor)
 
 
@@ -510,6 +516,11 @@ def select_joints(urdf: Urdf, joints: Sequence[str] | None = None, tip: str | No
     """The moving joints: the named ones, the revolute ones from the root to the tip, or every revolute one."""
     problems: list[str] = []
     if joints is not None:
+        if not joints:
+            raise UrdfError(f"{urdf.source}: --joints: no joint names given (name the joints to keep, with commas)")
+        twice = [name for name, count in Counter(joints).items() if count > 1]
+        if twice:
+            raise UrdfError(f"{urdf.source}: --joints: {', '.join(map(repr, twice))} named more than once")
         chosen = []
         for name in joints:
             joint = urdf.joints.get(name)
@@ -522,8 +533,8 @@ def select_joints(urdf: Urdf, joints: Sequence[str] | None = None, tip: str | No
                 chosen.append(joint)
         if problems:
             raise UrdfError("\n".join(problems))
-        order = list(urdf.joints)
-        return sorted(chosen, key=lambda j: order.index(j.name))
+        order = {name: k for k, name in enumerate(urdf.joints)}
+        return _within_limit(urdf, sorted(chosen, key=lambda j: order[j.name]))
     candidates = _path_to(urdf, tip) if tip is not None else list(urdf.joints.values())
     unsupported = [
         joint
@@ -538,6 +549,16 @@ def select_joints(urdf: Urdf, joints: Sequence[str] | None = None, tip: str | No
     chosen = [j for j in candidates if j.type in MOVING_TYPES]
     if not chosen:
         raise UrdfError(f"{urdf.source}: no revolute or continuous joints to model")
+    return _within_limit(urdf, chosen)
+
+
+def _within_limit(urdf: Urdf, chosen: list[Joint]) -> list[Joint]:
+    """The chosen joints, if a spec can hold them: refused here, before the frames of thousands are worked out."""
+    if len(chosen) > MAX_LINKS:
+        raise UrdfError(
+            f"{urdf.source}: {len(chosen)} revolute joints to model, more than a chain may have ({MAX_LINKS}): "
+            "name the joints to keep with --joints, or end the chain sooner with --tip"
+        )
     return chosen
 
 
@@ -753,10 +774,15 @@ def import_urdf(
     symbolic: bool = False,
     tolerance: float = DEFAULT_TOLERANCE,
     symbolic_inertia: bool = False,
+    out: str | Path | None = None,
 ) -> ImportedChain:
     """A spec (YAML text) of the robot's moving joints; see the module docstring. `symbolic` leaves every
     number out of values: (as a comment), `symbolic_inertia` the masses, COGs and inertias only: what
-    `chaindyn identify` estimates, the geometry it needs staying numbers."""
+    `chaindyn identify` estimates, the geometry it needs staying numbers. `out`, the file it will be written
+    to, decides which names are reserved there (<folder>dynamics)."""
+    where = str(out) if out is not None else "spec.yaml"
+    if name is not None and (problem := name_problem(name, where)):
+        raise UrdfError(f"{path}: --name {_shorten(name)!r}: {problem}")
     tolerance = max(tolerance, WRITTEN_EXACTLY)
     urdf = read_urdf(path, tolerance)
     moving = select_joints(urdf, joints, tip)
@@ -765,9 +791,34 @@ def import_urdf(
     left_out = ("",) if symbolic else INERTIAL_PREFIXES if symbolic_inertia else ()  # "": every name begins so
     lines = _spec_lines(urdf, bodies, frames, _poses(urdf), locked, name, left_out, tolerance)
     relations = tuple(f.relation for f in frames)
-    return ImportedChain(
-        "\n".join(lines) + "\n", tuple(b.joint.name for b in bodies), tuple(locked), relations, urdf.snapped
-    )
+    text = "\n".join(lines) + "\n"
+    _loads(urdf, text, name, where)
+    return ImportedChain(text, tuple(b.joint.name for b in bodies), tuple(locked), relations, urdf.snapped)
+
+
+def _loads(urdf: Urdf, text: str, name: str | None, where: str) -> None:
+    """Refuse a spec our own loader would refuse (chaindyn derive would fail on what import wrote, after import
+    said it worked): each of its problems as an import error, pointing at the robot's name where it is that."""
+    try:
+        parse_spec(text, where)
+    except SpecError as exc:
+        problems = []
+        for line in str(exc).splitlines():
+            problem = line.removeprefix(where)
+            problem = re.sub(r"^(:\d+(:\d+)?)?: ", "", problem)
+            if problem.startswith(("name: ", "title: ")) and name is None:
+                problems.append(
+                    f"{urdf.source}:{urdf.line}: the robot's name {_shorten(urdf.name)!r} as the chain's "
+                    f"{problem.replace(': ', ' ', 1)} (give one with --name)"
+                )
+            else:
+                problems.append(f"{urdf.source}: the spec imported from it does not load: {problem}")
+        raise UrdfError("\n".join(problems)) from None
+
+
+def _shorten(text: str, length: int = 40) -> str:
+    """A name to quote in a message: a 300-character one would drown the message."""
+    return text if len(text) <= length else text[: length - 3] + "..."
 
 
 def _placement(body: _Body, frame: _Frame, parent: _Frame | None, first_child: bool) -> tuple[list[str], dict]:
@@ -868,7 +919,11 @@ def _spec_lines(
         option = "--symbolic" if left_out == ("",) else "--symbolic-inertia"
         lines.append(f"# the robot's numbers, left out by {option}:")
         lines += [f"#   {k}: {yaml_number(v)}" for k, v in hidden]
-    lines += ["meta:", f"  source: {_quote(Path(urdf.source).name)}", f"  joints: {_quote(joint_names)}"]
+    lines += ["meta:", f"  source: {_quote(Path(urdf.source).name)}"]
+    if len(joint_names) <= MAX_META_LENGTH:
+        lines.append(f"  joints: {_quote(joint_names)}")
+    else:  # a spec's header field holds so much; reduce then numbers the joints (the comment above names them)
+        lines.append(f"  # joints: left out, {len(joint_names)} characters (a header field holds {MAX_META_LENGTH})")
     return lines
 
 
