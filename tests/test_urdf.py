@@ -347,16 +347,16 @@ BAD_URDFS = [
         robot(joint("j1", "base", "a"), joint("j2", "a", "b", kind="prismatic"), joint("j3", "b", "c")),
         {},
         "URDF:7: joint 'j2' is prismatic: chaindyn models revolute joints only\n"
-        "URDF: lock them by naming the joints to keep with --joints, or end the chain before them with --tip"
-        " (they hang from: a)",
+        "URDF: to import without joint 'j2', lock it by naming the joints to keep with --joints, or end the chain"
+        " before it with --tip (it hangs from: a)",
     ),
     (
         "mimic",
         robot(joint("j1", "base", "a"), joint("j2", "a", "b", extra='<mimic joint="j1"/>')),
         {},
         "URDF:6: joint 'j2' is revolute, mimic: chaindyn models revolute joints only\n"
-        "URDF: lock them by naming the joints to keep with --joints, or end the chain before them with --tip"
-        " (they hang from: a)",
+        "URDF: to import without joint 'j2', lock it by naming the joints to keep with --joints, or end the chain"
+        " before it with --tip (it hangs from: a)",
     ),
     (
         "skewed-axis",
@@ -407,6 +407,14 @@ BAD_URDFS = [
         robot(joint("j1", "base", "a"), joint("f", "a", "b", kind="fixed")),
         {"joints": ["j1", "f"]},
         "URDF:6: joint 'f' is fixed: chaindyn models revolute joints only",
+    ),
+    (  # nothing moves above the torso: ending the chain before it (--tip) would leave no joint
+        "prismatic-torso-under-the-arm",
+        robot(joint("torso", "base", "t", kind="prismatic"), joint("j1", "t", "a"), joint("j2", "a", "b")),
+        {},
+        "URDF:6: joint 'torso' is prismatic: chaindyn models revolute joints only\n"
+        "URDF: to import without joint 'torso', lock it by naming the joints to keep with --joints (it hangs from:"
+        " base)",
     ),
     (
         "link-with-two-parents",

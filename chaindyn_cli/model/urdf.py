@@ -542,10 +542,7 @@ def select_joints(urdf: Urdf, joints: Sequence[str] | None = None, tip: str | No
         if joint.type in ("prismatic", "floating", "planar") or (joint.mimic and joint.type in MOVING_TYPES)
     ]
     if unsupported:
-        above = ", ".join(dict.fromkeys(j.parent for j in unsupported))
-        hint = "lock them by naming the joints to keep with --joints, or end the chain before them with --tip"
-        hint += f" (they hang from: {above})"
-        raise UrdfError("\n".join([*(_unsupported(urdf, j) for j in unsupported), f"{urdf.source}: {hint}"]))
+        raise UrdfError("\n".join([*(_unsupported(urdf, j) for j in unsupported), _lock_hint(urdf, unsupported)]))
     chosen = [j for j in candidates if j.type in MOVING_TYPES]
     if not chosen:
         raise UrdfError(f"{urdf.source}: no revolute or continuous joints to model")
@@ -560,6 +557,30 @@ def _within_limit(urdf: Urdf, chosen: list[Joint]) -> list[Joint]:
             "name the joints to keep with --joints, or end the chain sooner with --tip"
         )
     return chosen
+
+
+def _lock_hint(urdf: Urdf, unsupported: Sequence[Joint]) -> str:
+    """What to do about joints chaindyn cannot move, as one message naming them: --tip ends the chain before
+    them only where a revolute joint lies above one; one between the root and the whole chain (a prismatic
+    torso under an arm) can only be locked, with --joints."""
+    names = ", ".join(repr(j.name) for j in unsupported)
+    above = ", ".join(dict.fromkeys(j.parent for j in unsupported))
+    them, they = ("them", "they hang") if len(unsupported) > 1 else ("it", "it hangs")
+    hint = f"{urdf.source}: to import without joint{'s' if len(unsupported) > 1 else ''} {names}, lock {them} by naming"
+    hint += " the joints to keep with --joints"
+    if all(_moves_above(urdf, j) for j in unsupported):
+        hint += f", or end the chain before {them} with --tip"
+    return hint + f" ({they} from: {above})"
+
+
+def _moves_above(urdf: Urdf, joint: Joint) -> bool:
+    """Whether a revolute (non-mimic) joint lies between the root and this one: a chain could end before it."""
+    above = urdf.joint_to(joint.parent)
+    while above is not None:
+        if above.type in MOVING_TYPES and not above.mimic:
+            return True
+        above = urdf.joint_to(above.parent)
+    return False
 
 
 def _unsupported(urdf: Urdf, joint: Joint) -> str:
