@@ -599,6 +599,12 @@ def _a_number(value: float) -> float:
     help="Leave only the masses, COGs and inertias out: what `chaindyn identify` estimates.",
 )
 @click.option(
+    "--free-zeros",
+    is_flag=True,
+    help="With --symbolic or --symbolic-inertia: the file's zero COG coordinates and inertias become parameters"
+    " too (identification then estimates them instead of fixing them at the CAD file's 0).",
+)
+@click.option(
     "--tolerance",
     type=click.FloatRange(min=0, max=0.1),
     callback=lambda _ctx, _param, value: _a_number(value),
@@ -614,6 +620,7 @@ def import_command(
     name: str | None,
     symbolic: bool,
     symbolic_inertia: bool,
+    free_zeros: bool,
     tolerance: float,
 ) -> None:
     """Read a URDF robot into a chain spec (theta_i are the URDF joint positions; gravity along its root axes).
@@ -644,6 +651,7 @@ def import_command(
         tolerance=tolerance,
         symbolic_inertia=symbolic_inertia,
         out=out_file,
+        free_zeros=free_zeros,
     )
     _write_or_print(imported.text, out_file, urdf_file)
     pattern = " ".join(imported.relations[1:]) or "one joint"

@@ -827,3 +827,48 @@ def _numbers_agree(printed: list[str], shown: list[str]) -> None:
                 assert math.isclose(float(x.rstrip(";")), float(y.rstrip(";")), rel_tol=1e-6), (ours, theirs)
             except ValueError:
                 assert x == y, (ours, theirs)
+
+
+ARM_JOINT = (
+    '<joint name="{0}" type="revolute"><parent link="{1}"/><child link="{2}"/><origin xyz="{3}"/>'
+    '<axis xyz="{4}"/></joint>'
+)
+ARM_URDF = "\n".join(
+    [
+        '<robot name="arm">',
+        '<link name="base"/>',
+        "{links}",
+        ARM_JOINT.format("j1", "base", "l1", "0 0 0.1", "0 0 1"),
+        ARM_JOINT.format("j2", "l1", "l2", "0 0 0.2", "0 1 0"),
+        ARM_JOINT.format("j3", "l2", "l3", "0.4 0 0", "0 1 0"),
+        "</robot>",
+    ]
+)
+ARM_LINK = (
+    '<link name="{0}"><inertial><origin xyz="0.1 0 0"/><mass value="1.5"/>'
+    '<inertia ixx="0.01" iyy="0.02" izz="0.02" ixy="0" ixz="0" iyz="0"/></inertial></link>'
+)
+
+
+def test_free_zeros_let_identification_fit_a_robot_whose_cad_zeros_are_not_zero(tmp_path: Path) -> None:
+    """A CAD file's zeros (COG on the link line, no products of inertia) are not the real robot's: samples of
+    a robot with every inertial parameter random fit exactly with `import --symbolic-inertia --free-zeros`,
+    and only with a bias when the file's zeros stay fixed."""
+    urdf = tmp_path / "arm.urdf"
+    urdf.write_text(ARM_URDF.format(links="\n  ".join(ARM_LINK.format(f"l{i}") for i in (1, 2, 3))))
+    specs = {}
+    for label, extra in (("fixed", []), ("free", ["--free-zeros"])):
+        specs[label] = tmp_path / f"{label}.yaml"
+        result = CliRunner().invoke(main, ["import", str(urdf), "--symbolic-inertia", *extra, "-o", str(specs[label])])
+        assert result.exit_code == 0, result.output
+    free = load_spec(specs["free"])
+    assert "cog: [xcog2, ycog2, zcog2]" in specs["free"].read_text() and "\n  Ixy2: 0" not in specs["free"].read_text()
+    rng = np.random.default_rng(4)
+    truth = random_parameters(free, rng)
+    q, qd, qdd = trajectory(3, rng)
+    g = tilting_gravity(q.shape[0])
+    data = write_csv(tmp_path / "robot.csv", 3, q, qd, qdd, simulate(free, truth, q, qd, qdd, g), g)
+    fitted = run_json([str(specs["free"]), str(data)])
+    biased = run_json([str(specs["fixed"]), str(data)])
+    assert fitted["residual_rms"] < 1e-9 and len(fitted["parameters"]) > len(biased["parameters"])
+    assert biased["residual_rms"] > 1e-3, (fitted["residual_rms"], biased["residual_rms"])

@@ -391,6 +391,12 @@ BAD_URDFS = [
         "URDF: import one limb at a time with --tip LINK (leaf links: a, c) or name its joints with --joints",
     ),
     (
+        "free-zeros-alone",
+        robot(joint("j1", "base", "a")),
+        {"free_zeros": True},
+        "URDF: --free-zeros frees what --symbolic or --symbolic-inertia leaves out; give one",
+    ),
+    (
         "tip-unknown",
         robot(joint("j1", "base", "a")),
         {"tip": "hand"},

@@ -796,11 +796,16 @@ def import_urdf(
     tolerance: float = DEFAULT_TOLERANCE,
     symbolic_inertia: bool = False,
     out: str | Path | None = None,
+    free_zeros: bool = False,
 ) -> ImportedChain:
     """A spec (YAML text) of the robot's moving joints; see the module docstring. `symbolic` leaves every
     number out of values: (as a comment), `symbolic_inertia` the masses, COGs and inertias only: what
-    `chaindyn identify` estimates, the geometry it needs staying numbers. `out`, the file it will be written
-    to, decides which names are reserved there (<folder>dynamics)."""
+    `chaindyn identify` estimates, the geometry it needs staying numbers. `free_zeros` (with either) leaves
+    the file's zeros out too: a real robot's COG coordinates and products of inertia are not exactly the
+    CAD file's 0, and identification fixing them there is biased. `out`, the file it will be written to,
+    decides which names are reserved there (<folder>dynamics)."""
+    if free_zeros and not (symbolic or symbolic_inertia):
+        raise UrdfError(f"{path}: --free-zeros frees what --symbolic or --symbolic-inertia leaves out; give one")
     where = str(out) if out is not None else "spec.yaml"
     if name is not None and (problem := name_problem(name, where)):
         raise UrdfError(f"{path}: --name {_shorten(name)!r}: {problem}")
@@ -810,7 +815,7 @@ def import_urdf(
     bodies, locked = _bodies(urdf, moving)
     frames = _frames(urdf, bodies, tolerance)
     left_out = ("",) if symbolic else INERTIAL_PREFIXES if symbolic_inertia else ()  # "": every name begins so
-    lines = _spec_lines(urdf, bodies, frames, _poses(urdf), locked, name, left_out, tolerance)
+    lines = _spec_lines(urdf, bodies, frames, _poses(urdf), locked, name, left_out, tolerance, free_zeros)
     relations = tuple(f.relation for f in frames)
     text = "\n".join(lines) + "\n"
     _loads(urdf, text, name, where)
@@ -882,6 +887,7 @@ def _spec_lines(
     name: str | None,
     left_out: tuple[str, ...],
     tolerance: float,
+    free_zeros: bool = False,
 ) -> list[str]:
     values: dict[str, Fraction] = {}
     link_lines: list[str] = []
@@ -904,9 +910,11 @@ def _spec_lines(
         mass, cog, inertia = _merge(urdf, poses, body.links, frame)
         names = []
         for axis_name, c in zip("xyz", (exact(c) for c in cog)):
-            names.append("0" if c == 0 else f"{axis_name}cog{i}")
-            if c != 0:
-                values[f"{axis_name}cog{i}"] = c
+            symbol = f"{axis_name}cog{i}"
+            kept = c != 0 or (free_zeros and symbol.startswith(left_out))  # a zero left free is a symbol too
+            names.append(symbol if kept else "0")
+            if kept:
+                values[symbol] = c
         keys.append("cog: [" + ", ".join(names) + "]")
         values[f"m_{i}"] = exact(mass)
         for key, (r, c) in zip(("xx", "xy", "xz", "yy", "yz", "zz"), ((0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2))):
@@ -931,13 +939,13 @@ def _spec_lines(
         )
     lines += [f"name: {_stem(title)}", f"title: {_quote(title)}", "links:", *link_lines, "inertia: full"]
     ordered = sorted(values.items(), key=lambda kv: _value_rank(kv[0]))
-    hidden = [(k, v) for k, v in ordered if v != 0 and k.startswith(left_out)]
+    hidden = [(k, v) for k, v in ordered if (v != 0 or free_zeros) and k.startswith(left_out)]
     shown = [(k, v) for k, v in ordered if (k, v) not in hidden]
     if shown:
         lines.append("values:")
         lines += [f"  {k}: {yaml_number(v)}" for k, v in shown]
     if hidden:
-        option = "--symbolic" if left_out == ("",) else "--symbolic-inertia"
+        option = ("--symbolic" if left_out == ("",) else "--symbolic-inertia") + (" --free-zeros" if free_zeros else "")
         lines.append(f"# the robot's numbers, left out by {option}:")
         lines += [f"#   {k}: {yaml_number(v)}" for k, v in hidden]
     lines += ["meta:", f"  source: {_quote(Path(urdf.source).name)}"]
