@@ -272,6 +272,23 @@ def test_exported_urdf_loads_in_pinocchio_and_mujoco_with_our_equations(spec: Ch
     assert np.max(np.abs(full - mine)) < 1e-9  # MuJoCo bounds point masses' inertia at 1e-12
 
 
+def test_export_keeps_the_imported_joint_names(tmp_path: Path) -> None:
+    """A spec imported from a URDF names its joints (meta.joints); the exported URDF uses those names, so a
+    controller's joint names survive the round trip, and importing it again names them the same."""
+    path = tmp_path / "r.urdf"
+    path.write_text(robot(joint("shoulder", "base", "a"), joint("elbow", "a", "b", axis="0 1 0")))
+    spec = parse_spec(import_urdf(path).text, "r.yaml")
+    assert spec.meta.joints == "shoulder elbow"
+    exported = tmp_path / "out.urdf"
+    exported.write_text(export_urdf(spec))
+    assert re.findall(r'<joint name="([^"]+)"', exported.read_text()) == ["shoulder", "elbow"]
+    assert import_urdf(exported).joints == ("shoulder", "elbow")
+    plain = parse_spec(
+        "name: p\nlinks: [{}, {relation: perp}]\nvalues: {L_1: 1, Lcog1: 0.5, m_1: 1, Lcog2: 0.5, m_2: 1}\n", "p"
+    )
+    assert re.findall(r'<joint name="([^"]+)"', export_urdf(plain)) == ["joint1", "joint2"]
+
+
 def test_export_keeps_rotor_inertias_as_comments_and_still_loads() -> None:
     """URDF has no field for a rotor's inertia: each joint's is written as a comment beside it (what a reader
     puts into MuJoCo's armature or Pinocchio's model.armature), and Pinocchio still loads the file."""

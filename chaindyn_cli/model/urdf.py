@@ -1065,13 +1065,14 @@ def export_urdf(spec: object, values: dict[str, Fraction] | None = None) -> str:
             "    </inertial>",
             "  </link>",
         ]
+    joint_names = _exported_joint_names(spec.meta.joints, len(linkage.bodies))
     for body in linkage.bodies:
         i = body.index
         parent = "base_link" if body.parent == 0 else f"link{body.parent}"
         rpy = " ".join(_text(a) for a in _rpy(body.rotation))
         xyz = " ".join(number(c) for c in body.translation)
         lines += [
-            f'  <joint name="joint{i}" type="revolute">',
+            f'  <joint name="{_xml(joint_names[i - 1])}" type="revolute">',
             f'    <parent link="{parent}"/>',
             f'    <child link="link{i}"/>',
             f'    <origin xyz="{xyz}" rpy="{rpy}"/>',
@@ -1089,6 +1090,15 @@ def export_urdf(spec: object, values: dict[str, Fraction] | None = None) -> str:
         ]
     lines.append("</robot>")
     return "\n".join(lines) + "\n"
+
+
+def _exported_joint_names(meta_joints: str | None, count: int) -> list[str]:
+    """The joints' names in an exported URDF: those of the file the spec was imported from (meta.joints), so
+    a controller's joint names survive the round trip; joint1..N where the spec has none, or not one each."""
+    names = meta_joints.split() if meta_joints else []
+    if len(names) == count and len(set(names)) == count and not {f"link{i}" for i in range(count + 1)} & set(names):
+        return names
+    return [f"joint{i}" for i in range(1, count + 1)]
 
 
 def _xml(text: str) -> str:
