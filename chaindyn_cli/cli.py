@@ -22,6 +22,8 @@ from chaindyn_cli import __version__
 from chaindyn_cli.errors import ChaindynError
 
 if TYPE_CHECKING:
+    from fractions import Fraction
+
     from chaindyn_cli.cache import Cache
     from chaindyn_cli.pipeline import ChainJob, ChainOutput, Progress, Stamps
 
@@ -557,6 +559,28 @@ def identify(
     click.echo(identification.render_json(result) if as_json else identification.render_text(result), nl=False)
 
 
+def _joint_locks(text: str) -> dict[str, Fraction]:
+    """import --lock wrist_1=-90,wrist_2: joint names with angles in degrees (0 where none is given)."""
+    from fractions import Fraction
+
+    from chaindyn_cli.model.spec import exact_number
+
+    locks: dict[str, Fraction] = {}
+    problems = []
+    for item in (part.strip() for part in text.split(",")):
+        name, equals, angle = (piece.strip() for piece in item.partition("="))
+        degrees = exact_number(angle) if equals else Fraction(0)
+        if not name or degrees is None or abs(degrees) > 36000:
+            problems.append(f"--lock {item!r}: expected JOINT or JOINT=DEGREES, e.g. wrist_1_joint=-90")
+        elif name in locks:
+            problems.append(f"--lock {item!r}: {name} is given twice")
+        else:
+            locks[name] = degrees
+    if problems:
+        raise ChaindynError("\n".join(problems))
+    return locks
+
+
 def _check_compared_folder(out_dir: Path) -> None:
     """diff reads the document set from out_dir: a file there is a mistake, not a set of missing files."""
     if out_dir.exists() and not out_dir.is_dir():
@@ -599,6 +623,13 @@ def _a_number(value: float) -> float:
     help="Leave only the masses, COGs and inertias out: what `chaindyn identify` estimates.",
 )
 @click.option(
+    "--lock",
+    "lock_text",
+    default=None,
+    metavar="JOINT[=DEG],...",
+    help="Hold these joints (at 0, or at the angle in degrees) and merge their bodies: a wrist at a working pose.",
+)
+@click.option(
     "--free-zeros",
     is_flag=True,
     help="With --symbolic or --symbolic-inertia: the file's zero COG coordinates and inertias become parameters"
@@ -621,6 +652,7 @@ def import_command(
     symbolic: bool,
     symbolic_inertia: bool,
     free_zeros: bool,
+    lock_text: str | None,
     tolerance: float,
 ) -> None:
     """Read a URDF robot into a chain spec (theta_i are the URDF joint positions; gravity along its root axes).
@@ -652,6 +684,7 @@ def import_command(
         symbolic_inertia=symbolic_inertia,
         out=out_file,
         free_zeros=free_zeros,
+        locks=_joint_locks(lock_text) if lock_text is not None else None,
     )
     _write_or_print(imported.text, out_file, urdf_file)
     pattern = " ".join(imported.relations[1:]) or "one joint"
@@ -683,7 +716,6 @@ def export_command(spec_file: Path, as_urdf: bool, out_file: Path | None, settin
     Example:
       chaindyn export specs/twolink/dnepar2.yaml --urdf --set L_1=0.5 --set L_2=0.4 ... -o dnepar2.urdf
     """
-    from fractions import Fraction
 
     from chaindyn_cli.model import urdf
     from chaindyn_cli.model.spec import exact_number, load_spec, value_rule

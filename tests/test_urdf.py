@@ -75,12 +75,15 @@ def snapped_text(path: Path, tolerance: float = 1e-4) -> str:
 
 
 class PinRobot:
-    """Pinocchio's model of a URDF text with every joint but `moving` locked at zero."""
+    """Pinocchio's model of a URDF text with every joint but `moving` locked at zero (or at locked_at)."""
 
-    def __init__(self, text: str, moving: tuple[str, ...]) -> None:
+    def __init__(self, text: str, moving: tuple[str, ...], locked_at: dict[str, float] | None = None) -> None:
         full = pin.buildModelFromXML(text)
         lock = [full.getJointId(name) for name in full.names[1:] if name not in moving]
-        self.model = pin.buildReducedModel(full, lock, pin.neutral(full)) if lock else full
+        reference = pin.neutral(full)
+        for name, angle in (locked_at or {}).items():  # radians
+            reference[full.joints[full.getJointId(name)].idx_q] = angle
+        self.model = pin.buildReducedModel(full, lock, reference) if lock else full
         self.data = self.model.createData()
         self.joints = [self.model.joints[self.model.getJointId(name)] for name in moving]
 
@@ -178,6 +181,29 @@ def test_first_three_joints_symbolic_agree_with_pinocchio(case: str, relative: s
     assert len(linkage_from_spec(spec).parameters) > 5  # the robot's numbers are symbols now
     robot = PinRobot(snapped_text(path), first)
     assert largest_difference(spec, numbers, robot, seed=2) < REL
+
+
+@needs_robots
+@pytest.mark.parametrize(
+    ("options", "locks"),
+    [
+        ({"tip": "panda_hand"}, {"panda_joint4": -90, "panda_joint5": 0, "panda_joint6": 90, "panda_joint7": 45}),
+        ({"joints": ["panda_joint1", "panda_joint2", "panda_joint4"]}, {"panda_joint3": 90}),
+    ],
+    ids=["wrist at a working pose", "a locked joint between moving ones"],
+)
+def test_joints_locked_at_an_angle_agree_with_pinocchio_locked_there(options: dict, locks: dict) -> None:
+    """The Panda's joint 4 must stay within [-176, -4] deg, so a lock at 0 is no pose it can take: --lock
+    holds it at -90 (and the wrist at 90 and 45), bodies merged there; a joint locked between moving ones
+    turns the axes below it. Pinocchio's buildReducedModel at the same angles agrees."""
+    path = ROBOTS / "panda_description/urdf/panda.urdf"
+    held = {name: Fraction(angle) for name, angle in locks.items()}
+    imported = import_urdf(path, locks=held, **options)
+    assert not set(held) & set(imported.joints)
+    spec = parse_spec(imported.text, "panda_locked.yaml")
+    assert "panda_joint6 at 90 deg" in imported.text or "panda_joint3 at 90 deg" in imported.text
+    robot = PinRobot(path.read_text(), imported.joints, {k: math.radians(v) for k, v in held.items()})
+    assert largest_difference(spec, {}, robot, seed=6) < REL
 
 
 @needs_robots
@@ -414,6 +440,24 @@ BAD_URDFS = [
         "URDF: --free-zeros frees what --symbolic or --symbolic-inertia leaves out; give one",
     ),
     (
+        "lock-unknown-or-fixed",
+        robot(joint("j1", "base", "a"), joint("j2", "a", "b"), joint("f", "b", "c", kind="fixed")),
+        {"locks": {"j9": Fraction(0), "f": Fraction(90)}},
+        "URDF: --lock: no joint 'j9' (revolute joints: j1, j2)\nURDF:8: --lock 'f': a fixed joint does not turn",
+    ),
+    (
+        "lock-a-joint-kept-moving",
+        robot(joint("j1", "base", "a"), joint("j2", "a", "b")),
+        {"joints": ["j1", "j2"], "locks": {"j2": Fraction(90)}},
+        "URDF: --lock 'j2': --joints keeps it moving; name it in one of the two",
+    ),
+    (
+        "lock-everything",
+        robot(joint("j1", "base", "a"), joint("j2", "a", "b")),
+        {"locks": {"j1": Fraction(0), "j2": Fraction(-90)}},
+        "URDF: --lock holds every joint of the chain; nothing is left to move",
+    ),
+    (
         "tip-unknown",
         robot(joint("j1", "base", "a")),
         {"tip": "hand"},
@@ -613,6 +657,23 @@ def test_import_for_identification_keeps_the_geometry_and_leaves_the_inertia() -
 
 def value_is_geometry(name: str) -> bool:
     return name.startswith(("L_", "d_"))
+
+
+@pytest.mark.parametrize(
+    ("lock", "message"),
+    [
+        ("j2=abc", "--lock 'j2=abc': expected JOINT or JOINT=DEGREES, e.g. wrist_1_joint=-90"),
+        ("j2=90,j2", "--lock 'j2': j2 is given twice"),
+        (",", "--lock '': expected JOINT or JOINT=DEGREES, e.g. wrist_1_joint=-90"),
+    ],
+)
+def test_cli_import_lock_options(tmp_path: Path, lock: str, message: str) -> None:
+    path = tmp_path / "r.urdf"
+    path.write_text(robot(joint("j1", "base", "a"), joint("j2", "a", "b"), joint("j3", "b", "c")))
+    result = CliRunner().invoke(main, ["import", str(path), "--lock", lock])
+    assert result.exit_code == 2 and result.stderr.startswith(f"chaindyn: error: {message}\n")
+    good = CliRunner().invoke(main, ["import", str(path), "--lock", "j2=90"])
+    assert good.exit_code == 0 and "j2 at 90 deg" in good.stdout and "joints j1, j3." in good.stdout
 
 
 def test_cli_import_and_export(tmp_path: Path) -> None:

@@ -30,7 +30,7 @@ import math
 import re
 import xml.etree.ElementTree as ET
 from collections import Counter
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from fractions import Fraction
 from pathlib import Path
@@ -486,8 +486,10 @@ class ImportedChain:
     snapped: tuple[tuple[str, float], ...]
 
 
-def _poses(urdf: Urdf) -> dict[str, tuple[Vec, Mat]]:
-    """Every link frame in the root frame at the zero configuration."""
+def _poses(urdf: Urdf, angles: Mapping[str, Fraction] | None = None) -> dict[str, tuple[Vec, Mat]]:
+    """Every link frame in the root frame at the zero configuration, but for the joints locked at an angle
+    (degrees, by joint name): their child turned about the joint's axis."""
+    angles = angles or {}
     poses: dict[str, tuple[Vec, Mat]] = {urdf.root: ((Fraction(0), Fraction(0), Fraction(0)), _identity())}
     stack = [urdf.root]
     while stack:
@@ -495,9 +497,28 @@ def _poses(urdf: Urdf) -> dict[str, tuple[Vec, Mat]]:
         p, r = poses[link]
         for joint in urdf.children(link):
             xyz, rot = joint.origin
-            poses[joint.child] = (add(p, apply(r, xyz)), matmul(r, rot))
+            turned = matmul(rot, _about_axis(joint.axis, angles[joint.name])) if angles.get(joint.name) else rot
+            poses[joint.child] = (add(p, apply(r, xyz)), matmul(r, turned))
             stack.append(joint.child)
     return poses
+
+
+def _about_axis(axis: Vec, degrees: Fraction) -> Mat:
+    """The rotation by degrees about a unit axis (Rodrigues): exact for a quarter turn about a frame axis,
+    floating point otherwise (as the file's own non-right angles are)."""
+    quarter = degrees / 90
+    exact_axis = sorted(abs(c) for c in axis) == [0, 0, 1]
+    if quarter.denominator == 1 and exact_axis:
+        c, s = ((1, 0), (0, 1), (-1, 0), (0, -1))[int(quarter) % 4]
+        cos, sin = Fraction(c), Fraction(s)
+        k = tuple(Fraction(v) for v in axis)
+    else:
+        radians = math.radians(float(degrees))
+        cos, sin = math.cos(radians), math.sin(radians)  # type: ignore[assignment]
+        length = norm(axis)
+        k = tuple(float(v) / length for v in axis)  # type: ignore[assignment]
+    skew = ((0, -k[2], k[1]), (k[2], 0, -k[0]), (-k[1], k[0], 0))
+    return tuple(tuple(cos * (i == j) + sin * skew[i][j] + (1 - cos) * k[i] * k[j] for j in range(3)) for i in range(3))  # type: ignore[return-value]
 
 
 def _path_to(urdf: Urdf, tip: str) -> list[Joint]:
@@ -588,9 +609,12 @@ def _unsupported(urdf: Urdf, joint: Joint) -> str:
     return f"{urdf.source}:{joint.line}: joint {joint.name!r} is {kind}: chaindyn models revolute joints only"
 
 
-def _bodies(urdf: Urdf, moving: Sequence[Joint]) -> tuple[list[_Body], list[str]]:
-    """The moving bodies in depth-first order (parents first) with the links each carries; the locked joints."""
-    poses = _poses(urdf)
+def _bodies(
+    urdf: Urdf, moving: Sequence[Joint], angles: Mapping[str, Fraction] | None = None
+) -> tuple[list[_Body], list[str]]:
+    """The moving bodies in depth-first order (parents first) with the links each carries; the locked joints
+    (at zero, or at the given angles)."""
+    poses = _poses(urdf, angles)
     moving_names = {j.name for j in moving}
     bodies: list[_Body] = []
     locked: list[str] = []
@@ -797,13 +821,15 @@ def import_urdf(
     symbolic_inertia: bool = False,
     out: str | Path | None = None,
     free_zeros: bool = False,
+    locks: Mapping[str, Fraction] | None = None,
 ) -> ImportedChain:
     """A spec (YAML text) of the robot's moving joints; see the module docstring. `symbolic` leaves every
     number out of values: (as a comment), `symbolic_inertia` the masses, COGs and inertias only: what
     `chaindyn identify` estimates, the geometry it needs staying numbers. `free_zeros` (with either) leaves
     the file's zeros out too: a real robot's COG coordinates and products of inertia are not exactly the
-    CAD file's 0, and identification fixing them there is biased. `out`, the file it will be written to,
-    decides which names are reserved there (<folder>dynamics)."""
+    CAD file's 0, and identification fixing them there is biased. `locks` holds joints at an angle (degrees)
+    instead of 0 - a wrist at a working pose, or within its limits where 0 is not - and merges their bodies
+    there. `out`, the file it will be written to, decides which names are reserved there (<folder>dynamics)."""
     if free_zeros and not (symbolic or symbolic_inertia):
         raise UrdfError(f"{path}: --free-zeros frees what --symbolic or --symbolic-inertia leaves out; give one")
     where = str(out) if out is not None else "spec.yaml"
@@ -811,15 +837,38 @@ def import_urdf(
         raise UrdfError(f"{path}: --name {_shorten(name)!r}: {problem}")
     tolerance = max(tolerance, WRITTEN_EXACTLY)
     urdf = read_urdf(path, tolerance)
-    moving = select_joints(urdf, joints, tip)
-    bodies, locked = _bodies(urdf, moving)
+    locks = dict(locks or {})
+    moving = _unlocked(urdf, select_joints(urdf, joints, tip), locks, named=joints is not None)
+    bodies, locked = _bodies(urdf, moving, locks)
     frames = _frames(urdf, bodies, tolerance)
     left_out = ("",) if symbolic else INERTIAL_PREFIXES if symbolic_inertia else ()  # "": every name begins so
-    lines = _spec_lines(urdf, bodies, frames, _poses(urdf), locked, name, left_out, tolerance, free_zeros)
+    poses = _poses(urdf, locks)
+    lines = _spec_lines(urdf, bodies, frames, poses, locked, name, left_out, tolerance, free_zeros, locks)
     relations = tuple(f.relation for f in frames)
     text = "\n".join(lines) + "\n"
     _loads(urdf, text, name, where)
     return ImportedChain(text, tuple(b.joint.name for b in bodies), tuple(locked), relations, urdf.snapped)
+
+
+def _unlocked(urdf: Urdf, moving: list[Joint], locks: Mapping[str, Fraction], named: bool) -> list[Joint]:
+    """The moving joints without those --lock holds; each lock must name a revolute joint, not one --joints
+    keeps moving, and leave one joint moving."""
+    problems = []
+    movable = [j.name for j in urdf.joints.values() if j.type in MOVING_TYPES]
+    for name in locks:
+        joint = urdf.joints.get(name)
+        if joint is None:
+            problems.append(f"{urdf.source}: --lock: no joint {name!r} (revolute joints: {', '.join(movable)})")
+        elif joint.type not in MOVING_TYPES:
+            problems.append(f"{urdf.source}:{joint.line}: --lock {name!r}: a {joint.type} joint does not turn")
+        elif named and joint in moving:
+            problems.append(f"{urdf.source}: --lock {name!r}: --joints keeps it moving; name it in one of the two")
+    if problems:
+        raise UrdfError("\n".join(problems))
+    kept = [joint for joint in moving if joint.name not in locks]
+    if not kept:
+        raise UrdfError(f"{urdf.source}: --lock holds every joint of the chain; nothing is left to move")
+    return kept
 
 
 def _loads(urdf: Urdf, text: str, name: str | None, where: str) -> None:
@@ -888,6 +937,7 @@ def _spec_lines(
     left_out: tuple[str, ...],
     tolerance: float,
     free_zeros: bool = False,
+    locks: Mapping[str, Fraction] | None = None,
 ) -> list[str]:
     values: dict[str, Fraction] = {}
     link_lines: list[str] = []
@@ -928,7 +978,8 @@ def _spec_lines(
     joint_names = " ".join(b.joint.name for b in bodies)
     lines = [
         f"# Imported by chaindyn from {Path(urdf.source).name}: joints {', '.join(b.joint.name for b in bodies)}.",
-        f"# Locked at zero and merged into the body above them: {', '.join(locked) or 'none'}.",
+        f"# Locked (at zero unless an angle is given) and merged into the body above them: "
+        f"{', '.join(_locked_text(joint, locks) for joint in locked) or 'none'}.",
         f"# theta_i are the URDF joint positions; G_x, G_y, G_z lie along the axes of the root link {urdf.root}.",
     ]
     if urdf.snapped:
@@ -954,6 +1005,11 @@ def _spec_lines(
     else:  # a spec's header field holds so much; reduce then numbers the joints (the comment above names them)
         lines.append(f"  # joints: left out, {len(joint_names)} characters (a header field holds {MAX_META_LENGTH})")
     return lines
+
+
+def _locked_text(joint: str, locks: Mapping[str, Fraction] | None) -> str:
+    angle = (locks or {}).get(joint)
+    return f"{joint} at {yaml_number(signed_degrees(angle))} deg" if angle else joint
 
 
 #: The names of the inertial parameters in an imported spec (what identification estimates).
