@@ -392,3 +392,64 @@ def test_a_seven_link_model_may_name_its_family_chain(tmp_path: Path) -> None:
     assert f"reduces to {chain.name}" in named.output
     other = run([str(spec), "--family", "dneparparparparperpperp7"])
     assert other.exit_code == 1 and "it is dneparparparparperpperz7, not dneparparparparperpperp7" in other.output
+
+
+def edited(text: str, name: str, k: int, suffix: str) -> tuple[str, int]:
+    """The document with `suffix` appended to the k-th text expression (column-major, 0-based) of `name`, and
+    that expression's line number."""
+    lines = text.split("\n")
+    start = lines.index(f"\\[{name}=")
+    target = [i for i in range(start, len(lines)) if lines[i].startswith("% ")][k]
+    lines[target] += suffix
+    return "\n".join(lines), target + 1
+
+
+#: (matrix, entry, appended text, extra arguments, the problem after "FILE: "; {line}: the edited line)
+UNUSABLE = [
+    ("M", 4, " + 1/0", [], "line {line}: M(2,2): undefined (division by zero)"),
+    ("M", 4, " + 1/(L_1 - L_1)", [], "line {line}: M(2,2): undefined (division by zero)"),
+    ("M", 3, " + 1e400", [], "line {line}: M(1,2): number 1e400 out of range (beyond what a double holds)"),
+    ("M", 3, " + (L_1", [], "line {line}: M(1,2): unbalanced parentheses in text expression {text!r}"),
+    (
+        "M",
+        0,
+        " + 1/cos(theta_3)",
+        ["--lock", "3=90"],
+        "M(1,1): undefined (division by zero) once reduced (joints locked, links massless)",
+    ),
+]
+
+
+@pytest.mark.parametrize("alone", [False, True], ids=["with-model", "alone"])
+@pytest.mark.parametrize(
+    ("name", "k", "suffix", "extra", "problem"), UNUSABLE, ids=[p.split(": ")[-1] + s for _, _, s, _, p in UNUSABLE]
+)
+def test_equations_that_cannot_be_checked_are_bad_input(
+    tmp_path: Path, alone: bool, name: str, k: int | None, suffix: str, extra: list[str], problem: str
+) -> None:
+    """An entry without a value, or a matrix left out, would pass as "equal in meaning": exit 2, one line."""
+    spec = tmp_path / "m.yaml"
+    spec.write_text("name: m\nlinks: [{}, {relation: perp}, {relation: par}]\n")
+    text = render_chain(derive(load_spec(spec)), "tex")
+    if k is None:
+        text, line = text.replace(f"\\[{name}=", f"\\[{name}x="), 0  # its text expressions now belong to Mx
+    else:
+        text, line = edited(text, name, k, suffix)
+    tex = tmp_path / "mine.tex"
+    tex.write_text(text)
+    family_name = "dneperp2" if "--lock" in extra else "dneperppar3"
+    args = [str(tex), "--family", family_name] if alone else [str(spec), "--equations", str(tex)]
+    result = run([*args, *extra])
+    expected = problem.format(line=line, text=text.split("\n")[line - 1][2:] if line else "")
+    assert (result.exit_code, result.stderr) == (2, f"chaindyn: error: {tex}: {expected}\n"), result.output
+
+
+def test_a_division_by_zero_that_the_lock_removes_is_fine(tmp_path: Path) -> None:
+    """1/cos(theta_3) is defined until joint 3 is locked at 90 deg; at 0 deg the entry is wrong, not undefined."""
+    spec = tmp_path / "m.yaml"
+    spec.write_text("name: m\nlinks: [{}, {relation: perp}, {relation: par}]\n")
+    text, _ = edited(render_chain(derive(load_spec(spec)), "tex"), "M", 0, " + L_1*m_1/cos(theta_3)")
+    tex = tmp_path / "mine.tex"
+    tex.write_text(text)
+    result = run([str(spec), "--equations", str(tex), "--lock", "3"])
+    assert result.exit_code == 1 and "your equations" in result.output and "differ from it in: M(1,1)" in result.output

@@ -313,7 +313,8 @@ def test_parse_small_document() -> None:
     ("text", "problem"),
     [
         (GOOD.replace("% cos(theta_2)\n", ""), "M is 2 x 2 but has 3 text expressions"),
-        (GOOD.replace("cos(theta_2)", "cos(theta_2"), "cannot parse"),
+        (GOOD.replace("cos(theta_2)", "cos(theta_2"), "line 8: M(2,2): unbalanced parentheses"),
+        (GOOD.replace("cos(theta_2)", "cos(theta_2) m_1"), "cannot parse"),
         (GOOD.replace("cos(theta_2)", "foo(theta_2)"), "unknown name 'foo'"),
         (GOOD.replace("cos(theta_2)", "__import__('os')"), "unexpected character"),
         (GOOD.replace("m_1\n\\]", "m_1\n"), "has no closing"),

@@ -44,15 +44,20 @@ def evaluate(expr: sp.Expr, point: dict[sp.Symbol, sp.Float]) -> sp.Float:
 
 
 def same_meaning(a: sp.Expr, b: sp.Expr, rng: random.Random) -> bool:
+    """a and b agree at random points. A side without a finite value there (zoo, nan, oo: a division by
+    zero) is never equal: an infinite difference is not more than an infinite scale, and nan compares false."""
     a, b = sp.sympify(a), sp.sympify(b)
     difference = a - b
-    if difference == 0:
+    if difference == 0 and not (a.has(sp.zoo, sp.nan, sp.oo, -sp.oo) or b.has(sp.zoo, sp.nan, sp.oo, -sp.oo)):
         return True
     free = a.free_symbols | b.free_symbols
     for _ in range(POINTS):
         point = random_point(free, rng)
-        scale = 1 + abs(evaluate(a, point)) + abs(evaluate(b, point))
-        if abs(evaluate(difference, point)) > sp.Float(10) ** (-(DIGITS - 15)) * scale:
+        values = [evaluate(e, point) for e in (a, b, difference)]
+        if not all(v.is_finite for v in values):
+            return False
+        scale = 1 + abs(values[0]) + abs(values[1])
+        if abs(values[2]) > sp.Float(10) ** (-(DIGITS - 15)) * scale:
             return False
     return True
 

@@ -14,6 +14,7 @@ from itertools import combinations
 
 import sympy as sp
 
+from chaindyn_cli.check.published import undefined_reason
 from chaindyn_cli.check.reduce import ZERO, ReduceError
 from chaindyn_cli.engine.dynamics import derive_raw
 from chaindyn_cli.engine.trigpoly import COS, TrigPoly
@@ -32,10 +33,15 @@ def _renamed(expr: sp.Expr, renumber: Mapping[int, int]) -> sp.Expr:
 
 
 def reduce_equations(
-    matrices: Mapping[str, sp.Matrix], n: int, locks: Mapping[int, Fraction], massless: Sequence[int]
+    matrices: Mapping[str, sp.Matrix],
+    n: int,
+    locks: Mapping[int, Fraction],
+    massless: Sequence[int],
+    source: str = "the equations",
 ) -> tuple[dict[str, sp.Matrix], tuple[int, ...]]:
     """Equations of an n-link model with joints locked (theta_k fixed, its row and column gone) and links
-    massless (their masses and inertias zero), the remaining joints renumbered 1.. in order."""
+    massless (their masses and inertias zero), the remaining joints renumbered 1.. in order. An entry that
+    the locks make undefined (1/cos(theta_3) with joint 3 at 90 deg) is bad input, named in `source`."""
 
     zero: dict[sp.Symbol, sp.Expr] = {}
     for k in massless:
@@ -61,7 +67,22 @@ def reduce_equations(
         else:
             m = m.extract(rows, [0])
         out[name] = m.applyfunc(lambda e: _renamed(sp.expand_trig(e), renumber) if e.free_symbols else e)
+        for i in range(out[name].rows):
+            for j in range(out[name].cols):
+                if (reason := undefined_reason(out[name][i, j])) is not None:
+                    entry = _entry(name, i, j, keep)
+                    raise ReduceError(f"{source}: {entry}: {reason} once reduced (joints locked, links massless)")
     return out, tuple(keep)
+
+
+def _entry(name: str, i: int, j: int, keep: Sequence[int]) -> str:
+    """Entry (i, j) of a reduced matrix named in the model's joint numbers: M(2,3), B(1, qd2 qd4), G_x(3)."""
+    if name in ("M", "C"):
+        return f"{name}({keep[i]},{keep[j]})"
+    if name == "B":
+        a, b = list(combinations(keep, 2))[j]
+        return f"B({keep[i]}, qd{a} qd{b})"
+    return f"{name}({keep[i]})"
 
 
 def compare_equations(theirs: Mapping[str, sp.Matrix], ours: Mapping[str, sp.Matrix], keep: Sequence[int]) -> list[str]:
@@ -72,7 +93,6 @@ def compare_equations(theirs: Mapping[str, sp.Matrix], ours: Mapping[str, sp.Mat
     from chaindyn_cli.check.compare import same_meaning
 
     rng = random.Random(0)
-    pairs = list(combinations(keep, 2))
     differing = []
     for name, matrix in theirs.items():
         mine = ours[name]
@@ -82,13 +102,7 @@ def compare_equations(theirs: Mapping[str, sp.Matrix], ours: Mapping[str, sp.Mat
         for i in range(matrix.rows):
             for j in range(matrix.cols):
                 if not same_meaning(matrix[i, j], mine[i, j], rng):
-                    if name in ("M", "C"):
-                        differing.append(f"{name}({keep[i]},{keep[j]})")
-                    elif name == "B":
-                        a, b = pairs[j]
-                        differing.append(f"B({keep[i]}, qd{a} qd{b})")
-                    else:
-                        differing.append(f"{name}({keep[i]})")
+                    differing.append(_entry(name, i, j, keep))
     return differing
 
 
@@ -130,7 +144,12 @@ def family_chain(name: str, links: int) -> family.FamilyChain:
 
 
 def check_equations(
-    theirs: Mapping[str, sp.Matrix], n: int, family_name: str, locks: Mapping[int, Fraction], massless: Sequence[int]
+    theirs: Mapping[str, sp.Matrix],
+    n: int,
+    family_name: str,
+    locks: Mapping[int, Fraction],
+    massless: Sequence[int],
+    source: str = "the equations",
 ) -> tuple[list[str], family.FamilyChain]:
     """The user's equations of an n-link model, reduced by locks and massless links, against a family chain
     of the same parameter names: (differing entries, the chain)."""
@@ -139,7 +158,7 @@ def check_equations(
     from chaindyn_cli.model.linkage import linkage_from_spec
     from chaindyn_cli.model.spec import parse_spec
 
-    reduced, keep = reduce_equations(theirs, n, locks, massless)
+    reduced, keep = reduce_equations(theirs, n, locks, massless, source)
     chain = family_chain(family_name, n - len(locks))
     inertia = any(s.name.startswith("I") for m in reduced.values() for s in m.free_symbols)
     spec = parse_spec(family.spec_text(chain, "01-Jan-2000 00:00:00"), family_name)

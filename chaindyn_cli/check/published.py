@@ -22,7 +22,14 @@ from sympy.parsing.sympy_parser import convert_xor, parse_expr, rationalize, sta
 from chaindyn_cli.errors import ChaindynError
 from chaindyn_cli.model import symbols
 
-__all__ = ["TYPE_RELATIONS", "PublishedDocument", "load_published", "parse_published_tex"]
+__all__ = [
+    "TYPE_RELATIONS",
+    "PublishedDocument",
+    "entry_name",
+    "load_published",
+    "parse_published_tex",
+    "undefined_reason",
+]
 
 #: LaTeX relation symbols of a `Type=` line and the spec relation names they stand for.
 TYPE_RELATIONS: Mapping[str, str] = {r"\parallel": "par", r"\perp_z": "perpz", r"\perp": "perp"}
@@ -37,6 +44,8 @@ _NLINKS = re.compile(r"^%\s*nlinks\s*=\s*(\d+)\s*$")
 _CONSTANT = re.compile(r"^a_?(\d+)$")
 _TEMPORARY = re.compile(r"^t_?(\d+)$")
 _IDENT = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
+# a number as MATLAB writes it (1, 0.25, .5, 1e-3, 2.5E+2); not the digits of a name such as theta_2
+_NUMBER = re.compile(r"(?<![A-Za-z0-9_.])(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?")
 _INDEXED = re.compile(r"\b(?:theta_|L_|Lcog|m_|I[xyz]{2})(\d+)\b")
 _ALLOWED_CHARS = re.compile(r"^[A-Za-z0-9_+\-*/^(). ]+$")
 _FUNCTIONS: Mapping[str, object] = {"sin": sp.sin, "cos": sp.cos, "tan": sp.tan, "sqrt": sp.sqrt, "pi": sp.pi}
@@ -78,8 +87,35 @@ class PublishedDocument:
         raise ChaindynError(f"{self.source}: grouped constants are defined in terms of each other in a cycle")
 
     def expanded(self, name: str) -> sp.ImmutableMatrix:
-        """The published matrix `name` with all constants and temporaries substituted."""
-        return sp.ImmutableMatrix(self.expand_constants(self.matrices[name]))
+        """The published matrix `name` with all constants and temporaries substituted; an entry that only
+        then divides by zero (1/a_1 with a_1 = L_1 - L_1) is an error, not a value to compare."""
+        matrix = sp.ImmutableMatrix(self.expand_constants(self.matrices[name]))
+        for k, value in enumerate(matrix.T):  # column-major, as the text expressions are written
+            if (reason := undefined_reason(value)) is not None:
+                entry = entry_name(name, matrix.shape, k)
+                raise ChaindynError(f"{self.source}: {entry}: {reason} once the constants and temporaries are in")
+        return matrix
+
+
+def undefined_reason(value: sp.Expr) -> str | None:
+    """Why an entry has no value (sympy folds 1/0 into zoo, 0/0 into nan), or None: such an entry must not
+    reach the numeric comparison, where an infinite difference over an infinite scale passes as equal."""
+    if value.has(sp.zoo):
+        return "undefined (division by zero)"
+    if value.has(sp.nan):
+        return "undefined (not a number, as 0/0 gives)"
+    if value.has(sp.oo, -sp.oo):
+        return "undefined (infinite)"
+    return None
+
+
+def entry_name(name: str, shape: tuple[int, int], k: int) -> str:
+    """The k-th entry (column-major, 0-based) of a matrix as messages name it: M(2,3), G_x(2), a_1."""
+    rows, cols = shape
+    row, col = k % rows + 1, k // rows + 1
+    if (rows, cols) == (1, 1):
+        return name
+    return f"{name}({row})" if cols == 1 else f"{name}({row},{col})"
 
 
 @dataclass
@@ -133,7 +169,10 @@ def parse_published_tex(text: str, source: str) -> PublishedDocument:
                 f"{source}: line {block.line}: {block.name} is {rows} x {cols} but has "
                 f"{len(block.texts)} text expressions (expected {rows * cols})"
             )
-        elements = [_parse_element(t, lineno, names, source) for lineno, t in block.texts]
+        elements = [
+            _parse_element(t, names, f"{source}: line {lineno}: {entry_name(block.name, (rows, cols), k)}")
+            for k, (lineno, t) in enumerate(block.texts)
+        ]
         matrix = sp.ImmutableMatrix(cols, rows, elements).T  # column-major
         if (m := _CONSTANT.match(block.name)) is not None and (rows, cols) == (1, 1):
             key = symbols.constant(int(m.group(1)))
@@ -255,20 +294,34 @@ def _shape(block: _Block, source: str) -> tuple[int, int]:
     return len(row_texts), widths.pop()
 
 
-def _parse_element(text: str, lineno: int, names: Mapping[str, sp.Symbol], source: str) -> sp.Expr:
-    """One text expression in MATLAB syntax, with only known names and functions."""
-    where = f"{source}: line {lineno}"
+def _parse_element(text: str, names: Mapping[str, sp.Symbol], where: str) -> sp.Expr:
+    """One text expression in MATLAB syntax, with only known names and functions, numbers a double holds
+    (MATLAB reads 1e400 as Inf) and a value (no division by zero); `where` names the file, line and entry."""
     if not text:
         raise ChaindynError(f"{where}: empty text expression")
     if not _ALLOWED_CHARS.match(text):
         raise ChaindynError(f"{where}: unexpected character in text expression {text!r}")
-    for ident in _IDENT.findall(text):
+    for number in _NUMBER.findall(text):
+        value = float(number)
+        if value == float("inf") or (value == 0 and any(c in "123456789" for c in number.lower().split("e")[0])):
+            raise ChaindynError(f"{where}: number {number} out of range (beyond what a double holds)")
+    for ident in _IDENT.findall(_NUMBER.sub(" ", text)):
         if ident not in names and ident not in _FUNCTIONS:
             raise ChaindynError(f"{where}: unknown name {ident!r} in text expression")
+    depth = 0
+    for char in text:
+        depth += {"(": 1, ")": -1}.get(char, 0)
+        if depth < 0:
+            break
+    if depth:
+        raise ChaindynError(f"{where}: unbalanced parentheses in text expression {text!r}")
     try:
         expr = parse_expr(text, local_dict=dict(names), global_dict=dict(_GLOBALS), transformations=_TRANSFORMATIONS)
     except (SyntaxError, TokenError, TypeError, ValueError, AttributeError, sp.SympifyError) as exc:
-        raise ChaindynError(f"{where}: cannot parse text expression {text!r}: {exc}") from exc
+        reason = exc.msg if isinstance(exc, SyntaxError) else exc.args[0] if exc.args else type(exc).__name__
+        raise ChaindynError(f"{where}: cannot parse text expression {text!r}: {reason}") from None
     if not isinstance(expr, sp.Expr):
         raise ChaindynError(f"{where}: text expression {text!r} is not a scalar expression")
+    if (reason := undefined_reason(expr)) is not None:
+        raise ChaindynError(f"{where}: {reason}")
     return expr

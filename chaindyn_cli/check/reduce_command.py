@@ -239,7 +239,7 @@ def run(
         theirs, links = read_equations(equations)
         if links != linkage.numlinks:
             raise ReduceError(f"{equations}: equations of {links} links for a model of {linkage.numlinks}")
-        reduced_theirs, keep = reduce_equations(theirs, linkage.numlinks, locks, light)
+        reduced_theirs, keep = reduce_equations(theirs, linkage.numlinks, locks, light, str(equations))
         differing = compare_equations(reduced_theirs, expanded_matrices(reduced.linkage), keep)
         report.equations = {"source": str(Path(equations)), "differing": differing}
     return report
@@ -265,7 +265,7 @@ def run_equations(path, family_name: str, lock: str | None, massless: str | None
     names = tuple(str(k) for k in range(1, n + 1))
     locks = parse_joints(lock, names, "--lock", angles=True)
     light = tuple(parse_joints(massless, names, "--massless", angles=False))
-    differing, chain = check_equations(theirs, n, family_name, locks, light)
+    differing, chain = check_equations(theirs, n, family_name, locks, light, str(path))
     return EquationsReport(str(path), n, chain.name, differing)
 
 

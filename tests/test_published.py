@@ -1,0 +1,90 @@
+"""Reading a published document's text expressions: an entry without a value (a division by zero), a number
+no double holds and unbalanced parentheses are bad input, named by file, line and entry; the comparison by
+meaning never calls an undefined value equal. Runs without ../shared."""
+
+from __future__ import annotations
+
+import random
+
+import pytest
+import sympy as sp
+
+from chaindyn_cli.check.compare import same_meaning
+from chaindyn_cli.check.published import parse_published_tex
+from chaindyn_cli.errors import ChaindynError
+from chaindyn_cli.model import symbols
+
+# line 5 is M(1,1), 6 M(2,1), 7 M(1,2), 8 M(2,2) (column-major); a_1 is defined on line 12
+SMALL = """% nlinks=2
+\\[M=
+\\begin{bmatrix} x & y\\\\ z & w \\end{bmatrix}
+\\]
+% a_1 + m_2
+% 0
+% L_1^2*m_2
+% cos(theta_2)
+where
+\\[a_1=
+m_1
+\\]
+% m_1
+"""
+
+PARSE_ERRORS = [
+    ("% 0\n", "% 1/0\n", "bad.tex: line 6: M(2,1): undefined (division by zero)"),
+    ("% 0\n", "% m_1/(L_1 - L_1)\n", "bad.tex: line 6: M(2,1): undefined (division by zero)"),
+    ("% 0\n", "% 0/0\n", "bad.tex: line 6: M(2,1): undefined (not a number, as 0/0 gives)"),
+    ("% 0\n", "% 1e400\n", "bad.tex: line 6: M(2,1): number 1e400 out of range (beyond what a double holds)"),
+    ("% 0\n", "% 1e-400*m_1\n", "bad.tex: line 6: M(2,1): number 1e-400 out of range (beyond what a double holds)"),
+    (
+        "% cos(theta_2)\n",
+        "% cos(theta_2\n",
+        "bad.tex: line 8: M(2,2): unbalanced parentheses in text expression 'cos(theta_2'",
+    ),
+    ("% 0\n", "% m_1)*(m_2\n", "bad.tex: line 6: M(2,1): unbalanced parentheses in text expression 'm_1)*(m_2'"),
+    ("% 0\n", "% m_1 m_2\n", "bad.tex: line 6: M(2,1): cannot parse text expression 'm_1 m_2': invalid syntax"),
+    ("% 0\n", "% e400\n", "bad.tex: line 6: M(2,1): unknown name 'e400' in text expression"),
+    ("% m_1\n", "% 1/(m_1 - m_1)\n", "bad.tex: line 13: a_1: undefined (division by zero)"),
+]
+
+
+@pytest.mark.parametrize(("old", "new", "message"), PARSE_ERRORS, ids=[m.split(": ", 2)[2] for _, _, m in PARSE_ERRORS])
+def test_an_entry_that_cannot_be_read_is_named(old: str, new: str, message: str) -> None:
+    assert old in SMALL
+    with pytest.raises(ChaindynError) as caught:
+        parse_published_tex(SMALL.replace(old, new), "bad.tex")
+    assert str(caught.value) == message
+
+
+def test_numbers_as_matlab_writes_them_are_exact() -> None:
+    text = SMALL.replace("% 0\n", "% 2.5E+2*m_1 + 1e-3 + .5\n")
+    entry = parse_published_tex(text, "ok.tex").matrices["M"][1, 0]
+    assert entry == 250 * symbols.mass(1) + sp.Rational(501, 1000)
+
+
+def test_an_entry_undefined_once_its_constants_are_in_is_named() -> None:
+    """1/a_1 reads fine; with a_1 = m_1 - m_1 it has no value, which only the substitution shows."""
+    text = SMALL.replace("% a_1 + m_2\n", "% m_2/a_1\n").replace("% m_1\n", "% m_1 - 2*m_1 + m_1\n")
+    document = parse_published_tex(text, "bad.tex")
+    with pytest.raises(ChaindynError) as caught:
+        document.expanded("M")
+    assert (
+        str(caught.value) == "bad.tex: M(1,1): undefined (division by zero) once the constants and temporaries are in"
+    )
+
+
+x = sp.Symbol("x", positive=True)
+SAME = [
+    (x + sp.zoo, x, False),
+    (sp.zoo, sp.zoo, False),
+    (sp.nan, sp.nan, False),
+    (x * sp.oo, x * sp.oo, False),
+    (1 / (x + 1), 1 / (x + 1), True),
+    (sp.cos(x) ** 2 + sp.sin(x) ** 2, sp.Integer(1), True),
+    (x + 1, x, False),
+]
+
+
+@pytest.mark.parametrize(("a", "b", "same"), SAME, ids=[f"{a}-vs-{b}" for a, b, _ in SAME])
+def test_an_undefined_value_is_never_equal_in_meaning(a: sp.Expr, b: sp.Expr, same: bool) -> None:
+    assert same_meaning(a, b, random.Random(0)) is same
