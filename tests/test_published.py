@@ -1,6 +1,6 @@
 """Reading a published document's text expressions: an entry without a value (a division by zero), a number
-no double holds and unbalanced parentheses are bad input, named by file, line and entry; the comparison by
-meaning never calls an undefined value equal. Runs without ../shared."""
+no double holds and unbalanced parentheses are bad input, named by file, line and entry; a missing equation
+matrix is named; the comparison by meaning never calls an undefined value equal. Runs without ../shared."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ import pytest
 import sympy as sp
 
 from chaindyn_cli.check.compare import same_meaning
-from chaindyn_cli.check.published import parse_published_tex
+from chaindyn_cli.check.published import missing_matrices, parse_published_tex
 from chaindyn_cli.errors import ChaindynError
 from chaindyn_cli.model import symbols
 
@@ -71,6 +71,35 @@ def test_an_entry_undefined_once_its_constants_are_in_is_named() -> None:
     assert (
         str(caught.value) == "bad.tex: M(1,1): undefined (division by zero) once the constants and temporaries are in"
     )
+
+
+def _small_with(matrices: str) -> str:
+    """SMALL with more 2 x 1 blocks (G_x, ...) and a 2 x 1 B after M, as a two-link document has them."""
+    blocks = "".join(
+        f"\\[{name}=\n\\begin{{bmatrix}} x\\\\ y \\end{{bmatrix}}\n\\]\n% m_1\n% m_2\n" for name in matrices.split()
+    )
+    return SMALL.replace("where\n", blocks + "where\n")
+
+
+MISSING = [
+    ("G_x G_y G_z C B", None, None),
+    ("G_y C B", ("y",), None),
+    ("G_y C B", None, None),  # without the chain: any one G will do
+    ("G_x G_y G_z C", None, "doc.tex: no B matrix (expected M, G_x, G_y, G_z, C, B)"),
+    ("G_x G_z C B", ("x", "y", "z"), "doc.tex: no G_y matrix (expected M, G_x, G_y, G_z, C, B)"),
+    ("G_x C B", ("y",), "doc.tex: no G_y matrix (expected M, G_y, C, B)"),
+    ("C B", None, "doc.tex: no G matrix (expected M, C, B, at least one of G_x, G_y, G_z)"),
+    ("G_z", ("z",), "doc.tex: no C, B matrices (expected M, G_z, C, B)"),
+]
+
+
+@pytest.mark.parametrize(("present", "axes", "message"), MISSING)
+def test_a_missing_matrix_is_named(present: str, axes: tuple[str, ...] | None, message: str | None) -> None:
+    document = parse_published_tex(_small_with(present), "doc.tex")
+    assert missing_matrices(document, axes) == message
+    without_m = parse_published_tex(_small_with(present).replace("\\[M=", "\\[Mx="), "doc.tex")
+    complaint = missing_matrices(without_m, axes)
+    assert complaint is not None and complaint.startswith("doc.tex: no M")
 
 
 x = sp.Symbol("x", positive=True)

@@ -417,6 +417,8 @@ UNUSABLE = [
         ["--lock", "3=90"],
         "M(1,1): undefined (division by zero) once reduced (joints locked, links massless)",
     ),
+    ("M", None, "", [], "no M matrix (expected M, G_x, G_y, G_z, C, B)"),
+    ("B", None, "", [], "no B matrix (expected M, G_x, G_y, G_z, C, B)"),
 ]
 
 

@@ -110,11 +110,16 @@ EQUATION_NAMES = ("M", "G_x", "G_y", "G_z", "C", "B")
 MAX_FAMILY_LINKS = 6  # --family is checked up front for at most this many links (family(6) takes 0.1 s, 8: 10 s)
 
 
-def read_equations(path) -> tuple[dict[str, sp.Matrix], int]:
-    """The matrices of a .tex in the published layout (its % lines), expanded, and its number of links."""
-    from chaindyn_cli.check.published import load_published
+def read_equations(path, gravity_axes: Sequence[str] | None = None) -> tuple[dict[str, sp.Matrix], int]:
+    """The matrices of a .tex in the published layout (its % lines), expanded, and its number of links.
+    Every matrix the check compares must be there (a missing one would pass unchecked): M, C, B (with
+    two links or more) and G along `gravity_axes` (the model's), or along at least one axis without a model."""
+    from chaindyn_cli.check.published import load_published, missing_matrices
 
     published = load_published(path)
+    missing = missing_matrices(published, gravity_axes)
+    if missing:
+        raise ReduceError(missing)
     matrices = {name: published.expanded(name) for name in EQUATION_NAMES if name in published.matrices}
     return matrices, published.nlinks
 

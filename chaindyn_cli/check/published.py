@@ -10,7 +10,7 @@ are parsed into sympy; the LaTeX block only supplies the matrix shape (rows `\\\
 from __future__ import annotations
 
 import re
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from tokenize import TokenError
@@ -27,6 +27,7 @@ __all__ = [
     "PublishedDocument",
     "entry_name",
     "load_published",
+    "missing_matrices",
     "parse_published_tex",
     "undefined_reason",
 ]
@@ -107,6 +108,25 @@ def undefined_reason(value: sp.Expr) -> str | None:
     if value.has(sp.oo, -sp.oo):
         return "undefined (infinite)"
     return None
+
+
+def missing_matrices(document: PublishedDocument, gravity_axes: Sequence[str] | None = None) -> str | None:
+    """The one-line complaint about the equation matrices a document lacks, or None: a check compares the
+    matrices present, so one left out would pass unchecked. M and C always, B from two links on, G along
+    `gravity_axes` (the chain's) or, where the chain is not known, along at least one axis."""
+    if gravity_axes is None:
+        gravity = [name for name in ("G_x", "G_y", "G_z") if name in document.matrices] or ["G_x", "G_y", "G_z"]
+    else:
+        gravity = [f"G_{axis}" for axis in gravity_axes]
+    expected = ["M", *gravity, "C", *(["B"] if document.nlinks > 1 else [])]
+    missing = [name for name in expected if name not in document.matrices]
+    if not missing:
+        return None
+    if gravity_axes is None and missing == ["G_x", "G_y", "G_z"]:
+        missing = ["G"]
+        expected = ["M", "C", *(["B"] if document.nlinks > 1 else []), "at least one of G_x, G_y, G_z"]
+    what = f"no {missing[0]} matrix" if len(missing) == 1 else f"no {', '.join(missing)} matrices"
+    return f"{document.source}: {what} (expected {', '.join(expected)})"
 
 
 def entry_name(name: str, shape: tuple[int, int], k: int) -> str:

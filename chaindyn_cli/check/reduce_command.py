@@ -224,7 +224,7 @@ def run(
     family_name: str | None = None,
 ) -> Report:
     """What `chaindyn reduce MODEL` does."""
-    linkage, names, _ = load_model(model_path, tip)
+    linkage, names, spec = load_model(model_path, tip)
     locks = parse_joints(lock, names, "--lock", angles=True)
     light = tuple(parse_joints(massless, names, "--massless", angles=False))
     reduced = reduce_linkage(linkage, locks, light)
@@ -236,7 +236,7 @@ def run(
         verdict.form.reframed.breaks.append(f"it is {verdict.form.reframed.chain.name}, not {family_name}")
     report = Report(str(model_path), names, locks, light, ideal, verdict)
     if equations is not None:
-        theirs, links = read_equations(equations)
+        theirs, links = read_equations(equations, spec.gravity_axes)
         if links != linkage.numlinks:
             raise ReduceError(f"{equations}: equations of {links} links for a model of {linkage.numlinks}")
         reduced_theirs, keep = reduce_equations(theirs, linkage.numlinks, locks, light, str(equations))
