@@ -855,3 +855,84 @@ def test_the_command_line_collects_garbage_less_often_a_library_caller_keeps_its
         [sys.executable, "-c", "import gc; print(gc.get_threshold())"], capture_output=True, text=True
     )
     assert ran.stdout.strip() == plain.stdout.strip() != str((budget.COLLECTOR_THRESHOLD, 10, 10))
+
+
+def _good_tex(tmp_path: Path) -> tuple[Path, str]:
+    """A specs folder with the chain `good` and its own .tex, as chaindyn writes it."""
+    from chaindyn_cli.publish.render import render_chain
+
+    specs = tmp_path / "specs"
+    (specs / "g").mkdir(parents=True)
+    (specs / "g" / "good.yaml").write_text(GOOD)
+    return specs, render_chain(derive(load_spec(specs / "g" / "good.yaml")), "tex")
+
+
+def _m22_plus(text: str, suffix: str) -> tuple[str, int]:
+    """M(2,2) of the two-link document (its 4th text expression) with `suffix` appended, and its line."""
+    lines = text.split("\n")
+    start = lines.index("\\[M=")
+    target = [i for i in range(start, len(lines)) if lines[i].startswith("% ")][3]
+    lines[target] += suffix
+    return "\n".join(lines), target + 1
+
+
+#: (documents in the reference folder: name -> "good", "div0", "noM" or raw bytes; the expected stderr lines)
+REFERENCE_ERRORS = [
+    ({"good.tex": "div0"}, ["{ref}/good.tex: line {line}: M(2,2): undefined (division by zero)"]),
+    ({"good.tex": "noM"}, ["{ref}/good.tex: no M matrix (expected M, G_x, G_y, G_z, C, B)"]),
+    ({"good.tex": b"garbage\n"}, ["{ref}/good.tex: no \\[NAME= ... \\] blocks found"]),
+    ({"good.tex": b"\xff\xfe\x00"}, ["{ref}/good.tex: cannot read the document: not UTF-8 text (invalid start byte)"]),
+    (
+        {"good.tex": b"% nlinks=2\n\\[M=\n1\n\\]\n% 1e400\n"},
+        ["{ref}/good.tex: line 5: M: number 1e400 out of range (beyond what a double holds)"],
+    ),
+    ({"other.tex": "good"}, ["{ref}: no .tex document is named after a chain in {specs} (it has other.tex)"]),
+]
+
+
+@pytest.mark.parametrize(
+    ("documents", "errors"), REFERENCE_ERRORS, ids=["div0", "noM", "garbage", "binary", "1e400", "no-match"]
+)
+def test_diff_reference_refuses_what_it_cannot_check(
+    runner: CliRunner, tmp_path: Path, documents: dict[str, str | bytes], errors: list[str]
+) -> None:
+    """A reference document of one of the specs that cannot be read, or that leaves a matrix out, is bad
+    input (exit 2, stderr), not a document "skipped" with exit 0; so is a folder where nothing was checked."""
+    specs, good = _good_tex(tmp_path)
+    ref = tmp_path / "ref"
+    ref.mkdir()
+    div0, line = _m22_plus(good, " + 1/0")
+    texts = {"good": good, "div0": div0, "noM": good.replace("\\[M=", "\\[Mx=")}
+    for name, content in documents.items():
+        (ref / name).write_bytes(content if isinstance(content, bytes) else texts[content].encode())
+    result = runner.invoke(main, ["diff", "--specs", str(specs), "--reference", str(ref)])
+    expected = "".join(f"chaindyn: error: {e.format(ref=ref, specs=specs, line=line)}\n" for e in errors)
+    assert (result.exit_code, result.stderr, result.stdout) == (2, expected, "")
+
+
+def test_diff_reference_skips_documents_of_other_chains_and_reports_every_bad_one(
+    runner: CliRunner, tmp_path: Path
+) -> None:
+    specs, good = _good_tex(tmp_path)
+    (specs / "g" / "second.yaml").write_text(GOOD.replace("name: good", "name: second"))
+    ref = tmp_path / "ref"
+    ref.mkdir()
+    (ref / "good.tex").write_text(good)
+    (ref / "other.tex").write_text("garbage\n")  # no spec of that name: not ours to judge
+    checked = runner.invoke(main, ["diff", "--specs", str(specs), "--reference", str(ref)])
+    assert checked.exit_code == 0, checked.output
+    assert checked.stdout.startswith(f"{ref / 'other.tex'}: skipped: no spec named 'other' in {specs}\n")
+    assert f"{ref / 'good.tex'}: agrees (good, " in checked.stdout and "  M: all 4 entries equal\n" in checked.stdout
+    (ref / "good.tex").write_text(_m22_plus(good, " + 1")[0])
+    differs = runner.invoke(main, ["diff", "--specs", str(specs), "--reference", str(ref)])
+    assert (
+        differs.exit_code == 1 and "  M: 1 of 4 entries differ\n" in differs.stdout and "M[2,2]: ours" in differs.stdout
+    )
+    (ref / "good.tex").write_text(_m22_plus(good, " + 1/0")[0])
+    (ref / "second.tex").write_text("garbage\n")
+    both = runner.invoke(main, ["diff", "--specs", str(specs), "--reference", str(ref)])
+    assert both.exit_code == 2 and both.stdout == ""
+    assert [line.removeprefix("chaindyn: error: ").split(": ")[0] for line in both.stderr.splitlines()] == [
+        str(ref / "good.tex"),
+        str(ref / "second.tex"),
+    ]

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import sympy as sp
 
-from chaindyn_cli.check.published import PublishedDocument, load_published, parse_published_tex
+from chaindyn_cli.check.published import PublishedDocument, load_published, missing_matrices, parse_published_tex
 from chaindyn_cli.engine.derivation import Derivation, derive
 from chaindyn_cli.errors import ChaindynError
 from chaindyn_cli.model import dates
@@ -160,17 +160,32 @@ def compare_reference(
         raise ChaindynError(f"{reference_dir}: no .tex documents")
     rng = random.Random(seed)
     report: list[str] = []
-    differs = False
-    for path in documents:
+    problems: list[str] = []
+    checked: list[tuple[Path, ChainSpec, PublishedDocument]] = []
+    for path in documents:  # every document read before any derivation: its problems all at once
+        spec = specs.get(path.stem)
+        if spec is None:  # a folder may hold documents of chains these specs do not have
+            report.append(f"{path}: skipped: no spec named {path.stem!r} in {specs_dir}")
+            continue
         try:
             published = load_published(path)
+            for name in published.matrices:
+                published.expanded(name)  # an entry undefined once its constants are in
         except ChaindynError as exc:
-            report.append(f"{path}: skipped: {exc}")
+            problems.append(str(exc))
             continue
-        spec = specs.get(published.name)
-        if spec is None:
-            report.append(f"{path}: skipped: no spec named {published.name!r} in {specs_dir}")
+        missing = missing_matrices(published, spec.gravity_axes)
+        if missing:
+            problems.append(missing)
             continue
+        checked.append((path, spec, published))
+    if problems:
+        raise ChaindynError("\n".join(problems))
+    if not checked:
+        names = ", ".join(p.name for p in documents[:5]) + (", ..." if len(documents) > 5 else "")
+        raise ChaindynError(f"{reference_dir}: no .tex document is named after a chain in {specs_dir} (it has {names})")
+    differs = False
+    for path, spec, published in checked:
         derivation = derive(spec)
         lines, bad = _check_published(derivation, published, rng)
         differs |= bad
