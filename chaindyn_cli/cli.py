@@ -455,7 +455,8 @@ def diff(
     For every matrix, entries that differ in meaning are told apart from layout-only changes. A file that
     differs only in its date stamp counts when the stamp comes from the spec or SOURCE_DATE_EPOCH (regenerate
     would rewrite it), not when it comes from the clock (regenerate keeps it). With --reference, published
-    documents are checked entry by entry.
+    documents are checked entry by entry; one named after a spec that cannot be read, has an undefined entry
+    or lacks a matrix is bad input (exit 2), one named after no spec is skipped.
 
     \b
     Examples:
@@ -817,7 +818,8 @@ def reduce_command(
     layout) are reduced the same way and checked entry by entry. MODEL may also be such a .tex alone, with
     --family naming the chain its remaining links must be (parameters by the family's names).
 
-    Exit codes: 0 reduces, 1 does not, 2 bad input.
+    Exit codes: 0 reduces, 1 does not, 2 bad input (also equations with an undefined entry or a matrix left
+    out: they cannot be checked).
 
     \b
     Examples:
