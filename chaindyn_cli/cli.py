@@ -8,6 +8,7 @@ dates, output paths) runs before the first derivation, and nothing is written be
 
 from __future__ import annotations
 
+import functools
 import math
 import os
 import sys
@@ -105,8 +106,18 @@ def _jobs_default() -> int:
     return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
 
 
-def _limit_options(command: Callable[..., None]) -> Callable[..., None]:
-    """--max-links and --no-limit, shared by derive and regenerate."""
+_CHAIN_LIMIT_HELP = (
+    "Refuse chains with more links where the closed form is needed (every format but code alone; each"
+    " link multiplies its time and memory by 4-7)."
+)
+_REDUCE_LIMIT_HELP = (
+    "Refuse a model with more joints left moving (not locked): the proof derives them, and each multiplies"
+    " its time by 4-7."
+)
+
+
+def _limit_options(command: Callable[..., None], max_links_help: str = _CHAIN_LIMIT_HELP) -> Callable[..., None]:
+    """--max-links and --no-limit, shared by derive, regenerate, diff and reduce."""
     from chaindyn_cli.budget import DEFAULT_MAX_LINKS
 
     command = click.option("--no-limit", is_flag=True, help="No limit on links and no memory limit on the derivation.")(
@@ -117,8 +128,7 @@ def _limit_options(command: Callable[..., None]) -> Callable[..., None]:
         type=click.IntRange(min=1),
         default=DEFAULT_MAX_LINKS,
         show_default=True,
-        help="Refuse chains with more links where the closed form is needed (every format but code alone; each"
-        " link multiplies its time and memory by 4-7).",
+        help=max_links_help,
     )(command)
 
 
@@ -798,6 +808,7 @@ def family_command(links: int, out_dir: Path | None, force: bool) -> None:
 @click.option("--equations", type=click.Path(path_type=Path), default=None, help="Your equations of MODEL (.tex).")
 @click.option("--family", "family_name", default=None, metavar="NAME", help="The family chain it must reduce to.")
 @click.option("--json", "as_json", is_flag=True, help="Print the result as JSON, for scripts.")
+@functools.partial(_limit_options, max_links_help=_REDUCE_LIMIT_HELP)
 def reduce_command(
     model: Path,
     lock: str | None,
@@ -807,6 +818,8 @@ def reduce_command(
     equations: Path | None,
     family_name: str | None,
     as_json: bool,
+    max_links: int,
+    no_limit: bool,
 ) -> None:
     """Which chain of the family does MODEL reduce to, with these joints locked and links massless?
 
@@ -836,6 +849,15 @@ def reduce_command(
         render = reduction.render_equations_json if as_json else reduction.render_equations_text
         click.echo(render(alone), nl=False)
         sys.exit(0 if alone.reduces else EXIT_DIFFERENCES)
-    report = reduction.run(model, lock, massless, ideal, tip=tip, equations=equations, family_name=family_name)
+    report = reduction.run(
+        model,
+        lock,
+        massless,
+        ideal,
+        tip=tip,
+        equations=equations,
+        family_name=family_name,
+        max_links=None if no_limit else max_links,
+    )
     click.echo(reduction.render_json(report) if as_json else reduction.render_text(report), nl=False)
     sys.exit(0 if report.reduces else EXIT_DIFFERENCES)

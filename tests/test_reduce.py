@@ -132,6 +132,41 @@ def test_locked_links_with_mass_merge_as_pinocchio_says(spec: ChainSpec) -> None
         assert np.max(np.abs(mass[0] - ref_mass)) <= 1e-9 * max(1.0, np.max(np.abs(ref_mass)))
 
 
+def test_what_a_body_on_the_base_does_not_show_is_not_held_against_the_family() -> None:
+    """Link 1 turns about the fixed base axis: its COG along that axis and its products of inertia are no part
+    of the dynamics. They are named as such, the model reduces without --ideal, the proof runs against the model
+    itself, and Pinocchio's torques (with those quantities) are the family chain's. A COG off the line in y does
+    show (through Izz and gravity) and still breaks it."""
+    from pin_engine import random_parameters
+
+    spec = parse_spec(
+        "name: z\nlinks: [{cog: [xcog1, 0, zcog1]}, {relation: perp}, {relation: par}]\ninertia: full\n"
+        "values: {Ixy2: 0, Ixz2: 0, Iyz2: 0, Ixy3: 0, Ixz3: 0, Iyz3: 0}\n",
+        "z",
+    )
+    reduced = reduce_linkage(linkage_from_spec(spec), {}, [])
+    verdict = prove(reduced, ideal=False)
+    assert verdict.reduces and verdict.exact and not verdict.differing and not verdict.form.left_out
+    assert verdict.form.unseen == [
+        "link 1's COG sits zcog1 along the fixed axis it turns about",
+        "link 1's inertia about its COG has products Ixy Ixy1, Ixz Ixz1, Iyz Iyz1 (it turns about a fixed axis)",
+    ]
+    rng = np.random.default_rng(5)
+    values = random_parameters(spec, rng)
+    family_raw = derive_raw(family_linkage(verdict.form, reduced.linkage.parameters))
+    numbers = np.array([[values[p] for p in reduced.linkage.parameters]])
+    for _ in range(3):
+        q, qd, qdd = rng.uniform(-math.pi, math.pi, 3), rng.uniform(-2, 2, 3), rng.uniform(-2, 2, 3)
+        g = rng.normal(size=3)
+        mass, tau = family_in_model(verdict.form, family_raw, q[None], qd[None], qdd[None], g[None], numbers)
+        ref_mass, ref_tau = pinocchio_torques(spec, values, [], q, qd, qdd, g)
+        assert np.max(np.abs(tau[0] - ref_tau)) <= 1e-9 * max(1.0, np.max(np.abs(ref_tau)))
+        assert np.max(np.abs(mass[0] - ref_mass)) <= 1e-9 * max(1.0, np.max(np.abs(ref_mass)))
+    sideways = parse_spec("name: y\nlinks: [{cog: [xcog1, ycog1, 0]}, {relation: perp}, {relation: par}]\n", "y")
+    broken = prove(reduce_linkage(linkage_from_spec(sideways), {}, []), ideal=False)
+    assert not broken.reduces and broken.form.left_out == ["link 1's COG is off its link line by y ycog1"]
+
+
 @pytest.mark.parametrize("seed", range(6))
 def test_any_locks_merge_bodies_as_pinocchio_says(seed: int) -> None:
     """Random trees, random joints locked at random angles: the reduced model's equations are Pinocchio's
@@ -308,6 +343,11 @@ BAD = [
     (["MODEL", "--lock", "2=right"], "--lock '2=right': the angle must be a number of degrees"),
     (["MODEL", "--massless", "2=90"], "--massless '2=90': a link has no angle"),
     (["MODEL", "--lock", "1,2,3"], "nothing is left to move: every joint is locked or carries no mass"),
+    (["MODEL", "--lock", "3="], "--lock '3=': the angle must be a number of degrees"),
+    (["MODEL", "--lock", ""], "--lock '': names no joint (leave --lock out for none)"),
+    (["MODEL", "--massless", ",,"], "--massless ',,': names no link (leave --massless out for none)"),
+    (["MODEL", "--lock", "3,3=90"], "--lock '3=90': joint 3 is named twice"),
+    (["MODEL", "--massless", "2=", "--lock", "3"], "--massless '2=': a link has no angle"),
     (
         ["MODEL", "--family", "dneperppar4"],
         "--family 'dneperppar4': not a family chain of 3 links (did you mean dneperppar3?)",
@@ -455,3 +495,60 @@ def test_a_division_by_zero_that_the_lock_removes_is_fine(tmp_path: Path) -> Non
     tex.write_text(text)
     result = run([str(spec), "--equations", str(tex), "--lock", "3"])
     assert result.exit_code == 1 and "your equations" in result.output and "differ from it in: M(1,1)" in result.output
+
+
+def test_joints_left_moving_are_limited_as_links_are_in_a_derivation(tmp_path: Path) -> None:
+    """Each joint left moving multiplies the proof's time by 4-7: past --max-links, exit 2 before any work."""
+    spec = tmp_path / "m.yaml"
+    spec.write_text("name: m\nlinks: [{}, {relation: perp}, {relation: par}]\n")
+    refused = run([str(spec), "--max-links", "2"])
+    assert (refused.exit_code, refused.stderr) == (
+        2,
+        f"chaindyn: error: {spec}: 3 joints left moving is more than the limit of 2; lock more with --lock,"
+        " or --max-links 3 or --no-limit lifts it\n",
+    )
+    assert run([str(spec), "--max-links", "2", "--lock", "3"]).exit_code == 0
+    assert run([str(spec), "--max-links", "2", "--no-limit"]).exit_code == 0
+
+
+def test_a_long_model_locked_to_a_short_one_reduces(tmp_path: Path) -> None:
+    """900 links with numbers, all but three locked: the merge walks the tree without recursion (it once
+    overflowed); with symbols, merging more bodies into one than --max-links is refused before any work (its
+    parameters grow as the fourth power of their number: 13 took half a minute, 27 hours)."""
+    links = ["{}", *("{relation: par}" for _ in range(899))]
+    values = ", ".join(f"L_{k}: 0.{k % 9 + 1}, Lcog{k}: 0.0{k % 9 + 1}, m_{k}: {k % 5 + 1}" for k in range(1, 901))
+    spec = tmp_path / "long.yaml"
+    spec.write_text(f"name: long\nlinks: [{', '.join(links)}]\nvalues: {{{values}}}\n")
+    result = run([str(spec), "--lock", ",".join(str(k) for k in range(4, 901))])
+    assert result.exit_code == 0, result.output
+    assert "reduces to dneplanar3" in result.output
+    symbolic = tmp_path / "symbolic.yaml"
+    symbolic.write_text(f"name: symbolic\nlinks: [{', '.join(links[:12])}]\n")
+    refused = run([str(symbolic), "--lock", ",".join(str(k) for k in range(4, 13))])
+    assert (refused.exit_code, refused.stderr) == (
+        2,
+        f"chaindyn: error: {symbolic}: locking merges 10 bodies with symbols into link 3, more than the limit of 7;"
+        " give their numbers under values:, or --max-links 10 or --no-limit lifts it\n",
+    )
+    assert run([str(symbolic), "--lock", ",".join(str(k) for k in range(4, 13)), "--max-links", "10"]).exit_code == 0
+
+
+def test_ideal_warns_when_what_it_leaves_out_is_large(tmp_path: Path) -> None:
+    """--ideal reduces by leaving things out; past 10 % of M or tau the report says the reduction is rough."""
+    spec = tmp_path / "o.yaml"
+    spec.write_text("name: o\nlinks: [{}, {relation: perp, offset: d}, {relation: par}]\ninertia: 1\n")
+    ideal = run([str(spec), "--ideal", "--json"])
+    document = json.loads(ideal.output)
+    assert ideal.exit_code == 0 and document["reduces"]
+    large = max(document["neglected"]["M"], document["neglected"]["tau"]) > 0.10
+    assert document["neglected"]["large"] == large
+    text = run([str(spec), "--ideal"]).output
+    assert ("warning: that is more than 10 %" in text) == large
+    # an offset ten times the link lengths is large whatever the random values
+    far = tmp_path / "far.yaml"
+    far.write_text(
+        "name: far\nlinks: [{}, {relation: perp, offset: d}, {relation: par}]\ninertia: 1\n"
+        "values: {d_2: 20, L_1: 1, L_2: 1, Lcog1: 0.5, Lcog2: 0.5, Lcog3: 0.5, m_1: 1, m_2: 1, m_3: 1}\n"
+    )
+    rough = run([str(far), "--ideal"])
+    assert rough.exit_code == 0 and "warning: that is more than 10 %: the family chain is a rough" in rough.output

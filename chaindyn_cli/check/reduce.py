@@ -135,8 +135,18 @@ def reduce_linkage(linkage: Linkage, locks: Mapping[int, Fraction], massless: Se
     for index in sorted(locks, reverse=True):  # children first: every merge lands in a living parent
         _lock(bodies, index, locks[index])
 
+    children: dict[int, list[int]] = {}
+    for body in bodies.values():
+        children.setdefault(body.parent, []).append(body.index)
+
     def subtree(index: int) -> list[int]:
-        return [index, *(k for b in bodies.values() if b.parent == index for k in subtree(b.index))]
+        """The body and those below it still there; a stack of its own (a recursion stopped a 900-link model)."""
+        found, stack = [], [index]
+        while stack:
+            k = stack.pop()
+            found.append(k)
+            stack += [c for c in children.get(k, ()) if c in bodies]
+        return found
 
     for index in sorted(bodies, reverse=True):  # a joint whose whole subtree is massless moves nothing
         if index in bodies and all(
@@ -390,6 +400,7 @@ class FamilyForm:
     inertials: list[Inertial]  # per reduced joint, the family's (idealised) quantities
     left_out: list[str]  # offsets along axes, COGs off the link line, products of inertia
     exact: bool  # whether the idealised quantities are polynomials (an exact proof is possible)
+    unseen: list[str] = field(default_factory=list)  # dropped too, but the dynamics never see them
 
     @property
     def parameters(self) -> dict[str, sp.Expr]:
@@ -423,6 +434,7 @@ def family_form(reframed: Reframed) -> FamilyForm:
         for k, d in reframed.offsets
     ]
     inertials: list[Inertial] = []
+    unseen: list[str] = []
     exact = True
     for body, frame, (axes, origin) in zip(linkage.bodies, reframed.frames, world):
         turn = frame.axes.T * axes
@@ -431,20 +443,28 @@ def family_form(reframed: Reframed) -> FamilyForm:
         h_model = turn * sp.Matrix(body.moment)
         h = (h_model + m * s).applyfunc(sp.expand)
         j = _shift_inertia(turn * body.inertia_matrix() * turn.T, m, h_model, s).applyfunc(sp.expand)
-        if not (is_zero(h[1]) and is_zero(h[2])):
+        # A body on the base turns about one fixed axis (its z): neither its COG along that axis nor its
+        # products of inertia enter the dynamics, so the family leaves out nothing there (the idealised
+        # model drops them all the same, and the proof runs against the model itself).
+        on_base = body.parent == 0
+        off_line = [(a, c) for a, c in (("y", 1), ("z", 2)) if not is_zero(h[c]) and not (on_base and a == "z")]
+        if off_line:
             left_out.append(
                 f"link {name(body.index)}'s COG is off its link line by "
-                + ", ".join(f"{a} {_text(h[c] / m)}" for a, c in (("y", 1), ("z", 2)) if not is_zero(h[c]))
+                + ", ".join(f"{a} {_text(h[c] / m)}" for a, c in off_line)
             )
+        if on_base and not is_zero(h[2]):
+            unseen.append(f"link {name(body.index)}'s COG sits {_text(h[2] / m)} along the fixed axis it turns about")
         products = [
             (label, sp.cancel(j[r, c] + h[r] * h[c] / m) if not is_zero(m) else j[r, c])
             for label, (r, c) in (("xy", (0, 1)), ("xz", (0, 2)), ("yz", (1, 2)))
         ]
         products = [(label, v) for label, v in products if not is_zero(sp.numer(sp.together(v)))]
         if products:
-            left_out.append(
+            (unseen if on_base else left_out).append(
                 f"link {name(body.index)}'s inertia about its COG has products "
                 + ", ".join(f"I{label} {_text(v)}" for label, v in products)
+                + (" (it turns about a fixed axis)" if on_base else "")
             )
         if not is_zero(body.rotor):
             left_out.append(f"joint {name(body.index)}'s drive has a rotor inertia {_text(body.rotor)}")
@@ -455,7 +475,8 @@ def family_form(reframed: Reframed) -> FamilyForm:
         diagonal = [j[c, c] - (sp.cancel(shift[c] / m) if not is_zero(shift[c]) else ZERO) for c in range(3)]
         exact &= all(sp.denom(sp.together(v)).is_number for v in diagonal)
         inertials.append(Inertial(m, sp.Matrix([h[0], 0, 0]), sp.diag(*[sp.expand(v) for v in diagonal])))
-    return FamilyForm(reframed, inertials, left_out, exact and all(f.offset is not None for f in reframed.frames))
+    exact &= all(f.offset is not None for f in reframed.frames)
+    return FamilyForm(reframed, inertials, left_out, exact, unseen)
 
 
 def family_linkage(form: FamilyForm, parameters: Sequence[sp.Symbol]) -> Linkage:
@@ -741,18 +762,28 @@ def _prove(reduced: Reduced, form: FamilyForm, ideal: bool, states: int, seed: i
         torques(original, angles, rates, accelerations, gravity, values),
         torques(ideal_raw, angles, rates, accelerations, gravity, ideal_values),
     )
+    # what the family must equal: the model itself where nothing is left out (idealising then dropped only what
+    # the dynamics never see, form.unseen), else the idealised model
+    target, target_values = (ideal_raw, ideal_values) if form.left_out else (original, values)
     quarter = all(f.offset is not None and f.offset % 90 == 0 for f in form.reframed.frames)
     differing: list[str] = []
     exact = form.exact and quarter
     if exact:
         differing = _differences(ideal_raw, mapped_family(form, derive_raw(family_linkage(form, parameters)), n))
+        if form.unseen and not form.left_out:  # the model is its idealised self: prove that too, term by term
+            order = (*parameters, *(p for p in model.parameters if p not in parameters))  # one monomial layout
+            unseen_differ = _differences(
+                derive_raw(Linkage(model.name, model.bodies, order)),
+                derive_raw(Linkage(ideal_model.name, ideal_model.bodies, order)),
+            )
+            differing += [d for d in unseen_differ if d not in differing]
     # numerically: the family chain in its own angles, as its equations would be used
     numeric = math.nan
     if form.exact or not parameters:
         family_raw = derive_raw(family_linkage(form, parameters))
         mapped = family_in_model(form, family_raw, angles, rates, accelerations, gravity, ideal_values)
         numeric = max(
-            relative_difference(mapped, torques(ideal_raw, angles, rates, accelerations, gravity, ideal_values))
+            relative_difference(mapped, torques(target, angles, rates, accelerations, gravity, target_values))
         )
     clean = not form.reframed.breaks and (ideal or not form.left_out)
     reduces = clean and (not differing if exact else (numeric == numeric and numeric < 1e-9))

@@ -6,13 +6,14 @@ links to make massless parsed, the reduction proved (`check/reduce.py`), the use
 from __future__ import annotations
 
 import json
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from fractions import Fraction
 from pathlib import Path
 
 import sympy as sp
 
+from chaindyn_cli.budget import LimitError
 from chaindyn_cli.check.equations import (
     MAX_FAMILY_LINKS,
     check_equations,
@@ -71,6 +72,10 @@ def _direction(column: sp.Matrix) -> str:
     return "[" + ", ".join(_number(v) for v in column) + "]"
 
 
+#: what --ideal may leave out, over the largest entry, before the report warns that the reduction is rough
+LARGE_NEGLECT = 0.10
+
+
 def render_text(report: Report) -> str:
     v = report.verdict
     rf = v.form.reframed
@@ -113,6 +118,7 @@ def render_text(report: Report) -> str:
     lines.append(f"  proof: {proof}")
     for reason in rf.breaks:
         lines.append(f"  breaks it: {reason}")
+    lines += [f"  no part of the dynamics: {item}" for item in v.form.unseen]
     if v.form.left_out:
         title = "left out by --ideal" if report.ideal else "the family has no place for"
         lines += [f"  {title}: {item}" for item in v.form.left_out]
@@ -122,6 +128,11 @@ def render_text(report: Report) -> str:
         )
         if not report.ideal:
             lines.append("  with --ideal they are left out and the rest is checked")
+        elif max(v.neglected) > LARGE_NEGLECT:
+            lines.append(
+                f"  warning: that is more than {100 * LARGE_NEGLECT:.0f} %: the family chain is a rough stand-in for"
+                " this model, not a check of it"
+            )
     if report.equations is not None:
         eq = report.equations
         if eq["differing"]:
@@ -161,7 +172,8 @@ def render_json(report: Report) -> str:
         "proof": {"exact": v.exact, "differing": v.differing, "largest_relative_difference": v.numeric},
         "breaks": rf.breaks,
         "left_out": v.form.left_out,
-        "neglected": {"M": v.neglected[0], "tau": v.neglected[1]},
+        "unseen": v.form.unseen,
+        "neglected": {"M": v.neglected[0], "tau": v.neglected[1], "large": max(v.neglected) > LARGE_NEGLECT},
         "equations": report.equations,
     }
     return json.dumps(document, indent=2) + "\n"
@@ -170,28 +182,65 @@ def render_json(report: Report) -> str:
 def parse_joints(text: str | None, names: Sequence[str], what: str, angles: bool) -> dict[int, Fraction]:
     """'4,5=90,wrist_1_joint' -> {4: 0, 5: 90, ...}: joints by number (1-based) or by the model's names."""
     out: dict[int, Fraction] = {}
-    if not text:
+    if text is None:
         return out
+    thing = "link" if what == "--massless" else "joint"
+    items = [part.strip() for part in text.split(",") if part.strip()]
+    if not items:
+        raise ReduceError(f"{what} {text!r}: names no {thing} (leave {what} out for none)")
     problems = []
-    for item in (part.strip() for part in text.split(",") if part.strip()):
-        key, _, angle = item.partition("=")
+    for item in items:
+        key, equals, angle = item.partition("=")
         key = key.strip()
         index = int(key) if key.isdigit() else (names.index(key) + 1 if key in names else None)
         if index is None or not 1 <= index <= len(names):
             known = ", ".join(names) if any(not n.isdigit() for n in names) else f"1..{len(names)}"
-            thing = "link (named by its joint)" if what == "--massless" else "joint"
-            problems.append(f"{what} {key!r}: no such {thing} (the model's: {known})")
+            named = "link (named by its joint)" if what == "--massless" else "joint"
+            problems.append(f"{what} {key!r}: no such {named} (the model's: {known})")
             continue
-        if angle and not angles:
+        if equals and not angles:
             problems.append(f"{what} {item!r}: a link has no angle")
             continue
+        if index in out:
+            problems.append(f"{what} {item!r}: {thing} {index} is named twice")
+            continue
         try:
-            out[index] = Fraction(angle.strip()) if angle else Fraction(0)
+            out[index] = Fraction(angle.strip()) if equals else Fraction(0)
         except (ValueError, ZeroDivisionError):
             problems.append(f"{what} {item!r}: the angle must be a number of degrees")
     if problems:
         raise ReduceError("\n".join(problems))
     return out
+
+
+def _check_limits(model_path, linkage, locks: Mapping[int, Fraction], max_links: int) -> None:
+    """Refuse, before any work, what would take hours: more joints left moving than max_links (the proof
+    derives them), or more than max_links bodies with symbols merged into one (its parameters in the family's
+    terms grow as the fourth power of their number; with numbers a merge is quick at any size)."""
+    moving = linkage.numlinks - len(locks)
+    if moving > max_links:
+        raise LimitError(
+            f"{model_path}: {moving} joints left moving is more than the limit of {max_links}; lock more with"
+            f" --lock, or --max-links {moving} or --no-limit lifts it"
+        )
+    bodies = {body.index: body for body in linkage.bodies}
+    groups: dict[int, list[int]] = {}
+    for index in bodies:
+        living = index
+        while living in locks:
+            living = bodies[living].parent
+        if living:  # a body locked to the base moves nothing
+            groups.setdefault(living, []).append(index)
+    for living, members in sorted(groups.items()):
+        symbolic = any(
+            sp.sympify(q).free_symbols for k in members for q in (bodies[k].mass, *bodies[k].moment, *bodies[k].inertia)
+        )
+        if symbolic and len(members) > max_links:
+            raise LimitError(
+                f"{model_path}: locking merges {len(members)} bodies with symbols into link {living}, more than"
+                f" the limit of {max_links}; give their numbers under values:, or --max-links {len(members)} or"
+                " --no-limit lifts it"
+            )
 
 
 def load_model(path, tip: str | None = None):
@@ -222,11 +271,15 @@ def run(
     tip: str | None = None,
     equations=None,
     family_name: str | None = None,
+    max_links: int | None = None,
 ) -> Report:
-    """What `chaindyn reduce MODEL` does."""
+    """What `chaindyn reduce MODEL` does. max_links: how many joints may be left moving (each multiplies the
+    proof's time by 4-7, as a derivation's); None: no limit."""
     linkage, names, spec = load_model(model_path, tip)
     locks = parse_joints(lock, names, "--lock", angles=True)
     light = tuple(parse_joints(massless, names, "--massless", angles=False))
+    if max_links is not None:
+        _check_limits(model_path, linkage, locks, max_links)
     reduced = reduce_linkage(linkage, locks, light)
     if family_name is not None and reduced.linkage.numlinks <= MAX_FAMILY_LINKS:  # longer: named after the proof
         family_chain(family_name, reduced.linkage.numlinks)
