@@ -8,27 +8,12 @@ import random
 
 import pytest
 import sympy as sp
+from published_sample import SMALL
 
 from chaindyn_cli.check.compare import same_meaning
 from chaindyn_cli.check.published import missing_matrices, parse_published_tex
 from chaindyn_cli.errors import ChaindynError
 from chaindyn_cli.model import symbols
-
-# line 5 is M(1,1), 6 M(2,1), 7 M(1,2), 8 M(2,2) (column-major); a_1 is defined on line 12
-SMALL = """% nlinks=2
-\\[M=
-\\begin{bmatrix} x & y\\\\ z & w \\end{bmatrix}
-\\]
-% a_1 + m_2
-% 0
-% L_1^2*m_2
-% cos(theta_2)
-where
-\\[a_1=
-m_1
-\\]
-% m_1
-"""
 
 PARSE_ERRORS = [
     ("% 0\n", "% 1/0\n", "bad.tex: line 6: M(2,1): undefined (division by zero)"),

@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 import sympy as sp
 from pin_engine import build_model, lambdify_matrix, pin_matrices, random_configuration, random_parameters
+from published_sample import SMALL as GOOD
 
 from chaindyn_cli import ChaindynError, ChainSpec, Derivation, LinkSpec
 from chaindyn_cli.check.published import PublishedDocument, load_published, parse_published_tex
@@ -283,22 +284,6 @@ def test_column_major_and_shapes() -> None:
     b = published.matrices["B"]  # 2nd text line is B(2,1) = 0, 3rd is B(3,1) = 2 L_2 Lcog3 m_3 s_3
     assert b[1, 0] == 0
     assert b[2, 0] == 2 * symbols.length(2) * symbols.cog_length(3) * symbols.mass(3) * sp.sin(symbols.theta(3))
-
-
-GOOD = """% nlinks=2
-\\[M=
-\\begin{bmatrix} x & y\\\\ z & w \\end{bmatrix}
-\\]
-% a_1 + m_2
-% 0
-% L_1^2*m_2
-% cos(theta_2)
-where
-\\[a_1=
-m_1
-\\]
-% m_1
-"""
 
 
 def test_parse_small_document() -> None:
