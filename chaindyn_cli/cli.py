@@ -318,7 +318,7 @@ def derive(
             }
             label = f"{output.spec.source or name}: {name}.pdf"
             files[f"{name}.pdf"] = latex.build_pdf(sources, f"{name}-standalone.tex", name=label)
-    writer.check_paths(folder, sorted(files))  # the code files' names are known now
+    writer.check_paths(folder, sorted(files))  # again: --pdf adds files, and the folder may have changed meanwhile
     with writer.locked(folder, waiting=_say(quiet)):
         files = pipeline.settle_stamps(files, folder, stamps)
         changed = set(writer.write_files(folder, files))
@@ -415,7 +415,7 @@ def regenerate(
         ),
     )
     files = _document_set(chain_jobs, stamps, jobs, _open_cache(no_cache, cache_dir), no_limit, quiet, True)
-    writer.check_paths(out_dir, sorted(files))  # the code files' names are known now
+    writer.check_paths(out_dir, sorted(files))  # again: --pdf adds files, and the folder may have changed meanwhile
     with writer.locked(out_dir, waiting=_say(quiet)):
         files = pipeline.settle_stamps(files, out_dir, stamps)
         changed = writer.write_files(out_dir, files)

@@ -24,7 +24,7 @@ from chaindyn_cli.check.equations import (
     reduce_equations,
 )
 from chaindyn_cli.check.reduce import ReduceError, Verdict, is_zero, prove, reduce_linkage
-from chaindyn_cli.model.spec import signed_degrees, yaml_number
+from chaindyn_cli.model.spec import exact_number, signed_degrees, yaml_number
 
 
 @dataclass
@@ -204,10 +204,11 @@ def parse_joints(text: str | None, names: Sequence[str], what: str, angles: bool
         if index in out:
             problems.append(f"{what} {item!r}: {thing} {index} is named twice")
             continue
-        try:
-            out[index] = Fraction(angle.strip()) if equals else Fraction(0)
-        except (ValueError, ZeroDivisionError):
+        degrees = exact_number(angle) if equals else Fraction(0)
+        if degrees is None:
             problems.append(f"{what} {item!r}: the angle must be a number of degrees")
+        else:
+            out[index] = degrees
     if problems:
         raise ReduceError("\n".join(problems))
     return out

@@ -60,6 +60,15 @@ MAX_MAGNITUDE = 1e12
 MAX_ANGLE = 1e6
 
 
+#: (cos, sin) of k quarter turns, k = 0..3: exact, for angles a file (or a --lock) gives as right angles
+QUARTER_TURNS: tuple[tuple[Fraction, Fraction], ...] = (
+    (Fraction(1), Fraction(0)),
+    (Fraction(0), Fraction(1)),
+    (Fraction(-1), Fraction(0)),
+    (Fraction(0), Fraction(-1)),
+)
+
+
 class UrdfError(ChaindynError):
     """A URDF file that cannot be read, or a robot chaindyn cannot model exactly; names file and place."""
 
@@ -201,8 +210,7 @@ class _Reader:
         if error <= self.tolerance:
             if error > WRITTEN_EXACTLY:
                 self.snapped.append((where, error))
-            return {0: (Fraction(1), Fraction(0)), 1: (Fraction(0), Fraction(1)), 2: (Fraction(-1), Fraction(0)),
-                    3: (Fraction(0), Fraction(-1))}[quarter % 4]  # fmt: skip
+            return QUARTER_TURNS[quarter % 4]
         return math.cos(angle), math.sin(angle)
 
 
@@ -509,8 +517,7 @@ def _about_axis(axis: Vec, degrees: Fraction) -> Mat:
     quarter = degrees / 90
     exact_axis = sorted(abs(c) for c in axis) == [0, 0, 1]
     if quarter.denominator == 1 and exact_axis:
-        c, s = ((1, 0), (0, 1), (-1, 0), (0, -1))[int(quarter) % 4]
-        cos, sin = Fraction(c), Fraction(s)
+        cos, sin = QUARTER_TURNS[int(quarter) % 4]
         k = tuple(Fraction(v) for v in axis)
     else:
         radians = math.radians(float(degrees))
