@@ -33,6 +33,7 @@ import os
 import platform
 import random
 import re
+import shutil
 import statistics
 import subprocess
 import sys
@@ -476,6 +477,17 @@ def cmeel_prefix() -> Path:
     return next(parent for parent in path.parents if parent.name == "cmeel.prefix")
 
 
+EIGEN_INCLUDE = Path("/usr/include/eigen3")
+
+
+def missing_for_cpp(compilers: dict[str, str]) -> list[str]:
+    """What the C++ comparison needs and this machine lacks, said before a minute of work, not after it."""
+    missing = [f"`{cmd}` (a compiler)" for cmd in compilers.values() if shutil.which(cmd) is None]
+    if not (EIGEN_INCLUDE / "Eigen" / "Core").is_file():
+        missing.append(f"Eigen's headers in {EIGEN_INCLUDE} (Debian: apt-get install libeigen3-dev)")
+    return missing
+
+
 def build_harness(cases: list[tuple[ChainRoutines, Numbers]], folder: Path, compilers: dict[str, str]) -> Path:
     include = [f"-I{cmeel_prefix() / 'include'}"]
     objects = []
@@ -504,7 +516,7 @@ def build_harness(cases: list[tuple[ChainRoutines, Numbers]], folder: Path, comp
         *OPT,
         *CXX_DEFINES,
         *include,
-        "-I/usr/include/eigen3",
+        f"-I{EIGEN_INCLUDE}",
         f"-I{folder}",
         str(source),
         *objects,
@@ -716,6 +728,10 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
 
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
+    compilers = {"cc": "cc", "cxx": "c++"}
+    if not args.skip_cpp and (missing := missing_for_cpp(compilers)):
+        print(f"bench/codegen.py: the C++ comparison needs {'; '.join(missing)} (or --skip-cpp)", file=sys.stderr)
+        return 2
     repeats = args.repeats or (5 if args.quick else 21)
     started = time.perf_counter()
     info = machine()
@@ -740,9 +756,7 @@ def main(argv: list[str] | None = None) -> int:
     if not args.skip_cpp:
         with tempfile.TemporaryDirectory(prefix="chaindyn-codegen-") as tmp:
             progress("compiling the harness (generated C with cc, Pinocchio C++ with c++; about a minute)")
-            binary = build_harness(
-                [(g.chain, nums[g.chain.identifier]) for g in timed], Path(tmp), {"cc": "cc", "cxx": "c++"}
-            )
+            binary = build_harness([(g.chain, nums[g.chain.identifier]) for g in timed], Path(tmp), compilers)
             progress("running the harness")
             results = run_harness(binary, repeats, 20 if args.quick else 100)
         cpp_section, problems = cpp_table(results, labels)
