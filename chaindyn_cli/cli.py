@@ -106,23 +106,26 @@ def _jobs_default() -> int:
     return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
 
 
-_CHAIN_LIMIT_HELP = (
+_CHAIN_LIMITS_HELP = (
     "Refuse chains with more links where the closed form is needed (every format but code alone; each"
-    " link multiplies its time and memory by 4-7)."
+    " link multiplies its time and memory by 4-7).",
+    "No limit on links and no memory limit on the derivation.",
 )
-_REDUCE_LIMIT_HELP = (
+_REDUCE_LIMITS_HELP = (
     "Refuse a model with more joints left moving (not locked): the proof derives them, and each multiplies"
-    " its time by 4-7."
+    " its time by 4-7.",
+    "No limit on the joints left moving.",
 )
 
 
-def _limit_options(command: Callable[..., None], max_links_help: str = _CHAIN_LIMIT_HELP) -> Callable[..., None]:
-    """--max-links and --no-limit, shared by derive, regenerate, diff and reduce."""
+def _limit_options(
+    command: Callable[..., None], limits_help: tuple[str, str] = _CHAIN_LIMITS_HELP
+) -> Callable[..., None]:
+    """--max-links and --no-limit, shared by derive, regenerate, diff and reduce (each with its own help)."""
     from chaindyn_cli.budget import DEFAULT_MAX_LINKS
 
-    command = click.option("--no-limit", is_flag=True, help="No limit on links and no memory limit on the derivation.")(
-        command
-    )
+    max_links_help, no_limit_help = limits_help
+    command = click.option("--no-limit", is_flag=True, help=no_limit_help)(command)
     return click.option(
         "--max-links",
         type=click.IntRange(min=1),
@@ -808,7 +811,7 @@ def family_command(links: int, out_dir: Path | None, force: bool) -> None:
 @click.option("--equations", type=click.Path(path_type=Path), default=None, help="Your equations of MODEL (.tex).")
 @click.option("--family", "family_name", default=None, metavar="NAME", help="The family chain it must reduce to.")
 @click.option("--json", "as_json", is_flag=True, help="Print the result as JSON, for scripts.")
-@functools.partial(_limit_options, max_links_help=_REDUCE_LIMIT_HELP)
+@functools.partial(_limit_options, limits_help=_REDUCE_LIMITS_HELP)
 def reduce_command(
     model: Path,
     lock: str | None,
