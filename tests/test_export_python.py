@@ -263,3 +263,31 @@ def test_k_may_be_given_all_of_p(fixed_module) -> None:
     assert raised.value.args == ("k: not a parameter of this chain: d2",)
     with pytest.raises(ValueError, match=r"^k: expected 1 value, got 2$"):
         fixed_module.regressor(q, q, q, [1.0, 2.0], [0, 0, 9.81])
+
+
+def test_what_a_massless_link_leaves_without_effect_is_named_and_may_be_given(tmp_path) -> None:
+    """m_2 = 0 by values: leaves L_1 (the length to the massless tip) and Lcog2 read by nothing: they are
+    ZEROED (named, and a full mapping with them is taken everywhere, pi and V included: neither reads
+    them), and k does not ask for L_1, which no regressor column reads."""
+    from chaindyn_cli.engine.routines import build_routines
+    from chaindyn_cli.model.spec import parse_spec
+
+    text = "name: tip0\nlinks: [{}, {relation: par}]\nvalues: {m_2: 0}\n"
+    ((file, code),) = render_code(build_routines(parse_spec(text, "tip0.yaml")), ("py",)).items()
+    assert "Not in p (no effect on the equations of motion; pi and V read them as 0): L_1, Lcog2" in code
+    (tmp_path / file).write_text(code, encoding="utf-8")
+    module = import_module(tmp_path / file)
+    assert (module.PARAMETERS, module.ZEROED, module.KINEMATIC) == (("Lcog1", "m_1"), ("L_1", "Lcog2"), ())
+    p = {"Lcog1": 0.5, "m_1": 2.0}
+    full = {**p, "L_1": 0.3, "Lcog2": 0.2}
+    q, qd, qdd, g = [0.1, 0.2], [0.3, -0.4], [0.5, 0.6], [0.0, 9.81, 0.0]
+    for call in (
+        lambda p: module.mass_matrix(q, p),
+        lambda p: module.inverse_dynamics(q, qd, qdd, p, g),
+        lambda p: module.standard_parameters(p),
+        lambda p: module.potential_energy(q, p, g),
+        lambda p: module.regressor(q, qd, qdd, p, g),  # k given all of p
+    ):
+        assert np.array_equal(call(full), call(p))
+    # one point mass m_1 at Lcog1 from joint 1, nothing on joint 2: M = [[m_1 Lcog1^2, 0], [0, 0]]
+    assert np.array_equal(module.mass_matrix(q, p), [[2.0 * 0.25, 0.0], [0.0, 0.0]])

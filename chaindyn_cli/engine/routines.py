@@ -102,13 +102,16 @@ class ChainRoutines:
     identifier: str  # the prefix of every generated name (the spec name made an identifier)
     graph: Graph
     parameters: tuple[sp.Symbol, ...]
-    zeroed: tuple[sp.Symbol, ...]  # parameters the graph reached that have no effect (set to 0)
+    zeroed: tuple[sp.Symbol, ...]  # the linkage's parameters that p leaves out: no effect (read as 0)
     routines: tuple[Routine, ...]
     closed_form: bool
-    kinematic: tuple[sp.Symbol, ...] = ()  # k: what the regressors take instead of p
+    kinematic: tuple[sp.Symbol, ...] = ()  # k: what the regressors take instead of p (and read)
     standard: tuple[sp.Symbol, ...] = ()  # pi: the columns of Y
     base: tuple[sp.Symbol, ...] = ()  # beta: the columns of Y_b (with the closed form only)
     floor: tuple[sp.Symbol, ...] = ()  # the columns of the floor's Y_b (with the closed form only)
+    #: per routine outside the equations of motion (pi, V), the zeroed names it would have read: a value
+    #: given for one there would count, so a mapping may not hold it (any other zeroed name it may)
+    zeroed_counted: tuple[tuple[str, tuple[sp.Symbol, ...]], ...] = ()
 
     @property
     def numlinks(self) -> int:
@@ -116,6 +119,11 @@ class ChainRoutines:
 
     def routine(self, name: str) -> Routine:
         return next(r for r in self.routines if r.name == name)
+
+    def harmless(self, routine: Routine) -> tuple[sp.Symbol, ...]:
+        """The zeroed names a mapping p may hold for this routine (it would not have read them)."""
+        counted = dict(self.zeroed_counted).get(routine.name, ())
+        return tuple(p for p in self.zeroed if p not in counted)
 
     def parameters_of(self, routine: Routine) -> tuple[sp.Symbol, ...]:
         """The symbols of the parameter vector the routine takes, in order (k or p)."""
@@ -148,9 +156,16 @@ def build_routines(spec: ChainSpec, derivation: Derivation | None = None) -> Cha
     moving = set().union(*(s for name, s in reached.items() if name not in NOT_OF_MOTION))
     parameters = chain_parameters(linkage, derivation, moving)  # type: ignore[arg-type]
     read = set().union(*reached.values())
-    zeroed = tuple(p for p in linkage.parameters if p in read and p not in parameters)
-    if zeroed:  # a parameter the equations of motion show to have no effect: drop it from the code
+    # Every parameter of the linkage that p leaves out has no effect on the equations of motion: one the
+    # graph reads only where it cancels (or only in V) is dropped from the code; one nothing reads (the
+    # length to a massless tip, the COG of a massless link) is named with them, not lost without a word.
+    zeroed = tuple(p for p in linkage.parameters if p not in parameters)
+    if read & set(zeroed):
         graph, routines = _build(linkage, derivation, zeroed=frozenset(zeroed), reg=reg, floor=floor)
+    counted = tuple(
+        (name, tuple(p for p in zeroed if p in reached.get(name, ()))) for name in NOT_OF_MOTION if name in reached
+    )
+    k_read = set(graph.inputs((n for r in routines for n in (*r.nodes, *r.guards)), "k"))  # type: ignore[misc]
     return ChainRoutines(
         spec=spec,
         identifier=identifier(spec.name),
@@ -159,10 +174,11 @@ def build_routines(spec: ChainSpec, derivation: Derivation | None = None) -> Cha
         zeroed=zeroed,
         routines=tuple(routines),
         closed_form=derivation is not None,
-        kinematic=kinematic_symbols(linkage),
+        kinematic=tuple(k for k in kinematic_symbols(linkage) if k in k_read),  # what the regressors read
         standard=standard_parameters(linkage)[0],
         base=reg.base.parameters if reg is not None else (),
         floor=floor.parameters if floor is not None else (),
+        zeroed_counted=counted,
     )
 
 

@@ -168,7 +168,9 @@ def _function(chain: ChainRoutines, routine: Routine, many: bool = False) -> lis
     for array in routine.arguments:  # every argument is checked; values the routine does not need become _
         if array == "p":
             names = [schedule.parameter_names[s] if s in used else "_" for s in chain.parameters]
-            source = "_parameters(p, harmless=())" if routine.name in NOT_OF_MOTION else "_parameters(p)"
+            source = "_parameters(p)"
+            if routine.name in NOT_OF_MOTION:  # pi and V: a value for a zeroed name they would read counts
+                source = f"_parameters(p, harmless={tuple(s.name for s in chain.harmless(routine))!r})"
         elif array == "k":
             names = [schedule.parameter_names[s] if s in used else "_" for s in chain.kinematic]
             source = '_parameters(k, KINEMATIC, "k", PARAMETERS + ZEROED)'
