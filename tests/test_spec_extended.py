@@ -208,6 +208,36 @@ BAD: list[tuple[str, str, str]] = [
             "SPEC:5:31: values.Izz1: must not be negative (a moment of inertia), got -0.1"
         ),
     ),
+    (
+        "values-negative-mass-beside-another-problem",  # every problem at once: the sign needs no chain
+        "name: x\nlinks: [{}]\nvalues: {m_1: -1, L_1: abc}\n",
+        "SPEC:3:10: values.m_1: must not be negative (a mass), got -1\n"
+        "SPEC:3:24: values.L_1: must be a number, got 'abc'",
+    ),
+    *(  # YAML 1.1 would read these as 1000, 8 (octal), 16 and 90 (base 60): not what anyone typing them meant
+        (
+            f"values-yaml11-{label}",
+            f"name: x\nlinks: [{{}}]\nvalues: {{L_1: {text}}}\n",
+            f"SPEC:3:15: values.L_1: must be a number, got {text} (YAML's digit separators, octal, hex and base-60"
+            " forms are not read; write plain decimal digits)",
+        )
+        for label, text in (("separator", "1_000"), ("octal", "010"), ("hex", "0x10"), ("base60", "1:30"))
+    ),
+    (
+        "offset-and-zero-yaml11",
+        "name: x\nlinks: [{}, {relation: par, offset: 0b1, zero: 1:30}]\n",
+        (
+            "SPEC:2:37: links[2].offset: must be a number or a parameter name ([A-Za-z][A-Za-z0-9_]*), got 0b1"
+            " (YAML's digit separators, octal, hex and base-60 forms are not read; write plain decimal digits)\n"
+            "SPEC:2:48: links[2].zero: must be a number of degrees, got 1:30 (YAML's digit separators, octal, hex"
+            " and base-60 forms are not read; write plain decimal digits)"
+        ),
+    ),
+    (
+        "axis-hex",
+        "name: x\nlinks: [{}, {relation: par, axis: 0x1}]\n",
+        "SPEC:2:35: links[2].axis: must be 1 (turns about +z) or -1 (about -z), got 0x1",
+    ),
 ]
 
 
@@ -216,6 +246,22 @@ def test_exact_message(case_id: str, text: str, expected: str) -> None:
     with pytest.raises(SpecError) as caught:
         parse(text)
     assert str(caught.value) == expected
+
+
+def test_numbers_are_read_as_written() -> None:
+    """Exactly the decimal digits written (not through a double), with an exponent as 1e-3 (which YAML 1.1
+    leaves a string), and 1/3 as a fraction."""
+    spec = parse(
+        "name: x\nlinks: [{}, {relation: par, offset: 1e-3, zero: 1.5e1}]\n"
+        "values: {L_1: 0.12345678901234567890123, m_1: 2.5E+2, Lcog1: '1/3', m_2: -0.0}\n"
+    )
+    assert dict(spec.values) == {
+        "L_1": Fraction(12345678901234567890123, 10**23),
+        "m_1": Fraction(250),
+        "Lcog1": Fraction(1, 3),
+        "m_2": Fraction(0),
+    }
+    assert (spec.links[1].offset, spec.links[1].zero) == (Fraction(1, 1000), Fraction(15))
 
 
 def test_numbers_print_as_decimals_and_read_back_exactly() -> None:

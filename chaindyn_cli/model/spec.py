@@ -15,7 +15,6 @@ lacks it). Key paths use the user's 1-based link numbering: ``links[2].relation`
 from __future__ import annotations
 
 import difflib
-import math
 import re
 from collections.abc import Iterable
 from dataclasses import dataclass, field, replace
@@ -24,7 +23,6 @@ from fractions import Fraction
 from pathlib import Path
 
 import yaml
-from yaml.constructor import SafeConstructor
 from yaml.nodes import MappingNode, Node, ScalarNode, SequenceNode
 
 from chaindyn_cli.errors import SpecError
@@ -290,48 +288,62 @@ def _entries(node: MappingNode, prefix: str, allowed: tuple[str, ...], problems:
     return found
 
 
-def _int(node: Node, constructor: SafeConstructor) -> int | None:
-    """The integer a node holds, or None (floats and booleans are not integers here)."""
-    if not _is(node, "int"):
-        return None
-    value = constructor.construct_object(node)
-    return value if isinstance(value, int) else None
+# A number in a spec is what a reader takes it for: decimal digits, a point, an exponent (1e-3 too, which
+# YAML 1.1 leaves a string). YAML 1.1's other forms are not numbers here: 010 would be 8 (octal), 1:30 would
+# be 90 (base 60), 0x10 16, 1_000 1000.
+_DECIMAL = re.compile(r"[-+]?(?:(?:0|[1-9][0-9]*)(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][-+]?[0-9]{1,3})?")
+_INTEGER = re.compile(r"[-+]?(?:0|[1-9][0-9]*)")
+
+
+def _plain_scalar(node: Node, grammar: re.Pattern[str]) -> str | None:
+    """The text of an unquoted scalar that the grammar reads in full, or None."""
+    if isinstance(node, ScalarNode) and node.style is None and grammar.fullmatch(node.value):
+        return str(node.value)
+    return None
+
+
+def _not_decimal(node: Node) -> str:
+    """What to say of a YAML 1.1 number that is not read as one (1_000, 010, 0x10, 1:30), or nothing."""
+    if (_is(node, "int") or _is(node, "float")) and _plain_scalar(node, _DECIMAL) is None:
+        return " (YAML's digit separators, octal, hex and base-60 forms are not read; write plain decimal digits)"
+    return ""
+
+
+def _int(node: Node) -> int | None:
+    """The integer a node holds, or None (floats and booleans are not integers here, nor 010 or 0x1)."""
+    text = _plain_scalar(node, _INTEGER) if _is(node, "int") else None
+    return int(text) if text is not None else None
 
 
 _FRACTION = re.compile(r"\s*(\d{1,9})\s*/\s*(\d{1,9})\s*")
 
 
-def _cog(node: Node, path: str, constructor: SafeConstructor, problems: _Problems) -> Fraction | None:
+def _cog(node: Node, path: str, problems: _Problems) -> Fraction | None:
     """A cog value as an exact Fraction (0.5 -> 1/2, and '1/2' as the JSON writes it), or None after reporting."""
-    value: object = None
-    if _is(node, "int") or _is(node, "float"):
-        value = constructor.construct_object(node)
+    fraction: Fraction | None = None
+    if (text := _plain_scalar(node, _DECIMAL)) is not None:
+        fraction = Fraction(text)
     elif _is(node, "str") and (match := _FRACTION.fullmatch(node.value)) and int(match.group(2)) != 0:
-        value = Fraction(int(match.group(1)), int(match.group(2)))
-    if isinstance(value, (int, float, Fraction)) and not isinstance(value, bool) and math.isfinite(value):
-        fraction = Fraction(str(value)) if isinstance(value, float) else Fraction(value)
-        if fraction == 0 or 0 < fraction <= 1:
-            return fraction
+        fraction = Fraction(int(match.group(1)), int(match.group(2)))
+    if fraction is not None and (fraction == 0 or 0 < fraction <= 1):
+        return fraction
     problems.add(node, path, f"must be {_COG_RULE}, got {_describe(node)}")
     return None
 
 
-def _number(node: Node, constructor: SafeConstructor) -> Fraction | None:
-    """An exact number: an int, a float as written (0.425 -> 17/40) or a string p/q; None otherwise."""
-    if _is(node, "int") or _is(node, "float"):
-        value = constructor.construct_object(node)
-        if isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value):
-            return Fraction(str(value))
-        return None
+def _number(node: Node) -> Fraction | None:
+    """An exact number: a decimal as written (0.425 -> 17/40, 1e-3) or a string p/q; None otherwise."""
+    if (text := _plain_scalar(node, _DECIMAL)) is not None:
+        return Fraction(text)
     if _is(node, "str") and re.fullmatch(r"[-+]?\d+\s*/\s*\d+", node.value.strip()):
         numerator, denominator = (int(part) for part in node.value.split("/"))
         return Fraction(numerator, denominator) if denominator else None
     return None
 
 
-def _quantity(node: Node, path: str, constructor: SafeConstructor, problems: _Problems) -> Quantity | None:
+def _quantity(node: Node, path: str, problems: _Problems) -> Quantity | None:
     """A length-like value: an exact number or a parameter name."""
-    number = _number(node, constructor)
+    number = _number(node)
     if number is not None:
         if abs(number) > LARGEST_VALUE:
             problems.add(node, path, _too_large(number))
@@ -340,20 +352,18 @@ def _quantity(node: Node, path: str, constructor: SafeConstructor, problems: _Pr
     if _is(node, "str") and _NAME.fullmatch(node.value) and not _RESERVED.fullmatch(node.value):
         return str(node.value)
     reserved = " (a reserved name)" if _is(node, "str") and _RESERVED.fullmatch(node.value) else ""
-    problems.add(node, path, f"must be {_QUANTITY_RULE}, got {_describe(node)}{reserved}")
+    problems.add(node, path, f"must be {_QUANTITY_RULE}, got {_describe(node)}{reserved}{_not_decimal(node)}")
     return None
 
 
-def _cog_vector(
-    node: Node, index: int, path: str, constructor: SafeConstructor, problems: _Problems
-) -> tuple[Quantity, Quantity, Quantity] | None:
+def _cog_vector(node: Node, index: int, path: str, problems: _Problems) -> tuple[Quantity, Quantity, Quantity] | None:
     """cog: vector (the default symbols) or cog: [x, y, z]."""
     if _is(node, "str") and node.value == "vector":
         return (f"xcog{index}", f"ycog{index}", f"zcog{index}")
     if not isinstance(node, SequenceNode) or len(node.value) != 3:
         problems.add(node, path, f"must be {_COG_RULE}, or {_COG_VECTOR_RULE}, got {_describe_sized(node)}")
         return None
-    parts = [_quantity(item, f"{path}[{k + 1}]", constructor, problems) for k, item in enumerate(node.value)]
+    parts = [_quantity(item, f"{path}[{k + 1}]", problems) for k, item in enumerate(node.value)]
     return None if any(p is None for p in parts) else (parts[0], parts[1], parts[2])  # type: ignore[return-value]
 
 
@@ -416,19 +426,18 @@ def _corrections(node: Node, problems: _Problems) -> tuple[str, ...]:
 
 
 def _link_cog(
-    node: Node, index: int, path: str, constructor: SafeConstructor, problems: _Problems
+    node: Node, index: int, path: str, problems: _Problems
 ) -> tuple[Fraction, tuple[Quantity, Quantity, Quantity] | None]:
     """A cog value, link- or top-level: a fraction of the link, or a vector."""
     if isinstance(node, SequenceNode) or (_is(node, "str") and node.value == "vector"):
-        return Fraction(0), _cog_vector(node, index, path, constructor, problems)
-    return _cog(node, path, constructor, problems) or Fraction(0), None
+        return Fraction(0), _cog_vector(node, index, path, problems)
+    return _cog(node, path, problems) or Fraction(0), None
 
 
 def _links(
     root: MappingNode,
     node: Node | None,
     default_cog: Fraction | str,
-    constructor: SafeConstructor,
     problems: _Problems,
 ) -> tuple[LinkSpec, ...]:
     """Every link with its parent, relation and resolved cog; checks the tree is rooted at link 1."""
@@ -469,7 +478,7 @@ def _links(
                 problems.add(item, f"{prefix}.relation", f"missing (must be one of {', '.join(RELATIONS)})")
             if "parent" in entries:
                 value_node = entries["parent"]
-                given = _int(value_node, constructor)
+                given = _int(value_node)
                 earlier = f"an earlier link (1..{index - 1})"
                 if given is None:
                     problems.add(
@@ -483,23 +492,22 @@ def _links(
                 else:
                     parent = given
         if "cog" in entries:
-            cog, cog_vector = _link_cog(entries["cog"], index, f"{prefix}.cog", constructor, problems)
+            cog, cog_vector = _link_cog(entries["cog"], index, f"{prefix}.cog", problems)
         offset: Quantity | None = None
         if "offset" in entries:
-            offset = _quantity(entries["offset"], f"{prefix}.offset", constructor, problems)
+            offset = _quantity(entries["offset"], f"{prefix}.offset", problems)
             offset = f"d_{index}" if offset == "d" else offset
         zero = Fraction(0)
         if "zero" in entries:
-            given = _number(entries["zero"], constructor)
+            given = _number(entries["zero"])
             if given is None:
-                problems.add(
-                    entries["zero"], f"{prefix}.zero", f"must be a number of degrees, got {_describe(entries['zero'])}"
-                )
+                got = f"{_describe(entries['zero'])}{_not_decimal(entries['zero'])}"
+                problems.add(entries["zero"], f"{prefix}.zero", f"must be a number of degrees, got {got}")
             else:
                 zero = given % 360
         axis = 1
         if "axis" in entries:
-            given = _int(entries["axis"], constructor)
+            given = _int(entries["axis"])
             if given not in (1, -1):
                 problems.add(
                     entries["axis"],
@@ -520,10 +528,7 @@ def _links(
                     f"must be a list [x, y, z] in the parent's frame, got {_describe_sized(at_node)}",
                 )
             else:
-                parts = [
-                    _quantity(item, f"{prefix}.at[{k + 1}]", constructor, problems)
-                    for k, item in enumerate(at_node.value)
-                ]
+                parts = [_quantity(item, f"{prefix}.at[{k + 1}]", problems) for k, item in enumerate(at_node.value)]
                 at = None if any(p is None for p in parts) else (parts[0], parts[1], parts[2])  # type: ignore[assignment]
         links.append(
             LinkSpec(
@@ -611,7 +616,7 @@ def _plain(number: Fraction) -> str:
     return str(number.numerator) if number.denominator == 1 else str(float(number))
 
 
-def _values(node: Node, constructor: SafeConstructor, problems: _Problems) -> list[tuple[str, Fraction, Node]]:
+def _values(node: Node, problems: _Problems) -> list[tuple[str, Fraction, Node]]:
     """values: {parameter name: number}; the names are checked against the chain once the links are known."""
     if not isinstance(node, MappingNode):
         problems.add(node, "values", f"must be a mapping of parameter names to numbers, got {_describe(node)}")
@@ -627,9 +632,14 @@ def _values(node: Node, constructor: SafeConstructor, problems: _Problems) -> li
             problems.add(key_node, f"values.{key}", "duplicate key")
             continue
         seen.add(key)
-        number = _number(value_node, constructor)
+        number = _number(value_node)
         if number is None:
-            problems.add(value_node, f"values.{key}", f"must be a number, got {_describe(value_node)}")
+            problems.add(
+                value_node, f"values.{key}", f"must be a number, got {_describe(value_node)}{_not_decimal(value_node)}"
+            )
+            continue
+        if (rule := value_rule(key, number)) is not None:  # with the others: it needs no chain
+            problems.add(key_node, f"values.{key}", rule)
             continue
         found.append((key, number, key_node))
     return found
@@ -682,7 +692,6 @@ def _parse(text: str, source: str) -> tuple[ChainSpec, _Pos]:
     if not isinstance(root, MappingNode):
         raise SpecError(_format(source, _pos(root), "top level", f"{top_rule}, got {_describe(root)}"))
 
-    constructor = SafeConstructor()
     entries = _entries(root, "", TOP_KEYS, problems)
 
     name: str | None = None
@@ -717,12 +726,12 @@ def _parse(text: str, source: str) -> tuple[ChainSpec, _Pos]:
         if _is(cog_node, "str") and cog_node.value == "vector":
             cog = "vector"
         else:
-            cog = _cog(cog_node, "cog", constructor, problems) or Fraction(0)
+            cog = _cog(cog_node, "cog", problems) or Fraction(0)
 
     inertia: int | str = 0
     if "inertia" in entries:
         inertia_node = entries["inertia"]
-        given = _int(inertia_node, constructor)
+        given = _int(inertia_node)
         if given is not None and given in (0, 1):
             inertia = given
         elif _is(inertia_node, "str") and inertia_node.value == "full":
@@ -733,7 +742,7 @@ def _parse(text: str, source: str) -> tuple[ChainSpec, _Pos]:
     armature = 0
     if "armature" in entries:
         armature_node = entries["armature"]
-        given = _int(armature_node, constructor)
+        given = _int(armature_node)
         if given is not None and given in (0, 1):
             armature = given
         else:
@@ -744,8 +753,8 @@ def _parse(text: str, source: str) -> tuple[ChainSpec, _Pos]:
         gravity = _choice(entries["gravity"], "gravity", GRAVITY_CHOICES, problems) or "all"
 
     meta = _meta(entries["meta"], problems) if "meta" in entries else Meta()
-    links = _links(root, entries.get("links"), cog, constructor, problems)
-    values = _values(entries["values"], constructor, problems) if "values" in entries else []
+    links = _links(root, entries.get("links"), cog, problems)
+    values = _values(entries["values"], problems) if "values" in entries else []
 
     if problems.items:
         raise SpecError("\n".join(problems.lines()))
@@ -765,15 +774,13 @@ def _parse(text: str, source: str) -> tuple[ChainSpec, _Pos]:
     )
     if values:
         known = parameter_names(spec)
-        for key, number, key_node in values:
+        for key, _, key_node in values:
             if key not in known:
                 problems.add(
                     key_node,
                     f"values.{key}",
                     f"not a parameter of this chain (its parameters: {', '.join(known)}){_suggest(key, known)}",
                 )
-            elif (rule := value_rule(key, number)) is not None:
-                problems.add(key_node, f"values.{key}", rule)
         if problems.items:
             raise SpecError("\n".join(problems.lines()))
         spec = replace(spec, values=tuple((key, number) for key, number, _ in values))
