@@ -1,6 +1,7 @@
 """`chaindyn regenerate` wall times (issue 14): the four-link family cold with --jobs 1 and --jobs 2, and
-warm; the published 18 warm (nothing to do). Each run is a new process (`python -m chaindyn regenerate`),
-cold means a fresh output folder and an empty cache (--cache), warm the same command again.
+warm; the published 18 and the whole set (100 chains) with --jobs 2. Each run is a new process
+(`python -m chaindyn regenerate`), cold means a fresh output folder and an empty cache (--cache), warm the
+same command again.
 
     python bench/regenerate.py                  # 3 runs of each, writes bench/REGENERATE.md
     python bench/regenerate.py --repeats 1 --out /tmp/regenerate.md
@@ -24,7 +25,11 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-SETS = {"fourlink": ("fourlink",), "published 18": ("twolink", "threelink")}
+SETS = {
+    "fourlink": ("fourlink",),
+    "published 18": ("twolink", "threelink"),
+    "whole set (100)": ("twolink", "threelink", "fourlink"),  # what the README's main command does
+}
 
 
 def run(specs: Path, out: Path, cache: Path, jobs: int) -> float:
@@ -61,7 +66,7 @@ def main() -> int:
     medians: dict[tuple[str, int], tuple[float, float]] = {}
     for name, folders in SETS.items():
         for jobs in (1, 2):
-            if name == "published 18" and jobs == 1:
+            if name != "fourlink" and jobs == 1:
                 continue
             with tempfile.TemporaryDirectory(prefix="chaindyn-regenerate-") as tmp:
                 cold, warm, files = measure(folders, jobs, args.repeats, Path(tmp))

@@ -15,6 +15,7 @@ import os
 import re
 import secrets
 import signal
+import stat
 import sys
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from pathlib import Path
@@ -67,11 +68,33 @@ def _limit(folder: Path, name: str, default: int) -> int:
     return default
 
 
+def _stat(path: Path) -> os.stat_result | None:
+    """os.stat, or None for a path that does not exist or is too long to look up."""
+    try:
+        return os.stat(path)
+    except (OSError, ValueError):
+        return None
+
+
+def _file_on_the_way(folder: Path, where: str) -> Path | None:
+    """The first of folder/where's folders (from the top) that exists and is not a folder."""
+    parent = folder
+    for part in Path(where).parts:
+        parent = parent / part
+        found = _stat(parent)
+        if found is not None and not stat.S_ISDIR(found.st_mode):
+            return parent
+    return None
+
+
 def check_paths(folder: Path, relatives: Sequence[str], inputs: Sequence[Path] = ()) -> None:
     """Every problem with the paths a run will write, at once, before anything is written: names too long
     for the file system, paths too long, a folder where a file goes or a file where a folder goes, and a
-    file the run reads (a spec, a URDF) that it would replace."""
-    read = [path for path in inputs if path.is_file()]
+    file the run reads (a spec, a URDF) that it would replace.
+
+    One stat per target and per folder: the document set has thousands of files and a hundred inputs, and a
+    warm regenerate does little else (inputs are known by device and inode, not compared pairwise)."""
+    read = {(st.st_dev, st.st_ino) for st in map(_stat, inputs) if st is not None and stat.S_ISREG(st.st_mode)}
     base = _existing_ancestor(folder)
     name_max = _limit(base, "PC_NAME_MAX", 255)
     path_max = _limit(base, "PC_PATH_MAX", 4096)
@@ -82,31 +105,32 @@ def check_paths(folder: Path, relatives: Sequence[str], inputs: Sequence[Path] =
                 f"{folder}: cannot create the output folder: the name {part[:40]!r}... has {size} bytes; this "
                 f"file system allows {name_max}"
             )
+    absolute, here = str(folder.absolute()), str(folder)
+    in_the_way: dict[str, Path | None] = {}  # a folder of relatives -> the file on its way, if one is
     problems: list[str] = []
     for relative in relatives:
-        target = folder / relative
-        name = target.name.encode("utf-8", "surrogateescape")
+        name = os.path.basename(relative).encode("utf-8", "surrogateescape")
         if len(name) + _TEMPORARY_EXTRA > name_max:
             problems.append(
-                f"{target}: cannot write: the file name has {len(name)} bytes; this file system allows "
+                f"{folder / relative}: cannot write: the file name has {len(name)} bytes; this file system allows "
                 f"{name_max - _TEMPORARY_EXTRA} (with room for the temporary file)"
             )
             continue
-        if len(str(target.absolute()).encode("utf-8", "surrogateescape")) + _TEMPORARY_EXTRA >= path_max:
-            problems.append(f"{target}: cannot write: the path is longer than this file system allows")
+        if len(os.path.join(absolute, relative).encode("utf-8", "surrogateescape")) + _TEMPORARY_EXTRA >= path_max:
+            problems.append(f"{folder / relative}: cannot write: the path is longer than this file system allows")
             continue
-        if target.is_dir():
-            problems.append(f"{target}: cannot write: a folder is in the way")
+        st = _stat(os.path.join(here, relative))  # strings, not Paths: thousands of targets
+        if st is not None and stat.S_ISDIR(st.st_mode):
+            problems.append(f"{folder / relative}: cannot write: a folder is in the way")
             continue
-        if target.is_file() and any(os.path.samefile(target, path) for path in read):
-            problems.append(f"{target}: cannot write: it is an input of this run, which would be lost")
+        if st is not None and stat.S_ISREG(st.st_mode) and (st.st_dev, st.st_ino) in read:
+            problems.append(f"{folder / relative}: cannot write: it is an input of this run, which would be lost")
             continue
-        parent = folder
-        for part in Path(relative).parts[:-1]:
-            parent = parent / part
-            if _exists(parent) and not parent.is_dir():
-                problems.append(f"{target}: cannot write: {parent} is a file, not a folder")
-                break
+        where = os.path.dirname(relative)
+        if where and where not in in_the_way:
+            in_the_way[where] = _file_on_the_way(folder, where)
+        if where and in_the_way[where] is not None:
+            problems.append(f"{folder / relative}: cannot write: {in_the_way[where]} is a file, not a folder")
     if problems:
         raise OutputError("\n".join(problems))
 
