@@ -707,6 +707,11 @@ def import_command(
         f"{len(imported.locked)} fixed or locked joints merged" + (f"; wrote {out_file}" if out_file else ""),
         err=True,
     )
+    if imported.rounded:
+        click.echo(
+            f"  {len(imported.rounded)} moments of inertia a round-off below zero (above -1e-12 kg m^2) read as 0",
+            err=True,
+        )
     if imported.snapped:
         worst = max(error for _, error in imported.snapped)
         click.echo(

@@ -521,6 +521,12 @@ BAD_URDFS = [
         "URDF:2: link 'base': negative moment of inertia ixx=-0.01\nURDF:3: link 'a': negative moment of inertia"
         " ixx=-0.01",
     ),
+    (  # a round-off of zero is read as 0 (see below); a tenth of a milligram square metre is no round-off
+        "negative-inertia-above-round-off",
+        robot(joint("j1", "base", "a")).replace('iyy="1"', 'iyy="-1e-10"', 1),
+        {},
+        "URDF:2: link 'base': negative moment of inertia iyy=-1e-10",
+    ),
     (
         "negative-mass",
         robot(joint("j1", "base", "a")).replace('value="1"', 'value="-0.5"', 1),
@@ -590,6 +596,28 @@ def test_bad_urdf_gives_one_clear_line_per_problem(
     with pytest.raises(UrdfError) as caught:
         import_urdf(path, **options)
     assert str(caught.value) == expected.replace("URDF:", f"{path}:")
+
+
+def test_a_moment_of_inertia_a_round_off_below_zero_is_read_as_zero(tmp_path: Path) -> None:
+    """iCub's files hold ixx="-5.42101e-20" (2^-64) where a body has no inertia: an exporter's round-off of 0,
+    which Pinocchio loads; the import reads it as 0 and says so, in the spec and on the terminal."""
+    path = tmp_path / "r.urdf"
+    text = robot(joint("j1", "base", "a"), joint("j2", "a", "b")).replace('ixx="1" iyy="1"', 'ixx="0" iyy="0"')
+    path.write_text(
+        text.replace(
+            '<link name="b"><inertial><mass value="1"/><inertia ixx="0" iyy="0"',
+            '<link name="b"><inertial><mass value="1"/><inertia ixx="-5.42101e-20" iyy="-5.42101e-20"',
+        )
+    )
+    imported = import_urdf(path)
+    assert imported.rounded == ("link 'b' ixx=-5.42101e-20", "link 'b' iyy=-5.42101e-20")
+    assert "# Read as 0, a round-off below zero: link 'b' ixx=-5.42101e-20, link 'b' iyy=-5.42101e-20." in imported.text
+    spec = parse_spec(imported.text, "r.yaml")
+    values = dict(spec.values)
+    assert (values["Ixx2"], values["Iyy2"], values["Izz2"]) == (0, 0, 1)  # body b is link 2
+    result = CliRunner().invoke(main, ["import", str(path), "-o", str(tmp_path / "r.yaml")])
+    assert result.exit_code == 0, result.output
+    assert "  2 moments of inertia a round-off below zero (above -1e-12 kg m^2) read as 0\n" in result.stderr
 
 
 def test_a_chain_deeper_than_pythons_recursion_limit_imports(tmp_path: Path) -> None:

@@ -113,6 +113,7 @@ class Urdf:
     root: str
     snapped: tuple[tuple[str, float], ...] = ()  # (where, how far an angle was from its multiple of 90 deg)
     line: int = 1  # of the <robot> element, for messages about the robot's name
+    rounded: tuple[str, ...] = ()  # moments of inertia a round-off below zero, read as 0 ("link 'a' ixx=-5e-20")
     _children: dict[str, list[Joint]] = field(default_factory=dict, init=False, repr=False, compare=False)
     _parent: dict[str, Joint] = field(default_factory=dict, init=False, repr=False, compare=False)
 
@@ -155,6 +156,7 @@ class _Reader:
         self.lines: dict[int, int] = {}
         self.problems: list[str] = []
         self.snapped: list[tuple[str, float]] = []
+        self.rounded: list[str] = []
 
     def line(self, element: ET.Element) -> int:
         return self.lines.get(id(element), 0)
@@ -265,9 +267,8 @@ def read_urdf(path: str | Path, tolerance: float = DEFAULT_TOLERANCE) -> Urdf:
         _report_loops(reader, roots[0], links, joints.values())
     if reader.problems:
         raise UrdfError("\n".join(reader.problems))
-    return Urdf(
-        root.get("name", Path(path).stem), source, links, joints, roots[0], tuple(reader.snapped), reader.line(root)
-    )
+    name = root.get("name", Path(path).stem)
+    return Urdf(name, source, links, joints, roots[0], tuple(reader.snapped), reader.line(root), tuple(reader.rounded))
 
 
 def _report_loops(reader: _Reader, root: str, links: dict[str, Link], joints: Iterable[Joint]) -> None:
@@ -302,6 +303,11 @@ def _report_loops(reader: _Reader, root: str, links: dict[str, Link], joints: It
             )
 
 
+#: A negative moment of inertia smaller than this (kg m^2) is an exporter's round-off of zero (iCub's files hold
+#: -5.42101e-20, 2^-64): far below any body's (a 1 g bead of 1 mm radius has 4e-10); read as 0 and said so.
+ROUND_OFF_INERTIA = Fraction(1, 10**12)
+
+
 def _inertial(reader: _Reader, link: ET.Element, name: str) -> Inertial | None:
     element = link.find("inertial")
     if element is None:
@@ -314,7 +320,10 @@ def _inertial(reader: _Reader, link: ET.Element, name: str) -> Inertial | None:
         for key in entries:
             entries[key] = reader.numbers(inertia_element, key, 1, "0")[0]
         for key in ("ixx", "iyy", "izz"):  # a moment of inertia, like a mass, is never negative
-            if entries[key] < 0:
+            if -ROUND_OFF_INERTIA < entries[key] < 0:  # but an exporter's round-off of 0 may be
+                reader.rounded.append(f"link {name!r} {key}={inertia_element.get(key)}")
+                entries[key] = Fraction(0)
+            elif entries[key] < 0:
                 reader.fail(
                     inertia_element, f"link {name!r}: negative moment of inertia {key}={inertia_element.get(key)}"
                 )
@@ -492,6 +501,7 @@ class ImportedChain:
     locked: tuple[str, ...]
     relations: tuple[str, ...]
     snapped: tuple[tuple[str, float], ...]
+    rounded: tuple[str, ...] = ()  # moments of inertia a round-off below zero, read as 0
 
 
 def _poses(urdf: Urdf, angles: Mapping[str, Fraction] | None = None) -> dict[str, tuple[Vec, Mat]]:
@@ -854,7 +864,8 @@ def import_urdf(
     relations = tuple(f.relation for f in frames)
     text = "\n".join(lines) + "\n"
     _loads(urdf, text, name, where)
-    return ImportedChain(text, tuple(b.joint.name for b in bodies), tuple(locked), relations, urdf.snapped)
+    joints = tuple(b.joint.name for b in bodies)
+    return ImportedChain(text, joints, tuple(locked), relations, urdf.snapped, urdf.rounded)
 
 
 def _unlocked(urdf: Urdf, moving: list[Joint], locks: Mapping[str, Fraction], named: bool) -> list[Joint]:
@@ -995,6 +1006,8 @@ def _spec_lines(
             f"# {len(urdf.snapped)} angles within {tolerance:g} rad of a multiple of 90 deg were read as that "
             f"multiple (largest difference {worst:.2g} rad)."
         )
+    if urdf.rounded:
+        lines.append(f"# Read as 0, a round-off below zero: {', '.join(urdf.rounded)}.")
     lines += [f"name: {_stem(title)}", f"title: {_quote(title)}", "links:", *link_lines, "inertia: full"]
     ordered = sorted(values.items(), key=lambda kv: _value_rank(kv[0]))
     hidden = [(k, v) for k, v in ordered if (v != 0 or free_zeros) and k.startswith(left_out)]
