@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import shutil
 import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -157,11 +158,14 @@ def test_the_committed_code_compiles_cleanly(tmp_path: Path) -> None:
 
 
 def test_the_readme_example_runs_on_the_committed_code(monkeypatch: pytest.MonkeyPatch) -> None:
-    """The README's Python example, as written, on output/threelink/code/dneperppar3.py."""
+    """The README's Python example, as written (it finds output/threelink/code/dneperppar3.py itself), run
+    from the repository's root as a reader would."""
     readme = (REPO / "README.md").read_text(encoding="utf-8")
     blocks = [b.split("```", 1)[0] for b in readme.split("```python\n")[1:]]
     (example,) = [b for b in blocks if "import dneperppar3 as chain" in b]
-    monkeypatch.syspath_prepend(str(REPO / "output" / "threelink" / "code"))
+    monkeypatch.chdir(REPO)
+    monkeypatch.setattr("sys.path", list(sys.path))  # the example's sys.path.insert does not outlive the test
+    monkeypatch.delitem(sys.modules, "dneperppar3", raising=False)
     namespace: dict[str, object] = {}
     exec(compile(example, "README.md", "exec"), namespace)
     chain, p, q = namespace["chain"], namespace["p"], namespace["q"]
