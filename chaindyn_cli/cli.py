@@ -112,9 +112,9 @@ _CHAIN_LIMITS_HELP = (
     "No limit on links and no memory limit on the derivation.",
 )
 _REDUCE_LIMITS_HELP = (
-    "Refuse a model with more joints left moving (not locked): the proof derives them, and each multiplies"
-    " its time by 4-7.",
-    "No limit on the joints left moving.",
+    "Refuse a model with more joints left moving (not locked), each multiplying the proof's time by 4-7, or"
+    " more bodies with symbols merged into one by locking.",
+    "No limit on the joints left moving nor on the bodies with symbols merged into one.",
 )
 
 
@@ -813,6 +813,12 @@ def family_command(links: int, out_dir: Path | None, force: bool) -> None:
 )
 @click.option("--ideal", is_flag=True, help="Leave out what the family has no place for (offsets along axes, ...).")
 @click.option("--tip", default=None, metavar="LINK", help="For a URDF model: its joints from the root to this link.")
+@click.option(
+    "--joints",
+    default=None,
+    metavar="NAMES",
+    help="For a URDF model: the joints to keep (commas), as import's; the others, a prismatic torso too, fixed at 0.",
+)
 @click.option("--equations", type=click.Path(path_type=Path), default=None, help="Your equations of MODEL (.tex).")
 @click.option("--family", "family_name", default=None, metavar="NAME", help="The family chain it must reduce to.")
 @click.option("--json", "as_json", is_flag=True, help="Print the result as JSON, for scripts.")
@@ -823,6 +829,7 @@ def reduce_command(
     massless: str | None,
     ideal: bool,
     tip: str | None,
+    joints: str | None,
     equations: Path | None,
     family_name: str | None,
     as_json: bool,
@@ -845,6 +852,7 @@ def reduce_command(
     \b
     Examples:
       chaindyn reduce ur5_robot.urdf --lock wrist_1_joint,wrist_2_joint,wrist_3_joint --ideal
+      chaindyn reduce tiago.urdf --joints arm_1_joint,arm_2_joint,arm_3_joint,arm_4_joint --lock 4 --ideal
       chaindyn reduce arm4.yaml --lock 4 --massless 4
       chaindyn reduce my4link.tex --family dneperppar3 --lock 4 --massless 4
     """
@@ -857,12 +865,15 @@ def reduce_command(
         render = reduction.render_equations_json if as_json else reduction.render_equations_text
         click.echo(render(alone), nl=False)
         sys.exit(0 if alone.reduces else EXIT_DIFFERENCES)
+    if joints is not None and tip is not None:
+        raise click.UsageError("give --joints or --tip, not both")
     report = reduction.run(
         model,
         lock,
         massless,
         ideal,
         tip=tip,
+        joints=[j.strip() for j in joints.split(",") if j.strip()] if joints is not None else None,
         equations=equations,
         family_name=family_name,
         max_links=None if no_limit else max_links,

@@ -286,6 +286,20 @@ def test_real_arms_with_the_wrist_locked(relative: str, lock: str, chain: str) -
     assert f"reduces to {chain} " in ideal.output and "largest relative difference at random states" in ideal.output
 
 
+def test_a_prismatic_torso_is_fixed_by_naming_the_joints_to_keep() -> None:
+    """TIAGo's arm hangs from a prismatic torso: the import's hint says to name the joints to keep with
+    --joints, which reduce takes as import does; the arm with its wrist locked then reduces."""
+    path = robot("tiago_description/robots/tiago.urdf")
+    refused = run([str(path), "--tip", "arm_7_link", "--ideal"])
+    assert refused.exit_code == 2 and "lock it by naming the joints to keep with --joints" in refused.stderr
+    arm = ",".join(f"arm_{k}_joint" for k in range(1, 8))
+    kept = run([str(path), "--joints", arm, "--lock", "4,5,6,7", "--ideal"])
+    assert kept.exit_code == 0, kept.output
+    assert "reduces to dneperpperz3 " in kept.output and "joint 1 (arm_1_joint) -> family joint 1" in kept.output
+    both = run([str(path), "--joints", arm, "--tip", "arm_7_link"])
+    assert both.exit_code == 2 and "give --joints or --tip, not both" in both.output
+
+
 def test_angles_read_as_written_in_the_mapping_and_the_locks() -> None:
     """The UR5's shoulder turns by -90 deg from the family's zero (not 270), in the text and the JSON; a lock
     at 270 or -90 reads -90, one at -200 reads 160: angles in (-180, 180]."""
@@ -349,6 +363,8 @@ BAD = [
     (["MODEL", "--massless", ",,"], "--massless ',,': names no link (leave --massless out for none)"),
     (["MODEL", "--lock", "3,3=90"], "--lock '3=90': joint 3 is named twice"),
     (["MODEL", "--massless", "2=", "--lock", "3"], "--massless '2=': a link has no angle"),
+    (["MODEL", "--joints", "a,b"], "--joints is for URDF models"),
+    (["MODEL", "--tip", "a"], "--tip is for URDF models"),
     (
         ["MODEL", "--family", "dneperppar4"],
         "--family 'dneperppar4': not a family chain of 3 links (did you mean dneperppar3?)",

@@ -244,8 +244,8 @@ def _check_limits(model_path, linkage, locks: Mapping[int, Fraction], max_links:
             )
 
 
-def load_model(path, tip: str | None = None):
-    """(linkage, joint names, spec) of a spec or URDF file."""
+def load_model(path, tip: str | None = None, joints: Sequence[str] | None = None):
+    """(linkage, joint names, spec) of a spec or URDF file (of a URDF: its joints to tip, or those named)."""
     from chaindyn_cli.model.linkage import linkage_from_spec
     from chaindyn_cli.model.spec import load_spec, parse_spec
 
@@ -253,10 +253,10 @@ def load_model(path, tip: str | None = None):
     if path.suffix.lower() == ".urdf":
         from chaindyn_cli.model.urdf import import_urdf
 
-        spec = parse_spec(import_urdf(path, tip=tip).text, str(path))
+        spec = parse_spec(import_urdf(path, joints=joints, tip=tip).text, str(path))
     elif path.suffix.lower() in (".yaml", ".yml"):
-        if tip is not None:
-            raise ReduceError("--tip is for URDF models")
+        if tip is not None or joints is not None:
+            raise ReduceError(f"{'--tip' if tip is not None else '--joints'} is for URDF models")
         spec = load_spec(path)
     else:
         raise ReduceError(f"{path}: a model is a spec (.yaml) or a URDF (.urdf); equations (.tex) go with --equations")
@@ -273,10 +273,11 @@ def run(
     equations=None,
     family_name: str | None = None,
     max_links: int | None = None,
+    joints: Sequence[str] | None = None,
 ) -> Report:
     """What `chaindyn reduce MODEL` does. max_links: how many joints may be left moving (each multiplies the
     proof's time by 4-7, as a derivation's); None: no limit."""
-    linkage, names, spec = load_model(model_path, tip)
+    linkage, names, spec = load_model(model_path, tip, joints)
     locks = parse_joints(lock, names, "--lock", angles=True)
     light = tuple(parse_joints(massless, names, "--massless", angles=False))
     if max_links is not None:
