@@ -139,3 +139,48 @@ def test_a_massless_chain_has_no_parameters_and_its_code_still_compiles_and_runs
 def write(folder, files: dict[str, str], name: str):
     (folder / name).write_text(files[name], encoding="utf-8")
     return folder / name
+
+
+# -- a mass matrix singular at some states: which pivot, which states --------------------------------------
+# Link 1 massless and of no length: M = [[m_2 Lcog2^2 sin(q2)^2, 0], [0, m_2 Lcog2^2]]: pivot 1 is zero where
+# sin(q2) = 0, pivot 2 never; with m_2 = 0 both are zero, and the first (pivot 1) is the one reported.
+SOMETIMES = "name: sometimes2\nlinks: [{}, {relation: perpz}]\nvalues: {L_1: 0, m_1: 0}\n"
+
+
+def test_the_first_failing_pivot_and_the_failing_states_are_named(derived, tmp_path) -> None:
+    """As a Cholesky reports it: the first pivot that is not positive, in every language (C checked pivot 2,
+    a product of parameters alone, before pivot 1); a _many call names the states (rows) that fail, and
+    Octave's gives NaN rows and a status per state."""
+    spec = parse_spec(SOMETIMES, "sometimes2.yaml")
+    routines = build_routines(spec, derived(spec))
+    files = render_code(routines, ("py", "c", "m"))
+    module = import_module(write(tmp_path, files, "sometimes2.py"))
+    library = compile_library({f: t for f, t in files.items() if f.endswith((".c", ".h"))}, tmp_path, "sometimes2")
+    q = np.array([[0.1, 0.5], [0.2, 0.0], [0.3, 1.0], [-0.4, 0.0]])
+    zero, g = np.zeros((4, 2)), [0.0, 0.0, 9.81]
+    assert list(module.PARAMETERS) == ["Lcog2", "m_2"]
+    with pytest.raises(np.linalg.LinAlgError) as raised:
+        module.forward_dynamics_many(q, zero, zero, [0.5, 1.0], g)
+    message = "sometimes2.forward_dynamics_many: the mass matrix is not positive definite (pivot 1) in states 1, 3"
+    assert str(raised.value) == message + " (rows, from 0)"
+    with pytest.raises(np.linalg.LinAlgError) as raised:
+        module.forward_dynamics_many(q, zero, zero, [0.5, 0.0], g)  # m_2 = 0: both pivots zero everywhere
+    assert "(pivot 1) in states 0, 1, 2, 3 (rows, from 0)" in str(raised.value)
+    for p, pivot in (([0.5, 1.0], 1), ([0.5, 0.0], 1)):
+        arguments = {"q": q[1], "qd": zero[0], "tau": zero[0], "p": np.array(p), "g": np.array(g)}
+        status, _ = call_c(library, routines, "forward_dynamics", arguments)
+        assert status == pivot
+        with pytest.raises(np.linalg.LinAlgError, match=rf"\(pivot {pivot}\)$"):
+            module.forward_dynamics(q[1], zero[0], zero[0], p, g)
+    for file in (f for f in files if f.endswith(".m")):
+        write(tmp_path, files, file)
+    (qdd, status), (_, none) = run_octave(
+        tmp_path,
+        [
+            ("some", "sometimes2_forward_dynamics_many", [q, zero, zero, np.array([0.5, 1.0]), np.array(g)], 2),
+            ("none", "sometimes2_forward_dynamics_many", [q, zero, zero, np.array([0.5, 0.0]), np.array(g)], 2),
+        ],
+    ).values()
+    assert status.tolist() == [0.0, 1.0, 0.0, 1.0] and none.tolist() == [1.0, 1.0, 1.0, 1.0]
+    rows = qdd.reshape(2, 4).T  # column-major 4 x 2
+    assert np.isnan(rows[[1, 3]]).all() and np.isfinite(rows[[0, 2]]).all()

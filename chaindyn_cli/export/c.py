@@ -106,14 +106,11 @@ def _body(chain: ChainRoutines, routine: Routine) -> list[str]:
             lines.append(f"    (void){array};")
     for sym in schedule.parameters:
         lines.append(f"    const double {schedule.parameter_names[sym]} = {schedule.array}[{schedule.position(sym)}];")
-    checks = {node: k + 1 for k, node in enumerate(routine.guards)}
-    for node, k in checks.items():  # a pivot that is an input or a constant: check it first
-        if node not in schedule.names:
-            lines.append(f"    if (!({schedule.expression(node)} > 0.0)) return {k};")
-    for node in schedule.temporaries:
-        lines.append(f"    const double {schedule.names[node]} = {schedule.expression(node)};")
-        if node in checks:
-            lines.append(f"    if (!({schedule.names[node]} > 0.0)) return {checks[node]};")
+    for node, pivot in schedule.statements():
+        if pivot:
+            lines.append(f"    if (!({schedule.pivot(node)} > 0.0)) return {pivot};")
+        else:
+            lines.append(f"    const double {schedule.names[node]} = {schedule.expression(node)};")
     if routine.is_scalar:
         (node,) = routine.nodes
         return [*lines, f"    return {schedule.expression(node, top=False)};"]

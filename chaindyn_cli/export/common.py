@@ -91,6 +91,7 @@ class Schedule:
             if depth[node] >= MAX_INLINE_DEPTH:
                 named.add(node)
         self.temporaries = [n for n in interior if n in named]
+        self.guards = routine.guards
         self.array = routine.parameter_array
         self.parameters = [
             graph.values[n][1]  # type: ignore[index]
@@ -115,6 +116,30 @@ class Schedule:
             taken.add(label)
             self.names[node] = label
         self._position = {p: parameters.index(p) for p in parameters}
+
+    def statements(self) -> list[tuple[int, int]]:
+        """The temporaries in evaluation order as (node, 0), and the check of Cholesky pivot k as (node, k):
+        as early as its value is known, never before a lower pivot's, so a mass matrix that is not positive
+        definite is reported at its first failing pivot, as a Cholesky would (a pivot that is a constant or
+        an input waits for the lower ones)."""
+        pending = [(node, k + 1) for k, node in enumerate(self.guards)]
+        known: set[int] = set()
+        out: list[tuple[int, int]] = []
+
+        def ready() -> None:
+            while pending and (pending[0][0] not in self.names or pending[0][0] in known):
+                out.append(pending.pop(0))
+
+        ready()
+        for node in self.temporaries:
+            out.append((node, 0))
+            known.add(node)
+            ready()
+        return out
+
+    def pivot(self, node: int) -> str:
+        """A pivot as its check reads it: its temporary's name, or the constant or input it is."""
+        return self.names.get(node) or self.expression(node)
 
     def expression(self, node: int, top: bool = True) -> str:
         """The node as an expression (its temporary's name once it has one, unless top-level)."""

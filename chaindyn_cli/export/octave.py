@@ -147,13 +147,14 @@ def _many_file(chain: ChainRoutines, routine: Routine) -> str:
     message = f"{name}: the mass matrix is not positive definite"
 
     def fail_all(expression: str, k: int) -> list[str]:
-        """A pivot of the parameters alone: not positive in any state, so nothing more to compute."""
+        """A pivot of the parameters alone: not positive in any state, so nothing more to compute (a state
+        whose earlier pivot failed keeps that one's number, the first that fails, as a Cholesky's)."""
         return [
             f"  if ~({expression} > 0)",
-            f"    status(:) = {k};",
+            f"    status(status == 0) = {k};",
             f"    qdd = nan(S, {rows});",
             "    if nargout < 2",
-            f"      error('{name}:notPositiveDefinite', '{message} (pivot {k})');",
+            f"      error('{name}:notPositiveDefinite', '{message} (pivot %d at state 1)', status(1));",
             "    end",
             "    return;",
             "  end",
@@ -226,18 +227,15 @@ def _temporaries(
     check: Callable[[str, int, bool], list[str]],
     varying: Set[int],
 ) -> list[str]:
-    """The temporaries in evaluation order; after each Cholesky pivot (or first, for a pivot that is no
-    temporary) the lines check(expression, k, of_state) gives for pivot k, of_state when it is among the
-    nodes that vary with the state."""
-    checks = {node: k + 1 for k, node in enumerate(routine.guards)}
+    """The temporaries in evaluation order, and for each Cholesky pivot k (in Schedule.statements' place)
+    the lines check(expression, k, of_state) gives, of_state when it is among the nodes that vary with the
+    state."""
     lines = []
-    for node, k in checks.items():
-        if node not in schedule.names:
-            lines += check(schedule.expression(node), k, False)
-    for node in schedule.temporaries:
-        lines.append(f"  {schedule.names[node]} = {schedule.expression(node)};")
-        if node in checks:
-            lines += check(schedule.names[node], checks[node], node in varying)
+    for node, pivot in schedule.statements():
+        if pivot:
+            lines += check(schedule.pivot(node), pivot, node in varying)
+        else:
+            lines.append(f"  {schedule.names[node]} = {schedule.expression(node)};")
     return lines
 
 

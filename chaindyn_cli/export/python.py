@@ -110,6 +110,15 @@ def _gravity(g, count):
     raise ValueError(f"g: expected 3 values or an array of shape ({count}, 3), got shape {values.shape}")
 
 
+def _not_definite(message, pivot):
+    """The error of a _many routine whose pivot is not positive in some states: which ones (rows, from 0)."""
+    if np.ndim(pivot) == 0:  # a pivot of the parameters alone
+        return np.linalg.LinAlgError(f"{message} in every state")
+    bad = np.flatnonzero(~(np.asarray(pivot) > 0.0))
+    shown = ", ".join(str(k) for k in bad[:5]) + (f" and {len(bad) - 5} more" if len(bad) > 5 else "")
+    return np.linalg.LinAlgError(f"{message} in state{'s' if len(bad) > 1 else ''} {shown} (rows, from 0)")
+
+
 def _stack(values, count, shape):
     """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
     out = np.empty((count, len(values)))
@@ -189,20 +198,18 @@ def _function(chain: ChainRoutines, routine: Routine, many: bool = False) -> lis
                     lines.append(_unpack(names, f"_{array}"))
                 continue
         lines.append(_unpack(names, source) if any(name != "_" for name in names) else f"    {source}")
-    checks = {node: k + 1 for k, node in enumerate(routine.guards)}
 
     def check(expression: str, k: int) -> str:
         message = f"{chain.identifier}.{name}: the mass matrix is not positive definite (pivot {k})"
-        condition = f"np.all({expression} > 0.0)" if many else f"{expression} > 0.0"
-        return f'    if not {condition}:\n        raise np.linalg.LinAlgError("{message}")'
+        if many:  # which states: one bad row of a trajectory should not leave the user searching
+            return f'    if not np.all({expression} > 0.0):\n        raise _not_definite("{message}", {expression})'
+        return f'    if not {expression} > 0.0:\n        raise np.linalg.LinAlgError("{message}")'
 
-    for node, k in checks.items():
-        if node not in schedule.names:
-            lines.append(check(schedule.expression(node), k))
-    for node in schedule.temporaries:
-        lines.append(f"    {schedule.names[node]} = {schedule.expression(node)}")
-        if node in checks:
-            lines.append(check(schedule.names[node], checks[node]))
+    for node, pivot in schedule.statements():
+        if pivot:
+            lines.append(check(schedule.pivot(node), pivot))
+        else:
+            lines.append(f"    {schedule.names[node]} = {schedule.expression(node)}")
     values = [schedule.expression(node, top=False) for node in routine.nodes]
     rows, cols = routine.shape
     if many:

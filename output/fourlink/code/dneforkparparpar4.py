@@ -162,6 +162,15 @@ def _gravity(g, count):
     raise ValueError(f"g: expected 3 values or an array of shape ({count}, 3), got shape {values.shape}")
 
 
+def _not_definite(message, pivot):
+    """The error of a _many routine whose pivot is not positive in some states: which ones (rows, from 0)."""
+    if np.ndim(pivot) == 0:  # a pivot of the parameters alone
+        return np.linalg.LinAlgError(f"{message} in every state")
+    bad = np.flatnonzero(~(np.asarray(pivot) > 0.0))
+    shown = ", ".join(str(k) for k in bad[:5]) + (f" and {len(bad) - 5} more" if len(bad) > 5 else "")
+    return np.linalg.LinAlgError(f"{message} in state{'s' if len(bad) > 1 else ''} {shown} (rows, from 0)")
+
+
 def _stack(values, count, shape):
     """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
     out = np.empty((count, len(values)))
@@ -913,7 +922,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t13 = c2*(t1 + t6 + t8 + t9 + t11) - s2*(t7 + t10)
     t14 = Lcog1*Lcog1*m_1 + t12 + L_1*(t13 + t13 + L_1*(m_3 + m_2 + m_4))
     if not np.all(t14 > 0.0):
-        raise np.linalg.LinAlgError("dneforkparparpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+        raise _not_definite("dneforkparparpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)", t14)
     t15 = t4 + L_2*t9
     t16 = t5 + L_2*t6
     t17 = c1*gy - s1*gx
@@ -941,18 +950,18 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t39 = (t16 - L_1*(s2*t7 - c2*t6))*t36
     t40 = t12 - t37*t37
     if not np.all(t40 > 0.0):
-        raise np.linalg.LinAlgError("dneforkparparpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+        raise _not_definite("dneforkparparpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)", t40)
     t41 = 1.0/np.sqrt(t40)
     t42 = t41*(t15 - t37*t38)
     t43 = t41*(t16 - t37*t39)
     t44 = t4 - (t38*t38 + t42*t42)
     if not np.all(t44 > 0.0):
-        raise np.linalg.LinAlgError("dneforkparparpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+        raise _not_definite("dneforkparparpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)", t44)
     t45 = 1.0/np.sqrt(t44)
     t46 = t45*(t38*t39 + t42*t43)
     t47 = t5 - (t46*t46 + t39*t39 + t43*t43)
     if not np.all(t47 > 0.0):
-        raise np.linalg.LinAlgError("dneforkparparpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+        raise _not_definite("dneforkparparpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)", t47)
     t48 = 1.0/np.sqrt(t47)
     t49 = (tau1 - (Lcog1*m_1*t17 + t35 - L_1*(s2*(t1*t19 - m_2*t23 + c4*t31 + s4*t30 + c3*t28 + s3*t27) - c2*(t25 - t33 - t34))))*t36
     t50 = t41*(tau2 - t35 - t37*t49)

@@ -162,6 +162,15 @@ def _gravity(g, count):
     raise ValueError(f"g: expected 3 values or an array of shape ({count}, 3), got shape {values.shape}")
 
 
+def _not_definite(message, pivot):
+    """The error of a _many routine whose pivot is not positive in some states: which ones (rows, from 0)."""
+    if np.ndim(pivot) == 0:  # a pivot of the parameters alone
+        return np.linalg.LinAlgError(f"{message} in every state")
+    bad = np.flatnonzero(~(np.asarray(pivot) > 0.0))
+    shown = ", ".join(str(k) for k in bad[:5]) + (f" and {len(bad) - 5} more" if len(bad) > 5 else "")
+    return np.linalg.LinAlgError(f"{message} in state{'s' if len(bad) > 1 else ''} {shown} (rows, from 0)")
+
+
 def _stack(values, count, shape):
     """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
     out = np.empty((count, len(values)))
@@ -919,7 +928,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t11 = c2*(t1 + t6 + t7 + t8 + t9)
     t12 = Lcog1*Lcog1*m_1 + t10 + L_1*(t11 + t11 + L_1*(m_3 + m_2 + m_4))
     if not np.all(t12 > 0.0):
-        raise np.linalg.LinAlgError("dneforkparperpperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+        raise _not_definite("dneforkparperpperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)", t12)
     t13 = c1*gy - s1*gx
     t14 = qd1 + qd2
     t15 = t14*t14
@@ -945,18 +954,18 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t35 = L_1*s2*s4*t3*t32
     t36 = t10 - t33*t33
     if not np.all(t36 > 0.0):
-        raise np.linalg.LinAlgError("dneforkparperpperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+        raise _not_definite("dneforkparperpperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)", t36)
     t37 = 1.0/np.sqrt(t36)
     t38 = t37*t33*t34
     t39 = t37*t33*t35
     t40 = t4 - (t34*t34 + t38*t38)
     if not np.all(t40 > 0.0):
-        raise np.linalg.LinAlgError("dneforkparperpperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+        raise _not_definite("dneforkparperpperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)", t40)
     t41 = 1.0/np.sqrt(t40)
     t42 = t41*(t34*t35 + t38*t39)
     t43 = t5 - (t42*t42 + t35*t35 + t39*t39)
     if not np.all(t43 > 0.0):
-        raise np.linalg.LinAlgError("dneforkparperpperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+        raise _not_definite("dneforkparperpperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)", t43)
     t44 = 1.0/np.sqrt(t43)
     t45 = (tau1 - (Lcog1*m_1*t13 + t31 - L_1*(s2*(t1*t15 - m_2*t23 + c4*(t3*(t20*t20 + qd4*qd4) - m_4*(s4*gz - c4*t26)) + s4*t29 + c3*(t2*(t17*t17 + qd3*qd3) - m_3*(s3*gz - c3*t26)) + s3*t27) + c2*(t28 - (t25 - t30)))))*t32
     t46 = t37*(tau2 - t31 - t33*t45)

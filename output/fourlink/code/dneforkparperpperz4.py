@@ -162,6 +162,15 @@ def _gravity(g, count):
     raise ValueError(f"g: expected 3 values or an array of shape ({count}, 3), got shape {values.shape}")
 
 
+def _not_definite(message, pivot):
+    """The error of a _many routine whose pivot is not positive in some states: which ones (rows, from 0)."""
+    if np.ndim(pivot) == 0:  # a pivot of the parameters alone
+        return np.linalg.LinAlgError(f"{message} in every state")
+    bad = np.flatnonzero(~(np.asarray(pivot) > 0.0))
+    shown = ", ".join(str(k) for k in bad[:5]) + (f" and {len(bad) - 5} more" if len(bad) > 5 else "")
+    return np.linalg.LinAlgError(f"{message} in state{'s' if len(bad) > 1 else ''} {shown} (rows, from 0)")
+
+
 def _stack(values, count, shape):
     """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
     out = np.empty((count, len(values)))
@@ -931,7 +940,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t12 = c2*(t1 + t7 + t9 + t10) - s2*s4*t3
     t13 = Lcog1*Lcog1*m_1 + t11 + L_1*(t12 + t12 + L_1*(m_3 + m_2 + m_4))
     if not np.all(t13 > 0.0):
-        raise np.linalg.LinAlgError("dneforkparperpperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+        raise _not_definite("dneforkparperpperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)", t13)
     t14 = c1*gy - s1*gx
     t15 = qd1 + qd2
     t16 = t15*t15
@@ -958,18 +967,18 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t37 = (t8 + L_1*c2*t6)*t34
     t38 = t11 - t35*t35
     if not np.all(t38 > 0.0):
-        raise np.linalg.LinAlgError("dneforkparperpperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+        raise _not_definite("dneforkparperpperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)", t38)
     t39 = 1.0/np.sqrt(t38)
     t40 = t39*t35*t36
     t41 = t39*(t8 - t35*t37)
     t42 = t4 - (t36*t36 + t40*t40)
     if not np.all(t42 > 0.0):
-        raise np.linalg.LinAlgError("dneforkparperpperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+        raise _not_definite("dneforkparperpperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)", t42)
     t43 = 1.0/np.sqrt(t42)
     t44 = t43*(t36*t37 - t40*t41)
     t45 = t5 - (t44*t44 + t37*t37 + t41*t41)
     if not np.all(t45 > 0.0):
-        raise np.linalg.LinAlgError("dneforkparperpperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+        raise _not_definite("dneforkparperpperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)", t45)
     t46 = 1.0/np.sqrt(t45)
     t47 = (tau1 - (Lcog1*m_1*t14 + t33 - L_1*(s2*(t1*t16 - m_2*t24 + t31 + c3*(t2*(t18*t18 + qd3*qd3) - m_3*(s3*gz - c3*t27)) + s3*t28) + c2*(t29 - (t26 - t32)))))*t34
     t48 = t39*(tau2 - t33 - t35*t47)

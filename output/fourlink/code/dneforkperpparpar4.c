@@ -327,11 +327,11 @@ int dneforkperpparpar4_forward_dynamics(const double q[4], const double qd[4], c
     const double t16 = L_2*(t12 + t12 + t15);
     const double t17 = t4 + t6 - t9 + t11 + t5 - t14 + t16;
     const double t18 = t4 + t6 + t11 + t5 + t16;
-    if (!(t18 > 0.0)) return 2;
     const double t19 = c2*(t1 + t7 + t10 + t12 + t15) - s2*(t8 + t13);
     const double t20 = c2*s2;
     const double t21 = Lcog1*Lcog1*m_1 + t17 + s2*s2*(t9 + t14 - t17) - (t6*c4*s4 + L_2*t8 + t5*c3*s3 + L_2*t13)*(t20 + t20) + L_1*(t19 + t19 + L_1*(m_3 + m_2 + m_4));
     if (!(t21 > 0.0)) return 1;
+    if (!(t18 > 0.0)) return 2;
     const double t22 = c1*g[1] - s1*g[0];
     const double t23 = s2*qd[0];
     const double t24 = c2*qd[0];

@@ -162,6 +162,15 @@ def _gravity(g, count):
     raise ValueError(f"g: expected 3 values or an array of shape ({count}, 3), got shape {values.shape}")
 
 
+def _not_definite(message, pivot):
+    """The error of a _many routine whose pivot is not positive in some states: which ones (rows, from 0)."""
+    if np.ndim(pivot) == 0:  # a pivot of the parameters alone
+        return np.linalg.LinAlgError(f"{message} in every state")
+    bad = np.flatnonzero(~(np.asarray(pivot) > 0.0))
+    shown = ", ".join(str(k) for k in bad[:5]) + (f" and {len(bad) - 5} more" if len(bad) > 5 else "")
+    return np.linalg.LinAlgError(f"{message} in state{'s' if len(bad) > 1 else ''} {shown} (rows, from 0)")
+
+
 def _stack(values, count, shape):
     """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
     out = np.empty((count, len(values)))
@@ -366,13 +375,13 @@ def forward_dynamics(q, qd, tau, p, g):
     t16 = L_2*(t12 + t12 + t15)
     t17 = t4 + t6 - t9 + t11 + t5 - t14 + t16
     t18 = t4 + t6 + t11 + t5 + t16
-    if not t18 > 0.0:
-        raise np.linalg.LinAlgError("dneforkperpparpar4.forward_dynamics: the mass matrix is not positive definite (pivot 2)")
     t19 = c2*(t1 + t7 + t10 + t12 + t15) - s2*(t8 + t13)
     t20 = c2*s2
     t21 = Lcog1*Lcog1*m_1 + t17 + s2*s2*(t9 + t14 - t17) - (t6*c4*s4 + L_2*t8 + t5*c3*s3 + L_2*t13)*(t20 + t20) + L_1*(t19 + t19 + L_1*(m_3 + m_2 + m_4))
     if not t21 > 0.0:
         raise np.linalg.LinAlgError("dneforkperpparpar4.forward_dynamics: the mass matrix is not positive definite (pivot 1)")
+    if not t18 > 0.0:
+        raise np.linalg.LinAlgError("dneforkperpparpar4.forward_dynamics: the mass matrix is not positive definite (pivot 2)")
     t22 = c1*gy - s1*gx
     t23 = s2*qd1
     t24 = c2*qd1
@@ -1038,13 +1047,13 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t16 = L_2*(t12 + t12 + t15)
     t17 = t4 + t6 - t9 + t11 + t5 - t14 + t16
     t18 = t4 + t6 + t11 + t5 + t16
-    if not np.all(t18 > 0.0):
-        raise np.linalg.LinAlgError("dneforkperpparpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
     t19 = c2*(t1 + t7 + t10 + t12 + t15) - s2*(t8 + t13)
     t20 = c2*s2
     t21 = Lcog1*Lcog1*m_1 + t17 + s2*s2*(t9 + t14 - t17) - (t6*c4*s4 + L_2*t8 + t5*c3*s3 + L_2*t13)*(t20 + t20) + L_1*(t19 + t19 + L_1*(m_3 + m_2 + m_4))
     if not np.all(t21 > 0.0):
-        raise np.linalg.LinAlgError("dneforkperpparpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+        raise _not_definite("dneforkperpparpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)", t21)
+    if not np.all(t18 > 0.0):
+        raise _not_definite("dneforkperpparpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)", t18)
     t22 = c1*gy - s1*gx
     t23 = s2*qd1
     t24 = c2*qd1
@@ -1078,12 +1087,12 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t52 = (t6 + L_2*t7)*t50
     t53 = t5 - t51*t51
     if not np.all(t53 > 0.0):
-        raise np.linalg.LinAlgError("dneforkperpparpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+        raise _not_definite("dneforkperpparpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)", t53)
     t54 = 1.0/np.sqrt(t53)
     t55 = t54*t51*t52
     t56 = t6 - (t52*t52 + t55*t55)
     if not np.all(t56 > 0.0):
-        raise np.linalg.LinAlgError("dneforkperpparpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+        raise _not_definite("dneforkperpparpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)", t56)
     t57 = 1.0/np.sqrt(t56)
     t58 = (tau2 - (Lcog2*(t1*t27 + m_2*t36) + t48 - L_2*(s4*(t3*(t33*t33 + t34*t34) + m_4*(c4*t37 - s4*t39)) - c4*t45) + t44 - L_2*(s3*(t2*(t30*t30 + t31*t31) + m_3*(c3*t37 - s3*t39)) - c3*t41)))*t50
     t59 = t54*(tau3 - t44 - t51*t58)

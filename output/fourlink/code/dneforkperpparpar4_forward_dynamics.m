@@ -95,14 +95,6 @@ function [qdd, status] = dneforkperpparpar4_forward_dynamics(q, qd, tau, p, g)
   t16 = L_2*(t12 + t12 + t15);
   t17 = t4 + t6 - t9 + t11 + t5 - t14 + t16;
   t18 = t4 + t6 + t11 + t5 + t16;
-  if ~(t18 > 0)
-    status = 2;
-    qdd = nan(4, 1);
-    if nargout < 2
-      error('dneforkperpparpar4_forward_dynamics:notPositiveDefinite', 'dneforkperpparpar4_forward_dynamics: the mass matrix is not positive definite (pivot 2)');
-    end
-    return;
-  end
   t19 = c2*(t1 + t7 + t10 + t12 + t15) - s2*(t8 + t13);
   t20 = c2*s2;
   t21 = Lcog1*Lcog1*m_1 + t17 + s2*s2*(t9 + t14 - t17) - (t6*c4*s4 + L_2*t8 + t5*c3*s3 + L_2*t13)*(t20 + t20) + L_1*(t19 + t19 + L_1*(m_3 + m_2 + m_4));
@@ -111,6 +103,14 @@ function [qdd, status] = dneforkperpparpar4_forward_dynamics(q, qd, tau, p, g)
     qdd = nan(4, 1);
     if nargout < 2
       error('dneforkperpparpar4_forward_dynamics:notPositiveDefinite', 'dneforkperpparpar4_forward_dynamics: the mass matrix is not positive definite (pivot 1)');
+    end
+    return;
+  end
+  if ~(t18 > 0)
+    status = 2;
+    qdd = nan(4, 1);
+    if nargout < 2
+      error('dneforkperpparpar4_forward_dynamics:notPositiveDefinite', 'dneforkperpparpar4_forward_dynamics: the mass matrix is not positive definite (pivot 2)');
     end
     return;
   end

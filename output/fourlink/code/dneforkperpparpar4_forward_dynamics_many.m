@@ -101,11 +101,6 @@ function [qdd, status] = dneforkperpparpar4_forward_dynamics_many(q, qd, tau, p,
   t16 = L_2.*(t12 + t12 + t15);
   t17 = t4 + t6 - t9 + t11 + t5 - t14 + t16;
   t18 = t4 + t6 + t11 + t5 + t16;
-  bad = ~(t18 > 0);
-  if any(bad)
-    status(status == 0 & bad) = 2;
-    t18(bad) = NaN;
-  end
   t19 = c2.*(t1 + t7 + t10 + t12 + t15) - s2.*(t8 + t13);
   t20 = c2.*s2;
   t21 = Lcog1.*Lcog1.*m_1 + t17 + s2.*s2.*(t9 + t14 - t17) - (t6.*c4.*s4 + L_2.*t8 + t5.*c3.*s3 + L_2.*t13).*(t20 + t20) + L_1.*(t19 + t19 + L_1.*(m_3 + m_2 + m_4));
@@ -113,6 +108,11 @@ function [qdd, status] = dneforkperpparpar4_forward_dynamics_many(q, qd, tau, p,
   if any(bad)
     status(status == 0 & bad) = 1;
     t21(bad) = NaN;
+  end
+  bad = ~(t18 > 0);
+  if any(bad)
+    status(status == 0 & bad) = 2;
+    t18(bad) = NaN;
   end
   t22 = c1.*g(:,2) - s1.*g(:,1);
   t23 = s2.*qd(:,1);

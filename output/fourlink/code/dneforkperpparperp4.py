@@ -165,6 +165,15 @@ def _gravity(g, count):
     raise ValueError(f"g: expected 3 values or an array of shape ({count}, 3), got shape {values.shape}")
 
 
+def _not_definite(message, pivot):
+    """The error of a _many routine whose pivot is not positive in some states: which ones (rows, from 0)."""
+    if np.ndim(pivot) == 0:  # a pivot of the parameters alone
+        return np.linalg.LinAlgError(f"{message} in every state")
+    bad = np.flatnonzero(~(np.asarray(pivot) > 0.0))
+    shown = ", ".join(str(k) for k in bad[:5]) + (f" and {len(bad) - 5} more" if len(bad) > 5 else "")
+    return np.linalg.LinAlgError(f"{message} in state{'s' if len(bad) > 1 else ''} {shown} (rows, from 0)")
+
+
 def _stack(values, count, shape):
     """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
     out = np.empty((count, len(values)))
@@ -1106,7 +1115,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t18 = c2*s2
     t19 = Lcog1*Lcog1*m_1 + t16 + s2*s2*(t8 + t13 - t16) - (t5*c3*s3 + L_2*t12)*(t18 + t18) + L_1*(t17 + t17 + L_1*(m_3 + m_2 + m_4))
     if not np.all(t19 > 0.0):
-        raise np.linalg.LinAlgError("dneforkperpparperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+        raise _not_definite("dneforkperpparperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)", t19)
     t20 = c1*gy - s1*gx
     t21 = s2*qd1
     t22 = c2*qd1
@@ -1140,18 +1149,18 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t50 = (c2*(t6 + L_2*t7) + L_1*t7)*t48
     t51 = t4 + t6 - t8 + t10 + t5 + t15 - t49*t49
     if not np.all(t51 > 0.0):
-        raise np.linalg.LinAlgError("dneforkperpparperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+        raise _not_definite("dneforkperpparperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)", t51)
     t52 = 1.0/np.sqrt(t51)
     t53 = (t5 + L_2*t11)*t52
     t54 = t52*t49*t50
     t55 = t5 - t53*t53
     if not np.all(t55 > 0.0):
-        raise np.linalg.LinAlgError("dneforkperpparperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+        raise _not_definite("dneforkperpparperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)", t55)
     t56 = 1.0/np.sqrt(t55)
     t57 = t56*t53*t54
     t58 = t6 - (t57*t57 + t50*t50 + t54*t54)
     if not np.all(t58 > 0.0):
-        raise np.linalg.LinAlgError("dneforkperpparperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+        raise _not_definite("dneforkperpparperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)", t58)
     t59 = 1.0/np.sqrt(t58)
     t60 = (tau1 - (Lcog1*m_1*t20 + s2*(s4*t45 + s3*t41) + c2*(Lcog2*t36 - (t46 - L_2*t47) - (c3*t41 + L_2*t40)) - L_1*(t40 - (t36 + t47))))*t48
     t61 = t52*(tau2 - (Lcog2*(t1*t25 + m_2*t34) - (c4*t45 + L_2*t44) + t42 - L_2*(s3*(t2*(t28*t28 + t29*t29) + m_3*(c3*t35 - s3*t37)) - c3*t39)) + t49*t60)

@@ -165,6 +165,15 @@ def _gravity(g, count):
     raise ValueError(f"g: expected 3 values or an array of shape ({count}, 3), got shape {values.shape}")
 
 
+def _not_definite(message, pivot):
+    """The error of a _many routine whose pivot is not positive in some states: which ones (rows, from 0)."""
+    if np.ndim(pivot) == 0:  # a pivot of the parameters alone
+        return np.linalg.LinAlgError(f"{message} in every state")
+    bad = np.flatnonzero(~(np.asarray(pivot) > 0.0))
+    shown = ", ".join(str(k) for k in bad[:5]) + (f" and {len(bad) - 5} more" if len(bad) > 5 else "")
+    return np.linalg.LinAlgError(f"{message} in state{'s' if len(bad) > 1 else ''} {shown} (rows, from 0)")
+
+
 def _stack(values, count, shape):
     """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
     out = np.empty((count, len(values)))
@@ -1127,7 +1136,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t20 = c2*s2
     t21 = Lcog1*Lcog1*m_1 + t18 + s2*s2*(t6 + t15 - t18) - (t11 + t5*c3*s3 + L_2*t14)*(t20 + t20) + L_1*(t19 + t19 + L_1*(m_3 + m_2 + m_4))
     if not np.all(t21 > 0.0):
-        raise np.linalg.LinAlgError("dneforkperpparperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+        raise _not_definite("dneforkperpparperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)", t21)
     t22 = c1*gy - s1*gx
     t23 = s2*qd1
     t24 = c2*qd1
@@ -1161,18 +1170,18 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t52 = (s2*t6 - c2*t11 - L_1*t7)*t50
     t53 = t4 + t8 + t10 + t5 + t17 - t51*t51
     if not np.all(t53 > 0.0):
-        raise np.linalg.LinAlgError("dneforkperpparperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+        raise _not_definite("dneforkperpparperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)", t53)
     t54 = 1.0/np.sqrt(t53)
     t55 = (t5 + L_2*t13)*t54
     t56 = t54*(t12 - t51*t52)
     t57 = t5 - t55*t55
     if not np.all(t57 > 0.0):
-        raise np.linalg.LinAlgError("dneforkperpparperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+        raise _not_definite("dneforkperpparperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)", t57)
     t58 = 1.0/np.sqrt(t57)
     t59 = t58*t55*t56
     t60 = t6 - (t59*t59 + t52*t52 + t56*t56)
     if not np.all(t60 > 0.0):
-        raise np.linalg.LinAlgError("dneforkperpparperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+        raise _not_definite("dneforkperpparperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)", t60)
     t61 = 1.0/np.sqrt(t60)
     t62 = (tau1 - (Lcog1*m_1*t22 + s2*(t48 + s3*t43) + c2*(Lcog2*t38 - (c4*t47 + L_2*t49) - (c3*t43 + L_2*t42)) - L_1*(t42 - (t38 - t49))))*t50
     t63 = t54*(tau2 - (Lcog2*(t1*t27 + m_2*t36) - (s4*t47 + L_2*(s4*t45 - c4*t46)) + t44 - L_2*(s3*(t2*(t30*t30 + t31*t31) + m_3*(c3*t37 - s3*t39)) - c3*t41)) - t51*t62)

@@ -165,6 +165,15 @@ def _gravity(g, count):
     raise ValueError(f"g: expected 3 values or an array of shape ({count}, 3), got shape {values.shape}")
 
 
+def _not_definite(message, pivot):
+    """The error of a _many routine whose pivot is not positive in some states: which ones (rows, from 0)."""
+    if np.ndim(pivot) == 0:  # a pivot of the parameters alone
+        return np.linalg.LinAlgError(f"{message} in every state")
+    bad = np.flatnonzero(~(np.asarray(pivot) > 0.0))
+    shown = ", ".join(str(k) for k in bad[:5]) + (f" and {len(bad) - 5} more" if len(bad) > 5 else "")
+    return np.linalg.LinAlgError(f"{message} in state{'s' if len(bad) > 1 else ''} {shown} (rows, from 0)")
+
+
 def _stack(values, count, shape):
     """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
     out = np.empty((count, len(values)))
@@ -1153,7 +1162,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t16 = c2*(t1 + t7 + t9 + t11 + t13)
     t17 = Lcog1*Lcog1*m_1 + t15 + s2*s2*(t8 + t12 - t15) + L_1*(t16 + t16 + L_1*(m_3 + m_2 + m_4))
     if not np.all(t17 > 0.0):
-        raise np.linalg.LinAlgError("dneforkperpperpperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+        raise _not_definite("dneforkperpperpperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)", t17)
     t18 = c1*gy - s1*gx
     t19 = s2*qd1
     t20 = c2*qd1
@@ -1189,18 +1198,18 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t50 = (c2*(t6 + L_2*t7) + L_1*t7)*t47
     t51 = t4 + t6 - t8 + t10 + t5 - t12 + t14 - t48*t48
     if not np.all(t51 > 0.0):
-        raise np.linalg.LinAlgError("dneforkperpperpperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+        raise _not_definite("dneforkperpperpperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)", t51)
     t52 = 1.0/np.sqrt(t51)
     t53 = t52*t48*t49
     t54 = t52*t48*t50
     t55 = t5 - (t49*t49 + t53*t53)
     if not np.all(t55 > 0.0):
-        raise np.linalg.LinAlgError("dneforkperpperpperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+        raise _not_definite("dneforkperpperpperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)", t55)
     t56 = 1.0/np.sqrt(t55)
     t57 = t56*(t49*t50 + t53*t54)
     t58 = t6 - (t57*t57 + t50*t50 + t54*t54)
     if not np.all(t58 > 0.0):
-        raise np.linalg.LinAlgError("dneforkperpperpperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+        raise _not_definite("dneforkperpperpperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)", t58)
     t59 = 1.0/np.sqrt(t58)
     t60 = (tau1 - (Lcog1*m_1*t18 + s2*(s4*t43 + s3*t39) + c2*(Lcog2*t34 - (t44 - L_2*t45) - (t40 - L_2*t46)) + L_1*(t34 + t45 + t46)))*t47
     t61 = t52*(tau2 - (Lcog2*(t1*t23 + m_2*t32) - (c4*t43 + L_2*t42) - (c3*t39 + L_2*t38)) + t48*t60)

@@ -165,6 +165,15 @@ def _gravity(g, count):
     raise ValueError(f"g: expected 3 values or an array of shape ({count}, 3), got shape {values.shape}")
 
 
+def _not_definite(message, pivot):
+    """The error of a _many routine whose pivot is not positive in some states: which ones (rows, from 0)."""
+    if np.ndim(pivot) == 0:  # a pivot of the parameters alone
+        return np.linalg.LinAlgError(f"{message} in every state")
+    bad = np.flatnonzero(~(np.asarray(pivot) > 0.0))
+    shown = ", ".join(str(k) for k in bad[:5]) + (f" and {len(bad) - 5} more" if len(bad) > 5 else "")
+    return np.linalg.LinAlgError(f"{message} in state{'s' if len(bad) > 1 else ''} {shown} (rows, from 0)")
+
+
 def _stack(values, count, shape):
     """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
     out = np.empty((count, len(values)))
@@ -1177,7 +1186,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t19 = c2*s2
     t20 = Lcog1*Lcog1*m_1 + t17 + s2*s2*(t6 + t14 - t17) - t11*(t19 + t19) + L_1*(t18 + t18 + L_1*(m_3 + m_2 + m_4))
     if not np.all(t20 > 0.0):
-        raise np.linalg.LinAlgError("dneforkperpperpperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+        raise _not_definite("dneforkperpperpperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)", t20)
     t21 = c1*gy - s1*gx
     t22 = s2*qd1
     t23 = c2*qd1
@@ -1213,18 +1222,18 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t53 = (s2*t6 - c2*t11 - L_1*t7)*t50
     t54 = t4 + t8 + t10 + t5 - t14 + t16 - t51*t51
     if not np.all(t54 > 0.0):
-        raise np.linalg.LinAlgError("dneforkperpperpperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+        raise _not_definite("dneforkperpperpperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)", t54)
     t55 = 1.0/np.sqrt(t54)
     t56 = t55*t51*t52
     t57 = t55*(t12 - t51*t53)
     t58 = t5 - (t52*t52 + t56*t56)
     if not np.all(t58 > 0.0):
-        raise np.linalg.LinAlgError("dneforkperpperpperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+        raise _not_definite("dneforkperpperpperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)", t58)
     t59 = 1.0/np.sqrt(t58)
     t60 = t59*(t52*t53 - t56*t57)
     t61 = t6 - (t60*t60 + t53*t53 + t57*t57)
     if not np.all(t61 > 0.0):
-        raise np.linalg.LinAlgError("dneforkperpperpperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+        raise _not_definite("dneforkperpperpperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)", t61)
     t62 = 1.0/np.sqrt(t61)
     t63 = (tau1 - (Lcog1*m_1*t21 + s2*(t47 + s3*t42) + c2*(Lcog2*t37 - (c4*t46 + L_2*t48) - (t43 - L_2*t49)) + L_1*(t37 - t48 + t49)))*t50
     t64 = t55*(tau2 - (Lcog2*(t1*t26 + m_2*t35) - (s4*t46 + L_2*(s4*t44 - c4*t45)) - (c3*t42 + L_2*t41)) - t51*t63)

@@ -165,6 +165,15 @@ def _gravity(g, count):
     raise ValueError(f"g: expected 3 values or an array of shape ({count}, 3), got shape {values.shape}")
 
 
+def _not_definite(message, pivot):
+    """The error of a _many routine whose pivot is not positive in some states: which ones (rows, from 0)."""
+    if np.ndim(pivot) == 0:  # a pivot of the parameters alone
+        return np.linalg.LinAlgError(f"{message} in every state")
+    bad = np.flatnonzero(~(np.asarray(pivot) > 0.0))
+    shown = ", ".join(str(k) for k in bad[:5]) + (f" and {len(bad) - 5} more" if len(bad) > 5 else "")
+    return np.linalg.LinAlgError(f"{message} in state{'s' if len(bad) > 1 else ''} {shown} (rows, from 0)")
+
+
 def _stack(values, count, shape):
     """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
     out = np.empty((count, len(values)))
@@ -1198,7 +1207,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t21 = c2*s2
     t22 = Lcog1*Lcog1*m_1 + t19 + s2*s2*(t5 + t6 - t19) - (t11 + t17)*(t21 + t21) + L_1*(t20 + t20 + L_1*(m_3 + m_2 + m_4))
     if not np.all(t22 > 0.0):
-        raise np.linalg.LinAlgError("dneforkperpperzperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+        raise _not_definite("dneforkperpperzperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)", t22)
     t23 = c1*gy - s1*gx
     t24 = s2*qd1
     t25 = c2*qd1
@@ -1234,18 +1243,18 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t55 = (s2*t6 - c2*t11 - L_1*t7)*t52
     t56 = t4 + t8 + t10 + t14 + t16 - t53*t53
     if not np.all(t56 > 0.0):
-        raise np.linalg.LinAlgError("dneforkperpperzperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+        raise _not_definite("dneforkperpperzperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)", t56)
     t57 = 1.0/np.sqrt(t56)
     t58 = t57*(t18 - t53*t54)
     t59 = t57*(t12 - t53*t55)
     t60 = t5 - (t54*t54 + t58*t58)
     if not np.all(t60 > 0.0):
-        raise np.linalg.LinAlgError("dneforkperpperzperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+        raise _not_definite("dneforkperpperzperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)", t60)
     t61 = 1.0/np.sqrt(t60)
     t62 = t61*(t54*t55 + t58*t59)
     t63 = t6 - (t62*t62 + t55*t55 + t59*t59)
     if not np.all(t63 > 0.0):
-        raise np.linalg.LinAlgError("dneforkperpperzperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+        raise _not_definite("dneforkperpperzperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)", t63)
     t64 = 1.0/np.sqrt(t63)
     t65 = (tau1 - (Lcog1*m_1*t23 + s2*(t45 + t49) + c2*(Lcog2*t39 - (c4*t48 + L_2*t50) - (c3*t44 + L_2*t51)) + L_1*(t39 - t50 - t51)))*t52
     t66 = t57*(tau2 - (Lcog2*(t1*t28 + m_2*t37) - (s4*t48 + L_2*(s4*t46 - c4*t47)) - (s3*t44 + L_2*(s3*t42 - c3*t43))) - t53*t65)

@@ -162,6 +162,15 @@ def _gravity(g, count):
     raise ValueError(f"g: expected 3 values or an array of shape ({count}, 3), got shape {values.shape}")
 
 
+def _not_definite(message, pivot):
+    """The error of a _many routine whose pivot is not positive in some states: which ones (rows, from 0)."""
+    if np.ndim(pivot) == 0:  # a pivot of the parameters alone
+        return np.linalg.LinAlgError(f"{message} in every state")
+    bad = np.flatnonzero(~(np.asarray(pivot) > 0.0))
+    shown = ", ".join(str(k) for k in bad[:5]) + (f" and {len(bad) - 5} more" if len(bad) > 5 else "")
+    return np.linalg.LinAlgError(f"{message} in state{'s' if len(bad) > 1 else ''} {shown} (rows, from 0)")
+
+
 def _stack(values, count, shape):
     """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
     out = np.empty((count, len(values)))
@@ -1119,7 +1128,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t19 = c2*s2
     t20 = Lcog1*Lcog1*m_1 + t17 - (s2*s2*(t17 - (t4 + t6 + t11 + t5 - t14 + t16)) - (t5*c3*s3 + L_2*t13)*(t19 + t19)) + L_1*(t8 + t8 + L_1*(m_3 + m_2 + m_4))
     if not np.all(t20 > 0.0):
-        raise np.linalg.LinAlgError("dneforkperzparperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+        raise _not_definite("dneforkperzparperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)", t20)
     t21 = c1*gy - s1*gx
     t22 = c2*gz - s2*t21
     t23 = c2*t21 + s2*gz
@@ -1158,18 +1167,18 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t56 = (s2*(t6 + L_2*t7) + L_1*s2*t8)*t53
     t57 = t4 + t6 - t9 + t11 + t5 + t16 - t54*t54
     if not np.all(t57 > 0.0):
-        raise np.linalg.LinAlgError("dneforkperzparperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+        raise _not_definite("dneforkperzparperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)", t57)
     t58 = 1.0/np.sqrt(t57)
     t59 = t58*(t5 + L_2*t12 + t54*t55)
     t60 = t58*t54*t56
     t61 = t5 - (t55*t55 + t59*t59)
     if not np.all(t61 > 0.0):
-        raise np.linalg.LinAlgError("dneforkperzparperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+        raise _not_definite("dneforkperzparperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)", t61)
     t62 = 1.0/np.sqrt(t61)
     t63 = t62*(t55*t56 + t59*t60)
     t64 = t6 - (t63*t63 + t56*t56 + t60*t60)
     if not np.all(t64 > 0.0):
-        raise np.linalg.LinAlgError("dneforkperzparperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+        raise _not_definite("dneforkperzparperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)", t64)
     t65 = 1.0/np.sqrt(t64)
     t66 = (tau1 - (Lcog1*m_1*t21 - (c2*(s4*t50 - s3*t45) - s2*(Lcog2*(t1*t30 - m_2*t37) + t51 + L_2*(s4*t47 + c4*t48) + c3*t45 + L_2*t44) + L_1*(s2*(m_2*t22 + t1*t28 + c4*t47 - s4*t48 + c3*t42 - s3*t43) - c2*(t38 - t49 - t52)))))*t53
     t67 = t58*(tau2 - (Lcog2*t38 - (c4*t50 + L_2*t49) - (t46 + L_2*t52)) - t54*t66)

@@ -162,6 +162,15 @@ def _gravity(g, count):
     raise ValueError(f"g: expected 3 values or an array of shape ({count}, 3), got shape {values.shape}")
 
 
+def _not_definite(message, pivot):
+    """The error of a _many routine whose pivot is not positive in some states: which ones (rows, from 0)."""
+    if np.ndim(pivot) == 0:  # a pivot of the parameters alone
+        return np.linalg.LinAlgError(f"{message} in every state")
+    bad = np.flatnonzero(~(np.asarray(pivot) > 0.0))
+    shown = ", ".join(str(k) for k in bad[:5]) + (f" and {len(bad) - 5} more" if len(bad) > 5 else "")
+    return np.linalg.LinAlgError(f"{message} in state{'s' if len(bad) > 1 else ''} {shown} (rows, from 0)")
+
+
 def _stack(values, count, shape):
     """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
     out = np.empty((count, len(values)))
@@ -1135,7 +1144,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t20 = c2*s2
     t21 = Lcog1*Lcog1*m_1 + t19 - (s2*s2*(t19 - (t4 + t6 - t9 + t11 + t5 - t16 + t18)) - (t12 + t5*c3*s3 + L_2*t15)*(t20 + t20)) - L_1*(t7 + t7 - L_1*(m_3 + m_2 + m_4))
     if not np.all(t21 > 0.0):
-        raise np.linalg.LinAlgError("dneforkperzparperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+        raise _not_definite("dneforkperzparperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)", t21)
     t22 = c1*gy - s1*gx
     t23 = c2*gz - s2*t22
     t24 = c2*t22 + s2*gz
@@ -1175,18 +1184,18 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t58 = (c2*t6 + s2*t12 - L_1*c2*t7)*t55
     t59 = t4 + t9 + t11 + t5 + t18 - t56*t56
     if not np.all(t59 > 0.0):
-        raise np.linalg.LinAlgError("dneforkperzparperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+        raise _not_definite("dneforkperzparperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)", t59)
     t60 = 1.0/np.sqrt(t59)
     t61 = t60*(t5 + L_2*t14 - t56*t57)
     t62 = t60*(t13 - t56*t58)
     t63 = t5 - (t57*t57 + t61*t61)
     if not np.all(t63 > 0.0):
-        raise np.linalg.LinAlgError("dneforkperzparperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+        raise _not_definite("dneforkperzparperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)", t63)
     t64 = 1.0/np.sqrt(t63)
     t65 = t64*(t57*t58 + t61*t62)
     t66 = t6 - (t65*t65 + t58*t58 + t62*t62)
     if not np.all(t66 > 0.0):
-        raise np.linalg.LinAlgError("dneforkperzparperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+        raise _not_definite("dneforkperzparperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)", t66)
     t67 = 1.0/np.sqrt(t66)
     t68 = (tau1 - (Lcog1*m_1*t22 - (c2*(t52 - s3*t46) - s2*(Lcog2*(t1*t31 - m_2*t38) + c4*t51 - L_2*(c4*t48 + s4*t49) + c3*t46 + L_2*t45) + L_1*(s2*(m_2*t23 + t1*t29 + t50 + c3*t43 - s3*t44) - c2*(t39 - t53 - t54)))))*t55
     t69 = t60*(tau2 - (Lcog2*t39 + s4*t51 - L_2*t53 - (t47 + L_2*t54)) + t56*t68)

@@ -162,6 +162,15 @@ def _gravity(g, count):
     raise ValueError(f"g: expected 3 values or an array of shape ({count}, 3), got shape {values.shape}")
 
 
+def _not_definite(message, pivot):
+    """The error of a _many routine whose pivot is not positive in some states: which ones (rows, from 0)."""
+    if np.ndim(pivot) == 0:  # a pivot of the parameters alone
+        return np.linalg.LinAlgError(f"{message} in every state")
+    bad = np.flatnonzero(~(np.asarray(pivot) > 0.0))
+    shown = ", ".join(str(k) for k in bad[:5]) + (f" and {len(bad) - 5} more" if len(bad) > 5 else "")
+    return np.linalg.LinAlgError(f"{message} in state{'s' if len(bad) > 1 else ''} {shown} (rows, from 0)")
+
+
 def _stack(values, count, shape):
     """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
     out = np.empty((count, len(values)))
@@ -1137,7 +1146,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t18 = t9 + t14
     t19 = Lcog1*Lcog1*m_1 + t18 - s2*s2*(t18 - (t4 + t6 + t11 + t5 + t16)) + L_1*(t17 + t17 + L_1*(m_3 + m_2 + m_4))
     if not np.all(t19 > 0.0):
-        raise np.linalg.LinAlgError("dneforkperzperpperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+        raise _not_definite("dneforkperzperpperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)", t19)
     t20 = c1*gy - s1*gx
     t21 = c2*gz - s2*t20
     t22 = c2*t20 + s2*gz
@@ -1175,18 +1184,18 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t54 = (s2*(t6 + L_2*t7) + L_1*s2*t8)*t51
     t55 = t4 + t6 - t9 + t11 + t5 - t14 + t16 - t52*t52
     if not np.all(t55 > 0.0):
-        raise np.linalg.LinAlgError("dneforkperzperpperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+        raise _not_definite("dneforkperzperpperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)", t55)
     t56 = 1.0/np.sqrt(t55)
     t57 = t56*t52*t53
     t58 = t56*t52*t54
     t59 = t5 - (t53*t53 + t57*t57)
     if not np.all(t59 > 0.0):
-        raise np.linalg.LinAlgError("dneforkperzperpperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+        raise _not_definite("dneforkperzperpperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)", t59)
     t60 = 1.0/np.sqrt(t59)
     t61 = t60*(t53*t54 + t57*t58)
     t62 = t6 - (t61*t61 + t54*t54 + t58*t58)
     if not np.all(t62 > 0.0):
-        raise np.linalg.LinAlgError("dneforkperzperpperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+        raise _not_definite("dneforkperzperpperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)", t62)
     t63 = 1.0/np.sqrt(t62)
     t64 = (tau1 - (Lcog1*m_1*t20 - (c2*(s4*t49 + s3*t44) - s2*(Lcog2*(t1*t29 - m_2*t36) + t50 + L_2*(s4*t46 + c4*t47) + t45 + L_2*(s3*t41 + c3*t42)) + L_1*(s2*(m_2*t21 + t1*t27 + c4*t46 - s4*t47 + c3*t41 - s3*t42) + c2*(t43 - (t37 - t48))))))*t51
     t65 = t56*(tau2 - (Lcog2*t37 - (c4*t49 + L_2*t48) - (c3*t44 + L_2*t43)) - t52*t64)

@@ -162,6 +162,15 @@ def _gravity(g, count):
     raise ValueError(f"g: expected 3 values or an array of shape ({count}, 3), got shape {values.shape}")
 
 
+def _not_definite(message, pivot):
+    """The error of a _many routine whose pivot is not positive in some states: which ones (rows, from 0)."""
+    if np.ndim(pivot) == 0:  # a pivot of the parameters alone
+        return np.linalg.LinAlgError(f"{message} in every state")
+    bad = np.flatnonzero(~(np.asarray(pivot) > 0.0))
+    shown = ", ".join(str(k) for k in bad[:5]) + (f" and {len(bad) - 5} more" if len(bad) > 5 else "")
+    return np.linalg.LinAlgError(f"{message} in state{'s' if len(bad) > 1 else ''} {shown} (rows, from 0)")
+
+
 def _stack(values, count, shape):
     """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
     out = np.empty((count, len(values)))
@@ -1180,7 +1189,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t21 = c2*s2
     t22 = Lcog1*Lcog1*m_1 + t20 - (s2*s2*(t20 - (t4 + t6 - t9 + t11 + t5 + t18)) - t12*(t21 + t21)) - L_1*(t19 + t19 - L_1*(m_3 + m_2 + m_4))
     if not np.all(t22 > 0.0):
-        raise np.linalg.LinAlgError("dneforkperzperpperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+        raise _not_definite("dneforkperzperpperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)", t22)
     t23 = c1*gy - s1*gx
     t24 = c2*gz - s2*t23
     t25 = c2*t23 + s2*gz
@@ -1219,18 +1228,18 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t58 = (c2*t6 + s2*t12 - L_1*c2*t7)*t55
     t59 = t4 + t9 + t11 + t5 - t16 + t18 - t56*t56
     if not np.all(t59 > 0.0):
-        raise np.linalg.LinAlgError("dneforkperzperpperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+        raise _not_definite("dneforkperzperpperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)", t59)
     t60 = 1.0/np.sqrt(t59)
     t61 = t60*t56*t57
     t62 = t60*(t13 - t56*t58)
     t63 = t5 - (t57*t57 + t61*t61)
     if not np.all(t63 > 0.0):
-        raise np.linalg.LinAlgError("dneforkperzperpperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+        raise _not_definite("dneforkperzperpperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)", t63)
     t64 = 1.0/np.sqrt(t63)
     t65 = t64*(t57*t58 - t61*t62)
     t66 = t6 - (t65*t65 + t58*t58 + t62*t62)
     if not np.all(t66 > 0.0):
-        raise np.linalg.LinAlgError("dneforkperzperpperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+        raise _not_definite("dneforkperzperpperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)", t66)
     t67 = 1.0/np.sqrt(t66)
     t68 = (tau1 - (Lcog1*m_1*t23 - (c2*(t53 + s3*t47) - s2*(Lcog2*(t1*t32 - m_2*t39) + c4*t52 - L_2*(c4*t49 + s4*t50) + t48 + L_2*(s3*t44 + c3*t45)) + L_1*(s2*(m_2*t24 + t1*t30 + t51 + c3*t44 - s3*t45) + c2*(t46 - (t40 - t54))))))*t55
     t69 = t60*(tau2 - (Lcog2*t40 + s4*t52 - L_2*t54 - (c3*t47 + L_2*t46)) + t56*t68)

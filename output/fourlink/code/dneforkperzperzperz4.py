@@ -162,6 +162,15 @@ def _gravity(g, count):
     raise ValueError(f"g: expected 3 values or an array of shape ({count}, 3), got shape {values.shape}")
 
 
+def _not_definite(message, pivot):
+    """The error of a _many routine whose pivot is not positive in some states: which ones (rows, from 0)."""
+    if np.ndim(pivot) == 0:  # a pivot of the parameters alone
+        return np.linalg.LinAlgError(f"{message} in every state")
+    bad = np.flatnonzero(~(np.asarray(pivot) > 0.0))
+    shown = ", ".join(str(k) for k in bad[:5]) + (f" and {len(bad) - 5} more" if len(bad) > 5 else "")
+    return np.linalg.LinAlgError(f"{message} in state{'s' if len(bad) > 1 else ''} {shown} (rows, from 0)")
+
+
 def _stack(values, count, shape):
     """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
     out = np.empty((count, len(values)))
@@ -1193,7 +1202,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t23 = c2*s2
     t24 = Lcog1*Lcog1*m_1 + t22 - (s2*s2*(t22 - (t4 + t6 - t9 + t11 + t5 - t16 + t18)) - (t12 + t19)*(t23 + t23)) - L_1*(t21 + t21 - L_1*(m_3 + m_2 + m_4))
     if not np.all(t24 > 0.0):
-        raise np.linalg.LinAlgError("dneforkperzperzperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+        raise _not_definite("dneforkperzperzperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)", t24)
     t25 = c1*gy - s1*gx
     t26 = c2*gz - s2*t25
     t27 = c2*t25 + s2*gz
@@ -1233,18 +1242,18 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t61 = (c2*t6 + s2*t12 - L_1*c2*t7)*t58
     t62 = t4 + t9 + t11 + t16 + t18 - t59*t59
     if not np.all(t62 > 0.0):
-        raise np.linalg.LinAlgError("dneforkperzperzperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+        raise _not_definite("dneforkperzperzperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)", t62)
     t63 = 1.0/np.sqrt(t62)
     t64 = t63*(t20 - t59*t60)
     t65 = t63*(t13 - t59*t61)
     t66 = t5 - (t60*t60 + t64*t64)
     if not np.all(t66 > 0.0):
-        raise np.linalg.LinAlgError("dneforkperzperzperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+        raise _not_definite("dneforkperzperzperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)", t66)
     t67 = 1.0/np.sqrt(t66)
     t68 = t67*(t60*t61 + t64*t65)
     t69 = t6 - (t68*t68 + t61*t61 + t65*t65)
     if not np.all(t69 > 0.0):
-        raise np.linalg.LinAlgError("dneforkperzperzperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+        raise _not_definite("dneforkperzperzperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)", t69)
     t70 = 1.0/np.sqrt(t69)
     t71 = (tau1 - (Lcog1*m_1*t25 - (c2*(t50 + t55) - s2*(Lcog2*(t1*t34 - m_2*t41) + c4*t54 - L_2*(c4*t51 + s4*t52) + c3*t49 - L_2*(c3*t46 + s3*t47)) + L_1*(s2*(t48 + m_2*t26 + t1*t32 + t53) - c2*(t42 - t56 - t57)))))*t58
     t72 = t63*(tau2 - (Lcog2*t42 + s4*t54 - L_2*t56 + s3*t49 - L_2*t57) + t59*t71)

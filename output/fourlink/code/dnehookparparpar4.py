@@ -162,6 +162,15 @@ def _gravity(g, count):
     raise ValueError(f"g: expected 3 values or an array of shape ({count}, 3), got shape {values.shape}")
 
 
+def _not_definite(message, pivot):
+    """The error of a _many routine whose pivot is not positive in some states: which ones (rows, from 0)."""
+    if np.ndim(pivot) == 0:  # a pivot of the parameters alone
+        return np.linalg.LinAlgError(f"{message} in every state")
+    bad = np.flatnonzero(~(np.asarray(pivot) > 0.0))
+    shown = ", ".join(str(k) for k in bad[:5]) + (f" and {len(bad) - 5} more" if len(bad) > 5 else "")
+    return np.linalg.LinAlgError(f"{message} in state{'s' if len(bad) > 1 else ''} {shown} (rows, from 0)")
+
+
 def _stack(values, count, shape):
     """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
     out = np.empty((count, len(values)))
@@ -844,7 +853,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t11 = c2*(t1 + t7 + t8) - t10
     t12 = Lcog1*Lcog1*m_1 + t5 + L_1*(t6 + t6 + L_1*m_4) + t9 + L_1*(t11 + t11 + L_1*(m_2 + m_3))
     if not np.all(t12 > 0.0):
-        raise np.linalg.LinAlgError("dnehookparparpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+        raise _not_definite("dnehookparparpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)", t12)
     t13 = t4 + L_2*t7
     t14 = c1*gy - s1*gx
     t15 = qd1 + qd2
@@ -869,18 +878,18 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t34 = (t5 + L_1*t6)*t31
     t35 = t9 - t32*t32
     if not np.all(t35 > 0.0):
-        raise np.linalg.LinAlgError("dnehookparparpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+        raise _not_definite("dnehookparparpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)", t35)
     t36 = 1.0/np.sqrt(t35)
     t37 = t36*(t13 - t32*t33)
     t38 = t36*t32*t34
     t39 = t4 - (t33*t33 + t37*t37)
     if not np.all(t39 > 0.0):
-        raise np.linalg.LinAlgError("dnehookparparpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+        raise _not_definite("dnehookparparpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)", t39)
     t40 = 1.0/np.sqrt(t39)
     t41 = t40*(t33*t34 - t37*t38)
     t42 = t5 - (t41*t41 + t34*t34 + t38*t38)
     if not np.all(t42 > 0.0):
-        raise np.linalg.LinAlgError("dnehookparparpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+        raise _not_definite("dnehookparparpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)", t42)
     t43 = 1.0/np.sqrt(t42)
     t44 = (tau1 - (Lcog1*m_1*t14 + t28 - L_1*(s4*(t3*t18*t18 - m_4*(s4*t14 + c4*t19)) - c4*t27) + t30 - L_1*(s2*(t1*t16 - m_2*t20 + c3*t25 + s3*t24) - c2*(t22 - t29))))*t31
     t45 = t36*(tau2 - t30 - t32*t44)

@@ -287,7 +287,6 @@ int dnehookparparperp4_forward_dynamics(const double q[4], const double qd[4], c
     const double t3 = Lcog4*m_4;
     const double t4 = Lcog3*t2;
     const double t5 = Lcog4*t3;
-    if (!(t5 > 0.0)) return 4;
     const double t6 = c4*t3;
     const double t7 = c3*t2;
     const double t8 = L_2*m_3;
@@ -323,6 +322,7 @@ int dnehookparparperp4_forward_dynamics(const double q[4], const double qd[4], c
     const double t36 = t35*(t13 - t32*t33);
     const double t37 = t4 - (t33*t33 + t36*t36);
     if (!(t37 > 0.0)) return 3;
+    if (!(t5 > 0.0)) return 4;
     const double t38 = 1.0/sqrt(t37);
     const double t39 = 1.0/sqrt(t5);
     const double t40 = (tau[0] - (Lcog1*m_1*t14 + c4*Lcog4*t28 + L_1*t28 + t30 - L_1*(s2*(t1*t16 - m_2*t21 + c3*t26 + s3*t25) - c2*(t23 - t29))))*t31;

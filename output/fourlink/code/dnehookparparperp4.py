@@ -162,6 +162,15 @@ def _gravity(g, count):
     raise ValueError(f"g: expected 3 values or an array of shape ({count}, 3), got shape {values.shape}")
 
 
+def _not_definite(message, pivot):
+    """The error of a _many routine whose pivot is not positive in some states: which ones (rows, from 0)."""
+    if np.ndim(pivot) == 0:  # a pivot of the parameters alone
+        return np.linalg.LinAlgError(f"{message} in every state")
+    bad = np.flatnonzero(~(np.asarray(pivot) > 0.0))
+    shown = ", ".join(str(k) for k in bad[:5]) + (f" and {len(bad) - 5} more" if len(bad) > 5 else "")
+    return np.linalg.LinAlgError(f"{message} in state{'s' if len(bad) > 1 else ''} {shown} (rows, from 0)")
+
+
 def _stack(values, count, shape):
     """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
     out = np.empty((count, len(values)))
@@ -326,8 +335,6 @@ def forward_dynamics(q, qd, tau, p, g):
     t3 = Lcog4*m_4
     t4 = Lcog3*t2
     t5 = Lcog4*t3
-    if not t5 > 0.0:
-        raise np.linalg.LinAlgError("dnehookparparperp4.forward_dynamics: the mass matrix is not positive definite (pivot 4)")
     t6 = c4*t3
     t7 = c3*t2
     t8 = L_2*m_3
@@ -366,6 +373,8 @@ def forward_dynamics(q, qd, tau, p, g):
     t37 = t4 - (t33*t33 + t36*t36)
     if not t37 > 0.0:
         raise np.linalg.LinAlgError("dnehookparparperp4.forward_dynamics: the mass matrix is not positive definite (pivot 3)")
+    if not t5 > 0.0:
+        raise np.linalg.LinAlgError("dnehookparparperp4.forward_dynamics: the mass matrix is not positive definite (pivot 4)")
     t38 = 1.0/sqrt(t37)
     t39 = 1.0/sqrt(t5)
     t40 = (tau1 - (Lcog1*m_1*t14 + c4*Lcog4*t28 + L_1*t28 + t30 - L_1*(s2*(t1*t16 - m_2*t21 + c3*t26 + s3*t25) - c2*(t23 - t29))))*t31
@@ -842,8 +851,6 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t3 = Lcog4*m_4
     t4 = Lcog3*t2
     t5 = Lcog4*t3
-    if not np.all(t5 > 0.0):
-        raise np.linalg.LinAlgError("dnehookparparperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
     t6 = c4*t3
     t7 = c3*t2
     t8 = L_2*m_3
@@ -852,7 +859,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t11 = c2*(t1 + t7 + t8) - t10
     t12 = Lcog1*Lcog1*m_1 + t5 - t5*s4*s4 + L_1*(t6 + t6 + L_1*m_4) + t9 + L_1*(t11 + t11 + L_1*(m_2 + m_3))
     if not np.all(t12 > 0.0):
-        raise np.linalg.LinAlgError("dnehookparparperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+        raise _not_definite("dnehookparparperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)", t12)
     t13 = t4 + L_2*t7
     t14 = c1*gy - s1*gx
     t15 = qd1 + qd2
@@ -876,12 +883,14 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t33 = (t13 - L_1*(t10 - c2*t7))*t31
     t34 = t9 - t32*t32
     if not np.all(t34 > 0.0):
-        raise np.linalg.LinAlgError("dnehookparparperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+        raise _not_definite("dnehookparparperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)", t34)
     t35 = 1.0/np.sqrt(t34)
     t36 = t35*(t13 - t32*t33)
     t37 = t4 - (t33*t33 + t36*t36)
     if not np.all(t37 > 0.0):
-        raise np.linalg.LinAlgError("dnehookparparperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+        raise _not_definite("dnehookparparperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)", t37)
+    if not np.all(t5 > 0.0):
+        raise _not_definite("dnehookparparperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)", t5)
     t38 = 1.0/np.sqrt(t37)
     t39 = 1.0/np.sqrt(t5)
     t40 = (tau1 - (Lcog1*m_1*t14 + c4*Lcog4*t28 + L_1*t28 + t30 - L_1*(s2*(t1*t16 - m_2*t21 + c3*t26 + s3*t25) - c2*(t23 - t29))))*t31

@@ -162,6 +162,15 @@ def _gravity(g, count):
     raise ValueError(f"g: expected 3 values or an array of shape ({count}, 3), got shape {values.shape}")
 
 
+def _not_definite(message, pivot):
+    """The error of a _many routine whose pivot is not positive in some states: which ones (rows, from 0)."""
+    if np.ndim(pivot) == 0:  # a pivot of the parameters alone
+        return np.linalg.LinAlgError(f"{message} in every state")
+    bad = np.flatnonzero(~(np.asarray(pivot) > 0.0))
+    shown = ", ".join(str(k) for k in bad[:5]) + (f" and {len(bad) - 5} more" if len(bad) > 5 else "")
+    return np.linalg.LinAlgError(f"{message} in state{'s' if len(bad) > 1 else ''} {shown} (rows, from 0)")
+
+
 def _stack(values, count, shape):
     """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
     out = np.empty((count, len(values)))
@@ -857,7 +866,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t10 = c2*(t1 + t6 + t7) - t9
     t11 = Lcog1*Lcog1*m_1 + t5*s4*s4 + L_1*L_1*m_4 + t8 + L_1*(t10 + t10 + L_1*(m_2 + m_3))
     if not np.all(t11 > 0.0):
-        raise np.linalg.LinAlgError("dnehookparparperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+        raise _not_definite("dnehookparparperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)", t11)
     t12 = t4 + L_2*t6
     t13 = c1*gy - s1*gx
     t14 = qd1 + qd2
@@ -883,18 +892,18 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t34 = L_1*c4*t3*t31
     t35 = t8 - t32*t32
     if not np.all(t35 > 0.0):
-        raise np.linalg.LinAlgError("dnehookparparperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+        raise _not_definite("dnehookparparperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)", t35)
     t36 = 1.0/np.sqrt(t35)
     t37 = t36*(t12 - t32*t33)
     t38 = t36*t32*t34
     t39 = t4 - (t33*t33 + t37*t37)
     if not np.all(t39 > 0.0):
-        raise np.linalg.LinAlgError("dnehookparparperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+        raise _not_definite("dnehookparparperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)", t39)
     t40 = 1.0/np.sqrt(t39)
     t41 = t40*(t33*t34 - t37*t38)
     t42 = t5 - (t41*t41 + t34*t34 + t38*t38)
     if not np.all(t42 > 0.0):
-        raise np.linalg.LinAlgError("dnehookparparperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+        raise _not_definite("dnehookparparperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)", t42)
     t43 = 1.0/np.sqrt(t42)
     t44 = (tau1 - (Lcog1*m_1*t13 + s4*Lcog4*(t3*(t19 + t19) - m_4*t20) - L_1*(s4*(m_4*(c4*gz - s4*t13) + t3*(t18*t18 + qd4*qd4)) - c4*t28) + t30 - L_1*(s2*(t1*t15 - m_2*t21 + c3*t26 + s3*t25) - c2*(t23 - t29))))*t31
     t45 = t36*(tau2 - t30 - t32*t44)

@@ -162,6 +162,15 @@ def _gravity(g, count):
     raise ValueError(f"g: expected 3 values or an array of shape ({count}, 3), got shape {values.shape}")
 
 
+def _not_definite(message, pivot):
+    """The error of a _many routine whose pivot is not positive in some states: which ones (rows, from 0)."""
+    if np.ndim(pivot) == 0:  # a pivot of the parameters alone
+        return np.linalg.LinAlgError(f"{message} in every state")
+    bad = np.flatnonzero(~(np.asarray(pivot) > 0.0))
+    shown = ", ".join(str(k) for k in bad[:5]) + (f" and {len(bad) - 5} more" if len(bad) > 5 else "")
+    return np.linalg.LinAlgError(f"{message} in state{'s' if len(bad) > 1 else ''} {shown} (rows, from 0)")
+
+
 def _stack(values, count, shape):
     """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
     out = np.empty((count, len(values)))
@@ -840,7 +849,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t10 = c2*(t1 + t7 + t8)
     t11 = Lcog1*Lcog1*m_1 + t5 + L_1*(t6 + t6 + L_1*m_4) + t9 + L_1*(t10 + t10 + L_1*(m_2 + m_3))
     if not np.all(t11 > 0.0):
-        raise np.linalg.LinAlgError("dnehookparperppar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+        raise _not_definite("dnehookparperppar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)", t11)
     t12 = c1*gy - s1*gx
     t13 = qd1 + qd2
     t14 = t13*t13
@@ -864,18 +873,18 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t32 = (t5 + L_1*t6)*t29
     t33 = t9 - t30*t30
     if not np.all(t33 > 0.0):
-        raise np.linalg.LinAlgError("dnehookparperppar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+        raise _not_definite("dnehookparperppar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)", t33)
     t34 = 1.0/np.sqrt(t33)
     t35 = t34*t30*t31
     t36 = t34*t30*t32
     t37 = t4 - (t31*t31 + t35*t35)
     if not np.all(t37 > 0.0):
-        raise np.linalg.LinAlgError("dnehookparperppar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+        raise _not_definite("dnehookparperppar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)", t37)
     t38 = 1.0/np.sqrt(t37)
     t39 = t38*(t31*t32 + t35*t36)
     t40 = t5 - (t39*t39 + t32*t32 + t36*t36)
     if not np.all(t40 > 0.0):
-        raise np.linalg.LinAlgError("dnehookparperppar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+        raise _not_definite("dnehookparperppar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)", t40)
     t41 = 1.0/np.sqrt(t40)
     t42 = (tau1 - (Lcog1*m_1*t12 + t27 - L_1*(s4*(t3*t18*t18 - m_4*(s4*t12 + c4*t19)) - c4*t26) + t28 - L_1*(s2*(t1*t14 - m_2*t20 + c3*(t2*(t16*t16 + qd3*qd3) - m_3*(s3*gz - c3*t23)) + s3*t24) - c2*(t22 - t25))))*t29
     t43 = t34*(tau2 - t28 - t30*t42)

@@ -283,7 +283,6 @@ int dnehookparperpperp4_forward_dynamics(const double q[4], const double qd[4], 
     const double t3 = Lcog4*m_4;
     const double t4 = Lcog3*t2;
     const double t5 = Lcog4*t3;
-    if (!(t5 > 0.0)) return 4;
     const double t6 = c4*t3;
     const double t7 = c3*t2;
     const double t8 = L_2*m_3;
@@ -317,6 +316,7 @@ int dnehookparperpperp4_forward_dynamics(const double q[4], const double qd[4], 
     const double t34 = t33*t30*t31;
     const double t35 = t4 - (t31*t31 + t34*t34);
     if (!(t35 > 0.0)) return 3;
+    if (!(t5 > 0.0)) return 4;
     const double t36 = 1.0/sqrt(t35);
     const double t37 = 1.0/sqrt(t5);
     const double t38 = (tau[0] - (Lcog1*m_1*t12 + c4*Lcog4*t27 + L_1*t27 + t28 - L_1*(s2*(t1*t14 - m_2*t21 + c3*(t2*(t16*t16 + qd[2]*qd[2]) - m_3*(s3*g[2] - c3*t24)) + s3*t25) - c2*(t23 - t26))))*t29;

@@ -162,6 +162,15 @@ def _gravity(g, count):
     raise ValueError(f"g: expected 3 values or an array of shape ({count}, 3), got shape {values.shape}")
 
 
+def _not_definite(message, pivot):
+    """The error of a _many routine whose pivot is not positive in some states: which ones (rows, from 0)."""
+    if np.ndim(pivot) == 0:  # a pivot of the parameters alone
+        return np.linalg.LinAlgError(f"{message} in every state")
+    bad = np.flatnonzero(~(np.asarray(pivot) > 0.0))
+    shown = ", ".join(str(k) for k in bad[:5]) + (f" and {len(bad) - 5} more" if len(bad) > 5 else "")
+    return np.linalg.LinAlgError(f"{message} in state{'s' if len(bad) > 1 else ''} {shown} (rows, from 0)")
+
+
 def _stack(values, count, shape):
     """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
     out = np.empty((count, len(values)))
@@ -322,8 +331,6 @@ def forward_dynamics(q, qd, tau, p, g):
     t3 = Lcog4*m_4
     t4 = Lcog3*t2
     t5 = Lcog4*t3
-    if not t5 > 0.0:
-        raise np.linalg.LinAlgError("dnehookparperpperp4.forward_dynamics: the mass matrix is not positive definite (pivot 4)")
     t6 = c4*t3
     t7 = c3*t2
     t8 = L_2*m_3
@@ -360,6 +367,8 @@ def forward_dynamics(q, qd, tau, p, g):
     t35 = t4 - (t31*t31 + t34*t34)
     if not t35 > 0.0:
         raise np.linalg.LinAlgError("dnehookparperpperp4.forward_dynamics: the mass matrix is not positive definite (pivot 3)")
+    if not t5 > 0.0:
+        raise np.linalg.LinAlgError("dnehookparperpperp4.forward_dynamics: the mass matrix is not positive definite (pivot 4)")
     t36 = 1.0/sqrt(t35)
     t37 = 1.0/sqrt(t5)
     t38 = (tau1 - (Lcog1*m_1*t12 + c4*Lcog4*t27 + L_1*t27 + t28 - L_1*(s2*(t1*t14 - m_2*t21 + c3*(t2*(t16*t16 + qd3*qd3) - m_3*(s3*gz - c3*t24)) + s3*t25) - c2*(t23 - t26))))*t29
@@ -842,8 +851,6 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t3 = Lcog4*m_4
     t4 = Lcog3*t2
     t5 = Lcog4*t3
-    if not np.all(t5 > 0.0):
-        raise np.linalg.LinAlgError("dnehookparperpperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
     t6 = c4*t3
     t7 = c3*t2
     t8 = L_2*m_3
@@ -851,7 +858,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t10 = c2*(t1 + t7 + t8)
     t11 = Lcog1*Lcog1*m_1 + t5 - t5*s4*s4 + L_1*(t6 + t6 + L_1*m_4) + t9 + L_1*(t10 + t10 + L_1*(m_2 + m_3))
     if not np.all(t11 > 0.0):
-        raise np.linalg.LinAlgError("dnehookparperpperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+        raise _not_definite("dnehookparperpperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)", t11)
     t12 = c1*gy - s1*gx
     t13 = qd1 + qd2
     t14 = t13*t13
@@ -874,12 +881,14 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t31 = L_1*s2*s3*t2*t29
     t32 = t9 - t30*t30
     if not np.all(t32 > 0.0):
-        raise np.linalg.LinAlgError("dnehookparperpperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+        raise _not_definite("dnehookparperpperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)", t32)
     t33 = 1.0/np.sqrt(t32)
     t34 = t33*t30*t31
     t35 = t4 - (t31*t31 + t34*t34)
     if not np.all(t35 > 0.0):
-        raise np.linalg.LinAlgError("dnehookparperpperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+        raise _not_definite("dnehookparperpperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)", t35)
+    if not np.all(t5 > 0.0):
+        raise _not_definite("dnehookparperpperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)", t5)
     t36 = 1.0/np.sqrt(t35)
     t37 = 1.0/np.sqrt(t5)
     t38 = (tau1 - (Lcog1*m_1*t12 + c4*Lcog4*t27 + L_1*t27 + t28 - L_1*(s2*(t1*t14 - m_2*t21 + c3*(t2*(t16*t16 + qd3*qd3) - m_3*(s3*gz - c3*t24)) + s3*t25) - c2*(t23 - t26))))*t29

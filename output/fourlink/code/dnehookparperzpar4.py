@@ -162,6 +162,15 @@ def _gravity(g, count):
     raise ValueError(f"g: expected 3 values or an array of shape ({count}, 3), got shape {values.shape}")
 
 
+def _not_definite(message, pivot):
+    """The error of a _many routine whose pivot is not positive in some states: which ones (rows, from 0)."""
+    if np.ndim(pivot) == 0:  # a pivot of the parameters alone
+        return np.linalg.LinAlgError(f"{message} in every state")
+    bad = np.flatnonzero(~(np.asarray(pivot) > 0.0))
+    shown = ", ".join(str(k) for k in bad[:5]) + (f" and {len(bad) - 5} more" if len(bad) > 5 else "")
+    return np.linalg.LinAlgError(f"{message} in state{'s' if len(bad) > 1 else ''} {shown} (rows, from 0)")
+
+
 def _stack(values, count, shape):
     """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
     out = np.empty((count, len(values)))
@@ -859,7 +868,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t11 = c2*(t1 + t8) - s2*s3*t2
     t12 = Lcog1*Lcog1*m_1 + t5 + L_1*(t6 + t6 + L_1*m_4) + t10 + L_1*(t11 + t11 + L_1*(m_2 + m_3))
     if not np.all(t12 > 0.0):
-        raise np.linalg.LinAlgError("dnehookparperzpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+        raise _not_definite("dnehookparperzpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)", t12)
     t13 = c1*gy - s1*gx
     t14 = qd1 + qd2
     t15 = t14*t14
@@ -883,18 +892,18 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t33 = (t5 + L_1*t6)*t30
     t34 = t10 - t31*t31
     if not np.all(t34 > 0.0):
-        raise np.linalg.LinAlgError("dnehookparperzpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+        raise _not_definite("dnehookparperzpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)", t34)
     t35 = 1.0/np.sqrt(t34)
     t36 = t35*(t9 - t31*t32)
     t37 = t35*t31*t33
     t38 = t4 - (t32*t32 + t36*t36)
     if not np.all(t38 > 0.0):
-        raise np.linalg.LinAlgError("dnehookparperzpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+        raise _not_definite("dnehookparperzpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)", t38)
     t39 = 1.0/np.sqrt(t38)
     t40 = t39*(t32*t33 - t36*t37)
     t41 = t5 - (t40*t40 + t33*t33 + t37*t37)
     if not np.all(t41 > 0.0):
-        raise np.linalg.LinAlgError("dnehookparperzpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+        raise _not_definite("dnehookparperzpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)", t41)
     t42 = 1.0/np.sqrt(t41)
     t43 = (tau1 - (Lcog1*m_1*t13 + t27 - L_1*(s4*(t3*t19*t19 - m_4*(s4*t13 + c4*t20)) - c4*t26) + t29 - L_1*(s2*(t1*t15 - m_2*t21 + t25) - c2*(t23 - t28))))*t30
     t44 = t35*(tau2 - t29 - t31*t43)

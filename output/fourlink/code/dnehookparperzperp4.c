@@ -286,7 +286,6 @@ int dnehookparperzperp4_forward_dynamics(const double q[4], const double qd[4], 
     const double t3 = Lcog4*m_4;
     const double t4 = Lcog3*t2;
     const double t5 = Lcog4*t3;
-    if (!(t5 > 0.0)) return 4;
     const double t6 = c4*t3;
     const double t7 = c3*t2;
     const double t8 = L_2*m_3;
@@ -321,6 +320,7 @@ int dnehookparperzperp4_forward_dynamics(const double q[4], const double qd[4], 
     const double t35 = t34*(t9 - t31*t32);
     const double t36 = t4 - (t32*t32 + t35*t35);
     if (!(t36 > 0.0)) return 3;
+    if (!(t5 > 0.0)) return 4;
     const double t37 = 1.0/sqrt(t36);
     const double t38 = 1.0/sqrt(t5);
     const double t39 = (tau[0] - (Lcog1*m_1*t13 + c4*Lcog4*t27 + L_1*t27 + t29 - L_1*(s2*(t1*t15 - m_2*t22 + t26) - c2*(t24 - t28))))*t30;

@@ -162,6 +162,15 @@ def _gravity(g, count):
     raise ValueError(f"g: expected 3 values or an array of shape ({count}, 3), got shape {values.shape}")
 
 
+def _not_definite(message, pivot):
+    """The error of a _many routine whose pivot is not positive in some states: which ones (rows, from 0)."""
+    if np.ndim(pivot) == 0:  # a pivot of the parameters alone
+        return np.linalg.LinAlgError(f"{message} in every state")
+    bad = np.flatnonzero(~(np.asarray(pivot) > 0.0))
+    shown = ", ".join(str(k) for k in bad[:5]) + (f" and {len(bad) - 5} more" if len(bad) > 5 else "")
+    return np.linalg.LinAlgError(f"{message} in state{'s' if len(bad) > 1 else ''} {shown} (rows, from 0)")
+
+
 def _stack(values, count, shape):
     """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
     out = np.empty((count, len(values)))
@@ -325,8 +334,6 @@ def forward_dynamics(q, qd, tau, p, g):
     t3 = Lcog4*m_4
     t4 = Lcog3*t2
     t5 = Lcog4*t3
-    if not t5 > 0.0:
-        raise np.linalg.LinAlgError("dnehookparperzperp4.forward_dynamics: the mass matrix is not positive definite (pivot 4)")
     t6 = c4*t3
     t7 = c3*t2
     t8 = L_2*m_3
@@ -364,6 +371,8 @@ def forward_dynamics(q, qd, tau, p, g):
     t36 = t4 - (t32*t32 + t35*t35)
     if not t36 > 0.0:
         raise np.linalg.LinAlgError("dnehookparperzperp4.forward_dynamics: the mass matrix is not positive definite (pivot 3)")
+    if not t5 > 0.0:
+        raise np.linalg.LinAlgError("dnehookparperzperp4.forward_dynamics: the mass matrix is not positive definite (pivot 4)")
     t37 = 1.0/sqrt(t36)
     t38 = 1.0/sqrt(t5)
     t39 = (tau1 - (Lcog1*m_1*t13 + c4*Lcog4*t27 + L_1*t27 + t29 - L_1*(s2*(t1*t15 - m_2*t22 + t26) - c2*(t24 - t28))))*t30
@@ -851,8 +860,6 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t3 = Lcog4*m_4
     t4 = Lcog3*t2
     t5 = Lcog4*t3
-    if not np.all(t5 > 0.0):
-        raise np.linalg.LinAlgError("dnehookparperzperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
     t6 = c4*t3
     t7 = c3*t2
     t8 = L_2*m_3
@@ -861,7 +868,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t11 = c2*(t1 + t8) - s2*s3*t2
     t12 = Lcog1*Lcog1*m_1 + t5 - t5*s4*s4 + L_1*(t6 + t6 + L_1*m_4) + t10 + L_1*(t11 + t11 + L_1*(m_2 + m_3))
     if not np.all(t12 > 0.0):
-        raise np.linalg.LinAlgError("dnehookparperzperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+        raise _not_definite("dnehookparperzperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)", t12)
     t13 = c1*gy - s1*gx
     t14 = qd1 + qd2
     t15 = t14*t14
@@ -884,12 +891,14 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t32 = (t9 + L_1*c2*t7)*t30
     t33 = t10 - t31*t31
     if not np.all(t33 > 0.0):
-        raise np.linalg.LinAlgError("dnehookparperzperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+        raise _not_definite("dnehookparperzperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)", t33)
     t34 = 1.0/np.sqrt(t33)
     t35 = t34*(t9 - t31*t32)
     t36 = t4 - (t32*t32 + t35*t35)
     if not np.all(t36 > 0.0):
-        raise np.linalg.LinAlgError("dnehookparperzperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+        raise _not_definite("dnehookparperzperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)", t36)
+    if not np.all(t5 > 0.0):
+        raise _not_definite("dnehookparperzperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)", t5)
     t37 = 1.0/np.sqrt(t36)
     t38 = 1.0/np.sqrt(t5)
     t39 = (tau1 - (Lcog1*m_1*t13 + c4*Lcog4*t27 + L_1*t27 + t29 - L_1*(s2*(t1*t15 - m_2*t22 + t26) - c2*(t24 - t28))))*t30

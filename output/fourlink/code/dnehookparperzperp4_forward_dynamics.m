@@ -82,14 +82,6 @@ function [qdd, status] = dnehookparperzperp4_forward_dynamics(q, qd, tau, p, g)
   t3 = Lcog4*m_4;
   t4 = Lcog3*t2;
   t5 = Lcog4*t3;
-  if ~(t5 > 0)
-    status = 4;
-    qdd = nan(4, 1);
-    if nargout < 2
-      error('dnehookparperzperp4_forward_dynamics:notPositiveDefinite', 'dnehookparperzperp4_forward_dynamics: the mass matrix is not positive definite (pivot 4)');
-    end
-    return;
-  end
   t6 = c4*t3;
   t7 = c3*t2;
   t8 = L_2*m_3;
@@ -142,6 +134,14 @@ function [qdd, status] = dnehookparperzperp4_forward_dynamics(q, qd, tau, p, g)
     qdd = nan(4, 1);
     if nargout < 2
       error('dnehookparperzperp4_forward_dynamics:notPositiveDefinite', 'dnehookparperzperp4_forward_dynamics: the mass matrix is not positive definite (pivot 3)');
+    end
+    return;
+  end
+  if ~(t5 > 0)
+    status = 4;
+    qdd = nan(4, 1);
+    if nargout < 2
+      error('dnehookparperzperp4_forward_dynamics:notPositiveDefinite', 'dnehookparperzperp4_forward_dynamics: the mass matrix is not positive definite (pivot 4)');
     end
     return;
   end

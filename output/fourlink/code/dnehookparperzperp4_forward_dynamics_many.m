@@ -88,14 +88,6 @@ function [qdd, status] = dnehookparperzperp4_forward_dynamics_many(q, qd, tau, p
   t3 = Lcog4.*m_4;
   t4 = Lcog3.*t2;
   t5 = Lcog4.*t3;
-  if ~(t5 > 0)
-    status(:) = 4;
-    qdd = nan(S, 4);
-    if nargout < 2
-      error('dnehookparperzperp4_forward_dynamics_many:notPositiveDefinite', 'dnehookparperzperp4_forward_dynamics_many: the mass matrix is not positive definite (pivot 4)');
-    end
-    return;
-  end
   t6 = c4.*t3;
   t7 = c3.*t2;
   t8 = L_2.*m_3;
@@ -141,6 +133,14 @@ function [qdd, status] = dnehookparperzperp4_forward_dynamics_many(q, qd, tau, p
   if any(bad)
     status(status == 0 & bad) = 3;
     t36(bad) = NaN;
+  end
+  if ~(t5 > 0)
+    status(status == 0) = 4;
+    qdd = nan(S, 4);
+    if nargout < 2
+      error('dnehookparperzperp4_forward_dynamics_many:notPositiveDefinite', 'dnehookparperzperp4_forward_dynamics_many: the mass matrix is not positive definite (pivot %d at state 1)', status(1));
+    end
+    return;
   end
   t37 = 1.0./sqrt(t36);
   t38 = 1.0./sqrt(t5);

@@ -162,6 +162,15 @@ def _gravity(g, count):
     raise ValueError(f"g: expected 3 values or an array of shape ({count}, 3), got shape {values.shape}")
 
 
+def _not_definite(message, pivot):
+    """The error of a _many routine whose pivot is not positive in some states: which ones (rows, from 0)."""
+    if np.ndim(pivot) == 0:  # a pivot of the parameters alone
+        return np.linalg.LinAlgError(f"{message} in every state")
+    bad = np.flatnonzero(~(np.asarray(pivot) > 0.0))
+    shown = ", ".join(str(k) for k in bad[:5]) + (f" and {len(bad) - 5} more" if len(bad) > 5 else "")
+    return np.linalg.LinAlgError(f"{message} in state{'s' if len(bad) > 1 else ''} {shown} (rows, from 0)")
+
+
 def _stack(values, count, shape):
     """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
     out = np.empty((count, len(values)))
@@ -868,7 +877,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t10 = c2*(t1 + t7) - s2*s3*t2
     t11 = Lcog1*Lcog1*m_1 + t5*s4*s4 + L_1*L_1*m_4 + t9 + L_1*(t10 + t10 + L_1*(m_2 + m_3))
     if not np.all(t11 > 0.0):
-        raise np.linalg.LinAlgError("dnehookparperzperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+        raise _not_definite("dnehookparperzperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)", t11)
     t12 = c1*gy - s1*gx
     t13 = qd1 + qd2
     t14 = t13*t13
@@ -893,18 +902,18 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t33 = L_1*c4*t3*t30
     t34 = t9 - t31*t31
     if not np.all(t34 > 0.0):
-        raise np.linalg.LinAlgError("dnehookparperzperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+        raise _not_definite("dnehookparperzperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)", t34)
     t35 = 1.0/np.sqrt(t34)
     t36 = t35*(t8 - t31*t32)
     t37 = t35*t31*t33
     t38 = t4 - (t32*t32 + t36*t36)
     if not np.all(t38 > 0.0):
-        raise np.linalg.LinAlgError("dnehookparperzperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+        raise _not_definite("dnehookparperzperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)", t38)
     t39 = 1.0/np.sqrt(t38)
     t40 = t39*(t32*t33 - t36*t37)
     t41 = t5 - (t40*t40 + t33*t33 + t37*t37)
     if not np.all(t41 > 0.0):
-        raise np.linalg.LinAlgError("dnehookparperzperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+        raise _not_definite("dnehookparperzperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)", t41)
     t42 = 1.0/np.sqrt(t41)
     t43 = (tau1 - (Lcog1*m_1*t12 + s4*Lcog4*(t3*(t20 + t20) - m_4*t21) - L_1*(s4*(m_4*(c4*gz - s4*t12) + t3*(t19*t19 + qd4*qd4)) - c4*t27) + t29 - L_1*(s2*(t1*t14 - m_2*t22 + t26) - c2*(t24 - t28))))*t30
     t44 = t35*(tau2 - t29 - t31*t43)

@@ -303,11 +303,11 @@ int dnehookperpparpar4_forward_dynamics(const double q[4], const double qd[4], c
     const double t12 = L_2*(t8 + t8 + t11);
     const double t13 = t4 + t5 - t10 + t12;
     const double t14 = t4 + t5 + t12;
-    if (!(t14 > 0.0)) return 2;
     const double t15 = c2*(t1 + t8 + t11) - s2*t9;
     const double t16 = c2*s2;
     const double t17 = Lcog1*Lcog1*m_1 + t6 + L_1*(t7 + t7 + L_1*m_4) + t13 + s2*s2*(t10 - t13) - (t5*c3*s3 + L_2*t9)*(t16 + t16) + L_1*(t15 + t15 + L_1*(m_2 + m_3));
     if (!(t17 > 0.0)) return 1;
+    if (!(t14 > 0.0)) return 2;
     const double t18 = c1*g[1] - s1*g[0];
     const double t19 = s2*qd[0];
     const double t20 = c2*qd[0];

@@ -162,6 +162,15 @@ def _gravity(g, count):
     raise ValueError(f"g: expected 3 values or an array of shape ({count}, 3), got shape {values.shape}")
 
 
+def _not_definite(message, pivot):
+    """The error of a _many routine whose pivot is not positive in some states: which ones (rows, from 0)."""
+    if np.ndim(pivot) == 0:  # a pivot of the parameters alone
+        return np.linalg.LinAlgError(f"{message} in every state")
+    bad = np.flatnonzero(~(np.asarray(pivot) > 0.0))
+    shown = ", ".join(str(k) for k in bad[:5]) + (f" and {len(bad) - 5} more" if len(bad) > 5 else "")
+    return np.linalg.LinAlgError(f"{message} in state{'s' if len(bad) > 1 else ''} {shown} (rows, from 0)")
+
+
 def _stack(values, count, shape):
     """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
     out = np.empty((count, len(values)))
@@ -342,13 +351,13 @@ def forward_dynamics(q, qd, tau, p, g):
     t12 = L_2*(t8 + t8 + t11)
     t13 = t4 + t5 - t10 + t12
     t14 = t4 + t5 + t12
-    if not t14 > 0.0:
-        raise np.linalg.LinAlgError("dnehookperpparpar4.forward_dynamics: the mass matrix is not positive definite (pivot 2)")
     t15 = c2*(t1 + t8 + t11) - s2*t9
     t16 = c2*s2
     t17 = Lcog1*Lcog1*m_1 + t6 + L_1*(t7 + t7 + L_1*m_4) + t13 + s2*s2*(t10 - t13) - (t5*c3*s3 + L_2*t9)*(t16 + t16) + L_1*(t15 + t15 + L_1*(m_2 + m_3))
     if not t17 > 0.0:
         raise np.linalg.LinAlgError("dnehookperpparpar4.forward_dynamics: the mass matrix is not positive definite (pivot 1)")
+    if not t14 > 0.0:
+        raise np.linalg.LinAlgError("dnehookperpparpar4.forward_dynamics: the mass matrix is not positive definite (pivot 2)")
     t18 = c1*gy - s1*gx
     t19 = s2*qd1
     t20 = c2*qd1
@@ -907,13 +916,13 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t12 = L_2*(t8 + t8 + t11)
     t13 = t4 + t5 - t10 + t12
     t14 = t4 + t5 + t12
-    if not np.all(t14 > 0.0):
-        raise np.linalg.LinAlgError("dnehookperpparpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
     t15 = c2*(t1 + t8 + t11) - s2*t9
     t16 = c2*s2
     t17 = Lcog1*Lcog1*m_1 + t6 + L_1*(t7 + t7 + L_1*m_4) + t13 + s2*s2*(t10 - t13) - (t5*c3*s3 + L_2*t9)*(t16 + t16) + L_1*(t15 + t15 + L_1*(m_2 + m_3))
     if not np.all(t17 > 0.0):
-        raise np.linalg.LinAlgError("dnehookperpparpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+        raise _not_definite("dnehookperpparpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)", t17)
+    if not np.all(t14 > 0.0):
+        raise _not_definite("dnehookperpparpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)", t14)
     t18 = c1*gy - s1*gx
     t19 = s2*qd1
     t20 = c2*qd1
@@ -941,11 +950,11 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t42 = (t5 + L_2*t8)*t41
     t43 = t5 - t42*t42
     if not np.all(t43 > 0.0):
-        raise np.linalg.LinAlgError("dnehookperpparpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+        raise _not_definite("dnehookperpparpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)", t43)
     t44 = 1.0/np.sqrt(t43)
     t45 = t6 - t40*t40
     if not np.all(t45 > 0.0):
-        raise np.linalg.LinAlgError("dnehookperpparpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+        raise _not_definite("dnehookperpparpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)", t45)
     t46 = 1.0/np.sqrt(t45)
     t47 = (tau1 - (Lcog1*m_1*t18 + t38 - L_1*(s4*(t3*t27*t27 - m_4*(s4*t18 + c4*t28)) - c4*t37) + s2*s3*t35 + c2*(Lcog2*t31 - (c3*t35 + L_2*t34)) + L_1*(t31 - t34)))*t39
     t48 = (tau2 - (Lcog2*(t1*t22 + m_2*t29) + t36 - L_2*(s3*(t2*(t25*t25 + t26*t26) + m_3*(c3*t30 - s3*t32)) - c3*t33)))*t41

@@ -97,11 +97,6 @@ function [qdd, status] = dnehookperpparpar4_forward_dynamics_many(q, qd, tau, p,
   t12 = L_2.*(t8 + t8 + t11);
   t13 = t4 + t5 - t10 + t12;
   t14 = t4 + t5 + t12;
-  bad = ~(t14 > 0);
-  if any(bad)
-    status(status == 0 & bad) = 2;
-    t14(bad) = NaN;
-  end
   t15 = c2.*(t1 + t8 + t11) - s2.*t9;
   t16 = c2.*s2;
   t17 = Lcog1.*Lcog1.*m_1 + t6 + L_1.*(t7 + t7 + L_1.*m_4) + t13 + s2.*s2.*(t10 - t13) - (t5.*c3.*s3 + L_2.*t9).*(t16 + t16) + L_1.*(t15 + t15 + L_1.*(m_2 + m_3));
@@ -109,6 +104,11 @@ function [qdd, status] = dnehookperpparpar4_forward_dynamics_many(q, qd, tau, p,
   if any(bad)
     status(status == 0 & bad) = 1;
     t17(bad) = NaN;
+  end
+  bad = ~(t14 > 0);
+  if any(bad)
+    status(status == 0 & bad) = 2;
+    t14(bad) = NaN;
   end
   t18 = c1.*g(:,2) - s1.*g(:,1);
   t19 = s2.*qd(:,1);

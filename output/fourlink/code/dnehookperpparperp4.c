@@ -298,7 +298,6 @@ int dnehookperpparperp4_forward_dynamics(const double q[4], const double qd[4], 
     const double t4 = Lcog2*t1;
     const double t5 = Lcog3*t2;
     const double t6 = Lcog4*t3;
-    if (!(t6 > 0.0)) return 4;
     const double t7 = c4*t3;
     const double t8 = c3*t2;
     const double t9 = s3*t2;
@@ -307,11 +306,11 @@ int dnehookperpparperp4_forward_dynamics(const double q[4], const double qd[4], 
     const double t12 = L_2*(t8 + t8 + t11);
     const double t13 = t4 + t5 - t10 + t12;
     const double t14 = t4 + t5 + t12;
-    if (!(t14 > 0.0)) return 2;
     const double t15 = c2*(t1 + t8 + t11) - s2*t9;
     const double t16 = c2*s2;
     const double t17 = Lcog1*Lcog1*m_1 + t6 - t6*s4*s4 + L_1*(t7 + t7 + L_1*m_4) + t13 + s2*s2*(t10 - t13) - (t5*c3*s3 + L_2*t9)*(t16 + t16) + L_1*(t15 + t15 + L_1*(m_2 + m_3));
     if (!(t17 > 0.0)) return 1;
+    if (!(t14 > 0.0)) return 2;
     const double t18 = c1*g[1] - s1*g[0];
     const double t19 = s2*qd[0];
     const double t20 = c2*qd[0];
@@ -338,6 +337,7 @@ int dnehookperpparperp4_forward_dynamics(const double q[4], const double qd[4], 
     const double t41 = (t5 + L_2*t8)*t40;
     const double t42 = t5 - t41*t41;
     if (!(t42 > 0.0)) return 3;
+    if (!(t6 > 0.0)) return 4;
     const double t43 = 1.0/sqrt(t42);
     const double t44 = 1.0/sqrt(t6);
     const double t45 = (tau[1] - (Lcog2*(t1*t22 + m_2*t30) + t37 - L_2*(s3*(t2*(t25*t25 + t26*t26) + m_3*(c3*t31 - s3*t33)) - c3*t34)))*t40;

@@ -162,6 +162,15 @@ def _gravity(g, count):
     raise ValueError(f"g: expected 3 values or an array of shape ({count}, 3), got shape {values.shape}")
 
 
+def _not_definite(message, pivot):
+    """The error of a _many routine whose pivot is not positive in some states: which ones (rows, from 0)."""
+    if np.ndim(pivot) == 0:  # a pivot of the parameters alone
+        return np.linalg.LinAlgError(f"{message} in every state")
+    bad = np.flatnonzero(~(np.asarray(pivot) > 0.0))
+    shown = ", ".join(str(k) for k in bad[:5]) + (f" and {len(bad) - 5} more" if len(bad) > 5 else "")
+    return np.linalg.LinAlgError(f"{message} in state{'s' if len(bad) > 1 else ''} {shown} (rows, from 0)")
+
+
 def _stack(values, count, shape):
     """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
     out = np.empty((count, len(values)))
@@ -337,8 +346,6 @@ def forward_dynamics(q, qd, tau, p, g):
     t4 = Lcog2*t1
     t5 = Lcog3*t2
     t6 = Lcog4*t3
-    if not t6 > 0.0:
-        raise np.linalg.LinAlgError("dnehookperpparperp4.forward_dynamics: the mass matrix is not positive definite (pivot 4)")
     t7 = c4*t3
     t8 = c3*t2
     t9 = s3*t2
@@ -347,13 +354,13 @@ def forward_dynamics(q, qd, tau, p, g):
     t12 = L_2*(t8 + t8 + t11)
     t13 = t4 + t5 - t10 + t12
     t14 = t4 + t5 + t12
-    if not t14 > 0.0:
-        raise np.linalg.LinAlgError("dnehookperpparperp4.forward_dynamics: the mass matrix is not positive definite (pivot 2)")
     t15 = c2*(t1 + t8 + t11) - s2*t9
     t16 = c2*s2
     t17 = Lcog1*Lcog1*m_1 + t6 - t6*s4*s4 + L_1*(t7 + t7 + L_1*m_4) + t13 + s2*s2*(t10 - t13) - (t5*c3*s3 + L_2*t9)*(t16 + t16) + L_1*(t15 + t15 + L_1*(m_2 + m_3))
     if not t17 > 0.0:
         raise np.linalg.LinAlgError("dnehookperpparperp4.forward_dynamics: the mass matrix is not positive definite (pivot 1)")
+    if not t14 > 0.0:
+        raise np.linalg.LinAlgError("dnehookperpparperp4.forward_dynamics: the mass matrix is not positive definite (pivot 2)")
     t18 = c1*gy - s1*gx
     t19 = s2*qd1
     t20 = c2*qd1
@@ -381,6 +388,8 @@ def forward_dynamics(q, qd, tau, p, g):
     t42 = t5 - t41*t41
     if not t42 > 0.0:
         raise np.linalg.LinAlgError("dnehookperpparperp4.forward_dynamics: the mass matrix is not positive definite (pivot 3)")
+    if not t6 > 0.0:
+        raise np.linalg.LinAlgError("dnehookperpparperp4.forward_dynamics: the mass matrix is not positive definite (pivot 4)")
     t43 = 1.0/sqrt(t42)
     t44 = 1.0/sqrt(t6)
     t45 = (tau2 - (Lcog2*(t1*t22 + m_2*t30) + t37 - L_2*(s3*(t2*(t25*t25 + t26*t26) + m_3*(c3*t31 - s3*t33)) - c3*t34)))*t40
@@ -918,8 +927,6 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t4 = Lcog2*t1
     t5 = Lcog3*t2
     t6 = Lcog4*t3
-    if not np.all(t6 > 0.0):
-        raise np.linalg.LinAlgError("dnehookperpparperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
     t7 = c4*t3
     t8 = c3*t2
     t9 = s3*t2
@@ -928,13 +935,13 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t12 = L_2*(t8 + t8 + t11)
     t13 = t4 + t5 - t10 + t12
     t14 = t4 + t5 + t12
-    if not np.all(t14 > 0.0):
-        raise np.linalg.LinAlgError("dnehookperpparperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
     t15 = c2*(t1 + t8 + t11) - s2*t9
     t16 = c2*s2
     t17 = Lcog1*Lcog1*m_1 + t6 - t6*s4*s4 + L_1*(t7 + t7 + L_1*m_4) + t13 + s2*s2*(t10 - t13) - (t5*c3*s3 + L_2*t9)*(t16 + t16) + L_1*(t15 + t15 + L_1*(m_2 + m_3))
     if not np.all(t17 > 0.0):
-        raise np.linalg.LinAlgError("dnehookperpparperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+        raise _not_definite("dnehookperpparperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)", t17)
+    if not np.all(t14 > 0.0):
+        raise _not_definite("dnehookperpparperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)", t14)
     t18 = c1*gy - s1*gx
     t19 = s2*qd1
     t20 = c2*qd1
@@ -961,7 +968,9 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t41 = (t5 + L_2*t8)*t40
     t42 = t5 - t41*t41
     if not np.all(t42 > 0.0):
-        raise np.linalg.LinAlgError("dnehookperpparperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+        raise _not_definite("dnehookperpparperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)", t42)
+    if not np.all(t6 > 0.0):
+        raise _not_definite("dnehookperpparperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)", t6)
     t43 = 1.0/np.sqrt(t42)
     t44 = 1.0/np.sqrt(t6)
     t45 = (tau2 - (Lcog2*(t1*t22 + m_2*t30) + t37 - L_2*(s3*(t2*(t25*t25 + t26*t26) + m_3*(c3*t31 - s3*t33)) - c3*t34)))*t40

@@ -83,14 +83,6 @@ function [qdd, status] = dnehookperpparperp4_forward_dynamics(q, qd, tau, p, g)
   t4 = Lcog2*t1;
   t5 = Lcog3*t2;
   t6 = Lcog4*t3;
-  if ~(t6 > 0)
-    status = 4;
-    qdd = nan(4, 1);
-    if nargout < 2
-      error('dnehookperpparperp4_forward_dynamics:notPositiveDefinite', 'dnehookperpparperp4_forward_dynamics: the mass matrix is not positive definite (pivot 4)');
-    end
-    return;
-  end
   t7 = c4*t3;
   t8 = c3*t2;
   t9 = s3*t2;
@@ -99,14 +91,6 @@ function [qdd, status] = dnehookperpparperp4_forward_dynamics(q, qd, tau, p, g)
   t12 = L_2*(t8 + t8 + t11);
   t13 = t4 + t5 - t10 + t12;
   t14 = t4 + t5 + t12;
-  if ~(t14 > 0)
-    status = 2;
-    qdd = nan(4, 1);
-    if nargout < 2
-      error('dnehookperpparperp4_forward_dynamics:notPositiveDefinite', 'dnehookperpparperp4_forward_dynamics: the mass matrix is not positive definite (pivot 2)');
-    end
-    return;
-  end
   t15 = c2*(t1 + t8 + t11) - s2*t9;
   t16 = c2*s2;
   t17 = Lcog1*Lcog1*m_1 + t6 - t6*s4*s4 + L_1*(t7 + t7 + L_1*m_4) + t13 + s2*s2*(t10 - t13) - (t5*c3*s3 + L_2*t9)*(t16 + t16) + L_1*(t15 + t15 + L_1*(m_2 + m_3));
@@ -115,6 +99,14 @@ function [qdd, status] = dnehookperpparperp4_forward_dynamics(q, qd, tau, p, g)
     qdd = nan(4, 1);
     if nargout < 2
       error('dnehookperpparperp4_forward_dynamics:notPositiveDefinite', 'dnehookperpparperp4_forward_dynamics: the mass matrix is not positive definite (pivot 1)');
+    end
+    return;
+  end
+  if ~(t14 > 0)
+    status = 2;
+    qdd = nan(4, 1);
+    if nargout < 2
+      error('dnehookperpparperp4_forward_dynamics:notPositiveDefinite', 'dnehookperpparperp4_forward_dynamics: the mass matrix is not positive definite (pivot 2)');
     end
     return;
   end
@@ -148,6 +140,14 @@ function [qdd, status] = dnehookperpparperp4_forward_dynamics(q, qd, tau, p, g)
     qdd = nan(4, 1);
     if nargout < 2
       error('dnehookperpparperp4_forward_dynamics:notPositiveDefinite', 'dnehookperpparperp4_forward_dynamics: the mass matrix is not positive definite (pivot 3)');
+    end
+    return;
+  end
+  if ~(t6 > 0)
+    status = 4;
+    qdd = nan(4, 1);
+    if nargout < 2
+      error('dnehookperpparperp4_forward_dynamics:notPositiveDefinite', 'dnehookperpparperp4_forward_dynamics: the mass matrix is not positive definite (pivot 4)');
     end
     return;
   end

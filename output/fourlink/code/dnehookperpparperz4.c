@@ -305,11 +305,11 @@ int dnehookperpparperz4_forward_dynamics(const double q[4], const double qd[4], 
     const double t11 = L_2*(t7 + t7 + t10);
     const double t12 = t4 + t5 - t9 + t11;
     const double t13 = t4 + t5 + t11;
-    if (!(t13 > 0.0)) return 2;
     const double t14 = c2*(t1 + t7 + t10) - s2*t8;
     const double t15 = c2*s2;
     const double t16 = Lcog1*Lcog1*m_1 + t6*s4*s4 + L_1*L_1*m_4 + t12 + s2*s2*(t9 - t12) - (t5*c3*s3 + L_2*t8)*(t15 + t15) + L_1*(t14 + t14 + L_1*(m_2 + m_3));
     if (!(t16 > 0.0)) return 1;
+    if (!(t13 > 0.0)) return 2;
     const double t17 = c1*g[1] - s1*g[0];
     const double t18 = s2*qd[0];
     const double t19 = c2*qd[0];

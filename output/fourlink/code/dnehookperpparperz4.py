@@ -162,6 +162,15 @@ def _gravity(g, count):
     raise ValueError(f"g: expected 3 values or an array of shape ({count}, 3), got shape {values.shape}")
 
 
+def _not_definite(message, pivot):
+    """The error of a _many routine whose pivot is not positive in some states: which ones (rows, from 0)."""
+    if np.ndim(pivot) == 0:  # a pivot of the parameters alone
+        return np.linalg.LinAlgError(f"{message} in every state")
+    bad = np.flatnonzero(~(np.asarray(pivot) > 0.0))
+    shown = ", ".join(str(k) for k in bad[:5]) + (f" and {len(bad) - 5} more" if len(bad) > 5 else "")
+    return np.linalg.LinAlgError(f"{message} in state{'s' if len(bad) > 1 else ''} {shown} (rows, from 0)")
+
+
 def _stack(values, count, shape):
     """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
     out = np.empty((count, len(values)))
@@ -344,13 +353,13 @@ def forward_dynamics(q, qd, tau, p, g):
     t11 = L_2*(t7 + t7 + t10)
     t12 = t4 + t5 - t9 + t11
     t13 = t4 + t5 + t11
-    if not t13 > 0.0:
-        raise np.linalg.LinAlgError("dnehookperpparperz4.forward_dynamics: the mass matrix is not positive definite (pivot 2)")
     t14 = c2*(t1 + t7 + t10) - s2*t8
     t15 = c2*s2
     t16 = Lcog1*Lcog1*m_1 + t6*s4*s4 + L_1*L_1*m_4 + t12 + s2*s2*(t9 - t12) - (t5*c3*s3 + L_2*t8)*(t15 + t15) + L_1*(t14 + t14 + L_1*(m_2 + m_3))
     if not t16 > 0.0:
         raise np.linalg.LinAlgError("dnehookperpparperz4.forward_dynamics: the mass matrix is not positive definite (pivot 1)")
+    if not t13 > 0.0:
+        raise np.linalg.LinAlgError("dnehookperpparperz4.forward_dynamics: the mass matrix is not positive definite (pivot 2)")
     t17 = c1*gy - s1*gx
     t18 = s2*qd1
     t19 = c2*qd1
@@ -926,13 +935,13 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t11 = L_2*(t7 + t7 + t10)
     t12 = t4 + t5 - t9 + t11
     t13 = t4 + t5 + t11
-    if not np.all(t13 > 0.0):
-        raise np.linalg.LinAlgError("dnehookperpparperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
     t14 = c2*(t1 + t7 + t10) - s2*t8
     t15 = c2*s2
     t16 = Lcog1*Lcog1*m_1 + t6*s4*s4 + L_1*L_1*m_4 + t12 + s2*s2*(t9 - t12) - (t5*c3*s3 + L_2*t8)*(t15 + t15) + L_1*(t14 + t14 + L_1*(m_2 + m_3))
     if not np.all(t16 > 0.0):
-        raise np.linalg.LinAlgError("dnehookperpparperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+        raise _not_definite("dnehookperpparperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)", t16)
+    if not np.all(t13 > 0.0):
+        raise _not_definite("dnehookperpparperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)", t13)
     t17 = c1*gy - s1*gx
     t18 = s2*qd1
     t19 = c2*qd1
@@ -961,11 +970,11 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t42 = (t5 + L_2*t7)*t41
     t43 = t5 - t42*t42
     if not np.all(t43 > 0.0):
-        raise np.linalg.LinAlgError("dnehookperpparperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+        raise _not_definite("dnehookperpparperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)", t43)
     t44 = 1.0/np.sqrt(t43)
     t45 = t6 - t40*t40
     if not np.all(t45 > 0.0):
-        raise np.linalg.LinAlgError("dnehookperpparperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+        raise _not_definite("dnehookperpparperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)", t45)
     t46 = 1.0/np.sqrt(t45)
     t47 = (tau1 - (Lcog1*m_1*t17 + s4*Lcog4*(t3*(t28 + t28) - m_4*t29) - L_1*(s4*(m_4*(c4*gz - s4*t17) + t3*(t27*t27 + qd4*qd4)) - c4*t38) + s2*s3*t36 + c2*(Lcog2*t32 - (c3*t36 + L_2*t35)) + L_1*(t32 - t35)))*t39
     t48 = (tau2 - (Lcog2*(t1*t21 + m_2*t30) + t37 - L_2*(s3*(t2*(t24*t24 + t25*t25) + m_3*(c3*t31 - s3*t33)) - c3*t34)))*t41

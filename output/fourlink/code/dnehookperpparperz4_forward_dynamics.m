@@ -90,14 +90,6 @@ function [qdd, status] = dnehookperpparperz4_forward_dynamics(q, qd, tau, p, g)
   t11 = L_2*(t7 + t7 + t10);
   t12 = t4 + t5 - t9 + t11;
   t13 = t4 + t5 + t11;
-  if ~(t13 > 0)
-    status = 2;
-    qdd = nan(4, 1);
-    if nargout < 2
-      error('dnehookperpparperz4_forward_dynamics:notPositiveDefinite', 'dnehookperpparperz4_forward_dynamics: the mass matrix is not positive definite (pivot 2)');
-    end
-    return;
-  end
   t14 = c2*(t1 + t7 + t10) - s2*t8;
   t15 = c2*s2;
   t16 = Lcog1*Lcog1*m_1 + t6*s4*s4 + L_1*L_1*m_4 + t12 + s2*s2*(t9 - t12) - (t5*c3*s3 + L_2*t8)*(t15 + t15) + L_1*(t14 + t14 + L_1*(m_2 + m_3));
@@ -106,6 +98,14 @@ function [qdd, status] = dnehookperpparperz4_forward_dynamics(q, qd, tau, p, g)
     qdd = nan(4, 1);
     if nargout < 2
       error('dnehookperpparperz4_forward_dynamics:notPositiveDefinite', 'dnehookperpparperz4_forward_dynamics: the mass matrix is not positive definite (pivot 1)');
+    end
+    return;
+  end
+  if ~(t13 > 0)
+    status = 2;
+    qdd = nan(4, 1);
+    if nargout < 2
+      error('dnehookperpparperz4_forward_dynamics:notPositiveDefinite', 'dnehookperpparperz4_forward_dynamics: the mass matrix is not positive definite (pivot 2)');
     end
     return;
   end

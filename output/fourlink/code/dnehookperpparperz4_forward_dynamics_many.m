@@ -96,11 +96,6 @@ function [qdd, status] = dnehookperpparperz4_forward_dynamics_many(q, qd, tau, p
   t11 = L_2.*(t7 + t7 + t10);
   t12 = t4 + t5 - t9 + t11;
   t13 = t4 + t5 + t11;
-  bad = ~(t13 > 0);
-  if any(bad)
-    status(status == 0 & bad) = 2;
-    t13(bad) = NaN;
-  end
   t14 = c2.*(t1 + t7 + t10) - s2.*t8;
   t15 = c2.*s2;
   t16 = Lcog1.*Lcog1.*m_1 + t6.*s4.*s4 + L_1.*L_1.*m_4 + t12 + s2.*s2.*(t9 - t12) - (t5.*c3.*s3 + L_2.*t8).*(t15 + t15) + L_1.*(t14 + t14 + L_1.*(m_2 + m_3));
@@ -108,6 +103,11 @@ function [qdd, status] = dnehookperpparperz4_forward_dynamics_many(q, qd, tau, p
   if any(bad)
     status(status == 0 & bad) = 1;
     t16(bad) = NaN;
+  end
+  bad = ~(t13 > 0);
+  if any(bad)
+    status(status == 0 & bad) = 2;
+    t13(bad) = NaN;
   end
   t17 = c1.*g(:,2) - s1.*g(:,1);
   t18 = s2.*qd(:,1);

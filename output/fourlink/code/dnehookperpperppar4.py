@@ -162,6 +162,15 @@ def _gravity(g, count):
     raise ValueError(f"g: expected 3 values or an array of shape ({count}, 3), got shape {values.shape}")
 
 
+def _not_definite(message, pivot):
+    """The error of a _many routine whose pivot is not positive in some states: which ones (rows, from 0)."""
+    if np.ndim(pivot) == 0:  # a pivot of the parameters alone
+        return np.linalg.LinAlgError(f"{message} in every state")
+    bad = np.flatnonzero(~(np.asarray(pivot) > 0.0))
+    shown = ", ".join(str(k) for k in bad[:5]) + (f" and {len(bad) - 5} more" if len(bad) > 5 else "")
+    return np.linalg.LinAlgError(f"{message} in state{'s' if len(bad) > 1 else ''} {shown} (rows, from 0)")
+
+
 def _stack(values, count, shape):
     """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
     out = np.empty((count, len(values)))
@@ -985,7 +994,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t13 = c2*(t1 + t8 + t10)
     t14 = Lcog1*Lcog1*m_1 + t6 + L_1*(t7 + t7 + L_1*m_4) + t12 + s2*s2*(t9 - t12) + L_1*(t13 + t13 + L_1*(m_2 + m_3))
     if not np.all(t14 > 0.0):
-        raise np.linalg.LinAlgError("dnehookperpperppar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+        raise _not_definite("dnehookperpperppar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)", t14)
     t15 = c1*gy - s1*gx
     t16 = s2*qd1
     t17 = c2*qd1
@@ -1014,18 +1023,18 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t40 = (t6 + L_1*t7)*t37
     t41 = t4 + t5 - t9 + t11 - t38*t38
     if not np.all(t41 > 0.0):
-        raise np.linalg.LinAlgError("dnehookperpperppar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+        raise _not_definite("dnehookperpperppar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)", t41)
     t42 = 1.0/np.sqrt(t41)
     t43 = t42*t38*t39
     t44 = t42*t38*t40
     t45 = t5 - (t39*t39 + t43*t43)
     if not np.all(t45 > 0.0):
-        raise np.linalg.LinAlgError("dnehookperpperppar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+        raise _not_definite("dnehookperpperppar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)", t45)
     t46 = 1.0/np.sqrt(t45)
     t47 = t46*(t39*t40 + t43*t44)
     t48 = t6 - (t47*t47 + t40*t40 + t44*t44)
     if not np.all(t48 > 0.0):
-        raise np.linalg.LinAlgError("dnehookperpperppar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+        raise _not_definite("dnehookperpperppar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)", t48)
     t49 = 1.0/np.sqrt(t48)
     t50 = (tau1 - (Lcog1*m_1*t15 + t35 - L_1*(s4*(t3*t24*t24 - m_4*(s4*t15 + c4*t25)) - c4*t34) + s2*s3*t32 + c2*(Lcog2*t28 - (t33 - L_2*t36)) + L_1*(t28 + t36)))*t37
     t51 = t42*(tau2 - (Lcog2*(t1*t19 + m_2*t26) - (c3*t32 + L_2*t31)) + t38*t50)

@@ -303,7 +303,6 @@ int dnehookperpperpperp4_forward_dynamics(const double q[4], const double qd[4],
     const double t4 = Lcog2*t1;
     const double t5 = Lcog3*t2;
     const double t6 = Lcog4*t3;
-    if (!(t6 > 0.0)) return 4;
     const double t7 = c4*t3;
     const double t8 = c3*t2;
     const double t9 = t5*s3*s3;
@@ -344,6 +343,7 @@ int dnehookperpperpperp4_forward_dynamics(const double q[4], const double qd[4],
     const double t42 = t41*t38*t39;
     const double t43 = t5 - (t39*t39 + t42*t42);
     if (!(t43 > 0.0)) return 3;
+    if (!(t6 > 0.0)) return 4;
     const double t44 = 1.0/sqrt(t43);
     const double t45 = 1.0/sqrt(t6);
     const double t46 = (tau[0] - (Lcog1*m_1*t15 + c4*Lcog4*t35 + L_1*t35 + s2*s3*t33 + c2*(Lcog2*t29 - (t34 - L_2*t36)) + L_1*(t29 + t36)))*t37;

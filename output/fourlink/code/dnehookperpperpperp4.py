@@ -165,6 +165,15 @@ def _gravity(g, count):
     raise ValueError(f"g: expected 3 values or an array of shape ({count}, 3), got shape {values.shape}")
 
 
+def _not_definite(message, pivot):
+    """The error of a _many routine whose pivot is not positive in some states: which ones (rows, from 0)."""
+    if np.ndim(pivot) == 0:  # a pivot of the parameters alone
+        return np.linalg.LinAlgError(f"{message} in every state")
+    bad = np.flatnonzero(~(np.asarray(pivot) > 0.0))
+    shown = ", ".join(str(k) for k in bad[:5]) + (f" and {len(bad) - 5} more" if len(bad) > 5 else "")
+    return np.linalg.LinAlgError(f"{message} in state{'s' if len(bad) > 1 else ''} {shown} (rows, from 0)")
+
+
 def _stack(values, count, shape):
     """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
     out = np.empty((count, len(values)))
@@ -342,8 +351,6 @@ def forward_dynamics(q, qd, tau, p, g):
     t4 = Lcog2*t1
     t5 = Lcog3*t2
     t6 = Lcog4*t3
-    if not t6 > 0.0:
-        raise np.linalg.LinAlgError("dnehookperpperpperp4.forward_dynamics: the mass matrix is not positive definite (pivot 4)")
     t7 = c4*t3
     t8 = c3*t2
     t9 = t5*s3*s3
@@ -387,6 +394,8 @@ def forward_dynamics(q, qd, tau, p, g):
     t43 = t5 - (t39*t39 + t42*t42)
     if not t43 > 0.0:
         raise np.linalg.LinAlgError("dnehookperpperpperp4.forward_dynamics: the mass matrix is not positive definite (pivot 3)")
+    if not t6 > 0.0:
+        raise np.linalg.LinAlgError("dnehookperpperpperp4.forward_dynamics: the mass matrix is not positive definite (pivot 4)")
     t44 = 1.0/sqrt(t43)
     t45 = 1.0/sqrt(t6)
     t46 = (tau1 - (Lcog1*m_1*t15 + c4*Lcog4*t35 + L_1*t35 + s2*s3*t33 + c2*(Lcog2*t29 - (t34 - L_2*t36)) + L_1*(t29 + t36)))*t37
@@ -972,8 +981,6 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t4 = Lcog2*t1
     t5 = Lcog3*t2
     t6 = Lcog4*t3
-    if not np.all(t6 > 0.0):
-        raise np.linalg.LinAlgError("dnehookperpperpperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
     t7 = c4*t3
     t8 = c3*t2
     t9 = t5*s3*s3
@@ -983,7 +990,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t13 = c2*(t1 + t8 + t10)
     t14 = Lcog1*Lcog1*m_1 + t6 - t6*s4*s4 + L_1*(t7 + t7 + L_1*m_4) + t12 + s2*s2*(t9 - t12) + L_1*(t13 + t13 + L_1*(m_2 + m_3))
     if not np.all(t14 > 0.0):
-        raise np.linalg.LinAlgError("dnehookperpperpperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+        raise _not_definite("dnehookperpperpperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)", t14)
     t15 = c1*gy - s1*gx
     t16 = s2*qd1
     t17 = c2*qd1
@@ -1011,12 +1018,14 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t39 = (c2*(t5 + L_2*t8) + L_1*t8)*t37
     t40 = t4 + t5 - t9 + t11 - t38*t38
     if not np.all(t40 > 0.0):
-        raise np.linalg.LinAlgError("dnehookperpperpperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+        raise _not_definite("dnehookperpperpperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)", t40)
     t41 = 1.0/np.sqrt(t40)
     t42 = t41*t38*t39
     t43 = t5 - (t39*t39 + t42*t42)
     if not np.all(t43 > 0.0):
-        raise np.linalg.LinAlgError("dnehookperpperpperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+        raise _not_definite("dnehookperpperpperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)", t43)
+    if not np.all(t6 > 0.0):
+        raise _not_definite("dnehookperpperpperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)", t6)
     t44 = 1.0/np.sqrt(t43)
     t45 = 1.0/np.sqrt(t6)
     t46 = (tau1 - (Lcog1*m_1*t15 + c4*Lcog4*t35 + L_1*t35 + s2*s3*t33 + c2*(Lcog2*t29 - (t34 - L_2*t36)) + L_1*(t29 + t36)))*t37

@@ -89,14 +89,6 @@ function [qdd, status] = dnehookperpperpperp4_forward_dynamics_many(q, qd, tau, 
   t4 = Lcog2.*t1;
   t5 = Lcog3.*t2;
   t6 = Lcog4.*t3;
-  if ~(t6 > 0)
-    status(:) = 4;
-    qdd = nan(S, 4);
-    if nargout < 2
-      error('dnehookperpperpperp4_forward_dynamics_many:notPositiveDefinite', 'dnehookperpperpperp4_forward_dynamics_many: the mass matrix is not positive definite (pivot 4)');
-    end
-    return;
-  end
   t7 = c4.*t3;
   t8 = c3.*t2;
   t9 = t5.*s3.*s3;
@@ -148,6 +140,14 @@ function [qdd, status] = dnehookperpperpperp4_forward_dynamics_many(q, qd, tau, 
   if any(bad)
     status(status == 0 & bad) = 3;
     t43(bad) = NaN;
+  end
+  if ~(t6 > 0)
+    status(status == 0) = 4;
+    qdd = nan(S, 4);
+    if nargout < 2
+      error('dnehookperpperpperp4_forward_dynamics_many:notPositiveDefinite', 'dnehookperpperpperp4_forward_dynamics_many: the mass matrix is not positive definite (pivot %d at state 1)', status(1));
+    end
+    return;
   end
   t44 = 1.0./sqrt(t43);
   t45 = 1.0./sqrt(t6);

@@ -165,6 +165,15 @@ def _gravity(g, count):
     raise ValueError(f"g: expected 3 values or an array of shape ({count}, 3), got shape {values.shape}")
 
 
+def _not_definite(message, pivot):
+    """The error of a _many routine whose pivot is not positive in some states: which ones (rows, from 0)."""
+    if np.ndim(pivot) == 0:  # a pivot of the parameters alone
+        return np.linalg.LinAlgError(f"{message} in every state")
+    bad = np.flatnonzero(~(np.asarray(pivot) > 0.0))
+    shown = ", ".join(str(k) for k in bad[:5]) + (f" and {len(bad) - 5} more" if len(bad) > 5 else "")
+    return np.linalg.LinAlgError(f"{message} in state{'s' if len(bad) > 1 else ''} {shown} (rows, from 0)")
+
+
 def _stack(values, count, shape):
     """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
     out = np.empty((count, len(values)))
@@ -993,7 +1002,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t12 = c2*(t1 + t7 + t9)
     t13 = Lcog1*Lcog1*m_1 + t6*s4*s4 + L_1*L_1*m_4 + t11 + s2*s2*(t8 - t11) + L_1*(t12 + t12 + L_1*(m_2 + m_3))
     if not np.all(t13 > 0.0):
-        raise np.linalg.LinAlgError("dnehookperpperpperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+        raise _not_definite("dnehookperpperpperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)", t13)
     t14 = c1*gy - s1*gx
     t15 = s2*qd1
     t16 = c2*qd1
@@ -1023,18 +1032,18 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t40 = L_1*c4*t3*t37
     t41 = t4 + t5 - t8 + t10 - t38*t38
     if not np.all(t41 > 0.0):
-        raise np.linalg.LinAlgError("dnehookperpperpperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+        raise _not_definite("dnehookperpperpperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)", t41)
     t42 = 1.0/np.sqrt(t41)
     t43 = t42*t38*t39
     t44 = t42*t38*t40
     t45 = t5 - (t39*t39 + t43*t43)
     if not np.all(t45 > 0.0):
-        raise np.linalg.LinAlgError("dnehookperpperpperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+        raise _not_definite("dnehookperpperpperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)", t45)
     t46 = 1.0/np.sqrt(t45)
     t47 = t46*(t39*t40 + t43*t44)
     t48 = t6 - (t47*t47 + t40*t40 + t44*t44)
     if not np.all(t48 > 0.0):
-        raise np.linalg.LinAlgError("dnehookperpperpperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+        raise _not_definite("dnehookperpperpperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)", t48)
     t49 = 1.0/np.sqrt(t48)
     t50 = (tau1 - (Lcog1*m_1*t14 + s4*Lcog4*(t3*(t25 + t25) - m_4*t26) - L_1*(s4*(m_4*(c4*gz - s4*t14) + t3*(t24*t24 + qd4*qd4)) - c4*t35) + s2*s3*t33 + c2*(Lcog2*t29 - (t34 - L_2*t36)) + L_1*(t29 + t36)))*t37
     t51 = t42*(tau2 - (Lcog2*(t1*t18 + m_2*t27) - (c3*t33 + L_2*t32)) + t38*t50)

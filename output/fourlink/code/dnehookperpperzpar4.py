@@ -162,6 +162,15 @@ def _gravity(g, count):
     raise ValueError(f"g: expected 3 values or an array of shape ({count}, 3), got shape {values.shape}")
 
 
+def _not_definite(message, pivot):
+    """The error of a _many routine whose pivot is not positive in some states: which ones (rows, from 0)."""
+    if np.ndim(pivot) == 0:  # a pivot of the parameters alone
+        return np.linalg.LinAlgError(f"{message} in every state")
+    bad = np.flatnonzero(~(np.asarray(pivot) > 0.0))
+    shown = ", ".join(str(k) for k in bad[:5]) + (f" and {len(bad) - 5} more" if len(bad) > 5 else "")
+    return np.linalg.LinAlgError(f"{message} in state{'s' if len(bad) > 1 else ''} {shown} (rows, from 0)")
+
+
 def _stack(values, count, shape):
     """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
     out = np.empty((count, len(values)))
@@ -998,7 +1007,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t16 = c2*s2
     t17 = Lcog1*Lcog1*m_1 + t6 + L_1*(t7 + t7 + L_1*m_4) + t14 + s2*s2*(t5 - t14) - t12*(t16 + t16) + L_1*(t15 + t15 + L_1*(m_2 + m_3))
     if not np.all(t17 > 0.0):
-        raise np.linalg.LinAlgError("dnehookperpperzpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+        raise _not_definite("dnehookperpperzpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)", t17)
     t18 = c1*gy - s1*gx
     t19 = s2*qd1
     t20 = c2*qd1
@@ -1027,18 +1036,18 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t43 = (t6 + L_1*t7)*t40
     t44 = t4 + t9 + t11 - t41*t41
     if not np.all(t44 > 0.0):
-        raise np.linalg.LinAlgError("dnehookperpperzpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+        raise _not_definite("dnehookperpperzpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)", t44)
     t45 = 1.0/np.sqrt(t44)
     t46 = t45*(t13 - t41*t42)
     t47 = t45*t41*t43
     t48 = t5 - (t42*t42 + t46*t46)
     if not np.all(t48 > 0.0):
-        raise np.linalg.LinAlgError("dnehookperpperzpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+        raise _not_definite("dnehookperpperzpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)", t48)
     t49 = 1.0/np.sqrt(t48)
     t50 = t49*(t42*t43 - t46*t47)
     t51 = t6 - (t50*t50 + t43*t43 + t47*t47)
     if not np.all(t51 > 0.0):
-        raise np.linalg.LinAlgError("dnehookperpperzpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+        raise _not_definite("dnehookperpperzpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)", t51)
     t52 = 1.0/np.sqrt(t51)
     t53 = (tau1 - (Lcog1*m_1*t18 + t38 - L_1*(s4*(t3*t27*t27 - m_4*(s4*t18 + c4*t28)) - c4*t37) + s2*t36 + c2*(Lcog2*t30 - (c3*t35 + L_2*t39)) + L_1*(t30 - t39)))*t40
     t54 = t45*(tau2 - (Lcog2*(t1*t22 + m_2*t29) - (s3*t35 + L_2*(s3*t33 - c3*t34))) - t41*t53)

@@ -305,7 +305,6 @@ int dnehookperpperzperp4_forward_dynamics(const double q[4], const double qd[4],
     const double t4 = Lcog2*t1;
     const double t5 = Lcog3*t2;
     const double t6 = Lcog4*t3;
-    if (!(t6 > 0.0)) return 4;
     const double t7 = c4*t3;
     const double t8 = s3*t2;
     const double t9 = t5*s3*s3;
@@ -349,6 +348,7 @@ int dnehookperpperzperp4_forward_dynamics(const double q[4], const double qd[4],
     const double t45 = t44*(t13 - t41*t42);
     const double t46 = t5 - (t42*t42 + t45*t45);
     if (!(t46 > 0.0)) return 3;
+    if (!(t6 > 0.0)) return 4;
     const double t47 = 1.0/sqrt(t46);
     const double t48 = 1.0/sqrt(t6);
     const double t49 = (tau[0] - (Lcog1*m_1*t18 + c4*Lcog4*t38 + L_1*t38 + s2*t37 + c2*(Lcog2*t31 - (c3*t36 + L_2*t39)) + L_1*(t31 - t39)))*t40;

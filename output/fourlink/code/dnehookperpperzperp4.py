@@ -165,6 +165,15 @@ def _gravity(g, count):
     raise ValueError(f"g: expected 3 values or an array of shape ({count}, 3), got shape {values.shape}")
 
 
+def _not_definite(message, pivot):
+    """The error of a _many routine whose pivot is not positive in some states: which ones (rows, from 0)."""
+    if np.ndim(pivot) == 0:  # a pivot of the parameters alone
+        return np.linalg.LinAlgError(f"{message} in every state")
+    bad = np.flatnonzero(~(np.asarray(pivot) > 0.0))
+    shown = ", ".join(str(k) for k in bad[:5]) + (f" and {len(bad) - 5} more" if len(bad) > 5 else "")
+    return np.linalg.LinAlgError(f"{message} in state{'s' if len(bad) > 1 else ''} {shown} (rows, from 0)")
+
+
 def _stack(values, count, shape):
     """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
     out = np.empty((count, len(values)))
@@ -344,8 +353,6 @@ def forward_dynamics(q, qd, tau, p, g):
     t4 = Lcog2*t1
     t5 = Lcog3*t2
     t6 = Lcog4*t3
-    if not t6 > 0.0:
-        raise np.linalg.LinAlgError("dnehookperpperzperp4.forward_dynamics: the mass matrix is not positive definite (pivot 4)")
     t7 = c4*t3
     t8 = s3*t2
     t9 = t5*s3*s3
@@ -392,6 +399,8 @@ def forward_dynamics(q, qd, tau, p, g):
     t46 = t5 - (t42*t42 + t45*t45)
     if not t46 > 0.0:
         raise np.linalg.LinAlgError("dnehookperpperzperp4.forward_dynamics: the mass matrix is not positive definite (pivot 3)")
+    if not t6 > 0.0:
+        raise np.linalg.LinAlgError("dnehookperpperzperp4.forward_dynamics: the mass matrix is not positive definite (pivot 4)")
     t47 = 1.0/sqrt(t46)
     t48 = 1.0/sqrt(t6)
     t49 = (tau1 - (Lcog1*m_1*t18 + c4*Lcog4*t38 + L_1*t38 + s2*t37 + c2*(Lcog2*t31 - (c3*t36 + L_2*t39)) + L_1*(t31 - t39)))*t40
@@ -993,8 +1002,6 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t4 = Lcog2*t1
     t5 = Lcog3*t2
     t6 = Lcog4*t3
-    if not np.all(t6 > 0.0):
-        raise np.linalg.LinAlgError("dnehookperpperzperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
     t7 = c4*t3
     t8 = s3*t2
     t9 = t5*s3*s3
@@ -1007,7 +1014,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t16 = c2*s2
     t17 = Lcog1*Lcog1*m_1 + t6 - t6*s4*s4 + L_1*(t7 + t7 + L_1*m_4) + t14 + s2*s2*(t5 - t14) - t12*(t16 + t16) + L_1*(t15 + t15 + L_1*(m_2 + m_3))
     if not np.all(t17 > 0.0):
-        raise np.linalg.LinAlgError("dnehookperpperzperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+        raise _not_definite("dnehookperpperzperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)", t17)
     t18 = c1*gy - s1*gx
     t19 = s2*qd1
     t20 = c2*qd1
@@ -1035,12 +1042,14 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t42 = (s2*t5 - c2*t12 - L_1*t8)*t40
     t43 = t4 + t9 + t11 - t41*t41
     if not np.all(t43 > 0.0):
-        raise np.linalg.LinAlgError("dnehookperpperzperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+        raise _not_definite("dnehookperpperzperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)", t43)
     t44 = 1.0/np.sqrt(t43)
     t45 = t44*(t13 - t41*t42)
     t46 = t5 - (t42*t42 + t45*t45)
     if not np.all(t46 > 0.0):
-        raise np.linalg.LinAlgError("dnehookperpperzperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+        raise _not_definite("dnehookperpperzperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)", t46)
+    if not np.all(t6 > 0.0):
+        raise _not_definite("dnehookperpperzperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)", t6)
     t47 = 1.0/np.sqrt(t46)
     t48 = 1.0/np.sqrt(t6)
     t49 = (tau1 - (Lcog1*m_1*t18 + c4*Lcog4*t38 + L_1*t38 + s2*t37 + c2*(Lcog2*t31 - (c3*t36 + L_2*t39)) + L_1*(t31 - t39)))*t40

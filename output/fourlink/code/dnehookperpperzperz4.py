@@ -165,6 +165,15 @@ def _gravity(g, count):
     raise ValueError(f"g: expected 3 values or an array of shape ({count}, 3), got shape {values.shape}")
 
 
+def _not_definite(message, pivot):
+    """The error of a _many routine whose pivot is not positive in some states: which ones (rows, from 0)."""
+    if np.ndim(pivot) == 0:  # a pivot of the parameters alone
+        return np.linalg.LinAlgError(f"{message} in every state")
+    bad = np.flatnonzero(~(np.asarray(pivot) > 0.0))
+    shown = ", ".join(str(k) for k in bad[:5]) + (f" and {len(bad) - 5} more" if len(bad) > 5 else "")
+    return np.linalg.LinAlgError(f"{message} in state{'s' if len(bad) > 1 else ''} {shown} (rows, from 0)")
+
+
 def _stack(values, count, shape):
     """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
     out = np.empty((count, len(values)))
@@ -1017,7 +1026,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t15 = c2*s2
     t16 = Lcog1*Lcog1*m_1 + t6*s4*s4 + L_1*L_1*m_4 + t13 + s2*s2*(t5 - t13) - t11*(t15 + t15) + L_1*(t14 + t14 + L_1*(m_2 + m_3))
     if not np.all(t16 > 0.0):
-        raise np.linalg.LinAlgError("dnehookperpperzperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+        raise _not_definite("dnehookperpperzperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)", t16)
     t17 = c1*gy - s1*gx
     t18 = s2*qd1
     t19 = c2*qd1
@@ -1047,18 +1056,18 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t43 = L_1*c4*t3*t40
     t44 = t4 + t8 + t10 - t41*t41
     if not np.all(t44 > 0.0):
-        raise np.linalg.LinAlgError("dnehookperpperzperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+        raise _not_definite("dnehookperpperzperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)", t44)
     t45 = 1.0/np.sqrt(t44)
     t46 = t45*(t12 - t41*t42)
     t47 = t45*t41*t43
     t48 = t5 - (t42*t42 + t46*t46)
     if not np.all(t48 > 0.0):
-        raise np.linalg.LinAlgError("dnehookperpperzperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+        raise _not_definite("dnehookperpperzperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)", t48)
     t49 = 1.0/np.sqrt(t48)
     t50 = t49*(t42*t43 - t46*t47)
     t51 = t6 - (t50*t50 + t43*t43 + t47*t47)
     if not np.all(t51 > 0.0):
-        raise np.linalg.LinAlgError("dnehookperpperzperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+        raise _not_definite("dnehookperpperzperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)", t51)
     t52 = 1.0/np.sqrt(t51)
     t53 = (tau1 - (Lcog1*m_1*t17 + s4*Lcog4*(t3*(t28 + t28) - m_4*t29) - L_1*(s4*(m_4*(c4*gz - s4*t17) + t3*(t27*t27 + qd4*qd4)) - c4*t38) + s2*t37 + c2*(Lcog2*t31 - (c3*t36 + L_2*t39)) + L_1*(t31 - t39)))*t40
     t54 = t45*(tau2 - (Lcog2*(t1*t21 + m_2*t30) - (s3*t36 + L_2*(s3*t34 - c3*t35))) - t41*t53)

@@ -162,6 +162,15 @@ def _gravity(g, count):
     raise ValueError(f"g: expected 3 values or an array of shape ({count}, 3), got shape {values.shape}")
 
 
+def _not_definite(message, pivot):
+    """The error of a _many routine whose pivot is not positive in some states: which ones (rows, from 0)."""
+    if np.ndim(pivot) == 0:  # a pivot of the parameters alone
+        return np.linalg.LinAlgError(f"{message} in every state")
+    bad = np.flatnonzero(~(np.asarray(pivot) > 0.0))
+    shown = ", ".join(str(k) for k in bad[:5]) + (f" and {len(bad) - 5} more" if len(bad) > 5 else "")
+    return np.linalg.LinAlgError(f"{message} in state{'s' if len(bad) > 1 else ''} {shown} (rows, from 0)")
+
+
 def _stack(values, count, shape):
     """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
     out = np.empty((count, len(values)))
@@ -940,7 +949,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t14 = c2*s2
     t15 = Lcog1*Lcog1*m_1 + t6 + L_1*(t7 + t7 + L_1*m_4) + t10 - (s2*s2*(t10 - (t4 + t5 - t10 + t12)) - (t5*c3*s3 + L_2*t9)*(t14 + t14)) + L_1*L_1*(m_2 + m_3)
     if not np.all(t15 > 0.0):
-        raise np.linalg.LinAlgError("dnehookperzparpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+        raise _not_definite("dnehookperzparpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)", t15)
     t16 = c1*gy - s1*gx
     t17 = c2*gz - s2*t16
     t18 = c2*t16 + s2*gz
@@ -972,18 +981,18 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t44 = (t6 + L_1*t7)*t41
     t45 = t4 + t5 + t12 - t42*t42
     if not np.all(t45 > 0.0):
-        raise np.linalg.LinAlgError("dnehookperzparpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+        raise _not_definite("dnehookperzparpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)", t45)
     t46 = 1.0/np.sqrt(t45)
     t47 = t46*(t5 + L_2*t8 + t42*t43)
     t48 = t46*t42*t44
     t49 = t5 - (t43*t43 + t47*t47)
     if not np.all(t49 > 0.0):
-        raise np.linalg.LinAlgError("dnehookperzparpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+        raise _not_definite("dnehookperzparpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)", t49)
     t50 = 1.0/np.sqrt(t49)
     t51 = t50*(t43*t44 + t47*t48)
     t52 = t6 - (t51*t51 + t44*t44 + t48*t48)
     if not np.all(t52 > 0.0):
-        raise np.linalg.LinAlgError("dnehookperzparpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+        raise _not_definite("dnehookperzparpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)", t52)
     t53 = 1.0/np.sqrt(t52)
     t54 = (tau1 - (Lcog1*m_1*t16 + t39 - L_1*(s4*(t3*t28*t28 - m_4*(s4*t16 + c4*t29)) - c4*t38) + c2*s3*t36 + s2*(Lcog2*(t1*t24 - m_2*t29) + c3*t36 + L_2*t35) - L_1*(s2*(m_2*t17 + t1*t22 + c3*t33 - s3*t34) - c2*(t30 - t40))))*t41
     t55 = t46*(tau2 - (Lcog2*t30 - (t37 + L_2*t40)) - t42*t54)

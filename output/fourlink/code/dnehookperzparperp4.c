@@ -302,7 +302,6 @@ int dnehookperzparperp4_forward_dynamics(const double q[4], const double qd[4], 
     const double t4 = Lcog2*t1;
     const double t5 = Lcog3*t2;
     const double t6 = Lcog4*t3;
-    if (!(t6 > 0.0)) return 4;
     const double t7 = c4*t3;
     const double t8 = c3*t2;
     const double t9 = s3*t2;
@@ -347,6 +346,7 @@ int dnehookperzparperp4_forward_dynamics(const double q[4], const double qd[4], 
     const double t46 = t45*(t5 + L_2*t8 + t42*t43);
     const double t47 = t5 - (t43*t43 + t46*t46);
     if (!(t47 > 0.0)) return 3;
+    if (!(t6 > 0.0)) return 4;
     const double t48 = 1.0/sqrt(t47);
     const double t49 = 1.0/sqrt(t6);
     const double t50 = (tau[0] - (Lcog1*m_1*t16 + c4*Lcog4*t39 + L_1*t39 + c2*s3*t37 + s2*(Lcog2*(t1*t24 - m_2*t30) + c3*t37 + L_2*t36) - L_1*(s2*(m_2*t17 + t1*t22 + c3*t34 - s3*t35) - c2*(t31 - t40))))*t41;

@@ -162,6 +162,15 @@ def _gravity(g, count):
     raise ValueError(f"g: expected 3 values or an array of shape ({count}, 3), got shape {values.shape}")
 
 
+def _not_definite(message, pivot):
+    """The error of a _many routine whose pivot is not positive in some states: which ones (rows, from 0)."""
+    if np.ndim(pivot) == 0:  # a pivot of the parameters alone
+        return np.linalg.LinAlgError(f"{message} in every state")
+    bad = np.flatnonzero(~(np.asarray(pivot) > 0.0))
+    shown = ", ".join(str(k) for k in bad[:5]) + (f" and {len(bad) - 5} more" if len(bad) > 5 else "")
+    return np.linalg.LinAlgError(f"{message} in state{'s' if len(bad) > 1 else ''} {shown} (rows, from 0)")
+
+
 def _stack(values, count, shape):
     """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
     out = np.empty((count, len(values)))
@@ -341,8 +350,6 @@ def forward_dynamics(q, qd, tau, p, g):
     t4 = Lcog2*t1
     t5 = Lcog3*t2
     t6 = Lcog4*t3
-    if not t6 > 0.0:
-        raise np.linalg.LinAlgError("dnehookperzparperp4.forward_dynamics: the mass matrix is not positive definite (pivot 4)")
     t7 = c4*t3
     t8 = c3*t2
     t9 = s3*t2
@@ -390,6 +397,8 @@ def forward_dynamics(q, qd, tau, p, g):
     t47 = t5 - (t43*t43 + t46*t46)
     if not t47 > 0.0:
         raise np.linalg.LinAlgError("dnehookperzparperp4.forward_dynamics: the mass matrix is not positive definite (pivot 3)")
+    if not t6 > 0.0:
+        raise np.linalg.LinAlgError("dnehookperzparperp4.forward_dynamics: the mass matrix is not positive definite (pivot 4)")
     t48 = 1.0/sqrt(t47)
     t49 = 1.0/sqrt(t6)
     t50 = (tau1 - (Lcog1*m_1*t16 + c4*Lcog4*t39 + L_1*t39 + c2*s3*t37 + s2*(Lcog2*(t1*t24 - m_2*t30) + c3*t37 + L_2*t36) - L_1*(s2*(m_2*t17 + t1*t22 + c3*t34 - s3*t35) - c2*(t31 - t40))))*t41
@@ -942,8 +951,6 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t4 = Lcog2*t1
     t5 = Lcog3*t2
     t6 = Lcog4*t3
-    if not np.all(t6 > 0.0):
-        raise np.linalg.LinAlgError("dnehookperzparperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
     t7 = c4*t3
     t8 = c3*t2
     t9 = s3*t2
@@ -954,7 +961,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t14 = c2*s2
     t15 = Lcog1*Lcog1*m_1 + t6 - t6*s4*s4 + L_1*(t7 + t7 + L_1*m_4) + t10 - (s2*s2*(t10 - (t4 + t5 - t10 + t12)) - (t5*c3*s3 + L_2*t9)*(t14 + t14)) + L_1*L_1*(m_2 + m_3)
     if not np.all(t15 > 0.0):
-        raise np.linalg.LinAlgError("dnehookperzparperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+        raise _not_definite("dnehookperzparperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)", t15)
     t16 = c1*gy - s1*gx
     t17 = c2*gz - s2*t16
     t18 = c2*t16 + s2*gz
@@ -985,12 +992,14 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t43 = L_1*(t13 - c2*t8)*t41
     t44 = t4 + t5 + t12 - t42*t42
     if not np.all(t44 > 0.0):
-        raise np.linalg.LinAlgError("dnehookperzparperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+        raise _not_definite("dnehookperzparperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)", t44)
     t45 = 1.0/np.sqrt(t44)
     t46 = t45*(t5 + L_2*t8 + t42*t43)
     t47 = t5 - (t43*t43 + t46*t46)
     if not np.all(t47 > 0.0):
-        raise np.linalg.LinAlgError("dnehookperzparperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+        raise _not_definite("dnehookperzparperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)", t47)
+    if not np.all(t6 > 0.0):
+        raise _not_definite("dnehookperzparperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)", t6)
     t48 = 1.0/np.sqrt(t47)
     t49 = 1.0/np.sqrt(t6)
     t50 = (tau1 - (Lcog1*m_1*t16 + c4*Lcog4*t39 + L_1*t39 + c2*s3*t37 + s2*(Lcog2*(t1*t24 - m_2*t30) + c3*t37 + L_2*t36) - L_1*(s2*(m_2*t17 + t1*t22 + c3*t34 - s3*t35) - c2*(t31 - t40))))*t41

@@ -162,6 +162,15 @@ def _gravity(g, count):
     raise ValueError(f"g: expected 3 values or an array of shape ({count}, 3), got shape {values.shape}")
 
 
+def _not_definite(message, pivot):
+    """The error of a _many routine whose pivot is not positive in some states: which ones (rows, from 0)."""
+    if np.ndim(pivot) == 0:  # a pivot of the parameters alone
+        return np.linalg.LinAlgError(f"{message} in every state")
+    bad = np.flatnonzero(~(np.asarray(pivot) > 0.0))
+    shown = ", ".join(str(k) for k in bad[:5]) + (f" and {len(bad) - 5} more" if len(bad) > 5 else "")
+    return np.linalg.LinAlgError(f"{message} in state{'s' if len(bad) > 1 else ''} {shown} (rows, from 0)")
+
+
 def _stack(values, count, shape):
     """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
     out = np.empty((count, len(values)))
@@ -965,7 +974,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t12 = L_2*(t8 + t8 + t11)
     t13 = Lcog1*Lcog1*m_1 + t6 + L_1*(t7 + t7 + L_1*m_4) + t10 - s2*s2*(t10 - (t4 + t5 + t12)) + L_1*(t9 + t9 + L_1*(m_2 + m_3))
     if not np.all(t13 > 0.0):
-        raise np.linalg.LinAlgError("dnehookperzperppar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+        raise _not_definite("dnehookperzperppar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)", t13)
     t14 = c1*gy - s1*gx
     t15 = c2*gz - s2*t14
     t16 = c2*t14 + s2*gz
@@ -996,18 +1005,18 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t41 = (t6 + L_1*t7)*t38
     t42 = t4 + t5 - t10 + t12 - t39*t39
     if not np.all(t42 > 0.0):
-        raise np.linalg.LinAlgError("dnehookperzperppar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+        raise _not_definite("dnehookperzperppar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)", t42)
     t43 = 1.0/np.sqrt(t42)
     t44 = t43*t39*t40
     t45 = t43*t39*t41
     t46 = t5 - (t40*t40 + t44*t44)
     if not np.all(t46 > 0.0):
-        raise np.linalg.LinAlgError("dnehookperzperppar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+        raise _not_definite("dnehookperzperppar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)", t46)
     t47 = 1.0/np.sqrt(t46)
     t48 = t47*(t40*t41 + t44*t45)
     t49 = t6 - (t48*t48 + t41*t41 + t45*t45)
     if not np.all(t49 > 0.0):
-        raise np.linalg.LinAlgError("dnehookperzperppar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+        raise _not_definite("dnehookperzperppar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)", t49)
     t50 = 1.0/np.sqrt(t49)
     t51 = (tau1 - (Lcog1*m_1*t14 + t37 - L_1*(s4*(t3*t26*t26 - m_4*(s4*t14 + c4*t27)) - c4*t36) - (c2*s3*t34 - s2*(Lcog2*(t1*t22 - m_2*t27) + t35 + L_2*(s3*t31 + c3*t32)) + L_1*(s2*(m_2*t15 + t1*t20 + c3*t31 - s3*t32) - c2*(t28 - t33)))))*t38
     t52 = t43*(tau2 - (Lcog2*t28 - (c3*t34 + L_2*t33)) - t39*t51)

@@ -301,7 +301,6 @@ int dnehookperzperpperp4_forward_dynamics(const double q[4], const double qd[4],
     const double t4 = Lcog2*t1;
     const double t5 = Lcog3*t2;
     const double t6 = Lcog4*t3;
-    if (!(t6 > 0.0)) return 4;
     const double t7 = c4*t3;
     const double t8 = c3*t2;
     const double t9 = s3*t2;
@@ -343,6 +342,7 @@ int dnehookperzperpperp4_forward_dynamics(const double q[4], const double qd[4],
     const double t43 = t42*t39*t40;
     const double t44 = t5 - (t40*t40 + t43*t43);
     if (!(t44 > 0.0)) return 3;
+    if (!(t6 > 0.0)) return 4;
     const double t45 = 1.0/sqrt(t44);
     const double t46 = 1.0/sqrt(t6);
     const double t47 = (tau[0] - (Lcog1*m_1*t14 + c4*Lcog4*t37 + L_1*t37 - (c2*s3*t35 - s2*(Lcog2*(t1*t22 - m_2*t28) + t36 + L_2*(s3*t32 + c3*t33)) + L_1*(s2*(m_2*t15 + t1*t20 + c3*t32 - s3*t33) - c2*(t29 - t34)))))*t38;

@@ -162,6 +162,15 @@ def _gravity(g, count):
     raise ValueError(f"g: expected 3 values or an array of shape ({count}, 3), got shape {values.shape}")
 
 
+def _not_definite(message, pivot):
+    """The error of a _many routine whose pivot is not positive in some states: which ones (rows, from 0)."""
+    if np.ndim(pivot) == 0:  # a pivot of the parameters alone
+        return np.linalg.LinAlgError(f"{message} in every state")
+    bad = np.flatnonzero(~(np.asarray(pivot) > 0.0))
+    shown = ", ".join(str(k) for k in bad[:5]) + (f" and {len(bad) - 5} more" if len(bad) > 5 else "")
+    return np.linalg.LinAlgError(f"{message} in state{'s' if len(bad) > 1 else ''} {shown} (rows, from 0)")
+
+
 def _stack(values, count, shape):
     """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
     out = np.empty((count, len(values)))
@@ -340,8 +349,6 @@ def forward_dynamics(q, qd, tau, p, g):
     t4 = Lcog2*t1
     t5 = Lcog3*t2
     t6 = Lcog4*t3
-    if not t6 > 0.0:
-        raise np.linalg.LinAlgError("dnehookperzperpperp4.forward_dynamics: the mass matrix is not positive definite (pivot 4)")
     t7 = c4*t3
     t8 = c3*t2
     t9 = s3*t2
@@ -386,6 +393,8 @@ def forward_dynamics(q, qd, tau, p, g):
     t44 = t5 - (t40*t40 + t43*t43)
     if not t44 > 0.0:
         raise np.linalg.LinAlgError("dnehookperzperpperp4.forward_dynamics: the mass matrix is not positive definite (pivot 3)")
+    if not t6 > 0.0:
+        raise np.linalg.LinAlgError("dnehookperzperpperp4.forward_dynamics: the mass matrix is not positive definite (pivot 4)")
     t45 = 1.0/sqrt(t44)
     t46 = 1.0/sqrt(t6)
     t47 = (tau1 - (Lcog1*m_1*t14 + c4*Lcog4*t37 + L_1*t37 - (c2*s3*t35 - s2*(Lcog2*(t1*t22 - m_2*t28) + t36 + L_2*(s3*t32 + c3*t33)) + L_1*(s2*(m_2*t15 + t1*t20 + c3*t32 - s3*t33) - c2*(t29 - t34)))))*t38
@@ -966,8 +975,6 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t4 = Lcog2*t1
     t5 = Lcog3*t2
     t6 = Lcog4*t3
-    if not np.all(t6 > 0.0):
-        raise np.linalg.LinAlgError("dnehookperzperpperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
     t7 = c4*t3
     t8 = c3*t2
     t9 = s3*t2
@@ -976,7 +983,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t12 = L_2*(t8 + t8 + t11)
     t13 = Lcog1*Lcog1*m_1 + t6 - t6*s4*s4 + L_1*(t7 + t7 + L_1*m_4) + t10 - s2*s2*(t10 - (t4 + t5 + t12)) + L_1*(t9 + t9 + L_1*(m_2 + m_3))
     if not np.all(t13 > 0.0):
-        raise np.linalg.LinAlgError("dnehookperzperpperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+        raise _not_definite("dnehookperzperpperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)", t13)
     t14 = c1*gy - s1*gx
     t15 = c2*gz - s2*t14
     t16 = c2*t14 + s2*gz
@@ -1006,12 +1013,14 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t40 = (s2*(t5 + L_2*t8) + L_1*s2*t9)*t38
     t41 = t4 + t5 - t10 + t12 - t39*t39
     if not np.all(t41 > 0.0):
-        raise np.linalg.LinAlgError("dnehookperzperpperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+        raise _not_definite("dnehookperzperpperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)", t41)
     t42 = 1.0/np.sqrt(t41)
     t43 = t42*t39*t40
     t44 = t5 - (t40*t40 + t43*t43)
     if not np.all(t44 > 0.0):
-        raise np.linalg.LinAlgError("dnehookperzperpperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+        raise _not_definite("dnehookperzperpperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)", t44)
+    if not np.all(t6 > 0.0):
+        raise _not_definite("dnehookperzperpperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)", t6)
     t45 = 1.0/np.sqrt(t44)
     t46 = 1.0/np.sqrt(t6)
     t47 = (tau1 - (Lcog1*m_1*t14 + c4*Lcog4*t37 + L_1*t37 - (c2*s3*t35 - s2*(Lcog2*(t1*t22 - m_2*t28) + t36 + L_2*(s3*t32 + c3*t33)) + L_1*(s2*(m_2*t15 + t1*t20 + c3*t32 - s3*t33) - c2*(t29 - t34)))))*t38

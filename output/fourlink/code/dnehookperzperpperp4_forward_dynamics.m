@@ -83,14 +83,6 @@ function [qdd, status] = dnehookperzperpperp4_forward_dynamics(q, qd, tau, p, g)
   t4 = Lcog2*t1;
   t5 = Lcog3*t2;
   t6 = Lcog4*t3;
-  if ~(t6 > 0)
-    status = 4;
-    qdd = nan(4, 1);
-    if nargout < 2
-      error('dnehookperzperpperp4_forward_dynamics:notPositiveDefinite', 'dnehookperzperpperp4_forward_dynamics: the mass matrix is not positive definite (pivot 4)');
-    end
-    return;
-  end
   t7 = c4*t3;
   t8 = c3*t2;
   t9 = s3*t2;
@@ -150,6 +142,14 @@ function [qdd, status] = dnehookperzperpperp4_forward_dynamics(q, qd, tau, p, g)
     qdd = nan(4, 1);
     if nargout < 2
       error('dnehookperzperpperp4_forward_dynamics:notPositiveDefinite', 'dnehookperzperpperp4_forward_dynamics: the mass matrix is not positive definite (pivot 3)');
+    end
+    return;
+  end
+  if ~(t6 > 0)
+    status = 4;
+    qdd = nan(4, 1);
+    if nargout < 2
+      error('dnehookperzperpperp4_forward_dynamics:notPositiveDefinite', 'dnehookperzperpperp4_forward_dynamics: the mass matrix is not positive definite (pivot 4)');
     end
     return;
   end

@@ -162,6 +162,15 @@ def _gravity(g, count):
     raise ValueError(f"g: expected 3 values or an array of shape ({count}, 3), got shape {values.shape}")
 
 
+def _not_definite(message, pivot):
+    """The error of a _many routine whose pivot is not positive in some states: which ones (rows, from 0)."""
+    if np.ndim(pivot) == 0:  # a pivot of the parameters alone
+        return np.linalg.LinAlgError(f"{message} in every state")
+    bad = np.flatnonzero(~(np.asarray(pivot) > 0.0))
+    shown = ", ".join(str(k) for k in bad[:5]) + (f" and {len(bad) - 5} more" if len(bad) > 5 else "")
+    return np.linalg.LinAlgError(f"{message} in state{'s' if len(bad) > 1 else ''} {shown} (rows, from 0)")
+
+
 def _stack(values, count, shape):
     """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
     out = np.empty((count, len(values)))
@@ -995,7 +1004,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t15 = c2*s2
     t16 = Lcog1*Lcog1*m_1 + t6 + L_1*(t7 + t7 + L_1*m_4) + t5 - (s2*s2*(t5 - (t4 + t5 - t10 + t12)) - t13*(t15 + t15)) - L_1*(t8 + t8 - L_1*(m_2 + m_3))
     if not np.all(t16 > 0.0):
-        raise np.linalg.LinAlgError("dnehookperzperzpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+        raise _not_definite("dnehookperzperzpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)", t16)
     t17 = c1*gy - s1*gx
     t18 = c2*gz - s2*t17
     t19 = c2*t17 + s2*gz
@@ -1027,18 +1036,18 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t45 = (t6 + L_1*t7)*t42
     t46 = t4 + t10 + t12 - t43*t43
     if not np.all(t46 > 0.0):
-        raise np.linalg.LinAlgError("dnehookperzperzpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+        raise _not_definite("dnehookperzperzpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)", t46)
     t47 = 1.0/np.sqrt(t46)
     t48 = t47*(t14 - t43*t44)
     t49 = t47*t43*t45
     t50 = t5 - (t44*t44 + t48*t48)
     if not np.all(t50 > 0.0):
-        raise np.linalg.LinAlgError("dnehookperzperzpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+        raise _not_definite("dnehookperzperzpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)", t50)
     t51 = 1.0/np.sqrt(t50)
     t52 = t51*(t44*t45 - t48*t49)
     t53 = t6 - (t52*t52 + t45*t45 + t49*t49)
     if not np.all(t53 > 0.0):
-        raise np.linalg.LinAlgError("dnehookperzperzpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+        raise _not_definite("dnehookperzperzpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)", t53)
     t54 = 1.0/np.sqrt(t53)
     t55 = (tau1 - (Lcog1*m_1*t17 + t40 - L_1*(s4*(t3*t29*t29 - m_4*(s4*t17 + c4*t30)) - c4*t39) - (c2*t38 - s2*(Lcog2*(t1*t25 - m_2*t30) + c3*t37 - L_2*(c3*t34 + s3*t35)) + L_1*(s2*(m_2*t18 + t1*t23 + t36) - c2*(t31 - t41)))))*t42
     t56 = t47*(tau2 - (Lcog2*t31 + s3*t37 - L_2*t41) + t43*t55)

@@ -307,7 +307,6 @@ int dnehookperzperzperp4_forward_dynamics(const double q[4], const double qd[4],
     const double t4 = Lcog2*t1;
     const double t5 = Lcog3*t2;
     const double t6 = Lcog4*t3;
-    if (!(t6 > 0.0)) return 4;
     const double t7 = c4*t3;
     const double t8 = c3*t2;
     const double t9 = s3*t2;
@@ -353,6 +352,7 @@ int dnehookperzperzperp4_forward_dynamics(const double q[4], const double qd[4],
     const double t47 = t46*(t14 - t43*t44);
     const double t48 = t5 - (t44*t44 + t47*t47);
     if (!(t48 > 0.0)) return 3;
+    if (!(t6 > 0.0)) return 4;
     const double t49 = 1.0/sqrt(t48);
     const double t50 = 1.0/sqrt(t6);
     const double t51 = (tau[0] - (Lcog1*m_1*t17 + c4*Lcog4*t40 + L_1*t40 - (c2*t39 - s2*(Lcog2*(t1*t25 - m_2*t31) + c3*t38 - L_2*(c3*t35 + s3*t36)) + L_1*(s2*(m_2*t18 + t1*t23 + t37) - c2*(t32 - t41)))))*t42;

@@ -162,6 +162,15 @@ def _gravity(g, count):
     raise ValueError(f"g: expected 3 values or an array of shape ({count}, 3), got shape {values.shape}")
 
 
+def _not_definite(message, pivot):
+    """The error of a _many routine whose pivot is not positive in some states: which ones (rows, from 0)."""
+    if np.ndim(pivot) == 0:  # a pivot of the parameters alone
+        return np.linalg.LinAlgError(f"{message} in every state")
+    bad = np.flatnonzero(~(np.asarray(pivot) > 0.0))
+    shown = ", ".join(str(k) for k in bad[:5]) + (f" and {len(bad) - 5} more" if len(bad) > 5 else "")
+    return np.linalg.LinAlgError(f"{message} in state{'s' if len(bad) > 1 else ''} {shown} (rows, from 0)")
+
+
 def _stack(values, count, shape):
     """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
     out = np.empty((count, len(values)))
@@ -346,8 +355,6 @@ def forward_dynamics(q, qd, tau, p, g):
     t4 = Lcog2*t1
     t5 = Lcog3*t2
     t6 = Lcog4*t3
-    if not t6 > 0.0:
-        raise np.linalg.LinAlgError("dnehookperzperzperp4.forward_dynamics: the mass matrix is not positive definite (pivot 4)")
     t7 = c4*t3
     t8 = c3*t2
     t9 = s3*t2
@@ -396,6 +403,8 @@ def forward_dynamics(q, qd, tau, p, g):
     t48 = t5 - (t44*t44 + t47*t47)
     if not t48 > 0.0:
         raise np.linalg.LinAlgError("dnehookperzperzperp4.forward_dynamics: the mass matrix is not positive definite (pivot 3)")
+    if not t6 > 0.0:
+        raise np.linalg.LinAlgError("dnehookperzperzperp4.forward_dynamics: the mass matrix is not positive definite (pivot 4)")
     t49 = 1.0/sqrt(t48)
     t50 = 1.0/sqrt(t6)
     t51 = (tau1 - (Lcog1*m_1*t17 + c4*Lcog4*t40 + L_1*t40 - (c2*t39 - s2*(Lcog2*(t1*t25 - m_2*t31) + c3*t38 - L_2*(c3*t35 + s3*t36)) + L_1*(s2*(m_2*t18 + t1*t23 + t37) - c2*(t32 - t41)))))*t42
@@ -994,8 +1003,6 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t4 = Lcog2*t1
     t5 = Lcog3*t2
     t6 = Lcog4*t3
-    if not np.all(t6 > 0.0):
-        raise np.linalg.LinAlgError("dnehookperzperzperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
     t7 = c4*t3
     t8 = c3*t2
     t9 = s3*t2
@@ -1007,7 +1014,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t15 = c2*s2
     t16 = Lcog1*Lcog1*m_1 + t6 - t6*s4*s4 + L_1*(t7 + t7 + L_1*m_4) + t5 - (s2*s2*(t5 - (t4 + t5 - t10 + t12)) - t13*(t15 + t15)) - L_1*(t8 + t8 - L_1*(m_2 + m_3))
     if not np.all(t16 > 0.0):
-        raise np.linalg.LinAlgError("dnehookperzperzperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+        raise _not_definite("dnehookperzperzperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)", t16)
     t17 = c1*gy - s1*gx
     t18 = c2*gz - s2*t17
     t19 = c2*t17 + s2*gz
@@ -1038,12 +1045,14 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t44 = (c2*t5 + s2*t13 - L_1*c2*t8)*t42
     t45 = t4 + t10 + t12 - t43*t43
     if not np.all(t45 > 0.0):
-        raise np.linalg.LinAlgError("dnehookperzperzperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+        raise _not_definite("dnehookperzperzperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)", t45)
     t46 = 1.0/np.sqrt(t45)
     t47 = t46*(t14 - t43*t44)
     t48 = t5 - (t44*t44 + t47*t47)
     if not np.all(t48 > 0.0):
-        raise np.linalg.LinAlgError("dnehookperzperzperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+        raise _not_definite("dnehookperzperzperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)", t48)
+    if not np.all(t6 > 0.0):
+        raise _not_definite("dnehookperzperzperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)", t6)
     t49 = 1.0/np.sqrt(t48)
     t50 = 1.0/np.sqrt(t6)
     t51 = (tau1 - (Lcog1*m_1*t17 + c4*Lcog4*t40 + L_1*t40 - (c2*t39 - s2*(Lcog2*(t1*t25 - m_2*t31) + c3*t38 - L_2*(c3*t35 + s3*t36)) + L_1*(s2*(m_2*t18 + t1*t23 + t37) - c2*(t32 - t41)))))*t42

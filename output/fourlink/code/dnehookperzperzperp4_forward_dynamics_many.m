@@ -89,14 +89,6 @@ function [qdd, status] = dnehookperzperzperp4_forward_dynamics_many(q, qd, tau, 
   t4 = Lcog2.*t1;
   t5 = Lcog3.*t2;
   t6 = Lcog4.*t3;
-  if ~(t6 > 0)
-    status(:) = 4;
-    qdd = nan(S, 4);
-    if nargout < 2
-      error('dnehookperzperzperp4_forward_dynamics_many:notPositiveDefinite', 'dnehookperzperzperp4_forward_dynamics_many: the mass matrix is not positive definite (pivot 4)');
-    end
-    return;
-  end
   t7 = c4.*t3;
   t8 = c3.*t2;
   t9 = s3.*t2;
@@ -153,6 +145,14 @@ function [qdd, status] = dnehookperzperzperp4_forward_dynamics_many(q, qd, tau, 
   if any(bad)
     status(status == 0 & bad) = 3;
     t48(bad) = NaN;
+  end
+  if ~(t6 > 0)
+    status(status == 0) = 4;
+    qdd = nan(S, 4);
+    if nargout < 2
+      error('dnehookperzperzperp4_forward_dynamics_many:notPositiveDefinite', 'dnehookperzperzperp4_forward_dynamics_many: the mass matrix is not positive definite (pivot %d at state 1)', status(1));
+    end
+    return;
   end
   t49 = 1.0./sqrt(t48);
   t50 = 1.0./sqrt(t6);

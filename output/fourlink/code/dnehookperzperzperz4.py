@@ -162,6 +162,15 @@ def _gravity(g, count):
     raise ValueError(f"g: expected 3 values or an array of shape ({count}, 3), got shape {values.shape}")
 
 
+def _not_definite(message, pivot):
+    """The error of a _many routine whose pivot is not positive in some states: which ones (rows, from 0)."""
+    if np.ndim(pivot) == 0:  # a pivot of the parameters alone
+        return np.linalg.LinAlgError(f"{message} in every state")
+    bad = np.flatnonzero(~(np.asarray(pivot) > 0.0))
+    shown = ", ".join(str(k) for k in bad[:5]) + (f" and {len(bad) - 5} more" if len(bad) > 5 else "")
+    return np.linalg.LinAlgError(f"{message} in state{'s' if len(bad) > 1 else ''} {shown} (rows, from 0)")
+
+
 def _stack(values, count, shape):
     """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
     out = np.empty((count, len(values)))
@@ -1006,7 +1015,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t14 = c2*s2
     t15 = Lcog1*Lcog1*m_1 + t6*s4*s4 + L_1*L_1*m_4 + t5 - (s2*s2*(t5 - (t4 + t5 - t9 + t11)) - t12*(t14 + t14)) - L_1*(t7 + t7 - L_1*(m_2 + m_3))
     if not np.all(t15 > 0.0):
-        raise np.linalg.LinAlgError("dnehookperzperzperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+        raise _not_definite("dnehookperzperzperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)", t15)
     t16 = c1*gy - s1*gx
     t17 = c2*gz - s2*t16
     t18 = c2*t16 + s2*gz
@@ -1039,18 +1048,18 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t45 = L_1*c4*t3*t42
     t46 = t4 + t9 + t11 - t43*t43
     if not np.all(t46 > 0.0):
-        raise np.linalg.LinAlgError("dnehookperzperzperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+        raise _not_definite("dnehookperzperzperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)", t46)
     t47 = 1.0/np.sqrt(t46)
     t48 = t47*(t13 - t43*t44)
     t49 = t47*t43*t45
     t50 = t5 - (t44*t44 + t48*t48)
     if not np.all(t50 > 0.0):
-        raise np.linalg.LinAlgError("dnehookperzperzperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+        raise _not_definite("dnehookperzperzperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)", t50)
     t51 = 1.0/np.sqrt(t50)
     t52 = t51*(t44*t45 - t48*t49)
     t53 = t6 - (t52*t52 + t45*t45 + t49*t49)
     if not np.all(t53 > 0.0):
-        raise np.linalg.LinAlgError("dnehookperzperzperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+        raise _not_definite("dnehookperzperzperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)", t53)
     t54 = 1.0/np.sqrt(t53)
     t55 = (tau1 - (Lcog1*m_1*t16 + s4*Lcog4*(t3*(t30 + t30) - m_4*t31) - L_1*(s4*(m_4*(c4*gz - s4*t16) + t3*(t29*t29 + qd4*qd4)) - c4*t40) - (c2*t39 - s2*(Lcog2*(t1*t24 - m_2*t31) + c3*t38 - L_2*(c3*t35 + s3*t36)) + L_1*(s2*(m_2*t17 + t1*t22 + t37) - c2*(t32 - t41)))))*t42
     t56 = t47*(tau2 - (Lcog2*t32 + s3*t38 - L_2*t41) + t43*t55)

@@ -162,6 +162,15 @@ def _gravity(g, count):
     raise ValueError(f"g: expected 3 values or an array of shape ({count}, 3), got shape {values.shape}")
 
 
+def _not_definite(message, pivot):
+    """The error of a _many routine whose pivot is not positive in some states: which ones (rows, from 0)."""
+    if np.ndim(pivot) == 0:  # a pivot of the parameters alone
+        return np.linalg.LinAlgError(f"{message} in every state")
+    bad = np.flatnonzero(~(np.asarray(pivot) > 0.0))
+    shown = ", ".join(str(k) for k in bad[:5]) + (f" and {len(bad) - 5} more" if len(bad) > 5 else "")
+    return np.linalg.LinAlgError(f"{message} in state{'s' if len(bad) > 1 else ''} {shown} (rows, from 0)")
+
+
 def _stack(values, count, shape):
     """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
     out = np.empty((count, len(values)))
@@ -1016,7 +1025,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t17 = c2*(t1 + t12 + t14) - t16
     t18 = Lcog1*Lcog1*m_1 + t15 + L_1*(t17 + t17 + L_1*(m_2 + t8))
     if not np.all(t18 > 0.0):
-        raise np.linalg.LinAlgError("dneparparpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+        raise _not_definite("dneparparpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)", t18)
     t19 = t10 + L_2*t12
     t20 = t4 + L_3*t5
     t21 = t11 - c3*t5
@@ -1051,18 +1060,18 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t50 = (t22 - L_1*(s2*(t13 + s3*t5) + c2*t21))*t47
     t51 = t15 - t48*t48
     if not np.all(t51 > 0.0):
-        raise np.linalg.LinAlgError("dneparparpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+        raise _not_definite("dneparparpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)", t51)
     t52 = 1.0/np.sqrt(t51)
     t53 = t52*(t19 - t48*t49)
     t54 = t52*(t22 - t48*t50)
     t55 = t10 - (t49*t49 + t53*t53)
     if not np.all(t55 > 0.0):
-        raise np.linalg.LinAlgError("dneparparpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+        raise _not_definite("dneparparpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)", t55)
     t56 = 1.0/np.sqrt(t55)
     t57 = t56*(t20 - (t49*t50 + t53*t54))
     t58 = t4 - (t57*t57 + t50*t50 + t54*t54)
     if not np.all(t58 > 0.0):
-        raise np.linalg.LinAlgError("dneparparpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+        raise _not_definite("dneparparpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)", t58)
     t59 = 1.0/np.sqrt(t58)
     t60 = (tau1 - (Lcog1*m_1*t23 + t46 - L_1*(s2*(t1*t25 - m_2*t30 + c3*t42 + s3*t43) - c2*(t32 - t45))))*t47
     t61 = t52*(tau2 - t46 - t48*t60)

@@ -162,6 +162,15 @@ def _gravity(g, count):
     raise ValueError(f"g: expected 3 values or an array of shape ({count}, 3), got shape {values.shape}")
 
 
+def _not_definite(message, pivot):
+    """The error of a _many routine whose pivot is not positive in some states: which ones (rows, from 0)."""
+    if np.ndim(pivot) == 0:  # a pivot of the parameters alone
+        return np.linalg.LinAlgError(f"{message} in every state")
+    bad = np.flatnonzero(~(np.asarray(pivot) > 0.0))
+    shown = ", ".join(str(k) for k in bad[:5]) + (f" and {len(bad) - 5} more" if len(bad) > 5 else "")
+    return np.linalg.LinAlgError(f"{message} in state{'s' if len(bad) > 1 else ''} {shown} (rows, from 0)")
+
+
 def _stack(values, count, shape):
     """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
     out = np.empty((count, len(values)))
@@ -1019,7 +1028,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t15 = c2*(t1 + t11 + t12) - t14
     t16 = Lcog1*Lcog1*m_1 + t13 + L_1*(t15 + t15 + L_1*(m_2 + t8))
     if not np.all(t16 > 0.0):
-        raise np.linalg.LinAlgError("dneparparperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+        raise _not_definite("dneparparperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)", t16)
     t17 = t10 + L_2*t11
     t18 = s3*t6
     t19 = L_2*t18
@@ -1053,18 +1062,18 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t47 = (t19 + L_1*(s2*c3*t6 + c2*t18))*t44
     t48 = t13 - t45*t45
     if not np.all(t48 > 0.0):
-        raise np.linalg.LinAlgError("dneparparperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+        raise _not_definite("dneparparperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)", t48)
     t49 = 1.0/np.sqrt(t48)
     t50 = t49*(t17 - t45*t46)
     t51 = t49*(t19 - t45*t47)
     t52 = t10 - (t46*t46 + t50*t50)
     if not np.all(t52 > 0.0):
-        raise np.linalg.LinAlgError("dneparparperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+        raise _not_definite("dneparparperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)", t52)
     t53 = 1.0/np.sqrt(t52)
     t54 = t53*(t46*t47 + t50*t51)
     t55 = t4 - (t54*t54 + t47*t47 + t51*t51)
     if not np.all(t55 > 0.0):
-        raise np.linalg.LinAlgError("dneparparperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+        raise _not_definite("dneparparperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)", t55)
     t56 = 1.0/np.sqrt(t55)
     t57 = (tau1 - (Lcog1*m_1*t20 + t43 - L_1*(s2*(t1*t22 - m_2*t29 + c3*t39 + s3*t40) - c2*(t31 - t42))))*t44
     t58 = t49*(tau2 - t43 - t45*t57)

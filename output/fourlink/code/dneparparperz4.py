@@ -162,6 +162,15 @@ def _gravity(g, count):
     raise ValueError(f"g: expected 3 values or an array of shape ({count}, 3), got shape {values.shape}")
 
 
+def _not_definite(message, pivot):
+    """The error of a _many routine whose pivot is not positive in some states: which ones (rows, from 0)."""
+    if np.ndim(pivot) == 0:  # a pivot of the parameters alone
+        return np.linalg.LinAlgError(f"{message} in every state")
+    bad = np.flatnonzero(~(np.asarray(pivot) > 0.0))
+    shown = ", ".join(str(k) for k in bad[:5]) + (f" and {len(bad) - 5} more" if len(bad) > 5 else "")
+    return np.linalg.LinAlgError(f"{message} in state{'s' if len(bad) > 1 else ''} {shown} (rows, from 0)")
+
+
 def _stack(values, count, shape):
     """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
     out = np.empty((count, len(values)))
@@ -1037,7 +1046,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t16 = c2*(t1 + t12 + t13) - t15
     t17 = Lcog1*Lcog1*m_1 + t14 + L_1*(t16 + t16 + L_1*(m_2 + t9))
     if not np.all(t17 > 0.0):
-        raise np.linalg.LinAlgError("dneparparperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+        raise _not_definite("dneparparperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)", t17)
     t18 = t11 + L_2*t12
     t19 = c3*t5
     t20 = t8 + L_2*t19
@@ -1071,18 +1080,18 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t48 = (t20 - L_1*(s2*s3*t5 - c2*t19))*t45
     t49 = t14 - t46*t46
     if not np.all(t49 > 0.0):
-        raise np.linalg.LinAlgError("dneparparperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+        raise _not_definite("dneparparperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)", t49)
     t50 = 1.0/np.sqrt(t49)
     t51 = t50*(t18 - t46*t47)
     t52 = t50*(t20 - t46*t48)
     t53 = t11 - (t47*t47 + t51*t51)
     if not np.all(t53 > 0.0):
-        raise np.linalg.LinAlgError("dneparparperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+        raise _not_definite("dneparparperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)", t53)
     t54 = 1.0/np.sqrt(t53)
     t55 = t54*(t8 - (t47*t48 + t51*t52))
     t56 = t4 - (t55*t55 + t48*t48 + t52*t52)
     if not np.all(t56 > 0.0):
-        raise np.linalg.LinAlgError("dneparparperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+        raise _not_definite("dneparparperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)", t56)
     t57 = 1.0/np.sqrt(t56)
     t58 = (tau1 - (Lcog1*m_1*t21 + t44 - L_1*(s2*(t1*t23 - m_2*t30 + c3*t40 + s3*t41) - c2*(t32 - t43))))*t45
     t59 = t50*(tau2 - t44 - t46*t58)

@@ -162,6 +162,15 @@ def _gravity(g, count):
     raise ValueError(f"g: expected 3 values or an array of shape ({count}, 3), got shape {values.shape}")
 
 
+def _not_definite(message, pivot):
+    """The error of a _many routine whose pivot is not positive in some states: which ones (rows, from 0)."""
+    if np.ndim(pivot) == 0:  # a pivot of the parameters alone
+        return np.linalg.LinAlgError(f"{message} in every state")
+    bad = np.flatnonzero(~(np.asarray(pivot) > 0.0))
+    shown = ", ".join(str(k) for k in bad[:5]) + (f" and {len(bad) - 5} more" if len(bad) > 5 else "")
+    return np.linalg.LinAlgError(f"{message} in state{'s' if len(bad) > 1 else ''} {shown} (rows, from 0)")
+
+
 def _stack(values, count, shape):
     """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
     out = np.empty((count, len(values)))
@@ -1128,7 +1137,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t19 = c2*(t1 + t14 + t17)
     t20 = Lcog1*Lcog1*m_1 + t18 + L_1*(t19 + t19 + L_1*(m_2 + t11))
     if not np.all(t20 > 0.0):
-        raise np.linalg.LinAlgError("dneparperppar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+        raise _not_definite("dneparperppar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)", t20)
     t21 = c1*gy - s1*gx
     t22 = qd1 + qd2
     t23 = t22*t22
@@ -1166,18 +1175,18 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t55 = L_1*s2*(t15 + s3*t6)*t52
     t56 = t18 - t53*t53
     if not np.all(t56 > 0.0):
-        raise np.linalg.LinAlgError("dneparperppar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+        raise _not_definite("dneparperppar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)", t56)
     t57 = 1.0/np.sqrt(t56)
     t58 = t57*t53*t54
     t59 = t57*t53*t55
     t60 = t4 + t5 + t10 - (t54*t54 + t58*t58)
     if not np.all(t60 > 0.0):
-        raise np.linalg.LinAlgError("dneparperppar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+        raise _not_definite("dneparperppar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)", t60)
     t61 = 1.0/np.sqrt(t60)
     t62 = t61*(t5 + L_3*t6 - (t54*t55 + t58*t59))
     t63 = t5 - (t62*t62 + t55*t55 + t59*t59)
     if not np.all(t63 > 0.0):
-        raise np.linalg.LinAlgError("dneparperppar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+        raise _not_definite("dneparperppar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)", t63)
     t64 = 1.0/np.sqrt(t63)
     t65 = (tau1 - (Lcog1*m_1*t21 + t51 - L_1*(s2*(t1*t23 - m_2*t34 + c3*(t2*t27 - m_3*t38 + c4*t44 + s4*t45) + s3*(t40 - t49)) - c2*(t36 - t50))))*t52
     t66 = t57*(tau2 - t51 - t53*t65)

@@ -162,6 +162,15 @@ def _gravity(g, count):
     raise ValueError(f"g: expected 3 values or an array of shape ({count}, 3), got shape {values.shape}")
 
 
+def _not_definite(message, pivot):
+    """The error of a _many routine whose pivot is not positive in some states: which ones (rows, from 0)."""
+    if np.ndim(pivot) == 0:  # a pivot of the parameters alone
+        return np.linalg.LinAlgError(f"{message} in every state")
+    bad = np.flatnonzero(~(np.asarray(pivot) > 0.0))
+    shown = ", ".join(str(k) for k in bad[:5]) + (f" and {len(bad) - 5} more" if len(bad) > 5 else "")
+    return np.linalg.LinAlgError(f"{message} in state{'s' if len(bad) > 1 else ''} {shown} (rows, from 0)")
+
+
 def _stack(values, count, shape):
     """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
     out = np.empty((count, len(values)))
@@ -1230,7 +1239,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t21 = c2*(t1 + t16 + t19) - s2*t6
     t22 = Lcog1*Lcog1*m_1 + t20 + L_1*(t21 + t21 + L_1*(m_2 + t13))
     if not np.all(t22 > 0.0):
-        raise np.linalg.LinAlgError("dneparperpperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+        raise _not_definite("dneparperpperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)", t22)
     t23 = s3*t5 - c3*t11 - L_2*t7
     t24 = c1*gy - s1*gx
     t25 = qd1 + qd2
@@ -1270,18 +1279,18 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t59 = (t23 - L_1*(s2*s3*t6 + c2*t7))*t56
     t60 = t20 - t57*t57
     if not np.all(t60 > 0.0):
-        raise np.linalg.LinAlgError("dneparperpperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+        raise _not_definite("dneparperpperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)", t60)
     t61 = 1.0/np.sqrt(t60)
     t62 = t61*(t18 - t57*t58)
     t63 = t61*(t23 - t57*t59)
     t64 = t4 + t8 + t10 - (t58*t58 + t62*t62)
     if not np.all(t64 > 0.0):
-        raise np.linalg.LinAlgError("dneparperpperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+        raise _not_definite("dneparperpperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)", t64)
     t65 = 1.0/np.sqrt(t64)
     t66 = t65*(t12 - (t58*t59 + t62*t63))
     t67 = t5 - (t66*t66 + t59*t59 + t63*t63)
     if not np.all(t67 > 0.0):
-        raise np.linalg.LinAlgError("dneparperpperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+        raise _not_definite("dneparperpperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)", t67)
     t68 = 1.0/np.sqrt(t67)
     t69 = (tau1 - (Lcog1*m_1*t24 + t55 - L_1*(s2*(t1*t26 - m_2*t37 + c3*(t2*t30 - m_3*t41 - t49) + s3*(t43 - t53)) - c2*(t39 - t54))))*t56
     t70 = t61*(tau2 - t55 - t57*t69)

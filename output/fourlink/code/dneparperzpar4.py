@@ -162,6 +162,15 @@ def _gravity(g, count):
     raise ValueError(f"g: expected 3 values or an array of shape ({count}, 3), got shape {values.shape}")
 
 
+def _not_definite(message, pivot):
+    """The error of a _many routine whose pivot is not positive in some states: which ones (rows, from 0)."""
+    if np.ndim(pivot) == 0:  # a pivot of the parameters alone
+        return np.linalg.LinAlgError(f"{message} in every state")
+    bad = np.flatnonzero(~(np.asarray(pivot) > 0.0))
+    shown = ", ".join(str(k) for k in bad[:5]) + (f" and {len(bad) - 5} more" if len(bad) > 5 else "")
+    return np.linalg.LinAlgError(f"{message} in state{'s' if len(bad) > 1 else ''} {shown} (rows, from 0)")
+
+
 def _stack(values, count, shape):
     """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
     out = np.empty((count, len(values)))
@@ -1149,7 +1158,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t19 = c2*(t1 + t16) - s2*(s3*t12 + c3*t7)
     t20 = Lcog1*Lcog1*m_1 + t18 + L_1*(t19 + t19 + L_1*(m_2 + t11))
     if not np.all(t20 > 0.0):
-        raise np.linalg.LinAlgError("dneparperzpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+        raise _not_definite("dneparperzpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)", t20)
     t21 = t13 - c3*t6
     t22 = L_2*t21
     t23 = c1*gy - s1*gx
@@ -1189,18 +1198,18 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t57 = (t22 + L_1*c2*t21)*t54
     t58 = t18 - t55*t55
     if not np.all(t58 > 0.0):
-        raise np.linalg.LinAlgError("dneparperzpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+        raise _not_definite("dneparperzpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)", t58)
     t59 = 1.0/np.sqrt(t58)
     t60 = t59*(t17 - t55*t56)
     t61 = t59*(t22 - t55*t57)
     t62 = t4 + t5 + t10 - (t56*t56 + t60*t60)
     if not np.all(t62 > 0.0):
-        raise np.linalg.LinAlgError("dneparperzpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+        raise _not_definite("dneparperzpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)", t62)
     t63 = 1.0/np.sqrt(t62)
     t64 = t63*(t5 + L_3*t6 + t56*t57 + t60*t61)
     t65 = t5 - (t64*t64 + t57*t57 + t61*t61)
     if not np.all(t65 > 0.0):
-        raise np.linalg.LinAlgError("dneparperzpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+        raise _not_definite("dneparperzpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)", t65)
     t66 = 1.0/np.sqrt(t65)
     t67 = (tau1 - (Lcog1*m_1*t23 + t53 - L_1*(s2*(t1*t25 - m_2*t36 + t43 + t48) - c2*(t38 - t52))))*t54
     t68 = t59*(tau2 - t53 - t55*t67)

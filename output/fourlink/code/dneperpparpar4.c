@@ -380,11 +380,11 @@ int dneperpparpar4_forward_dynamics(const double q[4], const double qd[4], const
     const double t25 = L_2*(t18 + t18 + t24);
     const double t26 = t4 + t15 + t23 + t25;
     const double t27 = t4 + t16 + t25;
-    if (!(t27 > 0.0)) return 2;
     const double t28 = c2*(t1 + t18 + t24) - s2*t19;
     const double t29 = c2*s2;
     const double t30 = Lcog1*Lcog1*m_1 + t26 + s2*s2*(t9 - t23 - t26) + (t21*t22 - t12*(1.0 - (t20 + t20)) - L_2*t19)*(t29 + t29) + L_1*(t28 + t28 + L_1*(m_2 + t13));
     if (!(t30 > 0.0)) return 1;
+    if (!(t27 > 0.0)) return 2;
     const double t31 = t6 + L_3*t7;
     const double t32 = c1*g[1] - s1*g[0];
     const double t33 = s2*qd[0];

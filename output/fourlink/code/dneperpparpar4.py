@@ -162,6 +162,15 @@ def _gravity(g, count):
     raise ValueError(f"g: expected 3 values or an array of shape ({count}, 3), got shape {values.shape}")
 
 
+def _not_definite(message, pivot):
+    """The error of a _many routine whose pivot is not positive in some states: which ones (rows, from 0)."""
+    if np.ndim(pivot) == 0:  # a pivot of the parameters alone
+        return np.linalg.LinAlgError(f"{message} in every state")
+    bad = np.flatnonzero(~(np.asarray(pivot) > 0.0))
+    shown = ", ".join(str(k) for k in bad[:5]) + (f" and {len(bad) - 5} more" if len(bad) > 5 else "")
+    return np.linalg.LinAlgError(f"{message} in state{'s' if len(bad) > 1 else ''} {shown} (rows, from 0)")
+
+
 def _stack(values, count, shape):
     """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
     out = np.empty((count, len(values)))
@@ -414,13 +423,13 @@ def forward_dynamics(q, qd, tau, p, g):
     t25 = L_2*(t18 + t18 + t24)
     t26 = t4 + t15 + t23 + t25
     t27 = t4 + t16 + t25
-    if not t27 > 0.0:
-        raise np.linalg.LinAlgError("dneperpparpar4.forward_dynamics: the mass matrix is not positive definite (pivot 2)")
     t28 = c2*(t1 + t18 + t24) - s2*t19
     t29 = c2*s2
     t30 = Lcog1*Lcog1*m_1 + t26 + s2*s2*(t9 - t23 - t26) + (t21*t22 - t12*(1.0 - (t20 + t20)) - L_2*t19)*(t29 + t29) + L_1*(t28 + t28 + L_1*(m_2 + t13))
     if not t30 > 0.0:
         raise np.linalg.LinAlgError("dneperpparpar4.forward_dynamics: the mass matrix is not positive definite (pivot 1)")
+    if not t27 > 0.0:
+        raise np.linalg.LinAlgError("dneperpparpar4.forward_dynamics: the mass matrix is not positive definite (pivot 2)")
     t31 = t6 + L_3*t7
     t32 = c1*gy - s1*gx
     t33 = s2*qd1
@@ -1255,13 +1264,13 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t25 = L_2*(t18 + t18 + t24)
     t26 = t4 + t15 + t23 + t25
     t27 = t4 + t16 + t25
-    if not np.all(t27 > 0.0):
-        raise np.linalg.LinAlgError("dneperpparpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
     t28 = c2*(t1 + t18 + t24) - s2*t19
     t29 = c2*s2
     t30 = Lcog1*Lcog1*m_1 + t26 + s2*s2*(t9 - t23 - t26) + (t21*t22 - t12*(1.0 - (t20 + t20)) - L_2*t19)*(t29 + t29) + L_1*(t28 + t28 + L_1*(m_2 + t13))
     if not np.all(t30 > 0.0):
-        raise np.linalg.LinAlgError("dneperpparpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+        raise _not_definite("dneperpparpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)", t30)
+    if not np.all(t27 > 0.0):
+        raise _not_definite("dneperpparpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)", t27)
     t31 = t6 + L_3*t7
     t32 = c1*gy - s1*gx
     t33 = s2*qd1
@@ -1308,12 +1317,12 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t74 = (t31 - L_2*(t17 - c3*t7))*t72
     t75 = t16 - t73*t73
     if not np.all(t75 > 0.0):
-        raise np.linalg.LinAlgError("dneperpparpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+        raise _not_definite("dneperpparpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)", t75)
     t76 = 1.0/np.sqrt(t75)
     t77 = t76*(t31 - t73*t74)
     t78 = t6 - (t74*t74 + t77*t77)
     if not np.all(t78 > 0.0):
-        raise np.linalg.LinAlgError("dneperpparpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+        raise _not_definite("dneperpparpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)", t78)
     t79 = 1.0/np.sqrt(t78)
     t80 = (tau2 - (Lcog2*(t1*t37 + m_2*t50) + t70 - L_2*(s3*(t2*t43 + m_3*t55 + c4*t61 + s4*t62) - c3*(t57 - t66))))*t72
     t81 = t76*(tau3 - t70 - t73*t80)

@@ -105,14 +105,6 @@ function [qdd, status] = dneperpparpar4_forward_dynamics(q, qd, tau, p, g)
   t25 = L_2*(t18 + t18 + t24);
   t26 = t4 + t15 + t23 + t25;
   t27 = t4 + t16 + t25;
-  if ~(t27 > 0)
-    status = 2;
-    qdd = nan(4, 1);
-    if nargout < 2
-      error('dneperpparpar4_forward_dynamics:notPositiveDefinite', 'dneperpparpar4_forward_dynamics: the mass matrix is not positive definite (pivot 2)');
-    end
-    return;
-  end
   t28 = c2*(t1 + t18 + t24) - s2*t19;
   t29 = c2*s2;
   t30 = Lcog1*Lcog1*m_1 + t26 + s2*s2*(t9 - t23 - t26) + (t21*t22 - t12*(1.0 - (t20 + t20)) - L_2*t19)*(t29 + t29) + L_1*(t28 + t28 + L_1*(m_2 + t13));
@@ -121,6 +113,14 @@ function [qdd, status] = dneperpparpar4_forward_dynamics(q, qd, tau, p, g)
     qdd = nan(4, 1);
     if nargout < 2
       error('dneperpparpar4_forward_dynamics:notPositiveDefinite', 'dneperpparpar4_forward_dynamics: the mass matrix is not positive definite (pivot 1)');
+    end
+    return;
+  end
+  if ~(t27 > 0)
+    status = 2;
+    qdd = nan(4, 1);
+    if nargout < 2
+      error('dneperpparpar4_forward_dynamics:notPositiveDefinite', 'dneperpparpar4_forward_dynamics: the mass matrix is not positive definite (pivot 2)');
     end
     return;
   end

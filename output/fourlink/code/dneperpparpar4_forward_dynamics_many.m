@@ -111,11 +111,6 @@ function [qdd, status] = dneperpparpar4_forward_dynamics_many(q, qd, tau, p, g)
   t25 = L_2.*(t18 + t18 + t24);
   t26 = t4 + t15 + t23 + t25;
   t27 = t4 + t16 + t25;
-  bad = ~(t27 > 0);
-  if any(bad)
-    status(status == 0 & bad) = 2;
-    t27(bad) = NaN;
-  end
   t28 = c2.*(t1 + t18 + t24) - s2.*t19;
   t29 = c2.*s2;
   t30 = Lcog1.*Lcog1.*m_1 + t26 + s2.*s2.*(t9 - t23 - t26) + (t21.*t22 - t12.*(1.0 - (t20 + t20)) - L_2.*t19).*(t29 + t29) + L_1.*(t28 + t28 + L_1.*(m_2 + t13));
@@ -123,6 +118,11 @@ function [qdd, status] = dneperpparpar4_forward_dynamics_many(q, qd, tau, p, g)
   if any(bad)
     status(status == 0 & bad) = 1;
     t30(bad) = NaN;
+  end
+  bad = ~(t27 > 0);
+  if any(bad)
+    status(status == 0 & bad) = 2;
+    t27(bad) = NaN;
   end
   t31 = t6 + L_3.*t7;
   t32 = c1.*g(:,2) - s1.*g(:,1);

@@ -165,6 +165,15 @@ def _gravity(g, count):
     raise ValueError(f"g: expected 3 values or an array of shape ({count}, 3), got shape {values.shape}")
 
 
+def _not_definite(message, pivot):
+    """The error of a _many routine whose pivot is not positive in some states: which ones (rows, from 0)."""
+    if np.ndim(pivot) == 0:  # a pivot of the parameters alone
+        return np.linalg.LinAlgError(f"{message} in every state")
+    bad = np.flatnonzero(~(np.asarray(pivot) > 0.0))
+    shown = ", ".join(str(k) for k in bad[:5]) + (f" and {len(bad) - 5} more" if len(bad) > 5 else "")
+    return np.linalg.LinAlgError(f"{message} in state{'s' if len(bad) > 1 else ''} {shown} (rows, from 0)")
+
+
 def _stack(values, count, shape):
     """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
     out = np.empty((count, len(values)))
@@ -1394,7 +1403,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t27 = c2*s3*t12
     t28 = Lcog1*Lcog1*m_1 + t24 + s2*s2*(t9 - t20 - t24) + (c3*s3*t19 - L_2*t18)*(t26 + t26) + L_1*(t25 + t25 + L_1*(m_2 + t13))
     if not np.all(t28 > 0.0):
-        raise np.linalg.LinAlgError("dneperpparperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+        raise _not_definite("dneperpparperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)", t28)
     t29 = t6 + L_3*t7
     t30 = c1*gy - s1*gx
     t31 = s2*qd1
@@ -1441,18 +1450,18 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t72 = (s2*s3*t29 - c2*(c3*t29 + L_2*t7) - L_1*t7)*t69
     t73 = t4 + t16 + t23 - t70*t70
     if not np.all(t73 > 0.0):
-        raise np.linalg.LinAlgError("dneperpparperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+        raise _not_definite("dneperpparperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)", t73)
     t74 = 1.0/np.sqrt(t73)
     t75 = t74*(t16 + L_2*t17 - t70*t71)
     t76 = t74*(L_2*s3*t8 - t70*t72)
     t77 = t16 - (t71*t71 + t75*t75)
     if not np.all(t77 > 0.0):
-        raise np.linalg.LinAlgError("dneperpparperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+        raise _not_definite("dneperpparperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)", t77)
     t78 = 1.0/np.sqrt(t77)
     t79 = t78*(t71*t72 + t75*t76)
     t80 = t6 - (t79*t79 + t72*t72 + t76*t76)
     if not np.all(t80 > 0.0):
-        raise np.linalg.LinAlgError("dneperpparperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+        raise _not_definite("dneperpparperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)", t80)
     t81 = 1.0/np.sqrt(t80)
     t82 = (tau1 - (Lcog1*m_1*t30 + s2*(c3*t65 + s3*t67) + c2*(Lcog2*t50 + s3*t65 - c3*t67 - L_2*t66) + L_1*(t50 - t66)))*t69
     t83 = t74*(tau2 - (Lcog2*(t1*t35 + m_2*t48) + t68 - L_2*(s3*(t2*t41 + m_3*t53 + c4*t59 + s4*t60) - c3*(t55 - t61))) + t70*t82)

@@ -165,6 +165,15 @@ def _gravity(g, count):
     raise ValueError(f"g: expected 3 values or an array of shape ({count}, 3), got shape {values.shape}")
 
 
+def _not_definite(message, pivot):
+    """The error of a _many routine whose pivot is not positive in some states: which ones (rows, from 0)."""
+    if np.ndim(pivot) == 0:  # a pivot of the parameters alone
+        return np.linalg.LinAlgError(f"{message} in every state")
+    bad = np.flatnonzero(~(np.asarray(pivot) > 0.0))
+    shown = ", ".join(str(k) for k in bad[:5]) + (f" and {len(bad) - 5} more" if len(bad) > 5 else "")
+    return np.linalg.LinAlgError(f"{message} in state{'s' if len(bad) > 1 else ''} {shown} (rows, from 0)")
+
+
 def _stack(values, count, shape):
     """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
     out = np.empty((count, len(values)))
@@ -1664,7 +1673,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t30 = c2*s2
     t31 = Lcog1*Lcog1*m_1 + t28 + s2*s2*(t6 - t23 - t28) - (t24 + L_2*t7)*(t30 + t30) + L_1*(t29 + t29 + L_1*(m_2 + t15))
     if not np.all(t31 > 0.0):
-        raise np.linalg.LinAlgError("dneperpperpperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+        raise _not_definite("dneperpperpperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)", t31)
     t32 = c3*t7
     t33 = c1*gy - s1*gx
     t34 = s2*qd1
@@ -1711,18 +1720,18 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t75 = (s2*(c3*t6 + s3*t13) - c2*(t14 + L_2*t32) - L_1*t32)*t72
     t76 = t4 + t17 + t23 + t27 - t73*t73
     if not np.all(t76 > 0.0):
-        raise np.linalg.LinAlgError("dneperpperpperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+        raise _not_definite("dneperpperpperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)", t76)
     t77 = 1.0/np.sqrt(t76)
     t78 = t77*(t25 - t73*t74)
     t79 = t77*(s3*t6 - c3*t13 - L_2*t8 - t73*t75)
     t80 = t18 - (t74*t74 + t78*t78)
     if not np.all(t80 > 0.0):
-        raise np.linalg.LinAlgError("dneperpperpperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+        raise _not_definite("dneperpperpperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)", t80)
     t81 = 1.0/np.sqrt(t80)
     t82 = t81*(t14 - (t74*t75 + t78*t79))
     t83 = t6 - (t82*t82 + t75*t75 + t79*t79)
     if not np.all(t83 > 0.0):
-        raise np.linalg.LinAlgError("dneperpperpperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+        raise _not_definite("dneperpperpperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)", t83)
     t84 = 1.0/np.sqrt(t83)
     t85 = (tau1 - (Lcog1*m_1*t33 + s2*(c3*t66 + s3*t69) + c2*(Lcog2*t53 - (t70 - L_2*t71)) + L_1*(t53 + t71)))*t72
     t86 = t77*(tau2 - (Lcog2*(t1*t38 + m_2*t51) + s3*t66 - c3*t69 - L_2*(t59 + t67)) - t73*t85)

@@ -165,6 +165,15 @@ def _gravity(g, count):
     raise ValueError(f"g: expected 3 values or an array of shape ({count}, 3), got shape {values.shape}")
 
 
+def _not_definite(message, pivot):
+    """The error of a _many routine whose pivot is not positive in some states: which ones (rows, from 0)."""
+    if np.ndim(pivot) == 0:  # a pivot of the parameters alone
+        return np.linalg.LinAlgError(f"{message} in every state")
+    bad = np.flatnonzero(~(np.asarray(pivot) > 0.0))
+    shown = ", ".join(str(k) for k in bad[:5]) + (f" and {len(bad) - 5} more" if len(bad) > 5 else "")
+    return np.linalg.LinAlgError(f"{message} in state{'s' if len(bad) > 1 else ''} {shown} (rows, from 0)")
+
+
 def _stack(values, count, shape):
     """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
     out = np.empty((count, len(values)))
@@ -1497,7 +1506,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t30 = c2*s2
     t31 = Lcog1*Lcog1*m_1 + t28 + s2*s2*(t16 - t28) - t26*(t30 + t30) + L_1*(t29 + t29 + L_1*(m_2 + t13))
     if not np.all(t31 > 0.0):
-        raise np.linalg.LinAlgError("dneperpperzpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+        raise _not_definite("dneperpperzpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)", t31)
     t32 = t6 + L_3*t7
     t33 = t18 + s3*t7
     t34 = c1*gy - s1*gx
@@ -1546,18 +1555,18 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t77 = (s2*t32 - c2*L_2*t33 - L_1*t33)*t74
     t78 = t4 + t9 - t23 + t25 - t75*t75
     if not np.all(t78 > 0.0):
-        raise np.linalg.LinAlgError("dneperpperzpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+        raise _not_definite("dneperpperzpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)", t78)
     t79 = 1.0/np.sqrt(t78)
     t80 = t79*(t27 - t75*t76)
     t81 = t79*(L_2*(t17 - c3*t7) + t75*t77)
     t82 = t16 - (t76*t76 + t80*t80)
     if not np.all(t82 > 0.0):
-        raise np.linalg.LinAlgError("dneperpperzpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+        raise _not_definite("dneperpperzpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)", t82)
     t83 = 1.0/np.sqrt(t82)
     t84 = t83*(t32 - (t76*t77 - t80*t81))
     t85 = t6 - (t84*t84 + t77*t77 + t81*t81)
     if not np.all(t85 > 0.0):
-        raise np.linalg.LinAlgError("dneperpperzpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+        raise _not_definite("dneperpperzpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)", t85)
     t86 = 1.0/np.sqrt(t85)
     t87 = (tau1 - (Lcog1*m_1*t34 + s2*t72 + c2*(Lcog2*t54 + s3*t68 - c3*t71 - L_2*t73) + L_1*(t54 - t73)))*t74
     t88 = t79*(tau2 - (Lcog2*(t1*t39 + m_2*t52) - (c3*t68 + s3*t71 + L_2*(s3*t69 - c3*t70))) - t75*t87)

@@ -165,6 +165,15 @@ def _gravity(g, count):
     raise ValueError(f"g: expected 3 values or an array of shape ({count}, 3), got shape {values.shape}")
 
 
+def _not_definite(message, pivot):
+    """The error of a _many routine whose pivot is not positive in some states: which ones (rows, from 0)."""
+    if np.ndim(pivot) == 0:  # a pivot of the parameters alone
+        return np.linalg.LinAlgError(f"{message} in every state")
+    bad = np.flatnonzero(~(np.asarray(pivot) > 0.0))
+    shown = ", ".join(str(k) for k in bad[:5]) + (f" and {len(bad) - 5} more" if len(bad) > 5 else "")
+    return np.linalg.LinAlgError(f"{message} in state{'s' if len(bad) > 1 else ''} {shown} (rows, from 0)")
+
+
 def _stack(values, count, shape):
     """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
     out = np.empty((count, len(values)))
@@ -1631,7 +1640,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t26 = c2*s2
     t27 = Lcog1*Lcog1*m_1 + t24 + s2*s2*(t16 - t24) - t22*(t26 + t26) + L_1*(t25 + t25 + L_1*(m_2 + t13))
     if not np.all(t27 > 0.0):
-        raise np.linalg.LinAlgError("dneperpperzperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+        raise _not_definite("dneperpperzperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)", t27)
     t28 = t6 + L_3*t7
     t29 = c3*t8
     t30 = c1*gy - s1*gx
@@ -1679,18 +1688,18 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t72 = (c2*(c3*t28 + L_2*t29) + L_1*t29)*t69
     t73 = t4 + t9 - t19 + t21 - t70*t70
     if not np.all(t73 > 0.0):
-        raise np.linalg.LinAlgError("dneperpperzperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+        raise _not_definite("dneperpperzperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)", t73)
     t74 = 1.0/np.sqrt(t73)
     t75 = t74*(t23 - t70*t71)
     t76 = t74*(s3*t28 + L_2*s3*t8 - t70*t72)
     t77 = t16 - (t71*t71 + t75*t75)
     if not np.all(t77 > 0.0):
-        raise np.linalg.LinAlgError("dneperpperzperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+        raise _not_definite("dneperpperzperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)", t77)
     t78 = 1.0/np.sqrt(t77)
     t79 = t78*(t71*t72 + t75*t76)
     t80 = t6 - (t79*t79 + t72*t72 + t76*t76)
     if not np.all(t80 > 0.0):
-        raise np.linalg.LinAlgError("dneperpperzperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+        raise _not_definite("dneperpperzperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)", t80)
     t81 = 1.0/np.sqrt(t80)
     t82 = (tau1 - (Lcog1*m_1*t30 + s2*t67 + c2*(Lcog2*t50 - (s3*t63 + c3*t66 + L_2*t68)) + L_1*(t50 - t68)))*t69
     t83 = t74*(tau2 - (Lcog2*(t1*t35 + m_2*t48) + c3*t63 - s3*t66 - L_2*(s3*t64 - c3*t65)) - t70*t82)

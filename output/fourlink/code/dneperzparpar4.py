@@ -162,6 +162,15 @@ def _gravity(g, count):
     raise ValueError(f"g: expected 3 values or an array of shape ({count}, 3), got shape {values.shape}")
 
 
+def _not_definite(message, pivot):
+    """The error of a _many routine whose pivot is not positive in some states: which ones (rows, from 0)."""
+    if np.ndim(pivot) == 0:  # a pivot of the parameters alone
+        return np.linalg.LinAlgError(f"{message} in every state")
+    bad = np.flatnonzero(~(np.asarray(pivot) > 0.0))
+    shown = ", ".join(str(k) for k in bad[:5]) + (f" and {len(bad) - 5} more" if len(bad) > 5 else "")
+    return np.linalg.LinAlgError(f"{message} in state{'s' if len(bad) > 1 else ''} {shown} (rows, from 0)")
+
+
 def _stack(values, count, shape):
     """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
     out = np.empty((count, len(values)))
@@ -1314,7 +1323,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t29 = c2*s2
     t30 = Lcog1*Lcog1*m_1 + t25 - (s2*s2*(t25 - (t4 + t15 + t24 + t27)) + (t22*t23 - t12*(1.0 - (t21 + t21)) - L_2*t20)*(t29 + t29)) + L_1*L_1*(m_2 + t13)
     if not np.all(t30 > 0.0):
-        raise np.linalg.LinAlgError("dneperzparpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+        raise _not_definite("dneperzparpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)", t30)
     t31 = t6 + L_3*t7
     t32 = t17 - c3*t7
     t33 = c1*gy - s1*gx
@@ -1366,18 +1375,18 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t79 = L_1*(s2*(t19 + s3*t7) + c2*t32)*t76
     t80 = t4 + t16 + t27 - t77*t77
     if not np.all(t80 > 0.0):
-        raise np.linalg.LinAlgError("dneperzparpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+        raise _not_definite("dneperzparpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)", t80)
     t81 = 1.0/np.sqrt(t80)
     t82 = t81*(t16 + L_2*t18 + t77*t78)
     t83 = t81*(t31 - L_2*t32 + t77*t79)
     t84 = t16 - (t78*t78 + t82*t82)
     if not np.all(t84 > 0.0):
-        raise np.linalg.LinAlgError("dneperzparpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+        raise _not_definite("dneperzparpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)", t84)
     t85 = 1.0/np.sqrt(t84)
     t86 = t85*(t31 - (t78*t79 + t82*t83))
     t87 = t6 - (t86*t86 + t79*t79 + t83*t83)
     if not np.all(t87 > 0.0):
-        raise np.linalg.LinAlgError("dneperzparpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+        raise _not_definite("dneperzparpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)", t87)
     t88 = 1.0/np.sqrt(t87)
     t89 = (tau1 - (Lcog1*m_1*t33 + c2*(c3*t70 + s3*t73) + s2*(Lcog2*(t1*t42 - m_2*t53) - (s3*t70 - c3*t73 - L_2*(t61 + t66))) - L_1*(s2*(m_2*t34 + t1*t40 + c3*t71 - s3*t72) - c2*(t54 - t75))))*t76
     t90 = t81*(tau2 - (Lcog2*t54 - (t74 + L_2*t75)) - t77*t89)

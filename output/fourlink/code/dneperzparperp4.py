@@ -162,6 +162,15 @@ def _gravity(g, count):
     raise ValueError(f"g: expected 3 values or an array of shape ({count}, 3), got shape {values.shape}")
 
 
+def _not_definite(message, pivot):
+    """The error of a _many routine whose pivot is not positive in some states: which ones (rows, from 0)."""
+    if np.ndim(pivot) == 0:  # a pivot of the parameters alone
+        return np.linalg.LinAlgError(f"{message} in every state")
+    bad = np.flatnonzero(~(np.asarray(pivot) > 0.0))
+    shown = ", ".join(str(k) for k in bad[:5]) + (f" and {len(bad) - 5} more" if len(bad) > 5 else "")
+    return np.linalg.LinAlgError(f"{message} in state{'s' if len(bad) > 1 else ''} {shown} (rows, from 0)")
+
+
 def _stack(values, count, shape):
     """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
     out = np.empty((count, len(values)))
@@ -1406,7 +1415,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t27 = s2*s3*t12
     t28 = Lcog1*Lcog1*m_1 + t21 - (s2*s2*(t21 - (t4 + t15 + t20 + t24)) + (c3*s3*t19 - L_2*t18)*(t26 + t26)) + L_1*(t8 + t8 + L_1*(m_2 + t13))
     if not np.all(t28 > 0.0):
-        raise np.linalg.LinAlgError("dneperzparperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+        raise _not_definite("dneperzparperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)", t28)
     t29 = t6 + L_3*t7
     t30 = s3*t8
     t31 = c1*gy - s1*gx
@@ -1458,18 +1467,18 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t77 = (c2*s3*t29 + s2*(c3*t29 + L_2*t7) + L_1*(s2*c3*t8 + c2*t30))*t74
     t78 = t4 + t16 + t24 - t75*t75
     if not np.all(t78 > 0.0):
-        raise np.linalg.LinAlgError("dneperzparperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+        raise _not_definite("dneperzparperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)", t78)
     t79 = 1.0/np.sqrt(t78)
     t80 = t79*(t16 + L_2*t17 + t75*t76)
     t81 = t79*(L_2*t30 - t75*t77)
     t82 = t16 - (t76*t76 + t80*t80)
     if not np.all(t82 > 0.0):
-        raise np.linalg.LinAlgError("dneperzparperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+        raise _not_definite("dneperzparperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)", t82)
     t83 = 1.0/np.sqrt(t82)
     t84 = t83*(t76*t77 - t80*t81)
     t85 = t6 - (t84*t84 + t77*t77 + t81*t81)
     if not np.all(t85 > 0.0):
-        raise np.linalg.LinAlgError("dneperzparperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+        raise _not_definite("dneperzparperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)", t85)
     t86 = 1.0/np.sqrt(t85)
     t87 = (tau1 - (Lcog1*m_1*t31 - (c2*(c3*t68 - s3*t71) - s2*(Lcog2*(t1*t40 - m_2*t51) + s3*t68 + c3*t71 + L_2*(t59 + t67)) + L_1*(s2*(m_2*t32 + t1*t38 + c3*t69 - s3*t70) - c2*(t52 - t73)))))*t74
     t88 = t79*(tau2 - (Lcog2*t52 - (t72 + L_2*t73)) - t75*t87)

@@ -162,6 +162,15 @@ def _gravity(g, count):
     raise ValueError(f"g: expected 3 values or an array of shape ({count}, 3), got shape {values.shape}")
 
 
+def _not_definite(message, pivot):
+    """The error of a _many routine whose pivot is not positive in some states: which ones (rows, from 0)."""
+    if np.ndim(pivot) == 0:  # a pivot of the parameters alone
+        return np.linalg.LinAlgError(f"{message} in every state")
+    bad = np.flatnonzero(~(np.asarray(pivot) > 0.0))
+    shown = ", ".join(str(k) for k in bad[:5]) + (f" and {len(bad) - 5} more" if len(bad) > 5 else "")
+    return np.linalg.LinAlgError(f"{message} in state{'s' if len(bad) > 1 else ''} {shown} (rows, from 0)")
+
+
 def _stack(values, count, shape):
     """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
     out = np.empty((count, len(values)))
@@ -1439,7 +1448,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t31 = s2*(s3*t14 + c3*t10)
     t32 = Lcog1*Lcog1*m_1 + t25 - (s2*s2*(t25 - (t4 + t17 + t24 + t28)) + (t22*t23 - t13*(1.0 - (t21 + t21)) - L_2*t20)*(t30 + t30)) - L_1*(t7 + t7 - L_1*(m_2 + t15))
     if not np.all(t32 > 0.0):
-        raise np.linalg.LinAlgError("dneperzparperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+        raise _not_definite("dneperzparperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)", t32)
     t33 = c3*t7
     t34 = c1*gy - s1*gx
     t35 = c2*gz - s2*t34
@@ -1490,18 +1499,18 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t80 = (c2*(c3*t6 + s3*t13) - s2*(s3*t6 - c3*t13 - L_2*t8) + L_1*(s2*s3*t7 - c2*t33))*t77
     t81 = t4 + t18 + t28 - t78*t78
     if not np.all(t81 > 0.0):
-        raise np.linalg.LinAlgError("dneperzparperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+        raise _not_definite("dneperzparperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)", t81)
     t82 = 1.0/np.sqrt(t81)
     t83 = t82*(t18 + L_2*t19 + t78*t79)
     t84 = t82*(t14 + L_2*t33 - t78*t80)
     t85 = t18 - (t79*t79 + t83*t83)
     if not np.all(t85 > 0.0):
-        raise np.linalg.LinAlgError("dneperzparperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+        raise _not_definite("dneperzparperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)", t85)
     t86 = 1.0/np.sqrt(t85)
     t87 = t86*(t14 + t79*t80 - t83*t84)
     t88 = t6 - (t87*t87 + t80*t80 + t84*t84)
     if not np.all(t88 > 0.0):
-        raise np.linalg.LinAlgError("dneperzparperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+        raise _not_definite("dneperzparperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)", t88)
     t89 = 1.0/np.sqrt(t88)
     t90 = (tau1 - (Lcog1*m_1*t34 - (c2*(c3*t69 - s3*t74) - s2*(Lcog2*(t1*t43 - m_2*t54) + s3*t69 + c3*t74 + L_2*(t62 - t70)) + L_1*(s2*(m_2*t35 + t1*t41 + c3*t72 - s3*t73) - c2*(t55 - t76)))))*t77
     t91 = t82*(tau2 - (Lcog2*t55 - (t75 + L_2*t76)) + t78*t90)

@@ -165,6 +165,15 @@ def _gravity(g, count):
     raise ValueError(f"g: expected 3 values or an array of shape ({count}, 3), got shape {values.shape}")
 
 
+def _not_definite(message, pivot):
+    """The error of a _many routine whose pivot is not positive in some states: which ones (rows, from 0)."""
+    if np.ndim(pivot) == 0:  # a pivot of the parameters alone
+        return np.linalg.LinAlgError(f"{message} in every state")
+    bad = np.flatnonzero(~(np.asarray(pivot) > 0.0))
+    shown = ", ".join(str(k) for k in bad[:5]) + (f" and {len(bad) - 5} more" if len(bad) > 5 else "")
+    return np.linalg.LinAlgError(f"{message} in state{'s' if len(bad) > 1 else ''} {shown} (rows, from 0)")
+
+
 def _stack(values, count, shape):
     """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
     out = np.empty((count, len(values)))
@@ -1444,7 +1453,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t27 = L_2*(t18 + t18 + t26)
     t28 = Lcog1*Lcog1*m_1 + t25 - s2*s2*(t25 - (t4 + t16 + t27)) + L_1*(t20 + t20 + L_1*(m_2 + t13))
     if not np.all(t28 > 0.0):
-        raise np.linalg.LinAlgError("dneperzperppar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+        raise _not_definite("dneperzperppar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)", t28)
     t29 = t6 + L_3*t7
     t30 = c1*gy - s1*gx
     t31 = c2*gz - s2*t30
@@ -1495,18 +1504,18 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t76 = (s2*(t29 - L_2*(t17 - c3*t7)) + L_1*s2*(t19 + s3*t7))*t73
     t77 = t4 + t15 + t24 + t27 - t74*t74
     if not np.all(t77 > 0.0):
-        raise np.linalg.LinAlgError("dneperzperppar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+        raise _not_definite("dneperzperppar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)", t77)
     t78 = 1.0/np.sqrt(t77)
     t79 = t78*t74*t75
     t80 = t78*t74*t76
     t81 = t16 - (t75*t75 + t79*t79)
     if not np.all(t81 > 0.0):
-        raise np.linalg.LinAlgError("dneperzperppar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+        raise _not_definite("dneperzperppar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)", t81)
     t82 = 1.0/np.sqrt(t81)
     t83 = t82*(t29 - (t75*t76 + t79*t80))
     t84 = t6 - (t83*t83 + t76*t76 + t80*t80)
     if not np.all(t84 > 0.0):
-        raise np.linalg.LinAlgError("dneperzperppar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+        raise _not_definite("dneperzperppar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)", t84)
     t85 = 1.0/np.sqrt(t84)
     t86 = (tau1 - (Lcog1*m_1*t30 - (c2*(c3*t67 + s3*t71) - s2*(Lcog2*(t1*t39 - m_2*t50) + t72 + L_2*(s3*t68 + c3*t69)) + L_1*(s2*(m_2*t31 + t1*t37 + c3*t68 - s3*t69) - c2*(t51 - t70)))))*t73
     t87 = t78*(tau2 - (Lcog2*t51 + s3*t67 - c3*t71 - L_2*t70) + t74*t86)

@@ -165,6 +165,15 @@ def _gravity(g, count):
     raise ValueError(f"g: expected 3 values or an array of shape ({count}, 3), got shape {values.shape}")
 
 
+def _not_definite(message, pivot):
+    """The error of a _many routine whose pivot is not positive in some states: which ones (rows, from 0)."""
+    if np.ndim(pivot) == 0:  # a pivot of the parameters alone
+        return np.linalg.LinAlgError(f"{message} in every state")
+    bad = np.flatnonzero(~(np.asarray(pivot) > 0.0))
+    shown = ", ".join(str(k) for k in bad[:5]) + (f" and {len(bad) - 5} more" if len(bad) > 5 else "")
+    return np.linalg.LinAlgError(f"{message} in state{'s' if len(bad) > 1 else ''} {shown} (rows, from 0)")
+
+
 def _stack(values, count, shape):
     """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
     out = np.empty((count, len(values)))
@@ -1636,7 +1645,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t26 = c2*s2
     t27 = Lcog1*Lcog1*m_1 + t21 - (s2*s2*(t21 - (t4 + t16 + t25)) + (t22 + L_2*t8)*(t26 + t26)) + L_1*(t18 + t18 + L_1*(m_2 + t13))
     if not np.all(t27 > 0.0):
-        raise np.linalg.LinAlgError("dneperzperpperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+        raise _not_definite("dneperzperpperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)", t27)
     t28 = t6 + L_3*t7
     t29 = c1*gy - s1*gx
     t30 = c2*gz - s2*t29
@@ -1687,18 +1696,18 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t75 = (c2*s3*t28 - s2*L_2*s3*t8 + L_1*(s2*c3*t8 + c2*t7))*t72
     t76 = t4 + t15 + t20 + t25 - t73*t73
     if not np.all(t76 > 0.0):
-        raise np.linalg.LinAlgError("dneperzperpperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+        raise _not_definite("dneperzperpperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)", t76)
     t77 = 1.0/np.sqrt(t76)
     t78 = t77*(t23 - t73*t74)
     t79 = t77*(c3*t28 + L_2*t7 + t73*t75)
     t80 = t16 - (t74*t74 + t78*t78)
     if not np.all(t80 > 0.0):
-        raise np.linalg.LinAlgError("dneperzperpperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+        raise _not_definite("dneperzperpperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)", t80)
     t81 = 1.0/np.sqrt(t80)
     t82 = t81*(t74*t75 - t78*t79)
     t83 = t6 - (t82*t82 + t75*t75 + t79*t79)
     if not np.all(t83 > 0.0):
-        raise np.linalg.LinAlgError("dneperzperpperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+        raise _not_definite("dneperzperpperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)", t83)
     t84 = 1.0/np.sqrt(t83)
     t85 = (tau1 - (Lcog1*m_1*t29 - (c2*(c3*t66 + s3*t70) - s2*(Lcog2*(t1*t38 - m_2*t49) + t71 + L_2*(s3*t67 + c3*t68)) + L_1*(s2*(m_2*t30 + t1*t36 + c3*t67 - s3*t68) - c2*(t50 - t69)))))*t72
     t86 = t77*(tau2 - (Lcog2*t50 + s3*t66 - c3*t70 - L_2*t69) + t73*t85)

@@ -165,6 +165,15 @@ def _gravity(g, count):
     raise ValueError(f"g: expected 3 values or an array of shape ({count}, 3), got shape {values.shape}")
 
 
+def _not_definite(message, pivot):
+    """The error of a _many routine whose pivot is not positive in some states: which ones (rows, from 0)."""
+    if np.ndim(pivot) == 0:  # a pivot of the parameters alone
+        return np.linalg.LinAlgError(f"{message} in every state")
+    bad = np.flatnonzero(~(np.asarray(pivot) > 0.0))
+    shown = ", ".join(str(k) for k in bad[:5]) + (f" and {len(bad) - 5} more" if len(bad) > 5 else "")
+    return np.linalg.LinAlgError(f"{message} in state{'s' if len(bad) > 1 else ''} {shown} (rows, from 0)")
+
+
 def _stack(values, count, shape):
     """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
     out = np.empty((count, len(values)))
@@ -1631,7 +1640,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t30 = c2*s2
     t31 = Lcog1*Lcog1*m_1 + t25 - (s2*s2*(t25 - (t4 + t18 + t29)) - (t26 + L_2*t7)*(t30 + t30)) + L_1*(t20 + t20 + L_1*(m_2 + t15))
     if not np.all(t31 > 0.0):
-        raise np.linalg.LinAlgError("dneperzperpperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+        raise _not_definite("dneperzperpperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)", t31)
     t32 = c1*gy - s1*gx
     t33 = c2*gz - s2*t32
     t34 = c2*t32 + s2*gz
@@ -1681,18 +1690,18 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t78 = (c2*(c3*t6 + s3*t13) + s2*(t14 + L_2*c3*t7) + L_1*(s2*s3*t7 + c2*t8))*t75
     t79 = t4 + t17 + t24 + t29 - t76*t76
     if not np.all(t79 > 0.0):
-        raise np.linalg.LinAlgError("dneperzperpperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+        raise _not_definite("dneperzperpperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)", t79)
     t80 = 1.0/np.sqrt(t79)
     t81 = t80*(t27 - t76*t77)
     t82 = t80*(s3*t6 - c3*t13 - L_2*t8 - t76*t78)
     t83 = t18 - (t77*t77 + t81*t81)
     if not np.all(t83 > 0.0):
-        raise np.linalg.LinAlgError("dneperzperpperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+        raise _not_definite("dneperzperpperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)", t83)
     t84 = 1.0/np.sqrt(t83)
     t85 = t84*(t14 - (t77*t78 + t81*t82))
     t86 = t6 - (t85*t85 + t78*t78 + t82*t82)
     if not np.all(t86 > 0.0):
-        raise np.linalg.LinAlgError("dneperzperpperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+        raise _not_definite("dneperzperpperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)", t86)
     t87 = 1.0/np.sqrt(t86)
     t88 = (tau1 - (Lcog1*m_1*t32 - (c2*(c3*t67 + s3*t73) - s2*(Lcog2*(t1*t41 - m_2*t52) + t74 + L_2*(s3*t70 + c3*t71)) + L_1*(s2*(m_2*t33 + t1*t39 + c3*t70 - s3*t71) - c2*(t53 - t72)))))*t75
     t89 = t80*(tau2 - (Lcog2*t53 + s3*t67 - c3*t73 - L_2*t72) + t76*t88)

@@ -165,6 +165,15 @@ def _gravity(g, count):
     raise ValueError(f"g: expected 3 values or an array of shape ({count}, 3), got shape {values.shape}")
 
 
+def _not_definite(message, pivot):
+    """The error of a _many routine whose pivot is not positive in some states: which ones (rows, from 0)."""
+    if np.ndim(pivot) == 0:  # a pivot of the parameters alone
+        return np.linalg.LinAlgError(f"{message} in every state")
+    bad = np.flatnonzero(~(np.asarray(pivot) > 0.0))
+    shown = ", ".join(str(k) for k in bad[:5]) + (f" and {len(bad) - 5} more" if len(bad) > 5 else "")
+    return np.linalg.LinAlgError(f"{message} in state{'s' if len(bad) > 1 else ''} {shown} (rows, from 0)")
+
+
 def _stack(values, count, shape):
     """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
     out = np.empty((count, len(values)))
@@ -1480,7 +1489,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t29 = c2*s2
     t30 = Lcog1*Lcog1*m_1 + t16 - (s2*s2*(t16 - (t4 + t15 + t24 + t26)) - t27*(t29 + t29)) - L_1*(t18 + t18 - L_1*(m_2 + t13))
     if not np.all(t30 > 0.0):
-        raise np.linalg.LinAlgError("dneperzperzpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+        raise _not_definite("dneperzperzpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)", t30)
     t31 = t6 + L_3*t7
     t32 = t17 - c3*t7
     t33 = c1*gy - s1*gx
@@ -1532,18 +1541,18 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t79 = (c2*t31 + s2*L_2*(t19 + s3*t7) + L_1*c2*t32)*t76
     t80 = t4 + t9 - t24 + t26 - t77*t77
     if not np.all(t80 > 0.0):
-        raise np.linalg.LinAlgError("dneperzperzpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+        raise _not_definite("dneperzperzpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)", t80)
     t81 = 1.0/np.sqrt(t80)
     t82 = t81*(t28 - t77*t78)
     t83 = t81*(L_2*t32 + t77*t79)
     t84 = t16 - (t78*t78 + t82*t82)
     if not np.all(t84 > 0.0):
-        raise np.linalg.LinAlgError("dneperzperzpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+        raise _not_definite("dneperzperzpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)", t84)
     t85 = 1.0/np.sqrt(t84)
     t86 = t85*(t31 - (t78*t79 - t82*t83))
     t87 = t6 - (t86*t86 + t79*t79 + t83*t83)
     if not np.all(t87 > 0.0):
-        raise np.linalg.LinAlgError("dneperzperzpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+        raise _not_definite("dneperzperzpar4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)", t87)
     t88 = 1.0/np.sqrt(t87)
     t89 = (tau1 - (Lcog1*m_1*t33 - (c2*t74 - s2*(Lcog2*(t1*t42 - m_2*t53) - (s3*t70 - c3*t73 + L_2*(c3*t71 + s3*t72))) + L_1*(s2*(m_2*t34 + t1*t40 + t61 + t66) - c2*(t54 - t75)))))*t76
     t90 = t81*(tau2 - (Lcog2*t54 + c3*t70 + s3*t73 - L_2*t75) + t77*t89)

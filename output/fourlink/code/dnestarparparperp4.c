@@ -254,7 +254,6 @@ int dnestarparparperp4_forward_dynamics(const double q[4], const double qd[4], c
     const double t4 = Lcog2*t1;
     const double t5 = Lcog3*t2;
     const double t6 = Lcog4*t3;
-    if (!(t6 > 0.0)) return 4;
     const double t7 = c4*t3;
     const double t8 = c3*t2;
     const double t9 = c2*t1;
@@ -280,6 +279,7 @@ int dnestarparparperp4_forward_dynamics(const double q[4], const double qd[4], c
     const double t27 = t26*t23*t24;
     const double t28 = t5 - (t24*t24 + t27*t27);
     if (!(t28 > 0.0)) return 3;
+    if (!(t6 > 0.0)) return 4;
     const double t29 = 1.0/sqrt(t28);
     const double t30 = 1.0/sqrt(t6);
     const double t31 = (tau[0] - (Lcog1*m_1*t11 + c4*Lcog4*t21 + L_1*t21 + t20 - L_1*(s3*(t2*t13*t13 - m_3*(s3*t11 + c3*t16)) - c3*t19) + t18 - L_1*(s2*(t1*t12*t12 - m_2*(s2*t11 + c2*t16)) - c2*t17)))*t22;

@@ -161,6 +161,15 @@ def _gravity(g, count):
     raise ValueError(f"g: expected 3 values or an array of shape ({count}, 3), got shape {values.shape}")
 
 
+def _not_definite(message, pivot):
+    """The error of a _many routine whose pivot is not positive in some states: which ones (rows, from 0)."""
+    if np.ndim(pivot) == 0:  # a pivot of the parameters alone
+        return np.linalg.LinAlgError(f"{message} in every state")
+    bad = np.flatnonzero(~(np.asarray(pivot) > 0.0))
+    shown = ", ".join(str(k) for k in bad[:5]) + (f" and {len(bad) - 5} more" if len(bad) > 5 else "")
+    return np.linalg.LinAlgError(f"{message} in state{'s' if len(bad) > 1 else ''} {shown} (rows, from 0)")
+
+
 def _stack(values, count, shape):
     """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
     out = np.empty((count, len(values)))
@@ -736,7 +745,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t8 = c2*t1
     t9 = Lcog1*Lcog1*m_1 + t6*s4*s4 + L_1*L_1*m_4 + t5 + L_1*(t7 + t7 + L_1*m_3) + t4 + L_1*(t8 + t8 + L_1*m_2)
     if not np.all(t9 > 0.0):
-        raise np.linalg.LinAlgError("dnestarparparperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+        raise _not_definite("dnestarparparperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)", t9)
     t10 = c1*gy - s1*gx
     t11 = qd1 + qd2
     t12 = qd1 + qd3
@@ -755,18 +764,18 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t25 = L_1*c4*t3*t22
     t26 = t4 - t23*t23
     if not np.all(t26 > 0.0):
-        raise np.linalg.LinAlgError("dnestarparparperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+        raise _not_definite("dnestarparparperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)", t26)
     t27 = 1.0/np.sqrt(t26)
     t28 = t27*t23*t24
     t29 = t27*t23*t25
     t30 = t5 - (t24*t24 + t28*t28)
     if not np.all(t30 > 0.0):
-        raise np.linalg.LinAlgError("dnestarparparperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+        raise _not_definite("dnestarparparperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)", t30)
     t31 = 1.0/np.sqrt(t30)
     t32 = t31*(t24*t25 + t28*t29)
     t33 = t6 - (t32*t32 + t25*t25 + t29*t29)
     if not np.all(t33 > 0.0):
-        raise np.linalg.LinAlgError("dnestarparparperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+        raise _not_definite("dnestarparparperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)", t33)
     t34 = 1.0/np.sqrt(t33)
     t35 = (tau1 - (Lcog1*m_1*t10 + s4*Lcog4*(t3*(t15 + t15) - m_4*t16) - L_1*(s4*(m_4*(c4*gz - s4*t10) + t3*(t14*t14 + qd4*qd4)) - c4*t21) + t20 - L_1*(s3*(t2*t12*t12 - m_3*(s3*t10 + c3*t16)) - c3*t19) + t18 - L_1*(s2*(t1*t11*t11 - m_2*(s2*t10 + c2*t16)) - c2*t17)))*t22
     t36 = t27*(tau2 - t18 - t23*t35)

@@ -255,9 +255,7 @@ int dnestarparperpperp4_forward_dynamics(const double q[4], const double qd[4], 
     const double t3 = Lcog4*m_4;
     const double t4 = Lcog2*t1;
     const double t5 = Lcog3*t2;
-    if (!(t5 > 0.0)) return 3;
     const double t6 = Lcog4*t3;
-    if (!(t6 > 0.0)) return 4;
     const double t7 = c4*t3;
     const double t8 = c3*t2;
     const double t9 = c2*t1;
@@ -278,6 +276,8 @@ int dnestarparperpperp4_forward_dynamics(const double q[4], const double qd[4], 
     const double t23 = (t4 + L_1*t9)*t22;
     const double t24 = t4 - t23*t23;
     if (!(t24 > 0.0)) return 2;
+    if (!(t5 > 0.0)) return 3;
+    if (!(t6 > 0.0)) return 4;
     const double t25 = 1.0/sqrt(t24);
     const double t26 = 1.0/sqrt(t5);
     const double t27 = 1.0/sqrt(t6);

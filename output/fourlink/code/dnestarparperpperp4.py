@@ -161,6 +161,15 @@ def _gravity(g, count):
     raise ValueError(f"g: expected 3 values or an array of shape ({count}, 3), got shape {values.shape}")
 
 
+def _not_definite(message, pivot):
+    """The error of a _many routine whose pivot is not positive in some states: which ones (rows, from 0)."""
+    if np.ndim(pivot) == 0:  # a pivot of the parameters alone
+        return np.linalg.LinAlgError(f"{message} in every state")
+    bad = np.flatnonzero(~(np.asarray(pivot) > 0.0))
+    shown = ", ".join(str(k) for k in bad[:5]) + (f" and {len(bad) - 5} more" if len(bad) > 5 else "")
+    return np.linalg.LinAlgError(f"{message} in state{'s' if len(bad) > 1 else ''} {shown} (rows, from 0)")
+
+
 def _stack(values, count, shape):
     """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
     out = np.empty((count, len(values)))
@@ -299,11 +308,7 @@ def forward_dynamics(q, qd, tau, p, g):
     t3 = Lcog4*m_4
     t4 = Lcog2*t1
     t5 = Lcog3*t2
-    if not t5 > 0.0:
-        raise np.linalg.LinAlgError("dnestarparperpperp4.forward_dynamics: the mass matrix is not positive definite (pivot 3)")
     t6 = Lcog4*t3
-    if not t6 > 0.0:
-        raise np.linalg.LinAlgError("dnestarparperpperp4.forward_dynamics: the mass matrix is not positive definite (pivot 4)")
     t7 = c4*t3
     t8 = c3*t2
     t9 = c2*t1
@@ -326,6 +331,10 @@ def forward_dynamics(q, qd, tau, p, g):
     t24 = t4 - t23*t23
     if not t24 > 0.0:
         raise np.linalg.LinAlgError("dnestarparperpperp4.forward_dynamics: the mass matrix is not positive definite (pivot 2)")
+    if not t5 > 0.0:
+        raise np.linalg.LinAlgError("dnestarparperpperp4.forward_dynamics: the mass matrix is not positive definite (pivot 3)")
+    if not t6 > 0.0:
+        raise np.linalg.LinAlgError("dnestarparperpperp4.forward_dynamics: the mass matrix is not positive definite (pivot 4)")
     t25 = 1.0/sqrt(t24)
     t26 = 1.0/sqrt(t5)
     t27 = 1.0/sqrt(t6)
@@ -739,17 +748,13 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t3 = Lcog4*m_4
     t4 = Lcog2*t1
     t5 = Lcog3*t2
-    if not np.all(t5 > 0.0):
-        raise np.linalg.LinAlgError("dnestarparperpperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
     t6 = Lcog4*t3
-    if not np.all(t6 > 0.0):
-        raise np.linalg.LinAlgError("dnestarparperpperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
     t7 = c4*t3
     t8 = c3*t2
     t9 = c2*t1
     t10 = Lcog1*Lcog1*m_1 + t6 - t6*s4*s4 + L_1*(t7 + t7 + L_1*m_4) + t5 - t5*s3*s3 + L_1*(t8 + t8 + L_1*m_3) + t4 + L_1*(t9 + t9 + L_1*m_2)
     if not np.all(t10 > 0.0):
-        raise np.linalg.LinAlgError("dnestarparperpperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+        raise _not_definite("dnestarparperpperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)", t10)
     t11 = c1*gy - s1*gx
     t12 = qd1 + qd2
     t13 = s3*qd1
@@ -765,7 +770,11 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t23 = (t4 + L_1*t9)*t22
     t24 = t4 - t23*t23
     if not np.all(t24 > 0.0):
-        raise np.linalg.LinAlgError("dnestarparperpperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+        raise _not_definite("dnestarparperpperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)", t24)
+    if not np.all(t5 > 0.0):
+        raise _not_definite("dnestarparperpperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)", t5)
+    if not np.all(t6 > 0.0):
+        raise _not_definite("dnestarparperpperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)", t6)
     t25 = 1.0/np.sqrt(t24)
     t26 = 1.0/np.sqrt(t5)
     t27 = 1.0/np.sqrt(t6)

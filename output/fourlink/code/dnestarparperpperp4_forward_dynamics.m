@@ -80,23 +80,7 @@ function [qdd, status] = dnestarparperpperp4_forward_dynamics(q, qd, tau, p, g)
   t3 = Lcog4*m_4;
   t4 = Lcog2*t1;
   t5 = Lcog3*t2;
-  if ~(t5 > 0)
-    status = 3;
-    qdd = nan(4, 1);
-    if nargout < 2
-      error('dnestarparperpperp4_forward_dynamics:notPositiveDefinite', 'dnestarparperpperp4_forward_dynamics: the mass matrix is not positive definite (pivot 3)');
-    end
-    return;
-  end
   t6 = Lcog4*t3;
-  if ~(t6 > 0)
-    status = 4;
-    qdd = nan(4, 1);
-    if nargout < 2
-      error('dnestarparperpperp4_forward_dynamics:notPositiveDefinite', 'dnestarparperpperp4_forward_dynamics: the mass matrix is not positive definite (pivot 4)');
-    end
-    return;
-  end
   t7 = c4*t3;
   t8 = c3*t2;
   t9 = c2*t1;
@@ -128,6 +112,22 @@ function [qdd, status] = dnestarparperpperp4_forward_dynamics(q, qd, tau, p, g)
     qdd = nan(4, 1);
     if nargout < 2
       error('dnestarparperpperp4_forward_dynamics:notPositiveDefinite', 'dnestarparperpperp4_forward_dynamics: the mass matrix is not positive definite (pivot 2)');
+    end
+    return;
+  end
+  if ~(t5 > 0)
+    status = 3;
+    qdd = nan(4, 1);
+    if nargout < 2
+      error('dnestarparperpperp4_forward_dynamics:notPositiveDefinite', 'dnestarparperpperp4_forward_dynamics: the mass matrix is not positive definite (pivot 3)');
+    end
+    return;
+  end
+  if ~(t6 > 0)
+    status = 4;
+    qdd = nan(4, 1);
+    if nargout < 2
+      error('dnestarparperpperp4_forward_dynamics:notPositiveDefinite', 'dnestarparperpperp4_forward_dynamics: the mass matrix is not positive definite (pivot 4)');
     end
     return;
   end

@@ -86,23 +86,7 @@ function [qdd, status] = dnestarparperpperp4_forward_dynamics_many(q, qd, tau, p
   t3 = Lcog4.*m_4;
   t4 = Lcog2.*t1;
   t5 = Lcog3.*t2;
-  if ~(t5 > 0)
-    status(:) = 3;
-    qdd = nan(S, 4);
-    if nargout < 2
-      error('dnestarparperpperp4_forward_dynamics_many:notPositiveDefinite', 'dnestarparperpperp4_forward_dynamics_many: the mass matrix is not positive definite (pivot 3)');
-    end
-    return;
-  end
   t6 = Lcog4.*t3;
-  if ~(t6 > 0)
-    status(:) = 4;
-    qdd = nan(S, 4);
-    if nargout < 2
-      error('dnestarparperpperp4_forward_dynamics_many:notPositiveDefinite', 'dnestarparperpperp4_forward_dynamics_many: the mass matrix is not positive definite (pivot 4)');
-    end
-    return;
-  end
   t7 = c4.*t3;
   t8 = c3.*t2;
   t9 = c2.*t1;
@@ -130,6 +114,22 @@ function [qdd, status] = dnestarparperpperp4_forward_dynamics_many(q, qd, tau, p
   if any(bad)
     status(status == 0 & bad) = 2;
     t24(bad) = NaN;
+  end
+  if ~(t5 > 0)
+    status(status == 0) = 3;
+    qdd = nan(S, 4);
+    if nargout < 2
+      error('dnestarparperpperp4_forward_dynamics_many:notPositiveDefinite', 'dnestarparperpperp4_forward_dynamics_many: the mass matrix is not positive definite (pivot %d at state 1)', status(1));
+    end
+    return;
+  end
+  if ~(t6 > 0)
+    status(status == 0) = 4;
+    qdd = nan(S, 4);
+    if nargout < 2
+      error('dnestarparperpperp4_forward_dynamics_many:notPositiveDefinite', 'dnestarparperpperp4_forward_dynamics_many: the mass matrix is not positive definite (pivot %d at state 1)', status(1));
+    end
+    return;
   end
   t25 = 1.0./sqrt(t24);
   t26 = 1.0./sqrt(t5);

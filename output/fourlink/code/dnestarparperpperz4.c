@@ -255,7 +255,6 @@ int dnestarparperpperz4_forward_dynamics(const double q[4], const double qd[4], 
     const double t3 = Lcog4*m_4;
     const double t4 = Lcog2*t1;
     const double t5 = Lcog3*t2;
-    if (!(t5 > 0.0)) return 3;
     const double t6 = Lcog4*t3;
     const double t7 = c3*t2;
     const double t8 = c2*t1;
@@ -278,6 +277,7 @@ int dnestarparperpperz4_forward_dynamics(const double q[4], const double qd[4], 
     const double t24 = L_1*c4*t3*t22;
     const double t25 = t4 - t23*t23;
     if (!(t25 > 0.0)) return 2;
+    if (!(t5 > 0.0)) return 3;
     const double t26 = 1.0/sqrt(t25);
     const double t27 = t26*t23*t24;
     const double t28 = 1.0/sqrt(t5);

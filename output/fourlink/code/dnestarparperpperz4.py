@@ -161,6 +161,15 @@ def _gravity(g, count):
     raise ValueError(f"g: expected 3 values or an array of shape ({count}, 3), got shape {values.shape}")
 
 
+def _not_definite(message, pivot):
+    """The error of a _many routine whose pivot is not positive in some states: which ones (rows, from 0)."""
+    if np.ndim(pivot) == 0:  # a pivot of the parameters alone
+        return np.linalg.LinAlgError(f"{message} in every state")
+    bad = np.flatnonzero(~(np.asarray(pivot) > 0.0))
+    shown = ", ".join(str(k) for k in bad[:5]) + (f" and {len(bad) - 5} more" if len(bad) > 5 else "")
+    return np.linalg.LinAlgError(f"{message} in state{'s' if len(bad) > 1 else ''} {shown} (rows, from 0)")
+
+
 def _stack(values, count, shape):
     """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
     out = np.empty((count, len(values)))
@@ -299,8 +308,6 @@ def forward_dynamics(q, qd, tau, p, g):
     t3 = Lcog4*m_4
     t4 = Lcog2*t1
     t5 = Lcog3*t2
-    if not t5 > 0.0:
-        raise np.linalg.LinAlgError("dnestarparperpperz4.forward_dynamics: the mass matrix is not positive definite (pivot 3)")
     t6 = Lcog4*t3
     t7 = c3*t2
     t8 = c2*t1
@@ -325,6 +332,8 @@ def forward_dynamics(q, qd, tau, p, g):
     t25 = t4 - t23*t23
     if not t25 > 0.0:
         raise np.linalg.LinAlgError("dnestarparperpperz4.forward_dynamics: the mass matrix is not positive definite (pivot 2)")
+    if not t5 > 0.0:
+        raise np.linalg.LinAlgError("dnestarparperpperz4.forward_dynamics: the mass matrix is not positive definite (pivot 3)")
     t26 = 1.0/sqrt(t25)
     t27 = t26*t23*t24
     t28 = 1.0/sqrt(t5)
@@ -741,14 +750,12 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t3 = Lcog4*m_4
     t4 = Lcog2*t1
     t5 = Lcog3*t2
-    if not np.all(t5 > 0.0):
-        raise np.linalg.LinAlgError("dnestarparperpperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
     t6 = Lcog4*t3
     t7 = c3*t2
     t8 = c2*t1
     t9 = Lcog1*Lcog1*m_1 + t6*s4*s4 + L_1*L_1*m_4 + t5 - t5*s3*s3 + L_1*(t7 + t7 + L_1*m_3) + t4 + L_1*(t8 + t8 + L_1*m_2)
     if not np.all(t9 > 0.0):
-        raise np.linalg.LinAlgError("dnestarparperpperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+        raise _not_definite("dnestarparperpperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)", t9)
     t10 = c1*gy - s1*gx
     t11 = qd1 + qd2
     t12 = s3*qd1
@@ -766,13 +773,15 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t24 = L_1*c4*t3*t22
     t25 = t4 - t23*t23
     if not np.all(t25 > 0.0):
-        raise np.linalg.LinAlgError("dnestarparperpperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+        raise _not_definite("dnestarparperpperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)", t25)
+    if not np.all(t5 > 0.0):
+        raise _not_definite("dnestarparperpperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)", t5)
     t26 = 1.0/np.sqrt(t25)
     t27 = t26*t23*t24
     t28 = 1.0/np.sqrt(t5)
     t29 = t6 - (t24*t24 + t27*t27)
     if not np.all(t29 > 0.0):
-        raise np.linalg.LinAlgError("dnestarparperpperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+        raise _not_definite("dnestarparperpperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)", t29)
     t30 = 1.0/np.sqrt(t29)
     t31 = (tau1 - (Lcog1*m_1*t10 + s4*Lcog4*(t3*(t16 + t16) - m_4*t17) - L_1*(s4*(m_4*(c4*gz - s4*t10) + t3*(t15*t15 + qd4*qd4)) - c4*t21) + c3*Lcog3*t20 + L_1*t20 + t19 - L_1*(s2*(t1*t11*t11 - m_2*(s2*t10 + c2*t17)) - c2*t18)))*t22
     t32 = t26*(tau2 - t19 - t23*t31)

@@ -80,14 +80,6 @@ function [qdd, status] = dnestarparperpperz4_forward_dynamics(q, qd, tau, p, g)
   t3 = Lcog4*m_4;
   t4 = Lcog2*t1;
   t5 = Lcog3*t2;
-  if ~(t5 > 0)
-    status = 3;
-    qdd = nan(4, 1);
-    if nargout < 2
-      error('dnestarparperpperz4_forward_dynamics:notPositiveDefinite', 'dnestarparperpperz4_forward_dynamics: the mass matrix is not positive definite (pivot 3)');
-    end
-    return;
-  end
   t6 = Lcog4*t3;
   t7 = c3*t2;
   t8 = c2*t1;
@@ -121,6 +113,14 @@ function [qdd, status] = dnestarparperpperz4_forward_dynamics(q, qd, tau, p, g)
     qdd = nan(4, 1);
     if nargout < 2
       error('dnestarparperpperz4_forward_dynamics:notPositiveDefinite', 'dnestarparperpperz4_forward_dynamics: the mass matrix is not positive definite (pivot 2)');
+    end
+    return;
+  end
+  if ~(t5 > 0)
+    status = 3;
+    qdd = nan(4, 1);
+    if nargout < 2
+      error('dnestarparperpperz4_forward_dynamics:notPositiveDefinite', 'dnestarparperpperz4_forward_dynamics: the mass matrix is not positive definite (pivot 3)');
     end
     return;
   end

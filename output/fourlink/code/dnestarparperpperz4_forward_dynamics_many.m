@@ -86,14 +86,6 @@ function [qdd, status] = dnestarparperpperz4_forward_dynamics_many(q, qd, tau, p
   t3 = Lcog4.*m_4;
   t4 = Lcog2.*t1;
   t5 = Lcog3.*t2;
-  if ~(t5 > 0)
-    status(:) = 3;
-    qdd = nan(S, 4);
-    if nargout < 2
-      error('dnestarparperpperz4_forward_dynamics_many:notPositiveDefinite', 'dnestarparperpperz4_forward_dynamics_many: the mass matrix is not positive definite (pivot 3)');
-    end
-    return;
-  end
   t6 = Lcog4.*t3;
   t7 = c3.*t2;
   t8 = c2.*t1;
@@ -123,6 +115,14 @@ function [qdd, status] = dnestarparperpperz4_forward_dynamics_many(q, qd, tau, p
   if any(bad)
     status(status == 0 & bad) = 2;
     t25(bad) = NaN;
+  end
+  if ~(t5 > 0)
+    status(status == 0) = 3;
+    qdd = nan(S, 4);
+    if nargout < 2
+      error('dnestarparperpperz4_forward_dynamics_many:notPositiveDefinite', 'dnestarparperpperz4_forward_dynamics_many: the mass matrix is not positive definite (pivot %d at state 1)', status(1));
+    end
+    return;
   end
   t26 = 1.0./sqrt(t25);
   t27 = t26.*t23.*t24;

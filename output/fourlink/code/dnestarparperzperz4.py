@@ -161,6 +161,15 @@ def _gravity(g, count):
     raise ValueError(f"g: expected 3 values or an array of shape ({count}, 3), got shape {values.shape}")
 
 
+def _not_definite(message, pivot):
+    """The error of a _many routine whose pivot is not positive in some states: which ones (rows, from 0)."""
+    if np.ndim(pivot) == 0:  # a pivot of the parameters alone
+        return np.linalg.LinAlgError(f"{message} in every state")
+    bad = np.flatnonzero(~(np.asarray(pivot) > 0.0))
+    shown = ", ".join(str(k) for k in bad[:5]) + (f" and {len(bad) - 5} more" if len(bad) > 5 else "")
+    return np.linalg.LinAlgError(f"{message} in state{'s' if len(bad) > 1 else ''} {shown} (rows, from 0)")
+
+
 def _stack(values, count, shape):
     """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
     out = np.empty((count, len(values)))
@@ -753,7 +762,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t7 = c2*t1
     t8 = Lcog1*Lcog1*m_1 + t6*s4*s4 + L_1*L_1*m_4 + t5*s3*s3 + L_1*L_1*m_3 + t4 + L_1*(t7 + t7 + L_1*m_2)
     if not np.all(t8 > 0.0):
-        raise np.linalg.LinAlgError("dnestarparperzperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+        raise _not_definite("dnestarparperzperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)", t8)
     t9 = c1*gy - s1*gx
     t10 = qd1 + qd2
     t11 = c3*qd1
@@ -773,18 +782,18 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t25 = L_1*c4*t3*t22
     t26 = t4 - t23*t23
     if not np.all(t26 > 0.0):
-        raise np.linalg.LinAlgError("dnestarparperzperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+        raise _not_definite("dnestarparperzperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)", t26)
     t27 = 1.0/np.sqrt(t26)
     t28 = t27*t23*t24
     t29 = t27*t23*t25
     t30 = t5 - (t24*t24 + t28*t28)
     if not np.all(t30 > 0.0):
-        raise np.linalg.LinAlgError("dnestarparperzperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+        raise _not_definite("dnestarparperzperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)", t30)
     t31 = 1.0/np.sqrt(t30)
     t32 = t31*(t24*t25 + t28*t29)
     t33 = t6 - (t32*t32 + t25*t25 + t29*t29)
     if not np.all(t33 > 0.0):
-        raise np.linalg.LinAlgError("dnestarparperzperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+        raise _not_definite("dnestarparperzperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)", t33)
     t34 = 1.0/np.sqrt(t33)
     t35 = (tau1 - (Lcog1*m_1*t9 + s4*Lcog4*(t3*(t16 + t16) - m_4*t17) - L_1*(s4*(m_4*(c4*gz - s4*t9) + t3*(t15*t15 + qd4*qd4)) - c4*t21) + s3*Lcog3*(t2*(t13 + t13) - m_3*t17) - L_1*(s3*(m_3*(c3*gz - s3*t9) + t2*(t12*t12 + qd3*qd3)) - c3*t20) + t19 - L_1*(s2*(t1*t10*t10 - m_2*(s2*t9 + c2*t17)) - c2*t18)))*t22
     t36 = t27*(tau2 - t19 - t23*t35)

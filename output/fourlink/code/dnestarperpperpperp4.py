@@ -166,6 +166,15 @@ def _gravity(g, count):
     raise ValueError(f"g: expected 3 values or an array of shape ({count}, 3), got shape {values.shape}")
 
 
+def _not_definite(message, pivot):
+    """The error of a _many routine whose pivot is not positive in some states: which ones (rows, from 0)."""
+    if np.ndim(pivot) == 0:  # a pivot of the parameters alone
+        return np.linalg.LinAlgError(f"{message} in every state")
+    bad = np.flatnonzero(~(np.asarray(pivot) > 0.0))
+    shown = ", ".join(str(k) for k in bad[:5]) + (f" and {len(bad) - 5} more" if len(bad) > 5 else "")
+    return np.linalg.LinAlgError(f"{message} in state{'s' if len(bad) > 1 else ''} {shown} (rows, from 0)")
+
+
 def _stack(values, count, shape):
     """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
     out = np.empty((count, len(values)))
@@ -304,20 +313,20 @@ def forward_dynamics(q, qd, tau, p, g):
     s4 = sin(q4)
     t3 = Lcog4*m_4
     t4 = Lcog2*t1
-    if not t4 > 0.0:
-        raise np.linalg.LinAlgError("dnestarperpperpperp4.forward_dynamics: the mass matrix is not positive definite (pivot 2)")
     t5 = Lcog3*t2
-    if not t5 > 0.0:
-        raise np.linalg.LinAlgError("dnestarperpperpperp4.forward_dynamics: the mass matrix is not positive definite (pivot 3)")
     t6 = Lcog4*t3
-    if not t6 > 0.0:
-        raise np.linalg.LinAlgError("dnestarperpperpperp4.forward_dynamics: the mass matrix is not positive definite (pivot 4)")
     t7 = c4*t3
     t8 = c3*t2
     t9 = c2*t1
     t10 = Lcog1*Lcog1*m_1 + t6 - t6*s4*s4 + L_1*(t7 + t7 + L_1*m_4) + t5 - t5*s3*s3 + L_1*(t8 + t8 + L_1*m_3) + t4 - t4*s2*s2 + L_1*(t9 + t9 + L_1*m_2)
     if not t10 > 0.0:
         raise np.linalg.LinAlgError("dnestarperpperpperp4.forward_dynamics: the mass matrix is not positive definite (pivot 1)")
+    if not t4 > 0.0:
+        raise np.linalg.LinAlgError("dnestarperpperpperp4.forward_dynamics: the mass matrix is not positive definite (pivot 2)")
+    if not t5 > 0.0:
+        raise np.linalg.LinAlgError("dnestarperpperpperp4.forward_dynamics: the mass matrix is not positive definite (pivot 3)")
+    if not t6 > 0.0:
+        raise np.linalg.LinAlgError("dnestarperpperpperp4.forward_dynamics: the mass matrix is not positive definite (pivot 4)")
     t11 = c1*gy - s1*gx
     t12 = s2*qd1
     t13 = qd2*t12
@@ -745,20 +754,20 @@ def forward_dynamics_many(q, qd, tau, p, g):
     s4 = np.sin(q4)
     t3 = Lcog4*m_4
     t4 = Lcog2*t1
-    if not np.all(t4 > 0.0):
-        raise np.linalg.LinAlgError("dnestarperpperpperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
     t5 = Lcog3*t2
-    if not np.all(t5 > 0.0):
-        raise np.linalg.LinAlgError("dnestarperpperpperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
     t6 = Lcog4*t3
-    if not np.all(t6 > 0.0):
-        raise np.linalg.LinAlgError("dnestarperpperpperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
     t7 = c4*t3
     t8 = c3*t2
     t9 = c2*t1
     t10 = Lcog1*Lcog1*m_1 + t6 - t6*s4*s4 + L_1*(t7 + t7 + L_1*m_4) + t5 - t5*s3*s3 + L_1*(t8 + t8 + L_1*m_3) + t4 - t4*s2*s2 + L_1*(t9 + t9 + L_1*m_2)
     if not np.all(t10 > 0.0):
-        raise np.linalg.LinAlgError("dnestarperpperpperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+        raise _not_definite("dnestarperpperpperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)", t10)
+    if not np.all(t4 > 0.0):
+        raise _not_definite("dnestarperpperpperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)", t4)
+    if not np.all(t5 > 0.0):
+        raise _not_definite("dnestarperpperpperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)", t5)
+    if not np.all(t6 > 0.0):
+        raise _not_definite("dnestarperpperpperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)", t6)
     t11 = c1*gy - s1*gx
     t12 = s2*qd1
     t13 = qd2*t12

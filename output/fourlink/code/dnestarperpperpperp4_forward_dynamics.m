@@ -79,32 +79,8 @@ function [qdd, status] = dnestarperpperpperp4_forward_dynamics(q, qd, tau, p, g)
   s4 = sin(q(4));
   t3 = Lcog4*m_4;
   t4 = Lcog2*t1;
-  if ~(t4 > 0)
-    status = 2;
-    qdd = nan(4, 1);
-    if nargout < 2
-      error('dnestarperpperpperp4_forward_dynamics:notPositiveDefinite', 'dnestarperpperpperp4_forward_dynamics: the mass matrix is not positive definite (pivot 2)');
-    end
-    return;
-  end
   t5 = Lcog3*t2;
-  if ~(t5 > 0)
-    status = 3;
-    qdd = nan(4, 1);
-    if nargout < 2
-      error('dnestarperpperpperp4_forward_dynamics:notPositiveDefinite', 'dnestarperpperpperp4_forward_dynamics: the mass matrix is not positive definite (pivot 3)');
-    end
-    return;
-  end
   t6 = Lcog4*t3;
-  if ~(t6 > 0)
-    status = 4;
-    qdd = nan(4, 1);
-    if nargout < 2
-      error('dnestarperpperpperp4_forward_dynamics:notPositiveDefinite', 'dnestarperpperpperp4_forward_dynamics: the mass matrix is not positive definite (pivot 4)');
-    end
-    return;
-  end
   t7 = c4*t3;
   t8 = c3*t2;
   t9 = c2*t1;
@@ -114,6 +90,30 @@ function [qdd, status] = dnestarperpperpperp4_forward_dynamics(q, qd, tau, p, g)
     qdd = nan(4, 1);
     if nargout < 2
       error('dnestarperpperpperp4_forward_dynamics:notPositiveDefinite', 'dnestarperpperpperp4_forward_dynamics: the mass matrix is not positive definite (pivot 1)');
+    end
+    return;
+  end
+  if ~(t4 > 0)
+    status = 2;
+    qdd = nan(4, 1);
+    if nargout < 2
+      error('dnestarperpperpperp4_forward_dynamics:notPositiveDefinite', 'dnestarperpperpperp4_forward_dynamics: the mass matrix is not positive definite (pivot 2)');
+    end
+    return;
+  end
+  if ~(t5 > 0)
+    status = 3;
+    qdd = nan(4, 1);
+    if nargout < 2
+      error('dnestarperpperpperp4_forward_dynamics:notPositiveDefinite', 'dnestarperpperpperp4_forward_dynamics: the mass matrix is not positive definite (pivot 3)');
+    end
+    return;
+  end
+  if ~(t6 > 0)
+    status = 4;
+    qdd = nan(4, 1);
+    if nargout < 2
+      error('dnestarperpperpperp4_forward_dynamics:notPositiveDefinite', 'dnestarperpperpperp4_forward_dynamics: the mass matrix is not positive definite (pivot 4)');
     end
     return;
   end

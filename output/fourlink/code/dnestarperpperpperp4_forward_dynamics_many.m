@@ -85,32 +85,8 @@ function [qdd, status] = dnestarperpperpperp4_forward_dynamics_many(q, qd, tau, 
   s4 = sin(q(:,4));
   t3 = Lcog4.*m_4;
   t4 = Lcog2.*t1;
-  if ~(t4 > 0)
-    status(:) = 2;
-    qdd = nan(S, 4);
-    if nargout < 2
-      error('dnestarperpperpperp4_forward_dynamics_many:notPositiveDefinite', 'dnestarperpperpperp4_forward_dynamics_many: the mass matrix is not positive definite (pivot 2)');
-    end
-    return;
-  end
   t5 = Lcog3.*t2;
-  if ~(t5 > 0)
-    status(:) = 3;
-    qdd = nan(S, 4);
-    if nargout < 2
-      error('dnestarperpperpperp4_forward_dynamics_many:notPositiveDefinite', 'dnestarperpperpperp4_forward_dynamics_many: the mass matrix is not positive definite (pivot 3)');
-    end
-    return;
-  end
   t6 = Lcog4.*t3;
-  if ~(t6 > 0)
-    status(:) = 4;
-    qdd = nan(S, 4);
-    if nargout < 2
-      error('dnestarperpperpperp4_forward_dynamics_many:notPositiveDefinite', 'dnestarperpperpperp4_forward_dynamics_many: the mass matrix is not positive definite (pivot 4)');
-    end
-    return;
-  end
   t7 = c4.*t3;
   t8 = c3.*t2;
   t9 = c2.*t1;
@@ -119,6 +95,30 @@ function [qdd, status] = dnestarperpperpperp4_forward_dynamics_many(q, qd, tau, 
   if any(bad)
     status(status == 0 & bad) = 1;
     t10(bad) = NaN;
+  end
+  if ~(t4 > 0)
+    status(status == 0) = 2;
+    qdd = nan(S, 4);
+    if nargout < 2
+      error('dnestarperpperpperp4_forward_dynamics_many:notPositiveDefinite', 'dnestarperpperpperp4_forward_dynamics_many: the mass matrix is not positive definite (pivot %d at state 1)', status(1));
+    end
+    return;
+  end
+  if ~(t5 > 0)
+    status(status == 0) = 3;
+    qdd = nan(S, 4);
+    if nargout < 2
+      error('dnestarperpperpperp4_forward_dynamics_many:notPositiveDefinite', 'dnestarperpperpperp4_forward_dynamics_many: the mass matrix is not positive definite (pivot %d at state 1)', status(1));
+    end
+    return;
+  end
+  if ~(t6 > 0)
+    status(status == 0) = 4;
+    qdd = nan(S, 4);
+    if nargout < 2
+      error('dnestarperpperpperp4_forward_dynamics_many:notPositiveDefinite', 'dnestarperpperpperp4_forward_dynamics_many: the mass matrix is not positive definite (pivot %d at state 1)', status(1));
+    end
+    return;
   end
   t11 = c1.*g(:,2) - s1.*g(:,1);
   t12 = s2.*qd(:,1);

@@ -256,14 +256,14 @@ int dnestarperpperpperz4_forward_dynamics(const double q[4], const double qd[4],
     const double s4 = sin(q[3]);
     const double t3 = Lcog4*m_4;
     const double t4 = Lcog2*t1;
-    if (!(t4 > 0.0)) return 2;
     const double t5 = Lcog3*t2;
-    if (!(t5 > 0.0)) return 3;
     const double t6 = Lcog4*t3;
     const double t7 = c3*t2;
     const double t8 = c2*t1;
     const double t9 = Lcog1*Lcog1*m_1 + t6*s4*s4 + L_1*L_1*m_4 + t5 - t5*s3*s3 + L_1*(t7 + t7 + L_1*m_3) + t4 - t4*s2*s2 + L_1*(t8 + t8 + L_1*m_2);
     if (!(t9 > 0.0)) return 1;
+    if (!(t4 > 0.0)) return 2;
+    if (!(t5 > 0.0)) return 3;
     const double t10 = c1*g[1] - s1*g[0];
     const double t11 = s2*qd[0];
     const double t12 = qd[1]*t11;

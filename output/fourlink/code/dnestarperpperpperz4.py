@@ -161,6 +161,15 @@ def _gravity(g, count):
     raise ValueError(f"g: expected 3 values or an array of shape ({count}, 3), got shape {values.shape}")
 
 
+def _not_definite(message, pivot):
+    """The error of a _many routine whose pivot is not positive in some states: which ones (rows, from 0)."""
+    if np.ndim(pivot) == 0:  # a pivot of the parameters alone
+        return np.linalg.LinAlgError(f"{message} in every state")
+    bad = np.flatnonzero(~(np.asarray(pivot) > 0.0))
+    shown = ", ".join(str(k) for k in bad[:5]) + (f" and {len(bad) - 5} more" if len(bad) > 5 else "")
+    return np.linalg.LinAlgError(f"{message} in state{'s' if len(bad) > 1 else ''} {shown} (rows, from 0)")
+
+
 def _stack(values, count, shape):
     """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
     out = np.empty((count, len(values)))
@@ -300,17 +309,17 @@ def forward_dynamics(q, qd, tau, p, g):
     s4 = sin(q4)
     t3 = Lcog4*m_4
     t4 = Lcog2*t1
-    if not t4 > 0.0:
-        raise np.linalg.LinAlgError("dnestarperpperpperz4.forward_dynamics: the mass matrix is not positive definite (pivot 2)")
     t5 = Lcog3*t2
-    if not t5 > 0.0:
-        raise np.linalg.LinAlgError("dnestarperpperpperz4.forward_dynamics: the mass matrix is not positive definite (pivot 3)")
     t6 = Lcog4*t3
     t7 = c3*t2
     t8 = c2*t1
     t9 = Lcog1*Lcog1*m_1 + t6*s4*s4 + L_1*L_1*m_4 + t5 - t5*s3*s3 + L_1*(t7 + t7 + L_1*m_3) + t4 - t4*s2*s2 + L_1*(t8 + t8 + L_1*m_2)
     if not t9 > 0.0:
         raise np.linalg.LinAlgError("dnestarperpperpperz4.forward_dynamics: the mass matrix is not positive definite (pivot 1)")
+    if not t4 > 0.0:
+        raise np.linalg.LinAlgError("dnestarperpperpperz4.forward_dynamics: the mass matrix is not positive definite (pivot 2)")
+    if not t5 > 0.0:
+        raise np.linalg.LinAlgError("dnestarperpperpperz4.forward_dynamics: the mass matrix is not positive definite (pivot 3)")
     t10 = c1*gy - s1*gx
     t11 = s2*qd1
     t12 = qd2*t11
@@ -756,17 +765,17 @@ def forward_dynamics_many(q, qd, tau, p, g):
     s4 = np.sin(q4)
     t3 = Lcog4*m_4
     t4 = Lcog2*t1
-    if not np.all(t4 > 0.0):
-        raise np.linalg.LinAlgError("dnestarperpperpperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
     t5 = Lcog3*t2
-    if not np.all(t5 > 0.0):
-        raise np.linalg.LinAlgError("dnestarperpperpperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
     t6 = Lcog4*t3
     t7 = c3*t2
     t8 = c2*t1
     t9 = Lcog1*Lcog1*m_1 + t6*s4*s4 + L_1*L_1*m_4 + t5 - t5*s3*s3 + L_1*(t7 + t7 + L_1*m_3) + t4 - t4*s2*s2 + L_1*(t8 + t8 + L_1*m_2)
     if not np.all(t9 > 0.0):
-        raise np.linalg.LinAlgError("dnestarperpperpperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+        raise _not_definite("dnestarperpperpperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)", t9)
+    if not np.all(t4 > 0.0):
+        raise _not_definite("dnestarperpperpperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)", t4)
+    if not np.all(t5 > 0.0):
+        raise _not_definite("dnestarperpperpperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)", t5)
     t10 = c1*gy - s1*gx
     t11 = s2*qd1
     t12 = qd2*t11
@@ -785,7 +794,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t25 = 1.0/np.sqrt(t5)
     t26 = t6 - t23*t23
     if not np.all(t26 > 0.0):
-        raise np.linalg.LinAlgError("dnestarperpperpperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+        raise _not_definite("dnestarperpperpperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)", t26)
     t27 = 1.0/np.sqrt(t26)
     t28 = (tau1 - (Lcog1*m_1*t10 + s4*Lcog4*(t3*(t17 + t17) - m_4*t18) - L_1*(s4*(m_4*(c4*gz - s4*t10) + t3*(t16*t16 + qd4*qd4)) - c4*t21) + c3*Lcog3*t20 + L_1*t20 + c2*Lcog2*t19 + L_1*t19))*t22
     t29 = t27*t27*(tau4 - Lcog4*t21 - t23*t28)

@@ -79,23 +79,7 @@ function [qdd, status] = dnestarperpperpperz4_forward_dynamics(q, qd, tau, p, g)
   s4 = sin(q(4));
   t3 = Lcog4*m_4;
   t4 = Lcog2*t1;
-  if ~(t4 > 0)
-    status = 2;
-    qdd = nan(4, 1);
-    if nargout < 2
-      error('dnestarperpperpperz4_forward_dynamics:notPositiveDefinite', 'dnestarperpperpperz4_forward_dynamics: the mass matrix is not positive definite (pivot 2)');
-    end
-    return;
-  end
   t5 = Lcog3*t2;
-  if ~(t5 > 0)
-    status = 3;
-    qdd = nan(4, 1);
-    if nargout < 2
-      error('dnestarperpperpperz4_forward_dynamics:notPositiveDefinite', 'dnestarperpperpperz4_forward_dynamics: the mass matrix is not positive definite (pivot 3)');
-    end
-    return;
-  end
   t6 = Lcog4*t3;
   t7 = c3*t2;
   t8 = c2*t1;
@@ -105,6 +89,22 @@ function [qdd, status] = dnestarperpperpperz4_forward_dynamics(q, qd, tau, p, g)
     qdd = nan(4, 1);
     if nargout < 2
       error('dnestarperpperpperz4_forward_dynamics:notPositiveDefinite', 'dnestarperpperpperz4_forward_dynamics: the mass matrix is not positive definite (pivot 1)');
+    end
+    return;
+  end
+  if ~(t4 > 0)
+    status = 2;
+    qdd = nan(4, 1);
+    if nargout < 2
+      error('dnestarperpperpperz4_forward_dynamics:notPositiveDefinite', 'dnestarperpperpperz4_forward_dynamics: the mass matrix is not positive definite (pivot 2)');
+    end
+    return;
+  end
+  if ~(t5 > 0)
+    status = 3;
+    qdd = nan(4, 1);
+    if nargout < 2
+      error('dnestarperpperpperz4_forward_dynamics:notPositiveDefinite', 'dnestarperpperpperz4_forward_dynamics: the mass matrix is not positive definite (pivot 3)');
     end
     return;
   end

@@ -260,7 +260,6 @@ int dnestarperpperzperz4_forward_dynamics(const double q[4], const double qd[4],
     const double s4 = sin(q[3]);
     const double t4 = Lcog4*m_4;
     const double t5 = Lcog2*t2;
-    if (!(t5 > 0.0)) return 2;
     const double t6 = Lcog3*t3;
     const double t7 = Lcog4*t4;
     const double t8 = s4*t4;
@@ -277,6 +276,7 @@ int dnestarperpperzperz4_forward_dynamics(const double q[4], const double qd[4],
     const double t17 = L_1*m_2;
     const double t18 = Lcog1*t1 + t7*s4*s4 + L_1*t10 + t6*s3*s3 + L_1*t13 + t5 - t5*s2*s2 + L_1*(t15 + t15 + t17);
     if (!(t18 > 0.0)) return 1;
+    if (!(t5 > 0.0)) return 2;
     const double t19 = qd[0]*qd[0];
     const double t20 = t15 + t1 + t10 + t13 + t17;
     const double t21 = Lcog2*(t16 + t16) + s2*2.0*L_1;

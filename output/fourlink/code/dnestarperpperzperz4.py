@@ -161,6 +161,15 @@ def _gravity(g, count):
     raise ValueError(f"g: expected 3 values or an array of shape ({count}, 3), got shape {values.shape}")
 
 
+def _not_definite(message, pivot):
+    """The error of a _many routine whose pivot is not positive in some states: which ones (rows, from 0)."""
+    if np.ndim(pivot) == 0:  # a pivot of the parameters alone
+        return np.linalg.LinAlgError(f"{message} in every state")
+    bad = np.flatnonzero(~(np.asarray(pivot) > 0.0))
+    shown = ", ".join(str(k) for k in bad[:5]) + (f" and {len(bad) - 5} more" if len(bad) > 5 else "")
+    return np.linalg.LinAlgError(f"{message} in state{'s' if len(bad) > 1 else ''} {shown} (rows, from 0)")
+
+
 def _stack(values, count, shape):
     """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
     out = np.empty((count, len(values)))
@@ -304,8 +313,6 @@ def forward_dynamics(q, qd, tau, p, g):
     s4 = sin(q4)
     t4 = Lcog4*m_4
     t5 = Lcog2*t2
-    if not t5 > 0.0:
-        raise np.linalg.LinAlgError("dnestarperpperzperz4.forward_dynamics: the mass matrix is not positive definite (pivot 2)")
     t6 = Lcog3*t3
     t7 = Lcog4*t4
     t8 = s4*t4
@@ -323,6 +330,8 @@ def forward_dynamics(q, qd, tau, p, g):
     t18 = Lcog1*t1 + t7*s4*s4 + L_1*t10 + t6*s3*s3 + L_1*t13 + t5 - t5*s2*s2 + L_1*(t15 + t15 + t17)
     if not t18 > 0.0:
         raise np.linalg.LinAlgError("dnestarperpperzperz4.forward_dynamics: the mass matrix is not positive definite (pivot 1)")
+    if not t5 > 0.0:
+        raise np.linalg.LinAlgError("dnestarperpperzperz4.forward_dynamics: the mass matrix is not positive definite (pivot 2)")
     t19 = qd1*qd1
     t20 = t15 + t1 + t10 + t13 + t17
     t21 = Lcog2*(t16 + t16) + s2*2.0*L_1
@@ -767,8 +776,6 @@ def forward_dynamics_many(q, qd, tau, p, g):
     s4 = np.sin(q4)
     t4 = Lcog4*m_4
     t5 = Lcog2*t2
-    if not np.all(t5 > 0.0):
-        raise np.linalg.LinAlgError("dnestarperpperzperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
     t6 = Lcog3*t3
     t7 = Lcog4*t4
     t8 = s4*t4
@@ -785,7 +792,9 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t17 = L_1*m_2
     t18 = Lcog1*t1 + t7*s4*s4 + L_1*t10 + t6*s3*s3 + L_1*t13 + t5 - t5*s2*s2 + L_1*(t15 + t15 + t17)
     if not np.all(t18 > 0.0):
-        raise np.linalg.LinAlgError("dnestarperpperzperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+        raise _not_definite("dnestarperpperzperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)", t18)
+    if not np.all(t5 > 0.0):
+        raise _not_definite("dnestarperpperzperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)", t5)
     t19 = qd1*qd1
     t20 = t15 + t1 + t10 + t13 + t17
     t21 = Lcog2*(t16 + t16) + s2*2.0*L_1
@@ -795,12 +804,12 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t25 = 1.0/np.sqrt(t5)
     t26 = t6 - t23*t23
     if not np.all(t26 > 0.0):
-        raise np.linalg.LinAlgError("dnestarperpperzperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+        raise _not_definite("dnestarperpperzperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)", t26)
     t27 = 1.0/np.sqrt(t26)
     t28 = t27*t23*t24
     t29 = t7 - (t24*t24 + t28*t28)
     if not np.all(t29 > 0.0):
-        raise np.linalg.LinAlgError("dnestarperpperzperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+        raise _not_definite("dnestarperpperzperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)", t29)
     t30 = 1.0/np.sqrt(t29)
     t31 = t22*(tau1 + gx*(c1*t14 + s1*t20) - gy*(c1*t20 - s1*t14) + qd4*qd4*s4*Lcog4*t10 + qd3*qd3*s3*Lcog3*t13 - (t7*s2x4*qd1*qd4 - (t2*t21*qd1*qd2 - t6*s2x3*qd1*qd3)))
     t32 = t27*(tau3 - (gz*t11 - (gx*t3*s1*c3 - gy*t3*c1*c3) - t19*s2x3*0.5*t6) - t23*t31)

@@ -80,14 +80,6 @@ function [qdd, status] = dnestarperpperzperz4_forward_dynamics(q, qd, tau, p, g)
   s4 = sin(q(4));
   t4 = Lcog4*m_4;
   t5 = Lcog2*t2;
-  if ~(t5 > 0)
-    status = 2;
-    qdd = nan(4, 1);
-    if nargout < 2
-      error('dnestarperpperzperz4_forward_dynamics:notPositiveDefinite', 'dnestarperpperzperz4_forward_dynamics: the mass matrix is not positive definite (pivot 2)');
-    end
-    return;
-  end
   t6 = Lcog3*t3;
   t7 = Lcog4*t4;
   t8 = s4*t4;
@@ -108,6 +100,14 @@ function [qdd, status] = dnestarperpperzperz4_forward_dynamics(q, qd, tau, p, g)
     qdd = nan(4, 1);
     if nargout < 2
       error('dnestarperpperzperz4_forward_dynamics:notPositiveDefinite', 'dnestarperpperzperz4_forward_dynamics: the mass matrix is not positive definite (pivot 1)');
+    end
+    return;
+  end
+  if ~(t5 > 0)
+    status = 2;
+    qdd = nan(4, 1);
+    if nargout < 2
+      error('dnestarperpperzperz4_forward_dynamics:notPositiveDefinite', 'dnestarperpperzperz4_forward_dynamics: the mass matrix is not positive definite (pivot 2)');
     end
     return;
   end

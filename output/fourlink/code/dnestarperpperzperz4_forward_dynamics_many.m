@@ -86,14 +86,6 @@ function [qdd, status] = dnestarperpperzperz4_forward_dynamics_many(q, qd, tau, 
   s4 = sin(q(:,4));
   t4 = Lcog4.*m_4;
   t5 = Lcog2.*t2;
-  if ~(t5 > 0)
-    status(:) = 2;
-    qdd = nan(S, 4);
-    if nargout < 2
-      error('dnestarperpperzperz4_forward_dynamics_many:notPositiveDefinite', 'dnestarperpperzperz4_forward_dynamics_many: the mass matrix is not positive definite (pivot 2)');
-    end
-    return;
-  end
   t6 = Lcog3.*t3;
   t7 = Lcog4.*t4;
   t8 = s4.*t4;
@@ -113,6 +105,14 @@ function [qdd, status] = dnestarperpperzperz4_forward_dynamics_many(q, qd, tau, 
   if any(bad)
     status(status == 0 & bad) = 1;
     t18(bad) = NaN;
+  end
+  if ~(t5 > 0)
+    status(status == 0) = 2;
+    qdd = nan(S, 4);
+    if nargout < 2
+      error('dnestarperpperzperz4_forward_dynamics_many:notPositiveDefinite', 'dnestarperpperzperz4_forward_dynamics_many: the mass matrix is not positive definite (pivot %d at state 1)', status(1));
+    end
+    return;
   end
   t19 = qd(:,1).*qd(:,1);
   t20 = t15 + t1 + t10 + t13 + t17;

@@ -161,6 +161,15 @@ def _gravity(g, count):
     raise ValueError(f"g: expected 3 values or an array of shape ({count}, 3), got shape {values.shape}")
 
 
+def _not_definite(message, pivot):
+    """The error of a _many routine whose pivot is not positive in some states: which ones (rows, from 0)."""
+    if np.ndim(pivot) == 0:  # a pivot of the parameters alone
+        return np.linalg.LinAlgError(f"{message} in every state")
+    bad = np.flatnonzero(~(np.asarray(pivot) > 0.0))
+    shown = ", ".join(str(k) for k in bad[:5]) + (f" and {len(bad) - 5} more" if len(bad) > 5 else "")
+    return np.linalg.LinAlgError(f"{message} in state{'s' if len(bad) > 1 else ''} {shown} (rows, from 0)")
+
+
 def _stack(values, count, shape):
     """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
     out = np.empty((count, len(values)))
@@ -793,7 +802,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t18 = t8 + t11 + t14
     t19 = Lcog1*t1 + t7*s4*s4 + L_1*t10 + t6*s3*s3 + L_1*t13 + t5*s2*s2 + L_1*t16
     if not np.all(t19 > 0.0):
-        raise np.linalg.LinAlgError("dnestarperzperzperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+        raise _not_definite("dnestarperzperzperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)", t19)
     t20 = qd1*qd1
     t21 = 1.0/np.sqrt(t19)
     t22 = L_1*c2*t2*t21
@@ -801,18 +810,18 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t24 = L_1*c4*t4*t21
     t25 = t5 - t22*t22
     if not np.all(t25 > 0.0):
-        raise np.linalg.LinAlgError("dnestarperzperzperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+        raise _not_definite("dnestarperzperzperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)", t25)
     t26 = 1.0/np.sqrt(t25)
     t27 = t26*t22*t23
     t28 = t26*t22*t24
     t29 = t6 - (t23*t23 + t27*t27)
     if not np.all(t29 > 0.0):
-        raise np.linalg.LinAlgError("dnestarperzperzperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+        raise _not_definite("dnestarperzperzperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)", t29)
     t30 = 1.0/np.sqrt(t29)
     t31 = t30*(t23*t24 + t27*t28)
     t32 = t7 - (t31*t31 + t24*t24 + t28*t28)
     if not np.all(t32 > 0.0):
-        raise np.linalg.LinAlgError("dnestarperzperzperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)")
+        raise _not_definite("dnestarperzperzperz4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)", t32)
     t33 = 1.0/np.sqrt(t32)
     t34 = t21*(tau1 + gx*(c1*t18 + s1*t17) - gy*(c1*t17 - s1*t18) + qd4*qd4*s4*Lcog4*t10 + qd3*qd3*s3*Lcog3*t13 + qd2*qd2*s2*Lcog2*t16 - (t7*s2x4*qd1*qd4 + t5*s2x2*qd1*qd2 + t6*s2x3*qd1*qd3))
     t35 = t26*(tau2 - (gz*t14 - (gx*t2*s1*c2 - gy*t2*c1*c2) - t20*s2x2*0.5*t5) - t22*t34)

@@ -212,7 +212,6 @@ int dnebrparperp3_forward_dynamics(const double q[3], const double qd[3], const 
     const double t2 = Lcog3*m_3;
     const double t3 = Lcog2*t1;
     const double t4 = Lcog3*t2;
-    if (!(t4 > 0.0)) return 3;
     const double t5 = c3*t2;
     const double t6 = c2*t1;
     const double t7 = Lcog1*Lcog1*m_1 + t4 - t4*s3*s3 + L_1*(t5 + t5 + L_1*m_3) + t3 + L_1*(t6 + t6 + L_1*m_2);
@@ -229,6 +228,7 @@ int dnebrparperp3_forward_dynamics(const double q[3], const double qd[3], const 
     const double t17 = (t3 + L_1*t6)*t16;
     const double t18 = t3 - t17*t17;
     if (!(t18 > 0.0)) return 2;
+    if (!(t4 > 0.0)) return 3;
     const double t19 = 1.0/sqrt(t18);
     const double t20 = 1.0/sqrt(t4);
     const double t21 = (tau[0] - (Lcog1*m_1*t8 + c3*Lcog3*t15 + L_1*t15 + t14 - L_1*(s2*(t1*t9*t9 - m_2*(s2*t8 + c2*t12)) - c2*t13)))*t16;

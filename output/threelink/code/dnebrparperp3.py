@@ -161,6 +161,15 @@ def _gravity(g, count):
     raise ValueError(f"g: expected 3 values or an array of shape ({count}, 3), got shape {values.shape}")
 
 
+def _not_definite(message, pivot):
+    """The error of a _many routine whose pivot is not positive in some states: which ones (rows, from 0)."""
+    if np.ndim(pivot) == 0:  # a pivot of the parameters alone
+        return np.linalg.LinAlgError(f"{message} in every state")
+    bad = np.flatnonzero(~(np.asarray(pivot) > 0.0))
+    shown = ", ".join(str(k) for k in bad[:5]) + (f" and {len(bad) - 5} more" if len(bad) > 5 else "")
+    return np.linalg.LinAlgError(f"{message} in state{'s' if len(bad) > 1 else ''} {shown} (rows, from 0)")
+
+
 def _stack(values, count, shape):
     """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
     out = np.empty((count, len(values)))
@@ -276,8 +285,6 @@ def forward_dynamics(q, qd, tau, p, g):
     t2 = Lcog3*m_3
     t3 = Lcog2*t1
     t4 = Lcog3*t2
-    if not t4 > 0.0:
-        raise np.linalg.LinAlgError("dnebrparperp3.forward_dynamics: the mass matrix is not positive definite (pivot 3)")
     t5 = c3*t2
     t6 = c2*t1
     t7 = Lcog1*Lcog1*m_1 + t4 - t4*s3*s3 + L_1*(t5 + t5 + L_1*m_3) + t3 + L_1*(t6 + t6 + L_1*m_2)
@@ -296,6 +303,8 @@ def forward_dynamics(q, qd, tau, p, g):
     t18 = t3 - t17*t17
     if not t18 > 0.0:
         raise np.linalg.LinAlgError("dnebrparperp3.forward_dynamics: the mass matrix is not positive definite (pivot 2)")
+    if not t4 > 0.0:
+        raise np.linalg.LinAlgError("dnebrparperp3.forward_dynamics: the mass matrix is not positive definite (pivot 3)")
     t19 = 1.0/sqrt(t18)
     t20 = 1.0/sqrt(t4)
     t21 = (tau1 - (Lcog1*m_1*t8 + c3*Lcog3*t15 + L_1*t15 + t14 - L_1*(s2*(t1*t9*t9 - m_2*(s2*t8 + c2*t12)) - c2*t13)))*t16
@@ -635,13 +644,11 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t2 = Lcog3*m_3
     t3 = Lcog2*t1
     t4 = Lcog3*t2
-    if not np.all(t4 > 0.0):
-        raise np.linalg.LinAlgError("dnebrparperp3.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
     t5 = c3*t2
     t6 = c2*t1
     t7 = Lcog1*Lcog1*m_1 + t4 - t4*s3*s3 + L_1*(t5 + t5 + L_1*m_3) + t3 + L_1*(t6 + t6 + L_1*m_2)
     if not np.all(t7 > 0.0):
-        raise np.linalg.LinAlgError("dnebrparperp3.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+        raise _not_definite("dnebrparperp3.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)", t7)
     t8 = c1*gy - s1*gx
     t9 = qd1 + qd2
     t10 = s3*qd1
@@ -654,7 +661,9 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t17 = (t3 + L_1*t6)*t16
     t18 = t3 - t17*t17
     if not np.all(t18 > 0.0):
-        raise np.linalg.LinAlgError("dnebrparperp3.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+        raise _not_definite("dnebrparperp3.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)", t18)
+    if not np.all(t4 > 0.0):
+        raise _not_definite("dnebrparperp3.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)", t4)
     t19 = 1.0/np.sqrt(t18)
     t20 = 1.0/np.sqrt(t4)
     t21 = (tau1 - (Lcog1*m_1*t8 + c3*Lcog3*t15 + L_1*t15 + t14 - L_1*(s2*(t1*t9*t9 - m_2*(s2*t8 + c2*t12)) - c2*t13)))*t16

@@ -81,14 +81,6 @@ function [qdd, status] = dnebrparperp3_forward_dynamics_many(q, qd, tau, p, g)
   t2 = Lcog3.*m_3;
   t3 = Lcog2.*t1;
   t4 = Lcog3.*t2;
-  if ~(t4 > 0)
-    status(:) = 3;
-    qdd = nan(S, 3);
-    if nargout < 2
-      error('dnebrparperp3_forward_dynamics_many:notPositiveDefinite', 'dnebrparperp3_forward_dynamics_many: the mass matrix is not positive definite (pivot 3)');
-    end
-    return;
-  end
   t5 = c3.*t2;
   t6 = c2.*t1;
   t7 = Lcog1.*Lcog1.*m_1 + t4 - t4.*s3.*s3 + L_1.*(t5 + t5 + L_1.*m_3) + t3 + L_1.*(t6 + t6 + L_1.*m_2);
@@ -112,6 +104,14 @@ function [qdd, status] = dnebrparperp3_forward_dynamics_many(q, qd, tau, p, g)
   if any(bad)
     status(status == 0 & bad) = 2;
     t18(bad) = NaN;
+  end
+  if ~(t4 > 0)
+    status(status == 0) = 3;
+    qdd = nan(S, 3);
+    if nargout < 2
+      error('dnebrparperp3_forward_dynamics_many:notPositiveDefinite', 'dnebrparperp3_forward_dynamics_many: the mass matrix is not positive definite (pivot %d at state 1)', status(1));
+    end
+    return;
   end
   t19 = 1.0./sqrt(t18);
   t20 = 1.0./sqrt(t4);

@@ -161,6 +161,15 @@ def _gravity(g, count):
     raise ValueError(f"g: expected 3 values or an array of shape ({count}, 3), got shape {values.shape}")
 
 
+def _not_definite(message, pivot):
+    """The error of a _many routine whose pivot is not positive in some states: which ones (rows, from 0)."""
+    if np.ndim(pivot) == 0:  # a pivot of the parameters alone
+        return np.linalg.LinAlgError(f"{message} in every state")
+    bad = np.flatnonzero(~(np.asarray(pivot) > 0.0))
+    shown = ", ".join(str(k) for k in bad[:5]) + (f" and {len(bad) - 5} more" if len(bad) > 5 else "")
+    return np.linalg.LinAlgError(f"{message} in state{'s' if len(bad) > 1 else ''} {shown} (rows, from 0)")
+
+
 def _stack(values, count, shape):
     """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
     out = np.empty((count, len(values)))
@@ -646,7 +655,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t5 = c2*t1
     t6 = Lcog1*Lcog1*m_1 + t4*s3*s3 + L_1*L_1*m_3 + t3 + L_1*(t5 + t5 + L_1*m_2)
     if not np.all(t6 > 0.0):
-        raise np.linalg.LinAlgError("dnebrparperz3.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+        raise _not_definite("dnebrparperz3.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)", t6)
     t7 = c1*gy - s1*gx
     t8 = qd1 + qd2
     t9 = c3*qd1
@@ -661,12 +670,12 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t18 = L_1*c3*t2*t16
     t19 = t3 - t17*t17
     if not np.all(t19 > 0.0):
-        raise np.linalg.LinAlgError("dnebrparperz3.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+        raise _not_definite("dnebrparperz3.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)", t19)
     t20 = 1.0/np.sqrt(t19)
     t21 = t20*t17*t18
     t22 = t4 - (t18*t18 + t21*t21)
     if not np.all(t22 > 0.0):
-        raise np.linalg.LinAlgError("dnebrparperz3.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+        raise _not_definite("dnebrparperz3.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)", t22)
     t23 = 1.0/np.sqrt(t22)
     t24 = (tau1 - (Lcog1*m_1*t7 + s3*Lcog3*(t2*(t11 + t11) - m_3*t12) - L_1*(s3*(m_3*(c3*gz - s3*t7) + t2*(t10*t10 + qd3*qd3)) - c3*t15) + t14 - L_1*(s2*(t1*t8*t8 - m_2*(s2*t7 + c2*t12)) - c2*t13)))*t16
     t25 = t20*(tau2 - t14 - t17*t24)

@@ -74,23 +74,7 @@ function [qdd, status] = dnebrperpperp3_forward_dynamics(q, qd, tau, p, g)
   s3 = sin(q(3));
   t2 = Lcog3*m_3;
   t3 = Lcog2*t1;
-  if ~(t3 > 0)
-    status = 2;
-    qdd = nan(3, 1);
-    if nargout < 2
-      error('dnebrperpperp3_forward_dynamics:notPositiveDefinite', 'dnebrperpperp3_forward_dynamics: the mass matrix is not positive definite (pivot 2)');
-    end
-    return;
-  end
   t4 = Lcog3*t2;
-  if ~(t4 > 0)
-    status = 3;
-    qdd = nan(3, 1);
-    if nargout < 2
-      error('dnebrperpperp3_forward_dynamics:notPositiveDefinite', 'dnebrperpperp3_forward_dynamics: the mass matrix is not positive definite (pivot 3)');
-    end
-    return;
-  end
   t5 = c3*t2;
   t6 = c2*t1;
   t7 = Lcog1*Lcog1*m_1 + t4 - t4*s3*s3 + L_1*(t5 + t5 + L_1*m_3) + t3 - t3*s2*s2 + L_1*(t6 + t6 + L_1*m_2);
@@ -99,6 +83,22 @@ function [qdd, status] = dnebrperpperp3_forward_dynamics(q, qd, tau, p, g)
     qdd = nan(3, 1);
     if nargout < 2
       error('dnebrperpperp3_forward_dynamics:notPositiveDefinite', 'dnebrperpperp3_forward_dynamics: the mass matrix is not positive definite (pivot 1)');
+    end
+    return;
+  end
+  if ~(t3 > 0)
+    status = 2;
+    qdd = nan(3, 1);
+    if nargout < 2
+      error('dnebrperpperp3_forward_dynamics:notPositiveDefinite', 'dnebrperpperp3_forward_dynamics: the mass matrix is not positive definite (pivot 2)');
+    end
+    return;
+  end
+  if ~(t4 > 0)
+    status = 3;
+    qdd = nan(3, 1);
+    if nargout < 2
+      error('dnebrperpperp3_forward_dynamics:notPositiveDefinite', 'dnebrperpperp3_forward_dynamics: the mass matrix is not positive definite (pivot 3)');
     end
     return;
   end

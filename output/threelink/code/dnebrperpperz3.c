@@ -213,11 +213,11 @@ int dnebrperpperz3_forward_dynamics(const double q[3], const double qd[3], const
     const double s3 = sin(q[2]);
     const double t2 = Lcog3*m_3;
     const double t3 = Lcog2*t1;
-    if (!(t3 > 0.0)) return 2;
     const double t4 = Lcog3*t2;
     const double t5 = c2*t1;
     const double t6 = Lcog1*Lcog1*m_1 + t4*s3*s3 + L_1*L_1*m_3 + t3 - t3*s2*s2 + L_1*(t5 + t5 + L_1*m_2);
     if (!(t6 > 0.0)) return 1;
+    if (!(t3 > 0.0)) return 2;
     const double t7 = c1*g[1] - s1*g[0];
     const double t8 = s2*qd[0];
     const double t9 = qd[1]*t8;

@@ -161,6 +161,15 @@ def _gravity(g, count):
     raise ValueError(f"g: expected 3 values or an array of shape ({count}, 3), got shape {values.shape}")
 
 
+def _not_definite(message, pivot):
+    """The error of a _many routine whose pivot is not positive in some states: which ones (rows, from 0)."""
+    if np.ndim(pivot) == 0:  # a pivot of the parameters alone
+        return np.linalg.LinAlgError(f"{message} in every state")
+    bad = np.flatnonzero(~(np.asarray(pivot) > 0.0))
+    shown = ", ".join(str(k) for k in bad[:5]) + (f" and {len(bad) - 5} more" if len(bad) > 5 else "")
+    return np.linalg.LinAlgError(f"{message} in state{'s' if len(bad) > 1 else ''} {shown} (rows, from 0)")
+
+
 def _stack(values, count, shape):
     """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
     out = np.empty((count, len(values)))
@@ -277,13 +286,13 @@ def forward_dynamics(q, qd, tau, p, g):
     s3 = sin(q3)
     t2 = Lcog3*m_3
     t3 = Lcog2*t1
-    if not t3 > 0.0:
-        raise np.linalg.LinAlgError("dnebrperpperz3.forward_dynamics: the mass matrix is not positive definite (pivot 2)")
     t4 = Lcog3*t2
     t5 = c2*t1
     t6 = Lcog1*Lcog1*m_1 + t4*s3*s3 + L_1*L_1*m_3 + t3 - t3*s2*s2 + L_1*(t5 + t5 + L_1*m_2)
     if not t6 > 0.0:
         raise np.linalg.LinAlgError("dnebrperpperz3.forward_dynamics: the mass matrix is not positive definite (pivot 1)")
+    if not t3 > 0.0:
+        raise np.linalg.LinAlgError("dnebrperpperz3.forward_dynamics: the mass matrix is not positive definite (pivot 2)")
     t7 = c1*gy - s1*gx
     t8 = s2*qd1
     t9 = qd2*t8
@@ -652,13 +661,13 @@ def forward_dynamics_many(q, qd, tau, p, g):
     s3 = np.sin(q3)
     t2 = Lcog3*m_3
     t3 = Lcog2*t1
-    if not np.all(t3 > 0.0):
-        raise np.linalg.LinAlgError("dnebrperpperz3.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
     t4 = Lcog3*t2
     t5 = c2*t1
     t6 = Lcog1*Lcog1*m_1 + t4*s3*s3 + L_1*L_1*m_3 + t3 - t3*s2*s2 + L_1*(t5 + t5 + L_1*m_2)
     if not np.all(t6 > 0.0):
-        raise np.linalg.LinAlgError("dnebrperpperz3.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+        raise _not_definite("dnebrperpperz3.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)", t6)
+    if not np.all(t3 > 0.0):
+        raise _not_definite("dnebrperpperz3.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)", t3)
     t7 = c1*gy - s1*gx
     t8 = s2*qd1
     t9 = qd2*t8
@@ -673,7 +682,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t18 = 1.0/np.sqrt(t3)
     t19 = t4 - t17*t17
     if not np.all(t19 > 0.0):
-        raise np.linalg.LinAlgError("dnebrperpperz3.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+        raise _not_definite("dnebrperpperz3.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)", t19)
     t20 = 1.0/np.sqrt(t19)
     t21 = (tau1 - (Lcog1*m_1*t7 + s3*Lcog3*(t2*(t12 + t12) - m_3*t13) - L_1*(s3*(m_3*(c3*gz - s3*t7) + t2*(t11*t11 + qd3*qd3)) - c3*t15) + c2*Lcog2*t14 + L_1*t14))*t16
     t22 = t20*t20*(tau3 - Lcog3*t15 - t17*t21)

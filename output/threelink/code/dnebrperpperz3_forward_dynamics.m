@@ -74,14 +74,6 @@ function [qdd, status] = dnebrperpperz3_forward_dynamics(q, qd, tau, p, g)
   s3 = sin(q(3));
   t2 = Lcog3*m_3;
   t3 = Lcog2*t1;
-  if ~(t3 > 0)
-    status = 2;
-    qdd = nan(3, 1);
-    if nargout < 2
-      error('dnebrperpperz3_forward_dynamics:notPositiveDefinite', 'dnebrperpperz3_forward_dynamics: the mass matrix is not positive definite (pivot 2)');
-    end
-    return;
-  end
   t4 = Lcog3*t2;
   t5 = c2*t1;
   t6 = Lcog1*Lcog1*m_1 + t4*s3*s3 + L_1*L_1*m_3 + t3 - t3*s2*s2 + L_1*(t5 + t5 + L_1*m_2);
@@ -90,6 +82,14 @@ function [qdd, status] = dnebrperpperz3_forward_dynamics(q, qd, tau, p, g)
     qdd = nan(3, 1);
     if nargout < 2
       error('dnebrperpperz3_forward_dynamics:notPositiveDefinite', 'dnebrperpperz3_forward_dynamics: the mass matrix is not positive definite (pivot 1)');
+    end
+    return;
+  end
+  if ~(t3 > 0)
+    status = 2;
+    qdd = nan(3, 1);
+    if nargout < 2
+      error('dnebrperpperz3_forward_dynamics:notPositiveDefinite', 'dnebrperpperz3_forward_dynamics: the mass matrix is not positive definite (pivot 2)');
     end
     return;
   end

@@ -161,6 +161,15 @@ def _gravity(g, count):
     raise ValueError(f"g: expected 3 values or an array of shape ({count}, 3), got shape {values.shape}")
 
 
+def _not_definite(message, pivot):
+    """The error of a _many routine whose pivot is not positive in some states: which ones (rows, from 0)."""
+    if np.ndim(pivot) == 0:  # a pivot of the parameters alone
+        return np.linalg.LinAlgError(f"{message} in every state")
+    bad = np.flatnonzero(~(np.asarray(pivot) > 0.0))
+    shown = ", ".join(str(k) for k in bad[:5]) + (f" and {len(bad) - 5} more" if len(bad) > 5 else "")
+    return np.linalg.LinAlgError(f"{message} in state{'s' if len(bad) > 1 else ''} {shown} (rows, from 0)")
+
+
 def _stack(values, count, shape):
     """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
     out = np.empty((count, len(values)))
@@ -680,19 +689,19 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t13 = t6 + t9
     t14 = Lcog1*t1 + t5*s3*s3 + L_1*t8 + t4*s2*s2 + L_1*t11
     if not np.all(t14 > 0.0):
-        raise np.linalg.LinAlgError("dnebrperzperz3.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+        raise _not_definite("dnebrperzperz3.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)", t14)
     t15 = qd1*qd1
     t16 = 1.0/np.sqrt(t14)
     t17 = L_1*c2*t2*t16
     t18 = L_1*c3*t3*t16
     t19 = t4 - t17*t17
     if not np.all(t19 > 0.0):
-        raise np.linalg.LinAlgError("dnebrperzperz3.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+        raise _not_definite("dnebrperzperz3.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)", t19)
     t20 = 1.0/np.sqrt(t19)
     t21 = t20*t17*t18
     t22 = t5 - (t18*t18 + t21*t21)
     if not np.all(t22 > 0.0):
-        raise np.linalg.LinAlgError("dnebrperzperz3.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+        raise _not_definite("dnebrperzperz3.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)", t22)
     t23 = 1.0/np.sqrt(t22)
     t24 = t16*(tau1 + gx*(c1*t13 + s1*t12) - gy*(c1*t12 - s1*t13) + qd3*qd3*s3*Lcog3*t8 + qd2*qd2*s2*Lcog2*t11 - (t4*s2x2*qd1*qd2 + t5*s2x3*qd1*qd3))
     t25 = t20*(tau2 - (gz*t9 - (gx*t2*s1*c2 - gy*t2*c1*c2) - t15*s2x2*0.5*t4) - t17*t24)

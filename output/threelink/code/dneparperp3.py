@@ -161,6 +161,15 @@ def _gravity(g, count):
     raise ValueError(f"g: expected 3 values or an array of shape ({count}, 3), got shape {values.shape}")
 
 
+def _not_definite(message, pivot):
+    """The error of a _many routine whose pivot is not positive in some states: which ones (rows, from 0)."""
+    if np.ndim(pivot) == 0:  # a pivot of the parameters alone
+        return np.linalg.LinAlgError(f"{message} in every state")
+    bad = np.flatnonzero(~(np.asarray(pivot) > 0.0))
+    shown = ", ".join(str(k) for k in bad[:5]) + (f" and {len(bad) - 5} more" if len(bad) > 5 else "")
+    return np.linalg.LinAlgError(f"{message} in state{'s' if len(bad) > 1 else ''} {shown} (rows, from 0)")
+
+
 def _stack(values, count, shape):
     """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
     out = np.empty((count, len(values)))
@@ -744,7 +753,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t7 = c2*(t1 + t4 + t5)
     t8 = Lcog1*Lcog1*m_1 + t6 + L_1*(t7 + t7 + L_1*(m_2 + m_3))
     if not np.all(t8 > 0.0):
-        raise np.linalg.LinAlgError("dneparperp3.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+        raise _not_definite("dneparperp3.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)", t8)
     t9 = c1*gy - s1*gx
     t10 = qd1 + qd2
     t11 = t10*t10
@@ -764,12 +773,12 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t25 = L_1*s2*s3*t2*t23
     t26 = t6 - t24*t24
     if not np.all(t26 > 0.0):
-        raise np.linalg.LinAlgError("dneparperp3.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+        raise _not_definite("dneparperp3.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)", t26)
     t27 = 1.0/np.sqrt(t26)
     t28 = t27*t24*t25
     t29 = t3 - (t25*t25 + t28*t28)
     if not np.all(t29 > 0.0):
-        raise np.linalg.LinAlgError("dneparperp3.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+        raise _not_definite("dneparperp3.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)", t29)
     t30 = 1.0/np.sqrt(t29)
     t31 = (tau1 - (Lcog1*m_1*t9 + t22 - L_1*(s2*(t1*t11 - m_2*t16 + c3*(t2*(t13*t13 + qd3*qd3) - m_3*(s3*gz - c3*t19)) + s3*t20) - c2*(t18 - t21))))*t23
     t32 = t27*(tau2 - t22 - t24*t31)

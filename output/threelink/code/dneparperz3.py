@@ -161,6 +161,15 @@ def _gravity(g, count):
     raise ValueError(f"g: expected 3 values or an array of shape ({count}, 3), got shape {values.shape}")
 
 
+def _not_definite(message, pivot):
+    """The error of a _many routine whose pivot is not positive in some states: which ones (rows, from 0)."""
+    if np.ndim(pivot) == 0:  # a pivot of the parameters alone
+        return np.linalg.LinAlgError(f"{message} in every state")
+    bad = np.flatnonzero(~(np.asarray(pivot) > 0.0))
+    shown = ", ".join(str(k) for k in bad[:5]) + (f" and {len(bad) - 5} more" if len(bad) > 5 else "")
+    return np.linalg.LinAlgError(f"{message} in state{'s' if len(bad) > 1 else ''} {shown} (rows, from 0)")
+
+
 def _stack(values, count, shape):
     """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
     out = np.empty((count, len(values)))
@@ -756,7 +765,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t8 = c2*(t1 + t5) - s2*s3*t2
     t9 = Lcog1*Lcog1*m_1 + t7 + L_1*(t8 + t8 + L_1*(m_2 + m_3))
     if not np.all(t9 > 0.0):
-        raise np.linalg.LinAlgError("dneparperz3.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+        raise _not_definite("dneparperz3.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)", t9)
     t10 = c1*gy - s1*gx
     t11 = qd1 + qd2
     t12 = t11*t11
@@ -776,12 +785,12 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t26 = (t6 + L_1*c2*t4)*t24
     t27 = t7 - t25*t25
     if not np.all(t27 > 0.0):
-        raise np.linalg.LinAlgError("dneparperz3.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+        raise _not_definite("dneparperz3.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)", t27)
     t28 = 1.0/np.sqrt(t27)
     t29 = t28*(t6 - t25*t26)
     t30 = t3 - (t26*t26 + t29*t29)
     if not np.all(t30 > 0.0):
-        raise np.linalg.LinAlgError("dneparperz3.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+        raise _not_definite("dneparperz3.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)", t30)
     t31 = 1.0/np.sqrt(t30)
     t32 = (tau1 - (Lcog1*m_1*t10 + t23 - L_1*(s2*(t1*t12 - m_2*t17 + t21) - c2*(t19 - t22))))*t24
     t33 = t28*(tau2 - t23 - t25*t32)

@@ -258,11 +258,11 @@ int dneperppar3_forward_dynamics(const double q[3], const double qd[3], const do
     const double t9 = L_2*(t5 + t5 + t8);
     const double t10 = t3 + t4 - t7 + t9;
     const double t11 = t3 + t4 + t9;
-    if (!(t11 > 0.0)) return 2;
     const double t12 = c2*(t1 + t5 + t8) - s2*t6;
     const double t13 = c2*s2;
     const double t14 = Lcog1*Lcog1*m_1 + t10 + s2*s2*(t7 - t10) - (t4*c3*s3 + L_2*t6)*(t13 + t13) + L_1*(t12 + t12 + L_1*(m_2 + m_3));
     if (!(t14 > 0.0)) return 1;
+    if (!(t11 > 0.0)) return 2;
     const double t15 = c1*g[1] - s1*g[0];
     const double t16 = s2*qd[0];
     const double t17 = c2*qd[0];

@@ -161,6 +161,15 @@ def _gravity(g, count):
     raise ValueError(f"g: expected 3 values or an array of shape ({count}, 3), got shape {values.shape}")
 
 
+def _not_definite(message, pivot):
+    """The error of a _many routine whose pivot is not positive in some states: which ones (rows, from 0)."""
+    if np.ndim(pivot) == 0:  # a pivot of the parameters alone
+        return np.linalg.LinAlgError(f"{message} in every state")
+    bad = np.flatnonzero(~(np.asarray(pivot) > 0.0))
+    shown = ", ".join(str(k) for k in bad[:5]) + (f" and {len(bad) - 5} more" if len(bad) > 5 else "")
+    return np.linalg.LinAlgError(f"{message} in state{'s' if len(bad) > 1 else ''} {shown} (rows, from 0)")
+
+
 def _stack(values, count, shape):
     """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
     out = np.empty((count, len(values)))
@@ -317,13 +326,13 @@ def forward_dynamics(q, qd, tau, p, g):
     t9 = L_2*(t5 + t5 + t8)
     t10 = t3 + t4 - t7 + t9
     t11 = t3 + t4 + t9
-    if not t11 > 0.0:
-        raise np.linalg.LinAlgError("dneperppar3.forward_dynamics: the mass matrix is not positive definite (pivot 2)")
     t12 = c2*(t1 + t5 + t8) - s2*t6
     t13 = c2*s2
     t14 = Lcog1*Lcog1*m_1 + t10 + s2*s2*(t7 - t10) - (t4*c3*s3 + L_2*t6)*(t13 + t13) + L_1*(t12 + t12 + L_1*(m_2 + m_3))
     if not t14 > 0.0:
         raise np.linalg.LinAlgError("dneperppar3.forward_dynamics: the mass matrix is not positive definite (pivot 1)")
+    if not t11 > 0.0:
+        raise np.linalg.LinAlgError("dneperppar3.forward_dynamics: the mass matrix is not positive definite (pivot 2)")
     t15 = c1*gy - s1*gx
     t16 = s2*qd1
     t17 = c2*qd1
@@ -815,13 +824,13 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t9 = L_2*(t5 + t5 + t8)
     t10 = t3 + t4 - t7 + t9
     t11 = t3 + t4 + t9
-    if not np.all(t11 > 0.0):
-        raise np.linalg.LinAlgError("dneperppar3.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
     t12 = c2*(t1 + t5 + t8) - s2*t6
     t13 = c2*s2
     t14 = Lcog1*Lcog1*m_1 + t10 + s2*s2*(t7 - t10) - (t4*c3*s3 + L_2*t6)*(t13 + t13) + L_1*(t12 + t12 + L_1*(m_2 + m_3))
     if not np.all(t14 > 0.0):
-        raise np.linalg.LinAlgError("dneperppar3.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+        raise _not_definite("dneperppar3.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)", t14)
+    if not np.all(t11 > 0.0):
+        raise _not_definite("dneperppar3.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)", t11)
     t15 = c1*gy - s1*gx
     t16 = s2*qd1
     t17 = c2*qd1
@@ -845,7 +854,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t35 = (t4 + L_2*t5)*t34
     t36 = t4 - t35*t35
     if not np.all(t36 > 0.0):
-        raise np.linalg.LinAlgError("dneperppar3.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+        raise _not_definite("dneperppar3.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)", t36)
     t37 = 1.0/np.sqrt(t36)
     t38 = (tau2 - (Lcog2*(t1*t19 + m_2*t25) + t32 - L_2*(s3*(t2*(t22*t22 + t23*t23) + m_3*(c3*t26 - s3*t28)) - c3*t29)))*t34
     t39 = t37*t37*(tau3 - t32 - t35*t38)

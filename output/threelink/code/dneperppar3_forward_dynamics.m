@@ -83,14 +83,6 @@ function [qdd, status] = dneperppar3_forward_dynamics(q, qd, tau, p, g)
   t9 = L_2*(t5 + t5 + t8);
   t10 = t3 + t4 - t7 + t9;
   t11 = t3 + t4 + t9;
-  if ~(t11 > 0)
-    status = 2;
-    qdd = nan(3, 1);
-    if nargout < 2
-      error('dneperppar3_forward_dynamics:notPositiveDefinite', 'dneperppar3_forward_dynamics: the mass matrix is not positive definite (pivot 2)');
-    end
-    return;
-  end
   t12 = c2*(t1 + t5 + t8) - s2*t6;
   t13 = c2*s2;
   t14 = Lcog1*Lcog1*m_1 + t10 + s2*s2*(t7 - t10) - (t4*c3*s3 + L_2*t6)*(t13 + t13) + L_1*(t12 + t12 + L_1*(m_2 + m_3));
@@ -99,6 +91,14 @@ function [qdd, status] = dneperppar3_forward_dynamics(q, qd, tau, p, g)
     qdd = nan(3, 1);
     if nargout < 2
       error('dneperppar3_forward_dynamics:notPositiveDefinite', 'dneperppar3_forward_dynamics: the mass matrix is not positive definite (pivot 1)');
+    end
+    return;
+  end
+  if ~(t11 > 0)
+    status = 2;
+    qdd = nan(3, 1);
+    if nargout < 2
+      error('dneperppar3_forward_dynamics:notPositiveDefinite', 'dneperppar3_forward_dynamics: the mass matrix is not positive definite (pivot 2)');
     end
     return;
   end

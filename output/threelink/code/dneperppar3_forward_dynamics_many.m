@@ -89,11 +89,6 @@ function [qdd, status] = dneperppar3_forward_dynamics_many(q, qd, tau, p, g)
   t9 = L_2.*(t5 + t5 + t8);
   t10 = t3 + t4 - t7 + t9;
   t11 = t3 + t4 + t9;
-  bad = ~(t11 > 0);
-  if any(bad)
-    status(status == 0 & bad) = 2;
-    t11(bad) = NaN;
-  end
   t12 = c2.*(t1 + t5 + t8) - s2.*t6;
   t13 = c2.*s2;
   t14 = Lcog1.*Lcog1.*m_1 + t10 + s2.*s2.*(t7 - t10) - (t4.*c3.*s3 + L_2.*t6).*(t13 + t13) + L_1.*(t12 + t12 + L_1.*(m_2 + m_3));
@@ -101,6 +96,11 @@ function [qdd, status] = dneperppar3_forward_dynamics_many(q, qd, tau, p, g)
   if any(bad)
     status(status == 0 & bad) = 1;
     t14(bad) = NaN;
+  end
+  bad = ~(t11 > 0);
+  if any(bad)
+    status(status == 0 & bad) = 2;
+    t11(bad) = NaN;
   end
   t15 = c1.*g(:,2) - s1.*g(:,1);
   t16 = s2.*qd(:,1);

@@ -164,6 +164,15 @@ def _gravity(g, count):
     raise ValueError(f"g: expected 3 values or an array of shape ({count}, 3), got shape {values.shape}")
 
 
+def _not_definite(message, pivot):
+    """The error of a _many routine whose pivot is not positive in some states: which ones (rows, from 0)."""
+    if np.ndim(pivot) == 0:  # a pivot of the parameters alone
+        return np.linalg.LinAlgError(f"{message} in every state")
+    bad = np.flatnonzero(~(np.asarray(pivot) > 0.0))
+    shown = ", ".join(str(k) for k in bad[:5]) + (f" and {len(bad) - 5} more" if len(bad) > 5 else "")
+    return np.linalg.LinAlgError(f"{message} in state{'s' if len(bad) > 1 else ''} {shown} (rows, from 0)")
+
+
 def _stack(values, count, shape):
     """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
     out = np.empty((count, len(values)))
@@ -879,7 +888,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t10 = c2*(t1 + t5 + t7)
     t11 = Lcog1*Lcog1*m_1 + t9 + s2*s2*(t6 - t9) + L_1*(t10 + t10 + L_1*(m_2 + m_3))
     if not np.all(t11 > 0.0):
-        raise np.linalg.LinAlgError("dneperpperp3.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+        raise _not_definite("dneperpperp3.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)", t11)
     t12 = c1*gy - s1*gx
     t13 = s2*qd1
     t14 = c2*qd1
@@ -904,12 +913,12 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t33 = (c2*(t4 + L_2*t5) + L_1*t5)*t31
     t34 = t3 + t4 - t6 + t8 - t32*t32
     if not np.all(t34 > 0.0):
-        raise np.linalg.LinAlgError("dneperpperp3.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+        raise _not_definite("dneperpperp3.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)", t34)
     t35 = 1.0/np.sqrt(t34)
     t36 = t35*t32*t33
     t37 = t4 - (t33*t33 + t36*t36)
     if not np.all(t37 > 0.0):
-        raise np.linalg.LinAlgError("dneperpperp3.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+        raise _not_definite("dneperpperp3.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)", t37)
     t38 = 1.0/np.sqrt(t37)
     t39 = (tau1 - (Lcog1*m_1*t12 + s2*s3*t28 + c2*(Lcog2*t24 - (t29 - L_2*t30)) + L_1*(t24 + t30)))*t31
     t40 = t35*(tau2 - (Lcog2*(t1*t16 + m_2*t22) - (c3*t28 + L_2*t27)) + t32*t39)

@@ -164,6 +164,15 @@ def _gravity(g, count):
     raise ValueError(f"g: expected 3 values or an array of shape ({count}, 3), got shape {values.shape}")
 
 
+def _not_definite(message, pivot):
+    """The error of a _many routine whose pivot is not positive in some states: which ones (rows, from 0)."""
+    if np.ndim(pivot) == 0:  # a pivot of the parameters alone
+        return np.linalg.LinAlgError(f"{message} in every state")
+    bad = np.flatnonzero(~(np.asarray(pivot) > 0.0))
+    shown = ", ".join(str(k) for k in bad[:5]) + (f" and {len(bad) - 5} more" if len(bad) > 5 else "")
+    return np.linalg.LinAlgError(f"{message} in state{'s' if len(bad) > 1 else ''} {shown} (rows, from 0)")
+
+
 def _stack(values, count, shape):
     """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
     out = np.empty((count, len(values)))
@@ -903,7 +912,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t13 = c2*s2
     t14 = Lcog1*Lcog1*m_1 + t11 + s2*s2*(t4 - t11) - t9*(t13 + t13) + L_1*(t12 + t12 + L_1*(m_2 + m_3))
     if not np.all(t14 > 0.0):
-        raise np.linalg.LinAlgError("dneperpperz3.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+        raise _not_definite("dneperpperz3.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)", t14)
     t15 = c1*gy - s1*gx
     t16 = s2*qd1
     t17 = c2*qd1
@@ -928,12 +937,12 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t36 = (s2*t4 - c2*t9 - L_1*t5)*t34
     t37 = t3 + t6 + t8 - t35*t35
     if not np.all(t37 > 0.0):
-        raise np.linalg.LinAlgError("dneperpperz3.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+        raise _not_definite("dneperpperz3.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)", t37)
     t38 = 1.0/np.sqrt(t37)
     t39 = t38*(t10 - t35*t36)
     t40 = t4 - (t36*t36 + t39*t39)
     if not np.all(t40 > 0.0):
-        raise np.linalg.LinAlgError("dneperpperz3.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+        raise _not_definite("dneperpperz3.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)", t40)
     t41 = 1.0/np.sqrt(t40)
     t42 = (tau1 - (Lcog1*m_1*t15 + s2*t32 + c2*(Lcog2*t26 - (c3*t31 + L_2*t33)) + L_1*(t26 - t33)))*t34
     t43 = t38*(tau2 - (Lcog2*(t1*t19 + m_2*t25) - (s3*t31 + L_2*(s3*t29 - c3*t30))) - t35*t42)

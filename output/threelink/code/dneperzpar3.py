@@ -161,6 +161,15 @@ def _gravity(g, count):
     raise ValueError(f"g: expected 3 values or an array of shape ({count}, 3), got shape {values.shape}")
 
 
+def _not_definite(message, pivot):
+    """The error of a _many routine whose pivot is not positive in some states: which ones (rows, from 0)."""
+    if np.ndim(pivot) == 0:  # a pivot of the parameters alone
+        return np.linalg.LinAlgError(f"{message} in every state")
+    bad = np.flatnonzero(~(np.asarray(pivot) > 0.0))
+    shown = ", ".join(str(k) for k in bad[:5]) + (f" and {len(bad) - 5} more" if len(bad) > 5 else "")
+    return np.linalg.LinAlgError(f"{message} in state{'s' if len(bad) > 1 else ''} {shown} (rows, from 0)")
+
+
 def _stack(values, count, shape):
     """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
     out = np.empty((count, len(values)))
@@ -849,7 +858,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t11 = c2*s2
     t12 = Lcog1*Lcog1*m_1 + t7 - (s2*s2*(t7 - (t3 + t4 - t7 + t9)) - (t4*c3*s3 + L_2*t6)*(t11 + t11)) + L_1*L_1*(m_2 + m_3)
     if not np.all(t12 > 0.0):
-        raise np.linalg.LinAlgError("dneperzpar3.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+        raise _not_definite("dneperzpar3.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)", t12)
     t13 = c1*gy - s1*gx
     t14 = c2*gz - s2*t13
     t15 = c2*t13 + s2*gz
@@ -877,12 +886,12 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t37 = L_1*(t10 - c2*t5)*t35
     t38 = t3 + t4 + t9 - t36*t36
     if not np.all(t38 > 0.0):
-        raise np.linalg.LinAlgError("dneperzpar3.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+        raise _not_definite("dneperzpar3.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)", t38)
     t39 = 1.0/np.sqrt(t38)
     t40 = t39*(t4 + L_2*t5 + t36*t37)
     t41 = t4 - (t37*t37 + t40*t40)
     if not np.all(t41 > 0.0):
-        raise np.linalg.LinAlgError("dneperzpar3.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+        raise _not_definite("dneperzpar3.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)", t41)
     t42 = 1.0/np.sqrt(t41)
     t43 = (tau1 - (Lcog1*m_1*t13 + c2*s3*t32 + s2*(Lcog2*(t1*t21 - m_2*t25) + c3*t32 + L_2*t31) - L_1*(s2*(m_2*t14 + t1*t19 + c3*t29 - s3*t30) - c2*(t26 - t34))))*t35
     t44 = t39*(tau2 - (Lcog2*t26 - (t33 + L_2*t34)) - t36*t43)

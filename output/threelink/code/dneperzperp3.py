@@ -161,6 +161,15 @@ def _gravity(g, count):
     raise ValueError(f"g: expected 3 values or an array of shape ({count}, 3), got shape {values.shape}")
 
 
+def _not_definite(message, pivot):
+    """The error of a _many routine whose pivot is not positive in some states: which ones (rows, from 0)."""
+    if np.ndim(pivot) == 0:  # a pivot of the parameters alone
+        return np.linalg.LinAlgError(f"{message} in every state")
+    bad = np.flatnonzero(~(np.asarray(pivot) > 0.0))
+    shown = ", ".join(str(k) for k in bad[:5]) + (f" and {len(bad) - 5} more" if len(bad) > 5 else "")
+    return np.linalg.LinAlgError(f"{message} in state{'s' if len(bad) > 1 else ''} {shown} (rows, from 0)")
+
+
 def _stack(values, count, shape):
     """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
     out = np.empty((count, len(values)))
@@ -859,7 +868,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t9 = L_2*(t5 + t5 + t8)
     t10 = Lcog1*Lcog1*m_1 + t7 - s2*s2*(t7 - (t3 + t4 + t9)) + L_1*(t6 + t6 + L_1*(m_2 + m_3))
     if not np.all(t10 > 0.0):
-        raise np.linalg.LinAlgError("dneperzperp3.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+        raise _not_definite("dneperzperp3.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)", t10)
     t11 = c1*gy - s1*gx
     t12 = c2*gz - s2*t11
     t13 = c2*t11 + s2*gz
@@ -886,12 +895,12 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t34 = (s2*(t4 + L_2*t5) + L_1*s2*t6)*t32
     t35 = t3 + t4 - t7 + t9 - t33*t33
     if not np.all(t35 > 0.0):
-        raise np.linalg.LinAlgError("dneperzperp3.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+        raise _not_definite("dneperzperp3.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)", t35)
     t36 = 1.0/np.sqrt(t35)
     t37 = t36*t33*t34
     t38 = t4 - (t34*t34 + t37*t37)
     if not np.all(t38 > 0.0):
-        raise np.linalg.LinAlgError("dneperzperp3.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+        raise _not_definite("dneperzperp3.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)", t38)
     t39 = 1.0/np.sqrt(t38)
     t40 = (tau1 - (Lcog1*m_1*t11 - (c2*s3*t30 - s2*(Lcog2*(t1*t19 - m_2*t23) + t31 + L_2*(s3*t27 + c3*t28)) + L_1*(s2*(m_2*t12 + t1*t17 + c3*t27 - s3*t28) - c2*(t24 - t29)))))*t32
     t41 = t36*(tau2 - (Lcog2*t24 - (c3*t30 + L_2*t29)) - t33*t40)

@@ -161,6 +161,15 @@ def _gravity(g, count):
     raise ValueError(f"g: expected 3 values or an array of shape ({count}, 3), got shape {values.shape}")
 
 
+def _not_definite(message, pivot):
+    """The error of a _many routine whose pivot is not positive in some states: which ones (rows, from 0)."""
+    if np.ndim(pivot) == 0:  # a pivot of the parameters alone
+        return np.linalg.LinAlgError(f"{message} in every state")
+    bad = np.flatnonzero(~(np.asarray(pivot) > 0.0))
+    shown = ", ".join(str(k) for k in bad[:5]) + (f" and {len(bad) - 5} more" if len(bad) > 5 else "")
+    return np.linalg.LinAlgError(f"{message} in state{'s' if len(bad) > 1 else ''} {shown} (rows, from 0)")
+
+
 def _stack(values, count, shape):
     """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
     out = np.empty((count, len(values)))
@@ -900,7 +909,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t12 = c2*s2
     t13 = Lcog1*Lcog1*m_1 + t4 - (s2*s2*(t4 - (t3 + t4 - t7 + t9)) - t10*(t12 + t12)) - L_1*(t5 + t5 - L_1*(m_2 + m_3))
     if not np.all(t13 > 0.0):
-        raise np.linalg.LinAlgError("dneperzperz3.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+        raise _not_definite("dneperzperz3.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)", t13)
     t14 = c1*gy - s1*gx
     t15 = c2*gz - s2*t14
     t16 = c2*t14 + s2*gz
@@ -928,12 +937,12 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t38 = (c2*t4 + s2*t10 - L_1*c2*t5)*t36
     t39 = t3 + t7 + t9 - t37*t37
     if not np.all(t39 > 0.0):
-        raise np.linalg.LinAlgError("dneperzperz3.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+        raise _not_definite("dneperzperz3.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)", t39)
     t40 = 1.0/np.sqrt(t39)
     t41 = t40*(t11 - t37*t38)
     t42 = t4 - (t38*t38 + t41*t41)
     if not np.all(t42 > 0.0):
-        raise np.linalg.LinAlgError("dneperzperz3.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+        raise _not_definite("dneperzperz3.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)", t42)
     t43 = 1.0/np.sqrt(t42)
     t44 = (tau1 - (Lcog1*m_1*t14 - (c2*t34 - s2*(Lcog2*(t1*t22 - m_2*t26) + c3*t33 - L_2*(c3*t30 + s3*t31)) + L_1*(s2*(m_2*t15 + t1*t20 + t32) - c2*(t27 - t35)))))*t36
     t45 = t40*(tau2 - (Lcog2*t27 + s3*t33 - L_2*t35) + t37*t44)

@@ -160,6 +160,15 @@ def _gravity(g, count):
     raise ValueError(f"g: expected 3 values or an array of shape ({count}, 3), got shape {values.shape}")
 
 
+def _not_definite(message, pivot):
+    """The error of a _many routine whose pivot is not positive in some states: which ones (rows, from 0)."""
+    if np.ndim(pivot) == 0:  # a pivot of the parameters alone
+        return np.linalg.LinAlgError(f"{message} in every state")
+    bad = np.flatnonzero(~(np.asarray(pivot) > 0.0))
+    shown = ", ".join(str(k) for k in bad[:5]) + (f" and {len(bad) - 5} more" if len(bad) > 5 else "")
+    return np.linalg.LinAlgError(f"{message} in state{'s' if len(bad) > 1 else ''} {shown} (rows, from 0)")
+
+
 def _stack(values, count, shape):
     """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
     out = np.empty((count, len(values)))
@@ -744,7 +753,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t8 = c2*(t1 + t4 + t5) - t7
     t9 = Lcog1*Lcog1*m_1 + t6 + L_1*(t8 + t8 + L_1*(m_2 + m_3))
     if not np.all(t9 > 0.0):
-        raise np.linalg.LinAlgError("dneplanar3.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+        raise _not_definite("dneplanar3.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)", t9)
     t10 = t3 + L_2*t4
     t11 = c1*gy - s1*gx
     t12 = qd1 + qd2
@@ -765,12 +774,12 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t27 = (t10 - L_1*(t7 - c2*t4))*t25
     t28 = t6 - t26*t26
     if not np.all(t28 > 0.0):
-        raise np.linalg.LinAlgError("dneplanar3.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+        raise _not_definite("dneplanar3.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)", t28)
     t29 = 1.0/np.sqrt(t28)
     t30 = t29*(t10 - t26*t27)
     t31 = t3 - (t27*t27 + t30*t30)
     if not np.all(t31 > 0.0):
-        raise np.linalg.LinAlgError("dneplanar3.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+        raise _not_definite("dneplanar3.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)", t31)
     t32 = 1.0/np.sqrt(t31)
     t33 = (tau1 - (Lcog1*m_1*t11 + t24 - L_1*(s2*(t1*t13 - m_2*t16 + c3*t21 + s3*t20) - c2*(t18 - t23))))*t25
     t34 = t29*(tau2 - t24 - t26*t33)

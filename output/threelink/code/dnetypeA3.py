@@ -161,6 +161,15 @@ def _gravity(g, count):
     raise ValueError(f"g: expected 3 values or an array of shape ({count}, 3), got shape {values.shape}")
 
 
+def _not_definite(message, pivot):
+    """The error of a _many routine whose pivot is not positive in some states: which ones (rows, from 0)."""
+    if np.ndim(pivot) == 0:  # a pivot of the parameters alone
+        return np.linalg.LinAlgError(f"{message} in every state")
+    bad = np.flatnonzero(~(np.asarray(pivot) > 0.0))
+    shown = ", ".join(str(k) for k in bad[:5]) + (f" and {len(bad) - 5} more" if len(bad) > 5 else "")
+    return np.linalg.LinAlgError(f"{message} in state{'s' if len(bad) > 1 else ''} {shown} (rows, from 0)")
+
+
 def _stack(values, count, shape):
     """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
     out = np.empty((count, len(values)))
@@ -631,7 +640,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t6 = c2*t1
     t7 = L_1*L_1*m_1 + t4 + L_1*(t5 + t5 + L_1*m_3) + t3 + L_1*(t6 + t6 + L_1*m_2)
     if not np.all(t7 > 0.0):
-        raise np.linalg.LinAlgError("dnetypeA3.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+        raise _not_definite("dnetypeA3.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)", t7)
     t8 = c1*gy - s1*gx
     t9 = qd1 + qd2
     t10 = qd1 + qd3
@@ -645,12 +654,12 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t18 = (t4 + L_1*t5)*t16
     t19 = t3 - t17*t17
     if not np.all(t19 > 0.0):
-        raise np.linalg.LinAlgError("dnetypeA3.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+        raise _not_definite("dnetypeA3.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)", t19)
     t20 = 1.0/np.sqrt(t19)
     t21 = t20*t17*t18
     t22 = t4 - (t18*t18 + t21*t21)
     if not np.all(t22 > 0.0):
-        raise np.linalg.LinAlgError("dnetypeA3.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)")
+        raise _not_definite("dnetypeA3.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)", t22)
     t23 = 1.0/np.sqrt(t22)
     t24 = (tau1 - (L_1*m_1*t8 + t15 - L_1*(s3*(t2*t10*t10 - m_3*(s3*t8 + c3*t11)) - c3*t14) + t13 - L_1*(s2*(t1*t9*t9 - m_2*(s2*t8 + c2*t11)) - c2*t12)))*t16
     t25 = t20*(tau2 - t13 - t17*t24)

@@ -160,6 +160,15 @@ def _gravity(g, count):
     raise ValueError(f"g: expected 3 values or an array of shape ({count}, 3), got shape {values.shape}")
 
 
+def _not_definite(message, pivot):
+    """The error of a _many routine whose pivot is not positive in some states: which ones (rows, from 0)."""
+    if np.ndim(pivot) == 0:  # a pivot of the parameters alone
+        return np.linalg.LinAlgError(f"{message} in every state")
+    bad = np.flatnonzero(~(np.asarray(pivot) > 0.0))
+    shown = ", ".join(str(k) for k in bad[:5]) + (f" and {len(bad) - 5} more" if len(bad) > 5 else "")
+    return np.linalg.LinAlgError(f"{message} in state{'s' if len(bad) > 1 else ''} {shown} (rows, from 0)")
+
+
 def _stack(values, count, shape):
     """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
     out = np.empty((count, len(values)))
@@ -529,7 +538,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t3 = c2*t1
     t4 = Lcog1*Lcog1*m_1 + t2 + L_1*(t3 + t3 + L_1*m_2)
     if not np.all(t4 > 0.0):
-        raise np.linalg.LinAlgError("dnepar2.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+        raise _not_definite("dnepar2.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)", t4)
     t5 = c1*gy - s1*gx
     t6 = qd1 + qd2
     t7 = c1*gx + s1*gy - L_1*qd1*qd1
@@ -539,7 +548,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t11 = (t2 + L_1*t3)*t10
     t12 = t2 - t11*t11
     if not np.all(t12 > 0.0):
-        raise np.linalg.LinAlgError("dnepar2.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+        raise _not_definite("dnepar2.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)", t12)
     t13 = 1.0/np.sqrt(t12)
     t14 = (tau1 - (Lcog1*m_1*t5 + t9 - L_1*(s2*(t1*t6*t6 - m_2*(s2*t5 + c2*t7)) - c2*t8)))*t10
     t15 = t13*t13*(tau2 - t9 - t11*t14)

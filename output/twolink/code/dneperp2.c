@@ -172,10 +172,10 @@ int dneperp2_forward_dynamics(const double q[2], const double qd[2], const doubl
     const double s2 = sin(q[1]);
     const double t1 = Lcog2*m_2;
     const double t2 = Lcog2*t1;
-    if (!(t2 > 0.0)) return 2;
     const double t3 = c2*t1;
     const double t4 = Lcog1*Lcog1*m_1 + t2 - t2*s2*s2 + L_1*(t3 + t3 + L_1*m_2);
     if (!(t4 > 0.0)) return 1;
+    if (!(t2 > 0.0)) return 2;
     const double t5 = c1*g[1] - s1*g[0];
     const double t6 = s2*qd[0];
     const double t7 = qd[1]*t6;

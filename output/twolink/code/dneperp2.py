@@ -165,6 +165,15 @@ def _gravity(g, count):
     raise ValueError(f"g: expected 3 values or an array of shape ({count}, 3), got shape {values.shape}")
 
 
+def _not_definite(message, pivot):
+    """The error of a _many routine whose pivot is not positive in some states: which ones (rows, from 0)."""
+    if np.ndim(pivot) == 0:  # a pivot of the parameters alone
+        return np.linalg.LinAlgError(f"{message} in every state")
+    bad = np.flatnonzero(~(np.asarray(pivot) > 0.0))
+    shown = ", ".join(str(k) for k in bad[:5]) + (f" and {len(bad) - 5} more" if len(bad) > 5 else "")
+    return np.linalg.LinAlgError(f"{message} in state{'s' if len(bad) > 1 else ''} {shown} (rows, from 0)")
+
+
 def _stack(values, count, shape):
     """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
     out = np.empty((count, len(values)))
@@ -254,12 +263,12 @@ def forward_dynamics(q, qd, tau, p, g):
     s2 = sin(q2)
     t1 = Lcog2*m_2
     t2 = Lcog2*t1
-    if not t2 > 0.0:
-        raise np.linalg.LinAlgError("dneperp2.forward_dynamics: the mass matrix is not positive definite (pivot 2)")
     t3 = c2*t1
     t4 = Lcog1*Lcog1*m_1 + t2 - t2*s2*s2 + L_1*(t3 + t3 + L_1*m_2)
     if not t4 > 0.0:
         raise np.linalg.LinAlgError("dneperp2.forward_dynamics: the mass matrix is not positive definite (pivot 1)")
+    if not t2 > 0.0:
+        raise np.linalg.LinAlgError("dneperp2.forward_dynamics: the mass matrix is not positive definite (pivot 2)")
     t5 = c1*gy - s1*gx
     t6 = s2*qd1
     t7 = qd2*t6
@@ -532,12 +541,12 @@ def forward_dynamics_many(q, qd, tau, p, g):
     s2 = np.sin(q2)
     t1 = Lcog2*m_2
     t2 = Lcog2*t1
-    if not np.all(t2 > 0.0):
-        raise np.linalg.LinAlgError("dneperp2.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
     t3 = c2*t1
     t4 = Lcog1*Lcog1*m_1 + t2 - t2*s2*s2 + L_1*(t3 + t3 + L_1*m_2)
     if not np.all(t4 > 0.0):
-        raise np.linalg.LinAlgError("dneperp2.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+        raise _not_definite("dneperp2.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)", t4)
+    if not np.all(t2 > 0.0):
+        raise _not_definite("dneperp2.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)", t2)
     t5 = c1*gy - s1*gx
     t6 = s2*qd1
     t7 = qd2*t6

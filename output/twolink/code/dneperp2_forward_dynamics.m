@@ -68,14 +68,6 @@ function [qdd, status] = dneperp2_forward_dynamics(q, qd, tau, p, g)
   s2 = sin(q(2));
   t1 = Lcog2*m_2;
   t2 = Lcog2*t1;
-  if ~(t2 > 0)
-    status = 2;
-    qdd = nan(2, 1);
-    if nargout < 2
-      error('dneperp2_forward_dynamics:notPositiveDefinite', 'dneperp2_forward_dynamics: the mass matrix is not positive definite (pivot 2)');
-    end
-    return;
-  end
   t3 = c2*t1;
   t4 = Lcog1*Lcog1*m_1 + t2 - t2*s2*s2 + L_1*(t3 + t3 + L_1*m_2);
   if ~(t4 > 0)
@@ -83,6 +75,14 @@ function [qdd, status] = dneperp2_forward_dynamics(q, qd, tau, p, g)
     qdd = nan(2, 1);
     if nargout < 2
       error('dneperp2_forward_dynamics:notPositiveDefinite', 'dneperp2_forward_dynamics: the mass matrix is not positive definite (pivot 1)');
+    end
+    return;
+  end
+  if ~(t2 > 0)
+    status = 2;
+    qdd = nan(2, 1);
+    if nargout < 2
+      error('dneperp2_forward_dynamics:notPositiveDefinite', 'dneperp2_forward_dynamics: the mass matrix is not positive definite (pivot 2)');
     end
     return;
   end

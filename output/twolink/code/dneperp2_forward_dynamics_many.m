@@ -74,20 +74,20 @@ function [qdd, status] = dneperp2_forward_dynamics_many(q, qd, tau, p, g)
   s2 = sin(q(:,2));
   t1 = Lcog2.*m_2;
   t2 = Lcog2.*t1;
-  if ~(t2 > 0)
-    status(:) = 2;
-    qdd = nan(S, 2);
-    if nargout < 2
-      error('dneperp2_forward_dynamics_many:notPositiveDefinite', 'dneperp2_forward_dynamics_many: the mass matrix is not positive definite (pivot 2)');
-    end
-    return;
-  end
   t3 = c2.*t1;
   t4 = Lcog1.*Lcog1.*m_1 + t2 - t2.*s2.*s2 + L_1.*(t3 + t3 + L_1.*m_2);
   bad = ~(t4 > 0);
   if any(bad)
     status(status == 0 & bad) = 1;
     t4(bad) = NaN;
+  end
+  if ~(t2 > 0)
+    status(status == 0) = 2;
+    qdd = nan(S, 2);
+    if nargout < 2
+      error('dneperp2_forward_dynamics_many:notPositiveDefinite', 'dneperp2_forward_dynamics_many: the mass matrix is not positive definite (pivot %d at state 1)', status(1));
+    end
+    return;
   end
   t5 = c1.*g(:,2) - s1.*g(:,1);
   t6 = s2.*qd(:,1);

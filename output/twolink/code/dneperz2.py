@@ -160,6 +160,15 @@ def _gravity(g, count):
     raise ValueError(f"g: expected 3 values or an array of shape ({count}, 3), got shape {values.shape}")
 
 
+def _not_definite(message, pivot):
+    """The error of a _many routine whose pivot is not positive in some states: which ones (rows, from 0)."""
+    if np.ndim(pivot) == 0:  # a pivot of the parameters alone
+        return np.linalg.LinAlgError(f"{message} in every state")
+    bad = np.flatnonzero(~(np.asarray(pivot) > 0.0))
+    shown = ", ".join(str(k) for k in bad[:5]) + (f" and {len(bad) - 5} more" if len(bad) > 5 else "")
+    return np.linalg.LinAlgError(f"{message} in state{'s' if len(bad) > 1 else ''} {shown} (rows, from 0)")
+
+
 def _stack(values, count, shape):
     """Entries (arrays over the states, or numbers) as one array of shape (count, *shape), row-major."""
     out = np.empty((count, len(values)))
@@ -545,12 +554,12 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t6 = t1 + t5
     t7 = Lcog1*t1 + t3*s2*s2 + L_1*t5
     if not np.all(t7 > 0.0):
-        raise np.linalg.LinAlgError("dneperz2.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)")
+        raise _not_definite("dneperz2.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)", t7)
     t8 = 1.0/np.sqrt(t7)
     t9 = L_1*c2*t2*t8
     t10 = t3 - t9*t9
     if not np.all(t10 > 0.0):
-        raise np.linalg.LinAlgError("dneperz2.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)")
+        raise _not_definite("dneperz2.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)", t10)
     t11 = 1.0/np.sqrt(t10)
     t12 = t8*(tau1 + gx*(s1*t6 + t2*c1*s2) - gy*(c1*t6 - t2*s1*s2) - (t3*s2x2*qd1*qd2 - qd2*qd2*s2*Lcog2*t5))
     t13 = t11*t11*(tau2 - (gz*s2*t2 - (gx*t2*s1*c2 - gy*t2*c1*c2) - qd1*qd1*s2x2*0.5*t3) - t9*t12)
