@@ -569,3 +569,25 @@ def test_temporaries_are_found_for_either_sign() -> None:
     assert temps.order[1] == (t(2), L(1) * m(2) + L(2) * m(3))
     t_3 = temps.name(-L(3))  # a single term, either sign
     assert (t_3, temps.lookup(L(3))) == (-t(3), t(3))
+
+
+def test_a_symbolic_chain_with_a_zero_angle_rounds_what_a_double_cannot_hold(derived) -> None:
+    """No values: fractions stay fractions, but the 18-digit denominators of a 30-degree zero angle's
+    rotation (70 digits after the products) print to 15 significant digits, as with values, and the legend
+    says so; a chain of quarter turns keeps its exact fractions."""
+    import re
+
+    from chaindyn_cli.model.spec import parse_spec
+    from chaindyn_cli.publish.render import render_chain
+
+    text = (
+        "name: z30\nlinks: [{}, {relation: perp, zero: 30}, {relation: par}]\nmeta: {datetime: 01-Jan-2026 00:00:00}\n"
+    )
+    tex = render_chain(derived(parse_spec(text, "z30.yaml")), "tex")
+    fractions = re.findall(r"\\frac\{([^{}]*)\}\{([^{}]*)\}", tex)
+    assert all(len(re.sub(r"\D", "", part)) <= 15 for pair in fractions for part in pair)
+    assert not re.search(r"\d{16,}/\d|/\d{16,}", "\n".join(line for line in tex.splitlines() if line.startswith("% ")))
+    assert "numbers are exact fractions but for those longer than a double holds" in tex
+    assert "0.866025403784439" in tex  # cos 30 degrees, rounded
+    quarter = render_chain(derived(load_spec(Path(__file__).parents[1] / "specs/threelink/dneperppar3.yaml")), "tex")
+    assert "longer than a double holds" not in quarter

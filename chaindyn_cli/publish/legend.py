@@ -430,7 +430,19 @@ def _joint_items(spec: ChainSpec) -> list[str]:
             f" digits, or a fraction with more than {notation.EXACT_DIGITS} digits above or below the line, as a"
             f" zero angle that is not a quarter turn gives) to {notation.EXACT_DIGITS} significant digits"
         )
+    elif rounds_numbers(spec):
+        items.append(
+            f"numbers are exact fractions but for those longer than a double holds (more than"
+            f" {notation.EXACT_DIGITS} digits above or below the line, as a zero angle that is not a quarter turn"
+            f" gives), written to {notation.EXACT_DIGITS} significant digits"
+        )
     return items
+
+
+def rounds_numbers(spec: ChainSpec) -> bool:
+    """Whether the chain's documents round numbers too long for a double: values given, or a zero angle that
+    is not a quarter turn (its exactly orthogonal rotation has entries with 18-digit denominators)."""
+    return bool(spec.values) or any(link.zero % 90 for link in spec.links)
 
 
 def _short_frame_items(relations: Iterable[str], tree: str | None) -> list[str]:

@@ -334,11 +334,12 @@ def negated(expr: sp.Expr) -> sp.Expr:
     return -expr
 
 
-_DECIMALS: ContextVar[bool] = ContextVar("chaindyn_decimals", default=False)
+#: How numbers print: exact fractions (0), fractions with those too long for a double rounded (1), decimals (2)
+_DECIMALS: ContextVar[int] = ContextVar("chaindyn_decimals", default=0)
 
 
 @contextmanager
-def decimal_numbers(enabled: bool = True) -> Iterator[None]:
+def decimal_numbers(enabled: bool = True, rounded: bool = False) -> Iterator[None]:
     """Within this block, numbers that have a finite decimal expansion print as decimals (0.13585, not
     2717/20000): for chains with numbers substituted (values:), where fractions only hide the robot's data.
     Still exact: the published-document reader reads decimals back as the same rationals. The one exception:
@@ -347,8 +348,11 @@ def decimal_numbers(enabled: bool = True) -> Iterator[None]:
     in their denominators), or a decimal of more than 15 significant digits (products of a robot's 12-digit
     numbers) - prints rounded to 15 significant digits: 0.03125 rather than
     145744576428100647/4663826445699220880, 0.00561640716513434 rather than
-    0.0056164071651343439823923291061275; within 5e-15 of itself, beyond the precision of the robot's data."""
-    token = _DECIMALS.set(enabled)
+    0.0056164071651343439823923291061275; within 5e-15 of itself, beyond the precision of the robot's data.
+
+    rounded (without enabled): fractions stay fractions, but one longer than a double holds is rounded all the
+    same (a chain with symbols and a zero angle that is not a quarter turn: 70-digit fractions otherwise)."""
+    token = _DECIMALS.set(2 if enabled else 1 if rounded else 0)
     try:
         yield
     finally:
@@ -363,8 +367,15 @@ def option_number(value: Fraction) -> str:
 def decimal(value: sp.Rational) -> str | None:
     """The exact decimal text of a rational with a terminating expansion, when decimal numbers are on; a
     number too long to read or to hold in a double, rounded (see decimal_numbers)."""
-    if not _DECIMALS.get() or value.q == 1:
+    mode = _DECIMALS.get()
+    if not mode or value.q == 1:
         return None
+    if mode == 1:  # only what is too long
+        p, q = abs(int(value.p)), int(value.q)
+        if not _too_long(p, q):
+            return None
+        text = _rounded_text(p, q)
+        return f"-{text}" if value < 0 else text
     return _decimal_text(value)
 
 
@@ -605,7 +616,7 @@ class MemoPrinter:
 
     def __init__(self, settings: dict | None = None) -> None:
         super().__init__(settings)  # type: ignore[call-arg]
-        self._memos: tuple[dict[sp.Basic, str], dict[sp.Basic, str]] = ({}, {})  # without, with decimals
+        self._memos: tuple[dict[sp.Basic, str], ...] = ({}, {}, {})  # one per _DECIMALS mode
 
     def forget(self) -> None:
         for memo in self._memos:
@@ -682,7 +693,7 @@ class ChainLatexPrinter(MemoPrinter, PublishedOrder, LatexPrinter):
 
     def __init__(self, settings: dict | None = None) -> None:
         super().__init__({"mul_symbol": r"\,", **(settings or {})})
-        self._pieces: tuple[dict[sp.Basic, tuple[str, ...]], ...] = ({}, {})  # without, with decimals
+        self._pieces: tuple[dict[sp.Basic, tuple[str, ...]], ...] = ({}, {}, {})  # one per _DECIMALS mode
 
     def forget(self) -> None:
         super().forget()
@@ -972,8 +983,8 @@ def latex_pieces(expr: sp.Basic) -> tuple[str, ...]:
     return _LATEX.pieces(sp.sympify(expr))
 
 
-def decimals_on() -> bool:
-    """Whether numbers print as decimals here (decimal_numbers): part of any memo of printed output."""
+def decimals_on() -> int:
+    """How numbers print here (decimal_numbers: 0, 1 or 2): part of any memo of printed output."""
     return _DECIMALS.get()
 
 

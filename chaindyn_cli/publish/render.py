@@ -11,6 +11,7 @@ stamp of an unchanged file, so a clock stamp alone never changes a document.
 
 from __future__ import annotations
 
+import contextlib
 import importlib.resources
 import re
 from collections.abc import Callable, Iterable
@@ -313,7 +314,7 @@ def _document(derivation: Derivation) -> _Document:
     spec = derivation.spec
     identification = derive_identification(derivation)
     base = layout.BaseShown.of(identification.regressor, identification.relations, identification.floor)
-    with notation.decimal_numbers(bool(spec.values)):
+    with _numbers(spec):
         laid_out = tuple(layout.sections(derivation, base))
     scene = drawing.scene(spec)
     corrections = None
@@ -384,8 +385,14 @@ def render_chain(derivation: Derivation, fmt: str, datetime: str | None = None) 
     """One chain's document in fmt ('tex', 'org' or 'md'); datetime overrides the spec's date."""
     if fmt not in CHAIN_FORMATS:
         raise ValueError(f"unknown chain format {fmt!r}; allowed: {', '.join(CHAIN_FORMATS)}")
-    with notation.decimal_numbers(bool(derivation.spec.values)):
+    with _numbers(derivation.spec):
         return _render_chain(derivation, fmt, datetime)
+
+
+def _numbers(spec: ChainSpec) -> contextlib.AbstractContextManager[None]:
+    """How the chain's numbers print: decimals where the spec gives values; fractions otherwise, but one
+    longer than a double holds rounded either way (a zero angle that is not a quarter turn makes them)."""
+    return notation.decimal_numbers(bool(spec.values), rounded=legend_.rounds_numbers(spec))
 
 
 def _render_chain(derivation: Derivation, fmt: str, datetime: str | None) -> str:
