@@ -30,6 +30,9 @@ PARSE_ERRORS = [
     ("% 0\n", "% m_1 m_2\n", "bad.tex: line 6: M(2,1): cannot parse text expression 'm_1 m_2': invalid syntax"),
     ("% 0\n", "% e400\n", "bad.tex: line 6: M(2,1): unknown name 'e400' in text expression"),
     ("% m_1\n", "% 1/(m_1 - m_1)\n", "bad.tex: line 13: a_1: undefined (division by zero)"),
+    # a grouped constant or temporary no block defines: a value of ours in its place would be made up
+    ("% 0\n", "% a_9*m_1\n", "bad.tex: line 6: M(2,1): a_9 is not defined"),
+    ("% 0\n", "% m_1 + t_4\n", "bad.tex: line 6: M(2,1): t_4 is not defined"),
 ]
 
 

@@ -182,6 +182,7 @@ def parse_published_tex(text: str, source: str) -> PublishedDocument:
     matrices: dict[str, sp.ImmutableMatrix] = {}
     constants: dict[sp.Symbol, sp.Expr] = {}
     temporaries: dict[sp.Symbol, sp.Expr] = {}
+    used: list[tuple[str, sp.Symbol]] = []  # (where, a grouped constant or temporary used there), in file order
     for block in blocks:
         rows, cols = _shape(block, source)
         if len(block.texts) != rows * cols:
@@ -193,6 +194,9 @@ def parse_published_tex(text: str, source: str) -> PublishedDocument:
             _parse_element(t, names, f"{source}: line {lineno}: {entry_name(block.name, (rows, cols), k)}")
             for k, (lineno, t) in enumerate(block.texts)
         ]
+        for k, ((lineno, _), element) in enumerate(zip(block.texts, elements, strict=True)):
+            where = f"line {lineno}: {entry_name(block.name, (rows, cols), k)}"
+            used += [(where, s) for s in sorted(element.free_symbols, key=str) if s.name[:2] in ("a_", "t_")]
         matrix = sp.ImmutableMatrix(cols, rows, elements).T  # column-major
         if (m := _CONSTANT.match(block.name)) is not None and (rows, cols) == (1, 1):
             key = symbols.constant(int(m.group(1)))
@@ -206,6 +210,10 @@ def parse_published_tex(text: str, source: str) -> PublishedDocument:
         if (m := _TEMPORARY.match(block.name)) is not None and (rows, cols) == (1, 1):
             temporaries[symbols.temporary(int(m.group(1)))] = matrix[0, 0]
 
+    defined = {*constants, *temporaries}
+    undefined = [f"{source}: {where}: {s.name} is not defined" for where, s in used if s not in defined]
+    if undefined:  # a value of our choosing in its place would be a number the document never states
+        raise ChaindynError("\n".join(dict.fromkeys(undefined)))
     stem = Path(source).name
     stem = stem.removesuffix(".tex")
     return PublishedDocument(
