@@ -146,3 +146,23 @@ def test_family_out_another_day_keeps_the_specs_it_wrote(tmp_path: Path, monkeyp
     assert again.exit_code == 0, again.output
     assert again.output.endswith("; 0 written, 3 unchanged\n")
     assert "datetime: 01-Jan-2026 00:00:00" in (out / "dnepar2.yaml").read_text(encoding="utf-8")
+
+
+def test_family_dates_follow_source_date_epoch_and_force_mends_a_bad_one(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """SOURCE_DATE_EPOCH stamps the specs as it stamps the chain files (its day, at midnight); a spec whose
+    date was edited into no date is refused as edited, and --force writes it with a good one (keeping the
+    bad text would leave a spec that does not load)."""
+    monkeypatch.setenv("SOURCE_DATE_EPOCH", "86400")  # 2 January 1970
+    out = tmp_path / "two"
+    assert CliRunner().invoke(main, ["family", "--links", "2", "--out", str(out)]).exit_code == 0
+    spec = out / "dnepar2.yaml"
+    assert "  datetime: 02-Jan-1970 00:00:00\n" in spec.read_text(encoding="utf-8")
+    spec.write_text(spec.read_text(encoding="utf-8").replace("02-Jan-1970 00:00:00", "32-Foo-2026 99:00:00"))
+    refused = CliRunner().invoke(main, ["family", "--links", "2", "--out", str(out)])
+    assert refused.exit_code == 2 and "dnepar2.yaml: differs from the family's spec" in refused.stderr
+    forced = CliRunner().invoke(main, ["family", "--links", "2", "--out", str(out), "--force"])
+    assert forced.exit_code == 0 and forced.output.endswith("; 1 written, 2 unchanged\n"), forced.output
+    assert "  datetime: 02-Jan-1970 00:00:00\n" in spec.read_text(encoding="utf-8")
+    assert load_spec(spec).meta.datetime == "02-Jan-1970 00:00:00"

@@ -21,10 +21,11 @@ par < perp < perpz, which gives the published names and link orders for two and 
 from __future__ import annotations
 
 import re
-import time
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+
+from chaindyn_cli.model import dates
 
 RELATIONS: tuple[str, ...] = ("par", "perp", "perpz")
 CODES = {"par": "par", "perp": "perp", "perpz": "perz"}
@@ -203,22 +204,24 @@ def _tree_note(chain: FamilyChain) -> str:
 
 
 def _today() -> str:
-    """Today at midnight UTC, like 14-Dec-2026 00:00:00 (English month names whatever the locale)."""
-    months = ("Jan", "Feb", "Mar", "Apr", "May", "Jun", "Jul", "Aug", "Sep", "Oct", "Nov", "Dec")
-    now = time.gmtime()
-    return f"{now.tm_mday:02d}-{months[now.tm_mon - 1]}-{now.tm_year} 00:00:00"
+    """The day at midnight UTC, like 14-Dec-2026 00:00:00 (English month names whatever the locale): today,
+    or SOURCE_DATE_EPOCH's day where it is set, as the chain files' stamps follow it (a reproducible build)."""
+    stamp = dates.source_date_epoch() or dates.now()
+    return f"{stamp.split(' ')[0]} 00:00:00"
 
 
 _STAMP = re.compile(r"^  datetime: (.+)$", re.MULTILINE)
 
 
 def stamp_of(path: Path) -> str | None:
-    """The meta.datetime of a spec file that `spec_text` wrote, or None (no file, or none in it)."""
+    """The meta.datetime of a spec file that `spec_text` wrote, or None (no file, none in it, or one that is
+    no date: --force then replaces it with a good one, not keeps what the spec cannot load)."""
     try:
         found = _STAMP.search(path.read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError):
         return None
-    return found.group(1).strip() if found else None
+    stamp = found.group(1).strip() if found else None
+    return stamp if stamp is not None and dates.datetime_problem(stamp) is None else None
 
 
 def spec_text(chain: FamilyChain, datetime: str | None = None) -> str:
