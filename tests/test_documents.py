@@ -134,7 +134,7 @@ def one_link(derived: Callable[[ChainSpec], Derivation]) -> Derivation:
 
 EVERY_OPTION = """\
 name: options3
-title: every option
+title: "every option _u_ *b* /i/ =v= ~c~ +s+ $d$ <b> |p| a^b"  # markup Org and LaTeX must show as written
 links:
   - {offset: 0.1, zero: 30}
   - {relation: perpz, offset: d, axis: -1, cog: [0.1, y2, 1/4]}

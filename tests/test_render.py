@@ -789,3 +789,28 @@ def test_a_zero_angle_reads_as_a_reader_writes_it(zero: str, written: str) -> No
     spec = parse_spec(f"name: z\nlinks: [{{}}, {{relation: perp, zero: {zero}}}]\n", "z.yaml")
     item = f"frame 2 is turned by a further ${written}^\\circ$ about $z_{{2}}$ at $\\theta_{{2}} = 0$"
     assert item in _joint_items(spec)
+
+
+def test_a_title_is_shown_as_written_and_one_joint_has_no_type(derived) -> None:
+    """Org's markup (emphasis, $math$, <targets>, | cells) in a title becomes entities Emacs exports as the
+    characters; LaTeX's OT1 < > | become their text commands; one joint shows "none (one joint)" for its type
+    in every format, and its legend names no parent-to-child transform; the gravity example follows the
+    spec's gravity option. (tests/test_documents.py runs such a title through Emacs and pdflatex.)"""
+    from chaindyn_cli.model.spec import parse_spec
+    from chaindyn_cli.pipeline import render_chain_files
+    from chaindyn_cli.publish.render import render_standalone
+
+    title = "a _u_ *b* /i/ =v= ~c~ +s+ $d$ <b> |p| a^b G_x 1/2"
+    spec = parse_spec(f"name: one\ntitle: {title!r}\nlinks: [{{}}]\ngravity: g_z\n", "one.yaml")
+    derivation = derived(spec)
+    files = render_chain_files(derivation, ("tex", "org", "md"))
+    org = files["one.org"].splitlines()[0]
+    assert org == (
+        r"#+TITLE: a \under{}u\under{} \ast{}b\ast{} \slash{}i\slash{} \equal{}v\equal{} \tilde{}c\tilde{}"
+        r" \plus{}s\plus{} \dollar{}d\dollar{} \lt{}b\gt{} \vert{}p\vert{} a\asciicirc{}b G_x 1/2 (one)"
+    )
+    assert r"\textless{}b\textgreater{} \textbar{}p\textbar{}" in render_standalone(derivation)  # the title
+    for name, text in ((n, t) for n, t in files.items() if not n.endswith(".svg")):
+        assert "none (one joint)" in text, name
+        assert "from parent to child" not in text and "with ;" not in text, name
+        assert "0, 9.81]" in text and "for gravity along" in text, name

@@ -234,6 +234,11 @@ BAD: list[tuple[str, str, str]] = [
         ),
     ),
     (
+        "title-backslash",
+        'name: x\ntitle: "a \\\\alpha arm"\nlinks: [{}]\n',
+        "SPEC:2:8: title: must not contain a backslash (Org and LaTeX read \\word as a command)",
+    ),
+    (
         "axis-hex",
         "name: x\nlinks: [{}, {relation: par, axis: 0x1}]\n",
         "SPEC:2:35: links[2].axis: must be 1 (turns about +z) or -1 (about -z), got 0x1",

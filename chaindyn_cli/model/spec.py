@@ -715,6 +715,8 @@ def _parse(text: str, source: str) -> tuple[ChainSpec, _Pos]:
         if _is(title_node, "str") and len(title_node.value) > MAX_TEXT_LENGTH:
             problem = f"must be at most {MAX_TEXT_LENGTH} characters, got {len(title_node.value)}"
             problems.add(title_node, "title", problem)
+        elif _is(title_node, "str") and "\\" in title_node.value:  # Org has no escape for it: \word is a command
+            problems.add(title_node, "title", "must not contain a backslash (Org and LaTeX read \\word as a command)")
         elif _is(title_node, "str") and title_node.value:
             title = str(title_node.value)
         else:

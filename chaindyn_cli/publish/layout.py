@@ -679,11 +679,13 @@ def _floor_item(floor: FloorRelation, general: int) -> str:
             f"{taken} {verb} regrouped into ${_latex(beta)}$: there it stands for ${combination}$ of the base"
             " parameters above"
         )
+    one = floor.count == 1
+    remain, keep = ("base parameter remains", "it keeps") if one else ("base parameters remain", "they keep")
     return (
         head
-        + f"{floor.count} base parameters remain: "
+        + f"{floor.count} {remain}: "
         + "; ".join(parts)
-        + f"; the floor's $Y_b$ is the columns of $Y_b$ they keep, with ${zeros}$ (in the JSON and the code:"
+        + f"; the floor's $Y_b$ is the columns of $Y_b$ {keep}, with ${zeros}$ (in the JSON and the code:"
         " floor_base_regressor)"
     )
 

@@ -445,15 +445,20 @@ def rounds_numbers(spec: ChainSpec) -> bool:
     return bool(spec.values) or any(link.zero % 90 for link in spec.links)
 
 
-def _short_frame_items(relations: Iterable[str], tree: str | None) -> list[str]:
-    present = set(relations)
-    items = [
-        r"frames (Craig): joint $i$ turns about $z_i$, link $i$ lies along $x_i$; from parent to child "
-        r"$T\,R_z(\theta_i)$ with " + ", ".join(_SHORT_RELATION[r] for r in ("par", "perp", "perpz") if r in present)
-    ]
+#: An example of g for each gravity option: the one axis the documents show, or -y (the family's "down")
+_GRAVITY_EXAMPLE = {"g_x": ("[9.81, 0, 0]", "x"), "g_z": ("[0, 0, 9.81]", "z")}
+
+
+def _short_frame_items(relations: Iterable[str], tree: str | None, gravity: str = "all") -> list[str]:
+    present = [_SHORT_RELATION[r] for r in ("par", "perp", "perpz") if r in set(relations)]
+    frames = r"frames (Craig): joint $i$ turns about $z_i$, link $i$ lies along $x_i$"
+    if present:  # one link has no parent-to-child transform to name
+        frames += r"; from parent to child $T\,R_z(\theta_i)$ with " + ", ".join(present)
+    items = [frames]
     if tree:
         items.append(f"tree: {tree}")
-    items.append(r"$g$ is the upward acceleration of the base ($g = [0, 9.81, 0]$ for gravity along $-y$)")
+    example, axis = _GRAVITY_EXAMPLE.get(gravity, ("[0, 9.81, 0]", "y"))
+    items.append(rf"$g$ is the upward acceleration of the base ($g = {example}$ for gravity along $-{axis}$)")
     return items
 
 
@@ -516,7 +521,7 @@ def chain_legend(
     tree = notation.tree_note(spec) if spec.is_branched else None
     options = [*_cog_items(spec), _inertia_item(spec.inertia), *([ARMATURE_ITEM] if spec.armature else [])]
     options += _joint_items(spec)
-    frames = _short_frame_items([r for r in spec.relations if r], tree)
+    frames = _short_frame_items([r for r in spec.relations if r], tree, spec.gravity)
     if full_in:
         frames.append(f"the full notation is {full_in}")
     return Legend(

@@ -1035,8 +1035,14 @@ def type_math(spec: ChainSpec) -> str:
     return " ".join(RELATION_LATEX[r] for r in relations if r is not None)
 
 
+#: The type of a chain of one joint, which has no relation to show.
+ONE_JOINT_TYPE = "none (one joint)"
+
+
 def type_line(spec: ChainSpec) -> str:
     """The LaTeX type line as published, e.g. ``$\\perp \\parallel $``; trees get a note after the math."""
+    if not type_math(spec):
+        return ONE_JOINT_TYPE
     math = f"${type_math(spec)} $"
     return f"{math} (tree: {tree_note(spec)})" if spec.is_branched else math
 

@@ -14,6 +14,9 @@ __all__ = ["md", "md_escape", "org", "org_escape", "runs", "tex", "tex_escape"]
 
 _TEX_SPECIAL = {
     "\\": r"\textbackslash{}",
+    "<": r"\textless{}",  # OT1 has no < > |: they would print as other glyphs
+    ">": r"\textgreater{}",
+    "|": r"\textbar{}",
     "&": r"\&",
     "%": r"\%",
     "$": r"\$",
@@ -36,9 +39,38 @@ def md_escape(text: str) -> str:
     return re.sub(r"([\\`*_\[\]<>#|~$])", r"\\\1", " ".join(text.split()))
 
 
+#: Org entities for the characters Org reads as markup in text (emphasis *b* /i/ _u_ =v= ~c~ +s+, LaTeX
+#: math $x$, targets <t>, table separators |): Emacs exports each as the character itself.
+_ORG_SPECIAL = {
+    "|": r"\vert{}",
+    "*": r"\ast{}",
+    "/": r"\slash{}",
+    "_": r"\under{}",
+    "=": r"\equal{}",
+    "~": r"\tilde{}",
+    "+": r"\plus{}",
+    "$": r"\dollar{}",
+    "<": r"\lt{}",
+    ">": r"\gt{}",
+    "^": r"\asciicirc{}",
+}
+
+
+_EMPHASIS = frozenset("*/_=~+")
+
+
 def org_escape(text: str) -> str:
-    """Plain text on one org line (keyword values, table cells): one line, no table separators."""
-    return " ".join(text.split()).replace("|", r"\vert{}")
+    """Plain text a user gave (a title, a table cell) on one org line: shown as written, not read as markup.
+    An emphasis marker inside a word (G_x, 1/2) cannot open or close emphasis and stays as it is."""
+    line = " ".join(text.split())
+    out = []
+    for k, char in enumerate(line):
+        inside = char in _EMPHASIS and 0 < k < len(line) - 1
+        if inside and line[k - 1].isalnum() and line[k + 1].isalnum():
+            out.append(char)
+        else:
+            out.append(_ORG_SPECIAL.get(char, char))
+    return "".join(out)
 
 
 def runs(prose: str) -> list[tuple[bool, str]]:

@@ -195,10 +195,11 @@ def _header(spec: ChainSpec, datetime: str | None) -> _Header:
     outfilename = _single_line(spec.meta.outfilename or f"{spec.name}.org", "meta.outfilename")
     title = " ".join(spec.title.split())
     type_text = notation.type_text(spec)
+    type_math = notation.type_math(spec)
     fields = [
         ("name", spec.name, False),
         ("title", title, False),
-        ("type", notation.type_math(spec), True),
+        ("type", type_math, True) if type_math else ("type", notation.ONE_JOINT_TYPE, False),
         ("numlinks", str(spec.numlinks), False),
     ]
     if spec.is_branched:
