@@ -633,3 +633,15 @@ def test_no_label_sits_on_a_marker_a_line_or_another_label(spec_path: Path) -> N
             b = boxes[j]
             apart = a[2] <= b[0] or b[2] <= a[0] or a[3] <= b[1] or b[3] <= a[1]
             assert apart, f"{spec_path.stem}: labels {text(labels[i])} and {text(labels[j])} overlap"
+
+
+def test_a_reversed_joint_axis_is_labelled_as_drawn() -> None:
+    """axis: -1 draws the arrow along -z_i (the positive turning direction) and names it so, with a minus
+    sign in the SVG and in the TikZ; a joint turning about +z_i keeps z_i."""
+    spec = parse_spec("name: flip\nlinks: [{}, {relation: par, axis: -1}]\n", "flip.yaml")
+    scene = drawing.scene(spec)
+    names = {"".join(t for t, _ in p.runs) for p in scene.primitives if isinstance(p, drawing.Label)}
+    assert {"z1", "-z2"} <= names and "z2" not in names
+    svg, tikz = drawing.svg(scene, "flip"), drawing.tikz(scene)
+    assert '<tspan font-style="italic">\u2212z</tspan><tspan font-size="70%" dy="4">2</tspan>' in svg
+    assert "$-z_{2}$" in tikz

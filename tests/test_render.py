@@ -814,3 +814,14 @@ def test_a_title_is_shown_as_written_and_one_joint_has_no_type(derived) -> None:
         assert "none (one joint)" in text, name
         assert "from parent to child" not in text and "with ;" not in text, name
         assert "0, 9.81]" in text and "for gravity along" in text, name
+
+
+def test_an_option_fraction_is_shown_as_the_spec_and_the_json_write_it(derived) -> None:
+    """cog: 1/3 reads 1/3 in the header and the legend (as in the spec and the JSON), not 0.3333333333333333."""
+    from chaindyn_cli.model.spec import parse_spec
+    from chaindyn_cli.pipeline import render_chain_files
+
+    spec = parse_spec("name: third\nlinks: [{}, {relation: par}]\ncog: 1/3\n", "third.yaml")
+    for name, text in render_chain_files(derived(spec), ("tex", "org", "md")).items():
+        if not name.endswith(".svg"):
+            assert "0.333" not in text and "cog: 1/3" in text, name

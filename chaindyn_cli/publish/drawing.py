@@ -448,7 +448,7 @@ def scene(spec: ChainSpec) -> Scene:
         labels.append(
             (
                 _offset(project(tip), _away(project(frame.origin), project(tip), 0.09)),
-                _symbol("z", i),
+                _symbol("z" if linkage.bodies[i - 1].axis > 0 else "-z", i),  # the arrow's own name
                 _anchor(project(frame.origin), project(tip)),
             )
         )
@@ -573,8 +573,8 @@ def _svg_text(runs: Iterable[tuple[str, str]]) -> str:
     out = []
     for text, kind in merged:
         text = _escape(text)
-        if kind == "math":
-            out.append(f'<tspan font-style="italic">{text}</tspan>')
+        if kind == "math":  # a minus sign, not a hyphen
+            out.append(f'<tspan font-style="italic">{text.replace("-", chr(0x2212))}</tspan>')
         elif kind == "sub":
             out.append(f'<tspan font-size="70%" dy="4">{text}</tspan><tspan dy="-4"> </tspan>')
         else:

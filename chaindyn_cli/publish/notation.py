@@ -43,7 +43,7 @@ from sympy.printing.latex import LatexPrinter
 from sympy.printing.precedence import PRECEDENCE, precedence
 from sympy.printing.str import StrPrinter
 
-from chaindyn_cli.model.spec import ChainSpec
+from chaindyn_cli.model.spec import ChainSpec, yaml_number
 from chaindyn_cli.publish.texwidth import FractionPiece
 
 __all__ = [
@@ -360,8 +360,9 @@ def decimal_numbers(enabled: bool = True, rounded: bool = False) -> Iterator[Non
 
 
 def option_number(value: Fraction) -> str:
-    """A spec option's number as the headers and legends show it: 0, 1, 0.5 (the nearest double, briefly)."""
-    return str(value.numerator) if value.denominator == 1 else repr(float(value))
+    """A spec option's number as the headers and legends show it, as the spec and the JSON write it: 0, 1,
+    0.5, 1/3 (exactly: not 0.3333333333333333)."""
+    return yaml_number(value)
 
 
 def decimal(value: sp.Rational) -> str | None:
