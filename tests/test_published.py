@@ -44,6 +44,14 @@ def test_an_entry_that_cannot_be_read_is_named(old: str, new: str, message: str)
     assert str(caught.value) == message
 
 
+def test_a_display_without_its_closing_bracket_is_named_where_it_runs_on() -> None:
+    """M's \\] gone: M would swallow a_1's display and report a count of text expressions that misleads."""
+    text = SMALL.replace("\\end{bmatrix}\n\\]\n", "\\end{bmatrix}\n", 1)
+    with pytest.raises(ChaindynError) as caught:
+        parse_published_tex(text, "bad.tex")
+    assert str(caught.value) == "bad.tex: line 2: M has no closing \\] before the next display (line 9)"
+
+
 def test_numbers_as_matlab_writes_them_are_exact() -> None:
     text = SMALL.replace("% 0\n", "% 2.5E+2*m_1 + 1e-3 + .5\n")
     entry = parse_published_tex(text, "ok.tex").matrices["M"][1, 0]

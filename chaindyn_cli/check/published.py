@@ -280,10 +280,13 @@ def _blocks(lines: list[str], source: str) -> list[_Block]:
     for lineno, line in enumerate(lines, start=1):
         stripped = line.strip()
         if in_latex:
+            assert current is not None
             if _BLOCK_END.match(stripped):
                 in_latex = False
+            elif _BLOCK_START.match(stripped):  # the display ran on into the next one: its \] is gone
+                problem = f"{current.name} has no closing \\] before the next display (line {lineno})"
+                raise ChaindynError(f"{source}: line {current.line}: {problem}")
             else:
-                assert current is not None
                 current.latex += " " + stripped
             continue
         if (m := _BLOCK_START.match(stripped)) is not None:
