@@ -184,8 +184,11 @@ def parse_samples(text: str, source: str, n: int, ignored: Sequence[str] = ()) -
         raise DataError(f"{source}: no header line (expected the columns {_columns_rule(n)})")
     header_line, header = rows[0]
     names = _fields(header)
-    if len(names) == 1 and header.count(";") >= len(required) - 1:
-        raise DataError(f"{source}:{header_line}: the columns are separated by ';'; chaindyn reads commas (CSV)")
+    for separator, said in ((";", "';'"), ("\t", "tabs")):
+        if len(names) == 1 and header.count(separator) >= len(required) - 1:
+            raise DataError(f"{source}:{header_line}: the columns are separated by {said}; chaindyn reads commas (CSV)")
+    if names and names[-1] == "" and len(names) > 1:
+        raise DataError(f"{source}:{header_line}: the header ends with a comma (an empty column name); delete it")
     if all(_is_number(name) for name in names):
         raise DataError(
             f"{source}:{header_line}: numbers where the header belongs (the first line names the columns:"
@@ -203,10 +206,8 @@ def parse_samples(text: str, source: str, n: int, ignored: Sequence[str] = ()) -
             if name in names[:position]:
                 problems.append(f"{source}:{header_line}: column {name!r} given twice")
         elif name not in allowed:
-            problems.append(
-                f"{source}:{header_line}: unknown column {name!r} (expected {_columns_rule(n)};"
-                " --ignore-columns reads past others)"
-            )
+            case = f" (names are lower case: {name.lower()!r})" if name.lower() in allowed else ""
+            problems.append(f"{source}:{header_line}: unknown column {name!r}{case}")
         elif name in names[:position]:
             problems.append(f"{source}:{header_line}: column {name!r} given twice")
     missing = [name for name in required if name not in names]
@@ -215,6 +216,10 @@ def parse_samples(text: str, source: str, n: int, ignored: Sequence[str] = ()) -
         missing += [name for name in GRAVITY_COLUMNS if name not in names]
     if missing:
         problems.append(f"{source}:{header_line}: missing columns {', '.join(missing)}")
+    if any(" unknown column " in problem for problem in problems):  # once, not on every line
+        problems.append(
+            f"{source}:{header_line}: the columns are {_columns_rule(n)}; --ignore-columns reads past others"
+        )
     if problems:
         raise DataError("\n".join(problems))
     values: list[list[float]] = []

@@ -311,7 +311,24 @@ BAD_DATA = [
     (
         "unknown column",
         HEADER + ",speed\n" + ROW + ",1\n",
-        "{f}:1: unknown column 'speed' (expected " + RULE + "; --ignore-columns reads past others)",
+        "{f}:1: unknown column 'speed'\n{f}:1: the columns are " + RULE + "; --ignore-columns reads past others",
+    ),
+    (  # the rule once, not on every line; a name in the wrong case says so
+        "upper case",
+        HEADER.replace("q1,", "Q1,").replace("tau3", "TAU3") + "\n" + ROW + "\n",
+        "{f}:1: unknown column 'Q1' (names are lower case: 'q1')\n{f}:1: unknown column 'TAU3' (names are lower case:"
+        " 'tau3')\n{f}:1: missing columns q1, tau3\n{f}:1: the columns are " + RULE + "; --ignore-columns reads past"
+        " others",
+    ),
+    (
+        "tabs",
+        HEADER.replace(",", "\t") + "\n" + ROW.replace(",", "\t") + "\n",
+        "{f}:1: the columns are separated by tabs; chaindyn reads commas (CSV)",
+    ),
+    (
+        "trailing comma",
+        HEADER + ",\n" + ROW + ",\n",
+        "{f}:1: the header ends with a comma (an empty column name); delete it",
     ),
     ("twice", HEADER + ",q1\n" + ROW + ",0\n", "{f}:1: column 'q1' given twice"),
     ("missing", HEADER.replace(",tau3", "") + "\n", "{f}:1: missing columns tau3"),
