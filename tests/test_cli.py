@@ -910,6 +910,20 @@ def test_diff_reference_refuses_what_it_cannot_check(
     assert (result.exit_code, result.stderr, result.stdout) == (2, expected, "")
 
 
+def test_diff_reference_says_a_file_is_no_folder_and_names_a_block_it_does_not_check(
+    runner: CliRunner, tmp_path: Path
+) -> None:
+    specs, good = _good_tex(tmp_path)
+    ref = tmp_path / "ref"
+    ref.mkdir()
+    (ref / "good.tex").write_text(good + "\\[Mass=\n1\n\\]\n% 1\n", encoding="utf-8")
+    refused = runner.invoke(main, ["diff", "--specs", str(specs), "--reference", str(ref / "good.tex")])
+    message = f"chaindyn: error: {ref / 'good.tex'}: a file, not a folder (give the folder of the documents)\n"
+    assert (refused.exit_code, refused.stderr) == (2, message)
+    checked = runner.invoke(main, ["diff", "--specs", str(specs), "--reference", str(ref)])
+    assert "  Mass: not a matrix of the equations (M, G_x, G_y, G_z, C, B): not checked\n" in checked.stdout
+
+
 def test_diff_reference_skips_documents_of_other_chains_and_reports_every_bad_one(
     runner: CliRunner, tmp_path: Path
 ) -> None:

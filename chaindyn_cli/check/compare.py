@@ -154,7 +154,8 @@ def compare_reference(
 ) -> tuple[str, bool]:
     """Check every published .tex with text expressions against our derivation of the chain of the same name."""
     if not reference_dir.is_dir():
-        raise ChaindynError(f"{reference_dir}: no such folder")
+        what = "a file, not a folder (give the folder of the documents)" if reference_dir.exists() else "no such folder"
+        raise ChaindynError(f"{reference_dir}: {what}")
     documents = sorted(reference_dir.glob("*.tex"))
     if not documents:
         raise ChaindynError(f"{reference_dir}: no .tex documents")
@@ -218,7 +219,10 @@ def _check_published(
     for name in published.matrices:
         ours = _our_matrix(derivation, name)
         if ours is None:
-            lines.append(f"  {name}: a temporary, checked through the matrices that use it")
+            if name in {t.name for t in published.temporaries}:
+                lines.append(f"  {name}: a temporary, checked through the matrices that use it")
+            else:  # \[Mass= ...: no matrix of ours, so nothing checks it; say so rather than pass it by
+                lines.append(f"  {name}: not a matrix of the equations (M, G_x, G_y, G_z, C, B): not checked")
             continue
         theirs = published.expanded(name)
         if ours.shape != theirs.shape:
