@@ -8,7 +8,9 @@ dates, output paths) runs before the first derivation, and nothing is written be
 
 from __future__ import annotations
 
+import contextlib
 import functools
+import io
 import math
 import os
 import sys
@@ -31,6 +33,7 @@ if TYPE_CHECKING:
 EXIT_DIFFERENCES = 1
 EXIT_BAD_INPUT = 2
 EXIT_INTERRUPTED = 130
+EXIT_TERMINATED = 143  # 128 + SIGTERM, as a shell reports a process it ended
 #: Problems printed before the rest are only counted (1.5 million bad links must not print 179 MB).
 SHOWN_PROBLEMS = 20
 #: Changed files named one by one after regenerate.
@@ -46,11 +49,33 @@ def _error_text(message: str) -> str:
     return "\n".join([*lines[:SHOWN_PROBLEMS], f"... and {rest} more problems"])
 
 
+def _terminated_as_interrupt() -> Callable[[], None]:
+    """SIGTERM raises writer.Terminated (a KeyboardInterrupt), so a run stops as on Ctrl-C: workers stopped,
+    temporary files removed, one line. Returns what puts the previous handler back (tests invoke in-process)."""
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        return lambda: None
+
+    def stop(signum: int, frame: object) -> None:
+        from chaindyn_cli.writer import Terminated
+
+        raise Terminated
+
+    previous = signal.signal(signal.SIGTERM, stop)
+    return lambda: signal.signal(signal.SIGTERM, previous)
+
+
 class _Group(click.Group):
     """Turns ChaindynError and click's usage errors into their lines on stderr and exit 2, and Ctrl-C into one
     line and exit 130."""
 
     def invoke(self, ctx: click.Context) -> object:
+        for stream in (sys.stdout, sys.stderr):  # a terminal that cannot show ⊥ gets \u22a5, not a traceback
+            with contextlib.suppress(AttributeError, ValueError, io.UnsupportedOperation):
+                stream.reconfigure(errors="backslashreplace")  # type: ignore[union-attr]
+        terminate = _terminated_as_interrupt()
         try:
             return super().invoke(ctx)
         except ChaindynError as exc:
@@ -63,13 +88,22 @@ class _Group(click.Group):
                 where = " ".join(filter(None, (ctx.command_path, ctx.invoked_subcommand)))
             _usage_error(exc, where)
         except KeyboardInterrupt as exc:
-            from chaindyn_cli.writer import InterruptedAfterWriting
+            from chaindyn_cli import writer
 
-            written = isinstance(exc, InterruptedAfterWriting)
+            # the set is all or nothing: if this run put one in place, it is complete (the interrupt may come
+            # while the summary is printed)
+            written = isinstance(exc, writer.InterruptedAfterWriting) or writer.completed_writes > 0
             done = "the files were written completely" if written else "nothing was written"
             after_caret = "\n" if sys.stderr.isatty() else ""  # past the terminal's ^C; no blank line in a log
-            click.echo(f"{after_caret}chaindyn: interrupted; {done}", err=True)
-            ctx.exit(EXIT_INTERRUPTED)
+            how = "terminated (SIGTERM)" if isinstance(exc, writer.Terminated) else "interrupted"
+            click.echo(f"{after_caret}chaindyn: {how}; {done}", err=True)
+            ctx.exit(EXIT_TERMINATED if isinstance(exc, writer.Terminated) else EXIT_INTERRUPTED)
+        except OSError as exc:  # the terminal or pipe the output goes to (a full disk, a closed pipe)
+            with contextlib.suppress(OSError):
+                click.echo(f"chaindyn: error: cannot write the output: {exc.strerror or exc}", err=True)
+            ctx.exit(2)
+        finally:
+            terminate()
 
     def make_context(
         self, info_name: str | None, args: list[str], parent: click.Context | None = None, **extra: Any

@@ -349,6 +349,7 @@ OUT_OF_MEMORY_EXIT = 75
 def _worker(connection: Any, parent: int, memory: int | None) -> None:
     """Derive what the parent sends, report stages and results; never prints, never catches Ctrl-C."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)  # not the parent's handler (forked): stopping is its job
     _die_with_parent(parent)
     budget.tune_collector()  # inherited where the worker is forked, not where it is spawned
     if memory is not None:

@@ -14,6 +14,7 @@ import contextlib
 import os
 import re
 import secrets
+import shutil
 import signal
 import stat
 import sys
@@ -29,6 +30,15 @@ _TEMPORARY_EXTRA = len(".") + len(".chaindyn-") + 7 + len("-") + 8 + len(".tmp")
 
 class InterruptedAfterWriting(KeyboardInterrupt):
     """Ctrl-C that arrived while the files were renamed into place: the set was completed first."""
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM (timeout, kill, a service manager): stops the run as Ctrl-C does, cleaning up the same way."""
+
+
+#: How many write_files calls of this process have put their whole set in place: what an interrupt that
+#: arrives afterwards (while the run prints its summary) can truthfully say was written.
+completed_writes = 0
 
 
 def _exists(path: Path) -> bool:
@@ -210,6 +220,10 @@ def _umask() -> int:
     return mask
 
 
+#: The signals that stop a run (Ctrl-C, and SIGTERM where the CLI turns it into Terminated)
+_STOPPING = (signal.SIGINT, signal.SIGTERM)
+
+
 @contextlib.contextmanager
 def _deferred_interrupt() -> Iterator[None]:
     """Ctrl-C while files are being renamed into place waits until the set is complete, then takes effect."""
@@ -222,11 +236,12 @@ def _deferred_interrupt() -> Iterator[None]:
         yield
         return
     received: list[int] = []
-    previous = signal.signal(signal.SIGINT, lambda signum, frame: received.append(signum))
+    previous = {sig: signal.signal(sig, lambda signum, frame: received.append(signum)) for sig in _STOPPING}
     try:
         yield
     finally:
-        signal.signal(signal.SIGINT, previous)
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
     if received:
         raise InterruptedAfterWriting
 
@@ -247,6 +262,35 @@ def differing(folder: Path, files: Mapping[str, str]) -> list[Path]:
     return out
 
 
+def _temporary_for(target: Path, kind: str = "") -> Path:
+    """A hidden name beside target that sweep() knows for one of ours (.name[.old].chaindyn-<pid>-<hex>.tmp)."""
+    return target.parent / f".{target.name}{kind}.chaindyn-{os.getpid()}-{secrets.token_hex(4)}.tmp"
+
+
+def _keep_aside(target: Path, old: Path) -> None:
+    """The file being replaced, kept under another name: a hard link (no copy), else a copy."""
+    try:
+        os.link(target, old)
+    except OSError:
+        shutil.copy2(target, old)
+
+
+def _restore(kept: Sequence[tuple[Path | None, Path]], temporaries: Sequence[Path]) -> None:
+    """Undo a set's renames (a rename failed halfway): every replaced file back, every new one gone."""
+    for old, target in reversed(kept):
+        with contextlib.suppress(OSError):
+            if old is None:
+                target.unlink()
+                continue
+            os.replace(old, target)  # does nothing where both are one file (a link to a target not yet replaced)
+        if old is not None:
+            with contextlib.suppress(OSError):
+                old.unlink()
+    for temporary in temporaries:
+        with contextlib.suppress(OSError):
+            temporary.unlink()
+
+
 def write_files(folder: Path, files: Mapping[str, str | bytes]) -> list[Path]:
     """Write every file (relative path -> text, or bytes such as a PDF) under folder; return the paths whose
     content changed.
@@ -265,9 +309,9 @@ def write_files(folder: Path, files: Mapping[str, str | bytes]) -> list[Path]:
                     continue
                 mode = (target.stat().st_mode & 0o7777) if target.is_file() else (0o666 & ~mask)
                 created += _make_folders(target.parent)
-                temporary = target.parent / f".{target.name}.chaindyn-{os.getpid()}-{secrets.token_hex(4)}.tmp"
+                temporary = _temporary_for(target)
+                pending.append((temporary, target))  # before it exists: an interrupt in between leaves nothing
                 fd = os.open(temporary, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
-                pending.append((temporary, target))
                 with os.fdopen(fd, "wb") as handle:
                     handle.write(data)
                     os.fchmod(handle.fileno(), mode)
@@ -281,14 +325,24 @@ def write_files(folder: Path, files: Mapping[str, str | bytes]) -> list[Path]:
         raise
     changed: list[Path] = []
     with _deferred_interrupt():
+        kept: list[tuple[Path | None, Path]] = []  # (the old file's copy, or None for a new file; target)
         for index, (temporary, target) in enumerate(pending):
             try:
+                old = None
+                if _exists(target):  # kept aside until the whole set is in place: a failure restores it
+                    old = _temporary_for(target, ".old")
+                    _keep_aside(target, old)
+                kept.append((old, target))
                 os.replace(temporary, target)
             except OSError as exc:
-                for rest, _ in pending[index:]:
-                    with contextlib.suppress(OSError):
-                        rest.unlink()
-                already = f" ({len(changed)} files were already replaced)" if changed else ""
-                raise OutputError(f"{target}: cannot write: {exc.strerror or exc}{already}") from None
+                _restore(kept, [t for t, _ in pending[index:]])
+                _remove_folders(created)
+                raise OutputError(f"{target}: cannot write: {exc.strerror or exc}; nothing was changed") from None
             changed.append(target)
+        for old, _ in kept:
+            if old is not None:
+                with contextlib.suppress(OSError):
+                    old.unlink()
+    global completed_writes
+    completed_writes += 1
     return changed

@@ -950,3 +950,31 @@ def test_diff_reference_skips_documents_of_other_chains_and_reports_every_bad_on
         str(ref / "good.tex"),
         str(ref / "second.tex"),
     ]
+
+
+def test_output_that_cannot_be_written_is_one_line_not_a_traceback(tmp_path: Path) -> None:
+    """A full disk behind stdout (import's spec, family's list) and a terminal that cannot show the type
+    symbols: one line and exit 2, or the symbols escaped, never a traceback (a real process: the streams are
+    the process's own)."""
+    import subprocess
+    import sys
+
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    with open("/dev/full", "w") as full:
+        run = subprocess.run(
+            [sys.executable, "-m", "chaindyn", "family", "--links", "2"],
+            stdout=full,
+            stderr=subprocess.PIPE,
+            text=True,
+            env=env,
+        )
+    assert (run.returncode, run.stderr) == (2, "chaindyn: error: cannot write the output: No space left on device\n")
+    spec = REPO / "specs" / "twolink" / "dneperp2.yaml"
+    latin = subprocess.run(
+        [sys.executable, "-m", "chaindyn", "derive", str(spec), "--format", "json", "--out", str(tmp_path)],
+        capture_output=True,
+        text=True,
+        env={**env, "PYTHONIOENCODING": "latin-1"},
+    )
+    assert latin.returncode == 0, latin.stderr
+    assert latin.stdout.startswith("dneperp2: \\u22a5  2 links")

@@ -116,3 +116,19 @@ def test_values_are_the_specs_numbers_exactly() -> None:
     document = json.loads(chain_json(derive(spec)))
     assert document["values"] == {"L_1": 0.425, "m_1": 3, "Lcog1": 0.1, "m_2": "1/3"}
     assert json.loads(chain_json(derive(load_spec(REPO / "specs" / "twolink" / "dnepar2.yaml"))))["values"] == {}
+
+
+def test_links_are_the_chain_as_the_spec_gives_it() -> None:
+    """ "links": the family's keys always; a COG vector, an offset, a zero angle, a reversed axis and a joint's
+    place where the spec has them (they were left out, and a COG vector written as '0')."""
+    spec = parse_spec(
+        "name: geo\nlinks:\n  - {}\n  - {relation: perp, offset: d, zero: 30}\n  - {relation: par, cog: [x, 0.5, zc]}\n"
+        "  - {relation: perpz, axis: -1, at: [L_3, 1/4, h]}\n",
+        "geo.yaml",
+    )
+    assert json.loads(chain_json(derive(spec)))["links"] == [
+        {"index": 1, "parent": 0, "relation": None, "cog": "0"},
+        {"index": 2, "parent": 1, "relation": "perp", "cog": "0", "offset": "d_2", "zero": "30"},
+        {"index": 3, "parent": 2, "relation": "par", "cog": ["x", "0.5", "zc"]},
+        {"index": 4, "parent": 3, "relation": "perpz", "cog": "0", "axis": -1, "at": ["L_3", "0.25", "h"]},
+    ]

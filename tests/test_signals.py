@@ -120,6 +120,24 @@ def test_ctrl_c_during_derive(tmp_path: Path) -> None:
     assert not (tmp_path / "out").exists()
 
 
+@pytest.mark.parametrize("group", [True, False], ids=["to-the-group", "to-chaindyn-alone"])
+def test_sigterm_stops_a_run_as_ctrl_c_does(tmp_path: Path, group: bool) -> None:
+    """timeout, kill and service managers send SIGTERM: one line, exit 143, workers stopped, nothing written
+    (it used to die at once and leave the new folder with temporary files in it)."""
+    _specs(tmp_path)
+    args = ["regenerate", "--specs", "specs", "--out", "out", "--cache", "cache", "-j", "2", "-q"]
+    with _started(args, tmp_path) as process:
+        workers = _wait_for_workers(process, 1)
+        if group:
+            os.killpg(process.pid, signal.SIGTERM)
+        else:
+            os.kill(process.pid, signal.SIGTERM)
+        _, stderr = process.communicate(timeout=10)
+    assert (process.returncode, stderr) == (143, "chaindyn: terminated (SIGTERM); nothing was written\n")
+    assert not any(_running(w) for w in workers)
+    assert not (tmp_path / "out").exists()
+
+
 def test_workers_do_not_outlive_a_killed_regenerate(tmp_path: Path) -> None:
     _specs(tmp_path)
     args = ["regenerate", "--specs", "specs", "--out", "out", "--cache", "cache", "-j", "2", "-q"]

@@ -80,6 +80,61 @@ def test_write_is_all_or_nothing(tmp_path: Path, monkeypatch: pytest.MonkeyPatch
     assert (tmp_path / "keep.txt").read_text(encoding="utf-8") == "old"
 
 
+def test_a_rename_that_fails_halfway_puts_every_replaced_file_back(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The third rename fails (an immutable file, say): the two files already replaced get their old
+    content back, the new one is gone, no temporary or kept copy is left, and the message says so."""
+    for name in ("a.txt", "b.txt", "c.txt"):
+        (tmp_path / name).write_text(f"old {name}", encoding="utf-8")
+    real_replace = os.replace
+    calls: list[str] = []
+
+    def failing_replace(source, target) -> None:
+        calls.append(str(target))
+        if str(target).endswith("c.txt") and ".old." not in str(source):
+            raise OSError(1, "Operation not permitted")
+        real_replace(source, target)
+
+    monkeypatch.setattr(writer.os, "replace", failing_replace)
+    files = {"a.txt": "new a", "new.txt": "brand new", "c.txt": "new c", "d.txt": "new d"}
+    with pytest.raises(OutputError) as raised:
+        writer.write_files(tmp_path, files)
+    assert str(raised.value) == f"{tmp_path / 'c.txt'}: cannot write: Operation not permitted; nothing was changed"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.txt", "b.txt", "c.txt"]
+    assert [(tmp_path / n).read_text(encoding="utf-8") for n in ("a.txt", "b.txt", "c.txt")] == [
+        "old a.txt",
+        "old b.txt",
+        "old c.txt",
+    ]
+
+
+def test_an_interrupt_after_the_set_is_in_place_says_it_was_written(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Ctrl-C while derive prints its summary, after the files are in place: the message must not say that
+    nothing was written."""
+    import click
+    from click.testing import CliRunner
+
+    from chaindyn_cli.cli import main
+
+    spec = tmp_path / "two.yaml"
+    spec.write_text("name: two\nlinks: [{}, {relation: par}]\n", encoding="utf-8")
+    real_echo = click.echo
+
+    def echo(message=None, *args, **kwargs):
+        if message is not None and "wrote" in str(message):
+            raise KeyboardInterrupt
+        return real_echo(message, *args, **kwargs)
+
+    monkeypatch.setattr(click, "echo", echo)
+    monkeypatch.setattr(writer, "completed_writes", 0)
+    result = CliRunner().invoke(main, ["derive", str(spec), "--out", str(tmp_path / "out"), "--format", "tex"])
+    assert (result.exit_code, result.stderr) == (130, "chaindyn: interrupted; the files were written completely\n")
+    assert (tmp_path / "out" / "two.tex").is_file()
+
+
 def test_unchanged_files_are_not_touched(tmp_path: Path) -> None:
     (tmp_path / "same.txt").write_text("same", encoding="utf-8")
     before = (tmp_path / "same.txt").stat().st_mtime_ns

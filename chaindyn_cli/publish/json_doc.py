@@ -17,6 +17,7 @@ import sympy as sp
 
 from chaindyn_cli.engine.derivation import Derivation
 from chaindyn_cli.engine.regressor import BaseParameters, Regressor, regressor
+from chaindyn_cli.model.spec import LinkSpec, yaml_number
 from chaindyn_cli.publish import render
 from chaindyn_cli.publish.notation import text
 
@@ -69,6 +70,26 @@ def regressor_document(reg: Regressor, floor_axis: str = "z") -> dict[str, dict[
     }
 
 
+def _link(link: LinkSpec) -> dict[str, object]:
+    """A link as the spec gives it: the family's keys always, the extensions (a COG vector, an offset, a zero
+    angle, a reversed axis, a joint's place) where the spec has them, numbers as the spec writes them."""
+
+    def quantity(q: object) -> str:
+        return yaml_number(q) if isinstance(q, Fraction) else str(q)
+
+    out: dict[str, object] = {"index": link.index, "parent": link.parent, "relation": link.relation}
+    out["cog"] = [quantity(q) for q in link.cog_vector] if link.cog_vector is not None else str(link.cog)
+    if link.offset is not None:
+        out["offset"] = quantity(link.offset)
+    if link.zero:
+        out["zero"] = yaml_number(link.zero)
+    if link.axis != 1:
+        out["axis"] = link.axis
+    if link.at is not None:
+        out["at"] = [quantity(q) for q in link.at]
+    return out
+
+
 def chain_json(derivation: Derivation) -> str:
     """The chain, its symbols and every matrix, compact and expanded, as indented JSON."""
     spec = derivation.spec
@@ -77,10 +98,7 @@ def chain_json(derivation: Derivation) -> str:
         "name": spec.name,
         "title": spec.title,
         "numlinks": n,
-        "links": [
-            {"index": link.index, "parent": link.parent, "relation": link.relation, "cog": str(link.cog)}
-            for link in spec.links
-        ],
+        "links": [_link(link) for link in spec.links],
         "options": {"cog": str(spec.cog), "inertia": spec.inertia, "armature": spec.armature, "gravity": spec.gravity},
         "parameters": [text(p) for p in derivation.parameters],
         "angles": [text(a) for a in derivation.angles],
