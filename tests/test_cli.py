@@ -978,3 +978,17 @@ def test_output_that_cannot_be_written_is_one_line_not_a_traceback(tmp_path: Pat
     )
     assert latin.returncode == 0, latin.stderr
     assert latin.stdout.startswith("dneperp2: \\u22a5  2 links")
+
+
+@pytest.mark.parametrize("value", ["-1", "253402300800"])
+def test_source_date_epoch_outside_four_digit_years_is_refused(
+    value: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """-1 stamped 31-Dec-1969; 253402300800 gave a year 10000 that no header reads, in a message naming
+    neither the variable nor a file."""
+    monkeypatch.setenv("SOURCE_DATE_EPOCH", value)
+    spec = REPO / "specs" / "twolink" / "dnepar2.yaml"
+    result = CliRunner().invoke(main, ["derive", str(spec), "--format", "json", "--out", str(tmp_path / "o")])
+    message = f"SOURCE_DATE_EPOCH={value!r} is outside 0 .. 253402300799 (1970 to the end of 9999, UTC)"
+    assert (result.exit_code, result.stderr) == (2, f"chaindyn: error: {message}\n")
+    assert not (tmp_path / "o").exists()

@@ -53,15 +53,22 @@ def format_epoch(epoch: float) -> str:
     return f"{t.tm_mday:02d}-{MONTHS[t.tm_mon - 1]}-{t.tm_year} {t.tm_hour:02d}:{t.tm_min:02d}:{t.tm_sec:02d}"
 
 
+#: 31-Dec-9999 23:59:59 UTC: the last stamp with a four-digit year, as the documents' headers write it
+LAST_EPOCH = 253402300799
+
+
 def source_date_epoch() -> str | None:
     """The stamp SOURCE_DATE_EPOCH asks for, None when it is unset or empty; StampError when it is not valid."""
     value = os.environ.get("SOURCE_DATE_EPOCH")
     if value is None or not value.strip():
         return None
     try:
-        return format_epoch(int(value.strip()))
-    except (ValueError, OverflowError, OSError):
+        seconds = int(value.strip())
+    except ValueError:
         raise StampError(f"SOURCE_DATE_EPOCH={value!r} is not a whole number of seconds since 1970 (UTC)") from None
+    if not 0 <= seconds <= LAST_EPOCH:  # before 1970 is no build date; after 9999 no four-digit year
+        raise StampError(f"SOURCE_DATE_EPOCH={value!r} is outside 0 .. {LAST_EPOCH} (1970 to the end of 9999, UTC)")
+    return format_epoch(seconds)
 
 
 def now() -> str:
