@@ -61,6 +61,13 @@ def estimate_seconds(spec: ChainSpec) -> float:
     return math.exp(min(exponent, 50.0))
 
 
+def code_only_seconds(numlinks: int) -> float:
+    """Code from the recursions alone (no closed form): its graph and printing grow about as the cube of
+    the links. Measured (a mixed chain with inertia, `chaindyn derive --format c`, this 2-core machine):
+    12 links 1.5 s, 25 links 8.2 s, 40 links 31 s; 100 links then say about 9 minutes."""
+    return 0.6 + 8.2 * (numlinks / 25) ** 3
+
+
 def describe(spec: ChainSpec) -> str:
     """Short words for a chain's shape: 6 links, 4 spatial, inertia, cog 1/2, tree."""
     spatial = sum(1 for link in spec.links if link.relation in ("perp", "perpz"))

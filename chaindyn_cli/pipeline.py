@@ -188,8 +188,11 @@ def needs_closed_form(spec: ChainSpec, formats: Sequence[str]) -> bool:
 
 
 def estimate_seconds(spec: ChainSpec, formats: Sequence[str]) -> float:
-    """budget's estimate of the closed form; code from the recursions alone takes about a second."""
-    return budget.estimate_seconds(spec) if needs_closed_form(spec, formats) else 1.0
+    """budget's estimate of the closed form, or of code from the recursions alone (a second at 12 links,
+    minutes at 100: a long chain is announced either way)."""
+    if needs_closed_form(spec, formats):
+        return budget.estimate_seconds(spec)
+    return budget.code_only_seconds(spec.numlinks)
 
 
 def derive(spec: ChainSpec, progress: Callable[[str], None] | None = None) -> Derivation:

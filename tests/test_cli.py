@@ -797,6 +797,22 @@ def test_a_long_chain_is_announced(runner: CliRunner, tmp_path: Path, monkeypatc
     assert result.stderr == ""
 
 
+def test_long_code_alone_is_announced_too() -> None:
+    """Code from the recursions alone has no limit, but 100 links take minutes: the estimate says so (it
+    said a second for any length, and 100 or 1000 links ran without a word)."""
+    from chaindyn_cli import budget, pipeline
+    from chaindyn_cli.model.spec import parse_spec
+
+    def chain(n: int):
+        links = "".join(f"  - {{relation: {('perp', 'par', 'perpz')[k % 3]}}}\n" for k in range(n - 1))
+        return parse_spec(f"name: l{n}\nlinks:\n  - {{}}\n{links}inertia: 1\n", f"l{n}.yaml")
+
+    assert pipeline.estimate_seconds(chain(12), ("c",)) < budget.WORKER_SECONDS
+    assert 300 < pipeline.estimate_seconds(chain(100), ("c",)) < 1200  # measured 25 links 8 s, 40 links 31 s
+    assert pipeline.estimate_seconds(chain(1000), ("c", "py")) > 24 * 3600
+    assert budget.duration(pipeline.estimate_seconds(chain(100), ("c",))) == "9 minutes"
+
+
 def test_regenerate_with_nothing_to_do_imports_neither_sympy_nor_the_renderers(tmp_path: Path) -> None:
     """Issue 14: a warm regenerate pays only for what it needs (measured: bench notes in the README)."""
     import subprocess
