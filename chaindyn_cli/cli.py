@@ -115,7 +115,11 @@ class _Group(click.Group):
 
 
 def _usage_error(exc: click.UsageError, where: str) -> NoReturn:
-    """click's usage errors as one line like every other error, not its Usage/Try/Error block; exit 2."""
+    """click's usage errors as one line like every other error, not its Usage/Try/Error block; exit 2.
+    `chaindyn` alone is no error to quote: it shows the help, as --help does (exit 2, as click has it)."""
+    if isinstance(exc, click.exceptions.NoArgsIsHelpError):
+        click.echo(exc.format_message(), err=True)
+        raise click.exceptions.Exit(exc.exit_code)
     click.echo(f"chaindyn: error: {exc.format_message().rstrip('.')} (see {where} --help)", err=True)
     raise click.exceptions.Exit(exc.exit_code)
 

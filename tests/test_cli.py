@@ -1008,3 +1008,11 @@ def test_source_date_epoch_outside_four_digit_years_is_refused(
     message = f"SOURCE_DATE_EPOCH={value!r} is outside 0 .. 253402300799 (1970 to the end of 9999, UTC)"
     assert (result.exit_code, result.stderr) == (2, f"chaindyn: error: {message}\n")
     assert not (tmp_path / "o").exists()
+
+
+def test_chaindyn_alone_shows_the_help_not_an_error_line(runner: CliRunner) -> None:
+    result = runner.invoke(main, [], prog_name="chaindyn")
+    assert result.exit_code == 2
+    assert result.stderr.startswith("Usage: chaindyn [OPTIONS] COMMAND [ARGS]...\n")
+    assert "chaindyn: error" not in result.stderr and "(see chaindyn --help)" not in result.stderr
+    assert "  regenerate  " in result.stderr
