@@ -359,6 +359,7 @@ BAD = [
     (["MODEL", "--lock", "1,2,3"], "nothing is left to move: every joint is locked or carries no mass"),
     (["MODEL", "--lock", "3="], "--lock '3=': the angle must be a number of degrees"),
     (["MODEL", "--lock", "3=1_0"], "--lock '3=1_0': the angle must be a number of degrees"),
+    (["MODEL", "--lock", "3=1e400"], "--lock '3=1e400': the angle must be within +-36000 degrees"),
     (["MODEL", "--lock", ""], "--lock '': names no joint (leave --lock out for none)"),
     (["MODEL", "--massless", ",,"], "--massless ',,': names no link (leave --massless out for none)"),
     (["MODEL", "--lock", "3,3=90"], "--lock '3=90': joint 3 is named twice"),

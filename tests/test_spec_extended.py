@@ -234,6 +234,11 @@ BAD: list[tuple[str, str, str]] = [
         ),
     ),
     (
+        "zero-beyond-a-hundred-turns",
+        "name: x\nlinks: [{}, {relation: par, zero: 1e400}]\n",
+        "SPEC:2:35: links[2].zero: must be within +-36000 degrees, got '1e400'",
+    ),
+    (
         "title-backslash",
         'name: x\ntitle: "a \\\\alpha arm"\nlinks: [{}]\n',
         "SPEC:2:8: title: must not contain a backslash (Org and LaTeX read \\word as a command)",

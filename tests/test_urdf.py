@@ -693,6 +693,7 @@ def value_is_geometry(name: str) -> bool:
         ("j2=abc", "--lock 'j2=abc': expected JOINT or JOINT=DEGREES, e.g. wrist_1_joint=-90"),
         ("j2=90,j2", "--lock 'j2': j2 is given twice"),
         (",", "--lock '': expected JOINT or JOINT=DEGREES, e.g. wrist_1_joint=-90"),
+        ("j2=1e400", "--lock 'j2=1e400': the angle must be within +-36000 degrees"),
     ],
 )
 def test_cli_import_lock_options(tmp_path: Path, lock: str, message: str) -> None:

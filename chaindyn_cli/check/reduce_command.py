@@ -24,7 +24,7 @@ from chaindyn_cli.check.equations import (
     reduce_equations,
 )
 from chaindyn_cli.check.reduce import ReduceError, Verdict, is_zero, prove, reduce_linkage
-from chaindyn_cli.model.spec import exact_number, signed_degrees, yaml_number
+from chaindyn_cli.model.spec import MAX_DEGREES, exact_number, signed_degrees, yaml_number
 
 
 @dataclass
@@ -207,6 +207,8 @@ def parse_joints(text: str | None, names: Sequence[str], what: str, angles: bool
         degrees = exact_number(angle) if equals else Fraction(0)
         if degrees is None:
             problems.append(f"{what} {item!r}: the angle must be a number of degrees")
+        elif abs(degrees) > MAX_DEGREES:
+            problems.append(f"{what} {item!r}: the angle must be within +-{MAX_DEGREES} degrees")
         else:
             out[index] = degrees
     if problems:

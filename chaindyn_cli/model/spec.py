@@ -503,6 +503,9 @@ def _links(
             if given is None:
                 got = f"{_describe(entries['zero'])}{_not_decimal(entries['zero'])}"
                 problems.add(entries["zero"], f"{prefix}.zero", f"must be a number of degrees, got {got}")
+            elif abs(given) > MAX_DEGREES:  # 1e400 degrees is no angle anyone meant, whatever it is mod 360
+                got = _describe(entries["zero"])
+                problems.add(entries["zero"], f"{prefix}.zero", f"must be within +-{MAX_DEGREES} degrees, got {got}")
             else:
                 zero = given % 360
         axis = 1
@@ -557,6 +560,8 @@ _NON_NEGATIVE = (
 #: The largest size of a value: far beyond any physical quantity in any units (a robot's inertia in g mm^2
 #: is about 1e10), and small enough that the products the equations form (L^2 m, I L^2) stay within a double.
 LARGEST_VALUE = Fraction(10) ** 50
+#: An angle in degrees beyond this (a hundred turns) is a mistake, not a pose: zero angles and locks.
+MAX_DEGREES = 36000
 
 
 def _too_large(number: Fraction) -> str:
