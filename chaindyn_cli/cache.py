@@ -91,14 +91,16 @@ def _secret(folder: Path) -> bytes | None:
         data = _read_regular(path, SECRET_BYTES) if private else None
         if data is not None and len(data) == SECRET_BYTES:
             return data
+    temporary = folder / f".{SECRET_FILE}.{os.getpid()}.{secrets.token_hex(4)}"
     try:  # absent or not to be trusted: a fresh secret (entries made with the old one no longer verify)
         folder.mkdir(parents=True, exist_ok=True, mode=0o700)
-        temporary = folder / f".{SECRET_FILE}.{os.getpid()}.{secrets.token_hex(4)}"
         fd = os.open(temporary, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
         with os.fdopen(fd, "wb") as handle:
             handle.write(secrets.token_bytes(SECRET_BYTES))
         os.replace(temporary, path)
-    except OSError:
+    except OSError:  # e.g. a folder named secret.key: no cache, and no fresh secret left behind each run
+        with contextlib.suppress(OSError):
+            temporary.unlink()
         return None
     data = _read_regular(path, SECRET_BYTES)
     return data if data is not None and len(data) == SECRET_BYTES else None

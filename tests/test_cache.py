@@ -57,6 +57,14 @@ def test_secret_is_private_and_made_once(user_cache: Path, tmp_path: Path) -> No
     assert stat.S_IMODE((tmp_path / "entries" / f"{KEY}.json").stat().st_mode) == 0o600
 
 
+def test_a_secret_that_cannot_be_made_leaves_no_cache_and_nothing_behind(user_cache: Path, tmp_path: Path) -> None:
+    """A folder where the secret goes: no cache (nothing is trusted), and no fresh secret left each run."""
+    (user_cache / cache.SECRET_FILE).mkdir(parents=True)
+    for _ in range(2):
+        assert cache.Cache.open(tmp_path / "entries") is None
+    assert sorted(p.name for p in user_cache.iterdir()) == [cache.SECRET_FILE]
+
+
 def test_a_secret_others_can_read_is_replaced(user_cache: Path, tmp_path: Path) -> None:
     store = cache.Cache.open(tmp_path / "entries")
     assert store is not None
