@@ -412,7 +412,10 @@ def _cache_options(command: Callable[..., None]) -> Callable[..., None]:
         "cache_dir",
         type=click.Path(path_type=Path),
         default=None,
-        help="Cache folder, safe to delete [default: $CHAINDYN_CACHE_DIR, else $XDG_CACHE_HOME/chaindyn or ~/.cache/chaindyn]",
+        help=(
+            "Cache folder, safe to delete [default: $CHAINDYN_CACHE_DIR, else $XDG_CACHE_HOME/chaindyn or"
+            " ~/.cache/chaindyn]"
+        ),
     )(command)
 
 
