@@ -1016,3 +1016,17 @@ def test_chaindyn_alone_shows_the_help_not_an_error_line(runner: CliRunner) -> N
     assert result.stderr.startswith("Usage: chaindyn [OPTIONS] COMMAND [ARGS]...\n")
     assert "chaindyn: error" not in result.stderr and "(see chaindyn --help)" not in result.stderr
     assert "  regenerate  " in result.stderr
+
+
+def test_diff_counts_a_file_that_is_not_utf8_as_changed(runner: CliRunner, tmp_path: Path) -> None:
+    """A document overwritten with bytes that are not text is a difference regenerate mends, not an error."""
+    out = tmp_path / "out"
+    specs = tmp_path / "specs" / "twolink"
+    specs.mkdir(parents=True)
+    shutil.copy(REPO / "specs" / "twolink" / "dnepar2.yaml", specs)
+    assert runner.invoke(main, ["regenerate", "--specs", str(tmp_path / "specs"), "--out", str(out)]).exit_code == 0
+    (out / "twolink" / "dnepar2.md").write_bytes(b"\xff\xfe garbage")
+    result = runner.invoke(main, ["diff", "--specs", str(tmp_path / "specs"), "--out", str(out)])
+    assert result.exit_code == 1, result.output
+    changed = f"{out / 'twolink' / 'dnepar2.md'}: changed: not UTF-8 text (invalid start byte at byte 0)\n"
+    assert changed in result.stdout

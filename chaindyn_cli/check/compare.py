@@ -97,8 +97,12 @@ def compare_committed(files: dict[str, str], specs_dir: Path, out_dir: Path, see
             continue
         try:
             committed = path.read_text(encoding="utf-8")
-        except (OSError, UnicodeDecodeError) as exc:
-            raise ChaindynError(f"{path}: cannot read: {exc}") from None
+        except UnicodeDecodeError as exc:  # a difference like any other: regenerate writes the text
+            report.append(f"{path}: changed: not UTF-8 text ({exc.reason} at byte {exc.start})")
+            counts["changed"] += 1
+            continue
+        except OSError as exc:
+            raise ChaindynError(f"{path}: cannot read: {exc.strerror or exc}") from None
         if committed == text:
             continue
         if without_timestamps(committed) == without_timestamps(text):
