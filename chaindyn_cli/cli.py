@@ -68,8 +68,8 @@ def _terminated_as_interrupt() -> Callable[[], None]:
 
 
 class _Group(click.Group):
-    """Turns ChaindynError and click's usage errors into their lines on stderr and exit 2, and Ctrl-C into one
-    line and exit 130."""
+    """Turns ChaindynError and click's usage errors into their lines on stderr and exit 2, output that cannot
+    be written into one line and exit 2, and Ctrl-C (SIGTERM) into one line and exit 130 (143)."""
 
     def invoke(self, ctx: click.Context) -> object:
         for stream in (sys.stdout, sys.stderr):  # a terminal that cannot show ⊥ gets \u22a5, not a traceback
@@ -101,7 +101,7 @@ class _Group(click.Group):
         except OSError as exc:  # the terminal or pipe the output goes to (a full disk, a closed pipe)
             with contextlib.suppress(OSError):
                 click.echo(f"chaindyn: error: cannot write the output: {exc.strerror or exc}", err=True)
-            ctx.exit(2)
+            ctx.exit(EXIT_BAD_INPUT)
         finally:
             terminate()
 
