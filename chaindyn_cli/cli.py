@@ -795,7 +795,12 @@ def export_command(spec_file: Path, as_urdf: bool, out_file: Path | None, settin
             problems.append(f"--set {setting!r}: {rule}")
     if problems:
         raise ChaindynError("\n".join(problems))
-    _write_or_print(urdf.export_urdf(load_spec(spec_file), values), out_file, spec_file)
+    spec = load_spec(spec_file)
+    _write_or_print(urdf.export_urdf(spec, values), out_file, spec_file)
+    for name in urdf.unused_by_urdf(spec, values):  # a number that changes nothing should not pass unseen
+        click.echo(
+            f"chaindyn: --set {name}: no effect on this chain's URDF (no joint, COG or inertia uses it)", err=True
+        )
 
 
 @main.command("family")

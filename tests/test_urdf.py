@@ -726,3 +726,15 @@ def test_cli_import_and_export(tmp_path: Path) -> None:
     )
     result = runner.invoke(main, ["import", str(tmp_path / "missing.urdf")])
     assert result.exit_code == 2 and result.stderr.startswith("chaindyn: error: ") and "Traceback" not in result.output
+
+
+def test_export_says_a_set_number_nothing_uses(tmp_path: Path) -> None:
+    """dnepar2's L_2 places nothing (the tip's COG is Lcog2 from its joint): --set L_2 changes no byte of the
+    URDF, and export says so rather than let it pass as if it counted."""
+    spec = Path(__file__).resolve().parents[1] / "specs" / "twolink" / "dnepar2.yaml"
+    numbers = ["--set", "L_1=0.3", "--set", "Lcog1=0.1", "--set", "m_1=1", "--set", "Lcog2=0.2", "--set", "m_2=1"]
+    runner = CliRunner()
+    plain = runner.invoke(main, ["export", str(spec), "--urdf", *numbers])
+    extra = runner.invoke(main, ["export", str(spec), "--urdf", *numbers, "--set", "L_2=123.25"])
+    assert plain.exit_code == extra.exit_code == 0 and plain.stdout == extra.stdout and plain.stderr == ""
+    assert extra.stderr == "chaindyn: --set L_2: no effect on this chain's URDF (no joint, COG or inertia uses it)\n"

@@ -1078,6 +1078,17 @@ def _text(value: float | Fraction) -> str:
     return repr(float(value)) if value != 0 else "0"
 
 
+def unused_by_urdf(spec, names: Iterable[str]) -> list[str]:
+    """The given parameter names that nothing of the chain's URDF depends on (the length of a tip link whose
+    COG is given apart: L_2 of dnepar2), in the order given."""
+    from dataclasses import replace
+
+    from chaindyn_cli.model.linkage import linkage_from_spec
+
+    used = {p.name for p in linkage_from_spec(replace(spec, values=())).parameters}
+    return [name for name in names if name not in used]
+
+
 def export_urdf(spec: object, values: dict[str, Fraction] | None = None) -> str:
     """A URDF of the chain, with the spec's numbers (and these values, which win), for Pinocchio and MuJoCo.
 
