@@ -41,13 +41,17 @@ class Terminated(KeyboardInterrupt):
 completed_writes = 0
 
 
+def _stat(path: Path) -> os.stat_result | None:
+    """os.stat, or None for a path that does not exist or is too long to look up."""
+    try:
+        return os.stat(path)
+    except (OSError, ValueError):
+        return None
+
+
 def _exists(path: Path) -> bool:
     """Like Path.exists, but a path too long to look up does not exist either."""
-    try:
-        os.stat(path)
-    except (OSError, ValueError):
-        return False
-    return True
+    return _stat(path) is not None
 
 
 def _existing_ancestor(folder: Path) -> Path:
@@ -76,14 +80,6 @@ def _limit(folder: Path, name: str, default: int) -> int:
     with contextlib.suppress(OSError, ValueError, AttributeError):
         return os.pathconf(folder, name)
     return default
-
-
-def _stat(path: Path) -> os.stat_result | None:
-    """os.stat, or None for a path that does not exist or is too long to look up."""
-    try:
-        return os.stat(path)
-    except (OSError, ValueError):
-        return None
 
 
 def _file_on_the_way(folder: Path, where: str) -> Path | None:
@@ -298,19 +294,23 @@ def write_files(folder: Path, files: Mapping[str, str | bytes]) -> list[Path]:
     Call with the folder locked (`locked`). All or nothing: see the module docstring.
     """
     mask = _umask()
-    pending: list[tuple[Path, Path]] = []  # (temporary, target)
+    pending: list[tuple[Path, Path, bool]] = []  # (temporary, target, a file is there now)
     created: list[Path] = []
     try:
         for relative, text in files.items():
             target = folder / relative
             data = text.encode("utf-8") if isinstance(text, str) else text
             try:
-                if target.is_file() and target.read_bytes() == data:
+                found = _stat(target)
+                if found is not None and not stat.S_ISREG(found.st_mode):
+                    found = None  # only a file is replaced (and keeps its mode)
+                if found is not None and target.read_bytes() == data:
                     continue
-                mode = (target.stat().st_mode & 0o7777) if target.is_file() else (0o666 & ~mask)
+                replaced = found is not None
+                mode = (found.st_mode & 0o7777) if found is not None else (0o666 & ~mask)
                 created += _make_folders(target.parent)
                 temporary = _temporary_for(target)
-                pending.append((temporary, target))  # before it exists: an interrupt in between leaves nothing
+                pending.append((temporary, target, replaced))  # before it exists: an interrupt leaves nothing
                 fd = os.open(temporary, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
                 with os.fdopen(fd, "wb") as handle:
                     handle.write(data)
@@ -318,31 +318,29 @@ def write_files(folder: Path, files: Mapping[str, str | bytes]) -> list[Path]:
             except OSError as exc:
                 raise OutputError(f"{target}: cannot write: {exc.strerror or exc}") from None
     except BaseException:
-        for temporary, _ in pending:
+        for temporary, _, _ in pending:
             with contextlib.suppress(OSError):
                 temporary.unlink()
         _remove_folders(created)
         raise
-    changed: list[Path] = []
     with _deferred_interrupt():
         kept: list[tuple[Path | None, Path]] = []  # (the old file's copy, or None for a new file; target)
-        for index, (temporary, target) in enumerate(pending):
+        for index, (temporary, target, replaced) in enumerate(pending):
             try:
                 old = None
-                if _exists(target):  # kept aside until the whole set is in place: a failure restores it
+                if replaced:  # kept aside until the whole set is in place: a failure restores it
                     old = _temporary_for(target, ".old")
                     _keep_aside(target, old)
                 kept.append((old, target))
                 os.replace(temporary, target)
             except OSError as exc:
-                _restore(kept, [t for t, _ in pending[index:]])
+                _restore(kept, [t for t, _, _ in pending[index:]])
                 _remove_folders(created)
                 raise OutputError(f"{target}: cannot write: {exc.strerror or exc}; nothing was changed") from None
-            changed.append(target)
         for old, _ in kept:
             if old is not None:
                 with contextlib.suppress(OSError):
                     old.unlink()
     global completed_writes
     completed_writes += 1
-    return changed
+    return [target for _, target, _ in pending]
