@@ -14,7 +14,13 @@ from pathlib import Path
 
 import sympy as sp
 
-from chaindyn_cli.check.published import PublishedDocument, load_published, missing_matrices, parse_published_tex
+from chaindyn_cli.check.published import (
+    PublishedDocument,
+    load_published,
+    missing_matrices,
+    parse_published_tex,
+    undefined_reason,
+)
 from chaindyn_cli.engine.derivation import Derivation, derive
 from chaindyn_cli.errors import ChaindynError
 from chaindyn_cli.model import dates
@@ -48,7 +54,7 @@ def same_meaning(a: sp.Expr, b: sp.Expr, rng: random.Random) -> bool:
     zero) is never equal: an infinite difference is not more than an infinite scale, and nan compares false."""
     a, b = sp.sympify(a), sp.sympify(b)
     difference = a - b
-    if difference == 0 and not (a.has(sp.zoo, sp.nan, sp.oo, -sp.oo) or b.has(sp.zoo, sp.nan, sp.oo, -sp.oo)):
+    if difference == 0 and undefined_reason(a) is None and undefined_reason(b) is None:
         return True
     free = a.free_symbols | b.free_symbols
     for _ in range(POINTS):

@@ -190,12 +190,11 @@ def parse_published_tex(text: str, source: str) -> PublishedDocument:
                 f"{source}: line {block.line}: {block.name} is {rows} x {cols} but has "
                 f"{len(block.texts)} text expressions (expected {rows * cols})"
             )
-        elements = [
-            _parse_element(t, names, f"{source}: line {lineno}: {entry_name(block.name, (rows, cols), k)}")
-            for k, (lineno, t) in enumerate(block.texts)
-        ]
-        for k, ((lineno, _), element) in enumerate(zip(block.texts, elements, strict=True)):
+        elements = []
+        for k, (lineno, t) in enumerate(block.texts):
             where = f"line {lineno}: {entry_name(block.name, (rows, cols), k)}"
+            element = _parse_element(t, names, f"{source}: {where}")
+            elements.append(element)
             used += [(where, s) for s in sorted(element.free_symbols, key=str) if s.name[:2] in ("a_", "t_")]
         matrix = sp.ImmutableMatrix(cols, rows, elements).T  # column-major
         if (m := _CONSTANT.match(block.name)) is not None and (rows, cols) == (1, 1):
