@@ -626,12 +626,9 @@ def _unsupported(urdf: Urdf, joint: Joint) -> str:
     return f"{urdf.source}:{joint.line}: joint {joint.name!r} is {kind}: chaindyn models revolute joints only"
 
 
-def _bodies(
-    urdf: Urdf, moving: Sequence[Joint], angles: Mapping[str, Fraction] | None = None
-) -> tuple[list[_Body], list[str]]:
+def _bodies(urdf: Urdf, moving: Sequence[Joint], poses: Mapping[str, tuple[Vec, Mat]]) -> tuple[list[_Body], list[str]]:
     """The moving bodies in depth-first order (parents first) with the links each carries; the locked joints
-    (at zero, or at the given angles)."""
-    poses = _poses(urdf, angles)
+    (their poses, _poses', at zero or at the angles they are locked at)."""
     moving_names = {j.name for j in moving}
     bodies: list[_Body] = []
     locked: list[str] = []
@@ -856,10 +853,10 @@ def import_urdf(
     urdf = read_urdf(path, tolerance)
     locks = dict(locks or {})
     moving = _unlocked(urdf, select_joints(urdf, joints, tip), locks, named=joints is not None)
-    bodies, locked = _bodies(urdf, moving, locks)
+    poses = _poses(urdf, locks)  # once: the bodies' axes and places, and the spec's numbers, come from it
+    bodies, locked = _bodies(urdf, moving, poses)
     frames = _frames(urdf, bodies, tolerance)
     left_out = ("",) if symbolic else INERTIAL_PREFIXES if symbolic_inertia else ()  # "": every name begins so
-    poses = _poses(urdf, locks)
     lines = _spec_lines(urdf, bodies, frames, poses, locked, name, left_out, tolerance, free_zeros, locks)
     relations = tuple(f.relation for f in frames)
     text = "\n".join(lines) + "\n"
