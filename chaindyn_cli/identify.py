@@ -216,7 +216,7 @@ def parse_samples(text: str, source: str, n: int, ignored: Sequence[str] = ()) -
         missing += [name for name in GRAVITY_COLUMNS if name not in names]
     if missing:
         problems.append(f"{source}:{header_line}: missing columns {', '.join(missing)}")
-    if any(" unknown column " in problem for problem in problems):  # once, not on every line
+    if any(name not in allowed and name not in ignored for name in names):  # the rule once, not on every line
         problems.append(
             f"{source}:{header_line}: the columns are {_columns_rule(n)}; --ignore-columns reads past others"
         )
