@@ -17,9 +17,9 @@ import sympy as sp
 
 from chaindyn_cli.engine.derivation import Derivation
 from chaindyn_cli.engine.regressor import BaseParameters, Regressor, regressor
-from chaindyn_cli.model.spec import LinkSpec, yaml_number
+from chaindyn_cli.model.spec import LinkSpec
 from chaindyn_cli.publish import render
-from chaindyn_cli.publish.notation import text
+from chaindyn_cli.publish.notation import option_number, text
 
 GRAVITY: tuple[str, ...] = ("g_x", "g_y", "g_z")
 
@@ -73,20 +73,16 @@ def regressor_document(reg: Regressor, floor_axis: str = "z") -> dict[str, dict[
 def _link(link: LinkSpec) -> dict[str, object]:
     """A link as the spec gives it: the family's keys always, the extensions (a COG vector, an offset, a zero
     angle, a reversed axis, a joint's place) where the spec has them, numbers as the spec writes them."""
-
-    def quantity(q: object) -> str:
-        return yaml_number(q) if isinstance(q, Fraction) else str(q)
-
     out: dict[str, object] = {"index": link.index, "parent": link.parent, "relation": link.relation}
-    out["cog"] = [quantity(q) for q in link.cog_vector] if link.cog_vector is not None else str(link.cog)
+    out["cog"] = [option_number(q) for q in link.cog_vector] if link.cog_vector is not None else str(link.cog)
     if link.offset is not None:
-        out["offset"] = quantity(link.offset)
+        out["offset"] = option_number(link.offset)
     if link.zero:
-        out["zero"] = yaml_number(link.zero)
+        out["zero"] = option_number(link.zero)
     if link.axis != 1:
         out["axis"] = link.axis
     if link.at is not None:
-        out["at"] = [quantity(q) for q in link.at]
+        out["at"] = [option_number(q) for q in link.at]
     return out
 
 

@@ -359,10 +359,10 @@ def decimal_numbers(enabled: bool = True, rounded: bool = False) -> Iterator[Non
         _DECIMALS.reset(token)
 
 
-def option_number(value: Fraction) -> str:
-    """A spec option's number as the headers and legends show it, as the spec and the JSON write it: 0, 1,
-    0.5, 1/3 (exactly: not 0.3333333333333333)."""
-    return yaml_number(value)
+def option_number(value: Fraction | str) -> str:
+    """A spec option's number as the headers, legends and JSON show it, as the spec writes it: 0, 1, 0.5,
+    1/3 (exactly: not 0.3333333333333333); a name (vector, d_2, h3) as it is."""
+    return value if isinstance(value, str) else yaml_number(value)
 
 
 def decimal(value: sp.Rational) -> str | None:

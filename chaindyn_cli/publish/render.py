@@ -16,7 +16,6 @@ import importlib.resources
 import re
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
-from fractions import Fraction
 from functools import cache
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -145,21 +144,16 @@ def _single_line(value: str, what: str) -> str:
     return value
 
 
-def _number(value: Fraction | str) -> str:
-    """0, 1, 0.5: a cog fraction the way the MATLAB header shows it ('vector' as it is)."""
-    return value if isinstance(value, str) else notation.option_number(value)
-
-
 def _link_cogs(spec: ChainSpec) -> list[str] | None:
     """Each link's cog option, where they are not all the chain's (a COG vector shows as 'vector')."""
-    cogs = ["vector" if link.cog_vector is not None else _number(link.cog) for link in spec.links]
-    return cogs if any(cog != _number(spec.cog) for cog in cogs) else None
+    cogs = ["vector" if link.cog_vector is not None else notation.option_number(link.cog) for link in spec.links]
+    return cogs if any(cog != notation.option_number(spec.cog) for cog in cogs) else None
 
 
 def _options(spec: ChainSpec) -> list[str]:
     """The right-aligned option lines of the verbatim block (MATLAB's struct display)."""
     rows: list[tuple[str, str]] = [
-        ("cog", _number(spec.cog)),
+        ("cog", notation.option_number(spec.cog)),
         ("inertia", str(spec.inertia)),
         *([("armature", str(spec.armature))] if spec.armature else []),
         ("numlinks", str(spec.numlinks)),
@@ -205,7 +199,10 @@ def _header(spec: ChainSpec, datetime: str | None) -> _Header:
     if spec.is_branched:
         fields.append(("tree", notation.tree_note(spec), False))
         fields.append(("parents", " ".join(str(p) for p in spec.parents), False))
-    fields += [("relations", " ".join(r or "base" for r in spec.relations), False), ("cog", _number(spec.cog), False)]
+    fields += [
+        ("relations", " ".join(r or "base" for r in spec.relations), False),
+        ("cog", notation.option_number(spec.cog), False),
+    ]
     cogs = _link_cogs(spec)
     if cogs:
         fields.append(("cogs", " ".join(cogs), False))
