@@ -371,12 +371,8 @@ def decimal(value: sp.Rational) -> str | None:
     mode = _DECIMALS.get()
     if not mode or value.q == 1:
         return None
-    if mode == 1:  # only what is too long
-        p, q = abs(int(value.p)), int(value.q)
-        if not _too_long(p, q):
-            return None
-        text = _rounded_text(p, q)
-        return f"-{text}" if value < 0 else text
+    if mode == 1 and not _too_long(abs(int(value.p)), int(value.q)):  # only what is too long
+        return None
     return _decimal_text(value)
 
 
