@@ -644,9 +644,10 @@ def _check_compared_folder(out_dir: Path) -> None:
         raise ChaindynError(f"{out_dir}: the output path exists and is not a folder")
 
 
-def _write_or_print(text: str, out_file: Path | None, source: Path) -> None:
+def _write_or_print(text: str, out_file: Path | None, source: Path, force: bool) -> None:
     """The text to a file (atomically, through the writer) or, without -o, to standard output; never over
-    the file it was made from."""
+    the file it was made from, and over a different file only with --force: a spec or URDF written once is
+    often edited by hand, and a second import would lose the edits."""
     if out_file is None:
         click.echo(text, nl=False)
         return
@@ -655,7 +656,17 @@ def _write_or_print(text: str, out_file: Path | None, source: Path) -> None:
     folder = out_file.parent if str(out_file.parent) else Path(".")
     writer.check_writable(folder)
     writer.check_paths(folder, [out_file.name], inputs=[source])
+    if not force and out_file.is_file() and _read_or_none(out_file) != text:
+        raise ChaindynError(f"{out_file}: exists and differs from what this run writes; not replaced without --force")
     writer.write_files(folder, {out_file.name: text})
+
+
+def _read_or_none(path: Path) -> str | None:
+    """The file's text, or None where it cannot be read as UTF-8 (then it differs from anything we write)."""
+    try:
+        return path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError):
+        return None
 
 
 def _a_number(value: float) -> float:
@@ -700,6 +711,7 @@ def _a_number(value: float) -> float:
     show_default=True,
     help="Radians within which an angle of the file counts as a multiple of 90 degrees.",
 )
+@click.option("--force", is_flag=True, help="Replace a different file already at -o (your edits to it).")
 def import_command(
     urdf_file: Path,
     joints: str | None,
@@ -711,6 +723,7 @@ def import_command(
     free_zeros: bool,
     lock_text: str | None,
     tolerance: float,
+    force: bool,
 ) -> None:
     """Read a URDF robot into a chain spec (theta_i are the URDF joint positions; gravity along its root axes).
 
@@ -743,7 +756,7 @@ def import_command(
         free_zeros=free_zeros,
         locks=_joint_locks(lock_text) if lock_text is not None else None,
     )
-    _write_or_print(imported.text, out_file, urdf_file)
+    _write_or_print(imported.text, out_file, urdf_file, force)
     pattern = " ".join(imported.relations[1:]) or "one joint"
     click.echo(
         f"{urdf_file.name}: {len(imported.joints)} joints ({', '.join(imported.joints)}); relations {pattern}; "
@@ -769,7 +782,10 @@ def import_command(
 @click.option("--urdf", "as_urdf", is_flag=True, required=True, help="Write a URDF (the one export there is).")
 @click.option("-o", "--out", "out_file", type=click.Path(path_type=Path), default=None, help="File [default: stdout]")
 @click.option("--set", "settings", multiple=True, metavar="NAME=VALUE", help="A number for a parameter; repeatable.")
-def export_command(spec_file: Path, as_urdf: bool, out_file: Path | None, settings: tuple[str, ...]) -> None:
+@click.option("--force", is_flag=True, help="Replace a different file already at -o (your edits to it).")
+def export_command(
+    spec_file: Path, as_urdf: bool, out_file: Path | None, settings: tuple[str, ...], force: bool
+) -> None:
     """Write a chain as a URDF that Pinocchio and MuJoCo load, with numbers for every parameter.
 
     The numbers come from the spec's values: and --set NAME=VALUE (which wins).
@@ -796,7 +812,7 @@ def export_command(spec_file: Path, as_urdf: bool, out_file: Path | None, settin
     if problems:
         raise ChaindynError("\n".join(problems))
     spec = load_spec(spec_file)
-    _write_or_print(urdf.export_urdf(spec, values), out_file, spec_file)
+    _write_or_print(urdf.export_urdf(spec, values), out_file, spec_file, force)
     for name in urdf.unused_by_urdf(spec, values):  # a number that changes nothing should not pass unseen
         click.echo(
             f"chaindyn: --set {name}: no effect on this chain's URDF (no joint, COG or inertia uses it)", err=True

@@ -430,6 +430,32 @@ def test_a_run_never_writes_over_its_own_input(runner: CliRunner, tmp_path: Path
     _inputs_kept(runner, tmp_path, ["import", str(urdf), "-o", str(urdf)], urdf, f"{urdf}: {lost}")
 
 
+@pytest.mark.parametrize("command", ["import", "export"])
+def test_an_edited_file_at_out_is_replaced_only_with_force(runner: CliRunner, tmp_path: Path, command: str) -> None:
+    """A spec from import (or a URDF from export) is often edited by hand: running the command again over it
+    is refused with one line and the edits kept; the same text again is no change; --force replaces it."""
+    spec = tmp_path / "a.yaml"
+    spec.write_text(TWO_LINKS.format(name="a"), encoding="utf-8")
+    urdf = tmp_path / "a.urdf"
+    assert runner.invoke(main, ["export", str(spec), "--urdf", "-o", str(urdf)]).exit_code == 0
+    args = (
+        ["import", str(urdf), "-o", str(tmp_path / "b.yaml")]
+        if command == "import"
+        else ["export", str(spec), "--urdf", "-o", str(urdf)]
+    )
+    written = Path(args[-1])
+    assert runner.invoke(main, args).exit_code == 0 and runner.invoke(main, args).exit_code == 0  # same text
+    first = written.read_text(encoding="utf-8")
+    written.write_text(first + "<!-- my edit -->\n" if command == "export" else first + "# my edit\n", encoding="utf-8")
+    edited = written.read_bytes()
+    message = f"{written}: exists and differs from what this run writes; not replaced without --force"
+    _inputs_kept(runner, tmp_path, args, written, message)
+    assert written.read_bytes() == edited
+    result = runner.invoke(main, [*args, "--force"])
+    assert result.exit_code == 0, result.output
+    assert written.read_text(encoding="utf-8") == first
+
+
 @pytest.mark.parametrize("command", ["derive", "regenerate", "diff"])
 def test_two_chains_that_would_write_one_file_are_refused(runner: CliRunner, tmp_path: Path, command: str) -> None:
     """Chain a's base_regressor and chain a_base's regressor are both a_base_regressor.m: before any
