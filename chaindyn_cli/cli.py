@@ -615,24 +615,17 @@ def identify(
 
 
 def _joint_locks(text: str) -> dict[str, Fraction]:
-    """import --lock wrist_1=-90,wrist_2: joint names with angles in degrees (0 where none is given)."""
-    from fractions import Fraction
+    """import --lock wrist_1=-90,wrist_2: joint names with angles in degrees (0 where none is given); the
+    import names the ones its URDF does not have."""
+    from chaindyn_cli.model.spec import joint_list
 
-    from chaindyn_cli.model.spec import MAX_DEGREES, exact_number
-
+    items, problems = joint_list(text, "--lock")
     locks: dict[str, Fraction] = {}
-    problems = []
-    for item in (part.strip() for part in text.split(",")):
-        name, equals, angle = (piece.strip() for piece in item.partition("="))
-        degrees = exact_number(angle) if equals else Fraction(0)
-        if not name or degrees is None:
-            problems.append(f"--lock {item!r}: expected JOINT or JOINT=DEGREES, e.g. wrist_1_joint=-90")
-        elif abs(degrees) > MAX_DEGREES:
-            problems.append(f"--lock {item!r}: the angle must be within +-{MAX_DEGREES} degrees")
-        elif name in locks:
-            problems.append(f"--lock {item!r}: {name} is given twice")
+    for key, degrees, written in items:
+        if key in locks:
+            problems.append(f"--lock {written!r}: {key} is given twice")
         else:
-            locks[name] = degrees
+            locks[key] = degrees if degrees is not None else Fraction(0)
     if problems:
         raise ChaindynError("\n".join(problems))
     return locks

@@ -362,6 +362,7 @@ BAD = [
     (["MODEL", "--lock", "3=1e400"], "--lock '3=1e400': the angle must be within +-36000 degrees"),
     (["MODEL", "--lock", ""], "--lock '': names no joint (leave --lock out for none)"),
     (["MODEL", "--massless", ",,"], "--massless ',,': names no link (leave --massless out for none)"),
+    (["MODEL", "--massless", "=2"], "--massless '=2': no link is named before '='"),
     (["MODEL", "--lock", "3,3=90"], "--lock '3=90': joint 3 is named twice"),
     (["MODEL", "--massless", "2=", "--lock", "3"], "--massless '2=': a link has no angle"),
     (["MODEL", "--joints", "a,b"], "--joints is for URDF models"),

@@ -690,9 +690,10 @@ def value_is_geometry(name: str) -> bool:
 @pytest.mark.parametrize(
     ("lock", "message"),
     [
-        ("j2=abc", "--lock 'j2=abc': expected JOINT or JOINT=DEGREES, e.g. wrist_1_joint=-90"),
+        ("j2=abc", "--lock 'j2=abc': the angle must be a number of degrees"),
         ("j2=90,j2", "--lock 'j2': j2 is given twice"),
-        (",", "--lock '': expected JOINT or JOINT=DEGREES, e.g. wrist_1_joint=-90"),
+        (",", "--lock ',': names no joint (leave --lock out for none)"),
+        ("=90", "--lock '=90': no joint is named before '='"),
         ("j2=1e400", "--lock 'j2=1e400': the angle must be within +-36000 degrees"),
     ],
 )

@@ -24,7 +24,7 @@ from chaindyn_cli.check.equations import (
     reduce_equations,
 )
 from chaindyn_cli.check.reduce import ReduceError, Verdict, is_zero, prove, reduce_linkage
-from chaindyn_cli.model.spec import MAX_DEGREES, exact_number, signed_degrees, yaml_number
+from chaindyn_cli.model.spec import joint_list, signed_degrees, yaml_number
 
 
 @dataclass
@@ -181,36 +181,21 @@ def render_json(report: Report) -> str:
 
 def parse_joints(text: str | None, names: Sequence[str], what: str, angles: bool) -> dict[int, Fraction]:
     """'4,5=90,wrist_1_joint' -> {4: 0, 5: 90, ...}: joints by number (1-based) or by the model's names."""
-    out: dict[int, Fraction] = {}
     if text is None:
-        return out
+        return {}
     thing = "link" if what == "--massless" else "joint"
-    items = [part.strip() for part in text.split(",") if part.strip()]
-    if not items:
-        raise ReduceError(f"{what} {text!r}: names no {thing} (leave {what} out for none)")
-    problems = []
-    for item in items:
-        key, equals, angle = item.partition("=")
-        key = key.strip()
+    items, problems = joint_list(text, what, thing, angles)
+    out: dict[int, Fraction] = {}
+    for key, degrees, written in items:
         index = int(key) if key.isdigit() else (names.index(key) + 1 if key in names else None)
         if index is None or not 1 <= index <= len(names):
             known = ", ".join(names) if any(not n.isdigit() for n in names) else f"1..{len(names)}"
             named = "link (named by its joint)" if what == "--massless" else "joint"
             problems.append(f"{what} {key!r}: no such {named} (the model's: {known})")
-            continue
-        if equals and not angles:
-            problems.append(f"{what} {item!r}: a link has no angle")
-            continue
-        if index in out:
-            problems.append(f"{what} {item!r}: {thing} {index} is named twice")
-            continue
-        degrees = exact_number(angle) if equals else Fraction(0)
-        if degrees is None:
-            problems.append(f"{what} {item!r}: the angle must be a number of degrees")
-        elif abs(degrees) > MAX_DEGREES:
-            problems.append(f"{what} {item!r}: the angle must be within +-{MAX_DEGREES} degrees")
+        elif index in out:
+            problems.append(f"{what} {written!r}: {thing} {index} is named twice")
         else:
-            out[index] = degrees
+            out[index] = degrees if degrees is not None else Fraction(0)
     if problems:
         raise ReduceError("\n".join(problems))
     return out

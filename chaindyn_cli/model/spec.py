@@ -21,6 +21,7 @@ from dataclasses import dataclass, field, replace
 from decimal import Context, Decimal
 from fractions import Fraction
 from pathlib import Path
+from typing import NamedTuple
 
 import yaml
 from yaml.nodes import MappingNode, Node, ScalarNode, SequenceNode
@@ -580,6 +581,39 @@ def exact_number(text: str) -> Fraction | None:
         return Fraction(text.strip())
     except (ValueError, ZeroDivisionError):
         return None
+
+
+class JointItem(NamedTuple):
+    """One item of a command line's joint list: the joint as named (a name or a 1-based number), its angle
+    in degrees where '=' gave one, and the item as written (for messages)."""
+
+    key: str
+    degrees: Fraction | None
+    written: str
+
+
+def joint_list(text: str, option: str, thing: str = "joint", angles: bool = True) -> tuple[list[JointItem], list[str]]:
+    """'wrist_1=-90, 2' -> its items and the problems of those that cannot be read: the one reader of the
+    lists import --lock, reduce --lock and reduce --massless (angles=False) take. Which keys name joints and
+    what is given twice are the caller's, who knows the model."""
+    written = [part.strip() for part in text.split(",") if part.strip()]
+    if not written:
+        return [], [f"{option} {text!r}: names no {thing} (leave {option} out for none)"]
+    items, problems = [], []
+    for item in written:
+        key, equals, angle = (piece.strip() for piece in item.partition("="))
+        degrees = exact_number(angle) if equals else None
+        if not key:
+            problems.append(f"{option} {item!r}: no {thing} is named before '='")
+        elif equals and not angles:
+            problems.append(f"{option} {item!r}: a {thing} has no angle")
+        elif equals and degrees is None:
+            problems.append(f"{option} {item!r}: the angle must be a number of degrees")
+        elif degrees is not None and abs(degrees) > MAX_DEGREES:
+            problems.append(f"{option} {item!r}: the angle must be within +-{MAX_DEGREES} degrees")
+        else:
+            items.append(JointItem(key, degrees, item))
+    return items, problems
 
 
 def value_rule(key: str, number: Fraction) -> str | None:
