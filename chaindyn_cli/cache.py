@@ -119,6 +119,20 @@ class Cache:
         secret = _secret(user_cache_dir())
         return None if secret is None else cls(folder, secret)
 
+    def unwritable(self) -> str | None:
+        """Why nothing can be stored in the folder (the system's word for it), or None. Asked where the user
+        named the folder: a cache that silently stores nothing leaves them wondering why every run is slow.
+        The probe is named like a temporary entry, so a run killed here leaves nothing sweep misses."""
+        probe = self.folder / f"{'0' * 64}.{os.getpid()}.{secrets.token_hex(4)}.tmp"
+        try:
+            self.folder.mkdir(parents=True, exist_ok=True, mode=0o700)
+            os.close(os.open(probe, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600))
+        except OSError as exc:
+            return exc.strerror or str(exc)
+        with contextlib.suppress(OSError):
+            probe.unlink()
+        return None
+
     def _mac(self, key: str, payload: bytes) -> str:
         return hmac.new(self._secret, key.encode("ascii") + b"\0" + payload, hashlib.sha256).hexdigest()
 

@@ -260,7 +260,22 @@ def _open_cache(no_cache: bool, cache_dir: Path | None) -> Cache | None:
         raise ChaindynError(f"--cache {str(cache_dir)!r}: is not a folder (give a folder, or --no-cache)")
     from chaindyn_cli import cache
 
-    return cache.Cache.open(cache_dir or cache.default_cache_dir())
+    store = cache.Cache.open(cache_dir or cache.default_cache_dir())
+    if cache_dir is None:
+        return store  # best effort: a default cache that cannot be written only costs time
+    if store is None:
+        click.echo(
+            f"chaindyn: warning: --cache {str(cache_dir)!r}: not used (the key in {cache.user_cache_dir()} cannot"
+            " be read or made); every chain is derived afresh",
+            err=True,
+        )
+    elif (reason := store.unwritable()) is not None:  # a read-only cache still gives what it holds
+        click.echo(
+            f"chaindyn: warning: --cache {str(cache_dir)!r}: cannot be written ({reason}); what is derived now is"
+            " not kept",
+            err=True,
+        )
+    return store
 
 
 def _build(

@@ -513,6 +513,48 @@ def test_options_that_would_be_ignored_are_errors(runner: CliRunner, tmp_path: P
     assert result.stderr == f"chaindyn: error: --cache {str(cache)!r}: is not a folder (give a folder, or --no-cache)\n"
 
 
+@pytest.mark.parametrize(
+    ("where", "reason"), [("file/cache", "Not a directory"), ("/proc/self/cache", "No such file or directory")]
+)
+def test_a_cache_folder_that_cannot_be_written_is_named(
+    runner: CliRunner, tmp_path: Path, where: str, reason: str
+) -> None:
+    """--cache naming a folder that cannot be made: one warning line (not silence, nor a stop: the documents
+    are still written, the cache only saves time), and a second run derives again."""
+    (tmp_path / "file").write_text("x", encoding="utf-8")
+    cache = tmp_path / where
+    out = tmp_path / "out"
+    args = ["regenerate", "--specs", str(SPECS / "twolink"), "--out", str(out), "--cache", str(cache), "-q"]
+    result = runner.invoke(main, args)
+    assert result.exit_code == 0, result.output
+    assert result.stderr == (
+        f"chaindyn: warning: --cache {str(cache)!r}: cannot be written ({reason}); what is derived now is not kept\n"
+    )
+    assert (out / "dnepar2.tex").is_file()
+
+
+def test_a_read_only_cache_still_gives_what_it_holds(
+    runner: CliRunner, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A cache filled once and then read-only (a shared or mounted one; root writes through chmod, so the
+    file system's answer is stood in for): the warning, and every chain comes from the cache - a second
+    regenerate into a fresh folder derives nothing, and its files are the first run's."""
+    from chaindyn_cli import cache as cache_module
+    from chaindyn_cli import pipeline
+
+    cache = tmp_path / "cache"
+    args = ["regenerate", "--specs", str(SPECS / "twolink"), "--cache", str(cache), "-q", "--jobs", "1"]
+    assert runner.invoke(main, [*args, "--out", str(tmp_path / "a")]).exit_code == 0
+    monkeypatch.setattr(cache_module.Cache, "unwritable", lambda self: "Read-only file system")
+    monkeypatch.setattr(pipeline, "derive", lambda *_: pytest.fail("a chain was derived, not read from the cache"))
+    result = runner.invoke(main, [*args, "--out", str(tmp_path / "b")])
+    assert result.exit_code == 0, result.output
+    assert "cannot be written (Read-only file system); what is derived now is not kept\n" in result.stderr
+    first = sorted((p.relative_to(tmp_path / "a"), p.read_bytes()) for p in (tmp_path / "a").rglob("*.tex"))
+    again = sorted((p.relative_to(tmp_path / "b"), p.read_bytes()) for p in (tmp_path / "b").rglob("*.tex"))
+    assert first == again and len(first) >= 4
+
+
 def test_diff_against_a_file_is_bad_input(runner: CliRunner, tmp_path: Path) -> None:
     """--out naming a file: exit 2 with one line, not exit 1 with every document 'missing'."""
     target = tmp_path / "f"
