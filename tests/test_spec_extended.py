@@ -3,9 +3,11 @@ values: what each key means, and every way to get it wrong (exact messages, SPEC
 
 from __future__ import annotations
 
+import re
 from fractions import Fraction
 from pathlib import Path
 
+import numpy as np
 import pytest
 import sympy as sp
 
@@ -67,6 +69,53 @@ def test_a_zero_angle_that_is_no_quarter_turn_is_an_exactly_orthogonal_rational_
     assert matrix * matrix.T == sp.eye(3) and matrix.det() == 1
     angle = float(sp.atan2(matrix[2, 0], matrix[0, 0]))  # Rx(90) Rz(a): column 1 is (cos a, 0, sin a)
     assert abs(angle - 2.789 * 3.141592653589793 / 180) < 1e-15
+
+
+@pytest.mark.parametrize(
+    ("second", "third"),
+    [
+        ("{relation: par, zero: 30}", "{relation: par, zero: 60}"),  # 90 in all: cos(theta_2 + theta_3 + 90)
+        ("{relation: par, zero: 30}", "{relation: par, zero: 30, axis: -1}"),  # 0 in all (axis reversed)
+        ("{relation: perp, zero: 45}", "{relation: par, zero: 45}"),
+        ("{relation: par, zero: 12.5}", "{relation: perpz, zero: 77.5, offset: d}"),
+    ],
+)
+def test_zero_angles_are_turns_of_the_joint_angles_and_leave_no_round_off(second: str, third: str) -> None:
+    """Rz(zero) Rz(axis theta) = Rz(axis (theta + axis zero)): a chain with zero angles is the same chain
+    without them, at the shifted angles. Where the angles add up to quarter turns (30 + 60) the equations
+    are exact: no coefficient is a 1e-17 remainder of the rational rotations, which were approximations of
+    the angles one by one."""
+    from chaindyn_cli.engine.dynamics import derive_raw
+
+    text = f"name: x\nlinks: [{{}}, {second}, {third}]\ncog: 0.5\ninertia: 1\ngravity: all\n"
+    turned = linkage_from_spec(parse(text))
+    raw = derive_raw(turned)
+    matrices = (raw.M, raw.C, raw.B, *((column,) for column in raw.G.values()))
+    coefficients = [abs(c) for rows in matrices for row in rows for entry in row for c in entry.terms.values()]
+    assert coefficients and min(coefficients) > Fraction(1, 10**6), "a round-off remainder is left"
+    plain = derive_raw(linkage_from_spec(parse(re.sub(r", zero: [\d.]+", "", text))))
+    rng = np.random.default_rng(7)
+    names = [*raw.parameters]
+    for _ in range(5):
+        theta = rng.uniform(-np.pi, np.pi, 3)
+        values = dict(zip(names, rng.uniform(0.5, 2.0, len(names))))
+        shifted = theta + np.radians([body.axis * float(body.zero) for body in turned.bodies])
+        for ours, theirs in zip((raw.M, raw.C, raw.B), (plain.M, plain.C, plain.B)):
+            for row, row0 in zip(ours, theirs):
+                for entry, entry0 in zip(row, row0):
+                    assert evaluate(entry, theta, names, values) == pytest.approx(
+                        evaluate(entry0, shifted, names, values), rel=1e-12, abs=1e-12
+                    )
+
+
+def evaluate(poly, theta, names, values) -> float:
+    """A TrigPoly at angles theta (radians) and parameter values, in floating point."""
+    total = 0.0
+    for (kind, freq, mono), coefficient in poly.terms.items():
+        phase = float(np.dot(freq, theta))
+        weight = np.prod([values[name] ** power for name, power in zip(names, mono)])
+        total += float(coefficient) * weight * (np.cos(phase) if kind == 0 else np.sin(phase))
+    return total
 
 
 def test_values_are_substituted_and_leave_the_parameter_list() -> None:

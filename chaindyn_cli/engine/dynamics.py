@@ -15,14 +15,16 @@ simplification step is needed for correctness.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections import defaultdict
+from dataclasses import dataclass, replace
 from fractions import Fraction
+from functools import lru_cache
 from itertools import combinations
 
 import sympy as sp
 
 from chaindyn_cli.engine.trigpoly import COS, SIN, TrigPoly
-from chaindyn_cli.model.linkage import Body, Linkage, Rotation, transpose
+from chaindyn_cli.model.linkage import Body, Linkage, Rotation, rz, transpose, zero_turn
 
 Vec = list[TrigPoly]
 
@@ -181,7 +183,48 @@ def _mass_matrix(linkage: Linkage, ring: _Ring) -> list[list[TrigPoly]]:
 
 
 def derive_raw(linkage: Linkage) -> RawDynamics:
-    """M, G_x, G_y, G_z, C and B of a linkage, exactly."""
+    """M, G_x, G_y, G_z, C and B of a linkage, exactly. A zero angle that is no quarter turn is taken out of
+    its frame's rotation into its joint's angle (psi_i = theta_i + axis_i zero_i, see linkage.zero_turn):
+    the matrices are exact in psi, and are then written in theta by one linear map per frequency, which
+    commutes with the derivatives in C and B and with the regressor's sums."""
+    phases = [Fraction(0)] * linkage.numlinks
+    bodies = []
+    for body in linkage.bodies:
+        split = zero_turn(body)
+        if split is not None:
+            phases[body.index - 1] = body.axis * split[1]
+            body = replace(body, rotation=split[0], zero=Fraction(0))
+        bodies.append(body)
+    if not any(phases):
+        return _derive_exact(linkage)
+    raw = _derive_exact(Linkage(linkage.name, tuple(bodies), linkage.parameters))
+    shift = lambda rows: tuple(tuple(_phase_shifted(entry, phases) for entry in row) for row in rows)
+    gravity = {axis: tuple(_phase_shifted(entry, phases) for entry in column) for axis, column in raw.G.items()}
+    return RawDynamics(raw.parameters, shift(raw.M), gravity, shift(raw.C), shift(raw.B))
+
+
+def _phase_shifted(poly: TrigPoly, phases: list[Fraction]) -> TrigPoly:
+    """poly at theta + phases (degrees): cos(k.theta + c) = cos c cos(k.theta) - sin c sin(k.theta), and
+    sin(k.theta + c) = cos c sin(k.theta) + sin c cos(k.theta), with c = k.phases; exact where c is a quarter
+    turn, else within 1e-16 rad (rz's rational rotation of c)."""
+    out: dict[tuple[int, tuple[int, ...], tuple[int, ...]], Fraction] = defaultdict(Fraction)
+    for (kind, freq, mono), coefficient in poly.terms.items():
+        cos_c, sin_c = _cos_sin(sum((k * phase for k, phase in zip(freq, phases)), Fraction(0)))
+        same, other = (COS, SIN) if kind == COS else (SIN, COS)
+        if cos_c:
+            out[(same, freq, mono)] += coefficient * cos_c
+        if sin_c:
+            out[(other, freq, mono)] += coefficient * sin_c * (-1 if kind == COS else 1)
+    return TrigPoly(out, poly.nangles, poly.nparams)
+
+
+@lru_cache(maxsize=4096)
+def _cos_sin(degrees: Fraction) -> tuple[Fraction, Fraction]:
+    turn = rz(degrees)
+    return Fraction(turn[0][0]), Fraction(turn[1][0])
+
+
+def _derive_exact(linkage: Linkage) -> RawDynamics:
     n = linkage.numlinks
     ring = _Ring(n, linkage.parameters)
     mass_matrix = _mass_matrix(linkage, ring)

@@ -71,6 +71,22 @@ def rz(degrees: Fraction | int) -> Rotation:
     return ((cos, -sin, 0), (sin, cos, 0), (0, 0, 1))
 
 
+def is_signed_permutation(rotation: Rotation) -> bool:
+    return all(value in (0, 1, -1) for row in rotation for value in row)
+
+
+def zero_turn(body: Body) -> tuple[Rotation, Fraction] | None:
+    """(turn, zero) with body.rotation == turn @ rz(zero) exactly, turn a signed permutation and zero no
+    quarter turn; None where the rotation is exact already or is no such product (a frame turned by a joint
+    locked at an angle, in reduce). Since Rz(zero) Rz(axis theta) = Rz(axis (theta + axis zero)), such a
+    body is exact in the shifted angle: the engine derives there and shifts back once, so that zero angles
+    which add up to quarter turns (30 and 60 degrees) leave no 1e-17 remainders of their rational rotations."""
+    if body.zero % 90 == 0:
+        return None
+    turn = matmul(body.rotation, transpose(rz(body.zero)))  # exact: rz is exactly orthogonal
+    return (turn, body.zero) if is_signed_permutation(turn) else None
+
+
 def apply(rotation: Rotation, vector: Iterable[sp.Expr]) -> Vector:
     v = tuple(vector)
     return tuple(sp.Add(*(_rational(r) * x for r, x in zip(row, v) if r)) for row in rotation)  # type: ignore[return-value]
@@ -98,6 +114,7 @@ class Body:
     inertia: tuple[sp.Expr, ...]  # about the frame origin: xx, xy, xz, yy, yz, zz
     cog: Vector
     rotor: sp.Expr = _ZERO  # the rotor inertia of joint i's drive, reflected to the joint (M_ii gains it)
+    zero: Fraction = Fraction(0)  # the spec's zero angle (degrees): rotation ends with rz(zero), see zero_turn
 
     def without_inertia(self) -> Body:
         """The same frame with no mass, inertia or rotor: a massless link, or a frame the regressor reads."""
@@ -179,6 +196,7 @@ def _body(spec: ChainSpec, link: LinkSpec) -> Body:
         inertia=origin_inertia(mass, cog, _inertia_about_cog(spec, i)),
         cog=cog,
         rotor=symbols.armature(i) if spec.armature else sp.Integer(0),
+        zero=link.zero,
     )
 
 
