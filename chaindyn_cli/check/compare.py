@@ -14,6 +14,7 @@ from pathlib import Path
 
 import sympy as sp
 
+from chaindyn_cli.check.display import display_differences
 from chaindyn_cli.check.published import (
     PublishedDocument,
     load_published,
@@ -260,6 +261,13 @@ def _check_published(
             if reference is not None:
                 evidence += f", independent engine {reference[i][j]:.12g}"
             lines.append(f"    {entry}: {evidence}")
+    unlike = display_differences(published, lambda a, b: same_meaning(a, b, rng))
+    if unlike:  # what a reader reads is not what the text expressions (and so this check) say
+        bad = True
+        lines.append(f"  displays: {len(unlike)} entries of the LaTeX displays differ from their text expressions")
+        lines.extend(f"    {line.removeprefix(published.source + ': ')}" for line in unlike)
+    else:
+        lines.append(f"  displays: all {len(published.displays)} mean what their text expressions say")
     if engine is None:
         lines.append("  (install pin, Pinocchio, for the independent engine's values)")
     return lines, bad

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import re
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from tokenize import TokenError
 from typing import TypeVar
@@ -77,6 +77,13 @@ class PublishedDocument:
     matrices: dict[str, sp.ImmutableMatrix]
     constants: dict[sp.Symbol, sp.Expr]
     temporaries: dict[sp.Symbol, sp.Expr]  # t_k (also in `matrices` as 1 x 1) by symbols.temporary(k)
+    displays: dict[str, tuple[int, str]] = field(default_factory=dict)  # name -> (line, LaTeX after NAME=)
+
+    def written(self, name: str) -> sp.ImmutableMatrix:
+        """What the text expressions say of the display `name` (a matrix, or a constant as 1 x 1)."""
+        if (m := _CONSTANT.match(name)) is not None and symbols.constant(int(m.group(1))) in self.constants:
+            return sp.ImmutableMatrix([[self.constants[symbols.constant(int(m.group(1)))]]])
+        return self.matrices[name]
 
     def expand_constants(self, value: _Expr) -> _Expr:
         """Substitute every grouped constant a_k and temporary t_k by its definition (repeatedly)."""
@@ -225,6 +232,7 @@ def parse_published_tex(text: str, source: str) -> PublishedDocument:
         matrices=matrices,
         constants=constants,
         temporaries=temporaries,
+        displays={block.name: (block.line, block.latex) for block in blocks},
     )
 
 

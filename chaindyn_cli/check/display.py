@@ -1,0 +1,254 @@
+"""Read a display's LaTeX back into sympy, as a reader of the documents reads it.
+
+A document states each quantity twice: a LaTeX display for people and `% ` text expressions for tools.
+`diff` and `reduce` read the text; this module reads the display, so that a check can ask whether the two
+say the same thing (a display is what a reader copies into a paper or a controller).
+
+The grammar is the documents' notation, as their legends state it, and nothing more: sums, products
+(`\\,`), `\\frac{..}{..}`, powers (`{L_{1}}^2`), brackets (`\\left( \\right)`, `\\bigl( \\bigr)`),
+`\\sin` and `\\cos` of a bracketed argument, the shorthands s_i, c_{ij}, s_{1,10} (the sine and cosine of
+theta_i + theta_j + ...), decimals (exact), and the names of the legends: theta_{i}, \\dot{\\theta}_{i},
+\\ddot{\\theta}_{i}, L_{i}, L_{cog i}, m_{i}, d_{i}, I_{xx i}, I_{a i}, x_{cog i}, a_{k}, t_{k}, g_{x},
+MX_{i}, ZZ_{1R}. The line breaks of an aligned display (`\\\\`, `&`, `\\quad`) are no operators. What it
+does not know is an error naming the display and the place, never a guess.
+
+The printers that write the displays (publish.notation) are not used here: a reader that shared their
+tables would agree with them whatever they printed.
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Callable
+
+import sympy as sp
+
+from chaindyn_cli.check.published import PublishedDocument, entry_name
+from chaindyn_cli.errors import ChaindynError
+from chaindyn_cli.model import symbols
+
+__all__ = ["display_differences", "read_display"]
+
+_NUMBER = re.compile(r"\d+(?:\.\d+)?")
+_LETTERS = re.compile(r"[A-Za-z]+")
+_BRACKETS = ((r"\left(", r"\right)"), (r"\bigl(", r"\bigr)"), (r"\Bigl(", r"\Bigr)"), ("(", ")"))
+_PRODUCT_SIGNS = (r"\,", r"\cdot", r"\times")
+_LINE_BREAKS = re.compile(r"\\begin\{aligned\}(?:\[t\])?|\\end\{aligned\}|\\\\|&|\\quad|\\qquad")
+#: (letters, subscript) -> the name of the symbol (see symbols.by_name), by the legends' notation
+_NAMES: tuple[tuple[str, re.Pattern[str], str], ...] = (
+    ("L", re.compile(r"cog(\d+)"), "Lcog{0}"),
+    ("L", re.compile(r"(\d+)"), "L_{0}"),
+    ("I", re.compile(r"(xx|xy|xz|yy|yz|zz)(\d+)"), "I{0}{1}"),
+    ("I", re.compile(r"a(\d+)"), "Ia_{0}"),
+    ("x", re.compile(r"cog(\d+)"), "xcog{0}"),
+    ("y", re.compile(r"cog(\d+)"), "ycog{0}"),
+    ("z", re.compile(r"cog(\d+)"), "zcog{0}"),
+    ("m", re.compile(r"(\d+)"), "m_{0}"),
+    ("d", re.compile(r"(\d+)"), "d_{0}"),
+    ("a", re.compile(r"(\d+)"), "a_{0}"),
+    ("t", re.compile(r"(\d+)"), "t_{0}"),
+    ("g", re.compile(r"([xyz])"), "g_{0}"),
+    *((name, re.compile(r"(\d+R?)"), name + "_{0}") for name in ("MX", "MY", "MZ", "XX", "XY", "XZ", "YY", "YZ", "ZZ")),
+)
+
+
+def read_display(latex: str, where: str) -> sp.ImmutableMatrix:
+    """What a display after its `NAME=` says: a matrix (bmatrix rows `\\\\`, columns `&`) or a scalar
+    (1 x 1), possibly broken into aligned lines."""
+    text = re.sub(r"(\\[A-Za-z]+)\s+(?=[A-Za-z])", r"\1\\,", latex)  # \alpha b: a product, as TeX reads it
+    text = re.sub(r"\s+", "", text)
+    start, end = text.find(r"\begin{bmatrix}"), text.find(r"\end{bmatrix}")
+    if start < 0:
+        return sp.ImmutableMatrix([[_read_entry(_LINE_BREAKS.sub("", text), where)]])
+    if end < start or text[:start] or text[end + len(r"\end{bmatrix}") :]:
+        raise ChaindynError(f"{where}: cannot read the display: text outside its bmatrix")
+    rows = [row.split("&") for row in text[start + len(r"\begin{bmatrix}") : end].split(r"\\")]
+    if len({len(row) for row in rows}) != 1:
+        raise ChaindynError(f"{where}: cannot read the display: rows of different lengths")
+    return sp.ImmutableMatrix(
+        [[_read_entry(entry, f"{where}({r + 1},{c + 1})") for c, entry in enumerate(row)] for r, row in enumerate(rows)]
+    )
+
+
+def _read_entry(text: str, where: str) -> sp.Expr:
+    reader = _Reader(text, where)
+    value = reader.sum()
+    if reader.at < len(text):
+        reader.fail("cannot read")
+    return value
+
+
+class _Reader:
+    """Recursive descent over one entry's LaTeX, white space removed."""
+
+    def __init__(self, text: str, where: str) -> None:
+        self.text, self.at, self.where = text, 0, where
+
+    def fail(self, problem: str) -> None:
+        shown = self.text[self.at : self.at + 30] or "the end"
+        raise ChaindynError(f"{self.where}: cannot read the display: {problem} at {shown!r}")
+
+    def take(self, token: str) -> bool:
+        if self.text.startswith(token, self.at):
+            self.at += len(token)
+            return True
+        return False
+
+    def expect(self, token: str) -> None:
+        if not self.take(token):
+            self.fail(f"expected {token!r}")
+
+    def sum(self) -> sp.Expr:
+        terms = [-self.product() if self.take("-") else (self.take("+"), self.product())[1]]
+        while True:
+            if self.take("+"):
+                terms.append(self.product())
+            elif self.take("-"):
+                terms.append(-self.product())
+            else:
+                return sp.Add(*terms)
+
+    def product(self) -> sp.Expr:
+        factors = [self.power()]
+        while True:
+            if any(self.take(sign) for sign in _PRODUCT_SIGNS) or self._factor_follows():
+                factors.append(self.power())
+            else:
+                return sp.Mul(*factors)
+
+    def _factor_follows(self) -> bool:
+        """Juxtaposition: a factor starts here (a name, a number, a group, a bracket, a function)."""
+        rest = self.text[self.at :]
+        if not rest or rest[0] in "+-})^_&":
+            return False
+        if rest[0] == "\\":
+            return not rest.startswith((r"\right", r"\bigr", r"\Bigr"))
+        return True
+
+    def power(self) -> sp.Expr:
+        base = self.primary()
+        if self.take("^"):
+            base = base ** self.exponent()
+        return base
+
+    def exponent(self) -> sp.Expr:
+        if self.take("{"):
+            value = self.sum()
+            self.expect("}")
+            return value
+        match = re.compile(r"\d").match(self.text, self.at)
+        if match is None:
+            self.fail("expected an exponent")
+        self.at += 1
+        return sp.Integer(int(match.group()))  # type: ignore[union-attr]
+
+    def primary(self) -> sp.Expr:
+        if self.take(r"\frac"):
+            numerator = self.group()
+            return numerator / self.group()
+        if self.text.startswith("{", self.at):
+            return self.group()
+        for opening, closing in _BRACKETS:
+            if self.take(opening):
+                value = self.sum()
+                self.expect(closing)
+                return value
+        for macro, function in ((r"\sin", sp.sin), (r"\cos", sp.cos)):
+            if self.take(macro):
+                power = self.exponent() if self.take("^") else None
+                self.expect(r"\left(")
+                value = function(self.sum())
+                self.expect(r"\right)")
+                return value if power is None else value**power
+        if self.take(r"\sqrt"):
+            return sp.sqrt(self.group())
+        number = _NUMBER.match(self.text, self.at)
+        if number is not None:
+            self.at = number.end()
+            return sp.Rational(number.group())  # a decimal as written: exact
+        return self.name()
+
+    def group(self) -> sp.Expr:
+        self.expect("{")
+        value = self.sum()
+        self.expect("}")
+        return value
+
+    def name(self) -> sp.Expr:
+        for macro, kind in ((r"\ddot{\theta}", "thetadd_"), (r"\dot{\theta}", "thetad_"), (r"\theta", "theta_")):
+            if self.take(macro):
+                index = self.subscript()
+                if not index.isdigit():
+                    self.fail(f"expected a joint number after {macro}")
+                return symbols.by_name(f"{kind}{int(index)}")
+        letters = _LETTERS.match(self.text, self.at)
+        if letters is None:
+            self.fail("expected a name, a number or a bracket")
+        start = self.at
+        self.at = letters.end()  # type: ignore[union-attr]
+        subscript = self.subscript() if self.text.startswith("_", self.at) else ""
+        value = _symbol(letters.group(), subscript)  # type: ignore[union-attr]
+        if value is None:
+            self.at = start
+            self.fail("unknown name")
+        return value  # type: ignore[return-value]
+
+    def subscript(self) -> str:
+        self.expect("_")
+        if self.take("{"):
+            end = self.text.find("}", self.at)
+            if end < 0:
+                self.fail("unclosed subscript")
+            value, self.at = self.text[self.at : end], end + 1
+            return value
+        if self.at >= len(self.text):
+            self.fail("expected a subscript")
+        self.at += 1
+        return self.text[self.at - 1]
+
+
+def _symbol(letters: str, subscript: str) -> sp.Expr | None:
+    """A name of the legends, or the shorthand s_23 = sin(theta_2 + theta_3); None for any other."""
+    if letters in ("s", "c") and re.fullmatch(r"\d+(?:,\d+)*", subscript):
+        indices = subscript.split(",") if "," in subscript else list(subscript)
+        angle = sp.Add(*(symbols.theta(int(i)) for i in indices))
+        return sp.sin(angle) if letters == "s" else sp.cos(angle)
+    for head, pattern, template in _NAMES:
+        match = pattern.fullmatch(subscript) if head == letters else None
+        if match is not None:
+            return symbols.by_name(template.format(*match.groups()))
+    return None
+
+
+def display_differences(document: PublishedDocument, same: Callable[[sp.Expr, sp.Expr], bool]) -> list[str]:
+    """One line per display entry that does not mean what its text expression means by `same` (the
+    temporaries a display uses read from their text, constants left as they are), and per display that
+    cannot be read. Empty when every display says what its text says."""
+    lines = []
+    for name, (line, latex) in document.displays.items():
+        where = f"{document.source}: line {line}: {name}"
+        try:
+            shown = read_display(latex, where)
+        except ChaindynError as exc:
+            lines.append(str(exc))
+            continue
+        written = document.written(name)
+        if shown.shape != written.shape:
+            lines.append(
+                f"{where}: the display is {shown.rows} x {shown.cols}, its text {written.rows} x {written.cols}"
+            )
+            continue
+        for k, (a, b) in enumerate(zip(shown.T, written.T)):  # column-major, as the text is written
+            if not same(_without_temporaries(a, document), _without_temporaries(b, document)):
+                entry = entry_name(name, shown.shape, k)
+                lines.append(f"{document.source}: line {line}: {entry}: the display differs in meaning from its text")
+    return lines
+
+
+def _without_temporaries(value: sp.Expr, document: PublishedDocument) -> sp.Expr:
+    """The temporaries t_k replaced by what their text says (which may use others, in older documents)."""
+    for _ in range(len(document.temporaries) + 1):
+        if not value.free_symbols & document.temporaries.keys():
+            break
+        value = value.xreplace(document.temporaries)
+    return value

@@ -1,0 +1,155 @@
+"""The LaTeX displays say what the text expressions say: every display of every committed chain document
+(and of the published documents, where present) read back by check.display - a reader of the legends'
+notation that shares nothing with the printers - means, entry by entry, what its `% ` lines mean. The
+`% ` lines are what diff, reduce and the tests check against Pinocchio; the displays are what people read."""
+
+from __future__ import annotations
+
+import random
+from pathlib import Path
+
+import pytest
+import sympy as sp
+from click.testing import CliRunner
+
+from chaindyn_cli.check.compare import same_meaning
+from chaindyn_cli.check.display import display_differences, read_display
+from chaindyn_cli.check.published import load_published, parse_published_tex
+from chaindyn_cli.cli import main
+from chaindyn_cli.errors import ChaindynError
+from chaindyn_cli.model import symbols
+
+ROOT = Path(__file__).resolve().parents[1]
+CHAIN_DOCUMENTS = sorted(p for p in (ROOT / "output").glob("*/*.tex") if not p.name.endswith("dynamics.tex"))
+REFERENCE = ROOT / ".." / "shared" / "reference" / "threelink"
+DOCUMENT = ROOT / "output" / "threelink" / "dneperzperz3.tex"
+theta, L, m = symbols.theta, symbols.length, symbols.mass
+
+
+def differences(path_or_text: Path | str, source: str = "d.tex") -> list[str]:
+    rng = random.Random(0)
+    document = (
+        load_published(path_or_text) if isinstance(path_or_text, Path) else parse_published_tex(path_or_text, source)
+    )
+    return display_differences(document, lambda a, b: same_meaning(a, b, rng))
+
+
+def test_every_committed_chain_document_is_here() -> None:
+    assert len(CHAIN_DOCUMENTS) == 100
+
+
+@pytest.mark.parametrize("path", CHAIN_DOCUMENTS, ids=lambda p: p.stem)
+def test_every_display_means_what_its_text_says(path: Path) -> None:
+    document = load_published(path)
+    assert {"M", "C", "B", "Y_b"} <= set(document.displays)  # the base regressor and its parameters too
+    assert differences(path) == []
+
+
+@pytest.mark.skipif(not REFERENCE.is_dir(), reason=f"published reference documents not found at {REFERENCE}")
+def test_the_published_documents_displays_mean_what_their_text_says() -> None:
+    """Their wrong B entries are wrong in both: the displays were printed from the same expressions."""
+    for path in sorted(REFERENCE.glob("*.tex")):
+        assert load_published(path).displays and differences(path) == [], path.name
+
+
+@pytest.mark.parametrize(
+    ("latex", "meaning"),
+    [
+        (r"s_{23}\,c_1", sp.sin(theta(2) + theta(3)) * sp.cos(theta(1))),
+        (r"c_{1,10}", sp.cos(theta(1) + theta(10))),
+        (r"{L_{1}}^2\,m_{2}+\frac{{L_{2}}^2\,m_{3}}{2}", L(1) ** 2 * m(2) + L(2) ** 2 * m(3) / 2),
+        (
+            r"\frac{1}{8}\,m_{3}\,\bigl(8\,L_{1}\,s_3+2\,L_{2}\bigr)",
+            m(3) * (8 * L(1) * sp.sin(theta(3)) + 2 * L(2)) / 8,
+        ),
+        (r"-\cos\left(2\,\theta _{2}-\theta _{3}\right)", -sp.cos(2 * theta(2) - theta(3))),  # MATLAB's spacing
+        (r"\sin^{2}\left(\theta_{1}\right)", sp.sin(theta(1)) ** 2),
+        (r"0.866025403784439\,L_{2}", sp.Rational("0.866025403784439") * L(2)),
+        (
+            r"\dot{\theta}_{1}\,\ddot{\theta}_{2}\,g_{x}",
+            symbols.by_name("thetad_1") * symbols.by_name("thetadd_2") * symbols.by_name("g_x"),
+        ),
+        (
+            r"ZZ_{1R}+I_{xx2}+x_{cog3}+I_{a1}+d_{2}",
+            sum(map(symbols.by_name, ("ZZ_1R", "Ixx2", "xcog3", "Ia_1", "d_2"))),
+        ),
+        (
+            "\\begin{aligned}[t]\n&a_{1}-t_{2}\\\\\n&\\quad +L_{cog3}\n\\end{aligned}",
+            symbols.constant(1) - symbols.temporary(2) + symbols.cog_length(3),
+        ),
+        (r"\begin{bmatrix} 0 & s_1\\ c_2 & 1 \end{bmatrix}", sp.Matrix([[0, sp.sin(theta(1))], [sp.cos(theta(2)), 1]])),
+    ],
+)
+def test_the_notation_of_the_legends_is_read(latex: str, meaning: sp.Expr) -> None:
+    shown = read_display(latex, "d.tex: line 1: X")
+    expected = meaning if isinstance(meaning, sp.MatrixBase) else sp.Matrix([[meaning]])
+    assert (shown - expected).expand() == sp.zeros(*expected.shape)
+
+
+#: (what the display has, what it is doctored to, the one line that names it)
+DOCTORED = [
+    (
+        r"t_{1} & t_{2} & -t_{3}\\",
+        r"t_{1} & t_{2} & t_{3}\\",
+        "line 93: M(1,3): the display differs in meaning from its text",
+    ),
+    (
+        r"L_{2}\,a_{3}\,c_3\\ -t_{3}",
+        r"L_{2}\,a_{3}\,s_3\\ -t_{3}",
+        "line 93: M(2,3): the display differs in meaning from its text",
+    ),
+    (
+        "&\\quad -\\frac{L_{cog3}\\,a_{3}\\,\\cos\\left(2\\,\\theta_{2}-2\\,\\theta_{3}\\right)}{8}",
+        "&\\quad -\\frac{L_{cog3}\\,a_{3}\\,\\cos\\left(2\\,\\theta_{2}+2\\,\\theta_{3}\\right)}{8}",
+        "line 107: t_1: the display differs in meaning from its text",
+    ),
+    (
+        r"{L_{1}}^2\,m_{2}+{L_{1}}^2\,m_{3}+\frac",
+        r"{L_{1}}^2\,m_{2}+{L_{1}}^3\,m_{3}+\frac",
+        "line 126: a_1: the display differs in meaning from its text",
+    ),
+    (
+        r"t_{1} & t_{2} & -t_{3}\\",
+        r"t_{1} & t_{2} & -t_{x3}\\",
+        "line 93: M(1,3): cannot read the display: unknown name at 't_{x3}'",
+    ),
+    (
+        r"t_{1} & t_{2} & -t_{3}\\",
+        r"t_{1} & t_{2} & -\left(t_{3}\\",
+        "line 93: M(1,3): cannot read the display: expected '\\\\right)' at 'the end'",
+    ),
+    (
+        r"\begin{bmatrix} t_{1} & t_{2} & -t_{3}\\",
+        r"2\,\begin{bmatrix} t_{1} & t_{2} & -t_{3}\\",
+        "line 93: M: cannot read the display: text outside its bmatrix",
+    ),
+]
+
+
+@pytest.mark.parametrize(("old", "new", "message"), DOCTORED)
+def test_a_display_that_says_something_else_is_named(old: str, new: str, message: str) -> None:
+    text = DOCUMENT.read_text(encoding="utf-8")
+    assert text.count(old) == 1
+    found = differences(text.replace(old, new), "d.tex")
+    assert found == [f"d.tex: {message}"]
+
+
+def test_diff_reference_reports_a_display_that_differs_from_its_text(tmp_path: Path) -> None:
+    """The published check reads the displays too: a document whose display says what its text does not is
+    a difference (exit 1), named by line and entry."""
+    text = DOCUMENT.read_text(encoding="utf-8")
+    (tmp_path / "dneperzperz3.tex").write_text(
+        text.replace(r"L_{2}\,a_{3}\,c_3\\ -t_{3}", r"L_{2}\,a_{3}\,s_3\\ -t_{3}")
+    )
+    result = CliRunner().invoke(main, ["diff", "--reference", str(tmp_path), "--specs", str(ROOT / "specs")])
+    assert result.exit_code == 1, result.output
+    assert "  displays: 1 entries of the LaTeX displays differ from their text expressions\n" in result.output
+    assert "    line 93: M(2,3): the display differs in meaning from its text\n" in result.output
+    (tmp_path / "dneperzperz3.tex").write_text(text)
+    again = CliRunner().invoke(main, ["diff", "--reference", str(tmp_path), "--specs", str(ROOT / "specs")])
+    assert again.exit_code == 0 and "  displays: all 38 mean what their text expressions say\n" in again.output
+
+
+def test_an_unreadable_display_is_an_error_not_a_guess() -> None:
+    with pytest.raises(ChaindynError, match=r"^d: cannot read the display: unknown name at 'Q_\{1\}'$"):
+        read_display(r"Q_{1}", "d")
