@@ -6,6 +6,7 @@ notation that shares nothing with the printers - means, entry by entry, what its
 from __future__ import annotations
 
 import random
+import re
 from pathlib import Path
 
 import pytest
@@ -13,7 +14,7 @@ import sympy as sp
 from click.testing import CliRunner
 
 from chaindyn_cli.check.compare import same_meaning
-from chaindyn_cli.check.display import display_differences, read_display
+from chaindyn_cli.check.display import display_differences, read_definition, read_display
 from chaindyn_cli.check.published import load_published, parse_published_tex
 from chaindyn_cli.cli import main
 from chaindyn_cli.errors import ChaindynError
@@ -43,6 +44,31 @@ def test_every_display_means_what_its_text_says(path: Path) -> None:
     document = load_published(path)
     assert {"M", "C", "B", "Y_b"} <= set(document.displays)  # the base regressor and its parameters too
     assert differences(path) == []
+
+
+#: The math of a Markdown file (GitHub's ```math fences) and of an org file (\begin{equation*}, as Emacs
+#: exports it to LaTeX and MathJax).
+MATH = {
+    ".md": re.compile(r"^```math\n(.*?)\n```$", re.M | re.S),
+    ".org": re.compile(r"^\\begin\{equation\*\}\n(.*?)\n\\end\{equation\*\}$", re.M | re.S),
+}
+
+
+@pytest.mark.parametrize("path", CHAIN_DOCUMENTS, ids=lambda p: p.stem)
+def test_markdown_and_org_show_the_equations_the_tex_shows(path: Path) -> None:
+    """Every display of the .tex is in the .md and the .org, and says the same there (their matrices are
+    laid out a row a line, their long sums as aligned equations): a reader of any format reads one set of
+    equations."""
+    tex = {name: read_display(latex, name) for name, (_, latex) in load_published(path).displays.items()}
+    rng = random.Random(0)
+    for suffix, pattern in MATH.items():
+        text = path.with_suffix(suffix).read_text(encoding="utf-8")
+        shown = dict(filter(None, (read_definition(math, path.stem) for math in pattern.findall(text))))
+        assert shown.keys() == tex.keys(), suffix
+        for name, meaning in shown.items():
+            assert meaning.shape == tex[name].shape and all(
+                a == b or same_meaning(a, b, rng) for a, b in zip(meaning, tex[name])
+            ), f"{path.with_suffix(suffix).name}: {name}"
 
 
 @pytest.mark.skipif(not REFERENCE.is_dir(), reason=f"published reference documents not found at {REFERENCE}")

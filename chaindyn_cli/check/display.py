@@ -27,7 +27,7 @@ from chaindyn_cli.check.published import PublishedDocument, entry_name
 from chaindyn_cli.errors import ChaindynError
 from chaindyn_cli.model import symbols
 
-__all__ = ["display_differences", "read_display"]
+__all__ = ["display_differences", "read_definition", "read_display"]
 
 _NUMBER = re.compile(r"\d+(?:\.\d+)?")
 _LETTERS = re.compile(r"[A-Za-z]+")
@@ -68,6 +68,24 @@ def read_display(latex: str, where: str) -> sp.ImmutableMatrix:
     return sp.ImmutableMatrix(
         [[_read_entry(entry, f"{where}({r + 1},{c + 1})") for c, entry in enumerate(row)] for r, row in enumerate(rows)]
     )
+
+
+_DEFINITION = re.compile(
+    r"^\s*(?:\\begin\{aligned\}\s*)?([A-Za-z]+(?:_\{[A-Za-z0-9]+\}|_[A-Za-z0-9])?)\s*&?=(.*)$", re.S
+)
+
+
+def read_definition(math: str, where: str) -> tuple[str, sp.ImmutableMatrix] | None:
+    """(name, meaning) of a standalone display as Markdown and org files hold them, ``M=\\begin{bmatrix}..``
+    or ``\\begin{aligned} t_{1} &= ...``; None for one that defines no name (the equation of motion)."""
+    match = _DEFINITION.match(math)
+    if match is None:
+        return None
+    name = match.group(1).replace("{", "").replace("}", "")
+    body = match.group(2)
+    if math.lstrip().startswith("\\begin{aligned}"):
+        body = "\\begin{aligned}&" + body
+    return name, read_display(body, f"{where}: {name}")
 
 
 def _read_entry(text: str, where: str) -> sp.Expr:
