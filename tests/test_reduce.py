@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 from dataclasses import replace
 from fractions import Fraction
 from pathlib import Path
@@ -312,6 +313,18 @@ def test_angles_read_as_written_in_the_mapping_and_the_locks() -> None:
     report = json.loads(run([str(path), "--lock", "4,5,6", "--ideal", "--json"]).output)
     offsets = [joint["offset_degrees"] for joint in report["mapping"]]
     assert offsets[:2] == [90.0, -90.0], offsets
+
+
+def test_a_lock_adds_to_the_zero_angle_exactly(tmp_path: Path) -> None:
+    """A zero angle of 30 deg locked at 60 is a quarter turn: the link beyond is exactly perpendicular, so
+    the report names L_3 itself, not a 1e-17 remainder of two rational rotations composed one by one."""
+    spec = tmp_path / "m4.yaml"
+    spec.write_text("name: m4\nlinks: [{}, {relation: perp}, {relation: par, zero: 30}, {relation: par}]\ncog: 0.5\n")
+    result = run([str(spec), "--lock", "3=60"])
+    assert result.exit_code == 1, result.output
+    assert "  breaks it: joint 4 is off its parent's link line by [L_2, L_3, 0]\n" in result.output
+    assert "Izz2 = m_2*m_3*(L_2**2 + L_3**2)/(4*(m_2 + m_3))" in result.output
+    assert not re.search(r"\d{12}", result.output)  # no long rationals anywhere
 
 
 def four_link_tex(tmp_path: Path) -> tuple[Path, Path]:

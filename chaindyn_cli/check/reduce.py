@@ -37,7 +37,7 @@ from chaindyn_cli.engine.dynamics import RawDynamics, derive_raw
 from chaindyn_cli.engine.trigpoly import COS, SIN, TrigPoly, _normalise
 from chaindyn_cli.errors import ChaindynError
 from chaindyn_cli.model import family
-from chaindyn_cli.model.linkage import RELATION_ROTATION, TENSOR_ENTRIES, Body, Linkage, rz
+from chaindyn_cli.model.linkage import RELATION_ROTATION, TENSOR_ENTRIES, Body, Linkage, rz, zero_turn
 
 ZERO = sp.Integer(0)
 E = sp.eye(3)
@@ -97,7 +97,11 @@ class Reduced:
 def _lock(bodies: dict[int, Body], index: int, degrees: Fraction) -> None:
     """Fix joint `index`: its children hang from its parent, its inertia joins the parent's."""
     body = bodies.pop(index)
-    turn = _matrix(body.rotation) * _matrix(rz(degrees * body.axis))
+    split = zero_turn(body)  # Rz(zero) Rz(lock) as one turn: a zero of 30 locked at 60 is 90, exactly
+    if split is None:
+        turn = _matrix(body.rotation) * _matrix(rz(degrees * body.axis))
+    else:
+        turn = _matrix(split[0]) * _matrix(rz(split[1] + degrees * body.axis))
     t = sp.Matrix(body.translation)
     for k, child in list(bodies.items()):
         if child.parent == index:
