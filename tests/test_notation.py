@@ -591,3 +591,22 @@ def test_a_symbolic_chain_with_a_zero_angle_rounds_what_a_double_cannot_hold(der
     assert "0.866025403784439" in tex  # cos 30 degrees, rounded
     quarter = render_chain(derived(load_spec(Path(__file__).parents[1] / "specs/threelink/dneperppar3.yaml")), "tex")
     assert "longer than a double holds" not in quarter
+
+
+def test_a_product_broken_across_lines_keeps_its_numbers_readable(derived) -> None:
+    """Zero angles of 30 and 20 degrees: sums too wide for a line are broken inside their brackets
+    (\\bigl( ... \\bigr)), and read as they do on one line and in the text - numbers of at most 15
+    significant digits - not as a 36-digit factor 2.2e-36 times 36-digit integers, their exact form."""
+    import re
+
+    from chaindyn_cli.model.spec import parse_spec
+    from chaindyn_cli.publish.render import render_chain
+
+    text = (
+        "name: e\nlinks: [{}, {relation: perp, zero: 30}, {relation: perp, zero: 20}]\ncog: 0.5\n"
+        "meta: {datetime: 01-Jan-2026 00:00:00}\n"
+    )
+    tex = render_chain(derived(parse_spec(text, "e.yaml")), "tex")
+    assert tex.count("\\bigl(") > 10  # the case: products cut inside their sums
+    numbers = re.findall(r"(?<![\w.])\d+(?:\.\d+)?", tex)
+    assert max(len(n.replace(".", "").lstrip("0")) for n in numbers) <= 15

@@ -370,8 +370,11 @@ def _widest_sum(factors: Sequence[sp.Expr]) -> sp.Expr | None:
 
 
 def _split_product(term: sp.Expr) -> tuple[str, sp.Expr] | None:
-    """(LaTeX of coefficient and the other factors, the widest bracketed sum) of a product, if it has one."""
-    coeff, rest = term.as_coeff_Mul()
+    """(LaTeX of coefficient and the other factors, the widest bracketed sum) of a product, if it has one;
+    its number where the printers put it (notation.coefficient_and_factors: with decimals, moved into or
+    out of the sums where that writes fewer digits), so that a product broken across lines reads as the
+    same product on one line does."""
+    coeff, rest = notation.coefficient_and_factors(term) if isinstance(term, sp.Mul) else term.as_coeff_Mul()
     factors = list(rest.args) if isinstance(rest, sp.Mul) else [rest]
     widest = _widest_sum(factors)
     if widest is None:
