@@ -72,22 +72,25 @@ def test_a_zero_angle_that_is_no_quarter_turn_is_an_exactly_orthogonal_rational_
 
 
 @pytest.mark.parametrize(
-    ("second", "third"),
+    "links",
     [
-        ("{relation: par, zero: 30}", "{relation: par, zero: 60}"),  # 90 in all: cos(theta_2 + theta_3 + 90)
-        ("{relation: par, zero: 30}", "{relation: par, zero: 30, axis: -1}"),  # 0 in all (axis reversed)
-        ("{relation: perp, zero: 45}", "{relation: par, zero: 45}"),
-        ("{relation: par, zero: 12.5}", "{relation: perpz, zero: 77.5, offset: d}"),
+        "{relation: par, zero: 30}, {relation: par, zero: 60}",  # 90 in all: cos(theta_2 + theta_3 + 90)
+        "{relation: par, zero: 30}, {relation: par, zero: 30, axis: -1}",  # 0 in all (axis reversed)
+        "{relation: perp, zero: 45}, {relation: par, zero: 45}",
+        "{relation: par, zero: 12.5}, {relation: perpz, zero: 77.5, offset: d}",
+        # 135 = 90 + 45, whose cosine and sine are one number: A cos c + B sin c = 0 for A = -B, exactly
+        "{relation: perpz, zero: 60}, {relation: par, zero: 30}, {relation: perp, offset: d, axis: -1},"
+        " {relation: perpz, zero: 45}",
     ],
 )
-def test_zero_angles_are_turns_of_the_joint_angles_and_leave_no_round_off(second: str, third: str) -> None:
+def test_zero_angles_are_turns_of_the_joint_angles_and_leave_no_round_off(links: str) -> None:
     """Rz(zero) Rz(axis theta) = Rz(axis (theta + axis zero)): a chain with zero angles is the same chain
     without them, at the shifted angles. Where the angles add up to quarter turns (30 + 60) the equations
-    are exact: no coefficient is a 1e-17 remainder of the rational rotations, which were approximations of
-    the angles one by one."""
+    are exact, and no coefficient is a remainder of approximating cos 45 and sin 45 (or cos 135, sin 225)
+    apart: none is smaller than 1e-6, where the rotations of the angles one by one left 1e-17."""
     from chaindyn_cli.engine.dynamics import derive_raw
 
-    text = f"name: x\nlinks: [{{}}, {second}, {third}]\ncog: 0.5\ninertia: 1\ngravity: all\n"
+    text = f"name: x\nlinks: [{{}}, {links}]\ncog: 0.5\ninertia: 1\ngravity: all\n"
     turned = linkage_from_spec(parse(text))
     raw = derive_raw(turned)
     matrices = (raw.M, raw.C, raw.B, *((column,) for column in raw.G.values()))
@@ -97,7 +100,7 @@ def test_zero_angles_are_turns_of_the_joint_angles_and_leave_no_round_off(second
     rng = np.random.default_rng(7)
     names = [*raw.parameters]
     for _ in range(5):
-        theta = rng.uniform(-np.pi, np.pi, 3)
+        theta = rng.uniform(-np.pi, np.pi, turned.numlinks)
         values = dict(zip(names, rng.uniform(0.5, 2.0, len(names))))
         shifted = theta + np.radians([body.axis * float(body.zero) for body in turned.bodies])
         for ours, theirs in zip((raw.M, raw.C, raw.B), (plain.M, plain.C, plain.B)):
@@ -106,6 +109,23 @@ def test_zero_angles_are_turns_of_the_joint_angles_and_leave_no_round_off(second
                     assert evaluate(entry, theta, names, values) == pytest.approx(
                         evaluate(entry0, shifted, names, values), rel=1e-12, abs=1e-12
                     )
+
+
+def test_the_equations_of_a_robot_with_45_degree_zeros_have_no_round_off_terms(derived) -> None:
+    """Zeros of 60, 30 and 45 degrees with a robot's numbers: compaction groups terms whose numbers are
+    equal in exact arithmetic (cos 135 = -sin 135); with the two taken apart as approximations it left
+    terms such as 0.39225 c_23 (1 - 7.9e-17 d_4). Every number in the equations is a real one here."""
+    from chaindyn_cli.engine.derivation import derive
+    from chaindyn_cli.publish.render import render_chain
+
+    spec = parse(
+        "name: five\nlinks: [{}, {relation: perpz, zero: 60}, {relation: par, zero: 30},"
+        " {relation: perp, offset: d, axis: -1}, {relation: perpz, zero: 45}]\ncog: 1/2\ninertia: 1\n"
+        "values: {L_1: 0.1, L_2: 0.425, L_3: 0.39225, L_4: 0.09465, L_5: 0.0823, m_1: 3.7, m_2: 8.393,"
+        " m_3: 2.275, m_4: 1.219, m_5: 0.1879}\n"
+    )
+    tex = render_chain(derive(spec), "tex")
+    assert "0.39225" in tex and not re.search(r"0\.0{9}", tex), re.findall(r".{40}0\.0{9}.{40}", tex)[:3]
 
 
 def evaluate(poly, theta, names, values) -> float:

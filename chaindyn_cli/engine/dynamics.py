@@ -24,7 +24,7 @@ from itertools import combinations
 import sympy as sp
 
 from chaindyn_cli.engine.trigpoly import COS, SIN, TrigPoly
-from chaindyn_cli.model.linkage import Body, Linkage, Rotation, rz, transpose, zero_turn
+from chaindyn_cli.model.linkage import Body, Linkage, Rotation, transpose, zero_turn
 
 Vec = list[TrigPoly]
 
@@ -205,8 +205,7 @@ def derive_raw(linkage: Linkage) -> RawDynamics:
 
 def _phase_shifted(poly: TrigPoly, phases: list[Fraction]) -> TrigPoly:
     """poly at theta + phases (degrees): cos(k.theta + c) = cos c cos(k.theta) - sin c sin(k.theta), and
-    sin(k.theta + c) = cos c sin(k.theta) + sin c cos(k.theta), with c = k.phases; exact where c is a quarter
-    turn, else within 1e-16 rad (rz's rational rotation of c)."""
+    sin(k.theta + c) = cos c sin(k.theta) + sin c cos(k.theta), with c = k.phases (see _cos_sin)."""
     out: dict[tuple[int, tuple[int, ...], tuple[int, ...]], Fraction] = defaultdict(Fraction)
     for (kind, freq, mono), coefficient in poly.terms.items():
         cos_c, sin_c = _cos_sin(sum((k * phase for k, phase in zip(freq, phases)), Fraction(0)))
@@ -218,10 +217,35 @@ def _phase_shifted(poly: TrigPoly, phases: list[Fraction]) -> TrigPoly:
     return TrigPoly(out, poly.nangles, poly.nparams)
 
 
+#: Decimal places of an irrational cosine or sine of a phase: far below a double's resolution.
+_DIGITS = 30
+
+
 @lru_cache(maxsize=4096)
 def _cos_sin(degrees: Fraction) -> tuple[Fraction, Fraction]:
-    turn = rz(degrees)
-    return Fraction(turn[0][0]), Fraction(turn[1][0])
+    """cos and sin of a phase in degrees: exact where they are rational (0, +-1/2, +-1: Niven's theorem),
+    else decimals of _DIGITS places (printed rounded, as numbers longer than a double holds are), all
+    taken from one value per angle of the first octant by the exact symmetries (cos 135 = -sin 45 =
+    -cos 45, sin 60 = cos 30). Each coefficient the shift makes is A cos c + B sin c with A, B exact, and
+    such a sum is zero exactly only where tan c = -A/B is rational, at multiples of 45 degrees: there cos
+    and sin are one number, so it is zero here too, and no remainder is left where exact arithmetic leaves
+    nothing."""
+    quarter, within = divmod(Fraction(degrees) % 360, 90)
+    cos, sin = _first_octant(within) if within <= 45 else _first_octant(90 - within)[::-1]
+    for _ in range(int(quarter)):  # a quarter turn: (cos, sin) -> (-sin, cos)
+        cos, sin = -sin, cos
+    return cos, sin
+
+
+def _first_octant(degrees: Fraction) -> tuple[Fraction, Fraction]:
+    if degrees == 0:
+        return Fraction(1), Fraction(0)
+    angle = sp.pi * sp.Rational(degrees.numerator, degrees.denominator) / 180
+    near = lambda value: Fraction(int(round(sp.N(value, 45) * 10**_DIGITS)), 10**_DIGITS)
+    cos = near(sp.cos(angle))
+    if degrees == 45:
+        return cos, cos
+    return cos, Fraction(1, 2) if degrees == 30 else near(sp.sin(angle))
 
 
 def _derive_exact(linkage: Linkage) -> RawDynamics:
