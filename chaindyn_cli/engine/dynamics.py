@@ -241,7 +241,7 @@ def _first_octant(degrees: Fraction) -> tuple[Fraction, Fraction]:
     if degrees == 0:
         return Fraction(1), Fraction(0)
     angle = sp.pi * sp.Rational(degrees.numerator, degrees.denominator) / 180
-    near = lambda value: Fraction(int(round(sp.N(value, 45) * 10**_DIGITS)), 10**_DIGITS)
+    near = lambda value: Fraction(int(sp.N(value * 10**_DIGITS, 45).round()), 10**_DIGITS)
     cos = near(sp.cos(angle))
     if degrees == 45:
         return cos, cos
