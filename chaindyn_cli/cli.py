@@ -362,6 +362,7 @@ def derive(
         label="deriving",
     )
     files: dict[str, str | bytes] = {name: text for output in outputs for name, text in output.files.items()}
+    overfull: dict[str, int] = {}  # chain -> lines of its PDF wider than the page
     if pdf:
         from chaindyn_cli.publish import latex, render
 
@@ -373,7 +374,8 @@ def derive(
                 f"{name}-standalone.tex": render.render_standalone(d, stamps.of(d.spec)),
             }
             label = f"{output.spec.source or name}: {name}.pdf"
-            files[f"{name}.pdf"] = latex.build_pdf(sources, f"{name}-standalone.tex", name=label)
+            built = latex.build_pdf(sources, f"{name}-standalone.tex", name=label)
+            files[f"{name}.pdf"], overfull[name] = built.data, len(built.overfull)
     writer.check_paths(folder, sorted(files))  # again: --pdf adds files, and the folder may have changed meanwhile
     with writer.locked(folder, waiting=_say(quiet)):
         files = pipeline.settle_stamps(files, folder, stamps)
@@ -399,6 +401,8 @@ def derive(
         kept = [n for n in names if folder / n not in changed]
         line = f"  wrote {', '.join(wrote)} in {where}" if wrote else f"  in {where}"
         click.echo(line + (f"; unchanged: {', '.join(kept)}" if kept else ""))
+        if overfull.get(spec.name):
+            click.echo(f"  {spec.name}.pdf: {overfull[spec.name]} overfull boxes (lines wider than the page)")
 
 
 def _document_set_options(command: Callable[..., None]) -> Callable[..., None]:

@@ -253,6 +253,21 @@ def test_derive_pdf_gives_a_standalone_pdf_of_a_chain(tmp_path: Path) -> None:
     assert sorted(p.name for p in tmp_path.iterdir()) == ["dneperz2.md", "dneperz2.pdf", "dneperz2.svg"]
 
 
+def test_derive_pdf_says_when_lines_run_wider_than_the_page(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """pdflatex's log says so; derive --pdf passes it on, as regenerate --pdf does for the masters (the
+    build is stood in for: no committed chain overflows)."""
+    from click.testing import CliRunner
+
+    from chaindyn_cli.cli import main
+
+    built = latex.BuiltPdf(b"%PDF-1.5", 3, ("Overfull \\hbox (75.0pt too wide) in paragraph at lines 93--95",) * 3)
+    monkeypatch.setattr(latex, "build_pdf", lambda *args, **kwargs: built)
+    spec = REPO / "specs" / "twolink" / "dneperz2.yaml"
+    result = CliRunner().invoke(main, ["derive", str(spec), "--out", str(tmp_path), "--pdf", "--format", "md"])
+    assert result.exit_code == 0, result.output
+    assert "  dneperz2.pdf: 3 overfull boxes (lines wider than the page)\n" in result.output
+
+
 def test_a_pdf_that_fails_says_what_stopped_pdflatex(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     """The error TeX stopped with (here a line longer than its buffer, which pdflatex prints only on stderr),
     named by the spec and the PDF, not a log in a temporary folder that is gone; nothing written."""
@@ -303,7 +318,7 @@ def test_an_entry_longer_than_a_tex_line_goes_on_in_continued_lines(
     tool("pdflatex", "texlive-latex-base texlive-latex-recommended texlive-pictures")
     monkeypatch.setenv("buf_size", str(TEXT_LINE_LIMIT + 1000))
     sources = {"longperppar3.tex": tex, "standalone.tex": render_standalone(d)}
-    assert latex.build_pdf(sources, "standalone.tex").startswith(b"%PDF")
+    assert latex.build_pdf(sources, "standalone.tex").data.startswith(b"%PDF")
 
     octave = tool("octave-cli", "octave")
     values = {L(1): 0.7, m(2): 1.3, th(2): 0.4, th(3): -1.1}

@@ -82,11 +82,18 @@ def compile_pdf(master: Path, timeout: float = 300, name: str | None = None) -> 
     return PdfBuild(master.with_suffix(".pdf"), int(pages.group(1)) if pages else 0, tuple(OVERFULL.findall(log)))
 
 
-def build_pdf(files: Mapping[str, str], main: str, timeout: float = 300, name: str | None = None) -> bytes:
+@dataclass(frozen=True)
+class BuiltPdf:
+    data: bytes
+    pages: int
+    overfull: tuple[str, ...]  # the log's "Overfull \hbox" lines: text wider than the page
+
+
+def build_pdf(files: Mapping[str, str], main: str, timeout: float = 300, name: str | None = None) -> BuiltPdf:
     """The PDF of `main` among `files` (name -> LaTeX), compiled in a temporary folder that is removed;
     `name` says in messages what is built (default: `main`)."""
     with tempfile.TemporaryDirectory(prefix="chaindyn-pdf-") as folder:
         for file_name, text in files.items():
             (Path(folder) / file_name).write_text(text, encoding="utf-8")
         build = compile_pdf(Path(folder) / main, timeout=timeout, name=name or main)
-        return build.pdf.read_bytes()
+        return BuiltPdf(build.pdf.read_bytes(), build.pages, build.overfull)
