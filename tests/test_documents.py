@@ -461,7 +461,7 @@ def _cog(value: Fraction | str) -> str:
     return str(value.numerator) if value.denominator == 1 else repr(float(value))
 
 
-def test_emacs_latex_export_compiles_with_pdflatex(org_exports: list[Path]) -> None:
+def test_emacs_latex_export_compiles_with_pdflatex_within_the_page(org_exports: list[Path]) -> None:
     pdflatex = tool("pdflatex", "texlive-latex-base texlive-latex-recommended texlive-pictures")
     exported = [org.with_suffix(".tex") for org in org_exports]
     for tex in exported:
@@ -481,6 +481,9 @@ def test_emacs_latex_export_compiles_with_pdflatex(org_exports: list[Path]) -> N
         if run.returncode != 0 or not tex.with_suffix(".pdf").is_file():
             errors = [line for line in run.stdout.splitlines() if line.startswith("!")]
             return f"{tex.parent.name}/{tex.name}: {errors[:2] or run.stdout[-500:]}"
+        overfull = latex.OVERFULL.findall(tex.with_suffix(".log").read_text(encoding="latin-1"))
+        if overfull:  # the .org sets the standalone page (10pt, 2 cm margins) and breaks long MATLAB lines
+            return f"{tex.parent.name}/{tex.name}: {len(overfull)} overfull boxes: {overfull[0]}"
         return None
 
     with ThreadPoolExecutor(max_workers=2) as pool:

@@ -405,6 +405,7 @@ def _render_chain(derivation: Derivation, fmt: str, datetime: str | None) -> str
         cell=_cell_formatters(fmt),
         md=md_escape,
         org=org_escape,
+        page=_preamble(document.max_matrix_cols),  # the .org's LaTeX export sets the standalone page
     )
 
 
