@@ -300,3 +300,7 @@ def test_the_code_files_are_known_before_deriving(text: str | None, derived) -> 
     for formats in (("c", "py", "m"), ("m",), ("py",)):
         expected = sorted(render_code(routines, formats))
         assert sorted(code_file_names(spec.name, spec.numlinks, closed_form, formats)) == expected, formats
+    if spec.numlinks == 1:  # and every file's header says why a routine the README lists is not there
+        for name, text in render_code(routines, ("c", "py", "m")).items():
+            if name.endswith((".h", ".py")) or name.endswith("_mass_matrix.m"):
+                assert "one joint has no product of two rates, so B has no column and there is no B routine" in text

@@ -259,6 +259,7 @@ def header_lines(
         f"  g = [g_x, g_y, g_z] the upward acceleration of the base (a robot on the floor, gravity along -{axis}:",
         f"  g = {floor_g});",
         f"  [qd_j qd_k]: the products j < k, lexicographic ({pairs}); [qd^2]: the squares;",
+        *(["  one joint has no product of two rates, so B has no column and there is no B routine;"] if n == 1 else []),
         "  units: any consistent set, angles in rad (SI: m, kg, kg m^2, s, m/s^2; tau then in N m);",
         f"  {layout}",
         "",
