@@ -397,7 +397,7 @@ BAD_URDFS = [
         "mimic",
         robot(joint("j1", "base", "a"), joint("j2", "a", "b", extra='<mimic joint="j1"/>')),
         {},
-        "URDF:6: joint 'j2' is revolute, mimic: chaindyn models revolute joints only\n"
+        "URDF:6: joint 'j2' mimics 'j1' (it moves with it): chaindyn models independent revolute joints only\n"
         "URDF: to import without joint 'j2', lock it by naming the joints to keep with --joints, or end the chain"
         " before it with --tip (it hangs from: a)",
     ),
@@ -704,6 +704,48 @@ def test_cli_import_lock_options(tmp_path: Path, lock: str, message: str) -> Non
     assert result.exit_code == 2 and result.stderr.startswith(f"chaindyn: error: {message}\n")
     good = CliRunner().invoke(main, ["import", str(path), "--lock", "j2=90"])
     assert good.exit_code == 0 and "j2 at 90 deg" in good.stdout and "joints j1, j3." in good.stdout
+
+
+GRIPPER = (
+    joint("j1", "base", "a"),
+    joint("j2", "a", "b", axis="0 1 0"),
+    joint("j3", "b", "c", axis="0 1 0"),  # a finger's master
+    joint("j4", "c", "d", axis="0 1 0", extra='<mimic joint="j3" multiplier="2" offset="{offset}"/>'),
+)
+
+
+@pytest.mark.parametrize(("master", "offset", "where"), [(30, "0", 60), (0, "0.5", math.degrees(0.5))])
+def test_a_locked_mimic_joint_is_where_its_master_puts_it(
+    tmp_path: Path, master: int, offset: str, where: float
+) -> None:
+    """j4 follows j3 (2 x j3 + offset): with j3 locked, j4's body merges at its master's pose, as if the file
+    had no mimic and --lock said where j4 is; at 0 it merged in the wrong place, with no word."""
+    mimic = tmp_path / "mimic.urdf"
+    mimic.write_text(robot(*GRIPPER).replace("{offset}", offset))
+    plain = tmp_path / "plain.urdf"
+    plain.write_text(robot(*GRIPPER[:3], GRIPPER[3].split("<mimic")[0] + "</joint>"))
+    followed = import_urdf(mimic, joints=["j1", "j2"], locks={"j3": Fraction(master)})
+    placed = import_urdf(plain, joints=["j1", "j2"], locks={"j3": Fraction(master), "j4": Fraction(where)})
+    assert dict(parse_spec(followed.text, "m").values) == dict(parse_spec(placed.text, "p").values)
+    assert parse_spec(followed.text, "m").links == parse_spec(placed.text, "p").links
+    assert "j4 at " in followed.text
+
+
+def test_a_mimic_joint_that_cannot_be_held_is_named(tmp_path: Path) -> None:
+    """Locked by --lock where its master does not put it, or following a joint that moves: one line each."""
+    path = tmp_path / "mimic.urdf"
+    path.write_text(robot(*GRIPPER).replace("{offset}", "0"))
+    runner = CliRunner()
+    result = runner.invoke(main, ["import", str(path), "--joints", "j1,j2", "--lock", "j3=30,j4=10"])
+    assert result.exit_code == 2 and result.stderr == (
+        f"chaindyn: error: {path}: --lock 'j4': it mimics 'j3', which puts it at 60 deg, not 10 (leave it out of"
+        " --lock)\n"
+    )
+    result = runner.invoke(main, ["import", str(path), "--joints", "j1,j2,j3"])
+    assert result.exit_code == 2 and result.stderr == (
+        f"chaindyn: error: {path}:10: joint 'j4' mimics 'j3', which moves: it moves too, and chaindyn models"
+        " independent joints only (lock 'j3', or end the chain before 'j4' with --tip)\n"
+    )
 
 
 def test_cli_import_and_export(tmp_path: Path) -> None:

@@ -93,6 +93,15 @@ class Link:
 
 
 @dataclass(frozen=True)
+class Mimic:
+    """<mimic joint= multiplier= offset=>: this joint's position is multiplier x the other's + offset (rad)."""
+
+    joint: str
+    multiplier: Fraction
+    offset: Fraction
+
+
+@dataclass(frozen=True)
 class Joint:
     name: str
     type: str
@@ -100,7 +109,7 @@ class Joint:
     child: str
     origin: tuple[Vec, Mat]  # the child link's frame in the parent link's frame
     axis: Vec
-    mimic: bool
+    mimic: Mimic | None
     line: int
 
 
@@ -369,7 +378,14 @@ def _joint(reader: _Reader, element: ET.Element, links: dict[str, Link], known: 
         elif norm:
             axis = _unit(given)
     origin = reader.origin(element, f"joint {name}")
-    mimic = element.find("mimic") is not None
+    mimic = None
+    if (follows := element.find("mimic")) is not None:
+        if not follows.get("joint"):
+            reader.fail(follows, f"joint {name!r}: <mimic> needs joint= (the joint it follows)")
+        multiplier, offset = (
+            reader.numbers(follows, key, 1, default)[0] for key, default in (("multiplier", "1"), ("offset", "0"))
+        )
+        mimic = Mimic(follows.get("joint", ""), multiplier, offset)
     return Joint(name, kind, ends["parent"], ends["child"], origin, axis, mimic, reader.line(element))
 
 
@@ -565,7 +581,7 @@ def select_joints(urdf: Urdf, joints: Sequence[str] | None = None, tip: str | No
             if joint is None:
                 movable = [j.name for j in urdf.joints.values() if j.type in MOVING_TYPES]
                 problems.append(f"{urdf.source}: --joints: no joint {name!r} (revolute joints: {', '.join(movable)})")
-            elif joint.type not in MOVING_TYPES or joint.mimic:
+            elif joint.type not in MOVING_TYPES or joint.mimic is not None:
                 problems.append(_unsupported(urdf, joint))
             else:
                 chosen.append(joint)
@@ -577,7 +593,7 @@ def select_joints(urdf: Urdf, joints: Sequence[str] | None = None, tip: str | No
     unsupported = [
         joint
         for joint in candidates
-        if joint.type in ("prismatic", "floating", "planar") or (joint.mimic and joint.type in MOVING_TYPES)
+        if joint.type in ("prismatic", "floating", "planar") or (joint.mimic is not None and joint.type in MOVING_TYPES)
     ]
     if unsupported:
         raise UrdfError("\n".join([*(_unsupported(urdf, j) for j in unsupported), _lock_hint(urdf, unsupported)]))
@@ -615,15 +631,67 @@ def _moves_above(urdf: Urdf, joint: Joint) -> bool:
     """Whether a revolute (non-mimic) joint lies between the root and this one: a chain could end before it."""
     above = urdf.joint_to(joint.parent)
     while above is not None:
-        if above.type in MOVING_TYPES and not above.mimic:
+        if above.type in MOVING_TYPES and above.mimic is None:
             return True
         above = urdf.joint_to(above.parent)
     return False
 
 
 def _unsupported(urdf: Urdf, joint: Joint) -> str:
-    kind = f"{joint.type}, mimic" if joint.mimic else joint.type
-    return f"{urdf.source}:{joint.line}: joint {joint.name!r} is {kind}: chaindyn models revolute joints only"
+    if joint.mimic is not None:
+        return (
+            f"{urdf.source}:{joint.line}: joint {joint.name!r} mimics {joint.mimic.joint!r} (it moves with it): "
+            "chaindyn models independent revolute joints only"
+        )
+    return f"{urdf.source}:{joint.line}: joint {joint.name!r} is {joint.type}: chaindyn models revolute joints only"
+
+
+def _mimicked(urdf: Urdf, moving: Sequence[Joint], locks: dict[str, Fraction]) -> dict[str, Fraction]:
+    """The locks with every locked mimic joint where its master puts it (multiplier x the master's angle +
+    offset; the master at its own lock, or 0): a gripper's mimic finger held at 0 while its master is locked
+    at 30 deg merges its body in the wrong place. A mimic of a joint that moves cannot be locked (it moves
+    too), nor locked by --lock at another angle than its master gives. A mimic of a joint the file does not
+    have (alex_psyonic_hands.urdf's fingers name 'index_q1' for 'Left_index_q1') is an independent joint, as
+    Pinocchio reads it."""
+    moving_names = {joint.name for joint in moving}
+    problems: list[str] = []
+    out = dict(locks)
+
+    def angle(joint: Joint, seen: tuple[str, ...]) -> Fraction | None:
+        if joint.mimic is None:
+            return locks.get(joint.name, Fraction(0))
+        master = urdf.joints.get(joint.mimic.joint)
+        if master is None or master.type not in MOVING_TYPES or master.name in seen:
+            return locks.get(joint.name, Fraction(0))  # a mimic of nothing that turns is no mimic (so Pinocchio)
+        if master.name in moving_names:
+            problems.append(
+                f"{urdf.source}:{joint.line}: joint {joint.name!r} mimics {master.name!r}, which moves: it moves too,"
+                f" and chaindyn models independent joints only (lock {master.name!r}, or end the chain before"
+                f" {joint.name!r} with --tip)"
+            )
+            return None
+        followed = angle(master, (*seen, joint.name))
+        if followed is None:
+            return None
+        offset = Fraction(math.degrees(joint.mimic.offset)) if joint.mimic.offset else Fraction(0)
+        return joint.mimic.multiplier * followed + offset
+
+    for joint in urdf.joints.values():
+        if joint.mimic is None or joint.type not in MOVING_TYPES or joint.name in moving_names:
+            continue
+        placed = angle(joint, ())
+        if placed is None:
+            continue
+        if joint.name in locks and abs(locks[joint.name] - placed) > Fraction(1, 10**9):
+            problems.append(
+                f"{urdf.source}: --lock {joint.name!r}: it mimics {joint.mimic.joint!r}, which puts it at"
+                f" {float(placed):g} deg, not {float(locks[joint.name]):g} (leave it out of --lock)"
+            )
+        elif placed:
+            out[joint.name] = placed
+    if problems:
+        raise UrdfError("\n".join(dict.fromkeys(problems)))
+    return out
 
 
 def _bodies(urdf: Urdf, moving: Sequence[Joint], poses: Mapping[str, tuple[Vec, Mat]]) -> tuple[list[_Body], list[str]]:
@@ -853,6 +921,7 @@ def import_urdf(
     urdf = read_urdf(path, tolerance)
     locks = dict(locks or {})
     moving = _unlocked(urdf, select_joints(urdf, joints, tip), locks, named=joints is not None)
+    locks = _mimicked(urdf, moving, locks)
     poses = _poses(urdf, locks)  # once: the bodies' axes and places, and the spec's numbers, come from it
     bodies, locked = _bodies(urdf, moving, poses)
     frames = _frames(urdf, bodies, tolerance)
