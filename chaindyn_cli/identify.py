@@ -429,6 +429,9 @@ class Identification:
     silent: tuple[Estimate, ...] = ()  # base parameters no sample can excite at this one gravity (the floor's)
     joint_rms: tuple[float, ...] = ()  # the residual RMS of each joint's torque
     weighted: bool = False  # each joint's equations weighted by 1 / its residual deviation (two passes)
+    # gravity that varies by so little it may be noise: (largest change in m/s^2, the base parameters that
+    # reach the torques only through the change, estimated from it)
+    barely_varying: tuple[float, tuple[sp.Symbol, ...]] | None = None
 
     @property
     def ill_conditioned(self) -> bool:
@@ -437,6 +440,9 @@ class Identification:
 
 #: Above this condition number of the stacked Y_b the report warns: noise is amplified that much.
 ILL_CONDITIONED = 1e6
+#: Gravity columns whose every sample lies within this fraction of their mean's size from it vary so
+#: little that it may be an accelerometer's noise (a robot on the floor): the report warns.
+BARELY_VARYING = 0.01
 
 
 def identify(
@@ -476,6 +482,7 @@ def identify(
         for beta, k in zip(reg.base.parameters, reg.base.columns):
             if k not in base.columns:
                 (regrouped if columns[k] else silent).append(beta)
+    barely = _barely_varying(reg, g) if fixed is None and samples.gravity is not None else None
     shown = _shown_definitions(spec, dict(values), base.definitions, exact, armature)
     stacked = numeric_regressor(reg, dict.fromkeys(unused, 0.0), base.columns)(samples.q, samples.qd, samples.qdd, g)
     rows = stacked.reshape(len(samples) * reg.numlinks, len(base))
@@ -574,7 +581,25 @@ def identify(
         silent=tuple(absent),
         joint_rms=_joint_rms(residual, n),
         weighted=applied,
+        barely_varying=barely if barely is None else (barely[0], tuple(p for p in barely[1] if p in parameters)),
     )
+
+
+def _barely_varying(reg: Regressor, g: np.ndarray) -> tuple[float, tuple[sp.Symbol, ...]] | None:
+    """(largest change, the base parameters the change alone excites) where the gravity columns vary by less
+    than BARELY_VARYING of their size - as an IMU bolted to the floor logs its noise -, else None. Those
+    parameters enter no torque at the steady gravity (or regroup into others there): what the samples say
+    of them is the noise's, however small its standard deviation."""
+    mean = g.mean(axis=0)
+    size = float(np.linalg.norm(mean))
+    change = float(np.max(np.linalg.norm(g - mean, axis=1)))
+    if size == 0 or change > BARELY_VARYING * size:
+        return None
+    # the mean with its components below the change's scale read as 0: (0.0004, -0.0002, 9.81) is the floor's
+    steady = [Fraction(float(w)).limit_denominator(10**6) if abs(w) > BARELY_VARYING * size else 0 for w in mean]
+    at_mean = base_for_gravity(reg, steady)
+    only = tuple(beta for beta, k in zip(reg.base.parameters, reg.base.columns) if k not in at_mean.columns)
+    return (change, only) if only else None
 
 
 def _least_squares(
@@ -691,6 +716,14 @@ def render_text(result: Identification) -> str:
             " hardly tell some parameters apart and their estimates are unreliable (see the std. dev.); move every"
             " joint more, faster"
         )
+    if result.barely_varying is not None and result.barely_varying[1]:
+        change, only = result.barely_varying
+        reach, estimates = ("reaches", "its estimate is") if len(only) == 1 else ("reach", "their estimates are")
+        lines.append(
+            f"warning: gravity changes by at most {change:.3g} m/s^2 across the samples, which may be sensor noise;"
+            f" {', '.join(map(str, only))} {reach} the torques only through that change, and {estimates} the"
+            " noise's if it is (give --gravity without the g_ columns to take gravity as constant)"
+        )
     if result.regrouped:
         names = ", ".join(str(p) for p in result.regrouped)
         them = "them" if len(result.regrouped) > 1 else "it"
@@ -738,6 +771,9 @@ def render_json(result: Identification) -> str:
         "not_excited": [{"name": str(e.parameter), "definition": sp.sstr(e.definition)} for e in result.not_excited],
         "silent": [{"name": str(e.parameter), "definition": sp.sstr(e.definition)} for e in result.silent],
         "ill_conditioned": result.ill_conditioned,
+        "gravity_barely_varies": None
+        if result.barely_varying is None
+        else {"change": result.barely_varying[0], "parameters": [str(p) for p in result.barely_varying[1]]},
         "gravity": list(result.gravity) if result.gravity is not None else None,
         "regrouped": [str(p) for p in result.regrouped],
         "friction": list(result.friction),

@@ -163,6 +163,29 @@ def test_constant_gravity_leaves_gravity_only_parameters_unexcited(tmp_path: Pat
         assert abs(p["estimate"] - truth[p["name"]]) <= 1e-8 * max(1.0, abs(truth[p["name"]]))
 
 
+def test_gravity_columns_that_only_carry_an_imus_noise_are_a_warning(tmp_path: Path) -> None:
+    """A robot on the floor whose log has g_x, g_y, g_z from an IMU, 0.01 m/s^2 of noise on 9.81: the samples
+    then 'excite' MX_1R through the noise alone, and its estimate is far off however small its deviation. The
+    report says which parameters rest on so small a change; a tilting base (tens of percent) gets no warning."""
+    spec = load_spec(REPO_ROOT / "specs/threelink/dneperppar3.yaml")
+    rng = np.random.default_rng(5)
+    values = random_parameters(spec, rng)
+    q, qd, qdd = trajectory(3, rng)
+    steady = np.tile([0.0, 0.0, 9.81], (q.shape[0], 1))
+    tau = simulate(spec, values, q, qd, qdd, steady) + rng.normal(0.0, 0.05, q.shape)
+    logged = steady + rng.normal(0.0, 0.01, steady.shape)
+    path = write_csv(tmp_path / "imu.csv", 3, q, qd, qdd, tau, logged)
+    arguments = [str(spec.source), str(path), *length_options(spec, values)]
+    result = run_json(arguments)
+    assert result["gravity_barely_varies"]["parameters"] == ["MX_1R"]
+    assert 0.01 < result["gravity_barely_varies"]["change"] < 0.1
+    text = CliRunner().invoke(main, ["identify", *arguments]).output
+    assert "warning: gravity changes by at most " in text
+    assert " m/s^2 across the samples, which may be sensor noise; MX_1R reaches the torques only through that" in text
+    truth, tilted = experiment(spec, 1, tmp_path)  # a tilting base: every column excited, no warning
+    assert run_json([str(spec.source), str(tilted), *length_options(spec, truth)])["gravity_barely_varies"] is None
+
+
 def true_base_for_gravity(spec: ChainSpec, values: dict, g: tuple[float, float, float]) -> dict[str, float]:
     base = base_for_gravity(regressor(spec), [Fraction(repr(w)) for w in g])
     return {b.name: float(base.definitions[b].xreplace(values)) for b in base.parameters}
