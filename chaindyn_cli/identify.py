@@ -325,6 +325,8 @@ def parse_gravity(text: str) -> tuple[float, float, float]:
         numbers = []
     if len(numbers) != 3 or not all(math.isfinite(x) for x in numbers):
         raise DataError(f"--gravity {text!r}: expected three numbers GX,GY,GZ (m/s^2), e.g. 0,0,9.81")
+    if any(abs(x) > LARGEST_SAMPLE for x in numbers):  # as the samples' own numbers: products would overflow
+        raise DataError(f"--gravity {text!r}: out of range (each at most 1e50 in size)")
     return numbers[0], numbers[1], numbers[2]
 
 

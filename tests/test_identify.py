@@ -539,6 +539,11 @@ BAD_OPTIONS = [
         "--gravity '0,9.81': expected three numbers GX,GY,GZ (m/s^2), e.g. 0,0,9.81",
     ),
     (
+        "gravity beyond 1e50",
+        [*LENGTHS, "--gravity", "0,0,1e300"],
+        "--gravity '0,0,1e300': out of range (each at most 1e50 in size)",
+    ),
+    (
         "friction",
         [*LENGTHS, "--friction", "dry"],
         "--friction 'dry': expected viscous, coulomb, offset or several, e.g. viscous,coulomb",
