@@ -542,7 +542,7 @@ def identify(
         raise DataError(
             f"{samples.source}: the samples do not determine every base parameter: Y_b ({equations} x {unknowns})"
             f" has numerical rank {rank} (condition number {condition:.3g}); the least determined combination"
-            f" involves {', '.join(involved)}: use samples that move every joint more"
+            f" involves {', '.join(involved)}: {_rank_advice(samples, friction)}"
         )
     freedom = equations - unknowns
     solution, spread = _least_squares(u, s, vt, torque, freedom)
@@ -602,6 +602,31 @@ def _barely_varying(reg: Regressor, g: np.ndarray) -> tuple[float, tuple[sp.Symb
     at_mean = base_for_gravity(reg, steady)
     only = tuple(beta for beta, k in zip(reg.base.parameters, reg.base.columns) if k not in at_mean.columns)
     return (change, only) if only else None
+
+
+def _rank_advice(samples: Samples, friction: Sequence[str]) -> str:
+    """What to change in the experiment: the joints that never move (or, with Coulomb friction and an
+    offset, turn one way only: sign(qd) is then the offset's constant column) where there are such, else
+    more motion."""
+    joints = range(samples.qd.shape[1])
+    still = [i + 1 for i in joints if not np.any(samples.qd[:, i]) and not np.any(samples.qdd[:, i])]
+    if still:
+        names = ", ".join(map(str, still))
+        one = len(still) == 1
+        return (
+            f"joint{'' if one else 's'} {names} never move{'s' if one else ''} in these samples (qd and qdd 0"
+            f" throughout): move {'it' if one else 'them'} too"
+        )
+    if "coulomb" in friction and "offset" in friction:
+        signs = np.sign(samples.qd)
+        one_way = [i + 1 for i in joints if np.all(signs[:, i] == signs[0, i])]
+        if one_way:
+            names, one = ", ".join(map(str, one_way)), len(one_way) == 1
+            return (
+                f"joint{'' if one else 's'} {names} turn{'s' if one else ''} one way only (Coulomb friction is then"
+                f" an offset): turn {'it' if one else 'them'} both ways"
+            )
+    return "use samples that move every joint more"
 
 
 def _least_squares(

@@ -616,6 +616,38 @@ def test_samples_that_do_not_excite_every_parameter(tmp_path: Path) -> None:
     assert result.stderr.endswith(": use samples that move every joint more\n")
 
 
+def test_the_joint_the_samples_never_move_is_named(tmp_path: Path) -> None:
+    """A full-inertia arm whose joint 2 stands still: its columns depend on each other, and the message says
+    which joint to move, not only which parameters are undetermined; a joint that turns one way only leaves
+    Coulomb friction an offset, and is named for that."""
+    (tmp_path / "arm3.yaml").write_text(
+        "name: arm3\nlinks: [{}, {relation: perp, offset: 0.1}, {relation: par}]\ncog: vector\ninertia: full\n"
+        "values: {L_1: 0.2, L_2: 0.5}\n"
+    )
+    spec = load_spec(tmp_path / "arm3.yaml")
+    rng = np.random.default_rng(11)
+    values = random_parameters(spec, rng)
+    q, qd, qdd = trajectory(3, rng)
+    q[:, 1], qd[:, 1], qdd[:, 1] = 0.3, 0.0, 0.0
+    g = np.tile([0.0, 0.0, 9.81], (q.shape[0], 1))
+    path = write_csv(tmp_path / "still2.csv", 3, q, qd, qdd, simulate(spec, values, q, qd, qdd, g))
+    result = CliRunner().invoke(main, ["identify", str(tmp_path / "arm3.yaml"), str(path)])
+    assert result.exit_code == 2, result.output
+    assert result.stderr.endswith(": joint 2 never moves in these samples (qd and qdd 0 throughout): move it too\n")
+    planar = load_spec(PLANAR)
+    values = random_parameters(planar, rng)
+    q, qd, qdd = trajectory(3, rng)
+    qd[:, 0] = 0.5 + np.abs(qd[:, 0])  # joint 1 turns one way only
+    g = np.tile([0.0, 9.81, 0.0], (q.shape[0], 1))
+    path = write_csv(tmp_path / "oneway.csv", 3, q, qd, qdd, simulate(planar, values, q, qd, qdd, g))
+    options = [*LENGTHS, "--gravity", "0,9.81,0", "--friction", "coulomb,offset"]
+    result = CliRunner().invoke(main, ["identify", str(PLANAR), str(path), *options])
+    assert result.exit_code == 2, result.output
+    assert result.stderr.endswith(
+        ": joint 1 turns one way only (Coulomb friction is then an offset): turn it both ways\n"
+    )
+
+
 def test_lengths_from_the_spec_values(tmp_path: Path) -> None:
     """A spec whose values: give the lengths needs no --value; --value overrides a spec value."""
     spec = load_spec(PLANAR)
