@@ -105,7 +105,8 @@ class Block:
     code: tuple[str, ...]
     before: str | None = None  # a word printed before the display ("where")
     setup: tuple[str, ...] = ()  # LaTeX lines the display needs first (\setcounter{MaxMatrixCols}{..})
-    size: str | None = None  # a smaller type for the display (.tex only: "small" sets it in \small)
+    size: str | None = None  # a smaller type for the display ("small" sets it in \small)
+    colsep: str | None = None  # a narrower \arraycolsep for a wide matrix ("3.5pt"), as the .tex display sets
 
     @property
     def head(self) -> str:
@@ -450,6 +451,7 @@ def _matrix_block(name: str, shown: list[list[sp.Expr]], full: sp.ImmutableMatri
         code=code,
         setup=setup,
         size=size,
+        colsep=None if gap is None else f"{gap:g}pt",
     )
 
 

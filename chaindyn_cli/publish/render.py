@@ -393,6 +393,12 @@ def _numbers(spec: ChainSpec) -> contextlib.AbstractContextManager[None]:
     return notation.decimal_numbers(bool(spec.values), rounded=legend_.rounds_numbers(spec))
 
 
+#: The longest line of an .org's MATLAB block: Emacs' LaTeX export breaks code lines (fvextra) by boxing each
+#: whole first, and a box wider than TeX's largest dimension (16384 pt, some 3,000 characters) stops
+#: pdflatex; longer statements go on with MATLAB's ` ...`, as the .tex's `% ` lines do.
+ORG_CODE_LINE_LIMIT = 2_000
+
+
 def _render_chain(derivation: Derivation, fmt: str, datetime: str | None) -> str:
     header = _header(derivation.spec, datetime)
     document = _document(derivation)
@@ -406,6 +412,7 @@ def _render_chain(derivation: Derivation, fmt: str, datetime: str | None) -> str
         md=md_escape,
         org=org_escape,
         page=_preamble(document.max_matrix_cols),  # the .org's LaTeX export sets the standalone page
+        code_lines=lambda line: layout.text_lines(line, ORG_CODE_LINE_LIMIT),
     )
 
 
