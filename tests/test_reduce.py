@@ -327,6 +327,46 @@ def test_a_lock_adds_to_the_zero_angle_exactly(tmp_path: Path) -> None:
     assert not re.search(r"\d{12}", result.output)  # no long rationals anywhere
 
 
+def test_a_models_own_equations_reduce_with_any_joint_locked_or_a_tip_massless(tmp_path: Path) -> None:
+    """Locking a joint before the last merges bodies whose parameters keep the model's names (L_1 + L_2):
+    the model's own equations, renumbered in their angles only, reduce to it; a massless tip link's joint
+    moves no mass and drops out of the equations as it does from the model, with --family too."""
+    planar = tmp_path / "g4.yaml"
+    planar.write_text("name: g4\nlinks: [{}, {relation: par}, {relation: par}, {relation: par}]\n")
+    arm = tmp_path / "a4.yaml"
+    arm.write_text("name: a4\nlinks: [{}, {relation: perp}, {relation: par}, {relation: par}]\n")
+    for spec in (planar, arm):
+        (tmp_path / f"{spec.stem}.tex").write_text(render_chain(derive(load_spec(spec)), "tex"))
+    for spec, options in ((planar, ["--lock", "2"]), (arm, ["--lock", "3"]), (arm, ["--massless", "4"])):
+        result = run([str(spec), "--equations", str(spec.with_suffix(".tex")), *options])
+        assert result.exit_code == 0, result.output
+        assert (
+            f"your equations ({spec.with_suffix('.tex')}) reduce to it: every entry equal in meaning" in result.output
+        )
+    alone = run([str(tmp_path / "a4.tex"), "--family", "dneperppar3", "--massless", "4"])
+    assert alone.exit_code == 0 and "equations of 4 links reduce to dneperppar3" in alone.output, alone.output
+
+
+def test_a_point_mass_model_with_a_link_locked_onto_another_is_the_family_chain_with_inertia(tmp_path: Path) -> None:
+    """Two point masses locked together are a body with moments of inertia: the verdict says the family chain
+    has inertia: 1 (the published ones have point masses), in the text and the JSON; a massless tip needs
+    none; a list of differing entries longer than twelve says how many more there are."""
+    arm = tmp_path / "a4.yaml"
+    arm.write_text("name: a4\nlinks: [{}, {relation: perp}, {relation: par}, {relation: par}]\n")
+    locked = run([str(arm), "--lock", "4"])
+    assert "reduces to dneperppar3 (⊥∥, one of the 18 published, with inertia: 1 for the moments of inertia of its" in (
+        locked.output
+    )
+    assert json.loads(run([str(arm), "--lock", "4", "--json"]).output)["family"]["inertia"] == 1
+    tip = run([str(arm), "--lock", "4", "--massless", "4"])
+    assert "reduces to dneperppar3 (⊥∥, one of the 18 published)\n" in tip.output
+    (tmp_path / "a4.tex").write_text(render_chain(derive(load_spec(arm)), "tex"))
+    point_masses = run([str(tmp_path / "a4.tex"), "--family", "dneperppar3", "--lock", "4"])
+    assert point_masses.exit_code == 1 and re.search(r"G_z\(2\) and \d+ more\n", point_masses.output), (
+        point_masses.output
+    )
+
+
 def four_link_tex(tmp_path: Path) -> tuple[Path, Path]:
     """A 4-link spec (perp par par + a perpz link) and its own equations as chaindyn writes them."""
     text = "name: arm4\nlinks: [{}, {relation: perp}, {relation: par}, {relation: perpz}]\ninertia: 1\n"

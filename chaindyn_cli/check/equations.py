@@ -22,12 +22,13 @@ from chaindyn_cli.model import family, symbols
 from chaindyn_cli.model.linkage import Linkage
 
 
-def _renamed(expr: sp.Expr, renumber: Mapping[int, int]) -> sp.Expr:
-    """Symbols with a link number (theta_4, L_4, Lcog4, m_4, Ixx4, d_4, ...) renumbered; others kept."""
+def _renamed(expr: sp.Expr, renumber: Mapping[int, int], parameters: bool) -> sp.Expr:
+    """The joint angles theta_k renumbered, and with `parameters` every symbol with a link number (L_4,
+    Lcog4, m_4, Ixx4, d_4, ...) too; others kept."""
     table = {}
     for s in expr.free_symbols:
         match = re.fullmatch(r"(.*?)(\d+)", s.name)
-        if match and int(match.group(2)) in renumber:
+        if match and int(match.group(2)) in renumber and (parameters or match.group(1) == "theta_"):
             table[s] = symbols.by_name(f"{match.group(1)}{renumber[int(match.group(2))]}")
     return expr.xreplace(table)
 
@@ -38,10 +39,16 @@ def reduce_equations(
     locks: Mapping[int, Fraction],
     massless: Sequence[int],
     source: str = "the equations",
+    keep: Sequence[int] | None = None,
+    rename_parameters: bool = True,
 ) -> tuple[dict[str, sp.Matrix], tuple[int, ...]]:
     """Equations of an n-link model with joints locked (theta_k fixed, its row and column gone) and links
-    massless (their masses and inertias zero), the remaining joints renumbered 1.. in order. An entry that
-    the locks make undefined (1/cos(theta_3) with joint 3 at 90 deg) is bad input, named in `source`."""
+    massless (their masses and inertias zero), the remaining joints renumbered 1.. in order: those in `keep`
+    (a reduced model's), else those not locked whose joint still moves a mass (a massless tip link's joint
+    drops out, its row and column of M zero). The angles are renumbered; the parameters too where
+    `rename_parameters` (equations held against a family chain in its own names), not where they are held
+    against a reduced model, whose merged bodies keep the model's names (L_1 + L_2). An entry that the
+    locks make undefined (1/cos(theta_3) with joint 3 at 90 deg) is bad input, named in `source`."""
 
     zero: dict[sp.Symbol, sp.Expr] = {}
     for k in massless:
@@ -52,7 +59,9 @@ def reduce_equations(
             zero[symbols.standard(name, k)] = ZERO
     for k, degrees in locks.items():
         zero[symbols.theta(k)] = sp.pi * sp.Rational(Fraction(degrees).numerator, Fraction(degrees).denominator) / 180
-    keep = [k for k in range(1, n + 1) if k not in locks]
+    if keep is None:
+        mass = matrices["M"].xreplace(zero)
+        keep = [k for k in range(1, n + 1) if k not in locks and sp.expand(mass[k - 1, k - 1]) != 0]
     renumber = {old: new for new, old in enumerate(keep, start=1)}
     rows = [k - 1 for k in keep]
     pairs = list(combinations(range(n), 2))
@@ -66,7 +75,9 @@ def reduce_equations(
             m = m.extract(rows, kept_pairs) if kept_pairs else sp.zeros(len(rows), 0)
         else:
             m = m.extract(rows, [0])
-        out[name] = m.applyfunc(lambda e: _renamed(sp.expand_trig(e), renumber) if e.free_symbols else e)
+        out[name] = m.applyfunc(
+            lambda e: _renamed(sp.expand_trig(e), renumber, rename_parameters) if e.free_symbols else e
+        )
         for i in range(out[name].rows):
             for j in range(out[name].cols):
                 if (reason := undefined_reason(out[name][i, j])) is not None:
@@ -164,7 +175,7 @@ def check_equations(
     from chaindyn_cli.model.spec import parse_spec
 
     reduced, keep = reduce_equations(theirs, n, locks, massless, source)
-    chain = family_chain(family_name, n - len(locks))
+    chain = family_chain(family_name, len(keep))
     inertia = any(s.name.startswith("I") for m in reduced.values() for s in m.free_symbols)
     spec = parse_spec(family.spec_text(chain, "01-Jan-2000 00:00:00"), family_name)
     spec = copy(spec, inertia=1 if inertia else 0)

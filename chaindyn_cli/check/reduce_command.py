@@ -6,6 +6,7 @@ links to make massless parsed, the reduction proved (`check/reduce.py`), the use
 from __future__ import annotations
 
 import json
+import re
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from fractions import Fraction
@@ -92,6 +93,8 @@ def render_text(report: Report) -> str:
 
     symbols_text = latex_text("$" + " ".join(RELATION_LATEX[r] for r in chain.relations[1:] if r) + "$")
     which = "one of the 18 published" if chain.numlinks in (2, 3) else f"the family chain of {chain.numlinks} links"
+    if _needs_inertia(report):  # the published chains (and the family's specs) have point masses
+        which += ", with inertia: 1 for the moments of inertia of its merged bodies"
     verb = "reduces to" if report.reduces else "does not reduce exactly to"
     lines.append(f"{verb} {chain.name} ({symbols_text or 'one joint'}, {which})")
     for k, f in enumerate(rf.frames, start=1):
@@ -136,10 +139,18 @@ def render_text(report: Report) -> str:
     if report.equations is not None:
         eq = report.equations
         if eq["differing"]:
-            lines.append(f"  your equations ({eq['source']}) differ from it in: " + ", ".join(eq["differing"][:12]))
+            more = f" and {len(eq['differing']) - 12} more" if len(eq["differing"]) > 12 else ""
+            listed = ", ".join(eq["differing"][:12])
+            lines.append(f"  your equations ({eq['source']}) differ from it in: {listed}{more}")
         else:
             lines.append(f"  your equations ({eq['source']}) reduce to it: every entry equal in meaning")
     return "\n".join(lines) + "\n"
+
+
+def _needs_inertia(report: Report) -> bool:
+    """Whether the mapping gives the family chain moments of inertia (Ixx, Iyy, Izz): a point-mass model
+    with a link locked onto another has them, and the family chain it is then has `inertia: 1`."""
+    return any(re.fullmatch(r"I(xx|yy|zz)\d+", name) for name in report.verdict.form.parameters)
 
 
 def render_json(report: Report) -> str:
@@ -157,6 +168,7 @@ def render_json(report: Report) -> str:
             "links": rf.chain.numlinks,
             "parents": list(rf.chain.parents),
             "relations": list(rf.chain.relations),
+            "inertia": 1 if _needs_inertia(report) else 0,
         },
         "mapping": [
             {
@@ -281,7 +293,9 @@ def run(
         theirs, links = read_equations(equations, spec.gravity_axes)
         if links != linkage.numlinks:
             raise ReduceError(f"{equations}: equations of {links} links for a model of {linkage.numlinks}")
-        reduced_theirs, keep = reduce_equations(theirs, linkage.numlinks, locks, light, str(equations))
+        reduced_theirs, keep = reduce_equations(
+            theirs, linkage.numlinks, locks, light, str(equations), reduced.joints, rename_parameters=False
+        )
         differing = compare_equations(reduced_theirs, expanded_matrices(reduced.linkage), keep)
         report.equations = {"source": str(Path(equations)), "differing": differing}
     return report
@@ -315,7 +329,8 @@ def render_equations_text(report: EquationsReport) -> str:
     verdict = "reduce to" if report.reduces else "do not reduce to"
     lines = [f"{report.source}: equations of {report.links} links {verdict} {report.family}"]
     if report.differing:
-        lines.append("  entries that differ in meaning: " + ", ".join(report.differing[:12]))
+        more = f" and {len(report.differing) - 12} more" if len(report.differing) > 12 else ""
+        lines.append("  entries that differ in meaning: " + ", ".join(report.differing[:12]) + more)
     return "\n".join(lines) + "\n"
 
 
