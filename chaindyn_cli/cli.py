@@ -112,6 +112,10 @@ class _Group(click.Group):
             return super().make_context(info_name, args, parent=parent, **extra)
         except click.UsageError as exc:  # an error in chaindyn's own options (chaindyn --bogus)
             _usage_error(exc, info_name or "chaindyn")
+        except OSError as exc:  # chaindyn --help or --version, printed here, into a full disk or a closed pipe
+            with contextlib.suppress(OSError):
+                click.echo(f"chaindyn: error: cannot write the output: {exc.strerror or exc}", err=True)
+            raise click.exceptions.Exit(EXIT_BAD_INPUT) from None
 
 
 def _usage_error(exc: click.UsageError, where: str) -> NoReturn:

@@ -1044,15 +1044,17 @@ def test_output_that_cannot_be_written_is_one_line_not_a_traceback(tmp_path: Pat
     import sys
 
     env = {**os.environ, "PYTHONPATH": str(REPO)}
-    with open("/dev/full", "w") as full:
-        run = subprocess.run(
-            [sys.executable, "-m", "chaindyn", "family", "--links", "2"],
-            stdout=full,
-            stderr=subprocess.PIPE,
-            text=True,
-            env=env,
-        )
-    assert (run.returncode, run.stderr) == (2, "chaindyn: error: cannot write the output: No space left on device\n")
+    for arguments in (["family", "--links", "2"], ["--help"], ["--version"], ["derive", "--help"]):
+        with open("/dev/full", "w") as full:
+            run = subprocess.run(
+                [sys.executable, "-m", "chaindyn", *arguments],
+                stdout=full,
+                stderr=subprocess.PIPE,
+                text=True,
+                env=env,
+            )
+        expected = (2, "chaindyn: error: cannot write the output: No space left on device\n")
+        assert (run.returncode, run.stderr) == expected, arguments
     spec = REPO / "specs" / "twolink" / "dneperp2.yaml"
     latin = subprocess.run(
         [sys.executable, "-m", "chaindyn", "derive", str(spec), "--format", "json", "--out", str(tmp_path)],
