@@ -884,6 +884,17 @@ def test_find_specs_names_what_it_cannot_read(tmp_path: Path) -> None:
     )
 
 
+def test_find_specs_leaves_hidden_files_out(tmp_path: Path) -> None:
+    """Emacs' lock file of an open arm.yaml is a link to nothing named .#arm.yaml; a hidden folder (.git,
+    .backup) holds no specs of the set: neither stops a run nor adds a chain."""
+    (tmp_path / "arm.yaml").write_text(GOOD.format(name="arm"), encoding="utf-8")
+    (tmp_path / ".#arm.yaml").symlink_to("root@host.1234:1700000000")
+    (tmp_path / ".backup").mkdir()
+    (tmp_path / ".backup" / "old.yaml").write_text(GOOD.format(name="old"), encoding="utf-8")
+    (tmp_path / ".copy.yaml").write_text(GOOD.format(name="copy"), encoding="utf-8")
+    assert find_specs(tmp_path) == [tmp_path / "arm.yaml"]
+
+
 @settings(max_examples=300, deadline=None)
 @given(st.text(max_size=200))
 def test_arbitrary_text_never_leaks_another_exception(text: str) -> None:

@@ -976,13 +976,21 @@ def load_specs(paths: Iterable[str | Path]) -> tuple[ChainSpec, ...]:
 
 
 def find_specs(folder: str | Path) -> list[Path]:
-    """Every ``*.yaml`` and ``*.yml`` below a folder, sorted so runs and outputs are reproducible."""
+    """Every ``*.yaml`` and ``*.yml`` below a folder, sorted so runs and outputs are reproducible; hidden ones
+    (a name or folder starting with '.') left out: Emacs' lock file ``.#arm.yaml``, a link to nothing while
+    arm.yaml is open, is no spec."""
     base = Path(folder)
     if not base.exists():
         raise SpecError(f"{folder}: spec folder not found")
     if not base.is_dir():
         raise SpecError(f"{folder}: not a folder")
-    found = sorted(path for path in base.glob("**/*") if path.suffix in SPEC_SUFFIXES and not path.is_dir())
+    found = sorted(
+        path
+        for path in base.glob("**/*")
+        if path.suffix in SPEC_SUFFIXES
+        and not any(part.startswith(".") for part in path.relative_to(base).parts)
+        and not path.is_dir()
+    )
     broken = [path for path in found if not path.is_file()]  # a dangling link, a FIFO: not to be skipped quietly
     if broken:
         what = lambda path: "it is a link to nothing" if path.is_symlink() else "not a regular file"
