@@ -258,26 +258,29 @@ def _document_set(
 
 
 def _open_cache(no_cache: bool, cache_dir: Path | None) -> Cache | None:
+    """The cache --cache or $CHAINDYN_CACHE_DIR names (one that cannot be used said so in one line: a run
+    that silently caches nothing is slow for no reason anyone can see), else the user's, best effort."""
     if no_cache:
         return None
-    if cache_dir is not None and cache_dir.exists() and not cache_dir.is_dir():
-        raise ChaindynError(f"--cache {str(cache_dir)!r}: is not a folder (give a folder, or --no-cache)")
     from chaindyn_cli import cache
 
-    store = cache.Cache.open(cache_dir or cache.default_cache_dir())
-    if cache_dir is None:
+    chosen = os.environ.get("CHAINDYN_CACHE_DIR", "")
+    folder = cache_dir if cache_dir is not None else Path(chosen) if chosen else None
+    label = f"--cache {str(cache_dir)!r}" if cache_dir is not None else f"$CHAINDYN_CACHE_DIR {chosen!r}"
+    if folder is not None and folder.exists() and not folder.is_dir():
+        raise ChaindynError(f"{label}: is not a folder (give a folder, or --no-cache)")
+    store = cache.Cache.open(folder or cache.default_cache_dir())
+    if folder is None:
         return store  # best effort: a default cache that cannot be written only costs time
     if store is None:
         click.echo(
-            f"chaindyn: warning: --cache {str(cache_dir)!r}: not used (the key in {cache.user_cache_dir()} cannot"
-            " be read or made); every chain is derived afresh",
+            f"chaindyn: warning: {label}: not used (the key in {cache.user_cache_dir()} cannot be read or made);"
+            " every chain is derived afresh",
             err=True,
         )
     elif (reason := store.unwritable()) is not None:  # a read-only cache still gives what it holds
         click.echo(
-            f"chaindyn: warning: --cache {str(cache_dir)!r}: cannot be written ({reason}); what is derived now is"
-            " not kept",
-            err=True,
+            f"chaindyn: warning: {label}: cannot be written ({reason}); what is derived now is not kept", err=True
         )
     return store
 

@@ -533,6 +533,29 @@ def test_a_cache_folder_that_cannot_be_written_is_named(
     assert (out / "dnepar2.tex").is_file()
 
 
+def test_a_cache_folder_named_by_the_environment_is_checked_as_cache_is(
+    runner: CliRunner, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """$CHAINDYN_CACHE_DIR is the user's choice as --cache is: a file there is an error before any work, a
+    folder that cannot be made one warning line; a cache no one named (the default) stays best effort."""
+    (tmp_path / "file").write_text("x", encoding="utf-8")
+    out = tmp_path / "out"
+    args = ["regenerate", "--specs", str(SPECS / "twolink"), "--out", str(out), "-q"]
+    monkeypatch.setenv("CHAINDYN_CACHE_DIR", str(tmp_path / "file"))
+    result = runner.invoke(main, args)
+    assert result.exit_code == 2 and not out.exists()
+    assert result.stderr == (
+        f"chaindyn: error: $CHAINDYN_CACHE_DIR {str(tmp_path / 'file')!r}: is not a folder (give a folder, or"
+        " --no-cache)\n"
+    )
+    monkeypatch.setenv("CHAINDYN_CACHE_DIR", str(tmp_path / "file" / "cache"))
+    result = runner.invoke(main, args)
+    assert result.exit_code == 0 and result.stderr == (
+        f"chaindyn: warning: $CHAINDYN_CACHE_DIR {str(tmp_path / 'file' / 'cache')!r}: cannot be written (Not a"
+        " directory); what is derived now is not kept\n"
+    )
+
+
 def test_a_read_only_cache_still_gives_what_it_holds(
     runner: CliRunner, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
