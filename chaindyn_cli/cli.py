@@ -449,6 +449,9 @@ def _cache_options(command: Callable[..., None]) -> Callable[..., None]:
 @_document_set_options
 @click.option("--pdf", is_flag=True, help="Also compile each master document to PDF with pdflatex.")
 @click.option("--quiet", "-q", is_flag=True, help="No progress bar, no summary.")
+@click.option(
+    "--prune", is_flag=True, help="Remove the files of the set that no spec produces (specs removed or renamed)."
+)
 @_cache_options
 @_limit_options
 def regenerate(
@@ -457,6 +460,7 @@ def regenerate(
     jobs: int | None,
     pdf: bool,
     quiet: bool,
+    prune: bool,
     cache_dir: Path | None,
     no_cache: bool,
     max_links: int,
@@ -489,6 +493,14 @@ def regenerate(
     with writer.locked(out_dir, waiting=_say(quiet)):
         files = pipeline.settle_stamps(files, out_dir, stamps)
         changed = writer.write_files(out_dir, files)
+        stale = writer.stale_files(out_dir, files)
+        if prune:
+            writer.remove_files(out_dir, stale)
+    if stale and (prune or not quiet):  # files left behind keep diff failing: say so even without --prune
+        where = f"{len(stale)} file{'s' if len(stale) != 1 else ''} in {out_dir} that no spec produces"
+        click.echo(
+            f"removed {where}" if prune else f"chaindyn: {where} (regenerate --prune removes them)", err=not prune
+        )
     if pdf:
         from chaindyn_cli.publish import latex
 

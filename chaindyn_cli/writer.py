@@ -18,7 +18,7 @@ import shutil
 import signal
 import stat
 import sys
-from collections.abc import Callable, Iterator, Mapping, Sequence
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from pathlib import Path
 
 from chaindyn_cli.errors import OutputError
@@ -344,3 +344,31 @@ def write_files(folder: Path, files: Mapping[str, str | bytes]) -> list[Path]:
     global completed_writes
     completed_writes += 1
     return [target for _, target, _ in pending]
+
+
+def remove_files(folder: Path, paths: Sequence[Path]) -> None:
+    """Remove files of the set no spec produces any more (regenerate --prune), and the folders that leaves
+    empty below `folder` (a removed group's code/)."""
+    for path in paths:
+        with contextlib.suppress(FileNotFoundError):
+            path.unlink()
+    for parent in sorted({p.parent for p in paths}, key=lambda p: len(p.parts), reverse=True):
+        while parent != folder and folder in parent.parents:
+            try:
+                parent.rmdir()  # only if empty
+            except OSError:
+                break
+            parent = parent.parent
+
+
+#: The kinds of file a document set holds (regenerate writes, diff compares, --prune removes).
+SET_SUFFIXES = (".tex", ".org", ".md", ".json", ".svg", ".c", ".h", ".py", ".m")
+
+
+def stale_files(out_dir: Path, produced: Iterable[str]) -> list[Path]:
+    """The files of the set's kinds in out_dir that a run does not produce (those of a spec since removed or
+    renamed), sorted."""
+    made = {out_dir / relative for relative in produced}
+    if not out_dir.is_dir():
+        return []
+    return [p for p in sorted(out_dir.rglob("*")) if p.suffix in SET_SUFFIXES and p.is_file() and p not in made]

@@ -430,6 +430,29 @@ def test_a_run_never_writes_over_its_own_input(runner: CliRunner, tmp_path: Path
     _inputs_kept(runner, tmp_path, ["import", str(urdf), "-o", str(urdf)], urdf, f"{urdf}: {lost}")
 
 
+def test_the_files_of_a_removed_spec_are_named_and_pruned(runner: CliRunner, tmp_path: Path) -> None:
+    """A spec removed: its files stay (they may be the user's to keep), regenerate says so in one line and
+    diff counts them (exit 1); regenerate --prune removes them and the folders they leave empty, and diff is
+    clean again - not failing forever with nothing to tell why."""
+    group = tmp_path / "specs" / "g"
+    group.mkdir(parents=True)
+    for name in ("a", "b"):
+        (group / f"{name}.yaml").write_text(TWO_LINKS.format(name=name), encoding="utf-8")
+    out = tmp_path / "out"
+    options = ["--specs", str(tmp_path / "specs"), "--out", str(out)]
+    assert runner.invoke(main, ["regenerate", *options, "-q"]).exit_code == 0
+    (group / "b.yaml").unlink()
+    kept = runner.invoke(main, ["regenerate", *options])
+    assert kept.exit_code == 0 and (out / "g" / "b.tex").is_file()
+    assert f"chaindyn: 36 files in {out} that no spec produces (regenerate --prune removes them)\n" in kept.stderr
+    stale = runner.invoke(main, ["diff", *options])
+    assert stale.exit_code == 1 and "36 stale" in stale.output
+    pruned = runner.invoke(main, ["regenerate", *options, "--prune"])
+    assert pruned.exit_code == 0 and f"removed 36 files in {out} that no spec produces\n" in pruned.stdout
+    assert not list(out.rglob("b*")) and (out / "g" / "a.tex").is_file() and (out / "g" / "code").is_dir()
+    assert runner.invoke(main, ["diff", *options]).exit_code == 0
+
+
 @pytest.mark.parametrize("command", ["import", "export"])
 def test_an_edited_file_at_out_is_replaced_only_with_force(runner: CliRunner, tmp_path: Path, command: str) -> None:
     """A spec from import (or a URDF from export) is often edited by hand: running the command again over it

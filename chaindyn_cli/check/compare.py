@@ -26,9 +26,10 @@ from chaindyn_cli.engine.derivation import Derivation, derive
 from chaindyn_cli.errors import ChaindynError
 from chaindyn_cli.model import dates
 from chaindyn_cli.model.spec import ChainSpec
+from chaindyn_cli.writer import SET_SUFFIXES, stale_files
 
 TIMESTAMP = dates.STAMP
-COMPARED_SUFFIXES = (".tex", ".org", ".md", ".json", ".svg", ".c", ".h", ".py", ".m")
+COMPARED_SUFFIXES = SET_SUFFIXES
 DIGITS = 60
 POINTS = 3
 
@@ -121,12 +122,9 @@ def compare_committed(files: dict[str, str], specs_dir: Path, out_dir: Path, see
         report.append(f"{path}: changed")
         report.extend(_describe_change(relative, committed, text, rng))
         counts["changed"] += 1
-    produced = {out_dir / r for r in files}
-    if out_dir.is_dir():
-        for path in sorted(out_dir.rglob("*")):
-            if path.suffix in COMPARED_SUFFIXES and path.is_file() and path not in produced:
-                report.append(f"{path}: not produced by regenerate (stale?)")
-                counts["stale"] += 1
+    for path in stale_files(out_dir, files):
+        report.append(f"{path}: not produced by regenerate (stale? regenerate --prune removes it)")
+        counts["stale"] += 1
     if not report:
         return f"no differences: {len(files)} files in {out_dir} match {specs_dir}", False
     kinds = ", ".join(f"{n} {kind}" for kind, n in counts.items() if n)
