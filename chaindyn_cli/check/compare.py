@@ -26,10 +26,9 @@ from chaindyn_cli.engine.derivation import Derivation, derive
 from chaindyn_cli.errors import ChaindynError
 from chaindyn_cli.model import dates
 from chaindyn_cli.model.spec import ChainSpec
-from chaindyn_cli.writer import SET_SUFFIXES, stale_files
+from chaindyn_cli.writer import stale_files
 
 TIMESTAMP = dates.STAMP
-COMPARED_SUFFIXES = SET_SUFFIXES
 DIGITS = 60
 POINTS = 3
 
