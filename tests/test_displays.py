@@ -176,6 +176,23 @@ def test_diff_reference_reports_a_display_that_differs_from_its_text(tmp_path: P
     assert again.exit_code == 0 and "  displays: all 38 mean what their text expressions say\n" in again.output
 
 
+def test_diff_reports_an_edited_display_as_a_change_in_meaning(tmp_path: Path) -> None:
+    """A hand edit of a committed display (its % lines untouched) is no layout change: diff names the entry
+    whose display now says something else."""
+    out = tmp_path / "out"
+    runner = CliRunner()
+    options = ["--specs", str(ROOT / "specs" / "twolink"), "--out", str(out)]
+    assert runner.invoke(main, ["regenerate", *options, "-q"]).exit_code == 0
+    tex = out / "dnepar2.tex"
+    text = tex.read_text(encoding="utf-8")
+    start = text.index("\\[G_x=")
+    tex.write_text(text[:start] + text[start:].replace("m_{2}", "m_{1}", 1), encoding="utf-8")
+    result = runner.invoke(main, ["diff", *options])
+    assert result.exit_code == 1, result.output
+    assert re.search(r"^  line \d+: G_x\(1\): the display differs in meaning from its text$", result.output, re.M)
+    assert "layout only" not in result.output
+
+
 def test_an_unreadable_display_is_an_error_not_a_guess() -> None:
     with pytest.raises(ChaindynError, match=r"^d: cannot read the display: unknown name at 'Q_\{1\}'$"):
         read_display(r"Q_{1}", "d")

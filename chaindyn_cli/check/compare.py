@@ -142,8 +142,13 @@ def _describe_change(relative: str, committed: str, regenerated: str, rng: rando
             lines.append(f"  cannot compare by meaning: {exc}")
         else:
             meaning = compare_matrices(new, old, rng)
+            # the committed displays read back: an edited display says something its % lines do not
+            shown = [
+                f"  {line.removeprefix(relative + ': ')}"
+                for line in display_differences(old, lambda a, b: same_meaning(a, b, rng))
+            ]
             same = "  layout only: every matrix entry's text expression (its % lines) is equal in meaning"
-            lines.extend(meaning or [same])
+            lines.extend(meaning + shown or [same])
     changed = [
         line
         for line in difflib.unified_diff(
