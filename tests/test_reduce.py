@@ -367,6 +367,29 @@ def test_a_point_mass_model_with_a_link_locked_onto_another_is_the_family_chain_
     )
 
 
+def test_a_doctored_temporary_is_caught_through_the_display_that_uses_it(tmp_path: Path) -> None:
+    """The check reads the matrices' % lines, in which the temporaries are substituted; a t_k whose own % line
+    is changed contradicts the display of M that shows it, and that is named, with a model or without."""
+    arm = tmp_path / "a4.yaml"
+    arm.write_text("name: a4\nlinks: [{}, {relation: perp}, {relation: par}, {relation: par}]\n")
+    lines = render_chain(derive(load_spec(arm)), "tex").splitlines()
+    start = lines.index("\\[t_3=")
+    text = next(k for k in range(start, len(lines)) if lines[k].startswith("% ") and "+" in lines[k])
+    assert " + L_2*cos(theta_3)*" in lines[text]
+    lines[text] = lines[text].replace(" + L_2*cos(theta_3)*", " - L_2*cos(theta_3)*", 1)
+    doctored = tmp_path / "d.tex"
+    doctored.write_text("\n".join(lines) + "\n")
+    matrix = lines.index("\\[M=") + 1
+    named = (  # M's display shows t_3, which now says something else than M's own % lines; so does t_3's
+        f"M(3,2) (its display, line {matrix}), M(2,3) (its display, line {matrix}),"
+        f" t_3 (its display, line {start + 1})\n"
+    )
+    with_model = run([str(arm), "--equations", str(doctored), "--lock", "4", "--massless", "4"])
+    assert with_model.exit_code == 1 and f"differ from it in: {named}" in with_model.output, with_model.output
+    alone = run([str(doctored), "--family", "dneperppar3", "--lock", "4", "--massless", "4"])
+    assert alone.exit_code == 1 and f"entries that differ in meaning: {named}" in alone.output, alone.output
+
+
 def four_link_tex(tmp_path: Path) -> tuple[Path, Path]:
     """A 4-link spec (perp par par + a perpz link) and its own equations as chaindyn writes them."""
     text = "name: arm4\nlinks: [{}, {relation: perp}, {relation: par}, {relation: perpz}]\ninertia: 1\n"
@@ -398,7 +421,8 @@ def test_your_equations_reduce_and_a_doctored_one_is_named(tmp_path: Path) -> No
     tex.write_text("\n".join(lines))  # with theta_4 = 0 would be right not to be caught)
     doctored = run([str(tex), "--family", "dneperppar3", "--lock", "4", "--massless", "4"])
     assert doctored.exit_code == 1, doctored.output
-    assert "entries that differ in meaning: M(2,3)\n" in doctored.output
+    # the doctored % line also no longer says what the display of M shows: both are named
+    assert f"entries that differ in meaning: M(2,3), M(2,3) (its display, line {start + 1})\n" in doctored.output
     checked = run([str(spec_path), "--equations", str(tex), "--lock", "4", "--massless", "4"])
     assert checked.exit_code == 1 and "differ from it in: M(2,3)" in checked.output
 

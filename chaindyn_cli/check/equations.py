@@ -135,6 +135,25 @@ def read_equations(path, gravity_axes: Sequence[str] | None = None) -> tuple[dic
     return matrices, published.nlinks
 
 
+def contradicting_displays(path) -> list[str]:
+    """The entries of a .tex whose LaTeX display says something other than its % lines ("M(2,3) (its display,
+    line 93)"), which the check reads: a doctored temporary t_k is seen only there. Displays the reader of
+    the legends' notation cannot read (your own LaTeX) are not held against you."""
+    import random
+
+    from chaindyn_cli.check.compare import same_meaning
+    from chaindyn_cli.check.display import display_differences
+    from chaindyn_cli.check.published import load_published
+
+    rng = random.Random(0)
+    found = []
+    for line in display_differences(load_published(path), lambda a, b: same_meaning(a, b, rng)):
+        match = re.search(r": line (\d+): ([^:]+): the display differs in meaning from its text$", line)
+        if match:
+            found.append(f"{match.group(2)} (its display, line {match.group(1)})")
+    return found
+
+
 def family_chain(name: str, links: int) -> family.FamilyChain:
     """The family chain --family names, for a result of that many links; a clear error if there is none."""
     import difflib

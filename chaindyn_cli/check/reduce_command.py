@@ -19,6 +19,7 @@ from chaindyn_cli.check.equations import (
     MAX_FAMILY_LINKS,
     check_equations,
     compare_equations,
+    contradicting_displays,
     expanded_matrices,
     family_chain,
     read_equations,
@@ -297,6 +298,7 @@ def run(
             theirs, linkage.numlinks, locks, light, str(equations), reduced.joints, rename_parameters=False
         )
         differing = compare_equations(reduced_theirs, expanded_matrices(reduced.linkage), keep)
+        differing += contradicting_displays(equations)
         report.equations = {"source": str(Path(equations)), "differing": differing}
     return report
 
@@ -322,6 +324,7 @@ def run_equations(path, family_name: str, lock: str | None, massless: str | None
     locks = parse_joints(lock, names, "--lock", angles=True)
     light = tuple(parse_joints(massless, names, "--massless", angles=False))
     differing, chain = check_equations(theirs, n, family_name, locks, light, str(path))
+    differing += contradicting_displays(path)
     return EquationsReport(str(path), n, chain.name, differing)
 
 
