@@ -312,6 +312,16 @@ BAD: list[tuple[str, str, str]] = [
         'name: x\ntitle: "a \\\\alpha arm"\nlinks: [{}]\n',
         "SPEC:2:8: title: must not contain a backslash (Org and LaTeX read \\word as a command)",
     ),
+    (  # a heading and a header field: a line break would end them, a bell is written as it is
+        "title-two-lines",
+        'name: x\ntitle: "an arm\\nof two lines"\nlinks: [{}]\n',
+        "SPEC:2:8: title: must be one line of printable text, got '\\n' (U+000A)",
+    ),
+    (
+        "title-control",
+        'name: x\ntitle: "a\\x07b"\nlinks: [{}]\n',
+        "SPEC:2:8: title: must be one line of printable text, got '\\x07' (U+0007)",
+    ),
     (
         "axis-hex",
         "name: x\nlinks: [{}, {relation: par, axis: 0x1}]\n",

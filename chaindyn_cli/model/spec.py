@@ -756,6 +756,9 @@ def _parse(text: str, source: str) -> tuple[ChainSpec, _Pos]:
             problems.add(title_node, "title", problem)
         elif _is(title_node, "str") and "\\" in title_node.value:  # Org has no escape for it: \word is a command
             problems.add(title_node, "title", "must not contain a backslash (Org and LaTeX read \\word as a command)")
+        elif _is(title_node, "str") and (odd := next((c for c in title_node.value if not c.isprintable()), None)):
+            problem = f"must be one line of printable text, got {odd!r} (U+{ord(odd):04X})"  # a heading, a header field
+            problems.add(title_node, "title", problem)
         elif _is(title_node, "str") and title_node.value:
             title = str(title_node.value)
         else:
