@@ -506,7 +506,7 @@ def regenerate(
 
         for relative in files:
             if relative.endswith("dynamics.tex"):
-                build = latex.compile_pdf(out_dir / relative)
+                build = latex.compile_pdf(out_dir / relative, clean=True)
                 if not quiet:
                     overfull = f", {len(build.overfull)} overfull boxes" if build.overfull else ""
                     click.echo(f"built {build.pdf} ({build.pages} pages{overfull})")

@@ -268,6 +268,28 @@ def test_derive_pdf_says_when_lines_run_wider_than_the_page(tmp_path: Path, monk
     assert "  dneperz2.pdf: 3 overfull boxes (lines wider than the page)\n" in result.output
 
 
+def test_regenerate_pdf_leaves_pdfs_not_pdflatexs_notes(tmp_path: Path) -> None:
+    """regenerate --pdf builds each master in the set's folder: the PDF stays, the .aux, .log, .out and .toc
+    go (also when pdflatex fails), and the error a title's character causes is read as the UTF-8 it is."""
+    tool("pdflatex", "texlive-latex-base texlive-latex-recommended texlive-pictures")
+    from click.testing import CliRunner
+
+    from chaindyn_cli.cli import main
+
+    group = tmp_path / "specs" / "g"
+    group.mkdir(parents=True)
+    (group / "a2.yaml").write_text("name: a2\nlinks: [{}, {relation: par}]\n", encoding="utf-8")
+    out = tmp_path / "out"
+    options = ["regenerate", "--specs", str(tmp_path / "specs"), "--out", str(out), "--pdf", "-q"]
+    assert CliRunner().invoke(main, options).exit_code == 0
+    assert (out / "g" / "gdynamics.pdf").is_file()
+    assert not [p.name for p in (out / "g").iterdir() if p.suffix in (".aux", ".log", ".out", ".toc")]
+    (group / "a2.yaml").write_text("name: a2\ntitle: arm ∥\nlinks: [{}, {relation: par}]\n", encoding="utf-8")
+    failed = CliRunner().invoke(main, options)
+    assert failed.exit_code == 2 and "∥" in failed.stderr and "â" not in failed.stderr, failed.stderr
+    assert not [p.name for p in (out / "g").iterdir() if p.suffix in (".aux", ".log", ".out", ".toc")]
+
+
 def test_a_pdf_that_fails_says_what_stopped_pdflatex(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     """The error TeX stopped with (here a line longer than its buffer, which pdflatex prints only on stderr),
     named by the spec and the PDF, not a log in a temporary folder that is gone; nothing written."""
