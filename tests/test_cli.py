@@ -266,12 +266,14 @@ BAD_SPECS: list[tuple[str, str, str]] = [
     (
         "cog-out-of-range",
         "name: x\nlinks: [{}]\ncog: 2\n",
-        "SPEC:3:6: cog: must be 0 (explicit Lcog_i) or a number f with 0 < f <= 1 (COG at f * L_i), got 2",
+        "SPEC:3:6: cog: must be 0 (explicit Lcog_i) or a number f with 0 < f <= 1 (COG at f * L_i),"
+        " or vector (xcog_i, ycog_i, zcog_i), got 2",
     ),
     (
         "cog-not-a-number",
         "name: x\nlinks: [{}]\ncog: half\n",
-        "SPEC:3:6: cog: must be 0 (explicit Lcog_i) or a number f with 0 < f <= 1 (COG at f * L_i), got 'half'",
+        "SPEC:3:6: cog: must be 0 (explicit Lcog_i) or a number f with 0 < f <= 1 (COG at f * L_i),"
+        " or vector (xcog_i, ycog_i, zcog_i), got 'half'",
     ),
     (
         "inertia",

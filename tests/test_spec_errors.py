@@ -276,55 +276,65 @@ CASES: list[tuple[str, str, str]] = [
     (
         "cog-string",
         "name: x\ncog: half\nlinks: [{}, {relation: par}]\n",
-        "SPEC:2:6: cog: must be 0 (explicit Lcog_i) or a number f with 0 < f <= 1 (COG at f * L_i), got 'half'",
+        "SPEC:2:6: cog: must be 0 (explicit Lcog_i) or a number f with 0 < f <= 1 (COG at f * L_i),"
+        " or vector (xcog_i, ycog_i, zcog_i), got 'half'",
     ),
     (
         "cog-fraction-above-one",
         "name: x\ncog: 3/2\nlinks: [{}, {relation: par}]\n",
-        "SPEC:2:6: cog: must be 0 (explicit Lcog_i) or a number f with 0 < f <= 1 (COG at f * L_i), got '3/2'",
+        "SPEC:2:6: cog: must be 0 (explicit Lcog_i) or a number f with 0 < f <= 1 (COG at f * L_i),"
+        " or vector (xcog_i, ycog_i, zcog_i), got '3/2'",
     ),
     (
         "cog-fraction-by-zero",
         "name: x\ncog: 1/0\nlinks: [{}, {relation: par}]\n",
-        "SPEC:2:6: cog: must be 0 (explicit Lcog_i) or a number f with 0 < f <= 1 (COG at f * L_i), got '1/0'",
+        "SPEC:2:6: cog: must be 0 (explicit Lcog_i) or a number f with 0 < f <= 1 (COG at f * L_i),"
+        " or vector (xcog_i, ycog_i, zcog_i), got '1/0'",
     ),
     (
         "cog-above-one",
         "name: x\ncog: 1.5\nlinks: [{}, {relation: par}]\n",
-        "SPEC:2:6: cog: must be 0 (explicit Lcog_i) or a number f with 0 < f <= 1 (COG at f * L_i), got 1.5",
+        "SPEC:2:6: cog: must be 0 (explicit Lcog_i) or a number f with 0 < f <= 1 (COG at f * L_i),"
+        " or vector (xcog_i, ycog_i, zcog_i), got 1.5",
     ),
     (
         "cog-negative",
         "name: x\ncog: -0.5\nlinks: [{}, {relation: par}]\n",
-        "SPEC:2:6: cog: must be 0 (explicit Lcog_i) or a number f with 0 < f <= 1 (COG at f * L_i), got -0.5",
+        "SPEC:2:6: cog: must be 0 (explicit Lcog_i) or a number f with 0 < f <= 1 (COG at f * L_i),"
+        " or vector (xcog_i, ycog_i, zcog_i), got -0.5",
     ),
     (
         "cog-bool",
         "name: x\ncog: true\nlinks: [{}, {relation: par}]\n",
         (
-            "SPEC:2:6: cog: must be 0 (explicit Lcog_i) or a number f with 0 < f <= 1 (COG at f * L_i), got "
+            "SPEC:2:6: cog: must be 0 (explicit Lcog_i) or a number f with 0 < f <= 1 (COG at f * L_i),"
+            " or vector (xcog_i, ycog_i, zcog_i), got "
             "true (a boolean)"
         ),
     ),
     (
         "cog-null",
         "name: x\ncog:\nlinks: [{}, {relation: par}]\n",
-        "SPEC:2:5: cog: must be 0 (explicit Lcog_i) or a number f with 0 < f <= 1 (COG at f * L_i), got null",
+        "SPEC:2:5: cog: must be 0 (explicit Lcog_i) or a number f with 0 < f <= 1 (COG at f * L_i),"
+        " or vector (xcog_i, ycog_i, zcog_i), got null",
     ),
     (
         "cog-inf",
         "name: x\ncog: .inf\nlinks: [{}, {relation: par}]\n",
-        "SPEC:2:6: cog: must be 0 (explicit Lcog_i) or a number f with 0 < f <= 1 (COG at f * L_i), got .inf",
+        "SPEC:2:6: cog: must be 0 (explicit Lcog_i) or a number f with 0 < f <= 1 (COG at f * L_i),"
+        " or vector (xcog_i, ycog_i, zcog_i), got .inf",
     ),
     (
         "cog-nan",
         "name: x\ncog: .nan\nlinks: [{}, {relation: par}]\n",
-        "SPEC:2:6: cog: must be 0 (explicit Lcog_i) or a number f with 0 < f <= 1 (COG at f * L_i), got .nan",
+        "SPEC:2:6: cog: must be 0 (explicit Lcog_i) or a number f with 0 < f <= 1 (COG at f * L_i),"
+        " or vector (xcog_i, ycog_i, zcog_i), got .nan",
     ),
     (
         "cog-list",
         "name: x\ncog: [0.5]\nlinks: [{}, {relation: par}]\n",
-        "SPEC:2:6: cog: must be 0 (explicit Lcog_i) or a number f with 0 < f <= 1 (COG at f * L_i), got a list",
+        "SPEC:2:6: cog: must be 0 (explicit Lcog_i) or a number f with 0 < f <= 1 (COG at f * L_i),"
+        " or vector (xcog_i, ycog_i, zcog_i), got a list",
     ),
     (
         "link-cog-above-one",
@@ -781,7 +791,8 @@ MANY_EXPECTED = [
     "SPEC:9:5: links[5]: must be a mapping with keys relation, parent, cog, offset, zero, axis, at, got 'par'",
     "SPEC:10:4: links[6]: must be a mapping with keys relation, parent, cog, offset, zero, axis, at, "
     "got null (write {} for a link without keys)",
-    "SPEC:11:6: cog: must be 0 (explicit Lcog_i) or a number f with 0 < f <= 1 (COG at f * L_i), got 'half'",
+    "SPEC:11:6: cog: must be 0 (explicit Lcog_i) or a number f with 0 < f <= 1 (COG at f * L_i),"
+    " or vector (xcog_i, ycog_i, zcog_i), got 'half'",
     "SPEC:12:10: inertia: must be 0 (point masses), 1 (diagonal inertia Ixx_i, Iyy_i, Izz_i ab"
     "out the COG) or full (also Ixy_i, Ixz_i, Iyz_i), got 2",
     "SPEC:13:10: gravity: must be one of g_x, g_y, g_z, all, got 'gy' (did you mean 'g_y'?)",

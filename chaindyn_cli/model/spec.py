@@ -319,8 +319,9 @@ def _int(node: Node) -> int | None:
 _FRACTION = re.compile(r"\s*(\d{1,9})\s*/\s*(\d{1,9})\s*")
 
 
-def _cog(node: Node, path: str, problems: _Problems) -> Fraction | None:
-    """A cog value as an exact Fraction (0.5 -> 1/2, and '1/2' as the JSON writes it), or None after reporting."""
+def _cog(node: Node, path: str, problems: _Problems, rule: str = _COG_RULE) -> Fraction | None:
+    """A cog value as an exact Fraction (0.5 -> 1/2, and '1/2' as the JSON writes it), or None after reporting
+    that it must be `rule`."""
     fraction: Fraction | None = None
     if (text := _plain_scalar(node, _DECIMAL)) is not None:
         fraction = Fraction(text)
@@ -328,7 +329,7 @@ def _cog(node: Node, path: str, problems: _Problems) -> Fraction | None:
         fraction = Fraction(int(match.group(1)), int(match.group(2)))
     if fraction is not None and (fraction == 0 or 0 < fraction <= 1):
         return fraction
-    problems.add(node, path, f"must be {_COG_RULE}, got {_describe(node)}")
+    problems.add(node, path, f"must be {rule}, got {_describe(node)}")
     return None
 
 
@@ -770,7 +771,7 @@ def _parse(text: str, source: str) -> tuple[ChainSpec, _Pos]:
         if _is(cog_node, "str") and cog_node.value == "vector":
             cog = "vector"
         else:
-            cog = _cog(cog_node, "cog", problems) or Fraction(0)
+            cog = _cog(cog_node, "cog", problems, f"{_COG_RULE}, or vector (xcog_i, ycog_i, zcog_i)") or Fraction(0)
 
     inertia: int | str = 0
     if "inertia" in entries:
