@@ -851,7 +851,13 @@ def export_command(
 
 
 @main.command("family")
-@click.option("--links", "links", type=click.IntRange(min=1, max=9), required=True, help="Links per chain.")
+@click.option(
+    "--links",
+    "links",
+    type=click.IntRange(min=1, max=7),
+    required=True,
+    help="Links per chain, at most 7 (20,875 chains; 8 would be 142,773, each past derive's limit of 7 links).",
+)
 @click.option("--out", "out_dir", type=click.Path(path_type=Path), default=None, help="Write the specs here.")
 @click.option("--force", is_flag=True, help="Replace specs in --out that differ from the family's (your edits).")
 def family_command(links: int, out_dir: Path | None, force: bool) -> None:

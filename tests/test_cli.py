@@ -355,6 +355,10 @@ USAGE_ERRORS = [
         ["regenerate", "--jobs", "0"],
         "Invalid value for '--jobs' / '-j': 0 is not in the range x>=1 (see chaindyn regenerate --help)",
     ),
+    (  # 142,773 specs, each past derive's limit: minutes of silence, then a folder no run could derive
+        ["family", "--links", "8"],
+        "Invalid value for '--links': 8 is not in the range 1<=x<=7 (see chaindyn family --help)",
+    ),
 ]
 
 
