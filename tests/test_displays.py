@@ -191,6 +191,7 @@ def test_diff_reports_an_edited_display_as_a_change_in_meaning(tmp_path: Path) -
     assert result.exit_code == 1, result.output
     assert re.search(r"^  line \d+: G_x\(1\): the display differs in meaning from its text$", result.output, re.M)
     assert "layout only" not in result.output
+    assert "  1 line removed, 1 line added, e.g.:\n" in result.output  # lines counted once each, - and +
 
 
 def test_an_unreadable_display_is_an_error_not_a_guess() -> None:

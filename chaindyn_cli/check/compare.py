@@ -156,9 +156,14 @@ def _describe_change(relative: str, committed: str, regenerated: str, rng: rando
         )
         if line[:1] in "+-" and not line.startswith(("+++", "---"))
     ]
-    lines.append(f"  {len(changed)} changed lines, e.g.:")
+    removed, added = sum(line.startswith("-") for line in changed), sum(line.startswith("+") for line in changed)
+    lines.append(f"  {_count(removed, 'line')} removed, {_count(added, 'line')} added, e.g.:")
     lines.extend(f"    {line[:160]}" for line in changed[:4])
     return lines
+
+
+def _count(n: int, noun: str) -> str:
+    return f"{n} {noun}{'' if n == 1 else 's'}"
 
 
 # -- published documents ----------------------------------------------------------------------------
