@@ -853,6 +853,15 @@ def test_duplicate_names_name_both_files(tmp_path: Path) -> None:
     )
 
 
+def test_a_spec_given_twice_is_named_as_such(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """derive a.yaml ./a.yaml: one file twice, not two specs sharing a name (it clashed with itself)."""
+    (tmp_path / "a.yaml").write_text(GOOD.format(name="a"), encoding="utf-8")
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(SpecError) as info:
+        load_specs(["a.yaml", "./a.yaml"])
+    assert str(info.value) == "a.yaml: given twice (each spec once)"
+
+
 def test_load_specs_reports_every_file(tmp_path: Path) -> None:
     """Problems in several files, and a duplicate, all arrive in one error, in the order of the paths."""
     good, bad, dup, absent = (tmp_path / n for n in ("good.yaml", "bad.yaml", "dup.yaml", "absent.yaml"))

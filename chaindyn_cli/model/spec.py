@@ -959,7 +959,12 @@ def load_specs(paths: Iterable[str | Path]) -> tuple[ChainSpec, ...]:
     specs: list[ChainSpec] = []
     lines: list[str] = []
     first: dict[str, ChainSpec] = {}
+    seen: set[Path] = set()
     for path in paths:
+        if (resolved := Path(path).resolve()) in seen:
+            lines.append(f"{path}: given twice (each spec once)")
+            continue
+        seen.add(resolved)
         try:
             spec, name_pos = _parse_guarded(_read(path), str(path))
         except SpecError as exc:
