@@ -859,7 +859,7 @@ def test_a_spec_given_twice_is_named_as_such(tmp_path: Path, monkeypatch: pytest
     monkeypatch.chdir(tmp_path)
     with pytest.raises(SpecError) as info:
         load_specs(["a.yaml", "./a.yaml"])
-    assert str(info.value) == "a.yaml: given twice (each spec once)"
+    assert str(info.value) == "./a.yaml: the same file as a.yaml, given before (give each spec once)"
 
 
 def test_load_specs_reports_every_file(tmp_path: Path) -> None:

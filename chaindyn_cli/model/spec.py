@@ -959,12 +959,12 @@ def load_specs(paths: Iterable[str | Path]) -> tuple[ChainSpec, ...]:
     specs: list[ChainSpec] = []
     lines: list[str] = []
     first: dict[str, ChainSpec] = {}
-    seen: set[Path] = set()
+    seen: dict[Path, str | Path] = {}
     for path in paths:
         if (resolved := Path(path).resolve()) in seen:
-            lines.append(f"{path}: given twice (each spec once)")
+            lines.append(f"{path}: the same file as {seen[resolved]}, given before (give each spec once)")
             continue
-        seen.add(resolved)
+        seen[resolved] = path
         try:
             spec, name_pos = _parse_guarded(_read(path), str(path))
         except SpecError as exc:
