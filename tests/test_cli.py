@@ -678,7 +678,8 @@ def test_diff_reference_finds_the_wrong_published_entries(runner: CliRunner) -> 
     section = report.split(str(REFERENCE / "dneperppar3.tex"))[1].split(str(REFERENCE / "dneperzpar3.tex"))[0]
     assert "  M: all 9 entries equal" in section and "  C: all 9 entries equal" in section
     assert "  B: 2 of 9 entries differ" in section
-    assert "B[1,1]: ours" in section and "B[1,2]: ours" in section and "independent engine" in section
+    assert "B(1, qd1 qd2): ours" in section and "B(1, qd1 qd3): ours" in section and "independent engine" in section
+    assert re.search(r"^    at L_1 = [\d.]+, .*theta_3 = -?[\d.]+$", section, re.M)  # where the evidence was taken
     # the independent engine sides with us: its value equals ours on every listed entry
     for line in report.splitlines():
         if "independent engine" in line:
@@ -1076,7 +1077,7 @@ def test_diff_reference_skips_documents_of_other_chains_and_reports_every_bad_on
     (ref / "good.tex").write_text(_m22_plus(good, " + 1")[0])
     differs = runner.invoke(main, ["diff", "--specs", str(specs), "--reference", str(ref)])
     assert (
-        differs.exit_code == 1 and "  M: 1 of 4 entries differ\n" in differs.stdout and "M[2,2]: ours" in differs.stdout
+        differs.exit_code == 1 and "  M: 1 of 4 entries differ\n" in differs.stdout and "M(2,2): ours" in differs.stdout
     )
     (ref / "good.tex").write_text(_m22_plus(good, " + 1/0")[0])
     (ref / "second.tex").write_text("garbage\n")

@@ -10,6 +10,7 @@ from __future__ import annotations
 import difflib
 import random
 import re
+from itertools import combinations
 from pathlib import Path
 
 import sympy as sp
@@ -162,6 +163,14 @@ def _describe_change(relative: str, committed: str, regenerated: str, rng: rando
     return lines
 
 
+def _entry_name(name: str, i: int, j: int, n: int) -> str:
+    """M(2,3), G_x(2), and B by the rate product its column multiplies, B(1, qd1 qd3), as reduce names it."""
+    if name == "B":
+        a, b = list(combinations(range(1, n + 1), 2))[j]
+        return f"B({i + 1}, qd{a} qd{b})"
+    return f"{name}({i + 1})" if name.startswith("G_") or re.fullmatch(r"B\d+", name) else f"{name}({i + 1},{j + 1})"
+
+
 def _count(n: int, noun: str) -> str:
     return f"{n} {noun}{'' if n == 1 else 's'}"
 
@@ -260,8 +269,12 @@ def _check_published(
         lines.append(f"  {name}: {len(wrong)} of {ours.rows * ours.cols} entries differ")
         point = random_point(ours.free_symbols | theirs.free_symbols | set(derivation.angles), rng)
         reference = engine(name, point) if engine else None
+        at = ", ".join(
+            f"{symbol} = {float(value):.6g}" for symbol, value in sorted(point.items(), key=lambda kv: str(kv[0]))
+        )
+        lines.append(f"    at {at}")
         for i, j in wrong:
-            entry = f"{name}[{i + 1},{j + 1}]"
+            entry = _entry_name(name, i, j, derivation.spec.numlinks)
             ours_value = float(evaluate(ours[i, j], point))
             theirs_value = float(evaluate(theirs[i, j], point))
             evidence = f"ours {ours_value:.12g}, published {theirs_value:.12g}"
