@@ -40,13 +40,8 @@ _NAMES: tuple[tuple[str, re.Pattern[str], str], ...] = (
     ("L", re.compile(r"(\d+)"), "L_{0}"),
     ("I", re.compile(r"(xx|xy|xz|yy|yz|zz)(\d+)"), "I{0}{1}"),
     ("I", re.compile(r"a(\d+)"), "Ia_{0}"),
-    ("x", re.compile(r"cog(\d+)"), "xcog{0}"),
-    ("y", re.compile(r"cog(\d+)"), "ycog{0}"),
-    ("z", re.compile(r"cog(\d+)"), "zcog{0}"),
-    ("m", re.compile(r"(\d+)"), "m_{0}"),
-    ("d", re.compile(r"(\d+)"), "d_{0}"),
-    ("a", re.compile(r"(\d+)"), "a_{0}"),
-    ("t", re.compile(r"(\d+)"), "t_{0}"),
+    *((axis, re.compile(r"cog(\d+)"), axis + "cog{0}") for axis in "xyz"),
+    *((letter, re.compile(r"(\d+)"), letter + "_{0}") for letter in "mdat"),  # mass, offset, constant, temporary
     ("g", re.compile(r"([xyz])"), "g_{0}"),
     *((name, re.compile(r"(\d+R?)"), name + "_{0}") for name in ("MX", "MY", "MZ", "XX", "XY", "XZ", "YY", "YZ", "ZZ")),
 )
