@@ -141,7 +141,7 @@ def test_regenerate_writes_code_and_diff_checks_it(runner: CliRunner, tmp_path: 
     stale.write_text("% left over\n", encoding="utf-8")
     result = runner.invoke(main, ["diff", *args])
     assert result.exit_code == 1
-    assert f"{stale}: not produced by regenerate (stale?)" in result.output
+    assert f"{stale}: not produced by regenerate (stale? regenerate --prune removes it)" in result.output
 
 
 def test_the_committed_code_compiles_cleanly(tmp_path: Path) -> None:
