@@ -15,7 +15,7 @@ from pathlib import Path
 
 import sympy as sp
 
-from chaindyn_cli.check.display import display_differences
+from chaindyn_cli.check.display import display_mismatches
 from chaindyn_cli.check.published import (
     PublishedDocument,
     load_published,
@@ -145,8 +145,7 @@ def _describe_change(relative: str, committed: str, regenerated: str, rng: rando
             meaning = compare_matrices(new, old, rng)
             # the committed displays read back: an edited display says something its % lines do not
             shown = [
-                f"  {line.removeprefix(relative + ': ')}"
-                for line in display_differences(old, lambda a, b: same_meaning(a, b, rng))
+                f"  line {m.line}: {m.detail}" for m in display_mismatches(old, lambda a, b: same_meaning(a, b, rng))
             ]
             same = "  layout only: every matrix entry's text expression (its % lines) is equal in meaning"
             lines.extend(meaning + shown or [same])
@@ -281,11 +280,11 @@ def _check_published(
             if reference is not None:
                 evidence += f", independent engine {reference[i][j]:.12g}"
             lines.append(f"    {entry}: {evidence}")
-    unlike = display_differences(published, lambda a, b: same_meaning(a, b, rng))
+    unlike = display_mismatches(published, lambda a, b: same_meaning(a, b, rng))
     if unlike:  # what a reader reads is not what the text expressions (and so this check) say
         bad = True
         lines.append(f"  displays: {len(unlike)} entries of the LaTeX displays differ from their text expressions")
-        lines.extend(f"    {line.removeprefix(published.source + ': ')}" for line in unlike)
+        lines.extend(f"    line {m.line}: {m.detail}" for m in unlike)
     else:
         lines.append(f"  displays: all {len(published.displays)} mean what their text expressions say")
     if engine is None:

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import re
 from collections.abc import Callable
+from dataclasses import dataclass
 
 import sympy as sp
 
@@ -27,7 +28,7 @@ from chaindyn_cli.check.published import PublishedDocument, entry_name
 from chaindyn_cli.errors import ChaindynError
 from chaindyn_cli.model import symbols
 
-__all__ = ["display_differences", "read_definition", "read_display"]
+__all__ = ["Mismatch", "display_differences", "display_mismatches", "read_definition", "read_display"]
 
 _NUMBER = re.compile(r"\d+(?:\.\d+)?")
 _LETTERS = re.compile(r"[A-Za-z]+")
@@ -233,35 +234,41 @@ def _symbol(letters: str, subscript: str) -> sp.Expr | None:
     return None
 
 
-def display_differences(document: PublishedDocument, same: Callable[[sp.Expr, sp.Expr], bool]) -> list[str]:
-    """One line per display entry that does not mean what its text expression means by `same` (the
-    temporaries a display uses read from their text, constants left as they are), and per display that
-    cannot be read. Empty when every display says what its text says."""
-    lines = []
+@dataclass(frozen=True)
+class Mismatch:
+    """A display that does not say what its text says, at `line`: an entry that differs in meaning
+    (kind "meaning", `entry` M(2,3)), a matrix of another shape ("shape") or one the reader cannot read
+    ("unread"); `detail` says it, from the entry on."""
+
+    line: int
+    entry: str
+    kind: str
+    detail: str
+
+
+def display_mismatches(document: PublishedDocument, same: Callable[[sp.Expr, sp.Expr], bool]) -> list[Mismatch]:
+    """Every display entry that does not mean what its text expression means by `same` (the temporaries a
+    display uses read from their text, constants left as they are), and every display that cannot be read
+    or is of another shape. Empty when every display says what its text says."""
+    found = []
     for name, (line, latex) in document.displays.items():
-        where = f"{document.source}: line {line}: {name}"
         try:
-            shown = read_display(latex, where)
+            shown = read_display(latex, name)
         except ChaindynError as exc:
-            lines.append(str(exc))
+            found.append(Mismatch(line, name, "unread", str(exc)))
             continue
         written = document.written(name)
         if shown.shape != written.shape:
-            lines.append(
-                f"{where}: the display is {shown.rows} x {shown.cols}, its text {written.rows} x {written.cols}"
-            )
+            shapes = f"{shown.rows} x {shown.cols}, its text {written.rows} x {written.cols}"
+            found.append(Mismatch(line, name, "shape", f"{name}: the display is {shapes}"))
             continue
         for k, (a, b) in enumerate(zip(shown.T, written.T)):  # column-major, as the text is written
-            if not same(_without_temporaries(a, document), _without_temporaries(b, document)):
+            if not same(document.expand_temporaries(a), document.expand_temporaries(b)):
                 entry = entry_name(name, shown.shape, k)
-                lines.append(f"{document.source}: line {line}: {entry}: the display differs in meaning from its text")
-    return lines
+                found.append(Mismatch(line, entry, "meaning", f"{entry}: the display differs in meaning from its text"))
+    return found
 
 
-def _without_temporaries(value: sp.Expr, document: PublishedDocument) -> sp.Expr:
-    """The temporaries t_k replaced by what their text says (which may use others, in older documents)."""
-    for _ in range(len(document.temporaries) + 1):
-        if not value.free_symbols & document.temporaries.keys():
-            break
-        value = value.xreplace(document.temporaries)
-    return value
+def display_differences(document: PublishedDocument, same: Callable[[sp.Expr, sp.Expr], bool]) -> list[str]:
+    """display_mismatches as lines naming the document and the line of each."""
+    return [f"{document.source}: line {m.line}: {m.detail}" for m in display_mismatches(document, same)]

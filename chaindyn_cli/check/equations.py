@@ -121,10 +121,17 @@ EQUATION_NAMES = ("M", "G_x", "G_y", "G_z", "C", "B")
 MAX_FAMILY_LINKS = 6  # --family is checked up front for at most this many links (family(6) takes 0.1 s, 8: 10 s)
 
 
-def read_equations(path, gravity_axes: Sequence[str] | None = None) -> tuple[dict[str, sp.Matrix], int]:
-    """The matrices of a .tex in the published layout (its % lines), expanded, and its number of links.
-    Every matrix the check compares must be there (a missing one would pass unchecked): M, C, B (with
-    two links or more) and G along `gravity_axes` (the model's), or along at least one axis without a model."""
+def read_equations(path, gravity_axes: Sequence[str] | None = None) -> tuple[dict[str, sp.Matrix], int, list[str]]:
+    """The matrices of a .tex in the published layout (its % lines), expanded; its number of links; and the
+    entries whose LaTeX display says something other than their % lines ("M(2,3) (its display, line 93)"),
+    which the check reads: a doctored temporary t_k is seen only there. Displays the reader of the legends'
+    notation cannot read (your own LaTeX) are not held against you. Every matrix the check compares must be
+    there (a missing one would pass unchecked): M, C, B (with two links or more) and G along `gravity_axes`
+    (the model's), or along at least one axis without a model."""
+    import random
+
+    from chaindyn_cli.check.compare import same_meaning
+    from chaindyn_cli.check.display import display_mismatches
     from chaindyn_cli.check.published import load_published, missing_matrices
 
     published = load_published(path)
@@ -132,26 +139,13 @@ def read_equations(path, gravity_axes: Sequence[str] | None = None) -> tuple[dic
     if missing:
         raise ReduceError(missing)
     matrices = {name: published.expanded(name) for name in EQUATION_NAMES if name in published.matrices}
-    return matrices, published.nlinks
-
-
-def contradicting_displays(path) -> list[str]:
-    """The entries of a .tex whose LaTeX display says something other than its % lines ("M(2,3) (its display,
-    line 93)"), which the check reads: a doctored temporary t_k is seen only there. Displays the reader of
-    the legends' notation cannot read (your own LaTeX) are not held against you."""
-    import random
-
-    from chaindyn_cli.check.compare import same_meaning
-    from chaindyn_cli.check.display import display_differences
-    from chaindyn_cli.check.published import load_published
-
     rng = random.Random(0)
-    found = []
-    for line in display_differences(load_published(path), lambda a, b: same_meaning(a, b, rng)):
-        match = re.search(r": line (\d+): ([^:]+): the display differs in meaning from its text$", line)
-        if match:
-            found.append(f"{match.group(2)} (its display, line {match.group(1)})")
-    return found
+    contradicting = [
+        f"{m.entry} (its display, line {m.line})"
+        for m in display_mismatches(published, lambda a, b: same_meaning(a, b, rng))
+        if m.kind == "meaning"
+    ]
+    return matrices, published.nlinks, contradicting
 
 
 def family_chain(name: str, links: int) -> family.FamilyChain:

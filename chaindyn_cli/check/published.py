@@ -87,7 +87,13 @@ class PublishedDocument:
 
     def expand_constants(self, value: _Expr) -> _Expr:
         """Substitute every grouped constant a_k and temporary t_k by its definition (repeatedly)."""
-        table = {**self.constants, **self.temporaries}
+        return self._expand(value, {**self.constants, **self.temporaries})
+
+    def expand_temporaries(self, value: _Expr) -> _Expr:
+        """Substitute the temporaries t_k alone (which may use others, in older documents)."""
+        return self._expand(value, self.temporaries)
+
+    def _expand(self, value: _Expr, table: Mapping[sp.Symbol, sp.Expr]) -> _Expr:
         for _ in range(len(table) + 1):
             if not (value.free_symbols & table.keys()):
                 return value

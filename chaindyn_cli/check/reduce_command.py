@@ -19,7 +19,6 @@ from chaindyn_cli.check.equations import (
     MAX_FAMILY_LINKS,
     check_equations,
     compare_equations,
-    contradicting_displays,
     expanded_matrices,
     family_chain,
     read_equations,
@@ -291,14 +290,14 @@ def run(
         verdict.form.reframed.breaks.append(f"it is {verdict.form.reframed.chain.name}, not {family_name}")
     report = Report(str(model_path), names, locks, light, ideal, verdict)
     if equations is not None:
-        theirs, links = read_equations(equations, spec.gravity_axes)
+        theirs, links, contradicting = read_equations(equations, spec.gravity_axes)
         if links != linkage.numlinks:
             raise ReduceError(f"{equations}: equations of {links} links for a model of {linkage.numlinks}")
         reduced_theirs, keep = reduce_equations(
             theirs, linkage.numlinks, locks, light, str(equations), reduced.joints, rename_parameters=False
         )
         differing = compare_equations(reduced_theirs, expanded_matrices(reduced.linkage), keep)
-        differing += contradicting_displays(equations)
+        differing += contradicting
         report.equations = {"source": str(Path(equations)), "differing": differing}
     return report
 
@@ -319,12 +318,12 @@ class EquationsReport:
 
 def run_equations(path, family_name: str, lock: str | None, massless: str | None) -> EquationsReport:
     """What `chaindyn reduce EQUATIONS.tex --family NAME` does: the joints are those of the equations, by number."""
-    theirs, n = read_equations(path)
+    theirs, n, contradicting = read_equations(path)
     names = tuple(str(k) for k in range(1, n + 1))
     locks = parse_joints(lock, names, "--lock", angles=True)
     light = tuple(parse_joints(massless, names, "--massless", angles=False))
     differing, chain = check_equations(theirs, n, family_name, locks, light, str(path))
-    differing += contradicting_displays(path)
+    differing += contradicting
     return EquationsReport(str(path), n, chain.name, differing)
 
 
