@@ -45,10 +45,15 @@ def user_cache_dir() -> Path:
     return root / "chaindyn"
 
 
+def chosen_cache_dir() -> Path | None:
+    """$CHAINDYN_CACHE_DIR where it is set: a folder the user chose, as --cache is."""
+    chosen = os.environ.get("CHAINDYN_CACHE_DIR", "")
+    return Path(chosen) if chosen else None
+
+
 def default_cache_dir() -> Path:
     """$CHAINDYN_CACHE_DIR, else the user's cache folder (never the working tree)."""
-    chosen = os.environ.get("CHAINDYN_CACHE_DIR", "")
-    return Path(chosen) if chosen else user_cache_dir()
+    return chosen_cache_dir() or user_cache_dir()
 
 
 def _read_regular(path: Path, limit: int) -> bytes | None:

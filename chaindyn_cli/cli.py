@@ -264,12 +264,11 @@ def _open_cache(no_cache: bool, cache_dir: Path | None) -> Cache | None:
         return None
     from chaindyn_cli import cache
 
-    chosen = os.environ.get("CHAINDYN_CACHE_DIR", "")
-    folder = cache_dir if cache_dir is not None else Path(chosen) if chosen else None
-    label = f"--cache {str(cache_dir)!r}" if cache_dir is not None else f"$CHAINDYN_CACHE_DIR {chosen!r}"
+    folder = cache_dir if cache_dir is not None else cache.chosen_cache_dir()
+    label = f"--cache {str(cache_dir)!r}" if cache_dir is not None else f"$CHAINDYN_CACHE_DIR {str(folder)!r}"
     if folder is not None and folder.exists() and not folder.is_dir():
         raise ChaindynError(f"{label}: is not a folder (give a folder, or --no-cache)")
-    store = cache.Cache.open(folder or cache.default_cache_dir())
+    store = cache.Cache.open(folder or cache.user_cache_dir())
     if folder is None:
         return store  # best effort: a default cache that cannot be written only costs time
     if store is None:
@@ -687,17 +686,9 @@ def _write_or_print(text: str, out_file: Path | None, source: Path, force: bool)
     folder = out_file.parent if str(out_file.parent) else Path(".")
     writer.check_writable(folder)
     writer.check_paths(folder, [out_file.name], inputs=[source])
-    if not force and out_file.is_file() and _read_or_none(out_file) != text:
+    if not force and writer.differing(folder, {out_file.name: text}):
         raise ChaindynError(f"{out_file}: exists and differs from what this run writes; not replaced without --force")
     writer.write_files(folder, {out_file.name: text})
-
-
-def _read_or_none(path: Path) -> str | None:
-    """The file's text, or None where it cannot be read as UTF-8 (then it differs from anything we write)."""
-    try:
-        return path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError):
-        return None
 
 
 def _a_number(value: float) -> float:
