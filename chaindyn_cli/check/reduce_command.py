@@ -139,12 +139,16 @@ def render_text(report: Report) -> str:
     if report.equations is not None:
         eq = report.equations
         if eq["differing"]:
-            more = f" and {len(eq['differing']) - 12} more" if len(eq["differing"]) > 12 else ""
-            listed = ", ".join(eq["differing"][:12])
-            lines.append(f"  your equations ({eq['source']}) differ from it in: {listed}{more}")
+            lines.append(f"  your equations ({eq['source']}) differ from it in: {_listed(eq['differing'])}")
         else:
             lines.append(f"  your equations ({eq['source']}) reduce to it: every entry equal in meaning")
     return "\n".join(lines) + "\n"
+
+
+def _listed(entries: Sequence[str], shown: int = 12) -> str:
+    """The first entries, then how many more there are."""
+    more = f" and {len(entries) - shown} more" if len(entries) > shown else ""
+    return ", ".join(entries[:shown]) + more
 
 
 def _needs_inertia(report: Report) -> bool:
@@ -331,8 +335,7 @@ def render_equations_text(report: EquationsReport) -> str:
     verdict = "reduce to" if report.reduces else "do not reduce to"
     lines = [f"{report.source}: equations of {report.links} links {verdict} {report.family}"]
     if report.differing:
-        more = f" and {len(report.differing) - 12} more" if len(report.differing) > 12 else ""
-        lines.append("  entries that differ in meaning: " + ", ".join(report.differing[:12]) + more)
+        lines.append(f"  entries that differ in meaning: {_listed(report.differing)}")
     return "\n".join(lines) + "\n"
 
 
