@@ -435,7 +435,8 @@ def _matrix_block(name: str, shown: list[list[sp.Expr]], full: sp.ImmutableMatri
     body = r"\begin{bmatrix} " + r"\\ ".join(rows) + r" \end{bmatrix}"
     by_line = r"\begin{bmatrix} " + "\\\\\n".join(rows) + r" \end{bmatrix}"  # Markdown and org: a row a line
     gap, size = _column_gap(name, shown)
-    tex = body if gap is None else rf"\setlength{{\arraycolsep}}{{{gap:g}pt}}{body}"  # local to the display
+    colsep = None if gap is None else f"{gap:g}pt"
+    tex = body if colsep is None else rf"\setlength{{\arraycolsep}}{{{colsep}}}{body}"  # local to the display
     texts = tuple(notation.matlab(e) for e in full.T)  # column-major
     code = tuple(
         f"{name}({i + 1},{j + 1}) = {notation.matlab(full[i, j])};" for j in range(full.cols) for i in range(full.rows)
@@ -451,7 +452,7 @@ def _matrix_block(name: str, shown: list[list[sp.Expr]], full: sp.ImmutableMatri
         code=code,
         setup=setup,
         size=size,
-        colsep=None if gap is None else f"{gap:g}pt",
+        colsep=colsep,
     )
 
 
