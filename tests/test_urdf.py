@@ -389,17 +389,16 @@ BAD_URDFS = [
         "prismatic-on-the-chain",
         robot(joint("j1", "base", "a"), joint("j2", "a", "b", kind="prismatic"), joint("j3", "b", "c")),
         {},
-        "URDF:7: joint 'j2' is prismatic: chaindyn models revolute joints only\n"
-        "URDF: to import without joint 'j2', lock it by naming the joints to keep with --joints, or end the chain"
-        " before it with --tip (it hangs from: a)",
+        "URDF:7: joint 'j2' is prismatic: chaindyn models revolute joints only; to import without it, lock it"
+        " by naming the joints to keep with --joints, or end the chain before it with --tip a",
     ),
     (
         "mimic",
         robot(joint("j1", "base", "a"), joint("j2", "a", "b", extra='<mimic joint="j1"/>')),
         {},
-        "URDF:6: joint 'j2' mimics 'j1' (it moves with it): chaindyn models independent revolute joints only\n"
-        "URDF: to import without joint 'j2', lock it by naming the joints to keep with --joints, or end the chain"
-        " before it with --tip (it hangs from: a)",
+        "URDF:6: joint 'j2' mimics 'j1' (it moves with it): chaindyn models independent revolute joints only;"
+        " to import without it, lock it by naming the joints to keep with --joints, or end the chain before it"
+        " with --tip a",
     ),
     (
         "skewed-axis",
@@ -430,8 +429,8 @@ BAD_URDFS = [
         "two-limbs-on-the-base",
         robot(joint("j1", "base", "a"), joint("j2", "base", "b"), joint("j3", "b", "c")),
         {},
-        "URDF:7: joint 'j2' moves on the base, as joint 'j1' does: a chain has one joint on its base\n"
-        "URDF: import one limb at a time with --tip LINK (leaf links: a, c) or name its joints with --joints",
+        "URDF:7: joint 'j2' moves on the base, as joint 'j1' does: a chain has one joint on its base; import one"
+        " limb at a time with --tip LINK (leaf links: a, c) or name its joints with --joints",
     ),
     (
         "free-zeros-alone",
@@ -479,9 +478,8 @@ BAD_URDFS = [
         "prismatic-torso-under-the-arm",
         robot(joint("torso", "base", "t", kind="prismatic"), joint("j1", "t", "a"), joint("j2", "a", "b")),
         {},
-        "URDF:6: joint 'torso' is prismatic: chaindyn models revolute joints only\n"
-        "URDF: to import without joint 'torso', lock it by naming the joints to keep with --joints (it hangs from:"
-        " base)",
+        "URDF:6: joint 'torso' is prismatic: chaindyn models revolute joints only; to import without it, lock it"
+        " by naming the joints to keep with --joints",
     ),
     (
         "link-with-two-parents",

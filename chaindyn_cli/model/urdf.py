@@ -596,7 +596,7 @@ def select_joints(urdf: Urdf, joints: Sequence[str] | None = None, tip: str | No
         if joint.type in ("prismatic", "floating", "planar") or (joint.mimic is not None and joint.type in MOVING_TYPES)
     ]
     if unsupported:
-        raise UrdfError("\n".join([*(_unsupported(urdf, j) for j in unsupported), _lock_hint(urdf, unsupported)]))
+        raise UrdfError("\n".join(f"{_unsupported(urdf, j)}; {_lock_hint(urdf, j)}" for j in unsupported))
     chosen = [j for j in candidates if j.type in MOVING_TYPES]
     if not chosen:
         raise UrdfError(f"{urdf.source}: no revolute or continuous joints to model")
@@ -613,18 +613,14 @@ def _within_limit(urdf: Urdf, chosen: list[Joint]) -> list[Joint]:
     return chosen
 
 
-def _lock_hint(urdf: Urdf, unsupported: Sequence[Joint]) -> str:
-    """What to do about joints chaindyn cannot move, as one message naming them: --tip ends the chain before
-    them only where a revolute joint lies above one; one between the root and the whole chain (a prismatic
-    torso under an arm) can only be locked, with --joints."""
-    names = ", ".join(repr(j.name) for j in unsupported)
-    above = ", ".join(dict.fromkeys(j.parent for j in unsupported))
-    them, they = ("them", "they hang") if len(unsupported) > 1 else ("it", "it hangs")
-    hint = f"{urdf.source}: to import without joint{'s' if len(unsupported) > 1 else ''} {names}, lock {them} by naming"
-    hint += " the joints to keep with --joints"
-    if all(_moves_above(urdf, j) for j in unsupported):
-        hint += f", or end the chain before {them} with --tip"
-    return hint + f" ({they} from: {above})"
+def _lock_hint(urdf: Urdf, joint: Joint) -> str:
+    """What to do about a joint chaindyn cannot move, on its problem's line: --tip ends the chain before it
+    only where a revolute joint lies above it; one between the root and the whole chain (a prismatic torso
+    under an arm) can only be locked, with --joints."""
+    hint = "to import without it, lock it by naming the joints to keep with --joints"
+    if _moves_above(urdf, joint):
+        hint += f", or end the chain before it with --tip {joint.parent}"
+    return hint
 
 
 def _moves_above(urdf: Urdf, joint: Joint) -> bool:
@@ -738,7 +734,7 @@ def _several_on_base(urdf: Urdf, on_base: Sequence[_Body]) -> list[str]:
             stack += [j.child for j in reversed(kids)]
     hint = f"import one limb at a time with --tip LINK (leaf links: {', '.join(leaves)})"
     hint += " or name its joints with --joints"
-    return [*problems, f"{urdf.source}: {hint}"]
+    return [f"{problem}; {hint}" for problem in problems]
 
 
 #: T(relation) e_z: where each relation puts the joint's axis in its parent's frame.
