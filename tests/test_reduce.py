@@ -327,6 +327,22 @@ def test_a_lock_adds_to_the_zero_angle_exactly(tmp_path: Path) -> None:
     assert not re.search(r"\d{12}", result.output)  # no long rationals anywhere
 
 
+def test_a_lock_at_no_quarter_turn_reads_in_decimals(tmp_path: Path) -> None:
+    """Locked at 30 deg, the tip's COG moves sin(30)/2 = 1/4 of L_4 off the link line (weighted by mass),
+    and cos(30)/2 of it along: shown as 0.25 and 0.433012702, not as the 18-digit fractions of the rational
+    rotation; the JSON keeps the exact fraction, within 1e-16 of sqrt(3)/4."""
+    spec = tmp_path / "m4.yaml"
+    spec.write_text("name: m4\nlinks: [{}, {relation: perp}, {relation: par}, {relation: par}]\ncog: 0.5\n")
+    result = run([str(spec), "--lock", "4=30"])
+    assert result.exit_code == 1, result.output
+    assert "link 3's COG is off its link line by y 0.25*L_4*m_4/(m_3 + m_4)\n" in result.output
+    assert "Lcog3 = (L_3*m_3/2 + L_3*m_4 + 0.433012702*L_4*m_4)/(m_3 + m_4)" in result.output
+    assert not re.search(r"\d{12}", result.output)  # no long rationals anywhere
+    exact = sp.sympify(json.loads(run([str(spec), "--lock", "4=30", "--json"]).output)["parameters"]["Lcog3"])
+    along = exact.subs({"m_3": 0, "L_3": 0, "m_4": 1}) / sp.Symbol("L_4")
+    assert along.is_Rational and abs(float(along) - math.sqrt(3) / 4) < 1e-16
+
+
 def test_a_models_own_equations_reduce_with_any_joint_locked_or_a_tip_massless(tmp_path: Path) -> None:
     """Locking a joint before the last merges bodies whose parameters keep the model's names (L_1 + L_2):
     the model's own equations, renumbered in their angles only, reduce to it; a massless tip link's joint

@@ -379,7 +379,29 @@ def _vector_text(vector: sp.Matrix) -> str:
 
 def _text(value: sp.Expr) -> str:
     value = sp.sympify(value)
-    return f"{float(value):.6g}" if value.is_number else sp.sstr(value)
+    return f"{float(value):.6g}" if value.is_number else plain_text(value)
+
+
+#: Numerators and denominators past this are an angle's rational rotation, not a number anyone wrote.
+LONG_NUMBER = 10**12
+
+
+def _long(number: sp.Rational) -> bool:
+    return abs(number.p) > LONG_NUMBER or number.q > LONG_NUMBER
+
+
+def plain_text(value: sp.Expr, factored: bool = False) -> str:
+    """A reduced parameter or a left-out term for a reader, in sympy's str form - except the long fractions
+    a rotation by an angle that is no quarter turn leaves (rz's rational one, within 1e-16 rad), which are
+    shown as the nine-digit decimals they stand for: 0.25*L_4, not 145744576428100647*L_4/582978305712402610.
+    A quotient is first written over its denominator's own factors (the long common factor divided out), so
+    that the decimals are the coefficients a reader can check, not the common denominator's digits."""
+    if any(_long(number) for number in value.atoms(sp.Rational)):
+        numerator, denominator = sp.fraction(sp.cancel(value))
+        scale, rest = sp.factor_terms(denominator).as_coeff_Mul()
+        value = sp.expand(numerator / scale)
+        value = value.xreplace({n: sp.Float(n, 9) for n in value.atoms(sp.Rational) if _long(n)}) / rest
+    return sp.sstr(sp.factor_terms(value) if factored else value, full_prec=False)
 
 
 # ---------------------------------------------------------------------------------------------------

@@ -24,7 +24,7 @@ from chaindyn_cli.check.equations import (
     read_equations,
     reduce_equations,
 )
-from chaindyn_cli.check.reduce import ReduceError, Verdict, is_zero, prove, reduce_linkage
+from chaindyn_cli.check.reduce import ReduceError, Verdict, is_zero, plain_text, prove, reduce_linkage
 from chaindyn_cli.model.spec import joint_list, signed_degrees, yaml_number
 
 
@@ -60,7 +60,7 @@ def _number(value: sp.Expr) -> str:
     if value.is_number:
         number = float(value)
         return f"{number:.9g}"
-    return sp.sstr(sp.factor_terms(value))
+    return plain_text(value, factored=True)
 
 
 def _direction(column: sp.Matrix) -> str:
