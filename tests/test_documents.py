@@ -28,6 +28,7 @@ import random
 import re
 import shutil
 import subprocess
+import unicodedata
 import xml.etree.ElementTree as ET
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
@@ -45,7 +46,7 @@ from chaindyn_cli.model import symbols
 from chaindyn_cli.model.linkage import linkage_from_spec
 from chaindyn_cli.model.spec import Meta, parse_spec
 from chaindyn_cli.pipeline import render_chain_files
-from chaindyn_cli.publish import drawing, latex
+from chaindyn_cli.publish import drawing, latex, render
 from chaindyn_cli.publish.render import render_index, render_master
 
 TESTS = Path(__file__).resolve().parent
@@ -268,7 +269,7 @@ def test_derive_pdf_says_when_lines_run_wider_than_the_page(tmp_path: Path, monk
     assert "  dneperz2.pdf: 3 overfull boxes (lines wider than the page)\n" in result.output
 
 
-def test_regenerate_pdf_leaves_pdfs_not_pdflatexs_notes(tmp_path: Path) -> None:
+def test_regenerate_pdf_leaves_pdfs_not_pdflatexs_notes(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     """regenerate --pdf builds each master in the set's folder: the PDF stays, the .aux, .log, .out and .toc
     go (also when pdflatex fails), and the error a title's character causes is read as the UTF-8 it is."""
     tool("pdflatex", "texlive-latex-base texlive-latex-recommended texlive-pictures")
@@ -284,10 +285,45 @@ def test_regenerate_pdf_leaves_pdfs_not_pdflatexs_notes(tmp_path: Path) -> None:
     assert CliRunner().invoke(main, options).exit_code == 0
     assert (out / "g" / "gdynamics.pdf").is_file()
     assert not [p.name for p in (out / "g").iterdir() if p.suffix in (".aux", ".log", ".out", ".toc")]
-    (group / "a2.yaml").write_text("name: a2\ntitle: arm ∥\nlinks: [{}, {relation: par}]\n", encoding="utf-8")
+    (group / "a2.yaml").write_text("name: a2\ntitle: arm 2\nlinks: [{}, {relation: par}]\n", encoding="utf-8")
+    master = render.render_master  # a character pdflatex lacks, as no spec can put there any more
+    monkeypatch.setattr(
+        render,
+        "render_master",
+        lambda *args, **kwargs: master(*args, **kwargs).replace("\\end{document}", "∥\\end{document}"),
+    )
     failed = CliRunner().invoke(main, options)
     assert failed.exit_code == 2 and "∥" in failed.stderr and "â" not in failed.stderr, failed.stderr
     assert not [p.name for p in (out / "g").iterdir() if p.suffix in (".aux", ".log", ".out", ".toc")]
+
+
+def test_every_character_a_title_or_header_field_may_have_is_typeset_by_pdflatex(tmp_path: Path) -> None:
+    """The spec accepts beyond ASCII only the characters pdflatex has in LaTeX's default fonts: a master whose
+    chain titles and header fields hold every one of them compiles, and the page shows them."""
+    tool("pdflatex", "texlive-latex-base texlive-latex-recommended texlive-pictures")
+    from click.testing import CliRunner
+
+    from chaindyn_cli.cli import main
+    from chaindyn_cli.model.spec import TEX_TEXT_RANGES
+
+    extra = "".join(chr(c) for first, last in TEX_TEXT_RANGES for c in range(first, last + 1))
+    ascii_text = "".join(map(chr, range(0x20, 0x7F))).replace("\\", "")  # a backslash is refused on its own
+    group = tmp_path / "specs" / "g"
+    group.mkdir(parents=True)
+    words = [extra[k : k + 8] for k in range(0, len(extra), 8)]  # words that the heading may break between
+    pieces = [" ".join(words[k : k + 18]) for k in range(0, len(words), 18)] + [ascii_text]
+    for k, piece in enumerate(pieces):
+        text = json.dumps(piece, ensure_ascii=False)
+        spec = f"name: a{k}\ntitle: {text}\nlinks: [{{}}]\nmeta:\n  mfilename: {text}\n"
+        (group / f"a{k}.yaml").write_text(spec, encoding="utf-8")
+    out = tmp_path / "out"
+    options = ["regenerate", "--specs", str(tmp_path / "specs"), "--out", str(out), "--pdf", "-q"]
+    result = CliRunner().invoke(main, options)
+    assert result.exit_code == 0, result.output
+    text = unicodedata.normalize("NFKC", "".join(pages_text(out / "g" / "gdynamics.pdf")))
+    assert "mfilename=¡¢£¤¥" in text and "ABCDEFGHIJKLMNOPQRSTUVWXYZ" in text
+    for word in ("ÄÅÆÇÈÉÊË", "ŅņŇňŌōŎŏ", "ŘřŚśŜŝŞş"):  # the text of accents on letters reads back composed
+        assert word in words and unicodedata.normalize("NFKC", word) in text, word
 
 
 def test_a_pdf_that_fails_says_what_stopped_pdflatex(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:

@@ -322,6 +322,21 @@ BAD: list[tuple[str, str, str]] = [
         'name: x\ntitle: "a\\x07b"\nlinks: [{}]\n',
         "SPEC:2:8: title: must be one line of printable text, got '\\x07' (U+0007)",
     ),
+    (  # a title goes into every .tex: pdflatex stops at a character its default fonts lack
+        "title-cjk",
+        'name: x\ntitle: "robot \u673a"\nlinks: [{}]\n',
+        "SPEC:2:8: title: '\u673a' (U+673A) is not in the fonts pdflatex uses; write it in Latin letters",
+    ),
+    (
+        "title-parallel",
+        'name: x\ntitle: "arm \u2225 arm"\nlinks: [{}]\n',
+        "SPEC:2:8: title: '\u2225' (U+2225) is not in the fonts pdflatex uses; write it in Latin letters",
+    ),
+    (  # a header field the .tex shows; meta.source and meta.joints it does not show, so they may hold any
+        "meta-field-ogonek",
+        'name: x\nlinks: [{}]\nmeta: {mfilename: "ramię.m", source: "ramię.urdf", joints: "łokieć"}\n',
+        "SPEC:3:19: meta.mfilename: '\u0119' (U+0119) is not in the fonts pdflatex uses; write it in Latin letters",
+    ),
     (
         "axis-hex",
         "name: x\nlinks: [{}, {relation: par, axis: 0x1}]\n",

@@ -618,6 +618,18 @@ def test_a_moment_of_inertia_a_round_off_below_zero_is_read_as_zero(tmp_path: Pa
     assert "  2 moments of inertia a round-off below zero (above -1e-12 kg m^2) read as 0\n" in result.stderr
 
 
+def test_a_robot_named_in_characters_pdflatex_lacks_imports_as_a_spec_that_loads(tmp_path: Path) -> None:
+    """The title goes into every .tex, so a robot called 机械臂 is titled by its file stem; its joint names,
+    which no .tex shows, are kept as they are."""
+    path = tmp_path / "arm.urdf"
+    path.write_text(robot(joint("肩", "base", "a"), joint("肘", "a", "b")).replace('name="r"', 'name="机械臂 arm"'))
+    spec = parse_spec(import_urdf(path).text, "arm.yaml")
+    assert (spec.title, spec.meta.joints) == ("arm", "肩 肘")
+    accented = path.read_text().replace('name="机械臂 arm"', 'name="Greifarm für Türen"')
+    path.write_text(accented)
+    assert parse_spec(import_urdf(path).text, "arm.yaml").title == "Greifarm für Türen"
+
+
 def test_a_chain_deeper_than_pythons_recursion_limit_imports(tmp_path: Path) -> None:
     """5000 links, one joint in ten revolute: the walks down the tree keep their own stack, so depth does not
     matter; the 500 joints' names do not fit a header field, so meta: leaves them out and the spec loads."""

@@ -150,6 +150,7 @@ def parameter_names(spec: ChainSpec) -> tuple[str, ...]:
 TOP_KEYS: tuple[str, ...] = ("name", "title", "links", "cog", "inertia", "armature", "gravity", "values", "meta")
 LINK_KEYS: tuple[str, ...] = ("relation", "parent", "cog", "offset", "zero", "axis", "at")
 META_KEYS: tuple[str, ...] = ("mfilename", "outfilename", "datetime", "source", "joints", "corrections")
+_TYPESET_META = ("mfilename", "outfilename")  # the header fields a .tex shows (source and joints it does not)
 
 # A name becomes the stem of every output file, so it must not escape the output folder.
 _STEM = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]*")
@@ -180,6 +181,40 @@ MAX_NAME_LENGTH = 100
 MAX_TEXT_LENGTH = 200  # a title
 MAX_META_LENGTH = 1000  # a header field (an imported robot's joint names can be long)
 _SHOWN_TEXT = 40  # characters of a long value quoted in a message
+
+#: The characters beyond ASCII that pdflatex sets up with LaTeX's default fonts (OT1 text, TS1 symbols), read
+#: off TeX Live 2022 by compiling each in a heading: a title goes into every .tex, and one outside this set
+#: (a CJK character, Polish ą, ∥) stops pdflatex, as one in a header field does. tests/test_documents.py compiles
+#: a title and a header field of all of them.
+TEX_TEXT_RANGES = (  # inclusive code point ranges: Latin-1 and Latin Extended-A letters, punctuation, symbols
+    (0x00A1, 0x00AA), (0x00AC, 0x00AC), (0x00AE, 0x00BA), (0x00BC, 0x00CF), (0x00D1, 0x00DD), (0x00DF, 0x00EF),
+    (0x00F1, 0x00FD), (0x00FF, 0x0103), (0x0106, 0x010F), (0x0112, 0x0117), (0x011A, 0x0125), (0x0128, 0x012D),
+    (0x0130, 0x0137), (0x0139, 0x013E), (0x0141, 0x0148), (0x014C, 0x0165), (0x0168, 0x0171), (0x0174, 0x017E),
+    (0x0192, 0x0192), (0x01C4, 0x01D4), (0x01E2, 0x01E3), (0x01E6, 0x01E9), (0x01F0, 0x01F0), (0x01F4, 0x01F5),
+    (0x0218, 0x021B), (0x0232, 0x0233), (0x0237, 0x0237), (0x2010, 0x2016), (0x2018, 0x2019), (0x201C, 0x201D),
+    (0x2020, 0x2022), (0x2026, 0x2026), (0x2030, 0x2031), (0x203B, 0x203B), (0x203D, 0x203D), (0x2044, 0x2044),
+    (0x204E, 0x204E), (0x2052, 0x2052), (0x2103, 0x2103), (0x2116, 0x2117), (0x211E, 0x211E), (0x2120, 0x2120),
+    (0x2122, 0x2122), (0x2127, 0x2127), (0x212E, 0x212E), (0x2190, 0x2193),
+)  # fmt: skip
+_TEX_TEXT = frozenset(map(chr, range(0x20, 0x7F))) | frozenset(
+    chr(c) for first, last in TEX_TEXT_RANGES for c in range(first, last + 1)
+)
+
+
+def untypesettable(text: str) -> str | None:
+    """The first character of a title or header field that pdflatex cannot typeset, or None."""
+    return next((c for c in text if c not in _TEX_TEXT), None)
+
+
+def _untypeset(text: str) -> str | None:
+    """Why pdflatex cannot typeset a title or header field, or None."""
+    odd = untypesettable(text)
+    return (
+        None
+        if odd is None
+        else f"{odd!r} (U+{ord(odd):04X}) is not in the fonts pdflatex uses; write it in Latin letters"
+    )
+
 
 _TAG = "tag:yaml.org,2002:"
 _Pos = tuple[int, int] | None
@@ -378,8 +413,11 @@ def _choice(node: Node, path: str, choices: tuple[str, ...], problems: _Problems
     return None
 
 
-def _string(node: Node, path: str, problems: _Problems, *, allow_date: bool = False) -> str | None:
-    """A one-line string of bounded length (it goes into a document header); a date is checked to be one."""
+def _string(
+    node: Node, path: str, problems: _Problems, *, allow_date: bool = False, typeset: bool = False
+) -> str | None:
+    """A one-line string of bounded length (it goes into a document header, in pdflatex's fonts if `typeset`);
+    a date is checked to be one."""
     if not (_is(node, "str") or (allow_date and _is(node, "timestamp"))):
         example = f" such as {dates.EXAMPLE}" if allow_date else ""
         problems.add(node, path, f"must be a string{example}, got {_describe(node)}")
@@ -396,6 +434,9 @@ def _string(node: Node, path: str, problems: _Problems, *, allow_date: bool = Fa
     elif "\n" in value or "\r" in value or r"\end{verbatim}" in value:
         problems.add(node, path, f"must be a single line of text (it is a header field), got {_describe(node)}")
         return None
+    elif typeset and (problem := _untypeset(value)):
+        problems.add(node, path, problem)
+        return None
     return value
 
 
@@ -407,7 +448,8 @@ def _meta(node: Node, problems: _Problems) -> Meta:
     entries = _entries(node, "meta", META_KEYS, problems)
     corrections = _corrections(entries.pop("corrections"), problems) if "corrections" in entries else ()
     values = {
-        key: _string(value, f"meta.{key}", problems, allow_date=key == "datetime") for key, value in entries.items()
+        key: _string(value, f"meta.{key}", problems, allow_date=key == "datetime", typeset=key in _TYPESET_META)
+        for key, value in entries.items()
     }
     return Meta(**values, corrections=corrections)
 
@@ -759,6 +801,8 @@ def _parse(text: str, source: str) -> tuple[ChainSpec, _Pos]:
             problems.add(title_node, "title", "must not contain a backslash (Org and LaTeX read \\word as a command)")
         elif _is(title_node, "str") and (odd := next((c for c in title_node.value if not c.isprintable()), None)):
             problem = f"must be one line of printable text, got {odd!r} (U+{ord(odd):04X})"  # a heading, a header field
+            problems.add(title_node, "title", problem)
+        elif _is(title_node, "str") and (problem := _untypeset(title_node.value)):
             problems.add(title_node, "title", problem)
         elif _is(title_node, "str") and title_node.value:
             title = str(title_node.value)

@@ -37,7 +37,15 @@ from pathlib import Path
 from xml.parsers import expat
 
 from chaindyn_cli.errors import ChaindynError, SpecError
-from chaindyn_cli.model.spec import MAX_LINKS, MAX_META_LENGTH, name_problem, parse_spec, signed_degrees, yaml_number
+from chaindyn_cli.model.spec import (
+    MAX_LINKS,
+    MAX_META_LENGTH,
+    name_problem,
+    parse_spec,
+    signed_degrees,
+    untypesettable,
+    yaml_number,
+)
 
 Number = Fraction | float
 Vec = tuple[Number, Number, Number]
@@ -1055,6 +1063,8 @@ def _spec_lines(
         if body.index not in used_lengths:
             values.pop(f"L_{body.index}", None)
     title = name or urdf.name
+    if untypesettable(title):  # a title goes into every .tex: in characters pdflatex has
+        title = _stem(title)
     joint_names = " ".join(b.joint.name for b in bodies)
     lines = [
         f"# Imported by chaindyn from {Path(urdf.source).name}: joints {', '.join(b.joint.name for b in bodies)}.",
