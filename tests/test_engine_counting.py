@@ -82,14 +82,16 @@ def test_compaction_equals_building_and_counting_every_candidate(spec: ChainSpec
 
 @pytest.mark.parametrize("spec", CHAINS[:3], ids=IDS[:3])
 def test_counter_equals_count_ops_on_every_built_expression(spec: ChainSpec) -> None:
+    """OpCounter, on the placeholders, counts what sympy's count_ops counts on the real cos and sin."""
     raw, angles = raw_and_angles(spec)
     reference = ReferenceCompactor(raw.parameters, angles)
     for entry in entries(raw):
         reference.compact(entry)
     memo = list(reference._memo.values())  # every sub-expression the reference search built
     assert len(memo) > 50
+    counter = reference._ops  # the engine's OpCounter, told what each cos/sin placeholder costs
     for expr in memo:
-        assert reference._cost(expr) == sp.count_ops(reference.real(expr)), expr
+        assert counter(expr) == sp.count_ops(reference.real(expr)), expr
 
 
 def test_shapes_count_like_count_ops() -> None:

@@ -137,10 +137,11 @@ def check_identities(d: Derivation, seed: int) -> None:
         b, c = numeric_b(q, values), numeric_c(q, values)
         coriolis = coriolis_matrix(b, c, qd)
         products = np.array([qd[j] * qd[k] for j, k in pair_index(n)])
-        velocity = c @ qd**2 + b @ products
-        assert_close(coriolis @ qd, velocity, 1e-12, f"N qd of {where}")
         dm = numeric_dm(q, values).reshape(n, n, n)  # dm[k] = dM/dtheta_k
         m_dot = np.tensordot(qd, dm, axes=1)
+        # Lagrange, from M alone: the velocity terms are dM/dt qd - 1/2 d/dq (qd' M qd)
+        lagrange = m_dot @ qd - 0.5 * np.array([qd @ dm[k] @ qd for k in range(n)])
+        assert_close(c @ qd**2 + b @ products, lagrange, 1e-12, f"C qd^2 + B qd qd of {where}")
         skew = m_dot - 2.0 * coriolis
         scale = max(1.0, float(np.abs(m_dot).max()), float(np.abs(coriolis).max()))
         assert np.abs(skew + skew.T).max() <= 1e-12 * scale, f"dM/dt - 2N of {where} is not skew: {skew}"
