@@ -65,11 +65,20 @@ def cog_point(link: LinkSpec, values: dict[sp.Symbol, float]) -> np.ndarray:
     return np.array([cog_value(link, values), 0.0, 0.0])
 
 
+#: The entries of each link's inertia tensor the spec's `inertia` option names (conventions.md), written out
+#: here rather than taken from the spec module: a slip there must not change our equations and this model alike.
+INERTIA_ENTRIES: dict[int | str, tuple[str, ...]] = {
+    0: (),
+    1: ("xx", "yy", "zz"),
+    "full": ("xx", "xy", "xz", "yy", "yz", "zz"),
+}
+
+
 def inertia_about_cog(spec: ChainSpec, index: int, values: dict[sp.Symbol, float]) -> np.ndarray:
     """The inertia tensor about the COG in frame i: none, diagonal or full, as the spec says."""
     tensor = np.zeros((3, 3))
     place = {"xx": (0, 0), "xy": (0, 1), "xz": (0, 2), "yy": (1, 1), "yz": (1, 2), "zz": (2, 2)}
-    for axis in spec.inertia_axes:
+    for axis in INERTIA_ENTRIES[spec.inertia]:
         r, c = place[axis]
         tensor[r, c] = tensor[c, r] = values[symbols.inertia(axis, index)]
     return tensor
