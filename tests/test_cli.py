@@ -439,7 +439,8 @@ def test_a_run_never_writes_over_its_own_input(runner: CliRunner, tmp_path: Path
 def test_the_files_of_a_removed_spec_are_named_and_pruned(runner: CliRunner, tmp_path: Path) -> None:
     """A spec removed: its files stay (they may be the user's to keep), regenerate says so in one line and
     diff counts them (exit 1); regenerate --prune removes them and the folders they leave empty, and diff is
-    clean again - not failing forever with nothing to tell why."""
+    clean again - not failing forever with nothing to tell why. Files chaindyn did not write (a user's notes
+    beside the documents, of the same kinds) are none of them: they are kept and not counted."""
     group = tmp_path / "specs" / "g"
     group.mkdir(parents=True)
     for name in ("a", "b"):
@@ -447,6 +448,11 @@ def test_the_files_of_a_removed_spec_are_named_and_pruned(runner: CliRunner, tmp
     out = tmp_path / "out"
     options = ["--specs", str(tmp_path / "specs"), "--out", str(out)]
     assert runner.invoke(main, ["regenerate", *options, "-q"]).exit_code == 0
+    users = [out / "g" / "mynotes.md", out / "top.tex", out / "other" / "x.tex", out / "g" / "code" / "b_plot.py"]
+    for path in users:
+        path.parent.mkdir(exist_ok=True)
+        path.write_text("% my own notes\n", encoding="utf-8")
+    assert runner.invoke(main, ["diff", *options]).exit_code == 0
     (group / "b.yaml").unlink()
     kept = runner.invoke(main, ["regenerate", *options])
     assert kept.exit_code == 0 and (out / "g" / "b.tex").is_file()
@@ -455,7 +461,8 @@ def test_the_files_of_a_removed_spec_are_named_and_pruned(runner: CliRunner, tmp
     assert stale.exit_code == 1 and "36 stale" in stale.output
     pruned = runner.invoke(main, ["regenerate", *options, "--prune"])
     assert pruned.exit_code == 0 and f"removed 36 files in {out} that no spec produces\n" in pruned.stdout
-    assert not list(out.rglob("b*")) and (out / "g" / "a.tex").is_file() and (out / "g" / "code").is_dir()
+    assert [p for p in out.rglob("b*") if p.is_file()] == [out / "g" / "code" / "b_plot.py"]
+    assert (out / "g" / "a.tex").is_file() and all(path.read_text() == "% my own notes\n" for path in users)
     assert runner.invoke(main, ["diff", *options]).exit_code == 0
 
 
@@ -1153,3 +1160,12 @@ def test_diff_counts_a_file_that_is_not_utf8_as_changed(runner: CliRunner, tmp_p
     assert result.exit_code == 1, result.output
     changed = f"{out / 'twolink' / 'dnepar2.md'}: changed: not UTF-8 text (invalid start byte at byte 0)\n"
     assert changed in result.stdout
+
+
+def test_every_file_of_the_committed_set_carries_chaindyns_mark() -> None:
+    """--prune removes only marked files: a file of the set without the mark would be left behind for ever."""
+    from chaindyn_cli import writer
+
+    files = [p for p in (REPO / "output").rglob("*") if p.is_file() and p.suffix in writer.SET_SUFFIXES]
+    assert len(files) == 3606
+    assert [p for p in files if not writer.written_by_chaindyn(p)] == []

@@ -591,6 +591,7 @@ def svg(drawn: Scene, title: str) -> str:
     width, height = canvas.size
     lines = [
         '<?xml version="1.0" encoding="UTF-8"?>',
+        "<!-- Do not edit! This file may get overwritten, make edits on a copy. -->",
         f'<svg xmlns="http://www.w3.org/2000/svg" width="{width}" height="{height}" '
         f'viewBox="0 0 {width} {height}" data-scale="{_fmt(canvas.scale)}" '
         f'data-origin="{_fmt(canvas.origin[0])} {_fmt(canvas.origin[1])}">',
