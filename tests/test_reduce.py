@@ -531,6 +531,21 @@ def test_json(tmp_path: Path) -> None:
     assert random_values and symbols  # (used by the helpers above)
 
 
+def test_a_model_that_is_another_chain_than_family_names_says_which_it_is() -> None:
+    """--family dneperppar3 on the planar chain: the headline names the chain asked for and the one it is
+    (whose mapping and proof follow), not the planar chain as if it had been asked for; the JSON says both."""
+    spec = str(REPO / "specs" / "threelink" / "dneplanar3.yaml")
+    result = run([spec, "--family", "dneperppar3"])
+    assert result.exit_code == 1, result.output
+    headline = "does not reduce to dneperppar3 (⊥∥, one of the 18 published): it is dneplanar3 (∥∥, one of the 18"
+    assert result.output.splitlines()[1] == headline + " published)"
+    assert "breaks it" not in result.output
+    document = json.loads(run([spec, "--family", "dneperppar3", "--json"]).output)
+    assert (document["reduces"], document["asked"], document["family"]["name"]) == (False, "dneperppar3", "dneplanar3")
+    same = json.loads(run([spec, "--family", "dneplanar3", "--json"]).output)
+    assert (same["reduces"], same["asked"], same["family"]["name"]) == (True, None, "dneplanar3")
+
+
 def test_a_seven_link_model_may_name_its_family_chain(tmp_path: Path) -> None:
     """--family is checked up front only where the family is listed in a blink (up to six links); a longer
     model names its chain all the same, and the proof decides (a regression of the up-front check)."""

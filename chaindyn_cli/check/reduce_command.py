@@ -25,6 +25,7 @@ from chaindyn_cli.check.equations import (
     reduce_equations,
 )
 from chaindyn_cli.check.reduce import ReduceError, Verdict, is_zero, plain_text, prove, reduce_linkage
+from chaindyn_cli.model import family
 from chaindyn_cli.model.spec import joint_list, signed_degrees, yaml_number
 
 
@@ -37,6 +38,7 @@ class Report:
     ideal: bool
     verdict: Verdict
     equations: dict | None = None  # {"source", "differing": [...]} when the user's equations were checked
+    asked: family.FamilyChain | None = None  # the chain --family named, where the model is another
 
     @property
     def reduces(self) -> bool:
@@ -77,6 +79,15 @@ def _direction(column: sp.Matrix) -> str:
 LARGE_NEGLECT = 0.10
 
 
+def _chain_text(chain: family.FamilyChain, inertia: str = "") -> str:
+    """dneperppar3 (⊥∥, one of the 18 published)."""
+    from chaindyn_cli.publish.notation import RELATION_LATEX, latex_text
+
+    symbols_text = latex_text("$" + " ".join(RELATION_LATEX[r] for r in chain.relations[1:] if r) + "$")
+    which = "one of the 18 published" if chain.numlinks in (2, 3) else f"the family chain of {chain.numlinks} links"
+    return f"{chain.name} ({symbols_text or 'one joint'}, {which}{inertia})"
+
+
 def render_text(report: Report) -> str:
     v = report.verdict
     rf = v.form.reframed
@@ -89,14 +100,12 @@ def render_text(report: Report) -> str:
         f"{report.model}: {len(report.joint_names)} joints; locked: {locked or 'none'}; massless: {massless or 'none'}"
         + ("; ideal" if report.ideal else "")
     ]
-    from chaindyn_cli.publish.notation import RELATION_LATEX, latex_text
-
-    symbols_text = latex_text("$" + " ".join(RELATION_LATEX[r] for r in chain.relations[1:] if r) + "$")
-    which = "one of the 18 published" if chain.numlinks in (2, 3) else f"the family chain of {chain.numlinks} links"
-    if _needs_inertia(report):  # the published chains (and the family's specs) have point masses
-        which += ", with inertia: 1 for the moments of inertia of its merged bodies"
-    verb = "reduces to" if report.reduces else "does not reduce exactly to"
-    lines.append(f"{verb} {chain.name} ({symbols_text or 'one joint'}, {which})")
+    inertia = ", with inertia: 1 for the moments of inertia of its merged bodies" if _needs_inertia(report) else ""
+    if report.asked is not None:  # what follows maps and proves the chain it is, not the one asked for
+        lines.append(f"does not reduce to {_chain_text(report.asked)}: it is {_chain_text(chain, inertia)}")
+    else:
+        verb = "reduces to" if report.reduces else "does not reduce exactly to"
+        lines.append(f"{verb} {_chain_text(chain, inertia)}")
     for k, f in enumerate(rf.frames, start=1):
         model_joint = rf.reduced.joints[k - 1]
         j = rf.order[k - 1]
@@ -167,6 +176,7 @@ def render_json(report: Report) -> str:
         "massless": list(report.massless),
         "ideal": report.ideal,
         "reduces": report.reduces,
+        "asked": report.asked.name if report.asked is not None else None,  # --family's chain, where it is another
         "family": {
             "name": rf.chain.name,
             "links": rf.chain.numlinks,
@@ -286,13 +296,17 @@ def run(
     if max_links is not None:
         _check_limits(model_path, linkage, locks, max_links)
     reduced = reduce_linkage(linkage, locks, light)
+    asked = None
     if family_name is not None and reduced.linkage.numlinks <= MAX_FAMILY_LINKS:  # longer: named after the proof
-        family_chain(family_name, reduced.linkage.numlinks)
+        asked = family_chain(family_name, reduced.linkage.numlinks)
     verdict = prove(reduced, ideal)
     if family_name is not None and verdict.form.reframed.chain.name != family_name:
         verdict.reduces = False
-        verdict.form.reframed.breaks.append(f"it is {verdict.form.reframed.chain.name}, not {family_name}")
-    report = Report(str(model_path), names, locks, light, ideal, verdict)
+        if asked is None:  # a chain longer than the named ones: said among what breaks it
+            verdict.form.reframed.breaks.append(f"it is {verdict.form.reframed.chain.name}, not {family_name}")
+    else:
+        asked = None  # it is the chain asked for
+    report = Report(str(model_path), names, locks, light, ideal, verdict, asked=asked)
     if equations is not None:
         theirs, links, contradicting = read_equations(equations, spec.gravity_axes)
         if links != linkage.numlinks:
