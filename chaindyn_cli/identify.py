@@ -54,8 +54,8 @@ from chaindyn_cli.engine.regressor import (
 )
 from chaindyn_cli.errors import ChaindynError
 from chaindyn_cli.model import symbols
-from chaindyn_cli.model.linkage import chain_parameter_order
-from chaindyn_cli.model.spec import ChainSpec, exact_number, value_rule
+from chaindyn_cli.model.linkage import linkage_from_spec
+from chaindyn_cli.model.spec import ChainSpec, exact_number, parameter_names, value_rule
 
 
 class DataError(ChaindynError):
@@ -290,8 +290,9 @@ def read_samples(path: str | Path, n: int, ignored: Sequence[str] = ()) -> Sampl
 
 
 def parse_values(items: Sequence[str], spec: ChainSpec) -> tuple[tuple[str, Fraction], ...]:
-    """--value NAME=NUMBER options as (name, exact number) pairs; names must be parameters of the chain."""
-    known = [sym.name for sym in chain_parameter_order(spec)]
+    """--value NAME=NUMBER options as (name, exact number) pairs; names must be parameters of the chain: those
+    its bodies and geometry use (a tip link's length L_3 is none of them: no torque depends on it)."""
+    known = [sym.name for sym in linkage_from_spec(replace(spec, values=())).parameters]
     problems, pairs = [], []
     for item in items:
         name, equals, text = item.partition("=")
@@ -300,9 +301,8 @@ def parse_values(items: Sequence[str], spec: ChainSpec) -> tuple[tuple[str, Frac
         if not equals or not name:
             problems.append(f"--value {item!r}: expected NAME=NUMBER, e.g. L_1=0.5")
         elif name not in known:
-            problems.append(
-                f"--value {item!r}: {name} is not a parameter of {spec.name} (its parameters: {', '.join(known)})"
-            )
+            what = "no torque of {} depends on it" if name in parameter_names(spec) else "it is not a parameter of {}"
+            problems.append(f"--value {item!r}: {what.format(spec.name)} (its parameters: {', '.join(known)})")
         elif number is None:
             problems.append(f"--value {item!r}: {text.strip()!r} is not a number")
         elif (rule := value_rule(name, number)) is not None:

@@ -529,8 +529,14 @@ BAD_OPTIONS = [
     (
         "unknown name",
         [*LENGTHS, "--value", "L_9=1"],
-        "--value 'L_9=1': L_9 is not a parameter of dneplanar3"
-        " (its parameters: L_1, Lcog1, m_1, L_2, Lcog2, m_2, L_3, Lcog3, m_3)",
+        "--value 'L_9=1': it is not a parameter of dneplanar3"
+        " (its parameters: L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3)",
+    ),
+    (  # the tip link's length: the spec and its drawing have it, no torque does
+        "a length no torque depends on",
+        [*LENGTHS, "--value", "L_3=9"],
+        "--value 'L_3=9': no torque of dneplanar3 depends on it (its parameters: L_1, Lcog1, m_1, L_2, Lcog2, m_2,"
+        " Lcog3, m_3)",
     ),
     ("not a number", [*LENGTHS, "--value", "m_2=heavy"], "--value 'm_2=heavy': 'heavy' is not a number"),
     (
