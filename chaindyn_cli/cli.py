@@ -34,6 +34,7 @@ EXIT_DIFFERENCES = 1
 EXIT_BAD_INPUT = 2
 EXIT_INTERRUPTED = 130
 EXIT_TERMINATED = 143  # 128 + SIGTERM, as a shell reports a process it ended
+EXIT_CLOSED_PIPE = 141  # 128 + SIGPIPE: what a shell reports for a program whose reader left (| head)
 #: Problems printed before the rest are only counted (1.5 million bad links must not print 179 MB).
 SHOWN_PROBLEMS = 20
 #: Changed files named one by one after regenerate.
@@ -99,9 +100,7 @@ class _Group(click.Group):
             click.echo(f"{after_caret}chaindyn: {how}; {done}", err=True)
             ctx.exit(EXIT_TERMINATED if isinstance(exc, writer.Terminated) else EXIT_INTERRUPTED)
         except OSError as exc:  # the terminal or pipe the output goes to (a full disk, a closed pipe)
-            with contextlib.suppress(OSError):
-                click.echo(f"chaindyn: error: cannot write the output: {exc.strerror or exc}", err=True)
-            ctx.exit(EXIT_BAD_INPUT)
+            _output_failed(exc)
         finally:
             terminate()
 
@@ -113,9 +112,23 @@ class _Group(click.Group):
         except click.UsageError as exc:  # an error in chaindyn's own options (chaindyn --bogus)
             _usage_error(exc, info_name or "chaindyn")
         except OSError as exc:  # chaindyn --help or --version, printed here, into a full disk or a closed pipe
-            with contextlib.suppress(OSError):
-                click.echo(f"chaindyn: error: cannot write the output: {exc.strerror or exc}", err=True)
-            raise click.exceptions.Exit(EXIT_BAD_INPUT) from None
+            _output_failed(exc)
+
+
+def _output_failed(exc: OSError) -> NoReturn:
+    """Output that cannot be written. A reader that left (`| head`) wants no more: the rest is dropped
+    quietly, as a program SIGPIPE ends, exit 141. Anything else (a full disk) is one line, saying whether the
+    files were written before the report failed, and exit 2."""
+    from chaindyn_cli import writer
+
+    if isinstance(exc, BrokenPipeError):
+        with contextlib.suppress(OSError, ValueError):  # Python's own flush at exit must not fail again
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        raise click.exceptions.Exit(EXIT_CLOSED_PIPE) from None
+    written = " (the files were written completely)" if writer.completed_writes > 0 else ""
+    with contextlib.suppress(OSError):
+        click.echo(f"chaindyn: error: cannot write the output: {exc.strerror or exc}{written}", err=True)
+    raise click.exceptions.Exit(EXIT_BAD_INPUT) from None
 
 
 def _usage_error(exc: click.UsageError, where: str) -> NoReturn:

@@ -1116,6 +1116,16 @@ def test_output_that_cannot_be_written_is_one_line_not_a_traceback(tmp_path: Pat
         expected = (2, "chaindyn: error: cannot write the output: No space left on device\n")
         assert (run.returncode, run.stderr) == expected, arguments
     spec = REPO / "specs" / "twolink" / "dneperp2.yaml"
+    with open("/dev/full", "w") as full:  # the summary after the files: the line says they were written
+        run = subprocess.run(
+            [sys.executable, "-m", "chaindyn", "derive", str(spec), "--format", "md", "--out", str(tmp_path / "o")],
+            stdout=full,
+            stderr=subprocess.PIPE,
+            text=True,
+            env=env,
+        )
+    message = "chaindyn: error: cannot write the output: No space left on device (the files were written completely)\n"
+    assert (run.returncode, run.stderr) == (2, message) and (tmp_path / "o" / "dneperp2.md").is_file()
     latin = subprocess.run(
         [sys.executable, "-m", "chaindyn", "derive", str(spec), "--format", "json", "--out", str(tmp_path)],
         capture_output=True,
@@ -1124,6 +1134,23 @@ def test_output_that_cannot_be_written_is_one_line_not_a_traceback(tmp_path: Pat
     )
     assert latin.returncode == 0, latin.stderr
     assert latin.stdout.startswith("dneperp2: \\u22a5  2 links")
+
+
+def test_a_reader_that_leaves_ends_the_output_quietly() -> None:
+    """`chaindyn family --links 6 | head -1`: the reader has what it wanted; the rest is dropped with no error
+    line and exit 141, as for a program SIGPIPE ends (a real process and a real pipe; the list, 180 kB, is
+    more than a pipe holds, so the writer is still writing when the reader leaves)."""
+    import subprocess
+    import sys
+
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    command = [sys.executable, "-m", "chaindyn", "family", "--links", "6"]
+    producer = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env)
+    assert producer.stdout is not None and producer.stderr is not None
+    first = producer.stdout.readline()
+    producer.stdout.close()  # what head does after its line
+    error = producer.stderr.read()
+    assert producer.wait() == 141 and first and error == b""
 
 
 @pytest.mark.parametrize("value", ["-1", "253402300800"])
