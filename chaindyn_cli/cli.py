@@ -407,9 +407,11 @@ def derive(
     for output in outputs:
         spec, d = output.spec, output.derivation
         if d is None:
+            beyond = not no_limit and spec.numlinks > max_links  # the closed form is then refused by the limit
+            lift = f" and --max-links {spec.numlinks}" if beyond else ""
             sizes = (
                 f"code from the recursions (no closed form beyond {pipeline.CLOSED_FORM_MAX_LINKS} links for code"
-                " alone, so no base regressors or parameters: add json to --format for them)"
+                f" alone, so no base regressors or parameters: add json to --format{lift} for them)"
             )
         else:
             sizes = ", ".join(f"{name} {d.matrices[name].rows}x{d.matrices[name].cols}" for name in d.published)

@@ -102,16 +102,16 @@ def test_a_long_chain_gets_code_without_the_closed_form(
     result = runner.invoke(main, ["derive", str(spec), "--format", "c,py,m"])
     assert result.exit_code == 0, result.output
     assert "long12: " in result.output and "12 links; code from the recursions" in result.output
-    assert "so no base regressors or parameters: add json to --format for them)" in result.output
+    assert "so no base regressors or parameters: add json to --format and --max-links 12 for them)" in result.output
     octave = sorted(
         f"long12_{r}{many}.m" for r in ROUTINES for many in ("", "_many") if not (r.endswith("_parameters") and many)
     )
     assert [f for f in _files(tmp_path) if f != "long12.yaml"] == sorted(["long12.c", "long12.h", "long12.py", *octave])
     header = (tmp_path / "long12.h").read_text(encoding="utf-8")
     assert "long12_base" not in header and "long12_B(" in header and "long12_regressor(" in header
-    assert "B and C come from the recursion; the base regressors and parameters need" in " ".join(
-        line.lstrip(" *") for line in header.splitlines()
-    )
+    said = " ".join(line.lstrip(" *") for line in header.splitlines())
+    assert "B and C come from the recursion; the base regressors and parameters need" in said
+    assert "e.g. --format py,json, to get them; past 7 links with --max-links N as well)" in said
     # documents need the closed form: for 12 links it is refused by the link limit, and lifting it derives it
     result = runner.invoke(main, ["derive", str(spec), "--format", "tex"])
     assert result.exit_code == 2 and "12 links is more than the limit of 7" in result.stderr

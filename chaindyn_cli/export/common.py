@@ -19,6 +19,7 @@ from fractions import Fraction
 import sympy as sp
 
 import chaindyn_cli
+from chaindyn_cli.budget import DEFAULT_MAX_LINKS
 from chaindyn_cli.engine import dag
 from chaindyn_cli.engine.dag import Graph
 from chaindyn_cli.engine.routines import ChainRoutines, Routine
@@ -283,7 +284,8 @@ def header_lines(
         lines += wrap(
             "(no closed form derived for this chain: B and C come from the recursion; the base regressors and"
             " parameters need the exact regressor the closed form is derived with and are not generated: derive"
-            " with a document format too, e.g. --format py,json, to get them)",
+            " with a document format too, e.g. --format py,json, to get them; past"
+            f" {DEFAULT_MAX_LINKS} links with --max-links N as well)",
             100,
             "  ",
         )
