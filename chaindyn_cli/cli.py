@@ -669,6 +669,8 @@ def identify(
 def _joint_locks(text: str) -> dict[str, Fraction]:
     """import --lock wrist_1=-90,wrist_2: joint names with angles in degrees (0 where none is given); the
     import names the ones its URDF does not have."""
+    from fractions import Fraction
+
     from chaindyn_cli.model.spec import joint_list
 
     items, problems = joint_list(text, "--lock")
@@ -829,7 +831,7 @@ def export_command(
 
     \b
     Example:
-      chaindyn export specs/twolink/dnepar2.yaml --urdf --set L_1=0.5 --set L_2=0.4 ... -o dnepar2.urdf
+      chaindyn export specs/twolink/dnepar2.yaml --urdf -o dnepar2.urdf --set L_1=0.5 --set Lcog1=0.25 --set m_1=2 --set Lcog2=0.2 --set m_2=1
     """
 
     from chaindyn_cli.model import urdf

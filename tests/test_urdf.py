@@ -714,6 +714,9 @@ def test_cli_import_lock_options(tmp_path: Path, lock: str, message: str) -> Non
     assert result.exit_code == 2 and result.stderr.startswith(f"chaindyn: error: {message}\n")
     good = CliRunner().invoke(main, ["import", str(path), "--lock", "j2=90"])
     assert good.exit_code == 0 and "j2 at 90 deg" in good.stdout and "joints j1, j3." in good.stdout
+    at_zero = CliRunner().invoke(main, ["import", str(path), "--lock", "j3"])  # no angle: at 0
+    assert at_zero.exit_code == 0, at_zero.output
+    assert "Locked (at zero unless an angle is given) and merged into the body above them: j3." in at_zero.stdout
 
 
 GRIPPER = (
