@@ -831,7 +831,8 @@ def export_command(
 
     \b
     Example:
-      chaindyn export specs/twolink/dnepar2.yaml --urdf -o dnepar2.urdf --set L_1=0.5 --set Lcog1=0.25 --set m_1=2 --set Lcog2=0.2 --set m_2=1
+      chaindyn export specs/twolink/dnepar2.yaml --urdf -o dnepar2.urdf \\
+        --set L_1=0.5 --set Lcog1=0.25 --set m_1=2 --set Lcog2=0.2 --set m_2=1
     """
 
     from chaindyn_cli.model import urdf
