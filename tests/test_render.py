@@ -825,3 +825,23 @@ def test_an_option_fraction_is_shown_as_the_spec_and_the_json_write_it(derived) 
     for name, text in render_chain_files(derived(spec), ("tex", "org", "md")).items():
         if not name.endswith(".svg"):
             assert "0.333" not in text and "cog: 1/3" in text, name
+
+
+@pytest.mark.parametrize(
+    ("values", "base"),
+    [
+        ("{m_1: 0, m_2: 0}", "it has no base parameters"),  # nothing moves a mass: no Y_b columns at all
+        ("{Lcog1: 0, Lcog2: 0}", "the same base parameter"),  # m_2 alone, a base parameter as it is
+    ],
+)
+def test_values_that_leave_little_to_identify_still_render(values: str, base: str) -> None:
+    """Masses or COGs given as 0 leave the base parameters empty, or each one a spec parameter with nothing
+    to define: every format is still written, the base section saying what is left."""
+    from chaindyn_cli.engine.derivation import derive
+    from chaindyn_cli.model.spec import parse_spec
+
+    spec = parse_spec(f"name: z\nlinks: [{{}}, {{relation: par}}]\nvalues: {values}\n", "z.yaml")
+    derivation = derive(spec)
+    for fmt in ("tex", "org", "md"):
+        text = render_chain(derivation, fmt, datetime="01-Jan-2026 00:00:00")
+        assert "Base parameters" in text and base in " ".join(text.split()), fmt

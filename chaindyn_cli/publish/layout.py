@@ -670,7 +670,7 @@ def _floor_item(floor: FloorRelation, general: int) -> str:
     zeros = " = ".join(f"g_{a}" for a in "xyz" if a != floor.axis) + " = 0"
     head = f"on the floor (gravity along ${floor.axis}$ only, ${zeros}$), "
     if not floor.dropped and not floor.regrouped:
-        return head + f"the same {general} base parameters"
+        return head + ("the same base parameter" if general == 1 else f"the same {general} base parameters")
     parts = []
     if floor.dropped:
         one = len(floor.dropped) == 1
@@ -728,6 +728,12 @@ def _has_rotors(base: BaseShown) -> bool:
 def _base_section(base: BaseShown, temps: _Temporaries) -> Section:
     """Y_b with its temporaries, then each base parameter's definition in the spec's parameters."""
     n, k = base.rows, len(base.parameters)
+    if k == 0:  # every link massless (values: m_i: 0): nothing to lay out, as a one-link chain has no B
+        note = (
+            r"$\tau$ is linear in the inertial parameters, $\tau = Y\,\pi = Y_b\,\beta$, but no torque of this "
+            r"chain depends on them (it moves no mass): it has no base parameters $\beta$, and $Y_b$ no columns."
+        )
+        return Section("Y_b", "Base parameters", (), note=note, heading=True)
     names = ", ".join(f"${_latex(b)}$" for b in base.parameters)
     note = (
         r"$\tau$ is linear in the inertial parameters: $\tau = Y\,\pi = Y_b\,\beta$. The standard parameters "
@@ -736,7 +742,8 @@ def _base_section(base: BaseShown, temps: _Temporaries) -> Section:
         r"$YZ_i$, $ZZ_i$, those this chain's model makes non-zero"
         + (r", and the rotor inertia $I_{a\,i}$ of joint $i$" if _has_rotors(base) else "")
         + r". The base parameters $\beta$ are the "
-        f"{k} combinations of them that the torques determine (what identification can estimate): each keeps "
+        + ("one combination of them" if k == 1 else f"{k} combinations of them")
+        + " that the torques determine (what identification can estimate): each keeps "
         r"one column of $Y$ and is named after its standard parameter, with $R$ when others are regrouped "
         f"into it. $Y_b$ (${n} \\times {k}$) holds those columns, which multiply {names} in this order; it "
         r"holds all three components of $g$, whichever the gravity option shows."
@@ -765,7 +772,8 @@ def _base_section(base: BaseShown, temps: _Temporaries) -> Section:
     before = (
         "and the base parameters in the spec's parameters" if blocks else "the base parameters in the spec's parameters"
     )
-    definitions[0] = replace(definitions[0], before=before)
+    if definitions:  # none where every base parameter is a spec parameter as it is (m_2 alone)
+        definitions[0] = replace(definitions[0], before=before)
     return Section(
         "Y_b",
         "Base parameters",
