@@ -54,6 +54,7 @@ from chaindyn_cli.engine.regressor import (
 )
 from chaindyn_cli.errors import ChaindynError
 from chaindyn_cli.model import symbols
+from chaindyn_cli.model.inputs import MIB, read_bytes
 from chaindyn_cli.model.linkage import linkage_from_spec
 from chaindyn_cli.model.spec import ChainSpec, exact_number, parameter_names, value_rule
 
@@ -273,10 +274,14 @@ def _is_number(text: str) -> bool:
     return True
 
 
+#: Samples in a CSV: a million rows of six joints are some 200 MiB; the fit's matrices would not fit beyond.
+MAX_DATA_BYTES = 1024 * MIB
+
+
 def read_samples(path: str | Path, n: int, ignored: Sequence[str] = ()) -> Samples:
     """Read a data file (UTF-8 CSV); a file that cannot be read is a DataError naming it."""
     try:
-        text = Path(path).read_text(encoding="utf-8")
+        text = read_bytes(path, MAX_DATA_BYTES, "more samples than a fit here can hold").decode("utf-8")
     except UnicodeDecodeError as exc:
         raise DataError(f"{path}: cannot read data file: not UTF-8 text ({exc.reason} at byte {exc.start})") from None
     except OSError as exc:

@@ -35,6 +35,7 @@ from chaindyn_cli.cache import Cache, derivation_data, derivation_from
 from chaindyn_cli.errors import ChaindynError
 from chaindyn_cli.export import CODE_FORMATS, CODE_SUFFIXES, code_file_names
 from chaindyn_cli.model import dates
+from chaindyn_cli.model.inputs import read_bytes
 from chaindyn_cli.model.spec import ChainSpec, find_specs, load_specs
 
 if TYPE_CHECKING:
@@ -151,8 +152,8 @@ def settle_stamps(files: Mapping[str, str | bytes], folder: Path, stamps: Stamps
         if not isinstance(text, str) or stamps.clock not in text:  # bytes (a PDF) are what they are
             continue
         try:
-            existing = (folder / relative).read_text(encoding="utf-8")
-        except (OSError, UnicodeDecodeError):
+            existing = read_bytes(folder / relative, 4 * len(text) + 4096).decode("utf-8")
+        except (OSError, UnicodeDecodeError):  # missing, no regular file, or far from this text: no stamp kept
             continue
         if existing != text and dates.STAMP.sub("", existing) == dates.STAMP.sub("", text):
             settled[relative] = existing

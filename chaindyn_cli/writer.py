@@ -11,6 +11,7 @@ killed run left (under the lock, no live run can own one).
 from __future__ import annotations
 
 import contextlib
+import errno
 import os
 import re
 import secrets
@@ -22,6 +23,7 @@ from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from pathlib import Path
 
 from chaindyn_cli.errors import OutputError
+from chaindyn_cli.model.inputs import InputError, read_bytes
 
 _TEMPORARY = re.compile(r"\..+\.chaindyn-\d+-[0-9a-f]+\.tmp")
 # What a temporary name adds to its target's: "." + ".chaindyn-<pid>-<8 hex>.tmp" (pids up to 7 digits)
@@ -128,6 +130,11 @@ def check_paths(folder: Path, relatives: Sequence[str], inputs: Sequence[Path] =
         st = _stat(os.path.join(here, relative))  # strings, not Paths: thousands of targets
         if st is not None and stat.S_ISDIR(st.st_mode):
             problems.append(f"{folder / relative}: cannot write: a folder is in the way")
+            continue
+        if st is not None and not stat.S_ISREG(st.st_mode):  # renamed over, /dev/full would be gone
+            problems.append(
+                f"{folder / relative}: cannot write: it is not a regular file (a FIFO, a device or a socket)"
+            )
             continue
         if st is not None and stat.S_ISREG(st.st_mode) and (st.st_dev, st.st_ino) in read:
             problems.append(f"{folder / relative}: cannot write: it is an input of this run, which would be lost")
@@ -248,11 +255,16 @@ def differing(folder: Path, files: Mapping[str, str]) -> list[Path]:
     out = []
     for relative, text in files.items():
         target = folder / relative
+        data = text.encode("utf-8")
         try:
-            if target.read_bytes() != text.encode("utf-8"):
+            if read_bytes(target, len(data)) != data:
                 out.append(target)
         except FileNotFoundError:
             continue
+        except InputError as exc:
+            if exc.errno != errno.EFBIG:  # a FIFO or a device: check_paths refuses to write there
+                raise OutputError(f"{target}: cannot read: {exc.strerror}") from None
+            out.append(target)  # longer than the text: different
         except OSError as exc:
             raise OutputError(f"{target}: cannot read: {exc.strerror or exc}") from None
     return out

@@ -1196,3 +1196,51 @@ def test_every_file_of_the_committed_set_carries_chaindyns_mark() -> None:
     files = [p for p in (REPO / "output").rglob("*") if p.is_file() and p.suffix in writer.SET_SUFFIXES]
     assert len(files) == 3606
     assert [p for p in files if not writer.written_by_chaindyn(p)] == []
+
+
+NOT_REGULAR = "not a regular file (a FIFO, a device or a socket)"
+
+
+DEVICE_CASES = [
+    ("spec-fifo", ["derive", "{fifo}.yaml"], "{fifo}.yaml: cannot read spec file: " + NOT_REGULAR),
+    ("spec-device", ["derive", "{zero}.yaml"], "{zero}.yaml: cannot read spec file: " + NOT_REGULAR),
+    ("urdf-fifo", ["import", "{fifo}.urdf"], "{fifo}.urdf: cannot read: " + NOT_REGULAR),
+    ("urdf-device", ["reduce", "{zero}.urdf"], "{zero}.urdf: cannot read: " + NOT_REGULAR),
+    ("samples-fifo", ["identify", "{spec}", "{fifo}.csv"], "{fifo}.csv: cannot read data file: " + NOT_REGULAR),
+    ("samples-device", ["identify", "{spec}", "{zero}.csv"], "{zero}.csv: cannot read data file: " + NOT_REGULAR),
+    (
+        "equations-device",
+        ["reduce", "{spec}", "--equations", "{zero}.tex"],
+        "{zero}.tex: cannot read the document: " + NOT_REGULAR,
+    ),
+    (
+        "out-device",
+        ["export", "{spec}", "--urdf", "-o", "{zero}.urdf"],
+        "{zero}.urdf: cannot write: it is not a regular file (a FIFO, a device or a socket)",
+    ),
+    (
+        "out-fifo",
+        ["import", "{urdf}", "-o", "{fifo}.yaml"],
+        "{fifo}.yaml: cannot write: it is not a regular file (a FIFO, a device or a socket)",
+    ),
+]
+
+
+@pytest.mark.parametrize(("case", "args", "message"), DEVICE_CASES, ids=[c[0] for c in DEVICE_CASES])
+def test_a_fifo_or_a_device_is_named_not_read_for_ever(
+    runner: CliRunner, tmp_path: Path, case: str, args: list[str], message: str
+) -> None:
+    """A FIFO would make open() wait for a writer for ever, /dev/zero would fill the memory: each input
+    and each -o is refused in one line, exit 2, and the device is left as it was."""
+    spec = tmp_path / "a.yaml"
+    spec.write_text(TWO_LINKS.format(name="a"), encoding="utf-8")
+    urdf = tmp_path / "a.urdf"
+    assert runner.invoke(main, ["export", str(spec), "--urdf", "-o", str(urdf)]).exit_code == 0
+    fifo, zero = tmp_path / "fifo", tmp_path / "zero"
+    for suffix in (".yaml", ".urdf", ".csv", ".tex"):
+        os.mkfifo(f"{fifo}{suffix}")
+        os.symlink("/dev/zero", f"{zero}{suffix}")
+    names = {"fifo": str(fifo), "zero": str(zero), "spec": str(spec), "urdf": str(urdf)}
+    result = runner.invoke(main, [a.format(**names) for a in args])
+    assert (result.exit_code, result.stderr) == (2, f"chaindyn: error: {message.format(**names)}\n"), case
+    assert os.path.realpath(f"{zero}.urdf") == "/dev/zero" and Path("/dev/zero").is_char_device()

@@ -138,7 +138,7 @@ def test_regenerate_writes_code_and_diff_checks_it(runner: CliRunner, tmp_path: 
     assert f"{source}: changed" in result.output
     source.write_text(text, encoding="utf-8")
     stale = code / "dnepar2_old_routine.m"
-    stale.write_text("% left over\n", encoding="utf-8")
+    stale.write_bytes((code / "dnepar2_B.m").read_bytes())  # a routine of an earlier version: chaindyn's own
     result = runner.invoke(main, ["diff", *args])
     assert result.exit_code == 1
     assert f"{stale}: not produced by regenerate (stale? regenerate --prune removes it)" in result.output

@@ -21,6 +21,7 @@ from sympy.parsing.sympy_parser import convert_xor, parse_expr, rationalize, sta
 
 from chaindyn_cli.errors import ChaindynError
 from chaindyn_cli.model import symbols
+from chaindyn_cli.model.inputs import MIB, read_bytes
 
 __all__ = [
     "TYPE_RELATIONS",
@@ -159,11 +160,15 @@ class _Block:
     texts: list[tuple[int, str]]
 
 
+#: A chain's .tex is far smaller (the committed four-link ones: under 0.2 MiB); a larger file is no such document.
+MAX_DOCUMENT_BYTES = 256 * MIB
+
+
 def load_published(path: str | Path) -> PublishedDocument:
     """Read and parse one published `.tex` file."""
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8")
+        text = read_bytes(path, MAX_DOCUMENT_BYTES, "a chain's document is a few MiB at most").decode("utf-8")
     except (OSError, UnicodeDecodeError) as exc:
         reason = f"not UTF-8 text ({exc.reason})" if isinstance(exc, UnicodeDecodeError) else exc.strerror or exc
         raise ChaindynError(f"{path}: cannot read the document: {reason}") from None

@@ -26,6 +26,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from chaindyn_cli.model import dates
+from chaindyn_cli.model.inputs import read_bytes
+from chaindyn_cli.model.spec import MAX_SPEC_BYTES
 
 RELATIONS: tuple[str, ...] = ("par", "perp", "perpz")
 CODES = {"par": "par", "perp": "perp", "perpz": "perz"}
@@ -217,7 +219,7 @@ def stamp_of(path: Path) -> str | None:
     """The meta.datetime of a spec file that `spec_text` wrote, or None (no file, none in it, or one that is
     no date: --force then replaces it with a good one, not keeps what the spec cannot load)."""
     try:
-        found = _STAMP.search(path.read_text(encoding="utf-8"))
+        found = _STAMP.search(read_bytes(path, MAX_SPEC_BYTES).decode("utf-8"))
     except (OSError, UnicodeDecodeError):
         return None
     stamp = found.group(1).strip() if found else None

@@ -28,6 +28,7 @@ from yaml.nodes import MappingNode, Node, ScalarNode, SequenceNode
 
 from chaindyn_cli.errors import SpecError
 from chaindyn_cli.model import dates
+from chaindyn_cli.model.inputs import read_bytes
 
 RELATIONS: tuple[str, ...] = ("par", "perp", "perpz")
 SPEC_SUFFIXES: tuple[str, ...] = (".yaml", ".yml")
@@ -971,13 +972,7 @@ def _parse_guarded(text: str, source: str) -> tuple[ChainSpec, _Pos]:
 def _read(path: str | Path) -> str:
     """The file's text; any OS or decoding failure, or a file far too big to be a spec, is a SpecError naming it."""
     try:
-        with Path(path).open("rb") as handle:
-            data = handle.read(MAX_SPEC_BYTES + 1)
-        if len(data) > MAX_SPEC_BYTES:
-            raise SpecError(
-                f"{path}: cannot read spec file: larger than {MAX_SPEC_BYTES >> 20} MiB (a spec is a few lines)"
-            )
-        return data.decode("utf-8")
+        return read_bytes(path, MAX_SPEC_BYTES, "a spec is a few lines").decode("utf-8")
     except UnicodeDecodeError as exc:
         raise SpecError(f"{path}: cannot read spec file: not UTF-8 text ({exc.reason} at byte {exc.start})") from None
     except OSError as exc:
@@ -1005,7 +1000,11 @@ def load_specs(paths: Iterable[str | Path]) -> tuple[ChainSpec, ...]:
     first: dict[str, ChainSpec] = {}
     seen: dict[Path, str | Path] = {}
     for path in paths:
-        if (resolved := Path(path).resolve()) in seen:
+        try:
+            resolved = Path(path).resolve()
+        except (OSError, RuntimeError):  # a loop of links (RuntimeError before Python 3.13): _read names it
+            resolved = Path(path).absolute()
+        if resolved in seen:
             lines.append(f"{path}: the same file as {seen[resolved]}, given before (give each spec once)")
             continue
         seen[resolved] = path

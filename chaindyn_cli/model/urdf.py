@@ -37,6 +37,7 @@ from pathlib import Path
 from xml.parsers import expat
 
 from chaindyn_cli.errors import ChaindynError, SpecError
+from chaindyn_cli.model.inputs import MIB, read_bytes
 from chaindyn_cli.model.spec import (
     MAX_LINKS,
     MAX_META_LENGTH,
@@ -54,6 +55,7 @@ Mat = tuple[Vec, Vec, Vec]
 MOVING_TYPES = ("revolute", "continuous")
 TYPES = ("revolute", "continuous", "prismatic", "fixed", "floating", "planar")
 DEFAULT_TOLERANCE = 1e-4  # radians: 1.5708 for pi/2 is 3.7e-6 off
+MAX_URDF_BYTES = 256 * MIB  # example-robot-data's largest (TIAGo dual) is 0.2 MiB; meshes are other files
 #: Radians within which an angle is the file writing pi/2 to its last digit (1.57079632679), not rounding it:
 #: read as meant whatever --tolerance says (even 0), and not counted as snapped.
 WRITTEN_EXACTLY = 1e-9
@@ -240,7 +242,7 @@ def read_urdf(path: str | Path, tolerance: float = DEFAULT_TOLERANCE) -> Urdf:
         raise UrdfError(f"{source}: --tolerance must be a number of radians >= 0, got {tolerance}")
     tolerance = max(tolerance, WRITTEN_EXACTLY)
     try:
-        text = Path(path).read_bytes()
+        text = read_bytes(path, MAX_URDF_BYTES, "robot descriptions are a few MiB at most")
     except OSError as exc:
         raise UrdfError(f"{source}: cannot read: {exc.strerror or exc}") from None
     root, lines = _parse_xml(text, source)
