@@ -831,6 +831,16 @@ def test_directory_instead_of_file(tmp_path: Path) -> None:
     assert str(info.value) == f"{tmp_path}: cannot read spec file: Is a directory"
 
 
+def test_a_loop_of_links(tmp_path: Path) -> None:
+    """Two links to each other: named like any unreadable file, not a RuntimeError from resolving it."""
+    first, second = tmp_path / "loop1.yaml", tmp_path / "loop2.yaml"
+    first.symlink_to(second.name)
+    second.symlink_to(first.name)
+    with pytest.raises(SpecError) as info:
+        load_specs([first])
+    assert str(info.value) == f"{first}: cannot read spec file: Too many levels of symbolic links"
+
+
 def test_not_utf8(tmp_path: Path) -> None:
     path = tmp_path / "latin1.yaml"
     path.write_bytes("name: x\ntitle: \xfcber\nlinks: [{}]\n".encode("latin-1"))
