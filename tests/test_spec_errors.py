@@ -977,3 +977,17 @@ def test_many_bad_links_give_one_line(tmp_path: Path) -> None:
     """Many invalid links (the issue: 1.5 million printed 179 MB): one problem, not one per link."""
     message, path = _load_error(tmp_path, "name: x\nlinks: [" + "bad, " * 1500 + "bad]\n")
     assert message == f"{path}:2:8: links: has 1501 links; a spec may have at most 1000"
+
+
+def test_aliases_that_repeat_a_spec_to_gigabytes_are_refused() -> None:
+    """A 480 kB file of aliases to one long string stands for 8 GB, which the validation and the cache key
+    would then hold: refused at once. Anchors as a person uses them (a link repeated) are fine."""
+    bomb = (
+        'name: x\nlinks: [{}]\nmeta: {corrections: [&b "' + "x" * 400_000 + '", ' + ", ".join(["*b"] * 20_000) + "]}\n"
+    )
+    with pytest.raises(SpecError) as info:
+        parse_spec(bomb, "SPEC")
+    message = "SPEC: YAML syntax: anchors and aliases (&a, *a) repeat it to more than 1 MiB; write it out"
+    assert str(info.value) == message
+    spec = parse_spec("name: x\nlinks: [{}, &l {relation: par}, *l, *l]\n", "SPEC")
+    assert [link.relation for link in spec.links] == [None, "par", "par", "par"]

@@ -754,6 +754,23 @@ def name_problem(name: str, source: str = "") -> str | None:
     return _reserved(name, source)
 
 
+def _expands_beyond(root: Node | None, limit: int) -> bool:
+    """Whether the document, each alias counted where it is used, holds more than `limit` characters: a
+    few lines of anchors can stand for gigabytes (a list of twenty thousand aliases to a long string), which
+    the validation would then read and the cache key hash. Stops as soon as it knows."""
+    size, stack = 0, [root] if root is not None else []
+    while stack:
+        node = stack.pop()
+        if isinstance(node, MappingNode):
+            stack += [part for pair in node.value for part in pair]
+        elif isinstance(node, SequenceNode):
+            stack += node.value
+        size += len(node.value) if isinstance(node.value, str) else 1
+        if size > limit:
+            return True
+    return False
+
+
 def _parse(text: str, source: str) -> tuple[ChainSpec, _Pos]:
     """Parse and validate; also return where the name was given, for cross-file messages."""
     problems = _Problems(source)
@@ -769,6 +786,9 @@ def _parse(text: str, source: str) -> tuple[ChainSpec, _Pos]:
         problem = f"the character U+{exc.character:04X} (a control character) is not allowed in a spec; delete it"
         raise SpecError(_format(source, (line, col), "YAML syntax", problem)) from None
 
+    if _expands_beyond(root, MAX_SPEC_BYTES):
+        problem = f"anchors and aliases (&a, *a) repeat it to more than {MAX_SPEC_BYTES >> 20} MiB; write it out"
+        raise SpecError(_format(source, None, "YAML syntax", problem))
     top_rule = f"must be a mapping with keys {', '.join(TOP_KEYS)}"
     if root is None:
         raise SpecError(_format(source, None, "top level", f"{top_rule}, got an empty document"))
