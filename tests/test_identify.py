@@ -539,6 +539,11 @@ BAD_OPTIONS = [
         " Lcog3, m_3)",
     ),
     ("not a number", [*LENGTHS, "--value", "m_2=heavy"], "--value 'm_2=heavy': 'heavy' is not a number"),
+    (  # Fraction('1e-99999999') alone takes minutes: exponents have at most three digits, as in a spec
+        "a four-digit exponent",
+        [*LENGTHS, "--value", "m_2=1e-99999999"],
+        "--value 'm_2=1e-99999999': '1e-99999999' is not a number",
+    ),
     (
         "gravity",
         [*LENGTHS, "--gravity", "0,9.81"],

@@ -33,6 +33,23 @@ PARSE_ERRORS = [
     # a grouped constant or temporary no block defines: a value of ours in its place would be made up
     ("% 0\n", "% a_9*m_1\n", "bad.tex: line 6: M(2,1): a_9 is not defined"),
     ("% 0\n", "% m_1 + t_4\n", "bad.tex: line 6: M(2,1): t_4 is not defined"),
+    # MATLAB reads 2^3^2 as (2^3)^2 = 64, sympy as 2^(3^2) = 512: refused, not read the other way
+    (
+        "% 0\n",
+        "% 2^3^2*m_1\n",
+        "bad.tex: line 6: M(2,1): a^b^c in text expression '2^3^2*m_1': MATLAB reads it as (a^b)^c; write it so",
+    ),
+    # numbers that exact arithmetic would take hours to write out: refused before they are computed
+    (
+        "% 0\n",
+        "% 9^(9^(9^9))*m_1\n",
+        "bad.tex: line 6: M(2,1): text expression '9^(9^(9^9))*m_1' makes a number of more than 1000 digits",
+    ),
+    (
+        "% 0\n",
+        "% 0.5^1e5\n",
+        "bad.tex: line 6: M(2,1): text expression '0.5^1e5' makes a number of more than 1000 digits",
+    ),
 ]
 
 
@@ -50,6 +67,13 @@ def test_a_display_without_its_closing_bracket_is_named_where_it_runs_on() -> No
     with pytest.raises(ChaindynError) as caught:
         parse_published_tex(text, "bad.tex")
     assert str(caught.value) == "bad.tex: line 2: M has no closing \\] before the next display (line 9)"
+
+
+def test_powers_of_numbers_within_bounds_are_read() -> None:
+    """(a^b)^c as MATLAB writes it, and a number to a power of up to a thousand digits."""
+    text = SMALL.replace("% 0\n", "% (2^3)^2*m_1 + 10^999 + 0.5^2\n")
+    entry = parse_published_tex(text, "ok.tex").matrices["M"][1, 0]
+    assert entry == 64 * symbols.mass(1) + sp.Integer(10) ** 999 + sp.Rational(1, 4)
 
 
 def test_numbers_as_matlab_writes_them_are_exact() -> None:

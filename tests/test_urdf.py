@@ -418,6 +418,12 @@ BAD_URDFS = [
         "URDF:7: joint 'j2': its axis is at 30 deg to the axis of joint 'j1'; chaindyn is exact only for axes "
         "parallel or perpendicular to the one before (and the first along a root axis)",
     ),
+    (  # Fraction('1e-99999999') alone takes minutes
+        "four-digit-exponent",
+        robot(joint("j1", "base", "a")).replace('<origin xyz="0.1 0 0"', '<origin xyz="1e-99999999 0 0"', 1),
+        {},
+        "URDF:4: <origin xyz='1e-99999999 0 0'>: 1e-99999999 has an exponent beyond 999",
+    ),
     (
         "axis-a-little-off-beyond-the-tolerance",
         robot(joint("j1", "base", "a"), joint("j2", "a", "b", axis="0.00001 0 1")),

@@ -9,6 +9,7 @@ are parsed into sympy; the LaTeX block only supplies the matrix shape (rows `\\\
 
 from __future__ import annotations
 
+import math
 import re
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -343,6 +344,46 @@ def _shape(block: _Block, source: str) -> tuple[int, int]:
     return len(row_texts), widths.pop()
 
 
+#: evaluate=False writes the operators as calls
+_UNEVALUATED: dict[str, object] = {**_GLOBALS, "Add": sp.Add, "Mul": sp.Mul, "Pow": sp.Pow}
+#: a^b^c: MATLAB groups powers from the left, (a^b)^c, Python and sympy from the right, a^(b^c).
+_CHAINED_POWER = re.compile(r"\^\s*[-+]?(?:[A-Za-z0-9_.]+|\([^()]*\))\s*\^")
+#: A number or a parenthesised expression raised to a power: the numbers exact arithmetic may blow up.
+_NUMBER_POWER = re.compile(r"[0-9.)]\s*\^")
+#: Decimal digits a number in a text expression may reach: 10^(9^9) would take sympy hours to write out.
+MAX_NUMBER_DIGITS = 1000
+
+
+def _check_magnitude(text: str, names: Mapping[str, sp.Symbol], where: str) -> None:
+    """Refuse a text expression whose numbers grow past 10^MAX_NUMBER_DIGITS (9^(9^(9^9)), 10^1e5): it
+    is read unevaluated and each number's size estimated in digits, innermost first."""
+    try:
+        tree = parse_expr(
+            text,
+            local_dict=dict(names),
+            global_dict=dict(_UNEVALUATED),
+            transformations=_TRANSFORMATIONS,
+            evaluate=False,
+        )
+    except Exception:  # the evaluated reading below names what is wrong with it
+        return
+
+    def digits(node: sp.Basic) -> float:
+        """|log10| of the largest or smallest number the node makes (its own, or one inside it): 0.5^1e5
+        costs as many digits as 2^1e5."""
+        if node.is_Number:
+            return abs(math.log10(abs(float(node)))) if node != 0 else 0.0
+        inner = max((digits(arg) for arg in node.args), default=0.0)
+        if isinstance(node, sp.Pow) and node.base.is_Number and node.exp.free_symbols == set():
+            exponent = digits(node.exp)
+            size = abs(float(node.exp)) if exponent < 300 else math.inf
+            return max(inner, size * digits(node.base)) if size != math.inf else math.inf
+        return inner
+
+    if digits(tree) > MAX_NUMBER_DIGITS:
+        raise ChaindynError(f"{where}: text expression {text!r} makes a number of more than {MAX_NUMBER_DIGITS} digits")
+
+
 def _parse_element(text: str, names: Mapping[str, sp.Symbol], where: str) -> sp.Expr:
     """One text expression in MATLAB syntax, with only known names and functions, numbers a double holds
     (MATLAB reads 1e400 as Inf) and a value (no division by zero); `where` names the file, line and entry."""
@@ -364,6 +405,10 @@ def _parse_element(text: str, names: Mapping[str, sp.Symbol], where: str) -> sp.
             break
     if depth:
         raise ChaindynError(f"{where}: unbalanced parentheses in text expression {text!r}")
+    if _CHAINED_POWER.search(text):  # Python's ** (sympy's reading) groups the other way
+        raise ChaindynError(f"{where}: a^b^c in text expression {text!r}: MATLAB reads it as (a^b)^c; write it so")
+    if _NUMBER_POWER.search(text):  # a number to a power: how large may it get, before sympy computes it?
+        _check_magnitude(text, names, where)
     try:
         expr = parse_expr(text, local_dict=dict(names), global_dict=dict(_GLOBALS), transformations=_TRANSFORMATIONS)
     except (SyntaxError, TokenError, TypeError, ValueError, AttributeError, sp.SympifyError) as exc:

@@ -616,10 +616,15 @@ def _too_large(number: Fraction) -> str:
     return f"must be at most 1e50 in size (the equations' products would overflow), got {written}"
 
 
+#: An exponent of four digits or more: no length, mass or angle, and Fraction('1e-99999999') takes minutes.
+LONG_EXPONENT = re.compile(r"[eE][-+]?0*[0-9]{4}")
+
+
 def exact_number(text: str) -> Fraction | None:
     """A number given as text (--value, --set): an exact decimal or fraction (0.25, 1e-3, 1/4), or None.
-    Python's digit separators are not numbers here: Fraction('0_4') is 4, not what anyone typing it meant."""
-    if "_" in text:
+    Python's digit separators are not numbers here: Fraction('0_4') is 4, not what anyone typing it meant;
+    nor are exponents beyond three digits, as in a spec."""
+    if "_" in text or LONG_EXPONENT.search(text):
         return None
     try:
         return Fraction(text.strip())

@@ -39,6 +39,7 @@ from xml.parsers import expat
 from chaindyn_cli.errors import ChaindynError, SpecError
 from chaindyn_cli.model.inputs import MIB, read_bytes
 from chaindyn_cli.model.spec import (
+    LONG_EXPONENT,
     MAX_LINKS,
     MAX_META_LENGTH,
     name_problem,
@@ -193,6 +194,9 @@ class _Reader:
             self.fail(element, f"<{element.tag}> needs {attribute}=")
             return (Fraction(0),) * count
         parts = text.split()
+        if long := next((part for part in parts if LONG_EXPONENT.search(part)), None):
+            self.fail(element, f"<{element.tag} {attribute}={text!r}>: {long} has an exponent beyond 999")
+            return (Fraction(0),) * count
         try:
             values = tuple(Fraction(part) for part in parts)
         except (ValueError, ZeroDivisionError):
