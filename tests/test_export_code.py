@@ -304,3 +304,21 @@ def test_the_code_files_are_known_before_deriving(text: str | None, derived) -> 
         for name, text in render_code(routines, ("c", "py", "m")).items():
             if name.endswith((".h", ".py")) or name.endswith("_mass_matrix.m"):
                 assert "one joint has no product of two rates, so B has no column and there is no B routine" in text
+
+
+def test_a_title_that_would_close_the_header_comment_is_shown_not_obeyed(tmp_path: Path) -> None:
+    """A title with */ (C's end of comment) or \"\"\" (Python's end of docstring) left the code unable to
+    compile or import; the header shows the title and the code still compiles, imports and runs."""
+    from export_harness import require_tool
+
+    spec = parse_spec('name: w\ntitle: \'a */ b """ c "\'\nlinks: [{}, {relation: par}]\n', "w.yaml")
+    files = render_code(build_routines(spec), ("c", "py"))
+    for name, text in files.items():
+        (tmp_path / name).write_text(text, encoding="utf-8")
+    compiled = subprocess.run(
+        [require_tool("cc"), "-std=c99", "-Wall", "-Werror", "-c", "w.c"], cwd=tmp_path, capture_output=True, text=True
+    )
+    assert compiled.returncode == 0, compiled.stderr
+    module = import_module(tmp_path / "w.py")
+    assert 'w: \u2225 (a */ b """ c "), 2 links.' == module.__doc__.splitlines()[0]
+    assert module.mass_matrix([0.1, 0.2], [1.0] * len(module.PARAMETERS)).shape == (2, 2)

@@ -65,7 +65,8 @@ def signature(chain: ChainRoutines, routine: Routine) -> str:
 
 
 def _comment(lines: list[str]) -> str:
-    body = "\n".join(f" * {line}".rstrip() for line in lines)
+    """A block comment; a */ in its text (a title's) would end it early, and is written * / instead."""
+    body = "\n".join(f" * {line.replace('*/', '* /')}".rstrip() for line in lines)
     return f"/*\n{body}\n */\n"
 
 

@@ -236,6 +236,7 @@ def _math_functions(chain: ChainRoutines) -> set[str]:
 
 def generate(chain: ChainRoutines) -> dict[str, str]:
     doc = "\n".join(header_lines(chain, lambda array, k: f"{array}[{k}]", LAYOUT, failure=FAILURE))
+    doc = doc.replace("\\", "\\\\").replace('"""', '\\"""')  # the docstring shows them, not ends on them
     parts = [
         f'"""{doc}\n"""\n',
         f"from math import {', '.join(sorted(_math_functions(chain)))}",
