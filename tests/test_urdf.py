@@ -418,6 +418,19 @@ BAD_URDFS = [
         "URDF:7: joint 'j2': its axis is at 30 deg to the axis of joint 'j1'; chaindyn is exact only for axes "
         "parallel or perpendicular to the one before (and the first along a root axis)",
     ),
+    (  # the spec keeps joint names in one-line comments and in meta.joints, separated by spaces
+        "joint-names-a-spec-cannot-hold",
+        robot(
+            joint("my joint", "base", "a"), joint("j&quot;2&#10;x: y", "a", "b"), joint("f&#9;", "b", "c", kind="fixed")
+        ),
+        {},
+        "URDF:6: joint 'my joint': its name has a space, and the spec lists the joints' names separated by spaces;"
+        " rename the joint\n"
+        "URDF:7: joint 'j\"2\\nx: y': its name has '\\n' (U+000A), which the spec's one-line fields cannot hold;"
+        " rename the joint\n"
+        "URDF:8: joint 'f\\t': its name has '\\t' (U+0009), which the spec's one-line fields cannot hold;"
+        " rename the joint",
+    ),
     (  # Fraction('1e-99999999') alone takes minutes
         "four-digit-exponent",
         robot(joint("j1", "base", "a")).replace('<origin xyz="0.1 0 0"', '<origin xyz="1e-99999999 0 0"', 1),

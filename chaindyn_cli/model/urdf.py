@@ -934,6 +934,7 @@ def import_urdf(
     locks = _mimicked(urdf, moving, locks)
     poses = _poses(urdf, locks)  # once: the bodies' axes and places, and the spec's numbers, come from it
     bodies, locked = _bodies(urdf, moving, poses)
+    _check_names(urdf, [b.joint for b in bodies], [urdf.joints[name] for name in locked])
     frames = _frames(urdf, bodies, tolerance)
     left_out = ("",) if symbolic else INERTIAL_PREFIXES if symbolic_inertia else ()  # "": every name begins so
     lines = _spec_lines(urdf, bodies, frames, poses, locked, name, left_out, tolerance, free_zeros, locks)
@@ -942,6 +943,27 @@ def import_urdf(
     _loads(urdf, text, name, where)
     joints = tuple(b.joint.name for b in bodies)
     return ImportedChain(text, joints, tuple(locked), relations, urdf.snapped, urdf.rounded)
+
+
+def _check_names(urdf: Urdf, moving: Sequence[Joint], locked: Sequence[Joint]) -> None:
+    """The joint names the spec keeps: in its comment lines (each one line) and, for the moving joints, in
+    meta.joints, a list separated by spaces - so no line break or control character in any, and no space in
+    a moving joint's (reduce would read 'my joint' as two joints)."""
+    problems = []
+    for joint in (*moving, *locked):
+        odd = next((c for c in joint.name if not c.isprintable()), None)
+        if odd is not None:
+            problems.append(
+                f"{urdf.source}:{joint.line}: joint {joint.name!r}: its name has {odd!r} (U+{ord(odd):04X}), which"
+                " the spec's one-line fields cannot hold; rename the joint"
+            )
+        elif joint in moving and any(c.isspace() for c in joint.name):
+            problems.append(
+                f"{urdf.source}:{joint.line}: joint {joint.name!r}: its name has a space, and the spec lists the"
+                " joints' names separated by spaces; rename the joint"
+            )
+    if problems:
+        raise UrdfError("\n".join(problems))
 
 
 def _unlocked(urdf: Urdf, moving: list[Joint], locks: Mapping[str, Fraction], named: bool) -> list[Joint]:
