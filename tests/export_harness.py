@@ -9,7 +9,6 @@ from __future__ import annotations
 import ctypes
 import dataclasses
 import importlib.util
-import os
 import shutil
 import subprocess
 import sys
@@ -19,8 +18,8 @@ from pathlib import Path
 from types import ModuleType
 
 import numpy as np
-import pytest
 import sympy as sp
+from ci import missing
 from pin_engine import build_model, pin_matrices, random_configuration, random_parameters
 
 from chaindyn_cli import ChainSpec, LinkSpec
@@ -36,10 +35,7 @@ def require_tool(name: str) -> str:
     """The tool's path; skip (or fail under CI=true) when it is not installed."""
     path = shutil.which(name)
     if path is None:
-        message = f"{name} is not installed (CI installs it: .ci/run)"
-        if os.environ.get("CI") == "true":
-            pytest.fail(message)
-        pytest.skip(message)
+        missing(f"{name} is not installed (CI installs it: .ci/run)")
     return path
 
 

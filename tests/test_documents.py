@@ -23,7 +23,6 @@ from __future__ import annotations
 import html
 import json
 import math
-import os
 import random
 import re
 import shutil
@@ -38,6 +37,7 @@ from types import MappingProxyType
 
 import pytest
 import sympy as sp
+from ci import missing, require_module
 
 from chaindyn_cli import ChainSpec, Derivation, LinkSpec, load_spec
 from chaindyn_cli.engine.kinematics import frames
@@ -57,17 +57,10 @@ KATEX_PACKAGE = TESTS / "node_modules" / "katex"
 EXTRA = "extra"  # the folder of the extreme documents
 
 
-def in_ci() -> bool:
-    return os.environ.get("CI", "").strip().lower() in ("true", "1", "yes")
-
-
 def require(available: bool, reason: str) -> None:
     """Skip without the tool; under CI a missing tool is a failure."""
-    if available:
-        return
-    if in_ci():
-        pytest.fail(f"{reason} (required when CI=true)")
-    pytest.skip(reason)
+    if not available:
+        missing(reason)
 
 
 def tool(name: str, package: str) -> str:
@@ -399,7 +392,7 @@ HTML_INLINE_MATH = re.compile(r"\$<code>(.*?)</code>\$", re.S)
 
 
 def github_html(text: str) -> str:
-    cmarkgfm = pytest.importorskip("cmarkgfm") if not in_ci() else __import__("cmarkgfm")
+    cmarkgfm = require_module("cmarkgfm", "cmarkgfm is not installed (test extras)")
     from cmarkgfm.cmark import Options
 
     return cmarkgfm.github_flavored_markdown_to_html(text, options=Options.CMARK_OPT_GITHUB_PRE_LANG)

@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import sympy as sp
+from ci import missing
 from click.testing import CliRunner
 from pin_engine import build_model
 
@@ -264,7 +265,7 @@ def robot(relative: str) -> Path:
     from test_urdf import ROBOTS
 
     if ROBOTS is None:
-        pytest.skip("example-robot-data is not installed (test extras)")
+        missing("example-robot-data is not installed (test extras)")
     return ROBOTS / relative
 
 

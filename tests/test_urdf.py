@@ -9,6 +9,7 @@
 
 from __future__ import annotations
 
+import functools
 import importlib.metadata
 import math
 import re
@@ -18,6 +19,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import sympy as sp
+from ci import missing, require_module
 from click.testing import CliRunner
 from numeric_eval import evaluate_matrix
 
@@ -29,7 +31,7 @@ from chaindyn_cli.model.linkage import linkage_from_spec
 from chaindyn_cli.model.spec import ChainSpec, parse_spec
 from chaindyn_cli.model.urdf import UrdfError, export_urdf, import_urdf
 
-pin = pytest.importorskip("pinocchio")
+pin = require_module("pinocchio", "Pinocchio is not installed (test extras: pin)")
 REL = 1e-9
 
 
@@ -45,7 +47,19 @@ def robots_folder() -> Path | None:
 
 
 ROBOTS = robots_folder()
-needs_robots = pytest.mark.skipif(ROBOTS is None, reason="example-robot-data is not installed (test extras)")
+
+
+def needs_robots(test):  # type: ignore[no-untyped-def]
+    """The test, run where example-robot-data is installed: skipped without it, failed under CI."""
+
+    @functools.wraps(test)
+    def run(*args, **kwargs):  # type: ignore[no-untyped-def]
+        if ROBOTS is None:
+            missing("example-robot-data is not installed, or has no ur_description/urdf/ur5_robot.urdf (test extras)")
+        return test(*args, **kwargs)
+
+    return run
+
 
 # (id, file under the robots folder, tip link or None for every revolute joint)
 ROBOT_CASES = [
@@ -278,7 +292,7 @@ def test_export_then_import_derives_the_same_equations(spec: ChainSpec, tmp_path
 
 @pytest.mark.parametrize("spec", family_specs()[::4], ids=lambda s: s.name)
 def test_exported_urdf_loads_in_pinocchio_and_mujoco_with_our_equations(spec: ChainSpec) -> None:
-    mujoco = pytest.importorskip("mujoco")
+    mujoco = require_module("mujoco", "MuJoCo is not installed (test extras)")
     from dataclasses import replace
 
     numbers = numbers_for(spec, seed=3)

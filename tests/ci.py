@@ -1,0 +1,32 @@
+"""Missing test tools and extras: skipped on a developer's machine, a failure under CI.
+
+CI (`.ci/run`, which sets CI=true) installs every reader, engine and robot file the tests use, so a check
+that would skip there is a check that did not run: it fails instead, naming what is missing.
+"""
+
+from __future__ import annotations
+
+import os
+from types import ModuleType
+
+import pytest
+
+
+def in_ci() -> bool:
+    return os.environ.get("CI", "").strip().lower() in ("true", "1", "yes")
+
+
+def missing(reason: str) -> None:
+    """Skip, or under CI fail, for a tool or extra that is not installed."""
+    if in_ci():
+        pytest.fail(f"{reason}; under CI every check must run")
+    pytest.skip(reason)
+
+
+def require_module(name: str, reason: str) -> ModuleType:
+    """The module, imported; else skipped (failed under CI)."""
+    try:
+        return __import__(name)
+    except ImportError:
+        missing(reason)
+        raise  # not reached: missing() raises
