@@ -17,6 +17,8 @@ from hypothesis import strategies as st
 from chaindyn_cli.errors import ChaindynError, SpecError
 from chaindyn_cli.model.spec import ChainSpec, find_specs, load_spec, load_specs, parse_spec
 
+COG_VECTOR = ", or vector (xcog_i, ycog_i, zcog_i) or a list [x, y, z] of numbers and parameter names"
+
 GOOD = "name: {name}\nlinks: [{{}}, {{relation: par}}]\n"
 
 # (id, YAML text, exact message with SPEC for the file path)
@@ -339,14 +341,15 @@ CASES: list[tuple[str, str, str]] = [
     (
         "link-cog-above-one",
         "name: x\nlinks: [{cog: 2}, {relation: par}]\n",
-        "SPEC:2:15: links[1].cog: must be 0 (explicit Lcog_i) or a number f with 0 < f <= 1 (COG at f * L_i), got 2",
+        "SPEC:2:15: links[1].cog: must be 0 (explicit Lcog_i) or a number f with 0 < f <= 1 (COG at f * L_i),"
+        " or vector (xcog_i, ycog_i, zcog_i) or a list [x, y, z] of numbers and parameter names, got 2",
     ),
     (
         "link-cog-string",
         "name: x\nlinks: [{}, {relation: par, cog: end}]\n",
         (
             "SPEC:2:34: links[2].cog: must be 0 (explicit Lcog_i) or a number f with 0 < f <= 1 (COG at f * "
-            "L_i), got 'end'"
+            "L_i), or vector (xcog_i, ycog_i, zcog_i) or a list [x, y, z] of numbers and parameter names, got 'end'"
         ),
     ),
     (
@@ -778,16 +781,21 @@ MANY_EXPECTED = [
     "you mean 'name'?)",
     "SPEC:5:16: links[1].relation: must be one of par, perp, perpz, got 'pra' (did you mean 'par'?)",
     "SPEC:5:29: links[1].parent: not allowed on link 1 (it sits on the base)",
-    "SPEC:5:37: links[1].cog: must be 0 (explicit Lcog_i) or a number f with 0 < f <= 1 (COG at f * L_i), got 2",
+    "SPEC:5:37: links[1].cog: must be 0 (explicit Lcog_i) or a number f with 0 < f <= 1 (COG at f * L_i)"
+    + COG_VECTOR
+    + ", got 2",
     "SPEC:6:5: links[2].relation: missing (must be one of par, perp, perpz)",
     "SPEC:6:6: links[2].relaton: unknown key, allowed: relation, parent, cog, offset, zero, axis, at (did "
     "you mean 'relation'?)",
-    "SPEC:6:25: links[2].cog: must be 0 (explicit Lcog_i) or a number f with 0 < f <= 1 (COG at f * L_i), "
-    "got true (a boolean)",
+    "SPEC:6:25: links[2].cog: must be 0 (explicit Lcog_i) or a number f with 0 < f <= 1 (COG at f * L_i)"
+    + COG_VECTOR
+    + ", got true (a boolean)",
     "SPEC:7:16: links[3].relation: must be one of par, perp, perpz, got 'paralel' (did you mean 'par'?)",
     "SPEC:7:33: links[3].parent: must be an earlier link (1..2), got 3",
     "SPEC:8:30: links[4].parent: must be an integer, an earlier link (1..3), got 'one'",
-    "SPEC:8:40: links[4].cog: must be 0 (explicit Lcog_i) or a number f with 0 < f <= 1 (COG at f * L_i), got .inf",
+    "SPEC:8:40: links[4].cog: must be 0 (explicit Lcog_i) or a number f with 0 < f <= 1 (COG at f * L_i)"
+    + COG_VECTOR
+    + ", got .inf",
     "SPEC:9:5: links[5]: must be a mapping with keys relation, parent, cog, offset, zero, axis, at, got 'par'",
     "SPEC:10:4: links[6]: must be a mapping with keys relation, parent, cog, offset, zero, axis, at, "
     "got null (write {} for a link without keys)",

@@ -476,7 +476,7 @@ def _link_cog(
     """A cog value, link- or top-level: a fraction of the link, or a vector."""
     if isinstance(node, SequenceNode) or (_is(node, "str") and node.value == "vector"):
         return Fraction(0), _cog_vector(node, index, path, problems)
-    return _cog(node, path, problems) or Fraction(0), None
+    return _cog(node, path, problems, f"{_COG_RULE}, or {_COG_VECTOR_RULE}") or Fraction(0), None
 
 
 def _links(
