@@ -200,7 +200,7 @@ def test_diff_tells_meaning_from_layout(runner: CliRunner, tmp_path: Path) -> No
     tex.write_text("\n".join(lines) + "\n", encoding="utf-8")
     result = runner.invoke(main, ["diff", *args])
     assert result.exit_code == 1
-    assert "differs in meaning" in result.output
+    assert re.search(r"^  M\(\d,\d\): differs in meaning: ", result.output, re.M), result.output  # as displays name it
     # a stamp the spec fixes (meta.datetime) is content: diff and regenerate agree that it changed
     tex.write_text(text.replace("14-Dec-2026 00:00:00", "01-Jan-2030 12:34:56"), encoding="utf-8")
     result = runner.invoke(main, ["diff", *args])

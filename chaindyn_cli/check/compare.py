@@ -18,6 +18,7 @@ import sympy as sp
 from chaindyn_cli.check.display import display_mismatches
 from chaindyn_cli.check.published import (
     PublishedDocument,
+    entry_name,
     load_published,
     missing_matrices,
     parse_published_tex,
@@ -85,9 +86,8 @@ def compare_matrices(ours: PublishedDocument, theirs: PublishedDocument, rng: ra
         for i in range(a.rows):
             for j in range(a.cols):
                 if not same_meaning(a[i, j], b[i, j], rng):
-                    lines.append(
-                        f"  {name}[{i + 1},{j + 1}]: differs in meaning: {sp.sstr(b[i, j])} -> {sp.sstr(a[i, j])}"
-                    )
+                    entry = entry_name(name, a.shape, j * a.rows + i)  # M(2,3), as the display lines name it
+                    lines.append(f"  {entry}: differs in meaning: {sp.sstr(b[i, j])} -> {sp.sstr(a[i, j])}")
     return lines
 
 
