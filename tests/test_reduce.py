@@ -460,6 +460,11 @@ BAD = [
     (["MODEL", "--lock", "3,3=90"], "--lock '3=90': joint 3 is named twice"),
     (["MODEL", "--massless", "2=", "--lock", "3"], "--massless '2=': a link has no angle"),
     (["MODEL", "--joints", "a,b"], "--joints is for URDF models"),
+    (
+        ["samples.csv"],
+        "samples.csv: a model is a spec (.yaml) or a URDF (.urdf); equations (.tex) go with --equations, or alone"
+        " with --family NAME",
+    ),
     (["MODEL", "--tip", "a"], "--tip is for URDF models"),
     (
         ["MODEL", "--family", "dneperppar4"],

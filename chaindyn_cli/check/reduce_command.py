@@ -272,7 +272,10 @@ def load_model(path, tip: str | None = None, joints: Sequence[str] | None = None
             raise ReduceError(f"{'--tip' if tip is not None else '--joints'} is for URDF models")
         spec = load_spec(path)
     else:
-        raise ReduceError(f"{path}: a model is a spec (.yaml) or a URDF (.urdf); equations (.tex) go with --equations")
+        raise ReduceError(
+            f"{path}: a model is a spec (.yaml) or a URDF (.urdf); equations (.tex) go with --equations, or alone"
+            " with --family NAME"
+        )
     names = tuple(spec.meta.joints.split()) if spec.meta.joints else tuple(str(k) for k in range(1, spec.numlinks + 1))
     return linkage_from_spec(spec), names, spec
 
