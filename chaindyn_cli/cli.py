@@ -445,13 +445,21 @@ def _document_set_options(command: Callable[..., None]) -> Callable[..., None]:
     return command
 
 
+def _cache_folder(ctx: click.Context, param: click.Parameter, value: str | None) -> Path | None:
+    """--cache's folder; an empty one (--cache "$UNSET") would be the current folder, filled unasked."""
+    if value is not None and not value.strip():
+        raise click.BadParameter("an empty path names no folder (leave --cache out for the default)")
+    return Path(value) if value is not None else None
+
+
 def _cache_options(command: Callable[..., None]) -> Callable[..., None]:
     command = click.option("--no-cache", is_flag=True, help="Derive every chain afresh.")(command)
     return click.option(
         "--cache",
         "cache_dir",
-        type=click.Path(path_type=Path),
+        type=click.Path(),
         default=None,
+        callback=_cache_folder,
         help=(
             "Cache folder, safe to delete [default: $CHAINDYN_CACHE_DIR, else $XDG_CACHE_HOME/chaindyn or"
             " ~/.cache/chaindyn]"

@@ -355,6 +355,11 @@ USAGE_ERRORS = [
         ["regenerate", "--jobs", "0"],
         "Invalid value for '--jobs' / '-j': 0 is not in the range x>=1 (see chaindyn regenerate --help)",
     ),
+    (  # an unset variable: --cache "$DIR" would be the current folder, filled with cache entries unasked
+        ["regenerate", "--cache", ""],
+        "Invalid value for '--cache': an empty path names no folder (leave --cache out for the default)"
+        " (see chaindyn regenerate --help)",
+    ),
     (  # 142,773 specs, each past derive's limit: minutes of silence, then a folder no run could derive
         ["family", "--links", "8"],
         "Invalid value for '--links': 8 is not in the range 1<=x<=7 (see chaindyn family --help)",
