@@ -254,6 +254,11 @@ BAD: list[tuple[str, str, str]] = [
         "name: x\nlinks: [{}]\nvalues: [1]\n",
         "SPEC:3:9: values: must be a mapping of parameter names to numbers, got a list",
     ),
+    (  # YAML's infinity and not-a-number: no digit separator or octal form to blame
+        "values-nan",
+        "name: x\nlinks: [{}]\nvalues: {L_1: .nan}\n",
+        "SPEC:3:15: values.L_1: must be a number, got .nan (not a finite number)",
+    ),
     (
         "values-not-number",
         "name: x\nlinks: [{}]\nvalues: {L_1: long}\n",

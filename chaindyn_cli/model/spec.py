@@ -341,6 +341,8 @@ def _plain_scalar(node: Node, grammar: re.Pattern[str]) -> str | None:
 
 def _not_decimal(node: Node) -> str:
     """What to say of a YAML 1.1 number that is not read as one (1_000, 010, 0x10, 1:30), or nothing."""
+    if _is(node, "float") and node.value.lstrip("+-").lower() in (".inf", ".nan"):
+        return " (not a finite number)"
     if (_is(node, "int") or _is(node, "float")) and _plain_scalar(node, _DECIMAL) is None:
         return " (YAML's digit separators, octal, hex and base-60 forms are not read; write plain decimal digits)"
     return ""
