@@ -1,4 +1,5 @@
-"""Forward kinematics of the engine's linkage against Pinocchio's, for every family chain and random trees."""
+"""Forward kinematics of the engine's linkage (frames and COGs) against Pinocchio's, for every family chain and
+random trees."""
 
 from __future__ import annotations
 
@@ -16,6 +17,8 @@ from chaindyn_cli.model.linkage import linkage_from_spec
 from chaindyn_cli.model.spec import LinkSpec
 
 TREES = random_trees(seed=11, count=12, max_links=5)
+# offsets, zero angles, axis flips, COGs anywhere, joints placed anywhere on their parent: every new option
+EXTENDED = random_trees(seed=12, count=12, max_links=5, inertia="full", extended=True)
 
 
 def check_frames(spec: ChainSpec, seed: int) -> None:
@@ -29,13 +32,17 @@ def check_frames(spec: ChainSpec, seed: int) -> None:
         placement = chain.data.oMi[chain.model.getJointId(f"joint{frame.index}")]
         np.testing.assert_allclose(frame.origin, placement.translation, atol=1e-12, err_msg=f"{spec.name} {frame}")
         np.testing.assert_allclose(frame.rotation, placement.rotation, atol=1e-12, err_msg=f"{spec.name} {frame}")
+        # the COG: Pinocchio's body lever (read from the spec by check.independent), carried to the base
+        lever = chain.model.inertias[chain.model.getJointId(f"joint{frame.index}")].lever
+        cog = placement.rotation @ lever + placement.translation
+        np.testing.assert_allclose(frame.cog, cog, atol=1e-12, err_msg=f"{spec.name} COG of link {frame.index}")
 
 
 def test_family_frames(spec: ChainSpec) -> None:
     check_frames(spec, seed=3)
 
 
-@pytest.mark.parametrize("tree", TREES, ids=[t.name for t in TREES])
+@pytest.mark.parametrize("tree", TREES + EXTENDED, ids=[t.name for t in TREES + EXTENDED])
 def test_random_tree_frames(tree: ChainSpec) -> None:
     check_frames(tree, seed=5)
 
