@@ -316,13 +316,19 @@ def test_angles_read_as_written_in_the_mapping_and_the_locks() -> None:
     assert offsets[:2] == [90.0, -90.0], offsets
 
 
+def locked_m4(tmp_path: Path, last_links: str, lock: str):  # type: ignore[no-untyped-def]
+    """A four-link spec (perp, then `last_links`) and reduce's report with `lock`: it does not reduce."""
+    spec = tmp_path / "m4.yaml"
+    spec.write_text(f"name: m4\nlinks: [{{}}, {{relation: perp}}, {last_links}]\ncog: 0.5\n")
+    result = run([str(spec), "--lock", lock])
+    assert result.exit_code == 1, result.output
+    return spec, result
+
+
 def test_a_lock_adds_to_the_zero_angle_exactly(tmp_path: Path) -> None:
     """A zero angle of 30 deg locked at 60 is a quarter turn: the link beyond is exactly perpendicular, so
     the report names L_3 itself, not a 1e-17 remainder of two rational rotations composed one by one."""
-    spec = tmp_path / "m4.yaml"
-    spec.write_text("name: m4\nlinks: [{}, {relation: perp}, {relation: par, zero: 30}, {relation: par}]\ncog: 0.5\n")
-    result = run([str(spec), "--lock", "3=60"])
-    assert result.exit_code == 1, result.output
+    _, result = locked_m4(tmp_path, "{relation: par, zero: 30}, {relation: par}", "3=60")
     assert "  breaks it: joint 4 is off its parent's link line by [L_2, L_3, 0]\n" in result.output
     assert "Izz2 = m_2*m_3*(L_2**2 + L_3**2)/(4*(m_2 + m_3))" in result.output
     assert not re.search(r"\d{12}", result.output)  # no long rationals anywhere
@@ -332,10 +338,7 @@ def test_a_lock_at_no_quarter_turn_reads_in_decimals(tmp_path: Path) -> None:
     """Locked at 30 deg, the tip's COG moves sin(30)/2 = 1/4 of L_4 off the link line (weighted by mass),
     and cos(30)/2 of it along: shown as 0.25 and 0.433012702, not as the 18-digit fractions of the rational
     rotation; the JSON keeps the exact fraction, within 1e-16 of sqrt(3)/4."""
-    spec = tmp_path / "m4.yaml"
-    spec.write_text("name: m4\nlinks: [{}, {relation: perp}, {relation: par}, {relation: par}]\ncog: 0.5\n")
-    result = run([str(spec), "--lock", "4=30"])
-    assert result.exit_code == 1, result.output
+    spec, result = locked_m4(tmp_path, "{relation: par}, {relation: par}", "4=30")
     assert "link 3's COG is off its link line by y 0.25*L_4*m_4/(m_3 + m_4)\n" in result.output
     assert "Lcog3 = (L_3*m_3/2 + L_3*m_4 + 0.433012702*L_4*m_4)/(m_3 + m_4)" in result.output
     assert not re.search(r"\d{12}", result.output)  # no long rationals anywhere
