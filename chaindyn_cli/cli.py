@@ -13,8 +13,9 @@ import functools
 import io
 import math
 import os
+import posixpath
 import sys
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from contextlib import contextmanager
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, NoReturn
@@ -29,6 +30,7 @@ if TYPE_CHECKING:
 
     from chaindyn_cli.cache import Cache
     from chaindyn_cli.pipeline import ChainJob, ChainOutput, Progress, Stamps
+    from chaindyn_cli.publish.latex import BuiltPdf
 
 EXIT_DIFFERENCES = 1
 EXIT_BAD_INPUT = 2
@@ -268,6 +270,25 @@ def _document_set(
         label="chains",
     )
     return pipeline.document_set(chain_jobs, outputs, store)
+
+
+def _master_pdfs(files: Mapping[str, str | bytes], out_dir: Path) -> dict[str, BuiltPdf]:
+    r"""Each master's PDF (relative path -> build), compiled in a temporary folder from the set's own text:
+    a master and the chain files of its folder, which it \inputs. A build that fails stops the run before
+    the set is written, so regenerate --pdf is all or nothing, and pdflatex's notes never reach out_dir."""
+    from chaindyn_cli.publish import latex
+
+    built = {}
+    for relative in sorted(r for r in files if r.endswith("dynamics.tex")):
+        folder = posixpath.dirname(relative)
+        sources = {
+            posixpath.basename(r): text
+            for r, text in files.items()
+            if posixpath.dirname(r) == folder and r.endswith(".tex") and isinstance(text, str)
+        }
+        label = str(out_dir / relative)
+        built[relative[: -len(".tex")] + ".pdf"] = latex.build_pdf(sources, posixpath.basename(relative), name=label)
+    return built
 
 
 def _open_cache(no_cache: bool, cache_dir: Path | None) -> Cache | None:
@@ -511,9 +532,11 @@ def regenerate(
         ),
     )
     files = _document_set(chain_jobs, stamps, jobs, _open_cache(no_cache, cache_dir), no_limit, quiet, True)
-    writer.check_paths(out_dir, sorted(files))  # again: --pdf adds files, and the folder may have changed meanwhile
     with writer.locked(out_dir, waiting=_say(quiet)):
         files = pipeline.settle_stamps(files, out_dir, stamps)
+        built = _master_pdfs(files, out_dir) if pdf else {}  # before anything is written: all or nothing
+        files = {**files, **{relative: build.data for relative, build in built.items()}}
+        writer.check_paths(out_dir, sorted(files))  # again: --pdf adds files, and the folder may have changed
         changed = writer.write_files(out_dir, files)
         stale = writer.stale_files(out_dir, files)
         if prune:
@@ -523,16 +546,10 @@ def regenerate(
         click.echo(
             f"removed {where}" if prune else f"chaindyn: {where} (regenerate --prune removes them)", err=not prune
         )
-    if pdf:
-        from chaindyn_cli.publish import latex
-
-        for relative in files:
-            if relative.endswith("dynamics.tex"):
-                build = latex.compile_pdf(out_dir / relative, clean=True)
-                if not quiet:
-                    overfull = f", {len(build.overfull)} overfull boxes" if build.overfull else ""
-                    click.echo(f"built {build.pdf} ({build.pages} pages{overfull})")
     if not quiet:
+        for relative, build in built.items():
+            overfull = f", {len(build.overfull)} overfull boxes" if build.overfull else ""
+            click.echo(f"built {out_dir / relative} ({build.pages} pages{overfull})")
         for path in changed[:SHOWN_FILES]:
             click.echo(f"wrote {path}")
         if len(changed) > SHOWN_FILES:

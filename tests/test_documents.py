@@ -263,8 +263,9 @@ def test_derive_pdf_says_when_lines_run_wider_than_the_page(tmp_path: Path, monk
 
 
 def test_regenerate_pdf_leaves_pdfs_not_pdflatexs_notes(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    """regenerate --pdf builds each master in the set's folder: the PDF stays, the .aux, .log, .out and .toc
-    go (also when pdflatex fails), and the error a title's character causes is read as the UTF-8 it is."""
+    """regenerate --pdf builds each master before the set is written: the PDF lands in the set's folder and
+    pdflatex's .aux, .log, .out and .toc never do; a build that fails writes nothing at all (the set stays
+    as it was), and the error a character causes is read as the UTF-8 it is."""
     tool("pdflatex", "texlive-latex-base texlive-latex-recommended texlive-pictures")
     from click.testing import CliRunner
 
@@ -285,9 +286,11 @@ def test_regenerate_pdf_leaves_pdfs_not_pdflatexs_notes(tmp_path: Path, monkeypa
         "render_master",
         lambda *args, **kwargs: master(*args, **kwargs).replace("\\end{document}", "∥\\end{document}"),
     )
+    before = {p.name: p.read_bytes() for p in (out / "g").iterdir() if p.is_file()}
     failed = CliRunner().invoke(main, options)
     assert failed.exit_code == 2 and "∥" in failed.stderr and "â" not in failed.stderr, failed.stderr
-    assert not [p.name for p in (out / "g").iterdir() if p.suffix in (".aux", ".log", ".out", ".toc")]
+    # all or nothing: the failed build wrote nothing (a2's new title is in no file), and no notes of pdflatex
+    assert {p.name: p.read_bytes() for p in (out / "g").iterdir() if p.is_file()} == before
 
 
 def test_every_character_a_title_or_header_field_may_have_is_typeset_by_pdflatex(tmp_path: Path) -> None:
