@@ -439,12 +439,19 @@ class Identification:
     # gravity that varies by so little it may be noise: (largest change in m/s^2, the base parameters that
     # reach the torques only through the change, estimated from it)
     barely_varying: tuple[float, tuple[sp.Symbol, ...]] | None = None
+    # base parameters whose columns these samples leave dependent on others (a joint held still where COG
+    # vectors and inertia then mix): not estimated, the rest is; with what to change in the experiment
+    undetermined: tuple[Estimate, ...] = ()
+    undetermined_advice: str = ""
 
     @property
     def ill_conditioned(self) -> bool:
         return self.condition_number > ILL_CONDITIONED
 
 
+#: A base parameter is determined by the samples where each unit vector of Y_b's null space has a component
+#: below this along it (exactly 0 in exact arithmetic; SVD's rounding is about 1e-15).
+DETERMINED = 1e-8
 #: Above this condition number of the stacked Y_b the report warns: noise is amplified that much.
 ILL_CONDITIONED = 1e6
 #: Gravity columns whose every sample lies within this fraction of their mean's size from it vary so
@@ -541,15 +548,21 @@ def identify(
     u, s, vt = np.linalg.svd(matrix, full_matrices=False)
     condition = float(s[0] / s[-1]) if s[-1] > 0 else math.inf
     rank = int(np.sum(s > s[0] * max(matrix.shape) * np.finfo(float).eps))
+    loose: list[int] = []  # unknowns (columns of matrix) these samples leave undetermined
     if rank < unknowns:
-        weakest = vt[-1]
-        involved = [str(parameters[excited[k]]) for k in np.argsort(-np.abs(weakest)) if abs(weakest[k]) > 0.1]
-        raise DataError(
-            f"{samples.source}: the samples do not determine every base parameter: Y_b ({equations} x {unknowns})"
-            f" has numerical rank {rank} (condition number {condition:.3g}); the least determined combination"
-            f" involves {', '.join(involved)}: {_rank_advice(samples, friction)}"
-        )
-    freedom = equations - unknowns
+        # x_k is determined exactly where e_k is orthogonal to the null space, the last rows of vt
+        loose = [k for k in range(unknowns) if np.max(np.abs(vt[rank:, k])) > DETERMINED]
+        if len(loose) == unknowns:
+            weakest = vt[-1]
+            involved = [str(parameters[excited[k]]) for k in np.argsort(-np.abs(weakest)) if abs(weakest[k]) > 0.1]
+            raise DataError(
+                f"{samples.source}: the samples do not determine any base parameter: Y_b ({equations} x"
+                f" {unknowns}) has numerical rank {rank} (condition number {condition:.3g}); the least determined"
+                f" combination involves {', '.join(involved)}: {_rank_advice(samples, friction)}"
+            )
+        u, s, vt = u[:, :rank], s[:rank], vt[:rank]  # the part the samples determine
+        condition = float(s[0] / s[-1])
+    freedom = equations - rank
     solution, spread = _least_squares(u, s, vt, torque, freedom)
     residual = torque - matrix @ solution
     # each joint's deviation: its degrees of freedom the same share of its equations as overall
@@ -561,12 +574,15 @@ def identify(
     if applied:  # rows are sample-major: joint i of sample k is row k n + i
         weights = np.tile(1.0 / np.array(deviations), len(samples))
         u, s, vt = np.linalg.svd(matrix * weights[:, None], full_matrices=False)
+        u, s, vt = u[:, :rank], s[:rank], vt[:rank]
         solution, spread = _least_squares(u, s, vt, torque * weights, freedom)
         residual = torque - matrix @ solution
     estimates = [
         Estimate(parameters[column], shown[parameters[column]], float(solution[k]), spread[k])
         for k, column in enumerate(excited)
+        if k not in loose
     ]
+    undetermined = [Estimate(parameters[excited[k]], shown[parameters[excited[k]]], math.nan, None) for k in loose]
     rms = float(np.sqrt(np.mean(residual**2))) if residual.size else 0.0
     return Identification(
         chain=spec.name,
@@ -589,6 +605,8 @@ def identify(
         joint_rms=_joint_rms(residual, n),
         weighted=applied,
         barely_varying=barely if barely is None else (barely[0], tuple(p for p in barely[1] if p in parameters)),
+        undetermined=tuple(undetermined),
+        undetermined_advice=_rank_advice(samples, friction) if undetermined else "",
     )
 
 
@@ -704,7 +722,8 @@ def render_text(result: Identification) -> str:
     lines = [
         f"{result.chain}: {len(result.estimates) - coefficients} base parameters{friction} from {result.samples}"
         f" sample{'s' if result.samples != 1 else ''} ({result.equations} equations) in {result.source}",
-        f"condition number of Y_b: {result.condition_number:.4g}; residual RMS: {result.residual_rms:.3g} N m",
+        f"condition number of Y_b{' (the part these samples determine)' if result.undetermined else ''}:"
+        f" {result.condition_number:.4g}; residual RMS: {result.residual_rms:.3g} N m",
     ]
     table = [("parameter", "estimate", "std. dev.", "definition")]
     for e in result.estimates:
@@ -733,6 +752,12 @@ def render_text(result: Identification) -> str:
     if result.not_excited:
         names = ", ".join(str(e.parameter) for e in result.not_excited)
         lines.append(f"not excited by these samples (not estimated): {names}")
+    if result.undetermined:
+        names = ", ".join(str(e.parameter) for e in result.undetermined)
+        lines.append(
+            f"warning: not determined by these samples, each only in combination with others (not estimated):"
+            f" {names}; {result.undetermined_advice}"
+        )
     g = ", ".join(f"{w:g}" for w in result.gravity or ())
     if result.silent:
         names = ", ".join(str(e.parameter) for e in result.silent)
@@ -801,6 +826,8 @@ def render_json(result: Identification) -> str:
             {"name": str(e.parameter), "value": e.value, "definition": sp.sstr(e.definition)} for e in result.known
         ],
         "not_excited": [{"name": str(e.parameter), "definition": sp.sstr(e.definition)} for e in result.not_excited],
+        "undetermined": [{"name": str(e.parameter), "definition": sp.sstr(e.definition)} for e in result.undetermined],
+        "undetermined_advice": result.undetermined_advice or None,
         "silent": [{"name": str(e.parameter), "definition": sp.sstr(e.definition)} for e in result.silent],
         "ill_conditioned": result.ill_conditioned,
         "gravity_barely_varies": None

@@ -622,15 +622,16 @@ def test_samples_that_do_not_excite_every_parameter(tmp_path: Path) -> None:
     result = CliRunner().invoke(main, ["identify", str(PLANAR), str(path), *LENGTHS, "--gravity", "0,9.81,0"])
     assert result.exit_code == 2 and result.stdout == ""
     assert result.stderr.startswith(
-        f"chaindyn: error: {path}: the samples do not determine every base parameter: Y_b (90 x 6) has numerical rank "
+        f"chaindyn: error: {path}: the samples do not determine any base parameter: Y_b (90 x 6) has numerical rank "
     )
     assert result.stderr.endswith(": use samples that move every joint more\n")
 
 
 def test_the_joint_the_samples_never_move_is_named(tmp_path: Path) -> None:
-    """A full-inertia arm whose joint 2 stands still: its columns depend on each other, and the message says
-    which joint to move, not only which parameters are undetermined; a joint that turns one way only leaves
-    Coulomb friction an offset, and is named for that."""
+    """A full-inertia arm whose joint 2 stands still: some columns then depend on each other. Those base
+    parameters are named as undetermined, with the joint to move (not only the parameters); every other
+    one is estimated, and right (noise-free samples give the true values). A joint that turns one way only
+    leaves Coulomb friction and the offset one column: named for that, the rest estimated."""
     (tmp_path / "arm3.yaml").write_text(
         "name: arm3\nlinks: [{}, {relation: perp, offset: 0.1}, {relation: par}]\ncog: vector\ninertia: full\n"
         "values: {L_1: 0.2, L_2: 0.5}\n"
@@ -643,8 +644,18 @@ def test_the_joint_the_samples_never_move_is_named(tmp_path: Path) -> None:
     g = np.tile([0.0, 0.0, 9.81], (q.shape[0], 1))
     path = write_csv(tmp_path / "still2.csv", 3, q, qd, qdd, simulate(spec, values, q, qd, qdd, g))
     result = CliRunner().invoke(main, ["identify", str(tmp_path / "arm3.yaml"), str(path)])
-    assert result.exit_code == 2, result.output
-    assert result.stderr.endswith(": joint 2 never moves in these samples (qd and qdd 0 throughout): move it too\n")
+    assert result.exit_code == 0, result.output
+    assert "; joint 2 never moves in these samples (qd and qdd 0 throughout): move it too\n" in result.output
+    document = run_json([str(tmp_path / "arm3.yaml"), str(path)])
+    loose = [p["name"] for p in document["undetermined"]]
+    assert loose and "warning: not determined by these samples" in result.output
+    assert document["undetermined_advice"].startswith("joint 2 never moves")
+    truth = true_base_for_gravity(spec, values, (0.0, 0.0, 9.81))
+    estimated = {p["name"]: p["estimate"] for p in document["parameters"]}
+    unexcited = {p["name"] for p in document["not_excited"]}  # ZZ_2R: joint 2 never accelerates
+    assert estimated and set(estimated) | set(loose) | unexcited == set(truth), (estimated, loose, unexcited)
+    for name, value in estimated.items():
+        assert abs(value - truth[name]) <= 1e-8 * max(1.0, abs(truth[name])), (name, value, truth[name])
     planar = load_spec(PLANAR)
     values = random_parameters(planar, rng)
     q, qd, qdd = trajectory(3, rng)
@@ -653,10 +664,10 @@ def test_the_joint_the_samples_never_move_is_named(tmp_path: Path) -> None:
     path = write_csv(tmp_path / "oneway.csv", 3, q, qd, qdd, simulate(planar, values, q, qd, qdd, g))
     options = [*LENGTHS, "--gravity", "0,9.81,0", "--friction", "coulomb,offset"]
     result = CliRunner().invoke(main, ["identify", str(PLANAR), str(path), *options])
-    assert result.exit_code == 2, result.output
-    assert result.stderr.endswith(
-        ": joint 1 turns one way only (Coulomb friction is then an offset): turn it both ways\n"
-    )
+    assert result.exit_code == 0, result.output
+    assert "; joint 1 turns one way only (Coulomb friction is then an offset): turn it both ways\n" in result.output
+    document = run_json([str(PLANAR), str(path), *options])
+    assert sorted(p["name"] for p in document["undetermined"]) == ["Fc_1", "Fo_1"], document["undetermined"]
 
 
 def test_lengths_from_the_spec_values(tmp_path: Path) -> None:
