@@ -39,16 +39,32 @@ PARSE_ERRORS = [
         "% 2^3^2*m_1\n",
         "bad.tex: line 6: M(2,1): a^b^c in text expression '2^3^2*m_1': MATLAB reads it as (a^b)^c; write it so",
     ),
-    # numbers that exact arithmetic would take hours to write out: refused before they are computed
+    (
+        "% 0\n",
+        "% 2^sin(theta_2)^2*m_1\n",
+        "bad.tex: line 6: M(2,1): a^b^c in text expression '2^sin(theta_2)^2*m_1': MATLAB reads it as (a^b)^c;"
+        " write it so",
+    ),
+    # numbers or expansions that exact arithmetic would take hours to write out: refused before they are made
     (
         "% 0\n",
         "% 9^(9^(9^9))*m_1\n",
-        "bad.tex: line 6: M(2,1): text expression '9^(9^(9^9))*m_1' makes a number of more than 1000 digits",
+        "bad.tex: line 6: M(2,1): text expression '9^(9^(9^9))*m_1' makes a number of more than 4000 digits",
     ),
     (
         "% 0\n",
         "% 0.5^1e5\n",
-        "bad.tex: line 6: M(2,1): text expression '0.5^1e5' makes a number of more than 1000 digits",
+        "bad.tex: line 6: M(2,1): text expression '0.5^1e5' makes a number of more than 4000 digits",
+    ),
+    (
+        "% 0\n",
+        "% m_1 + ((3^999)^999)^9\n",
+        "bad.tex: line 6: M(2,1): text expression 'm_1 + ((3^999)^999)^9' has a power beyond ^64",
+    ),
+    (
+        "% 0\n",
+        "% (m_1 + m_2)^100000\n",
+        "bad.tex: line 6: M(2,1): text expression '(m_1 + m_2)^100000' has a power beyond ^64",
     ),
 ]
 
@@ -70,7 +86,8 @@ def test_a_display_without_its_closing_bracket_is_named_where_it_runs_on() -> No
 
 
 def test_powers_of_numbers_within_bounds_are_read() -> None:
-    """(a^b)^c as MATLAB writes it, and a number to a power of up to a thousand digits."""
+    """(a^b)^c as MATLAB writes it, and numbers to powers of up to four thousand digits, with or without a
+    parenthesised base beside them."""
     text = SMALL.replace("% 0\n", "% (2^3)^2*m_1 + 10^999 + 0.5^2\n")
     entry = parse_published_tex(text, "ok.tex").matrices["M"][1, 0]
     assert entry == 64 * symbols.mass(1) + sp.Integer(10) ** 999 + sp.Rational(1, 4)

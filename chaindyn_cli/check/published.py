@@ -346,17 +346,48 @@ def _shape(block: _Block, source: str) -> tuple[int, int]:
 
 #: evaluate=False writes the operators as calls
 _UNEVALUATED: dict[str, object] = {**_GLOBALS, "Add": sp.Add, "Mul": sp.Mul, "Pow": sp.Pow}
-#: a^b^c: MATLAB groups powers from the left, (a^b)^c, Python and sympy from the right, a^(b^c).
-_CHAINED_POWER = re.compile(r"\^\s*[-+]?(?:[A-Za-z0-9_.]+|\([^()]*\))\s*\^")
-#: A number or a parenthesised expression raised to a power: the numbers exact arithmetic may blow up.
-_NUMBER_POWER = re.compile(r"[0-9.)]\s*\^")
-#: Decimal digits a number in a text expression may reach: 10^(9^9) would take sympy hours to write out.
-MAX_NUMBER_DIGITS = 1000
+#: A power that may make large exact numbers or huge expansions: one of a number or a parenthesised base
+#: (10^999, (a+b)^2), or an exponent that is no small integer literal (x^(1/2)). L_1^2 is safe as it is.
+_POWER_TO_CHECK = re.compile(r"[0-9.)]\s*\^|\^\s*(?![-+]?\d{1,3}(?![\d.eE(]))")
+#: Decimal digits an exact number in a text expression may reach: 10^(9^9) would take sympy hours, and
+#: Python prints no integer of more than 4300 digits.
+MAX_NUMBER_DIGITS = 4000
+#: The largest exponent of a sum or product: our documents write ^2; (a + b + ...)^1e5 expands without end.
+MAX_EXPONENT = 64
+
+
+def _chained_power(text: str) -> bool:
+    """Whether a power is raised again, a^b^c (also 2^sin(t)^2, 2^((t))^2): MATLAB groups it (a^b)^c,
+    Python and sympy a^(b^c). The operand after each ^ is skipped (a sign, then a number, a name with or
+    without its call's parentheses, or a parenthesised group) and the next character looked at."""
+    for start in (m.end() for m in re.finditer(r"\^", text)):
+        k = start
+        while k < len(text) and text[k] in " +-":
+            k += 1
+        if k < len(text) and (text[k].isalnum() or text[k] in "_."):
+            while k < len(text) and (text[k].isalnum() or text[k] in "_."):
+                k += 1
+            while k < len(text) and text[k] == " ":
+                k += 1
+        if k < len(text) and text[k] == "(":
+            depth = 0
+            while k < len(text):
+                depth += {"(": 1, ")": -1}.get(text[k], 0)
+                k += 1
+                if depth == 0:
+                    break
+        while k < len(text) and text[k] == " ":
+            k += 1
+        if k < len(text) and text[k] == "^":
+            return True
+    return False
 
 
 def _check_magnitude(text: str, names: Mapping[str, sp.Symbol], where: str) -> None:
-    """Refuse a text expression whose numbers grow past 10^MAX_NUMBER_DIGITS (9^(9^(9^9)), 10^1e5): it
-    is read unevaluated and each number's size estimated in digits, innermost first."""
+    """Refuse a text expression whose powers would make exact numbers of more than MAX_NUMBER_DIGITS digits
+    (9^(9^(9^9)), 1.0001^(10^7): exact, 1.0001 is 10001/10000) or raise a sum or product beyond
+    MAX_EXPONENT ((a + b)^100000, (2*3)^(10^8)): it is read unevaluated, and each node's digits estimated
+    innermost first (a number's numerator and denominator; a power's, its exponent times its base's)."""
     try:
         tree = parse_expr(
             text,
@@ -369,16 +400,21 @@ def _check_magnitude(text: str, names: Mapping[str, sp.Symbol], where: str) -> N
         return
 
     def digits(node: sp.Basic) -> float:
-        """|log10| of the largest or smallest number the node makes (its own, or one inside it): 0.5^1e5
-        costs as many digits as 2^1e5."""
+        """Digits of the exact numbers the node makes: for a number its numerator's and denominator's, for a
+        power its exponent times its base's, for anything else the sum of its parts'."""
+        if node.is_Rational:
+            return math.log10(max(abs(int(node.p)), 1)) + math.log10(int(node.q))
         if node.is_Number:
-            return abs(math.log10(abs(float(node)))) if node != 0 else 0.0
-        inner = max((digits(arg) for arg in node.args), default=0.0)
-        if isinstance(node, sp.Pow) and node.base.is_Number and node.exp.free_symbols == set():
-            exponent = digits(node.exp)
-            size = abs(float(node.exp)) if exponent < 300 else math.inf
-            return max(inner, size * digits(node.base)) if size != math.inf else math.inf
-        return inner
+            return 17.0  # a float: a double's digits
+        if isinstance(node, sp.Pow) and not node.exp.free_symbols:
+            exponent_digits = digits(node.exp)
+            if node.base.is_Symbol:  # L_1^1000 makes no number and expands to nothing
+                return exponent_digits
+            exponent = abs(float(node.exp)) if exponent_digits < 300 else math.inf
+            if exponent > MAX_EXPONENT and not node.base.is_Number:  # (a + b)^1e5: expanding never ends
+                raise ChaindynError(f"{where}: text expression {text!r} has a power beyond ^{MAX_EXPONENT}")
+            return exponent_digits + exponent * max(digits(node.base), 1.0)
+        return sum(digits(arg) for arg in node.args)
 
     if digits(tree) > MAX_NUMBER_DIGITS:
         raise ChaindynError(f"{where}: text expression {text!r} makes a number of more than {MAX_NUMBER_DIGITS} digits")
@@ -405,9 +441,9 @@ def _parse_element(text: str, names: Mapping[str, sp.Symbol], where: str) -> sp.
             break
     if depth:
         raise ChaindynError(f"{where}: unbalanced parentheses in text expression {text!r}")
-    if _CHAINED_POWER.search(text):  # Python's ** (sympy's reading) groups the other way
+    if _chained_power(text):  # Python's ** (sympy's reading) groups the other way
         raise ChaindynError(f"{where}: a^b^c in text expression {text!r}: MATLAB reads it as (a^b)^c; write it so")
-    if _NUMBER_POWER.search(text):  # a number to a power: how large may it get, before sympy computes it?
+    if _POWER_TO_CHECK.search(text):  # how large may it get, before sympy computes it?
         _check_magnitude(text, names, where)
     try:
         expr = parse_expr(text, local_dict=dict(names), global_dict=dict(_GLOBALS), transformations=_TRANSFORMATIONS)
