@@ -152,7 +152,7 @@ def settle_stamps(files: Mapping[str, str | bytes], folder: Path, stamps: Stamps
         if not isinstance(text, str) or stamps.clock not in text:  # bytes (a PDF) are what they are
             continue
         try:
-            existing = read_bytes(folder / relative, 4 * len(text) + 4096).decode("utf-8")
+            existing = read_bytes(folder / relative, 4 * len(text) + 4096, pipes=False).decode("utf-8")
         except (OSError, UnicodeDecodeError):  # missing, no regular file, or far from this text: no stamp kept
             continue
         if existing != text and dates.STAMP.sub("", existing) == dates.STAMP.sub("", text):

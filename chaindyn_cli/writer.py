@@ -257,12 +257,12 @@ def differing(folder: Path, files: Mapping[str, str]) -> list[Path]:
         target = folder / relative
         data = text.encode("utf-8")
         try:
-            if read_bytes(target, len(data)) != data:
+            if read_bytes(target, len(data), pipes=False) != data:
                 out.append(target)
         except FileNotFoundError:
             continue
         except InputError as exc:
-            if exc.errno != errno.EFBIG:  # a FIFO or a device: check_paths refuses to write there
+            if exc.errno != errno.EFBIG:  # a pipe or a device: check_paths refuses to write there
                 raise OutputError(f"{target}: cannot read: {exc.strerror}") from None
             out.append(target)  # longer than the text: different
         except OSError as exc:

@@ -8,6 +8,7 @@ import random
 import re
 import shutil
 import stat
+import sys
 from pathlib import Path
 
 import pytest
@@ -1211,40 +1212,29 @@ def test_every_file_of_the_committed_set_carries_chaindyns_mark() -> None:
     assert [p for p in files if not writer.written_by_chaindyn(p)] == []
 
 
-NOT_REGULAR = "not a regular file (a FIFO, a device or a socket)"
-
+NOT_REGULAR = "not a regular file or a pipe (a device or a socket)"
+CANNOT_WRITE = "cannot write: it is not a regular file (a FIFO, a device or a socket)"
 
 DEVICE_CASES = [
-    ("spec-fifo", ["derive", "{fifo}.yaml"], "{fifo}.yaml: cannot read spec file: " + NOT_REGULAR),
     ("spec-device", ["derive", "{zero}.yaml"], "{zero}.yaml: cannot read spec file: " + NOT_REGULAR),
-    ("urdf-fifo", ["import", "{fifo}.urdf"], "{fifo}.urdf: cannot read: " + NOT_REGULAR),
     ("urdf-device", ["reduce", "{zero}.urdf"], "{zero}.urdf: cannot read: " + NOT_REGULAR),
-    ("samples-fifo", ["identify", "{spec}", "{fifo}.csv"], "{fifo}.csv: cannot read data file: " + NOT_REGULAR),
     ("samples-device", ["identify", "{spec}", "{zero}.csv"], "{zero}.csv: cannot read data file: " + NOT_REGULAR),
     (
         "equations-device",
         ["reduce", "{spec}", "--equations", "{zero}.tex"],
         "{zero}.tex: cannot read the document: " + NOT_REGULAR,
     ),
-    (
-        "out-device",
-        ["export", "{spec}", "--urdf", "-o", "{zero}.urdf"],
-        "{zero}.urdf: cannot write: it is not a regular file (a FIFO, a device or a socket)",
-    ),
-    (
-        "out-fifo",
-        ["import", "{urdf}", "-o", "{fifo}.yaml"],
-        "{fifo}.yaml: cannot write: it is not a regular file (a FIFO, a device or a socket)",
-    ),
+    ("out-device", ["export", "{spec}", "--urdf", "-o", "{zero}.urdf"], "{zero}.urdf: " + CANNOT_WRITE),
+    ("out-fifo", ["import", "{urdf}", "-o", "{fifo}.yaml"], "{fifo}.yaml: " + CANNOT_WRITE),
 ]
 
 
 @pytest.mark.parametrize(("case", "args", "message"), DEVICE_CASES, ids=[c[0] for c in DEVICE_CASES])
-def test_a_fifo_or_a_device_is_named_not_read_for_ever(
+def test_a_device_is_named_not_read_for_ever(
     runner: CliRunner, tmp_path: Path, case: str, args: list[str], message: str
 ) -> None:
-    """A FIFO would make open() wait for a writer for ever, /dev/zero would fill the memory: each input
-    and each -o is refused in one line, exit 2, and the device is left as it was."""
+    """/dev/zero would fill the memory: each input and each -o onto a device (or a FIFO, which a rename
+    would replace) is refused in one line, exit 2, and the device is left as it was."""
     spec = tmp_path / "a.yaml"
     spec.write_text(TWO_LINKS.format(name="a"), encoding="utf-8")
     urdf = tmp_path / "a.urdf"
@@ -1257,3 +1247,28 @@ def test_a_fifo_or_a_device_is_named_not_read_for_ever(
     result = runner.invoke(main, [a.format(**names) for a in args])
     assert (result.exit_code, result.stderr) == (2, f"chaindyn: error: {message.format(**names)}\n"), case
     assert os.path.realpath(f"{zero}.urdf") == "/dev/zero" and Path("/dev/zero").is_char_device()
+
+
+def test_a_pipe_is_read_like_a_file(tmp_path: Path) -> None:
+    """`chaindyn import <(xacro arm.xacro)` and `derive <(...)`: a pipe with a writer is read to its end, as
+    a file is (a real shell and real pipes; an endless one, <(yes), stops at the size limit)."""
+    import subprocess
+
+    spec = tmp_path / "a.yaml"
+    spec.write_text(TWO_LINKS.format(name="a"), encoding="utf-8")
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    chaindyn = f"{sys.executable} -m chaindyn"
+    script = (
+        f"{chaindyn} derive <(cat {spec}) --format md --out {tmp_path / 'o'} -q"
+        f" && {chaindyn} export {spec} --urdf -o {tmp_path / 'a.urdf'}"
+        f" && {chaindyn} import <(cat {tmp_path / 'a.urdf'}) -o {tmp_path / 'b.yaml'}"
+    )
+    run = subprocess.run(["bash", "-c", script], capture_output=True, text=True, env=env, cwd=tmp_path)
+    assert run.returncode == 0, run.stderr
+    assert (tmp_path / "o" / "a.md").is_file() and (tmp_path / "b.yaml").is_file()
+    endless = subprocess.run(
+        ["bash", "-c", f"{chaindyn} derive <(yes) --format md"], capture_output=True, text=True, env=env, cwd=tmp_path
+    )
+    assert (
+        endless.returncode == 2 and "cannot read spec file: larger than 1 MiB (a spec is a few lines)" in endless.stderr
+    )

@@ -219,7 +219,7 @@ def stamp_of(path: Path) -> str | None:
     """The meta.datetime of a spec file that `spec_text` wrote, or None (no file, none in it, or one that is
     no date: --force then replaces it with a good one, not keeps what the spec cannot load)."""
     try:
-        found = _STAMP.search(read_bytes(path, MAX_SPEC_BYTES).decode("utf-8"))
+        found = _STAMP.search(read_bytes(path, MAX_SPEC_BYTES, pipes=False).decode("utf-8"))
     except (OSError, UnicodeDecodeError):
         return None
     stamp = found.group(1).strip() if found else None
