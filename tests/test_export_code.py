@@ -311,7 +311,7 @@ def test_a_title_that_would_close_the_header_comment_is_shown_not_obeyed(tmp_pat
     compile or import; the header shows the title and the code still compiles, imports and runs."""
     from export_harness import require_tool
 
-    spec = parse_spec('name: w\ntitle: \'a */ b """ c "\'\nlinks: [{}, {relation: par}]\n', "w.yaml")
+    spec = parse_spec('name: w\ntitle: \'a */ b """" c "\'\nlinks: [{}, {relation: par}]\n', "w.yaml")
     files = render_code(build_routines(spec), ("c", "py"))
     for name, text in files.items():
         (tmp_path / name).write_text(text, encoding="utf-8")
@@ -320,5 +320,5 @@ def test_a_title_that_would_close_the_header_comment_is_shown_not_obeyed(tmp_pat
     )
     assert compiled.returncode == 0, compiled.stderr
     module = import_module(tmp_path / "w.py")
-    assert 'w: \u2225 (a */ b """ c "), 2 links.' == module.__doc__.splitlines()[0]
+    assert 'w: \u2225 (a */ b """" c "), 2 links.' == module.__doc__.splitlines()[0]
     assert module.mass_matrix([0.1, 0.2], [1.0] * len(module.PARAMETERS)).shape == (2, 2)

@@ -539,6 +539,12 @@ BAD_OPTIONS = [
         " Lcog3, m_3)",
     ),
     ("not a number", [*LENGTHS, "--value", "m_2=heavy"], "--value 'm_2=heavy': 'heavy' is not a number"),
+    (  # leading zeros are no digits of the exponent: 1e-0001 is read (the unknown m_9 is the only problem)
+        "a padded exponent",
+        [*LENGTHS, "--value", "m_2=1e-0001", "--value", "m_9=1"],
+        "--value 'm_9=1': it is not a parameter of dneplanar3 (its parameters: L_1, Lcog1, m_1, L_2, Lcog2, m_2,"
+        " Lcog3, m_3)",
+    ),
     (  # Fraction('1e-99999999') alone takes minutes: exponents have at most three digits, as in a spec
         "a four-digit exponent",
         [*LENGTHS, "--value", "m_2=1e-99999999"],

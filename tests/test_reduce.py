@@ -567,7 +567,11 @@ def test_a_seven_link_model_may_name_its_family_chain(tmp_path: Path) -> None:
     assert named.exit_code == 0, named.output
     assert f"reduces to {chain.name}" in named.output
     other = run([str(spec), "--family", "dneparparparparperpperp7"])
-    assert other.exit_code == 1 and "it is dneparparparparperpperz7, not dneparparparparperpperp7" in other.output
+    assert other.exit_code == 1, other.output
+    headline = "does not reduce to dneparparparparperpperp7: it is dneparparparparperpperz7 (∥∥∥∥⊥⊥z, the family"
+    assert other.output.splitlines()[1].startswith(headline), other.output
+    document = json.loads(run([str(spec), "--family", "dneparparparparperpperp7", "--json"]).output)
+    assert (document["reduces"], document["asked"]) == (False, "dneparparparparperpperp7")
 
 
 def edited(text: str, name: str, k: int, suffix: str) -> tuple[str, int]:

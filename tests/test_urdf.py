@@ -445,6 +445,21 @@ BAD_URDFS = [
         "URDF:8: joint 'f\\t': its name has '\\t' (U+0009), which the spec's one-line fields cannot hold;"
         " rename the joint",
     ),
+    (  # one prismatic joint above another: the chain must end before the first, which is what --tip names
+        "two-prismatic-joints-on-one-path",
+        robot(
+            joint("j1", "base", "a"),
+            joint("p1", "a", "b", kind="prismatic"),
+            joint("j2", "b", "c"),
+            joint("p2", "c", "d", kind="prismatic"),
+            joint("j3", "d", "e"),
+        ),
+        {},
+        "URDF:9: joint 'p1' is prismatic: chaindyn models revolute joints only; to import without it, lock it"
+        " by naming the joints to keep with --joints, or end the chain before it with --tip a\n"
+        "URDF:11: joint 'p2' is prismatic: chaindyn models revolute joints only; to import without it, lock it"
+        " by naming the joints to keep with --joints, or end the chain before 'p1' with --tip a",
+    ),
     (  # Fraction('1e-99999999') alone takes minutes
         "four-digit-exponent",
         robot(joint("j1", "base", "a")).replace('<origin xyz="0.1 0 0"', '<origin xyz="1e-99999999 0 0"', 1),

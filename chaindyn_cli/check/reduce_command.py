@@ -38,7 +38,8 @@ class Report:
     ideal: bool
     verdict: Verdict
     equations: dict | None = None  # {"source", "differing": [...]} when the user's equations were checked
-    asked: family.FamilyChain | None = None  # the chain --family named, where the model is another
+    asked: family.FamilyChain | str | None = None  # what --family named, where the model is another chain
+    # (the chain up to MAX_FAMILY_LINKS links, else its name: longer families are not listed to look it up)
 
     @property
     def reduces(self) -> bool:
@@ -102,7 +103,8 @@ def render_text(report: Report) -> str:
     ]
     inertia = ", with inertia: 1 for the moments of inertia of its merged bodies" if _needs_inertia(report) else ""
     if report.asked is not None:  # what follows maps and proves the chain it is, not the one asked for
-        lines.append(f"does not reduce to {_chain_text(report.asked)}: it is {_chain_text(chain, inertia)}")
+        named = report.asked if isinstance(report.asked, str) else _chain_text(report.asked)
+        lines.append(f"does not reduce to {named}: it is {_chain_text(chain, inertia)}")
     else:
         verb = "reduces to" if report.reduces else "does not reduce exactly to"
         lines.append(f"{verb} {_chain_text(chain, inertia)}")
@@ -176,7 +178,7 @@ def render_json(report: Report) -> str:
         "massless": list(report.massless),
         "ideal": report.ideal,
         "reduces": report.reduces,
-        "asked": report.asked.name if report.asked is not None else None,  # --family's chain, where it is another
+        "asked": getattr(report.asked, "name", report.asked),  # --family's chain, where the model is another
         "family": {
             "name": rf.chain.name,
             "links": rf.chain.numlinks,
@@ -299,16 +301,14 @@ def run(
     if max_links is not None:
         _check_limits(model_path, linkage, locks, max_links)
     reduced = reduce_linkage(linkage, locks, light)
-    asked = None
-    if family_name is not None and reduced.linkage.numlinks <= MAX_FAMILY_LINKS:  # longer: named after the proof
+    asked: family.FamilyChain | str | None = family_name  # longer than the listed families: by its name
+    if family_name is not None and reduced.linkage.numlinks <= MAX_FAMILY_LINKS:
         asked = family_chain(family_name, reduced.linkage.numlinks)
     verdict = prove(reduced, ideal)
     if family_name is not None and verdict.form.reframed.chain.name != family_name:
         verdict.reduces = False
-        if asked is None:  # a chain longer than the named ones: said among what breaks it
-            verdict.form.reframed.breaks.append(f"it is {verdict.form.reframed.chain.name}, not {family_name}")
     else:
-        asked = None  # it is the chain asked for
+        asked = None  # it is the chain asked for, or none was
     report = Report(str(model_path), names, locks, light, ideal, verdict, asked=asked)
     if equations is not None:
         theirs, links, contradicting = read_equations(equations, spec.gravity_axes)

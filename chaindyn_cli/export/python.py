@@ -23,6 +23,7 @@ microsecond of a Python call.
 
 from __future__ import annotations
 
+import re
 from dataclasses import replace
 
 from chaindyn_cli.engine.routines import NOT_OF_MOTION, STATE_ARRAYS, ChainRoutines, Routine
@@ -236,7 +237,8 @@ def _math_functions(chain: ChainRoutines) -> set[str]:
 
 def generate(chain: ChainRoutines) -> dict[str, str]:
     doc = "\n".join(header_lines(chain, lambda array, k: f"{array}[{k}]", LAYOUT, failure=FAILURE))
-    doc = doc.replace("\\", "\\\\").replace('"""', '\\"""')  # the docstring shows them, not ends on them
+    # shown, not obeyed: a backslash, and each quote of a run of three or more (which would end the docstring)
+    doc = re.sub(r'"{3,}', lambda run: '\\"' * len(run.group()), doc.replace("\\", "\\\\"))
     parts = [
         f'"""{doc}\n"""\n',
         f"from math import {', '.join(sorted(_math_functions(chain)))}",

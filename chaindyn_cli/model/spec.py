@@ -619,7 +619,7 @@ def _too_large(number: Fraction) -> str:
 
 
 #: An exponent of four digits or more: no length, mass or angle, and Fraction('1e-99999999') takes minutes.
-LONG_EXPONENT = re.compile(r"[eE][-+]?0*[0-9]{4}")
+LONG_EXPONENT = re.compile(r"[eE][-+]?0*[1-9][0-9]{3}")  # leading zeros aside: 1e0005 is 1e5
 
 
 def exact_number(text: str) -> Fraction | None:

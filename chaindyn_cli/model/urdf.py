@@ -604,11 +604,7 @@ def select_joints(urdf: Urdf, joints: Sequence[str] | None = None, tip: str | No
         order = {name: k for k, name in enumerate(urdf.joints)}
         return _within_limit(urdf, sorted(chosen, key=lambda j: order[j.name]))
     candidates = _path_to(urdf, tip) if tip is not None else list(urdf.joints.values())
-    unsupported = [
-        joint
-        for joint in candidates
-        if joint.type in ("prismatic", "floating", "planar") or (joint.mimic is not None and joint.type in MOVING_TYPES)
-    ]
+    unsupported = [joint for joint in candidates if _cannot_move(joint)]
     if unsupported:
         raise UrdfError("\n".join(f"{_unsupported(urdf, j)}; {_lock_hint(urdf, j)}" for j in unsupported))
     chosen = [j for j in candidates if j.type in MOVING_TYPES]
@@ -632,9 +628,14 @@ def _lock_hint(urdf: Urdf, joint: Joint) -> str:
     only where a revolute joint lies above it; one between the root and the whole chain (a prismatic torso
     under an arm) can only be locked, with --joints."""
     hint = "to import without it, lock it by naming the joints to keep with --joints"
-    if _moves_above(urdf, joint):
-        hint += f", or end the chain before it with --tip {joint.parent}"
+    first = next(j for j in _path_to(urdf, joint.child) if _cannot_move(j))  # the chain must end above that one
+    if _moves_above(urdf, first):
+        hint += f", or end the chain before {'it' if first is joint else repr(first.name)} with --tip {first.parent}"
     return hint
+
+
+def _cannot_move(joint: Joint) -> bool:
+    return joint.type in ("prismatic", "floating", "planar") or (joint.mimic is not None and joint.type in MOVING_TYPES)
 
 
 def _moves_above(urdf: Urdf, joint: Joint) -> bool:
