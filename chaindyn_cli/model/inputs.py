@@ -30,9 +30,15 @@ def read_bytes(path: str | Path, limit: int, why: str = "", pipes: bool = True) 
     if not (stat.S_ISREG(st.st_mode) or (pipes and stat.S_ISFIFO(st.st_mode))):  # a pipe: read to the limit
         kind = "a device or a socket" if pipes else "a pipe, a device or a socket"
         raise InputError(errno.EINVAL, f"not a regular file{' or a pipe' if pipes else ''} ({kind})")
-    with Path(path).open("rb") as handle:
-        data = handle.read(limit + 1)
-    if len(data) > limit:
-        size = f"{limit // MIB} MiB" if limit % MIB == 0 else f"{limit} bytes"
-        raise InputError(errno.EFBIG, f"larger than {size}" + (f" ({why})" if why else ""))
-    return data
+    size = f"{limit // MIB} MiB" if limit % MIB == 0 else f"{limit} bytes"
+    too_large = InputError(errno.EFBIG, f"larger than {size}" + (f" ({why})" if why else ""))
+    if stat.S_ISREG(st.st_mode) and st.st_size > limit:  # known before a byte is read
+        raise too_large
+    chunks, total = [], 0
+    with Path(path).open("rb") as handle:  # in pieces: read(limit + 1) would set aside the whole limit
+        while total <= limit and (chunk := handle.read(min(MIB, limit + 1 - total))):
+            chunks.append(chunk)
+            total += len(chunk)
+    if total > limit:
+        raise too_large
+    return b"".join(chunks)
