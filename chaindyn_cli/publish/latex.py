@@ -52,27 +52,13 @@ def _failure(log: str, *printed: str) -> str:
     return last[-1] if last else "no log"
 
 
-#: What pdflatex leaves beside a master besides its PDF.
-AUXILIARY_SUFFIXES = (".aux", ".log", ".out", ".toc")
-
-
-def compile_pdf(master: Path, timeout: float = 300, name: str | None = None, clean: bool = False) -> PdfBuild:
+def compile_pdf(master: Path, timeout: float = 300, name: str | None = None) -> PdfBuild:
     """pdflatex in the master's folder (chain files are \\input from there); the PDF lands beside it.
 
     Runs again while LaTeX asks for it (table of contents, bookmarks). SOURCE_DATE_EPOCH and
     FORCE_SOURCE_DATE make pdfTeX's own dates reproducible too. `name` stands for the master in messages
-    (a temporary folder's path means nothing to the user). `clean`: the auxiliary files are removed after,
-    whether or not the build succeeds (a document set's folder holds documents, not pdflatex's notes).
+    (a temporary folder's path means nothing to the user).
     """
-    try:
-        return _compile(master, timeout, name)
-    finally:
-        if clean:
-            for suffix in AUXILIARY_SUFFIXES:
-                master.with_suffix(suffix).unlink(missing_ok=True)
-
-
-def _compile(master: Path, timeout: float, name: str | None) -> PdfBuild:
     where = name or str(master)
     executable = _pdflatex()
     env = dict(os.environ)
