@@ -14,7 +14,7 @@ import sympy as sp
 from click.testing import CliRunner
 
 from chaindyn_cli.check.compare import same_meaning
-from chaindyn_cli.check.display import display_differences, read_definition, read_display
+from chaindyn_cli.check.display import display_mismatches, read_definition, read_display
 from chaindyn_cli.check.published import load_published, parse_published_tex
 from chaindyn_cli.cli import main
 from chaindyn_cli.errors import ChaindynError
@@ -32,7 +32,8 @@ def differences(path_or_text: Path | str, source: str = "d.tex") -> list[str]:
     document = (
         load_published(path_or_text) if isinstance(path_or_text, Path) else parse_published_tex(path_or_text, source)
     )
-    return display_differences(document, lambda a, b: same_meaning(a, b, rng))
+    found = display_mismatches(document, lambda a, b: same_meaning(a, b, rng))
+    return [f"{document.source}: line {m.line}: {m.detail}" for m in found]
 
 
 def test_every_committed_chain_document_is_here() -> None:

@@ -28,7 +28,7 @@ from chaindyn_cli.check.published import PublishedDocument, entry_name
 from chaindyn_cli.errors import ChaindynError
 from chaindyn_cli.model import symbols
 
-__all__ = ["Mismatch", "display_differences", "display_mismatches", "read_definition", "read_display"]
+__all__ = ["Mismatch", "display_mismatches", "read_definition", "read_display"]
 
 _NUMBER = re.compile(r"\d+(?:\.\d+)?")
 _LETTERS = re.compile(r"[A-Za-z]+")
@@ -267,8 +267,3 @@ def display_mismatches(document: PublishedDocument, same: Callable[[sp.Expr, sp.
                 entry = entry_name(name, shown.shape, k)
                 found.append(Mismatch(line, entry, "meaning", f"{entry}: the display differs in meaning from its text"))
     return found
-
-
-def display_differences(document: PublishedDocument, same: Callable[[sp.Expr, sp.Expr], bool]) -> list[str]:
-    """display_mismatches as lines naming the document and the line of each."""
-    return [f"{document.source}: line {m.line}: {m.detail}" for m in display_mismatches(document, same)]
