@@ -347,8 +347,11 @@ def _shape(block: _Block, source: str) -> tuple[int, int]:
 #: evaluate=False writes the operators as calls
 _UNEVALUATED: dict[str, object] = {**_GLOBALS, "Add": sp.Add, "Mul": sp.Mul, "Pow": sp.Pow}
 #: A power that may make large exact numbers or huge expansions: one of a number or a parenthesised base
-#: (10^999, (a+b)^2), or an exponent that is no small integer literal (x^(1/2)). L_1^2 is safe as it is.
-_POWER_TO_CHECK = re.compile(r"[0-9.)]\s*\^|\^\s*(?![-+]?\d{1,3}(?![\d.eE(]))")
+#: (10^999, (a+b)^2), or an exponent that is no small integer literal (x^(1/2)). L_1^2 - a name, though it
+#: ends in a digit, to a small literal - is safe as it is, and is what our documents write throughout.
+_POWER_TO_CHECK = re.compile(
+    r"(?<![\w.])(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?\s*\^|\)\s*\^|\^\s*(?![-+]?\d{1,3}(?![\d.eE(]))"
+)
 #: Decimal digits an exact number in a text expression may reach: 10^(9^9) would take sympy hours, and
 #: Python prints no integer of more than 4300 digits.
 MAX_NUMBER_DIGITS = 4000
