@@ -951,14 +951,14 @@ def _check_names(urdf: Urdf, moving: Sequence[Joint], locked: Sequence[Joint]) -
     meta.joints, a list separated by spaces - so no line break or control character in any, and no space in
     a moving joint's (reduce would read 'my joint' as two joints)."""
     problems = []
-    for joint in (*moving, *locked):
+    for joint, listed in [*((j, True) for j in moving), *((j, False) for j in locked)]:
         odd = next((c for c in joint.name if not c.isprintable()), None)
         if odd is not None:
             problems.append(
                 f"{urdf.source}:{joint.line}: joint {joint.name!r}: its name has {odd!r} (U+{ord(odd):04X}), which"
                 " the spec's one-line fields cannot hold; rename the joint"
             )
-        elif joint in moving and any(c.isspace() for c in joint.name):
+        elif listed and any(c.isspace() for c in joint.name):
             problems.append(
                 f"{urdf.source}:{joint.line}: joint {joint.name!r}: its name has a space, and the spec lists the"
                 " joints' names separated by spaces; rename the joint"
