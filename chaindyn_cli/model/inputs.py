@@ -11,6 +11,7 @@ from __future__ import annotations
 import errno
 import os
 import stat
+from collections.abc import Callable
 from pathlib import Path
 
 MIB = 1 << 20
@@ -34,11 +35,18 @@ def read_bytes(path: str | Path, limit: int, why: str = "", pipes: bool = True) 
     too_large = InputError(errno.EFBIG, f"larger than {size}" + (f" ({why})" if why else ""))
     if stat.S_ISREG(st.st_mode) and st.st_size > limit:  # known before a byte is read
         raise too_large
-    chunks, total = [], 0
-    with Path(path).open("rb") as handle:  # in pieces: read(limit + 1) would set aside the whole limit
-        while total <= limit and (chunk := handle.read(min(MIB, limit + 1 - total))):
-            chunks.append(chunk)
-            total += len(chunk)
-    if total > limit:
+    with Path(path).open("rb") as handle:
+        data = read_up_to(handle.read, limit)
+    if len(data) > limit:
         raise too_large
+    return data
+
+
+def read_up_to(read: Callable[[int], bytes], limit: int) -> bytes:
+    """What read(n) gives up to limit + 1 bytes (more than `limit`: the source is larger), in pieces of at
+    most a MiB: one read(limit + 1) would set aside the whole limit (1 GiB for samples) every time."""
+    chunks, total = [], 0
+    while total <= limit and (chunk := read(min(MIB, limit + 1 - total))):
+        chunks.append(chunk)
+        total += len(chunk)
     return b"".join(chunks)
