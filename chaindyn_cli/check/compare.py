@@ -10,12 +10,12 @@ from __future__ import annotations
 import difflib
 import random
 import re
-from itertools import combinations
 from pathlib import Path
 
 import sympy as sp
 
 from chaindyn_cli.check.display import display_mismatches
+from chaindyn_cli.check.equations import entry_in_model
 from chaindyn_cli.check.published import (
     PublishedDocument,
     entry_name,
@@ -162,14 +162,6 @@ def _describe_change(relative: str, committed: str, regenerated: str, rng: rando
     return lines
 
 
-def _entry_name(name: str, i: int, j: int, n: int) -> str:
-    """M(2,3), G_x(2), and B by the rate product its column multiplies, B(1, qd1 qd3), as reduce names it."""
-    if name == "B":
-        a, b = list(combinations(range(1, n + 1), 2))[j]
-        return f"B({i + 1}, qd{a} qd{b})"
-    return f"{name}({i + 1})" if name.startswith("G_") or re.fullmatch(r"B\d+", name) else f"{name}({i + 1},{j + 1})"
-
-
 def _count(n: int, noun: str) -> str:
     return f"{n} {noun}{'' if n == 1 else 's'}"
 
@@ -273,7 +265,7 @@ def _check_published(
         )
         lines.append(f"    at {at}")
         for i, j in wrong:
-            entry = _entry_name(name, i, j, derivation.spec.numlinks)
+            entry = entry_in_model(name, i, j, range(1, derivation.spec.numlinks + 1))
             ours_value = float(evaluate(ours[i, j], point))
             theirs_value = float(evaluate(theirs[i, j], point))
             evidence = f"ours {ours_value:.12g}, published {theirs_value:.12g}"

@@ -81,13 +81,14 @@ def reduce_equations(
         for i in range(out[name].rows):
             for j in range(out[name].cols):
                 if (reason := undefined_reason(out[name][i, j])) is not None:
-                    entry = _entry(name, i, j, keep)
+                    entry = entry_in_model(name, i, j, keep)
                     raise ReduceError(f"{source}: {entry}: {reason} once reduced (joints locked, links massless)")
     return out, tuple(keep)
 
 
-def _entry(name: str, i: int, j: int, keep: Sequence[int]) -> str:
-    """Entry (i, j) of a reduced matrix named in the model's joint numbers: M(2,3), B(1, qd2 qd4), G_x(3)."""
+def entry_in_model(name: str, i: int, j: int, keep: Sequence[int]) -> str:
+    """Entry (i, j) of a matrix named in the model's joint numbers `keep` (those left by a reduction, or
+    1..n): M(2,3), B by the rate product its column multiplies, B(1, qd2 qd4), G_x(3), a column B1(3)."""
     if name in ("M", "C"):
         return f"{name}({keep[i]},{keep[j]})"
     if name == "B":
@@ -113,7 +114,7 @@ def compare_equations(theirs: Mapping[str, sp.Matrix], ours: Mapping[str, sp.Mat
         for i in range(matrix.rows):
             for j in range(matrix.cols):
                 if not same_meaning(matrix[i, j], mine[i, j], rng):
-                    differing.append(_entry(name, i, j, keep))
+                    differing.append(entry_in_model(name, i, j, keep))
     return differing
 
 
