@@ -12,11 +12,22 @@ from fractions import Fraction
 import sympy as sp
 
 from chaindyn_cli.engine.opcount import OpCounter
-from chaindyn_cli.engine.trigpoly import COS, SIN, TrigPoly, _normalise
+from chaindyn_cli.engine.trigpoly import COS, SIN, TrigPoly
 
 SEPARATION_TERM_LIMIT = 400
 FULL_FACTOR_MIN_TERMS = 4
 FULL_FACTOR_MAX_TERMS = 8
+
+
+def _oriented(kind: int, freq: tuple[int, ...]) -> tuple[int, tuple[int, ...], int]:
+    """cos/sin(freq . theta) with its first non-zero frequency made positive: (kind, freq, sign), sign 0 for
+    sin(0). The oracle's own, so that a slip in the engine's orientation cannot pass unseen."""
+    leading = next((k for k in freq if k), 0)
+    if leading == 0:
+        return kind, freq, 0 if kind == SIN else 1
+    if leading > 0:
+        return kind, freq, 1
+    return kind, tuple(-k for k in freq), -1 if kind == SIN else 1
 
 
 class ReferenceCompactor:
@@ -130,7 +141,7 @@ class ReferenceCompactor:
         parts: dict[str, dict] = {"0": defaultdict(Fraction), "c": defaultdict(Fraction), "s": defaultdict(Fraction)}
 
         def put(part: str, kind: int, freq: tuple[int, ...], mono: tuple[int, ...], c: Fraction) -> None:
-            kind, freq, sign = _normalise(kind, freq)
+            kind, freq, sign = _oriented(kind, freq)
             if sign:
                 parts[part][(kind, freq, mono)] += sign * c
 
