@@ -55,7 +55,6 @@ from chaindyn_cli.engine.regressor import (
 from chaindyn_cli.errors import ChaindynError
 from chaindyn_cli.model import symbols
 from chaindyn_cli.model.inputs import MIB, read_bytes
-from chaindyn_cli.model.linkage import linkage_from_spec
 from chaindyn_cli.model.spec import ChainSpec, exact_number, parameter_names, value_rule
 
 
@@ -295,9 +294,9 @@ def read_samples(path: str | Path, n: int, ignored: Sequence[str] = ()) -> Sampl
 
 
 def parse_values(items: Sequence[str], spec: ChainSpec) -> tuple[tuple[str, Fraction], ...]:
-    """--value NAME=NUMBER options as (name, exact number) pairs; names must be parameters of the chain: those
-    its bodies and geometry use (a tip link's length L_3 is none of them: no torque depends on it)."""
-    known = [sym.name for sym in linkage_from_spec(replace(spec, values=())).parameters]
+    """--value NAME=NUMBER options as (name, exact number) pairs; names must be parameters some torque of the
+    chain depends on: a tip link's length L_3, or the inertia Ixx1 of a first joint about z, is none of them."""
+    known = torque_parameters(spec)
     problems, pairs = [], []
     for item in items:
         name, equals, text = item.partition("=")
@@ -319,6 +318,15 @@ def parse_values(items: Sequence[str], spec: ChainSpec) -> tuple[tuple[str, Frac
     if problems:
         raise DataError("\n".join(problems))
     return tuple(pairs)
+
+
+def torque_parameters(spec: ChainSpec) -> list[str]:
+    """The names of the spec's parameters that some torque depends on, in the chain's order: the lengths in Y
+    and those in the base parameters' definitions (any gravity, no values given)."""
+    reg = regressor(replace(spec, values=()))
+    used = {k for k in reg.kinematic if k not in _kinematic_not_in_y(reg)}
+    used.update(*(definition.free_symbols for definition in reg.base.definitions.values()))
+    return [sym.name for sym in reg.linkage.parameters if sym in used]
 
 
 def parse_gravity(text: str) -> tuple[float, float, float]:

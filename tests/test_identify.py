@@ -604,6 +604,24 @@ def test_bad_options(case: str, options: list[str], message: str, tmp_path: Path
     assert result.stderr == "chaindyn: error: " + message.format(spec=PLANAR, data=data) + "\n"
 
 
+def test_a_value_for_an_inertia_no_torque_depends_on_is_refused(tmp_path: Path) -> None:
+    """Joint 1 turns about z: Ixx1 and Iyy1 cancel out of every torque (only Izz1 is in a base parameter), so a
+    value for them would be silently meaningless. Izz1 is accepted."""
+    spec = tmp_path / "arm.yaml"
+    spec.write_text("name: arm\nlinks: [{}, {relation: perp}, {relation: par}]\ninertia: 1\ncog: 0.5\n")
+    data = tmp_path / "empty.csv"
+    data.write_text("q_1,q_2,q_3,qd_1,qd_2,qd_3,qdd_1,qdd_2,qdd_3,tau_1,tau_2,tau_3\n")
+    lengths = ["--value", "L_1=1", "--value", "L_2=1"]
+    known = "L_1, m_1, Izz1, L_2, m_2, Ixx2, Iyy2, Izz2, L_3, m_3, Ixx3, Iyy3, Izz3"
+    result = CliRunner().invoke(main, ["identify", str(spec), str(data), *lengths, "--value", "Ixx1=0.1"])
+    assert result.exit_code == 2, result.output
+    assert result.stderr == (
+        f"chaindyn: error: --value 'Ixx1=0.1': no torque of arm depends on it (its parameters: {known})\n"
+    )
+    result = CliRunner().invoke(main, ["identify", str(spec), str(data), *lengths, "--value", "Izz1=0.1"])
+    assert "Izz1" not in result.stderr, result.stderr
+
+
 def test_unreadable_data_files(tmp_path: Path) -> None:
     missing = tmp_path / "missing.csv"
     result = CliRunner().invoke(main, ["identify", str(PLANAR), str(missing), *LENGTHS])
