@@ -877,7 +877,15 @@ def export_command(
     if problems:
         raise ChaindynError("\n".join(problems))
     spec = load_spec(spec_file)
-    _write_or_print(urdf.export_urdf(spec, values), out_file, spec_file, force)
+    idle: list[str] = []
+    if missing := urdf.missing_numbers(spec, values):  # say which of them change no torque (the error names them)
+        from dataclasses import replace
+
+        from chaindyn_cli.engine.regressor import regressor
+
+        torque = {sym.name for sym in regressor(replace(spec, values=())).torque_parameters}
+        idle = [name for name in missing if name not in torque]
+    _write_or_print(urdf.export_urdf(spec, values, idle), out_file, spec_file, force)
     for name in urdf.unused_by_urdf(spec, values):  # a number that changes nothing should not pass unseen
         click.echo(
             f"chaindyn: --set {name}: no effect on this chain's URDF (no joint, COG or inertia uses it)", err=True

@@ -296,7 +296,7 @@ def read_samples(path: str | Path, n: int, ignored: Sequence[str] = ()) -> Sampl
 def parse_values(items: Sequence[str], spec: ChainSpec) -> tuple[tuple[str, Fraction], ...]:
     """--value NAME=NUMBER options as (name, exact number) pairs; names must be parameters some torque of the
     chain depends on: a tip link's length L_3, or the inertia Ixx1 of a first joint about z, is none of them."""
-    known = torque_parameters(spec)
+    known = [sym.name for sym in regressor(replace(spec, values=())).torque_parameters]
     problems, pairs = [], []
     for item in items:
         name, equals, text = item.partition("=")
@@ -318,15 +318,6 @@ def parse_values(items: Sequence[str], spec: ChainSpec) -> tuple[tuple[str, Frac
     if problems:
         raise DataError("\n".join(problems))
     return tuple(pairs)
-
-
-def torque_parameters(spec: ChainSpec) -> list[str]:
-    """The names of the spec's parameters that some torque depends on, in the chain's order: the lengths in Y
-    and those in the base parameters' definitions (any gravity, no values given)."""
-    reg = regressor(replace(spec, values=()))
-    used = {k for k in reg.kinematic if k not in _kinematic_not_in_y(reg)}
-    used.update(*(definition.free_symbols for definition in reg.base.definitions.values()))
-    return [sym.name for sym in reg.linkage.parameters if sym in used]
 
 
 def parse_gravity(text: str) -> tuple[float, float, float]:
@@ -485,8 +476,7 @@ def identify(
     chain = replace(spec, values=tuple(sorted(given.items())))
     reg = regressor(chain, armature)
     rotors = armature or bool(spec.armature)  # the option's, or the spec's own (armature: 1)
-    unused = _kinematic_not_in_y(reg)  # d_1, a shift along the base's z axis: no torque depends on it
-    needed = [k for k in reg.kinematic if k not in unused]
+    needed = [k for k in reg.kinematic if k in reg.kinematic_in_y]
     if needed:
         names = ", ".join(map(str, needed))
         where = spec.source or spec.name
@@ -506,7 +496,8 @@ def identify(
                 (regrouped if columns[k] else silent).append(beta)
     barely = _barely_varying(reg, g) if fixed is None and samples.gravity is not None else None
     shown = _shown_definitions(spec, dict(values), base.definitions, exact, armature)
-    stacked = numeric_regressor(reg, dict.fromkeys(unused, 0.0), base.columns)(samples.q, samples.qd, samples.qdd, g)
+    unused = dict.fromkeys(set(reg.kinematic) - reg.kinematic_in_y, 0.0)  # d_1: no torque depends on it
+    stacked = numeric_regressor(reg, unused, base.columns)(samples.q, samples.qd, samples.qdd, g)
     rows = stacked.reshape(len(samples) * reg.numlinks, len(base))
     torque = samples.tau.reshape(-1).copy()
     known, unknown = [], []
@@ -676,12 +667,6 @@ def _least_squares(
 def _joint_rms(residual: np.ndarray, n: int) -> tuple[float, ...]:
     """The RMS of each joint's residuals (the rows are sample-major: joint i of sample k is row k n + i)."""
     return tuple(float(np.sqrt(np.mean(r**2))) for r in residual.reshape(-1, n).T)
-
-
-def _kinematic_not_in_y(reg: Regressor) -> set[sp.Symbol]:
-    """The kinematic symbols no entry of Y contains (Y's polynomials have exponent 0 for them everywhere)."""
-    used = {k for column in reg.columns for poly in column.values() for mono in poly for k, e in enumerate(mono) if e}
-    return {symbol for k, symbol in enumerate(reg.kinematic) if k not in used}
 
 
 def _rotors_regrouped(reg: Regressor, base: BaseParameters) -> tuple[tuple[sp.Symbol, sp.Symbol], ...]:

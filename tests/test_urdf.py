@@ -355,6 +355,20 @@ def test_export_needs_a_number_for_every_parameter() -> None:
     )
 
 
+def test_export_names_the_missing_numbers_no_torque_depends_on(tmp_path: Path) -> None:
+    """Joint 1 turns about z, so Ixx1 and Iyy1 change no torque; a URDF still needs them. The CLI says so, so a
+    user is not left wondering why the equations' parameters are not enough."""
+    spec = tmp_path / "arm.yaml"
+    spec.write_text("name: arm\nlinks: [{}, {relation: perp}]\ninertia: 1\ncog: 0.5\n")
+    result = CliRunner().invoke(main, ["export", str(spec), "--urdf"])
+    assert result.exit_code == 2, result.output
+    assert result.stderr == (
+        f"chaindyn: error: {spec}: a URDF needs numbers for every parameter; missing: L_1, m_1, Ixx1, Iyy1, Izz1,"
+        " L_2, m_2, Ixx2, Iyy2, Izz2 (give them under values: or with --set NAME=VALUE); no torque depends on"
+        " Ixx1, Iyy1, but a URDF holds each body's whole inertia: any numbers that make a physical inertia will do\n"
+    )
+
+
 # -- bad input ------------------------------------------------------------------------------------------
 
 LINK = (

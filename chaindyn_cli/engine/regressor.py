@@ -215,6 +215,22 @@ class Regressor:
     def signals(self) -> tuple[Signal, ...]:
         return signals(self.numlinks)
 
+    @cached_property
+    def kinematic_in_y(self) -> frozenset[sp.Symbol]:
+        """The kinematic symbols some entry of Y contains (d_1, a shift along the base's z axis, is in none)."""
+        used = {
+            k for column in self.columns for poly in column.values() for mono in poly for k, e in enumerate(mono) if e
+        }
+        return frozenset(symbol for k, symbol in enumerate(self.kinematic) if k in used)
+
+    @cached_property
+    def torque_parameters(self) -> tuple[sp.Symbol, ...]:
+        """The linkage's parameters some torque depends on, in its order: the lengths in Y and the symbols of the
+        base parameters' definitions (any gravity). A tip link's length, or Ixx1 of a first joint about z, is not
+        one of them."""
+        used = set(self.kinematic_in_y).union(*(d.free_symbols for d in self.base.definitions.values()))
+        return tuple(sym for sym in self.linkage.parameters if sym in used)
+
     @property
     def unused(self) -> tuple[sp.Symbol, ...]:
         """Standard parameters that do not enter tau at all (zero columns)."""

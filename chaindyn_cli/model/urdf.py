@@ -30,7 +30,7 @@ import math
 import re
 import xml.etree.ElementTree as ET
 from collections import Counter
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Collection, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from fractions import Fraction
 from pathlib import Path
@@ -1190,13 +1190,28 @@ def unused_by_urdf(spec, names: Iterable[str]) -> list[str]:
     return [name for name in names if name not in used]
 
 
-def export_urdf(spec: object, values: dict[str, Fraction] | None = None) -> str:
+def missing_numbers(spec, values: dict[str, Fraction] | None = None) -> tuple[str, ...]:
+    """The chain's parameters that neither the spec's values: nor these values give a number."""
+    from dataclasses import replace
+
+    from chaindyn_cli.model.linkage import linkage_from_spec
+    from chaindyn_cli.model.spec import parameter_names
+
+    merged = dict(spec.values)
+    merged.update(values or {})
+    known = set(parameter_names(spec))
+    given = tuple((name, number) for name, number in merged.items() if name in known)
+    return tuple(p.name for p in linkage_from_spec(replace(spec, values=given)).parameters)
+
+
+def export_urdf(spec: object, values: dict[str, Fraction] | None = None, idle: Collection[str] = ()) -> str:
     """A URDF of the chain, with the spec's numbers (and these values, which win), for Pinocchio and MuJoCo.
 
     Every parameter needs a number. Joints are revolute (with limits far out of the way: continuous joints
     take two coordinates in Pinocchio) about +z or -z of their frame; each
     link's inertial sits at its COG with the inertia about the COG in the link frame (chaindyn's frames).
     A <mujoco> block asks MuJoCo to keep the links apart and to accept point masses (boundinertia).
+    `idle`: the parameters no torque depends on (Ixx1 of a first joint about z), named apart when missing.
     """
     from dataclasses import replace
 
@@ -1213,10 +1228,17 @@ def export_urdf(spec: object, values: dict[str, Fraction] | None = None) -> str:
         raise UrdfError(f"{spec.source or spec.name}: --set: not parameters of this chain: {', '.join(unknown)}")
     linkage = linkage_from_spec(replace(spec, values=tuple(merged.items())))
     if linkage.parameters:
-        missing = ", ".join(p.name for p in linkage.parameters)
+        missing = [p.name for p in linkage.parameters]
+        inert = [name for name in missing if name in idle]
+        note = (
+            f"; no torque depends on {', '.join(inert)}, but a URDF holds each body's whole inertia: any numbers"
+            " that make a physical inertia will do"
+            if inert
+            else ""
+        )
         raise UrdfError(
-            f"{spec.source or spec.name}: a URDF needs numbers for every parameter; missing: {missing} "
-            "(give them under values: or with --set NAME=VALUE)"
+            f"{spec.source or spec.name}: a URDF needs numbers for every parameter; missing: {', '.join(missing)} "
+            f"(give them under values: or with --set NAME=VALUE){note}"
         )
 
     def number(expr: sp.Expr) -> str:
