@@ -33,9 +33,12 @@ floor is rank-deficient whenever a mass sits on an offset from a vertical first 
 from __future__ import annotations
 
 import csv
+import itertools
 import json
 import math
-from collections.abc import Callable, Mapping, Sequence
+import re
+from array import array
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, replace
 from fractions import Fraction
 from pathlib import Path
@@ -71,6 +74,11 @@ def _monomial_value(mono: tuple[int, ...], values: Sequence[float]) -> float:
     return math.prod(v**e for v, e in zip(values, mono) if e)
 
 
+#: Samples evaluated at a time: the features (a column per frequency and signal, hundreds) of a million
+#: samples would take gigabytes.
+EVALUATION_CHUNK = 4096
+
+
 def numeric_regressor(
     reg: Regressor, values: Mapping[sp.Symbol, float], columns: Sequence[int] | None = None
 ) -> Callable[[np.ndarray, np.ndarray, np.ndarray, np.ndarray], np.ndarray]:
@@ -97,6 +105,13 @@ def numeric_regressor(
 
     def evaluate(q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, g: np.ndarray) -> np.ndarray:
         q, qd, qdd, g = (np.atleast_2d(np.asarray(x, dtype=float)) for x in (q, qd, qdd, g))
+        out = np.empty((q.shape[0], n * len(chosen)))
+        for start in range(0, q.shape[0], EVALUATION_CHUNK):  # the features of a chunk at a time, not of all
+            part = slice(start, start + EVALUATION_CHUNK)
+            out[part] = evaluate_chunk(q[part], qd[part], qdd[part], g[part])
+        return out.reshape(q.shape[0], n, len(chosen))
+
+    def evaluate_chunk(q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, g: np.ndarray) -> np.ndarray:
         samples = q.shape[0]
         signal_values = np.column_stack([_signal_value(sig, qd, qdd, g) for sig in sigs]) if sigs else None
         block = np.empty((samples, len(order)))
@@ -107,7 +122,7 @@ def numeric_regressor(
                 angle = q @ np.array(freq, dtype=float)
                 trig = trig_cache[(kind, freq)] = np.cos(angle) if kind == 0 else np.sin(angle)
             block[:, f] = trig * signal_values[:, s]  # type: ignore[index]
-        return (block @ table).reshape(samples, n, len(chosen))
+        return block @ table
 
     return evaluate
 
@@ -168,21 +183,42 @@ def _columns_rule(n: int) -> str:
     )
 
 
+def _lines(text: str) -> Iterator[tuple[int, str]]:
+    """(line number, line) of CSV text, one at a time (a large file is not copied into a list of lines). Lines
+    end at LF, CRLF or, in a file with no LF, CR; a form feed or U+2028 in a comment ends no line."""
+    breaks = "\n" if "\n" in text or "\r" not in text else "\r"
+    start, number = 0, 1
+    while start <= len(text):
+        end = text.find(breaks, start)
+        end = len(text) if end < 0 else end
+        yield number, text[start:end].removesuffix("\r")
+        start, number = end + 1, number + 1
+
+
+def _commented_header(line: str, required: Sequence[str]) -> bool:
+    """A comment that is the header: `# q1,q2,...`, as numpy.savetxt(..., header=...) writes it by default."""
+    names = _fields(line.lstrip().removeprefix("#"))
+    return all(name in names for name in required)
+
+
 def parse_samples(text: str, source: str, n: int, ignored: Sequence[str] = ()) -> Samples:
     """Samples of an n-link chain from CSV text; every problem is collected and reported in one DataError.
     ignored: columns a log carries besides ours (a motor current), read past like a time column; each must be
-    in the header and none of ours, so a typo in a column we need is not skipped silently."""
+    in the header and none we need (gravity columns may be: --gravity then says what gravity is), so a typo in
+    a column we need is not skipped silently."""
     required = column_names(n)
     allowed = (*required, *GRAVITY_COLUMNS, *TIME_COLUMNS)
     text = text.removeprefix("\ufeff")  # the byte-order mark spreadsheets write at the start of UTF-8
-    rows = [
-        (number, line)
-        for number, line in enumerate(text.splitlines(), start=1)
-        if line.strip() and not line.lstrip().startswith("#")
-    ]
-    if not rows:
+    lines = ((number, line) for number, line in _lines(text) if line.strip())
+    commented = None  # the last comment before the first other line, if it is a header (numpy's `# q1,...`)
+    for number, line in lines:
+        if not line.lstrip().startswith("#"):
+            break
+        commented = (number, line.lstrip().removeprefix("#")) if _commented_header(line, required) else None
+    else:
         raise DataError(f"{source}: no header line (expected the columns {_columns_rule(n)})")
-    header_line, header = rows[0]
+    first = (number, line)
+    header_line, header = commented if commented is not None and _is_row_of_numbers(line) else first
     names = _fields(header)
     for separator, said in ((";", "';'"), ("\t", "tabs")):
         if len(names) == 1 and header.count(separator) >= len(required) - 1:
@@ -195,10 +231,11 @@ def parse_samples(text: str, source: str, n: int, ignored: Sequence[str] = ()) -
             f" {_columns_rule(n)})"
         )
     names = [name.lower() if name.lower() in TIME_COLUMNS else name for name in names]  # Time, TIMESTAMP
+    ignored = [name for name in dict.fromkeys(ignored) if name not in TIME_COLUMNS]  # read past anyway
     problems: list[str] = []
-    for name in dict.fromkeys(ignored):
-        if name in allowed:
-            problems.append(f"--ignore-columns {name!r}: chaindyn reads that column; it cannot be ignored")
+    for name in ignored:
+        if name in required:
+            problems.append(f"--ignore-columns {name!r}: chaindyn needs that column; it cannot be ignored")
         elif name not in names:
             problems.append(f"{source}:{header_line}: no column {name!r} to ignore (--ignore-columns)")
     for position, name in enumerate(names):
@@ -211,9 +248,9 @@ def parse_samples(text: str, source: str, n: int, ignored: Sequence[str] = ()) -
         elif name in names[:position]:
             problems.append(f"{source}:{header_line}: column {name!r} given twice")
     missing = [name for name in required if name not in names]
-    gravity_given = [name for name in GRAVITY_COLUMNS if name in names]
+    gravity_given = [name for name in GRAVITY_COLUMNS if name in names and name not in ignored]
     if gravity_given and len(gravity_given) < 3:
-        missing += [name for name in GRAVITY_COLUMNS if name not in names]
+        missing += [name for name in GRAVITY_COLUMNS if name not in gravity_given]
     if missing:
         problems.append(f"{source}:{header_line}: missing columns {', '.join(missing)}")
     if any(name not in allowed and name not in ignored for name in names):  # the rule once, not on every line
@@ -222,22 +259,24 @@ def parse_samples(text: str, source: str, n: int, ignored: Sequence[str] = ()) -
         )
     if problems:
         raise DataError("\n".join(problems))
-    values: list[list[float]] = []
-    for number, line in rows[1:]:
+    read = [name not in TIME_COLUMNS and name not in ignored for name in names]
+    values = array("d")  # the numbers read, row after row: 8 bytes each, not a Python float in a list
+    rows = 0
+    body = lines if header_line == first[0] else itertools.chain([first], lines)
+    for number, line in body:
+        if line.lstrip().startswith("#"):
+            continue
         fields = _fields(line)
         if len(fields) != len(names):
             problems.append(f"{source}:{number}: {len(fields)} fields, the header has {len(names)}")
             continue
         row = []
-        for name, field_text in zip(names, fields):
-            if name in TIME_COLUMNS or name in ignored:
+        for name, field_text, wanted in zip(names, fields, read):
+            if not wanted:
                 row.append(math.nan)
                 continue
-            try:
-                value = math.nan if "_" in field_text else float(field_text)  # 1_000 is Python's, not a CSV's
-            except ValueError:
-                value = math.nan
-            if math.isnan(value) and field_text.strip().lower() != "nan":
+            value = _number(field_text)
+            if value is None:
                 problems.append(f"{source}:{number}: {name}: {field_text!r} is not a number")
                 continue
             if not math.isfinite(value):
@@ -245,19 +284,35 @@ def parse_samples(text: str, source: str, n: int, ignored: Sequence[str] = ()) -
             elif abs(value) > LARGEST_SAMPLE:
                 problems.append(f"{source}:{number}: {name}: {field_text!r} is out of range (at most 1e50 in size)")
             row.append(value)
-        values.append(row)
+        if len(row) == len(names):
+            values.extend(row)
+            rows += 1
     if problems:
         shown = problems[:MAX_PROBLEMS]
         if len(problems) > MAX_PROBLEMS:
             shown.append(f"{source}: ... and {len(problems) - MAX_PROBLEMS} more problems")
         raise DataError("\n".join(shown))
-    if not values:
+    if not rows:
         raise DataError(f"{source}: no samples (only a header line)")
-    table = np.array(values, dtype=float)
+    table = np.frombuffer(values, dtype=float).reshape(rows, len(names))
     column = {name: table[:, position] for position, name in enumerate(names)}
     stack = lambda prefix: np.column_stack([column[f"{prefix}{i}"] for i in range(1, n + 1)])
     gravity = np.column_stack([column[name] for name in GRAVITY_COLUMNS]) if gravity_given else None
     return Samples(source, stack("q"), stack("qd"), stack("qdd"), stack("tau"), gravity)
+
+
+#: A number as a CSV of samples writes it: ASCII digits, an optional sign, point and exponent; nan, inf.
+_NUMBER = re.compile(r"[+-]?(?:(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?|nan|inf|infinity)", re.IGNORECASE | re.ASCII)
+
+
+def _number(text: str) -> float | None:
+    """The field's number, or None: Python's float() would also take 1_000 and Arabic-Indic digits."""
+    text = text.strip()
+    return float(text) if _NUMBER.fullmatch(text) else None
+
+
+def _is_row_of_numbers(line: str) -> bool:
+    return all(_number(field) is not None for field in _fields(line))
 
 
 def _fields(line: str) -> list[str]:
@@ -496,6 +551,7 @@ def identify(
                 (regrouped if columns[k] else silent).append(beta)
     barely = _barely_varying(reg, g) if fixed is None and samples.gravity is not None else None
     shown = _shown_definitions(spec, dict(values), base.definitions, exact, armature)
+    _check_fit_memory(samples, reg.numlinks * len(samples), len(base) + len(friction) * reg.numlinks, weighted)
     unused = dict.fromkeys(set(reg.kinematic) - reg.kinematic_in_y, 0.0)  # d_1: no torque depends on it
     stacked = numeric_regressor(reg, unused, base.columns)(samples.q, samples.qd, samples.qdd, g)
     rows = stacked.reshape(len(samples) * reg.numlinks, len(base))
@@ -510,17 +566,19 @@ def identify(
             torque -= rows[:, column] * value
             known.append(Estimate(beta, shown[beta], value, 0.0))
     extra, friction_names = friction_columns(samples, reg.numlinks, friction)
-    rows = np.hstack([rows, extra])
+    rows = np.hstack([rows, extra]) if extra.shape[1] else rows  # (a copy of Y_b only when friction adds to it)
+    del stacked
     parameters = [*base.parameters, *friction_names]
     shown.update({name: name for name in friction_names})
     unknown += range(len(base), len(parameters))
-    norms = np.linalg.norm(rows[:, unknown], axis=0) if unknown else np.zeros(0)
+    norms = np.sqrt(np.einsum("ij,ij->j", rows, rows))[unknown]  # no copy of the rows, as linalg.norm makes
     scale = float(norms.max()) if norms.size else 0.0
     excited = [c for c, norm in zip(unknown, norms) if norm > 1e-12 * scale]
     general = _shown_definitions(spec, dict(values), reg.base.definitions, None, armature) if silent else {}
     absent = [Estimate(beta, general[beta], math.nan, None) for beta in silent]
     not_excited = [Estimate(parameters[c], shown[parameters[c]], math.nan, None) for c in unknown if c not in excited]
-    matrix = rows[:, excited]
+    matrix = rows if excited == list(range(rows.shape[1])) else rows[:, excited]
+    del rows
     equations, unknowns = matrix.shape
     if not unknown:
         where = spec.source or spec.name
@@ -572,6 +630,7 @@ def identify(
     applied = bool(deviations) and min(deviations) > 1e-12 * float(np.max(np.abs(torque), initial=0.0))
     if applied:  # rows are sample-major: joint i of sample k is row k n + i
         weights = np.tile(1.0 / np.array(deviations), len(samples))
+        del u
         u, s, vt = np.linalg.svd(matrix * weights[:, None], full_matrices=False)
         u, s, vt = u[:, :rank], s[:rank], vt[:rank]
         solution, spread = _least_squares(u, s, vt, torque * weights, freedom)
@@ -649,6 +708,21 @@ def _rank_advice(samples: Samples, friction: Sequence[str]) -> str:
                 f" an offset): turn {'it' if one else 'them'} both ways"
             )
     return "use samples that move every joint more"
+
+
+def _check_fit_memory(samples: Samples, equations: int, unknowns: int, weighted: bool) -> None:
+    """Refuse, before any of it is built, a fit whose matrices (the stacked Y_b, its SVD's U, the weighted copy)
+    would not fit in the memory a process here may take (budget.memory_limit)."""
+    from chaindyn_cli.budget import memory_limit
+
+    needed = equations * unknowns * 8 * (3 if weighted else 2)
+    limit = memory_limit(1)
+    if limit is not None and needed > limit:
+        every = math.ceil(needed / limit)
+        raise DataError(
+            f"{samples.source}: {len(samples)} samples make a fit of {equations} x {unknowns} that needs about"
+            f" {needed / 2**30:.1f} GiB, more than the {limit / 2**30:.1f} GiB here; fit every {every}th sample"
+        )
 
 
 def _least_squares(
@@ -851,4 +925,7 @@ def identify_file(
     kinds = parse_friction(friction) if friction is not None else ()
     ignored = parse_column_list(ignored_columns) if ignored_columns is not None else ()
     samples = read_samples(data, spec.numlinks, ignored)
-    return identify(spec, samples, pairs, g, kinds, armature, weighted)
+    try:
+        return identify(spec, samples, pairs, g, kinds, armature, weighted)
+    except MemoryError:  # the fit was thought to fit (_check_fit_memory), but the machine's memory is taken
+        raise DataError(f"{data}: not enough free memory for a fit of {len(samples)} samples; use fewer") from None

@@ -327,10 +327,52 @@ ROW = "0.1,0.2,0.3,0,0,0,1,1,1,0.5,0.5,0.5"
 RULE = "q1..q3, qd1..qd3, qdd1..qdd3, tau1..tau3, and optionally g_x, g_y, g_z and a time column (t, time or timestamp)"
 LENGTHS = ["--value", "L_1=0.5", "--value", "L_2=0.4"]
 
+
+def test_files_as_numpy_old_macs_and_imus_write_them(tmp_path: Path) -> None:
+    """numpy.savetxt(..., header=...) writes the header as a comment, `# q1,q2,...`; a classic Mac ends lines with
+    CR alone: both read as the plain file. A log's g_x, g_y, g_z can be set aside with --ignore-columns and
+    gravity given by --gravity instead, as the warning for an IMU's noise advises."""
+    spec = load_spec(PLANAR)
+    values, path = experiment(spec, 6, tmp_path)
+    options = length_options(spec, values)
+    plain = run_json([str(PLANAR), str(path), *options])
+    header, *rows = path.read_text(encoding="utf-8").splitlines()
+    numpy_style = tmp_path / "numpy.csv"
+    numpy_style.write_text("\n".join([f"# {header}", *rows]) + "\n")
+    mac = tmp_path / "mac.csv"
+    mac.write_text("\r".join([header, *rows]) + "\r")
+    for variant in (numpy_style, mac):
+        read = run_json([str(PLANAR), str(variant), *options])
+        assert read["parameters"] == plain["parameters"] and read["samples"] == plain["samples"], variant
+    q, qd, qdd = trajectory(3, np.random.default_rng(2))
+    steady = np.tile([0.0, 9.81, 0.0], (q.shape[0], 1))
+    tau = simulate(spec, values, q, qd, qdd, steady)
+    noisy = write_csv(tmp_path / "imu.csv", 3, q, qd, qdd, tau, steady + 0.001)
+    clean = write_csv(tmp_path / "clean.csv", 3, q, qd, qdd, tau)
+    expected = run_json([str(PLANAR), str(clean), *options, "--gravity", "0,9.81,0"])
+    aside = ["--ignore-columns", "g_x,g_y,g_z", "--gravity", "0,9.81,0"]
+    assert run_json([str(PLANAR), str(noisy), *options, *aside])["parameters"] == expected["parameters"]
+
+
 BAD_DATA = [
     ("empty", "", "{f}: no header line (expected the columns " + RULE + ")"),
     ("comments only", "# nothing\n\n", "{f}: no header line (expected the columns " + RULE + ")"),
     ("header only", HEADER + "\n", "{f}: no samples (only a header line)"),
+    (  # a form feed or U+2028 in a comment ends no line: the line numbers after it stay right
+        "a form feed in a comment",
+        HEADER + "\n# page\x0cbreak\u2028here\n" + ROW + "\n1,2\n",
+        "{f}:4: 2 fields, the header has 12",
+    ),
+    (  # float() reads Arabic-Indic digits and 1_000; a CSV of samples has neither
+        "digits that are not ASCII",
+        HEADER + "\n" + ROW.replace("0.1", "\u0660.\u0661", 1) + "\n" + ROW.replace("0.2", "1_0", 1) + "\n",
+        "{f}:2: q1: '\u0660.\u0661' is not a number\n{f}:3: q2: '1_0' is not a number",
+    ),
+    (  # a commented header is taken only when numbers follow it: here a real header does
+        "a commented header before a real one",
+        "# " + HEADER + "\n" + HEADER + ",x\n" + ROW + ",1\n",
+        "{f}:2: unknown column 'x'\n{f}:2: the columns are " + RULE + "; --ignore-columns reads past others",
+    ),
     (
         "unknown column",
         HEADER + ",speed\n" + ROW + ",1\n",
@@ -581,7 +623,7 @@ BAD_OPTIONS = [
     (
         "ignoring a column we read",
         [*LENGTHS, "--ignore-columns", "tau2"],
-        "--ignore-columns 'tau2': chaindyn reads that column; it cannot be ignored",
+        "--ignore-columns 'tau2': chaindyn needs that column; it cannot be ignored",
     ),
     (
         "ignoring a column not there",
