@@ -721,8 +721,16 @@ def _check_fit_memory(samples: Samples, equations: int, unknowns: int, weighted:
         every = math.ceil(needed / limit)
         raise DataError(
             f"{samples.source}: {len(samples)} samples make a fit of {equations} x {unknowns} that needs about"
-            f" {needed / 2**30:.1f} GiB, more than the {limit / 2**30:.1f} GiB here; fit every {every}th sample"
+            f" {_size(needed)}, more than the {_size(limit)} here; keep one sample in {every}"
         )
+
+
+def _size(count: int) -> str:
+    """Bytes in the unit a person reads: 115 KiB, 2.6 GiB."""
+    for unit, scale in (("GiB", 2**30), ("MiB", 2**20)):
+        if count >= scale:
+            return f"{count / scale:.1f} {unit}"
+    return f"{math.ceil(count / 1024)} KiB"
 
 
 def _least_squares(

@@ -1037,3 +1037,19 @@ def test_free_zeros_let_identification_fit_a_robot_whose_cad_zeros_are_not_zero(
     biased = run_json([str(specs["fixed"]), str(data)])
     assert fitted["residual_rms"] < 1e-9 and len(fitted["parameters"]) > len(biased["parameters"])
     assert biased["residual_rms"] > 1e-3, (fitted["residual_rms"], biased["residual_rms"])
+
+
+def test_a_fit_beyond_the_memory_here_is_refused_before_it_is_built(tmp_path: Path, monkeypatch) -> None:
+    """400 samples of three joints with 6 base parameters: 1200 x 6 doubles, twice (Y_b and its SVD's U), 115 kB.
+    With 64 kB allowed, the fit is refused with the figures, before any matrix is built."""
+    from chaindyn_cli import budget
+
+    spec = load_spec(PLANAR)
+    values, path = experiment(spec, 6, tmp_path)
+    monkeypatch.setattr(budget, "memory_limit", lambda workers: 64 * 1024)
+    result = CliRunner().invoke(main, ["identify", str(PLANAR), str(path), *length_options(spec, values)])
+    assert result.exit_code == 2, result.output
+    assert result.stderr == (
+        f"chaindyn: error: {path}: 400 samples make a fit of 1200 x 6 that needs about 113 KiB, more than the 64 KiB"
+        " here; keep one sample in 2\n"
+    )
