@@ -104,7 +104,8 @@ KINDS: tuple[Kind, ...] = (
         "product of inertia",
         re.compile(r"I(xy|xz|yz)(\d+)"),
         r"I_{xy\,i}, I_{xz\,i}, I_{yz\,i}",
-        "products of inertia of link $i$ about its COG, in frame $i$",
+        "products of inertia of link $i$ about its COG, in frame $i$: the off-diagonal entries of its inertia "
+        r"tensor (URDF's ixy, ixz, iyz), so $I_{xy\,i} = -\int x\,y\,dm$ (Craig's $I_{xy}$ is $\int x\,y\,dm$)",
     ),
     Kind(
         "rotor inertia",
@@ -125,7 +126,8 @@ KINDS: tuple[Kind, ...] = (
         re.compile(r"(m|MX|MY|MZ|XX|XY|XZ|YY|YZ|ZZ)_(\d+)R"),
         r"ZZ_{iR}",
         r"base parameters $\beta$: the combinations of standard parameters that the torques determine, named "
-        "after the one whose column of $Y$ they keep, with $R$ when others are regrouped into it",
+        "after the one whose column of $Y$ they keep, with $R$ when others are regrouped into it (a standard "
+        "parameter nothing is regrouped into is a base parameter under its own name)",
     ),
     Kind(
         "constant",
