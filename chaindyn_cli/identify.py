@@ -401,12 +401,12 @@ class FrictionKind:
 
 #: The kinds `--friction` takes, in the order they are reported.
 FRICTION: dict[str, FrictionKind] = {
-    "viscous": FrictionKind("Fv", "Fv_i qd_i", "viscous friction of joint {joint} (N m s/rad)", lambda qd: qd),
-    "coulomb": FrictionKind("Fc", "Fc_i sign(qd_i)", "Coulomb friction of joint {joint} (N m)", np.sign),
+    "viscous": FrictionKind("Fv", "Fv_i qd_i", "viscous friction of joint {joint}", lambda qd: qd),
+    "coulomb": FrictionKind("Fc", "Fc_i sign(qd_i)", "Coulomb friction of joint {joint}", np.sign),
     "offset": FrictionKind(
         "Fo",
         "Fo_i",
-        "torque offset of joint {joint} (N m): a bias of the torque measured, or Coulomb friction's asymmetry",
+        "torque offset of joint {joint}: a bias of the torque measured, or Coulomb friction's asymmetry",
         np.ones_like,
     ),
 }
@@ -490,6 +490,7 @@ class Identification:
     silent: tuple[Estimate, ...] = ()  # base parameters no sample can excite at this one gravity (the floor's)
     joint_rms: tuple[float, ...] = ()  # the residual RMS of each joint's torque
     weighted: bool = False  # each joint's equations weighted by 1 / its residual deviation (two passes)
+    weighting_skipped: bool = False  # weighting was asked for, but the residual is at rounding level
     # gravity that varies by so little it may be noise: (largest change in m/s^2, the base parameters that
     # reach the torques only through the change, estimated from it)
     barely_varying: tuple[float, tuple[sp.Symbol, ...]] | None = None
@@ -662,6 +663,7 @@ def identify(
         silent=tuple(absent),
         joint_rms=_joint_rms(residual, n),
         weighted=applied,
+        weighting_skipped=weighted and not applied,
         barely_varying=barely if barely is None else (barely[0], tuple(p for p in barely[1] if p in parameters)),
         undetermined=tuple(undetermined),
         undetermined_advice=_rank_advice(samples, friction) if undetermined else "",
@@ -793,20 +795,22 @@ def _shown_definitions(
 def render_text(result: Identification) -> str:
     """A table for people: each base parameter, its estimate, standard deviation and definition."""
     coefficients = sum(e.parameter in result.friction_parameters for e in result.estimates)
-    friction = f" and {coefficients} friction coefficients" if coefficients else ""
+    friction = f" and {_count(coefficients, 'friction coefficient')}" if coefficients else ""
     lines = [
-        f"{result.chain}: {len(result.estimates) - coefficients} base parameters{friction} from {result.samples}"
+        f"{result.chain}: {_count(len(result.estimates) - coefficients, 'base parameter')}{friction} from"
+        f" {result.samples}"
         f" sample{'s' if result.samples != 1 else ''} ({result.equations} equations) in {result.source}",
         f"condition number of Y_b{' (the part these samples determine)' if result.undetermined else ''}:"
         f" {result.condition_number:.4g}; residual RMS: {result.residual_rms:.3g} N m",
     ]
-    table = [("parameter", "estimate", "std. dev.", "definition")]
+    table = [("parameter", "estimate", "std. dev.", "unit", "definition")]
     for e in result.estimates:
         std = "n/a" if e.std is None else f"{e.std:.3g}"
-        table.append((str(e.parameter), f"{e.value:.10g}", std, _definition_text(e, result.friction_parameters)))
-    widths = [max(len(row[c]) for row in table) for c in range(3)]
+        definition = _definition_text(e, result.friction_parameters)
+        table.append((str(e.parameter), f"{e.value:.10g}", std, unit(e.parameter), definition))
+    widths = [max(len(row[c]) for row in table) for c in range(4)]
     for row in table:
-        lines.append("  " + "  ".join(cell.ljust(width) for cell, width in zip(row[:3], widths)) + "  " + row[3])
+        lines.append("  " + "  ".join(cell.ljust(width) for cell, width in zip(row[:4], widths)) + "  " + row[4])
     if any(e.std is None and not math.isnan(e.value) for e in result.estimates):
         lines.append(
             "std. dev. n/a: as many equations as unknowns leave no residual to tell the noise from; more samples"
@@ -842,6 +846,8 @@ def render_text(result: Identification) -> str:
     if result.weighted:
         rms = ", ".join(f"{x:.3g}" for x in result.joint_rms)
         lines.append(f"weighted least squares: each joint's equations by 1 / its residual deviation (RMS {rms} N m)")
+    if result.weighting_skipped:
+        lines.append("--weighted: not applied: the residual is at rounding level, so there is no noise to weigh by")
     if result.ill_conditioned:
         lines.append(
             f"warning: Y_b is ill-conditioned ({result.condition_number:.3g} > {ILL_CONDITIONED:g}): the samples"
@@ -866,12 +872,33 @@ def render_text(result: Identification) -> str:
     return "\n".join(lines) + "\n"
 
 
+#: The SI unit of a base parameter or friction coefficient, by its name's prefix (a base parameter has the
+#: unit of the standard parameter it is named after), with lengths in m, angles in rad and torques in N m.
+UNITS = {
+    "m": "kg",
+    **dict.fromkeys(("MX", "MY", "MZ"), "kg m"),
+    **dict.fromkeys(("XX", "XY", "XZ", "YY", "YZ", "ZZ", "Ia"), "kg m^2"),
+    "Fv": "N m s/rad",
+    "Fc": "N m",
+    "Fo": "N m",
+}
+
+
+def unit(parameter: sp.Symbol) -> str:
+    """The parameter's SI unit (kg m^2 for ZZ_1R), or '' for a name of no known kind."""
+    return UNITS.get(parameter.name.split("_")[0], "")
+
+
+def _count(number: int, noun: str) -> str:
+    return f"{number} {noun}{'' if number == 1 else 's'}"
+
+
 def _definition_text(e: Estimate, friction: Sequence[sp.Symbol]) -> str:
     """A base parameter's definition; for a friction coefficient or a rotor inertia on its own, what it is
     (its definition is itself)."""
     joint = symbols.rotor_joint(e.parameter)
     if joint is not None and e.definition == e.parameter:
-        return f"rotor inertia of joint {joint}, reflected to the joint (kg m^2)"
+        return f"rotor inertia of joint {joint}, reflected to the joint"
     if e.parameter not in friction:
         return sp.sstr(e.definition)
     prefix, joint = e.parameter.name.split("_")
@@ -881,7 +908,13 @@ def _definition_text(e: Estimate, friction: Sequence[sp.Symbol]) -> str:
 
 def _entry(e: Estimate) -> dict[str, object]:
     value = None if math.isnan(e.value) else e.value
-    return {"name": str(e.parameter), "estimate": value, "std": e.std, "definition": sp.sstr(e.definition)}
+    return {
+        "name": str(e.parameter),
+        "estimate": value,
+        "std": e.std,
+        "unit": unit(e.parameter),
+        "definition": sp.sstr(e.definition),
+    }
 
 
 def render_json(result: Identification) -> str:
@@ -895,6 +928,7 @@ def render_json(result: Identification) -> str:
         "residual_rms": result.residual_rms,
         "residual_rms_per_joint": list(result.joint_rms),
         "weighted": result.weighted,
+        "weighting_skipped": result.weighting_skipped,
         "values": {name: float(value) for name, value in result.values},
         "parameters": [_entry(e) for e in result.estimates],
         "fixed": [

@@ -299,7 +299,8 @@ def test_a_log_with_columns_of_its_own(tmp_path: Path) -> None:
 
 
 def test_text_report(tmp_path: Path) -> None:
-    """People get a table: one line per base parameter with its estimate and definition."""
+    """People get a table: one line per base parameter with its estimate, unit and definition. The unit is that
+    of the definition: kg times metres to the power of its degree in the lengths (a mass moment, kg m)."""
     spec = load_spec(PLANAR)
     values, path = experiment(spec, 6, tmp_path)
     options = length_options(spec, values)
@@ -308,13 +309,19 @@ def test_text_report(tmp_path: Path) -> None:
     lines = result.output.splitlines()
     assert lines[0] == f"dneplanar3: 6 base parameters from 400 samples (1200 equations) in {path}"
     assert lines[1].startswith("condition number of Y_b: ")
-    assert lines[2].split() == ["parameter", "estimate", "std.", "dev.", "definition"]
+    assert lines[2].split() == ["parameter", "estimate", "std.", "dev.", "unit", "definition"]
+    at_unit, at_definition = lines[2].index("unit"), lines[2].index("definition")
     truth = true_base(spec, values)
     reg = regressor(spec)
+    symbols_ = {s.name: s for s in reg.linkage.parameters}
+    lengths = [s for s in reg.linkage.parameters if s.name.startswith("L")]
     for line, (beta, value) in zip(lines[3:], truth.items()):
-        name, estimate, _std, definition = line.split(maxsplit=3)
+        name, estimate, _std = line[:at_unit].split()
+        unit, definition = line[at_unit:at_definition].strip(), line[at_definition:]
         assert name == beta and math.isclose(float(estimate), value, rel_tol=1e-9)
-        assert sp.sympify(definition, locals={s.name: s for s in reg.parameters}) is not None
+        expression = sp.sympify(definition, locals=symbols_)
+        degree = sp.log(sp.simplify(expression.subs({L: 2 * L for L in lengths}) / expression), 2)
+        assert unit == {0: "kg", 1: "kg m", 2: "kg m^2"}[int(degree)], (name, unit, definition)
     assert len(lines) == 3 + len(truth)
 
 
@@ -805,7 +812,11 @@ def test_joint_friction_is_estimated_with_the_base_parameters(tmp_path: Path) ->
     assert lines[0] == f"dneperppar3: {counts} from 400 samples (1200 equations) in {path}"
     assert "friction: tau_i = (Y_b beta)_i + Fv_i qd_i + Fc_i sign(qd_i), estimated with the base parameters" in lines
     (fc3,) = [line for line in lines if line.split()[:1] == ["Fc_3"]]
-    assert math.isclose(float(fc3.split()[1]), 0.2, rel_tol=1e-8) and fc3.endswith("Coulomb friction of joint 3 (N m)")
+    assert (
+        math.isclose(float(fc3.split()[1]), 0.2, rel_tol=1e-8)
+        and fc3.split()[3:5] == ["N", "m"]
+        and fc3.endswith("Coulomb friction of joint 3")
+    )
 
 
 OFFSETS = np.array([0.3, -0.2, 0.05])
@@ -841,7 +852,7 @@ def test_a_torque_offset_per_joint_is_estimated_with_the_friction(tmp_path: Path
     )
     (fo2,) = [line for line in text.splitlines() if line.split()[:1] == ["Fo_2"]]
     assert fo2.endswith(
-        "torque offset of joint 2 (N m): a bias of the torque measured, or Coulomb friction's asymmetry"
+        "N m        torque offset of joint 2: a bias of the torque measured, or Coulomb friction's asymmetry"
     )
 
 
@@ -908,7 +919,7 @@ def test_rotor_inertia_is_estimated_where_the_links_do_not_hide_it(name: str, re
         f" (regrouped): {held}" in text.output.splitlines()
     )
     (ia3,) = [line for line in text.output.splitlines() if line.split()[:1] == ["Ia_3"]]
-    assert ia3.endswith("rotor inertia of joint 3, reflected to the joint (kg m^2)")
+    assert ia3.split()[3:5] == ["kg", "m^2"] and ia3.endswith("rotor inertia of joint 3, reflected to the joint")
 
 
 def test_rotor_inertia_regroups_exactly_and_agrees_with_pinocchio_in_rank() -> None:
