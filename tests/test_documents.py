@@ -208,6 +208,12 @@ def bookmark_titles(out: Path) -> list[str]:
     return titles
 
 
+def pdf_info(pdf: Path) -> dict[str, str]:
+    """pdfinfo's fields of a PDF: Title, Pages, ..."""
+    run = subprocess.run([tool("pdfinfo", "poppler-utils"), str(pdf)], capture_output=True, text=True, check=True)
+    return dict(line.split(":", 1) for line in run.stdout.splitlines() if ":" in line)
+
+
 def test_masters_compile_with_contents_bookmarks_and_no_orphaned_heading(documents: Path) -> None:
     tool("pdflatex", "texlive-latex-base texlive-latex-recommended texlive-pictures")
     problems: list[str] = []
@@ -227,6 +233,8 @@ def test_masters_compile_with_contents_bookmarks_and_no_orphaned_heading(documen
             heading_pages = [text for text in pages if heading.search(text) and "Contents" not in text]
             assert heading_pages, f"{master.name}: no page has the heading of {name}"
             assert "Equation of motion" in heading_pages[0] and "τ" in heading_pages[0], f"{name}: heading alone"
+        title = re.search(r"\\title\{(.*)\}", master.read_text(encoding="utf-8")).group(1)  # type: ignore[union-attr]
+        assert pdf_info(build.pdf)["Title"].strip() == title, "the PDF's title is what its first page says"
         print(f"{master.name}: {build.pages} pages")
     assert not problems, "\n".join(problems)
 
@@ -245,6 +253,8 @@ def test_derive_pdf_gives_a_standalone_pdf_of_a_chain(tmp_path: Path) -> None:
     text = "\f".join(pages_text(pdf))
     assert "(dneperz2)" in text and "Equation of motion" in text and "Notation and conventions" in text
     assert sorted(p.name for p in tmp_path.iterdir()) == ["dneperz2.md", "dneperz2.pdf", "dneperz2.svg"]
+    info = pdf_info(pdf)
+    assert info["Title"].strip() == "perpz (dneperz2)"
 
 
 def test_derive_pdf_says_when_lines_run_wider_than_the_page(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:

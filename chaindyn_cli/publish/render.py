@@ -504,6 +504,7 @@ def render_standalone(derivation: Derivation, datetime: str | None = None) -> st
     return _render_template(
         "standalone.tex.j2",
         heading=document.heading.tex,
+        pdf_title=tex_escape(f"{' '.join(derivation.spec.title.split())} ({derivation.spec.name})"),
         date=tex_escape(resolve_datetime(derivation.spec, datetime)),
         legend=legend_.full_legend([derivation], layout.temporaries(document.sections)),
         p=prose.tex,
