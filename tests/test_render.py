@@ -258,6 +258,20 @@ def test_huge_sum_is_split_across_displays() -> None:
     assert parts is not None and len(parts) >= 2
 
 
+def test_a_sum_within_the_width_budget_but_too_tall_is_halved_not_split_term_by_term() -> None:
+    """_shorten is asked for a sum that is too tall for a page although its text fits one run (tall fractions,
+    as in a five-link chain's M(1,1)): it gives a few runs of several terms, not a temporary per term (which
+    had shown 23 one-term temporaries), and the runs add up to the sum."""
+    from chaindyn_cli.publish import layout
+
+    terms = [L(1) * m(2) * c(k * th(2) + th(3)) / (k + 1) for k in range(1, 9)]
+    temps = layout._Temporaries()
+    parts = layout._shorten(sp.Add(*terms), temps)
+    assert 2 <= len(parts) < len(terms)
+    defined = dict(temps.order)
+    assert sp.expand(sp.Add(*(p.xreplace(defined) for p in parts)) - sp.Add(*terms)) == 0
+
+
 LONG_SUM = " + ".join(f"{k}*L_1*cos({k}*theta_2)" for k in range(1, 40)) + " - m_2"
 TEXT_LINES = [
     # (case, text, limit, expected lines)

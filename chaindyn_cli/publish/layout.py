@@ -499,18 +499,25 @@ def _shorten(expr: sp.Expr, temps: _Temporaries) -> list[sp.Expr]:
         return [expr.xreplace({widest: temps.name(widest)})]
     avail = WIDTH_BUDGET_PT - _QUAD_PT
     budget = 0.6 * MAX_DISPLAY_HEIGHT_PT / 28.0 * avail  # text per run: well within one page
+    widths = [_width(term, display=True) for term in terms]
+    runs = _runs(terms, widths, budget)
+    while len(runs) == 1:  # within the budget, yet too tall (tall fractions): halve the runs, not one per term
+        budget /= 2
+        runs = _runs(terms, widths, budget)
+    return [temps.name(sp.Add(*run)) for run in runs]
+
+
+def _runs(terms: Sequence[sp.Expr], widths: Sequence[float], budget: float) -> list[list[sp.Expr]]:
+    """The terms in order, in runs of at most `budget` points of text each (a wider term alone)."""
     runs: list[list[sp.Expr]] = [[]]
     width = 0.0
-    for term in terms:
-        term_width = _width(term, display=True)
+    for term, term_width in zip(terms, widths):
         if runs[-1] and width + term_width > budget:
             runs.append([])
             width = 0.0
         runs[-1].append(term)
         width += term_width
-    if len(runs) == 1:  # a few huge terms: each gets its own temporary
-        runs = [[term] for term in terms]
-    return [temps.name(sp.Add(*run)) for run in runs]
+    return runs
 
 
 def _columns_note(name: str, n: int) -> str | None:
