@@ -548,7 +548,7 @@ def full_legend(
     )
     displays = [equation, *(_products_display(n) for n in sizes if n > 1)]
     shapes = "; ".join(
-        f"${n}$ links: $B$ is ${n} \\times {len(products(n))}$" if n > 1 else "one link: no $B$ term" for n in sizes
+        f"${n} \\times {len(products(n))}$ for ${n}$ links" if n > 1 else "none for one link" for n in sizes
     )
     items = [
         r"$\tau$: the joint torques; $\theta$, $\dot{\theta}$, $\ddot{\theta}$: the joint angles, rates and "

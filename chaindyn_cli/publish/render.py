@@ -331,7 +331,8 @@ def _document(derivation: Derivation) -> _Document:
         legend=legend_.chain_legend(
             derivation,
             layout.temporaries(laid_out),
-            "in the master document (*dynamics.tex) and the README.md of the folder these files are in",
+            "in the master document and the README.md that chaindyn regenerate writes in each folder of chains"
+            " (threelink/threelinkdynamics.tex), and at the end of a chain's own PDF (chaindyn derive --pdf)",
             shown=base.expressions(),
             base_parameters=len(base.parameters),
         ),
