@@ -739,7 +739,7 @@ def test_a_regrouped_mass_is_a_base_parameter_in_the_legend_and_its_regrouping_w
     derived: Callable[[ChainSpec], Derivation],
 ) -> None:
     """m_2R (a mass that other parameters regroup into, here with 1/(L_1 + d_2)) is explained as a base
-    parameter, not as "a parameter named in the spec", its definition writes the lone sum below the bar
+    parameter, not as one named in the spec, its definition writes the lone sum below the bar
     without brackets, and a group regrouped with -1 reads - YY_3 - YY_4."""
     from conftest import rational_chain
 

@@ -147,7 +147,7 @@ KINDS: tuple[Kind, ...] = (
         "g_x, g_y, g_z",
         "the gravity acceleration, as an upward acceleration of the base, in base coordinates",
     ),
-    Kind("parameter", re.compile(r".+"), "p", "a parameter named in the spec"),
+    Kind("parameter", re.compile(r".+"), "p", "named in the spec (its own parameters)"),
 )
 
 _RELATION_MEANING = {
