@@ -540,6 +540,53 @@ def test_json(tmp_path: Path) -> None:
     assert random_values and symbols  # (used by the helpers above)
 
 
+MERGED = ", with inertia: 1 for the moments of inertia of its merged bodies"
+ONE_JOINT = [
+    ("SPEC", [], ""),
+    ("ur_description/urdf/ur5_robot.urdf", ["--lock", "2,3,4,5,6"], MERGED),
+    ("double_pendulum_description/urdf/double_pendulum.urdf", ["--massless", "2"], MERGED),
+]
+
+
+@pytest.mark.parametrize(("model", "args", "inertia"), ONE_JOINT, ids=["spec", "ur5-locked", "pendulum-massless"])
+def test_one_joint_left_moving_is_the_family_chain_of_one_link(
+    model: str, args: list[str], inertia: str, tmp_path: Path
+) -> None:
+    """One joint left moving (a one-link spec, a UR5 with all but its base joint locked, the double pendulum
+    with its second link massless) is dne1, the chain `chaindyn family --links 1` lists: the report says so in
+    text and JSON alike, exit 0 (a regression: "$$" built from no relations crashed the text)."""
+    assert [c.name for c in family.family(1)] == ["dne1"]
+    if model == "SPEC":
+        path = tmp_path / "one.yaml"
+        path.write_text("name: one\nlinks:\n  - {}\n")
+    else:
+        path = robot(model)
+    text = run([str(path), *args])
+    assert text.exit_code == 0, text.output
+    lines = text.output.splitlines()
+    assert lines[1] == f"reduces to dne1 (one joint, the family chain of one link{inertia})"
+    assert lines[2].startswith("  joint 1") and " -> family joint 1: theta_1 = theta" in lines[2]
+    if model == "SPEC":
+        assert text.output == (
+            f"{path}: 1 joint; locked: none; massless: none\n"
+            "reduces to dne1 (one joint, the family chain of one link)\n"
+            "  joint 1 -> family joint 1: theta_1 = theta\n"
+            "  family base frame: x = model x, y = model y, z = model z\n"
+            "  parameters: Lcog1 = Lcog1, m_1 = m_1\n"
+            "  proof: M, C, B and G equal exactly (canonical trigonometric polynomials); largest relative difference"
+            " at random states: 0\n"
+        )
+    document = json.loads(run([str(path), *args, "--json"]).output)
+    assert document["reduces"] and document["family"] == {
+        "name": "dne1",
+        "links": 1,
+        "parents": [0],
+        "relations": [None],
+        "inertia": 1 if inertia else 0,
+    }
+    assert [m["family_joint"] for m in document["mapping"]] == [1]
+
+
 def test_a_model_that_is_another_chain_than_family_names_says_which_it_is() -> None:
     """--family dneperppar3 on the planar chain: the headline names the chain asked for and the one it is
     (whose mapping and proof follow), not the planar chain as if it had been asked for; the JSON says both."""

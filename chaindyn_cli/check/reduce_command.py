@@ -81,12 +81,17 @@ LARGE_NEGLECT = 0.10
 
 
 def _chain_text(chain: family.FamilyChain, inertia: str = "") -> str:
-    """dneperppar3 (⊥∥, one of the 18 published)."""
+    """dneperppar3 (⊥∥, one of the 18 published); dne1 (one joint, the family chain of one link): a chain of
+    one joint has no relation to show (and "$$" is no LaTeX to convert: it opens display math)."""
     from chaindyn_cli.publish.notation import RELATION_LATEX, latex_text
 
-    symbols_text = latex_text("$" + " ".join(RELATION_LATEX[r] for r in chain.relations[1:] if r) + "$")
-    which = "one of the 18 published" if chain.numlinks in (2, 3) else f"the family chain of {chain.numlinks} links"
-    return f"{chain.name} ({symbols_text or 'one joint'}, {which}{inertia})"
+    relations = [RELATION_LATEX[r] for r in chain.relations[1:] if r]
+    symbols_text = latex_text("$" + " ".join(relations) + "$") if relations else "one joint"
+    n = chain.numlinks
+    which = (
+        "one of the 18 published" if n in (2, 3) else f"the family chain of {'one link' if n == 1 else f'{n} links'}"
+    )
+    return f"{chain.name} ({symbols_text}, {which}{inertia})"
 
 
 def render_text(report: Report) -> str:
@@ -97,8 +102,9 @@ def render_text(report: Report) -> str:
         f"{_label(report, k)} at {yaml_number(signed_degrees(a))} deg" for k, a in sorted(report.locks.items())
     )
     massless = ", ".join(_link_label(report, k) for k in report.massless)
+    joints = f"{len(report.joint_names)} joint{'s' if len(report.joint_names) != 1 else ''}"
     lines = [
-        f"{report.model}: {len(report.joint_names)} joints; locked: {locked or 'none'}; massless: {massless or 'none'}"
+        f"{report.model}: {joints}; locked: {locked or 'none'}; massless: {massless or 'none'}"
         + ("; ideal" if report.ideal else "")
     ]
     inertia = ", with inertia: 1 for the moments of inertia of its merged bodies" if _needs_inertia(report) else ""
