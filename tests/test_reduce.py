@@ -254,6 +254,49 @@ def test_an_offset_breaks_the_reduction_and_ideal_measures_it() -> None:
     assert 0.01 < strict.neglected[0] and 0.01 < strict.neglected[1]
 
 
+def test_what_changes_no_torque_anywhere_in_the_chain_is_not_held_against_the_family() -> None:
+    """An all-parallel chain: offsets along the axes, COGs along them and every product of inertia change no
+    torque (the link-1 rule, proven instead of known): named as such, the model reduces without --ideal, the
+    proof runs against the model itself, and Pinocchio's torques (with those quantities) are the family
+    chain's. A COG off the line across the axes does change them and still breaks it (a regression: anything
+    the family has no place for made it 'does not reduce', 0 % of M and tau notwithstanding)."""
+    from pin_engine import random_parameters
+
+    spec = parse_spec(
+        "name: p\nlinks: [{}, {relation: par, offset: d, cog: [Lcog2, 0, zcog2]}, {relation: par}]\ninertia: full\n",
+        "p",
+    )
+    reduced = reduce_linkage(linkage_from_spec(spec), {}, [])
+    verdict = prove(reduced, ideal=False)
+    assert verdict.reduces and verdict.exact and not verdict.differing and verdict.no_effect
+    assert verdict.left_out == [] and verdict.without_effect == [
+        "joint 2 sits d_2 along its own axis from where its parent's link arrives",
+        "link 2's COG is off its link line by z zcog2",
+        "link 2's inertia about its COG has products Ixy Ixy2, Ixz Ixz2, Iyz Iyz2",
+        "link 3's inertia about its COG has products Ixy Ixy3, Ixz Ixz3, Iyz Iyz3",
+    ]
+    assert verdict.neglected == (0.0, 0.0)
+    rng = np.random.default_rng(7)
+    values = random_parameters(spec, rng)
+    family_raw = derive_raw(family_linkage(verdict.form, reduced.linkage.parameters))
+    numbers = np.array([[values[p] for p in reduced.linkage.parameters]])
+    for _ in range(3):
+        q, qd, qdd = rng.uniform(-math.pi, math.pi, 3), rng.uniform(-2, 2, 3), rng.uniform(-2, 2, 3)
+        g = rng.normal(size=3)
+        mass, tau = family_in_model(verdict.form, family_raw, q[None], qd[None], qdd[None], g[None], numbers)
+        ref_mass, ref_tau = pinocchio_torques(spec, values, [], q, qd, qdd, g)
+        assert np.max(np.abs(tau[0] - ref_tau)) <= 1e-9 * max(1.0, np.max(np.abs(ref_tau)))
+        assert np.max(np.abs(mass[0] - ref_mass)) <= 1e-9 * max(1.0, np.max(np.abs(ref_mass)))
+    across = parse_spec("name: y\nlinks: [{}, {relation: par, offset: d, cog: [Lcog2, ycog2, 0]}]\n", "y")
+    broken = prove(reduce_linkage(linkage_from_spec(across), {}, []), ideal=False)
+    assert not broken.reduces and not broken.no_effect and broken.without_effect == []
+    assert broken.left_out == [
+        "joint 2 sits d_2 along its own axis from where its parent's link arrives",
+        "link 2's COG is off its link line by y ycog2",
+    ]
+    assert min(broken.neglected) > 0.01
+
+
 # -- the command, real robots, the user's own equations ------------------------------------------------
 
 
@@ -541,6 +584,110 @@ def test_json(tmp_path: Path) -> None:
 
 
 MERGED = ", with inertia: 1 for the moments of inertia of its merged bodies"
+PAR2OFF = "name: par2off\nlinks: [{}, {relation: par, offset: d, cog: [Lcog2, 0, zcog2]}]\n"
+EXACTLY = "proven exactly (canonical trigonometric polynomials)"
+NO_EFFECT = [
+    (
+        "par2off",
+        PAR2OFF + "values: {L_1: 0.5, Lcog1: 0.2, m_1: 1, d_2: 0.1, Lcog2: 0.3, zcog2: 0.05, m_2: 2}\n",
+        [],
+        "dnepar2 (∥, one of the 18 published)",
+        [
+            "joint 2 sits 0.1 along its own axis from where its parent's link arrives",
+            "link 2's COG is off its link line by z 0.05",
+        ],
+        EXACTLY,
+    ),
+    (
+        "par2off-symbolic",
+        PAR2OFF,
+        [],
+        "dnepar2 (∥, one of the 18 published)",
+        [
+            "joint 2 sits d_2 along its own axis from where its parent's link arrives",
+            "link 2's COG is off its link line by z zcog2",
+        ],
+        EXACTLY,
+    ),
+    (
+        "ur5-shoulder-and-wrist-locked",
+        "ur_description/urdf/ur5_robot.urdf",
+        ["--lock", "1,5,6"],
+        "dneplanar3 (∥∥, one of the 18 published" + MERGED + ")",
+        [
+            "joint 3 sits -0.1197 along its own axis from where its parent's link arrives",
+            "joint 4 sits 0.093 along its own axis from where its parent's link arrives",
+            "link 4's COG is off its link line by z -0.0431726",
+            "link 4's inertia about its COG has products Ixz -0.000767814",
+        ],
+        EXACTLY,
+    ),
+    (
+        "ur5-wrist-locked-at-30",
+        "ur_description/urdf/ur5_robot.urdf",
+        ["--lock", "1,4=30,5,6"],
+        "dnepar2 (∥, one of the 18 published" + MERGED + ")",
+        [
+            "joint 3 sits -0.1197 along its own axis from where its parent's link arrives",
+            "link 3's COG is off its link line by z 0.0266975",
+            "link 3's inertia about its COG has products Ixy -0.0994786, Ixz -0.00805973, Iyz -0.000943162",
+        ],
+        "(largest relative difference at random states: ",
+    ),
+]
+
+
+@pytest.mark.parametrize(("model", "text", "args", "chain", "items", "proof"), NO_EFFECT, ids=[c[0] for c in NO_EFFECT])
+def test_what_the_family_has_no_place_for_but_changes_no_torque_reduces(
+    model: str, text: str, args: list[str], chain: str, items: list[str], proof: str, tmp_path: Path
+) -> None:
+    """Offsets along parallel axes, a COG along them, products of inertia in an all-parallel chain: the family
+    has no place for them, but M, C, B and G are the same without them. The model reduces (exit 0, with or
+    without --ideal), each is named as of no effect on the dynamics, and the JSON says the same (a regression:
+    'does not reduce exactly', exit 1, with their size 0 %)."""
+    if text.endswith(".urdf"):
+        path = robot(text)
+    else:
+        path = tmp_path / f"{model}.yaml"
+        path.write_text(text)
+    for ideal in ([], ["--ideal"]):
+        result = run([str(path), *args, *ideal])
+        assert result.exit_code == 0, result.output
+        lines = result.output.splitlines()
+        assert lines[1] == f"reduces to {chain}"
+        assert [line for line in lines if "no effect on the dynamics" in line] == [
+            f"  no effect on the dynamics: {item}" for item in items
+        ]
+        said = lines[-1]
+        assert said.startswith(
+            "  the family has no place for them, but the model's M, C, B and G are the same with or without them"
+        )
+        assert proof in said
+        assert not any(
+            line.startswith(("  the family has no place for:", "  left out by", "  their size")) for line in lines
+        )
+        document = json.loads(run([str(path), *args, *ideal, "--json"]).output)
+        assert (document["reduces"], document["left_out"], document["no_effect"]) == (True, [], items)
+
+
+def test_what_the_family_has_no_place_for_and_changes_torques_still_breaks_it(tmp_path: Path) -> None:
+    """A COG off the link line across a parallel axis changes the torques: 'does not reduce exactly', exit 1,
+    its size named, as before; --ideal leaves it out and reduces."""
+    path = tmp_path / "y.yaml"
+    path.write_text("name: y\nlinks: [{}, {relation: par, offset: d, cog: [Lcog2, ycog2, 0]}]\n")
+    result = run([str(path)])
+    assert result.exit_code == 1, result.output
+    lines = result.output.splitlines()
+    assert lines[1] == "does not reduce exactly to dnepar2 (∥, one of the 18 published)"
+    assert "  the family has no place for: link 2's COG is off its link line by y ycog2" in lines
+    assert "no effect on the dynamics" not in result.output
+    size = next(line for line in lines if line.startswith("  their size: "))
+    assert float(size.split()[2]) > 1
+    document = json.loads(run([str(path), "--json"]).output)
+    assert not document["reduces"] and document["no_effect"] == [] and len(document["left_out"]) == 2
+    assert run([str(path), "--ideal"]).exit_code == 0
+
+
 ONE_JOINT = [
     ("SPEC", [], ""),
     ("ur_description/urdf/ur5_robot.urdf", ["--lock", "2,3,4,5,6"], MERGED),

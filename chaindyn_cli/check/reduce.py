@@ -16,7 +16,11 @@ chain of the family - under which mapping, and how much of it does the family le
    the reduction, with it they are left out, and either way their size is measured.
 3. **Prove** (`prove`): the model, with what ``ideal`` leaves out removed but in its own frames and angles,
    has exactly the family chain's M, C, B and G with the mapping substituted (canonical trigonometric
-   polynomials, term by term), and numerically at random states.
+   polynomials, term by term), and numerically at random states. Where the model itself has the M, C, B and
+   G of its idealised self (term by term, or within `NUMERIC_TOLERANCE` where the proof is numerical), what
+   was removed changes no torque (an offset along parallel axes, a COG along them, Ixz and Iyz of an
+   all-parallel chain): it breaks nothing, ``ideal`` or not (`Verdict.no_effect`), and the proof runs
+   against the model itself.
 
 The user's own equations are reduced and compared in `check/equations.py`; the command's words, the report
 and its text and JSON in `check/reduce_command.py`.
@@ -722,6 +726,11 @@ def family_in_model(form: FamilyForm, family_raw: RawDynamics, angles, rates, ac
     return mass[:, where][:, :, where] * np.outer(signs, signs), tau[:, where] * signs
 
 
+#: Where the proof is numerical, the largest relative difference (in M and tau, at random states) that is
+#: still equality: what floating-point arithmetic leaves of an exact identity.
+NUMERIC_TOLERANCE = 1e-9
+
+
 @dataclass
 class Verdict:
     form: FamilyForm
@@ -731,6 +740,20 @@ class Verdict:
     numeric: float  # largest relative difference, model vs family, at random states (M and tau)
     neglected: tuple[float, float]  # what ideal leaves out, relative size in M and tau
     numeric_because: str = "a zero-angle offset is no quarter turn"
+    # form.left_out, proven to change none of M, C, B and G (exactly, or within NUMERIC_TOLERANCE where the
+    # proof is numerical): an offset along parallel axes, a COG along them, Ixz and Iyz in an all-parallel
+    # chain. The family has no words for them, but they are not held against it (nor left out by ideal).
+    no_effect: bool = False
+
+    @property
+    def left_out(self) -> list[str]:
+        """What the family has no place for and the dynamics do see (what ideal leaves out, of size neglected)."""
+        return [] if self.no_effect else self.form.left_out
+
+    @property
+    def without_effect(self) -> list[str]:
+        """What the family has no place for, but the dynamics are the same without."""
+        return self.form.left_out if self.no_effect else []
 
 
 def numeric_instance(reduced: Reduced, seed: int) -> Reduced:
@@ -788,21 +811,26 @@ def _prove(reduced: Reduced, form: FamilyForm, ideal: bool, states: int, seed: i
         torques(original, angles, rates, accelerations, gravity, values),
         torques(ideal_raw, angles, rates, accelerations, gravity, ideal_values),
     )
-    # what the family must equal: the model itself where nothing is left out (idealising then dropped only what
-    # the dynamics never see, form.unseen), else the idealised model
-    target, target_values = (ideal_raw, ideal_values) if form.left_out else (original, values)
     quarter = all(f.offset is not None and f.offset % 90 == 0 for f in form.reframed.frames)
-    differing: list[str] = []
     exact = form.exact and quarter
+    # Does what idealising drops change the dynamics? form.unseen never does (a body on the base), form.left_out
+    # may not (an offset along parallel axes): the model against its idealised self, term by term where the
+    # proof is exact (the idealised model in the model's monomial layout), else at the random states.
+    dropped_differ: list[str] = []
+    if exact and (form.unseen or form.left_out):
+        dropped_differ = _differences(
+            original, derive_raw(Linkage(ideal_model.name, ideal_model.bodies, model.parameters))
+        )
+    no_effect = bool(form.left_out) and (not dropped_differ if exact else max(neglected) < NUMERIC_TOLERANCE)
+    # what the family must equal: the model itself where what is left out changes nothing (idealising then
+    # dropped only what the dynamics never see), else the idealised model
+    seen = bool(form.left_out) and not no_effect
+    target, target_values = (ideal_raw, ideal_values) if seen else (original, values)
+    differing: list[str] = []
     if exact:
         differing = _differences(ideal_raw, mapped_family(form, derive_raw(family_linkage(form, parameters)), n))
-        if form.unseen and not form.left_out:  # the model is its idealised self: prove that too, term by term
-            order = (*parameters, *(p for p in model.parameters if p not in parameters))  # one monomial layout
-            unseen_differ = _differences(
-                derive_raw(Linkage(model.name, model.bodies, order)),
-                derive_raw(Linkage(ideal_model.name, ideal_model.bodies, order)),
-            )
-            differing += [d for d in unseen_differ if d not in differing]
+        if not seen:  # the model is its idealised self: that is part of the proof
+            differing += [d for d in dropped_differ if d not in differing]
     # numerically: the family chain in its own angles, as its equations would be used
     numeric = math.nan
     if form.exact or not parameters:
@@ -811,6 +839,6 @@ def _prove(reduced: Reduced, form: FamilyForm, ideal: bool, states: int, seed: i
         numeric = max(
             relative_difference(mapped, torques(target, angles, rates, accelerations, gravity, target_values))
         )
-    clean = not form.reframed.breaks and (ideal or not form.left_out)
-    reduces = clean and (not differing if exact else (numeric == numeric and numeric < 1e-9))
-    return Verdict(form, reduces, exact, differing, numeric, neglected)
+    clean = not form.reframed.breaks and (ideal or not seen)
+    reduces = clean and (not differing if exact else (numeric == numeric and numeric < NUMERIC_TOLERANCE))
+    return Verdict(form, reduces, exact, differing, numeric, neglected, no_effect=no_effect)

@@ -139,9 +139,20 @@ def render_text(report: Report) -> str:
     for reason in rf.breaks:
         lines.append(f"  breaks it: {reason}")
     lines += [f"  no part of the dynamics: {item}" for item in v.form.unseen]
-    if v.form.left_out:
+    if v.without_effect:
+        lines += [f"  no effect on the dynamics: {item}" for item in v.without_effect]
+        them = "it" if len(v.without_effect) == 1 else "them"
+        lines.append(
+            f"  the family has no place for {them}, but the model's M, C, B and G are the same with or without {them}"
+            + (
+                ": proven exactly (canonical trigonometric polynomials)"
+                if v.exact
+                else f" (largest relative difference at random states: {max(v.neglected):.2g})"
+            )
+        )
+    if v.left_out:
         title = "left out by --ideal" if report.ideal else "the family has no place for"
-        lines += [f"  {title}: {item}" for item in v.form.left_out]
+        lines += [f"  {title}: {item}" for item in v.left_out]
         lines.append(
             f"  their size: {100 * v.neglected[0]:.3g} % of M and {100 * v.neglected[1]:.3g} % of tau "
             "(largest difference over the largest entry, at random states)"
@@ -205,7 +216,8 @@ def render_json(report: Report) -> str:
         "parameters": {name: sp.sstr(value) for name, value in v.form.parameters.items()},
         "proof": {"exact": v.exact, "differing": v.differing, "largest_relative_difference": v.numeric},
         "breaks": rf.breaks,
-        "left_out": v.form.left_out,
+        "left_out": v.left_out,
+        "no_effect": v.without_effect,  # the family has no place for them, but M, C, B and G are the same without
         "unseen": v.form.unseen,
         "neglected": {"M": v.neglected[0], "tau": v.neglected[1], "large": max(v.neglected) > LARGE_NEGLECT},
         "equations": report.equations,
