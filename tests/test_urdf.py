@@ -487,6 +487,13 @@ BAD_URDFS = [
         "URDF:6: joint 'j2': its axis misses a multiple of 90 deg to the axis of joint 'j1' by 1e-05 rad, more"
         " than --tolerance 1e-06 (raise it to read the angle as that multiple)",
     ),
+    (  # a regression: the tolerance below which the file's own digits are read exactly (1e-9) was named
+        "axis-a-little-off-with-no-tolerance",
+        robot(joint("j1", "base", "a"), joint("j2", "a", "b", axis="0.00001 0 1")),
+        {"tolerance": 0},
+        "URDF:6: joint 'j2': its axis misses a multiple of 90 deg to the axis of joint 'j1' by 1e-05 rad, more"
+        " than --tolerance 0 (raise it to read the angle as that multiple)",
+    ),
     (
         "two-limbs-on-the-base",
         robot(joint("j1", "base", "a"), joint("j2", "base", "b"), joint("j3", "b", "c")),

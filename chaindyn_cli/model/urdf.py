@@ -799,11 +799,12 @@ def _zero(base: Mat, body: _Body, kids: Sequence[_Body], tolerance: float) -> Fr
     return Fraction(0)
 
 
-def _frames(urdf: Urdf, bodies: Sequence[_Body], tolerance: float) -> list[_Frame]:
+def _frames(urdf: Urdf, bodies: Sequence[_Body], tolerance: float, given: float | None = None) -> list[_Frame]:
     """Frame of every body: z along the joint's axis (or against it, axis: -1), x toward its first child.
 
     The joint's axis must be parallel or perpendicular to its parent's and, for the first joint, lie along an
-    axis of the root frame; one error per joint that is not, with the angle.
+    axis of the root frame; one error per joint that is not, with the angle. `given`: the --tolerance the
+    user gave, which an error names (`tolerance` is at least WRITTEN_EXACTLY, even for --tolerance 0).
     """
     children: dict[int, list[_Body]] = {}
     for body in bodies:
@@ -823,7 +824,7 @@ def _frames(urdf: Urdf, bodies: Sequence[_Body], tolerance: float) -> list[_Fram
         if error > tolerance:
             skewed.add(body.index)
             if body.parent not in skewed or not _quarter_to_parent(body, bodies):
-                problems.append(_misaligned(urdf, body, bodies, error, tolerance))
+                problems.append(_misaligned(urdf, body, bodies, error, tolerance if given is None else given))
             frames.append(_Frame(parent, body.point, 1, "par", Fraction(0)))
             continue
         base = matmul(parent, RELATION_T[relation])  # the frame at zero angle offset; z along the axis
@@ -928,7 +929,7 @@ def import_urdf(
     where = str(out) if out is not None else "spec.yaml"
     if name is not None and (problem := name_problem(name, where)):
         raise UrdfError(f"{path}: --name {_shorten(name)!r}: {problem}")
-    tolerance = max(tolerance, WRITTEN_EXACTLY)
+    given, tolerance = tolerance, max(tolerance, WRITTEN_EXACTLY)  # the messages echo what was given (0)
     urdf = read_urdf(path, tolerance)
     locks = dict(locks or {})
     moving = _unlocked(urdf, select_joints(urdf, joints, tip), locks, named=joints is not None)
@@ -936,7 +937,7 @@ def import_urdf(
     poses = _poses(urdf, locks)  # once: the bodies' axes and places, and the spec's numbers, come from it
     bodies, locked = _bodies(urdf, moving, poses)
     _check_names(urdf, [b.joint for b in bodies], [urdf.joints[name] for name in locked])
-    frames = _frames(urdf, bodies, tolerance)
+    frames = _frames(urdf, bodies, tolerance, given)
     left_out = ("",) if symbolic else INERTIAL_PREFIXES if symbolic_inertia else ()  # "": every name begins so
     lines = _spec_lines(urdf, bodies, frames, poses, locked, name, left_out, tolerance, free_zeros, locks)
     relations = tuple(f.relation for f in frames)
