@@ -520,6 +520,10 @@ BAD = [
         ["MODEL", "--lock", "3", "--family", "nonsense"],
         "--family 'nonsense': not a family chain of 2 links; they are dnepar2, dneperp2, dneperz2",
     ),
+    (  # a chain of another size: named as such, not 'did you mean dneplanar3?'
+        ["EQUATIONS", "--family", "dnepar2", "--lock", "4"],
+        "--family 'dnepar2': a family chain of 2 links; these reduce to 3",
+    ),
     (
         ["EQUATIONS", "--family", "x4", "--lock", "4"],
         "--family 'x4': not a family chain of 3 links; they are dneparperp3, dneparperz3, dneperppar3, "
@@ -747,6 +751,27 @@ def test_a_model_that_is_another_chain_than_family_names_says_which_it_is() -> N
     assert (document["reduces"], document["asked"], document["family"]["name"]) == (False, "dneperppar3", "dneplanar3")
     same = json.loads(run([spec, "--family", "dneplanar3", "--json"]).output)
     assert (same["reduces"], same["asked"], same["family"]["name"]) == (True, None, "dneplanar3")
+
+
+def test_a_model_named_a_chain_of_another_size_says_which_it_is(tmp_path: Path) -> None:
+    """--family dnepar2 on a four-link model whose tip is massless: dnepar2 is a family chain (of two links),
+    the model is dneperppar3, and the report says so, exit 1, as for a chain of its own size (a regression:
+    exit 2, 'not a family chain of 3 links (did you mean dneplanar3?)')."""
+    spec = tmp_path / "pp4.yaml"
+    spec.write_text("name: pp4\nlinks: [{}, {relation: perp}, {relation: par}, {relation: par}]\n")
+    result = run([str(spec), "--massless", "4", "--family", "dnepar2"])
+    assert result.exit_code == 1, result.output
+    assert result.output.splitlines()[1] == (
+        "does not reduce to dnepar2 (∥, one of the 18 published): it is dneperppar3 (⊥∥, one of the 18 published)"
+    )
+    document = json.loads(run([str(spec), "--massless", "4", "--family", "dnepar2", "--json"]).output)
+    assert (document["reduces"], document["asked"], document["family"]["name"]) == (False, "dnepar2", "dneperppar3")
+    typo = run([str(spec), "--massless", "4", "--family", "dneperppar"])
+    assert typo.exit_code == 2
+    assert (
+        typo.stderr
+        == "chaindyn: error: --family 'dneperppar': not a family chain of 3 links (did you mean dneperppar3?)\n"
+    )
 
 
 def test_a_seven_link_model_may_name_its_family_chain(tmp_path: Path) -> None:

@@ -149,8 +149,10 @@ def read_equations(path, gravity_axes: Sequence[str] | None = None) -> tuple[dic
     return matrices, published.nlinks, contradicting
 
 
-def family_chain(name: str, links: int) -> family.FamilyChain:
-    """The family chain --family names, for a result of that many links; a clear error if there is none."""
+def family_chain(name: str, links: int, any_size: bool = False) -> family.FamilyChain:
+    """The family chain --family names, for a result of that many links; a clear error if there is none.
+    A chain of another size (of at most MAX_FAMILY_LINKS links) is returned with `any_size` (a model, whose
+    report says which chain it is instead), else named as such: not one of that many links to suggest."""
     import difflib
 
     if links > MAX_FAMILY_LINKS:
@@ -162,6 +164,15 @@ def family_chain(name: str, links: int) -> family.FamilyChain:
     found = next((c for c in chains if c.name == name), None)
     if found is not None:
         return found
+    sizes = (k for k in range(1, MAX_FAMILY_LINKS + 1) if k != links)
+    other = next((c for k in sizes for c in family.family(k) if c.name == name), None)
+    if other is not None:
+        if any_size:
+            return other
+        plural = "s" if other.numlinks != 1 else ""
+        raise ReduceError(
+            f"--family {name!r}: a family chain of {other.numlinks} link{plural}; these reduce to {links}"
+        )
     names = [c.name for c in chains]
     close = difflib.get_close_matches(name, names, n=1)
     if close:

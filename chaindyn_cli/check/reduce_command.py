@@ -321,7 +321,7 @@ def run(
     reduced = reduce_linkage(linkage, locks, light)
     asked: family.FamilyChain | str | None = family_name  # longer than the listed families: by its name
     if family_name is not None and reduced.linkage.numlinks <= MAX_FAMILY_LINKS:
-        asked = family_chain(family_name, reduced.linkage.numlinks)
+        asked = family_chain(family_name, reduced.linkage.numlinks, any_size=True)  # another size: not it
     verdict = prove(reduced, ideal)
     if family_name is not None and verdict.form.reframed.chain.name != family_name:
         verdict.reduces = False
