@@ -981,7 +981,8 @@ def reduce_command(
 ) -> None:
     """Which chain of the family does MODEL reduce to, with these joints locked and links massless?
 
-    MODEL is a spec or a URDF. Says the family chain (one of the 18, or the family's chain of that many links
+    MODEL is a spec or a URDF (named without a suffix, as a pipe is: a URDF where it starts with '<', else a
+    spec). Says the family chain (one of the 18, or the family's chain of that many links
     and that tree), the mapping (joint to joint, axis flips, zero-angle offsets, the family's parameters as
     the model's), and proves it: the family chain with the mapping substituted has the model's M, C, B and G,
     exactly (or numerically where an offset is no quarter turn). Where it does not reduce, says why and how

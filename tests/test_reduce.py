@@ -7,7 +7,9 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import re
+import threading
 from dataclasses import replace
 from fractions import Fraction
 from pathlib import Path
@@ -508,8 +510,8 @@ BAD = [
     (["MODEL", "--joints", "a,b"], "--joints is for URDF models"),
     (
         ["samples.csv"],
-        "samples.csv: a model is a spec (.yaml) or a URDF (.urdf); equations (.tex) go with --equations, or alone"
-        " with --family NAME",
+        "samples.csv: a model is a spec (.yaml) or a URDF (.urdf), and one without a suffix (a pipe) a URDF where it"
+        " starts with '<', else a spec; equations (.tex) go with --equations, or alone with --family NAME",
     ),
     (["MODEL", "--tip", "a"], "--tip is for URDF models"),
     (
@@ -751,6 +753,99 @@ def test_a_model_that_is_another_chain_than_family_names_says_which_it_is() -> N
     assert (document["reduces"], document["asked"], document["family"]["name"]) == (False, "dneperppar3", "dneplanar3")
     same = json.loads(run([spec, "--family", "dneplanar3", "--json"]).output)
     assert (same["reduces"], same["asked"], same["family"]["name"]) == (True, None, "dneplanar3")
+
+
+TWO_LINK_URDF = (
+    '<robot name="r">\n<link name="base"/>\n'
+    + "".join(
+        f'<link name="{n}"><inertial><origin xyz="0.2 0 0"/><mass value="1"/>'
+        f'<inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial></link>\n'
+        for n in "ab"
+    )
+    + '<joint name="j1" type="revolute"><parent link="base"/><child link="a"/><origin xyz="0 0 0"/>'
+    '<axis xyz="0 0 1"/></joint>\n'
+    + '<joint name="j2" type="revolute"><parent link="a"/><child link="b"/><origin xyz="0.5 0 0"/>'
+    '<axis xyz="0 0 1"/></joint>\n</robot>\n'
+)
+TWO_LINK_SPEC = "name: two\nlinks: [{}, {relation: par}]\n"
+SNIFFED = [
+    ("urdf", TWO_LINK_URDF.encode(), False, "dnepar2 (∥, one of the 18 published" + MERGED + ")"),
+    (
+        "urdf-bom-and-declaration",
+        b'\xef\xbb\xbf<?xml version="1.0"?>\n' + TWO_LINK_URDF.encode(),
+        False,
+        "dnepar2 (∥, one of the 18 published" + MERGED + ")",
+    ),
+    (
+        "urdf-after-white-space",
+        b"\n  " + TWO_LINK_URDF.encode(),
+        False,
+        "dnepar2 (∥, one of the 18 published" + MERGED + ")",
+    ),
+    ("urdf-through-a-pipe", TWO_LINK_URDF.encode(), True, "dnepar2 (∥, one of the 18 published" + MERGED + ")"),
+    ("spec", TWO_LINK_SPEC.encode(), False, "dnepar2 (∥, one of the 18 published)"),
+    ("spec-through-a-pipe", TWO_LINK_SPEC.encode(), True, "dnepar2 (∥, one of the 18 published)"),
+]
+
+
+def _feed(path: Path, data: bytes, pipe: bool):
+    """path holding data: a file, or a named pipe a thread writes into (read once, as <(...) is)."""
+    if not pipe:
+        path.write_bytes(data)
+        return None
+    os.mkfifo(path)
+
+    def write() -> None:
+        with path.open("wb") as handle:
+            handle.write(data)
+
+    thread = threading.Thread(target=write, daemon=True)
+    thread.start()
+    return thread
+
+
+@pytest.mark.parametrize(("case", "data", "pipe", "chain"), SNIFFED, ids=[c[0] for c in SNIFFED])
+def test_a_model_without_a_suffix_is_read_as_what_it_holds(
+    case: str, data: bytes, pipe: bool, chain: str, tmp_path: Path
+) -> None:
+    """`reduce <(xacro arm.xacro)`, or a file named without a suffix: a URDF where it starts with '<' (after a
+    byte-order mark or white space), else a spec; a pipe is read once (a regression: refused as neither .yaml
+    nor .urdf)."""
+    path = tmp_path / "model"
+    thread = _feed(path, data, pipe)
+    result = run([str(path)])
+    if thread is not None:
+        thread.join(5)
+    assert result.exit_code == 0, result.output
+    assert result.output.splitlines()[:2] == [f"{path}: 2 joints; locked: none; massless: none", f"reduces to {chain}"]
+
+
+@pytest.mark.parametrize(
+    ("data", "message"),
+    [
+        (b"a" * ((1 << 20) + 1), "cannot read spec file: larger than 1 MiB (a spec is a few lines)"),
+        (b"\xff\xfe", "cannot read spec file: not UTF-8 text (invalid start byte at byte 0)"),
+        (b"<model/>", "1: the root element must be <robot>, got <model>"),
+    ],
+    ids=["spec-too-large", "spec-not-utf8", "xml-not-a-robot"],
+)
+def test_a_model_without_a_suffix_is_refused_as_what_it_holds_would_be(
+    data: bytes, message: str, tmp_path: Path
+) -> None:
+    path = tmp_path / "model"
+    thread = _feed(path, data, pipe=True)
+    result = run([str(path)])
+    if thread is not None:
+        thread.join(5)
+    separator = "" if message[0].isdigit() else " "
+    assert result.exit_code == 2 and result.stderr == f"chaindyn: error: {path}:{separator}{message}\n"
+    missing_file = run([str(tmp_path / "nothing")])
+    assert missing_file.stderr == f"chaindyn: error: {tmp_path / 'nothing'}: cannot read: No such file or directory\n"
+    device = run(["/dev/zero"])  # read without end: refused before a byte is read
+    assert (
+        device.stderr
+        == "chaindyn: error: /dev/zero: cannot read: not a regular file or a pipe (a device or a socket)\n"
+    )
 
 
 def test_a_model_named_a_chain_of_another_size_says_which_it_is(tmp_path: Path) -> None:

@@ -277,24 +277,57 @@ def _check_limits(model_path, linkage, locks: Mapping[int, Fraction], max_links:
             )
 
 
+def _sniffed(path: Path) -> tuple[str, bytes]:
+    """(".urdf" or ".yaml", the bytes) of a model named without a suffix: XML (a URDF) starts with '<' - its
+    declaration, a comment or <robot> - after any byte-order mark and white space; anything else is a spec.
+    Read once, as a pipe can be read only once, and up to a URDF's limit (a spec's is checked after)."""
+    from chaindyn_cli.model.inputs import read_bytes
+    from chaindyn_cli.model.urdf import MAX_URDF_BYTES, URDF_SIZE_REASON
+
+    try:
+        data = read_bytes(path, MAX_URDF_BYTES, URDF_SIZE_REASON)
+    except OSError as exc:
+        raise ReduceError(f"{path}: cannot read: {exc.strerror or exc}") from None
+    return (".urdf" if data.removeprefix(b"\xef\xbb\xbf").lstrip().startswith(b"<") else ".yaml"), data
+
+
+def _spec_text(data: bytes, path: Path) -> str:
+    """A spec's text from its bytes, refused as load_spec refuses a file: too large, or not UTF-8."""
+    from chaindyn_cli.errors import SpecError
+    from chaindyn_cli.model.inputs import MIB
+    from chaindyn_cli.model.spec import MAX_SPEC_BYTES
+
+    if len(data) > MAX_SPEC_BYTES:
+        raise SpecError(
+            f"{path}: cannot read spec file: larger than {MAX_SPEC_BYTES // MIB} MiB (a spec is a few lines)"
+        )
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise SpecError(f"{path}: cannot read spec file: not UTF-8 text ({exc.reason} at byte {exc.start})") from None
+
+
 def load_model(path, tip: str | None = None, joints: Sequence[str] | None = None):
     """(linkage, joint names, spec) of a spec or URDF file (of a URDF: its joints to tip, or those named)."""
     from chaindyn_cli.model.linkage import linkage_from_spec
     from chaindyn_cli.model.spec import load_spec, parse_spec
 
     path = Path(path)
-    if path.suffix.lower() == ".urdf":
+    suffix, data = path.suffix.lower(), None
+    if not suffix:  # a pipe (<(xacro arm.xacro)) or a file named without one: what it holds says which
+        suffix, data = _sniffed(path)
+    if suffix == ".urdf":
         from chaindyn_cli.model.urdf import import_urdf
 
-        spec = parse_spec(import_urdf(path, joints=joints, tip=tip).text, str(path))
-    elif path.suffix.lower() in (".yaml", ".yml"):
+        spec = parse_spec(import_urdf(path, joints=joints, tip=tip, data=data).text, str(path))
+    elif suffix in (".yaml", ".yml"):
         if tip is not None or joints is not None:
             raise ReduceError(f"{'--tip' if tip is not None else '--joints'} is for URDF models")
-        spec = load_spec(path)
+        spec = load_spec(path) if data is None else parse_spec(_spec_text(data, path), str(path))
     else:
         raise ReduceError(
-            f"{path}: a model is a spec (.yaml) or a URDF (.urdf); equations (.tex) go with --equations, or alone"
-            " with --family NAME"
+            f"{path}: a model is a spec (.yaml) or a URDF (.urdf), and one without a suffix (a pipe) a URDF where it"
+            " starts with '<', else a spec; equations (.tex) go with --equations, or alone with --family NAME"
         )
     names = tuple(spec.meta.joints.split()) if spec.meta.joints else tuple(str(k) for k in range(1, spec.numlinks + 1))
     return linkage_from_spec(spec), names, spec

@@ -57,6 +57,7 @@ MOVING_TYPES = ("revolute", "continuous")
 TYPES = ("revolute", "continuous", "prismatic", "fixed", "floating", "planar")
 DEFAULT_TOLERANCE = 1e-4  # radians: 1.5708 for pi/2 is 3.7e-6 off
 MAX_URDF_BYTES = 256 * MIB  # example-robot-data's largest (TIAGo dual) is 0.2 MiB; meshes are other files
+URDF_SIZE_REASON = "robot descriptions are a few MiB at most"
 #: Radians within which an angle is the file writing pi/2 to its last digit (1.57079632679), not rounding it:
 #: read as meant whatever --tolerance says (even 0), and not counted as snapped.
 WRITTEN_EXACTLY = 1e-9
@@ -239,14 +240,15 @@ class _Reader:
         return math.cos(angle), math.sin(angle)
 
 
-def read_urdf(path: str | Path, tolerance: float = DEFAULT_TOLERANCE) -> Urdf:
-    """Parse a URDF file; every problem is reported at once, each with the file and line."""
+def read_urdf(path: str | Path, tolerance: float = DEFAULT_TOLERANCE, data: bytes | None = None) -> Urdf:
+    """Parse a URDF file; every problem is reported at once, each with the file and line. `data`: the file's
+    bytes, already read (a pipe, read once to see what it holds, cannot be read again)."""
     source = str(path)
     if math.isnan(tolerance) or tolerance < 0:
         raise UrdfError(f"{source}: --tolerance must be a number of radians >= 0, got {tolerance}")
     tolerance = max(tolerance, WRITTEN_EXACTLY)
     try:
-        text = read_bytes(path, MAX_URDF_BYTES, "robot descriptions are a few MiB at most")
+        text = read_bytes(path, MAX_URDF_BYTES, URDF_SIZE_REASON) if data is None else data
     except OSError as exc:
         raise UrdfError(f"{source}: cannot read: {exc.strerror or exc}") from None
     root, lines = _parse_xml(text, source)
@@ -916,6 +918,7 @@ def import_urdf(
     out: str | Path | None = None,
     free_zeros: bool = False,
     locks: Mapping[str, Fraction] | None = None,
+    data: bytes | None = None,
 ) -> ImportedChain:
     """A spec (YAML text) of the robot's moving joints; see the module docstring. `symbolic` leaves every
     number out of values: (as a comment), `symbolic_inertia` the masses, COGs and inertias only: what
@@ -923,14 +926,15 @@ def import_urdf(
     the file's zeros out too: a real robot's COG coordinates and products of inertia are not exactly the
     CAD file's 0, and identification fixing them there is biased. `locks` holds joints at an angle (degrees)
     instead of 0 - a wrist at a working pose, or within its limits where 0 is not - and merges their bodies
-    there. `out`, the file it will be written to, decides which names are reserved there (<folder>dynamics)."""
+    there. `out`, the file it will be written to, decides which names are reserved there (<folder>dynamics).
+    `data`: the file's bytes where they have been read already (see read_urdf)."""
     if free_zeros and not (symbolic or symbolic_inertia):
         raise UrdfError(f"{path}: --free-zeros frees what --symbolic or --symbolic-inertia leaves out; give one")
     where = str(out) if out is not None else "spec.yaml"
     if name is not None and (problem := name_problem(name, where)):
         raise UrdfError(f"{path}: --name {_shorten(name)!r}: {problem}")
     given, tolerance = tolerance, max(tolerance, WRITTEN_EXACTLY)  # the messages echo what was given (0)
-    urdf = read_urdf(path, tolerance)
+    urdf = read_urdf(path, tolerance, data)
     locks = dict(locks or {})
     moving = _unlocked(urdf, select_joints(urdf, joints, tip), locks, named=joints is not None)
     locks = _mimicked(urdf, moving, locks)
