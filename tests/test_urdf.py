@@ -220,6 +220,49 @@ def test_joints_locked_at_an_angle_agree_with_pinocchio_locked_there(options: di
     assert largest_difference(spec, {}, robot, seed=6) < REL
 
 
+#: Three links on revolute joints; body 3 weighs nothing but has an inertia (a flywheel on a massless arm), and
+#: {tip} holds what hangs below it.
+MASSLESS_TIP = """<?xml version="1.0"?>
+<robot name="arm3">
+  <link name="base"><inertial><origin xyz="0 0 0.05"/><mass value="2"/>
+    <inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <link name="l1"><inertial><origin xyz="0.01 0.02 0.1" rpy="0.1 0.2 0.3"/><mass value="1.5"/>
+    <inertia ixx="0.02" iyy="0.03" izz="0.025" ixy="0.001" ixz="0.002" iyz="-0.001"/></inertial></link>
+  <link name="l2"><inertial><origin xyz="0.2 0.0 0.01"/><mass value="1.2"/>
+    <inertia ixx="0.01" iyy="0.04" izz="0.04" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <link name="l3"><inertial><origin xyz="0.15 0.01 0" rpy="0 0.4 0"/><mass value="0"/>
+    <inertia ixx="0.005" iyy="0.02" izz="0.02" ixy="0.0005" ixz="0" iyz="0"/></inertial></link>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="l1"/><origin xyz="0 0 0.1"/>
+    <axis xyz="0 0 1"/><limit lower="-3" upper="3" effort="10" velocity="1"/></joint>
+  <joint name="j2" type="revolute"><parent link="l1"/><child link="l2"/>
+    <origin xyz="0 0.05 0.2" rpy="1.5707963267948966 0 0"/><axis xyz="0 0 1"/>
+    <limit lower="-3" upper="3" effort="10" velocity="1"/></joint>
+  <joint name="j3" type="revolute"><parent link="l2"/><child link="l3"/><origin xyz="0.4 0 0"/>
+    <axis xyz="0 0 1"/><limit lower="-3" upper="3" effort="10" velocity="1"/></joint>
+  {tip}
+</robot>
+"""
+#: A second massless link fixed below l3, turned a quarter turn and off its axis: its inertia joins l3's.
+MASSLESS_BELOW = """<link name="l4"><inertial><origin xyz="0.3 -0.2 0.1"/><mass value="0"/>
+    <inertia ixx="0.003" iyy="0.004" izz="0.006" ixy="0" ixz="0.001" iyz="0"/></inertial></link>
+  <joint name="f4" type="fixed"><parent link="l3"/><child link="l4"/>
+    <origin xyz="0.1 0.2 0" rpy="0 1.5707963267948966 0"/></joint>"""
+
+
+@pytest.mark.parametrize("tip", ["", MASSLESS_BELOW], ids=["massless-tip", "two-massless-links-merged"])
+def test_a_massless_body_keeps_its_inertia_as_pinocchio_does(tip: str, tmp_path: Path) -> None:
+    """A body of mass 0 with an inertia is a flywheel: it resists turning (Pinocchio's and MuJoCo's M(3,3) is
+    its Izz), with no weight and no COG to speak of. It was imported with no inertia at all, and M singular."""
+    text = MASSLESS_TIP.replace("{tip}", tip)
+    path = tmp_path / "arm3.urdf"
+    path.write_text(text)
+    imported = import_urdf(path)
+    spec = parse_spec(imported.text, "arm3.yaml")
+    values = dict(spec.values)
+    assert values["m_3"] == 0 and values["Izz3"] > 0
+    assert largest_difference(spec, {}, PinRobot(text, imported.joints), seed=7) < REL
+
+
 @needs_robots
 def test_ur5_structure_as_the_issue_describes_it() -> None:
     """Joint 2 sits 0.13585 m along its own axis from joint 1's (they meet: perpz); joint 3 0.425 m along the

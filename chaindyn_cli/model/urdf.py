@@ -876,7 +876,8 @@ def _misaligned(urdf: Urdf, body: _Body, bodies: Sequence[_Body], error: float, 
 def _merge(
     urdf: Urdf, poses: dict[str, tuple[Vec, Mat]], links: Iterable[str], frame: _Frame
 ) -> tuple[Number, Vec, Mat]:
-    """Mass, COG and inertia about the COG of the links of one body, in the body's frame."""
+    """Mass, COG and inertia about the COG of the links of one body, in the body's frame (a massless body: COG 0,
+    and its parts' inertias, which no point of reference changes, summed)."""
     rotation_t = transpose(frame.rotation)
     parts = []
     for name in links:
@@ -891,12 +892,13 @@ def _merge(
         parts.append((inertial.mass, cog, inertia))
     zero = Fraction(0)
     mass = sum((m for m, _, _ in parts), zero)
-    if mass == 0:
-        return zero, (zero, zero, zero), ((zero,) * 3,) * 3  # type: ignore[return-value]
     first = (zero, zero, zero)
     for m, c, _ in parts:
         first = add(first, scale(m, c))
-    cog = scale(1 / mass, first)
+    # With no mass the COG is nowhere in particular (the spec's 0): each part's inertia then only turns with the
+    # body, the same about any point (the parallel-axis terms below are m d^2 = 0), and adds up as it is - a
+    # flywheel on a massless link still resists turning, as Pinocchio and MuJoCo read it.
+    cog = scale(1 / mass, first) if mass else first
     total = [[zero] * 3 for _ in range(3)]
     for m, c, inertia in parts:  # the parallel-axis theorem, about the body's COG
         d = sub(c, cog)
