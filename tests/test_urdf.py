@@ -694,6 +694,33 @@ BAD_URDFS = [
         "URDF: 1001 revolute joints to model, more than a chain may have (1000): name the joints to keep with"
         " --joints, or end the chain sooner with --tip",
     ),
+    # A xacro file not run through xacro read as a partial robot (its macros' links missing) with no word: its
+    # first xacro element, attribute or ${...} is named, and what to do (the rest follows from it).
+    (
+        "xacro-expression",
+        robot(joint("j1", "base", "a")).replace('<mass value="1"/>', '<mass value="${m_base}"/>', 1),
+        {},
+        "URDF:2: <mass value='${m_base}'> holds a xacro expression: this is a xacro file, not yet URDF; run xacro"
+        " first, e.g. chaindyn import <(xacro r.urdf)",
+    ),
+    (  # the prefix undeclared (not namespace-well-formed, which expat does not ask): xacro's all the same
+        "xacro-macro",
+        robot(joint("j1", "base", "a"), joint("j2", "a", "b")).replace(
+            "</robot>", '<xacro:macro name="tip" params="prefix"><link name="${prefix}c"/></xacro:macro>\n</robot>'
+        ),
+        {},
+        "URDF:7: <xacro:macro> is a xacro element (the first of 2 in the file): this is a xacro file, not yet URDF;"
+        " run xacro first, e.g. chaindyn import <(xacro r.urdf)",
+    ),
+    (  # xacro's namespace under another prefix; an attribute in it
+        "xacro-under-another-prefix",
+        robot(joint("j1", "base", "a"))
+        .replace('<robot name="r">', '<robot name="r" xmlns:x="http://www.ros.org/wiki/xacro">')
+        .replace('<link name="a">', '<link name="a" x:if="1">'),
+        {},
+        "URDF:3: <link x:if=...> is a xacro attribute: this is a xacro file, not yet URDF; run xacro first, e.g."
+        " chaindyn import <(xacro r.urdf)",
+    ),
 ]
 
 
@@ -706,6 +733,18 @@ def test_bad_urdf_gives_one_clear_line_per_problem(
     with pytest.raises(UrdfError) as caught:
         import_urdf(path, **options)
     assert str(caught.value) == expected.replace("URDF:", f"{path}:")
+
+
+def test_xacro_output_keeps_its_namespace_and_comments_and_imports(tmp_path: Path) -> None:
+    """What xacro writes keeps the robot's xmlns:xacro, and comments may quote the macros (Bolt's file has
+    <!--xacro:if value="${is_right}">): neither is unexpanded xacro, so the file imports as before."""
+    path = tmp_path / "r.urdf"
+    text = robot(joint("j1", "base", "a")).replace(
+        '<robot name="r">',
+        '<robot name="r" xmlns:xacro="http://www.ros.org/wiki/xacro">\n<!--<xacro:if value="${x}">-->',
+    )
+    path.write_text(text)
+    assert import_urdf(path).joints == ("j1",)
 
 
 def test_a_moment_of_inertia_a_round_off_below_zero_is_read_as_zero(tmp_path: Path) -> None:

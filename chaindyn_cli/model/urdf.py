@@ -151,14 +151,36 @@ class Urdf:
         return self._parent.get(link)
 
 
+#: A namespace that is xacro's: ros.org/wiki/xacro with or without www (the two the ROS wiki has used), or
+#: wiki.ros.org/xacro; xacro itself treats any URI ending in "xacro" so.
+XACRO_NAMESPACE = re.compile(r"xacro/?$")
+
+
 def _parse_xml(data: bytes, source: str) -> tuple[ET.Element, dict[int, int]]:
-    """The element tree, and the line of every element (by id), for messages that point into the file."""
+    """The element tree, and the line of every element (by id), for messages that point into the file.
+
+    A xacro file not run through xacro (its macros, properties and ${...} expressions still there) is
+    refused: read as URDF it would be a partial robot, the links its macros make missing, with no word. The
+    robot element's xmlns:xacro declaration alone is no sign of it (xacro's output keeps it)."""
     parser = expat.ParserCreate()
     builder = ET.TreeBuilder()
     lines: dict[int, int] = {}
+    prefixes = {"xacro"}  # the prefix every xacro file uses, declared or not; and any bound to xacro's URI
+    xacro: list[tuple[int, str]] = []  # (line, what) of every xacro element, attribute or expression
 
     def start(tag: str, attrs: dict[str, str]) -> None:
-        lines[id(builder.start(tag, attrs))] = parser.CurrentLineNumber
+        line = parser.CurrentLineNumber
+        lines[id(builder.start(tag, attrs))] = line
+        for key, value in attrs.items():
+            if key.startswith("xmlns:") and XACRO_NAMESPACE.search(value):
+                prefixes.add(key.removeprefix("xmlns:"))
+        if ":" in tag and tag.partition(":")[0] in prefixes:
+            xacro.append((line, f"<{tag}> is a xacro element"))
+        for key, value in attrs.items():
+            if ":" in key and key.partition(":")[0] in prefixes:
+                xacro.append((line, f"<{tag} {key}=...> is a xacro attribute"))
+            elif "${" in value:
+                xacro.append((line, f"<{tag} {key}={_shorten(value)!r}> holds a xacro expression"))
 
     parser.StartElementHandler = start
     parser.EndElementHandler = builder.end
@@ -167,6 +189,13 @@ def _parse_xml(data: bytes, source: str) -> tuple[ET.Element, dict[int, int]]:
     except expat.ExpatError as exc:
         problem = expat.ErrorString(exc.code)
         raise UrdfError(f"{source}:{exc.lineno}:{exc.offset + 1}: not well-formed XML: {problem}") from None
+    if xacro:  # one cause, one line: what else is wrong with the file is its macros not expanded
+        line, what = xacro[0]
+        more = f" (the first of {len(xacro)} in the file)" if len(xacro) > 1 else ""
+        raise UrdfError(
+            f"{source}:{line}: {what}{more}: this is a xacro file, not yet URDF; run xacro first, e.g."
+            f" chaindyn import <(xacro {Path(source).name})"
+        )
     return builder.close(), lines
 
 
