@@ -694,6 +694,36 @@ BAD_URDFS = [
         "URDF: 1001 revolute joints to model, more than a chain may have (1000): name the joints to keep with"
         " --joints, or end the chain sooner with --tip",
     ),
+    # An <inertial> as urdfdom (Pinocchio's parser) reads it, or refused as it refuses it: a <mass value=> and an
+    # <inertia> with all six entries; zeros in their place made a body with no Ixx, or a massless one.
+    (
+        "inertia-without-ixx-and-iyz",
+        robot(joint("j1", "base", "a"))
+        .replace(
+            '<link name="a"><inertial><mass value="1"/><inertia ixx="1"',
+            '<link name="a"><inertial><mass value="1"/><inertia',
+        )
+        .replace(' iyz="0"/></inertial></link>\n<joint', "/></inertial></link>\n<joint"),  # link a's: the last
+        {},
+        "URDF:3: link 'a': <inertia> has no ixx=, iyz= (a URDF gives all six of ixx, ixy, ixz, iyy, iyz, izz)",
+    ),
+    (
+        "inertial-without-mass-or-inertia",
+        robot(joint("j1", "base", "a"), joint("j2", "a", "b"))
+        .replace('<link name="a"><inertial><mass value="1"/>', '<link name="a"><inertial>')
+        .replace(
+            '<link name="b"><inertial><mass value="1"/><inertia', '<link name="b"><inertial><mass value="1"/><inertio'
+        ),
+        {},
+        "URDF:3: link 'a': <inertial> has no <mass value=...> (leave the <inertial> out for a massless link)\n"
+        "URDF:4: link 'b': <inertial> has no <inertia ixx= ixy= ixz= iyy= iyz= izz=>",
+    ),
+    (
+        "mass-without-value",
+        robot(joint("j1", "base", "a")).replace('<mass value="1"/>', "<mass/>", 1),
+        {},
+        "URDF:2: <mass> needs value=",
+    ),
     # A xacro file not run through xacro read as a partial robot (its macros' links missing) with no word: its
     # first xacro element, attribute or ${...} is named, and what to do (the rest follows from it).
     (
@@ -733,6 +763,15 @@ def test_bad_urdf_gives_one_clear_line_per_problem(
     with pytest.raises(UrdfError) as caught:
         import_urdf(path, **options)
     assert str(caught.value) == expected.replace("URDF:", f"{path}:")
+
+
+def test_a_link_without_inertial_is_massless(tmp_path: Path) -> None:
+    """No <inertial> at all is a massless link, as urdfdom reads it (an <inertial> must be whole, see above)."""
+    path = tmp_path / "r.urdf"
+    text = robot(joint("j1", "base", "a"), joint("j2", "a", "b"))
+    path.write_text(re.sub(r'<link name="b">.*?</link>', '<link name="b"/>', text))
+    values = dict(parse_spec(import_urdf(path).text, "r.yaml").values)
+    assert values["m_2"] == 0 and values["Izz2"] == 0 and values["m_1"] == 1
 
 
 def test_xacro_output_keeps_its_namespace_and_comments_and_imports(tmp_path: Path) -> None:

@@ -366,13 +366,27 @@ def _inertial(reader: _Reader, link: ET.Element, name: str) -> Inertial | None:
     element = link.find("inertial")
     if element is None:
         return None
+    # As urdfdom (Pinocchio's parser) reads it: an <inertial> has a <mass value=> and an <inertia> with all six
+    # entries, or the link fails; zeros in their place made a typo a massless link, or a body with no Ixx.
     mass_element = element.find("mass")
+    if mass_element is None:
+        reader.fail(
+            element, f"link {name!r}: <inertial> has no <mass value=...> (leave the <inertial> out for a massless link)"
+        )
     mass = reader.numbers(mass_element, "value", 1, None)[0] if mass_element is not None else Fraction(0)
     inertia_element = element.find("inertia")
     entries = {key: Fraction(0) for key in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")}
-    if inertia_element is not None:
+    if inertia_element is None:
+        reader.fail(element, f"link {name!r}: <inertial> has no <inertia ixx= ixy= ixz= iyy= iyz= izz=>")
+    elif absent := [key for key in entries if inertia_element.get(key) is None]:
+        reader.fail(
+            inertia_element,
+            f"link {name!r}: <inertia> has no {', '.join(f'{key}=' for key in absent)} (a URDF gives all six of"
+            " ixx, ixy, ixz, iyy, iyz, izz)",
+        )
+    else:
         for key in entries:
-            entries[key] = reader.numbers(inertia_element, key, 1, "0")[0]
+            entries[key] = reader.numbers(inertia_element, key, 1, None)[0]
         for key in ("ixx", "iyy", "izz"):  # a moment of inertia, like a mass, is never negative
             if -ROUND_OFF_INERTIA < entries[key] < 0:  # but an exporter's round-off of 0 may be
                 reader.rounded.append(f"link {name!r} {key}={inertia_element.get(key)}")
