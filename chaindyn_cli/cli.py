@@ -827,6 +827,8 @@ def import_command(
         f"{len(imported.locked)} fixed or locked joints merged" + (f"; wrote {out_file}" if out_file else ""),
         err=True,
     )
+    for warning in imported.warnings:
+        click.echo(f"chaindyn: warning: {warning}", err=True)
     if imported.rounded:
         click.echo(
             f"  {len(imported.rounded)} moments of inertia a round-off below zero (above -1e-12 kg m^2) read as 0",

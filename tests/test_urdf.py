@@ -724,6 +724,16 @@ BAD_URDFS = [
         {},
         "URDF:2: <mass> needs value=",
     ),
+    (  # principal moments -0.5, 1, 2.5: a negative moment about the axis (1, -1, 0); M not positive definite
+        "inertia-not-positive-semi-definite",
+        robot(joint("j1", "base", "a"), joint("j2", "a", "b")).replace(
+            '<link name="a"><inertial><mass value="1"/><inertia ixx="1" iyy="1" izz="1" ixy="0"',
+            '<link name="a"><inertial><mass value="1"/><inertia ixx="1" iyy="1" izz="1" ixy="1.5"',
+        ),
+        {},
+        "URDF:3: link 'a': its inertia is not positive semi-definite (principal moments -0.5, 1, 2.5): a negative"
+        " moment of inertia about some axis, which no body has",
+    ),
     # A xacro file not run through xacro read as a partial robot (its macros' links missing) with no word: its
     # first xacro element, attribute or ${...} is named, and what to do (the rest follows from it).
     (
@@ -763,6 +773,42 @@ def test_bad_urdf_gives_one_clear_line_per_problem(
     with pytest.raises(UrdfError) as caught:
         import_urdf(path, **options)
     assert str(caught.value) == expected.replace("URDF:", f"{path}:")
+
+
+def test_an_inertia_no_body_has_is_imported_with_a_warning_or_refused_only_where_the_chain_has_it(
+    tmp_path: Path,
+) -> None:
+    """Principal moments 1, 1, 3 break the triangle inequality (I1 + I2 >= I3 for every body): vendors' files
+    have such (Allegro's fingertips, PR2's sensor mounts), so the import warns, naming file:line, and goes
+    on. A tensor on the base, which no equation uses, is not looked at (TIAGo's antennas are not positive
+    semi-definite); nor is a singular one (a thin rod, tilted) that the file's six digits put 2e-7 below."""
+    path = tmp_path / "r.urdf"
+    text = (
+        robot(joint("j1", "base", "a"), joint("j2", "a", "b"))
+        .replace(
+            '<link name="base"><inertial><mass value="1"/><inertia ixx="1" iyy="1" izz="1" ixy="0"',
+            '<link name="base"><inertial><mass value="1"/><inertia ixx="1" iyy="1" izz="1" ixy="5"',
+        )
+        .replace(
+            '<link name="a"><inertial><mass value="1"/><inertia ixx="1" iyy="1" izz="1"',
+            '<link name="a"><inertial><mass value="1"/><inertia ixx="1" iyy="1" izz="3"',
+        )
+        .replace(
+            '<link name="b"><inertial><mass value="1"/><inertia ixx="1" iyy="1" izz="1" ixy="0"',
+            '<link name="b"><inertial><mass value="1"/><inertia ixx="0.5" iyy="0.5" izz="1" ixy="-0.5000004"',
+        )
+    )
+    path.write_text(text)
+    warning = (
+        f"{path}:3: link 'a': its principal moments 1, 1, 3 break the triangle inequality (1 + 1 < 3: no body has"
+        " such moments); imported as written"
+    )
+    imported = import_urdf(path)
+    assert imported.warnings == (warning,)
+    assert dict(parse_spec(imported.text, "r.yaml").values)["Izz1"] == 3
+    result = CliRunner().invoke(main, ["import", str(path), "-o", str(tmp_path / "r.yaml")])
+    assert result.exit_code == 0, result.output
+    assert f"chaindyn: warning: {warning}\n" in result.stderr
 
 
 def test_a_link_without_inertial_is_massless(tmp_path: Path) -> None:

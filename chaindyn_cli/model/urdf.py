@@ -95,6 +95,7 @@ class Inertial:
     mass: Fraction
     origin: tuple[Vec, Mat]  # the COG's frame in the link frame
     inertia: Mat  # about the COG, in the COG's frame
+    line: int = 0  # of its <inertia>, for messages about the tensor
 
 
 @dataclass(frozen=True)
@@ -399,7 +400,8 @@ def _inertial(reader: _Reader, link: ET.Element, name: str) -> Inertial | None:
     tensor: Mat = ((xx, xy, xz), (xy, yy, yz), (xz, yz, zz))
     if mass < 0:
         reader.fail(mass_element, f"link {name!r}: negative mass {mass_element.get('value')}")
-    return Inertial(mass, reader.origin(element, f"link {name} inertial"), tensor)
+    where = reader.line(inertia_element) if inertia_element is not None else reader.line(element)
+    return Inertial(mass, reader.origin(element, f"link {name} inertial"), tensor, where)
 
 
 def _joint(reader: _Reader, element: ET.Element, links: dict[str, Link], known: dict[str, Joint]) -> Joint | None:
@@ -577,6 +579,7 @@ class ImportedChain:
     relations: tuple[str, ...]
     snapped: tuple[tuple[str, float], ...]
     rounded: tuple[str, ...] = ()  # moments of inertia a round-off below zero, read as 0
+    warnings: tuple[str, ...] = ()  # file:line: what the import took as written but no body has
 
 
 def _poses(urdf: Urdf, angles: Mapping[str, Fraction] | None = None) -> dict[str, tuple[Vec, Mat]]:
@@ -986,6 +989,7 @@ def import_urdf(
     poses = _poses(urdf, locks)  # once: the bodies' axes and places, and the spec's numbers, come from it
     bodies, locked = _bodies(urdf, moving, poses)
     _check_names(urdf, [b.joint for b in bodies], [urdf.joints[name] for name in locked])
+    warnings = _check_inertias(urdf, [link for body in bodies for link in body.links])
     frames = _frames(urdf, bodies, tolerance, given)
     left_out = ("",) if symbolic else INERTIAL_PREFIXES if symbolic_inertia else ()  # "": every name begins so
     lines = _spec_lines(urdf, bodies, frames, poses, locked, name, left_out, tolerance, free_zeros, locks)
@@ -993,7 +997,48 @@ def import_urdf(
     text = "\n".join(lines) + "\n"
     _loads(urdf, text, name, where)
     joints = tuple(b.joint.name for b in bodies)
-    return ImportedChain(text, joints, tuple(locked), relations, urdf.snapped, urdf.rounded)
+    return ImportedChain(text, joints, tuple(locked), relations, urdf.snapped, urdf.rounded, warnings)
+
+
+#: How far below zero (relative to the trace, besides the round-off of ROUND_OFF_INERTIA) a principal moment, or
+#: the triangle inequality's I1 + I2 - I3, may be and be the file's rounding: a tensor of six significant digits
+#: is off by up to 5e-7 of its largest entry, so a singular one (a thin rod, tilted) can come out 1e-6 of its
+#: trace below zero; what is wrong in example-robot-data's files is 9e-4 (Romeo's shoulder) to 1 of the trace.
+INERTIA_ROUNDING = 1e-6
+
+
+def _check_inertias(urdf: Urdf, links: Iterable[str]) -> tuple[str, ...]:
+    """Refuse an inertia tensor of the chain's bodies that is not positive semi-definite (a negative moment of
+    inertia about some axis: M would not be positive definite, and no body has it); warn, and import as
+    written, where the principal moments break the triangle inequality I1 + I2 >= I3 (no body has those either,
+    but vendors' files do: Allegro's fingertips, PR2's sensor mounts, and its equations are still a chain's).
+    Only the links the chain carries: a tensor elsewhere (TIAGo's antennas on its base) changes no equation."""
+    import numpy as np
+
+    problems: list[str] = []
+    warnings: list[str] = []
+    for name in sorted(links, key=lambda link: urdf.links[link].line):  # in the file's order
+        inertial = urdf.links[name].inertial
+        if inertial is None:
+            continue
+        tensor = np.array([[float(x) for x in row] for row in inertial.inertia])
+        low, mid, high = (float(x) for x in np.linalg.eigvalsh(tensor))
+        tolerance = INERTIA_ROUNDING * abs(float(np.trace(tensor))) + float(ROUND_OFF_INERTIA)
+        moments = f"{low:.4g}, {mid:.4g}, {high:.4g}"
+        where = f"{urdf.source}:{inertial.line}: link {name!r}"
+        if low < -tolerance:
+            problems.append(
+                f"{where}: its inertia is not positive semi-definite (principal moments {moments}): a negative"
+                " moment of inertia about some axis, which no body has"
+            )
+        elif low + mid < high - tolerance:
+            warnings.append(
+                f"{where}: its principal moments {moments} break the triangle inequality ({low:.4g} + {mid:.4g} <"
+                f" {high:.4g}: no body has such moments); imported as written"
+            )
+    if problems:
+        raise UrdfError("\n".join(problems))
+    return tuple(warnings)
 
 
 def _check_names(urdf: Urdf, moving: Sequence[Joint], locked: Sequence[Joint]) -> None:
