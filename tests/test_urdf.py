@@ -734,6 +734,32 @@ BAD_URDFS = [
         "URDF:3: link 'a': its inertia is not positive semi-definite (principal moments -0.5, 1, 2.5): a negative"
         " moment of inertia about some axis, which no body has",
     ),
+    (
+        "a-number-that-is-not-one",
+        robot(joint("j1", "base", "a")).replace('<mass value="1"/>', '<mass value="0.8kg"/>', 1),
+        {},
+        "URDF:2: <mass value='0.8kg'>: expected 1 number",
+    ),
+    (
+        "joint-without-type",
+        robot(joint("j1", "base", "a")).replace(' type="revolute"', ""),
+        {},
+        "URDF:4: joint 'j1' has no type attribute (URDF types: revolute, continuous, prismatic, fixed, floating,"
+        " planar)",
+    ),
+    (  # a moving one; a locked one is an independent joint, as Pinocchio reads it (_mimicked)
+        "mimic-of-no-joint",
+        robot(joint("j1", "base", "a"), joint("j2", "a", "b", extra='<mimic joint="zz"/>')),
+        {},
+        "URDF:6: joint 'j2' mimics 'zz': no joint 'zz' in the file; to import without it, lock it by naming the"
+        " joints to keep with --joints, or end the chain before it with --tip a",
+    ),
+    (
+        "joints-names-a-mimic-of-no-joint",
+        robot(joint("j1", "base", "a"), joint("j2", "a", "b", extra='<mimic joint="zz"/>')),
+        {"joints": ["j1", "j2"]},
+        "URDF:6: joint 'j2' mimics 'zz': no joint 'zz' in the file",
+    ),
     # A xacro file not run through xacro read as a partial robot (its macros' links missing) with no word: its
     # first xacro element, attribute or ${...} is named, and what to do (the rest follows from it).
     (

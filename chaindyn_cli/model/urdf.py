@@ -233,7 +233,9 @@ class _Reader:
         except (ValueError, ZeroDivisionError):
             values = ()
         if len(values) != count:
-            self.fail(element, f"<{element.tag} {attribute}={text!r}>: expected {count} numbers")
+            self.fail(
+                element, f"<{element.tag} {attribute}={text!r}>: expected {count} number{'s' if count > 1 else ''}"
+            )
             return (Fraction(0),) * count
         angle = attribute == "rpy"
         huge = [part for part, value in zip(parts, values) if abs(value) > (MAX_ANGLE if angle else MAX_MAGNITUDE)]
@@ -412,6 +414,9 @@ def _joint(reader: _Reader, element: ET.Element, links: dict[str, Link], known: 
         return None
     if name in known:
         reader.fail(element, f"joint {name!r} is defined twice")
+    if kind is None:
+        reader.fail(element, f"joint {name!r} has no type attribute (URDF types: {', '.join(TYPES)})")
+        return None
     if kind not in TYPES:
         reader.fail(element, f"joint {name!r}: unknown type {kind!r} (URDF types: {', '.join(TYPES)})")
         return None
@@ -697,6 +702,9 @@ def _moves_above(urdf: Urdf, joint: Joint) -> bool:
 
 
 def _unsupported(urdf: Urdf, joint: Joint) -> str:
+    if joint.mimic is not None and joint.mimic.joint not in urdf.joints:  # a typo, or a name left from elsewhere
+        master = joint.mimic.joint
+        return f"{urdf.source}:{joint.line}: joint {joint.name!r} mimics {master!r}: no joint {master!r} in the file"
     if joint.mimic is not None:
         return (
             f"{urdf.source}:{joint.line}: joint {joint.name!r} mimics {joint.mimic.joint!r} (it moves with it): "
