@@ -1024,5 +1024,7 @@ def reduce_command(
         family_name=family_name,
         max_links=None if no_limit else max_links,
     )
+    for warning in report.warnings:
+        click.echo(f"chaindyn: warning: {warning}", err=True)
     click.echo(reduction.render_json(report) if as_json else reduction.render_text(report), nl=False)
     sys.exit(0 if report.reduces else EXIT_DIFFERENCES)

@@ -835,6 +835,9 @@ def test_an_inertia_no_body_has_is_imported_with_a_warning_or_refused_only_where
     result = CliRunner().invoke(main, ["import", str(path), "-o", str(tmp_path / "r.yaml")])
     assert result.exit_code == 0, result.output
     assert f"chaindyn: warning: {warning}\n" in result.stderr
+    reduced = CliRunner().invoke(main, ["reduce", str(path)])  # reduce imports the URDF too, and says so
+    assert reduced.exit_code in (0, 1), reduced.output
+    assert f"chaindyn: warning: {warning}\n" in reduced.stderr
 
 
 def test_a_link_without_inertial_is_massless(tmp_path: Path) -> None:

@@ -40,6 +40,7 @@ class Report:
     equations: dict | None = None  # {"source", "differing": [...]} when the user's equations were checked
     asked: family.FamilyChain | str | None = None  # what --family named, where the model is another chain
     # (the chain up to MAX_FAMILY_LINKS links, else its name: longer families are not listed to look it up)
+    warnings: tuple[str, ...] = ()  # what the import of a URDF model warns about (an impossible inertia)
 
     @property
     def reduces(self) -> bool:
@@ -308,18 +309,20 @@ def _spec_text(data: bytes, path: Path) -> str:
 
 
 def load_model(path, tip: str | None = None, joints: Sequence[str] | None = None):
-    """(linkage, joint names, spec) of a spec or URDF file (of a URDF: its joints to tip, or those named)."""
+    """(linkage, joint names, spec, warnings) of a spec or URDF file (of a URDF: its joints to tip, or those
+    named; the warnings its import gives)."""
     from chaindyn_cli.model.linkage import linkage_from_spec
     from chaindyn_cli.model.spec import load_spec, parse_spec
 
     path = Path(path)
-    suffix, data = path.suffix.lower(), None
+    suffix, data, warnings = path.suffix.lower(), None, ()
     if not suffix:  # a pipe (<(xacro arm.xacro)) or a file named without one: what it holds says which
         suffix, data = _sniffed(path)
     if suffix == ".urdf":
         from chaindyn_cli.model.urdf import import_urdf
 
-        spec = parse_spec(import_urdf(path, joints=joints, tip=tip, data=data).text, str(path))
+        imported = import_urdf(path, joints=joints, tip=tip, data=data)
+        spec, warnings = parse_spec(imported.text, str(path)), imported.warnings
     elif suffix in (".yaml", ".yml"):
         if tip is not None or joints is not None:
             raise ReduceError(f"{'--tip' if tip is not None else '--joints'} is for URDF models")
@@ -330,7 +333,7 @@ def load_model(path, tip: str | None = None, joints: Sequence[str] | None = None
             " starts with '<', else a spec; equations (.tex) go with --equations, or alone with --family NAME"
         )
     names = tuple(spec.meta.joints.split()) if spec.meta.joints else tuple(str(k) for k in range(1, spec.numlinks + 1))
-    return linkage_from_spec(spec), names, spec
+    return linkage_from_spec(spec), names, spec, warnings
 
 
 def run(
@@ -346,7 +349,7 @@ def run(
 ) -> Report:
     """What `chaindyn reduce MODEL` does. max_links: how many joints may be left moving (each multiplies the
     proof's time by 4-7, as a derivation's); None: no limit."""
-    linkage, names, spec = load_model(model_path, tip, joints)
+    linkage, names, spec, warnings = load_model(model_path, tip, joints)
     locks = parse_joints(lock, names, "--lock", angles=True)
     light = tuple(parse_joints(massless, names, "--massless", angles=False))
     if max_links is not None:
@@ -360,7 +363,7 @@ def run(
         verdict.reduces = False
     else:
         asked = None  # it is the chain asked for, or none was
-    report = Report(str(model_path), names, locks, light, ideal, verdict, asked=asked)
+    report = Report(str(model_path), names, locks, light, ideal, verdict, asked=asked, warnings=tuple(warnings))
     if equations is not None:
         theirs, links, contradicting = read_equations(equations, spec.gravity_axes)
         if links != linkage.numlinks:
