@@ -873,6 +873,9 @@ def export_command(
         if exact is None:
             problems.append(f"--set {setting!r}: expected NAME=NUMBER, e.g. L_1=0.425")
             continue
+        if key.strip() in values:
+            problems.append(f"--set {setting!r}: {key.strip()} is given twice")
+            continue
         values[key.strip()] = exact
         if (rule := value_rule(key.strip(), values[key.strip()])) is not None:
             problems.append(f"--set {setting!r}: {rule}")

@@ -1045,6 +1045,8 @@ def test_cli_import_and_export(tmp_path: Path) -> None:
         result.exit_code == 2
         and result.stderr == "chaindyn: error: --set 'm_2=-1': must not be negative (a mass), got -1\n"
     )
+    result = runner.invoke(main, ["export", str(tmp_path / "r.yaml"), "--urdf", "--set", "m_2=1", "--set", "m_2=2"])
+    assert result.exit_code == 2 and result.stderr == "chaindyn: error: --set 'm_2=2': m_2 is given twice\n"
     result = runner.invoke(main, ["import", str(tmp_path / "missing.urdf")])
     assert result.exit_code == 2 and result.stderr.startswith("chaindyn: error: ") and "Traceback" not in result.output
 
