@@ -250,19 +250,26 @@ def run_octave(
     folder: Path,
     calls: list[tuple[str, str, list[np.ndarray], int]],
     expect_error: tuple[str, str, list[np.ndarray]] | None = None,
+    errors: dict[str, str] | None = None,
 ) -> dict[str, list[np.ndarray]]:
     """Run calls (key, function, arguments, number of outputs) in one octave-cli process; every output
     comes back flattened column-major. expect_error: (key, function, arguments) called with one output
-    inside try/catch; its error identifier comes back as the key "<key>:<identifier>"."""
+    inside try/catch; its error identifier comes back as the key "<key>:<identifier>". errors: a dict to
+    get the message of each call that fails (its key then has no result), instead of one failing call
+    stopping them all."""
     octave = require_tool("octave-cli")
-    out = folder / "results.txt"
-    lines = [f"addpath('{folder}');", f"fid = fopen('{out}', 'w');"]
+    out, failed = folder / "results.txt", folder / "errors.txt"
+    lines = [f"addpath('{folder}');", f"fid = fopen('{out}', 'w');", f"fail = fopen('{failed}', 'w');"]
     for key, function, arguments, nout in calls:
         names = [f"r{k}" for k in range(nout)]
         args = ", ".join(_octave_vector(a) for a in arguments)
-        lines.append(f"[{', '.join(names)}] = {function}({args});")
+        call = [f"[{', '.join(names)}] = {function}({args});"]
         for k, name in enumerate(names):
-            lines.append(f"fprintf(fid, '{key}#{k}'); fprintf(fid, ' %.17g', {name}(:)); fprintf(fid, '\\n');")
+            call.append(f"fprintf(fid, '{key}#{k}'); fprintf(fid, ' %.17g', {name}(:)); fprintf(fid, '\\n');")
+        if errors is not None:
+            message = "fprintf(fail, '%s\\t%s\\n', '" + key + "', strrep(err.message, sprintf('\\n'), ' '));"
+            call = ["try", *call, "catch err", message, "end"]
+        lines.extend(call)
     if expect_error is not None:
         key, function, arguments = expect_error
         args = ", ".join(_octave_vector(a) for a in arguments)
@@ -270,7 +277,7 @@ def run_octave(
             f"try\n  r0 = {function}({args});\n  fprintf(fid, '{key}:none#0\\n');",
             f"catch err\n  fprintf(fid, '{key}:%s#0\\n', err.identifier);\nend",
         ]
-    lines.append("fclose(fid);")
+    lines.append("fclose(fid); fclose(fail);")
     driver = folder / "driver.m"
     driver.write_text("\n".join(lines) + "\n", encoding="utf-8")
     run = subprocess.run(
@@ -287,6 +294,10 @@ def run_octave(
         key, _, index = head.rpartition("#")
         results.setdefault(key, []).append(np.array([float(x) for x in numbers if x]))
         assert len(results[key]) == int(index) + 1
+    if errors is not None:
+        for line in failed.read_text().splitlines():
+            key, _, message = line.partition("\t")
+            errors[key] = message
     return results
 
 

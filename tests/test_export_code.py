@@ -18,7 +18,7 @@ from export_harness import import_module, mixed_chain
 
 from chaindyn_cli import load_spec
 from chaindyn_cli.engine.dag import Graph
-from chaindyn_cli.engine.routines import UNIT_RATES, Routine, build_routines
+from chaindyn_cli.engine.routines import STATE_ARRAYS, UNIT_RATES, Routine, build_routines
 from chaindyn_cli.export import code_file_names, render_code
 from chaindyn_cli.export import python as python_export
 from chaindyn_cli.export.common import MAX_INLINE_DEPTH, Schedule
@@ -322,3 +322,291 @@ def test_a_title_that_would_close_the_header_comment_is_shown_not_obeyed(tmp_pat
     module = import_module(tmp_path / "w.py")
     assert 'w: \u2225 (a */ b """" c "), 2 links.' == module.__doc__.splitlines()[0]
     assert module.mass_matrix([0.1, 0.2], [1.0] * len(module.PARAMETERS)).shape == (2, 2)
+
+
+# -- parameters named as the code names its own ------------------------------------------------------------
+#: Names a spec may give a parameter that the generated code of some language uses itself: Octave's _many
+#: locals and the functions it calls, Python's unpacked state (q1, gx) and the module's constants, C's output
+#: arguments, keywords and math.h macros (M_PI, linux and unix in a GNU mode), the chain's own C macro
+#: ({macro}: R7_N for chain r7), and p_<k>, the fallback's own form.
+RISKY_NAMES = (
+    "x y z S bad state status any find reshape NaN nan zeros size numel ndims error nargout end function"
+    " q1 qd1 qdd1 tau1 gx gy gz q qd g M h T V KINEMATIC PARAMETERS ZEROED N np float match"
+    " Cqd NAN INFINITY HUGE_VAL HUGE_VALF M_PI FP_NAN linux unix double true bool {macro} p_4"
+).split()
+HARMLESS = ("xa", "xb", "xc")
+#: a names a COG coordinate of link 2 and a joint place of link 3 (so it is in p and in the regressors' k);
+#: b and c COG coordinates of links 1 and 3, before and after a in p.
+RISKY_SPEC = (
+    "name: {name}\nlinks: [{{cog: ['{b}', 0, 0]}}, {{relation: perp, cog: ['{a}', 0.1, 0]}},"
+    " {{relation: par, at: ['{a}', 0.2, 0], cog: ['{c}', 0, 0.1]}}]\ninertia: 1\n"
+)
+#: A name reserved in some language, and a parameter before or after it called what its fallback p_<k>
+#: would be (p_<k>: a's place in p): the fallback must take a name no parameter has.
+FALLBACK_CLASHES = [
+    (("p", "{fallback}", "xc"), "p after p_<k>"),
+    (("double", "{fallback}", "xc"), "double after p_<k>"),
+    (("S", "{fallback}", "xc"), "S after p_<k>"),
+    (("gx", "{fallback}", "xc"), "gx after p_<k>"),
+    (("p", "xb", "{fallback}"), "p before p_<k>"),
+]
+RISKY_CASES = [(HARMLESS, "harmless")]
+RISKY_CASES += [((a, *HARMLESS[1:]), a.replace("{macro}", "R<k>_N")) for a in RISKY_NAMES]
+RISKY_CASES += FALLBACK_CLASHES
+
+
+@pytest.fixture(scope="module")
+def risky(derived, tmp_path_factory: pytest.TempPathFactory):
+    """Every case's chain (r0 the harmless one), its code written to one folder, and the arguments each
+    routine is called with: two states (one g for both) and the same p (k: the same values) for every case."""
+    folder = tmp_path_factory.mktemp("risky")
+    a, b, c = HARMLESS
+    harmless = build_routines(parse_spec(RISKY_SPEC.format(name="r", a=a, b=b, c=c), "r.yaml"))
+    names = [s.name for s in harmless.parameters]
+    assert names.index(b) < names.index(a) < names.index(c)
+    fallback = f"p_{names.index(a) + 1}"
+    chains = {}
+    for k, (case, label) in enumerate(RISKY_CASES):
+        name = f"r{k}"
+        case = tuple(x.format(macro=f"{name.upper()}_N", fallback=fallback) for x in case)
+        spec = parse_spec(RISKY_SPEC.format(name=name, a=case[0], b=case[1], c=case[2]), f"{name}.yaml")
+        chain = build_routines(spec, derived(spec))
+        assert [s.name for s in chain.parameters] == [dict(zip(HARMLESS, case)).get(n, n) for n in names], label
+        chains[label] = chain
+    files = {}
+    for chain in chains.values():
+        files.update(render_code(chain, ("c", "py", "m")))
+    for file, text in files.items():
+        (folder / file).write_text(text, encoding="utf-8")
+    rng = np.random.default_rng(20251212)
+    p = rng.uniform(0.3, 1.2, len(chains["harmless"].parameters))
+    states = [
+        {
+            "q": rng.uniform(-3, 3, 3),
+            "qd": rng.uniform(-2, 2, 3),
+            "qdd": rng.uniform(-2, 2, 3),
+            "tau": rng.uniform(-5, 5, 3),
+        }
+        for _ in range(2)
+    ]
+    g = np.array([1.5, -2.0, 9.81])
+
+    def arguments(chain, state: int) -> dict[str, np.ndarray]:
+        values = dict(zip(chain.parameters, p))
+        return {**states[state], "g": g, "p": p, "k": np.array([values[s] for s in chain.kinematic])}
+
+    def rows(chain) -> dict[str, np.ndarray]:  # both states as rows, for the _many routines
+        return {**arguments(chain, 0), **{a: np.vstack([s[a] for s in states]) for a in STATE_ARRAYS}}
+
+    return folder, chains, files, arguments, rows
+
+
+def _flat(value) -> np.ndarray:
+    return np.asarray(value, dtype=float).reshape(-1, order="F")
+
+
+Results = tuple[dict[tuple[str, str, str], np.ndarray], dict[str, str]]  # (case, routine, state): value; errors
+
+
+@pytest.fixture(scope="module")
+def risky_c(risky) -> Results:
+    """Every case's every routine through its own C library (strict C99; each case alone, so that one
+    that does not compile fails alone), at both states."""
+    from export_harness import call_c, compile_library, require_tool
+
+    folder, chains, files, arguments, _ = risky
+    sources = sorted(str(folder / f) for f in files if f.endswith(".c"))
+    gnu = subprocess.run(  # a GNU mode defines M_PI, unix and linux besides: each file's errors, if any
+        [require_tool("cc"), "-std=gnu17", "-Wall", "-Wextra", "-Werror", "-fsyntax-only", *sources],
+        capture_output=True,
+        text=True,
+    )
+    out, errors = {}, {}
+    for label, chain in chains.items():
+        try:
+            own = {f: t for f, t in files.items() if f in (f"{chain.identifier}.c", f"{chain.identifier}.h")}
+            library = compile_library(own, folder / "c" / chain.identifier, chain.identifier)
+            assert f"{chain.identifier}.c:" not in gnu.stderr, gnu.stderr[-3000:]
+            for state in range(2):
+                for routine in chain.routines:
+                    result = call_c(library, chain, routine.name, arguments(chain, state))
+                    if routine.name == "forward_dynamics":
+                        status, result = result
+                        assert status == 0, f"forward_dynamics: status {status}"
+                    out[label, routine.name, str(state)] = _flat(result)
+        except AssertionError as error:
+            errors[label] = str(error)
+    return out, errors
+
+
+@pytest.fixture(scope="module")
+def risky_python(risky) -> Results:
+    """Every case's every routine from its imported module, at both states and as <routine>_many."""
+    folder, chains, _, arguments, rows = risky
+    out, errors = {}, {}
+    for label, chain in chains.items():
+        try:
+            module = import_module(folder / f"{chain.identifier}.py")
+            for routine in chain.routines:
+                for state in range(2):
+                    values = arguments(chain, state)
+                    result = getattr(module, routine.name)(*(values[a] for a in routine.arguments))
+                    out[label, routine.name, str(state)] = _flat(result)
+                if routine.state_arrays:
+                    values = rows(chain)
+                    many = getattr(module, f"{routine.name}_many")(*(values[a] for a in routine.arguments))
+                    out[label, routine.name, "many"] = _flat(many)
+        except Exception as error:  # the case's test reports it
+            errors[label] = f"{type(error).__name__}: {error}"
+    return out, errors
+
+
+@pytest.fixture(scope="module")
+def risky_octave(risky) -> Results:
+    """Every case's every file in one octave-cli process (a call that fails is that case's error), at both
+    states and as _many.m."""
+    from export_harness import run_octave
+
+    folder, chains, _, arguments, rows = risky
+    calls = []
+    for chain in chains.values():
+        for routine in chain.routines:
+            function = f"{chain.identifier}_{routine.name}"
+            nout = 2 if routine.name == "forward_dynamics" else 1
+            for state in range(2):
+                values = arguments(chain, state)
+                calls.append(
+                    (
+                        f"{chain.identifier}|{routine.name}|{state}",
+                        function,
+                        [values[a] for a in routine.arguments],
+                        nout,
+                    )
+                )
+            if routine.state_arrays:
+                values = rows(chain)
+                calls.append(
+                    (
+                        f"{chain.identifier}|{routine.name}|many",
+                        f"{function}_many",
+                        [values[a] for a in routine.arguments],
+                        nout,
+                    )
+                )
+    failed: dict[str, str] = {}
+    results = run_octave(folder, calls, errors=failed)
+    labels = {chain.identifier: label for label, chain in chains.items()}  # keyed by identifier: labels have spaces
+    out, errors = {}, {}
+    for key, message in failed.items():
+        errors.setdefault(labels[key.split("|")[0]], f"{key}: {message}")
+    for key, outputs in results.items():
+        identifier, routine, variant = key.split("|")
+        out[labels[identifier], routine, variant] = outputs[0]
+        if routine == "forward_dynamics" and outputs[1].any():
+            errors.setdefault(labels[identifier], f"{key}: status {outputs[1]}")
+    return out, errors
+
+
+@pytest.mark.parametrize("language", ["risky_c", "risky_python", "risky_octave"], ids=["C", "Python", "Octave"])
+@pytest.mark.parametrize("label", [label for _, label in RISKY_CASES[1:]])
+def test_a_parameter_named_as_the_code_names_its_own_changes_no_result(request, language: str, label: str) -> None:
+    """A spec may call a parameter x, z, S, q1, gx, Cqd, NAN or p_4: the code renames it where its language
+    uses the name (Octave's _many files' z = zeros(S, 1) overwrote a parameter z; Python unpacked the state
+    into q1 and gx over parameters of those names; C did not compile Cqd or NAN; a renamed parameter took
+    the p_<k> another parameter had), and every routine of every language gives what it gives for the same
+    chain with harmless names (xa, xb, xc)."""
+    results, errors = request.getfixturevalue(language)
+    assert "harmless" not in errors, errors["harmless"]
+    assert label not in errors, errors[label]
+    expected = {key[1:]: value for key, value in results.items() if key[0] == "harmless"}
+    found = {key[1:]: value for key, value in results.items() if key[0] == label}
+    assert found.keys() == expected.keys()
+    for (routine, variant), value in expected.items():
+        assert np.all(np.isfinite(value)), (routine, variant)
+        ours = found[routine, variant]
+        assert ours.shape == value.shape, (routine, variant)
+        np.testing.assert_allclose(
+            ours,
+            value,
+            rtol=1e-12,
+            atol=1e-12 * (1 + np.abs(value).max(initial=0)),
+            err_msg=f"{label}: {routine} ({variant})",
+        )
+
+
+def _c_identifiers(code: str) -> set[str]:
+    """The identifiers of C code, outside its comments, strings and #include lines."""
+    code = re.sub(r"/\*.*?\*/", " ", code, flags=re.S)
+    code = re.sub(r"^\s*#\s*include.*$", " ", code, flags=re.M)
+    code = re.sub(r"^\s*#\s*\w+", " ", code, flags=re.M)  # the directive's word (#define, #ifndef)
+    code = re.sub(r'"[^"\n]*"', " ", code)
+    return set(re.findall(r"(?<![\w.])[A-Za-z_]\w*", code))
+
+
+def _octave_identifiers(code: str) -> set[str]:
+    """The identifiers of a MATLAB/Octave file, outside its comments and strings ('...', not the .' of a
+    transpose)."""
+    lines = [line for line in code.splitlines() if not line.lstrip().startswith("%")]
+    text = re.sub(r"(?<![\w\].)'])'(?:[^'\n]|'')*'", " ", "\n".join(lines))
+    return set(re.findall(r"(?<![\w.])[A-Za-z_]\w*", text))
+
+
+def _python_identifiers(code: str) -> set[str]:
+    """The names the routines of a generated module use (arguments, locals, globals they read): helpers and
+    constants are the module's, out of a parameter's reach."""
+    import ast
+
+    names = set()
+    for node in ast.parse(code).body:
+        if isinstance(node, ast.FunctionDef) and not node.name.startswith("_"):
+            for inner in ast.walk(node):
+                if isinstance(inner, ast.Name):
+                    names.add(inner.id)
+                elif isinstance(inner, ast.arg):
+                    names.add(inner.arg)
+    return names
+
+
+def test_every_name_the_generated_code_uses_is_reserved_or_a_local_of_its_own(risky, derived) -> None:
+    """What keeps a parameter from taking a name the code uses: each printer's reserved(chain) holds every
+    identifier its code writes but the parameters' and temporaries' names (the keywords and functions it
+    calls, its locals and arguments, C's macros). Read from the code of the risky chains, a chain without
+    the closed form, a one-link chain and a family chain with rotors: a printer that starts writing a new
+    name fails here until the name is reserved."""
+    from chaindyn_cli.export import c, octave, python
+
+    _, chains, *_ = risky
+    others = [
+        build_routines(mixed_chain(6)),
+        build_routines(parse_spec("name: one\nlinks: [{}]\n", "one.yaml")),
+    ]
+    rotors = dataclasses.replace(load_spec(REPO_ROOT / "specs/threelink/dneperppar3.yaml"), armature=1)
+    others.append(build_routines(rotors, derived(rotors)))
+    languages = [
+        (c, ("c",), (c.DIALECT,), _c_identifiers),
+        (python, ("py",), (python.DIALECT, python.MANY_DIALECT), _python_identifiers),
+        (octave, ("m",), (octave.DIALECT, octave.MANY_DIALECT), _octave_identifiers),
+    ]
+    for chain in [*chains.values(), *others]:
+        for module, formats, dialects, identifiers in languages:
+            reserved = module.reserved(chain)
+            own: set[str] = set()  # the parameters' and temporaries' names
+            for routine in chain.routines:
+                for dialect in dialects:
+                    schedule = Schedule(chain.graph, routine, chain.parameters_of(routine), dialect, reserved)
+                    own |= {*schedule.parameter_names.values(), *schedule.names.values()}
+            assert not {name for name in own if name in reserved}, (chain.identifier, module.__name__)
+            for file, code in render_code(chain, formats).items():
+                unknown = {name for name in identifiers(code) - own if name not in reserved}
+                assert not unknown, f"{file}: {sorted(unknown)} not in {module.__name__}.reserved"
+
+
+def test_a_renamed_parameter_takes_a_name_no_parameter_has_and_none_reserved() -> None:
+    """p_<k> is the first choice; while a parameter has it (a spec may say p_2) or it is reserved, p_<k>_2,
+    p_<k>_3, ..."""
+    from chaindyn_cli.export.common import Reserved, parameter_names
+
+    p_2_2, double, p_2, m_pi, b = sp.symbols("p_2_2 double p_2 M_PI b")
+    reserved = Reserved(frozenset({"double", "p_4"}), prefixes=("M_",))
+    names = parameter_names((p_2_2, double, p_2, m_pi, b), reserved)
+    assert names == {p_2_2: "p_2_2", double: "p_2_3", p_2: "p_2", m_pi: "p_4_2", b: "b"}

@@ -40,6 +40,17 @@ def identifier(name: str) -> str:
     return text if text[:1].isalpha() else f"chain_{text}"
 
 
+#: The macros a chain's C header defines, each <ID>_<suffix> with ID its identifier in capitals: the sizes (N
+#: links, P parameters, K kinematic parameters, NPI standard, NBETA base and NFLOOR floor base parameters,
+#: the last two only where the chain has such) and H, its include guard.
+C_MACRO_SUFFIXES: tuple[str, ...] = ("N", "P", "K", "NPI", "NBETA", "NFLOOR", "H")
+
+
+def c_macro(stem: str, suffix: str) -> str:
+    """One of the header's macros (C_MACRO_SUFFIXES) for the chain of identifier stem: ARM_N, ARM_H."""
+    return f"{stem.upper()}_{suffix}"
+
+
 def routine_names(numlinks: int, closed_form: bool) -> tuple[str, ...]:
     """The routines a chain gets, in order: B only with two links or more (one link has no products of
     rates), the base parameters only with the closed form."""

@@ -37,8 +37,9 @@ numbers (P = 0, or K = 0) declares p[1] (k[1]), unused: C has no zero-length arr
 
 from __future__ import annotations
 
+from chaindyn_cli.engine.names import C_MACRO_SUFFIXES, c_macro
 from chaindyn_cli.engine.routines import ChainRoutines, Routine
-from chaindyn_cli.export.common import Dialect, Schedule, c_number, header_lines
+from chaindyn_cli.export.common import Dialect, Reserved, Schedule, c_number, chain_names, header_lines
 
 LAYOUT = "matrices are stored column-major: X[i + N*j] is row i+1, column j+1 of every N-row matrix X."
 FAILURE = (
@@ -46,7 +47,35 @@ FAILURE = (
     " definite); qdd is then not written."
 )
 
+#: What a local of the generated C may not be called, besides the chain's own names (reserved(chain)): C's
+#: keywords (C99 to C23), the functions the code calls, and what <math.h> defines as an object-like macro, a
+#: name that would be replaced by its value (NAN, INFINITY, HUGE_VAL; in a GNU or POSIX mode M_PI and its
+#: kin, MAXFLOAT, and the system's unix and linux): whole families by their start, FP_ and MATH_ (the
+#: standard keeps them for math.h), M_, HUGE_VAL, SNAN, and _ (the implementation's).
+RESERVED = Reserved(
+    frozenset(
+        (
+            "auto break case char const continue default do double else enum extern float for goto if inline int"
+            " long register restrict return short signed sizeof static struct switch typedef union unsigned void"
+            " volatile while alignas alignof bool constexpr false nullptr static_assert thread_local true typeof"
+            " typeof_unqual"
+            " sin cos sqrt"
+            " NAN INFINITY MAXFLOAT HUGE math_errhandling DOMAIN SING OVERFLOW UNDERFLOW TLOSS PLOSS X_TLOSS"
+            " unix linux i386 sun sparc mips vax"
+        ).split()
+    ),
+    prefixes=("_", "FP_", "MATH_", "M_", "HUGE_VAL", "SNAN"),
+)
+
 DIALECT = Dialect(number=c_number, element=lambda array, i: f"{array}[{i}]", parameter=lambda k: f"p[{k}]")
+
+
+def reserved(chain: ChainRoutines) -> Reserved:
+    """What no local of the chain's C code may be called: RESERVED, and the chain's own names (arguments,
+    results, its functions and its header's macros)."""
+    functions = {f"{chain.identifier}_{routine.name}" for routine in chain.routines}
+    macros = {c_macro(chain.identifier, suffix) for suffix in C_MACRO_SUFFIXES}
+    return RESERVED | chain_names(chain, DIALECT) | functions | macros
 
 
 def _size(chain: ChainRoutines, array: str) -> str:
@@ -71,19 +100,19 @@ def _comment(lines: list[str]) -> str:
 
 
 def header(chain: ChainRoutines) -> str:
-    guard = f"{chain.identifier.upper()}_H"
-    prefix = chain.identifier.upper()
+    macro = lambda suffix: c_macro(chain.identifier, suffix)
+    guard = macro("H")
     lines = [
         _comment(header_lines(chain, lambda array, k: f"{array}[{k}]", LAYOUT, failure=FAILURE)),
         f"#ifndef {guard}",
         f"#define {guard}",
         "",
-        f"#define {prefix}_N {chain.numlinks}",
-        f"#define {prefix}_P {len(chain.parameters)}",
-        f"#define {prefix}_K {len(chain.kinematic)}",
-        f"#define {prefix}_NPI {len(chain.standard)}",
-        *([f"#define {prefix}_NBETA {len(chain.base)}"] if chain.base else []),
-        *([f"#define {prefix}_NFLOOR {len(chain.floor)}"] if chain.floor else []),
+        f"#define {macro('N')} {chain.numlinks}",
+        f"#define {macro('P')} {len(chain.parameters)}",
+        f"#define {macro('K')} {len(chain.kinematic)}",
+        f"#define {macro('NPI')} {len(chain.standard)}",
+        *([f"#define {macro('NBETA')} {len(chain.base)}"] if chain.base else []),
+        *([f"#define {macro('NFLOOR')} {len(chain.floor)}"] if chain.floor else []),
         "",
         "#ifdef __cplusplus",
         'extern "C" {',
@@ -97,7 +126,7 @@ def header(chain: ChainRoutines) -> str:
 
 
 def _body(chain: ChainRoutines, routine: Routine) -> list[str]:
-    schedule = Schedule(chain.graph, routine, chain.parameters_of(routine), DIALECT)
+    schedule = Schedule(chain.graph, routine, chain.parameters_of(routine), DIALECT, reserved(chain))
     lines: list[str] = []
     for array in routine.arguments:
         if array == schedule.array:

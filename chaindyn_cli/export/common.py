@@ -10,9 +10,8 @@ order, which is an evaluation order (see engine/dag.py).
 
 from __future__ import annotations
 
-import keyword
 from collections import Counter
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from fractions import Fraction
 
@@ -22,24 +21,28 @@ import chaindyn_cli
 from chaindyn_cli.budget import DEFAULT_MAX_LINKS
 from chaindyn_cli.engine import dag
 from chaindyn_cli.engine.dag import Graph
-from chaindyn_cli.engine.routines import ChainRoutines, Routine
+from chaindyn_cli.engine.routines import STATE_ARRAYS, ChainRoutines, Routine
 from chaindyn_cli.model.spec import ChainSpec, LinkSpec, Quantity, signed_degrees, yaml_number
 from chaindyn_cli.publish import notation
 
-#: Names no generated variable may take: keywords of C, Python and Octave, and the names the code uses.
-RESERVED = frozenset(
-    {
-        *keyword.kwlist,
-        *"auto break case char const continue default do double else enum extern float for goto if inline int long"
-        " register restrict return short signed sizeof static struct switch typedef union unsigned void volatile"
-        " while end endif endfor endfunction endwhile function global persistent otherwise unwind_protect"
-        " elseif until parfor spmd classdef methods properties events".split(),
-        *(
-            "q qd qdd tau p k g M G h B C Y Yb beta Yb_floor beta_floor"
-            " np math sin cos sqrt nan status nargout error zeros float"
-        ).split(),
-    }
-)
+
+@dataclass(frozen=True)
+class Reserved:
+    """The names one language's generated code declares or uses besides the parameters' and temporaries':
+    its keywords, the functions it calls, the macros its headers define, its locals and arguments (`names`),
+    and whole families by how they begin (`prefixes`: C's math.h macros M_PI, FP_NAN, HUGE_VALF, ...)."""
+
+    names: frozenset[str]
+    prefixes: tuple[str, ...] = ()
+
+    def __contains__(self, name: object) -> bool:
+        return isinstance(name, str) and (name in self.names or name.startswith(self.prefixes))
+
+    def __or__(self, more: Iterable[str]) -> Reserved:
+        return Reserved(self.names | frozenset(more), self.prefixes)
+
+
+NOTHING_RESERVED = Reserved(frozenset())
 
 
 @dataclass(frozen=True)
@@ -52,6 +55,19 @@ class Dialect:
     function: Callable[[str], str] = lambda name: name  # sin / np.sin: how a math function is called
     times: str = "*"  # Octave over many states: .*
     over: str = "/"  # Octave over many states: ./
+
+
+def chain_names(chain: ChainRoutines, dialect: Dialect) -> set[str]:
+    """The names a chain's code uses in any language: its routines' arguments and results (q, p, M, Cqd,
+    Yb_floor, ...), and each element of an input array that the language names as a variable of its own
+    (Python's q1 .. qN, gx, gy, gz: dialect.element, as the printer writes them)."""
+    names = {name for routine in chain.routines for name in (*routine.arguments, routine.result)}
+    for array in (*STATE_ARRAYS, "g"):
+        for i in range(3 if array == "g" else chain.numlinks):
+            element = dialect.element(array, i)
+            if element.isidentifier():
+                names.add(element)
+    return names
 
 
 def c_number(value: Fraction) -> str:
@@ -72,9 +88,17 @@ class Schedule:
     """The statements of one routine: temporaries in evaluation order and how to print any node.
 
     `parameters` are the symbols of the parameter vector the routine takes (routine.parameter_array: p, or
-    k for the regressors), in order."""
+    k for the regressors), in order. No parameter local or temporary takes a name of `reserved`: what the
+    printer's code uses besides them (each printer's reserved(chain): the language's and the chain's own)."""
 
-    def __init__(self, graph: Graph, routine: Routine, parameters: tuple[sp.Symbol, ...], dialect: Dialect) -> None:
+    def __init__(
+        self,
+        graph: Graph,
+        routine: Routine,
+        parameters: tuple[sp.Symbol, ...],
+        dialect: Dialect,
+        reserved: Reserved = NOTHING_RESERVED,
+    ) -> None:
         self.graph = graph
         self.dialect = dialect
         self.roots = [*routine.nodes, *routine.guards]
@@ -100,18 +124,18 @@ class Schedule:
             if graph.ops[n] == dag.INPUT and graph.values[n][0] == self.array  # type: ignore[index]
         ]
         self.parameters.sort(key=parameters.index)
-        self.parameter_names = parameter_names(parameters)
+        self.parameter_names = parameter_names(parameters, reserved)
         self.elements = [graph.values[n] for n in reached if graph.ops[n] == dag.INPUT]  # (array, key)
         self.arrays = {e[0] for e in self.elements}  # type: ignore[index]
         self.names: dict[int, str] = {}
-        taken = set(RESERVED) | set(self.parameter_names.values())
+        taken = set(self.parameter_names.values())
         count = 0
         for node in self.temporaries:
             label = graph.labels.get(node)
-            if label is None or label in taken:
+            if label is None or label in taken or label in reserved:
                 count += 1
                 label = f"t{count}"
-                while label in taken:
+                while label in taken or label in reserved:
                     count += 1
                     label = f"t{count}"
             taken.add(label)
@@ -185,17 +209,30 @@ class Schedule:
         return self._position[symbol]
 
 
-def parameter_names(parameters: tuple[sp.Symbol, ...]) -> dict[sp.Symbol, str]:
-    """Local variable names for the parameters: their own names where those are safe identifiers."""
+def parameter_names(parameters: tuple[sp.Symbol, ...], reserved: Reserved) -> dict[sp.Symbol, str]:
+    """Local variable names for the parameters: their own names where those are safe identifiers (not
+    reserved, not of a temporary's form, not taken by an earlier parameter); the others p_<k> after their
+    place in p, or p_<k>_2, p_<k>_3, ... while that is reserved or some parameter's name (a spec may call a
+    parameter p_4)."""
     names: dict[sp.Symbol, str] = {}
-    used: set[str] = set()
-    for k, sym in enumerate(parameters):
+    kept: set[str] = set()
+    for sym in parameters:
         name = sym.name
-        if not name.isidentifier() or not name.isascii() or name in RESERVED or name in used or _looks_generated(name):
-            name = f"p_{k + 1}"
-        used.add(name)
+        safe = name.isidentifier() and name.isascii() and name not in reserved and not _looks_generated(name)
+        if safe and name not in kept:
+            kept.add(name)
+            names[sym] = name
+    taken = {sym.name for sym in parameters}
+    for k, sym in enumerate(parameters):
+        if sym in names:
+            continue
+        name, count = f"p_{k + 1}", 1
+        while name in taken or name in reserved:
+            count += 1
+            name = f"p_{k + 1}_{count}"
+        taken.add(name)
         names[sym] = name
-    return names
+    return {sym: names[sym] for sym in parameters}
 
 
 def _looks_generated(name: str) -> bool:

@@ -31,7 +31,7 @@ from collections.abc import Callable, Set
 
 from chaindyn_cli.engine import dag
 from chaindyn_cli.engine.routines import STATE_ARRAYS, ChainRoutines, Routine
-from chaindyn_cli.export.common import Dialect, Schedule, c_number, header_lines, wrap
+from chaindyn_cli.export.common import Dialect, Reserved, Schedule, c_number, chain_names, header_lines, wrap
 
 LAYOUT = "vectors may be rows or columns and come back as columns; matrices are M(i, j), from 1."
 MANY_LAYOUT = "states are rows: vectors come back S x N, the energies S x 1, matrices N x N x S (M(i, j, s))."
@@ -40,11 +40,36 @@ FAILURE = (
     " positive (M is not positive definite), qdd then NaN; with one output it raises an error instead."
 )
 
+#: What a local of the generated MATLAB/Octave may not be called, besides the chain's own names (arguments
+#: and results: reserved(chain)): the keywords of Octave (iskeyword) and MATLAB, every function the files call (a
+#: variable of that name would hide it), and their locals: forward_dynamics' status, and a _many file's S
+#: (the number of states), z (a column of S zeros), bad (the states whose pivot fails) and state.
+RESERVED = Reserved(
+    frozenset(
+        (
+            "__FILE__ __LINE__ arguments break case catch classdef continue do else elseif end end_try_catch"
+            " end_unwind_protect endarguments endclassdef endenumeration endevents endfor endfunction endif"
+            " endmethods endparfor endproperties endspmd endswitch endwhile enumeration events for function global"
+            " if methods otherwise parfor persistent properties return spmd switch try until unwind_protect"
+            " unwind_protect_cleanup while"
+            " any cos error find nan NaN nargout ndims numel reshape sin size sqrt zeros"
+            " status S z bad state"
+        ).split()
+    )
+)
+
 DIALECT = Dialect(number=c_number, element=lambda array, i: f"{array}({i + 1})", parameter=lambda k: f"p({k + 1})")
 
 
+def reserved(chain: ChainRoutines) -> Reserved:
+    """What no local of the chain's files may be called (a _many file's as its one-state file's):
+    RESERVED, and the chain's own names: arguments, results and its functions."""
+    functions = {f"{chain.identifier}_{r.name}{many}" for r in chain.routines for many in ("", "_many")}
+    return RESERVED | chain_names(chain, DIALECT) | functions
+
+
 def _file(chain: ChainRoutines, routine: Routine) -> str:
-    schedule = Schedule(chain.graph, routine, chain.parameters_of(routine), DIALECT)
+    schedule = Schedule(chain.graph, routine, chain.parameters_of(routine), DIALECT, reserved(chain))
     name = f"{chain.identifier}_{routine.name}"
     result = "[qdd, status]" if routine.name == "forward_dynamics" else routine.result
     header = header_lines(chain, lambda array, k: f"{array}({k + 1})", LAYOUT, [routine], FAILURE.format(name=name))
@@ -108,7 +133,7 @@ MANY_DIALECT = Dialect(
 
 
 def _many_file(chain: ChainRoutines, routine: Routine) -> str:
-    schedule = Schedule(chain.graph, routine, chain.parameters_of(routine), MANY_DIALECT)
+    schedule = Schedule(chain.graph, routine, chain.parameters_of(routine), MANY_DIALECT, reserved(chain))
     single = f"{chain.identifier}_{routine.name}"
     name = f"{single}_many"
     n = chain.numlinks

@@ -23,11 +23,13 @@ microsecond of a Python call.
 
 from __future__ import annotations
 
+import ast
+import keyword
 import re
 from dataclasses import replace
 
 from chaindyn_cli.engine.routines import NOT_OF_MOTION, STATE_ARRAYS, ChainRoutines, Routine
-from chaindyn_cli.export.common import Dialect, Schedule, c_number, header_lines
+from chaindyn_cli.export.common import Dialect, Reserved, Schedule, c_number, chain_names, header_lines
 
 _AXES = ("x", "y", "z")
 
@@ -41,9 +43,6 @@ FAILURE = (
     "forward_dynamics raises numpy.linalg.LinAlgError when a Cholesky pivot of M is not positive (M is not"
     " positive definite). p: a sequence in the order above, or a mapping from the names (PARAMETERS)."
 )
-
-DIALECT = Dialect(number=c_number, element=_element, parameter=lambda k: f"p[{k}]")
-MANY_DIALECT = replace(DIALECT, function=lambda f: f"np.{f}")  # the same, with NumPy's sin/cos/sqrt on arrays
 
 _HELPERS = '''
 
@@ -128,6 +127,35 @@ def _stack(values, count, shape):
     return out.reshape((count, *shape))
 '''
 
+#: The locals of a routine besides its arguments, parameters and temporaries: _ for a value it does not need,
+#: and in a _many routine the states as columns (_q, ...) and their number.
+_LOCALS = ("_", "_count", *(f"_{array}" for array in STATE_ARRAYS))
+
+#: What a local of the generated Python may not be called, besides the chain's own names (reserved(chain)):
+#: the keywords (soft ones too, whatever Python runs the generator), what the module imports (np, math's
+#: functions) and defines (_HELPERS' functions), the builtins a routine calls, and its locals.
+RESERVED = Reserved(
+    frozenset(
+        {
+            *keyword.kwlist,
+            "_",
+            "case",
+            "match",
+            "type",
+            "np",
+            "sin",
+            "cos",
+            "sqrt",
+            "float",
+            *(node.name for node in ast.parse(_HELPERS).body if isinstance(node, ast.FunctionDef)),
+            *_LOCALS,
+        }
+    )
+)
+
+DIALECT = Dialect(number=c_number, element=_element, parameter=lambda k: f"p[{k}]")
+MANY_DIALECT = replace(DIALECT, function=lambda f: f"np.{f}")  # the same, with NumPy's sin/cos/sqrt on arrays
+
 _DOCS = {
     "mass_matrix": "The mass matrix M(q), N x N.",
     "gravity": "G_x g_x + G_y g_y + G_z g_z: the joint torques that hold the chain against g.",
@@ -158,10 +186,11 @@ def _unpack(names: list[str], source: str) -> str:
     return f"    {', '.join(names)} = {source}"
 
 
-def _function(chain: ChainRoutines, routine: Routine, many: bool = False) -> list[str]:
+def _function(chain: ChainRoutines, routine: Routine, names: Reserved, many: bool = False) -> list[str]:
     """The routine for one state, or with many=True its <routine>_many over S states (the same statements on
-    arrays, the states as rows; see the module's docstring)."""
-    schedule = Schedule(chain.graph, routine, chain.parameters_of(routine), MANY_DIALECT if many else DIALECT)
+    arrays, the states as rows; see the module's docstring); `names`: what no local may be called (reserved)."""
+    dialect = MANY_DIALECT if many else DIALECT
+    schedule = Schedule(chain.graph, routine, chain.parameters_of(routine), dialect, names)
     n = chain.numlinks
     name = f"{routine.name}_many" if many else routine.name
     if many:
@@ -235,34 +264,51 @@ def _math_functions(chain: ChainRoutines) -> set[str]:
     return {"sqrt", *(name for name in ("cos", "sin") if name in ops)}
 
 
+def _constants(chain: ChainRoutines) -> dict[str, str]:
+    """The module's constants: name and value as printed."""
+    return {
+        "N": str(chain.numlinks),
+        "PARAMETERS": repr(tuple(s.name for s in chain.parameters)),
+        "KINEMATIC": repr(tuple(s.name for s in chain.kinematic)),
+        "VALUES": f"{{{', '.join(f'{name!r}: {float(v)!r}' for name, v in chain.spec.values)}}}",
+        "ZEROED": repr(tuple(s.name for s in chain.zeroed)),
+        "STANDARD_PARAMETERS": repr(tuple(s.name for s in chain.standard)),
+        "BASE_PARAMETERS": repr(tuple(s.name for s in chain.base)),
+        "FLOOR_AXIS": repr(chain.spec.floor_axis),
+        "FLOOR_BASE_PARAMETERS": repr(tuple(s.name for s in chain.floor)),
+    }
+
+
+def reserved(chain: ChainRoutines) -> Reserved:
+    """What no local of the chain's module may be called: RESERVED, and the chain's own names: arguments,
+    the state's entries as the routines unpack them (q1 .. qN, qd1, .., gx, gy, gz), the module's constants (a
+    routine reads PARAMETERS, KINEMATIC and ZEROED: a local of that name would hide them) and functions."""
+    functions = {f"{r.name}{many}" for r in chain.routines for many in ("", "_many")}
+    return RESERVED | chain_names(chain, DIALECT) | _constants(chain).keys() | functions
+
+
 def generate(chain: ChainRoutines) -> dict[str, str]:
     doc = "\n".join(header_lines(chain, lambda array, k: f"{array}[{k}]", LAYOUT, failure=FAILURE))
     # shown, not obeyed: a backslash, and each quote of a run of three or more (which would end the docstring)
     doc = re.sub(r'"{3,}', lambda run: '\\"' * len(run.group()), doc.replace("\\", "\\\\"))
+    constants = _constants(chain)
     parts = [
         f'"""{doc}\n"""\n',
         f"from math import {', '.join(sorted(_math_functions(chain)))}",
         "",
         "import numpy as np",
         "",
-        f"N = {chain.numlinks}",
-        f"PARAMETERS = {tuple(s.name for s in chain.parameters)!r}",
-        f"KINEMATIC = {tuple(s.name for s in chain.kinematic)!r}",
-        f"VALUES = {{{', '.join(f'{name!r}: {float(v)!r}' for name, v in chain.spec.values)}}}",
-        f"ZEROED = {tuple(s.name for s in chain.zeroed)!r}",
-        f"STANDARD_PARAMETERS = {tuple(s.name for s in chain.standard)!r}",
-        f"BASE_PARAMETERS = {tuple(s.name for s in chain.base)!r}",
-        f"FLOOR_AXIS = {chain.spec.floor_axis!r}",
-        f"FLOOR_BASE_PARAMETERS = {tuple(s.name for s in chain.floor)!r}",
+        *(f"{name} = {value}" for name, value in constants.items()),
         _HELPERS,
     ]
+    names = reserved(chain)
     for routine in chain.routines:
         parts.append("")
-        parts.extend(_function(chain, routine))
+        parts.extend(_function(chain, routine, names))
         parts.append("")
     for routine in chain.routines:
         if routine.state_arrays:
             parts.append("")
-            parts.extend(_function(chain, routine, many=True))
+            parts.extend(_function(chain, routine, names, many=True))
             parts.append("")
     return {f"{chain.identifier}.py": "\n".join(parts)}
