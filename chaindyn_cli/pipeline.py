@@ -33,7 +33,7 @@ from typing import TYPE_CHECKING, Any
 from chaindyn_cli import budget
 from chaindyn_cli.cache import Cache, derivation_data, derivation_from
 from chaindyn_cli.errors import ChaindynError
-from chaindyn_cli.export import CODE_FORMATS, CODE_SUFFIXES, code_file_names
+from chaindyn_cli.export import CODE_FORMATS, CODE_SUFFIXES, code_file_names, code_symbols
 from chaindyn_cli.model import dates
 from chaindyn_cli.model.inputs import read_bytes
 from chaindyn_cli.model.spec import ChainSpec, find_specs, load_specs
@@ -520,28 +520,37 @@ def planned_files(jobs: Sequence[ChainJob], formats: Sequence[str], *, documents
     """The relative paths a run will write, known before any derivation (to check them first): every chain's
     documents and code (with documents=True, the document set's layout: code in <group>/code/, and each
     group's master document and index). Two chains that would write one file - `a`'s base_regressor and
-    `a_base`'s regressor are both a_base_regressor.m - are an error, not one silently lost."""
+    `a_base`'s regressor are both a_base_regressor.m - are an error, not one silently lost; so are two
+    chains of one folder whose C code would define one name (a_base_regressor, or ARM_H for `arm` and
+    `ARM`), which no program could link or include together: one line per pair of specs."""
     code = [f for f in formats if f in CODE_FORMATS]
     owners: dict[str, list[ChainJob]] = {}
+    definers: dict[tuple[str, str], list[ChainJob]] = {}  # (folder, C name): the chains that define it
     for job in jobs:
         names = document_names(job.spec, formats)
         if code:
             spec = job.spec
-            code_names = code_file_names(spec.name, spec.numlinks, needs_closed_form(spec, formats), code)
+            closed_form = needs_closed_form(spec, formats)
+            code_names = code_file_names(spec.name, spec.numlinks, closed_form, code)
             names += [f"code/{name}" for name in code_names] if documents else code_names
+            for symbol in code_symbols(spec.name, spec.numlinks, closed_form, code):
+                definers.setdefault((_join(job.group, "code" if documents else "."), symbol), []).append(job)
         for name in names:
             owners.setdefault(_join(job.group, name), []).append(job)
-    clashes: dict[tuple[str, str], list[str]] = {}
-    for path, writers in owners.items():
-        for other in writers[1:]:
-            clashes.setdefault((str(writers[0].spec_path), str(other.spec_path)), []).append(Path(path).name)
+    clashes: dict[tuple[str, str], tuple[list[str], list[str]]] = {}  # two specs: (files, C names)
+    shared = [(0, Path(path).name, writers) for path, writers in owners.items()]
+    shared += [(1, symbol, chains) for (_, symbol), chains in definers.items()]
+    for kind, name, chains in shared:
+        for other in chains[1:]:
+            clashes.setdefault((str(chains[0].spec_path), str(other.spec_path)), ([], []))[kind].append(name)
     if clashes:
-        raise ChaindynError(
-            "\n".join(
-                f"{first} and {second}: both chains would write {', '.join(sorted(names))}: rename one"
-                for (first, second), names in clashes.items()
-            )
-        )
+        lines = []
+        for (first, second), (files, symbols) in clashes.items():
+            problems = [f"both chains would write {', '.join(sorted(files))}"] if files else []
+            if symbols:
+                problems.append(f"both chains' C code would define {', '.join(sorted(symbols))}")
+            lines.append(f"{first} and {second}: {'; '.join(problems)}: rename one")
+        raise ChaindynError("\n".join(lines))
     paths = list(owners)
     if documents:
         for group in dict.fromkeys(job.group for job in jobs):

@@ -521,11 +521,38 @@ def test_two_chains_that_would_write_one_file_are_refused(runner: CliRunner, tmp
         args = [command, "--specs", str(tmp_path / "specs"), "--out", str(out)]
     result = runner.invoke(main, args)
     assert result.exit_code == 2, result.output
+    c_too = "" if command == "derive" else "; both chains' C code would define a_base_regressor"  # all formats
     assert result.stderr == (
         f"chaindyn: error: {group / 'a.yaml'} and {group / 'a_base.yaml'}: both chains would write"
-        " a_base_regressor.m, a_base_regressor_many.m: rename one\n"
+        f" a_base_regressor.m, a_base_regressor_many.m{c_too}: rename one\n"
     )
     assert not out.exists()
+
+
+def test_two_chains_whose_c_code_would_define_one_name_are_refused(runner: CliRunner, tmp_path: Path) -> None:
+    """Their files differ, but a's base_regressor and a_base's regressor are both the function
+    a_base_regressor (one program cannot link both), and a's and A's headers define A_H, A_N, ... (one file
+    cannot include both): before any derivation, one line per pair naming both specs, nothing written. Only
+    C's names are shared by one program: as Python modules the same chains are no clash."""
+    from chaindyn_cli import pipeline
+    from chaindyn_cli.model.spec import load_spec
+
+    paths = []
+    for name in ("a", "a_base", "A"):
+        paths.append(tmp_path / f"{name}.yaml")
+        paths[-1].write_text(TWO_LINKS.format(name=name), encoding="utf-8")
+    out = tmp_path / "out"
+    result = runner.invoke(main, ["derive", *map(str, paths), "--format", "c,py", "--out", str(out)])
+    assert result.exit_code == 2, result.output
+    a, a_base, capital = paths
+    assert result.stderr == (
+        f"chaindyn: error: {a} and {a_base}: both chains' C code would define a_base_regressor: rename one\n"
+        f"{a} and {capital}: both chains' C code would define A_H, A_K, A_N, A_NBETA, A_NFLOOR, A_NPI, A_P:"
+        " rename one\n"
+    )
+    assert not out.exists()
+    jobs = pipeline.jobs_for([load_spec(path) for path in paths])
+    assert len(pipeline.planned_files(jobs, ("py",), documents=False)) == 3  # a.py, a_base.py, A.py
 
 
 @pytest.mark.parametrize(

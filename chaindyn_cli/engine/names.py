@@ -51,6 +51,16 @@ def c_macro(stem: str, suffix: str) -> str:
     return f"{stem.upper()}_{suffix}"
 
 
+def c_symbols(name: str, numlinks: int, closed_form: bool) -> list[str]:
+    """The names a chain's C code gives every program that links or includes it, known before it is derived:
+    its functions <id>_<routine> and its header's macros (NBETA and NFLOOR counted whether or not the chain
+    has such parameters). Two chains with a name in common cannot be linked into one program (arm's
+    base_regressor is arm_base's regressor) or included into one file (arm's and ARM's guard is ARM_H)."""
+    stem = identifier(name)
+    functions = [f"{stem}_{routine}" for routine in routine_names(numlinks, closed_form)]
+    return list(dict.fromkeys([*functions, *(c_macro(stem, suffix) for suffix in C_MACRO_SUFFIXES)]))
+
+
 def routine_names(numlinks: int, closed_form: bool) -> tuple[str, ...]:
     """The routines a chain gets, in order: B only with two links or more (one link has no products of
     rates), the base parameters only with the closed form."""

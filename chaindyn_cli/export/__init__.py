@@ -30,6 +30,15 @@ def code_file_names(name: str, numlinks: int, closed_form: bool, formats: Sequen
     return names
 
 
+def code_symbols(name: str, numlinks: int, closed_form: bool, formats: Sequence[str]) -> list[str]:
+    """The names a chain's code gives a whole program, known before it is derived: with "c", its functions
+    and its header's macros (two chains must not share one, or one program cannot link or include both;
+    Python modules and Octave files are told apart by their file names)."""
+    from chaindyn_cli.engine.names import c_symbols
+
+    return c_symbols(name, numlinks, closed_form) if "c" in formats else []
+
+
 def generate_code(
     spec: ChainSpec, derivation: Derivation | None = None, formats: Sequence[str] = CODE_FORMATS
 ) -> dict[str, str]:
