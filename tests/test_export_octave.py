@@ -183,3 +183,43 @@ def test_an_argument_of_the_wrong_length_is_a_clear_error(tmp_path: Path, derive
     )
     assert run.returncode == 0, run.stderr[-2000:]
     assert out.read_text().splitlines() == list(cases.values())
+
+
+def test_arguments_of_an_integer_or_single_class_are_taken_as_doubles(tmp_path: Path) -> None:
+    """Octave computes in int32 where an int32 enters (M of int32 parameters came back int32, its entries
+    rounded) and in single where a single does: every file takes its arguments as doubles."""
+    from chaindyn_cli.engine.routines import build_routines
+    from chaindyn_cli.model.spec import parse_spec
+
+    chain = build_routines(parse_spec("name: classes2\nlinks: [{}, {relation: perp, offset: d}]\n", "c.yaml"))
+    for file, code in render_code(chain, ("m",)).items():
+        (tmp_path / file).write_text(code, encoding="utf-8")
+    p, q, qd, g = "[1 1 2 1 1 2]", "[1 -2]", "[2 1]", "[0 0 10]"
+    calls = {  # a call with the arguments of one class, and what it must equal
+        "mass_matrix({c}({q}), {c}({p}))": "mass_matrix({q}, {p})",
+        "inverse_dynamics({c}({q}), {c}({qd}), {c}({qd}), {c}({p}), {c}({g}))": (
+            "inverse_dynamics({q}, {qd}, {qd}, {p}, {g})"
+        ),
+        "mass_matrix_many({c}([{q}; {qd}]), {c}({p}))": "mass_matrix_many([{q}; {qd}], {p})",
+        "regressor_many({c}([{q}; {qd}]), {c}([{q}; {qd}]), {c}([{q}; {qd}]), {c}([1 2]), {c}({g}))": (
+            "regressor_many([{q}; {qd}], [{q}; {qd}], [{q}; {qd}], [1 2], {g})"
+        ),
+    }
+    out = tmp_path / "classes.txt"
+    lines = [f"addpath('{tmp_path}');", f"fid = fopen('{out}', 'w');"]
+    for kind in ("int32", "single"):
+        for call, expected in calls.items():
+            ours = f"classes2_{call.format(c=kind, p=p, q=q, qd=qd, g=g)}"
+            theirs = f"classes2_{expected.format(p=p, q=q, qd=qd, g=g)}"
+            lines.append(f"a = {ours}; b = {theirs};")
+            lines.append(f"fprintf(fid, '%s %s %d\\n', '{kind}', class(a), isequal(a, b));")
+    lines.append("fclose(fid);")
+    (tmp_path / "driver.m").write_text("\n".join(lines) + "\n", encoding="utf-8")
+    run = subprocess.run(
+        [require_tool("octave-cli"), "--no-gui", "--norc", "--quiet", "--no-history", str(tmp_path / "driver.m")],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert run.returncode == 0, run.stderr[-2000:]
+    assert out.read_text().splitlines() == [f"{kind} double 1" for kind in ("int32", "single") for _ in calls]

@@ -11,7 +11,8 @@
     pi   = <name>_standard_parameters(p);   beta = <name>_base_parameters(p)
     Ybf  = <name>_floor_base_regressor(q, qd, qdd, k, g);   betaf = <name>_floor_base_parameters(p)
 
-Vectors (rows or columns) in the order of the header; results are column vectors and full matrices.
+Vectors (rows or columns, of any numeric class: taken as double) in the order of the header; results are
+column vectors and full matrices.
 forward_dynamics: status 0, or k when the k-th Cholesky pivot of M is not positive (then qdd is NaN);
 called with one output it raises an error instead. The regressors take the kinematic parameters k (in the
 order of the header), not p: tau = Y pi = Yb beta, beta = base_parameters(p); for gravity along the
@@ -52,7 +53,7 @@ RESERVED = Reserved(
             " endmethods endparfor endproperties endspmd endswitch endwhile enumeration events for function global"
             " if methods otherwise parfor persistent properties return spmd switch try until unwind_protect"
             " unwind_protect_cleanup while"
-            " any cos error find nan NaN nargout ndims numel reshape sin size sqrt zeros"
+            " any cos double error find nan NaN nargout ndims numel reshape sin size sqrt zeros"
             " status S z bad state"
         ).split()
     )
@@ -79,6 +80,7 @@ def _file(chain: ChainRoutines, routine: Routine) -> str:
     lines.append(f"function {result} = {name}({', '.join(routine.arguments)})")
     for array in routine.arguments:
         lines += _size_check(name, array, _size(chain, array))
+    lines += _as_double(routine, schedule)
     lines += _parameter_locals(schedule)
     rows, cols = routine.shape
     if routine.guards:
@@ -165,6 +167,7 @@ def _many_file(chain: ChainRoutines, routine: Routine) -> str:
             f"    error('{name}:size', '{name}: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);",
             "  end",
         ]
+    lines += _as_double(routine, schedule)
     lines += _parameter_locals(schedule)
     rows, cols = routine.shape
     if routine.guards:
@@ -237,6 +240,12 @@ def _size_check(function: str, array: str, size: int) -> list[str]:
     entries = "entry" if size == 1 else "entries"
     message = f"{function}: {array} must have {size} {entries}, got %d"
     return [f"  if numel({array}) ~= {size}", f"    error('{function}:size', '{message}', numel({array}));", "  end"]
+
+
+def _as_double(routine: Routine, schedule: Schedule) -> list[str]:
+    """Every argument the routine reads as a double: Octave computes with an integer class where one enters
+    (int32 parameters made an int32 M, its entries rounded), and with single where a single does."""
+    return [f"  {array} = double({array});" for array in routine.arguments if array in schedule.arrays]
 
 
 def _parameter_locals(schedule: Schedule) -> list[str]:

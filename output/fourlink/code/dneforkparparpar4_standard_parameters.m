@@ -40,6 +40,7 @@ function pi = dneforkparparpar4_standard_parameters(p)
   if numel(p) ~= 10
     error('dneforkparparpar4_standard_parameters:size', 'dneforkparparpar4_standard_parameters: p must have 10 entries, got %d', numel(p));
   end
+  p = double(p);
   Lcog1 = p(2);
   m_1 = p(3);
   Lcog2 = p(5);

@@ -47,6 +47,9 @@ function T = dneforkparparperz4_kinetic_energy(q, qd, p)
   if numel(p) ~= 10
     error('dneforkparparperz4_kinetic_energy:size', 'dneforkparparperz4_kinetic_energy: p must have 10 entries, got %d', numel(p));
   end
+  q = double(q);
+  qd = double(qd);
+  p = double(p);
   L_1 = p(1);
   Lcog1 = p(2);
   m_1 = p(3);

@@ -46,6 +46,9 @@ function h = dneforkparperzperz4_velocity_terms(q, qd, p)
   if numel(p) ~= 10
     error('dneforkparperzperz4_velocity_terms:size', 'dneforkparperzperz4_velocity_terms: p must have 10 entries, got %d', numel(p));
   end
+  q = double(q);
+  qd = double(qd);
+  p = double(p);
   L_1 = p(1);
   L_2 = p(4);
   Lcog2 = p(5);

@@ -46,6 +46,9 @@ function h = dneforkperzperzperz4_velocity_terms(q, qd, p)
   if numel(p) ~= 10
     error('dneforkperzperzperz4_velocity_terms:size', 'dneforkperzperzperz4_velocity_terms: p must have 10 entries, got %d', numel(p));
   end
+  q = double(q);
+  qd = double(qd);
+  p = double(p);
   L_1 = p(1);
   L_2 = p(4);
   Lcog2 = p(5);

@@ -64,6 +64,11 @@ function [qdd, status] = dnehookparparperz4_forward_dynamics_many(q, qd, tau, p,
   elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
     error('dnehookparparperz4_forward_dynamics_many:size', 'dnehookparparperz4_forward_dynamics_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
+  q = double(q);
+  qd = double(qd);
+  tau = double(tau);
+  p = double(p);
+  g = double(g);
   L_1 = p(1);
   Lcog1 = p(2);
   m_1 = p(3);

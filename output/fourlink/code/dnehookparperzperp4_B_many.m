@@ -46,6 +46,8 @@ function B = dnehookparperzperp4_B_many(q, p)
   if numel(p) ~= 10
     error('dnehookparperzperp4_B_many:size', 'dnehookparperzperp4_B_many: p must have 10 entries, got %d', numel(p));
   end
+  q = double(q);
+  p = double(p);
   L_1 = p(1);
   L_2 = p(4);
   Lcog2 = p(5);

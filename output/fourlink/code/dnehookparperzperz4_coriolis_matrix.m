@@ -48,6 +48,9 @@ function Cqd = dnehookparperzperz4_coriolis_matrix(q, qd, p)
   if numel(p) ~= 10
     error('dnehookparperzperz4_coriolis_matrix:size', 'dnehookparperzperz4_coriolis_matrix: p must have 10 entries, got %d', numel(p));
   end
+  q = double(q);
+  qd = double(qd);
+  p = double(p);
   L_1 = p(1);
   L_2 = p(4);
   Lcog2 = p(5);

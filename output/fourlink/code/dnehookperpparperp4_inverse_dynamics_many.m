@@ -58,6 +58,11 @@ function tau = dnehookperpparperp4_inverse_dynamics_many(q, qd, qdd, p, g)
   elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
     error('dnehookperpparperp4_inverse_dynamics_many:size', 'dnehookperpparperp4_inverse_dynamics_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
+  q = double(q);
+  qd = double(qd);
+  qdd = double(qdd);
+  p = double(p);
+  g = double(g);
   L_1 = p(1);
   Lcog1 = p(2);
   m_1 = p(3);

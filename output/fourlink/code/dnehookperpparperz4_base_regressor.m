@@ -53,6 +53,11 @@ function Yb = dnehookperpparperz4_base_regressor(q, qd, qdd, k, g)
   if numel(g) ~= 3
     error('dnehookperpparperz4_base_regressor:size', 'dnehookperpparperz4_base_regressor: g must have 3 entries, got %d', numel(g));
   end
+  q = double(q);
+  qd = double(qd);
+  qdd = double(qdd);
+  k = double(k);
+  g = double(g);
   L_1 = k(1);
   L_2 = k(2);
   c1 = cos(q(1));

@@ -43,6 +43,8 @@ function M = dnehookperpperpperz4_mass_matrix(q, p)
   if numel(p) ~= 10
     error('dnehookperpperpperz4_mass_matrix:size', 'dnehookperpperpperz4_mass_matrix: p must have 10 entries, got %d', numel(p));
   end
+  q = double(q);
+  p = double(p);
   L_1 = p(1);
   Lcog1 = p(2);
   m_1 = p(3);

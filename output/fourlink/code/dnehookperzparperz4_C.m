@@ -43,6 +43,8 @@ function C = dnehookperzparperz4_C(q, p)
   if numel(p) ~= 10
     error('dnehookperzparperz4_C:size', 'dnehookperzparperz4_C: p must have 10 entries, got %d', numel(p));
   end
+  q = double(q);
+  p = double(p);
   L_1 = p(1);
   L_2 = p(4);
   Lcog2 = p(5);

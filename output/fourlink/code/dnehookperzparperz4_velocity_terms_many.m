@@ -50,6 +50,9 @@ function h = dnehookperzparperz4_velocity_terms_many(q, qd, p)
   if numel(p) ~= 10
     error('dnehookperzparperz4_velocity_terms_many:size', 'dnehookperzparperz4_velocity_terms_many: p must have 10 entries, got %d', numel(p));
   end
+  q = double(q);
+  qd = double(qd);
+  p = double(p);
   L_1 = p(1);
   L_2 = p(4);
   Lcog2 = p(5);

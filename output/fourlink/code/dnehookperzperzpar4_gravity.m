@@ -46,6 +46,9 @@ function G = dnehookperzperzpar4_gravity(q, p, g)
   if numel(g) ~= 3
     error('dnehookperzperzpar4_gravity:size', 'dnehookperzperzpar4_gravity: g must have 3 entries, got %d', numel(g));
   end
+  q = double(q);
+  p = double(p);
+  g = double(g);
   L_1 = p(1);
   Lcog1 = p(2);
   m_1 = p(3);

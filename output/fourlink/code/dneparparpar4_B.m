@@ -43,6 +43,8 @@ function B = dneparparpar4_B(q, p)
   if numel(p) ~= 11
     error('dneparparpar4_B:size', 'dneparparpar4_B: p must have 11 entries, got %d', numel(p));
   end
+  q = double(q);
+  p = double(p);
   L_1 = p(1);
   L_2 = p(4);
   Lcog2 = p(5);

@@ -43,6 +43,8 @@ function C = dneparparpar4_C(q, p)
   if numel(p) ~= 11
     error('dneparparpar4_C:size', 'dneparparpar4_C: p must have 11 entries, got %d', numel(p));
   end
+  q = double(q);
+  p = double(p);
   L_1 = p(1);
   L_2 = p(4);
   Lcog2 = p(5);

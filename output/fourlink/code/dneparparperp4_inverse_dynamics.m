@@ -52,6 +52,11 @@ function tau = dneparparperp4_inverse_dynamics(q, qd, qdd, p, g)
   if numel(g) ~= 3
     error('dneparparperp4_inverse_dynamics:size', 'dneparparperp4_inverse_dynamics: g must have 3 entries, got %d', numel(g));
   end
+  q = double(q);
+  qd = double(qd);
+  qdd = double(qdd);
+  p = double(p);
+  g = double(g);
   L_1 = p(1);
   Lcog1 = p(2);
   m_1 = p(3);

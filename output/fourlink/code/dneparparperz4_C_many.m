@@ -46,6 +46,8 @@ function C = dneparparperz4_C_many(q, p)
   if numel(p) ~= 11
     error('dneparparperz4_C_many:size', 'dneparparperz4_C_many: p must have 11 entries, got %d', numel(p));
   end
+  q = double(q);
+  p = double(p);
   L_1 = p(1);
   L_2 = p(4);
   Lcog2 = p(5);

@@ -39,6 +39,7 @@ function beta_floor = dneparparperz4_floor_base_parameters(p)
   if numel(p) ~= 11
     error('dneparparperz4_floor_base_parameters:size', 'dneparparperz4_floor_base_parameters: p must have 11 entries, got %d', numel(p));
   end
+  p = double(p);
   L_1 = p(1);
   Lcog1 = p(2);
   m_1 = p(3);

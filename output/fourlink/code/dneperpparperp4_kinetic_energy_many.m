@@ -51,6 +51,9 @@ function T = dneperpparperp4_kinetic_energy_many(q, qd, p)
   if numel(p) ~= 11
     error('dneperpparperp4_kinetic_energy_many:size', 'dneperpparperp4_kinetic_energy_many: p must have 11 entries, got %d', numel(p));
   end
+  q = double(q);
+  qd = double(qd);
+  p = double(p);
   L_1 = p(1);
   Lcog1 = p(2);
   m_1 = p(3);

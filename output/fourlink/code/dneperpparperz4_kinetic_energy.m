@@ -47,6 +47,9 @@ function T = dneperpparperz4_kinetic_energy(q, qd, p)
   if numel(p) ~= 11
     error('dneperpparperz4_kinetic_energy:size', 'dneperpparperz4_kinetic_energy: p must have 11 entries, got %d', numel(p));
   end
+  q = double(q);
+  qd = double(qd);
+  p = double(p);
   L_1 = p(1);
   Lcog1 = p(2);
   m_1 = p(3);

@@ -54,6 +54,9 @@ function Cqd = dneperpperzperp4_coriolis_matrix_many(q, qd, p)
   if numel(p) ~= 11
     error('dneperpperzperp4_coriolis_matrix_many:size', 'dneperpperzperp4_coriolis_matrix_many: p must have 11 entries, got %d', numel(p));
   end
+  q = double(q);
+  qd = double(qd);
+  p = double(p);
   L_1 = p(1);
   L_2 = p(4);
   Lcog2 = p(5);

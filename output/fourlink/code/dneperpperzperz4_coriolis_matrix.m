@@ -50,6 +50,9 @@ function Cqd = dneperpperzperz4_coriolis_matrix(q, qd, p)
   if numel(p) ~= 11
     error('dneperpperzperz4_coriolis_matrix:size', 'dneperpperzperz4_coriolis_matrix: p must have 11 entries, got %d', numel(p));
   end
+  q = double(q);
+  qd = double(qd);
+  p = double(p);
   L_1 = p(1);
   L_2 = p(4);
   Lcog2 = p(5);

@@ -46,6 +46,9 @@ function h = dneperpperzperz4_velocity_terms(q, qd, p)
   if numel(p) ~= 11
     error('dneperpperzperz4_velocity_terms:size', 'dneperpperzperz4_velocity_terms: p must have 11 entries, got %d', numel(p));
   end
+  q = double(q);
+  qd = double(qd);
+  p = double(p);
   L_1 = p(1);
   L_2 = p(4);
   Lcog2 = p(5);

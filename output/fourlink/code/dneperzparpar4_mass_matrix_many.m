@@ -47,6 +47,8 @@ function M = dneperzparpar4_mass_matrix_many(q, p)
   if numel(p) ~= 11
     error('dneperzparpar4_mass_matrix_many:size', 'dneperzparpar4_mass_matrix_many: p must have 11 entries, got %d', numel(p));
   end
+  q = double(q);
+  p = double(p);
   L_1 = p(1);
   Lcog1 = p(2);
   m_1 = p(3);

@@ -50,6 +50,9 @@ function h = dneperzparpar4_velocity_terms_many(q, qd, p)
   if numel(p) ~= 11
     error('dneperzparpar4_velocity_terms_many:size', 'dneperzparpar4_velocity_terms_many: p must have 11 entries, got %d', numel(p));
   end
+  q = double(q);
+  qd = double(qd);
+  p = double(p);
   L_1 = p(1);
   L_2 = p(4);
   Lcog2 = p(5);

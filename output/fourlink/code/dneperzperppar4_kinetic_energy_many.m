@@ -51,6 +51,9 @@ function T = dneperzperppar4_kinetic_energy_many(q, qd, p)
   if numel(p) ~= 11
     error('dneperzperppar4_kinetic_energy_many:size', 'dneperzperppar4_kinetic_energy_many: p must have 11 entries, got %d', numel(p));
   end
+  q = double(q);
+  qd = double(qd);
+  p = double(p);
   L_1 = p(1);
   Lcog1 = p(2);
   m_1 = p(3);

@@ -58,6 +58,11 @@ function [qdd, status] = dneperzperzpar4_forward_dynamics(q, qd, tau, p, g)
   if numel(g) ~= 3
     error('dneperzperzpar4_forward_dynamics:size', 'dneperzperzpar4_forward_dynamics: g must have 3 entries, got %d', numel(g));
   end
+  q = double(q);
+  qd = double(qd);
+  tau = double(tau);
+  p = double(p);
+  g = double(g);
   L_1 = p(1);
   Lcog1 = p(2);
   m_1 = p(3);

@@ -40,6 +40,7 @@ function pi = dneperzperzperp4_standard_parameters(p)
   if numel(p) ~= 11
     error('dneperzperzperp4_standard_parameters:size', 'dneperzperzperp4_standard_parameters: p must have 11 entries, got %d', numel(p));
   end
+  p = double(p);
   Lcog1 = p(2);
   m_1 = p(3);
   Lcog2 = p(5);

@@ -47,6 +47,8 @@ function C = dneperzperzperz4_C_many(q, p)
   if numel(p) ~= 11
     error('dneperzperzperz4_C_many:size', 'dneperzperzperz4_C_many: p must have 11 entries, got %d', numel(p));
   end
+  q = double(q);
+  p = double(p);
   L_1 = p(1);
   L_2 = p(4);
   Lcog2 = p(5);

@@ -45,6 +45,8 @@ function C = dnestarparparperz4_C_many(q, p)
   if numel(p) ~= 9
     error('dnestarparparperz4_C_many:size', 'dnestarparparperz4_C_many: p must have 9 entries, got %d', numel(p));
   end
+  q = double(q);
+  p = double(p);
   L_1 = p(1);
   Lcog2 = p(4);
   m_2 = p(5);

@@ -47,6 +47,9 @@ function Cqd = dnestarparparperz4_coriolis_matrix(q, qd, p)
   if numel(p) ~= 9
     error('dnestarparparperz4_coriolis_matrix:size', 'dnestarparparperz4_coriolis_matrix: p must have 9 entries, got %d', numel(p));
   end
+  q = double(q);
+  qd = double(qd);
+  p = double(p);
   L_1 = p(1);
   Lcog2 = p(4);
   m_2 = p(5);

@@ -52,6 +52,11 @@ function Yb = dnestarparperpperp4_base_regressor(q, qd, qdd, k, g)
   if numel(g) ~= 3
     error('dnestarparperpperp4_base_regressor:size', 'dnestarparperpperp4_base_regressor: g must have 3 entries, got %d', numel(g));
   end
+  q = double(q);
+  qd = double(qd);
+  qdd = double(qdd);
+  k = double(k);
+  g = double(g);
   L_1 = k(1);
   c1 = cos(q(1));
   s1 = sin(q(1));

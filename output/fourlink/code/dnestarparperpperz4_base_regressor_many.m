@@ -58,6 +58,11 @@ function Yb = dnestarparperpperz4_base_regressor_many(q, qd, qdd, k, g)
   elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
     error('dnestarparperpperz4_base_regressor_many:size', 'dnestarparperpperz4_base_regressor_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
+  q = double(q);
+  qd = double(qd);
+  qdd = double(qdd);
+  k = double(k);
+  g = double(g);
   L_1 = k(1);
   c1 = cos(q(:,1));
   s1 = sin(q(:,1));

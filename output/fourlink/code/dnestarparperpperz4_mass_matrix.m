@@ -42,6 +42,8 @@ function M = dnestarparperpperz4_mass_matrix(q, p)
   if numel(p) ~= 9
     error('dnestarparperpperz4_mass_matrix:size', 'dnestarparperpperz4_mass_matrix: p must have 9 entries, got %d', numel(p));
   end
+  q = double(q);
+  p = double(p);
   L_1 = p(1);
   Lcog1 = p(2);
   m_1 = p(3);

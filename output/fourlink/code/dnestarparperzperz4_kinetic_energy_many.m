@@ -50,6 +50,9 @@ function T = dnestarparperzperz4_kinetic_energy_many(q, qd, p)
   if numel(p) ~= 9
     error('dnestarparperzperz4_kinetic_energy_many:size', 'dnestarparperzperz4_kinetic_energy_many: p must have 9 entries, got %d', numel(p));
   end
+  q = double(q);
+  qd = double(qd);
+  p = double(p);
   L_1 = p(1);
   Lcog1 = p(2);
   m_1 = p(3);

@@ -46,6 +46,8 @@ function M = dnestarparperzperz4_mass_matrix_many(q, p)
   if numel(p) ~= 9
     error('dnestarparperzperz4_mass_matrix_many:size', 'dnestarparperzperz4_mass_matrix_many: p must have 9 entries, got %d', numel(p));
   end
+  q = double(q);
+  p = double(p);
   L_1 = p(1);
   Lcog1 = p(2);
   m_1 = p(3);

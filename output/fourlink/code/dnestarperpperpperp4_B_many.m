@@ -46,6 +46,8 @@ function B = dnestarperpperpperp4_B_many(q, p)
   if numel(p) ~= 9
     error('dnestarperpperpperp4_B_many:size', 'dnestarperpperpperp4_B_many: p must have 9 entries, got %d', numel(p));
   end
+  q = double(q);
+  p = double(p);
   L_1 = p(1);
   Lcog2 = p(4);
   m_2 = p(5);

@@ -38,6 +38,7 @@ function beta = dnestarperpperpperp4_base_parameters(p)
   if numel(p) ~= 9
     error('dnestarperpperpperp4_base_parameters:size', 'dnestarperpperpperp4_base_parameters: p must have 9 entries, got %d', numel(p));
   end
+  p = double(p);
   L_1 = p(1);
   Lcog1 = p(2);
   m_1 = p(3);

@@ -50,6 +50,9 @@ function T = dnestarperpperpperp4_kinetic_energy_many(q, qd, p)
   if numel(p) ~= 9
     error('dnestarperpperpperp4_kinetic_energy_many:size', 'dnestarperpperpperp4_kinetic_energy_many: p must have 9 entries, got %d', numel(p));
   end
+  q = double(q);
+  qd = double(qd);
+  p = double(p);
   L_1 = p(1);
   Lcog1 = p(2);
   m_1 = p(3);

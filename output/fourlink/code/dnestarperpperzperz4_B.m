@@ -42,6 +42,8 @@ function B = dnestarperpperzperz4_B(q, p)
   if numel(p) ~= 9
     error('dnestarperpperzperz4_B:size', 'dnestarperpperzperz4_B: p must have 9 entries, got %d', numel(p));
   end
+  q = double(q);
+  p = double(p);
   L_1 = p(1);
   Lcog2 = p(4);
   m_2 = p(5);

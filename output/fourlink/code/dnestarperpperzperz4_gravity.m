@@ -45,6 +45,9 @@ function G = dnestarperpperzperz4_gravity(q, p, g)
   if numel(g) ~= 3
     error('dnestarperpperzperz4_gravity:size', 'dnestarperpperzperz4_gravity: g must have 3 entries, got %d', numel(g));
   end
+  q = double(q);
+  p = double(p);
+  g = double(g);
   L_1 = p(1);
   Lcog1 = p(2);
   m_1 = p(3);

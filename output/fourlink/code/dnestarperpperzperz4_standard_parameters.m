@@ -39,6 +39,7 @@ function pi = dnestarperpperzperz4_standard_parameters(p)
   if numel(p) ~= 9
     error('dnestarperpperzperz4_standard_parameters:size', 'dnestarperpperzperz4_standard_parameters: p must have 9 entries, got %d', numel(p));
   end
+  p = double(p);
   Lcog1 = p(2);
   m_1 = p(3);
   Lcog2 = p(4);

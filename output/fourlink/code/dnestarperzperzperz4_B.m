@@ -42,6 +42,8 @@ function B = dnestarperzperzperz4_B(q, p)
   if numel(p) ~= 9
     error('dnestarperzperzperz4_B:size', 'dnestarperzperzperz4_B: p must have 9 entries, got %d', numel(p));
   end
+  q = double(q);
+  p = double(p);
   Lcog2 = p(4);
   m_2 = p(5);
   Lcog3 = p(6);

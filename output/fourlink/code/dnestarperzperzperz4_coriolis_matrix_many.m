@@ -51,6 +51,9 @@ function Cqd = dnestarperzperzperz4_coriolis_matrix_many(q, qd, p)
   if numel(p) ~= 9
     error('dnestarperzperzperz4_coriolis_matrix_many:size', 'dnestarperzperzperz4_coriolis_matrix_many: p must have 9 entries, got %d', numel(p));
   end
+  q = double(q);
+  qd = double(qd);
+  p = double(p);
   L_1 = p(1);
   Lcog2 = p(4);
   m_2 = p(5);

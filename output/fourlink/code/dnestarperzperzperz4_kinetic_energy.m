@@ -46,6 +46,9 @@ function T = dnestarperzperzperz4_kinetic_energy(q, qd, p)
   if numel(p) ~= 9
     error('dnestarperzperzperz4_kinetic_energy:size', 'dnestarperzperzperz4_kinetic_energy: p must have 9 entries, got %d', numel(p));
   end
+  q = double(q);
+  qd = double(qd);
+  p = double(p);
   L_1 = p(1);
   Lcog1 = p(2);
   m_1 = p(3);

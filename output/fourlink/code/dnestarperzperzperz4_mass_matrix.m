@@ -42,6 +42,8 @@ function M = dnestarperzperzperz4_mass_matrix(q, p)
   if numel(p) ~= 9
     error('dnestarperzperzperz4_mass_matrix:size', 'dnestarperzperzperz4_mass_matrix: p must have 9 entries, got %d', numel(p));
   end
+  q = double(q);
+  p = double(p);
   L_1 = p(1);
   Lcog1 = p(2);
   m_1 = p(3);

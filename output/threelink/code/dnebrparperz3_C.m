@@ -42,6 +42,8 @@ function C = dnebrparperz3_C(q, p)
   if numel(p) ~= 7
     error('dnebrparperz3_C:size', 'dnebrparperz3_C: p must have 7 entries, got %d', numel(p));
   end
+  q = double(q);
+  p = double(p);
   L_1 = p(1);
   Lcog2 = p(4);
   m_2 = p(5);

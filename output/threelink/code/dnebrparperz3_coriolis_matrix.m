@@ -47,6 +47,9 @@ function Cqd = dnebrparperz3_coriolis_matrix(q, qd, p)
   if numel(p) ~= 7
     error('dnebrparperz3_coriolis_matrix:size', 'dnebrparperz3_coriolis_matrix: p must have 7 entries, got %d', numel(p));
   end
+  q = double(q);
+  qd = double(qd);
+  p = double(p);
   L_1 = p(1);
   Lcog2 = p(4);
   m_2 = p(5);

@@ -39,6 +39,7 @@ function pi = dnebrparperz3_standard_parameters(p)
   if numel(p) ~= 7
     error('dnebrparperz3_standard_parameters:size', 'dnebrparperz3_standard_parameters: p must have 7 entries, got %d', numel(p));
   end
+  p = double(p);
   Lcog1 = p(2);
   m_1 = p(3);
   Lcog2 = p(4);

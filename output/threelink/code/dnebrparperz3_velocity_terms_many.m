@@ -49,6 +49,9 @@ function h = dnebrparperz3_velocity_terms_many(q, qd, p)
   if numel(p) ~= 7
     error('dnebrparperz3_velocity_terms_many:size', 'dnebrparperz3_velocity_terms_many: p must have 7 entries, got %d', numel(p));
   end
+  q = double(q);
+  qd = double(qd);
+  p = double(p);
   L_1 = p(1);
   Lcog2 = p(4);
   m_2 = p(5);

@@ -43,6 +43,8 @@ function C = dnebrperpperp3_C(q, p)
   if numel(p) ~= 7
     error('dnebrperpperp3_C:size', 'dnebrperpperp3_C: p must have 7 entries, got %d', numel(p));
   end
+  q = double(q);
+  p = double(p);
   L_1 = p(1);
   Lcog2 = p(4);
   m_2 = p(5);

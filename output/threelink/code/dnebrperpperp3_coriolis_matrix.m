@@ -50,6 +50,9 @@ function Cqd = dnebrperpperp3_coriolis_matrix(q, qd, p)
   if numel(p) ~= 7
     error('dnebrperpperp3_coriolis_matrix:size', 'dnebrperpperp3_coriolis_matrix: p must have 7 entries, got %d', numel(p));
   end
+  q = double(q);
+  qd = double(qd);
+  p = double(p);
   L_1 = p(1);
   Lcog2 = p(4);
   m_2 = p(5);

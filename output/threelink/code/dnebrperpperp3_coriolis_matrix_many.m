@@ -54,6 +54,9 @@ function Cqd = dnebrperpperp3_coriolis_matrix_many(q, qd, p)
   if numel(p) ~= 7
     error('dnebrperpperp3_coriolis_matrix_many:size', 'dnebrperpperp3_coriolis_matrix_many: p must have 7 entries, got %d', numel(p));
   end
+  q = double(q);
+  qd = double(qd);
+  p = double(p);
   L_1 = p(1);
   Lcog2 = p(4);
   m_2 = p(5);

@@ -50,6 +50,9 @@ function T = dnebrperpperp3_kinetic_energy_many(q, qd, p)
   if numel(p) ~= 7
     error('dnebrperpperp3_kinetic_energy_many:size', 'dnebrperpperp3_kinetic_energy_many: p must have 7 entries, got %d', numel(p));
   end
+  q = double(q);
+  qd = double(qd);
+  p = double(p);
   L_1 = p(1);
   Lcog1 = p(2);
   m_1 = p(3);

@@ -42,6 +42,8 @@ function B = dnebrperpperz3_B(q, p)
   if numel(p) ~= 7
     error('dnebrperpperz3_B:size', 'dnebrperpperz3_B: p must have 7 entries, got %d', numel(p));
   end
+  q = double(q);
+  p = double(p);
   L_1 = p(1);
   Lcog2 = p(4);
   m_2 = p(5);

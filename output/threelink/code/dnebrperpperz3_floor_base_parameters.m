@@ -38,6 +38,7 @@ function beta_floor = dnebrperpperz3_floor_base_parameters(p)
   if numel(p) ~= 7
     error('dnebrperpperz3_floor_base_parameters:size', 'dnebrperpperz3_floor_base_parameters: p must have 7 entries, got %d', numel(p));
   end
+  p = double(p);
   L_1 = p(1);
   Lcog1 = p(2);
   m_1 = p(3);

@@ -46,6 +46,8 @@ function M = dnebrperpperz3_mass_matrix_many(q, p)
   if numel(p) ~= 7
     error('dnebrperpperz3_mass_matrix_many:size', 'dnebrperpperz3_mass_matrix_many: p must have 7 entries, got %d', numel(p));
   end
+  q = double(q);
+  p = double(p);
   L_1 = p(1);
   Lcog1 = p(2);
   m_1 = p(3);

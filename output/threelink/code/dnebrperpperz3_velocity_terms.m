@@ -45,6 +45,9 @@ function h = dnebrperpperz3_velocity_terms(q, qd, p)
   if numel(p) ~= 7
     error('dnebrperpperz3_velocity_terms:size', 'dnebrperpperz3_velocity_terms: p must have 7 entries, got %d', numel(p));
   end
+  q = double(q);
+  qd = double(qd);
+  p = double(p);
   L_1 = p(1);
   Lcog2 = p(4);
   m_2 = p(5);

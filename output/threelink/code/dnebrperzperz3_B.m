@@ -42,6 +42,8 @@ function B = dnebrperzperz3_B(q, p)
   if numel(p) ~= 7
     error('dnebrperzperz3_B:size', 'dnebrperzperz3_B: p must have 7 entries, got %d', numel(p));
   end
+  q = double(q);
+  p = double(p);
   Lcog2 = p(4);
   m_2 = p(5);
   Lcog3 = p(6);

@@ -42,6 +42,8 @@ function C = dnebrperzperz3_C(q, p)
   if numel(p) ~= 7
     error('dnebrperzperz3_C:size', 'dnebrperzperz3_C: p must have 7 entries, got %d', numel(p));
   end
+  q = double(q);
+  p = double(p);
   L_1 = p(1);
   Lcog2 = p(4);
   m_2 = p(5);

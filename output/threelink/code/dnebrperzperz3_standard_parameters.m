@@ -39,6 +39,7 @@ function pi = dnebrperzperz3_standard_parameters(p)
   if numel(p) ~= 7
     error('dnebrperzperz3_standard_parameters:size', 'dnebrperzperz3_standard_parameters: p must have 7 entries, got %d', numel(p));
   end
+  p = double(p);
   Lcog1 = p(2);
   m_1 = p(3);
   Lcog2 = p(4);

@@ -46,6 +46,9 @@ function T = dneparperp3_kinetic_energy(q, qd, p)
   if numel(p) ~= 8
     error('dneparperp3_kinetic_energy:size', 'dneparperp3_kinetic_energy: p must have 8 entries, got %d', numel(p));
   end
+  q = double(q);
+  qd = double(qd);
+  p = double(p);
   L_1 = p(1);
   Lcog1 = p(2);
   m_1 = p(3);

@@ -42,6 +42,8 @@ function M = dneparperz3_mass_matrix(q, p)
   if numel(p) ~= 8
     error('dneparperz3_mass_matrix:size', 'dneparperz3_mass_matrix: p must have 8 entries, got %d', numel(p));
   end
+  q = double(q);
+  p = double(p);
   L_1 = p(1);
   Lcog1 = p(2);
   m_1 = p(3);

@@ -49,6 +49,9 @@ function h = dneperpperp3_velocity_terms_many(q, qd, p)
   if numel(p) ~= 8
     error('dneperpperp3_velocity_terms_many:size', 'dneperpperp3_velocity_terms_many: p must have 8 entries, got %d', numel(p));
   end
+  q = double(q);
+  qd = double(qd);
+  p = double(p);
   L_1 = p(1);
   L_2 = p(4);
   Lcog2 = p(5);

@@ -46,6 +46,8 @@ function M = dneperpperz3_mass_matrix_many(q, p)
   if numel(p) ~= 8
     error('dneperpperz3_mass_matrix_many:size', 'dneperpperz3_mass_matrix_many: p must have 8 entries, got %d', numel(p));
   end
+  q = double(q);
+  p = double(p);
   L_1 = p(1);
   Lcog1 = p(2);
   m_1 = p(3);

@@ -39,6 +39,7 @@ function pi = dneperzpar3_standard_parameters(p)
   if numel(p) ~= 8
     error('dneperzpar3_standard_parameters:size', 'dneperzpar3_standard_parameters: p must have 8 entries, got %d', numel(p));
   end
+  p = double(p);
   Lcog1 = p(2);
   m_1 = p(3);
   Lcog2 = p(5);

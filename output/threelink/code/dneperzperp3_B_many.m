@@ -45,6 +45,8 @@ function B = dneperzperp3_B_many(q, p)
   if numel(p) ~= 8
     error('dneperzperp3_B_many:size', 'dneperzperp3_B_many: p must have 8 entries, got %d', numel(p));
   end
+  q = double(q);
+  p = double(p);
   L_1 = p(1);
   L_2 = p(4);
   Lcog2 = p(5);

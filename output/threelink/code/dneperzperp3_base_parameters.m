@@ -38,6 +38,7 @@ function beta = dneperzperp3_base_parameters(p)
   if numel(p) ~= 8
     error('dneperzperp3_base_parameters:size', 'dneperzperp3_base_parameters: p must have 8 entries, got %d', numel(p));
   end
+  p = double(p);
   L_1 = p(1);
   Lcog1 = p(2);
   m_1 = p(3);

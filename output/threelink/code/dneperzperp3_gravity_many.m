@@ -50,6 +50,9 @@ function G = dneperzperp3_gravity_many(q, p, g)
   elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
     error('dneperzperp3_gravity_many:size', 'dneperzperp3_gravity_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
+  q = double(q);
+  p = double(p);
+  g = double(g);
   L_1 = p(1);
   Lcog1 = p(2);
   m_1 = p(3);

@@ -42,6 +42,8 @@ function B = dneperzperz3_B(q, p)
   if numel(p) ~= 8
     error('dneperzperz3_B:size', 'dneperzperz3_B: p must have 8 entries, got %d', numel(p));
   end
+  q = double(q);
+  p = double(p);
   L_1 = p(1);
   L_2 = p(4);
   Lcog2 = p(5);

@@ -51,6 +51,9 @@ function Cqd = dneperzperz3_coriolis_matrix_many(q, qd, p)
   if numel(p) ~= 8
     error('dneperzperz3_coriolis_matrix_many:size', 'dneperzperz3_coriolis_matrix_many: p must have 8 entries, got %d', numel(p));
   end
+  q = double(q);
+  qd = double(qd);
+  p = double(p);
   L_1 = p(1);
   L_2 = p(4);
   Lcog2 = p(5);

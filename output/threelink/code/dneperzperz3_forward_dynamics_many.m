@@ -63,6 +63,11 @@ function [qdd, status] = dneperzperz3_forward_dynamics_many(q, qd, tau, p, g)
   elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
     error('dneperzperz3_forward_dynamics_many:size', 'dneperzperz3_forward_dynamics_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
+  q = double(q);
+  qd = double(qd);
+  tau = double(tau);
+  p = double(p);
+  g = double(g);
   L_1 = p(1);
   Lcog1 = p(2);
   m_1 = p(3);

@@ -42,6 +42,8 @@ function M = dneperzperz3_mass_matrix(q, p)
   if numel(p) ~= 8
     error('dneperzperz3_mass_matrix:size', 'dneperzperz3_mass_matrix: p must have 8 entries, got %d', numel(p));
   end
+  q = double(q);
+  p = double(p);
   L_1 = p(1);
   Lcog1 = p(2);
   m_1 = p(3);

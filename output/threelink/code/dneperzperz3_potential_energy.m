@@ -47,6 +47,9 @@ function V = dneperzperz3_potential_energy(q, p, g)
   if numel(g) ~= 3
     error('dneperzperz3_potential_energy:size', 'dneperzperz3_potential_energy: g must have 3 entries, got %d', numel(g));
   end
+  q = double(q);
+  p = double(p);
+  g = double(g);
   L_1 = p(1);
   Lcog1 = p(2);
   m_1 = p(3);

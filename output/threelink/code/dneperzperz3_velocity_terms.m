@@ -45,6 +45,9 @@ function h = dneperzperz3_velocity_terms(q, qd, p)
   if numel(p) ~= 8
     error('dneperzperz3_velocity_terms:size', 'dneperzperz3_velocity_terms: p must have 8 entries, got %d', numel(p));
   end
+  q = double(q);
+  qd = double(qd);
+  p = double(p);
   L_1 = p(1);
   L_2 = p(4);
   Lcog2 = p(5);

@@ -41,6 +41,8 @@ function C = dneplanar3_C(q, p)
   if numel(p) ~= 8
     error('dneplanar3_C:size', 'dneplanar3_C: p must have 8 entries, got %d', numel(p));
   end
+  q = double(q);
+  p = double(p);
   L_1 = p(1);
   L_2 = p(4);
   Lcog2 = p(5);

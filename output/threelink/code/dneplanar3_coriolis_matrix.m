@@ -46,6 +46,9 @@ function Cqd = dneplanar3_coriolis_matrix(q, qd, p)
   if numel(p) ~= 8
     error('dneplanar3_coriolis_matrix:size', 'dneplanar3_coriolis_matrix: p must have 8 entries, got %d', numel(p));
   end
+  q = double(q);
+  qd = double(qd);
+  p = double(p);
   L_1 = p(1);
   L_2 = p(4);
   Lcog2 = p(5);

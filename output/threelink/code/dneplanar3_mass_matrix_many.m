@@ -44,6 +44,8 @@ function M = dneplanar3_mass_matrix_many(q, p)
   if numel(p) ~= 8
     error('dneplanar3_mass_matrix_many:size', 'dneplanar3_mass_matrix_many: p must have 8 entries, got %d', numel(p));
   end
+  q = double(q);
+  p = double(p);
   L_1 = p(1);
   Lcog1 = p(2);
   m_1 = p(3);

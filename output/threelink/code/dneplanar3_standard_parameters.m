@@ -38,6 +38,7 @@ function pi = dneplanar3_standard_parameters(p)
   if numel(p) ~= 8
     error('dneplanar3_standard_parameters:size', 'dneplanar3_standard_parameters: p must have 8 entries, got %d', numel(p));
   end
+  p = double(p);
   Lcog1 = p(2);
   m_1 = p(3);
   Lcog2 = p(5);

@@ -48,6 +48,9 @@ function h = dneplanar3_velocity_terms_many(q, qd, p)
   if numel(p) ~= 8
     error('dneplanar3_velocity_terms_many:size', 'dneplanar3_velocity_terms_many: p must have 8 entries, got %d', numel(p));
   end
+  q = double(q);
+  qd = double(qd);
+  p = double(p);
   L_1 = p(1);
   L_2 = p(4);
   Lcog2 = p(5);

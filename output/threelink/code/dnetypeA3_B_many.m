@@ -45,6 +45,8 @@ function B = dnetypeA3_B_many(q, p)
   if numel(p) ~= 6
     error('dnetypeA3_B_many:size', 'dnetypeA3_B_many: p must have 6 entries, got %d', numel(p));
   end
+  q = double(q);
+  p = double(p);
   L_1 = p(1);
   Lcog2 = p(3);
   m_2 = p(4);

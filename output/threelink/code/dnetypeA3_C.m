@@ -42,6 +42,8 @@ function C = dnetypeA3_C(q, p)
   if numel(p) ~= 6
     error('dnetypeA3_C:size', 'dnetypeA3_C: p must have 6 entries, got %d', numel(p));
   end
+  q = double(q);
+  p = double(p);
   L_1 = p(1);
   Lcog2 = p(3);
   m_2 = p(4);

@@ -47,6 +47,9 @@ function Cqd = dnetypeA3_coriolis_matrix(q, qd, p)
   if numel(p) ~= 6
     error('dnetypeA3_coriolis_matrix:size', 'dnetypeA3_coriolis_matrix: p must have 6 entries, got %d', numel(p));
   end
+  q = double(q);
+  qd = double(qd);
+  p = double(p);
   L_1 = p(1);
   Lcog2 = p(3);
   m_2 = p(4);

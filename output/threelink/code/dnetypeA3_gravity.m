@@ -45,6 +45,9 @@ function G = dnetypeA3_gravity(q, p, g)
   if numel(g) ~= 3
     error('dnetypeA3_gravity:size', 'dnetypeA3_gravity: g must have 3 entries, got %d', numel(g));
   end
+  q = double(q);
+  p = double(p);
+  g = double(g);
   L_1 = p(1);
   m_1 = p(2);
   Lcog2 = p(3);

@@ -51,6 +51,11 @@ function tau = dnetypeA3_inverse_dynamics(q, qd, qdd, p, g)
   if numel(g) ~= 3
     error('dnetypeA3_inverse_dynamics:size', 'dnetypeA3_inverse_dynamics: g must have 3 entries, got %d', numel(g));
   end
+  q = double(q);
+  qd = double(qd);
+  qdd = double(qdd);
+  p = double(p);
+  g = double(g);
   L_1 = p(1);
   m_1 = p(2);
   Lcog2 = p(3);

@@ -46,6 +46,9 @@ function T = dnetypeA3_kinetic_energy(q, qd, p)
   if numel(p) ~= 6
     error('dnetypeA3_kinetic_energy:size', 'dnetypeA3_kinetic_energy: p must have 6 entries, got %d', numel(p));
   end
+  q = double(q);
+  qd = double(qd);
+  p = double(p);
   L_1 = p(1);
   m_1 = p(2);
   Lcog2 = p(3);

@@ -45,6 +45,8 @@ function M = dnetypeA3_mass_matrix_many(q, p)
   if numel(p) ~= 6
     error('dnetypeA3_mass_matrix_many:size', 'dnetypeA3_mass_matrix_many: p must have 6 entries, got %d', numel(p));
   end
+  q = double(q);
+  p = double(p);
   L_1 = p(1);
   m_1 = p(2);
   Lcog2 = p(3);

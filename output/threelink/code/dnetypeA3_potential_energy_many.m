@@ -53,6 +53,9 @@ function V = dnetypeA3_potential_energy_many(q, p, g)
   elseif ndims(g) ~= 2 || size(g, 1) ~= S || size(g, 2) ~= 3
     error('dnetypeA3_potential_energy_many:size', 'dnetypeA3_potential_energy_many: g must be [g_x, g_y, g_z] for every state, or S x 3, S = %d as q', S);
   end
+  q = double(q);
+  p = double(p);
+  g = double(g);
   L_1 = p(1);
   m_1 = p(2);
   Lcog2 = p(3);

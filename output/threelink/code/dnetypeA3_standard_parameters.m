@@ -39,6 +39,7 @@ function pi = dnetypeA3_standard_parameters(p)
   if numel(p) ~= 6
     error('dnetypeA3_standard_parameters:size', 'dnetypeA3_standard_parameters: p must have 6 entries, got %d', numel(p));
   end
+  p = double(p);
   L_1 = p(1);
   m_1 = p(2);
   Lcog2 = p(3);

@@ -49,6 +49,9 @@ function h = dnetypeA3_velocity_terms_many(q, qd, p)
   if numel(p) ~= 6
     error('dnetypeA3_velocity_terms_many:size', 'dnetypeA3_velocity_terms_many: p must have 6 entries, got %d', numel(p));
   end
+  q = double(q);
+  qd = double(qd);
+  p = double(p);
   L_1 = p(1);
   Lcog2 = p(3);
   m_2 = p(4);

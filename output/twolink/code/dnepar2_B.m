@@ -41,6 +41,8 @@ function B = dnepar2_B(q, p)
   if numel(p) ~= 5
     error('dnepar2_B:size', 'dnepar2_B: p must have 5 entries, got %d', numel(p));
   end
+  q = double(q);
+  p = double(p);
   L_1 = p(1);
   Lcog2 = p(4);
   m_2 = p(5);

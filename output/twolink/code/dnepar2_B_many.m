@@ -44,6 +44,8 @@ function B = dnepar2_B_many(q, p)
   if numel(p) ~= 5
     error('dnepar2_B_many:size', 'dnepar2_B_many: p must have 5 entries, got %d', numel(p));
   end
+  q = double(q);
+  p = double(p);
   L_1 = p(1);
   Lcog2 = p(4);
   m_2 = p(5);

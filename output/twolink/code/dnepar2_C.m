@@ -41,6 +41,8 @@ function C = dnepar2_C(q, p)
   if numel(p) ~= 5
     error('dnepar2_C:size', 'dnepar2_C: p must have 5 entries, got %d', numel(p));
   end
+  q = double(q);
+  p = double(p);
   L_1 = p(1);
   Lcog2 = p(4);
   m_2 = p(5);

@@ -46,6 +46,9 @@ function Cqd = dnepar2_coriolis_matrix(q, qd, p)
   if numel(p) ~= 5
     error('dnepar2_coriolis_matrix:size', 'dnepar2_coriolis_matrix: p must have 5 entries, got %d', numel(p));
   end
+  q = double(q);
+  qd = double(qd);
+  p = double(p);
   L_1 = p(1);
   Lcog2 = p(4);
   m_2 = p(5);

@@ -49,6 +49,9 @@ function Cqd = dnepar2_coriolis_matrix_many(q, qd, p)
   if numel(p) ~= 5
     error('dnepar2_coriolis_matrix_many:size', 'dnepar2_coriolis_matrix_many: p must have 5 entries, got %d', numel(p));
   end
+  q = double(q);
+  qd = double(qd);
+  p = double(p);
   L_1 = p(1);
   Lcog2 = p(4);
   m_2 = p(5);

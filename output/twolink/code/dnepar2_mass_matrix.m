@@ -41,6 +41,8 @@ function M = dnepar2_mass_matrix(q, p)
   if numel(p) ~= 5
     error('dnepar2_mass_matrix:size', 'dnepar2_mass_matrix: p must have 5 entries, got %d', numel(p));
   end
+  q = double(q);
+  p = double(p);
   L_1 = p(1);
   Lcog1 = p(2);
   m_1 = p(3);

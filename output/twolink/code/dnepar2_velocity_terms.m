@@ -44,6 +44,9 @@ function h = dnepar2_velocity_terms(q, qd, p)
   if numel(p) ~= 5
     error('dnepar2_velocity_terms:size', 'dnepar2_velocity_terms: p must have 5 entries, got %d', numel(p));
   end
+  q = double(q);
+  qd = double(qd);
+  p = double(p);
   L_1 = p(1);
   Lcog2 = p(4);
   m_2 = p(5);

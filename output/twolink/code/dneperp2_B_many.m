@@ -45,6 +45,8 @@ function B = dneperp2_B_many(q, p)
   if numel(p) ~= 5
     error('dneperp2_B_many:size', 'dneperp2_B_many: p must have 5 entries, got %d', numel(p));
   end
+  q = double(q);
+  p = double(p);
   L_1 = p(1);
   Lcog2 = p(4);
   m_2 = p(5);

@@ -42,6 +42,8 @@ function C = dneperp2_C(q, p)
   if numel(p) ~= 5
     error('dneperp2_C:size', 'dneperp2_C: p must have 5 entries, got %d', numel(p));
   end
+  q = double(q);
+  p = double(p);
   L_1 = p(1);
   Lcog2 = p(4);
   m_2 = p(5);

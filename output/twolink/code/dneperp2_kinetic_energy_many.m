@@ -48,6 +48,9 @@ function T = dneperp2_kinetic_energy_many(q, qd, p)
   if numel(p) ~= 5
     error('dneperp2_kinetic_energy_many:size', 'dneperp2_kinetic_energy_many: p must have 5 entries, got %d', numel(p));
   end
+  q = double(q);
+  qd = double(qd);
+  p = double(p);
   L_1 = p(1);
   Lcog1 = p(2);
   m_1 = p(3);

@@ -44,6 +44,8 @@ function M = dneperp2_mass_matrix_many(q, p)
   if numel(p) ~= 5
     error('dneperp2_mass_matrix_many:size', 'dneperp2_mass_matrix_many: p must have 5 entries, got %d', numel(p));
   end
+  q = double(q);
+  p = double(p);
   L_1 = p(1);
   Lcog1 = p(2);
   m_1 = p(3);

@@ -38,6 +38,7 @@ function pi = dneperp2_standard_parameters(p)
   if numel(p) ~= 5
     error('dneperp2_standard_parameters:size', 'dneperp2_standard_parameters: p must have 5 entries, got %d', numel(p));
   end
+  p = double(p);
   Lcog1 = p(2);
   m_1 = p(3);
   Lcog2 = p(4);

@@ -41,6 +41,8 @@ function B = dneperz2_B(q, p)
   if numel(p) ~= 5
     error('dneperz2_B:size', 'dneperz2_B: p must have 5 entries, got %d', numel(p));
   end
+  q = double(q);
+  p = double(p);
   Lcog2 = p(4);
   m_2 = p(5);
   c2 = cos(q(2));

@@ -44,6 +44,8 @@ function C = dneperz2_C_many(q, p)
   if numel(p) ~= 5
     error('dneperz2_C_many:size', 'dneperz2_C_many: p must have 5 entries, got %d', numel(p));
   end
+  q = double(q);
+  p = double(p);
   L_1 = p(1);
   Lcog2 = p(4);
   m_2 = p(5);

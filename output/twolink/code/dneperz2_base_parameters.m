@@ -37,6 +37,7 @@ function beta = dneperz2_base_parameters(p)
   if numel(p) ~= 5
     error('dneperz2_base_parameters:size', 'dneperz2_base_parameters: p must have 5 entries, got %d', numel(p));
   end
+  p = double(p);
   L_1 = p(1);
   Lcog1 = p(2);
   m_1 = p(3);

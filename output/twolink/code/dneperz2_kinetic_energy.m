@@ -45,6 +45,9 @@ function T = dneperz2_kinetic_energy(q, qd, p)
   if numel(p) ~= 5
     error('dneperz2_kinetic_energy:size', 'dneperz2_kinetic_energy: p must have 5 entries, got %d', numel(p));
   end
+  q = double(q);
+  qd = double(qd);
+  p = double(p);
   L_1 = p(1);
   Lcog1 = p(2);
   m_1 = p(3);

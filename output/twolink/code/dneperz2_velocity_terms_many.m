@@ -47,6 +47,9 @@ function h = dneperz2_velocity_terms_many(q, qd, p)
   if numel(p) ~= 5
     error('dneperz2_velocity_terms_many:size', 'dneperz2_velocity_terms_many: p must have 5 entries, got %d', numel(p));
   end
+  q = double(q);
+  qd = double(qd);
+  p = double(p);
   L_1 = p(1);
   Lcog2 = p(4);
   m_2 = p(5);
