@@ -2,6 +2,11 @@
 
 CI (`.ci/run`, which sets CI=true) installs every reader, engine and robot file the tests use, so a check
 that would skip there is a check that did not run: it fails instead, naming what is missing.
+
+One exception, on purpose: the published source documents (`../shared/reference`) are reference data that
+never enters the project and that `.ci/run` cannot install, so the tests that read them (test_reference,
+test_corrections, the published totals of test_compactness, ...) skip with that reason wherever the folder is
+absent, CI or not; `.ci/run` says at its start whether it is there.
 """
 
 from __future__ import annotations

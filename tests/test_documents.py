@@ -29,6 +29,7 @@ import shutil
 import subprocess
 import unicodedata
 import xml.etree.ElementTree as ET
+import zlib
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from fractions import Fraction
@@ -208,6 +209,18 @@ def bookmark_titles(out: Path) -> list[str]:
     return titles
 
 
+def pdf_objects(pdf: Path) -> bytes:
+    """A PDF's bytes with every Flate stream inflated (pdflatex packs the catalog into an object stream)."""
+    data = pdf.read_bytes()
+    inflated = [data]
+    for stream in re.findall(rb"stream\r?\n(.*?)endstream", data, re.S):
+        try:
+            inflated.append(zlib.decompressobj().decompress(stream))
+        except zlib.error:
+            continue  # not Flate (an image, a font of its own kind)
+    return b"\n".join(inflated)
+
+
 def pdf_info(pdf: Path) -> dict[str, str]:
     """pdfinfo's fields of a PDF: Title, Pages, ..."""
     run = subprocess.run([tool("pdfinfo", "poppler-utils"), str(pdf)], capture_output=True, text=True, check=True)
@@ -255,6 +268,7 @@ def test_derive_pdf_gives_a_standalone_pdf_of_a_chain(tmp_path: Path) -> None:
     assert sorted(p.name for p in tmp_path.iterdir()) == ["dneperz2.md", "dneperz2.pdf", "dneperz2.svg"]
     info = pdf_info(pdf)
     assert info["Title"].strip() == "perpz (dneperz2)"
+    assert b"/PageMode/UseNone" in pdf_objects(pdf)  # no bookmarks, so no empty sidebar when it opens
 
 
 def test_derive_pdf_says_when_lines_run_wider_than_the_page(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
@@ -417,7 +431,14 @@ def katex(items: list[dict[str, object]], *args: str) -> list[dict[str, object]]
     run = subprocess.run(
         [node, str(KATEX_SCRIPT), *args], input=json.dumps(items), capture_output=True, text=True, timeout=600
     )
-    return [json.loads(line) for line in run.stdout.splitlines() if line.strip()]
+    out = [json.loads(line) for line in run.stdout.splitlines() if line.strip()]
+    failures = sum("message" in item for item in out)
+    # KaTeX ran over every item: its summary says how many, and the exit code is that of the failures (a script
+    # that never ran - KaTeX not loading, an old Node - prints no failures, and must not pass for a clean run)
+    summary = re.search(r"katex \S+: (\d+) formulas, (\d+) failures", run.stderr)
+    assert summary is not None and run.returncode == (1 if failures else 0), f"KaTeX did not run: {run.stderr}"
+    assert (int(summary[1]), int(summary[2])) == (len(items), failures), run.stderr
+    return out
 
 
 def test_markdown_math_reaches_the_renderer_as_written_and_katex_renders_it(documents: Path) -> None:

@@ -658,17 +658,20 @@ def test_a_value_for_an_inertia_no_torque_depends_on_is_refused(tmp_path: Path) 
     value for them would be silently meaningless. Izz1 is accepted."""
     spec = tmp_path / "arm.yaml"
     spec.write_text("name: arm\nlinks: [{}, {relation: perp}, {relation: par}]\ninertia: 1\ncog: 0.5\n")
-    data = tmp_path / "empty.csv"
-    data.write_text("q_1,q_2,q_3,qd_1,qd_2,qd_3,qdd_1,qdd_2,qdd_3,tau_1,tau_2,tau_3\n")
-    lengths = ["--value", "L_1=1", "--value", "L_2=1"]
+    chain = load_spec(spec)
+    values, data = experiment(chain, 3, tmp_path)
+    lengths = length_options(chain, values)
     known = "L_1, m_1, Izz1, L_2, m_2, Ixx2, Iyy2, Izz2, L_3, m_3, Ixx3, Iyy3, Izz3"
     result = CliRunner().invoke(main, ["identify", str(spec), str(data), *lengths, "--value", "Ixx1=0.1"])
     assert result.exit_code == 2, result.output
     assert result.stderr == (
         f"chaindyn: error: --value 'Ixx1=0.1': no torque of arm depends on it (its parameters: {known})\n"
     )
-    result = CliRunner().invoke(main, ["identify", str(spec), str(data), *lengths, "--value", "Izz1=0.1"])
-    assert "Izz1" not in result.stderr, result.stderr
+    truth = {symbol.name: value for symbol, value in values.items()}
+    izz1 = ["--value", f"Izz1={truth['Izz1']!r}"]
+    result = CliRunner().invoke(main, ["identify", str(spec), str(data), *lengths, *izz1, "--json"])
+    assert result.exit_code == 0, result.output
+    assert json.loads(result.stdout)["values"]["Izz1"] == truth["Izz1"]
 
 
 def test_unreadable_data_files(tmp_path: Path) -> None:

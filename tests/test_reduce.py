@@ -669,6 +669,8 @@ def test_what_the_family_has_no_place_for_but_changes_no_torque_reduces(
             "  the family has no place for them, but the model's M, C, B and G are the same with or without them"
         )
         assert proof in said
+        if proof.startswith("(largest relative difference"):  # numerically: the difference is a rounding's
+            assert float(said.split(proof)[1].rstrip(")")) < 1e-9, said
         assert not any(
             line.startswith(("  the family has no place for:", "  left out by", "  their size")) for line in lines
         )
