@@ -202,6 +202,16 @@ def test_diff_tells_meaning_from_layout(runner: CliRunner, tmp_path: Path) -> No
     result = runner.invoke(main, ["diff", *args])
     assert result.exit_code == 1
     assert re.search(r"^  M\(\d,\d\): differs in meaning: ", result.output, re.M), result.output  # as displays name it
+    # a spec's own names (an offset d_2, a COG vector, products of inertia) are read too: compared by meaning
+    own = specs / "twolink" / "named.yaml"
+    own.write_text("name: named\nlinks: [{}, {relation: par, offset: d, cog: [xcog2, ycog2, 0]}]\ninertia: full\n")
+    assert runner.invoke(main, ["regenerate", *args, "-q", "--no-cache"]).exit_code == 0
+    own.write_text(own.read_text().replace("relation: par", "relation: perp"))
+    result = runner.invoke(main, ["diff", *args])
+    assert result.exit_code == 1 and "cannot compare by meaning" not in result.output, result.output
+    assert re.search(r"^  G_z\(2\): differs in meaning: 0 -> ", result.output, re.M), result.output
+    own.unlink()
+    assert runner.invoke(main, ["regenerate", *args, "-q", "--prune"]).exit_code == 0
     # a stamp the spec fixes (meta.datetime) is content: diff and regenerate agree that it changed
     tex.write_text(text.replace("14-Dec-2026 00:00:00", "01-Jan-2030 12:34:56"), encoding="utf-8")
     result = runner.invoke(main, ["diff", *args])

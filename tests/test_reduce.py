@@ -492,6 +492,35 @@ def test_your_equations_reduce_and_a_doctored_one_is_named(tmp_path: Path) -> No
     assert checked.exit_code == 1 and "differ from it in: M(2,3)" in checked.output
 
 
+def test_your_equations_in_a_robots_names_and_numbers_reduce(tmp_path: Path) -> None:
+    """A model's own equations may use any name of its spec (an offset d_2, a COG vector, products of
+    inertia) and, with values:, decimals our documents round to 15 digits: they reduce to it, as numbers do
+    (the reader knew only the family's names, and decimals had to agree exactly). A decimal changed in its
+    ninth digit is still caught."""
+    named = tmp_path / "named.yaml"
+    named.write_text(
+        "name: named\nlinks: [{}, {relation: perp, offset: d, cog: [xcog2, ycog2, zcog2]}, {relation: par}]\n"
+        "inertia: full\n"
+    )
+    valued = tmp_path / "valued.yaml"
+    valued.write_text(
+        "name: valued\nlinks: [{}, {relation: perp}, {relation: par}, {relation: par}]\n"
+        "values: {L_1: 0.123456789012, m_1: 1.23456789012, Lcog2: 0.2987654321}\n"
+    )
+    for spec, lock in ((named, "3"), (valued, "4")):
+        tex = spec.with_suffix(".tex")
+        tex.write_text(render_chain(derive(load_spec(spec)), "tex"))
+        result = run([str(spec), "--equations", str(tex), "--lock", lock])
+        assert "reduce to it: every entry equal in meaning" in result.output, result.output
+    text = valued.with_suffix(".tex").read_text()
+    number = re.search(r"^% .*?(\d\.\d{9,})", text, re.M)[1]  # type: ignore[index]
+    doctored = f"{number[:-1]}{(int(number[-1]) + 5) % 10}"
+    assert doctored != number and float(doctored) / float(number) - 1 < 1e-8
+    valued.with_suffix(".tex").write_text(text.replace(number, doctored))
+    result = run([str(valued), "--equations", str(valued.with_suffix(".tex")), "--lock", "4"])
+    assert result.exit_code == 1 and "your equations (" in result.output and "differ from it in: " in result.output
+
+
 BAD = [
     (["MODEL", "--lock", "9"], "--lock '9': no such joint (the model's: 1..3)"),
     (["MODEL", "--massless", "4"], "--massless '4': no such link (named by its joint) (the model's: 1..3)"),

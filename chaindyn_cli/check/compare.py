@@ -21,6 +21,7 @@ from chaindyn_cli.check.published import (
     entry_name,
     load_published,
     missing_matrices,
+    names_in_text_expressions,
     parse_published_tex,
     undefined_reason,
 )
@@ -52,9 +53,10 @@ def evaluate(expr: sp.Expr, point: dict[sp.Symbol, sp.Float]) -> sp.Float:
     return sp.N(expr.xreplace(point), DIGITS)
 
 
-def same_meaning(a: sp.Expr, b: sp.Expr, rng: random.Random) -> bool:
-    """a and b agree at random points. A side without a finite value there (zoo, nan, oo: a division by
-    zero) is never equal: an infinite difference is not more than an infinite scale, and nan compares false."""
+def same_meaning(a: sp.Expr, b: sp.Expr, rng: random.Random, tolerance: float | None = None) -> bool:
+    """a and b agree at random points (to `tolerance` relative to their size; default: as exact expressions
+    do, to 1e-45). A side without a finite value there (zoo, nan, oo: a division by zero) is never equal: an
+    infinite difference is not more than an infinite scale, and nan compares false."""
     a, b = sp.sympify(a), sp.sympify(b)
     difference = a - b
     if difference == 0 and undefined_reason(a) is None and undefined_reason(b) is None:
@@ -66,7 +68,7 @@ def same_meaning(a: sp.Expr, b: sp.Expr, rng: random.Random) -> bool:
         if not all(v.is_finite for v in values):
             return False
         scale = 1 + abs(values[0]) + abs(values[1])
-        if abs(values[2]) > sp.Float(10) ** (-(DIGITS - 15)) * scale:
+        if abs(values[2]) > (sp.Float(10) ** (-(DIGITS - 15)) if tolerance is None else tolerance) * scale:
             return False
     return True
 
@@ -137,8 +139,10 @@ def _describe_change(relative: str, committed: str, regenerated: str, rng: rando
     lines: list[str] = []
     if relative.endswith(".tex") and not relative.endswith("dynamics.tex"):
         try:
-            old = parse_published_tex(committed, relative)
-            new = parse_published_tex(regenerated, relative)
+            # both are chaindyn's own, of one spec: whatever names they use are its parameters (d_2, xcog2, Ixy2)
+            names = names_in_text_expressions(committed) | names_in_text_expressions(regenerated)
+            old = parse_published_tex(committed, relative, names)
+            new = parse_published_tex(regenerated, relative, names)
         except ChaindynError as exc:
             lines.append(f"  cannot compare by meaning: {exc}")
         else:

@@ -8,7 +8,7 @@ them against the family chain they must become; `compare_equations` against a re
 from __future__ import annotations
 
 import re
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from fractions import Fraction
 from itertools import combinations
 
@@ -97,9 +97,18 @@ def entry_in_model(name: str, i: int, j: int, keep: Sequence[int]) -> str:
     return f"{name}({keep[i]})"
 
 
-def compare_equations(theirs: Mapping[str, sp.Matrix], ours: Mapping[str, sp.Matrix], keep: Sequence[int]) -> list[str]:
+#: How far equations in decimals may be from ours, relative to the entry's size: what numbers of 15
+#: significant digits (our documents' rounding, a double's) leave of an exact identity, with room for sums.
+DECIMALS_TOLERANCE = 1e-12
+
+
+def compare_equations(
+    theirs: Mapping[str, sp.Matrix], ours: Mapping[str, sp.Matrix], keep: Sequence[int], decimals: bool = False
+) -> list[str]:
     """Entries of the user's (reduced) equations that differ in meaning from ours, named in the model's joint
-    numbers: M(2,3), B(1, qd2 qd4), G_x(3)."""
+    numbers: M(2,3), B(1, qd2 qd4), G_x(3). `decimals`: their equations have decimal numbers (a robot's,
+    rounded to 15 digits in our documents, or a user's doubles): they agree as numbers do, within
+    DECIMALS_TOLERANCE; exact equations agree exactly."""
     import random
 
     from chaindyn_cli.check.compare import same_meaning
@@ -113,7 +122,7 @@ def compare_equations(theirs: Mapping[str, sp.Matrix], ours: Mapping[str, sp.Mat
             continue
         for i in range(matrix.rows):
             for j in range(matrix.cols):
-                if not same_meaning(matrix[i, j], mine[i, j], rng):
+                if not same_meaning(matrix[i, j], mine[i, j], rng, DECIMALS_TOLERANCE if decimals else None):
                     differing.append(entry_in_model(name, i, j, keep))
     return differing
 
@@ -122,20 +131,24 @@ EQUATION_NAMES = ("M", "G_x", "G_y", "G_z", "C", "B")
 MAX_FAMILY_LINKS = 6  # --family is checked up front for at most this many links (family(6) takes 0.1 s, 8: 10 s)
 
 
-def read_equations(path, gravity_axes: Sequence[str] | None = None) -> tuple[dict[str, sp.Matrix], int, list[str]]:
-    """The matrices of a .tex in the published layout (its % lines), expanded; its number of links; and the
+def read_equations(
+    path, gravity_axes: Sequence[str] | None = None, parameters: Iterable[str] = ()
+) -> tuple[dict[str, sp.Matrix], int, list[str], bool]:
+    """The matrices of a .tex in the published layout (its % lines), expanded; its number of links; the
     entries whose LaTeX display says something other than their % lines ("M(2,3) (its display, line 93)"),
-    which the check reads: a doctored temporary t_k is seen only there. Displays the reader of the legends'
-    notation cannot read (your own LaTeX) are not held against you. Every matrix the check compares must be
-    there (a missing one would pass unchecked): M, C, B (with two links or more) and G along `gravity_axes`
-    (the model's), or along at least one axis without a model."""
+    which the check reads: a doctored temporary t_k is seen only there; and whether the % lines have decimals.
+    Displays the reader of the legends' notation cannot read (your own LaTeX) are not held against you. Every
+    matrix the check compares must be there (a missing one would pass unchecked): M, C, B (with two links or
+    more) and G along `gravity_axes` (the model's), or along at least one axis without a model.
+    `parameters`: the model's names the equations may use besides the family's (an imported robot's d_i,
+    xcog_i, Ixy_i)."""
     import random
 
     from chaindyn_cli.check.compare import same_meaning
     from chaindyn_cli.check.display import display_mismatches
     from chaindyn_cli.check.published import load_published, missing_matrices
 
-    published = load_published(path)
+    published = load_published(path, parameters)
     missing = missing_matrices(published, gravity_axes)
     if missing:
         raise ReduceError(missing)
@@ -146,7 +159,7 @@ def read_equations(path, gravity_axes: Sequence[str] | None = None) -> tuple[dic
         for m in display_mismatches(published, lambda a, b: same_meaning(a, b, rng))
         if m.kind == "meaning"
     ]
-    return matrices, published.nlinks, contradicting
+    return matrices, published.nlinks, contradicting, published.decimals
 
 
 def family_chain(name: str, links: int, any_size: bool = False) -> family.FamilyChain:

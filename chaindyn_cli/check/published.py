@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 import re
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from tokenize import TokenError
@@ -80,6 +80,7 @@ class PublishedDocument:
     constants: dict[sp.Symbol, sp.Expr]
     temporaries: dict[sp.Symbol, sp.Expr]  # t_k (also in `matrices` as 1 x 1) by symbols.temporary(k)
     displays: dict[str, tuple[int, str]] = field(default_factory=dict)  # name -> (line, LaTeX after NAME=)
+    decimals: bool = False  # some text expression has a decimal number (0.425, 1e-3): a robot's, to 15 digits
 
     def written(self, name: str) -> sp.ImmutableMatrix:
         """What the text expressions say of the display `name` (a matrix, or a constant as 1 x 1)."""
@@ -165,19 +166,28 @@ class _Block:
 MAX_DOCUMENT_BYTES = 256 * MIB
 
 
-def load_published(path: str | Path) -> PublishedDocument:
-    """Read and parse one published `.tex` file."""
+def names_in_text_expressions(text: str) -> set[str]:
+    """Every name the % lines of a document's text use (and a stamp's words: harmless as parameters)."""
+    return {ident for line in text.splitlines() if line.startswith("%") for ident in _IDENT.findall(line)}
+
+
+def load_published(path: str | Path, parameters: Iterable[str] = ()) -> PublishedDocument:
+    """Read and parse one published `.tex` file (`parameters`: names its text expressions may use besides the
+    family's, as parse_published_tex)."""
     path = Path(path)
     try:
         text = read_bytes(path, MAX_DOCUMENT_BYTES, "a chain's document is a few MiB at most").decode("utf-8")
     except (OSError, UnicodeDecodeError) as exc:
         reason = f"not UTF-8 text ({exc.reason})" if isinstance(exc, UnicodeDecodeError) else exc.strerror or exc
         raise ChaindynError(f"{path}: cannot read the document: {reason}") from None
-    return parse_published_tex(text, str(path))
+    return parse_published_tex(text, str(path), parameters)
 
 
-def parse_published_tex(text: str, source: str) -> PublishedDocument:
-    """Parse the text of a published document; `source` names it in messages and gives the name stem."""
+def parse_published_tex(text: str, source: str, parameters: Iterable[str] = ()) -> PublishedDocument:
+    """Parse the text of a published document; `source` names it in messages and gives the name stem.
+    `parameters`: the names its text expressions may use besides the family's (L_i, Lcog_i, m_i, ...), such as
+    a spec's offsets d_i, COG vectors xcog_i, products of inertia Ixy_i or names of its own; any other name is
+    an error (a published document's typo)."""
     lines = text.splitlines()
     nlinks, type_line, metadata = _header(lines, source)
     blocks = _blocks(lines, source)
@@ -190,6 +200,7 @@ def parse_published_tex(text: str, source: str) -> PublishedDocument:
         nlinks = max(indices)
 
     names: dict[str, sp.Symbol] = dict(symbols.parse_names(nlinks))
+    names.update({name: symbols.by_name(name) for name in parameters if name not in _FUNCTIONS})
     for block in blocks:
         for _, expr_text in block.texts:
             for ident in _IDENT.findall(expr_text):
@@ -245,6 +256,9 @@ def parse_published_tex(text: str, source: str) -> PublishedDocument:
         constants=constants,
         temporaries=temporaries,
         displays={block.name: (block.line, block.latex) for block in blocks},
+        decimals=any(
+            any(c in number for c in ".eE") for block in blocks for _, t in block.texts for number in _NUMBER.findall(t)
+        ),
     )
 
 

@@ -365,13 +365,14 @@ def run(
         asked = None  # it is the chain asked for, or none was
     report = Report(str(model_path), names, locks, light, ideal, verdict, asked=asked, warnings=tuple(warnings))
     if equations is not None:
-        theirs, links, contradicting = read_equations(equations, spec.gravity_axes)
+        model_names = [symbol.name for symbol in linkage.parameters]
+        theirs, links, contradicting, decimals = read_equations(equations, spec.gravity_axes, model_names)
         if links != linkage.numlinks:
             raise ReduceError(f"{equations}: equations of {links} links for a model of {linkage.numlinks}")
         reduced_theirs, keep = reduce_equations(
             theirs, linkage.numlinks, locks, light, str(equations), reduced.joints, rename_parameters=False
         )
-        differing = compare_equations(reduced_theirs, expanded_matrices(reduced.linkage), keep)
+        differing = compare_equations(reduced_theirs, expanded_matrices(reduced.linkage), keep, decimals)
         differing += contradicting
         report.equations = {"source": str(Path(equations)), "differing": differing}
     return report
@@ -393,7 +394,7 @@ class EquationsReport:
 
 def run_equations(path, family_name: str, lock: str | None, massless: str | None) -> EquationsReport:
     """What `chaindyn reduce EQUATIONS.tex --family NAME` does: the joints are those of the equations, by number."""
-    theirs, n, contradicting = read_equations(path)
+    theirs, n, contradicting, _ = read_equations(path)
     names = tuple(str(k) for k in range(1, n + 1))
     locks = parse_joints(lock, names, "--lock", angles=True)
     light = tuple(parse_joints(massless, names, "--massless", angles=False))
