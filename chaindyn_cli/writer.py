@@ -22,6 +22,7 @@ import sys
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from pathlib import Path
 
+from chaindyn_cli.engine.names import ROUTINE_NAMES
 from chaindyn_cli.errors import OutputError
 from chaindyn_cli.model.inputs import InputError, read_bytes
 
@@ -403,8 +404,20 @@ def written_by_chaindyn(path: Path) -> bool:
         return True
     if path.suffix == ".tex":
         return path.with_suffix(".org").is_file() or path.with_suffix(".md").is_file()
-    names = [stem] + ([stem[:k] for k, char in enumerate(stem) if char == "_"] if path.suffix == ".m" else [])
+    names = [stem]
+    if path.suffix == ".m":  # <chain>_<routine>[_many].m names its chain; dnepar2_mass_matrix_mine.m is a copy
+        routine = re.compile(rf"_(?:{'|'.join(map(re.escape, ROUTINE_NAMES))})(?:_many)?")
+        names = [stem[:k] for k, char in enumerate(stem) if char == "_" and routine.fullmatch(stem[k:])]
     return any(re.search(rf"(?<![\w.-]){re.escape(name)}(?=[:)])", head) for name in names)  # "arm:", "(arm)"
+
+
+def _in_a_set_folder(path: Path) -> bool:
+    """Whether the file sits where regenerate writes a chain's files: in a folder with the set's master or
+    index (chaindyn's), or in the code/ folder of one. A copy of a chain's files in a folder of the user's
+    own (mine/dnepar2.md, which names itself as the original does) is not the set's."""
+    folder = path.parent.parent if path.parent.name == "code" else path.parent
+    masters = ("README.md", f"{folder.name}dynamics.tex", "dynamics.tex")
+    return any((folder / name).is_file() and written_by_chaindyn(folder / name) for name in masters)
 
 
 def stale_files(out_dir: Path, produced: Iterable[str]) -> list[Path]:
@@ -416,5 +429,5 @@ def stale_files(out_dir: Path, produced: Iterable[str]) -> list[Path]:
     return [
         p
         for p in sorted(out_dir.rglob("*"))
-        if p.suffix in SET_SUFFIXES and p.is_file() and p not in made and written_by_chaindyn(p)
+        if p.suffix in SET_SUFFIXES and p.is_file() and p not in made and written_by_chaindyn(p) and _in_a_set_folder(p)
     ]
