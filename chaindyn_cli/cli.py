@@ -338,6 +338,10 @@ def _build(
         return builder.build(chain_jobs)
 
 
+#: derive's and regenerate's --force: what it lets them replace.
+FORCE_HELP = "Replace files of yours at the paths the run writes (a README.md without chaindyn's mark)."
+
+
 @main.command()
 @click.argument("spec_files", metavar="SPEC...", nargs=-1, required=True, type=click.Path(path_type=Path))
 @click.option("--out", "out_dir", type=click.Path(path_type=Path), default=None, help="Output folder [default: .]")
@@ -346,6 +350,7 @@ def _build(
 )
 @click.option("--pdf", is_flag=True, help="Also a standalone PDF of each chain (<name>.pdf, with pdflatex).")
 @click.option("--quiet", "-q", is_flag=True, help="Print nothing but errors.")
+@click.option("--force", is_flag=True, help=FORCE_HELP)
 @_limit_options
 def derive(
     spec_files: tuple[Path, ...],
@@ -353,6 +358,7 @@ def derive(
     formats: str,
     pdf: bool,
     quiet: bool,
+    force: bool,
     max_links: int,
     no_limit: bool,
 ) -> None:
@@ -419,7 +425,7 @@ def derive(
     writer.check_paths(folder, sorted(files))  # again: --pdf adds files, and the folder may have changed meanwhile
     with writer.locked(folder, waiting=_say(quiet)):
         files = pipeline.settle_stamps(files, folder, stamps)
-        changed = set(writer.write_files(folder, files))
+        changed = set(writer.write_files(folder, files, keep_theirs=not force))
     if quiet:
         return
     from chaindyn_cli.publish import notation
@@ -495,6 +501,7 @@ def _cache_options(command: Callable[..., None]) -> Callable[..., None]:
 @click.option(
     "--prune", is_flag=True, help="Remove the files of the set that no spec produces (specs removed or renamed)."
 )
+@click.option("--force", is_flag=True, help=FORCE_HELP)
 @_cache_options
 @_limit_options
 def regenerate(
@@ -504,6 +511,7 @@ def regenerate(
     pdf: bool,
     quiet: bool,
     prune: bool,
+    force: bool,
     cache_dir: Path | None,
     no_cache: bool,
     max_links: int,
@@ -537,7 +545,7 @@ def regenerate(
         built = _master_pdfs(files, out_dir) if pdf else {}  # before anything is written: all or nothing
         files = {**files, **{relative: build.data for relative, build in built.items()}}
         writer.check_paths(out_dir, sorted(files))  # again: --pdf adds files, and the folder may have changed
-        changed = writer.write_files(out_dir, files)
+        changed = writer.write_files(out_dir, files, keep_theirs=not force)
         stale = writer.stale_files(out_dir, files)
         if prune:
             writer.remove_files(out_dir, stale)

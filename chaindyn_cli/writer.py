@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import contextlib
 import errno
+import json
 import os
 import re
 import secrets
@@ -300,15 +301,18 @@ def _restore(kept: Sequence[tuple[Path | None, Path]], temporaries: Sequence[Pat
             temporary.unlink()
 
 
-def write_files(folder: Path, files: Mapping[str, str | bytes]) -> list[Path]:
+def write_files(folder: Path, files: Mapping[str, str | bytes], keep_theirs: bool = False) -> list[Path]:
     """Write every file (relative path -> text, or bytes such as a PDF) under folder; return the paths whose
-    content changed.
+    content changed. `keep_theirs`: a different file already at a path of the set (.tex, .md, .py, ...) that
+    chaindyn did not write (written_by_chaindyn: the user's README.md where the index goes) is an error, all of
+    them named at once, and nothing is written.
 
     Call with the folder locked (`locked`). All or nothing: see the module docstring.
     """
     mask = _umask()
     pending: list[tuple[Path, Path, bool]] = []  # (temporary, target, a file is there now)
     created: list[Path] = []
+    theirs: list[str] = []
     try:
         for relative, text in files.items():
             target = folder / relative
@@ -318,6 +322,9 @@ def write_files(folder: Path, files: Mapping[str, str | bytes]) -> list[Path]:
                 if found is not None and not stat.S_ISREG(found.st_mode):
                     found = None  # only a file is replaced (and keeps its mode)
                 if found is not None and target.read_bytes() == data:
+                    continue
+                if keep_theirs and found is not None and target.suffix in SET_SUFFIXES and not _replaceable(target):
+                    theirs.append(f"{target}: a file chaindyn did not write is there; not replaced without --force")
                     continue
                 replaced = found is not None
                 mode = (found.st_mode & 0o7777) if found is not None else (0o666 & ~mask)
@@ -330,6 +337,8 @@ def write_files(folder: Path, files: Mapping[str, str | bytes]) -> list[Path]:
                     os.fchmod(handle.fileno(), mode)
             except OSError as exc:
                 raise OutputError(f"{target}: cannot write: {exc.strerror or exc}") from None
+        if theirs:
+            raise OutputError("\n".join(theirs))
     except BaseException:
         for temporary, _, _ in pending:
             with contextlib.suppress(OSError):
@@ -409,6 +418,22 @@ def written_by_chaindyn(path: Path) -> bool:
         routine = re.compile(rf"_(?:{'|'.join(map(re.escape, ROUTINE_NAMES))})(?:_many)?")
         names = [stem[:k] for k, char in enumerate(stem) if char == "_" and routine.fullmatch(stem[k:])]
     return any(re.search(rf"(?<![\w.-]){re.escape(name)}(?=[:)])", head) for name in names)  # "arm:", "(arm)"
+
+
+def _replaceable(path: Path) -> bool:
+    """Whether a run may replace the file at one of its paths: chaindyn's, as its mark says (a copy of it there
+    is the same file), or a chain's JSON (which has no room for a mark), or a drawing from before the mark. A
+    file of the user's own there (a README.md of the project) is not."""
+    try:
+        with path.open("rb") as file:
+            head = file.read(_MARK_WITHIN).decode("utf-8", errors="replace")
+    except OSError:
+        return False
+    if any(mark in head for mark in WRITTEN_MARKS):
+        return True
+    if path.suffix == ".json":
+        return head.lstrip().startswith("{") and f'"name": {json.dumps(path.stem)}' in head and '"numlinks"' in head
+    return path.suffix == ".svg" and f"<title>{path.stem}: zero configuration</title>" in head
 
 
 def _in_a_set_folder(path: Path) -> bool:

@@ -500,6 +500,40 @@ def test_the_files_of_a_removed_spec_are_named_and_pruned(runner: CliRunner, tmp
     assert runner.invoke(main, ["diff", *options]).exit_code == 0
 
 
+def test_a_users_file_at_a_path_of_the_set_is_replaced_only_with_force(runner: CliRunner, tmp_path: Path) -> None:
+    """The project's own README.md where regenerate puts the index (--out the project folder), or a user's
+    notes named as a chain's document: regenerate and derive name each, write nothing, exit 2; --force
+    replaces them. Files chaindyn wrote (every format, the JSON too, which has no room for a mark) are
+    replaced as ever when a spec changes."""
+    project = tmp_path / "project"
+    specs = project / "specs"
+    specs.mkdir(parents=True)
+    (specs / "a.yaml").write_text(TWO_LINKS.format(name="a"), encoding="utf-8")
+    readme, notes = project / "README.md", project / "a.md"
+    readme.write_text("# my project\n", encoding="utf-8")
+    notes.write_text("my notes on chain a\n", encoding="utf-8")
+    regenerate = ["regenerate", "--specs", str(specs), "--out", str(project), "-q"]
+    result = runner.invoke(main, regenerate)
+    assert result.exit_code == 2, result.output
+    assert result.stderr == (
+        f"chaindyn: error: {readme}: a file chaindyn did not write is there; not replaced without --force\n"
+        f"{notes}: a file chaindyn did not write is there; not replaced without --force\n"
+    )
+    assert sorted(p.name for p in project.iterdir()) == ["README.md", "a.md", "specs"]
+    assert readme.read_text(encoding="utf-8") == "# my project\n"
+    derive = ["derive", str(specs / "a.yaml"), "--out", str(project), "-q", "--format", "md"]
+    result = runner.invoke(main, derive)
+    assert result.exit_code == 2 and f"{notes}: a file chaindyn did not write is there" in result.stderr
+    assert runner.invoke(main, [*regenerate, "--force"]).exit_code == 0
+    assert "make edits on a copy" in readme.read_text(encoding="utf-8")
+    out = tmp_path / "out"
+    every = ["derive", str(specs / "a.yaml"), "--out", str(out), "-q", "--format", "tex,org,md,json,py,c,m"]
+    assert runner.invoke(main, every).exit_code == 0
+    (specs / "a.yaml").write_text(TWO_LINKS.format(name="a") + "gravity: g_z\n", encoding="utf-8")
+    result = runner.invoke(main, every)
+    assert result.exit_code == 0, result.output
+
+
 @pytest.mark.parametrize("command", ["import", "export"])
 def test_an_edited_file_at_out_is_replaced_only_with_force(runner: CliRunner, tmp_path: Path, command: str) -> None:
     """A spec from import (or a URDF from export) is often edited by hand: running the command again over it

@@ -37,15 +37,16 @@ def test_modes_follow_the_umask_for_new_files_and_are_kept_for_replaced_ones(tmp
     assert run.returncode == 0, run.stderr
     assert {p.name: _mode(p) for p in out.iterdir()} == {f"dneperppar3.{f}": 0o640 for f in ("tex", "org", "md", "svg")}
     (out / "dneperppar3.tex").chmod(0o604)
-    (out / "dneperppar3.org").write_text("old", encoding="utf-8")
+    old = "% This file may get overwritten, make edits on a copy\nold\n"  # an older file of chaindyn's
+    (out / "dneperppar3.org").write_text(old, encoding="utf-8")
     (out / "dneperppar3.org").chmod(0o664)
-    (out / "dneperppar3.tex").write_text("old", encoding="utf-8")
+    (out / "dneperppar3.tex").write_text(old, encoding="utf-8")
     run = _run(["derive", str(PERPPAR), "--out", str(out), "--format", "tex,org,json", "-q"], umask=0o077, cwd=tmp_path)
     assert run.returncode == 0, run.stderr
     assert _mode(out / "dneperppar3.tex") == 0o604  # replaced: its mode is kept
     assert _mode(out / "dneperppar3.org") == 0o664
     assert _mode(out / "dneperppar3.json") == 0o600  # new: what the umask 077 gives
-    assert (out / "dneperppar3.tex").read_text(encoding="utf-8") != "old"
+    assert (out / "dneperppar3.tex").read_text(encoding="utf-8") != old
 
 
 def test_regenerate_modes_through_a_real_process(tmp_path: Path) -> None:
