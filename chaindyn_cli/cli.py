@@ -620,7 +620,8 @@ def diff(
         files = pipeline.settle_stamps(
             _document_set(chain_jobs, stamps, jobs, store, no_limit, False, False), out_dir, stamps
         )
-        report, differs = compare.compare_committed(files, specs_dir, out_dir, seed=seed)
+        written = {stamps.clock, *(stamps.of(job.spec) for job in chain_jobs)}
+        report, differs = compare.compare_committed(files, specs_dir, out_dir, seed=seed, stamps=sorted(written))
     click.echo(report, nl=not report.endswith("\n"))
     sys.exit(EXIT_DIFFERENCES if differs else 0)
 

@@ -155,7 +155,7 @@ def settle_stamps(files: Mapping[str, str | bytes], folder: Path, stamps: Stamps
             existing = read_bytes(folder / relative, 4 * len(text) + 4096, pipes=False).decode("utf-8")
         except (OSError, UnicodeDecodeError):  # missing, no regular file, or far from this text: no stamp kept
             continue
-        if existing != text and dates.STAMP.sub("", existing) == dates.STAMP.sub("", text):
+        if existing != text and dates.restamped(existing, text, stamps.clock):
             settled[relative] = existing
     return settled
 

@@ -909,6 +909,33 @@ def test_a_changed_undated_spec_is_stamped_anew(
     assert "datetime=21-Mar-2025 17:34:00" in (out / "mine.tex").read_text(encoding="utf-8")
 
 
+def test_a_date_in_a_title_is_content_not_a_stamp(
+    runner: CliRunner, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A title holding a date, changed: regenerate writes every file that shows it and diff calls them
+    changed (it had kept the .md and .org with the old title, and diff said clean, as both took any date for
+    the run's stamp); a clock stamp alone still changes nothing."""
+    monkeypatch.delenv("SOURCE_DATE_EPOCH", raising=False)
+    specs, out = tmp_path / "specs", tmp_path / "out"
+    specs.mkdir()
+    spec = specs / "mine.yaml"
+    spec.write_text(UNDATED + 'title: "rev 01-Jan-2020 00:00:00"\n', encoding="utf-8")
+    args = ["--specs", str(specs), "--out", str(out)]
+    monkeypatch.setattr("chaindyn_cli.model.dates.time.time", lambda: 1742578380.0)
+    assert runner.invoke(main, ["regenerate", *args, "-q"]).exit_code == 0
+    monkeypatch.setattr("chaindyn_cli.model.dates.time.time", lambda: 1742578380.0 + 60)
+    assert runner.invoke(main, ["diff", *args]).exit_code == 0  # the clock alone
+    spec.write_text(spec.read_text(encoding="utf-8").replace("01-Jan-2020", "02-Feb-2021"), encoding="utf-8")
+    result = runner.invoke(main, ["diff", *args])
+    assert result.exit_code == 1 and "timestamp only" not in result.output, result.output
+    assert f"{out / 'mine.md'}: changed" in result.output and f"{out / 'mine.org'}: changed" in result.output
+    assert runner.invoke(main, ["regenerate", *args, "-q"]).exit_code == 0
+    for name in ("mine.md", "mine.org", "README.md", "code/mine.py"):
+        text = (out / name).read_text(encoding="utf-8")
+        assert "02-Feb-2021" in text and "01-Jan-2020" not in text, name
+    assert runner.invoke(main, ["diff", *args]).exit_code == 0
+
+
 def test_derive_says_where_the_files_went(runner: CliRunner, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.chdir(tmp_path)
     result = runner.invoke(main, ["derive", str(PERPPAR), "--format", "TEX,Json"])

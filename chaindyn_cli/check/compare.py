@@ -10,6 +10,7 @@ from __future__ import annotations
 import difflib
 import random
 import re
+from collections.abc import Iterable
 from pathlib import Path
 
 import sympy as sp
@@ -93,9 +94,14 @@ def compare_matrices(ours: PublishedDocument, theirs: PublishedDocument, rng: ra
     return lines
 
 
-def compare_committed(files: dict[str, str], specs_dir: Path, out_dir: Path, seed: int = 0) -> tuple[str, bool]:
+def compare_committed(
+    files: dict[str, str], specs_dir: Path, out_dir: Path, seed: int = 0, stamps: Iterable[str] = ()
+) -> tuple[str, bool]:
     """Compare the files regenerate would write (relative path -> text) with out_dir, exactly: a file differs
-    when regenerate would change it. Returns (report ending in a one-line summary, anything differs)."""
+    when regenerate would change it. Returns (report ending in a one-line summary, anything differs). `stamps`:
+    the dates this run writes (its clock's, a spec's meta.datetime, SOURCE_DATE_EPOCH's): a file that differs
+    only where they go is 'timestamp only'; a date elsewhere (a title's) is content."""
+    stamps = tuple(stamps)
     rng = random.Random(seed)
     report: list[str] = []
     counts = {"changed": 0, "timestamp only": 0, "missing": 0, "stale": 0}
@@ -115,7 +121,7 @@ def compare_committed(files: dict[str, str], specs_dir: Path, out_dir: Path, see
             raise ChaindynError(f"{path}: cannot read: {exc.strerror or exc}") from None
         if committed == text:
             continue
-        if without_timestamps(committed) == without_timestamps(text):
+        if any(dates.restamped(committed, text, stamp) for stamp in stamps if stamp in text):
             old = sorted(set(TIMESTAMP.findall(committed)) - set(TIMESTAMP.findall(text)))
             new = sorted(set(TIMESTAMP.findall(text)) - set(TIMESTAMP.findall(committed)))
             report.append(f"{path}: timestamp only: {', '.join(old)} -> {', '.join(new)} (regenerate rewrites it)")
@@ -153,13 +159,14 @@ def _describe_change(relative: str, committed: str, regenerated: str, rng: rando
             ]
             same = "  layout only: every matrix entry's text expression (its % lines) is equal in meaning"
             lines.extend(meaning + shown or [same])
-    changed = [
-        line
-        for line in difflib.unified_diff(
-            without_timestamps(committed).splitlines(), without_timestamps(regenerated).splitlines(), lineterm="", n=0
-        )
-        if line[:1] in "+-" and not line.startswith(("+++", "---"))
-    ]
+
+    def changed_lines(old: str, new: str) -> list[str]:
+        diff = difflib.unified_diff(old.splitlines(), new.splitlines(), lineterm="", n=0)
+        return [line for line in diff if line[:1] in "+-" and not line.startswith(("+++", "---"))]
+
+    # the lines apart from their stamps; where only a date differs that is no stamp (a title's), those lines
+    changed = changed_lines(without_timestamps(committed), without_timestamps(regenerated))
+    changed = changed or changed_lines(committed, regenerated)
     removed, added = sum(line.startswith("-") for line in changed), sum(line.startswith("+") for line in changed)
     lines.append(f"  {_count(removed, 'line')} removed, {_count(added, 'line')} added, e.g.:")
     lines.extend(f"    {line[:160]}" for line in changed[:4])

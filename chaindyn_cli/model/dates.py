@@ -20,6 +20,17 @@ _PARTS = re.compile(r"(\d{1,2})-([A-Za-z]{3})-(\d{4}) (\d{1,2}):(\d{2})(?::(\d{2
 _ISO = re.compile(r"(\d{4})-(\d{2})-(\d{2})(?:[ T](\d{1,2}):(\d{2})(?::(\d{2}))?)?")
 
 
+def restamped(old: str, new: str, stamp: str) -> bool:
+    """Whether `old` is `new` with its every `stamp` (the one a run writes throughout) another single stamp:
+    a file that differs from this run's only in when it was stamped. A date elsewhere (in a title) is
+    content: it must be equal."""
+    pieces = new.split(stamp)
+    if len(pieces) < 2:
+        return False
+    found = STAMP.match(old, len(pieces[0]))
+    return found is not None and old.startswith(pieces[0]) and old == found.group(0).join(pieces)
+
+
 class StampError(ValueError):
     """SOURCE_DATE_EPOCH that is not a whole number of seconds."""
 
