@@ -936,6 +936,34 @@ def test_a_date_in_a_title_is_content_not_a_stamp(
     assert runner.invoke(main, ["diff", *args]).exit_code == 0
 
 
+def test_diff_sees_line_endings_and_what_is_in_the_way(runner: CliRunner, tmp_path: Path) -> None:
+    """A checkout with CRLF line ends (git's autocrlf) is what regenerate would rewrite: diff says so (it read
+    the file as text and called it clean); a folder where a file goes, or a file where a folder goes, is
+    what regenerate refuses: diff says it is in the way, not that regenerate would create it."""
+    specs, out = tmp_path / "specs", tmp_path / "out"
+    shutil.copytree(SPECS / "twolink", specs / "twolink")
+    args = ["--specs", str(specs), "--out", str(out)]
+    assert runner.invoke(main, ["regenerate", *args, "-q"]).exit_code == 0
+    tex = out / "twolink" / "dnepar2.tex"
+    tex.write_bytes(tex.read_bytes().replace(b"\n", b"\r\n"))
+    result = runner.invoke(main, ["diff", *args])
+    assert result.exit_code == 1, result.output
+    assert f"{tex}: changed\n" in result.output
+    assert "  line endings: the file has CRLF (Windows) line ends; regenerate writes LF\n" in result.output
+    tex.unlink()
+    tex.mkdir()
+    code = out / "twolink" / "code"
+    shutil.rmtree(code)
+    code.write_text("", encoding="utf-8")
+    result = runner.invoke(main, ["diff", *args])
+    assert result.exit_code == 1, result.output
+    assert f"{tex}: in the way (not a regular file): regenerate cannot write it\n" in result.output
+    assert f"{code / 'dnepar2.c'}: in the way ({code} is a file where a folder goes): regenerate cannot write it\n" in (
+        result.output
+    )
+    assert "missing" not in result.output and result.output.splitlines()[-1].endswith("in the way (of 110 files)")
+
+
 def test_derive_says_where_the_files_went(runner: CliRunner, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.chdir(tmp_path)
     result = runner.invoke(main, ["derive", str(PERPPAR), "--format", "TEX,Json"])

@@ -104,15 +104,21 @@ def compare_committed(
     stamps = tuple(stamps)
     rng = random.Random(seed)
     report: list[str] = []
-    counts = {"changed": 0, "timestamp only": 0, "missing": 0, "stale": 0}
+    counts = {"changed": 0, "timestamp only": 0, "missing": 0, "in the way": 0, "stale": 0}
     for relative, text in files.items():
         path = out_dir / relative
         if not path.is_file():
+            in_the_way = next((p for p in (path, *path.parents) if p.exists() and not p.is_dir()), None)
+            if path.exists() or (in_the_way is not None and in_the_way != path):  # regenerate would refuse it
+                what = "not a regular file" if path.exists() else f"{in_the_way} is a file where a folder goes"
+                report.append(f"{path}: in the way ({what}): regenerate cannot write it")
+                counts["in the way"] += 1
+                continue
             report.append(f"{path}: missing (regenerate would create it)")
             counts["missing"] += 1
             continue
         try:
-            committed = path.read_text(encoding="utf-8")
+            committed = path.read_bytes().decode("utf-8")  # as written: a CRLF is a change, as regenerate sees
         except UnicodeDecodeError as exc:  # a difference like any other: regenerate writes the text
             report.append(f"{path}: changed: not UTF-8 text ({exc.reason} at byte {exc.start})")
             counts["changed"] += 1
@@ -136,7 +142,11 @@ def compare_committed(
     if not report:
         return f"no differences: {len(files)} files in {out_dir} match {specs_dir}", False
     kinds = ", ".join(f"{n} {kind}" for kind, n in counts.items() if n)
-    rewrites = "; chaindyn regenerate would write them" if len(files) and counts["stale"] < sum(counts.values()) else ""
+    rewrites = (
+        "; chaindyn regenerate would write them"
+        if counts["changed"] + counts["timestamp only"] + counts["missing"]
+        else ""
+    )
     report.append(f"differences in {out_dir}: {kinds} (of {len(files)} files){rewrites}")
     return "\n".join(report), True
 
@@ -164,6 +174,8 @@ def _describe_change(relative: str, committed: str, regenerated: str, rng: rando
         diff = difflib.unified_diff(old.splitlines(), new.splitlines(), lineterm="", n=0)
         return [line for line in diff if line[:1] in "+-" and not line.startswith(("+++", "---"))]
 
+    if "\r\n" in committed and "\r\n" not in regenerated:
+        lines.append("  line endings: the file has CRLF (Windows) line ends; regenerate writes LF")
     # the lines apart from their stamps; where only a date differs that is no stamp (a title's), those lines
     changed = changed_lines(without_timestamps(committed), without_timestamps(regenerated))
     changed = changed or changed_lines(committed, regenerated)
