@@ -297,11 +297,18 @@ def _symbols_and_trig(exprs: Iterable[sp.Expr]) -> tuple[set[sp.Symbol], set[sp.
     return found, trig
 
 
-def _symbol_items(derivation: Derivation, temporaries: Sequence[sp.Symbol], shown: Sequence[sp.Expr] = ()) -> list[str]:
+def _symbol_items(
+    derivation: Derivation,
+    temporaries: Sequence[sp.Symbol],
+    shown: Sequence[sp.Expr] = (),
+    base: Sequence[sp.Symbol] = (),
+) -> list[str]:
     in_expressions, trig = _symbols_and_trig(_atoms(derivation, shown))  # one walk for both
     by_kind: dict[str, list[sp.Symbol]] = {}
     for symbol in _document_symbols(derivation, in_expressions, temporaries):
         by_kind.setdefault(symbol_kind(symbol).key, []).append(symbol)
+    if base:  # every beta, MX_4 too (a standard parameter nothing regroups into), not only the R-names
+        by_kind["base parameter"] = list(base)
     items = []
     for kind in KINDS:
         members = by_kind.get(kind.key)
@@ -495,10 +502,12 @@ def chain_legend(
     temporaries: Sequence[sp.Symbol] = (),
     full_in: str = "",
     shown: Sequence[sp.Expr] = (),
-    base_parameters: int = 0,
+    base: Sequence[sp.Symbol] = (),
 ) -> Legend:
     """The short legend of one chain's document (full_in names where the full one is, if anywhere); `shown`
-    are the other expressions the document shows (the base parameters and Y_b, base_parameters of them)."""
+    are the other expressions the document shows (the base parameters and Y_b), `base` the base parameters
+    beta themselves (named ZZ_1R where others are regrouped into them, else by their standard name)."""
+    base_parameters = len(base)
     spec = derivation.spec
     n = spec.numlinks
     displays = [_equation(spec)]
@@ -529,7 +538,7 @@ def chain_legend(
     return Legend(
         (
             Group("Equation of motion", tuple(displays), tuple(items), run_in=True),
-            Group("Symbols", (), tuple(_symbol_items(derivation, temporaries, shown)), run_in=True),
+            Group("Symbols", (), tuple(_symbol_items(derivation, temporaries, shown, base)), run_in=True),
             Group("Options and frames", (), tuple(options + frames), run_in=True),
         )
     )

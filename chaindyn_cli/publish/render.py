@@ -332,9 +332,9 @@ def _document(derivation: Derivation) -> _Document:
             derivation,
             layout.temporaries(laid_out),
             "in the master document and the README.md that chaindyn regenerate writes in each folder of chains"
-            " (threelink/threelinkdynamics.tex), and at the end of a chain's own PDF (chaindyn derive --pdf)",
+            ", such as threelink/threelinkdynamics.tex, and at the end of a chain's own PDF (chaindyn derive --pdf)",
             shown=base.expressions(),
-            base_parameters=len(base.parameters),
+            base=base.parameters,
         ),
         corrections=corrections,
         sections=laid_out,
