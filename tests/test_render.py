@@ -746,10 +746,10 @@ def test_a_regrouped_mass_is_a_base_parameter_in_the_legend_and_its_regrouping_w
     d = derived(rational_chain())
     text = render_chain(d, "md")
     legend = text[text.index("## Notation") : text.index("## M")]
-    regrouped = [b for b in regressor(d).base.parameters if b.name.endswith("R")]
-    assert symbols.by_name("m_2R") in regrouped
+    beta = regressor(d).base.parameters
+    assert symbols.by_name("m_2R") in beta
     entry = next(part for part in legend.split("; ") if "($`ZZ_{iR}`$)" in part)  # the base parameters' entry
-    assert f"({len(regrouped)} in all)" in entry and "base parameters $`\\beta`$" in entry
+    assert f"({len(beta)} in all)" in entry and "base parameters $`\\beta`$" in entry  # every beta, R or not
     assert "named in the spec" not in legend  # where m_2R went before
     tex = render_chain(d, "tex")
     assert r"m_{2R} = m_{2}+\frac{MZ_{3}}{L_{1}+d_{2}}" in tex
