@@ -106,12 +106,31 @@ def pinocchio_torques(spec: ChainSpec, values: dict, locked: list[int], q, qd, q
     return np.triu(mass) + np.triu(mass, 1).T, pin.rnea(model, data, q, qd, qdd)
 
 
+def assert_family_is_pinocchio(model_spec: ChainSpec, reduced, verdict, seed: int, locked=()) -> None:
+    """The family chain with the verdict's mapping has the M and tau of Pinocchio's model of model_spec (with
+    `locked` joints locked at zero), at random parameters and states."""
+    from pin_engine import random_parameters
+
+    rng = np.random.default_rng(seed)
+    values = random_parameters(model_spec, rng)
+    params = reduced.linkage.parameters
+    numbers = np.array([[values[p] for p in params]])
+    family_raw = derive_raw(family_linkage(verdict.form, params))
+    n = reduced.linkage.numlinks
+    for _ in range(3):
+        q, qd, qdd = rng.uniform(-math.pi, math.pi, n), rng.uniform(-2, 2, n), rng.uniform(-2, 2, n)
+        g = rng.normal(size=3)
+        mass, tau = family_in_model(verdict.form, family_raw, q[None], qd[None], qdd[None], g[None], numbers)
+        ref_mass, ref_tau = pinocchio_torques(model_spec, values, list(locked), q, qd, qdd, g)
+        assert np.max(np.abs(tau[0] - ref_tau)) <= 1e-9 * max(1.0, np.max(np.abs(ref_tau)))
+        assert np.max(np.abs(mass[0] - ref_mass)) <= 1e-9 * max(1.0, np.max(np.abs(ref_mass)))
+
+
 @pytest.mark.parametrize("spec", family_specs()[::2], ids=lambda s: s.name)
 def test_locked_links_with_mass_merge_as_pinocchio_says(spec: ChainSpec) -> None:
     """Two links appended on the last one and locked, keeping their mass: the family chain, with m_3 = m_3 +
     m_4 + m_5 and the merged COG and inertia substituted, has the torques of Pinocchio's model of the big
     linkage with those joints locked."""
-    from pin_engine import random_parameters
 
     base = generic(spec, inertia=1)
     big = on_the_last_link(base, ("perp", "par"))
@@ -121,19 +140,7 @@ def test_locked_links_with_mass_merge_as_pinocchio_says(spec: ChainSpec) -> None
     assert verdict.reduces and verdict.exact and verdict.form.reframed.chain.parents == base.parents
     last = spec.numlinks
     assert sp.sstr(verdict.form.parameters[f"m_{last}"]) == f"m_{last} + m_{last + 1} + m_{last + 2}"
-    rng = np.random.default_rng(11)
-    values = random_parameters(big, rng)
-    params = reduced.linkage.parameters
-    numbers = np.array([[values[p] for p in params]])
-    family_raw = derive_raw(family_linkage(verdict.form, params))
-    n = spec.numlinks
-    for _ in range(3):
-        q, qd, qdd = rng.uniform(-math.pi, math.pi, n), rng.uniform(-2, 2, n), rng.uniform(-2, 2, n)
-        g = rng.normal(size=3)
-        mass, tau = family_in_model(verdict.form, family_raw, q[None], qd[None], qdd[None], g[None], numbers)
-        ref_mass, ref_tau = pinocchio_torques(big, values, extras, q, qd, qdd, g)
-        assert np.max(np.abs(tau[0] - ref_tau)) <= 1e-9 * max(1.0, np.max(np.abs(ref_tau)))
-        assert np.max(np.abs(mass[0] - ref_mass)) <= 1e-9 * max(1.0, np.max(np.abs(ref_mass)))
+    assert_family_is_pinocchio(big, reduced, verdict, seed=11, locked=extras)
 
 
 def test_what_a_body_on_the_base_does_not_show_is_not_held_against_the_family() -> None:
@@ -141,7 +148,6 @@ def test_what_a_body_on_the_base_does_not_show_is_not_held_against_the_family() 
     of the dynamics. They are named as such, the model reduces without --ideal, the proof runs against the model
     itself, and Pinocchio's torques (with those quantities) are the family chain's. A COG off the line in y does
     show (through Izz and gravity) and still breaks it."""
-    from pin_engine import random_parameters
 
     spec = parse_spec(
         "name: z\nlinks: [{cog: [xcog1, 0, zcog1]}, {relation: perp}, {relation: par}]\ninertia: full\n"
@@ -155,17 +161,7 @@ def test_what_a_body_on_the_base_does_not_show_is_not_held_against_the_family() 
         "link 1's COG sits zcog1 along the fixed axis it turns about",
         "link 1's inertia about its COG has products Ixy Ixy1, Ixz Ixz1, Iyz Iyz1 (it turns about a fixed axis)",
     ]
-    rng = np.random.default_rng(5)
-    values = random_parameters(spec, rng)
-    family_raw = derive_raw(family_linkage(verdict.form, reduced.linkage.parameters))
-    numbers = np.array([[values[p] for p in reduced.linkage.parameters]])
-    for _ in range(3):
-        q, qd, qdd = rng.uniform(-math.pi, math.pi, 3), rng.uniform(-2, 2, 3), rng.uniform(-2, 2, 3)
-        g = rng.normal(size=3)
-        mass, tau = family_in_model(verdict.form, family_raw, q[None], qd[None], qdd[None], g[None], numbers)
-        ref_mass, ref_tau = pinocchio_torques(spec, values, [], q, qd, qdd, g)
-        assert np.max(np.abs(tau[0] - ref_tau)) <= 1e-9 * max(1.0, np.max(np.abs(ref_tau)))
-        assert np.max(np.abs(mass[0] - ref_mass)) <= 1e-9 * max(1.0, np.max(np.abs(ref_mass)))
+    assert_family_is_pinocchio(spec, reduced, verdict, seed=5)
     sideways = parse_spec("name: y\nlinks: [{cog: [xcog1, ycog1, 0]}, {relation: perp}, {relation: par}]\n", "y")
     broken = prove(reduce_linkage(linkage_from_spec(sideways), {}, []), ideal=False)
     assert not broken.reduces and broken.form.left_out == ["link 1's COG is off its link line by y ycog1"]
@@ -262,7 +258,6 @@ def test_what_changes_no_torque_anywhere_in_the_chain_is_not_held_against_the_fa
     proof runs against the model itself, and Pinocchio's torques (with those quantities) are the family
     chain's. A COG off the line across the axes does change them and still breaks it (a regression: anything
     the family has no place for made it 'does not reduce', 0 % of M and tau notwithstanding)."""
-    from pin_engine import random_parameters
 
     spec = parse_spec(
         "name: p\nlinks: [{}, {relation: par, offset: d, cog: [Lcog2, 0, zcog2]}, {relation: par}]\ninertia: full\n",
@@ -278,17 +273,7 @@ def test_what_changes_no_torque_anywhere_in_the_chain_is_not_held_against_the_fa
         "link 3's inertia about its COG has products Ixy Ixy3, Ixz Ixz3, Iyz Iyz3",
     ]
     assert verdict.neglected == (0.0, 0.0)
-    rng = np.random.default_rng(7)
-    values = random_parameters(spec, rng)
-    family_raw = derive_raw(family_linkage(verdict.form, reduced.linkage.parameters))
-    numbers = np.array([[values[p] for p in reduced.linkage.parameters]])
-    for _ in range(3):
-        q, qd, qdd = rng.uniform(-math.pi, math.pi, 3), rng.uniform(-2, 2, 3), rng.uniform(-2, 2, 3)
-        g = rng.normal(size=3)
-        mass, tau = family_in_model(verdict.form, family_raw, q[None], qd[None], qdd[None], g[None], numbers)
-        ref_mass, ref_tau = pinocchio_torques(spec, values, [], q, qd, qdd, g)
-        assert np.max(np.abs(tau[0] - ref_tau)) <= 1e-9 * max(1.0, np.max(np.abs(ref_tau)))
-        assert np.max(np.abs(mass[0] - ref_mass)) <= 1e-9 * max(1.0, np.max(np.abs(ref_mass)))
+    assert_family_is_pinocchio(spec, reduced, verdict, seed=7)
     across = parse_spec("name: y\nlinks: [{}, {relation: par, offset: d, cog: [Lcog2, ycog2, 0]}]\n", "y")
     broken = prove(reduce_linkage(linkage_from_spec(across), {}, []), ideal=False)
     assert not broken.reduces and not broken.no_effect and broken.without_effect == []
