@@ -23,7 +23,7 @@ import sys
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from pathlib import Path
 
-from chaindyn_cli.engine.names import ROUTINE_NAMES
+from chaindyn_cli.engine import names as names_
 from chaindyn_cli.errors import OutputError
 from chaindyn_cli.model.inputs import InputError, read_bytes
 
@@ -415,7 +415,8 @@ def written_by_chaindyn(path: Path) -> bool:
         return path.with_suffix(".org").is_file() or path.with_suffix(".md").is_file()
     names = [stem]
     if path.suffix == ".m":  # <chain>_<routine>[_many].m names its chain; dnepar2_mass_matrix_mine.m is a copy
-        routine = re.compile(rf"_(?:{'|'.join(map(re.escape, ROUTINE_NAMES))})(?:_many)?")
+        known = (*names_.ROUTINE_NAMES, *names_.RETIRED_ROUTINE_NAMES)
+        routine = re.compile(rf"_(?:{'|'.join(map(re.escape, known))})(?:_many)?")
         names = [stem[:k] for k, char in enumerate(stem) if char == "_" and routine.fullmatch(stem[k:])]
     return any(re.search(rf"(?<![\w.-]){re.escape(name)}(?=[:)])", head) for name in names)  # "arm:", "(arm)"
 

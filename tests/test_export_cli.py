@@ -119,7 +119,9 @@ def test_a_long_chain_gets_code_without_the_closed_form(
     assert result.exit_code != 0 and "code alone for a 12-link chain must not derive the closed form" in result.stderr
 
 
-def test_regenerate_writes_code_and_diff_checks_it(runner: CliRunner, tmp_path: Path) -> None:
+def test_regenerate_writes_code_and_diff_checks_it(
+    runner: CliRunner, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
     specs, out = tmp_path / "specs", tmp_path / "out"
     shutil.copytree(SPECS / "twolink", specs / "twolink")
     args = ["--specs", str(specs), "--out", str(out)]
@@ -137,11 +139,16 @@ def test_regenerate_writes_code_and_diff_checks_it(runner: CliRunner, tmp_path: 
     assert result.exit_code == 1
     assert f"{source}: changed" in result.output
     source.write_text(text, encoding="utf-8")
-    stale = code / "dnepar2_old_routine.m"
-    stale.write_bytes((code / "dnepar2_B.m").read_bytes())  # a routine of an earlier version: chaindyn's own
+    # a routine an earlier version wrote (retired since) is chaindyn's own; a .m named after no routine of any
+    # version is the user's (a copy, dnepar2_B_mine.m), and diff and --prune leave it alone
+    monkeypatch.setattr("chaindyn_cli.engine.names.RETIRED_ROUTINE_NAMES", ("old_routine",))
+    stale, copy = code / "dnepar2_old_routine.m", code / "dnepar2_B_mine.m"
+    for path in (stale, copy):
+        path.write_bytes((code / "dnepar2_B.m").read_bytes())
     result = runner.invoke(main, ["diff", *args])
     assert result.exit_code == 1
     assert f"{stale}: not produced by regenerate (stale? regenerate --prune removes it)" in result.output
+    assert str(copy) not in result.output
 
 
 def test_the_committed_code_compiles_cleanly(tmp_path: Path) -> None:

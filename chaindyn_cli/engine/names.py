@@ -23,6 +23,9 @@ ROUTINE_NAMES: tuple[str, ...] = (
     "floor_base_regressor",
     "floor_base_parameters",
 )
+#: Routines an earlier chaindyn wrote and this one no longer does (none yet): their .m files are still the
+#: set's, for --prune to remove (writer.written_by_chaindyn); a .m named after no routine is a user's copy.
+RETIRED_ROUTINE_NAMES: tuple[str, ...] = ()
 #: Routines of the parameters alone: no state, so no <routine>_many.
 OF_PARAMETERS_ONLY: tuple[str, ...] = ("standard_parameters", "base_parameters", "floor_base_parameters")
 #: Routines that need the exact regressor, derived with the closed form.
