@@ -304,7 +304,7 @@ def _restore(kept: Sequence[tuple[Path | None, Path]], temporaries: Sequence[Pat
 def write_files(folder: Path, files: Mapping[str, str | bytes], keep_theirs: bool = False) -> list[Path]:
     """Write every file (relative path -> text, or bytes such as a PDF) under folder; return the paths whose
     content changed. `keep_theirs`: a different file already at a path of the set (.tex, .md, .py, ...) that
-    chaindyn did not write (written_by_chaindyn: the user's README.md where the index goes) is an error, all of
+    is not chaindyn's to replace (_replaceable: the user's README.md where the index goes) is an error, all of
     them named at once, and nothing is written.
 
     Call with the folder locked (`locked`). All or nothing: see the module docstring.
