@@ -840,6 +840,22 @@ def test_an_inertia_no_body_has_is_imported_with_a_warning_or_refused_only_where
     assert f"chaindyn: warning: {warning}\n" in reduced.stderr
 
 
+def test_a_joint_locked_outside_its_limits_is_imported_with_a_warning(tmp_path: Path) -> None:
+    """A revolute joint merged at an angle its <limit> leaves out (at zero where the range leaves zero out, as
+    a Panda's joint 4) is a pose the robot cannot take: the import goes on, with one warning naming the range;
+    locked within the range, no warning."""
+    path = tmp_path / "r.urdf"
+    limited = joint("j3", "b", "c", extra='<limit lower="-3.0718" upper="-0.0698" effort="1" velocity="1"/>')
+    path.write_text(robot(joint("j1", "base", "a"), joint("j2", "a", "b"), limited))
+    line = next(k for k, text in enumerate(path.read_text().splitlines(), 1) if '<joint name="j3"' in text)
+    assert import_urdf(path, joints=["j1", "j2"]).warnings == (
+        f"{path}:{line}: joint 'j3' locked at 0 deg, outside its limits -176 .. -3.999 deg (--lock j3=DEG within them)",
+    )
+    assert import_urdf(path, joints=["j1", "j2"], locks={"j3": Fraction(-90)}).warnings == ()
+    result = CliRunner().invoke(main, ["import", str(path), "--joints", "j1,j2", "-o", str(tmp_path / "r.yaml")])
+    assert result.exit_code == 0 and "chaindyn: warning: " in result.stderr and "outside its limits" in result.stderr
+
+
 def test_a_link_without_inertial_is_massless(tmp_path: Path) -> None:
     """No <inertial> at all is a massless link, as urdfdom reads it (an <inertial> must be whole, see above)."""
     path = tmp_path / "r.urdf"

@@ -124,6 +124,7 @@ class Joint:
     axis: Vec
     mimic: Mimic | None
     line: int
+    limits: tuple[float, float] | None = None  # a revolute joint's <limit lower= upper=> in radians
 
 
 @dataclass(frozen=True)
@@ -452,7 +453,40 @@ def _joint(reader: _Reader, element: ET.Element, links: dict[str, Link], known: 
             reader.numbers(follows, key, 1, default)[0] for key, default in (("multiplier", "1"), ("offset", "0"))
         )
         mimic = Mimic(follows.get("joint", ""), multiplier, offset)
-    return Joint(name, kind, ends["parent"], ends["child"], origin, axis, mimic, reader.line(element))
+    limits = _limits(element) if kind == "revolute" else None
+    return Joint(name, kind, ends["parent"], ends["child"], origin, axis, mimic, reader.line(element), limits)
+
+
+def _limits(element: ET.Element) -> tuple[float, float] | None:
+    """A revolute joint's range, as urdfdom reads it (lower and upper default to 0); None where the file gives
+    none it can read: the range only warns (a lock outside it), it never refuses a robot."""
+    limit = element.find("limit")
+    if limit is None:
+        return None
+    try:
+        lower, upper = (float(limit.get(key, "0")) for key in ("lower", "upper"))
+    except ValueError:
+        return None
+    return (lower, upper) if math.isfinite(lower) and math.isfinite(upper) and lower <= upper else None
+
+
+def _lock_warnings(urdf: Urdf, locked: Sequence[str], locks: Mapping[str, Fraction]) -> list[str]:
+    """A revolute joint locked outside its range (at zero, where the range leaves zero out: a Panda's joint 4)
+    is a pose the robot cannot take: imported as asked, with a warning naming the range."""
+    warnings = []
+    for name in locked:
+        joint = urdf.joints[name]
+        if joint.limits is None:
+            continue
+        degrees = locks.get(name, Fraction(0))
+        lower, upper = joint.limits
+        if not lower - 1e-9 <= math.radians(float(degrees)) <= upper + 1e-9:
+            warnings.append(
+                f"{urdf.source}:{joint.line}: joint {name!r} locked at {yaml_number(signed_degrees(degrees))} deg,"
+                f" outside its limits {math.degrees(lower):.4g} .. {math.degrees(upper):.4g} deg (--lock"
+                f" {name}=DEG within them)"
+            )
+    return warnings
 
 
 def _unit(vector: Sequence[Fraction]) -> Vec:
@@ -997,7 +1031,10 @@ def import_urdf(
     poses = _poses(urdf, locks)  # once: the bodies' axes and places, and the spec's numbers, come from it
     bodies, locked = _bodies(urdf, moving, poses)
     _check_names(urdf, [b.joint for b in bodies], [urdf.joints[name] for name in locked])
-    warnings = _check_inertias(urdf, [link for body in bodies for link in body.links])
+    warnings = (
+        *_check_inertias(urdf, [link for body in bodies for link in body.links]),
+        *_lock_warnings(urdf, locked, locks),
+    )
     frames = _frames(urdf, bodies, tolerance, given)
     left_out = ("",) if symbolic else INERTIAL_PREFIXES if symbolic_inertia else ()  # "": every name begins so
     lines = _spec_lines(urdf, bodies, frames, poses, locked, name, left_out, tolerance, free_zeros, locks)
