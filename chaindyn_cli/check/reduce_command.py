@@ -292,22 +292,6 @@ def _sniffed(path: Path) -> tuple[str, bytes]:
     return (".urdf" if data.removeprefix(b"\xef\xbb\xbf").lstrip().startswith(b"<") else ".yaml"), data
 
 
-def _spec_text(data: bytes, path: Path) -> str:
-    """A spec's text from its bytes, refused as load_spec refuses a file: too large, or not UTF-8."""
-    from chaindyn_cli.errors import SpecError
-    from chaindyn_cli.model.inputs import MIB
-    from chaindyn_cli.model.spec import MAX_SPEC_BYTES
-
-    if len(data) > MAX_SPEC_BYTES:
-        raise SpecError(
-            f"{path}: cannot read spec file: larger than {MAX_SPEC_BYTES // MIB} MiB (a spec is a few lines)"
-        )
-    try:
-        return data.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        raise SpecError(f"{path}: cannot read spec file: not UTF-8 text ({exc.reason} at byte {exc.start})") from None
-
-
 def load_model(path, tip: str | None = None, joints: Sequence[str] | None = None):
     """(linkage, joint names, spec, warnings) of a spec or URDF file (of a URDF: its joints to tip, or those
     named; the warnings its import gives)."""
@@ -326,7 +310,7 @@ def load_model(path, tip: str | None = None, joints: Sequence[str] | None = None
     elif suffix in (".yaml", ".yml"):
         if tip is not None or joints is not None:
             raise ReduceError(f"{'--tip' if tip is not None else '--joints'} is for URDF models")
-        spec = load_spec(path) if data is None else parse_spec(_spec_text(data, path), str(path))
+        spec = load_spec(path, data)
     else:
         raise ReduceError(
             f"{path}: a model is a spec (.yaml) or a URDF (.urdf), and one without a suffix (a pipe) a URDF where it"

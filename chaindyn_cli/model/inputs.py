@@ -31,15 +31,23 @@ def read_bytes(path: str | Path, limit: int, why: str = "", pipes: bool = True) 
     if not (stat.S_ISREG(st.st_mode) or (pipes and stat.S_ISFIFO(st.st_mode))):  # a pipe: read to the limit
         kind = "a device or a socket" if pipes else "a pipe, a device or a socket"
         raise InputError(errno.EINVAL, f"not a regular file{' or a pipe' if pipes else ''} ({kind})")
-    size = f"{limit // MIB} MiB" if limit % MIB == 0 else f"{limit} bytes"
-    too_large = InputError(errno.EFBIG, f"larger than {size}" + (f" ({why})" if why else ""))
     if stat.S_ISREG(st.st_mode) and st.st_size > limit:  # known before a byte is read
-        raise too_large
+        raise _too_large(limit, why)
     with Path(path).open("rb") as handle:
-        data = read_up_to(handle.read, limit)
+        return within(read_up_to(handle.read, limit), limit, why)
+
+
+def within(data: bytes, limit: int, why: str = "") -> bytes:
+    """data, if it is at most `limit` bytes, else the InputError read_bytes raises for such a file (for bytes
+    read already: a pipe, which can be read only once)."""
     if len(data) > limit:
-        raise too_large
+        raise _too_large(limit, why)
     return data
+
+
+def _too_large(limit: int, why: str) -> InputError:
+    size = f"{limit // MIB} MiB" if limit % MIB == 0 else f"{limit} bytes"
+    return InputError(errno.EFBIG, f"larger than {size}" + (f" ({why})" if why else ""))
 
 
 def read_up_to(read: Callable[[int], bytes], limit: int) -> bytes:

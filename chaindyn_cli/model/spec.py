@@ -28,7 +28,7 @@ from yaml.nodes import MappingNode, Node, ScalarNode, SequenceNode
 
 from chaindyn_cli.errors import SpecError
 from chaindyn_cli.model import dates
-from chaindyn_cli.model.inputs import read_bytes
+from chaindyn_cli.model.inputs import read_bytes, within
 
 RELATIONS: tuple[str, ...] = ("par", "perp", "perpz")
 SPEC_SUFFIXES: tuple[str, ...] = (".yaml", ".yml")
@@ -996,10 +996,13 @@ def _parse_guarded(text: str, source: str) -> tuple[ChainSpec, _Pos]:
         raise SpecError(f"{source}: cannot read spec: {type(exc).__name__}: {exc}") from exc
 
 
-def _read(path: str | Path) -> str:
-    """The file's text; any OS or decoding failure, or a file far too big to be a spec, is a SpecError naming it."""
+def _read(path: str | Path, data: bytes | None = None) -> str:
+    """The file's text (from `data`, its bytes, where they are read already); any OS or decoding failure, or a
+    file far too big to be a spec, is a SpecError naming it."""
+    why = "a spec is a few lines"
     try:
-        return read_bytes(path, MAX_SPEC_BYTES, "a spec is a few lines").decode("utf-8")
+        raw = read_bytes(path, MAX_SPEC_BYTES, why) if data is None else within(data, MAX_SPEC_BYTES, why)
+        return raw.decode("utf-8")
     except UnicodeDecodeError as exc:
         raise SpecError(f"{path}: cannot read spec file: not UTF-8 text ({exc.reason} at byte {exc.start})") from None
     except OSError as exc:
@@ -1011,9 +1014,10 @@ def parse_spec(text: str, source: str) -> ChainSpec:
     return _parse_guarded(text, source)[0]
 
 
-def load_spec(path: str | Path) -> ChainSpec:
-    """Read and validate one spec file (UTF-8)."""
-    return parse_spec(_read(path), str(path))
+def load_spec(path: str | Path, data: bytes | None = None) -> ChainSpec:
+    """Read and validate one spec file (UTF-8); `data`: its bytes, where they are read already (a pipe, read
+    once to see whether it holds a spec or a URDF)."""
+    return parse_spec(_read(path, data), str(path))
 
 
 def load_specs(paths: Iterable[str | Path]) -> tuple[ChainSpec, ...]:
