@@ -399,13 +399,11 @@ def written_by_chaindyn(path: Path) -> bool:
     names no chain, comes with the .org or .md of its name; a folder's master and index are named after
     the folder. So the user's copy `dnepar2-mine.tex`, or notes that quote the mark, are not the set's,
     and --prune leaves them. A drawing written before drawings had the mark is known by its title."""
-    try:
-        with path.open("rb") as file:
-            head = file.read(_MARK_WITHIN).decode("utf-8", errors="replace")
-    except OSError:
+    head = _head(path)
+    if head is None:
         return False
     stem = path.stem
-    if path.suffix == ".svg" and f"<title>{stem}: zero configuration</title>" in head:
+    if _old_drawing(path, head):
         return True
     if not any(mark in head for mark in WRITTEN_MARKS):
         return False
@@ -425,15 +423,27 @@ def _replaceable(path: Path) -> bool:
     """Whether a run may replace the file at one of its paths: chaindyn's, as its mark says (a copy of it there
     is the same file), or a chain's JSON (which has no room for a mark), or a drawing from before the mark. A
     file of the user's own there (a README.md of the project) is not."""
-    try:
-        with path.open("rb") as file:
-            head = file.read(_MARK_WITHIN).decode("utf-8", errors="replace")
-    except OSError:
+    head = _head(path)
+    if head is None:
         return False
     if any(mark in head for mark in WRITTEN_MARKS):
         return True
     if path.suffix == ".json":
         return head.lstrip().startswith("{") and f'"name": {json.dumps(path.stem)}' in head and '"numlinks"' in head
+    return _old_drawing(path, head)
+
+
+def _head(path: Path) -> str | None:
+    """The file's first _MARK_WITHIN bytes as text, where the marks and the chain's name sit; None if unread."""
+    try:
+        with path.open("rb") as file:
+            return file.read(_MARK_WITHIN).decode("utf-8", errors="replace")
+    except OSError:
+        return None
+
+
+def _old_drawing(path: Path, head: str) -> bool:
+    """A chain's drawing written before drawings had the mark, known by its title."""
     return path.suffix == ".svg" and f"<title>{path.stem}: zero configuration</title>" in head
 
 
