@@ -893,11 +893,9 @@ def export_command(
     spec = load_spec(spec_file)
     idle: list[str] = []
     if missing := urdf.missing_numbers(spec, values):  # say which of them change no torque (the error names them)
-        from dataclasses import replace
+        from chaindyn_cli.engine.regressor import torque_parameter_names
 
-        from chaindyn_cli.engine.regressor import regressor
-
-        torque = {sym.name for sym in regressor(replace(spec, values=())).torque_parameters}
+        torque = set(torque_parameter_names(spec))
         idle = [name for name in missing if name not in torque]
     _write_or_print(urdf.export_urdf(spec, values, idle), out_file, spec_file, force)
     for name in urdf.unused_by_urdf(spec, values):  # a number that changes nothing should not pass unseen

@@ -54,6 +54,7 @@ from chaindyn_cli.engine.regressor import (
     base_for_gravity,
     gravity_columns,
     regressor,
+    torque_parameter_names,
 )
 from chaindyn_cli.errors import ChaindynError
 from chaindyn_cli.model import symbols
@@ -351,7 +352,7 @@ def read_samples(path: str | Path, n: int, ignored: Sequence[str] = ()) -> Sampl
 def parse_values(items: Sequence[str], spec: ChainSpec) -> tuple[tuple[str, Fraction], ...]:
     """--value NAME=NUMBER options as (name, exact number) pairs; names must be parameters some torque of the
     chain depends on: a tip link's length L_3, or the inertia Ixx1 of a first joint about z, is none of them."""
-    known = [sym.name for sym in regressor(replace(spec, values=())).torque_parameters]
+    known = torque_parameter_names(spec)
     problems, pairs = [], []
     for item in items:
         name, equals, text = item.partition("=")

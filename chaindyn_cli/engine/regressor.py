@@ -386,6 +386,12 @@ def regressor(source: ChainSpec | Derivation | Linkage, armature: bool = False) 
     return _regressor(_linkage_of(source), armature)
 
 
+def torque_parameter_names(spec: ChainSpec) -> list[str]:
+    """The names of the spec's parameters that some torque depends on (Regressor.torque_parameters), every
+    parameter left a symbol (its values: ignored): what a number given for a parameter may change."""
+    return [sym.name for sym in regressor(replace(spec, values=())).torque_parameters]
+
+
 def _base_of(linkage: Linkage, gravity: Sequence[Fraction] | None = None, armature: bool = False) -> BaseParameters:
     reg = regressor(linkage, armature)
     return reg.base if gravity is None else base_for_gravity(reg, gravity)
