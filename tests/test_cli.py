@@ -400,6 +400,33 @@ def test_output_folder_not_writable(runner: CliRunner, tmp_path: Path) -> None:
     assert result.stderr == f"chaindyn: error: {locked}: the output folder is not writable\n"
 
 
+@pytest.mark.parametrize("exists", [True, False], ids=["folder", "its parent"])
+def test_an_unwritable_output_folder_is_refused_before_any_work(
+    runner: CliRunner, tmp_path: Path, monkeypatch: pytest.MonkeyPatch, exists: bool
+) -> None:
+    """The same refusal where the tests run as root (CI does), which writes through chmod: the file system's
+    answer is stood in for. Nothing is derived and nothing is created."""
+    from chaindyn_cli import pipeline, writer
+
+    locked = tmp_path / "locked"
+    target = locked if exists else locked / "new"
+    locked.mkdir()
+    real_access = os.access
+
+    def access(path: str | Path, mode: int) -> bool:
+        return not (Path(path) == locked and mode & os.W_OK) and real_access(path, mode)
+
+    monkeypatch.setattr(writer.os, "access", access)
+    monkeypatch.setattr(pipeline, "derive", lambda *_: pytest.fail("derived before the output was checked"))
+    result = runner.invoke(main, ["derive", str(PERPPAR), "--out", str(target)])
+    assert result.exit_code == 2
+    problem = (
+        "the output folder is not writable" if exists else f"cannot create the output folder: {locked} is not writable"
+    )
+    assert result.stderr == f"chaindyn: error: {target}: {problem}\n"
+    assert list(locked.iterdir()) == []
+
+
 def test_output_path_is_a_file(runner: CliRunner, tmp_path: Path) -> None:
     target = tmp_path / "file"
     target.write_text("x", encoding="utf-8")
