@@ -633,7 +633,9 @@ def test_one_link_chain_has_no_b_in_any_format() -> None:
     assert r"\[B=" not in tex and "No $B$" in tex and r"\begin{bmatrix}  \end{bmatrix}" not in tex
     for fmt in ("md", "org"):
         text = render_chain(d, fmt)
-        assert ("B = zeros" not in text and "B(" not in text and "no $" in text.lower()) or "No " in text, fmt
+        assert "B = zeros" not in text and "B(" not in text and "B=" not in text, fmt  # no MATLAB, no matrix
+        note = {"md": "No $`B`$: with one joint", "org": r"No \(B\): with one joint"}[fmt]
+        assert note in text and text.count("the equation of motion has no") == 1, fmt
         assert r"\begin{bmatrix}  \end{bmatrix}" not in text
     assert "no $B$ term" in tex  # the legend says so too
     assert "B" not in __import__("json").loads(chain_json(d))["published"]
