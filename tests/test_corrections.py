@@ -71,6 +71,13 @@ def test_every_format_shows_the_note(spec: ChainSpec, derived: Callable[[ChainSp
     d = derived(spec)
     for fmt in ("tex", "org", "md"):
         text = render_chain(d, fmt)
-        assert "Corrections to the published document" in text, fmt
+        heading, item, end = {
+            "tex": (r"\paragraph{Corrections to the published document}", r"\item ", r"\end{itemize}"),
+            "org": ("* Corrections to the published document", "- ", "\n* "),
+            "md": ("## Corrections to the published document", "- ", "\n## "),
+        }[fmt]
+        assert heading in text, fmt
+        start = text.index(heading) + len(heading)
+        section = text[start : text.index(end, start)]  # the MATLAB blocks name every entry too
         for name, i, j in named_entries(spec):
-            assert f"{name}({i},{j})" in text, (fmt, name)
+            assert f"\n{item}{name}({i},{j}), the coefficient of" in section, (fmt, name)
