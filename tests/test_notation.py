@@ -311,6 +311,8 @@ READABLE: list[tuple[sp.Expr, str, str]] = [
         "(600488*xcog5*(a_7 + xcog5))/31499",
     ),
 ]
+#: cos 30 degrees as the engine holds it, to 30 digits, times 10^30
+COS30 = 866025403784438646763723170753
 #: numbers longer than a double (a zero angle of 30 degrees: (x + sqrt(3) y)/32 within 1e-16; products of a
 #: robot's numbers) print rounded
 ROUNDED: list[tuple[sp.Expr, str, str]] = [
@@ -347,6 +349,28 @@ ROUNDED: list[tuple[sp.Expr, str, str]] = [
         / 11659566114248052200,
         r"0.0125\,L_{3}\,\left(s_{23}\,\left(-20\,L_{1}-1\right)+1.73205080756888\,c_{23}\,\left(20\,L_{1}+1\right)\right)",
         "0.0125*L_3*(sin(theta_2 + theta_3)*(-20*L_1 - 1) + 1.73205080756888*cos(theta_2 + theta_3)*(20*L_1 + 1))",
+    ),
+    (  # a 30-digit cosine's content, taken out of sums two levels deep by compaction: taken back in, level by
+        # level, not weighed out to 0.0000000000000000000000000000005 s_2 (866025403784438646763723170753 ...)
+        sp.sin(th(2))
+        * (
+            sp.Rational(1, 2 * 10**30)
+            * L(4)
+            * m(4)
+            * (COS30 * L(4) * sp.sin(2 * th(4)) + (2 * COS30 * L(3) + 5 * 10**28) * sp.sin(th(4)))
+            * sp.sin(th(3))
+            + sp.Rational(1, 2 * 10**31)
+            * L(4)
+            * m(4)
+            * (5 * 10**30 * L(4) * sp.sin(2 * th(4)) + (10**31 * L(3) - COS30) * sp.sin(th(4)))
+            * sp.cos(th(3))
+        ),
+        r"s_2\,\left(0.433012701892219\,L_{4}\,m_{4}\,s_3\,\left(L_{4}\,\sin\left(2\,\theta_{4}\right)+2\,s_4\,"
+        r"\left(L_{3}+0.0288675134594813\right)\right)+0.25\,L_{4}\,m_{4}\,c_3\,\left(L_{4}\,\sin\left(2\,\theta_{4}"
+        r"\right)+2\,s_4\,\left(L_{3}-0.0866025403784439\right)\right)\right)",
+        "sin(theta_2)*(0.433012701892219*L_4*m_4*sin(theta_3)*(L_4*sin(2*theta_4) + 2*sin(theta_4)*(L_3"
+        " + 0.0288675134594813)) + 0.25*L_4*m_4*cos(theta_3)*(L_4*sin(2*theta_4) + 2*sin(theta_4)*(L_3"
+        " - 0.0866025403784439)))",
     ),
 ]
 
@@ -593,20 +617,29 @@ def test_a_symbolic_chain_with_a_zero_angle_rounds_what_a_double_cannot_hold(der
     assert "longer than a double holds" not in quarter
 
 
-def test_a_product_broken_across_lines_keeps_its_numbers_readable(derived) -> None:
-    """Zero angles of 30 and 20 degrees: sums too wide for a line are broken inside their brackets
+@pytest.mark.parametrize(
+    "chain",
+    [
+        "links: [{}, {relation: perp, zero: 30}, {relation: perp, zero: 20}]\ncog: 0.5",
+        # compaction takes a 30-digit content out of sums two levels deep (C, and the C code's temporaries)
+        "links: [{}, {relation: perp}, {relation: par, zero: 30}, {relation: perp, offset: 0.05}]",
+    ],
+    ids=["30-20", "deep"],
+)
+def test_a_product_broken_across_lines_keeps_its_numbers_readable(derived, chain: str) -> None:
+    """Zero angles that are not quarter turns: sums too wide for a line are broken inside their brackets
     (\\bigl( ... \\bigr)), and read as they do on one line and in the text - numbers of at most 15
-    significant digits - not as a 36-digit factor 2.2e-36 times 36-digit integers, their exact form."""
+    significant digits - not as a 36-digit factor 2.2e-36 times 36-digit integers, their exact form; in
+    every format."""
     import re
 
     from chaindyn_cli.model.spec import parse_spec
     from chaindyn_cli.publish.render import render_chain
 
-    text = (
-        "name: e\nlinks: [{}, {relation: perp, zero: 30}, {relation: perp, zero: 20}]\ncog: 0.5\n"
-        "meta: {datetime: 01-Jan-2026 00:00:00}\n"
-    )
-    tex = render_chain(derived(parse_spec(text, "e.yaml")), "tex")
-    assert tex.count("\\bigl(") > 10  # the case: products cut inside their sums
-    numbers = re.findall(r"(?<![\w.])\d+(?:\.\d+)?", tex)
-    assert max(len(n.replace(".", "").lstrip("0")) for n in numbers) <= 15
+    text = f"name: e\n{chain}\nmeta: {{datetime: 01-Jan-2026 00:00:00}}\n"
+    d = derived(parse_spec(text, "e.yaml"))
+    for fmt in ("tex", "md", "org"):
+        document = render_chain(d, fmt)
+        assert document.count("\\bigl(") > 10, fmt  # the case: products cut inside their sums
+        numbers = re.findall(r"(?<![\w.])\d+(?:\.\d+)?", document)
+        assert max(len(n.replace(".", "").lstrip("0")) for n in numbers) <= 15, fmt

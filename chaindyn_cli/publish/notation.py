@@ -592,11 +592,66 @@ def coefficient_and_factors(expr: sp.Mul) -> tuple[sp.Rational, sp.Expr]:
     """A positive product's number and the product of its other factors, as the printers write it: in
     decimal mode (values:) with its number moved where it writes fewer digits (readable_product), and a
     number that rounds to 1 (1.00000000000000005, from a 45-degree zero angle's rotation) not written, as 1
-    is not: it is 1 to the 15 significant digits such numbers print with."""
+    is not: it is 1 to the 15 significant digits such numbers print with. Where that leaves a number too big
+    to round in the product's sums as they print, the product takes its number into them instead
+    (_pushed_in)."""
     if not _DECIMALS.get():
         return expr.as_coeff_Mul()
     coeff, rest = readable_product(expr) or expr.as_coeff_Mul()
+    if _holds_too_big(rest) and any(_prints_too_big(f, _DECIMALS.get()) for f in sp.Mul.make_args(rest)):
+        coeff, rest = _pushed_in(expr)
     return (sp.S.One, rest) if coeff.q != 1 and decimal(coeff) == "1" else (coeff, rest)
+
+
+#: numbers from this size up print all their digits however they are rounded (an integer has no digits
+#: after the point to drop): 866025403784438646763723170753, a zero angle's 30-digit cosine times 10^30
+_TOO_BIG = 10**EXACT_DIGITS
+
+
+@lru_cache(maxsize=1 << 16)
+def _holds_too_big(expr: sp.Basic) -> bool:
+    """Whether a number of _TOO_BIG or more sits anywhere in expr."""
+    if isinstance(expr, sp.Rational):
+        return abs(int(expr.p)) >= _TOO_BIG * int(expr.q)
+    return any(_holds_too_big(arg) for arg in expr.args)
+
+
+@lru_cache(maxsize=1 << 16)
+def _prints_too_big(expr: sp.Basic, mode: int) -> bool:
+    """Whether expr, printed, shows a number of _TOO_BIG or more: each product with its number where the
+    printers put it (coefficient_and_factors), each of its factors printed on its own. mode: the decimal
+    mode the printers are in (part of the key)."""
+    if isinstance(expr, sp.Rational):
+        return abs(int(expr.p)) >= _TOO_BIG * int(expr.q)
+    if not _holds_too_big(expr):
+        return False
+    if isinstance(expr, sp.Mul):
+        positive = negated(expr) if is_negative_term(expr) else expr
+        if not isinstance(positive, sp.Mul):
+            return _prints_too_big(positive, mode)
+        coeff, rest = coefficient_and_factors(positive)
+        return _prints_too_big(coeff, mode) or any(_prints_too_big(f, mode) for f in sp.Mul.make_args(rest))
+    return any(_prints_too_big(arg, mode) for arg in expr.args)
+
+
+@lru_cache(maxsize=1 << 16)
+def _pushed_in(expr: sp.Mul) -> tuple[sp.Rational, sp.Expr]:
+    """c x (k_1 y_1 + ...) as 1 x (c k_1 y_1 + ...), for a product whose sums hold a number too big to round.
+
+    Compaction takes the exact content out of sums of a zero angle's 30-digit cosines, which can leave
+    1/2000000000000000000000000000000 L_4 (866025403784438646763723170753 s_4 + s_3 (...)) with the big
+    numbers a level deeper than readable_product weighs. Taken into the sum (and by each of its terms,
+    printed the same way, into theirs) the number meets them and every product prints rounded:
+    L_4 (0.433012701892219 s_4 + ...). A product whose number is 1 is left as it is (its terms take their
+    own numbers in), as is one whose big number is not in a sum of its own (a power of a sum). The same
+    value, exactly, until printed."""
+    coeff, rest = expr.as_coeff_Mul()
+    factors = list(rest.args) if isinstance(rest, sp.Mul) else [rest]
+    index = next((i for i, f in enumerate(factors) if isinstance(f, sp.Add) and _holds_too_big(f)), None)
+    if index is None or coeff is sp.S.One:
+        return coeff, rest
+    factors[index] = _divided(factors[index], (int(coeff.q), int(coeff.p)))
+    return sp.S.One, sp.Mul._from_args(factors)
 
 
 class MemoPrinter:
@@ -997,6 +1052,7 @@ def clear_memos() -> None:
         printer.forget()
     ordering = (_printing_order, sort_key, _has_angle, _precedence, _factor_power, _term_powers, _term_key, negated)
     numbers = (readable_product, _sum_numbers, _shortest_divisor, _best_cost, _divided, _decimal_text, _too_long)
+    numbers += (_holds_too_big, _prints_too_big, _pushed_in)
     for cached in (*ordering, *numbers, _written_length, _decimal_places):
         cached.cache_clear()
 
