@@ -436,6 +436,13 @@ def test_a_doctored_temporary_is_caught_through_the_display_that_uses_it(tmp_pat
     )
     with_model = run([str(arm), "--equations", str(doctored), "--lock", "4", "--massless", "4"])
     assert with_model.exit_code == 1 and f"differ from it in: {named}" in with_model.output, with_model.output
+    # the model does reduce (exactly): the headline says so, and the line below that the equations do not
+    assert with_model.output.splitlines()[1].startswith("reduces to dneperppar3 "), with_model.output
+    assert "  proof: M, C, B and G equal exactly" in with_model.output
+    as_json = json.loads(
+        run([str(arm), "--equations", str(doctored), "--lock", "4", "--massless", "4", "--json"]).output
+    )
+    assert (as_json["reduces"], as_json["model_reduces"]) == (False, True)
     alone = run([str(doctored), "--family", "dneperppar3", "--lock", "4", "--massless", "4"])
     assert alone.exit_code == 1 and f"entries that differ in meaning: {named}" in alone.output, alone.output
 

@@ -113,7 +113,7 @@ def render_text(report: Report) -> str:
         named = report.asked if isinstance(report.asked, str) else _chain_text(report.asked)
         lines.append(f"does not reduce to {named}: it is {_chain_text(chain, inertia)}")
     else:
-        verb = "reduces to" if report.reduces else "does not reduce exactly to"
+        verb = "reduces to" if v.reduces else "does not reduce exactly to"  # the model; your equations below
         lines.append(f"{verb} {_chain_text(chain, inertia)}")
     for k, f in enumerate(rf.frames, start=1):
         model_joint = rf.reduced.joints[k - 1]
@@ -195,7 +195,8 @@ def render_json(report: Report) -> str:
         "locked": {str(k): float(a) for k, a in sorted(report.locks.items())},
         "massless": list(report.massless),
         "ideal": report.ideal,
-        "reduces": report.reduces,
+        "reduces": report.reduces,  # the exit code's verdict: the model, and your equations where given
+        "model_reduces": v.reduces,
         "asked": getattr(report.asked, "name", report.asked),  # --family's chain, where the model is another
         "family": {
             "name": rf.chain.name,
