@@ -263,6 +263,42 @@ def test_a_massless_body_keeps_its_inertia_as_pinocchio_does(tip: str, tmp_path:
     assert largest_difference(spec, {}, PinRobot(text, imported.joints), seed=7) < REL
 
 
+SMALL_BODIES = """<?xml version="1.0"?>
+<robot name="small">
+  <link name="base"/>
+  <link name="l1"><inertial><mass value="2e-5"/><origin xyz="0.0005 0 0"/>
+    <inertia ixx="1.3e-13" ixy="0" ixz="0" iyy="4.4e-13" iyz="0" izz="4.4e-13"/></inertial></link>
+  <link name="l2"><inertial><mass value="0.3"/><origin xyz="0.0005 0.0002 0" rpy="0.3 0.2 0.1"/>
+    <inertia ixx="2e-4" ixy="0" ixz="0" iyy="2e-4" iyz="0" izz="2e-4"/></inertial></link>
+  <link name="l3"><inertial><mass value="0.1"/><origin xyz="0.001 0 0"/>
+    <inertia ixx="1.2e-6" ixy="7.55525e-8" ixz="-4.03016e-8" iyy="3.1e-6" iyz="8.97326e-9" izz="3.3e-6"/>
+  </inertial></link>
+  <joint name="j1" type="continuous"><parent link="base"/><child link="l1"/><axis xyz="0 0 1"/></joint>
+  <joint name="j2" type="continuous"><parent link="l1"/><child link="l2"/><origin xyz="0.001 0 0"/>
+    <axis xyz="0 0 1"/></joint>
+  <joint name="j3" type="continuous"><parent link="l2"/><child link="l3"/><origin xyz="0.001 0 0"/>
+    <axis xyz="0 0 1"/></joint>
+</robot>
+"""
+
+
+def test_small_inertias_keep_every_digit_and_float_noise_is_dropped(tmp_path: Path) -> None:
+    """A millimetre link's moments (1e-13 kg m^2) and an SO-101 link's products of inertia (9e-9) as the file
+    writes them: they were cut to 12 decimal places, to 0 and to 4 digits (M 1.9 % off, and 1.7e-9 off on the
+    SO-101). A sphere's inertia turned by a non-right rpy stays diagonal, not 1e-21 off it."""
+    path = tmp_path / "small.urdf"
+    path.write_text(SMALL_BODIES)
+    imported = import_urdf(path)
+    values = dict(parse_spec(imported.text, "small.yaml").values)
+    assert (values["Ixx1"], values["Iyy1"], values["Izz1"]) == tuple(map(Fraction, ("1.3e-13", "4.4e-13", "4.4e-13")))
+    assert (values["Ixy3"], values["Ixz3"], values["Iyz3"]) == tuple(
+        map(Fraction, ("7.55525e-8", "-4.03016e-8", "8.97326e-9"))
+    )
+    assert (values["Ixx2"], values["Ixy2"], values["Ixz2"], values["Iyz2"]) == (Fraction("2e-4"), 0, 0, 0)
+    spec = parse_spec(imported.text, "small.yaml")
+    assert largest_difference(spec, {}, PinRobot(SMALL_BODIES, imported.joints), seed=3) < REL
+
+
 @needs_robots
 def test_ur5_structure_as_the_issue_describes_it() -> None:
     """Joint 2 sits 0.13585 m along its own axis from joint 1's (they meet: perpz); joint 3 0.425 m along the

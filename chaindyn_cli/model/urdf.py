@@ -61,7 +61,12 @@ URDF_SIZE_REASON = "robot descriptions are a few MiB at most"
 #: Radians within which an angle is the file writing pi/2 to its last digit (1.57079632679), not rounding it:
 #: read as meant whatever --tolerance says (even 0), and not counted as snapped.
 WRITTEN_EXACTLY = 1e-9
-DIGITS = 12  # decimal places kept of numbers that come out of non-right-angle rotations
+#: decimal places kept of lengths (metres) and masses (kilograms): a picometre and a nanogram, below which
+#: what a file or a float rotation leaves where a zero belongs (1.249e-15 in an xyz) is dropped
+DIGITS = 12
+#: significant digits kept of an inertia tensor's entries, counted from its largest entry: a small body's
+#: moments (1e-9 kg m^2, an SO-101 link's products) are all digits, not a decimal place or two of DIGITS
+INERTIA_DIGITS = 15
 #: The largest magnitude of a number in a URDF (metres, kilograms, kg m^2): a trillion metres is beyond the
 #: solar system and no robot weighs a trillion kilograms, so a bigger number is a typo or a fuzzer's; and
 #: below it, the products the merge and the frames form (inertia times length squared, ...) stay far inside
@@ -537,12 +542,24 @@ def scale(k: Number, a: Sequence[Number]) -> Vec:
 
 
 def exact(value: Number) -> Fraction:
-    """A number for the spec, to DIGITS decimal places: what the file wrote (0.425 stays 17/40), without the
-    1e-16 that files and floating-point rotations leave where a zero belongs."""
+    """A length or mass for the spec, to DIGITS decimal places: what the file wrote (0.425 stays 17/40),
+    without the 1e-16 that files and floating-point rotations leave where a zero belongs."""
     if isinstance(value, Fraction):
         scaled = value * 10**DIGITS
         return value if scaled.denominator == 1 else Fraction(round(scaled), 10**DIGITS)
     return Fraction(format(value, f".{DIGITS}f"))
+
+
+def exact_inertia(tensor: Sequence[Sequence[Number]]) -> list[list[Fraction]]:
+    """An inertia tensor for the spec, to INERTIA_DIGITS significant digits of its largest entry: what the
+    file wrote, and what merging bodies makes of it, without the float noise of rotations where a zero
+    belongs (1e-21 beside 1e-5)."""
+    largest = max(abs(Fraction(value)) for row in tensor for value in row)
+    if not largest:
+        return [[Fraction(0)] * len(row) for row in tensor]
+    place = math.floor(math.log10(largest)) - (INERTIA_DIGITS - 1)
+    quantum = Fraction(10) ** place
+    return [[round(Fraction(value) / quantum) * quantum for value in row] for row in tensor]
 
 
 def angle_between(a: Sequence[Number], b: Sequence[Number]) -> float:
@@ -1224,8 +1241,9 @@ def _spec_lines(
                 values[symbol] = c
         keys.append("cog: [" + ", ".join(names) + "]")
         values[f"m_{i}"] = exact(mass)
+        moments = exact_inertia(inertia)
         for key, (r, c) in zip(("xx", "xy", "xz", "yy", "yz", "zz"), ((0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2))):
-            values[f"I{key}{i}"] = exact(inertia[r][c])
+            values[f"I{key}{i}"] = moments[r][c]
         link_lines.append("  - {" + ", ".join(keys) + "}" + f"  # joint {body.joint.name}")
     used_lengths = {b.parent for b in bodies if b.parent}
     for body in bodies:  # a link that carries no joint has no length of its own
