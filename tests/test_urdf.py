@@ -1078,6 +1078,25 @@ def test_a_mimic_joint_that_cannot_be_held_is_named(tmp_path: Path) -> None:
     )
 
 
+def test_a_locked_mimic_is_spoken_of_through_its_master(tmp_path: Path) -> None:
+    """A mimic cannot take a --lock of its own, so: outside its limits, the hint names its master; --joints'
+    list of choices leaves it out; its angle from a radian offset reads to 12 digits, not the float's 50."""
+    limits = '<limit lower="-0.5" upper="0" effort="1" velocity="1"/>'
+    path = tmp_path / "mimic.urdf"
+    mimic = joint("j4", "c", "d", axis="0 1 0", extra=f'<mimic joint="j3" multiplier="2" offset="0.3"/>{limits}')
+    path.write_text(robot(*GRIPPER[:3], mimic))
+    line = next(k for k, text in enumerate(path.read_text().splitlines(), 1) if '<joint name="j4"' in text)
+    imported = import_urdf(path, joints=["j1", "j2"], locks={"j3": Fraction(10)})
+    assert imported.warnings == (
+        f"{path}:{line}: joint 'j4' locked at 37.1887338539 deg, outside its limits -28.65 .. 0 deg (it mimics"
+        " 'j3': --lock j3 where it puts this joint within them)",
+    )
+    assert "j3 at 10 deg, j4 at 37.1887338539 deg." in imported.text
+    with pytest.raises(UrdfError) as refused:
+        import_urdf(path, joints=["j1", "nope"])
+    assert str(refused.value) == f"{path}: --joints: no joint 'nope' (revolute joints: j1, j2, j3)"
+
+
 def test_cli_import_and_export(tmp_path: Path) -> None:
     urdf = tmp_path / "r.urdf"
     urdf.write_text(robot(joint("j1", "base", "a"), joint("j2", "a", "b", axis="0 1 0")))

@@ -486,12 +486,24 @@ def _lock_warnings(urdf: Urdf, locked: Sequence[str], locks: Mapping[str, Fracti
         degrees = locks.get(name, Fraction(0))
         lower, upper = joint.limits
         if not lower - 1e-9 <= math.radians(float(degrees)) <= upper + 1e-9:
+            master = _master(urdf, joint)
+            hint = (
+                f"--lock {name}=DEG within them"
+                if master is None
+                else f"it mimics {master!r}: --lock {master} where it puts this joint within them"
+            )
             warnings.append(
-                f"{urdf.source}:{joint.line}: joint {name!r} locked at {yaml_number(signed_degrees(degrees))} deg,"
-                f" outside its limits {math.degrees(lower):.4g} .. {math.degrees(upper):.4g} deg (--lock"
-                f" {name}=DEG within them)"
+                f"{urdf.source}:{joint.line}: joint {name!r} locked at {degrees_text(degrees)} deg,"
+                f" outside its limits {math.degrees(lower):.4g} .. {math.degrees(upper):.4g} deg ({hint})"
             )
     return warnings
+
+
+def _master(urdf: Urdf, joint: Joint) -> str | None:
+    """The joint a locked mimic follows (where _mimicked placed it), if it is one: a --lock of its own is
+    refused, so a hint names the master."""
+    master = urdf.joints.get(joint.mimic.joint) if joint.mimic is not None else None
+    return master.name if master is not None and master.type in MOVING_TYPES else None
 
 
 def _unit(vector: Sequence[Fraction]) -> Vec:
@@ -697,7 +709,7 @@ def select_joints(urdf: Urdf, joints: Sequence[str] | None = None, tip: str | No
         for name in joints:
             joint = urdf.joints.get(name)
             if joint is None:
-                movable = [j.name for j in urdf.joints.values() if j.type in MOVING_TYPES]
+                movable = [j.name for j in urdf.joints.values() if j.type in MOVING_TYPES and j.mimic is None]
                 problems.append(f"{urdf.source}: --joints: no joint {name!r} (revolute joints: {', '.join(movable)})")
             elif joint.type not in MOVING_TYPES or joint.mimic is not None:
                 problems.append(_unsupported(urdf, joint))
@@ -1288,7 +1300,14 @@ def _spec_lines(
 
 def _locked_text(joint: str, locks: Mapping[str, Fraction] | None) -> str:
     angle = (locks or {}).get(joint)
-    return f"{joint} at {yaml_number(signed_degrees(angle))} deg" if angle else joint
+    return f"{joint} at {degrees_text(angle)} deg" if angle else joint
+
+
+def degrees_text(angle: Fraction) -> str:
+    """An angle in degrees as a reader writes it: as given (-30, 12.5), or, where it came from radians (a
+    mimic's offset: 37.18873385392469543830884504131972789764404296875), to 12 significant digits."""
+    text = yaml_number(signed_degrees(angle))
+    return text if len(text) <= 16 else f"{float(signed_degrees(angle)):.12g}"
 
 
 #: The names of the inertial parameters in an imported spec (what identification estimates).
