@@ -391,6 +391,28 @@ def test_exported_urdf_loads_in_pinocchio_and_mujoco_with_our_equations(spec: Ch
     assert np.max(np.abs(full - mine)) < 1e-9  # MuJoCo bounds point masses' inertia at 1e-12
 
 
+# (id, links, joint 2's rpy in the export): link 2 pitched a quarter turn either way, where roll and yaw are
+# one angle and the export puts it all in yaw
+PITCHED = [
+    ("pitch-down", "[{}, {relation: perp, zero: 90}, {relation: par}]", "0 -1.5707963267948966 1.5707963267948966"),
+    ("pitch-up", "[{}, {relation: perp, zero: -90}, {relation: par}]", "0 1.5707963267948966 -1.5707963267948966"),
+]
+
+
+@pytest.mark.parametrize(("links", "rpy"), [case[1:] for case in PITCHED], ids=[case[0] for case in PITCHED])
+def test_a_frame_pitched_a_quarter_turn_exports_with_our_equations(links: str, rpy: str) -> None:
+    """At a pitch of +-90 degrees the rpy angles are not unique (gimbal lock): the export's yaw there must
+    still turn the frame as the spec does, or Pinocchio loads a different robot from the same file."""
+    from dataclasses import replace
+
+    spec = parse_spec(f"name: pitched\nlinks: {links}\n", "pitched.yaml")
+    numbers = numbers_for(spec, seed=3)
+    text = export_urdf(spec, numbers)
+    robot = PinRobot(text, ("joint1", "joint2", "joint3"))
+    assert largest_difference(replace(spec, values=tuple(numbers.items())), {}, robot, seed=4) < 1e-12
+    assert re.findall(r'<joint name="joint2".*?rpy="([^"]*)"', text, re.DOTALL) == [rpy]  # the branch is reached
+
+
 def test_export_keeps_the_imported_joint_names(tmp_path: Path) -> None:
     """A spec imported from a URDF names its joints (meta.joints); the exported URDF uses those names, so a
     controller's joint names survive the round trip, and importing it again names them the same."""
