@@ -150,7 +150,8 @@ SOMETIMES = "name: sometimes2\nlinks: [{}, {relation: perpz}]\nvalues: {L_1: 0, 
 def test_the_first_failing_pivot_and_the_failing_states_are_named(derived, tmp_path) -> None:
     """As a Cholesky reports it: the first pivot that is not positive, in every language (C checked pivot 2,
     a product of parameters alone, before pivot 1); a _many call names the states (rows) that fail, and
-    Octave's gives NaN rows and a status per state."""
+    Octave's gives NaN rows and a status per state, or, asked for qdd alone, an error naming the first
+    failing state (1-based) that a caller could not otherwise tell from NaN."""
     spec = parse_spec(SOMETIMES, "sometimes2.yaml")
     routines = build_routines(spec, derived(spec))
     files = render_code(routines, ("py", "c", "m"))
@@ -174,13 +175,21 @@ def test_the_first_failing_pivot_and_the_failing_states_are_named(derived, tmp_p
             module.forward_dynamics(q[1], zero[0], zero[0], p, g)
     for file in (f for f in files if f.endswith(".m")):
         write(tmp_path, files, file)
-    (qdd, status), (_, none) = run_octave(
+    some, none = ([q, zero, zero, np.array(p), np.array(g)] for p in ([0.5, 1.0], [0.5, 0.0]))
+    errors: dict[str, str] = {}
+    results = run_octave(
         tmp_path,
         [
-            ("some", "sometimes2_forward_dynamics_many", [q, zero, zero, np.array([0.5, 1.0]), np.array(g)], 2),
-            ("none", "sometimes2_forward_dynamics_many", [q, zero, zero, np.array([0.5, 0.0]), np.array(g)], 2),
+            ("some", "sometimes2_forward_dynamics_many", some, 2),
+            ("none", "sometimes2_forward_dynamics_many", none, 2),
+            ("some1", "sometimes2_forward_dynamics_many", some, 1),  # no status asked for: an error instead
+            ("none1", "sometimes2_forward_dynamics_many", none, 1),
         ],
-    ).values()
-    assert status.tolist() == [0.0, 1.0, 0.0, 1.0] and none.tolist() == [1.0, 1.0, 1.0, 1.0]
+        errors=errors,
+    )
+    (qdd, status), (_, every) = results["some"], results["none"]
+    assert status.tolist() == [0.0, 1.0, 0.0, 1.0] and every.tolist() == [1.0, 1.0, 1.0, 1.0]
     rows = qdd.reshape(2, 4).T  # column-major 4 x 2
     assert np.isnan(rows[[1, 3]]).all() and np.isfinite(rows[[0, 2]]).all()
+    message = "sometimes2_forward_dynamics_many: the mass matrix is not positive definite"
+    assert errors == {"some1": f"{message} (pivot 1 at state 2)", "none1": f"{message} (pivot 1 at state 1)"}
