@@ -145,7 +145,8 @@ def test_many_states_at_once_equal_one_call_per_state(octave, name: str) -> None
 
 def test_an_argument_of_the_wrong_length_is_a_clear_error(tmp_path: Path, derived) -> None:
     """Octave indexes past a short vector with its own words and reads a leading part of a long one without a
-    word (p passed where k belongs, a regressor of the wrong parameters): every routine checks every length."""
+    word (p passed where k belongs, a regressor of the wrong parameters): every routine checks every length.
+    A _many routine checks every state array has q's rows too: Octave spreads a one-row qd over them unasked."""
     from chaindyn_cli.engine.routines import build_routines
     from chaindyn_cli.model.spec import parse_spec
 
@@ -165,6 +166,9 @@ def test_an_argument_of_the_wrong_length_is_a_clear_error(tmp_path: Path, derive
         f"sized2_mass_matrix_many([{q}; {q}], ones(1, 5))": "sized2_mass_matrix_many: p must have 6 entries, got 5",
         f"sized2_regressor_many([{q}; {q}], [{q}; {q}], [{q}; {q}], [1 2 3], {g})": (
             "sized2_regressor_many: k must have 2 entries, got 3"
+        ),
+        f"sized2_inverse_dynamics_many([{q}; {q}], {q}, [{q}; {q}], {p}, {g})": (  # qd of one state, q of two
+            "sized2_inverse_dynamics_many: qd must be S x 2, one state per row, S = 2 as q"
         ),
     }
     out = tmp_path / "messages.txt"
