@@ -44,6 +44,11 @@ def test_python_raises_for_pivot_2_and_the_rest_agrees_with_pinocchio(chain, tmp
             assert_close(result, expected[name], f"still2.{name} (Python)")
         with pytest.raises(np.linalg.LinAlgError, match=r"not positive definite \(pivot 2\)"):
             module.forward_dynamics(*(arguments[a] for a in routines.routine("forward_dynamics").arguments))
+        rows = [np.tile(arguments[a], (3, 1)) for a in ("q", "qd", "tau")]
+        with pytest.raises(np.linalg.LinAlgError) as raised:  # pivot 2 is 0 whatever the state: no rows to name
+            module.forward_dynamics_many(*rows, arguments["p"], arguments["g"])
+        message = "still2.forward_dynamics_many: the mass matrix is not positive definite (pivot 2) in every state"
+        assert str(raised.value) == message
 
 
 def test_c_returns_2_and_leaves_qdd_untouched(chain, tmp_path) -> None:
