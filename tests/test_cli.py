@@ -227,6 +227,33 @@ def test_diff_tells_meaning_from_layout(runner: CliRunner, tmp_path: Path) -> No
     assert runner.invoke(main, ["diff", *args]).exit_code == 0
 
 
+def test_diff_names_an_edited_entry_of_a_square_matrix_where_it_is(runner: CliRunner, tmp_path: Path) -> None:
+    """A display's % lines hold its entries column-major and diff compares them row by row: an edited
+    off-diagonal entry must come out under its own name (M(1,2)), not its transpose's (M(2,1)), or a reader
+    looks for the change at the wrong line and finds nothing wrong there."""
+    specs, out = tmp_path / "specs", tmp_path / "out"
+    (specs / "threelink").mkdir(parents=True)
+    shutil.copy(SPECS / "threelink" / "dneperppar3.yaml", specs / "threelink")
+    args = ["--specs", str(specs), "--out", str(out)]
+    assert runner.invoke(main, ["regenerate", *args, "-q", "--no-cache"]).exit_code == 0
+    tex = out / "threelink" / "dneperppar3.tex"
+    lines = tex.read_text(encoding="utf-8").splitlines()
+    for name, k in (("M", 3), ("B", 6)):  # M(1,2) and B(1,3) (of qd1 qd3), both 0, edited to L_1
+        first = next(i for i in range(lines.index(f"\\[{name}="), len(lines)) if lines[i].startswith("% "))
+        assert lines[first + k] == "% 0", (name, lines[first + k])
+        lines[first + k] = "% L_1"
+    tex.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    result = runner.invoke(main, ["diff", *args])
+    assert result.exit_code == 1, result.output
+    assert [re.sub(r"line \d+:", "line N:", line) for line in result.output.splitlines()[:5]] == [
+        f"{tex}: changed",
+        "  B(1,3): differs in meaning: L_1 -> 0",
+        "  M(1,2): differs in meaning: L_1 -> 0",
+        "  line N: M(1,2): the display differs in meaning from its text",  # the displays' check names it too
+        "  line N: B(1,3): the display differs in meaning from its text",
+    ], result.output
+
+
 def test_diff_on_the_repository_is_clean(runner: CliRunner) -> None:
     """The committed output/ is exactly what `chaindyn regenerate` produces."""
     result = runner.invoke(main, ["diff", "--specs", str(SPECS), "--out", str(REPO / "output")])
