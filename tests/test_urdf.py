@@ -430,6 +430,34 @@ def test_export_keeps_the_imported_joint_names(tmp_path: Path) -> None:
     assert re.findall(r'<joint name="([^"]+)"', export_urdf(plain)) == ["joint1", "joint2"]
 
 
+# (id, meta.joints): names that cannot each name one joint of a two-link chain
+NOT_ONE_NAME_EACH = [
+    ("a-name-twice", "a a"),
+    ("too-few", "a"),
+    ("too-many", "a b c"),
+    ("a-link-name", "link1 b"),  # the export names its links link0..N
+]
+
+
+@pytest.mark.parametrize("joints", [case[1] for case in NOT_ONE_NAME_EACH], ids=[case[0] for case in NOT_ONE_NAME_EACH])
+def test_export_names_the_joints_joint1_to_n_where_meta_joints_cannot(joints: str, tmp_path: Path) -> None:
+    """meta.joints is the user's to edit: names that are not one distinct name per joint (or that a link
+    has) would make a URDF whose names clash, so the export falls back to joint1..N, which Pinocchio loads
+    and the importer reads back."""
+    spec = parse_spec(
+        f"name: p\nlinks: [{{}}, {{relation: perp}}]\nmeta: {{joints: {joints}}}\n"
+        "values: {L_1: 1, Lcog1: 0.5, m_1: 1, Lcog2: 0.5, m_2: 1}\n",
+        "p.yaml",
+    )
+    assert spec.meta.joints == joints
+    text = export_urdf(spec)
+    assert re.findall(r'<joint name="([^"]+)"', text) == ["joint1", "joint2"]
+    assert list(pin.buildModelFromXML(text).names) == ["universe", "joint1", "joint2"]
+    path = tmp_path / "p.urdf"
+    path.write_text(text)
+    assert import_urdf(path).joints == ("joint1", "joint2")
+
+
 def test_export_keeps_rotor_inertias_as_comments_and_still_loads() -> None:
     """URDF has no field for a rotor's inertia: each joint's is written as a comment beside it (what a reader
     puts into MuJoCo's armature or Pinocchio's model.armature), and Pinocchio still loads the file."""
