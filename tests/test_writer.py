@@ -81,6 +81,28 @@ def test_write_is_all_or_nothing(tmp_path: Path, monkeypatch: pytest.MonkeyPatch
     assert (tmp_path / "keep.txt").read_text(encoding="utf-8") == "old"
 
 
+def _everything_in(folder: Path) -> list[str]:
+    """Every file and folder below folder, hidden ones too, as relative paths, sorted."""
+    found = []
+    for root, folders, names in os.walk(folder):
+        found += [(Path(root) / name).relative_to(folder).as_posix() for name in (*folders, *names)]
+    return sorted(found)
+
+
+def test_a_write_that_replaces_files_leaves_nothing_else_behind(tmp_path: Path) -> None:
+    """Each replaced file is kept aside (.<name>.old.<...>.tmp, hidden) until the whole set is in place, so
+    that a failure can put it back; once the set is in, those copies must go, or every regenerate leaves a
+    hidden copy of each file it changed in the user's output folder."""
+    (tmp_path / "sub").mkdir()
+    for name, text in (("a.txt", "old a"), ("sub/b.txt", "old b"), ("same.txt", "same")):
+        (tmp_path / name).write_text(text, encoding="utf-8")
+    files = {"a.txt": "new a", "sub/b.txt": "new b", "same.txt": "same", "sub/c/new.txt": "new"}
+    written = writer.write_files(tmp_path, files)
+    assert written == [tmp_path / "a.txt", tmp_path / "sub/b.txt", tmp_path / "sub/c/new.txt"]
+    assert _everything_in(tmp_path) == ["a.txt", "same.txt", "sub", "sub/b.txt", "sub/c", "sub/c/new.txt"]
+    assert {name: (tmp_path / name).read_text(encoding="utf-8") for name in files} == files
+
+
 def test_a_rename_that_fails_halfway_puts_every_replaced_file_back(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
