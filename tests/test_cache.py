@@ -112,6 +112,56 @@ def test_stale_temporary_files_of_dead_processes_are_swept(user_cache: Path, tmp
     assert not dead.exists() and alive.exists() and unrelated.exists()
 
 
+# -- the engine digest: every cache key changes with what shapes the output ---------------------------------
+# (id, layout, the file edited): a checkout (templates/ beside the package and pyproject.toml) or an installed
+# package (chaindyn_cli/templates inside it); the library stands in for sympy, jinja2 and pylatexenc
+ENGINE_CHANGES = [
+    ("a-template", "checkout", "templates/chain.tex.j2"),
+    ("an-installed-template", "installed", "chaindyn_cli/templates/chain.md.j2"),
+    ("an-engine-module", "checkout", "chaindyn_cli/engine/derivation.py"),
+    ("a-library-version", "checkout", "site/outlib/version.py"),
+]
+
+
+@pytest.mark.parametrize(
+    ("layout", "edited"), [case[1:] for case in ENGINE_CHANGES], ids=[case[0] for case in ENGINE_CHANGES]
+)
+def test_the_engine_digest_changes_with_what_shapes_the_output(
+    layout: str, edited: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A cached chain is served while its key matches: a template, a module or an output library that
+    changed and left the digest as it was would serve documents the changed code no longer writes."""
+    from chaindyn_cli import pipeline
+
+    ignore = shutil.ignore_patterns("__pycache__")
+    shutil.copytree(REPO / "chaindyn_cli", tmp_path / "chaindyn_cli", ignore=ignore)
+    if layout == "checkout":
+        shutil.copytree(REPO / "templates", tmp_path / "templates")
+        shutil.copy(REPO / "pyproject.toml", tmp_path)
+    else:
+        shutil.copytree(REPO / "templates", tmp_path / "chaindyn_cli" / "templates")
+    (tmp_path / "site" / "outlib").mkdir(parents=True)
+    (tmp_path / "site" / "outlib" / "__init__.py").write_text("from .version import __version__\n")
+    (tmp_path / "site" / "outlib" / "version.py").write_text('__version__ = "1.0"\n')
+    monkeypatch.syspath_prepend(str(tmp_path / "site"))
+    monkeypatch.setattr(pipeline, "PACKAGE_DIR", tmp_path / "chaindyn_cli")
+    monkeypatch.setattr(pipeline, "OUTPUT_LIBRARIES", ("outlib",))
+
+    def digest() -> str:
+        pipeline.engine_digest.cache_clear()  # read once a run: a new run each time here
+        return pipeline.engine_digest()
+
+    try:
+        before = digest()
+        assert digest() == before  # nothing changed
+        path = tmp_path / edited
+        text = path.read_text(encoding="utf-8")
+        path.write_text(text.replace('"1.0"', '"1.1"') if path.name == "version.py" else text + "\n", encoding="utf-8")
+        assert digest() != before, edited
+    finally:
+        pipeline.engine_digest.cache_clear()  # the next test reads the real tree
+
+
 # -- derivations as data: srepr read back without eval --------------------------------------------------
 def test_every_chain_reads_back_equal(spec_path: Path, derived: Callable[[ChainSpec], Derivation]) -> None:
     spec = load_spec(spec_path)
