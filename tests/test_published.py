@@ -45,6 +45,17 @@ PARSE_ERRORS = [
         "bad.tex: line 6: M(2,1): a^b^c in text expression '2^sin(theta_2)^2*m_1': MATLAB reads it as (a^b)^c;"
         " write it so",
     ),
+    # Python's power is not MATLAB's, and would pass the checks of ^ below unseen (10**(10**8) ran for hours)
+    (
+        "% 0\n",
+        "% 10**(10**8)\n",
+        "bad.tex: line 6: M(2,1): ** in text expression '10**(10**8)': MATLAB writes a power as a^b",
+    ),
+    (
+        "% 0\n",
+        "% m_1 * *m_2\n",
+        "bad.tex: line 6: M(2,1): ** in text expression 'm_1 * *m_2': MATLAB writes a power as a^b",
+    ),
     # numbers or expansions that exact arithmetic would take hours to write out: refused before they are made
     (
         "% 0\n",

@@ -444,6 +444,9 @@ def _parse_element(text: str, names: Mapping[str, sp.Symbol], where: str) -> sp.
         raise ChaindynError(f"{where}: empty text expression")
     if not _ALLOWED_CHARS.match(text):
         raise ChaindynError(f"{where}: unexpected character in text expression {text!r}")
+    if re.search(r"\*\s*\*", text):  # Python's power (sympy reads * * so too), which the checks of ^ below
+        # would not see: 10**(10**8) ran for hours
+        raise ChaindynError(f"{where}: ** in text expression {text!r}: MATLAB writes a power as a^b")
     for number in _NUMBER.findall(text):
         value = float(number)
         if value == float("inf") or (value == 0 and any(c in "123456789" for c in number.lower().split("e")[0])):
