@@ -40,6 +40,11 @@ class Terminated(KeyboardInterrupt):
     """SIGTERM (timeout, kill, a service manager): stops the run as Ctrl-C does, cleaning up the same way."""
 
 
+class TerminatedAfterWriting(InterruptedAfterWriting, Terminated):
+    """SIGTERM that arrived while the files were renamed into place: the set was completed first, and the run
+    ends as terminated (exit 143), not as interrupted."""
+
+
 #: How many write_files calls of this process have put their whole set in place: what an interrupt that
 #: arrives afterwards (while the run prints its summary) can truthfully say was written.
 completed_writes = 0
@@ -248,7 +253,7 @@ def _deferred_interrupt() -> Iterator[None]:
         for sig, handler in previous.items():
             signal.signal(sig, handler)
     if received:
-        raise InterruptedAfterWriting
+        raise TerminatedAfterWriting if signal.SIGTERM in received else InterruptedAfterWriting
 
 
 def differing(folder: Path, files: Mapping[str, str]) -> list[Path]:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import signal
 import stat
 import subprocess
 import sys
@@ -130,6 +131,36 @@ def test_a_rename_that_fails_halfway_puts_every_replaced_file_back(
         "old b.txt",
         "old c.txt",
     ]
+
+
+@pytest.mark.parametrize(
+    ("signum", "code", "how"),
+    [(signal.SIGINT, 130, "interrupted"), (signal.SIGTERM, 143, "terminated (SIGTERM)")],
+    ids=["SIGINT", "SIGTERM"],
+)
+def test_a_signal_while_the_files_are_renamed_waits_for_the_set_and_keeps_its_name(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, signum: int, code: int, how: str
+) -> None:
+    """A signal during the renames is held until every file is in place; then the run ends as that signal
+    ends it: SIGTERM with 143, not 130 (it was always reported as Ctrl-C)."""
+    from click.testing import CliRunner
+
+    from chaindyn_cli.cli import main
+
+    real_replace = os.replace
+    sent: list[int] = []
+
+    def signalling_replace(source, target) -> None:
+        if not sent:
+            sent.append(signum)
+            os.kill(os.getpid(), signum)  # arrives now, in the middle of the set
+        real_replace(source, target)
+
+    monkeypatch.setattr(writer.os, "replace", signalling_replace)
+    out = tmp_path / "out"
+    result = CliRunner().invoke(main, ["derive", str(PERPPAR), "--out", str(out), "-q"])
+    assert (result.exit_code, result.stderr) == (code, f"chaindyn: {how}; the files were written completely\n")
+    assert sorted(p.name for p in out.iterdir()) == sorted(f"dneperppar3.{s}" for s in ("md", "org", "svg", "tex"))
 
 
 def test_an_interrupt_after_the_set_is_in_place_says_it_was_written(
