@@ -217,6 +217,18 @@ BAD: list[tuple[str, str, str]] = [
             "got 'MX_2' (a reserved name)"
         ),
     ),
+    (  # keywords: the JSON's strings (Python) and the documents' MATLAB text could not be read back
+        "cog-keywords",
+        "name: x\nlinks: [{}, {relation: perp, cog: [if, None, end]}]\n",
+        (
+            "SPEC:2:36: links[2].cog[1]: must be a number or a parameter name ([A-Za-z][A-Za-z0-9_]*), "
+            "got 'if' (a reserved name)\n"
+            "SPEC:2:40: links[2].cog[2]: must be a number or a parameter name ([A-Za-z][A-Za-z0-9_]*), "
+            "got 'None' (a reserved name)\n"
+            "SPEC:2:46: links[2].cog[3]: must be a number or a parameter name ([A-Za-z][A-Za-z0-9_]*), "
+            "got 'end' (a reserved name)"
+        ),
+    ),
     (
         "cog-base-parameter-and-mass",
         "name: x\nlinks: [{}, {relation: par, cog: [ZZ_1R, m_1, 0]}]\n",

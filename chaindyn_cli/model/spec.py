@@ -15,6 +15,7 @@ lacks it). Key paths use the user's 1-based link numbering: ``links[2].relation`
 from __future__ import annotations
 
 import difflib
+import keyword
 import re
 from collections.abc import Iterable
 from dataclasses import dataclass, field, replace
@@ -168,9 +169,19 @@ _NAME = re.compile(r"[A-Za-z][A-Za-z0-9_]*")
 #: what the base-parameter section names (the standard and base parameters, masses among them, and Y_b; the
 #: rotor inertias Ia_i identification can add):
 #: the quantities that take parameter names (offsets, COG coordinates, joint places) are all lengths.
+#: and the keywords of the languages the equations are read in - Python's (the JSON's strings, sympify) and
+#: MATLAB's and Octave's (the documents' text expressions and MATLAB blocks): `if` or `None` as a COG name made
+#: documents that nothing, chaindyn included, could read back.
+_KEYWORDS = (
+    *keyword.kwlist,
+    *"break case catch classdef continue do else elseif end end_try_catch end_unwind_protect endclassdef".split(),
+    *"endenumeration endevents endfor endfunction endif endmethods endparfor endproperties endspmd".split(),
+    *"endswitch endwhile enumeration events for function global if methods otherwise parfor persistent".split(),
+    *"properties return spmd switch try until unwind_protect unwind_protect_cleanup while".split(),
+)
 _RESERVED = re.compile(
     r"(theta|thetad|thetadd)_\d+|[at]_\d+|g_[xyz]|pi|sin|cos|tan|sqrt|E|I|i|j|[cs]\d*"
-    r"|(m|MX|MY|MZ|XX|XY|XZ|YY|YZ|ZZ|Ia)_\d+R?|Y_b"
+    r"|(m|MX|MY|MZ|XX|XY|XZ|YY|YZ|ZZ|Ia)_\d+R?|Y_b|" + "|".join(sorted(set(_KEYWORDS)))
 )
 _LINKS_RULE = "a list with one mapping per link"
 
