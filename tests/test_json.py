@@ -15,7 +15,6 @@ from pin_engine import build_model, inverse_dynamics, random_parameters
 
 from chaindyn_cli.cli import main
 from chaindyn_cli.engine.derivation import derive
-from chaindyn_cli.model import symbols
 from chaindyn_cli.model.spec import load_spec, parse_spec
 from chaindyn_cli.publish.json_doc import chain_json
 
@@ -25,6 +24,8 @@ TREE = (
     "name: tree4\nlinks: [{}, {relation: perp}, {relation: perpz, parent: 1}, {relation: par, parent: 2}]\ncog: 1/2\n"
 )
 ONE_LINK = "name: single\nlinks: [{}]\ninertia: 1\n"
+#: parameters named as sympy's own functions and constants, which a plain sympify reads as those
+SYMPY_NAMES = "name: names\nlinks: [{}, {relation: perp, cog: [beta, N, S]}]\ninertia: 1\n"
 STAMP = "meta: {datetime: 01-Jan-2026 00:00:00}\n"
 
 
@@ -42,7 +43,9 @@ def test_readme_example_is_short() -> None:
     assert len(lines) <= 11  # two imports and ten lines at most
 
 
-@pytest.mark.parametrize("spec_text", [None, TREE, ONE_LINK], ids=["dneperppar3", "tree4-cog-half", "one-link"])
+@pytest.mark.parametrize(
+    "spec_text", [None, TREE, ONE_LINK, SYMPY_NAMES], ids=["dneperppar3", "tree4-cog-half", "one-link", "sympy-names"]
+)
 def test_readme_example_computes_the_torques_pinocchio_does(tmp_path: Path, spec_text: str | None) -> None:
     if spec_text is None:
         spec_file = PERPPAR
@@ -56,12 +59,12 @@ def test_readme_example_computes_the_torques_pinocchio_does(tmp_path: Path, spec
 
     rng = np.random.default_rng(7)
     values = random_parameters(spec, rng)
-    names = symbols.parse_names(spec.numlinks)
+    by_name = {str(symbol): value for symbol, value in values.items()}
     cases = []
     for _ in range(3):
         q, qd, qdd = (rng.uniform(-2, 2, spec.numlinks) for _ in range(3))
         g = rng.uniform(-10, 10, 3)
-        p = [values[names[name]] for name in document["parameters"]]
+        p = [by_name[name] for name in document["parameters"]]
         cases.append([q.tolist(), qd.tolist(), qdd.tolist(), g.tolist(), p])
     (tmp_path / "points.json").write_text(json.dumps(cases), encoding="utf-8")
     example = readme_example().replace('"dneperppar3.json"', f'"{spec.name}.json"')
