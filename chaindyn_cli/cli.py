@@ -897,7 +897,10 @@ def export_command(
 
         torque = set(torque_parameter_names(spec))
         idle = [name for name in missing if name not in torque]
-    _write_or_print(urdf.export_urdf(spec, values, idle), out_file, spec_file, force)
+    warnings: list[str] = []
+    _write_or_print(urdf.export_urdf(spec, values, idle, warnings), out_file, spec_file, force)
+    for warning in warnings:
+        click.echo(f"chaindyn: warning: {warning}", err=True)
     for name in urdf.unused_by_urdf(spec, values):  # a number that changes nothing should not pass unseen
         click.echo(
             f"chaindyn: --set {name}: no effect on this chain's URDF (no joint, COG or inertia uses it)", err=True

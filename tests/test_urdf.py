@@ -1182,3 +1182,83 @@ def test_export_says_a_set_number_nothing_uses(tmp_path: Path) -> None:
     extra = runner.invoke(main, ["export", str(spec), "--urdf", *numbers, "--set", "L_2=123.25"])
     assert plain.exit_code == extra.exit_code == 0 and plain.stdout == extra.stdout and plain.stderr == ""
     assert extra.stderr == "chaindyn: --set L_2: no effect on this chain's URDF (no joint, COG or inertia uses it)\n"
+
+
+#: A two-link full-inertia spec; link 2's six entries are filled in per case (under values: or with --set).
+_FULL = "name: arm\nlinks: [{}, {relation: perp}]\ninertia: full\ncog: 0.5\nvalues:\n" + "".join(
+    f"  {name}: {number}\n"
+    for name, number in [("L_1", 0.5), ("m_1", 1), ("L_2", 0.4), ("m_2", 1)]
+    + [(f"I{axis}1", 0.1 if axis[0] == axis[1] else 0) for axis in ("xx", "xy", "xz", "yy", "yz", "zz")]
+)
+_LINK2 = ("Ixx2", "Ixy2", "Ixz2", "Iyy2", "Iyz2", "Izz2")
+_NOT_PSD = (
+    "link 'link2' (Ixx2, Ixy2, Ixz2, Iyy2, Iyz2, Izz2): its inertia is not positive semi-definite (principal moments"
+    " -4.9, 0.1, 5.1): a negative moment of inertia about some axis, which no body has"
+)
+_TRIANGLE = (
+    "link 'link2' (Ixx2, Ixy2, Ixz2, Iyy2, Iyz2, Izz2): its principal moments 0.1, 0.1, 1 break the triangle"
+    " inequality (0.1 + 0.1 < 1: no body has such moments); exported as written, but MuJoCo refuses it (inertia"
+    " must satisfy A + B >= C)"
+)
+
+
+@pytest.mark.parametrize(
+    ("written", "settings", "error", "warning"),
+    [
+        pytest.param(  # all six numbers under values:, not PSD: the spec itself is refused, at its first entry
+            {"Ixx2": 0.1, "Ixy2": 5, "Ixz2": 0, "Iyy2": 0.1, "Iyz2": 0, "Izz2": 0.1},
+            [],
+            "{spec}:16:3: values: link 2 (Ixx2, Ixy2, Ixz2, Iyy2, Iyz2, Izz2): its inertia is not positive"
+            " semi-definite (principal moments -4.9, 0.1, 5.1): a negative moment of inertia about some axis,"
+            " which no body has",
+            None,
+            id="values-not-psd",
+        ),
+        pytest.param(  # the audit's repro: values: PSD, --set makes it not
+            {"Ixx2": 0.1, "Ixy2": 0, "Ixz2": 0, "Iyy2": 0.1, "Iyz2": 0, "Izz2": 0.1},
+            ["Ixy2=5"],
+            "{spec}: --set Ixy2: " + _NOT_PSD,
+            None,
+            id="set-not-psd",
+        ),
+        pytest.param(  # values: leaves Ixy2 a parameter: nothing can be said of the spec; --set completes it
+            {"Ixx2": 0.1, "Ixz2": 0, "Iyy2": 0.1, "Iyz2": 0, "Izz2": 0.1},
+            ["Ixy2=5"],
+            "{spec}: --set Ixy2: " + _NOT_PSD,
+            None,
+            id="set-completes-not-psd",
+        ),
+        pytest.param(
+            {"Ixx2": 0.1, "Ixy2": 0, "Ixz2": 0, "Iyy2": 0.1, "Iyz2": 0, "Izz2": 0.1},
+            ["Izz2=1"],
+            None,
+            "{spec}: " + _TRIANGLE,
+            id="set-breaks-triangle",
+        ),
+        pytest.param(
+            {"Ixx2": 0.1, "Ixy2": 0, "Ixz2": 0, "Iyy2": 0.1, "Iyz2": 0, "Izz2": 1},
+            [],
+            None,
+            "{spec}: " + _TRIANGLE,
+            id="values-break-triangle",
+        ),
+    ],
+)
+def test_export_refuses_an_inertia_no_body_has_and_warns_of_one_mujoco_refuses(
+    written: dict[str, float], settings: list[str], error: str | None, warning: str | None, tmp_path: Path
+) -> None:
+    """A full inertia whose six entries are numbers (values:, --set) and not positive semi-definite is refused,
+    as import refuses such a URDF: values: and --set checked only each entry's sign. One that breaks the
+    triangle inequality is written with a warning, as import warns: MuJoCo refuses it."""
+    spec = tmp_path / "arm.yaml"
+    spec.write_text(_FULL + "".join(f"  {name}: {number}\n" for name, number in written.items()))
+    out = tmp_path / "arm.urdf"
+    args = ["export", str(spec), "--urdf", "-o", str(out), *(a for s in settings for a in ("--set", s))]
+    result = CliRunner().invoke(main, args)
+    if error is not None:
+        assert (result.exit_code, result.stderr) == (2, f"chaindyn: error: {error.format(spec=spec)}\n")
+        assert not out.exists()
+    else:
+        assert result.exit_code == 0, result.output
+        assert result.stderr == f"chaindyn: warning: {warning.format(spec=spec)}\n"
+        assert out.exists()

@@ -909,10 +909,31 @@ def _parse(text: str, source: str) -> tuple[ChainSpec, _Pos]:
                     f"values.{key}",
                     f"not a parameter of this chain (its parameters: {', '.join(known)}){_suggest(key, known)}",
                 )
+        _check_tensors(spec, values, problems)
         if problems.items:
             raise SpecError("\n".join(problems.lines()))
         spec = replace(spec, values=tuple((key, number) for key, number, _ in values))
     return spec, _pos(name_node)
+
+
+def _check_tensors(spec: ChainSpec, values: list[tuple[str, Fraction, Node]], problems: _Problems) -> None:
+    """Refuse a full inertia whose six entries values: all gives and that no body has (not positive
+    semi-definite), as import refuses such a URDF; with an entry left a parameter nothing can be said yet
+    (export --urdf checks the tensor it writes)."""
+    if spec.inertia != "full":
+        return
+    from chaindyn_cli.model.inertia import inertia_fault
+
+    given = {key: (number, node) for key, number, node in values}
+    for link in spec.links:
+        names = [f"I{axis}{link.index}" for axis in INERTIA_AXES]
+        if not all(name in given for name in names):
+            continue
+        xx, xy, xz, yy, yz, zz = (given[name][0] for name in names)
+        problem, _ = inertia_fault(((xx, xy, xz), (xy, yy, yz), (xz, yz, zz)))
+        if problem is not None:
+            first = min((given[name][1] for name in names), key=lambda node: _pos(node) or (0, 0))
+            problems.add(first, "values", f"link {link.index} ({', '.join(names)}): {problem}")
 
 
 # PyYAML's wording -> what went wrong in the user's terms: (what the parser was reading, its problem) as

@@ -37,6 +37,7 @@ from pathlib import Path
 from xml.parsers import expat
 
 from chaindyn_cli.errors import ChaindynError, SpecError
+from chaindyn_cli.model.inertia import ROUND_OFF_INERTIA, inertia_fault
 from chaindyn_cli.model.inputs import MIB, read_bytes
 from chaindyn_cli.model.spec import (
     LONG_EXPONENT,
@@ -364,11 +365,6 @@ def _report_loops(reader: _Reader, root: str, links: dict[str, Link], joints: It
             reader.fail_at(
                 cycle[0].line, f"joints {names} form a loop the root link {root!r} does not reach (a URDF is a tree)"
             )
-
-
-#: A negative moment of inertia smaller than this (kg m^2) is an exporter's round-off of zero (iCub's files hold
-#: -5.42101e-20, 2^-64): far below any body's (a 1 g bead of 1 mm radius has 4e-10); read as 0 and said so.
-ROUND_OFF_INERTIA = Fraction(1, 10**12)
 
 
 def _inertial(reader: _Reader, link: ET.Element, name: str) -> Inertial | None:
@@ -1074,42 +1070,24 @@ def import_urdf(
     return ImportedChain(text, joints, tuple(locked), relations, urdf.snapped, urdf.rounded, warnings)
 
 
-#: How far below zero (relative to the trace, besides the round-off of ROUND_OFF_INERTIA) a principal moment, or
-#: the triangle inequality's I1 + I2 - I3, may be and be the file's rounding: a tensor of six significant digits
-#: is off by up to 5e-7 of its largest entry, so a singular one (a thin rod, tilted) can come out 1e-6 of its
-#: trace below zero; what is wrong in example-robot-data's files is 9e-4 (Romeo's shoulder) to 1 of the trace.
-INERTIA_ROUNDING = 1e-6
-
-
 def _check_inertias(urdf: Urdf, links: Iterable[str]) -> tuple[str, ...]:
     """Refuse an inertia tensor of the chain's bodies that is not positive semi-definite (a negative moment of
     inertia about some axis: M would not be positive definite, and no body has it); warn, and import as
     written, where the principal moments break the triangle inequality I1 + I2 >= I3 (no body has those either,
     but vendors' files do: Allegro's fingertips, PR2's sensor mounts, and its equations are still a chain's).
     Only the links the chain carries: a tensor elsewhere (TIAGo's antennas on its base) changes no equation."""
-    import numpy as np
-
     problems: list[str] = []
     warnings: list[str] = []
     for name in sorted(links, key=lambda link: urdf.links[link].line):  # in the file's order
         inertial = urdf.links[name].inertial
         if inertial is None:
             continue
-        tensor = np.array([[float(x) for x in row] for row in inertial.inertia])
-        low, mid, high = (float(x) for x in np.linalg.eigvalsh(tensor))
-        tolerance = INERTIA_ROUNDING * abs(float(np.trace(tensor))) + float(ROUND_OFF_INERTIA)
-        moments = f"{low:.4g}, {mid:.4g}, {high:.4g}"
+        problem, warning = inertia_fault(inertial.inertia)
         where = f"{urdf.source}:{inertial.line}: link {name!r}"
-        if low < -tolerance:
-            problems.append(
-                f"{where}: its inertia is not positive semi-definite (principal moments {moments}): a negative"
-                " moment of inertia about some axis, which no body has"
-            )
-        elif low + mid < high - tolerance:
-            warnings.append(
-                f"{where}: its principal moments {moments} break the triangle inequality ({low:.4g} + {mid:.4g} <"
-                f" {high:.4g}: no body has such moments); imported as written"
-            )
+        if problem is not None:
+            problems.append(f"{where}: {problem}")
+        elif warning is not None:
+            warnings.append(f"{where}: {warning}; imported as written")
     if problems:
         raise UrdfError("\n".join(problems))
     return tuple(warnings)
@@ -1381,7 +1359,12 @@ def missing_numbers(spec, values: dict[str, Fraction] | None = None) -> tuple[st
     return tuple(p.name for p in linkage_from_spec(replace(spec, values=given)).parameters)
 
 
-def export_urdf(spec: object, values: dict[str, Fraction] | None = None, idle: Collection[str] = ()) -> str:
+def export_urdf(
+    spec: object,
+    values: dict[str, Fraction] | None = None,
+    idle: Collection[str] = (),
+    warnings: list[str] | None = None,
+) -> str:
     """A URDF of the chain, with the spec's numbers (and these values, which win), for Pinocchio and MuJoCo.
 
     Every parameter needs a number. Joints are revolute (with limits far out of the way: continuous joints
@@ -1389,6 +1372,9 @@ def export_urdf(spec: object, values: dict[str, Fraction] | None = None, idle: C
     link's inertial sits at its COG with the inertia about the COG in the link frame (chaindyn's frames).
     A <mujoco> block asks MuJoCo to keep the links apart and to accept point masses (boundinertia).
     `idle`: the parameters no torque depends on (Ixx1 of a first joint about z), named apart when missing.
+    An inertia no body has is refused as import refuses it (not positive semi-definite: the numbers given
+    together); one whose principal moments break the triangle inequality, which MuJoCo refuses, is written
+    with a warning appended to `warnings`.
     """
     from dataclasses import replace
 
@@ -1421,6 +1407,25 @@ def export_urdf(spec: object, values: dict[str, Fraction] | None = None, idle: C
     def number(expr: sp.Expr) -> str:
         rational = sp.Rational(expr)
         return _text(Fraction(int(rational.p), int(rational.q)))
+
+    source = spec.source or spec.name
+    problems: list[str] = []
+    for body in linkage.bodies:  # the tensors written: about the COG, as the spec gives them
+        cog = sp.Matrix([sp.Rational(c) for c in body.cog])
+        tensor = body.inertia_matrix() - sp.Rational(body.mass) * ((cog.T * cog)[0, 0] * sp.eye(3) - cog * cog.T)
+        problem, warning = inertia_fault([[float(tensor[r, c]) for c in range(3)] for r in range(3)])
+        names = [f"I{axis}{body.index}" for axis in spec.inertia_axes]
+        link = f"link 'link{body.index}' ({', '.join(names)})"
+        if problem is not None:
+            given = [name for name in names if name in (values or {})]  # else values: alone, which load_spec checks
+            problems.append(f"{source}: {'--set ' + ', '.join(given) if given else 'values'}: {link}: {problem}")
+        elif warning is not None and warnings is not None:
+            warnings.append(
+                f"{source}: {link}: {warning}; exported as written, but MuJoCo refuses it (inertia must satisfy"
+                " A + B >= C)"
+            )
+    if problems:
+        raise UrdfError("\n".join(problems))
 
     lines = [
         '<?xml version="1.0"?>',
