@@ -1463,3 +1463,29 @@ def test_a_pipe_is_read_like_a_file(tmp_path: Path) -> None:
     assert (
         endless.returncode == 2 and "cannot read spec file: larger than 1 MiB (a spec is a few lines)" in endless.stderr
     )
+
+
+@pytest.mark.parametrize(
+    ("written", "shown"),
+    [
+        pytest.param("\x1b]0;PWNED\x07 ⊥ ∥", "\\x1b]0;PWNED\\x07 ⊥ ∥", id="terminal-title-escape"),
+        pytest.param("\x00\x00", "\\x00\\x00", id="nul"),
+        pytest.param("tab\there, del\x7f, csi\x9b2J", "tab\\there, del\\x7f, csi\\x9b2J", id="tab-del-c1"),
+    ],
+)
+def test_diff_escapes_the_control_characters_of_the_files_it_quotes(
+    runner: CliRunner, tmp_path: Path, written: str, shown: str
+) -> None:
+    """diff quotes changed lines of the files on disk: a control character in one (an OSC sequence retitling
+    the terminal, NULs) reached the terminal raw. Escaped as the spec's messages escape (repr); Unicode as it is."""
+    specs, out = tmp_path / "specs", tmp_path / "out"
+    (specs / "twolink").mkdir(parents=True)
+    shutil.copy(SPECS / "twolink" / "dnepar2.yaml", specs / "twolink")
+    args = ["--specs", str(specs), "--out", str(out)]
+    assert runner.invoke(main, ["regenerate", *args, "-q", "--no-cache"]).exit_code == 0
+    md = out / "twolink" / "dnepar2.md"
+    md.write_text(md.read_text(encoding="utf-8") + written + "\n", encoding="utf-8")
+    result = runner.invoke(main, ["diff", *args, "--no-cache"])
+    assert result.exit_code == 1, result.output
+    assert f"\n    -{shown}\n" in result.output
+    assert not any((ord(c) < 0x20 and c != "\n") or 0x7F <= ord(c) <= 0x9F for c in result.output)

@@ -182,7 +182,14 @@ def _describe_change(relative: str, committed: str, regenerated: str, rng: rando
     removed, added = sum(line.startswith("-") for line in changed), sum(line.startswith("+") for line in changed)
     lines.append(f"  {_count(removed, 'line')} removed, {_count(added, 'line')} added, e.g.:")
     lines.extend(f"    {line[:160]}" for line in changed[:4])
-    return lines
+    return [escaped(line) for line in lines]  # the files' text, which a terminal must not obey
+
+
+def escaped(text: str) -> str:
+    """Text from a file as a message may print it: a control character (C0, C1, DEL) or other unprintable one
+    escaped as Python writes it (\\x1b, \\t, \\x00), as the spec's messages quote with repr; ordinary Unicode
+    (a title's perpendicular sign) as it is."""
+    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
 
 
 def _count(n: int, noun: str) -> str:
