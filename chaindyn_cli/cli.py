@@ -1020,6 +1020,18 @@ def reduce_command(
     if model.suffix.lower() == ".tex":
         if family_name is None:
             raise click.UsageError("equations alone (.tex) need --family NAME: the chain they must reduce to")
+        ctx = click.get_current_context()
+        model_only = ("equations", "ideal", "tip", "joints", "max_links", "no_limit")
+        given = [
+            f"--{name.replace('_', '-')}"
+            for name in model_only
+            if ctx.get_parameter_source(name) not in (None, click.core.ParameterSource.DEFAULT)
+        ]
+        if given:  # they were dropped in silence: --equations unread, --tip with --joints accepted
+            raise click.UsageError(
+                f"{', '.join(given)}: for a model (a spec or URDF); equations alone (.tex) take --family, --lock,"
+                " --massless and --json"
+            )
         alone = reduction.run_equations(model, family_name, lock, massless)
         render = reduction.render_equations_json if as_json else reduction.render_equations_text
         click.echo(render(alone), nl=False)

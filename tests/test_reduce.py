@@ -598,6 +598,25 @@ def test_equations_alone_need_the_family(tmp_path: Path) -> None:
     assert result.exit_code == 2 and "--family NAME" in result.output
 
 
+@pytest.mark.parametrize(
+    ("extra", "named"),
+    [
+        (["--equations", "other.tex"], "--equations"),  # it was never read, and the run passed
+        (["--tip", "x", "--joints", "a"], "--tip, --joints"),
+        (["--ideal", "--max-links", "5"], "--ideal, --max-links"),
+        (["--no-limit"], "--no-limit"),
+    ],
+)
+def test_equations_alone_refuse_the_options_of_a_model(tmp_path: Path, extra: list[str], named: str) -> None:
+    _, tex = four_link_tex(tmp_path)
+    result = run([str(tex), "--family", "dneperppar3", "--lock", "4", "--massless", "4", *extra])
+    assert result.exit_code == 2
+    assert result.stderr == (
+        f"chaindyn: error: {named}: for a model (a spec or URDF); equations alone (.tex) take --family, --lock,"
+        " --massless and --json (see main reduce --help)\n"  # main: CliRunner's name for the program
+    )
+
+
 def test_json(tmp_path: Path) -> None:
     import json
 
