@@ -593,6 +593,11 @@ def test_temporaries_are_found_for_either_sign() -> None:
     assert temps.order[1] == (t(2), L(1) * m(2) + L(2) * m(3))
     t_3 = temps.name(-L(3))  # a single term, either sign
     assert (t_3, temps.lookup(L(3))) == (-t(3), t(3))
+    # a diagonal entry of M is positive and prints as +t_k: where the known temporary would show -t_1, a new
+    # one stands for it (t_4 = -long_sum), and is found again for it
+    diagonal = temps.name(-long_sum, keep_sign=True)
+    assert diagonal == t(4) and temps.order[3] == (t(4), -long_sum)
+    assert temps.name(-long_sum, keep_sign=True) == t(4) and temps.name(long_sum) == t_1
 
 
 def test_a_symbolic_chain_with_a_zero_angle_rounds_what_a_double_cannot_hold(derived) -> None:
