@@ -133,11 +133,7 @@ class Stamps:
     @classmethod
     def now(cls) -> Stamps:
         """Checks SOURCE_DATE_EPOCH before any work is done."""
-        try:
-            epoch = dates.source_date_epoch()
-        except dates.StampError as exc:
-            raise ChaindynError(str(exc)) from None
-        return cls(dates.now(), epoch)
+        return cls(dates.now(), dates.source_date_epoch())
 
     def of(self, spec: ChainSpec) -> str:
         return spec.meta.datetime or self.epoch or self.clock

@@ -856,6 +856,27 @@ def test_python_dash_m(module: str) -> None:
     assert run.stdout.strip() == f"chaindyn, version {__version__}"
 
 
+@pytest.mark.parametrize(
+    "command",
+    [
+        ["derive", str(SPECS / "twolink" / "dnepar2.yaml")],
+        ["regenerate", "--specs", str(SPECS / "twolink")],
+        ["family", "--links", "1"],  # it stamps the specs it writes, and read the variable unguarded
+    ],
+    ids=["derive", "regenerate", "family"],
+)
+def test_a_bad_source_date_epoch_is_one_line_in_every_command_that_stamps(
+    runner: CliRunner, tmp_path: Path, monkeypatch: pytest.MonkeyPatch, command: list[str]
+) -> None:
+    monkeypatch.setenv("SOURCE_DATE_EPOCH", "abc")
+    result = runner.invoke(main, [*command, "--out", str(tmp_path / "out")])
+    assert (result.exit_code, result.stderr) == (
+        2,
+        "chaindyn: error: SOURCE_DATE_EPOCH='abc' is not a whole number of seconds since 1970 (UTC)\n",
+    )
+    assert not (tmp_path / "out").exists()
+
+
 def test_no_datetime_stamps_the_clock_and_source_date_epoch_stamps_reproducibly(
     runner: CliRunner, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:

@@ -12,6 +12,8 @@ import os
 import re
 import time
 
+from chaindyn_cli.errors import ChaindynError
+
 MONTHS: tuple[str, ...] = ("Jan", "Feb", "Mar", "Apr", "May", "Jun", "Jul", "Aug", "Sep", "Oct", "Nov", "Dec")
 EXAMPLE = "21-Mar-2025 17:33:00"
 #: Any stamp a document may carry (what `diff` and `regenerate` recognise as the stamp, not content).
@@ -31,8 +33,8 @@ def restamped(old: str, new: str, stamp: str) -> bool:
     return found is not None and old.startswith(pieces[0]) and old == found.group(0).join(pieces)
 
 
-class StampError(ValueError):
-    """SOURCE_DATE_EPOCH that is not a whole number of seconds."""
+class StampError(ChaindynError):
+    """SOURCE_DATE_EPOCH that is not a whole number of seconds: bad input, wherever a command reads it."""
 
 
 def datetime_problem(text: str) -> str | None:

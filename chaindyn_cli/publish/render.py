@@ -126,10 +126,7 @@ def resolve_datetime(spec: ChainSpec | None = None, datetime: str | None = None)
     """The date stamp: the explicit argument, else spec.meta.datetime, else SOURCE_DATE_EPOCH, else the clock."""
     value = datetime
     if value is None:
-        try:
-            value, _ = dates.resolve(spec.meta.datetime if spec is not None else None)
-        except dates.StampError as exc:
-            raise RenderError(str(exc)) from None
+        value, _ = dates.resolve(spec.meta.datetime if spec is not None else None)
     if not _DATETIME.fullmatch(value):
         where = f"{spec.source or spec.name}: meta.datetime: " if spec is not None and datetime is None else ""
         raise RenderError(
