@@ -581,6 +581,14 @@ CASES: list[tuple[str, str, str]] = [
         "SPEC:5:7: meta.corrections[1]: must be a non-empty string, got ''\n"
         "SPEC:6:7: meta.corrections[2]: must be a non-empty string, got 3",
     ),
+    (  # a lone $ stopped the rendering with a traceback; an unpaired brace in the math stops every reader
+        "meta-corrections-math",
+        "name: x\nlinks: [{}, {relation: par}]\nmeta:\n  corrections:\n    - 'M(1,1) costs $5'\n"
+        "    - 'B(1,1): ${L_1$ and $\\{x\\}$'\n",
+        "SPEC:5:7: meta.corrections[1]: an odd number of $: each piece of math is $...$ (write the word 'dollars'"
+        " for the currency)\n"
+        "SPEC:6:7: meta.corrections[2]: unbalanced braces in the math ${L_1$",
+    ),
     (
         "meta-datetime-iso",
         "name: x\nlinks: [{}, {relation: par}]\nmeta: {datetime: 2025-03-21 17:33:00}\n",

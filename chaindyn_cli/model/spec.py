@@ -477,10 +477,29 @@ def _corrections(node: Node, problems: _Problems) -> tuple[str, ...]:
     notes = []
     for index, item in enumerate(node.value, start=1):
         if _is(item, "str") and str(item.value).strip():
+            if (problem := _math_problem(str(item.value))) is not None:
+                problems.add(item, f"meta.corrections[{index}]", problem)
             notes.append(str(item.value))
         else:
             problems.add(item, f"meta.corrections[{index}]", f"must be a non-empty string, got {_describe(item)}")
     return tuple(notes)
+
+
+def _math_problem(note: str) -> str | None:
+    """Why a note's $...$ math cannot be typeset, or None: every $ opens or closes math (an odd one stopped
+    the documents' rendering with a traceback), and the braces within each piece of math pair up."""
+    pieces = note.split("$")
+    if len(pieces) % 2 == 0:
+        return "an odd number of $: each piece of math is $...$ (write the word 'dollars' for the currency)"
+    for math in pieces[1::2]:
+        depth = 0
+        for char in math.replace(r"\{", "").replace(r"\}", ""):
+            depth += {"{": 1, "}": -1}.get(char, 0)
+            if depth < 0:
+                break
+        if depth:
+            return f"unbalanced braces in the math ${math}$"
+    return None
 
 
 def _link_cog(
