@@ -388,32 +388,38 @@ def derive(
     specs = load_specs(spec_files)
     folder = out_dir if out_dir is not None else Path(".")
     chain_jobs = pipeline.jobs_for(specs)
-    closed_form = [spec for spec in specs if pipeline.needs_closed_form(spec, chosen)]
+    # a PDF is the .tex compiled: derived in the build like it (the closed form, its limit, a worker's memory
+    # guard), whether or not the .tex itself is asked for
+    built_formats = (*chosen, "tex") if pdf and "tex" not in chosen else chosen
+    closed_form = [spec for spec in specs if pipeline.needs_closed_form(spec, built_formats)]
+    planned = pipeline.planned_files(chain_jobs, chosen, documents=False)
     _preflight(
         lambda: budget.check_links(closed_form, None if no_limit else max_links),
         lambda: writer.check_writable(folder),
-        lambda: writer.check_paths(
-            folder, pipeline.planned_files(chain_jobs, chosen, documents=False), inputs=list(spec_files)
-        ),
+        lambda: writer.check_paths(folder, planned, inputs=list(spec_files)),
     )
     outputs = _build(
         chain_jobs,
-        chosen,
+        built_formats,
         stamps=stamps,
         jobs=1,
         store=None,
         limit=not no_limit,
         quiet=quiet,
-        show_progress=any(pipeline.estimate_seconds(s, chosen) > budget.WORKER_SECONDS for s in specs),
+        show_progress=any(pipeline.estimate_seconds(s, built_formats) > budget.WORKER_SECONDS for s in specs),
         label="deriving",
     )
+    wanted = set(planned)
+    for output in outputs:  # a .tex made only for the PDF is not written
+        output.files = {name: text for name, text in output.files.items() if name in wanted}
     files: dict[str, str | bytes] = {name: text for output in outputs for name, text in output.files.items()}
     overfull: dict[str, int] = {}  # chain -> lines of its PDF wider than the page
     if pdf:
         from chaindyn_cli.publish import latex, render
 
         for output in outputs:
-            d = output.derivation or pipeline.derive(output.spec)  # code-only formats of a long chain skip it
+            d = output.derivation
+            assert d is not None  # built with tex: the closed form
             name = d.spec.name
             sources = {
                 f"{name}.tex": render.render_chain(d, "tex", stamps.of(d.spec)),

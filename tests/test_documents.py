@@ -286,6 +286,32 @@ def test_derive_pdf_says_when_lines_run_wider_than_the_page(tmp_path: Path, monk
     assert "  dneperz2.pdf: 3 overfull boxes (lines wider than the page)\n" in result.output
 
 
+def test_derive_pdf_of_code_alone_keeps_the_link_limit_and_writes_no_tex(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """--pdf needs the closed form whatever --format says: the link limit holds (an 8-link chain was derived
+    in-process, unlimited, with --format c --pdf --max-links 2), and the .tex made for it is not written
+    unasked (the build is stood in for)."""
+    from click.testing import CliRunner
+
+    from chaindyn_cli.cli import main
+
+    monkeypatch.setattr(latex, "build_pdf", lambda *args, **kwargs: latex.BuiltPdf(b"%PDF-1.5", 1, ()))
+    long = tmp_path / "p8.yaml"
+    long.write_text("name: p8\nlinks: [{}" + ", {relation: par}" * 7 + "]\n", encoding="utf-8")
+    out = tmp_path / "out"
+    result = CliRunner().invoke(
+        main, ["derive", str(long), "--format", "c", "--pdf", "--max-links", "2", "--out", str(out)]
+    )
+    assert result.exit_code == 2 and not out.exists()
+    assert result.stderr.startswith(f"chaindyn: error: {long}: links: 8 links is more than the limit of 2 (")
+    spec = REPO / "specs" / "twolink" / "dneperz2.yaml"
+    result = CliRunner().invoke(main, ["derive", str(spec), "--format", "c", "--pdf", "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    assert sorted(p.name for p in out.iterdir()) == ["dneperz2.c", "dneperz2.h", "dneperz2.pdf"]
+    assert "wrote dneperz2.h, dneperz2.c, dneperz2.pdf in" in result.output
+
+
 def test_regenerate_pdf_leaves_pdfs_not_pdflatexs_notes(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     """regenerate --pdf builds each master before the set is written: the PDF lands in the set's folder and
     pdflatex's .aux, .log, .out and .toc never do; a build that fails writes nothing at all (the set stays
