@@ -878,21 +878,21 @@ def export_command(
     """
 
     from chaindyn_cli.model import urdf
-    from chaindyn_cli.model.spec import exact_number, load_spec, value_rule
+    from chaindyn_cli.model.spec import load_spec, split_setting, value_rule
 
     values: dict[str, Fraction] = {}
     problems = []
     for setting in settings:
-        key, _, number = setting.partition("=")
-        exact = exact_number(number)
-        if exact is None:
+        parsed = split_setting(setting)
+        if parsed is None or parsed[1] is None:
             problems.append(f"--set {setting!r}: expected NAME=NUMBER, e.g. L_1=0.425")
             continue
-        if key.strip() in values:
-            problems.append(f"--set {setting!r}: {key.strip()} is given twice")
+        key, exact = parsed
+        if key in values:
+            problems.append(f"--set {setting!r}: {key} is given twice")
             continue
-        values[key.strip()] = exact
-        if (rule := value_rule(key.strip(), values[key.strip()])) is not None:
+        values[key] = exact
+        if (rule := value_rule(key, exact)) is not None:
             problems.append(f"--set {setting!r}: {rule}")
     if problems:
         raise ChaindynError("\n".join(problems))

@@ -59,7 +59,7 @@ from chaindyn_cli.engine.regressor import (
 from chaindyn_cli.errors import ChaindynError
 from chaindyn_cli.model import symbols
 from chaindyn_cli.model.inputs import MIB, read_bytes
-from chaindyn_cli.model.spec import ChainSpec, exact_number, parameter_names, value_rule
+from chaindyn_cli.model.spec import ChainSpec, parameter_names, split_setting, value_rule
 
 
 class DataError(ChaindynError):
@@ -355,16 +355,16 @@ def parse_values(items: Sequence[str], spec: ChainSpec) -> tuple[tuple[str, Frac
     known = torque_parameter_names(spec)
     problems, pairs = [], []
     for item in items:
-        name, equals, text = item.partition("=")
-        name = name.strip()
-        number = exact_number(text) if equals else None
-        if not equals or not name:
+        parsed = split_setting(item)
+        if parsed is None:
             problems.append(f"--value {item!r}: expected NAME=NUMBER, e.g. L_1=0.5")
-        elif name not in known:
+            continue
+        name, number = parsed
+        if name not in known:
             what = "no torque of {} depends on it" if name in parameter_names(spec) else "it is not a parameter of {}"
             problems.append(f"--value {item!r}: {what.format(spec.name)} (its parameters: {', '.join(known)})")
         elif number is None:
-            problems.append(f"--value {item!r}: {text.strip()!r} is not a number")
+            problems.append(f"--value {item!r}: {item.partition('=')[2].strip()!r} is not a number")
         elif (rule := value_rule(name, number)) is not None:
             problems.append(f"--value {item!r}: {rule}")
         elif any(given == name for given, _ in pairs):

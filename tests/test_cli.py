@@ -668,6 +668,8 @@ def test_two_chains_whose_c_code_would_define_one_name_are_refused(runner: CliRu
     [
         ("L_1=1e400", "must be at most 1e50 in size (the equations' products would overflow), got 1e+400"),
         ("L_1=1_0", None),  # Python's digit separator: Fraction('1_0') is 10
+        ("=1", None),  # no name: it reached the URDF writer, which named an empty list of unknown parameters
+        (" =1", None),
     ],
 )
 def test_export_set_takes_numbers_a_urdf_can_hold(

@@ -652,6 +652,15 @@ def _too_large(number: Fraction) -> str:
 LONG_EXPONENT = re.compile(r"[eE][-+]?0*[1-9][0-9]{3}")  # leading zeros aside: 1e0005 is 1e5
 
 
+def split_setting(item: str) -> tuple[str, Fraction | None] | None:
+    """NAME=NUMBER as a command line gives it (export --set, identify --value): the name and its exact number
+    (None where it is no number), or None where there is no '=' or no name before it."""
+    name, equals, text = item.partition("=")
+    if not equals or not name.strip():
+        return None
+    return name.strip(), exact_number(text)
+
+
 def exact_number(text: str) -> Fraction | None:
     """A number given as text (--value, --set): an exact decimal or fraction (0.25, 1e-3, 1/4), or None.
     Python's digit separators are not numbers here: Fraction('0_4') is 4, not what anyone typing it meant;
