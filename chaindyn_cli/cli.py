@@ -302,7 +302,7 @@ def _open_cache(no_cache: bool, cache_dir: Path | None) -> Cache | None:
     label = f"--cache {str(cache_dir)!r}" if cache_dir is not None else f"$CHAINDYN_CACHE_DIR {str(folder)!r}"
     if folder is not None and folder.exists() and not folder.is_dir():
         raise ChaindynError(f"{label}: is not a folder (give a folder, or --no-cache)")
-    store = cache.Cache.open(folder or cache.user_cache_dir())
+    store = cache.Cache.open(cache_dir if cache_dir is not None else cache.default_cache_dir())
     if folder is None:
         return store  # best effort: a default cache that cannot be written only costs time
     if store is None:

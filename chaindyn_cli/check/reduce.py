@@ -672,7 +672,6 @@ def evaluate(tp: TrigPoly, angles: np.ndarray, parameters: np.ndarray) -> np.nda
 def torques(raw: RawDynamics, angles, rates, accelerations, gravity, parameters) -> tuple[np.ndarray, np.ndarray]:
     """(M, tau) at every state from a derivation."""
     n = len(raw.M)
-    count = len(angles)
     M = np.array([[evaluate(raw.M[i][j], angles, parameters) for j in range(n)] for i in range(n)]).transpose(2, 0, 1)
     tau = np.einsum("kij,kj->ki", M, accelerations)
     for i in range(n):
@@ -682,7 +681,6 @@ def torques(raw: RawDynamics, angles, rates, accelerations, gravity, parameters)
             tau[:, i] += evaluate(raw.B[i][col], angles, parameters) * rates[:, a] * rates[:, b]
         for w, axis in enumerate("xyz"):
             tau[:, i] += evaluate(raw.G[axis][i], angles, parameters) * gravity[:, w]
-    del count
     return M, tau
 
 

@@ -25,7 +25,6 @@ from chaindyn_cli.model import symbols
 from chaindyn_cli.model.linkage import linkage_from_spec
 from chaindyn_cli.model.spec import ChainSpec
 
-MATRIX_NAMES: tuple[str, ...] = ("M", "G_x", "G_y", "G_z", "C", "B")
 Poly = dict[tuple[int, ...], Fraction]
 
 

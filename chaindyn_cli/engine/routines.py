@@ -215,7 +215,7 @@ def _build(
     ]
     closed: dict[str, list[list[int]]] = {}
     if derivation is not None:
-        closed = _closed_forms(g, derivation, params, zeroed)
+        closed = _closed_forms(g, derivation, params)
         products = [g.mul(qd[j], qd[k]) for j, k in combinations(range(n), 2)]
         squares = [g.mul(qd[i], qd[i]) for i in range(n)]
         m = closed["M"]
@@ -400,9 +400,7 @@ def _frames_only(linkage: Linkage, kinematic: tuple[sp.Symbol, ...]) -> Linkage:
     return Linkage(linkage.name, tuple(body.without_inertia() for body in linkage.bodies), kinematic)
 
 
-def _closed_forms(
-    g: Graph, derivation: Derivation, params: dict[sp.Symbol, int], zeroed: frozenset[sp.Symbol]
-) -> dict[str, list[list[int]]]:
+def _closed_forms(g: Graph, derivation: Derivation, params: dict[sp.Symbol, int]) -> dict[str, list[list[int]]]:
     """The derivation's compact matrices as nodes; grouped constants a_k become shared nodes."""
     n = derivation.spec.numlinks
     convert = SympyConverter(g, params, [symbols.theta(i) for i in range(1, n + 1)])

@@ -99,7 +99,7 @@ def _file(chain: ChainRoutines, routine: Routine) -> str:
             "  end",
         ]
 
-    lines += _temporaries(routine, schedule, check, frozenset())  # one state: every pivot checked alike
+    lines += _temporaries(schedule, check, frozenset())  # one state: every pivot checked alike
     values = [schedule.expression(node, top=False) for node in routine.nodes]
     if routine.is_scalar:
         lines.append(f"  {routine.result} = {values[0]};")
@@ -203,7 +203,7 @@ def _many_file(chain: ChainRoutines, routine: Routine) -> str:
         return fail_some(expression, k) if of_state else fail_all(expression, k)
 
     varying = _of_state(chain, routine)
-    lines += _temporaries(routine, schedule, check, varying)
+    lines += _temporaries(schedule, check, varying)
     # one column of S per entry, column-major; an entry of the parameters alone is made a column of S
     if not all(node in varying for node in routine.nodes):
         lines.append("  z = zeros(S, 1);")
@@ -256,7 +256,6 @@ def _parameter_locals(schedule: Schedule) -> list[str]:
 
 
 def _temporaries(
-    routine: Routine,
     schedule: Schedule,
     check: Callable[[str, int, bool], list[str]],
     varying: Set[int],

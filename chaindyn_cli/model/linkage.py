@@ -153,7 +153,7 @@ def _quantity(value: Quantity) -> sp.Expr:
     return symbols.by_name(value)
 
 
-def _cog(spec: ChainSpec, link: LinkSpec) -> Vector:
+def _cog(link: LinkSpec) -> Vector:
     i = link.index
     if link.cog_vector is not None:
         return tuple(_quantity(q) for q in link.cog_vector)  # type: ignore[return-value]
@@ -184,7 +184,7 @@ def _body(spec: ChainSpec, link: LinkSpec) -> Body:
         along = apply(relation, (0, 0, _quantity(link.offset)))
         origin = [a + b for a, b in zip(origin, along)]
     mass = symbols.mass(i)
-    cog = _cog(spec, link)
+    cog = _cog(link)
     return Body(
         index=i,
         parent=link.parent,

@@ -49,9 +49,6 @@ def offset(i: int) -> sp.Symbol:
     return sp.Symbol(f"d_{i}", real=True)
 
 
-COG_AXES: tuple[str, ...] = ("x", "y", "z")
-
-
 @cache
 def cog_component(axis: str, i: int) -> sp.Symbol:
     """A coordinate of link i's COG in frame i (``cog: vector``): xcog<i>, ycog<i>, zcog<i>."""

@@ -584,10 +584,6 @@ def norm(a: Sequence[Number]) -> float:
     return math.sqrt(float(dot(a, a)))
 
 
-def _float_matrix(a: Sequence[Sequence[Number]]) -> Mat:
-    return tuple(tuple(float(x) for x in row) for row in a)  # type: ignore[return-value]
-
-
 def rz_degrees(degrees: float) -> Mat:
     """Rz as the spec's zero: exact quarter turns, else floating point (the spec's own rotation is within 1e-16)."""
     quarter = degrees / 90
