@@ -329,10 +329,10 @@ def test_a_title_that_would_close_the_header_comment_is_shown_not_obeyed(tmp_pat
 #: locals and the functions it calls, Python's unpacked state (q1, gx) and the module's constants, C's output
 #: arguments, keywords and math.h macros (M_PI, linux and unix in a GNU mode), the chain's own C macro
 #: ({macro}: R7_N for chain r7), and p_<k>, the fallback's own form. (Python's, MATLAB's and Octave's keywords,
-#: end and function among them, a spec refuses: tests/test_spec_extended.py.)
+#: end and function among them, and the documents' M, B, C, G_x, zeros, a spec refuses: test_spec_extended.py.)
 RISKY_NAMES = (
-    "x y z S bad state status any find reshape NaN nan zeros size numel ndims error nargout"
-    " q1 qd1 qdd1 tau1 gx gy gz q qd g M h T V KINEMATIC PARAMETERS ZEROED N np float match"
+    "x y z S bad state status any find reshape NaN nan size numel ndims error nargout"
+    " q1 qd1 qdd1 tau1 gx gy gz q qd g h T V KINEMATIC PARAMETERS ZEROED N np float match"
     " Cqd NAN INFINITY HUGE_VAL HUGE_VALF M_PI FP_NAN linux unix double true bool {macro} p_4"
 ).split()
 HARMLESS = ("xa", "xb", "xc")

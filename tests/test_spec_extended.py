@@ -218,6 +218,18 @@ BAD: list[tuple[str, str, str]] = [
         ),
     ),
     (  # keywords: the JSON's strings (Python) and the documents' MATLAB text could not be read back
+        "cog-matlab-block-names",  # the documents' MATLAB blocks assign them: a COG named C was overwritten
+        "name: x\nlinks: [{}, {relation: perp, cog: [C, G_x, zeros]}]\n",
+        (
+            "SPEC:2:36: links[2].cog[1]: must be a number or a parameter name ([A-Za-z][A-Za-z0-9_]*), "
+            "got 'C' (a reserved name)\n"
+            "SPEC:2:39: links[2].cog[2]: must be a number or a parameter name ([A-Za-z][A-Za-z0-9_]*), "
+            "got 'G_x' (a reserved name)\n"
+            "SPEC:2:44: links[2].cog[3]: must be a number or a parameter name ([A-Za-z][A-Za-z0-9_]*), "
+            "got 'zeros' (a reserved name)"
+        ),
+    ),
+    (
         "cog-keywords",
         "name: x\nlinks: [{}, {relation: perp, cog: [if, None, end]}]\n",
         (

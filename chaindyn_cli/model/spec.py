@@ -169,9 +169,10 @@ _NAME = re.compile(r"[A-Za-z][A-Za-z0-9_]*")
 #: what the base-parameter section names (the standard and base parameters, masses among them, and Y_b; the
 #: rotor inertias Ia_i identification can add):
 #: the quantities that take parameter names (offsets, COG coordinates, joint places) are all lengths.
-#: and the keywords of the languages the equations are read in - Python's (the JSON's strings, sympify) and
-#: MATLAB's and Octave's (the documents' text expressions and MATLAB blocks): `if` or `None` as a COG name made
-#: documents that nothing, chaindyn included, could read back.
+#: the names the documents' MATLAB blocks assign (M, B, C, G_x, ...: a COG named C there was overwritten by the
+#: matrix, silently), and the keywords of the languages the equations are read in - Python's (the JSON's strings,
+#: sympify) and MATLAB's and Octave's (the documents' text expressions and MATLAB blocks): `if` or `None` as a COG
+#: name made documents that nothing, chaindyn included, could read back.
 _KEYWORDS = (
     *keyword.kwlist,
     *"break case catch classdef continue do else elseif end end_try_catch end_unwind_protect endclassdef".split(),
@@ -181,7 +182,10 @@ _KEYWORDS = (
 )
 _RESERVED = re.compile(
     r"(theta|thetad|thetadd)_\d+|[at]_\d+|g_[xyz]|pi|sin|cos|tan|sqrt|E|I|i|j|[cs]\d*"
-    r"|(m|MX|MY|MZ|XX|XY|XZ|YY|YZ|ZZ|Ia)_\d+R?|Y_b|" + "|".join(sorted(set(_KEYWORDS)))
+    r"|(m|MX|MY|MZ|XX|XY|XZ|YY|YZ|ZZ|Ia)_\d+R?|Y_b|"
+    + "|".join(sorted(set(_KEYWORDS)))
+    # the matrices and the function the documents' MATLAB blocks assign and call (M = zeros(3, 3); ...)
+    + r"|M|B|C|G_[xyz]|zeros"
 )
 _LINKS_RULE = "a list with one mapping per link"
 
