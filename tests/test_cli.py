@@ -227,15 +227,21 @@ def test_diff_tells_meaning_from_layout(runner: CliRunner, tmp_path: Path) -> No
     assert runner.invoke(main, ["diff", *args]).exit_code == 0
 
 
+def _set_of_one(runner: CliRunner, tmp_path: Path, group: str, name: str) -> tuple[list[str], Path]:
+    """A document set of one committed chain, regenerated afresh: the options that name it, and its folder."""
+    specs, out = tmp_path / "specs", tmp_path / "out"
+    (specs / group).mkdir(parents=True)
+    shutil.copy(SPECS / group / f"{name}.yaml", specs / group)
+    args = ["--specs", str(specs), "--out", str(out)]
+    assert runner.invoke(main, ["regenerate", *args, "-q", "--no-cache"]).exit_code == 0
+    return args, out
+
+
 def test_diff_names_an_edited_entry_of_a_square_matrix_where_it_is(runner: CliRunner, tmp_path: Path) -> None:
     """A display's % lines hold its entries column-major and diff compares them row by row: an edited
     off-diagonal entry must come out under its own name (M(1,2)), not its transpose's (M(2,1)), or a reader
     looks for the change at the wrong line and finds nothing wrong there."""
-    specs, out = tmp_path / "specs", tmp_path / "out"
-    (specs / "threelink").mkdir(parents=True)
-    shutil.copy(SPECS / "threelink" / "dneperppar3.yaml", specs / "threelink")
-    args = ["--specs", str(specs), "--out", str(out)]
-    assert runner.invoke(main, ["regenerate", *args, "-q", "--no-cache"]).exit_code == 0
+    args, out = _set_of_one(runner, tmp_path, "threelink", "dneperppar3")
     tex = out / "threelink" / "dneperppar3.tex"
     lines = tex.read_text(encoding="utf-8").splitlines()
     for name, k in (("M", 3), ("B", 6)):  # M(1,2) and B(1,3) (of qd1 qd3), both 0, edited to L_1
@@ -1501,11 +1507,7 @@ def test_diff_escapes_the_control_characters_of_the_files_it_quotes(
 ) -> None:
     """diff quotes changed lines of the files on disk: a control character in one (an OSC sequence retitling
     the terminal, NULs) reached the terminal raw. Escaped as the spec's messages escape (repr); Unicode as it is."""
-    specs, out = tmp_path / "specs", tmp_path / "out"
-    (specs / "twolink").mkdir(parents=True)
-    shutil.copy(SPECS / "twolink" / "dnepar2.yaml", specs / "twolink")
-    args = ["--specs", str(specs), "--out", str(out)]
-    assert runner.invoke(main, ["regenerate", *args, "-q", "--no-cache"]).exit_code == 0
+    args, out = _set_of_one(runner, tmp_path, "twolink", "dnepar2")
     md = out / "twolink" / "dnepar2.md"
     md.write_text(md.read_text(encoding="utf-8") + written + "\n", encoding="utf-8")
     result = runner.invoke(main, ["diff", *args, "--no-cache"])
