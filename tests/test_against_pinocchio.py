@@ -23,12 +23,12 @@ from pin_engine import (
 )
 
 from chaindyn_cli import ChainSpec, Derivation, LinkSpec, load_spec
+from chaindyn_cli.engine.derivation import MATRIX_NAMES
 from chaindyn_cli.model import symbols
 from chaindyn_cli.model.spec import GRAVITY_CHOICES
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
 REL = 1e-9
-MATRIX_NAMES = ("M", "G_x", "G_y", "G_z", "C", "B")
 TREES = random_trees(seed=20250321, count=20, max_links=5)
 
 Derive = Callable[[ChainSpec], Derivation]

@@ -25,6 +25,8 @@ from chaindyn_cli.model import symbols
 from chaindyn_cli.model.linkage import linkage_from_spec
 from chaindyn_cli.model.spec import ChainSpec
 
+#: The matrices of the equation of motion, in the documents' order.
+MATRIX_NAMES: tuple[str, ...] = ("M", "G_x", "G_y", "G_z", "C", "B")
 Poly = dict[tuple[int, ...], Fraction]
 
 
