@@ -490,7 +490,9 @@ class Identification:
     armature_regrouped: tuple[tuple[sp.Symbol, sp.Symbol], ...] = ()  # (Ia_i, the base parameter holding it)
     silent: tuple[Estimate, ...] = ()  # base parameters no sample can excite at this one gravity (the floor's)
     joint_rms: tuple[float, ...] = ()  # the residual RMS of each joint's torque
-    weighted: bool = False  # each joint's equations weighted by 1 / its residual deviation (two passes)
+    weighted: bool = False  # each joint's equations weighted by 1 / its residual deviation (iterated)
+    weighting_passes: int = 0  # the weighted fits made until each joint's deviation settled
+    weighting_settled: bool = False  # the deviations settled (else WEIGHTING_PASSES fits were made)
     weighting_skipped: bool = False  # weighting was asked for, but the residual is at rounding level
     # gravity that varies by so little it may be noise: (largest change in m/s^2, the base parameters that
     # reach the torques only through the change, estimated from it)
@@ -510,6 +512,10 @@ class Identification:
 DETERMINED = 1e-8
 #: Above this condition number of the stacked Y_b the report warns: noise is amplified that much.
 ILL_CONDITIONED = 1e6
+#: --weighted refits with each joint's deviation from the last weighted fit's residuals until no deviation
+#: changes by more than this fraction, or WEIGHTING_PASSES weighted fits are made.
+WEIGHTING_SETTLED = 1e-6
+WEIGHTING_PASSES = 20
 #: Gravity columns whose every sample lies within this fraction of their mean's size from it vary so
 #: little that it may be an accelerometer's noise (a robot on the floor): the report warns.
 BARELY_VARYING = 0.01
@@ -527,7 +533,8 @@ def identify(
     """Least squares tau = Y_b beta (+ the friction terms) over the samples, beta the base parameters not
     fixed by the values (with `armature`, of the links and the rotors). `weighted`: then again with each
     joint's equations divided by that joint's residual deviation (joints measured with different noise, as
-    Gautier's weighted least squares), the deviations from the weighted residuals."""
+    Gautier's weighted least squares), the deviations from the weighted residuals and the fit repeated until
+    they settle (WEIGHTING_SETTLED, at most WEIGHTING_PASSES weighted fits)."""
     given = dict(spec.values)
     given.update(dict(values))
     chain = replace(spec, values=tuple(sorted(given.items())))
@@ -625,18 +632,25 @@ def identify(
     solution, spread = _least_squares(u, s, vt, torque, freedom)
     residual = torque - matrix @ solution
     # each joint's deviation: its degrees of freedom the same share of its equations as overall
-    deviations = (
-        [rms / math.sqrt(freedom / equations) for rms in _joint_rms(residual, n)] if weighted and freedom else []
-    )
+    deviations = _deviations(residual, n, freedom, equations) if weighted and freedom else np.zeros(0)
     # exact data (a residual at rounding level) leaves nothing to weigh by
-    applied = bool(deviations) and min(deviations) > 1e-12 * float(np.max(np.abs(torque), initial=0.0))
+    applied = bool(deviations.size and deviations.min() > 1e-12 * float(np.max(np.abs(torque), initial=0.0)))
+    passes, settled = 0, False
     if applied:  # rows are sample-major: joint i of sample k is row k n + i
-        weights = np.tile(1.0 / np.array(deviations), len(samples))
         del u
-        u, s, vt = np.linalg.svd(matrix * weights[:, None], full_matrices=False)
-        u, s, vt = u[:, :rank], s[:rank], vt[:rank]
-        solution, spread = _least_squares(u, s, vt, torque * weights, freedom)
-        residual = torque - matrix @ solution
+        # the deviations of one unweighted fit carry a noisy joint's error into the others' residuals: weigh,
+        # take each joint's deviation from the weighted fit's residuals, weigh again, until they settle
+        while passes < WEIGHTING_PASSES:
+            passes += 1
+            weights = np.tile(1.0 / deviations, len(samples))
+            u, s, vt = np.linalg.svd(matrix * weights[:, None], full_matrices=False)
+            u, s, vt = u[:, :rank], s[:rank], vt[:rank]
+            solution, spread = _least_squares(u, s, vt, torque * weights, freedom)
+            residual = torque - matrix @ solution
+            previous, deviations = deviations, _deviations(residual, n, freedom, equations)
+            settled = bool(deviations.min() <= 0 or np.max(np.abs(deviations / previous - 1)) < WEIGHTING_SETTLED)
+            if settled:
+                break
     estimates = [
         Estimate(parameters[column], shown[parameters[column]], float(solution[k]), spread[k])
         for k, column in enumerate(excited)
@@ -664,6 +678,8 @@ def identify(
         silent=tuple(absent),
         joint_rms=_joint_rms(residual, n),
         weighted=applied,
+        weighting_passes=passes,
+        weighting_settled=settled,
         weighting_skipped=weighted and not applied,
         barely_varying=barely if barely is None else (barely[0], tuple(p for p in barely[1] if p in parameters)),
         undetermined=tuple(undetermined),
@@ -747,6 +763,12 @@ def _least_squares(
     fitted = u @ (u.T @ torque)
     variance = float((torque - fitted) @ (torque - fitted)) / freedom
     return solution, [float(x) for x in np.sqrt(variance * np.sum((vt.T / s) ** 2, axis=1))]
+
+
+def _deviations(residual: np.ndarray, n: int, freedom: int, equations: int) -> np.ndarray:
+    """Each joint's residual deviation: its RMS, its degrees of freedom the same share of its equations as
+    overall."""
+    return np.array(_joint_rms(residual, n)) / math.sqrt(freedom / equations)
 
 
 def _joint_rms(residual: np.ndarray, n: int) -> tuple[float, ...]:
@@ -846,7 +868,16 @@ def render_text(result: Identification) -> str:
         )
     if result.weighted:
         rms = ", ".join(f"{x:.3g}" for x in result.joint_rms)
-        lines.append(f"weighted least squares: each joint's equations by 1 / its residual deviation (RMS {rms} N m)")
+        fits = _count(result.weighting_passes, "weighted fit")
+        until = (
+            f"settled after {fits}"
+            if result.weighting_settled
+            else f"still changing by more than {WEIGHTING_SETTLED:g} after {fits}"
+        )
+        lines.append(
+            f"weighted least squares: each joint's equations by 1 / its residual deviation (RMS {rms} N m), the"
+            f" deviations re-estimated from each weighted fit: {until}"
+        )
     if result.weighting_skipped:
         lines.append("--weighted: not applied: the residual is at rounding level, so there is no noise to weigh by")
     if result.ill_conditioned:
@@ -929,6 +960,8 @@ def render_json(result: Identification) -> str:
         "residual_rms": result.residual_rms,
         "residual_rms_per_joint": list(result.joint_rms),
         "weighted": result.weighted,
+        "weighting_passes": result.weighting_passes,
+        "weighting_settled": result.weighting_settled,
         "weighting_skipped": result.weighting_skipped,
         "values": {name: float(value) for name, value in result.values},
         "parameters": [_entry(e) for e in result.estimates],

@@ -18,7 +18,7 @@ from pin_engine import build_model, random_parameters, random_trees
 from chaindyn_cli import ChainSpec, load_spec
 from chaindyn_cli.cli import main
 from chaindyn_cli.engine.regressor import base_for_gravity, regressor
-from chaindyn_cli.identify import column_names, identify_file
+from chaindyn_cli.identify import Samples, column_names, identify, identify_file
 from chaindyn_cli.model import symbols
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
@@ -512,9 +512,44 @@ def test_weighted_least_squares_for_joints_measured_with_different_noise(tmp_pat
     assert error(weighted) < error(plain) / 5
     assert all(abs(p["estimate"] - truth[p["name"]]) < 4 * p["std"] for p in weighted["parameters"])
     text = CliRunner().invoke(main, ["identify", *options, "--weighted"]).output
-    assert "weighted least squares: each joint's equations by 1 / its residual deviation (RMS 0.00976, 0.292," in text
+    assert (
+        "weighted least squares: each joint's equations by 1 / its residual deviation (RMS 0.00975, 0.292, 0.0199"
+        " N m), the deviations re-estimated from each weighted fit: settled after 4 weighted fits\n"
+    ) in text
+    assert weighted["weighting_passes"] == 4 and weighted["weighting_settled"]
     exact = write_csv(tmp_path / "exact.csv", 3, q, qd, qdd, simulate(spec, values, q, qd, qdd, g), g)
     assert not run_json([str(PLANAR), str(exact), *length_options(spec, values), "--weighted"])["weighted"]
+
+
+def test_weighted_standard_deviations_match_the_spread_of_the_estimates() -> None:
+    """Monte Carlo, joint 2's torque 30x noisier than the others': the standard deviation --weighted reports
+    is, on average, the spread of its estimates over 200 draws of the noise (within 25 %). Weights from one
+    unweighted fit's residuals, where joint 2's error leaks into the others', reported up to 1.4x the spread;
+    the deviations re-estimated from each weighted fit until they settle make it 0.95 .. 1.03."""
+    spec = load_spec(PLANAR)
+    rng = np.random.default_rng(0)
+    values = random_parameters(spec, rng)
+    q, qd, qdd = trajectory(3, rng, count=200)
+    gravity = (0.0, 9.81, 0.0)
+    tau = simulate(spec, values, q, qd, qdd, np.tile(gravity, (q.shape[0], 1)))
+    lengths = [(str(k), Fraction(repr(values[k]))) for k in regressor(spec).kinematic]
+    noise = np.array([0.01, 0.3, 0.02])
+    rng = np.random.default_rng(1)
+    results = [
+        identify(
+            spec,
+            Samples("mc", q, qd, qdd, tau + rng.normal(0.0, 1.0, q.shape) * noise, None),
+            lengths,
+            gravity,
+            weighted=True,
+        )
+        for _ in range(200)
+    ]
+    estimates = [[e.value for e in result.estimates] for result in results]
+    deviations = [[e.std for e in result.estimates] for result in results]
+    ratio = np.mean(deviations, axis=0) / np.std(estimates, axis=0, ddof=1)
+    assert np.all(np.abs(ratio - 1) < 0.25), ratio
+    assert all(result.weighting_settled and 1 < result.weighting_passes < 20 for result in results)
 
 
 def test_samples_that_hardly_move_a_joint_are_flagged(tmp_path: Path) -> None:
