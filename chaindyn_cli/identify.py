@@ -538,8 +538,10 @@ def identify(
     given = dict(spec.values)
     given.update(dict(values))
     chain = replace(spec, values=tuple(sorted(given.items())))
-    reg = regressor(chain, armature)
     rotors = armature or bool(spec.armature)  # the option's, or the spec's own (armature: 1)
+    # with the spec's own rotors too: a rotor its values fix at 0 is then a base parameter fixed at 0 (reported
+    # with the other fixed ones), not left out
+    reg = regressor(chain, rotors)
     needed = [k for k in reg.kinematic if k in reg.kinematic_in_y]
     if needed:
         names = ", ".join(map(str, needed))
@@ -559,7 +561,7 @@ def identify(
             if k not in base.columns:
                 (regrouped if columns[k] else silent).append(beta)
     barely = _barely_varying(reg, g) if fixed is None and samples.gravity is not None else None
-    shown = _shown_definitions(spec, dict(values), base.definitions, exact, armature)
+    shown = _shown_definitions(spec, dict(values), base.definitions, exact, rotors)
     _check_fit_memory(samples, reg.numlinks * len(samples), len(base) + len(friction) * reg.numlinks, weighted)
     unused = dict.fromkeys(set(reg.kinematic) - reg.kinematic_in_y, 0.0)  # d_1: no torque depends on it
     stacked = numeric_regressor(reg, unused, base.columns)(samples.q, samples.qd, samples.qdd, g)
@@ -583,7 +585,7 @@ def identify(
     norms = np.sqrt(np.einsum("ij,ij->j", rows, rows))[unknown]  # no copy of the rows, as linalg.norm makes
     scale = float(norms.max()) if norms.size else 0.0
     excited = [c for c, norm in zip(unknown, norms) if norm > 1e-12 * scale]
-    general = _shown_definitions(spec, dict(values), reg.base.definitions, None, armature) if silent else {}
+    general = _shown_definitions(spec, dict(values), reg.base.definitions, None, rotors) if silent else {}
     absent = [Estimate(beta, general[beta], math.nan, None) for beta in silent]
     not_excited = [Estimate(parameters[c], shown[parameters[c]], math.nan, None) for c in unknown if c not in excited]
     matrix = rows if excited == list(range(rows.shape[1])) else rows[:, excited]

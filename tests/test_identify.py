@@ -1012,6 +1012,36 @@ def test_a_spec_with_rotors_identifies_them_without_the_option(tmp_path: Path) -
     }
 
 
+@pytest.mark.parametrize("given", ["values: {Ia_3: 0}\n", "--value Ia_3=0"])
+def test_a_rotor_inertia_fixed_at_zero_stays_fixed_with_armature(given: str, tmp_path: Path) -> None:
+    """armature: 1 with Ia_3 given as 0 (in the spec's values or by --value): --armature estimates the other
+    rotors, and Ia_3 is fixed at 0 like any other fixed value, not estimated as a rotor the spec left out
+    (the JSON's "values" said Ia_3: 0 while Ia_3 was among the estimates); so without --armature."""
+    spec_path = tmp_path / "rotors.yaml"
+    in_spec = given if given.startswith("values") else ""
+    spec_path.write_text(f"name: rotors\nlinks: [{{}}, {{relation: perp}}, {{relation: par}}]\narmature: 1\n{in_spec}")
+    spec = load_spec(spec_path)
+    rng = np.random.default_rng(13)
+    values = random_parameters(spec, rng) | {symbols.armature(3): 0.0}
+    q, qd, qdd = trajectory(3, rng)
+    g = tilting_gravity(q.shape[0])
+    rotors = np.array([values[symbols.armature(i)] for i in (1, 2, 3)])
+    path = write_csv(tmp_path / "rotors.csv", 3, q, qd, qdd, simulate(spec, values, q, qd, qdd, g, rotors), g)
+    options = [str(spec_path), str(path), *length_options(spec, values), *(given.split() if not in_spec else [])]
+    for armature in (["--armature"], []):
+        result = run_json([*options, *armature])
+        assert result["values"]["Ia_3"] == 0.0
+        assert [p["name"] for p in result["parameters"]] == [
+            *("MX_1R", "ZZ_1R", "MX_2R", "YY_2R", "ZZ_2R", "MX_3", "YY_3", "ZZ_3")
+        ]
+        # the definition as the spec has it: its own value substituted, a --value's not
+        assert result["fixed"] == [{"name": "Ia_3", "value": 0.0, "definition": "0" if in_spec else "Ia_3"}]
+        assert result["residual_rms"] < 1e-9
+        text = CliRunner().invoke(main, ["identify", *options, *armature]).output.splitlines()
+        assert "fixed by the values: Ia_3 = 0" in text
+        assert not any(line.split()[:1] == ["Ia_3"] for line in text)
+
+
 def test_the_readme_example_as_written(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     """The README's recipe for samples (the committed generated code) and its identify report: the command
     prints what the README shows, within the last digits a platform's least squares may change."""

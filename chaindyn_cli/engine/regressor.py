@@ -295,7 +295,8 @@ def standard_parameters(
 ) -> tuple[tuple[sp.Symbol, ...], dict[sp.Symbol, sp.Expr]]:
     """The standard parameters the linkage makes non-zero, per link in STANDARD_NAMES order and then the
     rotor inertia Ia_i of its joint (where the linkage has one, or every joint's with `armature`), and their
-    definitions (the body quantities about the frame origin; Ia_i the rotor's, or itself)."""
+    definitions (the body quantities about the frame origin; Ia_i the rotor's - its value where the spec's
+    values fix it, 0 included -, or itself where the linkage models no rotor)."""
     parameters: list[sp.Symbol] = []
     definitions: dict[sp.Symbol, sp.Expr] = {}
     for body in linkage.bodies:
@@ -308,7 +309,9 @@ def standard_parameters(
         if body.rotor != 0 or armature:
             rotor = symbols.armature(body.index)
             parameters.append(rotor)
-            definitions[rotor] = body.rotor if body.rotor != 0 else rotor
+            # a rotor the chain models is its value, 0 included (Ia_5: 0 is fixed at 0); one it leaves out is
+            # the symbol `armature` adds, to estimate
+            definitions[rotor] = body.rotor if body.rotor != 0 or body.drive else rotor
     return tuple(parameters), definitions
 
 

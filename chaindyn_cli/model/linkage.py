@@ -114,11 +114,16 @@ class Body:
     inertia: tuple[sp.Expr, ...]  # about the frame origin: xx, xy, xz, yy, yz, zz
     cog: Vector
     rotor: sp.Expr = _ZERO  # the rotor inertia of joint i's drive, reflected to the joint (M_ii gains it)
+    # the chain models joint i's rotor (the spec's armature: 1): a rotor of 0 is then its value, fixed at 0,
+    # not a rotor left out
+    drive: bool = False
     zero: Fraction = Fraction(0)  # the spec's zero angle (degrees): rotation ends with rz(zero), see zero_turn
 
     def without_inertia(self) -> Body:
         """The same frame with no mass, inertia or rotor: a massless link, or a frame the regressor reads."""
-        return replace(self, mass=_ZERO, moment=(_ZERO,) * 3, inertia=(_ZERO,) * 6, cog=(_ZERO,) * 3, rotor=_ZERO)
+        return replace(
+            self, mass=_ZERO, moment=(_ZERO,) * 3, inertia=(_ZERO,) * 6, cog=(_ZERO,) * 3, rotor=_ZERO, drive=False
+        )
 
     def inertia_matrix(self) -> sp.Matrix:
         full = sp.zeros(3, 3)
@@ -196,6 +201,7 @@ def _body(spec: ChainSpec, link: LinkSpec) -> Body:
         inertia=origin_inertia(mass, cog, _inertia_about_cog(spec, i)),
         cog=cog,
         rotor=symbols.armature(i) if spec.armature else sp.Integer(0),
+        drive=bool(spec.armature),
         zero=link.zero,
     )
 
