@@ -501,6 +501,9 @@ class Identification:
     # vectors and inertia then mix): not estimated, the rest is; with what to change in the experiment
     undetermined: tuple[Estimate, ...] = ()
     undetermined_advice: str = ""
+    # joints whose rates are tiny next to the others' (held still, their qd and qdd only a sensor's noise):
+    # (joint, RMS qd, RMS qdd, the estimates resting on its motion)
+    barely_moving: tuple[tuple[int, float, float, tuple[sp.Symbol, ...]], ...] = ()
 
     @property
     def ill_conditioned(self) -> bool:
@@ -512,6 +515,12 @@ class Identification:
 DETERMINED = 1e-8
 #: Above this condition number of the stacked Y_b the report warns: noise is amplified that much.
 ILL_CONDITIONED = 1e6
+#: A joint whose RMS rate and RMS acceleration are both below this fraction of the median of the other
+#: joints' moves so little that its rates may be a sensor's noise: the report warns.
+BARELY_MOVING = 0.05
+#: An estimate rests on such a joint's motion where its columns, with that joint's qd and qdd set to 0,
+#: keep less than this fraction of their size.
+RESTS_ON = 0.5
 #: --weighted refits with each joint's deviation from the last weighted fit's residuals until no deviation
 #: changes by more than this fraction, or WEIGHTING_PASSES weighted fits are made.
 WEIGHTING_SETTLED = 1e-6
@@ -660,6 +669,17 @@ def identify(
     ]
     undetermined = [Estimate(parameters[excited[k]], shown[parameters[excited[k]]], math.nan, None) for k in loose]
     rms = float(np.sqrt(np.mean(residual**2))) if residual.size else 0.0
+    determined = [k for k in range(len(excited)) if k not in loose]  # the estimates, as columns of matrix
+    kept = [excited[k] for k in determined]  # and of the stacked regressor with the friction columns
+
+    def columns(still: Samples) -> np.ndarray:
+        """The estimates' columns of the stacked regressor for other samples."""
+        stacked = numeric_regressor(reg, unused, base.columns)(still.q, still.qd, still.qdd, g)
+        full = np.hstack([stacked.reshape(len(still) * n, len(base)), friction_columns(still, n, friction)[0]])
+        return full[:, kept]
+
+    moving = _barely_moving(samples, matrix if not loose else matrix[:, determined], columns)
+    moving = tuple((joint, qd, qdd, tuple(parameters[kept[k]] for k in resting)) for joint, qd, qdd, resting in moving)
     return Identification(
         chain=spec.name,
         source=samples.source,
@@ -686,7 +706,39 @@ def identify(
         barely_varying=barely if barely is None else (barely[0], tuple(p for p in barely[1] if p in parameters)),
         undetermined=tuple(undetermined),
         undetermined_advice=_rank_advice(samples, friction) if undetermined else "",
+        barely_moving=moving,
     )
+
+
+def _barely_moving(
+    samples: Samples, matrix: np.ndarray, columns: Callable[[Samples], np.ndarray]
+) -> list[tuple[int, float, float, list[int]]]:
+    """Each joint whose RMS qd and RMS qdd are both below BARELY_MOVING of the median of the other joints' -
+    held still, with the rates a sensor's noise - and on whose motion some estimates rest: (joint, RMS qd,
+    RMS qdd, those estimates, as columns of `matrix`). An estimate rests on it where its column, the joint's
+    qd and qdd set to 0 (`columns` of those samples), keeps less than RESTS_ON of its size: what the samples
+    say of it is then that noise's, however small its standard deviation."""
+    n = samples.qd.shape[1]
+    if n < 2:
+        return []
+    rate = np.sqrt(np.mean(samples.qd**2, axis=0))
+    accel = np.sqrt(np.mean(samples.qdd**2, axis=0))
+    found = []
+    for i in range(n):
+        others = [j for j in range(n) if j != i]
+        if rate[i] >= BARELY_MOVING * np.median(rate[others]) or accel[i] >= BARELY_MOVING * np.median(accel[others]):
+            continue
+        if not rate[i] and not accel[i]:
+            continue  # held exactly still: what it leaves unexcited or undetermined is reported as such
+        qd, qdd = samples.qd.copy(), samples.qdd.copy()
+        qd[:, i] = qdd[:, i] = 0.0
+        still = columns(replace(samples, qd=qd, qdd=qdd))
+        size = np.sqrt(np.einsum("ij,ij->j", matrix, matrix))
+        kept = np.sqrt(np.einsum("ij,ij->j", still, still))
+        resting = [k for k in range(matrix.shape[1]) if kept[k] < RESTS_ON * size[k]]
+        if resting:
+            found.append((i + 1, float(rate[i]), float(accel[i]), resting))
+    return found
 
 
 def _barely_varying(reg: Regressor, g: np.ndarray) -> tuple[float, tuple[sp.Symbol, ...]] | None:
@@ -888,6 +940,14 @@ def render_text(result: Identification) -> str:
             " hardly tell some parameters apart and their estimates are unreliable (see the std. dev.); move every"
             " joint more, faster"
         )
+    for joint, rate, accel, resting in result.barely_moving:
+        one = len(resting) == 1
+        rest, estimates, them = ("rests", "its estimate is", "it") if one else ("rest", "their estimates are", "them")
+        lines.append(
+            f"warning: joint {joint} hardly moves (RMS qd {rate:.3g} rad/s, qdd {accel:.3g} rad/s^2, under"
+            f" {BARELY_MOVING:.0%} of the other joints'), which may be sensor noise; {', '.join(map(str, resting))}"
+            f" {rest} on its motion, and {estimates} the noise's if it is (move joint {joint}, or fix {them} by values)"
+        )
     if result.barely_varying is not None and result.barely_varying[1]:
         change, only = result.barely_varying
         reach, estimates = ("reaches", "its estimate is") if len(only) == 1 else ("reach", "their estimates are")
@@ -978,6 +1038,10 @@ def render_json(result: Identification) -> str:
         "gravity_barely_varies": None
         if result.barely_varying is None
         else {"change": result.barely_varying[0], "parameters": [str(p) for p in result.barely_varying[1]]},
+        "joints_barely_moving": [
+            {"joint": joint, "qd_rms": rate, "qdd_rms": accel, "parameters": [str(p) for p in resting]}
+            for joint, rate, accel, resting in result.barely_moving
+        ],
         "gravity": list(result.gravity) if result.gravity is not None else None,
         "regrouped": [str(p) for p in result.regrouped],
         "friction": list(result.friction),

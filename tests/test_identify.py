@@ -506,6 +506,7 @@ def test_weighted_least_squares_for_joints_measured_with_different_noise(tmp_pat
     options = [str(PLANAR), str(path), *length_options(spec, values)]
     plain, weighted = run_json(options), run_json([*options, "--weighted"])
     assert not plain["weighted"] and weighted["weighted"]
+    assert plain["joints_barely_moving"] == []  # every joint moves
     np.testing.assert_allclose(weighted["residual_rms_per_joint"], noise, rtol=0.2)
     truth = true_base(spec, values)
     error = lambda result: sum(abs(p["estimate"] - truth[p["name"]]) for p in result["parameters"])
@@ -567,6 +568,40 @@ def test_samples_that_hardly_move_a_joint_are_flagged(tmp_path: Path) -> None:
     assert result["ill_conditioned"] and result["condition_number"] > 1e6
     text = CliRunner().invoke(main, ["identify", str(PLANAR), str(path), *length_options(spec, values)]).output
     assert "warning: Y_b is ill-conditioned (" in text and "move every joint more, faster" in text
+
+
+def test_a_joint_held_still_whose_rates_are_sensor_noise_is_a_warning(tmp_path: Path) -> None:
+    """Joint 1 held at 0.3 rad, its qd and qdd logged as a sensor's noise (1e-3 rad/s, 1e-2 rad/s^2): its
+    columns are not zero, so ZZ_1R (and with friction Fv_1, Fc_1) is estimated from the noise alone - -0.80
+    with a std of 0.06, the truth 5.07 - and the report says so, naming the joint and those estimates; the
+    gravity terms of the joint's link (MX_1R) do not rest on its motion and come out right."""
+    spec = load_spec(PLANAR)
+    rng = np.random.default_rng(5)
+    values = random_parameters(spec, rng)
+    q, qd, qdd = trajectory(3, rng)
+    q[:, 0], qd[:, 0], qdd[:, 0] = 0.3, 0.0, 0.0
+    g = np.tile([0.0, 9.81, 0.0], (q.shape[0], 1))
+    tau = simulate(spec, values, q, qd, qdd, g) + rng.normal(0.0, 0.01, q.shape)
+    qd[:, 0], qdd[:, 0] = rng.normal(0.0, 1e-3, q.shape[0]), rng.normal(0.0, 1e-2, q.shape[0])
+    path = write_csv(tmp_path / "still.csv", 3, q, qd, qdd, tau, g)
+    options = [str(PLANAR), str(path), *length_options(spec, values)]
+    result = run_json(options)
+    (moving,) = result["joints_barely_moving"]
+    assert moving["joint"] == 1 and moving["parameters"] == ["ZZ_1R"]
+    assert math.isclose(moving["qd_rms"], np.sqrt(np.mean(qd[:, 0] ** 2)), rel_tol=1e-12)
+    truth = true_base(spec, values)
+    estimates = {p["name"]: p for p in result["parameters"]}
+    assert abs(estimates["ZZ_1R"]["estimate"] - truth["ZZ_1R"]) > 50 * estimates["ZZ_1R"]["std"]
+    assert abs(estimates["MX_1R"]["estimate"] - truth["MX_1R"]) < 4 * estimates["MX_1R"]["std"]
+    text = CliRunner().invoke(main, ["identify", *options, "--friction", "viscous,coulomb"]).output
+    assert (
+        "warning: joint 1 hardly moves (RMS qd 0.001 rad/s, qdd 0.00965 rad/s^2, under 5% of the other joints'),"
+        " which may be sensor noise; ZZ_1R, Fv_1, Fc_1 rest on its motion, and their estimates are the noise's if"
+        " it is (move joint 1, or fix them by values)"
+    ) in text.splitlines()
+    qd[:, 0], qdd[:, 0] = 0.0, 0.0  # held exactly still: what it leaves out is reported as not excited
+    exact = run_json([str(PLANAR), str(write_csv(tmp_path / "exact.csv", 3, q, qd, qdd, tau, g)), *options[2:]])
+    assert exact["joints_barely_moving"] == [] and [p["name"] for p in exact["not_excited"]] == ["ZZ_1R"]
 
 
 @pytest.mark.parametrize(("case", "text", "message"), BAD_DATA, ids=[c[0] for c in BAD_DATA])
