@@ -376,16 +376,24 @@ def derive(
     from chaindyn_cli.model.spec import load_specs
 
     folders = [path for path in spec_files if path.is_dir()]
-    if folders:
-        raise ChaindynError(
-            "\n".join(
-                f"{path}: is a folder; to derive every spec in it: chaindyn regenerate --specs {path} --out DIR"
-                for path in folders
+    read: dict[str, Any] = {}  # what the first checks read, each reported with the others' problems
+
+    def no_folders() -> None:
+        if folders:
+            raise ChaindynError(
+                "\n".join(
+                    f"{path}: is a folder; to derive every spec in it: chaindyn regenerate --specs {path} --out DIR"
+                    for path in folders
+                )
             )
-        )
-    chosen = pipeline.parse_formats(formats)
-    stamps = pipeline.Stamps.now()
-    specs = load_specs(spec_files)
+
+    _preflight(
+        no_folders,
+        lambda: read.update(chosen=pipeline.parse_formats(formats)),
+        lambda: read.update(stamps=pipeline.Stamps.now()),
+        lambda: read.update(specs=load_specs([path for path in spec_files if path not in folders])),
+    )
+    chosen, stamps, specs = read["chosen"], read["stamps"], read["specs"]
     folder = out_dir if out_dir is not None else Path(".")
     chain_jobs = pipeline.jobs_for(specs)
     # a PDF is the .tex compiled: derived in the build like it (the closed form, its limit, a worker's memory
@@ -894,9 +902,12 @@ def export_command(
         values[key] = exact
         if (rule := value_rule(key, exact)) is not None:
             problems.append(f"--set {setting!r}: {rule}")
+    try:
+        spec = load_spec(spec_file)
+    except ChaindynError as exc:  # reported with the --set problems, all at once
+        problems.append(str(exc))
     if problems:
         raise ChaindynError("\n".join(problems))
-    spec = load_spec(spec_file)
     idle: list[str] = []
     if missing := urdf.missing_numbers(spec, values):  # say which of them change no torque (the error names them)
         from chaindyn_cli.engine.regressor import torque_parameter_names

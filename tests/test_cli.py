@@ -386,6 +386,28 @@ def test_unknown_format(runner: CliRunner, tmp_path: Path) -> None:
     assert result.stderr == "chaindyn: error: --format: unknown format pdf; allowed: tex, org, md, json, c, py, m\n"
 
 
+def test_every_problem_of_a_derive_or_export_is_reported_at_once(runner: CliRunner, tmp_path: Path) -> None:
+    """A bad --format (or --set) and a bad spec, a folder among the specs: one run says all of it, not one
+    problem per run."""
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("name: bad\nlinks: [{}, {relation: prep}]\n", encoding="utf-8")
+    spec_problem = f"{bad}:2:24: links[2].relation: must be one of par, perp, perpz, got 'prep' (did you mean 'perp'?)"
+    result = runner.invoke(main, ["derive", str(bad), str(tmp_path), "--format", "pdf", "--out", str(tmp_path / "o")])
+    assert result.exit_code == 2
+    assert result.stderr.splitlines() == [
+        f"chaindyn: error: {tmp_path}: is a folder; to derive every spec in it: chaindyn regenerate --specs"
+        f" {tmp_path} --out DIR",
+        "--format: unknown format pdf; allowed: tex, org, md, json, c, py, m",
+        spec_problem,
+    ]
+    result = runner.invoke(main, ["export", str(bad), "--urdf", "--set", "L_1"])
+    assert result.exit_code == 2
+    assert result.stderr.splitlines() == [
+        "chaindyn: error: --set 'L_1': expected NAME=NUMBER, e.g. L_1=0.425",
+        spec_problem,
+    ]
+
+
 USAGE_ERRORS = [
     (["derive"], "Missing argument 'SPEC...' (see chaindyn derive --help)"),
     (
