@@ -23,6 +23,7 @@ from sympy.parsing.sympy_parser import convert_xor, parse_expr, standard_transfo
 
 from chaindyn_cli import ChainSpec, Derivation, load_spec
 from chaindyn_cli.engine.regressor import regressor
+from chaindyn_cli.errors import ChaindynError
 from chaindyn_cli.model import symbols
 from chaindyn_cli.model.spec import LinkSpec, Meta
 from chaindyn_cli.publish.layout import SMALLER_TYPE, text_lines
@@ -343,8 +344,9 @@ def test_without_any_date_the_clock_stamps(monkeypatch: pytest.MonkeyPatch) -> N
 
 @pytest.mark.parametrize("bad", ["yesterday", "1.5", "12 34"])
 def test_bad_source_date_epoch(monkeypatch: pytest.MonkeyPatch, bad: str) -> None:
+    """Bad input, as a spec's problems are: a ChaindynError the CLI reports in one line (tests/test_cli.py)."""
     monkeypatch.setenv("SOURCE_DATE_EPOCH", bad)
-    with pytest.raises(RenderError):
+    with pytest.raises(ChaindynError, match=f"SOURCE_DATE_EPOCH={bad!r} is not a whole number of seconds"):
         render_chain(_undated(), "tex")
 
 
