@@ -372,6 +372,62 @@ def test_every_character_a_title_or_header_field_may_have_is_typeset_by_pdflatex
         assert word in words and unicodedata.normalize("NFKC", word) in text, word
 
 
+LIGATURES = "a -- b ``c'' !`d ?`e ,,f 'g'"  # TeX joins -- `` '' !` ?` ,, into other glyphs; Org makes -- a dash
+LEGEND_COMMAND = "chaindyn derive --pdf"
+
+
+def _words(text: str) -> str:
+    return " ".join(unicodedata.normalize("NFKC", text).split())
+
+
+def test_a_title_and_the_legend_command_read_as_written_in_every_reader(tmp_path: Path) -> None:
+    """A title with TeX's ligatures and Org's special strings, and the command the legend names, come out as
+    written: pdflatex (the chain's own PDF: pdftotext and the PDF's title), Emacs' HTML and LaTeX export
+    (pdflatex on it), GitHub's Markdown."""
+    pdflatex = tool("pdflatex", "texlive-latex-base texlive-latex-recommended texlive-pictures")
+    emacs = tool("emacs", "emacs-nox")
+    from click.testing import CliRunner
+
+    from chaindyn_cli.cli import main
+
+    spec = tmp_path / "lig2.yaml"
+    title = json.dumps(LIGATURES)
+    spec.write_text(f"name: lig2\ntitle: {title}\nlinks: [{{}}, {{relation: par}}]\n", encoding="utf-8")
+    options = ["derive", str(spec), "--out", str(tmp_path), "--pdf", "--format", "tex,org,md"]
+    result = CliRunner().invoke(main, options)
+    assert result.exit_code == 0, result.output
+    text = _words("".join(pages_text(tmp_path / "lig2.pdf")))
+    assert f"{LIGATURES} (lig2)" in text and f"({LEGEND_COMMAND})" in text, text[:2000]
+    assert pdf_info(tmp_path / "lig2.pdf")["Title"].strip() == f"{LIGATURES} (lig2)"
+
+    org = tmp_path / "lig2.org"
+    script = f"(progn (require 'ox-html) (require 'ox-latex) (find-file {json.dumps(str(org))})"
+    script += " (org-html-export-to-html) (org-latex-export-to-latex))"
+    run = subprocess.run([emacs, "--batch", "-Q", "--eval", script], capture_output=True, text=True, timeout=300)
+    assert run.returncode == 0, run.stderr[-2000:]
+    page = org.with_suffix(".html").read_text(encoding="utf-8")
+    heading = re.search(r'<h1 class="title">(.*?)</h1>', page, re.S)
+    assert heading and html.unescape(heading[1]).endswith(f" {LIGATURES} (lig2)"), heading
+    assert f"<code>{LEGEND_COMMAND}</code>" in page
+    run = subprocess.run(
+        [pdflatex, "-interaction=nonstopmode", "-halt-on-error", "lig2.tex"],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        errors="replace",
+        timeout=300,
+    )
+    assert run.returncode == 0, run.stdout[-2000:]
+    text = _words("".join(pages_text(tmp_path / "lig2.pdf")))
+    assert f"{LIGATURES} (lig2)" in text and f"({LEGEND_COMMAND})" in text, text[:2000]
+    assert pdf_info(tmp_path / "lig2.pdf")["Title"].strip().endswith(f"{LIGATURES} (lig2)")
+
+    page = github_html((tmp_path / "lig2.md").read_text(encoding="utf-8"))
+    heading = re.search(r"<h1>(.*?)</h1>", page, re.S)
+    assert heading and html.unescape(heading[1]).endswith(f"{LIGATURES} (lig2)"), heading
+    assert f"<code>{LEGEND_COMMAND}</code>" in page
+
+
 def test_a_pdf_that_fails_says_what_stopped_pdflatex(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     """The error TeX stopped with (here a line longer than its buffer, which pdflatex prints only on stderr),
     named by the spec and the PDF, not a log in a temporary folder that is gone; nothing written."""

@@ -1,16 +1,19 @@
 """Prose with inline math, written once and set in each format.
 
-A prose string marks its inline math with ``$...$`` (LaTeX inside, never a ``$``); everything else is plain
-text. Each format gets the math the way its reader wants it: ``$...$`` for LaTeX, ``$`...`$`` for GitHub
-Markdown (cmark-gfm leaves a code span untouched, GitHub renders it as math), ``\\(...\\)`` for Org; the
-text is escaped for the format.
+A prose string marks its inline math with ``$...$`` (LaTeX inside, never a ``$``) and code (a command the
+reader types) with `code` (control characters no spec text has); everything else is plain text. Each format
+gets the math the way its reader wants it: ``$...$`` for LaTeX, ``$`...`$`` for GitHub Markdown (cmark-gfm
+leaves a code span untouched, GitHub renders it as math), ``\\(...\\)`` for Org; code as ``\\texttt``, a
+Markdown code span, Org verbatim; the text is escaped for the format, and shown as written: TeX's ligatures
+(``--`` an en dash, two quotes a double quote, ``!``` an inverted !) are broken.
 """
 
 from __future__ import annotations
 
 import re
+from collections.abc import Callable
 
-__all__ = ["md", "md_escape", "org", "org_escape", "runs", "tex", "tex_escape"]
+__all__ = ["code", "md", "md_escape", "org", "org_escape", "runs", "tex", "tex_code", "tex_escape"]
 
 _TEX_SPECIAL = {
     "\\": r"\textbackslash{}",
@@ -29,9 +32,40 @@ _TEX_SPECIAL = {
 }
 
 
+#: Characters TeX's text fonts set otherwise than written, on their own: a grave accent and an apostrophe are
+#: typeset as quotes (and begin ligatures: `` '' !` ?`).
+_TEX_QUOTES = {"`": r"\textasciigrave{}", "'": r"\textquotesingle{}"}
+
+#: Characters that TeX joins with the next one into another glyph (-- an en dash, ,, and << >> quotes in T1).
+_TEX_LIGATURE_PAIRS = frozenset("-,")
+
+
+def _tex_text(text: str, quotes: bool) -> str:
+    """Text escaped for LaTeX with its ligatures broken (`-{}-`): shown as written. quotes: a grave accent and an
+    apostrophe as themselves (a title, a file name), else only their pairs broken (prose, where an apostrophe is
+    typeset as one: `'{}'`, `\\textasciigrave{}`)."""
+    out = []
+    for k, char in enumerate(text):
+        nxt = text[k + 1] if k + 1 < len(text) else ""
+        if quotes and char in _TEX_QUOTES:
+            out.append(_TEX_QUOTES[char])
+        elif char == "`":
+            out.append(_TEX_QUOTES[char])
+        else:
+            out.append(_TEX_SPECIAL.get(char, char))
+            if nxt == char and (char in _TEX_LIGATURE_PAIRS or char == "'"):
+                out.append("{}")
+    return "".join(out)
+
+
 def tex_escape(text: str) -> str:
-    """Plain text (a title, a file name) as LaTeX text-mode source."""
-    return "".join(_TEX_SPECIAL.get(char, char) for char in " ".join(text.split()))
+    """Plain text (a title, a file name) as LaTeX text-mode source, shown as written."""
+    return _tex_text(" ".join(text.split()), quotes=True)
+
+
+def tex_code(text: str) -> str:
+    """Plain text as the argument of \\texttt: shown as written (cmtt has the ligatures !` ?`, not --)."""
+    return tex_escape(text)
 
 
 def md_escape(text: str) -> str:
@@ -69,8 +103,31 @@ def org_escape(text: str) -> str:
         if inside and line[k - 1].isalnum() and line[k + 1].isalnum():
             out.append(char)
         else:
-            out.append(_ORG_SPECIAL.get(char, char))
+            out.append(_ORG_LATEX_QUOTES.get(char) or _ORG_SPECIAL.get(char, char))
+        if char in _ORG_PAIRS and line[k + 1 : k + 2] == char:
+            out.append(_ORG_BREAK)
     return "".join(out)
+
+
+#: Org passes these to LaTeX as they are, where T1 sets them as quotes (and begins ligatures with them: ``
+#: '' !` ?`): LaTeX gets the character itself, HTML the character.
+_ORG_LATEX_QUOTES = {
+    "`": r"@@latex:\textasciigrave{}@@@@html:`@@",
+    "'": r"@@latex:\textquotesingle{}@@@@html:'@@",
+}
+#: Between two of these, Org's HTML export makes -- an en dash and LaTeX's T1 fonts -- an en dash, ,, a
+#: quote: an export snippet splits Org's text (no special string) and gives LaTeX an empty group.
+_ORG_PAIRS = frozenset("-,")
+_ORG_BREAK = "@@latex:{}@@"
+
+
+CODE_OPEN, CODE_CLOSE = "\x02", "\x03"
+_CODE = re.compile("\x02([^\x02\x03]*)\x03")
+
+
+def code(text: str) -> str:
+    """Code (a command) in a prose string: set as code in each format, as written."""
+    return f"{CODE_OPEN}{text}{CODE_CLOSE}"
 
 
 def runs(prose: str) -> list[tuple[bool, str]]:
@@ -81,21 +138,36 @@ def runs(prose: str) -> list[tuple[bool, str]]:
     return [(k % 2 == 1, part) for k, part in enumerate(parts) if part]
 
 
+def _text_and_code(text: str, plain: Callable[[str], str], code_: Callable[[str], str]) -> str:
+    parts = _CODE.split(text)
+    return "".join(code_(part) if k % 2 else plain(part) for k, part in enumerate(parts) if part)
+
+
 def tex(prose: str) -> str:
-    return "".join(f"${part}$" if is_math else tex_escape_keep_spaces(part) for is_math, part in runs(prose))
+    return "".join(
+        f"${part}$" if is_math else _text_and_code(part, tex_escape_keep_spaces, lambda c: rf"\texttt{{{tex_code(c)}}}")
+        for is_math, part in runs(prose)
+    )
 
 
 def md(prose: str) -> str:
-    return "".join(f"$`{part}`$" if is_math else _md_text(part) for is_math, part in runs(prose))
+    return "".join(
+        f"$`{part}`$" if is_math else _text_and_code(part, _md_text, lambda c: f"`{c}`")
+        for is_math, part in runs(prose)
+    )
 
 
 def org(prose: str) -> str:
-    return "".join(rf"\({part}\)" if is_math else org_text(part) for is_math, part in runs(prose))
+    return "".join(
+        rf"\({part}\)" if is_math else _text_and_code(part, org_text, lambda c: f"={c}=")
+        for is_math, part in runs(prose)
+    )
 
 
 def tex_escape_keep_spaces(text: str) -> str:
-    """Like tex_escape, but a piece of prose keeps the spaces at its ends (they separate it from math)."""
-    return "".join(_TEX_SPECIAL.get(char, char) for char in re.sub(r"\s+", " ", text))
+    """Like tex_escape, but a piece of prose keeps the spaces at its ends (they separate it from math), and an
+    apostrophe is typeset as one."""
+    return _tex_text(re.sub(r"\s+", " ", text), quotes=False)
 
 
 def _md_text(text: str) -> str:
@@ -103,4 +175,5 @@ def _md_text(text: str) -> str:
 
 
 def org_text(text: str) -> str:
-    return re.sub(r"\s+", " ", text).replace("|", r"\vert{}")
+    """Prose text on an org line, its -- not an en dash (in HTML or LaTeX)."""
+    return re.sub(r"\s+", " ", text).replace("|", r"\vert{}").replace("--", f"-{_ORG_BREAK}-")

@@ -329,7 +329,8 @@ def _document(derivation: Derivation) -> _Document:
             derivation,
             layout.temporaries(laid_out),
             "in the master document and the README.md that chaindyn regenerate writes in each folder of chains"
-            ", such as threelink/threelinkdynamics.tex, and at the end of a chain's own PDF (chaindyn derive --pdf)",
+            ", such as threelink/threelinkdynamics.tex, and at the end of a chain's own PDF"
+            f" ({prose.code('chaindyn derive --pdf')})",
             shown=base.expressions(),
             base=base.parameters,
         ),
