@@ -428,6 +428,42 @@ def test_a_title_and_the_legend_command_read_as_written_in_every_reader(tmp_path
     assert f"<code>{LEGEND_COMMAND}</code>" in page
 
 
+FIRST_FRAMES = {  # link 1 turned to the base, offset along its axis, a branch placed with at:
+    "pp2": (
+        "links: [{relation: perp}, {relation: par}]",
+        "link1is⊥tothebase:R01=Rx(90◦)Rz(θ1)",
+        "sharesthebaseorigin,R01=Rx(90◦)Rz(θ1)",
+    ),
+    "ur3": (
+        "links: [{relation: perpz, offset: d_1}, {relation: par}, {relation: perp, parent: 1, at: [L_1, 0, h]}]",
+        "link1is⊥ztothebase:R01=Ry(90◦)Rz(θ1)",
+        "frame1sitsd1alongz1fromthebaseorigin,R01=Ry(90◦)Rz(θ1)",
+    ),
+}
+
+
+@pytest.mark.parametrize("name", FIRST_FRAMES)
+def test_the_notation_states_frame_1_and_the_placements_the_chain_has(tmp_path: Path, name: str) -> None:
+    """A chain's own PDF (its legend, then the full notation) says how frame 1 sits on the base when link 1
+    is turned to it, or its joint offset, and that a joint placed with at: is not at the end of its parent."""
+    tool("pdflatex", "texlive-latex-base texlive-latex-recommended texlive-pictures")
+    from click.testing import CliRunner
+
+    from chaindyn_cli.cli import main
+
+    links, legend, notation = FIRST_FRAMES[name]
+    spec = tmp_path / f"{name}.yaml"
+    spec.write_text(f"name: {name}\ntitle: frames\n{links}\n", encoding="utf-8")
+    result = CliRunner().invoke(main, ["derive", str(spec), "--out", str(tmp_path), "--pdf", "--format", "tex"])
+    assert result.exit_code == 0, result.output
+    text = "".join(unicodedata.normalize("NFKC", "".join(pages_text(tmp_path / f"{name}.pdf"))).split())
+    assert legend in text and notation in text, text
+    assert "R01=Rz(θ1)" not in text
+    if name == "ur3":
+        assert "[Li,0,0],butforthejointsplacedwithat:below" in text
+        assert "joint3sitsat(L1,0,h)inframe1(at:),notattheendoflink1" in text
+
+
 def test_a_pdf_that_fails_says_what_stopped_pdflatex(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     """The error TeX stopped with (here a line longer than its buffer, which pdflatex prints only on stderr),
     named by the spec and the PDF, not a log in a temporary folder that is gone; nothing written."""

@@ -19,7 +19,7 @@ import sympy as sp
 
 from chaindyn_cli.engine.derivation import Derivation
 from chaindyn_cli.model import symbols
-from chaindyn_cli.model.spec import ChainSpec, signed_degrees, yaml_number
+from chaindyn_cli.model.spec import ChainSpec, LinkSpec, signed_degrees, yaml_number
 from chaindyn_cli.publish import notation
 from chaindyn_cli.publish.layout import TEXT_LINE_LIMIT
 from chaindyn_cli.publish.texwidth import latex_width
@@ -412,8 +412,30 @@ ARMATURE_ITEM = (
 )
 
 
+_BASE_ORIGIN = "the base origin"
+_ROOT_TURN = {"perp": r"R_x(90^\circ)\,", "perpz": r"R_y(90^\circ)\,"}
+
+
+def _first_frame(link: LinkSpec) -> tuple[str, str]:
+    """(rotation, place) of frame 1 in the base frame, as the engine builds it: R_01 = T Rz(zero) Rz(axis theta_1)
+    (T the relation of link 1 to the base), its origin the base origin moved by the offset along z_1."""
+    angle = r"\theta_1" if link.axis > 0 else r"-\theta_1"
+    if link.zero:
+        turn = yaml_number(signed_degrees(link.zero))
+        angle = f"{turn}^\\circ + {angle}" if link.axis > 0 else f"{turn}^\\circ {angle}"
+    rotation = f"$R_{{01}} = {_ROOT_TURN.get(link.relation or '', '')}R_z({angle})$"
+    place = _BASE_ORIGIN
+    if link.offset is not None:
+        place = f"${_quantity_latex(link.offset)}$ along $z_1$ from the base origin"
+    return rotation, place
+
+
 def _joint_items(spec: ChainSpec) -> list[str]:
     items = []
+    first = spec.links[0]
+    if first.relation in _ROOT_TURN:
+        symbol = notation.RELATION_LATEX[first.relation]
+        items.append(f"link 1 is ${symbol}$ to the base: {_first_frame(first)[0]}")
     for link in spec.links:
         i = link.index
         if link.at is not None:
@@ -478,19 +500,46 @@ _SHORT_RELATION = {
 }
 
 
-def _frame_items(relations: Iterable[str], tree: str | None) -> list[str]:
-    items = [
-        r"frames (Craig): joint $i$ turns about $z_i$ of frame $i$; link $i$ lies along $x_i$; frame 1 shares "
-        r"the base origin, $R_{01} = R_z(\theta_1)$",
-        r"from a parent frame to a child frame: $T\,R_z(\theta_i)$, with "
-        + "; ".join(_RELATION_MEANING[r] for r in ("par", "perp", "perpz") if r in set(relations)),
-    ]
-    if tree:
-        items.append(f"tree: {tree}; every child of a link sits at the end of that link")
+def _frame_items(specs: Sequence[ChainSpec]) -> list[str]:
+    """The frames of a set of chains: frame 1 as each has it (the same for all, or chain by chain), the
+    relations between a parent and a child frame, gravity, the joints placed off the end of their parent link."""
+    relations = {r for spec in specs for link in spec.links[1:] for r in [link.relation] if r}
+    firsts: dict[tuple[str, str], list[str]] = {}
+    for spec in specs:
+        firsts.setdefault(_first_frame(spec.links[0]), []).append(spec.name)
+    if len(firsts) == 1:
+        ((rotation, place),) = firsts
+        where = "shares the base origin" if place == _BASE_ORIGIN else f"sits {place}"
+        first = f"frame 1 {where}, {rotation}"
+    else:
+        first = "frame 1 sits " + "; ".join(
+            f"at {place}, {rotation} ({', '.join(names)})" for (rotation, place), names in firsts.items()
+        )
+    items = [r"frames (Craig): joint $i$ turns about $z_i$ of frame $i$; link $i$ lies along $x_i$; " + first]
+    if relations:
+        items.append(
+            r"from a parent frame to a child frame: $T\,R_z(\theta_i)$, with "
+            + "; ".join(_RELATION_MEANING[r] for r in ("par", "perp", "perpz") if r in relations)
+        )
     items.append(
         r"gravity: $g = [g_x, g_y, g_z]$ is the upward acceleration of the base (with gravity along $-y$, "
         r"$g = [0, 9.81, 0]$); $G_w$ is the coefficient of $g_w$ in $\tau$"
     )
+    if any(spec.is_branched for spec in specs):
+        placed = [link for spec in specs for link in spec.links if link.at is not None]
+        items.append(
+            "trees (branched chains): every child of a link sits at the end of that link, $[L_i, 0, 0]$"
+            + (", but for the joints placed with at: below" if placed else "")
+        )
+    for spec in specs:
+        for link in spec.links:
+            if link.at is not None:
+                where = ", ".join(_quantity_latex(q) for q in link.at)
+                chain = f" of {spec.name}" if len(specs) > 1 else ""
+                items.append(
+                    f"joint {link.index}{chain} sits at $({where})$ in frame {link.parent} (at:), not at the end of "
+                    f"link {link.parent}"
+                )
     return items
 
 
@@ -596,16 +645,13 @@ def full_legend(
                 )
     if "parameter" in kinds:
         symbol_items.append("other names: parameters named in a chain's spec")
-    relations = {r for spec in specs for r in spec.relations if r}
     options: dict[str, None] = {}
     for spec in specs:
         for item in (*(_cog_general(link.cog, link.cog_vector) for link in spec.links), _inertia_item(spec.inertia)):
             options.setdefault(item, None)
         if spec.armature:
             options.setdefault(ARMATURE_ITEM, None)
-    frames = _frame_items(relations, None)
-    if any(spec.is_branched for spec in specs):
-        frames.append("trees (branched chains): every child of a link sits at the end of that link, $[L_i, 0, 0]$")
+    frames = _frame_items(specs)
     text = [
         "each matrix display is followed, in the .tex files, by one % line per entry in column-major order: "
         "the entry in MATLAB syntax (theta_2, Lcog3, a_4, powers as in MATLAB), exact; tools read these lines "
