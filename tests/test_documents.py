@@ -464,6 +464,45 @@ def test_the_notation_states_frame_1_and_the_placements_the_chain_has(tmp_path: 
         assert "joint3sitsat(L1,0,h)inframe1(at:),notattheendoflink1" in text
 
 
+def test_emacs_shows_an_org_title_as_written_in_the_html_title_and_in_latex(
+    tmp_path: Path, derived: Callable[[ChainSpec], Derivation]
+) -> None:
+    """Emacs 28's HTML export builds <title> from the #+TITLE as written: the relation symbols are Unicode there
+    (not \\perp{}), and a URL in a title stays one (http://x, not a link to \\slash{}\\slash{}x); the LaTeX
+    export typesets the symbols (newunicodechar) and pdflatex shows the title as the HTML does."""
+    pdflatex = tool("pdflatex", "texlive-latex-base texlive-latex-recommended texlive-pictures")
+    emacs = tool("emacs", "emacs-nox")
+    shutil.copy(OUTPUT / "threelink" / "dneperzpar3.org", tmp_path)
+    spec = tmp_path / "url2.yaml"
+    spec.write_text("name: url2\ntitle: see http://x/y\nlinks: [{}, {relation: perpz}]\n", encoding="utf-8")
+    written = render_chain_files(derived(load_spec(spec)), ("org",))
+    (tmp_path / "url2.org").write_text(written["url2.org"], encoding="utf-8")
+    titles = {"dneperzpar3": "⊥z∥ 3 link perpz parallel (dneperzpar3)", "url2": "⊥z see http://x/y (url2)"}
+    for name, title in titles.items():
+        org = tmp_path / f"{name}.org"
+        script = f"(progn (require 'ox-html) (require 'ox-latex) (find-file {json.dumps(str(org))})"
+        script += " (org-html-export-to-html) (org-latex-export-to-latex))"
+        run = subprocess.run([emacs, "--batch", "-Q", "--eval", script], capture_output=True, text=True, timeout=300)
+        assert run.returncode == 0, run.stderr[-2000:]
+        page = org.with_suffix(".html").read_text(encoding="utf-8")
+        assert re.search(r"<title>(.*?)</title>", page)[1] == title  # type: ignore[index]
+        heading = re.search(r'<h1 class="title">(.*?)</h1>', page, re.S)[1]  # type: ignore[index]
+        assert html.unescape(re.sub(r"<[^>]*>", "", heading)) == title, heading
+        if name == "url2":
+            assert '<a href="http://x/y">http://x/y</a>' in heading
+        run = subprocess.run(
+            [pdflatex, "-interaction=nonstopmode", "-halt-on-error", org.with_suffix(".tex").name],
+            cwd=tmp_path,
+            capture_output=True,
+            text=True,
+            errors="replace",
+            timeout=300,
+        )
+        assert run.returncode == 0, run.stdout[-2000:]
+        assert pages_text(org.with_suffix(".pdf"))[0].splitlines()[0].strip() == title
+        assert pdf_info(org.with_suffix(".pdf"))["Title"].strip() == title
+
+
 def test_a_pdf_that_fails_says_what_stopped_pdflatex(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     """The error TeX stopped with (here a line longer than its buffer, which pdflatex prints only on stderr),
     named by the spec and the PDF, not a log in a temporary folder that is gone; nothing written."""

@@ -811,9 +811,10 @@ def test_a_zero_angle_reads_as_a_reader_writes_it(zero: str, written: str) -> No
 
 def test_a_title_is_shown_as_written_and_one_joint_has_no_type(derived) -> None:
     """Org's markup (emphasis, $math$, <targets>, | cells) in a title becomes entities Emacs exports as the
-    characters; LaTeX's OT1 < > | become their text commands; one joint shows "none (one joint)" for its type
-    in every format, and its legend names no parent-to-child transform; the gravity example follows the
-    spec's gravity option. (tests/test_documents.py runs such a title through Emacs and pdflatex.)"""
+    characters (a slash that cannot open emphasis stays one); LaTeX's OT1 < > | become their text commands;
+    one joint shows "none (one joint)" for its type in every format, and its legend names no parent-to-child
+    transform; the gravity example follows the spec's gravity option. (tests/test_documents.py runs such a
+    title through Emacs and pdflatex.)"""
     from chaindyn_cli.model.spec import parse_spec
     from chaindyn_cli.pipeline import render_chain_files
     from chaindyn_cli.publish.render import render_standalone
@@ -824,7 +825,7 @@ def test_a_title_is_shown_as_written_and_one_joint_has_no_type(derived) -> None:
     files = render_chain_files(derivation, ("tex", "org", "md"))
     org = files["one.org"].splitlines()[0]
     assert org == (
-        r"#+TITLE: a \under{}u\under{} \ast{}b\ast{} \slash{}i\slash{} \equal{}v\equal{} \tilde{}c\tilde{}"
+        r"#+TITLE: a \under{}u\under{} \ast{}b\ast{} \slash{}i/ \equal{}v\equal{} \tilde{}c\tilde{}"
         r" \plus{}s\plus{} \dollar{}d\dollar{} \lt{}b\gt{} \vert{}p\vert{} a\asciicirc{}b G_x 1/2 (one)"
     )
     assert r"\textless{}b\textgreater{} \textbar{}p\textbar{}" in render_standalone(derivation)  # the title

@@ -95,18 +95,33 @@ _EMPHASIS = frozenset("*/_=~+")
 
 def org_escape(text: str) -> str:
     """Plain text a user gave (a title, a table cell) on one org line: shown as written, not read as markup.
-    An emphasis marker inside a word (G_x, 1/2) cannot open or close emphasis and stays as it is."""
+    An emphasis marker inside a word (G_x, 1/2) cannot open or close emphasis and stays as it is, and so does a
+    slash that cannot open emphasis by Org's rules (http://x: Org makes it a link to http://x, not to
+    \\slash{}\\slash{}x)."""
     line = " ".join(text.split())
-    out = []
+    out: list[str] = []
     for k, char in enumerate(line):
         inside = char in _EMPHASIS and 0 < k < len(line) - 1
         if inside and line[k - 1].isalnum() and line[k + 1].isalnum():
+            out.append(char)
+        elif char == "/" and not _may_open(out[-1][-1] if out else "", line[k + 1 : k + 2]):
             out.append(char)
         else:
             out.append(_ORG_LATEX_QUOTES.get(char) or _ORG_SPECIAL.get(char, char))
         if char in _ORG_PAIRS and line[k + 1 : k + 2] == char:
             out.append(_ORG_BREAK)
     return "".join(out)
+
+
+#: The characters Org allows before an opening emphasis marker (org-emphasis-regexp-components).
+_ORG_PRE = frozenset("-('\"{ ")
+
+
+def _may_open(before: str, after: str) -> bool:
+    """Whether a marker between the written character `before` ('' at the line's start) and the next character
+    of the text, `after` ('' at its end), can open emphasis. One that cannot closes none either: every one that
+    could open is written as an entity."""
+    return (not before or before in _ORG_PRE) and after not in ("", " ")
 
 
 #: Org passes these to LaTeX as they are, where T1 sets them as quotes (and begins ligatures with them: ``

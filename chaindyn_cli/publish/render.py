@@ -254,17 +254,15 @@ def _heading(spec: ChainSpec) -> _Heading:
             text, rf"{tex_escape(title)} (\texttt{{{tex_escape(spec.name)}}})", md_escape(text), org_escape(text)
         )
     tex = rf"\texorpdfstring{{${math}$}}{{{type_text}}} {tex_escape(title)} (\texttt{{{tex_escape(spec.name)}}})"
-    org_symbols = "".join(_ORG_ENTITY[r] for r in spec.relations[1:] if r)
     return _Heading(
         text=f"{type_text} {title} ({spec.name})",
         tex=tex,
         md=md_escape(f"{type_text} {title} ({spec.name})"),
-        org=f"{org_symbols} {org_escape(title)} ({spec.name})",
+        # the symbols in Unicode (⊥∥), as Emacs' HTML export builds <title> from the title as written (an Org
+        # entity would show there as \perp{}); chain.org.j2's LaTeX header makes them math (newunicodechar)
+        org=f"{type_text} {org_escape(title)} ({spec.name})",
     )
 
-
-#: Org entities for the relation symbols: Emacs exports them to HTML (&perp;) and LaTeX ($\perp$) alike.
-_ORG_ENTITY = {"par": r"\parallel{}", "perp": r"\perp{}", "perpz": r"\perp{}z"}
 
 _DRAWING_CAPTION = (
     r"The chain in its zero configuration (all $\theta_i = 0$), drawn from its spec with nominal lengths: "
