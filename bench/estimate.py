@@ -68,6 +68,14 @@ def sample(
     return texts
 
 
+def _number(name: str, rng: random.Random) -> float:
+    """A number for a parameter: products of inertia small beside the moments, so that every tensor is one a
+    body can have (a spec refuses one that is not positive semi-definite)."""
+    if name[:3] in ("Ixy", "Ixz", "Iyz"):
+        return rng.uniform(-0.05, 0.05)
+    return rng.uniform(0.2, 2.0) if name[:3] in ("Ixx", "Iyy", "Izz") else rng.uniform(0.01, 2.0)
+
+
 def extended_sample(count: int, seed: int, sizes: tuple[int, ...], prefix: str = "x") -> list[str]:
     """Spec texts like imported robots': serial chains with offsets along the joint axes, zero angles, COGs
     anywhere, full inertia, and (half of them) numbers for every parameter, as `chaindyn import` writes."""
@@ -91,7 +99,7 @@ def extended_sample(count: int, seed: int, sizes: tuple[int, ...], prefix: str =
         if rng.random() < 0.5:
             spec = parse_spec(text, "sample.yaml")
             names = [p.name for p in linkage_from_spec(spec).parameters]
-            numbers = ", ".join(f"{name}: {rng.uniform(0.01, 2.0):.4g}" for name in names)
+            numbers = ", ".join(f"{name}: {_number(name, rng):.4g}" for name in names)
             text += f"values: {{{numbers}}}\n"
         texts.append(text)
     return texts

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import pytest
@@ -110,7 +111,10 @@ def test_estimate_agrees_with_the_committed_measurements() -> None:
         seconds = entry["measured"]["seconds"] if entry["measured"] else None
         if seconds is None or seconds < 1:
             continue
-        estimate = budget.estimate_seconds(parse_spec(entry["spec"], "sample.yaml"))
+        # the estimate reads a chain's structure, not its numbers; the older samples' numbers were drawn for
+        # timing, and some of their inertia tensors are no body's, which a spec now refuses
+        structure = re.sub(r"(?m)^values: .*\n?", "", entry["spec"])
+        estimate = budget.estimate_seconds(parse_spec(structure, "sample.yaml"))
         assert seconds / 4 <= estimate <= seconds * 4, (entry["spec"], seconds, estimate)
         checked += 1
     assert checked >= 30
