@@ -193,6 +193,18 @@ def test_the_committed_set_is_complete(documents: Path) -> None:
 # ---------------------------------------------------------------------------------------------------
 
 
+def run_pdflatex(pdflatex: str, tex: Path) -> subprocess.CompletedProcess[str]:
+    """One pdflatex run over tex, in its folder, stopping at the first error; its log as text."""
+    return subprocess.run(
+        [pdflatex, "-interaction=nonstopmode", "-halt-on-error", tex.name],
+        cwd=tex.parent,
+        capture_output=True,
+        text=True,
+        errors="replace",
+        timeout=300,
+    )
+
+
 def pages_text(pdf: Path) -> list[str]:
     run = subprocess.run(
         [tool("pdftotext", "poppler-utils"), "-layout", str(pdf), "-"], capture_output=True, text=True, check=True
@@ -409,14 +421,7 @@ def test_a_title_and_the_legend_command_read_as_written_in_every_reader(tmp_path
     heading = re.search(r'<h1 class="title">(.*?)</h1>', page, re.S)
     assert heading and html.unescape(heading[1]).endswith(f" {LIGATURES} (lig2)"), heading
     assert f"<code>{LEGEND_COMMAND}</code>" in page
-    run = subprocess.run(
-        [pdflatex, "-interaction=nonstopmode", "-halt-on-error", "lig2.tex"],
-        cwd=tmp_path,
-        capture_output=True,
-        text=True,
-        errors="replace",
-        timeout=300,
-    )
+    run = run_pdflatex(pdflatex, tmp_path / "lig2.tex")
     assert run.returncode == 0, run.stdout[-2000:]
     text = _words("".join(pages_text(tmp_path / "lig2.pdf")))
     assert f"{LIGATURES} (lig2)" in text and f"({LEGEND_COMMAND})" in text, text[:2000]
@@ -490,14 +495,7 @@ def test_emacs_shows_an_org_title_as_written_in_the_html_title_and_in_latex(
         assert html.unescape(re.sub(r"<[^>]*>", "", heading)) == title, heading
         if name == "url2":
             assert '<a href="http://x/y">http://x/y</a>' in heading
-        run = subprocess.run(
-            [pdflatex, "-interaction=nonstopmode", "-halt-on-error", org.with_suffix(".tex").name],
-            cwd=tmp_path,
-            capture_output=True,
-            text=True,
-            errors="replace",
-            timeout=300,
-        )
+        run = run_pdflatex(pdflatex, org.with_suffix(".tex"))
         assert run.returncode == 0, run.stdout[-2000:]
         assert pages_text(org.with_suffix(".pdf"))[0].splitlines()[0].strip() == title
         assert pdf_info(org.with_suffix(".pdf"))["Title"].strip() == title
@@ -712,14 +710,7 @@ def test_emacs_latex_export_compiles_with_pdflatex_within_the_page(org_exports: 
         assert authors and not any(authors), f"{tex.name}: author {authors}"
 
     def compile_one(tex: Path) -> str | None:
-        run = subprocess.run(
-            [pdflatex, "-interaction=nonstopmode", "-halt-on-error", tex.name],
-            cwd=tex.parent,
-            capture_output=True,
-            text=True,
-            errors="replace",
-            timeout=300,
-        )
+        run = run_pdflatex(pdflatex, tex)
         if run.returncode != 0 or not tex.with_suffix(".pdf").is_file():
             errors = [line for line in run.stdout.splitlines() if line.startswith("!")]
             return f"{tex.parent.name}/{tex.name}: {errors[:2] or run.stdout[-500:]}"
