@@ -11,6 +11,7 @@ import re
 from collections.abc import Iterable, Mapping, Sequence
 from fractions import Fraction
 from itertools import combinations
+from pathlib import Path
 
 import sympy as sp
 
@@ -132,7 +133,7 @@ MAX_FAMILY_LINKS = 6  # --family is checked up front for at most this many links
 
 
 def read_equations(
-    path, gravity_axes: Sequence[str] | None = None, parameters: Iterable[str] = ()
+    path: str | Path, gravity_axes: Sequence[str] | None = None, parameters: Iterable[str] = ()
 ) -> tuple[dict[str, sp.Matrix], int, list[str], bool]:
     """The matrices of a .tex in the published layout (its % lines), expanded; its number of links; the
     entries whose LaTeX display says something other than their % lines ("M(2,3) (its display, line 93)"),

@@ -669,7 +669,14 @@ def evaluate(tp: TrigPoly, angles: np.ndarray, parameters: np.ndarray) -> np.nda
     return total
 
 
-def torques(raw: RawDynamics, angles, rates, accelerations, gravity, parameters) -> tuple[np.ndarray, np.ndarray]:
+def torques(
+    raw: RawDynamics,
+    angles: np.ndarray,
+    rates: np.ndarray,
+    accelerations: np.ndarray,
+    gravity: np.ndarray,
+    parameters: Mapping[sp.Symbol, np.ndarray | float],
+) -> tuple[np.ndarray, np.ndarray]:
     """(M, tau) at every state from a derivation."""
     n = len(raw.M)
     M = np.array([[evaluate(raw.M[i][j], angles, parameters) for j in range(n)] for i in range(n)]).transpose(2, 0, 1)
@@ -707,7 +714,15 @@ def random_values(parameters: Sequence[sp.Symbol], count: int, rng: np.random.Ge
     return np.array(columns).T if columns else np.zeros((count, 0))
 
 
-def family_in_model(form: FamilyForm, family_raw: RawDynamics, angles, rates, accelerations, gravity, values):
+def family_in_model(
+    form: FamilyForm,
+    family_raw: RawDynamics,
+    angles: np.ndarray,
+    rates: np.ndarray,
+    accelerations: np.ndarray,
+    gravity: np.ndarray,
+    values: Mapping[sp.Symbol, np.ndarray | float],
+) -> tuple[np.ndarray, np.ndarray]:
     """(M, tau) of the family chain at model states: its joints, angles, directions and base frame mapped."""
     rf = form.reframed
     n = len(rf.frames)

@@ -26,7 +26,8 @@ from chaindyn_cli.check.equations import (
 )
 from chaindyn_cli.check.reduce import ReduceError, Verdict, is_zero, plain_text, prove, reduce_linkage
 from chaindyn_cli.model import family
-from chaindyn_cli.model.spec import joint_list, signed_degrees, yaml_number
+from chaindyn_cli.model.linkage import Linkage
+from chaindyn_cli.model.spec import ChainSpec, joint_list, signed_degrees, yaml_number
 
 
 @dataclass
@@ -249,7 +250,7 @@ def parse_joints(text: str | None, names: Sequence[str], what: str, angles: bool
     return out
 
 
-def _check_limits(model_path, linkage, locks: Mapping[int, Fraction], max_links: int) -> None:
+def _check_limits(model_path: Path, linkage: Linkage, locks: Mapping[int, Fraction], max_links: int) -> None:
     """Refuse, before any work, what would take hours: more joints left moving than max_links (the proof
     derives them), or more than max_links bodies with symbols merged into one (its parameters in the family's
     terms grow as the fourth power of their number; with numbers a merge is quick at any size)."""
@@ -293,7 +294,9 @@ def _sniffed(path: Path) -> tuple[str, bytes]:
     return (".urdf" if data.removeprefix(b"\xef\xbb\xbf").lstrip().startswith(b"<") else ".yaml"), data
 
 
-def load_model(path, tip: str | None = None, joints: Sequence[str] | None = None):
+def load_model(
+    path: Path, tip: str | None = None, joints: Sequence[str] | None = None
+) -> tuple[Linkage, tuple[str, ...], ChainSpec, tuple[str, ...]]:
     """(linkage, joint names, spec, warnings) of a spec or URDF file (of a URDF: its joints to tip, or those
     named; the warnings its import gives)."""
     from chaindyn_cli.model.linkage import linkage_from_spec
@@ -322,12 +325,12 @@ def load_model(path, tip: str | None = None, joints: Sequence[str] | None = None
 
 
 def run(
-    model_path,
+    model_path: Path,
     lock: str | None,
     massless: str | None,
     ideal: bool,
     tip: str | None = None,
-    equations=None,
+    equations: Path | None = None,
     family_name: str | None = None,
     max_links: int | None = None,
     joints: Sequence[str] | None = None,
@@ -377,7 +380,7 @@ class EquationsReport:
         return not self.differing
 
 
-def run_equations(path, family_name: str, lock: str | None, massless: str | None) -> EquationsReport:
+def run_equations(path: Path, family_name: str, lock: str | None, massless: str | None) -> EquationsReport:
     """What `chaindyn reduce EQUATIONS.tex --family NAME` does: the joints are those of the equations, by number."""
     theirs, n, contradicting, _ = read_equations(path)
     names = tuple(str(k) for k in range(1, n + 1))

@@ -43,6 +43,7 @@ from chaindyn_cli.model.spec import (
     LONG_EXPONENT,
     MAX_LINKS,
     MAX_META_LENGTH,
+    ChainSpec,
     name_problem,
     parse_spec,
     signed_degrees,
@@ -1330,7 +1331,7 @@ def _text(value: float | Fraction) -> str:
     return repr(float(value)) if value != 0 else "0"
 
 
-def unused_by_urdf(spec, names: Iterable[str]) -> list[str]:
+def unused_by_urdf(spec: ChainSpec, names: Iterable[str]) -> list[str]:
     """The given parameter names that nothing of the chain's URDF depends on (the length of a tip link whose
     COG is given apart: L_2 of dnepar2), in the order given."""
     from dataclasses import replace
@@ -1341,7 +1342,7 @@ def unused_by_urdf(spec, names: Iterable[str]) -> list[str]:
     return [name for name in names if name not in used]
 
 
-def missing_numbers(spec, values: dict[str, Fraction] | None = None) -> tuple[str, ...]:
+def missing_numbers(spec: ChainSpec, values: dict[str, Fraction] | None = None) -> tuple[str, ...]:
     """The chain's parameters that neither the spec's values: nor these values give a number."""
     from dataclasses import replace
 
@@ -1356,7 +1357,7 @@ def missing_numbers(spec, values: dict[str, Fraction] | None = None) -> tuple[st
 
 
 def export_urdf(
-    spec: object,
+    spec: ChainSpec,
     values: dict[str, Fraction] | None = None,
     idle: Collection[str] = (),
     warnings: list[str] | None = None,
@@ -1377,9 +1378,8 @@ def export_urdf(
     import sympy as sp
 
     from chaindyn_cli.model.linkage import linkage_from_spec
-    from chaindyn_cli.model.spec import ChainSpec, parameter_names
+    from chaindyn_cli.model.spec import parameter_names
 
-    assert isinstance(spec, ChainSpec)
     merged = dict(spec.values)
     merged.update(values or {})
     unknown = sorted(set(merged) - set(parameter_names(spec)))
