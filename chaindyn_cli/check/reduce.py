@@ -675,9 +675,10 @@ def torques(
     rates: np.ndarray,
     accelerations: np.ndarray,
     gravity: np.ndarray,
-    parameters: Mapping[sp.Symbol, np.ndarray | float],
+    parameters: np.ndarray,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """(M, tau) at every state from a derivation."""
+    """(M, tau) at every state from a derivation; each argument has one row per state (parameters: count x p,
+    as evaluate reads them)."""
     n = len(raw.M)
     M = np.array([[evaluate(raw.M[i][j], angles, parameters) for j in range(n)] for i in range(n)]).transpose(2, 0, 1)
     tau = np.einsum("kij,kj->ki", M, accelerations)
@@ -721,7 +722,7 @@ def family_in_model(
     rates: np.ndarray,
     accelerations: np.ndarray,
     gravity: np.ndarray,
-    values: Mapping[sp.Symbol, np.ndarray | float],
+    values: np.ndarray,
 ) -> tuple[np.ndarray, np.ndarray]:
     """(M, tau) of the family chain at model states: its joints, angles, directions and base frame mapped."""
     rf = form.reframed
