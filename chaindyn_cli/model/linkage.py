@@ -131,6 +131,11 @@ class Body:
             full[r, c] = full[c, r] = value
         return full
 
+    def inertia_about_cog(self) -> sp.Matrix:
+        """The inertia tensor about the COG, in frame i: origin_inertia undone (what a URDF's <inertia> holds)."""
+        c = sp.Matrix(self.cog)
+        return self.inertia_matrix() - self.mass * ((c.T * c)[0, 0] * sp.eye(3) - c * c.T)
+
 
 @dataclass(frozen=True)
 class Linkage:

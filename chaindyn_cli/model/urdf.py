@@ -1406,9 +1406,9 @@ def export_urdf(
 
     source = spec.source or spec.name
     problems: list[str] = []
-    for body in linkage.bodies:  # the tensors written: about the COG, as the spec gives them
-        cog = sp.Matrix([sp.Rational(c) for c in body.cog])
-        tensor = body.inertia_matrix() - sp.Rational(body.mass) * ((cog.T * cog)[0, 0] * sp.eye(3) - cog * cog.T)
+    about_cog = {body.index: body.inertia_about_cog() for body in linkage.bodies}  # the tensors written
+    for body in linkage.bodies:
+        tensor = about_cog[body.index]
         problem, warning = inertia_fault([[float(tensor[r, c]) for c in range(3)] for r in range(3)])
         names = [f"I{axis}{body.index}" for axis in spec.inertia_axes]
         link = f"link 'link{body.index}' ({', '.join(names)})"
@@ -1437,11 +1437,8 @@ def export_urdf(
         i = body.index
         mass = sp.Rational(body.mass)
         cog = [sp.Rational(c) for c in body.cog]
-        about_cog = body.inertia_matrix() - mass * (
-            (sp.Matrix(cog).T * sp.Matrix(cog))[0, 0] * sp.eye(3) - sp.Matrix(cog) * sp.Matrix(cog).T
-        )
         entries = " ".join(
-            f'i{a}="{number(about_cog[r, c])}"'
+            f'i{a}="{number(about_cog[i][r, c])}"'
             for a, (r, c) in zip(("xx", "xy", "xz", "yy", "yz", "zz"), ((0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2)))
         )
         lines += [
