@@ -573,8 +573,16 @@ def identify(
     shown = _shown_definitions(spec, dict(values), base.definitions, exact, rotors)
     _check_fit_memory(samples, reg.numlinks * len(samples), len(base) + len(friction) * reg.numlinks, weighted)
     unused = dict.fromkeys(set(reg.kinematic) - reg.kinematic_in_y, 0.0)  # d_1: no torque depends on it
-    stacked = numeric_regressor(reg, unused, base.columns)(samples.q, samples.qd, samples.qdd, g)
-    rows = stacked.reshape(len(samples) * reg.numlinks, len(base))
+
+    def stacked_rows(of: Samples) -> tuple[np.ndarray, list[str]]:
+        """Y_b over the samples (sample-major rows: joint i of sample k is row k n + i), with the friction
+        columns after it (a copy of Y_b only when friction adds to it), and the friction terms' names."""
+        stacked = numeric_regressor(reg, unused, base.columns)(of.q, of.qd, of.qdd, g)
+        rows = stacked.reshape(len(of) * reg.numlinks, len(base))
+        extra, names = friction_columns(of, reg.numlinks, friction)
+        return (np.hstack([rows, extra]) if extra.shape[1] else rows), names
+
+    rows, friction_names = stacked_rows(samples)
     torque = samples.tau.reshape(-1).copy()
     known, unknown = [], []
     for column, beta in enumerate(base.parameters):
@@ -585,9 +593,6 @@ def identify(
             value = float(definition)
             torque -= rows[:, column] * value
             known.append(Estimate(beta, shown[beta], value, 0.0))
-    extra, friction_names = friction_columns(samples, reg.numlinks, friction)
-    rows = np.hstack([rows, extra]) if extra.shape[1] else rows  # (a copy of Y_b only when friction adds to it)
-    del stacked
     parameters = [*base.parameters, *friction_names]
     shown.update({name: name for name in friction_names})
     unknown += range(len(base), len(parameters))
@@ -672,13 +677,9 @@ def identify(
     determined = [k for k in range(len(excited)) if k not in loose]  # the estimates, as columns of matrix
     kept = [excited[k] for k in determined]  # and of the stacked regressor with the friction columns
 
-    def columns(still: Samples) -> np.ndarray:
-        """The estimates' columns of the stacked regressor for other samples."""
-        stacked = numeric_regressor(reg, unused, base.columns)(still.q, still.qd, still.qdd, g)
-        full = np.hstack([stacked.reshape(len(still) * n, len(base)), friction_columns(still, n, friction)[0]])
-        return full[:, kept]
-
-    moving = _barely_moving(samples, matrix if not loose else matrix[:, determined], columns)
+    moving = _barely_moving(
+        samples, matrix if not loose else matrix[:, determined], lambda still: stacked_rows(still)[0][:, kept]
+    )
     moving = tuple((joint, qd, qdd, tuple(parameters[kept[k]] for k in resting)) for joint, qd, qdd, resting in moving)
     return Identification(
         chain=spec.name,
@@ -723,6 +724,7 @@ def _barely_moving(
         return []
     rate = np.sqrt(np.mean(samples.qd**2, axis=0))
     accel = np.sqrt(np.mean(samples.qdd**2, axis=0))
+    size = np.sqrt(np.einsum("ij,ij->j", matrix, matrix))
     found = []
     for i in range(n):
         others = [j for j in range(n) if j != i]
@@ -733,7 +735,6 @@ def _barely_moving(
         qd, qdd = samples.qd.copy(), samples.qdd.copy()
         qd[:, i] = qdd[:, i] = 0.0
         still = columns(replace(samples, qd=qd, qdd=qdd))
-        size = np.sqrt(np.einsum("ij,ij->j", matrix, matrix))
         kept = np.sqrt(np.einsum("ij,ij->j", still, still))
         resting = [k for k in range(matrix.shape[1]) if kept[k] < RESTS_ON * size[k]]
         if resting:
