@@ -621,10 +621,10 @@ def _prints_too_big(expr: sp.Basic, mode: int) -> bool:
     """Whether expr, printed, shows a number of _TOO_BIG or more: each product with its number where the
     printers put it (coefficient_and_factors), each of its factors printed on its own. mode: the decimal
     mode the printers are in (part of the key)."""
-    if isinstance(expr, sp.Rational):
-        return abs(int(expr.p)) >= _TOO_BIG * int(expr.q)
     if not _holds_too_big(expr):
         return False
+    if isinstance(expr, sp.Rational):
+        return True
     if isinstance(expr, sp.Mul):
         positive = negated(expr) if is_negative_term(expr) else expr
         if not isinstance(positive, sp.Mul):
