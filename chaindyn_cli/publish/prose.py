@@ -13,7 +13,7 @@ from __future__ import annotations
 import re
 from collections.abc import Callable
 
-__all__ = ["code", "md", "md_escape", "org", "org_escape", "runs", "tex", "tex_code", "tex_escape"]
+__all__ = ["code", "md", "md_escape", "org", "org_escape", "runs", "tex", "tex_escape"]
 
 _TEX_SPECIAL = {
     "\\": r"\textbackslash{}",
@@ -61,11 +61,6 @@ def _tex_text(text: str, quotes: bool) -> str:
 def tex_escape(text: str) -> str:
     """Plain text (a title, a file name) as LaTeX text-mode source, shown as written."""
     return _tex_text(" ".join(text.split()), quotes=True)
-
-
-def tex_code(text: str) -> str:
-    """Plain text as the argument of \\texttt: shown as written (cmtt has the ligatures !` ?`, not --)."""
-    return tex_escape(text)
 
 
 def md_escape(text: str) -> str:
@@ -159,9 +154,11 @@ def _text_and_code(text: str, plain: Callable[[str], str], code_: Callable[[str]
 
 
 def tex(prose: str) -> str:
+    def code_(text: str) -> str:  # as written in \texttt too: cmtt has the ligatures !` ?`, which tex_escape breaks
+        return rf"\texttt{{{tex_escape(text)}}}"
+
     return "".join(
-        f"${part}$" if is_math else _text_and_code(part, tex_escape_keep_spaces, lambda c: rf"\texttt{{{tex_code(c)}}}")
-        for is_math, part in runs(prose)
+        f"${part}$" if is_math else _text_and_code(part, tex_escape_keep_spaces, code_) for is_math, part in runs(prose)
     )
 
 
