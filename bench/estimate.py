@@ -1,4 +1,4 @@
-"""Calibrate chaindyn's time estimate (chaindyn_cli/budget.py) by measuring: derive + render a seeded sample.
+"""Calibrate chaindyn's time estimate (chaindyn_cli/model/budget.py) by measuring: derive + render a seeded sample.
 
 Each spec is built in a fresh process (PYTHONHASHSEED=0) with `pipeline.build_chain`, the work `derive` and
 `regenerate` do per chain; the wall time and peak RSS are recorded with the estimate's features, and a
@@ -29,7 +29,7 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
-from chaindyn_cli import budget  # noqa: E402
+from chaindyn_cli.model import budget  # noqa: E402
 from chaindyn_cli.model.spec import parse_spec  # noqa: E402
 
 WORKER = """

@@ -62,9 +62,10 @@ def spec_text(key: str) -> str:
 def worker(key: str) -> dict[str, float]:
     import sympy
 
-    from chaindyn_cli import budget, pipeline
+    from chaindyn_cli import pipeline
     from chaindyn_cli.engine.derivation import derive
     from chaindyn_cli.engine.regressor import derive_identification
+    from chaindyn_cli.model import budget
     from chaindyn_cli.model.spec import parse_spec
     from chaindyn_cli.publish import json_doc, render  # noqa: F401 - imported before the clock, as the engine is
 

@@ -154,7 +154,7 @@ def main() -> None:
       chaindyn regenerate
       chaindyn diff
     """
-    from chaindyn_cli import budget
+    from chaindyn_cli.model import budget
 
     budget.tune_collector()
 
@@ -179,7 +179,7 @@ def _limit_options(
     command: Callable[..., None], limits_help: tuple[str, str] = _CHAIN_LIMITS_HELP
 ) -> Callable[..., None]:
     """--max-links and --no-limit, shared by derive, regenerate, diff and reduce (each with its own help)."""
-    from chaindyn_cli.budget import DEFAULT_MAX_LINKS
+    from chaindyn_cli.model.budget import DEFAULT_MAX_LINKS
 
     max_links_help, no_limit_help = limits_help
     command = click.option("--no-limit", is_flag=True, help=no_limit_help)(command)
@@ -217,7 +217,8 @@ def _progress(
     if not show:
         yield None, say
         return
-    from chaindyn_cli import budget, pipeline
+    from chaindyn_cli import pipeline
+    from chaindyn_cli.model import budget
 
     weights = [max(100, round(budget.estimate_seconds(job.spec) * 1000)) for job in jobs]
     shares = pipeline.STAGE_SHARES
@@ -372,7 +373,8 @@ def derive(
     Example:
       chaindyn derive specs/threelink/dneperppar3.yaml --out build --format tex,json
     """
-    from chaindyn_cli import budget, pipeline, writer
+    from chaindyn_cli import pipeline, writer
+    from chaindyn_cli.model import budget
     from chaindyn_cli.model.spec import load_specs
 
     folders = [path for path in spec_files if path.is_dir()]
@@ -540,7 +542,8 @@ def regenerate(
     Example:
       chaindyn regenerate --specs specs --out output --jobs 2 --pdf
     """
-    from chaindyn_cli import budget, pipeline, writer
+    from chaindyn_cli import pipeline, writer
+    from chaindyn_cli.model import budget
 
     stamps = pipeline.Stamps.now()
     chain_jobs = pipeline.collect_jobs(specs_dir)
@@ -616,8 +619,9 @@ def diff(
       chaindyn diff
       chaindyn diff --reference ../shared/reference/threelink
     """
-    from chaindyn_cli import budget, pipeline
+    from chaindyn_cli import pipeline, writer
     from chaindyn_cli.check import compare
+    from chaindyn_cli.model import budget
 
     stamps = pipeline.Stamps.now()
     chain_jobs = pipeline.collect_jobs(specs_dir)
@@ -635,7 +639,10 @@ def diff(
             _document_set(chain_jobs, stamps, jobs, store, no_limit, False, False), out_dir, stamps
         )
         written = {stamps.clock, *(stamps.of(job.spec) for job in chain_jobs)}
-        report, differs = compare.compare_committed(files, specs_dir, out_dir, seed=seed, stamps=sorted(written))
+        stale = writer.stale_files(out_dir, files)
+        report, differs = compare.compare_committed(
+            files, specs_dir, out_dir, seed=seed, stamps=sorted(written), stale=stale
+        )
     click.echo(report, nl=not report.endswith("\n"))
     sys.exit(EXIT_DIFFERENCES if differs else 0)
 

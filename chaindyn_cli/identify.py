@@ -787,7 +787,7 @@ def _rank_advice(samples: Samples, friction: Sequence[str]) -> str:
 def _check_fit_memory(samples: Samples, equations: int, unknowns: int, weighted: bool) -> None:
     """Refuse, before any of it is built, a fit whose matrices (the stacked Y_b, its SVD's U, the weighted copy)
     would not fit in the memory a process here may take (budget.memory_limit)."""
-    from chaindyn_cli.budget import memory_limit
+    from chaindyn_cli.model.budget import memory_limit
 
     needed = equations * unknowns * 8 * (3 if weighted else 2)
     limit = memory_limit(1)

@@ -30,11 +30,10 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from chaindyn_cli import budget
 from chaindyn_cli.cache import Cache, derivation_data, derivation_from
 from chaindyn_cli.errors import ChaindynError
 from chaindyn_cli.export import CODE_FORMATS, CODE_SUFFIXES, code_file_names, code_symbols
-from chaindyn_cli.model import dates
+from chaindyn_cli.model import budget, dates
 from chaindyn_cli.model.inputs import read_bytes
 from chaindyn_cli.model.spec import ChainSpec, find_specs, load_specs
 

@@ -7,8 +7,8 @@ from pathlib import Path
 
 import pytest
 
-from chaindyn_cli import budget
 from chaindyn_cli.engine.derivation import derive
+from chaindyn_cli.model import budget
 from chaindyn_cli.model.spec import parse_spec
 
 

@@ -1170,7 +1170,7 @@ def test_printed_problems_are_capped(runner: CliRunner, tmp_path: Path) -> None:
 
 
 def test_a_long_chain_is_announced(runner: CliRunner, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    from chaindyn_cli import budget
+    from chaindyn_cli.model import budget
 
     monkeypatch.setattr(budget, "LONG_SECONDS", 0.0)
     result = runner.invoke(main, ["derive", str(PERPPAR), "--out", str(tmp_path), "--format", "tex"])
@@ -1183,7 +1183,8 @@ def test_a_long_chain_is_announced(runner: CliRunner, tmp_path: Path, monkeypatc
 def test_long_code_alone_is_announced_too() -> None:
     """Code from the recursions alone has no limit, but 100 links take minutes: the estimate says so (it
     said a second for any length, and 100 or 1000 links ran without a word)."""
-    from chaindyn_cli import budget, pipeline
+    from chaindyn_cli import pipeline
+    from chaindyn_cli.model import budget
     from chaindyn_cli.model.spec import parse_spec
 
     def chain(n: int):
@@ -1236,7 +1237,7 @@ def test_the_command_line_collects_garbage_less_often_a_library_caller_keeps_its
     import subprocess
     import sys
 
-    from chaindyn_cli import budget
+    from chaindyn_cli.model import budget
 
     before = gc.get_threshold()
     try:

@@ -16,7 +16,7 @@ from pathlib import Path
 import pytest
 
 from chaindyn_cli import ChainSpec, Derivation, load_spec
-from chaindyn_cli.check.compare import same_meaning
+from chaindyn_cli.check.meaning import same_meaning
 from chaindyn_cli.check.published import load_published
 from chaindyn_cli.publish.render import render_chain
 

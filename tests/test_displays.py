@@ -13,8 +13,8 @@ import pytest
 import sympy as sp
 from click.testing import CliRunner
 
-from chaindyn_cli.check.compare import same_meaning
 from chaindyn_cli.check.display import display_mismatches, read_definition, read_display
+from chaindyn_cli.check.meaning import same_meaning
 from chaindyn_cli.check.published import load_published, parse_published_tex
 from chaindyn_cli.cli import main
 from chaindyn_cli.errors import ChaindynError

@@ -1156,7 +1156,7 @@ def test_free_zeros_let_identification_fit_a_robot_whose_cad_zeros_are_not_zero(
 def test_a_fit_beyond_the_memory_here_is_refused_before_it_is_built(tmp_path: Path, monkeypatch) -> None:
     """400 samples of three joints with 6 base parameters: 1200 x 6 doubles, twice (Y_b and its SVD's U), 115 kB.
     With 64 kB allowed, the fit is refused with the figures, before any matrix is built."""
-    from chaindyn_cli import budget
+    from chaindyn_cli.model import budget
 
     spec = load_spec(PLANAR)
     values, path = experiment(spec, 6, tmp_path)

@@ -10,7 +10,7 @@ import pytest
 import sympy as sp
 from published_sample import SMALL
 
-from chaindyn_cli.check.compare import same_meaning
+from chaindyn_cli.check.meaning import same_meaning
 from chaindyn_cli.check.published import missing_matrices, parse_published_tex
 from chaindyn_cli.errors import ChaindynError
 from chaindyn_cli.model import symbols

@@ -1,8 +1,7 @@
 """`chaindyn diff`: what changed between a regenerated document set and the files on disk, by meaning.
 
-Two expressions are the same in meaning when their difference vanishes at random points evaluated with
-60 significant digits: a non-zero trigonometric polynomial does not vanish at several random points, so
-this tells "the physics changed" from "only the layout changed" without a symbolic simplify.
+Expressions are compared by meaning (check.meaning), so that "the physics changed" is told from "only the
+layout changed".
 """
 
 from __future__ import annotations
@@ -17,6 +16,7 @@ import sympy as sp
 
 from chaindyn_cli.check.display import display_mismatches
 from chaindyn_cli.check.equations import entry_in_model
+from chaindyn_cli.check.meaning import evaluate, random_point, same_meaning
 from chaindyn_cli.check.published import (
     PublishedDocument,
     entry_name,
@@ -24,54 +24,17 @@ from chaindyn_cli.check.published import (
     missing_matrices,
     names_in_text_expressions,
     parse_published_tex,
-    undefined_reason,
 )
 from chaindyn_cli.engine.derivation import Derivation, derive
 from chaindyn_cli.errors import ChaindynError
 from chaindyn_cli.model import dates
 from chaindyn_cli.model.spec import ChainSpec
-from chaindyn_cli.writer import stale_files
 
 TIMESTAMP = dates.STAMP
-DIGITS = 60
-POINTS = 3
 
 
 def without_timestamps(text: str) -> str:
     return TIMESTAMP.sub("<datetime>", text)
-
-
-def random_point(free: set[sp.Symbol], rng: random.Random) -> dict[sp.Symbol, sp.Float]:
-    """Angles in (-pi, pi), positive parameters in (0.3, 2), as exact-enough high-precision numbers."""
-    point = {}
-    for sym in sorted(free, key=str):
-        low, high = (-3.0, 3.0) if sym.name.startswith("theta") else (0.3, 2.0)
-        point[sym] = sp.Float(rng.uniform(low, high), DIGITS)
-    return point
-
-
-def evaluate(expr: sp.Expr, point: dict[sp.Symbol, sp.Float]) -> sp.Float:
-    return sp.N(expr.xreplace(point), DIGITS)
-
-
-def same_meaning(a: sp.Expr, b: sp.Expr, rng: random.Random, tolerance: float | None = None) -> bool:
-    """a and b agree at random points (to `tolerance` relative to their size; default: as exact expressions
-    do, to 1e-45). A side without a finite value there (zoo, nan, oo: a division by zero) is never equal: an
-    infinite difference is not more than an infinite scale, and nan compares false."""
-    a, b = sp.sympify(a), sp.sympify(b)
-    difference = a - b
-    if difference == 0 and undefined_reason(a) is None and undefined_reason(b) is None:
-        return True
-    free = a.free_symbols | b.free_symbols
-    for _ in range(POINTS):
-        point = random_point(free, rng)
-        values = [evaluate(e, point) for e in (a, b, difference)]
-        if not all(v.is_finite for v in values):
-            return False
-        scale = 1 + abs(values[0]) + abs(values[1])
-        if abs(values[2]) > (sp.Float(10) ** (-(DIGITS - 15)) if tolerance is None else tolerance) * scale:
-            return False
-    return True
 
 
 def compare_matrices(ours: PublishedDocument, theirs: PublishedDocument, rng: random.Random) -> list[str]:
@@ -95,12 +58,18 @@ def compare_matrices(ours: PublishedDocument, theirs: PublishedDocument, rng: ra
 
 
 def compare_committed(
-    files: dict[str, str], specs_dir: Path, out_dir: Path, seed: int = 0, stamps: Iterable[str] = ()
+    files: dict[str, str],
+    specs_dir: Path,
+    out_dir: Path,
+    seed: int = 0,
+    stamps: Iterable[str] = (),
+    stale: Iterable[Path] = (),
 ) -> tuple[str, bool]:
     """Compare the files regenerate would write (relative path -> text) with out_dir, exactly: a file differs
     when regenerate would change it. Returns (report ending in a one-line summary, anything differs). `stamps`:
     the dates this run writes (its clock's, a spec's meta.datetime, SOURCE_DATE_EPOCH's): a file that differs
-    only where they go is 'timestamp only'; a date elsewhere (a title's) is content."""
+    only where they go is 'timestamp only'; a date elsewhere (a title's) is content. `stale`: chaindyn's files
+    in out_dir that the run does not produce (the writer's stale_files), reported for --prune."""
     stamps = tuple(stamps)
     rng = random.Random(seed)
     report: list[str] = []
@@ -136,7 +105,7 @@ def compare_committed(
         report.append(f"{path}: changed")
         report.extend(_describe_change(relative, committed, text, rng))
         counts["changed"] += 1
-    for path in stale_files(out_dir, files):
+    for path in stale:
         report.append(f"{path}: not produced by regenerate (stale? regenerate --prune removes it)")
         counts["stale"] += 1
     if not report:

@@ -15,6 +15,7 @@ from pathlib import Path
 
 import sympy as sp
 
+from chaindyn_cli.check.meaning import same_meaning
 from chaindyn_cli.check.published import undefined_reason
 from chaindyn_cli.check.reduce import ZERO, ReduceError
 from chaindyn_cli.engine.dynamics import derive_raw
@@ -112,8 +113,6 @@ def compare_equations(
     DECIMALS_TOLERANCE; exact equations agree exactly."""
     import random
 
-    from chaindyn_cli.check.compare import same_meaning
-
     rng = random.Random(0)
     differing = []
     for name, matrix in theirs.items():
@@ -145,7 +144,6 @@ def read_equations(
     xcog_i, Ixy_i)."""
     import random
 
-    from chaindyn_cli.check.compare import same_meaning
     from chaindyn_cli.check.display import display_mismatches
     from chaindyn_cli.check.published import load_published, missing_matrices
 

@@ -14,7 +14,6 @@ from pathlib import Path
 
 import sympy as sp
 
-from chaindyn_cli.budget import LimitError
 from chaindyn_cli.check.equations import (
     MAX_FAMILY_LINKS,
     check_equations,
@@ -26,6 +25,7 @@ from chaindyn_cli.check.equations import (
 )
 from chaindyn_cli.check.reduce import ReduceError, Verdict, is_zero, plain_text, prove, reduce_linkage
 from chaindyn_cli.model import family
+from chaindyn_cli.model.budget import LimitError
 from chaindyn_cli.model.linkage import Linkage
 from chaindyn_cli.model.spec import ChainSpec, joint_list, signed_degrees, yaml_number
 

@@ -18,10 +18,10 @@ from fractions import Fraction
 import sympy as sp
 
 import chaindyn_cli
-from chaindyn_cli.budget import DEFAULT_MAX_LINKS
 from chaindyn_cli.engine import dag
 from chaindyn_cli.engine.dag import Graph
 from chaindyn_cli.engine.routines import STATE_ARRAYS, ChainRoutines, Routine
+from chaindyn_cli.model.budget import DEFAULT_MAX_LINKS
 from chaindyn_cli.model.spec import ChainSpec, LinkSpec, Quantity, signed_degrees, yaml_number
 from chaindyn_cli.publish import notation
 
