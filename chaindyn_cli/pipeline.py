@@ -39,6 +39,7 @@ from chaindyn_cli.model.spec import ChainSpec, find_specs, load_specs
 
 if TYPE_CHECKING:
     from chaindyn_cli.engine.derivation import Derivation
+    from chaindyn_cli.engine.regressor import Identification
 
 FORMATS: tuple[str, ...] = ("tex", "org", "md", "json", *CODE_FORMATS)
 DOCUMENT_FORMATS: tuple[str, ...] = ("tex", "org", "md")
@@ -163,14 +164,22 @@ def document_names(spec: ChainSpec, formats: Sequence[str]) -> list[str]:
     return names + ([f"{spec.name}.svg"] if "md" in formats or "org" in formats else [])
 
 
-def render_chain_files(derivation: Derivation, formats: Sequence[str], stamp: str | None = None) -> dict[str, str]:
-    """The chain's file of each document format, and its drawing (see document_names)."""
+def render_chain_files(
+    derivation: Derivation,
+    formats: Sequence[str],
+    stamp: str | None = None,
+    identification: Identification | None = None,
+) -> dict[str, str]:
+    """The chain's file of each document format, and its drawing (see document_names). `identification`: the
+    regressor's part of the derivation, where the caller has derived it."""
     from chaindyn_cli.publish import json_doc, render
 
     name = derivation.spec.name
 
     def one(fmt: str) -> str:
-        return json_doc.chain_json(derivation) if fmt == "json" else render.render_chain(derivation, fmt, stamp)
+        if fmt == "json":
+            return json_doc.chain_json(derivation)
+        return render.render_chain(derivation, fmt, stamp, identification)
 
     files = {f"{name}.{fmt}": one(fmt) for fmt in formats}
     if "md" in formats or "org" in formats:
@@ -209,15 +218,16 @@ def build_chain(
     documents = [f for f in formats if f not in CODE_FORMATS]
     code = [f for f in formats if f in CODE_FORMATS]
     derivation = derive(spec, progress) if needs_closed_form(spec, formats) else None
+    identification = None
     if derivation is not None and documents:
         from chaindyn_cli.engine.regressor import derive_identification
 
         if progress:
             progress("regressor")
-        derive_identification(derivation)
+        identification = derive_identification(derivation)
     if progress:
         progress("rendering")
-    files = render_chain_files(derivation, documents, stamp) if derivation is not None else {}
+    files = render_chain_files(derivation, documents, stamp, identification) if derivation is not None else {}
     parameters = derivation.parameters if derivation is not None else ()
     if code:
         from chaindyn_cli.engine.routines import build_routines

@@ -669,21 +669,14 @@ class Identification:
     floor: FloorRelation
 
 
-_LAST_IDENTIFICATION: list[tuple[Derivation, Identification]] = []
-
-
 def derive_identification(derivation: Derivation) -> Identification:
     """The regressor's part of a derivation, computed in full (Y compacted column by column, Y_b among them,
     the constants' relations): the symbolic work that follows derive(), done once, so that rendering only
-    prints and lays out. The pipeline runs it as a stage of its own ("regressor"); the last one is kept."""
-    if _LAST_IDENTIFICATION and _LAST_IDENTIFICATION[0][0] is derivation:
-        return _LAST_IDENTIFICATION[0][1]
+    prints and lays out. The pipeline runs it as a stage of its own ("regressor") and hands it to rendering."""
     reg = regressor(derivation)
     reg.Y  # noqa: B018 - every column compact, once (the JSON's Y; Y_b's columns are among them)
     reg.base.Y  # noqa: B018
-    found = Identification(reg, constant_relations(derivation), floor_relation(reg, derivation.spec.floor_axis))
-    _LAST_IDENTIFICATION[:] = [(derivation, found)]
-    return found
+    return Identification(reg, constant_relations(derivation), floor_relation(reg, derivation.spec.floor_axis))
 
 
 def constant_relations(derivation: Derivation) -> tuple[ConstantRelation, ...]:

@@ -24,7 +24,7 @@ import jinja2
 
 import chaindyn_cli
 from chaindyn_cli.engine.derivation import Derivation
-from chaindyn_cli.engine.regressor import derive_identification
+from chaindyn_cli.engine.regressor import Identification, derive_identification
 from chaindyn_cli.errors import ChaindynError
 from chaindyn_cli.model import dates
 from chaindyn_cli.model.spec import ChainSpec
@@ -300,12 +300,15 @@ class _Document:
 _LAST_DOCUMENT: list[tuple[Derivation, _Document]] = []
 
 
-def _document(derivation: Derivation) -> _Document:
-    """The parts of a chain's document, computed once for all the formats it is rendered in."""
+def _document(derivation: Derivation, identification: Identification | None = None) -> _Document:
+    """The parts of a chain's document, computed once for all the formats it is rendered in. `identification`:
+    the regressor's part of the derivation where the caller has it (the pipeline's "regressor" stage);
+    otherwise it is derived here."""
     if _LAST_DOCUMENT and _LAST_DOCUMENT[0][0] is derivation:
         return _LAST_DOCUMENT[0][1]
     spec = derivation.spec
-    identification = derive_identification(derivation)
+    if identification is None:
+        identification = derive_identification(derivation)
     base = layout.BaseShown.of(identification.regressor, identification.relations, identification.floor)
     with _numbers(spec):
         laid_out = tuple(layout.sections(derivation, base))
@@ -376,12 +379,15 @@ _PROSE: dict[str, Callable[[str], str]] = {"tex": prose.tex, "md": prose.md, "or
 # ---------------------------------------------------------------------------------------------------
 
 
-def render_chain(derivation: Derivation, fmt: str, datetime: str | None = None) -> str:
-    """One chain's document in fmt ('tex', 'org' or 'md'); datetime overrides the spec's date."""
+def render_chain(
+    derivation: Derivation, fmt: str, datetime: str | None = None, identification: Identification | None = None
+) -> str:
+    """One chain's document in fmt ('tex', 'org' or 'md'); datetime overrides the spec's date;
+    `identification`: derive_identification(derivation), where the caller has derived it."""
     if fmt not in CHAIN_FORMATS:
         raise ValueError(f"unknown chain format {fmt!r}; allowed: {', '.join(CHAIN_FORMATS)}")
     with _numbers(derivation.spec):
-        return _render_chain(derivation, fmt, datetime)
+        return _render_chain(derivation, fmt, datetime, identification)
 
 
 def _numbers(spec: ChainSpec) -> contextlib.AbstractContextManager[None]:
@@ -396,9 +402,9 @@ def _numbers(spec: ChainSpec) -> contextlib.AbstractContextManager[None]:
 ORG_CODE_LINE_LIMIT = 2_000
 
 
-def _render_chain(derivation: Derivation, fmt: str, datetime: str | None) -> str:
+def _render_chain(derivation: Derivation, fmt: str, datetime: str | None, identification: Identification | None) -> str:
     header = _header(derivation.spec, datetime)
-    document = _document(derivation)
+    document = _document(derivation, identification)
     return _render_template(
         f"chain.{fmt}.j2",
         header=header,
