@@ -343,11 +343,23 @@ def _build(
 FORCE_HELP = "Replace files of yours at the paths the run writes (a README.md without chaindyn's mark)."
 
 
+def _joined(ctx: click.Context, param: click.Parameter, values: tuple[str, ...]) -> str | None:
+    """A comma-separated list option given more than once is one list (`--lock 4 --lock 5` locks both, as
+    `--lock 4,5` does), not its last occurrence."""
+    return ",".join(values) if values else None
+
+
 @main.command()
 @click.argument("spec_files", metavar="SPEC...", nargs=-1, required=True, type=click.Path(path_type=Path))
 @click.option("--out", "out_dir", type=click.Path(path_type=Path), default=None, help="Output folder [default: .]")
 @click.option(
-    "--format", "formats", default="tex,org,md", show_default=True, help="Comma-separated: tex,org,md,json,py,c,m"
+    "--format",
+    "formats",
+    multiple=True,
+    callback=_joined,
+    default=("tex,org,md",),
+    show_default=True,
+    help="Comma-separated: tex,org,md,json,py,c,m",
 )
 @click.option("--pdf", is_flag=True, help="Also a standalone PDF of each chain (<name>.pdf, with pdflatex).")
 @click.option("--quiet", "-q", is_flag=True, help="Print nothing but errors.")
@@ -686,7 +698,8 @@ def diff(
 @click.option(
     "--ignore-columns",
     metavar="NAMES",
-    default=None,
+    multiple=True,
+    callback=_joined,
     help="Columns of DATA.csv to read past, comma-separated (a log's motor currents: current1,current2).",
 )
 @click.option("--json", "as_json", is_flag=True, help="Print the result as JSON, for scripts.")
@@ -772,7 +785,13 @@ def _a_number(value: float) -> float:
 
 @main.command("import")
 @click.argument("urdf_file", metavar="ROBOT.urdf", type=click.Path(path_type=Path))
-@click.option("--joints", default=None, metavar="NAMES", help="Comma-separated joints to keep moving; the rest lock.")
+@click.option(
+    "--joints",
+    multiple=True,
+    callback=_joined,
+    metavar="NAMES",
+    help="Comma-separated joints to keep moving; the rest lock.",
+)
 @click.option("--tip", default=None, metavar="LINK", help="The revolute joints from the root to this link.")
 @click.option(
     "-o", "--out", "out_file", type=click.Path(path_type=Path), default=None, help="Spec file [default: stdout]"
@@ -787,7 +806,8 @@ def _a_number(value: float) -> float:
 @click.option(
     "--lock",
     "lock_text",
-    default=None,
+    multiple=True,
+    callback=_joined,
     metavar="JOINT[=DEG],...",
     help="Hold these joints (at 0, or at the angle in degrees) and merge their bodies: a wrist at a working pose.",
 )
@@ -986,10 +1006,13 @@ def family_command(links: int, out_dir: Path | None, force: bool) -> None:
 
 @main.command("reduce")
 @click.argument("model", metavar="MODEL", type=click.Path(path_type=Path))
-@click.option("--lock", default=None, metavar="JOINTS[=DEG]", help="Joints to lock, e.g. 4,5=90,wrist_3_joint.")
+@click.option(
+    "--lock", multiple=True, callback=_joined, metavar="JOINTS[=DEG]", help="Joints to lock, e.g. 4,5=90,wrist_3_joint."
+)
 @click.option(
     "--massless",
-    default=None,
+    multiple=True,
+    callback=_joined,
     metavar="LINKS",
     help="Links without mass (by their joint's number or name), e.g. 5,6; bodies locked onto them keep theirs.",
 )
@@ -997,7 +1020,8 @@ def family_command(links: int, out_dir: Path | None, force: bool) -> None:
 @click.option("--tip", default=None, metavar="LINK", help="For a URDF model: its joints from the root to this link.")
 @click.option(
     "--joints",
-    default=None,
+    multiple=True,
+    callback=_joined,
     metavar="NAMES",
     help="For a URDF model: the joints to keep (commas), as import's; the others, a prismatic torso too, fixed at 0.",
 )

@@ -1537,3 +1537,36 @@ def test_diff_escapes_the_control_characters_of_the_files_it_quotes(
     assert result.exit_code == 1, result.output
     assert f"\n    -{shown}\n" in result.output
     assert not any((ord(c) < 0x20 and c != "\n") or 0x7F <= ord(c) <= 0x9F for c in result.output)
+
+
+# -- list options given more than once ----------------------------------------------------------------------
+FOUR = "name: four\nlinks: [{}, {relation: par}, {relation: perp}, {relation: par}]\n"
+#: (command and the options before the list, the option, its pieces): a list option given twice is the list
+#: of both, as the comma-separated option is, never its last occurrence alone.
+REPEATED_LISTS = [
+    (["reduce", "{spec}"], "--lock", ["3=30", "4"]),
+    (["reduce", "{spec}"], "--massless", ["4", "3"]),
+    (["reduce", "{spec}", "--lock", "4"], "--massless", ["3", "2"]),
+    (["derive", "{spec}", "--out", "{out}"], "--format", ["json", "py"]),
+]
+
+
+@pytest.mark.parametrize(("command", "option", "pieces"), REPEATED_LISTS)
+def test_a_list_option_given_twice_is_one_list(
+    tmp_path: Path, command: list[str], option: str, pieces: list[str]
+) -> None:
+    spec = tmp_path / "four.yaml"
+    spec.write_text(FOUR)
+
+    def run(name: str, options: list[str]) -> tuple[int, str, list[str]]:
+        out = tmp_path / name
+        args = [a.format(spec=spec, out=out) for a in command] + options
+        result = CliRunner().invoke(main, args)
+        written = sorted(p.name for p in out.iterdir()) if out.is_dir() else []
+        return result.exit_code, result.output.replace(str(out), "OUT"), written
+
+    repeated = run("repeated", [part for piece in pieces for part in (option, piece)])
+    joined = run("joined", [option, ",".join(pieces)])
+    assert repeated == joined
+    assert repeated[0] in (0, 1), repeated[1]
+    assert repeated != run("last", [option, pieces[-1]])  # the last alone is something else
