@@ -186,14 +186,16 @@ def _columns_rule(n: int) -> str:
 
 def _lines(text: str) -> Iterator[tuple[int, str]]:
     """(line number, line) of CSV text, one at a time (a large file is not copied into a list of lines). Lines
-    end at LF, CRLF or, in a file with no LF, CR; a form feed or U+2028 in a comment ends no line."""
-    breaks = "\n" if "\n" in text or "\r" not in text else "\r"
+    end at LF, CRLF or CR, mixed as a file edited on two systems mixes them (a CR left inside a line would
+    stop the csv module); a form feed or U+2028 in a comment ends no line."""
     start, number = 0, 1
-    while start <= len(text):
-        end = text.find(breaks, start)
-        end = len(text) if end < 0 else end
-        yield number, text[start:end].removesuffix("\r")
-        start, number = end + 1, number + 1
+    for end in _LINE_END.finditer(text):
+        yield number, text[start : end.start()]
+        start, number = end.end(), number + 1
+    yield number, text[start:]
+
+
+_LINE_END = re.compile(r"\r\n|\r|\n")
 
 
 def _commented_header(line: str, required: Sequence[str]) -> bool:
@@ -269,7 +271,8 @@ def parse_samples(text: str, source: str, n: int, ignored: Sequence[str] = ()) -
             continue
         fields = _fields(line)
         if len(fields) != len(names):
-            problems.append(f"{source}:{number}: {len(fields)} fields, the header has {len(names)}")
+            count = f"{len(fields)} field{'' if len(fields) == 1 else 's'}"
+            problems.append(f"{source}:{number}: {count}, the header has {len(names)}")
             continue
         row = []
         for name, field_text, wanted in zip(names, fields, read):

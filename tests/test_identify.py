@@ -348,7 +348,9 @@ def test_files_as_numpy_old_macs_and_imus_write_them(tmp_path: Path) -> None:
     numpy_style.write_text("\n".join([f"# {header}", *rows]) + "\n")
     mac = tmp_path / "mac.csv"
     mac.write_text("\r".join([header, *rows]) + "\r")
-    for variant in (numpy_style, mac):
+    mixed = tmp_path / "mixed.csv"  # a Mac file with a line appended on Linux, and one on Windows
+    mixed.write_bytes(("\r".join([header, *rows[:-2]]) + "\r" + rows[-2] + "\n" + rows[-1] + "\r\n").encode())
+    for variant in (numpy_style, mac, mixed):
         read = run_json([str(PLANAR), str(variant), *options])
         assert read["parameters"] == plain["parameters"] and read["samples"] == plain["samples"], variant
     q, qd, qdd = trajectory(3, np.random.default_rng(2))
@@ -362,6 +364,11 @@ def test_files_as_numpy_old_macs_and_imus_write_them(tmp_path: Path) -> None:
 
 
 BAD_DATA = [
+    (  # a CR inside a line ends it, as every CR does: the csv module had stopped with a traceback
+        "a carriage return inside a line",
+        HEADER + "\n" + ROW.replace(",", "\r,", 1) + "\n",
+        "{f}:2: 1 field, the header has 12\n{f}:3: q1: '' is not a number",
+    ),
     ("empty", "", "{f}: no header line (expected the columns " + RULE + ")"),
     ("comments only", "# nothing\n\n", "{f}: no header line (expected the columns " + RULE + ")"),
     ("header only", HEADER + "\n", "{f}: no samples (only a header line)"),
