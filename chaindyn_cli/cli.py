@@ -454,6 +454,13 @@ def derive(
     with writer.locked(folder, waiting=_say(quiet)):
         files = pipeline.settle_stamps(files, folder, stamps)
         changed = set(writer.write_files(folder, files, keep_theirs=not force))
+        # a chain's Octave code is its set of routine files: an earlier run's routine it no longer gets goes
+        stale = {
+            output.spec.name: writer.stale_routines(folder, output.spec.name, output.files)
+            for output in outputs
+            if "m" in chosen
+        }
+        writer.remove_files(folder, [path for paths in stale.values() for path in paths])
     if quiet:
         return
     from chaindyn_cli.publish import notation
@@ -477,6 +484,9 @@ def derive(
         kept = [n for n in names if folder / n not in changed]
         line = f"  wrote {', '.join(wrote)} in {where}" if wrote else f"  in {where}"
         click.echo(line + (f"; unchanged: {', '.join(kept)}" if kept else ""))
+        if stale.get(spec.name):
+            removed = ", ".join(path.name for path in stale[spec.name])
+            click.echo(f"  removed {removed}: Octave routines of an earlier run that this one does not write")
         if overfull.get(spec.name):
             click.echo(f"  {spec.name}.pdf: {overfull[spec.name]} overfull boxes (lines wider than the page)")
 

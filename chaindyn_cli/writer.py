@@ -461,6 +461,23 @@ def _in_a_set_folder(path: Path) -> bool:
     return any((folder / name).is_file() and written_by_chaindyn(folder / name) for name in masters)
 
 
+def stale_routines(folder: Path, chain: str, produced: Iterable[str]) -> list[Path]:
+    """The chain's Octave routine files in folder (<chain>_<routine>[_many].m, chaindyn's) that a run writing
+    its Octave code does not write: an earlier run's routines the chain no longer gets (B of a chain cut to
+    one link; the base regressor of code alone past CLOSED_FORM_MAX_LINKS links), which would still run, with
+    the earlier run's numbers."""
+    made = {folder / relative for relative in produced}
+    known = (*names_.ROUTINE_NAMES, *names_.RETIRED_ROUTINE_NAMES)
+    routine = re.compile(rf"{re.escape(chain)}_(?:{'|'.join(map(re.escape, known))})(?:_many)?\.m")
+    if not folder.is_dir():
+        return []
+    return [
+        path
+        for path in sorted(folder.glob("*.m"))
+        if routine.fullmatch(path.name) and path not in made and path.is_file() and written_by_chaindyn(path)
+    ]
+
+
 def stale_files(out_dir: Path, produced: Iterable[str]) -> list[Path]:
     """The files chaindyn wrote in out_dir (written_by_chaindyn) that a run does not produce: those of a spec
     since removed or renamed, sorted. The user's own files there are none of them."""

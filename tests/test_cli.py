@@ -1570,3 +1570,24 @@ def test_a_list_option_given_twice_is_one_list(
     assert repeated == joined
     assert repeated[0] in (0, 1), repeated[1]
     assert repeated != run("last", [option, pieces[-1]])  # the last alone is something else
+
+
+def test_derive_removes_the_octave_routines_an_earlier_run_wrote_and_this_one_does_not(tmp_path: Path) -> None:
+    """Cut to one link, a chain has no B: arm_B.m of the two-link run would still run, with its numbers. The
+    user's own .m files beside them stay."""
+    spec, out = tmp_path / "arm.yaml", tmp_path / "out"
+    spec.write_text("name: arm\nlinks: [{}, {relation: par}]\n")
+    assert CliRunner().invoke(main, ["derive", str(spec), "--out", str(out), "--format", "m"]).exit_code == 0
+    assert (out / "arm_B.m").is_file() and (out / "arm_B_many.m").is_file()
+    mine = {"arm_B_mine.m": "% arm: my copy\n", "arm_notes.m": "% notes\n", "other_B.m": (out / "arm_B.m").read_text()}
+    for name, text in mine.items():
+        (out / name).write_text(text)
+    spec.write_text("name: arm\nlinks: [{}]\n")
+    result = CliRunner().invoke(main, ["derive", str(spec), "--out", str(out), "--format", "m"])
+    assert result.exit_code == 0, result.output
+    assert (
+        "removed arm_B.m, arm_B_many.m: Octave routines of an earlier run that this one does not write" in result.output
+    )
+    left = {p.name for p in out.iterdir()}
+    assert not {"arm_B.m", "arm_B_many.m"} & left
+    assert set(mine) <= left and "arm_mass_matrix.m" in left
