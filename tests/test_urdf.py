@@ -263,6 +263,59 @@ def test_a_massless_body_keeps_its_inertia_as_pinocchio_does(tip: str, tmp_path:
     assert largest_difference(spec, {}, PinRobot(text, imported.joints), seed=7) < REL
 
 
+#: A tree whose file lists link 1's children j4 before j2; Pinocchio (urdfdom: a map by name) numbers j2 first.
+SIBLINGS_OUT_OF_ORDER = """<robot name="tree">
+<link name="l0"></link>
+<link name="l1">
+  <inertial><origin xyz="-0.077266 -0.021754 0.003348"/><mass value="1.145942"/>
+    <inertia ixx="0.11871581" ixy="-0.00092093" ixz="-0.03891631"
+      iyy="0.01573736" iyz="0.01438408" izz="0.05882730"/>
+  </inertial></link>
+<link name="l2">
+  <inertial><origin xyz="-0.040320 -0.037203 0.078342"/><mass value="1.377744"/>
+    <inertia ixx="0.02712354" ixy="-0.00444545" ixz="-0.00496229"
+      iyy="0.02206481" iyz="0.01378442" izz="0.03430072"/>
+  </inertial></link>
+<link name="l3">
+  <inertial><origin xyz="-0.040367 0.048351 0.044433"/><mass value="0.828073"/>
+    <inertia ixx="0.04876582" ixy="0.02249624" ixz="0.01529027"
+      iyy="0.02875544" iyz="0.00343426" izz="0.02124056"/>
+  </inertial></link>
+<link name="l4">
+  <inertial><origin xyz="-0.021215 -0.004063 -0.070733"/><mass value="1.547640"/>
+    <inertia ixx="0.04351478" ixy="0.00462882" ixz="0.01000180"
+      iyy="0.02357150" iyz="-0.01470008" izz="0.03537107"/>
+  </inertial></link>
+<joint name="j1" type="revolute"><parent link="l0"/><child link="l1"/>
+    <origin xyz="0 0 0.1"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-3" upper="3" effort="10" velocity="5"/></joint>
+<joint name="j4" type="revolute"><parent link="l1"/><child link="l4"/>
+    <origin xyz="0.2 0 0" rpy="1.5707963267948966 0 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-3" upper="3" effort="10" velocity="5"/></joint>
+<joint name="j2" type="revolute"><parent link="l1"/><child link="l2"/>
+    <origin xyz="0 0.1 0.2" rpy="0 1.5707963267948966 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-3" upper="3" effort="10" velocity="5"/></joint>
+<joint name="j3" type="revolute"><parent link="l2"/><child link="l3"/>
+    <origin xyz="0.3 0 0"/>
+    <axis xyz="0 1 0"/>
+    <limit lower="-3" upper="3" effort="10" velocity="5"/></joint>
+</robot>"""
+
+
+def test_a_trees_joints_are_numbered_as_pinocchio_numbers_q() -> None:
+    """identify's q1..qn of an imported tree are Pinocchio's q: theta_i is Pinocchio's q_i, siblings by
+    name, not in the order the file lists them (a Pinocchio log had been fitted to the wrong joints)."""
+    text = SIBLINGS_OUT_OF_ORDER
+    imported = import_urdf("tree.urdf", data=text.encode())
+    assert imported.joints == tuple(pin.buildModelFromXML(text).names[1:]) == ("j1", "j2", "j3", "j4")
+    robot = PinRobot(text, imported.joints)
+    assert [joint.idx_q for joint in robot.joints] == [0, 1, 2, 3]
+    assert largest_difference(parse_spec(imported.text, "tree.yaml"), {}, robot, seed=3) < REL
+
+
 SMALL_BODIES = """<?xml version="1.0"?>
 <robot name="small">
   <link name="base"/>

@@ -817,6 +817,11 @@ def _mimicked(urdf: Urdf, moving: Sequence[Joint], locks: dict[str, Fraction]) -
     return out
 
 
+def _by_name(joints: list[Joint]) -> list[Joint]:
+    """Sibling joints in urdfdom's order: by name, byte by byte (a code point order is UTF-8's byte order)."""
+    return sorted(joints, key=lambda joint: joint.name)
+
+
 def _bodies(urdf: Urdf, moving: Sequence[Joint], poses: Mapping[str, tuple[Vec, Mat]]) -> tuple[list[_Body], list[str]]:
     """The moving bodies in depth-first order (parents first) with the links each carries; the locked joints
     (their poses, _poses', at zero or at the angles they are locked at)."""
@@ -824,9 +829,10 @@ def _bodies(urdf: Urdf, moving: Sequence[Joint], poses: Mapping[str, tuple[Vec, 
     bodies: list[_Body] = []
     locked: list[str] = []
 
-    # Depth first, parents first, siblings in file order, with a stack of its own: a recursion would stop at
-    # Python's limit (a 2000-joint chain did).
-    stack = [(joint, 0) for joint in reversed(urdf.children(urdf.root))]
+    # Depth first, parents first, siblings by name, as Pinocchio numbers its joints (urdfdom keeps a link's
+    # child joints in a map by name), so that a tree's theta_i are Pinocchio's q_i; with a stack of its own: a
+    # recursion would stop at Python's limit (a 2000-joint chain did).
+    stack = [(joint, 0) for joint in reversed(_by_name(urdf.children(urdf.root)))]
     while stack:
         joint, body = stack.pop()
         if joint.name in moving_names:
@@ -837,7 +843,7 @@ def _bodies(urdf: Urdf, moving: Sequence[Joint], poses: Mapping[str, tuple[Vec, 
             locked.append(joint.name)
         if body:
             bodies[body - 1].links.append(joint.child)
-        stack += [(kid, body) for kid in reversed(urdf.children(joint.child))]
+        stack += [(kid, body) for kid in reversed(_by_name(urdf.children(joint.child)))]
     on_base = [b for b in bodies if b.parent == 0]
     if len(on_base) > 1:  # the spec's rule: link 1 alone sits on the base; other limbs are other chains
         raise UrdfError("\n".join(_several_on_base(urdf, on_base)))
