@@ -486,6 +486,8 @@ class Identification:
     condition_number: float
     residual_rms: float
     gravity: tuple[float, float, float] | None = None  # the one gravity vector of every sample, if so
+    # the one direction of every sample's gravity where its size varies (a heaving platform), if so
+    gravity_direction: tuple[float, float, float] | None = None
     regrouped: tuple[sp.Symbol, ...] = ()  # base parameters (gravity in every direction) this gravity regroups
     friction: tuple[str, ...] = ()  # the joint friction estimated with them: viscous, coulomb
     friction_parameters: tuple[sp.Symbol, ...] = ()  # Fv_i, Fc_i: among the estimates (or not excited)
@@ -564,15 +566,17 @@ def identify(
         raise DataError(f"{samples.source}: gravity is given both as columns g_x, g_y, g_z and by --gravity")
     g = samples.gravity if samples.gravity is not None else np.tile(gravity or default_gravity(spec), (len(samples), 1))
     fixed = tuple(float(w) for w in g[0]) if len(g) and bool(np.all(g == g[0])) else None
+    direction = _one_direction(g) if fixed is None else None
     base, regrouped, silent = reg.base, [], []
-    exact = [Fraction(repr(w)) for w in fixed] if fixed is not None else None
-    if exact is not None:  # one gravity vector: fewer combinations reach the torques (base_for_gravity)
+    along = fixed if fixed is not None else direction
+    exact = [Fraction(repr(w)) for w in along] if along is not None else None
+    if exact is not None:  # one gravity direction: fewer combinations reach the torques (base_for_gravity)
         base = base_for_gravity(reg, exact)
         columns = gravity_columns(reg, exact)
         for beta, k in zip(reg.base.parameters, reg.base.columns):
             if k not in base.columns:
                 (regrouped if columns[k] else silent).append(beta)
-    barely = _barely_varying(reg, g) if fixed is None and samples.gravity is not None else None
+    barely = _barely_varying(reg, g) if exact is None and samples.gravity is not None else None
     shown = _shown_definitions(spec, dict(values), base.definitions, exact, rotors)
     _check_fit_memory(samples, reg.numlinks * len(samples), len(base) + len(friction) * reg.numlinks, weighted)
     unused = dict.fromkeys(set(reg.kinematic) - reg.kinematic_in_y, 0.0)  # d_1: no torque depends on it
@@ -696,6 +700,7 @@ def identify(
         condition_number=condition,
         residual_rms=rms,
         gravity=fixed,
+        gravity_direction=direction,
         regrouped=tuple(regrouped),
         friction=tuple(friction),
         friction_parameters=tuple(friction_names),
@@ -743,6 +748,24 @@ def _barely_moving(
         if resting:
             found.append((i + 1, float(rate[i]), float(accel[i]), resting))
     return found
+
+
+#: Gravity vectors lie along one direction where each is off it by at most this, relative to its size (a
+#: double's rounding of a tilted direction times a varying size).
+PARALLEL = 1e-12
+
+
+def _one_direction(g: np.ndarray) -> tuple[float, float, float] | None:
+    """The unit vector every sample's gravity lies along, either way, its size varying (a heaving platform;
+    an IMU that logs its magnitude's noise), else None. The base parameters depend on gravity's direction
+    only: at rest only Y's gravity part is left, so a combination of columns vanishing in every sample vanishes
+    in its inertial and its gravity part apart, whatever gravity's size."""
+    sizes = np.linalg.norm(g, axis=1)
+    if not len(g) or not sizes.max() > 0:
+        return None
+    unit = g[int(np.argmax(sizes))] / sizes.max()
+    off = np.linalg.norm(np.cross(g, unit), axis=1)
+    return tuple(float(w) for w in unit) if bool(np.all(off <= PARALLEL * sizes)) else None  # type: ignore[return-value]
 
 
 def _barely_varying(reg: Regressor, g: np.ndarray) -> tuple[float, tuple[sp.Symbol, ...]] | None:
@@ -918,11 +941,18 @@ def render_text(result: Identification) -> str:
             f"warning: not determined by these samples, each only in combination with others (not estimated):"
             f" {names}; {result.undetermined_advice}"
         )
+    along = ", ".join(f"{w:.6g}" for w in result.gravity_direction or ())
+    if result.gravity_direction is not None:
+        lines.append(
+            f"gravity lies along ({along}) in every sample, its size varying: the base parameters are those for"
+            " that direction"
+        )
     g = ", ".join(f"{w:g}" for w in result.gravity or ())
+    with_gravity = f"gravity ({g})" if result.gravity is not None else f"gravity along ({along})"
     if result.silent:
         names = ", ".join(str(e.parameter) for e in result.silent)
         lines.append(
-            f"enter no torque with gravity ({g}) in every sample, whatever the motion (not estimated): {names}"
+            f"enter no torque with {with_gravity} in every sample, whatever the motion (not estimated): {names}"
         )
     if result.weighted:
         rms = ", ".join(f"{x:.3g}" for x in result.joint_rms)
@@ -964,7 +994,7 @@ def render_text(result: Identification) -> str:
         names = ", ".join(str(p) for p in result.regrouped)
         them = "them" if len(result.regrouped) > 1 else "it"
         lines.append(
-            f"regrouped into the others, gravity being ({g}) in every sample: {names}"
+            f"regrouped into the others, with {with_gravity} in every sample: {names}"
             f" (samples with the base tilted would estimate {them} apart)"
         )
     return "\n".join(lines) + "\n"
@@ -1047,6 +1077,7 @@ def render_json(result: Identification) -> str:
             for joint, rate, accel, resting in result.barely_moving
         ],
         "gravity": list(result.gravity) if result.gravity is not None else None,
+        "gravity_direction": list(result.gravity_direction) if result.gravity_direction is not None else None,
         "regrouped": [str(p) for p in result.regrouped],
         "friction": list(result.friction),
         "armature": result.armature,

@@ -220,7 +220,7 @@ def test_a_robot_on_the_floor_with_its_shoulder_off_the_vertical_axis(tmp_path: 
     text = CliRunner().invoke(main, ["identify", str(source), str(path), *length_options(spec, values)])
     assert text.exit_code == 0, text.output
     assert text.stdout.splitlines()[-1] == (
-        "regrouped into the others, gravity being (0, 0, 9.81) in every sample: m_2R"
+        "regrouped into the others, with gravity (0, 0, 9.81) in every sample: m_2R"
         " (samples with the base tilted would estimate it apart)"
     )
     truth = true_base_for_gravity(spec, values, g)
@@ -229,6 +229,33 @@ def test_a_robot_on_the_floor_with_its_shoulder_off_the_vertical_axis(tmp_path: 
         assert abs(p["estimate"] - truth[p["name"]]) <= 1e-8 * max(1.0, abs(truth[p["name"]])), p["name"]
     definition = sp.sympify(next(p["definition"] for p in result["parameters"] if p["name"] == "ZZ_1R"))
     assert sp.Symbol("L_1") ** 2 * sp.Symbol("m_2") in sp.Add.make_args(sp.expand(definition))
+
+
+@pytest.mark.parametrize("direction", [(0.0, 0.0, 1.0), (0.6, 0.0, 0.8)], ids=["vertical", "tilted"])
+def test_gravity_of_one_direction_and_changing_size_identifies_what_one_gravity_does(
+    direction: tuple[float, float, float], tmp_path: Path
+) -> None:
+    """A heaving platform: gravity keeps its direction, its size changes (here through zero, to the other
+    way). The base parameters depend on the direction only, so these samples estimate those of one gravity
+    (ZZ_1R with m_2R in it), exactly; they had fallen to the general base, rank-deficient, with ZZ_1R and m_2R
+    left out and advice to move the joints more, which no motion could satisfy."""
+    source = tmp_path / "shoulder3.yaml"
+    source.write_text(SHOULDER)
+    spec = load_spec(source)
+    rng = np.random.default_rng(11)
+    values = random_parameters(spec, rng)
+    q, qd, qdd = trajectory(3, rng)
+    size = 9.81 + 12.0 * np.sin(0.7 * np.arange(q.shape[0]) / 20)
+    g = size[:, None] * np.array(direction)
+    path = write_csv(tmp_path / "heave.csv", 3, q, qd, qdd, simulate(spec, values, q, qd, qdd, g), g)
+    result = run_json([str(source), str(path), *length_options(spec, values)])
+    assert result["gravity"] is None and result["gravity_direction"] == list(direction)
+    assert result["undetermined"] == [] and result["not_excited"] == []
+    truth = true_base_for_gravity(spec, values, direction)
+    assert [p["name"] for p in result["parameters"]] == list(truth)
+    for p in result["parameters"]:
+        assert abs(p["estimate"] - truth[p["name"]]) <= 1e-8 * max(1.0, abs(truth[p["name"]])), p["name"]
+    assert result["regrouped"] == (["m_2R"] if direction[0] == 0 else [])
 
 
 def test_fixed_values_leave_only_the_rest_to_estimate(tmp_path: Path) -> None:
