@@ -565,18 +565,8 @@ def identify(
     if samples.gravity is not None and gravity is not None:
         raise DataError(f"{samples.source}: gravity is given both as columns g_x, g_y, g_z and by --gravity")
     g = samples.gravity if samples.gravity is not None else np.tile(gravity or default_gravity(spec), (len(samples), 1))
-    fixed = tuple(float(w) for w in g[0]) if len(g) and bool(np.all(g == g[0])) else None
-    direction = _one_direction(g) if fixed is None else None
-    base, regrouped, silent = reg.base, [], []
-    along = fixed if fixed is not None else direction
-    exact = [Fraction(repr(w)) for w in along] if along is not None else None
-    if exact is not None:  # one gravity direction: fewer combinations reach the torques (base_for_gravity)
-        base = base_for_gravity(reg, exact)
-        columns = gravity_columns(reg, exact)
-        for beta, k in zip(reg.base.parameters, reg.base.columns):
-            if k not in base.columns:
-                (regrouped if columns[k] else silent).append(beta)
-    barely = _barely_varying(reg, g) if exact is None and samples.gravity is not None else None
+    chosen = _base_for_gravity_of(reg, g, logged=samples.gravity is not None)
+    base, fixed, exact, silent = chosen.base, chosen.fixed, chosen.exact, chosen.silent
     shown = _shown_definitions(spec, dict(values), base.definitions, exact, rotors)
     _check_fit_memory(samples, reg.numlinks * len(samples), len(base) + len(friction) * reg.numlinks, weighted)
     unused = dict.fromkeys(set(reg.kinematic) - reg.kinematic_in_y, 0.0)  # d_1: no torque depends on it
@@ -659,21 +649,9 @@ def identify(
     # exact data (a residual at rounding level) leaves nothing to weigh by
     applied = bool(deviations.size and deviations.min() > 1e-12 * float(np.max(np.abs(torque), initial=0.0)))
     passes, settled = 0, False
-    if applied:  # rows are sample-major: joint i of sample k is row k n + i
+    if applied:
         del u
-        # the deviations of one unweighted fit carry a noisy joint's error into the others' residuals: weigh,
-        # take each joint's deviation from the weighted fit's residuals, weigh again, until they settle
-        while passes < WEIGHTING_PASSES:
-            passes += 1
-            weights = np.tile(1.0 / deviations, len(samples))
-            u, s, vt = np.linalg.svd(matrix * weights[:, None], full_matrices=False)
-            u, s, vt = u[:, :rank], s[:rank], vt[:rank]
-            solution, spread = _least_squares(u, s, vt, torque * weights, freedom)
-            residual = torque - matrix @ solution
-            previous, deviations = deviations, _deviations(residual, n, freedom, equations)
-            settled = bool(deviations.min() <= 0 or np.max(np.abs(deviations / previous - 1)) < WEIGHTING_SETTLED)
-            if settled:
-                break
+        solution, spread, residual, passes, settled = _weighted_fit(matrix, torque, deviations, rank, freedom, n)
     estimates = [
         Estimate(parameters[column], shown[parameters[column]], float(solution[k]), spread[k])
         for k, column in enumerate(excited)
@@ -688,6 +666,7 @@ def identify(
         samples, matrix if not loose else matrix[:, determined], lambda still: stacked_rows(still)[0][:, kept]
     )
     moving = tuple((joint, qd, qdd, tuple(parameters[kept[k]] for k in resting)) for joint, qd, qdd, resting in moving)
+    barely = chosen.barely
     return Identification(
         chain=spec.name,
         source=samples.source,
@@ -700,8 +679,8 @@ def identify(
         condition_number=condition,
         residual_rms=rms,
         gravity=fixed,
-        gravity_direction=direction,
-        regrouped=tuple(regrouped),
+        gravity_direction=chosen.direction,
+        regrouped=chosen.regrouped,
         friction=tuple(friction),
         friction_parameters=tuple(friction_names),
         armature=rotors,
@@ -712,11 +691,66 @@ def identify(
         weighting_passes=passes,
         weighting_settled=settled,
         weighting_skipped=weighted and not applied,
-        barely_varying=barely if barely is None else (barely[0], tuple(p for p in barely[1] if p in parameters)),
+        barely_varying=None
+        if (barely := chosen.barely) is None
+        else (barely[0], tuple(p for p in barely[1] if p in parameters)),
         undetermined=tuple(undetermined),
         undetermined_advice=_rank_advice(samples, friction) if undetermined else "",
         barely_moving=moving,
     )
+
+
+@dataclass(frozen=True)
+class _GravityBase:
+    """The base parameters the samples' gravity calls for, and what it does to those for any gravity."""
+
+    base: BaseParameters
+    fixed: tuple[float, float, float] | None  # the one gravity vector of every sample
+    direction: tuple[float, float, float] | None  # or the one direction of them all, their size varying
+    exact: list[Fraction] | None  # either, exactly: what base_for_gravity took
+    regrouped: tuple[sp.Symbol, ...]  # base parameters (for any gravity) that this one regroups into others
+    silent: tuple[sp.Symbol, ...]  # and those that enter no torque with it
+    barely: tuple[float, tuple[sp.Symbol, ...]] | None  # logged gravity that barely varies (_barely_varying)
+
+
+def _base_for_gravity_of(reg: Regressor, g: np.ndarray, logged: bool) -> _GravityBase:
+    """One gravity vector, or one direction, in every sample: fewer combinations reach the torques than with
+    gravity in every direction (base_for_gravity); else the general base. `logged`: g is the file's columns."""
+    fixed = tuple(float(w) for w in g[0]) if len(g) and bool(np.all(g == g[0])) else None
+    direction = _one_direction(g) if fixed is None else None
+    along = fixed if fixed is not None else direction
+    if along is None:
+        return _GravityBase(reg.base, None, None, None, (), (), _barely_varying(reg, g) if logged else None)
+    exact = [Fraction(repr(w)) for w in along]
+    base = base_for_gravity(reg, exact)
+    columns = gravity_columns(reg, exact)
+    left = [(beta, bool(columns[k])) for beta, k in zip(reg.base.parameters, reg.base.columns) if k not in base.columns]
+    regrouped = tuple(beta for beta, moves in left if moves)
+    silent = tuple(beta for beta, moves in left if not moves)
+    return _GravityBase(base, fixed, direction, exact, regrouped, silent, None)  # type: ignore[arg-type]
+
+
+def _weighted_fit(
+    matrix: np.ndarray, torque: np.ndarray, deviations: np.ndarray, rank: int, freedom: int, n: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, int, bool]:
+    """Gautier's weighted least squares: (solution, spread, residual, weighted fits made, settled). The
+    deviations of one unweighted fit carry a noisy joint's error into the others' residuals: weigh, take each
+    joint's deviation from the weighted fit's residuals, weigh again, until they settle. Rows are
+    sample-major: joint i of sample k is row k n + i."""
+    equations = matrix.shape[0]
+    passes, settled = 0, False
+    while passes < WEIGHTING_PASSES:
+        passes += 1
+        weights = np.tile(1.0 / deviations, equations // n)
+        u, s, vt = np.linalg.svd(matrix * weights[:, None], full_matrices=False)
+        u, s, vt = u[:, :rank], s[:rank], vt[:rank]
+        solution, spread = _least_squares(u, s, vt, torque * weights, freedom)
+        residual = torque - matrix @ solution
+        previous, deviations = deviations, _deviations(residual, n, freedom, equations)
+        settled = bool(deviations.min() <= 0 or np.max(np.abs(deviations / previous - 1)) < WEIGHTING_SETTLED)
+        if settled:
+            break
+    return solution, spread, residual, passes, settled
 
 
 def _barely_moving(
