@@ -769,6 +769,11 @@ def _check_compared_folder(out_dir: Path) -> None:
         raise ChaindynError(f"{out_dir}: the output path exists and is not a folder")
 
 
+def _dash_is_stdout(ctx: click.Context, param: click.Parameter, value: Path | None) -> Path | None:
+    """-o -: standard output, as the default is (not a file named `-`)."""
+    return None if value is not None and str(value) == "-" else value
+
+
 def _write_or_print(text: str, out_file: Path | None, source: Path, force: bool) -> None:
     """The text to a file (atomically, through the writer) or, without -o, to standard output; never over
     the file it was made from, and over a different file only with --force: a spec or URDF written once is
@@ -804,7 +809,13 @@ def _a_number(value: float) -> float:
 )
 @click.option("--tip", default=None, metavar="LINK", help="The revolute joints from the root to this link.")
 @click.option(
-    "-o", "--out", "out_file", type=click.Path(path_type=Path), default=None, help="Spec file [default: stdout]"
+    "-o",
+    "--out",
+    "out_file",
+    type=click.Path(path_type=Path),
+    callback=_dash_is_stdout,
+    default=None,
+    help="Spec file; - for stdout [default: stdout]",
 )
 @click.option("--name", default=None, help="The chain's name and title [default: the robot's name].")
 @click.option("--symbolic", is_flag=True, help="Leave the robot's numbers out (as a comment); zeros stay.")
@@ -906,7 +917,15 @@ def import_command(
 @main.command("export")
 @click.argument("spec_file", metavar="SPEC", type=click.Path(path_type=Path))
 @click.option("--urdf", "as_urdf", is_flag=True, required=True, help="Write a URDF (the one export there is).")
-@click.option("-o", "--out", "out_file", type=click.Path(path_type=Path), default=None, help="File [default: stdout]")
+@click.option(
+    "-o",
+    "--out",
+    "out_file",
+    type=click.Path(path_type=Path),
+    callback=_dash_is_stdout,
+    default=None,
+    help="File; - for stdout [default: stdout]",
+)
 @click.option("--set", "settings", multiple=True, metavar="NAME=VALUE", help="A number for a parameter; repeatable.")
 @click.option("--force", is_flag=True, help="Replace a different file already at -o (your edits to it).")
 def export_command(

@@ -1315,3 +1315,64 @@ def test_export_refuses_an_inertia_no_body_has_and_warns_of_one_mujoco_refuses(
         assert result.exit_code == 0, result.output
         assert result.stderr == f"chaindyn: warning: {warning.format(spec=spec)}\n"
         assert out.exists()
+
+
+TWO = "links: [{}, {relation: perp}]\nvalues: {L_1: 0.5, Lcog1: 0.2, m_1: 1, Lcog2: 0.3, m_2: 2, L_2: 0.4}\n"
+
+
+def test_export_writes_well_formed_xml_whatever_the_name_or_path(tmp_path: Path) -> None:
+    """`--` may not stand in an XML comment: a chain named a--b, or a spec in my--specs/, made a file that
+    ElementTree and our own import refused (Pinocchio and MuJoCo are lenient)."""
+    import xml.etree.ElementTree as ElementTree
+
+    folder = tmp_path / "my--specs"
+    folder.mkdir()
+    spec = folder / "arm-.yaml"
+    spec.write_text("name: a--b-\n" + TWO)
+    out = tmp_path / "a.urdf"
+    result = CliRunner().invoke(main, ["export", str(spec), "--urdf", "-o", str(out)])
+    assert result.exit_code == 0, result.output
+    assert ElementTree.parse(out).getroot().get("name") == "a--b-"
+    assert import_urdf(out).joints == ("joint1", "joint2")
+
+
+def test_an_exported_massless_link_loads_in_mujoco() -> None:
+    """A massless link (reduce --massless, a URDF link without <inertial>) is a chain's own; MuJoCo refused
+    the export ("mass and inertia of moving bodies must be larger than mjMINVAL") until it bounded the mass."""
+    mujoco = require_module("mujoco", "MuJoCo is not installed (test extras)")
+    spec = parse_spec("name: massless\n" + TWO.replace("m_2: 2", "m_2: 0"), "massless.yaml")
+    text = export_urdf(spec)
+    model = mujoco.MjModel.from_xml_string(text)
+    data = mujoco.MjData(model)
+    data.qpos[:] = (0.3, -1.1)
+    mujoco.mj_forward(model, data)
+    full = np.zeros((2, 2))
+    mujoco.mj_fullM(model, data, full)
+    mine = ours(spec, {}, np.array([[0.3, -1.1]]), np.zeros((1, 2)))["M"][0]
+    assert np.max(np.abs(full - mine)) < 1e-9
+
+
+def test_export_warns_that_a_urdf_loses_the_rotor_inertias(tmp_path: Path) -> None:
+    spec = tmp_path / "geared.yaml"
+    spec.write_text("name: geared\narmature: 1\n" + TWO.replace("L_2: 0.4}", "L_2: 0.4, Ia_1: 0.25, Ia_2: 0}"))
+    result = CliRunner().invoke(main, ["export", str(spec), "--urdf", "-o", str(tmp_path / "g.urdf")])
+    assert result.exit_code == 0, result.output
+    assert result.stderr == (
+        f"chaindyn: warning: {spec}: a URDF has no field for a rotor's inertia: Ia_1 = 0.25 (joint1) written as"
+        " comments only; a simulator loading the file leaves them out of M unless set by hand (Pinocchio's"
+        " model.armature, MuJoCo's joint armature)\n"
+    )
+
+
+@pytest.mark.parametrize("command", ["export", "import"])
+def test_out_dash_is_standard_output(command: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """-o - writes to standard output, as without -o; it wrote a file named `-`."""
+    monkeypatch.chdir(tmp_path)
+    Path("two.yaml").write_text("name: two\n" + TWO)
+    Path("two.urdf").write_text(export_urdf(parse_spec("name: two\n" + TWO, "two.yaml")))
+    args = ["export", "two.yaml", "--urdf"] if command == "export" else ["import", "two.urdf"]
+    plain = CliRunner().invoke(main, args)
+    dash = CliRunner().invoke(main, [*args, "-o", "-"])
+    assert plain.exit_code == dash.exit_code == 0, dash.output
+    assert dash.stdout == plain.stdout and dash.stdout.startswith("<?xml" if command == "export" else "#")
+    assert not Path("-").exists()

@@ -1428,14 +1428,27 @@ def export_urdf(
             )
     if problems:
         raise UrdfError("\n".join(problems))
+    joint_names = _exported_joint_names(spec.meta.joints, len(linkage.bodies))
+    rotors = [(body.index, body.rotor) for body in linkage.bodies if body.rotor != 0]
+    if rotors and warnings is not None:
+        given = ", ".join(f"Ia_{i} = {number(rotor)} ({joint_names[i - 1]})" for i, rotor in rotors)
+        warnings.append(
+            f"{source}: a URDF has no field for a rotor's inertia: {given} written as comments only; a simulator"
+            " loading the file leaves them out of M unless set by hand (Pinocchio's model.armature, MuJoCo's joint"
+            " armature)"
+        )
 
+    written_from = f"{_in_comment(spec.source or spec.name)}: chain {_in_comment(spec.name)}"
     lines = [
         '<?xml version="1.0"?>',
-        f"<!-- Written by chaindyn from {_xml(spec.source or spec.name)}: chain {_xml(spec.name)}. Frames are",
+        f"<!-- Written by chaindyn from {written_from}. Frames are",
         "     chaindyn's: joint i turns about +z (or -z) of link i's frame; gravity is along the base link's axes. -->",
         f'<robot name="{_xml(spec.name)}">',
         "  <mujoco>",
-        '    <compiler fusestatic="false" discardvisual="true" boundinertia="1e-12" balanceinertia="false"/>',
+        # MuJoCo refuses a moving body without mass or inertia; a massless link (reduce --massless, a URDF link
+        # without <inertial>) gets a picogram and 1e-12 kg m^2, which change no torque a double shows
+        '    <compiler fusestatic="false" discardvisual="true" boundmass="1e-12" boundinertia="1e-12"'
+        ' balanceinertia="false"/>',
         "  </mujoco>",
         '  <link name="base_link"/>',
     ]
@@ -1456,7 +1469,6 @@ def export_urdf(
             "    </inertial>",
             "  </link>",
         ]
-    joint_names = _exported_joint_names(spec.meta.joints, len(linkage.bodies))
     for body in linkage.bodies:
         i = body.index
         parent = "base_link" if body.parent == 0 else f"link{body.parent}"
@@ -1490,6 +1502,14 @@ def _exported_joint_names(meta_joints: str | None, count: int) -> list[str]:
     if len(names) == count and len(set(names)) == count and not {f"link{i}" for i in range(count + 1)} & set(names):
         return names
     return [f"joint{i}" for i in range(1, count + 1)]
+
+
+def _in_comment(text: str) -> str:
+    """Text for an XML comment, which may not hold `--` (a chain named `a--b`, a spec at `my--spec.yaml`) nor
+    end in `-`; entities are not read there, so nothing else is escaped."""
+    while "--" in text:
+        text = text.replace("--", "- -")
+    return text + (" " if text.endswith("-") else "")
 
 
 def _xml(text: str) -> str:
