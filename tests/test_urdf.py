@@ -1376,3 +1376,28 @@ def test_out_dash_is_standard_output(command: str, tmp_path: Path, monkeypatch: 
     assert plain.exit_code == dash.exit_code == 0, dash.output
     assert dash.stdout == plain.stdout and dash.stdout.startswith("<?xml" if command == "export" else "#")
     assert not Path("-").exists()
+
+
+TILTED_BY = """<robot name="tilt">
+  <link name="base"/>
+  <link name="a"><inertial><mass value="1"/><origin xyz="0.1 0 0"/>
+    <inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial></link>
+  <link name="b"><inertial><mass value="1"/><origin xyz="0.1 0 0"/>
+    <inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial></link>
+  <joint name="j1" type="continuous"><parent link="base"/><child link="a"/><axis xyz="0 0 1"/></joint>
+  <joint name="j2" type="continuous"><parent link="a"/><child link="b"/><origin xyz="0.3 0 0" rpy="{rpy}"/>
+    <axis xyz="{axis}"/></joint>
+</robot>"""
+
+
+@pytest.mark.parametrize(
+    ("rpy", "axis"),
+    [("5e-5 0 0", "0 0 1"), ("0 0 0", "0 -5e-5 1"), ("0 0 0", "0 -1 -4.37114e-08")],
+    ids=["rpy", "axis", "romeo-axis"],
+)
+def test_an_axis_read_as_its_quarter_turn_is_said_as_an_angle_is(rpy: str, axis: str) -> None:
+    """An axis a little off a quarter turn is read as that quarter turn, as an rpy angle is, and the import
+    says so in the spec and on stderr: it was rounded silently (the README: it "says how many and how far")."""
+    imported = import_urdf("tilt.urdf", data=TILTED_BY.format(rpy=rpy, axis=axis).encode())
+    assert len(imported.snapped) == 1
+    assert "# 1 angles within 0.0001 rad of a multiple of 90 deg were read as that multiple" in imported.text

@@ -31,7 +31,7 @@ import re
 import xml.etree.ElementTree as ET
 from collections import Counter
 from collections.abc import Collection, Iterable, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from fractions import Fraction
 from pathlib import Path
 from xml.parsers import expat
@@ -917,7 +917,13 @@ def _zero(base: Mat, body: _Body, kids: Sequence[_Body], tolerance: float) -> Fr
     return Fraction(0)
 
 
-def _frames(urdf: Urdf, bodies: Sequence[_Body], tolerance: float, given: float | None = None) -> list[_Frame]:
+def _frames(
+    urdf: Urdf,
+    bodies: Sequence[_Body],
+    tolerance: float,
+    given: float | None = None,
+    snapped: list[tuple[str, float]] | None = None,
+) -> list[_Frame]:
     """Frame of every body: z along the joint's axis (or against it, axis: -1), x toward its first child.
 
     The joint's axis must be parallel or perpendicular to its parent's and, for the first joint, lie along an
@@ -945,6 +951,8 @@ def _frames(urdf: Urdf, bodies: Sequence[_Body], tolerance: float, given: float 
                 problems.append(_misaligned(urdf, body, bodies, error, tolerance if given is None else given))
             frames.append(_Frame(parent, body.point, 1, "par", Fraction(0)))
             continue
+        if error > WRITTEN_EXACTLY and snapped is not None:  # an axis 0 -1 -4.37114e-08: read as 0 -1 0, and said
+            snapped.append((f"joint {body.joint.name!r} axis", error))
         base = matmul(parent, RELATION_T[relation])  # the frame at zero angle offset; z along the axis
         zero = _zero(base, body, children.get(body.index, []), tolerance)
         rotation = matmul(base, rz_degrees(int(zero)) if zero % 90 == 0 else rz_degrees(float(zero)))
@@ -1063,7 +1071,9 @@ def import_urdf(
         *_check_inertias(urdf, [link for body in bodies for link in body.links]),
         *_lock_warnings(urdf, locked, locks),
     )
-    frames = _frames(urdf, bodies, tolerance, given)
+    axes: list[tuple[str, float]] = []
+    frames = _frames(urdf, bodies, tolerance, given, axes)
+    urdf = replace(urdf, snapped=(*urdf.snapped, *axes))
     left_out = ("",) if symbolic else INERTIAL_PREFIXES if symbolic_inertia else ()  # "": every name begins so
     lines = _spec_lines(urdf, bodies, frames, poses, locked, name, left_out, tolerance, free_zeros, locks)
     relations = tuple(f.relation for f in frames)
@@ -1340,7 +1350,6 @@ def _text(value: float | Fraction) -> str:
 def unused_by_urdf(spec: ChainSpec, names: Iterable[str]) -> list[str]:
     """The given parameter names that nothing of the chain's URDF depends on (the length of a tip link whose
     COG is given apart: L_2 of dnepar2), in the order given."""
-    from dataclasses import replace
 
     from chaindyn_cli.model.linkage import linkage_from_spec
 
@@ -1350,7 +1359,6 @@ def unused_by_urdf(spec: ChainSpec, names: Iterable[str]) -> list[str]:
 
 def missing_numbers(spec: ChainSpec, values: dict[str, Fraction] | None = None) -> tuple[str, ...]:
     """The chain's parameters that neither the spec's values: nor these values give a number."""
-    from dataclasses import replace
 
     from chaindyn_cli.model.linkage import linkage_from_spec
     from chaindyn_cli.model.spec import parameter_names
@@ -1379,7 +1387,6 @@ def export_urdf(
     together); one whose principal moments break the triangle inequality, which MuJoCo refuses, is written
     with a warning appended to `warnings`.
     """
-    from dataclasses import replace
 
     import sympy as sp
 
