@@ -1401,3 +1401,18 @@ def test_an_axis_read_as_its_quarter_turn_is_said_as_an_angle_is(rpy: str, axis:
     imported = import_urdf("tilt.urdf", data=TILTED_BY.format(rpy=rpy, axis=axis).encode())
     assert len(imported.snapped) == 1
     assert "# 1 angles within 0.0001 rad of a multiple of 90 deg were read as that multiple" in imported.text
+
+
+def test_an_axis_a_lock_turned_off_the_family_says_the_lock_did_it(tmp_path: Path) -> None:
+    """j2 locked at 30 deg tilts j3's axis by 30 deg from j1's: the error named only the file's axis."""
+    third = (
+        '  <link name="c"/>\n  <joint name="j3" type="continuous"><parent link="b"/><child link="c"/>'
+        '<origin xyz="0.2 0 0"/><axis xyz="0 0 1"/></joint>\n</robot>'
+    )
+    text = TILTED_BY.format(rpy="0 0 0", axis="1 0 0").replace("</robot>", third)
+    path = tmp_path / "tilt.urdf"
+    path.write_text(text)
+    result = CliRunner().invoke(main, ["import", str(path), "--lock", "j2=30"])
+    assert result.exit_code == 2
+    assert result.stderr.endswith("(--lock turned it there: j2 at 30 deg)\n"), result.stderr
+    assert CliRunner().invoke(main, ["import", str(path), "--lock", "j2=90"]).exit_code == 0

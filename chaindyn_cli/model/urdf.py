@@ -923,6 +923,7 @@ def _frames(
     tolerance: float,
     given: float | None = None,
     snapped: list[tuple[str, float]] | None = None,
+    locks: Mapping[str, Fraction] | None = None,
 ) -> list[_Frame]:
     """Frame of every body: z along the joint's axis (or against it, axis: -1), x toward its first child.
 
@@ -948,7 +949,8 @@ def _frames(
         if error > tolerance:
             skewed.add(body.index)
             if body.parent not in skewed or not _quarter_to_parent(body, bodies):
-                problems.append(_misaligned(urdf, body, bodies, error, tolerance if given is None else given))
+                problem = _misaligned(urdf, body, bodies, error, tolerance if given is None else given)
+                problems.append(problem + _turned_by_locks(urdf, body, locks or {}))
             frames.append(_Frame(parent, body.point, 1, "par", Fraction(0)))
             continue
         if error > WRITTEN_EXACTLY and snapped is not None:  # an axis 0 -1 -4.37114e-08: read as 0 -1 0, and said
@@ -972,6 +974,17 @@ def _quarter_to_parent(body: _Body, bodies: Sequence[_Body]) -> bool:
     joint such a joint is wrong only through the frame its parent could not be given, so it is not reported."""
     to_parent = angle_between(body.axis, bodies[body.parent - 1].axis)
     return min(to_parent, abs(90 - to_parent), 180 - to_parent) < 1e-3
+
+
+def _turned_by_locks(urdf: Urdf, body: _Body, locks: Mapping[str, Fraction]) -> str:
+    """Where joints above this one are locked at angles that are no quarter turn, they turned its axis off
+    the family's: say so, or the message blames the file for what --lock did."""
+    turning, link = [], body.joint.parent
+    while (joint := urdf.joint_to(link)) is not None:
+        if locks.get(joint.name, 0) % 90:
+            turning.append(_locked_text(joint.name, locks))
+        link = joint.parent
+    return f" (--lock turned it there: {', '.join(reversed(turning))})" if turning else ""
 
 
 def _misaligned(urdf: Urdf, body: _Body, bodies: Sequence[_Body], error: float, tolerance: float) -> str:
@@ -1072,7 +1085,7 @@ def import_urdf(
         *_lock_warnings(urdf, locked, locks),
     )
     axes: list[tuple[str, float]] = []
-    frames = _frames(urdf, bodies, tolerance, given, axes)
+    frames = _frames(urdf, bodies, tolerance, given, axes, locks)
     urdf = replace(urdf, snapped=(*urdf.snapped, *axes))
     left_out = ("",) if symbolic else INERTIAL_PREFIXES if symbolic_inertia else ()  # "": every name begins so
     lines = _spec_lines(urdf, bodies, frames, poses, locked, name, left_out, tolerance, free_zeros, locks)
