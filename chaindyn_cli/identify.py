@@ -158,6 +158,7 @@ class Samples:
     qdd: np.ndarray
     tau: np.ndarray
     gravity: np.ndarray | None
+    time: np.ndarray | None = None  # the time column, where the file has one of numbers (not timestamps)
 
     def __len__(self) -> int:
         return self.q.shape[0]
@@ -276,8 +277,9 @@ def parse_samples(text: str, source: str, n: int, ignored: Sequence[str] = ()) -
             continue
         row = []
         for name, field_text, wanted in zip(names, fields, read):
-            if not wanted:
-                row.append(math.nan)
+            if not wanted:  # a time column is read where it holds numbers (seconds), else read past
+                clock = _number(field_text) if name in TIME_COLUMNS else None
+                row.append(clock if clock is not None else math.nan)
                 continue
             value = _number(field_text)
             if value is None:
@@ -302,7 +304,9 @@ def parse_samples(text: str, source: str, n: int, ignored: Sequence[str] = ()) -
     column = {name: table[:, position] for position, name in enumerate(names)}
     stack = lambda prefix: np.column_stack([column[f"{prefix}{i}"] for i in range(1, n + 1)])
     gravity = np.column_stack([column[name] for name in GRAVITY_COLUMNS]) if gravity_given else None
-    return Samples(source, stack("q"), stack("qd"), stack("qdd"), stack("tau"), gravity)
+    clock = next((column[name] for name in TIME_COLUMNS if name in column), None)
+    time = clock if clock is not None and bool(np.all(np.isfinite(clock))) else None
+    return Samples(source, stack("q"), stack("qd"), stack("qdd"), stack("tau"), gravity, time)
 
 
 #: A number as a CSV of samples writes it: ASCII digits, an optional sign, point and exponent; nan, inf.
@@ -486,6 +490,8 @@ class Identification:
     condition_number: float
     residual_rms: float
     gravity: tuple[float, float, float] | None = None  # the one gravity vector of every sample, if so
+    # (joint, q's rate over qd's) near 57.3 or 1/57.3: angles in degrees, or rates in degrees per second
+    suspect_units: tuple[tuple[int, float], ...] = ()
     # the one direction of every sample's gravity where its size varies (a heaving platform), if so
     gravity_direction: tuple[float, float, float] | None = None
     regrouped: tuple[sp.Symbol, ...] = ()  # base parameters (gravity in every direction) this gravity regroups
@@ -668,6 +674,7 @@ def identify(
     moving = tuple((joint, qd, qdd, tuple(parameters[kept[k]] for k in resting)) for joint, qd, qdd, resting in moving)
     barely = chosen.barely
     return Identification(
+        suspect_units=tuple(_suspect_units(samples)),
         chain=spec.name,
         source=samples.source,
         values=chain.values,
@@ -781,6 +788,36 @@ def _barely_moving(
         resting = [k for k in range(matrix.shape[1]) if kept[k] < RESTS_ON * size[k]]
         if resting:
             found.append((i + 1, float(rate[i]), float(accel[i]), resting))
+    return found
+
+
+#: A joint's q changes this many times as fast as its qd says (through the time column), within UNIT_CLOSE:
+#: the angles are in degrees, or (the inverse) the rates in degrees per second; identify reads radians.
+DEGREES = 180 / math.pi
+UNIT_CLOSE = 0.05
+
+
+def _suspect_units(samples: Samples) -> list[tuple[int, float]]:
+    """(joint, how many times as fast q changes as qd says) where that is a degree's 57.3 or its inverse:
+    q logged in degrees with qd in rad/s, or the other way round. Read off the time column, samples in time
+    order; a joint whose q steps do not follow qd (a wrap at +-pi, noise) is not judged."""
+    if samples.time is None or len(samples) < 3:
+        return []
+    order = np.argsort(samples.time, kind="stable")
+    step = np.diff(samples.time[order])
+    keep = step > 0
+    q, qd = samples.q[order], samples.qd[order]
+    moved = np.diff(q, axis=0)[keep]
+    said = (0.5 * (qd[1:] + qd[:-1]))[keep] * step[keep][:, None]  # the trapezoid rule's step of q
+    found = []
+    for joint in range(q.shape[1]):
+        size = float(said[:, joint] @ said[:, joint])
+        if size == 0:
+            continue
+        ratio = float(moved[:, joint] @ said[:, joint]) / size
+        misfit = np.linalg.norm(moved[:, joint] - ratio * said[:, joint]) / np.linalg.norm(moved[:, joint])
+        if misfit < 0.2 and any(abs(ratio / unit - 1) < UNIT_CLOSE for unit in (DEGREES, 1 / DEGREES)):
+            found.append((joint + 1, ratio))
     return found
 
 
@@ -1024,6 +1061,12 @@ def render_text(result: Identification) -> str:
             f" {', '.join(map(str, only))} {reach} the torques only through that change, and {estimates} the"
             " noise's if it is (give --gravity without the g_ columns to take gravity as constant)"
         )
+    for joint, ratio in result.suspect_units:
+        likely = "q in degrees" if ratio > 1 else "qd (and qdd) in degrees per second"
+        lines.append(
+            f"warning: joint {joint}'s q changes {ratio:.3g} times as fast as its qd says (by the time column):"
+            f" {likely}? identify reads radians, rad/s and rad/s^2"
+        )
     if result.regrouped:
         names = ", ".join(str(p) for p in result.regrouped)
         them = "them" if len(result.regrouped) > 1 else "it"
@@ -1111,6 +1154,7 @@ def render_json(result: Identification) -> str:
             for joint, rate, accel, resting in result.barely_moving
         ],
         "gravity": list(result.gravity) if result.gravity is not None else None,
+        "units_suspect": [{"joint": joint, "ratio": ratio} for joint, ratio in result.suspect_units],
         "gravity_direction": list(result.gravity_direction) if result.gravity_direction is not None else None,
         "regrouped": [str(p) for p in result.regrouped],
         "friction": list(result.friction),

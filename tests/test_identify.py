@@ -1201,3 +1201,34 @@ def test_a_fit_beyond_the_memory_here_is_refused_before_it_is_built(tmp_path: Pa
         f"chaindyn: error: {path}: 400 samples make a fit of 1200 x 6 that needs about 113 KiB, more than the 64 KiB"
         " here; keep one sample in 2\n"
     )
+
+
+@pytest.mark.parametrize(
+    ("scale_q", "scale_qd", "warned"),
+    [(1.0, 1.0, None), (180 / np.pi, 1.0, "q in degrees"), (1.0, 180 / np.pi, "qd (and qdd) in degrees per second")],
+    ids=["radians", "q-degrees", "qd-degrees"],
+)
+def test_angles_logged_in_degrees_are_warned_of_by_the_time_column(
+    scale_q: float, scale_qd: float, warned: str | None, tmp_path: Path
+) -> None:
+    """Angles in degrees fitted as radians gave confident wrong estimates with no word; a log's time column
+    tells: q then changes 57.3 times as fast as qd says. Rows in any order, as samples may come."""
+    spec = load_spec(PLANAR)
+    rng = np.random.default_rng(4)
+    values = random_parameters(spec, rng)
+    q, qd, qdd = trajectory(3, rng)
+    time = np.linspace(0.0, 20.0, q.shape[0])
+    tau = simulate(spec, values, q, qd, qdd, np.tile([0.0, 0.0, 9.81], (q.shape[0], 1)))
+    path = write_csv(tmp_path / "log.csv", 3, q * scale_q, qd * scale_qd, qdd * scale_qd, tau)
+    header, *rows = path.read_text().splitlines()
+    shuffled = [f"{float(time[k])!r},{rows[k]}" for k in rng.permutation(len(rows))]
+    path.write_text("\n".join([f"t,{header}", *shuffled]) + "\n")
+    result = run_json([str(PLANAR), str(path), *length_options(spec, values)])
+    text = CliRunner().invoke(main, ["identify", str(PLANAR), str(path), *length_options(spec, values)]).output
+    if warned is None:
+        assert result["units_suspect"] == [] and "warning" not in text
+    else:
+        assert [entry["joint"] for entry in result["units_suspect"]] == [1, 2, 3]
+        assert all(abs(entry["ratio"] / (scale_q / scale_qd) - 1) < 0.01 for entry in result["units_suspect"])
+        assert f"warning: joint 1's q changes {scale_q / scale_qd:.3g} times as fast as its qd says" in text
+        assert f"{warned}? identify reads radians" in text
