@@ -1048,3 +1048,97 @@ def test_ideal_warns_when_what_it_leaves_out_is_large(tmp_path: Path) -> None:
     )
     rough = run([str(far), "--ideal"])
     assert rough.exit_code == 0 and "warning: that is more than 10 %: the family chain is a rough" in rough.output
+
+
+def printed_mapping_against_the_model(path: Path, args: list[str], seed: int = 3) -> tuple[dict, float, float]:
+    """(reduce's JSON, |model - family| over the model's largest entry for M and for tau): the family chain
+    built from what the report prints - its parents and relations, the mapping (sign, offset), the base frame
+    and the parameters as expressions in the model's - against the model itself with its joints locked where
+    the report says, both as Pinocchio models, at random parameters and states (a reader's check, owing
+    nothing to the proof's code)."""
+    import pinocchio as pin
+    from pin_engine import random_parameters
+
+    document = json.loads(run([str(path), *args, "--json"]).output)
+    model_spec = load_spec(path)
+    rng = np.random.default_rng(seed)
+    fam = document["family"]
+    links = ", ".join(
+        "{}" if parent == 0 else f"{{parent: {parent}, relation: {relation}}}"
+        for parent, relation in zip(fam["parents"], fam["relations"])
+    )
+    family_spec = parse_spec(f"name: fam\nlinks: [{links}]\ncog: 0\ninertia: 1\n", "fam")
+    base = np.array(sp.Matrix(sp.sympify(document["base"])).tolist(), dtype=float)
+    moving = [m["joint"] - 1 for m in document["mapping"]]
+    where = [m["family_joint"] - 1 for m in document["mapping"]]
+    signs = np.array([m["sign"] for m in document["mapping"]], dtype=float)
+    offsets = np.radians([m["offset_degrees"] for m in document["mapping"]])
+    worst, largest = np.zeros(2), np.zeros(2)
+    for _ in range(4):
+        values = random_parameters(model_spec, rng)
+        by_name = {s.name: v for s, v in values.items()}
+        family_values = {
+            s: float(sp.sympify(document["parameters"].get(s.name, "0")).subs(by_name))
+            for s in random_parameters(family_spec, rng)
+        }
+        model = build_model(model_spec, values)
+        chain = build_model(family_spec, family_values)
+        for _ in range(3):
+            q = rng.uniform(-math.pi, math.pi, model_spec.numlinks)
+            qd, qdd = np.zeros_like(q), np.zeros_like(q)
+            for k, degrees in document["locked"].items():
+                q[int(k) - 1] = math.radians(degrees)
+            qd[moving], qdd[moving] = rng.uniform(-2, 2, len(moving)), rng.uniform(-2, 2, len(moving))
+            g = rng.normal(size=3)
+            fq, fqd, fqdd = (np.zeros(family_spec.numlinks) for _ in range(3))
+            fq[where], fqd[where], fqdd[where] = signs * q[moving] + offsets, signs * qd[moving], signs * qdd[moving]
+            model.model.gravity.linear, chain.model.gravity.linear = -g, -(base.T @ g)
+            tau = np.array(pin.rnea(model.model, model.data, model._q(q), model._q(qd), model._q(qdd)))[model.order]
+            family_tau = np.array(pin.rnea(chain.model, chain.data, chain._q(fq), chain._q(fqd), chain._q(fqdd)))
+            mass = model.mass_matrix(q)[np.ix_(moving, moving)]
+            family_mass = chain.mass_matrix(fq)[np.ix_(where, where)] * np.outer(signs, signs)
+            pairs = ((mass, family_mass), (tau[moving], family_tau[chain.order][where] * signs))
+            for k, (ours, theirs) in enumerate(pairs):
+                worst[k] = max(worst[k], float(np.max(np.abs(ours - theirs))))
+                largest[k] = max(largest[k], float(np.max(np.abs(ours))))
+    return document, worst[0] / largest[0], worst[1] / largest[1]
+
+
+FOUR_PLANAR = "name: p4\nlinks: [{}, {relation: par}, {relation: par}, {relation: par}]\n"
+FOUR_ARM = "name: pp4\nlinks: [{}, {relation: perp}, {relation: par}, {relation: par}]\ncog: 0\ngravity: all\n"
+FOUR_OFFSET = (
+    "name: o3\nlinks: [{offset: d}, {relation: par, offset: d}, {relation: par, offset: 0.2},"
+    " {relation: perp, offset: d}]\ncog: 0\ngravity: all\n"
+)
+FIVE_PLANAR = "name: p5\nlinks: [{}, {relation: par}, {relation: par}, {relation: par}, {relation: par}]\ncog: 0\n"
+OFF_THE_LINE = [
+    ("planar-tip-locked-across", FOUR_PLANAR, ["--lock", "4=90"]),
+    ("planar-tip-locked-across-ideal", FOUR_PLANAR, ["--lock", "4=90", "--ideal"]),
+    ("arm-tip-locked-across-ideal", FOUR_ARM, ["--lock", "4=90", "--ideal"]),
+    ("arm-tip-locked-at-30", FOUR_ARM, ["--lock", "4=30"]),
+    ("offsets-tip-locked-across", FOUR_OFFSET, ["--lock", "4=90"]),
+    ("planar-two-locked", FIVE_PLANAR, ["--lock", "4=90,5"]),
+]
+
+
+@pytest.mark.parametrize(("model", "text", "args"), OFF_THE_LINE, ids=[c[0] for c in OFF_THE_LINE])
+def test_what_is_printed_is_what_was_proven_where_a_merged_cog_is_off_the_line(
+    model: str, text: str, args: list[str], tmp_path: Path
+) -> None:
+    """A tip locked across its link leaves the merged COG off the line in symbols, as a fraction of them. The
+    proof then runs on numbers for them, but in the frames of the mapping printed: substituted into the
+    family chain, the printed mapping has the model's torques where the report says the model reduces (and
+    what it calls of no effect is), and where something is left out its size is that of the difference
+    between the model and the printed mapping (a regression: the proof re-framed the numbers, turning the
+    last link toward its COG, proved a zero-angle offset of atan2(y, x) and printed 0, called the COG's y of
+    no effect, and sized what was left out as 0 % where the printed mapping was 24 % off)."""
+    path = tmp_path / f"{model}.yaml"
+    path.write_text(text)
+    document, mass, tau = printed_mapping_against_the_model(path, args)
+    if not document["left_out"]:  # nothing left out (what is named of no effect included): the model itself
+        assert max(mass, tau) < 1e-9, (document["no_effect"], mass, tau)
+    else:
+        size = document["neglected"]
+        assert max(mass, tau) > 1e-3
+        assert max(size["M"], size["tau"]) > max(mass, tau) / 10, (size, mass, tau)
+    assert document["reduces"] == ("--ideal" in args or not document["left_out"])

@@ -20,7 +20,10 @@ chain of the family - under which mapping, and how much of it does the family le
    G of its idealised self (term by term, or within `NUMERIC_TOLERANCE` where the proof is numerical), what
    was removed changes no torque (an offset along parallel axes, a COG along them, Ixz and Iyz of an
    all-parallel chain): it breaks nothing, ``ideal`` or not (`Verdict.no_effect`), and the proof runs
-   against the model itself.
+   against the model itself. Where the family's idealised quantities are fractions of a symbolic model's
+   parameters (a merged COG off the line left out), the proof runs on numbers for them, in the symbolic model's
+   frames, so that the mapping printed is the one proven (`_on_numbers`), and what is left out is sized over
+   several draws of numbers.
 
 The user's own equations are reduced and compared in `check/equations.py`; the command's words, the report
 and its text and JSON in `check/reduce_command.py`.
@@ -770,40 +773,83 @@ class Verdict:
         return self.form.left_out if self.no_effect else []
 
 
-def numeric_instance(reduced: Reduced, seed: int) -> Reduced:
-    """The reduced linkage with random rational numbers for its parameters: where the family's idealised
-    quantities of a symbolic model are fractions (a COG off the line left out), the proof runs on numbers."""
+def numeric_instance(reduced: Reduced, seed: int) -> tuple[Reduced, dict[sp.Symbol, sp.Rational]]:
+    """The reduced linkage with random rational numbers for its parameters, and those numbers: where the
+    family's idealised quantities of a symbolic model are fractions (a COG off the line left out), the proof
+    runs on numbers."""
     rng = np.random.default_rng(seed + 1)
     row = random_values(reduced.linkage.parameters, 1, rng)[0]
     numbers = {p: sp.Rational(Fraction(format(float(v), ".6f"))) for p, v in zip(reduced.linkage.parameters, row)}
+    put = lambda e: sp.sympify(e).xreplace(numbers)
     bodies = tuple(
         replace(
             b,
-            translation=tuple(sp.sympify(e).xreplace(numbers) for e in b.translation),
-            mass=sp.sympify(b.mass).xreplace(numbers),
-            moment=tuple(sp.sympify(e).xreplace(numbers) for e in b.moment),
-            inertia=tuple(sp.sympify(e).xreplace(numbers) for e in b.inertia),
-            cog=tuple(sp.sympify(e).xreplace(numbers) for e in b.cog),
-            rotor=sp.sympify(b.rotor).xreplace(numbers),
+            translation=tuple(put(e) for e in b.translation),
+            mass=put(b.mass),
+            moment=tuple(put(e) for e in b.moment),
+            inertia=tuple(put(e) for e in b.inertia),
+            cog=tuple(put(e) for e in b.cog),
+            rotor=put(b.rotor),
         )
         for b in reduced.linkage.bodies
     )
-    return Reduced(Linkage(reduced.linkage.name, bodies, ()), reduced.joints)
+    return Reduced(Linkage(reduced.linkage.name, bodies, ()), reduced.joints), numbers
+
+
+def _on_numbers(reframed: Reframed, instance: Reduced, numbers: Mapping[sp.Symbol, sp.Expr]) -> Reframed:
+    """The symbolic model's frames, with the numbers of `instance` put in: the frames (and so the mapping)
+    printed are the ones the proof on numbers checks. Re-framing the numbers afresh would not do: with numbers,
+    a last link's x turns toward its COG, which for symbols is a zero-angle offset that depends on the
+    parameters (atan2 of the COG's parts), and the proof would check a mapping other than the one printed."""
+    put = lambda m: m.xreplace(numbers).applyfunc(sp.expand)
+    frames = [
+        replace(f, axes=put(f.axes), origin=put(f.origin), length=sp.expand(sp.sympify(f.length).xreplace(numbers)))
+        for f in reframed.frames
+    ]
+    offsets = [(k, sp.expand(sp.sympify(d).xreplace(numbers))) for k, d in reframed.offsets]
+    return replace(reframed, reduced=instance, base=put(reframed.base), frames=frames, offsets=offsets)
 
 
 def prove(reduced: Reduced, ideal: bool, states: int = 20, seed: int = 0) -> Verdict:
     """Re-frame, idealise, derive both sides and compare (see the module docstring)."""
     form = family_form(reframe(reduced))
     if not form.exact and any(f.offset is not None for f in form.reframed.frames):
-        described = form  # the words come from the symbolic model, the proof from numbers for it
-        form = family_form(reframe(numeric_instance(reduced, seed)))
-        verdict = _prove(form.reframed.reduced, form, ideal, states, seed)
+        described = form  # the words come from the symbolic model, the proof from numbers for it, in its frames
+        instance, numbers = numeric_instance(reduced, seed)
+        form = family_form(_on_numbers(described.reframed, instance, numbers))
+        verdict = _prove(instance, form, ideal, states, seed)
         verdict.form, verdict.exact = described, False
+        if verdict.left_out:  # sized over several draws of numbers, as symbols are sized over random values
+            verdict.neglected = _sizes_on_numbers(reduced, described, states, seed)
         verdict.numeric_because = (
             "the family's version of a COG off its line is a fraction of the parameters; on numbers for them"
         )
         return verdict
     return _prove(reduced, form, ideal, states, seed)
+
+
+#: Where the proof runs on numbers for a symbolic model's parameters, what the family leaves out is sized over
+#: this many draws of them (the first the proof's), as it is over random values of the symbols otherwise.
+SIZING_DRAWS = 4
+
+
+def _sizes_on_numbers(reduced: Reduced, described: FamilyForm, states: int, seed: int) -> tuple[float, float]:
+    """What the family leaves out of a symbolic model, relative in M and tau: the model against its idealised
+    self (what the printed mapping is proven to be) in the printed frames, at random states, each draw of
+    numbers for the parameters at states of its own."""
+    model_side, ideal_side = [], []
+    for draw in range(SIZING_DRAWS):
+        instance, numbers = numeric_instance(reduced, seed + draw)
+        form = family_form(_on_numbers(described.reframed, instance, numbers))
+        n = instance.linkage.numlinks
+        rng = np.random.default_rng(seed + draw)
+        angles = rng.uniform(-math.pi, math.pi, (states, n))
+        rates, accelerations = rng.uniform(-2, 2, (states, n)), rng.uniform(-2, 2, (states, n))
+        gravity, none = rng.normal(size=(states, 3)), np.zeros((states, 0))
+        for raw, side in ((derive_raw(instance.linkage), model_side), (derive_raw(idealised_model(form)), ideal_side)):
+            side.append(torques(raw, angles, rates, accelerations, gravity, none))
+    pooled = lambda side: (np.concatenate([m for m, _ in side]), np.concatenate([t for _, t in side]))
+    return relative_difference(pooled(model_side), pooled(ideal_side))
 
 
 def _prove(reduced: Reduced, form: FamilyForm, ideal: bool, states: int, seed: int) -> Verdict:
