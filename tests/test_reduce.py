@@ -1142,3 +1142,36 @@ def test_what_is_printed_is_what_was_proven_where_a_merged_cog_is_off_the_line(
         assert max(mass, tau) > 1e-3
         assert max(size["M"], size["tau"]) > max(mass, tau) / 10, (size, mass, tau)
     assert document["reduces"] == ("--ideal" in args or not document["left_out"])
+
+
+TURNED = (
+    "name: z3\nlinks: [{zero: 30}, {relation: perp, zero: 45, axis: -1}, {relation: par, zero: -60},"
+    " {relation: par, zero: 20}]\ncog: 0\ngravity: all\n"
+)
+ON_THE_LINE = [
+    ("zeros-tip-locked-back-to-its-line", TURNED, ["--lock", "4=-20"], [30.0, 45.0, -60.0]),
+    (
+        "arm-zeros-tip-locked",
+        "name: r4\nlinks: [{zero: 10}, {relation: perp, zero: 40}, {relation: par, zero: 25}, {relation: par}]\n"
+        "cog: 0\n",
+        ["--lock", "4"],
+        [10.0, 40.0, 25.0],
+    ),
+]
+
+
+@pytest.mark.parametrize(("model", "text", "args", "offsets"), ON_THE_LINE, ids=[c[0] for c in ON_THE_LINE])
+def test_a_merged_cog_on_a_turned_link_line_is_on_it(
+    model: str, text: str, args: list[str], offsets: list[float], tmp_path: Path
+) -> None:
+    """A tip locked in line with a link whose zero angle is no quarter turn: the merged COG, a fraction of the
+    parameters, lies along the link's own x, and the last link's family x turns there (a zero-angle offset of
+    the link's zero). The model reduces and the printed mapping has its torques (a regression: the COG's
+    parts across the axes, fractions over denominators that differ by a number, were not seen to cancel, so
+    it was off the line in two directions and the reduction broke, sized 0 % before that was fixed too)."""
+    path = tmp_path / f"{model}.yaml"
+    path.write_text(text)
+    document, mass, tau = printed_mapping_against_the_model(path, args)
+    assert document["reduces"] and not document["left_out"] and not document["no_effect"], document["left_out"]
+    assert [m["offset_degrees"] for m in document["mapping"]] == pytest.approx(offsets, abs=1e-9)
+    assert max(mass, tau) < 1e-9

@@ -70,7 +70,13 @@ NUMERIC_ZERO = 1e-12
 
 def is_zero(expr: sp.Expr) -> bool:
     expr = sp.expand(expr)
-    return expr == 0 or bool(expr.is_number and abs(float(expr)) < NUMERIC_ZERO)
+    if expr == 0:
+        return True
+    if expr.is_number:
+        return abs(float(expr)) < NUMERIC_ZERO
+    # a quotient (a merged COG: the first moment over the mass) through a rotation that is no quarter turn:
+    # expand leaves its terms over denominators that differ by a number, and they cancel only over one
+    return any(p.exp.is_negative and p.base.free_symbols for p in expr.atoms(sp.Pow)) and sp.cancel(expr) == 0
 
 
 def _all_zero(vector: sp.Matrix) -> bool:
