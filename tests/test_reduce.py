@@ -1175,3 +1175,72 @@ def test_a_merged_cog_on_a_turned_link_line_is_on_it(
     assert document["reduces"] and not document["left_out"] and not document["no_effect"], document["left_out"]
     assert [m["offset_degrees"] for m in document["mapping"]] == pytest.approx(offsets, abs=1e-9)
     assert max(mass, tau) < 1e-9
+
+
+ROTORS = "inertia: 1\narmature: 1\n"
+BASE_ROTOR = [
+    (
+        "planar",
+        "name: ar\nlinks: [{}, {relation: par}, {relation: par}]\n" + ROTORS + "values: {Ia_2: 0, Ia_3: 0}\n",
+        [],
+        {"Izz1": "Ia_1 + Izz1"},
+        ["joint 1's rotor inertia Ia_1 is in Izz1: link 1 turns with that joint alone, about its fixed axis"],
+        [],
+    ),
+    (
+        "base-joint-locked",
+        "name: a4\nlinks: [{}, {relation: perp}, {relation: par}, {relation: par}]\n"
+        + ROTORS
+        + "values: {Ia_3: 0, Ia_4: 0}\n",
+        ["--lock", "1"],
+        {"Izz1": "Ia_2 + Izz2"},
+        ["joint 2's rotor inertia Ia_2 is in Izz1: link 2 turns with that joint alone, about its fixed axis"],
+        [],
+    ),
+    (  # joint 2's rotor turns with it, link 2 with joints 1 and 2: no Izz takes it
+        "arm",
+        "name: r2\nlinks: [{}, {relation: perp}, {relation: par}]\n" + ROTORS + "values: {Ia_3: 0}\n",
+        [],
+        {"Izz1": "Ia_1 + Izz1", "Izz2": "Izz2"},
+        ["joint 1's rotor inertia Ia_1 is in Izz1: link 1 turns with that joint alone, about its fixed axis"],
+        ["joint 2's drive has a rotor inertia Ia_2"],
+    ),
+    (  # a point mass has no Izz1 in the family chain
+        "point-masses",
+        "name: pm\nlinks: [{}, {relation: par}]\narmature: 1\nvalues: {Ia_2: 0}\n",
+        [],
+        {},
+        [],
+        ["joint 1's drive has a rotor inertia Ia_1"],
+    ),
+]
+
+
+@pytest.mark.parametrize(
+    ("model", "text", "args", "parameters", "folded", "left_out"), BASE_ROTOR, ids=[c[0] for c in BASE_ROTOR]
+)
+def test_the_base_joints_rotor_is_in_its_links_izz(
+    model: str,
+    text: str,
+    args: list[str],
+    parameters: dict[str, str],
+    folded: list[str],
+    left_out: list[str],
+    tmp_path: Path,
+) -> None:
+    """The body of the joint on the base turns with that joint alone, about its fixed axis: the rotor's Ia qdd
+    is the torque an Izz of that body adds, so Ia_1 is in the family chain's Izz1 exactly (as identify
+    regroups it into ZZ_1R), and the model reduces with the rotor in the mapping; the proof is exact, and the
+    family chain with the printed mapping has the torques of Pinocchio's model with its armature. Another
+    joint's rotor, or a point mass's (no Izz to take it), is still what the family has no place for (a
+    regression: every rotor was, and a planar arm with one rotor on its base did not reduce)."""
+    path = tmp_path / f"{model}.yaml"
+    path.write_text(text)
+    document, mass, tau = printed_mapping_against_the_model(path, args)
+    assert (document["folded"], document["left_out"]) == (folded, left_out)
+    assert {name: document["parameters"][name] for name in parameters} == parameters
+    assert document["reduces"] == (not left_out) and document["proof"]["exact"]
+    if not left_out:
+        assert max(mass, tau) < 1e-9 and document["proof"]["differing"] == []
+        text_report = run([str(path), *args]).output
+        assert all(f"  in the mapping: {item}\n" in text_report for item in folded), text_report

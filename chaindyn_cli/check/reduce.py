@@ -440,6 +440,7 @@ class FamilyForm:
     left_out: list[str]  # offsets along axes, COGs off the link line, products of inertia
     exact: bool  # whether the idealised quantities are polynomials (an exact proof is possible)
     unseen: list[str] = field(default_factory=list)  # dropped too, but the dynamics never see them
+    folded: list[str] = field(default_factory=list)  # what the family has a place for after all: a base rotor
 
     @property
     def parameters(self) -> dict[str, sp.Expr]:
@@ -474,6 +475,7 @@ def family_form(reframed: Reframed) -> FamilyForm:
     ]
     inertials: list[Inertial] = []
     unseen: list[str] = []
+    folded: list[str] = []
     exact = True
     for body, frame, (axes, origin) in zip(linkage.bodies, reframed.frames, world):
         turn = frame.axes.T * axes
@@ -505,7 +507,18 @@ def family_form(reframed: Reframed) -> FamilyForm:
                 + ", ".join(f"I{label} {_text(v)}" for label, v in products)
                 + (" (it turns about a fixed axis)" if on_base else "")
             )
-        if not is_zero(body.rotor):
+        if not is_zero(body.rotor) and on_base and not is_zero(_zz_about_cog(m, h, j)):
+            # The body on the base turns with its joint alone, about the joint's fixed axis (its z): the rotor's
+            # Ia qdd on that joint is the torque an Izz about that axis adds, so Ia joins the link's Izz exactly
+            # (the proof checks it: the model, rotor and all, against the family chain). A point mass has no
+            # Izz in the family chain to take it.
+            j = (j + sp.diag(0, 0, body.rotor)).applyfunc(sp.expand)
+            family_link = reframed.order[body.index - 1]
+            folded.append(
+                f"joint {name(body.index)}'s rotor inertia {_text(body.rotor)} is in Izz{family_link}:"
+                f" link {name(body.index)} turns with that joint alone, about its fixed axis"
+            )
+        elif not is_zero(body.rotor):
             left_out.append(f"joint {name(body.index)}'s drive has a rotor inertia {_text(body.rotor)}")
         if is_zero(h[1]) and is_zero(h[2]) and not products:
             inertials.append(Inertial(m, h, j))
@@ -515,7 +528,13 @@ def family_form(reframed: Reframed) -> FamilyForm:
         exact &= all(sp.denom(sp.together(v)).is_number for v in diagonal)
         inertials.append(Inertial(m, sp.Matrix([h[0], 0, 0]), sp.diag(*[sp.expand(v) for v in diagonal])))
     exact &= all(f.offset is not None for f in reframed.frames)
-    return FamilyForm(reframed, inertials, left_out, exact, unseen)
+    return FamilyForm(reframed, inertials, left_out, exact, unseen, folded)
+
+
+def _zz_about_cog(mass: sp.Expr, moment: sp.Matrix, inertia: sp.Matrix) -> sp.Expr:
+    """A body's moment of inertia about the z axis through its COG, from its mass, first moment and inertia
+    about its frame's origin."""
+    return inertia[2, 2] - (sp.cancel((moment[0] ** 2 + moment[1] ** 2) / mass) if not is_zero(mass) else ZERO)
 
 
 def family_linkage(form: FamilyForm, parameters: Sequence[sp.Symbol]) -> Linkage:
@@ -879,11 +898,12 @@ def _prove(reduced: Reduced, form: FamilyForm, ideal: bool, states: int, seed: i
     )
     quarter = all(f.offset is not None and f.offset % 90 == 0 for f in form.reframed.frames)
     exact = form.exact and quarter
-    # Does what idealising drops change the dynamics? form.unseen never does (a body on the base), form.left_out
-    # may not (an offset along parallel axes): the model against its idealised self, term by term where the
-    # proof is exact (the idealised model in the model's monomial layout), else at the random states.
+    # Does what idealising drops change the dynamics? form.unseen never does (a body on the base), form.folded
+    # must not (a base rotor moved into Izz), form.left_out may not (an offset along parallel axes): the model
+    # against its idealised self, term by term where the proof is exact (the idealised model in the model's
+    # monomial layout), else at the random states.
     dropped_differ: list[str] = []
-    if exact and (form.unseen or form.left_out):
+    if exact and (form.unseen or form.left_out or form.folded):
         dropped_differ = _differences(
             original, derive_raw(Linkage(ideal_model.name, ideal_model.bodies, model.parameters))
         )

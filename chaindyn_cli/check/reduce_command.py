@@ -141,6 +141,7 @@ def render_text(report: Report) -> str:
     for reason in rf.breaks:
         lines.append(f"  breaks it: {reason}")
     lines += [f"  no part of the dynamics: {item}" for item in v.form.unseen]
+    lines += [f"  in the mapping: {item}" for item in v.form.folded]
     if v.without_effect:
         lines += [f"  no effect on the dynamics: {item}" for item in v.without_effect]
         them = "it" if len(v.without_effect) == 1 else "them"
@@ -222,6 +223,7 @@ def render_json(report: Report) -> str:
         "left_out": v.left_out,
         "no_effect": v.without_effect,  # the family has no place for them, but M, C, B and G are the same without
         "unseen": v.form.unseen,
+        "folded": v.form.folded,  # what the mapping carries though the family has no word for it: a base rotor
         "neglected": {"M": v.neglected[0], "tau": v.neglected[1], "large": max(v.neglected) > LARGE_NEGLECT},
         "equations": report.equations,
     }
