@@ -739,7 +739,7 @@ def test_what_the_family_has_no_place_for_and_changes_torques_still_breaks_it(tm
 ONE_JOINT = [
     ("SPEC", [], ""),
     ("ur_description/urdf/ur5_robot.urdf", ["--lock", "2,3,4,5,6"], MERGED),
-    ("double_pendulum_description/urdf/double_pendulum.urdf", ["--massless", "2"], MERGED),
+    ("double_pendulum_description/urdf/double_pendulum.urdf", ["--massless", "2"], ", with inertia: 1"),
 ]
 
 
@@ -811,20 +811,20 @@ TWO_LINK_URDF = (
 )
 TWO_LINK_SPEC = "name: two\nlinks: [{}, {relation: par}]\n"
 SNIFFED = [
-    ("urdf", TWO_LINK_URDF.encode(), False, "dnepar2 (∥, one of the 18 published" + MERGED + ")"),
+    ("urdf", TWO_LINK_URDF.encode(), False, "dnepar2 (∥, one of the 18 published, with inertia: 1)"),
     (
         "urdf-bom-and-declaration",
         b'\xef\xbb\xbf<?xml version="1.0"?>\n' + TWO_LINK_URDF.encode(),
         False,
-        "dnepar2 (∥, one of the 18 published" + MERGED + ")",
+        "dnepar2 (∥, one of the 18 published, with inertia: 1)",
     ),
     (
         "urdf-after-white-space",
         b"\n  " + TWO_LINK_URDF.encode(),
         False,
-        "dnepar2 (∥, one of the 18 published" + MERGED + ")",
+        "dnepar2 (∥, one of the 18 published, with inertia: 1)",
     ),
-    ("urdf-through-a-pipe", TWO_LINK_URDF.encode(), True, "dnepar2 (∥, one of the 18 published" + MERGED + ")"),
+    ("urdf-through-a-pipe", TWO_LINK_URDF.encode(), True, "dnepar2 (∥, one of the 18 published, with inertia: 1)"),
     ("spec", TWO_LINK_SPEC.encode(), False, "dnepar2 (∥, one of the 18 published)"),
     ("spec-through-a-pipe", TWO_LINK_SPEC.encode(), True, "dnepar2 (∥, one of the 18 published)"),
 ]
@@ -1244,3 +1244,60 @@ def test_the_base_joints_rotor_is_in_its_links_izz(
         assert max(mass, tau) < 1e-9 and document["proof"]["differing"] == []
         text_report = run([str(path), *args]).output
         assert all(f"  in the mapping: {item}\n" in text_report for item in folded), text_report
+
+
+WITH_INERTIA = "name: i4\nlinks: [{}, {relation: perp}, {relation: par}, {relation: par}]\ninertia: 1\n"
+POINT_MASSES = "name: a4\nlinks: [{}, {relation: perp}, {relation: par}, {relation: par}]\n"
+INERTIA_WORDS = [
+    (
+        "inertia-nothing-locked",
+        WITH_INERTIA,
+        ["--massless", "4"],
+        "dneperppar3 (⊥∥, one of the 18 published, with inertia: 1)",
+    ),
+    (
+        "inertia-locked-onto-the-base",
+        WITH_INERTIA,
+        ["--lock", "1"],
+        "dneplanar3 (∥∥, one of the 18 published, with inertia: 1)",
+    ),
+    (
+        "inertia-locked-onto-a-link",
+        WITH_INERTIA,
+        ["--lock", "4"],
+        "dneperppar3 (⊥∥, one of the 18 published" + MERGED + ")",
+    ),
+    (
+        "point-masses-locked-onto-a-link",
+        POINT_MASSES,
+        ["--lock", "4"],
+        "dneperppar3 (⊥∥, one of the 18 published" + MERGED + ")",
+    ),
+    ("point-masses-locked-onto-the-base", POINT_MASSES, ["--lock", "1"], "dneplanar3 (∥∥, one of the 18 published)"),
+    (
+        "ur5-to-the-forearm",
+        "ur_description/urdf/ur5_robot.urdf",
+        ["--tip", "forearm_link"],
+        "dneperzpar3 (⊥z∥, one of the 18 published, with inertia: 1)",
+    ),
+]
+
+
+@pytest.mark.parametrize(("model", "text", "args", "chain"), INERTIA_WORDS, ids=[c[0] for c in INERTIA_WORDS])
+def test_the_merged_bodies_are_named_only_where_bodies_were_merged(
+    model: str, text: str, args: list[str], chain: str, tmp_path: Path
+) -> None:
+    """The family chain needs inertia: 1 where the mapping gives it moments of inertia; the report says they
+    are those of merged bodies only where locking merged a body with mass into one that still moves (not for
+    a model with inertias of its own and nothing merged, nor for bodies locked onto the base, which move
+    nothing). A regression: the UR5 to its forearm and an arm with inertia: 1 and nothing locked were said
+    to have merged bodies."""
+    if text.endswith(".urdf"):
+        path = robot(text)
+    else:
+        path = tmp_path / f"{model}.yaml"
+        path.write_text(text)
+    headline = run([str(path), *args]).output.splitlines()[1]
+    assert headline.split(" to ", 1)[1] == chain, headline
+    document = json.loads(run([str(path), *args, "--json"]).output)
+    assert document["family"]["inertia"] == (1 if "inertia: 1" in chain else 0)

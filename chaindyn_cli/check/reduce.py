@@ -105,6 +105,7 @@ class Reduced:
 
     linkage: Linkage
     joints: tuple[int, ...]
+    merged: tuple[int, ...] = ()  # locked model joints whose bodies (with mass) joined a body that still moves
 
 
 def _lock(bodies: dict[int, Body], index: int, degrees: Fraction) -> None:
@@ -149,6 +150,20 @@ def reduce_linkage(linkage: Linkage, locks: Mapping[int, Fraction], massless: Se
     bodies = {body.index: body for body in linkage.bodies}
     for index in massless:  # the link and its joint's rotor
         bodies[index] = bodies[index].without_inertia()
+
+    parent_of = {index: body.parent for index, body in bodies.items()}
+
+    def lands_on(index: int) -> int:
+        """The body a locked one's mass ends up in: the first joint above it left moving (0: the base)."""
+        while index in locks:
+            index = parent_of[index]
+        return index
+
+    merged = tuple(
+        k
+        for k in sorted(locks)
+        if lands_on(k) and not (is_zero(bodies[k].mass) and all(map(is_zero, bodies[k].inertia)))
+    )
     for index in sorted(locks, reverse=True):  # children first: every merge lands in a living parent
         _lock(bodies, index, locks[index])
 
@@ -177,7 +192,8 @@ def reduce_linkage(linkage: Linkage, locks: Mapping[int, Fraction], massless: Se
     order = sorted(bodies)
     renumber = {old: new for new, old in enumerate(order, start=1)} | {0: 0}
     rebuilt = tuple(replace(bodies[old], index=renumber[old], parent=renumber[bodies[old].parent]) for old in order)
-    return Reduced(Linkage(linkage.name, rebuilt, _parameters_of(rebuilt, linkage.parameters)), tuple(order))
+    linkage = Linkage(linkage.name, rebuilt, _parameters_of(rebuilt, linkage.parameters))
+    return Reduced(linkage, tuple(order), tuple(k for k in merged if lands_on(k) in bodies))
 
 
 def _parameters_of(bodies: Sequence[Body], order: Sequence[sp.Symbol]) -> tuple[sp.Symbol, ...]:
@@ -818,7 +834,7 @@ def numeric_instance(reduced: Reduced, seed: int) -> tuple[Reduced, dict[sp.Symb
         )
         for b in reduced.linkage.bodies
     )
-    return Reduced(Linkage(reduced.linkage.name, bodies, ()), reduced.joints), numbers
+    return replace(reduced, linkage=Linkage(reduced.linkage.name, bodies, ())), numbers
 
 
 def _on_numbers(reframed: Reframed, instance: Reduced, numbers: Mapping[sp.Symbol, sp.Expr]) -> Reframed:

@@ -109,7 +109,11 @@ def render_text(report: Report) -> str:
         f"{report.model}: {joints}; locked: {locked or 'none'}; massless: {massless or 'none'}"
         + ("; ideal" if report.ideal else "")
     ]
-    inertia = ", with inertia: 1 for the moments of inertia of its merged bodies" if _needs_inertia(report) else ""
+    inertia = ""
+    if _needs_inertia(report):  # the merged bodies' words only where bodies were merged (locked onto moving ones)
+        inertia = ", with inertia: 1" + (
+            " for the moments of inertia of its merged bodies" if rf.reduced.merged else ""
+        )
     if report.asked is not None:  # what follows maps and proves the chain it is, not the one asked for
         named = report.asked if isinstance(report.asked, str) else _chain_text(report.asked)
         lines.append(f"does not reduce to {named}: it is {_chain_text(chain, inertia)}")
