@@ -519,7 +519,18 @@ BAD = [
     (["MODEL", "--equations", "absent.tex"], "absent.tex: cannot read the document: No such file or directory"),
     (["MODEL", "--lock", "2=right"], "--lock '2=right': the angle must be a number of degrees"),
     (["MODEL", "--massless", "2=90"], "--massless '2=90': a link has no angle"),
-    (["MODEL", "--lock", "1,2,3"], "nothing is left to move: every joint is locked or carries no mass"),
+    (
+        ["MODEL", "--lock", "1,2,3"],
+        "MODEL: --lock '1,2,3': nothing is left to move: every joint is locked or carries no mass",
+    ),
+    (
+        ["MODEL", "--lock", "1,2", "--massless", "3"],
+        "MODEL: --lock '1,2', --massless '3': nothing is left to move: every joint is locked or carries no mass",
+    ),
+    (
+        ["MASSLESS"],
+        "MASSLESS: nothing is left to move: every joint is locked or carries no mass",
+    ),
     (["MODEL", "--lock", "3="], "--lock '3=': the angle must be a number of degrees"),
     (["MODEL", "--lock", "3=1_0"], "--lock '3=1_0': the angle must be a number of degrees"),
     (["MODEL", "--lock", "3=1e400"], "--lock '3=1e400': the angle must be within +-36000 degrees"),
@@ -564,8 +575,12 @@ def test_bad_input(args: list[str], message: str, tmp_path: Path) -> None:
     four.write_text("name: four\nlinks: [{}, {relation: perp}, {relation: par}, {relation: par}]\n")
     if "EQUATIONS" in args:
         assert CliRunner().invoke(main, ["derive", str(four), "--format", "tex", "--out", str(tmp_path)]).exit_code == 0
-    paths = {"MODEL": str(spec), "EQUATIONS": str(tmp_path / "four.tex")}
+    massless = tmp_path / "massless.yaml"  # MASSLESS: a model whose links carry no mass
+    massless.write_text("name: massless\nlinks: [{}, {relation: par}]\nvalues: {m_1: 0, m_2: 0}\n")
+    paths = {"MODEL": str(spec), "EQUATIONS": str(tmp_path / "four.tex"), "MASSLESS": str(massless)}
     result = run([paths.get(a, a) for a in args])
+    for placeholder, path in paths.items():  # a message names the file where it begins with its placeholder
+        message = re.sub(rf"^{placeholder}:", f"{path}:", message)
     assert result.exit_code == 2 and result.stderr == f"chaindyn: error: {message}\n"
 
 

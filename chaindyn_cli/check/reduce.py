@@ -54,6 +54,10 @@ class ReduceError(ChaindynError):
     """A reduction that cannot be asked for: an unknown joint, nothing left to move."""
 
 
+class NothingLeftError(ReduceError):
+    """Every joint is locked or moves no mass (the command names the file and the options that did it)."""
+
+
 def _matrix(rotation: Sequence[Sequence[int | Fraction]]) -> sp.Matrix:
     return sp.Matrix(
         3, 3, [sp.Rational(Fraction(v).numerator, Fraction(v).denominator) for row in rotation for v in row]
@@ -188,7 +192,7 @@ def reduce_linkage(linkage: Linkage, locks: Mapping[int, Fraction], massless: Se
             for k in subtree(index):
                 bodies.pop(k)
     if not bodies:
-        raise ReduceError("nothing is left to move: every joint is locked or carries no mass")
+        raise NothingLeftError("nothing is left to move: every joint is locked or carries no mass")
     order = sorted(bodies)
     renumber = {old: new for new, old in enumerate(order, start=1)} | {0: 0}
     rebuilt = tuple(replace(bodies[old], index=renumber[old], parent=renumber[bodies[old].parent]) for old in order)

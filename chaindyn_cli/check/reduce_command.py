@@ -23,7 +23,15 @@ from chaindyn_cli.check.equations import (
     read_equations,
     reduce_equations,
 )
-from chaindyn_cli.check.reduce import ReduceError, Verdict, is_zero, plain_text, prove, reduce_linkage
+from chaindyn_cli.check.reduce import (
+    NothingLeftError,
+    ReduceError,
+    Verdict,
+    is_zero,
+    plain_text,
+    prove,
+    reduce_linkage,
+)
 from chaindyn_cli.model import family
 from chaindyn_cli.model.budget import LimitError
 from chaindyn_cli.model.linkage import Linkage
@@ -348,7 +356,11 @@ def run(
     light = tuple(parse_joints(massless, names, "--massless", angles=False))
     if max_links is not None:
         _check_limits(model_path, linkage, locks, max_links)
-    reduced = reduce_linkage(linkage, locks, light)
+    try:
+        reduced = reduce_linkage(linkage, locks, light)
+    except NothingLeftError as exc:  # one line: the file, the options that left nothing, the problem
+        given = [f"{name} {text!r}" for name, text in (("--lock", lock), ("--massless", massless)) if text]
+        raise ReduceError(": ".join([str(model_path), *([", ".join(given)] if given else []), str(exc)])) from None
     asked: family.FamilyChain | str | None = family_name  # longer than the listed families: by its name
     if family_name is not None and reduced.linkage.numlinks <= MAX_FAMILY_LINKS:
         asked = family_chain(family_name, reduced.linkage.numlinks, any_size=True)  # another size: not it
