@@ -324,6 +324,43 @@ def test_a_title_that_would_close_the_header_comment_is_shown_not_obeyed(tmp_pat
     assert module.mass_matrix([0.1, 0.2], [1.0] * len(module.PARAMETERS)).shape == (2, 2)
 
 
+#: chains whose kinematic symbols Y does not all contain (d_1 shifts along the base's z axis, which no torque
+#: feels; L_1 of a one-link chain only places the tip), and ones where it contains them all
+KINEMATIC_CASES = {
+    "offset on link 1": "name: kin\nlinks: [{offset: d}, {relation: perp}]\n",
+    "offset on link 2": "name: kin2\nlinks: [{}, {relation: perp, offset: d}]\n",
+    "one link": "name: one\nlinks: [{}]\ninertia: 1\n",
+    "joint placed (at)": "name: at3\nlinks: [{}, {relation: perp}, {relation: par, at: [L_2, h, 1/4]}]\n",
+    "dneperppar3": None,
+}
+
+
+@pytest.mark.parametrize("text", KINEMATIC_CASES.values(), ids=KINEMATIC_CASES.keys())
+def test_the_json_kinematic_list_is_the_k_the_code_takes(text: str | None, derived) -> None:
+    """The JSON's "kinematic" (the lengths Y holds, as README says) listed d_1 of an offset first link, which
+    neither Y nor the code's k has: a k built from the JSON was misread by C without a word. It is the
+    code's k, name for name and in order: the routines', Python's KINEMATIC and the C header's k[i]."""
+    import json
+
+    from chaindyn_cli.publish.json_doc import chain_json
+
+    spec = (
+        load_spec(REPO_ROOT / "specs" / "threelink" / "dneperppar3.yaml")
+        if text is None
+        else parse_spec(text, "k.yaml")
+    )
+    derivation = derived(spec)
+    listed = json.loads(chain_json(derivation))["regressor"]["kinematic"]
+    chain = build_routines(spec, derivation)
+    assert listed == [k.name for k in chain.kinematic]
+    files = render_code(chain, ("c", "py"))
+    namespace: dict[str, object] = {}
+    exec(compile(files[f"{spec.name}.py"], f"{spec.name}.py", "exec"), namespace)
+    assert listed == list(namespace["KINEMATIC"])
+    header = files[f"{spec.name}.h"].split("Kinematic parameters k", 1)[1].split("Standard parameters", 1)[0]
+    assert listed == re.findall(r"k\[\d+\] (\w+)", header)
+
+
 # -- parameters named as the code names its own ------------------------------------------------------------
 #: Names a spec may give a parameter that the generated code of some language uses itself: Octave's _many
 #: locals and the functions it calls, Python's unpacked state (q1, gx) and the module's constants, C's output

@@ -55,12 +55,14 @@ def _base_document(base: BaseParameters) -> dict[str, object]:
 def regressor_document(reg: Regressor, floor_axis: str = "z") -> dict[str, dict[str, object]]:
     """The JSON's "regressor", "base" and "floor" entries: names, definitions in the spec's parameters, and
     Y, Y_b as rows of strings sympy.sympify reads (in the angles theta_i, rates thetad_i, accelerations
-    thetadd_i, gravity g_x, g_y, g_z and the kinematic parameters, listed as "kinematic"); "regrouping" gives
-    each beta in pi (a row of K). "floor": the base parameters when gravity lies along `floor_axis` in every
-    sample (Regressor.floor), its "Y" the columns of Y they keep: tau = Y beta_floor for such g."""
+    thetadd_i, gravity g_x, g_y, g_z and the kinematic parameters, listed as "kinematic": those Y contains,
+    in their order, which is the generated code's k exactly; d_1, a shift along the base's z axis, places a
+    frame but is in neither); "regrouping" gives each beta in pi (a row of K). "floor": the base parameters
+    when gravity lies along `floor_axis` in every sample (Regressor.floor), its "Y" the columns of Y they
+    keep: tau = Y beta_floor for such g."""
     return {
         "regressor": {
-            "kinematic": [k.name for k in reg.kinematic],
+            "kinematic": [k.name for k in reg.kinematic if k in reg.kinematic_in_y],
             "parameters": [p.name for p in reg.parameters],
             "definitions": {p.name: text(reg.definitions[p]) for p in reg.parameters},
             "Y": _rows(reg.Y),
