@@ -306,22 +306,43 @@ def test_the_code_files_are_known_before_deriving(text: str | None, derived) -> 
                 assert "one joint has no product of two rates, so B has no column and there is no B routine" in text
 
 
-def test_a_title_that_would_close_the_header_comment_is_shown_not_obeyed(tmp_path: Path) -> None:
-    """A title with */ (C's end of comment) or \"\"\" (Python's end of docstring) left the code unable to
-    compile or import; the header shows the title and the code still compiles, imports and runs."""
-    from export_harness import require_tool
+#: titles that a comment or docstring would obey: C's */ (end) and /* (within a comment: an error under
+#: -Wall -Werror), both at once, Python's triple quotes, and Octave's block comment marks and continuation
+TITLES = {
+    "closing */ and triple quotes": 'a */ b """" c "',
+    "opening /*": "arm /* nested ??/",
+    "/*/ and //*": "x /*/ y //* z",
+    "Octave %{ %} ... #{": "%{ a %} b ... #{",
+}
 
-    spec = parse_spec('name: w\ntitle: \'a */ b """" c "\'\nlinks: [{}, {relation: par}]\n', "w.yaml")
-    files = render_code(build_routines(spec), ("c", "py"))
+
+@pytest.mark.parametrize("title", TITLES.values(), ids=TITLES.keys())
+def test_a_title_that_would_close_the_header_comment_is_shown_not_obeyed(tmp_path: Path, title: str) -> None:
+    """A title with */ (C's end of comment) or \"\"\" (Python's end of docstring) left the code unable to
+    compile or import, and one with /* failed gcc -Wall -Werror ("/*" within comment) in .c and .h; the
+    header shows the title and the code still compiles (strict C99 and GCC's default dialect), imports and
+    runs, in Octave too. (A newline or backslash in a title the spec refuses.)"""
+    from export_harness import STRICT_C_FLAGS, require_tool, run_octave
+
+    quoted = title.replace("'", "''")
+    spec = parse_spec(f"name: w\ntitle: '{quoted}'\nlinks: [{{}}, {{relation: par}}]\n", "w.yaml")
+    assert spec.title == title
+    files = render_code(build_routines(spec), ("c", "py", "m"))
     for name, text in files.items():
         (tmp_path / name).write_text(text, encoding="utf-8")
-    compiled = subprocess.run(
-        [require_tool("cc"), "-std=c99", "-Wall", "-Werror", "-c", "w.c"], cwd=tmp_path, capture_output=True, text=True
-    )
-    assert compiled.returncode == 0, compiled.stderr
+    (tmp_path / "only_header.c").write_text('#include "w.h"\nint main(void) { return 0; }\n', encoding="utf-8")
+    for flags in (STRICT_C_FLAGS, ("-Wall", "-Wextra", "-Werror")):
+        for source in ("w.c", "only_header.c"):
+            compiled = subprocess.run(
+                [require_tool("cc"), *flags, "-c", source], cwd=tmp_path, capture_output=True, text=True
+            )
+            assert compiled.returncode == 0, compiled.stderr
     module = import_module(tmp_path / "w.py")
-    assert 'w: \u2225 (a */ b """" c "), 2 links.' == module.__doc__.splitlines()[0]
-    assert module.mass_matrix([0.1, 0.2], [1.0] * len(module.PARAMETERS)).shape == (2, 2)
+    assert f"w: \u2225 ({title}), 2 links." == module.__doc__.splitlines()[0]
+    p = [1.0] * len(module.PARAMETERS)
+    expected = module.mass_matrix([0.1, 0.2], p)
+    got = run_octave(tmp_path, [("M", "w_mass_matrix", [np.array([0.1, 0.2]), np.array(p)], 1)])
+    np.testing.assert_allclose(got["M"][0], expected.reshape(-1, order="F"), rtol=1e-12)
 
 
 #: chains whose kinematic symbols Y does not all contain (d_1 shifts along the base's z axis, which no torque

@@ -37,6 +37,8 @@ numbers (P = 0, or K = 0) declares p[1] (k[1]), unused: C has no zero-length arr
 
 from __future__ import annotations
 
+import re
+
 from chaindyn_cli.engine.names import C_MACRO_SUFFIXES, c_macro
 from chaindyn_cli.engine.routines import ChainRoutines, Routine
 from chaindyn_cli.export.common import Dialect, Reserved, Schedule, c_number, chain_names, header_lines
@@ -93,9 +95,14 @@ def signature(chain: ChainRoutines, routine: Routine) -> str:
     return f"{kind} {chain.identifier}_{routine.name}({', '.join(args)})"
 
 
+#: a slash next to a star, either way round: */ would end the comment early, /* inside it is an error under
+#: -Wall -Werror ("/*" within comment) and in C a comment does not nest
+_COMMENT_MARK = re.compile(r"(?<=\*)(?=/)|(?<=/)(?=\*)")
+
+
 def _comment(lines: list[str]) -> str:
-    """A block comment; a */ in its text (a title's) would end it early, and is written * / instead."""
-    body = "\n".join(f" * {line.replace('*/', '* /')}".rstrip() for line in lines)
+    """A block comment; a */ or /* in its text (a title's) is written * / or / * (and /*/ as / * /)."""
+    body = "\n".join(f" * {_COMMENT_MARK.sub(' ', line)}".rstrip() for line in lines)
     return f"/*\n{body}\n */\n"
 
 
