@@ -385,13 +385,14 @@ def test_the_json_kinematic_list_is_the_k_the_code_takes(text: str | None, deriv
 # -- parameters named as the code names its own ------------------------------------------------------------
 #: Names a spec may give a parameter that the generated code of some language uses itself: Octave's _many
 #: locals and the functions it calls, Python's unpacked state (q1, gx) and the module's constants, C's output
-#: arguments, keywords and math.h macros (M_PI, linux and unix in a GNU mode), the chain's own C macro
-#: ({macro}: R7_N for chain r7), and p_<k>, the fallback's own form. (Python's, MATLAB's and Octave's keywords,
-#: end and function among them, and the documents' M, B, C, G_x, zeros, a spec refuses: test_spec_extended.py.)
+#: arguments, keywords (asm and typeof in GCC's default gnu mode) and math.h macros (M_PI, linux and unix in a
+#: GNU mode), the chain's own C macro ({macro}: R7_N for chain r7), and p_<k>, the fallback's own form.
+#: (Python's, MATLAB's and Octave's keywords, end and function among them, and the documents' M, B, C, G_x,
+#: zeros, a spec refuses: test_spec_extended.py.)
 RISKY_NAMES = (
     "x y z S bad state status any find reshape NaN nan size numel ndims error nargout"
     " q1 qd1 qdd1 tau1 gx gy gz q qd g h T V KINEMATIC PARAMETERS ZEROED N np float match"
-    " Cqd NAN INFINITY HUGE_VAL HUGE_VALF M_PI FP_NAN linux unix double true bool {macro} p_4"
+    " Cqd NAN INFINITY HUGE_VAL HUGE_VALF M_PI FP_NAN linux unix double true bool asm typeof {macro} p_4"
 ).split()
 HARMLESS = ("xa", "xb", "xc")
 #: a names a COG coordinate of link 2 and a joint place of link 3 (so it is in p and in the regressors' k);

@@ -50,17 +50,18 @@ FAILURE = (
 )
 
 #: What a local of the generated C may not be called, besides the chain's own names (reserved(chain)): C's
-#: keywords (C99 to C23), the functions the code calls, and what <math.h> defines as an object-like macro, a
-#: name that would be replaced by its value (NAN, INFINITY, HUGE_VAL; in a GNU or POSIX mode M_PI and its
-#: kin, MAXFLOAT, and the system's unix and linux): whole families by their start, FP_ and MATH_ (the
-#: standard keeps them for math.h), M_, HUGE_VAL, SNAN, and _ (the implementation's).
+#: keywords (C99 to C23, and asm, a keyword in GCC's default gnu dialects), the functions the code calls,
+#: and what <math.h> defines as an object-like macro, a name that would be replaced by its value (NAN,
+#: INFINITY, HUGE_VAL; in a GNU or POSIX mode M_PI and its kin, MAXFLOAT, and the system's unix and linux):
+#: whole families by their start, FP_ and MATH_ (the standard keeps them for math.h), M_, HUGE_VAL, SNAN,
+#: and _ (the implementation's).
 RESERVED = Reserved(
     frozenset(
         (
             "auto break case char const continue default do double else enum extern float for goto if inline int"
             " long register restrict return short signed sizeof static struct switch typedef union unsigned void"
             " volatile while alignas alignof bool constexpr false nullptr static_assert thread_local true typeof"
-            " typeof_unqual"
+            " typeof_unqual asm"
             " sin cos sqrt"
             " NAN INFINITY MAXFLOAT HUGE math_errhandling DOMAIN SING OVERFLOW UNDERFLOW TLOSS PLOSS X_TLOSS"
             " unix linux i386 sun sparc mips vax"
