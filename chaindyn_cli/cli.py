@@ -414,12 +414,13 @@ def derive(
     # guard), whether or not the .tex itself is asked for
     built_formats = (*chosen, "tex") if pdf and "tex" not in chosen else chosen
     closed_form = [spec for spec in specs if pipeline.needs_closed_form(spec, built_formats)]
-    planned = pipeline.planned_files(chain_jobs, chosen, documents=False)
-    _preflight(
+    _preflight(  # the files and names the run plans (one clashing with another's) with the other problems
+        lambda: read.update(planned=pipeline.planned_files(chain_jobs, chosen, documents=False)),
         lambda: budget.check_links(closed_form, None if no_limit else max_links),
         lambda: writer.check_writable(folder),
-        lambda: writer.check_paths(folder, planned, inputs=list(spec_files)),
+        lambda: writer.check_paths(folder, read["planned"], inputs=list(spec_files)) if "planned" in read else None,
     )
+    planned = read["planned"]
     outputs = _build(
         chain_jobs,
         built_formats,

@@ -32,10 +32,10 @@ from typing import TYPE_CHECKING, Any
 
 from chaindyn_cli.cache import Cache, derivation_data, derivation_from
 from chaindyn_cli.errors import ChaindynError
-from chaindyn_cli.export import CODE_FORMATS, CODE_SUFFIXES, code_file_names, code_symbols
+from chaindyn_cli.export import CODE_FORMATS, CODE_SUFFIXES, code_file_names, code_name_problem, code_symbols
 from chaindyn_cli.model import budget, dates
 from chaindyn_cli.model.inputs import read_bytes
-from chaindyn_cli.model.spec import ChainSpec, find_specs, load_specs
+from chaindyn_cli.model.spec import ChainSpec, at_name, find_specs, load_specs
 
 if TYPE_CHECKING:
     from chaindyn_cli.engine.derivation import Derivation
@@ -527,8 +527,12 @@ def planned_files(jobs: Sequence[ChainJob], formats: Sequence[str], *, documents
     group's master document and index). Two chains that would write one file - `a`'s base_regressor and
     `a_base`'s regressor are both a_base_regressor.m - are an error, not one silently lost; so are two
     chains of one folder whose C code would define one name (a_base_regressor, or ARM_H for `arm` and
-    `ARM`), which no program could link or include together: one line per pair of specs."""
+    `ARM`), which no program could link or include together: one line per pair of specs. So is, with code
+    formats, a chain whose name its code cannot have (export.code_name_problem: numpy.py, class.py, math.h):
+    one line per spec, at its name."""
     code = [f for f in formats if f in CODE_FORMATS]
+    named = [(job, code_name_problem(job.spec.name, code)) for job in jobs] if code else []
+    lines = [at_name(str(job.spec_path), problem) for job, problem in named if problem is not None]
     owners: dict[str, list[ChainJob]] = {}
     definers: dict[tuple[str, str], list[ChainJob]] = {}  # (folder, C name): the chains that define it
     for job in jobs:
@@ -548,13 +552,12 @@ def planned_files(jobs: Sequence[ChainJob], formats: Sequence[str], *, documents
     for kind, name, chains in shared:
         for other in chains[1:]:
             clashes.setdefault((str(chains[0].spec_path), str(other.spec_path)), ([], []))[kind].append(name)
-    if clashes:
-        lines = []
-        for (first, second), (files, symbols) in clashes.items():
-            problems = [f"both chains would write {', '.join(sorted(files))}"] if files else []
-            if symbols:
-                problems.append(f"both chains' C code would define {', '.join(sorted(symbols))}")
-            lines.append(f"{first} and {second}: {'; '.join(problems)}: rename one")
+    for (first, second), (files, symbols) in clashes.items():
+        problems = [f"both chains would write {', '.join(sorted(files))}"] if files else []
+        if symbols:
+            problems.append(f"both chains' C code would define {', '.join(sorted(symbols))}")
+        lines.append(f"{first} and {second}: {'; '.join(problems)}: rename one")
+    if lines:
         raise ChaindynError("\n".join(lines))
     paths = list(owners)
     if documents:

@@ -178,3 +178,76 @@ def test_the_readme_example_runs_on_the_committed_code(monkeypatch: pytest.Monke
     chain, p, q = namespace["chain"], namespace["p"], namespace["q"]
     assert np.allclose(namespace["tau"], chain.gravity(q, p, [0.0, 9.81, 0.0]))  # type: ignore[attr-defined]
     assert np.allclose(namespace["qdd"], 0.0, atol=1e-12)
+
+
+#: (name, formats, what is wrong): a chain whose name its code cannot have - a Python file that imports
+#: itself, cannot be imported, or hides or is hidden by the standard library's module; a C header standing
+#: for a standard one under -I (a file system blind to case finds Stdio.h for <stdio.h>)
+BAD_CODE_NAMES = [
+    ("numpy", "py", "numpy.py would import itself for the numpy its code needs"),
+    ("math", "py", "math.py would import itself for the math its code needs"),
+    (
+        "math",
+        "c",
+        "math.h would stand for the C standard header <math.h> in every file compiled with its folder on the"
+        " include path (-I), the chain's own .c among them",
+    ),
+    ("class", "py,tex", "class is a Python keyword, so `import class` cannot read class.py"),
+    ("None", "py", "None is a Python keyword, so `import None` cannot read None.py"),
+    ("abc", "py", "abc is a module of Python's standard library: `import abc` finds that one, not abc.py"),
+    ("types", "c,py,m", "types is a module of Python's standard library"),
+    ("time", "c", "time.h would stand for the C standard header <time.h>"),
+    ("Stdio", "c", "Stdio.h would stand for the C standard header <stdio.h>"),
+]
+#: the same names where the formats asked for are not concerned: documents, Octave (<name>_<routine>.m), C
+#: for a Python name and Python for a C one
+GOOD_CODE_NAMES = [("numpy", "c,m,json"), ("class", "m,c"), ("math", "json,md"), ("time", "m"), ("Stdio", "py")]
+
+
+@pytest.mark.parametrize(("name", "formats", "problem"), BAD_CODE_NAMES, ids=[f"{n}-{f}" for n, f, _ in BAD_CODE_NAMES])
+def test_a_chain_name_its_code_cannot_have_is_refused_before_any_work(
+    runner: CliRunner, tmp_path: Path, name: str, formats: str, problem: str
+) -> None:
+    """name: numpy wrote numpy.py, which imports itself; math also a math.h standing for <math.h> under -I;
+    class and None a class.py that `import` cannot read; abc, types, time one that the standard library's
+    module hides (or that hides it). With a code format that concerns the name, derive refuses it in one
+    line at the spec's name, exit 2, and writes nothing."""
+    spec = tmp_path / f"{name}.yaml"
+    spec.write_text(f"name: {name}\nlinks: [{{}}]\n", encoding="utf-8")
+    out = tmp_path / "out"
+    result = runner.invoke(main, ["derive", str(spec), "--out", str(out), "--format", formats])
+    assert result.exit_code == 2, result.output
+    start = f"chaindyn: error: {spec}:1:7: name: '{name}' cannot name the chain's code: "
+    assert result.output.startswith(start) and problem in result.output, result.output
+    assert result.output.endswith("; choose another name\n") and result.output.count("\n") == 1, result.output
+    assert not out.exists() or not _files(out)
+
+
+@pytest.mark.parametrize(("name", "formats"), GOOD_CODE_NAMES, ids=[f"{n}-{f}" for n, f in GOOD_CODE_NAMES])
+def test_a_chain_name_only_other_formats_would_refuse_is_fine(
+    runner: CliRunner, tmp_path: Path, name: str, formats: str
+) -> None:
+    spec = tmp_path / f"{name}.yaml"
+    spec.write_text(f"name: {name}\nlinks: [{{}}]\n", encoding="utf-8")
+    result = runner.invoke(main, ["derive", str(spec), "--out", str(tmp_path / "out"), "--format", formats, "-q"])
+    assert result.exit_code == 0, result.output
+
+
+def test_regenerate_refuses_every_name_its_code_cannot_have_with_the_other_problems(
+    runner: CliRunner, tmp_path: Path
+) -> None:
+    """regenerate writes code for every chain: each such name is a line of the one error, beside two chains
+    that would write one file, and nothing is written."""
+    specs, out = tmp_path / "specs", tmp_path / "out"
+    specs.mkdir()
+    for name, text in {"numpy": "name: numpy\n", "class": "title: c\nname: class\n", "a": "name: a\n"}.items():
+        (specs / f"{name}.yaml").write_text(text + "links: [{}]\n", encoding="utf-8")
+    (specs / "a_base.yaml").write_text("name: a_base\nlinks: [{}]\n", encoding="utf-8")
+    result = runner.invoke(main, ["regenerate", "--specs", str(specs), "--out", str(out), "--no-cache", "-q"])
+    assert result.exit_code == 2, result.output
+    lines = result.output.splitlines()
+    assert len(lines) == 3, result.output
+    assert lines[0].startswith(f"chaindyn: error: {specs / 'class.yaml'}:2:7: name: 'class' cannot name")
+    assert lines[1].startswith(f"{specs / 'numpy.yaml'}:1:7: name: 'numpy' cannot name the chain's code")
+    assert lines[2].startswith(f"{specs / 'a.yaml'} and {specs / 'a_base.yaml'}: both chains would write")
+    assert not out.exists()

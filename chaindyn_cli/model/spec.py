@@ -1073,6 +1073,16 @@ def _read(path: str | Path, data: bytes | None = None) -> str:
         raise SpecError(f"{path}: cannot read spec file: {exc.strerror or exc}") from None
 
 
+def at_name(source: str, problem: str) -> str:
+    """A problem with a spec's name as a line of the spec's own messages (file:line:column: name: problem),
+    its place read again from the file; the file alone where it cannot be read or holds no spec."""
+    try:
+        _, position = _parse_guarded(_read(source), source)
+    except SpecError:
+        position = None
+    return _format(source, position, "name", problem)
+
+
 def parse_spec(text: str, source: str) -> ChainSpec:
     """Validate spec text; source names it in messages (usually the file path)."""
     return _parse_guarded(text, source)[0]
