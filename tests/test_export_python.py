@@ -203,14 +203,20 @@ def test_the_fixed_values_and_the_parameters_are_named(fixed_module) -> None:
     [
         ({"m_1": 9.0}, "p: fixed by the spec's values (VALUES; change them there, derive again): m_1"),
         ({"m_1": 9.0, "L_1": 1.0}, "p: fixed by the spec's values (VALUES; change them there, derive again): m_1, L_1"),
-        ({"mass2": 1.0}, "p: not a parameter of this chain: mass2"),
-        ({"m_2": None, "m2": 1.0}, "p: no value for m_2; not a parameter of this chain: m2"),
+        ({"mass2": 1.0}, "p: not a parameter of this chain: 'mass2'"),
+        ({"m_2": None, "m2": 1.0}, "p: no value for m_2; not a parameter of this chain: 'm2'"),
         ({"m_2": None}, "p: no value for m_2"),
+        ({"m_2": None, "m_2 ": 1.0}, "p: no value for m_2; not a parameter of this chain: 'm_2 '"),  # shown as given
+        (
+            {"m_2": None, 2: 1.0},
+            "p: no value for m_2; the keys must be the parameter names as strings (PARAMETERS), got 2 (int)",
+        ),
     ],
 )
 def test_a_mapping_with_a_name_it_cannot_use_is_an_error(fixed_module, change: dict, message: str) -> None:
     """A value silently unused is a wrong answer the user does not see: a name fixed by values:, a misspelt
-    or unknown one, each named (with any missing one) in one message."""
+    or unknown one, each named (with any missing one) in one message; an unknown key as repr shows it (a
+    trailing space was invisible), a key that is no string as such."""
     p = {name: 1.0 for name in fixed_module.PARAMETERS}
     p.update({k: v for k, v in change.items() if v is not None})
     for k in [k for k, v in change.items() if v is None]:
@@ -218,6 +224,25 @@ def test_a_mapping_with_a_name_it_cannot_use_is_an_error(fixed_module, change: d
     with pytest.raises(KeyError) as raised:
         fixed_module.mass_matrix([0.1, 0.2], p)
     assert raised.value.args == (message,)
+
+
+def test_a_mapping_keyed_by_symbols_is_told_its_keys_must_be_the_names(fixed_module) -> None:
+    """Keyed by sympy Symbols (what a sympy user holds), p got "no value for m_2, ...; not a parameter of this
+    chain: m_2, ...", naming each parameter as both missing and unknown; the message says what keys it takes."""
+    import sympy as sp
+
+    names = fixed_module.PARAMETERS
+    with pytest.raises(KeyError) as raised:
+        fixed_module.mass_matrix([0.1, 0.2], {sp.Symbol(name): 1.0 for name in names})
+    shown = ", ".join(f"{name} (Symbol)" for name in names)
+    expected = f"p: no value for {', '.join(names)}; the keys must be the parameter names as strings (PARAMETERS), got"
+    assert raised.value.args == (f"{expected} {shown}",)
+    assert "not a parameter" not in raised.value.args[0]
+    p = {**{name: 1.0 for name in names}, sp.Symbol(names[0]): 2.0}  # all there by name, and one more
+    with pytest.raises(
+        KeyError, match=rf"^'p: the keys must be the parameter names as strings .*{names[0]} \(Symbol\)'$"
+    ):
+        fixed_module.mass_matrix([0.1, 0.2], p)
 
 
 def test_p_may_be_a_record_or_anything_with_keys(fixed_module) -> None:
@@ -249,7 +274,7 @@ def test_p_may_be_a_record_or_anything_with_keys(fixed_module) -> None:
     assert np.array_equal(fixed_module.mass_matrix(q, record), expected)
     with pytest.raises(KeyError) as raised:
         fixed_module.mass_matrix(q, Keyed({**backwards, "mass2": 1.0}))
-    assert raised.value.args == ("p: not a parameter of this chain: mass2",)
+    assert raised.value.args == ("p: not a parameter of this chain: 'mass2'",)
 
 
 def test_k_may_be_given_all_of_p(fixed_module) -> None:
@@ -260,7 +285,7 @@ def test_k_may_be_given_all_of_p(fixed_module) -> None:
     assert np.array_equal(whole, fixed_module.regressor(q, q, q, {"d_2": p["d_2"]}, [0, 0, 9.81]))
     with pytest.raises(KeyError) as raised:
         fixed_module.regressor(q, q, q, {**p, "d2": 1.0}, [0, 0, 9.81])
-    assert raised.value.args == ("k: not a parameter of this chain: d2",)
+    assert raised.value.args == ("k: not a parameter of this chain: 'd2'",)
     with pytest.raises(ValueError, match=r"^k: expected 1 value, got 2$"):
         fixed_module.regressor(q, q, q, [1.0, 2.0], [0, 0, 9.81])
 

@@ -79,7 +79,8 @@ Operation counts per call (each shared subexpression once), and the method:
                          definitions, with CSE
 
 forward_dynamics raises numpy.linalg.LinAlgError when a Cholesky pivot of M is not positive (M is
-not positive definite). p: a sequence in the order above, or a mapping from the names (PARAMETERS).
+not positive definite). p: a sequence in the order above, or a mapping from the names as strings
+(PARAMETERS).
 """
 
 from math import cos, sin, sqrt
@@ -125,14 +126,19 @@ def _parameters(p, names=None, label="p", harmless=ZEROED):
         if len(p) == len(names) and all(name in p for name in names):
             return [p[name] for name in names]
         missing = [name for name in names if name not in p]
-        extra = [str(key) for key in p.keys() if key not in names and key not in harmless]
+        extra = [key for key in p.keys() if key not in names and key not in harmless]
         problems = [f"no value for {', '.join(missing)}"] if missing else []
+        others = [key for key in extra if not isinstance(key, str)]  # a sympy Symbol is not its name
+        if others:
+            shown = ", ".join(f"{key!r} ({type(key).__name__})" for key in others)
+            problems.append(f"the keys must be the parameter names as strings (PARAMETERS), got {shown}")
+        extra = [key for key in extra if isinstance(key, str)]
         fixed = "fixed by the spec's values (VALUES; change them there, derive again)"
         zeroed = "no effect on the equations of motion (ZEROED; pi and V read them as 0)"
         for kind, these in (
             (fixed, [k for k in extra if k in VALUES]),
             (zeroed, [k for k in extra if k in ZEROED]),
-            ("not a parameter of this chain", [k for k in extra if k not in VALUES and k not in ZEROED]),
+            ("not a parameter of this chain", [repr(k) for k in extra if k not in VALUES and k not in ZEROED]),
         ):
             if these:
                 problems.append(f"{kind}: {', '.join(these)}")
