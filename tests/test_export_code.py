@@ -390,7 +390,7 @@ def test_the_json_kinematic_list_is_the_k_the_code_takes(text: str | None, deriv
 #: (Python's, MATLAB's and Octave's keywords, end and function among them, and the documents' M, B, C, G_x,
 #: zeros, a spec refuses: test_spec_extended.py.)
 RISKY_NAMES = (
-    "x y z S bad state status any find reshape NaN nan size numel ndims error nargout"
+    "x y z S bad state status all any find reshape NaN nan size numel ndims error nargout"
     " q1 qd1 qdd1 tau1 gx gy gz q qd g h T V KINEMATIC PARAMETERS ZEROED N np float match"
     " Cqd NAN INFINITY HUGE_VAL HUGE_VALF M_PI FP_NAN linux unix double true bool asm typeof {macro} p_4"
 ).split()

@@ -76,6 +76,48 @@ def test_octave_gives_status_2(chain, tmp_path) -> None:
     assert np.isnan(qdd).all()
 
 
+#: (states S, outputs) of still2's forward_dynamics_many, whose pivot 2 is zero whatever the state
+ALWAYS_FAILING = {
+    "no states, qdd alone": (0, 1),
+    "no states, with status": (0, 2),
+    "three states, qdd alone": (3, 1),
+    "three states, with status": (3, 2),
+}
+
+
+@pytest.mark.parametrize(("count", "outputs"), ALWAYS_FAILING.values(), ids=ALWAYS_FAILING.keys())
+def test_a_pivot_failing_in_every_state_is_said_so_for_any_number_of_states(
+    chain, tmp_path, count: int, outputs: int
+) -> None:
+    """With zero states (zeros(0, N)) and a pivot of the parameters alone, Octave's _many asked for qdd
+    alone stopped with "index (1): out of bound" (it read status(1), of no state) where Python raises "...
+    in every state". Octave now raises its own error, "in every state" like Python, for any S; with status
+    it gives S x N NaN and S statuses 2, both empty for no states."""
+    routines, states = chain
+    files = render_code(routines, ("py", "m"))
+    for file, text in files.items():
+        (tmp_path / file).write_text(text, encoding="utf-8")
+    arguments = states[0].arguments(routines)
+    rows = [np.tile(arguments[a], (count, 1)) for a in ("q", "qd", "tau")]
+    inputs = [*rows, arguments["p"], arguments["g"]]
+    module = import_module(tmp_path / "still2.py")
+    with pytest.raises(np.linalg.LinAlgError, match=r"\(pivot 2\) in every state$"):
+        module.forward_dynamics_many(*inputs)
+    if outputs == 1:
+        errors: dict[str, str] = {}
+        assert run_octave(tmp_path, [("fd", "still2_forward_dynamics_many", inputs, 1)], errors=errors) == {}
+        message = "still2_forward_dynamics_many: the mass matrix is not positive definite (pivot 2 in every state)"
+        assert errors == {"fd": message}
+        return
+    (tmp_path / "fd_shape.m").write_text(
+        "function r = fd_shape(q, qd, tau, p, g)\n  [qdd, status] = still2_forward_dynamics_many(q, qd, tau, p, g);\n"
+        "  r = [size(qdd), size(status), all(isnan(qdd(:))), status(:)'];\nend\n",
+        encoding="utf-8",
+    )
+    (found,) = run_octave(tmp_path, [("fd", "fd_shape", inputs, 1)])["fd"]
+    assert found.tolist() == [count, 2, count, 1, 1, *[2] * count]
+
+
 # -- a chain without mass ----------------------------------------------------------------------------------
 MASSLESS = "name: massless2\nlinks: [{}, {relation: par}]\nvalues: {m_1: 0, m_2: 0}\n"
 EMPTY = ("standard_parameters", "base_parameters", "floor_base_parameters")  # and their regressors

@@ -53,7 +53,7 @@ RESERVED = Reserved(
             " endmethods endparfor endproperties endspmd endswitch endwhile enumeration events for function global"
             " if methods otherwise parfor persistent properties return spmd switch try until unwind_protect"
             " unwind_protect_cleanup while"
-            " any cos double error find nan NaN nargout ndims numel reshape sin size sqrt zeros"
+            " all any cos double error find nan NaN nargout ndims numel reshape sin size sqrt zeros"
             " status S z bad state"
         ).split()
     )
@@ -176,12 +176,17 @@ def _many_file(chain: ChainRoutines, routine: Routine) -> str:
 
     def fail_all(expression: str, k: int) -> list[str]:
         """A pivot of the parameters alone: not positive in any state, so nothing more to compute (a state
-        whose earlier pivot failed keeps that one's number, the first that fails, as a Cholesky's)."""
+        whose earlier pivot failed keeps that one's number, the first that fails, as a Cholesky's). Asked for
+        qdd alone it raises: "in every state" where this pivot is every state's (as Python says; so with no
+        states at all, where status(1) does not exist), else the first state's pivot."""
         return [
             f"  if ~({expression} > 0)",
             f"    status(status == 0) = {k};",
             f"    qdd = nan(S, {rows});",
             "    if nargout < 2",
+            f"      if all(status == {k})",
+            f"        error('{name}:notPositiveDefinite', '{message} (pivot {k} in every state)');",
+            "      end",
             f"      error('{name}:notPositiveDefinite', '{message} (pivot %d at state 1)', status(1));",
             "    end",
             "    return;",

@@ -154,6 +154,9 @@ function [qdd, status] = dnehookperzparperp4_forward_dynamics_many(q, qd, tau, p
     status(status == 0) = 4;
     qdd = nan(S, 4);
     if nargout < 2
+      if all(status == 4)
+        error('dnehookperzparperp4_forward_dynamics_many:notPositiveDefinite', 'dnehookperzparperp4_forward_dynamics_many: the mass matrix is not positive definite (pivot 4 in every state)');
+      end
       error('dnehookperzparperp4_forward_dynamics_many:notPositiveDefinite', 'dnehookperzparperp4_forward_dynamics_many: the mass matrix is not positive definite (pivot %d at state 1)', status(1));
     end
     return;

@@ -151,6 +151,9 @@ function [qdd, status] = dnehookperzperpperp4_forward_dynamics_many(q, qd, tau, 
     status(status == 0) = 4;
     qdd = nan(S, 4);
     if nargout < 2
+      if all(status == 4)
+        error('dnehookperzperpperp4_forward_dynamics_many:notPositiveDefinite', 'dnehookperzperpperp4_forward_dynamics_many: the mass matrix is not positive definite (pivot 4 in every state)');
+      end
       error('dnehookperzperpperp4_forward_dynamics_many:notPositiveDefinite', 'dnehookperzperpperp4_forward_dynamics_many: the mass matrix is not positive definite (pivot %d at state 1)', status(1));
     end
     return;

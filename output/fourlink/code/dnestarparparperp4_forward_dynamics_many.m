@@ -133,6 +133,9 @@ function [qdd, status] = dnestarparparperp4_forward_dynamics_many(q, qd, tau, p,
     status(status == 0) = 4;
     qdd = nan(S, 4);
     if nargout < 2
+      if all(status == 4)
+        error('dnestarparparperp4_forward_dynamics_many:notPositiveDefinite', 'dnestarparparperp4_forward_dynamics_many: the mass matrix is not positive definite (pivot 4 in every state)');
+      end
       error('dnestarparparperp4_forward_dynamics_many:notPositiveDefinite', 'dnestarparparperp4_forward_dynamics_many: the mass matrix is not positive definite (pivot %d at state 1)', status(1));
     end
     return;

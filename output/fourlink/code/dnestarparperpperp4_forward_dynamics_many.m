@@ -124,6 +124,9 @@ function [qdd, status] = dnestarparperpperp4_forward_dynamics_many(q, qd, tau, p
     status(status == 0) = 3;
     qdd = nan(S, 4);
     if nargout < 2
+      if all(status == 3)
+        error('dnestarparperpperp4_forward_dynamics_many:notPositiveDefinite', 'dnestarparperpperp4_forward_dynamics_many: the mass matrix is not positive definite (pivot 3 in every state)');
+      end
       error('dnestarparperpperp4_forward_dynamics_many:notPositiveDefinite', 'dnestarparperpperp4_forward_dynamics_many: the mass matrix is not positive definite (pivot %d at state 1)', status(1));
     end
     return;
@@ -132,6 +135,9 @@ function [qdd, status] = dnestarparperpperp4_forward_dynamics_many(q, qd, tau, p
     status(status == 0) = 4;
     qdd = nan(S, 4);
     if nargout < 2
+      if all(status == 4)
+        error('dnestarparperpperp4_forward_dynamics_many:notPositiveDefinite', 'dnestarparperpperp4_forward_dynamics_many: the mass matrix is not positive definite (pivot 4 in every state)');
+      end
       error('dnestarparperpperp4_forward_dynamics_many:notPositiveDefinite', 'dnestarparperpperp4_forward_dynamics_many: the mass matrix is not positive definite (pivot %d at state 1)', status(1));
     end
     return;

@@ -125,6 +125,9 @@ function [qdd, status] = dnestarparperpperz4_forward_dynamics_many(q, qd, tau, p
     status(status == 0) = 3;
     qdd = nan(S, 4);
     if nargout < 2
+      if all(status == 3)
+        error('dnestarparperpperz4_forward_dynamics_many:notPositiveDefinite', 'dnestarparperpperz4_forward_dynamics_many: the mass matrix is not positive definite (pivot 3 in every state)');
+      end
       error('dnestarparperpperz4_forward_dynamics_many:notPositiveDefinite', 'dnestarparperpperz4_forward_dynamics_many: the mass matrix is not positive definite (pivot %d at state 1)', status(1));
     end
     return;

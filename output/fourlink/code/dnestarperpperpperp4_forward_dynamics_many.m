@@ -105,6 +105,9 @@ function [qdd, status] = dnestarperpperpperp4_forward_dynamics_many(q, qd, tau, 
     status(status == 0) = 2;
     qdd = nan(S, 4);
     if nargout < 2
+      if all(status == 2)
+        error('dnestarperpperpperp4_forward_dynamics_many:notPositiveDefinite', 'dnestarperpperpperp4_forward_dynamics_many: the mass matrix is not positive definite (pivot 2 in every state)');
+      end
       error('dnestarperpperpperp4_forward_dynamics_many:notPositiveDefinite', 'dnestarperpperpperp4_forward_dynamics_many: the mass matrix is not positive definite (pivot %d at state 1)', status(1));
     end
     return;
@@ -113,6 +116,9 @@ function [qdd, status] = dnestarperpperpperp4_forward_dynamics_many(q, qd, tau, 
     status(status == 0) = 3;
     qdd = nan(S, 4);
     if nargout < 2
+      if all(status == 3)
+        error('dnestarperpperpperp4_forward_dynamics_many:notPositiveDefinite', 'dnestarperpperpperp4_forward_dynamics_many: the mass matrix is not positive definite (pivot 3 in every state)');
+      end
       error('dnestarperpperpperp4_forward_dynamics_many:notPositiveDefinite', 'dnestarperpperpperp4_forward_dynamics_many: the mass matrix is not positive definite (pivot %d at state 1)', status(1));
     end
     return;
@@ -121,6 +127,9 @@ function [qdd, status] = dnestarperpperpperp4_forward_dynamics_many(q, qd, tau, 
     status(status == 0) = 4;
     qdd = nan(S, 4);
     if nargout < 2
+      if all(status == 4)
+        error('dnestarperpperpperp4_forward_dynamics_many:notPositiveDefinite', 'dnestarperpperpperp4_forward_dynamics_many: the mass matrix is not positive definite (pivot 4 in every state)');
+      end
       error('dnestarperpperpperp4_forward_dynamics_many:notPositiveDefinite', 'dnestarperpperpperp4_forward_dynamics_many: the mass matrix is not positive definite (pivot %d at state 1)', status(1));
     end
     return;

@@ -104,6 +104,9 @@ function [qdd, status] = dnestarperpperpperz4_forward_dynamics_many(q, qd, tau, 
     status(status == 0) = 2;
     qdd = nan(S, 4);
     if nargout < 2
+      if all(status == 2)
+        error('dnestarperpperpperz4_forward_dynamics_many:notPositiveDefinite', 'dnestarperpperpperz4_forward_dynamics_many: the mass matrix is not positive definite (pivot 2 in every state)');
+      end
       error('dnestarperpperpperz4_forward_dynamics_many:notPositiveDefinite', 'dnestarperpperpperz4_forward_dynamics_many: the mass matrix is not positive definite (pivot %d at state 1)', status(1));
     end
     return;
@@ -112,6 +115,9 @@ function [qdd, status] = dnestarperpperpperz4_forward_dynamics_many(q, qd, tau, 
     status(status == 0) = 3;
     qdd = nan(S, 4);
     if nargout < 2
+      if all(status == 3)
+        error('dnestarperpperpperz4_forward_dynamics_many:notPositiveDefinite', 'dnestarperpperpperz4_forward_dynamics_many: the mass matrix is not positive definite (pivot 3 in every state)');
+      end
       error('dnestarperpperpperz4_forward_dynamics_many:notPositiveDefinite', 'dnestarperpperpperz4_forward_dynamics_many: the mass matrix is not positive definite (pivot %d at state 1)', status(1));
     end
     return;

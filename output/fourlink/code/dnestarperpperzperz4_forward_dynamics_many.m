@@ -115,6 +115,9 @@ function [qdd, status] = dnestarperpperzperz4_forward_dynamics_many(q, qd, tau, 
     status(status == 0) = 2;
     qdd = nan(S, 4);
     if nargout < 2
+      if all(status == 2)
+        error('dnestarperpperzperz4_forward_dynamics_many:notPositiveDefinite', 'dnestarperpperzperz4_forward_dynamics_many: the mass matrix is not positive definite (pivot 2 in every state)');
+      end
       error('dnestarperpperzperz4_forward_dynamics_many:notPositiveDefinite', 'dnestarperpperzperz4_forward_dynamics_many: the mass matrix is not positive definite (pivot %d at state 1)', status(1));
     end
     return;

@@ -114,6 +114,9 @@ function [qdd, status] = dnebrparperp3_forward_dynamics_many(q, qd, tau, p, g)
     status(status == 0) = 3;
     qdd = nan(S, 3);
     if nargout < 2
+      if all(status == 3)
+        error('dnebrparperp3_forward_dynamics_many:notPositiveDefinite', 'dnebrparperp3_forward_dynamics_many: the mass matrix is not positive definite (pivot 3 in every state)');
+      end
       error('dnebrparperp3_forward_dynamics_many:notPositiveDefinite', 'dnebrparperp3_forward_dynamics_many: the mass matrix is not positive definite (pivot %d at state 1)', status(1));
     end
     return;

@@ -98,6 +98,9 @@ function [qdd, status] = dnebrperpperp3_forward_dynamics_many(q, qd, tau, p, g)
     status(status == 0) = 2;
     qdd = nan(S, 3);
     if nargout < 2
+      if all(status == 2)
+        error('dnebrperpperp3_forward_dynamics_many:notPositiveDefinite', 'dnebrperpperp3_forward_dynamics_many: the mass matrix is not positive definite (pivot 2 in every state)');
+      end
       error('dnebrperpperp3_forward_dynamics_many:notPositiveDefinite', 'dnebrperpperp3_forward_dynamics_many: the mass matrix is not positive definite (pivot %d at state 1)', status(1));
     end
     return;
@@ -106,6 +109,9 @@ function [qdd, status] = dnebrperpperp3_forward_dynamics_many(q, qd, tau, p, g)
     status(status == 0) = 3;
     qdd = nan(S, 3);
     if nargout < 2
+      if all(status == 3)
+        error('dnebrperpperp3_forward_dynamics_many:notPositiveDefinite', 'dnebrperpperp3_forward_dynamics_many: the mass matrix is not positive definite (pivot 3 in every state)');
+      end
       error('dnebrperpperp3_forward_dynamics_many:notPositiveDefinite', 'dnebrperpperp3_forward_dynamics_many: the mass matrix is not positive definite (pivot %d at state 1)', status(1));
     end
     return;

@@ -97,6 +97,9 @@ function [qdd, status] = dnebrperpperz3_forward_dynamics_many(q, qd, tau, p, g)
     status(status == 0) = 2;
     qdd = nan(S, 3);
     if nargout < 2
+      if all(status == 2)
+        error('dnebrperpperz3_forward_dynamics_many:notPositiveDefinite', 'dnebrperpperz3_forward_dynamics_many: the mass matrix is not positive definite (pivot 2 in every state)');
+      end
       error('dnebrperpperz3_forward_dynamics_many:notPositiveDefinite', 'dnebrperpperz3_forward_dynamics_many: the mass matrix is not positive definite (pivot %d at state 1)', status(1));
     end
     return;
