@@ -465,7 +465,8 @@ def stale_routines(folder: Path, chain: str, produced: Iterable[str]) -> list[Pa
     """The chain's Octave routine files in folder (<chain>_<routine>[_many].m, chaindyn's) that a run writing
     its Octave code does not write: an earlier run's routines the chain no longer gets (B of a chain cut to
     one link; the base regressor of code alone past CLOSED_FORM_MAX_LINKS links), which would still run, with
-    the earlier run's numbers."""
+    the earlier run's numbers. A file is the chain's where its first line names it (`% arm: ...`): the name
+    alone cannot tell, as arm_base_regressor.m is chain arm_base's regressor as well as arm's base_regressor."""
     made = {folder / relative for relative in produced}
     known = (*names_.ROUTINE_NAMES, *names_.RETIRED_ROUTINE_NAMES)
     routine = re.compile(rf"{re.escape(chain)}_(?:{'|'.join(map(re.escape, known))})(?:_many)?\.m")
@@ -474,7 +475,11 @@ def stale_routines(folder: Path, chain: str, produced: Iterable[str]) -> list[Pa
     return [
         path
         for path in sorted(folder.glob("*.m"))
-        if routine.fullmatch(path.name) and path not in made and path.is_file() and written_by_chaindyn(path)
+        if routine.fullmatch(path.name)
+        and path not in made
+        and path.is_file()
+        and written_by_chaindyn(path)
+        and (_head(path) or "").startswith(f"% {chain}:")
     ]
 
 

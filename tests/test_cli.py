@@ -1591,3 +1591,17 @@ def test_derive_removes_the_octave_routines_an_earlier_run_wrote_and_this_one_do
     left = {p.name for p in out.iterdir()}
     assert not {"arm_B.m", "arm_B_many.m"} & left
     assert set(mine) <= left and "arm_mass_matrix.m" in left
+
+
+def test_derive_leaves_the_octave_routines_of_a_chain_named_like_a_routine_of_another(tmp_path: Path) -> None:
+    """arm_base_regressor.m is chain arm_base's regressor as well as arm's base_regressor, which a six-link
+    arm's code alone lacks: removing it as arm's left over deleted arm_base's."""
+    out = tmp_path / "out"
+    for name, links in (("arm_base", 2), ("arm", 6)):
+        spec = tmp_path / f"{name}.yaml"
+        spec.write_text(f"name: {name}\nlinks: [{{}}{', {relation: par}' * (links - 1)}]\n")
+        result = CliRunner().invoke(main, ["derive", str(spec), "--out", str(out), "--format", "m"])
+        assert result.exit_code == 0, result.output
+        assert "removed" not in result.output
+    assert (out / "arm_base_regressor.m").read_text().startswith("% arm_base:")
+    assert not (out / "arm_base_parameters.m").exists()  # arm's own, which code alone past 5 links lacks
