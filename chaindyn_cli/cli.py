@@ -690,7 +690,8 @@ def diff(
 @click.option(
     "--friction",
     metavar="KINDS",
-    default=None,
+    multiple=True,
+    callback=_joined,
     help="Also estimate joint friction: viscous (Fv_i qd_i), coulomb (Fc_i sign(qd_i)), offset (Fo_i, a torque"
     " bias) or several, comma-separated (viscous,coulomb).",
 )

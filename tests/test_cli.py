@@ -1548,7 +1548,25 @@ REPEATED_LISTS = [
     (["reduce", "{spec}"], "--massless", ["4", "3"]),
     (["reduce", "{spec}", "--lock", "4"], "--massless", ["3", "2"]),
     (["derive", "{spec}", "--out", "{out}"], "--format", ["json", "py"]),
+    (
+        ["identify", "{spec}", "{data}", "--value", "L_1=0.5", "--value", "L_2=0.4"],
+        "--friction",
+        ["viscous", "coulomb"],
+    ),
 ]
+
+
+def _planar_samples(tmp_path: Path) -> Path:
+    """Samples of the planar three-link chain, moving every joint (torques of any numbers: only the list of
+    friction terms estimated is compared)."""
+    import numpy as np
+
+    rng = np.random.default_rng(0)
+    rows = rng.uniform(-1, 1, (40, 12))
+    header = ",".join(f"{p}{i}" for p in ("q", "qd", "qdd", "tau") for i in (1, 2, 3))
+    path = tmp_path / "samples.csv"
+    path.write_text(header + "\n" + "".join(",".join(map(repr, row.tolist())) + "\n" for row in rows))
+    return path
 
 
 @pytest.mark.parametrize(("command", "option", "pieces"), REPEATED_LISTS)
@@ -1557,10 +1575,12 @@ def test_a_list_option_given_twice_is_one_list(
 ) -> None:
     spec = tmp_path / "four.yaml"
     spec.write_text(FOUR)
+    data = _planar_samples(tmp_path) if command[0] == "identify" else None
+    spec = SPECS / "threelink" / "dneplanar3.yaml" if command[0] == "identify" else spec
 
     def run(name: str, options: list[str]) -> tuple[int, str, list[str]]:
         out = tmp_path / name
-        args = [a.format(spec=spec, out=out) for a in command] + options
+        args = [a.format(spec=spec, out=out, data=data) for a in command] + options
         result = CliRunner().invoke(main, args)
         written = sorted(p.name for p in out.iterdir()) if out.is_dir() else []
         return result.exit_code, result.output.replace(str(out), "OUT"), written
