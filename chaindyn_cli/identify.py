@@ -725,6 +725,10 @@ def _base_for_gravity_of(reg: Regressor, g: np.ndarray, logged: bool) -> _Gravit
     gravity in every direction (base_for_gravity); else the general base. `logged`: g is the file's columns."""
     fixed = tuple(float(w) for w in g[0]) if len(g) and bool(np.all(g == g[0])) else None
     direction = _one_direction(g) if fixed is None else None
+    if direction is not None:  # one direction, and one size, but for rounding: one gravity vector
+        along_it = g @ np.array(direction)
+        if along_it.min() > 0 and along_it.max() - along_it.min() <= PARALLEL * along_it.max():
+            fixed, direction = tuple(float(w) * float(np.median(along_it)) for w in direction), None
     along = fixed if fixed is not None else direction
     if along is None:
         return _GravityBase(reg.base, None, None, None, (), (), _barely_varying(reg, g) if logged else None)
@@ -799,23 +803,22 @@ UNIT_CLOSE = 0.05
 
 def _suspect_units(samples: Samples) -> list[tuple[int, float]]:
     """(joint, how many times as fast q changes as qd says) where that is a degree's 57.3 or its inverse:
-    q logged in degrees with qd in rad/s, or the other way round. Read off the time column, samples in time
-    order; a joint whose q steps do not follow qd (a wrap at +-pi, noise) is not judged."""
+    q logged in degrees with qd in rad/s, or the other way round. Read off the time column between rows that
+    follow each other in the file, forward in time (logs appended one after another each start their clock
+    again); a joint whose q steps do not follow qd (a wrap at +-pi, noise, a shuffled file) is not judged."""
     if samples.time is None or len(samples) < 3:
         return []
-    order = np.argsort(samples.time, kind="stable")
-    step = np.diff(samples.time[order])
+    step = np.diff(samples.time)
     keep = step > 0
-    q, qd = samples.q[order], samples.qd[order]
-    moved = np.diff(q, axis=0)[keep]
-    said = (0.5 * (qd[1:] + qd[:-1]))[keep] * step[keep][:, None]  # the trapezoid rule's step of q
+    moved = np.diff(samples.q, axis=0)[keep]
+    said = (0.5 * (samples.qd[1:] + samples.qd[:-1]))[keep] * step[keep][:, None]  # the trapezoid rule's step
     found = []
-    for joint in range(q.shape[1]):
-        size = float(said[:, joint] @ said[:, joint])
-        if size == 0:
+    for joint in range(samples.q.shape[1]):
+        size, travel = float(said[:, joint] @ said[:, joint]), float(np.linalg.norm(moved[:, joint]))
+        if size == 0 or travel == 0:  # a joint held still (or an encoder stuck while the rate is noise)
             continue
         ratio = float(moved[:, joint] @ said[:, joint]) / size
-        misfit = np.linalg.norm(moved[:, joint] - ratio * said[:, joint]) / np.linalg.norm(moved[:, joint])
+        misfit = float(np.linalg.norm(moved[:, joint] - ratio * said[:, joint])) / travel
         if misfit < 0.2 and any(abs(ratio / unit - 1) < UNIT_CLOSE for unit in (DEGREES, 1 / DEGREES)):
             found.append((joint + 1, ratio))
     return found
@@ -836,7 +839,10 @@ def _one_direction(g: np.ndarray) -> tuple[float, float, float] | None:
         return None
     unit = g[int(np.argmax(sizes))] / sizes.max()
     off = np.linalg.norm(np.cross(g, unit), axis=1)
-    return tuple(float(w) for w in unit) if bool(np.all(off <= PARALLEL * sizes)) else None  # type: ignore[return-value]
+    if not bool(np.all(off <= PARALLEL * sizes)):
+        return None
+    unit = np.where(np.abs(unit) <= PARALLEL, 0.0, unit)  # a rounding's 3e-15 beside 1 is no tilt
+    return tuple(float(w) for w in unit / np.linalg.norm(unit))  # type: ignore[return-value]
 
 
 def _barely_varying(reg: Regressor, g: np.ndarray) -> tuple[float, tuple[sp.Symbol, ...]] | None:

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import math
+import warnings
 from fractions import Fraction
 from pathlib import Path
 
@@ -1212,17 +1213,17 @@ def test_angles_logged_in_degrees_are_warned_of_by_the_time_column(
     scale_q: float, scale_qd: float, warned: str | None, tmp_path: Path
 ) -> None:
     """Angles in degrees fitted as radians gave confident wrong estimates with no word; a log's time column
-    tells: q then changes 57.3 times as fast as qd says. Rows in any order, as samples may come."""
+    tells: q then changes 57.3 times as fast as qd says. Here two logs appended, each clock starting at 0."""
     spec = load_spec(PLANAR)
     rng = np.random.default_rng(4)
     values = random_parameters(spec, rng)
-    q, qd, qdd = trajectory(3, rng)
-    time = np.linspace(0.0, 20.0, q.shape[0])
+    logs = [trajectory(3, rng) for _ in range(2)]  # two experiments, one file
+    q, qd, qdd = (np.concatenate([log[k] for log in logs]) for k in range(3))
+    time = np.tile(np.linspace(0.0, 20.0, 400), 2)
     tau = simulate(spec, values, q, qd, qdd, np.tile([0.0, 0.0, 9.81], (q.shape[0], 1)))
     path = write_csv(tmp_path / "log.csv", 3, q * scale_q, qd * scale_qd, qdd * scale_qd, tau)
     header, *rows = path.read_text().splitlines()
-    shuffled = [f"{float(time[k])!r},{rows[k]}" for k in rng.permutation(len(rows))]
-    path.write_text("\n".join([f"t,{header}", *shuffled]) + "\n")
+    path.write_text("\n".join([f"t,{header}", *(f"{float(s)!r},{row}" for s, row in zip(time, rows))]) + "\n")
     result = run_json([str(PLANAR), str(path), *length_options(spec, values)])
     text = CliRunner().invoke(main, ["identify", str(PLANAR), str(path), *length_options(spec, values)]).output
     if warned is None:
@@ -1232,3 +1233,47 @@ def test_angles_logged_in_degrees_are_warned_of_by_the_time_column(
         assert all(abs(entry["ratio"] / (scale_q / scale_qd) - 1) < 0.01 for entry in result["units_suspect"])
         assert f"warning: joint 1's q changes {scale_q / scale_qd:.3g} times as fast as its qd says" in text
         assert f"{warned}? identify reads radians" in text
+
+
+def test_a_joint_stuck_while_its_rate_is_noise_is_not_judged_and_says_nothing(tmp_path: Path) -> None:
+    """q constant (a stuck encoder), qd noise: no units to judge, and no numpy warning on stderr."""
+    spec = load_spec(PLANAR)
+    rng = np.random.default_rng(5)
+    values = random_parameters(spec, rng)
+    q, qd, qdd = trajectory(3, rng)
+    q[:, 2] = 0.3
+    tau = simulate(spec, values, q, qd, qdd, np.tile([0.0, 0.0, 9.81], (q.shape[0], 1)))
+    path = write_csv(tmp_path / "log.csv", 3, q, qd, qdd, tau)
+    header, *rows = path.read_text().splitlines()
+    path.write_text("\n".join([f"t,{header}", *(f"{0.05 * k!r},{row}" for k, row in enumerate(rows))]) + "\n")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # numpy's divide warning had reached stderr
+        result = CliRunner().invoke(main, ["identify", str(PLANAR), str(path), *length_options(spec, values), "--json"])
+    assert result.exit_code == 0 and result.stderr == "", result.output
+    assert json.loads(result.stdout)["units_suspect"] == []
+
+
+def test_gravity_scattered_at_rounding_level_is_one_gravity_vector(tmp_path: Path) -> None:
+    """9.81 along z with a direction scattered by 1e-14 (an IMU's values through a rotation): one gravity
+    vector, as the exact (0, 0, 9.81) is; it was read as a tilted direction, "its size varying"."""
+    source = tmp_path / "shoulder3.yaml"
+    source.write_text(SHOULDER)
+    spec = load_spec(source)
+    rng = np.random.default_rng(8)
+    values = random_parameters(spec, rng)
+    q, qd, qdd = trajectory(3, rng)
+    scatter = rng.normal(size=q.shape[0]) * 1e-14
+    g = 9.81 * np.column_stack([scatter, 0 * scatter, np.sqrt(1 - scatter**2)])
+    tau = simulate(spec, values, q, qd, qdd, g)
+    scattered = run_json(
+        [str(source), str(write_csv(tmp_path / "s.csv", 3, q, qd, qdd, tau, g)), *length_options(spec, values)]
+    )
+    steady = np.tile([0.0, 0.0, 9.81], (q.shape[0], 1))
+    exact = run_json(
+        [str(source), str(write_csv(tmp_path / "e.csv", 3, q, qd, qdd, tau, steady)), *length_options(spec, values)]
+    )
+    assert scattered["gravity_direction"] is None
+    assert scattered["gravity"] == pytest.approx([0.0, 0.0, 9.81], abs=1e-12)
+    for key in ("regrouped", "silent", "not_excited"):
+        assert scattered[key] == exact[key], key
+    assert [p["name"] for p in scattered["parameters"]] == [p["name"] for p in exact["parameters"]]
