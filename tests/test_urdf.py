@@ -1416,3 +1416,16 @@ def test_an_axis_a_lock_turned_off_the_family_says_the_lock_did_it(tmp_path: Pat
     assert result.exit_code == 2
     assert result.stderr.endswith("(--lock turned it there: j2 at 30 deg)\n"), result.stderr
     assert CliRunner().invoke(main, ["import", str(path), "--lock", "j2=90"]).exit_code == 0
+
+
+def test_an_axis_skewed_in_the_file_is_not_blamed_on_a_lock(tmp_path: Path) -> None:
+    """j3's axis (0 1 1) is 45 deg off whatever j2 is locked at: the file's fault, not --lock's."""
+    third = (
+        '  <link name="c"/>\n  <joint name="j3" type="continuous"><parent link="b"/><child link="c"/>'
+        '<origin xyz="0.2 0 0"/><axis xyz="0 1 1"/></joint>\n</robot>'
+    )
+    path = tmp_path / "skew.urdf"
+    path.write_text(TILTED_BY.format(rpy="0 0 0", axis="0 0 1").replace("</robot>", third))
+    result = CliRunner().invoke(main, ["import", str(path), "--lock", "j2=30"])
+    assert result.exit_code == 2
+    assert "its axis is at 45 deg" in result.stderr and "--lock turned it" not in result.stderr

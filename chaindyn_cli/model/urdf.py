@@ -950,7 +950,7 @@ def _frames(
             skewed.add(body.index)
             if body.parent not in skewed or not _quarter_to_parent(body, bodies):
                 problem = _misaligned(urdf, body, bodies, error, tolerance if given is None else given)
-                problems.append(problem + _turned_by_locks(urdf, body, locks or {}))
+                problems.append(problem + _turned_by_locks(urdf, body, bodies, locks or {}))
             frames.append(_Frame(parent, body.point, 1, "par", Fraction(0)))
             continue
         if error > WRITTEN_EXACTLY and snapped is not None:  # an axis 0 -1 -4.37114e-08: read as 0 -1 0, and said
@@ -976,15 +976,27 @@ def _quarter_to_parent(body: _Body, bodies: Sequence[_Body]) -> bool:
     return min(to_parent, abs(90 - to_parent), 180 - to_parent) < 1e-3
 
 
-def _turned_by_locks(urdf: Urdf, body: _Body, locks: Mapping[str, Fraction]) -> str:
-    """Where joints above this one are locked at angles that are no quarter turn, they turned its axis off
-    the family's: say so, or the message blames the file for what --lock did."""
+def _turned_by_locks(urdf: Urdf, body: _Body, bodies: Sequence[_Body], locks: Mapping[str, Fraction]) -> str:
+    """Where joints above this one are locked at angles that are no quarter turn and its axis would be the
+    family's with them at 0, the locks turned it off: say so, or the message blames the file for what --lock
+    did. (An axis skewed in the file stays skewed with the locks at 0: the file is then to blame.)"""
     turning, link = [], body.joint.parent
     while (joint := urdf.joint_to(link)) is not None:
         if locks.get(joint.name, 0) % 90:
-            turning.append(_locked_text(joint.name, locks))
+            turning.append(joint.name)
         link = joint.parent
-    return f" (--lock turned it there: {', '.join(reversed(turning))})" if turning else ""
+    if not turning:
+        return ""
+    plain = _poses(urdf, {name: angle for name, angle in locks.items() if name not in turning})
+    axis = apply(plain[body.joint.child][1], body.joint.axis)
+    if body.parent:
+        above = bodies[body.parent - 1].joint
+        to_parent = angle_between(axis, apply(plain[above.child][1], above.axis))
+        square = min(to_parent, abs(90 - to_parent), 180 - to_parent) < 1e-3
+    else:
+        square = max(abs(float(c)) for c in axis) / norm(axis) > math.cos(math.radians(1e-3))  # a root axis
+    named = ", ".join(_locked_text(name, locks) for name in reversed(turning))
+    return f" (--lock turned it there: {named})" if square else ""
 
 
 def _misaligned(urdf: Urdf, body: _Body, bodies: Sequence[_Body], error: float, tolerance: float) -> str:
