@@ -12,6 +12,7 @@ from __future__ import annotations
 import functools
 import importlib.metadata
 import math
+import os
 import re
 from fractions import Fraction
 from pathlib import Path
@@ -1320,12 +1321,16 @@ def test_export_refuses_an_inertia_no_body_has_and_warns_of_one_mujoco_refuses(
 TWO = "links: [{}, {relation: perp}]\nvalues: {L_1: 0.5, Lcog1: 0.2, m_1: 1, Lcog2: 0.3, m_2: 2, L_2: 0.4}\n"
 
 
-def test_export_writes_well_formed_xml_whatever_the_name_or_path(tmp_path: Path) -> None:
-    """`--` may not stand in an XML comment: a chain named a--b, or a spec in my--specs/, made a file that
-    ElementTree and our own import refused (Pinocchio and MuJoCo are lenient)."""
+@pytest.mark.parametrize(
+    "folder", ["my--specs", "ctl\x1bdir", os.fsdecode(b"bad\xffdir")], ids=["dashes", "control", "bytes"]
+)
+def test_export_writes_well_formed_xml_whatever_the_name_or_path(folder: str, tmp_path: Path) -> None:
+    """`--` may not stand in an XML comment, nor a control character or a path's undecodable byte: a chain
+    named a--b, or a spec in such a folder, made a file that ElementTree and our own import refused (Pinocchio
+    and MuJoCo are lenient), or a traceback."""
     import xml.etree.ElementTree as ElementTree
 
-    folder = tmp_path / "my--specs"
+    folder = tmp_path / folder
     folder.mkdir()
     spec = folder / "arm-.yaml"
     spec.write_text("name: a--b-\n" + TWO)

@@ -1538,10 +1538,26 @@ def _exported_joint_names(meta_joints: str | None, count: int) -> list[str]:
 
 def _in_comment(text: str) -> str:
     """Text for an XML comment, which may not hold `--` (a chain named `a--b`, a spec at `my--spec.yaml`) nor
-    end in `-`; entities are not read there, so nothing else is escaped."""
+    end in `-`, nor a character XML has no place for (a control character or an undecodable byte of a path:
+    written as \\xNN); entities are not read there, so nothing else is escaped."""
+    text = "".join(c if _xml_char(c) else _escaped(c) for c in text)
     while "--" in text:
         text = text.replace("--", "- -")
     return text + (" " if text.endswith("-") else "")
+
+
+def _escaped(c: str) -> str:
+    """\\xNN for a control character or a path's undecodable byte (os.fsdecode's surrogate escape), else \\uNNNN."""
+    code = ord(c)
+    if code < 0x100 or 0xDC80 <= code <= 0xDCFF:
+        return f"\\x{code & 0xFF:02x}"
+    return f"\\u{code:04x}"
+
+
+def _xml_char(c: str) -> bool:
+    """A character XML 1.0 allows (its Char production), less the line ends a one-line comment cannot take."""
+    code = ord(c)
+    return (0x20 <= code <= 0xD7FF or 0xE000 <= code <= 0xFFFD or code >= 0x10000) or c == "\t"
 
 
 def _xml(text: str) -> str:
