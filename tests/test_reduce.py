@@ -531,6 +531,11 @@ BAD = [
         ["MASSLESS"],
         "MASSLESS: nothing is left to move: every joint is locked or carries no mass",
     ),
+    (  # the joint below a branch locked: both branches stand on the base (a traceback, KeyError, before)
+        ["HOOK", "--lock", "1"],
+        "HOOK: --lock '1': joints 2, 4 are left on the base, each moving mass, and a chain of the family has one"
+        " joint on its base (lock, or make massless, all but one of them)",
+    ),
     (["MODEL", "--lock", "3="], "--lock '3=': the angle must be a number of degrees"),
     (["MODEL", "--lock", "3=1_0"], "--lock '3=1_0': the angle must be a number of degrees"),
     (["MODEL", "--lock", "3=1e400"], "--lock '3=1e400': the angle must be within +-36000 degrees"),
@@ -577,7 +582,9 @@ def test_bad_input(args: list[str], message: str, tmp_path: Path) -> None:
         assert CliRunner().invoke(main, ["derive", str(four), "--format", "tex", "--out", str(tmp_path)]).exit_code == 0
     massless = tmp_path / "massless.yaml"  # MASSLESS: a model whose links carry no mass
     massless.write_text("name: massless\nlinks: [{}, {relation: par}]\nvalues: {m_1: 0, m_2: 0}\n")
-    paths = {"MODEL": str(spec), "EQUATIONS": str(tmp_path / "four.tex"), "MASSLESS": str(massless)}
+    hook = tmp_path / "hook.yaml"  # HOOK: link 1 carries two branches, joints 2 (with 3 on it) and 4
+    hook.write_text("name: hook\nlinks: [{}, {relation: perp}, {relation: perp}, {relation: par, parent: 1}]\n")
+    paths = {"MODEL": str(spec), "EQUATIONS": str(tmp_path / "four.tex"), "MASSLESS": str(massless), "HOOK": str(hook)}
     result = run([paths.get(a, a) for a in args])
     for placeholder, path in paths.items():  # a message names the file where it begins with its placeholder
         message = re.sub(rf"^{placeholder}:", f"{path}:", message)

@@ -54,8 +54,9 @@ class ReduceError(ChaindynError):
     """A reduction that cannot be asked for: an unknown joint, nothing left to move."""
 
 
-class NothingLeftError(ReduceError):
-    """Every joint is locked or moves no mass (the command names the file and the options that did it)."""
+class NoChainLeftError(ReduceError):
+    """What the locks and massless links leave is no chain of the family's: nothing that moves, or two joints
+    on the base (the command names the file and the options that did it)."""
 
 
 def _matrix(rotation: Sequence[Sequence[int | Fraction]]) -> sp.Matrix:
@@ -192,7 +193,13 @@ def reduce_linkage(linkage: Linkage, locks: Mapping[int, Fraction], massless: Se
             for k in subtree(index):
                 bodies.pop(k)
     if not bodies:
-        raise NothingLeftError("nothing is left to move: every joint is locked or carries no mass")
+        raise NoChainLeftError("nothing is left to move: every joint is locked or carries no mass")
+    on_base = [index for index in sorted(bodies) if bodies[index].parent == 0]
+    if len(on_base) > 1:  # a lock of the joint below a branch: its branches now stand on the base
+        raise NoChainLeftError(
+            f"joints {', '.join(map(str, on_base))} are left on the base, each moving mass, and a chain of the"
+            " family has one joint on its base (lock, or make massless, all but one of them)"
+        )
     order = sorted(bodies)
     renumber = {old: new for new, old in enumerate(order, start=1)} | {0: 0}
     rebuilt = tuple(replace(bodies[old], index=renumber[old], parent=renumber[bodies[old].parent]) for old in order)

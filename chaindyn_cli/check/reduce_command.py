@@ -24,7 +24,7 @@ from chaindyn_cli.check.equations import (
     reduce_equations,
 )
 from chaindyn_cli.check.reduce import (
-    NothingLeftError,
+    NoChainLeftError,
     ReduceError,
     Verdict,
     is_zero,
@@ -358,7 +358,7 @@ def run(
         _check_limits(model_path, linkage, locks, max_links)
     try:
         reduced = reduce_linkage(linkage, locks, light)
-    except NothingLeftError as exc:  # one line: the file, the options that left nothing, the problem
+    except NoChainLeftError as exc:  # one line: the file, the options that left nothing, the problem
         given = [f"{name} {text!r}" for name, text in (("--lock", lock), ("--massless", massless)) if text]
         raise ReduceError(": ".join([str(model_path), *([", ".join(given)] if given else []), str(exc)])) from None
     asked: family.FamilyChain | str | None = family_name  # longer than the listed families: by its name
