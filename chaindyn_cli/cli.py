@@ -776,6 +776,19 @@ def _dash_is_stdout(ctx: click.Context, param: click.Parameter, value: Path | No
     return None if value is not None and str(value) == "-" else value
 
 
+def _out_option(what: str) -> Callable[[Callable[..., None]], Callable[..., None]]:
+    """-o/--out of import and export: a file, or standard output (the default, or -)."""
+    return click.option(
+        "-o",
+        "--out",
+        "out_file",
+        type=click.Path(path_type=Path),
+        callback=_dash_is_stdout,
+        default=None,
+        help=f"{what}; - for stdout [default: stdout]",
+    )
+
+
 def _write_or_print(text: str, out_file: Path | None, source: Path, force: bool) -> None:
     """The text to a file (atomically, through the writer) or, without -o, to standard output; never over
     the file it was made from, and over a different file only with --force: a spec or URDF written once is
@@ -810,15 +823,7 @@ def _a_number(value: float) -> float:
     help="Comma-separated joints to keep moving; the rest lock.",
 )
 @click.option("--tip", default=None, metavar="LINK", help="The revolute joints from the root to this link.")
-@click.option(
-    "-o",
-    "--out",
-    "out_file",
-    type=click.Path(path_type=Path),
-    callback=_dash_is_stdout,
-    default=None,
-    help="Spec file; - for stdout [default: stdout]",
-)
+@_out_option("Spec file")
 @click.option("--name", default=None, help="The chain's name and title [default: the robot's name].")
 @click.option("--symbolic", is_flag=True, help="Leave the robot's numbers out (as a comment); zeros stay.")
 @click.option(
@@ -919,15 +924,7 @@ def import_command(
 @main.command("export")
 @click.argument("spec_file", metavar="SPEC", type=click.Path(path_type=Path))
 @click.option("--urdf", "as_urdf", is_flag=True, required=True, help="Write a URDF (the one export there is).")
-@click.option(
-    "-o",
-    "--out",
-    "out_file",
-    type=click.Path(path_type=Path),
-    callback=_dash_is_stdout,
-    default=None,
-    help="File; - for stdout [default: stdout]",
-)
+@_out_option("File")
 @click.option("--set", "settings", multiple=True, metavar="NAME=VALUE", help="A number for a parameter; repeatable.")
 @click.option("--force", is_flag=True, help="Replace a different file already at -o (your edits to it).")
 def export_command(

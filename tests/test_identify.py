@@ -232,6 +232,15 @@ def test_a_robot_on_the_floor_with_its_shoulder_off_the_vertical_axis(tmp_path: 
     assert sp.Symbol("L_1") ** 2 * sp.Symbol("m_2") in sp.Add.make_args(sp.expand(definition))
 
 
+def shoulder_experiment(tmp_path: Path, seed: int) -> tuple[Path, ChainSpec, dict, tuple[np.ndarray, ...]]:
+    """SHOULDER's spec file, the spec, random true parameters and an exciting trajectory (q, qd, qdd)."""
+    source = tmp_path / "shoulder3.yaml"
+    source.write_text(SHOULDER)
+    spec = load_spec(source)
+    rng = np.random.default_rng(seed)
+    return source, spec, random_parameters(spec, rng), trajectory(3, rng)
+
+
 @pytest.mark.parametrize("direction", [(0.0, 0.0, 1.0), (0.6, 0.0, 0.8)], ids=["vertical", "tilted"])
 def test_gravity_of_one_direction_and_changing_size_identifies_what_one_gravity_does(
     direction: tuple[float, float, float], tmp_path: Path
@@ -240,12 +249,7 @@ def test_gravity_of_one_direction_and_changing_size_identifies_what_one_gravity_
     way). The base parameters depend on the direction only, so these samples estimate those of one gravity
     (ZZ_1R with m_2R in it), exactly; they had fallen to the general base, rank-deficient, with ZZ_1R and m_2R
     left out and advice to move the joints more, which no motion could satisfy."""
-    source = tmp_path / "shoulder3.yaml"
-    source.write_text(SHOULDER)
-    spec = load_spec(source)
-    rng = np.random.default_rng(11)
-    values = random_parameters(spec, rng)
-    q, qd, qdd = trajectory(3, rng)
+    source, spec, values, (q, qd, qdd) = shoulder_experiment(tmp_path, seed=11)
     size = 9.81 + 12.0 * np.sin(0.7 * np.arange(q.shape[0]) / 20)
     g = size[:, None] * np.array(direction)
     path = write_csv(tmp_path / "heave.csv", 3, q, qd, qdd, simulate(spec, values, q, qd, qdd, g), g)
@@ -1256,13 +1260,8 @@ def test_a_joint_stuck_while_its_rate_is_noise_is_not_judged_and_says_nothing(tm
 def test_gravity_scattered_at_rounding_level_is_one_gravity_vector(tmp_path: Path) -> None:
     """9.81 along z with a direction scattered by 1e-14 (an IMU's values through a rotation): one gravity
     vector, as the exact (0, 0, 9.81) is; it was read as a tilted direction, "its size varying"."""
-    source = tmp_path / "shoulder3.yaml"
-    source.write_text(SHOULDER)
-    spec = load_spec(source)
-    rng = np.random.default_rng(8)
-    values = random_parameters(spec, rng)
-    q, qd, qdd = trajectory(3, rng)
-    scatter = rng.normal(size=q.shape[0]) * 1e-14
+    source, spec, values, (q, qd, qdd) = shoulder_experiment(tmp_path, seed=8)
+    scatter = np.random.default_rng(9).normal(size=q.shape[0]) * 1e-14
     g = 9.81 * np.column_stack([scatter, 0 * scatter, np.sqrt(1 - scatter**2)])
     tau = simulate(spec, values, q, qd, qdd, g)
     scattered = run_json(

@@ -44,7 +44,7 @@ from chaindyn_cli.engine.dynamics import RawDynamics, derive_raw
 from chaindyn_cli.engine.trigpoly import COS, SIN, TrigPoly, _normalise
 from chaindyn_cli.errors import ChaindynError
 from chaindyn_cli.model import family
-from chaindyn_cli.model.linkage import RELATION_ROTATION, TENSOR_ENTRIES, Body, Linkage, rz, zero_turn
+from chaindyn_cli.model.linkage import RELATION_ROTATION, TENSOR_ENTRIES, Body, Linkage, rz, substituted, zero_turn
 
 ZERO = sp.Integer(0)
 E = sp.eye(3)
@@ -832,19 +832,7 @@ def numeric_instance(reduced: Reduced, seed: int) -> tuple[Reduced, dict[sp.Symb
     rng = np.random.default_rng(seed + 1)
     row = random_values(reduced.linkage.parameters, 1, rng)[0]
     numbers = {p: sp.Rational(Fraction(format(float(v), ".6f"))) for p, v in zip(reduced.linkage.parameters, row)}
-    put = lambda e: sp.sympify(e).xreplace(numbers)
-    bodies = tuple(
-        replace(
-            b,
-            translation=tuple(put(e) for e in b.translation),
-            mass=put(b.mass),
-            moment=tuple(put(e) for e in b.moment),
-            inertia=tuple(put(e) for e in b.inertia),
-            cog=tuple(put(e) for e in b.cog),
-            rotor=put(b.rotor),
-        )
-        for b in reduced.linkage.bodies
-    )
+    bodies = tuple(substituted(b, numbers) for b in reduced.linkage.bodies)
     return replace(reduced, linkage=Linkage(reduced.linkage.name, bodies, ())), numbers
 
 

@@ -223,7 +223,7 @@ def linkage_from_spec(spec: ChainSpec) -> Linkage:
     bodies = tuple(_body(spec, link) for link in spec.links)
     values = {symbols.by_name(name): sp.Rational(v.numerator, v.denominator) for name, v in spec.values}
     if values:
-        bodies = tuple(_substitute(body, values) for body in bodies)
+        bodies = tuple(substituted(body, values) for body in bodies)
     used: set[sp.Symbol] = set()
     for body in bodies:
         for expr in (*body.translation, *body.cog, body.mass, *body.inertia, body.rotor):
@@ -232,7 +232,8 @@ def linkage_from_spec(spec: ChainSpec) -> Linkage:
     return Linkage(spec.name, bodies, parameters)
 
 
-def _substitute(body: Body, values: Mapping[sp.Symbol, sp.Expr]) -> Body:
+def substituted(body: Body, values: Mapping[sp.Symbol, sp.Expr]) -> Body:
+    """The body with numbers (or expressions) for its parameters."""
     sub = lambda e: sp.expand(sp.sympify(e).xreplace(values))
     return replace(
         body,
