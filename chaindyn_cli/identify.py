@@ -674,7 +674,6 @@ def identify(
     moving = tuple((joint, qd, qdd, tuple(parameters[kept[k]] for k in resting)) for joint, qd, qdd, resting in moving)
     barely = chosen.barely
     return Identification(
-        suspect_units=tuple(_suspect_units(samples)),
         chain=spec.name,
         source=samples.source,
         values=chain.values,
@@ -686,6 +685,7 @@ def identify(
         condition_number=condition,
         residual_rms=rms,
         gravity=fixed,
+        suspect_units=tuple(_suspect_units(samples)),
         gravity_direction=chosen.direction,
         regrouped=chosen.regrouped,
         friction=tuple(friction),
@@ -698,9 +698,7 @@ def identify(
         weighting_passes=passes,
         weighting_settled=settled,
         weighting_skipped=weighted and not applied,
-        barely_varying=None
-        if (barely := chosen.barely) is None
-        else (barely[0], tuple(p for p in barely[1] if p in parameters)),
+        barely_varying=barely if barely is None else (barely[0], tuple(p for p in barely[1] if p in parameters)),
         undetermined=tuple(undetermined),
         undetermined_advice=_rank_advice(samples, friction) if undetermined else "",
         barely_moving=moving,
@@ -714,10 +712,15 @@ class _GravityBase:
     base: BaseParameters
     fixed: tuple[float, float, float] | None  # the one gravity vector of every sample
     direction: tuple[float, float, float] | None  # or the one direction of them all, their size varying
-    exact: list[Fraction] | None  # either, exactly: what base_for_gravity took
     regrouped: tuple[sp.Symbol, ...]  # base parameters (for any gravity) that this one regroups into others
     silent: tuple[sp.Symbol, ...]  # and those that enter no torque with it
     barely: tuple[float, tuple[sp.Symbol, ...]] | None  # logged gravity that barely varies (_barely_varying)
+
+    @property
+    def exact(self) -> list[Fraction] | None:
+        """The vector or the direction, exactly: what base_for_gravity took."""
+        along = self.fixed if self.fixed is not None else self.direction
+        return [Fraction(repr(w)) for w in along] if along is not None else None
 
 
 def _base_for_gravity_of(reg: Regressor, g: np.ndarray, logged: bool) -> _GravityBase:
@@ -731,14 +734,14 @@ def _base_for_gravity_of(reg: Regressor, g: np.ndarray, logged: bool) -> _Gravit
             fixed, direction = tuple(float(w) * float(np.median(along_it)) for w in direction), None
     along = fixed if fixed is not None else direction
     if along is None:
-        return _GravityBase(reg.base, None, None, None, (), (), _barely_varying(reg, g) if logged else None)
+        return _GravityBase(reg.base, None, None, (), (), _barely_varying(reg, g) if logged else None)
     exact = [Fraction(repr(w)) for w in along]
     base = base_for_gravity(reg, exact)
     columns = gravity_columns(reg, exact)
     left = [(beta, bool(columns[k])) for beta, k in zip(reg.base.parameters, reg.base.columns) if k not in base.columns]
     regrouped = tuple(beta for beta, moves in left if moves)
     silent = tuple(beta for beta, moves in left if not moves)
-    return _GravityBase(base, fixed, direction, exact, regrouped, silent, None)  # type: ignore[arg-type]
+    return _GravityBase(base, fixed, direction, regrouped, silent, None)  # type: ignore[arg-type]
 
 
 def _weighted_fit(
