@@ -969,11 +969,15 @@ def _frames(
     return frames
 
 
+def _square(degrees: float) -> bool:
+    """Whether an angle between two axes is 0, 90 or 180 degrees (to 1e-3 deg): parallel or perpendicular."""
+    return min(degrees, abs(90 - degrees), 180 - degrees) < 1e-3
+
+
 def _quarter_to_parent(body: _Body, bodies: Sequence[_Body]) -> bool:
-    """Whether the joint's axis is parallel or perpendicular to its parent's (to 1e-3 deg): below a skewed
-    joint such a joint is wrong only through the frame its parent could not be given, so it is not reported."""
-    to_parent = angle_between(body.axis, bodies[body.parent - 1].axis)
-    return min(to_parent, abs(90 - to_parent), 180 - to_parent) < 1e-3
+    """Whether the joint's axis is parallel or perpendicular to its parent's: below a skewed joint such a
+    joint is wrong only through the frame its parent could not be given, so it is not reported."""
+    return _square(angle_between(body.axis, bodies[body.parent - 1].axis))
 
 
 def _turned_by_locks(urdf: Urdf, body: _Body, bodies: Sequence[_Body], locks: Mapping[str, Fraction]) -> str:
@@ -991,8 +995,7 @@ def _turned_by_locks(urdf: Urdf, body: _Body, bodies: Sequence[_Body], locks: Ma
     axis = apply(plain[body.joint.child][1], body.joint.axis)
     if body.parent:
         above = bodies[body.parent - 1].joint
-        to_parent = angle_between(axis, apply(plain[above.child][1], above.axis))
-        square = min(to_parent, abs(90 - to_parent), 180 - to_parent) < 1e-3
+        square = _square(angle_between(axis, apply(plain[above.child][1], above.axis)))
     else:
         square = max(abs(float(c)) for c in axis) / norm(axis) > math.cos(math.radians(1e-3))  # a root axis
     named = ", ".join(_locked_text(name, locks) for name in reversed(turning))
@@ -1011,7 +1014,7 @@ def _misaligned(urdf: Urdf, body: _Body, bodies: Sequence[_Body], error: float, 
         parent = bodies[body.parent - 1]
         to_parent = angle_between(body.axis, parent.axis)
         what = f"at {to_parent:.6g} deg to the axis of joint {parent.joint.name!r}"
-        if min(to_parent, abs(90 - to_parent), 180 - to_parent) < 1e-3:
+        if _square(to_parent):
             what += " but not toward it (a second branch on its link must be parallel, or meet it on the link line)"
     else:
         to_z = angle_between(body.axis, E[2])
@@ -1375,7 +1378,6 @@ def _text(value: float | Fraction) -> str:
 def unused_by_urdf(spec: ChainSpec, names: Iterable[str]) -> list[str]:
     """The given parameter names that nothing of the chain's URDF depends on (the length of a tip link whose
     COG is given apart: L_2 of dnepar2), in the order given."""
-
     from chaindyn_cli.model.linkage import linkage_from_spec
 
     used = {p.name for p in linkage_from_spec(replace(spec, values=())).parameters}
@@ -1384,7 +1386,6 @@ def unused_by_urdf(spec: ChainSpec, names: Iterable[str]) -> list[str]:
 
 def missing_numbers(spec: ChainSpec, values: dict[str, Fraction] | None = None) -> tuple[str, ...]:
     """The chain's parameters that neither the spec's values: nor these values give a number."""
-
     from chaindyn_cli.model.linkage import linkage_from_spec
     from chaindyn_cli.model.spec import parameter_names
 
@@ -1406,13 +1407,13 @@ def export_urdf(
     Every parameter needs a number. Joints are revolute (with limits far out of the way: continuous joints
     take two coordinates in Pinocchio) about +z or -z of their frame; each
     link's inertial sits at its COG with the inertia about the COG in the link frame (chaindyn's frames).
-    A <mujoco> block asks MuJoCo to keep the links apart and to accept point masses (boundinertia).
+    A <mujoco> block asks MuJoCo to keep the links apart and to accept point masses (boundinertia) and
+    massless links (boundmass). Rotor inertias, which a URDF has no field for, are comments, with a warning.
     `idle`: the parameters no torque depends on (Ixx1 of a first joint about z), named apart when missing.
     An inertia no body has is refused as import refuses it (not positive semi-definite: the numbers given
     together); one whose principal moments break the triangle inequality, which MuJoCo refuses, is written
     with a warning appended to `warnings`.
     """
-
     import sympy as sp
 
     from chaindyn_cli.model.linkage import linkage_from_spec
