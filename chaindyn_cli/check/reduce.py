@@ -873,6 +873,13 @@ def prove(reduced: Reduced, ideal: bool, states: int = 20, seed: int = 0) -> Ver
 SIZING_DRAWS = 4
 
 
+def _random_states(rng: np.random.Generator, states: int, n: int) -> tuple[np.ndarray, ...]:
+    """Angles in (-pi, pi), rates and accelerations in (-2, 2), and a gravity vector, for each state."""
+    angles = rng.uniform(-math.pi, math.pi, (states, n))
+    rates, accelerations = rng.uniform(-2, 2, (states, n)), rng.uniform(-2, 2, (states, n))
+    return angles, rates, accelerations, rng.normal(size=(states, 3))
+
+
 def _sizes_on_numbers(reduced: Reduced, described: FamilyForm, states: int, seed: int) -> tuple[float, float]:
     """What the family leaves out of a symbolic model, relative in M and tau: the model against its idealised
     self (what the printed mapping is proven to be) in the printed frames, at random states, each draw of
@@ -882,12 +889,9 @@ def _sizes_on_numbers(reduced: Reduced, described: FamilyForm, states: int, seed
         instance, numbers = numeric_instance(reduced, seed + draw)
         form = family_form(_on_numbers(described.reframed, instance, numbers))
         n = instance.linkage.numlinks
-        rng = np.random.default_rng(seed + draw)
-        angles = rng.uniform(-math.pi, math.pi, (states, n))
-        rates, accelerations = rng.uniform(-2, 2, (states, n)), rng.uniform(-2, 2, (states, n))
-        gravity, none = rng.normal(size=(states, 3)), np.zeros((states, 0))
+        state = _random_states(np.random.default_rng(seed + draw), states, n)
         for raw, side in ((derive_raw(instance.linkage), model_side), (derive_raw(idealised_model(form)), ideal_side)):
-            side.append(torques(raw, angles, rates, accelerations, gravity, none))
+            side.append(torques(raw, *state, np.zeros((states, 0))))
     pooled = lambda side: (np.concatenate([m for m, _ in side]), np.concatenate([t for _, t in side]))
     return relative_difference(pooled(model_side), pooled(ideal_side))
 
@@ -899,9 +903,7 @@ def _prove(reduced: Reduced, form: FamilyForm, ideal: bool, states: int, seed: i
     ideal_model = Linkage(ideal_model.name, ideal_model.bodies, parameters)
     n = model.numlinks
     rng = np.random.default_rng(seed)
-    angles = rng.uniform(-math.pi, math.pi, (states, n))
-    rates, accelerations = rng.uniform(-2, 2, (states, n)), rng.uniform(-2, 2, (states, n))
-    gravity = rng.normal(size=(states, 3))
+    angles, rates, accelerations, gravity = _random_states(rng, states, n)
     values = random_values(model.parameters, states, rng)
     original = derive_raw(model)
     ideal_raw = derive_raw(ideal_model)
