@@ -456,11 +456,11 @@ def derive(
         files = pipeline.settle_stamps(files, folder, stamps)
         changed = set(writer.write_files(folder, files, keep_theirs=not force))
         # a chain's Octave code is its set of routine files: an earlier run's routine it no longer gets goes
-        stale = {
-            output.spec.name: writer.stale_routines(folder, output.spec.name, output.files)
-            for output in outputs
+        stale = (
+            {output.spec.name: writer.stale_routines(folder, output.spec.name, output.files) for output in outputs}
             if "m" in chosen
-        }
+            else {}
+        )
         writer.remove_files(folder, [path for paths in stale.values() for path in paths])
     if quiet:
         return
