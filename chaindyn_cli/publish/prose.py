@@ -47,9 +47,7 @@ def _tex_text(text: str, quotes: bool) -> str:
     out = []
     for k, char in enumerate(text):
         nxt = text[k + 1] if k + 1 < len(text) else ""
-        if quotes and char in _TEX_QUOTES:
-            out.append(_TEX_QUOTES[char])
-        elif char == "`":
+        if char == "`" or (quotes and char == "'"):
             out.append(_TEX_QUOTES[char])
         else:
             out.append(_TEX_SPECIAL.get(char, char))
