@@ -377,6 +377,15 @@ def test_a_lock_at_no_quarter_turn_reads_in_decimals(tmp_path: Path) -> None:
     assert along.is_Rational and abs(float(along) - math.sqrt(3) / 4) < 1e-16
 
 
+def test_rotations_that_cancel_leave_no_rounding_in_the_text(tmp_path: Path) -> None:
+    """Joints 4 and 5 locked at 45 deg each turn link 5 by a quarter turn in all: their rational rotations,
+    each within 1e-16 rad, leave terms of order 1e-17 (8.8e-18*L_4*L_5*m_4*m_5) that exact rotations would
+    cancel. The text shows the terms a reader can check, and none of the rounding."""
+    _, result = locked_m4(tmp_path, "{relation: par}, {relation: perp}, {relation: perpz}", "4=45,5=45")
+    assert "0.353553391*L_5*m_5/(m_3 + m_4 + m_5)" in result.output  # sin(45)/2 of L_5: kept
+    assert not re.search(r"\de-1\d", result.output), result.output
+
+
 def test_a_models_own_equations_reduce_with_any_joint_locked_or_a_tip_massless(tmp_path: Path) -> None:
     """Locking a joint before the last merges bodies whose parameters keep the model's names (L_1 + L_2):
     the model's own equations, renumbered in their angles only, reduce to it; a massless tip link's joint

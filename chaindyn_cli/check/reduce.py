@@ -430,17 +430,28 @@ def _long(number: sp.Rational) -> bool:
     return abs(number.p) > LONG_NUMBER or number.q > LONG_NUMBER
 
 
+#: A long fraction this small is the rounding of rational rotations that cancel in exact arithmetic (two
+#: locks at 45 deg are one quarter turn, within 1e-16 rad): no term a reader wrote. A genuine one from a
+#: rotation is at least sin(1e-9 deg) = 1.7e-11, the finest angle a lock takes.
+ROUNDING = 1e-14
+
+
+def _decimal(number: sp.Rational) -> sp.Expr:
+    return sp.Integer(0) if abs(number) < ROUNDING else sp.Float(number, 9)
+
+
 def plain_text(value: sp.Expr, factored: bool = False) -> str:
     """A reduced parameter or a left-out term for a reader, in sympy's str form - except the long fractions
     a rotation by an angle that is no quarter turn leaves (rz's rational one, within 1e-16 rad), which are
-    shown as the nine-digit decimals they stand for: 0.25*L_4, not 145744576428100647*L_4/582978305712402610.
+    shown as the nine-digit decimals they stand for: 0.25*L_4, not 145744576428100647*L_4/582978305712402610,
+    and those that are the rotations' rounding (below ROUNDING) as nothing.
     A quotient is first written over its denominator's own factors (the long common factor divided out), so
     that the decimals are the coefficients a reader can check, not the common denominator's digits."""
     if any(_long(number) for number in value.atoms(sp.Rational)):
         numerator, denominator = sp.fraction(sp.cancel(value))
         scale, rest = sp.factor_terms(denominator).as_coeff_Mul()
         value = sp.expand(numerator / scale)
-        value = value.xreplace({n: sp.Float(n, 9) for n in value.atoms(sp.Rational) if _long(n)}) / rest
+        value = value.xreplace({n: _decimal(n) for n in value.atoms(sp.Rational) if _long(n)}) / rest
     return sp.sstr(sp.factor_terms(value) if factored else value, full_prec=False)
 
 
