@@ -572,6 +572,14 @@ BAD = [
         ["EQUATIONS", "--family", "dnepar2", "--lock", "4"],
         "--family 'dnepar2': a family chain of 2 links; these reduce to 3",
     ),
+    (  # equations alone, every joint locked or massless: as a model's (they said "these reduce to 0")
+        ["EQUATIONS", "--family", "dneperppar3", "--lock", "1,2,3,4"],
+        "EQUATIONS: --lock '1,2,3,4': nothing is left to move: every joint is locked or carries no mass",
+    ),
+    (
+        ["EQUATIONS", "--family", "dneperppar3", "--lock", "1", "--massless", "2,3,4"],
+        "EQUATIONS: --lock '1', --massless '2,3,4': nothing is left to move: every joint is locked or carries no mass",
+    ),
     (
         ["EQUATIONS", "--family", "x4", "--lock", "4"],
         "--family 'x4': not a family chain of 3 links; they are dneparperp3, dneparperz3, dneperppar3, "

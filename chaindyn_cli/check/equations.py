@@ -17,7 +17,7 @@ import sympy as sp
 
 from chaindyn_cli.check.meaning import same_meaning
 from chaindyn_cli.check.published import undefined_reason
-from chaindyn_cli.check.reduce import ZERO, ReduceError
+from chaindyn_cli.check.reduce import NOTHING_LEFT, ZERO, NoChainLeftError, ReduceError
 from chaindyn_cli.engine.dynamics import derive_raw
 from chaindyn_cli.engine.trigpoly import COS, TrigPoly
 from chaindyn_cli.model import family, symbols
@@ -212,6 +212,8 @@ def check_equations(
     from chaindyn_cli.model.spec import parse_spec
 
     reduced, keep = reduce_equations(theirs, n, locks, massless, source)
+    if not keep:  # as a model's: no family chain of no links to hold them against
+        raise NoChainLeftError(NOTHING_LEFT)
     chain = family_chain(family_name, len(keep))
     inertia = any(s.name.startswith("I") for m in reduced.values() for s in m.free_symbols)
     spec = parse_spec(family.spec_text(chain, "01-Jan-2000 00:00:00"), family_name)

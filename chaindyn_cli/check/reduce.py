@@ -59,6 +59,9 @@ class NoChainLeftError(ReduceError):
     on the base (the command names the file and the options that did it)."""
 
 
+NOTHING_LEFT = "nothing is left to move: every joint is locked or carries no mass"
+
+
 def _matrix(rotation: Sequence[Sequence[int | Fraction]]) -> sp.Matrix:
     return sp.Matrix(
         3, 3, [sp.Rational(Fraction(v).numerator, Fraction(v).denominator) for row in rotation for v in row]
@@ -193,7 +196,7 @@ def reduce_linkage(linkage: Linkage, locks: Mapping[int, Fraction], massless: Se
             for k in subtree(index):
                 bodies.pop(k)
     if not bodies:
-        raise NoChainLeftError("nothing is left to move: every joint is locked or carries no mass")
+        raise NoChainLeftError(NOTHING_LEFT)
     on_base = [index for index in sorted(bodies) if bodies[index].parent == 0]
     if len(on_base) > 1:  # a lock of the joint below a branch: its branches now stand on the base
         raise NoChainLeftError(

@@ -338,6 +338,12 @@ def load_model(
     return linkage_from_spec(spec), names, spec, warnings
 
 
+def _nothing_left(path: Path, lock: str | None, massless: str | None, exc: NoChainLeftError) -> ReduceError:
+    """One line: the file, the options that left nothing, the problem."""
+    given = [f"{name} {text!r}" for name, text in (("--lock", lock), ("--massless", massless)) if text]
+    return ReduceError(": ".join([str(path), *([", ".join(given)] if given else []), str(exc)]))
+
+
 def run(
     model_path: Path,
     lock: str | None,
@@ -358,9 +364,8 @@ def run(
         _check_limits(model_path, linkage, locks, max_links)
     try:
         reduced = reduce_linkage(linkage, locks, light)
-    except NoChainLeftError as exc:  # one line: the file, the options that left nothing, the problem
-        given = [f"{name} {text!r}" for name, text in (("--lock", lock), ("--massless", massless)) if text]
-        raise ReduceError(": ".join([str(model_path), *([", ".join(given)] if given else []), str(exc)])) from None
+    except NoChainLeftError as exc:
+        raise _nothing_left(model_path, lock, massless, exc) from None
     asked: family.FamilyChain | str | None = family_name  # longer than the listed families: by its name
     if family_name is not None and reduced.linkage.numlinks <= MAX_FAMILY_LINKS:
         asked = family_chain(family_name, reduced.linkage.numlinks, any_size=True)  # another size: not it
@@ -404,7 +409,10 @@ def run_equations(path: Path, family_name: str, lock: str | None, massless: str 
     names = tuple(str(k) for k in range(1, n + 1))
     locks = parse_joints(lock, names, "--lock", angles=True)
     light = tuple(parse_joints(massless, names, "--massless", angles=False))
-    differing, chain = check_equations(theirs, n, family_name, locks, light, str(path))
+    try:
+        differing, chain = check_equations(theirs, n, family_name, locks, light, str(path))
+    except NoChainLeftError as exc:
+        raise _nothing_left(path, lock, massless, exc) from None
     differing += contradicting
     return EquationsReport(str(path), n, chain.name, differing)
 
