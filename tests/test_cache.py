@@ -5,6 +5,7 @@ from __future__ import annotations
 import os
 import pickle
 import random
+import re
 import shutil
 import stat
 from collections.abc import Callable
@@ -182,26 +183,27 @@ def test_srepr_reader_builds_what_srepr_wrote() -> None:
         assert cache.read_srepr(sp.srepr(expr)) == expr
 
 
-HOSTILE_EXPRESSIONS = [
-    ("python-call", "__import__('os').system('touch PWNED')"),
-    ("unknown-constructor", "Function('f')(Symbol('x'))"),
-    ("lambda-name", "Lambda(Symbol('x'), Symbol('x'))"),
-    ("unknown-assumption", "Symbol('x', evaluate=True)"),
-    ("assumption-not-a-flag", "Symbol('x', positive=1)"),
-    ("truncated", "Add(Integer(1), Symbol('x'"),
-    ("trailing", "Integer(1) Integer(2)"),
-    ("attribute", "Integer(1).__class__"),
-    ("zero-denominator", "Rational(1, 0)"),
-    ("two-argument-cos", "cos(Integer(1), Integer(2))"),
-    ("not-a-string", 42),
-    ("too-deep", "cos(" * 1000 + "Integer(1)" + ")" * 1000),
+HOSTILE_EXPRESSIONS = [  # (case, text, the start of the reader's message: the check that refused it)
+    ("python-call", "__import__('os').system('touch PWNED')", "unexpected text at 16"),
+    ("unknown-constructor", "Function('f')(Symbol('x'))", "unexpected constructor 'Function'"),
+    ("lambda-name", "Lambda(Symbol('x'), Symbol('x'))", "unexpected constructor 'Lambda'"),
+    ("unknown-assumption", "Symbol('x', evaluate=True)", "unexpected assumption evaluate=True"),
+    ("assumption-not-a-flag", "Symbol('x', positive=None)", "unexpected assumption positive=None"),
+    ("assumption-a-number", "Symbol('x', positive=1)", "expected name at token 6"),
+    ("truncated", "Add(Integer(1), Symbol('x'", "expected ) at token 10"),
+    ("trailing", "Integer(1) Integer(2)", "text after the expression"),
+    ("attribute", "Integer(1).__class__", "unexpected text at 10"),
+    ("zero-denominator", "Rational(1, 0)", "zero denominator"),
+    ("two-argument-cos", "cos(Integer(1), Integer(2))", "cos with 2 arguments"),
+    ("not-a-string", 42, "an expression must be a string"),
+    ("too-deep", "cos(" * 1000 + "Integer(1)" + ")" * 1000, "nested too deeply"),
 ]
 
 
-@pytest.mark.parametrize(("case", "text"), HOSTILE_EXPRESSIONS, ids=[c for c, _ in HOSTILE_EXPRESSIONS])
-def test_srepr_reader_refuses_anything_else(case: str, text: object, tmp_path: Path, monkeypatch) -> None:
+@pytest.mark.parametrize(("case", "text", "reason"), HOSTILE_EXPRESSIONS, ids=[c for c, _, _ in HOSTILE_EXPRESSIONS])
+def test_srepr_reader_refuses_anything_else(case: str, text: object, reason: str, tmp_path: Path, monkeypatch) -> None:
     monkeypatch.chdir(tmp_path)
-    with pytest.raises(ValueError):
+    with pytest.raises(ValueError, match=f"^{re.escape(reason)}"):
         cache.read_srepr(text)
     assert not (tmp_path / "PWNED").exists()
 
