@@ -22,6 +22,7 @@ import sympy as sp
 from sympy.parsing.sympy_parser import convert_xor, parse_expr, standard_transformations
 
 from chaindyn_cli import ChainSpec, Derivation, load_spec
+from chaindyn_cli.check.display import read_display
 from chaindyn_cli.engine.regressor import regressor
 from chaindyn_cli.errors import ChaindynError
 from chaindyn_cli.model import symbols
@@ -466,21 +467,33 @@ def check_text_expressions(d: Derivation, blocks: dict[str, ParsedBlock]) -> Non
         parsed = sp.ImmutableMatrix(matrix.cols, matrix.rows, [read(t) for t in block.texts]).T  # column-major
         assert parsed == matrix, name  # exactly the compact form
         assert sp.expand(parsed.xreplace(constants) - d.expanded(name)) == sp.zeros(matrix.rows, matrix.cols)
-        for i, row in enumerate(block.cells):
-            for j, cell in enumerate(row):
-                entry = matrix[i, j]
-                if cell == latex(entry):
-                    continue
-                shown = read(cell.replace("{", "").replace("}", ""))  # t_{k} or -t_{k}
-                assert shown.xreplace(temporaries) == entry, f"{name}({i + 1},{j + 1}) shows {cell}"
+        assert_display_means(block, matrix, temporaries)
     for symbol, definition in d.constants:
         assert read(blocks[symbol.name].texts[0]) == definition
+        assert_display_means(blocks[symbol.name], definition, temporaries)
     check_base_parameters(d, blocks, read, temporaries)
-    for symbol, value in temporaries.items():  # a temporary shown as a sum of temporaries adds up
-        parts = temporary_sum(blocks[symbol.name].latex)
-        if parts:
-            total = sum(sign * temporaries[symbols.temporary(k)] for sign, k in parts)
-            assert sp.expand((total - value).xreplace(temporaries)) == 0, symbol
+    for symbol, value in temporaries.items():  # a temporary's display says what its text says
+        assert_display_means(blocks[symbol.name], value, temporaries)
+
+
+def untemporary(expr: sp.Expr, temporaries: dict) -> sp.Expr:
+    """expr with every temporary t_k replaced by what it stands for, down to the parameters and angles."""
+    for _ in range(len(temporaries) + 1):
+        expr, before = expr.xreplace(temporaries), expr
+        if expr == before:
+            break
+    return expr
+
+
+def assert_display_means(block: ParsedBlock, expected: sp.Expr | sp.MatrixBase, temporaries: dict) -> None:
+    """The display of a block, as a reader reads it (check.display, which shares no table with the printers
+    that wrote it: a printer that set sin as cos would agree with itself), means `expected` exactly."""
+    shown = read_display(block.latex, block.name)
+    want = sp.ImmutableMatrix(expected) if isinstance(expected, sp.MatrixBase) else sp.ImmutableMatrix([[expected]])
+    assert shown.shape == want.shape, f"{block.name}: the display is {shown.shape}, the entry {want.shape}"
+    for k, (a, b) in enumerate(zip(shown.T, want.T)):  # column-major, as the text is written
+        difference = sp.expand(untemporary(a, temporaries) - untemporary(b, temporaries))
+        assert difference == 0, f"{block.name}: entry {k + 1} (column-major) shows {a}, which is not {b}"
 
 
 def check_base_parameters(
@@ -493,12 +506,10 @@ def check_base_parameters(
     rows, cols = base.Y.shape
     assert len(block.texts) == rows * cols
     assert sp.ImmutableMatrix(cols, rows, [read(t) for t in block.texts]).T == base.Y
-    for i, row in enumerate(block.cells):
-        for j, cell in enumerate(row):
-            if cell != latex(base.Y[i, j]):
-                assert read(cell.replace("{", "").replace("}", "")).xreplace(temporaries) == base.Y[i, j], cell
+    assert_display_means(block, base.Y, temporaries)
     for beta in base.parameters:
         assert read(blocks[beta.name].texts[0]) == base.definitions[beta], beta
+        assert_display_means(blocks[beta.name], base.definitions[beta], temporaries)
 
 
 def temporary_sum(tex: str) -> list[tuple[int, int]] | None:
