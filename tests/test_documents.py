@@ -33,8 +33,10 @@ import zlib
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from fractions import Fraction
+from html.parser import HTMLParser
 from pathlib import Path
 from types import MappingProxyType
+from typing import ClassVar
 
 import pytest
 import sympy as sp
@@ -431,6 +433,66 @@ def test_a_title_and_the_legend_command_read_as_written_in_every_reader(tmp_path
     heading = re.search(r"<h1>(.*?)</h1>", page, re.S)
     assert heading and html.unescape(heading[1]).endswith(f"{LIGATURES} (lig2)"), heading
     assert f"<code>{LEGEND_COMMAND}</code>" in page
+
+
+#: Text Org reads as markup: a macro (one Emacs does not know stops the export), a link, a footnote, an export
+#: snippet, inline code and a Babel call (which Emacs may run), a date, a cookie; an HTML entity for Markdown.
+ORG_MARKUP = "price {{{foo}}} [[x][click]] [fn::note] @@html:<b>b</b>@@ src_sh{ls} call_f() [2026-12-24] [1/2] R&amp;D"
+ORG_FIELD = r"run {{{x}}} [[y]] \alpha \\"  # a header field may hold a backslash: no entity, no line break
+
+
+def test_org_markup_in_a_title_a_name_and_a_header_field_is_shown_as_written(tmp_path: Path) -> None:
+    """Emacs' HTML export (the heading, the drawing's alt text, the header table, the drawing's link) and its
+    LaTeX export through pdflatex, and GitHub's Markdown, show a title, a chain name with -- and a header
+    field full of Org markup as written: no macro expanded (an unknown one aborted the export), no link,
+    footnote, snippet or code made of them, and a " in the title leaves the <img> tag whole."""
+    pdflatex = tool("pdflatex", "texlive-latex-base texlive-latex-recommended texlive-pictures")
+    emacs = tool("emacs", "emacs-nox")
+    from click.testing import CliRunner
+
+    from chaindyn_cli.cli import main
+
+    title = f'{ORG_MARKUP} "q"'
+    spec = tmp_path / "markup.yaml"
+    spec.write_text(
+        f"name: arm--2\ntitle: {json.dumps(title)}\nlinks: [{{}}, {{relation: par}}]\n"
+        f"meta: {{mfilename: {json.dumps(ORG_FIELD)}}}\n",
+        encoding="utf-8",
+    )
+    result = CliRunner().invoke(main, ["derive", str(spec), "--out", str(tmp_path), "--format", "org,md"])
+    assert result.exit_code == 0, result.output
+    heading = f"∥ {title} (arm--2)"
+    org = tmp_path / "arm--2.org"
+    script = f"(progn (require 'ox-html) (require 'ox-latex) (find-file {json.dumps(str(org))})"
+    script += " (org-html-export-to-html) (org-latex-export-to-latex))"
+    run = subprocess.run([emacs, "--batch", "-Q", "--eval", script], capture_output=True, text=True, timeout=300)
+    assert run.returncode == 0, run.stderr[-2000:]
+    page = org.with_suffix(".html").read_text(encoding="utf-8")
+    shown = re.search(r'<h1 class="title">(.*?)</h1>', page, re.S)[1]  # type: ignore[index]
+    assert html.unescape(re.sub(r"<[^>]*>", "", shown)) == heading and "<a " not in shown, shown
+
+    class Images(HTMLParser):
+        alts: ClassVar[list[str | None]] = []
+
+        def handle_starttag(self, tag: str, attrs: list[tuple[str, str | None]]) -> None:
+            if tag == "img":
+                self.alts.append(dict(attrs).get("alt"))
+
+    images = Images()
+    images.feed(page)
+    assert images.alts == [f"{heading}: zero configuration"], images.alts
+    cells = [html.unescape(c) for c in re.findall(r"<td[^>]*>(.*?)</td>", page, re.S)]
+    assert f"mfilename={ORG_FIELD}" in cells or ORG_FIELD in cells, cells
+    assert ">arm--2.svg</a>" in page and "footnote" not in page
+    run = run_pdflatex(pdflatex, org.with_suffix(".tex"))
+    assert run.returncode == 0, run.stdout[-2000:]
+    text = _words("".join(pages_text(org.with_suffix(".pdf"))))
+    assert f"{_words(heading)} " in text, text[:1500]  # Org's LaTeX has T1 fonts: a " is one
+    assert ORG_FIELD in text and "arm--2.svg" in text, text[:3000]
+
+    page = github_html((tmp_path / "arm--2.md").read_text(encoding="utf-8"))
+    shown = re.search(r"<h1>(.*?)</h1>", page, re.S)[1]  # type: ignore[index]
+    assert html.unescape(shown) == heading, shown
 
 
 FIRST_FRAMES = {  # link 1 turned to the base, offset along its axis, a branch placed with at:

@@ -63,7 +63,7 @@ def tex_escape(text: str) -> str:
 
 def md_escape(text: str) -> str:
     """Plain text as Markdown inline text (safe in headings and table cells)."""
-    return re.sub(r"([\\`*_\[\]<>#|~$])", r"\\\1", " ".join(text.split()))
+    return re.sub(r"([\\`*_\[\]<>#|~$&])", r"\\\1", " ".join(text.split()))  # &amp; as written
 
 
 #: Org entities for the characters Org reads as markup in text (emphasis *b* /i/ _u_ =v= ~c~ +s+, LaTeX
@@ -94,6 +94,8 @@ def org_escape(text: str) -> str:
     line = " ".join(text.split())
     out: list[str] = []
     for k, char in enumerate(line):
+        if char == "_" and line[:k].endswith(("src", "call")):
+            out.append(_ORG_BREAK)  # src_sh{ls} and call_f() are inline code, which a reader's Emacs may run
         inside = char in _EMPHASIS and 0 < k < len(line) - 1
         if inside and line[k - 1].isalnum() and line[k + 1].isalnum():
             out.append(char)
@@ -101,8 +103,8 @@ def org_escape(text: str) -> str:
             out.append(char)
         else:
             out.append(_ORG_LATEX_QUOTES.get(char) or _ORG_SPECIAL.get(char, char))
-        if char in _ORG_PAIRS and line[k + 1 : k + 2] == char:
-            out.append(_ORG_BREAK)
+        if (char in _ORG_PAIRS and line[k + 1 : k + 2] == char) or (char == "[" and k + 1 < len(line)):
+            out.append(_ORG_BREAK)  # [[link]], [fn:x], [cite:@x], [2026-12-24] (a date), [1/2] read as text
     return "".join(out)
 
 
@@ -122,10 +124,11 @@ def _may_open(before: str, after: str) -> bool:
 _ORG_LATEX_QUOTES = {
     "`": r"@@latex:\textasciigrave{}@@@@html:`@@",
     "'": r"@@latex:\textquotesingle{}@@@@html:'@@",
+    "\\": r"@@latex:\textbackslash{}@@@@html:\@@",  # Org has no entity for it: \alpha is one, \\ a break
 }
 #: Between two of these, Org's HTML export makes -- an en dash and LaTeX's T1 fonts -- an en dash, ,, a
 #: quote: an export snippet splits Org's text (no special string) and gives LaTeX an empty group.
-_ORG_PAIRS = frozenset("-,")
+_ORG_PAIRS = frozenset("-,{@")  # and {{{ a macro, @@ an export snippet: split so that Org reads neither
 _ORG_BREAK = "@@latex:{}@@"
 
 

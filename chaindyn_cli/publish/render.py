@@ -260,7 +260,7 @@ def _heading(spec: ChainSpec) -> _Heading:
         md=md_escape(f"{type_text} {title} ({spec.name})"),
         # the symbols in Unicode (⊥∥), as Emacs' HTML export builds <title> from the title as written (an Org
         # entity would show there as \perp{}); chain.org.j2's LaTeX header makes them math (newunicodechar)
-        org=f"{type_text} {org_escape(title)} ({spec.name})",
+        org=f"{type_text} {org_escape(title)} ({org_escape(spec.name)})",
     )
 
 
