@@ -349,9 +349,22 @@ def _joined(ctx: click.Context, param: click.Parameter, values: tuple[str, ...])
     return ",".join(values) if values else None
 
 
+class _Folder(click.Path):
+    """A folder option's path: an empty one (--out "$UNSET") would be the current folder, written into (and
+    with --prune pruned) or searched unasked."""
+
+    def convert(self, value: object, param: click.Parameter | None, ctx: click.Context | None) -> object:
+        if isinstance(value, str) and not value.strip():
+            self.fail("an empty path names no folder (leave the option out for its default)", param, ctx)
+        return super().convert(value, param, ctx)
+
+
+FOLDER = _Folder(path_type=Path)
+
+
 @main.command()
 @click.argument("spec_files", metavar="SPEC...", nargs=-1, required=True, type=click.Path(path_type=Path))
-@click.option("--out", "out_dir", type=click.Path(path_type=Path), default=None, help="Output folder [default: .]")
+@click.option("--out", "out_dir", type=FOLDER, default=None, help="Output folder [default: .]")
 @click.option(
     "--format",
     "formats",
@@ -496,12 +509,8 @@ def _document_set_options(command: Callable[..., None]) -> Callable[..., None]:
     """--specs, --out and --jobs, shared by regenerate and diff."""
     for option in reversed(
         (
-            click.option(
-                "--specs", "specs_dir", type=click.Path(path_type=Path), default=Path("specs"), show_default=True
-            ),
-            click.option(
-                "--out", "out_dir", type=click.Path(path_type=Path), default=Path("output"), show_default=True
-            ),
+            click.option("--specs", "specs_dir", type=FOLDER, default=Path("specs"), show_default=True),
+            click.option("--out", "out_dir", type=FOLDER, default=Path("output"), show_default=True),
             click.option(
                 "--jobs", "-j", type=click.IntRange(min=1), default=None, help="Worker processes [default: cores]"
             ),
@@ -987,7 +996,7 @@ def export_command(
     required=True,
     help="Links per chain, at most 7 (20,875 chains; 8 would be 142,773, each past derive's limit of 7 links).",
 )
-@click.option("--out", "out_dir", type=click.Path(path_type=Path), default=None, help="Write the specs here.")
+@click.option("--out", "out_dir", type=FOLDER, default=None, help="Write the specs here.")
 @click.option("--force", is_flag=True, help="Replace specs in --out that differ from the family's (your edits).")
 def family_command(links: int, out_dir: Path | None, force: bool) -> None:
     """Every distinct chain of the family's rules with that many links, unbranched and branched.

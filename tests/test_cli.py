@@ -426,6 +426,26 @@ USAGE_ERRORS = [
         "Invalid value for '--cache': an empty path names no folder (leave --cache out for the default)"
         " (see chaindyn regenerate --help)",
     ),
+    (  # --out "$UNSET": the current folder, written into (and with --prune, pruned) unasked
+        ["regenerate", "--out", ""],
+        "Invalid value for '--out': an empty path names no folder (leave the option out for its default)"
+        " (see chaindyn regenerate --help)",
+    ),
+    (
+        ["diff", "--specs", " "],
+        "Invalid value for '--specs': an empty path names no folder (leave the option out for its default)"
+        " (see chaindyn diff --help)",
+    ),
+    (
+        ["derive", str(PERPPAR), "--out", ""],
+        "Invalid value for '--out': an empty path names no folder (leave the option out for its default)"
+        " (see chaindyn derive --help)",
+    ),
+    (
+        ["family", "--links", "2", "--out", ""],
+        "Invalid value for '--out': an empty path names no folder (leave the option out for its default)"
+        " (see chaindyn family --help)",
+    ),
     (  # 142,773 specs, each past derive's limit: minutes of silence, then a folder no run could derive
         ["family", "--links", "8"],
         "Invalid value for '--links': 8 is not in the range 1<=x<=7 (see chaindyn family --help)",
@@ -434,10 +454,15 @@ USAGE_ERRORS = [
 
 
 @pytest.mark.parametrize(("args", "message"), USAGE_ERRORS, ids=[" ".join(a[:1] + a[2:]) for a, _ in USAGE_ERRORS])
-def test_usage_errors_are_one_line_too(runner: CliRunner, args: list[str], message: str) -> None:
+def test_usage_errors_are_one_line_too(
+    runner: CliRunner, args: list[str], message: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
     """click's own errors (missing argument, unknown option or command, a value out of range) read like every
-    other error: one line, exit 2, no Usage/Try block."""
+    other error: one line, exit 2, no Usage/Try block; and nothing is written (an empty --out was the current
+    folder: a run in an empty one shows it)."""
+    monkeypatch.chdir(tmp_path)
     result = runner.invoke(main, args, prog_name="chaindyn")
+    assert list(tmp_path.iterdir()) == []
     assert result.exit_code == 2
     assert result.stderr == f"chaindyn: error: {message}\n"
 
