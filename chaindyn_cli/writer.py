@@ -421,7 +421,9 @@ def written_by_chaindyn(path: Path) -> bool:
         known = (*names_.ROUTINE_NAMES, *names_.RETIRED_ROUTINE_NAMES)
         routine = re.compile(rf"_(?:{'|'.join(map(re.escape, known))})(?:_many)?")
         names = [stem[:k] for k, char in enumerate(stem) if char == "_" and routine.fullmatch(stem[k:])]
-    return any(re.search(rf"(?<![\w.-]){re.escape(name)}(?=[:)])", head) for name in names)  # "arm:", "(arm)"
+    # "arm:", "(arm)"; code files are named by the chain's identifier (my_arm_v2.py for chain my-arm.v2)
+    said = re.findall(r"(?<![\w.-])([\w.-]+)(?=[:)])", head)
+    return any(name in names or names_.identifier(name) in names for name in said)
 
 
 def _replaceable(path: Path) -> bool:
@@ -466,10 +468,11 @@ def stale_routines(folder: Path, chain: str, produced: Iterable[str]) -> list[Pa
     its Octave code does not write: an earlier run's routines the chain no longer gets (B of a chain cut to
     one link; the base regressor of code alone past CLOSED_FORM_MAX_LINKS links), which would still run, with
     the earlier run's numbers. A file is the chain's where its first line names it (`% arm: ...`): the name
-    alone cannot tell, as arm_base_regressor.m is chain arm_base's regressor as well as arm's base_regressor."""
+    alone cannot tell, as arm_base_regressor.m is chain arm_base's regressor as well as arm's base_regressor.
+    The files are named by the chain's identifier (my-arm.v2: my_arm_v2_B.m), their first line by its name."""
     made = {folder / relative for relative in produced}
     known = (*names_.ROUTINE_NAMES, *names_.RETIRED_ROUTINE_NAMES)
-    routine = re.compile(rf"{re.escape(chain)}_(?:{'|'.join(map(re.escape, known))})(?:_many)?\.m")
+    routine = re.compile(rf"{re.escape(names_.identifier(chain))}_(?:{'|'.join(map(re.escape, known))})(?:_many)?\.m")
     if not folder.is_dir():
         return []
     return [

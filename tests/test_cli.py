@@ -607,6 +607,33 @@ def test_the_files_of_a_removed_spec_are_named_and_pruned(runner: CliRunner, tmp
     assert runner.invoke(main, ["diff", *options]).exit_code == 0
 
 
+@pytest.mark.parametrize("name", ["my-arm.v2", "3arm"])
+def test_the_code_of_a_removed_chain_whose_name_is_no_identifier_is_pruned(
+    runner: CliRunner, tmp_path: Path, name: str
+) -> None:
+    """Code files are named by the chain's identifier (my_arm_v2.py, chain_3arm.h) and name the chain in their
+    first line by its spec name (`my-arm.v2:`): the 32 of a removed chain were not known as chaindyn's, so
+    diff did not count them and --prune left them, with their old numbers."""
+    group = tmp_path / "specs" / "g"
+    group.mkdir(parents=True)
+    for stem, chain in (("a", "a"), ("b", name)):
+        (group / f"{stem}.yaml").write_text(TWO_LINKS.format(name=chain), encoding="utf-8")
+    out = tmp_path / "out"
+    options = ["--specs", str(tmp_path / "specs"), "--out", str(out)]
+    assert runner.invoke(main, ["regenerate", *options, "-q"]).exit_code == 0
+    (group / "b.yaml").unlink()
+    assert runner.invoke(main, ["regenerate", *options, "-q"]).exit_code == 0
+    before = {p for p in out.rglob("*") if p.is_file()}
+    stale = runner.invoke(main, ["diff", *options])
+    assert stale.exit_code == 1 and "36 stale" in stale.output, stale.output
+    pruned = runner.invoke(main, ["regenerate", *options, "--prune"])
+    assert f"removed 36 files in {out} that no spec produces\n" in pruned.stdout, pruned.output
+    left = {p for p in out.rglob("*") if p.is_file()}
+    stem = name.replace("-", "_").replace(".", "_") if name[0].isalpha() else f"chain_{name}"
+    assert len(before - left) == 36 and not [p.name for p in left if p.name.startswith((name, stem))]
+    assert runner.invoke(main, ["diff", *options]).exit_code == 0
+
+
 def test_a_users_file_at_a_path_of_the_set_is_replaced_only_with_force(runner: CliRunner, tmp_path: Path) -> None:
     """The project's own README.md where regenerate puts the index (--out the project folder), or a user's
     notes named as a chain's document: regenerate and derive name each, write nothing, exit 2; --force
@@ -1617,25 +1644,32 @@ def test_a_list_option_given_twice_is_one_list(
     assert repeated != run("last", [option, pieces[-1]])  # the last alone is something else
 
 
-def test_derive_removes_the_octave_routines_an_earlier_run_wrote_and_this_one_does_not(tmp_path: Path) -> None:
+@pytest.mark.parametrize(("name", "stem"), [("arm", "arm"), ("my-arm.v2", "my_arm_v2"), ("3arm", "chain_3arm")])
+def test_derive_removes_the_octave_routines_an_earlier_run_wrote_and_this_one_does_not(
+    tmp_path: Path, name: str, stem: str
+) -> None:
     """Cut to one link, a chain has no B: arm_B.m of the two-link run would still run, with its numbers. The
-    user's own .m files beside them stay."""
+    user's own .m files beside them stay. The files are named by the chain's identifier (my_arm_v2_B.m for
+    my-arm.v2), which the removal looked for under the spec's name and missed."""
     spec, out = tmp_path / "arm.yaml", tmp_path / "out"
-    spec.write_text("name: arm\nlinks: [{}, {relation: par}]\n")
+    spec.write_text(f"name: {name}\nlinks: [{{}}, {{relation: par}}]\n")
     assert CliRunner().invoke(main, ["derive", str(spec), "--out", str(out), "--format", "m"]).exit_code == 0
-    assert (out / "arm_B.m").is_file() and (out / "arm_B_many.m").is_file()
-    mine = {"arm_B_mine.m": "% arm: my copy\n", "arm_notes.m": "% notes\n", "other_B.m": (out / "arm_B.m").read_text()}
-    for name, text in mine.items():
-        (out / name).write_text(text)
-    spec.write_text("name: arm\nlinks: [{}]\n")
+    assert (out / f"{stem}_B.m").is_file() and (out / f"{stem}_B_many.m").is_file()
+    mine = {
+        f"{stem}_B_mine.m": f"% {name}: my copy\n",
+        f"{stem}_notes.m": "% notes\n",
+        "other_B.m": (out / f"{stem}_B.m").read_text(),
+    }
+    for file, text in mine.items():
+        (out / file).write_text(text)
+    spec.write_text(f"name: {name}\nlinks: [{{}}]\n")
     result = CliRunner().invoke(main, ["derive", str(spec), "--out", str(out), "--format", "m"])
     assert result.exit_code == 0, result.output
-    assert (
-        "removed arm_B.m, arm_B_many.m: Octave routines of an earlier run that this one does not write" in result.output
-    )
+    removed = f"removed {stem}_B.m, {stem}_B_many.m: Octave routines of an earlier run that this one does not write"
+    assert removed in result.output, result.output
     left = {p.name for p in out.iterdir()}
-    assert not {"arm_B.m", "arm_B_many.m"} & left
-    assert set(mine) <= left and "arm_mass_matrix.m" in left
+    assert not {f"{stem}_B.m", f"{stem}_B_many.m"} & left
+    assert set(mine) <= left and f"{stem}_mass_matrix.m" in left
 
 
 def test_derive_leaves_the_octave_routines_of_a_chain_named_like_a_routine_of_another(tmp_path: Path) -> None:
