@@ -492,8 +492,23 @@ def stale_files(out_dir: Path, produced: Iterable[str]) -> list[Path]:
     made = {out_dir / relative for relative in produced}
     if not out_dir.is_dir():
         return []
-    return [
+    stale = [
         p
         for p in sorted(out_dir.rglob("*"))
         if p.suffix in SET_SUFFIXES and p.is_file() and p not in made and written_by_chaindyn(p) and _in_a_set_folder(p)
     ]
+    return sorted(stale + [pdf for pdf in map(_master_pdf, stale) if pdf is not None and pdf not in made])
+
+
+def _master_pdf(path: Path) -> Path | None:
+    """The PDF regenerate --pdf built of a stale master (a folder's <folder>dynamics.tex), which goes with it: a
+    PDF is no file of the set (regenerate without --pdf keeps one it does not make), but one of a master that
+    is gone documents chains that are gone."""
+    if path.name not in (f"{path.parent.name}dynamics.tex", "dynamics.tex"):
+        return None
+    pdf = path.with_suffix(".pdf")
+    try:
+        with pdf.open("rb") as file:
+            return pdf if pdf.is_file() and file.read(5) == b"%PDF-" else None
+    except OSError:
+        return None

@@ -634,6 +634,27 @@ def test_the_code_of_a_removed_chain_whose_name_is_no_identifier_is_pruned(
     assert runner.invoke(main, ["diff", *options]).exit_code == 0
 
 
+def test_the_pdf_of_a_removed_groups_master_goes_with_it(runner: CliRunner, tmp_path: Path) -> None:
+    """regenerate --pdf builds <group>dynamics.pdf beside each master. A group removed, its master is stale and
+    so is that PDF (diff counts it, --prune removes it with the group's 38 files; it was left, documenting
+    chains that are gone); a kept group's PDF, which a regenerate without --pdf does not make, stays."""
+    for group in ("g1", "g2"):
+        (tmp_path / "specs" / group).mkdir(parents=True)
+        (tmp_path / "specs" / group / f"{group}.yaml").write_text(TWO_LINKS.format(name=group), encoding="utf-8")
+    out = tmp_path / "out"
+    options = ["--specs", str(tmp_path / "specs"), "--out", str(out)]
+    for group in ("g1", "g2"):  # the PDFs pdflatex would build (compiling them is another test's)
+        assert runner.invoke(main, ["regenerate", *options, "-q"]).exit_code == 0
+        (out / group / f"{group}dynamics.pdf").write_bytes(b"%PDF-1.5\n% a master's PDF\n")
+    shutil.rmtree(tmp_path / "specs" / "g2")
+    stale = runner.invoke(main, ["diff", *options])
+    assert stale.exit_code == 1 and "39 stale" in stale.output, stale.output
+    pruned = runner.invoke(main, ["regenerate", *options, "--prune"])
+    assert f"removed 39 files in {out} that no spec produces\n" in pruned.stdout, pruned.output
+    assert not (out / "g2").exists() and (out / "g1" / "g1dynamics.pdf").is_file()
+    assert runner.invoke(main, ["diff", *options]).exit_code == 0
+
+
 def test_a_users_file_at_a_path_of_the_set_is_replaced_only_with_force(runner: CliRunner, tmp_path: Path) -> None:
     """The project's own README.md where regenerate puts the index (--out the project folder), or a user's
     notes named as a chain's document: regenerate and derive name each, write nothing, exit 2; --force
