@@ -356,10 +356,13 @@ def read_samples(path: str | Path, n: int, ignored: Sequence[str] = ()) -> Sampl
 # ---------------------------------------------------------------------------------------------------
 
 
-def parse_values(items: Sequence[str], spec: ChainSpec) -> tuple[tuple[str, Fraction], ...]:
+def parse_values(items: Sequence[str], spec: ChainSpec, armature: bool = False) -> tuple[tuple[str, Fraction], ...]:
     """--value NAME=NUMBER options as (name, exact number) pairs; names must be parameters some torque of the
-    chain depends on: a tip link's length L_3, or the inertia Ixx1 of a first joint about z, is none of them."""
+    chain depends on: a tip link's length L_3, or the inertia Ixx1 of a first joint about z, is none of them.
+    With `armature` (--armature) the rotor inertias Ia_i are such parameters too (Ia_3=0: no rotor there)."""
     known = torque_parameter_names(spec)
+    if armature:
+        known += [rotor for i in range(1, spec.numlinks + 1) if (rotor := symbols.armature(i).name) not in known]
     problems, pairs = [], []
     for item in items:
         parsed = split_setting(item)
@@ -557,8 +560,9 @@ def identify(
     they settle (WEIGHTING_SETTLED, at most WEIGHTING_PASSES weighted fits)."""
     given = dict(spec.values)
     given.update(dict(values))
-    chain = replace(spec, values=tuple(sorted(given.items())))
     rotors = armature or bool(spec.armature)  # the option's, or the spec's own (armature: 1)
+    # the option's rotors as the spec's own: a --value Ia_3=0 then fixes that rotor, as a value in the spec does
+    chain = replace(spec, values=tuple(sorted(given.items())), armature=1 if rotors else spec.armature)
     # with the spec's own rotors too: a rotor its values fix at 0 is then a base parameter fixed at 0 (reported
     # with the other fixed ones), not left out
     reg = regressor(chain, rotors)
@@ -1184,7 +1188,7 @@ def identify_file(
     ignored_columns: str | None = None,
 ) -> Identification:
     """What `chaindyn identify` does: options parsed, data read, least squares solved."""
-    pairs = parse_values(values, spec)
+    pairs = parse_values(values, spec, armature)
     g = parse_gravity(gravity) if gravity is not None else None
     kinds = parse_friction(friction) if friction is not None else ()
     ignored = parse_column_list(ignored_columns) if ignored_columns is not None else ()

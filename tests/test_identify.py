@@ -1116,6 +1116,28 @@ def test_a_rotor_inertia_fixed_at_zero_stays_fixed_with_armature(given: str, tmp
         assert not any(line.split()[:1] == ["Ia_3"] for line in text)
 
 
+def test_the_option_armature_takes_a_rotor_fixed_by_value(tmp_path: Path) -> None:
+    """A spec without armature: 1: with --armature the Ia_i are unknowns of the fit, so --value Ia_3=0 (joint 3
+    has no rotor) fixes one, as the README says; it was refused as no parameter of the chain. Without
+    --armature there is no Ia_3 to fix."""
+    spec_path = tmp_path / "plain.yaml"
+    spec_path.write_text("name: plain\nlinks: [{}, {relation: perp}, {relation: par}]\n")
+    spec = load_spec(spec_path)
+    rng = np.random.default_rng(17)
+    values = random_parameters(spec, rng)
+    q, qd, qdd = trajectory(3, rng)
+    g = tilting_gravity(q.shape[0])
+    rotors = np.array([0.8, 0.35, 0.0])
+    path = write_csv(tmp_path / "rotors.csv", 3, q, qd, qdd, simulate(spec, values, q, qd, qdd, g, rotors), g)
+    options = [str(spec_path), str(path), *length_options(spec, values), "--value", "Ia_3=0"]
+    result = run_json([*options, "--armature"])
+    assert result["values"]["Ia_3"] == 0.0 and result["residual_rms"] < 1e-9
+    assert result["fixed"] == [{"name": "Ia_3", "value": 0.0, "definition": "Ia_3"}]
+    assert "Ia_3" not in [p["name"] for p in result["parameters"]]
+    refused = CliRunner().invoke(main, ["identify", *options])
+    assert refused.exit_code == 2 and "--value 'Ia_3=0': it is not a parameter of plain" in refused.stderr
+
+
 def test_the_readme_example_as_written(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     """The README's recipe for samples (the committed generated code) and its identify report: the command
     prints what the README shows, within the last digits a platform's least squares may change."""
