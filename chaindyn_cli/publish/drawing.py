@@ -2,7 +2,9 @@
 
 Pure: a spec in, strings out. The geometry is the engine's forward kinematics
 (`engine.kinematics.frames`) at zero angles, with nominal numbers for the symbolic lengths (`nominal_values`),
-drawn in one parallel projection for every chain (`PROJECTION`): base x to the right, base y up, base z
+measured in the chain's own unit (`length_unit`, the largest length its spec gives a number for, so that
+a drawing is the same, at one size, whatever the unit of the spec's lengths), drawn in one parallel
+projection for every chain (`PROJECTION`): base x to the right, base y up, base z
 towards the viewer and down to the right, foreshortened, the way the authors drew the published chains.
 Joints are cylinders along their axes with an arrow for the positive turning direction (z_i, or -z_i for
 ``axis: -1``), links are thick lines from each joint to the end of the link (and on to a child joint
@@ -12,7 +14,8 @@ merged.
 
 Both outputs come from one list of primitives in projected units (`scene`), so the SVG and the TikZ
 picture show the same thing. The SVG states its mapping from projected units to pixels on its root
-element (``data-scale``, ``data-origin``) and marks every joint origin and COG with a ``class`` and a
+element (``data-scale``, ``data-origin``, and ``data-unit``, the spec's length a projected unit stands for,
+where it is not 1) and marks every joint origin and COG with a ``class`` and a
 ``data-index``, so a test can read the drawn positions back and compare them with the kinematics.
 """
 
@@ -98,25 +101,61 @@ def _nominal_length(i: int) -> float:
     return max(0.55, 1.0 - 0.12 * (i - 1))
 
 
+def _length_symbols(spec: ChainSpec) -> set[sp.Symbol]:
+    """The symbols a drawing reads as lengths: L_i, Lcog<i>, d_i, the COG coordinates, and every name in an
+    offset, a COG vector or a joint's place `at` (not masses, inertias, ...)."""
+    found: set[sp.Symbol] = set()
+    for link in spec.links:
+        i = link.index
+        found |= {symbols.length(i), symbols.cog_length(i), symbols.offset(i)}
+        found |= {symbols.cog_component(axis, i) for axis in "xyz"}
+        for quantity in (link.offset, *(link.cog_vector or ()), *(link.at or ())):
+            if isinstance(quantity, str):
+                found.add(symbols.by_name(quantity))
+    return found
+
+
+def length_unit(spec: ChainSpec) -> float:
+    """The chain's own unit of length: the largest length the spec gives a number for (in `values`, or as a
+    number in an offset, a COG vector or a joint's place `at`), 1 where it gives none (or only zeros).
+
+    A drawing is made in this unit, so that it comes out the same, at one size, whether the spec gives its
+    lengths in metres, millimetres or light years: its glyphs (joints, arrows, markers, labels) have fixed
+    sizes in drawing units, made for links about 1 long. The nominal lengths of the chains without numbers
+    are such links, so their unit is 1 and their drawings are what they always were.
+    """
+    lengths = _length_symbols(spec)
+    numbers = [abs(float(number)) for name, number in spec.values if symbols.by_name(name) in lengths]
+    for link in spec.links:
+        for quantity in (link.offset, *(link.cog_vector or ()), *(link.at or ())):
+            if quantity is not None and not isinstance(quantity, str):
+                numbers.append(abs(float(quantity)))
+    largest = max(numbers, default=0.0)
+    return largest if largest > 0.0 and math.isfinite(largest) else 1.0
+
+
 def nominal_values(spec: ChainSpec) -> dict[sp.Symbol, float]:
     """Numbers for every symbol a drawing may need: the spec's own `values`, else a nominal value.
 
     Link lengths shrink along the chain (1, 0.88, 0.76, ...) so that branches of a tree can be told
     apart; COG lengths are half the link; offsets and other named lengths 0.3; COG coordinates off the
-    link axis 0; any other named length (in an offset, a COG vector or a joint's place `at`) 0.3.
+    link axis 0; any other named length (in an offset, a COG vector or a joint's place `at`) 0.3. The
+    nominal lengths are in the chain's own unit (`length_unit`: 1 for a spec that gives no lengths), so
+    that a link without a number is drawn about as long as those with one.
     """
+    unit = length_unit(spec)
     values: dict[sp.Symbol, float] = {}
     for link in spec.links:
         i = link.index
-        values[symbols.length(i)] = _nominal_length(i)
-        values[symbols.cog_length(i)] = 0.5 * _nominal_length(i)
-        values[symbols.offset(i)] = 0.3
-        values[symbols.cog_component("x", i)] = 0.5 * _nominal_length(i)
+        values[symbols.length(i)] = unit * _nominal_length(i)
+        values[symbols.cog_length(i)] = unit * (0.5 * _nominal_length(i))
+        values[symbols.offset(i)] = unit * 0.3
+        values[symbols.cog_component("x", i)] = unit * (0.5 * _nominal_length(i))
         values[symbols.cog_component("y", i)] = 0.0
         values[symbols.cog_component("z", i)] = 0.0
         for quantity in (link.offset, *(link.cog_vector or ()), *(link.at or ())):
             if isinstance(quantity, str):
-                values.setdefault(symbols.by_name(quantity), 0.3)
+                values.setdefault(symbols.by_name(quantity), unit * 0.3)
     for name, number in spec.values:
         values[symbols.by_name(name)] = float(number)
     return values
@@ -190,6 +229,7 @@ class Scene:
     low: Point2
     high: Point2
     caption: tuple[tuple[tuple[str, str], ...], ...] = field(default=())  # lines of runs
+    unit: float = 1.0  # the spec's length one projected unit stands for (length_unit)
 
 
 # ---------------------------------------------------------------------------------------------------
@@ -199,6 +239,10 @@ class Scene:
 
 def _add(a: Sequence[float], b: Sequence[float], scale: float = 1.0) -> Point3:
     return (a[0] + scale * b[0], a[1] + scale * b[1], a[2] + scale * b[2])
+
+
+def _in_unit(point: Sequence[float], unit: float) -> Point3:
+    return (point[0] / unit, point[1] / unit, point[2] / unit)
 
 
 def _column(frame: Frame, k: int) -> Point3:
@@ -399,7 +443,12 @@ def scene(spec: ChainSpec) -> Scene:
     """Every primitive of the drawing of a chain at zero angles (see the module docstring)."""
     linkage = linkage_from_spec(spec)
     values = nominal_values(spec)
-    placed = frames(linkage, values)
+    # The geometry in the chain's own unit (see length_unit), where the glyphs' fixed sizes fit it.
+    unit = length_unit(spec)
+    placed = tuple(
+        replace(frame, origin=_in_unit(frame.origin, unit), cog=_in_unit(frame.cog, unit))
+        for frame in frames(linkage, values)
+    )
     by_index = {frame.index: frame for frame in placed}
     children: dict[int, list[int]] = {}
     for link in spec.links:
@@ -411,7 +460,7 @@ def scene(spec: ChainSpec) -> Scene:
     for frame in placed:
         i = frame.index
         x_axis = _column(frame, 0)
-        length = _number(symbols.length(i), values)
+        length = _number(symbols.length(i), values) / unit
         end = _add(frame.origin, x_axis, length)
         path = [frame.origin, end]
         kids = children.get(i, [])
@@ -484,7 +533,7 @@ def scene(spec: ChainSpec) -> Scene:
         points.append((label.at[0] - 0.3, label.at[1] - 0.12))
     low = (min(p[0] for p in points), min(p[1] for p in points))
     high = (max(p[0] for p in points), max(p[1] for p in points))
-    return Scene(tuple(primitives), low, high, _caption(spec))
+    return Scene(tuple(primitives), low, high, _caption(spec), unit)
 
 
 def _caption(spec: ChainSpec) -> tuple[tuple[tuple[str, str], ...], ...]:
@@ -589,12 +638,13 @@ def svg(drawn: Scene, title: str) -> str:
     """The drawing as a standalone SVG document."""
     canvas = _canvas(drawn)
     width, height = canvas.size
+    unit = "" if drawn.unit == 1.0 else f' data-unit="{drawn.unit!r}"'
     lines = [
         '<?xml version="1.0" encoding="UTF-8"?>',
         "<!-- Do not edit! This file may get overwritten, make edits on a copy. -->",
         f'<svg xmlns="http://www.w3.org/2000/svg" width="{width}" height="{height}" '
         f'viewBox="0 0 {width} {height}" data-scale="{_fmt(canvas.scale)}" '
-        f'data-origin="{_fmt(canvas.origin[0])} {_fmt(canvas.origin[1])}">',
+        f'data-origin="{_fmt(canvas.origin[0])} {_fmt(canvas.origin[1])}"{unit}>',
         f"<title>{_escape(title)}</title>",
         "<defs>",
         '<marker id="arrow" viewBox="0 0 10 10" refX="7" refY="5" markerWidth="4" markerHeight="4" '
