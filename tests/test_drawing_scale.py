@@ -165,3 +165,28 @@ def test_no_label_sits_on_a_marker_a_line_or_another_label(tmp_path: Path, name:
     """test_documents' check of the committed chains' labels, on chains with lengths in other units: the
     SO-101 import had x1, x4, x5, x6 on the axis arrow of joint 1, among arrows sized for links of 1 m."""
     test_documents.test_no_label_sits_on_a_marker_a_line_or_another_label(spec_file(tmp_path, name))
+
+
+def test_a_tall_chain_is_shrunk_to_fit_and_its_tikz_compiles(tmp_path: Path) -> None:
+    """300 joints stacked upright (`at: [0, 1, 0]`) are 300 link lengths tall: at the usual 2 cm a link
+    that was 600 cm, past TeX's largest dimension (16383 pt). The picture is shrunk to a page's height, as a
+    wide one is to its width, and its unit keeps three significant digits (rounded to two decimals it was
+    0.04 cm for 0.0418 cm, 4 % off the strokes and text drawn in pt)."""
+    pdflatex = shutil.which("pdflatex")
+    if pdflatex is None:
+        missing("pdflatex not installed (Debian: texlive-latex-base texlive-latex-recommended texlive-pictures)")
+    links = ", ".join(["{}", *["{relation: par, at: [0, 1, 0]}"] * 299])
+    path = tmp_path / "tall300.yaml"
+    path.write_text(f"name: tall300\nlinks: [{links}]\n")
+    scene = drawing.scene(load_spec(path))
+    root = ET.fromstring(drawing.svg(scene, "tall300"))
+    assert int(root.get("height", "0")) <= 640, root.get("height")
+    tikz = drawing.tikz(scene)
+    unit = re.search(r"\[x=([0-9.]+)cm,", tikz)
+    assert unit and math.isclose(float(unit.group(1)), float(root.get("data-scale", "nan")) * 2 / 90, rel_tol=0.01)
+    (tmp_path / "tall.tex").write_text(
+        "\\documentclass{article}\n\\usepackage{tikz}\n\\usetikzlibrary{arrows.meta}\n"
+        f"\\begin{{document}}\n{tikz}\n\\end{{document}}\n"
+    )
+    run = test_documents.run_pdflatex(pdflatex, tmp_path / "tall.tex")
+    assert run.returncode == 0, "\n".join(line for line in run.stdout.splitlines() if line.startswith("!"))

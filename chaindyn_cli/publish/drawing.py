@@ -56,6 +56,7 @@ _LINK_WIDTH = 0.075
 _TRIAD = 0.32
 _PIXELS_PER_UNIT = 90.0
 _MAX_WIDTH_PX = 460.0
+_MAX_HEIGHT_PX = 640.0  # a tall chain (many links stacked) is shrunk to this, as a wide one to _MAX_WIDTH_PX
 _TIKZ_CM_PER_PX = 2.0 / 90.0  # 90 px in the SVG are 2 cm in the TikZ picture
 _TIKZ_PT_PER_PX = _TIKZ_CM_PER_PX * 72.27 / 2.54
 _MARGIN_PX = 28.0
@@ -580,6 +581,15 @@ def _fmt(value: float) -> str:
     return "0" if text in ("-0", "") else text
 
 
+def _fmt_significant(value: float, digits: int = 3) -> str:
+    """A positive number with at least `digits` significant digits, and at least two decimals as `_fmt` has
+    (the same text as `_fmt` from 1 up): the unit of a TikZ picture, which `_fmt` would round to 0 below
+    0.005 and which every coordinate is multiplied by, so it may not be rounded much."""
+    decimals = max(2, digits - 1 - math.floor(math.log10(value)))
+    text = f"{value:.{decimals}f}".rstrip("0").rstrip(".")
+    return text or "0"
+
+
 @dataclass(frozen=True)
 class _Canvas:
     scale: float
@@ -596,10 +606,16 @@ def _caption_width_px(drawn: Scene) -> float:
 
 def _canvas(drawn: Scene) -> _Canvas:
     width_units = drawn.high[0] - drawn.low[0]
-    scale = min(_PIXELS_PER_UNIT, (_MAX_WIDTH_PX - 2 * _MARGIN_PX) / max(width_units, 1e-9))
+    height_units = drawn.high[1] - drawn.low[1]
+    room_px = _MAX_HEIGHT_PX - 2 * _MARGIN_PX - _CAPTION_LINE_PX * len(drawn.caption)
+    scale = min(
+        _PIXELS_PER_UNIT,
+        (_MAX_WIDTH_PX - 2 * _MARGIN_PX) / max(width_units, 1e-9),
+        room_px / max(height_units, 1e-9),
+    )
     width = max(width_units * scale, _caption_width_px(drawn)) + 2 * _MARGIN_PX
     shift = (width - 2 * _MARGIN_PX - width_units * scale) / 2  # centre the chain over a wider caption
-    height = (drawn.high[1] - drawn.low[1]) * scale + 2 * _MARGIN_PX + _CAPTION_LINE_PX * len(drawn.caption)
+    height = height_units * scale + 2 * _MARGIN_PX + _CAPTION_LINE_PX * len(drawn.caption)
     origin = (_MARGIN_PX + shift - drawn.low[0] * scale, _MARGIN_PX + drawn.high[1] * scale)
     return _Canvas(scale, (round(origin[0], 2), round(origin[1], 2)), (math.ceil(width), math.ceil(height)))
 
@@ -766,10 +782,10 @@ def tikz(drawn: Scene) -> str:
     """The drawing as a tikzpicture (needs the tikz package and its arrows.meta library), the SVG's twin:
     the same primitives, strokes and text in the same proportions."""
     canvas = _canvas(drawn)
-    unit = canvas.scale * _TIKZ_CM_PER_PX
+    unit = _fmt_significant(canvas.scale * _TIKZ_CM_PER_PX)
     colours = {_LINK_COLOUR: "chaindynlink", _AXIS_COLOUR: "chaindynaxis", _TRIAD_COLOUR: "chaindynbase"}
     lines = [
-        rf"\begin{{tikzpicture}}[x={_fmt(unit)}cm,y={_fmt(unit)}cm,line join=round,font=\small]",
+        rf"\begin{{tikzpicture}}[x={unit}cm,y={unit}cm,line join=round,font=\small]",
         *(rf"\definecolor{{{name}}}{{HTML}}{{{colour[1:]}}}" for colour, name in colours.items()),
     ]
 
