@@ -504,16 +504,32 @@ def _failure(kind: str, spec: ChainSpec, payload: Any, memory: int | None) -> Ch
 
 
 # -- the document set -------------------------------------------------------------------------------
+#: A folder of specs names its group's output folder and master (<folder>dynamics.tex), which pdflatex reads:
+#: `%` there is TeX's comment, `~` a space, `#` a parameter; a space splits the file name.
+_GROUP_FOLDER = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]*")
+
+
 def collect_jobs(specs_dir: Path) -> list[ChainJob]:
+    """A job per spec below specs_dir, its group the folder it sits in; every problem of every spec, and of
+    every folder's name, reported at once."""
     paths = find_specs(specs_dir)
     if not paths:
         raise ChaindynError(f"{specs_dir}: no spec files (*.yaml, *.yml) found")
-    specs = load_specs(paths)
-    jobs = []
-    for spec, path in zip(specs, paths):
-        relative = path.parent.relative_to(specs_dir)
-        jobs.append(ChainJob(spec, path, relative.as_posix() if relative.parts else "."))
-    return jobs
+    groups = [path.parent.relative_to(specs_dir) for path in paths]
+    lines = [
+        f"{specs_dir / folder}: a folder's name must match {_GROUP_FOLDER.pattern} (it names the output folder"
+        f" and the master {folder.name}dynamics.tex, which pdflatex cannot read otherwise)"
+        for folder in sorted({Path(*group.parts[: k + 1]) for group in groups for k in range(len(group.parts))})
+        if not _GROUP_FOLDER.fullmatch(folder.name)
+    ]
+    try:
+        specs = load_specs(paths)
+    except ChaindynError as exc:
+        raise ChaindynError("\n".join([*lines, str(exc)])) from None
+    if lines:
+        raise ChaindynError("\n".join(lines))
+    names = [group.as_posix() if group.parts else "." for group in groups]
+    return [ChainJob(spec, path, group) for spec, path, group in zip(specs, paths, names)]
 
 
 def jobs_for(specs: Sequence[ChainSpec]) -> list[ChainJob]:

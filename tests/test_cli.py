@@ -634,6 +634,28 @@ def test_the_code_of_a_removed_chain_whose_name_is_no_identifier_is_pruned(
     assert runner.invoke(main, ["diff", *options]).exit_code == 0
 
 
+def test_a_folder_of_specs_pdflatex_could_not_read_is_named_with_every_spec_problem(
+    runner: CliRunner, tmp_path: Path
+) -> None:
+    """A folder's name becomes its output folder's and its master's (pc%tdynamics.tex): with %, ~, # or a space
+    in it pdflatex cannot read the master, which regenerate --pdf found out only after deriving every chain.
+    Each such folder is named, with the specs' own problems, before any work; nothing is written."""
+    specs = tmp_path / "specs"
+    for k, folder in enumerate(("pc%t", "ok/a b", "ok/fine")):
+        (specs / folder).mkdir(parents=True)
+        (specs / folder / "c.yaml").write_text(TWO_LINKS.format(name=f"c{k}"))
+    (specs / "ok" / "bad.yaml").write_text("name: bad\nlinks: 3\n")
+    out = tmp_path / "out"
+    result = runner.invoke(main, ["regenerate", "--specs", str(specs), "--out", str(out)])
+    assert result.exit_code == 2 and not out.exists()
+    rule = "a folder's name must match [A-Za-z0-9][A-Za-z0-9_.-]* (it names the output folder and the master"
+    assert result.stderr.splitlines() == [
+        f"chaindyn: error: {specs / 'ok' / 'a b'}: {rule} a bdynamics.tex, which pdflatex cannot read otherwise)",
+        f"{specs / 'pc%t'}: {rule} pc%tdynamics.tex, which pdflatex cannot read otherwise)",
+        f"{specs / 'ok' / 'bad.yaml'}:2:8: links: must be a list with one mapping per link, got 3",
+    ]
+
+
 def test_the_pdf_of_a_removed_groups_master_goes_with_it(runner: CliRunner, tmp_path: Path) -> None:
     """regenerate --pdf builds <group>dynamics.pdf beside each master. A group removed, its master is stale and
     so is that PDF (diff counts it, --prune removes it with the group's 38 files; it was left, documenting
