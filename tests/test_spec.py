@@ -252,6 +252,19 @@ def test_find_specs_sorted_and_recursive(tmp_path: Path) -> None:
     assert find_specs(tmp_path / "b") == [tmp_path / "b/a.yaml", tmp_path / "b/z.yaml"]
 
 
+def test_find_specs_goes_into_linked_folders_but_not_round_a_loop(tmp_path: Path) -> None:
+    """A group linked in from elsewhere (specs/g2 -> ../shared) is read as a linked spec file is: Path.glob
+    passed over it without a word. A link to a folder above (g1/up -> ..) is not followed round; hidden
+    folders stay out."""
+    specs, shared = tmp_path / "specs", tmp_path / "shared"
+    for rel in ("specs/g1/a.yaml", "shared/b.yaml", "specs/.hidden/c.yaml"):
+        (tmp_path / rel).parent.mkdir(parents=True, exist_ok=True)
+        (tmp_path / rel).write_text("", encoding="utf-8")
+    (specs / "g2").symlink_to(shared, target_is_directory=True)
+    (specs / "g1" / "up").symlink_to(specs, target_is_directory=True)
+    assert find_specs(specs) == [specs / "g1/a.yaml", specs / "g2/b.yaml"]
+
+
 @pytest.mark.parametrize(
     ("text", "expected"),
     [

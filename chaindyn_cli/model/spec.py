@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import difflib
 import keyword
+import os
 import re
 from collections.abc import Iterable
 from dataclasses import dataclass, field, replace
@@ -1132,6 +1133,26 @@ def load_specs(paths: Iterable[str | Path]) -> tuple[ChainSpec, ...]:
     return tuple(specs)
 
 
+def _spec_files(base: Path) -> list[Path]:
+    """The spec files below base, into linked folders too (a group shared from elsewhere; Path.glob does not
+    follow them and dropped them without a word), but not round a link to a folder above it."""
+    found: list[Path] = []
+    above: dict[str, frozenset[str]] = {str(base): frozenset({os.path.realpath(base)})}
+    for folder, subfolders, files in os.walk(base, followlinks=True):
+        ancestors = above.pop(folder, frozenset())
+        kept = []
+        for name in subfolders:
+            real = os.path.realpath(os.path.join(folder, name))
+            if not name.startswith(".") and real not in ancestors:
+                above[os.path.join(folder, name)] = ancestors | {real}
+                kept.append(name)
+        subfolders[:] = kept
+        found += [
+            Path(folder, name) for name in files if not name.startswith(".") and Path(name).suffix in SPEC_SUFFIXES
+        ]
+    return found
+
+
 def find_specs(folder: str | Path) -> list[Path]:
     """Every ``*.yaml`` and ``*.yml`` below a folder, sorted so runs and outputs are reproducible; hidden ones
     (a name or folder starting with '.') left out: Emacs' lock file ``.#arm.yaml``, a link to nothing while
@@ -1141,13 +1162,7 @@ def find_specs(folder: str | Path) -> list[Path]:
         raise SpecError(f"{folder}: spec folder not found")
     if not base.is_dir():
         raise SpecError(f"{folder}: not a folder")
-    found = sorted(
-        path
-        for path in base.glob("**/*")
-        if path.suffix in SPEC_SUFFIXES
-        and not any(part.startswith(".") for part in path.relative_to(base).parts)
-        and not path.is_dir()
-    )
+    found = sorted(_spec_files(base))
     broken = [path for path in found if not path.is_file()]  # a dangling link, a FIFO: not to be skipped quietly
     if broken:
         what = lambda path: "it is a link to nothing" if path.is_symlink() else "not a regular file"
