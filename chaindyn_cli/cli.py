@@ -204,6 +204,19 @@ def _preflight(*checks: Callable[[], object]) -> None:
         raise ChaindynError("\n".join(problems))
 
 
+def _stamps_and_jobs(specs_dir: Path) -> tuple[Stamps, list[ChainJob]]:
+    """The run's date stamps (SOURCE_DATE_EPOCH) and the jobs of every spec below specs_dir, the problems of
+    both in one error, as derive reports them (a bad SOURCE_DATE_EPOCH hid every spec's problems)."""
+    from chaindyn_cli import pipeline
+
+    read: dict[str, Any] = {}
+    _preflight(
+        lambda: read.update(stamps=pipeline.Stamps.now()),
+        lambda: read.update(jobs=pipeline.collect_jobs(specs_dir)),
+    )
+    return read["stamps"], read["jobs"]
+
+
 def _say(quiet: bool) -> Callable[[str], None]:
     return (lambda line: None) if quiet else (lambda line: click.echo(f"chaindyn: {line}", err=True))
 
@@ -577,8 +590,7 @@ def regenerate(
     from chaindyn_cli import pipeline, writer
     from chaindyn_cli.model import budget
 
-    stamps = pipeline.Stamps.now()
-    chain_jobs = pipeline.collect_jobs(specs_dir)
+    stamps, chain_jobs = _stamps_and_jobs(specs_dir)
     _preflight(
         lambda: budget.check_links([job.spec for job in chain_jobs], None if no_limit else max_links),
         lambda: writer.check_writable(out_dir),
@@ -655,8 +667,7 @@ def diff(
     from chaindyn_cli.check import compare
     from chaindyn_cli.model import budget
 
-    stamps = pipeline.Stamps.now()
-    chain_jobs = pipeline.collect_jobs(specs_dir)
+    stamps, chain_jobs = _stamps_and_jobs(specs_dir)
     checks = [lambda: budget.check_links([job.spec for job in chain_jobs], None if no_limit else max_links)]
     if reference_dir is None:
         checks.append(lambda: _check_compared_folder(out_dir))

@@ -1002,6 +1002,28 @@ def test_a_bad_source_date_epoch_is_one_line_in_every_command_that_stamps(
     assert not (tmp_path / "out").exists()
 
 
+@pytest.mark.parametrize("command", ["derive", "regenerate", "diff"])
+def test_a_bad_source_date_epoch_comes_with_every_spec_problem(
+    runner: CliRunner, tmp_path: Path, monkeypatch: pytest.MonkeyPatch, command: str
+) -> None:
+    """As every problem is reported at once, a bad SOURCE_DATE_EPOCH does not hide the specs' own: regenerate
+    and diff named only the variable, and a second run then the specs."""
+    monkeypatch.setenv("SOURCE_DATE_EPOCH", "abc")
+    (tmp_path / "s").mkdir()
+    bad = tmp_path / "s" / "bad.yaml"
+    bad.write_text("name: bad\nlinks: 3\n")
+    where = [str(bad)] if command == "derive" else ["--specs", str(tmp_path / "s")]
+    result = runner.invoke(main, [command, *where, "--out", str(tmp_path / "out")])
+    assert (result.exit_code, result.stderr.splitlines()) == (
+        2,
+        [
+            "chaindyn: error: SOURCE_DATE_EPOCH='abc' is not a whole number of seconds since 1970 (UTC)",
+            f"{bad}:2:8: links: must be a list with one mapping per link, got 3",
+        ],
+    )
+    assert not (tmp_path / "out").exists()
+
+
 def test_no_datetime_stamps_the_clock_and_source_date_epoch_stamps_reproducibly(
     runner: CliRunner, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
