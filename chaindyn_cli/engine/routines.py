@@ -25,8 +25,9 @@ Per routine the cheaper of the available methods is kept (by `OpCount.cost`, cou
   the spec's floor axis (ChainSpec.floor_axis): fewer columns, each of full rank stacked over such samples
   (Regressor.floor), where the general Y_b is rank-deficient for some arms.
 
-Without a derivation (long chains, code only) every routine comes from the recursions, and B, C and the
-base parameters (which need the exact regressor, derived like the closed form) are not offered.
+Without a derivation (long chains, code only) every routine comes from the recursions (B and C too, at unit
+rates), and the base parameters (which need the exact regressor, derived like the closed form) are not
+offered.
 """
 
 from __future__ import annotations
