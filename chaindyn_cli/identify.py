@@ -963,8 +963,9 @@ def _shown_definitions(
 ) -> dict[sp.Symbol, sp.Expr]:
     """Each base parameter's definition as the spec has it (L_1 m_2 + ..., clearer than the numbers put in),
     wherever that is exactly the definition with the values substituted; else the latter. `gravity`: the
-    base parameters are those for that one gravity vector (base_for_gravity)."""
-    general = regressor(spec, armature)
+    base parameters are those for that one gravity vector (base_for_gravity). A --value overrides the spec's
+    own value of that parameter, so the spec is taken without it (its definitions would never match)."""
+    general = regressor(replace(spec, values=tuple(item for item in spec.values if item[0] not in values)), armature)
     symbolic = (general.base if gravity is None else base_for_gravity(general, gravity)).definitions
     substitution = {symbols.by_name(name): sp.Rational(v.numerator, v.denominator) for name, v in values.items()}
     shown = {}

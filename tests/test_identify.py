@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 import math
 import warnings
+from dataclasses import replace
 from fractions import Fraction
 from pathlib import Path
 
@@ -1136,6 +1137,29 @@ def test_the_option_armature_takes_a_rotor_fixed_by_value(tmp_path: Path) -> Non
     assert "Ia_3" not in [p["name"] for p in result["parameters"]]
     refused = CliRunner().invoke(main, ["identify", *options])
     assert refused.exit_code == 2 and "--value 'Ia_3=0': it is not a parameter of plain" in refused.stderr
+
+
+def test_a_value_that_overrides_the_specs_own_keeps_the_definitions_readable(tmp_path: Path) -> None:
+    """The spec fixes L_1 = 0.3 and m_3 = 1; --value L_1=0.351 overrides it. The definitions are the spec's
+    with its own m_3 = 1 and L_1 left a symbol (L_1**2*m_2 + L_1**2 + ...), not 123201*m_2/1000000: the
+    spec's definitions, which had L_1 = 0.3 in them, could never match and every one fell back to numbers."""
+    spec_path = tmp_path / "ov.yaml"
+    spec_path.write_text("name: ov\nlinks: [{}, {relation: perp}, {relation: par}]\nvalues: {L_1: 0.3, m_3: 1}\n")
+    truth = replace(load_spec(spec_path), values=())  # the robot measured: L_1 = 0.351, m_3 = 1
+    rng = np.random.default_rng(19)
+    values = random_parameters(truth, rng) | {symbols.length(1): 0.351, symbols.mass(3): 1.0}
+    q, qd, qdd = trajectory(3, rng)
+    g = tilting_gravity(q.shape[0])
+    path = write_csv(tmp_path / "ov.csv", 3, q, qd, qdd, simulate(truth, values, q, qd, qdd, g), g)
+    options = [str(spec_path), str(path), "--value", "L_1=0.351", "--value", f"L_2={values[symbols.length(2)]!r}"]
+    result = run_json(options)
+    definitions = {p["name"]: sp.sympify(p["definition"], locals=symbols.parse_names(3)) for p in result["parameters"]}
+    L_1, m_1, m_2, Lcog1 = symbols.length(1), symbols.mass(1), symbols.mass(2), symbols.cog_length(1)
+    zz_1r = L_1**2 * m_2 + L_1**2 + Lcog1**2 * m_1  # L_1^2 (m_2 + m_3) + Lcog1^2 m_1 with the spec's m_3 = 1
+    assert sp.expand(definitions["ZZ_1R"] - zz_1r) == 0, definitions["ZZ_1R"]
+    assert not [d for d in definitions.values() if any(abs(n.q) > 1000 for n in d.atoms(sp.Rational))]
+    estimate = next(p["estimate"] for p in result["parameters"] if p["name"] == "ZZ_1R")
+    assert math.isclose(estimate, float(zz_1r.xreplace(values)), rel_tol=1e-8)
 
 
 def test_the_readme_example_as_written(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
