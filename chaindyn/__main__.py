@@ -1,6 +1,6 @@
 """`python -m chaindyn`, like the `chaindyn` command (the package itself is chaindyn_cli)."""
 
-from chaindyn_cli.cli import main
+from chaindyn_cli.__main__ import run
 
 if __name__ == "__main__":
-    main(prog_name="chaindyn")
+    run(prog_name="chaindyn")

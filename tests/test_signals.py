@@ -5,6 +5,7 @@ from __future__ import annotations
 import contextlib
 import os
 import pty
+import re
 import select
 import shutil
 import signal
@@ -106,6 +107,41 @@ def test_ctrl_c_during_regenerate(tmp_path: Path, jobs: str) -> None:
     assert not any(_running(w) for w in workers)
     assert not (tmp_path / "out").exists()
     assert not [p.name for p in (tmp_path / "cache").glob("*.tmp")]
+
+
+#: The command's entry, with Ctrl-C sent as `import click` starts (the first ~0.3 s of every run).
+INTERRUPTED_IMPORT = """
+import os, signal, sys
+class Interrupt:
+    def find_spec(self, name, path=None, target=None):
+        if name == "click":
+            os.kill(os.getpid(), signal.SIGINT)
+        return None
+sys.meta_path.insert(0, Interrupt())
+sys.argv = ["chaindyn", "--version"]
+from {module} import {function}
+{function}()
+"""
+
+
+@pytest.mark.parametrize("entry", ["script", "python -m chaindyn"])
+def test_ctrl_c_while_the_command_is_imported_is_one_line(tmp_path: Path, entry: str) -> None:
+    """Ctrl-C while the command's modules load: one line and exit 130, as later (it was a traceback from the
+    middle of `import click`); through the `chaindyn` script's entry point, as pyproject.toml names it, and
+    through python -m chaindyn."""
+    if entry == "script":
+        target = re.search(r'^chaindyn = "([\w.]+):(\w+)"$', (REPO / "pyproject.toml").read_text(), re.M)
+        assert target is not None
+        module, function = target.groups()
+    else:
+        module, function = "runpy", "run_module"
+    code = INTERRUPTED_IMPORT.format(module=module, function=function)
+    if entry != "script":
+        code = code.replace("run_module()", 'run_module("chaindyn", run_name="__main__")')
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=60)
+    expected = (130, "chaindyn: interrupted; nothing was written\n", "")
+    assert (result.returncode, result.stderr, result.stdout) == expected
 
 
 def test_ctrl_c_during_derive(tmp_path: Path) -> None:
