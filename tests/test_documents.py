@@ -495,6 +495,29 @@ def test_org_markup_in_a_title_a_name_and_a_header_field_is_shown_as_written(tmp
     assert html.unescape(shown) == heading, shown
 
 
+def test_a_long_name_keeps_to_the_page_and_its_header_reads_back(tmp_path: Path) -> None:
+    """An imported robot's name of 67 characters: the chain's PDF has no line off the page (the header's file
+    line, a verbatim, ran 60 characters past it; the heading's typewriter name cannot break but after _ . -),
+    and the .tex's header, its file line broken after the commas, reads back as the published one does."""
+    tool("pdflatex", "texlive-latex-base texlive-latex-recommended texlive-pictures")
+    from click.testing import CliRunner
+
+    from chaindyn_cli.check.published import load_published
+    from chaindyn_cli.cli import main
+
+    name = "ur5_robot_shoulder_pan_to_wrist_3_joint_and_the_elbow_locked_too"
+    spec = tmp_path / "long.yaml"
+    title = "UR5 arm from the shoulder pan joint to the wrist, with the elbow locked for a test"
+    spec.write_text(f"name: {name}\ntitle: {title}\nlinks: [{{}}, {{relation: perpz}}, {{relation: par}}]\n")
+    result = CliRunner().invoke(main, ["derive", str(spec), "--out", str(tmp_path), "--pdf", "--format", "tex"])
+    assert result.exit_code == 0 and "overfull" not in result.output, result.output
+    text = _words("".join(pages_text(tmp_path / f"{name}.pdf")))
+    assert f"mfilename={name}, outfilename={name}.org, datetime=" in text, text[:1500]  # three lines
+    published = load_published(tmp_path / f"{name}.tex", ())
+    assert published.metadata["mfilename"] == name and published.metadata["outfilename"] == f"{name}.org"
+    assert re.fullmatch(r"\d\d-[A-Z][a-z]{2}-\d{4} \d\d:\d\d:\d\d", published.metadata["datetime"])
+
+
 FIRST_FRAMES = {  # link 1 turned to the base, offset along its axis, a branch placed with at:
     "pp2": (
         "links: [{relation: perp}, {relation: par}]",

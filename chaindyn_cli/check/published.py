@@ -295,7 +295,7 @@ def _header(lines: list[str], source: str) -> tuple[int | None, str | None, dict
                 key, value = stripped.split(":", 1)
                 metadata[key.strip()] = value.strip().strip("'\"")
             else:
-                for item in stripped.split(","):
+                for item in filter(str.strip, stripped.split(",")):  # a long one ends in a comma, broken
                     if "=" not in item:
                         raise ChaindynError(f"{source}: cannot read header item {item.strip()!r}")
                     key, value = item.split("=", 1)

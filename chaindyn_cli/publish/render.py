@@ -179,6 +179,19 @@ class _Header:
     options: list[str]
     fields: list[tuple[str, str, bool]]  # (key, value, value is LaTeX math) for the tables of .md and .org
 
+    @property
+    def file_lines(self) -> tuple[str, ...]:
+        """The .tex header's file line, as the published documents have it; broken after its commas where it
+        would run off the page (a name of some 25 characters and more: the verbatim cannot break it)."""
+        items = (f"mfilename={self.mfilename}", f"outfilename={self.outfilename}", f"datetime={self.datetime}")
+        line = ", ".join(items)
+        return (line,) if len(line) <= HEADER_LINE_CHARACTERS else (f"{items[0]},", f"{items[1]},", items[2])
+
+
+#: What a line of the .tex header's verbatim holds on the page: A4 less 2 cm margins in \small typewriter
+#: (4.725 pt a character), as the standalone PDF and the master set it.
+HEADER_LINE_CHARACTERS = 100
+
 
 def _header(spec: ChainSpec, datetime: str | None) -> _Header:
     stamp = resolve_datetime(spec, datetime)
@@ -234,6 +247,12 @@ def _header(spec: ChainSpec, datetime: str | None) -> _Header:
 tex_escape, md_escape, org_escape = prose.tex_escape, prose.md_escape, prose.org_escape
 
 
+def _tex_name(name: str) -> str:
+    """A chain's name in a heading's typewriter text, which TeX never breaks: a line break allowed after
+    each _ . - of it, where a long one (an imported robot's) ran off the page."""
+    return re.sub(r"(\\_|[.-])", r"\1\\allowbreak{}", tex_escape(name))
+
+
 @dataclass(frozen=True)
 class _Heading:
     """One naming scheme for a chain in every format: type symbols, title, name."""
@@ -251,9 +270,9 @@ def _heading(spec: ChainSpec) -> _Heading:
     if not math:  # one link: no relations to show
         text = f"{title} ({spec.name})"
         return _Heading(
-            text, rf"{tex_escape(title)} (\texttt{{{tex_escape(spec.name)}}})", md_escape(text), org_escape(text)
+            text, rf"{tex_escape(title)} (\texttt{{{_tex_name(spec.name)}}})", md_escape(text), org_escape(text)
         )
-    tex = rf"\texorpdfstring{{${math}$}}{{{type_text}}} {tex_escape(title)} (\texttt{{{tex_escape(spec.name)}}})"
+    tex = rf"\texorpdfstring{{${math}$}}{{{type_text}}} {tex_escape(title)} (\texttt{{{_tex_name(spec.name)}}})"
     return _Heading(
         text=f"{type_text} {title} ({spec.name})",
         tex=tex,
