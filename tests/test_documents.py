@@ -513,6 +513,8 @@ def test_a_long_name_keeps_to_the_page_and_its_header_reads_back(tmp_path: Path)
     assert result.exit_code == 0 and "overfull" not in result.output, result.output
     text = _words("".join(pages_text(tmp_path / f"{name}.pdf")))
     assert f"mfilename={name}, outfilename={name}.org, datetime=" in text, text[:1500]  # three lines
+    assert f"({name})" in text.replace(" ", "")  # its own underscores, not rules copied as spaces
+    assert pdf_info(tmp_path / f"{name}.pdf")["Title"].strip().endswith(f"({name})")
     published = load_published(tmp_path / f"{name}.tex", ())
     assert published.metadata["mfilename"] == name and published.metadata["outfilename"] == f"{name}.org"
     assert re.fullmatch(r"\d\d-[A-Z][a-z]{2}-\d{4} \d\d:\d\d:\d\d", published.metadata["datetime"])

@@ -248,9 +248,13 @@ tex_escape, md_escape, org_escape = prose.tex_escape, prose.md_escape, prose.org
 
 
 def _tex_name(name: str) -> str:
-    """A chain's name in a heading's typewriter text, which TeX never breaks: a line break allowed after
-    each _ . - of it, where a long one (an imported robot's) ran off the page."""
-    return re.sub(r"(\\_|[.-])", r"\1\\allowbreak{}", tex_escape(name))
+    """A chain's name in a heading, in typewriter type as it is typed: its underscores the font's own (which
+    copy out of the PDF as _, where LaTeX's \\_ is a rule that copies as a space), a line break allowed after
+    each _ . - (a long name, an imported robot's, ran off the page: TeX never breaks a word of typewriter
+    type), and the name as text in the PDF's bookmarks."""
+    typed = re.sub(r"(\\_|[.-])", r"\1\\allowbreak{}", tex_escape(name)).replace(r"\_", r"\char95{}")
+    shown = rf"\texttt{{{typed}}}"
+    return rf"\texorpdfstring{{{shown}}}{{{tex_escape(name)}}}" if "_" in name else shown
 
 
 @dataclass(frozen=True)
@@ -269,10 +273,8 @@ def _heading(spec: ChainSpec) -> _Heading:
     math = notation.type_math(spec)
     if not math:  # one link: no relations to show
         text = f"{title} ({spec.name})"
-        return _Heading(
-            text, rf"{tex_escape(title)} (\texttt{{{_tex_name(spec.name)}}})", md_escape(text), org_escape(text)
-        )
-    tex = rf"\texorpdfstring{{${math}$}}{{{type_text}}} {tex_escape(title)} (\texttt{{{_tex_name(spec.name)}}})"
+        return _Heading(text, rf"{tex_escape(title)} ({_tex_name(spec.name)})", md_escape(text), org_escape(text))
+    tex = rf"\texorpdfstring{{${math}$}}{{{type_text}}} {tex_escape(title)} ({_tex_name(spec.name)})"
     return _Heading(
         text=f"{type_text} {title} ({spec.name})",
         tex=tex,
