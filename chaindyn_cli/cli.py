@@ -971,6 +971,9 @@ def export_command(
             problems.append(f"--set {setting!r}: expected NAME=NUMBER, e.g. L_1=0.425")
             continue
         key, exact = parsed
+        if isinstance(exact, str):
+            problems.append(f"--set {setting!r}: {exact}")
+            continue
         if key in values:
             problems.append(f"--set {setting!r}: {key} is given twice")
             continue

@@ -375,6 +375,8 @@ def parse_values(items: Sequence[str], spec: ChainSpec, armature: bool = False) 
             problems.append(f"--value {item!r}: {what.format(spec.name)} (its parameters: {', '.join(known)})")
         elif number is None:
             problems.append(f"--value {item!r}: {item.partition('=')[2].strip()!r} is not a number")
+        elif isinstance(number, str):
+            problems.append(f"--value {item!r}: {number}")
         elif (rule := value_rule(name, number)) is not None:
             problems.append(f"--value {item!r}: {rule}")
         elif any(given == name for given, _ in pairs):

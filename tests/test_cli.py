@@ -790,6 +790,8 @@ def test_two_chains_whose_c_code_would_define_one_name_are_refused(runner: CliRu
     ("setting", "problem"),
     [
         ("L_1=1e400", "must be at most 1e50 in size (the equations' products would overflow), got 1e+400"),
+        ("L_1=-1e-51", "must be 0 or at least 1e-50 in size (the equations' products would underflow), got -1e-51"),
+        ("L_1=0." + "1" * 31, "must have at most 30 significant digits (a double holds 17), got 31"),
         ("L_1=1_0", None),  # Python's digit separator: Fraction('1_0') is 10
         ("=1", None),  # no name: it reached the URDF writer, which named an empty list of unknown parameters
         (" =1", None),

@@ -736,6 +736,22 @@ BAD_OPTIONS = [
         "--value 'm_1=1e400': must be at most 1e50 in size (the equations' products would overflow), got 1e+400",
     ),
     ("digit separators", [*LENGTHS, "--value", "m_1=0_4"], "--value 'm_1=0_4': '0_4' is not a number"),
+    (  # the mirror of 1e50, as in a spec
+        "too small",
+        [*LENGTHS, "--value", "m_1=1e-400"],
+        "--value 'm_1=1e-400': must be 0 or at least 1e-50 in size (the equations' products would underflow), got"
+        " 1e-400",
+    ),
+    (  # 4300 digits and more: Fraction's int() refused them; as in a spec
+        "too many digits",
+        [*LENGTHS, "--value", "m_1=0." + "7" * 4400],
+        f"--value 'm_1=0.{'7' * 4400}': must have at most 30 significant digits (a double holds 17), got 4400",
+    ),
+    (
+        "a fraction of too many digits",
+        [*LENGTHS, "--value", "m_1=1/" + "3" * 31],
+        f"--value 'm_1=1/{'3' * 31}': must have at most 30 digits above and below the / each, got 1 and 31",
+    ),
     ("twice", [*LENGTHS, "--value", "L_1=0.6"], "--value 'L_1=0.6': L_1 is given twice"),
     (
         "ignoring a column we read",

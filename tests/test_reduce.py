@@ -548,6 +548,17 @@ BAD = [
     (["MODEL", "--lock", "3="], "--lock '3=': the angle must be a number of degrees"),
     (["MODEL", "--lock", "3=1_0"], "--lock '3=1_0': the angle must be a number of degrees"),
     (["MODEL", "--lock", "3=1e400"], "--lock '3=1e400': the angle must be within +-36000 degrees"),
+    (  # as a spec's zero: is no angle anyone means (1e-999 was taken)
+        ["MODEL", "--lock", "3=1e-999"],
+        "--lock '3=1e-999': the angle must be 0 or at least 1e-50 in size (the equations' products would"
+        " underflow), got 1e-999",
+    ),
+    (  # 4300 digits stopped Python's int() with a traceback
+        ["MODEL", "--lock", "3=0." + "7" * 4400],
+        f"--lock '3=0.{'7' * 4400}': the angle must have at most 30 significant digits (a double holds 17), got 4400",
+    ),
+    (["MODEL", "--lock", "1" * 4400], f"--lock '{'1' * 4400}': no such joint (the model's: 1..3)"),  # int() raised
+    (["MODEL", "--lock", "\u00b2"], "--lock '\u00b2': no such joint (the model's: 1..3)"),  # a digit to isdigit()
     (["MODEL", "--lock", ""], "--lock '': names no joint (leave --lock out for none)"),
     (["MODEL", "--massless", ",,"], "--massless ',,': names no link (leave --massless out for none)"),
     (["MODEL", "--massless", "=2"], "--massless '=2': no link is named before '='"),

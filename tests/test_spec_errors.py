@@ -723,6 +723,38 @@ CASES: list[tuple[str, str, str]] = [
         " 1e+160\n"
         "SPEC:2:53: links[2].at[2]: must be at most 1e50 in size (the equations' products would overflow), got 2e+99",
     ),
+    (  # the mirror of 1e50: a value of 1e-400 overflowed the renderer (its quotient is no float), a traceback
+        "values-too-small",
+        "name: x\nlinks: [{}, {relation: par}]\nvalues: {L_1: 1e-400, m_1: '-1/3000000000000000000000000000000'}\n",
+        "SPEC:3:10: values.L_1: must be 0 or at least 1e-50 in size (the equations' products would underflow), got"
+        " 1e-400\n"
+        "SPEC:3:23: values.m_1: must have at most 30 digits above and below the / each, got 1 and 31",
+    ),
+    (  # every place a number is read: cog (0 < 1e-999 <= 1 held), offset, zero, at:, a cog vector
+        "geometry-too-small",
+        "name: x\ncog: 1e-999\nlinks:\n  - {offset: 1e-999, cog: [0, 1e-51, 0]}\n"
+        "  - {relation: par, zero: -1e-60, at: [0, 0.0000000000000000000000000000000000000000000000000001, 0]}\n",
+        "SPEC:2:6: cog: must be 0 or at least 1e-50 in size (the equations' products would underflow), got 1e-999\n"
+        "SPEC:4:14: links[1].offset: must be 0 or at least 1e-50 in size (the equations' products would underflow),"
+        " got 1e-999\n"
+        "SPEC:4:31: links[1].cog[2]: must be 0 or at least 1e-50 in size (the equations' products would underflow),"
+        " got 1e-51\n"
+        "SPEC:5:27: links[2].zero: must be 0 or at least 1e-50 in size (the equations' products would underflow),"
+        " got -1e-60\n"
+        "SPEC:5:43: links[2].at[2]: must be 0 or at least 1e-50 in size (the equations' products would underflow),"
+        " got 1e-52",
+    ),
+    (  # 3000 digits stopped tex and json with a traceback, 4300 the loader (Python's int() limit) with no place
+        "numbers-too-many-digits",
+        "name: x\nlinks:\n  - {offset: 0." + "7" * 3000 + "}\n"
+        "  - {relation: par, cog: 0.1000000000000000000000000000001, parent: 1" + "0" * 5000 + "}\n"
+        "values: {L_1: 0." + "7" * 5000 + ", m_1: 2." + "0" * 5000 + "}\n",
+        "SPEC:3:14: links[1].offset: must have at most 30 significant digits (a double holds 17), got 3000\n"
+        "SPEC:4:26: links[2].cog: must have at most 30 significant digits (a double holds 17), got 31\n"
+        "SPEC:4:69: links[2].parent: must be an integer, an earlier link (1..1), got"
+        " 1000000000000000000000000000000000000000... (5001 characters)\n"
+        "SPEC:5:10: values.L_1: must have at most 30 significant digits (a double holds 17), got 5000",
+    ),
     (
         "unknown-tag",
         "name: !stem x\nlinks: [{}, {relation: par}]\n",

@@ -1126,6 +1126,11 @@ def value_is_geometry(name: str) -> bool:
         (",", "--lock ',': names no joint (leave --lock out for none)"),
         ("=90", "--lock '=90': no joint is named before '='"),
         ("j2=1e400", "--lock 'j2=1e400': the angle must be within +-36000 degrees"),
+        (
+            "j2=1e-400",
+            "--lock 'j2=1e-400': the angle must be 0 or at least 1e-50 in size (the equations' products would"
+            " underflow), got 1e-400",
+        ),
     ],
 )
 def test_cli_import_lock_options(tmp_path: Path, lock: str, message: str) -> None:

@@ -250,7 +250,9 @@ def parse_joints(text: str | None, names: Sequence[str], what: str, angles: bool
     items, problems = joint_list(text, what, thing, angles)
     out: dict[int, Fraction] = {}
     for key, degrees, written in items:
-        index = int(key) if key.isdigit() else (names.index(key) + 1 if key in names else None)
+        # ASCII digits, and few: int() of '²' or of 4300 digits raised
+        number = key.isascii() and key.isdigit() and len(key) <= 9
+        index = int(key) if number else (names.index(key) + 1 if key in names else None)
         if index is None or not 1 <= index <= len(names):
             known = ", ".join(names) if any(not n.isdigit() for n in names) else f"1..{len(names)}"
             named = "link (named by its joint)" if what == "--massless" else "joint"

@@ -20,7 +20,7 @@ import os
 import re
 from collections.abc import Iterable
 from dataclasses import dataclass, field, replace
-from decimal import Context, Decimal
+from decimal import MAX_EMAX, MIN_EMIN, Context, Decimal
 from fractions import Fraction
 from pathlib import Path
 from typing import NamedTuple
@@ -279,8 +279,9 @@ def _describe(node: Node) -> str:
         return "null"
     if tag == _TAG + "bool":
         return f"{node.value} (a boolean)"
-    if tag in (_TAG + "int", _TAG + "float"):
-        return str(node.value)
+    if tag in (_TAG + "int", _TAG + "float"):  # a number of a thousand digits is not repeated in full
+        value = str(node.value)
+        return value if len(value) <= _SHOWN_TEXT else f"{value[:_SHOWN_TEXT]}... ({len(value)} characters)"
     if tag == _TAG + "timestamp":
         return f"{node.value} (a date)"
     return f"{node.value!r} (tagged {tag})"
@@ -366,8 +367,8 @@ def _not_decimal(node: Node) -> str:
 
 def _int(node: Node) -> int | None:
     """The integer a node holds, or None (floats and booleans are not integers here, nor 010 or 0x1)."""
-    text = _plain_scalar(node, _INTEGER) if _is(node, "int") else None
-    return int(text) if text is not None else None
+    text = _plain_scalar(node, _INTEGER) if _is(node, "int") else None  # of at most MAX_DIGITS: int() refuses 4300
+    return int(text) if text is not None and len(text.lstrip("+-")) <= MAX_DIGITS else None
 
 
 _FRACTION = re.compile(r"\s*(\d{1,9})\s*/\s*(\d{1,9})\s*")
@@ -376,34 +377,37 @@ _FRACTION = re.compile(r"\s*(\d{1,9})\s*/\s*(\d{1,9})\s*")
 def _cog(node: Node, path: str, problems: _Problems, rule: str = _COG_RULE) -> Fraction | None:
     """A cog value as an exact Fraction (0.5 -> 1/2, and '1/2' as the JSON writes it), or None after reporting
     that it must be `rule`."""
-    fraction: Fraction | None = None
+    fraction: Fraction | str | None = None
     if (text := _plain_scalar(node, _DECIMAL)) is not None:
-        fraction = Fraction(text)
+        fraction = exact_decimal(text)
     elif _is(node, "str") and (match := _FRACTION.fullmatch(node.value)) and int(match.group(2)) != 0:
         fraction = Fraction(int(match.group(1)), int(match.group(2)))
+    if isinstance(fraction, str):  # too many digits, or too small a fraction to be a place on a link
+        problems.add(node, path, fraction)
+        return None
     if fraction is not None and (fraction == 0 or 0 < fraction <= 1):
         return fraction
     problems.add(node, path, f"must be {rule}, got {_describe(node)}")
     return None
 
 
-def _number(node: Node) -> Fraction | None:
-    """An exact number: a decimal as written (0.425 -> 17/40, 1e-3) or a string p/q; None otherwise."""
+def _number(node: Node) -> Fraction | str | None:
+    """An exact number: a decimal as written (0.425 -> 17/40, 1e-3) or a string p/q; a string saying why
+    where it is written as one but no spec takes it (see exact_decimal); None where it is no number."""
     if (text := _plain_scalar(node, _DECIMAL)) is not None:
-        return Fraction(text)
+        return exact_decimal(text)
     if _is(node, "str") and re.fullmatch(r"[-+]?\d+\s*/\s*\d+", node.value.strip()):
-        numerator, denominator = (int(part) for part in node.value.split("/"))
-        return Fraction(numerator, denominator) if denominator else None
+        return exact_fraction(node.value)
     return None
 
 
 def _quantity(node: Node, path: str, problems: _Problems) -> Quantity | None:
     """A length-like value: an exact number or a parameter name."""
     number = _number(node)
+    if isinstance(number, str) or (number is not None and abs(number) > LARGEST_VALUE):
+        problems.add(node, path, number if isinstance(number, str) else _too_large(number))
+        return None
     if number is not None:
-        if abs(number) > LARGEST_VALUE:
-            problems.add(node, path, _too_large(number))
-            return None
         return number
     if _is(node, "str") and _NAME.fullmatch(node.value) and not _RESERVED.fullmatch(node.value):
         return str(node.value)
@@ -582,7 +586,9 @@ def _links(
         zero = Fraction(0)
         if "zero" in entries:
             given = _number(entries["zero"])
-            if given is None:
+            if isinstance(given, str):
+                problems.add(entries["zero"], f"{prefix}.zero", given)
+            elif given is None:
                 got = f"{_describe(entries['zero'])}{_not_decimal(entries['zero'])}"
                 problems.add(entries["zero"], f"{prefix}.zero", f"must be a number of degrees, got {got}")
             elif abs(given) > MAX_DEGREES:  # 1e400 degrees is no angle anyone meant, whatever it is mod 360
@@ -646,36 +652,97 @@ LARGEST_VALUE = Fraction(10) ** 50
 MAX_DEGREES = 36000
 
 
+#: The smallest size of a value other than 0, the mirror of LARGEST_VALUE: no quantity in any units is near
+#: it (an imported robot's smallest is 1e-12 m, an inertia 1e-23 kg m^2), and its products stay within a double,
+#: where 1e-400 overflowed a traceback out of the renderer (its reciprocal is no float).
+SMALLEST_VALUE = Fraction(1, 10**50)
+#: The most significant digits a number may have: a measurement has a few, a double 17, an imported robot's
+#: lengths and masses 12 decimal places (24 digits below 1e12 m or kg), its inertias 15. Thousands made the
+#: equations' numbers longer than Python writes out (4300 digits): a traceback from the renderer, or from
+#: reading the spec.
+MAX_DIGITS = 30
+_SHOWN = Context(prec=3, Emax=MAX_EMAX, Emin=MIN_EMIN)  # a size in a message: 1e+400, 1e-999 (no float holds)
+
+
+def _size(number: Fraction | Decimal) -> str:
+    """A number's size, to three digits, for a message."""
+    if isinstance(number, Fraction):
+        number = _SHOWN.divide(Decimal(number.numerator), Decimal(number.denominator))
+    return format(_SHOWN.normalize(number), "g")
+
+
 def _too_large(number: Fraction) -> str:
-    """The problem with a value past LARGEST_VALUE; Decimal writes 1e+400, which a float cannot hold."""
-    size = Context(prec=3).divide(Decimal(number.numerator), Decimal(number.denominator))
-    written = format(size.normalize(), "g")
-    return f"must be at most 1e50 in size (the equations' products would overflow), got {written}"
+    """The problem with a value past LARGEST_VALUE."""
+    return f"must be at most 1e50 in size (the equations' products would overflow), got {_size(number)}"
+
+
+def _too_small(number: Fraction | Decimal) -> str:
+    """The problem with a value other than 0 below SMALLEST_VALUE."""
+    return f"must be 0 or at least 1e-50 in size (the equations' products would underflow), got {_size(number)}"
+
+
+def exact_decimal(text: str) -> Fraction | str:
+    """A decimal as written (0.425, -1.5e-3; the grammar is the caller's), exactly, or why no spec or option
+    takes it: more than MAX_DIGITS significant digits, or a size below SMALLEST_VALUE other than 0. The upper
+    bound is the caller's (LARGEST_VALUE, MAX_DEGREES, 1 for a cog). Read as a Decimal, which takes any number of
+    digits, and built from the significant ones: Fraction's int() refuses 4300 digits (0.000...1 too)."""
+    written = Decimal(text.strip())
+    significant = "".join(map(str, written.as_tuple().digits)).strip("0")
+    if len(significant) > MAX_DIGITS:
+        return f"must have at most {MAX_DIGITS} significant digits (a double holds 17), got {len(significant)}"
+    if not significant:
+        return Fraction(0)
+    first = written.adjusted()  # the power of ten of the first significant digit
+    if first < -60:  # far below: not to be made a Fraction over 10**1000000 first
+        return _too_small(written)
+    number = Fraction(int(significant)) * Fraction(10) ** (first - len(significant) + 1)
+    number = -number if written.is_signed() else number
+    return _too_small(number) if abs(number) < SMALLEST_VALUE else number
+
+
+def exact_fraction(text: str) -> Fraction | str | None:
+    """p/q as written (in a spec, '1/4'; on a command line, 1/4), exactly; why not where p or q has more than
+    MAX_DIGITS digits or it is smaller than SMALLEST_VALUE other than 0 (as exact_decimal); None where q is 0."""
+    top, _, bottom = text.strip().partition("/")
+    top = top.strip()
+    numerator, denominator = top.lstrip("+-").lstrip("0"), bottom.strip().lstrip("0")
+    if max(len(numerator), len(denominator)) > MAX_DIGITS:
+        counts = f"{len(numerator)} and {len(denominator)}"
+        return f"must have at most {MAX_DIGITS} digits above and below the / each, got {counts}"
+    if not denominator:
+        return None
+    number = Fraction(int(numerator or "0"), int(denominator)) * (-1 if top.startswith("-") else 1)
+    return _too_small(number) if number and abs(number) < SMALLEST_VALUE else number
 
 
 #: An exponent of four digits or more: no length, mass or angle, and Fraction('1e-99999999') takes minutes.
 LONG_EXPONENT = re.compile(r"[eE][-+]?0*[1-9][0-9]{3}")  # leading zeros aside: 1e0005 is 1e5
+#: A number on a command line (what Fraction reads, but only ASCII digits and no digit separators).
+_OPTION_DECIMAL = re.compile(r"[-+]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][-+]?[0-9]+)?")
+_OPTION_FRACTION = re.compile(r"[-+]?[0-9]+/[0-9]+")
 
 
-def split_setting(item: str) -> tuple[str, Fraction | None] | None:
+def split_setting(item: str) -> tuple[str, Fraction | str | None] | None:
     """NAME=NUMBER as a command line gives it (export --set, identify --value): the name and its exact number
-    (None where it is no number), or None where there is no '=' or no name before it."""
+    (None where it is no number, a string where no value may be that number: see exact_number), or None where
+    there is no '=' or no name before it."""
     name, equals, text = item.partition("=")
     if not equals or not name.strip():
         return None
     return name.strip(), exact_number(text)
 
 
-def exact_number(text: str) -> Fraction | None:
-    """A number given as text (--value, --set): an exact decimal or fraction (0.25, 1e-3, 1/4), or None.
+def exact_number(text: str) -> Fraction | str | None:
+    """A number given as text (--value, --set, --lock): an exact decimal or fraction (0.25, 1e-3, 1/4), a string
+    saying why where no number may be what it is (too many digits, too small: exact_decimal), or None.
     Python's digit separators are not numbers here: Fraction('0_4') is 4, not what anyone typing it meant;
     nor are exponents beyond three digits, as in a spec."""
-    if "_" in text or LONG_EXPONENT.search(text):
+    text = text.strip()
+    if LONG_EXPONENT.search(text):
         return None
-    try:
-        return Fraction(text.strip())
-    except (ValueError, ZeroDivisionError):
-        return None
+    if _OPTION_FRACTION.fullmatch(text):
+        return exact_fraction(text)
+    return exact_decimal(text) if _OPTION_DECIMAL.fullmatch(text) else None
 
 
 class JointItem(NamedTuple):
@@ -704,6 +771,8 @@ def joint_list(text: str, option: str, thing: str = "joint", angles: bool = True
             problems.append(f"{option} {item!r}: a {thing} has no angle")
         elif equals and degrees is None:
             problems.append(f"{option} {item!r}: the angle must be a number of degrees")
+        elif isinstance(degrees, str):
+            problems.append(f"{option} {item!r}: the angle {degrees}")
         elif degrees is not None and abs(degrees) > MAX_DEGREES:
             problems.append(f"{option} {item!r}: the angle must be within +-{MAX_DEGREES} degrees")
         else:
@@ -767,6 +836,9 @@ def _values(node: Node, problems: _Problems) -> list[tuple[str, Fraction, Node]]
             continue
         seen.add(key)
         number = _number(value_node)
+        if isinstance(number, str):  # as value_rule's problems: where the name is
+            problems.add(key_node, f"values.{key}", number)
+            continue
         if number is None:
             problems.add(
                 value_node, f"values.{key}", f"must be a number, got {_describe(value_node)}{_not_decimal(value_node)}"
