@@ -648,3 +648,14 @@ def test_a_product_broken_across_lines_keeps_its_numbers_readable(derived, chain
         assert document.count("\\bigl(") > 10, fmt  # the case: products cut inside their sums
         numbers = re.findall(r"(?<![\w.])\d+(?:\.\d+)?", document)
         assert max(len(n.replace(".", "").lstrip("0")) for n in numbers) <= 15, fmt
+
+
+def test_coefficients_no_float_holds_are_printed() -> None:
+    """A rational beyond a double's range is ordered by an infinity: int division overflowed, a traceback out
+    of the renderer (a spec's values are bounded, 1e-50..1e50; the printer does not rest on it), and a fraction
+    of 4300 digits is too long for the decimals without str() of it (which Python refuses)."""
+    x, y = sp.symbols("L_1 m_1")
+    huge = sp.Integer(10) ** 400
+    assert notation.text(-huge * x * y + x) == f"-{huge}*L_1*m_1 + L_1"
+    assert notation.text(x / huge + y) == f"L_1/{huge} + m_1"
+    assert notation._too_long(10**5000 + 1, 3) and not notation._too_long(1, 10**5000)

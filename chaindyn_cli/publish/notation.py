@@ -25,6 +25,7 @@ keeps exactly the published tokens, so readers of ``Type=`` lines still find one
 
 from __future__ import annotations
 
+import math
 import re
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
@@ -273,6 +274,14 @@ def _term_key(term: sp.Expr) -> tuple | None:
     return monomial, (), ((bool(value.imag), value.imag), (value.real, value.imag))
 
 
+def _quotient(p: int, q: int) -> float:
+    """p/q correctly rounded, or an infinity where no float is that large (which int division refuses)."""
+    try:
+        return p / q
+    except OverflowError:
+        return math.inf if (p < 0) == (q < 0) else -math.inf
+
+
 @lru_cache(maxsize=1 << 17)
 def _term_powers(term: sp.Expr) -> tuple[complex, dict[sp.Basic, int]]:
     """A term as sympy's as_terms reads it: its numeric value and the exponent of each generator. Remembered
@@ -285,7 +294,7 @@ def _term_powers(term: sp.Expr) -> tuple[complex, dict[sp.Basic, int]]:
         coeff, rest = term.as_coeff_Mul()
         factors = () if rest is sp.S.One else (rest,)
     # complex() of a sympy number evaluates it with mpmath; a rational's is the correctly rounded quotient
-    value = complex(int(coeff.p) / int(coeff.q)) if isinstance(coeff, sp.Rational) else complex(coeff)
+    value = complex(_quotient(int(coeff.p), int(coeff.q))) if isinstance(coeff, sp.Rational) else complex(coeff)
     powers: dict[sp.Basic, int] = {}
     for factor in factors:
         number, base, exp = _factor_power(factor)
@@ -403,9 +412,10 @@ def _too_long(p: int, q: int) -> bool:
     EXACT_DIGITS digits above or below the line, or a decimal with more than EXACT_DIGITS significant digits
     (a product of a robot's 12-digit numbers: 0.0056164071651343439823923291061275)."""
     places = _decimal_places(q)
+    longest = 10**EXACT_DIGITS  # the first number of more digits: str() of one of 4300 digits raised
     if places is None:
-        return len(str(p)) > EXACT_DIGITS or len(str(q)) > EXACT_DIGITS
-    return len(str(p * 10**places // q)) > EXACT_DIGITS
+        return p >= longest or q >= longest
+    return p * 10**places // q >= longest
 
 
 def _rounded_text(p: int, q: int) -> str:
