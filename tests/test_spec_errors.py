@@ -589,6 +589,22 @@ CASES: list[tuple[str, str, str]] = [
         " for the currency)\n"
         "SPEC:6:7: meta.corrections[2]: unbalanced braces in the math ${L_1$",
     ),
+    (  # pdflatex cannot set it: derive --pdf failed after the whole derivation, as for a title
+        "meta-corrections-untypesettable",
+        "name: x\nlinks: [{}, {relation: par}]\nmeta:\n  corrections:\n    - 'B(1,1), \u4e2d\u6587 note'\n"
+        "    - 'M(1,2): $\\alpha$ \u2225 $x$'\n",
+        "SPEC:5:7: meta.corrections[1]: '\u4e2d' (U+4E2D) is not in the fonts pdflatex uses; write it in Latin"
+        " letters\n"
+        "SPEC:6:7: meta.corrections[2]: '\u2225' (U+2225) is not in the fonts pdflatex uses; write it in Latin letters",
+    ),
+    (  # TeX's "Missing { inserted": a ^ or _ with nothing after it (\_ is an underscore, and may end it)
+        "meta-corrections-math-dangling-script",
+        "name: x\nlinks: [{}, {relation: par}]\nmeta:\n  corrections:\n    - 'B(1,1): $L_1^ $, $a\\_$'\n"
+        "    - 'C(2,1): $x_$'\n",
+        "SPEC:5:7: meta.corrections[1]: the math $L_1^ $ ends in '^', with nothing to raise or lower (write x^2,"
+        " x_{1})\n"
+        "SPEC:6:7: meta.corrections[2]: the math $x_$ ends in '_', with nothing to raise or lower (write x^2, x_{1})",
+    ),
     (
         "meta-datetime-iso",
         "name: x\nlinks: [{}, {relation: par}]\nmeta: {datetime: 2025-03-21 17:33:00}\n",

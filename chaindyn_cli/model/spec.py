@@ -486,8 +486,9 @@ def _corrections(node: Node, problems: _Problems) -> tuple[str, ...]:
     notes = []
     for index, item in enumerate(node.value, start=1):
         if _is(item, "str") and str(item.value).strip():
-            if (problem := _math_problem(str(item.value))) is not None:
-                problems.add(item, f"meta.corrections[{index}]", problem)
+            for problem in (_untypeset(str(item.value)), _math_problem(str(item.value))):  # the .tex sets each note
+                if problem is not None:
+                    problems.add(item, f"meta.corrections[{index}]", problem)
             notes.append(str(item.value))
         else:
             problems.add(item, f"meta.corrections[{index}]", f"must be a non-empty string, got {_describe(item)}")
@@ -496,11 +497,16 @@ def _corrections(node: Node, problems: _Problems) -> tuple[str, ...]:
 
 def _math_problem(note: str) -> str | None:
     """Why a note's $...$ math cannot be typeset, or None: every $ opens or closes math (an odd one stopped
-    the documents' rendering with a traceback), and the braces within each piece of math pair up."""
+    the documents' rendering with a traceback), the braces within each piece of math pair up, and none ends in
+    a ^ or _ (TeX's "Missing { inserted": nothing follows to raise or lower; \\_, an underscore, may)."""
     pieces = note.split("$")
     if len(pieces) % 2 == 0:
         return "an odd number of $: each piece of math is $...$ (write the word 'dollars' for the currency)"
     for math in pieces[1::2]:
+        body = math.rstrip()
+        escapes = len(body[:-1]) - len(body[:-1].rstrip("\\"))  # the backslashes before its last character
+        if body.endswith(("^", "_")) and escapes % 2 == 0:
+            return f"the math ${math}$ ends in {body[-1]!r}, with nothing to raise or lower (write x^2, x_{{1}})"
         depth = 0
         for char in math.replace(r"\{", "").replace(r"\}", ""):
             depth += {"{": 1, "}": -1}.get(char, 0)
