@@ -916,6 +916,7 @@ def test_drawings_parse_render_and_sit_on_the_forward_kinematics(
         assert root.tag == "{http://www.w3.org/2000/svg}svg"
         scale = float(root.get("data-scale", "nan"))
         ox, oy = (float(v) for v in root.get("data-origin", "nan nan").split())
+        unit = float(root.get("data-unit", "1"))  # the spec's length per drawing unit (drawing.length_unit)
         spec = derivations[path.stem].spec
         placed = frames(linkage_from_spec(spec), drawing.nominal_values(spec))
 
@@ -931,7 +932,7 @@ def test_drawings_parse_render_and_sit_on_the_forward_kinematics(
         assert sorted(joints) == sorted(cogs) == [f.index for f in placed], path.name
         for frame in placed:
             for kind, point, found in (("joint", frame.origin, joints), ("cog", frame.cog, cogs)):
-                u, v = (sum(a * b for a, b in zip(row, point)) for row in drawing.PROJECTION)
+                u, v = drawing.project([c / unit for c in point])
                 want = (ox + scale * u, oy - scale * v)
                 got = found[frame.index]
                 assert math.dist(got, want) < 0.02, f"{path.name}: {kind} {frame.index} at {got}, kinematics {want}"
