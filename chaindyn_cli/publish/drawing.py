@@ -332,10 +332,19 @@ def _merge_labels(labels: list[tuple[Point2, tuple[tuple[str, str], ...], str]])
 
 
 #: A character's advance by kind of run, in drawing units (the font is _FONT_PX; generous, so labels keep
-#: their distance), and a line's height.
+#: their distance); a minus sign (-z_i) a little wider than a letter.
 _RUN_ADVANCE = {"math": 0.6 * _FONT_PX / _PIXELS_PER_UNIT, "sub": 0.45 * _FONT_PX / _PIXELS_PER_UNIT}
 _TEXT_ADVANCE = 0.4 * _FONT_PX / _PIXELS_PER_UNIT
-_LINE_HEIGHT = _FONT_PX / _PIXELS_PER_UNIT
+_MINUS_ADVANCE = 0.7 * _FONT_PX / _PIXELS_PER_UNIT
+#: Where a label's ink lies about its baseline in the SVG, in pixels up: the subscript's dy="4" below it (and
+#: a digit's round bottom), the letters' and the subscript's tops (x, z: about 0.56 of the font) above.
+_SVG_INK_PX = (-4.25, 0.56 * _FONT_PX)
+#: The height of a label's TikZ node (font=\small, inner sep=1pt), in pixels of the SVG (0.63 pt): the
+#: tallest label's text (y_0, -z_2: 5.4 pt of height and depth) and 2 pt of inner sep. TikZ sets this box on
+#: the anchor; its text is narrower than the SVG's, and as far from a west or east anchor.
+_TIKZ_NODE_PX = 11.8
+#: Ink is drawn with soft edges: a label's box reaches this far past the ink, in pixels.
+_INK_MARGIN_PX = 1.0
 #: How far a joint's cylinder reaches from its origin in the picture, about (radius and half its length).
 _CYLINDER_REACH = 0.19
 #: Where a label may move, in order, when it would cover a marker or another label: up first (labels sit
@@ -352,16 +361,37 @@ Disc = tuple[Point2, float]  # (centre, radius)
 
 
 def label_box(label: Label) -> Box:
-    """(left, bottom, right, top) a label covers, from its runs' width and its anchor."""
-    width = sum(len(text) * _RUN_ADVANCE.get(kind, _TEXT_ADVANCE) for text, kind in label.runs)
+    """(left, bottom, right, top) a label's ink covers as both renderers draw it, from its runs' width and its
+    anchor: the SVG's text (its baseline _SVG_BASELINE from the anchor, the subscript below that) and the TikZ
+    node (its box on the anchor), each at the canvas' usual _PIXELS_PER_UNIT, with _INK_MARGIN_PX around.
+
+    A south label's SVG baseline is only 2.25 px above its anchor, so its subscript reaches 2 px below the
+    anchor and its letters 10 px above: the box it had, a line of the font's height above the anchor, missed
+    the subscript (dneperpperz3's x_3 was drawn on the link line it names) and kept the placer off lines that
+    passed 4 px above the ink."""
+    width = sum(
+        _MINUS_ADVANCE * text.count("-") + (len(text) - text.count("-")) * _RUN_ADVANCE["math"]
+        if kind == "math"
+        else len(text) * _RUN_ADVANCE.get(kind, _TEXT_ADVANCE)
+        for text, kind in label.runs
+    )
+    px = 1.0 / _PIXELS_PER_UNIT
     u, v = label.at
-    if label.anchor == "south":
-        return (u - width / 2, v, u + width / 2, v + _LINE_HEIGHT)
-    if label.anchor == "north":
-        return (u - width / 2, v - _LINE_HEIGHT, u + width / 2, v)
-    if label.anchor == "east":
-        return (u - width, v - _LINE_HEIGHT / 2, u, v + _LINE_HEIGHT / 2)
-    return (u, v - _LINE_HEIGHT / 2, u + width, v + _LINE_HEIGHT / 2)
+    # up from the anchor: the SVG's ink about its baseline, and the TikZ node's box
+    baseline = -_SVG_BASELINE.get(label.anchor, 0.35) * _FONT_PX
+    node = (0.0, _TIKZ_NODE_PX) if "south" in label.anchor else (-_TIKZ_NODE_PX, 0.0)
+    if "south" not in label.anchor and "north" not in label.anchor:
+        node = (-_TIKZ_NODE_PX / 2, _TIKZ_NODE_PX / 2)
+    bottom = min(baseline + _SVG_INK_PX[0], node[0]) - _INK_MARGIN_PX
+    top = max(baseline + _SVG_INK_PX[1], node[1]) + _INK_MARGIN_PX
+    wide = width + 2 * _INK_MARGIN_PX * px
+    if "west" in label.anchor:  # the SVG's text-anchor start, TikZ's west: the text to the right
+        left = u - _INK_MARGIN_PX * px
+    elif "east" in label.anchor:
+        left = u - wide + _INK_MARGIN_PX * px
+    else:
+        left = u - wide / 2
+    return (left, v + bottom * px, left + wide, v + top * px)
 
 
 def _meets_disc(box: Box, centre: Point2, radius: float) -> bool:
@@ -528,6 +558,7 @@ def scene(spec: ChainSpec) -> Scene:
     markers = [(d.centre, d.radius) for d in dots]
     cylinders = [(d.centre, _CYLINDER_REACH) for d in dots if d.kind == "joint"]  # a disc about each joint
     lines = [primitive for _, primitive in items if isinstance(primitive, Line)]
+    lines.append(_ground_band(ground))  # labels keep off the ground too (mm3's z_2 sat on its hatching)
     primitives = [primitive for _, primitive in items] + _placed(_merge_labels(labels), markers, cylinders, lines)
     for label in primitives[len(items) :]:
         points.append((label.at[0] + 0.3, label.at[1] + 0.12))  # room for the text
@@ -535,6 +566,20 @@ def scene(spec: ChainSpec) -> Scene:
     low = (min(p[0] for p in points), min(p[1] for p in points))
     high = (max(p[0] for p in points), max(p[1] for p in points))
     return Scene(tuple(primitives), low, high, _caption(spec), unit)
+
+
+#: The ground's line and its hatching, in pixels: the line's width, and how far the hatching reaches below it.
+_GROUND_PX = 2.5
+_HATCH_PX = 9.0
+
+
+def _ground_band(ground: Ground) -> Line:
+    """The ground as the placer sees it: one line as wide as its line and hatching (drawn in pixels), along
+    the middle of the two."""
+    px = 1.0 / _PIXELS_PER_UNIT
+    down = (_HATCH_PX - _GROUND_PX / 2) * px / 2
+    width = (_HATCH_PX + _GROUND_PX / 2) * px
+    return Line(_offset(ground.left, (0.0, -down)), _offset(ground.right, (0.0, -down)), "none", width, kind="ground")
 
 
 def _caption(spec: ChainSpec) -> tuple[tuple[tuple[str, str], ...], ...]:
@@ -751,9 +796,10 @@ def _svg_primitive(primitive: Primitive, canvas: _Canvas) -> str:
         )  # fmt: skip
     if isinstance(primitive, Ground):
         (x1, y1), (x2, y2) = canvas.px(primitive.left), canvas.px(primitive.right)
-        hatch = " ".join(f"M {_fmt(x)} {_fmt(y1)} l -7 9" for x in [x1 + k * (x2 - x1) / 8 for k in range(1, 9)])
+        steps = [x1 + k * (x2 - x1) / 8 for k in range(1, 9)]
+        hatch = " ".join(f"M {_fmt(x)} {_fmt(y1)} l -7 {_fmt(_HATCH_PX)}" for x in steps)
         body = _element("path", d=hatch, stroke="#2e7d32", stroke_width=1) + _element(
-            "line", x1=x1, y1=y1, x2=x2, y2=y2, stroke="#2e7d32", stroke_width=2.5
+            "line", x1=x1, y1=y1, x2=x2, y2=y2, stroke="#2e7d32", stroke_width=_GROUND_PX
         )
         return _element("g", body, class_="ground")
     raise TypeError(primitive)
@@ -827,10 +873,11 @@ def tikz(drawn: Scene) -> str:
             lines.append(rf"\node[anchor={primitive.anchor},inner sep=1pt] at {p(primitive.at)} {{{text}}};")
         elif isinstance(primitive, Ground):
             (x1, y), (x2, _) = primitive.left, primitive.right
-            lines.append(rf"\draw[green!50!black,line width={pt(2.5)}] {p(primitive.left)} -- {p(primitive.right)};")
+            ground = rf"\draw[green!50!black,line width={pt(_GROUND_PX)}]"
+            lines.append(f"{ground} {p(primitive.left)} -- {p(primitive.right)};")
             for k in range(1, 9):
                 x = x1 + k * (x2 - x1) / 8
-                step = f"++({_fmt(-7 / canvas.scale)},{_fmt(-9 / canvas.scale)})"
+                step = f"++({_fmt(-7 / canvas.scale)},{_fmt(-_HATCH_PX / canvas.scale)})"
                 lines.append(rf"\draw[green!50!black,line width={pt(1)}] {p((x, y))} -- {step};")
     centre_u = (drawn.low[0] + drawn.high[0]) / 2
     caption = r"\\".join(_tikz_text(line) for line in drawn.caption)
