@@ -38,6 +38,7 @@ from pathlib import Path
 from types import MappingProxyType
 from typing import ClassVar
 
+import numpy as np
 import pytest
 import sympy as sp
 from ci import missing, require_module
@@ -942,11 +943,11 @@ def test_drawings_parse_render_and_sit_on_the_forward_kinematics(
         assert png.read_bytes().startswith(b"\x89PNG"), path.name
 
 
-def test_no_label_sits_on_a_marker_a_line_or_another_label(spec_path: Path) -> None:
-    """Labels keep off the COG and joint markers, the links and axis arrows, and each other (a merged x_2, x_3
-    once covered the COG markers of the branched chains, the folded four-link chains stacked theirs, and
-    dneperpperz3's x_3 sat on its upright link 3): every label's box (drawing.label_box, from its runs and
-    anchor) against every marker's disc, 200 points along every line (and its width) and every other box."""
+def test_label_boxes_keep_off_the_markers_the_lines_and_each_other(spec_path: Path) -> None:
+    """The placer's own promise, in its own model: every label's box (drawing.label_box, from its runs and
+    anchor) against every marker's disc, 200 points along every line (and its width) and every other box.
+    It shares label_box with the placer, so it cannot catch a wrong box model: the rendered check
+    (test_no_label_sits_on_a_marker_a_line_or_another_label) does."""
     scene = drawing.scene(load_spec(spec_path))
     markers = [p for p in scene.primitives if isinstance(p, drawing.Dot)]
     lines = [p for p in scene.primitives if isinstance(p, drawing.Line)]
@@ -972,6 +973,128 @@ def test_no_label_sits_on_a_marker_a_line_or_another_label(spec_path: Path) -> N
             b = boxes[j]
             apart = a[2] <= b[0] or b[2] <= a[0] or a[3] <= b[1] or b[3] <= a[1]
             assert apart, f"{spec_path.stem}: labels {text(labels[i])} and {text(labels[j])} overlap"
+
+
+SVG = "{http://www.w3.org/2000/svg}"
+#: Rendered pixels per SVG pixel: ink is any pixel not pure white, so two inks that share a pixel come
+#: within about one SVG pixel of each other.
+INK_ZOOM = 2
+
+
+def _ink(pages: list[str], folder: Path) -> list[np.ndarray]:
+    """Each SVG page as rsvg-convert draws it (one PDF of all pages, rasterised by pdftoppm in grey): True
+    where anything is drawn, its faintest edge included, next to a pixel at least a quarter dark (which drops
+    the lone faint seams where white shapes meet). The PDF route because pdftoppm writes PGM, which numpy
+    reads as it is."""
+    rsvg, pdftoppm = tool("rsvg-convert", "librsvg2-bin"), tool("pdftoppm", "poppler-utils")
+    folder.mkdir(parents=True, exist_ok=True)
+    files = []
+    for k, page in enumerate(pages):
+        files.append(folder / f"page{k:03d}.svg")
+        files[-1].write_text(page, encoding="utf-8")
+    pdf = folder / "pages.pdf"
+    for command in (
+        [rsvg, "-f", "pdf", "-o", str(pdf), *map(str, files)],
+        [pdftoppm, "-gray", "-r", str(96 * INK_ZOOM), str(pdf), str(folder / "ink")],
+    ):
+        run = subprocess.run(command, capture_output=True, text=True, timeout=60)
+        assert run.returncode == 0 and not run.stderr.strip(), f"{command[0]}: {run.stderr}"
+    images = []
+    for path in sorted(folder.glob("ink-*.pgm")):
+        data = path.read_bytes()
+        header = re.match(rb"P5\s+(\d+)\s+(\d+)\s+255\s", data)
+        assert header, path
+        width, height = int(header[1]), int(header[2])
+        grey = np.frombuffer(data, np.uint8, width * height, header.end()).reshape(height, width)
+        dark = np.pad(grey < 192, 1)
+        near = np.zeros_like(grey, dtype=bool)
+        for dy in range(3):
+            for dx in range(3):
+                near |= dark[dy : dy + height, dx : dx + width]
+        images.append((grey < 255) & near)
+    assert len(images) == len(pages)
+    return images
+
+
+def _page(
+    svg_text: str, keep: Callable[[int, ET.Element], bool], white: Callable[[ET.Element], bool] | None = None
+) -> str:
+    """The drawing with only the top-level elements `keep` accepts (by position and element; the definitions
+    stay), those `white` accepts outlined in white: they still cover what lies behind them, but leave no ink."""
+    root = ET.fromstring(svg_text)
+    for k, element in enumerate(list(root)):
+        if element.tag in (f"{SVG}defs", f"{SVG}title"):
+            continue
+        if not keep(k, element):
+            root.remove(element)
+        elif white is not None and white(element):
+            for part in element.iter():
+                if part.get("stroke"):
+                    part.set("stroke", "white")
+    return ET.tostring(root, encoding="unicode")
+
+
+_DRAWN = {
+    "link": "link line", "axis": "axis arrow", "base-axis": "base axis arrow", "joint": "joint marker",
+    "cog-marker": "COG marker", "ground": "ground", "label": "label", "caption": "caption",
+}  # fmt: skip
+
+
+def _drawn(element: ET.Element) -> str:
+    """What an element of a drawing is, for a message: 'link line 3', 'COG marker 2', 'label x_2, z_4', ..."""
+    kind = _DRAWN.get(element.get("class") or "", element.get("class") or element.tag.removeprefix(SVG))
+    if element.tag == f"{SVG}text":
+        return f"{kind} {' '.join(''.join(element.itertext()).split()).replace(' ,', ',')}"
+    index = next((e.get("data-index") for e in element.iter() if e.get("data-index")), "")
+    return f"{kind} {index}".strip()
+
+
+def test_no_label_sits_on_a_marker_a_line_or_another_label(spec_path: Path, tmp_path: Path) -> None:
+    """Labels keep off the COG and joint markers, the links, the axis arrows and the ground, and off each
+    other, as rsvg-convert draws the SVG of the current code (a merged x_2, x_3 once covered the COG markers
+    of the branched chains, the folded four-link chains stacked theirs, and dneperpperz3's x_3 sat on its
+    upright link 3). Measured on the rendered ink, not with drawing.label_box, the model the placer itself
+    uses (a test through it cannot catch a wrong model): each text (the labels and the caption) is drawn
+    alone, and the rest once, with the joints' cylinders outlined in white (they may hold a label where
+    joints crowd, but still hide what lies behind them). No text's ink may share a pixel (1/2 px of the SVG)
+    with the rest's, and no two texts' ink boxes may overlap."""
+    name = spec_path.stem
+    svg_text = drawing.svg(drawing.scene(load_spec(spec_path)), name)
+    elements = list(ET.fromstring(svg_text))
+    is_text = lambda e: e.tag == f"{SVG}text"
+    cylinder = lambda e: e.get("class") in ("joint-end", "joint-side")
+    texts = [k for k, e in enumerate(elements) if is_text(e)]
+    assert len(texts) > 1
+    rest, *inks = _ink(
+        [_page(svg_text, lambda _, e: not is_text(e), white=cylinder)]
+        + [_page(svg_text, lambda k, _, t=t: k == t) for t in texts],
+        tmp_path / "ink",
+    )
+    said = [_drawn(elements[k]) for k in texts]
+    problems, touching = [], []
+    for text, ink in zip(said, inks):
+        assert ink.any(), f"{name}: {text} draws nothing"
+        if (ink & rest).any():
+            touching.append((text, ink & rest))
+    boxes = []
+    for ink in inks:
+        rows, columns = np.nonzero(ink)
+        boxes.append((columns.min(), rows.min(), columns.max(), rows.max()))
+    for i, a in enumerate(boxes):
+        for j in range(i + 1, len(boxes)):
+            b = boxes[j]
+            if not (a[2] < b[0] or b[2] < a[0] or a[3] < b[1] or b[3] < a[1]):
+                problems.append(f"{said[i]} and {said[j]} overlap")
+    if touching:  # what each text touches: every element of the rest drawn alone, where the two inks meet
+        others = [k for k, e in enumerate(elements) if not is_text(e) and not cylinder(e) and e.get("class")]
+        alone = _ink([_page(svg_text, lambda k, _, o=o: k == o) for o in others], tmp_path / "alone")
+        for text, where in touching:
+            hit = ", ".join(_drawn(elements[o]) for o, ink in zip(others, alone) if (ink & where).any())
+            problems.append(f"{text} on the {hit or 'drawing'}")
+    if problems:
+        png = tmp_path / f"{name}.png"
+        subprocess.run(["rsvg-convert", "-z", "3", "-o", str(png)], input=svg_text, text=True, timeout=60)
+        pytest.fail(f"{name}: {'; '.join(problems)} (drawn in {png})")
 
 
 def test_a_reversed_joint_axis_is_labelled_as_drawn() -> None:

@@ -162,9 +162,12 @@ def test_a_chain_is_drawn_the_same_in_every_unit(tmp_path: Path, unit: str) -> N
 
 @pytest.mark.parametrize("name", [*ALL, "so101"])
 def test_no_label_sits_on_a_marker_a_line_or_another_label(tmp_path: Path, name: str) -> None:
-    """test_documents' check of the committed chains' labels, on chains with lengths in other units: the
-    SO-101 import had x1, x4, x5, x6 on the axis arrow of joint 1, among arrows sized for links of 1 m."""
-    test_documents.test_no_label_sits_on_a_marker_a_line_or_another_label(spec_file(tmp_path, name))
+    """test_documents' checks of the committed chains' labels, on chains with lengths in other units: the
+    SO-101 import had x1, x4, x5, x6 on the axis arrow of joint 1, among arrows sized for links of 1 m. The
+    rendered one (the labels' ink as rsvg-convert draws it), and the placer's own box model."""
+    spec = spec_file(tmp_path, name)
+    test_documents.test_no_label_sits_on_a_marker_a_line_or_another_label(spec, tmp_path / "rendered")
+    test_documents.test_label_boxes_keep_off_the_markers_the_lines_and_each_other(spec)
 
 
 def test_a_tall_chain_is_shrunk_to_fit_and_its_tikz_compiles(tmp_path: Path) -> None:
