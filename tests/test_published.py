@@ -110,6 +110,15 @@ def test_numbers_as_matlab_writes_them_are_exact() -> None:
     assert entry == 250 * symbols.mass(1) + sp.Rational(501, 1000)
 
 
+def test_matlabs_element_wise_operators_read_as_on_scalars() -> None:
+    """matlabFunction writes .* ./ .^ (also after a number: 2.*x is 2 .* x, 1.5.^2 is 1.5 .^ 2): on scalars
+    they are * / ^, read so; they were "invalid syntax", sympy's words."""
+    text = SMALL.replace("% 0\n", "% 2.*m_1.*L_1./L_2 + 1.5.^2 + m_1 .^ 2\n")
+    entry = parse_published_tex(text, "ok.tex").matrices["M"][1, 0]
+    m_1, L_1, L_2 = symbols.mass(1), symbols.length(1), symbols.length(2)
+    assert entry == 2 * m_1 * L_1 / L_2 + sp.Rational(9, 4) + m_1**2
+
+
 def test_an_entry_undefined_once_its_constants_are_in_is_named() -> None:
     """1/a_1 reads fine; with a_1 = m_1 - m_1 it has no value, which only the substitution shows."""
     text = SMALL.replace("% a_1 + m_2\n", "% m_2/a_1\n").replace("% m_1\n", "% m_1 - 2*m_1 + m_1\n")

@@ -437,11 +437,16 @@ def _check_magnitude(text: str, names: Mapping[str, sp.Symbol], where: str) -> N
         raise ChaindynError(f"{where}: text expression {text!r} makes a number of more than {MAX_NUMBER_DIGITS} digits")
 
 
+#: The dot of an element-wise operator: on scalars .* ./ .^ are * / ^ (2.*x is 2 .* x; 1.5.^2 is 1.5 .^ 2).
+_ELEMENTWISE = re.compile(r"\.(?=\s*[*/^])")
+
+
 def _parse_element(text: str, names: Mapping[str, sp.Symbol], where: str) -> sp.Expr:
     """One text expression in MATLAB syntax, with only known names and functions, numbers a double holds
     (MATLAB reads 1e400 as Inf) and a value (no division by zero); `where` names the file, line and entry."""
     if not text:
         raise ChaindynError(f"{where}: empty text expression")
+    text = _ELEMENTWISE.sub("", text)  # MATLAB's element-wise .* ./ .^ (matlabFunction writes them) on scalars
     if not _ALLOWED_CHARS.match(text):
         raise ChaindynError(f"{where}: unexpected character in text expression {text!r}")
     if re.search(r"\*\s*\*", text):  # Python's power (sympy reads * * so too), which the checks of ^ below
