@@ -377,6 +377,19 @@ def test_a_lock_at_no_quarter_turn_reads_in_decimals(tmp_path: Path) -> None:
     assert along.is_Rational and abs(float(along) - math.sqrt(3) / 4) < 1e-16
 
 
+def test_the_ideal_hint_comes_only_where_ideal_can_help(tmp_path: Path) -> None:
+    """Terms the family has no place for and nothing else: --ideal leaves them out, and the report says so.
+    A joint off its parent's link line breaks the reduction, which --ideal does not mend: no such hint (it
+    was given, and --ideal then said "does not reduce" again)."""
+    hint = "  with --ideal they are left out and the rest is checked\n"
+    _, broken = locked_m4(tmp_path, "{relation: par}, {relation: par}", "3=30")
+    assert "  breaks it: joint 4 is off its parent's link line" in broken.output and hint not in broken.output
+    assert run([str(tmp_path / "m4.yaml"), "--lock", "3=30", "--ideal"]).exit_code == 1
+    _, mendable = locked_m4(tmp_path, "{relation: par}, {relation: par}", "4=30")
+    assert "breaks it" not in mendable.output and hint in mendable.output, mendable.output
+    assert run([str(tmp_path / "m4.yaml"), "--lock", "4=30", "--ideal"]).exit_code == 0
+
+
 def test_rotations_that_cancel_leave_no_rounding_in_the_text(tmp_path: Path) -> None:
     """Joints 4 and 5 locked at 45 deg each turn link 5 by a quarter turn in all: their rational rotations,
     each within 1e-16 rad, leave terms of order 1e-17 (8.8e-18*L_4*L_5*m_4*m_5) that exact rotations would

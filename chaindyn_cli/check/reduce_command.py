@@ -173,7 +173,8 @@ def render_text(report: Report) -> str:
             "(largest difference over the largest entry, at random states)"
         )
         if not report.ideal:
-            lines.append("  with --ideal they are left out and the rest is checked")
+            if not rf.breaks:  # what breaks it, --ideal does not leave out
+                lines.append("  with --ideal they are left out and the rest is checked")
         elif max(v.neglected) > LARGE_NEGLECT:
             lines.append(
                 f"  warning: that is more than {100 * LARGE_NEGLECT:.0f} %: the family chain is a rough stand-in for"
