@@ -920,9 +920,11 @@ def import_command(
     )
     _write_or_print(imported.text, out_file, urdf_file, force)
     pattern = " ".join(imported.relations[1:]) or "one joint"
+    counted = lambda count, what: f"{count} {what if count == 1 else what.replace('joint', 'joints')}"
     click.echo(
-        f"{urdf_file.name}: {len(imported.joints)} joints ({', '.join(imported.joints)}); relations {pattern}; "
-        f"{len(imported.locked)} fixed or locked joints merged" + (f"; wrote {out_file}" if out_file else ""),
+        f"{urdf_file.name}: {counted(len(imported.joints), 'joint')} ({', '.join(imported.joints)}); relations"
+        f" {pattern}; {counted(len(imported.locked), 'fixed or locked joint')} merged"
+        + (f"; wrote {out_file}" if out_file else ""),
         err=True,
     )
     for warning in imported.warnings:

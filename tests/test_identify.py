@@ -1211,7 +1211,7 @@ def _numbers_agree(printed: list[str], shown: list[str]) -> None:
 
 ARM_JOINT = (
     '<joint name="{0}" type="revolute"><parent link="{1}"/><child link="{2}"/><origin xyz="{3}"/>'
-    '<axis xyz="{4}"/></joint>'
+    '<axis xyz="{4}"/><limit lower="-3" upper="3" effort="1" velocity="1"/></joint>'
 )
 ARM_URDF = "\n".join(
     [

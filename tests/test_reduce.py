@@ -868,9 +868,9 @@ TWO_LINK_URDF = (
         for n in "ab"
     )
     + '<joint name="j1" type="revolute"><parent link="base"/><child link="a"/><origin xyz="0 0 0"/>'
-    '<axis xyz="0 0 1"/></joint>\n'
+    '<axis xyz="0 0 1"/><limit lower="-3" upper="3" effort="1" velocity="1"/></joint>\n'
     + '<joint name="j2" type="revolute"><parent link="a"/><child link="b"/><origin xyz="0.5 0 0"/>'
-    '<axis xyz="0 0 1"/></joint>\n</robot>\n'
+    '<axis xyz="0 0 1"/><limit lower="-3" upper="3" effort="1" velocity="1"/></joint>\n</robot>\n'
 )
 TWO_LINK_SPEC = "name: two\nlinks: [{}, {relation: par}]\n"
 SNIFFED = [

@@ -568,10 +568,16 @@ def robot(*joints: str) -> str:
 
 
 def joint(name: str, parent: str, child: str, kind: str = "revolute", axis: str = "0 0 1", extra: str = "") -> str:
+    """A joint as urdfdom reads it: a revolute one has a <limit> (unless `extra` gives its own, or "nolimit")."""
+    if kind == "revolute" and "<limit" not in extra:
+        extra = extra.replace("nolimit", "") if "nolimit" in extra else f"{extra}{WIDE_LIMIT}"
     return (
         f'<joint name="{name}" type="{kind}"><parent link="{parent}"/><child link="{child}"/>'
         f'<origin xyz="0.1 0 0" rpy="0 0 0"/><axis xyz="{axis}"/>{extra}</joint>'
     )
+
+
+WIDE_LIMIT = '<limit lower="-6.3" upper="6.3" effort="1" velocity="1"/>'
 
 
 BAD_URDFS = [
@@ -1204,6 +1210,34 @@ def test_a_locked_mimic_is_spoken_of_through_its_master(tmp_path: Path) -> None:
     with pytest.raises(UrdfError) as refused:
         import_urdf(path, joints=["j1", "nope"])
     assert str(refused.value) == f"{path}: --joints: no joint 'nope' (revolute joints: j1, j2, j3)"
+
+
+def test_a_revolute_joint_without_limit_is_imported_with_a_warning(tmp_path: Path) -> None:
+    """urdfdom (ROS, Pinocchio) refuses a file with a revolute joint without <limit>: what else reads it will
+    not load it, so import says so, at the joint (in the chain or not), and imports it as a joint without a
+    range; one joint is counted in the singular."""
+    urdf = tmp_path / "r.urdf"
+    bare, bent, fixed = (
+        joint("j1", "base", "a", extra="nolimit"),
+        joint("j2", "a", "b", axis="0 1 0"),
+        joint("f", "b", "c", "fixed"),
+    )
+    urdf.write_text(robot(bare, bent, fixed))
+    line = next(k for k, text in enumerate(urdf.read_text().splitlines(), 1) if '<joint name="j1"' in text)
+    imported = import_urdf(urdf)
+    assert imported.warnings == (
+        f"{urdf}:{line}: joint 'j1': a revolute joint without <limit>, which urdfdom (ROS, Pinocchio) refuses: give"
+        " it one, or make it continuous; imported as a joint without a range",
+    )
+    result = CliRunner().invoke(main, ["import", str(urdf), "--joints", "j1", "-o", str(tmp_path / "r.yaml")])
+    assert result.exit_code == 0, result.output
+    assert "r.urdf: 1 joint (j1); relations one joint; 2 fixed or locked joints merged" in result.stderr
+    assert f"chaindyn: warning: {imported.warnings[0]}" in result.stderr
+    result = CliRunner().invoke(main, ["import", str(urdf), "--joints", "j2", "-o", str(tmp_path / "s.yaml")])
+    assert "r.urdf: 1 joint (j2); relations one joint; 2 fixed or locked joints merged" in result.stderr
+    assert f"chaindyn: warning: {imported.warnings[0]}" in result.stderr
+    urdf.write_text(robot(joint("j1", "base", "a"), bent, fixed))
+    assert import_urdf(urdf).warnings == ()
 
 
 def test_cli_import_and_export(tmp_path: Path) -> None:

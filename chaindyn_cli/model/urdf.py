@@ -132,6 +132,7 @@ class Joint:
     mimic: Mimic | None
     line: int
     limits: tuple[float, float] | None = None  # a revolute joint's <limit lower= upper=> in radians
+    limitless: bool = False  # a revolute joint with no <limit> at all, which urdfdom refuses
 
 
 @dataclass(frozen=True)
@@ -456,7 +457,9 @@ def _joint(reader: _Reader, element: ET.Element, links: dict[str, Link], known: 
         )
         mimic = Mimic(follows.get("joint", ""), multiplier, offset)
     limits = _limits(element) if kind == "revolute" else None
-    return Joint(name, kind, ends["parent"], ends["child"], origin, axis, mimic, reader.line(element), limits)
+    limitless = kind == "revolute" and element.find("limit") is None
+    line = reader.line(element)
+    return Joint(name, kind, ends["parent"], ends["child"], origin, axis, mimic, line, limits, limitless)
 
 
 def _limits(element: ET.Element) -> tuple[float, float] | None:
@@ -470,6 +473,17 @@ def _limits(element: ET.Element) -> tuple[float, float] | None:
     except ValueError:
         return None
     return (lower, upper) if math.isfinite(lower) and math.isfinite(upper) and lower <= upper else None
+
+
+def _limitless_warnings(urdf: Urdf) -> list[str]:
+    """A revolute joint without <limit>, in the chain or not: urdfdom (ROS, Pinocchio) refuses the whole file,
+    so whatever else reads it will not load it; imported as a joint without a range (`continuous`)."""
+    return [
+        f"{urdf.source}:{joint.line}: joint {joint.name!r}: a revolute joint without <limit>, which urdfdom (ROS,"
+        " Pinocchio) refuses: give it one, or make it continuous; imported as a joint without a range"
+        for joint in sorted(urdf.joints.values(), key=lambda joint: joint.line)
+        if joint.limitless
+    ]
 
 
 def _lock_warnings(urdf: Urdf, locked: Sequence[str], locks: Mapping[str, Fraction]) -> list[str]:
@@ -1098,6 +1112,7 @@ def import_urdf(
     warnings = (
         *_check_inertias(urdf, [link for body in bodies for link in body.links]),
         *_lock_warnings(urdf, locked, locks),
+        *_limitless_warnings(urdf),
     )
     axes: list[tuple[str, float]] = []
     frames = _frames(urdf, bodies, tolerance, given, axes, locks)
