@@ -1067,7 +1067,10 @@ def family_command(links: int, out_dir: Path | None, force: bool) -> None:
     multiple=True,
     callback=_joined,
     metavar="LINKS",
-    help="Links without mass (by their joint's number or name), e.g. 5,6; bodies locked onto them keep theirs.",
+    help=(
+        "Links without mass (by their joint's number or name), e.g. 5,6; bodies --lock puts onto them keep"
+        " theirs, but a URDF's fixed joints are merged into their link on import, and go with it."
+    ),
 )
 @click.option("--ideal", is_flag=True, help="Leave out what the family has no place for (offsets along axes, ...).")
 @click.option("--tip", default=None, metavar="LINK", help="For a URDF model: its joints from the root to this link.")
