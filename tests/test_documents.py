@@ -391,6 +391,12 @@ LIGATURES = "a -- b ``c'' !`d ?`e ,,f 'g'"  # TeX joins -- `` '' !` ?` ,, into o
 LEGEND_COMMAND = "chaindyn derive --pdf"
 
 
+def org_export(org: Path, suffix: str) -> Path:
+    """Where Emacs exports a chain's .org (its #+EXPORT_FILE_NAME): <name>-org.html, .tex, .pdf, beside the
+    chain's own <name>.tex, which an export to <name>.tex overwrote."""
+    return org.with_name(f"{org.stem}-org{suffix}")
+
+
 def _words(text: str) -> str:
     return " ".join(unicodedata.normalize("NFKC", text).split())
 
@@ -420,15 +426,15 @@ def test_a_title_and_the_legend_command_read_as_written_in_every_reader(tmp_path
     script += " (org-html-export-to-html) (org-latex-export-to-latex))"
     run = subprocess.run([emacs, "--batch", "-Q", "--eval", script], capture_output=True, text=True, timeout=300)
     assert run.returncode == 0, run.stderr[-2000:]
-    page = org.with_suffix(".html").read_text(encoding="utf-8")
+    page = org_export(org, ".html").read_text(encoding="utf-8")
     heading = re.search(r'<h1 class="title">(.*?)</h1>', page, re.S)
     assert heading and html.unescape(heading[1]).endswith(f" {LIGATURES} (lig2)"), heading
     assert f"<code>{LEGEND_COMMAND}</code>" in page
-    run = run_pdflatex(pdflatex, tmp_path / "lig2.tex")
+    run = run_pdflatex(pdflatex, org_export(org, ".tex"))
     assert run.returncode == 0, run.stdout[-2000:]
-    text = _words("".join(pages_text(tmp_path / "lig2.pdf")))
+    text = _words("".join(pages_text(org_export(org, ".pdf"))))
     assert f"{LIGATURES} (lig2)" in text and f"({LEGEND_COMMAND})" in text, text[:2000]
-    assert pdf_info(tmp_path / "lig2.pdf")["Title"].strip().endswith(f"{LIGATURES} (lig2)")
+    assert pdf_info(org_export(org, ".pdf"))["Title"].strip().endswith(f"{LIGATURES} (lig2)")
 
     page = github_html((tmp_path / "lig2.md").read_text(encoding="utf-8"))
     heading = re.search(r"<h1>(.*?)</h1>", page, re.S)
@@ -468,7 +474,7 @@ def test_org_markup_in_a_title_a_name_and_a_header_field_is_shown_as_written(tmp
     script += " (org-html-export-to-html) (org-latex-export-to-latex))"
     run = subprocess.run([emacs, "--batch", "-Q", "--eval", script], capture_output=True, text=True, timeout=300)
     assert run.returncode == 0, run.stderr[-2000:]
-    page = org.with_suffix(".html").read_text(encoding="utf-8")
+    page = org_export(org, ".html").read_text(encoding="utf-8")
     shown = re.search(r'<h1 class="title">(.*?)</h1>', page, re.S)[1]  # type: ignore[index]
     assert html.unescape(re.sub(r"<[^>]*>", "", shown)) == heading and "<a " not in shown, shown
 
@@ -485,9 +491,9 @@ def test_org_markup_in_a_title_a_name_and_a_header_field_is_shown_as_written(tmp
     cells = [html.unescape(c) for c in re.findall(r"<td[^>]*>(.*?)</td>", page, re.S)]
     assert f"mfilename={ORG_FIELD}" in cells or ORG_FIELD in cells, cells
     assert ">arm--2.svg</a>" in page and "footnote" not in page
-    run = run_pdflatex(pdflatex, org.with_suffix(".tex"))
+    run = run_pdflatex(pdflatex, org_export(org, ".tex"))
     assert run.returncode == 0, run.stdout[-2000:]
-    text = _words("".join(pages_text(org.with_suffix(".pdf"))))
+    text = _words("".join(pages_text(org_export(org, ".pdf"))))
     assert f"{_words(heading)} " in text, text[:1500]  # Org's LaTeX has T1 fonts: a " is one
     assert ORG_FIELD in text and "arm--2.svg" in text, text[:3000]
 
@@ -577,16 +583,16 @@ def test_emacs_shows_an_org_title_as_written_in_the_html_title_and_in_latex(
         script += " (org-html-export-to-html) (org-latex-export-to-latex))"
         run = subprocess.run([emacs, "--batch", "-Q", "--eval", script], capture_output=True, text=True, timeout=300)
         assert run.returncode == 0, run.stderr[-2000:]
-        page = org.with_suffix(".html").read_text(encoding="utf-8")
+        page = org_export(org, ".html").read_text(encoding="utf-8")
         assert re.search(r"<title>(.*?)</title>", page)[1] == title  # type: ignore[index]
         heading = re.search(r'<h1 class="title">(.*?)</h1>', page, re.S)[1]  # type: ignore[index]
         assert html.unescape(re.sub(r"<[^>]*>", "", heading)) == title, heading
         if name == "url2":
             assert '<a href="http://x/y">http://x/y</a>' in heading
-        run = run_pdflatex(pdflatex, org.with_suffix(".tex"))
+        run = run_pdflatex(pdflatex, org_export(org, ".tex"))
         assert run.returncode == 0, run.stdout[-2000:]
-        assert pages_text(org.with_suffix(".pdf"))[0].splitlines()[0].strip() == title
-        assert pdf_info(org.with_suffix(".pdf"))["Title"].strip() == title
+        assert pages_text(org_export(org, ".pdf"))[0].splitlines()[0].strip() == title
+        assert pdf_info(org_export(org, ".pdf"))["Title"].strip() == title
 
 
 def test_a_pdf_that_fails_says_what_stopped_pdflatex(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
@@ -755,12 +761,25 @@ def org_exports(documents: Path) -> list[Path]:
     return files
 
 
+def test_emacs_exports_a_chain_beside_its_own_tex_and_leaves_that(org_exports: list[Path]) -> None:
+    """Exported, a chain's .org becomes <name>-org.html and <name>-org.tex: Emacs' default, <name>.tex, was the
+    chain's own document beside it, which one export to PDF overwrote with Org's LaTeX."""
+    committed = 0
+    for org in org_exports:
+        assert org_export(org, ".html").is_file() and org_export(org, ".tex").is_file(), org.name
+        original = OUTPUT / org.parent.name / f"{org.stem}.tex"
+        if original.is_file():
+            assert org.with_suffix(".tex").read_bytes() == original.read_bytes(), f"{org.name}: its .tex changed"
+            committed += 1
+    assert committed >= 100
+
+
 def test_emacs_html_export_shows_the_options_and_the_math_as_written(
     org_exports: list[Path], derivations: dict[str, Derivation]
 ) -> None:
     problems: list[str] = []
     for org in org_exports:
-        page = org.with_suffix(".html").read_text(encoding="utf-8")
+        page = org_export(org, ".html").read_text(encoding="utf-8")
         source = org.read_text(encoding="utf-8")
         name = org.stem
         if "\\[" in page:
@@ -791,7 +810,7 @@ def _cog(value: Fraction | str) -> str:
 
 def test_emacs_latex_export_compiles_with_pdflatex_within_the_page(org_exports: list[Path]) -> None:
     pdflatex = tool("pdflatex", "texlive-latex-base texlive-latex-recommended texlive-pictures")
-    exported = [org.with_suffix(".tex") for org in org_exports]
+    exported = [org_export(org, ".tex") for org in org_exports]
     for tex in exported:
         text = tex.read_text(encoding="utf-8")
         authors = re.findall(r"\\author\{([^}]*)\}", text) + re.findall(r"pdfauthor=\{([^}]*)\}", text)
