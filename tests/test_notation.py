@@ -340,6 +340,11 @@ ROUNDED: list[tuple[sp.Expr, str, str]] = [
         r"0.707106781186547\,m_{3}\,s_1\,\left(s_2-c_2\right)",
         "0.707106781186547*m_3*sin(theta_1)*(sin(theta_2) - cos(theta_2))",
     ),
+    (  # an integer of 40 digits (cos 30 deg times a mass of 1e40) rounds as a fraction does; it kept 31 digits
+        sp.Integer(8660254037844386467637231707529361834) * 10**3 * m(3) * sp.cos(th(2)),
+        r"8660254037844390000000000000000000000000\,m_{3}\,c_2",
+        "8660254037844390000000000000000000000000*m_3*cos(theta_2)",
+    ),
     (  # the long numbers sit in the terms' own sums: they come out through the terms
         L(3)
         * (

@@ -378,7 +378,7 @@ def decimal(value: sp.Rational) -> str | None:
     """The exact decimal text of a rational with a terminating expansion, when decimal numbers are on; a
     number too long to read or to hold in a double, rounded (see decimal_numbers)."""
     mode = _DECIMALS.get()
-    if not mode or value.q == 1:
+    if not mode or (value.q == 1 and abs(value.p) < 10**EXACT_DIGITS):  # a longer integer is rounded too
         return None
     if mode == 1 and not _too_long(abs(int(value.p)), int(value.q)):  # only what is too long
         return None
