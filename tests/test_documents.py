@@ -397,6 +397,15 @@ def org_export(org: Path, suffix: str) -> Path:
     return org.with_name(f"{org.stem}-org{suffix}")
 
 
+def export_with_emacs(emacs: str, org: Path) -> str:
+    """A chain's .org exported by Emacs to HTML and LaTeX (org_export names the files); the HTML page."""
+    script = f"(progn (require 'ox-html) (require 'ox-latex) (find-file {json.dumps(str(org))})"
+    script += " (org-html-export-to-html) (org-latex-export-to-latex))"
+    run = subprocess.run([emacs, "--batch", "-Q", "--eval", script], capture_output=True, text=True, timeout=300)
+    assert run.returncode == 0, run.stderr[-2000:]
+    return org_export(org, ".html").read_text(encoding="utf-8")
+
+
 def _words(text: str) -> str:
     return " ".join(unicodedata.normalize("NFKC", text).split())
 
@@ -422,11 +431,7 @@ def test_a_title_and_the_legend_command_read_as_written_in_every_reader(tmp_path
     assert pdf_info(tmp_path / "lig2.pdf")["Title"].strip() == f"{LIGATURES} (lig2)"
 
     org = tmp_path / "lig2.org"
-    script = f"(progn (require 'ox-html) (require 'ox-latex) (find-file {json.dumps(str(org))})"
-    script += " (org-html-export-to-html) (org-latex-export-to-latex))"
-    run = subprocess.run([emacs, "--batch", "-Q", "--eval", script], capture_output=True, text=True, timeout=300)
-    assert run.returncode == 0, run.stderr[-2000:]
-    page = org_export(org, ".html").read_text(encoding="utf-8")
+    page = export_with_emacs(emacs, org)
     heading = re.search(r'<h1 class="title">(.*?)</h1>', page, re.S)
     assert heading and html.unescape(heading[1]).endswith(f" {LIGATURES} (lig2)"), heading
     assert f"<code>{LEGEND_COMMAND}</code>" in page
@@ -470,11 +475,7 @@ def test_org_markup_in_a_title_a_name_and_a_header_field_is_shown_as_written(tmp
     assert result.exit_code == 0, result.output
     heading = f"∥ {title} (arm--2)"
     org = tmp_path / "arm--2.org"
-    script = f"(progn (require 'ox-html) (require 'ox-latex) (find-file {json.dumps(str(org))})"
-    script += " (org-html-export-to-html) (org-latex-export-to-latex))"
-    run = subprocess.run([emacs, "--batch", "-Q", "--eval", script], capture_output=True, text=True, timeout=300)
-    assert run.returncode == 0, run.stderr[-2000:]
-    page = org_export(org, ".html").read_text(encoding="utf-8")
+    page = export_with_emacs(emacs, org)
     shown = re.search(r'<h1 class="title">(.*?)</h1>', page, re.S)[1]  # type: ignore[index]
     assert html.unescape(re.sub(r"<[^>]*>", "", shown)) == heading and "<a " not in shown, shown
 
@@ -579,11 +580,7 @@ def test_emacs_shows_an_org_title_as_written_in_the_html_title_and_in_latex(
     titles = {"dneperzpar3": "⊥z∥ 3 link perpz parallel (dneperzpar3)", "url2": "⊥z see http://x/y (url2)"}
     for name, title in titles.items():
         org = tmp_path / f"{name}.org"
-        script = f"(progn (require 'ox-html) (require 'ox-latex) (find-file {json.dumps(str(org))})"
-        script += " (org-html-export-to-html) (org-latex-export-to-latex))"
-        run = subprocess.run([emacs, "--batch", "-Q", "--eval", script], capture_output=True, text=True, timeout=300)
-        assert run.returncode == 0, run.stderr[-2000:]
-        page = org_export(org, ".html").read_text(encoding="utf-8")
+        page = export_with_emacs(emacs, org)
         assert re.search(r"<title>(.*?)</title>", page)[1] == title  # type: ignore[index]
         heading = re.search(r'<h1 class="title">(.*?)</h1>', page, re.S)[1]  # type: ignore[index]
         assert html.unescape(re.sub(r"<[^>]*>", "", heading)) == title, heading
