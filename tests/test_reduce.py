@@ -1240,6 +1240,99 @@ def test_a_merged_cog_on_a_turned_link_line_is_on_it(
     assert max(mass, tau) < 1e-9
 
 
+LEANING = "name: t\nlinks: [{}, {relation: perpz}, {relation: perpz}]\n"
+ON_A_LEANING_JOINT = [
+    ("two-locks-at-no-quarter-turn", LEANING, ["--lock", "1=30,2=45"]),
+    ("two-locks-at-no-quarter-turn-ideal", LEANING, ["--lock", "1=30,2=45", "--ideal"]),
+    (
+        "zero-angles-locked-at-0",
+        "name: z\nlinks: [{zero: 30}, {relation: perpz, zero: 45}, {relation: perpz}]\n",
+        ["--lock", "1,2"],
+    ),
+    (
+        "a-chain-on-it",
+        "name: t5\nlinks: [{}, {relation: perpz}, {relation: perpz}, {relation: par}, {relation: perp}]\ninertia: 1\n",
+        ["--lock", "1=30,2=45,3=10"],
+    ),
+]
+
+
+@pytest.mark.parametrize(("model", "text", "args"), ON_A_LEANING_JOINT, ids=[c[0] for c in ON_A_LEANING_JOINT])
+def test_a_first_joint_leaning_toward_every_base_axis_has_a_base_frame_of_its_own(
+    model: str, text: str, args: list[str], tmp_path: Path
+) -> None:
+    """Locks that lean the first joint left moving toward all three base axes leave no base axis across it to
+    be the family's base x (a regression: StopIteration). The family's base frame is then the model's own
+    frame of that joint, given in numbers: the model reduces, the proof is exact, and the family chain the
+    report prints, with its mapping and base frame, has the locked model's torques in Pinocchio."""
+    path = tmp_path / f"{model}.yaml"
+    path.write_text(text)
+    result = run([str(path), *args])
+    assert result.exit_code == 0, result.output
+    assert "  family base frame: x = [" in result.output
+    assert "  proof: M, C, B and G equal exactly (canonical trigonometric polynomials)" in result.output
+    document, mass, tau = printed_mapping_against_the_model(path, args)
+    assert max(mass, tau) < 1e-9, (mass, tau)
+    assert document["reduces"] and document["proof"]["exact"], document
+    assert all(sp.sympify(document["base"][k][2]) != 0 for k in range(3))  # z leans toward all three
+
+
+def test_a_robots_wrist_leaning_toward_every_base_axis_reduces_as_pinocchio_says() -> None:
+    """The UR5 with its shoulder turned 30 deg, its upper arm 45 deg and the elbow and first wrist joint
+    locked: the second wrist joint leans toward all three base axes (a regression: StopIteration, with --json
+    and --ideal too). The family chain printed, with its mapping, has the M and the torques of Pinocchio's UR5
+    locked there, loaded from the URDF itself (the wrist's COGs are on its axes: gravity turns neither joint,
+    and the base frame is held to the physics by the specs above)."""
+    from test_urdf import PinRobot
+
+    path = robot("ur_description/urdf/ur5_robot.urdf")
+    args = ["--lock", "1=30,2=45,3,4"]
+    for extra in ([], ["--ideal"]):
+        text = run([str(path), *args, *extra])
+        assert text.exit_code == 0 and "reduces to dneperz2 " in text.output, text.output
+    document = json.loads(run([str(path), *args, "--json"]).output)
+    assert document["reduces"] and document["proof"]["exact"]
+    fam = document["family"]
+    links = ", ".join(
+        "{}" if p == 0 else f"{{parent: {p}, relation: {r}}}" for p, r in zip(fam["parents"], fam["relations"])
+    )
+    family_spec = parse_spec(f"name: fam\nlinks: [{links}]\ncog: 0\ninertia: 1\n", "fam")
+    values = {
+        s: float(sp.sympify(document["parameters"].get(s.name, "0"))) for s in linkage_from_spec(family_spec).parameters
+    }
+    chain = build_model(family_spec, values)
+    base = np.array(sp.Matrix(sp.sympify(document["base"])).tolist(), dtype=float)
+    names = document["joints"]
+    ur5 = PinRobot(
+        path.read_text(),
+        tuple(names[m["joint"] - 1] for m in document["mapping"]),
+        {names[int(k) - 1]: math.radians(a) for k, a in document["locked"].items()},
+    )
+    import pinocchio as pin
+
+    where = [m["family_joint"] - 1 for m in document["mapping"]]
+    signs = np.array([m["sign"] for m in document["mapping"]], dtype=float)
+    offsets = np.radians([m["offset_degrees"] for m in document["mapping"]])
+    rng = np.random.default_rng(5)
+    for _ in range(4):
+        q, qd, qdd = rng.uniform(-math.pi, math.pi, 2), rng.uniform(-2, 2, 2), rng.uniform(-2, 2, 2)
+        g = rng.normal(size=3)
+        ur5.model.gravity.linear = -g
+        index = [joint.idx_v for joint in ur5.joints]
+        accelerations = np.zeros(ur5.model.nv)
+        accelerations[index] = qdd
+        tau = pin.rnea(ur5.model, ur5.data, ur5.q(q), ur5.v(qd), accelerations)[index]
+        mass = pin.crba(ur5.model, ur5.data, ur5.q(q))
+        mass = (np.triu(mass) + np.triu(mass, 1).T)[np.ix_(index, index)]
+        fq, fqd, fqdd = (np.zeros(2) for _ in range(3))
+        fq[where], fqd[where], fqdd[where] = signs * q + offsets, signs * qd, signs * qdd
+        chain.model.gravity.linear = -(base.T @ g)
+        family_tau = np.array(pin.rnea(chain.model, chain.data, chain._q(fq), chain._q(fqd), chain._q(fqdd)))
+        family_mass = chain.mass_matrix(fq)[np.ix_(where, where)] * np.outer(signs, signs)
+        assert np.max(np.abs(family_tau[chain.order][where] * signs - tau)) <= 1e-9 * max(1.0, np.max(np.abs(tau)))
+        assert np.max(np.abs(family_mass - mass)) <= 1e-9 * max(1.0, np.max(np.abs(mass)))
+
+
 ROTORS = "inertia: 1\narmature: 1\n"
 BASE_ROTOR = [
     (

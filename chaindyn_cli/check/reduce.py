@@ -333,10 +333,15 @@ def reframe(reduced: Reduced) -> Reframed:
         s = sp.expand(-_dot(p - q, a))  # a and c are perpendicular unit vectors
         return (p + a * s).applyfunc(sp.expand)
 
-    # the family's base frame: z along joint 1's axis, x along the model's first base axis across it
+    # the family's base frame: z along joint 1's axis, x along the model's first base axis across it - or,
+    # where joint 1's axis leans toward all three (a joint on the base turned by locks at no quarter turn, or
+    # a robot's), along the x of the model's own frame of that joint at zero: across the axis exactly, and
+    # rational as the model's frames are, so that the base frame is an exact rotation of the model's (its
+    # gravity components combinations of the model's, as with any other) and the proof is what it would be
+    # for a base axis
     a1 = axis[0]
     z0 = -a1 if _negative(a1[2]) or (is_zero(a1[2]) and _negative(a1[0] + a1[1])) else a1
-    x0 = next(E[:, c] for c in range(3) if is_zero(_dot(E[:, c], z0)))
+    x0 = next((E[:, c] for c in range(3) if is_zero(_dot(E[:, c], z0))), world[0][0][:, 0])
     base = sp.Matrix.hstack(x0, _cross(z0, x0), z0)
 
     frames: list[Frame] = []
