@@ -402,21 +402,37 @@ def test_rotations_that_cancel_leave_no_rounding_in_the_text(tmp_path: Path) -> 
 def test_a_models_own_equations_reduce_with_any_joint_locked_or_a_tip_massless(tmp_path: Path) -> None:
     """Locking a joint before the last merges bodies whose parameters keep the model's names (L_1 + L_2):
     the model's own equations, renumbered in their angles only, reduce to it; a massless tip link's joint
-    moves no mass and drops out of the equations as it does from the model, with --family too."""
+    moves no mass and drops out of the equations as it does from the model, with --family too. At any
+    angle: a lock that is no quarter turn turns the model by rz's rational rotation, and the equations are
+    locked at the angle it turns by, not the one asked for (a regression: at the angle asked for, 1e-17 away,
+    or 1e-11 at 89.999999999 deg, which rz turns by 90 exactly, correct equations differed in G, M and C)."""
     planar = tmp_path / "g4.yaml"
     planar.write_text("name: g4\nlinks: [{}, {relation: par}, {relation: par}, {relation: par}]\n")
     arm = tmp_path / "a4.yaml"
     arm.write_text("name: a4\nlinks: [{}, {relation: perp}, {relation: par}, {relation: par}]\n")
-    for spec in (planar, arm):
+    published = REPO / "specs" / "fourlink" / "dneperpparpar4.yaml"
+    for spec in (planar, arm, published):
         (tmp_path / f"{spec.stem}.tex").write_text(render_chain(derive(load_spec(spec)), "tex"))
-    for spec, options in ((planar, ["--lock", "2"]), (arm, ["--lock", "3"]), (arm, ["--massless", "4"])):
-        result = run([str(spec), "--equations", str(spec.with_suffix(".tex")), *options])
-        assert result.exit_code == 0, result.output
-        assert (
-            f"your equations ({spec.with_suffix('.tex')}) reduce to it: every entry equal in meaning" in result.output
-        )
-    alone = run([str(tmp_path / "a4.tex"), "--family", "dneperppar3", "--massless", "4"])
-    assert alone.exit_code == 0 and "equations of 4 links reduce to dneperppar3" in alone.output, alone.output
+    cases = [
+        (planar, ["--lock", "2"]),
+        (arm, ["--lock", "3"]),
+        (arm, ["--massless", "4"]),
+        (planar, ["--lock", "2=30"]),
+        (arm, ["--lock", "1=-17.5,3=123.456789"]),
+        (arm, ["--lock", "2=89.999999999"]),
+        (published, ["--lock", "1=30"]),
+        (published, ["--lock", "3=45,4=200", "--massless", "4"]),
+    ]
+    for spec, options in cases:
+        tex = tmp_path / f"{spec.stem}.tex"
+        result = run([str(spec), "--equations", str(tex), *options])
+        assert result.exit_code in (0, 1) and f"your equations ({tex}) reduce to it: every entry equal in meaning" in (
+            result.output
+        ), (options, result.output)
+        assert (result.exit_code == 0) == result.output.splitlines()[1].startswith("reduces to "), result.output
+    for options in (["--massless", "4"], ["--lock", "4=30", "--massless", "4"]):
+        alone = run([str(tmp_path / "a4.tex"), "--family", "dneperppar3", *options])
+        assert alone.exit_code == 0 and "equations of 4 links reduce to dneperppar3" in alone.output, alone.output
 
 
 def test_a_point_mass_model_with_a_link_locked_onto_another_is_the_family_chain_with_inertia(tmp_path: Path) -> None:
@@ -506,11 +522,29 @@ def test_your_equations_reduce_and_a_doctored_one_is_named(tmp_path: Path) -> No
     assert checked.exit_code == 1 and "differ from it in: M(2,3)" in checked.output
 
 
+@pytest.mark.parametrize("lock", ["3=30", "3=89.999999999", "2=-17.5,3=123.456789"])
+def test_a_doctored_entry_is_caught_at_a_lock_that_is_no_quarter_turn(lock: str, tmp_path: Path) -> None:
+    """Locked at no quarter turn, the model's own equations reduce to it exactly (no tolerance: they are locked
+    at the angle the model's rational rotation turns by), so a term a billionth of the entry it is added to is
+    still caught and named, with the model and without (a lock of the massless tip the family chain ignores)."""
+    spec_path, tex = four_link_tex(tmp_path)
+    assert run([str(spec_path), "--equations", str(tex), "--lock", lock]).output.count("every entry equal") == 1
+    lines = tex.read_text().split("\n")
+    start = lines.index(r"\[M=")
+    target = [i for i in range(start, len(lines)) if lines[i].startswith("% ")][2 * 4 + 1]  # M(2,3)
+    lines[target] += " + L_2*m_2/1000000000"
+    tex.write_text("\n".join(lines))
+    checked = run([str(spec_path), "--equations", str(tex), "--lock", lock])
+    assert checked.exit_code == 1 and "differ from it in: M(2,3)" in checked.output, checked.output
+    alone = run([str(tex), "--family", "dneperppar3", "--lock", "4=30", "--massless", "4"])
+    assert alone.exit_code == 1 and "entries that differ in meaning: M(2,3)" in alone.output, alone.output
+
+
 def test_your_equations_in_a_robots_names_and_numbers_reduce(tmp_path: Path) -> None:
     """A model's own equations may use any name of its spec (an offset d_2, a COG vector, products of
     inertia) and, with values:, decimals our documents round to 15 digits: they reduce to it, as numbers do
-    (the reader knew only the family's names, and decimals had to agree exactly). A decimal changed in its
-    ninth digit is still caught."""
+    (the reader knew only the family's names, and decimals had to agree exactly), at any lock angle. A decimal
+    changed in its ninth digit is still caught."""
     named = tmp_path / "named.yaml"
     named.write_text(
         "name: named\nlinks: [{}, {relation: perp, offset: d, cog: [xcog2, ycog2, zcog2]}, {relation: par}]\n"
@@ -521,7 +555,7 @@ def test_your_equations_in_a_robots_names_and_numbers_reduce(tmp_path: Path) -> 
         "name: valued\nlinks: [{}, {relation: perp}, {relation: par}, {relation: par}]\n"
         "values: {L_1: 0.123456789012, m_1: 1.23456789012, Lcog2: 0.2987654321}\n"
     )
-    for spec, lock in ((named, "3"), (valued, "4")):
+    for spec, lock in ((named, "3"), (valued, "4"), (named, "3=30"), (valued, "3=89.999999999")):
         tex = spec.with_suffix(".tex")
         tex.write_text(render_chain(derive(load_spec(spec)), "tex"))
         result = run([str(spec), "--equations", str(tex), "--lock", lock])

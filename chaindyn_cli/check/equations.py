@@ -43,14 +43,19 @@ def reduce_equations(
     source: str = "the equations",
     keep: Sequence[int] | None = None,
     rename_parameters: bool = True,
+    angles: Mapping[int, sp.Expr] | None = None,
 ) -> tuple[dict[str, sp.Matrix], tuple[int, ...]]:
     """Equations of an n-link model with joints locked (theta_k fixed, its row and column gone) and links
     massless (their masses and inertias zero), the remaining joints renumbered 1.. in order: those in `keep`
     (a reduced model's), else those not locked whose joint still moves a mass (a massless tip link's joint
     drops out, its row and column of M zero). The angles are renumbered; the parameters too where
     `rename_parameters` (equations held against a family chain in its own names), not where they are held
-    against a reduced model, whose merged bodies keep the model's names (L_1 + L_2). An entry that the
-    locks make undefined (1/cos(theta_3) with joint 3 at 90 deg) is bad input, named in `source`."""
+    against a reduced model, whose merged bodies keep the model's names (L_1 + L_2). A joint is locked at
+    the angle it is given (degrees), or at `angles` (radians) where given: a reduced model's (its
+    `Reduced.angles`), the angle its rational rotation turns by, whose matrices the equations locked there
+    have exactly, where at the angle asked for they differ by its rounding (1e-17, or 1e-11 near a quarter
+    turn). An entry that the locks make undefined (1/cos(theta_3) with joint 3 at 90 deg) is bad input,
+    named in `source`."""
 
     zero: dict[sp.Symbol, sp.Expr] = {}
     for k in massless:
@@ -60,7 +65,12 @@ def reduce_equations(
         for name in ("MX", "MY", "MZ", "XX", "XY", "XZ", "YY", "YZ", "ZZ"):
             zero[symbols.standard(name, k)] = ZERO
     for k, degrees in locks.items():
-        zero[symbols.theta(k)] = sp.pi * sp.Rational(Fraction(degrees).numerator, Fraction(degrees).denominator) / 180
+        if angles is not None and k in angles:
+            zero[symbols.theta(k)] = angles[k]
+        else:
+            zero[symbols.theta(k)] = (
+                sp.pi * sp.Rational(Fraction(degrees).numerator, Fraction(degrees).denominator) / 180
+            )
     if keep is None:
         mass = matrices["M"].xreplace(zero)
         keep = [k for k in range(1, n + 1) if k not in locks and sp.expand(mass[k - 1, k - 1]) != 0]

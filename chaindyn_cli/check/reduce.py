@@ -114,16 +114,26 @@ class Reduced:
     linkage: Linkage
     joints: tuple[int, ...]
     merged: tuple[int, ...] = ()  # locked model joints whose bodies (with mass) joined a body that still moves
+    # model joint -> the angle it is locked at here (radians, exact): the one asked for where that (with the
+    # joint's zero angle) is a quarter turn, else the angle of rz's rational rotation used for it, within
+    # about 1e-16 rad of the one asked for (1e-11 where its half-angle tangent is near a short fraction).
+    # Equations locked at that angle are this linkage's exactly; at the angle asked for they are only that
+    # close to it.
+    angles: Mapping[int, sp.Expr] = field(default_factory=dict)
 
 
-def _lock(bodies: dict[int, Body], index: int, degrees: Fraction) -> None:
-    """Fix joint `index`: its children hang from its parent, its inertia joins the parent's."""
+def _lock(bodies: dict[int, Body], index: int, degrees: Fraction) -> sp.Expr:
+    """Fix joint `index`: its children hang from its parent, its inertia joins the parent's. Returns the
+    angle (radians, exact) the joint is fixed at: that of the rotation used (see `Reduced.angles`)."""
     body = bodies.pop(index)
     split = zero_turn(body)  # Rz(zero) Rz(lock) as one turn: a zero of 30 locked at 60 is 90, exactly
-    if split is None:
-        turn = _matrix(body.rotation) * _matrix(rz(degrees * body.axis))
-    else:
-        turn = _matrix(split[0]) * _matrix(rz(split[1] + degrees * body.axis))
+    zero = split[1] if split is not None else Fraction(0)  # the zero angle folded into the turn
+    about = _matrix(rz(zero + degrees * body.axis))
+    turn = (_matrix(split[0]) if split is not None else _matrix(body.rotation)) * about
+    # rz's rotation is exactly orthogonal: a turn by atan2(sin, cos) exactly, which is zero + axis * angle
+    angle = body.axis * (
+        sp.atan2(about[1, 0], about[0, 0]) - sp.pi * sp.Rational(zero.numerator, zero.denominator) / 180
+    )
     t = sp.Matrix(body.translation)
     for k, child in list(bodies.items()):
         if child.parent == index:
@@ -134,7 +144,7 @@ def _lock(bodies: dict[int, Body], index: int, degrees: Fraction) -> None:
                 translation=tuple(sp.expand(v) for v in t + turn * sp.Matrix(child.translation)),
             )
     if body.parent == 0:
-        return  # a body locked to the base carries nothing the dynamics see
+        return angle  # a body locked to the base carries nothing the dynamics see
     parent = bodies[body.parent]
     h = turn * sp.Matrix(body.moment)
     inertia = parent.inertia_matrix() + _shift_inertia(turn * body.inertia_matrix() * turn.T, body.mass, h, t)
@@ -147,6 +157,7 @@ def _lock(bodies: dict[int, Body], index: int, degrees: Fraction) -> None:
         inertia=_tensor(inertia),
         cog=tuple(sp.cancel(v / mass) if not is_zero(mass) else ZERO for v in moment),
     )
+    return angle
 
 
 def reduce_linkage(linkage: Linkage, locks: Mapping[int, Fraction], massless: Sequence[int]) -> Reduced:
@@ -172,8 +183,9 @@ def reduce_linkage(linkage: Linkage, locks: Mapping[int, Fraction], massless: Se
         for k in sorted(locks)
         if lands_on(k) and not (is_zero(bodies[k].mass) and all(map(is_zero, bodies[k].inertia)))
     )
+    angles = {}
     for index in sorted(locks, reverse=True):  # children first: every merge lands in a living parent
-        _lock(bodies, index, locks[index])
+        angles[index] = _lock(bodies, index, locks[index])
 
     children: dict[int, list[int]] = {}
     for body in bodies.values():
@@ -207,7 +219,8 @@ def reduce_linkage(linkage: Linkage, locks: Mapping[int, Fraction], massless: Se
     renumber = {old: new for new, old in enumerate(order, start=1)} | {0: 0}
     rebuilt = tuple(replace(bodies[old], index=renumber[old], parent=renumber[bodies[old].parent]) for old in order)
     linkage = Linkage(linkage.name, rebuilt, _parameters_of(rebuilt, linkage.parameters))
-    return Reduced(linkage, tuple(order), tuple(k for k in merged if lands_on(k) in bodies))
+    merged = tuple(k for k in merged if lands_on(k) in bodies)
+    return Reduced(linkage, tuple(order), merged, dict(sorted(angles.items())))
 
 
 def _parameters_of(bodies: Sequence[Body], order: Sequence[sp.Symbol]) -> tuple[sp.Symbol, ...]:

@@ -383,8 +383,15 @@ def run(
         theirs, links, contradicting, decimals = read_equations(equations, spec.gravity_axes, model_names)
         if links != linkage.numlinks:
             raise ReduceError(f"{equations}: equations of {links} links for a model of {linkage.numlinks}")
-        reduced_theirs, keep = reduce_equations(
-            theirs, linkage.numlinks, locks, light, str(equations), reduced.joints, rename_parameters=False
+        reduced_theirs, keep = reduce_equations(  # locked where the model is: the angles of its rotations
+            theirs,
+            linkage.numlinks,
+            locks,
+            light,
+            str(equations),
+            reduced.joints,
+            rename_parameters=False,
+            angles=reduced.angles,
         )
         differing = compare_equations(reduced_theirs, expanded_matrices(reduced.linkage), keep, decimals)
         differing += contradicting
