@@ -60,7 +60,9 @@ def rz_quarter(degrees: int) -> Rotation:
 def rz(degrees: Fraction | int) -> Rotation:
     """Rz by any angle with rational entries: exact quarter turns, else the rotation whose half-angle tangent
     is the closest fraction with a denominator below 10^9 to tan(angle / 2) - exactly orthogonal, and within
-    about 1e-16 rad of the angle asked for."""
+    about 1e-16 rad of the angle asked for; but within some 1e-9 degrees of a quarter turn (where the fractions
+    near tan(angle / 2) are 1e-9 apart) it is that quarter turn, 1.7e-11 rad off at 89.999999999 degrees.
+    reduce locks the user's equations where this rotation turns (reduce.Reduced.angles)."""
     if Fraction(degrees) % 90 == 0:
         return rz_quarter(int(degrees) % 360)
     turns = Fraction(degrees) % 360
