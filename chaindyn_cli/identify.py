@@ -253,7 +253,14 @@ def parse_samples(text: str, source: str, n: int, ignored: Sequence[str] = ()) -
             problems.append(f"{source}:{header_line}: column {name!r} given twice")
     missing = [name for name in required if name not in names]
     gravity_given = [name for name in GRAVITY_COLUMNS if name in names and name not in ignored]
-    if gravity_given and len(gravity_given) < 3:
+    gravity_ignored = [name for name in GRAVITY_COLUMNS if name in ignored and name in names]
+    if gravity_given and gravity_ignored:  # a part of gravity is no gravity: all three columns or none
+        listed = ", ".join(gravity_ignored)
+        problems.append(
+            f"--ignore-columns {listed}: the gravity columns g_x, g_y, g_z go together; ignore all three (and give"
+            " --gravity) or none"
+        )
+    elif gravity_given and len(gravity_given) < 3:
         missing += [name for name in GRAVITY_COLUMNS if name not in gravity_given]
     if missing:
         problems.append(f"{source}:{header_line}: missing columns {', '.join(missing)}")

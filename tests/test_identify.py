@@ -394,6 +394,12 @@ def test_files_as_numpy_old_macs_and_imus_write_them(tmp_path: Path) -> None:
     expected = run_json([str(PLANAR), str(clean), *options, "--gravity", "0,9.81,0"])
     aside = ["--ignore-columns", "g_x,g_y,g_z", "--gravity", "0,9.81,0"]
     assert run_json([str(PLANAR), str(noisy), *options, *aside])["parameters"] == expected["parameters"]
+    part = CliRunner().invoke(main, ["identify", str(PLANAR), str(noisy), *options, "--ignore-columns", "g_x"])
+    assert (part.exit_code, part.stderr) == (  # it said "missing columns g_x", a column the file has
+        2,
+        "chaindyn: error: --ignore-columns g_x: the gravity columns g_x, g_y, g_z go together; ignore all three (and"
+        " give --gravity) or none\n",
+    )
 
 
 BAD_DATA = [
