@@ -397,6 +397,15 @@ def test_rotations_that_cancel_leave_no_rounding_in_the_text(tmp_path: Path) -> 
     _, result = locked_m4(tmp_path, "{relation: par}, {relation: perp}, {relation: perpz}", "4=45,5=45")
     assert "0.353553391*L_5*m_5/(m_3 + m_4 + m_5)" in result.output  # sin(45)/2 of L_5: kept
     assert not re.search(r"\de-1\d", result.output), result.output
+    # a spec's own small numbers are no rounding: an inertia of 5e-16 merged into link 2, a mass of 3e-15
+    small = tmp_path / "small.yaml"
+    small.write_text(
+        "name: small\nlinks: [{}, {relation: par}, {relation: par}]\ncog: 0.5\ninertia: 1\n"
+        "values: {Izz3: 0.0000000000000005, m_3: 0.000000000000003}\n"
+    )
+    shown = run([str(small), "--lock", "3"]).output  # Izz2 over 1e15 m_2 + 3: Izz3 (m_2 + m_3) is m_2/2 + 1.5e-15
+    assert "m_2/2 + 1.5e-15)/(1000000000000000*m_2 + 3)" in shown and "m_2 = m_2 + 3.0e-15" in shown, shown
+    assert "m_2 = m_2 + 3.0e-15" in run([str(small), "--lock", "3=30", "--ideal"]).output
 
 
 def test_a_models_own_equations_reduce_with_any_joint_locked_or_a_tip_massless(tmp_path: Path) -> None:

@@ -451,14 +451,24 @@ def _long(number: sp.Rational) -> bool:
     return abs(number.p) > LONG_NUMBER or number.q > LONG_NUMBER
 
 
-#: A long fraction this small is the rounding of rational rotations that cancel in exact arithmetic (two
-#: locks at 45 deg are one quarter turn, within 1e-16 rad): no term a reader wrote. A genuine one from a
-#: rotation is at least sin(1e-9 deg) = 1.7e-11, the finest angle a lock takes.
+#: A long fraction this small, over a denominator no decimal or spec fraction has, is the rounding of rational
+#: rotations that cancel in exact arithmetic (two locks at 45 deg are one quarter turn, within 1e-16 rad; the
+#: rotations' denominators have some 18 digits besides 2s and 5s): no term a reader wrote. A spec's own small
+#: value (an inertia of 5e-16, a decimal over 2s and 5s, or a fraction over at most 9 digits) is kept.
 ROUNDING = 1e-14
+_SPEC_DENOMINATOR = 10**9
 
 
 def _decimal(number: sp.Rational) -> sp.Expr:
-    return sp.Integer(0) if abs(number) < ROUNDING else sp.Float(number, 9)
+    return sp.Integer(0) if abs(number) < ROUNDING and _rotation_denominator(int(number.q)) else sp.Float(number, 9)
+
+
+def _rotation_denominator(q: int) -> bool:
+    """Whether q, without its factors 2 and 5, is larger than any spec's fraction or decimal makes it."""
+    for prime in (2, 5):
+        while q % prime == 0:
+            q //= prime
+    return q > _SPEC_DENOMINATOR
 
 
 def plain_text(value: sp.Expr, factored: bool = False) -> str:
