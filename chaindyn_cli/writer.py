@@ -421,9 +421,14 @@ def written_by_chaindyn(path: Path) -> bool:
         known = (*names_.ROUTINE_NAMES, *names_.RETIRED_ROUTINE_NAMES)
         routine = re.compile(rf"_(?:{'|'.join(map(re.escape, known))})(?:_many)?")
         names = [stem[:k] for k, char in enumerate(stem) if char == "_" and routine.fullmatch(stem[k:])]
-    # "arm:", "(arm)"; code files are named by the chain's identifier (my_arm_v2.py for chain my-arm.v2)
+    # "arm:", "(arm)"; code files are named by the chain's identifier (my_arm_v2.py for chain my-arm.v2), the
+    # documents by its name (my_arm.md beside my-arm.md is a copy of yours)
     said = re.findall(r"(?<![\w.-])([\w.-]+)(?=[:)])", head)
-    return any(name in names or names_.identifier(name) in names for name in said)
+    code = path.suffix in _CODE_FILE_SUFFIXES
+    return any(name in names or (code and names_.identifier(name) in names) for name in said)
+
+
+_CODE_FILE_SUFFIXES = (".c", ".h", ".py", ".m")
 
 
 def _replaceable(path: Path) -> bool:

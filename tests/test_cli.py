@@ -621,6 +621,10 @@ def test_the_code_of_a_removed_chain_whose_name_is_no_identifier_is_pruned(
     out = tmp_path / "out"
     options = ["--specs", str(tmp_path / "specs"), "--out", str(out)]
     assert runner.invoke(main, ["regenerate", *options, "-q"]).exit_code == 0
+    stem = name.replace("-", "_").replace(".", "_") if name[0].isalpha() else f"chain_{name}"
+    copies = [out / "g" / f"{stem}{suffix}" for suffix in (".md", ".org")]  # the user's, named as the code is
+    for copy in copies:
+        copy.write_bytes((out / "g" / f"{name}{copy.suffix}").read_bytes())
     (group / "b.yaml").unlink()
     assert runner.invoke(main, ["regenerate", *options, "-q"]).exit_code == 0
     before = {p for p in out.rglob("*") if p.is_file()}
@@ -629,8 +633,7 @@ def test_the_code_of_a_removed_chain_whose_name_is_no_identifier_is_pruned(
     pruned = runner.invoke(main, ["regenerate", *options, "--prune"])
     assert f"removed 36 files in {out} that no spec produces\n" in pruned.stdout, pruned.output
     left = {p for p in out.rglob("*") if p.is_file()}
-    stem = name.replace("-", "_").replace(".", "_") if name[0].isalpha() else f"chain_{name}"
-    assert len(before - left) == 36 and not [p.name for p in left if p.name.startswith((name, stem))]
+    assert len(before - left) == 36 and sorted(p for p in left if p.name.startswith((name, stem))) == sorted(copies)
     assert runner.invoke(main, ["diff", *options]).exit_code == 0
 
 
