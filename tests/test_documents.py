@@ -577,7 +577,15 @@ def test_emacs_shows_an_org_title_as_written_in_the_html_title_and_in_latex(
     spec.write_text("name: url2\ntitle: see http://x/y\nlinks: [{}, {relation: perpz}]\n", encoding="utf-8")
     written = render_chain_files(derived(load_spec(spec)), ("org",))
     (tmp_path / "url2.org").write_text(written["url2.org"], encoding="utf-8")
-    titles = {"dneperzpar3": "⊥z∥ 3 link perpz parallel (dneperzpar3)", "url2": "⊥z see http://x/y (url2)"}
+    spec = tmp_path / "brk2.yaml"  # brackets and braces that begin no Org markup are not split (the <title>)
+    spec.write_text("name: brk2\ntitle: Arm [v2] {a} x@y\nlinks: [{}, {relation: perpz}]\n", encoding="utf-8")
+    written = render_chain_files(derived(load_spec(spec)), ("org",))
+    (tmp_path / "brk2.org").write_text(written["brk2.org"], encoding="utf-8")
+    titles = {
+        "dneperzpar3": "⊥z∥ 3 link perpz parallel (dneperzpar3)",
+        "url2": "⊥z see http://x/y (url2)",
+        "brk2": "⊥z Arm [v2] {a} x@y (brk2)",
+    }
     for name, title in titles.items():
         org = tmp_path / f"{name}.org"
         page = export_with_emacs(emacs, org)

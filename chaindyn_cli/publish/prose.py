@@ -103,9 +103,15 @@ def org_escape(text: str) -> str:
             out.append(char)
         else:
             out.append(_ORG_LATEX_QUOTES.get(char) or _ORG_SPECIAL.get(char, char))
-        if (char in _ORG_PAIRS and line[k + 1 : k + 2] == char) or (char == "[" and k + 1 < len(line)):
-            out.append(_ORG_BREAK)  # [[link]], [fn:x], [cite:@x], [2026-12-24] (a date), [1/2] read as text
+        if (char in _ORG_PAIRS and line[k + 1 : k + 2] == char) or _ORG_MARKUP_START.match(line, k):
+            out.append(_ORG_BREAK)
     return "".join(out)
+
+
+#: Where Org markup begins that no entity names, split after its first character: [[link]], [fn:x],
+#: [cite:@x], a date [2026-12-24] or cookie [1/2] [50%], a macro {{{x}}}, an export snippet @@html:x@@. Only
+#: there: Emacs builds the HTML <title> from the title as written, where each split shows (Arm [v2] stays).
+_ORG_MARKUP_START = re.compile(r"\[(?=\[|fn:|cite[:/]|[0-9%/])|\{(?=\{\{)|@(?=@[A-Za-z0-9-]+:)")
 
 
 #: The characters Org allows before an opening emphasis marker (org-emphasis-regexp-components).
@@ -128,7 +134,7 @@ _ORG_LATEX_QUOTES = {
 }
 #: Between two of these, Org's HTML export makes -- an en dash and LaTeX's T1 fonts -- an en dash, ,, a
 #: quote: an export snippet splits Org's text (no special string) and gives LaTeX an empty group.
-_ORG_PAIRS = frozenset("-,{@")  # and {{{ a macro, @@ an export snippet: split so that Org reads neither
+_ORG_PAIRS = frozenset("-,")
 _ORG_BREAK = "@@latex:{}@@"
 
 
