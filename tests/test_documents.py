@@ -392,9 +392,10 @@ LEGEND_COMMAND = "chaindyn derive --pdf"
 
 
 def org_export(org: Path, suffix: str) -> Path:
-    """Where Emacs exports a chain's .org (its #+EXPORT_FILE_NAME): <name>-org.html, .tex, .pdf, beside the
-    chain's own <name>.tex, which an export to <name>.tex overwrote."""
-    return org.with_name(f"{org.stem}-org{suffix}")
+    """Where Emacs exports a chain's .org (its #+EXPORT_FILE_NAME): <name>+org.html, .tex, .pdf, beside the
+    chain's own <name>.tex, which an export to <name>.tex overwrote (no chain's name has a +: not another
+    chain's either, as <name>-org.tex was chain <name>-org's)."""
+    return org.with_name(f"{org.stem}+org{suffix}")
 
 
 def export_with_emacs(emacs: str, org: Path) -> str:
@@ -767,7 +768,7 @@ def org_exports(documents: Path) -> list[Path]:
 
 
 def test_emacs_exports_a_chain_beside_its_own_tex_and_leaves_that(org_exports: list[Path]) -> None:
-    """Exported, a chain's .org becomes <name>-org.html and <name>-org.tex: Emacs' default, <name>.tex, was the
+    """Exported, a chain's .org becomes <name>+org.html and <name>+org.tex: Emacs' default, <name>.tex, was the
     chain's own document beside it, which one export to PDF overwrote with Org's LaTeX."""
     committed = 0
     for org in org_exports:
@@ -777,6 +778,26 @@ def test_emacs_exports_a_chain_beside_its_own_tex_and_leaves_that(org_exports: l
             assert org.with_suffix(".tex").read_bytes() == original.read_bytes(), f"{org.name}: its .tex changed"
             committed += 1
     assert committed >= 100
+
+
+def test_emacs_exports_no_file_of_another_chain(tmp_path: Path) -> None:
+    """Chains arm and arm-org in one folder: arm.org exports to arm+org.*, which no chain's files are (a name
+    has no +); with <name>-org it overwrote chain arm-org's own .tex."""
+    emacs = tool("emacs", "emacs-nox")
+    from click.testing import CliRunner
+
+    from chaindyn_cli.cli import main
+
+    for name, relation in (("arm", "par"), ("arm-org", "perp")):
+        (tmp_path / f"{name}.yaml").write_text(f"name: {name}\nlinks: [{{}}, {{relation: {relation}}}]\n")
+    specs = [str(tmp_path / "arm.yaml"), str(tmp_path / "arm-org.yaml")]
+    result = CliRunner().invoke(main, ["derive", *specs, "--out", str(tmp_path), "--format", "tex,org"])
+    assert result.exit_code == 0, result.output
+    before = {p.name: p.read_bytes() for p in tmp_path.iterdir()}
+    export_with_emacs(emacs, tmp_path / "arm.org")
+    after = {p.name: p.read_bytes() for p in tmp_path.iterdir()}
+    assert {name: data for name, data in after.items() if name in before} == before
+    assert {"arm+org.html", "arm+org.tex"} <= set(after) - set(before)
 
 
 def test_emacs_html_export_shows_the_options_and_the_math_as_written(
