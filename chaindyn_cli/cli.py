@@ -362,17 +362,21 @@ def _joined(ctx: click.Context, param: click.Parameter, values: tuple[str, ...])
     return ",".join(values) if values else None
 
 
-class _Folder(click.Path):
-    """A folder option's path: an empty one (--out "$UNSET") would be the current folder, written into (and
-    with --prune pruned) or searched unasked."""
+class _Named(click.Path):
+    """An option's path that must name something: an empty one (--out "$UNSET") is the current folder, written
+    into (and with --prune pruned) or searched unasked."""
+
+    def __init__(self, what: str) -> None:
+        super().__init__(path_type=Path)
+        self.what = what
 
     def convert(self, value: object, param: click.Parameter | None, ctx: click.Context | None) -> object:
         if isinstance(value, str) and not value.strip():
-            self.fail("an empty path names no folder (leave the option out for its default)", param, ctx)
+            self.fail(f"an empty path names no {self.what} (leave the option out for its default)", param, ctx)
         return super().convert(value, param, ctx)
 
 
-FOLDER = _Folder(path_type=Path)
+FOLDER, FILE = _Named("folder"), _Named("file")
 
 
 @main.command()
@@ -632,7 +636,7 @@ def regenerate(
 @click.option(
     "--reference",
     "reference_dir",
-    type=click.Path(path_type=Path),
+    type=FOLDER,
     default=None,
     help="Compare published .tex documents in this folder with our derivation instead.",
 )
@@ -802,7 +806,7 @@ def _out_option(what: str) -> Callable[[Callable[..., None]], Callable[..., None
         "-o",
         "--out",
         "out_file",
-        type=click.Path(path_type=Path),
+        type=FILE,
         callback=_dash_is_stdout,
         default=None,
         help=f"{what}; - for stdout [default: stdout]",
@@ -1081,7 +1085,7 @@ def family_command(links: int, out_dir: Path | None, force: bool) -> None:
     metavar="NAMES",
     help="For a URDF model: the joints to keep (commas), as import's; the others, a prismatic torso too, fixed at 0.",
 )
-@click.option("--equations", type=click.Path(path_type=Path), default=None, help="Your equations of MODEL (.tex).")
+@click.option("--equations", type=FILE, default=None, help="Your equations of MODEL (.tex).")
 @click.option("--family", "family_name", default=None, metavar="NAME", help="The family chain it must reduce to.")
 @click.option("--json", "as_json", is_flag=True, help="Print the result as JSON, for scripts.")
 @functools.partial(_limit_options, limits_help=_REDUCE_LIMITS_HELP)

@@ -446,6 +446,21 @@ USAGE_ERRORS = [
         "Invalid value for '--out': an empty path names no folder (leave the option out for its default)"
         " (see chaindyn family --help)",
     ),
+    (
+        ["diff", "--reference", ""],
+        "Invalid value for '--reference': an empty path names no folder (leave the option out for its default)"
+        " (see chaindyn diff --help)",
+    ),
+    (
+        ["import", str(PERPPAR), "-o", ""],
+        "Invalid value for '-o' / '--out': an empty path names no file (leave the option out for its default)"
+        " (see chaindyn import --help)",
+    ),
+    (
+        ["reduce", str(PERPPAR), "--equations", " "],
+        "Invalid value for '--equations': an empty path names no file (leave the option out for its default)"
+        " (see chaindyn reduce --help)",
+    ),
     (  # 142,773 specs, each past derive's limit: minutes of silence, then a folder no run could derive
         ["family", "--links", "8"],
         "Invalid value for '--links': 8 is not in the range 1<=x<=7 (see chaindyn family --help)",
