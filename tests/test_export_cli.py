@@ -198,10 +198,19 @@ BAD_CODE_NAMES = [
     ("types", "c,py,m", "types is a module of Python's standard library"),
     ("time", "c", "time.h would stand for the C standard header <time.h>"),
     ("Stdio", "c", "Stdio.h would stand for the C standard header <stdio.h>"),
+    ("unistd", "c", "unistd.h would stand for the POSIX header <unistd.h>"),
+    ("pthread", "c,py", "pthread.h would stand for the POSIX header <pthread.h>"),
 ]
 #: the same names where the formats asked for are not concerned: documents, Octave (<name>_<routine>.m), C
 #: for a Python name and Python for a C one
-GOOD_CODE_NAMES = [("numpy", "c,m,json"), ("class", "m,c"), ("math", "json,md"), ("time", "m"), ("Stdio", "py")]
+GOOD_CODE_NAMES = [
+    ("numpy", "c,m,json"),
+    ("class", "m,c"),
+    ("math", "json,md"),
+    ("time", "m"),
+    ("Stdio", "py"),
+    ("unistd", "py,m"),
+]
 
 
 @pytest.mark.parametrize(("name", "formats", "problem"), BAD_CODE_NAMES, ids=[f"{n}-{f}" for n, f, _ in BAD_CODE_NAMES])

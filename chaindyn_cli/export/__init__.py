@@ -42,6 +42,15 @@ C_STANDARD_HEADERS: frozenset[str] = frozenset(
         " uchar wchar wctype"
     ).split()
 )
+#: POSIX's headers of one name (POSIX.1-2017; sys/ and arpa/ ones no chain's file can be): <unistd.h> and
+#: <pthread.h> stand for as much on a POSIX system as a standard header does.
+POSIX_HEADERS: frozenset[str] = frozenset(
+    (
+        "aio cpio dirent dlfcn fcntl fmtmsg fnmatch ftw glob grp iconv langinfo libgen monetary mqueue ndbm netdb"
+        " nl_types poll pthread pwd regex sched search semaphore spawn strings stropts syslog tar termios trace"
+        " ulimit unistd utime utmpx wordexp"
+    ).split()
+)
 
 
 def code_name_problem(name: str, formats: Sequence[str]) -> str | None:
@@ -68,10 +77,11 @@ def code_name_problem(name: str, formats: Sequence[str]) -> str | None:
                 f"{stem} is a module of Python's standard library: `import {stem}` finds that one, not {stem}.py"
                 f" (or {stem}.py hides it from every module that imports it)"
             )
-    if "c" in formats and stem.lower() in C_STANDARD_HEADERS:
+    if "c" in formats and (stem.lower() in C_STANDARD_HEADERS or stem.lower() in POSIX_HEADERS):
         own = ", the chain's own .c among them" if stem.lower() == "math" else ""
+        standard = "C standard" if stem.lower() in C_STANDARD_HEADERS else "POSIX"
         problems.append(
-            f"{stem}.h would stand for the C standard header <{stem.lower()}.h> in every file compiled with its"
+            f"{stem}.h would stand for the {standard} header <{stem.lower()}.h> in every file compiled with its"
             f" folder on the include path (-I){own}"
         )
     if not problems:
