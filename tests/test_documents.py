@@ -529,6 +529,27 @@ def test_a_long_name_keeps_to_the_page_and_its_header_reads_back(tmp_path: Path)
     assert re.fullmatch(r"\d\d-[A-Z][a-z]{2}-\d{4} \d\d:\d\d:\d\d", published.metadata["datetime"])
 
 
+def test_the_longest_name_keeps_to_the_page_in_the_pdf_and_the_master(tmp_path: Path) -> None:
+    """A name of 100 letters, the limit: the header's verbatim lines break where they must, marked (fvextra,
+    after an ASCII character: breakanywhere split a UTF-8 one's bytes), and the heading's typewriter name
+    after any character; it ran 200 pt off the page in the chain's PDF, the master's heading and contents."""
+    tool("pdflatex", "texlive-latex-base texlive-latex-recommended texlive-pictures")
+    from click.testing import CliRunner
+
+    from chaindyn_cli.cli import main
+
+    name = "a" * 100
+    (tmp_path / "s" / "g").mkdir(parents=True)
+    spec = tmp_path / "s" / "g" / "long.yaml"
+    spec.write_text(f"name: {name}\ntitle: the longest name\nlinks: [{{}}, {{relation: par}}]\n")
+    result = CliRunner().invoke(main, ["derive", str(spec), "--out", str(tmp_path), "--pdf", "--format", "tex"])
+    assert result.exit_code == 0 and "overfull" not in result.output, result.output
+    options = ["regenerate", "--specs", str(tmp_path / "s"), "--out", str(tmp_path / "o"), "--pdf", "--no-cache"]
+    result = CliRunner().invoke(main, options)
+    assert result.exit_code == 0 and "overfull" not in result.output, result.output
+    assert name in "".join(_words("".join(pages_text(tmp_path / "o" / "g" / "gdynamics.pdf"))).split())
+
+
 FIRST_FRAMES = {  # link 1 turned to the base, offset along its axis, a branch placed with at:
     "pp2": (
         "links: [{relation: perp}, {relation: par}]",

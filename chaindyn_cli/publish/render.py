@@ -252,11 +252,20 @@ tex_escape, md_escape, org_escape = prose.tex_escape, prose.md_escape, prose.org
 def _tex_name(name: str) -> str:
     """A chain's name in a heading, in typewriter type as it is typed: its underscores the font's own (which
     copy out of the PDF as _, where LaTeX's \\_ is a rule that copies as a space), a line break allowed after
-    each _ . - (a long name, an imported robot's, ran off the page: TeX never breaks a word of typewriter
-    type), and the name as text in the PDF's bookmarks."""
-    typed = re.sub(r"(\\_|[.-])", r"\1\\allowbreak{}", tex_escape(name)).replace(r"\_", r"\char95{}")
+    each _ . - of it, and after any character of a name too long for a line otherwise (TeX never breaks a word
+    of typewriter type: an imported robot's long name ran off the page), and the name as text in the PDF's
+    bookmarks."""
+    if len(name) > LONG_NAME:
+        typed = "".join(rf"{tex_escape(char)}\allowbreak{{}}" for char in name)
+    else:
+        typed = re.sub(r"(\\_|[.-])", r"\1\\allowbreak{}", tex_escape(name))
+    typed = typed.replace(r"\_", r"\char95{}")
     shown = rf"\texttt{{{typed}}}"
     return rf"\texorpdfstring{{{shown}}}{{{tex_escape(name)}}}" if "_" in name else shown
+
+
+#: A name longer than this may break after any character in a heading (half a line of the title's type).
+LONG_NAME = 40
 
 
 @dataclass(frozen=True)
