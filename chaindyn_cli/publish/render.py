@@ -182,9 +182,9 @@ class _Header:
     @property
     def file_lines(self) -> tuple[str, ...]:
         """The .tex header's file line, as the published documents have it; broken after its commas where it
-        would run off the page (a name of some 25 characters and more: the verbatim cannot break it). A name of
-        more than some 83 characters (the limit is 100), or a long meta.mfilename, still runs past the page:
-        an item alone is then wider than it."""
+        would run off the page (a name of some 25 characters and more). An item alone wider than the page (a
+        name of more than some 83 characters, a long meta.mfilename) the standalone PDF's and the master's
+        verbatim breaks, marked (fvextra); a document of yours that \\inputs the .tex needs the same."""
         items = (f"mfilename={self.mfilename}", f"outfilename={self.outfilename}", f"datetime={self.datetime}")
         line = ", ".join(items)
         return (line,) if len(line) <= HEADER_LINE_CHARACTERS else (f"{items[0]},", f"{items[1]},", items[2])
