@@ -293,7 +293,9 @@ def _master_pdfs(files: Mapping[str, str | bytes], out_dir: Path) -> dict[str, B
     from chaindyn_cli.publish import latex
 
     built = {}
-    for relative in sorted(r for r in files if r.endswith("dynamics.tex")):
+    from chaindyn_cli.model.spec import is_master
+
+    for relative in sorted(r for r in files if is_master(r)):
         folder = posixpath.dirname(relative)
         sources = {
             posixpath.basename(r): text

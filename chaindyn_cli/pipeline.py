@@ -35,7 +35,7 @@ from chaindyn_cli.errors import ChaindynError
 from chaindyn_cli.export import CODE_FORMATS, CODE_SUFFIXES, code_file_names, code_name_problem, code_symbols
 from chaindyn_cli.model import budget, dates
 from chaindyn_cli.model.inputs import read_bytes
-from chaindyn_cli.model.spec import ChainSpec, at_name, find_specs, load_specs
+from chaindyn_cli.model.spec import ChainSpec, at_name, find_specs, load_specs, master_name
 
 if TYPE_CHECKING:
     from chaindyn_cli.engine.derivation import Derivation
@@ -662,10 +662,6 @@ def group_title(specs: Iterable[ChainSpec]) -> str:
     if len(counts) == 1:
         return f"Dynamics of {_NUMBER_WORDS.get(counts[0], str(counts[0]))} link chains"
     return "Dynamics of link chains"
-
-
-def master_name(group: str) -> str:
-    return f"{Path(group).name}dynamics.tex" if group != "." else "dynamics.tex"
 
 
 def document_set(

@@ -412,7 +412,7 @@ def written_by_chaindyn(path: Path) -> bool:
         return True
     if not any(mark in head for mark in WRITTEN_MARKS):
         return False
-    if path.name in ("README.md", f"{path.parent.name}dynamics.tex"):
+    if path.name in ("README.md", f"{path.parent.name}dynamics.tex", "dynamics.tex"):  # a flat set's master too
         return True
     if path.suffix == ".tex":
         return path.with_suffix(".org").is_file() or path.with_suffix(".md").is_file()

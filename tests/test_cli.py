@@ -674,6 +674,48 @@ def test_a_folder_of_specs_pdflatex_could_not_read_is_named_with_every_spec_prob
     ]
 
 
+def test_a_chain_named_like_a_master_is_a_chain(runner: CliRunner, tmp_path: Path) -> None:
+    """A chain may be named armdynamics (only dynamics and <folder>dynamics are reserved): its .tex is a
+    chain's document, which diff reads entry by entry and regenerate --pdf does not build as a master (it
+    stopped with "Missing \\begin{document}"; diff compared it line by line only)."""
+    if shutil.which("pdflatex") is None:
+        pytest.skip("no pdflatex (texlive-latex-base): .ci/run installs it")
+    (tmp_path / "s" / "grp").mkdir(parents=True)
+    (tmp_path / "s" / "grp" / "a.yaml").write_text(TWO_LINKS.format(name="armdynamics"), encoding="utf-8")
+    out = tmp_path / "o"
+    options = ["--specs", str(tmp_path / "s"), "--out", str(out)]
+    built = runner.invoke(main, ["regenerate", *options, "--pdf"])
+    assert built.exit_code == 0, built.output
+    assert [p.name for p in out.rglob("*.pdf")] == ["grpdynamics.pdf"]
+    tex = out / "grp" / "armdynamics.tex"
+    lines = tex.read_text(encoding="utf-8").splitlines()
+    expression = next(i for i, line in enumerate(lines) if line.startswith("% ") and "cos(theta_2)" in line)
+    lines[expression] += " + L_1"
+    tex.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    result = runner.invoke(main, ["diff", *options])
+    assert re.search(r"^  M\(\d,\d\): differs in meaning: ", result.output, re.M), result.output
+
+
+def test_a_flat_sets_master_goes_when_its_specs_move(runner: CliRunner, tmp_path: Path) -> None:
+    """A flat folder of specs has the master dynamics.tex at the top of its output. The specs moved into a
+    subfolder, that master and its PDF are no file of the set any more: --prune removes them (they stayed,
+    \\inputting files that were gone, and diff said clean)."""
+    flat = tmp_path / "flat"
+    flat.mkdir()
+    (flat / "one.yaml").write_text(TWO_LINKS.format(name="one"), encoding="utf-8")
+    out = tmp_path / "o"
+    options = ["--specs", str(flat), "--out", str(out)]
+    assert runner.invoke(main, ["regenerate", *options, "-q"]).exit_code == 0
+    (out / "dynamics.pdf").write_bytes(b"%PDF-1.5\n% the master's PDF\n")
+    (flat / "arms").mkdir()
+    (flat / "one.yaml").rename(flat / "arms" / "one.yaml")
+    stale = runner.invoke(main, ["diff", *options])
+    assert stale.exit_code == 1 and f"{out / 'dynamics.tex'}: not produced" in stale.output, stale.output
+    assert runner.invoke(main, ["regenerate", *options, "--prune", "-q"]).exit_code == 0
+    assert not (out / "dynamics.tex").exists() and not (out / "dynamics.pdf").exists()
+    assert runner.invoke(main, ["diff", *options]).exit_code == 0
+
+
 def test_the_pdf_of_a_removed_groups_master_goes_with_it(runner: CliRunner, tmp_path: Path) -> None:
     """regenerate --pdf builds <group>dynamics.pdf beside each master. A group removed, its master is stale and
     so is that PDF (diff counts it, --prune removes it with the group's 38 files; it was left, documenting

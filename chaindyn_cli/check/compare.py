@@ -28,7 +28,7 @@ from chaindyn_cli.check.published import (
 from chaindyn_cli.engine.derivation import Derivation, derive
 from chaindyn_cli.errors import ChaindynError
 from chaindyn_cli.model import dates
-from chaindyn_cli.model.spec import ChainSpec
+from chaindyn_cli.model.spec import ChainSpec, is_master
 
 TIMESTAMP = dates.STAMP
 
@@ -122,7 +122,7 @@ def compare_committed(
 
 def _describe_change(relative: str, committed: str, regenerated: str, rng: random.Random) -> list[str]:
     lines: list[str] = []
-    if relative.endswith(".tex") and not relative.endswith("dynamics.tex"):
+    if relative.endswith(".tex") and not is_master(relative):
         try:
             # both are chaindyn's own, of one spec: whatever names they use are its parameters (d_2, xcog2, Ixy2)
             names = names_in_text_expressions(committed) | names_in_text_expressions(regenerated)

@@ -1231,6 +1231,18 @@ def _spec_files(base: Path) -> list[Path]:
     return found
 
 
+def master_name(group: str) -> str:
+    """The file name of a group's master document: <folder>dynamics.tex, dynamics.tex for the top folder."""
+    return f"{Path(group).name}dynamics.tex" if group not in (".", "") else "dynamics.tex"
+
+
+def is_master(relative: str) -> bool:
+    """Whether a path of the set (relative to its output folder, / separated) is its folder's master; a chain
+    named armdynamics has a file armdynamics.tex that is none."""
+    folder, _, name = relative.rpartition("/")
+    return name == master_name(folder or ".")
+
+
 def find_specs(folder: str | Path) -> list[Path]:
     """Every ``*.yaml`` and ``*.yml`` below a folder, sorted so runs and outputs are reproducible; hidden ones
     (a name or folder starting with '.') left out: Emacs' lock file ``.#arm.yaml``, a link to nothing while
