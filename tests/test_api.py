@@ -49,3 +49,18 @@ def test_derivation_is_deterministic_and_picklable() -> None:
 def test_public_names() -> None:
     for name in ("load_spec", "derive", "Derivation", "ChainSpec", "ChaindynError", "__version__"):
         assert hasattr(chaindyn_cli, name)
+
+
+def test_one_link_has_no_b_in_the_summary_or_the_json(tmp_path: Path) -> None:
+    """One link has no products of two rates: the JSON's "published" and the summary leave B out (the summary
+    printed "B 1x0"); Derivation.published keeps it, for the section that says there is none."""
+    from click.testing import CliRunner
+
+    from chaindyn_cli.cli import main
+
+    spec = tmp_path / "u2.yaml"
+    spec.write_text("name: u2\nlinks: [{}]\ngravity: g_z\n")
+    assert derive(load_spec(spec)).published == ("M", "G_z", "C", "B")
+    result = CliRunner().invoke(main, ["derive", str(spec), "--format", "json", "--out", str(tmp_path)])
+    assert result.exit_code == 0 and "C 1x1\n" in result.output and "B 1x0" not in result.output, result.output
+    assert '"published": [\n    "M",\n    "G_z",\n    "C"\n  ]' in (tmp_path / "u2.json").read_text()

@@ -53,7 +53,9 @@ class Derivation:
 
     @property
     def published(self) -> tuple[str, ...]:
-        """The matrices a document shows: M, the selected G vectors, C and B."""
+        """The matrices of the equation of motion a document has a section for: M, the selected G vectors, C
+        and B (for one link B has no columns, and its section only says so: the JSON's "published" and the
+        displays leave it out, render.shown_matrices)."""
         return ("M", *(f"G_{w}" for w in self.spec.gravity_axes), "C", "B")
 
     def operation_count(self, names: tuple[str, ...] | None = None) -> int:
