@@ -217,6 +217,18 @@ BAD: list[tuple[str, str, str]] = [
             "got 'MX_2' (a reserved name)"
         ),
     ),
+    (  # sympify reads 2 as Integer(2) and a_1 as Symbol('a_1'); lambdify's code calls array: in the README's
+        "cog-sympy-reading-names",  # locals, a parameter of such a name broke reading the JSON back
+        "name: x\nlinks: [{}, {relation: perp, cog: [Integer, Symbol, array]}]\n",
+        (
+            "SPEC:2:36: links[2].cog[1]: must be a number or a parameter name ([A-Za-z][A-Za-z0-9_]*), "
+            "got 'Integer' (a reserved name)\n"
+            "SPEC:2:45: links[2].cog[2]: must be a number or a parameter name ([A-Za-z][A-Za-z0-9_]*), "
+            "got 'Symbol' (a reserved name)\n"
+            "SPEC:2:53: links[2].cog[3]: must be a number or a parameter name ([A-Za-z][A-Za-z0-9_]*), "
+            "got 'array' (a reserved name)"
+        ),
+    ),
     (  # keywords: the JSON's strings (Python) and the documents' MATLAB text could not be read back
         "cog-matlab-block-names",  # the documents' MATLAB blocks assign them: a COG named C was overwritten
         "name: x\nlinks: [{}, {relation: perp, cog: [C, G_x, zeros]}]\n",

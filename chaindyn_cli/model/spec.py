@@ -187,6 +187,9 @@ _RESERVED = re.compile(
     + "|".join(sorted(set(_KEYWORDS)))
     # the matrices and the function the documents' MATLAB blocks assign and call (M = zeros(3, 3); ...)
     + r"|M|B|C|G_[xyz]|zeros"
+    # what sympify makes of the JSON's numbers and names (2 -> Integer(2), a_1 -> Symbol('a_1')) and lambdify's
+    # numpy code calls (array): a parameter of that name, in the README's locals, broke reading the JSON back
+    + r"|Integer|Float|Rational|Symbol|array"
 )
 _LINKS_RULE = "a list with one mapping per link"
 
