@@ -1088,6 +1088,50 @@ def test_equations_that_cannot_be_checked_are_bad_input(
     assert (result.exit_code, result.stderr) == (2, f"chaindyn: error: {tex}: {expected}\n"), result.output
 
 
+def resized(text: str, name: str, rows: int, cols: int) -> tuple[str, int]:
+    """The document with matrix `name` replaced by zeros of rows x cols, and the line its block starts on."""
+    lines = text.split("\n")
+    start = lines.index(f"\\[{name}=")
+    end = lines.index("\\]", start) + 1
+    while end < len(lines) and lines[end].startswith("% ") and not re.match(r"% \d+-\w+-\d{4} ", lines[end]):
+        end += 1  # its text expressions, up to the next block's date
+    body = "\\\\ ".join(" & ".join("0" for _ in range(cols)) for _ in range(rows))
+    block = [f"\\[{name}=", f"\\begin{{bmatrix}} {body} \\end{{bmatrix}}", "\\]", *(["% 0"] * (rows * cols))]
+    return "\n".join([*lines[:start], *block, *lines[end:]]), start + 1
+
+
+#: (matrix, its rows and columns, or None: the header says 4 links; the problem after "FILE: line L: ")
+MISSHAPEN = [
+    ("M", 4, 4, "M: shape (4, 4), expected (3, 3) for 3 links"),
+    ("G_x", 2, 1, "G_x: shape (2, 1), expected (3, 1) for 3 links"),
+    ("G_x", 3, 2, "G_x: shape (3, 2), expected (3, 1) for 3 links"),
+    ("C", 3, 2, "C: shape (3, 2), expected (3, 3) for 3 links"),
+    ("B", 3, 2, "B: shape (3, 2), expected (3, 3) for 3 links"),
+    ("M", None, None, "M: shape (3, 3), expected (4, 4) for 4 links"),
+]
+
+
+@pytest.mark.parametrize("alone", [False, True], ids=["with-model", "alone"])
+@pytest.mark.parametrize(("name", "rows", "cols", "problem"), MISSHAPEN, ids=[p for *_, p in MISSHAPEN])
+def test_equations_of_the_wrong_size_are_bad_input(
+    tmp_path: Path, alone: bool, name: str, rows: int | None, cols: int | None, problem: str
+) -> None:
+    """A matrix bigger than its links give passed where it overlapped ours, a smaller one crashed: exit 2."""
+    spec = tmp_path / "m.yaml"
+    spec.write_text("name: m\nlinks: [{}, {relation: perp}, {relation: par}]\n")
+    text = render_chain(derive(load_spec(spec)), "tex")
+    if rows is None:
+        assert "% nlinks=3\n" in text
+        text, line = text.replace("% nlinks=3\n", "% nlinks=4\n"), text.split("\n").index(f"\\[{name}=") + 1
+    else:
+        text, line = resized(text, name, rows, cols)
+    tex = tmp_path / "mine.tex"
+    tex.write_text(text)
+    args = [str(tex), "--family", "dneperppar3"] if alone else [str(spec), "--equations", str(tex)]
+    result = run(args)
+    assert (result.exit_code, result.stderr) == (2, f"chaindyn: error: {tex}: line {line}: {problem}\n"), result.output
+
+
 def test_a_division_by_zero_that_the_lock_removes_is_fine(tmp_path: Path) -> None:
     """1/cos(theta_3) is defined until joint 3 is locked at 90 deg; at 0 deg the entry is wrong, not undefined."""
     spec = tmp_path / "m.yaml"

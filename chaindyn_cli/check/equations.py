@@ -155,10 +155,10 @@ def read_equations(
     import random
 
     from chaindyn_cli.check.display import display_mismatches
-    from chaindyn_cli.check.published import load_published, missing_matrices
+    from chaindyn_cli.check.published import load_published, missing_matrices, wrong_shapes
 
     published = load_published(path, parameters)
-    missing = missing_matrices(published, gravity_axes)
+    missing = missing_matrices(published, gravity_axes) or wrong_shapes(published)
     if missing:
         raise ReduceError(missing)
     matrices = {name: published.expanded(name) for name in EQUATION_NAMES if name in published.matrices}

@@ -145,6 +145,23 @@ def missing_matrices(document: PublishedDocument, gravity_axes: Sequence[str] | 
     return f"{document.source}: {what} (expected {', '.join(expected)})"
 
 
+def wrong_shapes(document: PublishedDocument) -> str | None:
+    """The one-line complaint about the first equation matrix whose shape is not the one its number of
+    links n gives (M and C n x n, G_x, G_y, G_z n x 1, B n x n(n-1)/2), or None: a matrix of another size
+    would be compared entry by entry only where it overlaps, or not at all."""
+    n = document.nlinks
+    expected = {"M": (n, n), "G_x": (n, 1), "G_y": (n, 1), "G_z": (n, 1), "C": (n, n), "B": (n, n * (n - 1) // 2)}
+    for name, shape in expected.items():
+        matrix = document.matrices.get(name)
+        if matrix is not None and matrix.shape != shape:
+            line = document.displays[name][0]
+            return (
+                f"{document.source}: line {line}: {name}: shape {matrix.shape}, expected {shape} "
+                f"for {n} link{'s' if n != 1 else ''}"
+            )
+    return None
+
+
 def entry_name(name: str, shape: tuple[int, int], k: int) -> str:
     """The k-th entry (column-major, 0-based) of a matrix as messages name it: M(2,3), G_x(2), a_1."""
     rows, cols = shape
