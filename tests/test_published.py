@@ -77,6 +77,17 @@ PARSE_ERRORS = [
         "% (m_1 + m_2)^100000\n",
         "bad.tex: line 6: M(2,1): text expression '(m_1 + m_2)^100000' has a power beyond ^64",
     ),
+    # Python's compiler nests a long sum, or a chain of unary minus, past its recursion limit or memory
+    (
+        "% 0\n",
+        "% " + " + ".join(["m_1"] * 4000) + "\n",
+        "bad.tex: line 6: M(2,1): text expression too long or too deeply nested to read (23997 characters)",
+    ),
+    (
+        "% 0\n",
+        "% " + "-" * 100000 + "m_1\n",
+        "bad.tex: line 6: M(2,1): text expression too long or too deeply nested to read (100003 characters)",
+    ),
 ]
 
 

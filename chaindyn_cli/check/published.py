@@ -492,6 +492,10 @@ def _parse_element(text: str, names: Mapping[str, sp.Symbol], where: str) -> sp.
     except (SyntaxError, TokenError, TypeError, ValueError, AttributeError, sp.SympifyError) as exc:
         reason = exc.msg if isinstance(exc, SyntaxError) else exc.args[0] if exc.args else type(exc).__name__
         raise ChaindynError(f"{where}: cannot parse text expression {text!r}: {reason}") from None
+    except (RecursionError, MemoryError):  # Python's compiler nests a sum's terms or a chain of unary minus
+        raise ChaindynError(
+            f"{where}: text expression too long or too deeply nested to read ({len(text)} characters)"
+        ) from None
     if not isinstance(expr, sp.Expr):
         raise ChaindynError(f"{where}: text expression {text!r} is not a scalar expression")
     if (reason := undefined_reason(expr)) is not None:
