@@ -313,3 +313,21 @@ def test_parse_errors_name_the_file(text: str, problem: str) -> None:
         parse_published_tex(text, "bad.tex")
     assert str(caught.value).startswith("bad.tex: ")
     assert problem in str(caught.value)
+
+
+@pytest.mark.parametrize("column", [0, 4, 10])
+def test_a_column_of_b_the_chain_does_not_have_is_refused(tmp_path: Path, column: int) -> None:
+    """B0 was compared with B's last column (B[:, -1]) and crashed Pinocchio's evidence; B4 of a three-link
+    chain passed unchecked: one line naming the file, the line and the column."""
+    from chaindyn_cli.check.compare import compare_reference
+
+    text = (REFERENCE / "dneperppar3.tex").read_text(encoding="utf-8")
+    assert "\n\\[B2=\n" in text
+    (tmp_path / "dneperppar3.tex").write_text(text.replace("\n\\[B2=\n", f"\n\\[B{column}=\n"), encoding="utf-8")
+    line = text.split("\n").index("\\[B2=") + 1
+    with pytest.raises(ChaindynError) as caught:
+        compare_reference({"dneperppar3": chain_spec("dneperppar3")}, tmp_path, tmp_path)
+    assert str(caught.value) == (
+        f"{tmp_path / 'dneperppar3.tex'}: line {line}: B{column}: no such column of B"
+        " (a chain of 3 links has columns B1 to B3)"
+    )

@@ -192,7 +192,7 @@ def compare_reference(
         except ChaindynError as exc:
             problems.append(str(exc))
             continue
-        missing = missing_matrices(published, spec.gravity_axes)
+        missing = missing_matrices(published, spec.gravity_axes) or _column_out_of_range(published, spec.numlinks)
         if missing:
             problems.append(missing)
             continue
@@ -212,12 +212,25 @@ def compare_reference(
     return "\n".join(report), differs
 
 
+def _column_out_of_range(published: PublishedDocument, links: int) -> str | None:
+    """The one-line complaint about a column Bk of B that the chain's B does not have (B0, or past its
+    n(n-1)/2 columns), or None: it would be compared with another column, or with nothing."""
+    columns = links * (links - 1) // 2
+    for name in published.matrices:
+        column = re.fullmatch(r"B(\d+)", name)
+        if column and not 1 <= int(column.group(1)) <= columns:
+            has = f"columns B1 to B{columns}" if columns > 1 else "one column, B1" if columns else "no B"
+            line = published.displays[name][0]
+            return f"{published.source}: line {line}: {name}: no such column of B (a chain of {links} links has {has})"
+    return None
+
+
 def _our_matrix(derivation: Derivation, name: str) -> sp.ImmutableMatrix | None:
     """Our counterpart of a published quantity; columns B1, B2, ... are columns of B."""
     if name in derivation.matrices:
         return derivation.expanded(name)
     column = re.fullmatch(r"B(\d+)", name)
-    if column and int(column.group(1)) <= derivation.matrices["B"].cols:
+    if column and 1 <= int(column.group(1)) <= derivation.matrices["B"].cols:
         return derivation.expanded("B")[:, int(column.group(1)) - 1]
     return None
 

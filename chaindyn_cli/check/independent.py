@@ -234,6 +234,8 @@ def reference_engine(spec: ChainSpec) -> Callable[[str, dict[sp.Symbol, sp.Expr]
         q = np.array([values.get(symbols.theta(i), 0.0) for i in range(1, spec.numlinks + 1)])
         matrices = pin_matrices(build_model(spec, values), q)
         if name.startswith("B") and name[1:].isdigit():
+            if not 1 <= int(name[1:]) <= matrices["B"].shape[1]:
+                raise ValueError(f"B has no column {name[1:]}")
             return matrices["B"][:, int(name[1:]) - 1 : int(name[1:])]
         return matrices[name]
 
