@@ -91,6 +91,30 @@ PARSE_ERRORS = [
 ]
 
 
+@pytest.mark.parametrize(
+    ("edits", "message"),
+    [
+        ([("% nlinks=2\n", "% nlinks=1000000\n")], "line 1: % nlinks=1000000, but no matrix has more than 2 rows"),
+        ([("% nlinks=2\n", "% nlinks=3\n")], "line 1: % nlinks=3, but no matrix has more than 2 rows"),
+        (
+            [("% nlinks=2\n", ""), ("% a_1 + m_2\n", "% a_1 + m_2 + L_1000000\n")],
+            "a name of link 1000000 in its text expressions, but no matrix has more than 2 rows",
+        ),
+    ],
+    ids=["million", "three", "no-header"],
+)
+def test_more_links_than_the_matrices_have_rows_is_refused(edits: list[tuple[str, str]], message: str) -> None:
+    """The names of a million links a header claims filled GBs before any matrix was read; a matrix has a row
+    per link, so a document claims no more links than its matrices have rows."""
+    text = SMALL
+    for old, new in edits:
+        assert old in text
+        text = text.replace(old, new, 1)
+    with pytest.raises(ChaindynError) as caught:
+        parse_published_tex(text, "bad.tex")
+    assert str(caught.value) == f"bad.tex: {message} (one per link)"
+
+
 @pytest.mark.parametrize(("old", "new", "message"), PARSE_ERRORS, ids=[m.split(": ", 2)[2] for _, _, m in PARSE_ERRORS])
 def test_an_entry_that_cannot_be_read_is_named(old: str, new: str, message: str) -> None:
     assert old in SMALL

@@ -1107,7 +1107,7 @@ MISSHAPEN = [
     ("G_x", 3, 2, "G_x: shape (3, 2), expected (3, 1) for 3 links"),
     ("C", 3, 2, "C: shape (3, 2), expected (3, 3) for 3 links"),
     ("B", 3, 2, "B: shape (3, 2), expected (3, 3) for 3 links"),
-    ("M", None, None, "M: shape (3, 3), expected (4, 4) for 4 links"),
+    ("M", None, None, "% nlinks=4, but no matrix has more than 3 rows (one per link)"),
 ]
 
 
@@ -1122,7 +1122,7 @@ def test_equations_of_the_wrong_size_are_bad_input(
     text = render_chain(derive(load_spec(spec)), "tex")
     if rows is None:
         assert "% nlinks=3\n" in text
-        text, line = text.replace("% nlinks=3\n", "% nlinks=4\n"), text.split("\n").index(f"\\[{name}=") + 1
+        text, line = text.replace("% nlinks=3\n", "% nlinks=4\n"), text.split("\n").index("% nlinks=3") + 1
     else:
         text, line = resized(text, name, rows, cols)
     tex = tmp_path / "mine.tex"

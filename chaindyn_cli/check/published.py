@@ -215,6 +215,13 @@ def parse_published_tex(text: str, source: str, parameters: Iterable[str] = ()) 
         if not indices:
             raise ChaindynError(f"{source}: cannot tell the number of links (no '% nlinks=' line)")
         nlinks = max(indices)
+        claim = f"a name of link {nlinks} in its text expressions"
+    else:
+        line = max(i for i, text in enumerate(lines[: blocks[0].line], start=1) if _NLINKS.match(text.strip()))
+        claim = f"line {line}: % nlinks={nlinks}"
+    most = max(_shape(block, source)[0] for block in blocks)
+    if nlinks > most:  # every equation matrix has a row per link; and the names of a million links fill GBs
+        raise ChaindynError(f"{source}: {claim}, but no matrix has more than {most} rows (one per link)")
 
     names: dict[str, sp.Symbol] = dict(symbols.parse_names(nlinks))
     names.update({name: symbols.by_name(name) for name in parameters if name not in _FUNCTIONS})
