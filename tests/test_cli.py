@@ -1462,7 +1462,7 @@ REFERENCE_ERRORS = [
     ({"good.tex": b"garbage\n"}, ["{ref}/good.tex: no \\[NAME= ... \\] blocks found"]),
     ({"good.tex": b"\xff\xfe\x00"}, ["{ref}/good.tex: cannot read the document: not UTF-8 text (invalid start byte)"]),
     (
-        {"good.tex": b"% nlinks=2\n\\[M=\n1\n\\]\n% 1e400\n"},
+        {"good.tex": b"% nlinks=1\n\\[M=\n1\n\\]\n% 1e400\n"},  # one link: M is 1 x 1, read
         ["{ref}/good.tex: line 5: M: number 1e400 out of range (beyond what a double holds)"],
     ),
     ({"other.tex": "good"}, ["{ref}: no .tex document is named after a chain in {specs} (it has other.tex)"]),
