@@ -674,6 +674,19 @@ def test_a_folder_of_specs_pdflatex_could_not_read_is_named_with_every_spec_prob
     ]
 
 
+def test_diff_reference_reads_a_document_in_its_specs_own_names(runner: CliRunner, tmp_path: Path) -> None:
+    """Our own document of a chain with an offset d_2 (or a COG vector, products of inertia), compared as a
+    published one: its names are the spec's, which the reader is given, as reduce gives them (it said
+    "unknown name 'd_2'", exit 2)."""
+    (tmp_path / "specs").mkdir()
+    spec = tmp_path / "specs" / "arm.yaml"
+    spec.write_text("name: arm\nlinks: [{}, {relation: perp, offset: d}]\ncog: vector\ninertia: full\n")
+    pub = tmp_path / "pub"
+    assert runner.invoke(main, ["derive", str(spec), "--format", "tex", "--out", str(pub)]).exit_code == 0
+    result = runner.invoke(main, ["diff", "--specs", str(tmp_path / "specs"), "--reference", str(pub)])
+    assert result.exit_code == 0 and f"{pub / 'arm.tex'}: agrees (arm, perp)" in result.output, result.output
+
+
 def test_a_chain_named_like_a_master_is_a_chain(runner: CliRunner, tmp_path: Path) -> None:
     """A chain may be named armdynamics (only dynamics and <folder>dynamics are reserved): its .tex is a
     chain's document, which diff reads entry by entry and regenerate --pdf does not build as a master (it

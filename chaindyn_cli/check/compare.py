@@ -28,7 +28,7 @@ from chaindyn_cli.check.published import (
 from chaindyn_cli.engine.derivation import Derivation, derive
 from chaindyn_cli.errors import ChaindynError
 from chaindyn_cli.model import dates
-from chaindyn_cli.model.spec import ChainSpec, is_master
+from chaindyn_cli.model.spec import ChainSpec, is_master, parameter_names
 
 TIMESTAMP = dates.STAMP
 
@@ -186,7 +186,7 @@ def compare_reference(
             report.append(f"{path}: skipped: no spec named {path.stem!r} in {specs_dir}")
             continue
         try:
-            published = load_published(path)
+            published = load_published(path, parameter_names(spec))  # its own names too: d_2, xcog2, Ixy2
             for name in published.matrices:
                 published.expanded(name)  # an entry undefined once its constants are in
         except ChaindynError as exc:
