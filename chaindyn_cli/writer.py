@@ -328,7 +328,8 @@ def write_files(folder: Path, files: Mapping[str, str | bytes], keep_theirs: boo
                     found = None  # only a file is replaced (and keeps its mode)
                 if found is not None and target.read_bytes() == data:
                     continue
-                if keep_theirs and found is not None and target.suffix in SET_SUFFIXES and not _replaceable(target):
+                ours = target.suffix in SET_SUFFIXES or target.suffix == ".pdf"  # --pdf's too
+                if keep_theirs and found is not None and ours and not _replaceable(target):
                     theirs.append(f"{target}: a file chaindyn did not write is there; not replaced without --force")
                     continue
                 replaced = found is not None
@@ -442,6 +443,8 @@ def _replaceable(path: Path) -> bool:
         return True
     if path.suffix == ".json":
         return head.lstrip().startswith("{") and f'"name": {json.dumps(path.stem)}' in head and '"numlinks"' in head
+    if path.suffix == ".pdf":  # a PDF at a PDF's path is a build of that document; notes of yours there are not
+        return head.startswith("%PDF-")
     return _old_drawing(path, head)
 
 

@@ -750,6 +750,29 @@ def test_the_pdf_of_a_removed_groups_master_goes_with_it(runner: CliRunner, tmp_
     assert runner.invoke(main, ["diff", *options]).exit_code == 0
 
 
+def test_a_users_file_at_a_pdfs_path_is_replaced_only_with_force(runner: CliRunner, tmp_path: Path) -> None:
+    """regenerate --pdf writes <group>dynamics.pdf: a file of yours there (notes, no PDF) stops the run, named,
+    nothing written, unless --force (it was replaced without a word); a PDF there, the master's build, is
+    replaced as ever."""
+    if shutil.which("pdflatex") is None:
+        pytest.skip("no pdflatex (texlive-latex-base): .ci/run installs it")
+    (tmp_path / "s" / "g").mkdir(parents=True)
+    (tmp_path / "s" / "g" / "a.yaml").write_text(TWO_LINKS.format(name="a"), encoding="utf-8")
+    out = tmp_path / "o"
+    options = ["regenerate", "--specs", str(tmp_path / "s"), "--out", str(out), "--pdf"]
+    assert runner.invoke(main, options).exit_code == 0
+    pdf = out / "g" / "gdynamics.pdf"
+    assert pdf.read_bytes().startswith(b"%PDF-")
+    (tmp_path / "s" / "g" / "a.yaml").write_text(TWO_LINKS.format(name="a").replace("perp", "par"))
+    pdf.write_text("my notes\n")
+    before = {p: p.read_bytes() for p in out.rglob("*") if p.is_file()}
+    refused = runner.invoke(main, options)
+    assert refused.exit_code == 2, refused.output
+    assert f"{pdf}: a file chaindyn did not write is there; not replaced without --force" in refused.stderr
+    assert {p: p.read_bytes() for p in out.rglob("*") if p.is_file()} == before
+    assert runner.invoke(main, [*options, "--force"]).exit_code == 0 and pdf.read_bytes().startswith(b"%PDF-")
+
+
 def test_a_users_file_at_a_path_of_the_set_is_replaced_only_with_force(runner: CliRunner, tmp_path: Path) -> None:
     """The project's own README.md where regenerate puts the index (--out the project folder), or a user's
     notes named as a chain's document: regenerate and derive name each, write nothing, exit 2; --force
