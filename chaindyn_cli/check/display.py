@@ -48,11 +48,16 @@ _NAMES: tuple[tuple[str, re.Pattern[str], str], ...] = (
 )
 
 
+#: What the documents set before a bmatrix too wide for the page (layout.py): its columns drawn closer.
+_CLOSER_COLUMNS = re.compile(r"\\setlength\{\\arraycolsep\}\{[0-9.]+pt\}")
+
+
 def read_display(latex: str, where: str) -> sp.ImmutableMatrix:
     """What a display after its `NAME=` says: a matrix (bmatrix rows `\\\\`, columns `&`) or a scalar
     (1 x 1), possibly broken into aligned lines."""
     text = re.sub(r"(\\[A-Za-z]+)\s+(?=[A-Za-z])", r"\1\\,", latex)  # \alpha b: a product, as TeX reads it
     text = re.sub(r"\s+", "", text)
+    text = _CLOSER_COLUMNS.sub("", text)  # a wide matrix's columns drawn closer: layout, no meaning
     start, end = text.find(r"\begin{bmatrix}"), text.find(r"\end{bmatrix}")
     if start < 0:
         return sp.ImmutableMatrix([[_read_entry(_LINE_BREAKS.sub("", text), where)]])
