@@ -25,6 +25,7 @@ from pathlib import Path
 
 from chaindyn_cli.engine import names as names_
 from chaindyn_cli.errors import OutputError
+from chaindyn_cli.export import CODE_SUFFIXES
 from chaindyn_cli.model.inputs import InputError, read_bytes
 
 _TEMPORARY = re.compile(r"\..+\.chaindyn-\d+-[0-9a-f]+\.tmp")
@@ -413,7 +414,7 @@ def written_by_chaindyn(path: Path) -> bool:
         return True
     if not any(mark in head for mark in WRITTEN_MARKS):
         return False
-    if path.name in ("README.md", f"{path.parent.name}dynamics.tex", "dynamics.tex"):  # a flat set's master too
+    if path.name in ("README.md", *_master_names(path.parent)):
         return True
     if path.suffix == ".tex":
         return path.with_suffix(".org").is_file() or path.with_suffix(".md").is_file()
@@ -425,11 +426,14 @@ def written_by_chaindyn(path: Path) -> bool:
     # "arm:", "(arm)"; code files are named by the chain's identifier (my_arm_v2.py for chain my-arm.v2), the
     # documents by its name (my_arm.md beside my-arm.md is a copy of yours)
     said = re.findall(r"(?<![\w.-])([\w.-]+)(?=[:)])", head)
-    code = path.suffix in _CODE_FILE_SUFFIXES
+    code = path.suffix in CODE_SUFFIXES
     return any(name in names or (code and names_.identifier(name) in names) for name in said)
 
 
-_CODE_FILE_SUFFIXES = (".c", ".h", ".py", ".m")
+def _master_names(folder: Path) -> tuple[str, str]:
+    """What a master document in folder may be named: the folder's own (<folder>dynamics.tex), or a flat set's
+    at the top of its output (dynamics.tex, which no chain may be named)."""
+    return f"{folder.name}dynamics.tex", "dynamics.tex"
 
 
 def _replaceable(path: Path) -> bool:
@@ -467,7 +471,7 @@ def _in_a_set_folder(path: Path) -> bool:
     index (chaindyn's), or in the code/ folder of one. A copy of a chain's files in a folder of the user's
     own (mine/dnepar2.md, which names itself as the original does) is not the set's."""
     folder = path.parent.parent if path.parent.name == "code" else path.parent
-    masters = ("README.md", f"{folder.name}dynamics.tex", "dynamics.tex")
+    masters = ("README.md", *_master_names(folder))
     return any((folder / name).is_file() and written_by_chaindyn(folder / name) for name in masters)
 
 
@@ -512,7 +516,7 @@ def _master_pdf(path: Path) -> Path | None:
     """The PDF regenerate --pdf built of a stale master (a folder's <folder>dynamics.tex), which goes with it: a
     PDF is no file of the set (regenerate without --pdf keeps one it does not make), but one of a master that
     is gone documents chains that are gone."""
-    if path.name not in (f"{path.parent.name}dynamics.tex", "dynamics.tex"):
+    if path.name not in _master_names(path.parent):
         return None
     pdf = path.with_suffix(".pdf")
     try:
