@@ -70,7 +70,8 @@ PARSE_ERRORS = [
     (
         "% 0\n",
         "% m_1 + ((3^999)^999)^9\n",
-        "bad.tex: line 6: M(2,1): text expression 'm_1 + ((3^999)^999)^9' has a power beyond ^64",
+        # 3^8991009: a number (the estimate of it before read the unevaluated (3^999)^999 as a sum's power)
+        "bad.tex: line 6: M(2,1): text expression 'm_1 + ((3^999)^999)^9' makes a number of more than 4000 digits",
     ),
     (
         "% 0\n",

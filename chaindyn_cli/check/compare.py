@@ -14,11 +14,12 @@ from pathlib import Path
 
 import sympy as sp
 
-from chaindyn_cli.check.display import display_mismatches
+from chaindyn_cli.check.display import display_mismatches, read_displays
 from chaindyn_cli.check.equations import entry_in_model
 from chaindyn_cli.check.meaning import evaluate, random_point, same_meaning
 from chaindyn_cli.check.published import (
     PublishedDocument,
+    column_out_of_range,
     entry_name,
     load_published,
     missing_matrices,
@@ -179,7 +180,7 @@ def compare_reference(
     rng = random.Random(seed)
     report: list[str] = []
     problems: list[str] = []
-    checked: list[tuple[Path, ChainSpec, PublishedDocument]] = []
+    checked: list[tuple[Path, ChainSpec, PublishedDocument, dict[str, sp.ImmutableMatrix | ChaindynError]]] = []
     for path in documents:  # every document read before any derivation: its problems all at once
         spec = specs.get(path.stem)
         if spec is None:  # a folder may hold documents of chains these specs do not have
@@ -189,40 +190,28 @@ def compare_reference(
             published = load_published(path, parameter_names(spec))  # its own names too: d_2, xcog2, Ixy2
             for name in published.matrices:
                 published.expanded(name)  # an entry undefined once its constants are in
+            displays = read_displays(published)  # one too large to compute is bad input too
         except ChaindynError as exc:
             problems.append(str(exc))
             continue
-        missing = missing_matrices(published, spec.gravity_axes) or _column_out_of_range(published, spec.numlinks)
+        missing = missing_matrices(published, spec.gravity_axes) or column_out_of_range(published, spec.numlinks)
         if missing:
             problems.append(missing)
             continue
-        checked.append((path, spec, published))
+        checked.append((path, spec, published, displays))
     if problems:
         raise ChaindynError("\n".join(problems))
     if not checked:
         names = ", ".join(p.name for p in documents[:5]) + (", ..." if len(documents) > 5 else "")
         raise ChaindynError(f"{reference_dir}: no .tex document is named after a chain in {specs_dir} (it has {names})")
     differs = False
-    for path, spec, published in checked:
+    for path, spec, published, displays in checked:
         derivation = derive(spec)
-        lines, bad = _check_published(derivation, published, rng)
+        lines, bad = _check_published(derivation, published, rng, displays)
         differs |= bad
         report.append(f"{path}: {'DIFFERS' if bad else 'agrees'} ({spec.name}, {spec.title})")
         report.extend(lines)
     return "\n".join(report), differs
-
-
-def _column_out_of_range(published: PublishedDocument, links: int) -> str | None:
-    """The one-line complaint about a column Bk of B that the chain's B does not have (B0, or past its
-    n(n-1)/2 columns), or None: it would be compared with another column, or with nothing."""
-    columns = links * (links - 1) // 2
-    for name in published.matrices:
-        column = re.fullmatch(r"B(\d+)", name)
-        if column and not 1 <= int(column.group(1)) <= columns:
-            has = f"columns B1 to B{columns}" if columns > 1 else "one column, B1" if columns else "no B"
-            line = published.displays[name][0]
-            return f"{published.source}: line {line}: {name}: no such column of B (a chain of {links} links has {has})"
-    return None
 
 
 def _our_matrix(derivation: Derivation, name: str) -> sp.ImmutableMatrix | None:
@@ -236,7 +225,10 @@ def _our_matrix(derivation: Derivation, name: str) -> sp.ImmutableMatrix | None:
 
 
 def _check_published(
-    derivation: Derivation, published: PublishedDocument, rng: random.Random
+    derivation: Derivation,
+    published: PublishedDocument,
+    rng: random.Random,
+    displays: dict[str, sp.ImmutableMatrix | ChaindynError],
 ) -> tuple[list[str], bool]:
     try:  # the independent engine needs numpy and Pinocchio, which only the tests require
         from chaindyn_cli.check import independent
@@ -244,7 +236,7 @@ def _check_published(
         engine = independent.reference_engine(derivation.spec)
     except ImportError:
         engine = None
-    lines: list[str] = []
+    lines = [f"  header: {note} (not read: no check uses it)" for note in published.header_notes]
     bad = False
     for name in published.matrices:
         ours = _our_matrix(derivation, name)
@@ -284,7 +276,7 @@ def _check_published(
             if reference is not None:
                 evidence += f", independent engine {reference[i][j]:.12g}"
             lines.append(f"    {entry}: {evidence}")
-    unlike = display_mismatches(published, lambda a, b: same_meaning(a, b, rng))
+    unlike = display_mismatches(published, lambda a, b: same_meaning(a, b, rng), displays)
     if unlike:  # what a reader reads is not what the text expressions (and so this check) say
         bad = True
         lines.append(f"  displays: {len(unlike)} entries of the LaTeX displays differ from their text expressions")

@@ -19,16 +19,22 @@ tables would agree with them whatever they printed.
 from __future__ import annotations
 
 import re
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
 import sympy as sp
 
-from chaindyn_cli.check.published import PublishedDocument, entry_name
+from chaindyn_cli.check.published import MAX_NUMBER_DIGITS, PublishedDocument, entry_name, size_problem
 from chaindyn_cli.errors import ChaindynError
 from chaindyn_cli.model import symbols
 
-__all__ = ["Mismatch", "display_mismatches", "read_definition", "read_display"]
+__all__ = ["DisplayTooLargeError", "Mismatch", "display_mismatches", "read_definition", "read_display", "read_displays"]
+
+
+class DisplayTooLargeError(ChaindynError):
+    """A display whose numbers or powers sympy must not compute ({10}^{{10}^{12}}: hours, or all memory):
+    bad input, where a display the reader cannot read is a difference to report."""
+
 
 _NUMBER = re.compile(r"\d+(?:\.\d+)?")
 _LETTERS = re.compile(r"[A-Za-z]+")
@@ -107,6 +113,12 @@ class _Reader:
         shown = self.text[self.at : self.at + 30] or "the end"
         raise ChaindynError(f"{self.where}: cannot read the display: {problem} at {shown!r}")
 
+    def checked(self, operation: type, *args: sp.Expr) -> sp.Expr:
+        """operation(*args), once size_problem finds it safe to compute."""
+        if (problem := size_problem(operation, args)) is not None:
+            raise DisplayTooLargeError(f"{self.where}: the display {problem}")
+        return operation(*args)
+
     def take(self, token: str) -> bool:
         if self.text.startswith(token, self.at):
             self.at += len(token)
@@ -125,7 +137,7 @@ class _Reader:
             elif self.take("-"):
                 terms.append(-self.product())
             else:
-                return sp.Add(*terms)
+                return self.checked(sp.Add, *terms)
 
     def product(self) -> sp.Expr:
         factors = [self.power()]
@@ -133,7 +145,7 @@ class _Reader:
             if any(self.take(sign) for sign in _PRODUCT_SIGNS) or self._factor_follows():
                 factors.append(self.power())
             else:
-                return sp.Mul(*factors)
+                return self.checked(sp.Mul, *factors)
 
     def _factor_follows(self) -> bool:
         """Juxtaposition: a factor starts here (a name, a number, a group, a bracket, a function)."""
@@ -147,7 +159,7 @@ class _Reader:
     def power(self) -> sp.Expr:
         base = self.primary()
         if self.take("^"):
-            base = base ** self.exponent()
+            base = self.checked(sp.Pow, base, self.exponent())
         return base
 
     def exponent(self) -> sp.Expr:
@@ -164,7 +176,7 @@ class _Reader:
     def primary(self) -> sp.Expr:
         if self.take(r"\frac"):
             numerator = self.group()
-            return numerator / self.group()
+            return self.checked(sp.Mul, numerator, self.checked(sp.Pow, self.group(), sp.S.NegativeOne))
         if self.text.startswith("{", self.at):
             return self.group()
         for opening, closing in _BRACKETS:
@@ -178,11 +190,15 @@ class _Reader:
                 self.expect(r"\left(")
                 value = function(self.sum())
                 self.expect(r"\right)")
-                return value if power is None else value**power
+                return value if power is None else self.checked(sp.Pow, value, power)
         if self.take(r"\sqrt"):
-            return sp.sqrt(self.group())
+            return self.checked(sp.Pow, self.group(), sp.S.Half)
         number = _NUMBER.match(self.text, self.at)
         if number is not None:
+            if len(number.group()) > MAX_NUMBER_DIGITS:  # nor can Python write one of 4300 digits back
+                raise DisplayTooLargeError(
+                    f"{self.where}: the display has a number of more than {MAX_NUMBER_DIGITS} digits"
+                )
             self.at = number.end()
             return sp.Rational(number.group())  # a decimal as written: exact
         return self.name()
@@ -251,16 +267,35 @@ class Mismatch:
     detail: str
 
 
-def display_mismatches(document: PublishedDocument, same: Callable[[sp.Expr, sp.Expr], bool]) -> list[Mismatch]:
-    """Every display entry that does not mean what its text expression means by `same` (the temporaries a
-    display uses read from their text, constants left as they are), and every display that cannot be read
-    or is of another shape. Empty when every display says what its text says."""
-    found = []
+def read_displays(document: PublishedDocument) -> dict[str, sp.ImmutableMatrix | ChaindynError]:
+    """Each display of a document read back (or why it cannot be read: a difference display_mismatches
+    reports). A display too large to compute is bad input, raised naming the file and its line: a caller
+    reads the displays with the rest of the document, before any check starts."""
+    shown: dict[str, sp.ImmutableMatrix | ChaindynError] = {}
     for name, (line, latex) in document.displays.items():
         try:
-            shown = read_display(latex, name)
+            shown[name] = read_display(latex, name)
+        except DisplayTooLargeError as exc:  # nothing to compare, and no difference to report
+            raise ChaindynError(f"{document.source}: line {line}: {exc}") from None
         except ChaindynError as exc:
-            found.append(Mismatch(line, name, "unread", str(exc)))
+            shown[name] = exc
+    return shown
+
+
+def display_mismatches(
+    document: PublishedDocument,
+    same: Callable[[sp.Expr, sp.Expr], bool],
+    displays: Mapping[str, sp.ImmutableMatrix | ChaindynError] | None = None,
+) -> list[Mismatch]:
+    """Every display entry that does not mean what its text expression means by `same` (the temporaries a
+    display uses read from their text, constants left as they are), and every display that cannot be read
+    or is of another shape. Empty when every display says what its text says. `displays`: read_displays'
+    reading of them, where the caller has it."""
+    found = []
+    for name, shown in (read_displays(document) if displays is None else displays).items():
+        line = document.displays[name][0]
+        if isinstance(shown, ChaindynError):
+            found.append(Mismatch(line, name, "unread", str(shown)))
             continue
         written = document.written(name)
         if shown.shape != written.shape:

@@ -154,18 +154,40 @@ def read_equations(
     xcog_i, Ixy_i)."""
     import random
 
-    from chaindyn_cli.check.display import display_mismatches
-    from chaindyn_cli.check.published import load_published, missing_matrices, wrong_shapes
+    from chaindyn_cli.check.display import display_mismatches, read_displays
+    from chaindyn_cli.check.published import (
+        COLUMN_BLOCK,
+        column_out_of_range,
+        entry_name,
+        load_published,
+        missing_matrices,
+        wrong_shapes,
+    )
 
     published = load_published(path, parameters)
-    missing = missing_matrices(published, gravity_axes) or wrong_shapes(published)
+    missing = (
+        missing_matrices(published, gravity_axes)
+        or column_out_of_range(published, published.nlinks)
+        or wrong_shapes(published)
+    )
     if missing:
         raise ReduceError(missing)
     matrices = {name: published.expanded(name) for name in EQUATION_NAMES if name in published.matrices}
+    displays = read_displays(published)  # one too large to compute is bad input
     rng = random.Random(0)
-    contradicting = [
+    contradicting = []
+    for name in published.matrices:  # a column block of B (as diff --reference reads it) must be B's column
+        if (column := COLUMN_BLOCK.fullmatch(name)) is not None:
+            k, block = int(column.group(1)), published.expanded(name)
+            line = published.displays[name][0]
+            contradicting += [
+                f"{entry_name(name, block.shape, i)} (its column block, line {line}, is not column {k} of B)"
+                for i in range(block.rows)
+                if not same_meaning(block[i, 0], matrices["B"][i, k - 1], rng)
+            ]
+    contradicting += [
         f"{m.entry} (its display, line {m.line})"
-        for m in display_mismatches(published, lambda a, b: same_meaning(a, b, rng))
+        for m in display_mismatches(published, lambda a, b: same_meaning(a, b, rng), displays)
         if m.kind == "meaning"
     ]
     return matrices, published.nlinks, contradicting, published.decimals

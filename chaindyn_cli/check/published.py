@@ -25,12 +25,17 @@ from chaindyn_cli.model import symbols
 from chaindyn_cli.model.inputs import MIB, read_bytes
 
 __all__ = [
+    "COLUMN_BLOCK",
+    "MAX_NUMBER_DIGITS",
     "TYPE_RELATIONS",
     "PublishedDocument",
+    "column_out_of_range",
+    "document_lines",
     "entry_name",
     "load_published",
     "missing_matrices",
     "parse_published_tex",
+    "size_problem",
     "undefined_reason",
 ]
 
@@ -81,6 +86,9 @@ class PublishedDocument:
     temporaries: dict[sp.Symbol, sp.Expr]  # t_k (also in `matrices` as 1 x 1) by symbols.temporary(k)
     displays: dict[str, tuple[int, str]] = field(default_factory=dict)  # name -> (line, LaTeX after NAME=)
     decimals: bool = False  # some text expression has a decimal number (0.425, 1e-3): a robot's, to 15 digits
+    #: what of the header could not be read ("line 4: unknown relation ..."): the Type= line and the verbatim
+    #: items, which no check uses (the checks read the displays and their % lines), so no reason to refuse
+    header_notes: tuple[str, ...] = ()
 
     def written(self, name: str) -> sp.ImmutableMatrix:
         """What the text expressions say of the display `name` (a matrix, or a constant as 1 x 1)."""
@@ -142,7 +150,27 @@ def missing_matrices(document: PublishedDocument, gravity_axes: Sequence[str] | 
         missing = ["G"]
         expected = ["M", "C", *(["B"] if document.nlinks > 1 else []), "at least one of G_x, G_y, G_z"]
     what = f"no {missing[0]} matrix" if len(missing) == 1 else f"no {', '.join(missing)} matrices"
+    columns = [name for name in document.matrices if COLUMN_BLOCK.fullmatch(name)]
+    if "B" in missing and columns:  # a wide B given only as its column blocks: say that they are not B
+        what += f", only its column blocks {', '.join(columns)} (checked against B, not in its place)"
     return f"{document.source}: {what} (expected {', '.join(expected)})"
+
+
+#: A column block of B as the published documents have them beside B: \\[B2= is B's second column.
+COLUMN_BLOCK = re.compile(r"B(\d+)")
+
+
+def column_out_of_range(document: PublishedDocument, links: int) -> str | None:
+    """The one-line complaint about a column Bk of B that the chain's B does not have (B0, or past its
+    n(n-1)/2 columns), or None: it would be compared with another column, or with nothing."""
+    columns = links * (links - 1) // 2
+    for name in document.matrices:
+        column = COLUMN_BLOCK.fullmatch(name)
+        if column and not 1 <= int(column.group(1)) <= columns:
+            has = f"columns B1 to B{columns}" if columns > 1 else "one column, B1" if columns else "no B"
+            line = document.displays[name][0]
+            return f"{document.source}: line {line}: {name}: no such column of B (a chain of {links} links has {has})"
+    return None
 
 
 def wrong_shapes(document: PublishedDocument) -> str | None:
@@ -151,6 +179,7 @@ def wrong_shapes(document: PublishedDocument) -> str | None:
     would be compared entry by entry only where it overlaps, or not at all."""
     n = document.nlinks
     expected = {"M": (n, n), "G_x": (n, 1), "G_y": (n, 1), "G_z": (n, 1), "C": (n, n), "B": (n, n * (n - 1) // 2)}
+    expected |= {name: (n, 1) for name in document.matrices if COLUMN_BLOCK.fullmatch(name)}  # a column of B
     for name, shape in expected.items():
         matrix = document.matrices.get(name)
         if matrix is not None and matrix.shape != shape:
@@ -183,9 +212,17 @@ class _Block:
 MAX_DOCUMENT_BYTES = 256 * MIB
 
 
+def document_lines(text: str) -> list[str]:
+    """A document's lines as TeX and an editor count them: ended by LF, CR LF or CR only, a UTF-8 byte order
+    mark before the first one left out. str.splitlines also ends a line at a form feed (and at \x1c, \x85,
+    U+2028, ...), which in a % line TeX reads as part of the comment: it cut a text expression short without
+    a word (m_1<FF> + m_2 read as m_1), and moved every line number after it."""
+    return re.split(r"\r\n|\r|\n", text.removeprefix("\ufeff"))
+
+
 def names_in_text_expressions(text: str) -> set[str]:
     """Every name the % lines of a document's text use (and a stamp's words: harmless as parameters)."""
-    return {ident for line in text.splitlines() if line.startswith("%") for ident in _IDENT.findall(line)}
+    return {ident for line in document_lines(text) if line.startswith("%") for ident in _IDENT.findall(line)}
 
 
 def load_published(path: str | Path, parameters: Iterable[str] = ()) -> PublishedDocument:
@@ -205,8 +242,8 @@ def parse_published_tex(text: str, source: str, parameters: Iterable[str] = ()) 
     `parameters`: the names its text expressions may use besides the family's (L_i, Lcog_i, m_i, ...), such as
     a spec's offsets d_i, COG vectors xcog_i, products of inertia Ixy_i or names of its own; any other name is
     an error (a published document's typo)."""
-    lines = text.splitlines()
-    nlinks, type_line, metadata = _header(lines, source)
+    lines = document_lines(text)
+    nlinks, type_line, metadata, notes = _header(lines, source)
     blocks = _blocks(lines, source)
     if not blocks:
         raise ChaindynError(f"{source}: no \\[NAME= ... \\] blocks found")
@@ -237,6 +274,7 @@ def parse_published_tex(text: str, source: str, parameters: Iterable[str] = ()) 
     constants: dict[sp.Symbol, sp.Expr] = {}
     temporaries: dict[sp.Symbol, sp.Expr] = {}
     used: list[tuple[str, sp.Symbol]] = []  # (where, a grouped constant or temporary used there), in file order
+    first: dict[sp.Symbol, tuple[str, int]] = {}  # a constant or temporary: the name and line that define it
     for block in blocks:
         rows, cols = _shape(block, source)
         if len(block.texts) != rows * cols:
@@ -251,30 +289,49 @@ def parse_published_tex(text: str, source: str, parameters: Iterable[str] = ()) 
             elements.append(element)
             used += [(where, s) for s in sorted(element.free_symbols, key=str) if s.name[:2] in ("a_", "t_")]
         matrix = sp.ImmutableMatrix(cols, rows, elements).T  # column-major
-        if (m := _CONSTANT.match(block.name)) is not None and (rows, cols) == (1, 1):
-            key = symbols.constant(int(m.group(1)))
-            if key in constants:
-                raise ChaindynError(f"{source}: line {block.line}: constant {block.name} defined twice")
+        scalar = (rows, cols) == (1, 1)
+        constant, temporary = (_CONSTANT.match(block.name), _TEMPORARY.match(block.name)) if scalar else (None, None)
+        key = (
+            symbols.constant(int(constant.group(1)))
+            if constant
+            else symbols.temporary(int(temporary.group(1)))
+            if temporary
+            else None
+        )
+        if key is not None and key in first:  # t_1 and t1 (or t_01) are one temporary in two spellings
+            name, line = first[key]
+            kind = "constant " if constant else ""
+            again = f"{kind}{block.name} defined twice" + (f" (as {name} on line {line})" if name != block.name else "")
+            raise ChaindynError(f"{source}: line {block.line}: {again}")
+        if key is not None:
+            first[key] = (block.name, block.line)
+        if constant is not None:
             constants[key] = matrix[0, 0]
             continue
         if block.name in matrices:
             raise ChaindynError(f"{source}: line {block.line}: {block.name} defined twice")
         matrices[block.name] = matrix
-        if (m := _TEMPORARY.match(block.name)) is not None and (rows, cols) == (1, 1):
-            temporaries[symbols.temporary(int(m.group(1)))] = matrix[0, 0]
+        if temporary is not None:
+            temporaries[key] = matrix[0, 0]
 
     defined = {*constants, *temporaries}
     undefined = [f"{source}: {where}: {s.name} is not defined" for where, s in used if s not in defined]
     if undefined:  # a value of our choosing in its place would be a number the document never states
         raise ChaindynError("\n".join(dict.fromkeys(undefined)))
+    relations = None
+    if type_line is not None:
+        type_at, type_text = type_line
+        relations, problem = _relations(type_text)
+        if problem is not None:
+            notes.append(f"line {type_at}: {problem}")
     stem = Path(source).name
     stem = stem.removesuffix(".tex")
     return PublishedDocument(
         name=stem,
         source=source,
         nlinks=nlinks,
-        type_line=type_line,
-        relations=None if type_line is None else _relations(type_line, source),
+        type_line=None if type_line is None else type_line[1],
+        relations=relations,
         metadata=metadata,
         matrices=matrices,
         constants=constants,
@@ -283,50 +340,64 @@ def parse_published_tex(text: str, source: str, parameters: Iterable[str] = ()) 
         decimals=any(
             any(c in number for c in ".eE") for block in blocks for _, t in block.texts for number in _NUMBER.findall(t)
         ),
+        header_notes=tuple(notes),
     )
 
 
-def _relations(type_line: str, source: str) -> tuple[str, ...]:
-    """Spec relation names of a `Type=` line such as ``\\perp_z \\parallel``."""
+def _relations(type_line: str) -> tuple[tuple[str, ...] | None, str | None]:
+    """Spec relation names of a `Type=` line such as ``\\perp_z \\parallel``, or None and why not."""
     found: list[str] = []
     for token in re.findall(r"\\[A-Za-z]+(?:_z)?", type_line):
         if token not in TYPE_RELATIONS:
-            raise ChaindynError(f"{source}: unknown relation {token!r} in the Type= line")
+            return None, f"unknown relation {token!r} in the Type= line"
         found.append(TYPE_RELATIONS[token])
-    return tuple(found)
+    return tuple(found), None
 
 
-def _header(lines: list[str], source: str) -> tuple[int | None, str | None, dict[str, str]]:
-    """The `% nlinks=` count, the `Type=` line and the key/value pairs of the verbatim block."""
-    nlinks: int | None = None
-    type_line: str | None = None
+def _header(lines: list[str], source: str) -> tuple[int | None, tuple[int, str] | None, dict[str, str], list[str]]:
+    """The `% nlinks=` count, the `Type=` line (with its line number), the key/value pairs of the verbatim
+    block, and what of the Type= line and the verbatim block could not be read (no check uses them: notes,
+    not errors). The count is what the checks use: two that disagree are an error, named by their lines."""
+    nlinks: tuple[int, int] | None = None  # (line, count)
+    type_line: tuple[int, str] | None = None
     metadata: dict[str, str] = {}
-    in_verbatim = False
-    for line in lines:
+    notes: list[str] = []
+    verbatim: int | None = None  # the line of an open \begin{verbatim}
+    for lineno, line in enumerate(lines, start=1):
         stripped = line.strip()
         if stripped.startswith("\\["):
+            if verbatim is not None:  # LaTeX would show the displays as verbatim text
+                raise ChaindynError(
+                    f"{source}: line {verbatim}: \\begin{{verbatim}} without \\end{{verbatim}} before the first"
+                    f" display (line {lineno})"
+                )
             break
         if (m := _NLINKS.match(stripped)) is not None:
-            nlinks = int(m.group(1))
+            if nlinks is not None and nlinks[1] != int(m.group(1)):
+                raise ChaindynError(
+                    f"{source}: line {lineno}: % nlinks={m.group(1)}, but line {nlinks[0]} says % nlinks={nlinks[1]}"
+                )
+            nlinks = (lineno, int(m.group(1)))
         elif stripped.startswith("Type="):
-            type_line = stripped[len("Type=") :].strip().strip("$").strip()
+            type_line = (lineno, stripped[len("Type=") :].strip().strip("$").strip())
         elif stripped == "\\begin{verbatim}":
-            in_verbatim = True
+            verbatim = lineno
         elif stripped == "\\end{verbatim}":
-            in_verbatim = False
-        elif in_verbatim and stripped:
+            verbatim = None
+        elif verbatim is not None and stripped:
             if ":" in stripped and "=" not in stripped:
                 key, value = stripped.split(":", 1)
                 metadata[key.strip()] = value.strip().strip("'\"")
             else:
                 for item in filter(str.strip, stripped.split(",")):  # a long one ends in a comma, broken
                     if "=" not in item:
-                        raise ChaindynError(f"{source}: cannot read header item {item.strip()!r}")
+                        notes.append(f"line {lineno}: cannot read header item {item.strip()!r}")
+                        continue
                     key, value = item.split("=", 1)
                     metadata[key.strip()] = value.strip()
-    if in_verbatim:
-        raise ChaindynError(f"{source}: \\begin{{verbatim}} without \\end{{verbatim}}")
-    return nlinks, type_line, metadata
+    if verbatim is not None:
+        raise ChaindynError(f"{source}: line {verbatim}: \\begin{{verbatim}} without \\end{{verbatim}}")
+    return None if nlinks is None else nlinks[1], type_line, metadata, notes
 
 
 def _blocks(lines: list[str], source: str) -> list[_Block]:
@@ -387,8 +458,10 @@ _UNEVALUATED: dict[str, object] = {**_GLOBALS, "Add": sp.Add, "Mul": sp.Mul, "Po
 #: A power that may make large exact numbers or huge expansions: one of a number or a parenthesised base
 #: (10^999, (a+b)^2), or an exponent that is no small integer literal (x^(1/2)). L_1^2 - a name, though it
 #: ends in a digit, to a small literal - is safe as it is, and is what our documents write throughout.
+#: A number's digits are tried once (d+(.d*)?): d+.?d* tried every split of a 300-digit number, and a line
+#: of thousands of them took a minute.
 _POWER_TO_CHECK = re.compile(
-    r"(?<![\w.])(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?\s*\^|\)\s*\^|\^\s*(?![-+]?\d{1,3}(?![\d.eE(]))"
+    r"(?<![\w.])(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][-+]?\d+)?\s*\^|\)\s*\^|\^\s*(?![-+]?\d{1,3}(?![\d.eE(]))"
 )
 #: Decimal digits an exact number in a text expression may reach: 10^(9^9) would take sympy hours, and
 #: Python prints no integer of more than 4300 digits.
@@ -424,11 +497,76 @@ def _chained_power(text: str) -> bool:
     return False
 
 
+def _digits(number: sp.Rational) -> float:
+    """Decimal digits of an exact number's numerator and denominator (from their bit lengths: no float of
+    a number too large for one)."""
+    return (abs(int(number.p)).bit_length() + int(number.q).bit_length()) * math.log10(2)
+
+
+def _made_digits(factor: sp.Basic) -> float:
+    """Digits of the exact number a factor brings into a product: a number's, a power of a number's (2^(1/2)
+    twice is 2), a product's the sum of its factors'."""
+    if factor.is_Rational:
+        return _digits(factor)
+    if factor.is_Number:
+        return 17.0  # a float: a double's digits
+    if factor.is_Pow and factor.base.is_Rational and factor.exp.is_Rational:
+        return _digits(factor.base) * abs(float(factor.exp))
+    if factor.is_Mul:
+        return sum(_made_digits(f) for f in factor.args)
+    return 0.0
+
+
+def size_problem(operation: type, args: Sequence[sp.Expr]) -> str | None:
+    """Why sympy must not evaluate `operation` (Add, Mul or Pow) of the evaluated `args`, or None: it would
+    make an exact number of more than MAX_NUMBER_DIGITS digits ({10}^{{10}^{12}}, 9^(9^9), a product of
+    thousands of long numbers, 1/p + 1/q + ... over many primes) or raise a sum or product beyond
+    MAX_EXPONENT ((a + b)^100000: expanding it never ends). Both readers, of the text expressions and of
+    the displays, ask it before each operation, so no number grows past the limit unasked."""
+    too_many = f"makes a number of more than {MAX_NUMBER_DIGITS} digits"
+    if operation is sp.Pow:
+        base, exponent = args
+        if not exponent.is_Rational or base in (sp.S.Zero, sp.S.One, sp.S.NegativeOne):
+            return None  # x^y, 2^sqrt(2): no number is made; 1^(10^9) is 1
+        big = _digits(exponent) > 300
+        size = math.inf if big else abs(float(exponent))
+        if base.is_Symbol:  # L_1^1000 makes no number
+            return None
+        if not base.is_Number and size > MAX_EXPONENT:
+            return f"has a power beyond ^{MAX_EXPONENT}"
+        return too_many if size * _made_digits(base) > MAX_NUMBER_DIGITS else None
+    if operation is sp.Mul:
+        return too_many if sum(_made_digits(a) for a in args) > MAX_NUMBER_DIGITS else None
+    if operation is sp.Add:  # like terms combine: their coefficients over the least common denominator
+        terms = [t for a in args for t in (a.args if a.is_Add else (a,))]
+        coefficients = [t.as_coeff_Mul()[0] for t in terms]
+        rationals = [c for c in coefficients if c.is_Rational]
+        denominator = 1
+        for c in rationals:
+            denominator = math.lcm(denominator, int(c.q))
+            if denominator.bit_length() * math.log10(2) > MAX_NUMBER_DIGITS:
+                return too_many
+        numerators = max((abs(int(c.p)).bit_length() for c in rationals), default=0) * math.log10(2)
+        made = numerators + math.log10(len(terms) + 1) + 2 * denominator.bit_length() * math.log10(2)
+        return too_many if made > MAX_NUMBER_DIGITS else None
+    return None
+
+
+def _literal_digits(text: str) -> float:
+    """At most how many digits the exact numbers of a text without powers reach: a product of its numbers'
+    (a decimal 1.5e-300 is 15/10^301)."""
+    total = 0.0
+    for number in _NUMBER.findall(text):
+        mantissa, _, exponent = number.lower().partition("e")
+        total += len(mantissa) + abs(int(exponent or 0)) + 1
+    return total
+
+
 def _check_magnitude(text: str, names: Mapping[str, sp.Symbol], where: str) -> None:
-    """Refuse a text expression whose powers would make exact numbers of more than MAX_NUMBER_DIGITS digits
-    (9^(9^(9^9)), 1.0001^(10^7): exact, 1.0001 is 10001/10000) or raise a sum or product beyond
-    MAX_EXPONENT ((a + b)^100000, (2*3)^(10^8)): it is read unevaluated, and each node's digits estimated
-    innermost first (a number's numerator and denominator; a power's, its exponent times its base's)."""
+    """Refuse a text expression whose evaluation would make exact numbers of more than MAX_NUMBER_DIGITS
+    digits (9^(9^(9^9)), 1.0001^(10^7): exact, 1.0001 is 10001/10000; a product of thousands of long
+    numbers) or raise a sum or product beyond MAX_EXPONENT ((a + b)^100000): it is read unevaluated and
+    evaluated innermost first, each operation asked size_problem before sympy computes it."""
     try:
         tree = parse_expr(
             text,
@@ -440,25 +578,27 @@ def _check_magnitude(text: str, names: Mapping[str, sp.Symbol], where: str) -> N
     except Exception:  # the evaluated reading below names what is wrong with it
         return
 
-    def digits(node: sp.Basic) -> float:
-        """Digits of the exact numbers the node makes: for a number its numerator's and denominator's, for a
-        power its exponent times its base's, for anything else the sum of its parts'."""
-        if node.is_Rational:
-            return math.log10(max(abs(int(node.p)), 1)) + math.log10(int(node.q))
-        if node.is_Number:
-            return 17.0  # a float: a double's digits
-        if isinstance(node, sp.Pow) and not node.exp.free_symbols:
-            exponent_digits = digits(node.exp)
-            if node.base.is_Symbol:  # L_1^1000 makes no number and expands to nothing
-                return exponent_digits
-            exponent = abs(float(node.exp)) if exponent_digits < 300 else math.inf
-            if exponent > MAX_EXPONENT and not node.base.is_Number:  # (a + b)^1e5: expanding never ends
-                raise ChaindynError(f"{where}: text expression {text!r} has a power beyond ^{MAX_EXPONENT}")
-            return exponent_digits + exponent * max(digits(node.base), 1.0)
-        return sum(digits(arg) for arg in node.args)
+    def evaluated(node: sp.Basic) -> sp.Basic:
+        if node.is_Atom or not node.args:
+            return node
+        args = [evaluated(arg) for arg in node.args]
+        if node.func in (sp.Add, sp.Mul, sp.Pow) and (problem := size_problem(node.func, args)) is not None:
+            raise ChaindynError(f"{where}: text expression {_quoted(text)} {problem}")
+        return node.func(*args)
 
-    if digits(tree) > MAX_NUMBER_DIGITS:
-        raise ChaindynError(f"{where}: text expression {text!r} makes a number of more than {MAX_NUMBER_DIGITS} digits")
+    try:
+        evaluated(tree)
+    except RecursionError:  # as deep as the evaluated reading below, which names it
+        return
+
+
+#: How much of a text expression a message quotes: a line may hold megabytes.
+QUOTED_CHARS = 200
+
+
+def _quoted(text: str) -> str:
+    """A text expression as a message quotes it: whole, or its start and its length."""
+    return repr(text) if len(text) <= QUOTED_CHARS else f"{text[:QUOTED_CHARS]!r}... ({len(text)} characters)"
 
 
 #: The dot of an element-wise operator: on scalars .* ./ .^ are * / ^ (2.*x is 2 .* x; 1.5.^2 is 1.5 .^ 2).
@@ -472,10 +612,10 @@ def _parse_element(text: str, names: Mapping[str, sp.Symbol], where: str) -> sp.
         raise ChaindynError(f"{where}: empty text expression")
     text = _ELEMENTWISE.sub("", text)  # MATLAB's element-wise .* ./ .^ (matlabFunction writes them) on scalars
     if not _ALLOWED_CHARS.match(text):
-        raise ChaindynError(f"{where}: unexpected character in text expression {text!r}")
+        raise ChaindynError(f"{where}: unexpected character in text expression {_quoted(text)}")
     if re.search(r"\*\s*\*", text):  # Python's power (sympy reads * * so too), which the checks of ^ below
         # would not see: 10**(10**8) ran for hours
-        raise ChaindynError(f"{where}: ** in text expression {text!r}: MATLAB writes a power as a^b")
+        raise ChaindynError(f"{where}: ** in text expression {_quoted(text)}: MATLAB writes a power as a^b")
     for number in _NUMBER.findall(text):
         value = float(number)
         if value == float("inf") or (value == 0 and any(c in "123456789" for c in number.lower().split("e")[0])):
@@ -489,22 +629,24 @@ def _parse_element(text: str, names: Mapping[str, sp.Symbol], where: str) -> sp.
         if depth < 0:
             break
     if depth:
-        raise ChaindynError(f"{where}: unbalanced parentheses in text expression {text!r}")
+        raise ChaindynError(f"{where}: unbalanced parentheses in text expression {_quoted(text)}")
     if _chained_power(text):  # Python's ** (sympy's reading) groups the other way
-        raise ChaindynError(f"{where}: a^b^c in text expression {text!r}: MATLAB reads it as (a^b)^c; write it so")
-    if _POWER_TO_CHECK.search(text):  # how large may it get, before sympy computes it?
+        raise ChaindynError(
+            f"{where}: a^b^c in text expression {_quoted(text)}: MATLAB reads it as (a^b)^c; write it so"
+        )
+    if _POWER_TO_CHECK.search(text) or _literal_digits(text) > MAX_NUMBER_DIGITS:  # how large may it get?
         _check_magnitude(text, names, where)
     try:
         expr = parse_expr(text, local_dict=dict(names), global_dict=dict(_GLOBALS), transformations=_TRANSFORMATIONS)
     except (SyntaxError, TokenError, TypeError, ValueError, AttributeError, sp.SympifyError) as exc:
         reason = exc.msg if isinstance(exc, SyntaxError) else exc.args[0] if exc.args else type(exc).__name__
-        raise ChaindynError(f"{where}: cannot parse text expression {text!r}: {reason}") from None
+        raise ChaindynError(f"{where}: cannot parse text expression {_quoted(text)}: {reason}") from None
     except (RecursionError, MemoryError):  # Python's compiler nests a sum's terms or a chain of unary minus
         raise ChaindynError(
             f"{where}: text expression too long or too deeply nested to read ({len(text)} characters)"
         ) from None
     if not isinstance(expr, sp.Expr):
-        raise ChaindynError(f"{where}: text expression {text!r} is not a scalar expression")
+        raise ChaindynError(f"{where}: text expression {_quoted(text)} is not a scalar expression")
     if (reason := undefined_reason(expr)) is not None:
         raise ChaindynError(f"{where}: {reason}")
     return expr
