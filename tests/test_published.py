@@ -210,3 +210,11 @@ SAME = [
 @pytest.mark.parametrize(("a", "b", "same"), SAME, ids=[f"{a}-vs-{b}" for a, b, _ in SAME])
 def test_an_undefined_value_is_never_equal_in_meaning(a: sp.Expr, b: sp.Expr, same: bool) -> None:
     assert same_meaning(a, b, random.Random(0)) is same
+
+
+def test_a_long_sum_of_decimals_is_not_taken_for_a_huge_number() -> None:
+    """A robot's entry (300 decimals of 15 digits, and a power that has the size checked): its terms' numbers
+    add over a common denominator of 10^15, not to 9000 digits, as the estimate before said, refusing it."""
+    terms = " + ".join(f"0.12345678901234{k % 10}*m_1*L_{1 + k % 2}" for k in range(300))
+    document = parse_published_tex(SMALL.replace("% 0\n", f"% (m_1 + m_2)^2 + {terms}\n"), "robot.tex")
+    assert document.matrices["M"][1, 0].has(symbols.by_name("m_2"))
