@@ -509,8 +509,7 @@ def derive(
                 f" alone, so no base regressors or parameters: add json to --format{lift} for them)"
             )
         else:
-            shown = (name for name in d.published if d.matrices[name].cols)  # one link: no B, as documents say
-            sizes = ", ".join(f"{name} {d.matrices[name].rows}x{d.matrices[name].cols}" for name in shown)
+            sizes = ", ".join(f"{name} {d.matrices[name].rows}x{d.matrices[name].cols}" for name in d.published)
         click.echo(f"{spec.name}: {notation.type_text(spec)}  {spec.numlinks} links; {sizes}")
         click.echo(f"  parameters p: {', '.join(output.parameters) or 'none'}")
         names = [*output.files, *([f"{spec.name}.pdf"] if pdf else [])]

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import json
 import pickle
 from pathlib import Path
 
@@ -12,6 +13,7 @@ import sympy as sp
 import chaindyn_cli
 from chaindyn_cli import derive, load_spec
 from chaindyn_cli.model import symbols
+from chaindyn_cli.model.spec import parse_spec
 
 SPEC = Path(__file__).resolve().parents[1] / "specs" / "threelink" / "dneplanar3.yaml"
 
@@ -51,16 +53,23 @@ def test_public_names() -> None:
         assert hasattr(chaindyn_cli, name)
 
 
-def test_one_link_has_no_b_in_the_summary_or_the_json(tmp_path: Path) -> None:
-    """One link has no products of two rates: the JSON's "published" and the summary leave B out (the summary
-    printed "B 1x0"); Derivation.published keeps it, for the section that says there is none."""
+def test_one_link_has_no_b_in_the_api_the_summary_or_the_json(tmp_path: Path) -> None:
+    """One link has no products of two rates: Derivation.published, the JSON's "published" and the summary
+    leave B out (the summary printed "B 1x0"; Derivation.published named B, which the JSON's "published"
+    did not); the document keeps B's section, which says there is none."""
     from click.testing import CliRunner
 
     from chaindyn_cli.cli import main
+    from chaindyn_cli.publish.layout import sections
 
     spec = tmp_path / "u2.yaml"
     spec.write_text("name: u2\nlinks: [{}]\ngravity: g_z\n")
-    assert derive(load_spec(spec)).published == ("M", "G_z", "C", "B")
+    derivation = derive(load_spec(spec))
+    assert derivation.published == ("M", "G_z", "C")
+    layout = sections(derivation)
+    assert [s.name for s in layout] == ["M", "G_z", "C", "B"] and layout[-1].blocks == () and layout[-1].note
     result = CliRunner().invoke(main, ["derive", str(spec), "--format", "json", "--out", str(tmp_path)])
     assert result.exit_code == 0 and "C 1x1\n" in result.output and "B 1x0" not in result.output, result.output
-    assert '"published": [\n    "M",\n    "G_z",\n    "C"\n  ]' in (tmp_path / "u2.json").read_text()
+    assert json.loads((tmp_path / "u2.json").read_text())["published"] == ["M", "G_z", "C"]
+    two = derive(parse_spec("name: u3\nlinks: [{}, {relation: par}]\ngravity: g_z\n", "u3.yaml"))
+    assert two.published == ("M", "G_z", "C", "B")

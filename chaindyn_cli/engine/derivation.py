@@ -53,10 +53,11 @@ class Derivation:
 
     @property
     def published(self) -> tuple[str, ...]:
-        """The matrices of the equation of motion a document has a section for: M, the selected G vectors, C
-        and B (for one link B has no columns, and its section only says so: the JSON's "published" and the
-        displays leave it out, render.shown_matrices)."""
-        return ("M", *(f"G_{w}" for w in self.spec.gravity_axes), "C", "B")
+        """The matrices of the equation of motion the documents display and the JSON's "published" lists, in
+        their order: M, the selected G vectors, C and B, but B only with two links or more (with one there
+        are no products of two rates: B has no columns, and a document's section only says so)."""
+        products = ("B",) if self.matrices["B"].cols else ()
+        return ("M", *(f"G_{w}" for w in self.spec.gravity_axes), "C", *products)
 
     def operation_count(self, names: tuple[str, ...] | None = None) -> int:
         """sympy.count_ops over the given matrices' entries, plus each grouped constant once."""

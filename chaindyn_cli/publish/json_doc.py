@@ -18,7 +18,6 @@ import sympy as sp
 from chaindyn_cli.engine.derivation import Derivation
 from chaindyn_cli.engine.regressor import BaseParameters, Regressor, regressor
 from chaindyn_cli.model.spec import LinkSpec
-from chaindyn_cli.publish import render
 from chaindyn_cli.publish.notation import option_number, text
 
 GRAVITY: tuple[str, ...] = ("g_x", "g_y", "g_z")
@@ -108,7 +107,7 @@ def chain_json(derivation: Derivation) -> str:
         "constants": {text(sym): text(value) for sym, value in derivation.constants},
         "B_products": rate_pairs(n),
         "values": {name: _number(value) for name, value in spec.values},
-        "published": list(render.shown_matrices(derivation)),  # as the documents: a one-link chain has no B
+        "published": list(derivation.published),  # as the documents display them: a one-link chain has no B
         # "regressor" (Y, pi), "base" (Y_b, beta) and "floor" (the base parameters of the robot on the floor)
         **regressor_document(regressor(derivation), spec.floor_axis),
     }

@@ -536,13 +536,13 @@ def sections(derivation: Derivation, base: BaseShown | None = None) -> list[Sect
     """Every published quantity with the displays it needs, in the published order, then (given `base`)
     the base parameters and Y_b.
 
-    A matrix without columns (B of a one-link chain: there are no products of two rates) has no display,
-    only a note that says so.
+    B of a one-link chain (no products of two rates: no columns), which Derivation.published leaves out, has
+    a section all the same, with no display, only a note that says so.
     """
     temps = _Temporaries()
     sections: list[Section] = []
     n = derivation.spec.numlinks
-    for name in derivation.published:
+    for name in (*derivation.published, *(("B",) if "B" not in derivation.published else ())):
         full = derivation.matrices[name]
         title = f"{name}: {TITLES.get(name, name)}"
         if full.cols == 0:

@@ -48,7 +48,6 @@ __all__ = [
     "render_master",
     "render_standalone",
     "resolve_datetime",
-    "shown_matrices",
     "template_dir",
 ]
 
@@ -454,11 +453,6 @@ def _render_chain(derivation: Derivation, fmt: str, datetime: str | None, identi
 def render_drawing(derivation: Derivation) -> str:
     """The SVG drawing of a chain (written as <name>.svg beside its .md and .org)."""
     return _document(derivation).svg
-
-
-def shown_matrices(derivation: Derivation) -> tuple[str, ...]:
-    """The matrices a document displays: the published ones that have entries (a one-link B has none)."""
-    return tuple(name for name in derivation.published if derivation.matrices[name].cols)
 
 
 def ordered(derivations: Iterable[Derivation]) -> tuple[list[Derivation], list[Derivation]]:
