@@ -10,11 +10,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import sympy as sp
 from click.testing import CliRunner
 from pin_engine import build_model, inverse_dynamics, random_parameters
 
 from chaindyn_cli.cli import main
 from chaindyn_cli.engine.derivation import derive
+from chaindyn_cli.engine.routines import build_routines
 from chaindyn_cli.model.spec import load_spec, parse_spec
 from chaindyn_cli.publish.json_doc import chain_json
 
@@ -43,8 +45,16 @@ def test_readme_example_is_short() -> None:
     assert len(lines) <= 11  # two imports and ten lines at most
 
 
+#: sympy's names as parameters of which some have no effect (zcog1 as beta, Ixx1): the JSON's "zeroed"
+ZEROED_NAMES = (
+    "name: zn\nlinks: [{cog: [N, S, beta]}, {relation: perp, cog: [0, O, Q]}, {relation: par}]\ninertia: full\n"
+)
+
+
 @pytest.mark.parametrize(
-    "spec_text", [None, TREE, ONE_LINK, SYMPY_NAMES], ids=["dneperppar3", "tree4-cog-half", "one-link", "sympy-names"]
+    "spec_text",
+    [None, TREE, ONE_LINK, SYMPY_NAMES, ZEROED_NAMES],
+    ids=["dneperppar3", "tree4-cog-half", "one-link", "sympy-names", "zeroed-sympy-names"],
 )
 def test_readme_example_computes_the_torques_pinocchio_does(tmp_path: Path, spec_text: str | None) -> None:
     if spec_text is None:
@@ -71,6 +81,11 @@ def test_readme_example_computes_the_torques_pinocchio_does(tmp_path: Path, spec
     check = (
         "\nfor case in json.load(open('points.json')):\n"
         "    print('tau', json.dumps([float(x) for row in torques(*case) for x in row]))\n"
+        # the example's names read the regressor's definitions too: the chain's, none of sympy's nor free ones
+        "for text in doc['regressor']['definitions'].values():\n"
+        "    read = sp.sympify(text, locals=own)\n"
+        "    assert all(a in own.values() or a.is_Rational for a in read.atoms()), text\n"
+        "    assert not read.atoms(sp.Function), text\n"
     )
     run = subprocess.run(
         [sys.executable, "-c", example + check], cwd=tmp_path, capture_output=True, text=True, check=False
@@ -135,3 +150,103 @@ def test_links_are_the_chain_as_the_spec_gives_it() -> None:
         {"index": 3, "parent": 2, "relation": "par", "cog": ["x", "0.5", "zc"]},
         {"index": 4, "parent": 3, "relation": "perpz", "cog": "0", "axis": -1, "at": ["L_3", "0.25", "h"]},
     ]
+
+
+# -- every expression reads back in the names the document declares ---------------------------------------
+
+#: what sympy has of its own under a name a chain's parameter may have (a plain sympify reads these as sympy's)
+SYMPY_OWN = ("N", "S", "E", "I", "O", "Q", "beta", "gamma", "zeta", "pi", "Lambda", "Sum")
+#: specs whose parameters include some without effect on the motion, named as sympy's own where the spec
+#: allows it: COG components along a joint's axis (zcog1 as beta, Q), inertia about the first axis (Ixx1),
+#: offsets, a joint's place, values and rotors
+ZEROED_SPECS = {
+    "full-sympy-names": ZEROED_NAMES,
+    "full-offsets": "name: zo\nlinks: [{cog: [N, S, beta]}, {relation: perp, cog: [0, O, Q], offset: d},"
+    " {relation: par, offset: d}]\ninertia: full\n",
+    "perpz-vector": "name: pz\nlinks: [{}, {relation: perpz, cog: vector}]\ninertia: full\ncog: vector\n",
+    "offsets-floor": "name: of\nlinks: [{offset: d}, {relation: perp, offset: d},"
+    " {relation: perpz, cog: [0, gamma, zeta]}]\ninertia: full\ngravity: g_z\n",
+    "at-values-rotors": "name: av\nlinks: [{cog: [0, 0, N]}, {relation: perp}, {relation: perpz, at: [L_2, 0, h]}]\n"
+    "inertia: full\narmature: 1\nvalues: {L_1: 0.5, Iyy1: 1/3}\n",
+}
+
+
+def _strings(content: object) -> list[str]:
+    if isinstance(content, str):
+        return [content]
+    if isinstance(content, list):
+        return [s for item in content for s in _strings(item)]
+    if isinstance(content, dict):
+        return [s for item in content.values() for s in _strings(item)]
+    return []
+
+
+def _expressions(document: dict) -> list[tuple[str, list[str], set[str]]]:
+    """(where, the expression strings, the names they may use), by the README's account of each key."""
+    names = {key: set(document[key]) for key in ("angles", "rates", "accelerations", "gravity", "parameters", "zeroed")}
+    motion = names["angles"] | names["rates"] | names["accelerations"] | names["gravity"]
+    kinematic = set(document["regressor"]["kinematic"])
+    pi = set(document["regressor"]["parameters"])
+    geometry = [_strings(link.get(key)) for link in document["links"] for key in ("cog", "offset", "zero", "at")]
+    out = [
+        (
+            "matrices",
+            _strings(document["matrices"]),
+            names["angles"] | names["parameters"] | set(document["constants"]),
+        ),
+        ("expanded", _strings(document["expanded"]), names["angles"] | names["parameters"]),
+        ("constants", _strings(document["constants"]), names["parameters"]),
+        # the spec's names, some of them given numbers
+        ("links", _strings(geometry), names["parameters"] | names["zeroed"] | set(document["values"])),
+    ]
+    for key in ("regressor", "base", "floor"):
+        part = document[key]
+        out.append((f"{key}.Y", _strings(part["Y"]), motion | kinematic))
+        out.append((f"{key}.definitions", _strings(part["definitions"]), names["parameters"] | names["zeroed"]))
+        if "regrouping" in part:
+            out.append((f"{key}.regrouping", _strings(part["regrouping"]), pi | kinematic))
+    assert kinematic <= names["parameters"] | names["zeroed"]
+    return out
+
+
+def assert_reads_in_its_own_names(document: dict) -> None:
+    """Every expression, read by sympify with locals made ONLY of the names the document declares, has no free
+    symbol it does not declare, and no name in it is sympy's own (a constant, a function other than sin
+    and cos, a class) standing in for a parameter."""
+    declared = {
+        n for key in ("angles", "rates", "accelerations", "gravity", "parameters", "zeroed") for n in document[key]
+    }
+    declared |= set(document["constants"]) | set(document["regressor"]["parameters"])
+    for key in ("base", "floor"):
+        declared |= set(document[key]["parameters"])
+    own = {name: sp.Symbol(name) for name in declared}
+    for where, texts, allowed in _expressions(document):
+        for text in texts:
+            words = set(re.findall(r"[A-Za-z_][A-Za-z0-9_]*", text)) - {"sin", "cos"}
+            assert words <= allowed, (where, text, words - allowed)
+            expr = sp.sympify(text, locals=own)
+            assert {str(s) for s in expr.free_symbols} <= allowed, (where, text)
+            foreign = [a for a in sp.preorder_traversal(expr) if not isinstance(a, (sp.Symbol, sp.Number))]
+            assert all(isinstance(a, (sp.Add, sp.Mul, sp.Pow, sp.sin, sp.cos)) for a in foreign), (where, text)
+
+
+@pytest.mark.parametrize("name", sorted(ZEROED_SPECS))
+def test_parameters_without_effect_are_declared_as_zeroed(name: str) -> None:
+    """The regressor's definitions named parameters the JSON did not declare (XX_1 = Ixx1 of a first joint
+    about z, MZ_1 = beta m_1 of a COG along it), so the README's sympify read `beta`, `N`, `S` as sympy's own
+    or left free symbols no list declared: now "zeroed" lists them, as the generated code's ZEROED does."""
+    spec = parse_spec(ZEROED_SPECS[name] + STAMP, f"{name}.yaml")
+    derivation = derive(spec)
+    document = json.loads(chain_json(derivation))
+    assert document["zeroed"], "each of these chains has parameters without effect"
+    assert document["zeroed"] == [p.name for p in build_routines(spec, derivation).zeroed]
+    named = {w for d in document["regressor"]["definitions"].values() for w in re.findall(r"[A-Za-z_]\w*", d)}
+    assert named - set(document["parameters"]) <= set(document["zeroed"])
+    assert named & set(document["zeroed"]), "the definitions name some of them"
+    assert_reads_in_its_own_names(document)
+
+
+def test_every_chains_json_reads_in_its_own_names(spec_path: Path) -> None:
+    """There is no JSON in output/ (regenerate writes .tex, .org, .md and code): each spec's JSON, as derive
+    writes it."""
+    assert_reads_in_its_own_names(json.loads(chain_json(derive(load_spec(spec_path)))))

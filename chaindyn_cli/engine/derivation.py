@@ -52,6 +52,14 @@ class Derivation:
         return self.matrices[name].xreplace(dict(self.constants))
 
     @property
+    def zeroed(self) -> tuple[sp.Symbol, ...]:
+        """The chain's parameters without effect on the motion, which `parameters` leaves out (Ixx1 of a first
+        joint about z with full inertia, a COG component along its joint's axis), in the linkage's order: the
+        standard parameters' definitions may still name them (XX_1 = Ixx1), so the JSON lists them and the
+        generated code calls them ZEROED and reads them as 0."""
+        return tuple(p for p in linkage_from_spec(self.spec).parameters if p not in self.parameters)
+
+    @property
     def published(self) -> tuple[str, ...]:
         """The matrices of the equation of motion the documents display and the JSON's "published" lists, in
         their order: M, the selected G vectors, C and B, but B only with two links or more (with one there

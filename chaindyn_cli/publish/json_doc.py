@@ -1,10 +1,11 @@
 """Derivation -> the machine-readable `.json` of a chain (a renderer: a string out, nothing written).
 
 Everything a program needs to compute with the result is in the one document, as names and strings
-that `sympy.sympify` reads back: the symbols in the order every export uses (`parameters` is
-Derivation.parameters, the single source of that order), every matrix compact (`matrices`, with the
-grouped constants a_k) and expanded (`expanded`, constants substituted), and which rate pair each
-column of B multiplies. tau = M qdd + B [qd_j qd_k] + C [qd^2] + G_x g_x + G_y g_y + G_z g_z.
+that `sympy.sympify` reads back in those names alone: the symbols in the order every export uses
+(`parameters` is Derivation.parameters, the single source of that order; `zeroed`, Derivation.zeroed, the
+chain's parameters without effect, which only the regressor's definitions name), every matrix compact
+(`matrices`, with the grouped constants a_k) and expanded (`expanded`, constants substituted), and which
+rate pair each column of B multiplies. tau = M qdd + B [qd_j qd_k] + C [qd^2] + G_x g_x + G_y g_y + G_z g_z.
 """
 
 from __future__ import annotations
@@ -98,6 +99,8 @@ def chain_json(derivation: Derivation) -> str:
         "links": [_link(link) for link in spec.links],
         "options": {"cog": str(spec.cog), "inertia": spec.inertia, "armature": spec.armature, "gravity": spec.gravity},
         "parameters": [text(p) for p in derivation.parameters],
+        # the chain's parameters without effect on the motion: only the regressor's definitions name them
+        "zeroed": [text(p) for p in derivation.zeroed],
         "angles": [text(a) for a in derivation.angles],
         "rates": [f"thetad_{i}" for i in range(1, n + 1)],
         "accelerations": [f"thetadd_{i}" for i in range(1, n + 1)],
