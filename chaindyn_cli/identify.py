@@ -59,6 +59,7 @@ from chaindyn_cli.engine.regressor import (
 from chaindyn_cli.errors import ChaindynError
 from chaindyn_cli.model import symbols
 from chaindyn_cli.model.inputs import MIB, read_bytes
+from chaindyn_cli.model.linkage import linkage_from_spec
 from chaindyn_cli.model.spec import ChainSpec, parameter_names, split_setting, value_rule
 
 
@@ -527,6 +528,10 @@ class Identification:
     # joints whose rates are tiny next to the others' (held still, their qd and qdd only a sensor's noise):
     # (joint, RMS qd, RMS qdd, the estimates resting on its motion)
     barely_moving: tuple[tuple[int, float, float, tuple[sp.Symbol, ...]], ...] = ()
+    # every name a definition may be written in, so that a script can read them with sympify's locals (a
+    # parameter may be called beta, N or S, sympy's own): the chain's parameters, those with effect and
+    # those without (the derive JSON's "parameters" and "zeroed"), in the chain's order, then the friction's
+    names: tuple[sp.Symbol, ...] = ()
 
     @property
     def ill_conditioned(self) -> bool:
@@ -587,6 +592,8 @@ def identify(
     chosen = _base_for_gravity_of(reg, g, logged=samples.gravity is not None)
     base, fixed, exact, silent = chosen.base, chosen.fixed, chosen.exact, chosen.silent
     shown = _shown_definitions(spec, dict(values), base.definitions, exact, rotors)
+    # the chain the shown definitions are written in: the spec's without the values --value overrides
+    written = replace(chain, values=tuple(item for item in spec.values if item[0] not in dict(values)))
     _check_fit_memory(samples, reg.numlinks * len(samples), len(base) + len(friction) * reg.numlinks, weighted)
     unused = dict.fromkeys(set(reg.kinematic) - reg.kinematic_in_y, 0.0)  # d_1: no torque depends on it
 
@@ -715,6 +722,7 @@ def identify(
         undetermined=tuple(undetermined),
         undetermined_advice=_rank_advice(samples, friction) if undetermined else "",
         barely_moving=moving,
+        names=(*linkage_from_spec(written).parameters, *friction_names),
     )
 
 
@@ -1160,6 +1168,7 @@ def render_json(result: Identification) -> str:
         "weighting_settled": result.weighting_settled,
         "weighting_skipped": result.weighting_skipped,
         "values": {name: float(value) for name, value in result.values},
+        "names": [str(name) for name in result.names],
         "parameters": [_entry(e) for e in result.estimates],
         "fixed": [
             {"name": str(e.parameter), "value": e.value, "definition": sp.sstr(e.definition)} for e in result.known

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 import warnings
 from dataclasses import replace
 from fractions import Fraction
@@ -1344,3 +1345,39 @@ def test_gravity_scattered_at_rounding_level_is_one_gravity_vector(tmp_path: Pat
     for key in ("regrouped", "silent", "not_excited"):
         assert scattered[key] == exact[key], key
     assert [p["name"] for p in scattered["parameters"]] == [p["name"] for p in exact["parameters"]]
+
+
+def test_json_names_every_name_its_definitions_are_written_in(tmp_path: Path) -> None:
+    """`--json` gave definitions but not the names they are written in, which a script needs as sympify's
+    locals (a parameter may be called beta, N or S, which a plain sympify reads as sympy's own): "names" has
+    the chain's parameters, the derive JSON's "parameters" and "zeroed" in the chain's order (with the
+    rotors of --armature), then the friction coefficients; every definition reads in them alone."""
+    from chaindyn_cli.engine.derivation import derive
+    from chaindyn_cli.model.linkage import linkage_from_spec
+    from chaindyn_cli.model.spec import parse_spec
+    from chaindyn_cli.publish.json_doc import chain_json
+
+    text = (
+        "name: sn\nlinks: [{cog: [N, S, beta]}, {relation: perp, cog: [O, Q, gamma]}, {relation: par}]\n"
+        "inertia: full\nmeta: {datetime: 01-Jan-2026 00:00:00}\n"
+    )
+    source = tmp_path / "sn.yaml"
+    source.write_text(text)
+    spec = load_spec(source)
+    values, path = experiment(spec, 5, tmp_path, gravity=np.array([0.0, 0.0, 9.81]))
+    result = run_json([str(source), str(path), *length_options(spec, values), "--friction", "viscous", "--armature"])
+    with_rotors = text.replace("inertia: full", "inertia: full\narmature: 1")
+    derivation = derive(parse_spec(with_rotors, "sn.yaml"))
+    derived = json.loads(chain_json(derivation))
+    chain = [name for name in result["names"] if not name.startswith("Fv_")]
+    assert sorted(chain) == sorted(derived["parameters"] + derived["zeroed"]) and "Ia_3" in chain
+    assert chain == [p.name for p in linkage_from_spec(derivation.spec).parameters]  # the chain's order
+    assert result["names"][len(chain) :] == ["Fv_1", "Fv_2", "Fv_3"]
+    own = {name: sp.Symbol(name) for name in result["names"]}
+    entries = [e for key in ("parameters", "fixed", "not_excited", "undetermined", "silent") for e in result[key]]
+    words = {w for e in entries for w in re.findall(r"[A-Za-z_]\w*", e["definition"])}
+    assert result["silent"] and {"N", "S", "O", "Q", "gamma"} <= words  # sympy's names, read as the chain's
+    for entry in entries:
+        read = sp.sympify(entry["definition"], locals=own)
+        assert all(a in own.values() or a.is_Rational for a in read.atoms()), entry
+        assert not read.atoms(sp.Function), entry
