@@ -469,23 +469,25 @@ def derive(
         output.files = {name: text for name, text in output.files.items() if name in wanted}
     files: dict[str, str | bytes] = {name: text for output in outputs for name, text in output.files.items()}
     overfull: dict[str, int] = {}  # chain -> lines of its PDF wider than the page
-    if pdf:
-        from chaindyn_cli.publish import latex, render
-
-        for output in outputs:
-            d = output.derivation
-            assert d is not None  # built with tex: the closed form
-            name = d.spec.name
-            sources = {
-                f"{name}.tex": render.render_chain(d, "tex", stamps.of(d.spec)),
-                f"{name}-standalone.tex": render.render_standalone(d, stamps.of(d.spec)),
-            }
-            label = f"{output.spec.source or name}: {name}.pdf"
-            built = latex.build_pdf(sources, f"{name}-standalone.tex", name=label)
-            files[f"{name}.pdf"], overfull[name] = built.data, len(built.overfull)
-    writer.check_paths(folder, sorted(files))  # again: --pdf adds files, and the folder may have changed meanwhile
     with writer.locked(folder, waiting=_say(quiet)):
-        files = pipeline.settle_stamps(files, folder, stamps)
+        settled = pipeline.settle_stamps(files, folder, stamps)
+        if pdf:  # after the stamps are settled: a PDF bears its documents' stamp, an unchanged file's own
+            from chaindyn_cli.publish import latex, render
+
+            for output in outputs:
+                d = output.derivation
+                assert d is not None  # built with tex: the closed form
+                name = d.spec.name
+                stamp = pipeline.settled_stamp(d.spec, files, settled, stamps)
+                sources = {
+                    f"{name}.tex": render.render_chain(d, "tex", stamp),
+                    f"{name}-standalone.tex": render.render_standalone(d, stamp),
+                }
+                label = f"{output.spec.source or name}: {name}.pdf"
+                built = latex.build_pdf(sources, f"{name}-standalone.tex", name=label)
+                settled[f"{name}.pdf"], overfull[name] = built.data, len(built.overfull)
+        files = settled
+        writer.check_paths(folder, sorted(files))  # again: --pdf adds files, and the folder may have changed
         changed = set(writer.write_files(folder, files, keep_theirs=not force))
         # a chain's Octave code is its set of routine files: an earlier run's routine it no longer gets goes
         stale = (

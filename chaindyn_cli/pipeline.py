@@ -156,6 +156,24 @@ def settle_stamps(files: Mapping[str, str | bytes], folder: Path, stamps: Stamps
     return settled
 
 
+def settled_stamp(
+    spec: ChainSpec, files: Mapping[str, str | bytes], settled: Mapping[str, str | bytes], stamps: Stamps
+) -> str:
+    """The stamp the chain's documents carry once settled (settle_stamps): this run's, or, where a clock stamp
+    gave way to an unchanged file's, that file's own; what its PDF is then stamped with, so that a PDF of an
+    unchanged chain is the same file too (derive --pdf rewrote it on every run of a spec without a date)."""
+    stamp = stamps.of(spec)
+    if stamp != stamps.clock:
+        return stamp
+    for name in document_names(spec, DOCUMENT_FORMATS):
+        fresh, kept = files.get(name), settled.get(name)
+        if isinstance(fresh, str) and isinstance(kept, str) and kept != fresh:
+            found = dates.STAMP.match(kept, fresh.index(stamp))  # restamped: the same text up to the stamp
+            if found is not None:
+                return found.group(0)
+    return stamp
+
+
 # -- building one chain -----------------------------------------------------------------------------
 def document_names(spec: ChainSpec, formats: Sequence[str]) -> list[str]:
     """The chain's document files for these formats; the .md and .org link a drawing, <name>.svg, which comes

@@ -20,6 +20,7 @@ test extras) and npm (KaTeX: `npm install --prefix tests`); `.ci/run` installs t
 
 from __future__ import annotations
 
+import calendar
 import html
 import json
 import math
@@ -27,6 +28,7 @@ import random
 import re
 import shutil
 import subprocess
+import time
 import unicodedata
 import xml.etree.ElementTree as ET
 import zlib
@@ -46,7 +48,7 @@ from ci import missing, require_module
 from chaindyn_cli import ChainSpec, Derivation, LinkSpec, load_spec
 from chaindyn_cli.engine.kinematics import frames
 from chaindyn_cli.engine.regressor import regressor
-from chaindyn_cli.model import symbols
+from chaindyn_cli.model import dates, symbols
 from chaindyn_cli.model.linkage import linkage_from_spec
 from chaindyn_cli.model.spec import Meta, parse_spec
 from chaindyn_cli.pipeline import render_chain_files
@@ -356,6 +358,55 @@ def test_regenerate_pdf_leaves_pdfs_not_pdflatexs_notes(tmp_path: Path, monkeypa
     assert failed.exit_code == 2 and "∥" in failed.stderr and "â" not in failed.stderr, failed.stderr
     # all or nothing: the failed build wrote nothing (a2's new title is in no file), and no notes of pdflatex
     assert {p.name: p.read_bytes() for p in (out / "g").iterdir() if p.is_file()} == before
+
+
+def test_a_pdf_is_the_same_file_on_every_run_without_source_date_epoch(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The same specs give byte-identical files, PDFs too, with nothing set by the user: pdfTeX's dates (and the
+    /ID made from them) are the document's own stamp, the spec's date or an unchanged file's clock stamp
+    (regenerate --pdf and derive --pdf rewrote every PDF on every run, their dates the clock's)."""
+    tool("pdflatex", "texlive-latex-base texlive-latex-recommended texlive-pictures")
+    from click.testing import CliRunner
+
+    from chaindyn_cli.cli import main
+
+    monkeypatch.delenv("SOURCE_DATE_EPOCH", raising=False)
+    monkeypatch.delenv("FORCE_SOURCE_DATE", raising=False)
+    clock = iter(1742578380.0 + 3600 * k for k in range(100))  # each run an hour later
+    monkeypatch.setattr("chaindyn_cli.model.dates.time.time", lambda: next(clock))
+    group = tmp_path / "specs" / "g"
+    group.mkdir(parents=True)
+    (group / "a2.yaml").write_text(
+        "name: a2\nlinks: [{}, {relation: par}]\nmeta: {datetime: 21-Mar-2024 17:33:00}\n", encoding="utf-8"
+    )
+    (group / "b2.yaml").write_text("name: b2\nlinks: [{}, {relation: perp}]\n", encoding="utf-8")  # the clock's
+    out, derived = tmp_path / "out", tmp_path / "derived"
+    regenerate = ["regenerate", "--specs", str(tmp_path / "specs"), "--out", str(out), "--pdf", "--no-cache"]
+    derive = ["derive", str(group / "a2.yaml"), str(group / "b2.yaml"), "--format", "tex", "--pdf", "--out"]
+    pdfs = [out / "g" / "gdynamics.pdf", derived / "a2.pdf", derived / "b2.pdf"]
+    first = {}
+    for run in range(2):
+        result = CliRunner().invoke(main, regenerate)
+        assert result.exit_code == 0, result.output
+        assert result.output.endswith("; 0 changed\n") if run else "gdynamics.pdf" in result.output, result.output
+        result = CliRunner().invoke(main, [*derive, str(derived)])
+        assert result.exit_code == 0, result.output
+        if run:
+            assert "unchanged: a2.tex, a2.pdf" in result.output and "unchanged: b2.tex, b2.pdf" in result.output
+            assert {pdf: pdf.read_bytes() for pdf in pdfs} == first
+        first = {pdf: pdf.read_bytes() for pdf in pdfs}
+    assert pdf_date(derived / "a2.pdf") == "21-Mar-2024 17:33:00"  # the spec's
+    for pdf, chain in ((derived / "b2.pdf", derived / "b2.tex"), (out / "g" / "gdynamics.pdf", out / "g" / "b2.tex")):
+        stamp = re.search(r"datetime=(.*)", chain.read_text(encoding="utf-8"))[1]  # type: ignore[index]
+        assert pdf_date(pdf) == stamp  # the first run's clock, kept by the second; the master's newest chain's
+
+
+def pdf_date(pdf: Path) -> str:
+    """A PDF's CreationDate (as pdfTeX writes it, D:20250321173300Z) as a stamp: 21-Mar-2025 17:33:00."""
+    found = re.search(rb"/CreationDate \(D:(\d{14})Z\)", pdf_objects(pdf))
+    assert found is not None, f"{pdf.name}: no CreationDate in UTC"
+    return dates.format_epoch(calendar.timegm(time.strptime(found[1].decode(), "%Y%m%d%H%M%S")))
 
 
 def test_every_character_a_title_or_header_field_may_have_is_typeset_by_pdflatex(tmp_path: Path) -> None:

@@ -84,6 +84,17 @@ def source_date_epoch() -> str | None:
     return format_epoch(seconds)
 
 
+def epoch_of(stamp: str) -> int:
+    """The seconds since 1970 (UTC) of a stamp such as 21-Mar-2025 17:33:00 (seconds may be left out), as
+    SOURCE_DATE_EPOCH gives them to pdfTeX: a PDF then bears its document's date, whenever it is built."""
+    match = _PARTS.fullmatch(stamp)
+    if match is None or datetime_problem(stamp) is not None:
+        raise ValueError(f"not a stamp like {EXAMPLE}: {stamp!r}")
+    day, month, year, hour, minute = (match.group(k) for k in range(1, 6))
+    moment = (int(year), MONTHS.index(month) + 1, int(day), int(hour), int(minute), int(match.group(6) or 0))
+    return calendar.timegm(moment)
+
+
 def now() -> str:
     """The current time as a stamp (UTC)."""
     return format_epoch(time.time())

@@ -8,11 +8,12 @@ import re
 import shutil
 import subprocess
 import tempfile
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
 from chaindyn_cli.errors import ChaindynError
+from chaindyn_cli.model import dates
 
 OVERFULL = re.compile(r"^Overfull \\hbox .*$", re.MULTILINE)
 PAGES = re.compile(r"Output written on .*? \((\d+) pages?")
@@ -52,19 +53,45 @@ def _failure(log: str, *printed: str) -> str:
     return last[-1] if last else "no log"
 
 
-def compile_pdf(master: Path, timeout: float = 300, name: str | None = None) -> PdfBuild:
+#: A chain document's stamp: the last item of its header's file line (render's _Header.file_lines), so a
+#: title or an mfilename that holds a date is not taken for it.
+HEADER_STAMP = re.compile(rf"datetime=({dates.STAMP.pattern})$", re.MULTILINE)
+HEADER = re.compile(r"\\begin\{verbatim\}\n(.*?)\\end\{verbatim\}", re.DOTALL)
+
+
+def document_stamp(texts: Iterable[str]) -> str | None:
+    """The newest stamp of the chain documents among `texts` (a chain's own PDF has one, a master's one for
+    each chain it \\inputs), None when no text has a chain's header."""
+    found = []
+    for text in texts:
+        header = HEADER.search(text)
+        stamp = HEADER_STAMP.search(header.group(1)) if header is not None else None
+        if stamp is not None and dates.datetime_problem(stamp.group(1)) is None:
+            found.append(stamp.group(1))
+    return max(found, key=dates.epoch_of, default=None)
+
+
+def compile_pdf(master: Path, timeout: float = 300, name: str | None = None, stamp: str | None = None) -> PdfBuild:
     """pdflatex in the master's folder (chain files are \\input from there); the PDF lands beside it.
 
-    Runs again while LaTeX asks for it (table of contents, bookmarks). SOURCE_DATE_EPOCH and
-    FORCE_SOURCE_DATE make pdfTeX's own dates reproducible too. `name` stands for the master in messages
+    Runs again while LaTeX asks for it (table of contents, bookmarks). pdfTeX's own dates (the PDF's
+    CreationDate and ModDate, from which its /ID comes) are the document's `stamp`, through
+    SOURCE_DATE_EPOCH and FORCE_SOURCE_DATE, so the same document gives the same bytes whenever it is built;
+    without a stamp, the user's SOURCE_DATE_EPOCH, else none at all (\\pdfinfoomitdate, an empty
+    \\pdftrailerid): the clock's made every build another file. `name` stands for the master in messages
     (a temporary folder's path means nothing to the user).
     """
     where = name or str(master)
     executable = _pdflatex()
     env = dict(os.environ)
-    if "SOURCE_DATE_EPOCH" in env:
+    if stamp is not None:
+        env["SOURCE_DATE_EPOCH"] = str(dates.epoch_of(stamp))
+    source = master.name
+    if env.get("SOURCE_DATE_EPOCH", "").strip():
         env["FORCE_SOURCE_DATE"] = "1"
-    command = [executable, "-interaction=nonstopmode", "-halt-on-error", master.name]
+    else:
+        source = rf"\pdfinfoomitdate=1 \pdftrailerid{{}}\input{{{master.name}}}"
+    command = [executable, "-interaction=nonstopmode", "-halt-on-error", f"-jobname={master.stem}", source]
     log_path = master.with_suffix(".log")
     for _ in range(MAX_RUNS):
         try:
@@ -92,9 +119,11 @@ class BuiltPdf:
 
 def build_pdf(files: Mapping[str, str], main: str, timeout: float = 300, name: str | None = None) -> BuiltPdf:
     """The PDF of `main` among `files` (name -> LaTeX), compiled in a temporary folder that is removed;
-    `name` says in messages what is built (default: `main`)."""
+    `name` says in messages what is built (default: `main`). The PDF's dates are its chains' newest stamp
+    (document_stamp): the same files give the same bytes."""
     with tempfile.TemporaryDirectory(prefix="chaindyn-pdf-") as folder:
         for file_name, text in files.items():
             (Path(folder) / file_name).write_text(text, encoding="utf-8")
-        build = compile_pdf(Path(folder) / main, timeout=timeout, name=name or main)
+        stamp = document_stamp(files.values())
+        build = compile_pdf(Path(folder) / main, timeout=timeout, name=name or main, stamp=stamp)
         return BuiltPdf(build.pdf.read_bytes(), build.pages, build.overfull)
