@@ -601,6 +601,24 @@ def test_the_longest_name_keeps_to_the_page_in_the_pdf_and_the_master(tmp_path: 
     assert name in "".join(_words("".join(pages_text(tmp_path / "o" / "g" / "gdynamics.pdf"))).split())
 
 
+def test_a_seven_link_chains_order_of_the_products_in_b_keeps_to_the_page(tmp_path: Path) -> None:
+    """The note on what the columns of B multiply lists a seven-link chain's 21 products, one formula that TeX
+    could not break: it ran 107 pt off the page. pdflatex's log of the chain's PDF has no overfull box now."""
+    tool("pdflatex", "texlive-latex-base texlive-latex-recommended texlive-pictures")
+    from click.testing import CliRunner
+
+    from chaindyn_cli.cli import main
+
+    spec = tmp_path / "p7.yaml"
+    spec.write_text("name: p7\nlinks: [{}" + ", {relation: par}" * 6 + "]\n", encoding="utf-8")
+    result = CliRunner().invoke(main, ["derive", str(spec), "--out", str(tmp_path), "--pdf", "--format", "tex"])
+    assert result.exit_code == 0, result.output
+    assert "overfull" not in result.output, result.output
+    text = "".join(_words("".join(pages_text(tmp_path / "p7.pdf"))).split())
+    products = ",".join(f"θ̇{j}θ̇{k}" for j in range(1, 8) for k in range(j + 1, 8))
+    assert f"ThecolumnsofBmultiply{products}(theproductsj<kinthisorder)." in text  # all 21, in order
+
+
 FIRST_FRAMES = {  # link 1 turned to the base, offset along its axis, a branch placed with at:
     "pp2": (
         "links: [{relation: perp}, {relation: par}]",

@@ -520,15 +520,29 @@ def _runs(terms: Sequence[sp.Expr], widths: Sequence[float], budget: float) -> l
     return runs
 
 
+#: The words a note on the columns of C or B begins with, "The columns of $B$ multiply ", as pdflatex sets them.
+NOTE_LEAD_PT = 122.4
+
+
+def _comma_list(items: Sequence[str]) -> str:
+    """Items of math, comma-separated: one formula where it fits on the line after the note's first words,
+    else each its own, so that the line may break after any comma (TeX breaks a formula only after a relation
+    or an operator: the 21 products of a seven-link chain, one formula, ran 107 pt off the page)."""
+    joined = ", ".join(items)
+    if latex_width(joined) + NOTE_LEAD_PT <= WIDTH_BUDGET_PT:
+        return f"${joined}$"
+    return ", ".join(f"${item}$" for item in items)
+
+
 def _columns_note(name: str, n: int) -> str | None:
     """What the columns of C and B multiply, written out for the chain."""
     if name == "C":
-        squares = ", ".join(rf"\dot{{\theta}}_{{{i}}}^{{2}}" for i in range(1, n + 1))
-        return f"The columns of $C$ multiply ${squares}$."
+        squares = _comma_list([rf"\dot{{\theta}}_{{{i}}}^{{2}}" for i in range(1, n + 1)])
+        return f"The columns of $C$ multiply {squares}."
     if name == "B":
         pairs = [(j, k) for j in range(1, n + 1) for k in range(j + 1, n + 1)]
-        products = ", ".join(rf"\dot{{\theta}}_{{{j}}}\dot{{\theta}}_{{{k}}}" for j, k in pairs)
-        return f"The columns of $B$ multiply ${products}$ (the products $j < k$ in this order)."
+        products = _comma_list([rf"\dot{{\theta}}_{{{j}}}\dot{{\theta}}_{{{k}}}" for j, k in pairs])
+        return f"The columns of $B$ multiply {products} (the products $j < k$ in this order)."
     return None
 
 
