@@ -770,6 +770,37 @@ def github_html(text: str) -> str:
     return cmarkgfm.github_flavored_markdown_to_html(text, options=Options.CMARK_OPT_GITHUB_PRE_LANG)
 
 
+#: URLs in a title, with characters Markdown escapes: a scheme's (in capitals too) and a www one.
+URL_TITLE = "see https://example.com/a_b~c*d#e[1]&x=$y, HTTP://X/y_z and www.example.org/~me_too"
+
+
+def test_a_url_in_a_title_is_shown_as_written_by_github(
+    tmp_path: Path, derived: Callable[[ChainSpec], Derivation]
+) -> None:
+    """cmark-gfm's autolink takes a URL's characters from the source, backslash escapes and all: a title's
+    https://example.com/a_b showed as https://example.com/a\\_b in the heading, the header table and the
+    group's index. Each shows the title as written now."""
+    require(_has_cmarkgfm(), "cmarkgfm not installed (pip install '.[test]')")
+    from click.testing import CliRunner
+
+    from chaindyn_cli.cli import main
+
+    spec = tmp_path / "url2.yaml"
+    spec.write_text(f"name: url2\ntitle: {json.dumps(URL_TITLE)}\nlinks: [{{}}, {{relation: perpz}}]\n")
+    result = CliRunner().invoke(main, ["derive", str(spec), "--out", str(tmp_path), "--format", "md"])
+    assert result.exit_code == 0, result.output
+
+    def shown(fragment: str) -> str:
+        return html.unescape(re.sub(r"<[^>]*>", "", fragment)).strip()
+
+    page = github_html((tmp_path / "url2.md").read_text(encoding="utf-8"))
+    assert shown(re.search(r"<h1>(.*?)</h1>", page, re.S)[1]) == f"⊥z {URL_TITLE} (url2)"  # type: ignore[index]
+    assert shown(re.search(r"<td>title</td>\s*<td>(.*?)</td>", page, re.S)[1]) == URL_TITLE  # type: ignore[index]
+    index = github_html(render_index([derived(load_spec(spec))]))
+    cells = [shown(cell) for cell in re.findall(r"<td>(.*?)</td>", index, re.S)]
+    assert URL_TITLE in cells, cells
+
+
 def katex(items: list[dict[str, object]], *args: str) -> list[dict[str, object]]:
     node = tool("node", "nodejs")
     require(KATEX_PACKAGE.is_dir(), f"KaTeX not installed in {KATEX_PACKAGE.parent} (npm install --prefix tests)")

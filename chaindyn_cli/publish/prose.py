@@ -61,9 +61,16 @@ def tex_escape(text: str) -> str:
     return _tex_text(" ".join(text.split()), quotes=True)
 
 
+#: What begins a URL that GitHub's cmark-gfm links by itself (its autolink extension): `://` after a scheme, `www.`.
+_AUTOLINK = re.compile(r"(?<=[A-Za-z]):(?=//)|(?<![A-Za-z0-9])(www)\.", re.IGNORECASE)
+
+
 def md_escape(text: str) -> str:
-    """Plain text as Markdown inline text (safe in headings and table cells)."""
-    return re.sub(r"([\\`*_\[\]<>#|~$&])", r"\\\1", " ".join(text.split()))  # &amp; as written
+    """Plain text as Markdown inline text (safe in headings and table cells), shown as written. A URL stays
+    text: cmark-gfm's autolink takes a URL's characters from the source, its backslashes too (a title's
+    https://x/a_b showed as https://x/a\\_b), so its `:` or `.` that would begin a link is escaped."""
+    escaped = re.sub(r"([\\`*_\[\]<>#|~$&])", r"\\\1", " ".join(text.split()))  # &amp; as written
+    return _AUTOLINK.sub(lambda found: f"{found[1] or ''}\\{found[0][-1]}", escaped)
 
 
 #: Org entities for the characters Org reads as markup in text (emphasis *b* /i/ _u_ =v= ~c~ +s+, LaTeX
