@@ -572,26 +572,13 @@ def identify(
     joint's equations divided by that joint's residual deviation (joints measured with different noise, as
     Gautier's weighted least squares), the deviations from the weighted residuals and the fit repeated until
     they settle (WEIGHTING_SETTLED, at most WEIGHTING_PASSES weighted fits)."""
-    given = dict(spec.values)
-    given.update(dict(values))
-    rotors = armature or bool(spec.armature)  # the option's, or the spec's own (armature: 1)
-    # the option's rotors as the spec's own: a --value Ia_3=0 then fixes that rotor, as a value in the spec does
-    chain = replace(spec, values=tuple(sorted(given.items())), armature=1 if rotors else spec.armature)
-    # with the spec's own rotors too: a rotor its values fix at 0 is then a base parameter fixed at 0 (reported
-    # with the other fixed ones), not left out
-    reg = regressor(chain, rotors)
-    needed = [k for k in reg.kinematic if k in reg.kinematic_in_y]
-    if needed:
-        names = ", ".join(map(str, needed))
-        where = spec.source or spec.name
-        hint = f"--value {needed[0]}=0.5, or values: in the spec"
-        raise DataError(f"{where}: identification needs numbers for {names} (give {hint})")
+    chain, reg, rotors = _fitted_chain(spec, values, armature)
     if samples.gravity is not None and gravity is not None:
         raise DataError(f"{samples.source}: gravity is given both as columns g_x, g_y, g_z and by --gravity")
     g = samples.gravity if samples.gravity is not None else np.tile(gravity or default_gravity(spec), (len(samples), 1))
     chosen = _base_for_gravity_of(reg, g, logged=samples.gravity is not None)
-    base, fixed, exact, silent = chosen.base, chosen.fixed, chosen.exact, chosen.silent
-    shown = _shown_definitions(spec, dict(values), base.definitions, exact, rotors)
+    base, silent = chosen.base, chosen.silent
+    shown = _shown_definitions(spec, dict(values), base.definitions, chosen.exact, rotors)
     # the chain the shown definitions are written in: the spec's without the values --value overrides
     written = replace(chain, values=tuple(item for item in spec.values if item[0] not in dict(values)))
     _check_fit_memory(samples, reg.numlinks * len(samples), len(base) + len(friction) * reg.numlinks, weighted)
@@ -607,15 +594,7 @@ def identify(
 
     rows, friction_names = stacked_rows(samples)
     torque = samples.tau.reshape(-1).copy()
-    known, unknown = [], []
-    for column, beta in enumerate(base.parameters):
-        definition = base.definitions[beta]
-        if definition.free_symbols:
-            unknown.append(column)
-        else:
-            value = float(definition)
-            torque -= rows[:, column] * value
-            known.append(Estimate(beta, shown[beta], value, 0.0))
+    known, unknown = _move_known(base, shown, rows, torque)
     parameters = [*base.parameters, *friction_names]
     shown.update({name: name for name in friction_names})
     unknown += range(len(base), len(parameters))
@@ -627,69 +606,26 @@ def identify(
     not_excited = [Estimate(parameters[c], shown[parameters[c]], math.nan, None) for c in unknown if c not in excited]
     matrix = rows if excited == list(range(rows.shape[1])) else rows[:, excited]
     del rows
-    equations, unknowns = matrix.shape
-    if not unknown:
-        where = spec.source or spec.name
+    _check_solvable(spec, samples, reg.numlinks, matrix.shape, len(unknown), len(excited), bool(friction_names))
+    fit = _fit(matrix, torque, reg.numlinks, weighted)
+    if len(fit.loose) == matrix.shape[1]:
+        weakest = fit.weakest
+        involved = [str(parameters[excited[k]]) for k in np.argsort(-np.abs(weakest)) if abs(weakest[k]) > 0.1]
         raise DataError(
-            f"{where}: nothing to estimate: the values fix every base parameter (an imported robot's spec has all"
-            " its numbers; `chaindyn import --symbolic-inertia` leaves the masses, COGs and inertias to estimate)"
+            f"{samples.source}: the samples do not determine any base parameter: Y_b ({matrix.shape[0]} x"
+            f" {matrix.shape[1]}) has numerical rank {fit.rank} (condition number {fit.condition:.3g}); the least"
+            f" determined combination involves {', '.join(involved)}: {_rank_advice(samples, friction)}"
         )
-    if not excited:
-        raise DataError(
-            f"{samples.source}: the samples excite none of the {len(unknown)} parameters to estimate (the joints"
-            " stand still, or move where no torque tells them apart)"
-        )
-    if equations < unknowns:
-        count = len(samples)
-        gives = "1 sample gives" if count == 1 else f"{count} samples give"
-        what = "base parameters" if not friction_names else "base parameters and friction coefficients"
-        if len(excited) < len(unknown):
-            what += " that it excites" if count == 1 else " that they excite"
-        raise DataError(
-            f"{samples.source}: {gives} {equations} equations for {unknowns} {what};"
-            f" at least {-(-unknowns // reg.numlinks)} samples are needed"
-        )
-    n = reg.numlinks
-    u, s, vt = np.linalg.svd(matrix, full_matrices=False)
-    condition = float(s[0] / s[-1]) if s[-1] > 0 else math.inf
-    rank = int(np.sum(s > s[0] * max(matrix.shape) * np.finfo(float).eps))
-    loose: list[int] = []  # unknowns (columns of matrix) these samples leave undetermined
-    if rank < unknowns:
-        # x_k is determined exactly where e_k is orthogonal to the null space, the last rows of vt
-        loose = [k for k in range(unknowns) if np.max(np.abs(vt[rank:, k])) > DETERMINED]
-        if len(loose) == unknowns:
-            weakest = vt[-1]
-            involved = [str(parameters[excited[k]]) for k in np.argsort(-np.abs(weakest)) if abs(weakest[k]) > 0.1]
-            raise DataError(
-                f"{samples.source}: the samples do not determine any base parameter: Y_b ({equations} x"
-                f" {unknowns}) has numerical rank {rank} (condition number {condition:.3g}); the least determined"
-                f" combination involves {', '.join(involved)}: {_rank_advice(samples, friction)}"
-            )
-        u, s, vt = u[:, :rank], s[:rank], vt[:rank]  # the part the samples determine
-        condition = float(s[0] / s[-1])
-    freedom = equations - rank
-    solution, spread = _least_squares(u, s, vt, torque, freedom)
-    residual = torque - matrix @ solution
-    # each joint's deviation: its degrees of freedom the same share of its equations as overall
-    deviations = _deviations(residual, n, freedom, equations) if weighted and freedom else np.zeros(0)
-    # exact data (a residual at rounding level) leaves nothing to weigh by
-    applied = bool(deviations.size and deviations.min() > 1e-12 * float(np.max(np.abs(torque), initial=0.0)))
-    passes, settled = 0, False
-    if applied:
-        del u
-        solution, spread, residual, passes, settled = _weighted_fit(matrix, torque, deviations, rank, freedom, n)
     estimates = [
-        Estimate(parameters[column], shown[parameters[column]], float(solution[k]), spread[k])
+        Estimate(parameters[column], shown[parameters[column]], float(fit.solution[k]), fit.spread[k])
         for k, column in enumerate(excited)
-        if k not in loose
+        if k not in fit.loose
     ]
-    undetermined = [Estimate(parameters[excited[k]], shown[parameters[excited[k]]], math.nan, None) for k in loose]
-    rms = float(np.sqrt(np.mean(residual**2))) if residual.size else 0.0
-    determined = [k for k in range(len(excited)) if k not in loose]  # the estimates, as columns of matrix
+    undetermined = [Estimate(parameters[excited[k]], shown[parameters[excited[k]]], math.nan, None) for k in fit.loose]
+    determined = [k for k in range(len(excited)) if k not in fit.loose]  # the estimates, as columns of matrix
     kept = [excited[k] for k in determined]  # and of the stacked regressor with the friction columns
-
     moving = _barely_moving(
-        samples, matrix if not loose else matrix[:, determined], lambda still: stacked_rows(still)[0][:, kept]
+        samples, matrix if not fit.loose else matrix[:, determined], lambda still: stacked_rows(still)[0][:, kept]
     )
     moving = tuple((joint, qd, qdd, tuple(parameters[kept[k]] for k in resting)) for joint, qd, qdd, resting in moving)
     barely = chosen.barely
@@ -698,13 +634,13 @@ def identify(
         source=samples.source,
         values=chain.values,
         samples=len(samples),
-        equations=equations,
+        equations=matrix.shape[0],
         estimates=tuple(estimates),
         known=tuple(known),
         not_excited=tuple(not_excited),
-        condition_number=condition,
-        residual_rms=rms,
-        gravity=fixed,
+        condition_number=fit.condition,
+        residual_rms=float(np.sqrt(np.mean(fit.residual**2))) if fit.residual.size else 0.0,
+        gravity=chosen.fixed,
         suspect_units=tuple(_suspect_units(samples)),
         gravity_direction=chosen.direction,
         regrouped=chosen.regrouped,
@@ -713,17 +649,139 @@ def identify(
         armature=rotors,
         armature_regrouped=_rotors_regrouped(reg, base) if rotors else (),
         silent=tuple(absent),
-        joint_rms=_joint_rms(residual, n),
-        weighted=applied,
-        weighting_passes=passes,
-        weighting_settled=settled,
-        weighting_skipped=weighted and not applied,
+        joint_rms=_joint_rms(fit.residual, reg.numlinks),
+        weighted=fit.weighted,
+        weighting_passes=fit.passes,
+        weighting_settled=fit.settled,
+        weighting_skipped=weighted and not fit.weighted,
         barely_varying=barely if barely is None else (barely[0], tuple(p for p in barely[1] if p in parameters)),
         undetermined=tuple(undetermined),
         undetermined_advice=_rank_advice(samples, friction) if undetermined else "",
         barely_moving=moving,
         names=(*linkage_from_spec(written).parameters, *friction_names),
     )
+
+
+def _fitted_chain(
+    spec: ChainSpec, values: Sequence[tuple[str, Fraction]], armature: bool
+) -> tuple[ChainSpec, Regressor, bool]:
+    """The chain the fit is made for (the spec's values with the given ones over them), its regressor, and
+    whether the rotors are in it (the option's, or the spec's own armature: 1). Every kinematic symbol a
+    torque depends on needs a number: a length is no parameter to estimate."""
+    given = dict(spec.values)
+    given.update(dict(values))
+    rotors = armature or bool(spec.armature)
+    # the option's rotors as the spec's own: a --value Ia_3=0 then fixes that rotor, as a value in the spec does
+    chain = replace(spec, values=tuple(sorted(given.items())), armature=1 if rotors else spec.armature)
+    # with the spec's own rotors too: a rotor its values fix at 0 is then a base parameter fixed at 0 (reported
+    # with the other fixed ones), not left out
+    reg = regressor(chain, rotors)
+    needed = [k for k in reg.kinematic if k in reg.kinematic_in_y]
+    if needed:
+        names = ", ".join(map(str, needed))
+        where = spec.source or spec.name
+        hint = f"--value {needed[0]}=0.5, or values: in the spec"
+        raise DataError(f"{where}: identification needs numbers for {names} (give {hint})")
+    return chain, reg, rotors
+
+
+def _move_known(
+    base: BaseParameters, shown: Mapping[sp.Symbol, sp.Expr], rows: np.ndarray, torque: np.ndarray
+) -> tuple[list[Estimate], list[int]]:
+    """The base parameters the values fix, as estimates, their columns times their values taken from
+    `torque` (in place); and the columns of those left to estimate."""
+    known: list[Estimate] = []
+    unknown: list[int] = []
+    for column, beta in enumerate(base.parameters):
+        definition = base.definitions[beta]
+        if definition.free_symbols:
+            unknown.append(column)
+        else:
+            value = float(definition)
+            torque -= rows[:, column] * value
+            known.append(Estimate(beta, shown[beta], value, 0.0))
+    return known, unknown
+
+
+def _check_solvable(
+    spec: ChainSpec,
+    samples: Samples,
+    links: int,
+    shape: tuple[int, int],
+    unknown: int,
+    excited: int,
+    friction: bool,
+) -> None:
+    """Refuse a fit with nothing to estimate, nothing the samples excite, or fewer equations than unknowns
+    (`shape`: the stacked columns of the excited unknowns)."""
+    if not unknown:
+        where = spec.source or spec.name
+        raise DataError(
+            f"{where}: nothing to estimate: the values fix every base parameter (an imported robot's spec has all"
+            " its numbers; `chaindyn import --symbolic-inertia` leaves the masses, COGs and inertias to estimate)"
+        )
+    if not excited:
+        raise DataError(
+            f"{samples.source}: the samples excite none of the {unknown} parameters to estimate (the joints"
+            " stand still, or move where no torque tells them apart)"
+        )
+    equations, unknowns = shape
+    if equations < unknowns:
+        count = len(samples)
+        gives = "1 sample gives" if count == 1 else f"{count} samples give"
+        what = "base parameters" if not friction else "base parameters and friction coefficients"
+        if excited < unknown:
+            what += " that it excites" if count == 1 else " that they excite"
+        raise DataError(
+            f"{samples.source}: {gives} {equations} equations for {unknowns} {what};"
+            f" at least {-(-unknowns // links)} samples are needed"
+        )
+
+
+@dataclass(frozen=True)
+class _Fit:
+    """The least squares of the stacked equations: the unknowns the samples determine, and how well."""
+
+    solution: np.ndarray  # one value per column of the matrix (those in loose: not determined)
+    spread: list[float | None]  # the standard deviations (None with no residual degree of freedom)
+    residual: np.ndarray
+    condition: float  # of the part the samples determine
+    rank: int
+    loose: list[int]  # columns these samples leave undetermined
+    weakest: np.ndarray  # the least determined combination of the columns (the last right singular vector)
+    weighted: bool  # Gautier's weighting was applied
+    passes: int = 0
+    settled: bool = False
+
+
+def _fit(matrix: np.ndarray, torque: np.ndarray, links: int, weighted: bool) -> _Fit:
+    """Least squares through the SVD, restricted to the part the samples determine where they leave some
+    columns dependent on others; with `weighted`, refitted by each joint's residual deviation."""
+    equations, unknowns = matrix.shape
+    u, s, vt = np.linalg.svd(matrix, full_matrices=False)
+    condition = float(s[0] / s[-1]) if s[-1] > 0 else math.inf
+    rank = int(np.sum(s > s[0] * max(matrix.shape) * np.finfo(float).eps))
+    weakest = vt[-1]
+    loose: list[int] = []
+    if rank < unknowns:
+        # x_k is determined exactly where e_k is orthogonal to the null space, the last rows of vt
+        loose = [k for k in range(unknowns) if np.max(np.abs(vt[rank:, k])) > DETERMINED]
+        if len(loose) == unknowns:
+            return _Fit(np.zeros(unknowns), [], np.zeros(0), condition, rank, loose, weakest, False)
+        u, s, vt = u[:, :rank], s[:rank], vt[:rank]  # the part the samples determine
+        condition = float(s[0] / s[-1])
+    freedom = equations - rank
+    solution, spread = _least_squares(u, s, vt, torque, freedom)
+    residual = torque - matrix @ solution
+    # each joint's deviation: its degrees of freedom the same share of its equations as overall
+    deviations = _deviations(residual, links, freedom, equations) if weighted and freedom else np.zeros(0)
+    # exact data (a residual at rounding level) leaves nothing to weigh by
+    applied = bool(deviations.size and deviations.min() > 1e-12 * float(np.max(np.abs(torque), initial=0.0)))
+    if not applied:
+        return _Fit(solution, spread, residual, condition, rank, loose, weakest, False)
+    del u
+    solution, spread, residual, passes, settled = _weighted_fit(matrix, torque, deviations, rank, freedom, links)
+    return _Fit(solution, spread, residual, condition, rank, loose, weakest, True, passes, settled)
 
 
 @dataclass(frozen=True)
