@@ -32,8 +32,9 @@ from typing import TYPE_CHECKING, Any
 
 from chaindyn_cli.cache import Cache, derivation_data, derivation_from
 from chaindyn_cli.errors import ChaindynError
-from chaindyn_cli.export import CODE_FORMATS, CODE_SUFFIXES, code_file_names, code_name_problem, code_symbols
+from chaindyn_cli.export import CODE_FORMATS, CODE_SUFFIXES, code_file_names, code_symbols
 from chaindyn_cli.model import budget, dates
+from chaindyn_cli.model.code_names import code_name_problem
 from chaindyn_cli.model.inputs import read_bytes
 from chaindyn_cli.model.spec import ChainSpec, at_name, find_specs, load_specs, master_name
 
@@ -562,7 +563,7 @@ def planned_files(jobs: Sequence[ChainJob], formats: Sequence[str], *, documents
     `a_base`'s regressor are both a_base_regressor.m - are an error, not one silently lost; so are two
     chains of one folder whose C code would define one name (a_base_regressor, or ARM_H for `arm` and
     `ARM`), which no program could link or include together: one line per pair of specs. So is, with code
-    formats, a chain whose name its code cannot have (export.code_name_problem: numpy.py, class.py, math.h):
+    formats, a chain whose name its code cannot have (code_names.code_name_problem: numpy.py, class.py, math.h):
     one line per spec, at its name."""
     code = [f for f in formats if f in CODE_FORMATS]
     named = [(job, code_name_problem(job.spec.name, code)) for job in jobs] if code else []

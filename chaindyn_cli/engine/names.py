@@ -3,7 +3,7 @@ which files a run will write (and whether two chains would write the same one) b
 
 from __future__ import annotations
 
-import re
+from chaindyn_cli.model.code_names import identifier
 
 ROUTINE_NAMES: tuple[str, ...] = (
     "mass_matrix",
@@ -35,12 +35,6 @@ WITH_CLOSED_FORM_ONLY: tuple[str, ...] = (
     "floor_base_regressor",
     "floor_base_parameters",
 )
-
-
-def identifier(name: str) -> str:
-    """A C / Python / Octave identifier from a spec name (letters, digits, '_'; never a leading digit)."""
-    text = re.sub(r"\W", "_", name, flags=re.ASCII)
-    return text if text[:1].isalpha() else f"chain_{text}"
 
 
 #: The macros a chain's C header defines, each <ID>_<suffix> with ID its identifier in capitals: the sizes (N
