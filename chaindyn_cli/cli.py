@@ -853,7 +853,12 @@ def _a_number(value: float) -> float:
 @click.option("--tip", default=None, metavar="LINK", help="The revolute joints from the root to this link.")
 @_out_option("Spec file")
 @click.option("--name", default=None, help="The chain's name and title [default: the robot's name].")
-@click.option("--symbolic", is_flag=True, help="Leave the robot's numbers out (as a comment); zeros stay.")
+@click.option(
+    "--symbolic",
+    is_flag=True,
+    help="Leave the robot's numbers out (as a comment), at: coordinates too (xat<i>, ...); zeros and zero:"
+    " angles stay.",
+)
 @click.option(
     "--symbolic-inertia",
     is_flag=True,
@@ -929,8 +934,9 @@ def import_command(
     _write_or_print(imported.text, out_file, urdf_file, force)
     pattern = " ".join(imported.relations[1:]) or "one joint"
     counted = lambda count, what: f"{count} {what if count == 1 else what.replace('joint', 'joints')}"
+    shown = str(urdf_file) if urdf.from_pipe(str(urdf_file)) else urdf_file.name  # /dev/fd/63, not 63
     click.echo(
-        f"{urdf_file.name}: {counted(len(imported.joints), 'joint')} ({', '.join(imported.joints)}); relations"
+        f"{shown}: {counted(len(imported.joints), 'joint')} ({', '.join(imported.joints)}); relations"
         f" {pattern}; {counted(len(imported.locked), 'fixed or locked joint')} merged"
         + (f"; wrote {out_file}" if out_file else ""),
         err=True,

@@ -2,9 +2,9 @@
 
 (a) the first three joints move and the rest are locked, parameters symbolic: the symbolic equations with the
     robot's numbers equal Pinocchio's reduced model; (b) every revolute joint moves, the robot's numbers
-    substituted. Files that write pi/2 as 1.5708 (SO-101) are read with that angle as pi/2 (the importer's
-    documented rule); Pinocchio then loads the same file with those angles written as pi/2, and against the
-    file as it is the difference is the size of the file's rounding.
+    substituted. Files that write pi/2 as 1.5708 (SO-101) are read with that angle as pi/2 where it places the
+    chain's frames (the importer's documented rule); Pinocchio then loads the same file with those angles
+    written as pi/2, and against the file as it is the difference is the size of the file's rounding.
 """
 
 from __future__ import annotations
@@ -14,6 +14,8 @@ import importlib.metadata
 import math
 import os
 import re
+import xml.etree.ElementTree as ET
+from collections.abc import Sequence
 from fractions import Fraction
 from pathlib import Path
 
@@ -75,18 +77,30 @@ ROBOT_CASES = [
 IDS = [case[0] for case in ROBOT_CASES]
 
 
-def snapped_text(path: Path, tolerance: float = 1e-4) -> str:
-    """The URDF with every rpy angle within tolerance of a multiple of pi/2 written as that multiple."""
-
-    def snap(match: re.Match[str]) -> str:
+def snapped_text(path: Path, moving: Sequence[str], tolerance: float = 1e-4) -> str:
+    """The URDF with every rpy angle within tolerance of a multiple of pi/2 written as that multiple where it
+    places the chain's frames: in the origins of the joints from the root to each moving joint. The bodies
+    merged into a link keep the file's angles (the importer's documented rule), as do their COG frames."""
+    root = ET.fromstring(path.read_text())
+    joints = {element.get("name"): element for element in root.findall("joint")}
+    above = {element.find("child").get("link"): element for element in joints.values()}
+    placing = set()
+    for name in moving:
+        element = joints[name]
+        while element is not None and element.get("name") not in placing:
+            placing.add(element.get("name"))
+            element = above.get(element.find("parent").get("link"))
+    for name in placing:
+        origin = joints[name].find("origin")
+        if origin is None or origin.get("rpy") is None:
+            continue
         angles = []
-        for text in match.group(1).split():
+        for text in origin.get("rpy").split():
             angle = float(text)
             quarter = round(angle / (math.pi / 2))
             angles.append(repr(quarter * math.pi / 2) if abs(angle - quarter * math.pi / 2) <= tolerance else text)
-        return f'rpy="{" ".join(angles)}"'
-
-    return re.sub(r'rpy="([^"]*)"', snap, path.read_text())
+        origin.set("rpy", " ".join(angles))
+    return ET.tostring(root, encoding="unicode")
 
 
 class PinRobot:
@@ -164,6 +178,77 @@ def largest_difference(spec: ChainSpec, numbers: dict, robot: PinRobot, seed: in
     return worst
 
 
+def left_out(spec_text: str) -> dict[str, Fraction]:
+    """The numbers --symbolic left out of values:, from the comment that keeps them."""
+    comment = spec_text.partition("# the robot's numbers, left out by")[2].partition("\nmeta:")[0]
+    return {k: Fraction(v) for k, v in re.findall(r"^#   (\w+): (\S+)$", comment, flags=re.M)}
+
+
+@needs_robots
+def test_symbolic_names_where_a_joint_sits_too() -> None:
+    """--symbolic leaves every number of the robot out: an elbow off its link line is at: [xat3, yat3, 0], its
+    coordinates among the numbers left out, those at: has without --symbolic (it kept at: [0.028, 0.11257, 0])."""
+    path = ROBOTS / "so_arm_description/urdf/so101.urdf"
+    joints = ["shoulder_pan", "shoulder_lift", "elbow_flex"]
+    symbolic = import_urdf(path, joints=joints, symbolic=True).text
+    plain = import_urdf(path, joints=joints).text
+    assert "  - {relation: par, axis: -1, at: [xat3, yat3, 0], cog: [xcog3, ycog3, zcog3]}  # joint elbow_flex" in (
+        symbolic
+    )
+    assert "at: [0.028, 0.11257, 0]" in plain
+    hidden = left_out(symbolic)
+    assert (hidden["xat3"], hidden["yat3"]) == (Fraction("0.028"), Fraction("0.11257"))
+    assert {k: v for k, v in hidden.items() if "at" not in k} == dict(parse_spec(plain, "p").values)
+    links = symbolic.partition("links:")[2].partition("inertia:")[0]
+    assert not re.findall(r"(?<![\w.])(?!0\b|1\b)\d[\d.]*", links.replace("axis: -1", "")), links
+
+
+#: j2's origin turns 1.5708 (pi/2 as files write it) and places the chain's frame 2; the fixed joint to the tool
+#: and the tool's COG frame turn 1.5708 too, and only place the tool's mass.
+TOOL_AT_A_FILES_ANGLE = """<?xml version="1.0"?>
+<robot name="tool">
+  <link name="base"/>
+  <link name="a"><inertial><origin xyz="0.01 0.02 0.1"/><mass value="1.5"/>
+    <inertia ixx="0.02" iyy="0.03" izz="0.025" ixy="0.001" ixz="0.002" iyz="-0.001"/></inertial></link>
+  <link name="b"><inertial><origin xyz="0.2 0.0 0.01"/><mass value="1.2"/>
+    <inertia ixx="0.01" iyy="0.04" izz="0.04" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <link name="tool"><inertial><origin xyz="0.02 0.03 0.04" rpy="0 1.5708 0"/><mass value="2"/>
+    <inertia ixx="0.01" iyy="0.02" izz="0.03" ixy="0.001" ixz="0" iyz="0.002"/></inertial></link>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="a"/><origin xyz="0 0 0.1"/>
+    <axis xyz="0 0 1"/><limit lower="-3" upper="3" effort="10" velocity="1"/></joint>
+  <joint name="j2" type="revolute"><parent link="a"/><child link="b"/><origin xyz="0 0.05 0.2" rpy="1.5708 0 0"/>
+    <axis xyz="0 0 1"/><limit lower="-3" upper="3" effort="10" velocity="1"/></joint>
+  <joint name="mount" type="fixed"><parent link="b"/><child link="tool"/>
+    <origin xyz="0.3 0.05 0.02" rpy="1.5708 0 0"/></joint>
+</robot>
+"""
+
+
+def test_a_merged_body_is_placed_by_the_files_angles(tmp_path: Path) -> None:
+    """An angle near a quarter turn is read as it only where it places the chain's frames (j2's origin,
+    counted); the tool merged into link 2, through a fixed joint and a COG frame turned 1.5708, is merged
+    where the file puts it: Pinocchio, loading the file with j2's angle alone written as pi/2, agrees to
+    1e-9 (the tool merged at pi/2 was 3.7e-6 rad off, and two more angles counted as read so)."""
+    path = tmp_path / "tool.urdf"
+    path.write_text(TOOL_AT_A_FILES_ANGLE)
+    imported = import_urdf(path)
+    assert [where for where, _ in imported.snapped] == ["joint j2 rpy"]
+    spec = parse_spec(imported.text, "tool.yaml")
+    assert largest_difference(spec, {}, PinRobot(snapped_text(path, imported.joints), imported.joints), 5) < REL
+
+
+@needs_robots
+def test_so101s_wrist_agrees_with_pinocchio_where_its_angles_place_the_chain() -> None:
+    """SO-101's wrist with the arm locked: the arm's 1.5708 and 3.14159 turn the wrist's axes, and are read
+    as quarter turns (with --tolerance 0 the wrist's axis misses the root's by 6.9e-6 rad: refused); the
+    gripper's bodies are merged by the file's angles. Pinocchio, with the chain's angles alone snapped,
+    agrees to 1e-9."""
+    path = ROBOTS / "so_arm_description/urdf/so101.urdf"
+    imported = import_urdf(path, joints=["wrist_flex", "wrist_roll", "gripper"])
+    spec = parse_spec(imported.text, "so101_wrist.yaml")
+    assert largest_difference(spec, {}, PinRobot(snapped_text(path, imported.joints), imported.joints), 8) < REL
+
+
 def robot_numbers(spec_text: str) -> dict[sp.Symbol, float]:
     spec = parse_spec(spec_text, "imported")
     return {symbols.by_name(name): float(value) for name, value in spec.values}
@@ -177,7 +262,7 @@ def test_all_joints_with_the_robots_numbers_agree_with_pinocchio(case: str, rela
     spec = parse_spec(imported.text, f"{case}.yaml")
     assert spec.numlinks == len(imported.joints) >= 2
     assert not linkage_from_spec(spec).parameters  # every number substituted
-    robot = PinRobot(snapped_text(path), imported.joints)
+    robot = PinRobot(snapped_text(path, imported.joints), imported.joints)
     assert largest_difference(spec, {}, robot, seed=1) < REL
     if imported.snapped:  # the file as it is differs by its own rounding of pi/2, no more
         raw = PinRobot(path.read_text(), imported.joints)
@@ -191,10 +276,10 @@ def test_first_three_joints_symbolic_agree_with_pinocchio(case: str, relative: s
     everything = import_urdf(path, tip=tip)
     first = everything.joints[:3]
     symbolic = import_urdf(path, joints=first, symbolic=True)
-    numbers = robot_numbers(import_urdf(path, joints=first).text)
+    numbers = {symbols.by_name(name): float(value) for name, value in left_out(symbolic.text).items()}
     spec = parse_spec(symbolic.text, f"{case}3.yaml")
     assert len(linkage_from_spec(spec).parameters) > 5  # the robot's numbers are symbols now
-    robot = PinRobot(snapped_text(path), first)
+    robot = PinRobot(snapped_text(path, first), first)
     assert largest_difference(spec, numbers, robot, seed=2) < REL
 
 
@@ -606,16 +691,56 @@ BAD_URDFS = [
         "prismatic-on-the-chain",
         robot(joint("j1", "base", "a"), joint("j2", "a", "b", kind="prismatic"), joint("j3", "b", "c")),
         {},
-        "URDF:7: joint 'j2' is prismatic: chaindyn models revolute joints only; to import without it, lock it"
-        " by naming the joints to keep with --joints, or end the chain before it with --tip a",
+        "URDF:7: joint 'j2' is prismatic: chaindyn models revolute joints only; to import without it, lock it: end"
+        " the chain before it with --tip a, or name the joints to keep with --joints j1,j3",
     ),
     (
         "mimic",
         robot(joint("j1", "base", "a"), joint("j2", "a", "b", extra='<mimic joint="j1"/>')),
         {},
         "URDF:6: joint 'j2' mimics 'j1' (it moves with it): chaindyn models independent revolute joints only;"
-        " to import without it, lock it by naming the joints to keep with --joints, or end the chain before it"
-        " with --tip a",
+        " locking it and 'j1', which it moves with, leaves no joint to move",
+    ),
+    (  # the chain must end above the master, not just above the mimic (where the master still moves)
+        "mimic-below-its-master",
+        robot(
+            joint("j1", "base", "a"),
+            joint("j2", "a", "b", axis="0 1 0"),
+            joint("j3", "b", "c", axis="0 1 0", extra='<mimic joint="j2"/>'),
+            joint("j4", "c", "d", axis="0 1 0"),
+        ),
+        {"tip": "d"},
+        "URDF:9: joint 'j3' mimics 'j2' (it moves with it): chaindyn models independent revolute joints only;"
+        " to import without it, lock it and 'j2', which it moves with: end the chain above 'j2' with --tip a, or"
+        " name the joints to keep with --joints j1,j4",
+    ),
+    (
+        "axis-without-direction",
+        robot(joint("j1", "base", "a", axis="0 0 0")),
+        {},
+        "URDF:4: joint 'j1': <axis xyz='0 0 0'> has no direction to turn about",
+    ),
+    (  # derive --format py or c would refuse the name the spec has: import says so, before writing it
+        "robot-named-numpy",
+        robot(joint("j1", "base", "a")).replace('<robot name="r">', '<robot name="numpy">'),
+        {},
+        "URDF:1: the robot's name 'numpy' cannot name the chain's code: numpy.py would import itself for the"
+        " numpy its code needs; choose another name with --name",
+    ),
+    (
+        "robot-named-class",
+        robot(joint("j1", "base", "a")).replace('<robot name="r">', '<robot name="class">'),
+        {},
+        "URDF:1: the robot's name 'class' cannot name the chain's code: class is a Python keyword, so `import"
+        " class` cannot read class.py; choose another name with --name",
+    ),
+    (
+        "name-math",
+        robot(joint("j1", "base", "a")),
+        {"name": "math"},
+        "URDF: --name 'math' cannot name the chain's code: math.py would import itself for the math its code"
+        " needs; math.h would stand for the C standard header <math.h> in every file compiled with its folder on"
+        " the include path (-I), the chain's own .c among them; choose another name",
     ),
     (
         "skewed-axis",
@@ -658,10 +783,10 @@ BAD_URDFS = [
             joint("j3", "d", "e"),
         ),
         {},
-        "URDF:9: joint 'p1' is prismatic: chaindyn models revolute joints only; to import without it, lock it"
-        " by naming the joints to keep with --joints, or end the chain before it with --tip a\n"
-        "URDF:11: joint 'p2' is prismatic: chaindyn models revolute joints only; to import without it, lock it"
-        " by naming the joints to keep with --joints, or end the chain before 'p1' with --tip a",
+        "URDF:9: joint 'p1' is prismatic: chaindyn models revolute joints only; to import without it, lock it:"
+        " end the chain before it with --tip a, or name the joints to keep with --joints j1,j2,j3\n"
+        "URDF:11: joint 'p2' is prismatic: chaindyn models revolute joints only; to import without it, lock it:"
+        " end the chain before 'p1' with --tip a, or name the joints to keep with --joints j1,j2,j3",
     ),
     (  # Fraction('1e-99999999') alone takes minutes
         "four-digit-exponent",
@@ -736,8 +861,8 @@ BAD_URDFS = [
         "prismatic-torso-under-the-arm",
         robot(joint("torso", "base", "t", kind="prismatic"), joint("j1", "t", "a"), joint("j2", "a", "b")),
         {},
-        "URDF:6: joint 'torso' is prismatic: chaindyn models revolute joints only; to import without it, lock it"
-        " by naming the joints to keep with --joints",
+        "URDF:6: joint 'torso' is prismatic: chaindyn models revolute joints only; to import without it, lock it:"
+        " name the joints to keep with --joints j1,j2",
     ),
     (
         "link-with-two-parents",
@@ -897,8 +1022,8 @@ BAD_URDFS = [
         "mimic-of-no-joint",
         robot(joint("j1", "base", "a"), joint("j2", "a", "b", extra='<mimic joint="zz"/>')),
         {},
-        "URDF:6: joint 'j2' mimics 'zz': no joint 'zz' in the file; to import without it, lock it by naming the"
-        " joints to keep with --joints, or end the chain before it with --tip a",
+        "URDF:6: joint 'j2' mimics 'zz': no joint 'zz' in the file; to import without it, lock it: end the chain"
+        " before it with --tip a",
     ),
     (
         "joints-names-a-mimic-of-no-joint",
@@ -1189,8 +1314,95 @@ def test_a_mimic_joint_that_cannot_be_held_is_named(tmp_path: Path) -> None:
     result = runner.invoke(main, ["import", str(path), "--joints", "j1,j2,j3"])
     assert result.exit_code == 2 and result.stderr == (
         f"chaindyn: error: {path}:10: joint 'j4' mimics 'j3', which moves: it moves too, and chaindyn models"
-        " independent joints only (lock 'j3', or end the chain before 'j4' with --tip)\n"
+        " independent joints only (lock 'j3' too: leave it out of --joints: --joints j1,j2)\n"
     )
+
+
+def _advice(message: str) -> list[list[str]]:
+    """The options a hint tells the user to give (--tip LINK, --joints A,B, --lock A), each as argv."""
+    return [option.split() for option in re.findall(r"--(?:tip|joints|lock) [\w=.-]+(?:,[\w=.-]+)*", message)]
+
+
+#: j3 (a finger's master) and j5 below it, which mimics it; j6 moves below both, and j4 on a branch of c
+#: mimics j3 too: the chain to f or to g holds j3 moving, which its mimics cannot follow.
+MIMIC_BELOW = (
+    joint("j1", "base", "a"),
+    joint("j2", "a", "b", axis="0 1 0"),
+    joint("j3", "b", "c", axis="0 1 0"),
+    joint("j5", "c", "e", axis="0 1 0", extra='<mimic joint="j3" multiplier="-1"/>'),
+    joint("j6", "e", "f", axis="0 1 0"),
+    joint("j4", "c", "g", axis="0 1 0", extra='<mimic joint="j3"/>'),
+)
+
+
+@pytest.mark.parametrize(
+    "asked",
+    [["--tip", "f"], ["--joints", "j1,j2,j3,j6"], ["--tip", "g"], ["--tip", "c"]],
+    ids=["tip", "joints", "tip-to-the-other-mimic", "tip-above-both-mimics"],
+)
+def test_a_mimic_hint_given_literally_imports(tmp_path: Path, asked: list[str]) -> None:
+    """The hint for a mimic whose master moves names the master and options that lock it: each, given as
+    written, imports (it used to say --tip <the mimic's parent>, which kept the master moving: the same
+    error again)."""
+    path = tmp_path / "mimic.urdf"
+    path.write_text(robot(*MIMIC_BELOW))
+    runner = CliRunner()
+    refused = runner.invoke(main, ["import", str(path), *asked])
+    assert refused.exit_code == 2 and "'j3'" in refused.stderr, refused.output
+    options = _advice(refused.stderr)
+    assert options, refused.stderr
+    for option in options:
+        argv = option if option[0] != "--lock" else [*asked, *option]  # --lock goes with what was asked
+        result = runner.invoke(main, ["import", str(path), *argv])
+        assert result.exit_code == 0, (option, result.output)
+        assert "j3" not in parse_spec(result.stdout, "m").meta.joints.split()
+
+
+@needs_robots
+def test_romeos_finger_hint_ends_the_chain_above_the_hand() -> None:
+    """Romeo's LFinger12 and LFinger13 mimic LHand, on the path to LFinger13Link: the hint is --tip l_wrist,
+    above LHand (--tip LFinger11Link kept LHand moving, and its thumb's mimics failed)."""
+    path = ROBOTS / "romeo_description/urdf/romeo.urdf"
+    with pytest.raises(UrdfError) as refused:
+        import_urdf(path, tip="LFinger13Link")
+    assert all(
+        line.endswith("lock it and 'LHand', which it moves with: end the chain above 'LHand' with --tip l_wrist")
+        for line in str(refused.value).splitlines()
+    ), str(refused.value)
+    with pytest.raises(UrdfError) as then:  # Romeo's shoulder is skewed; no word of a mimic any more
+        import_urdf(path, tip="l_wrist")
+    assert "mimic" not in str(then.value) and "'LShoulderPitch': its axis is at 99.079 deg" in str(then.value)
+
+
+@pytest.mark.parametrize("name", ["2024", "63", "1.5", "on", "yes", "true", "null", "1e3"])
+def test_a_name_yaml_reads_as_no_string_is_imported_as_a_name(tmp_path: Path, name: str) -> None:
+    """name: is written quoted, as title: is: a bare 2024 or on is a number or a boolean in YAML, which the
+    spec's name: refuses; as --name and as the robot's name."""
+    path = tmp_path / "r.urdf"
+    path.write_text(robot(joint("j1", "base", "a")))
+    assert parse_spec(import_urdf(path, name=name).text, "r").name == name
+    path.write_text(robot(joint("j1", "base", "a")).replace('<robot name="r">', f'<robot name="{name}">'))
+    assert parse_spec(import_urdf(path).text, "r").name == name
+
+
+@pytest.mark.parametrize("named", [True, False], ids=["named", "unnamed"])
+def test_a_urdf_from_a_pipe_is_not_named_by_its_descriptor(tmp_path: Path, named: bool) -> None:
+    """<(cat ur5.urdf) is /dev/fd/63: its last part is no file name. The spec's comment, meta.source and the
+    import's line say it came from a pipe; a robot without a name is called robot, not 63."""
+    text = robot(joint("j1", "base", "a"))
+    text = text if named else text.replace('<robot name="r">', "<robot>")
+    read, write = os.pipe()
+    os.write(write, text.encode())
+    os.close(write)
+    try:
+        result = CliRunner().invoke(main, ["import", f"/dev/fd/{read}"])
+    finally:
+        os.close(read)
+    assert result.exit_code == 0, result.output
+    spec = parse_spec(result.stdout, "r")
+    assert spec.name == ("r" if named else "robot") and spec.meta.source == "a pipe"
+    assert result.stdout.startswith("# Imported by chaindyn from a pipe: joints j1.")
+    assert result.stderr.startswith(f"/dev/fd/{read}: 1 joint (j1);")
 
 
 def test_a_locked_mimic_is_spoken_of_through_its_master(tmp_path: Path) -> None:
@@ -1248,7 +1460,7 @@ def test_cli_import_and_export(tmp_path: Path) -> None:
     assert result.exit_code == 0, result.output
     assert "r.urdf: 2 joints (j1, j2); relations perp; 0 fixed or locked joints merged" in result.stderr
     spec = (tmp_path / "r.yaml").read_text()
-    assert "name: r\n" in spec and "m_2: 1\n" in spec
+    assert 'name: "r"\n' in spec and "m_2: 1\n" in spec
     result = runner.invoke(main, ["export", str(tmp_path / "r.yaml"), "--urdf"])
     assert result.exit_code == 0, result.output
     assert result.stdout.startswith('<?xml version="1.0"?>') and 'type="revolute"' in result.stdout

@@ -37,6 +37,7 @@ from pathlib import Path
 from xml.parsers import expat
 
 from chaindyn_cli.errors import ChaindynError, SpecError
+from chaindyn_cli.model.code_names import CODE_FORMATS, code_name_problem
 from chaindyn_cli.model.inertia import ROUND_OFF_INERTIA, inertia_fault
 from chaindyn_cli.model.inputs import MIB, read_bytes
 from chaindyn_cli.model.spec import (
@@ -103,6 +104,7 @@ class Inertial:
     origin: tuple[Vec, Mat]  # the COG's frame in the link frame
     inertia: Mat  # about the COG, in the COG's frame
     line: int = 0  # of its <inertia>, for messages about the tensor
+    written: Mat | None = None  # the COG frame's rotation by the file's angles as written, where rpy snapped them
 
 
 @dataclass(frozen=True)
@@ -133,6 +135,7 @@ class Joint:
     line: int
     limits: tuple[float, float] | None = None  # a revolute joint's <limit lower= upper=> in radians
     limitless: bool = False  # a revolute joint with no <limit> at all, which urdfdom refuses
+    written: Mat | None = None  # origin's rotation by the file's angles as written, where rpy snapped them
 
 
 @dataclass(frozen=True)
@@ -254,31 +257,46 @@ class _Reader:
             return (Fraction(0),) * count
         return values
 
-    def origin(self, parent: ET.Element, where: str) -> tuple[Vec, Mat]:
+    def origin(self, parent: ET.Element, where: str) -> tuple[tuple[Vec, Mat], Mat | None]:
+        """The origin (xyz, rotation with angles near a quarter turn read as it), and the rotation by the
+        angles as written where that differs (None where it does not)."""
         element = parent.find("origin")
         if element is None:
-            return (Fraction(0), Fraction(0), Fraction(0)), _identity()
+            return ((Fraction(0), Fraction(0), Fraction(0)), _identity()), None
         xyz = self.numbers(element, "xyz", 3, "0 0 0")
         rpy = self.numbers(element, "rpy", 3, "0 0 0")
-        return (xyz[0], xyz[1], xyz[2]), self.rpy(rpy, f"{where} rpy")
+        snapped = len(self.snapped)
+        rotation = self.rpy(rpy, f"{where} rpy")
+        written = _rpy_matrix([_cos_sin(float(angle), WRITTEN_EXACTLY) for angle in rpy])
+        return ((xyz[0], xyz[1], xyz[2]), rotation), written if len(self.snapped) > snapped else None
 
     def rpy(self, rpy: Sequence[Fraction], where: str) -> Mat:
         """Rz(yaw) Ry(pitch) Rx(roll), exact for angles within the tolerance of a multiple of 90 degrees."""
-        cs = [self.cos_sin(float(angle), where) for angle in rpy]
-        (cr, sr), (cp, sp_), (cy, sy) = cs
-        rx = ((1, 0, 0), (0, cr, -sr), (0, sr, cr))
-        ry = ((cp, 0, sp_), (0, 1, 0), (-sp_, 0, cp))
-        rz = ((cy, -sy, 0), (sy, cy, 0), (0, 0, 1))
-        return matmul(rz, matmul(ry, rx))  # type: ignore[arg-type]
+        return _rpy_matrix([self.cos_sin(float(angle), where) for angle in rpy])
 
     def cos_sin(self, angle: float, where: str) -> tuple[Number, Number]:
         quarter = round(angle / (math.pi / 2))
         error = abs(angle - quarter * math.pi / 2)
-        if error <= self.tolerance:
-            if error > WRITTEN_EXACTLY:
-                self.snapped.append((where, error))
-            return QUARTER_TURNS[quarter % 4]
-        return math.cos(angle), math.sin(angle)
+        if WRITTEN_EXACTLY < error <= self.tolerance:
+            self.snapped.append((where, error))
+        return _cos_sin(angle, self.tolerance)
+
+
+def _cos_sin(angle: float, tolerance: float) -> tuple[Number, Number]:
+    """cos and sin of an angle: exact for one within tolerance (radians) of a multiple of 90 degrees."""
+    quarter = round(angle / (math.pi / 2))
+    if abs(angle - quarter * math.pi / 2) <= tolerance:
+        return QUARTER_TURNS[quarter % 4]
+    return math.cos(angle), math.sin(angle)
+
+
+def _rpy_matrix(cs: Sequence[tuple[Number, Number]]) -> Mat:
+    """Rz(yaw) Ry(pitch) Rx(roll) from the (cos, sin) of roll, pitch and yaw."""
+    (cr, sr), (cp, sp_), (cy, sy) = cs
+    rx = ((1, 0, 0), (0, cr, -sr), (0, sr, cr))
+    ry = ((cp, 0, sp_), (0, 1, 0), (-sp_, 0, cp))
+    rz = ((cy, -sy, 0), (sy, cy, 0), (0, 0, 1))
+    return matmul(rz, matmul(ry, rx))  # type: ignore[arg-type]
 
 
 def read_urdf(path: str | Path, tolerance: float = DEFAULT_TOLERANCE, data: bytes | None = None) -> Urdf:
@@ -333,8 +351,26 @@ def read_urdf(path: str | Path, tolerance: float = DEFAULT_TOLERANCE, data: byte
         _report_loops(reader, roots[0], links, joints.values())
     if reader.problems:
         raise UrdfError("\n".join(reader.problems))
-    name = root.get("name", Path(path).stem)
+    name = root.get("name", "robot" if from_pipe(source) else Path(path).stem)
     return Urdf(name, source, links, joints, roots[0], tuple(reader.snapped), reader.line(root), tuple(reader.rounded))
+
+
+#: The paths a shell passes for a pipe or standard input (`chaindyn import <(xacro arm.xacro)` reads /dev/fd/63):
+#: their last part is a descriptor's number, no file name to name a robot or a spec's source by.
+PIPE_PATH = re.compile(r"/dev/stdin|/dev/fd/\d+|/proc/(self|\d+)/fd/\d+")
+
+
+def from_pipe(source: str) -> bool:
+    """Whether the URDF comes from a pipe or standard input (by the path a shell gives for one)."""
+    return PIPE_PATH.fullmatch(source) is not None
+
+
+def source_name(source: str) -> str:
+    """The URDF's file name for the spec's comment and meta.source: 'a pipe' or 'standard input' for those,
+    not the descriptor's number ('63') that their path ends in."""
+    if not from_pipe(source):
+        return Path(source).name
+    return "standard input" if source == "/dev/stdin" or source.endswith("/fd/0") else "a pipe"
 
 
 def _report_loops(reader: _Reader, root: str, links: dict[str, Link], joints: Iterable[Joint]) -> None:
@@ -407,7 +443,8 @@ def _inertial(reader: _Reader, link: ET.Element, name: str) -> Inertial | None:
     if mass < 0:
         reader.fail(mass_element, f"link {name!r}: negative mass {mass_element.get('value')}")
     where = reader.line(inertia_element) if inertia_element is not None else reader.line(element)
-    return Inertial(mass, reader.origin(element, f"link {name} inertial"), tensor, where)
+    origin, written = reader.origin(element, f"link {name} inertial")
+    return Inertial(mass, origin, tensor, where, written)
 
 
 def _joint(reader: _Reader, element: ET.Element, links: dict[str, Link], known: dict[str, Joint]) -> Joint | None:
@@ -444,10 +481,11 @@ def _joint(reader: _Reader, element: ET.Element, links: dict[str, Link], known: 
         if len(reader.problems) > before:  # reported as written; its stand-in zeros are no second problem
             pass
         elif norm == 0 and kind in MOVING_TYPES:
-            reader.fail(axis_element, f"joint {name!r}: axis 0 0 0")
+            written = axis_element.get("xyz")
+            reader.fail(axis_element, f"joint {name!r}: <axis xyz={written!r}> has no direction to turn about")
         elif norm:
             axis = _unit(given)
-    origin = reader.origin(element, f"joint {name}")
+    origin, written = reader.origin(element, f"joint {name}")
     mimic = None
     if (follows := element.find("mimic")) is not None:
         if not follows.get("joint"):
@@ -459,7 +497,7 @@ def _joint(reader: _Reader, element: ET.Element, links: dict[str, Link], known: 
     limits = _limits(element) if kind == "revolute" else None
     limitless = kind == "revolute" and element.find("limit") is None
     line = reader.line(element)
-    return Joint(name, kind, ends["parent"], ends["child"], origin, axis, mimic, line, limits, limitless)
+    return Joint(name, kind, ends["parent"], ends["child"], origin, axis, mimic, line, limits, limitless, written)
 
 
 def _limits(element: ET.Element) -> tuple[float, float] | None:
@@ -674,6 +712,46 @@ def _poses(urdf: Urdf, angles: Mapping[str, Fraction] | None = None) -> dict[str
     return poses
 
 
+def _mass_poses(
+    urdf: Urdf, bodies: Sequence[_Body], poses: Mapping[str, tuple[Vec, Mat]], angles: Mapping[str, Fraction]
+) -> dict[str, tuple[Vec, Mat]]:
+    """Where each body's links are, for their masses: from the body's joint, where the chain's frames put it
+    (_poses: angles near a quarter turn read as it, which the family's relations need), down through the
+    locked joints it carries by the file's angles as written: merging is exact whatever the angles, so a
+    1.5708 there read as pi/2 would only move the body's COG and inertia off the file's (SO-101's wrist:
+    its gravity torque by 1.9e-4)."""
+    out: dict[str, tuple[Vec, Mat]] = {}
+    for body in bodies:
+        links = set(body.links)
+        out[body.joint.child] = poses[body.joint.child]
+        stack = [body.joint.child]
+        while stack:
+            link = stack.pop()
+            p, r = out[link]
+            for joint in urdf.children(link):
+                if joint.child not in links:
+                    continue
+                xyz, snapped = joint.origin
+                rotation = joint.written if joint.written is not None else snapped
+                if angles.get(joint.name):
+                    rotation = matmul(rotation, _about_axis(joint.axis, angles[joint.name]))
+                out[joint.child] = (add(p, apply(r, xyz)), matmul(r, rotation))
+                stack.append(joint.child)
+    return out
+
+
+def _chain_paths(urdf: Urdf, bodies: Sequence[_Body]) -> set[str]:
+    """The joints from the root to each moving joint, the moving ones among them: the joints whose origins
+    place the chain's frames (where an angle near a quarter turn is read as it)."""
+    names: set[str] = set()
+    for body in bodies:  # up from each until a joint seen: linear in the tree, not quadratic in a long chain
+        joint: Joint | None = body.joint
+        while joint is not None and joint.name not in names:
+            names.add(joint.name)
+            joint = urdf.joint_to(joint.parent)
+    return names
+
+
 def _about_axis(axis: Vec, degrees: Fraction) -> Mat:
     """The rotation by degrees about a unit axis (Rodrigues): exact for a quarter turn about a frame axis,
     floating point otherwise (as the file's own non-right angles are)."""
@@ -729,7 +807,10 @@ def select_joints(urdf: Urdf, joints: Sequence[str] | None = None, tip: str | No
     candidates = _path_to(urdf, tip) if tip is not None else list(urdf.joints.values())
     unsupported = [joint for joint in candidates if _cannot_move(joint)]
     if unsupported:
-        raise UrdfError("\n".join(f"{_unsupported(urdf, j)}; {_lock_hint(urdf, j)}" for j in unsupported))
+        masters = _masters(urdf)
+        raise UrdfError(
+            "\n".join(f"{_unsupported(urdf, j)}; {_lock_hint(urdf, j, candidates, masters)}" for j in unsupported)
+        )
     chosen = [j for j in candidates if j.type in MOVING_TYPES]
     if not chosen:
         raise UrdfError(f"{urdf.source}: no revolute or continuous joints to model")
@@ -746,15 +827,61 @@ def _within_limit(urdf: Urdf, chosen: list[Joint]) -> list[Joint]:
     return chosen
 
 
-def _lock_hint(urdf: Urdf, joint: Joint) -> str:
-    """What to do about a joint chaindyn cannot move, on its problem's line: --tip ends the chain before it
-    only where a revolute joint lies above it; one between the root and the whole chain (a prismatic torso
-    under an arm) can only be locked, with --joints."""
-    hint = "to import without it, lock it by naming the joints to keep with --joints"
-    first = next(j for j in _path_to(urdf, joint.child) if _cannot_move(j))  # the chain must end above that one
-    if _moves_above(urdf, first):
-        hint += f", or end the chain before {'it' if first is joint else repr(first.name)} with --tip {first.parent}"
-    return hint
+def _lock_hint(urdf: Urdf, joint: Joint, candidates: Sequence[Joint], masters: Collection[str]) -> str:
+    """What to do about a joint chaindyn cannot move, on its problem's line, in words that work as given: lock
+    it - and, for a mimic, the joint it moves with, which cannot move while its mimic is held - by ending the
+    chain above both with --tip (only where a revolute joint lies above: a prismatic torso under an arm can
+    only be locked), or by naming the joints to keep with --joints (every one of the chain's that is neither
+    such a joint nor a master of a mimic: `masters`, _masters)."""
+    follows = _followed(urdf, joint) if joint.mimic is not None else None
+    followed = follows if follows is not None and follows in candidates else None  # a master the chain moves
+    path = _path_to(urdf, joint.child)
+    stop = next(j for j in path if _cannot_move(j) or j.name in masters)  # the chain must end above that one
+    above = [j.name for j in path[: path.index(stop)] if j.type in MOVING_TYPES]
+    keep = [j.name for j in candidates if j.type in MOVING_TYPES and not _cannot_move(j) and j.name not in masters]
+    locked = f"it and {followed.name!r}, which it moves with" if followed is not None else "it"
+    ways = []
+    if above:
+        if stop is joint:
+            where = "before it"
+        elif stop is followed:
+            where = f"above {stop.name!r}"
+        elif _cannot_move(stop):
+            where = f"before {stop.name!r}"
+        else:  # a master of another mimic, which must not move either
+            mimic = next(j.name for j in urdf.joints.values() if j.mimic is not None and _followed(urdf, j) is stop)
+            where = f"above {stop.name!r} (which {mimic!r} moves with)"
+        ways.append(f"end the chain {where} with --tip {stop.parent}")
+    if keep and keep != above:
+        listed = ",".join(keep)
+        if len(listed) > 200:  # a list no one types: say which to leave out
+            out = [j.name for j in candidates if j.type in MOVING_TYPES and j.name not in keep]
+            ways.append(f"name the joints to keep with --joints, leaving out {', '.join(map(repr, out))}")
+        else:
+            ways.append(f"name the joints to keep with --joints {listed}")
+    if not ways:
+        return f"locking {locked}{',' if followed is not None else ''} leaves no joint to move"
+    return f"to import without it, lock {locked}: " + ", or ".join(ways)
+
+
+def _followed(urdf: Urdf, joint: Joint) -> Joint | None:
+    """The independent revolute joint a mimic moves with (through mimics of mimics), as _mimicked places it:
+    None where it follows nothing that turns (no such joint, a prismatic one, a loop of mimics)."""
+    seen = {joint.name}
+    while joint.mimic is not None:
+        master = urdf.joints.get(joint.mimic.joint)
+        if master is None or master.type not in MOVING_TYPES or master.name in seen:
+            return None
+        seen.add(master.name)
+        joint = master
+    return joint
+
+
+def _masters(urdf: Urdf) -> set[str]:
+    """The joints some revolute mimic joint moves with: none of them can move in a chain, since its mimic,
+    locked, would have to follow it (_mimicked refuses that)."""
+    followed = (_followed(urdf, j) for j in urdf.joints.values() if j.mimic is not None and j.type in MOVING_TYPES)
+    return {master.name for master in followed if master is not None}
 
 
 def _cannot_move(joint: Joint) -> bool:
@@ -783,7 +910,9 @@ def _unsupported(urdf: Urdf, joint: Joint) -> str:
     return f"{urdf.source}:{joint.line}: joint {joint.name!r} is {joint.type}: chaindyn models revolute joints only"
 
 
-def _mimicked(urdf: Urdf, moving: Sequence[Joint], locks: dict[str, Fraction]) -> dict[str, Fraction]:
+def _mimicked(
+    urdf: Urdf, moving: Sequence[Joint], locks: dict[str, Fraction], named: bool = False
+) -> dict[str, Fraction]:
     """The locks with every locked mimic joint where its master puts it (multiplier x the master's angle +
     offset; the master at its own lock, or 0): a gripper's mimic finger held at 0 while its master is locked
     at 30 deg merges its body in the wrong place. A mimic of a joint that moves cannot be locked (it moves
@@ -793,6 +922,14 @@ def _mimicked(urdf: Urdf, moving: Sequence[Joint], locks: dict[str, Fraction]) -
     moving_names = {joint.name for joint in moving}
     problems: list[str] = []
     out = dict(locks)
+    masters = _masters(urdf)
+    held = [joint.name for joint in moving if joint.name in masters]  # what must be locked for the mimics
+    if named:  # --joints without the masters (--lock cannot hold what --joints names)
+        kept = ",".join(joint.name for joint in moving if joint.name not in masters)
+        fix = f"leave it out of --joints: --joints {kept}" if kept else "then no joint is left to move"
+    else:  # --tip: hold the masters with the locks given
+        given = [f"{name}={degrees_text(angle)}" if angle else name for name, angle in locks.items()]
+        fix = f"--lock {','.join([*given, *held])}"
 
     def angle(joint: Joint, seen: tuple[str, ...]) -> Fraction | None:
         if joint.mimic is None:
@@ -803,8 +940,7 @@ def _mimicked(urdf: Urdf, moving: Sequence[Joint], locks: dict[str, Fraction]) -
         if master.name in moving_names:
             problems.append(
                 f"{urdf.source}:{joint.line}: joint {joint.name!r} mimics {master.name!r}, which moves: it moves too,"
-                f" and chaindyn models independent joints only (lock {master.name!r}, or end the chain before"
-                f" {joint.name!r} with --tip)"
+                f" and chaindyn models independent joints only (lock {master.name!r} too: {fix})"
             )
             return None
         followed = angle(master, (*seen, joint.name))
@@ -1052,6 +1188,7 @@ def _merge(
             continue
         p, r = poses[name]
         xyz, rot = inertial.origin
+        rot = inertial.written if inertial.written is not None else rot
         to_frame = matmul(rotation_t, matmul(r, rot))
         cog = apply(rotation_t, sub(add(p, apply(r, xyz)), frame.origin))
         inertia = matmul(to_frame, matmul(inertial.inertia, transpose(to_frame)))
@@ -1101,11 +1238,13 @@ def import_urdf(
     where = str(out) if out is not None else "spec.yaml"
     if name is not None and (problem := name_problem(name, where)):
         raise UrdfError(f"{path}: --name {_shorten(name)!r}: {problem}")
+    if name is not None and (problem := code_name_problem(name, CODE_FORMATS)):
+        raise UrdfError(f"{path}: --name {problem}")
     given, tolerance = tolerance, max(tolerance, WRITTEN_EXACTLY)  # the messages echo what was given (0)
     urdf = read_urdf(path, tolerance, data)
     locks = dict(locks or {})
     moving = _unlocked(urdf, select_joints(urdf, joints, tip), locks, named=joints is not None)
-    locks = _mimicked(urdf, moving, locks)
+    locks = _mimicked(urdf, moving, locks, named=joints is not None)
     poses = _poses(urdf, locks)  # once: the bodies' axes and places, and the spec's numbers, come from it
     bodies, locked = _bodies(urdf, moving, poses)
     _check_names(urdf, [b.joint for b in bodies], [urdf.joints[name] for name in locked])
@@ -1116,9 +1255,11 @@ def import_urdf(
     )
     axes: list[tuple[str, float]] = []
     frames = _frames(urdf, bodies, tolerance, given, axes, locks)
-    urdf = replace(urdf, snapped=(*urdf.snapped, *axes))
+    placing = {f"joint {name} rpy" for name in _chain_paths(urdf, bodies)}  # the angles read as quarter turns
+    urdf = replace(urdf, snapped=(*(snap for snap in urdf.snapped if snap[0] in placing), *axes))
     left_out = ("",) if symbolic else INERTIAL_PREFIXES if symbolic_inertia else ()  # "": every name begins so
-    lines = _spec_lines(urdf, bodies, frames, poses, locked, name, left_out, tolerance, free_zeros, locks)
+    masses = _mass_poses(urdf, bodies, poses, locks)
+    lines = _spec_lines(urdf, bodies, frames, masses, locked, name, left_out, tolerance, free_zeros, locks)
     relations = tuple(f.relation for f in frames)
     text = "\n".join(lines) + "\n"
     _loads(urdf, text, name, where)
@@ -1193,9 +1334,11 @@ def _unlocked(urdf: Urdf, moving: list[Joint], locks: Mapping[str, Fraction], na
 
 def _loads(urdf: Urdf, text: str, name: str | None, where: str) -> None:
     """Refuse a spec our own loader would refuse (chaindyn derive would fail on what import wrote, after import
-    said it worked): each of its problems as an import error, pointing at the robot's name where it is that."""
+    said it worked): each of its problems as an import error, pointing at the robot's name where it is that.
+    A name derive's code could not take (numpy, class, math: code_names.code_name_problem) is refused too: the
+    spec loads, but derive --format py or c would stop at its name."""
     try:
-        parse_spec(text, where)
+        spec = parse_spec(text, where)
     except SpecError as exc:
         problems = []
         for line in str(exc).splitlines():
@@ -1209,6 +1352,8 @@ def _loads(urdf: Urdf, text: str, name: str | None, where: str) -> None:
             else:
                 problems.append(f"{urdf.source}: the spec imported from it does not load: {problem}")
         raise UrdfError("\n".join(problems)) from None
+    if name is None and (problem := code_name_problem(spec.name, CODE_FORMATS)):
+        raise UrdfError(f"{urdf.source}:{urdf.line}: the robot's name {problem} with --name")
 
 
 def _shorten(text: str, length: int = 40) -> str:
@@ -1216,9 +1361,12 @@ def _shorten(text: str, length: int = 40) -> str:
     return text if len(text) <= length else text[: length - 3] + "..."
 
 
-def _placement(body: _Body, frame: _Frame, parent: _Frame | None, first_child: bool) -> tuple[list[str], dict]:
+def _placement(
+    body: _Body, frame: _Frame, parent: _Frame | None, first_child: bool, named: bool = False
+) -> tuple[list[str], dict]:
     """The spec's words for where a joint sits: the family form [L_parent, 0, 0] + d along its own axis where
-    it fits (the first child of its parent), else at: [x, y, z] in the parent's frame."""
+    it fits (the first child of its parent), else at: [x, y, z] in the parent's frame - `named` (--symbolic):
+    its coordinates other than 0 as parameters xat<i>, yat<i>, zat<i>, their numbers among the values."""
     i = body.index
     rotation = parent.rotation if parent else E
     origin = parent.origin if parent else (Fraction(0),) * 3
@@ -1242,6 +1390,10 @@ def _placement(body: _Body, frame: _Frame, parent: _Frame | None, first_child: b
         if along:
             keys.append("offset: d")
             values[f"d_{i}"] = along
+    elif named:
+        coordinates = [f"{axis}at{i}" if c else "0" for axis, c in zip("xyz", t)]
+        keys.append("at: [" + ", ".join(coordinates) + "]")
+        values.update({symbol: c for symbol, c in zip(coordinates, t) if c})
     else:
         keys.append("at: [" + ", ".join(yaml_number(c) for c in t) + "]")
     return keys, values
@@ -1274,7 +1426,7 @@ def _spec_lines(
             keys.append("axis: -1")
         parent = frames[body.parent - 1] if body.parent else None
         first_child = next(b for b in bodies if b.parent == body.parent) is body
-        placement, numbers = _placement(body, frame, parent, first_child)
+        placement, numbers = _placement(body, frame, parent, first_child, named=left_out == ("",))
         keys += placement
         values.update(numbers)
         mass, cog, inertia = _merge(urdf, poses, body.links, frame)
@@ -1300,7 +1452,7 @@ def _spec_lines(
         title = _stem(title)
     joint_names = " ".join(b.joint.name for b in bodies)
     lines = [
-        f"# Imported by chaindyn from {Path(urdf.source).name}: joints {', '.join(b.joint.name for b in bodies)}.",
+        f"# Imported by chaindyn from {source_name(urdf.source)}: joints {', '.join(b.joint.name for b in bodies)}.",
         f"# Locked (at zero unless an angle is given) and merged into the body above them: "
         f"{', '.join(_locked_text(joint, locks) for joint in locked) or 'none'}.",
         f"# theta_i are the URDF joint positions; G_x, G_y, G_z lie along the axes of the root link {urdf.root}.",
@@ -1313,7 +1465,8 @@ def _spec_lines(
         )
     if urdf.rounded:
         lines.append(f"# Read as 0, a round-off below zero: {', '.join(urdf.rounded)}.")
-    lines += [f"name: {_stem(title)}", f"title: {_quote(title)}", "links:", *link_lines, "inertia: full"]
+    # quoted as the title is: YAML reads a bare 2024, 1.5, on or null as no string, which name: refuses
+    lines += [f"name: {_quote(_stem(title))}", f"title: {_quote(title)}", "links:", *link_lines, "inertia: full"]
     ordered = sorted(values.items(), key=lambda kv: _value_rank(kv[0]))
     hidden = [(k, v) for k, v in ordered if (v != 0 or free_zeros) and k.startswith(left_out)]
     shown = [(k, v) for k, v in ordered if (k, v) not in hidden]
@@ -1324,7 +1477,7 @@ def _spec_lines(
         option = ("--symbolic" if left_out == ("",) else "--symbolic-inertia") + (" --free-zeros" if free_zeros else "")
         lines.append(f"# the robot's numbers, left out by {option}:")
         lines += [f"#   {k}: {yaml_number(v)}" for k, v in hidden]
-    lines += ["meta:", f"  source: {_quote(Path(urdf.source).name)}"]
+    lines += ["meta:", f"  source: {_quote(source_name(urdf.source))}"]
     if len(joint_names) <= MAX_META_LENGTH:
         lines.append(f"  joints: {_quote(joint_names)}")
     else:  # a spec's header field holds so much; reduce then numbers the joints (the comment above names them)
@@ -1351,7 +1504,7 @@ INERTIAL_PREFIXES = ("xcog", "ycog", "zcog", "m_", "I")
 def _value_rank(name: str) -> tuple[int, int, str]:
     match = re.search(r"(\d+)$", name)
     index = int(match.group(1)) if match else 0
-    order = ("L_", "d_", "xcog", "ycog", "zcog", "m_", "I")
+    order = ("L_", "d_", "xat", "yat", "zat", "xcog", "ycog", "zcog", "m_", "I")
     return index, next((k for k, p in enumerate(order) if name.startswith(p)), 9), name
 
 
