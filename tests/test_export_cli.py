@@ -232,6 +232,38 @@ def test_a_chain_name_its_code_cannot_have_is_refused_before_any_work(
     assert not out.exists() or not _files(out)
 
 
+@pytest.mark.parametrize("name", ["abc", "binhex", "asyncore", "lib2to3", "annotationlib", "compression"])
+def test_the_standard_library_names_refused_do_not_depend_on_the_python_that_runs_chaindyn(
+    runner: CliRunner, tmp_path: Path, monkeypatch: pytest.MonkeyPatch, name: str
+) -> None:
+    """A chain named as a module of the standard library of any Python chaindyn supports is refused, whatever
+    Python runs chaindyn (its sys.stdlib_module_names hidden here): binhex is 3.10's, asyncore 3.10-3.11's,
+    lib2to3 up to 3.12's, annotationlib and compression from 3.14 on. The same spec gives the same answer
+    on every interpreter; the generated abc.py would hide the module in some Python that runs it."""
+    monkeypatch.setattr(sys, "stdlib_module_names", frozenset(), raising=False)
+    spec = tmp_path / f"{name}.yaml"
+    spec.write_text(f"name: {name}\nlinks: [{{}}]\n", encoding="utf-8")
+    result = runner.invoke(main, ["derive", str(spec), "--out", str(tmp_path / "out"), "--format", "py"])
+    assert result.exit_code == 2, result.output
+    assert result.output == (
+        f"chaindyn: error: {spec}:1:7: name: '{name}' cannot name the chain's code: {name} is a module of Python's"
+        f" standard library: `import {name}` finds that one, not {name}.py (or {name}.py hides it from every"
+        " module that imports it); choose another name\n"
+    )
+
+
+def test_the_fixed_standard_library_list_holds_the_running_pythons() -> None:
+    """PYTHON_STDLIB_MODULES is the union over the supported Pythons: a Python that adds a module (a new
+    release) makes this fail, and the list is extended in the source, not read from the interpreter."""
+    from chaindyn_cli.model.code_names import PYTHON_STDLIB_MODULES
+
+    assert set(sys.stdlib_module_names) <= PYTHON_STDLIB_MODULES, set(sys.stdlib_module_names) - PYTHON_STDLIB_MODULES
+    assert {"abc", "types", "binhex", "asyncore", "distutils", "aifc", "annotationlib", "compression"} <= (
+        PYTHON_STDLIB_MODULES
+    )
+    assert not {"numpy", "chaindyn_cli", "dneperppar3", "arm"} & PYTHON_STDLIB_MODULES
+
+
 @pytest.mark.parametrize(("name", "formats"), GOOD_CODE_NAMES, ids=[f"{n}-{f}" for n, f in GOOD_CODE_NAMES])
 def test_a_chain_name_only_other_formats_would_refuse_is_fine(
     runner: CliRunner, tmp_path: Path, name: str, formats: str
