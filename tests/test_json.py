@@ -250,3 +250,38 @@ def test_every_chains_json_reads_in_its_own_names(spec_path: Path) -> None:
     """There is no JSON in output/ (regenerate writes .tex, .org, .md and code): each spec's JSON, as derive
     writes it."""
     assert_reads_in_its_own_names(json.loads(chain_json(derive(load_spec(spec_path)))))
+
+
+def test_a_sum_too_long_for_sympify_is_written_in_groups_it_reads_back_exactly() -> None:
+    """A Panda's M(1,1) is a sum of 6129 terms: written flat, `a + b + c + ...`, Python nests it a level per
+    term and sympify stops with "RecursionError: maximum recursion depth exceeded during compilation" (past
+    about 3000 terms). The JSON writes such a sum in parenthesised groups (of 100 terms), in the same order:
+    sympify reads it back as the same expression, and no level of the text holds a thousand terms."""
+    import sympy as sp
+
+    from chaindyn_cli.publish.json_doc import _rows
+
+    q, m = sp.symbols("theta_1:8"), sp.symbols("m_1:8")
+    digits = lambda k: [(k // 3**j) % 3 for j in range(7)]  # distinct for k < 3**7
+    terms = [
+        (-1) ** k * sp.Rational(k + 1, 7) * m[k % 7] * sp.cos(sp.Add(*(d * a for d, a in zip(digits(k // 7), q))))
+        for k in range(6200)
+    ]
+    entry = sp.Add(*terms)
+    assert len(entry.args) > 6000
+    ((written,),) = _rows(sp.Matrix([[entry]]))
+    assert sp.sympify(written) == entry
+    depth, counts = 0, [0]
+    for a, b in zip(written, written[1:] + " "):
+        if a == "(":
+            depth += 1
+            counts.append(0)
+        elif a == ")":
+            depth -= 1
+            assert counts.pop() < 1000
+        elif a == " " and b in "+-":
+            counts[-1] += 1
+            assert counts[-1] < 1000, "a level of the text holds a thousand terms"
+    assert depth == 0
+    short = sp.Add(*terms[:100])
+    assert _rows(sp.Matrix([[short]])) == [[sp.sstr(short, order="none")]]  # a sum of 100 terms as before

@@ -1015,15 +1015,54 @@ class TextPrinter(StrMemoPrinter, StrPrinter):
         return text + "/" + (below[0] if len(below) == 1 else "(" + "*".join(below) + ")")
 
 
+#: The most terms a sum the JSON holds is written with at one level; a longer one is written as sums of at most
+#: this many in parentheses (and so on, a level per factor of SUM_GROUP). Python parses `a + b + c` as
+#: ((a + b) + c), nested one level per term, and compiles it by recursion: `sympy.sympify` of a sum of more than
+#: about 3000 terms stops with "RecursionError: maximum recursion depth exceeded during compilation" (a Panda's
+#: M(1,1) has 6129); grouped, the nesting is the groups' size plus their number, whatever the length.
+SUM_GROUP = 100
+
+
+class GroupedTextPrinter(TextPrinter):
+    """TextPrinter's text, with every sum of more than SUM_GROUP terms written as sums of at most SUM_GROUP in
+    parentheses, in the same order: the same expression to `sympy.sympify` (which flattens the groups back
+    into the one sum), readable by it however many terms the sum has."""
+
+    def _print_Add(self, expr: sp.Add, order: str | None = None) -> str:
+        terms = self._as_ordered_terms(expr, order=order)
+        if len(terms) <= SUM_GROUP:
+            return super()._print_Add(expr, order=order)
+        prec = _precedence(expr)
+        parts: list[tuple[str, str]] = []  # (sign, text) of each term, as StrMemoPrinter._print_Add joins them
+        for term in terms:
+            t = self._print(term)
+            if t.startswith("-") and not term.is_Add:
+                sign, t = "-", t[1:]
+            else:
+                sign = "+"
+            parts.append((sign, f"({t})" if _precedence(term) < prec or term.is_Add else t))
+        while len(parts) > SUM_GROUP:
+            groups = [parts[k : k + SUM_GROUP] for k in range(0, len(parts), SUM_GROUP)]
+            parts = [("+", f"({_joined(group)})") for group in groups]
+        return _joined(parts)
+
+
+def _joined(parts: Sequence[tuple[str, str]]) -> str:
+    """Signed terms as one sum: `a - b + c`, a leading minus kept."""
+    (sign, first), rest = parts[0], parts[1:]
+    return ("-" if sign == "-" else "") + first + "".join(f" {s} {t}" for s, t in rest)
+
+
 _LATEX = ChainLatexPrinter()
 _MATLAB = MatlabPrinter({"order": None})
 _TEXT = TextPrinter()
-_TEXT_AS_STORED = TextPrinter({"order": "none"})
+_TEXT_AS_STORED = GroupedTextPrinter({"order": "none"})
 
 
 def text(expr: sp.Basic, order: str | None = None) -> str:
-    """`sympy.sstr(expr)`, the same characters; with order="none" the terms of sums in sympy's canonical
-    order rather than sorted for print (4x cheaper, the same under every hash seed)."""
+    """`sympy.sstr(expr)`, the same characters; with order="none" (the JSON's matrices) the terms of sums in
+    sympy's canonical order rather than sorted for print (4x cheaper, the same under every hash seed), and a
+    sum of more than SUM_GROUP terms in parenthesised groups, so that `sympy.sympify` reads it back."""
     return (_TEXT_AS_STORED if order == "none" else _TEXT).doprint(expr)
 
 
