@@ -46,6 +46,13 @@ def cases() -> list[Case]:
         "vector3.yaml",
     )
     features.append(Case(vector, True))
+    fixed = parse_spec(  # every parameter a number: p and k are empty (C takes p[1], k[1]: no arrays of size 0)
+        "name: fixed3\nlinks: [{}, {relation: perpz}, {relation: par}]\ninertia: 1\nvalues: {L_1: 0.3, Lcog1: 0.1,"
+        " m_1: 2, Izz1: 0.01, L_2: 0.5, Lcog2: 0.2, m_2: 1.5, Ixx2: 0.02, Iyy2: 0.03, Izz2: 0.04, Lcog3: 0.25,"
+        " m_3: 0.75, Ixx3: 0.005, Iyy3: 0.006, Izz3: 0.007}\n",
+        "fixed3.yaml",
+    )
+    features.append(Case(fixed, True))
     long = [Case(mixed_chain(n), False) for n in LONG_CHAIN_LINKS]
     return family + trees + features + long
 

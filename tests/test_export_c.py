@@ -116,3 +116,19 @@ def test_header_declares_the_documented_signatures(built) -> None:
             assert re.search(pattern, header), f"{chain.identifier}.h: no declaration matching {pattern}"
         source = files[f"{chain.identifier}.c"]
         assert "malloc" not in source and "static" not in source, "no allocation, no globals"
+
+
+def test_a_chain_without_free_parameters_takes_p_and_k_of_one_entry(built) -> None:
+    """Every parameter fixed by the spec's values: P = K = 0, and ISO C has no arrays of size 0, so the
+    routines take p[1] and k[1] (they compile under -pedantic -Werror and agree with Pinocchio above) and the
+    header says so, where a caller would write double p[FIXED3_P]."""
+    _, prepared, files = built
+    chain = prepared["fixed3"].chain
+    assert not chain.parameters and not chain.kinematic
+    header = files["fixed3.h"]
+    assert "#define FIXED3_P 0\n#define FIXED3_K 0\n" in header
+    assert "void fixed3_mass_matrix(const double q[3], const double p[1], double M[9]);" in header
+    assert "const double k[1], const double g[3], double Y[" in header
+    assert "FIXED3_P and FIXED3_K are 0 (every parameter fixed by the spec's values): the routines take p[1] and" in (
+        header
+    )

@@ -41,7 +41,7 @@ import re
 
 from chaindyn_cli.engine.names import C_MACRO_SUFFIXES, c_macro
 from chaindyn_cli.engine.routines import ChainRoutines, Routine
-from chaindyn_cli.export.common import Dialect, Reserved, Schedule, c_number, chain_names, header_lines
+from chaindyn_cli.export.common import Dialect, Reserved, Schedule, c_number, chain_names, header_lines, wrap
 
 LAYOUT = "matrices are stored column-major: X[i + N*j] is row i+1, column j+1 of every N-row matrix X."
 FAILURE = (
@@ -121,6 +121,7 @@ def header(chain: ChainRoutines) -> str:
         f"#define {macro('NPI')} {len(chain.standard)}",
         *([f"#define {macro('NBETA')} {len(chain.base)}"] if chain.base else []),
         *([f"#define {macro('NFLOOR')} {len(chain.floor)}"] if chain.floor else []),
+        *_empty_arrays(chain),
         "",
         "#ifdef __cplusplus",
         'extern "C" {',
@@ -131,6 +132,22 @@ def header(chain: ChainRoutines) -> str:
         lines.append(f"{signature(chain, routine)};")
     lines += ["", "#ifdef __cplusplus", "}", "#endif", "", f"#endif /* {guard} */", ""]
     return "\n".join(lines)
+
+
+def _empty_arrays(chain: ChainRoutines) -> list[str]:
+    """A note for a chain whose p (or k) is empty, every parameter fixed by the spec's values: the routines
+    take p[1], unused, as ISO C has no arrays of size 0; a caller's double p[<NAME>_P] would be one."""
+    empty = [a for a, size in (("p", len(chain.parameters)), ("k", len(chain.kinematic))) if not size]
+    if not empty:
+        return []
+    macros = [c_macro(chain.identifier, a.upper()) for a in empty]
+    text = (
+        f"{' and '.join(macros)} {'are' if len(empty) > 1 else 'is'} 0 (every parameter fixed by the spec's values):"
+        f" the routines take {' and '.join(f'{a}[1]' for a in empty)}, unused, as C has no arrays of size 0; pass"
+        f" any double array of one entry ({', '.join(f'double {a}[1] = {{0.0}}' for a in empty)}), not double"
+        f" {empty[0]}[{macros[0]}]."
+    )
+    return ["", _comment(wrap(text, 100, "")).rstrip("\n")]
 
 
 def _body(chain: ChainRoutines, routine: Routine) -> list[str]:
