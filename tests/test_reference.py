@@ -305,7 +305,6 @@ def test_parse_small_document() -> None:
         (GOOD.replace("m_1\n\\]", "m_1\n"), "has no closing"),
         (GOOD.replace("z & w", "z"), "rows of different lengths"),
         ("nothing here\n", "no \\[NAME= ... \\] blocks"),
-        ("Type= $\\bot \\parallel $\n" + GOOD, "unknown relation '\\\\bot'"),
     ],
 )
 def test_parse_errors_name_the_file(text: str, problem: str) -> None:
@@ -313,6 +312,15 @@ def test_parse_errors_name_the_file(text: str, problem: str) -> None:
         parse_published_tex(text, "bad.tex")
     assert str(caught.value).startswith("bad.tex: ")
     assert problem in str(caught.value)
+
+
+def test_a_type_line_it_cannot_read_is_a_note_not_an_error() -> None:
+    """No check uses the Type= line: one with a relation the reader does not know is noted, with its line, and
+    the document is read."""
+    published = parse_published_tex("Type= $\\bot \\parallel $\n" + GOOD, "odd.tex")
+    assert published.relations is None
+    assert published.header_notes == ("line 1: unknown relation '\\\\bot' in the Type= line",)
+    assert published.matrices["M"].shape == (2, 2)
 
 
 @pytest.mark.parametrize("column", [0, 4, 10])
