@@ -23,6 +23,7 @@ from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from chaindyn_cli.model import processes
 from chaindyn_cli.model.inputs import read_up_to
 
 if TYPE_CHECKING:  # sympy is imported only when a derivation is read or written
@@ -184,19 +185,9 @@ class Cache:
             return
         for name in names:
             match = _TEMPORARY.fullmatch(name)
-            if match and not _alive(int(match.group("pid"))):
+            if match and not processes.alive(int(match.group("pid"))):
                 with contextlib.suppress(OSError):
                     (self.folder / name).unlink()
-
-
-def _alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except OSError:  # exists, belongs to someone else
-        return True
-    return True
 
 
 # -- derivations as data ------------------------------------------------------------------------------

@@ -5,7 +5,8 @@ temporary file beside its target first; only when all of them are written are th
 failure in the first phase removes the temporary files (and the folders it created), so nothing changes;
 the second phase is a series of renames. New files get the mode the umask gives, replaced files keep
 theirs. Temporary files are named `.<file>.chaindyn-<pid>-<random>.tmp`; the next run removes any that a
-killed run left (under the lock, no live run can own one).
+killed run left: those whose PID no longer runs. The lock is on the output folder alone, so a live run that
+writes to a folder below it (derive --out output/threelink beside regenerate --out output) may own one.
 """
 
 from __future__ import annotations
@@ -26,9 +27,10 @@ from pathlib import Path
 from chaindyn_cli.engine import names as names_
 from chaindyn_cli.errors import OutputError
 from chaindyn_cli.export import CODE_SUFFIXES
+from chaindyn_cli.model import processes
 from chaindyn_cli.model.inputs import InputError, read_bytes
 
-_TEMPORARY = re.compile(r"\..+\.chaindyn-\d+-[0-9a-f]+\.tmp")
+_TEMPORARY = re.compile(r"\..+\.chaindyn-(?P<pid>\d+)-[0-9a-f]+\.tmp")
 # What a temporary name adds to its target's: "." + ".chaindyn-<pid>-<8 hex>.tmp" (pids up to 7 digits)
 _TEMPORARY_EXTRA = len(".") + len(".chaindyn-") + 7 + len("-") + 8 + len(".tmp")
 
@@ -217,10 +219,13 @@ def _remove_folders(folders: Sequence[Path]) -> None:
 
 
 def sweep(folder: Path) -> None:
-    """Remove temporary files a killed run left below folder (call with the lock held)."""
+    """Remove temporary files a killed run left below folder: only those of a process that no longer runs. The
+    lock held is on folder alone: a run writing below it (derive --out folder/threelink) holds another, and the
+    temporaries it is writing are not leftovers."""
     with contextlib.suppress(OSError):
         for path in folder.rglob(".*.tmp"):
-            if _TEMPORARY.fullmatch(path.name) and path.is_file():
+            match = _TEMPORARY.fullmatch(path.name)
+            if match and not processes.alive(int(match.group("pid"))) and path.is_file():
                 with contextlib.suppress(OSError):
                     path.unlink()
 

@@ -224,7 +224,7 @@ def test_check_writable_creates_nothing(tmp_path: Path) -> None:
 
 
 def test_temporary_files_a_killed_run_left_are_removed(tmp_path: Path) -> None:
-    leftover = tmp_path / "g" / ".x.tex.chaindyn-12345-0123abcd.tmp"
+    leftover = tmp_path / "g" / ".x.tex.chaindyn-999999999-0123abcd.tmp"  # above any PID Linux gives
     leftover.parent.mkdir()
     leftover.write_text("half", encoding="utf-8")
     mine = tmp_path / ".notes.tmp"
@@ -232,6 +232,46 @@ def test_temporary_files_a_killed_run_left_are_removed(tmp_path: Path) -> None:
     with writer.locked(tmp_path):
         pass
     assert not leftover.exists() and mine.exists()
+
+
+def test_a_live_run_writing_below_the_folder_keeps_its_temporary_files(tmp_path: Path) -> None:
+    """derive --out out/g locks out/g, regenerate --out out locks out: neither lock keeps the other out, so
+    the sweep under out's lock must leave the temporaries of a process that still runs (a real one here)."""
+    below = tmp_path / "out" / "g"
+    script = textwrap.dedent(
+        f"""
+        import os, sys
+        from pathlib import Path
+        from chaindyn_cli import writer
+        with writer.locked(Path({str(below)!r})):
+            path = Path({str(below)!r}) / f".g.tex.chaindyn-{{os.getpid()}}-0123abcd.tmp"
+            path.write_text("half written", encoding="utf-8")
+            print(path, flush=True)
+            sys.stdin.readline()
+            print(path.exists(), flush=True)
+        """
+    )
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    holder = subprocess.Popen(
+        [sys.executable, "-c", script], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, env=env
+    )
+    assert holder.stdin is not None and holder.stdout is not None
+    try:
+        live = Path(holder.stdout.readline().strip())
+        dead = below / ".h.tex.chaindyn-999999999-0123abcd.tmp"
+        dead.write_text("left by a killed run", encoding="utf-8")
+        with writer.locked(tmp_path / "out"):
+            pass
+        assert live.exists() and not dead.exists()
+        holder.stdin.write("done\n")
+        holder.stdin.flush()
+        assert holder.stdout.readline().strip() == "True"
+    finally:
+        holder.kill()
+        holder.wait(10)
+    with writer.locked(tmp_path / "out"):  # its process gone, the same file is a leftover
+        pass
+    assert not live.exists()
 
 
 def test_lock_keeps_a_second_writer_waiting(tmp_path: Path) -> None:
