@@ -3,15 +3,19 @@
 What `regenerate` keeps between runs: per chain, the rendered files and the derivation (sympy's srepr text,
 read back by a parser that knows eight constructors and calls nothing else); per group, its master and
 index. A cache folder may come from anywhere (a cloned repository can ship one), so nothing in it is
-trusted: an entry is used only when its HMAC - over its key and its content, with a secret that lives in
-the user's own cache folder (created 0600) - verifies, when it is a regular file of bounded size, and
-when it parses into exactly the expected shape. Anything else is recomputed and overwritten. Writing is
-best effort: a cache that cannot be written only costs time.
+trusted: an entry is used only when it is a regular file of the user's own of bounded size, when its HMAC
+- over its key and its content, with a secret that lives in the user's own cache folder (created 0600) -
+verifies, and when it parses into exactly the expected shape. Anything else is recomputed and overwritten.
+Another user's entries are skipped unread: made with another secret, they can never verify, and a folder
+shared with a stranger would otherwise have every run read whatever they leave at its keys. Writing is
+best effort: a cache that cannot be written only costs time, and the first entry that cannot be stored
+(other than for a full disk) is kept as `failure`, for one warning line.
 """
 
 from __future__ import annotations
 
 import contextlib
+import errno
 import hashlib
 import hmac
 import json
@@ -35,7 +39,12 @@ if TYPE_CHECKING:  # sympy is imported only when a derivation is read or written
 FORMAT = 1
 SECRET_FILE = "secret.key"
 SECRET_BYTES = 32
+#: The largest entry read, refused from its size alone (fstat): real entries reach tens of MiB (a seven-link
+#: chain with inertia and centres of mass, within the default limits: 46 MiB, its .tex 13 MiB), and --no-limit
+#: chains are larger. Another user's entries are not read at all, whatever their size (_read_regular).
 MAX_ENTRY_BYTES = 256 << 20
+#: Storing that fails for these is a full disk or quota, not a cache anyone could fix by choosing another one.
+_FULL = frozenset({errno.ENOSPC, errno.EDQUOT})
 _MAGIC = b"chaindyn-cache"
 _KEY = re.compile(r"[0-9a-f]{64}")
 _TEMPORARY = re.compile(r"(?P<key>[0-9a-f]{64})\.(?P<pid>\d+)\.[A-Za-z0-9_-]+\.tmp")
@@ -60,7 +69,8 @@ def default_cache_dir() -> Path:
 
 
 def _read_regular(path: Path, limit: int) -> bytes | None:
-    """The bytes of a regular file (not a link, FIFO or device) of at most limit bytes, else None."""
+    """The bytes of a regular file of the user's own (not a link, FIFO or device; not another user's, which
+    is not read at all) of at most limit bytes, else None."""
     flags = os.O_RDONLY | getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_NONBLOCK", 0)
     try:
         fd = os.open(path, flags)
@@ -68,7 +78,7 @@ def _read_regular(path: Path, limit: int) -> bytes | None:
         return None
     try:
         info = os.fstat(fd)
-        if not stat.S_ISREG(info.st_mode) or info.st_size > limit:
+        if not stat.S_ISREG(info.st_mode) or info.st_uid != os.getuid() or info.st_size > limit:
             return None
         data = read_up_to(lambda n: os.read(fd, n), limit)
     except OSError:
@@ -113,6 +123,10 @@ class Cache:
     def __init__(self, folder: Path, secret: bytes) -> None:
         self.folder = folder
         self._secret = secret
+        #: Why the first entry that could not be stored was not (a full disk aside), for one warning line
+        self.failure: str | None = None
+        #: Set where the folder is known not to take entries (unwritable said so): store tries no more
+        self.read_only = False
 
     @classmethod
     def open(cls, folder: Path) -> Cache | None:
@@ -162,7 +176,11 @@ class Cache:
         return document
 
     def store(self, key: str, document: Mapping[str, Any]) -> None:
-        """Write one document (atomically, 0600); failures are ignored."""
+        """Write one document (atomically, 0600). A failure costs only time; the first one's reason (unless
+        the disk is full) is kept in `failure`: an entry that is another user's (a shared folder, sticky as
+        /tmp is) can never be replaced, so that chain would be derived afresh on every run."""
+        if self.read_only:
+            return
         payload = json.dumps({**document, "key": key}, ensure_ascii=False, sort_keys=True).encode("utf-8")
         header = b" ".join((_MAGIC, str(FORMAT).encode(), self._mac(key, payload).encode("ascii")))
         target = self.path(key)
@@ -173,9 +191,21 @@ class Cache:
             with os.fdopen(fd, "wb") as handle:
                 handle.write(header + b"\n" + payload)
             os.replace(temporary, target)
-        except OSError:
+        except OSError as exc:
             with contextlib.suppress(OSError):
                 temporary.unlink()
+            if self.failure is None and exc.errno not in _FULL:
+                self.failure = f"{target.name}: {self._why(target, exc)}"
+
+    @staticmethod
+    def _why(target: Path, exc: OSError) -> str:
+        """The system's word for a failed store, and whose the entry in the way is where it is not ours."""
+        reason = exc.strerror or str(exc)
+        with contextlib.suppress(OSError):
+            owner = target.lstat().st_uid
+            if owner != os.getuid():
+                return f"{reason}: the entry there is another user's (uid {owner})"
+        return reason
 
     def sweep(self) -> None:
         """Remove temporary files that processes which no longer run (killed ones) left behind."""

@@ -315,7 +315,7 @@ def _open_cache(no_cache: bool, cache_dir: Path | None) -> Cache | None:
     from chaindyn_cli import cache
 
     folder = cache_dir if cache_dir is not None else cache.chosen_cache_dir()
-    label = f"--cache {str(cache_dir)!r}" if cache_dir is not None else f"$CHAINDYN_CACHE_DIR {str(folder)!r}"
+    label = _cache_label(cache_dir)
     if folder is not None and folder.exists() and not folder.is_dir():
         raise ChaindynError(f"{label}: is not a folder (give a folder, or --no-cache)")
     store = cache.Cache.open(cache_dir if cache_dir is not None else cache.default_cache_dir())
@@ -331,7 +331,31 @@ def _open_cache(no_cache: bool, cache_dir: Path | None) -> Cache | None:
         click.echo(
             f"chaindyn: warning: {label}: cannot be written ({reason}); what is derived now is not kept", err=True
         )
+        store.read_only = True  # said once: no entry is tried, and none is named again
     return store
+
+
+def _cache_label(cache_dir: Path | None) -> str:
+    """The cache as the user named it (--cache, $CHAINDYN_CACHE_DIR), else as the folder it is."""
+    from chaindyn_cli import cache
+
+    if cache_dir is not None:
+        return f"--cache {str(cache_dir)!r}"
+    if (chosen := cache.chosen_cache_dir()) is not None:
+        return f"$CHAINDYN_CACHE_DIR {str(chosen)!r}"
+    return f"the cache {str(cache.user_cache_dir())!r}"
+
+
+def _say_unstored(store: Cache | None, cache_dir: Path | None) -> None:
+    """One line when an entry could not be stored: that chain is derived afresh on every run, and a cache
+    that silently keeps nothing is slow for no reason anyone can see (a folder shared with another user,
+    whose entries cannot be replaced, is the likely one)."""
+    if store is not None and store.failure is not None:
+        click.echo(
+            f"chaindyn: warning: {_cache_label(cache_dir)}: an entry could not be stored ({store.failure});"
+            " what is not stored is derived again on the next run",
+            err=True,
+        )
 
 
 def _build(
@@ -608,7 +632,9 @@ def regenerate(
             inputs=[job.spec_path for job in chain_jobs],
         ),
     )
-    files = _document_set(chain_jobs, stamps, jobs, _open_cache(no_cache, cache_dir), no_limit, quiet, True)
+    store = _open_cache(no_cache, cache_dir)
+    files = _document_set(chain_jobs, stamps, jobs, store, no_limit, quiet, True)
+    _say_unstored(store, cache_dir)
     with writer.locked(out_dir, waiting=_say(quiet)):
         files = pipeline.settle_stamps(files, out_dir, stamps)
         built = _master_pdfs(files, out_dir) if pdf else {}  # before anything is written: all or nothing
@@ -689,6 +715,7 @@ def diff(
         files = pipeline.settle_stamps(
             _document_set(chain_jobs, stamps, jobs, store, no_limit, False, False), out_dir, stamps
         )
+        _say_unstored(store, cache_dir)
         written = {stamps.clock, *(stamps.of(job.spec) for job in chain_jobs)}
         stale = writer.stale_files(out_dir, files)
         report, differs = compare.compare_committed(

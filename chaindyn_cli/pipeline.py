@@ -396,6 +396,8 @@ def _worker(connection: Any, parent: int, memory: int | None) -> None:
             report = lambda stage, index=index: connection.send(("stage", index, stage))
             output = build_chain(spec, formats, stamp, report)
             _store_chain(cache, key, output)
+            if cache is not None and cache.failure is not None:  # the parent says it, once
+                connection.send(("unstored", index, cache.failure))
             connection.send(("done", index, output))
         except ChaindynError as exc:
             connection.send(("error", index, exc))
@@ -486,7 +488,7 @@ class _Workers:
                     yield ("memory" if process.exitcode == OUT_OF_MEMORY_EXIT else "died"), index, process.exitcode
                     continue
                 yield kind, index, payload
-                if kind != "stage":
+                if kind not in ("stage", "unstored"):  # news of the task, not its end
                     busy.pop(connection)
                     if queue:
                         task = queue.pop(0)
@@ -664,6 +666,9 @@ class Builder:
                 if kind == "stage":
                     if self.progress:
                         self.progress(index, payload)
+                elif kind == "unstored":
+                    if self.cache is not None and self.cache.failure is None:
+                        self.cache.failure = payload
                 elif kind == "done":
                     if self.progress:
                         self.progress(index, "done")

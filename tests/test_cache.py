@@ -2,12 +2,16 @@
 
 from __future__ import annotations
 
+import errno
 import os
 import pickle
 import random
 import re
 import shutil
 import stat
+import subprocess
+import sys
+import tempfile
 from collections.abc import Callable
 from pathlib import Path
 
@@ -297,3 +301,107 @@ def test_hostile_entries_under_every_cache_name_change_nothing(tmp_path: Path, m
             assert {p.name: p.read_bytes() for p in store.iterdir() if p.suffix == ".json"}.keys() == genuine.keys()
         assert regenerate(out, "--cache", str(store)) == expected, variant  # and the repaired cache serves
     assert not (tmp_path / "PWNED").exists()
+
+
+# -- a folder shared with other users ------------------------------------------------------------------------
+STRANGER = 54321  # a uid with no account: setpriv takes any number
+
+
+def test_another_users_entries_are_skipped_unread(
+    user_cache: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Another user's entries can never verify (their secret is theirs), and in a folder shared with a stranger
+    they may be anything up to the size limit at every key: each run would read and HMAC them all. They are
+    not read at all, whatever their size; one of the user's own of the same bytes is."""
+    if os.geteuid() != 0:
+        pytest.skip("giving a file to another user needs root")
+    store = cache.Cache.open(tmp_path)
+    assert store is not None
+    store.store(KEY, {"x": 1})
+    entry = tmp_path / f"{KEY}.json"
+    os.chown(entry, STRANGER, STRANGER)
+    read = []
+    original = cache.read_up_to
+    monkeypatch.setattr(cache, "read_up_to", lambda *args: read.append(1) or original(*args))
+    assert store.load(KEY) is None and not read
+    os.chown(entry, os.getuid(), os.getgid())
+    assert store.load(KEY) == {"x": 1, "key": KEY} and read
+
+
+def test_an_entry_larger_than_the_limit_is_refused_unread(
+    user_cache: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    store = cache.Cache.open(tmp_path)
+    assert store is not None
+    with (tmp_path / f"{KEY}.json").open("wb") as handle:
+        handle.truncate(cache.MAX_ENTRY_BYTES + 1)  # sparse: no disk space
+    monkeypatch.setattr(cache, "read_up_to", lambda *args: pytest.fail("read"))
+    assert store.load(KEY) is None
+
+
+def test_the_first_entry_that_cannot_be_stored_is_kept_as_the_failure(
+    user_cache: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A store that fails costs the next run the derivation again: its reason is kept (the first one only) for
+    the warning the command line prints; a full disk is no news about the cache, and is not."""
+    store = cache.Cache.open(tmp_path)
+    assert store is not None
+    other = "cd" * 32
+    for key in (KEY, other):
+        (tmp_path / f"{key}.json" / "x").mkdir(parents=True)  # a folder in the way: os.replace cannot
+    store.store(KEY, {"x": 1})
+    store.store(other, {"x": 1})
+    assert store.failure == f"{KEY}.json: Is a directory"
+    full = cache.Cache.open(tmp_path / "full")
+    assert full is not None
+
+    def no_space(*args: object) -> None:
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+
+    monkeypatch.setattr(cache.os, "replace", no_space)
+    full.store(KEY, {"x": 1})
+    assert full.failure is None and not list((tmp_path / "full").iterdir())
+
+
+def _stranger_python() -> list[str]:
+    """A command that runs Python as the stranger, with chaindyn_cli.cache importable (the test's own Python
+    may sit where another user cannot reach it, as under /root; the cache needs only the standard library)."""
+    if os.geteuid() != 0 or shutil.which("setpriv") is None:
+        pytest.skip("running a process as another user needs root and setpriv")
+    as_stranger = ["setpriv", "--reuid", str(STRANGER), "--regid", str(STRANGER), "--clear-groups"]
+    env = {"PYTHONPATH": str(REPO), "PYTHONDONTWRITEBYTECODE": "1", "PATH": os.environ.get("PATH", "")}
+    for python in dict.fromkeys([sys.executable, "/usr/bin/python3"]):
+        command = [*as_stranger, "env", "-i", *(f"{k}={v}" for k, v in env.items()), python]
+        probe = subprocess.run([*command, "-c", "import chaindyn_cli.cache"], capture_output=True, check=False)
+        if probe.returncode == 0:
+            return command
+    pytest.skip(f"no Python that uid {STRANGER} can run with {REPO} importable")
+
+
+def test_a_cache_shared_with_another_user_says_what_it_cannot_store(user_cache: Path) -> None:
+    """A folder shared with another user, sticky as /tmp is (a real process of another uid): the stranger's
+    entry at a key cannot be replaced (EPERM) nor used; the reason is kept for the one warning line."""
+    command = _stranger_python()
+    shared = Path(tempfile.mkdtemp(prefix="chaindyn-shared-"))  # not under pytest's folder, which is 0700
+    try:
+        shared.chmod(0o1777)
+        store = cache.Cache.open(shared)
+        assert store is not None
+        store.store(KEY, {"x": 1})  # root's entry, in the stranger's way
+        script = (
+            "import os, sys; from pathlib import Path; from chaindyn_cli import cache\n"
+            f"os.environ['XDG_CACHE_HOME'] = {str(shared / 'home')!r}\n"
+            f"store = cache.Cache.open(Path({str(shared)!r}))\n"
+            f"print(store.load({KEY!r}), store.unwritable())\n"
+            f"store.store({KEY!r}, {{'x': 2}})\n"
+            "print(store.failure)\n"
+        )
+        run = subprocess.run([*command, "-c", script], capture_output=True, text=True, check=False)
+        assert run.returncode == 0, run.stderr
+        assert run.stdout.splitlines() == [
+            "None None",  # nothing to use, and the folder does take new entries
+            f"{KEY}.json: Operation not permitted: the entry there is another user's (uid 0)",
+        ]
+        assert store.load(KEY) == {"x": 1, "key": KEY}  # root's entry as it was
+    finally:
+        shutil.rmtree(shared)

@@ -986,6 +986,30 @@ def test_a_read_only_cache_still_gives_what_it_holds(
     assert first == again and len(first) >= 4
 
 
+@pytest.mark.parametrize("jobs", ["1", "2"], ids=["here", "in-workers"])
+def test_entries_that_cannot_be_stored_get_one_warning_line(runner: CliRunner, tmp_path: Path, jobs: str) -> None:
+    """A cache whose entries cannot be replaced (another user's in a shared folder; a folder at each key
+    stands in for them here): every chain is derived again on every run, which one line says (not one per
+    entry, and not silence), whether the chains were derived in this process or in workers."""
+    cache = tmp_path / "cache"
+    args = ["regenerate", "--specs", str(SPECS / "twolink"), "--cache", str(cache), "-q", "--jobs", jobs]
+    assert runner.invoke(main, [*args, "--out", str(tmp_path / "a")]).exit_code == 0
+    entries = sorted(p for p in cache.glob("*.json") if b'"kind": "chain"' in p.read_bytes())
+    assert len(entries) == 3  # the chains' (their group's is stored, where regenerate runs, either way)
+    for entry in entries:
+        entry.unlink()
+        (entry / "in-the-way").mkdir(parents=True)
+    result = runner.invoke(main, [*args, "--out", str(tmp_path / "b")])
+    assert result.exit_code == 0, result.output
+    assert re.fullmatch(
+        rf"chaindyn: warning: --cache {re.escape(repr(str(cache)))}: an entry could not be stored \([0-9a-f]{{64}}"
+        r"\.json: Is a directory\); what is not stored is derived again on the next run\n",
+        result.stderr,
+    ), result.stderr
+    first, again = (sorted((p.name, p.read_bytes()) for p in (tmp_path / out).glob("*.tex")) for out in "ab")
+    assert first == again and len(first) == 4  # the documents as ever: only the time is lost
+
+
 def test_diff_against_a_file_is_bad_input(runner: CliRunner, tmp_path: Path) -> None:
     """--out naming a file: exit 2 with one line, not exit 1 with every document 'missing'."""
     target = tmp_path / "f"
