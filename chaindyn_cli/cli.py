@@ -14,6 +14,7 @@ import io
 import math
 import os
 import posixpath
+import stat
 import sys
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from contextlib import contextmanager
@@ -316,7 +317,15 @@ def _open_cache(no_cache: bool, cache_dir: Path | None) -> Cache | None:
 
     folder = cache_dir if cache_dir is not None else cache.chosen_cache_dir()
     label = _cache_label(cache_dir)
-    if folder is not None and folder.exists() and not folder.is_dir():
+    try:
+        found = folder.stat() if folder is not None else None
+    except (FileNotFoundError, NotADirectoryError):  # made when stored; unwritable() names what is in the way
+        found = None
+    except (OSError, ValueError) as exc:  # a folder above it the user cannot enter, a name too long to look up
+        reason = getattr(exc, "strerror", None) or str(exc)
+        click.echo(f"chaindyn: warning: {label}: cannot be used ({reason}); every chain is derived afresh", err=True)
+        return None
+    if found is not None and not stat.S_ISDIR(found.st_mode):
         raise ChaindynError(f"{label}: is not a folder (give a folder, or --no-cache)")
     store = cache.Cache.open(cache_dir if cache_dir is not None else cache.default_cache_dir())
     if folder is None:

@@ -941,6 +941,46 @@ def test_a_cache_folder_that_cannot_be_written_is_named(
     assert (out / "dnepar2.tex").is_file()
 
 
+@pytest.mark.parametrize("case", ["a-parent-not-entered", "a-name-too-long"])
+@pytest.mark.parametrize("command", ["regenerate", "diff"])
+def test_a_cache_folder_that_cannot_be_looked_up_is_one_warning(
+    runner: CliRunner, tmp_path: Path, monkeypatch: pytest.MonkeyPatch, command: str, case: str
+) -> None:
+    """--cache below a folder the user cannot enter, or with a name too long to look up: one warning line and
+    the run goes on without a cache (it was 'cannot write the output', even for diff, which writes nothing).
+    Root enters any folder, so there the system's answer is stood in for."""
+    out = tmp_path / "out"
+    assert (
+        runner.invoke(main, ["regenerate", "--specs", str(SPECS / "twolink"), "--out", str(out), "-q"]).exit_code == 0
+    )
+    if case == "a-name-too-long":
+        cache, reason = tmp_path / ("c" * 300), "File name too long"
+    else:
+        cache, reason = tmp_path / "locked" / "cache", "Permission denied"
+        (tmp_path / "locked").mkdir(mode=0o000)
+        if os.geteuid() == 0:
+            original = Path.stat
+
+            def stat_(self: Path, **kwargs: bool) -> os.stat_result:
+                if self == cache:
+                    raise PermissionError(13, "Permission denied", str(self))
+                return original(self, **kwargs)
+
+            monkeypatch.setattr(Path, "stat", stat_)
+    try:
+        args = ["--specs", str(SPECS / "twolink"), "--out", str(out), "--cache", str(cache)]
+        result = runner.invoke(main, [command, *args, *(["-q"] if command == "regenerate" else [])])
+    finally:
+        if (tmp_path / "locked").exists():
+            (tmp_path / "locked").chmod(0o700)  # for pytest to remove it
+    assert result.exit_code == 0, result.output
+    assert result.stderr == (
+        f"chaindyn: warning: --cache {str(cache)!r}: cannot be used ({reason}); every chain is derived afresh\n"
+    )
+    if command == "diff":
+        assert result.stdout.startswith("no differences")
+
+
 def test_a_cache_folder_named_by_the_environment_is_checked_as_cache_is(
     runner: CliRunner, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
