@@ -50,11 +50,22 @@ _KEY = re.compile(r"[0-9a-f]{64}")
 _TEMPORARY = re.compile(r"(?P<key>[0-9a-f]{64})\.(?P<pid>\d+)\.[A-Za-z0-9_-]+\.tmp")
 
 
-def user_cache_dir() -> Path:
-    """$XDG_CACHE_HOME/chaindyn, else ~/.cache/chaindyn: where the secret (and by default the cache) lives."""
+#: Why there is no user cache folder (user_cache_dir is None), in the words of a warning
+NO_HOME = "no home folder to keep the cache's key in: set $HOME or $XDG_CACHE_HOME"
+
+
+def user_cache_dir() -> Path | None:
+    """$XDG_CACHE_HOME/chaindyn, else ~/.cache/chaindyn: where the secret (and by default the cache) lives.
+    None where neither is known (no $HOME, and a uid with no entry in /etc/passwd, as in some containers; or
+    a relative one): the secret is not to be made in whatever folder the run happens to start in."""
     base = os.environ.get("XDG_CACHE_HOME", "")
-    root = Path(base) if base and os.path.isabs(base) else Path.home() / ".cache"
-    return root / "chaindyn"
+    if base and os.path.isabs(base):
+        return Path(base) / "chaindyn"
+    try:
+        home = Path.home()
+    except (RuntimeError, KeyError, OSError):
+        return None
+    return home / ".cache" / "chaindyn" if home.is_absolute() else None
 
 
 def chosen_cache_dir() -> Path | None:
@@ -63,8 +74,8 @@ def chosen_cache_dir() -> Path | None:
     return Path(chosen) if chosen else None
 
 
-def default_cache_dir() -> Path:
-    """$CHAINDYN_CACHE_DIR, else the user's cache folder (never the working tree)."""
+def default_cache_dir() -> Path | None:
+    """$CHAINDYN_CACHE_DIR, else the user's cache folder (never the working tree); None without either."""
     return chosen_cache_dir() or user_cache_dir()
 
 
@@ -130,8 +141,10 @@ class Cache:
 
     @classmethod
     def open(cls, folder: Path) -> Cache | None:
-        """The cache in folder, or None (no caching) when the user's secret cannot be read or made."""
-        secret = _secret(user_cache_dir())
+        """The cache in folder, or None (no caching) when the user's secret cannot be read or made (nor found:
+        no user cache folder)."""
+        home = user_cache_dir()
+        secret = _secret(home) if home is not None else None
         return None if secret is None else cls(folder, secret)
 
     def unwritable(self) -> str | None:

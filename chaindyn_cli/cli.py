@@ -327,12 +327,17 @@ def _open_cache(no_cache: bool, cache_dir: Path | None) -> Cache | None:
         return None
     if found is not None and not stat.S_ISDIR(found.st_mode):
         raise ChaindynError(f"{label}: is not a folder (give a folder, or --no-cache)")
-    store = cache.Cache.open(cache_dir if cache_dir is not None else cache.default_cache_dir())
+    home = cache.user_cache_dir()
+    if home is None:  # not even a default: said, as a run that silently caches nothing is slow for no reason seen
+        where = f"{label}: not used" if folder is not None else "no cache"
+        click.echo(f"chaindyn: warning: {where} ({cache.NO_HOME}); every chain is derived afresh", err=True)
+        return None
+    store = cache.Cache.open(folder if folder is not None else home)
     if folder is None:
         return store  # best effort: a default cache that cannot be written only costs time
     if store is None:
         click.echo(
-            f"chaindyn: warning: {label}: not used (the key in {cache.user_cache_dir()} cannot be read or made);"
+            f"chaindyn: warning: {label}: not used (the key in {home} cannot be read or made);"
             " every chain is derived afresh",
             err=True,
         )
@@ -352,7 +357,7 @@ def _cache_label(cache_dir: Path | None) -> str:
         return f"--cache {str(cache_dir)!r}"
     if (chosen := cache.chosen_cache_dir()) is not None:
         return f"$CHAINDYN_CACHE_DIR {str(chosen)!r}"
-    return f"the cache {str(cache.user_cache_dir())!r}"
+    return f"the cache {str(cache.user_cache_dir() or '')!r}"
 
 
 def _say_unstored(store: Cache | None, cache_dir: Path | None) -> None:

@@ -405,3 +405,23 @@ def test_a_cache_shared_with_another_user_says_what_it_cannot_store(user_cache: 
         assert store.load(KEY) == {"x": 1, "key": KEY}  # root's entry as it was
     finally:
         shutil.rmtree(shared)
+
+
+def test_a_user_with_no_home_folder_has_no_cache(tmp_path: Path) -> None:
+    """A real process of a uid /etc/passwd does not know, with no $HOME (a container's): Path.home() cannot
+    tell, and there is no user cache folder for the key (no traceback), so no cache, even for a folder given."""
+    command = _stranger_python()
+    script = (
+        "from pathlib import Path; from chaindyn_cli import cache\n"
+        "print(cache.user_cache_dir(), cache.Cache.open(Path('/tmp')))\n"
+    )
+    run = subprocess.run([*command, "-c", script], capture_output=True, text=True, check=False, cwd="/")
+    assert run.returncode == 0 and run.stderr == "", run.stderr
+    assert run.stdout == "None None\n"
+
+
+def test_a_home_that_is_no_absolute_path_is_no_home(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A relative $HOME would put the cache, and its key, in whatever folder the run starts in."""
+    monkeypatch.delenv("XDG_CACHE_HOME", raising=False)
+    monkeypatch.setenv("HOME", "relative")
+    assert cache.user_cache_dir() is None

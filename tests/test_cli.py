@@ -981,6 +981,34 @@ def test_a_cache_folder_that_cannot_be_looked_up_is_one_warning(
         assert result.stdout.startswith("no differences")
 
 
+@pytest.mark.parametrize("given", [False, True], ids=["default", "--cache"])
+def test_no_home_folder_is_no_cache_and_one_warning(
+    runner: CliRunner, tmp_path: Path, monkeypatch: pytest.MonkeyPatch, given: bool
+) -> None:
+    """No $HOME, no $XDG_CACHE_HOME and a uid /etc/passwd does not know (a container's): the key has nowhere
+    to live, so there is no cache - one line, not Path.home()'s traceback - with --cache too."""
+    import pwd
+
+    for name in ("HOME", "XDG_CACHE_HOME", "CHAINDYN_CACHE_DIR"):
+        monkeypatch.delenv(name, raising=False)
+
+    def unknown(uid: int) -> pwd.struct_passwd:
+        raise KeyError(f"getpwuid(): uid not found: {uid}")
+
+    monkeypatch.setattr(pwd, "getpwuid", unknown)
+    monkeypatch.chdir(tmp_path)
+    cache = tmp_path / "cache"
+    args = ["regenerate", "--specs", str(SPECS / "twolink"), "--out", "out", "-q", *(["--cache", str(cache)] * given)]
+    result = runner.invoke(main, args)
+    assert result.exit_code == 0, result.output
+    where = f"--cache {str(cache)!r}: not used" if given else "no cache"
+    assert result.stderr == (
+        f"chaindyn: warning: {where} (no home folder to keep the cache's key in: set $HOME or $XDG_CACHE_HOME);"
+        " every chain is derived afresh\n"
+    )
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]  # no key, no cache, in the working folder
+
+
 def test_a_cache_folder_named_by_the_environment_is_checked_as_cache_is(
     runner: CliRunner, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
