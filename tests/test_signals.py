@@ -262,3 +262,63 @@ def test_regenerate_waits_for_another_writer_of_the_same_folder(tmp_path: Path) 
     assert process.returncode == 0
     assert stdout.splitlines()[-1] == "3 chains, 110 files in out; 110 changed"
     assert (out / "mine.txt").read_text(encoding="utf-8") == "ours"
+
+
+def test_the_next_pdf_build_removes_the_folder_a_killed_one_left(tmp_path: Path) -> None:
+    """derive --pdf SIGKILLed while pdflatex runs leaves its build folder ($TMPDIR/chaindyn-pdf-<pid>-...,
+    the documents' sources): the next build removes it, and leaves a live process's."""
+    if shutil.which("pdflatex") is None:
+        pytest.skip("no pdflatex (texlive-latex-base): .ci/run installs it")
+    temporary = tmp_path / "tmp"
+    temporary.mkdir()
+    env = {**os.environ, "PYTHONPATH": str(REPO), "TMPDIR": str(temporary)}
+    spec = SPECS / "threelink" / "dneperppar3.yaml"
+    command = [sys.executable, "-m", "chaindyn", "derive", str(spec), "--out", "out", "--pdf", "-q"]
+    killed = subprocess.Popen(
+        command, cwd=tmp_path, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True
+    )
+    try:
+        deadline = time.monotonic() + 120
+        while not list(temporary.glob("chaindyn-pdf-*/*.log")) and time.monotonic() < deadline:  # pdflatex runs
+            if killed.poll() is not None:
+                break
+            time.sleep(0.05)
+        assert killed.poll() is None, "the build ended before it could be killed"
+        os.killpg(killed.pid, signal.SIGKILL)  # it and its pdflatex, as a killed terminal's job
+    finally:
+        if killed.poll() is None:
+            os.killpg(killed.pid, signal.SIGKILL)
+        killed.wait(10)
+    left = sorted(temporary.iterdir())
+    assert [p.name.startswith(f"chaindyn-pdf-{killed.pid}-") for p in left] == [True]
+    assert list(left[0].glob("*.tex"))
+    live = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(120)"])
+    try:
+        building = temporary / f"chaindyn-pdf-{live.pid}-abc_123"
+        building.mkdir()
+        run = subprocess.run(command, cwd=tmp_path, env=env, capture_output=True, text=True, check=False)
+        assert run.returncode == 0, run.stderr
+        assert sorted(temporary.iterdir()) == [building]
+    finally:
+        live.kill()
+        live.wait(10)
+    assert (tmp_path / "out" / "dneperppar3.pdf").is_file()
+
+
+def test_the_pdf_sweep_removes_only_the_users_own_dead_build_folders(tmp_path: Path) -> None:
+    """In a temporary folder shared by every user (/tmp): another user's build folder stays though its PID is
+    dead here (it may be another PID namespace's), and a link named like one is not followed."""
+    from chaindyn_cli.publish import latex
+
+    if os.geteuid() != 0:
+        pytest.skip("giving a folder to another user needs root")
+    dead, theirs = tmp_path / "chaindyn-pdf-999999999-mine", tmp_path / "chaindyn-pdf-999999998-theirs"
+    target = tmp_path / "elsewhere"
+    for folder in (dead, theirs, target):
+        folder.mkdir()
+        (folder / "a.tex").write_text("x", encoding="utf-8")
+    os.chown(theirs, 54321, 54321)
+    (tmp_path / "chaindyn-pdf-999999997-link").symlink_to(target)
+    latex.sweep_build_folders(str(tmp_path))
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["chaindyn-pdf-999999997-link", theirs.name, "elsewhere"]
+    assert (target / "a.tex").exists()

@@ -1,11 +1,17 @@
 """PDFs with pdflatex: a master document in place (`chaindyn regenerate --pdf`), or one chain standalone
-(`chaindyn derive SPEC --pdf`) built in a temporary folder and handed back as bytes."""
+(`chaindyn derive SPEC --pdf`) built in a temporary folder and handed back as bytes.
+
+The temporary folder (`$TMPDIR/chaindyn-pdf-<pid>-<random>`) holds the documents' sources; a run killed
+while it builds cannot remove it, so the next build removes those whose PID no longer runs (the user's own).
+"""
 
 from __future__ import annotations
 
+import contextlib
 import os
 import re
 import shutil
+import stat
 import subprocess
 import tempfile
 from collections.abc import Iterable, Mapping
@@ -13,7 +19,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from chaindyn_cli.errors import ChaindynError
-from chaindyn_cli.model import dates
+from chaindyn_cli.model import dates, processes
 
 OVERFULL = re.compile(r"^Overfull \\hbox .*$", re.MULTILINE)
 PAGES = re.compile(r"Output written on .*? \((\d+) pages?")
@@ -117,11 +123,33 @@ class BuiltPdf:
     overfull: tuple[str, ...]  # the log's "Overfull \hbox" lines: text wider than the page
 
 
+#: The build folder's prefix; what follows is the PID of the process that made it and mkdtemp's random part.
+FOLDER_PREFIX = "chaindyn-pdf-"
+_FOLDER = re.compile(rf"{re.escape(FOLDER_PREFIX)}(?P<pid>\d+)-[A-Za-z0-9_]+")
+
+
+def sweep_build_folders(where: str | None = None) -> None:
+    """Remove the build folders in `where` (default: the temporary folder) that killed runs left: the user's
+    own (not a link), named by a PID that no longer runs. A live run's, even another of this user's, stays."""
+    base = where if where is not None else tempfile.gettempdir()
+    with contextlib.suppress(OSError), os.scandir(base) as entries:
+        for entry in entries:
+            match = _FOLDER.fullmatch(entry.name)
+            if match is None or processes.alive(int(match.group("pid"))):
+                continue
+            with contextlib.suppress(OSError):
+                info = entry.stat(follow_symlinks=False)
+                if stat.S_ISDIR(info.st_mode) and info.st_uid == os.getuid():
+                    shutil.rmtree(entry.path)
+
+
 def build_pdf(files: Mapping[str, str], main: str, timeout: float = 300, name: str | None = None) -> BuiltPdf:
-    """The PDF of `main` among `files` (name -> LaTeX), compiled in a temporary folder that is removed;
-    `name` says in messages what is built (default: `main`). The PDF's dates are its chains' newest stamp
-    (document_stamp): the same files give the same bytes."""
-    with tempfile.TemporaryDirectory(prefix="chaindyn-pdf-") as folder:
+    """The PDF of `main` among `files` (name -> LaTeX), compiled in a temporary folder that is removed (and,
+    where a killed run could not, by the next build: sweep_build_folders); `name` says in messages what is
+    built (default: `main`). The PDF's dates are its chains' newest stamp (document_stamp): the same files
+    give the same bytes."""
+    sweep_build_folders()
+    with tempfile.TemporaryDirectory(prefix=f"{FOLDER_PREFIX}{os.getpid()}-") as folder:
         for file_name, text in files.items():
             (Path(folder) / file_name).write_text(text, encoding="utf-8")
         stamp = document_stamp(files.values())
