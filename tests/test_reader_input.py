@@ -228,3 +228,49 @@ def test_reduce_holds_a_column_block_against_b_as_diff_reference_does(
             f"{document}: equations of 2 links do not reduce to {FAMILY}\n"
             f"  entries that differ in meaning: {differing}, B1(2) (its display, line 133)\n",
         )
+
+
+def test_an_entry_that_expands_without_end_is_refused_by_reduce_and_compared_by_diff(
+    folders: tuple[Path, Path],
+) -> None:
+    """reduce checks exactly, expanding every entry: M(2,2) + (m_1 + ... + a_2)^64, a billion terms, ran for
+    hours. It is refused up front (expanded_terms counts them from the tree); diff --reference, which compares
+    by numbers, finds it differs at once."""
+    specs, reference = folders
+    document = reference / "good.tex"
+    power = "(m_1 + m_2 + L_1 + Lcog1 + Lcog2 + a_1 + a_2 + theta_2)^64"
+    document.write_text(replaced("% Lcog2*a_2\n", f"% Lcog2*a_2 + {power}\n")(good_tex()))
+    expected = (
+        f"chaindyn: error: {document}: M(2,2): expands to more than 100,000 terms (once the constants and"
+        " temporaries are in): too large to check exactly\n"
+    )
+    runner = CliRunner()
+    reduced = runner.invoke(main, ["reduce", str(document), "--family", FAMILY])
+    assert (reduced.exit_code, reduced.stderr, reduced.stdout) == (2, expected, "")
+    with_model = runner.invoke(main, ["reduce", str(specs / "g" / "good.yaml"), "--equations", str(document)])
+    assert (with_model.exit_code, with_model.stderr, with_model.stdout) == (2, expected, "")
+    checked = runner.invoke(main, ["diff", "--specs", str(specs), "--reference", str(reference)])
+    assert checked.exit_code == 1 and "  M: 1 of 4 entries differ\n" in checked.stdout, checked.output
+
+
+@pytest.mark.parametrize(
+    ("text", "terms"),
+    [
+        ("a + b", 2),
+        ("(a + b)*(c + d + e)", 6),
+        ("(a + b + c)^3", 10),  # C(5, 3)
+        ("(a + b)^-2", 3),  # expand writes the denominator out too
+        ("cos((a + b)^2) * (c + d)", 2),  # a function is one term, whatever its argument
+        ("(a + b + c + d + e + f + g + h)^64", 100_001),  # past the limit: counted no further
+        ("cos((a + b + c + d + e + f + g + h)^64)", 100_001),  # an argument too large to expand
+    ],
+)
+def test_expanded_terms_counts_what_expand_makes(text: str, terms: int) -> None:
+    import sympy as sp
+
+    from chaindyn_cli.check.published import expanded_terms
+
+    value = sp.sympify(text.replace("^", "**"))
+    assert expanded_terms(value) == terms
+    if terms <= 100:  # where sympy can say: at least as many as expand makes (like terms may combine)
+        assert terms >= len(sp.Add.make_args(sp.expand(value)))

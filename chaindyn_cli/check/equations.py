@@ -157,8 +157,10 @@ def read_equations(
     from chaindyn_cli.check.display import display_mismatches, read_displays
     from chaindyn_cli.check.published import (
         COLUMN_BLOCK,
+        MAX_EXPANDED_TERMS,
         column_out_of_range,
         entry_name,
+        expanded_terms,
         load_published,
         missing_matrices,
         wrong_shapes,
@@ -173,6 +175,14 @@ def read_equations(
     if missing:
         raise ReduceError(missing)
     matrices = {name: published.expanded(name) for name in EQUATION_NAMES if name in published.matrices}
+    for name, matrix in matrices.items():  # the check expands every entry: (a + b + ...)^64 would never end
+        for k, value in enumerate(matrix.T):
+            if expanded_terms(value) > MAX_EXPANDED_TERMS:
+                entry = entry_name(name, matrix.shape, k)
+                raise ReduceError(
+                    f"{published.source}: {entry}: expands to more than {MAX_EXPANDED_TERMS:,} terms (once the"
+                    " constants and temporaries are in): too large to check exactly"
+                )
     displays = read_displays(published)  # one too large to compute is bad input
     rng = random.Random(0)
     contradicting = []

@@ -26,12 +26,14 @@ from chaindyn_cli.model.inputs import MIB, read_bytes
 
 __all__ = [
     "COLUMN_BLOCK",
+    "MAX_EXPANDED_TERMS",
     "MAX_NUMBER_DIGITS",
     "TYPE_RELATIONS",
     "PublishedDocument",
     "column_out_of_range",
     "document_lines",
     "entry_name",
+    "expanded_terms",
     "load_published",
     "missing_matrices",
     "parse_published_tex",
@@ -132,6 +134,41 @@ def undefined_reason(value: sp.Expr) -> str | None:
     if value.has(sp.oo, -sp.oo):
         return "undefined (infinite)"
     return None
+
+
+#: The most terms an entry may expand to for the exact check (reduce expands every entry): our four-link
+#: documents' largest reaches 78; (m_1 + ... + a_2)^64 would be 10^9 (sympy: 50,388 terms take 18 s).
+MAX_EXPANDED_TERMS = 100_000
+
+
+def expanded_terms(value: sp.Expr, limit: int = MAX_EXPANDED_TERMS) -> int:
+    """At most how many terms sympy's expand makes of `value` (like terms not combined), counted from its
+    tree without expanding it: a sum's terms add, a product's multiply, a power (a + b + ...)^k of n terms
+    makes C(n + k - 1, k); anything else, a function of its own expanded arguments, is one term. Counted up
+    to just past `limit`, so that a product of many long sums costs no big numbers."""
+    cap = limit + 1
+    seen: dict[sp.Basic, int] = {}
+
+    def count(node: sp.Basic) -> int:
+        if node in seen:
+            return seen[node]
+        if node.is_Add:
+            found = min(sum(count(a) for a in node.args), cap)
+        elif node.is_Mul:
+            found = 1
+            for factor in node.args:
+                found = min(found * count(factor), cap)
+        elif node.is_Pow and node.exp.is_Integer and abs(int(node.exp)) > 1 and count(node.base) > 1:
+            k = min(abs(int(node.exp)), cap)
+            n = count(node.base)
+            found = cap if n + k > 10_000 else min(math.comb(n + k - 1, k), cap)
+        else:
+            found = max([1, *(count(a) for a in node.args)]) if node.args else 1
+            found = 1 if found <= limit else cap  # a function's argument too large is too large
+        seen[node] = found
+        return found
+
+    return count(value)
 
 
 def missing_matrices(document: PublishedDocument, gravity_axes: Sequence[str] | None = None) -> str | None:
