@@ -1685,3 +1685,17 @@ def test_an_axis_skewed_in_the_file_is_not_blamed_on_a_lock(tmp_path: Path) -> N
     result = CliRunner().invoke(main, ["import", str(path), "--lock", "j2=30"])
     assert result.exit_code == 2
     assert "its axis is at 45 deg" in result.stderr and "--lock turned it" not in result.stderr
+
+
+@needs_robots
+def test_a_hint_too_long_to_list_names_the_joints_to_leave_out() -> None:
+    """TIAGo's arm stands on a prismatic torso: the joints to keep make a list no one types, so the hint says
+    which to leave out - the torso itself, which the list once left out of what it named (it ended in an
+    empty "leaving out ")."""
+    path = ROBOTS / "tiago_description/robots/tiago.urdf"
+    result = CliRunner().invoke(main, ["import", str(path), "-o", "-"])
+    assert result.exit_code == 2 and result.stdout == ""
+    assert result.stderr.startswith(f"chaindyn: error: {path}:754: joint 'torso_lift_joint' is prismatic: ")
+    assert result.stderr.endswith(
+        "; to import without it, lock it: name the joints to keep with --joints, leaving out 'torso_lift_joint'\n"
+    ), result.stderr

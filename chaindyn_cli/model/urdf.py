@@ -855,7 +855,8 @@ def _lock_hint(urdf: Urdf, joint: Joint, candidates: Sequence[Joint], masters: C
     if keep and keep != above:
         listed = ",".join(keep)
         if len(listed) > 200:  # a list no one types: say which to leave out
-            out = [j.name for j in candidates if j.type in MOVING_TYPES and j.name not in keep]
+            # every joint that would move and is not kept: the prismatic one reported among them
+            out = [j.name for j in candidates if (j.type in MOVING_TYPES or _cannot_move(j)) and j.name not in keep]
             ways.append(f"name the joints to keep with --joints, leaving out {', '.join(map(repr, out))}")
         else:
             ways.append(f"name the joints to keep with --joints {listed}")
