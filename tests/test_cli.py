@@ -260,6 +260,26 @@ def test_diff_names_an_edited_entry_of_a_square_matrix_where_it_is(runner: CliRu
     ], result.output
 
 
+def test_diff_reports_an_edited_display_too_large_to_compute_as_that_files_change(
+    runner: CliRunner, tmp_path: Path
+) -> None:
+    """A committed display edited to {10}^{{10}^{12}} is refused before sympy computes it; in diff it is that
+    file's difference (exit 1, the other files compared), where it stopped the whole comparison as bad input."""
+    args, out = _set_of_one(runner, tmp_path, "twolink", "dnepar2")
+    tex = out / "twolink" / "dnepar2.tex"
+    text = tex.read_text(encoding="utf-8")
+    assert text.count(r"& L_{cog2}\,a_{2} \end") == 1
+    tex.write_text(text.replace(r"& L_{cog2}\,a_{2} \end", r"& L_{cog2}\,a_{2}+{10}^{{10}^{12}} \end"))
+    result = runner.invoke(main, ["diff", *args])
+    assert result.exit_code == 1, result.output
+    assert result.output.splitlines()[:2] == [
+        f"{tex}: changed",
+        "  cannot read its displays back: twolink/dnepar2.tex: line 81: M(2,2): the display makes a number of more than"
+        " 4000 digits",
+    ], result.output
+    assert result.output.splitlines()[-1].startswith(f"differences in {out}: 1 changed (of 38 files)")
+
+
 def test_diff_on_the_repository_is_clean(runner: CliRunner) -> None:
     """The committed output/ is exactly what `chaindyn regenerate` produces."""
     result = runner.invoke(main, ["diff", "--specs", str(SPECS), "--out", str(REPO / "output")])

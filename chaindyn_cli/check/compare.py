@@ -134,9 +134,13 @@ def _describe_change(relative: str, committed: str, regenerated: str, rng: rando
         else:
             meaning = compare_matrices(new, old, rng)
             # the committed displays read back: an edited display says something its % lines do not
-            shown = [
-                f"  line {m.line}: {m.detail}" for m in display_mismatches(old, lambda a, b: same_meaning(a, b, rng))
-            ]
+            try:
+                shown = [
+                    f"  line {m.line}: {m.detail}"
+                    for m in display_mismatches(old, lambda a, b: same_meaning(a, b, rng))
+                ]
+            except ChaindynError as exc:  # a display too large to compute: this file's difference, not bad input
+                shown = [f"  cannot read its displays back: {exc}"]
             same = "  layout only: every matrix entry's text expression (its % lines) is equal in meaning"
             lines.extend(meaning + shown or [same])
 
