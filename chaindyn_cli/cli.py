@@ -30,6 +30,7 @@ if TYPE_CHECKING:
     from fractions import Fraction
 
     from chaindyn_cli.cache import Cache
+    from chaindyn_cli.engine.derivation import Derivation
     from chaindyn_cli.pipeline import ChainJob, ChainOutput, Progress, Stamps
     from chaindyn_cli.publish.latex import BuiltPdf
 
@@ -510,19 +511,21 @@ def derive(
     with writer.locked(folder, waiting=_say(quiet)):
         settled = pipeline.settle_stamps(files, folder, stamps)
         if pdf:  # after the stamps are settled: a PDF bears its documents' stamp, an unchanged file's own
-            from chaindyn_cli.publish import latex, render
-
             for output in outputs:
                 d = output.derivation
                 assert d is not None  # built with tex: the closed form
                 name = d.spec.name
                 stamp = pipeline.settled_stamp(d.spec, files, settled, stamps)
-                sources = {
-                    f"{name}.tex": render.render_chain(d, "tex", stamp),
-                    f"{name}-standalone.tex": render.render_standalone(d, stamp),
-                }
                 label = f"{output.spec.source or name}: {name}.pdf"
-                built = latex.build_pdf(sources, f"{name}-standalone.tex", name=label)
+
+                built = None
+                # no document keeps a stamp (none written, or all new): the PDF on disk has its own, kept
+                # where the PDF built with it is that file (a clock stamp alone made every run another PDF)
+                earlier = pipeline.earlier_pdf(folder / f"{name}.pdf") if stamp == stamps.clock else None
+                if earlier is not None and earlier[0] != stamp and stamps.of(d.spec) == stamps.clock:
+                    again = _chain_pdf(d, earlier[0], label)
+                    built = again if again.data == earlier[1] else None
+                built = built or _chain_pdf(d, stamp, label)
                 settled[f"{name}.pdf"], overfull[name] = built.data, len(built.overfull)
         files = settled
         writer.check_paths(folder, sorted(files))  # again: --pdf adds files, and the folder may have changed
@@ -562,6 +565,18 @@ def derive(
             click.echo(f"  removed {removed}: Octave routines of an earlier run that this one does not write")
         if overfull.get(spec.name):
             click.echo(f"  {spec.name}.pdf: {overfull[spec.name]} overfull boxes (lines wider than the page)")
+
+
+def _chain_pdf(derivation: Derivation, stamp: str, label: str) -> BuiltPdf:
+    """A chain's own PDF, its documents stamped with `stamp`; `label` names it in messages."""
+    from chaindyn_cli.publish import latex, render
+
+    name = derivation.spec.name
+    sources = {
+        f"{name}.tex": render.render_chain(derivation, "tex", stamp),
+        f"{name}-standalone.tex": render.render_standalone(derivation, stamp),
+    }
+    return latex.build_pdf(sources, f"{name}-standalone.tex", name=label)
 
 
 def _document_set_options(command: Callable[..., None]) -> Callable[..., None]:

@@ -14,6 +14,7 @@ parent everywhere); on Ctrl-C the parent kills them at once and nothing has been
 
 from __future__ import annotations
 
+import calendar
 import contextlib
 import functools
 import hashlib
@@ -173,6 +174,29 @@ def settled_stamp(
             if found is not None:
                 return found.group(0)
     return stamp
+
+
+#: The creation date pdfTeX writes from SOURCE_DATE_EPOCH (compile_pdf sets it from the PDF's stamp), in UTC.
+_PDF_CREATED = re.compile(rb"/CreationDate \(D:(\d{4})(\d{2})(\d{2})(\d{2})(\d{2})(\d{2})Z\)")
+
+#: The largest PDF read back for its stamp (a chain's is a few hundred kB).
+_PDF_READ_LIMIT = 64 * 2**20
+
+
+def earlier_pdf(path: Path) -> tuple[str, bytes] | None:
+    """The PDF an earlier run wrote at `path` and the stamp it was built with (its CreationDate), if any: a
+    PDF whose documents are not written (derive --format json --pdf) keeps no stamp in a document, so its
+    stamp is only known from the PDF itself (a clock stamp made every such run another PDF)."""
+    try:
+        data = read_bytes(path, _PDF_READ_LIMIT, pipes=False)
+    except OSError:  # missing, no regular file, too large: built afresh
+        return None
+    found = _PDF_CREATED.search(data)
+    if found is None:
+        return None
+    year, month, day, hour, minute, second = (int(part) for part in found.groups())
+    epoch = calendar.timegm((year, month, day, hour, minute, second, 0, 0, 0))
+    return dates.format_epoch(epoch), data
 
 
 # -- building one chain -----------------------------------------------------------------------------

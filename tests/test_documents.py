@@ -402,6 +402,40 @@ def test_a_pdf_is_the_same_file_on_every_run_without_source_date_epoch(
         assert pdf_date(pdf) == stamp  # the first run's clock, kept by the second; the master's newest chain's
 
 
+@pytest.mark.parametrize("formats", ["json", "py"])
+def test_a_pdf_without_its_documents_keeps_its_stamp_while_unchanged(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, formats: str
+) -> None:
+    """derive --pdf with no document written (json, code) on a spec without a date: no document keeps the clock
+    stamp, so the PDF keeps its own (its CreationDate) while the PDF built with it is the same file; a changed
+    chain gets this run's (every run rewrote the PDF, stamped with its clock)."""
+    tool("pdflatex", "texlive-latex-base texlive-latex-recommended texlive-pictures")
+    from click.testing import CliRunner
+
+    from chaindyn_cli.cli import main
+
+    monkeypatch.delenv("SOURCE_DATE_EPOCH", raising=False)
+    monkeypatch.delenv("FORCE_SOURCE_DATE", raising=False)
+    hours = [1742578380.0 + 3600 * k for k in range(3)]
+    clock = iter(hours)  # one time() per run: each run an hour later
+    monkeypatch.setattr("chaindyn_cli.model.dates.time.time", lambda: next(clock))
+    spec, out = tmp_path / "b2.yaml", tmp_path / "out"
+    spec.write_text("name: b2\nlinks: [{}, {relation: perp}]\n", encoding="utf-8")
+    derive = ["derive", str(spec), "--format", formats, "--pdf", "--out", str(out)]
+    first = CliRunner().invoke(main, derive)
+    assert first.exit_code == 0 and "b2.pdf in" in first.output, first.output
+    built = (out / "b2.pdf").read_bytes()
+    again = CliRunner().invoke(main, derive)
+    assert again.exit_code == 0, again.output
+    assert "unchanged: " in again.output and "b2.pdf" in again.output.split("unchanged: ")[1], again.output
+    assert (out / "b2.pdf").read_bytes() == built
+    assert pdf_date(out / "b2.pdf") == dates.format_epoch(hours[0])
+    spec.write_text("name: b2\ntitle: another arm\nlinks: [{}, {relation: perp}]\n", encoding="utf-8")
+    changed = CliRunner().invoke(main, derive)
+    assert changed.exit_code == 0 and "b2.pdf in" in changed.output, changed.output
+    assert pdf_date(out / "b2.pdf") == dates.format_epoch(hours[2])  # this run's clock, not the old PDF's
+
+
 def pdf_date(pdf: Path) -> str:
     """A PDF's CreationDate (as pdfTeX writes it, D:20250321173300Z) as a stamp: 21-Mar-2025 17:33:00."""
     found = re.search(rb"/CreationDate \(D:(\d{14})Z\)", pdf_objects(pdf))
