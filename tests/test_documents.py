@@ -53,6 +53,7 @@ from chaindyn_cli.model.linkage import linkage_from_spec
 from chaindyn_cli.model.spec import Meta, parse_spec
 from chaindyn_cli.pipeline import render_chain_files
 from chaindyn_cli.publish import drawing, latex, render
+from chaindyn_cli.publish.prose import ORG_JOINER
 from chaindyn_cli.publish.render import render_index, render_master
 
 TESTS = Path(__file__).resolve().parent
@@ -492,6 +493,12 @@ def export_with_emacs(emacs: str, org: Path) -> str:
     return org_export(org, ".html").read_text(encoding="utf-8")
 
 
+def seen(text: str) -> str:
+    """HTML text as a reader sees it: its entities as characters, without the word joiners (invisible) by which
+    an org title keeps Org from reading markup in it (prose.org_title_escape)."""
+    return html.unescape(text).replace(ORG_JOINER, "")
+
+
 def _words(text: str) -> str:
     return " ".join(unicodedata.normalize("NFKC", text).split())
 
@@ -519,7 +526,7 @@ def test_a_title_and_the_legend_command_read_as_written_in_every_reader(tmp_path
     org = tmp_path / "lig2.org"
     page = export_with_emacs(emacs, org)
     heading = re.search(r'<h1 class="title">(.*?)</h1>', page, re.S)
-    assert heading and html.unescape(heading[1]).endswith(f" {LIGATURES} (lig2)"), heading
+    assert heading and seen(heading[1]).endswith(f" {LIGATURES} (lig2)"), heading
     assert f"<code>{LEGEND_COMMAND}</code>" in page
     run = run_pdflatex(pdflatex, org_export(org, ".tex"))
     assert run.returncode == 0, run.stdout[-2000:]
@@ -531,6 +538,51 @@ def test_a_title_and_the_legend_command_read_as_written_in_every_reader(tmp_path
     heading = re.search(r"<h1>(.*?)</h1>", page, re.S)
     assert heading and html.unescape(heading[1]).endswith(f"{LIGATURES} (lig2)"), heading
     assert f"<code>{LEGEND_COMMAND}</code>" in page
+
+
+#: Titles Org or TeX would show otherwise than written: Org's emphasis, math, objects (links, footnotes,
+#: snippets, macros, dates, cookies, targets, inline code, sub- and superscripts) and special strings (-- ...),
+#: TeX's ligatures and quotes, and ^ (which Org writes as LaTeX's accent \^{}).
+HARD_TITLES = [
+    "Arm|v2 [1/2] {{{x}}} a*b* under_score C++ -- x",
+    "a -- b ``c'' !`d ?`e ,,f 'g' <<h>> i...",
+    "*bold* /it/ _u_ =v= ~c~ +s+ **x** -*y*- (/z/)",
+    "$x$ $$y$$ a $b$ c $ d $5 and $6 e$f$g",
+    "[[x][click]] [fn::note] @@html:<b>b</b>@@ src_sh{ls} call_f() [2026-12-24] <2026-12-24> [50%] <<t>> <<<r>>>",
+    "a^{b} c_{d} {}[] #1 %2 &3 ~4 x_{y}z a^b",
+]
+
+
+@pytest.mark.parametrize("title", HARD_TITLES)
+def test_a_hard_title_is_shown_as_written_in_the_html_title_heading_and_pdf_of_the_org(
+    tmp_path: Path, title: str
+) -> None:
+    """Emacs' HTML export builds <title> from the #+TITLE line's text as written (org-html--build-meta-info),
+    where org_escape's entities and snippets showed (Arm\\vert{}v2, [@@latex:{}@@1/2]): the title's escape is
+    the invisible word joiner alone, and <title>, the <h1> (no markup made of it) and the LaTeX export through
+    pdflatex (its text and the PDF's title) show the title as written."""
+    pdflatex = tool("pdflatex", "texlive-latex-base texlive-latex-recommended texlive-pictures")
+    emacs = tool("emacs", "emacs-nox")
+    from click.testing import CliRunner
+
+    from chaindyn_cli.cli import main
+
+    spec = tmp_path / "tt.yaml"
+    spec.write_text(f"name: tt\ntitle: {json.dumps(title)}\nlinks: [{{}}, {{relation: par}}]\n", encoding="utf-8")
+    result = CliRunner().invoke(main, ["derive", str(spec), "--out", str(tmp_path), "--format", "org"])
+    assert result.exit_code == 0, result.output
+    shown = f"∥ {title} (tt)"
+    org = tmp_path / "tt.org"
+    page = export_with_emacs(emacs, org)
+    head = re.search(r"<title>(.*?)</title>", page, re.S)[1]  # type: ignore[index]
+    assert seen(head) == shown, head
+    heading = re.search(r'<h1 class="title">(.*?)</h1>', page, re.S)[1]  # type: ignore[index]
+    assert "<" not in heading and seen(heading) == shown, heading
+    run = run_pdflatex(pdflatex, org_export(org, ".tex"))
+    assert run.returncode == 0, run.stdout[-2000:]
+    text = _words("".join(pages_text(org_export(org, ".pdf"))))
+    assert f"{shown} 2" in text, text[:500]  # the title, then the date
+    assert pdf_info(org_export(org, ".pdf"))["Title"].strip() == shown
 
 
 #: Text Org reads as markup: a macro (one Emacs does not know stops the export), a link, a footnote, an export
@@ -563,7 +615,7 @@ def test_org_markup_in_a_title_a_name_and_a_header_field_is_shown_as_written(tmp
     org = tmp_path / "arm--2.org"
     page = export_with_emacs(emacs, org)
     shown = re.search(r'<h1 class="title">(.*?)</h1>', page, re.S)[1]  # type: ignore[index]
-    assert html.unescape(re.sub(r"<[^>]*>", "", shown)) == heading and "<a " not in shown, shown
+    assert seen(re.sub(r"<[^>]*>", "", shown)) == heading and "<a " not in shown, shown
 
     class Images(HTMLParser):
         alts: ClassVar[list[str | None]] = []

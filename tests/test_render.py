@@ -821,8 +821,9 @@ def test_a_zero_angle_reads_as_a_reader_writes_it(zero: str, written: str) -> No
 
 
 def test_a_title_is_shown_as_written_and_one_joint_has_no_type(derived) -> None:
-    """Org's markup (emphasis, $math$, <targets>, | cells) in a title becomes entities Emacs exports as the
-    characters (a slash that cannot open emphasis stays one); LaTeX's OT1 < > | become their text commands;
+    """Org's markup (emphasis, $math$, <targets>) in a title is kept from being read by a word joiner (U+2060)
+    where it could begin (a slash that cannot open emphasis stays alone), which the .org's LaTeX header then
+    defines, and only then; LaTeX's OT1 < > | become their text commands;
     one joint shows "none (one joint)" for its type in every format, and its legend names no parent-to-child
     transform; the gravity example follows the spec's gravity option. (tests/test_documents.py runs such a
     title through Emacs and pdflatex.)"""
@@ -835,10 +836,15 @@ def test_a_title_is_shown_as_written_and_one_joint_has_no_type(derived) -> None:
     derivation = derived(spec)
     files = render_chain_files(derivation, ("tex", "org", "md"))
     org = files["one.org"].splitlines()[0]
+    joiner = "\u2060"  # invisible: Emacs' HTML <title> shows the line as written, where entities showed
     assert org == (
-        r"#+TITLE: a \under{}u\under{} \ast{}b\ast{} \slash{}i/ \equal{}v\equal{} \tilde{}c\tilde{}"
-        r" \plus{}s\plus{} \dollar{}d\dollar{} \lt{}b\gt{} \vert{}p\vert{} a\asciicirc{}b G_x 1/2 (one)"
+        "#+TITLE: a \u2060_u_ \u2060*b* \u2060/i/ \u2060=v= \u2060~c~ \u2060+s+ $\u2060d$\u2060 <\u2060b> |p| a\u2060^b"
+        " G_x 1/2 (one)"
     )
+    assert org.replace(joiner, "") == f"#+TITLE: {title} (one)"
+    assert rf"#+LATEX_HEADER: \newunicodechar{{{joiner}}}{{\chaindynjoin}}" in files["one.org"]  # pdflatex's
+    plain = render_chain_files(derived(parse_spec("name: two\nlinks: [{}]\n", "two.yaml")), ("org",))["two.org"]
+    assert joiner not in plain and "chaindynjoin" not in plain  # a title with nothing to escape: no header
     assert r"\textless{}b\textgreater{} \textbar{}p\textbar{}" in render_standalone(derivation)  # the title
     for name, text in ((n, t) for n, t in files.items() if not n.endswith(".svg")):
         assert "none (one joint)" in text, name

@@ -13,7 +13,20 @@ from __future__ import annotations
 import re
 from collections.abc import Callable
 
-__all__ = ["code", "md", "md_escape", "org", "org_escape", "runs", "tex", "tex_escape"]
+__all__ = [
+    "ORG_JOINER",
+    "ORG_JOINER_LATEX",
+    "code",
+    "md",
+    "md_escape",
+    "org",
+    "org_escape",
+    "org_title_escape",
+    "org_title_latex",
+    "runs",
+    "tex",
+    "tex_escape",
+]
 
 _TEX_SPECIAL = {
     "\\": r"\textbackslash{}",
@@ -143,6 +156,69 @@ _ORG_LATEX_QUOTES = {
 #: quote: an export snippet splits Org's text (no special string) and gives LaTeX an empty group.
 _ORG_PAIRS = frozenset("-,")
 _ORG_BREAK = "@@latex:{}@@"
+
+
+#: The escape of an org title: U+2060 WORD JOINER, invisible (Unicode's "default ignorable": no glyph, no
+#: break) and a word character to Org (the zero-width space Org's manual suggests is a space to it, which
+#: neither stops a $ math fragment nor keeps a marker after it from opening emphasis). Emacs' HTML export
+#: builds <title> from the title as written (org-html--build-meta-info), so an entity or a snippet of
+#: org_escape showed there as \vert{} or @@latex:{}@@; the joiner shows as nothing in <title>, <h1> and the PDF.
+ORG_JOINER = "\u2060"
+
+#: What the joiner is to pdflatex (chain.org.j2's LaTeX header, where a title has one): an empty group, which
+#: breaks TeX's ligatures (-- ,, << >>), and before ' ` ^ the character as written: T1 sets the quotes as
+#: quotes, which Org passes on as they are, and Org writes ^ as the accent \^{}, which pdftotext and a
+#: reader's copy do not read as ^ (org_escape's \asciicirc{} entity is \textasciicircum{}). hyperref puts
+#: the joiner itself in the PDF's title, so org_title_latex sets that title anew.
+ORG_JOINER_LATEX = (
+    r"\newunicodechar{" + ORG_JOINER + r"}{\chaindynjoin}",
+    r"\newcommand\chaindynjoin{{}\futurelet\chaindynnext\chaindynjoined}",
+    r"\newcommand\chaindynjoined{\ifx\chaindynnext'\let\chaindynthen\chaindynquote\else\ifx\chaindynnext`"
+    r"\let\chaindynthen\chaindyngrave\else\ifx\chaindynnext\^\let\chaindynthen\chaindyncirc\else"
+    r"\let\chaindynthen\chaindynempty\fi\fi\fi\chaindynthen}",
+    r"\newcommand\chaindynquote[1]{\textquotesingle{}}",
+    r"\newcommand\chaindyngrave[1]{\textasciigrave{}}",
+    r"\newcommand\chaindyncirc[2]{\textasciicircum{}}",
+    r"\newcommand\chaindynempty{}",
+)
+
+
+def org_title_latex(title: str, escaped: str) -> tuple[str, ...]:
+    """The LaTeX header lines an org file's export needs for its title `title` (plain text) as `escaped`
+    (org_title_escape) has it: none without a joiner, else the joiner's definition and the PDF's title as
+    written (Org's own, pdftitle={%t}, kept the joiners)."""
+    if ORG_JOINER not in escaped:
+        return ()
+    return (*ORG_JOINER_LATEX, rf"\AtBeginDocument{{\hypersetup{{pdftitle={{{tex_escape(title)}}}}}}}")
+
+
+#: Where the joiner goes after a character, so that no Org object begins there: before the next character of
+#: [[link]], [fn:x], [cite:@x], a date [2026-12-24] or cookie [1/2] [50%], a macro {{{x}}}, an export snippet
+#: @@html:x@@ (as org_escape splits them); after \ (an entity \alpha, \(math\), a line break \\); after every $
+#: (Org's $math$ may close before a space, not before a word character); after < (a target <<t>>, a date or
+#: link <...>) and a sub- or superscript's _ and ^ before {; between the characters of -- ,, << >> .. (Org's
+#: en dash and ellipsis, TeX's ligatures).
+_ORG_TITLE_AFTER = re.compile(r"\[(?=\[|fn:|cite[:/]|[0-9%/])|\{(?=\{\{)|@(?=@[A-Za-z0-9-]+:)|[\\<](?=\S)|\$|[_^](?={)")
+_ORG_TITLE_PAIRS = frozenset("-,<>.")
+
+
+def org_title_escape(text: str) -> str:
+    """A chain's title (the #+TITLE line) shown as written in every reader of it: Emacs' HTML <title> (the
+    line's text as written), its <h1> and its LaTeX export. Nothing but ORG_JOINER is added: before an emphasis
+    marker that could open (a word character before one cannot), before src_ and call_'s _, before ' ` ^
+    (pdflatex's header sets them as written), and where _ORG_TITLE_AFTER and the pairs say."""
+    line = " ".join(text.split())
+    out: list[str] = []
+    for k, char in enumerate(line):
+        before, after = (out[-1][-1] if out else ""), line[k + 1 : k + 2]
+        if char in _EMPHASIS and (before == "" or before in _ORG_PRE or before.isspace()) and after.strip():
+            out.append(ORG_JOINER)  # the marker now follows a word character: it opens nothing
+        elif (char == "_" and line[:k].endswith(("src", "call"))) or char in "'`^":
+            out.append(ORG_JOINER)
+        out.append(char)
+        if _ORG_TITLE_AFTER.match(line, k) or (char in _ORG_TITLE_PAIRS and after == char):
+            out.append(ORG_JOINER)
+    return "".join(out)
 
 
 CODE_OPEN, CODE_CLOSE = "\x02", "\x03"

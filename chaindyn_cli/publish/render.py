@@ -283,7 +283,8 @@ def _heading(spec: ChainSpec) -> _Heading:
     math = notation.type_math(spec)
     if not math:  # one link: no relations to show
         text = f"{title} ({spec.name})"
-        return _Heading(text, rf"{tex_escape(title)} ({_tex_name(spec.name)})", md_escape(text), org_escape(text))
+        tex = rf"{tex_escape(title)} ({_tex_name(spec.name)})"
+        return _Heading(text, tex, md_escape(text), prose.org_title_escape(text))
     tex = rf"\texorpdfstring{{${math}$}}{{{type_text}}} {tex_escape(title)} ({_tex_name(spec.name)})"
     return _Heading(
         text=f"{type_text} {title} ({spec.name})",
@@ -291,7 +292,7 @@ def _heading(spec: ChainSpec) -> _Heading:
         md=md_escape(f"{type_text} {title} ({spec.name})"),
         # the symbols in Unicode (⊥∥), as Emacs' HTML export builds <title> from the title as written (an Org
         # entity would show there as \perp{}); chain.org.j2's LaTeX header makes them math (newunicodechar)
-        org=f"{type_text} {org_escape(title)} ({org_escape(spec.name)})",
+        org=prose.org_title_escape(f"{type_text} {title} ({spec.name})"),
     )
 
 
@@ -447,6 +448,8 @@ def _render_chain(derivation: Derivation, fmt: str, datetime: str | None, identi
         org=org_escape,
         page=_preamble(document.max_matrix_cols),  # the .org's LaTeX export sets the standalone page
         code_lines=lambda line: layout.text_lines(line, ORG_CODE_LINE_LIMIT),
+        # the .org's LaTeX header defines its title's escape (org_title_escape) where the title has one
+        org_title_latex=prose.org_title_latex(document.heading.text, document.heading.org),
     )
 
 
