@@ -129,6 +129,8 @@ def test_a_chain_without_free_parameters_takes_p_and_k_of_one_entry(built) -> No
     assert "#define FIXED3_P 0\n#define FIXED3_K 0\n" in header
     assert "void fixed3_mass_matrix(const double q[3], const double p[1], double M[9]);" in header
     assert "const double k[1], const double g[3], double Y[" in header
-    assert "FIXED3_P and FIXED3_K are 0 (every parameter fixed by the spec's values): the routines take p[1] and" in (
-        header
-    )
+    comment = " ".join(line.removeprefix(" *").strip() for line in header.splitlines())  # as a reader reads it
+    assert (
+        "FIXED3_P and FIXED3_K are 0 (every parameter fixed by the spec's values): the routines take p[1] and k[1],"
+        " unused, as C has no arrays of size 0"
+    ) in comment

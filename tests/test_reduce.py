@@ -323,8 +323,9 @@ def test_a_prismatic_torso_is_fixed_by_naming_the_joints_to_keep() -> None:
     --joints, which reduce takes as import does; the arm with its wrist locked then reduces."""
     path = robot("tiago_description/robots/tiago.urdf")
     refused = run([str(path), "--tip", "arm_7_link", "--ideal"])
-    assert refused.exit_code == 2 and "lock it by naming the joints to keep with --joints" in refused.stderr
     arm = ",".join(f"arm_{k}_joint" for k in range(1, 8))
+    assert refused.exit_code == 2, refused.output
+    assert refused.stderr.endswith(f"; to import without it, lock it: name the joints to keep with --joints {arm}\n")
     kept = run([str(path), "--joints", arm, "--lock", "4,5,6,7", "--ideal"])
     assert kept.exit_code == 0, kept.output
     assert "reduces to dneperpperz3 " in kept.output and "joint 1 (arm_1_joint) -> family joint 1" in kept.output
