@@ -274,3 +274,19 @@ def test_expanded_terms_counts_what_expand_makes(text: str, terms: int) -> None:
     assert expanded_terms(value) == terms
     if terms <= 100:  # where sympy can say: at least as many as expand makes (like terms may combine)
         assert terms >= len(sp.Add.make_args(sp.expand(value)))
+
+
+def test_diff_says_which_temporaries_it_checks_through_the_matrices(folders: tuple[Path, Path]) -> None:
+    """A temporary is checked through the matrices that use it (directly, or through another temporary); one
+    that no matrix of the equations uses was called checked all the same."""
+    specs, reference = folders
+    document = reference / "good.tex"
+    temporaries = "\\[t_1=\nt_2\n\\]\n% t_2\n\\[t_2=\nL_{cog2}\\,a_{2}\n\\]\n% Lcog2*a_2\n\\[t_3=\nm_1\n\\]\n% m_1\n"
+    edit = replaced("% Lcog2*a_2\n", "% t_1\n" + temporaries)
+    document.write_text(edit(good_tex()).replace(r"& L_{cog2}\,a_{2} \end", r"& t_{1} \end"))
+    checked = CliRunner().invoke(main, ["diff", "--specs", str(specs), "--reference", str(reference)])
+    assert checked.exit_code == 0, checked.output
+    lines = checked.stdout.splitlines()
+    assert "  t_1: a temporary, checked through the matrices that use it" in lines
+    assert "  t_2: a temporary, checked through the matrices that use it" in lines  # through t_1
+    assert "  t_3: a temporary no matrix of the equations uses: not checked" in lines

@@ -228,6 +228,24 @@ def _our_matrix(derivation: Derivation, name: str) -> sp.ImmutableMatrix | None:
     return None
 
 
+def _temporaries_used(derivation: Derivation, published: PublishedDocument) -> set[str]:
+    """The names of the temporaries the compared matrices use, directly or through other temporaries: only
+    those are checked through them."""
+    pending = [
+        symbol
+        for name, matrix in published.matrices.items()
+        if _our_matrix(derivation, name) is not None
+        for symbol in matrix.free_symbols
+    ]
+    used: set[sp.Symbol] = set()
+    while pending:
+        symbol = pending.pop()
+        if symbol in published.temporaries and symbol not in used:
+            used.add(symbol)
+            pending.extend(published.temporaries[symbol].free_symbols)
+    return {symbol.name for symbol in used}
+
+
 def _check_published(
     derivation: Derivation,
     published: PublishedDocument,
@@ -242,11 +260,14 @@ def _check_published(
         engine = None
     lines = [f"  header: {note} (not read: no check uses it)" for note in published.header_notes]
     bad = False
+    used = _temporaries_used(derivation, published)
     for name in published.matrices:
         ours = _our_matrix(derivation, name)
         if ours is None:
-            if name in {t.name for t in published.temporaries}:
+            if name in used:
                 lines.append(f"  {name}: a temporary, checked through the matrices that use it")
+            elif name in {t.name for t in published.temporaries}:
+                lines.append(f"  {name}: a temporary no matrix of the equations uses: not checked")
             else:  # \[Mass= ...: no matrix of ours, so nothing checks it; say so rather than pass it by
                 lines.append(f"  {name}: not a matrix of the equations (M, G_x, G_y, G_z, C, B): not checked")
             continue
