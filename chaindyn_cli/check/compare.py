@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import difflib
 import random
-import re
 from collections.abc import Iterable
 from pathlib import Path
 
@@ -18,6 +17,7 @@ from chaindyn_cli.check.display import display_mismatches, read_displays
 from chaindyn_cli.check.equations import entry_in_model
 from chaindyn_cli.check.meaning import evaluate, random_point, same_meaning
 from chaindyn_cli.check.published import (
+    COLUMN_BLOCK,
     PublishedDocument,
     column_out_of_range,
     entry_name,
@@ -222,21 +222,16 @@ def _our_matrix(derivation: Derivation, name: str) -> sp.ImmutableMatrix | None:
     """Our counterpart of a published quantity; columns B1, B2, ... are columns of B."""
     if name in derivation.matrices:
         return derivation.expanded(name)
-    column = re.fullmatch(r"B(\d+)", name)
+    column = COLUMN_BLOCK.fullmatch(name)
     if column and 1 <= int(column.group(1)) <= derivation.matrices["B"].cols:
         return derivation.expanded("B")[:, int(column.group(1)) - 1]
     return None
 
 
-def _temporaries_used(derivation: Derivation, published: PublishedDocument) -> set[str]:
+def _temporaries_used(published: PublishedDocument, compared: Iterable[str]) -> set[str]:
     """The names of the temporaries the compared matrices use, directly or through other temporaries: only
     those are checked through them."""
-    pending = [
-        symbol
-        for name, matrix in published.matrices.items()
-        if _our_matrix(derivation, name) is not None
-        for symbol in matrix.free_symbols
-    ]
+    pending = [symbol for name in compared for symbol in published.matrices[name].free_symbols]
     used: set[sp.Symbol] = set()
     while pending:
         symbol = pending.pop()
@@ -260,9 +255,9 @@ def _check_published(
         engine = None
     lines = [f"  header: {note} (not read: no check uses it)" for note in published.header_notes]
     bad = False
-    used = _temporaries_used(derivation, published)
-    for name in published.matrices:
-        ours = _our_matrix(derivation, name)
+    ours_of = {name: _our_matrix(derivation, name) for name in published.matrices}
+    used = _temporaries_used(published, (name for name, ours in ours_of.items() if ours is not None))
+    for name, ours in ours_of.items():
         if ours is None:
             if name in used:
                 lines.append(f"  {name}: a temporary, checked through the matrices that use it")
