@@ -522,7 +522,7 @@ def derive(
                 # no document keeps a stamp (none written, or all new): the PDF on disk has its own, kept
                 # where the PDF built with it is that file (a clock stamp alone made every run another PDF)
                 earlier = pipeline.earlier_pdf(folder / f"{name}.pdf") if stamp == stamps.clock else None
-                if earlier is not None and earlier[0] != stamp and stamps.of(d.spec) == stamps.clock:
+                if earlier is not None and earlier[0] != stamp:
                     again = _chain_pdf(d, earlier[0], label)
                     built = again if again.data == earlier[1] else None
                 built = built or _chain_pdf(d, stamp, label)

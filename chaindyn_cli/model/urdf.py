@@ -267,8 +267,10 @@ class _Reader:
         rpy = self.numbers(element, "rpy", 3, "0 0 0")
         snapped = len(self.snapped)
         rotation = self.rpy(rpy, f"{where} rpy")
+        if len(self.snapped) == snapped:  # every angle as written: no other rotation to keep
+            return ((xyz[0], xyz[1], xyz[2]), rotation), None
         written = _rpy_matrix([_cos_sin(float(angle), WRITTEN_EXACTLY) for angle in rpy])
-        return ((xyz[0], xyz[1], xyz[2]), rotation), written if len(self.snapped) > snapped else None
+        return ((xyz[0], xyz[1], xyz[2]), rotation), written
 
     def rpy(self, rpy: Sequence[Fraction], where: str) -> Mat:
         """Rz(yaw) Ry(pitch) Rx(roll), exact for angles within the tolerance of a multiple of 90 degrees."""
