@@ -358,9 +358,11 @@ def locked_m4(tmp_path: Path, last_links: str, lock: str):  # type: ignore[no-un
 
 def test_a_lock_adds_to_the_zero_angle_exactly(tmp_path: Path) -> None:
     """A zero angle of 30 deg locked at 60 is a quarter turn: the link beyond is exactly perpendicular, so
-    the report names L_3 itself, not a 1e-17 remainder of two rational rotations composed one by one."""
+    the family's link 2 turns toward joint 4 by atan(L_3/L_2) and is sqrt(L_2**2 + L_3**2) long, not by a
+    1e-17 remainder of two rational rotations composed one by one."""
     _, result = locked_m4(tmp_path, "{relation: par, zero: 30}, {relation: par}", "3=60")
-    assert "  breaks it: joint 4 is off its parent's link line by [L_2, L_3, 0]\n" in result.output
+    assert "joint 2 -> family joint 2: theta_2 = theta + atan(L_3/L_2)\n" in result.output
+    assert "L_2 = sqrt(L_2**2 + L_3**2)" in result.output and "breaks it" not in result.output
     assert "Izz2 = m_2*m_3*(L_2**2 + L_3**2)/(4*(m_2 + m_3))" in result.output
     assert not re.search(r"\d{12}", result.output)  # no long rationals anywhere
 
@@ -1223,11 +1225,18 @@ def printed_mapping_against_the_model(path: Path, args: list[str], seed: int = 3
     moving = [m["joint"] - 1 for m in document["mapping"]]
     where = [m["family_joint"] - 1 for m in document["mapping"]]
     signs = np.array([m["sign"] for m in document["mapping"]], dtype=float)
-    offsets = np.radians([m["offset_degrees"] for m in document["mapping"]])
     worst, largest = np.zeros(2), np.zeros(2)
     for _ in range(4):
         values = random_parameters(model_spec, rng)
         by_name = {s.name: v for s, v in values.items()}
+        offsets = np.array(  # in degrees, or in radians as an angle of the parameters (atan2 of them)
+            [
+                math.radians(m["offset_degrees"])
+                if m["offset_radians"] is None
+                else float(sp.sympify(m["offset_radians"]).subs(by_name))
+                for m in document["mapping"]
+            ]
+        )
         family_values = {
             s: float(sp.sympify(document["parameters"].get(s.name, "0")).subs(by_name))
             for s in random_parameters(family_spec, rng)
@@ -1293,6 +1302,60 @@ def test_what_is_printed_is_what_was_proven_where_a_merged_cog_is_off_the_line(
         assert max(mass, tau) > 1e-3
         assert max(size["M"], size["tau"]) > max(mass, tau) / 10, (size, mass, tau)
     assert document["reduces"] == ("--ideal" in args or not document["left_out"])
+
+
+TURNED_BY_SYMBOLS = [
+    (
+        "child-at-x-y",
+        "name: at\nlinks: [{}, {relation: par, at: [xa, ya, 0]}, {relation: par}]\n",
+        [],
+        ["theta_1 = theta + atan2(ya, xa)", "theta_2 = theta + atan2(-ya, xa)", "theta_3 = theta\n"],
+    ),
+    (
+        "child-at-x-y-ideal",
+        "name: at\nlinks: [{}, {relation: par, at: [xa, ya, 0]}, {relation: par}]\n",
+        ["--ideal"],
+        ["theta_1 = theta + atan2(ya, xa)", "L_1 = sqrt(xa**2 + ya**2), Lcog1 = Lcog1*xa/sqrt(xa**2 + ya**2)"],
+    ),
+    (
+        "child-at-x-number-ideal",
+        "name: at\nlinks: [{}, {relation: par, at: [xa, 0.3, 0]}, {relation: perp}]\n",
+        ["--ideal"],
+        ["theta_1 = theta + atan2(3, 10*xa)", "theta_2 = theta + atan2(-3, 10*xa)", "L_1 = sqrt(xa**2 + 9/100)"],
+    ),
+]
+
+
+@pytest.mark.parametrize(("model", "text", "args", "printed"), TURNED_BY_SYMBOLS, ids=[c[0] for c in TURNED_BY_SYMBOLS])
+def test_a_family_frame_turned_by_the_parameters_maps_with_that_angle(
+    model: str, text: str, args: list[str], printed: list[str], tmp_path: Path
+) -> None:
+    """A child joint at [xa, ya, 0] on a parallel axis, in symbols: the family's link 1 turns toward it by
+    atan2 of the parameters, and its length is the root of their squares. Link 1's COG then leaves its line
+    (the model reduces with --ideal), and the printed mapping, evaluated at random parameters in Pinocchio,
+    has the model's torques within what is left out, sized as the report sizes it (a regression: the offset
+    was "along no axis of its frame", the mapping said L_1 = 0, and the proof line said "equal exactly"
+    beside a difference of 72 %)."""
+    path = tmp_path / f"{model}.yaml"
+    path.write_text(text)
+    result = run([str(path), *args])
+    for line in printed:
+        assert line in result.output, result.output
+    assert "numerically only (a zero-angle offset depends on the parameters; on numbers for them)" in result.output
+    document, mass, tau = printed_mapping_against_the_model(path, args)
+    assert not document["breaks"] and [s.split(" by ")[0] for s in document["left_out"]] == [
+        "link 1's COG is off its link line"
+    ]
+    assert document["reduces"] == ("--ideal" in args) == (result.exit_code == 0)
+    size = document["neglected"]
+    assert max(size["M"], size["tau"]) > max(mass, tau) / 10 > 1e-4, (size, mass, tau)
+    # with link 1's COG on the line the family leaves out nothing: the printed mapping has the model's torques
+    on_line = tmp_path / f"{model}-on-line.yaml"
+    on_line.write_text(
+        text.replace("links: [{}", "links: [{cog: [xa, 0.3, 0]}" if "0.3" in text else "links: [{cog: [xa, ya, 0]}")
+    )
+    document, mass, tau = printed_mapping_against_the_model(on_line, [])
+    assert document["reduces"] and not document["left_out"] and max(mass, tau) < 1e-9, (document["left_out"], mass, tau)
 
 
 TURNED = (

@@ -246,8 +246,9 @@ class Frame:
     axes: sp.Matrix  # columns x, y, z
     origin: sp.Matrix  # where the joint's link leaves its axis toward its first child
     sign: int  # +1: the joint turns about +z of this frame; -1: about -z (an axis flip)
-    offset: Fraction | None  # zero-angle offset in degrees (None: symbolic)
+    offset: Fraction | None  # zero-angle offset in degrees (None: symbolic, see turn)
     length: sp.Expr = ZERO  # L: to the first child, along x
+    turn: sp.Expr | None = None  # a zero-angle offset that depends on the parameters, in radians: atan2(y, x)
 
 
 @dataclass
@@ -308,6 +309,27 @@ def _numeric_direction(vector: sp.Matrix, z: sp.Matrix, x0: sp.Matrix) -> tuple[
     turn = _matrix(rz(Fraction(format(angle % 360, ".12f"))))
     direction = (x0 * turn[0, 0] + y0 * turn[1, 0]).applyfunc(sp.expand)
     return direction, _dot(vector, direction)
+
+
+def _symbolic_direction(vector: sp.Matrix) -> tuple[sp.Matrix, sp.Expr]:
+    """(unit direction, length) of a vector across z whose parts are symbols along no one frame axis (a child
+    joint `at: [x, y, 0]`, a last COG `[x, y, 0]`): the family's x turns toward it by an angle that depends on
+    the parameters, and its length is the root of the sum of squares."""
+    length = sp.sqrt(_dot(vector, vector))
+    return vector.applyfunc(lambda v: v / length), length
+
+
+#: More digits than a spec's numbers have (30 at most, and a URDF's 12 decimals) but fewer than the fractions
+#: of a rational rotation at no quarter turn, which sums of them under a root would carry into every term.
+WRITTEN_DIGITS = 13
+
+
+def _written(vector: sp.Matrix) -> bool:
+    """Whether a symbolic vector's numbers are short ones, as written in a spec or made by quarter turns: its
+    direction, a root of its parts' squares, stays readable and cheap; a rotation's 18-digit fractions under a
+    root would not (they are left as a break)."""
+    numbers = [r for v in vector for r in sp.sympify(v).atoms(sp.Rational)]
+    return all(len(str(abs(r.p))) < WRITTEN_DIGITS and len(str(r.q)) < WRITTEN_DIGITS for r in numbers)
 
 
 def _angle(cos: sp.Expr, sin: sp.Expr) -> Fraction | None:
@@ -409,6 +431,8 @@ def reframe(reduced: Reduced) -> Reframed:
                     found = _single_axis(perpendicular, world[k - 1][0])
                     if found is None and all(v.is_number for v in perpendicular):
                         found = _numeric_direction(perpendicular, z, parent_axes[:, 0])
+                    if found is None and _written(perpendicular):
+                        found = _symbolic_direction(perpendicular)
                     if found is None:
                         breaks.append(
                             f"the offset from {name(k)}'s axis to {name(first)}'s is along no axis of its frame"
@@ -426,9 +450,10 @@ def reframe(reduced: Reduced) -> Reframed:
                     x = found[0]
         cos, sin = _dot(parent_axes[:, 0], x), _dot(parent_axes[:, 1], x)
         offset = _angle(cos, sin)
-        if offset is None:
-            breaks.append(f"{name(k)}'s zero-angle offset is symbolic")
-        frames.append(Frame(relation, sp.Matrix.hstack(x, _cross(z, x), z), origin, sign, offset, length))
+        # a turn by symbols: cos and sin over the same positive root, so the angle is that of their numerators
+        turn = None if offset is not None else sp.atan2(sp.numer(sp.together(sin)), sp.numer(sp.together(cos)))
+        frame = Frame(relation, sp.Matrix.hstack(x, _cross(z, x), z), origin, sign, offset, length, turn)
+        frames.append(frame)
 
     chain, order = family.identify(tuple(b.parent for b in linkage.bodies), tuple(f.relation for f in frames))
     return Reframed(reduced, chain, order, base, frames, breaks, offsets)
@@ -895,19 +920,42 @@ def _on_numbers(reframed: Reframed, instance: Reduced, numbers: Mapping[sp.Symbo
 def prove(reduced: Reduced, ideal: bool, states: int = 20, seed: int = 0) -> Verdict:
     """Re-frame, idealise, derive both sides and compare (see the module docstring)."""
     form = family_form(reframe(reduced))
-    if not form.exact and any(f.offset is not None for f in form.reframed.frames):
+    if not form.exact:
         described = form  # the words come from the symbolic model, the proof from numbers for it, in its frames
         instance, numbers = numeric_instance(reduced, seed)
-        form = family_form(_on_numbers(described.reframed, instance, numbers))
-        verdict = _prove(instance, form, ideal, states, seed)
+        verdict = _prove(instance, _form_on_numbers(described, instance, numbers), ideal, states, seed)
         verdict.form, verdict.exact = described, False
         if verdict.left_out:  # sized over several draws of numbers, as symbols are sized over random values
             verdict.neglected = _sizes_on_numbers(reduced, described, states, seed)
         verdict.numeric_because = (
-            "the family's version of a COG off its line is a fraction of the parameters; on numbers for them"
+            "a zero-angle offset depends on the parameters; on numbers for them"
+            if _turned(described)
+            else "the family's version of a COG off its line is a fraction of the parameters; on numbers for them"
         )
         return verdict
     return _prove(reduced, form, ideal, states, seed)
+
+
+def _turned(form: FamilyForm) -> bool:
+    """Whether a family frame turns by an angle that depends on the parameters."""
+    return any(f.turn is not None for f in form.reframed.frames)
+
+
+def _form_on_numbers(described: FamilyForm, instance: Reduced, numbers: Mapping[sp.Symbol, sp.Expr]) -> FamilyForm:
+    """The family form the proof on numbers checks: the symbolic model's frames with the numbers put in or,
+    where a frame turns by an angle of the parameters (its axes roots of them), the numbers' own frames - the
+    same mapping at those numbers, the turns as rational rotations, as for any model with numbers."""
+    if not _turned(described):
+        return family_form(_on_numbers(described.reframed, instance, numbers))
+    fresh = reframe(instance)
+    for symbolic, numeric in zip(described.reframed.frames, fresh.frames):
+        turned = math.degrees(float(symbolic.turn.xreplace(numbers))) if symbolic.turn is not None else None
+        same_turn = float(numeric.offset) if turned is None else abs((float(numeric.offset) - turned + 180) % 360 - 180)
+        if (numeric.sign, numeric.relation) != (symbolic.sign, symbolic.relation) or (
+            turned is not None and same_turn > 1e-6
+        ):
+            raise AssertionError("the frames on numbers are not the symbolic model's at those numbers")
+    return family_form(fresh)
 
 
 #: Where the proof runs on numbers for a symbolic model's parameters, what the family leaves out is sized over
@@ -929,7 +977,7 @@ def _sizes_on_numbers(reduced: Reduced, described: FamilyForm, states: int, seed
     model_side, ideal_side = [], []
     for draw in range(SIZING_DRAWS):
         instance, numbers = numeric_instance(reduced, seed + draw)
-        form = family_form(_on_numbers(described.reframed, instance, numbers))
+        form = _form_on_numbers(described, instance, numbers)
         n = instance.linkage.numlinks
         state = _random_states(np.random.default_rng(seed + draw), states, n)
         for raw, side in ((derive_raw(instance.linkage), model_side), (derive_raw(idealised_model(form)), ideal_side)):

@@ -134,6 +134,9 @@ def render_text(report: Report) -> str:
         sign = "" if f.sign == 1 else "-"
         turn = signed_degrees(f.offset) if f.offset else 0
         offset = f" {'+' if turn > 0 else '-'} {yaml_number(abs(turn))} deg" if turn else ""
+        if f.turn is not None:  # an angle of the parameters, in radians
+            negative = f.turn.could_extract_minus_sign()
+            offset = f" {'-' if negative else '+'} {sp.sstr(-f.turn if negative else f.turn)}"
         flip = " (axis flipped)" if f.sign == -1 else ""
         lines.append(f"  {_label(report, model_joint)} -> family joint {j}: theta_{j} = {sign}theta{offset}{flip}")
     lines.append("  family base frame: " + ", ".join(f"{a} = {_direction(rf.base[:, c])}" for c, a in enumerate("xyz")))
@@ -226,6 +229,7 @@ def render_json(report: Report) -> str:
                 "family_joint": rf.order[k - 1],
                 "sign": f.sign,
                 "offset_degrees": float(signed_degrees(f.offset)) if f.offset is not None else None,
+                "offset_radians": sp.sstr(f.turn) if f.turn is not None else None,  # one of the parameters
             }
             for k, f in enumerate(rf.frames, start=1)
         ],
