@@ -14,6 +14,7 @@ import io
 import math
 import os
 import posixpath
+import re
 import stat
 import sys
 from collections.abc import Callable, Iterator, Mapping, Sequence
@@ -187,7 +188,7 @@ def _limit_options(
     command = click.option("--no-limit", is_flag=True, help=no_limit_help)(command)
     return click.option(
         "--max-links",
-        type=click.IntRange(min=1),
+        type=_IntRange(min=1),
         default=DEFAULT_MAX_LINKS,
         show_default=True,
         help=max_links_help,
@@ -419,6 +420,36 @@ class _Named(click.Path):
 
 FOLDER, FILE = _Named("folder"), _Named("file")
 
+#: A number on the command line: ASCII digits, a sign, point and exponent (and, for a float, nan and inf, which
+#: the option's own check refuses); click's INT and FLOAT take what int() and float() do, 1_0 as 10 and
+#: Arabic-Indic digits as digits, as --value, --lock and the data's numbers do not.
+_OPTION_INTEGER = re.compile(r"[-+]?[0-9]+")
+_OPTION_FLOAT = re.compile(r"[-+]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][-+]?[0-9]+)?|nan|inf|infinity", re.IGNORECASE)
+
+
+class _AsciiDigits(click.ParamType):
+    """Put before click's number type in a class's bases: ASCII numbers only, the rest (range, help) click's."""
+
+    pattern = _OPTION_INTEGER
+
+    def convert(self, value: object, param: click.Parameter | None, ctx: click.Context | None) -> object:
+        if isinstance(value, str) and not self.pattern.fullmatch(value.strip()):
+            whole = self.pattern is _OPTION_INTEGER and _OPTION_FLOAT.fullmatch(value.strip())
+            self.fail(f"{value!r} is not {'a whole number' if whole else 'a number'}", param, ctx)
+        return super().convert(value, param, ctx)
+
+
+class _Int(_AsciiDigits, click.types.IntParamType):
+    pass
+
+
+class _IntRange(_AsciiDigits, click.IntRange):
+    pass
+
+
+class _FloatRange(_AsciiDigits, click.FloatRange):
+    pattern = _OPTION_FLOAT
+
 
 @main.command()
 @click.argument("spec_files", metavar="SPEC...", nargs=-1, required=True, type=click.Path(path_type=Path))
@@ -585,9 +616,7 @@ def _document_set_options(command: Callable[..., None]) -> Callable[..., None]:
         (
             click.option("--specs", "specs_dir", type=FOLDER, default=Path("specs"), show_default=True),
             click.option("--out", "out_dir", type=FOLDER, default=Path("output"), show_default=True),
-            click.option(
-                "--jobs", "-j", type=click.IntRange(min=1), default=None, help="Worker processes [default: cores]"
-            ),
+            click.option("--jobs", "-j", type=_IntRange(min=1), default=None, help="Worker processes [default: cores]"),
         )
     ):
         command = option(command)
@@ -699,7 +728,7 @@ def regenerate(
     default=None,
     help="Compare published .tex documents in this folder with our derivation instead.",
 )
-@click.option("--seed", type=int, default=0, show_default=True, help="Seed of the random test points.")
+@click.option("--seed", type=_Int(), default=0, show_default=True, help="Seed of the random test points.")
 @_cache_options
 @_limit_options
 def diff(
@@ -936,7 +965,7 @@ def _a_number(value: float) -> float:
 )
 @click.option(
     "--tolerance",
-    type=click.FloatRange(min=0, max=0.1),
+    type=_FloatRange(min=0, max=0.1),
     callback=lambda _ctx, _param, value: _a_number(value),
     default=1e-4,
     show_default=True,
@@ -1078,7 +1107,7 @@ def export_command(
 @click.option(
     "--links",
     "links",
-    type=click.IntRange(min=1, max=7),
+    type=_IntRange(min=1, max=7),
     required=True,
     help="Links per chain, at most 7 (20,875 chains; 8 would be 142,773, each past derive's limit of 7 links).",
 )

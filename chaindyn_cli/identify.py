@@ -230,7 +230,7 @@ def parse_samples(text: str, source: str, n: int, ignored: Sequence[str] = ()) -
             raise DataError(f"{source}:{header_line}: the columns are separated by {said}; chaindyn reads commas (CSV)")
     if names and names[-1] == "" and len(names) > 1:
         raise DataError(f"{source}:{header_line}: the header ends with a comma (an empty column name); delete it")
-    if all(_is_number(name) for name in names):
+    if all(_number(name) is not None for name in names):
         raise DataError(
             f"{source}:{header_line}: numbers where the header belongs (the first line names the columns:"
             f" {_columns_rule(n)})"
@@ -336,14 +336,6 @@ def _fields(line: str) -> list[str]:
     return [field.strip() for field in next(csv.reader([line]), [""])]
 
 
-def _is_number(text: str) -> bool:
-    try:
-        float(text)
-    except ValueError:
-        return False
-    return True
-
-
 #: Samples in a CSV: a million rows of six joints are some 200 MiB; the fit's matrices would not fit beyond.
 MAX_DATA_BYTES = 1024 * MIB
 
@@ -399,12 +391,19 @@ def parse_values(items: Sequence[str], spec: ChainSpec, armature: bool = False) 
 def parse_gravity(text: str) -> tuple[float, float, float]:
     """--gravity GX,GY,GZ: the upward acceleration of the base in m/s^2."""
     parts = text.split(",")
-    try:
-        numbers = [float(part) for part in parts]
-    except ValueError:
-        numbers = []
-    if len(numbers) != 3 or not all(math.isfinite(x) for x in numbers):
+    if len(parts) != 3:
         raise DataError(f"--gravity {text!r}: expected three numbers GX,GY,GZ (m/s^2), e.g. 0,0,9.81")
+    # the data's rule for a number (_number), not float()'s: 9_81 is no 9.81, and float() read it as 981
+    read = [(part.strip(), _number(part)) for part in parts]
+    problems = [f"--gravity {text!r}: {part!r} is not a number" for part, number in read if number is None]
+    problems += [
+        f"--gravity {text!r}: {part!r} is not a finite number"
+        for part, number in read
+        if number is not None and not math.isfinite(number)
+    ]
+    if problems:
+        raise DataError("\n".join(problems))
+    numbers = [number for _, number in read if number is not None]
     if any(abs(x) > LARGEST_SAMPLE for x in numbers):  # as the samples' own numbers: products would overflow
         raise DataError(f"--gravity {text!r}: out of range (each at most 1e50 in size)")
     return numbers[0], numbers[1], numbers[2]

@@ -485,6 +485,29 @@ USAGE_ERRORS = [
         ["family", "--links", "8"],
         "Invalid value for '--links': 8 is not in the range 1<=x<=7 (see chaindyn family --help)",
     ),
+    # click's numbers are int()'s and float()'s: 1_0 was 10 and Arabic-Indic digits digits (--links 3 wrote the
+    # three-link family); they are no numbers here, as in --value, --lock and the data
+    (
+        ["family", "--links", "\u0663"],
+        "Invalid value for '--links': '\u0663' is not a number (see chaindyn family --help)",
+    ),
+    (
+        ["family", "--links", "2.5"],
+        "Invalid value for '--links': '2.5' is not a whole number (see chaindyn family --help)",
+    ),
+    (["diff", "--seed", "1_0"], "Invalid value for '--seed': '1_0' is not a number (see chaindyn diff --help)"),
+    (
+        ["regenerate", "--jobs", "\u0661"],
+        "Invalid value for '--jobs' / '-j': '\u0661' is not a number (see chaindyn regenerate --help)",
+    ),
+    (
+        ["derive", str(PERPPAR), "--max-links", "1_0"],
+        "Invalid value for '--max-links': '1_0' is not a number (see chaindyn derive --help)",
+    ),
+    (
+        ["import", str(PERPPAR), "--tolerance", "0_01"],
+        "Invalid value for '--tolerance': '0_01' is not a number (see chaindyn import --help)",
+    ),
 ]
 
 

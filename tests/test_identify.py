@@ -721,6 +721,21 @@ BAD_OPTIONS = [
         [*LENGTHS, "--gravity", "0,9.81"],
         "--gravity '0,9.81': expected three numbers GX,GY,GZ (m/s^2), e.g. 0,0,9.81",
     ),
+    (  # float() read 9_81 as 981, and Arabic-Indic digits as digits: the data's rule for a number, and --value's
+        "gravity with a digit separator",
+        [*LENGTHS, "--gravity", "0,9_81,0"],
+        "--gravity '0,9_81,0': '9_81' is not a number",
+    ),
+    (
+        "gravity in digits that are not ASCII",
+        [*LENGTHS, "--gravity", "0,0,\u0669.\u0668\u0661"],
+        "--gravity '0,0,\u0669.\u0668\u0661': '\u0669.\u0668\u0661' is not a number",
+    ),
+    (
+        "gravity not finite",
+        [*LENGTHS, "--gravity", "nan, 0, x"],
+        "--gravity 'nan, 0, x': 'x' is not a number\n--gravity 'nan, 0, x': 'nan' is not a finite number",
+    ),
     (
         "gravity beyond 1e50",
         [*LENGTHS, "--gravity", "0,0,1e300"],
