@@ -236,7 +236,8 @@ def parse_samples(text: str, source: str, n: int, ignored: Sequence[str] = ()) -
             f" {_columns_rule(n)})"
         )
     names = [name.lower() if name.lower() in TIME_COLUMNS else name for name in names]  # Time, TIMESTAMP
-    ignored = [name for name in dict.fromkeys(ignored) if name not in TIME_COLUMNS]  # read past anyway
+    # read past anyway, and matched as the header's names are: Time or TIMESTAMP too
+    ignored = [name for name in dict.fromkeys(ignored) if name.lower() not in TIME_COLUMNS]
     problems: list[str] = []
     for name in ignored:
         if name in required:

@@ -332,6 +332,22 @@ def test_a_log_with_columns_of_its_own(tmp_path: Path) -> None:
     assert read_past["parameters"] == plain["parameters"] and read_past["samples"] == plain["samples"]
 
 
+def test_a_time_column_ignored_by_any_case_of_its_name(tmp_path: Path) -> None:
+    """A header's Time or TIMESTAMP is the time column, whatever its case (the README says so): --ignore-columns
+    names it as the header writes it, or in lower case, and it is read past as without the option. It said
+    "no column 'Time' to ignore": the header's name was lower-cased, the option's not."""
+    spec = load_spec(PLANAR)
+    values, path = experiment(spec, 6, tmp_path)
+    header, *rows = path.read_text(encoding="utf-8").splitlines()
+    options = length_options(spec, values)
+    plain = run_json([str(PLANAR), str(path), *options])
+    for name, ignored in (("Time", "Time"), ("TIMESTAMP", "TIMESTAMP"), ("Time", "time"), ("time", "Time")):
+        logged = tmp_path / f"{name}.csv"
+        logged.write_text("\n".join([f"{name},{header}", *(f"{k * 0.01},{row}" for k, row in enumerate(rows))]))
+        read = run_json([str(PLANAR), str(logged), *options, "--ignore-columns", ignored])
+        assert read["parameters"] == plain["parameters"] and read["samples"] == plain["samples"], (name, ignored)
+
+
 def test_text_report(tmp_path: Path) -> None:
     """People get a table: one line per base parameter with its estimate, unit and definition. The unit is that
     of the definition: kg times metres to the power of its degree in the lengths (a mass moment, kg m)."""
