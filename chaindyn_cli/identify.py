@@ -202,7 +202,12 @@ _LINE_END = re.compile(r"\r\n|\r|\n")
 
 def _commented_header(line: str, required: Sequence[str]) -> bool:
     """A comment that is the header: `# q1,q2,...`, as numpy.savetxt(..., header=...) writes it by default."""
-    names = _fields(line.lstrip().removeprefix("#"))
+    return _names_columns(line.lstrip().removeprefix("#"), required)
+
+
+def _names_columns(line: str, required: Sequence[str]) -> bool:
+    """The line names every required column: a header, for no row of samples names any."""
+    names = _fields(line)
     return all(name in names for name in required)
 
 
@@ -223,7 +228,10 @@ def parse_samples(text: str, source: str, n: int, ignored: Sequence[str] = ()) -
     else:
         raise DataError(f"{source}: no header line (expected the columns {_columns_rule(n)})")
     first = (number, line)
-    header_line, header = commented if commented is not None and _is_row_of_numbers(line) else first
+    # after a commented header, the first other line is the header only where it names our columns (no row of
+    # samples does); else it is the first row of samples, a bad value in it too: a row with one 'NA' is not all
+    # numbers, and was taken for the header (of columns '0.1', 'NA', ...)
+    header_line, header = commented if commented is not None and not _names_columns(line, required) else first
     names = _fields(header)
     for separator, said in ((";", "';'"), ("\t", "tabs")):
         if len(names) == 1 and header.count(separator) >= len(required) - 1:
@@ -326,10 +334,6 @@ def _number(text: str) -> float | None:
     """The field's number, or None: Python's float() would also take 1_000 and Arabic-Indic digits."""
     text = text.strip()
     return float(text) if _NUMBER.fullmatch(text) else None
-
-
-def _is_row_of_numbers(line: str) -> bool:
-    return all(_number(field) is not None for field in _fields(line))
 
 
 def _fields(line: str) -> list[str]:

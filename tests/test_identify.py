@@ -443,6 +443,27 @@ BAD_DATA = [
         "# " + HEADER + "\n" + HEADER + ",x\n" + ROW + ",1\n",
         "{f}:2: unknown column 'x'\n{f}:2: the columns are " + RULE + "; --ignore-columns reads past others",
     ),
+    (  # numpy's `# q1,...` header: the line after it names none of our columns, so it is the first row of
+        # samples, read as under a plain header (it was the header, of columns '0.1', 'abc', ...)
+        "a commented header, a bad value in the first row",
+        "# " + HEADER + "\n" + ROW.replace("0.2", "abc", 1) + "\n" + ROW + "\n",
+        "{f}:2: q2: 'abc' is not a number",
+    ),
+    (
+        "a commented header, NA in the first row",
+        "# " + HEADER + "\n" + ROW.replace("0.2", "NA", 1) + "\n" + ROW + "\n",
+        "{f}:2: q2: 'NA' is not a number",
+    ),
+    (  # it said that the header (the row) ends with a comma
+        "a commented header, the first row's last field empty",
+        "# " + HEADER + "\n" + ROW.removesuffix("0.5") + "\n" + ROW + "\n",
+        "{f}:2: tau3: '' is not a number",
+    ),
+    (
+        "a commented header, the first row short",
+        "# " + HEADER + "\n" + ROW.removesuffix(",0.5") + "\n" + ROW + "\n",
+        "{f}:2: 11 fields, the header has 12",
+    ),
     (
         "unknown column",
         HEADER + ",speed\n" + ROW + ",1\n",
