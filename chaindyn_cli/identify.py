@@ -521,7 +521,8 @@ class Identification:
     weighted: bool = False  # each joint's equations weighted by 1 / its residual deviation (iterated)
     weighting_passes: int = 0  # the weighted fits made until each joint's deviation settled
     weighting_settled: bool = False  # the deviations settled (else WEIGHTING_PASSES fits were made)
-    weighting_skipped: bool = False  # weighting was asked for, but the residual is at rounding level
+    weighting_skipped: bool = False  # weighting was asked for, but not applied: why is weighting_skipped_reason
+    weighting_skipped_reason: str | None = None  # a key of WEIGHTING_SKIPPED
     # gravity that varies by so little it may be noise: (largest change in m/s^2, the base parameters that
     # reach the torques only through the change, estimated from it)
     barely_varying: tuple[float, tuple[sp.Symbol, ...]] | None = None
@@ -553,6 +554,14 @@ BARELY_MOVING = 0.05
 #: An estimate rests on such a joint's motion where its columns, with that joint's qd and qdd set to 0,
 #: keep less than this fraction of their size.
 RESTS_ON = 0.5
+#: Why --weighted was not applied (JSON "weighting_skipped_reason"), and what the text report says of it. Both
+#: leave no noise to weigh by, for different reasons: with no residual degree of freedom (as many equations
+#: as unknowns) the residual is 0 whatever the noise, and no deviation can be estimated at all.
+WEIGHTING_SKIPPED = {
+    "no_residual_freedom": "as many equations as unknowns leave no residual degrees of freedom to estimate each"
+    " joint's noise from",
+    "rounding_level_residual": "the residual is at rounding level, so there is no noise to weigh by",
+}
 #: --weighted refits with each joint's deviation from the last weighted fit's residuals until no deviation
 #: changes by more than this fraction, or WEIGHTING_PASSES weighted fits are made.
 WEIGHTING_SETTLED = 1e-6
@@ -657,7 +666,8 @@ def identify(
         weighted=fit.weighted,
         weighting_passes=fit.passes,
         weighting_settled=fit.settled,
-        weighting_skipped=weighted and not fit.weighted,
+        weighting_skipped=fit.skipped is not None,
+        weighting_skipped_reason=fit.skipped,
         barely_varying=barely if barely is None else (barely[0], tuple(p for p in barely[1] if p in parameters)),
         undetermined=tuple(undetermined),
         undetermined_advice=_rank_advice(samples, friction) if undetermined else "",
@@ -756,6 +766,7 @@ class _Fit:
     weighted: bool  # Gautier's weighting was applied
     passes: int = 0
     settled: bool = False
+    skipped: str | None = None  # it was asked for but not applied: why (a key of WEIGHTING_SKIPPED)
 
 
 def _fit(matrix: np.ndarray, torque: np.ndarray, links: int, weighted: bool) -> _Fit:
@@ -779,10 +790,11 @@ def _fit(matrix: np.ndarray, torque: np.ndarray, links: int, weighted: bool) -> 
     residual = torque - matrix @ solution
     # each joint's deviation: its degrees of freedom the same share of its equations as overall
     deviations = _deviations(residual, links, freedom, equations) if weighted and freedom else np.zeros(0)
-    # exact data (a residual at rounding level) leaves nothing to weigh by
+    # exact data (a residual at rounding level) leaves nothing to weigh by; no residual freedom, no deviation
     applied = bool(deviations.size and deviations.min() > 1e-12 * float(np.max(np.abs(torque), initial=0.0)))
     if not applied:
-        return _Fit(solution, spread, residual, condition, rank, loose, weakest, False)
+        skipped = None if not weighted else "rounding_level_residual" if freedom else "no_residual_freedom"
+        return _Fit(solution, spread, residual, condition, rank, loose, weakest, False, skipped=skipped)
     del u
     solution, spread, residual, passes, settled = _weighted_fit(matrix, torque, deviations, rank, freedom, links)
     return _Fit(solution, spread, residual, condition, rank, loose, weakest, True, passes, settled)
@@ -1130,8 +1142,8 @@ def render_text(result: Identification) -> str:
             f"weighted least squares: each joint's equations by 1 / its residual deviation (RMS {rms} N m), the"
             f" deviations re-estimated from each weighted fit: {until}"
         )
-    if result.weighting_skipped:
-        lines.append("--weighted: not applied: the residual is at rounding level, so there is no noise to weigh by")
+    if result.weighting_skipped_reason is not None:
+        lines.append(f"--weighted: not applied: {WEIGHTING_SKIPPED[result.weighting_skipped_reason]}")
     if result.ill_conditioned:
         lines.append(
             f"warning: Y_b is ill-conditioned ({result.condition_number:.3g} > {ILL_CONDITIONED:g}): the samples"
@@ -1229,6 +1241,7 @@ def render_json(result: Identification) -> str:
         "weighting_passes": result.weighting_passes,
         "weighting_settled": result.weighting_settled,
         "weighting_skipped": result.weighting_skipped,
+        "weighting_skipped_reason": result.weighting_skipped_reason,
         "values": {name: float(value) for name, value in result.values},
         "names": [str(name) for name in result.names],
         "parameters": [_entry(e) for e in result.estimates],

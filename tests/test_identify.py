@@ -606,6 +606,66 @@ def test_weighted_least_squares_for_joints_measured_with_different_noise(tmp_pat
     assert not run_json([str(PLANAR), str(exact), *length_options(spec, values), "--weighted"])["weighted"]
 
 
+ONE_LINK = "name: one\nlinks:\n  - {}\n"
+
+
+WITHOUT_FREEDOM = [
+    ("one link, one sample", ONE_LINK, "q1,qd1,qdd1,tau1\n0.1,0.2,0.3,0.4\n", []),
+    (  # 2 samples, 4 equations for dnepar2's 4 base parameters at this gravity
+        "two links, two samples",
+        None,
+        "q1,q2,qd1,qd2,qdd1,qdd2,tau1,tau2\n-0.99,-0.34,0.33,0.08,0.07,0.05,-0.77,0.99\n"
+        "-0.85,-0.31,0.35,0.08,0.02,-0.07,-0.73,0.88\n",
+        ["--value", "L_1=0.5", "--gravity", "0,9.81,0"],
+    ),
+]
+
+
+@pytest.mark.parametrize(
+    ("case", "spec_text", "data_text", "options"), WITHOUT_FREEDOM, ids=[c[0] for c in WITHOUT_FREEDOM]
+)
+def test_weighting_without_residual_degrees_of_freedom_says_so(
+    case: str, spec_text: str | None, data_text: str, options: list[str], tmp_path: Path
+) -> None:
+    """As many equations as unknowns: the residual is 0 whatever the noise, and no joint's deviation can be
+    estimated. The report said the residual was "at rounding level, so there is no noise to weigh by", as of
+    exact data; it names the lack of degrees of freedom, as the std. dev. n/a line does, and so does the JSON."""
+    spec = REPO_ROOT / "specs/twolink/dnepar2.yaml"
+    if spec_text is not None:
+        spec = tmp_path / "one.yaml"
+        spec.write_text(spec_text)
+    data = tmp_path / "data.csv"
+    data.write_text(data_text)
+    arguments = [str(spec), str(data), *options, "--weighted"]
+    text = CliRunner().invoke(main, ["identify", *arguments])
+    assert text.exit_code == 0, text.output
+    assert text.output.count(" n/a ") >= 1
+    assert text.output.endswith(
+        "--weighted: not applied: as many equations as unknowns leave no residual degrees of freedom to estimate"
+        " each joint's noise from\n"
+    )
+    result = run_json(arguments)
+    assert (result["weighted"], result["weighting_skipped"], result["weighting_skipped_reason"]) == (
+        False,
+        True,
+        "no_residual_freedom",
+    )
+    assert all(p["std"] is None for p in result["parameters"])
+
+
+def test_weighting_of_exact_samples_says_the_residual_is_at_rounding_level(tmp_path: Path) -> None:
+    """Noise-free samples with residual degrees of freedom to spare: the residual is rounding's, nothing to weigh
+    by; and the JSON says which of the two reasons it was. Without --weighted, nothing was skipped."""
+    spec = load_spec(PLANAR)
+    values, path = experiment(spec, 3, tmp_path)
+    arguments = [str(PLANAR), str(path), *length_options(spec, values)]
+    text = CliRunner().invoke(main, ["identify", *arguments, "--weighted"]).output
+    assert "--weighted: not applied: the residual is at rounding level, so there is no noise to weigh by\n" in text
+    weighted, plain = run_json([*arguments, "--weighted"]), run_json(arguments)
+    assert (weighted["weighting_skipped"], weighted["weighting_skipped_reason"]) == (True, "rounding_level_residual")
+    assert (plain["weighting_skipped"], plain["weighting_skipped_reason"]) == (False, None)
+
+
 def test_weighted_standard_deviations_match_the_spread_of_the_estimates() -> None:
     """Monte Carlo, joint 2's torque 30x noisier than the others': the standard deviation --weighted reports
     is, on average, the spread of its estimates over 200 draws of the noise (within 25 %). Weights from one
