@@ -541,12 +541,12 @@ def derive(
     overfull: dict[str, int] = {}  # chain -> lines of its PDF wider than the page
     with writer.locked(folder, waiting=_say(quiet)):
         settled = pipeline.settle_stamps(files, folder, stamps)
-        if pdf:  # after the stamps are settled: a PDF bears its documents' stamp, an unchanged file's own
-            for output in outputs:
+        for output in outputs:  # after the stamps are settled: a PDF bears its documents' stamp
+            stamp = pipeline.settled_stamp(output.spec, files, settled, stamps)
+            if pdf:
                 d = output.derivation
                 assert d is not None  # built with tex: the closed form
                 name = d.spec.name
-                stamp = pipeline.settled_stamp(d.spec, files, settled, stamps)
                 label = f"{output.spec.source or name}: {name}.pdf"
 
                 built = None
@@ -555,9 +555,11 @@ def derive(
                 earlier = pipeline.earlier_pdf(folder / f"{name}.pdf") if stamp == stamps.clock else None
                 if earlier is not None and earlier[0] != stamp:
                     again = _chain_pdf(d, earlier[0], label)
-                    built = again if again.data == earlier[1] else None
+                    if again.data == earlier[1]:
+                        built, stamp = again, earlier[0]
                 built = built or _chain_pdf(d, stamp, label)
                 settled[f"{name}.pdf"], overfull[name] = built.data, len(built.overfull)
+            pipeline.share_stamp(output.spec, files, settled, stamps, stamp)  # new documents beside kept files
         files = settled
         writer.check_paths(folder, sorted(files))  # again: --pdf adds files, and the folder may have changed
         changed = set(writer.write_files(folder, files, keep_theirs=not force))

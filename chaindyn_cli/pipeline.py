@@ -176,6 +176,22 @@ def settled_stamp(
     return stamp
 
 
+def share_stamp(
+    spec: ChainSpec, files: Mapping[str, str | bytes], settled: dict[str, str | bytes], stamps: Stamps, stamp: str
+) -> None:
+    """Give the chain's documents that are written afresh with this run's clock stamp (new ones, beside files
+    that kept theirs) the chain's settled `stamp`: the one an unchanged document or its PDF on disk keeps. The
+    files written together then bear one stamp (a new .tex beside a kept PDF had the clock's, the PDF the
+    earlier run's), and the next run keeps them all. Replacing the stamp's text is exact, as in
+    ChainOutput.restamped."""
+    if stamps.of(spec) != stamps.clock or stamp == stamps.clock:
+        return
+    for name in document_names(spec, DOCUMENT_FORMATS):
+        fresh = files.get(name)
+        if isinstance(fresh, str) and settled.get(name) == fresh and stamps.clock in fresh:
+            settled[name] = fresh.replace(stamps.clock, stamp)
+
+
 #: The creation date pdfTeX writes from SOURCE_DATE_EPOCH (compile_pdf sets it from the PDF's stamp), in UTC.
 _PDF_CREATED = re.compile(rb"/CreationDate \(D:(\d{4})(\d{2})(\d{2})(\d{2})(\d{2})(\d{2})Z\)")
 

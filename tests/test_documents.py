@@ -437,6 +437,56 @@ def test_a_pdf_without_its_documents_keeps_its_stamp_while_unchanged(
     assert pdf_date(out / "b2.pdf") == dates.format_epoch(hours[2])  # this run's clock, not the old PDF's
 
 
+@pytest.mark.parametrize(
+    ("first", "then", "pdf"),
+    [
+        ("json", "json,tex", True),  # the PDF kept its own stamp, the new .tex had the clock's
+        ("json", "tex,org,md", True),
+        ("tex", "tex,md", True),  # the .tex kept its stamp, the new .md had the clock's
+        ("tex", "tex,md", False),
+    ],
+)
+def test_documents_written_beside_kept_files_bear_their_stamp(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, first: str, then: str, pdf: bool
+) -> None:
+    """derive (--pdf) on a spec without a date, documents added to an unchanged chain's files: the new documents
+    bear the stamp the PDF (or a document) on disk keeps, not this run's clock, so the files written together
+    share one stamp; and the next run rewrites nothing."""
+    if pdf:
+        tool("pdflatex", "texlive-latex-base texlive-latex-recommended texlive-pictures")
+    from click.testing import CliRunner
+
+    from chaindyn_cli.cli import main
+
+    monkeypatch.delenv("SOURCE_DATE_EPOCH", raising=False)
+    monkeypatch.delenv("FORCE_SOURCE_DATE", raising=False)
+    hours = [1742578380.0 + 3600 * k for k in range(3)]
+    clock = iter(hours)  # one time() per run: each run an hour later
+    monkeypatch.setattr("chaindyn_cli.model.dates.time.time", lambda: next(clock))
+    spec, out = tmp_path / "b2.yaml", tmp_path / "out"
+    spec.write_text("name: b2\nlinks: [{}, {relation: perp}]\n", encoding="utf-8")
+    derive = ["derive", str(spec), *(["--pdf"] if pdf else []), "--out", str(out), "--format"]
+    assert CliRunner().invoke(main, [*derive, first, "-q"]).exit_code == 0
+    built = _files(out)
+    added = CliRunner().invoke(main, [*derive, then])
+    assert added.exit_code == 0, added.output
+    assert {name: data for name, data in _files(out).items() if name in built} == built
+    kept = dates.format_epoch(hours[0])
+    documents = [out / f"b2.{fmt}" for fmt in then.split(",") if fmt != "json"]
+    assert {path.name: set(dates.STAMP.findall(path.read_text(encoding="utf-8"))) for path in documents} == {
+        path.name: {kept} for path in documents
+    }
+    assert not pdf or pdf_date(out / "b2.pdf") == kept
+    before = _files(out)
+    again = CliRunner().invoke(main, [*derive, then])
+    assert again.exit_code == 0 and " wrote " not in again.output, again.output
+    assert _files(out) == before
+
+
+def _files(folder: Path) -> dict[str, bytes]:
+    return {path.name: path.read_bytes() for path in sorted(folder.iterdir())}
+
+
 def pdf_date(pdf: Path) -> str:
     """A PDF's CreationDate (as pdfTeX writes it, D:20250321173300Z) as a stamp: 21-Mar-2025 17:33:00."""
     found = re.search(rb"/CreationDate \(D:(\d{14})Z\)", pdf_objects(pdf))
