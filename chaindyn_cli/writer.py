@@ -408,9 +408,10 @@ def written_by_chaindyn(path: Path) -> bool:
     """Whether chaindyn wrote the file, as far as it can tell: the mark near its top, and the file's own
     name where a file of the set names it. A chain's code, drawing, .md and .org name the chain in their
     first lines, as "arm: ..." or "(arm)" (a .m file's name adds the routine's); a chain's .tex, which
-    names no chain, comes with the .org or .md of its name; a folder's master and index are named after
-    the folder. So the user's copy `dnepar2-mine.tex`, or notes that quote the mark, are not the set's,
-    and --prune leaves them. A drawing written before drawings had the mark is known by its title."""
+    names no chain, comes with the .org or .md of its name that is chaindyn's; a folder's master and index
+    are named after the folder. So the user's copy `dnepar2-mine.tex` (with or without a copy
+    `dnepar2-mine.md` beside it, which names dnepar2), or notes that quote the mark, are not the set's, and
+    --prune leaves them. A drawing written before drawings had the mark is known by its title."""
     head = _head(path)
     if head is None:
         return False
@@ -421,8 +422,8 @@ def written_by_chaindyn(path: Path) -> bool:
         return False
     if path.name in ("README.md", *_master_names(path.parent)):
         return True
-    if path.suffix == ".tex":
-        return path.with_suffix(".org").is_file() or path.with_suffix(".md").is_file()
+    if path.suffix == ".tex":  # its .org or .md must be the set's too (dnepar2-mine.md, a copy, is not)
+        return any(written_by_chaindyn(path.with_suffix(suffix)) for suffix in (".org", ".md"))
     names = [stem]
     if path.suffix == ".m":  # <chain>_<routine>[_many].m names its chain; dnepar2_mass_matrix_mine.m is a copy
         known = (*names_.ROUTINE_NAMES, *names_.RETIRED_ROUTINE_NAMES)

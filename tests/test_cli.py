@@ -665,6 +665,26 @@ def test_the_files_of_a_removed_spec_are_named_and_pruned(runner: CliRunner, tmp
     assert runner.invoke(main, ["diff", *options]).exit_code == 0
 
 
+def test_a_copy_of_a_chains_tex_beside_a_copy_of_its_md_is_the_users(runner: CliRunner, tmp_path: Path) -> None:
+    """The user's copies a-mine.tex and a-mine.md beside the set's a.tex and a.md ("make edits on a copy"): the
+    .tex was counted chaindyn's because a .md of its name was there, though that .md names chain a, not
+    a-mine; diff called it stale (exit 1) and --prune deleted the user's edits. Both are the user's now."""
+    group = tmp_path / "specs" / "g"
+    group.mkdir(parents=True)
+    (group / "a.yaml").write_text(TWO_LINKS.format(name="a"), encoding="utf-8")
+    out = tmp_path / "out"
+    options = ["--specs", str(tmp_path / "specs"), "--out", str(out)]
+    assert runner.invoke(main, ["regenerate", *options, "-q"]).exit_code == 0
+    for suffix in (".tex", ".md", ".org"):
+        (out / "g" / f"a-mine{suffix}").write_bytes((out / "g" / f"a{suffix}").read_bytes() + b"% my edits\n")
+    before = _tree(out)
+    same = runner.invoke(main, ["diff", *options])
+    assert (same.exit_code, "stale" in same.output) == (0, False), same.output
+    pruned = runner.invoke(main, ["regenerate", *options, "--prune"])
+    assert pruned.exit_code == 0 and "removed" not in pruned.output, pruned.output
+    assert _tree(out) == before
+
+
 @pytest.mark.parametrize("name", ["my-arm.v2", "3arm"])
 def test_the_code_of_a_removed_chain_whose_name_is_no_identifier_is_pruned(
     runner: CliRunner, tmp_path: Path, name: str

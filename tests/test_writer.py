@@ -316,6 +316,13 @@ def test_what_counts_as_a_file_chaindyn_wrote(tmp_path: Path) -> None:
         "arm.md": ("<!-- Do not edit! This file may get overwritten, make edits on a copy. -->\n# par (arm)\n", True),
         "arm.tex": (mark, True),  # beside arm.md
         "arm-mine.tex": (mark, False),  # a copy, beside nothing of its name
+        "arm-copy.tex": (mark, False),  # a copy beside a copy of arm.md, which names arm, not arm-copy
+        "arm-copy.md": (
+            "<!-- Do not edit! This file may get overwritten, make edits on a copy. -->\n# par (arm)\n",
+            False,
+        ),
+        "arm-notes.tex": (mark, False),  # beside notes of the user's of its name, unmarked
+        "arm-notes.org": ("my notes on arm-notes.tex (arm-notes)\n", False),
         "notes.md": ("notes on arm.md\n" + mark, False),  # quotes the mark, names no file of its own
         "gdynamics.tex": (mark, False),  # a master is named after its folder: this folder is not g
         "old.svg": ("<svg><title>old: zero configuration</title>\n", True),  # a drawing from before the mark
