@@ -61,6 +61,14 @@ def _stat(path: Path) -> os.stat_result | None:
         return None
 
 
+def _lstat(path: str) -> os.stat_result | None:
+    """os.lstat: the path itself, a symbolic link as a link; None as _stat."""
+    try:
+        return os.lstat(path)
+    except (OSError, ValueError):
+        return None
+
+
 def _exists(path: Path) -> bool:
     """Like Path.exists, but a path too long to look up does not exist either."""
     return _stat(path) is not None
@@ -107,8 +115,9 @@ def _file_on_the_way(folder: Path, where: str) -> Path | None:
 
 def check_paths(folder: Path, relatives: Sequence[str], inputs: Sequence[Path] = ()) -> None:
     """Every problem with the paths a run will write, at once, before anything is written: names too long
-    for the file system, paths too long, a folder where a file goes or a file where a folder goes, and a
-    file the run reads (a spec, a URDF) that it would replace.
+    for the file system, paths too long, a folder where a file goes or a file where a folder goes, a path
+    that is no regular file (a symbolic link, which the rename would replace by a file; a FIFO, a device),
+    and a file the run reads (a spec, a URDF) that it would replace.
 
     One stat per target and per folder: the document set has thousands of files and a hundred inputs, and a
     warm regenerate does little else (inputs are known by device and inode, not compared pairwise)."""
@@ -137,7 +146,13 @@ def check_paths(folder: Path, relatives: Sequence[str], inputs: Sequence[Path] =
         if len(os.path.join(absolute, relative).encode("utf-8", "surrogateescape")) + _TEMPORARY_EXTRA >= path_max:
             problems.append(f"{folder / relative}: cannot write: the path is longer than this file system allows")
             continue
-        st = _stat(os.path.join(here, relative))  # strings, not Paths: thousands of targets
+        target = os.path.join(here, relative)  # strings, not Paths: thousands of targets
+        st = _lstat(target)  # the target itself: a rename would replace a link (dangling, or to a file elsewhere)
+        if st is not None and stat.S_ISLNK(st.st_mode):
+            st = _stat(target)  # a link to a folder or a device is named as that
+            if st is None or stat.S_ISREG(st.st_mode):
+                problems.append(f"{folder / relative}: cannot write: it is a symbolic link, not a regular file")
+                continue
         if st is not None and stat.S_ISDIR(st.st_mode):
             problems.append(f"{folder / relative}: cannot write: a folder is in the way")
             continue

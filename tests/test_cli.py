@@ -1862,6 +1862,42 @@ def test_a_device_is_named_not_read_for_ever(
     assert os.path.realpath(f"{zero}.urdf") == "/dev/zero" and Path("/dev/zero").is_char_device()
 
 
+@pytest.mark.parametrize("command", ["derive", "regenerate"])
+@pytest.mark.parametrize("to", ["dangling", "chaindyns"])
+def test_an_output_path_that_is_a_symbolic_link_is_refused_and_kept(
+    runner: CliRunner, tmp_path: Path, command: str, to: str
+) -> None:
+    """A chain's output path that is a symbolic link, dangling or to a file chaindyn wrote elsewhere, was
+    replaced by a regular file without a word (--force or not): refused in one line, exit 2, nothing written,
+    the link as it was."""
+    group = tmp_path / "specs" / "g"
+    group.mkdir(parents=True)
+    spec = group / "a.yaml"
+    spec.write_text(TWO_LINKS.format(name="a"), encoding="utf-8")
+    assert runner.invoke(main, ["derive", str(spec), "--out", str(tmp_path / "elsewhere"), "-q"]).exit_code == 0
+    target = str(tmp_path / ("gone.md" if to == "dangling" else "elsewhere/a.md"))
+    out = tmp_path / "out"
+    folder = out / "g" if command == "regenerate" else out
+    folder.mkdir(parents=True)
+    (folder / "a.md").symlink_to(target)
+    args = ["--specs", str(tmp_path / "specs"), "--no-cache"] if command == "regenerate" else [str(spec)]
+
+    def tree() -> dict[Path, str | bytes | None]:
+        return {
+            path: os.readlink(path) if path.is_symlink() else None if path.is_dir() else path.read_bytes()
+            for path in tmp_path.rglob("*")
+        }
+
+    before = tree()
+    for force in ([], ["--force"]):
+        result = runner.invoke(main, [command, *args, "--out", str(out), *force, "-q"])
+        assert (result.exit_code, result.stderr) == (
+            2,
+            f"chaindyn: error: {folder / 'a.md'}: cannot write: it is a symbolic link, not a regular file\n",
+        ), force
+        assert tree() == before
+
+
 def test_a_pipe_is_read_like_a_file(tmp_path: Path) -> None:
     """`chaindyn import <(xacro arm.xacro)` and `derive <(...)`: a pipe with a writer is read to its end, as
     a file is (a real shell and real pipes; an endless one, <(yes), stops at the size limit)."""

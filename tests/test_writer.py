@@ -212,6 +212,27 @@ def test_path_problems_are_all_found_before_writing(tmp_path: Path, monkeypatch:
     writer.check_paths(tmp_path, ["fine.tex", "other/fine.tex"])
 
 
+LINK = "cannot write: it is a symbolic link, not a regular file"
+LINK_CASES = [  # (what the output path links to, relative to the folder; the problem named, if any)
+    ("gone.tex", LINK),  # dangling: a failed stat was read as no file there, and the link replaced
+    ("elsewhere/a.tex", LINK),  # a file chaindyn wrote elsewhere: replaced by a file, the other one stale
+    ("elsewhere", "cannot write: a folder is in the way"),
+    ("/dev/null", "cannot write: it is not a regular file (a FIFO, a device or a socket)"),
+]
+
+
+@pytest.mark.parametrize(("to", "problem"), LINK_CASES, ids=[case[0] for case in LINK_CASES])
+def test_an_output_path_that_is_a_symbolic_link_is_refused(tmp_path: Path, to: str, problem: str) -> None:
+    """A rename over a symbolic link replaces the link by a file: a link is no regular file, refused before
+    anything is written, as the README says; a link to a folder or a device is named as what it links to."""
+    (tmp_path / "elsewhere").mkdir()
+    (tmp_path / "elsewhere" / "a.tex").write_text("% This file may get overwritten, make edits on a copy\n")
+    (tmp_path / "a.tex").symlink_to(to)
+    with pytest.raises(OutputError) as info:
+        writer.check_paths(tmp_path, ["fine.tex", "a.tex"])
+    assert str(info.value) == f"{tmp_path / 'a.tex'}: {problem}"
+
+
 def test_path_too_long(tmp_path: Path) -> None:
     deep = tmp_path.joinpath(*["d" * 200] * 21)
     with pytest.raises(OutputError, match="the path is longer than this file system allows"):
