@@ -771,10 +771,31 @@ CASES: list[tuple[str, str, str]] = [
         " 1000000000000000000000000000000000000000... (5001 characters)\n"
         "SPEC:5:10: values.L_1: must have at most 30 significant digits (a double holds 17), got 5000",
     ),
-    (
+    (  # a tag is the problem, not the value under it: "must be a file stem ..., got 'x'" of a stem
         "unknown-tag",
         "name: !stem x\nlinks: [{}, {relation: par}]\n",
-        "SPEC:1:7: name: must be a file stem matching [A-Za-z0-9][A-Za-z0-9_.-]* without '..', got 'x' (tagged !stem)",
+        "SPEC:1:7: name: must have no YAML tag (write it without !stem), got !stem 'x'",
+    ),
+    (
+        "tag-on-a-title",
+        "name: x\ntitle: !local hello\nlinks: [{}, {relation: par}]\n",
+        "SPEC:2:8: title: must have no YAML tag (write it without !local), got !local 'hello'",
+    ),
+    (  # a tagged list, mapping or key was read as if untagged; a core tag that is no spec's value is a tag too
+        "tags-on-lists-mappings-keys",
+        "!k name: x\nlinks: !seq [{}, !m {relation: !!binary par, at: [0, !x 1, 0]}]\nvalues: {L_1: !n 0.5}\n",
+        "SPEC:1:1: top level keys: must have no YAML tag (write it without !k), got !k 'name'\n"
+        "SPEC:2:8: links: must have no YAML tag (write it without !seq), got !seq a list\n"
+        "SPEC:2:18: links[2]: must have no YAML tag (write it without !m), got !m a mapping\n"
+        "SPEC:2:32: links[2].relation: must have no YAML tag (write it without !!binary), got !!binary 'par'\n"
+        "SPEC:2:54: links[2].at[2]: must have no YAML tag (write it without !x), got !x '1'\n"
+        "SPEC:3:15: values.L_1: must have no YAML tag (write it without !n), got !n '0.5'",
+    ),
+    (  # YAML's own tags for the values a spec has are no problem; another error beside a tag is named too
+        "core-tags-and-a-tag-beside-another-error",
+        "name: !!str x\ninertia: !!int 1\nlinks: [{}, {relation: !!str par}]\nmeta: {corrections: [!c fine, '']}\n",
+        "SPEC:4:22: meta.corrections[1]: must have no YAML tag (write it without !c), got !c 'fine'\n"
+        "SPEC:4:31: meta.corrections[2]: must be a non-empty string, got ''",
     ),
 ]
 

@@ -255,6 +255,8 @@ class _Problems:
         self.items: list[tuple[_Pos, str, str]] = []
 
     def add(self, where: Node | _Pos, path: str, problem: str) -> None:
+        if isinstance(where, Node) and _foreign_tag(where) is not None:
+            return  # _tag_problems named the tag, the problem with the value (a validator's "must be ...")
         pos = _pos(where) if isinstance(where, Node) else where
         self.items.append((pos, path, problem))
 
@@ -267,6 +269,46 @@ class _Problems:
 def _format(source: str, pos: _Pos, path: str, problem: str) -> str:
     place = f"{source}:{pos[0]}:{pos[1]}" if pos else source
     return f"{place}: {path}: {problem}"
+
+
+#: The tags a spec's nodes have without one written: what YAML's core schema reads (`!!str 5` is one of them)
+_CORE_TAGS = frozenset(_TAG + kind for kind in ("str", "int", "float", "bool", "null", "timestamp", "map", "seq"))
+
+
+def _foreign_tag(node: Node) -> str | None:
+    """The YAML tag written on a node (`!foo`, `!!binary`) that no value of a spec has, as written; else None."""
+    tag = node.tag
+    if tag in _CORE_TAGS:
+        return None
+    if tag.startswith(_TAG):
+        return "!!" + tag[len(_TAG) :]
+    return tag if tag.startswith("!") else f"!<{tag}>"
+
+
+def _tag_problems(root: Node, problems: _Problems) -> None:
+    """Every node with a tag (`name: !foo x`, `links: !seq [...]`, a tagged key): a spec is plain YAML, and a
+    tag is named as the problem, not the value under it ("must be a file stem ..., got 'x'" of a name that
+    is one); a tagged list or mapping was read as if untagged. Paths as the validators write them."""
+    seen: set[int] = set()  # an alias reaches a node again
+    stack: list[tuple[Node, str]] = [(root, "top level")]
+    while stack:
+        node, path = stack.pop()
+        if id(node) in seen:
+            continue
+        seen.add(id(node))
+        tag = _foreign_tag(node)
+        if tag is not None:
+            got = _quote(str(node.value)) if isinstance(node, ScalarNode) else _describe(node)
+            problem = f"must have no YAML tag (write it without {tag}), got {tag} {got}"
+            problems.items.append((_pos(node), path, problem))
+        within = "" if path == "top level" else path
+        if isinstance(node, MappingNode):
+            for key_node, value_node in node.value:
+                stack.append((key_node, f"{within} keys" if within else "top level keys"))
+                key = key_node.value if isinstance(key_node, ScalarNode) else None
+                stack.append((value_node, (f"{within}.{key}" if within else str(key)) if key is not None else path))
+        elif isinstance(node, SequenceNode):
+            stack += [(item, f"{within}[{k + 1}]") for k, item in enumerate(node.value)]
 
 
 def _describe(node: Node) -> str:
@@ -287,7 +329,7 @@ def _describe(node: Node) -> str:
         return value if len(value) <= _SHOWN_TEXT else f"{value[:_SHOWN_TEXT]}... ({len(value)} characters)"
     if tag == _TAG + "timestamp":
         return f"{node.value} (a date)"
-    return f"{node.value!r} (tagged {tag})"
+    return f"{node.value!r} (tagged {_foreign_tag(node) or tag})"
 
 
 def _describe_sized(node: Node) -> str:
@@ -927,6 +969,7 @@ def _parse(text: str, source: str) -> tuple[ChainSpec, _Pos]:
     if not isinstance(root, MappingNode):
         raise SpecError(_format(source, _pos(root), "top level", f"{top_rule}, got {_describe(root)}"))
 
+    _tag_problems(root, problems)
     entries = _entries(root, "", TOP_KEYS, problems)
 
     name: str | None = None
