@@ -395,7 +395,10 @@ def _build(
 
 
 #: derive's and regenerate's --force: what it lets them replace.
-FORCE_HELP = "Replace files of yours at the paths the run writes (a README.md without chaindyn's mark)."
+FORCE_HELP = (
+    "Replace files of yours at the paths the run writes (a README.md without chaindyn's mark), and with derive"
+    " another chain's code of the same file name."
+)
 
 
 def _joined(ctx: click.Context, param: click.Parameter, values: tuple[str, ...]) -> str | None:
@@ -562,7 +565,8 @@ def derive(
             pipeline.share_stamp(output.spec, files, settled, stamps, stamp)  # new documents beside kept files
         files = settled
         writer.check_paths(folder, sorted(files))  # again: --pdf adds files, and the folder may have changed
-        changed = set(writer.write_files(folder, files, keep_theirs=not force))
+        owners = {name: output.spec.name for output in outputs for name in output.files}
+        changed = set(writer.write_files(folder, files, keep_theirs=not force, owners=owners))
         # a chain's Octave code is its set of routine files: an earlier run's routine it no longer gets goes
         stale = (
             {output.spec.name: writer.stale_routines(folder, output.spec.name, output.files) for output in outputs}

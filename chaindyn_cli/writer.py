@@ -327,11 +327,19 @@ def _restore(kept: Sequence[tuple[Path | None, Path]], temporaries: Sequence[Pat
             temporary.unlink()
 
 
-def write_files(folder: Path, files: Mapping[str, str | bytes], keep_theirs: bool = False) -> list[Path]:
+def write_files(
+    folder: Path,
+    files: Mapping[str, str | bytes],
+    keep_theirs: bool = False,
+    owners: Mapping[str, str] | None = None,
+) -> list[Path]:
     """Write every file (relative path -> text, or bytes such as a PDF) under folder; return the paths whose
     content changed. `keep_theirs`: a different file already at a path of the set (.tex, .md, .py, ...) that
     is not chaindyn's to replace (_replaceable: the user's README.md where the index goes) is an error, all of
-    them named at once, and nothing is written.
+    them named at once, and nothing is written. `owners` (relative path -> chain name), with keep_theirs: so
+    is a code file there that chaindyn wrote for another chain (code_chain), one line for each pair of
+    chains: arm_base_regressor.m is chain arm's base_regressor and chain arm_base's regressor, my_arm.py
+    chain my-arm's and chain my_arm's; a later derive of one replaced the other's without a word.
 
     Call with the folder locked (`locked`). All or nothing: see the module docstring.
     """
@@ -339,6 +347,7 @@ def write_files(folder: Path, files: Mapping[str, str | bytes], keep_theirs: boo
     pending: list[tuple[Path, Path, bool]] = []  # (temporary, target, a file is there now)
     created: list[Path] = []
     theirs: list[str] = []
+    others: dict[tuple[str, str], list[str]] = {}  # (the chain on disk, this run's) -> the files
     try:
         for relative, text in files.items():
             target = folder / relative
@@ -353,6 +362,11 @@ def write_files(folder: Path, files: Mapping[str, str | bytes], keep_theirs: boo
                 if keep_theirs and found is not None and ours and not _replaceable(target):
                     theirs.append(f"{target}: a file chaindyn did not write is there; not replaced without --force")
                     continue
+                chain = owners.get(relative) if keep_theirs and owners and found is not None else None
+                there = code_chain(target) if chain is not None else None
+                if there is not None and there != chain:
+                    others.setdefault((there, chain), []).append(target.name)
+                    continue
                 replaced = found is not None
                 mode = (found.st_mode & 0o7777) if found is not None else (0o666 & ~mask)
                 created += _make_folders(target.parent)
@@ -364,6 +378,13 @@ def write_files(folder: Path, files: Mapping[str, str | bytes], keep_theirs: boo
                     os.fchmod(handle.fileno(), mode)
             except OSError as exc:
                 raise OutputError(f"{target}: cannot write: {exc.strerror or exc}") from None
+        for (there, chain), names in others.items():
+            shown = ", ".join(names[:3]) + (f" and {len(names) - 3} more" if len(names) > 3 else "")
+            where = folder / names[0] if len(names) == 1 else f"{folder}: {shown}"
+            theirs.append(
+                f"{where}: chain {there}'s code is there, which chain {chain}'s would replace (one file name for"
+                f" both); not replaced without --force (or write the two chains to separate folders)"
+            )
         if theirs:
             raise OutputError("\n".join(theirs))
     except BaseException:
@@ -449,6 +470,24 @@ def written_by_chaindyn(path: Path) -> bool:
     said = re.findall(r"(?<![\w.-])([\w.-]+)(?=[:)])", head)
     code = path.suffix in CODE_SUFFIXES
     return any(name in names or (code and names_.identifier(name) in names) for name in said)
+
+
+#: A code file's opening line names its chain: `% arm: ...` (.m), `"""arm: ...` (.py), `/*` then ` * arm: ...`
+#: (.c, .h); a chain's name has no colon (spec.py's _STEM).
+_CODE_CHAIN = re.compile(r'(?:% |"""|/\*\n \* )([A-Za-z0-9][A-Za-z0-9_.-]*):')
+
+
+def code_chain(path: Path) -> str | None:
+    """The chain a code file of chaindyn's was written for, as its first line names it; None for any other
+    file (one of the user's, a document). Files are named by the chain's identifier, which two chains can
+    share: only the first line tells whose a file is (see stale_routines)."""
+    if path.suffix not in CODE_SUFFIXES:
+        return None
+    head = _head(path)
+    if head is None or not any(mark in head for mark in WRITTEN_MARKS):
+        return None
+    found = _CODE_CHAIN.match(head)
+    return found.group(1) if found else None
 
 
 def _master_names(folder: Path) -> tuple[str, str]:
