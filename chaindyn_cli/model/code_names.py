@@ -76,13 +76,30 @@ POSIX_HEADERS: frozenset[str] = frozenset(
     ).split()
 )
 
+#: The headers of one name that the C libraries' <math.h> opens itself (the generated .c includes <math.h>
+#: alone, and the .h nothing), each with the libraries it is theirs in: glibc's and musl's <math.h> include
+#: <features.h>, macOS's <Availability.h>, which includes <AvailabilityVersions.h> and
+#: <AvailabilityInternal.h>, and that <AvailabilityInternalLegacy.h>. With the chain's folder on the include
+#: path (-I) its <stem>.h would be found first, in the chain's own .c too: `cc -Ifolder -c folder/features.c`
+#: failed inside <math.h>. Their other headers are in folders (<bits/floatn.h>, <sys/cdefs.h>), or not
+#: identifiers (<features-time64.h>, <stdc-predef.h>: no chain's file can be named so). Fixed, not probed on
+#: the machine that derives: the code is compiled elsewhere. Lower case, compared without case, as above.
+LIBC_MATH_HEADERS: dict[str, str] = {
+    "features": "glibc's and musl's <math.h>",
+    "availability": "macOS's <math.h>",
+    "availabilityversions": "macOS's <math.h> (through <Availability.h>)",
+    "availabilityinternal": "macOS's <math.h> (through <Availability.h>)",
+    "availabilityinternallegacy": "macOS's <math.h> (through <AvailabilityInternal.h>)",
+}
+
 
 def code_name_problem(name: str, formats: Sequence[str]) -> str | None:
     """Why a chain of this name cannot have code of the formats, or None. Its Python file <stem>.py must be
     importable as `import <stem>`: not a keyword (class, None), not a module of the standard library (which
     import finds first, or which the file hides from every other module: abc, types, time), not what the
     code imports itself (numpy, math: the file would import itself). Its C header <stem>.h must not be
-    named as a standard header (math.h would stand for <math.h>). Octave's files are <stem>_<routine>.m,
+    named as a standard header (math.h would stand for <math.h>), nor as one <math.h> includes itself
+    (features.h, glibc's and musl's). Octave's files are <stem>_<routine>.m,
     shadowing nothing. Documents alone are not concerned: their names are file names only."""
     import keyword
 
@@ -104,6 +121,11 @@ def code_name_problem(name: str, formats: Sequence[str]) -> str | None:
         problems.append(
             f"{stem}.h would stand for the {standard} header <{stem.lower()}.h> in every file compiled with its"
             f" folder on the include path (-I){own}"
+        )
+    elif "c" in formats and stem.lower() in LIBC_MATH_HEADERS:
+        problems.append(
+            f"{stem}.h would stand for the header {LIBC_MATH_HEADERS[stem.lower()]} includes, in the chain's own .c"
+            " (which includes <math.h>) and every file compiled with its folder on the include path (-I)"
         )
     if not problems:
         return None
