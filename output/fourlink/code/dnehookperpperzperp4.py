@@ -103,81 +103,179 @@ FLOOR_BASE_PARAMETERS = ('ZZ_1R', 'MX_2R', 'YY_2R', 'ZZ_2R', 'MX_3', 'YY_3', 'ZZ
 
 
 def _vector(x, n, name):
-    """x as n numbers: a sequence, or an array of any shape with n entries (1-D arrays and lists fastest)."""
-    if type(x) is np.ndarray and x.ndim == 1:
-        values = x.tolist()
-    elif type(x) in (list, tuple):
+    """x as n finite numbers: a sequence, or an array of any shape with n entries. The common case, a 1-D
+    array or a list of floats, costs one sum, a finite float only where every entry is a finite real number
+    (a string, a list, None or a complex number cannot be added to a float); _numbers does the rest."""
+    if type(x) is np.ndarray:
+        values = x.tolist()  # a 1-D array's numbers; of another shape nested lists or one number: not summed
+    elif type(x) is list or type(x) is tuple:
         values = x
     else:
-        values = np.asarray(x, dtype=float).ravel().tolist()
-    if len(values) != n:
-        raise ValueError(f"{name}: expected {n} value{'s' if n != 1 else ''}, got {len(values)}")
+        return _numbers(x, n, name)
+    try:  # times 0: 0.0 for a finite float, NaN for NaN or an infinity; a complex number is not ordered
+        if len(values) == n and 0.0 <= sum(values, 0.0) * 0.0:
+            return values
+    except (TypeError, ValueError, OverflowError):
+        pass
+    return _numbers(x, n, name)
+
+
+def _numbers(x, n, name, names=None):
+    """x as n finite floats, from any sequence or array of n entries (a column (n, 1) too), or the TypeError
+    or ValueError that names the argument, the entry (and its parameter, from names) and what is wrong: a
+    string is no number here, nor NaN or an infinity (sin(inf) has no value, a NaN pivot no Cholesky)."""
+    numbers = f"{n} number{'s' if n != 1 else ''}"
+    if x is None or isinstance(x, (str, bytes)):
+        raise TypeError(f"{name}: expected {numbers}, got {x!r}")
+    try:
+        array = np.asarray(x, dtype=object)  # each entry as given (a list of a float and a str is no str array)
+    except ValueError:  # nested sequences of different lengths
+        raise ValueError(f"{name}: expected {numbers}, got nested sequences of different lengths") from None
+    if array.size != n:
+        shape = f" (shape {array.shape})" if array.ndim > 1 else ""
+        raise ValueError(f"{name}: expected {n} value{'s' if n != 1 else ''}, got {array.size}{shape}")
+    values = []
+    for k, entry in enumerate(array.ravel().tolist()):
+        where = f"{name}: entry {k}" if names is None else f"{name}: {names[k]} (entry {k})"
+        if entry is None or isinstance(entry, (str, bytes, complex)):
+            raise TypeError(f"{where} is not a real number: {entry!r}")
+        try:
+            value = float(entry)
+        except (TypeError, ValueError):
+            raise TypeError(f"{where} is not a number: {entry!r} ({type(entry).__name__})") from None
+        except OverflowError:
+            raise ValueError(f"{where} is too large for a float") from None
+        if not np.isfinite(value):
+            raise ValueError(f"{where} is {value!r}, not a finite number")
+        values.append(value)
     return values
 
 
 def _parameters(p, names=None, label="p", harmless=ZEROED):
     """p in the order of PARAMETERS (or of names), from a sequence in that order or a mapping from the names
-    (anything with keys(): a dict, a pandas Series; or a NumPy record). A mapping may hold more than names
-    only where that is harmless (by default the ZEROED names, which have no effect on the equations of
-    motion; k may be given all of p); a name fixed by the spec's values (VALUES), unknown, or ZEROED where
-    it would count (pi and V read those as 0) is an error, not a value silently unused."""
+    (anything with keys(): a dict, a pandas Series; or a NumPy record), as finite numbers (as _vector). A
+    mapping may hold more than names only where that is harmless (by default the ZEROED names, which have
+    no effect on the equations of motion; k may be given all of p); a name fixed by the spec's values
+    (VALUES), unknown, or ZEROED where it would count (pi and V read those as 0) is an error, not a value
+    silently unused."""
     names = PARAMETERS if names is None else names
-    if type(p) in (list, tuple) or (type(p) is np.ndarray and p.dtype.names is None):  # the common case first
-        return _vector(p, len(names), label)
-    if type(p) is np.void or (type(p) is np.ndarray and p.dtype.names):
+    if type(p) is list or type(p) is tuple:  # the common cases first
+        values = p
+    elif type(p) is np.ndarray and p.dtype.names is None:
+        values = p.tolist()
+    elif type(p) is dict and len(p) == len(names):  # a dict with every name has no other key
+        try:
+            values = [p[name] for name in names]
+        except KeyError:
+            values = _named(p, names, label, harmless)
+    elif type(p) is np.void or type(p) is np.ndarray or hasattr(p, "keys"):
+        values = _named(p, names, label, harmless)
+    else:
+        return _numbers(p, len(names), label, names)
+    try:
+        if len(values) == len(names) and 0.0 <= sum(values, 0.0) * 0.0:
+            return values
+    except (TypeError, ValueError, OverflowError):
+        pass
+    return _numbers(values, len(names), label, names)
+
+
+def _named(p, names, label, harmless):
+    """The values of names from a mapping (or a NumPy record), or the KeyError that says which are missing,
+    fixed, zeroed where they count, or unknown."""
+    if type(p) is np.void or type(p) is np.ndarray:
         p = {name: p[name] for name in p.dtype.names}
-    if type(p) is not np.ndarray and hasattr(p, "keys"):  # a dict, any Mapping, a pandas Series
-        if len(p) == len(names) and all(name in p for name in names):
-            return [p[name] for name in names]
-        missing = [name for name in names if name not in p]
-        extra = [key for key in p.keys() if key not in names and key not in harmless]
-        problems = [f"no value for {', '.join(missing)}"] if missing else []
-        others = [key for key in extra if not isinstance(key, str)]  # a sympy Symbol is not its name
-        if others:
-            shown = ", ".join(f"{key!r} ({type(key).__name__})" for key in others)
-            problems.append(f"the keys must be the parameter names as strings (PARAMETERS), got {shown}")
-        extra = [key for key in extra if isinstance(key, str)]
-        fixed = "fixed by the spec's values (VALUES; change them there, derive again)"
-        zeroed = "no effect on the equations of motion (ZEROED; pi and V read them as 0)"
-        for kind, these in (
-            (fixed, [k for k in extra if k in VALUES]),
-            (zeroed, [k for k in extra if k in ZEROED]),
-            ("not a parameter of this chain", [repr(k) for k in extra if k not in VALUES and k not in ZEROED]),
-        ):
-            if these:
-                problems.append(f"{kind}: {', '.join(these)}")
-        if problems:
-            raise KeyError(f"{label}: {'; '.join(problems)}")
+    if len(p) == len(names) and all(name in p for name in names):
         return [p[name] for name in names]
-    return _vector(p, len(names), label)
+    missing = [name for name in names if name not in p]
+    extra = [key for key in p.keys() if key not in names and key not in harmless]
+    problems = [f"no value for {', '.join(missing)}"] if missing else []
+    others = [key for key in extra if not isinstance(key, str)]  # a sympy Symbol is not its name
+    if others:
+        shown = ", ".join(f"{key!r} ({type(key).__name__})" for key in others)
+        problems.append(f"the keys must be the parameter names as strings (PARAMETERS), got {shown}")
+    extra = [key for key in extra if isinstance(key, str)]
+    fixed = "fixed by the spec's values (VALUES; change them there, derive again)"
+    zeroed = "no effect on the equations of motion (ZEROED; pi and V read them as 0)"
+    for kind, these in (
+        (fixed, [k for k in extra if k in VALUES]),
+        (zeroed, [k for k in extra if k in ZEROED]),
+        ("not a parameter of this chain", [repr(k) for k in extra if k not in VALUES and k not in ZEROED]),
+    ):
+        if these:
+            problems.append(f"{kind}: {', '.join(these)}")
+    if problems:
+        raise KeyError(f"{label}: {'; '.join(problems)}")
+    return [p[name] for name in names]
 
 
 def _states(x, n, name, count=None):
-    """x as n columns of S states: an array (or nested sequence) of shape (S, n), one state per row."""
-    values = np.asarray(x, dtype=float)
+    """x as n columns of S states: an array (or nested sequence) of shape (S, n), one state per row. NaN or
+    an infinity in a state is that state's own (its results are NaN, as NumPy's are)."""
+    values = _array(x, name)
     if values.ndim != 2 or values.shape[1] != n or (count is not None and values.shape[0] != count):
         rows = "S" if count is None else str(count)
         raise ValueError(f"{name}: expected an array of shape ({rows}, {n}), got shape {values.shape}")
     return values.T
 
 
+def _array(x, name):
+    """x as an array of floats, or the TypeError or ValueError that names the argument and the entry that is
+    not a real number (a string, None, a complex number: np.asarray(x, float) reads '0.1' as 0.1)."""
+    try:
+        values = np.asarray(x)
+        if values.dtype.kind in "fiub":
+            return values.astype(float, copy=False)
+        objects = np.asarray(x, dtype=object)  # each entry as given (a float beside a str is no str)
+    except ValueError:  # nested sequences of different lengths
+        raise ValueError(f"{name}: got nested sequences of different lengths") from None
+    for index, entry in np.ndenumerate(objects):
+        where = f"{name}: entry {index if objects.ndim != 1 else index[0]}"
+        if entry is None or isinstance(entry, (str, bytes, complex)):
+            raise TypeError(f"{where} is not a real number: {entry!r}")
+        try:
+            float(entry)
+        except (TypeError, ValueError, OverflowError):
+            raise TypeError(f"{where} is not a number: {entry!r} ({type(entry).__name__})") from None
+    return values.astype(float)
+
+
 def _gravity(g, count):
     """g for S states: 3 numbers shared by every state, or an array of shape (S, 3), one gravity per state."""
-    values = np.asarray(g, dtype=float)
+    values = _array(g, "g")
     if values.shape == (count, 3):
         return values.T
     if values.size == 3:
-        return values.ravel().tolist()
+        return _vector(values.ravel().tolist(), 3, "g")
     raise ValueError(f"g: expected 3 values or an array of shape ({count}, 3), got shape {values.shape}")
 
 
-def _not_definite(message, pivot):
-    """The error of a _many routine whose pivot is not positive in some states: which ones (rows, from 0)."""
-    if np.ndim(pivot) == 0:  # a pivot of the parameters alone
-        return np.linalg.LinAlgError(f"{message} in every state")
-    bad = np.flatnonzero(~(np.asarray(pivot) > 0.0))
-    shown = ", ".join(str(k) for k in bad[:5]) + (f" and {len(bad) - 5} more" if len(bad) > 5 else "")
-    return np.linalg.LinAlgError(f"{message} in state{'s' if len(bad) > 1 else ''} {shown} (rows, from 0)")
+def _failing(message, status, pivot, k, count):
+    """Cholesky pivot k of a _many routine, not positive in some states: those states get k unless an earlier
+    pivot failed there (their first failing pivot, as a Cholesky reports it), and the pivot NaN there, so
+    the others go on and every failing state is found (status: None until a pivot fails). A pivot of the
+    parameters alone fails in every state that has not failed yet: nothing more to find."""
+    if status is None:
+        status = np.zeros(count, dtype=int)
+    bad = ~(pivot > 0.0)
+    status[bad & (status == 0)] = k
+    if np.ndim(pivot) == 0:
+        raise _not_definite(message, status, k)
+    return status, np.where(bad, np.nan, pivot)
+
+
+def _not_definite(message, status, every=None):
+    """The error of a _many routine whose mass matrix is not positive definite in some states: each failing
+    pivot and its states (rows, from 0); `every`: the pivot of the parameters alone that failed last (so
+    with no states at all, and where no earlier pivot failed, it fails "in every state")."""
+    if every is not None and np.all(status == every):
+        return np.linalg.LinAlgError(f"{message} (pivot {every}) in every state")
+    parts = []
+    for k in np.unique(status[status > 0]).tolist():
+        rows = np.flatnonzero(status == k)
+        shown = ", ".join(str(r) for r in rows[:5]) + (f" and {len(rows) - 5} more" if len(rows) > 5 else "")
+        parts.append(f"(pivot {k}) in state{'s' if len(rows) > 1 else ''} {shown}")
+    return np.linalg.LinAlgError(f"{message} {'; '.join(parts)} (rows, from 0)")
 
 
 def _stack(values, count, shape):
@@ -994,6 +1092,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     tau1, tau2, tau3, tau4 = _tau
     L_1, Lcog1, m_1, L_2, Lcog2, m_2, Lcog3, m_3, Lcog4, m_4 = _parameters(p)
     gx, gy, gz = _gravity(g, _count)
+    _status = None
     c1 = np.cos(q1)
     s1 = np.sin(q1)
     c2 = np.cos(q2)
@@ -1020,7 +1119,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t16 = c2*s2
     t17 = Lcog1*Lcog1*m_1 + t6 - t6*s4*s4 + L_1*(t7 + t7 + L_1*m_4) + t14 + s2*s2*(t5 - t14) - t12*(t16 + t16) + L_1*(t15 + t15 + L_1*(m_2 + m_3))
     if not np.all(t17 > 0.0):
-        raise _not_definite("dnehookperpperzperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 1)", t17)
+        _status, t17 = _failing("dnehookperpperzperp4.forward_dynamics_many: the mass matrix is not positive definite", _status, t17, 1, _count)
     t18 = c1*gy - s1*gx
     t19 = s2*qd1
     t20 = c2*qd1
@@ -1048,20 +1147,22 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t42 = (s2*t5 - c2*t12 - L_1*t8)*t40
     t43 = t4 + t9 + t11 - t41*t41
     if not np.all(t43 > 0.0):
-        raise _not_definite("dnehookperpperzperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 2)", t43)
+        _status, t43 = _failing("dnehookperpperzperp4.forward_dynamics_many: the mass matrix is not positive definite", _status, t43, 2, _count)
     t44 = 1.0/np.sqrt(t43)
     t45 = t44*(t13 - t41*t42)
     t46 = t5 - (t42*t42 + t45*t45)
     if not np.all(t46 > 0.0):
-        raise _not_definite("dnehookperpperzperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 3)", t46)
+        _status, t46 = _failing("dnehookperpperzperp4.forward_dynamics_many: the mass matrix is not positive definite", _status, t46, 3, _count)
     if not np.all(t6 > 0.0):
-        raise _not_definite("dnehookperpperzperp4.forward_dynamics_many: the mass matrix is not positive definite (pivot 4)", t6)
+        _status, t6 = _failing("dnehookperpperzperp4.forward_dynamics_many: the mass matrix is not positive definite", _status, t6, 4, _count)
     t47 = 1.0/np.sqrt(t46)
     t48 = 1.0/np.sqrt(t6)
     t49 = (tau1 - (Lcog1*m_1*t18 + c4*Lcog4*t38 + L_1*t38 + s2*t37 + c2*(Lcog2*t31 - (c3*t36 + L_2*t39)) + L_1*(t31 - t39)))*t40
     t50 = t44*(tau2 - (Lcog2*(t1*t22 + m_2*t30) - (s3*t36 + L_2*(s3*t34 - c3*t35))) - t41*t49)
     t51 = t47*t47*(tau3 - t37 - (t42*t49 + t45*t50))
     t52 = t44*(t50 - t45*t51)
+    if _status is not None:
+        raise _not_definite("dnehookperpperzperp4.forward_dynamics_many: the mass matrix is not positive definite", _status)
     return _stack([t40*(t49 - (t41*t52 + t42*t51)), t52, t51, t48*(tau4 - Lcog4*(t3*t27*c4*qd1 + m_4*(c4*gz - s4*t29)))*t48], _count, (4,))
 
 
