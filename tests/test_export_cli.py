@@ -200,6 +200,14 @@ BAD_CODE_NAMES = [
     ("Stdio", "c", "Stdio.h would stand for the C standard header <stdio.h>"),
     ("unistd", "c", "unistd.h would stand for the POSIX header <unistd.h>"),
     ("pthread", "c,py", "pthread.h would stand for the POSIX header <pthread.h>"),
+    (
+        "features",
+        "c",
+        "features.h would stand for the header glibc's and musl's <math.h> includes, in the chain's own .c (which"
+        " includes <math.h>) and every file compiled with its folder on the include path (-I)",
+    ),
+    ("Availability", "c,m", "Availability.h would stand for the header macOS's <math.h> includes"),
+    ("availabilityinternal", "c", "availabilityinternal.h would stand for the header macOS's <math.h> (through"),
 ]
 #: the same names where the formats asked for are not concerned: documents, Octave (<name>_<routine>.m), C
 #: for a Python name and Python for a C one
@@ -210,6 +218,7 @@ GOOD_CODE_NAMES = [
     ("time", "m"),
     ("Stdio", "py"),
     ("unistd", "py,m"),
+    ("features", "py,m,tex"),
 ]
 
 
@@ -230,6 +239,76 @@ def test_a_chain_name_its_code_cannot_have_is_refused_before_any_work(
     assert result.output.startswith(start) and problem in result.output, result.output
     assert result.output.endswith("; choose another name\n") and result.output.count("\n") == 1, result.output
     assert not out.exists() or not _files(out)
+
+
+def test_no_chain_may_be_named_as_a_header_that_math_h_opens_itself(tmp_path: Path) -> None:
+    """A chain named features had features.h, which glibc's <math.h> includes as <features.h>: with the chain's
+    folder on the include path its own .c did not compile. Every header the compiler opens for a generated
+    .c by a name a chain's file could have (no folder, an identifier: not <bits/floatn.h>, <stdc-predef.h>)
+    is one that a chain with C code may not be named (the fixed lists of code_names, not this machine's)."""
+    import re
+
+    from chaindyn_cli.engine.routines import build_routines
+    from chaindyn_cli.export import render_code
+    from chaindyn_cli.model.code_names import code_name_problem
+    from chaindyn_cli.model.spec import parse_spec
+
+    cc = require_tool("cc")
+    routines = build_routines(parse_spec("name: arm\nlinks: [{}, {relation: perp}]\n", "arm.yaml"))
+    for file, text in render_code(routines, ("c",)).items():
+        (tmp_path / file).write_text(text, encoding="utf-8")
+    run = subprocess.run(
+        [cc, "-std=c99", f"-I{tmp_path}", "-M", str(tmp_path / "arm.c")], capture_output=True, text=True
+    )
+    assert run.returncode == 0, run.stderr
+    opened = [Path(p) for p in run.stdout.replace("\\\n", " ").split()[1:] if p.endswith(".h")]
+    names: set[str] = set()
+    for header in opened:
+        if header.parent != tmp_path:  # the chain's own dneperppar3.h aside
+            text = header.read_text(encoding="utf-8", errors="replace")
+            names |= set(re.findall(r"^\s*#\s*include\s*[<\"]([A-Za-z_]\w*)\.h[>\"]", text, flags=re.MULTILINE))
+    assert "math" in names or any(h.name == "math.h" for h in opened)
+    allowed = {name for name in names if code_name_problem(name, ("c",)) is None}
+    assert not allowed, f"a chain of these names would hide a header <math.h> opens: {sorted(allowed)}"
+    assert code_name_problem("features", ("c",)) is not None  # glibc's and musl's, whatever this machine has
+
+
+def test_a_later_derive_keeps_another_chains_file_of_the_same_name(runner: CliRunner, tmp_path: Path) -> None:
+    """Chain five's base_regressor and chain five_base's regressor are both five_base_regressor.m (and _many):
+    one run refuses the pair, but a second derive into the folder of the first replaced the other chain's
+    files without a word. Now it stops at the first file in the way, in one line naming the chains, exit 2,
+    nothing written; --force replaces them. my-arm and my_arm share every code file (my_arm.py, .c, .h)."""
+    five, five_base = tmp_path / "five.yaml", tmp_path / "five_base.yaml"
+    five.write_text("name: five\nlinks: [{}, {relation: perp}, {relation: par}]\n", encoding="utf-8")
+    five_base.write_text("name: five_base\nlinks: [{}, {relation: par}]\n", encoding="utf-8")
+    out = tmp_path / "out"
+    first = runner.invoke(main, ["derive", str(five_base), "--out", str(out), "--format", "m,c", "-q"])
+    assert first.exit_code == 0, first.output
+    before = {path.name: path.read_bytes() for path in out.iterdir()}
+    result = runner.invoke(main, ["derive", str(five), "--out", str(out), "--format", "m,c", "-q"])
+    assert result.exit_code == 2, result.output
+    assert result.output == (
+        f"chaindyn: error: {out}: five_base_regressor.m, five_base_regressor_many.m: chain five_base's code is"
+        " there, which chain five's would replace (one file name for both); not replaced without --force (or"
+        " write the two chains to separate folders)\n"
+    )
+    assert {path.name: path.read_bytes() for path in out.iterdir()} == before
+    again = runner.invoke(main, ["derive", str(five_base), "--out", str(out), "--format", "m,c", "-q"])
+    assert again.exit_code == 0, again.output  # its own files: replaced as ever
+    forced = runner.invoke(main, ["derive", str(five), "--out", str(out), "--format", "m,c", "-q", "--force"])
+    assert forced.exit_code == 0, forced.output
+    assert (out / "five_base_regressor.m").read_text(encoding="utf-8").startswith("% five: ")
+    dashed, underscored = tmp_path / "my-arm.yaml", tmp_path / "my_arm.yaml"
+    dashed.write_text("name: my-arm\nlinks: [{}]\n", encoding="utf-8")
+    underscored.write_text("name: my_arm\nlinks: [{}, {relation: par}]\n", encoding="utf-8")
+    assert runner.invoke(main, ["derive", str(dashed), "--out", str(out), "--format", "py", "-q"]).exit_code == 0
+    result = runner.invoke(main, ["derive", str(underscored), "--out", str(out), "--format", "py", "-q"])
+    assert result.exit_code == 2
+    assert result.output == (
+        f"chaindyn: error: {out / 'my_arm.py'}: chain my-arm's code is there, which chain my_arm's would replace"
+        " (one file name for both); not replaced without --force (or write the two chains to separate folders)\n"
+    )
+    assert (out / "my_arm.py").read_text(encoding="utf-8").startswith('"""my-arm: ')
 
 
 @pytest.mark.parametrize("name", ["abc", "binhex", "asyncore", "lib2to3", "annotationlib", "compression"])

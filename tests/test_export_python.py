@@ -76,6 +76,106 @@ def test_wrong_input_is_a_clear_error(modules) -> None:
         module.mass_matrix(state.q, {name: 1.0 for name in module.PARAMETERS if name != "m_3"})
 
 
+#: (q as given, the error, its message): what the one-state routines' quick check of a list or 1-D array let
+#: through to a TypeError deep inside ('0.1', [0.2]), or to a wrong answer (None on one link was [nan]);
+#: NaN and infinities, which sin(inf) ("math domain error") or a NaN pivot (not positive definite) met first
+BAD_Q = {
+    "strings": (["0.1", "0.2", "0.3"], TypeError, "q: entry 0 is not a real number: '0.1'"),
+    "a string among numbers": ([0.1, "x", 0.3], TypeError, "q: entry 1 is not a real number: 'x'"),
+    "a list among numbers": ([0.1, [0.2], 0.3], TypeError, "q: entry 1 is not a number: [0.2] (list)"),
+    "a complex number": ([0.1, 0.2, 1j], TypeError, "q: entry 2 is not a real number: 1j"),
+    "None": (None, TypeError, "q: expected 3 numbers, got None"),
+    "a string": ("0.1 0.2 0.3", TypeError, "q: expected 3 numbers, got '0.1 0.2 0.3'"),
+    "ragged": ([[0.1, 0.2], [0.3]], ValueError, "q: expected 3 values, got 2"),
+    "states as rows": (np.zeros((2, 3)), ValueError, "q: expected 3 values, got 6 (shape (2, 3))"),
+    "NaN": ([0.1, float("nan"), 0.3], ValueError, "q: entry 1 is nan, not a finite number"),
+    "inf in an array": (np.array([0.1, np.inf, 0.3]), ValueError, "q: entry 1 is inf, not a finite number"),
+    "-inf in a tuple": ((0.1, 0.2, -np.inf), ValueError, "q: entry 2 is -inf, not a finite number"),
+    "too large": ([0.1, 0.2, 10**400], ValueError, "q: entry 2 is too large for a float"),
+}
+
+
+@pytest.mark.parametrize(("q", "error", "message"), BAD_Q.values(), ids=BAD_Q.keys())
+def test_a_q_that_is_no_numbers_is_a_clear_error(modules, q: object, error: type, message: str) -> None:
+    item, module, _ = modules["dneperppar3"]
+    state = item.states[0]
+    for routine, call in (
+        ("forward_dynamics", lambda: module.forward_dynamics(q, state.qd, state.tau, state.p(item.chain), state.g)),
+        ("mass_matrix", lambda: module.mass_matrix(q, state.p(item.chain))),
+        ("regressor", lambda: module.regressor(q, state.qd, state.qdd, state.k(item.chain), state.g)),
+    ):
+        with pytest.raises(error) as raised:
+            call()
+        assert raised.value.args == (message,), routine
+        assert type(raised.value) is error, routine
+
+
+def test_p_k_and_the_other_vectors_are_checked_alike(modules) -> None:
+    """Each argument is named, and an entry of p or k with its parameter's name, from a sequence or a mapping."""
+    item, module, _ = modules["dneperppar3"]
+    state = item.states[0]
+    q, p = state.q, dict(zip(module.PARAMETERS, state.p(item.chain).tolist()))
+    cases = [
+        (lambda: module.mass_matrix(q, {**p, "L_1": "0.3"}), TypeError, "p: L_1 (entry 0) is not a real number: '0.3'"),
+        (
+            lambda: module.mass_matrix(q, [*list(p.values())[:7], np.nan]),
+            ValueError,
+            "p: m_3 (entry 7) is nan, not a finite number",
+        ),
+        (lambda: module.mass_matrix(q, None), TypeError, "p: expected 8 numbers, got None"),
+        (
+            lambda: module.regressor(q, q, q, {"L_1": 0.3, "L_2": None}, [0, 0, 9.81]),
+            TypeError,
+            "k: L_2 (entry 1) is not a real number: None",
+        ),
+        (lambda: module.gravity(q, p, [0, 0, np.inf]), ValueError, "g: entry 2 is inf, not a finite number"),
+        (lambda: module.velocity_terms(q, [0, "0", 0], p), TypeError, "qd: entry 1 is not a real number: '0'"),
+        (lambda: module.gravity_many([q], p, [0, 0, np.nan]), ValueError, "g: entry 2 is nan, not a finite number"),
+        (lambda: module.mass_matrix_many([[0.1, "x", 0.3]], p), TypeError, "q: entry (0, 1) is not a real number: 'x'"),
+        (lambda: module.mass_matrix_many(None, p), TypeError, "q: expected an array of numbers, got None"),
+    ]
+    for call, error, message in cases:
+        with pytest.raises(error) as raised:
+            call()
+        assert raised.value.args == (message,)
+
+
+def test_numbers_of_any_kind_and_a_column_are_read_as_floats(modules) -> None:
+    """What is a number is taken as one (Decimal, Fraction, ints, NumPy scalars), and a column (3, 1) as the
+    array of that shape is; a state with NaN in a _many call is that state's NaN (as NumPy has it)."""
+    from decimal import Decimal
+    from fractions import Fraction
+
+    item, module, _ = modules["dneperppar3"]
+    state = item.states[0]
+    p = state.p(item.chain)
+    q = state.q.tolist()
+    expected = module.mass_matrix(q, p)
+    for same in ([[v] for v in q], np.array(q).reshape(3, 1), [Decimal(repr(v)) for v in q], tuple(map(np.float64, q))):
+        assert np.array_equal(module.mass_matrix(same, p), expected)
+    assert np.array_equal(module.mass_matrix([Fraction(1, 2), 0, 1], p), module.mass_matrix([0.5, 0.0, 1.0], p))
+    assert np.array_equal(module.mass_matrix(q, [Decimal(repr(v)) for v in p.tolist()]), expected)
+    states = np.array([q, [0.1, np.nan, 0.3]])
+    taus = module.gravity_many(states, p, state.g)
+    assert np.array_equal(taus[0], module.gravity(q, p, state.g)) and np.isnan(taus[1]).all()
+
+
+def test_none_for_the_one_angle_of_one_link_is_an_error_not_nan(tmp_path) -> None:
+    """np.asarray(None, dtype=float) is nan, of one entry: a one-link chain's routines took q=None as [nan]."""
+    from chaindyn_cli.engine.routines import build_routines
+    from chaindyn_cli.model.spec import parse_spec
+
+    ((file, code),) = render_code(build_routines(parse_spec("name: one1\nlinks: [{}]\n", "one1.yaml")), ("py",)).items()
+    (tmp_path / file).write_text(code, encoding="utf-8")
+    module = import_module(tmp_path / file)
+    p = [1.0] * len(module.PARAMETERS)
+    for call in (lambda: module.mass_matrix(None, p), lambda: module.gravity(None, p, [0, 9.81, 0])):
+        with pytest.raises(TypeError) as raised:
+            call()
+        assert raised.value.args == ("q: expected 1 number, got None",)
+    assert module.gravity([0.3], p, [0, 9.81, 0]).shape == (1,)
+
+
 def test_forward_dynamics_raises_when_the_mass_matrix_is_not_positive_definite(modules) -> None:
     item, module, _ = modules["dneperppar3"]
     state = item.states[0]

@@ -4,13 +4,16 @@ forward_dynamics reports pivot 2 in every language instead of the generator divi
 
 from __future__ import annotations
 
+import warnings
+from pathlib import Path
+
 import numpy as np
 import pytest
 from export_harness import assert_close, call_c, compile_library, import_module, random_states, references, run_octave
 
 from chaindyn_cli.engine.routines import build_routines
 from chaindyn_cli.export import render_code
-from chaindyn_cli.model.spec import parse_spec
+from chaindyn_cli.model.spec import load_spec, parse_spec
 
 SPEC = "name: still2\nlinks:\n  - {}\n  - {relation: par, cog: [0, 0, 0]}\n"
 COMPARED = ("mass_matrix", "gravity", "velocity_terms", "inverse_dynamics")
@@ -240,3 +243,41 @@ def test_the_first_failing_pivot_and_the_failing_states_are_named(derived, tmp_p
     assert np.isnan(rows[[1, 3]]).all() and np.isfinite(rows[[0, 2]]).all()
     message = "sometimes2_forward_dynamics_many: the mass matrix is not positive definite"
     assert errors == {"some1": f"{message} (pivot 1 at state 2)", "none1": f"{message} (pivot 1 at state 1)"}
+
+
+# -- failing at different pivots in different states: every one named ---------------------------------------
+#: dneperppar3 with a negative last mass: state 0 fails at pivot 2, state 1 at pivot 1 (the audit's states)
+NEGATIVE_M3 = {"L_1": 0.3, "Lcog1": 0.15, "m_1": 2.0, "L_2": 0.5, "Lcog2": 0.25, "m_2": 1.5, "Lcog3": 0.2, "m_3": -1.0}
+TWO_PIVOTS = np.array([[0.822, -1.381, -2.754], [1.329, 0.152, -1.139]])
+
+
+def test_forward_dynamics_many_names_every_failing_state_with_its_own_pivot(derived, tmp_path) -> None:
+    """Python's forward_dynamics_many raised at the first pivot that failed in any state, naming only the states
+    of that pivot (state 1, pivot 1), not state 0, which fails at pivot 2. Every failing state is named now,
+    with its first failing pivot: the one its own forward_dynamics reports, and Octave's _many status."""
+    spec = load_spec(Path(__file__).resolve().parents[1] / "specs" / "threelink" / "dneperppar3.yaml")
+    routines = build_routines(spec, derived(spec))
+    files = render_code(routines, ("py", "m"))
+    for file, text in files.items():
+        (tmp_path / file).write_text(text, encoding="utf-8")
+    module = import_module(tmp_path / "dneperppar3.py")
+    p, g = [NEGATIVE_M3[name] for name in module.PARAMETERS], [0.0, 0.0, 9.81]
+    zero = np.zeros_like(TWO_PIVOTS)
+    for state, pivot in ((0, 2), (1, 1)):
+        with pytest.raises(np.linalg.LinAlgError, match=rf"\(pivot {pivot}\)$"):
+            module.forward_dynamics(TWO_PIVOTS[state], zero[state], zero[state], p, g)
+    message = "dneperppar3.forward_dynamics_many: the mass matrix is not positive definite"
+    with warnings.catch_warnings(), pytest.raises(np.linalg.LinAlgError) as raised:
+        warnings.simplefilter("error")  # the failing states go on as NaN: no square root of a negative pivot
+        module.forward_dynamics_many(TWO_PIVOTS, zero, zero, p, g)
+    assert str(raised.value) == f"{message} (pivot 1) in state 1; (pivot 2) in state 0 (rows, from 0)"
+    many = np.vstack([TWO_PIVOTS[[0, 1]]] * 4)  # eight states: five named per pivot at most
+    with pytest.raises(np.linalg.LinAlgError) as raised:
+        module.forward_dynamics_many(many, np.zeros_like(many), np.zeros_like(many), p, g)
+    assert (
+        str(raised.value) == f"{message} (pivot 1) in states 1, 3, 5, 7; (pivot 2) in states 0, 2, 4, 6 (rows, from 0)"
+    )
+    results = run_octave(
+        tmp_path, [("fd", "dneperppar3_forward_dynamics_many", [TWO_PIVOTS, zero, zero, np.array(p), np.array(g)], 2)]
+    )
+    assert results["fd"][1].tolist() == [2.0, 1.0]
