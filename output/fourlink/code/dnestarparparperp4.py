@@ -218,6 +218,8 @@ def _states(x, n, name, count=None):
 def _array(x, name):
     """x as an array of floats, or the TypeError or ValueError that names the argument and the entry that is
     not a real number (a string, None, a complex number: np.asarray(x, float) reads '0.1' as 0.1)."""
+    if x is None:
+        raise TypeError(f"{name}: expected an array of numbers, got None")
     try:
         values = np.asarray(x)
         if values.dtype.kind in "fiub":
@@ -253,7 +255,7 @@ def _failing(message, status, pivot, k, count):
     parameters alone fails in every state that has not failed yet: nothing more to find."""
     if status is None:
         status = np.zeros(count, dtype=int)
-    bad = ~(pivot > 0.0)
+    bad = ~np.greater(pivot, 0.0)  # a NumPy bool for a number too (~ of Python's False is -1)
     status[bad & (status == 0)] = k
     if np.ndim(pivot) == 0:
         raise _not_definite(message, status, k)
