@@ -256,8 +256,9 @@ def test_what_changes_no_torque_anywhere_in_the_chain_is_not_held_against_the_fa
     """An all-parallel chain: offsets along the axes, COGs along them and every product of inertia change no
     torque (the link-1 rule, proven instead of known): named as such, the model reduces without --ideal, the
     proof runs against the model itself, and Pinocchio's torques (with those quantities) are the family
-    chain's. A COG off the line across the axes does change them and still breaks it (a regression: anything
-    the family has no place for made it 'does not reduce', 0 % of M and tau notwithstanding)."""
+    chain's. A COG off the line across the axes, on a link with a child, does change them and still breaks it
+    (a regression: anything the family has no place for made it 'does not reduce', 0 % of M and tau
+    notwithstanding; on the last link, the family's x turns toward it)."""
 
     spec = parse_spec(
         "name: p\nlinks: [{}, {relation: par, offset: d, cog: [Lcog2, 0, zcog2]}, {relation: par}]\ninertia: full\n",
@@ -274,7 +275,9 @@ def test_what_changes_no_torque_anywhere_in_the_chain_is_not_held_against_the_fa
     ]
     assert verdict.neglected == (0.0, 0.0)
     assert_family_is_pinocchio(spec, reduced, verdict, seed=7)
-    across = parse_spec("name: y\nlinks: [{}, {relation: par, offset: d, cog: [Lcog2, ycog2, 0]}]\n", "y")
+    across = parse_spec(
+        "name: y\nlinks: [{}, {relation: par, offset: d, cog: [Lcog2, ycog2, 0]}, {relation: par}]\n", "y"
+    )
     broken = prove(reduce_linkage(linkage_from_spec(across), {}, []), ideal=False)
     assert not broken.reduces and not broken.no_effect and broken.without_effect == []
     assert broken.left_out == [
@@ -828,14 +831,15 @@ def test_what_the_family_has_no_place_for_but_changes_no_torque_reduces(
 
 
 def test_what_the_family_has_no_place_for_and_changes_torques_still_breaks_it(tmp_path: Path) -> None:
-    """A COG off the link line across a parallel axis changes the torques: 'does not reduce exactly', exit 1,
-    its size named, as before; --ideal leaves it out and reduces."""
+    """A COG off the link line across a parallel axis (on a link with a child: a last link's x turns toward
+    its COG) changes the torques: 'does not reduce exactly', exit 1, its size named, as before; --ideal
+    leaves it out and reduces."""
     path = tmp_path / "y.yaml"
-    path.write_text("name: y\nlinks: [{}, {relation: par, offset: d, cog: [Lcog2, ycog2, 0]}]\n")
+    path.write_text("name: y\nlinks: [{}, {relation: par, offset: d, cog: [Lcog2, ycog2, 0]}, {relation: par}]\n")
     result = run([str(path)])
     assert result.exit_code == 1, result.output
     lines = result.output.splitlines()
-    assert lines[1] == "does not reduce exactly to dnepar2 (∥, one of the 18 published)"
+    assert lines[1] == "does not reduce exactly to dneplanar3 (∥∥, one of the 18 published)"
     assert "  the family has no place for: link 2's COG is off its link line by y ycog2" in lines
     assert "no effect on the dynamics" not in result.output
     size = next(line for line in lines if line.startswith("  their size: "))
@@ -1356,6 +1360,28 @@ def test_a_family_frame_turned_by_the_parameters_maps_with_that_angle(
     )
     document, mass, tau = printed_mapping_against_the_model(on_line, [])
     assert document["reduces"] and not document["left_out"] and max(mass, tau) < 1e-9, (document["left_out"], mass, tau)
+
+
+LAST_COG_ACROSS = [
+    ("cog-x-y", "name: cog\nlinks: [{}, {relation: par}, {relation: perp, cog: [xc, yc, 0]}]\n", [], "atan2(yc, xc)"),
+    ("planar-tip-locked-across", FOUR_PLANAR, ["--lock", "4=90"], "atan(Lcog4*m_4/(L_3*m_4 + Lcog3*m_3))"),
+]
+
+
+@pytest.mark.parametrize(("model", "text", "args", "turn"), LAST_COG_ACROSS, ids=[c[0] for c in LAST_COG_ACROSS])
+def test_a_last_links_cog_across_its_axis_in_symbols_turns_the_family_frame(
+    model: str, text: str, args: list[str], turn: str, tmp_path: Path
+) -> None:
+    """A last link's COG at [xc, yc, 0], or a tip locked across its link (the merged COG a fraction of the
+    parameters): the family's x turns toward the COG, as it does for numbers, and the model reduces, the
+    printed mapping having the model's torques in Pinocchio (a regression: in symbols the COG was left off
+    the line, and the model did not reduce where its numbers did)."""
+    path = tmp_path / f"{model}.yaml"
+    path.write_text(text)
+    result = run([str(path), *args])
+    assert result.exit_code == 0 and f"theta_3 = theta + {turn}\n" in result.output, result.output
+    document, mass, tau = printed_mapping_against_the_model(path, args)
+    assert document["reduces"] and not document["left_out"] and max(mass, tau) < 1e-9, (document, mass, tau)
 
 
 TURNED = (

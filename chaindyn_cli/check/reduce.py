@@ -446,6 +446,8 @@ def reframe(reduced: Reduced) -> Reframed:
                 found = _single_axis(across, world[k - 1][0])
                 if found is None and all(v.is_number for v in across):
                     found = _numeric_direction(across, z, parent_axes[:, 0])
+                if found is None and _written(across):
+                    found = _symbolic_direction(across)
                 if found is not None:
                     x = found[0]
         cos, sin = _dot(parent_axes[:, 0], x), _dot(parent_axes[:, 1], x)
@@ -906,8 +908,8 @@ def numeric_instance(reduced: Reduced, seed: int) -> tuple[Reduced, dict[sp.Symb
 def _on_numbers(reframed: Reframed, instance: Reduced, numbers: Mapping[sp.Symbol, sp.Expr]) -> Reframed:
     """The symbolic model's frames, with the numbers of `instance` put in: the frames (and so the mapping)
     printed are the ones the proof on numbers checks. Re-framing the numbers afresh would not do: with numbers,
-    a last link's x turns toward its COG, which for symbols is a zero-angle offset that depends on the
-    parameters (atan2 of the COG's parts), and the proof would check a mapping other than the one printed."""
+    a last link's x turns toward its COG, which in symbols carrying a rotation's long fractions stays put
+    (`_written`), and the proof would check a mapping other than the one printed."""
     put = lambda m: m.xreplace(numbers).applyfunc(sp.expand)
     frames = [
         replace(f, axes=put(f.axes), origin=put(f.origin), length=sp.expand(sp.sympify(f.length).xreplace(numbers)))
