@@ -438,6 +438,82 @@ def test_small_inertias_keep_every_digit_and_float_noise_is_dropped(tmp_path: Pa
     assert largest_difference(spec, {}, PinRobot(SMALL_BODIES, imported.joints), seed=3) < REL
 
 
+#: A point mass (link c: all-zero inertia) below a turn that is no quarter turn (j1's yaw, 30 deg): its place in
+#: its body's frame is a float; {more} adds links fixed below it.
+POINT_MASS_BELOW_A_TURN = """<?xml version="1.0"?>
+<robot name="pm">
+  <link name="base"/>
+  <link name="a"/>
+  <link name="b"/>
+  <link name="c"><inertial><origin xyz="0.0727 0 0"/><mass value="0.873"/>
+    <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/></inertial></link>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="a"/><origin rpy="0 0 0.5235987755982988"/>
+    <axis xyz="0 0 1"/><limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+  <joint name="j2" type="revolute"><parent link="a"/><child link="b"/><origin xyz="-0.211 0 0"/>
+    <axis xyz="0 0 1"/><limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+  <joint name="j3" type="revolute"><parent link="b"/><child link="c"/><origin xyz="0.328 -0.07 0"
+    rpy="1.5707963267948966 0 0"/><axis xyz="0 0 1"/><limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+  {more}
+</robot>
+"""
+#: A second point mass fixed below c, through a joint turned 1 rad, at c's own COG (0.05 + 0.0227 along c's x
+#: axis, by other float sums, and different in the last bits) or further along that axis: the two a point
+#: mass still, or a rod with no moment about its own axis.
+SECOND_POINT_MASS = """<link name="d"><inertial><origin xyz="{x} {y} 0"/><mass value="0.4"/>
+    <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/></inertial></link>
+  <joint name="f" type="fixed"><parent link="c"/><child link="d"/><origin xyz="0.05 0 0" rpy="0 0 1"/></joint>"""
+# (id, what {more} is, link 3's moments of inertia that are exactly 0); d at 0.0227 (cos 1, -sin 1) and 0.2 (cos 1,
+# -sin 1) in the frame of f
+POINT_MASSES = [
+    ("one-point-mass", "", ["Ixx3", "Ixy3", "Ixz3", "Iyy3", "Iyz3", "Izz3"]),
+    (
+        "two-at-one-place",
+        SECOND_POINT_MASS.format(x="0.012264862343206773", y="-0.01910139135513925"),
+        ["Ixx3", "Ixy3", "Ixz3", "Iyy3", "Iyz3", "Izz3"],
+    ),
+    (
+        "two-on-a-line",
+        SECOND_POINT_MASS.format(x="0.10806046117362796", y="-0.16829419696157932"),
+        ["Ixx3", "Ixy3", "Ixz3", "Iyz3"],
+    ),
+]
+
+
+@pytest.mark.parametrize(("more", "zeros"), [case[1:] for case in POINT_MASSES], ids=[c[0] for c in POINT_MASSES])
+def test_a_point_mass_below_a_turn_has_no_inertia_of_float_noise(more: str, zeros: list[str]) -> None:
+    """A point mass's moments about its own COG are 0, whatever the turns above it: they were m d^2 of the
+    1e-17 a float COG (first moment / mass) missed itself by, 5e-67 (a spec refuses a value below 1e-50: the
+    import failed on a number not in the file) or 1.7e-34 (and --symbolic-inertia left Iyy3, Izz3 to
+    identify, which the file sets to 0). Two point masses at one place are one; on a line, no moment about
+    it. Pinocchio agrees."""
+    text = POINT_MASS_BELOW_A_TURN.replace("{more}", more)
+    imported = import_urdf("pm.urdf", data=text.encode())
+    values = dict(parse_spec(imported.text, "pm.yaml").values)
+    moments = {key: values[key] for key in values if re.fullmatch(r"I\w\w3", key)}
+    assert {key: value for key, value in moments.items() if value == 0} == dict.fromkeys(zeros, 0)
+    assert all(abs(value) > 1e-4 for value in moments.values() if value)  # the rod's m1 m2 / (m1 + m2) L^2
+    assert largest_difference(parse_spec(imported.text, "pm.yaml"), {}, PinRobot(text, imported.joints), 3) < REL
+    symbolic = import_urdf("pm.urdf", data=text.encode(), symbolic_inertia=True).text
+    hidden = {key for key in left_out(symbolic) if re.fullmatch(r"I\w\w3", key)}
+    assert hidden == {key for key, value in moments.items() if value}
+
+
+@pytest.mark.parametrize("zero", [30, 45, 17.5])
+def test_a_spec_with_a_zero_no_quarter_turn_exports_and_imports_back(zero: float, tmp_path: Path) -> None:
+    """cog: 0.5 and no inertia (point masses), link 1 turned zero deg: the exported URDF imports back with
+    link 3's tensor 0 (at 45 deg the import failed on a 5e-67 Ixx3) and Pinocchio agrees."""
+    spec = parse_spec(
+        f"name: rt\nlinks: [{{zero: {zero}}}, {{relation: par}}, {{relation: perp}}]\ncog: 0.5\n"
+        "values: {L_1: 0.211, m_1: 1, L_2: 0.328, m_2: 1.7, L_3: 0.218, m_3: 0.873}\n",
+        "rt.yaml",
+    )
+    text = export_urdf(spec)
+    imported = import_urdf("rt.urdf", data=text.encode())
+    values = dict(parse_spec(imported.text, "rt.yaml").values)
+    assert [key for key, value in values.items() if key.startswith("I") and value] == []
+    assert largest_difference(parse_spec(imported.text, "rt.yaml"), {}, PinRobot(text, imported.joints), 3) < REL
+
+
 @needs_robots
 def test_ur5_structure_as_the_issue_describes_it() -> None:
     """Joint 2 sits 0.13585 m along its own axis from joint 1's (they meet: perpz); joint 3 0.425 m along the

@@ -613,14 +613,17 @@ def exact(value: Number) -> Fraction:
     return Fraction(format(value, f".{DIGITS}f"))
 
 
-def exact_inertia(tensor: Sequence[Sequence[Number]]) -> list[list[Fraction]]:
-    """An inertia tensor for the spec, to INERTIA_DIGITS significant digits of its largest entry: what the
-    file wrote, and what merging bodies makes of it, without the float noise of rotations where a zero
-    belongs (1e-21 beside 1e-5)."""
-    largest = max(abs(Fraction(value)) for row in tensor for value in row)
+def exact_inertia(tensor: Sequence[Sequence[Number]], noise: Number = 0) -> list[list[Fraction]]:
+    """An inertia tensor for the spec, to INERTIA_DIGITS significant digits of its largest entry or of the
+    size of its float noise (`noise`: what _merge says the parts' floats carry), whichever is larger: what
+    the file wrote, and what merging bodies makes of it, without the float noise of rotations where a zero
+    belongs (1e-21 beside 1e-5; and beside nothing, a point mass's 1e-35, where the tensor's own largest
+    entry is the noise). An exact zero tensor stays 0."""
+    largest = max(max(abs(Fraction(value)) for row in tensor for value in row), abs(Fraction(noise)))
     if not largest:
         return [[Fraction(0)] * len(row) for row in tensor]
-    place = math.floor(math.log10(largest)) - (INERTIA_DIGITS - 1)
+    # the logarithm of numerator and denominator: a Fraction below a float's range (1e-330) is no float
+    place = math.floor(math.log10(largest.numerator) - math.log10(largest.denominator)) - (INERTIA_DIGITS - 1)
     quantum = Fraction(10) ** place
     return [[round(Fraction(value) / quantum) * quantum for value in row] for row in tensor]
 
@@ -1180,11 +1183,20 @@ def _misaligned(urdf: Urdf, body: _Body, bodies: Sequence[_Body], error: float, 
 
 def _merge(
     urdf: Urdf, poses: dict[str, tuple[Vec, Mat]], links: Iterable[str], frame: _Frame
-) -> tuple[Number, Vec, Mat]:
+) -> tuple[Fraction, Vec, Mat, Fraction]:
     """Mass, COG and inertia about the COG of the links of one body, in the body's frame (a massless body: COG 0,
-    and its parts' inertias, which no point of reference changes, summed)."""
+    and its parts' inertias, which no point of reference changes, summed); and the size of the float noise in
+    the inertia (0 where every part is exact), for exact_inertia.
+
+    Each part's COG and tensor in the body's frame are floats where a rotation on the way is no quarter turn;
+    the merge itself is exact, in Fractions of those floats: a single part's tensor then comes out as it went
+    in (its COG is the body's: no shift), and an all-zero tensor stays 0. In floats, COG = first moment / mass
+    left d ~ 1e-17 where it is 0, and m d^2 a 1e-35 "inertia" of a point mass, which a spec refuses
+    (below 1e-50) or reads as a parameter to identify. Where several parts are shifted, their floats' own
+    noise is of the size of their moments m |c|^2 + |I| times a float's precision: that is the noise."""
     rotation_t = transpose(frame.rotation)
-    parts = []
+    parts: list[tuple[Fraction, Vec, Mat]] = []
+    rounded = False  # whether any part's numbers are floats (a rotation on the way no quarter turn)
     for name in links:
         inertial = urdf.links[name].inertial
         if inertial is None or (inertial.mass == 0 and not any(any(row) for row in inertial.inertia)):
@@ -1195,10 +1207,11 @@ def _merge(
         to_frame = matmul(rotation_t, matmul(r, rot))
         cog = apply(rotation_t, sub(add(p, apply(r, xyz)), frame.origin))
         inertia = matmul(to_frame, matmul(inertial.inertia, transpose(to_frame)))
-        parts.append((inertial.mass, cog, inertia))
+        rounded = rounded or any(isinstance(v, float) for v in (*cog, *(v for row in inertia for v in row)))
+        parts.append((inertial.mass, _fractions(cog), tuple(_fractions(row) for row in inertia)))  # type: ignore[misc]
     zero = Fraction(0)
     mass = sum((m for m, _, _ in parts), zero)
-    first = (zero, zero, zero)
+    first: Vec = (zero, zero, zero)
     for m, c, _ in parts:
         first = add(first, scale(m, c))
     # With no mass the COG is nowhere in particular (the spec's 0): each part's inertia then only turns with the
@@ -1212,7 +1225,18 @@ def _merge(
         for i in range(3):
             for j in range(3):
                 total[i][j] = total[i][j] + inertia[i][j] + m * ((d2 if i == j else 0) - d[i] * d[j])
-    return mass, cog, tuple(tuple(row) for row in total)  # type: ignore[return-value]
+    noise = zero
+    if rounded:
+        sizes = [max(abs(v) for row in inertia for v in row) for _, _, inertia in parts]
+        if len(parts) > 1:  # shifted: the moments of the parts' positions carry their noise too
+            sizes += [m * dot(c, c) for m, c, _ in parts]
+        noise = sum(sizes, zero)
+    return mass, cog, tuple(tuple(row) for row in total), noise  # type: ignore[return-value]
+
+
+def _fractions(values: Iterable[Number]) -> Vec:
+    """Numbers as exact Fractions (a float's own value, every bit of it), for arithmetic that adds no noise."""
+    return tuple(Fraction(v) for v in values)  # type: ignore[return-value]
 
 
 def import_urdf(
@@ -1432,7 +1456,7 @@ def _spec_lines(
         placement, numbers = _placement(body, frame, parent, first_child, named=left_out == ("",))
         keys += placement
         values.update(numbers)
-        mass, cog, inertia = _merge(urdf, poses, body.links, frame)
+        mass, cog, inertia, noise = _merge(urdf, poses, body.links, frame)
         names = []
         for axis_name, c in zip("xyz", (exact(c) for c in cog)):
             symbol = f"{axis_name}cog{i}"
@@ -1442,7 +1466,7 @@ def _spec_lines(
                 values[symbol] = c
         keys.append("cog: [" + ", ".join(names) + "]")
         values[f"m_{i}"] = exact(mass)
-        moments = exact_inertia(inertia)
+        moments = exact_inertia(inertia, noise)
         for key, (r, c) in zip(("xx", "xy", "xz", "yy", "yz", "zz"), ((0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2))):
             values[f"I{key}{i}"] = moments[r][c]
         link_lines.append("  - {" + ", ".join(keys) + "}" + f"  # joint {body.joint.name}")
