@@ -1081,11 +1081,55 @@ BAD_URDFS = [
         "URDF:3: link 'a': its inertia is not positive semi-definite (principal moments -0.5, 1, 2.5): a negative"
         " moment of inertia about some axis, which no body has",
     ),
+    # A number as urdfdom reads one (ASCII digits, sign, point, exponent), or refused as it refuses it: read by
+    # Python's Fraction, 1_5 was 15, Arabic-Indic digits their digits, and 3/10 three tenths.
     (
         "a-number-that-is-not-one",
         robot(joint("j1", "base", "a")).replace('<mass value="1"/>', '<mass value="0.8kg"/>', 1),
         {},
-        "URDF:2: <mass value='0.8kg'>: expected 1 number",
+        "URDF:2: <mass value='0.8kg'>: '0.8kg' is not a number as urdfdom reads one (ASCII digits, an optional"
+        " sign, point and exponent: -1.5e-3)",
+    ),
+    (
+        "digit-separator-other-digits-and-a-fraction",
+        robot(joint("j1", "base", "a"), joint("j2", "a", "b"))
+        .replace('<mass value="1"/>', '<mass value="1_5"/>', 1)
+        .replace('<link name="a"><inertial><mass value="1"/>', '<link name="a"><inertial><mass value="\u0661"/>')
+        .replace('<origin xyz="0.1 0 0"', '<origin xyz="3/10 0 0"', 1),
+        {},
+        "URDF:2: <mass value='1_5'>: '1_5' is not a number as urdfdom reads one (ASCII digits, an optional sign,"
+        " point and exponent: -1.5e-3)\n"
+        "URDF:3: <mass value='\u0661'>: '\u0661' is not a number as urdfdom reads one (ASCII digits, an optional"
+        " sign, point and exponent: -1.5e-3)\n"
+        "URDF:5: <origin xyz='3/10 0 0'>: '3/10' is not a number as urdfdom reads one (ASCII digits, an optional"
+        " sign, point and exponent: -1.5e-3)",
+    ),
+    (
+        "infinite-or-not-a-number",
+        robot(joint("j1", "base", "a", axis="0 0 1e"))
+        .replace('ixx="1"', 'ixx="inf"', 1)
+        .replace('izz="1"', 'izz="NaN"', 1),
+        {},
+        "URDF:2: <inertia ixx='inf'>: 'inf' is not a number as urdfdom reads one (ASCII digits, an optional sign,"
+        " point and exponent: -1.5e-3)\n"
+        "URDF:2: <inertia izz='NaN'>: 'NaN' is not a number as urdfdom reads one (ASCII digits, an optional sign,"
+        " point and exponent: -1.5e-3)\n"
+        "URDF:4: <axis xyz='0 0 1e'>: '1e' is not a number as urdfdom reads one (ASCII digits, an optional sign,"
+        " point and exponent: -1.5e-3)",
+    ),
+    (  # a range only warns, but urdfdom refuses the file for it; on any joint, and its effort and velocity too
+        "limits-that-are-no-numbers",
+        robot(
+            joint("j1", "base", "a", extra='<limit lower="abc" upper="inf" effort="1" velocity="1"/>'),
+            joint("j2", "a", "b", kind="continuous", extra='<limit effort="1_0" velocity="1"/>'),
+        ),
+        {},
+        "URDF:5: <limit lower='abc'>: 'abc' is not a number as urdfdom reads one (ASCII digits, an optional sign,"
+        " point and exponent: -1.5e-3)\n"
+        "URDF:5: <limit upper='inf'>: 'inf' is not a number as urdfdom reads one (ASCII digits, an optional sign,"
+        " point and exponent: -1.5e-3)\n"
+        "URDF:6: <limit effort='1_0'>: '1_0' is not a number as urdfdom reads one (ASCII digits, an optional sign,"
+        " point and exponent: -1.5e-3)",
     ),
     (
         "joint-without-type",
@@ -1135,6 +1179,17 @@ BAD_URDFS = [
         " chaindyn import <(xacro r.urdf)",
     ),
 ]
+
+
+@pytest.mark.parametrize(("written", "value"), [("+2", 2), (".5", 0.5), ("5.", 5), ("1E+2", 100), ("2.5e-1", 0.25)])
+def test_every_form_of_number_urdfdom_reads_is_read(written: str, value: float) -> None:
+    """The forms urdfdom reads (a sign, no digit before or after the point, an exponent) are read as it reads
+    them; Pinocchio loads the same mass."""
+    text = robot(joint("j1", "base", "a")).replace(
+        '<link name="a"><inertial><mass value="1"/>', f'<link name="a"><inertial><mass value="{written}"/>'
+    )
+    values = dict(parse_spec(import_urdf("r.urdf", data=text.encode()).text, "r.yaml").values)
+    assert values["m_1"] == Fraction(value) == pin.buildModelFromXML(text).inertias[1].mass
 
 
 @pytest.mark.parametrize(("case", "text", "options", "expected"), BAD_URDFS, ids=[c[0] for c in BAD_URDFS])

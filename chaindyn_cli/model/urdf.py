@@ -75,6 +75,13 @@ INERTIA_DIGITS = 15
 #: below it, the products the merge and the frames form (inertia times length squared, ...) stay far inside
 #: a float's range (1e308), where 1e300 overflowed.
 MAX_MAGNITUDE = 1e12
+#: A number as urdfdom (Pinocchio's parser) reads one, through a C++ stream in the classic locale: ASCII
+#: digits, an optional sign, point and exponent (0.15, -.5e1, 5.). Python's Fraction and float read more that
+#: urdfdom refuses ("Inertial: mass [1_5] is not a float"): 1_5 (15), Arabic-Indic digits, 3/10, inf, nan.
+URDF_NUMBER = re.compile(r"[-+]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][-+]?[0-9]+)?")
+#: What a message on a number urdfdom refuses says a number is
+URDF_NUMBER_WORDS = "a number as urdfdom reads one (ASCII digits, an optional sign, point and exponent: -1.5e-3)"
+
 #: The largest angle in an rpy= (radians): beyond it a float no longer tells one quarter turn from the next
 #: (1e16 rad has a spacing of 2 rad), so such an angle would be snapped to an arbitrary multiple of 90 deg.
 MAX_ANGLE = 1e6
@@ -240,15 +247,14 @@ class _Reader:
         if long := next((part for part in parts if LONG_EXPONENT.search(part)), None):
             self.fail(element, f"<{element.tag} {attribute}={text!r}>: {long} has an exponent beyond 999")
             return (Fraction(0),) * count
-        try:
-            values = tuple(Fraction(part) for part in parts)
-        except (ValueError, ZeroDivisionError):
-            values = ()
-        if len(values) != count:
+        if len(parts) != count:
             self.fail(
                 element, f"<{element.tag} {attribute}={text!r}>: expected {count} number{'s' if count > 1 else ''}"
             )
             return (Fraction(0),) * count
+        if self.not_numbers(element, attribute, text, parts):
+            return (Fraction(0),) * count
+        values = tuple(Fraction(part) for part in parts)
         angle = attribute == "rpy"
         huge = [part for part, value in zip(parts, values) if abs(value) > (MAX_ANGLE if angle else MAX_MAGNITUDE)]
         if huge:
@@ -256,6 +262,14 @@ class _Reader:
             self.fail(element, f"<{element.tag} {attribute}={text!r}>: {huge[0]} is {what}")
             return (Fraction(0),) * count
         return values
+
+    def not_numbers(self, element: ET.Element, attribute: str, text: str, parts: Sequence[str]) -> bool:
+        """Whether a part is no number as urdfdom reads one (URDF_NUMBER), reported naming the first: read by
+        Fraction or float, 1_5 was 15 and 3/10 three tenths, where Pinocchio refuses the file."""
+        bad = next((part for part in parts if not URDF_NUMBER.fullmatch(part)), None)
+        if bad is not None:
+            self.fail(element, f"<{element.tag} {attribute}={text!r}>: {bad!r} is not {URDF_NUMBER_WORDS}")
+        return bad is not None
 
     def origin(self, parent: ET.Element, where: str) -> tuple[tuple[Vec, Mat], Mat | None]:
         """The origin (xyz, rotation with angles near a quarter turn read as it), and the rotation by the
@@ -496,22 +510,26 @@ def _joint(reader: _Reader, element: ET.Element, links: dict[str, Link], known: 
             reader.numbers(follows, key, 1, default)[0] for key, default in (("multiplier", "1"), ("offset", "0"))
         )
         mimic = Mimic(follows.get("joint", ""), multiplier, offset)
-    limits = _limits(element) if kind == "revolute" else None
+    limits = _limits(reader, element)  # any joint's <limit>: urdfdom reads (and refuses) it whatever the type
+    limits = limits if kind == "revolute" else None
     limitless = kind == "revolute" and element.find("limit") is None
     line = reader.line(element)
     return Joint(name, kind, ends["parent"], ends["child"], origin, axis, mimic, line, limits, limitless, written)
 
 
-def _limits(element: ET.Element) -> tuple[float, float] | None:
-    """A revolute joint's range, as urdfdom reads it (lower and upper default to 0); None where the file gives
-    none it can read: the range only warns (a lock outside it), it never refuses a robot."""
+def _limits(reader: _Reader, element: ET.Element) -> tuple[float, float] | None:
+    """A joint's <limit> range, as urdfdom reads it (lower and upper default to 0; a revolute joint's is kept);
+    None where there is none (no <limit>, lower above upper). The range only warns (a lock outside it), but
+    a number urdfdom cannot read in it (lower='abc', '1_5', 'inf'; effort= and velocity= too, which it reads
+    with them) is refused as any other: urdfdom refuses the file for it."""
     limit = element.find("limit")
     if limit is None:
         return None
-    try:
-        lower, upper = (float(limit.get(key, "0")) for key in ("lower", "upper"))
-    except ValueError:
+    given = {key: text for key in ("lower", "upper", "effort", "velocity") if (text := limit.get(key)) is not None}
+    refused = [reader.not_numbers(limit, key, text, [text.strip()]) for key, text in given.items()]  # each said
+    if any(refused):
         return None
+    lower, upper = (float(given.get(key, "0")) for key in ("lower", "upper"))
     return (lower, upper) if math.isfinite(lower) and math.isfinite(upper) and lower <= upper else None
 
 
