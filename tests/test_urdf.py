@@ -1160,6 +1160,23 @@ BAD_URDFS = [
         "URDF:2: <mass value='${m_base}'> holds a xacro expression: this is a xacro file, not yet URDF; run xacro"
         " first, e.g. chaindyn import <(xacro r.urdf)",
     ),
+    (  # xacro's substitution args: the first named (and what it is), not "expected 3 numbers" of an origin
+        "xacro-substitution-args",
+        robot(joint("j1", "base", "a"), joint("j2", "a", "b"), joint("j3", "b", "c"))
+        .replace('<origin xyz="0.1 0 0"', '<origin xyz="$(arg x) 0 0"', 1)
+        .replace('<link name="b">', '<link name="$( find pkg)/b">')
+        .replace('<mass value="1"/>', '<mass value="$(eval 2 * m)"/>', 1),
+        {},
+        "URDF:2: <mass value='$(eval 2 * m)'> holds a xacro substitution $(eval ...) (the first of 3 in the file):"
+        " this is a xacro file, not yet URDF; run xacro first, e.g. chaindyn import <(xacro r.urdf)",
+    ),
+    (
+        "xacro-env-in-a-name",
+        robot(joint("j1", "base", "a")).replace('<robot name="r">', '<robot name="$(env ROBOT)">'),
+        {},
+        "URDF:1: <robot name='$(env ROBOT)'> holds a xacro substitution $(env ...): this is a xacro file, not yet"
+        " URDF; run xacro first, e.g. chaindyn import <(xacro r.urdf)",
+    ),
     (  # the prefix undeclared (not namespace-well-formed, which expat does not ask): xacro's all the same
         "xacro-macro",
         robot(joint("j1", "base", "a"), joint("j2", "a", "b")).replace(

@@ -176,12 +176,18 @@ class Urdf:
 XACRO_NAMESPACE = re.compile(r"xacro/?$")
 
 
+#: xacro's substitution args, $(arg x), $(find pkg), $(eval ...), $(env X), $(optenv X), $(dirname), ...: xacro
+#: reads any $( as one (its lexer's EXTENSION, "$(" up to ")"); the group is the command's name.
+XACRO_SUBSTITUTION = re.compile(r"\$\(\s*([^\s)]*)")
+
+
 def _parse_xml(data: bytes, source: str) -> tuple[ET.Element, dict[int, int]]:
     """The element tree, and the line of every element (by id), for messages that point into the file.
 
-    A xacro file not run through xacro (its macros, properties and ${...} expressions still there) is
-    refused: read as URDF it would be a partial robot, the links its macros make missing, with no word. The
-    robot element's xmlns:xacro declaration alone is no sign of it (xacro's output keeps it)."""
+    A xacro file not run through xacro (its macros, properties, ${...} expressions and $(arg ...) substitutions
+    still there) is refused: read as URDF it would be a partial robot, the links its macros make missing, with
+    no word, or a $(arg x) reported as no number. The robot element's xmlns:xacro declaration alone is no sign
+    of it (xacro's output keeps it)."""
     parser = expat.ParserCreate()
     builder = ET.TreeBuilder()
     lines: dict[int, int] = {}
@@ -201,6 +207,9 @@ def _parse_xml(data: bytes, source: str) -> tuple[ET.Element, dict[int, int]]:
                 xacro.append((line, f"<{tag} {key}=...> is a xacro attribute"))
             elif "${" in value:
                 xacro.append((line, f"<{tag} {key}={_shorten(value)!r}> holds a xacro expression"))
+            elif substitution := XACRO_SUBSTITUTION.search(value):
+                what = f"$({substitution[1]} ...)" if substitution[1] else "$(...)"
+                xacro.append((line, f"<{tag} {key}={_shorten(value)!r}> holds a xacro substitution {what}"))
 
     parser.StartElementHandler = start
     parser.EndElementHandler = builder.end
