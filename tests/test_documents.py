@@ -403,6 +403,16 @@ def test_a_pdf_is_the_same_file_on_every_run_without_source_date_epoch(
         assert pdf_date(pdf) == stamp  # the first run's clock, kept by the second; the master's newest chain's
 
 
+def hourly_clock(monkeypatch: pytest.MonkeyPatch) -> list[float]:
+    """No date but the clock's, and the clock an hour later at each run (one time() per run): the hours."""
+    monkeypatch.delenv("SOURCE_DATE_EPOCH", raising=False)
+    monkeypatch.delenv("FORCE_SOURCE_DATE", raising=False)
+    hours = [1742578380.0 + 3600 * k for k in range(3)]
+    clock = iter(hours)
+    monkeypatch.setattr("chaindyn_cli.model.dates.time.time", lambda: next(clock))
+    return hours
+
+
 @pytest.mark.parametrize("formats", ["json", "py"])
 def test_a_pdf_without_its_documents_keeps_its_stamp_while_unchanged(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch, formats: str
@@ -415,11 +425,7 @@ def test_a_pdf_without_its_documents_keeps_its_stamp_while_unchanged(
 
     from chaindyn_cli.cli import main
 
-    monkeypatch.delenv("SOURCE_DATE_EPOCH", raising=False)
-    monkeypatch.delenv("FORCE_SOURCE_DATE", raising=False)
-    hours = [1742578380.0 + 3600 * k for k in range(3)]
-    clock = iter(hours)  # one time() per run: each run an hour later
-    monkeypatch.setattr("chaindyn_cli.model.dates.time.time", lambda: next(clock))
+    hours = hourly_clock(monkeypatch)
     spec, out = tmp_path / "b2.yaml", tmp_path / "out"
     spec.write_text("name: b2\nlinks: [{}, {relation: perp}]\n", encoding="utf-8")
     derive = ["derive", str(spec), "--format", formats, "--pdf", "--out", str(out)]
@@ -458,11 +464,7 @@ def test_documents_written_beside_kept_files_bear_their_stamp(
 
     from chaindyn_cli.cli import main
 
-    monkeypatch.delenv("SOURCE_DATE_EPOCH", raising=False)
-    monkeypatch.delenv("FORCE_SOURCE_DATE", raising=False)
-    hours = [1742578380.0 + 3600 * k for k in range(3)]
-    clock = iter(hours)  # one time() per run: each run an hour later
-    monkeypatch.setattr("chaindyn_cli.model.dates.time.time", lambda: next(clock))
+    hours = hourly_clock(monkeypatch)
     spec, out = tmp_path / "b2.yaml", tmp_path / "out"
     spec.write_text("name: b2\nlinks: [{}, {relation: perp}]\n", encoding="utf-8")
     derive = ["derive", str(spec), *(["--pdf"] if pdf else []), "--out", str(out), "--format"]
