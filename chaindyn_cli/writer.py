@@ -554,7 +554,7 @@ def stale_routines(folder: Path, chain: str, produced: Iterable[str]) -> list[Pa
         and path not in made
         and path.is_file()
         and written_by_chaindyn(path)
-        and (_head(path) or "").startswith(f"% {chain}:")
+        and code_chain(path) == chain
     ]
 
 
