@@ -1362,6 +1362,50 @@ def test_a_family_frame_turned_by_the_parameters_maps_with_that_angle(
     assert document["reduces"] and not document["left_out"] and max(mass, tau) < 1e-9, (document["left_out"], mass, tau)
 
 
+TURNED_CORNERS = [
+    (  # the proof's draw of d is negative: framing the numbers afresh flipped link 2's x, which d keeps
+        "a-length-drawn-negative",
+        "name: t\nlinks: [{cog: [xa, ya, 0]}, {relation: par, at: [xa, ya, 0]}, {relation: perp, at: [d, 0, 0]}]\n",
+        [],
+    ),
+    (
+        "a-length-drawn-negative-ideal",
+        "name: t\nlinks: [{}, {relation: par, at: [xa, ya, 0]}, {relation: perp, at: [xb, 0, 0]}]\n",
+        ["--ideal"],
+    ),
+    (  # the merged COG's x part cancels its denominator, the y part keeps it: atan2 of their numerators was wrong
+        "parts-over-different-denominators",
+        "name: f\nlinks: [{}, {relation: par}, {relation: par, cog: 1}, {relation: par}]\n",
+        ["--lock", "4=90"],
+    ),
+    (  # a zero of 30 deg, a family frame at a quarter turn from it: compared exactly, 'entries differ' at 0
+        "a-zero-at-no-quarter-turn-under-a-family-frame-at-one",
+        "name: t\nlinks: [{}, {relation: perp, zero: 30, cog: [0, 0, 0]}]\ninertia: 1\n",
+        ["--ideal"],
+    ),
+]
+
+
+@pytest.mark.parametrize(("model", "text", "args"), TURNED_CORNERS, ids=[c[0] for c in TURNED_CORNERS])
+def test_turned_frames_in_their_corners_are_proven_as_printed(
+    model: str, text: str, args: list[str], tmp_path: Path
+) -> None:
+    """Corners of a family frame turned by the parameters, and of a model's own turn under a family frame at
+    a quarter turn: the model reduces (a regression: the first three raised 'the frames on numbers are not
+    the symbolic model's', with a traceback; the last said 'does not reduce'), and the printed mapping has
+    the model's torques in Pinocchio, or differs by what is left out, sized as the report sizes it."""
+    path = tmp_path / f"{model}.yaml"
+    path.write_text(text)
+    result = run([str(path), *args])
+    assert result.exit_code == 0 and result.exception is None, result.output
+    document, mass, tau = printed_mapping_against_the_model(path, args)
+    assert document["reduces"] and not document["breaks"]
+    if document["left_out"]:
+        assert max(document["neglected"]["M"], document["neglected"]["tau"]) > max(mass, tau) / 10, document
+    else:
+        assert max(mass, tau) < 1e-9, (mass, tau)
+
+
 LAST_COG_ACROSS = [
     ("cog-x-y", "name: cog\nlinks: [{}, {relation: par}, {relation: perp, cog: [xc, yc, 0]}]\n", [], "atan2(yc, xc)"),
     ("planar-tip-locked-across", FOUR_PLANAR, ["--lock", "4=90"], "atan(Lcog4*m_4/(L_3*m_4 + Lcog3*m_3))"),

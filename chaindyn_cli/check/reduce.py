@@ -44,7 +44,16 @@ from chaindyn_cli.engine.dynamics import RawDynamics, derive_raw
 from chaindyn_cli.engine.trigpoly import COS, SIN, TrigPoly, _normalise
 from chaindyn_cli.errors import ChaindynError
 from chaindyn_cli.model import family
-from chaindyn_cli.model.linkage import RELATION_ROTATION, TENSOR_ENTRIES, Body, Linkage, rz, substituted, zero_turn
+from chaindyn_cli.model.linkage import (
+    RELATION_ROTATION,
+    TENSOR_ENTRIES,
+    Body,
+    Linkage,
+    is_signed_permutation,
+    rz,
+    substituted,
+    zero_turn,
+)
 
 ZERO = sp.Integer(0)
 E = sp.eye(3)
@@ -311,12 +320,14 @@ def _numeric_direction(vector: sp.Matrix, z: sp.Matrix, x0: sp.Matrix) -> tuple[
     return direction, _dot(vector, direction)
 
 
-def _symbolic_direction(vector: sp.Matrix) -> tuple[sp.Matrix, sp.Expr]:
-    """(unit direction, length) of a vector across z whose parts are symbols along no one frame axis (a child
-    joint `at: [x, y, 0]`, a last COG `[x, y, 0]`): the family's x turns toward it by an angle that depends on
-    the parameters, and its length is the root of the sum of squares."""
+def _symbolic_direction(vector: sp.Matrix, axes: sp.Matrix) -> tuple[sp.Matrix, sp.Expr, sp.Expr]:
+    """(unit direction, length, turn) of a vector across axes' z whose parts are symbols along no one frame
+    axis (a child joint `at: [x, y, 0]`, a last COG `[x, y, 0]`): the family's x turns toward it by an angle
+    that depends on the parameters, atan2 of the vector's parts along axes' y and x (the direction is the
+    vector over a positive root, which changes no angle), and its length is the root of the sum of squares."""
     length = sp.sqrt(_dot(vector, vector))
-    return vector.applyfunc(lambda v: v / length), length
+    turn = _turn(sp.cancel(_dot(axes[:, 0], vector)), sp.cancel(_dot(axes[:, 1], vector)))
+    return vector.applyfunc(lambda v: v / length), length, turn
 
 
 #: More digits than a spec's numbers have (30 at most, and a URDF's 12 decimals) but fewer than the fractions
@@ -330,6 +341,31 @@ def _written(vector: sp.Matrix) -> bool:
     root would not (they are left as a break)."""
     numbers = [r for v in vector for r in sp.sympify(v).atoms(sp.Rational)]
     return all(len(str(abs(r.p))) < WRITTEN_DIGITS and len(str(r.q)) < WRITTEN_DIGITS for r in numbers)
+
+
+def _turn(cos: sp.Expr, sin: sp.Expr) -> sp.Expr:
+    """atan2(sin, cos) of symbolic parts, over no positive denominator they share (a power of a sum of
+    squares, what a turned parent's axes are over: a length's root; or whole numbers): atan2(3, 10*xa), not
+    atan2(3/(10*sqrt(xa**2 + 9/100)), xa/sqrt(xa**2 + 9/100))."""
+    cos, sin = sp.together(cos), sp.together(sin)
+    below, beside = sp.denom(sin), sp.denom(cos)
+    if below == beside and all(_positive(f) for f in sp.Mul.make_args(below)):
+        return sp.atan2(sp.numer(sin), sp.numer(cos))
+    if below.is_Integer and beside.is_Integer and below > 0 and beside > 0:
+        common = sp.ilcm(below, beside)
+        return sp.atan2(sp.expand(sin * common), sp.expand(cos * common))
+    return sp.atan2(sin, cos)
+
+
+def _positive(factor: sp.Expr) -> bool:
+    """A positive number, or a power of a sum of positive multiples of even powers (x**2 + 9/100 y**2)."""
+    if factor.is_number:
+        return bool(factor > 0)
+    base = factor.base if factor.is_Pow else factor
+    return base.is_Add and all(
+        coefficient > 0 and (rest == 1 or all(e.is_even for e in rest.as_powers_dict().values()))
+        for coefficient, rest in (t.as_coeff_Mul() for t in sp.Add.make_args(base))
+    )
 
 
 def _angle(cos: sp.Expr, sin: sp.Expr) -> Fraction | None:
@@ -411,6 +447,7 @@ def reframe(reduced: Reduced) -> Reframed:
         # x toward the first child
         kids = children.get(k, [])
         x, length = parent_axes[:, 0], ZERO
+        turn: sp.Expr | None = None  # where x turns by an angle of the parameters
         if kids:
             first = kids[0]
             c = axis[first - 1]
@@ -432,7 +469,7 @@ def reframe(reduced: Reduced) -> Reframed:
                     if found is None and all(v.is_number for v in perpendicular):
                         found = _numeric_direction(perpendicular, z, parent_axes[:, 0])
                     if found is None and _written(perpendicular):
-                        found = _symbolic_direction(perpendicular)
+                        *found, turn = _symbolic_direction(perpendicular, parent_axes)
                     if found is None:
                         breaks.append(
                             f"the offset from {name(k)}'s axis to {name(first)}'s is along no axis of its frame"
@@ -447,13 +484,15 @@ def reframe(reduced: Reduced) -> Reframed:
                 if found is None and all(v.is_number for v in across):
                     found = _numeric_direction(across, z, parent_axes[:, 0])
                 if found is None and _written(across):
-                    found = _symbolic_direction(across)
+                    *found, turn = _symbolic_direction(across, parent_axes)
                 if found is not None:
                     x = found[0]
         cos, sin = _dot(parent_axes[:, 0], x), _dot(parent_axes[:, 1], x)
         offset = _angle(cos, sin)
-        # a turn by symbols: cos and sin over the same positive root, so the angle is that of their numerators
-        turn = None if offset is not None else sp.atan2(sp.numer(sp.together(sin)), sp.numer(sp.together(cos)))
+        if offset is not None:
+            turn = None
+        elif turn is None:  # x stays, its parent's turned: the angle between them, over their common root
+            turn = _turn(cos, sin)
         frame = Frame(relation, sp.Matrix.hstack(x, _cross(z, x), z), origin, sign, offset, length, turn)
         frames.append(frame)
 
@@ -909,14 +948,30 @@ def _on_numbers(reframed: Reframed, instance: Reduced, numbers: Mapping[sp.Symbo
     """The symbolic model's frames, with the numbers of `instance` put in: the frames (and so the mapping)
     printed are the ones the proof on numbers checks. Re-framing the numbers afresh would not do: with numbers,
     a last link's x turns toward its COG, which in symbols carrying a rotation's long fractions stays put
-    (`_written`), and the proof would check a mapping other than the one printed."""
+    (`_written`), and a length whose draw is negative flips the frame a symbol keeps; the proof would check a
+    mapping other than the one printed. A frame turned by an angle of the parameters (and every frame below
+    it) has roots of the numbers in its axes: it becomes the rational rotation of its parent's at that angle
+    (within 1e-16 rad, as for a model with numbers), its length the nearest double's fraction."""
     put = lambda m: m.xreplace(numbers).applyfunc(sp.expand)
-    frames = [
-        replace(f, axes=put(f.axes), origin=put(f.origin), length=sp.expand(sp.sympify(f.length).xreplace(numbers)))
-        for f in reframed.frames
-    ]
+    rational = lambda m: all(sp.sympify(v).is_Rational for v in m)
+    base = put(reframed.base)
+    frames: list[Frame] = []
+    for body, f in zip(reframed.reduced.linkage.bodies, reframed.frames):
+        axes, length = put(f.axes), sp.expand(sp.sympify(f.length).xreplace(numbers))
+        parent = base if body.parent == 0 else frames[body.parent - 1].axes * _matrix(RELATION_ROTATION[f.relation])
+        if not rational(axes) or not sp.sympify(length).is_Rational:
+            z = parent[:, 2]
+            x, _ = _numeric_direction(axes[:, 0], z, parent[:, 0])
+            axes = sp.Matrix.hstack(x, _cross(z, x), z)
+            length = sp.Rational(Fraction(float(length)))
+        # a turn by the parameters (of this frame, or of its parent: a symbolic angle between them) as numbers
+        offset = (
+            f.offset if f.offset is not None else _angle(_dot(parent[:, 0], axes[:, 0]), _dot(parent[:, 1], axes[:, 0]))
+        )
+        frames.append(replace(f, axes=axes, origin=put(f.origin), length=length, offset=offset, turn=None))
     offsets = [(k, sp.expand(sp.sympify(d).xreplace(numbers))) for k, d in reframed.offsets]
-    return replace(reframed, reduced=instance, base=put(reframed.base), frames=frames, offsets=offsets)
+    offsets = [(k, d if d.is_Rational else sp.Rational(Fraction(float(d)))) for k, d in offsets]
+    return replace(reframed, reduced=instance, base=base, frames=frames, offsets=offsets)
 
 
 def prove(reduced: Reduced, ideal: bool, states: int = 20, seed: int = 0) -> Verdict:
@@ -944,20 +999,8 @@ def _turned(form: FamilyForm) -> bool:
 
 
 def _form_on_numbers(described: FamilyForm, instance: Reduced, numbers: Mapping[sp.Symbol, sp.Expr]) -> FamilyForm:
-    """The family form the proof on numbers checks: the symbolic model's frames with the numbers put in or,
-    where a frame turns by an angle of the parameters (its axes roots of them), the numbers' own frames - the
-    same mapping at those numbers, the turns as rational rotations, as for any model with numbers."""
-    if not _turned(described):
-        return family_form(_on_numbers(described.reframed, instance, numbers))
-    fresh = reframe(instance)
-    for symbolic, numeric in zip(described.reframed.frames, fresh.frames):
-        turned = math.degrees(float(symbolic.turn.xreplace(numbers))) if symbolic.turn is not None else None
-        same_turn = float(numeric.offset) if turned is None else abs((float(numeric.offset) - turned + 180) % 360 - 180)
-        if (numeric.sign, numeric.relation) != (symbolic.sign, symbolic.relation) or (
-            turned is not None and same_turn > 1e-6
-        ):
-            raise AssertionError("the frames on numbers are not the symbolic model's at those numbers")
-    return family_form(fresh)
+    """The family form the proof on numbers checks: the symbolic model's frames with the numbers put in."""
+    return family_form(_on_numbers(described.reframed, instance, numbers))
 
 
 #: Where the proof runs on numbers for a symbolic model's parameters, what the family leaves out is sized over
@@ -1005,7 +1048,12 @@ def _prove(reduced: Reduced, form: FamilyForm, ideal: bool, states: int, seed: i
         torques(original, angles, rates, accelerations, gravity, values),
         torques(ideal_raw, angles, rates, accelerations, gravity, ideal_values),
     )
-    quarter = all(f.offset is not None and f.offset % 90 == 0 for f in form.reframed.frames)
+    # exact only where every turn is a signed permutation: the family's offsets, and each model frame's from
+    # its family frame (a zero of 30 deg under a family frame at a quarter turn: a rational rotation within
+    # 1e-16 rad, whose terms the family's match only to that rounding, 'entries differ' at a difference of 0)
+    quarter = all(f.offset is not None and f.offset % 90 == 0 for f in form.reframed.frames) and all(
+        is_signed_permutation((f.axes.T * axes).tolist()) for f, (axes, _) in zip(form.reframed.frames, _world(model))
+    )
     exact = form.exact and quarter
     # Does what idealising drops change the dynamics? form.unseen never does (a body on the base), form.folded
     # must not (a base rotor moved into Izz), form.left_out may not (an offset along parallel axes): the model
