@@ -1470,7 +1470,7 @@ def test_json_names_every_name_its_definitions_are_written_in(tmp_path: Path) ->
     from chaindyn_cli.publish.json_doc import chain_json
 
     text = (
-        "name: sn\nlinks: [{cog: [N, S, beta]}, {relation: perp, cog: [O, Q, gamma]}, {relation: par}]\n"
+        "name: sn\nlinks: [{cog: [N, S, zeta]}, {relation: perp, cog: [O, Q, gamma]}, {relation: par}]\n"
         "inertia: full\nmeta: {datetime: 01-Jan-2026 00:00:00}\n"
     )
     source = tmp_path / "sn.yaml"

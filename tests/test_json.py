@@ -27,7 +27,7 @@ TREE = (
 )
 ONE_LINK = "name: single\nlinks: [{}]\ninertia: 1\n"
 #: parameters named as sympy's own functions and constants, which a plain sympify reads as those
-SYMPY_NAMES = "name: names\nlinks: [{}, {relation: perp, cog: [beta, N, S]}]\ninertia: 1\n"
+SYMPY_NAMES = "name: names\nlinks: [{}, {relation: perp, cog: [zeta, N, S]}]\ninertia: 1\n"
 STAMP = "meta: {datetime: 01-Jan-2026 00:00:00}\n"
 
 
@@ -45,9 +45,9 @@ def test_readme_example_is_short() -> None:
     assert len(lines) <= 11  # two imports and ten lines at most
 
 
-#: sympy's names as parameters of which some have no effect (zcog1 as beta, Ixx1): the JSON's "zeroed"
+#: sympy's names as parameters of which some have no effect (zcog1 as zeta, Ixx1): the JSON's "zeroed"
 ZEROED_NAMES = (
-    "name: zn\nlinks: [{cog: [N, S, beta]}, {relation: perp, cog: [0, O, Q]}, {relation: par}]\ninertia: full\n"
+    "name: zn\nlinks: [{cog: [N, S, zeta]}, {relation: perp, cog: [0, O, Q]}, {relation: par}]\ninertia: full\n"
 )
 
 
@@ -157,11 +157,11 @@ def test_links_are_the_chain_as_the_spec_gives_it() -> None:
 #: what sympy has of its own under a name a chain's parameter may have (a plain sympify reads these as sympy's)
 SYMPY_OWN = ("N", "S", "E", "I", "O", "Q", "beta", "gamma", "zeta", "pi", "Lambda", "Sum")
 #: specs whose parameters include some without effect on the motion, named as sympy's own where the spec
-#: allows it: COG components along a joint's axis (zcog1 as beta, Q), inertia about the first axis (Ixx1),
+#: allows it: COG components along a joint's axis (zcog1 as zeta, Q), inertia about the first axis (Ixx1),
 #: offsets, a joint's place, values and rotors
 ZEROED_SPECS = {
     "full-sympy-names": ZEROED_NAMES,
-    "full-offsets": "name: zo\nlinks: [{cog: [N, S, beta]}, {relation: perp, cog: [0, O, Q], offset: d},"
+    "full-offsets": "name: zo\nlinks: [{cog: [N, S, zeta]}, {relation: perp, cog: [0, O, Q], offset: d},"
     " {relation: par, offset: d}]\ninertia: full\n",
     "perpz-vector": "name: pz\nlinks: [{}, {relation: perpz, cog: vector}]\ninertia: full\ncog: vector\n",
     "offsets-floor": "name: of\nlinks: [{offset: d}, {relation: perp, offset: d},"
@@ -233,7 +233,7 @@ def assert_reads_in_its_own_names(document: dict) -> None:
 @pytest.mark.parametrize("name", sorted(ZEROED_SPECS))
 def test_parameters_without_effect_are_declared_as_zeroed(name: str) -> None:
     """The regressor's definitions named parameters the JSON did not declare (XX_1 = Ixx1 of a first joint
-    about z, MZ_1 = beta m_1 of a COG along it), so the README's sympify read `beta`, `N`, `S` as sympy's own
+    about z, MZ_1 = zeta m_1 of a COG along it), so the README's sympify read `zeta`, `N`, `S` as sympy's own
     or left free symbols no list declared: now "zeroed" lists them, as the generated code's ZEROED does."""
     spec = parse_spec(ZEROED_SPECS[name] + STAMP, f"{name}.yaml")
     derivation = derive(spec)

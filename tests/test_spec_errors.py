@@ -797,6 +797,98 @@ CASES: list[tuple[str, str, str]] = [
         "SPEC:4:22: meta.corrections[1]: must have no YAML tag (write it without !c), got !c 'fine'\n"
         "SPEC:4:31: meta.corrections[2]: must be a non-empty string, got ''",
     ),
+    (  # sympy's printer makes trailing digits subscripts: the user's L1 printed as the length L_1
+        "cog-prints-as-chaindyns-symbols",
+        "name: x\nlinks:\n  - {}\n  - {relation: par, cog: [L1, m1, 0]}\n  - {relation: par, cog: [a1, theta1, 0]}\n",
+        (
+            "SPEC:4:27: links[2].cog[1]: must be a number or a parameter name ([A-Za-z][A-Za-z0-9_]*), got "
+            "'L1' (it prints as L_{1}, as the documents print L_1, the length of link 1; choose another name)\n"
+            "SPEC:4:31: links[2].cog[2]: must be a number or a parameter name ([A-Za-z][A-Za-z0-9_]*), got "
+            "'m1' (it prints as m_{1}, as the documents print m_1, the mass of link 1; choose another name)\n"
+            "SPEC:5:27: links[3].cog[1]: must be a number or a parameter name ([A-Za-z][A-Za-z0-9_]*), got "
+            "'a1' (it prints as a_{1}, as the documents print a_1, a grouped constant; choose another name)\n"
+            "SPEC:5:31: links[3].cog[2]: must be a number or a parameter name ([A-Za-z][A-Za-z0-9_]*), got "
+            "'theta1' (it prints as \\theta_{1}, as the documents print theta_1, the angle of joint 1; "
+            "choose another name)"
+        ),
+    ),
+    (  # _ pieces subscripts, Greek names letters: s_12 as the sine of a sum, beta as the base parameters
+        "cog-prints-as-shorthands-torque-beta",
+        "name: x\nlinks: [{}, {relation: par, cog: [c_23, s_12, t1]}, {relation: par, cog: [tau_1, beta, 0]}]\n",
+        (
+            "SPEC:2:35: links[2].cog[1]: must be a number or a parameter name ([A-Za-z][A-Za-z0-9_]*), got "
+            "'c_23' (it prints as c_{23}, as the documents print the cosine of a joint angle or of a sum of "
+            "them; choose another name)\n"
+            "SPEC:2:41: links[2].cog[2]: must be a number or a parameter name ([A-Za-z][A-Za-z0-9_]*), got "
+            "'s_12' (it prints as s_{12}, as the documents print the sine of a joint angle or of a sum of "
+            "them; choose another name)\n"
+            "SPEC:2:47: links[2].cog[3]: must be a number or a parameter name ([A-Za-z][A-Za-z0-9_]*), got "
+            "'t1' (it prints as t_{1}, as the documents print t_1, a temporary; choose another name)\n"
+            "SPEC:2:75: links[3].cog[1]: must be a number or a parameter name ([A-Za-z][A-Za-z0-9_]*), got "
+            "'tau_1' (it prints as \\tau_{1}, as the documents print the torque at joint 1; choose another "
+            "name)\n"
+            "SPEC:2:82: links[3].cog[2]: must be a number or a parameter name ([A-Za-z][A-Za-z0-9_]*), got "
+            "'beta' (it prints as \\beta, as the documents print the vector of base parameters; choose "
+            "another name)"
+        ),
+    ),
+    (  # x_cog3 printed as link 3's xcog3, I_zz_3 (subscripts joined) as its Izz3
+        "cog-prints-as-own-cog-and-inertia",
+        "name: x\nlinks: [{}, {relation: par, cog: [x_cog3, I_zz_3, 0]}, {relation: par}]\ninertia: 1\n",
+        (
+            "SPEC:2:35: links[2].cog[1]: must be a number or a parameter name ([A-Za-z][A-Za-z0-9_]*), got "
+            "'x_cog3' (it prints as x_{cog3}, as the documents print xcog3, a coordinate of the COG of link "
+            "3; choose another name)\n"
+            "SPEC:2:43: links[2].cog[2]: must be a number or a parameter name ([A-Za-z][A-Za-z0-9_]*), got "
+            "'I_zz_3' (it prints as I_{zz 3}, as the documents print Izz3, a moment of inertia of link 3; "
+            "choose another name)"
+        ),
+    ),
+    (  # sympy's accents: thetadot1 printed as the rate of joint 1
+        "offset-prints-as-a-rate",
+        "name: x\nlinks: [{offset: thetadot1}]\n",
+        (
+            "SPEC:2:18: links[1].offset: must be a number or a parameter name ([A-Za-z][A-Za-z0-9_]*), got "
+            "'thetadot1' (it prints as \\dot{\\theta}_{1}, as the documents print thetad_1, the rate of joint "
+            "1; choose another name)"
+        ),
+    ),
+    (  # chaindyn's own spellings the legend described as lengths, offsets, COGs of links 5..9 of 3
+        "own-spelling-not-of-this-chain",
+        "name: x\nlinks:\n  - {}\n  - {relation: par, cog: [L_9, d_5, 0]}\n"
+        "  - {relation: par, cog: [xcog8, Izz9, Lcog7]}\n",
+        (
+            "SPEC:4:27: links[2].cog[1]: 'L_9' is chaindyn's name of the length of link 9, not so in this "
+            "chain (its links are 1..3); choose another name\n"
+            "SPEC:4:32: links[2].cog[2]: 'd_5' is chaindyn's name of the offset of joint 5, not so in this "
+            "chain (its links are 1..3); choose another name\n"
+            "SPEC:5:27: links[3].cog[1]: 'xcog8' is chaindyn's name of the x coordinate of the COG of link "
+            "8, not so in this chain (its links are 1..3); choose another name\n"
+            "SPEC:5:34: links[3].cog[2]: 'Izz9' is chaindyn's name of a moment of inertia of link 9, not so "
+            "in this chain (its links are 1..3); choose another name\n"
+            "SPEC:5:40: links[3].cog[3]: 'Lcog7' is chaindyn's name of the distance of the COG of link 7 "
+            "from its joint, not so in this chain (its links are 1..3); choose another name"
+        ),
+    ),
+    (  # own spellings of links the chain has, but not where link 2 has them (d_2 is no offset of link 2 ...)
+        "own-spelling-out-of-place",
+        "name: x\n"
+        "links: [{offset: d_2}, {relation: par, cog: [ycog2, 0, Ixy2]}, {relation: par, at: [Lcog2, L_03, 0]}]\n"
+        "inertia: 1\n",
+        (
+            "SPEC:2:18: links[1].offset: 'd_2' is chaindyn's name of the offset of joint 2, not so in this "
+            "chain (links[2].offset is not d_2); choose another name\n"
+            "SPEC:2:46: links[2].cog[1]: 'ycog2' is chaindyn's name of the y coordinate of the COG of link "
+            "2, not so in this chain (it is not the y of links[2].cog); choose another name\n"
+            "SPEC:2:56: links[2].cog[3]: 'Ixy2' is chaindyn's name of a product of inertia of link 2, not "
+            "so in this chain (inertia: 1 has no Ixy2); choose another name\n"
+            "SPEC:2:85: links[3].at[1]: 'Lcog2' is chaindyn's name of the distance of the COG of link 2 "
+            "from its joint, not so in this chain (link 2's COG is not Lcog2 along its x axis); choose "
+            "another name\n"
+            "SPEC:2:92: links[3].at[2]: 'L_03' is chaindyn's name of the length of link 03, not so in this "
+            "chain (a link's number has no leading zeros); choose another name"
+        ),
+    ),
 ]
 
 

@@ -31,6 +31,7 @@ from yaml.nodes import MappingNode, Node, ScalarNode, SequenceNode
 from chaindyn_cli.errors import SpecError
 from chaindyn_cli.model import dates
 from chaindyn_cli.model.inputs import read_bytes, within
+from chaindyn_cli.model.printed import OWN_SPELLING, look_alike
 
 RELATIONS: tuple[str, ...] = ("par", "perp", "perpz")
 SPEC_SUFFIXES: tuple[str, ...] = (".yaml", ".yml")
@@ -253,6 +254,9 @@ class _Problems:
     def __init__(self, source: str) -> None:
         self.source = source
         self.items: list[tuple[_Pos, str, str]] = []
+        # what can be checked only once the chain is known: the parameter names a spec writes, each with its
+        # node and key path
+        self.named: list[tuple[Node, str, str]] = []
 
     def add(self, where: Node | _Pos, path: str, problem: str) -> None:
         if isinstance(where, Node) and _foreign_tag(where) is not None:
@@ -455,6 +459,12 @@ def _quantity(node: Node, path: str, problems: _Problems) -> Quantity | None:
     if number is not None:
         return number
     if _is(node, "str") and _NAME.fullmatch(node.value) and not _RESERVED.fullmatch(node.value):
+        if (alike := look_alike(node.value)) is not None:  # sympy's printer would make L1 look like L_1
+            tex, symbol = alike
+            problem = f"got {_quote(node.value)} (it prints as {tex}, as the documents print {symbol}"
+            problems.add(node, path, f"must be {_QUANTITY_RULE}, {problem}; choose another name)")
+            return None
+        problems.named.append((node, path, str(node.value)))
         return str(node.value)
     reserved = " (a reserved name)" if _is(node, "str") and _RESERVED.fullmatch(node.value) else ""
     problems.add(node, path, f"must be {_QUANTITY_RULE}, got {_describe(node)}{reserved}{_not_decimal(node)}")
@@ -1057,6 +1067,9 @@ def _parse(text: str, source: str) -> tuple[ChainSpec, _Pos]:
         source=source,
         armature=armature,
     )
+    _check_own_names(spec, problems)
+    if problems.items:
+        raise SpecError("\n".join(problems.lines()))
     if values:
         known = parameter_names(spec)
         for key, _, key_node in values:
@@ -1071,6 +1084,65 @@ def _parse(text: str, source: str) -> tuple[ChainSpec, _Pos]:
             raise SpecError("\n".join(problems.lines()))
         spec = replace(spec, values=tuple((key, number) for key, number, _ in values))
     return spec, _pos(name_node)
+
+
+def _own_parameters(spec: ChainSpec) -> set[str]:
+    """The names of chaindyn's own spelling (OWN_SPELLING) that are the parameters they are named for in this
+    chain: every link's length, the inertias its inertia: has, and a link's offset and COG where the link
+    itself has them in their place (its offset d_i, its COG Lcog<i> or x, y, z as xcog<i>, ycog<i>, zcog<i>)."""
+    own = {f"L_{link.index}" for link in spec.links}
+    own |= {f"I{axis}{link.index}" for link in spec.links for axis in spec.inertia_axes}
+    for link in spec.links:
+        i = link.index
+        if link.offset == f"d_{i}":
+            own.add(link.offset)
+        if link.cog_vector is None and link.cog == 0:
+            own.add(f"Lcog{i}")
+        elif link.cog_vector is not None:
+            first, *_ = link.cog_vector
+            own |= {f"Lcog{i}"} & {first}
+            own |= {f"{a}cog{i}" for a, q in zip("xyz", link.cog_vector, strict=True) if q == f"{a}cog{i}"}
+    return own
+
+
+#: What a name of chaindyn's own spelling stands for in the documents' legend, and where the chain must have it.
+_OWN_MEANING: tuple[tuple[re.Pattern[str], str, str], ...] = (
+    (re.compile(r"L_(\d+)"), "the length of link {0}", ""),
+    (re.compile(r"d_(\d+)"), "the offset of joint {0}", "links[{0}].offset is not d_{0}"),
+    (
+        re.compile(r"Lcog(\d+)"),
+        "the distance of the COG of link {0} from its joint",
+        "link {0}'s COG is not Lcog{0} along its x axis",
+    ),
+    (
+        re.compile(r"([xyz])cog(\d+)"),
+        "the {0} coordinate of the COG of link {1}",
+        "it is not the {0} of links[{1}].cog",
+    ),
+    (re.compile(r"I(xx|yy|zz)(\d+)"), "a moment of inertia of link {1}", "inertia: {inertia} has no I{0}{1}"),
+    (re.compile(r"I(xy|xz|yz)(\d+)"), "a product of inertia of link {1}", "inertia: {inertia} has no I{0}{1}"),
+)
+
+
+def _check_own_names(spec: ChainSpec, problems: _Problems) -> None:
+    """Refuse a parameter the spec names in chaindyn's own spelling (L_9, d_5, xcog8, Izz9) that is not that
+    parameter of this chain: the documents' legend describes a symbol by its name (xcog8 as the COG of link 8),
+    and the name, in this chain, is no such thing."""
+    own = _own_parameters(spec)
+    for node, path, name in problems.named:
+        if not OWN_SPELLING.fullmatch(name) or name in own:
+            continue
+        pattern, meaning, where = next(entry for entry in _OWN_MEANING if entry[0].fullmatch(name))
+        groups = pattern.fullmatch(name).groups()  # type: ignore[union-attr]
+        link = groups[-1]
+        n = spec.numlinks
+        known = link == str(int(link)) and 1 <= int(link) <= n
+        if link != str(int(link)):
+            why = "a link's number has no leading zeros"
+        else:
+            why = where.format(*groups, inertia=spec.inertia) if known else f"its links are 1..{n}"
+        problem = f"{name!r} is chaindyn's name of {meaning.format(*groups)}, not so in this chain ({why}); "
+        problems.add(node, path, problem + "choose another name")
 
 
 def _check_tensors(spec: ChainSpec, values: list[tuple[str, Fraction, Node]], problems: _Problems) -> None:
