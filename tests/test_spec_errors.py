@@ -889,6 +889,35 @@ CASES: list[tuple[str, str, str]] = [
             "chain (a link's number has no leading zeros); choose another name"
         ),
     ),
+    (  # the document said B(1,1) differs from the published one, of a chain that has no B
+        "corrections-one-link-has-no-b",
+        'name: x\nlinks: [{}]\nmeta: {corrections: ["B(1,1), note ..."]}\n',
+        ("SPEC:3:22: meta.corrections[1]: B(1,1): a chain of one link has no B (no products of two rates)"),
+    ),
+    (  # each entry within its matrix's shape, G only where it is published
+        "corrections-outside-shapes",
+        "name: x\nlinks: [{}, {relation: par}]\ngravity: g_y\nmeta:\n  corrections:\n"
+        '    - "B(7,9) is wrong"\n    - "M(3,1) too"\n    - "C(1,0) too"\n    - "G_y(3) too"\n'
+        '    - "G_x(1): not published"\n',
+        (
+            "SPEC:6:7: meta.corrections[1]: B(7,9): no entry of B, which is 2 x 1 in this chain\n"
+            "SPEC:7:7: meta.corrections[2]: M(3,1): no entry of M, which is 2 x 2 in this chain\n"
+            "SPEC:8:7: meta.corrections[3]: C(1,0): no entry of C, which is 2 x 2 in this chain\n"
+            "SPEC:9:7: meta.corrections[4]: G_y(3): no entry of G_y, which is 2 x 1 in this chain\n"
+            "SPEC:10:7: meta.corrections[5]: G_x(1): G_x is not published (gravity: g_y)"
+        ),
+    ),
+    (  # a note names its entry first; M(1,1) and G_z(2) of gravity: all are entries of two links
+        "corrections-no-entry",
+        "name: x\nlinks: [{}, {relation: par}]\n"
+        'meta: {corrections: ["hello there", "B(1,1)x", "M(1,1) fine", "G_z(2), fine"]}\n',
+        (
+            "SPEC:3:22: meta.corrections[1]: must start with the entry it corrects, M(i,j), C(i,j), B(i,j) "
+            "or G_x(i) as published (B(1,2), ...), got 'hello there'\n"
+            "SPEC:3:37: meta.corrections[2]: must start with the entry it corrects, M(i,j), C(i,j), B(i,j) "
+            "or G_x(i) as published (B(1,2), ...), got 'B(1,1)x'"
+        ),
+    ),
 ]
 
 

@@ -254,9 +254,10 @@ class _Problems:
     def __init__(self, source: str) -> None:
         self.source = source
         self.items: list[tuple[_Pos, str, str]] = []
-        # what can be checked only once the chain is known: the parameter names a spec writes, each with its
-        # node and key path
+        # what can be checked only once the chain is known: the parameter names a spec writes and the notes
+        # of meta.corrections, each with its node and key path
         self.named: list[tuple[Node, str, str]] = []
+        self.notes: list[tuple[Node, str, str]] = []
 
     def add(self, where: Node | _Pos, path: str, problem: str) -> None:
         if isinstance(where, Node) and _foreign_tag(where) is not None:
@@ -545,6 +546,7 @@ def _corrections(node: Node, problems: _Problems) -> tuple[str, ...]:
                 if problem is not None:
                     problems.add(item, f"meta.corrections[{index}]", problem)
             notes.append(str(item.value))
+            problems.notes.append((item, f"meta.corrections[{index}]", str(item.value)))
         else:
             problems.add(item, f"meta.corrections[{index}]", f"must be a non-empty string, got {_describe(item)}")
     return tuple(notes)
@@ -1068,6 +1070,7 @@ def _parse(text: str, source: str) -> tuple[ChainSpec, _Pos]:
         armature=armature,
     )
     _check_own_names(spec, problems)
+    _check_corrections(spec, problems)
     if problems.items:
         raise SpecError("\n".join(problems.lines()))
     if values:
@@ -1143,6 +1146,37 @@ def _check_own_names(spec: ChainSpec, problems: _Problems) -> None:
             why = where.format(*groups, inertia=spec.inertia) if known else f"its links are 1..{n}"
         problem = f"{name!r} is chaindyn's name of {meaning.format(*groups)}, not so in this chain ({why}); "
         problems.add(node, path, problem + "choose another name")
+
+
+#: The entry a correction note starts with: M(i,j), C(i,j), B(i,j) or G_x(i), G_y(i), G_z(i).
+_ENTRY = re.compile(r"(?:([MCB])\((\d+),\s*(\d+)\)|G_([xyz])\((\d+)\))(?![\w(])")
+_ENTRY_RULE = "must start with the entry it corrects, M(i,j), C(i,j), B(i,j) or G_x(i) as published (B(1,2), ...)"
+
+
+def _check_corrections(spec: ChainSpec, problems: _Problems) -> None:
+    """Each note of meta.corrections names an entry of this chain's published matrices, within their shapes:
+    the document says that entry differs from the published one and that ours agrees with Pinocchio, which
+    of an entry the chain does not have (B of one link, B(7,9) of two) is false."""
+    n = spec.numlinks
+    shapes = {"M": (n, n), "C": (n, n), "B": (n, n * (n - 1) // 2)}
+    for node, path, note in problems.notes:
+        match = _ENTRY.match(note)
+        if match is None:
+            problems.add(node, path, f"{_ENTRY_RULE}, got {_quote(note)}")
+            continue
+        matrix, row, column, axis, gravity_row = match.groups()
+        if axis is not None:
+            name, shape, place = f"G_{axis}", (n, 1), (int(gravity_row), 1)
+            if axis not in spec.gravity_axes:
+                problems.add(node, path, f"{match.group(0)}: G_{axis} is not published (gravity: {spec.gravity})")
+                continue
+        else:
+            name, shape, place = matrix, shapes[matrix], (int(row), int(column))
+        if shape[1] == 0:
+            problems.add(node, path, f"{match.group(0)}: a chain of one link has no B (no products of two rates)")
+        elif not (1 <= place[0] <= shape[0] and 1 <= place[1] <= shape[1]):
+            size = f"{shape[0]} x {shape[1]}" if axis is None else f"{shape[0]} x 1"
+            problems.add(node, path, f"{match.group(0)}: no entry of {name}, which is {size} in this chain")
 
 
 def _check_tensors(spec: ChainSpec, values: list[tuple[str, Fraction, Node]], problems: _Problems) -> None:
