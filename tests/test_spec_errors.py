@@ -889,6 +889,13 @@ CASES: list[tuple[str, str, str]] = [
             "chain (a link's number has no leading zeros); choose another name"
         ),
     ),
+    (  # an index of thousands of digits: no int() of it (Python refuses 4300 digits), and a short message
+        "own-spelling-of-thousands-of-digits",
+        "name: x\nlinks: [{cog: [L_" + "9" * 5000 + ", 0, 0]}]\n",
+        "SPEC:2:16: links[1].cog[1]: 'L_99999999999999999999999999999999999999'... (5002 characters) is "
+        "chaindyn's name of the length of link 999999... (5000 digits), not so in this chain (its links are "
+        "1..1); choose another name",
+    ),
     (  # the document said B(1,1) differs from the published one, of a chain that has no B
         "corrections-one-link-has-no-b",
         'name: x\nlinks: [{}]\nmeta: {corrections: ["B(1,1), note ..."]}\n',

@@ -461,7 +461,7 @@ def _quantity(node: Node, path: str, problems: _Problems) -> Quantity | None:
         return number
     if _is(node, "str") and _NAME.fullmatch(node.value) and not _RESERVED.fullmatch(node.value):
         if (alike := look_alike(node.value)) is not None:  # sympy's printer would make L1 look like L_1
-            tex, symbol = alike
+            tex, symbol = map(_few_digits, alike)
             problem = f"got {_quote(node.value)} (it prints as {tex}, as the documents print {symbol}"
             problems.add(node, path, f"must be {_QUANTITY_RULE}, {problem}; choose another name)")
             return None
@@ -470,6 +470,11 @@ def _quantity(node: Node, path: str, problems: _Problems) -> Quantity | None:
     reserved = " (a reserved name)" if _is(node, "str") and _RESERVED.fullmatch(node.value) else ""
     problems.add(node, path, f"must be {_QUANTITY_RULE}, got {_describe(node)}{reserved}{_not_decimal(node)}")
     return None
+
+
+def _few_digits(text: str) -> str:
+    """A message's text with a run of more than 12 digits (a name's index of thousands) shortened."""
+    return re.sub(r"\d{13,}", lambda match: f"{match.group(0)[:6]}... ({len(match.group(0))} digits)", text)
 
 
 def _cog_vector(node: Node, index: int, path: str, problems: _Problems) -> tuple[Quantity, Quantity, Quantity] | None:
@@ -1137,14 +1142,15 @@ def _check_own_names(spec: ChainSpec, problems: _Problems) -> None:
             continue
         pattern, meaning, where = next(entry for entry in _OWN_MEANING if entry[0].fullmatch(name))
         groups = pattern.fullmatch(name).groups()  # type: ignore[union-attr]
-        link = groups[-1]
-        n = spec.numlinks
-        known = link == str(int(link)) and 1 <= int(link) <= n
-        if link != str(int(link)):
+        link, n = groups[-1], spec.numlinks
+        leading = len(link) > 1 and link.startswith("0")
+        known = not leading and len(link) <= len(str(n)) and 1 <= int(link) <= n  # no int() of 5000 digits
+        if leading:
             why = "a link's number has no leading zeros"
         else:
             why = where.format(*groups, inertia=spec.inertia) if known else f"its links are 1..{n}"
-        problem = f"{name!r} is chaindyn's name of {meaning.format(*groups)}, not so in this chain ({why}); "
+        problem = f"{_quote(name)} is chaindyn's name of {_few_digits(meaning.format(*groups))}, not so in this "
+        problem += f"chain ({why}); "
         problems.add(node, path, problem + "choose another name")
 
 
