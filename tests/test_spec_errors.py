@@ -801,56 +801,56 @@ CASES: list[tuple[str, str, str]] = [
         "cog-prints-as-chaindyns-symbols",
         "name: x\nlinks:\n  - {}\n  - {relation: par, cog: [L1, m1, 0]}\n  - {relation: par, cog: [a1, theta1, 0]}\n",
         (
-            "SPEC:4:27: links[2].cog[1]: must be a number or a parameter name ([A-Za-z][A-Za-z0-9_]*), got "
-            "'L1' (it prints as L_{1}, as the documents print L_1, the length of link 1; choose another name)\n"
-            "SPEC:4:31: links[2].cog[2]: must be a number or a parameter name ([A-Za-z][A-Za-z0-9_]*), got "
-            "'m1' (it prints as m_{1}, as the documents print m_1, the mass of link 1; choose another name)\n"
-            "SPEC:5:27: links[3].cog[1]: must be a number or a parameter name ([A-Za-z][A-Za-z0-9_]*), got "
-            "'a1' (it prints as a_{1}, as the documents print a_1, a grouped constant; choose another name)\n"
-            "SPEC:5:31: links[3].cog[2]: must be a number or a parameter name ([A-Za-z][A-Za-z0-9_]*), got "
-            "'theta1' (it prints as \\theta_{1}, as the documents print theta_1, the angle of joint 1; "
-            "choose another name)"
+            "SPEC:4:27: links[2].cog[1]: "
+            "'L1' prints as L_{1}, as the documents print L_1, the length of link 1; choose another name\n"
+            "SPEC:4:31: links[2].cog[2]: "
+            "'m1' prints as m_{1}, as the documents print m_1, the mass of link 1; choose another name\n"
+            "SPEC:5:27: links[3].cog[1]: "
+            "'a1' prints as a_{1}, as the documents print a_1, a grouped constant; choose another name\n"
+            "SPEC:5:31: links[3].cog[2]: "
+            "'theta1' prints as \\theta_{1}, as the documents print theta_1, the angle of joint 1; "
+            "choose another name"
         ),
     ),
     (  # _ pieces subscripts, Greek names letters: s_12 as the sine of a sum, beta as the base parameters
         "cog-prints-as-shorthands-torque-beta",
         "name: x\nlinks: [{}, {relation: par, cog: [c_23, s_12, t1]}, {relation: par, cog: [tau_1, beta, 0]}]\n",
         (
-            "SPEC:2:35: links[2].cog[1]: must be a number or a parameter name ([A-Za-z][A-Za-z0-9_]*), got "
-            "'c_23' (it prints as c_{23}, as the documents print the cosine of a joint angle or of a sum of "
-            "them; choose another name)\n"
-            "SPEC:2:41: links[2].cog[2]: must be a number or a parameter name ([A-Za-z][A-Za-z0-9_]*), got "
-            "'s_12' (it prints as s_{12}, as the documents print the sine of a joint angle or of a sum of "
-            "them; choose another name)\n"
-            "SPEC:2:47: links[2].cog[3]: must be a number or a parameter name ([A-Za-z][A-Za-z0-9_]*), got "
-            "'t1' (it prints as t_{1}, as the documents print t_1, a temporary; choose another name)\n"
-            "SPEC:2:75: links[3].cog[1]: must be a number or a parameter name ([A-Za-z][A-Za-z0-9_]*), got "
-            "'tau_1' (it prints as \\tau_{1}, as the documents print the torque at joint 1; choose another "
-            "name)\n"
-            "SPEC:2:82: links[3].cog[2]: must be a number or a parameter name ([A-Za-z][A-Za-z0-9_]*), got "
-            "'beta' (it prints as \\beta, as the documents print the vector of base parameters; choose "
-            "another name)"
+            "SPEC:2:35: links[2].cog[1]: "
+            "'c_23' prints as c_{23}, as the documents print the cosine of a joint angle or of a sum of "
+            "them; choose another name\n"
+            "SPEC:2:41: links[2].cog[2]: "
+            "'s_12' prints as s_{12}, as the documents print the sine of a joint angle or of a sum of "
+            "them; choose another name\n"
+            "SPEC:2:47: links[2].cog[3]: "
+            "'t1' prints as t_{1}, as the documents print t_1, a temporary; choose another name\n"
+            "SPEC:2:75: links[3].cog[1]: "
+            "'tau_1' prints as \\tau_{1}, as the documents print the torque at joint 1; choose another "
+            "name\n"
+            "SPEC:2:82: links[3].cog[2]: "
+            "'beta' prints as \\beta, as the documents print the vector of base parameters; choose "
+            "another name"
         ),
     ),
     (  # x_cog3 printed as link 3's xcog3, I_zz_3 (subscripts joined) as its Izz3
         "cog-prints-as-own-cog-and-inertia",
         "name: x\nlinks: [{}, {relation: par, cog: [x_cog3, I_zz_3, 0]}, {relation: par}]\ninertia: 1\n",
         (
-            "SPEC:2:35: links[2].cog[1]: must be a number or a parameter name ([A-Za-z][A-Za-z0-9_]*), got "
-            "'x_cog3' (it prints as x_{cog3}, as the documents print xcog3, a coordinate of the COG of link "
-            "3; choose another name)\n"
-            "SPEC:2:43: links[2].cog[2]: must be a number or a parameter name ([A-Za-z][A-Za-z0-9_]*), got "
-            "'I_zz_3' (it prints as I_{zz 3}, as the documents print Izz3, a moment of inertia of link 3; "
-            "choose another name)"
+            "SPEC:2:35: links[2].cog[1]: "
+            "'x_cog3' prints as x_{cog3}, as the documents print xcog3, a coordinate of the COG of link "
+            "3; choose another name\n"
+            "SPEC:2:43: links[2].cog[2]: "
+            "'I_zz_3' prints as I_{zz 3}, as the documents print Izz3, a moment of inertia of link 3; "
+            "choose another name"
         ),
     ),
     (  # sympy's accents: thetadot1 printed as the rate of joint 1
         "offset-prints-as-a-rate",
         "name: x\nlinks: [{offset: thetadot1}]\n",
         (
-            "SPEC:2:18: links[1].offset: must be a number or a parameter name ([A-Za-z][A-Za-z0-9_]*), got "
-            "'thetadot1' (it prints as \\dot{\\theta}_{1}, as the documents print thetad_1, the rate of joint "
-            "1; choose another name)"
+            "SPEC:2:18: links[1].offset: "
+            "'thetadot1' prints as \\dot{\\theta}_{1}, as the documents print thetad_1, the rate of joint "
+            "1; choose another name"
         ),
     ),
     (  # chaindyn's own spellings the legend described as lengths, offsets, COGs of links 5..9 of 3

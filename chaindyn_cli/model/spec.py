@@ -462,8 +462,8 @@ def _quantity(node: Node, path: str, problems: _Problems) -> Quantity | None:
     if _is(node, "str") and _NAME.fullmatch(node.value) and not _RESERVED.fullmatch(node.value):
         if (alike := look_alike(node.value)) is not None:  # sympy's printer would make L1 look like L_1
             tex, symbol = map(_few_digits, alike)
-            problem = f"got {_quote(node.value)} (it prints as {tex}, as the documents print {symbol}"
-            problems.add(node, path, f"must be {_QUANTITY_RULE}, {problem}; choose another name)")
+            problem = f"{_quote(node.value)} prints as {tex}, as the documents print {symbol}; choose another name"
+            problems.add(node, path, problem)
             return None
         problems.named.append((node, path, str(node.value)))
         return str(node.value)
