@@ -387,11 +387,12 @@ def test_the_json_kinematic_list_is_the_k_the_code_takes(text: str | None, deriv
 #: locals and the functions it calls, Python's unpacked state (q1, gx) and the module's constants, C's output
 #: arguments, keywords (asm and typeof in GCC's default gnu mode) and math.h macros (M_PI, linux and unix in a
 #: GNU mode), the chain's own C macro ({macro}: R7_N for chain r7), and p_<k>, the fallback's own form.
-#: (Python's, MATLAB's and Octave's keywords, end and function among them, and the documents' M, B, C, G_x,
-#: zeros, a spec refuses: test_spec_extended.py.)
+#: (Python's, MATLAB's and Octave's keywords, end and function among them, the documents' M, B, C, G_x,
+#: zeros, and names the documents would print as their symbols, tau1 as the torque tau_1, a spec refuses:
+#: test_spec_extended.py, test_spec_errors.py.)
 RISKY_NAMES = (
     "x y z S bad state status all any find reshape NaN nan size numel ndims error nargout"
-    " q1 qd1 qdd1 tau1 gx gy gz q qd g h T V KINEMATIC PARAMETERS ZEROED N np float match"
+    " q1 qd1 qdd1 gx gy gz q qd g h T V KINEMATIC PARAMETERS ZEROED N np float match"
     " Cqd NAN INFINITY HUGE_VAL HUGE_VALF M_PI FP_NAN linux unix double true bool asm typeof {macro} p_4"
 ).split()
 HARMLESS = ("xa", "xb", "xc")
