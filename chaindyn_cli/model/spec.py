@@ -785,8 +785,9 @@ def exact_fraction(text: str) -> Fraction | str | None:
 
 #: An exponent of four digits or more: no length, mass or angle, and Fraction('1e-99999999') takes minutes.
 LONG_EXPONENT = re.compile(r"[eE][-+]?0*[1-9][0-9]{3}")  # leading zeros aside: 1e0005 is 1e5
-#: A number on a command line (what Fraction reads, but only ASCII digits and no digit separators).
-_OPTION_DECIMAL = re.compile(r"[-+]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][-+]?[0-9]+)?")
+#: A number on a command line, and in a URDF as urdfdom reads one (what Fraction reads, but only ASCII digits
+#: and no digit separators).
+ASCII_DECIMAL = re.compile(r"[-+]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][-+]?[0-9]+)?")
 _OPTION_FRACTION = re.compile(r"[-+]?[0-9]+/[0-9]+")
 
 
@@ -810,7 +811,7 @@ def exact_number(text: str) -> Fraction | str | None:
         return None
     if _OPTION_FRACTION.fullmatch(text):
         return exact_fraction(text)
-    return exact_decimal(text) if _OPTION_DECIMAL.fullmatch(text) else None
+    return exact_decimal(text) if ASCII_DECIMAL.fullmatch(text) else None
 
 
 class JointItem(NamedTuple):

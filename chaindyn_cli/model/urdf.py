@@ -41,6 +41,7 @@ from chaindyn_cli.model.code_names import CODE_FORMATS, code_name_problem
 from chaindyn_cli.model.inertia import ROUND_OFF_INERTIA, inertia_fault
 from chaindyn_cli.model.inputs import MIB, read_bytes
 from chaindyn_cli.model.spec import (
+    ASCII_DECIMAL,
     LONG_EXPONENT,
     MAX_LINKS,
     MAX_META_LENGTH,
@@ -78,7 +79,7 @@ MAX_MAGNITUDE = 1e12
 #: A number as urdfdom (Pinocchio's parser) reads one, through a C++ stream in the classic locale: ASCII
 #: digits, an optional sign, point and exponent (0.15, -.5e1, 5.). Python's Fraction and float read more that
 #: urdfdom refuses ("Inertial: mass [1_5] is not a float"): 1_5 (15), Arabic-Indic digits, 3/10, inf, nan.
-URDF_NUMBER = re.compile(r"[-+]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][-+]?[0-9]+)?")
+URDF_NUMBER = ASCII_DECIMAL
 #: What a message on a number urdfdom refuses says a number is
 URDF_NUMBER_WORDS = "a number as urdfdom reads one (ASCII digits, an optional sign, point and exponent: -1.5e-3)"
 
