@@ -700,7 +700,9 @@ def regenerate(
     files = _document_set(chain_jobs, stamps, jobs, store, no_limit, quiet, True)
     _say_unstored(store, cache_dir)
     with writer.locked(out_dir, waiting=_say(quiet)):
-        files = pipeline.settle_stamps(files, out_dir, stamps)
+        settled = pipeline.settle_stamps(files, out_dir, stamps)
+        pipeline.share_chain_stamps(chain_jobs, files, settled, stamps)
+        files = settled
         built = _master_pdfs(files, out_dir) if pdf else {}  # before anything is written: all or nothing
         files = {**files, **{relative: build.data for relative, build in built.items()}}
         writer.check_paths(out_dir, sorted(files))  # again: --pdf adds files, and the folder may have changed

@@ -159,16 +159,21 @@ def settle_stamps(files: Mapping[str, str | bytes], folder: Path, stamps: Stamps
 
 
 def settled_stamp(
-    spec: ChainSpec, files: Mapping[str, str | bytes], settled: Mapping[str, str | bytes], stamps: Stamps
+    spec: ChainSpec,
+    files: Mapping[str, str | bytes],
+    settled: Mapping[str, str | bytes],
+    stamps: Stamps,
+    group: str = ".",
 ) -> str:
     """The stamp the chain's documents carry once settled (settle_stamps): this run's, or, where a clock stamp
     gave way to an unchanged file's, that file's own; what its PDF is then stamped with, so that a PDF of an
-    unchanged chain is the same file too (derive --pdf rewrote it on every run of a spec without a date)."""
+    unchanged chain is the same file too (derive --pdf rewrote it on every run of a spec without a date).
+    `group`: the chain's folder within `files` (regenerate's document set)."""
     stamp = stamps.of(spec)
     if stamp != stamps.clock:
         return stamp
     for name in document_names(spec, DOCUMENT_FORMATS):
-        fresh, kept = files.get(name), settled.get(name)
+        fresh, kept = files.get(_join(group, name)), settled.get(_join(group, name))
         if isinstance(fresh, str) and isinstance(kept, str) and kept != fresh:
             found = dates.STAMP.match(kept, fresh.index(stamp))  # restamped: the same text up to the stamp
             if found is not None:
@@ -177,19 +182,35 @@ def settled_stamp(
 
 
 def share_stamp(
-    spec: ChainSpec, files: Mapping[str, str | bytes], settled: dict[str, str | bytes], stamps: Stamps, stamp: str
+    spec: ChainSpec,
+    files: Mapping[str, str | bytes],
+    settled: dict[str, str | bytes],
+    stamps: Stamps,
+    stamp: str,
+    group: str = ".",
 ) -> None:
     """Give the chain's documents that are written afresh with this run's clock stamp (new ones, beside files
     that kept theirs) the chain's settled `stamp`: the one an unchanged document or its PDF on disk keeps. The
     files written together then bear one stamp (a new .tex beside a kept PDF had the clock's, the PDF the
     earlier run's), and the next run keeps them all. Replacing the stamp's text is exact, as in
-    ChainOutput.restamped."""
+    ChainOutput.restamped. `group`: as in settled_stamp."""
     if stamps.of(spec) != stamps.clock or stamp == stamps.clock:
         return
-    for name in document_names(spec, DOCUMENT_FORMATS):
+    for name in (_join(group, name) for name in document_names(spec, DOCUMENT_FORMATS)):
         fresh = files.get(name)
         if isinstance(fresh, str) and settled.get(name) == fresh and stamps.clock in fresh:
             settled[name] = fresh.replace(stamps.clock, stamp)
+
+
+def share_chain_stamps(
+    jobs: Sequence[ChainJob], files: Mapping[str, str | bytes], settled: dict[str, str | bytes], stamps: Stamps
+) -> None:
+    """share_stamp for every chain of a document set: a deleted document of an unchanged chain comes back with
+    the stamp its other documents kept, not this run's clock (regenerate restored it with two stamps in the set,
+    and diff against the first run's commit showed it changed)."""
+    for job in jobs:
+        stamp = settled_stamp(job.spec, files, settled, stamps, job.group)
+        share_stamp(job.spec, files, settled, stamps, stamp, job.group)
 
 
 #: The creation date pdfTeX writes from SOURCE_DATE_EPOCH (compile_pdf sets it from the PDF's stamp), in UTC.

@@ -1411,3 +1411,29 @@ def test_a_reversed_joint_axis_is_labelled_as_drawn() -> None:
     svg, tikz = drawing.svg(scene, "flip"), drawing.tikz(scene)
     assert '<tspan font-style="italic">\u2212z</tspan><tspan font-size="70%" dy="4">2</tspan>' in svg
     assert "$-z_{2}$" in tikz
+
+
+@pytest.mark.parametrize("deleted", ["b2.md", "b2.tex", "b2.org"])
+def test_a_deleted_document_comes_back_with_the_stamp_its_chain_kept(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, deleted: str
+) -> None:
+    """regenerate over an undated spec, one of an unchanged chain's documents deleted: it comes back with the
+    stamp the chain's other documents kept, not this run's clock (the set then bore two stamps, and diff
+    against a commit of the first run showed the restored file changed); the next run rewrites nothing."""
+    from click.testing import CliRunner
+
+    from chaindyn_cli.cli import main
+
+    hours = hourly_clock(monkeypatch)
+    (tmp_path / "specs" / "own").mkdir(parents=True)
+    (tmp_path / "specs" / "own" / "b2.yaml").write_text("name: b2\nlinks: [{}, {relation: perp}]\n", "utf-8")
+    out = tmp_path / "out"
+    regenerate = ["regenerate", "--specs", str(tmp_path / "specs"), "--out", str(out), "--no-cache", "-q"]
+    assert CliRunner().invoke(main, regenerate).exit_code == 0
+    first = {path: path.read_bytes() for path in sorted(out.rglob("*")) if path.is_file()}
+    (out / "own" / deleted).unlink()
+    restored = CliRunner().invoke(main, regenerate[:-1])
+    assert restored.exit_code == 0, restored.output
+    assert {path: path.read_bytes() for path in first} == first, dates.format_epoch(hours[1])
+    again = CliRunner().invoke(main, regenerate[:-1])
+    assert again.exit_code == 0 and "; 0 changed" in again.output, again.output
