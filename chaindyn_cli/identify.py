@@ -228,10 +228,12 @@ def parse_samples(text: str, source: str, n: int, ignored: Sequence[str] = ()) -
     else:
         raise DataError(f"{source}: no header line (expected the columns {_columns_rule(n)})")
     first = (number, line)
-    # after a commented header, the first other line is the header only where it names our columns (no row of
-    # samples does); else it is the first row of samples, a bad value in it too: a row with one 'NA' is not all
-    # numbers, and was taken for the header (of columns '0.1', 'NA', ...)
-    header_line, header = commented if commented is not None and not _names_columns(line, required) else first
+    # after a commented header, the first other line is the header only where it names a column we read (no row
+    # of samples does: a header with a typo in one name is still the header, its rows were all 'not a number');
+    # else it is the first row of samples, a bad value in it too: a row with one 'NA' is not all numbers, and was
+    # taken for the header (of columns '0.1', 'NA', ...)
+    names_one = any(name.lower() in allowed or name in ignored for name in _fields(line))
+    header_line, header = commented if commented is not None and not names_one else first
     names = _fields(header)
     for separator, said in ((";", "';'"), ("\t", "tabs")):
         if len(names) == 1 and header.count(separator) >= len(required) - 1:

@@ -443,6 +443,13 @@ BAD_DATA = [
         "# " + HEADER + "\n" + HEADER + ",x\n" + ROW + ",1\n",
         "{f}:2: unknown column 'x'\n{f}:2: the columns are " + RULE + "; --ignore-columns reads past others",
     ),
+    (  # a real header with a typo after the commented one is still the header: its every field was 'not a number'
+        "a commented header before a real one with a typo",
+        "# " + HEADER + "\n" + HEADER.replace("tau1", "tua1") + "\n" + ROW + "\n",
+        "{f}:2: unknown column 'tua1'\n{f}:2: missing columns tau1\n{f}:2: the columns are "
+        + RULE
+        + "; --ignore-columns reads past others",
+    ),
     (  # numpy's `# q1,...` header: the line after it names none of our columns, so it is the first row of
         # samples, read as under a plain header (it was the header, of columns '0.1', 'abc', ...)
         "a commented header, a bad value in the first row",
