@@ -750,6 +750,41 @@ def test_diff_reference_reads_a_document_in_its_specs_own_names(runner: CliRunne
     assert result.exit_code == 0 and f"{pub / 'arm.tex'}: agrees (arm, perp)" in result.output, result.output
 
 
+@pytest.mark.parametrize(
+    "spec",
+    [
+        "name: z30\nlinks: [{}, {relation: par, zero: 30}]\n",  # cos 30 degrees: 0.866025403784439
+        "name: v17\nlinks: [{}, {relation: par}]\nvalues: {m_2: 0.12345678901234567}\n",  # longer than a double
+    ],
+)
+def test_diff_reference_holds_our_own_rounded_decimals_equal_and_a_changed_digit_not(
+    runner: CliRunner, tmp_path: Path, spec: str
+) -> None:
+    """Our own document of a chain whose numbers print rounded to 15 digits, compared as a published one: it
+    agrees, as numbers do (every entry 'differed', 1.87138260103 against itself, exit 1); a digit changed in
+    the 10th place of one text expression still differs."""
+    (tmp_path / "specs").mkdir()
+    name = spec.split("\n")[0].removeprefix("name: ")
+    (tmp_path / "specs" / f"{name}.yaml").write_text(spec, encoding="utf-8")
+    pub = tmp_path / "pub"
+    derived = runner.invoke(
+        main, ["derive", str(tmp_path / "specs" / f"{name}.yaml"), "--format", "tex", "--out", str(pub)]
+    )
+    assert derived.exit_code == 0, derived.output
+    compare = ["diff", "--specs", str(tmp_path / "specs"), "--reference", str(pub)]
+    result = runner.invoke(main, compare)
+    assert result.exit_code == 0 and f"{pub / name}.tex: agrees ({name}, par)" in result.output, result.output
+    assert "  M: all 4 entries equal (within 1e-12 of their size: the document's decimals)" in result.output
+    tex = pub / f"{name}.tex"
+    text = tex.read_text(encoding="utf-8")
+    number = re.search(r"^% .*?(\d\.\d{14})", text, re.MULTILINE)
+    assert number is not None, text
+    doctored = number[1][:11] + str((int(number[1][11]) + 1) % 10) + number[1][12:]
+    tex.write_text(text.replace(number[1], doctored), encoding="utf-8")
+    changed = runner.invoke(main, compare)
+    assert changed.exit_code == 1 and f"{tex}: DIFFERS" in changed.output, changed.output
+
+
 def test_a_chain_named_like_a_master_is_a_chain(runner: CliRunner, tmp_path: Path) -> None:
     """A chain may be named armdynamics (only dynamics and <folder>dynamics are reserved): its .tex is a
     chain's document, which diff reads entry by entry and regenerate --pdf does not build as a master (it

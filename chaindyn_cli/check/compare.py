@@ -14,7 +14,7 @@ from pathlib import Path
 import sympy as sp
 
 from chaindyn_cli.check.display import display_mismatches, read_displays
-from chaindyn_cli.check.equations import entry_in_model
+from chaindyn_cli.check.equations import DECIMALS_TOLERANCE, entry_in_model
 from chaindyn_cli.check.meaning import evaluate, random_point, same_meaning
 from chaindyn_cli.check.published import (
     COLUMN_BLOCK,
@@ -256,6 +256,10 @@ def _check_published(
     lines = [f"  header: {note} (not read: no check uses it)" for note in published.header_notes]
     bad = False
     ours_of = {name: _our_matrix(derivation, name) for name in published.matrices}
+    # decimals in the text expressions are a robot's numbers or what our documents round to 15 digits (cos 30
+    # degrees, a value longer than a double): they agree as numbers do, as in reduce --equations; exact
+    # documents agree exactly (our own of such chains were said to differ, 1.87138260103 against itself)
+    tolerance = DECIMALS_TOLERANCE if published.decimals else None
     used = _temporaries_used(published, (name for name, ours in ours_of.items() if ours is not None))
     for name, ours in ours_of.items():
         if ours is None:
@@ -275,10 +279,11 @@ def _check_published(
             (i, j)
             for i in range(ours.rows)
             for j in range(ours.cols)
-            if not same_meaning(ours[i, j], theirs[i, j], rng)
+            if not same_meaning(ours[i, j], theirs[i, j], rng, tolerance)
         ]
         if not wrong:
-            lines.append(f"  {name}: all {ours.rows * ours.cols} entries equal")
+            within = f" (within {tolerance:g} of their size: the document's decimals)" if tolerance else ""
+            lines.append(f"  {name}: all {ours.rows * ours.cols} entries equal{within}")
             continue
         bad = True
         lines.append(f"  {name}: {len(wrong)} of {ours.rows * ours.cols} entries differ")
