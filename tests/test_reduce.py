@@ -849,6 +849,25 @@ def test_what_the_family_has_no_place_for_and_changes_torques_still_breaks_it(tm
     assert run([str(path), "--ideal"]).exit_code == 0
 
 
+def test_the_size_of_what_ideal_leaves_out_is_of_the_models_m_and_tau(tmp_path: Path) -> None:
+    """Link 2's mass is all off its link line, along its own axis, and joint 2 sits on joint 1's axis: the
+    idealised chain has no M and no torque at all, so what --ideal leaves out is all of the model's M and tau,
+    100 % of each (it was measured over the idealised chain's largest entry, 300 % of M here, and 112 % of
+    M for the Panda with its last joint locked, where the robot's own is 56 %)."""
+    path = tmp_path / "off.yaml"
+    path.write_text(
+        "name: offline\nlinks: [{}, {relation: perp, cog: [0, 0, 1]}]\ninertia: 0\n"
+        "values: {L_1: 0, m_1: 0, m_2: 3, Lcog1: 0.2}\n"
+    )
+    result = run([str(path), "--ideal"])
+    assert result.exit_code == 0, result.output
+    assert "  left out by --ideal: link 2's COG is off its link line by z 1" in result.output
+    assert (
+        "  their size: 100 % of M and 100 % of tau (largest difference over the largest entry, at random states)"
+        in (result.output)
+    )
+
+
 ONE_JOINT = [
     ("SPEC", [], ""),
     ("ur_description/urdf/ur5_robot.urdf", ["--lock", "2,3,4,5,6"], MERGED),

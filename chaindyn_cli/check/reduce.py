@@ -855,10 +855,13 @@ def torques(
     return M, tau
 
 
-def relative_difference(a: tuple[np.ndarray, np.ndarray], b: tuple[np.ndarray, np.ndarray]) -> tuple[float, float]:
-    """Largest |a - b| over the largest |b|, for M and for tau."""
+def relative_difference(
+    a: tuple[np.ndarray, np.ndarray], reference: tuple[np.ndarray, np.ndarray]
+) -> tuple[float, float]:
+    """Largest |a - reference| over the largest |reference| (the model's, where a size is the model's), for M
+    and for tau."""
     out = []
-    for x, y in zip(a, b):
+    for x, y in zip(a, reference):
         scale = float(np.max(np.abs(y))) or 1.0
         out.append(float(np.max(np.abs(x - y))) / scale)
     return out[0], out[1]
@@ -1028,7 +1031,7 @@ def _sizes_on_numbers(reduced: Reduced, described: FamilyForm, states: int, seed
         for raw, side in ((derive_raw(instance.linkage), model_side), (derive_raw(idealised_model(form)), ideal_side)):
             side.append(torques(raw, *state, np.zeros((states, 0))))
     pooled = lambda side: (np.concatenate([m for m, _ in side]), np.concatenate([t for _, t in side]))
-    return relative_difference(pooled(model_side), pooled(ideal_side))
+    return relative_difference(pooled(ideal_side), pooled(model_side))  # of the model's M and tau
 
 
 def _prove(reduced: Reduced, form: FamilyForm, ideal: bool, states: int, seed: int) -> Verdict:
@@ -1044,9 +1047,10 @@ def _prove(reduced: Reduced, form: FamilyForm, ideal: bool, states: int, seed: i
     ideal_raw = derive_raw(ideal_model)
     # idealising may drop parameters (an offset d_2 that is left out), never add one
     ideal_values = values[:, [model.parameters.index(p) for p in parameters]] if parameters else np.zeros((states, 0))
+    # of the model's M and tau (over the idealised chain's, a model whose idealised self is small was 300 % off)
     neglected = relative_difference(
-        torques(original, angles, rates, accelerations, gravity, values),
         torques(ideal_raw, angles, rates, accelerations, gravity, ideal_values),
+        torques(original, angles, rates, accelerations, gravity, values),
     )
     # exact only where every turn is a signed permutation: the family's offsets, and each model frame's from
     # its family frame (a zero of 30 deg under a family frame at a quarter turn: a rational rotation within
