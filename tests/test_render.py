@@ -343,7 +343,7 @@ def test_without_any_date_the_clock_stamps(monkeypatch: pytest.MonkeyPatch) -> N
         assert "21-Mar-2025 17:33:00" in render_chain(_undated(), fmt)
 
 
-@pytest.mark.parametrize("bad", ["yesterday", "1.5", "12 34"])
+@pytest.mark.parametrize("bad", ["yesterday", "1.5", "12 34", "\u0661\u0662", "1_000"])  # int() read the last two
 def test_bad_source_date_epoch(monkeypatch: pytest.MonkeyPatch, bad: str) -> None:
     """Bad input, as a spec's problems are: a ChaindynError the CLI reports in one line (tests/test_cli.py)."""
     monkeypatch.setenv("SOURCE_DATE_EPOCH", bad)

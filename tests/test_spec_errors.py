@@ -629,6 +629,22 @@ CASES: list[tuple[str, str, str]] = [
             "UTC), got 'yesterday'"
         ),
     ),
+    (  # \d took them: the header had a date pdflatex cannot typeset, the master's PDF failed
+        "meta-datetime-digits-not-ascii",
+        'name: x\nlinks: [{}, {relation: par}]\nmeta: {datetime: "\u0662\u0661-Mar-2025 17:33:00"}\n',
+        (
+            "SPEC:3:18: meta.datetime: must look like 21-Mar-2025 17:33:00 (day-month-year hours:minutes:seconds, "
+            "UTC), got '\u0662\u0661-Mar-2025 17:33:00'"
+        ),
+    ),
+    (
+        "meta-datetime-digits-full-width",
+        'name: x\nlinks: [{}, {relation: par}]\nmeta: {datetime: "21-Mar-\uff12\uff10\uff12\uff15 17:33:00"}\n',
+        (
+            "SPEC:3:18: meta.datetime: must look like 21-Mar-2025 17:33:00 (day-month-year hours:minutes:seconds, "
+            "UTC), got '21-Mar-\uff12\uff10\uff12\uff15 17:33:00'"
+        ),
+    ),
     (
         "meta-datetime-no-such-day",
         "name: x\nlinks: [{}, {relation: par}]\nmeta: {datetime: 29-Feb-2025 10:00:00}\n",

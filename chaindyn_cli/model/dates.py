@@ -17,9 +17,14 @@ from chaindyn_cli.errors import ChaindynError
 MONTHS: tuple[str, ...] = ("Jan", "Feb", "Mar", "Apr", "May", "Jun", "Jul", "Aug", "Sep", "Oct", "Nov", "Dec")
 EXAMPLE = "21-Mar-2025 17:33:00"
 #: Any stamp a document may carry (what `diff` and `regenerate` recognise as the stamp, not content).
-STAMP = re.compile(r"\b\d{1,2}-[A-Z][a-z]{2}-\d{4} \d{1,2}:\d{2}(?::\d{2})?\b")
-_PARTS = re.compile(r"(\d{1,2})-([A-Za-z]{3})-(\d{4}) (\d{1,2}):(\d{2})(?::(\d{2}))?")
-_ISO = re.compile(r"(\d{4})-(\d{2})-(\d{2})(?:[ T](\d{1,2}):(\d{2})(?::(\d{2}))?)?")
+#: Digits are ASCII (re.ASCII): \d took Arabic-Indic and full-width ones, written into headers that pdflatex
+#: cannot typeset (a master's PDF then failed long after the spec was read).
+STAMP = re.compile(r"\b\d{1,2}-[A-Z][a-z]{2}-\d{4} \d{1,2}:\d{2}(?::\d{2})?\b", re.ASCII)
+_PARTS = re.compile(r"(\d{1,2})-([A-Za-z]{3})-(\d{4}) (\d{1,2}):(\d{2})(?::(\d{2}))?", re.ASCII)
+_ISO = re.compile(r"(\d{4})-(\d{2})-(\d{2})(?:[ T](\d{1,2}):(\d{2})(?::(\d{2}))?)?", re.ASCII)
+#: SOURCE_DATE_EPOCH as the reproducible-builds specification has it: ASCII decimal digits (int() read
+#: Arabic-Indic digits and 1_000 too)
+_SECONDS = re.compile(r"-?[0-9]+")
 
 
 def restamped(old: str, new: str, stamp: str) -> bool:
@@ -75,10 +80,9 @@ def source_date_epoch() -> str | None:
     value = os.environ.get("SOURCE_DATE_EPOCH")
     if value is None or not value.strip():
         return None
-    try:
-        seconds = int(value.strip())
-    except ValueError:
-        raise StampError(f"SOURCE_DATE_EPOCH={value!r} is not a whole number of seconds since 1970 (UTC)") from None
+    if not _SECONDS.fullmatch(value.strip()):
+        raise StampError(f"SOURCE_DATE_EPOCH={value!r} is not a whole number of seconds since 1970 (UTC)")
+    seconds = int(value.strip())
     if not 0 <= seconds <= LAST_EPOCH:  # before 1970 is no build date; after 9999 no four-digit year
         raise StampError(f"SOURCE_DATE_EPOCH={value!r} is outside 0 .. {LAST_EPOCH} (1970 to the end of 9999, UTC)")
     return format_epoch(seconds)
