@@ -408,20 +408,27 @@ def _joined(ctx: click.Context, param: click.Parameter, values: tuple[str, ...])
 
 
 class _Named(click.Path):
-    """An option's path that must name something: an empty one (--out "$UNSET") is the current folder, written
-    into (and with --prune pruned) or searched unasked."""
+    """A path that must name something: an empty one (--out "$UNSET") is the current folder, written into (and
+    with --prune pruned) or searched unasked; an empty argument ("$UNSET") was read as the folder `.`. A file
+    to write named with a trailing slash (-o newdir/) names a folder, and Path() dropped the slash: the file
+    was written under the folder's name."""
 
-    def __init__(self, what: str) -> None:
+    def __init__(self, what: str, argument: bool = False) -> None:
         super().__init__(path_type=Path)
-        self.what = what
+        self.what, self.argument = what, argument
 
     def convert(self, value: object, param: click.Parameter | None, ctx: click.Context | None) -> object:
         if isinstance(value, str) and not value.strip():
-            self.fail(f"an empty path names no {self.what} (leave the option out for its default)", param, ctx)
+            hint = "" if self.argument else " (leave the option out for its default)"
+            self.fail(f"an empty path names no {self.what}{hint}", param, ctx)
+        if isinstance(value, str) and self.what == "file" and value.endswith(("/", os.sep)) and value != "-":
+            self.fail(f"{value!r} ends with '/', which names a folder; give the file's name", param, ctx)
         return super().convert(value, param, ctx)
 
 
 FOLDER, FILE = _Named("folder"), _Named("file")
+#: a command's path argument: a spec, data, a URDF, a model (derive takes spec folders too, and says so)
+PATH_ARGUMENT = _Named("file or folder", argument=True)
 
 #: A number on the command line: ASCII digits, a sign, point and exponent (and, for a float, nan and inf, which
 #: the option's own check refuses); click's INT and FLOAT take what int() and float() do, 1_0 as 10 and
@@ -455,7 +462,7 @@ class _FloatRange(_AsciiDigits, click.FloatRange):
 
 
 @main.command()
-@click.argument("spec_files", metavar="SPEC...", nargs=-1, required=True, type=click.Path(path_type=Path))
+@click.argument("spec_files", metavar="SPEC...", nargs=-1, required=True, type=PATH_ARGUMENT)
 @click.option("--out", "out_dir", type=FOLDER, default=None, help="Output folder [default: .]")
 @click.option(
     "--format",
@@ -792,8 +799,8 @@ def diff(
 
 
 @main.command()
-@click.argument("spec_file", metavar="SPEC", type=click.Path(path_type=Path))
-@click.argument("data_file", metavar="DATA.csv", type=click.Path(path_type=Path))
+@click.argument("spec_file", metavar="SPEC", type=PATH_ARGUMENT)
+@click.argument("data_file", metavar="DATA.csv", type=PATH_ARGUMENT)
 @click.option(
     "--value",
     "values",
@@ -935,7 +942,7 @@ def _a_number(value: float) -> float:
 
 
 @main.command("import")
-@click.argument("urdf_file", metavar="ROBOT.urdf", type=click.Path(path_type=Path))
+@click.argument("urdf_file", metavar="ROBOT.urdf", type=PATH_ARGUMENT)
 @click.option(
     "--joints",
     multiple=True,
@@ -1051,7 +1058,7 @@ def import_command(
 
 
 @main.command("export")
-@click.argument("spec_file", metavar="SPEC", type=click.Path(path_type=Path))
+@click.argument("spec_file", metavar="SPEC", type=PATH_ARGUMENT)
 @click.option("--urdf", "as_urdf", is_flag=True, required=True, help="Write a URDF (the one export there is).")
 @_out_option("File")
 @click.option("--set", "settings", multiple=True, metavar="NAME=VALUE", help="A number for a parameter; repeatable.")
@@ -1165,7 +1172,7 @@ def family_command(links: int, out_dir: Path | None, force: bool) -> None:
 
 
 @main.command("reduce")
-@click.argument("model", metavar="MODEL", type=click.Path(path_type=Path))
+@click.argument("model", metavar="MODEL", type=PATH_ARGUMENT)
 @click.option(
     "--lock", multiple=True, callback=_joined, metavar="JOINTS[=DEG]", help="Joints to lock, e.g. 4,5=90,wrist_3_joint."
 )

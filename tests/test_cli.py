@@ -481,6 +481,26 @@ USAGE_ERRORS = [
         "Invalid value for '--equations': an empty path names no file (leave the option out for its default)"
         " (see chaindyn reduce --help)",
     ),
+    # an empty argument ("$UNSET") was the folder '.': "cannot read spec file: Is a directory"
+    (
+        ["derive", ""],
+        "Invalid value for 'SPEC...': an empty path names no file or folder (see chaindyn derive --help)",
+    ),
+    (
+        ["identify", " ", "data.csv"],
+        "Invalid value for 'SPEC': an empty path names no file or folder (see chaindyn identify --help)",
+    ),
+    (["reduce", ""], "Invalid value for 'MODEL': an empty path names no file or folder (see chaindyn reduce --help)"),
+    (  # Path() dropped the slash: a file named newdir was written
+        ["import", str(PERPPAR), "-o", "newdir/"],
+        "Invalid value for '-o' / '--out': 'newdir/' ends with '/', which names a folder; give the file's name"
+        " (see chaindyn import --help)",
+    ),
+    (
+        ["export", str(PERPPAR), "--urdf", "-o", "newdir/"],
+        "Invalid value for '-o' / '--out': 'newdir/' ends with '/', which names a folder; give the file's name"
+        " (see chaindyn export --help)",
+    ),
     (  # 142,773 specs, each past derive's limit: minutes of silence, then a folder no run could derive
         ["family", "--links", "8"],
         "Invalid value for '--links': 8 is not in the range 1<=x<=7 (see chaindyn family --help)",
