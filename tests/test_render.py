@@ -820,6 +820,62 @@ def test_a_zero_angle_reads_as_a_reader_writes_it(zero: str, written: str) -> No
     assert item in _joint_items(spec)
 
 
+AT, HALF = r"$(\frac{3}{10}, \frac{1}{5}, \frac{1}{10})$", r"$\frac{1}{2}$"
+JOINT_PLACES = {  # links of the chain: (its short legend's items for joint 2, the full notation's, if any)
+    "at-and-offset": (
+        "[{}, {relation: perp, at: [0.3, 0.2, 0.1], offset: 0.5, cog: [0.2, 0.1, 0.3]}]",
+        [f"joint 2 sits {HALF} along its axis from {AT} in frame 1 (not from the end of link 1)"],
+        f"joint 2 sits {HALF} along its axis (offset:) from {AT} in frame 1 (at:), not at the end of link 1",
+    ),
+    "offset": (
+        "[{}, {relation: perp, offset: 0.5}]",
+        [f"joint 2 sits {HALF} along its axis from the end of link 1"],
+        None,
+    ),
+    "at": (
+        "[{}, {relation: perp, at: [0.3, 0.2, 0.1]}]",
+        [f"joint 2 sits at {AT} in frame 1 (not at the end of link 1)"],
+        f"joint 2 sits at {AT} in frame 1 (at:), not at the end of link 1",
+    ),
+}
+#: $math$ of the legend's LaTeX as each format delimits it
+MATH = {"tex": r"$\1$", "org": r"\\(\1\\)", "md": r"$`\1`$"}
+
+
+@pytest.mark.parametrize("case", JOINT_PLACES)
+def test_the_legend_measures_an_offset_from_where_the_joint_is_placed(
+    derived: Callable[[ChainSpec], Derivation], case: str
+) -> None:
+    """The engine places a joint at at: (else the end of its parent link), then its offset along its own axis
+    (at + d z_i, tests/test_against_pinocchio.py): one sentence says so, in every format, never that the joint sits
+    at at: and also d from the end of its parent link."""
+    from chaindyn_cli.model.spec import parse_spec
+    from chaindyn_cli.publish.legend import _frame_items, _joint_items
+
+    links, short, full = JOINT_PLACES[case]
+    spec = parse_spec(f"name: zb\nlinks: {links}\n", "zb.yaml")
+    assert [item for item in _joint_items(spec) if item.startswith("joint 2 ")] == short
+    assert [item for item in _frame_items([spec]) if item.startswith("joint 2 ")] == ([full] if full else [])
+    d = derived(spec)
+    for fmt, math in MATH.items():
+        text = render_chain(d, fmt)
+        assert re.sub(r"\$(.*?)\$", math, short[0]) in text, fmt
+        assert text.count("end of link 1") == 1, fmt  # that sentence's, no other saying where joint 2 sits
+
+
+def test_the_offset_symbol_is_measured_from_where_the_joint_is_placed(
+    derived: Callable[[ChainSpec], Derivation],
+) -> None:
+    """d_i, in the symbols of a chain whose offset joint is placed with at:, runs from that place too."""
+    from chaindyn_cli.model.spec import parse_spec
+
+    spec = parse_spec("name: zd\nlinks: [{}, {relation: perp, at: [0.3, 0.2, 0.1], offset: d}]\n", "zd.yaml")
+    assert (
+        "$d_{2}$ ($d_i$): offset of joint $i$ along its own axis, from where the joint is placed without it: its "
+        "place at: where it has one, else the end of its parent link (the base origin for joint 1);"
+    ) in render_chain(derived(spec), "tex")
+
+
 def test_a_title_is_shown_as_written_and_one_joint_has_no_type(derived) -> None:
     """Org's markup (emphasis, $math$, <targets>) in a title is kept from being read by a word joiner (U+2060)
     where it could begin (a slash that cannot open emphasis stays alone), which the .org's LaTeX header then

@@ -79,7 +79,8 @@ KINDS: tuple[Kind, ...] = (
         "offset",
         re.compile(r"d_(\d+)"),
         "d_i",
-        "offset of joint $i$ along its own axis, from the end of its parent link",
+        "offset of joint $i$ along its own axis, from where the joint is placed without it: its place at: where "
+        "it has one, else the end of its parent link (the base origin for joint 1)",
     ),
     Kind(
         "cog length",
@@ -430,6 +431,12 @@ def _first_frame(link: LinkSpec) -> tuple[str, str]:
     return rotation, place
 
 
+def _at_latex(link: LinkSpec) -> str:
+    """LaTeX of the joint's place at: in its parent's frame, or "" (at the end of its parent link). An offset
+    is measured from this place, as the engine adds it: at + d z_i."""
+    return "" if link.at is None else "(" + ", ".join(_quantity_latex(q) for q in link.at) + ")"
+
+
 def _joint_items(spec: ChainSpec) -> list[str]:
     items = []
     first = spec.links[0]
@@ -438,12 +445,15 @@ def _joint_items(spec: ChainSpec) -> list[str]:
         items.append(f"link 1 is ${symbol}$ to the base: {_first_frame(first)[0]}")
     for link in spec.links:
         i = link.index
-        if link.at is not None:
-            place = ", ".join(_quantity_latex(q) for q in link.at)
-            items.append(f"joint {i} sits at $({place})$ in frame {link.parent} (not at the end of link {link.parent})")
-        if link.offset is not None:
-            start = "the base origin" if link.parent == 0 else f"the end of link {link.parent}"
+        place = _at_latex(link)
+        if link.offset is not None:  # measured from where the joint is placed: at:, else the end of its parent
+            if place:
+                start = f"${place}$ in frame {link.parent} (not from the end of link {link.parent})"
+            else:
+                start = "the base origin" if link.parent == 0 else f"the end of link {link.parent}"
             items.append(f"joint {i} sits ${_quantity_latex(link.offset)}$ along its axis from {start}")
+        elif place:
+            items.append(f"joint {i} sits at ${place}$ in frame {link.parent} (not at the end of link {link.parent})")
         if link.zero:
             turn = yaml_number(signed_degrees(link.zero))
             items.append(f"frame {i} is turned by a further ${turn}^\\circ$ about $z_{{{i}}}$ at $\\theta_{{{i}}} = 0$")
@@ -534,12 +544,13 @@ def _frame_items(specs: Sequence[ChainSpec]) -> list[str]:
     for spec in specs:
         for link in spec.links:
             if link.at is not None:
-                where = ", ".join(_quantity_latex(q) for q in link.at)
+                where = f"${_at_latex(link)}$ in frame {link.parent} (at:)"
+                if link.offset is None:
+                    where = f"at {where}"
+                else:  # the offset runs from the place at:, as the engine adds it
+                    where = f"${_quantity_latex(link.offset)}$ along its axis (offset:) from {where}"
                 chain = f" of {spec.name}" if len(specs) > 1 else ""
-                items.append(
-                    f"joint {link.index}{chain} sits at $({where})$ in frame {link.parent} (at:), not at the end of "
-                    f"link {link.parent}"
-                )
+                items.append(f"joint {link.index}{chain} sits {where}, not at the end of link {link.parent}")
     return items
 
 
