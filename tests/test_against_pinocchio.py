@@ -12,11 +12,13 @@ import pytest
 import sympy as sp
 from pin_engine import (
     AXES,
+    PinChain,
     assert_close,
     build_model,
     lambdify_matrix,
     pair_index,
     parameter_symbols,
+    pin_matrices,
     random_configuration,
     random_parameters,
     random_trees,
@@ -25,7 +27,7 @@ from pin_engine import (
 from chaindyn_cli import ChainSpec, Derivation, LinkSpec, load_spec
 from chaindyn_cli.engine.derivation import MATRIX_NAMES
 from chaindyn_cli.model import symbols
-from chaindyn_cli.model.spec import GRAVITY_CHOICES
+from chaindyn_cli.model.spec import GRAVITY_CHOICES, parse_spec
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
 REL = 1e-9
@@ -171,6 +173,46 @@ def test_extended_trees_cover_every_new_option() -> None:
     assert any(link.cog_vector and any(isinstance(q, Fraction) for q in link.cog_vector) for link in links)
     assert {t.inertia for t in trees} == {1, "full"} and sum(bool(t.values) for t in trees) >= 10
     assert sum(link.at is not None for link in links) >= 3
+    assert any(link.at is not None and link.offset is not None for link in links)  # at + d z_i
+
+
+def test_a_joint_placed_at_and_offset_sits_its_offset_along_its_axis_from_at(derived: Derive) -> None:
+    """What the legend says of at: with offset: (tests/test_render.py), as a Pinocchio model built by hand:
+    joint 2 sits d = 1/2 along its axis z_2 = R_x(90) z_1 = -y_1 from at: = (3/10, 1/5, 1/10) in frame 1.
+    The derived M, G and velocity terms agree with it, and not with joint 2 at the end of link 1 + d z_2."""
+    import pinocchio as pin
+
+    spec = parse_spec(
+        "name: zb\nlinks: [{}, {relation: perp, at: [0.3, 0.2, 0.1], offset: 0.5, cog: [0.2, 0.1, 0.3]}]\n", "zb.yaml"
+    )
+    d = derived(spec)
+    numeric = {name: lambdify_matrix(d.expanded(name), spec) for name in MATRIX_NAMES}
+    rng = np.random.default_rng(7)
+    values = random_parameters(spec, rng)
+    rx90 = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])
+
+    def by_hand(joint_2: list[float]) -> PinChain:
+        model = pin.Model()
+        first = model.addJoint(0, pin.JointModelRZ(), pin.SE3.Identity(), "joint1")
+        lever = np.array([values[symbols.cog_length(1)], 0.0, 0.0])
+        model.appendBodyToJoint(
+            first, pin.Inertia(values[symbols.mass(1)], lever, np.zeros((3, 3))), pin.SE3.Identity()
+        )
+        second = model.addJoint(first, pin.JointModelRZ(), pin.SE3(rx90, np.array(joint_2)), "joint2")
+        lever = np.array([0.2, 0.1, 0.3])
+        model.appendBodyToJoint(
+            second, pin.Inertia(values[symbols.mass(2)], lever, np.zeros((3, 3))), pin.SE3.Identity()
+        )
+        return PinChain(model, model.createData(), np.array([0, 1]))
+
+    legend = by_hand([0.3, 0.2 - 0.5, 0.1])  # at + d z_2
+    link_end = by_hand([values[symbols.length(1)], -0.5, 0.0])  # the end of link 1 + d z_2
+    for _ in range(3):
+        q, _ = random_configuration(spec, rng)
+        ours = {name: f(q, values) for name, f in numeric.items()}
+        for name, reference in pin_matrices(legend, q).items():
+            assert_close(ours[name], reference, REL, f"{name} at q={q.round(3).tolist()}")
+        assert not np.allclose(ours["M"], pin_matrices(link_end, q)["M"], atol=1e-3)
 
 
 def test_random_trees_cover_the_options() -> None:
