@@ -450,9 +450,10 @@ def parse_column_list(text: str) -> tuple[str, ...]:
 
 def parse_friction(text: str) -> tuple[str, ...]:
     """--friction viscous, coulomb, offset or any of them comma-separated: the joint friction to estimate
-    with the parameters."""
+    with the parameters. A kind given twice (--friction viscous --friction viscous) is that kind, as a format
+    given twice is (it was refused as no kind of friction)."""
     kinds = tuple(part.strip().lower() for part in text.split(",") if part.strip())
-    if not kinds or any(kind not in FRICTION_KINDS for kind in kinds) or len(set(kinds)) != len(kinds):
+    if not kinds or any(kind not in FRICTION_KINDS for kind in kinds):
         raise DataError(f"--friction {text!r}: expected viscous, coulomb, offset or several, e.g. viscous,coulomb")
     return tuple(kind for kind in FRICTION_KINDS if kind in kinds)
 

@@ -1058,6 +1058,8 @@ def test_joint_friction_is_estimated_with_the_base_parameters(tmp_path: Path) ->
     assert result["friction"] == ["viscous", "coulomb"] and result["residual_rms"] < 1e-9
     viscous = run_json([*options, "--friction", "VISCOUS"])  # the Coulomb part left in the residuals
     assert viscous["friction"] == ["viscous"] and not any(p["name"].startswith("Fc") for p in viscous["parameters"])
+    # a kind given twice is that kind, as a format given twice is (it was 'expected viscous, coulomb, ...')
+    assert run_json([*options, "--friction", "viscous", "--friction", "viscous"]) == viscous
     plain = run_json(options)
     assert plain["friction"] == [] and plain["residual_rms"] > viscous["residual_rms"] > 0.05
     text = CliRunner().invoke(main, ["identify", *options, "--friction", "coulomb,viscous"])
