@@ -868,6 +868,22 @@ def test_the_size_of_what_ideal_leaves_out_is_of_the_models_m_and_tau(tmp_path: 
     )
 
 
+def test_a_size_beside_a_break_says_it_includes_the_break() -> None:
+    """A symbolic chain locked at no quarter turn upstream keeps its offset as a break: the size printed for the
+    COG the family has no place for then includes the break (it read 401 % for a COG 2.4 % off its line, and
+    changed with the base joint's lock angle, which changes no M); the line and the JSON say so."""
+    model = str(REPO / "specs/fourlink/dneperpparpar4.yaml")
+    result = run([model, "--lock", "1=17.3,3=-45"])
+    assert result.exit_code == 1, result.output
+    lines = result.output.splitlines()
+    assert any(line.startswith("  breaks it: ") for line in lines)
+    assert any(line.startswith("  their size, with what breaks it: ") for line in lines), result.output
+    document = json.loads(run([model, "--lock", "1=17.3,3=-45", "--json"]).output)
+    assert document["breaks"] and document["neglected"]["with_breaks"] is True
+    clean = json.loads(run([model, "--lock", "4", "--json"]).output)
+    assert not clean["breaks"] and clean["neglected"]["with_breaks"] is False
+
+
 ONE_JOINT = [
     ("SPEC", [], ""),
     ("ur_description/urdf/ur5_robot.urdf", ["--lock", "2,3,4,5,6"], MERGED),

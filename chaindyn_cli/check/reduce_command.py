@@ -171,9 +171,11 @@ def render_text(report: Report) -> str:
     if v.left_out:
         title = "left out by --ideal" if report.ideal else "the family has no place for"
         lines += [f"  {title}: {item}" for item in v.left_out]
+        # the idealised model is the family's form: what breaks the reduction is left out of it too, and sized
+        # with the items (a COG 2.4 % off its line read 401 % beside a lock at no quarter turn)
         lines.append(
-            f"  their size: {100 * v.neglected[0]:.3g} % of M and {100 * v.neglected[1]:.3g} % of tau "
-            "(largest difference over the largest entry, at random states)"
+            f"  their size{', with what breaks it' if rf.breaks else ''}: {100 * v.neglected[0]:.3g} % of M and"
+            f" {100 * v.neglected[1]:.3g} % of tau (largest difference over the largest entry, at random states)"
         )
         if not report.ideal:
             if not rf.breaks:  # what breaks it, --ideal does not leave out
@@ -241,7 +243,12 @@ def render_json(report: Report) -> str:
         "no_effect": v.without_effect,  # the family has no place for them, but M, C, B and G are the same without
         "unseen": v.form.unseen,
         "folded": v.form.folded,  # what the mapping carries though the family has no word for it: a base rotor
-        "neglected": {"M": v.neglected[0], "tau": v.neglected[1], "large": max(v.neglected) > LARGE_NEGLECT},
+        "neglected": {
+            "M": v.neglected[0],
+            "tau": v.neglected[1],
+            "large": max(v.neglected) > LARGE_NEGLECT,
+            "with_breaks": bool(rf.breaks),  # the sizes include what breaks the reduction
+        },
         "equations": report.equations,
     }
     return json.dumps(document, indent=2) + "\n"
