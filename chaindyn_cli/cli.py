@@ -917,13 +917,14 @@ def _out_option(what: str) -> Callable[[Callable[..., None]], Callable[..., None
     )
 
 
-def _write_or_print(text: str, out_file: Path | None, source: Path, force: bool) -> None:
+def _write_or_print(text: str, out_file: Path | None, source: Path, force: bool) -> bool:
     """The text to a file (atomically, through the writer) or, without -o, to standard output; never over
     the file it was made from, and over a different file only with --force: a spec or URDF written once is
-    often edited by hand, and a second import would lose the edits."""
+    often edited by hand, and a second import would lose the edits. Whether the file changed (a file already
+    holding the text is not rewritten: import said 'wrote' of it all the same)."""
     if out_file is None:
         click.echo(text, nl=False)
-        return
+        return True
     from chaindyn_cli import writer
 
     folder = out_file.parent if str(out_file.parent) else Path(".")
@@ -931,7 +932,7 @@ def _write_or_print(text: str, out_file: Path | None, source: Path, force: bool)
     writer.check_paths(folder, [out_file.name], inputs=[source])
     if not force and writer.differing(folder, {out_file.name: text}):
         raise ChaindynError(f"{out_file}: exists and differs from what this run writes; not replaced without --force")
-    writer.write_files(folder, {out_file.name: text})
+    return bool(writer.write_files(folder, {out_file.name: text}))
 
 
 def _a_number(value: float) -> float:
@@ -1031,14 +1032,14 @@ def import_command(
         free_zeros=free_zeros,
         locks=_joint_locks(lock_text) if lock_text is not None else None,
     )
-    _write_or_print(imported.text, out_file, urdf_file, force)
+    written = _write_or_print(imported.text, out_file, urdf_file, force)
     pattern = " ".join(imported.relations[1:]) or "one joint"
     counted = lambda count, what: f"{count} {what if count == 1 else what.replace('joint', 'joints')}"
     shown = str(urdf_file) if urdf.from_pipe(str(urdf_file)) else urdf_file.name  # /dev/fd/63, not 63
     click.echo(
         f"{shown}: {counted(len(imported.joints), 'joint')} ({', '.join(imported.joints)}); relations"
         f" {pattern}; {counted(len(imported.locked), 'fixed or locked joint')} merged"
-        + (f"; wrote {out_file}" if out_file else ""),
+        + ((f"; wrote {out_file}" if written else f"; {out_file} unchanged") if out_file else ""),
         err=True,
     )
     for warning in imported.warnings:

@@ -1592,6 +1592,9 @@ def test_a_revolute_joint_without_limit_is_imported_with_a_warning(tmp_path: Pat
     result = CliRunner().invoke(main, ["import", str(urdf), "--joints", "j1", "-o", str(tmp_path / "r.yaml")])
     assert result.exit_code == 0, result.output
     assert "r.urdf: 1 joint (j1); relations one joint; 2 fixed or locked joints merged" in result.stderr
+    assert f"; wrote {tmp_path / 'r.yaml'}\n" in result.stderr
+    again = CliRunner().invoke(main, ["import", str(urdf), "--joints", "j1", "-o", str(tmp_path / "r.yaml")])
+    assert f"merged; {tmp_path / 'r.yaml'} unchanged\n" in again.stderr  # it said 'wrote' of the file it left
     assert f"chaindyn: warning: {imported.warnings[0]}" in result.stderr
     result = CliRunner().invoke(main, ["import", str(urdf), "--joints", "j2", "-o", str(tmp_path / "s.yaml")])
     assert "r.urdf: 1 joint (j2); relations one joint; 2 fixed or locked joints merged" in result.stderr
