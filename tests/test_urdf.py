@@ -1572,6 +1572,34 @@ def test_a_locked_mimic_is_spoken_of_through_its_master(tmp_path: Path) -> None:
     assert str(refused.value) == f"{path}: --joints: no joint 'nope' (revolute joints: j1, j2, j3)"
 
 
+def test_numbers_urdfdom_cannot_read_for_their_white_space_are_imported_with_a_warning(tmp_path: Path) -> None:
+    """urdfdom reads a number to the end of its text and splits vectors at spaces only: mass value="1 " and an
+    origin with a tab (&#9;) are refused, and Pinocchio builds the link without its <inertial> (mass 0), where
+    the import reads the numbers as written. Each such number is a warning naming its line (they passed
+    silently, so equations and Pinocchio's model of the same file differed without a word)."""
+    text = robot(joint("j1", "base", "a")).replace(
+        '<link name="a"><inertial><mass value="1"/>', '<link name="a"><inertial><mass value="1 "/>'
+    )
+    assert pin.buildModelFromXML(text).inertias[1].mass == 0  # what urdfdom leaves of the link
+    text = text.replace('<origin xyz="0.1 0 0"', '<origin xyz="0.1&#9;0 0"')
+    with pytest.raises(ValueError, match="does not contain a valid URDF model"):  # the joint refused: the file
+        pin.buildModelFromXML(text)
+    urdf = tmp_path / "spaced.urdf"
+    urdf.write_text(text)
+    lines = text.splitlines()
+    mass_line = next(k for k, line in enumerate(lines, 1) if 'mass value="1 "' in line)
+    origin_line = next(k for k, line in enumerate(lines, 1) if "&#9;" in line)
+    imported = import_urdf(urdf)
+    assert imported.warnings == (
+        f"{urdf}:{mass_line}: <mass value='1 '>: urdfdom (ROS, Pinocchio) cannot read it (white space after the"
+        " number), so they do not load this file as chaindyn does; imported as written",
+        f"{urdf}:{origin_line}: <origin xyz='0.1\\t0 0'>: urdfdom (ROS, Pinocchio) cannot read it (a tab or line"
+        " break between numbers), so they do not load this file as chaindyn does; imported as written",
+    )
+    assert "m_1: 1" in imported.text
+    assert import_urdf(tmp_path / "plain.urdf", data=robot(joint("j1", "base", "a")).encode()).warnings == ()
+
+
 def test_a_revolute_joint_without_limit_is_imported_with_a_warning(tmp_path: Path) -> None:
     """urdfdom (ROS, Pinocchio) refuses a file with a revolute joint without <limit>: what else reads it will
     not load it, so import says so, at the joint (in the chain or not), and imports it as a joint without a

@@ -156,6 +156,7 @@ class Urdf:
     snapped: tuple[tuple[str, float], ...] = ()  # (where, how far an angle was from its multiple of 90 deg)
     line: int = 1  # of the <robot> element, for messages about the robot's name
     rounded: tuple[str, ...] = ()  # moments of inertia a round-off below zero, read as 0 ("link 'a' ixx=-5e-20")
+    unreadable: tuple[str, ...] = ()  # file:line: numbers urdfdom cannot read for their white space (_Reader.spacing)
     _children: dict[str, list[Joint]] = field(default_factory=dict, init=False, repr=False, compare=False)
     _parent: dict[str, Joint] = field(default_factory=dict, init=False, repr=False, compare=False)
 
@@ -237,6 +238,7 @@ class _Reader:
         self.problems: list[str] = []
         self.snapped: list[tuple[str, float]] = []
         self.rounded: list[str] = []
+        self.unreadable: list[str] = []  # file:line: numbers urdfdom cannot read for their white space
 
     def line(self, element: ET.Element) -> int:
         return self.lines.get(id(element), 0)
@@ -254,6 +256,7 @@ class _Reader:
             self.fail(element, f"<{element.tag}> needs {attribute}=")
             return (Fraction(0),) * count
         parts = text.split()
+        self.spacing(element, attribute, text, count)
         if long := next((part for part in parts if LONG_EXPONENT.search(part)), None):
             self.fail(element, f"<{element.tag} {attribute}={text!r}>: {long} has an exponent beyond 999")
             return (Fraction(0),) * count
@@ -272,6 +275,19 @@ class _Reader:
             self.fail(element, f"<{element.tag} {attribute}={text!r}>: {huge[0]} is {what}")
             return (Fraction(0),) * count
         return values
+
+    def spacing(self, element: ET.Element, attribute: str, text: str, count: int) -> None:
+        """urdfdom reads a number up to the end of its text, so white space after one (mass value="1 ") fails,
+        and splits vectors at spaces alone, so a tab or line break (&#9;, &#10;) fails: it refuses the element
+        (Pinocchio then builds the link without its <inertial>, mass 0), where we read the numbers. Noted, for
+        a warning of the import."""
+        breaks = count > 1 and any(character in text for character in "\t\n\r\f\v")
+        if (count == 1 and text != text.rstrip()) or breaks:
+            why = "a tab or line break between numbers" if breaks else "white space after the number"
+            self.unreadable.append(
+                f"{self.source}:{self.line(element)}: <{element.tag} {attribute}={text!r}>: urdfdom (ROS, Pinocchio)"
+                f" cannot read it ({why}), so they do not load this file as chaindyn does; imported as written"
+            )
 
     def not_numbers(self, element: ET.Element, attribute: str, text: str, parts: Sequence[str]) -> bool:
         """Whether a part is no number as urdfdom reads one (URDF_NUMBER), reported naming the first: read by
@@ -378,7 +394,17 @@ def read_urdf(path: str | Path, tolerance: float = DEFAULT_TOLERANCE, data: byte
     if reader.problems:
         raise UrdfError("\n".join(reader.problems))
     name = root.get("name", "robot" if from_pipe(source) else Path(path).stem)
-    return Urdf(name, source, links, joints, roots[0], tuple(reader.snapped), reader.line(root), tuple(reader.rounded))
+    return Urdf(
+        name,
+        source,
+        links,
+        joints,
+        roots[0],
+        tuple(reader.snapped),
+        reader.line(root),
+        tuple(reader.rounded),
+        tuple(reader.unreadable),
+    )
 
 
 #: The paths a shell passes for a pipe or standard input (`chaindyn import <(xacro arm.xacro)` reads /dev/fd/63):
@@ -1307,6 +1333,7 @@ def import_urdf(
         *_check_inertias(urdf, [link for body in bodies for link in body.links]),
         *_lock_warnings(urdf, locked, locks),
         *_limitless_warnings(urdf),
+        *urdf.unreadable,
     )
     axes: list[tuple[str, float]] = []
     frames = _frames(urdf, bodies, tolerance, given, axes, locks)
