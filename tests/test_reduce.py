@@ -453,7 +453,9 @@ def test_a_models_own_equations_reduce_with_any_joint_locked_or_a_tip_massless(t
 def test_a_point_mass_model_with_a_link_locked_onto_another_is_the_family_chain_with_inertia(tmp_path: Path) -> None:
     """Two point masses locked together are a body with moments of inertia: the verdict says the family chain
     has inertia: 1 (the published ones have point masses), in the text and the JSON; a massless tip needs
-    none; a list of differing entries longer than twelve says how many more there are."""
+    none; a list of differing entries longer than twelve says how many more there are (equations held
+    against another chain of their size: without a model, a locked link with its mass is bad input, as no
+    family name holds the merged body, test_equations_alone_refuse_a_lock_no_family_name_holds)."""
     arm = tmp_path / "a4.yaml"
     arm.write_text("name: a4\nlinks: [{}, {relation: perp}, {relation: par}, {relation: par}]\n")
     locked = run([str(arm), "--lock", "4"])
@@ -464,10 +466,8 @@ def test_a_point_mass_model_with_a_link_locked_onto_another_is_the_family_chain_
     tip = run([str(arm), "--lock", "4", "--massless", "4"])
     assert "reduces to dneperppar3 (⊥∥, one of the 18 published)\n" in tip.output
     (tmp_path / "a4.tex").write_text(render_chain(derive(load_spec(arm)), "tex"))
-    point_masses = run([str(tmp_path / "a4.tex"), "--family", "dneperppar3", "--lock", "4"])
-    assert point_masses.exit_code == 1 and re.search(r"G_z\(2\) and \d+ more\n", point_masses.output), (
-        point_masses.output
-    )
+    other = run([str(tmp_path / "a4.tex"), "--family", "dneplanar3", "--lock", "4", "--massless", "4"])
+    assert other.exit_code == 1 and re.search(r"G_z\(2\) and \d+ more\n", other.output), other.output
 
 
 def test_a_doctored_temporary_is_caught_through_the_display_that_uses_it(tmp_path: Path) -> None:
@@ -727,6 +727,143 @@ def test_equations_alone_refuse_the_options_of_a_model(tmp_path: Path, extra: li
         f"chaindyn: error: {named}: for a model (a spec or URDF); equations alone (.tex) take --family, --lock,"
         " --massless and --json (see main reduce --help)\n"  # main: CliRunner's name for the program
     )
+
+
+#: Equations alone whose locks leave a chain no family name holds: (document in output/fourlink, --family,
+#: options, the problem after "FILE: "). A published fork says `parents: [0 1 2 2]`: link 4 is on link 2.
+MODEL_HINT = "give the model (reduce MODEL --equations FILE)"
+UNNAMED = [
+    (
+        "dneperpparpar4",
+        "dneperppar3",
+        ["--lock", "4"],
+        "--lock 4: link 4 keeps its mass, which merges into link 3; without a model the check cannot name m_3 + m_4:"
+        " give --massless 4, or the model (reduce MODEL --equations FILE)",
+    ),
+    (
+        "dneperpparpar4",
+        "dneperp2",
+        ["--lock", "3,4"],
+        "--lock 3,4: links 3, 4 keep their mass, which merges into link 2; without a model the check cannot name"
+        " m_2 + m_3 + m_4: give --massless 3,4, or the model (reduce MODEL --equations FILE)",
+    ),
+    (
+        "dneperpparpar4",
+        "dneperp2",
+        ["--lock", "3,4", "--massless", "3"],
+        "--lock 4: link 4 keeps its mass, which merges into link 2; without a model the check cannot name m_2 + m_4:"
+        " give --massless 4, or the model (reduce MODEL --equations FILE)",
+    ),
+    (
+        "dneperpparpar4",
+        "dnepar2",
+        ["--lock", "1,4", "--massless", "4"],
+        "--lock 1: joint 1 is locked before joint 2, which moves: link 1 becomes part of the base, and the family's"
+        " base frame (z along joint 2's axis) and gravity's axes turn with it; without a model the check cannot"
+        f" name that frame: {MODEL_HINT}",
+    ),
+    (
+        "dneperpparpar4",
+        "dneplanar3",
+        ["--lock", "1", "--massless", "1"],  # massless or not, the base frame is link 1's
+        "--lock 1: joint 1 is locked before joint 2, which moves: link 1 becomes part of the base, and the family's"
+        " base frame (z along joint 2's axis) and gravity's axes turn with it; without a model the check cannot"
+        f" name that frame: {MODEL_HINT}",
+    ),
+    (
+        "dneperpparpar4",
+        "dneperppar3",
+        ["--lock", "3", "--massless", "3"],  # massless, link 3 still sets where joint 4 is on link 2
+        "--lock 3: joint 3 is locked between joints 2 and 4, which move: link 3 merges into link 2, which carries"
+        f" joint 4 where link 3 put it; without a model the check cannot name that merged link: {MODEL_HINT}",
+    ),
+    (  # the fork's link 4 is on link 2: its mass merges there, not into link 3
+        "dneforkparparpar4",
+        "dneplanar3",
+        ["--lock", "4"],
+        "--lock 4: link 4 keeps its mass, which merges into link 2; without a model the check cannot name m_2 + m_4:"
+        " give --massless 4, or the model (reduce MODEL --equations FILE)",
+    ),
+    (
+        "dneforkparparperp4",
+        "dneparperp3",
+        ["--lock", "3"],
+        "--lock 3: link 3 keeps its mass, which merges into link 2; without a model the check cannot name m_2 + m_3:"
+        " give --massless 3, or the model (reduce MODEL --equations FILE)",
+    ),
+    (  # without its parents line the fork is taken as a serial chain: joint 4 on link 3, so refused
+        "dneforkparparperp4-serial",
+        "dneparperp3",
+        ["--lock", "3", "--massless", "3"],
+        "--lock 3: joint 3 is locked between joints 2 and 4, which move: link 3 merges into link 2, which carries"
+        f" joint 4 where link 3 put it; without a model the check cannot name that merged link: {MODEL_HINT}",
+    ),
+]
+
+
+def published_tex(tmp_path: Path, name: str) -> Path:
+    """A copy of a committed four-link document; `-serial`: with its `parents:` line taken out."""
+    stem = name.removesuffix("-serial")
+    text = (REPO / "output" / "fourlink" / f"{stem}.tex").read_text()
+    if name.endswith("-serial"):
+        assert "     parents: [0 1 2 2]\n" in text
+        text = text.replace("     parents: [0 1 2 2]\n", "")
+    tex = tmp_path / f"{name}.tex"
+    tex.write_text(text)
+    return tex
+
+
+@pytest.mark.parametrize(
+    ("document", "family_name", "options", "problem"), UNNAMED, ids=[" ".join(c[2]) + " " + c[0] for c in UNNAMED]
+)
+def test_equations_alone_refuse_a_lock_no_family_name_holds(
+    tmp_path: Path, document: str, family_name: str, options: list[str], problem: str
+) -> None:
+    """A locked link that keeps its mass merges into the moving one below it (m_3 + m_4, its COG and inertia
+    moved); a lock below a moving joint merges two links' geometry, or makes a link part of the base and turns
+    the family's base frame and gravity's axes: no family name holds any of these, and honest equations (our
+    own documents here, which the model says reduce) were said to "differ in meaning", exit 1. Bad input."""
+    tex = published_tex(tmp_path, document)
+    result = run([str(tex), "--family", family_name, *options])
+    assert (result.exit_code, result.stderr) == (2, f"chaindyn: error: {tex}: {problem}\n"), result.output
+
+
+#: Locks and massless links the check without a model holds by name: (document, --family, options).
+NAMED = [
+    ("dneperpparpar4", "dneperppar3", ["--lock", "4=30", "--massless", "4"]),  # a massless tip, at any angle
+    ("dneperpparpar4", "dneperp2", ["--lock", "3,4", "--massless", "3,4"]),
+    ("dneperpparpar4", "dneperp2", ["--lock", "3", "--massless", "3,4"]),  # joint 4 moves no mass: dropped
+    ("dneperpparpar4", "dneperpparpar4", ["--massless", "2"]),  # link 2 massless, joint 2 moves links 3, 4
+    ("dneperpparpar4", "dneperppar3", ["--massless", "2,4"]),
+    ("dneforkparparperp4", "dneparperp3", ["--lock", "3", "--massless", "3"]),  # a fork's tip: link 4 is on 2
+    ("dneforkparparpar4", "dneplanar3", ["--lock", "4=30", "--massless", "4"]),
+]
+
+
+@pytest.mark.parametrize(
+    ("document", "family_name", "options"), NAMED, ids=[" ".join(c[2]) + " " + c[0] for c in NAMED]
+)
+def test_equations_alone_hold_massless_locks_by_name(
+    tmp_path: Path, document: str, family_name: str, options: list[str]
+) -> None:
+    """Where every locked link is massless with no moving joint beyond it, the renumbered names are the family
+    chain's (a massless link that still moves others is the family's link with no mass): our own equations
+    reduce, exit 0; a term added to M(1,1) that survives the reduction is named, exit 1 (a massless link 2
+    whose joint still moved links 3 and 4 was said to differ: the family chain kept m_2)."""
+    tex = published_tex(tmp_path, document)
+    honest = run([str(tex), "--family", family_name, *options])
+    assert (honest.exit_code, honest.output) == (
+        0,
+        f"{tex}: equations of 4 links reduce to {family_name}\n",
+    ), honest.stderr
+    text, _ = edited(tex.read_text(), "M", 0, " + L_1*m_1/1000")
+    tex.write_text(text)
+    doctored = run([str(tex), "--family", family_name, *options])
+    display = text.split("\n").index("\\[M=") + 1  # M's display now says another thing than its % line
+    assert (doctored.exit_code, doctored.output.splitlines()[1:]) == (
+        1,
+        [f"  entries that differ in meaning: M(1,1), M(1,1) (its display, line {display})"],
+    ), doctored.output
 
 
 def test_json(tmp_path: Path) -> None:

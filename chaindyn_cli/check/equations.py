@@ -35,6 +35,18 @@ def _renamed(expr: sp.Expr, renumber: Mapping[int, int], parameters: bool) -> sp
     return expr.xreplace(table)
 
 
+def massless_zeros(massless: Iterable[int]) -> dict[sp.Symbol, sp.Expr]:
+    """What a massless link's parameters are: its mass, inertia and standard parameters zero."""
+    zero: dict[sp.Symbol, sp.Expr] = {}
+    for k in massless:
+        zero[symbols.mass(k)] = ZERO
+        for axis in symbols.INERTIA_AXES:
+            zero[symbols.inertia(axis, k)] = ZERO
+        for name in ("MX", "MY", "MZ", "XX", "XY", "XZ", "YY", "YZ", "ZZ"):
+            zero[symbols.standard(name, k)] = ZERO
+    return zero
+
+
 def reduce_equations(
     matrices: Mapping[str, sp.Matrix],
     n: int,
@@ -57,13 +69,7 @@ def reduce_equations(
     turn). An entry that the locks make undefined (1/cos(theta_3) with joint 3 at 90 deg) is bad input,
     named in `source`."""
 
-    zero: dict[sp.Symbol, sp.Expr] = {}
-    for k in massless:
-        zero[symbols.mass(k)] = ZERO
-        for axis in symbols.INERTIA_AXES:
-            zero[symbols.inertia(axis, k)] = ZERO
-        for name in ("MX", "MY", "MZ", "XX", "XY", "XZ", "YY", "YZ", "ZZ"):
-            zero[symbols.standard(name, k)] = ZERO
+    zero = massless_zeros(massless)
     for k, degrees in locks.items():
         if angles is not None and k in angles:
             zero[symbols.theta(k)] = angles[k]
@@ -141,12 +147,94 @@ EQUATION_NAMES = ("M", "G_x", "G_y", "G_z", "C", "B")
 MAX_FAMILY_LINKS = 6  # --family is checked up front for at most this many links (family(6) takes 0.1 s, 8: 10 s)
 
 
+def document_parents(metadata: Mapping[str, str], n: int) -> tuple[int, ...]:
+    """The links' parents (0 for the base) from a document's `parents: [0 1 2 2]` header line, where it gives a
+    tree of n links numbered parents first (each parent before its link); else a serial chain's, 0, 1, ..., n-1:
+    by number, which can only make the check refuse a lock it could have held (see `unnamed_lock`)."""
+    serial = tuple(range(n))
+    text = metadata.get("parents", "").strip()
+    if not (text.startswith("[") and text.endswith("]")):
+        return serial
+    items = text[1:-1].replace(",", " ").split()
+    if len(items) != n or not all(item.isascii() and item.isdigit() for item in items):
+        return serial
+    parents = tuple(int(item) for item in items)
+    return parents if all(p < k for k, p in enumerate(parents, start=1)) else serial
+
+
+def unnamed_lock(
+    parents: Sequence[int], locks: Iterable[int], massless: Iterable[int], keep: Sequence[int]
+) -> str | None:
+    """Why equations alone, locked and renumbered, cannot be held against the family chain by its parameter
+    names (None where they can): the problem, naming the first lock that makes it (the locked links with
+    mass that merge into one link together).
+
+    By name, joint k left moving becomes family joint keep.index(k)+1 and its link's names (L_k, m_k, ...) the
+    family link's. That is the reduced chain exactly where every locked joint moves nothing that matters: its
+    link is massless and no joint in its subtree moves (each link there is locked and massless too, or its
+    joint carries no mass and has dropped out), or it is fixed to the base with nothing moving on it. Else:
+    - a locked joint with a moving joint in its subtree and one below it: link j merges into that link p,
+      which then carries the joint beyond it where link j put it (a length and direction no name holds);
+    - a locked joint with a moving joint in its subtree and none below: link j is part of the base, and the
+      family's base frame (z along the first moving joint's axis) and gravity's axes are turned by it;
+    - a locked link with mass and a moving joint below it: its mass, COG and inertia merge into link p
+      (m_p + m_j, and a moved COG and inertia).
+    A massless link whose joint still moves others is the family link with no mass (its names zero there too).
+    """
+    light, kept = set(massless), set(keep)
+
+    def below(k: int) -> int:  # the nearest moving joint between link k and the base (0: none)
+        k = parents[k - 1]
+        while k and k not in kept:
+            k = parents[k - 1]
+        return k
+
+    def beyond(j: int) -> int | None:  # the first moving joint in link j's subtree
+        for k in sorted(kept):
+            a = parents[k - 1]
+            while a and a != j:
+                a = parents[a - 1]
+            if a == j:
+                return k
+        return None
+
+    model = "the model (reduce MODEL --equations FILE)"
+    heavy: dict[int, list[int]] = {}  # the moving link each locked link with mass merges into
+    for j in sorted(locks):
+        p, k = below(j), beyond(j)
+        if k is not None and p:
+            return (
+                f"--lock {j}: joint {j} is locked between joints {p} and {k}, which move: link {j} merges into link"
+                f" {p}, which carries joint {k} where link {j} put it; without a model the check cannot name that"
+                f" merged link: give {model}"
+            )
+        if k is not None:
+            return (
+                f"--lock {j}: joint {j} is locked before joint {k}, which moves: link {j} becomes part of the base,"
+                f" and the family's base frame (z along joint {k}'s axis) and gravity's axes turn with it; without a"
+                f" model the check cannot name that frame: give {model}"
+            )
+        if p and j not in light:
+            heavy.setdefault(p, []).append(j)
+    for p, links in heavy.items():
+        which = ",".join(str(j) for j in links)
+        plural = "s" if len(links) > 1 else ""
+        merged = " + ".join(f"m_{k}" for k in (p, *links))
+        keeps = "keep their mass, which merges" if plural else "keeps its mass, which merges"
+        return (
+            f"--lock {which}: link{plural} {', '.join(map(str, links))} {keeps} into link {p}; without a model"
+            f" the check cannot name {merged}: give --massless {which}, or {model}"
+        )
+    return None
+
+
 def read_equations(
     path: str | Path, gravity_axes: Sequence[str] | None = None, parameters: Iterable[str] = ()
-) -> tuple[dict[str, sp.Matrix], int, list[str], bool]:
+) -> tuple[dict[str, sp.Matrix], int, list[str], bool, tuple[int, ...]]:
     """The matrices of a .tex in the published layout (its % lines), expanded; its number of links; the
     entries whose LaTeX display says something other than their % lines ("M(2,3) (its display, line 93)"),
-    which the check reads: a doctored temporary t_k is seen only there; and whether the % lines have decimals.
+    which the check reads: a doctored temporary t_k is seen only there; whether the % lines have decimals;
+    and the links' parents (`document_parents`).
     Displays the reader of the legends' notation cannot read (your own LaTeX) are not held against you. Every
     matrix the check compares must be there (a missing one would pass unchecked): M, C, B (with two links or
     more) and G along `gravity_axes` (the model's), or along at least one axis without a model.
@@ -200,7 +288,8 @@ def read_equations(
         for m in display_mismatches(published, lambda a, b: same_meaning(a, b, rng), displays)
         if m.kind == "meaning"
     ]
-    return matrices, published.nlinks, contradicting, published.decimals
+    parents = document_parents(published.metadata, published.nlinks)
+    return matrices, published.nlinks, contradicting, published.decimals, parents
 
 
 def family_chain(name: str, links: int, any_size: bool = False) -> family.FamilyChain:
@@ -245,9 +334,12 @@ def check_equations(
     locks: Mapping[int, Fraction],
     massless: Sequence[int],
     source: str = "the equations",
+    parents: Sequence[int] | None = None,
 ) -> tuple[list[str], family.FamilyChain]:
-    """The user's equations of an n-link model, reduced by locks and massless links, against a family chain
-    of the same parameter names: (differing entries, the chain)."""
+    """The user's equations of an n-link model (a tree of `parents`, else serial), reduced by locks and
+    massless links, against a family chain of the same parameter names: (differing entries, the chain).
+    Where locks leave a chain no name of the family's holds (`unnamed_lock`), that is bad input: a
+    comparison would say "differ" of honest equations."""
     from dataclasses import replace as copy
 
     from chaindyn_cli.model.linkage import linkage_from_spec
@@ -257,10 +349,17 @@ def check_equations(
     if not keep:  # as a model's: no family chain of no links to hold them against
         raise NoChainLeftError(NOTHING_LEFT)
     chain = family_chain(family_name, len(keep))
+    problem = unnamed_lock(parents or tuple(range(n)), locks, massless, keep)
+    if problem is not None:
+        raise ReduceError(f"{source}: {problem}")
     inertia = any(s.name.startswith("I") for m in reduced.values() for s in m.free_symbols)
     spec = parse_spec(family.spec_text(chain, "01-Jan-2000 00:00:00"), family_name)
     spec = copy(spec, inertia=1 if inertia else 0)
     ours = expanded_matrices(linkage_from_spec(spec))
+    renumber = {old: new for new, old in enumerate(keep, start=1)}
+    zero = massless_zeros(renumber[k] for k in massless if k in renumber)  # a massless link that still moves
+    if zero:  # others
+        ours = {name: matrix.xreplace(zero) for name, matrix in ours.items()}
     differing = compare_equations({k: v for k, v in reduced.items() if k in ours}, ours, keep)
     return differing, chain
 

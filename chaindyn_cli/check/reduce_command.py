@@ -391,7 +391,7 @@ def run(
     report = Report(str(model_path), names, locks, light, ideal, verdict, asked=asked, warnings=tuple(warnings))
     if equations is not None:
         model_names = [symbol.name for symbol in linkage.parameters]
-        theirs, links, contradicting, decimals = read_equations(equations, spec.gravity_axes, model_names)
+        theirs, links, contradicting, decimals, _ = read_equations(equations, spec.gravity_axes, model_names)
         if links != linkage.numlinks:
             raise ReduceError(f"{equations}: equations of {links} links for a model of {linkage.numlinks}")
         reduced_theirs, keep = reduce_equations(  # locked where the model is: the angles of its rotations
@@ -426,12 +426,12 @@ class EquationsReport:
 
 def run_equations(path: Path, family_name: str, lock: str | None, massless: str | None) -> EquationsReport:
     """What `chaindyn reduce EQUATIONS.tex --family NAME` does: the joints are those of the equations, by number."""
-    theirs, n, contradicting, _ = read_equations(path)
+    theirs, n, contradicting, _, parents = read_equations(path)
     names = tuple(str(k) for k in range(1, n + 1))
     locks = parse_joints(lock, names, "--lock", angles=True)
     light = tuple(parse_joints(massless, names, "--massless", angles=False))
     try:
-        differing, chain = check_equations(theirs, n, family_name, locks, light, str(path))
+        differing, chain = check_equations(theirs, n, family_name, locks, light, str(path), parents)
     except NoChainLeftError as exc:
         raise _nothing_left(path, lock, massless, exc) from None
     differing += contradicting
