@@ -397,7 +397,7 @@ def _build(
 #: derive's and regenerate's --force: what it lets them replace.
 FORCE_HELP = (
     "Replace files of yours at the paths the run writes (a README.md without chaindyn's mark), and with derive"
-    " another chain's code of the same file name."
+    " another chain's code of the same file name, or beside another chain's C code that defines one of its C names."
 )
 
 

@@ -339,7 +339,9 @@ def write_files(
     them named at once, and nothing is written. `owners` (relative path -> chain name), with keep_theirs: so
     is a code file there that chaindyn wrote for another chain (code_chain), one line for each pair of
     chains: arm_base_regressor.m is chain arm's base_regressor and chain arm_base's regressor, my_arm.py
-    chain my-arm's and chain my_arm's; a later derive of one replaced the other's without a word.
+    chain my-arm's and chain my_arm's; a later derive of one replaced the other's without a word. And so is
+    another chain's C code there (not replaced) that defines a name this run's C code defines (c_name_clashes):
+    arm.c's arm_base_regressor beside arm_base.c's, which no program could link.
 
     Call with the folder locked (`locked`). All or nothing: see the module docstring.
     """
@@ -385,6 +387,12 @@ def write_files(
                 f"{where}: chain {there}'s code is there, which chain {chain}'s would replace (one file name for"
                 f" both); not replaced without --force (or write the two chains to separate folders)"
             )
+        if keep_theirs and owners:
+            defines: dict[str, set[str]] = {}  # this run's chain -> the names its C code defines
+            for relative, text in files.items():
+                if Path(relative).suffix in (".c", ".h") and relative in owners and isinstance(text, str):
+                    defines.setdefault(owners[relative], set()).update(c_names(text))
+            theirs += c_name_clashes(folder, defines, [folder / relative for relative in files])
         if theirs:
             raise OutputError("\n".join(theirs))
     except BaseException:
@@ -488,6 +496,51 @@ def code_chain(path: Path) -> str | None:
         return None
     found = _CODE_CHAIN.match(head)
     return found.group(1) if found else None
+
+
+#: What a C file of chaindyn's gives a whole program: its header's guard and macros (`#ifndef ARM_H`,
+#: `#define ARM_N 2`), and its functions, declared in the .h and defined in the .c at the start of a line
+#: (none of them static: every one is the chain's interface).
+_C_MACRO = re.compile(r"^#[ \t]*(?:ifndef|define)[ \t]+([A-Za-z_]\w*)", re.MULTILINE)
+_C_FUNCTION = re.compile(r"^(?!static\b|extern\b|typedef\b)[A-Za-z_][\w \t*]*?\b([A-Za-z_]\w*)[ \t]*\(", re.MULTILINE)
+
+
+def c_names(text: str) -> set[str]:
+    """The names a C file (.c or .h) of chaindyn's defines for every program that links or includes it."""
+    return {*_C_MACRO.findall(text), *_C_FUNCTION.findall(text)}
+
+
+def c_name_clashes(folder: Path, defines: Mapping[str, Iterable[str]], writing: Iterable[Path]) -> list[str]:
+    """One line for each pair of chains, as one run's check between its own chains (pipeline.planned_files):
+    a chain's C code already in folder (its .c and .h, whose first line names the chain: code_chain) that
+    defines a name the C code of another chain of this run (defines: chain -> names) would define too. A
+    later derive of arm_base beside arm's code wrote arm_base.c, whose arm_base_regressor is arm.c's too, and
+    ARM.h beside arm.h, both guarded by ARM_H: no program could link or include both. The files this run
+    writes are left out: a chain's own code is replaced by its new code, and another chain's at one of the
+    paths is refused as a file in the way (write_files)."""
+    skipped = set(writing)
+    found: dict[str, tuple[list[str], set[str]]] = {}  # the chain on disk -> (its C files, the names they define)
+    for path in sorted(folder.glob("*.[ch]")) if folder.is_dir() else []:
+        there = code_chain(path) if path not in skipped and path.is_file() else None
+        if there is not None:
+            try:
+                text = path.read_text(encoding="utf-8", errors="replace")
+            except OSError:
+                continue
+            files, names = found.setdefault(there, ([], set()))
+            files.append(path.name)
+            names |= c_names(text)
+    lines = []
+    for there, (files, names) in found.items():
+        for chain, symbols in defines.items():
+            common = sorted(names.intersection(symbols)) if chain != there else []
+            if common:
+                lines.append(
+                    f"{folder}: chain {there}'s C code is there ({', '.join(files)}), which defines"
+                    f" {', '.join(common)}, as chain {chain}'s would (no program could link or include both);"
+                    " not written without --force (or write the two chains to separate folders)"
+                )
+    return lines
 
 
 def _master_names(folder: Path) -> tuple[str, str]:

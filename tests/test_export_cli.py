@@ -3,6 +3,7 @@ long chains without the closed form), `regenerate` writing <group>/code/, `diff`
 
 from __future__ import annotations
 
+import os
 import shutil
 import subprocess
 import sys
@@ -277,7 +278,8 @@ def test_a_later_derive_keeps_another_chains_file_of_the_same_name(runner: CliRu
     """Chain five's base_regressor and chain five_base's regressor are both five_base_regressor.m (and _many):
     one run refuses the pair, but a second derive into the folder of the first replaced the other chain's
     files without a word. Now it stops at the first file in the way, in one line naming the chains, exit 2,
-    nothing written; --force replaces them. my-arm and my_arm share every code file (my_arm.py, .c, .h)."""
+    nothing written; --force replaces them. five's C code defines five_base_regressor too, which five_base's
+    C code there defines: a line of its own. my-arm and my_arm share every code file (my_arm.py, .c, .h)."""
     five, five_base = tmp_path / "five.yaml", tmp_path / "five_base.yaml"
     five.write_text("name: five\nlinks: [{}, {relation: perp}, {relation: par}]\n", encoding="utf-8")
     five_base.write_text("name: five_base\nlinks: [{}, {relation: par}]\n", encoding="utf-8")
@@ -291,6 +293,9 @@ def test_a_later_derive_keeps_another_chains_file_of_the_same_name(runner: CliRu
         f"chaindyn: error: {out}: five_base_regressor.m, five_base_regressor_many.m: chain five_base's code is"
         " there, which chain five's would replace (one file name for both); not replaced without --force (or"
         " write the two chains to separate folders)\n"
+        f"{out}: chain five_base's C code is there (five_base.c, five_base.h), which defines"
+        " five_base_regressor, as chain five's would (no program could link or include both); not written without"
+        " --force (or write the two chains to separate folders)\n"
     )
     assert {path.name: path.read_bytes() for path in out.iterdir()} == before
     again = runner.invoke(main, ["derive", str(five_base), "--out", str(out), "--format", "m,c", "-q"])
@@ -309,6 +314,106 @@ def test_a_later_derive_keeps_another_chains_file_of_the_same_name(runner: CliRu
         " (one file name for both); not replaced without --force (or write the two chains to separate folders)\n"
     )
     assert (out / "my_arm.py").read_text(encoding="utf-8").startswith('"""my-arm: ')
+
+
+#: A chain's C code in a folder, and a chain derived into the folder after it: (the first chain's spec, the
+#: second's, their formats, the C names both would define; None: none, the second is written).
+C_NAME_CASES = [
+    ("name: arm\nlinks: [{}, {relation: par}]\n", "name: arm_base\nlinks: [{}, {relation: perp}]\n", "c,json",
+     "arm_base_regressor"),  # arm's base_regressor, arm_base's regressor
+    ("name: arm_base\nlinks: [{}, {relation: perp}]\n", "name: arm\nlinks: [{}, {relation: par}]\n", "c,json",
+     "arm_base_regressor"),
+    ("name: arm\nlinks: [{}, {relation: par}]\n", "name: ARM\nlinks: [{}, {relation: perp}]\n", "c",
+     "ARM_H, ARM_K, ARM_N, ARM_NBETA, ARM_NFLOOR, ARM_NPI, ARM_P"),  # the header's guard and macros
+    ("name: arm\nlinks: [{}, {relation: par}]\n", "name: arm\nlinks: [{}, {relation: par}, {relation: perp}]\n",
+     "c,json", None),  # the chain again, a link longer: its own code replaced
+    ("name: arm\nlinks: [{}, {relation: par}]\n", "name: elbow\nlinks: [{}, {relation: perp}]\n", "c", None),
+]  # fmt: skip
+
+
+def _derive_both(runner: CliRunner, tmp_path: Path, first: str, second: str, formats: str) -> tuple[Path, Path, str]:
+    """The first spec derived into tmp_path/out; the second spec's path, and its chain's name."""
+    paths = []
+    for place, text in (("first", first), ("second", second)):
+        name = text.split("\n")[0].removeprefix("name: ")
+        (tmp_path / place).mkdir()
+        paths.append(tmp_path / place / f"{name}.yaml")
+        paths[-1].write_text(text, encoding="utf-8")
+    out = tmp_path / "out"
+    result = runner.invoke(main, ["derive", str(paths[0]), "--out", str(out), "--format", formats, "-q"])
+    assert result.exit_code == 0, result.output
+    return out, paths[1], paths[1].stem
+
+
+@pytest.mark.parametrize(("first", "second", "formats", "names"), C_NAME_CASES)
+def test_a_later_derive_refuses_c_names_that_another_chains_code_in_the_folder_defines(
+    runner: CliRunner, tmp_path: Path, first: str, second: str, formats: str, names: str | None
+) -> None:
+    """One run refuses arm with arm_base (one C function arm_base_regressor) and arm with ARM (one guard ARM_H),
+    but a second derive into the folder of the first wrote the other's code beside it, exit 0, and the folder's
+    C code no longer linked. Now that run stops before anything is written: one line naming the folder, both
+    chains and the names, exit 2; --force writes it, as it replaces another chain's file of the same name. The
+    chain itself derived again replaces its own code, and a chain of other names goes beside it."""
+    out, spec, chain = _derive_both(runner, tmp_path, first, second, formats)
+    there = first.split("\n")[0].removeprefix("name: ")
+    before = {path.name: path.read_bytes() for path in out.iterdir()}
+    result = runner.invoke(main, ["derive", str(spec), "--out", str(out), "--format", formats, "-q"])
+    if names is None:
+        assert result.exit_code == 0, result.output
+        assert (out / f"{chain}.c").read_text(encoding="utf-8").startswith(f"/*\n * {chain}: ")
+        return
+    assert result.exit_code == 2, result.output
+    assert result.output == (
+        f"chaindyn: error: {out}: chain {there}'s C code is there ({there}.c, {there}.h), which defines {names}, as"
+        f" chain {chain}'s would (no program could link or include both); not written without --force (or write"
+        " the two chains to separate folders)\n"
+    )
+    assert {path.name: path.read_bytes() for path in out.iterdir()} == before
+    forced = runner.invoke(main, ["derive", str(spec), "--out", str(out), "--format", formats, "-q", "--force"])
+    assert forced.exit_code == 0, forced.output
+    assert (out / f"{chain}.c").is_file() and (out / f"{there}.c").read_bytes() == before[f"{there}.c"]
+
+
+@pytest.mark.parametrize(("first", "second", "formats", "names"), C_NAME_CASES)
+def test_the_c_names_refused_are_those_no_program_could_link_or_include_together(
+    runner: CliRunner, tmp_path: Path, first: str, second: str, formats: str, names: str | None
+) -> None:
+    """The refusal is the compiler's own answer: the pair a derive writes (with --force where it refuses) links
+    into one program, and both headers are included into one file that calls both chains' mass_matrix,
+    exactly when the derive did not refuse it. arm.c and arm_base.c both define arm_base_regressor; ARM.h is
+    skipped after arm.h (ARM_H), so ARM_mass_matrix is undeclared."""
+    cc = require_tool("gcc")
+    out, spec, chain = _derive_both(runner, tmp_path, first, second, formats)
+    there = first.split("\n")[0].removeprefix("name: ")
+    result = runner.invoke(main, ["derive", str(spec), "--out", str(out), "--format", formats, "-q", "--force"])
+    assert result.exit_code == 0, result.output
+    chains = list(dict.fromkeys([there, chain]))
+    empty, both = tmp_path / "empty.c", tmp_path / "both.c"
+    empty.write_text("int main(void)\n{\n    return 0;\n}\n", encoding="utf-8")
+    calls = "".join(  # each chain's arrays of its header's sizes
+        f"    {{\n        double q[{c.upper()}_N] = {{0}}, p[{c.upper()}_P] = {{0}}, M[{c.upper()}_N * {c.upper()}_N];"
+        f"\n        {c}_mass_matrix(q, p, M);\n    }}\n"
+        for c in chains
+    )
+    includes = "".join(f'#include "{c}.h"\n' for c in chains)
+    both.write_text(f"{includes}void both(void);\n\nvoid both(void)\n{{\n{calls}}}\n", encoding="utf-8")
+    compile_ = [cc, *STRICT_C_FLAGS, f"-I{out}"]
+    sources = [str(out / f"{c}.c") for c in chains]
+    runs = [
+        subprocess.run(command, capture_output=True, text=True, env={**os.environ, "LC_ALL": "C"})  # ASCII quotes
+        for command in (
+            [*compile_, str(empty), *sources, "-lm", "-o", str(tmp_path / "program")],
+            [*compile_, "-c", str(both), "-o", str(tmp_path / "both.o")],
+        )
+    ]
+    errors = "".join(run.stderr for run in runs)
+    assert all(run.returncode == 0 for run in runs) == (names is None), errors
+    if names is not None:
+        expected = {
+            "arm_base_regressor": "multiple definition of `arm_base_regressor'",
+            "ARM_H": "implicit declaration of function 'ARM_mass_matrix'",
+        }
+        assert expected[names.split(", ")[0]] in errors, errors
 
 
 @pytest.mark.parametrize("name", ["abc", "binhex", "asyncore", "lib2to3", "annotationlib", "compression"])
