@@ -198,3 +198,80 @@ def test_diff_reports_an_edited_display_as_a_change_in_meaning(tmp_path: Path) -
 def test_an_unreadable_display_is_an_error_not_a_guess() -> None:
     with pytest.raises(ChaindynError, match=r"^d: cannot read the display: unknown name at 'Q_\{1\}'$"):
         read_display(r"Q_{1}", "d")
+
+
+@pytest.mark.parametrize(
+    ("latex", "parameters", "meaning"),
+    [
+        (
+            r"xat_{4}+a_{5}\,z_{cog4}",
+            ("xat4",),
+            symbols.by_name("xat4") + symbols.constant(5) * symbols.by_name("zcog4"),
+        ),
+        (r"m_{1}\,{xc_{1}}^2+zc_{1}", ("xc1", "zc1"), m(1) * symbols.by_name("xc1") ** 2 + symbols.by_name("zc1")),
+        (r"\frac{\delta_{4}\,h}{20}", ("delta4", "h"), symbols.by_name("delta4") * symbols.by_name("h") / 20),
+        # the longest of the spec's names that ends there: not x, then at_{3}; and x_{cog1} is the legends'
+        (
+            r"xat_{3}\,x+x_{cog1}",
+            ("x", "xat3"),
+            symbols.by_name("xat3") * symbols.by_name("x") + symbols.by_name("xcog1"),
+        ),
+        (r"\theta_{x}\,\theta_{1}", ("theta_x",), symbols.by_name("theta_x") * theta(1)),  # no joint angle
+    ],
+)
+def test_the_names_of_the_spec_are_read_as_they_print(
+    latex: str, parameters: tuple[str, ...], meaning: sp.Expr
+) -> None:
+    """A spec's own names (a COG's xc1, an offset's delta4, the xat4 of import --symbolic) print as sympy prints
+    them; the reader given the chain's names reads them back as those symbols."""
+    assert sp.expand(read_display(latex, "d", parameters)[0, 0] - meaning) == 0
+
+
+def test_a_name_of_the_spec_is_unknown_without_the_spec() -> None:
+    with pytest.raises(ChaindynError, match=r"^d: cannot read the display: unknown name at 'xat_\{4\}\+a_\{5\}'$"):
+        read_display(r"xat_{4}+a_{5}", "d", ("xat",))
+
+
+#: A chain whose spec names its own parameters: a COG vector, the joint places of `import --symbolic`
+#: (xat3, yat3, xat4) and an offset, d_3 and one of its own name (delta4, printed \delta_{4}).
+OWN_NAMES_SPEC = """\
+name: ownnames
+links:
+  - {cog: [xc1, 0, zc1]}
+  - {relation: perp}
+  - {relation: par, at: [xat3, yat3, 0.05], offset: d}
+  - {relation: perp, at: [xat4, 0.05, 0], offset: delta4}
+"""
+
+
+def test_the_displays_of_a_chain_with_names_of_its_own_read_back(tmp_path: Path) -> None:
+    """diff --reference on our own fresh document of such a chain: every display read back and agreeing; and
+    diff after a layout-only edit of the regenerated document says layout only, no display unread."""
+    specs = tmp_path / "specs"
+    specs.mkdir()
+    (specs / "ownnames.yaml").write_text(OWN_NAMES_SPEC, encoding="utf-8")
+    runner = CliRunner()
+    derived = runner.invoke(
+        main, ["derive", str(specs / "ownnames.yaml"), "--format", "tex", "--out", str(tmp_path / "o")]
+    )
+    assert derived.exit_code == 0, derived.output
+    text = (tmp_path / "o" / "ownnames.tex").read_text(encoding="utf-8")
+    assert all(name in text for name in (r"xc_{1}", r"zc_{1}", r"xat_{4}", r"yat_{3}", r"\delta_{4}"))
+    result = runner.invoke(main, ["diff", "--specs", str(specs), "--reference", str(tmp_path / "o")])
+    assert result.exit_code == 0, result.output
+    count = len(
+        load_published(
+            tmp_path / "o" / "ownnames.tex", ("xc1", "zc1", "xat3", "yat3", "d_3", "xat4", "delta4")
+        ).displays
+    )
+    assert f"  displays: all {count} mean what their text expressions say\n" in result.output
+    assert "cannot read" not in result.output
+
+    options = ["--specs", str(specs), "--out", str(tmp_path / "out")]
+    assert runner.invoke(main, ["regenerate", *options, "-q"]).exit_code == 0
+    tex = tmp_path / "out" / "ownnames.tex"
+    tex.write_text(tex.read_text(encoding="utf-8").replace("\\[M=", "\\[ M=", 1), encoding="utf-8")
+    changed = runner.invoke(main, ["diff", *options])
+    assert changed.exit_code == 1, changed.output
+    assert "  layout only: every matrix entry's text expression (its % lines) is equal in meaning\n" in changed.output
+    assert "cannot read" not in changed.output and "not read back" not in changed.output

@@ -12,6 +12,10 @@ theta_i + theta_j + ...), decimals (exact), and the names of the legends: theta_
 MX_{i}, ZZ_{1R}. The line breaks of an aligned display (`\\\\`, `&`, `\\quad`) are no operators. What it
 does not know is an error naming the display and the place, never a guess.
 
+Besides, the names a chain's spec brings itself (a COG `xc1`, an offset `h3`, the `xat4` of `import
+--symbolic`), which the documents print as sympy prints a symbol's name (`xc_{1}`, `xat_{4}`, `\\delta`):
+the caller gives them, and model.printed says how they print.
+
 The printers that write the displays (publish.notation) are not used here: a reader that shared their
 tables would agree with them whatever they printed.
 """
@@ -19,14 +23,16 @@ tables would agree with them whatever they printed.
 from __future__ import annotations
 
 import re
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
+from functools import lru_cache
 
 import sympy as sp
 
 from chaindyn_cli.check.published import MAX_NUMBER_DIGITS, PublishedDocument, entry_name, size_problem
 from chaindyn_cli.errors import ChaindynError
 from chaindyn_cli.model import symbols
+from chaindyn_cli.model.printed import printed
 
 __all__ = ["DisplayTooLargeError", "Mismatch", "display_mismatches", "read_definition", "read_display", "read_displays"]
 
@@ -58,22 +64,50 @@ _NAMES: tuple[tuple[str, re.Pattern[str], str], ...] = (
 _CLOSER_COLUMNS = re.compile(r"\\setlength\{\\arraycolsep\}\{[0-9.]+pt\}")
 
 
-def read_display(latex: str, where: str) -> sp.ImmutableMatrix:
-    """What a display after its `NAME=` says: a matrix (bmatrix rows `\\\\`, columns `&`) or a scalar
-    (1 x 1), possibly broken into aligned lines."""
+def _without_spaces(latex: str) -> str:
+    """LaTeX as the reader reads it: white space dropped, where it ends a macro before a letter a product."""
     text = re.sub(r"(\\[A-Za-z]+)\s+(?=[A-Za-z])", r"\1\\,", latex)  # \alpha b: a product, as TeX reads it
-    text = re.sub(r"\s+", "", text)
-    text = _CLOSER_COLUMNS.sub("", text)  # a wide matrix's columns drawn closer: layout, no meaning
+    return re.sub(r"\s+", "", text)
+
+
+_OwnNames = Mapping[str, tuple[tuple[str, sp.Symbol], ...]]
+
+
+@lru_cache(maxsize=64)
+def _own_names(parameters: tuple[str, ...]) -> _OwnNames:
+    """The printed form of each name a spec brings (xc1 as xc_{1}) and its symbol, by the form's first
+    character, longest first: xat_{3} is tried before an x of the spec's own. A form two names share
+    (x_a_b and x_ab both print x_{a b}) is left out: which one a display means, it cannot tell."""
+    meanings: dict[str, set[sp.Symbol]] = {}
+    for name in parameters:
+        if spelling := _without_spaces(printed(name)):
+            meanings.setdefault(spelling, set()).add(symbols.by_name(name))
+    found: dict[str, list[tuple[str, sp.Symbol]]] = {}
+    for spelling, (symbol, *others) in sorted(meanings.items(), key=lambda item: (-len(item[0]), item[0])):
+        if not others:
+            found.setdefault(spelling[0], []).append((spelling, symbol))
+    return {first: tuple(pairs) for first, pairs in found.items()}
+
+
+def read_display(latex: str, where: str, parameters: Iterable[str] = ()) -> sp.ImmutableMatrix:
+    """What a display after its `NAME=` says: a matrix (bmatrix rows `\\\\`, columns `&`) or a scalar
+    (1 x 1), possibly broken into aligned lines. `parameters`: the names of the chain's spec besides the
+    family's (xc1, xat4, h3), read as the documents print them (xc_{1})."""
+    own = _own_names(tuple(parameters))
+    text = _CLOSER_COLUMNS.sub("", _without_spaces(latex))  # a wide matrix's columns drawn closer: no meaning
     start, end = text.find(r"\begin{bmatrix}"), text.find(r"\end{bmatrix}")
     if start < 0:
-        return sp.ImmutableMatrix([[_read_entry(_LINE_BREAKS.sub("", text), where)]])
+        return sp.ImmutableMatrix([[_read_entry(_LINE_BREAKS.sub("", text), where, own)]])
     if end < start or text[:start] or text[end + len(r"\end{bmatrix}") :]:
         raise ChaindynError(f"{where}: cannot read the display: text outside its bmatrix")
     rows = [row.split("&") for row in text[start + len(r"\begin{bmatrix}") : end].split(r"\\")]
     if len({len(row) for row in rows}) != 1:
         raise ChaindynError(f"{where}: cannot read the display: rows of different lengths")
     return sp.ImmutableMatrix(
-        [[_read_entry(entry, f"{where}({r + 1},{c + 1})") for c, entry in enumerate(row)] for r, row in enumerate(rows)]
+        [
+            [_read_entry(entry, f"{where}({r + 1},{c + 1})", own) for c, entry in enumerate(row)]
+            for r, row in enumerate(rows)
+        ]
     )
 
 
@@ -82,9 +116,10 @@ _DEFINITION = re.compile(
 )
 
 
-def read_definition(math: str, where: str) -> tuple[str, sp.ImmutableMatrix] | None:
+def read_definition(math: str, where: str, parameters: Iterable[str] = ()) -> tuple[str, sp.ImmutableMatrix] | None:
     """(name, meaning) of a standalone display as Markdown and org files hold them, ``M=\\begin{bmatrix}..``
-    or ``\\begin{aligned} t_{1} &= ...``; None for one that defines no name (the equation of motion)."""
+    or ``\\begin{aligned} t_{1} &= ...``; None for one that defines no name (the equation of motion).
+    `parameters` as read_display."""
     match = _DEFINITION.match(math)
     if match is None:
         return None
@@ -92,11 +127,11 @@ def read_definition(math: str, where: str) -> tuple[str, sp.ImmutableMatrix] | N
     body = match.group(2)
     if math.lstrip().startswith("\\begin{aligned}"):
         body = "\\begin{aligned}&" + body
-    return name, read_display(body, f"{where}: {name}")
+    return name, read_display(body, f"{where}: {name}", parameters)
 
 
-def _read_entry(text: str, where: str) -> sp.Expr:
-    reader = _Reader(text, where)
+def _read_entry(text: str, where: str, own: _OwnNames) -> sp.Expr:
+    reader = _Reader(text, where, own)
     value = reader.sum()
     if reader.at < len(text):
         reader.fail("cannot read")
@@ -106,8 +141,8 @@ def _read_entry(text: str, where: str) -> sp.Expr:
 class _Reader:
     """Recursive descent over one entry's LaTeX, white space removed."""
 
-    def __init__(self, text: str, where: str) -> None:
-        self.text, self.at, self.where = text, 0, where
+    def __init__(self, text: str, where: str, own: _OwnNames) -> None:
+        self.text, self.at, self.where, self.own = text, 0, where, own
 
     def fail(self, problem: str) -> None:
         shown = self.text[self.at : self.at + 30] or "the end"
@@ -174,6 +209,8 @@ class _Reader:
         return sp.Integer(int(match.group()))  # type: ignore[union-attr]
 
     def primary(self) -> sp.Expr:
+        if (own := self.own_name()) is not None:  # first: a spec's theta_x prints \theta_{x}, no joint angle
+            return own
         if self.take(r"\frac"):
             numerator = self.group()
             return self.checked(sp.Mul, numerator, self.checked(sp.Pow, self.group(), sp.S.NegativeOne))
@@ -208,6 +245,21 @@ class _Reader:
         value = self.sum()
         self.expect("}")
         return value
+
+    def own_name(self) -> sp.Expr | None:
+        """A name of the spec's own, as printed, where one starts here and ends: xat_{3} is no x of the spec
+        followed by more, nor is xc_{1} of xc_{12}, nor x of the x_{cog1} of the legends."""
+        for spelling, symbol in self.own.get(self.text[self.at : self.at + 1], ()):
+            end = self.at + len(spelling)
+            after = self.text[end : end + 1]
+            if (
+                self.text.startswith(spelling, self.at)
+                and after != "_"
+                and not (after.isalpha() and spelling[-1].isalpha())
+            ):
+                self.at = end
+                return symbol
+        return None
 
     def name(self) -> sp.Expr:
         for macro, kind in ((r"\ddot{\theta}", "thetadd_"), (r"\dot{\theta}", "thetad_"), (r"\theta", "theta_")):
@@ -274,7 +326,7 @@ def read_displays(document: PublishedDocument) -> dict[str, sp.ImmutableMatrix |
     shown: dict[str, sp.ImmutableMatrix | ChaindynError] = {}
     for name, (line, latex) in document.displays.items():
         try:
-            shown[name] = read_display(latex, name)
+            shown[name] = read_display(latex, name, document.parameters)
         except DisplayTooLargeError as exc:  # nothing to compare, and no difference to report
             raise ChaindynError(f"{document.source}: line {line}: {exc}") from None
         except ChaindynError as exc:

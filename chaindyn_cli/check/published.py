@@ -91,6 +91,9 @@ class PublishedDocument:
     #: what of the header could not be read ("line 4: unknown relation ..."): the Type= line and the verbatim
     #: items, which no check uses (the checks read the displays and their % lines), so no reason to refuse
     header_notes: tuple[str, ...] = ()
+    #: the names besides the family's its text expressions may use (a spec's own: xc1, xat4, h3), which its
+    #: displays print as sympy prints them (xc_{1}): the display reader must know them to read those back
+    parameters: tuple[str, ...] = ()
 
     def written(self, name: str) -> sp.ImmutableMatrix:
         """What the text expressions say of the display `name` (a matrix, or a constant as 1 x 1)."""
@@ -298,7 +301,8 @@ def parse_published_tex(text: str, source: str, parameters: Iterable[str] = ()) 
         raise ChaindynError(f"{source}: {claim}, but no matrix has more than {most} rows (one per link)")
 
     names: dict[str, sp.Symbol] = dict(symbols.parse_names(nlinks))
-    names.update({name: symbols.by_name(name) for name in parameters if name not in _FUNCTIONS})
+    own = tuple(dict.fromkeys(name for name in parameters if name not in _FUNCTIONS))
+    names.update({name: symbols.by_name(name) for name in own})
     for block in blocks:
         for _, expr_text in block.texts:
             for ident in _IDENT.findall(expr_text):
@@ -378,6 +382,7 @@ def parse_published_tex(text: str, source: str, parameters: Iterable[str] = ()) 
             any(c in number for c in ".eE") for block in blocks for _, t in block.texts for number in _NUMBER.findall(t)
         ),
         header_notes=tuple(notes),
+        parameters=own,
     )
 
 
