@@ -275,3 +275,41 @@ def test_the_displays_of_a_chain_with_names_of_its_own_read_back(tmp_path: Path)
     assert changed.exit_code == 1, changed.output
     assert "  layout only: every matrix entry's text expression (its % lines) is equal in meaning\n" in changed.output
     assert "cannot read" not in changed.output and "not read back" not in changed.output
+
+
+def test_a_display_that_cannot_be_read_is_no_difference_in_meaning(tmp_path: Path) -> None:
+    """A name neither the legends nor the spec have: the display is said to be unread, not counted among
+    those that differ from their text, and the check still agrees (exit 0)."""
+    text = DOCUMENT.read_text(encoding="utf-8")
+    (tmp_path / "dneperzperz3.tex").write_text(text.replace(r"t_{1} & t_{2} & -t_{3}\\", r"t_{1} & t_{2} & -t_{x3}\\"))
+    result = CliRunner().invoke(main, ["diff", "--reference", str(tmp_path), "--specs", str(ROOT / "specs")])
+    assert result.exit_code == 0, result.output
+    assert "agrees" in result.output and "differ from their text" not in result.output
+    assert (
+        "  displays: 1 display cannot be read back, so not compared with their text expressions:\n"
+        "    line 93: M(1,3): cannot read the display: unknown name at 't_{x3}'\n"
+        "  displays: the other 37 mean what their text expressions say\n"
+    ) in result.output
+
+
+def test_diff_names_a_display_it_cannot_read_apart_from_changes_in_meaning(tmp_path: Path) -> None:
+    """An edit that leaves a display unreadable (a name no legend nor the spec has) is a change diff lists as
+    not read back, under the verdict on the % lines: no change in meaning claimed."""
+    out = tmp_path / "out"
+    runner = CliRunner()
+    options = ["--specs", str(ROOT / "specs" / "twolink"), "--out", str(out)]
+    assert runner.invoke(main, ["regenerate", *options, "-q"]).exit_code == 0
+    tex = out / "dnepar2.tex"
+    text = tex.read_text(encoding="utf-8")
+    start = text.index("\\[G_x=")
+    tex.write_text(text[:start] + text[start:].replace("m_{2}", "q_{2}", 1), encoding="utf-8")
+    result = runner.invoke(main, ["diff", *options])
+    assert result.exit_code == 1, result.output
+    assert re.search(
+        r"^  layout only: every matrix entry's text expression \(its % lines\) is equal in meaning\n"
+        r"  1 display not read back, so not compared with the % lines:\n"
+        r"    line \d+: G_x\(1,1\): cannot read the display: unknown name at 'q_\{2\}",
+        result.output,
+        re.M,
+    ), result.output
+    assert "differs in meaning" not in result.output

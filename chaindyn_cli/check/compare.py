@@ -135,14 +135,17 @@ def _describe_change(relative: str, committed: str, regenerated: str, rng: rando
             meaning = compare_matrices(new, old, rng)
             # the committed displays read back: an edited display says something its % lines do not
             try:
-                shown = [
-                    f"  line {m.line}: {m.detail}"
-                    for m in display_mismatches(old, lambda a, b: same_meaning(a, b, rng))
-                ]
+                found = display_mismatches(old, lambda a, b: same_meaning(a, b, rng))
             except ChaindynError as exc:  # a display too large to compute: this file's difference, not bad input
-                shown = [f"  cannot read its displays back: {exc}"]
+                found, shown, unread = [], [f"  cannot read its displays back: {exc}"], []
+            else:
+                shown = [f"  line {m.line}: {m.detail}" for m in found if m.kind != "unread"]
+                unread = [f"    line {m.line}: {m.detail}" for m in found if m.kind == "unread"]
             same = "  layout only: every matrix entry's text expression (its % lines) is equal in meaning"
             lines.extend(meaning + shown or [same])
+            if unread:  # what it says is not known: no difference in meaning, nor the absence of one
+                lines.append(f"  {_count(len(unread), 'display')} not read back, so not compared with the % lines:")
+                lines.extend(unread)
 
     def changed_lines(old: str, new: str) -> list[str]:
         diff = difflib.unified_diff(old.splitlines(), new.splitlines(), lineterm="", n=0)
@@ -301,13 +304,23 @@ def _check_published(
             if reference is not None:
                 evidence += f", independent engine {reference[i][j]:.12g}"
             lines.append(f"    {entry}: {evidence}")
-    unlike = display_mismatches(published, lambda a, b: same_meaning(a, b, rng), displays)
+    found = display_mismatches(published, lambda a, b: same_meaning(a, b, rng), displays)
+    unlike = [m for m in found if m.kind != "unread"]
+    unread = [m for m in found if m.kind == "unread"]
     if unlike:  # what a reader reads is not what the text expressions (and so this check) say
         bad = True
         lines.append(f"  displays: {len(unlike)} entries of the LaTeX displays differ from their text expressions")
         lines.extend(f"    line {m.line}: {m.detail}" for m in unlike)
-    else:
-        lines.append(f"  displays: all {len(published.displays)} mean what their text expressions say")
+    if unread:  # what those say is not known: no difference found, and none ruled out
+        lines.append(
+            f"  displays: {_count(len(unread), 'display')} cannot be read back, so not compared with their text"
+            " expressions:"
+        )
+        lines.extend(f"    line {m.line}: {m.detail}" for m in unread)
+    if not unlike:
+        shown = len(published.displays) - len(unread)
+        every = f"the other {shown}" if unread else f"all {shown}"
+        lines.append(f"  displays: {every} mean what their text expressions say")
     if engine is None:
         lines.append("  (install pin, Pinocchio, for the independent engine's values)")
     return lines, bad
