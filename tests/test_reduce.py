@@ -1379,12 +1379,23 @@ def test_ideal_warns_when_what_it_leaves_out_is_large(tmp_path: Path) -> None:
     assert rough.exit_code == 0 and "warning: that is more than 10 %: the family chain is a rough" in rough.output
 
 
-def printed_mapping_against_the_model(path: Path, args: list[str], seed: int = 3) -> tuple[dict, float, float]:
+#: What --massless takes from link k: its mass, moments and products of inertia, and its joint's rotor.
+_MASS_OF = (
+    symbols.mass,
+    symbols.armature,
+    *(lambda k, axis=axis: symbols.inertia(axis, k) for axis in ("xx", "xy", "xz", "yy", "yz", "zz")),
+)
+
+
+def printed_mapping_against_the_model(
+    path: Path, args: list[str], seed: int = 3, massless: bool = True
+) -> tuple[dict, float, float]:
     """(reduce's JSON, |model - family| over the model's largest entry for M and for tau): the family chain
     built from what the report prints - its parents and relations, the mapping (sign, offset), the base frame
     and the parameters as expressions in the model's - against the model itself with its joints locked where
-    the report says, both as Pinocchio models, at random parameters and states (a reader's check, owing
-    nothing to the proof's code)."""
+    the report says and its massless links without mass (it ignored --massless; `massless=False` keeps their
+    masses), both as Pinocchio models, at random parameters and states (a reader's check, owing nothing to the
+    proof's code)."""
     import pinocchio as pin
     from pin_engine import random_parameters
 
@@ -1402,8 +1413,9 @@ def printed_mapping_against_the_model(path: Path, args: list[str], seed: int = 3
     where = [m["family_joint"] - 1 for m in document["mapping"]]
     signs = np.array([m["sign"] for m in document["mapping"]], dtype=float)
     worst, largest = np.zeros(2), np.zeros(2)
+    zeroed = {made(k) for k in document["massless"] for made in _MASS_OF} if massless else set()
     for _ in range(4):
-        values = random_parameters(model_spec, rng)
+        values = {s: 0.0 if s in zeroed else v for s, v in random_parameters(model_spec, rng).items()}
         by_name = {s.name: v for s, v in values.items()}
         offsets = np.array(  # in degrees, or in radians as an angle of the parameters (atan2 of them)
             [
@@ -1438,6 +1450,41 @@ def printed_mapping_against_the_model(path: Path, args: list[str], seed: int = 3
                 worst[k] = max(worst[k], float(np.max(np.abs(ours - theirs))))
                 largest[k] = max(largest[k], float(np.max(np.abs(ours))))
     return document, worst[0] / largest[0], worst[1] / largest[1]
+
+
+MASSLESS_MAPPINGS = [
+    (
+        "tree-branch-massless",
+        "name: t4\nlinks: [{}, {relation: perp}, {relation: par}, {parent: 2, relation: perpz}]\ngravity: all\n",
+        ["--massless", "4"],
+    ),
+    (
+        "arm-tip-massless",
+        "name: a4\nlinks: [{}, {relation: perp}, {relation: par}, {relation: perp}]\ninertia: 1\ngravity: all\n",
+        ["--massless", "4"],
+    ),
+    (
+        "arm-middle-locked-tip-massless",
+        "name: m4\nlinks: [{}, {relation: par}, {relation: par}, {relation: perp}]\ncog: 0\ngravity: all\n",
+        ["--lock", "3=90", "--massless", "4"],
+    ),
+]
+
+
+@pytest.mark.parametrize(("model", "text", "args"), MASSLESS_MAPPINGS, ids=[c[0] for c in MASSLESS_MAPPINGS])
+def test_the_printed_mapping_of_a_model_with_massless_links_is_the_model(
+    model: str, text: str, args: list[str], tmp_path: Path
+) -> None:
+    """With --massless, the family chain built from the printed mapping has the torques of the model whose
+    massless links have no mass, inertia or rotor (the reader's check ignored --massless, so no test held a
+    printed mapping of one against Pinocchio); the same model with its masses is not it."""
+    path = tmp_path / f"{model}.yaml"
+    path.write_text(text)
+    document, mass, tau = printed_mapping_against_the_model(path, args)
+    assert document["reduces"] and document["massless"], document
+    assert max(mass, tau) < 1e-9, (mass, tau)
+    _, mass, tau = printed_mapping_against_the_model(path, args, massless=False)  # the check sees the masses
+    assert max(mass, tau) > 1e-3, (mass, tau)
 
 
 FOUR_PLANAR = "name: p4\nlinks: [{}, {relation: par}, {relation: par}, {relation: par}]\n"
