@@ -104,6 +104,11 @@ def test_the_published_documents_displays_mean_what_their_text_says() -> None:
             "\\begin{aligned}[t]\n&a_{1}-t_{2}\\\\\n&\\quad +L_{cog3}\n\\end{aligned}",
             symbols.constant(1) - symbols.temporary(2) + symbols.cog_length(3),
         ),
+        (  # a line that breaks after a product's \bigl( (layout.py): the next begins with a name, not a sign
+            "\\begin{aligned}[t]\n&L_{1}\\,c_1\\,\\bigl(\\\\\n&\\quad c_5\\,m_{2}\\\\\n"
+            "&\\quad +s_5\\bigr)\n\\end{aligned}",
+            L(1) * sp.cos(theta(1)) * (sp.cos(theta(5)) * m(2) + sp.sin(theta(5))),
+        ),
         (r"\begin{bmatrix} 0 & s_1\\ c_2 & 1 \end{bmatrix}", sp.Matrix([[0, sp.sin(theta(1))], [sp.cos(theta(2)), 1]])),
     ],
 )

@@ -65,8 +65,10 @@ _CLOSER_COLUMNS = re.compile(r"\\setlength\{\\arraycolsep\}\{[0-9.]+pt\}")
 
 
 def _without_spaces(latex: str) -> str:
-    """LaTeX as the reader reads it: white space dropped, where it ends a macro before a letter a product."""
-    text = re.sub(r"(\\[A-Za-z]+)\s+(?=[A-Za-z])", r"\1\\,", latex)  # \alpha b: a product, as TeX reads it
+    """LaTeX as the reader reads it: white space dropped, where it ends a macro before a letter a product
+    (\\alpha b, as TeX reads it); after \\quad (a line broken after \\bigl( begins with a name: \\quad c_5) a
+    space."""
+    text = re.sub(r"(\\(?!q?quad(?![A-Za-z]))[A-Za-z]+)\s+(?=[A-Za-z])", r"\1\\,", latex)
     return re.sub(r"\s+", "", text)
 
 
