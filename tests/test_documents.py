@@ -757,6 +757,26 @@ def test_a_seven_link_chains_order_of_the_products_in_b_keeps_to_the_page(tmp_pa
     assert f"ThecolumnsofBmultiply{products}(theproductsj<kinthisorder)." in text  # all 21, in order
 
 
+def test_an_imported_robots_own_pdf_keeps_to_the_page(tmp_path: Path) -> None:
+    """The SO-101 (example-robot-data), imported: its temporaries are products of 18-digit decimals, broken
+    inside a bracket, and the coefficient and factors before the bracket (120 pt) went on a first line already
+    full: pdflatex's log had 4 overfull boxes, up to 34.8 pt (layout._product_chunks). It has none now."""
+    tool("pdflatex", "texlive-latex-base texlive-latex-recommended texlive-pictures")
+    from click.testing import CliRunner
+    from test_drawing_scale import SO101, robots
+
+    from chaindyn_cli.cli import main
+    from chaindyn_cli.model.urdf import import_urdf
+
+    spec = tmp_path / "so101.yaml"
+    spec.write_text(import_urdf(robots() / SO101).text, encoding="utf-8")
+    result = CliRunner().invoke(main, ["derive", str(spec), "--out", str(tmp_path), "--pdf", "--format", "tex"])
+    assert result.exit_code == 0, result.output
+    assert "overfull" not in result.output, result.output
+    (pdf,) = tmp_path.glob("*.pdf")
+    assert r"\bigl(" in pdf.with_suffix(".tex").read_text(encoding="utf-8")  # broken products are there
+
+
 FIRST_FRAMES = {  # link 1 turned to the base, offset along its axis, a branch placed with at:
     "pp2": (
         "links: [{relation: perp}, {relation: par}]",

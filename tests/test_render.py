@@ -244,6 +244,57 @@ def test_long_scalars_break_into_lines() -> None:
     )
 
 
+def _broken_product(head: int, inner: int, angle: int) -> sp.Expr:
+    """A product shaped like the so101 import's t_41 terms: `head` short factors, then a sum whose first term
+    (itself a factor times a sum of `inner` terms) nearly fills a line on its own."""
+    first = c(th(5)) * sp.Add(*(m(k) * s(th(k % 6 + 1)) for k in range(1, inner + 1)))  # six angles: s_{10}
+    second = s(th(5)) * sp.Add(*(m(k) * c(th(k % 6 + 1)) for k in range(1, inner + 1)))  # is theta_1+theta_0
+    return sp.Mul(*(L(k) for k in range(1, head + 1))) * c(th(angle)) * (first + second)
+
+
+def _line_estimates(tex: str, name: str) -> list[float]:
+    """The layout's estimate of each line of a display as set after `NAME=`: its name, the line, and a
+    continuation line's quad."""
+    from chaindyn_cli.publish import layout
+
+    lines = tex.split("\n")[1:-1] if tex.startswith(r"\begin{aligned}") else [tex]
+    bodies = [line.removeprefix("&").removeprefix(r"\quad ").removesuffix("\\\\") for line in lines]
+    return [
+        layout._prefix_width(name) + latex_width(body, True) + (layout._QUAD_PT if k else 0.0)
+        for k, body in enumerate(bodies)
+    ]
+
+
+BROKEN_PRODUCTS = [
+    # (case, factors before the sum, terms of each bracket in the sum, a line ends after \bigl()
+    ("the head fits beside the first piece", 2, 8, False),
+    ("the second product's sign makes it too wide", 2, 10, True),
+    ("a longer head", 6, 10, True),
+    ("a head of a third of a line", 10, 8, True),
+    ("a head of half a line", 14, 10, True),
+    ("the first piece broken again", 6, 14, False),
+]
+
+
+@pytest.mark.parametrize(("case", "head", "inner", "alone"), BROKEN_PRODUCTS, ids=[c[0] for c in BROKEN_PRODUCTS])
+def test_every_line_of_a_broken_product_is_within_the_width(case: str, head: int, inner: int, alone: bool) -> None:
+    """A product too long for a line is broken inside its widest sum, and its sign, coefficient and short
+    factors with \\bigl( (the opening) went before the sum's first piece, which was sized for a line without
+    them: the so101 import's t_41 ran to 525 pt (34.8 pt overfull in the PDF) where 483.7 pt fit, and a head
+    of half a line to 642 pt. Every line's estimate keeps to the width budget: where the opening and the first
+    piece are too wide together, the line breaks after \\bigl( (only there); the display still says the
+    expression."""
+    from chaindyn_cli.publish import layout
+
+    expr = _broken_product(head, inner, 1) - _broken_product(head, inner, 2)
+    block = layout._scalar_blocks(symbols.temporary(41), expr, "temporary", layout._Temporaries())[0]
+    assert block.tex.count(r"\bigl(") >= 2  # the products are broken, as is the point here
+    widths = _line_estimates(block.tex, block.name)
+    assert max(widths) <= layout.WIDTH_BUDGET_PT, [round(w, 1) for w in widths]
+    assert any(line.endswith("\\bigl(\\\\") for line in block.tex.split("\n")) == alone
+    assert sp.expand(read_display(block.tex, block.name)[0, 0] - expr) == 0
+
+
 def test_huge_sum_is_split_across_displays() -> None:
     """A sum too tall for one page is shown as a sum of temporaries, each displayed (and parsed) itself."""
     base = golden_derivation()

@@ -7,7 +7,8 @@ a matrix row would run past the text width (`TEXT_WIDTH_PT`, the master document
 margins), the widest entries are replaced, one expression at a time, by temporaries ``t_k`` until the
 matrix fits; equal expressions share one ``t_k`` (and an entry equal to ``-t_k``'s expression prints as
 ``-t_k``). Each ``t_k`` is then printed as its own display after the matrix, broken at top-level + and -
-signs (and inside a bracketed factor when a single term is too long) into an ``aligned`` block. Long
+signs (and inside a bracketed factor when a single term is too long, after its ``\\bigl(`` where what comes
+before the bracket leaves its first piece no room) into an ``aligned`` block. Long
 grouped constants ``a_k`` are broken the same way. The text expressions of a matrix always hold every
 element of the full matrix, exactly; each ``t_k`` display has its own text expression too.
 """
@@ -360,8 +361,7 @@ def _chunks(expr: sp.Expr, avail: float) -> list[Chunk]:
         if _width(term, display=True) <= avail:
             chunks.append((*lead, *notation.latex_pieces(term)))
             continue
-        inner = _product_chunks(term, avail)
-        chunks.extend([(*lead, *inner[0]), *inner[1:]])
+        chunks.extend(_product_chunks(term, avail, lead))
     return chunks
 
 
@@ -389,14 +389,24 @@ def _split_product(term: sp.Expr) -> tuple[str, sp.Expr] | None:
     return (head + notation.THIN if head else ""), widest
 
 
-def _product_chunks(term: sp.Expr, avail: float) -> list[Chunk]:
-    """A long product as pieces: coefficient and short factors, then its widest sum broken up."""
+def _product_chunks(term: sp.Expr, avail: float, lead: Chunk = ()) -> list[Chunk]:
+    r"""A long product as pieces of at most `avail` points where it can be: its sign (`lead`), coefficient,
+    short factors and \bigl( (the opening), then its widest sum broken up.
+
+    The sum is broken for a narrower line, which leaves room for the closing \bigr) on its last piece but
+    not for the opening on its first (120 pt with a robot's 18-digit decimals): where the two together are
+    too wide, the opening is a piece of its own and the line may break after \bigl(.
+    """
     split = _split_product(term)
     if split is None:
-        return [(_latex(term),)]
+        return [(*lead, _latex(term))]
     head, widest = split
+    opening = (*lead, rf"{head}\bigl(")
     chunks = _chunks(widest, avail - 2 * _QUAD_PT)
-    chunks[0] = (rf"{head}\bigl(", *chunks[0])
+    if joined_width((*opening, *chunks[0]), display=True) <= avail:
+        chunks[0] = (*opening, *chunks[0])
+    else:
+        chunks.insert(0, opening)
     chunks[-1] = (*chunks[-1], r"\bigr)")
     return chunks
 
