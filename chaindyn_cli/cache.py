@@ -209,6 +209,10 @@ class Cache:
                 temporary.unlink()
             if self.failure is None and exc.errno not in _FULL:
                 self.failure = f"{target.name}: {self._why(target, exc)}"
+        except BaseException:  # Ctrl-C or SIGTERM while an entry is written: no temporary left behind either
+            with contextlib.suppress(OSError):
+                temporary.unlink()
+            raise
 
     @staticmethod
     def _why(target: Path, exc: OSError) -> str:

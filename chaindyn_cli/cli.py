@@ -335,14 +335,14 @@ def _open_cache(no_cache: bool, cache_dir: Path | None) -> Cache | None:
         click.echo(f"chaindyn: warning: {where} ({cache.NO_HOME}); every chain is derived afresh", err=True)
         return None
     store = cache.Cache.open(folder if folder is not None else home)
-    if folder is None:
-        return store  # best effort: a default cache that cannot be written only costs time
-    if store is None:
+    if store is None:  # the default's too: a file where its folder belongs cached nothing without a word
         click.echo(
             f"chaindyn: warning: {label}: not used (the key in {home} cannot be read or made);"
             " every chain is derived afresh",
             err=True,
         )
+    elif folder is None:
+        return store  # best effort: a default cache that cannot be written only costs time
     elif (reason := store.unwritable()) is not None:  # a read-only cache still gives what it holds
         click.echo(
             f"chaindyn: warning: {label}: cannot be written ({reason}); what is derived now is not kept", err=True

@@ -117,6 +117,25 @@ def test_stale_temporary_files_of_dead_processes_are_swept(user_cache: Path, tmp
     assert not dead.exists() and alive.exists() and unrelated.exists()
 
 
+def test_an_interrupted_store_leaves_no_temporary_file(
+    user_cache: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Ctrl-C (or SIGTERM, raised as an exception) while an entry is written: the temporary goes with it, as
+    on an OSError (only OSError removed it; the next run's sweep was left to)."""
+    store = cache.Cache.open(tmp_path / "store")
+    assert store is not None
+    real_replace = os.replace
+
+    def interrupted(source: object, target: object) -> None:
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(cache.os, "replace", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        store.store(KEY, {"text": "2*L_1"})
+    monkeypatch.setattr(cache.os, "replace", real_replace)
+    assert sorted(p.name for p in (tmp_path / "store").iterdir()) == []
+
+
 # -- the engine digest: every cache key changes with what shapes the output ---------------------------------
 # (id, layout, the file edited): a checkout (templates/ beside the package and pyproject.toml) or an installed
 # package (chaindyn_cli/templates inside it); the library stands in for sympy, jinja2 and pylatexenc

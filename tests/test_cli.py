@@ -1099,6 +1099,25 @@ def test_a_cache_folder_that_cannot_be_looked_up_is_one_warning(
         assert result.stdout.startswith("no differences")
 
 
+def test_a_default_cache_whose_key_cannot_be_made_is_one_warning(
+    runner: CliRunner, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """$XDG_CACHE_HOME/chaindyn is a file: the key cannot be made, so nothing is cached - said in one line, as
+    for a --cache folder (the default said nothing, and every run derived everything afresh)."""
+    monkeypatch.delenv("CHAINDYN_CACHE_DIR", raising=False)
+    (tmp_path / "xdg").mkdir()
+    (tmp_path / "xdg" / "chaindyn").write_text("x", encoding="utf-8")
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
+    out = tmp_path / "out"
+    result = runner.invoke(main, ["regenerate", "--specs", str(SPECS / "twolink"), "--out", str(out), "-q"])
+    assert result.exit_code == 0, result.output
+    home = tmp_path / "xdg" / "chaindyn"
+    assert result.stderr == (
+        f"chaindyn: warning: the cache {str(home)!r}: not used (the key in {home} cannot be read or made); every"
+        " chain is derived afresh\n"
+    )
+
+
 @pytest.mark.parametrize("given", [False, True], ids=["default", "--cache"])
 def test_no_home_folder_is_no_cache_and_one_warning(
     runner: CliRunner, tmp_path: Path, monkeypatch: pytest.MonkeyPatch, given: bool
