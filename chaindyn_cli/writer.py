@@ -475,6 +475,8 @@ def written_by_chaindyn(path: Path) -> bool:
         names = [stem[:k] for k, char in enumerate(stem) if char == "_" and routine.fullmatch(stem[k:])]
     # "arm:", "(arm)"; code files are named by the chain's identifier (my_arm_v2.py for chain my-arm.v2), the
     # documents by its name (my_arm.md beside my-arm.md is a copy of yours)
+    if path.suffix == ".md":  # the heading escapes a name's _ (`# ∥ par (Arm\_B)`): read as the name it is
+        head = head.replace("\\_", "_")
     said = re.findall(r"(?<![\w.-])([\w.-]+)(?=[:)])", head)
     code = path.suffix in CODE_SUFFIXES
     return any(name in names or (code and names_.identifier(name) in names) for name in said)
