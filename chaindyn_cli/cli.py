@@ -1167,7 +1167,8 @@ def family_command(links: int, out_dir: Path | None, force: bool) -> None:
             written = writer.write_files(out_dir, files)
     where = f" in {out_dir}" if out_dir is not None else ""
     click.echo(
-        f"{len(chains)} chains of {links} links{where}: {len(chains) - branched} unbranched, {branched} branched"
+        f"{len(chains)} chain{'s' * (len(chains) != 1)} of {links} link{'s' * (links != 1)}{where}:"
+        f" {len(chains) - branched} unbranched, {branched} branched"
         + (f"; {len(written)} written, {len(chains) - len(written)} unchanged" if out_dir is not None else "")
     )
 

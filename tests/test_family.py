@@ -103,6 +103,15 @@ def test_names_follow_the_published_scheme() -> None:
     assert chain_name((0, 1, 2, 2), (None, "perp", "par", "perpz")) == "dneforkperpparperz4"
 
 
+@pytest.mark.parametrize("links", [1, 2, 3, 4])
+def test_every_spec_the_family_writes_loads(links: int) -> None:
+    """Every chain's spec text is a spec (family --links 1 wrote dne1 with an empty title, which derive refused:
+    'title: must be a non-empty string')."""
+    for chain in family(links):
+        spec = parse_spec(spec_text(chain, GENERIC_STAMP), f"{chain.name}.yaml")
+        assert (spec.name, spec.parents, spec.relations) == (chain.name, chain.parents, chain.relations)
+
+
 def test_cli_family(tmp_path: Path) -> None:
     runner = CliRunner()
     listed = runner.invoke(main, ["family", "--links", "3"])
@@ -111,6 +120,8 @@ def test_cli_family(tmp_path: Path) -> None:
     assert written.exit_code == 0, written.output
     assert len(list((tmp_path / "fourlink").glob("*.yaml"))) == 82
     assert runner.invoke(main, ["family", "--links", "0"]).exit_code == 2
+    one = runner.invoke(main, ["family", "--links", "1"])  # it said "1 chains of 1 links"
+    assert one.exit_code == 0 and one.output.endswith("1 chain of 1 link: 1 unbranched, 0 branched\n"), one.output
 
 
 def test_family_out_does_not_replace_an_edited_spec_unasked(tmp_path: Path) -> None:

@@ -232,7 +232,10 @@ def spec_text(chain: FamilyChain, datetime: str | None = None) -> str:
     words = _WORDS.get(n, str(n))
     relations = [r for r in chain.relations[1:] if r is not None]
     kind = " ".join(relations)
-    if n == 2:
+    if n == 1:  # no relation to name: the one joint on the base (its title was empty, which no spec may be)
+        first = "# One-link chain: one joint, on the base."
+        title = "one link"
+    elif n == 2:
         first = f"# Two-link open chain, type {kind}: {_SAYS[relations[0]].format(i=2, p=1)}."
         title = kind
     elif chain.is_branched:
