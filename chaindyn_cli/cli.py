@@ -597,7 +597,9 @@ def derive(
             )
         else:
             sizes = ", ".join(f"{name} {d.matrices[name].rows}x{d.matrices[name].cols}" for name in d.published)
-        click.echo(f"{spec.name}: {notation.type_text(spec)}  {spec.numlinks} links; {sizes}")
+        click.echo(
+            f"{spec.name}: {notation.type_text(spec)}  {spec.numlinks} link{'s' * (spec.numlinks != 1)}; {sizes}"
+        )
         click.echo(f"  parameters p: {', '.join(output.parameters) or 'none'}")
         names = [*output.files, *([f"{spec.name}.pdf"] if pdf else [])]
         wrote = [n for n in names if folder / n in changed]

@@ -122,6 +122,11 @@ def test_cli_family(tmp_path: Path) -> None:
     assert runner.invoke(main, ["family", "--links", "0"]).exit_code == 2
     one = runner.invoke(main, ["family", "--links", "1"])  # it said "1 chains of 1 links"
     assert one.exit_code == 0 and one.output.endswith("1 chain of 1 link: 1 unbranched, 0 branched\n"), one.output
+    assert runner.invoke(main, ["family", "--links", "1", "--out", str(tmp_path / "one")]).exit_code == 0
+    derived = runner.invoke(main, ["derive", str(tmp_path / "one" / "dne1.yaml"), "--out", str(tmp_path / "o1")])
+    assert derived.exit_code == 0 and derived.output.startswith("dne1: none (one joint)  1 link; M 1x1,"), (
+        derived.output
+    )
 
 
 def test_family_out_does_not_replace_an_edited_spec_unasked(tmp_path: Path) -> None:
