@@ -239,6 +239,13 @@ def pdf_objects(pdf: Path) -> bytes:
     return b"\n".join(inflated)
 
 
+def bitmap_fonts(pdf: Path) -> list[str]:
+    """pdffonts' lines of a PDF's Type 3 fonts: bitmaps, blurred when zoomed and printed (LaTeX's default
+    list bullet is TS1's, a 600 dpi bitmap where cm-super is not installed)."""
+    run = subprocess.run([tool("pdffonts", "poppler-utils"), str(pdf)], capture_output=True, text=True, check=True)
+    return [line for line in run.stdout.splitlines()[2:] if " Type 3 " in line]
+
+
 def pdf_info(pdf: Path) -> dict[str, str]:
     """pdfinfo's fields of a PDF: Title, Pages, ..."""
     run = subprocess.run([tool("pdfinfo", "poppler-utils"), str(pdf)], capture_output=True, text=True, check=True)
@@ -266,6 +273,8 @@ def test_masters_compile_with_contents_bookmarks_and_no_orphaned_heading(documen
             assert "Equation of motion" in heading_pages[0] and "τ" in heading_pages[0], f"{name}: heading alone"
         title = re.search(r"\\title\{(.*)\}", master.read_text(encoding="utf-8")).group(1)  # type: ignore[union-attr]
         assert pdf_info(build.pdf)["Title"].strip() == title, "the PDF's title is what its first page says"
+        if master.parent.name != EXTRA:  # a title's TS1 characters (~, ^, <, | in text) are bitmaps there still
+            assert bitmap_fonts(build.pdf) == [], master.name  # every list's bullet was one
         print(f"{master.name}: {build.pages} pages")
     assert not problems, "\n".join(problems)
 
@@ -287,6 +296,7 @@ def test_derive_pdf_gives_a_standalone_pdf_of_a_chain(tmp_path: Path) -> None:
     info = pdf_info(pdf)
     assert info["Title"].strip() == "perpz (dneperz2)"
     assert b"/PageMode/UseNone" in pdf_objects(pdf)  # no bookmarks, so no empty sidebar when it opens
+    assert bitmap_fonts(pdf) == []  # the legend's bullets were a bitmap font
 
 
 def test_derive_pdf_says_when_lines_run_wider_than_the_page(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
