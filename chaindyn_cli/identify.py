@@ -1289,7 +1289,10 @@ def identify_file(
     g = parse_gravity(gravity) if gravity is not None else None
     kinds = parse_friction(friction) if friction is not None else ()
     ignored = parse_column_list(ignored_columns) if ignored_columns is not None else ()
-    samples = read_samples(data, spec.numlinks, ignored)
+    try:  # a file near MAX_DATA_BYTES is read in text, then in numbers: that too may find the memory taken
+        samples = read_samples(data, spec.numlinks, ignored)
+    except MemoryError:
+        raise DataError(f"{data}: not enough free memory to read the samples; use fewer") from None
     try:
         return identify(spec, samples, pairs, g, kinds, armature, weighted)
     except MemoryError:  # the fit was thought to fit (_check_fit_memory), but the machine's memory is taken

@@ -940,6 +940,21 @@ def test_unreadable_data_files(tmp_path: Path) -> None:
     )
 
 
+def test_a_file_read_when_the_memory_is_taken_is_one_line(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """A MemoryError while the file is read (its text, then its numbers) was a traceback, exit 1."""
+    from chaindyn_cli import identify as module
+
+    def no_memory(*arguments: object) -> Samples:
+        raise MemoryError
+
+    monkeypatch.setattr(module, "parse_samples", no_memory)
+    data = good_data(tmp_path)
+    result = CliRunner().invoke(main, ["identify", str(PLANAR), str(data), *LENGTHS])
+    assert result.exit_code == 2, result.output
+    assert result.stderr == f"chaindyn: error: {data}: not enough free memory to read the samples; use fewer\n"
+    assert result.stdout == ""
+
+
 def test_samples_that_do_not_excite_every_parameter(tmp_path: Path) -> None:
     """The same sample 30 times cannot determine 6 parameters: the rank is named, no estimate is printed."""
     spec = load_spec(PLANAR)
