@@ -367,9 +367,7 @@ def parse_values(items: Sequence[str], spec: ChainSpec, armature: bool = False) 
     """--value NAME=NUMBER options as (name, exact number) pairs; names must be parameters some torque of the
     chain depends on: a tip link's length L_3, or the inertia Ixx1 of a first joint about z, is none of them.
     With `armature` (--armature) the rotor inertias Ia_i are such parameters too (Ia_3=0: no rotor there)."""
-    known = torque_parameter_names(spec)
-    if armature:
-        known += [rotor for i in range(1, spec.numlinks + 1) if (rotor := symbols.armature(i).name) not in known]
+    known: list[str] | None = None  # derived from a fully symbolic regressor: only when a --value names one
     problems, pairs = [], []
     for item in items:
         parsed = split_setting(item)
@@ -377,6 +375,8 @@ def parse_values(items: Sequence[str], spec: ChainSpec, armature: bool = False) 
             problems.append(f"--value {item!r}: expected NAME=NUMBER, e.g. L_1=0.5")
             continue
         name, number = parsed
+        if known is None:
+            known = _value_names(spec, armature)
         if name not in known:
             what = "no torque of {} depends on it" if name in parameter_names(spec) else "it is not a parameter of {}"
             problems.append(f"--value {item!r}: {what.format(spec.name)} (its parameters: {', '.join(known)})")
@@ -393,6 +393,15 @@ def parse_values(items: Sequence[str], spec: ChainSpec, armature: bool = False) 
     if problems:
         raise DataError("\n".join(problems))
     return tuple(pairs)
+
+
+def _value_names(spec: ChainSpec, armature: bool) -> list[str]:
+    """The parameters a --value may fix: those some torque depends on (and the rotors, with --armature). It
+    derives the spec's regressor with every value a symbol, a third of a Panda's run: not done without --value."""
+    known = torque_parameter_names(spec)
+    if armature:
+        known += [rotor for i in range(1, spec.numlinks + 1) if (rotor := symbols.armature(i).name) not in known]
+    return known
 
 
 def parse_gravity(text: str) -> tuple[float, float, float]:

@@ -1032,6 +1032,26 @@ def test_lengths_from_the_spec_values(tmp_path: Path) -> None:
     assert result["values"] == {"L_1": 0.5, "L_2": 0.375}
 
 
+def test_no_value_option_derives_no_symbolic_regressor_to_check_names(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Checking --value names derives the spec's regressor with every value a symbol (32 s of a Panda's 95 s):
+    it was derived with no --value to check, or none naming a parameter."""
+    from chaindyn_cli import identify as module
+
+    def derived(spec: ChainSpec) -> list[str]:
+        raise AssertionError("the symbolic regressor was derived")
+
+    monkeypatch.setattr(module, "torque_parameter_names", derived)
+    valued = tmp_path / "planar_valued.yaml"
+    valued.write_text(PLANAR.read_text().replace("gravity: all", "gravity: all\nvalues: {L_1: 0.5, L_2: 0.25}"))
+    data = good_data(tmp_path)
+    assert run_json([str(valued), str(data)])["values"] == {"L_1": 0.5, "L_2": 0.25}
+    result = CliRunner().invoke(main, ["identify", str(valued), str(data), "--value", "L_1"])
+    assert result.exit_code == 2, result.output
+    assert result.stderr == "chaindyn: error: --value 'L_1': expected NAME=NUMBER, e.g. L_1=0.5\n"
+
+
 def test_value_options_are_exact_numbers() -> None:
     """--value takes decimals and fractions exactly (they become the spec's values)."""
     from chaindyn_cli.identify import parse_values
