@@ -200,6 +200,10 @@ def _lines(text: str) -> Iterator[tuple[int, str]]:
 _LINE_END = re.compile(r"\r\n|\r|\n")
 
 
+#: The first line `sep=;` Excel writes (and reads) to name a file's separator; `sep=,` is read past.
+_SEPARATOR_LINE = re.compile(r"[ ]*sep=([^\r\n])[ \t]*(?:\r\n|\r|\n|$)", re.IGNORECASE)
+
+
 def _commented_header(line: str, required: Sequence[str]) -> bool:
     """A comment that is the header: `# q1,q2,...`, as numpy.savetxt(..., header=...) writes it by default."""
     return _names_columns(line.lstrip().removeprefix("#"), required)
@@ -219,7 +223,11 @@ def parse_samples(text: str, source: str, n: int, ignored: Sequence[str] = ()) -
     required = column_names(n)
     allowed = (*required, *GRAVITY_COLUMNS, *TIME_COLUMNS)
     text = text.removeprefix("\ufeff")  # the byte-order mark spreadsheets write at the start of UTF-8
-    lines = ((number, line) for number, line in _lines(text) if line.strip())
+    declared = _SEPARATOR_LINE.match(text)  # Excel's `sep=;` first line: the separator, not a header
+    if declared is not None and declared[1] != ",":
+        said = "tabs" if declared[1] == "\t" else repr(declared[1])
+        raise DataError(f"{source}:1: the columns are separated by {said}; chaindyn reads commas (CSV)")
+    lines = ((number, line) for number, line in _lines(text) if line.strip() and not (declared and number == 1))
     commented = None  # the last comment before the first other line, if it is a header (numpy's `# q1,...`)
     for number, line in lines:
         if not line.lstrip().startswith("#"):
@@ -246,6 +254,9 @@ def parse_samples(text: str, source: str, n: int, ignored: Sequence[str] = ()) -
             f" {_columns_rule(n)})"
         )
     names = [name.lower() if name.lower() in TIME_COLUMNS else name for name in names]  # Time, TIMESTAMP
+    # an unnamed first column is the index pandas' df.to_csv(path) writes (`,q1,...` or `"",q1,...`): read past
+    # as a time column is; an empty name elsewhere stays an error
+    indexed = len(names) > 1 and names[0] == ""
     # read past anyway, and matched as the header's names are: Time or TIMESTAMP too
     ignored = [name for name in dict.fromkeys(ignored) if name.lower() not in TIME_COLUMNS]
     problems: list[str] = []
@@ -255,6 +266,8 @@ def parse_samples(text: str, source: str, n: int, ignored: Sequence[str] = ()) -
         elif name not in names:
             problems.append(f"{source}:{header_line}: no column {name!r} to ignore (--ignore-columns)")
     for position, name in enumerate(names):
+        if position == 0 and indexed:
+            continue
         if name in ignored:
             if name in names[:position]:
                 problems.append(f"{source}:{header_line}: column {name!r} given twice")
@@ -276,13 +289,16 @@ def parse_samples(text: str, source: str, n: int, ignored: Sequence[str] = ()) -
         missing += [name for name in GRAVITY_COLUMNS if name not in gravity_given]
     if missing:
         problems.append(f"{source}:{header_line}: missing columns {', '.join(missing)}")
-    if any(name not in allowed and name not in ignored for name in names):  # the rule once, not on every line
+    if any(name not in allowed and name not in ignored for name in names[indexed:]):  # the rule once
         problems.append(
             f"{source}:{header_line}: the columns are {_columns_rule(n)}; --ignore-columns reads past others"
         )
     if problems:
         raise DataError("\n".join(problems))
-    read = [name not in TIME_COLUMNS and name not in ignored for name in names]
+    read = [
+        name not in TIME_COLUMNS and name not in ignored and (position > 0 or not indexed)
+        for position, name in enumerate(names)
+    ]
     values = array("d")  # the numbers read, row after row: 8 bytes each, not a Python float in a list
     rows = 0
     body = lines if header_line == first[0] else itertools.chain([first], lines)
@@ -290,11 +306,19 @@ def parse_samples(text: str, source: str, n: int, ignored: Sequence[str] = ()) -
         if line.lstrip().startswith("#"):
             continue
         fields = _fields(line)
+        if all(name in fields for name in required):  # no row of samples names our columns: a header does
+            problems.append(f"{source}:{number}: the header again (two files joined?): delete it")
+            continue
         if len(fields) != len(names):
             count = f"{len(fields)} field{'' if len(fields) == 1 else 's'}"
             problems.append(f"{source}:{number}: {count}, the header has {len(names)}")
             continue
         row = []
+        empty = [name for name, field_text, wanted in zip(names, fields, read) if wanted and not field_text]
+        if len(empty) > 1:  # one line for the row (pandas writes NaN as nothing), not one for each field
+            kind = "an empty row" if len(empty) == sum(read) else "empty fields"
+            problems.append(f"{source}:{number}: no numbers in {', '.join(empty)} ({kind}: NaN as pandas writes it)")
+            continue
         for name, field_text, wanted in zip(names, fields, read):
             if not wanted:  # a time column is read where it holds numbers (seconds), else read past
                 clock = _number(field_text) if name in TIME_COLUMNS else None

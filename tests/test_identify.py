@@ -536,6 +536,51 @@ BAD_DATA = [
         "{f}:1: numbers where the header belongs (the first line names the columns: q1..q3, qd1..qd3, qdd1..qdd3,"
         " tau1..tau3, and optionally g_x, g_y, g_z and a time column (t, time or timestamp))",
     ),
+    (  # pandas' df.to_csv(path) writes its index as an unnamed first column, read past; elsewhere '' is no name
+        "an unnamed column not first",
+        HEADER.replace("q2,", ",q2,", 1) + "\n" + ROW.replace("0.2,", "0,0.2,", 1) + "\n",
+        "{f}:1: unknown column ''\n{f}:1: the columns are " + RULE + "; --ignore-columns reads past others",
+    ),
+    (  # the unnamed first column is pandas' index, its field no number to read: the row's numbers are still read
+        "pandas' index column, a bad value",
+        '"",' + HEADER + "\n0," + ROW + "\n1," + ROW.replace("0.2,", "x,", 1) + "\n",
+        "{f}:3: q2: 'x' is not a number",
+    ),
+    (  # Excel's first line names the separator: it said unknown column 'sep=;' and every column missing
+        "Excel's sep=; line",
+        "\ufeffsep=;\r\n" + HEADER.replace(",", ";") + "\r\n" + ROW.replace(".", ",").replace(",", ";") + "\r\n",
+        "{f}:1: the columns are separated by ';'; chaindyn reads commas (CSV)",
+    ),
+    (
+        "Excel's sep line of tabs",
+        "sep=\t\n" + HEADER.replace(",", "\t") + "\n",
+        "{f}:1: the columns are separated by tabs; chaindyn reads commas (CSV)",
+    ),
+    (  # sep=, says what chaindyn reads: read past, the line numbers after it true
+        "Excel's sep=, line",
+        "sep=,\n" + HEADER + "\n" + ROW + "\n" + ROW.replace("0.1,", "x,", 1) + "\n",
+        "{f}:4: q1: 'x' is not a number",
+    ),
+    (  # `cat run1.csv run2.csv`: it was a line for each of the header's 12 fields, 'q1' is not a number ...
+        "the header again",
+        HEADER + "\n" + ROW + "\n" + HEADER + "\n" + ROW + "\n",
+        "{f}:3: the header again (two files joined?): delete it",
+    ),
+    (  # pandas writes NaN as an empty field: a line for the row, not one for each of its 12 fields
+        "an empty row",
+        HEADER + "\n" + ROW + "\n" + "," * 11 + "\n",
+        "{f}:3: no numbers in " + HEADER.replace(",", ", ") + " (an empty row: NaN as pandas writes it)",
+    ),
+    (
+        "empty fields",
+        HEADER + "\n" + ROW.replace("0,0,0,", ",,,") + "\n" + ROW + "\n",
+        "{f}:2: no numbers in qd1, qd2, qd3 (empty fields: NaN as pandas writes it)",
+    ),
+    (  # pandas' index is no field of the row's: its numbers are all missing
+        "an empty row after pandas' index",
+        "," + HEADER + "\n0," + ROW + "\n1" + "," * 12 + "\n",
+        "{f}:3: no numbers in " + HEADER.replace(",", ", ") + " (an empty row: NaN as pandas writes it)",
+    ),
     (  # gravity along z by default: MX_1R of the planar chain is not excited, 5 are left to estimate
         "too few",
         HEADER + "\n" + ROW + "\n",
@@ -763,6 +808,18 @@ def test_bad_data_files(case: str, text: str, message: str, tmp_path: Path) -> N
     assert result.exit_code == 2, result.output
     assert result.stderr == "chaindyn: error: " + message.format(f=data) + "\n"
     assert result.stdout == ""
+
+
+def test_pandas_index_column_is_read_past(tmp_path: Path) -> None:
+    """df.to_csv(path) writes pandas' index first, its header field empty (`,q1,...`, or `"",q1,...` quoted):
+    it said unknown column '', and --ignore-columns '' is refused; the fit is the one without the index."""
+    plain = good_data(tmp_path)
+    lines = plain.read_text().splitlines()
+    for header in (",", '"",'):
+        indexed = tmp_path / "indexed.csv"
+        indexed.write_text(header + lines[0] + "\n" + "".join(f"{k},{line}\n" for k, line in enumerate(lines[1:])))
+        fitted = run_json([str(PLANAR), str(indexed), *LENGTHS])
+        assert fitted == {**run_json([str(PLANAR), str(plain), *LENGTHS]), "data": str(indexed)}
 
 
 def test_many_bad_rows_are_counted_after_twenty(tmp_path: Path) -> None:
