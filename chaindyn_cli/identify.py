@@ -890,6 +890,7 @@ def _weighted_fit(
         u, s, vt = np.linalg.svd(matrix * weights[:, None], full_matrices=False)
         u, s, vt = u[:, :rank], s[:rank], vt[:rank]
         solution, spread = _least_squares(u, s, vt, torque * weights, freedom)
+        del u  # not held while the next pass's SVD makes its own (fit_memory counts one)
         residual = torque - matrix @ solution
         previous, deviations = deviations, _deviations(residual, n, freedom, equations)
         settled = bool(deviations.min() <= 0 or np.max(np.abs(deviations / previous - 1)) < WEIGHTING_SETTLED)
@@ -1021,12 +1022,24 @@ def _rank_advice(samples: Samples, friction: Sequence[str]) -> str:
     return "use samples that move every joint more"
 
 
+def fit_memory(equations: int, unknowns: int, weighted: bool) -> int:
+    """Bytes held at the fit's peak, the samples with it: the SVD. The stacked Y_b (equations x unknowns), and
+    inside numpy's SVD its copy for LAPACK, LAPACK's U and the U returned: four of Y_b's size, five weighted (the
+    weighted copy of Y_b too). Besides, columns of one number per equation: the samples' q, qd, qdd, tau and
+    gravity, the torque, the residual, and weighted the weights, the weighted torque and a pass's residual.
+    Y_b's copies before (the friction columns joined, the excited columns taken) are fewer, and the file's text
+    is freed by then. Measured (peak RSS of 200000 samples of three joints: 600000 x 6 and, with the three kinds
+    of friction, 600000 x 15): 4.08 and 4.04 times Y_b, 5.93 and 5.51 weighted (three passes), and the samples'
+    q, qd, qdd, tau (0.67 and 0.27 times Y_b) besides; this counts 4 + 8 / unknowns and 5 + 12 / unknowns."""
+    return 8 * equations * (unknowns * (5 if weighted else 4) + (12 if weighted else 8))
+
+
 def _check_fit_memory(samples: Samples, equations: int, unknowns: int, weighted: bool) -> None:
-    """Refuse, before any of it is built, a fit whose matrices (the stacked Y_b, its SVD's U, the weighted copy)
-    would not fit in the memory a process here may take (budget.memory_limit)."""
+    """Refuse, before any of it is built, a fit whose matrices (fit_memory: the stacked Y_b, its SVD's copies,
+    the weighted copy) would not fit in the memory a process here may take (budget.memory_limit)."""
     from chaindyn_cli.model.budget import memory_limit
 
-    needed = equations * unknowns * 8 * (3 if weighted else 2)
+    needed = fit_memory(equations, unknowns, weighted)
     limit = memory_limit(1)
     if limit is not None and needed > limit:
         every = math.ceil(needed / limit)

@@ -1475,8 +1475,9 @@ def test_free_zeros_let_identification_fit_a_robot_whose_cad_zeros_are_not_zero(
 
 
 def test_a_fit_beyond_the_memory_here_is_refused_before_it_is_built(tmp_path: Path, monkeypatch) -> None:
-    """400 samples of three joints with 6 base parameters: 1200 x 6 doubles, twice (Y_b and its SVD's U), 115 kB.
-    With 64 kB allowed, the fit is refused with the figures, before any matrix is built."""
+    """400 samples of three joints with 6 base parameters: 1200 x 6 doubles four times (Y_b, and numpy's SVD's
+    copy, LAPACK's U and the U returned) and 8 columns of 1200 (the samples, the torque, the residual), 300 KiB.
+    With 64 KiB allowed, the fit is refused with the figures, before any matrix is built."""
     from chaindyn_cli.model import budget
 
     spec = load_spec(PLANAR)
@@ -1485,9 +1486,40 @@ def test_a_fit_beyond_the_memory_here_is_refused_before_it_is_built(tmp_path: Pa
     result = CliRunner().invoke(main, ["identify", str(PLANAR), str(path), *length_options(spec, values)])
     assert result.exit_code == 2, result.output
     assert result.stderr == (
-        f"chaindyn: error: {path}: 400 samples make a fit of 1200 x 6 that needs about 113 KiB, more than the 64 KiB"
-        " here; keep one sample in 2\n"
+        f"chaindyn: error: {path}: 400 samples make a fit of 1200 x 6 that needs about 300 KiB, more than the 64 KiB"
+        " here; keep one sample in 5\n"
     )
+
+
+@pytest.mark.parametrize(
+    ("friction", "weighted"), [((), False), ((), True), (("viscous", "coulomb", "offset"), True)], ids=str
+)
+def test_the_memory_a_fit_is_said_to_need_is_at_least_what_it_takes(friction: tuple, weighted: bool) -> None:
+    """The check counted Y_b twice (three times weighted); numpy's arrays alone (tracemalloc: not the buffers
+    numpy's SVD mallocs for LAPACK, which fit_memory counts too) were 2.8 times it, 3.8 weighted, the samples
+    besides. fit_memory, with the samples it holds, covers them."""
+    import tracemalloc
+
+    from chaindyn_cli.identify import fit_memory
+
+    spec = load_spec(PLANAR)
+    rng = np.random.default_rng(3)
+    q, qd, qdd = trajectory(3, rng, count=20000)
+    tau = rng.normal(0.0, 1.0, q.shape) * [1.0, 0.1, 0.01] + np.sin(3 * q)  # noise unlike per joint: passes
+    samples = Samples("memory", q, qd, qdd, tau, tilting_gravity(20000))
+    values = (("L_1", Fraction(1, 2)), ("L_2", Fraction(2, 5)))
+    identify(spec, samples, values, None, friction, False, weighted)  # the regressor derived, cached
+    tracemalloc.start()
+    try:
+        start = tracemalloc.get_traced_memory()[0]
+        result = identify(spec, samples, values, None, friction, False, weighted)
+        peak = tracemalloc.get_traced_memory()[1] - start
+    finally:
+        tracemalloc.stop()
+    held = sum(a.nbytes for a in (q, qd, qdd, tau, samples.gravity))
+    unknowns = len(regressor(spec).base) + 3 * len(friction)
+    assert not weighted or result.weighting_passes > 1
+    assert peak + held <= fit_memory(3 * 20000, unknowns, weighted), (peak + held) / (3 * 20000 * unknowns * 8)
 
 
 @pytest.mark.parametrize(
