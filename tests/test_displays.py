@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 import sympy as sp
-from click.testing import CliRunner
+from click.testing import CliRunner, Result
 
 from chaindyn_cli.check.display import display_mismatches, read_definition, read_display
 from chaindyn_cli.check.meaning import same_meaning
@@ -182,18 +182,23 @@ def test_diff_reference_reports_a_display_that_differs_from_its_text(tmp_path: P
     assert again.exit_code == 0 and "  displays: all 38 mean what their text expressions say\n" in again.output
 
 
-def test_diff_reports_an_edited_display_as_a_change_in_meaning(tmp_path: Path) -> None:
-    """A hand edit of a committed display (its % lines untouched) is no layout change: diff names the entry
-    whose display now says something else."""
+def _diff_after_editing_g_x(tmp_path: Path, instead_of_m_2: str) -> Result:
+    """diff of the two-link set regenerated, after a hand edit of dnepar2.tex's G_x display alone (its first
+    m_{2} written as something else; the % lines untouched)."""
     out = tmp_path / "out"
-    runner = CliRunner()
     options = ["--specs", str(ROOT / "specs" / "twolink"), "--out", str(out)]
-    assert runner.invoke(main, ["regenerate", *options, "-q"]).exit_code == 0
+    assert CliRunner().invoke(main, ["regenerate", *options, "-q"]).exit_code == 0
     tex = out / "dnepar2.tex"
     text = tex.read_text(encoding="utf-8")
     start = text.index("\\[G_x=")
-    tex.write_text(text[:start] + text[start:].replace("m_{2}", "m_{1}", 1), encoding="utf-8")
-    result = runner.invoke(main, ["diff", *options])
+    tex.write_text(text[:start] + text[start:].replace("m_{2}", instead_of_m_2, 1), encoding="utf-8")
+    return CliRunner().invoke(main, ["diff", *options])
+
+
+def test_diff_reports_an_edited_display_as_a_change_in_meaning(tmp_path: Path) -> None:
+    """A hand edit of a committed display (its % lines untouched) is no layout change: diff names the entry
+    whose display now says something else."""
+    result = _diff_after_editing_g_x(tmp_path, "m_{1}")
     assert result.exit_code == 1, result.output
     assert re.search(r"^  line \d+: G_x\(1\): the display differs in meaning from its text$", result.output, re.M)
     assert "layout only" not in result.output
@@ -300,15 +305,7 @@ def test_a_display_that_cannot_be_read_is_no_difference_in_meaning(tmp_path: Pat
 def test_diff_names_a_display_it_cannot_read_apart_from_changes_in_meaning(tmp_path: Path) -> None:
     """An edit that leaves a display unreadable (a name no legend nor the spec has) is a change diff lists as
     not read back, under the verdict on the % lines: no change in meaning claimed."""
-    out = tmp_path / "out"
-    runner = CliRunner()
-    options = ["--specs", str(ROOT / "specs" / "twolink"), "--out", str(out)]
-    assert runner.invoke(main, ["regenerate", *options, "-q"]).exit_code == 0
-    tex = out / "dnepar2.tex"
-    text = tex.read_text(encoding="utf-8")
-    start = text.index("\\[G_x=")
-    tex.write_text(text[:start] + text[start:].replace("m_{2}", "q_{2}", 1), encoding="utf-8")
-    result = runner.invoke(main, ["diff", *options])
+    result = _diff_after_editing_g_x(tmp_path, "q_{2}")
     assert result.exit_code == 1, result.output
     assert re.search(
         r"^  layout only: every matrix entry's text expression \(its % lines\) is equal in meaning\n"
