@@ -776,6 +776,18 @@ def diff(
     from chaindyn_cli.check import compare
     from chaindyn_cli.model import budget
 
+    if reference_dir is not None:  # they were dropped in silence: --out named no folder the check reads
+        ctx = click.get_current_context()
+        unused = [
+            f"--{name.replace('_dir', '').replace('_', '-')}"
+            for name in ("out_dir", "jobs", "cache_dir", "no_cache")
+            if ctx.get_parameter_source(name) not in (None, click.core.ParameterSource.DEFAULT)
+        ]
+        if unused:
+            raise click.UsageError(
+                f"{', '.join(unused)}: not used with --reference, which reads the published documents and derives"
+                " each chain once, uncached"
+            )
     stamps, chain_jobs = _stamps_and_jobs(specs_dir)
     checks = [lambda: budget.check_links([job.spec for job in chain_jobs], None if no_limit else max_links)]
     if reference_dir is None:

@@ -501,6 +501,11 @@ USAGE_ERRORS = [
         "Invalid value for '-o' / '--out': 'newdir/' ends with '/', which names a folder; give the file's name"
         " (see chaindyn export --help)",
     ),
+    (  # dropped in silence: the check reads the published documents, derives once, uncached
+        ["diff", "--reference", str(SPECS), "--out", "x", "--no-cache"],
+        "--out, --no-cache: not used with --reference, which reads the published documents and derives each chain"
+        " once, uncached (see chaindyn diff --help)",
+    ),
     (  # 142,773 specs, each past derive's limit: minutes of silence, then a folder no run could derive
         ["family", "--links", "8"],
         "Invalid value for '--links': 8 is not in the range 1<=x<=7 (see chaindyn family --help)",
