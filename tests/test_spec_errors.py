@@ -645,6 +645,19 @@ CASES: list[tuple[str, str, str]] = [
             "UTC), got '21-Mar-\uff12\uff10\uff12\uff15 17:33:00'"
         ),
     ),
+    (  # a joint name goes into an exported URDF: U+0001 was written as is (no well-formed XML), a lone surrogate
+        # stopped the export with a traceback
+        "meta-joints-control-character",
+        'name: x\nlinks: [{}, {relation: par}]\nmeta: {joints: "\\x01 b"}\n',
+        "SPEC:3:16: meta.joints: '\\x01' (U+0001) is no character of text (a control character, a lone surrogate or"
+        " a noncharacter), which the documents' UTF-8 or an exported URDF's XML cannot hold",
+    ),
+    (
+        "meta-source-lone-surrogate",
+        'name: x\nlinks: [{}, {relation: par}]\nmeta: {source: "arm\\ud800.urdf"}\n',
+        "SPEC:3:16: meta.source: '\\ud800' (U+D800) is no character of text (a control character, a lone surrogate"
+        " or a noncharacter), which the documents' UTF-8 or an exported URDF's XML cannot hold",
+    ),
     (
         "meta-datetime-no-such-day",
         "name: x\nlinks: [{}, {relation: par}]\nmeta: {datetime: 29-Feb-2025 10:00:00}\n",

@@ -518,10 +518,25 @@ def _string(
     elif "\n" in value or "\r" in value or r"\end{verbatim}" in value:
         problems.add(node, path, f"must be a single line of text (it is a header field), got {_describe(node)}")
         return None
+    elif (odd := next((c for c in value if not _text_char(c)), None)) is not None:
+        problems.add(
+            node,
+            path,
+            f"{odd!r} (U+{ord(odd):04X}) is no character of text (a control character, a lone surrogate or a"
+            " noncharacter), which the documents' UTF-8 or an exported URDF's XML cannot hold",
+        )
+        return None
     elif typeset and (problem := _untypeset(value)):
         problems.add(node, path, problem)
         return None
     return value
+
+
+def _text_char(c: str) -> bool:
+    """A character of a header field: XML 1.0's Char (a meta.joints name goes into the exported URDF, whose
+    export wrote U+0001 as is and stopped at a lone surrogate with a traceback), tab included."""
+    code = ord(c)
+    return 0x20 <= code <= 0xD7FF or 0xE000 <= code <= 0xFFFD or code >= 0x10000 or c == "\t"
 
 
 def _meta(node: Node, problems: _Problems) -> Meta:
