@@ -650,7 +650,8 @@ NOT_ONE_NAME_EACH = [
     ("a-name-twice", "a a"),
     ("too-few", "a"),
     ("too-many", "a b c"),
-    ("a-link-name", "link1 b"),  # the export names its links link0..N
+    ("a-link-name", "link1 b"),  # the export names its links base_link, link1..N
+    ("the-root-link-name", "a base_link"),  # Pinocchio: "Several frames match the filter" for base_link
 ]
 
 
@@ -686,6 +687,21 @@ def test_export_keeps_rotor_inertias_as_comments_and_still_loads() -> None:
     text = export_urdf(spec)
     assert text.count("<!-- rotor inertia") == 1  # joint 2's is 0: no rotor
     assert "<!-- rotor inertia Ia_1 = 0.25: URDF has no field for it" in text
+    assert pin.buildModelFromXML(text).nq == 2
+
+
+def test_export_leaves_out_the_rotors_it_has_no_number_for() -> None:
+    """A rotor's inertia is a comment only: one not given is left out, with a warning, not asked for (the export
+    stopped with 'a URDF needs numbers for every parameter; missing: Ia_1, Ia_2')."""
+    spec = parse_spec(
+        "name: two\nlinks: [{}, {relation: perp}]\narmature: 1\n"
+        "values: {L_1: 0.5, Lcog1: 0.2, m_1: 1, Lcog2: 0.3, m_2: 2, Ia_2: 0.1}\n",
+        "two.yaml",
+    )
+    warnings: list[str] = []
+    text = export_urdf(spec, warnings=warnings)
+    assert "<!-- rotor inertia Ia_1" not in text and "<!-- rotor inertia Ia_2 = 0.1: URDF has no field for it" in text
+    assert warnings[0] == "two.yaml: no number for Ia_1 (armature: 1): those rotors are left out of the file's comments"
     assert pin.buildModelFromXML(text).nq == 2
 
 

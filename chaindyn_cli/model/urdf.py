@@ -1674,6 +1674,16 @@ def export_urdf(
     unknown = sorted(set(merged) - set(parameter_names(spec)))
     if unknown:
         raise UrdfError(f"{spec.source or spec.name}: --set: not parameters of this chain: {', '.join(unknown)}")
+    # a rotor's inertia is a comment only (a URDF has no field for it): one not given is left out, not asked for
+    # (the export stopped: "a URDF needs numbers for every parameter; missing: Ia_1, Ia_2")
+    rotors = [f"Ia_{i}" for i in range(1, spec.numlinks + 1)] if spec.armature else []
+    unrotored = [name for name in rotors if name in parameter_names(spec) and name not in merged]
+    merged.update({name: Fraction(0) for name in unrotored})
+    if unrotored and warnings is not None:
+        warnings.append(
+            f"{spec.source or spec.name}: no number for {', '.join(unrotored)} (armature: 1): those rotors are left"
+            " out of the file's comments"
+        )
     linkage = linkage_from_spec(replace(spec, values=tuple(merged.items())))
     if linkage.parameters:
         missing = [p.name for p in linkage.parameters]
@@ -1780,9 +1790,12 @@ def export_urdf(
 
 def _exported_joint_names(meta_joints: str | None, count: int) -> list[str]:
     """The joints' names in an exported URDF: those of the file the spec was imported from (meta.joints), so
-    a controller's joint names survive the round trip; joint1..N where the spec has none, or not one each."""
+    a controller's joint names survive the round trip; joint1..N where the spec has none, or not one each, or
+    one that a link of the export has (a joint base_link beside the root link base_link: Pinocchio's frame
+    lookup by that name failed, 'several frames match')."""
     names = meta_joints.split() if meta_joints else []
-    if len(names) == count and len(set(names)) == count and not {f"link{i}" for i in range(count + 1)} & set(names):
+    links = {"base_link", *(f"link{i}" for i in range(1, count + 1))}  # the links the export writes
+    if len(names) == count and len(set(names)) == count and not links & set(names):
         return names
     return [f"joint{i}" for i in range(1, count + 1)]
 
