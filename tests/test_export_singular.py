@@ -281,3 +281,34 @@ def test_forward_dynamics_many_names_every_failing_state_with_its_own_pivot(deri
         tmp_path, [("fd", "dneperppar3_forward_dynamics_many", [TWO_PIVOTS, zero, zero, np.array(p), np.array(g)], 2)]
     )
     assert results["fd"][1].tolist() == [2.0, 1.0]
+
+
+def test_a_nan_angle_in_forward_dynamics_is_that_states_nan_not_a_failing_mass_matrix(derived, tmp_path) -> None:
+    """A NaN in one state's q (a sensor dropout) makes its Cholesky pivots NaN: that state's qdd is NaN and the
+    others are computed, as every other _many routine does; it was 'the mass matrix is not positive definite
+    (pivot 1) in state 1' and stopped the whole call (Python), and blamed M (Octave), depending on which q was
+    NaN."""
+    spec = load_spec(Path(__file__).resolve().parents[1] / "specs" / "threelink" / "dneperppar3.yaml")
+    routines = build_routines(spec, derived(spec))
+    for file, text in render_code(routines, ("py", "m")).items():
+        (tmp_path / file).write_text(text, encoding="utf-8")
+    module = import_module(tmp_path / "dneperppar3.py")
+    p = [abs(NEGATIVE_M3[name]) for name in module.PARAMETERS]
+    g = [0.0, 0.0, 9.81]
+    q = np.array([[0.1, 0.2, 0.3], [0.1, np.nan, 0.3], [0.4, -0.5, 0.6]])
+    zero = np.zeros_like(q)
+    qdd = module.forward_dynamics_many(q, zero, zero, p, g)
+    assert np.isnan(qdd[1]).all() and np.isfinite(qdd[[0, 2]]).all()
+    for state in (0, 2):
+        assert_close(qdd[state], module.forward_dynamics(q[state], zero[state], zero[state], p, g), "row")
+    results = run_octave(
+        tmp_path,
+        [
+            ("many", "dneperppar3_forward_dynamics_many", [q, zero, zero, np.array(p), np.array(g)], 2),
+            ("one", "dneperppar3_forward_dynamics", [q[1], zero[1], zero[1], np.array(p), np.array(g)], 2),
+        ],
+    )
+    assert results["many"][1].tolist() == [0.0, 0.0, 0.0] and results["one"][1].tolist() == [0.0]
+    many = results["many"][0].reshape(3, 3, order="F")
+    assert np.isnan(many[1]).all() and np.allclose(many[[0, 2]], qdd[[0, 2]], rtol=1e-12, atol=1e-12)
+    assert np.isnan(results["one"][0]).all()

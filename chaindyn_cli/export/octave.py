@@ -89,7 +89,7 @@ def _file(chain: ChainRoutines, routine: Routine) -> str:
     def check(expression: str, k: int, _of_state: bool) -> list[str]:
         message = f"{name}: the mass matrix is not positive definite (pivot {k})"
         return [
-            f"  if ~({expression} > 0)",
+            f"  if {expression} <= 0",  # a NaN pivot (a NaN in q) is no failure of M: the NaN goes on
             f"    status = {k};",
             f"    qdd = nan({rows}, 1);",
             "    if nargout < 2",
@@ -180,7 +180,7 @@ def _many_file(chain: ChainRoutines, routine: Routine) -> str:
         qdd alone it raises: "in every state" where this pivot is every state's (as Python says; so with no
         states at all, where status(1) does not exist), else the first state's pivot."""
         return [
-            f"  if ~({expression} > 0)",
+            f"  if {expression} <= 0",  # a NaN pivot (a NaN in q) is no failure of M: the NaN goes on
             f"    status(status == 0) = {k};",
             f"    qdd = nan(S, {rows});",
             "    if nargout < 2",
@@ -197,7 +197,7 @@ def _many_file(chain: ChainRoutines, routine: Routine) -> str:
         """A pivot of the state: the states where it is not positive get status k (unless an earlier pivot
         failed) and go on as NaN, so that no square root of a negative number makes the results complex."""
         return [
-            f"  bad = ~({variable} > 0);",
+            f"  bad = {variable} <= 0;",  # a state's NaN pivot is that state's NaN, not a failing M
             "  if any(bad)",
             f"    status(status == 0 & bad) = {k};",
             f"    {variable}(bad) = NaN;",

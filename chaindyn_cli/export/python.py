@@ -203,7 +203,9 @@ def _failing(message, status, pivot, k, count):
     parameters alone fails in every state that has not failed yet: nothing more to find."""
     if status is None:
         status = np.zeros(count, dtype=int)
-    bad = ~np.greater(pivot, 0.0)  # a NumPy bool for a number too (~ of Python's False is -1)
+    # a NumPy bool for a number too; a NaN pivot (a state's NaN q) is no failure of M: that state's NaN, which
+    # goes on to its results (it was 'not positive definite', and stopped every state of the call)
+    bad = np.less_equal(pivot, 0.0)
     status[bad & (status == 0)] = k
     if np.ndim(pivot) == 0:
         raise _not_definite(message, status, k)
@@ -341,7 +343,8 @@ def _function(chain: ChainRoutines, routine: Routine, names: Reserved, many: boo
         if many:  # every failing state with its pivot: one bad row of a trajectory should not hide another
             target = schedule.names.get(node, "_")  # a constant or parameter fails in every state: raised
             call = f'_failing("{message}", _status, {expression}, {k}, _count)'
-            return f"    if not np.all({expression} > 0.0):\n        _status, {target} = {call}"
+            # a NaN pivot (a state's NaN q) is that state's NaN, no failure of M
+            return f"    if np.any({expression} <= 0.0):\n        _status, {target} = {call}"
         return f'    if not {expression} > 0.0:\n        raise np.linalg.LinAlgError("{message} (pivot {k})")'
 
     if many and routine.guards:

@@ -96,7 +96,7 @@ function [qdd, status] = dneforkparparpar4_forward_dynamics(q, qd, tau, p, g)
   t12 = Lcog2*t1 + t5 + L_2*(t6 + t6 + t8) + t4 + L_2*(t9 + t9 + t11);
   t13 = c2*(t1 + t6 + t8 + t9 + t11) - s2*(t7 + t10);
   t14 = Lcog1*Lcog1*m_1 + t12 + L_1*(t13 + t13 + L_1*(m_3 + m_2 + m_4));
-  if ~(t14 > 0)
+  if t14 <= 0
     status = 1;
     qdd = nan(4, 1);
     if nargout < 2
@@ -130,7 +130,7 @@ function [qdd, status] = dneforkparparpar4_forward_dynamics(q, qd, tau, p, g)
   t38 = (t15 - L_1*(s2*t10 - c2*t9))*t36;
   t39 = (t16 - L_1*(s2*t7 - c2*t6))*t36;
   t40 = t12 - t37*t37;
-  if ~(t40 > 0)
+  if t40 <= 0
     status = 2;
     qdd = nan(4, 1);
     if nargout < 2
@@ -142,7 +142,7 @@ function [qdd, status] = dneforkparparpar4_forward_dynamics(q, qd, tau, p, g)
   t42 = t41*(t15 - t37*t38);
   t43 = t41*(t16 - t37*t39);
   t44 = t4 - (t38*t38 + t42*t42);
-  if ~(t44 > 0)
+  if t44 <= 0
     status = 3;
     qdd = nan(4, 1);
     if nargout < 2
@@ -153,7 +153,7 @@ function [qdd, status] = dneforkparparpar4_forward_dynamics(q, qd, tau, p, g)
   t45 = 1.0/sqrt(t44);
   t46 = t45*(t38*t39 + t42*t43);
   t47 = t5 - (t46*t46 + t39*t39 + t43*t43);
-  if ~(t47 > 0)
+  if t47 <= 0
     status = 4;
     qdd = nan(4, 1);
     if nargout < 2

@@ -256,7 +256,9 @@ def _failing(message, status, pivot, k, count):
     parameters alone fails in every state that has not failed yet: nothing more to find."""
     if status is None:
         status = np.zeros(count, dtype=int)
-    bad = ~np.greater(pivot, 0.0)  # a NumPy bool for a number too (~ of Python's False is -1)
+    # a NumPy bool for a number too; a NaN pivot (a state's NaN q) is no failure of M: that state's NaN, which
+    # goes on to its results (it was 'not positive definite', and stopped every state of the call)
+    bad = np.less_equal(pivot, 0.0)
     status[bad & (status == 0)] = k
     if np.ndim(pivot) == 0:
         raise _not_definite(message, status, k)
@@ -1031,7 +1033,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t11 = s2*s3*t2
     t12 = c2*(t1 + t6 + t7 + t8 + t9) - t11
     t13 = Lcog1*Lcog1*m_1 + t10 + L_1*(t12 + t12 + L_1*(m_3 + m_2 + m_4))
-    if not np.all(t13 > 0.0):
+    if np.any(t13 <= 0.0):
         _status, t13 = _failing("dneforkparparperp4.forward_dynamics_many: the mass matrix is not positive definite", _status, t13, 1, _count)
     t14 = t4 + L_2*t8
     t15 = c1*gy - s1*gx
@@ -1058,18 +1060,18 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t36 = (t14 - L_1*(t11 - c2*t8))*t34
     t37 = L_1*s2*s4*t3*t34
     t38 = t10 - t35*t35
-    if not np.all(t38 > 0.0):
+    if np.any(t38 <= 0.0):
         _status, t38 = _failing("dneforkparparperp4.forward_dynamics_many: the mass matrix is not positive definite", _status, t38, 2, _count)
     t39 = 1.0/np.sqrt(t38)
     t40 = t39*(t14 - t35*t36)
     t41 = t39*t35*t37
     t42 = t4 - (t36*t36 + t40*t40)
-    if not np.all(t42 > 0.0):
+    if np.any(t42 <= 0.0):
         _status, t42 = _failing("dneforkparparperp4.forward_dynamics_many: the mass matrix is not positive definite", _status, t42, 3, _count)
     t43 = 1.0/np.sqrt(t42)
     t44 = t43*(t36*t37 - t40*t41)
     t45 = t5 - (t44*t44 + t37*t37 + t41*t41)
-    if not np.all(t45 > 0.0):
+    if np.any(t45 <= 0.0):
         _status, t45 = _failing("dneforkparparperp4.forward_dynamics_many: the mass matrix is not positive definite", _status, t45, 4, _count)
     t46 = 1.0/np.sqrt(t45)
     t47 = (tau1 - (Lcog1*m_1*t15 + t33 - L_1*(s2*(t1*t17 - m_2*t23 + c4*(t3*(t20*t20 + qd4*qd4) - m_4*(s4*gz - c4*t26)) + s4*t30 + c3*t28 + s3*t27) - c2*(t25 - t31 - t32))))*t34

@@ -256,7 +256,9 @@ def _failing(message, status, pivot, k, count):
     parameters alone fails in every state that has not failed yet: nothing more to find."""
     if status is None:
         status = np.zeros(count, dtype=int)
-    bad = ~np.greater(pivot, 0.0)  # a NumPy bool for a number too (~ of Python's False is -1)
+    # a NumPy bool for a number too; a NaN pivot (a state's NaN q) is no failure of M: that state's NaN, which
+    # goes on to its results (it was 'not positive definite', and stopped every state of the call)
+    bad = np.less_equal(pivot, 0.0)
     status[bad & (status == 0)] = k
     if np.ndim(pivot) == 0:
         raise _not_definite(message, status, k)
@@ -1034,7 +1036,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t10 = Lcog2*t1 + t5 - t5*s4*s4 + L_2*(t6 + t6 + t7) + t4 - t4*s3*s3 + L_2*(t8 + t8 + t9)
     t11 = c2*(t1 + t6 + t7 + t8 + t9)
     t12 = Lcog1*Lcog1*m_1 + t10 + L_1*(t11 + t11 + L_1*(m_3 + m_2 + m_4))
-    if not np.all(t12 > 0.0):
+    if np.any(t12 <= 0.0):
         _status, t12 = _failing("dneforkparperpperp4.forward_dynamics_many: the mass matrix is not positive definite", _status, t12, 1, _count)
     t13 = c1*gy - s1*gx
     t14 = qd1 + qd2
@@ -1060,18 +1062,18 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t34 = L_1*s2*s3*t2*t32
     t35 = L_1*s2*s4*t3*t32
     t36 = t10 - t33*t33
-    if not np.all(t36 > 0.0):
+    if np.any(t36 <= 0.0):
         _status, t36 = _failing("dneforkparperpperp4.forward_dynamics_many: the mass matrix is not positive definite", _status, t36, 2, _count)
     t37 = 1.0/np.sqrt(t36)
     t38 = t37*t33*t34
     t39 = t37*t33*t35
     t40 = t4 - (t34*t34 + t38*t38)
-    if not np.all(t40 > 0.0):
+    if np.any(t40 <= 0.0):
         _status, t40 = _failing("dneforkparperpperp4.forward_dynamics_many: the mass matrix is not positive definite", _status, t40, 3, _count)
     t41 = 1.0/np.sqrt(t40)
     t42 = t41*(t34*t35 + t38*t39)
     t43 = t5 - (t42*t42 + t35*t35 + t39*t39)
-    if not np.all(t43 > 0.0):
+    if np.any(t43 <= 0.0):
         _status, t43 = _failing("dneforkparperpperp4.forward_dynamics_many: the mass matrix is not positive definite", _status, t43, 4, _count)
     t44 = 1.0/np.sqrt(t43)
     t45 = (tau1 - (Lcog1*m_1*t13 + t31 - L_1*(s2*(t1*t15 - m_2*t23 + c4*(t3*(t20*t20 + qd4*qd4) - m_4*(s4*gz - c4*t26)) + s4*t29 + c3*(t2*(t17*t17 + qd3*qd3) - m_3*(s3*gz - c3*t26)) + s3*t27) + c2*(t28 - (t25 - t30)))))*t32

@@ -94,7 +94,7 @@ function [qdd, status] = dneforkparperpperp4_forward_dynamics(q, qd, tau, p, g)
   t10 = Lcog2*t1 + t5 - t5*s4*s4 + L_2*(t6 + t6 + t7) + t4 - t4*s3*s3 + L_2*(t8 + t8 + t9);
   t11 = c2*(t1 + t6 + t7 + t8 + t9);
   t12 = Lcog1*Lcog1*m_1 + t10 + L_1*(t11 + t11 + L_1*(m_3 + m_2 + m_4));
-  if ~(t12 > 0)
+  if t12 <= 0
     status = 1;
     qdd = nan(4, 1);
     if nargout < 2
@@ -126,7 +126,7 @@ function [qdd, status] = dneforkparperpperp4_forward_dynamics(q, qd, tau, p, g)
   t34 = L_1*s2*s3*t2*t32;
   t35 = L_1*s2*s4*t3*t32;
   t36 = t10 - t33*t33;
-  if ~(t36 > 0)
+  if t36 <= 0
     status = 2;
     qdd = nan(4, 1);
     if nargout < 2
@@ -138,7 +138,7 @@ function [qdd, status] = dneforkparperpperp4_forward_dynamics(q, qd, tau, p, g)
   t38 = t37*t33*t34;
   t39 = t37*t33*t35;
   t40 = t4 - (t34*t34 + t38*t38);
-  if ~(t40 > 0)
+  if t40 <= 0
     status = 3;
     qdd = nan(4, 1);
     if nargout < 2
@@ -149,7 +149,7 @@ function [qdd, status] = dneforkparperpperp4_forward_dynamics(q, qd, tau, p, g)
   t41 = 1.0/sqrt(t40);
   t42 = t41*(t34*t35 + t38*t39);
   t43 = t5 - (t42*t42 + t35*t35 + t39*t39);
-  if ~(t43 > 0)
+  if t43 <= 0
     status = 4;
     qdd = nan(4, 1);
     if nargout < 2

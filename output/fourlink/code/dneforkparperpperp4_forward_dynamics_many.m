@@ -100,7 +100,7 @@ function [qdd, status] = dneforkparperpperp4_forward_dynamics_many(q, qd, tau, p
   t10 = Lcog2.*t1 + t5 - t5.*s4.*s4 + L_2.*(t6 + t6 + t7) + t4 - t4.*s3.*s3 + L_2.*(t8 + t8 + t9);
   t11 = c2.*(t1 + t6 + t7 + t8 + t9);
   t12 = Lcog1.*Lcog1.*m_1 + t10 + L_1.*(t11 + t11 + L_1.*(m_3 + m_2 + m_4));
-  bad = ~(t12 > 0);
+  bad = t12 <= 0;
   if any(bad)
     status(status == 0 & bad) = 1;
     t12(bad) = NaN;
@@ -129,7 +129,7 @@ function [qdd, status] = dneforkparperpperp4_forward_dynamics_many(q, qd, tau, p
   t34 = L_1.*s2.*s3.*t2.*t32;
   t35 = L_1.*s2.*s4.*t3.*t32;
   t36 = t10 - t33.*t33;
-  bad = ~(t36 > 0);
+  bad = t36 <= 0;
   if any(bad)
     status(status == 0 & bad) = 2;
     t36(bad) = NaN;
@@ -138,7 +138,7 @@ function [qdd, status] = dneforkparperpperp4_forward_dynamics_many(q, qd, tau, p
   t38 = t37.*t33.*t34;
   t39 = t37.*t33.*t35;
   t40 = t4 - (t34.*t34 + t38.*t38);
-  bad = ~(t40 > 0);
+  bad = t40 <= 0;
   if any(bad)
     status(status == 0 & bad) = 3;
     t40(bad) = NaN;
@@ -146,7 +146,7 @@ function [qdd, status] = dneforkparperpperp4_forward_dynamics_many(q, qd, tau, p
   t41 = 1.0./sqrt(t40);
   t42 = t41.*(t34.*t35 + t38.*t39);
   t43 = t5 - (t42.*t42 + t35.*t35 + t39.*t39);
-  bad = ~(t43 > 0);
+  bad = t43 <= 0;
   if any(bad)
     status(status == 0 & bad) = 4;
     t43(bad) = NaN;

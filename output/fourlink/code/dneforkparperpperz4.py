@@ -256,7 +256,9 @@ def _failing(message, status, pivot, k, count):
     parameters alone fails in every state that has not failed yet: nothing more to find."""
     if status is None:
         status = np.zeros(count, dtype=int)
-    bad = ~np.greater(pivot, 0.0)  # a NumPy bool for a number too (~ of Python's False is -1)
+    # a NumPy bool for a number too; a NaN pivot (a state's NaN q) is no failure of M: that state's NaN, which
+    # goes on to its results (it was 'not positive definite', and stopped every state of the call)
+    bad = np.less_equal(pivot, 0.0)
     status[bad & (status == 0)] = k
     if np.ndim(pivot) == 0:
         raise _not_definite(message, status, k)
@@ -1046,7 +1048,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t11 = Lcog2*t1 + t5*s4*s4 + L_2*t7 + t4 - t4*s3*s3 + L_2*(t9 + t9 + t10)
     t12 = c2*(t1 + t7 + t9 + t10) - s2*s4*t3
     t13 = Lcog1*Lcog1*m_1 + t11 + L_1*(t12 + t12 + L_1*(m_3 + m_2 + m_4))
-    if not np.all(t13 > 0.0):
+    if np.any(t13 <= 0.0):
         _status, t13 = _failing("dneforkparperpperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t13, 1, _count)
     t14 = c1*gy - s1*gx
     t15 = qd1 + qd2
@@ -1073,18 +1075,18 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t36 = L_1*s2*s3*t2*t34
     t37 = (t8 + L_1*c2*t6)*t34
     t38 = t11 - t35*t35
-    if not np.all(t38 > 0.0):
+    if np.any(t38 <= 0.0):
         _status, t38 = _failing("dneforkparperpperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t38, 2, _count)
     t39 = 1.0/np.sqrt(t38)
     t40 = t39*t35*t36
     t41 = t39*(t8 - t35*t37)
     t42 = t4 - (t36*t36 + t40*t40)
-    if not np.all(t42 > 0.0):
+    if np.any(t42 <= 0.0):
         _status, t42 = _failing("dneforkparperpperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t42, 3, _count)
     t43 = 1.0/np.sqrt(t42)
     t44 = t43*(t36*t37 - t40*t41)
     t45 = t5 - (t44*t44 + t37*t37 + t41*t41)
-    if not np.all(t45 > 0.0):
+    if np.any(t45 <= 0.0):
         _status, t45 = _failing("dneforkparperpperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t45, 4, _count)
     t46 = 1.0/np.sqrt(t45)
     t47 = (tau1 - (Lcog1*m_1*t14 + t33 - L_1*(s2*(t1*t16 - m_2*t24 + t31 + c3*(t2*(t18*t18 + qd3*qd3) - m_3*(s3*gz - c3*t27)) + s3*t28) + c2*(t29 - (t26 - t32)))))*t34

@@ -95,7 +95,7 @@ function [qdd, status] = dneforkparperpperz4_forward_dynamics(q, qd, tau, p, g)
   t11 = Lcog2*t1 + t5*s4*s4 + L_2*t7 + t4 - t4*s3*s3 + L_2*(t9 + t9 + t10);
   t12 = c2*(t1 + t7 + t9 + t10) - s2*s4*t3;
   t13 = Lcog1*Lcog1*m_1 + t11 + L_1*(t12 + t12 + L_1*(m_3 + m_2 + m_4));
-  if ~(t13 > 0)
+  if t13 <= 0
     status = 1;
     qdd = nan(4, 1);
     if nargout < 2
@@ -128,7 +128,7 @@ function [qdd, status] = dneforkparperpperz4_forward_dynamics(q, qd, tau, p, g)
   t36 = L_1*s2*s3*t2*t34;
   t37 = (t8 + L_1*c2*t6)*t34;
   t38 = t11 - t35*t35;
-  if ~(t38 > 0)
+  if t38 <= 0
     status = 2;
     qdd = nan(4, 1);
     if nargout < 2
@@ -140,7 +140,7 @@ function [qdd, status] = dneforkparperpperz4_forward_dynamics(q, qd, tau, p, g)
   t40 = t39*t35*t36;
   t41 = t39*(t8 - t35*t37);
   t42 = t4 - (t36*t36 + t40*t40);
-  if ~(t42 > 0)
+  if t42 <= 0
     status = 3;
     qdd = nan(4, 1);
     if nargout < 2
@@ -151,7 +151,7 @@ function [qdd, status] = dneforkparperpperz4_forward_dynamics(q, qd, tau, p, g)
   t43 = 1.0/sqrt(t42);
   t44 = t43*(t36*t37 - t40*t41);
   t45 = t5 - (t44*t44 + t37*t37 + t41*t41);
-  if ~(t45 > 0)
+  if t45 <= 0
     status = 4;
     qdd = nan(4, 1);
     if nargout < 2

@@ -256,7 +256,9 @@ def _failing(message, status, pivot, k, count):
     parameters alone fails in every state that has not failed yet: nothing more to find."""
     if status is None:
         status = np.zeros(count, dtype=int)
-    bad = ~np.greater(pivot, 0.0)  # a NumPy bool for a number too (~ of Python's False is -1)
+    # a NumPy bool for a number too; a NaN pivot (a state's NaN q) is no failure of M: that state's NaN, which
+    # goes on to its results (it was 'not positive definite', and stopped every state of the call)
+    bad = np.less_equal(pivot, 0.0)
     status[bad & (status == 0)] = k
     if np.ndim(pivot) == 0:
         raise _not_definite(message, status, k)
@@ -1058,7 +1060,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t12 = Lcog2*t1 + t5*s4*s4 + L_2*t7 + t4*s3*s3 + L_2*t10
     t13 = c2*(t1 + t7 + t10) - s2*(s4*t3 + s3*t2)
     t14 = Lcog1*Lcog1*m_1 + t12 + L_1*(t13 + t13 + L_1*(m_3 + m_2 + m_4))
-    if not np.all(t14 > 0.0):
+    if np.any(t14 <= 0.0):
         _status, t14 = _failing("dneforkparperzperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t14, 1, _count)
     t15 = c1*gy - s1*gx
     t16 = qd1 + qd2
@@ -1086,18 +1088,18 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t38 = (t11 + L_1*c2*t9)*t36
     t39 = (t8 + L_1*c2*t6)*t36
     t40 = t12 - t37*t37
-    if not np.all(t40 > 0.0):
+    if np.any(t40 <= 0.0):
         _status, t40 = _failing("dneforkparperzperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t40, 2, _count)
     t41 = 1.0/np.sqrt(t40)
     t42 = t41*(t11 - t37*t38)
     t43 = t41*(t8 - t37*t39)
     t44 = t4 - (t38*t38 + t42*t42)
-    if not np.all(t44 > 0.0):
+    if np.any(t44 <= 0.0):
         _status, t44 = _failing("dneforkparperzperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t44, 3, _count)
     t45 = 1.0/np.sqrt(t44)
     t46 = t45*(t38*t39 + t42*t43)
     t47 = t5 - (t46*t46 + t39*t39 + t43*t43)
-    if not np.all(t47 > 0.0):
+    if np.any(t47 <= 0.0):
         _status, t47 = _failing("dneforkparperzperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t47, 4, _count)
     t48 = 1.0/np.sqrt(t47)
     t49 = (tau1 - (Lcog1*m_1*t15 + t35 - L_1*(s2*(t30 + t1*t17 - m_2*t25 + t32) - c2*(t27 - t33 - t34))))*t36

@@ -256,7 +256,9 @@ def _failing(message, status, pivot, k, count):
     parameters alone fails in every state that has not failed yet: nothing more to find."""
     if status is None:
         status = np.zeros(count, dtype=int)
-    bad = ~np.greater(pivot, 0.0)  # a NumPy bool for a number too (~ of Python's False is -1)
+    # a NumPy bool for a number too; a NaN pivot (a state's NaN q) is no failure of M: that state's NaN, which
+    # goes on to its results (it was 'not positive definite', and stopped every state of the call)
+    bad = np.less_equal(pivot, 0.0)
     status[bad & (status == 0)] = k
     if np.ndim(pivot) == 0:
         raise _not_definite(message, status, k)
@@ -1157,9 +1159,9 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t19 = c2*(t1 + t7 + t10 + t12 + t15) - s2*(t8 + t13)
     t20 = c2*s2
     t21 = Lcog1*Lcog1*m_1 + t17 + s2*s2*(t9 + t14 - t17) - (t6*c4*s4 + L_2*t8 + t5*c3*s3 + L_2*t13)*(t20 + t20) + L_1*(t19 + t19 + L_1*(m_3 + m_2 + m_4))
-    if not np.all(t21 > 0.0):
+    if np.any(t21 <= 0.0):
         _status, t21 = _failing("dneforkperpparpar4.forward_dynamics_many: the mass matrix is not positive definite", _status, t21, 1, _count)
-    if not np.all(t18 > 0.0):
+    if np.any(t18 <= 0.0):
         _status, t18 = _failing("dneforkperpparpar4.forward_dynamics_many: the mass matrix is not positive definite", _status, t18, 2, _count)
     t22 = c1*gy - s1*gx
     t23 = s2*qd1
@@ -1193,12 +1195,12 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t51 = (t5 + L_2*t12)*t50
     t52 = (t6 + L_2*t7)*t50
     t53 = t5 - t51*t51
-    if not np.all(t53 > 0.0):
+    if np.any(t53 <= 0.0):
         _status, t53 = _failing("dneforkperpparpar4.forward_dynamics_many: the mass matrix is not positive definite", _status, t53, 3, _count)
     t54 = 1.0/np.sqrt(t53)
     t55 = t54*t51*t52
     t56 = t6 - (t52*t52 + t55*t55)
-    if not np.all(t56 > 0.0):
+    if np.any(t56 <= 0.0):
         _status, t56 = _failing("dneforkperpparpar4.forward_dynamics_many: the mass matrix is not positive definite", _status, t56, 4, _count)
     t57 = 1.0/np.sqrt(t56)
     t58 = (tau2 - (Lcog2*(t1*t27 + m_2*t36) + t48 - L_2*(s4*(t3*(t33*t33 + t34*t34) + m_4*(c4*t37 - s4*t39)) - c4*t45) + t44 - L_2*(s3*(t2*(t30*t30 + t31*t31) + m_3*(c3*t37 - s3*t39)) - c3*t41)))*t50

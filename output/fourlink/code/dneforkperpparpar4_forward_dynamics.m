@@ -103,7 +103,7 @@ function [qdd, status] = dneforkperpparpar4_forward_dynamics(q, qd, tau, p, g)
   t19 = c2*(t1 + t7 + t10 + t12 + t15) - s2*(t8 + t13);
   t20 = c2*s2;
   t21 = Lcog1*Lcog1*m_1 + t17 + s2*s2*(t9 + t14 - t17) - (t6*c4*s4 + L_2*t8 + t5*c3*s3 + L_2*t13)*(t20 + t20) + L_1*(t19 + t19 + L_1*(m_3 + m_2 + m_4));
-  if ~(t21 > 0)
+  if t21 <= 0
     status = 1;
     qdd = nan(4, 1);
     if nargout < 2
@@ -111,7 +111,7 @@ function [qdd, status] = dneforkperpparpar4_forward_dynamics(q, qd, tau, p, g)
     end
     return;
   end
-  if ~(t18 > 0)
+  if t18 <= 0
     status = 2;
     qdd = nan(4, 1);
     if nargout < 2
@@ -151,7 +151,7 @@ function [qdd, status] = dneforkperpparpar4_forward_dynamics(q, qd, tau, p, g)
   t51 = (t5 + L_2*t12)*t50;
   t52 = (t6 + L_2*t7)*t50;
   t53 = t5 - t51*t51;
-  if ~(t53 > 0)
+  if t53 <= 0
     status = 3;
     qdd = nan(4, 1);
     if nargout < 2
@@ -162,7 +162,7 @@ function [qdd, status] = dneforkperpparpar4_forward_dynamics(q, qd, tau, p, g)
   t54 = 1.0/sqrt(t53);
   t55 = t54*t51*t52;
   t56 = t6 - (t52*t52 + t55*t55);
-  if ~(t56 > 0)
+  if t56 <= 0
     status = 4;
     qdd = nan(4, 1);
     if nargout < 2

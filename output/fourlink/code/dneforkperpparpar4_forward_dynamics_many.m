@@ -109,12 +109,12 @@ function [qdd, status] = dneforkperpparpar4_forward_dynamics_many(q, qd, tau, p,
   t19 = c2.*(t1 + t7 + t10 + t12 + t15) - s2.*(t8 + t13);
   t20 = c2.*s2;
   t21 = Lcog1.*Lcog1.*m_1 + t17 + s2.*s2.*(t9 + t14 - t17) - (t6.*c4.*s4 + L_2.*t8 + t5.*c3.*s3 + L_2.*t13).*(t20 + t20) + L_1.*(t19 + t19 + L_1.*(m_3 + m_2 + m_4));
-  bad = ~(t21 > 0);
+  bad = t21 <= 0;
   if any(bad)
     status(status == 0 & bad) = 1;
     t21(bad) = NaN;
   end
-  bad = ~(t18 > 0);
+  bad = t18 <= 0;
   if any(bad)
     status(status == 0 & bad) = 2;
     t18(bad) = NaN;
@@ -151,7 +151,7 @@ function [qdd, status] = dneforkperpparpar4_forward_dynamics_many(q, qd, tau, p,
   t51 = (t5 + L_2.*t12).*t50;
   t52 = (t6 + L_2.*t7).*t50;
   t53 = t5 - t51.*t51;
-  bad = ~(t53 > 0);
+  bad = t53 <= 0;
   if any(bad)
     status(status == 0 & bad) = 3;
     t53(bad) = NaN;
@@ -159,7 +159,7 @@ function [qdd, status] = dneforkperpparpar4_forward_dynamics_many(q, qd, tau, p,
   t54 = 1.0./sqrt(t53);
   t55 = t54.*t51.*t52;
   t56 = t6 - (t52.*t52 + t55.*t55);
-  bad = ~(t56 > 0);
+  bad = t56 <= 0;
   if any(bad)
     status(status == 0 & bad) = 4;
     t56(bad) = NaN;

@@ -259,7 +259,9 @@ def _failing(message, status, pivot, k, count):
     parameters alone fails in every state that has not failed yet: nothing more to find."""
     if status is None:
         status = np.zeros(count, dtype=int)
-    bad = ~np.greater(pivot, 0.0)  # a NumPy bool for a number too (~ of Python's False is -1)
+    # a NumPy bool for a number too; a NaN pivot (a state's NaN q) is no failure of M: that state's NaN, which
+    # goes on to its results (it was 'not positive definite', and stopped every state of the call)
+    bad = np.less_equal(pivot, 0.0)
     status[bad & (status == 0)] = k
     if np.ndim(pivot) == 0:
         raise _not_definite(message, status, k)
@@ -1221,7 +1223,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t17 = c2*(t1 + t7 + t9 + t11 + t14) - s2*t12
     t18 = c2*s2
     t19 = Lcog1*Lcog1*m_1 + t16 + s2*s2*(t8 + t13 - t16) - (t5*c3*s3 + L_2*t12)*(t18 + t18) + L_1*(t17 + t17 + L_1*(m_3 + m_2 + m_4))
-    if not np.all(t19 > 0.0):
+    if np.any(t19 <= 0.0):
         _status, t19 = _failing("dneforkperpparperp4.forward_dynamics_many: the mass matrix is not positive definite", _status, t19, 1, _count)
     t20 = c1*gy - s1*gx
     t21 = s2*qd1
@@ -1255,18 +1257,18 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t49 = s2*(t6*c4*s4 + L_2*s4*t3)*t48
     t50 = (c2*(t6 + L_2*t7) + L_1*t7)*t48
     t51 = t4 + t6 - t8 + t10 + t5 + t15 - t49*t49
-    if not np.all(t51 > 0.0):
+    if np.any(t51 <= 0.0):
         _status, t51 = _failing("dneforkperpparperp4.forward_dynamics_many: the mass matrix is not positive definite", _status, t51, 2, _count)
     t52 = 1.0/np.sqrt(t51)
     t53 = (t5 + L_2*t11)*t52
     t54 = t52*t49*t50
     t55 = t5 - t53*t53
-    if not np.all(t55 > 0.0):
+    if np.any(t55 <= 0.0):
         _status, t55 = _failing("dneforkperpparperp4.forward_dynamics_many: the mass matrix is not positive definite", _status, t55, 3, _count)
     t56 = 1.0/np.sqrt(t55)
     t57 = t56*t53*t54
     t58 = t6 - (t57*t57 + t50*t50 + t54*t54)
-    if not np.all(t58 > 0.0):
+    if np.any(t58 <= 0.0):
         _status, t58 = _failing("dneforkperpparperp4.forward_dynamics_many: the mass matrix is not positive definite", _status, t58, 4, _count)
     t59 = 1.0/np.sqrt(t58)
     t60 = (tau1 - (Lcog1*m_1*t20 + s2*(s4*t45 + s3*t41) + c2*(Lcog2*t36 - (t46 - L_2*t47) - (c3*t41 + L_2*t40)) - L_1*(t40 - (t36 + t47))))*t48

@@ -107,7 +107,7 @@ function [qdd, status] = dneforkperpparperp4_forward_dynamics_many(q, qd, tau, p
   t17 = c2.*(t1 + t7 + t9 + t11 + t14) - s2.*t12;
   t18 = c2.*s2;
   t19 = Lcog1.*Lcog1.*m_1 + t16 + s2.*s2.*(t8 + t13 - t16) - (t5.*c3.*s3 + L_2.*t12).*(t18 + t18) + L_1.*(t17 + t17 + L_1.*(m_3 + m_2 + m_4));
-  bad = ~(t19 > 0);
+  bad = t19 <= 0;
   if any(bad)
     status(status == 0 & bad) = 1;
     t19(bad) = NaN;
@@ -144,7 +144,7 @@ function [qdd, status] = dneforkperpparperp4_forward_dynamics_many(q, qd, tau, p
   t49 = s2.*(t6.*c4.*s4 + L_2.*s4.*t3).*t48;
   t50 = (c2.*(t6 + L_2.*t7) + L_1.*t7).*t48;
   t51 = t4 + t6 - t8 + t10 + t5 + t15 - t49.*t49;
-  bad = ~(t51 > 0);
+  bad = t51 <= 0;
   if any(bad)
     status(status == 0 & bad) = 2;
     t51(bad) = NaN;
@@ -153,7 +153,7 @@ function [qdd, status] = dneforkperpparperp4_forward_dynamics_many(q, qd, tau, p
   t53 = (t5 + L_2.*t11).*t52;
   t54 = t52.*t49.*t50;
   t55 = t5 - t53.*t53;
-  bad = ~(t55 > 0);
+  bad = t55 <= 0;
   if any(bad)
     status(status == 0 & bad) = 3;
     t55(bad) = NaN;
@@ -161,7 +161,7 @@ function [qdd, status] = dneforkperpparperp4_forward_dynamics_many(q, qd, tau, p
   t56 = 1.0./sqrt(t55);
   t57 = t56.*t53.*t54;
   t58 = t6 - (t57.*t57 + t50.*t50 + t54.*t54);
-  bad = ~(t58 > 0);
+  bad = t58 <= 0;
   if any(bad)
     status(status == 0 & bad) = 4;
     t58(bad) = NaN;

@@ -259,7 +259,9 @@ def _failing(message, status, pivot, k, count):
     parameters alone fails in every state that has not failed yet: nothing more to find."""
     if status is None:
         status = np.zeros(count, dtype=int)
-    bad = ~np.greater(pivot, 0.0)  # a NumPy bool for a number too (~ of Python's False is -1)
+    # a NumPy bool for a number too; a NaN pivot (a state's NaN q) is no failure of M: that state's NaN, which
+    # goes on to its results (it was 'not positive definite', and stopped every state of the call)
+    bad = np.less_equal(pivot, 0.0)
     status[bad & (status == 0)] = k
     if np.ndim(pivot) == 0:
         raise _not_definite(message, status, k)
@@ -1242,7 +1244,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t19 = c2*(t1 + t9 + t13 + t16) - s2*(t7 + t14)
     t20 = c2*s2
     t21 = Lcog1*Lcog1*m_1 + t18 + s2*s2*(t6 + t15 - t18) - (t11 + t5*c3*s3 + L_2*t14)*(t20 + t20) + L_1*(t19 + t19 + L_1*(m_3 + m_2 + m_4))
-    if not np.all(t21 > 0.0):
+    if np.any(t21 <= 0.0):
         _status, t21 = _failing("dneforkperpparperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t21, 1, _count)
     t22 = c1*gy - s1*gx
     t23 = s2*qd1
@@ -1276,18 +1278,18 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t51 = (s2*t12 + c2*t6*c4*s4)*t50
     t52 = (s2*t6 - c2*t11 - L_1*t7)*t50
     t53 = t4 + t8 + t10 + t5 + t17 - t51*t51
-    if not np.all(t53 > 0.0):
+    if np.any(t53 <= 0.0):
         _status, t53 = _failing("dneforkperpparperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t53, 2, _count)
     t54 = 1.0/np.sqrt(t53)
     t55 = (t5 + L_2*t13)*t54
     t56 = t54*(t12 - t51*t52)
     t57 = t5 - t55*t55
-    if not np.all(t57 > 0.0):
+    if np.any(t57 <= 0.0):
         _status, t57 = _failing("dneforkperpparperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t57, 3, _count)
     t58 = 1.0/np.sqrt(t57)
     t59 = t58*t55*t56
     t60 = t6 - (t59*t59 + t52*t52 + t56*t56)
-    if not np.all(t60 > 0.0):
+    if np.any(t60 <= 0.0):
         _status, t60 = _failing("dneforkperpparperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t60, 4, _count)
     t61 = 1.0/np.sqrt(t60)
     t62 = (tau1 - (Lcog1*m_1*t22 + s2*(t48 + s3*t43) + c2*(Lcog2*t38 - (c4*t47 + L_2*t49) - (c3*t43 + L_2*t42)) - L_1*(t42 - (t38 - t49))))*t50

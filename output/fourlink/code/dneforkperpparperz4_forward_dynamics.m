@@ -103,7 +103,7 @@ function [qdd, status] = dneforkperpparperz4_forward_dynamics(q, qd, tau, p, g)
   t19 = c2*(t1 + t9 + t13 + t16) - s2*(t7 + t14);
   t20 = c2*s2;
   t21 = Lcog1*Lcog1*m_1 + t18 + s2*s2*(t6 + t15 - t18) - (t11 + t5*c3*s3 + L_2*t14)*(t20 + t20) + L_1*(t19 + t19 + L_1*(m_3 + m_2 + m_4));
-  if ~(t21 > 0)
+  if t21 <= 0
     status = 1;
     qdd = nan(4, 1);
     if nargout < 2
@@ -143,7 +143,7 @@ function [qdd, status] = dneforkperpparperz4_forward_dynamics(q, qd, tau, p, g)
   t51 = (s2*t12 + c2*t6*c4*s4)*t50;
   t52 = (s2*t6 - c2*t11 - L_1*t7)*t50;
   t53 = t4 + t8 + t10 + t5 + t17 - t51*t51;
-  if ~(t53 > 0)
+  if t53 <= 0
     status = 2;
     qdd = nan(4, 1);
     if nargout < 2
@@ -155,7 +155,7 @@ function [qdd, status] = dneforkperpparperz4_forward_dynamics(q, qd, tau, p, g)
   t55 = (t5 + L_2*t13)*t54;
   t56 = t54*(t12 - t51*t52);
   t57 = t5 - t55*t55;
-  if ~(t57 > 0)
+  if t57 <= 0
     status = 3;
     qdd = nan(4, 1);
     if nargout < 2
@@ -166,7 +166,7 @@ function [qdd, status] = dneforkperpparperz4_forward_dynamics(q, qd, tau, p, g)
   t58 = 1.0/sqrt(t57);
   t59 = t58*t55*t56;
   t60 = t6 - (t59*t59 + t52*t52 + t56*t56);
-  if ~(t60 > 0)
+  if t60 <= 0
     status = 4;
     qdd = nan(4, 1);
     if nargout < 2

@@ -109,7 +109,7 @@ function [qdd, status] = dneforkperpparperz4_forward_dynamics_many(q, qd, tau, p
   t19 = c2.*(t1 + t9 + t13 + t16) - s2.*(t7 + t14);
   t20 = c2.*s2;
   t21 = Lcog1.*Lcog1.*m_1 + t18 + s2.*s2.*(t6 + t15 - t18) - (t11 + t5.*c3.*s3 + L_2.*t14).*(t20 + t20) + L_1.*(t19 + t19 + L_1.*(m_3 + m_2 + m_4));
-  bad = ~(t21 > 0);
+  bad = t21 <= 0;
   if any(bad)
     status(status == 0 & bad) = 1;
     t21(bad) = NaN;
@@ -146,7 +146,7 @@ function [qdd, status] = dneforkperpparperz4_forward_dynamics_many(q, qd, tau, p
   t51 = (s2.*t12 + c2.*t6.*c4.*s4).*t50;
   t52 = (s2.*t6 - c2.*t11 - L_1.*t7).*t50;
   t53 = t4 + t8 + t10 + t5 + t17 - t51.*t51;
-  bad = ~(t53 > 0);
+  bad = t53 <= 0;
   if any(bad)
     status(status == 0 & bad) = 2;
     t53(bad) = NaN;
@@ -155,7 +155,7 @@ function [qdd, status] = dneforkperpparperz4_forward_dynamics_many(q, qd, tau, p
   t55 = (t5 + L_2.*t13).*t54;
   t56 = t54.*(t12 - t51.*t52);
   t57 = t5 - t55.*t55;
-  bad = ~(t57 > 0);
+  bad = t57 <= 0;
   if any(bad)
     status(status == 0 & bad) = 3;
     t57(bad) = NaN;
@@ -163,7 +163,7 @@ function [qdd, status] = dneforkperpparperz4_forward_dynamics_many(q, qd, tau, p
   t58 = 1.0./sqrt(t57);
   t59 = t58.*t55.*t56;
   t60 = t6 - (t59.*t59 + t52.*t52 + t56.*t56);
-  bad = ~(t60 > 0);
+  bad = t60 <= 0;
   if any(bad)
     status(status == 0 & bad) = 4;
     t60(bad) = NaN;

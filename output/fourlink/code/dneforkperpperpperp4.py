@@ -259,7 +259,9 @@ def _failing(message, status, pivot, k, count):
     parameters alone fails in every state that has not failed yet: nothing more to find."""
     if status is None:
         status = np.zeros(count, dtype=int)
-    bad = ~np.greater(pivot, 0.0)  # a NumPy bool for a number too (~ of Python's False is -1)
+    # a NumPy bool for a number too; a NaN pivot (a state's NaN q) is no failure of M: that state's NaN, which
+    # goes on to its results (it was 'not positive definite', and stopped every state of the call)
+    bad = np.less_equal(pivot, 0.0)
     status[bad & (status == 0)] = k
     if np.ndim(pivot) == 0:
         raise _not_definite(message, status, k)
@@ -1268,7 +1270,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t15 = t4 + t6 + t10 + t5 + t14
     t16 = c2*(t1 + t7 + t9 + t11 + t13)
     t17 = Lcog1*Lcog1*m_1 + t15 + s2*s2*(t8 + t12 - t15) + L_1*(t16 + t16 + L_1*(m_3 + m_2 + m_4))
-    if not np.all(t17 > 0.0):
+    if np.any(t17 <= 0.0):
         _status, t17 = _failing("dneforkperpperpperp4.forward_dynamics_many: the mass matrix is not positive definite", _status, t17, 1, _count)
     t18 = c1*gy - s1*gx
     t19 = s2*qd1
@@ -1304,18 +1306,18 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t49 = (c2*(t5 + L_2*t11) + L_1*t11)*t47
     t50 = (c2*(t6 + L_2*t7) + L_1*t7)*t47
     t51 = t4 + t6 - t8 + t10 + t5 - t12 + t14 - t48*t48
-    if not np.all(t51 > 0.0):
+    if np.any(t51 <= 0.0):
         _status, t51 = _failing("dneforkperpperpperp4.forward_dynamics_many: the mass matrix is not positive definite", _status, t51, 2, _count)
     t52 = 1.0/np.sqrt(t51)
     t53 = t52*t48*t49
     t54 = t52*t48*t50
     t55 = t5 - (t49*t49 + t53*t53)
-    if not np.all(t55 > 0.0):
+    if np.any(t55 <= 0.0):
         _status, t55 = _failing("dneforkperpperpperp4.forward_dynamics_many: the mass matrix is not positive definite", _status, t55, 3, _count)
     t56 = 1.0/np.sqrt(t55)
     t57 = t56*(t49*t50 + t53*t54)
     t58 = t6 - (t57*t57 + t50*t50 + t54*t54)
-    if not np.all(t58 > 0.0):
+    if np.any(t58 <= 0.0):
         _status, t58 = _failing("dneforkperpperpperp4.forward_dynamics_many: the mass matrix is not positive definite", _status, t58, 4, _count)
     t59 = 1.0/np.sqrt(t58)
     t60 = (tau1 - (Lcog1*m_1*t18 + s2*(s4*t43 + s3*t39) + c2*(Lcog2*t34 - (t44 - L_2*t45) - (t40 - L_2*t46)) + L_1*(t34 + t45 + t46)))*t47

@@ -99,7 +99,7 @@ function [qdd, status] = dneforkperpperpperp4_forward_dynamics(q, qd, tau, p, g)
   t15 = t4 + t6 + t10 + t5 + t14;
   t16 = c2*(t1 + t7 + t9 + t11 + t13);
   t17 = Lcog1*Lcog1*m_1 + t15 + s2*s2*(t8 + t12 - t15) + L_1*(t16 + t16 + L_1*(m_3 + m_2 + m_4));
-  if ~(t17 > 0)
+  if t17 <= 0
     status = 1;
     qdd = nan(4, 1);
     if nargout < 2
@@ -141,7 +141,7 @@ function [qdd, status] = dneforkperpperpperp4_forward_dynamics(q, qd, tau, p, g)
   t49 = (c2*(t5 + L_2*t11) + L_1*t11)*t47;
   t50 = (c2*(t6 + L_2*t7) + L_1*t7)*t47;
   t51 = t4 + t6 - t8 + t10 + t5 - t12 + t14 - t48*t48;
-  if ~(t51 > 0)
+  if t51 <= 0
     status = 2;
     qdd = nan(4, 1);
     if nargout < 2
@@ -153,7 +153,7 @@ function [qdd, status] = dneforkperpperpperp4_forward_dynamics(q, qd, tau, p, g)
   t53 = t52*t48*t49;
   t54 = t52*t48*t50;
   t55 = t5 - (t49*t49 + t53*t53);
-  if ~(t55 > 0)
+  if t55 <= 0
     status = 3;
     qdd = nan(4, 1);
     if nargout < 2
@@ -164,7 +164,7 @@ function [qdd, status] = dneforkperpperpperp4_forward_dynamics(q, qd, tau, p, g)
   t56 = 1.0/sqrt(t55);
   t57 = t56*(t49*t50 + t53*t54);
   t58 = t6 - (t57*t57 + t50*t50 + t54*t54);
-  if ~(t58 > 0)
+  if t58 <= 0
     status = 4;
     qdd = nan(4, 1);
     if nargout < 2

@@ -105,7 +105,7 @@ function [qdd, status] = dneforkperpperpperp4_forward_dynamics_many(q, qd, tau, 
   t15 = t4 + t6 + t10 + t5 + t14;
   t16 = c2.*(t1 + t7 + t9 + t11 + t13);
   t17 = Lcog1.*Lcog1.*m_1 + t15 + s2.*s2.*(t8 + t12 - t15) + L_1.*(t16 + t16 + L_1.*(m_3 + m_2 + m_4));
-  bad = ~(t17 > 0);
+  bad = t17 <= 0;
   if any(bad)
     status(status == 0 & bad) = 1;
     t17(bad) = NaN;
@@ -144,7 +144,7 @@ function [qdd, status] = dneforkperpperpperp4_forward_dynamics_many(q, qd, tau, 
   t49 = (c2.*(t5 + L_2.*t11) + L_1.*t11).*t47;
   t50 = (c2.*(t6 + L_2.*t7) + L_1.*t7).*t47;
   t51 = t4 + t6 - t8 + t10 + t5 - t12 + t14 - t48.*t48;
-  bad = ~(t51 > 0);
+  bad = t51 <= 0;
   if any(bad)
     status(status == 0 & bad) = 2;
     t51(bad) = NaN;
@@ -153,7 +153,7 @@ function [qdd, status] = dneforkperpperpperp4_forward_dynamics_many(q, qd, tau, 
   t53 = t52.*t48.*t49;
   t54 = t52.*t48.*t50;
   t55 = t5 - (t49.*t49 + t53.*t53);
-  bad = ~(t55 > 0);
+  bad = t55 <= 0;
   if any(bad)
     status(status == 0 & bad) = 3;
     t55(bad) = NaN;
@@ -161,7 +161,7 @@ function [qdd, status] = dneforkperpperpperp4_forward_dynamics_many(q, qd, tau, 
   t56 = 1.0./sqrt(t55);
   t57 = t56.*(t49.*t50 + t53.*t54);
   t58 = t6 - (t57.*t57 + t50.*t50 + t54.*t54);
-  bad = ~(t58 > 0);
+  bad = t58 <= 0;
   if any(bad)
     status(status == 0 & bad) = 4;
     t58(bad) = NaN;

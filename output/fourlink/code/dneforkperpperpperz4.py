@@ -259,7 +259,9 @@ def _failing(message, status, pivot, k, count):
     parameters alone fails in every state that has not failed yet: nothing more to find."""
     if status is None:
         status = np.zeros(count, dtype=int)
-    bad = ~np.greater(pivot, 0.0)  # a NumPy bool for a number too (~ of Python's False is -1)
+    # a NumPy bool for a number too; a NaN pivot (a state's NaN q) is no failure of M: that state's NaN, which
+    # goes on to its results (it was 'not positive definite', and stopped every state of the call)
+    bad = np.less_equal(pivot, 0.0)
     status[bad & (status == 0)] = k
     if np.ndim(pivot) == 0:
         raise _not_definite(message, status, k)
@@ -1292,7 +1294,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t18 = c2*(t1 + t9 + t13 + t15) - s2*t7
     t19 = c2*s2
     t20 = Lcog1*Lcog1*m_1 + t17 + s2*s2*(t6 + t14 - t17) - t11*(t19 + t19) + L_1*(t18 + t18 + L_1*(m_3 + m_2 + m_4))
-    if not np.all(t20 > 0.0):
+    if np.any(t20 <= 0.0):
         _status, t20 = _failing("dneforkperpperpperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t20, 1, _count)
     t21 = c1*gy - s1*gx
     t22 = s2*qd1
@@ -1328,18 +1330,18 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t52 = (c2*(t5 + L_2*t13) + L_1*t13)*t50
     t53 = (s2*t6 - c2*t11 - L_1*t7)*t50
     t54 = t4 + t8 + t10 + t5 - t14 + t16 - t51*t51
-    if not np.all(t54 > 0.0):
+    if np.any(t54 <= 0.0):
         _status, t54 = _failing("dneforkperpperpperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t54, 2, _count)
     t55 = 1.0/np.sqrt(t54)
     t56 = t55*t51*t52
     t57 = t55*(t12 - t51*t53)
     t58 = t5 - (t52*t52 + t56*t56)
-    if not np.all(t58 > 0.0):
+    if np.any(t58 <= 0.0):
         _status, t58 = _failing("dneforkperpperpperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t58, 3, _count)
     t59 = 1.0/np.sqrt(t58)
     t60 = t59*(t52*t53 - t56*t57)
     t61 = t6 - (t60*t60 + t53*t53 + t57*t57)
-    if not np.all(t61 > 0.0):
+    if np.any(t61 <= 0.0):
         _status, t61 = _failing("dneforkperpperpperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t61, 4, _count)
     t62 = 1.0/np.sqrt(t61)
     t63 = (tau1 - (Lcog1*m_1*t21 + s2*(t47 + s3*t42) + c2*(Lcog2*t37 - (c4*t46 + L_2*t48) - (t43 - L_2*t49)) + L_1*(t37 - t48 + t49)))*t50

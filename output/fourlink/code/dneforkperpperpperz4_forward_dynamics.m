@@ -102,7 +102,7 @@ function [qdd, status] = dneforkperpperpperz4_forward_dynamics(q, qd, tau, p, g)
   t18 = c2*(t1 + t9 + t13 + t15) - s2*t7;
   t19 = c2*s2;
   t20 = Lcog1*Lcog1*m_1 + t17 + s2*s2*(t6 + t14 - t17) - t11*(t19 + t19) + L_1*(t18 + t18 + L_1*(m_3 + m_2 + m_4));
-  if ~(t20 > 0)
+  if t20 <= 0
     status = 1;
     qdd = nan(4, 1);
     if nargout < 2
@@ -144,7 +144,7 @@ function [qdd, status] = dneforkperpperpperz4_forward_dynamics(q, qd, tau, p, g)
   t52 = (c2*(t5 + L_2*t13) + L_1*t13)*t50;
   t53 = (s2*t6 - c2*t11 - L_1*t7)*t50;
   t54 = t4 + t8 + t10 + t5 - t14 + t16 - t51*t51;
-  if ~(t54 > 0)
+  if t54 <= 0
     status = 2;
     qdd = nan(4, 1);
     if nargout < 2
@@ -156,7 +156,7 @@ function [qdd, status] = dneforkperpperpperz4_forward_dynamics(q, qd, tau, p, g)
   t56 = t55*t51*t52;
   t57 = t55*(t12 - t51*t53);
   t58 = t5 - (t52*t52 + t56*t56);
-  if ~(t58 > 0)
+  if t58 <= 0
     status = 3;
     qdd = nan(4, 1);
     if nargout < 2
@@ -167,7 +167,7 @@ function [qdd, status] = dneforkperpperpperz4_forward_dynamics(q, qd, tau, p, g)
   t59 = 1.0/sqrt(t58);
   t60 = t59*(t52*t53 - t56*t57);
   t61 = t6 - (t60*t60 + t53*t53 + t57*t57);
-  if ~(t61 > 0)
+  if t61 <= 0
     status = 4;
     qdd = nan(4, 1);
     if nargout < 2

@@ -108,7 +108,7 @@ function [qdd, status] = dneforkperpperpperz4_forward_dynamics_many(q, qd, tau, 
   t18 = c2.*(t1 + t9 + t13 + t15) - s2.*t7;
   t19 = c2.*s2;
   t20 = Lcog1.*Lcog1.*m_1 + t17 + s2.*s2.*(t6 + t14 - t17) - t11.*(t19 + t19) + L_1.*(t18 + t18 + L_1.*(m_3 + m_2 + m_4));
-  bad = ~(t20 > 0);
+  bad = t20 <= 0;
   if any(bad)
     status(status == 0 & bad) = 1;
     t20(bad) = NaN;
@@ -147,7 +147,7 @@ function [qdd, status] = dneforkperpperpperz4_forward_dynamics_many(q, qd, tau, 
   t52 = (c2.*(t5 + L_2.*t13) + L_1.*t13).*t50;
   t53 = (s2.*t6 - c2.*t11 - L_1.*t7).*t50;
   t54 = t4 + t8 + t10 + t5 - t14 + t16 - t51.*t51;
-  bad = ~(t54 > 0);
+  bad = t54 <= 0;
   if any(bad)
     status(status == 0 & bad) = 2;
     t54(bad) = NaN;
@@ -156,7 +156,7 @@ function [qdd, status] = dneforkperpperpperz4_forward_dynamics_many(q, qd, tau, 
   t56 = t55.*t51.*t52;
   t57 = t55.*(t12 - t51.*t53);
   t58 = t5 - (t52.*t52 + t56.*t56);
-  bad = ~(t58 > 0);
+  bad = t58 <= 0;
   if any(bad)
     status(status == 0 & bad) = 3;
     t58(bad) = NaN;
@@ -164,7 +164,7 @@ function [qdd, status] = dneforkperpperpperz4_forward_dynamics_many(q, qd, tau, 
   t59 = 1.0./sqrt(t58);
   t60 = t59.*(t52.*t53 - t56.*t57);
   t61 = t6 - (t60.*t60 + t53.*t53 + t57.*t57);
-  bad = ~(t61 > 0);
+  bad = t61 <= 0;
   if any(bad)
     status(status == 0 & bad) = 4;
     t61(bad) = NaN;

@@ -259,7 +259,9 @@ def _failing(message, status, pivot, k, count):
     parameters alone fails in every state that has not failed yet: nothing more to find."""
     if status is None:
         status = np.zeros(count, dtype=int)
-    bad = ~np.greater(pivot, 0.0)  # a NumPy bool for a number too (~ of Python's False is -1)
+    # a NumPy bool for a number too; a NaN pivot (a state's NaN q) is no failure of M: that state's NaN, which
+    # goes on to its results (it was 'not positive definite', and stopped every state of the call)
+    bad = np.less_equal(pivot, 0.0)
     status[bad & (status == 0)] = k
     if np.ndim(pivot) == 0:
         raise _not_definite(message, status, k)
@@ -1313,7 +1315,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t20 = c2*(t1 + t9 + t15) - s2*(t7 + t13)
     t21 = c2*s2
     t22 = Lcog1*Lcog1*m_1 + t19 + s2*s2*(t5 + t6 - t19) - (t11 + t17)*(t21 + t21) + L_1*(t20 + t20 + L_1*(m_3 + m_2 + m_4))
-    if not np.all(t22 > 0.0):
+    if np.any(t22 <= 0.0):
         _status, t22 = _failing("dneforkperpperzperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t22, 1, _count)
     t23 = c1*gy - s1*gx
     t24 = s2*qd1
@@ -1349,18 +1351,18 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t54 = (s2*t5 - c2*t17 - L_1*t13)*t52
     t55 = (s2*t6 - c2*t11 - L_1*t7)*t52
     t56 = t4 + t8 + t10 + t14 + t16 - t53*t53
-    if not np.all(t56 > 0.0):
+    if np.any(t56 <= 0.0):
         _status, t56 = _failing("dneforkperpperzperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t56, 2, _count)
     t57 = 1.0/np.sqrt(t56)
     t58 = t57*(t18 - t53*t54)
     t59 = t57*(t12 - t53*t55)
     t60 = t5 - (t54*t54 + t58*t58)
-    if not np.all(t60 > 0.0):
+    if np.any(t60 <= 0.0):
         _status, t60 = _failing("dneforkperpperzperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t60, 3, _count)
     t61 = 1.0/np.sqrt(t60)
     t62 = t61*(t54*t55 + t58*t59)
     t63 = t6 - (t62*t62 + t55*t55 + t59*t59)
-    if not np.all(t63 > 0.0):
+    if np.any(t63 <= 0.0):
         _status, t63 = _failing("dneforkperpperzperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t63, 4, _count)
     t64 = 1.0/np.sqrt(t63)
     t65 = (tau1 - (Lcog1*m_1*t23 + s2*(t45 + t49) + c2*(Lcog2*t39 - (c4*t48 + L_2*t50) - (c3*t44 + L_2*t51)) + L_1*(t39 - t50 - t51)))*t52

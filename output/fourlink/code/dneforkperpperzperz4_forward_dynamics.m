@@ -104,7 +104,7 @@ function [qdd, status] = dneforkperpperzperz4_forward_dynamics(q, qd, tau, p, g)
   t20 = c2*(t1 + t9 + t15) - s2*(t7 + t13);
   t21 = c2*s2;
   t22 = Lcog1*Lcog1*m_1 + t19 + s2*s2*(t5 + t6 - t19) - (t11 + t17)*(t21 + t21) + L_1*(t20 + t20 + L_1*(m_3 + m_2 + m_4));
-  if ~(t22 > 0)
+  if t22 <= 0
     status = 1;
     qdd = nan(4, 1);
     if nargout < 2
@@ -146,7 +146,7 @@ function [qdd, status] = dneforkperpperzperz4_forward_dynamics(q, qd, tau, p, g)
   t54 = (s2*t5 - c2*t17 - L_1*t13)*t52;
   t55 = (s2*t6 - c2*t11 - L_1*t7)*t52;
   t56 = t4 + t8 + t10 + t14 + t16 - t53*t53;
-  if ~(t56 > 0)
+  if t56 <= 0
     status = 2;
     qdd = nan(4, 1);
     if nargout < 2
@@ -158,7 +158,7 @@ function [qdd, status] = dneforkperpperzperz4_forward_dynamics(q, qd, tau, p, g)
   t58 = t57*(t18 - t53*t54);
   t59 = t57*(t12 - t53*t55);
   t60 = t5 - (t54*t54 + t58*t58);
-  if ~(t60 > 0)
+  if t60 <= 0
     status = 3;
     qdd = nan(4, 1);
     if nargout < 2
@@ -169,7 +169,7 @@ function [qdd, status] = dneforkperpperzperz4_forward_dynamics(q, qd, tau, p, g)
   t61 = 1.0/sqrt(t60);
   t62 = t61*(t54*t55 + t58*t59);
   t63 = t6 - (t62*t62 + t55*t55 + t59*t59);
-  if ~(t63 > 0)
+  if t63 <= 0
     status = 4;
     qdd = nan(4, 1);
     if nargout < 2

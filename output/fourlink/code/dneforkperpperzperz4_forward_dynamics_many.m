@@ -110,7 +110,7 @@ function [qdd, status] = dneforkperpperzperz4_forward_dynamics_many(q, qd, tau, 
   t20 = c2.*(t1 + t9 + t15) - s2.*(t7 + t13);
   t21 = c2.*s2;
   t22 = Lcog1.*Lcog1.*m_1 + t19 + s2.*s2.*(t5 + t6 - t19) - (t11 + t17).*(t21 + t21) + L_1.*(t20 + t20 + L_1.*(m_3 + m_2 + m_4));
-  bad = ~(t22 > 0);
+  bad = t22 <= 0;
   if any(bad)
     status(status == 0 & bad) = 1;
     t22(bad) = NaN;
@@ -149,7 +149,7 @@ function [qdd, status] = dneforkperpperzperz4_forward_dynamics_many(q, qd, tau, 
   t54 = (s2.*t5 - c2.*t17 - L_1.*t13).*t52;
   t55 = (s2.*t6 - c2.*t11 - L_1.*t7).*t52;
   t56 = t4 + t8 + t10 + t14 + t16 - t53.*t53;
-  bad = ~(t56 > 0);
+  bad = t56 <= 0;
   if any(bad)
     status(status == 0 & bad) = 2;
     t56(bad) = NaN;
@@ -158,7 +158,7 @@ function [qdd, status] = dneforkperpperzperz4_forward_dynamics_many(q, qd, tau, 
   t58 = t57.*(t18 - t53.*t54);
   t59 = t57.*(t12 - t53.*t55);
   t60 = t5 - (t54.*t54 + t58.*t58);
-  bad = ~(t60 > 0);
+  bad = t60 <= 0;
   if any(bad)
     status(status == 0 & bad) = 3;
     t60(bad) = NaN;
@@ -166,7 +166,7 @@ function [qdd, status] = dneforkperpperzperz4_forward_dynamics_many(q, qd, tau, 
   t61 = 1.0./sqrt(t60);
   t62 = t61.*(t54.*t55 + t58.*t59);
   t63 = t6 - (t62.*t62 + t55.*t55 + t59.*t59);
-  bad = ~(t63 > 0);
+  bad = t63 <= 0;
   if any(bad)
     status(status == 0 & bad) = 4;
     t63(bad) = NaN;

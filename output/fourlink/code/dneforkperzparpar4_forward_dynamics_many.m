@@ -107,7 +107,7 @@ function [qdd, status] = dneforkperzparpar4_forward_dynamics_many(q, qd, tau, p,
   t17 = t9 + t14;
   t18 = c2.*s2;
   t19 = Lcog1.*Lcog1.*m_1 + t17 - (s2.*s2.*(t17 - (t4 + t6 - t9 + t11 + t5 - t14 + t16)) - (t6.*c4.*s4 + L_2.*t8 + t5.*c3.*s3 + L_2.*t13).*(t18 + t18)) + L_1.*L_1.*(m_3 + m_2 + m_4);
-  bad = ~(t19 > 0);
+  bad = t19 <= 0;
   if any(bad)
     status(status == 0 & bad) = 1;
     t19(bad) = NaN;
@@ -150,7 +150,7 @@ function [qdd, status] = dneforkperzparpar4_forward_dynamics_many(q, qd, tau, p,
   t55 = L_1.*(s2.*t13 - c2.*t12).*t53;
   t56 = L_1.*(s2.*t8 - c2.*t7).*t53;
   t57 = t4 + t6 + t11 + t5 + t16 - t54.*t54;
-  bad = ~(t57 > 0);
+  bad = t57 <= 0;
   if any(bad)
     status(status == 0 & bad) = 2;
     t57(bad) = NaN;
@@ -159,7 +159,7 @@ function [qdd, status] = dneforkperzparpar4_forward_dynamics_many(q, qd, tau, p,
   t59 = t58.*(t5 + L_2.*t12 + t54.*t55);
   t60 = t58.*(t6 + L_2.*t7 + t54.*t56);
   t61 = t5 - (t55.*t55 + t59.*t59);
-  bad = ~(t61 > 0);
+  bad = t61 <= 0;
   if any(bad)
     status(status == 0 & bad) = 3;
     t61(bad) = NaN;
@@ -167,7 +167,7 @@ function [qdd, status] = dneforkperzparpar4_forward_dynamics_many(q, qd, tau, p,
   t62 = 1.0./sqrt(t61);
   t63 = t62.*(t55.*t56 + t59.*t60);
   t64 = t6 - (t63.*t63 + t56.*t56 + t60.*t60);
-  bad = ~(t64 > 0);
+  bad = t64 <= 0;
   if any(bad)
     status(status == 0 & bad) = 4;
     t64(bad) = NaN;

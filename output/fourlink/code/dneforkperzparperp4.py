@@ -256,7 +256,9 @@ def _failing(message, status, pivot, k, count):
     parameters alone fails in every state that has not failed yet: nothing more to find."""
     if status is None:
         status = np.zeros(count, dtype=int)
-    bad = ~np.greater(pivot, 0.0)  # a NumPy bool for a number too (~ of Python's False is -1)
+    # a NumPy bool for a number too; a NaN pivot (a state's NaN q) is no failure of M: that state's NaN, which
+    # goes on to its results (it was 'not positive definite', and stopped every state of the call)
+    bad = np.less_equal(pivot, 0.0)
     status[bad & (status == 0)] = k
     if np.ndim(pivot) == 0:
         raise _not_definite(message, status, k)
@@ -1234,7 +1236,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t18 = s2*t13
     t19 = c2*s2
     t20 = Lcog1*Lcog1*m_1 + t17 - (s2*s2*(t17 - (t4 + t6 + t11 + t5 - t14 + t16)) - (t5*c3*s3 + L_2*t13)*(t19 + t19)) + L_1*(t8 + t8 + L_1*(m_3 + m_2 + m_4))
-    if not np.all(t20 > 0.0):
+    if np.any(t20 <= 0.0):
         _status, t20 = _failing("dneforkperzparperp4.forward_dynamics_many: the mass matrix is not positive definite", _status, t20, 1, _count)
     t21 = c1*gy - s1*gx
     t22 = c2*gz - s2*t21
@@ -1273,18 +1275,18 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t55 = L_1*(t18 - c2*t12)*t53
     t56 = (s2*(t6 + L_2*t7) + L_1*s2*t8)*t53
     t57 = t4 + t6 - t9 + t11 + t5 + t16 - t54*t54
-    if not np.all(t57 > 0.0):
+    if np.any(t57 <= 0.0):
         _status, t57 = _failing("dneforkperzparperp4.forward_dynamics_many: the mass matrix is not positive definite", _status, t57, 2, _count)
     t58 = 1.0/np.sqrt(t57)
     t59 = t58*(t5 + L_2*t12 + t54*t55)
     t60 = t58*t54*t56
     t61 = t5 - (t55*t55 + t59*t59)
-    if not np.all(t61 > 0.0):
+    if np.any(t61 <= 0.0):
         _status, t61 = _failing("dneforkperzparperp4.forward_dynamics_many: the mass matrix is not positive definite", _status, t61, 3, _count)
     t62 = 1.0/np.sqrt(t61)
     t63 = t62*(t55*t56 + t59*t60)
     t64 = t6 - (t63*t63 + t56*t56 + t60*t60)
-    if not np.all(t64 > 0.0):
+    if np.any(t64 <= 0.0):
         _status, t64 = _failing("dneforkperzparperp4.forward_dynamics_many: the mass matrix is not positive definite", _status, t64, 4, _count)
     t65 = 1.0/np.sqrt(t64)
     t66 = (tau1 - (Lcog1*m_1*t21 - (c2*(s4*t50 - s3*t45) - s2*(Lcog2*(t1*t30 - m_2*t37) + t51 + L_2*(s4*t47 + c4*t48) + c3*t45 + L_2*t44) + L_1*(s2*(m_2*t22 + t1*t28 + c4*t47 - s4*t48 + c3*t42 - s3*t43) - c2*(t38 - t49 - t52)))))*t53

@@ -102,7 +102,7 @@ function [qdd, status] = dneforkperzparperp4_forward_dynamics(q, qd, tau, p, g)
   t18 = s2*t13;
   t19 = c2*s2;
   t20 = Lcog1*Lcog1*m_1 + t17 - (s2*s2*(t17 - (t4 + t6 + t11 + t5 - t14 + t16)) - (t5*c3*s3 + L_2*t13)*(t19 + t19)) + L_1*(t8 + t8 + L_1*(m_3 + m_2 + m_4));
-  if ~(t20 > 0)
+  if t20 <= 0
     status = 1;
     qdd = nan(4, 1);
     if nargout < 2
@@ -147,7 +147,7 @@ function [qdd, status] = dneforkperzparperp4_forward_dynamics(q, qd, tau, p, g)
   t55 = L_1*(t18 - c2*t12)*t53;
   t56 = (s2*(t6 + L_2*t7) + L_1*s2*t8)*t53;
   t57 = t4 + t6 - t9 + t11 + t5 + t16 - t54*t54;
-  if ~(t57 > 0)
+  if t57 <= 0
     status = 2;
     qdd = nan(4, 1);
     if nargout < 2
@@ -159,7 +159,7 @@ function [qdd, status] = dneforkperzparperp4_forward_dynamics(q, qd, tau, p, g)
   t59 = t58*(t5 + L_2*t12 + t54*t55);
   t60 = t58*t54*t56;
   t61 = t5 - (t55*t55 + t59*t59);
-  if ~(t61 > 0)
+  if t61 <= 0
     status = 3;
     qdd = nan(4, 1);
     if nargout < 2
@@ -170,7 +170,7 @@ function [qdd, status] = dneforkperzparperp4_forward_dynamics(q, qd, tau, p, g)
   t62 = 1.0/sqrt(t61);
   t63 = t62*(t55*t56 + t59*t60);
   t64 = t6 - (t63*t63 + t56*t56 + t60*t60);
-  if ~(t64 > 0)
+  if t64 <= 0
     status = 4;
     qdd = nan(4, 1);
     if nargout < 2

@@ -256,7 +256,9 @@ def _failing(message, status, pivot, k, count):
     parameters alone fails in every state that has not failed yet: nothing more to find."""
     if status is None:
         status = np.zeros(count, dtype=int)
-    bad = ~np.greater(pivot, 0.0)  # a NumPy bool for a number too (~ of Python's False is -1)
+    # a NumPy bool for a number too; a NaN pivot (a state's NaN q) is no failure of M: that state's NaN, which
+    # goes on to its results (it was 'not positive definite', and stopped every state of the call)
+    bad = np.less_equal(pivot, 0.0)
     status[bad & (status == 0)] = k
     if np.ndim(pivot) == 0:
         raise _not_definite(message, status, k)
@@ -1250,7 +1252,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t19 = t6 + t16
     t20 = c2*s2
     t21 = Lcog1*Lcog1*m_1 + t19 - (s2*s2*(t19 - (t4 + t6 - t9 + t11 + t5 - t16 + t18)) - (t12 + t5*c3*s3 + L_2*t15)*(t20 + t20)) - L_1*(t7 + t7 - L_1*(m_3 + m_2 + m_4))
-    if not np.all(t21 > 0.0):
+    if np.any(t21 <= 0.0):
         _status, t21 = _failing("dneforkperzparperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t21, 1, _count)
     t22 = c1*gy - s1*gx
     t23 = c2*gz - s2*t22
@@ -1290,18 +1292,18 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t57 = L_1*(s2*t15 - c2*t14)*t55
     t58 = (c2*t6 + s2*t12 - L_1*c2*t7)*t55
     t59 = t4 + t9 + t11 + t5 + t18 - t56*t56
-    if not np.all(t59 > 0.0):
+    if np.any(t59 <= 0.0):
         _status, t59 = _failing("dneforkperzparperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t59, 2, _count)
     t60 = 1.0/np.sqrt(t59)
     t61 = t60*(t5 + L_2*t14 - t56*t57)
     t62 = t60*(t13 - t56*t58)
     t63 = t5 - (t57*t57 + t61*t61)
-    if not np.all(t63 > 0.0):
+    if np.any(t63 <= 0.0):
         _status, t63 = _failing("dneforkperzparperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t63, 3, _count)
     t64 = 1.0/np.sqrt(t63)
     t65 = t64*(t57*t58 + t61*t62)
     t66 = t6 - (t65*t65 + t58*t58 + t62*t62)
-    if not np.all(t66 > 0.0):
+    if np.any(t66 <= 0.0):
         _status, t66 = _failing("dneforkperzparperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t66, 4, _count)
     t67 = 1.0/np.sqrt(t66)
     t68 = (tau1 - (Lcog1*m_1*t22 - (c2*(t52 - s3*t46) - s2*(Lcog2*(t1*t31 - m_2*t38) + c4*t51 - L_2*(c4*t48 + s4*t49) + c3*t46 + L_2*t45) + L_1*(s2*(m_2*t23 + t1*t29 + t50 + c3*t43 - s3*t44) - c2*(t39 - t53 - t54)))))*t55

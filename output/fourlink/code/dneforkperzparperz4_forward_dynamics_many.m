@@ -109,7 +109,7 @@ function [qdd, status] = dneforkperzparperz4_forward_dynamics_many(q, qd, tau, p
   t19 = t6 + t16;
   t20 = c2.*s2;
   t21 = Lcog1.*Lcog1.*m_1 + t19 - (s2.*s2.*(t19 - (t4 + t6 - t9 + t11 + t5 - t16 + t18)) - (t12 + t5.*c3.*s3 + L_2.*t15).*(t20 + t20)) - L_1.*(t7 + t7 - L_1.*(m_3 + m_2 + m_4));
-  bad = ~(t21 > 0);
+  bad = t21 <= 0;
   if any(bad)
     status(status == 0 & bad) = 1;
     t21(bad) = NaN;
@@ -152,7 +152,7 @@ function [qdd, status] = dneforkperzparperz4_forward_dynamics_many(q, qd, tau, p
   t57 = L_1.*(s2.*t15 - c2.*t14).*t55;
   t58 = (c2.*t6 + s2.*t12 - L_1.*c2.*t7).*t55;
   t59 = t4 + t9 + t11 + t5 + t18 - t56.*t56;
-  bad = ~(t59 > 0);
+  bad = t59 <= 0;
   if any(bad)
     status(status == 0 & bad) = 2;
     t59(bad) = NaN;
@@ -161,7 +161,7 @@ function [qdd, status] = dneforkperzparperz4_forward_dynamics_many(q, qd, tau, p
   t61 = t60.*(t5 + L_2.*t14 - t56.*t57);
   t62 = t60.*(t13 - t56.*t58);
   t63 = t5 - (t57.*t57 + t61.*t61);
-  bad = ~(t63 > 0);
+  bad = t63 <= 0;
   if any(bad)
     status(status == 0 & bad) = 3;
     t63(bad) = NaN;
@@ -169,7 +169,7 @@ function [qdd, status] = dneforkperzparperz4_forward_dynamics_many(q, qd, tau, p
   t64 = 1.0./sqrt(t63);
   t65 = t64.*(t57.*t58 + t61.*t62);
   t66 = t6 - (t65.*t65 + t58.*t58 + t62.*t62);
-  bad = ~(t66 > 0);
+  bad = t66 <= 0;
   if any(bad)
     status(status == 0 & bad) = 4;
     t66(bad) = NaN;

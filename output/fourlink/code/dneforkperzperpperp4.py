@@ -256,7 +256,9 @@ def _failing(message, status, pivot, k, count):
     parameters alone fails in every state that has not failed yet: nothing more to find."""
     if status is None:
         status = np.zeros(count, dtype=int)
-    bad = ~np.greater(pivot, 0.0)  # a NumPy bool for a number too (~ of Python's False is -1)
+    # a NumPy bool for a number too; a NaN pivot (a state's NaN q) is no failure of M: that state's NaN, which
+    # goes on to its results (it was 'not positive definite', and stopped every state of the call)
+    bad = np.less_equal(pivot, 0.0)
     status[bad & (status == 0)] = k
     if np.ndim(pivot) == 0:
         raise _not_definite(message, status, k)
@@ -1252,7 +1254,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t17 = t8 + t13
     t18 = t9 + t14
     t19 = Lcog1*Lcog1*m_1 + t18 - s2*s2*(t18 - (t4 + t6 + t11 + t5 + t16)) + L_1*(t17 + t17 + L_1*(m_3 + m_2 + m_4))
-    if not np.all(t19 > 0.0):
+    if np.any(t19 <= 0.0):
         _status, t19 = _failing("dneforkperzperpperp4.forward_dynamics_many: the mass matrix is not positive definite", _status, t19, 1, _count)
     t20 = c1*gy - s1*gx
     t21 = c2*gz - s2*t20
@@ -1290,18 +1292,18 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t53 = (s2*(t5 + L_2*t12) + L_1*s2*t13)*t51
     t54 = (s2*(t6 + L_2*t7) + L_1*s2*t8)*t51
     t55 = t4 + t6 - t9 + t11 + t5 - t14 + t16 - t52*t52
-    if not np.all(t55 > 0.0):
+    if np.any(t55 <= 0.0):
         _status, t55 = _failing("dneforkperzperpperp4.forward_dynamics_many: the mass matrix is not positive definite", _status, t55, 2, _count)
     t56 = 1.0/np.sqrt(t55)
     t57 = t56*t52*t53
     t58 = t56*t52*t54
     t59 = t5 - (t53*t53 + t57*t57)
-    if not np.all(t59 > 0.0):
+    if np.any(t59 <= 0.0):
         _status, t59 = _failing("dneforkperzperpperp4.forward_dynamics_many: the mass matrix is not positive definite", _status, t59, 3, _count)
     t60 = 1.0/np.sqrt(t59)
     t61 = t60*(t53*t54 + t57*t58)
     t62 = t6 - (t61*t61 + t54*t54 + t58*t58)
-    if not np.all(t62 > 0.0):
+    if np.any(t62 <= 0.0):
         _status, t62 = _failing("dneforkperzperpperp4.forward_dynamics_many: the mass matrix is not positive definite", _status, t62, 4, _count)
     t63 = 1.0/np.sqrt(t62)
     t64 = (tau1 - (Lcog1*m_1*t20 - (c2*(s4*t49 + s3*t44) - s2*(Lcog2*(t1*t29 - m_2*t36) + t50 + L_2*(s4*t46 + c4*t47) + t45 + L_2*(s3*t41 + c3*t42)) + L_1*(s2*(m_2*t21 + t1*t27 + c4*t46 - s4*t47 + c3*t41 - s3*t42) + c2*(t43 - (t37 - t48))))))*t51

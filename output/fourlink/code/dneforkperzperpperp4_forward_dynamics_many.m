@@ -107,7 +107,7 @@ function [qdd, status] = dneforkperzperpperp4_forward_dynamics_many(q, qd, tau, 
   t17 = t8 + t13;
   t18 = t9 + t14;
   t19 = Lcog1.*Lcog1.*m_1 + t18 - s2.*s2.*(t18 - (t4 + t6 + t11 + t5 + t16)) + L_1.*(t17 + t17 + L_1.*(m_3 + m_2 + m_4));
-  bad = ~(t19 > 0);
+  bad = t19 <= 0;
   if any(bad)
     status(status == 0 & bad) = 1;
     t19(bad) = NaN;
@@ -148,7 +148,7 @@ function [qdd, status] = dneforkperzperpperp4_forward_dynamics_many(q, qd, tau, 
   t53 = (s2.*(t5 + L_2.*t12) + L_1.*s2.*t13).*t51;
   t54 = (s2.*(t6 + L_2.*t7) + L_1.*s2.*t8).*t51;
   t55 = t4 + t6 - t9 + t11 + t5 - t14 + t16 - t52.*t52;
-  bad = ~(t55 > 0);
+  bad = t55 <= 0;
   if any(bad)
     status(status == 0 & bad) = 2;
     t55(bad) = NaN;
@@ -157,7 +157,7 @@ function [qdd, status] = dneforkperzperpperp4_forward_dynamics_many(q, qd, tau, 
   t57 = t56.*t52.*t53;
   t58 = t56.*t52.*t54;
   t59 = t5 - (t53.*t53 + t57.*t57);
-  bad = ~(t59 > 0);
+  bad = t59 <= 0;
   if any(bad)
     status(status == 0 & bad) = 3;
     t59(bad) = NaN;
@@ -165,7 +165,7 @@ function [qdd, status] = dneforkperzperpperp4_forward_dynamics_many(q, qd, tau, 
   t60 = 1.0./sqrt(t59);
   t61 = t60.*(t53.*t54 + t57.*t58);
   t62 = t6 - (t61.*t61 + t54.*t54 + t58.*t58);
-  bad = ~(t62 > 0);
+  bad = t62 <= 0;
   if any(bad)
     status(status == 0 & bad) = 4;
     t62(bad) = NaN;

@@ -256,7 +256,9 @@ def _failing(message, status, pivot, k, count):
     parameters alone fails in every state that has not failed yet: nothing more to find."""
     if status is None:
         status = np.zeros(count, dtype=int)
-    bad = ~np.greater(pivot, 0.0)  # a NumPy bool for a number too (~ of Python's False is -1)
+    # a NumPy bool for a number too; a NaN pivot (a state's NaN q) is no failure of M: that state's NaN, which
+    # goes on to its results (it was 'not positive definite', and stopped every state of the call)
+    bad = np.less_equal(pivot, 0.0)
     status[bad & (status == 0)] = k
     if np.ndim(pivot) == 0:
         raise _not_definite(message, status, k)
@@ -1308,7 +1310,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t22 = t5 + t6
     t23 = c2*s2
     t24 = Lcog1*Lcog1*m_1 + t22 - (s2*s2*(t22 - (t4 + t6 - t9 + t11 + t5 - t16 + t18)) - (t12 + t19)*(t23 + t23)) - L_1*(t21 + t21 - L_1*(m_3 + m_2 + m_4))
-    if not np.all(t24 > 0.0):
+    if np.any(t24 <= 0.0):
         _status, t24 = _failing("dneforkperzperzperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t24, 1, _count)
     t25 = c1*gy - s1*gx
     t26 = c2*gz - s2*t25
@@ -1348,18 +1350,18 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t60 = (c2*t5 + s2*t19 - L_1*c2*t14)*t58
     t61 = (c2*t6 + s2*t12 - L_1*c2*t7)*t58
     t62 = t4 + t9 + t11 + t16 + t18 - t59*t59
-    if not np.all(t62 > 0.0):
+    if np.any(t62 <= 0.0):
         _status, t62 = _failing("dneforkperzperzperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t62, 2, _count)
     t63 = 1.0/np.sqrt(t62)
     t64 = t63*(t20 - t59*t60)
     t65 = t63*(t13 - t59*t61)
     t66 = t5 - (t60*t60 + t64*t64)
-    if not np.all(t66 > 0.0):
+    if np.any(t66 <= 0.0):
         _status, t66 = _failing("dneforkperzperzperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t66, 3, _count)
     t67 = 1.0/np.sqrt(t66)
     t68 = t67*(t60*t61 + t64*t65)
     t69 = t6 - (t68*t68 + t61*t61 + t65*t65)
-    if not np.all(t69 > 0.0):
+    if np.any(t69 <= 0.0):
         _status, t69 = _failing("dneforkperzperzperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t69, 4, _count)
     t70 = 1.0/np.sqrt(t69)
     t71 = (tau1 - (Lcog1*m_1*t25 - (c2*(t50 + t55) - s2*(Lcog2*(t1*t34 - m_2*t41) + c4*t54 - L_2*(c4*t51 + s4*t52) + c3*t49 - L_2*(c3*t46 + s3*t47)) + L_1*(s2*(t48 + m_2*t26 + t1*t32 + t53) - c2*(t42 - t56 - t57)))))*t58

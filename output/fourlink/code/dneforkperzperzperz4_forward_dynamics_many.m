@@ -112,7 +112,7 @@ function [qdd, status] = dneforkperzperzperz4_forward_dynamics_many(q, qd, tau, 
   t22 = t5 + t6;
   t23 = c2.*s2;
   t24 = Lcog1.*Lcog1.*m_1 + t22 - (s2.*s2.*(t22 - (t4 + t6 - t9 + t11 + t5 - t16 + t18)) - (t12 + t19).*(t23 + t23)) - L_1.*(t21 + t21 - L_1.*(m_3 + m_2 + m_4));
-  bad = ~(t24 > 0);
+  bad = t24 <= 0;
   if any(bad)
     status(status == 0 & bad) = 1;
     t24(bad) = NaN;
@@ -155,7 +155,7 @@ function [qdd, status] = dneforkperzperzperz4_forward_dynamics_many(q, qd, tau, 
   t60 = (c2.*t5 + s2.*t19 - L_1.*c2.*t14).*t58;
   t61 = (c2.*t6 + s2.*t12 - L_1.*c2.*t7).*t58;
   t62 = t4 + t9 + t11 + t16 + t18 - t59.*t59;
-  bad = ~(t62 > 0);
+  bad = t62 <= 0;
   if any(bad)
     status(status == 0 & bad) = 2;
     t62(bad) = NaN;
@@ -164,7 +164,7 @@ function [qdd, status] = dneforkperzperzperz4_forward_dynamics_many(q, qd, tau, 
   t64 = t63.*(t20 - t59.*t60);
   t65 = t63.*(t13 - t59.*t61);
   t66 = t5 - (t60.*t60 + t64.*t64);
-  bad = ~(t66 > 0);
+  bad = t66 <= 0;
   if any(bad)
     status(status == 0 & bad) = 3;
     t66(bad) = NaN;
@@ -172,7 +172,7 @@ function [qdd, status] = dneforkperzperzperz4_forward_dynamics_many(q, qd, tau, 
   t67 = 1.0./sqrt(t66);
   t68 = t67.*(t60.*t61 + t64.*t65);
   t69 = t6 - (t68.*t68 + t61.*t61 + t65.*t65);
-  bad = ~(t69 > 0);
+  bad = t69 <= 0;
   if any(bad)
     status(status == 0 & bad) = 4;
     t69(bad) = NaN;

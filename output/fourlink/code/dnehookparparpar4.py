@@ -256,7 +256,9 @@ def _failing(message, status, pivot, k, count):
     parameters alone fails in every state that has not failed yet: nothing more to find."""
     if status is None:
         status = np.zeros(count, dtype=int)
-    bad = ~np.greater(pivot, 0.0)  # a NumPy bool for a number too (~ of Python's False is -1)
+    # a NumPy bool for a number too; a NaN pivot (a state's NaN q) is no failure of M: that state's NaN, which
+    # goes on to its results (it was 'not positive definite', and stopped every state of the call)
+    bad = np.less_equal(pivot, 0.0)
     status[bad & (status == 0)] = k
     if np.ndim(pivot) == 0:
         raise _not_definite(message, status, k)
@@ -959,7 +961,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t10 = s2*s3*t2
     t11 = c2*(t1 + t7 + t8) - t10
     t12 = Lcog1*Lcog1*m_1 + t5 + L_1*(t6 + t6 + L_1*m_4) + t9 + L_1*(t11 + t11 + L_1*(m_2 + m_3))
-    if not np.all(t12 > 0.0):
+    if np.any(t12 <= 0.0):
         _status, t12 = _failing("dnehookparparpar4.forward_dynamics_many: the mass matrix is not positive definite", _status, t12, 1, _count)
     t13 = t4 + L_2*t7
     t14 = c1*gy - s1*gx
@@ -984,18 +986,18 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t33 = (t13 - L_1*(t10 - c2*t7))*t31
     t34 = (t5 + L_1*t6)*t31
     t35 = t9 - t32*t32
-    if not np.all(t35 > 0.0):
+    if np.any(t35 <= 0.0):
         _status, t35 = _failing("dnehookparparpar4.forward_dynamics_many: the mass matrix is not positive definite", _status, t35, 2, _count)
     t36 = 1.0/np.sqrt(t35)
     t37 = t36*(t13 - t32*t33)
     t38 = t36*t32*t34
     t39 = t4 - (t33*t33 + t37*t37)
-    if not np.all(t39 > 0.0):
+    if np.any(t39 <= 0.0):
         _status, t39 = _failing("dnehookparparpar4.forward_dynamics_many: the mass matrix is not positive definite", _status, t39, 3, _count)
     t40 = 1.0/np.sqrt(t39)
     t41 = t40*(t33*t34 - t37*t38)
     t42 = t5 - (t41*t41 + t34*t34 + t38*t38)
-    if not np.all(t42 > 0.0):
+    if np.any(t42 <= 0.0):
         _status, t42 = _failing("dnehookparparpar4.forward_dynamics_many: the mass matrix is not positive definite", _status, t42, 4, _count)
     t43 = 1.0/np.sqrt(t42)
     t44 = (tau1 - (Lcog1*m_1*t14 + t28 - L_1*(s4*(t3*t18*t18 - m_4*(s4*t14 + c4*t19)) - c4*t27) + t30 - L_1*(s2*(t1*t16 - m_2*t20 + c3*t25 + s3*t24) - c2*(t22 - t29))))*t31

@@ -94,7 +94,7 @@ function [qdd, status] = dnehookparparpar4_forward_dynamics(q, qd, tau, p, g)
   t10 = s2*s3*t2;
   t11 = c2*(t1 + t7 + t8) - t10;
   t12 = Lcog1*Lcog1*m_1 + t5 + L_1*(t6 + t6 + L_1*m_4) + t9 + L_1*(t11 + t11 + L_1*(m_2 + m_3));
-  if ~(t12 > 0)
+  if t12 <= 0
     status = 1;
     qdd = nan(4, 1);
     if nargout < 2
@@ -125,7 +125,7 @@ function [qdd, status] = dnehookparparpar4_forward_dynamics(q, qd, tau, p, g)
   t33 = (t13 - L_1*(t10 - c2*t7))*t31;
   t34 = (t5 + L_1*t6)*t31;
   t35 = t9 - t32*t32;
-  if ~(t35 > 0)
+  if t35 <= 0
     status = 2;
     qdd = nan(4, 1);
     if nargout < 2
@@ -137,7 +137,7 @@ function [qdd, status] = dnehookparparpar4_forward_dynamics(q, qd, tau, p, g)
   t37 = t36*(t13 - t32*t33);
   t38 = t36*t32*t34;
   t39 = t4 - (t33*t33 + t37*t37);
-  if ~(t39 > 0)
+  if t39 <= 0
     status = 3;
     qdd = nan(4, 1);
     if nargout < 2
@@ -148,7 +148,7 @@ function [qdd, status] = dnehookparparpar4_forward_dynamics(q, qd, tau, p, g)
   t40 = 1.0/sqrt(t39);
   t41 = t40*(t33*t34 - t37*t38);
   t42 = t5 - (t41*t41 + t34*t34 + t38*t38);
-  if ~(t42 > 0)
+  if t42 <= 0
     status = 4;
     qdd = nan(4, 1);
     if nargout < 2

@@ -256,7 +256,9 @@ def _failing(message, status, pivot, k, count):
     parameters alone fails in every state that has not failed yet: nothing more to find."""
     if status is None:
         status = np.zeros(count, dtype=int)
-    bad = ~np.greater(pivot, 0.0)  # a NumPy bool for a number too (~ of Python's False is -1)
+    # a NumPy bool for a number too; a NaN pivot (a state's NaN q) is no failure of M: that state's NaN, which
+    # goes on to its results (it was 'not positive definite', and stopped every state of the call)
+    bad = np.less_equal(pivot, 0.0)
     status[bad & (status == 0)] = k
     if np.ndim(pivot) == 0:
         raise _not_definite(message, status, k)
@@ -965,7 +967,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t10 = s2*s3*t2
     t11 = c2*(t1 + t7 + t8) - t10
     t12 = Lcog1*Lcog1*m_1 + t5 - t5*s4*s4 + L_1*(t6 + t6 + L_1*m_4) + t9 + L_1*(t11 + t11 + L_1*(m_2 + m_3))
-    if not np.all(t12 > 0.0):
+    if np.any(t12 <= 0.0):
         _status, t12 = _failing("dnehookparparperp4.forward_dynamics_many: the mass matrix is not positive definite", _status, t12, 1, _count)
     t13 = t4 + L_2*t7
     t14 = c1*gy - s1*gx
@@ -989,14 +991,14 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t32 = (t9 + L_1*t11)*t31
     t33 = (t13 - L_1*(t10 - c2*t7))*t31
     t34 = t9 - t32*t32
-    if not np.all(t34 > 0.0):
+    if np.any(t34 <= 0.0):
         _status, t34 = _failing("dnehookparparperp4.forward_dynamics_many: the mass matrix is not positive definite", _status, t34, 2, _count)
     t35 = 1.0/np.sqrt(t34)
     t36 = t35*(t13 - t32*t33)
     t37 = t4 - (t33*t33 + t36*t36)
-    if not np.all(t37 > 0.0):
+    if np.any(t37 <= 0.0):
         _status, t37 = _failing("dnehookparparperp4.forward_dynamics_many: the mass matrix is not positive definite", _status, t37, 3, _count)
-    if not np.all(t5 > 0.0):
+    if np.any(t5 <= 0.0):
         _status, t5 = _failing("dnehookparparperp4.forward_dynamics_many: the mass matrix is not positive definite", _status, t5, 4, _count)
     t38 = 1.0/np.sqrt(t37)
     t39 = 1.0/np.sqrt(t5)

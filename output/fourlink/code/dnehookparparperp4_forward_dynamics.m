@@ -94,7 +94,7 @@ function [qdd, status] = dnehookparparperp4_forward_dynamics(q, qd, tau, p, g)
   t10 = s2*s3*t2;
   t11 = c2*(t1 + t7 + t8) - t10;
   t12 = Lcog1*Lcog1*m_1 + t5 - t5*s4*s4 + L_1*(t6 + t6 + L_1*m_4) + t9 + L_1*(t11 + t11 + L_1*(m_2 + m_3));
-  if ~(t12 > 0)
+  if t12 <= 0
     status = 1;
     qdd = nan(4, 1);
     if nargout < 2
@@ -124,7 +124,7 @@ function [qdd, status] = dnehookparparperp4_forward_dynamics(q, qd, tau, p, g)
   t32 = (t9 + L_1*t11)*t31;
   t33 = (t13 - L_1*(t10 - c2*t7))*t31;
   t34 = t9 - t32*t32;
-  if ~(t34 > 0)
+  if t34 <= 0
     status = 2;
     qdd = nan(4, 1);
     if nargout < 2
@@ -135,7 +135,7 @@ function [qdd, status] = dnehookparparperp4_forward_dynamics(q, qd, tau, p, g)
   t35 = 1.0/sqrt(t34);
   t36 = t35*(t13 - t32*t33);
   t37 = t4 - (t33*t33 + t36*t36);
-  if ~(t37 > 0)
+  if t37 <= 0
     status = 3;
     qdd = nan(4, 1);
     if nargout < 2
@@ -143,7 +143,7 @@ function [qdd, status] = dnehookparparperp4_forward_dynamics(q, qd, tau, p, g)
     end
     return;
   end
-  if ~(t5 > 0)
+  if t5 <= 0
     status = 4;
     qdd = nan(4, 1);
     if nargout < 2

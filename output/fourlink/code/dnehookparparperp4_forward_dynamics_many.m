@@ -100,7 +100,7 @@ function [qdd, status] = dnehookparparperp4_forward_dynamics_many(q, qd, tau, p,
   t10 = s2.*s3.*t2;
   t11 = c2.*(t1 + t7 + t8) - t10;
   t12 = Lcog1.*Lcog1.*m_1 + t5 - t5.*s4.*s4 + L_1.*(t6 + t6 + L_1.*m_4) + t9 + L_1.*(t11 + t11 + L_1.*(m_2 + m_3));
-  bad = ~(t12 > 0);
+  bad = t12 <= 0;
   if any(bad)
     status(status == 0 & bad) = 1;
     t12(bad) = NaN;
@@ -127,7 +127,7 @@ function [qdd, status] = dnehookparparperp4_forward_dynamics_many(q, qd, tau, p,
   t32 = (t9 + L_1.*t11).*t31;
   t33 = (t13 - L_1.*(t10 - c2.*t7)).*t31;
   t34 = t9 - t32.*t32;
-  bad = ~(t34 > 0);
+  bad = t34 <= 0;
   if any(bad)
     status(status == 0 & bad) = 2;
     t34(bad) = NaN;
@@ -135,12 +135,12 @@ function [qdd, status] = dnehookparparperp4_forward_dynamics_many(q, qd, tau, p,
   t35 = 1.0./sqrt(t34);
   t36 = t35.*(t13 - t32.*t33);
   t37 = t4 - (t33.*t33 + t36.*t36);
-  bad = ~(t37 > 0);
+  bad = t37 <= 0;
   if any(bad)
     status(status == 0 & bad) = 3;
     t37(bad) = NaN;
   end
-  if ~(t5 > 0)
+  if t5 <= 0
     status(status == 0) = 4;
     qdd = nan(S, 4);
     if nargout < 2

@@ -256,7 +256,9 @@ def _failing(message, status, pivot, k, count):
     parameters alone fails in every state that has not failed yet: nothing more to find."""
     if status is None:
         status = np.zeros(count, dtype=int)
-    bad = ~np.greater(pivot, 0.0)  # a NumPy bool for a number too (~ of Python's False is -1)
+    # a NumPy bool for a number too; a NaN pivot (a state's NaN q) is no failure of M: that state's NaN, which
+    # goes on to its results (it was 'not positive definite', and stopped every state of the call)
+    bad = np.less_equal(pivot, 0.0)
     status[bad & (status == 0)] = k
     if np.ndim(pivot) == 0:
         raise _not_definite(message, status, k)
@@ -972,7 +974,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t9 = s2*s3*t2
     t10 = c2*(t1 + t6 + t7) - t9
     t11 = Lcog1*Lcog1*m_1 + t5*s4*s4 + L_1*L_1*m_4 + t8 + L_1*(t10 + t10 + L_1*(m_2 + m_3))
-    if not np.all(t11 > 0.0):
+    if np.any(t11 <= 0.0):
         _status, t11 = _failing("dnehookparparperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t11, 1, _count)
     t12 = t4 + L_2*t6
     t13 = c1*gy - s1*gx
@@ -998,18 +1000,18 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t33 = (t12 - L_1*(t9 - c2*t6))*t31
     t34 = L_1*c4*t3*t31
     t35 = t8 - t32*t32
-    if not np.all(t35 > 0.0):
+    if np.any(t35 <= 0.0):
         _status, t35 = _failing("dnehookparparperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t35, 2, _count)
     t36 = 1.0/np.sqrt(t35)
     t37 = t36*(t12 - t32*t33)
     t38 = t36*t32*t34
     t39 = t4 - (t33*t33 + t37*t37)
-    if not np.all(t39 > 0.0):
+    if np.any(t39 <= 0.0):
         _status, t39 = _failing("dnehookparparperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t39, 3, _count)
     t40 = 1.0/np.sqrt(t39)
     t41 = t40*(t33*t34 - t37*t38)
     t42 = t5 - (t41*t41 + t34*t34 + t38*t38)
-    if not np.all(t42 > 0.0):
+    if np.any(t42 <= 0.0):
         _status, t42 = _failing("dnehookparparperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t42, 4, _count)
     t43 = 1.0/np.sqrt(t42)
     t44 = (tau1 - (Lcog1*m_1*t13 + s4*Lcog4*(t3*(t19 + t19) - m_4*t20) - L_1*(s4*(m_4*(c4*gz - s4*t13) + t3*(t18*t18 + qd4*qd4)) - c4*t28) + t30 - L_1*(s2*(t1*t15 - m_2*t21 + c3*t26 + s3*t25) - c2*(t23 - t29))))*t31

@@ -99,7 +99,7 @@ function [qdd, status] = dnehookparparperz4_forward_dynamics_many(q, qd, tau, p,
   t9 = s2.*s3.*t2;
   t10 = c2.*(t1 + t6 + t7) - t9;
   t11 = Lcog1.*Lcog1.*m_1 + t5.*s4.*s4 + L_1.*L_1.*m_4 + t8 + L_1.*(t10 + t10 + L_1.*(m_2 + m_3));
-  bad = ~(t11 > 0);
+  bad = t11 <= 0;
   if any(bad)
     status(status == 0 & bad) = 1;
     t11(bad) = NaN;
@@ -128,7 +128,7 @@ function [qdd, status] = dnehookparparperz4_forward_dynamics_many(q, qd, tau, p,
   t33 = (t12 - L_1.*(t9 - c2.*t6)).*t31;
   t34 = L_1.*c4.*t3.*t31;
   t35 = t8 - t32.*t32;
-  bad = ~(t35 > 0);
+  bad = t35 <= 0;
   if any(bad)
     status(status == 0 & bad) = 2;
     t35(bad) = NaN;
@@ -137,7 +137,7 @@ function [qdd, status] = dnehookparparperz4_forward_dynamics_many(q, qd, tau, p,
   t37 = t36.*(t12 - t32.*t33);
   t38 = t36.*t32.*t34;
   t39 = t4 - (t33.*t33 + t37.*t37);
-  bad = ~(t39 > 0);
+  bad = t39 <= 0;
   if any(bad)
     status(status == 0 & bad) = 3;
     t39(bad) = NaN;
@@ -145,7 +145,7 @@ function [qdd, status] = dnehookparparperz4_forward_dynamics_many(q, qd, tau, p,
   t40 = 1.0./sqrt(t39);
   t41 = t40.*(t33.*t34 - t37.*t38);
   t42 = t5 - (t41.*t41 + t34.*t34 + t38.*t38);
-  bad = ~(t42 > 0);
+  bad = t42 <= 0;
   if any(bad)
     status(status == 0 & bad) = 4;
     t42(bad) = NaN;

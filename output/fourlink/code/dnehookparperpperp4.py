@@ -256,7 +256,9 @@ def _failing(message, status, pivot, k, count):
     parameters alone fails in every state that has not failed yet: nothing more to find."""
     if status is None:
         status = np.zeros(count, dtype=int)
-    bad = ~np.greater(pivot, 0.0)  # a NumPy bool for a number too (~ of Python's False is -1)
+    # a NumPy bool for a number too; a NaN pivot (a state's NaN q) is no failure of M: that state's NaN, which
+    # goes on to its results (it was 'not positive definite', and stopped every state of the call)
+    bad = np.less_equal(pivot, 0.0)
     status[bad & (status == 0)] = k
     if np.ndim(pivot) == 0:
         raise _not_definite(message, status, k)
@@ -964,7 +966,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t9 = Lcog2*t1 + t4 - t4*s3*s3 + L_2*(t7 + t7 + t8)
     t10 = c2*(t1 + t7 + t8)
     t11 = Lcog1*Lcog1*m_1 + t5 - t5*s4*s4 + L_1*(t6 + t6 + L_1*m_4) + t9 + L_1*(t10 + t10 + L_1*(m_2 + m_3))
-    if not np.all(t11 > 0.0):
+    if np.any(t11 <= 0.0):
         _status, t11 = _failing("dnehookparperpperp4.forward_dynamics_many: the mass matrix is not positive definite", _status, t11, 1, _count)
     t12 = c1*gy - s1*gx
     t13 = qd1 + qd2
@@ -987,14 +989,14 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t30 = (t9 + L_1*t10)*t29
     t31 = L_1*s2*s3*t2*t29
     t32 = t9 - t30*t30
-    if not np.all(t32 > 0.0):
+    if np.any(t32 <= 0.0):
         _status, t32 = _failing("dnehookparperpperp4.forward_dynamics_many: the mass matrix is not positive definite", _status, t32, 2, _count)
     t33 = 1.0/np.sqrt(t32)
     t34 = t33*t30*t31
     t35 = t4 - (t31*t31 + t34*t34)
-    if not np.all(t35 > 0.0):
+    if np.any(t35 <= 0.0):
         _status, t35 = _failing("dnehookparperpperp4.forward_dynamics_many: the mass matrix is not positive definite", _status, t35, 3, _count)
-    if not np.all(t5 > 0.0):
+    if np.any(t5 <= 0.0):
         _status, t5 = _failing("dnehookparperpperp4.forward_dynamics_many: the mass matrix is not positive definite", _status, t5, 4, _count)
     t36 = 1.0/np.sqrt(t35)
     t37 = 1.0/np.sqrt(t5)

@@ -93,7 +93,7 @@ function [qdd, status] = dnehookparperpperp4_forward_dynamics(q, qd, tau, p, g)
   t9 = Lcog2*t1 + t4 - t4*s3*s3 + L_2*(t7 + t7 + t8);
   t10 = c2*(t1 + t7 + t8);
   t11 = Lcog1*Lcog1*m_1 + t5 - t5*s4*s4 + L_1*(t6 + t6 + L_1*m_4) + t9 + L_1*(t10 + t10 + L_1*(m_2 + m_3));
-  if ~(t11 > 0)
+  if t11 <= 0
     status = 1;
     qdd = nan(4, 1);
     if nargout < 2
@@ -122,7 +122,7 @@ function [qdd, status] = dnehookparperpperp4_forward_dynamics(q, qd, tau, p, g)
   t30 = (t9 + L_1*t10)*t29;
   t31 = L_1*s2*s3*t2*t29;
   t32 = t9 - t30*t30;
-  if ~(t32 > 0)
+  if t32 <= 0
     status = 2;
     qdd = nan(4, 1);
     if nargout < 2
@@ -133,7 +133,7 @@ function [qdd, status] = dnehookparperpperp4_forward_dynamics(q, qd, tau, p, g)
   t33 = 1.0/sqrt(t32);
   t34 = t33*t30*t31;
   t35 = t4 - (t31*t31 + t34*t34);
-  if ~(t35 > 0)
+  if t35 <= 0
     status = 3;
     qdd = nan(4, 1);
     if nargout < 2
@@ -141,7 +141,7 @@ function [qdd, status] = dnehookparperpperp4_forward_dynamics(q, qd, tau, p, g)
     end
     return;
   end
-  if ~(t5 > 0)
+  if t5 <= 0
     status = 4;
     qdd = nan(4, 1);
     if nargout < 2

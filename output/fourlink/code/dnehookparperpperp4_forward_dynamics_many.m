@@ -99,7 +99,7 @@ function [qdd, status] = dnehookparperpperp4_forward_dynamics_many(q, qd, tau, p
   t9 = Lcog2.*t1 + t4 - t4.*s3.*s3 + L_2.*(t7 + t7 + t8);
   t10 = c2.*(t1 + t7 + t8);
   t11 = Lcog1.*Lcog1.*m_1 + t5 - t5.*s4.*s4 + L_1.*(t6 + t6 + L_1.*m_4) + t9 + L_1.*(t10 + t10 + L_1.*(m_2 + m_3));
-  bad = ~(t11 > 0);
+  bad = t11 <= 0;
   if any(bad)
     status(status == 0 & bad) = 1;
     t11(bad) = NaN;
@@ -125,7 +125,7 @@ function [qdd, status] = dnehookparperpperp4_forward_dynamics_many(q, qd, tau, p
   t30 = (t9 + L_1.*t10).*t29;
   t31 = L_1.*s2.*s3.*t2.*t29;
   t32 = t9 - t30.*t30;
-  bad = ~(t32 > 0);
+  bad = t32 <= 0;
   if any(bad)
     status(status == 0 & bad) = 2;
     t32(bad) = NaN;
@@ -133,12 +133,12 @@ function [qdd, status] = dnehookparperpperp4_forward_dynamics_many(q, qd, tau, p
   t33 = 1.0./sqrt(t32);
   t34 = t33.*t30.*t31;
   t35 = t4 - (t31.*t31 + t34.*t34);
-  bad = ~(t35 > 0);
+  bad = t35 <= 0;
   if any(bad)
     status(status == 0 & bad) = 3;
     t35(bad) = NaN;
   end
-  if ~(t5 > 0)
+  if t5 <= 0
     status(status == 0) = 4;
     qdd = nan(S, 4);
     if nargout < 2

@@ -256,7 +256,9 @@ def _failing(message, status, pivot, k, count):
     parameters alone fails in every state that has not failed yet: nothing more to find."""
     if status is None:
         status = np.zeros(count, dtype=int)
-    bad = ~np.greater(pivot, 0.0)  # a NumPy bool for a number too (~ of Python's False is -1)
+    # a NumPy bool for a number too; a NaN pivot (a state's NaN q) is no failure of M: that state's NaN, which
+    # goes on to its results (it was 'not positive definite', and stopped every state of the call)
+    bad = np.less_equal(pivot, 0.0)
     status[bad & (status == 0)] = k
     if np.ndim(pivot) == 0:
         raise _not_definite(message, status, k)
@@ -972,7 +974,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t8 = Lcog2*t1 + t4 - t4*s3*s3 + L_2*(t6 + t6 + t7)
     t9 = c2*(t1 + t6 + t7)
     t10 = Lcog1*Lcog1*m_1 + t5*s4*s4 + L_1*L_1*m_4 + t8 + L_1*(t9 + t9 + L_1*(m_2 + m_3))
-    if not np.all(t10 > 0.0):
+    if np.any(t10 <= 0.0):
         _status, t10 = _failing("dnehookparperpperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t10, 1, _count)
     t11 = c1*gy - s1*gx
     t12 = qd1 + qd2
@@ -997,18 +999,18 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t31 = L_1*s2*s3*t2*t29
     t32 = L_1*c4*t3*t29
     t33 = t8 - t30*t30
-    if not np.all(t33 > 0.0):
+    if np.any(t33 <= 0.0):
         _status, t33 = _failing("dnehookparperpperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t33, 2, _count)
     t34 = 1.0/np.sqrt(t33)
     t35 = t34*t30*t31
     t36 = t34*t30*t32
     t37 = t4 - (t31*t31 + t35*t35)
-    if not np.all(t37 > 0.0):
+    if np.any(t37 <= 0.0):
         _status, t37 = _failing("dnehookparperpperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t37, 3, _count)
     t38 = 1.0/np.sqrt(t37)
     t39 = t38*(t31*t32 + t35*t36)
     t40 = t5 - (t39*t39 + t32*t32 + t36*t36)
-    if not np.all(t40 > 0.0):
+    if np.any(t40 <= 0.0):
         _status, t40 = _failing("dnehookparperpperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t40, 4, _count)
     t41 = 1.0/np.sqrt(t40)
     t42 = (tau1 - (Lcog1*m_1*t11 + s4*Lcog4*(t3*(t19 + t19) - m_4*t20) - L_1*(s4*(m_4*(c4*gz - s4*t11) + t3*(t18*t18 + qd4*qd4)) - c4*t27) + t28 - L_1*(s2*(t1*t13 - m_2*t21 + c3*(t2*(t15*t15 + qd3*qd3) - m_3*(s3*gz - c3*t24)) + s3*t25) - c2*(t23 - t26))))*t29

@@ -92,7 +92,7 @@ function [qdd, status] = dnehookparperpperz4_forward_dynamics(q, qd, tau, p, g)
   t8 = Lcog2*t1 + t4 - t4*s3*s3 + L_2*(t6 + t6 + t7);
   t9 = c2*(t1 + t6 + t7);
   t10 = Lcog1*Lcog1*m_1 + t5*s4*s4 + L_1*L_1*m_4 + t8 + L_1*(t9 + t9 + L_1*(m_2 + m_3));
-  if ~(t10 > 0)
+  if t10 <= 0
     status = 1;
     qdd = nan(4, 1);
     if nargout < 2
@@ -123,7 +123,7 @@ function [qdd, status] = dnehookparperpperz4_forward_dynamics(q, qd, tau, p, g)
   t31 = L_1*s2*s3*t2*t29;
   t32 = L_1*c4*t3*t29;
   t33 = t8 - t30*t30;
-  if ~(t33 > 0)
+  if t33 <= 0
     status = 2;
     qdd = nan(4, 1);
     if nargout < 2
@@ -135,7 +135,7 @@ function [qdd, status] = dnehookparperpperz4_forward_dynamics(q, qd, tau, p, g)
   t35 = t34*t30*t31;
   t36 = t34*t30*t32;
   t37 = t4 - (t31*t31 + t35*t35);
-  if ~(t37 > 0)
+  if t37 <= 0
     status = 3;
     qdd = nan(4, 1);
     if nargout < 2
@@ -146,7 +146,7 @@ function [qdd, status] = dnehookparperpperz4_forward_dynamics(q, qd, tau, p, g)
   t38 = 1.0/sqrt(t37);
   t39 = t38*(t31*t32 + t35*t36);
   t40 = t5 - (t39*t39 + t32*t32 + t36*t36);
-  if ~(t40 > 0)
+  if t40 <= 0
     status = 4;
     qdd = nan(4, 1);
     if nargout < 2

@@ -94,7 +94,7 @@ function [qdd, status] = dnehookparperzpar4_forward_dynamics(q, qd, tau, p, g)
   t10 = Lcog2*t1 + t4*s3*s3 + L_2*t8;
   t11 = c2*(t1 + t8) - s2*s3*t2;
   t12 = Lcog1*Lcog1*m_1 + t5 + L_1*(t6 + t6 + L_1*m_4) + t10 + L_1*(t11 + t11 + L_1*(m_2 + m_3));
-  if ~(t12 > 0)
+  if t12 <= 0
     status = 1;
     qdd = nan(4, 1);
     if nargout < 2
@@ -124,7 +124,7 @@ function [qdd, status] = dnehookparperzpar4_forward_dynamics(q, qd, tau, p, g)
   t32 = (t9 + L_1*c2*t7)*t30;
   t33 = (t5 + L_1*t6)*t30;
   t34 = t10 - t31*t31;
-  if ~(t34 > 0)
+  if t34 <= 0
     status = 2;
     qdd = nan(4, 1);
     if nargout < 2
@@ -136,7 +136,7 @@ function [qdd, status] = dnehookparperzpar4_forward_dynamics(q, qd, tau, p, g)
   t36 = t35*(t9 - t31*t32);
   t37 = t35*t31*t33;
   t38 = t4 - (t32*t32 + t36*t36);
-  if ~(t38 > 0)
+  if t38 <= 0
     status = 3;
     qdd = nan(4, 1);
     if nargout < 2
@@ -147,7 +147,7 @@ function [qdd, status] = dnehookparperzpar4_forward_dynamics(q, qd, tau, p, g)
   t39 = 1.0/sqrt(t38);
   t40 = t39*(t32*t33 - t36*t37);
   t41 = t5 - (t40*t40 + t33*t33 + t37*t37);
-  if ~(t41 > 0)
+  if t41 <= 0
     status = 4;
     qdd = nan(4, 1);
     if nargout < 2

@@ -100,7 +100,7 @@ function [qdd, status] = dnehookparperzpar4_forward_dynamics_many(q, qd, tau, p,
   t10 = Lcog2.*t1 + t4.*s3.*s3 + L_2.*t8;
   t11 = c2.*(t1 + t8) - s2.*s3.*t2;
   t12 = Lcog1.*Lcog1.*m_1 + t5 + L_1.*(t6 + t6 + L_1.*m_4) + t10 + L_1.*(t11 + t11 + L_1.*(m_2 + m_3));
-  bad = ~(t12 > 0);
+  bad = t12 <= 0;
   if any(bad)
     status(status == 0 & bad) = 1;
     t12(bad) = NaN;
@@ -127,7 +127,7 @@ function [qdd, status] = dnehookparperzpar4_forward_dynamics_many(q, qd, tau, p,
   t32 = (t9 + L_1.*c2.*t7).*t30;
   t33 = (t5 + L_1.*t6).*t30;
   t34 = t10 - t31.*t31;
-  bad = ~(t34 > 0);
+  bad = t34 <= 0;
   if any(bad)
     status(status == 0 & bad) = 2;
     t34(bad) = NaN;
@@ -136,7 +136,7 @@ function [qdd, status] = dnehookparperzpar4_forward_dynamics_many(q, qd, tau, p,
   t36 = t35.*(t9 - t31.*t32);
   t37 = t35.*t31.*t33;
   t38 = t4 - (t32.*t32 + t36.*t36);
-  bad = ~(t38 > 0);
+  bad = t38 <= 0;
   if any(bad)
     status(status == 0 & bad) = 3;
     t38(bad) = NaN;
@@ -144,7 +144,7 @@ function [qdd, status] = dnehookparperzpar4_forward_dynamics_many(q, qd, tau, p,
   t39 = 1.0./sqrt(t38);
   t40 = t39.*(t32.*t33 - t36.*t37);
   t41 = t5 - (t40.*t40 + t33.*t33 + t37.*t37);
-  bad = ~(t41 > 0);
+  bad = t41 <= 0;
   if any(bad)
     status(status == 0 & bad) = 4;
     t41(bad) = NaN;

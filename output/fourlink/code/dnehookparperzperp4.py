@@ -256,7 +256,9 @@ def _failing(message, status, pivot, k, count):
     parameters alone fails in every state that has not failed yet: nothing more to find."""
     if status is None:
         status = np.zeros(count, dtype=int)
-    bad = ~np.greater(pivot, 0.0)  # a NumPy bool for a number too (~ of Python's False is -1)
+    # a NumPy bool for a number too; a NaN pivot (a state's NaN q) is no failure of M: that state's NaN, which
+    # goes on to its results (it was 'not positive definite', and stopped every state of the call)
+    bad = np.less_equal(pivot, 0.0)
     status[bad & (status == 0)] = k
     if np.ndim(pivot) == 0:
         raise _not_definite(message, status, k)
@@ -974,7 +976,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t10 = Lcog2*t1 + t4*s3*s3 + L_2*t8
     t11 = c2*(t1 + t8) - s2*s3*t2
     t12 = Lcog1*Lcog1*m_1 + t5 - t5*s4*s4 + L_1*(t6 + t6 + L_1*m_4) + t10 + L_1*(t11 + t11 + L_1*(m_2 + m_3))
-    if not np.all(t12 > 0.0):
+    if np.any(t12 <= 0.0):
         _status, t12 = _failing("dnehookparperzperp4.forward_dynamics_many: the mass matrix is not positive definite", _status, t12, 1, _count)
     t13 = c1*gy - s1*gx
     t14 = qd1 + qd2
@@ -997,14 +999,14 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t31 = (t10 + L_1*t11)*t30
     t32 = (t9 + L_1*c2*t7)*t30
     t33 = t10 - t31*t31
-    if not np.all(t33 > 0.0):
+    if np.any(t33 <= 0.0):
         _status, t33 = _failing("dnehookparperzperp4.forward_dynamics_many: the mass matrix is not positive definite", _status, t33, 2, _count)
     t34 = 1.0/np.sqrt(t33)
     t35 = t34*(t9 - t31*t32)
     t36 = t4 - (t32*t32 + t35*t35)
-    if not np.all(t36 > 0.0):
+    if np.any(t36 <= 0.0):
         _status, t36 = _failing("dnehookparperzperp4.forward_dynamics_many: the mass matrix is not positive definite", _status, t36, 3, _count)
-    if not np.all(t5 > 0.0):
+    if np.any(t5 <= 0.0):
         _status, t5 = _failing("dnehookparperzperp4.forward_dynamics_many: the mass matrix is not positive definite", _status, t5, 4, _count)
     t37 = 1.0/np.sqrt(t36)
     t38 = 1.0/np.sqrt(t5)

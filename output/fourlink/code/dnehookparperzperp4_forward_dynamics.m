@@ -94,7 +94,7 @@ function [qdd, status] = dnehookparperzperp4_forward_dynamics(q, qd, tau, p, g)
   t10 = Lcog2*t1 + t4*s3*s3 + L_2*t8;
   t11 = c2*(t1 + t8) - s2*s3*t2;
   t12 = Lcog1*Lcog1*m_1 + t5 - t5*s4*s4 + L_1*(t6 + t6 + L_1*m_4) + t10 + L_1*(t11 + t11 + L_1*(m_2 + m_3));
-  if ~(t12 > 0)
+  if t12 <= 0
     status = 1;
     qdd = nan(4, 1);
     if nargout < 2
@@ -123,7 +123,7 @@ function [qdd, status] = dnehookparperzperp4_forward_dynamics(q, qd, tau, p, g)
   t31 = (t10 + L_1*t11)*t30;
   t32 = (t9 + L_1*c2*t7)*t30;
   t33 = t10 - t31*t31;
-  if ~(t33 > 0)
+  if t33 <= 0
     status = 2;
     qdd = nan(4, 1);
     if nargout < 2
@@ -134,7 +134,7 @@ function [qdd, status] = dnehookparperzperp4_forward_dynamics(q, qd, tau, p, g)
   t34 = 1.0/sqrt(t33);
   t35 = t34*(t9 - t31*t32);
   t36 = t4 - (t32*t32 + t35*t35);
-  if ~(t36 > 0)
+  if t36 <= 0
     status = 3;
     qdd = nan(4, 1);
     if nargout < 2
@@ -142,7 +142,7 @@ function [qdd, status] = dnehookparperzperp4_forward_dynamics(q, qd, tau, p, g)
     end
     return;
   end
-  if ~(t5 > 0)
+  if t5 <= 0
     status = 4;
     qdd = nan(4, 1);
     if nargout < 2

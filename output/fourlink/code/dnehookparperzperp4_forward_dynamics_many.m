@@ -100,7 +100,7 @@ function [qdd, status] = dnehookparperzperp4_forward_dynamics_many(q, qd, tau, p
   t10 = Lcog2.*t1 + t4.*s3.*s3 + L_2.*t8;
   t11 = c2.*(t1 + t8) - s2.*s3.*t2;
   t12 = Lcog1.*Lcog1.*m_1 + t5 - t5.*s4.*s4 + L_1.*(t6 + t6 + L_1.*m_4) + t10 + L_1.*(t11 + t11 + L_1.*(m_2 + m_3));
-  bad = ~(t12 > 0);
+  bad = t12 <= 0;
   if any(bad)
     status(status == 0 & bad) = 1;
     t12(bad) = NaN;
@@ -126,7 +126,7 @@ function [qdd, status] = dnehookparperzperp4_forward_dynamics_many(q, qd, tau, p
   t31 = (t10 + L_1.*t11).*t30;
   t32 = (t9 + L_1.*c2.*t7).*t30;
   t33 = t10 - t31.*t31;
-  bad = ~(t33 > 0);
+  bad = t33 <= 0;
   if any(bad)
     status(status == 0 & bad) = 2;
     t33(bad) = NaN;
@@ -134,12 +134,12 @@ function [qdd, status] = dnehookparperzperp4_forward_dynamics_many(q, qd, tau, p
   t34 = 1.0./sqrt(t33);
   t35 = t34.*(t9 - t31.*t32);
   t36 = t4 - (t32.*t32 + t35.*t35);
-  bad = ~(t36 > 0);
+  bad = t36 <= 0;
   if any(bad)
     status(status == 0 & bad) = 3;
     t36(bad) = NaN;
   end
-  if ~(t5 > 0)
+  if t5 <= 0
     status(status == 0) = 4;
     qdd = nan(S, 4);
     if nargout < 2

@@ -256,7 +256,9 @@ def _failing(message, status, pivot, k, count):
     parameters alone fails in every state that has not failed yet: nothing more to find."""
     if status is None:
         status = np.zeros(count, dtype=int)
-    bad = ~np.greater(pivot, 0.0)  # a NumPy bool for a number too (~ of Python's False is -1)
+    # a NumPy bool for a number too; a NaN pivot (a state's NaN q) is no failure of M: that state's NaN, which
+    # goes on to its results (it was 'not positive definite', and stopped every state of the call)
+    bad = np.less_equal(pivot, 0.0)
     status[bad & (status == 0)] = k
     if np.ndim(pivot) == 0:
         raise _not_definite(message, status, k)
@@ -983,7 +985,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t9 = Lcog2*t1 + t4*s3*s3 + L_2*t7
     t10 = c2*(t1 + t7) - s2*s3*t2
     t11 = Lcog1*Lcog1*m_1 + t5*s4*s4 + L_1*L_1*m_4 + t9 + L_1*(t10 + t10 + L_1*(m_2 + m_3))
-    if not np.all(t11 > 0.0):
+    if np.any(t11 <= 0.0):
         _status, t11 = _failing("dnehookparperzperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t11, 1, _count)
     t12 = c1*gy - s1*gx
     t13 = qd1 + qd2
@@ -1008,18 +1010,18 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t32 = (t8 + L_1*c2*t6)*t30
     t33 = L_1*c4*t3*t30
     t34 = t9 - t31*t31
-    if not np.all(t34 > 0.0):
+    if np.any(t34 <= 0.0):
         _status, t34 = _failing("dnehookparperzperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t34, 2, _count)
     t35 = 1.0/np.sqrt(t34)
     t36 = t35*(t8 - t31*t32)
     t37 = t35*t31*t33
     t38 = t4 - (t32*t32 + t36*t36)
-    if not np.all(t38 > 0.0):
+    if np.any(t38 <= 0.0):
         _status, t38 = _failing("dnehookparperzperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t38, 3, _count)
     t39 = 1.0/np.sqrt(t38)
     t40 = t39*(t32*t33 - t36*t37)
     t41 = t5 - (t40*t40 + t33*t33 + t37*t37)
-    if not np.all(t41 > 0.0):
+    if np.any(t41 <= 0.0):
         _status, t41 = _failing("dnehookparperzperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t41, 4, _count)
     t42 = 1.0/np.sqrt(t41)
     t43 = (tau1 - (Lcog1*m_1*t12 + s4*Lcog4*(t3*(t20 + t20) - m_4*t21) - L_1*(s4*(m_4*(c4*gz - s4*t12) + t3*(t19*t19 + qd4*qd4)) - c4*t27) + t29 - L_1*(s2*(t1*t14 - m_2*t22 + t26) - c2*(t24 - t28))))*t30

@@ -99,7 +99,7 @@ function [qdd, status] = dnehookparperzperz4_forward_dynamics_many(q, qd, tau, p
   t9 = Lcog2.*t1 + t4.*s3.*s3 + L_2.*t7;
   t10 = c2.*(t1 + t7) - s2.*s3.*t2;
   t11 = Lcog1.*Lcog1.*m_1 + t5.*s4.*s4 + L_1.*L_1.*m_4 + t9 + L_1.*(t10 + t10 + L_1.*(m_2 + m_3));
-  bad = ~(t11 > 0);
+  bad = t11 <= 0;
   if any(bad)
     status(status == 0 & bad) = 1;
     t11(bad) = NaN;
@@ -127,7 +127,7 @@ function [qdd, status] = dnehookparperzperz4_forward_dynamics_many(q, qd, tau, p
   t32 = (t8 + L_1.*c2.*t6).*t30;
   t33 = L_1.*c4.*t3.*t30;
   t34 = t9 - t31.*t31;
-  bad = ~(t34 > 0);
+  bad = t34 <= 0;
   if any(bad)
     status(status == 0 & bad) = 2;
     t34(bad) = NaN;
@@ -136,7 +136,7 @@ function [qdd, status] = dnehookparperzperz4_forward_dynamics_many(q, qd, tau, p
   t36 = t35.*(t8 - t31.*t32);
   t37 = t35.*t31.*t33;
   t38 = t4 - (t32.*t32 + t36.*t36);
-  bad = ~(t38 > 0);
+  bad = t38 <= 0;
   if any(bad)
     status(status == 0 & bad) = 3;
     t38(bad) = NaN;
@@ -144,7 +144,7 @@ function [qdd, status] = dnehookparperzperz4_forward_dynamics_many(q, qd, tau, p
   t39 = 1.0./sqrt(t38);
   t40 = t39.*(t32.*t33 - t36.*t37);
   t41 = t5 - (t40.*t40 + t33.*t33 + t37.*t37);
-  bad = ~(t41 > 0);
+  bad = t41 <= 0;
   if any(bad)
     status(status == 0 & bad) = 4;
     t41(bad) = NaN;

@@ -256,7 +256,9 @@ def _failing(message, status, pivot, k, count):
     parameters alone fails in every state that has not failed yet: nothing more to find."""
     if status is None:
         status = np.zeros(count, dtype=int)
-    bad = ~np.greater(pivot, 0.0)  # a NumPy bool for a number too (~ of Python's False is -1)
+    # a NumPy bool for a number too; a NaN pivot (a state's NaN q) is no failure of M: that state's NaN, which
+    # goes on to its results (it was 'not positive definite', and stopped every state of the call)
+    bad = np.less_equal(pivot, 0.0)
     status[bad & (status == 0)] = k
     if np.ndim(pivot) == 0:
         raise _not_definite(message, status, k)
@@ -1026,9 +1028,9 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t15 = c2*(t1 + t8 + t11) - s2*t9
     t16 = c2*s2
     t17 = Lcog1*Lcog1*m_1 + t6 + L_1*(t7 + t7 + L_1*m_4) + t13 + s2*s2*(t10 - t13) - (t5*c3*s3 + L_2*t9)*(t16 + t16) + L_1*(t15 + t15 + L_1*(m_2 + m_3))
-    if not np.all(t17 > 0.0):
+    if np.any(t17 <= 0.0):
         _status, t17 = _failing("dnehookperpparpar4.forward_dynamics_many: the mass matrix is not positive definite", _status, t17, 1, _count)
-    if not np.all(t14 > 0.0):
+    if np.any(t14 <= 0.0):
         _status, t14 = _failing("dnehookperpparpar4.forward_dynamics_many: the mass matrix is not positive definite", _status, t14, 2, _count)
     t18 = c1*gy - s1*gx
     t19 = s2*qd1
@@ -1056,11 +1058,11 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t41 = 1.0/np.sqrt(t14)
     t42 = (t5 + L_2*t8)*t41
     t43 = t5 - t42*t42
-    if not np.all(t43 > 0.0):
+    if np.any(t43 <= 0.0):
         _status, t43 = _failing("dnehookperpparpar4.forward_dynamics_many: the mass matrix is not positive definite", _status, t43, 3, _count)
     t44 = 1.0/np.sqrt(t43)
     t45 = t6 - t40*t40
-    if not np.all(t45 > 0.0):
+    if np.any(t45 <= 0.0):
         _status, t45 = _failing("dnehookperpparpar4.forward_dynamics_many: the mass matrix is not positive definite", _status, t45, 4, _count)
     t46 = 1.0/np.sqrt(t45)
     t47 = (tau1 - (Lcog1*m_1*t18 + t38 - L_1*(s4*(t3*t27*t27 - m_4*(s4*t18 + c4*t28)) - c4*t37) + s2*s3*t35 + c2*(Lcog2*t31 - (c3*t35 + L_2*t34)) + L_1*(t31 - t34)))*t39

@@ -99,7 +99,7 @@ function [qdd, status] = dnehookperpparpar4_forward_dynamics(q, qd, tau, p, g)
   t15 = c2*(t1 + t8 + t11) - s2*t9;
   t16 = c2*s2;
   t17 = Lcog1*Lcog1*m_1 + t6 + L_1*(t7 + t7 + L_1*m_4) + t13 + s2*s2*(t10 - t13) - (t5*c3*s3 + L_2*t9)*(t16 + t16) + L_1*(t15 + t15 + L_1*(m_2 + m_3));
-  if ~(t17 > 0)
+  if t17 <= 0
     status = 1;
     qdd = nan(4, 1);
     if nargout < 2
@@ -107,7 +107,7 @@ function [qdd, status] = dnehookperpparpar4_forward_dynamics(q, qd, tau, p, g)
     end
     return;
   end
-  if ~(t14 > 0)
+  if t14 <= 0
     status = 2;
     qdd = nan(4, 1);
     if nargout < 2
@@ -141,7 +141,7 @@ function [qdd, status] = dnehookperpparpar4_forward_dynamics(q, qd, tau, p, g)
   t41 = 1.0/sqrt(t14);
   t42 = (t5 + L_2*t8)*t41;
   t43 = t5 - t42*t42;
-  if ~(t43 > 0)
+  if t43 <= 0
     status = 3;
     qdd = nan(4, 1);
     if nargout < 2
@@ -151,7 +151,7 @@ function [qdd, status] = dnehookperpparpar4_forward_dynamics(q, qd, tau, p, g)
   end
   t44 = 1.0/sqrt(t43);
   t45 = t6 - t40*t40;
-  if ~(t45 > 0)
+  if t45 <= 0
     status = 4;
     qdd = nan(4, 1);
     if nargout < 2

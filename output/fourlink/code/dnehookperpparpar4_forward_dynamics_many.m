@@ -105,12 +105,12 @@ function [qdd, status] = dnehookperpparpar4_forward_dynamics_many(q, qd, tau, p,
   t15 = c2.*(t1 + t8 + t11) - s2.*t9;
   t16 = c2.*s2;
   t17 = Lcog1.*Lcog1.*m_1 + t6 + L_1.*(t7 + t7 + L_1.*m_4) + t13 + s2.*s2.*(t10 - t13) - (t5.*c3.*s3 + L_2.*t9).*(t16 + t16) + L_1.*(t15 + t15 + L_1.*(m_2 + m_3));
-  bad = ~(t17 > 0);
+  bad = t17 <= 0;
   if any(bad)
     status(status == 0 & bad) = 1;
     t17(bad) = NaN;
   end
-  bad = ~(t14 > 0);
+  bad = t14 <= 0;
   if any(bad)
     status(status == 0 & bad) = 2;
     t14(bad) = NaN;
@@ -141,14 +141,14 @@ function [qdd, status] = dnehookperpparpar4_forward_dynamics_many(q, qd, tau, p,
   t41 = 1.0./sqrt(t14);
   t42 = (t5 + L_2.*t8).*t41;
   t43 = t5 - t42.*t42;
-  bad = ~(t43 > 0);
+  bad = t43 <= 0;
   if any(bad)
     status(status == 0 & bad) = 3;
     t43(bad) = NaN;
   end
   t44 = 1.0./sqrt(t43);
   t45 = t6 - t40.*t40;
-  bad = ~(t45 > 0);
+  bad = t45 <= 0;
   if any(bad)
     status(status == 0 & bad) = 4;
     t45(bad) = NaN;

@@ -256,7 +256,9 @@ def _failing(message, status, pivot, k, count):
     parameters alone fails in every state that has not failed yet: nothing more to find."""
     if status is None:
         status = np.zeros(count, dtype=int)
-    bad = ~np.greater(pivot, 0.0)  # a NumPy bool for a number too (~ of Python's False is -1)
+    # a NumPy bool for a number too; a NaN pivot (a state's NaN q) is no failure of M: that state's NaN, which
+    # goes on to its results (it was 'not positive definite', and stopped every state of the call)
+    bad = np.less_equal(pivot, 0.0)
     status[bad & (status == 0)] = k
     if np.ndim(pivot) == 0:
         raise _not_definite(message, status, k)
@@ -1045,9 +1047,9 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t15 = c2*(t1 + t8 + t11) - s2*t9
     t16 = c2*s2
     t17 = Lcog1*Lcog1*m_1 + t6 - t6*s4*s4 + L_1*(t7 + t7 + L_1*m_4) + t13 + s2*s2*(t10 - t13) - (t5*c3*s3 + L_2*t9)*(t16 + t16) + L_1*(t15 + t15 + L_1*(m_2 + m_3))
-    if not np.all(t17 > 0.0):
+    if np.any(t17 <= 0.0):
         _status, t17 = _failing("dnehookperpparperp4.forward_dynamics_many: the mass matrix is not positive definite", _status, t17, 1, _count)
-    if not np.all(t14 > 0.0):
+    if np.any(t14 <= 0.0):
         _status, t14 = _failing("dnehookperpparperp4.forward_dynamics_many: the mass matrix is not positive definite", _status, t14, 2, _count)
     t18 = c1*gy - s1*gx
     t19 = s2*qd1
@@ -1074,9 +1076,9 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t40 = 1.0/np.sqrt(t14)
     t41 = (t5 + L_2*t8)*t40
     t42 = t5 - t41*t41
-    if not np.all(t42 > 0.0):
+    if np.any(t42 <= 0.0):
         _status, t42 = _failing("dnehookperpparperp4.forward_dynamics_many: the mass matrix is not positive definite", _status, t42, 3, _count)
-    if not np.all(t6 > 0.0):
+    if np.any(t6 <= 0.0):
         _status, t6 = _failing("dnehookperpparperp4.forward_dynamics_many: the mass matrix is not positive definite", _status, t6, 4, _count)
     t43 = 1.0/np.sqrt(t42)
     t44 = 1.0/np.sqrt(t6)

@@ -99,7 +99,7 @@ function [qdd, status] = dnehookperpparperp4_forward_dynamics(q, qd, tau, p, g)
   t15 = c2*(t1 + t8 + t11) - s2*t9;
   t16 = c2*s2;
   t17 = Lcog1*Lcog1*m_1 + t6 - t6*s4*s4 + L_1*(t7 + t7 + L_1*m_4) + t13 + s2*s2*(t10 - t13) - (t5*c3*s3 + L_2*t9)*(t16 + t16) + L_1*(t15 + t15 + L_1*(m_2 + m_3));
-  if ~(t17 > 0)
+  if t17 <= 0
     status = 1;
     qdd = nan(4, 1);
     if nargout < 2
@@ -107,7 +107,7 @@ function [qdd, status] = dnehookperpparperp4_forward_dynamics(q, qd, tau, p, g)
     end
     return;
   end
-  if ~(t14 > 0)
+  if t14 <= 0
     status = 2;
     qdd = nan(4, 1);
     if nargout < 2
@@ -140,7 +140,7 @@ function [qdd, status] = dnehookperpparperp4_forward_dynamics(q, qd, tau, p, g)
   t40 = 1.0/sqrt(t14);
   t41 = (t5 + L_2*t8)*t40;
   t42 = t5 - t41*t41;
-  if ~(t42 > 0)
+  if t42 <= 0
     status = 3;
     qdd = nan(4, 1);
     if nargout < 2
@@ -148,7 +148,7 @@ function [qdd, status] = dnehookperpparperp4_forward_dynamics(q, qd, tau, p, g)
     end
     return;
   end
-  if ~(t6 > 0)
+  if t6 <= 0
     status = 4;
     qdd = nan(4, 1);
     if nargout < 2

@@ -256,7 +256,9 @@ def _failing(message, status, pivot, k, count):
     parameters alone fails in every state that has not failed yet: nothing more to find."""
     if status is None:
         status = np.zeros(count, dtype=int)
-    bad = ~np.greater(pivot, 0.0)  # a NumPy bool for a number too (~ of Python's False is -1)
+    # a NumPy bool for a number too; a NaN pivot (a state's NaN q) is no failure of M: that state's NaN, which
+    # goes on to its results (it was 'not positive definite', and stopped every state of the call)
+    bad = np.less_equal(pivot, 0.0)
     status[bad & (status == 0)] = k
     if np.ndim(pivot) == 0:
         raise _not_definite(message, status, k)
@@ -1045,9 +1047,9 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t14 = c2*(t1 + t7 + t10) - s2*t8
     t15 = c2*s2
     t16 = Lcog1*Lcog1*m_1 + t6*s4*s4 + L_1*L_1*m_4 + t12 + s2*s2*(t9 - t12) - (t5*c3*s3 + L_2*t8)*(t15 + t15) + L_1*(t14 + t14 + L_1*(m_2 + m_3))
-    if not np.all(t16 > 0.0):
+    if np.any(t16 <= 0.0):
         _status, t16 = _failing("dnehookperpparperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t16, 1, _count)
-    if not np.all(t13 > 0.0):
+    if np.any(t13 <= 0.0):
         _status, t13 = _failing("dnehookperpparperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t13, 2, _count)
     t17 = c1*gy - s1*gx
     t18 = s2*qd1
@@ -1076,11 +1078,11 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t41 = 1.0/np.sqrt(t13)
     t42 = (t5 + L_2*t7)*t41
     t43 = t5 - t42*t42
-    if not np.all(t43 > 0.0):
+    if np.any(t43 <= 0.0):
         _status, t43 = _failing("dnehookperpparperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t43, 3, _count)
     t44 = 1.0/np.sqrt(t43)
     t45 = t6 - t40*t40
-    if not np.all(t45 > 0.0):
+    if np.any(t45 <= 0.0):
         _status, t45 = _failing("dnehookperpparperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t45, 4, _count)
     t46 = 1.0/np.sqrt(t45)
     t47 = (tau1 - (Lcog1*m_1*t17 + s4*Lcog4*(t3*(t28 + t28) - m_4*t29) - L_1*(s4*(m_4*(c4*gz - s4*t17) + t3*(t27*t27 + qd4*qd4)) - c4*t38) + s2*s3*t36 + c2*(Lcog2*t32 - (c3*t36 + L_2*t35)) + L_1*(t32 - t35)))*t39

@@ -98,7 +98,7 @@ function [qdd, status] = dnehookperpparperz4_forward_dynamics(q, qd, tau, p, g)
   t14 = c2*(t1 + t7 + t10) - s2*t8;
   t15 = c2*s2;
   t16 = Lcog1*Lcog1*m_1 + t6*s4*s4 + L_1*L_1*m_4 + t12 + s2*s2*(t9 - t12) - (t5*c3*s3 + L_2*t8)*(t15 + t15) + L_1*(t14 + t14 + L_1*(m_2 + m_3));
-  if ~(t16 > 0)
+  if t16 <= 0
     status = 1;
     qdd = nan(4, 1);
     if nargout < 2
@@ -106,7 +106,7 @@ function [qdd, status] = dnehookperpparperz4_forward_dynamics(q, qd, tau, p, g)
     end
     return;
   end
-  if ~(t13 > 0)
+  if t13 <= 0
     status = 2;
     qdd = nan(4, 1);
     if nargout < 2
@@ -141,7 +141,7 @@ function [qdd, status] = dnehookperpparperz4_forward_dynamics(q, qd, tau, p, g)
   t41 = 1.0/sqrt(t13);
   t42 = (t5 + L_2*t7)*t41;
   t43 = t5 - t42*t42;
-  if ~(t43 > 0)
+  if t43 <= 0
     status = 3;
     qdd = nan(4, 1);
     if nargout < 2
@@ -151,7 +151,7 @@ function [qdd, status] = dnehookperpparperz4_forward_dynamics(q, qd, tau, p, g)
   end
   t44 = 1.0/sqrt(t43);
   t45 = t6 - t40*t40;
-  if ~(t45 > 0)
+  if t45 <= 0
     status = 4;
     qdd = nan(4, 1);
     if nargout < 2

@@ -104,12 +104,12 @@ function [qdd, status] = dnehookperpparperz4_forward_dynamics_many(q, qd, tau, p
   t14 = c2.*(t1 + t7 + t10) - s2.*t8;
   t15 = c2.*s2;
   t16 = Lcog1.*Lcog1.*m_1 + t6.*s4.*s4 + L_1.*L_1.*m_4 + t12 + s2.*s2.*(t9 - t12) - (t5.*c3.*s3 + L_2.*t8).*(t15 + t15) + L_1.*(t14 + t14 + L_1.*(m_2 + m_3));
-  bad = ~(t16 > 0);
+  bad = t16 <= 0;
   if any(bad)
     status(status == 0 & bad) = 1;
     t16(bad) = NaN;
   end
-  bad = ~(t13 > 0);
+  bad = t13 <= 0;
   if any(bad)
     status(status == 0 & bad) = 2;
     t13(bad) = NaN;
@@ -141,14 +141,14 @@ function [qdd, status] = dnehookperpparperz4_forward_dynamics_many(q, qd, tau, p
   t41 = 1.0./sqrt(t13);
   t42 = (t5 + L_2.*t7).*t41;
   t43 = t5 - t42.*t42;
-  bad = ~(t43 > 0);
+  bad = t43 <= 0;
   if any(bad)
     status(status == 0 & bad) = 3;
     t43(bad) = NaN;
   end
   t44 = 1.0./sqrt(t43);
   t45 = t6 - t40.*t40;
-  bad = ~(t45 > 0);
+  bad = t45 <= 0;
   if any(bad)
     status(status == 0 & bad) = 4;
     t45(bad) = NaN;

@@ -256,7 +256,9 @@ def _failing(message, status, pivot, k, count):
     parameters alone fails in every state that has not failed yet: nothing more to find."""
     if status is None:
         status = np.zeros(count, dtype=int)
-    bad = ~np.greater(pivot, 0.0)  # a NumPy bool for a number too (~ of Python's False is -1)
+    # a NumPy bool for a number too; a NaN pivot (a state's NaN q) is no failure of M: that state's NaN, which
+    # goes on to its results (it was 'not positive definite', and stopped every state of the call)
+    bad = np.less_equal(pivot, 0.0)
     status[bad & (status == 0)] = k
     if np.ndim(pivot) == 0:
         raise _not_definite(message, status, k)
@@ -1100,7 +1102,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t12 = t4 + t5 + t11
     t13 = c2*(t1 + t8 + t10)
     t14 = Lcog1*Lcog1*m_1 + t6 + L_1*(t7 + t7 + L_1*m_4) + t12 + s2*s2*(t9 - t12) + L_1*(t13 + t13 + L_1*(m_2 + m_3))
-    if not np.all(t14 > 0.0):
+    if np.any(t14 <= 0.0):
         _status, t14 = _failing("dnehookperpperppar4.forward_dynamics_many: the mass matrix is not positive definite", _status, t14, 1, _count)
     t15 = c1*gy - s1*gx
     t16 = s2*qd1
@@ -1129,18 +1131,18 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t39 = (c2*(t5 + L_2*t8) + L_1*t8)*t37
     t40 = (t6 + L_1*t7)*t37
     t41 = t4 + t5 - t9 + t11 - t38*t38
-    if not np.all(t41 > 0.0):
+    if np.any(t41 <= 0.0):
         _status, t41 = _failing("dnehookperpperppar4.forward_dynamics_many: the mass matrix is not positive definite", _status, t41, 2, _count)
     t42 = 1.0/np.sqrt(t41)
     t43 = t42*t38*t39
     t44 = t42*t38*t40
     t45 = t5 - (t39*t39 + t43*t43)
-    if not np.all(t45 > 0.0):
+    if np.any(t45 <= 0.0):
         _status, t45 = _failing("dnehookperpperppar4.forward_dynamics_many: the mass matrix is not positive definite", _status, t45, 3, _count)
     t46 = 1.0/np.sqrt(t45)
     t47 = t46*(t39*t40 + t43*t44)
     t48 = t6 - (t47*t47 + t40*t40 + t44*t44)
-    if not np.all(t48 > 0.0):
+    if np.any(t48 <= 0.0):
         _status, t48 = _failing("dnehookperpperppar4.forward_dynamics_many: the mass matrix is not positive definite", _status, t48, 4, _count)
     t49 = 1.0/np.sqrt(t48)
     t50 = (tau1 - (Lcog1*m_1*t15 + t35 - L_1*(s4*(t3*t24*t24 - m_4*(s4*t15 + c4*t25)) - c4*t34) + s2*s3*t32 + c2*(Lcog2*t28 - (t33 - L_2*t36)) + L_1*(t28 + t36)))*t37

@@ -102,7 +102,7 @@ function [qdd, status] = dnehookperpperppar4_forward_dynamics_many(q, qd, tau, p
   t12 = t4 + t5 + t11;
   t13 = c2.*(t1 + t8 + t10);
   t14 = Lcog1.*Lcog1.*m_1 + t6 + L_1.*(t7 + t7 + L_1.*m_4) + t12 + s2.*s2.*(t9 - t12) + L_1.*(t13 + t13 + L_1.*(m_2 + m_3));
-  bad = ~(t14 > 0);
+  bad = t14 <= 0;
   if any(bad)
     status(status == 0 & bad) = 1;
     t14(bad) = NaN;
@@ -134,7 +134,7 @@ function [qdd, status] = dnehookperpperppar4_forward_dynamics_many(q, qd, tau, p
   t39 = (c2.*(t5 + L_2.*t8) + L_1.*t8).*t37;
   t40 = (t6 + L_1.*t7).*t37;
   t41 = t4 + t5 - t9 + t11 - t38.*t38;
-  bad = ~(t41 > 0);
+  bad = t41 <= 0;
   if any(bad)
     status(status == 0 & bad) = 2;
     t41(bad) = NaN;
@@ -143,7 +143,7 @@ function [qdd, status] = dnehookperpperppar4_forward_dynamics_many(q, qd, tau, p
   t43 = t42.*t38.*t39;
   t44 = t42.*t38.*t40;
   t45 = t5 - (t39.*t39 + t43.*t43);
-  bad = ~(t45 > 0);
+  bad = t45 <= 0;
   if any(bad)
     status(status == 0 & bad) = 3;
     t45(bad) = NaN;
@@ -151,7 +151,7 @@ function [qdd, status] = dnehookperpperppar4_forward_dynamics_many(q, qd, tau, p
   t46 = 1.0./sqrt(t45);
   t47 = t46.*(t39.*t40 + t43.*t44);
   t48 = t6 - (t47.*t47 + t40.*t40 + t44.*t44);
-  bad = ~(t48 > 0);
+  bad = t48 <= 0;
   if any(bad)
     status(status == 0 & bad) = 4;
     t48(bad) = NaN;

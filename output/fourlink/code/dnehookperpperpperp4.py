@@ -259,7 +259,9 @@ def _failing(message, status, pivot, k, count):
     parameters alone fails in every state that has not failed yet: nothing more to find."""
     if status is None:
         status = np.zeros(count, dtype=int)
-    bad = ~np.greater(pivot, 0.0)  # a NumPy bool for a number too (~ of Python's False is -1)
+    # a NumPy bool for a number too; a NaN pivot (a state's NaN q) is no failure of M: that state's NaN, which
+    # goes on to its results (it was 'not positive definite', and stopped every state of the call)
+    bad = np.less_equal(pivot, 0.0)
     status[bad & (status == 0)] = k
     if np.ndim(pivot) == 0:
         raise _not_definite(message, status, k)
@@ -1096,7 +1098,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t12 = t4 + t5 + t11
     t13 = c2*(t1 + t8 + t10)
     t14 = Lcog1*Lcog1*m_1 + t6 - t6*s4*s4 + L_1*(t7 + t7 + L_1*m_4) + t12 + s2*s2*(t9 - t12) + L_1*(t13 + t13 + L_1*(m_2 + m_3))
-    if not np.all(t14 > 0.0):
+    if np.any(t14 <= 0.0):
         _status, t14 = _failing("dnehookperpperpperp4.forward_dynamics_many: the mass matrix is not positive definite", _status, t14, 1, _count)
     t15 = c1*gy - s1*gx
     t16 = s2*qd1
@@ -1124,14 +1126,14 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t38 = s2*(t5*c3*s3 + L_2*s3*t2)*t37
     t39 = (c2*(t5 + L_2*t8) + L_1*t8)*t37
     t40 = t4 + t5 - t9 + t11 - t38*t38
-    if not np.all(t40 > 0.0):
+    if np.any(t40 <= 0.0):
         _status, t40 = _failing("dnehookperpperpperp4.forward_dynamics_many: the mass matrix is not positive definite", _status, t40, 2, _count)
     t41 = 1.0/np.sqrt(t40)
     t42 = t41*t38*t39
     t43 = t5 - (t39*t39 + t42*t42)
-    if not np.all(t43 > 0.0):
+    if np.any(t43 <= 0.0):
         _status, t43 = _failing("dnehookperpperpperp4.forward_dynamics_many: the mass matrix is not positive definite", _status, t43, 3, _count)
-    if not np.all(t6 > 0.0):
+    if np.any(t6 <= 0.0):
         _status, t6 = _failing("dnehookperpperpperp4.forward_dynamics_many: the mass matrix is not positive definite", _status, t6, 4, _count)
     t44 = 1.0/np.sqrt(t43)
     t45 = 1.0/np.sqrt(t6)

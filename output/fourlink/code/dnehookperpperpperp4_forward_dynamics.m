@@ -96,7 +96,7 @@ function [qdd, status] = dnehookperpperpperp4_forward_dynamics(q, qd, tau, p, g)
   t12 = t4 + t5 + t11;
   t13 = c2*(t1 + t8 + t10);
   t14 = Lcog1*Lcog1*m_1 + t6 - t6*s4*s4 + L_1*(t7 + t7 + L_1*m_4) + t12 + s2*s2*(t9 - t12) + L_1*(t13 + t13 + L_1*(m_2 + m_3));
-  if ~(t14 > 0)
+  if t14 <= 0
     status = 1;
     qdd = nan(4, 1);
     if nargout < 2
@@ -130,7 +130,7 @@ function [qdd, status] = dnehookperpperpperp4_forward_dynamics(q, qd, tau, p, g)
   t38 = s2*(t5*c3*s3 + L_2*s3*t2)*t37;
   t39 = (c2*(t5 + L_2*t8) + L_1*t8)*t37;
   t40 = t4 + t5 - t9 + t11 - t38*t38;
-  if ~(t40 > 0)
+  if t40 <= 0
     status = 2;
     qdd = nan(4, 1);
     if nargout < 2
@@ -141,7 +141,7 @@ function [qdd, status] = dnehookperpperpperp4_forward_dynamics(q, qd, tau, p, g)
   t41 = 1.0/sqrt(t40);
   t42 = t41*t38*t39;
   t43 = t5 - (t39*t39 + t42*t42);
-  if ~(t43 > 0)
+  if t43 <= 0
     status = 3;
     qdd = nan(4, 1);
     if nargout < 2
@@ -149,7 +149,7 @@ function [qdd, status] = dnehookperpperpperp4_forward_dynamics(q, qd, tau, p, g)
     end
     return;
   end
-  if ~(t6 > 0)
+  if t6 <= 0
     status = 4;
     qdd = nan(4, 1);
     if nargout < 2

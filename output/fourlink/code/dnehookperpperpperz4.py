@@ -259,7 +259,9 @@ def _failing(message, status, pivot, k, count):
     parameters alone fails in every state that has not failed yet: nothing more to find."""
     if status is None:
         status = np.zeros(count, dtype=int)
-    bad = ~np.greater(pivot, 0.0)  # a NumPy bool for a number too (~ of Python's False is -1)
+    # a NumPy bool for a number too; a NaN pivot (a state's NaN q) is no failure of M: that state's NaN, which
+    # goes on to its results (it was 'not positive definite', and stopped every state of the call)
+    bad = np.less_equal(pivot, 0.0)
     status[bad & (status == 0)] = k
     if np.ndim(pivot) == 0:
         raise _not_definite(message, status, k)
@@ -1108,7 +1110,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t11 = t4 + t5 + t10
     t12 = c2*(t1 + t7 + t9)
     t13 = Lcog1*Lcog1*m_1 + t6*s4*s4 + L_1*L_1*m_4 + t11 + s2*s2*(t8 - t11) + L_1*(t12 + t12 + L_1*(m_2 + m_3))
-    if not np.all(t13 > 0.0):
+    if np.any(t13 <= 0.0):
         _status, t13 = _failing("dnehookperpperpperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t13, 1, _count)
     t14 = c1*gy - s1*gx
     t15 = s2*qd1
@@ -1138,18 +1140,18 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t39 = (c2*(t5 + L_2*t7) + L_1*t7)*t37
     t40 = L_1*c4*t3*t37
     t41 = t4 + t5 - t8 + t10 - t38*t38
-    if not np.all(t41 > 0.0):
+    if np.any(t41 <= 0.0):
         _status, t41 = _failing("dnehookperpperpperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t41, 2, _count)
     t42 = 1.0/np.sqrt(t41)
     t43 = t42*t38*t39
     t44 = t42*t38*t40
     t45 = t5 - (t39*t39 + t43*t43)
-    if not np.all(t45 > 0.0):
+    if np.any(t45 <= 0.0):
         _status, t45 = _failing("dnehookperpperpperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t45, 3, _count)
     t46 = 1.0/np.sqrt(t45)
     t47 = t46*(t39*t40 + t43*t44)
     t48 = t6 - (t47*t47 + t40*t40 + t44*t44)
-    if not np.all(t48 > 0.0):
+    if np.any(t48 <= 0.0):
         _status, t48 = _failing("dnehookperpperpperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t48, 4, _count)
     t49 = 1.0/np.sqrt(t48)
     t50 = (tau1 - (Lcog1*m_1*t14 + s4*Lcog4*(t3*(t25 + t25) - m_4*t26) - L_1*(s4*(m_4*(c4*gz - s4*t14) + t3*(t24*t24 + qd4*qd4)) - c4*t35) + s2*s3*t33 + c2*(Lcog2*t29 - (t34 - L_2*t36)) + L_1*(t29 + t36)))*t37

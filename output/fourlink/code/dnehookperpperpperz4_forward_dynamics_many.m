@@ -101,7 +101,7 @@ function [qdd, status] = dnehookperpperpperz4_forward_dynamics_many(q, qd, tau, 
   t11 = t4 + t5 + t10;
   t12 = c2.*(t1 + t7 + t9);
   t13 = Lcog1.*Lcog1.*m_1 + t6.*s4.*s4 + L_1.*L_1.*m_4 + t11 + s2.*s2.*(t8 - t11) + L_1.*(t12 + t12 + L_1.*(m_2 + m_3));
-  bad = ~(t13 > 0);
+  bad = t13 <= 0;
   if any(bad)
     status(status == 0 & bad) = 1;
     t13(bad) = NaN;
@@ -134,7 +134,7 @@ function [qdd, status] = dnehookperpperpperz4_forward_dynamics_many(q, qd, tau, 
   t39 = (c2.*(t5 + L_2.*t7) + L_1.*t7).*t37;
   t40 = L_1.*c4.*t3.*t37;
   t41 = t4 + t5 - t8 + t10 - t38.*t38;
-  bad = ~(t41 > 0);
+  bad = t41 <= 0;
   if any(bad)
     status(status == 0 & bad) = 2;
     t41(bad) = NaN;
@@ -143,7 +143,7 @@ function [qdd, status] = dnehookperpperpperz4_forward_dynamics_many(q, qd, tau, 
   t43 = t42.*t38.*t39;
   t44 = t42.*t38.*t40;
   t45 = t5 - (t39.*t39 + t43.*t43);
-  bad = ~(t45 > 0);
+  bad = t45 <= 0;
   if any(bad)
     status(status == 0 & bad) = 3;
     t45(bad) = NaN;
@@ -151,7 +151,7 @@ function [qdd, status] = dnehookperpperpperz4_forward_dynamics_many(q, qd, tau, 
   t46 = 1.0./sqrt(t45);
   t47 = t46.*(t39.*t40 + t43.*t44);
   t48 = t6 - (t47.*t47 + t40.*t40 + t44.*t44);
-  bad = ~(t48 > 0);
+  bad = t48 <= 0;
   if any(bad)
     status(status == 0 & bad) = 4;
     t48(bad) = NaN;

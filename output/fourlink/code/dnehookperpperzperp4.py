@@ -259,7 +259,9 @@ def _failing(message, status, pivot, k, count):
     parameters alone fails in every state that has not failed yet: nothing more to find."""
     if status is None:
         status = np.zeros(count, dtype=int)
-    bad = ~np.greater(pivot, 0.0)  # a NumPy bool for a number too (~ of Python's False is -1)
+    # a NumPy bool for a number too; a NaN pivot (a state's NaN q) is no failure of M: that state's NaN, which
+    # goes on to its results (it was 'not positive definite', and stopped every state of the call)
+    bad = np.less_equal(pivot, 0.0)
     status[bad & (status == 0)] = k
     if np.ndim(pivot) == 0:
         raise _not_definite(message, status, k)
@@ -1120,7 +1122,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t15 = c2*(t1 + t10) - s2*t8
     t16 = c2*s2
     t17 = Lcog1*Lcog1*m_1 + t6 - t6*s4*s4 + L_1*(t7 + t7 + L_1*m_4) + t14 + s2*s2*(t5 - t14) - t12*(t16 + t16) + L_1*(t15 + t15 + L_1*(m_2 + m_3))
-    if not np.all(t17 > 0.0):
+    if np.any(t17 <= 0.0):
         _status, t17 = _failing("dnehookperpperzperp4.forward_dynamics_many: the mass matrix is not positive definite", _status, t17, 1, _count)
     t18 = c1*gy - s1*gx
     t19 = s2*qd1
@@ -1148,14 +1150,14 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t41 = (s2*t13 + c2*t5*c3*s3)*t40
     t42 = (s2*t5 - c2*t12 - L_1*t8)*t40
     t43 = t4 + t9 + t11 - t41*t41
-    if not np.all(t43 > 0.0):
+    if np.any(t43 <= 0.0):
         _status, t43 = _failing("dnehookperpperzperp4.forward_dynamics_many: the mass matrix is not positive definite", _status, t43, 2, _count)
     t44 = 1.0/np.sqrt(t43)
     t45 = t44*(t13 - t41*t42)
     t46 = t5 - (t42*t42 + t45*t45)
-    if not np.all(t46 > 0.0):
+    if np.any(t46 <= 0.0):
         _status, t46 = _failing("dnehookperpperzperp4.forward_dynamics_many: the mass matrix is not positive definite", _status, t46, 3, _count)
-    if not np.all(t6 > 0.0):
+    if np.any(t6 <= 0.0):
         _status, t6 = _failing("dnehookperpperzperp4.forward_dynamics_many: the mass matrix is not positive definite", _status, t6, 4, _count)
     t47 = 1.0/np.sqrt(t46)
     t48 = 1.0/np.sqrt(t6)

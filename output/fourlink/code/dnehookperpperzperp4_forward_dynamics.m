@@ -99,7 +99,7 @@ function [qdd, status] = dnehookperpperzperp4_forward_dynamics(q, qd, tau, p, g)
   t15 = c2*(t1 + t10) - s2*t8;
   t16 = c2*s2;
   t17 = Lcog1*Lcog1*m_1 + t6 - t6*s4*s4 + L_1*(t7 + t7 + L_1*m_4) + t14 + s2*s2*(t5 - t14) - t12*(t16 + t16) + L_1*(t15 + t15 + L_1*(m_2 + m_3));
-  if ~(t17 > 0)
+  if t17 <= 0
     status = 1;
     qdd = nan(4, 1);
     if nargout < 2
@@ -133,7 +133,7 @@ function [qdd, status] = dnehookperpperzperp4_forward_dynamics(q, qd, tau, p, g)
   t41 = (s2*t13 + c2*t5*c3*s3)*t40;
   t42 = (s2*t5 - c2*t12 - L_1*t8)*t40;
   t43 = t4 + t9 + t11 - t41*t41;
-  if ~(t43 > 0)
+  if t43 <= 0
     status = 2;
     qdd = nan(4, 1);
     if nargout < 2
@@ -144,7 +144,7 @@ function [qdd, status] = dnehookperpperzperp4_forward_dynamics(q, qd, tau, p, g)
   t44 = 1.0/sqrt(t43);
   t45 = t44*(t13 - t41*t42);
   t46 = t5 - (t42*t42 + t45*t45);
-  if ~(t46 > 0)
+  if t46 <= 0
     status = 3;
     qdd = nan(4, 1);
     if nargout < 2
@@ -152,7 +152,7 @@ function [qdd, status] = dnehookperpperzperp4_forward_dynamics(q, qd, tau, p, g)
     end
     return;
   end
-  if ~(t6 > 0)
+  if t6 <= 0
     status = 4;
     qdd = nan(4, 1);
     if nargout < 2

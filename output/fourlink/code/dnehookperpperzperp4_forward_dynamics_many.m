@@ -105,7 +105,7 @@ function [qdd, status] = dnehookperpperzperp4_forward_dynamics_many(q, qd, tau, 
   t15 = c2.*(t1 + t10) - s2.*t8;
   t16 = c2.*s2;
   t17 = Lcog1.*Lcog1.*m_1 + t6 - t6.*s4.*s4 + L_1.*(t7 + t7 + L_1.*m_4) + t14 + s2.*s2.*(t5 - t14) - t12.*(t16 + t16) + L_1.*(t15 + t15 + L_1.*(m_2 + m_3));
-  bad = ~(t17 > 0);
+  bad = t17 <= 0;
   if any(bad)
     status(status == 0 & bad) = 1;
     t17(bad) = NaN;
@@ -136,7 +136,7 @@ function [qdd, status] = dnehookperpperzperp4_forward_dynamics_many(q, qd, tau, 
   t41 = (s2.*t13 + c2.*t5.*c3.*s3).*t40;
   t42 = (s2.*t5 - c2.*t12 - L_1.*t8).*t40;
   t43 = t4 + t9 + t11 - t41.*t41;
-  bad = ~(t43 > 0);
+  bad = t43 <= 0;
   if any(bad)
     status(status == 0 & bad) = 2;
     t43(bad) = NaN;
@@ -144,12 +144,12 @@ function [qdd, status] = dnehookperpperzperp4_forward_dynamics_many(q, qd, tau, 
   t44 = 1.0./sqrt(t43);
   t45 = t44.*(t13 - t41.*t42);
   t46 = t5 - (t42.*t42 + t45.*t45);
-  bad = ~(t46 > 0);
+  bad = t46 <= 0;
   if any(bad)
     status(status == 0 & bad) = 3;
     t46(bad) = NaN;
   end
-  if ~(t6 > 0)
+  if t6 <= 0
     status(status == 0) = 4;
     qdd = nan(S, 4);
     if nargout < 2

@@ -259,7 +259,9 @@ def _failing(message, status, pivot, k, count):
     parameters alone fails in every state that has not failed yet: nothing more to find."""
     if status is None:
         status = np.zeros(count, dtype=int)
-    bad = ~np.greater(pivot, 0.0)  # a NumPy bool for a number too (~ of Python's False is -1)
+    # a NumPy bool for a number too; a NaN pivot (a state's NaN q) is no failure of M: that state's NaN, which
+    # goes on to its results (it was 'not positive definite', and stopped every state of the call)
+    bad = np.less_equal(pivot, 0.0)
     status[bad & (status == 0)] = k
     if np.ndim(pivot) == 0:
         raise _not_definite(message, status, k)
@@ -1132,7 +1134,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t14 = c2*(t1 + t9) - s2*t7
     t15 = c2*s2
     t16 = Lcog1*Lcog1*m_1 + t6*s4*s4 + L_1*L_1*m_4 + t13 + s2*s2*(t5 - t13) - t11*(t15 + t15) + L_1*(t14 + t14 + L_1*(m_2 + m_3))
-    if not np.all(t16 > 0.0):
+    if np.any(t16 <= 0.0):
         _status, t16 = _failing("dnehookperpperzperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t16, 1, _count)
     t17 = c1*gy - s1*gx
     t18 = s2*qd1
@@ -1162,18 +1164,18 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t42 = (s2*t5 - c2*t11 - L_1*t7)*t40
     t43 = L_1*c4*t3*t40
     t44 = t4 + t8 + t10 - t41*t41
-    if not np.all(t44 > 0.0):
+    if np.any(t44 <= 0.0):
         _status, t44 = _failing("dnehookperpperzperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t44, 2, _count)
     t45 = 1.0/np.sqrt(t44)
     t46 = t45*(t12 - t41*t42)
     t47 = t45*t41*t43
     t48 = t5 - (t42*t42 + t46*t46)
-    if not np.all(t48 > 0.0):
+    if np.any(t48 <= 0.0):
         _status, t48 = _failing("dnehookperpperzperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t48, 3, _count)
     t49 = 1.0/np.sqrt(t48)
     t50 = t49*(t42*t43 - t46*t47)
     t51 = t6 - (t50*t50 + t43*t43 + t47*t47)
-    if not np.all(t51 > 0.0):
+    if np.any(t51 <= 0.0):
         _status, t51 = _failing("dnehookperpperzperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t51, 4, _count)
     t52 = 1.0/np.sqrt(t51)
     t53 = (tau1 - (Lcog1*m_1*t17 + s4*Lcog4*(t3*(t28 + t28) - m_4*t29) - L_1*(s4*(m_4*(c4*gz - s4*t17) + t3*(t27*t27 + qd4*qd4)) - c4*t38) + s2*t37 + c2*(Lcog2*t31 - (c3*t36 + L_2*t39)) + L_1*(t31 - t39)))*t40

@@ -104,7 +104,7 @@ function [qdd, status] = dnehookperpperzperz4_forward_dynamics_many(q, qd, tau, 
   t14 = c2.*(t1 + t9) - s2.*t7;
   t15 = c2.*s2;
   t16 = Lcog1.*Lcog1.*m_1 + t6.*s4.*s4 + L_1.*L_1.*m_4 + t13 + s2.*s2.*(t5 - t13) - t11.*(t15 + t15) + L_1.*(t14 + t14 + L_1.*(m_2 + m_3));
-  bad = ~(t16 > 0);
+  bad = t16 <= 0;
   if any(bad)
     status(status == 0 & bad) = 1;
     t16(bad) = NaN;
@@ -137,7 +137,7 @@ function [qdd, status] = dnehookperpperzperz4_forward_dynamics_many(q, qd, tau, 
   t42 = (s2.*t5 - c2.*t11 - L_1.*t7).*t40;
   t43 = L_1.*c4.*t3.*t40;
   t44 = t4 + t8 + t10 - t41.*t41;
-  bad = ~(t44 > 0);
+  bad = t44 <= 0;
   if any(bad)
     status(status == 0 & bad) = 2;
     t44(bad) = NaN;
@@ -146,7 +146,7 @@ function [qdd, status] = dnehookperpperzperz4_forward_dynamics_many(q, qd, tau, 
   t46 = t45.*(t12 - t41.*t42);
   t47 = t45.*t41.*t43;
   t48 = t5 - (t42.*t42 + t46.*t46);
-  bad = ~(t48 > 0);
+  bad = t48 <= 0;
   if any(bad)
     status(status == 0 & bad) = 3;
     t48(bad) = NaN;
@@ -154,7 +154,7 @@ function [qdd, status] = dnehookperpperzperz4_forward_dynamics_many(q, qd, tau, 
   t49 = 1.0./sqrt(t48);
   t50 = t49.*(t42.*t43 - t46.*t47);
   t51 = t6 - (t50.*t50 + t43.*t43 + t47.*t47);
-  bad = ~(t51 > 0);
+  bad = t51 <= 0;
   if any(bad)
     status(status == 0 & bad) = 4;
     t51(bad) = NaN;

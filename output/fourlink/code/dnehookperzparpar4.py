@@ -256,7 +256,9 @@ def _failing(message, status, pivot, k, count):
     parameters alone fails in every state that has not failed yet: nothing more to find."""
     if status is None:
         status = np.zeros(count, dtype=int)
-    bad = ~np.greater(pivot, 0.0)  # a NumPy bool for a number too (~ of Python's False is -1)
+    # a NumPy bool for a number too; a NaN pivot (a state's NaN q) is no failure of M: that state's NaN, which
+    # goes on to its results (it was 'not positive definite', and stopped every state of the call)
+    bad = np.less_equal(pivot, 0.0)
     status[bad & (status == 0)] = k
     if np.ndim(pivot) == 0:
         raise _not_definite(message, status, k)
@@ -1055,7 +1057,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t13 = s2*t9
     t14 = c2*s2
     t15 = Lcog1*Lcog1*m_1 + t6 + L_1*(t7 + t7 + L_1*m_4) + t10 - (s2*s2*(t10 - (t4 + t5 - t10 + t12)) - (t5*c3*s3 + L_2*t9)*(t14 + t14)) + L_1*L_1*(m_2 + m_3)
-    if not np.all(t15 > 0.0):
+    if np.any(t15 <= 0.0):
         _status, t15 = _failing("dnehookperzparpar4.forward_dynamics_many: the mass matrix is not positive definite", _status, t15, 1, _count)
     t16 = c1*gy - s1*gx
     t17 = c2*gz - s2*t16
@@ -1087,18 +1089,18 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t43 = L_1*(t13 - c2*t8)*t41
     t44 = (t6 + L_1*t7)*t41
     t45 = t4 + t5 + t12 - t42*t42
-    if not np.all(t45 > 0.0):
+    if np.any(t45 <= 0.0):
         _status, t45 = _failing("dnehookperzparpar4.forward_dynamics_many: the mass matrix is not positive definite", _status, t45, 2, _count)
     t46 = 1.0/np.sqrt(t45)
     t47 = t46*(t5 + L_2*t8 + t42*t43)
     t48 = t46*t42*t44
     t49 = t5 - (t43*t43 + t47*t47)
-    if not np.all(t49 > 0.0):
+    if np.any(t49 <= 0.0):
         _status, t49 = _failing("dnehookperzparpar4.forward_dynamics_many: the mass matrix is not positive definite", _status, t49, 3, _count)
     t50 = 1.0/np.sqrt(t49)
     t51 = t50*(t43*t44 + t47*t48)
     t52 = t6 - (t51*t51 + t44*t44 + t48*t48)
-    if not np.all(t52 > 0.0):
+    if np.any(t52 <= 0.0):
         _status, t52 = _failing("dnehookperzparpar4.forward_dynamics_many: the mass matrix is not positive definite", _status, t52, 4, _count)
     t53 = 1.0/np.sqrt(t52)
     t54 = (tau1 - (Lcog1*m_1*t16 + t39 - L_1*(s4*(t3*t28*t28 - m_4*(s4*t16 + c4*t29)) - c4*t38) + c2*s3*t36 + s2*(Lcog2*(t1*t24 - m_2*t29) + c3*t36 + L_2*t35) - L_1*(s2*(m_2*t17 + t1*t22 + c3*t33 - s3*t34) - c2*(t30 - t40))))*t41

@@ -97,7 +97,7 @@ function [qdd, status] = dnehookperzparpar4_forward_dynamics(q, qd, tau, p, g)
   t13 = s2*t9;
   t14 = c2*s2;
   t15 = Lcog1*Lcog1*m_1 + t6 + L_1*(t7 + t7 + L_1*m_4) + t10 - (s2*s2*(t10 - (t4 + t5 - t10 + t12)) - (t5*c3*s3 + L_2*t9)*(t14 + t14)) + L_1*L_1*(m_2 + m_3);
-  if ~(t15 > 0)
+  if t15 <= 0
     status = 1;
     qdd = nan(4, 1);
     if nargout < 2
@@ -135,7 +135,7 @@ function [qdd, status] = dnehookperzparpar4_forward_dynamics(q, qd, tau, p, g)
   t43 = L_1*(t13 - c2*t8)*t41;
   t44 = (t6 + L_1*t7)*t41;
   t45 = t4 + t5 + t12 - t42*t42;
-  if ~(t45 > 0)
+  if t45 <= 0
     status = 2;
     qdd = nan(4, 1);
     if nargout < 2
@@ -147,7 +147,7 @@ function [qdd, status] = dnehookperzparpar4_forward_dynamics(q, qd, tau, p, g)
   t47 = t46*(t5 + L_2*t8 + t42*t43);
   t48 = t46*t42*t44;
   t49 = t5 - (t43*t43 + t47*t47);
-  if ~(t49 > 0)
+  if t49 <= 0
     status = 3;
     qdd = nan(4, 1);
     if nargout < 2
@@ -158,7 +158,7 @@ function [qdd, status] = dnehookperzparpar4_forward_dynamics(q, qd, tau, p, g)
   t50 = 1.0/sqrt(t49);
   t51 = t50*(t43*t44 + t47*t48);
   t52 = t6 - (t51*t51 + t44*t44 + t48*t48);
-  if ~(t52 > 0)
+  if t52 <= 0
     status = 4;
     qdd = nan(4, 1);
     if nargout < 2

@@ -103,7 +103,7 @@ function [qdd, status] = dnehookperzparpar4_forward_dynamics_many(q, qd, tau, p,
   t13 = s2.*t9;
   t14 = c2.*s2;
   t15 = Lcog1.*Lcog1.*m_1 + t6 + L_1.*(t7 + t7 + L_1.*m_4) + t10 - (s2.*s2.*(t10 - (t4 + t5 - t10 + t12)) - (t5.*c3.*s3 + L_2.*t9).*(t14 + t14)) + L_1.*L_1.*(m_2 + m_3);
-  bad = ~(t15 > 0);
+  bad = t15 <= 0;
   if any(bad)
     status(status == 0 & bad) = 1;
     t15(bad) = NaN;
@@ -138,7 +138,7 @@ function [qdd, status] = dnehookperzparpar4_forward_dynamics_many(q, qd, tau, p,
   t43 = L_1.*(t13 - c2.*t8).*t41;
   t44 = (t6 + L_1.*t7).*t41;
   t45 = t4 + t5 + t12 - t42.*t42;
-  bad = ~(t45 > 0);
+  bad = t45 <= 0;
   if any(bad)
     status(status == 0 & bad) = 2;
     t45(bad) = NaN;
@@ -147,7 +147,7 @@ function [qdd, status] = dnehookperzparpar4_forward_dynamics_many(q, qd, tau, p,
   t47 = t46.*(t5 + L_2.*t8 + t42.*t43);
   t48 = t46.*t42.*t44;
   t49 = t5 - (t43.*t43 + t47.*t47);
-  bad = ~(t49 > 0);
+  bad = t49 <= 0;
   if any(bad)
     status(status == 0 & bad) = 3;
     t49(bad) = NaN;
@@ -155,7 +155,7 @@ function [qdd, status] = dnehookperzparpar4_forward_dynamics_many(q, qd, tau, p,
   t50 = 1.0./sqrt(t49);
   t51 = t50.*(t43.*t44 + t47.*t48);
   t52 = t6 - (t51.*t51 + t44.*t44 + t48.*t48);
-  bad = ~(t52 > 0);
+  bad = t52 <= 0;
   if any(bad)
     status(status == 0 & bad) = 4;
     t52(bad) = NaN;

@@ -256,7 +256,9 @@ def _failing(message, status, pivot, k, count):
     parameters alone fails in every state that has not failed yet: nothing more to find."""
     if status is None:
         status = np.zeros(count, dtype=int)
-    bad = ~np.greater(pivot, 0.0)  # a NumPy bool for a number too (~ of Python's False is -1)
+    # a NumPy bool for a number too; a NaN pivot (a state's NaN q) is no failure of M: that state's NaN, which
+    # goes on to its results (it was 'not positive definite', and stopped every state of the call)
+    bad = np.less_equal(pivot, 0.0)
     status[bad & (status == 0)] = k
     if np.ndim(pivot) == 0:
         raise _not_definite(message, status, k)
@@ -1067,7 +1069,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t13 = s2*t9
     t14 = c2*s2
     t15 = Lcog1*Lcog1*m_1 + t6 - t6*s4*s4 + L_1*(t7 + t7 + L_1*m_4) + t10 - (s2*s2*(t10 - (t4 + t5 - t10 + t12)) - (t5*c3*s3 + L_2*t9)*(t14 + t14)) + L_1*L_1*(m_2 + m_3)
-    if not np.all(t15 > 0.0):
+    if np.any(t15 <= 0.0):
         _status, t15 = _failing("dnehookperzparperp4.forward_dynamics_many: the mass matrix is not positive definite", _status, t15, 1, _count)
     t16 = c1*gy - s1*gx
     t17 = c2*gz - s2*t16
@@ -1098,14 +1100,14 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t42 = L_1*(c2*(t1 + t8 + t11) - t13)*t41
     t43 = L_1*(t13 - c2*t8)*t41
     t44 = t4 + t5 + t12 - t42*t42
-    if not np.all(t44 > 0.0):
+    if np.any(t44 <= 0.0):
         _status, t44 = _failing("dnehookperzparperp4.forward_dynamics_many: the mass matrix is not positive definite", _status, t44, 2, _count)
     t45 = 1.0/np.sqrt(t44)
     t46 = t45*(t5 + L_2*t8 + t42*t43)
     t47 = t5 - (t43*t43 + t46*t46)
-    if not np.all(t47 > 0.0):
+    if np.any(t47 <= 0.0):
         _status, t47 = _failing("dnehookperzparperp4.forward_dynamics_many: the mass matrix is not positive definite", _status, t47, 3, _count)
-    if not np.all(t6 > 0.0):
+    if np.any(t6 <= 0.0):
         _status, t6 = _failing("dnehookperzparperp4.forward_dynamics_many: the mass matrix is not positive definite", _status, t6, 4, _count)
     t48 = 1.0/np.sqrt(t47)
     t49 = 1.0/np.sqrt(t6)

@@ -97,7 +97,7 @@ function [qdd, status] = dnehookperzparperp4_forward_dynamics(q, qd, tau, p, g)
   t13 = s2*t9;
   t14 = c2*s2;
   t15 = Lcog1*Lcog1*m_1 + t6 - t6*s4*s4 + L_1*(t7 + t7 + L_1*m_4) + t10 - (s2*s2*(t10 - (t4 + t5 - t10 + t12)) - (t5*c3*s3 + L_2*t9)*(t14 + t14)) + L_1*L_1*(m_2 + m_3);
-  if ~(t15 > 0)
+  if t15 <= 0
     status = 1;
     qdd = nan(4, 1);
     if nargout < 2
@@ -134,7 +134,7 @@ function [qdd, status] = dnehookperzparperp4_forward_dynamics(q, qd, tau, p, g)
   t42 = L_1*(c2*(t1 + t8 + t11) - t13)*t41;
   t43 = L_1*(t13 - c2*t8)*t41;
   t44 = t4 + t5 + t12 - t42*t42;
-  if ~(t44 > 0)
+  if t44 <= 0
     status = 2;
     qdd = nan(4, 1);
     if nargout < 2
@@ -145,7 +145,7 @@ function [qdd, status] = dnehookperzparperp4_forward_dynamics(q, qd, tau, p, g)
   t45 = 1.0/sqrt(t44);
   t46 = t45*(t5 + L_2*t8 + t42*t43);
   t47 = t5 - (t43*t43 + t46*t46);
-  if ~(t47 > 0)
+  if t47 <= 0
     status = 3;
     qdd = nan(4, 1);
     if nargout < 2
@@ -153,7 +153,7 @@ function [qdd, status] = dnehookperzparperp4_forward_dynamics(q, qd, tau, p, g)
     end
     return;
   end
-  if ~(t6 > 0)
+  if t6 <= 0
     status = 4;
     qdd = nan(4, 1);
     if nargout < 2

@@ -256,7 +256,9 @@ def _failing(message, status, pivot, k, count):
     parameters alone fails in every state that has not failed yet: nothing more to find."""
     if status is None:
         status = np.zeros(count, dtype=int)
-    bad = ~np.greater(pivot, 0.0)  # a NumPy bool for a number too (~ of Python's False is -1)
+    # a NumPy bool for a number too; a NaN pivot (a state's NaN q) is no failure of M: that state's NaN, which
+    # goes on to its results (it was 'not positive definite', and stopped every state of the call)
+    bad = np.less_equal(pivot, 0.0)
     status[bad & (status == 0)] = k
     if np.ndim(pivot) == 0:
         raise _not_definite(message, status, k)
@@ -1076,7 +1078,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t12 = s2*t8
     t13 = c2*s2
     t14 = Lcog1*Lcog1*m_1 + t6*s4*s4 + L_1*L_1*m_4 + t9 - (s2*s2*(t9 - (t4 + t5 - t9 + t11)) - (t5*c3*s3 + L_2*t8)*(t13 + t13)) + L_1*L_1*(m_2 + m_3)
-    if not np.all(t14 > 0.0):
+    if np.any(t14 <= 0.0):
         _status, t14 = _failing("dnehookperzparperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t14, 1, _count)
     t15 = c1*gy - s1*gx
     t16 = c2*gz - s2*t15
@@ -1109,18 +1111,18 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t43 = L_1*(t12 - c2*t7)*t41
     t44 = L_1*c4*t3*t41
     t45 = t4 + t5 + t11 - t42*t42
-    if not np.all(t45 > 0.0):
+    if np.any(t45 <= 0.0):
         _status, t45 = _failing("dnehookperzparperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t45, 2, _count)
     t46 = 1.0/np.sqrt(t45)
     t47 = t46*(t5 + L_2*t7 + t42*t43)
     t48 = t46*t42*t44
     t49 = t5 - (t43*t43 + t47*t47)
-    if not np.all(t49 > 0.0):
+    if np.any(t49 <= 0.0):
         _status, t49 = _failing("dnehookperzparperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t49, 3, _count)
     t50 = 1.0/np.sqrt(t49)
     t51 = t50*(t43*t44 + t47*t48)
     t52 = t6 - (t51*t51 + t44*t44 + t48*t48)
-    if not np.all(t52 > 0.0):
+    if np.any(t52 <= 0.0):
         _status, t52 = _failing("dnehookperzparperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t52, 4, _count)
     t53 = 1.0/np.sqrt(t52)
     t54 = (tau1 - (Lcog1*m_1*t15 + s4*Lcog4*(t3*(t29 + t29) - m_4*t30) - L_1*(s4*(m_4*(c4*gz - s4*t15) + t3*(t28*t28 + qd4*qd4)) - c4*t39) + c2*s3*t37 + s2*(Lcog2*(t1*t23 - m_2*t30) + c3*t37 + L_2*t36) - L_1*(s2*(m_2*t16 + t1*t21 + c3*t34 - s3*t35) - c2*(t31 - t40))))*t41

@@ -95,7 +95,7 @@ function [qdd, status] = dnehookperzperppar4_forward_dynamics(q, qd, tau, p, g)
   t11 = L_2*m_3;
   t12 = L_2*(t8 + t8 + t11);
   t13 = Lcog1*Lcog1*m_1 + t6 + L_1*(t7 + t7 + L_1*m_4) + t10 - s2*s2*(t10 - (t4 + t5 + t12)) + L_1*(t9 + t9 + L_1*(m_2 + m_3));
-  if ~(t13 > 0)
+  if t13 <= 0
     status = 1;
     qdd = nan(4, 1);
     if nargout < 2
@@ -132,7 +132,7 @@ function [qdd, status] = dnehookperzperppar4_forward_dynamics(q, qd, tau, p, g)
   t40 = (s2*(t5 + L_2*t8) + L_1*s2*t9)*t38;
   t41 = (t6 + L_1*t7)*t38;
   t42 = t4 + t5 - t10 + t12 - t39*t39;
-  if ~(t42 > 0)
+  if t42 <= 0
     status = 2;
     qdd = nan(4, 1);
     if nargout < 2
@@ -144,7 +144,7 @@ function [qdd, status] = dnehookperzperppar4_forward_dynamics(q, qd, tau, p, g)
   t44 = t43*t39*t40;
   t45 = t43*t39*t41;
   t46 = t5 - (t40*t40 + t44*t44);
-  if ~(t46 > 0)
+  if t46 <= 0
     status = 3;
     qdd = nan(4, 1);
     if nargout < 2
@@ -155,7 +155,7 @@ function [qdd, status] = dnehookperzperppar4_forward_dynamics(q, qd, tau, p, g)
   t47 = 1.0/sqrt(t46);
   t48 = t47*(t40*t41 + t44*t45);
   t49 = t6 - (t48*t48 + t41*t41 + t45*t45);
-  if ~(t49 > 0)
+  if t49 <= 0
     status = 4;
     qdd = nan(4, 1);
     if nargout < 2

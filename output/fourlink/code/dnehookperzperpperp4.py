@@ -256,7 +256,9 @@ def _failing(message, status, pivot, k, count):
     parameters alone fails in every state that has not failed yet: nothing more to find."""
     if status is None:
         status = np.zeros(count, dtype=int)
-    bad = ~np.greater(pivot, 0.0)  # a NumPy bool for a number too (~ of Python's False is -1)
+    # a NumPy bool for a number too; a NaN pivot (a state's NaN q) is no failure of M: that state's NaN, which
+    # goes on to its results (it was 'not positive definite', and stopped every state of the call)
+    bad = np.less_equal(pivot, 0.0)
     status[bad & (status == 0)] = k
     if np.ndim(pivot) == 0:
         raise _not_definite(message, status, k)
@@ -1089,7 +1091,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t11 = L_2*m_3
     t12 = L_2*(t8 + t8 + t11)
     t13 = Lcog1*Lcog1*m_1 + t6 - t6*s4*s4 + L_1*(t7 + t7 + L_1*m_4) + t10 - s2*s2*(t10 - (t4 + t5 + t12)) + L_1*(t9 + t9 + L_1*(m_2 + m_3))
-    if not np.all(t13 > 0.0):
+    if np.any(t13 <= 0.0):
         _status, t13 = _failing("dnehookperzperpperp4.forward_dynamics_many: the mass matrix is not positive definite", _status, t13, 1, _count)
     t14 = c1*gy - s1*gx
     t15 = c2*gz - s2*t14
@@ -1119,14 +1121,14 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t39 = (c2*(t5*c3*s3 + L_2*t9) + L_1*c2*(t1 + t8 + t11))*t38
     t40 = (s2*(t5 + L_2*t8) + L_1*s2*t9)*t38
     t41 = t4 + t5 - t10 + t12 - t39*t39
-    if not np.all(t41 > 0.0):
+    if np.any(t41 <= 0.0):
         _status, t41 = _failing("dnehookperzperpperp4.forward_dynamics_many: the mass matrix is not positive definite", _status, t41, 2, _count)
     t42 = 1.0/np.sqrt(t41)
     t43 = t42*t39*t40
     t44 = t5 - (t40*t40 + t43*t43)
-    if not np.all(t44 > 0.0):
+    if np.any(t44 <= 0.0):
         _status, t44 = _failing("dnehookperzperpperp4.forward_dynamics_many: the mass matrix is not positive definite", _status, t44, 3, _count)
-    if not np.all(t6 > 0.0):
+    if np.any(t6 <= 0.0):
         _status, t6 = _failing("dnehookperzperpperp4.forward_dynamics_many: the mass matrix is not positive definite", _status, t6, 4, _count)
     t45 = 1.0/np.sqrt(t44)
     t46 = 1.0/np.sqrt(t6)

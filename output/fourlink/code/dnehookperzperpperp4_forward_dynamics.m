@@ -95,7 +95,7 @@ function [qdd, status] = dnehookperzperpperp4_forward_dynamics(q, qd, tau, p, g)
   t11 = L_2*m_3;
   t12 = L_2*(t8 + t8 + t11);
   t13 = Lcog1*Lcog1*m_1 + t6 - t6*s4*s4 + L_1*(t7 + t7 + L_1*m_4) + t10 - s2*s2*(t10 - (t4 + t5 + t12)) + L_1*(t9 + t9 + L_1*(m_2 + m_3));
-  if ~(t13 > 0)
+  if t13 <= 0
     status = 1;
     qdd = nan(4, 1);
     if nargout < 2
@@ -131,7 +131,7 @@ function [qdd, status] = dnehookperzperpperp4_forward_dynamics(q, qd, tau, p, g)
   t39 = (c2*(t5*c3*s3 + L_2*t9) + L_1*c2*(t1 + t8 + t11))*t38;
   t40 = (s2*(t5 + L_2*t8) + L_1*s2*t9)*t38;
   t41 = t4 + t5 - t10 + t12 - t39*t39;
-  if ~(t41 > 0)
+  if t41 <= 0
     status = 2;
     qdd = nan(4, 1);
     if nargout < 2
@@ -142,7 +142,7 @@ function [qdd, status] = dnehookperzperpperp4_forward_dynamics(q, qd, tau, p, g)
   t42 = 1.0/sqrt(t41);
   t43 = t42*t39*t40;
   t44 = t5 - (t40*t40 + t43*t43);
-  if ~(t44 > 0)
+  if t44 <= 0
     status = 3;
     qdd = nan(4, 1);
     if nargout < 2
@@ -150,7 +150,7 @@ function [qdd, status] = dnehookperzperpperp4_forward_dynamics(q, qd, tau, p, g)
     end
     return;
   end
-  if ~(t6 > 0)
+  if t6 <= 0
     status = 4;
     qdd = nan(4, 1);
     if nargout < 2

@@ -101,7 +101,7 @@ function [qdd, status] = dnehookperzperpperp4_forward_dynamics_many(q, qd, tau, 
   t11 = L_2.*m_3;
   t12 = L_2.*(t8 + t8 + t11);
   t13 = Lcog1.*Lcog1.*m_1 + t6 - t6.*s4.*s4 + L_1.*(t7 + t7 + L_1.*m_4) + t10 - s2.*s2.*(t10 - (t4 + t5 + t12)) + L_1.*(t9 + t9 + L_1.*(m_2 + m_3));
-  bad = ~(t13 > 0);
+  bad = t13 <= 0;
   if any(bad)
     status(status == 0 & bad) = 1;
     t13(bad) = NaN;
@@ -134,7 +134,7 @@ function [qdd, status] = dnehookperzperpperp4_forward_dynamics_many(q, qd, tau, 
   t39 = (c2.*(t5.*c3.*s3 + L_2.*t9) + L_1.*c2.*(t1 + t8 + t11)).*t38;
   t40 = (s2.*(t5 + L_2.*t8) + L_1.*s2.*t9).*t38;
   t41 = t4 + t5 - t10 + t12 - t39.*t39;
-  bad = ~(t41 > 0);
+  bad = t41 <= 0;
   if any(bad)
     status(status == 0 & bad) = 2;
     t41(bad) = NaN;
@@ -142,12 +142,12 @@ function [qdd, status] = dnehookperzperpperp4_forward_dynamics_many(q, qd, tau, 
   t42 = 1.0./sqrt(t41);
   t43 = t42.*t39.*t40;
   t44 = t5 - (t40.*t40 + t43.*t43);
-  bad = ~(t44 > 0);
+  bad = t44 <= 0;
   if any(bad)
     status(status == 0 & bad) = 3;
     t44(bad) = NaN;
   end
-  if ~(t6 > 0)
+  if t6 <= 0
     status(status == 0) = 4;
     qdd = nan(S, 4);
     if nargout < 2

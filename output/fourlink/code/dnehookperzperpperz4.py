@@ -256,7 +256,9 @@ def _failing(message, status, pivot, k, count):
     parameters alone fails in every state that has not failed yet: nothing more to find."""
     if status is None:
         status = np.zeros(count, dtype=int)
-    bad = ~np.greater(pivot, 0.0)  # a NumPy bool for a number too (~ of Python's False is -1)
+    # a NumPy bool for a number too; a NaN pivot (a state's NaN q) is no failure of M: that state's NaN, which
+    # goes on to its results (it was 'not positive definite', and stopped every state of the call)
+    bad = np.less_equal(pivot, 0.0)
     status[bad & (status == 0)] = k
     if np.ndim(pivot) == 0:
         raise _not_definite(message, status, k)
@@ -1089,7 +1091,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t10 = L_2*m_3
     t11 = L_2*(t7 + t7 + t10)
     t12 = Lcog1*Lcog1*m_1 + t6*s4*s4 + L_1*L_1*m_4 + t9 - s2*s2*(t9 - (t4 + t5 + t11)) + L_1*(t8 + t8 + L_1*(m_2 + m_3))
-    if not np.all(t12 > 0.0):
+    if np.any(t12 <= 0.0):
         _status, t12 = _failing("dnehookperzperpperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t12, 1, _count)
     t13 = c1*gy - s1*gx
     t14 = c2*gz - s2*t13
@@ -1121,18 +1123,18 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t40 = (s2*(t5 + L_2*t7) + L_1*s2*t8)*t38
     t41 = L_1*c4*t3*t38
     t42 = t4 + t5 - t9 + t11 - t39*t39
-    if not np.all(t42 > 0.0):
+    if np.any(t42 <= 0.0):
         _status, t42 = _failing("dnehookperzperpperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t42, 2, _count)
     t43 = 1.0/np.sqrt(t42)
     t44 = t43*t39*t40
     t45 = t43*t39*t41
     t46 = t5 - (t40*t40 + t44*t44)
-    if not np.all(t46 > 0.0):
+    if np.any(t46 <= 0.0):
         _status, t46 = _failing("dnehookperzperpperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t46, 3, _count)
     t47 = 1.0/np.sqrt(t46)
     t48 = t47*(t40*t41 + t44*t45)
     t49 = t6 - (t48*t48 + t41*t41 + t45*t45)
-    if not np.all(t49 > 0.0):
+    if np.any(t49 <= 0.0):
         _status, t49 = _failing("dnehookperzperpperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t49, 4, _count)
     t50 = 1.0/np.sqrt(t49)
     t51 = (tau1 - (Lcog1*m_1*t13 + s4*Lcog4*(t3*(t27 + t27) - m_4*t28) - L_1*(s4*(m_4*(c4*gz - s4*t13) + t3*(t26*t26 + qd4*qd4)) - c4*t37) - (c2*s3*t35 - s2*(Lcog2*(t1*t21 - m_2*t28) + t36 + L_2*(s3*t32 + c3*t33)) + L_1*(s2*(m_2*t14 + t1*t19 + c3*t32 - s3*t33) - c2*(t29 - t34)))))*t38

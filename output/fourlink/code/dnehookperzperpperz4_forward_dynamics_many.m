@@ -100,7 +100,7 @@ function [qdd, status] = dnehookperzperpperz4_forward_dynamics_many(q, qd, tau, 
   t10 = L_2.*m_3;
   t11 = L_2.*(t7 + t7 + t10);
   t12 = Lcog1.*Lcog1.*m_1 + t6.*s4.*s4 + L_1.*L_1.*m_4 + t9 - s2.*s2.*(t9 - (t4 + t5 + t11)) + L_1.*(t8 + t8 + L_1.*(m_2 + m_3));
-  bad = ~(t12 > 0);
+  bad = t12 <= 0;
   if any(bad)
     status(status == 0 & bad) = 1;
     t12(bad) = NaN;
@@ -135,7 +135,7 @@ function [qdd, status] = dnehookperzperpperz4_forward_dynamics_many(q, qd, tau, 
   t40 = (s2.*(t5 + L_2.*t7) + L_1.*s2.*t8).*t38;
   t41 = L_1.*c4.*t3.*t38;
   t42 = t4 + t5 - t9 + t11 - t39.*t39;
-  bad = ~(t42 > 0);
+  bad = t42 <= 0;
   if any(bad)
     status(status == 0 & bad) = 2;
     t42(bad) = NaN;
@@ -144,7 +144,7 @@ function [qdd, status] = dnehookperzperpperz4_forward_dynamics_many(q, qd, tau, 
   t44 = t43.*t39.*t40;
   t45 = t43.*t39.*t41;
   t46 = t5 - (t40.*t40 + t44.*t44);
-  bad = ~(t46 > 0);
+  bad = t46 <= 0;
   if any(bad)
     status(status == 0 & bad) = 3;
     t46(bad) = NaN;
@@ -152,7 +152,7 @@ function [qdd, status] = dnehookperzperpperz4_forward_dynamics_many(q, qd, tau, 
   t47 = 1.0./sqrt(t46);
   t48 = t47.*(t40.*t41 + t44.*t45);
   t49 = t6 - (t48.*t48 + t41.*t41 + t45.*t45);
-  bad = ~(t49 > 0);
+  bad = t49 <= 0;
   if any(bad)
     status(status == 0 & bad) = 4;
     t49(bad) = NaN;

@@ -256,7 +256,9 @@ def _failing(message, status, pivot, k, count):
     parameters alone fails in every state that has not failed yet: nothing more to find."""
     if status is None:
         status = np.zeros(count, dtype=int)
-    bad = ~np.greater(pivot, 0.0)  # a NumPy bool for a number too (~ of Python's False is -1)
+    # a NumPy bool for a number too; a NaN pivot (a state's NaN q) is no failure of M: that state's NaN, which
+    # goes on to its results (it was 'not positive definite', and stopped every state of the call)
+    bad = np.less_equal(pivot, 0.0)
     status[bad & (status == 0)] = k
     if np.ndim(pivot) == 0:
         raise _not_definite(message, status, k)
@@ -1110,7 +1112,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t14 = L_2*t8
     t15 = c2*s2
     t16 = Lcog1*Lcog1*m_1 + t6 + L_1*(t7 + t7 + L_1*m_4) + t5 - (s2*s2*(t5 - (t4 + t5 - t10 + t12)) - t13*(t15 + t15)) - L_1*(t8 + t8 - L_1*(m_2 + m_3))
-    if not np.all(t16 > 0.0):
+    if np.any(t16 <= 0.0):
         _status, t16 = _failing("dnehookperzperzpar4.forward_dynamics_many: the mass matrix is not positive definite", _status, t16, 1, _count)
     t17 = c1*gy - s1*gx
     t18 = c2*gz - s2*t17
@@ -1142,18 +1144,18 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t44 = (c2*t5 + s2*t13 - L_1*c2*t8)*t42
     t45 = (t6 + L_1*t7)*t42
     t46 = t4 + t10 + t12 - t43*t43
-    if not np.all(t46 > 0.0):
+    if np.any(t46 <= 0.0):
         _status, t46 = _failing("dnehookperzperzpar4.forward_dynamics_many: the mass matrix is not positive definite", _status, t46, 2, _count)
     t47 = 1.0/np.sqrt(t46)
     t48 = t47*(t14 - t43*t44)
     t49 = t47*t43*t45
     t50 = t5 - (t44*t44 + t48*t48)
-    if not np.all(t50 > 0.0):
+    if np.any(t50 <= 0.0):
         _status, t50 = _failing("dnehookperzperzpar4.forward_dynamics_many: the mass matrix is not positive definite", _status, t50, 3, _count)
     t51 = 1.0/np.sqrt(t50)
     t52 = t51*(t44*t45 - t48*t49)
     t53 = t6 - (t52*t52 + t45*t45 + t49*t49)
-    if not np.all(t53 > 0.0):
+    if np.any(t53 <= 0.0):
         _status, t53 = _failing("dnehookperzperzpar4.forward_dynamics_many: the mass matrix is not positive definite", _status, t53, 4, _count)
     t54 = 1.0/np.sqrt(t53)
     t55 = (tau1 - (Lcog1*m_1*t17 + t40 - L_1*(s4*(t3*t29*t29 - m_4*(s4*t17 + c4*t30)) - c4*t39) - (c2*t38 - s2*(Lcog2*(t1*t25 - m_2*t30) + c3*t37 - L_2*(c3*t34 + s3*t35)) + L_1*(s2*(m_2*t18 + t1*t23 + t36) - c2*(t31 - t41)))))*t42

@@ -256,7 +256,9 @@ def _failing(message, status, pivot, k, count):
     parameters alone fails in every state that has not failed yet: nothing more to find."""
     if status is None:
         status = np.zeros(count, dtype=int)
-    bad = ~np.greater(pivot, 0.0)  # a NumPy bool for a number too (~ of Python's False is -1)
+    # a NumPy bool for a number too; a NaN pivot (a state's NaN q) is no failure of M: that state's NaN, which
+    # goes on to its results (it was 'not positive definite', and stopped every state of the call)
+    bad = np.less_equal(pivot, 0.0)
     status[bad & (status == 0)] = k
     if np.ndim(pivot) == 0:
         raise _not_definite(message, status, k)
@@ -1120,7 +1122,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t14 = L_2*t8
     t15 = c2*s2
     t16 = Lcog1*Lcog1*m_1 + t6 - t6*s4*s4 + L_1*(t7 + t7 + L_1*m_4) + t5 - (s2*s2*(t5 - (t4 + t5 - t10 + t12)) - t13*(t15 + t15)) - L_1*(t8 + t8 - L_1*(m_2 + m_3))
-    if not np.all(t16 > 0.0):
+    if np.any(t16 <= 0.0):
         _status, t16 = _failing("dnehookperzperzperp4.forward_dynamics_many: the mass matrix is not positive definite", _status, t16, 1, _count)
     t17 = c1*gy - s1*gx
     t18 = c2*gz - s2*t17
@@ -1151,14 +1153,14 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t43 = (c2*t14 - s2*t5*c3*s3 - L_1*(c2*(t1 + t11) - s2*t9))*t42
     t44 = (c2*t5 + s2*t13 - L_1*c2*t8)*t42
     t45 = t4 + t10 + t12 - t43*t43
-    if not np.all(t45 > 0.0):
+    if np.any(t45 <= 0.0):
         _status, t45 = _failing("dnehookperzperzperp4.forward_dynamics_many: the mass matrix is not positive definite", _status, t45, 2, _count)
     t46 = 1.0/np.sqrt(t45)
     t47 = t46*(t14 - t43*t44)
     t48 = t5 - (t44*t44 + t47*t47)
-    if not np.all(t48 > 0.0):
+    if np.any(t48 <= 0.0):
         _status, t48 = _failing("dnehookperzperzperp4.forward_dynamics_many: the mass matrix is not positive definite", _status, t48, 3, _count)
-    if not np.all(t6 > 0.0):
+    if np.any(t6 <= 0.0):
         _status, t6 = _failing("dnehookperzperzperp4.forward_dynamics_many: the mass matrix is not positive definite", _status, t6, 4, _count)
     t49 = 1.0/np.sqrt(t48)
     t50 = 1.0/np.sqrt(t6)

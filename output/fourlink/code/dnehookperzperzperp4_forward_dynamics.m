@@ -98,7 +98,7 @@ function [qdd, status] = dnehookperzperzperp4_forward_dynamics(q, qd, tau, p, g)
   t14 = L_2*t8;
   t15 = c2*s2;
   t16 = Lcog1*Lcog1*m_1 + t6 - t6*s4*s4 + L_1*(t7 + t7 + L_1*m_4) + t5 - (s2*s2*(t5 - (t4 + t5 - t10 + t12)) - t13*(t15 + t15)) - L_1*(t8 + t8 - L_1*(m_2 + m_3));
-  if ~(t16 > 0)
+  if t16 <= 0
     status = 1;
     qdd = nan(4, 1);
     if nargout < 2
@@ -135,7 +135,7 @@ function [qdd, status] = dnehookperzperzperp4_forward_dynamics(q, qd, tau, p, g)
   t43 = (c2*t14 - s2*t5*c3*s3 - L_1*(c2*(t1 + t11) - s2*t9))*t42;
   t44 = (c2*t5 + s2*t13 - L_1*c2*t8)*t42;
   t45 = t4 + t10 + t12 - t43*t43;
-  if ~(t45 > 0)
+  if t45 <= 0
     status = 2;
     qdd = nan(4, 1);
     if nargout < 2
@@ -146,7 +146,7 @@ function [qdd, status] = dnehookperzperzperp4_forward_dynamics(q, qd, tau, p, g)
   t46 = 1.0/sqrt(t45);
   t47 = t46*(t14 - t43*t44);
   t48 = t5 - (t44*t44 + t47*t47);
-  if ~(t48 > 0)
+  if t48 <= 0
     status = 3;
     qdd = nan(4, 1);
     if nargout < 2
@@ -154,7 +154,7 @@ function [qdd, status] = dnehookperzperzperp4_forward_dynamics(q, qd, tau, p, g)
     end
     return;
   end
-  if ~(t6 > 0)
+  if t6 <= 0
     status = 4;
     qdd = nan(4, 1);
     if nargout < 2

@@ -104,7 +104,7 @@ function [qdd, status] = dnehookperzperzperp4_forward_dynamics_many(q, qd, tau, 
   t14 = L_2.*t8;
   t15 = c2.*s2;
   t16 = Lcog1.*Lcog1.*m_1 + t6 - t6.*s4.*s4 + L_1.*(t7 + t7 + L_1.*m_4) + t5 - (s2.*s2.*(t5 - (t4 + t5 - t10 + t12)) - t13.*(t15 + t15)) - L_1.*(t8 + t8 - L_1.*(m_2 + m_3));
-  bad = ~(t16 > 0);
+  bad = t16 <= 0;
   if any(bad)
     status(status == 0 & bad) = 1;
     t16(bad) = NaN;
@@ -138,7 +138,7 @@ function [qdd, status] = dnehookperzperzperp4_forward_dynamics_many(q, qd, tau, 
   t43 = (c2.*t14 - s2.*t5.*c3.*s3 - L_1.*(c2.*(t1 + t11) - s2.*t9)).*t42;
   t44 = (c2.*t5 + s2.*t13 - L_1.*c2.*t8).*t42;
   t45 = t4 + t10 + t12 - t43.*t43;
-  bad = ~(t45 > 0);
+  bad = t45 <= 0;
   if any(bad)
     status(status == 0 & bad) = 2;
     t45(bad) = NaN;
@@ -146,12 +146,12 @@ function [qdd, status] = dnehookperzperzperp4_forward_dynamics_many(q, qd, tau, 
   t46 = 1.0./sqrt(t45);
   t47 = t46.*(t14 - t43.*t44);
   t48 = t5 - (t44.*t44 + t47.*t47);
-  bad = ~(t48 > 0);
+  bad = t48 <= 0;
   if any(bad)
     status(status == 0 & bad) = 3;
     t48(bad) = NaN;
   end
-  if ~(t6 > 0)
+  if t6 <= 0
     status(status == 0) = 4;
     qdd = nan(S, 4);
     if nargout < 2

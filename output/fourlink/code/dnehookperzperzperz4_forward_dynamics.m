@@ -97,7 +97,7 @@ function [qdd, status] = dnehookperzperzperz4_forward_dynamics(q, qd, tau, p, g)
   t13 = L_2*t7;
   t14 = c2*s2;
   t15 = Lcog1*Lcog1*m_1 + t6*s4*s4 + L_1*L_1*m_4 + t5 - (s2*s2*(t5 - (t4 + t5 - t9 + t11)) - t12*(t14 + t14)) - L_1*(t7 + t7 - L_1*(m_2 + m_3));
-  if ~(t15 > 0)
+  if t15 <= 0
     status = 1;
     qdd = nan(4, 1);
     if nargout < 2
@@ -136,7 +136,7 @@ function [qdd, status] = dnehookperzperzperz4_forward_dynamics(q, qd, tau, p, g)
   t44 = (c2*t5 + s2*t12 - L_1*c2*t7)*t42;
   t45 = L_1*c4*t3*t42;
   t46 = t4 + t9 + t11 - t43*t43;
-  if ~(t46 > 0)
+  if t46 <= 0
     status = 2;
     qdd = nan(4, 1);
     if nargout < 2
@@ -148,7 +148,7 @@ function [qdd, status] = dnehookperzperzperz4_forward_dynamics(q, qd, tau, p, g)
   t48 = t47*(t13 - t43*t44);
   t49 = t47*t43*t45;
   t50 = t5 - (t44*t44 + t48*t48);
-  if ~(t50 > 0)
+  if t50 <= 0
     status = 3;
     qdd = nan(4, 1);
     if nargout < 2
@@ -159,7 +159,7 @@ function [qdd, status] = dnehookperzperzperz4_forward_dynamics(q, qd, tau, p, g)
   t51 = 1.0/sqrt(t50);
   t52 = t51*(t44*t45 - t48*t49);
   t53 = t6 - (t52*t52 + t45*t45 + t49*t49);
-  if ~(t53 > 0)
+  if t53 <= 0
     status = 4;
     qdd = nan(4, 1);
     if nargout < 2

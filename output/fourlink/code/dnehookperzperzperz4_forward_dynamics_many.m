@@ -103,7 +103,7 @@ function [qdd, status] = dnehookperzperzperz4_forward_dynamics_many(q, qd, tau, 
   t13 = L_2.*t7;
   t14 = c2.*s2;
   t15 = Lcog1.*Lcog1.*m_1 + t6.*s4.*s4 + L_1.*L_1.*m_4 + t5 - (s2.*s2.*(t5 - (t4 + t5 - t9 + t11)) - t12.*(t14 + t14)) - L_1.*(t7 + t7 - L_1.*(m_2 + m_3));
-  bad = ~(t15 > 0);
+  bad = t15 <= 0;
   if any(bad)
     status(status == 0 & bad) = 1;
     t15(bad) = NaN;
@@ -139,7 +139,7 @@ function [qdd, status] = dnehookperzperzperz4_forward_dynamics_many(q, qd, tau, 
   t44 = (c2.*t5 + s2.*t12 - L_1.*c2.*t7).*t42;
   t45 = L_1.*c4.*t3.*t42;
   t46 = t4 + t9 + t11 - t43.*t43;
-  bad = ~(t46 > 0);
+  bad = t46 <= 0;
   if any(bad)
     status(status == 0 & bad) = 2;
     t46(bad) = NaN;
@@ -148,7 +148,7 @@ function [qdd, status] = dnehookperzperzperz4_forward_dynamics_many(q, qd, tau, 
   t48 = t47.*(t13 - t43.*t44);
   t49 = t47.*t43.*t45;
   t50 = t5 - (t44.*t44 + t48.*t48);
-  bad = ~(t50 > 0);
+  bad = t50 <= 0;
   if any(bad)
     status(status == 0 & bad) = 3;
     t50(bad) = NaN;
@@ -156,7 +156,7 @@ function [qdd, status] = dnehookperzperzperz4_forward_dynamics_many(q, qd, tau, 
   t51 = 1.0./sqrt(t50);
   t52 = t51.*(t44.*t45 - t48.*t49);
   t53 = t6 - (t52.*t52 + t45.*t45 + t49.*t49);
-  bad = ~(t53 > 0);
+  bad = t53 <= 0;
   if any(bad)
     status(status == 0 & bad) = 4;
     t53(bad) = NaN;

@@ -256,7 +256,9 @@ def _failing(message, status, pivot, k, count):
     parameters alone fails in every state that has not failed yet: nothing more to find."""
     if status is None:
         status = np.zeros(count, dtype=int)
-    bad = ~np.greater(pivot, 0.0)  # a NumPy bool for a number too (~ of Python's False is -1)
+    # a NumPy bool for a number too; a NaN pivot (a state's NaN q) is no failure of M: that state's NaN, which
+    # goes on to its results (it was 'not positive definite', and stopped every state of the call)
+    bad = np.less_equal(pivot, 0.0)
     status[bad & (status == 0)] = k
     if np.ndim(pivot) == 0:
         raise _not_definite(message, status, k)
@@ -1131,7 +1133,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t16 = s2*(s3*t9 + t13)
     t17 = c2*(t1 + t12 + t14) - t16
     t18 = Lcog1*Lcog1*m_1 + t15 + L_1*(t17 + t17 + L_1*(m_2 + t8))
-    if not np.all(t18 > 0.0):
+    if np.any(t18 <= 0.0):
         _status, t18 = _failing("dneparparpar4.forward_dynamics_many: the mass matrix is not positive definite", _status, t18, 1, _count)
     t19 = t10 + L_2*t12
     t20 = t4 + L_3*t5
@@ -1166,18 +1168,18 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t49 = (t19 - L_1*(t16 - c2*t12))*t47
     t50 = (t22 - L_1*(s2*(t13 + s3*t5) + c2*t21))*t47
     t51 = t15 - t48*t48
-    if not np.all(t51 > 0.0):
+    if np.any(t51 <= 0.0):
         _status, t51 = _failing("dneparparpar4.forward_dynamics_many: the mass matrix is not positive definite", _status, t51, 2, _count)
     t52 = 1.0/np.sqrt(t51)
     t53 = t52*(t19 - t48*t49)
     t54 = t52*(t22 - t48*t50)
     t55 = t10 - (t49*t49 + t53*t53)
-    if not np.all(t55 > 0.0):
+    if np.any(t55 <= 0.0):
         _status, t55 = _failing("dneparparpar4.forward_dynamics_many: the mass matrix is not positive definite", _status, t55, 3, _count)
     t56 = 1.0/np.sqrt(t55)
     t57 = t56*(t20 - (t49*t50 + t53*t54))
     t58 = t4 - (t57*t57 + t50*t50 + t54*t54)
-    if not np.all(t58 > 0.0):
+    if np.any(t58 <= 0.0):
         _status, t58 = _failing("dneparparpar4.forward_dynamics_many: the mass matrix is not positive definite", _status, t58, 4, _count)
     t59 = 1.0/np.sqrt(t58)
     t60 = (tau1 - (Lcog1*m_1*t23 + t46 - L_1*(s2*(t1*t25 - m_2*t30 + c3*t42 + s3*t43) - c2*(t32 - t45))))*t47

@@ -101,7 +101,7 @@ function [qdd, status] = dneparparpar4_forward_dynamics(q, qd, tau, p, g)
   t16 = s2*(s3*t9 + t13);
   t17 = c2*(t1 + t12 + t14) - t16;
   t18 = Lcog1*Lcog1*m_1 + t15 + L_1*(t17 + t17 + L_1*(m_2 + t8));
-  if ~(t18 > 0)
+  if t18 <= 0
     status = 1;
     qdd = nan(4, 1);
     if nargout < 2
@@ -142,7 +142,7 @@ function [qdd, status] = dneparparpar4_forward_dynamics(q, qd, tau, p, g)
   t49 = (t19 - L_1*(t16 - c2*t12))*t47;
   t50 = (t22 - L_1*(s2*(t13 + s3*t5) + c2*t21))*t47;
   t51 = t15 - t48*t48;
-  if ~(t51 > 0)
+  if t51 <= 0
     status = 2;
     qdd = nan(4, 1);
     if nargout < 2
@@ -154,7 +154,7 @@ function [qdd, status] = dneparparpar4_forward_dynamics(q, qd, tau, p, g)
   t53 = t52*(t19 - t48*t49);
   t54 = t52*(t22 - t48*t50);
   t55 = t10 - (t49*t49 + t53*t53);
-  if ~(t55 > 0)
+  if t55 <= 0
     status = 3;
     qdd = nan(4, 1);
     if nargout < 2
@@ -165,7 +165,7 @@ function [qdd, status] = dneparparpar4_forward_dynamics(q, qd, tau, p, g)
   t56 = 1.0/sqrt(t55);
   t57 = t56*(t20 - (t49*t50 + t53*t54));
   t58 = t4 - (t57*t57 + t50*t50 + t54*t54);
-  if ~(t58 > 0)
+  if t58 <= 0
     status = 4;
     qdd = nan(4, 1);
     if nargout < 2

@@ -107,7 +107,7 @@ function [qdd, status] = dneparparpar4_forward_dynamics_many(q, qd, tau, p, g)
   t16 = s2.*(s3.*t9 + t13);
   t17 = c2.*(t1 + t12 + t14) - t16;
   t18 = Lcog1.*Lcog1.*m_1 + t15 + L_1.*(t17 + t17 + L_1.*(m_2 + t8));
-  bad = ~(t18 > 0);
+  bad = t18 <= 0;
   if any(bad)
     status(status == 0 & bad) = 1;
     t18(bad) = NaN;
@@ -145,7 +145,7 @@ function [qdd, status] = dneparparpar4_forward_dynamics_many(q, qd, tau, p, g)
   t49 = (t19 - L_1.*(t16 - c2.*t12)).*t47;
   t50 = (t22 - L_1.*(s2.*(t13 + s3.*t5) + c2.*t21)).*t47;
   t51 = t15 - t48.*t48;
-  bad = ~(t51 > 0);
+  bad = t51 <= 0;
   if any(bad)
     status(status == 0 & bad) = 2;
     t51(bad) = NaN;
@@ -154,7 +154,7 @@ function [qdd, status] = dneparparpar4_forward_dynamics_many(q, qd, tau, p, g)
   t53 = t52.*(t19 - t48.*t49);
   t54 = t52.*(t22 - t48.*t50);
   t55 = t10 - (t49.*t49 + t53.*t53);
-  bad = ~(t55 > 0);
+  bad = t55 <= 0;
   if any(bad)
     status(status == 0 & bad) = 3;
     t55(bad) = NaN;
@@ -162,7 +162,7 @@ function [qdd, status] = dneparparpar4_forward_dynamics_many(q, qd, tau, p, g)
   t56 = 1.0./sqrt(t55);
   t57 = t56.*(t20 - (t49.*t50 + t53.*t54));
   t58 = t4 - (t57.*t57 + t50.*t50 + t54.*t54);
-  bad = ~(t58 > 0);
+  bad = t58 <= 0;
   if any(bad)
     status(status == 0 & bad) = 4;
     t58(bad) = NaN;

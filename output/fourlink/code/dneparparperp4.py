@@ -256,7 +256,9 @@ def _failing(message, status, pivot, k, count):
     parameters alone fails in every state that has not failed yet: nothing more to find."""
     if status is None:
         status = np.zeros(count, dtype=int)
-    bad = ~np.greater(pivot, 0.0)  # a NumPy bool for a number too (~ of Python's False is -1)
+    # a NumPy bool for a number too; a NaN pivot (a state's NaN q) is no failure of M: that state's NaN, which
+    # goes on to its results (it was 'not positive definite', and stopped every state of the call)
+    bad = np.less_equal(pivot, 0.0)
     status[bad & (status == 0)] = k
     if np.ndim(pivot) == 0:
         raise _not_definite(message, status, k)
@@ -1134,7 +1136,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t14 = s2*s3*t9
     t15 = c2*(t1 + t11 + t12) - t14
     t16 = Lcog1*Lcog1*m_1 + t13 + L_1*(t15 + t15 + L_1*(m_2 + t8))
-    if not np.all(t16 > 0.0):
+    if np.any(t16 <= 0.0):
         _status, t16 = _failing("dneparparperp4.forward_dynamics_many: the mass matrix is not positive definite", _status, t16, 1, _count)
     t17 = t10 + L_2*t11
     t18 = s3*t6
@@ -1168,18 +1170,18 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t46 = (t17 - L_1*(t14 - c2*t11))*t44
     t47 = (t19 + L_1*(s2*c3*t6 + c2*t18))*t44
     t48 = t13 - t45*t45
-    if not np.all(t48 > 0.0):
+    if np.any(t48 <= 0.0):
         _status, t48 = _failing("dneparparperp4.forward_dynamics_many: the mass matrix is not positive definite", _status, t48, 2, _count)
     t49 = 1.0/np.sqrt(t48)
     t50 = t49*(t17 - t45*t46)
     t51 = t49*(t19 - t45*t47)
     t52 = t10 - (t46*t46 + t50*t50)
-    if not np.all(t52 > 0.0):
+    if np.any(t52 <= 0.0):
         _status, t52 = _failing("dneparparperp4.forward_dynamics_many: the mass matrix is not positive definite", _status, t52, 3, _count)
     t53 = 1.0/np.sqrt(t52)
     t54 = t53*(t46*t47 + t50*t51)
     t55 = t4 - (t54*t54 + t47*t47 + t51*t51)
-    if not np.all(t55 > 0.0):
+    if np.any(t55 <= 0.0):
         _status, t55 = _failing("dneparparperp4.forward_dynamics_many: the mass matrix is not positive definite", _status, t55, 4, _count)
     t56 = 1.0/np.sqrt(t55)
     t57 = (tau1 - (Lcog1*m_1*t20 + t43 - L_1*(s2*(t1*t22 - m_2*t29 + c3*t39 + s3*t40) - c2*(t31 - t42))))*t44

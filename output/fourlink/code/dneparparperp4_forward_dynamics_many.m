@@ -105,7 +105,7 @@ function [qdd, status] = dneparparperp4_forward_dynamics_many(q, qd, tau, p, g)
   t14 = s2.*s3.*t9;
   t15 = c2.*(t1 + t11 + t12) - t14;
   t16 = Lcog1.*Lcog1.*m_1 + t13 + L_1.*(t15 + t15 + L_1.*(m_2 + t8));
-  bad = ~(t16 > 0);
+  bad = t16 <= 0;
   if any(bad)
     status(status == 0 & bad) = 1;
     t16(bad) = NaN;
@@ -142,7 +142,7 @@ function [qdd, status] = dneparparperp4_forward_dynamics_many(q, qd, tau, p, g)
   t46 = (t17 - L_1.*(t14 - c2.*t11)).*t44;
   t47 = (t19 + L_1.*(s2.*c3.*t6 + c2.*t18)).*t44;
   t48 = t13 - t45.*t45;
-  bad = ~(t48 > 0);
+  bad = t48 <= 0;
   if any(bad)
     status(status == 0 & bad) = 2;
     t48(bad) = NaN;
@@ -151,7 +151,7 @@ function [qdd, status] = dneparparperp4_forward_dynamics_many(q, qd, tau, p, g)
   t50 = t49.*(t17 - t45.*t46);
   t51 = t49.*(t19 - t45.*t47);
   t52 = t10 - (t46.*t46 + t50.*t50);
-  bad = ~(t52 > 0);
+  bad = t52 <= 0;
   if any(bad)
     status(status == 0 & bad) = 3;
     t52(bad) = NaN;
@@ -159,7 +159,7 @@ function [qdd, status] = dneparparperp4_forward_dynamics_many(q, qd, tau, p, g)
   t53 = 1.0./sqrt(t52);
   t54 = t53.*(t46.*t47 + t50.*t51);
   t55 = t4 - (t54.*t54 + t47.*t47 + t51.*t51);
-  bad = ~(t55 > 0);
+  bad = t55 <= 0;
   if any(bad)
     status(status == 0 & bad) = 4;
     t55(bad) = NaN;

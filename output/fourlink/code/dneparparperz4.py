@@ -256,7 +256,9 @@ def _failing(message, status, pivot, k, count):
     parameters alone fails in every state that has not failed yet: nothing more to find."""
     if status is None:
         status = np.zeros(count, dtype=int)
-    bad = ~np.greater(pivot, 0.0)  # a NumPy bool for a number too (~ of Python's False is -1)
+    # a NumPy bool for a number too; a NaN pivot (a state's NaN q) is no failure of M: that state's NaN, which
+    # goes on to its results (it was 'not positive definite', and stopped every state of the call)
+    bad = np.less_equal(pivot, 0.0)
     status[bad & (status == 0)] = k
     if np.ndim(pivot) == 0:
         raise _not_definite(message, status, k)
@@ -1152,7 +1154,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t15 = s2*(s3*t10 + c3*t6)
     t16 = c2*(t1 + t12 + t13) - t15
     t17 = Lcog1*Lcog1*m_1 + t14 + L_1*(t16 + t16 + L_1*(m_2 + t9))
-    if not np.all(t17 > 0.0):
+    if np.any(t17 <= 0.0):
         _status, t17 = _failing("dneparparperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t17, 1, _count)
     t18 = t11 + L_2*t12
     t19 = c3*t5
@@ -1186,18 +1188,18 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t47 = (t18 - L_1*(t15 - c2*t12))*t45
     t48 = (t20 - L_1*(s2*s3*t5 - c2*t19))*t45
     t49 = t14 - t46*t46
-    if not np.all(t49 > 0.0):
+    if np.any(t49 <= 0.0):
         _status, t49 = _failing("dneparparperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t49, 2, _count)
     t50 = 1.0/np.sqrt(t49)
     t51 = t50*(t18 - t46*t47)
     t52 = t50*(t20 - t46*t48)
     t53 = t11 - (t47*t47 + t51*t51)
-    if not np.all(t53 > 0.0):
+    if np.any(t53 <= 0.0):
         _status, t53 = _failing("dneparparperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t53, 3, _count)
     t54 = 1.0/np.sqrt(t53)
     t55 = t54*(t8 - (t47*t48 + t51*t52))
     t56 = t4 - (t55*t55 + t48*t48 + t52*t52)
-    if not np.all(t56 > 0.0):
+    if np.any(t56 <= 0.0):
         _status, t56 = _failing("dneparparperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t56, 4, _count)
     t57 = 1.0/np.sqrt(t56)
     t58 = (tau1 - (Lcog1*m_1*t21 + t44 - L_1*(s2*(t1*t23 - m_2*t30 + c3*t40 + s3*t41) - c2*(t32 - t43))))*t45

@@ -100,7 +100,7 @@ function [qdd, status] = dneparparperz4_forward_dynamics(q, qd, tau, p, g)
   t15 = s2*(s3*t10 + c3*t6);
   t16 = c2*(t1 + t12 + t13) - t15;
   t17 = Lcog1*Lcog1*m_1 + t14 + L_1*(t16 + t16 + L_1*(m_2 + t9));
-  if ~(t17 > 0)
+  if t17 <= 0
     status = 1;
     qdd = nan(4, 1);
     if nargout < 2
@@ -140,7 +140,7 @@ function [qdd, status] = dneparparperz4_forward_dynamics(q, qd, tau, p, g)
   t47 = (t18 - L_1*(t15 - c2*t12))*t45;
   t48 = (t20 - L_1*(s2*s3*t5 - c2*t19))*t45;
   t49 = t14 - t46*t46;
-  if ~(t49 > 0)
+  if t49 <= 0
     status = 2;
     qdd = nan(4, 1);
     if nargout < 2
@@ -152,7 +152,7 @@ function [qdd, status] = dneparparperz4_forward_dynamics(q, qd, tau, p, g)
   t51 = t50*(t18 - t46*t47);
   t52 = t50*(t20 - t46*t48);
   t53 = t11 - (t47*t47 + t51*t51);
-  if ~(t53 > 0)
+  if t53 <= 0
     status = 3;
     qdd = nan(4, 1);
     if nargout < 2
@@ -163,7 +163,7 @@ function [qdd, status] = dneparparperz4_forward_dynamics(q, qd, tau, p, g)
   t54 = 1.0/sqrt(t53);
   t55 = t54*(t8 - (t47*t48 + t51*t52));
   t56 = t4 - (t55*t55 + t48*t48 + t52*t52);
-  if ~(t56 > 0)
+  if t56 <= 0
     status = 4;
     qdd = nan(4, 1);
     if nargout < 2

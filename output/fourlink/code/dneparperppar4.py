@@ -256,7 +256,9 @@ def _failing(message, status, pivot, k, count):
     parameters alone fails in every state that has not failed yet: nothing more to find."""
     if status is None:
         status = np.zeros(count, dtype=int)
-    bad = ~np.greater(pivot, 0.0)  # a NumPy bool for a number too (~ of Python's False is -1)
+    # a NumPy bool for a number too; a NaN pivot (a state's NaN q) is no failure of M: that state's NaN, which
+    # goes on to its results (it was 'not positive definite', and stopped every state of the call)
+    bad = np.less_equal(pivot, 0.0)
     status[bad & (status == 0)] = k
     if np.ndim(pivot) == 0:
         raise _not_definite(message, status, k)
@@ -1243,7 +1245,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t18 = Lcog2*t1 + t13 + s3*s3*(t8 - t13) - (t5*c4*s4 + L_3*t7)*(t16 + t16) + L_2*(t14 + t14 + t17)
     t19 = c2*(t1 + t14 + t17)
     t20 = Lcog1*Lcog1*m_1 + t18 + L_1*(t19 + t19 + L_1*(m_2 + t11))
-    if not np.all(t20 > 0.0):
+    if np.any(t20 <= 0.0):
         _status, t20 = _failing("dneparperppar4.forward_dynamics_many: the mass matrix is not positive definite", _status, t20, 1, _count)
     t21 = c1*gy - s1*gx
     t22 = qd1 + qd2
@@ -1281,18 +1283,18 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t54 = L_1*s2*(s3*t12 + t15)*t52
     t55 = L_1*s2*(t15 + s3*t6)*t52
     t56 = t18 - t53*t53
-    if not np.all(t56 > 0.0):
+    if np.any(t56 <= 0.0):
         _status, t56 = _failing("dneparperppar4.forward_dynamics_many: the mass matrix is not positive definite", _status, t56, 2, _count)
     t57 = 1.0/np.sqrt(t56)
     t58 = t57*t53*t54
     t59 = t57*t53*t55
     t60 = t4 + t5 + t10 - (t54*t54 + t58*t58)
-    if not np.all(t60 > 0.0):
+    if np.any(t60 <= 0.0):
         _status, t60 = _failing("dneparperppar4.forward_dynamics_many: the mass matrix is not positive definite", _status, t60, 3, _count)
     t61 = 1.0/np.sqrt(t60)
     t62 = t61*(t5 + L_3*t6 - (t54*t55 + t58*t59))
     t63 = t5 - (t62*t62 + t55*t55 + t59*t59)
-    if not np.all(t63 > 0.0):
+    if np.any(t63 <= 0.0):
         _status, t63 = _failing("dneparperppar4.forward_dynamics_many: the mass matrix is not positive definite", _status, t63, 4, _count)
     t64 = 1.0/np.sqrt(t63)
     t65 = (tau1 - (Lcog1*m_1*t21 + t51 - L_1*(s2*(t1*t23 - m_2*t34 + c3*(t2*t27 - m_3*t38 + c4*t44 + s4*t45) + s3*(t40 - t49)) - c2*(t36 - t50))))*t52

@@ -103,7 +103,7 @@ function [qdd, status] = dneparperppar4_forward_dynamics(q, qd, tau, p, g)
   t18 = Lcog2*t1 + t13 + s3*s3*(t8 - t13) - (t5*c4*s4 + L_3*t7)*(t16 + t16) + L_2*(t14 + t14 + t17);
   t19 = c2*(t1 + t14 + t17);
   t20 = Lcog1*Lcog1*m_1 + t18 + L_1*(t19 + t19 + L_1*(m_2 + t11));
-  if ~(t20 > 0)
+  if t20 <= 0
     status = 1;
     qdd = nan(4, 1);
     if nargout < 2
@@ -147,7 +147,7 @@ function [qdd, status] = dneparperppar4_forward_dynamics(q, qd, tau, p, g)
   t54 = L_1*s2*(s3*t12 + t15)*t52;
   t55 = L_1*s2*(t15 + s3*t6)*t52;
   t56 = t18 - t53*t53;
-  if ~(t56 > 0)
+  if t56 <= 0
     status = 2;
     qdd = nan(4, 1);
     if nargout < 2
@@ -159,7 +159,7 @@ function [qdd, status] = dneparperppar4_forward_dynamics(q, qd, tau, p, g)
   t58 = t57*t53*t54;
   t59 = t57*t53*t55;
   t60 = t4 + t5 + t10 - (t54*t54 + t58*t58);
-  if ~(t60 > 0)
+  if t60 <= 0
     status = 3;
     qdd = nan(4, 1);
     if nargout < 2
@@ -170,7 +170,7 @@ function [qdd, status] = dneparperppar4_forward_dynamics(q, qd, tau, p, g)
   t61 = 1.0/sqrt(t60);
   t62 = t61*(t5 + L_3*t6 - (t54*t55 + t58*t59));
   t63 = t5 - (t62*t62 + t55*t55 + t59*t59);
-  if ~(t63 > 0)
+  if t63 <= 0
     status = 4;
     qdd = nan(4, 1);
     if nargout < 2

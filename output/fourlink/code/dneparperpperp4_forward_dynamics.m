@@ -102,7 +102,7 @@ function [qdd, status] = dneparperpperp4_forward_dynamics(q, qd, tau, p, g)
   t17 = Lcog2*t1 + t13 + s3*s3*(t8 - t13) + L_2*(t14 + t14 + t16);
   t18 = c2*(t1 + t14 + t16) + s2*t7;
   t19 = Lcog1*Lcog1*m_1 + t17 + L_1*(t18 + t18 + L_1*(m_2 + t11));
-  if ~(t19 > 0)
+  if t19 <= 0
     status = 1;
     qdd = nan(4, 1);
     if nargout < 2
@@ -147,7 +147,7 @@ function [qdd, status] = dneparperpperp4_forward_dynamics(q, qd, tau, p, g)
   t54 = (t15 + L_1*s2*s3*t12)*t52;
   t55 = (t20 + L_1*(s2*c3*t7 + c2*t6))*t52;
   t56 = t17 - t53*t53;
-  if ~(t56 > 0)
+  if t56 <= 0
     status = 2;
     qdd = nan(4, 1);
     if nargout < 2
@@ -159,7 +159,7 @@ function [qdd, status] = dneparperpperp4_forward_dynamics(q, qd, tau, p, g)
   t58 = t57*(t15 - t53*t54);
   t59 = t57*(t20 - t53*t55);
   t60 = t4 + t5 - t8 + t10 - (t54*t54 + t58*t58);
-  if ~(t60 > 0)
+  if t60 <= 0
     status = 3;
     qdd = nan(4, 1);
     if nargout < 2
@@ -170,7 +170,7 @@ function [qdd, status] = dneparperpperp4_forward_dynamics(q, qd, tau, p, g)
   t61 = 1.0/sqrt(t60);
   t62 = t61*(t54*t55 + t58*t59);
   t63 = t5 - (t62*t62 + t55*t55 + t59*t59);
-  if ~(t63 > 0)
+  if t63 <= 0
     status = 4;
     qdd = nan(4, 1);
     if nargout < 2

@@ -256,7 +256,9 @@ def _failing(message, status, pivot, k, count):
     parameters alone fails in every state that has not failed yet: nothing more to find."""
     if status is None:
         status = np.zeros(count, dtype=int)
-    bad = ~np.greater(pivot, 0.0)  # a NumPy bool for a number too (~ of Python's False is -1)
+    # a NumPy bool for a number too; a NaN pivot (a state's NaN q) is no failure of M: that state's NaN, which
+    # goes on to its results (it was 'not positive definite', and stopped every state of the call)
+    bad = np.less_equal(pivot, 0.0)
     status[bad & (status == 0)] = k
     if np.ndim(pivot) == 0:
         raise _not_definite(message, status, k)
@@ -1345,7 +1347,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t20 = Lcog2*t1 + t15 + s3*s3*(t5 - t15) - t11*(t17 + t17) + L_2*(t16 + t16 + t19)
     t21 = c2*(t1 + t16 + t19) - s2*t6
     t22 = Lcog1*Lcog1*m_1 + t20 + L_1*(t21 + t21 + L_1*(m_2 + t13))
-    if not np.all(t22 > 0.0):
+    if np.any(t22 <= 0.0):
         _status, t22 = _failing("dneparperpperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t22, 1, _count)
     t23 = s3*t5 - c3*t11 - L_2*t7
     t24 = c1*gy - s1*gx
@@ -1385,18 +1387,18 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t58 = (t18 - L_1*s2*(s3*t14 + c3*t7))*t56
     t59 = (t23 - L_1*(s2*s3*t6 + c2*t7))*t56
     t60 = t20 - t57*t57
-    if not np.all(t60 > 0.0):
+    if np.any(t60 <= 0.0):
         _status, t60 = _failing("dneparperpperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t60, 2, _count)
     t61 = 1.0/np.sqrt(t60)
     t62 = t61*(t18 - t57*t58)
     t63 = t61*(t23 - t57*t59)
     t64 = t4 + t8 + t10 - (t58*t58 + t62*t62)
-    if not np.all(t64 > 0.0):
+    if np.any(t64 <= 0.0):
         _status, t64 = _failing("dneparperpperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t64, 3, _count)
     t65 = 1.0/np.sqrt(t64)
     t66 = t65*(t12 - (t58*t59 + t62*t63))
     t67 = t5 - (t66*t66 + t59*t59 + t63*t63)
-    if not np.all(t67 > 0.0):
+    if np.any(t67 <= 0.0):
         _status, t67 = _failing("dneparperpperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t67, 4, _count)
     t68 = 1.0/np.sqrt(t67)
     t69 = (tau1 - (Lcog1*m_1*t24 + t55 - L_1*(s2*(t1*t26 - m_2*t37 + c3*(t2*t30 - m_3*t41 - t49) + s3*(t43 - t53)) - c2*(t39 - t54))))*t56

@@ -111,7 +111,7 @@ function [qdd, status] = dneparperpperz4_forward_dynamics_many(q, qd, tau, p, g)
   t20 = Lcog2.*t1 + t15 + s3.*s3.*(t5 - t15) - t11.*(t17 + t17) + L_2.*(t16 + t16 + t19);
   t21 = c2.*(t1 + t16 + t19) - s2.*t6;
   t22 = Lcog1.*Lcog1.*m_1 + t20 + L_1.*(t21 + t21 + L_1.*(m_2 + t13));
-  bad = ~(t22 > 0);
+  bad = t22 <= 0;
   if any(bad)
     status(status == 0 & bad) = 1;
     t22(bad) = NaN;
@@ -154,7 +154,7 @@ function [qdd, status] = dneparperpperz4_forward_dynamics_many(q, qd, tau, p, g)
   t58 = (t18 - L_1.*s2.*(s3.*t14 + c3.*t7)).*t56;
   t59 = (t23 - L_1.*(s2.*s3.*t6 + c2.*t7)).*t56;
   t60 = t20 - t57.*t57;
-  bad = ~(t60 > 0);
+  bad = t60 <= 0;
   if any(bad)
     status(status == 0 & bad) = 2;
     t60(bad) = NaN;
@@ -163,7 +163,7 @@ function [qdd, status] = dneparperpperz4_forward_dynamics_many(q, qd, tau, p, g)
   t62 = t61.*(t18 - t57.*t58);
   t63 = t61.*(t23 - t57.*t59);
   t64 = t4 + t8 + t10 - (t58.*t58 + t62.*t62);
-  bad = ~(t64 > 0);
+  bad = t64 <= 0;
   if any(bad)
     status(status == 0 & bad) = 3;
     t64(bad) = NaN;
@@ -171,7 +171,7 @@ function [qdd, status] = dneparperpperz4_forward_dynamics_many(q, qd, tau, p, g)
   t65 = 1.0./sqrt(t64);
   t66 = t65.*(t12 - (t58.*t59 + t62.*t63));
   t67 = t5 - (t66.*t66 + t59.*t59 + t63.*t63);
-  bad = ~(t67 > 0);
+  bad = t67 <= 0;
   if any(bad)
     status(status == 0 & bad) = 4;
     t67(bad) = NaN;

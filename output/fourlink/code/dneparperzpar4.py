@@ -256,7 +256,9 @@ def _failing(message, status, pivot, k, count):
     parameters alone fails in every state that has not failed yet: nothing more to find."""
     if status is None:
         status = np.zeros(count, dtype=int)
-    bad = ~np.greater(pivot, 0.0)  # a NumPy bool for a number too (~ of Python's False is -1)
+    # a NumPy bool for a number too; a NaN pivot (a state's NaN q) is no failure of M: that state's NaN, which
+    # goes on to its results (it was 'not positive definite', and stopped every state of the call)
+    bad = np.less_equal(pivot, 0.0)
     status[bad & (status == 0)] = k
     if np.ndim(pivot) == 0:
         raise _not_definite(message, status, k)
@@ -1264,7 +1266,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t18 = Lcog2*t1 + t8 - (s3*s3*(t8 - (t4 + t5 - t8 + t10)) - (t5*c4*s4 + L_3*t7)*(t15 + t15)) + L_2*t16
     t19 = c2*(t1 + t16) - s2*(s3*t12 + c3*t7)
     t20 = Lcog1*Lcog1*m_1 + t18 + L_1*(t19 + t19 + L_1*(m_2 + t11))
-    if not np.all(t20 > 0.0):
+    if np.any(t20 <= 0.0):
         _status, t20 = _failing("dneparperzpar4.forward_dynamics_many: the mass matrix is not positive definite", _status, t20, 1, _count)
     t21 = t13 - c3*t6
     t22 = L_2*t21
@@ -1304,18 +1306,18 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t56 = (t17 + L_1*c2*t14)*t54
     t57 = (t22 + L_1*c2*t21)*t54
     t58 = t18 - t55*t55
-    if not np.all(t58 > 0.0):
+    if np.any(t58 <= 0.0):
         _status, t58 = _failing("dneparperzpar4.forward_dynamics_many: the mass matrix is not positive definite", _status, t58, 2, _count)
     t59 = 1.0/np.sqrt(t58)
     t60 = t59*(t17 - t55*t56)
     t61 = t59*(t22 - t55*t57)
     t62 = t4 + t5 + t10 - (t56*t56 + t60*t60)
-    if not np.all(t62 > 0.0):
+    if np.any(t62 <= 0.0):
         _status, t62 = _failing("dneparperzpar4.forward_dynamics_many: the mass matrix is not positive definite", _status, t62, 3, _count)
     t63 = 1.0/np.sqrt(t62)
     t64 = t63*(t5 + L_3*t6 + t56*t57 + t60*t61)
     t65 = t5 - (t64*t64 + t57*t57 + t61*t61)
-    if not np.all(t65 > 0.0):
+    if np.any(t65 <= 0.0):
         _status, t65 = _failing("dneparperzpar4.forward_dynamics_many: the mass matrix is not positive definite", _status, t65, 4, _count)
     t66 = 1.0/np.sqrt(t65)
     t67 = (tau1 - (Lcog1*m_1*t23 + t53 - L_1*(s2*(t1*t25 - m_2*t36 + t43 + t48) - c2*(t38 - t52))))*t54

@@ -103,7 +103,7 @@ function [qdd, status] = dneparperzpar4_forward_dynamics(q, qd, tau, p, g)
   t18 = Lcog2*t1 + t8 - (s3*s3*(t8 - (t4 + t5 - t8 + t10)) - (t5*c4*s4 + L_3*t7)*(t15 + t15)) + L_2*t16;
   t19 = c2*(t1 + t16) - s2*(s3*t12 + c3*t7);
   t20 = Lcog1*Lcog1*m_1 + t18 + L_1*(t19 + t19 + L_1*(m_2 + t11));
-  if ~(t20 > 0)
+  if t20 <= 0
     status = 1;
     qdd = nan(4, 1);
     if nargout < 2
@@ -149,7 +149,7 @@ function [qdd, status] = dneparperzpar4_forward_dynamics(q, qd, tau, p, g)
   t56 = (t17 + L_1*c2*t14)*t54;
   t57 = (t22 + L_1*c2*t21)*t54;
   t58 = t18 - t55*t55;
-  if ~(t58 > 0)
+  if t58 <= 0
     status = 2;
     qdd = nan(4, 1);
     if nargout < 2
@@ -161,7 +161,7 @@ function [qdd, status] = dneparperzpar4_forward_dynamics(q, qd, tau, p, g)
   t60 = t59*(t17 - t55*t56);
   t61 = t59*(t22 - t55*t57);
   t62 = t4 + t5 + t10 - (t56*t56 + t60*t60);
-  if ~(t62 > 0)
+  if t62 <= 0
     status = 3;
     qdd = nan(4, 1);
     if nargout < 2
@@ -172,7 +172,7 @@ function [qdd, status] = dneparperzpar4_forward_dynamics(q, qd, tau, p, g)
   t63 = 1.0/sqrt(t62);
   t64 = t63*(t5 + L_3*t6 + t56*t57 + t60*t61);
   t65 = t5 - (t64*t64 + t57*t57 + t61*t61);
-  if ~(t65 > 0)
+  if t65 <= 0
     status = 4;
     qdd = nan(4, 1);
     if nargout < 2

@@ -256,7 +256,9 @@ def _failing(message, status, pivot, k, count):
     parameters alone fails in every state that has not failed yet: nothing more to find."""
     if status is None:
         status = np.zeros(count, dtype=int)
-    bad = ~np.greater(pivot, 0.0)  # a NumPy bool for a number too (~ of Python's False is -1)
+    # a NumPy bool for a number too; a NaN pivot (a state's NaN q) is no failure of M: that state's NaN, which
+    # goes on to its results (it was 'not positive definite', and stopped every state of the call)
+    bad = np.less_equal(pivot, 0.0)
     status[bad & (status == 0)] = k
     if np.ndim(pivot) == 0:
         raise _not_definite(message, status, k)
@@ -1286,7 +1288,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t16 = Lcog2*t1 + t8 - s3*s3*(t8 - (t4 + t5 + t10)) + L_2*(t7 + t7 + t14)
     t17 = c2*(t1 + t7 + t14) - s2*s3*t12
     t18 = Lcog1*Lcog1*m_1 + t16 + L_1*(t17 + t17 + L_1*(m_2 + t11))
-    if not np.all(t18 > 0.0):
+    if np.any(t18 <= 0.0):
         _status, t18 = _failing("dneparperzperp4.forward_dynamics_many: the mass matrix is not positive definite", _status, t18, 1, _count)
     t19 = s3*t7
     t20 = s3*(t5 + L_3*t6) + L_2*t19
@@ -1326,18 +1328,18 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t54 = (t15 + L_1*c2*t13)*t52
     t55 = (t20 - L_1*(s2*t6 - c2*t19))*t52
     t56 = t16 - t53*t53
-    if not np.all(t56 > 0.0):
+    if np.any(t56 <= 0.0):
         _status, t56 = _failing("dneparperzperp4.forward_dynamics_many: the mass matrix is not positive definite", _status, t56, 2, _count)
     t57 = 1.0/np.sqrt(t56)
     t58 = t57*(t15 - t53*t54)
     t59 = t57*(t20 - t53*t55)
     t60 = t4 + t5 - t8 + t10 - (t54*t54 + t58*t58)
-    if not np.all(t60 > 0.0):
+    if np.any(t60 <= 0.0):
         _status, t60 = _failing("dneparperzperp4.forward_dynamics_many: the mass matrix is not positive definite", _status, t60, 3, _count)
     t61 = 1.0/np.sqrt(t60)
     t62 = t61*(t54*t55 + t58*t59)
     t63 = t5 - (t62*t62 + t55*t55 + t59*t59)
-    if not np.all(t63 > 0.0):
+    if np.any(t63 <= 0.0):
         _status, t63 = _failing("dneparperzperp4.forward_dynamics_many: the mass matrix is not positive definite", _status, t63, 4, _count)
     t64 = 1.0/np.sqrt(t63)
     t65 = (tau1 - (Lcog1*m_1*t21 + t51 - L_1*(s2*(t1*t23 - m_2*t34 + t41 + t49) - c2*(t36 - t50))))*t52

@@ -107,7 +107,7 @@ function [qdd, status] = dneparperzperp4_forward_dynamics_many(q, qd, tau, p, g)
   t16 = Lcog2.*t1 + t8 - s3.*s3.*(t8 - (t4 + t5 + t10)) + L_2.*(t7 + t7 + t14);
   t17 = c2.*(t1 + t7 + t14) - s2.*s3.*t12;
   t18 = Lcog1.*Lcog1.*m_1 + t16 + L_1.*(t17 + t17 + L_1.*(m_2 + t11));
-  bad = ~(t18 > 0);
+  bad = t18 <= 0;
   if any(bad)
     status(status == 0 & bad) = 1;
     t18(bad) = NaN;
@@ -150,7 +150,7 @@ function [qdd, status] = dneparperzperp4_forward_dynamics_many(q, qd, tau, p, g)
   t54 = (t15 + L_1.*c2.*t13).*t52;
   t55 = (t20 - L_1.*(s2.*t6 - c2.*t19)).*t52;
   t56 = t16 - t53.*t53;
-  bad = ~(t56 > 0);
+  bad = t56 <= 0;
   if any(bad)
     status(status == 0 & bad) = 2;
     t56(bad) = NaN;
@@ -159,7 +159,7 @@ function [qdd, status] = dneparperzperp4_forward_dynamics_many(q, qd, tau, p, g)
   t58 = t57.*(t15 - t53.*t54);
   t59 = t57.*(t20 - t53.*t55);
   t60 = t4 + t5 - t8 + t10 - (t54.*t54 + t58.*t58);
-  bad = ~(t60 > 0);
+  bad = t60 <= 0;
   if any(bad)
     status(status == 0 & bad) = 3;
     t60(bad) = NaN;
@@ -167,7 +167,7 @@ function [qdd, status] = dneparperzperp4_forward_dynamics_many(q, qd, tau, p, g)
   t61 = 1.0./sqrt(t60);
   t62 = t61.*(t54.*t55 + t58.*t59);
   t63 = t5 - (t62.*t62 + t55.*t55 + t59.*t59);
-  bad = ~(t63 > 0);
+  bad = t63 <= 0;
   if any(bad)
     status(status == 0 & bad) = 4;
     t63(bad) = NaN;

@@ -104,7 +104,7 @@ function [qdd, status] = dneparperzperz4_forward_dynamics(q, qd, tau, p, g)
   t19 = Lcog2*t1 + t5 - (s3*s3*(t5 - (t4 + t5 - t8 + t10)) - t11*(t16 + t16)) - L_2*(t6 + t6 - t17);
   t20 = c2*(t1 - (t6 - t17)) - s2*(s3*t14 + c3*t7);
   t21 = Lcog1*Lcog1*m_1 + t19 + L_1*(t20 + t20 + L_1*(m_2 + t13));
-  if ~(t21 > 0)
+  if t21 <= 0
     status = 1;
     qdd = nan(4, 1);
     if nargout < 2
@@ -151,7 +151,7 @@ function [qdd, status] = dneparperzperz4_forward_dynamics(q, qd, tau, p, g)
   t58 = (t18 - L_1*c2*t15)*t56;
   t59 = (t23 - L_1*(s2*t7 + c2*t22))*t56;
   t60 = t19 - t57*t57;
-  if ~(t60 > 0)
+  if t60 <= 0
     status = 2;
     qdd = nan(4, 1);
     if nargout < 2
@@ -163,7 +163,7 @@ function [qdd, status] = dneparperzperz4_forward_dynamics(q, qd, tau, p, g)
   t62 = t61*(t18 - t57*t58);
   t63 = t61*(t23 - t57*t59);
   t64 = t4 + t8 + t10 - (t58*t58 + t62*t62);
-  if ~(t64 > 0)
+  if t64 <= 0
     status = 3;
     qdd = nan(4, 1);
     if nargout < 2
@@ -174,7 +174,7 @@ function [qdd, status] = dneparperzperz4_forward_dynamics(q, qd, tau, p, g)
   t65 = 1.0/sqrt(t64);
   t66 = t65*(t12 - (t58*t59 + t62*t63));
   t67 = t5 - (t66*t66 + t59*t59 + t63*t63);
-  if ~(t67 > 0)
+  if t67 <= 0
     status = 4;
     qdd = nan(4, 1);
     if nargout < 2

@@ -256,7 +256,9 @@ def _failing(message, status, pivot, k, count):
     parameters alone fails in every state that has not failed yet: nothing more to find."""
     if status is None:
         status = np.zeros(count, dtype=int)
-    bad = ~np.greater(pivot, 0.0)  # a NumPy bool for a number too (~ of Python's False is -1)
+    # a NumPy bool for a number too; a NaN pivot (a state's NaN q) is no failure of M: that state's NaN, which
+    # goes on to its results (it was 'not positive definite', and stopped every state of the call)
+    bad = np.less_equal(pivot, 0.0)
     status[bad & (status == 0)] = k
     if np.ndim(pivot) == 0:
         raise _not_definite(message, status, k)
@@ -1374,9 +1376,9 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t28 = c2*(t1 + t18 + t24) - s2*t19
     t29 = c2*s2
     t30 = Lcog1*Lcog1*m_1 + t26 + s2*s2*(t9 - t23 - t26) + (t21*t22 - t12*(1.0 - (t20 + t20)) - L_2*t19)*(t29 + t29) + L_1*(t28 + t28 + L_1*(m_2 + t13))
-    if not np.all(t30 > 0.0):
+    if np.any(t30 <= 0.0):
         _status, t30 = _failing("dneperpparpar4.forward_dynamics_many: the mass matrix is not positive definite", _status, t30, 1, _count)
-    if not np.all(t27 > 0.0):
+    if np.any(t27 <= 0.0):
         _status, t27 = _failing("dneperpparpar4.forward_dynamics_many: the mass matrix is not positive definite", _status, t27, 2, _count)
     t31 = t6 + L_3*t7
     t32 = c1*gy - s1*gx
@@ -1423,12 +1425,12 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t73 = (t16 + L_2*t18)*t72
     t74 = (t31 - L_2*(t17 - c3*t7))*t72
     t75 = t16 - t73*t73
-    if not np.all(t75 > 0.0):
+    if np.any(t75 <= 0.0):
         _status, t75 = _failing("dneperpparpar4.forward_dynamics_many: the mass matrix is not positive definite", _status, t75, 3, _count)
     t76 = 1.0/np.sqrt(t75)
     t77 = t76*(t31 - t73*t74)
     t78 = t6 - (t74*t74 + t77*t77)
-    if not np.all(t78 > 0.0):
+    if np.any(t78 <= 0.0):
         _status, t78 = _failing("dneperpparpar4.forward_dynamics_many: the mass matrix is not positive definite", _status, t78, 4, _count)
     t79 = 1.0/np.sqrt(t78)
     t80 = (tau2 - (Lcog2*(t1*t37 + m_2*t50) + t70 - L_2*(s3*(t2*t43 + m_3*t55 + c4*t61 + s4*t62) - c3*(t57 - t66))))*t72

@@ -113,7 +113,7 @@ function [qdd, status] = dneperpparpar4_forward_dynamics(q, qd, tau, p, g)
   t28 = c2*(t1 + t18 + t24) - s2*t19;
   t29 = c2*s2;
   t30 = Lcog1*Lcog1*m_1 + t26 + s2*s2*(t9 - t23 - t26) + (t21*t22 - t12*(1.0 - (t20 + t20)) - L_2*t19)*(t29 + t29) + L_1*(t28 + t28 + L_1*(m_2 + t13));
-  if ~(t30 > 0)
+  if t30 <= 0
     status = 1;
     qdd = nan(4, 1);
     if nargout < 2
@@ -121,7 +121,7 @@ function [qdd, status] = dneperpparpar4_forward_dynamics(q, qd, tau, p, g)
     end
     return;
   end
-  if ~(t27 > 0)
+  if t27 <= 0
     status = 2;
     qdd = nan(4, 1);
     if nargout < 2
@@ -174,7 +174,7 @@ function [qdd, status] = dneperpparpar4_forward_dynamics(q, qd, tau, p, g)
   t73 = (t16 + L_2*t18)*t72;
   t74 = (t31 - L_2*(t17 - c3*t7))*t72;
   t75 = t16 - t73*t73;
-  if ~(t75 > 0)
+  if t75 <= 0
     status = 3;
     qdd = nan(4, 1);
     if nargout < 2
@@ -185,7 +185,7 @@ function [qdd, status] = dneperpparpar4_forward_dynamics(q, qd, tau, p, g)
   t76 = 1.0/sqrt(t75);
   t77 = t76*(t31 - t73*t74);
   t78 = t6 - (t74*t74 + t77*t77);
-  if ~(t78 > 0)
+  if t78 <= 0
     status = 4;
     qdd = nan(4, 1);
     if nargout < 2

@@ -119,12 +119,12 @@ function [qdd, status] = dneperpparpar4_forward_dynamics_many(q, qd, tau, p, g)
   t28 = c2.*(t1 + t18 + t24) - s2.*t19;
   t29 = c2.*s2;
   t30 = Lcog1.*Lcog1.*m_1 + t26 + s2.*s2.*(t9 - t23 - t26) + (t21.*t22 - t12.*(1.0 - (t20 + t20)) - L_2.*t19).*(t29 + t29) + L_1.*(t28 + t28 + L_1.*(m_2 + t13));
-  bad = ~(t30 > 0);
+  bad = t30 <= 0;
   if any(bad)
     status(status == 0 & bad) = 1;
     t30(bad) = NaN;
   end
-  bad = ~(t27 > 0);
+  bad = t27 <= 0;
   if any(bad)
     status(status == 0 & bad) = 2;
     t27(bad) = NaN;
@@ -174,7 +174,7 @@ function [qdd, status] = dneperpparpar4_forward_dynamics_many(q, qd, tau, p, g)
   t73 = (t16 + L_2.*t18).*t72;
   t74 = (t31 - L_2.*(t17 - c3.*t7)).*t72;
   t75 = t16 - t73.*t73;
-  bad = ~(t75 > 0);
+  bad = t75 <= 0;
   if any(bad)
     status(status == 0 & bad) = 3;
     t75(bad) = NaN;
@@ -182,7 +182,7 @@ function [qdd, status] = dneperpparpar4_forward_dynamics_many(q, qd, tau, p, g)
   t76 = 1.0./sqrt(t75);
   t77 = t76.*(t31 - t73.*t74);
   t78 = t6 - (t74.*t74 + t77.*t77);
-  bad = ~(t78 > 0);
+  bad = t78 <= 0;
   if any(bad)
     status(status == 0 & bad) = 4;
     t78(bad) = NaN;

@@ -111,7 +111,7 @@ function [qdd, status] = dneperpparperp4_forward_dynamics(q, qd, tau, p, g)
   t26 = c2*s2;
   t27 = c2*s3*t12;
   t28 = Lcog1*Lcog1*m_1 + t24 + s2*s2*(t9 - t20 - t24) + (c3*s3*t19 - L_2*t18)*(t26 + t26) + L_1*(t25 + t25 + L_1*(m_2 + t13));
-  if ~(t28 > 0)
+  if t28 <= 0
     status = 1;
     qdd = nan(4, 1);
     if nargout < 2
@@ -164,7 +164,7 @@ function [qdd, status] = dneperpparperp4_forward_dynamics(q, qd, tau, p, g)
   t71 = (t27 + s2*t21)*t69;
   t72 = (s2*s3*t29 - c2*(c3*t29 + L_2*t7) - L_1*t7)*t69;
   t73 = t4 + t16 + t23 - t70*t70;
-  if ~(t73 > 0)
+  if t73 <= 0
     status = 2;
     qdd = nan(4, 1);
     if nargout < 2
@@ -176,7 +176,7 @@ function [qdd, status] = dneperpparperp4_forward_dynamics(q, qd, tau, p, g)
   t75 = t74*(t16 + L_2*t17 - t70*t71);
   t76 = t74*(L_2*s3*t8 - t70*t72);
   t77 = t16 - (t71*t71 + t75*t75);
-  if ~(t77 > 0)
+  if t77 <= 0
     status = 3;
     qdd = nan(4, 1);
     if nargout < 2
@@ -187,7 +187,7 @@ function [qdd, status] = dneperpparperp4_forward_dynamics(q, qd, tau, p, g)
   t78 = 1.0/sqrt(t77);
   t79 = t78*(t71*t72 + t75*t76);
   t80 = t6 - (t79*t79 + t72*t72 + t76*t76);
-  if ~(t80 > 0)
+  if t80 <= 0
     status = 4;
     qdd = nan(4, 1);
     if nargout < 2

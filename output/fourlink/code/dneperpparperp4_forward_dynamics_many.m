@@ -117,7 +117,7 @@ function [qdd, status] = dneperpparperp4_forward_dynamics_many(q, qd, tau, p, g)
   t26 = c2.*s2;
   t27 = c2.*s3.*t12;
   t28 = Lcog1.*Lcog1.*m_1 + t24 + s2.*s2.*(t9 - t20 - t24) + (c3.*s3.*t19 - L_2.*t18).*(t26 + t26) + L_1.*(t25 + t25 + L_1.*(m_2 + t13));
-  bad = ~(t28 > 0);
+  bad = t28 <= 0;
   if any(bad)
     status(status == 0 & bad) = 1;
     t28(bad) = NaN;
@@ -167,7 +167,7 @@ function [qdd, status] = dneperpparperp4_forward_dynamics_many(q, qd, tau, p, g)
   t71 = (t27 + s2.*t21).*t69;
   t72 = (s2.*s3.*t29 - c2.*(c3.*t29 + L_2.*t7) - L_1.*t7).*t69;
   t73 = t4 + t16 + t23 - t70.*t70;
-  bad = ~(t73 > 0);
+  bad = t73 <= 0;
   if any(bad)
     status(status == 0 & bad) = 2;
     t73(bad) = NaN;
@@ -176,7 +176,7 @@ function [qdd, status] = dneperpparperp4_forward_dynamics_many(q, qd, tau, p, g)
   t75 = t74.*(t16 + L_2.*t17 - t70.*t71);
   t76 = t74.*(L_2.*s3.*t8 - t70.*t72);
   t77 = t16 - (t71.*t71 + t75.*t75);
-  bad = ~(t77 > 0);
+  bad = t77 <= 0;
   if any(bad)
     status(status == 0 & bad) = 3;
     t77(bad) = NaN;
@@ -184,7 +184,7 @@ function [qdd, status] = dneperpparperp4_forward_dynamics_many(q, qd, tau, p, g)
   t78 = 1.0./sqrt(t77);
   t79 = t78.*(t71.*t72 + t75.*t76);
   t80 = t6 - (t79.*t79 + t72.*t72 + t76.*t76);
-  bad = ~(t80 > 0);
+  bad = t80 <= 0;
   if any(bad)
     status(status == 0 & bad) = 4;
     t80(bad) = NaN;

@@ -259,7 +259,9 @@ def _failing(message, status, pivot, k, count):
     parameters alone fails in every state that has not failed yet: nothing more to find."""
     if status is None:
         status = np.zeros(count, dtype=int)
-    bad = ~np.greater(pivot, 0.0)  # a NumPy bool for a number too (~ of Python's False is -1)
+    # a NumPy bool for a number too; a NaN pivot (a state's NaN q) is no failure of M: that state's NaN, which
+    # goes on to its results (it was 'not positive definite', and stopped every state of the call)
+    bad = np.less_equal(pivot, 0.0)
     status[bad & (status == 0)] = k
     if np.ndim(pivot) == 0:
         raise _not_definite(message, status, k)
@@ -1545,7 +1547,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t30 = c2*s2
     t31 = c2*(s3*t14 + c3*t10)
     t32 = Lcog1*Lcog1*m_1 + t28 + s2*s2*(t6 - t24 - t28) + (t22*t23 - t13*(1.0 - (t21 + t21)) - L_2*t20)*(t30 + t30) + L_1*(t29 + t29 + L_1*(m_2 + t15))
-    if not np.all(t32 > 0.0):
+    if np.any(t32 <= 0.0):
         _status, t32 = _failing("dneperpparperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t32, 1, _count)
     t33 = c1*gy - s1*gx
     t34 = s2*qd1
@@ -1591,18 +1593,18 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t74 = (t31 + s2*t25)*t72
     t75 = (s2*(c3*t6 + s3*t13) + c2*(s3*t6 - c3*t13 - L_2*t8) - L_1*t8)*t72
     t76 = t4 + t18 + t27 - t73*t73
-    if not np.all(t76 > 0.0):
+    if np.any(t76 <= 0.0):
         _status, t76 = _failing("dneperpparperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t76, 2, _count)
     t77 = 1.0/np.sqrt(t76)
     t78 = t77*(t18 + L_2*t19 - t73*t74)
     t79 = t77*(t14 + L_2*c3*t7 - t73*t75)
     t80 = t18 - (t74*t74 + t78*t78)
-    if not np.all(t80 > 0.0):
+    if np.any(t80 <= 0.0):
         _status, t80 = _failing("dneperpparperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t80, 3, _count)
     t81 = 1.0/np.sqrt(t80)
     t82 = t81*(t14 - (t74*t75 + t78*t79))
     t83 = t6 - (t82*t82 + t75*t75 + t79*t79)
-    if not np.all(t83 > 0.0):
+    if np.any(t83 <= 0.0):
         _status, t83 = _failing("dneperpparperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t83, 4, _count)
     t84 = 1.0/np.sqrt(t83)
     t85 = (tau1 - (Lcog1*m_1*t33 + s2*(c3*t66 + s3*t70) + c2*(Lcog2*t53 + s3*t66 - c3*t70 - L_2*t69) + L_1*(t53 - t69)))*t72

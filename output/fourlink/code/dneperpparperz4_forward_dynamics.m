@@ -115,7 +115,7 @@ function [qdd, status] = dneperpparperz4_forward_dynamics(q, qd, tau, p, g)
   t30 = c2*s2;
   t31 = c2*(s3*t14 + c3*t10);
   t32 = Lcog1*Lcog1*m_1 + t28 + s2*s2*(t6 - t24 - t28) + (t22*t23 - t13*(1.0 - (t21 + t21)) - L_2*t20)*(t30 + t30) + L_1*(t29 + t29 + L_1*(m_2 + t15));
-  if ~(t32 > 0)
+  if t32 <= 0
     status = 1;
     qdd = nan(4, 1);
     if nargout < 2
@@ -167,7 +167,7 @@ function [qdd, status] = dneperpparperz4_forward_dynamics(q, qd, tau, p, g)
   t74 = (t31 + s2*t25)*t72;
   t75 = (s2*(c3*t6 + s3*t13) + c2*(s3*t6 - c3*t13 - L_2*t8) - L_1*t8)*t72;
   t76 = t4 + t18 + t27 - t73*t73;
-  if ~(t76 > 0)
+  if t76 <= 0
     status = 2;
     qdd = nan(4, 1);
     if nargout < 2
@@ -179,7 +179,7 @@ function [qdd, status] = dneperpparperz4_forward_dynamics(q, qd, tau, p, g)
   t78 = t77*(t18 + L_2*t19 - t73*t74);
   t79 = t77*(t14 + L_2*c3*t7 - t73*t75);
   t80 = t18 - (t74*t74 + t78*t78);
-  if ~(t80 > 0)
+  if t80 <= 0
     status = 3;
     qdd = nan(4, 1);
     if nargout < 2
@@ -190,7 +190,7 @@ function [qdd, status] = dneperpparperz4_forward_dynamics(q, qd, tau, p, g)
   t81 = 1.0/sqrt(t80);
   t82 = t81*(t14 - (t74*t75 + t78*t79));
   t83 = t6 - (t82*t82 + t75*t75 + t79*t79);
-  if ~(t83 > 0)
+  if t83 <= 0
     status = 4;
     qdd = nan(4, 1);
     if nargout < 2

@@ -259,7 +259,9 @@ def _failing(message, status, pivot, k, count):
     parameters alone fails in every state that has not failed yet: nothing more to find."""
     if status is None:
         status = np.zeros(count, dtype=int)
-    bad = ~np.greater(pivot, 0.0)  # a NumPy bool for a number too (~ of Python's False is -1)
+    # a NumPy bool for a number too; a NaN pivot (a state's NaN q) is no failure of M: that state's NaN, which
+    # goes on to its results (it was 'not positive definite', and stopped every state of the call)
+    bad = np.less_equal(pivot, 0.0)
     status[bad & (status == 0)] = k
     if np.ndim(pivot) == 0:
         raise _not_definite(message, status, k)
@@ -1570,7 +1572,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t25 = t4 + t16 + t24
     t26 = c2*(t1 + t18 + t23)
     t27 = Lcog1*Lcog1*m_1 + t25 + s2*s2*(t9 - t22 - t25) + L_1*(t26 + t26 + L_1*(m_2 + t13))
-    if not np.all(t27 > 0.0):
+    if np.any(t27 <= 0.0):
         _status, t27 = _failing("dneperpperppar4.forward_dynamics_many: the mass matrix is not positive definite", _status, t27, 1, _count)
     t28 = t6 + L_3*t7
     t29 = t17 - c3*t7
@@ -1618,18 +1620,18 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t71 = (c2*(t16 + L_2*t18) + L_1*t18)*t69
     t72 = (c2*(t28 - L_2*t29) - L_1*t29)*t69
     t73 = t4 + t15 + t22 + t24 - t70*t70
-    if not np.all(t73 > 0.0):
+    if np.any(t73 <= 0.0):
         _status, t73 = _failing("dneperpperppar4.forward_dynamics_many: the mass matrix is not positive definite", _status, t73, 2, _count)
     t74 = 1.0/np.sqrt(t73)
     t75 = t74*t70*t71
     t76 = t74*t70*t72
     t77 = t16 - (t71*t71 + t75*t75)
-    if not np.all(t77 > 0.0):
+    if np.any(t77 <= 0.0):
         _status, t77 = _failing("dneperpperppar4.forward_dynamics_many: the mass matrix is not positive definite", _status, t77, 3, _count)
     t78 = 1.0/np.sqrt(t77)
     t79 = t78*(t28 - (t71*t72 + t75*t76))
     t80 = t6 - (t79*t79 + t72*t72 + t76*t76)
-    if not np.all(t80 > 0.0):
+    if np.any(t80 <= 0.0):
         _status, t80 = _failing("dneperpperppar4.forward_dynamics_many: the mass matrix is not positive definite", _status, t80, 4, _count)
     t81 = 1.0/np.sqrt(t80)
     t82 = (tau1 - (Lcog1*m_1*t30 + s2*(c3*t65 + s3*t66) + c2*(Lcog2*t50 - (t67 - L_2*t68)) + L_1*(t50 + t68)))*t69

@@ -120,7 +120,7 @@ function [qdd, status] = dneperpperpperz4_forward_dynamics_many(q, qd, tau, p, g
   t29 = c2.*(t1 + t19 + t26) - s2.*t7;
   t30 = c2.*s2;
   t31 = Lcog1.*Lcog1.*m_1 + t28 + s2.*s2.*(t6 - t23 - t28) - (t24 + L_2.*t7).*(t30 + t30) + L_1.*(t29 + t29 + L_1.*(m_2 + t15));
-  bad = ~(t31 > 0);
+  bad = t31 <= 0;
   if any(bad)
     status(status == 0 & bad) = 1;
     t31(bad) = NaN;
@@ -170,7 +170,7 @@ function [qdd, status] = dneperpperpperz4_forward_dynamics_many(q, qd, tau, p, g
   t74 = (s2.*t24 - c2.*(t18 + L_2.*t19) - L_1.*t19).*t72;
   t75 = (s2.*(c3.*t6 + s3.*t13) - c2.*(t14 + L_2.*t32) - L_1.*t32).*t72;
   t76 = t4 + t17 + t23 + t27 - t73.*t73;
-  bad = ~(t76 > 0);
+  bad = t76 <= 0;
   if any(bad)
     status(status == 0 & bad) = 2;
     t76(bad) = NaN;
@@ -179,7 +179,7 @@ function [qdd, status] = dneperpperpperz4_forward_dynamics_many(q, qd, tau, p, g
   t78 = t77.*(t25 - t73.*t74);
   t79 = t77.*(s3.*t6 - c3.*t13 - L_2.*t8 - t73.*t75);
   t80 = t18 - (t74.*t74 + t78.*t78);
-  bad = ~(t80 > 0);
+  bad = t80 <= 0;
   if any(bad)
     status(status == 0 & bad) = 3;
     t80(bad) = NaN;
@@ -187,7 +187,7 @@ function [qdd, status] = dneperpperpperz4_forward_dynamics_many(q, qd, tau, p, g
   t81 = 1.0./sqrt(t80);
   t82 = t81.*(t14 - (t74.*t75 + t78.*t79));
   t83 = t6 - (t82.*t82 + t75.*t75 + t79.*t79);
-  bad = ~(t83 > 0);
+  bad = t83 <= 0;
   if any(bad)
     status(status == 0 & bad) = 4;
     t83(bad) = NaN;

@@ -259,7 +259,9 @@ def _failing(message, status, pivot, k, count):
     parameters alone fails in every state that has not failed yet: nothing more to find."""
     if status is None:
         status = np.zeros(count, dtype=int)
-    bad = ~np.greater(pivot, 0.0)  # a NumPy bool for a number too (~ of Python's False is -1)
+    # a NumPy bool for a number too; a NaN pivot (a state's NaN q) is no failure of M: that state's NaN, which
+    # goes on to its results (it was 'not positive definite', and stopped every state of the call)
+    bad = np.less_equal(pivot, 0.0)
     status[bad & (status == 0)] = k
     if np.ndim(pivot) == 0:
         raise _not_definite(message, status, k)
@@ -1612,7 +1614,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t29 = c2*(t1 + t24) - s2*t19
     t30 = c2*s2
     t31 = Lcog1*Lcog1*m_1 + t28 + s2*s2*(t16 - t28) - t26*(t30 + t30) + L_1*(t29 + t29 + L_1*(m_2 + t13))
-    if not np.all(t31 > 0.0):
+    if np.any(t31 <= 0.0):
         _status, t31 = _failing("dneperpperzpar4.forward_dynamics_many: the mass matrix is not positive definite", _status, t31, 1, _count)
     t32 = t6 + L_3*t7
     t33 = t18 + s3*t7
@@ -1661,18 +1663,18 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t76 = (s2*t16 - c2*t26 - L_1*t19)*t74
     t77 = (s2*t32 - c2*L_2*t33 - L_1*t33)*t74
     t78 = t4 + t9 - t23 + t25 - t75*t75
-    if not np.all(t78 > 0.0):
+    if np.any(t78 <= 0.0):
         _status, t78 = _failing("dneperpperzpar4.forward_dynamics_many: the mass matrix is not positive definite", _status, t78, 2, _count)
     t79 = 1.0/np.sqrt(t78)
     t80 = t79*(t27 - t75*t76)
     t81 = t79*(L_2*(t17 - c3*t7) + t75*t77)
     t82 = t16 - (t76*t76 + t80*t80)
-    if not np.all(t82 > 0.0):
+    if np.any(t82 <= 0.0):
         _status, t82 = _failing("dneperpperzpar4.forward_dynamics_many: the mass matrix is not positive definite", _status, t82, 3, _count)
     t83 = 1.0/np.sqrt(t82)
     t84 = t83*(t32 - (t76*t77 - t80*t81))
     t85 = t6 - (t84*t84 + t77*t77 + t81*t81)
-    if not np.all(t85 > 0.0):
+    if np.any(t85 <= 0.0):
         _status, t85 = _failing("dneperpperzpar4.forward_dynamics_many: the mass matrix is not positive definite", _status, t85, 4, _count)
     t86 = 1.0/np.sqrt(t85)
     t87 = (tau1 - (Lcog1*m_1*t34 + s2*t72 + c2*(Lcog2*t54 + s3*t68 - c3*t71 - L_2*t73) + L_1*(t54 - t73)))*t74

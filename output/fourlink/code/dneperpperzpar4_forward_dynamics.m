@@ -114,7 +114,7 @@ function [qdd, status] = dneperpperzpar4_forward_dynamics(q, qd, tau, p, g)
   t29 = c2*(t1 + t24) - s2*t19;
   t30 = c2*s2;
   t31 = Lcog1*Lcog1*m_1 + t28 + s2*s2*(t16 - t28) - t26*(t30 + t30) + L_1*(t29 + t29 + L_1*(m_2 + t13));
-  if ~(t31 > 0)
+  if t31 <= 0
     status = 1;
     qdd = nan(4, 1);
     if nargout < 2
@@ -169,7 +169,7 @@ function [qdd, status] = dneperpperzpar4_forward_dynamics(q, qd, tau, p, g)
   t76 = (s2*t16 - c2*t26 - L_1*t19)*t74;
   t77 = (s2*t32 - c2*L_2*t33 - L_1*t33)*t74;
   t78 = t4 + t9 - t23 + t25 - t75*t75;
-  if ~(t78 > 0)
+  if t78 <= 0
     status = 2;
     qdd = nan(4, 1);
     if nargout < 2
@@ -181,7 +181,7 @@ function [qdd, status] = dneperpperzpar4_forward_dynamics(q, qd, tau, p, g)
   t80 = t79*(t27 - t75*t76);
   t81 = t79*(L_2*(t17 - c3*t7) + t75*t77);
   t82 = t16 - (t76*t76 + t80*t80);
-  if ~(t82 > 0)
+  if t82 <= 0
     status = 3;
     qdd = nan(4, 1);
     if nargout < 2
@@ -192,7 +192,7 @@ function [qdd, status] = dneperpperzpar4_forward_dynamics(q, qd, tau, p, g)
   t83 = 1.0/sqrt(t82);
   t84 = t83*(t32 - (t76*t77 - t80*t81));
   t85 = t6 - (t84*t84 + t77*t77 + t81*t81);
-  if ~(t85 > 0)
+  if t85 <= 0
     status = 4;
     qdd = nan(4, 1);
     if nargout < 2

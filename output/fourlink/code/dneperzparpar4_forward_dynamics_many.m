@@ -119,7 +119,7 @@ function [qdd, status] = dneperzparpar4_forward_dynamics_many(q, qd, tau, p, g)
   t28 = s2.*t20;
   t29 = c2.*s2;
   t30 = Lcog1.*Lcog1.*m_1 + t25 - (s2.*s2.*(t25 - (t4 + t15 + t24 + t27)) + (t22.*t23 - t12.*(1.0 - (t21 + t21)) - L_2.*t20).*(t29 + t29)) + L_1.*L_1.*(m_2 + t13);
-  bad = ~(t30 > 0);
+  bad = t30 <= 0;
   if any(bad)
     status(status == 0 & bad) = 1;
     t30(bad) = NaN;
@@ -174,7 +174,7 @@ function [qdd, status] = dneperzparpar4_forward_dynamics_many(q, qd, tau, p, g)
   t78 = L_1.*(t28 - c2.*t18).*t76;
   t79 = L_1.*(s2.*(t19 + s3.*t7) + c2.*t32).*t76;
   t80 = t4 + t16 + t27 - t77.*t77;
-  bad = ~(t80 > 0);
+  bad = t80 <= 0;
   if any(bad)
     status(status == 0 & bad) = 2;
     t80(bad) = NaN;
@@ -183,7 +183,7 @@ function [qdd, status] = dneperzparpar4_forward_dynamics_many(q, qd, tau, p, g)
   t82 = t81.*(t16 + L_2.*t18 + t77.*t78);
   t83 = t81.*(t31 - L_2.*t32 + t77.*t79);
   t84 = t16 - (t78.*t78 + t82.*t82);
-  bad = ~(t84 > 0);
+  bad = t84 <= 0;
   if any(bad)
     status(status == 0 & bad) = 3;
     t84(bad) = NaN;
@@ -191,7 +191,7 @@ function [qdd, status] = dneperzparpar4_forward_dynamics_many(q, qd, tau, p, g)
   t85 = 1.0./sqrt(t84);
   t86 = t85.*(t31 - (t78.*t79 + t82.*t83));
   t87 = t6 - (t86.*t86 + t79.*t79 + t83.*t83);
-  bad = ~(t87 > 0);
+  bad = t87 <= 0;
   if any(bad)
     status(status == 0 & bad) = 4;
     t87(bad) = NaN;

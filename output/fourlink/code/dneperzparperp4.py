@@ -256,7 +256,9 @@ def _failing(message, status, pivot, k, count):
     parameters alone fails in every state that has not failed yet: nothing more to find."""
     if status is None:
         status = np.zeros(count, dtype=int)
-    bad = ~np.greater(pivot, 0.0)  # a NumPy bool for a number too (~ of Python's False is -1)
+    # a NumPy bool for a number too; a NaN pivot (a state's NaN q) is no failure of M: that state's NaN, which
+    # goes on to its results (it was 'not positive definite', and stopped every state of the call)
+    bad = np.less_equal(pivot, 0.0)
     status[bad & (status == 0)] = k
     if np.ndim(pivot) == 0:
         raise _not_definite(message, status, k)
@@ -1521,7 +1523,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t26 = c2*s2
     t27 = s2*s3*t12
     t28 = Lcog1*Lcog1*m_1 + t21 - (s2*s2*(t21 - (t4 + t15 + t20 + t24)) + (c3*s3*t19 - L_2*t18)*(t26 + t26)) + L_1*(t8 + t8 + L_1*(m_2 + t13))
-    if not np.all(t28 > 0.0):
+    if np.any(t28 <= 0.0):
         _status, t28 = _failing("dneperzparperp4.forward_dynamics_many: the mass matrix is not positive definite", _status, t28, 1, _count)
     t29 = t6 + L_3*t7
     t30 = s3*t8
@@ -1573,18 +1575,18 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t76 = (t27 - c2*t22 + L_1*(t25 - c2*t17))*t74
     t77 = (c2*s3*t29 + s2*(c3*t29 + L_2*t7) + L_1*(s2*c3*t8 + c2*t30))*t74
     t78 = t4 + t16 + t24 - t75*t75
-    if not np.all(t78 > 0.0):
+    if np.any(t78 <= 0.0):
         _status, t78 = _failing("dneperzparperp4.forward_dynamics_many: the mass matrix is not positive definite", _status, t78, 2, _count)
     t79 = 1.0/np.sqrt(t78)
     t80 = t79*(t16 + L_2*t17 + t75*t76)
     t81 = t79*(L_2*t30 - t75*t77)
     t82 = t16 - (t76*t76 + t80*t80)
-    if not np.all(t82 > 0.0):
+    if np.any(t82 <= 0.0):
         _status, t82 = _failing("dneperzparperp4.forward_dynamics_many: the mass matrix is not positive definite", _status, t82, 3, _count)
     t83 = 1.0/np.sqrt(t82)
     t84 = t83*(t76*t77 - t80*t81)
     t85 = t6 - (t84*t84 + t77*t77 + t81*t81)
-    if not np.all(t85 > 0.0):
+    if np.any(t85 <= 0.0):
         _status, t85 = _failing("dneperzparperp4.forward_dynamics_many: the mass matrix is not positive definite", _status, t85, 4, _count)
     t86 = 1.0/np.sqrt(t85)
     t87 = (tau1 - (Lcog1*m_1*t31 - (c2*(c3*t68 - s3*t71) - s2*(Lcog2*(t1*t40 - m_2*t51) + s3*t68 + c3*t71 + L_2*(t59 + t67)) + L_1*(s2*(m_2*t32 + t1*t38 + c3*t69 - s3*t70) - c2*(t52 - t73)))))*t74

@@ -111,7 +111,7 @@ function [qdd, status] = dneperzparperp4_forward_dynamics(q, qd, tau, p, g)
   t26 = c2*s2;
   t27 = s2*s3*t12;
   t28 = Lcog1*Lcog1*m_1 + t21 - (s2*s2*(t21 - (t4 + t15 + t20 + t24)) + (c3*s3*t19 - L_2*t18)*(t26 + t26)) + L_1*(t8 + t8 + L_1*(m_2 + t13));
-  if ~(t28 > 0)
+  if t28 <= 0
     status = 1;
     qdd = nan(4, 1);
     if nargout < 2
@@ -169,7 +169,7 @@ function [qdd, status] = dneperzparperp4_forward_dynamics(q, qd, tau, p, g)
   t76 = (t27 - c2*t22 + L_1*(t25 - c2*t17))*t74;
   t77 = (c2*s3*t29 + s2*(c3*t29 + L_2*t7) + L_1*(s2*c3*t8 + c2*t30))*t74;
   t78 = t4 + t16 + t24 - t75*t75;
-  if ~(t78 > 0)
+  if t78 <= 0
     status = 2;
     qdd = nan(4, 1);
     if nargout < 2
@@ -181,7 +181,7 @@ function [qdd, status] = dneperzparperp4_forward_dynamics(q, qd, tau, p, g)
   t80 = t79*(t16 + L_2*t17 + t75*t76);
   t81 = t79*(L_2*t30 - t75*t77);
   t82 = t16 - (t76*t76 + t80*t80);
-  if ~(t82 > 0)
+  if t82 <= 0
     status = 3;
     qdd = nan(4, 1);
     if nargout < 2
@@ -192,7 +192,7 @@ function [qdd, status] = dneperzparperp4_forward_dynamics(q, qd, tau, p, g)
   t83 = 1.0/sqrt(t82);
   t84 = t83*(t76*t77 - t80*t81);
   t85 = t6 - (t84*t84 + t77*t77 + t81*t81);
-  if ~(t85 > 0)
+  if t85 <= 0
     status = 4;
     qdd = nan(4, 1);
     if nargout < 2

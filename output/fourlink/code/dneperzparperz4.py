@@ -256,7 +256,9 @@ def _failing(message, status, pivot, k, count):
     parameters alone fails in every state that has not failed yet: nothing more to find."""
     if status is None:
         status = np.zeros(count, dtype=int)
-    bad = ~np.greater(pivot, 0.0)  # a NumPy bool for a number too (~ of Python's False is -1)
+    # a NumPy bool for a number too; a NaN pivot (a state's NaN q) is no failure of M: that state's NaN, which
+    # goes on to its results (it was 'not positive definite', and stopped every state of the call)
+    bad = np.less_equal(pivot, 0.0)
     status[bad & (status == 0)] = k
     if np.ndim(pivot) == 0:
         raise _not_definite(message, status, k)
@@ -1554,7 +1556,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t30 = c2*s2
     t31 = s2*(s3*t14 + c3*t10)
     t32 = Lcog1*Lcog1*m_1 + t25 - (s2*s2*(t25 - (t4 + t17 + t24 + t28)) + (t22*t23 - t13*(1.0 - (t21 + t21)) - L_2*t20)*(t30 + t30)) - L_1*(t7 + t7 - L_1*(m_2 + t15))
-    if not np.all(t32 > 0.0):
+    if np.any(t32 <= 0.0):
         _status, t32 = _failing("dneperzparperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t32, 1, _count)
     t33 = c3*t7
     t34 = c1*gy - s1*gx
@@ -1605,18 +1607,18 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t79 = (t31 - c2*t26 - L_1*(t29 - c2*t19))*t77
     t80 = (c2*(c3*t6 + s3*t13) - s2*(s3*t6 - c3*t13 - L_2*t8) + L_1*(s2*s3*t7 - c2*t33))*t77
     t81 = t4 + t18 + t28 - t78*t78
-    if not np.all(t81 > 0.0):
+    if np.any(t81 <= 0.0):
         _status, t81 = _failing("dneperzparperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t81, 2, _count)
     t82 = 1.0/np.sqrt(t81)
     t83 = t82*(t18 + L_2*t19 + t78*t79)
     t84 = t82*(t14 + L_2*t33 - t78*t80)
     t85 = t18 - (t79*t79 + t83*t83)
-    if not np.all(t85 > 0.0):
+    if np.any(t85 <= 0.0):
         _status, t85 = _failing("dneperzparperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t85, 3, _count)
     t86 = 1.0/np.sqrt(t85)
     t87 = t86*(t14 + t79*t80 - t83*t84)
     t88 = t6 - (t87*t87 + t80*t80 + t84*t84)
-    if not np.all(t88 > 0.0):
+    if np.any(t88 <= 0.0):
         _status, t88 = _failing("dneperzparperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t88, 4, _count)
     t89 = 1.0/np.sqrt(t88)
     t90 = (tau1 - (Lcog1*m_1*t34 - (c2*(c3*t69 - s3*t74) - s2*(Lcog2*(t1*t43 - m_2*t54) + s3*t69 + c3*t74 + L_2*(t62 - t70)) + L_1*(s2*(m_2*t35 + t1*t41 + c3*t72 - s3*t73) - c2*(t55 - t76)))))*t77

@@ -115,7 +115,7 @@ function [qdd, status] = dneperzparperz4_forward_dynamics(q, qd, tau, p, g)
   t30 = c2*s2;
   t31 = s2*(s3*t14 + c3*t10);
   t32 = Lcog1*Lcog1*m_1 + t25 - (s2*s2*(t25 - (t4 + t17 + t24 + t28)) + (t22*t23 - t13*(1.0 - (t21 + t21)) - L_2*t20)*(t30 + t30)) - L_1*(t7 + t7 - L_1*(m_2 + t15));
-  if ~(t32 > 0)
+  if t32 <= 0
     status = 1;
     qdd = nan(4, 1);
     if nargout < 2
@@ -172,7 +172,7 @@ function [qdd, status] = dneperzparperz4_forward_dynamics(q, qd, tau, p, g)
   t79 = (t31 - c2*t26 - L_1*(t29 - c2*t19))*t77;
   t80 = (c2*(c3*t6 + s3*t13) - s2*(s3*t6 - c3*t13 - L_2*t8) + L_1*(s2*s3*t7 - c2*t33))*t77;
   t81 = t4 + t18 + t28 - t78*t78;
-  if ~(t81 > 0)
+  if t81 <= 0
     status = 2;
     qdd = nan(4, 1);
     if nargout < 2
@@ -184,7 +184,7 @@ function [qdd, status] = dneperzparperz4_forward_dynamics(q, qd, tau, p, g)
   t83 = t82*(t18 + L_2*t19 + t78*t79);
   t84 = t82*(t14 + L_2*t33 - t78*t80);
   t85 = t18 - (t79*t79 + t83*t83);
-  if ~(t85 > 0)
+  if t85 <= 0
     status = 3;
     qdd = nan(4, 1);
     if nargout < 2
@@ -195,7 +195,7 @@ function [qdd, status] = dneperzparperz4_forward_dynamics(q, qd, tau, p, g)
   t86 = 1.0/sqrt(t85);
   t87 = t86*(t14 + t79*t80 - t83*t84);
   t88 = t6 - (t87*t87 + t80*t80 + t84*t84);
-  if ~(t88 > 0)
+  if t88 <= 0
     status = 4;
     qdd = nan(4, 1);
     if nargout < 2

@@ -259,7 +259,9 @@ def _failing(message, status, pivot, k, count):
     parameters alone fails in every state that has not failed yet: nothing more to find."""
     if status is None:
         status = np.zeros(count, dtype=int)
-    bad = ~np.greater(pivot, 0.0)  # a NumPy bool for a number too (~ of Python's False is -1)
+    # a NumPy bool for a number too; a NaN pivot (a state's NaN q) is no failure of M: that state's NaN, which
+    # goes on to its results (it was 'not positive definite', and stopped every state of the call)
+    bad = np.less_equal(pivot, 0.0)
     status[bad & (status == 0)] = k
     if np.ndim(pivot) == 0:
         raise _not_definite(message, status, k)
@@ -1559,7 +1561,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t26 = L_2*t13
     t27 = L_2*(t18 + t18 + t26)
     t28 = Lcog1*Lcog1*m_1 + t25 - s2*s2*(t25 - (t4 + t16 + t27)) + L_1*(t20 + t20 + L_1*(m_2 + t13))
-    if not np.all(t28 > 0.0):
+    if np.any(t28 <= 0.0):
         _status, t28 = _failing("dneperzperppar4.forward_dynamics_many: the mass matrix is not positive definite", _status, t28, 1, _count)
     t29 = t6 + L_3*t7
     t30 = c1*gy - s1*gx
@@ -1610,18 +1612,18 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t75 = (s2*(t16 + L_2*t18) + L_1*s2*t20)*t73
     t76 = (s2*(t29 - L_2*(t17 - c3*t7)) + L_1*s2*(t19 + s3*t7))*t73
     t77 = t4 + t15 + t24 + t27 - t74*t74
-    if not np.all(t77 > 0.0):
+    if np.any(t77 <= 0.0):
         _status, t77 = _failing("dneperzperppar4.forward_dynamics_many: the mass matrix is not positive definite", _status, t77, 2, _count)
     t78 = 1.0/np.sqrt(t77)
     t79 = t78*t74*t75
     t80 = t78*t74*t76
     t81 = t16 - (t75*t75 + t79*t79)
-    if not np.all(t81 > 0.0):
+    if np.any(t81 <= 0.0):
         _status, t81 = _failing("dneperzperppar4.forward_dynamics_many: the mass matrix is not positive definite", _status, t81, 3, _count)
     t82 = 1.0/np.sqrt(t81)
     t83 = t82*(t29 - (t75*t76 + t79*t80))
     t84 = t6 - (t83*t83 + t76*t76 + t80*t80)
-    if not np.all(t84 > 0.0):
+    if np.any(t84 <= 0.0):
         _status, t84 = _failing("dneperzperppar4.forward_dynamics_many: the mass matrix is not positive definite", _status, t84, 4, _count)
     t85 = 1.0/np.sqrt(t84)
     t86 = (tau1 - (Lcog1*m_1*t30 - (c2*(c3*t67 + s3*t71) - s2*(Lcog2*(t1*t39 - m_2*t50) + t72 + L_2*(s3*t68 + c3*t69)) + L_1*(s2*(m_2*t31 + t1*t37 + c3*t68 - s3*t69) - c2*(t51 - t70)))))*t73

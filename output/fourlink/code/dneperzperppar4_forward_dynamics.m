@@ -111,7 +111,7 @@ function [qdd, status] = dneperzperppar4_forward_dynamics(q, qd, tau, p, g)
   t26 = L_2*t13;
   t27 = L_2*(t18 + t18 + t26);
   t28 = Lcog1*Lcog1*m_1 + t25 - s2*s2*(t25 - (t4 + t16 + t27)) + L_1*(t20 + t20 + L_1*(m_2 + t13));
-  if ~(t28 > 0)
+  if t28 <= 0
     status = 1;
     qdd = nan(4, 1);
     if nargout < 2
@@ -168,7 +168,7 @@ function [qdd, status] = dneperzperppar4_forward_dynamics(q, qd, tau, p, g)
   t75 = (s2*(t16 + L_2*t18) + L_1*s2*t20)*t73;
   t76 = (s2*(t29 - L_2*(t17 - c3*t7)) + L_1*s2*(t19 + s3*t7))*t73;
   t77 = t4 + t15 + t24 + t27 - t74*t74;
-  if ~(t77 > 0)
+  if t77 <= 0
     status = 2;
     qdd = nan(4, 1);
     if nargout < 2
@@ -180,7 +180,7 @@ function [qdd, status] = dneperzperppar4_forward_dynamics(q, qd, tau, p, g)
   t79 = t78*t74*t75;
   t80 = t78*t74*t76;
   t81 = t16 - (t75*t75 + t79*t79);
-  if ~(t81 > 0)
+  if t81 <= 0
     status = 3;
     qdd = nan(4, 1);
     if nargout < 2
@@ -191,7 +191,7 @@ function [qdd, status] = dneperzperppar4_forward_dynamics(q, qd, tau, p, g)
   t82 = 1.0/sqrt(t81);
   t83 = t82*(t29 - (t75*t76 + t79*t80));
   t84 = t6 - (t83*t83 + t76*t76 + t80*t80);
-  if ~(t84 > 0)
+  if t84 <= 0
     status = 4;
     qdd = nan(4, 1);
     if nargout < 2

@@ -117,7 +117,7 @@ function [qdd, status] = dneperzperppar4_forward_dynamics_many(q, qd, tau, p, g)
   t26 = L_2.*t13;
   t27 = L_2.*(t18 + t18 + t26);
   t28 = Lcog1.*Lcog1.*m_1 + t25 - s2.*s2.*(t25 - (t4 + t16 + t27)) + L_1.*(t20 + t20 + L_1.*(m_2 + t13));
-  bad = ~(t28 > 0);
+  bad = t28 <= 0;
   if any(bad)
     status(status == 0 & bad) = 1;
     t28(bad) = NaN;
@@ -171,7 +171,7 @@ function [qdd, status] = dneperzperppar4_forward_dynamics_many(q, qd, tau, p, g)
   t75 = (s2.*(t16 + L_2.*t18) + L_1.*s2.*t20).*t73;
   t76 = (s2.*(t29 - L_2.*(t17 - c3.*t7)) + L_1.*s2.*(t19 + s3.*t7)).*t73;
   t77 = t4 + t15 + t24 + t27 - t74.*t74;
-  bad = ~(t77 > 0);
+  bad = t77 <= 0;
   if any(bad)
     status(status == 0 & bad) = 2;
     t77(bad) = NaN;
@@ -180,7 +180,7 @@ function [qdd, status] = dneperzperppar4_forward_dynamics_many(q, qd, tau, p, g)
   t79 = t78.*t74.*t75;
   t80 = t78.*t74.*t76;
   t81 = t16 - (t75.*t75 + t79.*t79);
-  bad = ~(t81 > 0);
+  bad = t81 <= 0;
   if any(bad)
     status(status == 0 & bad) = 3;
     t81(bad) = NaN;
@@ -188,7 +188,7 @@ function [qdd, status] = dneperzperppar4_forward_dynamics_many(q, qd, tau, p, g)
   t82 = 1.0./sqrt(t81);
   t83 = t82.*(t29 - (t75.*t76 + t79.*t80));
   t84 = t6 - (t83.*t83 + t76.*t76 + t80.*t80);
-  bad = ~(t84 > 0);
+  bad = t84 <= 0;
   if any(bad)
     status(status == 0 & bad) = 4;
     t84(bad) = NaN;

@@ -259,7 +259,9 @@ def _failing(message, status, pivot, k, count):
     parameters alone fails in every state that has not failed yet: nothing more to find."""
     if status is None:
         status = np.zeros(count, dtype=int)
-    bad = ~np.greater(pivot, 0.0)  # a NumPy bool for a number too (~ of Python's False is -1)
+    # a NumPy bool for a number too; a NaN pivot (a state's NaN q) is no failure of M: that state's NaN, which
+    # goes on to its results (it was 'not positive definite', and stopped every state of the call)
+    bad = np.less_equal(pivot, 0.0)
     status[bad & (status == 0)] = k
     if np.ndim(pivot) == 0:
         raise _not_definite(message, status, k)
@@ -1751,7 +1753,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t25 = L_2*(t17 + t17 + t24)
     t26 = c2*s2
     t27 = Lcog1*Lcog1*m_1 + t21 - (s2*s2*(t21 - (t4 + t16 + t25)) + (t22 + L_2*t8)*(t26 + t26)) + L_1*(t18 + t18 + L_1*(m_2 + t13))
-    if not np.all(t27 > 0.0):
+    if np.any(t27 <= 0.0):
         _status, t27 = _failing("dneperzperpperp4.forward_dynamics_many: the mass matrix is not positive definite", _status, t27, 1, _count)
     t28 = t6 + L_3*t7
     t29 = c1*gy - s1*gx
@@ -1802,18 +1804,18 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t74 = (c2*t22 - s2*(t16 + L_2*t17) - L_1*s2*t18)*t72
     t75 = (c2*s3*t28 - s2*L_2*s3*t8 + L_1*(s2*c3*t8 + c2*t7))*t72
     t76 = t4 + t15 + t20 + t25 - t73*t73
-    if not np.all(t76 > 0.0):
+    if np.any(t76 <= 0.0):
         _status, t76 = _failing("dneperzperpperp4.forward_dynamics_many: the mass matrix is not positive definite", _status, t76, 2, _count)
     t77 = 1.0/np.sqrt(t76)
     t78 = t77*(t23 - t73*t74)
     t79 = t77*(c3*t28 + L_2*t7 + t73*t75)
     t80 = t16 - (t74*t74 + t78*t78)
-    if not np.all(t80 > 0.0):
+    if np.any(t80 <= 0.0):
         _status, t80 = _failing("dneperzperpperp4.forward_dynamics_many: the mass matrix is not positive definite", _status, t80, 3, _count)
     t81 = 1.0/np.sqrt(t80)
     t82 = t81*(t74*t75 - t78*t79)
     t83 = t6 - (t82*t82 + t75*t75 + t79*t79)
-    if not np.all(t83 > 0.0):
+    if np.any(t83 <= 0.0):
         _status, t83 = _failing("dneperzperpperp4.forward_dynamics_many: the mass matrix is not positive definite", _status, t83, 4, _count)
     t84 = 1.0/np.sqrt(t83)
     t85 = (tau1 - (Lcog1*m_1*t29 - (c2*(c3*t66 + s3*t70) - s2*(Lcog2*(t1*t38 - m_2*t49) + t71 + L_2*(s3*t67 + c3*t68)) + L_1*(s2*(m_2*t30 + t1*t36 + c3*t67 - s3*t68) - c2*(t50 - t69)))))*t72

@@ -110,7 +110,7 @@ function [qdd, status] = dneperzperpperp4_forward_dynamics(q, qd, tau, p, g)
   t25 = L_2*(t17 + t17 + t24);
   t26 = c2*s2;
   t27 = Lcog1*Lcog1*m_1 + t21 - (s2*s2*(t21 - (t4 + t16 + t25)) + (t22 + L_2*t8)*(t26 + t26)) + L_1*(t18 + t18 + L_1*(m_2 + t13));
-  if ~(t27 > 0)
+  if t27 <= 0
     status = 1;
     qdd = nan(4, 1);
     if nargout < 2
@@ -167,7 +167,7 @@ function [qdd, status] = dneperzperpperp4_forward_dynamics(q, qd, tau, p, g)
   t74 = (c2*t22 - s2*(t16 + L_2*t17) - L_1*s2*t18)*t72;
   t75 = (c2*s3*t28 - s2*L_2*s3*t8 + L_1*(s2*c3*t8 + c2*t7))*t72;
   t76 = t4 + t15 + t20 + t25 - t73*t73;
-  if ~(t76 > 0)
+  if t76 <= 0
     status = 2;
     qdd = nan(4, 1);
     if nargout < 2
@@ -179,7 +179,7 @@ function [qdd, status] = dneperzperpperp4_forward_dynamics(q, qd, tau, p, g)
   t78 = t77*(t23 - t73*t74);
   t79 = t77*(c3*t28 + L_2*t7 + t73*t75);
   t80 = t16 - (t74*t74 + t78*t78);
-  if ~(t80 > 0)
+  if t80 <= 0
     status = 3;
     qdd = nan(4, 1);
     if nargout < 2
@@ -190,7 +190,7 @@ function [qdd, status] = dneperzperpperp4_forward_dynamics(q, qd, tau, p, g)
   t81 = 1.0/sqrt(t80);
   t82 = t81*(t74*t75 - t78*t79);
   t83 = t6 - (t82*t82 + t75*t75 + t79*t79);
-  if ~(t83 > 0)
+  if t83 <= 0
     status = 4;
     qdd = nan(4, 1);
     if nargout < 2

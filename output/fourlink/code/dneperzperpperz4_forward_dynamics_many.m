@@ -120,7 +120,7 @@ function [qdd, status] = dneperzperpperz4_forward_dynamics_many(q, qd, tau, p, g
   t29 = L_2.*(t19 + t19 + t28);
   t30 = c2.*s2;
   t31 = Lcog1.*Lcog1.*m_1 + t25 - (s2.*s2.*(t25 - (t4 + t18 + t29)) - (t26 + L_2.*t7).*(t30 + t30)) + L_1.*(t20 + t20 + L_1.*(m_2 + t15));
-  bad = ~(t31 > 0);
+  bad = t31 <= 0;
   if any(bad)
     status(status == 0 & bad) = 1;
     t31(bad) = NaN;
@@ -173,7 +173,7 @@ function [qdd, status] = dneperzperpperz4_forward_dynamics_many(q, qd, tau, p, g
   t77 = (c2.*t26 + s2.*(t18 + L_2.*t19) + L_1.*s2.*t20).*t75;
   t78 = (c2.*(c3.*t6 + s3.*t13) + s2.*(t14 + L_2.*c3.*t7) + L_1.*(s2.*s3.*t7 + c2.*t8)).*t75;
   t79 = t4 + t17 + t24 + t29 - t76.*t76;
-  bad = ~(t79 > 0);
+  bad = t79 <= 0;
   if any(bad)
     status(status == 0 & bad) = 2;
     t79(bad) = NaN;
@@ -182,7 +182,7 @@ function [qdd, status] = dneperzperpperz4_forward_dynamics_many(q, qd, tau, p, g
   t81 = t80.*(t27 - t76.*t77);
   t82 = t80.*(s3.*t6 - c3.*t13 - L_2.*t8 - t76.*t78);
   t83 = t18 - (t77.*t77 + t81.*t81);
-  bad = ~(t83 > 0);
+  bad = t83 <= 0;
   if any(bad)
     status(status == 0 & bad) = 3;
     t83(bad) = NaN;
@@ -190,7 +190,7 @@ function [qdd, status] = dneperzperpperz4_forward_dynamics_many(q, qd, tau, p, g
   t84 = 1.0./sqrt(t83);
   t85 = t84.*(t14 - (t77.*t78 + t81.*t82));
   t86 = t6 - (t85.*t85 + t78.*t78 + t82.*t82);
-  bad = ~(t86 > 0);
+  bad = t86 <= 0;
   if any(bad)
     status(status == 0 & bad) = 4;
     t86(bad) = NaN;

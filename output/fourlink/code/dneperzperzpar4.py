@@ -259,7 +259,9 @@ def _failing(message, status, pivot, k, count):
     parameters alone fails in every state that has not failed yet: nothing more to find."""
     if status is None:
         status = np.zeros(count, dtype=int)
-    bad = ~np.greater(pivot, 0.0)  # a NumPy bool for a number too (~ of Python's False is -1)
+    # a NumPy bool for a number too; a NaN pivot (a state's NaN q) is no failure of M: that state's NaN, which
+    # goes on to its results (it was 'not positive definite', and stopped every state of the call)
+    bad = np.less_equal(pivot, 0.0)
     status[bad & (status == 0)] = k
     if np.ndim(pivot) == 0:
         raise _not_definite(message, status, k)
@@ -1595,7 +1597,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t28 = L_2*t18
     t29 = c2*s2
     t30 = Lcog1*Lcog1*m_1 + t16 - (s2*s2*(t16 - (t4 + t15 + t24 + t26)) - t27*(t29 + t29)) - L_1*(t18 + t18 - L_1*(m_2 + t13))
-    if not np.all(t30 > 0.0):
+    if np.any(t30 <= 0.0):
         _status, t30 = _failing("dneperzperzpar4.forward_dynamics_many: the mass matrix is not positive definite", _status, t30, 1, _count)
     t31 = t6 + L_3*t7
     t32 = t17 - c3*t7
@@ -1647,18 +1649,18 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t78 = (c2*t16 + s2*t27 - L_1*c2*t18)*t76
     t79 = (c2*t31 + s2*L_2*(t19 + s3*t7) + L_1*c2*t32)*t76
     t80 = t4 + t9 - t24 + t26 - t77*t77
-    if not np.all(t80 > 0.0):
+    if np.any(t80 <= 0.0):
         _status, t80 = _failing("dneperzperzpar4.forward_dynamics_many: the mass matrix is not positive definite", _status, t80, 2, _count)
     t81 = 1.0/np.sqrt(t80)
     t82 = t81*(t28 - t77*t78)
     t83 = t81*(L_2*t32 + t77*t79)
     t84 = t16 - (t78*t78 + t82*t82)
-    if not np.all(t84 > 0.0):
+    if np.any(t84 <= 0.0):
         _status, t84 = _failing("dneperzperzpar4.forward_dynamics_many: the mass matrix is not positive definite", _status, t84, 3, _count)
     t85 = 1.0/np.sqrt(t84)
     t86 = t85*(t31 - (t78*t79 - t82*t83))
     t87 = t6 - (t86*t86 + t79*t79 + t83*t83)
-    if not np.all(t87 > 0.0):
+    if np.any(t87 <= 0.0):
         _status, t87 = _failing("dneperzperzpar4.forward_dynamics_many: the mass matrix is not positive definite", _status, t87, 4, _count)
     t88 = 1.0/np.sqrt(t87)
     t89 = (tau1 - (Lcog1*m_1*t33 - (c2*t74 - s2*(Lcog2*(t1*t42 - m_2*t53) - (s3*t70 - c3*t73 + L_2*(c3*t71 + s3*t72))) + L_1*(s2*(m_2*t34 + t1*t40 + t61 + t66) - c2*(t54 - t75)))))*t76

@@ -113,7 +113,7 @@ function [qdd, status] = dneperzperzpar4_forward_dynamics(q, qd, tau, p, g)
   t28 = L_2*t18;
   t29 = c2*s2;
   t30 = Lcog1*Lcog1*m_1 + t16 - (s2*s2*(t16 - (t4 + t15 + t24 + t26)) - t27*(t29 + t29)) - L_1*(t18 + t18 - L_1*(m_2 + t13));
-  if ~(t30 > 0)
+  if t30 <= 0
     status = 1;
     qdd = nan(4, 1);
     if nargout < 2
@@ -171,7 +171,7 @@ function [qdd, status] = dneperzperzpar4_forward_dynamics(q, qd, tau, p, g)
   t78 = (c2*t16 + s2*t27 - L_1*c2*t18)*t76;
   t79 = (c2*t31 + s2*L_2*(t19 + s3*t7) + L_1*c2*t32)*t76;
   t80 = t4 + t9 - t24 + t26 - t77*t77;
-  if ~(t80 > 0)
+  if t80 <= 0
     status = 2;
     qdd = nan(4, 1);
     if nargout < 2
@@ -183,7 +183,7 @@ function [qdd, status] = dneperzperzpar4_forward_dynamics(q, qd, tau, p, g)
   t82 = t81*(t28 - t77*t78);
   t83 = t81*(L_2*t32 + t77*t79);
   t84 = t16 - (t78*t78 + t82*t82);
-  if ~(t84 > 0)
+  if t84 <= 0
     status = 3;
     qdd = nan(4, 1);
     if nargout < 2
@@ -194,7 +194,7 @@ function [qdd, status] = dneperzperzpar4_forward_dynamics(q, qd, tau, p, g)
   t85 = 1.0/sqrt(t84);
   t86 = t85*(t31 - (t78*t79 - t82*t83));
   t87 = t6 - (t86*t86 + t79*t79 + t83*t83);
-  if ~(t87 > 0)
+  if t87 <= 0
     status = 4;
     qdd = nan(4, 1);
     if nargout < 2

@@ -259,7 +259,9 @@ def _failing(message, status, pivot, k, count):
     parameters alone fails in every state that has not failed yet: nothing more to find."""
     if status is None:
         status = np.zeros(count, dtype=int)
-    bad = ~np.greater(pivot, 0.0)  # a NumPy bool for a number too (~ of Python's False is -1)
+    # a NumPy bool for a number too; a NaN pivot (a state's NaN q) is no failure of M: that state's NaN, which
+    # goes on to its results (it was 'not positive definite', and stopped every state of the call)
+    bad = np.less_equal(pivot, 0.0)
     status[bad & (status == 0)] = k
     if np.ndim(pivot) == 0:
         raise _not_definite(message, status, k)
@@ -1750,7 +1752,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t24 = c3*t12 + L_2*t17
     t25 = c2*s2
     t26 = Lcog1*Lcog1*m_1 + t16 - (s2*s2*(t16 - (t4 + t15 + t20 + t22)) - t23*(t25 + t25)) - L_1*(t17 + t17 - L_1*(m_2 + t13))
-    if not np.all(t26 > 0.0):
+    if np.any(t26 <= 0.0):
         _status, t26 = _failing("dneperzperzperp4.forward_dynamics_many: the mass matrix is not positive definite", _status, t26, 1, _count)
     t27 = t6 + L_3*t7
     t28 = s3*t8
@@ -1802,18 +1804,18 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t74 = (c2*t16 + s2*t23 - L_1*c2*t17)*t72
     t75 = (s2*(c3*t27 + L_2*c3*t8) - L_1*(s2*t7 - c2*t28))*t72
     t76 = t4 + t9 - t20 + t22 - t73*t73
-    if not np.all(t76 > 0.0):
+    if np.any(t76 <= 0.0):
         _status, t76 = _failing("dneperzperzperp4.forward_dynamics_many: the mass matrix is not positive definite", _status, t76, 2, _count)
     t77 = 1.0/np.sqrt(t76)
     t78 = t77*(t24 - t73*t74)
     t79 = t77*(s3*t27 + L_2*t28 + t73*t75)
     t80 = t16 - (t74*t74 + t78*t78)
-    if not np.all(t80 > 0.0):
+    if np.any(t80 <= 0.0):
         _status, t80 = _failing("dneperzperzperp4.forward_dynamics_many: the mass matrix is not positive definite", _status, t80, 3, _count)
     t81 = 1.0/np.sqrt(t80)
     t82 = t81*(t74*t75 - t78*t79)
     t83 = t6 - (t82*t82 + t75*t75 + t79*t79)
-    if not np.all(t83 > 0.0):
+    if np.any(t83 <= 0.0):
         _status, t83 = _failing("dneperzperzperp4.forward_dynamics_many: the mass matrix is not positive definite", _status, t83, 4, _count)
     t84 = 1.0/np.sqrt(t83)
     t85 = (tau1 - (Lcog1*m_1*t29 - (c2*t70 - s2*(Lcog2*(t1*t38 - m_2*t49) - (s3*t66 - c3*t69 + L_2*(c3*t67 + s3*t68))) + L_1*(s2*(m_2*t30 + t1*t36 + t57 + t65) - c2*(t50 - t71)))))*t72

@@ -109,7 +109,7 @@ function [qdd, status] = dneperzperzperp4_forward_dynamics(q, qd, tau, p, g)
   t24 = c3*t12 + L_2*t17;
   t25 = c2*s2;
   t26 = Lcog1*Lcog1*m_1 + t16 - (s2*s2*(t16 - (t4 + t15 + t20 + t22)) - t23*(t25 + t25)) - L_1*(t17 + t17 - L_1*(m_2 + t13));
-  if ~(t26 > 0)
+  if t26 <= 0
     status = 1;
     qdd = nan(4, 1);
     if nargout < 2
@@ -167,7 +167,7 @@ function [qdd, status] = dneperzperzperp4_forward_dynamics(q, qd, tau, p, g)
   t74 = (c2*t16 + s2*t23 - L_1*c2*t17)*t72;
   t75 = (s2*(c3*t27 + L_2*c3*t8) - L_1*(s2*t7 - c2*t28))*t72;
   t76 = t4 + t9 - t20 + t22 - t73*t73;
-  if ~(t76 > 0)
+  if t76 <= 0
     status = 2;
     qdd = nan(4, 1);
     if nargout < 2
@@ -179,7 +179,7 @@ function [qdd, status] = dneperzperzperp4_forward_dynamics(q, qd, tau, p, g)
   t78 = t77*(t24 - t73*t74);
   t79 = t77*(s3*t27 + L_2*t28 + t73*t75);
   t80 = t16 - (t74*t74 + t78*t78);
-  if ~(t80 > 0)
+  if t80 <= 0
     status = 3;
     qdd = nan(4, 1);
     if nargout < 2
@@ -190,7 +190,7 @@ function [qdd, status] = dneperzperzperp4_forward_dynamics(q, qd, tau, p, g)
   t81 = 1.0/sqrt(t80);
   t82 = t81*(t74*t75 - t78*t79);
   t83 = t6 - (t82*t82 + t75*t75 + t79*t79);
-  if ~(t83 > 0)
+  if t83 <= 0
     status = 4;
     qdd = nan(4, 1);
     if nargout < 2

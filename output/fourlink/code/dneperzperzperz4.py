@@ -259,7 +259,9 @@ def _failing(message, status, pivot, k, count):
     parameters alone fails in every state that has not failed yet: nothing more to find."""
     if status is None:
         status = np.zeros(count, dtype=int)
-    bad = ~np.greater(pivot, 0.0)  # a NumPy bool for a number too (~ of Python's False is -1)
+    # a NumPy bool for a number too; a NaN pivot (a state's NaN q) is no failure of M: that state's NaN, which
+    # goes on to its results (it was 'not positive definite', and stopped every state of the call)
+    bad = np.less_equal(pivot, 0.0)
     status[bad & (status == 0)] = k
     if np.ndim(pivot) == 0:
         raise _not_definite(message, status, k)
@@ -1763,7 +1765,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t28 = c3*t14 - s3*t10 - L_2*t19
     t29 = c2*s2
     t30 = Lcog1*Lcog1*m_1 + t18 - (s2*s2*(t18 - (t4 + t17 + t24 - t26)) + t27*(t29 + t29)) - L_1*(t19 + t19 - L_1*(m_2 + t15))
-    if not np.all(t30 > 0.0):
+    if np.any(t30 <= 0.0):
         _status, t30 = _failing("dneperzperzperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t30, 1, _count)
     t31 = c3*t7
     t32 = c1*gy - s1*gx
@@ -1814,18 +1816,18 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t77 = (c2*t18 - s2*t27 - L_1*c2*t19)*t75
     t78 = (c2*t14 - s2*(s3*t6 - c3*t13 - L_2*s3*t7) - L_1*(s2*t8 + c2*t31))*t75
     t79 = t4 + t6 - t24 - t26 - t76*t76
-    if not np.all(t79 > 0.0):
+    if np.any(t79 <= 0.0):
         _status, t79 = _failing("dneperzperzperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t79, 2, _count)
     t80 = 1.0/np.sqrt(t79)
     t81 = t80*(t28 - t76*t77)
     t82 = t80*(c3*t6 + s3*t13 - L_2*t31 - t76*t78)
     t83 = t18 - (t77*t77 + t81*t81)
-    if not np.all(t83 > 0.0):
+    if np.any(t83 <= 0.0):
         _status, t83 = _failing("dneperzperzperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t83, 3, _count)
     t84 = 1.0/np.sqrt(t83)
     t85 = t84*(t14 - (t77*t78 + t81*t82))
     t86 = t6 - (t85*t85 + t78*t78 + t82*t82)
-    if not np.all(t86 > 0.0):
+    if np.any(t86 <= 0.0):
         _status, t86 = _failing("dneperzperzperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t86, 4, _count)
     t87 = 1.0/np.sqrt(t86)
     t88 = (tau1 - (Lcog1*m_1*t32 - (c2*t73 - s2*(Lcog2*(t1*t41 - m_2*t52) + s3*t67 + c3*t72 - L_2*(c3*t70 + s3*t71)) + L_1*(s2*(m_2*t33 + t1*t39 + t60 - t68) - c2*(t53 - t74)))))*t75

@@ -113,7 +113,7 @@ function [qdd, status] = dneperzperzperz4_forward_dynamics(q, qd, tau, p, g)
   t28 = c3*t14 - s3*t10 - L_2*t19;
   t29 = c2*s2;
   t30 = Lcog1*Lcog1*m_1 + t18 - (s2*s2*(t18 - (t4 + t17 + t24 - t26)) + t27*(t29 + t29)) - L_1*(t19 + t19 - L_1*(m_2 + t15));
-  if ~(t30 > 0)
+  if t30 <= 0
     status = 1;
     qdd = nan(4, 1);
     if nargout < 2
@@ -170,7 +170,7 @@ function [qdd, status] = dneperzperzperz4_forward_dynamics(q, qd, tau, p, g)
   t77 = (c2*t18 - s2*t27 - L_1*c2*t19)*t75;
   t78 = (c2*t14 - s2*(s3*t6 - c3*t13 - L_2*s3*t7) - L_1*(s2*t8 + c2*t31))*t75;
   t79 = t4 + t6 - t24 - t26 - t76*t76;
-  if ~(t79 > 0)
+  if t79 <= 0
     status = 2;
     qdd = nan(4, 1);
     if nargout < 2
@@ -182,7 +182,7 @@ function [qdd, status] = dneperzperzperz4_forward_dynamics(q, qd, tau, p, g)
   t81 = t80*(t28 - t76*t77);
   t82 = t80*(c3*t6 + s3*t13 - L_2*t31 - t76*t78);
   t83 = t18 - (t77*t77 + t81*t81);
-  if ~(t83 > 0)
+  if t83 <= 0
     status = 3;
     qdd = nan(4, 1);
     if nargout < 2
@@ -193,7 +193,7 @@ function [qdd, status] = dneperzperzperz4_forward_dynamics(q, qd, tau, p, g)
   t84 = 1.0/sqrt(t83);
   t85 = t84*(t14 - (t77*t78 + t81*t82));
   t86 = t6 - (t85*t85 + t78*t78 + t82*t82);
-  if ~(t86 > 0)
+  if t86 <= 0
     status = 4;
     qdd = nan(4, 1);
     if nargout < 2

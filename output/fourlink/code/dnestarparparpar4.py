@@ -255,7 +255,9 @@ def _failing(message, status, pivot, k, count):
     parameters alone fails in every state that has not failed yet: nothing more to find."""
     if status is None:
         status = np.zeros(count, dtype=int)
-    bad = ~np.greater(pivot, 0.0)  # a NumPy bool for a number too (~ of Python's False is -1)
+    # a NumPy bool for a number too; a NaN pivot (a state's NaN q) is no failure of M: that state's NaN, which
+    # goes on to its results (it was 'not positive definite', and stopped every state of the call)
+    bad = np.less_equal(pivot, 0.0)
     status[bad & (status == 0)] = k
     if np.ndim(pivot) == 0:
         raise _not_definite(message, status, k)
@@ -834,7 +836,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t8 = c3*t2
     t9 = c2*t1
     t10 = Lcog1*Lcog1*m_1 + t6 + L_1*(t7 + t7 + L_1*m_4) + t5 + L_1*(t8 + t8 + L_1*m_3) + t4 + L_1*(t9 + t9 + L_1*m_2)
-    if not np.all(t10 > 0.0):
+    if np.any(t10 <= 0.0):
         _status, t10 = _failing("dnestarparparpar4.forward_dynamics_many: the mass matrix is not positive definite", _status, t10, 1, _count)
     t11 = c1*gy - s1*gx
     t12 = qd1 + qd2
@@ -852,18 +854,18 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t24 = (t5 + L_1*t8)*t22
     t25 = (t6 + L_1*t7)*t22
     t26 = t4 - t23*t23
-    if not np.all(t26 > 0.0):
+    if np.any(t26 <= 0.0):
         _status, t26 = _failing("dnestarparparpar4.forward_dynamics_many: the mass matrix is not positive definite", _status, t26, 2, _count)
     t27 = 1.0/np.sqrt(t26)
     t28 = t27*t23*t24
     t29 = t27*t23*t25
     t30 = t5 - (t24*t24 + t28*t28)
-    if not np.all(t30 > 0.0):
+    if np.any(t30 <= 0.0):
         _status, t30 = _failing("dnestarparparpar4.forward_dynamics_many: the mass matrix is not positive definite", _status, t30, 3, _count)
     t31 = 1.0/np.sqrt(t30)
     t32 = t31*(t24*t25 + t28*t29)
     t33 = t6 - (t32*t32 + t25*t25 + t29*t29)
-    if not np.all(t33 > 0.0):
+    if np.any(t33 <= 0.0):
         _status, t33 = _failing("dnestarparparpar4.forward_dynamics_many: the mass matrix is not positive definite", _status, t33, 4, _count)
     t34 = 1.0/np.sqrt(t33)
     t35 = (tau1 - (Lcog1*m_1*t11 + t21 - L_1*(s4*(t3*t14*t14 - m_4*(s4*t11 + c4*t15)) - c4*t20) + t19 - L_1*(s3*(t2*t13*t13 - m_3*(s3*t11 + c3*t15)) - c3*t18) + t17 - L_1*(s2*(t1*t12*t12 - m_2*(s2*t11 + c2*t15)) - c2*t16)))*t22

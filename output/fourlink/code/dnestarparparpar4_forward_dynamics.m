@@ -90,7 +90,7 @@ function [qdd, status] = dnestarparparpar4_forward_dynamics(q, qd, tau, p, g)
   t8 = c3*t2;
   t9 = c2*t1;
   t10 = Lcog1*Lcog1*m_1 + t6 + L_1*(t7 + t7 + L_1*m_4) + t5 + L_1*(t8 + t8 + L_1*m_3) + t4 + L_1*(t9 + t9 + L_1*m_2);
-  if ~(t10 > 0)
+  if t10 <= 0
     status = 1;
     qdd = nan(4, 1);
     if nargout < 2
@@ -114,7 +114,7 @@ function [qdd, status] = dnestarparparpar4_forward_dynamics(q, qd, tau, p, g)
   t24 = (t5 + L_1*t8)*t22;
   t25 = (t6 + L_1*t7)*t22;
   t26 = t4 - t23*t23;
-  if ~(t26 > 0)
+  if t26 <= 0
     status = 2;
     qdd = nan(4, 1);
     if nargout < 2
@@ -126,7 +126,7 @@ function [qdd, status] = dnestarparparpar4_forward_dynamics(q, qd, tau, p, g)
   t28 = t27*t23*t24;
   t29 = t27*t23*t25;
   t30 = t5 - (t24*t24 + t28*t28);
-  if ~(t30 > 0)
+  if t30 <= 0
     status = 3;
     qdd = nan(4, 1);
     if nargout < 2
@@ -137,7 +137,7 @@ function [qdd, status] = dnestarparparpar4_forward_dynamics(q, qd, tau, p, g)
   t31 = 1.0/sqrt(t30);
   t32 = t31*(t24*t25 + t28*t29);
   t33 = t6 - (t32*t32 + t25*t25 + t29*t29);
-  if ~(t33 > 0)
+  if t33 <= 0
     status = 4;
     qdd = nan(4, 1);
     if nargout < 2

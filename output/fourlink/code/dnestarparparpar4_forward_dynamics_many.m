@@ -96,7 +96,7 @@ function [qdd, status] = dnestarparparpar4_forward_dynamics_many(q, qd, tau, p, 
   t8 = c3.*t2;
   t9 = c2.*t1;
   t10 = Lcog1.*Lcog1.*m_1 + t6 + L_1.*(t7 + t7 + L_1.*m_4) + t5 + L_1.*(t8 + t8 + L_1.*m_3) + t4 + L_1.*(t9 + t9 + L_1.*m_2);
-  bad = ~(t10 > 0);
+  bad = t10 <= 0;
   if any(bad)
     status(status == 0 & bad) = 1;
     t10(bad) = NaN;
@@ -117,7 +117,7 @@ function [qdd, status] = dnestarparparpar4_forward_dynamics_many(q, qd, tau, p, 
   t24 = (t5 + L_1.*t8).*t22;
   t25 = (t6 + L_1.*t7).*t22;
   t26 = t4 - t23.*t23;
-  bad = ~(t26 > 0);
+  bad = t26 <= 0;
   if any(bad)
     status(status == 0 & bad) = 2;
     t26(bad) = NaN;
@@ -126,7 +126,7 @@ function [qdd, status] = dnestarparparpar4_forward_dynamics_many(q, qd, tau, p, 
   t28 = t27.*t23.*t24;
   t29 = t27.*t23.*t25;
   t30 = t5 - (t24.*t24 + t28.*t28);
-  bad = ~(t30 > 0);
+  bad = t30 <= 0;
   if any(bad)
     status(status == 0 & bad) = 3;
     t30(bad) = NaN;
@@ -134,7 +134,7 @@ function [qdd, status] = dnestarparparpar4_forward_dynamics_many(q, qd, tau, p, 
   t31 = 1.0./sqrt(t30);
   t32 = t31.*(t24.*t25 + t28.*t29);
   t33 = t6 - (t32.*t32 + t25.*t25 + t29.*t29);
-  bad = ~(t33 > 0);
+  bad = t33 <= 0;
   if any(bad)
     status(status == 0 & bad) = 4;
     t33(bad) = NaN;

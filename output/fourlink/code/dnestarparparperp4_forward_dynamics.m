@@ -90,7 +90,7 @@ function [qdd, status] = dnestarparparperp4_forward_dynamics(q, qd, tau, p, g)
   t8 = c3*t2;
   t9 = c2*t1;
   t10 = Lcog1*Lcog1*m_1 + t6 - t6*s4*s4 + L_1*(t7 + t7 + L_1*m_4) + t5 + L_1*(t8 + t8 + L_1*m_3) + t4 + L_1*(t9 + t9 + L_1*m_2);
-  if ~(t10 > 0)
+  if t10 <= 0
     status = 1;
     qdd = nan(4, 1);
     if nargout < 2
@@ -113,7 +113,7 @@ function [qdd, status] = dnestarparparperp4_forward_dynamics(q, qd, tau, p, g)
   t23 = (t4 + L_1*t9)*t22;
   t24 = (t5 + L_1*t8)*t22;
   t25 = t4 - t23*t23;
-  if ~(t25 > 0)
+  if t25 <= 0
     status = 2;
     qdd = nan(4, 1);
     if nargout < 2
@@ -124,7 +124,7 @@ function [qdd, status] = dnestarparparperp4_forward_dynamics(q, qd, tau, p, g)
   t26 = 1.0/sqrt(t25);
   t27 = t26*t23*t24;
   t28 = t5 - (t24*t24 + t27*t27);
-  if ~(t28 > 0)
+  if t28 <= 0
     status = 3;
     qdd = nan(4, 1);
     if nargout < 2
@@ -132,7 +132,7 @@ function [qdd, status] = dnestarparparperp4_forward_dynamics(q, qd, tau, p, g)
     end
     return;
   end
-  if ~(t6 > 0)
+  if t6 <= 0
     status = 4;
     qdd = nan(4, 1);
     if nargout < 2

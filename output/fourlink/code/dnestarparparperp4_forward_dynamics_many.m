@@ -96,7 +96,7 @@ function [qdd, status] = dnestarparparperp4_forward_dynamics_many(q, qd, tau, p,
   t8 = c3.*t2;
   t9 = c2.*t1;
   t10 = Lcog1.*Lcog1.*m_1 + t6 - t6.*s4.*s4 + L_1.*(t7 + t7 + L_1.*m_4) + t5 + L_1.*(t8 + t8 + L_1.*m_3) + t4 + L_1.*(t9 + t9 + L_1.*m_2);
-  bad = ~(t10 > 0);
+  bad = t10 <= 0;
   if any(bad)
     status(status == 0 & bad) = 1;
     t10(bad) = NaN;
@@ -116,7 +116,7 @@ function [qdd, status] = dnestarparparperp4_forward_dynamics_many(q, qd, tau, p,
   t23 = (t4 + L_1.*t9).*t22;
   t24 = (t5 + L_1.*t8).*t22;
   t25 = t4 - t23.*t23;
-  bad = ~(t25 > 0);
+  bad = t25 <= 0;
   if any(bad)
     status(status == 0 & bad) = 2;
     t25(bad) = NaN;
@@ -124,12 +124,12 @@ function [qdd, status] = dnestarparparperp4_forward_dynamics_many(q, qd, tau, p,
   t26 = 1.0./sqrt(t25);
   t27 = t26.*t23.*t24;
   t28 = t5 - (t24.*t24 + t27.*t27);
-  bad = ~(t28 > 0);
+  bad = t28 <= 0;
   if any(bad)
     status(status == 0 & bad) = 3;
     t28(bad) = NaN;
   end
-  if ~(t6 > 0)
+  if t6 <= 0
     status(status == 0) = 4;
     qdd = nan(S, 4);
     if nargout < 2

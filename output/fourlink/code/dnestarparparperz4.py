@@ -255,7 +255,9 @@ def _failing(message, status, pivot, k, count):
     parameters alone fails in every state that has not failed yet: nothing more to find."""
     if status is None:
         status = np.zeros(count, dtype=int)
-    bad = ~np.greater(pivot, 0.0)  # a NumPy bool for a number too (~ of Python's False is -1)
+    # a NumPy bool for a number too; a NaN pivot (a state's NaN q) is no failure of M: that state's NaN, which
+    # goes on to its results (it was 'not positive definite', and stopped every state of the call)
+    bad = np.less_equal(pivot, 0.0)
     status[bad & (status == 0)] = k
     if np.ndim(pivot) == 0:
         raise _not_definite(message, status, k)
@@ -851,7 +853,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t7 = c3*t2
     t8 = c2*t1
     t9 = Lcog1*Lcog1*m_1 + t6*s4*s4 + L_1*L_1*m_4 + t5 + L_1*(t7 + t7 + L_1*m_3) + t4 + L_1*(t8 + t8 + L_1*m_2)
-    if not np.all(t9 > 0.0):
+    if np.any(t9 <= 0.0):
         _status, t9 = _failing("dnestarparparperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t9, 1, _count)
     t10 = c1*gy - s1*gx
     t11 = qd1 + qd2
@@ -870,18 +872,18 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t24 = (t5 + L_1*t7)*t22
     t25 = L_1*c4*t3*t22
     t26 = t4 - t23*t23
-    if not np.all(t26 > 0.0):
+    if np.any(t26 <= 0.0):
         _status, t26 = _failing("dnestarparparperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t26, 2, _count)
     t27 = 1.0/np.sqrt(t26)
     t28 = t27*t23*t24
     t29 = t27*t23*t25
     t30 = t5 - (t24*t24 + t28*t28)
-    if not np.all(t30 > 0.0):
+    if np.any(t30 <= 0.0):
         _status, t30 = _failing("dnestarparparperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t30, 3, _count)
     t31 = 1.0/np.sqrt(t30)
     t32 = t31*(t24*t25 + t28*t29)
     t33 = t6 - (t32*t32 + t25*t25 + t29*t29)
-    if not np.all(t33 > 0.0):
+    if np.any(t33 <= 0.0):
         _status, t33 = _failing("dnestarparparperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t33, 4, _count)
     t34 = 1.0/np.sqrt(t33)
     t35 = (tau1 - (Lcog1*m_1*t10 + s4*Lcog4*(t3*(t15 + t15) - m_4*t16) - L_1*(s4*(m_4*(c4*gz - s4*t10) + t3*(t14*t14 + qd4*qd4)) - c4*t21) + t20 - L_1*(s3*(t2*t12*t12 - m_3*(s3*t10 + c3*t16)) - c3*t19) + t18 - L_1*(s2*(t1*t11*t11 - m_2*(s2*t10 + c2*t16)) - c2*t17)))*t22

@@ -255,7 +255,9 @@ def _failing(message, status, pivot, k, count):
     parameters alone fails in every state that has not failed yet: nothing more to find."""
     if status is None:
         status = np.zeros(count, dtype=int)
-    bad = ~np.greater(pivot, 0.0)  # a NumPy bool for a number too (~ of Python's False is -1)
+    # a NumPy bool for a number too; a NaN pivot (a state's NaN q) is no failure of M: that state's NaN, which
+    # goes on to its results (it was 'not positive definite', and stopped every state of the call)
+    bad = np.less_equal(pivot, 0.0)
     status[bad & (status == 0)] = k
     if np.ndim(pivot) == 0:
         raise _not_definite(message, status, k)
@@ -860,7 +862,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t8 = c3*t2
     t9 = c2*t1
     t10 = Lcog1*Lcog1*m_1 + t6 - t6*s4*s4 + L_1*(t7 + t7 + L_1*m_4) + t5 - t5*s3*s3 + L_1*(t8 + t8 + L_1*m_3) + t4 + L_1*(t9 + t9 + L_1*m_2)
-    if not np.all(t10 > 0.0):
+    if np.any(t10 <= 0.0):
         _status, t10 = _failing("dnestarparperpperp4.forward_dynamics_many: the mass matrix is not positive definite", _status, t10, 1, _count)
     t11 = c1*gy - s1*gx
     t12 = qd1 + qd2
@@ -876,11 +878,11 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t22 = 1.0/np.sqrt(t10)
     t23 = (t4 + L_1*t9)*t22
     t24 = t4 - t23*t23
-    if not np.all(t24 > 0.0):
+    if np.any(t24 <= 0.0):
         _status, t24 = _failing("dnestarparperpperp4.forward_dynamics_many: the mass matrix is not positive definite", _status, t24, 2, _count)
-    if not np.all(t5 > 0.0):
+    if np.any(t5 <= 0.0):
         _status, t5 = _failing("dnestarparperpperp4.forward_dynamics_many: the mass matrix is not positive definite", _status, t5, 3, _count)
-    if not np.all(t6 > 0.0):
+    if np.any(t6 <= 0.0):
         _status, t6 = _failing("dnestarparperpperp4.forward_dynamics_many: the mass matrix is not positive definite", _status, t6, 4, _count)
     t25 = 1.0/np.sqrt(t24)
     t26 = 1.0/np.sqrt(t5)

@@ -90,7 +90,7 @@ function [qdd, status] = dnestarparperpperp4_forward_dynamics(q, qd, tau, p, g)
   t8 = c3*t2;
   t9 = c2*t1;
   t10 = Lcog1*Lcog1*m_1 + t6 - t6*s4*s4 + L_1*(t7 + t7 + L_1*m_4) + t5 - t5*s3*s3 + L_1*(t8 + t8 + L_1*m_3) + t4 + L_1*(t9 + t9 + L_1*m_2);
-  if ~(t10 > 0)
+  if t10 <= 0
     status = 1;
     qdd = nan(4, 1);
     if nargout < 2
@@ -112,7 +112,7 @@ function [qdd, status] = dnestarparperpperp4_forward_dynamics(q, qd, tau, p, g)
   t22 = 1.0/sqrt(t10);
   t23 = (t4 + L_1*t9)*t22;
   t24 = t4 - t23*t23;
-  if ~(t24 > 0)
+  if t24 <= 0
     status = 2;
     qdd = nan(4, 1);
     if nargout < 2
@@ -120,7 +120,7 @@ function [qdd, status] = dnestarparperpperp4_forward_dynamics(q, qd, tau, p, g)
     end
     return;
   end
-  if ~(t5 > 0)
+  if t5 <= 0
     status = 3;
     qdd = nan(4, 1);
     if nargout < 2
@@ -128,7 +128,7 @@ function [qdd, status] = dnestarparperpperp4_forward_dynamics(q, qd, tau, p, g)
     end
     return;
   end
-  if ~(t6 > 0)
+  if t6 <= 0
     status = 4;
     qdd = nan(4, 1);
     if nargout < 2

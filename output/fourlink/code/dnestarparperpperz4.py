@@ -255,7 +255,9 @@ def _failing(message, status, pivot, k, count):
     parameters alone fails in every state that has not failed yet: nothing more to find."""
     if status is None:
         status = np.zeros(count, dtype=int)
-    bad = ~np.greater(pivot, 0.0)  # a NumPy bool for a number too (~ of Python's False is -1)
+    # a NumPy bool for a number too; a NaN pivot (a state's NaN q) is no failure of M: that state's NaN, which
+    # goes on to its results (it was 'not positive definite', and stopped every state of the call)
+    bad = np.less_equal(pivot, 0.0)
     status[bad & (status == 0)] = k
     if np.ndim(pivot) == 0:
         raise _not_definite(message, status, k)
@@ -861,7 +863,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t7 = c3*t2
     t8 = c2*t1
     t9 = Lcog1*Lcog1*m_1 + t6*s4*s4 + L_1*L_1*m_4 + t5 - t5*s3*s3 + L_1*(t7 + t7 + L_1*m_3) + t4 + L_1*(t8 + t8 + L_1*m_2)
-    if not np.all(t9 > 0.0):
+    if np.any(t9 <= 0.0):
         _status, t9 = _failing("dnestarparperpperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t9, 1, _count)
     t10 = c1*gy - s1*gx
     t11 = qd1 + qd2
@@ -879,15 +881,15 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t23 = (t4 + L_1*t8)*t22
     t24 = L_1*c4*t3*t22
     t25 = t4 - t23*t23
-    if not np.all(t25 > 0.0):
+    if np.any(t25 <= 0.0):
         _status, t25 = _failing("dnestarparperpperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t25, 2, _count)
-    if not np.all(t5 > 0.0):
+    if np.any(t5 <= 0.0):
         _status, t5 = _failing("dnestarparperpperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t5, 3, _count)
     t26 = 1.0/np.sqrt(t25)
     t27 = t26*t23*t24
     t28 = 1.0/np.sqrt(t5)
     t29 = t6 - (t24*t24 + t27*t27)
-    if not np.all(t29 > 0.0):
+    if np.any(t29 <= 0.0):
         _status, t29 = _failing("dnestarparperpperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t29, 4, _count)
     t30 = 1.0/np.sqrt(t29)
     t31 = (tau1 - (Lcog1*m_1*t10 + s4*Lcog4*(t3*(t16 + t16) - m_4*t17) - L_1*(s4*(m_4*(c4*gz - s4*t10) + t3*(t15*t15 + qd4*qd4)) - c4*t21) + c3*Lcog3*t20 + L_1*t20 + t19 - L_1*(s2*(t1*t11*t11 - m_2*(s2*t10 + c2*t17)) - c2*t18)))*t22

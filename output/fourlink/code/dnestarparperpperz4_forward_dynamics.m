@@ -89,7 +89,7 @@ function [qdd, status] = dnestarparperpperz4_forward_dynamics(q, qd, tau, p, g)
   t7 = c3*t2;
   t8 = c2*t1;
   t9 = Lcog1*Lcog1*m_1 + t6*s4*s4 + L_1*L_1*m_4 + t5 - t5*s3*s3 + L_1*(t7 + t7 + L_1*m_3) + t4 + L_1*(t8 + t8 + L_1*m_2);
-  if ~(t9 > 0)
+  if t9 <= 0
     status = 1;
     qdd = nan(4, 1);
     if nargout < 2
@@ -113,7 +113,7 @@ function [qdd, status] = dnestarparperpperz4_forward_dynamics(q, qd, tau, p, g)
   t23 = (t4 + L_1*t8)*t22;
   t24 = L_1*c4*t3*t22;
   t25 = t4 - t23*t23;
-  if ~(t25 > 0)
+  if t25 <= 0
     status = 2;
     qdd = nan(4, 1);
     if nargout < 2
@@ -121,7 +121,7 @@ function [qdd, status] = dnestarparperpperz4_forward_dynamics(q, qd, tau, p, g)
     end
     return;
   end
-  if ~(t5 > 0)
+  if t5 <= 0
     status = 3;
     qdd = nan(4, 1);
     if nargout < 2
@@ -133,7 +133,7 @@ function [qdd, status] = dnestarparperpperz4_forward_dynamics(q, qd, tau, p, g)
   t27 = t26*t23*t24;
   t28 = 1.0/sqrt(t5);
   t29 = t6 - (t24*t24 + t27*t27);
-  if ~(t29 > 0)
+  if t29 <= 0
     status = 4;
     qdd = nan(4, 1);
     if nargout < 2

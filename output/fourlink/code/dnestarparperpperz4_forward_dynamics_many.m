@@ -95,7 +95,7 @@ function [qdd, status] = dnestarparperpperz4_forward_dynamics_many(q, qd, tau, p
   t7 = c3.*t2;
   t8 = c2.*t1;
   t9 = Lcog1.*Lcog1.*m_1 + t6.*s4.*s4 + L_1.*L_1.*m_4 + t5 - t5.*s3.*s3 + L_1.*(t7 + t7 + L_1.*m_3) + t4 + L_1.*(t8 + t8 + L_1.*m_2);
-  bad = ~(t9 > 0);
+  bad = t9 <= 0;
   if any(bad)
     status(status == 0 & bad) = 1;
     t9(bad) = NaN;
@@ -116,12 +116,12 @@ function [qdd, status] = dnestarparperpperz4_forward_dynamics_many(q, qd, tau, p
   t23 = (t4 + L_1.*t8).*t22;
   t24 = L_1.*c4.*t3.*t22;
   t25 = t4 - t23.*t23;
-  bad = ~(t25 > 0);
+  bad = t25 <= 0;
   if any(bad)
     status(status == 0 & bad) = 2;
     t25(bad) = NaN;
   end
-  if ~(t5 > 0)
+  if t5 <= 0
     status(status == 0) = 3;
     qdd = nan(S, 4);
     if nargout < 2
@@ -136,7 +136,7 @@ function [qdd, status] = dnestarparperpperz4_forward_dynamics_many(q, qd, tau, p
   t27 = t26.*t23.*t24;
   t28 = 1.0./sqrt(t5);
   t29 = t6 - (t24.*t24 + t27.*t27);
-  bad = ~(t29 > 0);
+  bad = t29 <= 0;
   if any(bad)
     status(status == 0 & bad) = 4;
     t29(bad) = NaN;

@@ -96,12 +96,12 @@ function [qdd, status] = dnestarperpperpperp4_forward_dynamics_many(q, qd, tau, 
   t8 = c3.*t2;
   t9 = c2.*t1;
   t10 = Lcog1.*Lcog1.*m_1 + t6 - t6.*s4.*s4 + L_1.*(t7 + t7 + L_1.*m_4) + t5 - t5.*s3.*s3 + L_1.*(t8 + t8 + L_1.*m_3) + t4 - t4.*s2.*s2 + L_1.*(t9 + t9 + L_1.*m_2);
-  bad = ~(t10 > 0);
+  bad = t10 <= 0;
   if any(bad)
     status(status == 0 & bad) = 1;
     t10(bad) = NaN;
   end
-  if ~(t4 > 0)
+  if t4 <= 0
     status(status == 0) = 2;
     qdd = nan(S, 4);
     if nargout < 2
@@ -112,7 +112,7 @@ function [qdd, status] = dnestarperpperpperp4_forward_dynamics_many(q, qd, tau, 
     end
     return;
   end
-  if ~(t5 > 0)
+  if t5 <= 0
     status(status == 0) = 3;
     qdd = nan(S, 4);
     if nargout < 2
@@ -123,7 +123,7 @@ function [qdd, status] = dnestarperpperpperp4_forward_dynamics_many(q, qd, tau, 
     end
     return;
   end
-  if ~(t6 > 0)
+  if t6 <= 0
     status(status == 0) = 4;
     qdd = nan(S, 4);
     if nargout < 2

@@ -255,7 +255,9 @@ def _failing(message, status, pivot, k, count):
     parameters alone fails in every state that has not failed yet: nothing more to find."""
     if status is None:
         status = np.zeros(count, dtype=int)
-    bad = ~np.greater(pivot, 0.0)  # a NumPy bool for a number too (~ of Python's False is -1)
+    # a NumPy bool for a number too; a NaN pivot (a state's NaN q) is no failure of M: that state's NaN, which
+    # goes on to its results (it was 'not positive definite', and stopped every state of the call)
+    bad = np.less_equal(pivot, 0.0)
     status[bad & (status == 0)] = k
     if np.ndim(pivot) == 0:
         raise _not_definite(message, status, k)
@@ -877,11 +879,11 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t7 = c3*t2
     t8 = c2*t1
     t9 = Lcog1*Lcog1*m_1 + t6*s4*s4 + L_1*L_1*m_4 + t5 - t5*s3*s3 + L_1*(t7 + t7 + L_1*m_3) + t4 - t4*s2*s2 + L_1*(t8 + t8 + L_1*m_2)
-    if not np.all(t9 > 0.0):
+    if np.any(t9 <= 0.0):
         _status, t9 = _failing("dnestarperpperpperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t9, 1, _count)
-    if not np.all(t4 > 0.0):
+    if np.any(t4 <= 0.0):
         _status, t4 = _failing("dnestarperpperpperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t4, 2, _count)
-    if not np.all(t5 > 0.0):
+    if np.any(t5 <= 0.0):
         _status, t5 = _failing("dnestarperpperpperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t5, 3, _count)
     t10 = c1*gy - s1*gx
     t11 = s2*qd1
@@ -900,7 +902,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t24 = 1.0/np.sqrt(t4)
     t25 = 1.0/np.sqrt(t5)
     t26 = t6 - t23*t23
-    if not np.all(t26 > 0.0):
+    if np.any(t26 <= 0.0):
         _status, t26 = _failing("dnestarperpperpperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t26, 4, _count)
     t27 = 1.0/np.sqrt(t26)
     t28 = (tau1 - (Lcog1*m_1*t10 + s4*Lcog4*(t3*(t17 + t17) - m_4*t18) - L_1*(s4*(m_4*(c4*gz - s4*t10) + t3*(t16*t16 + qd4*qd4)) - c4*t21) + c3*Lcog3*t20 + L_1*t20 + c2*Lcog2*t19 + L_1*t19))*t22

@@ -89,7 +89,7 @@ function [qdd, status] = dnestarperpperpperz4_forward_dynamics(q, qd, tau, p, g)
   t7 = c3*t2;
   t8 = c2*t1;
   t9 = Lcog1*Lcog1*m_1 + t6*s4*s4 + L_1*L_1*m_4 + t5 - t5*s3*s3 + L_1*(t7 + t7 + L_1*m_3) + t4 - t4*s2*s2 + L_1*(t8 + t8 + L_1*m_2);
-  if ~(t9 > 0)
+  if t9 <= 0
     status = 1;
     qdd = nan(4, 1);
     if nargout < 2
@@ -97,7 +97,7 @@ function [qdd, status] = dnestarperpperpperz4_forward_dynamics(q, qd, tau, p, g)
     end
     return;
   end
-  if ~(t4 > 0)
+  if t4 <= 0
     status = 2;
     qdd = nan(4, 1);
     if nargout < 2
@@ -105,7 +105,7 @@ function [qdd, status] = dnestarperpperpperz4_forward_dynamics(q, qd, tau, p, g)
     end
     return;
   end
-  if ~(t5 > 0)
+  if t5 <= 0
     status = 3;
     qdd = nan(4, 1);
     if nargout < 2
@@ -130,7 +130,7 @@ function [qdd, status] = dnestarperpperpperz4_forward_dynamics(q, qd, tau, p, g)
   t24 = 1.0/sqrt(t4);
   t25 = 1.0/sqrt(t5);
   t26 = t6 - t23*t23;
-  if ~(t26 > 0)
+  if t26 <= 0
     status = 4;
     qdd = nan(4, 1);
     if nargout < 2

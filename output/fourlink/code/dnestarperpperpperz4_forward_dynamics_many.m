@@ -95,12 +95,12 @@ function [qdd, status] = dnestarperpperpperz4_forward_dynamics_many(q, qd, tau, 
   t7 = c3.*t2;
   t8 = c2.*t1;
   t9 = Lcog1.*Lcog1.*m_1 + t6.*s4.*s4 + L_1.*L_1.*m_4 + t5 - t5.*s3.*s3 + L_1.*(t7 + t7 + L_1.*m_3) + t4 - t4.*s2.*s2 + L_1.*(t8 + t8 + L_1.*m_2);
-  bad = ~(t9 > 0);
+  bad = t9 <= 0;
   if any(bad)
     status(status == 0 & bad) = 1;
     t9(bad) = NaN;
   end
-  if ~(t4 > 0)
+  if t4 <= 0
     status(status == 0) = 2;
     qdd = nan(S, 4);
     if nargout < 2
@@ -111,7 +111,7 @@ function [qdd, status] = dnestarperpperpperz4_forward_dynamics_many(q, qd, tau, 
     end
     return;
   end
-  if ~(t5 > 0)
+  if t5 <= 0
     status(status == 0) = 3;
     qdd = nan(S, 4);
     if nargout < 2
@@ -139,7 +139,7 @@ function [qdd, status] = dnestarperpperpperz4_forward_dynamics_many(q, qd, tau, 
   t24 = 1.0./sqrt(t4);
   t25 = 1.0./sqrt(t5);
   t26 = t6 - t23.*t23;
-  bad = ~(t26 > 0);
+  bad = t26 <= 0;
   if any(bad)
     status(status == 0 & bad) = 4;
     t26(bad) = NaN;

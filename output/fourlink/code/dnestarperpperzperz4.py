@@ -255,7 +255,9 @@ def _failing(message, status, pivot, k, count):
     parameters alone fails in every state that has not failed yet: nothing more to find."""
     if status is None:
         status = np.zeros(count, dtype=int)
-    bad = ~np.greater(pivot, 0.0)  # a NumPy bool for a number too (~ of Python's False is -1)
+    # a NumPy bool for a number too; a NaN pivot (a state's NaN q) is no failure of M: that state's NaN, which
+    # goes on to its results (it was 'not positive definite', and stopped every state of the call)
+    bad = np.less_equal(pivot, 0.0)
     status[bad & (status == 0)] = k
     if np.ndim(pivot) == 0:
         raise _not_definite(message, status, k)
@@ -898,9 +900,9 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t16 = c2*s2
     t17 = L_1*m_2
     t18 = Lcog1*t1 + t7*s4*s4 + L_1*t10 + t6*s3*s3 + L_1*t13 + t5 - t5*s2*s2 + L_1*(t15 + t15 + t17)
-    if not np.all(t18 > 0.0):
+    if np.any(t18 <= 0.0):
         _status, t18 = _failing("dnestarperpperzperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t18, 1, _count)
-    if not np.all(t5 > 0.0):
+    if np.any(t5 <= 0.0):
         _status, t5 = _failing("dnestarperpperzperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t5, 2, _count)
     t19 = qd1*qd1
     t20 = t15 + t1 + t10 + t13 + t17
@@ -910,12 +912,12 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t24 = L_1*c4*t4*t22
     t25 = 1.0/np.sqrt(t5)
     t26 = t6 - t23*t23
-    if not np.all(t26 > 0.0):
+    if np.any(t26 <= 0.0):
         _status, t26 = _failing("dnestarperpperzperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t26, 3, _count)
     t27 = 1.0/np.sqrt(t26)
     t28 = t27*t23*t24
     t29 = t7 - (t24*t24 + t28*t28)
-    if not np.all(t29 > 0.0):
+    if np.any(t29 <= 0.0):
         _status, t29 = _failing("dnestarperpperzperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t29, 4, _count)
     t30 = 1.0/np.sqrt(t29)
     t31 = t22*(tau1 + gx*(c1*t14 + s1*t20) - gy*(c1*t20 - s1*t14) + qd4*qd4*s4*Lcog4*t10 + qd3*qd3*s3*Lcog3*t13 - (t7*s2x4*qd1*qd4 - (t2*t21*qd1*qd2 - t6*s2x3*qd1*qd3)))

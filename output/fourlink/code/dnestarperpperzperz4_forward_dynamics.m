@@ -100,7 +100,7 @@ function [qdd, status] = dnestarperpperzperz4_forward_dynamics(q, qd, tau, p, g)
   t16 = c2*s2;
   t17 = L_1*m_2;
   t18 = Lcog1*t1 + t7*s4*s4 + L_1*t10 + t6*s3*s3 + L_1*t13 + t5 - t5*s2*s2 + L_1*(t15 + t15 + t17);
-  if ~(t18 > 0)
+  if t18 <= 0
     status = 1;
     qdd = nan(4, 1);
     if nargout < 2
@@ -108,7 +108,7 @@ function [qdd, status] = dnestarperpperzperz4_forward_dynamics(q, qd, tau, p, g)
     end
     return;
   end
-  if ~(t5 > 0)
+  if t5 <= 0
     status = 2;
     qdd = nan(4, 1);
     if nargout < 2
@@ -124,7 +124,7 @@ function [qdd, status] = dnestarperpperzperz4_forward_dynamics(q, qd, tau, p, g)
   t24 = L_1*c4*t4*t22;
   t25 = 1.0/sqrt(t5);
   t26 = t6 - t23*t23;
-  if ~(t26 > 0)
+  if t26 <= 0
     status = 3;
     qdd = nan(4, 1);
     if nargout < 2
@@ -135,7 +135,7 @@ function [qdd, status] = dnestarperpperzperz4_forward_dynamics(q, qd, tau, p, g)
   t27 = 1.0/sqrt(t26);
   t28 = t27*t23*t24;
   t29 = t7 - (t24*t24 + t28*t28);
-  if ~(t29 > 0)
+  if t29 <= 0
     status = 4;
     qdd = nan(4, 1);
     if nargout < 2

@@ -106,12 +106,12 @@ function [qdd, status] = dnestarperpperzperz4_forward_dynamics_many(q, qd, tau, 
   t16 = c2.*s2;
   t17 = L_1.*m_2;
   t18 = Lcog1.*t1 + t7.*s4.*s4 + L_1.*t10 + t6.*s3.*s3 + L_1.*t13 + t5 - t5.*s2.*s2 + L_1.*(t15 + t15 + t17);
-  bad = ~(t18 > 0);
+  bad = t18 <= 0;
   if any(bad)
     status(status == 0 & bad) = 1;
     t18(bad) = NaN;
   end
-  if ~(t5 > 0)
+  if t5 <= 0
     status(status == 0) = 2;
     qdd = nan(S, 4);
     if nargout < 2
@@ -130,7 +130,7 @@ function [qdd, status] = dnestarperpperzperz4_forward_dynamics_many(q, qd, tau, 
   t24 = L_1.*c4.*t4.*t22;
   t25 = 1.0./sqrt(t5);
   t26 = t6 - t23.*t23;
-  bad = ~(t26 > 0);
+  bad = t26 <= 0;
   if any(bad)
     status(status == 0 & bad) = 3;
     t26(bad) = NaN;
@@ -138,7 +138,7 @@ function [qdd, status] = dnestarperpperzperz4_forward_dynamics_many(q, qd, tau, 
   t27 = 1.0./sqrt(t26);
   t28 = t27.*t23.*t24;
   t29 = t7 - (t24.*t24 + t28.*t28);
-  bad = ~(t29 > 0);
+  bad = t29 <= 0;
   if any(bad)
     status(status == 0 & bad) = 4;
     t29(bad) = NaN;

@@ -255,7 +255,9 @@ def _failing(message, status, pivot, k, count):
     parameters alone fails in every state that has not failed yet: nothing more to find."""
     if status is None:
         status = np.zeros(count, dtype=int)
-    bad = ~np.greater(pivot, 0.0)  # a NumPy bool for a number too (~ of Python's False is -1)
+    # a NumPy bool for a number too; a NaN pivot (a state's NaN q) is no failure of M: that state's NaN, which
+    # goes on to its results (it was 'not positive definite', and stopped every state of the call)
+    bad = np.less_equal(pivot, 0.0)
     status[bad & (status == 0)] = k
     if np.ndim(pivot) == 0:
         raise _not_definite(message, status, k)
@@ -908,7 +910,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t17 = t1 + t10 + t13 + t16
     t18 = t8 + t11 + t14
     t19 = Lcog1*t1 + t7*s4*s4 + L_1*t10 + t6*s3*s3 + L_1*t13 + t5*s2*s2 + L_1*t16
-    if not np.all(t19 > 0.0):
+    if np.any(t19 <= 0.0):
         _status, t19 = _failing("dnestarperzperzperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t19, 1, _count)
     t20 = qd1*qd1
     t21 = 1.0/np.sqrt(t19)
@@ -916,18 +918,18 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t23 = L_1*c3*t3*t21
     t24 = L_1*c4*t4*t21
     t25 = t5 - t22*t22
-    if not np.all(t25 > 0.0):
+    if np.any(t25 <= 0.0):
         _status, t25 = _failing("dnestarperzperzperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t25, 2, _count)
     t26 = 1.0/np.sqrt(t25)
     t27 = t26*t22*t23
     t28 = t26*t22*t24
     t29 = t6 - (t23*t23 + t27*t27)
-    if not np.all(t29 > 0.0):
+    if np.any(t29 <= 0.0):
         _status, t29 = _failing("dnestarperzperzperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t29, 3, _count)
     t30 = 1.0/np.sqrt(t29)
     t31 = t30*(t23*t24 + t27*t28)
     t32 = t7 - (t31*t31 + t24*t24 + t28*t28)
-    if not np.all(t32 > 0.0):
+    if np.any(t32 <= 0.0):
         _status, t32 = _failing("dnestarperzperzperz4.forward_dynamics_many: the mass matrix is not positive definite", _status, t32, 4, _count)
     t33 = 1.0/np.sqrt(t32)
     t34 = t21*(tau1 + gx*(c1*t18 + s1*t17) - gy*(c1*t17 - s1*t18) + qd4*qd4*s4*Lcog4*t10 + qd3*qd3*s3*Lcog3*t13 + qd2*qd2*s2*Lcog2*t16 - (t7*s2x4*qd1*qd4 + t5*s2x2*qd1*qd2 + t6*s2x3*qd1*qd3))

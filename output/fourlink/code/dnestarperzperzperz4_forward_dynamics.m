@@ -102,7 +102,7 @@ function [qdd, status] = dnestarperzperzperz4_forward_dynamics(q, qd, tau, p, g)
   t17 = t1 + t10 + t13 + t16;
   t18 = t8 + t11 + t14;
   t19 = Lcog1*t1 + t7*s4*s4 + L_1*t10 + t6*s3*s3 + L_1*t13 + t5*s2*s2 + L_1*t16;
-  if ~(t19 > 0)
+  if t19 <= 0
     status = 1;
     qdd = nan(4, 1);
     if nargout < 2
@@ -116,7 +116,7 @@ function [qdd, status] = dnestarperzperzperz4_forward_dynamics(q, qd, tau, p, g)
   t23 = L_1*c3*t3*t21;
   t24 = L_1*c4*t4*t21;
   t25 = t5 - t22*t22;
-  if ~(t25 > 0)
+  if t25 <= 0
     status = 2;
     qdd = nan(4, 1);
     if nargout < 2
@@ -128,7 +128,7 @@ function [qdd, status] = dnestarperzperzperz4_forward_dynamics(q, qd, tau, p, g)
   t27 = t26*t22*t23;
   t28 = t26*t22*t24;
   t29 = t6 - (t23*t23 + t27*t27);
-  if ~(t29 > 0)
+  if t29 <= 0
     status = 3;
     qdd = nan(4, 1);
     if nargout < 2
@@ -139,7 +139,7 @@ function [qdd, status] = dnestarperzperzperz4_forward_dynamics(q, qd, tau, p, g)
   t30 = 1.0/sqrt(t29);
   t31 = t30*(t23*t24 + t27*t28);
   t32 = t7 - (t31*t31 + t24*t24 + t28*t28);
-  if ~(t32 > 0)
+  if t32 <= 0
     status = 4;
     qdd = nan(4, 1);
     if nargout < 2

@@ -108,7 +108,7 @@ function [qdd, status] = dnestarperzperzperz4_forward_dynamics_many(q, qd, tau, 
   t17 = t1 + t10 + t13 + t16;
   t18 = t8 + t11 + t14;
   t19 = Lcog1.*t1 + t7.*s4.*s4 + L_1.*t10 + t6.*s3.*s3 + L_1.*t13 + t5.*s2.*s2 + L_1.*t16;
-  bad = ~(t19 > 0);
+  bad = t19 <= 0;
   if any(bad)
     status(status == 0 & bad) = 1;
     t19(bad) = NaN;
@@ -119,7 +119,7 @@ function [qdd, status] = dnestarperzperzperz4_forward_dynamics_many(q, qd, tau, 
   t23 = L_1.*c3.*t3.*t21;
   t24 = L_1.*c4.*t4.*t21;
   t25 = t5 - t22.*t22;
-  bad = ~(t25 > 0);
+  bad = t25 <= 0;
   if any(bad)
     status(status == 0 & bad) = 2;
     t25(bad) = NaN;
@@ -128,7 +128,7 @@ function [qdd, status] = dnestarperzperzperz4_forward_dynamics_many(q, qd, tau, 
   t27 = t26.*t22.*t23;
   t28 = t26.*t22.*t24;
   t29 = t6 - (t23.*t23 + t27.*t27);
-  bad = ~(t29 > 0);
+  bad = t29 <= 0;
   if any(bad)
     status(status == 0 & bad) = 3;
     t29(bad) = NaN;
@@ -136,7 +136,7 @@ function [qdd, status] = dnestarperzperzperz4_forward_dynamics_many(q, qd, tau, 
   t30 = 1.0./sqrt(t29);
   t31 = t30.*(t23.*t24 + t27.*t28);
   t32 = t7 - (t31.*t31 + t24.*t24 + t28.*t28);
-  bad = ~(t32 > 0);
+  bad = t32 <= 0;
   if any(bad)
     status(status == 0 & bad) = 4;
     t32(bad) = NaN;

@@ -83,7 +83,7 @@ function [qdd, status] = dnebrparperp3_forward_dynamics(q, qd, tau, p, g)
   t5 = c3*t2;
   t6 = c2*t1;
   t7 = Lcog1*Lcog1*m_1 + t4 - t4*s3*s3 + L_1*(t5 + t5 + L_1*m_3) + t3 + L_1*(t6 + t6 + L_1*m_2);
-  if ~(t7 > 0)
+  if t7 <= 0
     status = 1;
     qdd = nan(3, 1);
     if nargout < 2
@@ -102,7 +102,7 @@ function [qdd, status] = dnebrparperp3_forward_dynamics(q, qd, tau, p, g)
   t16 = 1.0/sqrt(t7);
   t17 = (t3 + L_1*t6)*t16;
   t18 = t3 - t17*t17;
-  if ~(t18 > 0)
+  if t18 <= 0
     status = 2;
     qdd = nan(3, 1);
     if nargout < 2
@@ -110,7 +110,7 @@ function [qdd, status] = dnebrparperp3_forward_dynamics(q, qd, tau, p, g)
     end
     return;
   end
-  if ~(t4 > 0)
+  if t4 <= 0
     status = 3;
     qdd = nan(3, 1);
     if nargout < 2

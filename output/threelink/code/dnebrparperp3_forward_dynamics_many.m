@@ -89,7 +89,7 @@ function [qdd, status] = dnebrparperp3_forward_dynamics_many(q, qd, tau, p, g)
   t5 = c3.*t2;
   t6 = c2.*t1;
   t7 = Lcog1.*Lcog1.*m_1 + t4 - t4.*s3.*s3 + L_1.*(t5 + t5 + L_1.*m_3) + t3 + L_1.*(t6 + t6 + L_1.*m_2);
-  bad = ~(t7 > 0);
+  bad = t7 <= 0;
   if any(bad)
     status(status == 0 & bad) = 1;
     t7(bad) = NaN;
@@ -105,12 +105,12 @@ function [qdd, status] = dnebrparperp3_forward_dynamics_many(q, qd, tau, p, g)
   t16 = 1.0./sqrt(t7);
   t17 = (t3 + L_1.*t6).*t16;
   t18 = t3 - t17.*t17;
-  bad = ~(t18 > 0);
+  bad = t18 <= 0;
   if any(bad)
     status(status == 0 & bad) = 2;
     t18(bad) = NaN;
   end
-  if ~(t4 > 0)
+  if t4 <= 0
     status(status == 0) = 3;
     qdd = nan(S, 3);
     if nargout < 2

@@ -255,7 +255,9 @@ def _failing(message, status, pivot, k, count):
     parameters alone fails in every state that has not failed yet: nothing more to find."""
     if status is None:
         status = np.zeros(count, dtype=int)
-    bad = ~np.greater(pivot, 0.0)  # a NumPy bool for a number too (~ of Python's False is -1)
+    # a NumPy bool for a number too; a NaN pivot (a state's NaN q) is no failure of M: that state's NaN, which
+    # goes on to its results (it was 'not positive definite', and stopped every state of the call)
+    bad = np.less_equal(pivot, 0.0)
     status[bad & (status == 0)] = k
     if np.ndim(pivot) == 0:
         raise _not_definite(message, status, k)
@@ -761,7 +763,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t4 = Lcog3*t2
     t5 = c2*t1
     t6 = Lcog1*Lcog1*m_1 + t4*s3*s3 + L_1*L_1*m_3 + t3 + L_1*(t5 + t5 + L_1*m_2)
-    if not np.all(t6 > 0.0):
+    if np.any(t6 <= 0.0):
         _status, t6 = _failing("dnebrparperz3.forward_dynamics_many: the mass matrix is not positive definite", _status, t6, 1, _count)
     t7 = c1*gy - s1*gx
     t8 = qd1 + qd2
@@ -776,12 +778,12 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t17 = (t3 + L_1*t5)*t16
     t18 = L_1*c3*t2*t16
     t19 = t3 - t17*t17
-    if not np.all(t19 > 0.0):
+    if np.any(t19 <= 0.0):
         _status, t19 = _failing("dnebrparperz3.forward_dynamics_many: the mass matrix is not positive definite", _status, t19, 2, _count)
     t20 = 1.0/np.sqrt(t19)
     t21 = t20*t17*t18
     t22 = t4 - (t18*t18 + t21*t21)
-    if not np.all(t22 > 0.0):
+    if np.any(t22 <= 0.0):
         _status, t22 = _failing("dnebrparperz3.forward_dynamics_many: the mass matrix is not positive definite", _status, t22, 3, _count)
     t23 = 1.0/np.sqrt(t22)
     t24 = (tau1 - (Lcog1*m_1*t7 + s3*Lcog3*(t2*(t11 + t11) - m_3*t12) - L_1*(s3*(m_3*(c3*gz - s3*t7) + t2*(t10*t10 + qd3*qd3)) - c3*t15) + t14 - L_1*(s2*(t1*t8*t8 - m_2*(s2*t7 + c2*t12)) - c2*t13)))*t16

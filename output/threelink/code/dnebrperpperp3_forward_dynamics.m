@@ -83,7 +83,7 @@ function [qdd, status] = dnebrperpperp3_forward_dynamics(q, qd, tau, p, g)
   t5 = c3*t2;
   t6 = c2*t1;
   t7 = Lcog1*Lcog1*m_1 + t4 - t4*s3*s3 + L_1*(t5 + t5 + L_1*m_3) + t3 - t3*s2*s2 + L_1*(t6 + t6 + L_1*m_2);
-  if ~(t7 > 0)
+  if t7 <= 0
     status = 1;
     qdd = nan(3, 1);
     if nargout < 2
@@ -91,7 +91,7 @@ function [qdd, status] = dnebrperpperp3_forward_dynamics(q, qd, tau, p, g)
     end
     return;
   end
-  if ~(t3 > 0)
+  if t3 <= 0
     status = 2;
     qdd = nan(3, 1);
     if nargout < 2
@@ -99,7 +99,7 @@ function [qdd, status] = dnebrperpperp3_forward_dynamics(q, qd, tau, p, g)
     end
     return;
   end
-  if ~(t4 > 0)
+  if t4 <= 0
     status = 3;
     qdd = nan(3, 1);
     if nargout < 2

@@ -89,12 +89,12 @@ function [qdd, status] = dnebrperpperp3_forward_dynamics_many(q, qd, tau, p, g)
   t5 = c3.*t2;
   t6 = c2.*t1;
   t7 = Lcog1.*Lcog1.*m_1 + t4 - t4.*s3.*s3 + L_1.*(t5 + t5 + L_1.*m_3) + t3 - t3.*s2.*s2 + L_1.*(t6 + t6 + L_1.*m_2);
-  bad = ~(t7 > 0);
+  bad = t7 <= 0;
   if any(bad)
     status(status == 0 & bad) = 1;
     t7(bad) = NaN;
   end
-  if ~(t3 > 0)
+  if t3 <= 0
     status(status == 0) = 2;
     qdd = nan(S, 3);
     if nargout < 2
@@ -105,7 +105,7 @@ function [qdd, status] = dnebrperpperp3_forward_dynamics_many(q, qd, tau, p, g)
     end
     return;
   end
-  if ~(t4 > 0)
+  if t4 <= 0
     status(status == 0) = 3;
     qdd = nan(S, 3);
     if nargout < 2

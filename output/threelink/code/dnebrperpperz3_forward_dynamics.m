@@ -82,7 +82,7 @@ function [qdd, status] = dnebrperpperz3_forward_dynamics(q, qd, tau, p, g)
   t4 = Lcog3*t2;
   t5 = c2*t1;
   t6 = Lcog1*Lcog1*m_1 + t4*s3*s3 + L_1*L_1*m_3 + t3 - t3*s2*s2 + L_1*(t5 + t5 + L_1*m_2);
-  if ~(t6 > 0)
+  if t6 <= 0
     status = 1;
     qdd = nan(3, 1);
     if nargout < 2
@@ -90,7 +90,7 @@ function [qdd, status] = dnebrperpperz3_forward_dynamics(q, qd, tau, p, g)
     end
     return;
   end
-  if ~(t3 > 0)
+  if t3 <= 0
     status = 2;
     qdd = nan(3, 1);
     if nargout < 2
@@ -111,7 +111,7 @@ function [qdd, status] = dnebrperpperz3_forward_dynamics(q, qd, tau, p, g)
   t17 = L_1*c3*t2*t16;
   t18 = 1.0/sqrt(t3);
   t19 = t4 - t17*t17;
-  if ~(t19 > 0)
+  if t19 <= 0
     status = 3;
     qdd = nan(3, 1);
     if nargout < 2

@@ -88,12 +88,12 @@ function [qdd, status] = dnebrperpperz3_forward_dynamics_many(q, qd, tau, p, g)
   t4 = Lcog3.*t2;
   t5 = c2.*t1;
   t6 = Lcog1.*Lcog1.*m_1 + t4.*s3.*s3 + L_1.*L_1.*m_3 + t3 - t3.*s2.*s2 + L_1.*(t5 + t5 + L_1.*m_2);
-  bad = ~(t6 > 0);
+  bad = t6 <= 0;
   if any(bad)
     status(status == 0 & bad) = 1;
     t6(bad) = NaN;
   end
-  if ~(t3 > 0)
+  if t3 <= 0
     status(status == 0) = 2;
     qdd = nan(S, 3);
     if nargout < 2
@@ -117,7 +117,7 @@ function [qdd, status] = dnebrperpperz3_forward_dynamics_many(q, qd, tau, p, g)
   t17 = L_1.*c3.*t2.*t16;
   t18 = 1.0./sqrt(t3);
   t19 = t4 - t17.*t17;
-  bad = ~(t19 > 0);
+  bad = t19 <= 0;
   if any(bad)
     status(status == 0 & bad) = 3;
     t19(bad) = NaN;

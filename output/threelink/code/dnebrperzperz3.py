@@ -255,7 +255,9 @@ def _failing(message, status, pivot, k, count):
     parameters alone fails in every state that has not failed yet: nothing more to find."""
     if status is None:
         status = np.zeros(count, dtype=int)
-    bad = ~np.greater(pivot, 0.0)  # a NumPy bool for a number too (~ of Python's False is -1)
+    # a NumPy bool for a number too; a NaN pivot (a state's NaN q) is no failure of M: that state's NaN, which
+    # goes on to its results (it was 'not positive definite', and stopped every state of the call)
+    bad = np.less_equal(pivot, 0.0)
     status[bad & (status == 0)] = k
     if np.ndim(pivot) == 0:
         raise _not_definite(message, status, k)
@@ -795,19 +797,19 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t12 = t1 + t8 + t11
     t13 = t6 + t9
     t14 = Lcog1*t1 + t5*s3*s3 + L_1*t8 + t4*s2*s2 + L_1*t11
-    if not np.all(t14 > 0.0):
+    if np.any(t14 <= 0.0):
         _status, t14 = _failing("dnebrperzperz3.forward_dynamics_many: the mass matrix is not positive definite", _status, t14, 1, _count)
     t15 = qd1*qd1
     t16 = 1.0/np.sqrt(t14)
     t17 = L_1*c2*t2*t16
     t18 = L_1*c3*t3*t16
     t19 = t4 - t17*t17
-    if not np.all(t19 > 0.0):
+    if np.any(t19 <= 0.0):
         _status, t19 = _failing("dnebrperzperz3.forward_dynamics_many: the mass matrix is not positive definite", _status, t19, 2, _count)
     t20 = 1.0/np.sqrt(t19)
     t21 = t20*t17*t18
     t22 = t5 - (t18*t18 + t21*t21)
-    if not np.all(t22 > 0.0):
+    if np.any(t22 <= 0.0):
         _status, t22 = _failing("dnebrperzperz3.forward_dynamics_many: the mass matrix is not positive definite", _status, t22, 3, _count)
     t23 = 1.0/np.sqrt(t22)
     t24 = t16*(tau1 + gx*(c1*t13 + s1*t12) - gy*(c1*t12 - s1*t13) + qd3*qd3*s3*Lcog3*t8 + qd2*qd2*s2*Lcog2*t11 - (t4*s2x2*qd1*qd2 + t5*s2x3*qd1*qd3))

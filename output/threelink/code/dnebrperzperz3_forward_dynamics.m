@@ -92,7 +92,7 @@ function [qdd, status] = dnebrperzperz3_forward_dynamics(q, qd, tau, p, g)
   t12 = t1 + t8 + t11;
   t13 = t6 + t9;
   t14 = Lcog1*t1 + t5*s3*s3 + L_1*t8 + t4*s2*s2 + L_1*t11;
-  if ~(t14 > 0)
+  if t14 <= 0
     status = 1;
     qdd = nan(3, 1);
     if nargout < 2
@@ -105,7 +105,7 @@ function [qdd, status] = dnebrperzperz3_forward_dynamics(q, qd, tau, p, g)
   t17 = L_1*c2*t2*t16;
   t18 = L_1*c3*t3*t16;
   t19 = t4 - t17*t17;
-  if ~(t19 > 0)
+  if t19 <= 0
     status = 2;
     qdd = nan(3, 1);
     if nargout < 2
@@ -116,7 +116,7 @@ function [qdd, status] = dnebrperzperz3_forward_dynamics(q, qd, tau, p, g)
   t20 = 1.0/sqrt(t19);
   t21 = t20*t17*t18;
   t22 = t5 - (t18*t18 + t21*t21);
-  if ~(t22 > 0)
+  if t22 <= 0
     status = 3;
     qdd = nan(3, 1);
     if nargout < 2

@@ -98,7 +98,7 @@ function [qdd, status] = dnebrperzperz3_forward_dynamics_many(q, qd, tau, p, g)
   t12 = t1 + t8 + t11;
   t13 = t6 + t9;
   t14 = Lcog1.*t1 + t5.*s3.*s3 + L_1.*t8 + t4.*s2.*s2 + L_1.*t11;
-  bad = ~(t14 > 0);
+  bad = t14 <= 0;
   if any(bad)
     status(status == 0 & bad) = 1;
     t14(bad) = NaN;
@@ -108,7 +108,7 @@ function [qdd, status] = dnebrperzperz3_forward_dynamics_many(q, qd, tau, p, g)
   t17 = L_1.*c2.*t2.*t16;
   t18 = L_1.*c3.*t3.*t16;
   t19 = t4 - t17.*t17;
-  bad = ~(t19 > 0);
+  bad = t19 <= 0;
   if any(bad)
     status(status == 0 & bad) = 2;
     t19(bad) = NaN;
@@ -116,7 +116,7 @@ function [qdd, status] = dnebrperzperz3_forward_dynamics_many(q, qd, tau, p, g)
   t20 = 1.0./sqrt(t19);
   t21 = t20.*t17.*t18;
   t22 = t5 - (t18.*t18 + t21.*t21);
-  bad = ~(t22 > 0);
+  bad = t22 <= 0;
   if any(bad)
     status(status == 0 & bad) = 3;
     t22(bad) = NaN;

@@ -255,7 +255,9 @@ def _failing(message, status, pivot, k, count):
     parameters alone fails in every state that has not failed yet: nothing more to find."""
     if status is None:
         status = np.zeros(count, dtype=int)
-    bad = ~np.greater(pivot, 0.0)  # a NumPy bool for a number too (~ of Python's False is -1)
+    # a NumPy bool for a number too; a NaN pivot (a state's NaN q) is no failure of M: that state's NaN, which
+    # goes on to its results (it was 'not positive definite', and stopped every state of the call)
+    bad = np.less_equal(pivot, 0.0)
     status[bad & (status == 0)] = k
     if np.ndim(pivot) == 0:
         raise _not_definite(message, status, k)
@@ -859,7 +861,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t6 = Lcog2*t1 + t3 - t3*s3*s3 + L_2*(t4 + t4 + t5)
     t7 = c2*(t1 + t4 + t5)
     t8 = Lcog1*Lcog1*m_1 + t6 + L_1*(t7 + t7 + L_1*(m_2 + m_3))
-    if not np.all(t8 > 0.0):
+    if np.any(t8 <= 0.0):
         _status, t8 = _failing("dneparperp3.forward_dynamics_many: the mass matrix is not positive definite", _status, t8, 1, _count)
     t9 = c1*gy - s1*gx
     t10 = qd1 + qd2
@@ -879,12 +881,12 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t24 = (t6 + L_1*t7)*t23
     t25 = L_1*s2*s3*t2*t23
     t26 = t6 - t24*t24
-    if not np.all(t26 > 0.0):
+    if np.any(t26 <= 0.0):
         _status, t26 = _failing("dneparperp3.forward_dynamics_many: the mass matrix is not positive definite", _status, t26, 2, _count)
     t27 = 1.0/np.sqrt(t26)
     t28 = t27*t24*t25
     t29 = t3 - (t25*t25 + t28*t28)
-    if not np.all(t29 > 0.0):
+    if np.any(t29 <= 0.0):
         _status, t29 = _failing("dneparperp3.forward_dynamics_many: the mass matrix is not positive definite", _status, t29, 3, _count)
     t30 = 1.0/np.sqrt(t29)
     t31 = (tau1 - (Lcog1*m_1*t9 + t22 - L_1*(s2*(t1*t11 - m_2*t16 + c3*(t2*(t13*t13 + qd3*qd3) - m_3*(s3*gz - c3*t19)) + s3*t20) - c2*(t18 - t21))))*t23

@@ -91,7 +91,7 @@ function [qdd, status] = dneparperp3_forward_dynamics_many(q, qd, tau, p, g)
   t6 = Lcog2.*t1 + t3 - t3.*s3.*s3 + L_2.*(t4 + t4 + t5);
   t7 = c2.*(t1 + t4 + t5);
   t8 = Lcog1.*Lcog1.*m_1 + t6 + L_1.*(t7 + t7 + L_1.*(m_2 + m_3));
-  bad = ~(t8 > 0);
+  bad = t8 <= 0;
   if any(bad)
     status(status == 0 & bad) = 1;
     t8(bad) = NaN;
@@ -114,7 +114,7 @@ function [qdd, status] = dneparperp3_forward_dynamics_many(q, qd, tau, p, g)
   t24 = (t6 + L_1.*t7).*t23;
   t25 = L_1.*s2.*s3.*t2.*t23;
   t26 = t6 - t24.*t24;
-  bad = ~(t26 > 0);
+  bad = t26 <= 0;
   if any(bad)
     status(status == 0 & bad) = 2;
     t26(bad) = NaN;
@@ -122,7 +122,7 @@ function [qdd, status] = dneparperp3_forward_dynamics_many(q, qd, tau, p, g)
   t27 = 1.0./sqrt(t26);
   t28 = t27.*t24.*t25;
   t29 = t3 - (t25.*t25 + t28.*t28);
-  bad = ~(t29 > 0);
+  bad = t29 <= 0;
   if any(bad)
     status(status == 0 & bad) = 3;
     t29(bad) = NaN;

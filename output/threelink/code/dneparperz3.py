@@ -255,7 +255,9 @@ def _failing(message, status, pivot, k, count):
     parameters alone fails in every state that has not failed yet: nothing more to find."""
     if status is None:
         status = np.zeros(count, dtype=int)
-    bad = ~np.greater(pivot, 0.0)  # a NumPy bool for a number too (~ of Python's False is -1)
+    # a NumPy bool for a number too; a NaN pivot (a state's NaN q) is no failure of M: that state's NaN, which
+    # goes on to its results (it was 'not positive definite', and stopped every state of the call)
+    bad = np.less_equal(pivot, 0.0)
     status[bad & (status == 0)] = k
     if np.ndim(pivot) == 0:
         raise _not_definite(message, status, k)
@@ -871,7 +873,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t7 = Lcog2*t1 + t3*s3*s3 + L_2*t5
     t8 = c2*(t1 + t5) - s2*s3*t2
     t9 = Lcog1*Lcog1*m_1 + t7 + L_1*(t8 + t8 + L_1*(m_2 + m_3))
-    if not np.all(t9 > 0.0):
+    if np.any(t9 <= 0.0):
         _status, t9 = _failing("dneparperz3.forward_dynamics_many: the mass matrix is not positive definite", _status, t9, 1, _count)
     t10 = c1*gy - s1*gx
     t11 = qd1 + qd2
@@ -891,12 +893,12 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t25 = (t7 + L_1*t8)*t24
     t26 = (t6 + L_1*c2*t4)*t24
     t27 = t7 - t25*t25
-    if not np.all(t27 > 0.0):
+    if np.any(t27 <= 0.0):
         _status, t27 = _failing("dneparperz3.forward_dynamics_many: the mass matrix is not positive definite", _status, t27, 2, _count)
     t28 = 1.0/np.sqrt(t27)
     t29 = t28*(t6 - t25*t26)
     t30 = t3 - (t26*t26 + t29*t29)
-    if not np.all(t30 > 0.0):
+    if np.any(t30 <= 0.0):
         _status, t30 = _failing("dneparperz3.forward_dynamics_many: the mass matrix is not positive definite", _status, t30, 3, _count)
     t31 = 1.0/np.sqrt(t30)
     t32 = (tau1 - (Lcog1*m_1*t10 + t23 - L_1*(s2*(t1*t12 - m_2*t17 + t21) - c2*(t19 - t22))))*t24

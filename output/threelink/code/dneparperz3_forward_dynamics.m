@@ -86,7 +86,7 @@ function [qdd, status] = dneparperz3_forward_dynamics(q, qd, tau, p, g)
   t7 = Lcog2*t1 + t3*s3*s3 + L_2*t5;
   t8 = c2*(t1 + t5) - s2*s3*t2;
   t9 = Lcog1*Lcog1*m_1 + t7 + L_1*(t8 + t8 + L_1*(m_2 + m_3));
-  if ~(t9 > 0)
+  if t9 <= 0
     status = 1;
     qdd = nan(3, 1);
     if nargout < 2
@@ -112,7 +112,7 @@ function [qdd, status] = dneparperz3_forward_dynamics(q, qd, tau, p, g)
   t25 = (t7 + L_1*t8)*t24;
   t26 = (t6 + L_1*c2*t4)*t24;
   t27 = t7 - t25*t25;
-  if ~(t27 > 0)
+  if t27 <= 0
     status = 2;
     qdd = nan(3, 1);
     if nargout < 2
@@ -123,7 +123,7 @@ function [qdd, status] = dneparperz3_forward_dynamics(q, qd, tau, p, g)
   t28 = 1.0/sqrt(t27);
   t29 = t28*(t6 - t25*t26);
   t30 = t3 - (t26*t26 + t29*t29);
-  if ~(t30 > 0)
+  if t30 <= 0
     status = 3;
     qdd = nan(3, 1);
     if nargout < 2

@@ -255,7 +255,9 @@ def _failing(message, status, pivot, k, count):
     parameters alone fails in every state that has not failed yet: nothing more to find."""
     if status is None:
         status = np.zeros(count, dtype=int)
-    bad = ~np.greater(pivot, 0.0)  # a NumPy bool for a number too (~ of Python's False is -1)
+    # a NumPy bool for a number too; a NaN pivot (a state's NaN q) is no failure of M: that state's NaN, which
+    # goes on to its results (it was 'not positive definite', and stopped every state of the call)
+    bad = np.less_equal(pivot, 0.0)
     status[bad & (status == 0)] = k
     if np.ndim(pivot) == 0:
         raise _not_definite(message, status, k)
@@ -934,9 +936,9 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t12 = c2*(t1 + t5 + t8) - s2*t6
     t13 = c2*s2
     t14 = Lcog1*Lcog1*m_1 + t10 + s2*s2*(t7 - t10) - (t4*c3*s3 + L_2*t6)*(t13 + t13) + L_1*(t12 + t12 + L_1*(m_2 + m_3))
-    if not np.all(t14 > 0.0):
+    if np.any(t14 <= 0.0):
         _status, t14 = _failing("dneperppar3.forward_dynamics_many: the mass matrix is not positive definite", _status, t14, 1, _count)
-    if not np.all(t11 > 0.0):
+    if np.any(t11 <= 0.0):
         _status, t11 = _failing("dneperppar3.forward_dynamics_many: the mass matrix is not positive definite", _status, t11, 2, _count)
     t15 = c1*gy - s1*gx
     t16 = s2*qd1
@@ -960,7 +962,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t34 = 1.0/np.sqrt(t11)
     t35 = (t4 + L_2*t5)*t34
     t36 = t4 - t35*t35
-    if not np.all(t36 > 0.0):
+    if np.any(t36 <= 0.0):
         _status, t36 = _failing("dneperppar3.forward_dynamics_many: the mass matrix is not positive definite", _status, t36, 3, _count)
     t37 = 1.0/np.sqrt(t36)
     t38 = (tau2 - (Lcog2*(t1*t19 + m_2*t25) + t32 - L_2*(s3*(t2*(t22*t22 + t23*t23) + m_3*(c3*t26 - s3*t28)) - c3*t29)))*t34

@@ -91,7 +91,7 @@ function [qdd, status] = dneperppar3_forward_dynamics(q, qd, tau, p, g)
   t12 = c2*(t1 + t5 + t8) - s2*t6;
   t13 = c2*s2;
   t14 = Lcog1*Lcog1*m_1 + t10 + s2*s2*(t7 - t10) - (t4*c3*s3 + L_2*t6)*(t13 + t13) + L_1*(t12 + t12 + L_1*(m_2 + m_3));
-  if ~(t14 > 0)
+  if t14 <= 0
     status = 1;
     qdd = nan(3, 1);
     if nargout < 2
@@ -99,7 +99,7 @@ function [qdd, status] = dneperppar3_forward_dynamics(q, qd, tau, p, g)
     end
     return;
   end
-  if ~(t11 > 0)
+  if t11 <= 0
     status = 2;
     qdd = nan(3, 1);
     if nargout < 2
@@ -129,7 +129,7 @@ function [qdd, status] = dneperppar3_forward_dynamics(q, qd, tau, p, g)
   t34 = 1.0/sqrt(t11);
   t35 = (t4 + L_2*t5)*t34;
   t36 = t4 - t35*t35;
-  if ~(t36 > 0)
+  if t36 <= 0
     status = 3;
     qdd = nan(3, 1);
     if nargout < 2

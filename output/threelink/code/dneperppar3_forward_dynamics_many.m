@@ -97,12 +97,12 @@ function [qdd, status] = dneperppar3_forward_dynamics_many(q, qd, tau, p, g)
   t12 = c2.*(t1 + t5 + t8) - s2.*t6;
   t13 = c2.*s2;
   t14 = Lcog1.*Lcog1.*m_1 + t10 + s2.*s2.*(t7 - t10) - (t4.*c3.*s3 + L_2.*t6).*(t13 + t13) + L_1.*(t12 + t12 + L_1.*(m_2 + m_3));
-  bad = ~(t14 > 0);
+  bad = t14 <= 0;
   if any(bad)
     status(status == 0 & bad) = 1;
     t14(bad) = NaN;
   end
-  bad = ~(t11 > 0);
+  bad = t11 <= 0;
   if any(bad)
     status(status == 0 & bad) = 2;
     t11(bad) = NaN;
@@ -129,7 +129,7 @@ function [qdd, status] = dneperppar3_forward_dynamics_many(q, qd, tau, p, g)
   t34 = 1.0./sqrt(t11);
   t35 = (t4 + L_2.*t5).*t34;
   t36 = t4 - t35.*t35;
-  bad = ~(t36 > 0);
+  bad = t36 <= 0;
   if any(bad)
     status(status == 0 & bad) = 3;
     t36(bad) = NaN;

@@ -258,7 +258,9 @@ def _failing(message, status, pivot, k, count):
     parameters alone fails in every state that has not failed yet: nothing more to find."""
     if status is None:
         status = np.zeros(count, dtype=int)
-    bad = ~np.greater(pivot, 0.0)  # a NumPy bool for a number too (~ of Python's False is -1)
+    # a NumPy bool for a number too; a NaN pivot (a state's NaN q) is no failure of M: that state's NaN, which
+    # goes on to its results (it was 'not positive definite', and stopped every state of the call)
+    bad = np.less_equal(pivot, 0.0)
     status[bad & (status == 0)] = k
     if np.ndim(pivot) == 0:
         raise _not_definite(message, status, k)
@@ -994,7 +996,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t9 = t3 + t4 + t8
     t10 = c2*(t1 + t5 + t7)
     t11 = Lcog1*Lcog1*m_1 + t9 + s2*s2*(t6 - t9) + L_1*(t10 + t10 + L_1*(m_2 + m_3))
-    if not np.all(t11 > 0.0):
+    if np.any(t11 <= 0.0):
         _status, t11 = _failing("dneperpperp3.forward_dynamics_many: the mass matrix is not positive definite", _status, t11, 1, _count)
     t12 = c1*gy - s1*gx
     t13 = s2*qd1
@@ -1019,12 +1021,12 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t32 = s2*(t4*c3*s3 + L_2*s3*t2)*t31
     t33 = (c2*(t4 + L_2*t5) + L_1*t5)*t31
     t34 = t3 + t4 - t6 + t8 - t32*t32
-    if not np.all(t34 > 0.0):
+    if np.any(t34 <= 0.0):
         _status, t34 = _failing("dneperpperp3.forward_dynamics_many: the mass matrix is not positive definite", _status, t34, 2, _count)
     t35 = 1.0/np.sqrt(t34)
     t36 = t35*t32*t33
     t37 = t4 - (t33*t33 + t36*t36)
-    if not np.all(t37 > 0.0):
+    if np.any(t37 <= 0.0):
         _status, t37 = _failing("dneperpperp3.forward_dynamics_many: the mass matrix is not positive definite", _status, t37, 3, _count)
     t38 = 1.0/np.sqrt(t37)
     t39 = (tau1 - (Lcog1*m_1*t12 + s2*s3*t28 + c2*(Lcog2*t24 - (t29 - L_2*t30)) + L_1*(t24 + t30)))*t31

@@ -88,7 +88,7 @@ function [qdd, status] = dneperpperp3_forward_dynamics(q, qd, tau, p, g)
   t9 = t3 + t4 + t8;
   t10 = c2*(t1 + t5 + t7);
   t11 = Lcog1*Lcog1*m_1 + t9 + s2*s2*(t6 - t9) + L_1*(t10 + t10 + L_1*(m_2 + m_3));
-  if ~(t11 > 0)
+  if t11 <= 0
     status = 1;
     qdd = nan(3, 1);
     if nargout < 2
@@ -119,7 +119,7 @@ function [qdd, status] = dneperpperp3_forward_dynamics(q, qd, tau, p, g)
   t32 = s2*(t4*c3*s3 + L_2*s3*t2)*t31;
   t33 = (c2*(t4 + L_2*t5) + L_1*t5)*t31;
   t34 = t3 + t4 - t6 + t8 - t32*t32;
-  if ~(t34 > 0)
+  if t34 <= 0
     status = 2;
     qdd = nan(3, 1);
     if nargout < 2
@@ -130,7 +130,7 @@ function [qdd, status] = dneperpperp3_forward_dynamics(q, qd, tau, p, g)
   t35 = 1.0/sqrt(t34);
   t36 = t35*t32*t33;
   t37 = t4 - (t33*t33 + t36*t36);
-  if ~(t37 > 0)
+  if t37 <= 0
     status = 3;
     qdd = nan(3, 1);
     if nargout < 2

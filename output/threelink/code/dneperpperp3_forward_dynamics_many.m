@@ -94,7 +94,7 @@ function [qdd, status] = dneperpperp3_forward_dynamics_many(q, qd, tau, p, g)
   t9 = t3 + t4 + t8;
   t10 = c2.*(t1 + t5 + t7);
   t11 = Lcog1.*Lcog1.*m_1 + t9 + s2.*s2.*(t6 - t9) + L_1.*(t10 + t10 + L_1.*(m_2 + m_3));
-  bad = ~(t11 > 0);
+  bad = t11 <= 0;
   if any(bad)
     status(status == 0 & bad) = 1;
     t11(bad) = NaN;
@@ -122,7 +122,7 @@ function [qdd, status] = dneperpperp3_forward_dynamics_many(q, qd, tau, p, g)
   t32 = s2.*(t4.*c3.*s3 + L_2.*s3.*t2).*t31;
   t33 = (c2.*(t4 + L_2.*t5) + L_1.*t5).*t31;
   t34 = t3 + t4 - t6 + t8 - t32.*t32;
-  bad = ~(t34 > 0);
+  bad = t34 <= 0;
   if any(bad)
     status(status == 0 & bad) = 2;
     t34(bad) = NaN;
@@ -130,7 +130,7 @@ function [qdd, status] = dneperpperp3_forward_dynamics_many(q, qd, tau, p, g)
   t35 = 1.0./sqrt(t34);
   t36 = t35.*t32.*t33;
   t37 = t4 - (t33.*t33 + t36.*t36);
-  bad = ~(t37 > 0);
+  bad = t37 <= 0;
   if any(bad)
     status(status == 0 & bad) = 3;
     t37(bad) = NaN;

@@ -258,7 +258,9 @@ def _failing(message, status, pivot, k, count):
     parameters alone fails in every state that has not failed yet: nothing more to find."""
     if status is None:
         status = np.zeros(count, dtype=int)
-    bad = ~np.greater(pivot, 0.0)  # a NumPy bool for a number too (~ of Python's False is -1)
+    # a NumPy bool for a number too; a NaN pivot (a state's NaN q) is no failure of M: that state's NaN, which
+    # goes on to its results (it was 'not positive definite', and stopped every state of the call)
+    bad = np.less_equal(pivot, 0.0)
     status[bad & (status == 0)] = k
     if np.ndim(pivot) == 0:
         raise _not_definite(message, status, k)
@@ -1018,7 +1020,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t12 = c2*(t1 + t7) - s2*t5
     t13 = c2*s2
     t14 = Lcog1*Lcog1*m_1 + t11 + s2*s2*(t4 - t11) - t9*(t13 + t13) + L_1*(t12 + t12 + L_1*(m_2 + m_3))
-    if not np.all(t14 > 0.0):
+    if np.any(t14 <= 0.0):
         _status, t14 = _failing("dneperpperz3.forward_dynamics_many: the mass matrix is not positive definite", _status, t14, 1, _count)
     t15 = c1*gy - s1*gx
     t16 = s2*qd1
@@ -1043,12 +1045,12 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t35 = (s2*t10 + c2*t4*c3*s3)*t34
     t36 = (s2*t4 - c2*t9 - L_1*t5)*t34
     t37 = t3 + t6 + t8 - t35*t35
-    if not np.all(t37 > 0.0):
+    if np.any(t37 <= 0.0):
         _status, t37 = _failing("dneperpperz3.forward_dynamics_many: the mass matrix is not positive definite", _status, t37, 2, _count)
     t38 = 1.0/np.sqrt(t37)
     t39 = t38*(t10 - t35*t36)
     t40 = t4 - (t36*t36 + t39*t39)
-    if not np.all(t40 > 0.0):
+    if np.any(t40 <= 0.0):
         _status, t40 = _failing("dneperpperz3.forward_dynamics_many: the mass matrix is not positive definite", _status, t40, 3, _count)
     t41 = 1.0/np.sqrt(t40)
     t42 = (tau1 - (Lcog1*m_1*t15 + s2*t32 + c2*(Lcog2*t26 - (c3*t31 + L_2*t33)) + L_1*(t26 - t33)))*t34

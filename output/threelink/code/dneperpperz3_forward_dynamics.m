@@ -91,7 +91,7 @@ function [qdd, status] = dneperpperz3_forward_dynamics(q, qd, tau, p, g)
   t12 = c2*(t1 + t7) - s2*t5;
   t13 = c2*s2;
   t14 = Lcog1*Lcog1*m_1 + t11 + s2*s2*(t4 - t11) - t9*(t13 + t13) + L_1*(t12 + t12 + L_1*(m_2 + m_3));
-  if ~(t14 > 0)
+  if t14 <= 0
     status = 1;
     qdd = nan(3, 1);
     if nargout < 2
@@ -122,7 +122,7 @@ function [qdd, status] = dneperpperz3_forward_dynamics(q, qd, tau, p, g)
   t35 = (s2*t10 + c2*t4*c3*s3)*t34;
   t36 = (s2*t4 - c2*t9 - L_1*t5)*t34;
   t37 = t3 + t6 + t8 - t35*t35;
-  if ~(t37 > 0)
+  if t37 <= 0
     status = 2;
     qdd = nan(3, 1);
     if nargout < 2
@@ -133,7 +133,7 @@ function [qdd, status] = dneperpperz3_forward_dynamics(q, qd, tau, p, g)
   t38 = 1.0/sqrt(t37);
   t39 = t38*(t10 - t35*t36);
   t40 = t4 - (t36*t36 + t39*t39);
-  if ~(t40 > 0)
+  if t40 <= 0
     status = 3;
     qdd = nan(3, 1);
     if nargout < 2

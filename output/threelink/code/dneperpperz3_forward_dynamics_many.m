@@ -97,7 +97,7 @@ function [qdd, status] = dneperpperz3_forward_dynamics_many(q, qd, tau, p, g)
   t12 = c2.*(t1 + t7) - s2.*t5;
   t13 = c2.*s2;
   t14 = Lcog1.*Lcog1.*m_1 + t11 + s2.*s2.*(t4 - t11) - t9.*(t13 + t13) + L_1.*(t12 + t12 + L_1.*(m_2 + m_3));
-  bad = ~(t14 > 0);
+  bad = t14 <= 0;
   if any(bad)
     status(status == 0 & bad) = 1;
     t14(bad) = NaN;
@@ -125,7 +125,7 @@ function [qdd, status] = dneperpperz3_forward_dynamics_many(q, qd, tau, p, g)
   t35 = (s2.*t10 + c2.*t4.*c3.*s3).*t34;
   t36 = (s2.*t4 - c2.*t9 - L_1.*t5).*t34;
   t37 = t3 + t6 + t8 - t35.*t35;
-  bad = ~(t37 > 0);
+  bad = t37 <= 0;
   if any(bad)
     status(status == 0 & bad) = 2;
     t37(bad) = NaN;
@@ -133,7 +133,7 @@ function [qdd, status] = dneperpperz3_forward_dynamics_many(q, qd, tau, p, g)
   t38 = 1.0./sqrt(t37);
   t39 = t38.*(t10 - t35.*t36);
   t40 = t4 - (t36.*t36 + t39.*t39);
-  bad = ~(t40 > 0);
+  bad = t40 <= 0;
   if any(bad)
     status(status == 0 & bad) = 3;
     t40(bad) = NaN;

@@ -255,7 +255,9 @@ def _failing(message, status, pivot, k, count):
     parameters alone fails in every state that has not failed yet: nothing more to find."""
     if status is None:
         status = np.zeros(count, dtype=int)
-    bad = ~np.greater(pivot, 0.0)  # a NumPy bool for a number too (~ of Python's False is -1)
+    # a NumPy bool for a number too; a NaN pivot (a state's NaN q) is no failure of M: that state's NaN, which
+    # goes on to its results (it was 'not positive definite', and stopped every state of the call)
+    bad = np.less_equal(pivot, 0.0)
     status[bad & (status == 0)] = k
     if np.ndim(pivot) == 0:
         raise _not_definite(message, status, k)
@@ -964,7 +966,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t10 = s2*t6
     t11 = c2*s2
     t12 = Lcog1*Lcog1*m_1 + t7 - (s2*s2*(t7 - (t3 + t4 - t7 + t9)) - (t4*c3*s3 + L_2*t6)*(t11 + t11)) + L_1*L_1*(m_2 + m_3)
-    if not np.all(t12 > 0.0):
+    if np.any(t12 <= 0.0):
         _status, t12 = _failing("dneperzpar3.forward_dynamics_many: the mass matrix is not positive definite", _status, t12, 1, _count)
     t13 = c1*gy - s1*gx
     t14 = c2*gz - s2*t13
@@ -992,12 +994,12 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t36 = L_1*(c2*(t1 + t5 + t8) - t10)*t35
     t37 = L_1*(t10 - c2*t5)*t35
     t38 = t3 + t4 + t9 - t36*t36
-    if not np.all(t38 > 0.0):
+    if np.any(t38 <= 0.0):
         _status, t38 = _failing("dneperzpar3.forward_dynamics_many: the mass matrix is not positive definite", _status, t38, 2, _count)
     t39 = 1.0/np.sqrt(t38)
     t40 = t39*(t4 + L_2*t5 + t36*t37)
     t41 = t4 - (t37*t37 + t40*t40)
-    if not np.all(t41 > 0.0):
+    if np.any(t41 <= 0.0):
         _status, t41 = _failing("dneperzpar3.forward_dynamics_many: the mass matrix is not positive definite", _status, t41, 3, _count)
     t42 = 1.0/np.sqrt(t41)
     t43 = (tau1 - (Lcog1*m_1*t13 + c2*s3*t32 + s2*(Lcog2*(t1*t21 - m_2*t25) + c3*t32 + L_2*t31) - L_1*(s2*(m_2*t14 + t1*t19 + c3*t29 - s3*t30) - c2*(t26 - t34))))*t35

@@ -95,7 +95,7 @@ function [qdd, status] = dneperzpar3_forward_dynamics_many(q, qd, tau, p, g)
   t10 = s2.*t6;
   t11 = c2.*s2;
   t12 = Lcog1.*Lcog1.*m_1 + t7 - (s2.*s2.*(t7 - (t3 + t4 - t7 + t9)) - (t4.*c3.*s3 + L_2.*t6).*(t11 + t11)) + L_1.*L_1.*(m_2 + m_3);
-  bad = ~(t12 > 0);
+  bad = t12 <= 0;
   if any(bad)
     status(status == 0 & bad) = 1;
     t12(bad) = NaN;
@@ -126,7 +126,7 @@ function [qdd, status] = dneperzpar3_forward_dynamics_many(q, qd, tau, p, g)
   t36 = L_1.*(c2.*(t1 + t5 + t8) - t10).*t35;
   t37 = L_1.*(t10 - c2.*t5).*t35;
   t38 = t3 + t4 + t9 - t36.*t36;
-  bad = ~(t38 > 0);
+  bad = t38 <= 0;
   if any(bad)
     status(status == 0 & bad) = 2;
     t38(bad) = NaN;
@@ -134,7 +134,7 @@ function [qdd, status] = dneperzpar3_forward_dynamics_many(q, qd, tau, p, g)
   t39 = 1.0./sqrt(t38);
   t40 = t39.*(t4 + L_2.*t5 + t36.*t37);
   t41 = t4 - (t37.*t37 + t40.*t40);
-  bad = ~(t41 > 0);
+  bad = t41 <= 0;
   if any(bad)
     status(status == 0 & bad) = 3;
     t41(bad) = NaN;

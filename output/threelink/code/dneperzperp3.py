@@ -255,7 +255,9 @@ def _failing(message, status, pivot, k, count):
     parameters alone fails in every state that has not failed yet: nothing more to find."""
     if status is None:
         status = np.zeros(count, dtype=int)
-    bad = ~np.greater(pivot, 0.0)  # a NumPy bool for a number too (~ of Python's False is -1)
+    # a NumPy bool for a number too; a NaN pivot (a state's NaN q) is no failure of M: that state's NaN, which
+    # goes on to its results (it was 'not positive definite', and stopped every state of the call)
+    bad = np.less_equal(pivot, 0.0)
     status[bad & (status == 0)] = k
     if np.ndim(pivot) == 0:
         raise _not_definite(message, status, k)
@@ -974,7 +976,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t8 = L_2*m_3
     t9 = L_2*(t5 + t5 + t8)
     t10 = Lcog1*Lcog1*m_1 + t7 - s2*s2*(t7 - (t3 + t4 + t9)) + L_1*(t6 + t6 + L_1*(m_2 + m_3))
-    if not np.all(t10 > 0.0):
+    if np.any(t10 <= 0.0):
         _status, t10 = _failing("dneperzperp3.forward_dynamics_many: the mass matrix is not positive definite", _status, t10, 1, _count)
     t11 = c1*gy - s1*gx
     t12 = c2*gz - s2*t11
@@ -1001,12 +1003,12 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t33 = (c2*(t4*c3*s3 + L_2*t6) + L_1*c2*(t1 + t5 + t8))*t32
     t34 = (s2*(t4 + L_2*t5) + L_1*s2*t6)*t32
     t35 = t3 + t4 - t7 + t9 - t33*t33
-    if not np.all(t35 > 0.0):
+    if np.any(t35 <= 0.0):
         _status, t35 = _failing("dneperzperp3.forward_dynamics_many: the mass matrix is not positive definite", _status, t35, 2, _count)
     t36 = 1.0/np.sqrt(t35)
     t37 = t36*t33*t34
     t38 = t4 - (t34*t34 + t37*t37)
-    if not np.all(t38 > 0.0):
+    if np.any(t38 <= 0.0):
         _status, t38 = _failing("dneperzperp3.forward_dynamics_many: the mass matrix is not positive definite", _status, t38, 3, _count)
     t39 = 1.0/np.sqrt(t38)
     t40 = (tau1 - (Lcog1*m_1*t11 - (c2*s3*t30 - s2*(Lcog2*(t1*t19 - m_2*t23) + t31 + L_2*(s3*t27 + c3*t28)) + L_1*(s2*(m_2*t12 + t1*t17 + c3*t27 - s3*t28) - c2*(t24 - t29)))))*t32

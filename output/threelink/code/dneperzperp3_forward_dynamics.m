@@ -87,7 +87,7 @@ function [qdd, status] = dneperzperp3_forward_dynamics(q, qd, tau, p, g)
   t8 = L_2*m_3;
   t9 = L_2*(t5 + t5 + t8);
   t10 = Lcog1*Lcog1*m_1 + t7 - s2*s2*(t7 - (t3 + t4 + t9)) + L_1*(t6 + t6 + L_1*(m_2 + m_3));
-  if ~(t10 > 0)
+  if t10 <= 0
     status = 1;
     qdd = nan(3, 1);
     if nargout < 2
@@ -120,7 +120,7 @@ function [qdd, status] = dneperzperp3_forward_dynamics(q, qd, tau, p, g)
   t33 = (c2*(t4*c3*s3 + L_2*t6) + L_1*c2*(t1 + t5 + t8))*t32;
   t34 = (s2*(t4 + L_2*t5) + L_1*s2*t6)*t32;
   t35 = t3 + t4 - t7 + t9 - t33*t33;
-  if ~(t35 > 0)
+  if t35 <= 0
     status = 2;
     qdd = nan(3, 1);
     if nargout < 2
@@ -131,7 +131,7 @@ function [qdd, status] = dneperzperp3_forward_dynamics(q, qd, tau, p, g)
   t36 = 1.0/sqrt(t35);
   t37 = t36*t33*t34;
   t38 = t4 - (t34*t34 + t37*t37);
-  if ~(t38 > 0)
+  if t38 <= 0
     status = 3;
     qdd = nan(3, 1);
     if nargout < 2

@@ -255,7 +255,9 @@ def _failing(message, status, pivot, k, count):
     parameters alone fails in every state that has not failed yet: nothing more to find."""
     if status is None:
         status = np.zeros(count, dtype=int)
-    bad = ~np.greater(pivot, 0.0)  # a NumPy bool for a number too (~ of Python's False is -1)
+    # a NumPy bool for a number too; a NaN pivot (a state's NaN q) is no failure of M: that state's NaN, which
+    # goes on to its results (it was 'not positive definite', and stopped every state of the call)
+    bad = np.less_equal(pivot, 0.0)
     status[bad & (status == 0)] = k
     if np.ndim(pivot) == 0:
         raise _not_definite(message, status, k)
@@ -1015,7 +1017,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t11 = L_2*t5
     t12 = c2*s2
     t13 = Lcog1*Lcog1*m_1 + t4 - (s2*s2*(t4 - (t3 + t4 - t7 + t9)) - t10*(t12 + t12)) - L_1*(t5 + t5 - L_1*(m_2 + m_3))
-    if not np.all(t13 > 0.0):
+    if np.any(t13 <= 0.0):
         _status, t13 = _failing("dneperzperz3.forward_dynamics_many: the mass matrix is not positive definite", _status, t13, 1, _count)
     t14 = c1*gy - s1*gx
     t15 = c2*gz - s2*t14
@@ -1043,12 +1045,12 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t37 = (c2*t11 - s2*t4*c3*s3 - L_1*(c2*(t1 + t8) - s2*t6))*t36
     t38 = (c2*t4 + s2*t10 - L_1*c2*t5)*t36
     t39 = t3 + t7 + t9 - t37*t37
-    if not np.all(t39 > 0.0):
+    if np.any(t39 <= 0.0):
         _status, t39 = _failing("dneperzperz3.forward_dynamics_many: the mass matrix is not positive definite", _status, t39, 2, _count)
     t40 = 1.0/np.sqrt(t39)
     t41 = t40*(t11 - t37*t38)
     t42 = t4 - (t38*t38 + t41*t41)
-    if not np.all(t42 > 0.0):
+    if np.any(t42 <= 0.0):
         _status, t42 = _failing("dneperzperz3.forward_dynamics_many: the mass matrix is not positive definite", _status, t42, 3, _count)
     t43 = 1.0/np.sqrt(t42)
     t44 = (tau1 - (Lcog1*m_1*t14 - (c2*t34 - s2*(Lcog2*(t1*t22 - m_2*t26) + c3*t33 - L_2*(c3*t30 + s3*t31)) + L_1*(s2*(m_2*t15 + t1*t20 + t32) - c2*(t27 - t35)))))*t36

@@ -96,7 +96,7 @@ function [qdd, status] = dneperzperz3_forward_dynamics_many(q, qd, tau, p, g)
   t11 = L_2.*t5;
   t12 = c2.*s2;
   t13 = Lcog1.*Lcog1.*m_1 + t4 - (s2.*s2.*(t4 - (t3 + t4 - t7 + t9)) - t10.*(t12 + t12)) - L_1.*(t5 + t5 - L_1.*(m_2 + m_3));
-  bad = ~(t13 > 0);
+  bad = t13 <= 0;
   if any(bad)
     status(status == 0 & bad) = 1;
     t13(bad) = NaN;
@@ -127,7 +127,7 @@ function [qdd, status] = dneperzperz3_forward_dynamics_many(q, qd, tau, p, g)
   t37 = (c2.*t11 - s2.*t4.*c3.*s3 - L_1.*(c2.*(t1 + t8) - s2.*t6)).*t36;
   t38 = (c2.*t4 + s2.*t10 - L_1.*c2.*t5).*t36;
   t39 = t3 + t7 + t9 - t37.*t37;
-  bad = ~(t39 > 0);
+  bad = t39 <= 0;
   if any(bad)
     status(status == 0 & bad) = 2;
     t39(bad) = NaN;
@@ -135,7 +135,7 @@ function [qdd, status] = dneperzperz3_forward_dynamics_many(q, qd, tau, p, g)
   t40 = 1.0./sqrt(t39);
   t41 = t40.*(t11 - t37.*t38);
   t42 = t4 - (t38.*t38 + t41.*t41);
-  bad = ~(t42 > 0);
+  bad = t42 <= 0;
   if any(bad)
     status(status == 0 & bad) = 3;
     t42(bad) = NaN;

@@ -254,7 +254,9 @@ def _failing(message, status, pivot, k, count):
     parameters alone fails in every state that has not failed yet: nothing more to find."""
     if status is None:
         status = np.zeros(count, dtype=int)
-    bad = ~np.greater(pivot, 0.0)  # a NumPy bool for a number too (~ of Python's False is -1)
+    # a NumPy bool for a number too; a NaN pivot (a state's NaN q) is no failure of M: that state's NaN, which
+    # goes on to its results (it was 'not positive definite', and stopped every state of the call)
+    bad = np.less_equal(pivot, 0.0)
     status[bad & (status == 0)] = k
     if np.ndim(pivot) == 0:
         raise _not_definite(message, status, k)
@@ -859,7 +861,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t7 = s2*s3*t2
     t8 = c2*(t1 + t4 + t5) - t7
     t9 = Lcog1*Lcog1*m_1 + t6 + L_1*(t8 + t8 + L_1*(m_2 + m_3))
-    if not np.all(t9 > 0.0):
+    if np.any(t9 <= 0.0):
         _status, t9 = _failing("dneplanar3.forward_dynamics_many: the mass matrix is not positive definite", _status, t9, 1, _count)
     t10 = t3 + L_2*t4
     t11 = c1*gy - s1*gx
@@ -880,12 +882,12 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t26 = (t6 + L_1*t8)*t25
     t27 = (t10 - L_1*(t7 - c2*t4))*t25
     t28 = t6 - t26*t26
-    if not np.all(t28 > 0.0):
+    if np.any(t28 <= 0.0):
         _status, t28 = _failing("dneplanar3.forward_dynamics_many: the mass matrix is not positive definite", _status, t28, 2, _count)
     t29 = 1.0/np.sqrt(t28)
     t30 = t29*(t10 - t26*t27)
     t31 = t3 - (t27*t27 + t30*t30)
-    if not np.all(t31 > 0.0):
+    if np.any(t31 <= 0.0):
         _status, t31 = _failing("dneplanar3.forward_dynamics_many: the mass matrix is not positive definite", _status, t31, 3, _count)
     t32 = 1.0/np.sqrt(t31)
     t33 = (tau1 - (Lcog1*m_1*t11 + t24 - L_1*(s2*(t1*t13 - m_2*t16 + c3*t21 + s3*t20) - c2*(t18 - t23))))*t25

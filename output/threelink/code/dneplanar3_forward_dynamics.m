@@ -85,7 +85,7 @@ function [qdd, status] = dneplanar3_forward_dynamics(q, qd, tau, p, g)
   t7 = s2*s3*t2;
   t8 = c2*(t1 + t4 + t5) - t7;
   t9 = Lcog1*Lcog1*m_1 + t6 + L_1*(t8 + t8 + L_1*(m_2 + m_3));
-  if ~(t9 > 0)
+  if t9 <= 0
     status = 1;
     qdd = nan(3, 1);
     if nargout < 2
@@ -112,7 +112,7 @@ function [qdd, status] = dneplanar3_forward_dynamics(q, qd, tau, p, g)
   t26 = (t6 + L_1*t8)*t25;
   t27 = (t10 - L_1*(t7 - c2*t4))*t25;
   t28 = t6 - t26*t26;
-  if ~(t28 > 0)
+  if t28 <= 0
     status = 2;
     qdd = nan(3, 1);
     if nargout < 2
@@ -123,7 +123,7 @@ function [qdd, status] = dneplanar3_forward_dynamics(q, qd, tau, p, g)
   t29 = 1.0/sqrt(t28);
   t30 = t29*(t10 - t26*t27);
   t31 = t3 - (t27*t27 + t30*t30);
-  if ~(t31 > 0)
+  if t31 <= 0
     status = 3;
     qdd = nan(3, 1);
     if nargout < 2

@@ -91,7 +91,7 @@ function [qdd, status] = dneplanar3_forward_dynamics_many(q, qd, tau, p, g)
   t7 = s2.*s3.*t2;
   t8 = c2.*(t1 + t4 + t5) - t7;
   t9 = Lcog1.*Lcog1.*m_1 + t6 + L_1.*(t8 + t8 + L_1.*(m_2 + m_3));
-  bad = ~(t9 > 0);
+  bad = t9 <= 0;
   if any(bad)
     status(status == 0 & bad) = 1;
     t9(bad) = NaN;
@@ -115,7 +115,7 @@ function [qdd, status] = dneplanar3_forward_dynamics_many(q, qd, tau, p, g)
   t26 = (t6 + L_1.*t8).*t25;
   t27 = (t10 - L_1.*(t7 - c2.*t4)).*t25;
   t28 = t6 - t26.*t26;
-  bad = ~(t28 > 0);
+  bad = t28 <= 0;
   if any(bad)
     status(status == 0 & bad) = 2;
     t28(bad) = NaN;
@@ -123,7 +123,7 @@ function [qdd, status] = dneplanar3_forward_dynamics_many(q, qd, tau, p, g)
   t29 = 1.0./sqrt(t28);
   t30 = t29.*(t10 - t26.*t27);
   t31 = t3 - (t27.*t27 + t30.*t30);
-  bad = ~(t31 > 0);
+  bad = t31 <= 0;
   if any(bad)
     status(status == 0 & bad) = 3;
     t31(bad) = NaN;

@@ -82,7 +82,7 @@ function [qdd, status] = dnetypeA3_forward_dynamics(q, qd, tau, p, g)
   t5 = c3*t2;
   t6 = c2*t1;
   t7 = L_1*L_1*m_1 + t4 + L_1*(t5 + t5 + L_1*m_3) + t3 + L_1*(t6 + t6 + L_1*m_2);
-  if ~(t7 > 0)
+  if t7 <= 0
     status = 1;
     qdd = nan(3, 1);
     if nargout < 2
@@ -102,7 +102,7 @@ function [qdd, status] = dnetypeA3_forward_dynamics(q, qd, tau, p, g)
   t17 = (t3 + L_1*t6)*t16;
   t18 = (t4 + L_1*t5)*t16;
   t19 = t3 - t17*t17;
-  if ~(t19 > 0)
+  if t19 <= 0
     status = 2;
     qdd = nan(3, 1);
     if nargout < 2
@@ -113,7 +113,7 @@ function [qdd, status] = dnetypeA3_forward_dynamics(q, qd, tau, p, g)
   t20 = 1.0/sqrt(t19);
   t21 = t20*t17*t18;
   t22 = t4 - (t18*t18 + t21*t21);
-  if ~(t22 > 0)
+  if t22 <= 0
     status = 3;
     qdd = nan(3, 1);
     if nargout < 2

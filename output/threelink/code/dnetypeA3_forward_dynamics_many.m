@@ -88,7 +88,7 @@ function [qdd, status] = dnetypeA3_forward_dynamics_many(q, qd, tau, p, g)
   t5 = c3.*t2;
   t6 = c2.*t1;
   t7 = L_1.*L_1.*m_1 + t4 + L_1.*(t5 + t5 + L_1.*m_3) + t3 + L_1.*(t6 + t6 + L_1.*m_2);
-  bad = ~(t7 > 0);
+  bad = t7 <= 0;
   if any(bad)
     status(status == 0 & bad) = 1;
     t7(bad) = NaN;
@@ -105,7 +105,7 @@ function [qdd, status] = dnetypeA3_forward_dynamics_many(q, qd, tau, p, g)
   t17 = (t3 + L_1.*t6).*t16;
   t18 = (t4 + L_1.*t5).*t16;
   t19 = t3 - t17.*t17;
-  bad = ~(t19 > 0);
+  bad = t19 <= 0;
   if any(bad)
     status(status == 0 & bad) = 2;
     t19(bad) = NaN;
@@ -113,7 +113,7 @@ function [qdd, status] = dnetypeA3_forward_dynamics_many(q, qd, tau, p, g)
   t20 = 1.0./sqrt(t19);
   t21 = t20.*t17.*t18;
   t22 = t4 - (t18.*t18 + t21.*t21);
-  bad = ~(t22 > 0);
+  bad = t22 <= 0;
   if any(bad)
     status(status == 0 & bad) = 3;
     t22(bad) = NaN;

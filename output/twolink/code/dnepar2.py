@@ -254,7 +254,9 @@ def _failing(message, status, pivot, k, count):
     parameters alone fails in every state that has not failed yet: nothing more to find."""
     if status is None:
         status = np.zeros(count, dtype=int)
-    bad = ~np.greater(pivot, 0.0)  # a NumPy bool for a number too (~ of Python's False is -1)
+    # a NumPy bool for a number too; a NaN pivot (a state's NaN q) is no failure of M: that state's NaN, which
+    # goes on to its results (it was 'not positive definite', and stopped every state of the call)
+    bad = np.less_equal(pivot, 0.0)
     status[bad & (status == 0)] = k
     if np.ndim(pivot) == 0:
         raise _not_definite(message, status, k)
@@ -644,7 +646,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t2 = Lcog2*t1
     t3 = c2*t1
     t4 = Lcog1*Lcog1*m_1 + t2 + L_1*(t3 + t3 + L_1*m_2)
-    if not np.all(t4 > 0.0):
+    if np.any(t4 <= 0.0):
         _status, t4 = _failing("dnepar2.forward_dynamics_many: the mass matrix is not positive definite", _status, t4, 1, _count)
     t5 = c1*gy - s1*gx
     t6 = qd1 + qd2
@@ -654,7 +656,7 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t10 = 1.0/np.sqrt(t4)
     t11 = (t2 + L_1*t3)*t10
     t12 = t2 - t11*t11
-    if not np.all(t12 > 0.0):
+    if np.any(t12 <= 0.0):
         _status, t12 = _failing("dnepar2.forward_dynamics_many: the mass matrix is not positive definite", _status, t12, 2, _count)
     t13 = 1.0/np.sqrt(t12)
     t14 = (tau1 - (Lcog1*m_1*t5 + t9 - L_1*(s2*(t1*t6*t6 - m_2*(s2*t5 + c2*t7)) - c2*t8)))*t10

@@ -75,7 +75,7 @@ function [qdd, status] = dnepar2_forward_dynamics(q, qd, tau, p, g)
   t2 = Lcog2*t1;
   t3 = c2*t1;
   t4 = Lcog1*Lcog1*m_1 + t2 + L_1*(t3 + t3 + L_1*m_2);
-  if ~(t4 > 0)
+  if t4 <= 0
     status = 1;
     qdd = nan(2, 1);
     if nargout < 2
@@ -91,7 +91,7 @@ function [qdd, status] = dnepar2_forward_dynamics(q, qd, tau, p, g)
   t10 = 1.0/sqrt(t4);
   t11 = (t2 + L_1*t3)*t10;
   t12 = t2 - t11*t11;
-  if ~(t12 > 0)
+  if t12 <= 0
     status = 2;
     qdd = nan(2, 1);
     if nargout < 2

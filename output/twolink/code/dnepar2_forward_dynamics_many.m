@@ -81,7 +81,7 @@ function [qdd, status] = dnepar2_forward_dynamics_many(q, qd, tau, p, g)
   t2 = Lcog2.*t1;
   t3 = c2.*t1;
   t4 = Lcog1.*Lcog1.*m_1 + t2 + L_1.*(t3 + t3 + L_1.*m_2);
-  bad = ~(t4 > 0);
+  bad = t4 <= 0;
   if any(bad)
     status(status == 0 & bad) = 1;
     t4(bad) = NaN;
@@ -94,7 +94,7 @@ function [qdd, status] = dnepar2_forward_dynamics_many(q, qd, tau, p, g)
   t10 = 1.0./sqrt(t4);
   t11 = (t2 + L_1.*t3).*t10;
   t12 = t2 - t11.*t11;
-  bad = ~(t12 > 0);
+  bad = t12 <= 0;
   if any(bad)
     status(status == 0 & bad) = 2;
     t12(bad) = NaN;

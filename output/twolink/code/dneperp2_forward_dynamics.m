@@ -75,7 +75,7 @@ function [qdd, status] = dneperp2_forward_dynamics(q, qd, tau, p, g)
   t2 = Lcog2*t1;
   t3 = c2*t1;
   t4 = Lcog1*Lcog1*m_1 + t2 - t2*s2*s2 + L_1*(t3 + t3 + L_1*m_2);
-  if ~(t4 > 0)
+  if t4 <= 0
     status = 1;
     qdd = nan(2, 1);
     if nargout < 2
@@ -83,7 +83,7 @@ function [qdd, status] = dneperp2_forward_dynamics(q, qd, tau, p, g)
     end
     return;
   end
-  if ~(t2 > 0)
+  if t2 <= 0
     status = 2;
     qdd = nan(2, 1);
     if nargout < 2

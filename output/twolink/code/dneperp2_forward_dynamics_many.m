@@ -81,12 +81,12 @@ function [qdd, status] = dneperp2_forward_dynamics_many(q, qd, tau, p, g)
   t2 = Lcog2.*t1;
   t3 = c2.*t1;
   t4 = Lcog1.*Lcog1.*m_1 + t2 - t2.*s2.*s2 + L_1.*(t3 + t3 + L_1.*m_2);
-  bad = ~(t4 > 0);
+  bad = t4 <= 0;
   if any(bad)
     status(status == 0 & bad) = 1;
     t4(bad) = NaN;
   end
-  if ~(t2 > 0)
+  if t2 <= 0
     status(status == 0) = 2;
     qdd = nan(S, 2);
     if nargout < 2

@@ -254,7 +254,9 @@ def _failing(message, status, pivot, k, count):
     parameters alone fails in every state that has not failed yet: nothing more to find."""
     if status is None:
         status = np.zeros(count, dtype=int)
-    bad = ~np.greater(pivot, 0.0)  # a NumPy bool for a number too (~ of Python's False is -1)
+    # a NumPy bool for a number too; a NaN pivot (a state's NaN q) is no failure of M: that state's NaN, which
+    # goes on to its results (it was 'not positive definite', and stopped every state of the call)
+    bad = np.less_equal(pivot, 0.0)
     status[bad & (status == 0)] = k
     if np.ndim(pivot) == 0:
         raise _not_definite(message, status, k)
@@ -660,12 +662,12 @@ def forward_dynamics_many(q, qd, tau, p, g):
     t5 = L_1*m_2
     t6 = t1 + t5
     t7 = Lcog1*t1 + t3*s2*s2 + L_1*t5
-    if not np.all(t7 > 0.0):
+    if np.any(t7 <= 0.0):
         _status, t7 = _failing("dneperz2.forward_dynamics_many: the mass matrix is not positive definite", _status, t7, 1, _count)
     t8 = 1.0/np.sqrt(t7)
     t9 = L_1*c2*t2*t8
     t10 = t3 - t9*t9
-    if not np.all(t10 > 0.0):
+    if np.any(t10 <= 0.0):
         _status, t10 = _failing("dneperz2.forward_dynamics_many: the mass matrix is not positive definite", _status, t10, 2, _count)
     t11 = 1.0/np.sqrt(t10)
     t12 = t8*(tau1 + gx*(s1*t6 + t2*c1*s2) - gy*(c1*t6 - t2*s1*s2) - (t3*s2x2*qd1*qd2 - qd2*qd2*s2*Lcog2*t5))

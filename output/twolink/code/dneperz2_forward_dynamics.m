@@ -79,7 +79,7 @@ function [qdd, status] = dneperz2_forward_dynamics(q, qd, tau, p, g)
   t5 = L_1*m_2;
   t6 = t1 + t5;
   t7 = Lcog1*t1 + t3*s2*s2 + L_1*t5;
-  if ~(t7 > 0)
+  if t7 <= 0
     status = 1;
     qdd = nan(2, 1);
     if nargout < 2
@@ -90,7 +90,7 @@ function [qdd, status] = dneperz2_forward_dynamics(q, qd, tau, p, g)
   t8 = 1.0/sqrt(t7);
   t9 = L_1*c2*t2*t8;
   t10 = t3 - t9*t9;
-  if ~(t10 > 0)
+  if t10 <= 0
     status = 2;
     qdd = nan(2, 1);
     if nargout < 2

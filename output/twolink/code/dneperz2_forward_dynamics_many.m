@@ -85,7 +85,7 @@ function [qdd, status] = dneperz2_forward_dynamics_many(q, qd, tau, p, g)
   t5 = L_1.*m_2;
   t6 = t1 + t5;
   t7 = Lcog1.*t1 + t3.*s2.*s2 + L_1.*t5;
-  bad = ~(t7 > 0);
+  bad = t7 <= 0;
   if any(bad)
     status(status == 0 & bad) = 1;
     t7(bad) = NaN;
@@ -93,7 +93,7 @@ function [qdd, status] = dneperz2_forward_dynamics_many(q, qd, tau, p, g)
   t8 = 1.0./sqrt(t7);
   t9 = L_1.*c2.*t2.*t8;
   t10 = t3 - t9.*t9;
-  bad = ~(t10 > 0);
+  bad = t10 <= 0;
   if any(bad)
     status(status == 0 & bad) = 2;
     t10(bad) = NaN;
