@@ -518,7 +518,7 @@ def _string(
     elif "\n" in value or "\r" in value or r"\end{verbatim}" in value:
         problems.add(node, path, f"must be a single line of text (it is a header field), got {_describe(node)}")
         return None
-    elif (odd := next((c for c in value if not _text_char(c)), None)) is not None:
+    elif (odd := next((c for c in value if not xml_char(c)), None)) is not None:
         problems.add(
             node,
             path,
@@ -532,9 +532,9 @@ def _string(
     return value
 
 
-def _text_char(c: str) -> bool:
-    """A character of a header field: XML 1.0's Char (a meta.joints name goes into the exported URDF, whose
-    export wrote U+0001 as is and stopped at a lone surrogate with a traceback), tab included."""
+def xml_char(c: str) -> bool:
+    """A character XML 1.0 allows (its Char production), tab included, line ends not: what a header field may
+    hold (a meta.joints name goes into the exported URDF) and what the export writes as is in a comment."""
     code = ord(c)
     return 0x20 <= code <= 0xD7FF or 0xE000 <= code <= 0xFFFD or code >= 0x10000 or c == "\t"
 

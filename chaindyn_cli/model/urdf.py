@@ -50,6 +50,7 @@ from chaindyn_cli.model.spec import (
     parse_spec,
     signed_degrees,
     untypesettable,
+    xml_char,
     yaml_number,
 )
 
@@ -1804,7 +1805,7 @@ def _in_comment(text: str) -> str:
     """Text for an XML comment, which may not hold `--` (a chain named `a--b`, a spec at `my--spec.yaml`) nor
     end in `-`, nor a character XML has no place for (a control character or an undecodable byte of a path:
     written as \\xNN); entities are not read there, so nothing else is escaped."""
-    text = "".join(c if _xml_char(c) else _escaped(c) for c in text)
+    text = "".join(c if xml_char(c) else _escaped(c) for c in text)
     while "--" in text:
         text = text.replace("--", "- -")
     return text + (" " if text.endswith("-") else "")
@@ -1816,12 +1817,6 @@ def _escaped(c: str) -> str:
     if code < 0x100 or 0xDC80 <= code <= 0xDCFF:
         return f"\\x{code & 0xFF:02x}"
     return f"\\u{code:04x}"
-
-
-def _xml_char(c: str) -> bool:
-    """A character XML 1.0 allows (its Char production), less the line ends a one-line comment cannot take."""
-    code = ord(c)
-    return (0x20 <= code <= 0xD7FF or 0xE000 <= code <= 0xFFFD or code >= 0x10000) or c == "\t"
 
 
 def _xml(text: str) -> str:
