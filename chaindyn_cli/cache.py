@@ -9,7 +9,9 @@ verifies, and when it parses into exactly the expected shape. Anything else is r
 Another user's entries are skipped unread: made with another secret, they can never verify, and a folder
 shared with a stranger would otherwise have every run read whatever they leave at its keys. Writing is
 best effort: a cache that cannot be written only costs time, and the first entry that cannot be stored
-(other than for a full disk) is kept as `failure`, for one warning line.
+(other than for a full disk) is kept as `failure`, for one warning line. The folder is bounded: after a run,
+the entries used least recently beyond MAX_CACHE_BYTES are removed (every change of the engine or of a spec
+keys a new set, and nothing else would ever remove the old ones).
 """
 
 from __future__ import annotations
@@ -23,6 +25,7 @@ import os
 import re
 import secrets
 import stat
+import time
 from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -43,6 +46,10 @@ SECRET_BYTES = 32
 #: chain with inertia and centres of mass, within the default limits: 46 MiB, its .tex 13 MiB), and --no-limit
 #: chains are larger. Another user's entries are not read at all, whatever their size (_read_regular).
 MAX_ENTRY_BYTES = 256 << 20
+#: What the entries of one folder may hold together after a run (least recently used first out): the whole
+#: committed document set is about 41 MiB, so this keeps some twenty versions of it. Entries the run used or
+#: stored are kept whatever their size.
+MAX_CACHE_BYTES = 1 << 30
 #: Storing that fails for these is a full disk or quota, not a cache anyone could fix by choosing another one.
 _FULL = frozenset({errno.ENOSPC, errno.EDQUOT})
 _MAGIC = b"chaindyn-cache"
@@ -138,6 +145,8 @@ class Cache:
         self.failure: str | None = None
         #: Set where the folder is known not to take entries (unwritable said so): store tries no more
         self.read_only = False
+        #: When this run began using the folder: prune keeps what was used or stored since
+        self.opened = time.time()
 
     @classmethod
     def open(cls, folder: Path) -> Cache | None:
@@ -186,6 +195,8 @@ class Cache:
             return None
         if not isinstance(document, dict) or document.get("key") != key:
             return None
+        with contextlib.suppress(OSError):  # used now: its modification time is its last use, for prune
+            os.utime(self.path(key), follow_symlinks=False)
         return document
 
     def store(self, key: str, document: Mapping[str, Any]) -> None:
@@ -235,6 +246,37 @@ class Cache:
             if match and not processes.alive(int(match.group("pid"))):
                 with contextlib.suppress(OSError):
                     (self.folder / name).unlink()
+
+    def prune(self, limit: int | None = None) -> None:
+        """Remove the entries of the user's own used least recently (modification time: stored, or loaded)
+        until those left hold at most limit bytes (MAX_CACHE_BYTES), keeping every entry this run used or
+        stored. Best effort: an entry that cannot be removed stays; another user's, temporaries and other files
+        are not touched."""
+        if self.read_only:
+            return
+        limit = MAX_CACHE_BYTES if limit is None else limit
+        try:
+            names = os.listdir(self.folder)
+        except OSError:
+            return
+        entries: list[tuple[float, int, str]] = []
+        for name in names:
+            if not (name.endswith(".json") and _KEY.fullmatch(name[:-5])):
+                continue
+            try:
+                info = os.lstat(self.folder / name)
+            except OSError:
+                continue
+            if stat.S_ISREG(info.st_mode) and info.st_uid == os.getuid():
+                entries.append((info.st_mtime, info.st_size, name))
+        total = sum(size for _, size, _ in entries)
+        kept_since = self.opened - 2.0  # filesystems that keep whole (or even) seconds
+        for used, size, name in sorted(entries):
+            if total <= limit or used >= kept_since:
+                break
+            with contextlib.suppress(OSError):
+                (self.folder / name).unlink()
+                total -= size
 
 
 # -- derivations as data ------------------------------------------------------------------------------

@@ -362,10 +362,13 @@ def _cache_label(cache_dir: Path | None) -> str:
     return f"the cache {str(cache.user_cache_dir() or '')!r}"
 
 
-def _say_unstored(store: Cache | None, cache_dir: Path | None) -> None:
-    """One line when an entry could not be stored: that chain is derived afresh on every run, and a cache
-    that silently keeps nothing is slow for no reason anyone can see (a folder shared with another user,
-    whose entries cannot be replaced, is the likely one)."""
+def _close_cache(store: Cache | None, cache_dir: Path | None) -> None:
+    """Bound the cache (the least recently used entries beyond its size go), and say in one line when an entry
+    could not be stored: that chain is derived afresh on every run, and a cache that silently keeps nothing is
+    slow for no reason anyone can see (a folder shared with another user, whose entries cannot be replaced, is
+    the likely one)."""
+    if store is not None:
+        store.prune()
     if store is not None and store.failure is not None:
         click.echo(
             f"chaindyn: warning: {_cache_label(cache_dir)}: an entry could not be stored ({store.failure});"
@@ -707,7 +710,7 @@ def regenerate(
     )
     store = _open_cache(no_cache, cache_dir)
     files = _document_set(chain_jobs, stamps, jobs, store, no_limit, quiet, True)
-    _say_unstored(store, cache_dir)
+    _close_cache(store, cache_dir)
     with writer.locked(out_dir, waiting=_say(quiet)):
         settled = pipeline.settle_stamps(files, out_dir, stamps)
         pipeline.share_chain_stamps(chain_jobs, files, settled, stamps)
@@ -802,7 +805,7 @@ def diff(
         files = pipeline.settle_stamps(
             _document_set(chain_jobs, stamps, jobs, store, no_limit, False, False), out_dir, stamps
         )
-        _say_unstored(store, cache_dir)
+        _close_cache(store, cache_dir)
         written = {stamps.clock, *(stamps.of(job.spec) for job in chain_jobs)}
         stale = writer.stale_files(out_dir, files)
         report, differs = compare.compare_committed(

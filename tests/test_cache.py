@@ -117,6 +117,76 @@ def test_stale_temporary_files_of_dead_processes_are_swept(user_cache: Path, tmp
     assert not dead.exists() and alive.exists() and unrelated.exists()
 
 
+def _entry(folder: Path, key: str, size: int, used: float) -> Path:
+    """A file named like an entry, of size bytes, last used (modified) at the given time."""
+    path = folder / f"{key}.json"
+    path.write_bytes(b"x" * size)
+    os.utime(path, (used, used))
+    return path
+
+
+def test_prune_removes_the_least_recently_used_entries_beyond_the_limit(user_cache: Path, tmp_path: Path) -> None:
+    store = cache.Cache.open(tmp_path)
+    assert store is not None
+    now = store.opened
+    ages = (("1", 3000), ("2", 2000), ("3", 1000))
+    oldest, older, old = (_entry(tmp_path, digit * 64, 100, now - age) for digit, age in ages)
+    current = _entry(tmp_path, "4" * 64, 1000, now + 1)  # used or stored by this run: kept, whatever its size
+    others = [tmp_path / "notes.json", tmp_path / f"{'5' * 64}.json.old", tmp_path / f"{KEY}.999999999.dead.tmp"]
+    for path in others:
+        path.write_bytes(b"y" * 500)
+        os.utime(path, (now - 9000, now - 9000))
+    link = tmp_path / f"{'6' * 64}.json"
+    link.symlink_to(others[0])
+    store.prune(limit=1250)  # 1300 in entries: the oldest goes, and then the total fits
+    assert [p.exists() for p in (oldest, older, old, current)] == [False, True, True, True]
+    assert all(p.exists() for p in others) and link.is_symlink()
+    store.prune(limit=0)  # nothing old is kept, but this run's entry is
+    assert [p.exists() for p in (older, old, current)] == [False, False, True]
+
+
+def test_an_entry_loaded_counts_as_used_and_outlives_one_only_stored_before(user_cache: Path, tmp_path: Path) -> None:
+    earlier = cache.Cache.open(tmp_path)
+    assert earlier is not None
+    earlier.store("a" * 64, {"kind": "test"})
+    earlier.store("b" * 64, {"kind": "test"})
+    for key in ("a" * 64, "b" * 64):
+        os.utime(earlier.path(key), (earlier.opened - 100, earlier.opened - 100))
+    later = cache.Cache.open(tmp_path)
+    assert later is not None and later.load("a" * 64) == {"kind": "test", "key": "a" * 64}
+    later.prune(limit=0)
+    assert later.path("a" * 64).exists() and not later.path("b" * 64).exists()
+
+
+def test_a_read_only_cache_is_not_pruned(user_cache: Path, tmp_path: Path) -> None:
+    store = cache.Cache.open(tmp_path)
+    assert store is not None
+    entry = _entry(tmp_path, "1" * 64, 100, store.opened - 1000)
+    store.read_only = True  # a folder the user named that cannot be written: what it holds still serves
+    store.prune(limit=0)
+    assert entry.exists()
+
+
+def test_regenerate_bounds_its_cache_and_keeps_what_it_used(
+    user_cache: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    specs, store = tmp_path / "specs", tmp_path / "store"
+    shutil.copytree(SPECS / "twolink", specs / "twolink")
+    store.mkdir()
+    stale = _entry(store, "1" * 64, 4096, 1_000_000_000)  # an older engine's entry, used in 2001
+    monkeypatch.setattr(cache, "MAX_CACHE_BYTES", 0)
+    runner = CliRunner()
+    command = ["regenerate", "--specs", str(specs), "--out", str(tmp_path / "out"), "-q", "-j", "1"]
+    first = runner.invoke(main, [*command, "--cache", str(store)])
+    assert first.exit_code == 0 and first.output == "", first.output
+    assert not stale.exists()
+    kept = sorted(p.name for p in store.glob("*.json"))
+    assert len(kept) == 3 + 1  # three chains and their group, all used by this run
+    second = runner.invoke(main, [*command, "--cache", str(store)])
+    assert second.exit_code == 0 and second.output == "", second.output
+    assert sorted(p.name for p in store.glob("*.json")) == kept
+
+
 def test_an_interrupted_store_leaves_no_temporary_file(
     user_cache: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
