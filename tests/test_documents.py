@@ -1139,6 +1139,8 @@ def test_emacs_latex_export_compiles_with_pdflatex_within_the_page(org_exports: 
         overfull = latex.OVERFULL.findall(tex.with_suffix(".log").read_text(encoding="latin-1"))
         if overfull:  # the .org sets the standalone page (10pt, 2 cm margins) and breaks long MATLAB lines
             return f"{tex.parent.name}/{tex.name}: {len(overfull)} overfull boxes: {overfull[0]}"
+        if bitmaps := bitmap_fonts(tex.with_suffix(".pdf")):  # Org loads T1: without lmodern, EC bitmap fonts
+            return f"{tex.parent.name}/{tex.name}: bitmap fonts: {bitmaps[0]}"
         return None
 
     with ThreadPoolExecutor(max_workers=2) as pool:
