@@ -267,7 +267,7 @@ def test_masters_compile_with_contents_bookmarks_and_no_orphaned_heading(documen
             assert name in contents, f"{name} not in the contents"
             assert name in bookmarks, f"{name} has no bookmark"
             # The page with the chain's heading also shows its first equation (the equation of motion).
-            heading = re.compile(rf"^\s*\d+\.\d+\s.*\({re.escape(name)}\)\s*$", re.M)
+            heading = re.compile(rf"^\s*\d+\.\d+\s.*(?:\n.*)?\({re.escape(name)}\)\s*$", re.M)  # on 1 or 2 lines
             heading_pages = [text for text in pages if heading.search(text) and "Contents" not in text]
             assert heading_pages, f"{master.name}: no page has the heading of {name}"
             assert "Equation of motion" in heading_pages[0] and "τ" in heading_pages[0], f"{name}: heading alone"

@@ -25,6 +25,14 @@ def test_counts(links: int, count: int) -> None:
     assert len({(c.parents, c.relations) for c in chains}) == count
 
 
+@pytest.mark.parametrize("links", [2, 3, 4, 5])
+def test_every_chain_has_a_title_of_its_own(links: int) -> None:
+    """A title is what a master's heading and an index show: trees of one kind and another shape (four links:
+    star, fork and hook of par par par) once shared 'branched par par par'."""
+    titles = [parse_spec(spec_text(c), f"{c.name}.yaml").title for c in family(links)]
+    assert len(set(titles)) == len(titles)
+
+
 def test_four_links_by_shape() -> None:
     """27 serial, 27 with one branch on link 1 and a child on it, 10 with three branches on link 1, 18 with two
     branches on link 2 - every labelled tree of four nodes up to reordering children, counted by hand."""

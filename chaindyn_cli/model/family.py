@@ -205,6 +205,19 @@ def _tree_note(chain: FamilyChain) -> str:
     return "; ".join(parts)
 
 
+def _branches(chain: FamilyChain) -> str:
+    """Where a tree branches, short enough for a heading: "links 3, 4 on link 2" (links not named are on the
+    link before them)."""
+    groups: dict[int, list[int]] = {}
+    for index, parent in enumerate(chain.parents[1:], start=2):
+        groups.setdefault(parent, []).append(index)
+    parts = []
+    for parent, kids in groups.items():
+        if len(kids) > 1 or parent != kids[0] - 1:
+            parts.append(f"link{'s' if len(kids) > 1 else ''} {', '.join(map(str, kids))} on link {parent}")
+    return "; ".join(parts)
+
+
 def _today() -> str:
     """The day at midnight UTC, like 14-Dec-2026 00:00:00 (English month names whatever the locale): today,
     or SOURCE_DATE_EPOCH's day where it is set, as the chain files' stamps follow it (a reproducible build)."""
@@ -240,7 +253,8 @@ def spec_text(chain: FamilyChain, datetime: str | None = None) -> str:
         title = kind
     elif chain.is_branched:
         first = f"# {words}-link branched chain, {_tree_note(chain)}, type {kind}."
-        title = f"branched {kind}"
+        # three links have one tree, and the published titles; beyond, trees of one kind differ in their shape
+        title = f"branched {kind}" if n == 3 else f"branched {kind}, {_branches(chain)}"
     else:
         first = f"# {words}-link unbranched chain, type {kind}."
         title = kind

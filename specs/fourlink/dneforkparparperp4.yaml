@@ -1,6 +1,6 @@
 # Four-link branched chain, joints 3 and 4 both on link 2, type par par perp.
 name: dneforkparparperp4
-title: branched par par perp
+title: branched par par perp, links 3, 4 on link 2
 links:
   - {}  # joint 1 turns about the base z axis
   - {parent: 1, relation: par}  # joint 2 parallel to joint 1; on link 1

@@ -1,6 +1,6 @@
 # Four-link branched chain, joints 3 and 4 both on link 2, type perp par perpz.
 name: dneforkperpparperz4
-title: branched perp par perpz
+title: branched perp par perpz, links 3, 4 on link 2
 links:
   - {}  # joint 1 turns about the base z axis
   - {parent: 1, relation: perp}  # joint 2 perpendicular to joint 1, offset by link 1; on link 1

@@ -1,6 +1,6 @@
 # Four-link branched chain, joints 3 and 4 both on link 2, type perpz perp perpz.
 name: dneforkperzperpperz4
-title: branched perpz perp perpz
+title: branched perpz perp perpz, links 3, 4 on link 2
 links:
   - {}  # joint 1 turns about the base z axis
   - {parent: 1, relation: perpz}  # joint 2 perpendicular to joint 1, along link 1 (axes intersect); on link 1

@@ -1,6 +1,6 @@
 # Four-link branched chain, joints 2 and 4 both on link 1, type par perpz perp.
 name: dnehookparperzperp4
-title: branched par perpz perp
+title: branched par perpz perp, links 2, 4 on link 1
 links:
   - {}  # joint 1 turns about the base z axis
   - {parent: 1, relation: par}  # joint 2 parallel to joint 1; on link 1

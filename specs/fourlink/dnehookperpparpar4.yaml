@@ -1,6 +1,6 @@
 # Four-link branched chain, joints 2 and 4 both on link 1, type perp par par.
 name: dnehookperpparpar4
-title: branched perp par par
+title: branched perp par par, links 2, 4 on link 1
 links:
   - {}  # joint 1 turns about the base z axis
   - {parent: 1, relation: perp}  # joint 2 perpendicular to joint 1, offset by link 1; on link 1

@@ -1,6 +1,6 @@
 # Four-link branched chain, joints 2 and 4 both on link 1, type perpz perp par.
 name: dnehookperzperppar4
-title: branched perpz perp par
+title: branched perpz perp par, links 2, 4 on link 1
 links:
   - {}  # joint 1 turns about the base z axis
   - {parent: 1, relation: perpz}  # joint 2 perpendicular to joint 1, along link 1 (axes intersect); on link 1

@@ -1,6 +1,6 @@
 # Four-link branched chain, joints 2, 3, 4 all on link 1, type par par perpz.
 name: dnestarparparperz4
-title: branched par par perpz
+title: branched par par perpz, links 2, 3, 4 on link 1
 links:
   - {}  # joint 1 turns about the base z axis
   - {parent: 1, relation: par}  # joint 2 parallel to joint 1; on link 1

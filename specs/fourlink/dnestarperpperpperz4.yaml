@@ -1,6 +1,6 @@
 # Four-link branched chain, joints 2, 3, 4 all on link 1, type perp perp perpz.
 name: dnestarperpperpperz4
-title: branched perp perp perpz
+title: branched perp perp perpz, links 2, 3, 4 on link 1
 links:
   - {}  # joint 1 turns about the base z axis
   - {parent: 1, relation: perp}  # joint 2 perpendicular to joint 1, offset by link 1; on link 1
