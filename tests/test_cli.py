@@ -18,7 +18,7 @@ from click.testing import CliRunner
 from chaindyn_cli import __version__
 from chaindyn_cli.cli import SHOWN_FILES, main
 from chaindyn_cli.engine.derivation import derive
-from chaindyn_cli.model import symbols
+from chaindyn_cli.model import dates, symbols
 from chaindyn_cli.model.spec import load_spec
 
 REPO = Path(__file__).resolve().parents[1]
@@ -1420,7 +1420,7 @@ def test_regenerating_an_undated_spec_twice_is_byte_identical(
     (specs / "mine" / "mine.yaml").write_text(UNDATED, encoding="utf-8")
     args = ["--specs", str(specs), "--out", str(out)]
     clock = iter([1742578380.0, 1742578380.0 + 3600, 1742578380.0 + 7200])
-    monkeypatch.setattr("chaindyn_cli.model.dates.time.time", lambda: next(clock))
+    monkeypatch.setattr("chaindyn_cli.model.dates.now", lambda: dates.format_epoch(next(clock)))
     assert runner.invoke(main, ["regenerate", *args, "-q"]).exit_code == 0
     first = _tree(out)
     assert b"datetime=21-Mar-2025 17:33:00" in first["mine/mine.tex"]
@@ -1449,10 +1449,10 @@ def test_a_changed_undated_spec_is_stamped_anew(
     specs.mkdir()
     (specs / "mine.yml").write_text(UNDATED, encoding="utf-8")  # .yml is a spec too
     args = ["regenerate", "--specs", str(specs), "--out", str(out)]
-    monkeypatch.setattr("chaindyn_cli.model.dates.time.time", lambda: 1742578380.0)
+    monkeypatch.setattr("chaindyn_cli.model.dates.now", lambda: dates.format_epoch(1742578380.0))
     assert runner.invoke(main, [*args, "-q"]).exit_code == 0
     (specs / "mine.yml").write_text(UNDATED.replace("perp", "par"), encoding="utf-8")
-    monkeypatch.setattr("chaindyn_cli.model.dates.time.time", lambda: 1742578380.0 + 60)
+    monkeypatch.setattr("chaindyn_cli.model.dates.now", lambda: dates.format_epoch(1742578380.0 + 60))
     result = runner.invoke(main, args)
     assert result.exit_code == 0, result.output
     # every file changes: the relation is also in the code, the index and the master's title
@@ -1475,9 +1475,9 @@ def test_a_date_in_a_title_is_content_not_a_stamp(
     spec = specs / "mine.yaml"
     spec.write_text(UNDATED + 'title: "rev 01-Jan-2020 00:00:00"\n', encoding="utf-8")
     args = ["--specs", str(specs), "--out", str(out)]
-    monkeypatch.setattr("chaindyn_cli.model.dates.time.time", lambda: 1742578380.0)
+    monkeypatch.setattr("chaindyn_cli.model.dates.now", lambda: dates.format_epoch(1742578380.0))
     assert runner.invoke(main, ["regenerate", *args, "-q"]).exit_code == 0
-    monkeypatch.setattr("chaindyn_cli.model.dates.time.time", lambda: 1742578380.0 + 60)
+    monkeypatch.setattr("chaindyn_cli.model.dates.now", lambda: dates.format_epoch(1742578380.0 + 60))
     assert runner.invoke(main, ["diff", *args]).exit_code == 0  # the clock alone
     spec.write_text(spec.read_text(encoding="utf-8").replace("01-Jan-2020", "02-Feb-2021"), encoding="utf-8")
     result = runner.invoke(main, ["diff", *args])

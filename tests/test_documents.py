@@ -385,7 +385,7 @@ def test_a_pdf_is_the_same_file_on_every_run_without_source_date_epoch(
     monkeypatch.delenv("SOURCE_DATE_EPOCH", raising=False)
     monkeypatch.delenv("FORCE_SOURCE_DATE", raising=False)
     clock = iter(1742578380.0 + 3600 * k for k in range(100))  # each run an hour later
-    monkeypatch.setattr("chaindyn_cli.model.dates.time.time", lambda: next(clock))
+    monkeypatch.setattr("chaindyn_cli.model.dates.now", lambda: dates.format_epoch(next(clock)))
     group = tmp_path / "specs" / "g"
     group.mkdir(parents=True)
     (group / "a2.yaml").write_text(
@@ -419,7 +419,7 @@ def hourly_clock(monkeypatch: pytest.MonkeyPatch) -> list[float]:
     monkeypatch.delenv("FORCE_SOURCE_DATE", raising=False)
     hours = [1742578380.0 + 3600 * k for k in range(3)]
     clock = iter(hours)
-    monkeypatch.setattr("chaindyn_cli.model.dates.time.time", lambda: next(clock))
+    monkeypatch.setattr("chaindyn_cli.model.dates.now", lambda: dates.format_epoch(next(clock)))
     return hours
 
 
