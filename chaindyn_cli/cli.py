@@ -220,6 +220,11 @@ def _stamps_and_jobs(specs_dir: Path) -> tuple[Stamps, list[ChainJob]]:
     return read["stamps"], read["jobs"]
 
 
+def _said(quiet: bool) -> Callable[[str], None]:
+    """A summary line to stderr (import's: its stdout may be the spec), or nothing with -q."""
+    return (lambda line: None) if quiet else (lambda line: click.echo(line, err=True))
+
+
 def _say(quiet: bool) -> Callable[[str], None]:
     return (lambda line: None) if quiet else (lambda line: click.echo(f"chaindyn: {line}", err=True))
 
@@ -1005,6 +1010,7 @@ def _a_number(value: float) -> float:
     help="Radians within which an angle of the file counts as a multiple of 90 degrees.",
 )
 @click.option("--force", is_flag=True, help="Replace a different file already at -o (your edits to it).")
+@click.option("--quiet", "-q", is_flag=True, help="No summary (warnings and errors are still printed).")
 def import_command(
     urdf_file: Path,
     joints: str | None,
@@ -1017,6 +1023,7 @@ def import_command(
     lock_text: str | None,
     tolerance: float,
     force: bool,
+    quiet: bool,
 ) -> None:
     """Read a URDF robot into a chain spec (theta_i are the URDF joint positions; gravity along its root axes).
 
@@ -1053,25 +1060,21 @@ def import_command(
     pattern = " ".join(imported.relations[1:]) or "one joint"
     counted = lambda count, what: f"{count} {what if count == 1 else what.replace('joint', 'joints')}"
     shown = str(urdf_file) if urdf.from_pipe(str(urdf_file)) else urdf_file.name  # /dev/fd/63, not 63
-    click.echo(
+    say = _said(quiet)
+    say(
         f"{shown}: {counted(len(imported.joints), 'joint')} ({', '.join(imported.joints)}); relations"
         f" {pattern}; {counted(len(imported.locked), 'fixed or locked joint')} merged"
-        + ((f"; wrote {out_file}" if written else f"; {out_file} unchanged") if out_file else ""),
-        err=True,
+        + ((f"; wrote {out_file}" if written else f"; {out_file} unchanged") if out_file else "")
     )
-    for warning in imported.warnings:
+    for warning in imported.warnings:  # with -q too, as derive's and regenerate's
         click.echo(f"chaindyn: warning: {warning}", err=True)
     if imported.rounded:
-        click.echo(
-            f"  {len(imported.rounded)} moments of inertia a round-off below zero (above -1e-12 kg m^2) read as 0",
-            err=True,
-        )
+        say(f"  {len(imported.rounded)} moments of inertia a round-off below zero (above -1e-12 kg m^2) read as 0")
     if imported.snapped:
         worst = max(error for _, error in imported.snapped)
-        click.echo(
+        say(
             f"  {len(imported.snapped)} angles within {tolerance:g} rad of a multiple of 90 deg read as that multiple"
-            f" (largest difference {worst:.2g} rad)",
-            err=True,
+            f" (largest difference {worst:.2g} rad)"
         )
 
 
@@ -1146,7 +1149,8 @@ def export_command(
 )
 @click.option("--out", "out_dir", type=FOLDER, default=None, help="Write the specs here.")
 @click.option("--force", is_flag=True, help="Replace specs in --out that differ from the family's (your edits).")
-def family_command(links: int, out_dir: Path | None, force: bool) -> None:
+@click.option("--quiet", "-q", is_flag=True, help="No summary line (the chains are still listed without --out).")
+def family_command(links: int, out_dir: Path | None, force: bool, quiet: bool) -> None:
     """Every distinct chain of the family's rules with that many links, unbranched and branched.
 
     Without --out, lists them; with it, writes one spec per chain (<name>.yaml) for `chaindyn regenerate`.
@@ -1182,6 +1186,8 @@ def family_command(links: int, out_dir: Path | None, force: bool) -> None:
                     "\n".join(f"{p}: differs from the family's spec; not replaced without --force" for p in edited)
                 )
             written = writer.write_files(out_dir, files)
+    if quiet:
+        return
     where = f" in {out_dir}" if out_dir is not None else ""
     click.echo(
         f"{len(chains)} chain{'s' * (len(chains) != 1)} of {links} link{'s' * (links != 1)}{where}:"

@@ -2117,3 +2117,57 @@ def test_derive_leaves_the_octave_routines_of_a_chain_named_like_a_routine_of_an
         assert "removed" not in result.output
     assert (out / "arm_base_regressor.m").read_text().startswith("% arm_base:")
     assert not (out / "arm_base_parameters.m").exists()  # arm's own, which code alone past 5 links lacks
+
+
+#: A two-link URDF whose first joint has no <limit>: import warns of it (urdfdom refuses such a file).
+_WARNED_URDF = (
+    '<robot name="r">\n'
+    + "".join(
+        f'<link name="{link}"><inertial><mass value="1"/>'
+        '<inertia ixx="1" iyy="1" izz="1" ixy="0" ixz="0" iyz="0"/></inertial></link>\n'
+        for link in ("base", "a", "b")
+    )
+    + '<joint name="j1" type="revolute"><parent link="base"/><child link="a"/><axis xyz="0 0 1"/></joint>\n'
+    '<joint name="j2" type="revolute"><parent link="a"/><child link="b"/><axis xyz="0 1 0"/>'
+    '<limit lower="-3" upper="3" effort="1" velocity="1"/></joint>\n'
+    "</robot>\n"
+)
+
+#: (command line with {dir} for the temporary folder, the files it writes, a warning it gives or "")
+_QUIET_CASES = [
+    (["import", "{dir}/r.urdf", "-o", "{dir}/out/r.yaml"], ["r.yaml"], "joint 'j1': a revolute joint without <limit>"),
+    (["family", "--links", "2", "--out", "{dir}/out"], ["dnepar2.yaml", "dneperp2.yaml", "dneperz2.yaml"], ""),
+    (["derive", "{dir}/good.yaml", "--out", "{dir}/out", "--format", "md"], ["good.md", "good.svg"], ""),
+]
+
+
+@pytest.mark.parametrize(("args", "written", "warning"), _QUIET_CASES, ids=lambda case: str(case)[:20])
+def test_quiet_prints_no_summary_writes_the_same_files_and_still_warns(
+    tmp_path: Path, args: list[str], written: list[str], warning: str
+) -> None:
+    """-q/--quiet means what derive's does in every command that reports what it wrote: no summary or notes,
+    the same files, warnings (and errors) still on stderr."""
+    (tmp_path / "r.urdf").write_text(_WARNED_URDF)
+    (tmp_path / "good.yaml").write_text(GOOD)
+    runs = []
+    for quiet in ([], ["-q"], ["--quiet"]):
+        shutil.rmtree(tmp_path / "out", ignore_errors=True)
+        result = CliRunner().invoke(main, [arg.format(dir=tmp_path) for arg in args] + quiet)
+        assert result.exit_code == 0, result.output
+        assert sorted(p.name for p in (tmp_path / "out").iterdir()) == written
+        runs.append(result)
+    loud, *quiet_runs = runs
+    assert loud.output.strip()
+    warned = [line for line in loud.stderr.splitlines() if line.startswith("chaindyn: warning: ")]
+    assert bool(warned) == bool(warning) and all(warning in line for line in warned)
+    for quiet_run in quiet_runs:
+        assert quiet_run.stdout == "" and quiet_run.stderr.splitlines() == warned
+
+
+def test_quiet_family_without_out_lists_the_chains_alone(runner: CliRunner) -> None:
+    """The list is what `family` without --out is for; -q leaves out the count under it."""
+    loud, quiet = (runner.invoke(main, ["family", "--links", "2", *q]) for q in ([], ["-q"]))
+    assert loud.exit_code == quiet.exit_code == 0
+    listed = ["dnepar2  parents 0 1", "dneperp2  parents 0 1", "dneperz2  parents 0 1"]
+    assert quiet.stdout.splitlines() == listed
+    assert loud.stdout.splitlines() == [*listed, "3 chains of 2 links: 3 unbranched, 0 branched"]
