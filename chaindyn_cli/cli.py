@@ -421,11 +421,13 @@ class _Named(click.Path):
     to write named with a trailing slash (-o newdir/) names a folder, and Path() dropped the slash: the file
     was written under the folder's name."""
 
-    def __init__(self, what: str, argument: bool = False) -> None:
+    def __init__(self, what: str, argument: bool = False, stdin: bool = False) -> None:
         super().__init__(path_type=Path)
-        self.what, self.argument = what, argument
+        self.what, self.argument, self.stdin = what, argument, stdin
 
     def convert(self, value: object, param: click.Parameter | None, ctx: click.Context | None) -> object:
+        if self.stdin and value == "-":  # standard input, read once: a second `-` would find it empty
+            return _stdin_once(param, ctx)
         if isinstance(value, str) and not value.strip():
             hint = "" if self.argument else " (leave the option out for its default)"
             self.fail(f"an empty path names no {self.what}{hint}", param, ctx)
@@ -434,9 +436,30 @@ class _Named(click.Path):
         return super().convert(value, param, ctx)
 
 
+def _stdin_once(param: click.Parameter | None, ctx: click.Context | None) -> Path:
+    """`-`: standard input (named `<stdin>` in messages), refused where the command line gave it already."""
+    from chaindyn_cli.model.inputs import stdin_path
+
+    if ctx is not None and param is not None:
+        first = ctx.meta.setdefault("chaindyn.stdin", param)
+        if ctx.meta.get("chaindyn.stdin.given"):
+            again = "again" if first is param else f"for {_shown_name(first, ctx)} too"
+            raise click.BadParameter(f"'-' (standard input) is given {again}; it can be read once", ctx, param)
+        ctx.meta["chaindyn.stdin.given"] = True
+    return stdin_path()
+
+
+def _shown_name(param: click.Parameter, ctx: click.Context) -> str:
+    """A parameter as a usage line names it: SPEC, DATA.csv, --equations."""
+    return param.get_error_hint(ctx).strip("'")
+
+
 FOLDER, FILE = _Named("folder"), _Named("file")
-#: a command's path argument: a spec, data, a URDF, a model (derive takes spec folders too, and says so)
-PATH_ARGUMENT = _Named("file or folder", argument=True)
+#: a command's path argument: a spec, data, a URDF, a model (derive takes spec folders too, and says so); `-`
+#: is standard input
+PATH_ARGUMENT = _Named("file or folder", argument=True, stdin=True)
+#: an option's file to read (reduce --equations): `-` is standard input, as for a path argument
+INPUT_FILE = _Named("file", stdin=True)
 
 #: A number on the command line: ASCII digits, a sign, point and exponent (and, for a float, nan and inf, which
 #: the option's own check refuses); click's INT and FLOAT take what int() and float() do, 1_0 as 10 and
@@ -500,6 +523,7 @@ def derive(
     Every spec is checked before anything is derived, and files are written only after the last chain is
     done: a bad spec, a failure or Ctrl-C writes nothing. Without --out the files go to the current folder
     (the command says where). A file whose content is unchanged is not rewritten, and keeps its date stamp.
+    A SPEC given as - is read from standard input (as every command's input given so is).
 
     \b
     Example:
@@ -507,9 +531,10 @@ def derive(
     """
     from chaindyn_cli import pipeline, writer
     from chaindyn_cli.model import budget
+    from chaindyn_cli.model.inputs import StdinPath
     from chaindyn_cli.model.spec import load_specs
 
-    folders = [path for path in spec_files if path.is_dir()]
+    folders = [path for path in spec_files if not isinstance(path, StdinPath) and path.is_dir()]
     read: dict[str, Any] = {}  # what the first checks read, each reported with the others' problems
 
     def no_folders() -> None:
@@ -1220,7 +1245,7 @@ def family_command(links: int, out_dir: Path | None, force: bool, quiet: bool) -
     metavar="NAMES",
     help="For a URDF model: the joints to keep (commas), as import's; the others, a prismatic torso too, fixed at 0.",
 )
-@click.option("--equations", type=FILE, default=None, help="Your equations of MODEL (.tex).")
+@click.option("--equations", type=INPUT_FILE, default=None, help="Your equations of MODEL (.tex).")
 @click.option("--family", "family_name", default=None, metavar="NAME", help="The family chain it must reduce to.")
 @click.option("--json", "as_json", is_flag=True, help="Print the result as JSON, for scripts.")
 @functools.partial(_limit_options, limits_help=_REDUCE_LIMITS_HELP)

@@ -2171,3 +2171,122 @@ def test_quiet_family_without_out_lists_the_chains_alone(runner: CliRunner) -> N
     listed = ["dnepar2  parents 0 1", "dneperp2  parents 0 1", "dneperz2  parents 0 1"]
     assert quiet.stdout.splitlines() == listed
     assert loud.stdout.splitlines() == [*listed, "3 chains of 2 links: 3 unbranched, 0 branched"]
+
+
+#: `-` as an input argument: (command line, {dir} the temporary folder; standard input; exit code; the whole
+#: of stderr, or a line of stdout or stderr it must hold, or ""). The folder `out` is written only on success.
+_SPEC = (SPECS / "twolink" / "dnepar2.yaml").read_text()
+_EXPORTED = ["--set", "L_1=0.5", "--set", "Lcog1=0.25", "--set", "m_1=2", "--set", "Lcog2=0.2", "--set", "m_2=1"]
+_STDIN_CASES = [
+    (["derive", "-", "--out", "{dir}/out", "--format", "md"], GOOD, 0, "  wrote good.md, good.svg in {dir}/out"),
+    (["derive", "{dir}/spec.yaml", "-", "--out", "{dir}/out", "--format", "md"], GOOD, 0, "  wrote good.md, good.svg"),
+    (
+        ["derive", "-", "--out", "{dir}/out"],
+        "name: a\nlinks: [{}, {relation: bogus}]\n",
+        2,
+        "chaindyn: error: <stdin>:2:24: links[2].relation: must be one of par, perp, perpz, got 'bogus'\n",
+    ),
+    (
+        ["derive", "-", "--out", "{dir}/out", "--format", "py"],
+        "links: [{}]\nname: numpy\n",
+        2,
+        "chaindyn: error: <stdin>:2:7: name: 'numpy' cannot name the chain's code: numpy.py would import itself for"
+        " the numpy its code needs; choose another name\n",
+    ),
+    (
+        ["derive", "-", "--out", "{dir}/out"],
+        "",
+        2,
+        "chaindyn: error: <stdin>: cannot read spec file: standard input is empty (pipe the file into it)\n",
+    ),
+    (
+        ["derive", "-", "--out", "{dir}/out"],
+        "#" * (1 << 20) + "\n",
+        2,
+        "chaindyn: error: <stdin>: cannot read spec file: larger than 1 MiB (a spec is a few lines)\n",
+    ),
+    (
+        ["derive", "-", "-", "--out", "{dir}/out"],
+        GOOD,
+        2,
+        "chaindyn: error: Invalid value for 'SPEC...': '-' (standard input) is given again; it can be read once"
+        " (see main derive --help)\n",
+    ),
+    (
+        ["derive", "-", "{dir}/spec.yaml", "--out", "{dir}/out"],
+        GOOD.replace("name: good", "name: other"),
+        2,
+        "chaindyn: error: {dir}/spec.yaml:1:7: name: 'other' is already the name of <stdin>; names must be unique"
+        " (they are output file stems)\n",
+    ),
+    (["derive", "./-", "--out", "{dir}/out", "--format", "md"], "", 0, "dash: "),  # the file named `-`, not stdin
+    (["export", "-", "--urdf", *_EXPORTED], _SPEC, 0, '<robot name="dnepar2">'),
+    (["export", "-", "--urdf", "-o", "{dir}/out/r.urdf", *_EXPORTED], _SPEC, 0, '<robot name="dnepar2">'),
+    (
+        ["identify", "-", "-"],
+        _SPEC,
+        2,
+        "chaindyn: error: Invalid value for 'DATA.csv': '-' (standard input) is given for SPEC too; it can be read"
+        " once (see main identify --help)\n",
+    ),
+    (
+        ["identify", "{dir}/spec.yaml", "-", "--value", "L_1=1"],
+        "q1,q2\n",
+        2,
+        "chaindyn: error: <stdin>:1: missing columns qd1, qd2, qdd1, qdd2, tau1, tau2\n",
+    ),
+    (["reduce", "-"], _SPEC, 0, "<stdin>: 2 joints; locked: none; massless: none\nreduces to dnepar2 (∥"),
+    (
+        ["reduce", "{dir}/spec.yaml", "--equations", "-"],
+        "",
+        2,
+        "chaindyn: error: <stdin>: cannot read the document: standard input is empty (pipe the file into it)\n",
+    ),
+    (
+        ["import", "-", "-o", "{dir}/out/r.yaml"],
+        _WARNED_URDF,
+        0,
+        "<stdin>: 2 joints (j1, j2); relations perpz; 0 fixed or locked joints merged; wrote {dir}/out/r.yaml",
+    ),
+    (["import", "-"], _WARNED_URDF, 0, "# Imported by chaindyn from standard input: joints j1, j2."),
+]
+
+
+@pytest.mark.parametrize(("args", "stdin", "code", "said"), _STDIN_CASES, ids=lambda case: str(case)[:30])
+def test_dash_reads_standard_input_in_every_command_that_reads_a_file(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, args: list[str], stdin: str, code: int, said: str
+) -> None:
+    """`-` for a spec, URDF, model, data or equations is standard input, named <stdin> in messages like a file
+    (line:col included); read once, so a second `-` is refused; `./-` is the file `-`. Output files are named
+    by the spec's name:, and a run that fails writes nothing."""
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "spec.yaml").write_text(GOOD.replace("name: good", "name: other"))
+    (tmp_path / "-").write_text(GOOD.replace("name: good", "name: dash"))
+    argv = [arg.format(dir=tmp_path) for arg in args]
+    result = CliRunner().invoke(main, argv, input=stdin)
+    assert result.exit_code == code, result.output
+    said = said.format(dir=tmp_path)
+    if said.endswith("\n"):
+        assert result.stderr == said
+    else:  # printed, or in the file written (its text: from stdin, not from the file `-` of the folder)
+        written = "".join(p.read_text() for p in sorted((tmp_path / "out").glob("*"))) if code == 0 else ""
+        assert said in result.output + written
+    assert (tmp_path / "out").exists() == ("{dir}/out" in " ".join(args) and code == 0)
+    assert "Traceback" not in result.output
+
+
+def test_a_spec_piped_into_a_real_process_is_derived(tmp_path: Path) -> None:
+    """`cat arm.yaml | chaindyn derive -` in a real process: read from the pipe (and from /dev/null: empty)."""
+    import subprocess
+
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    command = [sys.executable, "-m", "chaindyn_cli", "derive", "-", "--out", "out", "--format", "md"]
+    run = subprocess.run(command, input=GOOD, cwd=tmp_path, capture_output=True, text=True, env=env, check=False)
+    assert run.returncode == 0, run.stderr
+    assert sorted(p.name for p in (tmp_path / "out").iterdir()) == ["good.md", "good.svg"]
+    run = subprocess.run(command, stdin=subprocess.DEVNULL, cwd=tmp_path, capture_output=True, text=True, env=env)
+    assert run.returncode == 2
+    assert (
+        run.stderr
+        == "chaindyn: error: <stdin>: cannot read spec file: standard input is empty (pipe the file into it)\n"
+    )

@@ -268,7 +268,7 @@ def names_in_text_expressions(text: str) -> set[str]:
 def load_published(path: str | Path, parameters: Iterable[str] = ()) -> PublishedDocument:
     """Read and parse one published `.tex` file (`parameters`: names its text expressions may use besides the
     family's, as parse_published_tex)."""
-    path = Path(path)
+    path = path if isinstance(path, Path) else Path(path)  # a StdinPath (-) stays standard input
     try:
         text = read_bytes(path, MAX_DOCUMENT_BYTES, "a chain's document is a few MiB at most").decode("utf-8")
     except (OSError, UnicodeDecodeError) as exc:

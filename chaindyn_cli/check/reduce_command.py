@@ -330,7 +330,7 @@ def load_model(
     from chaindyn_cli.model.linkage import linkage_from_spec
     from chaindyn_cli.model.spec import load_spec, parse_spec
 
-    path = Path(path)
+    path = path if isinstance(path, Path) else Path(path)  # a StdinPath (-) stays standard input
     suffix, data, warnings = path.suffix.lower(), None, ()
     if not suffix:  # a pipe (<(xacro arm.xacro)) or a file named without one: what it holds says which
         suffix, data = _sniffed(path)

@@ -30,7 +30,7 @@ from yaml.nodes import MappingNode, Node, ScalarNode, SequenceNode
 
 from chaindyn_cli.errors import SpecError
 from chaindyn_cli.model import dates
-from chaindyn_cli.model.inputs import read_bytes, within
+from chaindyn_cli.model.inputs import STDIN_NAME, StdinPath, read_bytes, stdin_bytes, within
 from chaindyn_cli.model.printed import OWN_SPELLING, look_alike
 
 RELATIONS: tuple[str, ...] = ("par", "perp", "perpz")
@@ -1329,8 +1329,9 @@ def _read(path: str | Path, data: bytes | None = None) -> str:
 def at_name(source: str, problem: str) -> str:
     """A problem with a spec's name as a line of the spec's own messages (file:line:column: name: problem),
     its place read again from the file; the file alone where it cannot be read or holds no spec."""
+    given = stdin_bytes() if source == STDIN_NAME else None  # standard input cannot be read again
     try:
-        _, position = _parse_guarded(_read(source), source)
+        _, position = _parse_guarded(_read(source, given), source)
     except SpecError:
         position = None
     return _format(source, position, "name", problem)
@@ -1358,8 +1359,8 @@ def load_specs(paths: Iterable[str | Path]) -> tuple[ChainSpec, ...]:
     first: dict[str, ChainSpec] = {}
     seen: dict[Path, str | Path] = {}
     for path in paths:
-        try:
-            resolved = Path(path).resolve()
+        try:  # standard input (-) as itself: no file of the current folder
+            resolved = path if isinstance(path, StdinPath) else Path(path).resolve()
         except (OSError, RuntimeError):  # a loop of links (RuntimeError before Python 3.13): _read names it
             resolved = Path(path).absolute()
         if resolved in seen:

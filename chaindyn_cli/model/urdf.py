@@ -409,8 +409,9 @@ def read_urdf(path: str | Path, tolerance: float = DEFAULT_TOLERANCE, data: byte
 
 
 #: The paths a shell passes for a pipe or standard input (`chaindyn import <(xacro arm.xacro)` reads /dev/fd/63):
-#: their last part is a descriptor's number, no file name to name a robot or a spec's source by.
-PIPE_PATH = re.compile(r"/dev/stdin|/dev/fd/\d+|/proc/(self|\d+)/fd/\d+")
+#: their last part is a descriptor's number, no file name to name a robot or a spec's source by (nor is
+#: `<stdin>`, standard input given as `-`).
+PIPE_PATH = re.compile(r"<stdin>|/dev/stdin|/dev/fd/\d+|/proc/(self|\d+)/fd/\d+")
 
 
 def from_pipe(source: str) -> bool:
@@ -423,7 +424,7 @@ def source_name(source: str) -> str:
     not the descriptor's number ('63') that their path ends in."""
     if not from_pipe(source):
         return Path(source).name
-    return "standard input" if source == "/dev/stdin" or source.endswith("/fd/0") else "a pipe"
+    return "standard input" if source in ("<stdin>", "/dev/stdin") or source.endswith("/fd/0") else "a pipe"
 
 
 def _report_loops(reader: _Reader, root: str, links: dict[str, Link], joints: Iterable[Joint]) -> None:
