@@ -254,15 +254,51 @@ def _broken_product(head: int, inner: int, angle: int) -> sp.Expr:
 
 def _line_estimates(tex: str, name: str) -> list[float]:
     """The layout's estimate of each line of a display as set after `NAME=`: its name, the line, and a
-    continuation line's quad."""
+    continuation line's quad. amsmath sets each cell of an ``aligned`` block after ``{}``, so a line's leading
+    sign is a binary operator there, with a medium space either side of it (pdflatex: ``{}\\quad +y`` is 4.4 pt
+    wider than ``\\quad +y``)."""
     from chaindyn_cli.publish import layout
 
-    lines = tex.split("\n")[1:-1] if tex.startswith(r"\begin{aligned}") else [tex]
+    aligned = tex.startswith(r"\begin{aligned}")
+    lines = tex.split("\n")[1:-1] if aligned else [tex]
     bodies = [line.removeprefix("&").removeprefix(r"\quad ").removesuffix("\\\\") for line in lines]
     return [
-        layout._prefix_width(name) + latex_width(body, True) + (layout._QUAD_PT if k else 0.0)
+        layout._prefix_width(name)
+        + latex_width(("{}" if aligned else "") + body, True)
+        + (layout._QUAD_PT if k else 0.0)
         for k, body in enumerate(bodies)
     ]
+
+
+#: (case, the sign before the long term, how much narrower than a continuation line the term is without it)
+SIGNED_TERMS = [
+    ("a plus that only its glyph makes too wide", "+", (0.0, 7.78)),
+    ("a minus that only its glyph makes too wide", "-", (0.0, 7.78)),
+    ("a plus that only its spaces make too wide", "+", (7.78, 12.22)),
+    ("a minus that only its spaces make too wide", "-", (7.78, 12.22)),
+]
+
+
+@pytest.mark.parametrize(("case", "sign", "gap"), SIGNED_TERMS, ids=[c[0] for c in SIGNED_TERMS])
+def test_a_terms_leading_sign_counts_in_the_width_of_its_line(case: str, sign: str, gap: tuple[float, float]) -> None:
+    """A term that fits a continuation line only without its sign is not set there whole: the sign's glyph
+    (7.8 pt) and, at the start of an aligned line where it is binary, its spaces (4.4 pt) are part of the
+    line. Measured without them, t_3 of two committed four-link trees (L_cog3 m_3 c_1 c_3 + s_1 (...)) had a
+    line estimated at 465.6 pt (470.0 as set) against the budget of 459.7 pt."""
+    from chaindyn_cli.publish import layout
+
+    room = layout.WIDTH_BUDGET_PT - layout._prefix_width("t_3") - layout._QUAD_PT  # a continuation line's
+    inner = sp.Add(*(L(k) * m(k) for k in range(1, 10)))
+    family = [s(th(1)) * (inner + int("7" * digits) * m(9) * c(th(2))) for digits in range(1, 12)]  # 5 pt apart
+    fitting = [t for t in family if gap[0] <= room - layout._width(t, display=True) < gap[1]]
+    assert fitting, "no term of this family is as wide as the case needs"
+    term = fitting[0]
+    first = Lc(3) * m(3) * c(th(1)) * c(th(3))
+    expr = first + term if sign == "+" else first - term
+    block = layout._scalar_blocks(symbols.temporary(3), expr, "temporary", layout._Temporaries())[0]
+    widths = _line_estimates(block.tex, block.name)
+    assert max(widths) <= layout.WIDTH_BUDGET_PT, [round(w, 1) for w in widths]
+    assert sp.expand(read_display(block.tex, block.name)[0, 0] - expr) == 0
 
 
 BROKEN_PRODUCTS = [

@@ -26,7 +26,7 @@ from chaindyn_cli.engine.derivation import Derivation
 from chaindyn_cli.engine.regressor import ConstantRelation, FloorRelation, Regressor
 from chaindyn_cli.model import symbols
 from chaindyn_cli.publish import notation, texwidth
-from chaindyn_cli.publish.texwidth import MEDIUM_SPACE_PT, joined_width, latex_width
+from chaindyn_cli.publish.texwidth import joined_width, latex_width
 
 __all__ = [
     "MAX_DISPLAY_HEIGHT_PT",
@@ -358,11 +358,25 @@ def _chunks(expr: sp.Expr, avail: float) -> list[Chunk]:
     chunks: list[Chunk] = []
     for k, (sign, term) in enumerate(notation.ordered_terms(expr)):
         lead = ("-",) if sign == "-" else (("+",) if k else ())
-        if _width(term, display=True) <= avail:
+        # as set (_set_width), the term's width remembered: a term that fits only without its sign ran 7.8 pt over
+        if _width(term, display=True) + (_SIGN_PT if lead else 0.0) <= avail:
             chunks.append((*lead, *notation.latex_pieces(term)))
             continue
         chunks.extend(_product_chunks(term, avail, lead))
     return chunks
+
+
+def _set_width(chunk: Chunk) -> float:
+    """Width of a chunk as the .tex display sets it: after the chunk before it on its line, or at the start
+    of a line of the ``aligned`` block, where amsmath puts ``{}`` before each cell. Either way a leading + or
+    - is a binary operator, a medium space either side of it (measured alone it would be a unary sign,
+    4.4 pt narrower)."""
+    return joined_width(("{}", *chunk), display=True)
+
+
+#: A term's sign as set (_set_width): its glyph and a medium space either side, 12.2 pt (what follows it is
+#: measured as at the start of a line, as TeX spaces nothing more after a binary operator).
+_SIGN_PT = _set_width(("+",))
 
 
 def _widest_sum(factors: Sequence[sp.Expr]) -> sp.Expr | None:
@@ -403,7 +417,7 @@ def _product_chunks(term: sp.Expr, avail: float, lead: Chunk = ()) -> list[Chunk
     head, widest = split
     opening = (*lead, rf"{head}\bigl(")
     chunks = _chunks(widest, avail - 2 * _QUAD_PT)
-    if joined_width((*opening, *chunks[0]), display=True) <= avail:
+    if _set_width((*opening, *chunks[0])) <= avail:
         chunks[0] = (*opening, *chunks[0])
     else:
         chunks.insert(0, opening)
@@ -412,15 +426,16 @@ def _product_chunks(term: sp.Expr, avail: float, lead: Chunk = ()) -> list[Chunk
 
 
 def _pack(chunks: Sequence[Chunk], avail: float) -> list[str]:
-    """Greedy lines of chunks; continuation lines are indented by a quad."""
+    """Greedy lines of chunks; continuation lines are indented by a quad. Each chunk counts as set
+    (_set_width): a line's leading sign with its spaces, as pdflatex sets it."""
     lines: list[str] = []
     width = 0.0
     for chunk in chunks:
-        chunk_width = joined_width(chunk, display=True)
+        chunk_width = _set_width(chunk)
         limit = avail - (_QUAD_PT if lines else 0.0)
-        if lines and width + 2 * MEDIUM_SPACE_PT + chunk_width <= limit:
+        if lines and width + chunk_width <= limit:
             lines[-1] += "".join(chunk)
-            width += 2 * MEDIUM_SPACE_PT + chunk_width
+            width += chunk_width
         else:
             lines.append("".join(chunk))
             width = chunk_width
