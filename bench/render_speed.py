@@ -12,6 +12,7 @@ bytecode is not cached, PYTHONDONTWRITEBYTECODE, it is most of a small chain's r
     python bench/render_speed.py                      # the default chains, 3 runs each, a Markdown table
     python bench/render_speed.py --repeats 5 --out bench/RENDER.md
     python bench/render_speed.py --only mixed6h
+    python bench/render_speed.py --sample --only r20 r14    # a few of the sample's specs
 """
 
 from __future__ import annotations
@@ -99,7 +100,13 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--worker", help=argparse.SUPPRESS)
     parser.add_argument("--repeats", type=int, default=3)
-    parser.add_argument("--only", nargs="*", choices=sorted(CASES), default=None)
+    parser.add_argument(
+        "--only",
+        nargs="*",
+        default=None,
+        metavar="CHAIN",
+        help=f"these chains only: of {', '.join(CASES)}, or with --sample the sample's specs (r01..r32)",
+    )
     parser.add_argument(
         "--sample", action="store_true", help="instead: bench/corners.py's random sample, each spec once"
     )
@@ -109,8 +116,11 @@ def main() -> None:
         print(json.dumps(worker(args.worker)))
         return
     if args.sample:
-        print(sample_report(args.repeats))
+        print(sample_report(args.repeats, args.only))
         return
+    unknown = sorted(set(args.only or ()) - set(CASES))
+    if unknown:
+        parser.error(f"--only: not a chain of this bench: {', '.join(unknown)} (the sample's need --sample)")
     rows = [
         "| chain | what | operations | derive (s) | regressor (s) | render all formats (s) "
         "| render / (derive + regressor) | render / derive |",
@@ -139,10 +149,15 @@ def main() -> None:
         args.out.write_text(table + "\n" + note, encoding="utf-8")
 
 
-def sample_report(repeats: int) -> str:
-    """The ratio render / derive over the seeded sample: its distribution and the specs above the bar."""
+def sample_report(repeats: int, only: list[str] | None = None) -> str:
+    """The ratio render / derive over the seeded sample (or its specs `only`): its distribution and the specs
+    above the bar."""
+    names = list(sample_texts())
+    unknown = sorted(set(only or ()) - set(names))
+    if unknown:
+        raise SystemExit(f"render_speed.py: --only: not a spec of the sample: {', '.join(unknown)}")
     ratios: dict[str, tuple[float, float, float]] = {}
-    for name in sample_texts():
+    for name in [n for n in names if n in only] if only else names:
         runs = [run(name) for _ in range(repeats)]
         derive_s, render_s = (statistics.median(r[k] for r in runs) for k in ("derive", "render"))
         ratios[name] = (derive_s, render_s, statistics.median(r["render"] / r["derive"] for r in runs))
