@@ -76,9 +76,11 @@ def worker(key: str) -> dict[str, float]:
     start = time.perf_counter()
     derivation = derive(spec)
     derived = time.perf_counter()
-    derive_identification(derivation)  # the pipeline's "regressor" stage: Y and Y_b compact
+    # the pipeline's "regressor" stage (Y and Y_b compact, the constants' relations), handed to rendering as
+    # pipeline.build_chain hands it: without it rendering derives the constants' relations again
+    identification = derive_identification(derivation)
     identified = time.perf_counter()
-    files = pipeline.render_chain_files(derivation, FORMATS)
+    files = pipeline.render_chain_files(derivation, FORMATS, identification=identification)
     rendered = time.perf_counter()
     return {
         "derive": derived - start,
