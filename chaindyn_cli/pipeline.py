@@ -261,9 +261,10 @@ def render_chain_files(
             return json_doc.chain_json(derivation)
         return render.render_chain(derivation, fmt, stamp, identification)
 
-    files = {f"{name}.{fmt}": one(fmt) for fmt in formats}
-    if "md" in formats or "org" in formats:
-        files[f"{name}.svg"] = render.render_drawing(derivation)
+    with budget.keeping_heap():  # the derivation outlives the rendering: not walked by the collector again
+        files = {f"{name}.{fmt}": one(fmt) for fmt in formats}
+        if "md" in formats or "org" in formats:
+            files[f"{name}.svg"] = render.render_drawing(derivation)
     return files
 
 

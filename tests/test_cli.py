@@ -1706,6 +1706,34 @@ def test_the_command_line_collects_garbage_less_often_a_library_caller_keeps_its
     assert ran.stdout.strip() == plain.stdout.strip() != str((budget.COLLECTOR_THRESHOLD, 10, 10))
 
 
+def test_rendering_in_the_command_lines_state_leaves_what_is_alive_out_of_the_collectors_walks(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """Where the CLI has tuned the collector, rendering runs with the objects alive before it frozen (the
+    derivation: a large chain's millions, walked again in every full collection), and unfrozen after; a
+    library caller's collector is left alone, and a rendering inside a frozen stretch does not end it."""
+    import gc
+
+    from chaindyn_cli import pipeline
+    from chaindyn_cli.model import budget
+    from chaindyn_cli.publish import json_doc
+
+    frozen: list[int] = []
+    monkeypatch.setattr(json_doc, "chain_json", lambda derivation: frozen.append(gc.get_freeze_count()) or "{}")
+    derivation = derive(load_spec(REPO / "specs/twolink/dnepar2.yaml"))
+    monkeypatch.setattr(budget, "_TUNED", [])  # a library caller
+    pipeline.render_chain_files(derivation, ("json",))
+    monkeypatch.setattr(budget, "_TUNED", [True])  # the command line or its worker
+    pipeline.render_chain_files(derivation, ("json",))
+    assert gc.get_freeze_count() == 0
+    with budget.keeping_heap():
+        outer = gc.get_freeze_count()
+        pipeline.render_chain_files(derivation, ("json",))
+        assert gc.get_freeze_count() == outer > 0
+    assert gc.get_freeze_count() == 0
+    assert frozen[0] == 0 and frozen[1] > 0 and frozen[2] == outer
+
+
 def _good_tex(tmp_path: Path) -> tuple[Path, str]:
     """A specs folder with the chain `good` and its own .tex, as chaindyn writes it."""
     from chaindyn_cli.publish.render import render_chain

@@ -13,10 +13,11 @@ an eight-link chain that takes 43 s (ESTIMATE.md's l2).
 
 from __future__ import annotations
 
+import contextlib
 import gc
 import math
 import os
-from collections.abc import Iterable
+from collections.abc import Iterable, Iterator
 
 from chaindyn_cli.errors import ChaindynError
 from chaindyn_cli.model.spec import ChainSpec
@@ -124,7 +125,34 @@ def memory_limit(workers: int) -> int | None:
 COLLECTOR_THRESHOLD = 10_000
 
 
+_TUNED: list[bool] = []  # set by tune_collector: the command line's (or its worker's) collector settings
+
+
 def tune_collector() -> None:
     """Collect cyclic garbage less often (COLLECTOR_THRESHOLD): for the command line and its workers only; a
     program that calls the library keeps its own settings."""
     gc.set_threshold(COLLECTOR_THRESHOLD, 10, 10)
+    _TUNED[:] = [True]
+
+
+_FROZEN: list[bool] = []  # inside keeping_heap: no nested freeze, whose unfreeze would end the outer one
+
+
+@contextlib.contextmanager
+def keeping_heap() -> Iterator[None]:
+    """Where tune_collector has run: the collector leaves every object alive on entry out of its walks until
+    exit (gc.freeze). Rendering a chain keeps its derivation alive throughout, and a large chain's is millions
+    of objects the collector walked again in every full collection and in the first young ones: a fifth of
+    rendering bench/corners.py's r20 (bench/RENDER.md). Objects made inside are collected as ever; cyclic
+    garbage among the frozen waits for the exit, which returns them to the oldest generation (gc.unfreeze). A
+    program that calls the library is left its own collector."""
+    if not _TUNED or _FROZEN or not gc.isenabled():
+        yield
+        return
+    gc.freeze()
+    _FROZEN.append(True)
+    try:
+        yield
+    finally:
+        _FROZEN.clear()
+        gc.unfreeze()
