@@ -190,32 +190,31 @@ _SAYS = {
 }
 
 
-def _tree_note(chain: FamilyChain) -> str:
+def _branch_points(chain: FamilyChain) -> list[tuple[int, list[int]]]:
+    """Each link that carries more than one child, or a child that is not the next link, with those children
+    (every other link sits on the link before it)."""
     groups: dict[int, list[int]] = {}
     for index, parent in enumerate(chain.parents[1:], start=2):
         groups.setdefault(parent, []).append(index)
+    return [(parent, kids) for parent, kids in groups.items() if len(kids) > 1 or parent != kids[0] - 1]
+
+
+def _tree_note(chain: FamilyChain) -> str:
     parts = []
-    for parent, kids in groups.items():
-        if len(kids) > 1 or parent != kids[0] - 1:
-            noun = "joints" if len(kids) > 1 else "joint"
-            joined = " and ".join(map(str, kids)) if len(kids) == 2 else ", ".join(map(str, kids))
-            parts.append(
-                f"{noun} {joined} {'both ' if len(kids) == 2 else 'all ' if len(kids) > 2 else ''}on link {parent}"
-            )
+    for parent, kids in _branch_points(chain):
+        noun = "joints" if len(kids) > 1 else "joint"
+        joined = " and ".join(map(str, kids)) if len(kids) == 2 else ", ".join(map(str, kids))
+        each = "both " if len(kids) == 2 else "all " if len(kids) > 2 else ""
+        parts.append(f"{noun} {joined} {each}on link {parent}")
     return "; ".join(parts)
 
 
 def _branches(chain: FamilyChain) -> str:
-    """Where a tree branches, short enough for a heading: "links 3, 4 on link 2" (links not named are on the
-    link before them)."""
-    groups: dict[int, list[int]] = {}
-    for index, parent in enumerate(chain.parents[1:], start=2):
-        groups.setdefault(parent, []).append(index)
-    parts = []
-    for parent, kids in groups.items():
-        if len(kids) > 1 or parent != kids[0] - 1:
-            parts.append(f"link{'s' if len(kids) > 1 else ''} {', '.join(map(str, kids))} on link {parent}")
-    return "; ".join(parts)
+    """Where a tree branches, short enough for a heading: "links 3, 4 on link 2"."""
+    return "; ".join(
+        f"link{'s' if len(kids) > 1 else ''} {', '.join(map(str, kids))} on link {parent}"
+        for parent, kids in _branch_points(chain)
+    )
 
 
 def _today() -> str:
