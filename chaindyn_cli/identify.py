@@ -176,6 +176,8 @@ LARGEST_SAMPLE = 1e50
 
 #: A column of sample times, as logs have; read past (samples need no order).
 TIME_COLUMNS = ("t", "time", "timestamp")
+#: pandas' name for a column that has none (its index, read back without index_col)
+_PANDAS_UNNAMED = re.compile(r"Unnamed: [0-9]+")
 
 
 def _columns_rule(n: int) -> str:
@@ -254,9 +256,13 @@ def parse_samples(text: str, source: str, n: int, ignored: Sequence[str] = ()) -
             f" {_columns_rule(n)})"
         )
     names = [name.lower() if name.lower() in TIME_COLUMNS else name for name in names]  # Time, TIMESTAMP
-    # an unnamed first column is the index pandas' df.to_csv(path) writes (`,q1,...` or `"",q1,...`): read past
-    # as a time column is; an empty name elsewhere stays an error
-    indexed = len(names) > 1 and names[0] == ""
+    # an unnamed first column is the index pandas' df.to_csv(path) writes (`,q1,...` or `"",q1,...`), and a file
+    # read back without index_col keeps that index as a column pandas names `Unnamed: 0` (a column with no name,
+    # by its place), written again after the new index (`,Unnamed: 0,q1,...`) or first: leading columns so named
+    # are read past, as a time column is; an empty name elsewhere stays an error
+    indexed = 0
+    while indexed < len(names) - 1 and ((indexed == 0 and names[0] == "") or _PANDAS_UNNAMED.fullmatch(names[indexed])):
+        indexed += 1
     # read past anyway, and matched as the header's names are: Time or TIMESTAMP too
     ignored = [name for name in dict.fromkeys(ignored) if name.lower() not in TIME_COLUMNS]
     problems: list[str] = []
@@ -266,7 +272,7 @@ def parse_samples(text: str, source: str, n: int, ignored: Sequence[str] = ()) -
         elif name not in names:
             problems.append(f"{source}:{header_line}: no column {name!r} to ignore (--ignore-columns)")
     for position, name in enumerate(names):
-        if position == 0 and indexed:
+        if position < indexed:
             continue
         if name in ignored:
             if name in names[:position]:
@@ -296,8 +302,7 @@ def parse_samples(text: str, source: str, n: int, ignored: Sequence[str] = ()) -
     if problems:
         raise DataError("\n".join(problems))
     read = [
-        name not in TIME_COLUMNS and name not in ignored and (position > 0 or not indexed)
-        for position, name in enumerate(names)
+        name not in TIME_COLUMNS and name not in ignored and position >= indexed for position, name in enumerate(names)
     ]
     values = array("d")  # the numbers read, row after row: 8 bytes each, not a Python float in a list
     rows = 0

@@ -541,6 +541,11 @@ BAD_DATA = [
         HEADER.replace("q2,", ",q2,", 1) + "\n" + ROW.replace("0.2,", "0,0.2,", 1) + "\n",
         "{f}:1: unknown column ''\n{f}:1: the columns are " + RULE + "; --ignore-columns reads past others",
     ),
+    (  # 'Unnamed: 0' is pandas' index read back only where it leads: a column of that name after q1 is unknown
+        "pandas' unnamed column after a data column",
+        HEADER.replace("q2,", "Unnamed: 0,q2,", 1) + "\n" + ROW.replace("0.2,", "0,0.2,", 1) + "\n",
+        "{f}:1: unknown column 'Unnamed: 0'\n{f}:1: the columns are " + RULE + "; --ignore-columns reads past others",
+    ),
     (  # the unnamed first column is pandas' index, its field no number to read: the row's numbers are still read
         "pandas' index column, a bad value",
         '"",' + HEADER + "\n0," + ROW + "\n1," + ROW.replace("0.2,", "x,", 1) + "\n",
@@ -815,11 +820,14 @@ def test_pandas_index_column_is_read_past(tmp_path: Path) -> None:
     it said unknown column '', and --ignore-columns '' is refused; the fit is the one without the index."""
     plain = good_data(tmp_path)
     lines = plain.read_text().splitlines()
-    for header in (",", '"",'):
+    # and read back without index_col, the old index is a column pandas names 'Unnamed: 0', first (written with
+    # index=False) or after the new index: it said unknown column 'Unnamed: 0'
+    for header, index in ((",", "{k},"), ('"",', "{k},"), ("Unnamed: 0,", "{k},"), (",Unnamed: 0,", "{k},{k},")):
         indexed = tmp_path / "indexed.csv"
-        indexed.write_text(header + lines[0] + "\n" + "".join(f"{k},{line}\n" for k, line in enumerate(lines[1:])))
+        rows = "".join(index.format(k=k) + f"{line}\n" for k, line in enumerate(lines[1:]))
+        indexed.write_text(header + lines[0] + "\n" + rows)
         fitted = run_json([str(PLANAR), str(indexed), *LENGTHS])
-        assert fitted == {**run_json([str(PLANAR), str(plain), *LENGTHS]), "data": str(indexed)}
+        assert fitted == {**run_json([str(PLANAR), str(plain), *LENGTHS]), "data": str(indexed)}, header
 
 
 def test_many_bad_rows_are_counted_after_twenty(tmp_path: Path) -> None:
