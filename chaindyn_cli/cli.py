@@ -386,7 +386,7 @@ def _build(
     chain_jobs: Sequence[ChainJob],
     formats: Sequence[str],
     *,
-    stamps: Any,
+    stamps: Stamps,
     jobs: int,
     store: Cache | None,
     limit: bool,

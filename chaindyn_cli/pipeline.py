@@ -40,6 +40,8 @@ from chaindyn_cli.model.inputs import read_bytes
 from chaindyn_cli.model.spec import ChainSpec, at_name, find_specs, load_specs, master_name
 
 if TYPE_CHECKING:
+    from multiprocessing.connection import Connection
+
     from chaindyn_cli.engine.derivation import Derivation
     from chaindyn_cli.engine.regressor import Identification
 
@@ -436,7 +438,7 @@ _RESERVE_BYTES = 16 << 20
 OUT_OF_MEMORY_EXIT = 75
 
 
-def _worker(connection: Any, parent: int, memory: int | None) -> None:
+def _worker(connection: Connection, parent: int, memory: int | None) -> None:
     """Derive what the parent sends, report stages and results; never prints, never catches Ctrl-C."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)  # not the parent's handler (forked): stopping is its job
@@ -567,7 +569,9 @@ class _Workers:
             connection.close()
 
 
-def _failure(kind: str, spec: ChainSpec, payload: Any, memory: int | None) -> ChaindynError:
+def _failure(
+    kind: str, spec: ChainSpec, payload: ChaindynError | str | int | None, memory: int | None
+) -> ChaindynError:
     where = spec.source or spec.name
     if kind == "memory":
         limit = f"{memory / (1 << 30):.1f} GiB" if memory else "the machine's memory"

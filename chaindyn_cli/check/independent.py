@@ -15,6 +15,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from fractions import Fraction
 from itertools import combinations
+from types import ModuleType
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -27,7 +28,7 @@ if TYPE_CHECKING:
     import pinocchio as pin
 
 
-def _pinocchio():
+def _pinocchio() -> ModuleType:
     import pinocchio
 
     return pinocchio
