@@ -209,7 +209,9 @@ def compile_library(files: dict[str, str], folder: Path, name: str = "chains") -
     return ctypes.CDLL(str(library))
 
 
-def call_c(library: ctypes.CDLL, chain: ChainRoutines, routine_name: str, arguments: dict[str, np.ndarray]):
+def call_c(
+    library: ctypes.CDLL, chain: ChainRoutines, routine_name: str, arguments: dict[str, np.ndarray]
+) -> np.float64 | np.ndarray | tuple[int, np.ndarray]:
     """One routine through ctypes: the result (shape of the routine), and forward_dynamics' status."""
     routine = chain.routine(routine_name)
     function = getattr(library, f"{chain.identifier}_{routine.name}")

@@ -294,7 +294,9 @@ HOSTILE_EXPRESSIONS = [  # (case, text, the start of the reader's message: the c
 
 
 @pytest.mark.parametrize(("case", "text", "reason"), HOSTILE_EXPRESSIONS, ids=[c for c, _, _ in HOSTILE_EXPRESSIONS])
-def test_srepr_reader_refuses_anything_else(case: str, text: object, reason: str, tmp_path: Path, monkeypatch) -> None:
+def test_srepr_reader_refuses_anything_else(
+    case: str, text: object, reason: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
     monkeypatch.chdir(tmp_path)
     with pytest.raises(ValueError, match=f"^{re.escape(reason)}"):
         cache.read_srepr(text)

@@ -9,7 +9,9 @@ import re
 import shutil
 import stat
 import sys
+from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import pytest
 import sympy as sp
@@ -19,7 +21,10 @@ from chaindyn_cli import __version__
 from chaindyn_cli.cli import SHOWN_FILES, main
 from chaindyn_cli.engine.derivation import derive
 from chaindyn_cli.model import dates, symbols
-from chaindyn_cli.model.spec import load_spec
+from chaindyn_cli.model.spec import ChainSpec, load_spec
+
+if TYPE_CHECKING:
+    from chaindyn_cli.pipeline import ChainOutput
 
 REPO = Path(__file__).resolve().parents[1]
 SPECS = REPO / "specs"
@@ -129,8 +134,10 @@ def test_a_fault_in_a_worker_is_one_line_naming_the_exception_and_where(
     from chaindyn_cli import pipeline
     from chaindyn_cli.publish import render
 
-    def faulty(spec, formats, stamp, progress=None):  # a fault deep inside chaindyn: a wrong type passed on
-        return render.resolve_datetime(spec, 12)
+    def faulty(
+        spec: ChainSpec, formats: Sequence[str], stamp: str, progress: Callable[[str], None] | None = None
+    ) -> str:
+        return render.resolve_datetime(spec, 12)  # a fault deep inside chaindyn: a wrong type passed on
 
     monkeypatch.setattr(pipeline, "build_chain", faulty)  # the workers are forked: they inherit it
     specs, out = tmp_path / "specs", tmp_path / "out"
@@ -1392,7 +1399,7 @@ def test_regenerate_skips_unchanged_chains_through_the_cache(
     derived: list[str] = []
     real_build = pipeline.build_chain
 
-    def counting_build(spec, *args):  # type: ignore[no-untyped-def]
+    def counting_build(spec: ChainSpec, *args: object) -> ChainOutput:
         derived.append(spec.name)
         return real_build(spec, *args)
 
@@ -1636,7 +1643,7 @@ def test_long_code_alone_is_announced_too() -> None:
     from chaindyn_cli.model import budget
     from chaindyn_cli.model.spec import parse_spec
 
-    def chain(n: int):
+    def chain(n: int) -> ChainSpec:
         links = "".join(f"  - {{relation: {('perp', 'par', 'perpz')[k % 3]}}}\n" for k in range(n - 1))
         return parse_spec(f"name: l{n}\nlinks:\n  - {{}}\n{links}inertia: 1\n", f"l{n}.yaml")
 

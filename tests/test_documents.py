@@ -47,7 +47,7 @@ from ci import missing, require_module
 
 from chaindyn_cli import ChainSpec, Derivation, LinkSpec, load_spec
 from chaindyn_cli.engine.kinematics import frames
-from chaindyn_cli.engine.regressor import regressor
+from chaindyn_cli.engine.regressor import BaseParameters, regressor
 from chaindyn_cli.model import dates, symbols
 from chaindyn_cli.model.linkage import linkage_from_spec
 from chaindyn_cli.model.spec import Meta, parse_spec
@@ -1224,7 +1224,7 @@ def test_matlab_blocks_run_in_octave_and_give_the_derivation(
     print(f"{len(files)} files, {len(results)} quantities agree")
 
 
-def _torque_check(d: Derivation, base) -> str:
+def _torque_check(d: Derivation, base: BaseParameters) -> str:
     """Octave lines printing Y_b beta - (M qdd + B [qd qd] + C [qd^2] + G g), all from the document's blocks."""
     n = d.spec.numlinks
     vector = lambda names: "[" + "; ".join(names) + "]"

@@ -3,20 +3,25 @@ routine of every chain compared with Pinocchio (crba, computeGeneralizedGravity,
 
 from __future__ import annotations
 
+import ctypes
 import re
+from collections.abc import Callable
 
 import numpy as np
 import pytest
 from export_cases import Prepared, cases, prepare
 from export_harness import assert_base_torque, assert_close, call_c, compile_library, references
 
+from chaindyn_cli import ChainSpec, Derivation
 from chaindyn_cli.export import render_code
 
 CASES = cases()
+#: The module's fixture: the one library of every case's C, the cases prepared, the generated files by name.
+Built = tuple[ctypes.CDLL, dict[str, Prepared], dict[str, str]]
 
 
 @pytest.fixture(scope="module")
-def built(tmp_path_factory: pytest.TempPathFactory, derived) -> tuple[object, dict[str, Prepared], dict[str, str]]:
+def built(tmp_path_factory: pytest.TempPathFactory, derived: Callable[[ChainSpec], Derivation]) -> Built:
     prepared = prepare(CASES, derived)
     files: dict[str, str] = {}
     for item in prepared.values():
@@ -26,7 +31,7 @@ def built(tmp_path_factory: pytest.TempPathFactory, derived) -> tuple[object, di
 
 
 @pytest.mark.parametrize("name", [c.name for c in CASES])
-def test_every_routine_agrees_with_pinocchio(built, name: str) -> None:
+def test_every_routine_agrees_with_pinocchio(built: Built, name: str) -> None:
     library, prepared, _ = built
     item = prepared[name]
     chain = item.chain
@@ -57,7 +62,7 @@ def test_every_routine_agrees_with_pinocchio(built, name: str) -> None:
         }
 
 
-def test_forward_dynamics_reports_a_mass_matrix_that_is_not_positive_definite(built) -> None:
+def test_forward_dynamics_reports_a_mass_matrix_that_is_not_positive_definite(built: Built) -> None:
     """Negative masses and inertias make M negative definite: a non-zero status, qdd left untouched."""
     library, prepared, _ = built
     item = prepared["dneperppar3"]
@@ -101,7 +106,7 @@ SIGNATURES = {
 }
 
 
-def test_header_declares_the_documented_signatures(built) -> None:
+def test_header_declares_the_documented_signatures(built: Built) -> None:
     _, prepared, files = built
     for item in prepared.values():
         chain = item.chain
@@ -118,7 +123,7 @@ def test_header_declares_the_documented_signatures(built) -> None:
         assert "malloc" not in source and "static" not in source, "no allocation, no globals"
 
 
-def test_a_chain_without_free_parameters_takes_p_and_k_of_one_entry(built) -> None:
+def test_a_chain_without_free_parameters_takes_p_and_k_of_one_entry(built: Built) -> None:
     """Every parameter fixed by the spec's values: P = K = 0, and ISO C has no arrays of size 0, so the
     routines take p[1] and k[1] (they compile under -pedantic -Werror and agree with Pinocchio above) and the
     header says so, where a caller would write double p[FIXED3_P]."""

@@ -7,14 +7,16 @@ import os
 import shutil
 import subprocess
 import sys
+from collections.abc import Callable
 from pathlib import Path
+from typing import NoReturn
 
 import numpy as np
 import pytest
 from click.testing import CliRunner
 from export_harness import STRICT_C_FLAGS, import_module, require_tool
 
-from chaindyn_cli import derive, load_spec
+from chaindyn_cli import ChainSpec, derive, load_spec
 from chaindyn_cli.cli import main
 
 REPO = Path(__file__).resolve().parents[1]
@@ -95,7 +97,7 @@ def test_a_long_chain_gets_code_without_the_closed_form(
     spec = tmp_path / "long12.yaml"
     spec.write_text(LONG_SPEC, encoding="utf-8")
 
-    def no_closed_form(_spec, *progress):  # type: ignore[no-untyped-def]
+    def no_closed_form(_spec: ChainSpec, *progress: Callable[[str], None]) -> NoReturn:
         raise AssertionError("code alone for a 12-link chain must not derive the closed form")
 
     monkeypatch.setattr(pipeline, "derive", no_closed_form)

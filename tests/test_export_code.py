@@ -9,16 +9,18 @@ import os
 import re
 import subprocess
 import sys
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
+import numpy.typing as npt
 import pytest
 import sympy as sp
 from export_harness import import_module, mixed_chain
 
-from chaindyn_cli import load_spec
+from chaindyn_cli import ChainSpec, Derivation, load_spec
 from chaindyn_cli.engine.dag import Graph
-from chaindyn_cli.engine.routines import STATE_ARRAYS, UNIT_RATES, Routine, build_routines
+from chaindyn_cli.engine.routines import STATE_ARRAYS, UNIT_RATES, ChainRoutines, Routine, build_routines
 from chaindyn_cli.export import code_file_names, render_code
 from chaindyn_cli.export import python as python_export
 from chaindyn_cli.export.common import MAX_INLINE_DEPTH, Schedule
@@ -55,7 +57,9 @@ def _functions(source: str) -> dict[str, str]:
     return dict(re.findall(r"^\w+ \w+?_(\w+)\([^)]*\)\n\{\n(.*?)^\}", source, flags=re.S | re.M))
 
 
-def test_header_counts_are_what_the_printed_code_does(spec, derived) -> None:
+def test_header_counts_are_what_the_printed_code_does(
+    spec: ChainSpec, derived: Callable[[ChainSpec], Derivation]
+) -> None:
     chain = build_routines(spec, derived(spec))
     source = render_code(chain, ("c",))[f"{chain.identifier}.c"]
     bodies = _functions(source)
@@ -79,7 +83,7 @@ def test_header_counts_are_what_the_printed_code_does(spec, derived) -> None:
         assert f"{routine.name:<{width}}  {c.text()}" in source
 
 
-def test_sin_and_cos_of_each_angle_once_and_no_expression_twice(derived) -> None:
+def test_sin_and_cos_of_each_angle_once_and_no_expression_twice(derived: Callable[[ChainSpec], Derivation]) -> None:
     for spec in [load_spec(p) for p in sorted(REPO_ROOT.glob("specs/**/*.yaml"))] + [mixed_chain(12)]:
         chain = build_routines(spec, derived(spec) if spec.numlinks <= 3 else None)
         source = render_code(chain, ("c",))[f"{chain.identifier}.c"]
@@ -118,7 +122,7 @@ def test_long_chain_needs_no_closed_form() -> None:
     assert [s.name for s in chain.zeroed] == ["Ixx1", "Iyy1"]  # XX_1 and YY_1 of pi read them as 0
 
 
-def test_headers_name_chain_parameters_equation_and_counts(derived) -> None:
+def test_headers_name_chain_parameters_equation_and_counts(derived: Callable[[ChainSpec], Derivation]) -> None:
     spec = load_spec(REPO_ROOT / "specs/threelink/dneperppar3.yaml")
     chain = build_routines(spec, derived(spec))
     files = render_code(chain)
@@ -199,7 +203,9 @@ def test_generation_is_deterministic_across_processes() -> None:
     assert len(digests) == 1
 
 
-def test_a_parameter_the_closed_form_does_not_use_is_set_to_zero_and_left_out_of_p(derived, tmp_path: Path) -> None:
+def test_a_parameter_the_closed_form_does_not_use_is_set_to_zero_and_left_out_of_p(
+    derived: Callable[[ChainSpec], Derivation], tmp_path: Path
+) -> None:
     """The family has no such parameter, so pretend the closed form showed that m_1 has no effect: the
     recursions still reach it, and the code must neither take it in p nor use it."""
     spec = load_spec(REPO_ROOT / "specs/twolink/dnepar2.yaml")
@@ -231,7 +237,7 @@ def test_a_parameter_the_closed_form_does_not_use_is_set_to_zero_and_left_out_of
         assert raised.value.args == (message,), where
 
 
-def _compact_base_regressor_cost(spec, derived) -> float:
+def _compact_base_regressor_cost(spec: ChainSpec, derived: Callable[[ChainSpec], Derivation]) -> float:
     """What the documents' compact Y_b would cost as code: the same DAG, CSE and counting."""
     from chaindyn_cli.engine.dag import Graph, SympyConverter
     from chaindyn_cli.engine.regressor import regressor
@@ -250,7 +256,7 @@ def _compact_base_regressor_cost(spec, derived) -> float:
     return g.count([convert(e) for e in reg.base.Y]).cost()
 
 
-def test_the_regressor_recursion_beats_the_closed_form(derived) -> None:
+def test_the_regressor_recursion_beats_the_closed_form(derived: Callable[[ChainSpec], Derivation]) -> None:
     """Why the regressors come from the recursion only: the documents' compact Y_b, as code, never needs
     fewer operations (a family chain, or a chain with inertia); one two-link chain ties."""
     specs = [load_spec(p) for p in sorted(REPO_ROOT.glob("specs/**/*.yaml"))] + [mixed_chain(4)]
@@ -291,7 +297,7 @@ def test_a_sum_thousands_of_terms_deep_prints_in_statements_no_deeper_than_the_b
     ["name: one-link\nlinks: [{}]\n", "name: 2perp\nlinks: [{}, {relation: perp}]\n", None],
     ids=["one link, no B", "two links, a name that is no identifier", "six links, code alone"],
 )
-def test_the_code_files_are_known_before_deriving(text: str | None, derived) -> None:
+def test_the_code_files_are_known_before_deriving(text: str | None, derived: Callable[[ChainSpec], Derivation]) -> None:
     """code_file_names (what the writer checks, and what tells two chains' files apart, before any work) is
     exactly what render_code writes: B only with two links, the base routines only with the closed form."""
     spec = mixed_chain(6) if text is None else parse_spec(text, "spec.yaml")
@@ -357,7 +363,9 @@ KINEMATIC_CASES = {
 
 
 @pytest.mark.parametrize("text", KINEMATIC_CASES.values(), ids=KINEMATIC_CASES.keys())
-def test_the_json_kinematic_list_is_the_k_the_code_takes(text: str | None, derived) -> None:
+def test_the_json_kinematic_list_is_the_k_the_code_takes(
+    text: str | None, derived: Callable[[ChainSpec], Derivation]
+) -> None:
     """The JSON's "kinematic" (the lengths Y holds, as README says) listed d_1 of an offset first link, which
     neither Y nor the code's k has: a k built from the JSON was misread by C without a word. It is the
     code's k, name for name and in order: the routines', Python's KINEMATIC and the C header's k[i]."""
@@ -414,10 +422,19 @@ FALLBACK_CLASHES = [
 RISKY_CASES = [(HARMLESS, "harmless")]
 RISKY_CASES += [((a, *HARMLESS[1:]), a.replace("{macro}", "R<k>_N")) for a in RISKY_NAMES]
 RISKY_CASES += FALLBACK_CLASHES
+#: The risky fixture: the code's folder, the chains by case label, the files by name, and the arguments of
+#: one state (chain, state) and of both states as rows (chain).
+Risky = tuple[
+    Path,
+    dict[str, ChainRoutines],
+    dict[str, str],
+    Callable[[ChainRoutines, int], dict[str, np.ndarray]],
+    Callable[[ChainRoutines], dict[str, np.ndarray]],
+]
 
 
 @pytest.fixture(scope="module")
-def risky(derived, tmp_path_factory: pytest.TempPathFactory):
+def risky(derived: Callable[[ChainSpec], Derivation], tmp_path_factory: pytest.TempPathFactory) -> Risky:
     """Every case's chain (r0 the harmless one), its code written to one folder, and the arguments each
     routine is called with: two states (one g for both) and the same p (k: the same values) for every case."""
     folder = tmp_path_factory.mktemp("risky")
@@ -452,17 +469,17 @@ def risky(derived, tmp_path_factory: pytest.TempPathFactory):
     ]
     g = np.array([1.5, -2.0, 9.81])
 
-    def arguments(chain, state: int) -> dict[str, np.ndarray]:
+    def arguments(chain: ChainRoutines, state: int) -> dict[str, np.ndarray]:
         values = dict(zip(chain.parameters, p))
         return {**states[state], "g": g, "p": p, "k": np.array([values[s] for s in chain.kinematic])}
 
-    def rows(chain) -> dict[str, np.ndarray]:  # both states as rows, for the _many routines
+    def rows(chain: ChainRoutines) -> dict[str, np.ndarray]:  # both states as rows, for the _many routines
         return {**arguments(chain, 0), **{a: np.vstack([s[a] for s in states]) for a in STATE_ARRAYS}}
 
     return folder, chains, files, arguments, rows
 
 
-def _flat(value) -> np.ndarray:
+def _flat(value: npt.ArrayLike) -> np.ndarray:
     return np.asarray(value, dtype=float).reshape(-1, order="F")
 
 
@@ -470,7 +487,7 @@ Results = tuple[dict[tuple[str, str, str], np.ndarray], dict[str, str]]  # (case
 
 
 @pytest.fixture(scope="module")
-def risky_c(risky) -> Results:
+def risky_c(risky: Risky) -> Results:
     """Every case's every routine through its own C library (strict C99; each case alone, so that one
     that does not compile fails alone), at both states."""
     from export_harness import call_c, compile_library, require_tool
@@ -501,7 +518,7 @@ def risky_c(risky) -> Results:
 
 
 @pytest.fixture(scope="module")
-def risky_python(risky) -> Results:
+def risky_python(risky: Risky) -> Results:
     """Every case's every routine from its imported module, at both states and as <routine>_many."""
     folder, chains, _, arguments, rows = risky
     out, errors = {}, {}
@@ -523,7 +540,7 @@ def risky_python(risky) -> Results:
 
 
 @pytest.fixture(scope="module")
-def risky_octave(risky) -> Results:
+def risky_octave(risky: Risky) -> Results:
     """Every case's every file in one octave-cli process (a call that fails is that case's error), at both
     states and as _many.m."""
     from export_harness import run_octave
@@ -570,7 +587,9 @@ def risky_octave(risky) -> Results:
 
 @pytest.mark.parametrize("language", ["risky_c", "risky_python", "risky_octave"], ids=["C", "Python", "Octave"])
 @pytest.mark.parametrize("label", [label for _, label in RISKY_CASES[1:]])
-def test_a_parameter_named_as_the_code_names_its_own_changes_no_result(request, language: str, label: str) -> None:
+def test_a_parameter_named_as_the_code_names_its_own_changes_no_result(
+    request: pytest.FixtureRequest, language: str, label: str
+) -> None:
     """A spec may call a parameter x, z, S, q1, gx, Cqd, NAN or p_4: the code renames it where its language
     uses the name (Octave's _many files' z = zeros(S, 1) overwrote a parameter z; Python unpacked the state
     into q1 and gx over parameters of those names; C did not compile Cqd or NAN; a renamed parameter took
@@ -628,7 +647,9 @@ def _python_identifiers(code: str) -> set[str]:
     return names
 
 
-def test_every_name_the_generated_code_uses_is_reserved_or_a_local_of_its_own(risky, derived) -> None:
+def test_every_name_the_generated_code_uses_is_reserved_or_a_local_of_its_own(
+    risky: Risky, derived: Callable[[ChainSpec], Derivation]
+) -> None:
     """What keeps a parameter from taking a name the code uses: each printer's reserved(chain) holds every
     identifier its code writes but the parameters' and temporaries' names (the keywords and functions it
     calls, its locals and arguments, C's macros). Read from the code of the risky chains, a chain without

@@ -4,6 +4,7 @@ routine of every chain compared with Pinocchio; forward_dynamics' status and err
 from __future__ import annotations
 
 import subprocess
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -11,18 +12,20 @@ import pytest
 from export_cases import Prepared, cases, prepare
 from export_harness import assert_base_torque, assert_close, references, require_tool, run_octave
 
+from chaindyn_cli import ChainSpec, Derivation
+from chaindyn_cli.engine.routines import Routine
 from chaindyn_cli.export import render_code
 
 CASES = cases()
+#: The module's fixture: the cases prepared, and every Octave call's outputs by the call's key.
+Octave = tuple[dict[str, Prepared], dict[str, list[np.ndarray]]]
 STATE_ARRAYS = ("q", "qd", "qdd", "tau")
 BAD = "dneperppar3"  # negative masses: M is not positive definite
 PARTLY = "dneperp2"  # parameters L_1, Lcog1, m_1, Lcog2, m_2
 
 
 @pytest.fixture(scope="module")
-def octave(
-    tmp_path_factory: pytest.TempPathFactory, derived
-) -> tuple[dict[str, Prepared], dict[str, list[np.ndarray]]]:
+def octave(tmp_path_factory: pytest.TempPathFactory, derived: Callable[[ChainSpec], Derivation]) -> Octave:
     folder = tmp_path_factory.mktemp("m")
     prepared = prepare(CASES, derived)
     calls = []
@@ -68,7 +71,7 @@ def octave(
 
 
 @pytest.mark.parametrize("name", [c.name for c in CASES])
-def test_every_routine_agrees_with_pinocchio(octave, name: str) -> None:
+def test_every_routine_agrees_with_pinocchio(octave: Octave, name: str) -> None:
     prepared, results = octave
     item = prepared[name]
     chain = item.chain
@@ -89,14 +92,14 @@ def test_every_routine_agrees_with_pinocchio(octave, name: str) -> None:
         assert_base_torque(found, expected, f"{name} (Octave) at state {k}", state)
 
 
-def test_forward_dynamics_status_and_error(octave) -> None:
+def test_forward_dynamics_status_and_error(octave: Octave) -> None:
     _, results = octave
     qdd, status = results["bad"]
     assert status[0] >= 1 and np.isnan(qdd).all()
     assert f"bad1:{BAD}_forward_dynamics:notPositiveDefinite" in results
 
 
-def test_forward_dynamics_status_per_state(octave) -> None:
+def test_forward_dynamics_status_per_state(octave: Octave) -> None:
     """Of two states, the one whose mass matrix is not positive definite gets its pivot's number and a row of
     NaN; the other is computed as alone."""
     prepared, results = octave
@@ -109,7 +112,7 @@ def test_forward_dynamics_status_per_state(octave) -> None:
     np.testing.assert_allclose(rows[0], alone, rtol=1e-13)
 
 
-def _per_state(flat: np.ndarray, routine, states: int) -> np.ndarray:
+def _per_state(flat: np.ndarray, routine: Routine, states: int) -> np.ndarray:
     """A _many result as it comes back (column-major: S x N, or N x N x S) as one row per state, each row the
     one-state result flattened column-major."""
     size = routine.size
@@ -124,7 +127,7 @@ def _assert_each_state(rows: np.ndarray, singles: list[np.ndarray], label: str) 
 
 
 @pytest.mark.parametrize("name", [c.name for c in CASES])
-def test_many_states_at_once_equal_one_call_per_state(octave, name: str) -> None:
+def test_many_states_at_once_equal_one_call_per_state(octave: Octave, name: str) -> None:
     """<routine>_many takes S states as rows (p, k shared; g shared or S x 3) and gives S x N vectors and
     N x N x S matrices, state for state the one-state routine's."""
     prepared, results = octave
@@ -143,7 +146,9 @@ def test_many_states_at_once_equal_one_call_per_state(octave, name: str) -> None
             _assert_each_state(own, [results[f"{key}/{k}"][0] for k in ("0", "1")], f"{name} own g")
 
 
-def test_an_argument_of_the_wrong_length_is_a_clear_error(tmp_path: Path, derived) -> None:
+def test_an_argument_of_the_wrong_length_is_a_clear_error(
+    tmp_path: Path, derived: Callable[[ChainSpec], Derivation]
+) -> None:
     """Octave indexes past a short vector with its own words and reads a leading part of a long one without a
     word (p passed where k belongs, a regressor of the wrong parameters): every routine checks every length.
     A _many routine checks every state array has q's rows too: Octave spreads a one-row qd over them unasked."""

@@ -4,19 +4,26 @@ p as a sequence or a mapping; clear errors for wrong input."""
 from __future__ import annotations
 
 import ast
+from collections.abc import Callable, KeysView
+from pathlib import Path
+from types import ModuleType
 
 import numpy as np
 import pytest
 from export_cases import Prepared, cases, prepare
 from export_harness import assert_base_torque, assert_close, import_module, references
 
+from chaindyn_cli import ChainSpec, Derivation
+from chaindyn_cli.engine.routines import Routine
 from chaindyn_cli.export import render_code
 
 CASES = cases()
+#: The module's fixture: each case prepared, its generated module imported, and the module's text, by name.
+Modules = dict[str, tuple[Prepared, ModuleType, str]]
 
 
 @pytest.fixture(scope="module")
-def modules(tmp_path_factory: pytest.TempPathFactory, derived) -> dict[str, tuple[Prepared, object, str]]:
+def modules(tmp_path_factory: pytest.TempPathFactory, derived: Callable[[ChainSpec], Derivation]) -> Modules:
     folder = tmp_path_factory.mktemp("py")
     out = {}
     for name, item in prepare(CASES, derived).items():
@@ -27,7 +34,7 @@ def modules(tmp_path_factory: pytest.TempPathFactory, derived) -> dict[str, tupl
 
 
 @pytest.mark.parametrize("name", [c.name for c in CASES])
-def test_every_routine_agrees_with_pinocchio(modules, name: str) -> None:
+def test_every_routine_agrees_with_pinocchio(modules: Modules, name: str) -> None:
     item, module, _ = modules[name]
     chain = item.chain
     assert module.PARAMETERS == tuple(s.name for s in chain.parameters)
@@ -53,7 +60,7 @@ def test_every_routine_agrees_with_pinocchio(modules, name: str) -> None:
     assert module.BASE_PARAMETERS == tuple(s.name for s in chain.base)
 
 
-def test_only_numpy_and_the_standard_library_are_imported(modules) -> None:
+def test_only_numpy_and_the_standard_library_are_imported(modules: Modules) -> None:
     for _, _, text in modules.values():
         imported = set()
         for node in ast.walk(ast.parse(text)):
@@ -64,7 +71,7 @@ def test_only_numpy_and_the_standard_library_are_imported(modules) -> None:
         assert imported <= {"numpy", "math", "collections"}, imported
 
 
-def test_wrong_input_is_a_clear_error(modules) -> None:
+def test_wrong_input_is_a_clear_error(modules: Modules) -> None:
     item, module, _ = modules["dneperppar3"]
     state = item.states[0]
     p = state.p(item.chain)
@@ -96,7 +103,7 @@ BAD_Q = {
 
 
 @pytest.mark.parametrize(("q", "error", "message"), BAD_Q.values(), ids=BAD_Q.keys())
-def test_a_q_that_is_no_numbers_is_a_clear_error(modules, q: object, error: type, message: str) -> None:
+def test_a_q_that_is_no_numbers_is_a_clear_error(modules: Modules, q: object, error: type, message: str) -> None:
     item, module, _ = modules["dneperppar3"]
     state = item.states[0]
     for routine, call in (
@@ -110,7 +117,7 @@ def test_a_q_that_is_no_numbers_is_a_clear_error(modules, q: object, error: type
         assert type(raised.value) is error, routine
 
 
-def test_p_k_and_the_other_vectors_are_checked_alike(modules) -> None:
+def test_p_k_and_the_other_vectors_are_checked_alike(modules: Modules) -> None:
     """Each argument is named, and an entry of p or k with its parameter's name, from a sequence or a mapping."""
     item, module, _ = modules["dneperppar3"]
     state = item.states[0]
@@ -140,7 +147,7 @@ def test_p_k_and_the_other_vectors_are_checked_alike(modules) -> None:
         assert raised.value.args == (message,)
 
 
-def test_numbers_of_any_kind_and_a_column_are_read_as_floats(modules) -> None:
+def test_numbers_of_any_kind_and_a_column_are_read_as_floats(modules: Modules) -> None:
     """What is a number is taken as one (Decimal, Fraction, ints, NumPy scalars), and a column (3, 1) as the
     array of that shape is; a state with NaN in a _many call is that state's NaN (as NumPy has it)."""
     from decimal import Decimal
@@ -160,7 +167,7 @@ def test_numbers_of_any_kind_and_a_column_are_read_as_floats(modules) -> None:
     assert np.array_equal(taus[0], module.gravity(q, p, state.g)) and np.isnan(taus[1]).all()
 
 
-def test_none_for_the_one_angle_of_one_link_is_an_error_not_nan(tmp_path) -> None:
+def test_none_for_the_one_angle_of_one_link_is_an_error_not_nan(tmp_path: Path) -> None:
     """np.asarray(None, dtype=float) is nan, of one entry: a one-link chain's routines took q=None as [nan]."""
     from chaindyn_cli.engine.routines import build_routines
     from chaindyn_cli.model.spec import parse_spec
@@ -176,7 +183,7 @@ def test_none_for_the_one_angle_of_one_link_is_an_error_not_nan(tmp_path) -> Non
     assert module.gravity([0.3], p, [0, 9.81, 0]).shape == (1,)
 
 
-def test_forward_dynamics_raises_when_the_mass_matrix_is_not_positive_definite(modules) -> None:
+def test_forward_dynamics_raises_when_the_mass_matrix_is_not_positive_definite(modules: Modules) -> None:
     item, module, _ = modules["dneperppar3"]
     state = item.states[0]
     p = {name: (-1.0 if name.startswith("m_") else 1.0) for name in module.PARAMETERS}
@@ -188,7 +195,7 @@ STATE_ARRAYS = ("q", "qd", "qdd", "tau")
 
 
 @pytest.mark.parametrize("name", [c.name for c in CASES])
-def test_many_states_at_once_equal_one_call_per_state(modules, name: str) -> None:
+def test_many_states_at_once_equal_one_call_per_state(modules: Modules, name: str) -> None:
     """<routine>_many: the states as rows (p, k shared; g shared, or one per state) give the one-state
     routine's results, stacked; the first state's also equal Pinocchio's."""
     item, module, _ = modules[name]
@@ -197,7 +204,7 @@ def test_many_states_at_once_equal_one_call_per_state(modules, name: str) -> Non
     rows = [state.arguments(chain) for state in item.states]
     expected = references(chain, item.states[0])
 
-    def each_state_alone(routine, per_state: tuple[str, ...]) -> np.ndarray:
+    def each_state_alone(routine: Routine, per_state: tuple[str, ...]) -> np.ndarray:
         """<routine>_many with the arrays in per_state one row per state (the others shared, state 0's),
         checked row by row against the one-state routine; its result."""
         many = getattr(module, f"{routine.name}_many")(
@@ -219,7 +226,7 @@ def test_many_states_at_once_equal_one_call_per_state(modules, name: str) -> Non
             each_state_alone(routine, (*STATE_ARRAYS, "g"))
 
 
-def test_many_states_with_mismatched_shapes_is_a_clear_error(modules) -> None:
+def test_many_states_with_mismatched_shapes_is_a_clear_error(modules: Modules) -> None:
     item, module, _ = modules["dneperppar3"]
     state = item.states[0]
     p = state.p(item.chain)
@@ -235,7 +242,7 @@ def test_many_states_with_mismatched_shapes_is_a_clear_error(modules) -> None:
 
 
 @pytest.mark.parametrize("name", [c.name for c in CASES])
-def test_the_coriolis_matrix_is_the_one_controllers_rely_on(modules, name: str) -> None:
+def test_the_coriolis_matrix_is_the_one_controllers_rely_on(modules: Modules, name: str) -> None:
     """coriolis_matrix, by the physics rather than by Pinocchio: C(q, qd) qd is the velocity terms, and
     dM/dt - 2 C(q, qd) is skew-symmetric (dM/dt from the generated mass_matrix along qd, central differences),
     which makes passivity-based control work."""
@@ -253,7 +260,7 @@ def test_the_coriolis_matrix_is_the_one_controllers_rely_on(modules, name: str) 
 
 
 @pytest.mark.parametrize("name", [c.name for c in CASES])
-def test_the_energies_are_those_of_the_equations_of_motion(modules, name: str) -> None:
+def test_the_energies_are_those_of_the_equations_of_motion(modules: Modules, name: str) -> None:
     """By the physics rather than by Pinocchio: G = dV/dq (central differences of potential_energy), and along
     the motion forward_dynamics makes under tau the energy changes at the power put in,
     d(T + V)/dt = qd . tau (central differences along the trajectory through the state)."""
@@ -280,7 +287,7 @@ def test_the_energies_are_those_of_the_equations_of_motion(modules, name: str) -
 
 
 @pytest.fixture(scope="module")
-def fixed_module(tmp_path_factory: pytest.TempPathFactory):
+def fixed_module(tmp_path_factory: pytest.TempPathFactory) -> ModuleType:
     """A two-link chain whose spec fixes L_1 and m_1 by values: (so they are not in p) with d_2 in k."""
     from chaindyn_cli.engine.routines import build_routines
     from chaindyn_cli.model.spec import parse_spec
@@ -292,7 +299,7 @@ def fixed_module(tmp_path_factory: pytest.TempPathFactory):
     return import_module(path)
 
 
-def test_the_fixed_values_and_the_parameters_are_named(fixed_module) -> None:
+def test_the_fixed_values_and_the_parameters_are_named(fixed_module: ModuleType) -> None:
     assert fixed_module.VALUES == {"L_1": 0.5, "m_1": 2.0} and fixed_module.ZEROED == ()
     assert "L_1" not in fixed_module.PARAMETERS and "m_1" not in fixed_module.PARAMETERS
     assert fixed_module.KINEMATIC == ("d_2",)
@@ -313,7 +320,7 @@ def test_the_fixed_values_and_the_parameters_are_named(fixed_module) -> None:
         ),
     ],
 )
-def test_a_mapping_with_a_name_it_cannot_use_is_an_error(fixed_module, change: dict, message: str) -> None:
+def test_a_mapping_with_a_name_it_cannot_use_is_an_error(fixed_module: ModuleType, change: dict, message: str) -> None:
     """A value silently unused is a wrong answer the user does not see: a name fixed by values:, a misspelt
     or unknown one, each named (with any missing one) in one message; an unknown key as repr shows it (a
     trailing space was invisible), a key that is no string as such."""
@@ -326,7 +333,7 @@ def test_a_mapping_with_a_name_it_cannot_use_is_an_error(fixed_module, change: d
     assert raised.value.args == (message,)
 
 
-def test_a_mapping_keyed_by_symbols_is_told_its_keys_must_be_the_names(fixed_module) -> None:
+def test_a_mapping_keyed_by_symbols_is_told_its_keys_must_be_the_names(fixed_module: ModuleType) -> None:
     """Keyed by sympy Symbols (what a sympy user holds), p got "no value for m_2, ...; not a parameter of this
     chain: m_2, ...", naming each parameter as both missing and unknown; the message says what keys it takes."""
     import sympy as sp
@@ -345,14 +352,14 @@ def test_a_mapping_keyed_by_symbols_is_told_its_keys_must_be_the_names(fixed_mod
         fixed_module.mass_matrix([0.1, 0.2], p)
 
 
-def test_p_may_be_a_record_or_anything_with_keys(fixed_module) -> None:
+def test_p_may_be_a_record_or_anything_with_keys(fixed_module: ModuleType) -> None:
     """A NumPy record and a keyed object (a pandas Series has keys()) are read by name, not by position."""
 
     class Keyed:  # what pandas.Series offers a reader: keys(), len, in, [name]
-        def __init__(self, data: dict) -> None:
+        def __init__(self, data: dict[str, float]) -> None:
             self.data = data
 
-        def keys(self):
+        def keys(self) -> KeysView[str]:
             return self.data.keys()
 
         def __len__(self) -> int:
@@ -377,7 +384,7 @@ def test_p_may_be_a_record_or_anything_with_keys(fixed_module) -> None:
     assert raised.value.args == ("p: not a parameter of this chain: 'mass2'",)
 
 
-def test_k_may_be_given_all_of_p(fixed_module) -> None:
+def test_k_may_be_given_all_of_p(fixed_module: ModuleType) -> None:
     """The regressors take k; all of p as a mapping holds k and is taken (the rest is not k's to use)."""
     p = {name: 1.0 + i for i, name in enumerate(fixed_module.PARAMETERS)}
     q = [0.1, 0.2]
@@ -390,7 +397,7 @@ def test_k_may_be_given_all_of_p(fixed_module) -> None:
         fixed_module.regressor(q, q, q, [1.0, 2.0], [0, 0, 9.81])
 
 
-def test_what_a_massless_link_leaves_without_effect_is_named_and_may_be_given(tmp_path) -> None:
+def test_what_a_massless_link_leaves_without_effect_is_named_and_may_be_given(tmp_path: Path) -> None:
     """m_2 = 0 by values: leaves L_1 (the length to the massless tip) and Lcog2 read by nothing: they are
     ZEROED (named, and a full mapping with them is taken everywhere, pi and V included: neither reads
     them), and k does not ask for L_1, which no regressor column reads."""

@@ -5,27 +5,40 @@ forward_dynamics reports pivot 2 in every language instead of the generator divi
 from __future__ import annotations
 
 import warnings
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 import pytest
-from export_harness import assert_close, call_c, compile_library, import_module, random_states, references, run_octave
+from export_harness import (
+    State,
+    assert_close,
+    call_c,
+    compile_library,
+    import_module,
+    random_states,
+    references,
+    run_octave,
+)
 
-from chaindyn_cli.engine.routines import build_routines
+from chaindyn_cli import ChainSpec, Derivation
+from chaindyn_cli.engine.routines import ChainRoutines, build_routines
 from chaindyn_cli.export import render_code
 from chaindyn_cli.model.spec import load_spec, parse_spec
 
 SPEC = "name: still2\nlinks:\n  - {}\n  - {relation: par, cog: [0, 0, 0]}\n"
+#: A chain's routines and its random states (the chain and massless fixtures).
+Routed = tuple[ChainRoutines, list[State]]
 COMPARED = ("mass_matrix", "gravity", "velocity_terms", "inverse_dynamics")
 
 
 @pytest.fixture(scope="module")
-def chain(derived):
+def chain(derived: Callable[[ChainSpec], Derivation]) -> Routed:
     spec = parse_spec(SPEC, "still2.yaml")
     return build_routines(spec, derived(spec)), random_states(spec, np.random.default_rng(7))
 
 
-def test_the_header_says_forward_dynamics_always_fails(chain) -> None:
+def test_the_header_says_forward_dynamics_always_fails(chain: Routed) -> None:
     routines, _ = chain
     files = render_code(routines, ("py", "c", "m"))
     saying = {
@@ -34,7 +47,7 @@ def test_the_header_says_forward_dynamics_always_fails(chain) -> None:
     assert {"still2.h", "still2.py", "still2_forward_dynamics.m", "still2_forward_dynamics_many.m"} <= saying
 
 
-def test_python_raises_for_pivot_2_and_the_rest_agrees_with_pinocchio(chain, tmp_path) -> None:
+def test_python_raises_for_pivot_2_and_the_rest_agrees_with_pinocchio(chain: Routed, tmp_path: Path) -> None:
     routines, states = chain
     ((file, text),) = render_code(routines, ("py",)).items()
     (tmp_path / file).write_text(text, encoding="utf-8")
@@ -54,7 +67,7 @@ def test_python_raises_for_pivot_2_and_the_rest_agrees_with_pinocchio(chain, tmp
         assert str(raised.value) == message
 
 
-def test_c_returns_2_and_leaves_qdd_untouched(chain, tmp_path) -> None:
+def test_c_returns_2_and_leaves_qdd_untouched(chain: Routed, tmp_path: Path) -> None:
     routines, states = chain
     library = compile_library(render_code(routines, ("c",)), tmp_path, "still2")
     for state in states:
@@ -67,7 +80,7 @@ def test_c_returns_2_and_leaves_qdd_untouched(chain, tmp_path) -> None:
         assert np.isnan(qdd).all()
 
 
-def test_octave_gives_status_2(chain, tmp_path) -> None:
+def test_octave_gives_status_2(chain: Routed, tmp_path: Path) -> None:
     routines, states = chain
     for file, text in render_code(routines, ("m",)).items():
         (tmp_path / file).write_text(text, encoding="utf-8")
@@ -90,7 +103,7 @@ ALWAYS_FAILING = {
 
 @pytest.mark.parametrize(("count", "outputs"), ALWAYS_FAILING.values(), ids=ALWAYS_FAILING.keys())
 def test_a_pivot_failing_in_every_state_is_said_so_for_any_number_of_states(
-    chain, tmp_path, count: int, outputs: int
+    chain: Routed, tmp_path: Path, count: int, outputs: int
 ) -> None:
     """With zero states (zeros(0, N)) and a pivot of the parameters alone, Octave's _many asked for qdd
     alone stopped with "index (1): out of bound" (it read status(1), of no state) where Python raises "...
@@ -127,7 +140,7 @@ EMPTY = ("standard_parameters", "base_parameters", "floor_base_parameters")  # a
 
 
 @pytest.fixture(scope="module")
-def massless(derived):
+def massless(derived: Callable[[ChainSpec], Derivation]) -> Routed:
     spec = parse_spec(MASSLESS, "massless2.yaml")
     return build_routines(spec, derived(spec)), random_states(spec, np.random.default_rng(3))
 
@@ -136,7 +149,9 @@ def _regressor_of(name: str) -> str:
     return name.replace("parameters", "regressor").replace("standard_", "")
 
 
-def test_a_massless_chain_has_no_parameters_and_its_code_still_compiles_and_runs(massless, tmp_path) -> None:
+def test_a_massless_chain_has_no_parameters_and_its_code_still_compiles_and_runs(
+    massless: Routed, tmp_path: Path
+) -> None:
     """Every mass fixed at 0: pi, beta and beta_floor are empty, their regressors N x 0. C has no arrays
     of size 0, so it takes [1] and writes nothing; Python and Octave give the empty shapes; the rest (all
     zero, as Pinocchio's) agrees."""
@@ -186,7 +201,7 @@ def test_a_massless_chain_has_no_parameters_and_its_code_still_compiles_and_runs
     }
 
 
-def write(folder, files: dict[str, str], name: str):
+def write(folder: Path, files: dict[str, str], name: str) -> Path:
     (folder / name).write_text(files[name], encoding="utf-8")
     return folder / name
 
@@ -197,7 +212,9 @@ def write(folder, files: dict[str, str], name: str):
 SOMETIMES = "name: sometimes2\nlinks: [{}, {relation: perpz}]\nvalues: {L_1: 0, m_1: 0}\n"
 
 
-def test_the_first_failing_pivot_and_the_failing_states_are_named(derived, tmp_path) -> None:
+def test_the_first_failing_pivot_and_the_failing_states_are_named(
+    derived: Callable[[ChainSpec], Derivation], tmp_path: Path
+) -> None:
     """As a Cholesky reports it: the first pivot that is not positive, in every language (C checked pivot 2,
     a product of parameters alone, before pivot 1); a _many call names the states (rows) that fail, and
     Octave's gives NaN rows and a status per state, or, asked for qdd alone, an error naming the first
@@ -251,7 +268,9 @@ NEGATIVE_M3 = {"L_1": 0.3, "Lcog1": 0.15, "m_1": 2.0, "L_2": 0.5, "Lcog2": 0.25,
 TWO_PIVOTS = np.array([[0.822, -1.381, -2.754], [1.329, 0.152, -1.139]])
 
 
-def test_forward_dynamics_many_names_every_failing_state_with_its_own_pivot(derived, tmp_path) -> None:
+def test_forward_dynamics_many_names_every_failing_state_with_its_own_pivot(
+    derived: Callable[[ChainSpec], Derivation], tmp_path: Path
+) -> None:
     """Python's forward_dynamics_many raised at the first pivot that failed in any state, naming only the states
     of that pivot (state 1, pivot 1), not state 0, which fails at pivot 2. Every failing state is named now,
     with its first failing pivot: the one its own forward_dynamics reports, and Octave's _many status."""
@@ -283,7 +302,9 @@ def test_forward_dynamics_many_names_every_failing_state_with_its_own_pivot(deri
     assert results["fd"][1].tolist() == [2.0, 1.0]
 
 
-def test_a_nan_angle_in_forward_dynamics_is_that_states_nan_not_a_failing_mass_matrix(derived, tmp_path) -> None:
+def test_a_nan_angle_in_forward_dynamics_is_that_states_nan_not_a_failing_mass_matrix(
+    derived: Callable[[ChainSpec], Derivation], tmp_path: Path
+) -> None:
     """A NaN in one state's q (a sensor dropout) makes its Cholesky pivots NaN: that state's qdd is NaN and the
     others are computed, as every other _many routine does; it was 'the mass matrix is not positive definite
     (pivot 1) in state 1' and stopped the whole call (Python), and blamed M (Octave), depending on which q was

@@ -51,7 +51,15 @@ def tilting_gravity(count: int) -> np.ndarray:
     return 9.81 * np.column_stack([np.sin(tilt) * np.cos(turn), np.sin(tilt) * np.sin(turn), np.cos(tilt)])
 
 
-def simulate(spec: ChainSpec, values: dict, q, qd, qdd, g, rotors: np.ndarray | None = None) -> np.ndarray:
+def simulate(
+    spec: ChainSpec,
+    values: dict,
+    q: np.ndarray,
+    qd: np.ndarray,
+    qdd: np.ndarray,
+    g: np.ndarray,
+    rotors: np.ndarray | None = None,
+) -> np.ndarray:
     """Joint torques from Pinocchio's RNEA (the independent engine), gravity g the base's upward acceleration;
     `rotors`: each joint's rotor inertia, as Pinocchio's own armature model (added to M's diagonal)."""
     chain = build_model(spec, values)
@@ -69,7 +77,9 @@ def simulate(spec: ChainSpec, values: dict, q, qd, qdd, g, rotors: np.ndarray | 
     return np.array(torques)
 
 
-def write_csv(path: Path, n: int, q, qd, qdd, tau, g=None) -> Path:
+def write_csv(
+    path: Path, n: int, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, tau: np.ndarray, g: np.ndarray | None = None
+) -> Path:
     header = list(column_names(n)) + (["g_x", "g_y", "g_z"] if g is not None else [])
     table = np.hstack([q, qd, qdd, tau] + ([g] if g is not None else []))
     path.write_text(",".join(header) + "\n" + "".join(",".join(map(repr, row.tolist())) + "\n" for row in table))
@@ -92,7 +102,9 @@ def run_json(arguments: list[str]) -> dict:
     return json.loads(result.output)
 
 
-def experiment(spec: ChainSpec, seed: int, tmp_path: Path, noise: float = 0.0, gravity: np.ndarray | None = None):
+def experiment(
+    spec: ChainSpec, seed: int, tmp_path: Path, noise: float = 0.0, gravity: np.ndarray | None = None
+) -> tuple[dict[sp.Symbol, float], Path]:
     rng = np.random.default_rng(seed)
     values = random_parameters(spec, rng)
     q, qd, qdd = trajectory(spec.numlinks, rng)
@@ -1482,7 +1494,9 @@ def test_free_zeros_let_identification_fit_a_robot_whose_cad_zeros_are_not_zero(
     assert biased["residual_rms"] > 1e-3, (fitted["residual_rms"], biased["residual_rms"])
 
 
-def test_a_fit_beyond_the_memory_here_is_refused_before_it_is_built(tmp_path: Path, monkeypatch) -> None:
+def test_a_fit_beyond_the_memory_here_is_refused_before_it_is_built(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
     """400 samples of three joints with 6 base parameters: 1200 x 6 doubles four times (Y_b, and numpy's SVD's
     copy, LAPACK's U and the U returned) and 8 columns of 1200 (the samples, the torque, the residual), 300 KiB.
     With 64 KiB allowed, the fit is refused with the figures, before any matrix is built."""

@@ -605,7 +605,9 @@ def test_temporaries_are_found_for_either_sign() -> None:
     assert temps.name(-long_sum, keep_sign=True) == t(4) and temps.name(long_sum) == t_1
 
 
-def test_a_symbolic_chain_with_a_zero_angle_rounds_what_a_double_cannot_hold(derived) -> None:
+def test_a_symbolic_chain_with_a_zero_angle_rounds_what_a_double_cannot_hold(
+    derived: Callable[[ChainSpec], Derivation],
+) -> None:
     """No values: fractions stay fractions, but the 18-digit denominators of a 30-degree zero angle's
     rotation (70 digits after the products) print to 15 significant digits, as with values, and the legend
     says so; a chain of quarter turns keeps its exact fractions."""
@@ -636,7 +638,9 @@ def test_a_symbolic_chain_with_a_zero_angle_rounds_what_a_double_cannot_hold(der
     ],
     ids=["30-20", "deep"],
 )
-def test_a_product_broken_across_lines_keeps_its_numbers_readable(derived, chain: str) -> None:
+def test_a_product_broken_across_lines_keeps_its_numbers_readable(
+    derived: Callable[[ChainSpec], Derivation], chain: str
+) -> None:
     """Zero angles that are not quarter turns: sums too wide for a line are broken inside their brackets
     (\\bigl( ... \\bigr)), and read as they do on one line and in the text - numbers of at most 15
     significant digits - not as a 36-digit factor 2.2e-36 times 36-digit integers, their exact form; in

@@ -10,6 +10,7 @@ import math
 import os
 import re
 import threading
+from collections.abc import Sequence
 from dataclasses import replace
 from fractions import Fraction
 from pathlib import Path
@@ -18,10 +19,12 @@ import numpy as np
 import pytest
 import sympy as sp
 from ci import missing
-from click.testing import CliRunner
+from click.testing import CliRunner, Result
 from pin_engine import build_model
 
 from chaindyn_cli.check.reduce import (
+    Reduced,
+    Verdict,
     family_in_model,
     family_linkage,
     prove,
@@ -93,7 +96,9 @@ def on_the_last_link(spec: ChainSpec, relations: tuple[str, ...]) -> ChainSpec:
     return replace(spec, name=f"{spec.name}_row", links=tuple(links))
 
 
-def pinocchio_torques(spec: ChainSpec, values: dict, locked: list[int], q, qd, qdd, g):
+def pinocchio_torques(
+    spec: ChainSpec, values: dict, locked: list[int], q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, g: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
     """Pinocchio's M and tau of spec with those joints locked at zero."""
     import pinocchio as pin
 
@@ -106,7 +111,9 @@ def pinocchio_torques(spec: ChainSpec, values: dict, locked: list[int], q, qd, q
     return np.triu(mass) + np.triu(mass, 1).T, pin.rnea(model, data, q, qd, qdd)
 
 
-def assert_family_is_pinocchio(model_spec: ChainSpec, reduced, verdict, seed: int, locked=()) -> None:
+def assert_family_is_pinocchio(
+    model_spec: ChainSpec, reduced: Reduced, verdict: Verdict, seed: int, locked: Sequence[int] = ()
+) -> None:
     """The family chain with the verdict's mapping has the M and tau of Pinocchio's model of model_spec (with
     `locked` joints locked at zero), at random parameters and states."""
     from pin_engine import random_parameters
@@ -290,7 +297,7 @@ def test_what_changes_no_torque_anywhere_in_the_chain_is_not_held_against_the_fa
 # -- the command, real robots, the user's own equations ------------------------------------------------
 
 
-def run(args: list[str]):
+def run(args: list[str]) -> Result:
     return CliRunner().invoke(main, ["reduce", *args])
 
 
@@ -350,7 +357,7 @@ def test_angles_read_as_written_in_the_mapping_and_the_locks() -> None:
     assert offsets[:2] == [90.0, -90.0], offsets
 
 
-def locked_m4(tmp_path: Path, last_links: str, lock: str):  # type: ignore[no-untyped-def]
+def locked_m4(tmp_path: Path, last_links: str, lock: str) -> tuple[Path, Result]:
     """A four-link spec (perp, then `last_links`) and reduce's report with `lock`: it does not reduce."""
     spec = tmp_path / "m4.yaml"
     spec.write_text(f"name: m4\nlinks: [{{}}, {{relation: perp}}, {last_links}]\ncog: 0.5\n")
@@ -1115,7 +1122,7 @@ SNIFFED = [
 ]
 
 
-def _feed(path: Path, data: bytes, pipe: bool):
+def _feed(path: Path, data: bytes, pipe: bool) -> threading.Thread | None:
     """path holding data: a file, or a named pipe a thread writes into (read once, as <(...) is)."""
     if not pipe:
         path.write_bytes(data)

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import pickle
 import zlib
+from collections.abc import Callable
 from dataclasses import replace
 from fractions import Fraction
 from pathlib import Path
@@ -14,11 +15,12 @@ import pinocchio as pin
 import pytest
 import sympy as sp
 from conftest import rational_chain
-from pin_engine import assert_close, build_model, random_parameters, random_trees
+from pin_engine import PinChain, assert_close, build_model, random_parameters, random_trees
 
-from chaindyn_cli import ChainSpec, LinkSpec, load_spec
+from chaindyn_cli import ChainSpec, Derivation, LinkSpec, load_spec
 from chaindyn_cli.engine.regressor import (
     PREFERENCE,
+    Regressor,
     base_for_gravity,
     base_residuals,
     constant_relations,
@@ -109,7 +111,9 @@ def numeric_values(spec: ChainSpec, rng: np.random.Generator) -> dict[sp.Symbol,
     return values
 
 
-def pinocchio_regressor(spec: ChainSpec, values: dict, q, qd, qdd, g) -> tuple[np.ndarray, np.ndarray, object]:
+def pinocchio_regressor(
+    spec: ChainSpec, values: dict, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, g: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, PinChain]:
     """Stacked computeJointTorqueRegressor (samples x n x 10n, rows in link order) and RNEA torques."""
     chain = build_model(spec, values)
     model, data = chain.model, chain.data
@@ -125,7 +129,7 @@ def pinocchio_regressor(spec: ChainSpec, values: dict, q, qd, qdd, g) -> tuple[n
     return np.array(rows), np.array(torques), chain
 
 
-def pinocchio_column(reg, p: int, chain) -> int:
+def pinocchio_column(reg: Regressor, p: int, chain: PinChain) -> int:
     """The column of Pinocchio's regressor that holds standard parameter p of our pi."""
     name, _, link = reg.parameters[p].name.partition("_")
     return 10 * int(chain.order[int(link) - 1]) + PINOCCHIO_OFFSET[name]
@@ -433,7 +437,9 @@ def test_a_shoulder_offset_regroups_the_next_mass_into_zz1_on_the_floor() -> Non
     assert relation.count == len(regressor(spec).base) - 2
 
 
-def test_a_base_parameter_rational_in_the_lengths_is_exact_and_relates_the_constants(derived) -> None:
+def test_a_base_parameter_rational_in_the_lengths_is_exact_and_relates_the_constants(
+    derived: Callable[[ChainSpec], Derivation],
+) -> None:
     """K may hold 1/(L_1 + d_2): Y_b beta = Y pi is still proved exactly, and every grouped constant a_k that
     is a combination of base parameters equals it with their definitions put in (the relations clear the
     denominators)."""
@@ -523,7 +529,9 @@ PUBLISHED_RELATIONS = {
 
 
 @pytest.mark.parametrize("name", sorted(PUBLISHED_RELATIONS))
-def test_grouped_constants_of_the_published_chains_in_base_parameters(name: str, derived) -> None:
+def test_grouped_constants_of_the_published_chains_in_base_parameters(
+    name: str, derived: Callable[[ChainSpec], Derivation]
+) -> None:
     relations = constant_relations(derived(load_spec(REPO_ROOT / f"specs/threelink/{name}.yaml")))
     found = {
         r.constant.name: (tuple(b.name for b, ratio in r.equals if ratio == 1), sp.sstr(r.expression))
@@ -533,7 +541,7 @@ def test_grouped_constants_of_the_published_chains_in_base_parameters(name: str,
 
 
 @pytest.mark.parametrize("path", FAMILY, ids=[p.stem for p in FAMILY])
-def test_constant_relations_hold_by_definition(path: Path, derived) -> None:
+def test_constant_relations_hold_by_definition(path: Path, derived: Callable[[ChainSpec], Derivation]) -> None:
     """Every relation found is exact: a_k = r beta and a_k = its expression, with the definitions put in."""
     d = derived(load_spec(path))
     definitions = regressor(d).base.definitions
@@ -546,7 +554,9 @@ def test_constant_relations_hold_by_definition(path: Path, derived) -> None:
 
 
 @pytest.mark.parametrize("spec", [load_spec(path) for path in FAMILY] + TREES[:3], ids=lambda s: s.name)
-def test_mass_matrix_in_base_parameters_is_the_mass_matrix(spec: ChainSpec, derived) -> None:
+def test_mass_matrix_in_base_parameters_is_the_mass_matrix(
+    spec: ChainSpec, derived: Callable[[ChainSpec], Derivation]
+) -> None:
     """M with base parameters and its own grouped constants equals the derivation's M at random points."""
     reg = regressor(spec)
     constants, matrix = mass_matrix_in_base(reg)

@@ -963,7 +963,7 @@ def test_the_offset_symbol_is_measured_from_where_the_joint_is_placed(
     ) in render_chain(derived(spec), "tex")
 
 
-def test_a_title_is_shown_as_written_and_one_joint_has_no_type(derived) -> None:
+def test_a_title_is_shown_as_written_and_one_joint_has_no_type(derived: Callable[[ChainSpec], Derivation]) -> None:
     """Org's markup (emphasis, $math$, <targets>) in a title is kept from being read by a word joiner (U+2060)
     where it could begin (a slash that cannot open emphasis stays alone), which the .org's LaTeX header then
     defines, and only then; LaTeX's OT1 < > | become their text commands;
@@ -995,7 +995,9 @@ def test_a_title_is_shown_as_written_and_one_joint_has_no_type(derived) -> None:
         assert "0, 9.81]" in text and "for gravity along" in text, name
 
 
-def test_an_option_fraction_is_shown_as_the_spec_and_the_json_write_it(derived) -> None:
+def test_an_option_fraction_is_shown_as_the_spec_and_the_json_write_it(
+    derived: Callable[[ChainSpec], Derivation],
+) -> None:
     """cog: 1/3 reads 1/3 in the header and the legend (as in the spec and the JSON), not 0.3333333333333333."""
     from chaindyn_cli.model.spec import parse_spec
     from chaindyn_cli.pipeline import render_chain_files

@@ -4,6 +4,7 @@ values: what each key means, and every way to get it wrong (exact messages, SPEC
 from __future__ import annotations
 
 import re
+from collections.abc import Callable, Mapping, Sequence
 from fractions import Fraction
 from pathlib import Path
 
@@ -11,13 +12,15 @@ import numpy as np
 import pytest
 import sympy as sp
 
+from chaindyn_cli import Derivation
+from chaindyn_cli.engine.trigpoly import TrigPoly
 from chaindyn_cli.errors import SpecError
 from chaindyn_cli.model import symbols
 from chaindyn_cli.model.linkage import RX90, linkage_from_spec, matmul, rz_quarter
-from chaindyn_cli.model.spec import load_spec, parameter_names, parse_spec
+from chaindyn_cli.model.spec import ChainSpec, load_spec, parameter_names, parse_spec
 
 
-def parse(text: str):
+def parse(text: str) -> ChainSpec:
     return parse_spec(text, "SPEC")
 
 
@@ -111,7 +114,9 @@ def test_zero_angles_are_turns_of_the_joint_angles_and_leave_no_round_off(links:
                     )
 
 
-def test_the_equations_of_a_robot_with_45_degree_zeros_have_no_round_off_terms(derived) -> None:
+def test_the_equations_of_a_robot_with_45_degree_zeros_have_no_round_off_terms(
+    derived: Callable[[ChainSpec], Derivation],
+) -> None:
     """Zeros of 60, 30 and 45 degrees with a robot's numbers: compaction groups terms whose numbers are
     equal in exact arithmetic (cos 135 = -sin 135); with the two taken apart as approximations it left
     terms such as 0.39225 c_23 (1 - 7.9e-17 d_4). Every number in the equations is a real one here."""
@@ -128,7 +133,7 @@ def test_the_equations_of_a_robot_with_45_degree_zeros_have_no_round_off_terms(d
     assert "0.39225" in tex and not re.search(r"0\.0{9}", tex), re.findall(r".{40}0\.0{9}.{40}", tex)[:3]
 
 
-def evaluate(poly, theta, names, values) -> float:
+def evaluate(poly: TrigPoly, theta: np.ndarray, names: Sequence[sp.Symbol], values: Mapping[sp.Symbol, float]) -> float:
     """A TrigPoly at angles theta (radians) and parameter values, in floating point."""
     total = 0.0
     for (kind, freq, mono), coefficient in poly.terms.items():

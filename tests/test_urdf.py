@@ -15,9 +15,10 @@ import math
 import os
 import re
 import xml.etree.ElementTree as ET
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from fractions import Fraction
 from pathlib import Path
+from typing import ParamSpec, TypeVar
 
 import numpy as np
 import pytest
@@ -36,6 +37,8 @@ from chaindyn_cli.model.urdf import UrdfError, export_urdf, import_urdf
 
 pin = require_module("pinocchio", "Pinocchio is not installed (test extras: pin)")
 REL = 1e-9
+P = ParamSpec("P")
+R = TypeVar("R")
 
 
 def robots_folder() -> Path | None:
@@ -52,11 +55,11 @@ def robots_folder() -> Path | None:
 ROBOTS = robots_folder()
 
 
-def needs_robots(test):  # type: ignore[no-untyped-def]
+def needs_robots(test: Callable[P, R]) -> Callable[P, R]:
     """The test, run where example-robot-data is installed: skipped without it, failed under CI."""
 
     @functools.wraps(test)
-    def run(*args, **kwargs):  # type: ignore[no-untyped-def]
+    def run(*args: P.args, **kwargs: P.kwargs) -> R:
         if ROBOTS is None:
             missing("example-robot-data is not installed, or has no ur_description/urdf/ur5_robot.urdf (test extras)")
         return test(*args, **kwargs)

@@ -114,7 +114,7 @@ def test_a_rename_that_fails_halfway_puts_every_replaced_file_back(
     real_replace = os.replace
     calls: list[str] = []
 
-    def failing_replace(source, target) -> None:
+    def failing_replace(source: str | os.PathLike[str], target: str | os.PathLike[str]) -> None:
         calls.append(str(target))
         if str(target).endswith("c.txt") and ".old." not in str(source):
             raise OSError(1, "Operation not permitted")
@@ -150,7 +150,7 @@ def test_a_signal_while_the_files_are_renamed_waits_for_the_set_and_keeps_its_na
     real_replace = os.replace
     sent: list[int] = []
 
-    def signalling_replace(source, target) -> None:
+    def signalling_replace(source: str | os.PathLike[str], target: str | os.PathLike[str]) -> None:
         if not sent:
             sent.append(signum)
             os.kill(os.getpid(), signum)  # arrives now, in the middle of the set
@@ -177,7 +177,7 @@ def test_an_interrupt_after_the_set_is_in_place_says_it_was_written(
     spec.write_text("name: two\nlinks: [{}, {relation: par}]\n", encoding="utf-8")
     real_echo = click.echo
 
-    def echo(message=None, *args, **kwargs):
+    def echo(message: object = None, *args: object, **kwargs: object) -> None:
         if message is not None and "wrote" in str(message):
             raise KeyboardInterrupt
         return real_echo(message, *args, **kwargs)
