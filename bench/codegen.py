@@ -42,6 +42,7 @@ import time
 from dataclasses import dataclass
 from fractions import Fraction
 from pathlib import Path
+from types import ModuleType
 from typing import Any
 
 BENCH = Path(__file__).resolve().parent
@@ -50,6 +51,7 @@ if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
 import numpy as np  # noqa: E402
+import numpy.typing as npt  # noqa: E402
 import sympy as sp  # noqa: E402
 from cpu import cpu_model  # noqa: E402
 
@@ -310,11 +312,11 @@ def depth_first_is_link_order(bodies: list[dict[str, Any]]) -> bool:
 
 
 # -- the C++ harness ---------------------------------------------------------------------------------------
-def numbers_text(values: Any) -> str:
+def numbers_text(values: npt.ArrayLike) -> str:
     return ", ".join(repr(float(v)) for v in np.asarray(values, dtype=float).reshape(-1))
 
 
-def cxx_array(values: Any) -> str:
+def cxx_array(values: npt.ArrayLike) -> str:
     return "{" + ", ".join(repr(float(v)) for v in np.asarray(values).reshape(-1)) + "}"
 
 
@@ -556,7 +558,7 @@ def cpp_table(results: list[dict[str, Any]], labels: dict[str, str]) -> tuple[st
 
 
 # -- Python ------------------------------------------------------------------------------------------------
-def import_generated(folder: Path, chain: ChainRoutines) -> Any:
+def import_generated(folder: Path, chain: ChainRoutines) -> ModuleType:
     import importlib.util
 
     ((file, text),) = render_code(chain, ("py",)).items()

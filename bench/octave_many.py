@@ -27,8 +27,9 @@ if str(BENCH) not in sys.path:
 
 from codegen import family, machine, markdown, mixed_chain, tool_version  # noqa: E402
 
+from chaindyn_cli import ChainSpec  # noqa: E402
 from chaindyn_cli.engine.derivation import derive  # noqa: E402
-from chaindyn_cli.engine.routines import build_routines  # noqa: E402
+from chaindyn_cli.engine.routines import ChainRoutines, build_routines  # noqa: E402
 from chaindyn_cli.export import render_code  # noqa: E402
 
 ROUTINES = ("mass_matrix", "inverse_dynamics", "forward_dynamics", "base_regressor")
@@ -66,7 +67,7 @@ fprintf(fid, '{name} %.9g %.9g %.3g\\n', median(single) / S, median(batch) / S, 
 """
 
 
-def driver_text(chain, states: int, repeats: int, out: Path) -> str:
+def driver_text(chain: ChainRoutines, states: int, repeats: int, out: Path) -> str:
     parts = [
         PROLOGUE.format(
             seed=SEED,
@@ -93,7 +94,7 @@ def driver_text(chain, states: int, repeats: int, out: Path) -> str:
     return "".join(parts) + "fclose(fid);\n"
 
 
-def time_chain(spec, states: int, repeats: int, folder: Path) -> dict[str, tuple[float, float, float]]:
+def time_chain(spec: ChainSpec, states: int, repeats: int, folder: Path) -> dict[str, tuple[float, float, float]]:
     chain = build_routines(spec, derive(spec))
     for file, text in render_code(chain, ("m",)).items():
         (folder / file).write_text(text, encoding="utf-8")

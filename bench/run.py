@@ -36,9 +36,16 @@ from dataclasses import dataclass, field
 from fractions import Fraction
 from itertools import combinations
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from cpu import cpu_model
+
+if TYPE_CHECKING:  # for the annotations: the script imports these inside the functions that use them
+    import numpy.typing as npt
+    import sympy as sp
+
+    from chaindyn_cli.engine.derivation import Derivation
+    from chaindyn_cli.model.spec import ChainSpec
 
 BENCH = Path(__file__).resolve().parent
 ROOT = BENCH.parent
@@ -116,7 +123,7 @@ GROWTH: tuple[Case, ...] = tuple(
 SMALL_CASES = {"dneplanar3", "dneperppar3", "dneperzpar3", "dnetypeA3"}  # skidy's full call is also timed
 
 
-def chain_spec(chain: Chain) -> Any:
+def chain_spec(chain: Chain) -> ChainSpec:
     """The chaindyn ChainSpec of a JSON chain."""
     from chaindyn_cli.model.spec import ChainSpec, LinkSpec
 
@@ -167,7 +174,7 @@ def evaluate(exprs: Sequence[Any], point: Point) -> list[Any]:
     return list(f(*(point[s.name] for s in syms)))
 
 
-def chaindyn_numbers(derivation: Any, point: Point) -> dict[str, Any]:
+def chaindyn_numbers(derivation: Derivation, point: Point) -> dict[str, Any]:
     """chaindyn's M and tau = M qdd + B [qd_j qd_k] + C [qd^2] + sum_w G_w g_w at the point."""
     import numpy as np
 
@@ -207,7 +214,7 @@ def worker_chaindyn(chain: Chain, point: Point, repeats: int, budget: float, che
             break
 
 
-def mechanics_derive(chain: Chain) -> tuple[Any, Any, list[Any]]:
+def mechanics_derive(chain: Chain) -> tuple[sp.Matrix, sp.Matrix, list[Any]]:
     """The chain with sympy.physics.mechanics: Lagrangian, LagrangesMethod, trigsimp'd M and forcing."""
     import sympy as sp
     from sympy.physics import mechanics as me
@@ -222,7 +229,7 @@ def mechanics_derive(chain: Chain) -> tuple[Any, Any, list[Any]]:
     joints: dict[int, Any] = {0: origin}
     bodies: list[Any] = []
 
-    def sym(name: str) -> Any:
+    def sym(name: str) -> sp.Symbol:
         return sp.Symbol(name, positive=True)
 
     for link in links:
@@ -260,7 +267,7 @@ def mechanics_derive(chain: Chain) -> tuple[Any, Any, list[Any]]:
     return sp.trigsimp(method.mass_matrix), sp.trigsimp(method.forcing), q
 
 
-def mechanics_numbers(mass_matrix: Any, forcing: Any, q: list[Any], point: Point) -> dict[str, Any]:
+def mechanics_numbers(mass_matrix: sp.Matrix, forcing: sp.Matrix, q: list[Any], point: Point) -> dict[str, Any]:
     """Op counts (q, q' as plain symbols) and M, tau = M qdd - forcing at the point."""
     import numpy as np
     import sympy as sp
@@ -590,7 +597,7 @@ def compare(ours: Measured, peer: Measured | None) -> str:
         return "n/a"
     import numpy as np
 
-    def rel(a: Any, b: Any) -> float:
+    def rel(a: npt.ArrayLike, b: npt.ArrayLike) -> float:
         a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
         return float(np.max(np.abs(a - b)) / max(1.0, float(np.max(np.abs(b)))))
 

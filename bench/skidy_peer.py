@@ -26,11 +26,14 @@ import resource
 import sys
 import time
 from collections.abc import Callable
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import sympy as sp
 from sympy.core.cache import clear_cache
+
+if TYPE_CHECKING:
+    from skidy import SymbolicKinDyn  # imported in build: skidy is installed in the bench's own venv only
 
 T_ROTATION: dict[str | None, sp.Matrix] = {
     None: sp.eye(3),
@@ -59,7 +62,9 @@ def cog_length(link: dict[str, Any]) -> sp.Expr:
     return p["Lcog"] if f == 0 else f * p["L"]
 
 
-def build(chain: dict[str, Any], simplify: bool, keep_regressor: bool) -> tuple[Any, sp.Matrix, sp.Matrix, sp.Matrix]:
+def build(
+    chain: dict[str, Any], simplify: bool, keep_regressor: bool
+) -> tuple[SymbolicKinDyn, sp.Matrix, sp.Matrix, sp.Matrix]:
     """Run skidy's closed_form_inv_dyn_body_fixed on the chain; returns (skd, q, qd, q2d)."""
     import skidy
     from skidy import kinematics_generator
@@ -123,7 +128,9 @@ def build(chain: dict[str, Any], simplify: bool, keep_regressor: bool) -> tuple[
     return skd, q, qd, q2d
 
 
-def numbers(skd: Any, q: sp.Matrix, qd: sp.Matrix, q2d: sp.Matrix, point: dict[str, float]) -> dict[str, Any]:
+def numbers(
+    skd: SymbolicKinDyn, q: sp.Matrix, qd: sp.Matrix, q2d: sp.Matrix, point: dict[str, float]
+) -> dict[str, Any]:
     """skidy's M and tau = Q(q, qd, q2d) at the point, as plain floats."""
     exprs = [skd.M, skd.Q]
     syms = sorted(set().union(*(e.free_symbols for e in exprs)), key=str)
