@@ -1728,16 +1728,20 @@ def test_rendering_in_the_command_lines_state_leaves_what_is_alive_out_of_the_co
     frozen: list[int] = []
     monkeypatch.setattr(json_doc, "chain_json", lambda derivation: frozen.append(gc.get_freeze_count()) or "{}")
     derivation = derive(load_spec(REPO / "specs/twolink/dnepar2.yaml"))
-    monkeypatch.setattr(budget, "_TUNED", [])  # a library caller
-    pipeline.render_chain_files(derivation, ("json",))
-    monkeypatch.setattr(budget, "_TUNED", [True])  # the command line or its worker
-    pipeline.render_chain_files(derivation, ("json",))
-    assert gc.get_freeze_count() == 0
-    with budget.keeping_heap():
-        outer = gc.get_freeze_count()
+    before = gc.get_threshold()
+    try:
+        gc.set_threshold(700, 10, 10)  # a library caller's (CPython's default)
         pipeline.render_chain_files(derivation, ("json",))
-        assert gc.get_freeze_count() == outer > 0
-    assert gc.get_freeze_count() == 0
+        budget.tune_collector()  # the command line or its worker
+        pipeline.render_chain_files(derivation, ("json",))
+        assert gc.get_freeze_count() == 0
+        with budget.keeping_heap():
+            outer = gc.get_freeze_count()
+            pipeline.render_chain_files(derivation, ("json",))
+            assert gc.get_freeze_count() == outer > 0
+        assert gc.get_freeze_count() == 0
+    finally:
+        gc.set_threshold(*before)
     assert frozen[0] == 0 and frozen[1] > 0 and frozen[2] == outer
 
 

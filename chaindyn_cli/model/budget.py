@@ -125,34 +125,26 @@ def memory_limit(workers: int) -> int | None:
 COLLECTOR_THRESHOLD = 10_000
 
 
-_TUNED: list[bool] = []  # set by tune_collector: the command line's (or its worker's) collector settings
-
-
 def tune_collector() -> None:
     """Collect cyclic garbage less often (COLLECTOR_THRESHOLD): for the command line and its workers only; a
     program that calls the library keeps its own settings."""
     gc.set_threshold(COLLECTOR_THRESHOLD, 10, 10)
-    _TUNED[:] = [True]
-
-
-_FROZEN: list[bool] = []  # inside keeping_heap: no nested freeze, whose unfreeze would end the outer one
 
 
 @contextlib.contextmanager
 def keeping_heap() -> Iterator[None]:
-    """Where tune_collector has run: the collector leaves every object alive on entry out of its walks until
-    exit (gc.freeze). Rendering a chain keeps its derivation alive throughout, and a large chain's is millions
-    of objects the collector walked again in every full collection and in the first young ones: a fifth of
-    rendering bench/corners.py's r20 (bench/RENDER.md). Objects made inside are collected as ever; cyclic
-    garbage among the frozen waits for the exit, which returns them to the oldest generation (gc.unfreeze). A
-    program that calls the library is left its own collector."""
-    if not _TUNED or _FROZEN or not gc.isenabled():
+    """Where tune_collector has run (the collector's first threshold says so): the collector leaves every object
+    alive on entry out of its walks until exit (gc.freeze). Rendering a chain keeps its derivation alive
+    throughout, and a large chain's is millions of objects the collector walked again in every full collection
+    and in the first young ones: a fifth of rendering bench/corners.py's r20 (bench/RENDER.md). Objects made
+    inside are collected as ever; cyclic garbage among the frozen waits for the exit, which returns them to the
+    oldest generation (gc.unfreeze). A program that calls the library is left its own collector, and a freeze
+    already in place (an outer keeping_heap, or the caller's own) is left to end where it began."""
+    if gc.get_threshold()[0] != COLLECTOR_THRESHOLD or gc.get_freeze_count() or not gc.isenabled():
         yield
         return
     gc.freeze()
-    _FROZEN.append(True)
     try:
         yield
     finally:
-        _FROZEN.clear()
         gc.unfreeze()
