@@ -220,13 +220,9 @@ def _stamps_and_jobs(specs_dir: Path) -> tuple[Stamps, list[ChainJob]]:
     return read["stamps"], read["jobs"]
 
 
-def _said(quiet: bool) -> Callable[[str], None]:
-    """A summary line to stderr (import's: its stdout may be the spec), or nothing with -q."""
-    return (lambda line: None) if quiet else (lambda line: click.echo(line, err=True))
-
-
-def _say(quiet: bool) -> Callable[[str], None]:
-    return (lambda line: None) if quiet else (lambda line: click.echo(f"chaindyn: {line}", err=True))
+def _say(quiet: bool, prefix: str = "chaindyn: ") -> Callable[[str], None]:
+    """A line to stderr (import's summary too: its stdout may be the spec), or nothing with -q."""
+    return (lambda line: None) if quiet else (lambda line: click.echo(f"{prefix}{line}", err=True))
 
 
 @contextmanager
@@ -1085,7 +1081,7 @@ def import_command(
     pattern = " ".join(imported.relations[1:]) or "one joint"
     counted = lambda count, what: f"{count} {what if count == 1 else what.replace('joint', 'joints')}"
     shown = str(urdf_file) if urdf.from_pipe(str(urdf_file)) else urdf_file.name  # /dev/fd/63, not 63
-    say = _said(quiet)
+    say = _say(quiet, prefix="")
     say(
         f"{shown}: {counted(len(imported.joints), 'joint')} ({', '.join(imported.joints)}); relations"
         f" {pattern}; {counted(len(imported.locked), 'fixed or locked joint')} merged"
